@@ -1,0 +1,116 @@
+"""Kernel bundles: named outputs of derived expressions, a fixed argument order, shared subexpressions.
+
+A bundle is generated once from sympy expressions by :func:`make_bundle` (``sympy.lambdify`` with
+common-subexpression elimination) for a back end:
+
+* ``"numpy"`` — vectorized over the leading axis of the arguments (all spans of a family at once);
+* ``"mpmath"`` — the same expressions at mpmath's working precision, for verification.
+
+Every output is an array of a declared shape (per span); constant entries are broadcast, so a
+caller can rely on ``out[name].shape == shape + (m,)``.
+"""
+
+from __future__ import annotations
+
+import inspect
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import numpy as np
+import sympy as sp
+
+from ..numeric import special
+from ..symbolic.functions import dlog1p_x, log1p_x
+
+__all__ = ["KernelBundle", "make_bundle"]
+
+_NUMERIC_FUNCS = {
+    "numpy": {log1p_x.__name__: special.log1p_x, dlog1p_x.__name__: special.dlog1p_x},
+    "mpmath": {log1p_x.__name__: special.mp_log1p_x, dlog1p_x.__name__: special.mp_dlog1p_x},
+}
+
+
+@dataclass(frozen=True)
+class KernelBundle:
+    """Generated function evaluating several named array outputs from one argument list.
+
+    Attributes
+    ----------
+    args : tuple of str
+        Argument names, in call order.
+    outputs : dict
+        Output name -> shape per evaluation point (``()`` scalar, ``(3,)``, ``(3, 5)``).
+    func : callable
+        The generated function; returns the flat list of all output entries.
+    backend : str
+    source : str
+        The generated Python source (inspectable).
+    """
+
+    args: tuple
+    outputs: dict
+    func: Callable
+    backend: str
+    source: str
+
+    def __call__(self, *values):
+        """Evaluate; returns ``{name: array of shape outputs[name] + broadcast(values).shape}``."""
+        flat = self.func(*values)
+        if self.backend == "mpmath":
+            res, k = {}, 0
+            for name, shape in self.outputs.items():
+                size = int(np.prod(shape, dtype=int))
+                res[name] = np.array(flat[k : k + size], dtype=object).reshape(shape)
+                k += size
+            return res
+        bshape = np.broadcast(*[np.asarray(v) for v in values]).shape
+        res, k = {}, 0
+        for name, shape in self.outputs.items():
+            size = int(np.prod(shape, dtype=int))
+            arr = np.empty((size,) + bshape)
+            for j in range(size):
+                arr[j] = flat[k + j]
+            res[name] = arr.reshape(shape + bshape)
+            k += size
+        return res
+
+
+def make_bundle(args: Sequence[sp.Symbol], outputs: dict, backend: str = "numpy") -> KernelBundle:
+    """Generate a kernel bundle from sympy expressions.
+
+    Parameters
+    ----------
+    args : sequence of sympy.Symbol
+        The arguments, in call order.  Every free symbol of the outputs must be among them.
+    outputs : dict
+        Name -> sympy expression or Matrix (its shape is the output's shape per point).
+    backend : {"numpy", "mpmath"}
+
+    Raises
+    ------
+    ValueError
+        If an output depends on a symbol that is not an argument.
+    """
+    if backend not in _NUMERIC_FUNCS:
+        raise ValueError(f"unknown kernel back end {backend!r}: use 'numpy' or 'mpmath'")
+    flat, shapes = [], {}
+    for name, expr in outputs.items():
+        if isinstance(expr, sp.MatrixBase):
+            shapes[name] = (expr.shape[0],) if expr.shape[1] == 1 else tuple(expr.shape)
+            flat.extend(list(expr))
+        else:
+            shapes[name] = ()
+            flat.append(sp.sympify(expr))
+    missing = set().union(*(e.free_symbols for e in flat)) - set(args)
+    if missing:
+        names = ", ".join(sorted(map(str, missing)))
+        raise ValueError(f"kernel outputs depend on symbols that are not arguments: {names}")
+    modules = [_NUMERIC_FUNCS[backend], backend]
+    func = sp.lambdify(list(args), flat, modules=modules, cse=True, docstring_limit=0)
+    return KernelBundle(
+        args=tuple(str(a) for a in args),
+        outputs=shapes,
+        func=func,
+        backend=backend,
+        source=inspect.getsource(func),
+    )

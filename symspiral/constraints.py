@@ -1,0 +1,281 @@
+"""Constraints on the spline's unknowns (Kuroda et al. 1998, sec. 3.2), each a derived equation row.
+
+Every constraint is an instance of a :class:`ConstraintKind`: a sympy expression in a few local
+unknowns and parameters, whose gradient sympy derives and whose kernel is generated once per
+kind and evaluated vectorized over all instances.  The built-in kinds:
+
+================  ========================================================  ==================
+kind              residual (dimensionless or angle)                          unknowns
+================  ========================================================  ==================
+``tangent``       θ_i − A                                                    θ_i
+``radius``        ρ/R − 1                                                    one radius at i
+``curvature``     ρ κ − 1                                                    one radius at i
+``merge``         Δρ_i/Δs_i − Δρ_{i+1}/Δs_{i+1} (one arc over spans i, i+1)   ρ, ρ, ρ, Δs, Δs
+``equation``      any sympy expression in the named unknowns                 those it names
+================  ========================================================  ==================
+
+Unknowns are named as in eq. (11): ``rho_0 … rho_K`` (K = k_n of eq. (5); with double knots a point
+has two radii), ``ds_0 … ds_{n-1}``, ``theta_0 … theta_n``.  Radii carry the sign of the turning
+(positive turning left).
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from typing import Sequence, Union
+
+import numpy as np
+import sympy as sp
+
+from .errors import InputError
+
+__all__ = [
+    "ConstraintKind",
+    "ConstraintRow",
+    "Tangent",
+    "Radius",
+    "Curvature",
+    "Merge",
+    "Equation",
+    "Layout",
+]
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Where each unknown lives in the vector u of eq. (11), for n spans and multiplicities m.
+
+    ``k[i]`` is eq. (5): span i's radius goes from ``rho_{k_i}`` to ``rho_{k_i + 1}``.
+    """
+
+    multiplicity: tuple
+
+    @functools.cached_property
+    def k(self) -> np.ndarray:
+        return np.cumsum(self.multiplicity) - 1
+
+    @property
+    def n(self) -> int:
+        return len(self.multiplicity) - 1
+
+    @property
+    def K(self) -> int:
+        return int(self.k[-1])
+
+    @property
+    def size(self) -> int:
+        return self.K + 1 + 2 * self.n + 1
+
+    def rho(self, j):
+        return np.asarray(j)
+
+    def ds(self, i):
+        return self.K + 1 + np.asarray(i)
+
+    def theta(self, i):
+        return self.K + 1 + self.n + np.asarray(i)
+
+    def span_radii(self):
+        """Indices (a, b) of each span's start and end radius."""
+        a = self.k[:-1]
+        return a, a + 1
+
+    def radius_index(self, point: int, side: str | None = None) -> int:
+        """Index of the radius at ``point``; ``side`` ('before'/'after') picks one at a double knot."""
+        if not 0 <= point <= self.n:
+            raise InputError(f"point {point} does not exist: points are numbered 0..{self.n}")
+        before = int(self.k[point - 1] + 1) if point > 0 else None
+        after = int(self.k[point]) if point < self.n else None
+        if side is None:
+            if before is not None and after is not None and before != after:
+                raise InputError(
+                    f"point {point} is a double knot with two radii: say side='before' or side='after'"
+                )
+            return after if after is not None else before
+        if side not in ("before", "after"):
+            raise InputError(f"side must be 'before' or 'after', not {side!r}")
+        idx = before if side == "before" else after
+        if idx is None:
+            raise InputError(f"point {point} has no radius {side} it (it is an end point)")
+        return idx
+
+    @functools.cached_property
+    def names(self) -> list[str]:
+        return (
+            [f"rho_{j}" for j in range(self.K + 1)]
+            + [f"ds_{i}" for i in range(self.n)]
+            + [f"theta_{i}" for i in range(self.n + 1)]
+        )
+
+
+@dataclass(frozen=True)
+class ConstraintKind:
+    """A constraint equation ``expr(unknowns; params) = 0`` with its derived gradient."""
+
+    name: str
+    expr: sp.Expr
+    unknowns: tuple
+    params: tuple = ()
+
+    @functools.cached_property
+    def kernel(self):
+        from .codegen.bundle import make_bundle
+
+        grad = sp.Matrix([sp.diff(self.expr, v) for v in self.unknowns])
+        return make_bundle(self.unknowns + self.params, {"value": self.expr, "grad": grad})
+
+
+@dataclass(frozen=True)
+class ConstraintRow:
+    """One equation row: its kind, the unknown indices it touches, its parameters, a label."""
+
+    kind: ConstraintKind
+    cols: tuple
+    params: tuple
+    label: str
+    target: str = ""  # 'theta' / 'rho' for rows that pin one unknown (used for initial values)
+
+
+_th, _A = sp.symbols("theta A", real=True)
+_r, _R, _kap = sp.symbols("rho R kappa", real=True)
+_ra, _rm, _rb = sp.symbols("rho_a rho_m rho_b", real=True)
+_L1, _L2 = sp.symbols("L_1 L_2", positive=True)
+
+TANGENT = ConstraintKind("tangent", _th - _A, (_th,), (_A,))
+RADIUS = ConstraintKind("radius", _r / _R - 1, (_r,), (_R,))
+CURVATURE = ConstraintKind("curvature", _r * _kap - 1, (_r,), (_kap,))
+MERGE = ConstraintKind("merge", (_rm - _ra) / _L1 - (_rb - _rm) / _L2, (_ra, _rm, _rb, _L1, _L2))
+
+
+def _point(i, layout, what):
+    i = int(i)
+    if i < 0:
+        i += layout.n + 1
+    if not 0 <= i <= layout.n:
+        raise InputError(f"{what}: point {i} does not exist (points are numbered 0..{layout.n})")
+    return i
+
+
+@dataclass(frozen=True)
+class Tangent:
+    """Tangent angle ``angle`` (radians) at ``point``; taken modulo 2π on the branch nearest the start."""
+
+    point: int
+    angle: float
+
+    def rows(self, layout: Layout):
+        i = _point(self.point, layout, "tangent")
+        return [ConstraintRow(TANGENT, (int(layout.theta(i)),), (float(self.angle),), f"tangent at point {i}", "theta")]
+
+
+@dataclass(frozen=True)
+class Radius:
+    """Signed radius of curvature ``radius`` at ``point`` (``side`` at a double knot)."""
+
+    point: int
+    radius: float
+    side: str | None = None
+
+    def rows(self, layout: Layout):
+        i = _point(self.point, layout, "radius")
+        if not np.isfinite(self.radius) or self.radius == 0:
+            raise InputError(f"radius at point {i} must be finite and non-zero, not {self.radius}")
+        j = layout.radius_index(i, self.side)
+        return [ConstraintRow(RADIUS, (j,), (float(self.radius),), f"radius at point {i}", "rho")]
+
+
+@dataclass(frozen=True)
+class Curvature:
+    """Signed curvature ``curvature`` (= 1/ρ) at ``point``; zero curvature is no log spiral."""
+
+    point: int
+    curvature: float
+    side: str | None = None
+
+    def rows(self, layout: Layout):
+        i = _point(self.point, layout, "curvature")
+        if not np.isfinite(self.curvature) or self.curvature == 0:
+            raise InputError(
+                f"curvature at point {i} must be finite and non-zero (a log spiral never straightens), "
+                f"not {self.curvature}"
+            )
+        j = layout.radius_index(i, self.side)
+        return [ConstraintRow(CURVATURE, (j,), (float(self.curvature),), f"curvature at point {i}", "rho")]
+
+
+@dataclass(frozen=True)
+class Merge:
+    """Spans ``span`` and ``span + 1`` form one spiral arc: the radius is linear across both (Fig. 2(d))."""
+
+    span: int
+
+    def rows(self, layout: Layout):
+        i = int(self.span)
+        if not 0 <= i < layout.n - 1:
+            raise InputError(f"merge {i}: spans {i} and {i + 1} must both exist (spans are 0..{layout.n - 1})")
+        if layout.multiplicity[i + 1] != 1:
+            raise InputError(f"merge {i}: point {i + 1} is a double knot; a merged arc needs multiplicity 1 there")
+        ka = int(layout.k[i])
+        cols = (ka, ka + 1, ka + 2, int(layout.ds(i)), int(layout.ds(i + 1)))
+        return [ConstraintRow(MERGE, cols, (), f"merge of spans {i} and {i + 1}")]
+
+
+@dataclass(frozen=True)
+class Equation:
+    """A user constraint ``expr = 0`` in the named unknowns (``rho_j``, ``ds_i``, ``theta_i``).
+
+    ``expr`` is a sympy expression or a string sympy can parse, e.g. ``"rho_0 - 2*rho_3"`` or
+    ``"ds_0 - ds_1"``; its Jacobian row is derived by sympy.
+    """
+
+    expr: Union[str, sp.Expr]
+
+    def rows(self, layout: Layout):
+        names = layout.names
+        syms = {nm: sp.Symbol(nm, real=True) for nm in names}
+        try:
+            e = sp.sympify(self.expr, locals=syms) if isinstance(self.expr, str) else sp.sympify(self.expr)
+        except (sp.SympifyError, SyntaxError, TypeError) as exc:
+            raise InputError(f"constraint {self.expr!r} is not an expression sympy can parse: {exc}") from None
+        # accept the user's own Symbols of the same names, whatever their assumptions
+        e = e.subs({s: syms[s.name] for s in e.free_symbols if s.name in syms})
+        unknown = sorted(s.name for s in e.free_symbols if s.name not in syms)
+        if unknown:
+            raise InputError(
+                f"constraint {self.expr!r} names {', '.join(unknown)}, which are not unknowns: "
+                f"use rho_0..rho_{layout.K}, ds_0..ds_{layout.n - 1}, theta_0..theta_{layout.n}"
+            )
+        used = tuple(sorted((syms[s.name] for s in e.free_symbols), key=lambda s: names.index(s.name)))
+        if not used:
+            raise InputError(f"constraint {self.expr!r} names no unknown")
+        kind = ConstraintKind(f"equation {e}", e, used)
+        cols = tuple(names.index(s.name) for s in used)
+        return [ConstraintRow(kind, cols, (), f"constraint {str(e)!r}")]
+
+
+ConstraintLike = Union[Tangent, Radius, Curvature, Merge, Equation]
+
+
+def as_constraint(c) -> ConstraintLike:
+    """Accept a constraint object, or a string/sympy expression meaning :class:`Equation`."""
+    if isinstance(c, (Tangent, Radius, Curvature, Merge, Equation)):
+        return c
+    if isinstance(c, (str, sp.Basic)):
+        return Equation(c)
+    raise InputError(f"not a constraint: {c!r} (use Tangent, Radius, Curvature, Merge, Equation or an expression)")
+
+
+def resolve(constraints: Sequence, layout: Layout) -> list[ConstraintRow]:
+    """All equation rows of ``constraints``; the same unknown pinned twice is an error naming both."""
+    rows = []
+    for c in constraints:
+        rows.extend(as_constraint(c).rows(layout))
+    pinned: dict[tuple, str] = {}
+    for r in rows:
+        if r.target:
+            key = r.cols
+            if key in pinned:
+                raise InputError(f"dependent constraints: {pinned[key]} and {r.label} fix the same unknown; drop one")
+            pinned[key] = r.label
+    return rows

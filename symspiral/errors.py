@@ -1,0 +1,27 @@
+"""Errors that carry a message a person can act on, and the CLI exit code that goes with them."""
+
+from __future__ import annotations
+
+__all__ = ["SymspiralError", "InputError", "ConvergenceError"]
+
+
+class SymspiralError(Exception):
+    """Base class of the toolkit's errors; ``exit_code`` is what the command line returns."""
+
+    exit_code = 1
+
+
+class InputError(SymspiralError, ValueError):
+    """Bad data, options or constraints: the message names the problem and what to change (exit 2)."""
+
+    exit_code = 2
+
+
+class ConvergenceError(SymspiralError, RuntimeError):
+    """Newton did not converge: the message gives the iterations and the residual reached (exit 3)."""
+
+    exit_code = 3
+
+    def __init__(self, message: str, result=None):
+        super().__init__(message)
+        self.result = result

@@ -1,0 +1,400 @@
+"""``interpolate``: points and options -> system -> cubic initial values -> Newton -> :class:`Spline`.
+
+Kuroda, Kuragano, Kubo (1998), secs. 3.1–3.2: unknowns u = (ρ_0…ρ_{k_n}, Δs_0…Δs_{n−1},
+θ_0…θ_n) (eq. (11)); 3n span equations (interpolation and tangent continuity, eqs. (9)–(10) in
+scaled form) plus the constraints; Newton (eq. (13)) from the cubic C² interpolant's values, with
+the minimum-norm step when there are fewer equations than unknowns.
+"""
+
+from __future__ import annotations
+
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from .constraints import Layout, Merge, Radius, Tangent, Curvature, as_constraint, resolve
+from .errors import ConvergenceError, InputError
+from .families import get_family
+from .numeric.cubic import cubic_interpolant
+from .numeric.newton import SingularJacobian, newton
+from .spline import Spline
+from .system import System
+
+__all__ = ["interpolate", "check_points", "turning_direction"]
+
+TWO_PI = 2.0 * np.pi
+
+
+def check_points(points) -> np.ndarray:
+    """Validate data points: an (n+1, 2) finite array, n ≥ 1, no consecutive duplicates."""
+    try:
+        p = np.asarray(points, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError("points must be an (n+1, 2) array of numbers") from None
+    if p.ndim != 2 or p.shape[1] != 2:
+        raise InputError(f"points must be an (n+1, 2) array of (x, y); got shape {p.shape}")
+    if len(p) < 2:
+        raise InputError(f"need at least 2 points, got {len(p)}")
+    bad = np.flatnonzero(~np.all(np.isfinite(p), axis=1))
+    if len(bad):
+        raise InputError(f"point {bad[0]} is not finite: {p[bad[0]].tolist()}")
+    d = np.hypot(*np.diff(p, axis=0).T)
+    scale = float(np.max(np.abs(p))) or 1.0
+    dup = np.flatnonzero(d <= 1e-14 * scale)
+    if len(dup):
+        i = int(dup[0])
+        raise InputError(f"points {i} and {i + 1} coincide ({p[i].tolist()}): remove the duplicate")
+    return p
+
+
+def turning_direction(p: np.ndarray, rel_tol: float = 1e-10) -> int:
+    """+1 if the data turn left (counter-clockwise) at every interior point, −1 if right.
+
+    Raises InputError naming the points for collinear data and the span for a change of turning
+    direction (a log spiral has no inflection: that span needs a clothoid).
+    """
+    d = np.diff(p, axis=0)
+    cross = d[:-1, 0] * d[1:, 1] - d[:-1, 1] * d[1:, 0]
+    norm = np.hypot(*d[:-1].T) * np.hypot(*d[1:].T)
+    sine = cross / norm
+    flat = np.flatnonzero(np.abs(sine) <= rel_tol)
+    if len(flat) == len(sine):
+        raise InputError("the points are collinear: no spiral passes through them")
+    if len(flat):
+        i = int(flat[0]) + 1
+        raise InputError(
+            f"points {i - 1}, {i} and {i + 1} are collinear: a spiral without inflection cannot pass "
+            f"through them (move point {i}, or split the data there)"
+        )
+    sign = np.sign(sine)
+    change = np.flatnonzero(sign[1:] != sign[:-1])
+    if len(change):
+        i = int(change[0]) + 1  # turning differs at points i and i+1: inflection in span i
+        raise InputError(
+            f"the data's turning direction changes between points {i} and {i + 1}: span {i} needs an "
+            f"inflection, which a log spiral cannot have (a clothoid span is needed there)"
+        )
+    return int(sign[0])
+
+
+def _wrap(a):
+    return (a + np.pi) % TWO_PI - np.pi
+
+
+def _circumradius(p0, p1, p2):
+    a, b, c = np.hypot(*(p1 - p0)), np.hypot(*(p2 - p1)), np.hypot(*(p2 - p0))
+    cross = (p1 - p0)[0] * (p2 - p0)[1] - (p1 - p0)[1] * (p2 - p0)[0]
+    return a * b * c / (2.0 * cross)  # signed, positive turning left
+
+
+def _end_tangent_side_check(p, sigma, a0, a1):
+    """A convex span leaves p_0 to the outer side of its chord and reaches p_n from the inner side."""
+    d0, d1 = p[1] - p[0], p[-1] - p[-2]
+    s0 = _wrap(a0 - np.arctan2(d0[1], d0[0]))
+    s1 = _wrap(a1 - np.arctan2(d1[1], d1[0]))
+    n = len(p) - 1
+    if s0 * sigma >= 0 and abs(s0) < np.pi / 2:
+        raise InputError(
+            "the end tangent at point 0 points to the inner side of the first chord: with this turning "
+            "direction span 0 would need an inflection (a clothoid span)"
+        )
+    if s1 * sigma <= 0 and abs(s1) < np.pi / 2:
+        raise InputError(
+            f"the end tangent at point {n} points to the outer side of the last chord: span {n - 1} "
+            "would need an inflection (a clothoid span)"
+        )
+
+
+def _two_point_start(p, rows, lay):
+    """Initial values for one span from whatever two end values are given (Baumgarten–Farin case)."""
+    chord = p[1] - p[0]
+    c = float(np.hypot(*chord))
+    phi = float(np.arctan2(chord[1], chord[0]))
+    given_t = {r.cols[0]: r.params[0] for r in rows if r.kind.name == "tangent"}
+    given_r = {}
+    for r in rows:
+        if r.kind.name == "radius":
+            given_r[r.cols[0]] = r.params[0]
+        elif r.kind.name == "curvature":
+            given_r[r.cols[0]] = 1.0 / r.params[0]
+    th0, th1 = lay.theta(0), lay.theta(1)
+    if th0 in given_t or th1 in given_t:
+        a0 = given_t.get(th0)
+        a1 = given_t.get(th1)
+        dev0 = _wrap(a0 - phi) if a0 is not None else None
+        dev1 = _wrap(a1 - phi) if a1 is not None else None
+        if dev0 is not None and dev1 is not None:
+            if dev0 * dev1 >= 0:
+                raise InputError(
+                    "the two end tangents lie on the same side of the chord: the span needs an inflection "
+                    "(a clothoid span), a log spiral cannot have one"
+                )
+            sigma = 1 if dev1 > 0 else -1
+            half = 0.5 * (abs(dev0) + abs(dev1))
+        else:
+            dev = dev0 if dev0 is not None else -dev1
+            if dev == 0:
+                raise InputError("the end tangent points along the chord: no spiral turns from it to the other point")
+            sigma = -1 if dev > 0 else 1
+            half = abs(dev)
+        radius = sigma * c / (2.0 * np.sin(min(half, 0.49 * TWO_PI / 2)))
+    elif given_r:
+        vals = list(given_r.values())
+        if len({np.sign(v) for v in vals}) > 1:
+            raise InputError("the two radii have opposite signs: that is an inflection, not a log spiral")
+        radius = float(np.mean(vals))
+        sigma = int(np.sign(radius))
+        if c > 2 * abs(radius):
+            radius = sigma * 0.51 * c
+        half = float(np.arcsin(min(1.0, c / (2 * abs(radius)))))
+    else:
+        raise InputError(
+            "a single span needs two of its end tangents and radii: pass end_tangents=(a0, a1), "
+            "or tangents={...} / radii={...} for the two end points"
+        )
+    u = np.empty(lay.size)
+    u[: lay.K + 1] = radius
+    u[lay.ds(0)] = 2.0 * abs(radius) * half
+    u[th0] = phi - sigma * half
+    u[th1] = phi + sigma * half
+    return u, sigma
+
+
+def _cubic_start(p, lay, sigma, clamp):
+    """Initial values measured on the cubic C² interpolant (Kuroda et al. sec. 3.2)."""
+    cub = cubic_interpolant(p, end_tangents=clamp)
+    theta = cub.tangent_angles()
+    rho_pts = cub.radius(cub.u)
+    ds = cub.span_lengths()
+    n = lay.n
+    # a log spiral's radius has the turning's sign and is finite: repair what the cubic gets wrong
+    circ = np.array([_circumradius(*p[min(max(i - 1, 0), n - 2) : min(max(i - 1, 0), n - 2) + 3]) for i in range(n + 1)])
+    bad = ~np.isfinite(rho_pts) | (rho_pts * sigma <= 0) | (np.abs(rho_pts) > 1e3 * np.abs(circ))
+    rho_pts = np.where(bad, circ, rho_pts)
+    u = np.empty(lay.size)
+    ka, kb = lay.span_radii()
+    u[ka] = rho_pts[:-1]
+    u[kb] = rho_pts[1:]
+    u[lay.ds(np.arange(n))] = ds
+    u[lay.theta(np.arange(n + 1))] = theta
+    return u, cub
+
+
+def _explain_singular(system: System, J) -> str:
+    labels = system.labels()
+    m, N = J.shape
+    if m * N > 4e6:
+        return "the Jacobian is singular: some constraints are dependent or inconsistent"
+    A = J.toarray()
+    U, s, Vt = np.linalg.svd(A if m <= N else A.T)
+    if m <= N:
+        null = U[:, -1]
+    else:
+        null = Vt[-1]
+    w = np.abs(null)
+    involved = [labels[i] for i in np.flatnonzero(w > 0.1 * w.max())]
+    user = [lab for lab in involved if not lab.startswith(("interpolation", "tangent continuity"))]
+    names = user if user else involved
+    return "dependent equations (the Jacobian is singular): " + "; ".join(names[:8]) + (
+        " …" if len(names) > 8 else ""
+    ) + ". Remove or change one of these constraints."
+
+
+def interpolate(
+    points,
+    *,
+    end_tangents="cubic",
+    tangents: Mapping[int, float] | None = None,
+    radii: Mapping[int, float] | None = None,
+    curvatures: Mapping[int, float] | None = None,
+    merge: Sequence[int] = (),
+    multiplicity: Sequence[int] | None = None,
+    constraints: Sequence = (),
+    kind: str = "logspiral",
+    tol: float = 1e-12,
+    maxiter: int = 50,
+    backend: str = "numpy",
+    raise_on_failure: bool = True,
+    callback=None,
+) -> Spline:
+    """Curvature-continuous spiral spline through ``points`` (Kuroda, Kuragano, Kubo 1998).
+
+    Parameters
+    ----------
+    points : array_like, shape (n+1, 2)
+        Data points p_0 … p_n.
+    end_tangents : "cubic", "free" or (float, float)
+        End conditions: the cubic C² interpolant's end tangents (Fig. 2(c)); none (minimum-norm
+        Newton, Fig. 4); or two tangent angles in radians.
+    tangents : dict, optional
+        ``{point: angle}`` tangent angle constraints (radians, taken modulo 2π on the branch nearest
+        the cubic's tangent there).
+    radii, curvatures : dict, optional
+        ``{point: value}`` signed radius (curvature) constraints, positive where the curve turns
+        left; at a double knot the value is ``(value, "before" | "after")``.
+    merge : sequence of int
+        Span i in ``merge``: spans i and i+1 form one spiral arc (Fig. 2(d)).
+    multiplicity : sequence of int, optional
+        Knot multiplicities m_i ∈ {1, 2} (eq. (4)), ends 1; 2 lets the radius jump (G1) at point i.
+    constraints : sequence
+        More constraints: :class:`~symspiral.constraints.Tangent`, ``Radius``, ``Curvature``,
+        ``Merge``, ``Equation``, or sympy expressions / strings in the unknowns ``rho_j``, ``ds_i``,
+        ``theta_i`` (``"ds_0 - ds_1"``).
+    kind : str
+        Segment family (``"logspiral"``).
+    tol : float
+        Newton target for the max scaled residual (lengths relative to the span chord, angles in
+        radians); never below the residuals' round-off level.
+    maxiter : int
+        Newton iteration cap.
+    raise_on_failure : bool
+        Raise :class:`~symspiral.errors.ConvergenceError` when Newton does not converge (default);
+        otherwise return the last iterate with ``converged=False``.
+    callback : callable, optional
+        ``callback(iteration, u, residual)`` after each Newton evaluation.
+
+    Returns
+    -------
+    Spline
+
+    Raises
+    ------
+    InputError
+        Bad points or options, an inflection in the data, too many or dependent constraints.
+    ConvergenceError
+        Newton did not converge (the message gives the iterations and the residual reached).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> a = np.linspace(0, np.pi, 6)
+    >>> sp = interpolate(np.c_[2 * np.cos(a), 2 * np.sin(a)])   # points on a circle of radius 2
+    >>> bool(np.allclose(sp.rho, 2.0, atol=1e-10))
+    True
+    """
+    p = check_points(points)
+    n = len(p) - 1
+    m = (1,) * (n + 1) if multiplicity is None else tuple(multiplicity)
+    if len(m) != n + 1:
+        raise InputError(f"multiplicity needs one entry per point ({n + 1}), got {len(m)}")
+    if any(v not in (1, 2) for v in m):
+        raise InputError(f"multiplicities must be 1 or 2, got {list(m)}")
+    if m[0] != 1 or m[-1] != 1:
+        raise InputError("the end points have multiplicity 1 (eq. (4)): set m_0 = m_n = 1")
+    m = tuple(int(v) for v in m)
+    lay = Layout(m)
+    get_family(kind)  # a clear error for an unknown family
+    families = (get_family(kind).name,) * n
+
+    # end conditions
+    clamp = None
+    if isinstance(end_tangents, str):
+        if end_tangents not in ("cubic", "free"):
+            raise InputError(f"end_tangents must be 'cubic', 'free' or two angles, not {end_tangents!r}")
+    else:
+        try:
+            a0, a1 = (float(v) for v in end_tangents)
+        except (TypeError, ValueError):
+            raise InputError(f"end_tangents must be 'cubic', 'free' or two angles, not {end_tangents!r}") from None
+        if not (np.isfinite(a0) and np.isfinite(a1)):
+            raise InputError("end tangent angles must be finite")
+        clamp = (a0, a1)
+
+    user = []
+    for i, a in (tangents or {}).items():
+        user.append(Tangent(int(i), float(a)))
+    for what, cls, values in (("radius", Radius, radii), ("curvature", Curvature, curvatures)):
+        for i, v in (values or {}).items():
+            val, side = (v if isinstance(v, (tuple, list)) else (v, None))
+            user.append(cls(int(i), float(val), side))
+    for i in merge:
+        user.append(Merge(int(i)))
+    user.extend(as_constraint(c) for c in constraints)
+
+    if n == 1:
+        if end_tangents == "cubic":
+            raise InputError(
+                "a single span needs two of its end tangents and radii: pass end_tangents=(a0, a1) "
+                "or 'free' with tangents={...} / radii={...}"
+            )
+        ends = [Tangent(0, clamp[0]), Tangent(1, clamp[1])] if clamp else []
+        rows = resolve(ends + user, lay)
+        u0, sigma = _two_point_start(p, rows, lay)
+        cub = None
+    else:
+        sigma = turning_direction(p)
+        if clamp is not None:
+            _end_tangent_side_check(p, sigma, *clamp)
+        u0, cub = _cubic_start(p, lay, sigma, clamp)
+        if end_tangents == "cubic":
+            ends = [Tangent(0, float(u0[lay.theta(0)])), Tangent(n, float(u0[lay.theta(n)]))]
+        elif clamp is not None:
+            ends = [Tangent(0, clamp[0]), Tangent(n, clamp[1])]
+        else:
+            ends = []
+        rows = resolve(ends + user, lay)
+
+    n_eq, n_unk = 3 * n + len(rows), lay.size
+    if n_eq > n_unk:
+        raise InputError(
+            f"too many constraints: {n_eq} equations ({3 * n} span equations and {len(rows)} constraints) "
+            f"for {n_unk} unknowns; remove {n_eq - n_unk} constraint(s), use end_tangents='free', "
+            f"or add double knots (multiplicity 2)"
+        )
+
+    # constraints that pin one unknown set it in the start, on the branch nearest the cubic
+    fixed = []
+    for r in rows:
+        j = r.cols[0]
+        if r.kind.name == "tangent":
+            a = r.params[0]
+            a += TWO_PI * np.round((u0[j] - a) / TWO_PI)
+            r = type(r)(r.kind, r.cols, (a,), r.label, r.target)
+            u0[j] = a
+        elif r.kind.name in ("radius", "curvature"):
+            val = r.params[0] if r.kind.name == "radius" else 1.0 / r.params[0]
+            if np.sign(val) != sigma:
+                turn = "left (counter-clockwise)" if sigma > 0 else "right (clockwise)"
+                raise InputError(
+                    f"{r.label} is {r.params[0]:g}, but the curve turns {turn} there: "
+                    f"radii and curvatures carry the turning's sign, use {-r.params[0]:g}"
+                )
+            u0[j] = val
+        fixed.append(r)
+    rows = fixed
+
+    system = System(p, lay, families, rows, backend=backend)
+    scale = float(np.mean(system.chord))
+    try:
+        res = newton(
+            system.evaluate,
+            u0,
+            tol=tol,
+            maxiter=maxiter,
+            col_scale=system.column_scale(scale),
+            sign_locked=system.sign_locked(),
+            floor=system.roundoff,
+            callback=callback,
+        )
+    except SingularJacobian as exc:
+        raise InputError(_explain_singular(system, exc.J)) from None
+    u = res.x
+    spline = Spline(
+        points=p,
+        rho=u[: lay.K + 1].copy(),
+        ds=u[lay.ds(np.arange(n))].copy(),
+        theta=u[lay.theta(np.arange(n + 1))].copy(),
+        multiplicity=m,
+        families=families,
+        iterations=res.iterations,
+        residual=res.residual,
+        converged=res.converged,
+        residual_history=tuple(res.history),
+    )
+    if not res.converged and raise_on_failure:
+        raise ConvergenceError(
+            f"Newton did not converge after {res.iterations} iterations: residual {res.residual:.3e} "
+            f"({res.message})",
+            result=spline,
+        )
+    return spline

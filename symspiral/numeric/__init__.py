@@ -1,0 +1,1 @@
+"""Numeric layer: arrays in, arrays out; never imports sympy."""

@@ -1,0 +1,246 @@
+"""The :class:`Spline` result: a curvature-continuous chain of segments through the data points.
+
+Span i runs from point p_i at arclength s_i to p_{i+1}, arclength Δs_i, heading θ_i → θ_{i+1},
+radius of curvature ρ_{k_i} → ρ_{k_i + 1} (Kuroda et al. 1998, eqs. (3)–(8)).  Evaluation is in
+closed form and vectorized: each family's generated curve kernel is called once for all the
+arclengths that fall in its spans.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .constraints import Layout
+from .errors import InputError
+
+__all__ = ["Spline", "FORMAT", "write_atomic"]
+
+FORMAT = "symspiral.spline/1"
+
+
+def write_atomic(path: str | os.PathLike, data: str | bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file in the same folder (no half-written file)."""
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    mode = "wb" if isinstance(data, bytes) else "w"
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=os.path.basename(path))
+    try:
+        with os.fdopen(fd, mode) as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+@dataclass(frozen=True, eq=False)
+class Spline:
+    """An interpolating spline of curvature-defined segments.
+
+    Attributes
+    ----------
+    points : ndarray, shape (n+1, 2)
+        The data points.
+    rho : ndarray, shape (k_n + 1,)
+        Signed radii of curvature at the knots (eq. (11); a double knot carries two), positive
+        where the curve turns left.
+    ds : ndarray, shape (n,)
+        Span arclengths Δs_i.
+    theta : ndarray, shape (n+1,)
+        Tangent angles at the points, radians, unwrapped along the curve.
+    multiplicity : tuple of int
+        Knot multiplicities m_i (eq. (4)); 2 means the radius jumps at point i (G1 there).
+    families : tuple of str
+        Segment family of each span.
+    iterations, residual, converged, residual_history
+        How the solve went: Newton steps, final max scaled residual, whether it met the tolerance,
+        and ‖f‖∞ before each step.
+    """
+
+    points: np.ndarray
+    rho: np.ndarray
+    ds: np.ndarray
+    theta: np.ndarray
+    multiplicity: tuple
+    families: tuple
+    iterations: int = 0
+    residual: float = 0.0
+    converged: bool = True
+    residual_history: tuple = field(default=())
+
+    # ------------------------------------------------------------------ structure
+    @property
+    def n_spans(self) -> int:
+        return len(self.ds)
+
+    @property
+    def layout(self) -> Layout:
+        return Layout(tuple(self.multiplicity))
+
+    @property
+    def s(self) -> np.ndarray:
+        """Arclength at each data point, shape (n+1,)."""
+        return np.concatenate([[0.0], np.cumsum(self.ds)])
+
+    @property
+    def length(self) -> float:
+        return float(np.sum(self.ds))
+
+    def span_radii(self):
+        """Start and end radius of each span, two arrays of shape (n,)."""
+        ia, ib = self.layout.span_radii()
+        return self.rho[ia], self.rho[ib]
+
+    @property
+    def segments(self) -> list[dict]:
+        """One record per span: family, arclength, end radii and end tangent angles."""
+        ra, rb = self.span_radii()
+        return [
+            dict(span=i, family=self.families[i], length=float(self.ds[i]), rho_a=float(ra[i]),
+                 rho_b=float(rb[i]), theta_a=float(self.theta[i]), theta_b=float(self.theta[i + 1]))
+            for i in range(self.n_spans)
+        ]
+
+    # ------------------------------------------------------------------ evaluation
+    def _locate(self, s):
+        s = np.asarray(s, dtype=float)
+        knots = self.s
+        i = np.clip(np.searchsorted(knots, s, side="right") - 1, 0, self.n_spans - 1)
+        t = np.clip((s - knots[i]) / self.ds[i], 0.0, 1.0)
+        return i, t
+
+    def _eval(self, s):
+        from .codegen.kernels import family_kernels
+
+        i, t = self._locate(s)
+        ra, rb = self.span_radii()
+        fam = np.asarray(self.families)[i]
+        x = np.empty(i.shape)
+        y = np.empty(i.shape)
+        head = np.empty(i.shape)
+        rad = np.empty(i.shape)
+        for name in dict.fromkeys(self.families):
+            sel = fam == name
+            if not np.any(sel):
+                continue
+            j = i[sel]
+            out = family_kernels(name).curve(t[sel], ra[j], rb[j], self.ds[j])
+            th = self.theta[j]
+            c, sn = np.cos(th), np.sin(th)
+            x[sel] = self.points[j, 0] + c * out["x"] - sn * out["y"]
+            y[sel] = self.points[j, 1] + sn * out["x"] + c * out["y"]
+            head[sel] = th + out["heading"]
+            rad[sel] = out["radius"]
+        return x, y, head, rad
+
+    def position(self, s) -> np.ndarray:
+        """Points at arclengths ``s`` (clipped to [0, length]), shape ``s.shape + (2,)``."""
+        x, y, _, _ = self._eval(s)
+        return np.stack([x, y], axis=-1)
+
+    def tangent_angle(self, s) -> np.ndarray:
+        """Tangent angle θ(s), unwrapped (eq. (6))."""
+        return self._eval(s)[2]
+
+    def radius(self, s) -> np.ndarray:
+        """Signed radius of curvature ρ(s), piecewise linear for log spirals."""
+        return self._eval(s)[3]
+
+    def curvature(self, s) -> np.ndarray:
+        """Signed curvature κ(s) = 1/ρ(s), positive turning left."""
+        return 1.0 / self.radius(s)
+
+    def sample(self, num: int = 64):
+        """``num`` points per span (plus the end): arclengths ``s`` and points, shapes (M,), (M, 2)."""
+        frac = np.arange(num) / num
+        s = np.concatenate([(self.s[:-1, None] + frac * self.ds[:, None]).ravel(), [self.length]])
+        return s, self.position(s)
+
+    def centres_of_curvature(self, s=None) -> np.ndarray:
+        """Evolute points r(s) + ρ(s) n(s) (eq. (14)); by default at the data points."""
+        s = self.s if s is None else np.asarray(s, float)
+        x, y, th, r = self._eval(s)
+        return np.stack([x - r * np.sin(th), y + r * np.cos(th)], axis=-1)
+
+    # ------------------------------------------------------------------ JSON
+    def to_dict(self) -> dict:
+        """Plain-data form (the JSON of ``symspiral solve``)."""
+        return {
+            "format": FORMAT,
+            "points": self.points.tolist(),
+            "multiplicity": [int(m) for m in self.multiplicity],
+            "rho": self.rho.tolist(),
+            "ds": self.ds.tolist(),
+            "theta": self.theta.tolist(),
+            "segments": [{"span": i, "family": f} for i, f in enumerate(self.families)],
+            "s": self.s.tolist(),
+            "length": self.length,
+            "iterations": int(self.iterations),
+            "residual": float(self.residual),
+            "converged": bool(self.converged),
+            "residual_history": [float(r) for r in self.residual_history],
+        }
+
+    def to_json(self, path: str | os.PathLike | None = None, indent: int | None = 1) -> str:
+        """JSON text; written atomically to ``path`` when given.  Floats round-trip exactly."""
+        text = json.dumps(self.to_dict(), indent=indent) + "\n"
+        if path is not None:
+            write_atomic(path, text)
+        return text
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Spline":
+        if d.get("format") != FORMAT:
+            raise InputError(f"not a symspiral spline: the JSON needs \"format\": \"{FORMAT}\"")
+        try:
+            pts = np.asarray(d["points"], float)
+            spans = len(pts) - 1
+            fams = tuple(seg["family"] for seg in d.get("segments", [{"family": "logspiral"}] * spans))
+            return cls(
+                points=pts,
+                rho=np.asarray(d["rho"], float),
+                ds=np.asarray(d["ds"], float),
+                theta=np.asarray(d["theta"], float),
+                multiplicity=tuple(int(m) for m in d["multiplicity"]),
+                families=fams,
+                iterations=int(d.get("iterations", 0)),
+                residual=float(d.get("residual", 0.0)),
+                converged=bool(d.get("converged", True)),
+                residual_history=tuple(float(r) for r in d.get("residual_history", ())),
+            )
+        except (KeyError, TypeError, ValueError) as exc:
+            raise InputError(f"spline JSON is missing or has a malformed field: {exc}") from None
+
+    @classmethod
+    def from_json(cls, source: str | os.PathLike) -> "Spline":
+        """Read a spline from JSON text or from a file path."""
+        text = str(source)
+        if not text.lstrip().startswith("{"):
+            try:
+                with open(source) as fh:
+                    text = fh.read()
+            except OSError as exc:
+                raise InputError(f"cannot read {source}: {exc.strerror}") from None
+        try:
+            d = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise InputError(f"not valid JSON (line {exc.lineno}): {exc.msg}") from None
+        return cls.from_dict(d)
+
+    # ------------------------------------------------------------------ plotting
+    def plot(self, axes=None, *, evolute: bool = True, title: str | None = None, num: int = 64):
+        """The paper's layout: curve with data points above, radius of curvature against arclength below.
+
+        Data points are white circles, centres of curvature at the points small black dots, knots
+        ticked on the arclength axis and labelled to two decimals (Kuroda et al. 1998, sec. 4).
+        Returns the figure.
+        """
+        from .plot import plot_spline
+
+        return plot_spline(self, axes=axes, evolute=evolute, title=title, num=num)

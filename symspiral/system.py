@@ -1,0 +1,147 @@
+"""Assembly of the spline's nonlinear system f(u) = 0 (Kuroda et al. 1998, eqs. (9)–(12)).
+
+Rows: for each span i three rows (interpolation x, y divided by the chord length |Δp_i|, so
+dimensionless; tangent continuity, an angle), then one row per constraint.  Each span touches only
+its own five unknowns (ρ_a, ρ_b, Δs, θ_a, θ_b), so the Jacobian is block-banded; its sparsity
+pattern is fixed and built once, and each evaluation calls one generated kernel per family for all
+of its spans and one per constraint kind.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sps
+
+from .codegen.kernels import family_kernels
+from .constraints import ConstraintRow, Layout
+
+__all__ = ["System"]
+
+_EPS = np.finfo(float).eps
+
+
+@dataclass
+class System:
+    """The equations of one spline problem.
+
+    Parameters
+    ----------
+    points : ndarray, shape (n+1, 2)
+    layout : Layout
+    families : sequence of str, length n
+        Segment family of each span.
+    rows : list of ConstraintRow
+    backend : str
+        Kernel back end.
+    """
+
+    points: np.ndarray
+    layout: Layout
+    families: tuple
+    rows: list
+    backend: str = "numpy"
+    _groups: list = field(init=False, repr=False)
+
+    def __post_init__(self):
+        lay, n = self.layout, self.layout.n
+        dp = np.diff(self.points, axis=0)
+        self.dp = dp
+        self.chord = np.hypot(dp[:, 0], dp[:, 1])
+        ia, ib = lay.span_radii()
+        spans = np.arange(n)
+        self.span_cols = np.stack([ia, ib, lay.ds(spans), lay.theta(spans), lay.theta(spans + 1)], axis=1)
+        fam = np.array(self.families)
+        self._span_groups = [(f, np.flatnonzero(fam == f)) for f in dict.fromkeys(self.families)]
+        self._kernels = {f: family_kernels(f, self.backend) for f, _ in self._span_groups}
+        # constraint rows grouped by kind
+        groups: dict = {}
+        for r_idx, row in enumerate(self.rows):
+            groups.setdefault(row.kind, []).append(r_idx)
+        self._groups = []
+        for kind, idx in groups.items():
+            cols = np.array([self.rows[i].cols for i in idx], dtype=int)
+            params = np.array([self.rows[i].params for i in idx], dtype=float).reshape(len(idx), -1)
+            self._groups.append((kind, np.asarray(idx), cols, params))
+        # fixed sparsity pattern: span blocks (3 x 5 each) then constraint rows
+        r_sp = (3 * spans[:, None, None] + np.arange(3)[None, :, None]) * np.ones((1, 1, 5), int)
+        c_sp = np.broadcast_to(self.span_cols[:, None, :], (n, 3, 5))
+        rr, cc = [r_sp.ravel()], [c_sp.ravel()]
+        for kind, idx, cols, _ in self._groups:
+            rr.append(np.repeat(3 * n + idx, cols.shape[1]))
+            cc.append(cols.ravel())
+        self._rows_idx = np.concatenate(rr)
+        self._cols_idx = np.concatenate(cc)
+        self.shape = (3 * n + len(self.rows), lay.size)
+        self.row_scale = np.ones(3 * n)
+        self.row_scale[0::3] = 1.0 / self.chord
+        self.row_scale[1::3] = 1.0 / self.chord
+        has_merge = any(k.name == "merge" for k, *_ in self._groups)
+        self._merge_cols = [c for k, _, c, _ in self._groups if k.name == "merge"] if has_merge else []
+
+    @property
+    def n_equations(self) -> int:
+        return self.shape[0]
+
+    @property
+    def n_unknowns(self) -> int:
+        return self.shape[1]
+
+    def labels(self) -> list[str]:
+        """A label for every equation row."""
+        out = []
+        for i in range(self.layout.n):
+            out += [f"interpolation x of span {i}", f"interpolation y of span {i}", f"tangent continuity of span {i}"]
+        return out + [r.label for r in self.rows]
+
+    def span_values(self, u):
+        """Per-span unknowns (ρ_a, ρ_b, Δs, θ_a, θ_b) as a (5, n) array."""
+        return u[self.span_cols.T]
+
+    def evaluate(self, u: np.ndarray):
+        """Scaled residual f(u), shape (m,), and sparse Jacobian (CSC), shape (m, N)."""
+        n = self.layout.n
+        f = np.empty(self.shape[0])
+        data = np.empty(len(self._rows_idx))
+        V = self.span_values(u)
+        blocks = np.empty((n, 3, 5))
+        res = np.empty((3, n))
+        for fam, idx in self._span_groups:
+            out = self._kernels[fam].span(*V[:, idx], self.dp[idx, 0], self.dp[idx, 1])
+            res[:, idx] = out["residual"]
+            blocks[idx] = np.moveaxis(out["jacobian"], -1, 0)
+        f[: 3 * n] = res.T.ravel() * self.row_scale
+        blocks[:, 0:2, :] /= self.chord[:, None, None]
+        k = 15 * n
+        data[:k] = blocks.ravel()
+        for kind, idx, cols, params in self._groups:
+            args = [u[cols[:, j]] for j in range(cols.shape[1])] + [params[:, j] for j in range(params.shape[1])]
+            out = kind.kernel(*args)
+            f[3 * n + idx] = out["value"]
+            g = out["grad"].T  # (g, nu)
+            data[k : k + g.size] = g.ravel()
+            k += g.size
+        J = sps.csc_matrix((data, (self._rows_idx, self._cols_idx)), shape=self.shape)
+        return f, J
+
+    def column_scale(self, length_scale: float) -> np.ndarray:
+        """Characteristic size of each unknown: ``length_scale`` for radii and arclengths, 1 for angles."""
+        s = np.ones(self.n_unknowns)
+        s[: self.layout.K + 1 + self.layout.n] = length_scale
+        return s
+
+    def sign_locked(self) -> np.ndarray:
+        """Radii and arclengths must keep their sign."""
+        m = np.zeros(self.n_unknowns, bool)
+        m[: self.layout.K + 1 + self.layout.n] = True
+        return m
+
+    def roundoff(self, u: np.ndarray) -> float:
+        """Round-off level of ‖f‖∞ at u: angle rows lose eps·|θ|, merge rows eps·|ρ|/Δs."""
+        th = u[self.layout.theta(np.arange(self.layout.n + 1))]
+        scale = max(1.0, float(np.max(np.abs(th))))
+        for cols in self._merge_cols:
+            r = np.abs(u[cols[:, :3]]).max(axis=1)
+            scale = max(scale, float(np.max(r / np.minimum(u[cols[:, 3]], u[cols[:, 4]]))))
+        return 64 * _EPS * scale
