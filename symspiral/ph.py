@@ -476,7 +476,8 @@ class PHCubic:
         *points
             Either one (4, 2) array or four 2-vectors ``P0, P1, P2, P3``.
         rtol : float
-            Relative tolerance of both tests (lengths relative to :math:`|\Delta P_1|^2`, angles in radians).
+            Relative tolerance of both tests (lengths relative to :math:`|\Delta P_1|^2`, angles in radians),
+            on top of the rounding noise of the leg vectors (16 ulp of the polygon's extent).
 
         Raises
         ------
@@ -490,14 +491,16 @@ class PHCubic:
         L = np.hypot(d[:, 0], d[:, 1])
         if L[0] == 0 or L[2] == 0:
             raise InputError("a PH cubic with v0 = 0 needs P1 != P0 and P3 != P2 (a zero end leg is a cusp)")
+        # Rounding in the differences of world coordinates: eps * scale per leg component.
+        noise = 16 * np.finfo(float).eps * float(np.max(np.abs(P - P[0])))
         lhs, rhs = L[1] ** 2, L[0] * L[2]
-        if abs(lhs - rhs) > rtol * max(lhs, rhs):
+        if abs(lhs - rhs) > rtol * max(lhs, rhs) + noise * float(np.sum(L)):
             raise InputError(
                 f"eq. (13), length condition |dP1|^2 = |dP0| |dP2| fails: {lhs:.6g} != {rhs:.6g}; "
                 "this polygon is not the control polygon of a PH cubic")
         turn1 = math.atan2(_cross(d[0], d[1]), float(d[0] @ d[1]))
         turn2 = math.atan2(_cross(d[1], d[2]), float(d[1] @ d[2]))
-        if abs(turn1 - turn2) > rtol * max(1.0, abs(turn1)):
+        if abs(turn1 - turn2) > rtol * max(1.0, abs(turn1)) + noise * float(np.sum(1 / np.maximum(L, 1e-300))):
             raise InputError(
                 f"eq. (13), angle condition fails: the polygon turns by {turn1:.6g} rad at P1 and {turn2:.6g} rad "
                 "at P2 (they must be equal, in the same direction); this polygon is not the control polygon of a "
