@@ -17,12 +17,14 @@ Nielsen's spiral 0, logarithmic spiral 1, circle involute 2, clothoid -1, circle
 
 The graph is defined only where the curvature is monotone and non-zero: curvature extrema
 (:math:`d\rho/ds = 0`, ``Y`` infinite) and inflections (:math:`\kappa = 0`, ``X`` infinite) split it into
-branches, which :func:`analyze` reports.
+branches, which :func:`analyze` reports; for splines the knots, where :math:`d\rho/ds` may jump, split it
+too.
 
 Sampling.  The paper does not say how its fitted slopes were sampled.  Here the default is ``samples`` points
-uniform in **arclength** (ends included), and ``fitted_slope`` is the ordinary least-squares slope of ``Y`` on
-``X`` over all finite samples of all branches; ``sampling="parameter"`` samples uniformly in the curve's
-parameter instead.  Per-branch fits are in ``branch_slopes``.
+uniform in **arclength** (ends included), and ``fitted_slope`` is the least-squares slope of ``Y`` on ``X``
+over all finite samples -- for a graph in several branches, one slope shared by the branches and one intercept
+each (branches of a spline are parallel lines with different intercepts); ``sampling="parameter"`` samples
+uniformly in the curve's parameter instead.  Each branch's own fit is in ``branch_slopes``.
 
 Examples
 --------
@@ -68,14 +70,19 @@ class LCGResult:
         curvature extremum).
     slope : ndarray, shape (n,)
         Pointwise :math:`dY/dX`; ``inf`` for a circle.
-    fitted_slope, intercept : float
-        Least-squares line ``Y = fitted_slope * X + intercept`` through all finite samples; ``inf`` for a circle
-        (the slope is :math:`\pm\infty`: the graph degenerates to the vertical line :math:`X = \log|\rho|`),
-        ``nan`` for a straight line or fewer than two finite samples.
+    fitted_slope : float
+        Least-squares slope through all finite samples, one slope shared by all branches with one intercept per
+        branch (for a one-branch graph: the ordinary least-squares line ``Y = fitted_slope * X + intercept``);
+        ``inf`` for a circle (the slope is :math:`\pm\infty`: the graph degenerates to the vertical line
+        :math:`X = \log|\rho|`), ``nan`` for a straight line or fewer than two finite samples.
+    intercept : float
+        Intercept of the first branch's line; ``branch_intercepts`` has them all.
     branches : tuple of ndarray
         Index arrays of the maximal runs of samples between extrema/inflections.
     branch_slopes : tuple of float
-        Least-squares slope of each branch (``nan`` for a branch of fewer than two points).
+        Least-squares slope of each branch on its own (``nan`` for a branch of fewer than two points).
+    branch_intercepts : tuple of float
+        Intercepts of the pooled fit, one per branch.
     extrema_t, extrema_s : ndarray
         Parameter and arclength of the curvature extrema (:math:`d\rho/ds = 0`) inside the range.
     inflections_t : ndarray
@@ -100,6 +107,7 @@ class LCGResult:
     intercept: float
     branches: tuple
     branch_slopes: tuple
+    branch_intercepts: tuple
     extrema_t: np.ndarray
     extrema_s: np.ndarray
     inflections_t: np.ndarray
@@ -131,8 +139,10 @@ class LCGResult:
             ax.plot(self.x[idx], self.y[idx], color="C0", lw=1.5, label=label if i == 0 else None)
         ok = np.isfinite(self.x) & np.isfinite(self.y)
         if fit and np.count_nonzero(ok) >= 2 and math.isfinite(self.fitted_slope):
-            xs = np.array([np.min(self.x[ok]), np.max(self.x[ok])])
-            ax.plot(xs, self.fitted_slope * xs + self.intercept, "--", color="C3", lw=1)
+            for idx, c in zip(self.branches, self.branch_intercepts):
+                if len(idx) >= 2 and math.isfinite(c):
+                    xs = np.array([np.min(self.x[idx]), np.max(self.x[idx])])
+                    ax.plot(xs, self.fitted_slope * xs + c, "--", color="C3", lw=1)
         extra = f", {len(self.extrema_t)} curvature extrema" if len(self.extrema_t) else ""
         ax.set_title(f"LCG slope {self.fitted_slope:.3g}{extra}")
         return ax
@@ -397,7 +407,10 @@ def _adapter_for(curve, t_range, symbolic: bool, fd_step: float) -> _Adapter:
         return _sympy_adapter(curve, t_range, symbolic)
     if all(hasattr(curve, a) for a in ("radius", "length", "position")):
         return _spline_adapter(curve, t_range, fd_step)
-    P = np.asarray(curve, dtype=float)
+    try:
+        P = np.asarray(curve, dtype=float)
+    except (TypeError, ValueError):
+        P = np.zeros((0,))
     if P.ndim == 2 and P.shape[1] == 2 and P.shape[0] >= 2:
         if not np.all(np.isfinite(P)):
             raise InputError("Bezier control points must be finite")
@@ -490,7 +503,8 @@ def analyze(curve, t_range: Optional[Sequence[float]] = None, samples: int = 256
 
     def result(**kw):
         base = dict(t=t, s=s, kappa=kappa, extrema_t=empty, extrema_s=empty, inflections_t=empty,
-                    sampling=sampling, slope_expr=ad.slope_expr, branches=(), branch_slopes=())
+                    sampling=sampling, slope_expr=ad.slope_expr, branches=(), branch_slopes=(),
+                    branch_intercepts=())
         base.update(kw)
         return LCGResult(**base)
 
@@ -526,6 +540,8 @@ def analyze(curve, t_range: Optional[Sequence[float]] = None, samples: int = 256
         if sgn_k[i] * sgn_k[i - 1] < 0:
             inflections.append(_locate(lambda tv: ad.derivs(np.asarray(tv, float))[0], t[i - 1], t[i], ad))
             cut[i] = True
+        if ad.knots is not None and np.any((ad.knots[1:-1] > t[i - 1]) & (ad.knots[1:-1] <= t[i])):
+            cut[i] = True   # d(rho)/ds may jump at a knot: the graph is discontinuous there
     finite = np.isfinite(x) & np.isfinite(y)
     branches = []
     cur: list[int] = []
@@ -537,16 +553,36 @@ def analyze(curve, t_range: Optional[Sequence[float]] = None, samples: int = 256
             cur.append(i)
     if cur:
         branches.append(np.array(cur))
-    branch_slopes = tuple(_fit(x[b], y[b])[0] for b in branches)
-    fitted, intercept = _fit(x[finite], y[finite])
+    branch_fits = [_fit(x[b], y[b]) for b in branches]
+    fitted, intercepts = _pooled_fit([x[b] for b in branches], [y[b] for b in branches])
     ext_t = np.array(extrema, float)
     if ad.arclength is not None:
         ext_s = np.asarray(ad.arclength(ext_t), float) - s_start if ext_t.size else empty
     else:
         ext_s = np.interp(ext_t, tn, sn) if ext_t.size else empty
     return result(rho=rho, drho_ds=drho, x=x, y=y, slope=np.asarray(slope, float) + 0 * t,
-                  fitted_slope=fitted, intercept=intercept, branches=tuple(branches), branch_slopes=branch_slopes,
+                  fitted_slope=fitted, intercept=intercepts[0] if intercepts else math.nan,
+                  branch_intercepts=tuple(intercepts), branches=tuple(branches),
+                  branch_slopes=tuple(f[0] for f in branch_fits),
                   extrema_t=ext_t, extrema_s=ext_s, inflections_t=np.array(inflections, float), kind="curve")
+
+
+def _pooled_fit(xs: list, ys: list) -> tuple[float, list]:
+    r"""Least squares with one slope shared by all branches and one intercept per branch.
+
+    :math:`a = \sum_b \sum_i (x_i - \bar x_b)(y_i - \bar y_b) / \sum_b \sum_i (x_i - \bar x_b)^2`,
+    :math:`c_b = \bar y_b - a \bar x_b`; for a single branch this is the ordinary least-squares line.
+    """
+    num = den = 0.0
+    for x, y in zip(xs, ys):
+        if x.size:
+            dx = x - x.mean()
+            num += float(dx @ (y - y.mean()))
+            den += float(dx @ dx)
+    if den == 0.0:
+        return (math.inf if sum(x.size for x in xs) >= 2 else math.nan), [math.nan] * len(xs)
+    a = num / den
+    return a, [float(y.mean() - a * x.mean()) if x.size else math.nan for x, y in zip(xs, ys)]
 
 
 def _fit(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
