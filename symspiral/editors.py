@@ -1,0 +1,438 @@
+"""Interactive matplotlib editors for PH cubics and spiral splines.
+
+Both editors use only ``Figure.canvas.mpl_connect`` and ``draw_idle``, so they work in any interactive
+matplotlib back end (Qt, Tk, macOS, ...) and in Jupyter with ipympl (``%matplotlib widget``)::
+
+    from symspiral.editors import PHEditor, SplineEditor
+    ed = PHEditor((0, 0), (0.4, -0.5), (1, 0))      # drag P0, V, P3
+    sp = SplineEditor([[0, 0], [1, 0.6], [2, 0.8], [3, 0.5]])
+
+They also run headless (Agg): every edit goes through the same methods as a mouse event, and the tests drive
+them with synthetic ``MouseEvent`` objects.
+
+Mouse bindings
+--------------
+``PHEditor``: left-drag a handle (P0, V, P3).
+``SplineEditor``: left-drag a data point; left-click on empty space adds a point (inserted next to the nearest
+polygon leg); right-click on a point deletes it.
+
+When a configuration has no curve (``InputError`` or ``ConvergenceError``), the editor keeps showing the last
+good curve and puts the reason in its status line.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable, Optional, Sequence
+
+import numpy as np
+
+from symspiral.errors import ConvergenceError, InputError
+from symspiral.ph import PHCubic
+
+__all__ = ["PHEditor", "SplineEditor"]
+
+
+def _new_figure(fig, layout):
+    import matplotlib.pyplot as plt
+
+    if fig is None:
+        fig = plt.figure(figsize=(11, 5))
+    axes = fig.subplots(1, 2, gridspec_kw={"width_ratios": layout})
+    return fig, axes
+
+
+class _DragMixin:
+    """Shared press/motion/release handling over a set of draggable points in ``self.ax``."""
+
+    pick_radius: float
+    ax = None
+    fig = None
+
+    def _connect(self) -> None:
+        c = self.fig.canvas
+        self._cids = [
+            c.mpl_connect("button_press_event", self._on_press),
+            c.mpl_connect("motion_notify_event", self._on_motion),
+            c.mpl_connect("button_release_event", self._on_release),
+        ]
+        self._drag: Optional[int] = None
+
+    def disconnect(self) -> None:
+        """Stop listening to the mouse."""
+        for cid in self._cids:
+            self.fig.canvas.mpl_disconnect(cid)
+        self._cids = []
+
+    def _handle_points(self) -> np.ndarray:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+    def _nearest(self, event) -> Optional[int]:
+        pts = self._handle_points()
+        if len(pts) == 0:
+            return None
+        disp = self.ax.transData.transform(pts)
+        d = np.hypot(disp[:, 0] - event.x, disp[:, 1] - event.y)
+        i = int(np.argmin(d))
+        return i if d[i] <= self.pick_radius else None
+
+    def _on_press(self, event) -> None:
+        if event.inaxes is not self.ax or event.xdata is None:
+            return
+        i = self._nearest(event)
+        if event.button == 1:
+            if i is not None:
+                self._drag = i
+            else:
+                self._click_empty(event)
+        elif event.button == 3 and i is not None:
+            self._right_click(i)
+
+    def _on_motion(self, event) -> None:
+        if self._drag is None or event.inaxes is not self.ax or event.xdata is None:
+            return
+        self._move(self._drag, (event.xdata, event.ydata))
+
+    def _on_release(self, event) -> None:
+        if self._drag is not None:
+            self._drag = None
+            self._released()
+
+    # hooks
+    def _click_empty(self, event) -> None:
+        pass
+
+    def _right_click(self, i: int) -> None:
+        pass
+
+    def _released(self) -> None:
+        pass
+
+    def _move(self, i: int, xy) -> None:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+
+# --------------------------------------------------------------------------------------------------------------
+# PH cubic editor
+# --------------------------------------------------------------------------------------------------------------
+
+
+class PHEditor(_DragMixin):
+    """Drag ``P0``, ``V``, ``P3`` and watch the cubic PH curve (Katayama, Yoshida, Saito, sec. 3).
+
+    Shown live: the curve, its Bezier control polygon, the tangent triangle, the offset at ``offset``
+    (positive to the left), the curvature comb (teeth of length ``comb_scale * kappa`` along the outward normal)
+    and, on the right, the logarithmic curvature graph with its fitted slope (:func:`symspiral.lcg.analyze`).
+
+    Attributes
+    ----------
+    points : ndarray, shape (3, 2)
+        The current ``P0, V, P3``.
+    curve : PHCubic
+        The last good curve.
+    error : str or None
+        Why the current points give no curve, or None.
+    """
+
+    names = ("P0", "V", "P3")
+
+    def __init__(self, P0: Sequence[float] = (0.0, 0.0), V: Sequence[float] = (0.4, -0.5),
+                 P3: Sequence[float] = (1.0, 0.0), *, offset: float = 0.08, comb_scale: Optional[float] = None,
+                 samples: int = 200, lcg_samples: int = 128, pick_radius: float = 10.0, fig=None) -> None:
+        self.points = np.array([P0, V, P3], dtype=float)
+        self.offset_distance = float(offset)
+        self.comb_scale = comb_scale
+        self.samples = int(samples)
+        self.lcg_samples = int(lcg_samples)
+        self.pick_radius = float(pick_radius)
+        self.curve: Optional[PHCubic] = None
+        self.error: Optional[str] = None
+        self.lcg = None
+        self.curve = PHCubic.from_points(*self.points)  # the first configuration must be valid (InputError)
+        self.fig, (self.ax, self.ax_lcg) = _new_figure(fig, (3, 2))
+        ax = self.ax
+        ax.set_aspect("equal", adjustable="box")
+        ax.set_title("cubic PH curve: drag P0, V, P3")
+        (self._comb,) = ax.plot([], [], color="0.75", lw=0.8, label="curvature comb")
+        (self._comb_tip,) = ax.plot([], [], color="0.55", lw=0.8)
+        (self._tri,) = ax.plot([], [], ":", color="C1", lw=1, label="tangent triangle")
+        (self._poly,) = ax.plot([], [], "o--", color="0.4", ms=4, lw=0.8, label="control polygon")
+        (self._off,) = ax.plot([], [], color="C2", lw=1, label=f"offset d = {self.offset_distance:g}")
+        (self._line,) = ax.plot([], [], color="C0", lw=2, label="PH cubic")
+        (self._handles,) = ax.plot([], [], "s", color="C1", ms=9, picker=True)
+        self._labels = [ax.annotate(n, (0, 0), xytext=(6, 6), textcoords="offset points") for n in self.names]
+        self._status = ax.text(0.01, 0.01, "", transform=ax.transAxes, fontsize=9, va="bottom")
+        ax.legend(loc="upper right", fontsize=8)
+        (self._lcg_line,) = self.ax_lcg.plot([], [], color="C0")
+        (self._lcg_fit,) = self.ax_lcg.plot([], [], "--", color="C3", lw=1)
+        self.ax_lcg.set_xlabel(r"$\log\,|\rho|$")
+        self.ax_lcg.set_ylabel(r"$\log\,|\rho\, ds/d\rho|$")
+        self._connect()
+        self._redraw()
+        self._set_limits()
+
+    # -- editing API (what the mouse calls)
+
+    def set_points(self, P0=None, V=None, P3=None) -> None:
+        """Move any of the three points and update."""
+        for i, p in enumerate((P0, V, P3)):
+            if p is not None:
+                self.points[i] = np.asarray(p, float)
+        self._rebuild()
+
+    def _handle_points(self) -> np.ndarray:
+        return self.points
+
+    def _move(self, i: int, xy) -> None:
+        self.points[i] = xy
+        self._rebuild()
+
+    def _rebuild(self) -> None:
+        try:
+            self.curve = PHCubic.from_points(*self.points)
+            self.error = None
+        except InputError as exc:
+            self.error = str(exc)
+        self._redraw()
+
+    # -- drawing
+
+    def _set_limits(self) -> None:
+        pts = np.vstack([self.points, self.curve.control_points])
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        pad = 0.35 * max(float(np.max(hi - lo)), 1e-9)
+        self.ax.set_xlim(lo[0] - pad, hi[0] + pad)
+        self.ax.set_ylim(lo[1] - pad, hi[1] + pad)
+
+    def _redraw(self) -> None:
+        from symspiral import lcg
+
+        c = self.curve
+        t = np.linspace(0.0, 1.0, self.samples)
+        q = c.position(t)
+        self._line.set_data(q[:, 0], q[:, 1])
+        cp = c.control_points
+        self._poly.set_data(cp[:, 0], cp[:, 1])
+        tri = self.points
+        self._tri.set_data(tri[:, 0], tri[:, 1])
+        self._handles.set_data(tri[:, 0], tri[:, 1])
+        for lab, p in zip(self._labels, tri):
+            lab.xy = (float(p[0]), float(p[1]))
+        off = c.offset(self.offset_distance).position(t)
+        self._off.set_data(off[:, 0], off[:, 1])
+        # curvature comb: teeth along -kappa * left normal (outward), every few samples
+        tc = np.linspace(0.0, 1.0, 41)
+        pc = c.position(tc)
+        h = c.hodograph(tc)
+        n = np.stack([-h[:, 1], h[:, 0]], axis=-1) / np.hypot(h[:, 0], h[:, 1])[:, None]
+        kap = c.curvature(tc)
+        scale = self.comb_scale
+        if scale is None:
+            chord = float(np.hypot(*(cp[3] - cp[0]))) or 1.0
+            scale = 0.25 * chord / max(float(np.max(np.abs(kap))), 1e-12)
+        tips = pc - scale * kap[:, None] * n
+        teeth = np.full((3 * len(tc), 2), np.nan)
+        teeth[0::3], teeth[1::3] = pc, tips
+        self._comb.set_data(teeth[:, 0], teeth[:, 1])
+        self._comb_tip.set_data(tips[:, 0], tips[:, 1])
+        # LCG
+        self.lcg = r = lcg.analyze(c, samples=self.lcg_samples)
+        xs = np.full(len(r.x) + len(r.branches), np.nan)
+        ys = np.full_like(xs, np.nan)
+        k = 0
+        for idx in r.branches:
+            xs[k:k + len(idx)], ys[k:k + len(idx)] = r.x[idx], r.y[idx]
+            k += len(idx) + 1
+        self._lcg_line.set_data(xs, ys)
+        if r.branches and math.isfinite(r.fitted_slope):
+            j = int(np.argmax([len(idx) for idx in r.branches]))   # the fit line on the longest branch
+            b = r.branches[j]
+            x2 = np.array([np.min(r.x[b]), np.max(r.x[b])])
+            self._lcg_fit.set_data(x2, r.fitted_slope * x2 + r.branch_intercepts[j])
+        else:
+            self._lcg_fit.set_data([], [])
+        ext = f", curvature extremum at t = {r.extrema_t[0]:.3f}" if r.extrema_t.size else ""
+        self.ax_lcg.set_title(f"LCG slope {r.fitted_slope:.3f}{ext}", fontsize=10)
+        self.ax_lcg.relim()
+        self.ax_lcg.autoscale_view()
+        turn = math.degrees(c.turning_angle)
+        msg = f"turning {turn:.1f} deg, length {c.length:.4g}"
+        if self.error:
+            msg = f"no PH cubic: {self.error} (showing the last good curve)"
+        self._status.set_text(msg)
+        self._status.set_color("C3" if self.error else "0.2")
+        self.fig.canvas.draw_idle()
+
+
+# --------------------------------------------------------------------------------------------------------------
+# Spline editor
+# --------------------------------------------------------------------------------------------------------------
+
+
+def _default_interpolate(points):
+    from symspiral import interpolate
+
+    return interpolate(points)
+
+
+class SplineEditor(_DragMixin):
+    """Edit the data points of a spiral spline and watch the solver's result live.
+
+    Parameters
+    ----------
+    points : array_like, shape (n+1, 2)
+        Initial data points.
+    interpolate : callable, optional
+        ``points -> spline``; default :func:`symspiral.interpolate`.  The spline must offer ``position(s)``
+        (shape (m, 2)), ``radius(s)`` (signed), ``s`` (knot arclengths), ``length``, ``converged`` and
+        ``residual``; failures raise :class:`~symspiral.errors.InputError` or
+        :class:`~symspiral.errors.ConvergenceError`.
+
+    Attributes
+    ----------
+    points : ndarray
+        The current data points.
+    spline
+        The last good spline (None until one succeeds).
+    error : str or None
+        The reason the current points have no spline.
+    status : str
+        The text of the status line.
+    """
+
+    def __init__(self, points, *, interpolate: Optional[Callable] = None, samples: int = 400,
+                 pick_radius: float = 10.0, min_points: int = 2, fig=None) -> None:
+        self.points = np.array(points, dtype=float).reshape(-1, 2)
+        self.interpolate = interpolate or _default_interpolate
+        self.samples = int(samples)
+        self.pick_radius = float(pick_radius)
+        self.min_points = int(min_points)
+        self.spline = None
+        self.error: Optional[str] = None
+        self.status = ""
+        self.fig, (self.ax, self.ax_rho) = _new_figure(fig, (3, 2))
+        ax = self.ax
+        ax.set_aspect("equal", adjustable="box")
+        ax.set_title("spiral spline: drag points, click to add, right-click to delete", fontsize=10)
+        (self._evolute,) = ax.plot([], [], color="C2", lw=0.8, label="evolute")
+        (self._line,) = ax.plot([], [], color="C0", lw=2, label="spline")
+        (self._pts,) = ax.plot([], [], "o", color="C1", ms=7, label="data points")
+        ax.legend(loc="upper right", fontsize=8)
+        self._status = ax.text(0.01, 0.01, "", transform=ax.transAxes, fontsize=9, va="bottom")
+        (self._rho,) = self.ax_rho.plot([], [], color="C0")
+        self._knots = self.ax_rho.plot([], [], "|", color="C1", ms=12)[0]
+        self.ax_rho.set_xlabel("arclength s")
+        self.ax_rho.set_ylabel(r"radius of curvature $\rho$")
+        self._connect()
+        self._solve()
+        self._set_limits()
+
+    # -- editing API
+
+    def move_point(self, i: int, xy) -> None:
+        self.points[i] = xy
+        self._solve()
+
+    def add_point(self, xy) -> int:
+        """Insert ``xy`` next to the nearest leg of the data polygon (or at an end); returns its index."""
+        p = np.asarray(xy, float)
+        P = self.points
+        if len(P) < 2:
+            i = len(P)
+        else:
+            a, b = P[:-1], P[1:]
+            d = b - a
+            L2 = np.maximum(np.einsum("ij,ij->i", d, d), 1e-300)
+            u = np.clip(np.einsum("ij,ij->i", p - a, d) / L2, 0.0, 1.0)
+            dist = np.hypot(*(a + u[:, None] * d - p).T)
+            j = int(np.argmin(dist))
+            if j == 0 and u[0] == 0.0:
+                i = 0
+            elif j == len(d) - 1 and u[-1] == 1.0:
+                i = len(P)
+            else:
+                i = j + 1
+        self.points = np.insert(P, i, p, axis=0)
+        self._solve()
+        return i
+
+    def delete_point(self, i: int) -> None:
+        if len(self.points) <= self.min_points:
+            self.error = f"cannot delete: at least {self.min_points} points are needed"
+            self._redraw()
+            return
+        self.points = np.delete(self.points, i, axis=0)
+        self._solve()
+
+    def _handle_points(self) -> np.ndarray:
+        return self.points
+
+    def _move(self, i: int, xy) -> None:
+        self.move_point(i, xy)
+
+    def _click_empty(self, event) -> None:
+        self.add_point((event.xdata, event.ydata))
+
+    def _right_click(self, i: int) -> None:
+        self.delete_point(i)
+
+    # -- solving and drawing
+
+    def _solve(self) -> None:
+        try:
+            spl = self.interpolate(self.points.copy())
+        except (InputError, ConvergenceError) as exc:
+            self.error = str(exc)
+        else:
+            self.spline = spl
+            self.error = None
+        self._redraw()
+
+    def _set_limits(self) -> None:
+        pts = self.points
+        if self.spline is not None:
+            pts = np.vstack([pts, self.spline.position(np.linspace(0, float(self.spline.length), 50))])
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        pad = 0.3 * max(float(np.max(hi - lo)), 1e-9)
+        self.ax.set_xlim(lo[0] - pad, hi[0] + pad)
+        self.ax.set_ylim(lo[1] - pad, hi[1] + pad)
+
+    def _evolute_points(self, spl, s: np.ndarray, q: np.ndarray, rho: np.ndarray) -> np.ndarray:
+        """Centres of curvature ``q + rho * n``, ``n`` the left unit normal."""
+        if hasattr(spl, "tangent_angle"):
+            th = np.asarray(spl.tangent_angle(s), float)
+            tan = np.stack([np.cos(th), np.sin(th)], axis=-1)
+        else:
+            tan = np.gradient(q, s, axis=0)
+            tan = tan / np.hypot(tan[:, 0], tan[:, 1])[:, None]
+        n = np.stack([-tan[:, 1], tan[:, 0]], axis=-1)
+        e = q + rho[:, None] * n
+        e[~np.isfinite(rho)] = np.nan
+        return e
+
+    def _redraw(self) -> None:
+        P = self.points
+        self._pts.set_data(P[:, 0], P[:, 1])
+        spl = self.spline
+        if spl is not None:
+            L = float(spl.length() if callable(spl.length) else spl.length)
+            s = np.linspace(0.0, L, self.samples)
+            q = np.asarray(spl.position(s), float)
+            rho = np.asarray(spl.radius(s), float)
+            self._line.set_data(q[:, 0], q[:, 1])
+            e = self._evolute_points(spl, s, q, rho)
+            self._evolute.set_data(e[:, 0], e[:, 1])
+            self._rho.set_data(s, rho)
+            knots = np.asarray(getattr(spl, "s", []), float)
+            self._knots.set_data(knots, np.interp(knots, s, rho) if knots.size else knots)
+            self.ax_rho.relim()
+            self.ax_rho.autoscale_view()
+        if self.error:
+            self.status = f"error: {self.error}" + (" (showing the last good curve)" if spl is not None else "")
+        elif spl is not None:
+            conv = "converged" if getattr(spl, "converged", True) else "NOT converged"
+            res = getattr(spl, "residual", float("nan"))
+            self.status = f"{conv}, residual {res:.2e}, {len(P)} points"
+        self._status.set_text(self.status)
+        self._status.set_color("C3" if self.error else "0.2")
+        self.fig.canvas.draw_idle()

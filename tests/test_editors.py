@@ -1,0 +1,177 @@
+"""Headless tests of the editors: synthetic mouse events on the Agg canvas, then the curve the editor holds."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+from matplotlib.backend_bases import MouseEvent
+
+from symspiral.editors import PHEditor, SplineEditor
+from symspiral.errors import ConvergenceError, InputError
+from symspiral.ph import PHCubic
+
+
+def send(fig, name: str, ax, xy, button=1):
+    """Deliver a synthetic mouse event at data point ``xy`` of ``ax`` through the canvas callbacks.
+
+    The editors redraw on every change (on Agg ``draw_idle`` draws at once), so ``transData`` is current.
+    """
+    x, y = ax.transData.transform(np.asarray(xy, float))
+    ev = MouseEvent(name, fig.canvas, x, y, button=button)
+    fig.canvas.callbacks.process(name, ev)
+    return ev
+
+
+def drag(fig, ax, start, path, button=1):
+    send(fig, "button_press_event", ax, start, button)
+    for p in path:
+        send(fig, "motion_notify_event", ax, p, button)
+    send(fig, "button_release_event", ax, path[-1] if path else start, button)
+
+
+@pytest.fixture(autouse=True)
+def _close():
+    yield
+    plt.close("all")
+
+
+def test_ph_editor_drag_V_updates_the_curve():
+    ed = PHEditor((0, 0), (0.4, -0.5), (1, 0))
+    drag(ed.fig, ed.ax, (0.4, -0.5), [(0.45, -0.45), (0.5, -0.4)])
+    assert np.allclose(ed.points[1], (0.5, -0.4), atol=1e-9)
+    want = PHCubic.from_points((0, 0), (0.5, -0.4), (1, 0))
+    assert np.allclose(ed.curve.control_points, want.control_points, atol=1e-9)
+    # what is drawn is that curve, its polygon, its offset and its LCG
+    x, y = ed._line.get_data()
+    assert np.allclose(np.c_[x, y], want.sample(ed.samples), atol=1e-9)
+    assert np.allclose(np.c_[ed._poly.get_data()], want.control_points, atol=1e-9)
+    ox, oy = ed._off.get_data()
+    assert np.allclose(np.c_[ox, oy], want.offset(ed.offset_distance).sample(ed.samples), atol=1e-9)
+    assert f"{ed.lcg.fitted_slope:.3f}" in ed.ax_lcg.get_title()
+    assert ed.error is None and ed._drag is None
+
+
+def test_ph_editor_drag_end_points_both_sides():
+    ed = PHEditor((0, 0), (0.4, -0.5), (1, 0))
+    drag(ed.fig, ed.ax, (1, 0), [(1.1, 0.1)])
+    drag(ed.fig, ed.ax, (0.4, -0.5), [(0.4, 0.3)])     # V to the other side: the curve turns the other way
+    assert np.allclose(ed.points, [(0, 0), (0.4, 0.3), (1.1, 0.1)], atol=1e-9)
+    assert np.all(ed.curve.curvature(np.linspace(0, 1, 5)) < 0)
+    assert np.allclose(ed.curve.tangent_intersection, (0.4, 0.3), atol=1e-9)
+
+
+def test_ph_editor_invalid_position_keeps_last_good_curve():
+    ed = PHEditor((0, 0), (0.4, -0.5), (1, 0))
+    drag(ed.fig, ed.ax, (0.4, -0.5), [(0.5, -0.3)])
+    good = ed.curve
+    send(ed.fig, "button_press_event", ed.ax, (0.5, -0.3))
+    send(ed.fig, "motion_notify_event", ed.ax, (0.5, 0.0))    # collinear with P0, P3
+    assert ed.error is not None and "collinear" in ed.error
+    assert ed.curve is good
+    assert "last good" in ed._status.get_text()
+    send(ed.fig, "motion_notify_event", ed.ax, (0.5, -0.2))
+    send(ed.fig, "button_release_event", ed.ax, (0.5, -0.2))
+    assert ed.error is None
+    assert np.allclose(ed.curve.tangent_intersection, (0.5, -0.2), atol=1e-9)
+
+
+def test_ph_editor_press_away_from_handles_does_nothing():
+    ed = PHEditor((0, 0), (0.4, -0.5), (1, 0))
+    before = ed.points.copy()
+    drag(ed.fig, ed.ax, (0.7, 0.2), [(0.8, 0.3)])
+    assert np.array_equal(ed.points, before)
+
+
+# ----------------------------------------------------------------------------- spline editor
+
+class FakeSpline:
+    """A stand-in with the Spline interface: the polygon through the points, arclength-parametrized."""
+
+    def __init__(self, points):
+        P = np.asarray(points, float)
+        self.points = P
+        self.s = np.concatenate([[0], np.cumsum(np.hypot(*np.diff(P, axis=0).T))])
+        self.length = float(self.s[-1])
+        self.converged = True
+        self.residual = 1e-14
+
+    def position(self, s):
+        s = np.asarray(s, float)
+        return np.stack([np.interp(s, self.s, self.points[:, 0]), np.interp(s, self.s, self.points[:, 1])], -1)
+
+    def radius(self, s):
+        return 1.0 + np.asarray(s, float)
+
+
+def fake_interpolate(points):
+    P = np.asarray(points, float)
+    if len(P) < 3:
+        raise InputError("need at least 3 points")
+    if np.any(np.hypot(*np.diff(P, axis=0).T) == 0):
+        raise InputError("two points coincide")
+    if P[:, 1].max() > 10:
+        raise ConvergenceError("Newton did not converge")
+    return FakeSpline(P)
+
+
+def test_spline_editor_drag_add_delete_with_stand_in_solver():
+    pts = [[0, 0], [1, 0.6], [2, 0.8], [3, 0.5]]
+    ed = SplineEditor(pts, interpolate=fake_interpolate)
+    assert "converged" in ed.status and ed.spline is not None
+    drag(ed.fig, ed.ax, (1, 0.6), [(1.1, 0.7), (1.2, 0.9)])
+    assert np.allclose(ed.points[1], (1.2, 0.9), atol=1e-9)
+    assert np.allclose(ed.spline.points, ed.points)
+    # add a point near the leg between points 2 and 3
+    send(ed.fig, "button_press_event", ed.ax, (2.5, 0.75))
+    send(ed.fig, "button_release_event", ed.ax, (2.5, 0.75))
+    assert len(ed.points) == 5 and np.allclose(ed.points[3], (2.5, 0.75), atol=1e-9)
+    assert np.allclose(ed.spline.points, ed.points)
+    # delete it again with a right click
+    send(ed.fig, "button_press_event", ed.ax, (2.5, 0.75), button=3)
+    assert len(ed.points) == 4 and np.allclose(ed.spline.points, ed.points)
+    # the drawing is the spline, its radius graph and its evolute
+    x, y = ed._line.get_data()
+    s = np.linspace(0, ed.spline.length, ed.samples)
+    assert np.allclose(np.c_[x, y], ed.spline.position(s))
+    assert np.allclose(ed._rho.get_data()[1], ed.spline.radius(s))
+    assert np.all(np.isfinite(np.c_[ed._evolute.get_data()]))
+
+
+def test_spline_editor_failure_keeps_last_good_curve():
+    ed = SplineEditor([[0, 0], [1, 0.6], [2, 0.8]], interpolate=fake_interpolate)
+    good = ed.spline
+    send(ed.fig, "button_press_event", ed.ax, (1, 0.6), button=3)   # 2 points left: solver refuses
+    assert ed.spline is good and "need at least 3 points" in ed.status and "last good" in ed.status
+    send(ed.fig, "button_press_event", ed.ax, (1.0, 0.5))           # add one back
+    assert ed.error is None and len(ed.points) == 3 and ed.spline is not good
+    ed.move_point(1, (1.0, 20.0))
+    assert "did not converge" in ed.status
+
+
+def _core_interpolate():
+    try:
+        from symspiral import interpolate
+    except Exception:  # pragma: no cover - depends on the core solver being present
+        return None
+    return interpolate
+
+
+@pytest.mark.skipif(_core_interpolate() is None, reason="needs the core solver")
+def test_spline_editor_with_the_core_solver():
+    pts = [[0, 0], [1, 0.5], [2, 0.6], [3, 0.3]]
+    ed = SplineEditor(pts)
+    assert ed.error is None and ed.spline.converged, ed.status
+    assert "converged" in ed.status
+    drag(ed.fig, ed.ax, (2, 0.6), [(2.0, 0.65), (2.05, 0.7)])
+    assert np.allclose(ed.points[2], (2.05, 0.7), atol=1e-9)
+    assert np.allclose(ed.spline.position(ed.spline.s), ed.points, atol=1e-8)
+    # an inflection in the data: the log spiral spline refuses, the last good curve stays
+    good = ed.spline
+    ed.move_point(2, (2.0, 0.0))
+    if ed.error is not None:
+        assert ed.spline is good and "last good" in ed.status
