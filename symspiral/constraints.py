@@ -236,7 +236,7 @@ class Equation:
         syms = {nm: sp.Symbol(nm, real=True) for nm in names}
         try:
             e = sp.sympify(self.expr, locals=syms) if isinstance(self.expr, str) else sp.sympify(self.expr)
-        except (sp.SympifyError, SyntaxError, TypeError) as exc:
+        except (sp.SympifyError, SyntaxError, TypeError, AttributeError, ValueError) as exc:
             raise InputError(f"constraint {self.expr!r} is not an expression sympy can parse: {exc}") from None
         # accept the user's own Symbols of the same names, whatever their assumptions
         e = e.subs({s: syms[s.name] for s in e.free_symbols if s.name in syms})

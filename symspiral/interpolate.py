@@ -87,18 +87,40 @@ def _circumradius(p0, p1, p2):
     return a * b * c / (2.0 * cross)  # signed, positive turning left
 
 
-def _end_tangent_side_check(p, sigma, a0, a1):
-    """A convex span leaves p_0 to the outer side of its chord and reaches p_n from the inner side."""
+def _end_sides_ok(p, sigma, a0, a1):
+    """Whether the end tangents leave p_0 to the outer side of the first chord and reach p_n from
+    the inner side of the last, as a span without inflection does (turning below π)."""
     d0, d1 = p[1] - p[0], p[-1] - p[-2]
     s0 = _wrap(a0 - np.arctan2(d0[1], d0[0]))
     s1 = _wrap(a1 - np.arctan2(d1[1], d1[0]))
+    return not (s0 * sigma >= 0 and abs(s0) < np.pi / 2), not (s1 * sigma <= 0 and abs(s1) < np.pi / 2)
+
+
+def _circumcentre(q0, q1, q2):
+    d = 2.0 * ((q1 - q0)[0] * (q2 - q0)[1] - (q1 - q0)[1] * (q2 - q0)[0])
+    a2, b2 = (q1 - q0) @ (q1 - q0), (q2 - q0) @ (q2 - q0)
+    return q0 + np.array([(q2 - q0)[1] * a2 - (q1 - q0)[1] * b2, (q1 - q0)[0] * b2 - (q2 - q0)[0] * a2]) / d
+
+
+def _circle_end_tangents(p, sigma):
+    """Tangent angles at p_0 and p_n of the circles through the first and the last three points."""
+    out = []
+    for q, (q0, q1, q2) in ((p[0], p[:3]), (p[-1], p[-3:])):
+        r = q - _circumcentre(q0, q1, q2)
+        out.append(float(np.arctan2(sigma * r[0], -sigma * r[1])))  # r rotated by σ·90°
+    return out
+
+
+def _end_tangent_side_check(p, sigma, a0, a1):
+    """User-given end tangents must not force an inflection into an end span."""
+    ok0, ok1 = _end_sides_ok(p, sigma, a0, a1)
     n = len(p) - 1
-    if s0 * sigma >= 0 and abs(s0) < np.pi / 2:
+    if not ok0:
         raise InputError(
             "the end tangent at point 0 points to the inner side of the first chord: with this turning "
             "direction span 0 would need an inflection (a clothoid span)"
         )
-    if s1 * sigma <= 0 and abs(s1) < np.pi / 2:
+    if not ok1:
         raise InputError(
             f"the end tangent at point {n} points to the outer side of the last chord: span {n - 1} "
             "would need an inflection (a clothoid span)"
@@ -171,13 +193,14 @@ def _cubic_start(p, lay, sigma, clamp):
     circ = np.array([_circumradius(*p[min(max(i - 1, 0), n - 2) : min(max(i - 1, 0), n - 2) + 3]) for i in range(n + 1)])
     bad = ~np.isfinite(rho_pts) | (rho_pts * sigma <= 0) | (np.abs(rho_pts) > 1e3 * np.abs(circ))
     rho_pts = np.where(bad, circ, rho_pts)
+    inflects = (bool(bad[0]), bool(bad[-1]))
     u = np.empty(lay.size)
     ka, kb = lay.span_radii()
     u[ka] = rho_pts[:-1]
     u[kb] = rho_pts[1:]
     u[lay.ds(np.arange(n))] = ds
     u[lay.theta(np.arange(n + 1))] = theta
-    return u, cub
+    return u, inflects
 
 
 def _explain_singular(system: System, J) -> str:
@@ -320,14 +343,23 @@ def interpolate(
         ends = [Tangent(0, clamp[0]), Tangent(1, clamp[1])] if clamp else []
         rows = resolve(ends + user, lay)
         u0, sigma = _two_point_start(p, rows, lay)
-        cub = None
     else:
         sigma = turning_direction(p)
         if clamp is not None:
             _end_tangent_side_check(p, sigma, *clamp)
-        u0, cub = _cubic_start(p, lay, sigma, clamp)
+        u0, cubic_inflects = _cubic_start(p, lay, sigma, clamp)
         if end_tangents == "cubic":
-            ends = [Tangent(0, float(u0[lay.theta(0)])), Tangent(n, float(u0[lay.theta(n)]))]
+            a0, a1 = float(u0[lay.theta(0)]), float(u0[lay.theta(n)])
+            ok0, ok1 = _end_sides_ok(p, sigma, a0, a1)
+            ok0, ok1 = ok0 and not cubic_inflects[0], ok1 and not cubic_inflects[1]
+            if not (ok0 and ok1):
+                # the cubic's curvature has the wrong sign at an end: it inflects in that end span and
+                # its tangent there may admit no spiral; take the tangent of the circle through the
+                # three end points instead
+                c0, c1 = _circle_end_tangents(p, sigma)
+                a0 = a0 if ok0 else c0
+                a1 = a1 if ok1 else c1
+            ends = [Tangent(0, a0), Tangent(n, a1)]
         elif clamp is not None:
             ends = [Tangent(0, clamp[0]), Tangent(n, clamp[1])]
         else:
@@ -373,7 +405,6 @@ def interpolate(
             maxiter=maxiter,
             col_scale=system.column_scale(scale),
             sign_locked=system.sign_locked(),
-            floor=system.roundoff,
             callback=callback,
         )
     except SingularJacobian as exc:

@@ -187,7 +187,7 @@ class Spline:
             "residual_history": [float(r) for r in self.residual_history],
         }
 
-    def to_json(self, path: str | os.PathLike | None = None, indent: int | None = 1) -> str:
+    def to_json(self, path: str | os.PathLike | None = None, indent: int | None = None) -> str:
         """JSON text; written atomically to ``path`` when given.  Floats round-trip exactly."""
         text = json.dumps(self.to_dict(), indent=indent) + "\n"
         if path is not None:

@@ -19,8 +19,6 @@ from .constraints import ConstraintRow, Layout
 
 __all__ = ["System"]
 
-_EPS = np.finfo(float).eps
-
 
 @dataclass
 class System:
@@ -77,8 +75,6 @@ class System:
         self.row_scale = np.ones(3 * n)
         self.row_scale[0::3] = 1.0 / self.chord
         self.row_scale[1::3] = 1.0 / self.chord
-        has_merge = any(k.name == "merge" for k, *_ in self._groups)
-        self._merge_cols = [c for k, _, c, _ in self._groups if k.name == "merge"] if has_merge else []
 
     @property
     def n_equations(self) -> int:
@@ -136,12 +132,3 @@ class System:
         m = np.zeros(self.n_unknowns, bool)
         m[: self.layout.K + 1 + self.layout.n] = True
         return m
-
-    def roundoff(self, u: np.ndarray) -> float:
-        """Round-off level of ‖f‖∞ at u: angle rows lose eps·|θ|, merge rows eps·|ρ|/Δs."""
-        th = u[self.layout.theta(np.arange(self.layout.n + 1))]
-        scale = max(1.0, float(np.max(np.abs(th))))
-        for cols in self._merge_cols:
-            r = np.abs(u[cols[:, :3]]).max(axis=1)
-            scale = max(scale, float(np.max(r / np.minimum(u[cols[:, 3]], u[cols[:, 4]]))))
-        return 64 * _EPS * scale

@@ -2,14 +2,17 @@
 
 Square systems: the Newton step solves J δ = −f by sparse LU.  Fewer equations than unknowns: the
 minimum-norm step δ = −D (JD)ᵀ((JD)(JD)ᵀ)⁻¹ f, the Moore–Penrose inverse of the column-scaled
-Jacobian JD applied to f, with (JD)(JD)ᵀ factored sparse (never a dense pseudo-inverse).  D scales
+Jacobian JD applied to f, computed from the sparse augmented system [[I, (JD)ᵀ], [JD, 0]] (never
+a dense pseudo-inverse, and without squaring the condition number as (JD)(JD)ᵀ would).  D scales
 unknowns of length by a characteristic length, so the step's norm does not mix units.
 
 Safeguards: a step never moves a sign-locked unknown (radii, arclengths) across zero, nor shrinks
-it by more than a factor 10 at once (fraction to the boundary); Armijo backtracking on ‖f‖₂; an
-iteration cap.  Stopping: ‖f‖∞ ≤ max(tol, floor(x)), ``floor`` the round-off level of the
-residuals at x, or a step that no longer reduces ‖f‖ (round-off reached; then ``converged`` tells
-whether that level is within the tolerance).
+it by more than a factor 10 at once (fraction to the boundary); Armijo backtracking on ‖f‖₂ down
+to α = 2⁻¹², then Levenberg–Marquardt steps of growing damping when the Newton direction is too
+nonlinear to follow; an iteration cap.  Stopping: ‖f‖∞ ≤ max(tol, floor), where floor = 16 eps max_i (|J| |x|)_i is the change in
+f that rounding x to double precision alone causes (it grows with |θ| on long spirals and with
+ρ/Δs on nearly straight spans, where a fixed tolerance would never be met); or a step that no
+longer reduces ‖f‖ (then ``converged`` tells whether that level is within the target).
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ import numpy as np
 import scipy.sparse as sps
 import scipy.sparse.linalg as spla
 
-__all__ = ["NewtonResult", "SingularJacobian", "newton"]
+__all__ = ["NewtonResult", "SingularJacobian", "newton", "newton_step", "roundoff_floor"]
 
 
 class SingularJacobian(RuntimeError):
@@ -58,15 +61,44 @@ def newton_step(J, f, col_scale=None):
         lu = _factor(J, None)
         step = lu.solve(-f)
     elif m < n:
-        D = sps.diags(col_scale if col_scale is not None else np.ones(n))
-        JD = sps.csr_matrix(J @ D)
-        lu = _factor(JD @ JD.T, None)
-        step = D @ (JD.T @ lu.solve(-f))
+        # minimum-norm step z of JD z = -f from the augmented system [[I, (JD)ᵀ], [JD, 0]]:
+        # its condition is that of JD, where the normal equations (JD)(JD)ᵀ would square it
+        d = col_scale if col_scale is not None else np.ones(n)
+        JD = sps.csr_matrix(J @ sps.diags(d))
+        K = sps.bmat([[sps.identity(n), JD.T], [JD, None]], format="csc")
+        lu = _factor(K, None)
+        z = lu.solve(np.concatenate([np.zeros(n), -f]))[:n]
+        step = d * z
     else:
         raise ValueError(f"overdetermined system: {m} equations for {n} unknowns")
     if not np.all(np.isfinite(step)):
         raise SingularJacobian(J, None)
     return step
+
+
+def _line_search(fun, x, f, step, lock, norm0, min_alpha):
+    """Backtracking from α = 1 (halving to ``min_alpha``) with the fraction-to-boundary rule:
+    locked unknowns keep their sign and shrink at most 10× in one step.  Armijo test on ‖f‖₂."""
+    alpha = 1.0
+    shrink = lock & (step * x < 0)
+    if np.any(shrink):
+        alpha = min(1.0, float(np.min(0.9 * np.abs(x[shrink]) / np.abs(step[shrink]))))
+    while True:
+        xt = x + alpha * step
+        ft, Jt = fun(xt)
+        nt = float(np.linalg.norm(ft))
+        if np.isfinite(nt) and nt <= (1.0 - 1e-4 * alpha) * norm0:
+            return True, xt, ft, Jt
+        alpha *= 0.5
+        if alpha < min_alpha * 0.999 or alpha < 1e-12:
+            return False, x, f, None
+
+
+def roundoff_floor(J, x) -> float:
+    """16 eps max_i Σ_j |J_ij| |x_j|: the residual's uncertainty from rounding x alone."""
+    if J.shape[0] == 0:
+        return 0.0
+    return float(16 * np.finfo(float).eps * np.max(abs(J) @ np.abs(x)))
 
 
 def newton(
@@ -77,7 +109,6 @@ def newton(
     maxiter: int = 50,
     col_scale: Optional[np.ndarray] = None,
     sign_locked: Optional[np.ndarray] = None,
-    floor: Optional[Callable] = None,
     callback: Optional[Callable] = None,
 ) -> NewtonResult:
     """Solve ``f(x) = 0`` by damped Newton.
@@ -95,8 +126,6 @@ def newton(
         Characteristic size of each unknown (the D of the minimum-norm step).
     sign_locked : ndarray of bool, optional
         Unknowns whose sign must not change (and that may not shrink by more than 10× a step).
-    floor : callable, optional
-        ``floor(x)`` -> round-off level of ‖f‖∞ at x; the target is ``max(tol, floor(x))``.
     callback : callable, optional
         Called as ``callback(iteration, x, residual)`` after each evaluation.
 
@@ -116,7 +145,7 @@ def newton(
         history.append(r)
         if callback is not None:
             callback(it, x, r)
-        target = max(tol, floor(x) if floor is not None else 0.0)
+        target = max(tol, roundoff_floor(J, x))
         if not np.isfinite(r):
             msg = "residual is not finite"
             break
@@ -130,26 +159,27 @@ def newton(
         except SingularJacobian as exc:
             exc.x = x
             raise
-        # fraction to the boundary: locked unknowns keep their sign and shrink at most 10x
-        alpha = 1.0
-        shrink = lock & (step * x < 0)
-        if np.any(shrink):
-            alpha = min(1.0, float(np.min(0.9 * np.abs(x[shrink]) / np.abs(step[shrink]))))
         norm0 = float(np.linalg.norm(f))
-        accepted = False
-        for _ in range(40):
-            xt = x + alpha * step
-            ft, Jt = fun(xt)
-            nt = float(np.linalg.norm(ft))
-            if np.isfinite(nt) and nt <= (1.0 - 1e-4 * alpha) * norm0:
-                accepted = True
-                break
-            alpha *= 0.5
+        accepted, xt, ft, Jt = _line_search(fun, x, f, step, lock, norm0, min_alpha=2.0**-12)
+        if not accepted:
+            # the Newton step is too nonlinear here: Levenberg–Marquardt steps of growing damping
+            # λ, δ = −D Aᵀ(AAᵀ + λI)⁻¹ f with A = JD (tends to the Newton / minimum-norm step as λ → 0)
+            d = col_scale if col_scale is not None else np.ones(len(x))
+            A = sps.csr_matrix(J @ sps.diags(d))
+            AAt = sps.csc_matrix(A @ A.T)
+            lam = 1e-3 * max(float(AAt.diagonal().max()), 1e-300)
+            for _ in range(30):
+                lu = _factor(AAt + lam * sps.identity(AAt.shape[0], format="csc"), x)
+                lm_step = d * (A.T @ lu.solve(-f))
+                accepted, xt, ft, Jt = _line_search(fun, x, f, lm_step, lock, norm0, min_alpha=1.0)
+                if accepted:
+                    break
+                lam *= 4.0
         it += 1
         if not accepted:
             msg = "no step reduces the residual (round-off level reached or a poor start)"
             break
         x, f, J = xt, ft, Jt
     r = history[-1]
-    target = max(tol, floor(x) if floor is not None else 0.0)
+    target = max(tol, roundoff_floor(J, x))
     return NewtonResult(x, r <= target, it, r, history, msg)

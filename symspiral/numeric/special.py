@@ -2,8 +2,9 @@
 
 Near x = 0 both use the Taylor series; elsewhere the defining formula.  The switch points are
 chosen so that the formula's cancellation error stays below ~1e-16 relative where it is used:
-``log1p(x)/x`` has no cancellation (log1p is accurate for small x), ``dlog1p_x`` cancels one
-order of x, so it switches to 18 series terms below |x| = 0.1 (truncation < 0.1**18).
+``log1p(x)/x`` has no cancellation (log1p is accurate for small x); ``dlog1p_x`` loses about
+2·eps/|x| to cancellation in its formula, so below |x| = 0.5 it sums 64 series terms instead
+(truncation < 0.5**64).
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ import numpy as np
 
 __all__ = ["log1p_x", "dlog1p_x", "mp_log1p_x", "mp_dlog1p_x"]
 
-_N = 18
+_N = 64
 _K = np.arange(1, _N + 1)
 # dlog1p_x(x) = sum_{k>=1} (-1)^k k/(k+1) x^(k-1); coefficients highest power first for np.polyval
 _D_COEF = ((-1.0) ** _K * _K / (_K + 1.0))[::-1]
@@ -29,7 +30,7 @@ def log1p_x(x):
 def dlog1p_x(x):
     """Derivative of :func:`log1p_x`, ``(1/(1+x) - log1p(x)/x)/x``, -1/2 at x = 0."""
     x = np.asarray(x, dtype=float)
-    small = np.abs(x) < 0.1
+    small = np.abs(x) < 0.5
     safe = np.where(small, 1.0, x)
     direct = (1.0 / (1.0 + safe) - np.log1p(safe) / safe) / safe
     return np.where(small, np.polyval(_D_COEF, x), direct)

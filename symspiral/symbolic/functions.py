@@ -13,10 +13,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-__all__ = ["log1p_x", "dlog1p_x", "NUMERIC_SERIES_TERMS"]
-
-#: number of series terms the numeric twins use near x = 0 (see symspiral.numeric.special)
-NUMERIC_SERIES_TERMS = 18
+__all__ = ["log1p_x", "dlog1p_x"]
 
 
 class log1p_x(sp.Function):

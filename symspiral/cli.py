@@ -1,0 +1,129 @@
+"""The ``symspiral`` command line.
+
+Exit codes: 0 success, 2 bad input (one ``error: …`` line on stderr), 3 Newton did not converge.
+Output files are written atomically: a failed run leaves none behind.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .errors import InputError, SymspiralError
+
+__all__ = ["main"]
+
+
+def _kv(text: str, what: str):
+    try:
+        k, v = text.split("=", 1)
+        return int(k), float(v)
+    except ValueError:
+        raise InputError(f"--{what} takes I=VALUE (point index = number), not {text!r}") from None
+
+
+def _angles(text: str):
+    if text in ("cubic", "free"):
+        return text
+    try:
+        a, b = (float(x) for x in text.split(","))
+        return (a, b)
+    except ValueError:
+        raise InputError(f"--end-tangents takes cubic, free or A0,AN (radians), not {text!r}") from None
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # usage errors: one line, exit 2
+        print(f"error: {message} (see {self.prog} --help)", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+
+    p = _Parser(prog="symspiral", description="Fair curves: log-spiral splines derived in sympy.")
+    p.add_argument("--version", action="version", version=f"symspiral {__version__}")
+    sub = p.add_subparsers(dest="command", parser_class=_Parser)
+    s = sub.add_parser("solve", help="interpolate points with a log-spiral spline; JSON out")
+    s.add_argument("points", help="CSV (x,y per line, optional header) or JSON {\"points\": [...]}, - for stdin")
+    s.add_argument("-o", "--output", help="write the spline JSON here (default: stdout)")
+    s.add_argument("--end-tangents", default="cubic", help="cubic | free | A0,AN in radians (default cubic)")
+    s.add_argument("--tangent", action="append", default=[], metavar="I=ANGLE", help="tangent angle at point I")
+    s.add_argument("--radius", action="append", default=[], metavar="I=R", help="signed radius at point I")
+    s.add_argument("--curvature", action="append", default=[], metavar="I=K", help="signed curvature at point I")
+    s.add_argument("--merge", action="append", default=[], type=int, metavar="I",
+                   help="spans I and I+1 form one spiral arc")
+    s.add_argument("--multiplicity", help="knot multiplicities m0,m1,...,mn (1 or 2)")
+    s.add_argument("--constraint", action="append", default=[], metavar="EXPR",
+                   help="user constraint EXPR = 0 in rho_j, ds_i, theta_i")
+    s.add_argument("--kind", default="logspiral", help="segment family (default logspiral)")
+    s.add_argument("--tol", type=float, default=1e-12, help="Newton tolerance (default 1e-12)")
+    s.add_argument("--maxiter", type=int, default=50, help="Newton iteration cap (default 50)")
+    s.add_argument("--plot", metavar="OUT.png", help="also draw the curve and its radius graph")
+    return p
+
+
+def _solve(args) -> int:
+    from .interpolate import interpolate
+    from .io import read_points
+    from .spline import write_atomic
+
+    pts = read_points(args.points)
+    mult = None
+    if args.multiplicity:
+        try:
+            mult = [int(x) for x in args.multiplicity.split(",")]
+        except ValueError:
+            raise InputError(f"--multiplicity takes integers m0,m1,...,mn, not {args.multiplicity!r}") from None
+    spline = interpolate(
+        pts,
+        end_tangents=_angles(args.end_tangents),
+        tangents=dict(_kv(t, "tangent") for t in args.tangent),
+        radii=dict(_kv(t, "radius") for t in args.radius),
+        curvatures=dict(_kv(t, "curvature") for t in args.curvature),
+        merge=args.merge,
+        multiplicity=mult,
+        constraints=args.constraint,
+        kind=args.kind,
+        tol=args.tol,
+        maxiter=args.maxiter,
+    )
+    text = spline.to_json()
+    if args.plot:
+        import io
+
+        import matplotlib
+
+        matplotlib.use("Agg")
+        fig = spline.plot()
+        buf = io.BytesIO()
+        fig.savefig(buf, format=args.plot.rsplit(".", 1)[-1] if "." in args.plot else "png", dpi=150)
+        write_atomic(args.plot, buf.getvalue())
+    if args.output:
+        write_atomic(args.output, text)
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+def main(argv=None) -> int:
+    """Entry point of the ``symspiral`` command; returns the exit code."""
+    parser = _build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help(sys.stderr)
+        return 2
+    try:
+        if args.command == "solve":
+            return _solve(args)
+    except SymspiralError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return 130
+    return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
