@@ -40,15 +40,16 @@ import functools
 import math
 from dataclasses import dataclass
 from types import SimpleNamespace
-from typing import Callable, Sequence
+from typing import Sequence
 
 import numpy as np
 
 from symspiral.errors import InputError
 
-__all__ = ["PHCubic", "PHOffset", "derivation", "lcg_slope_expression", "bernstein_coefficients"]
-
-ArrayLike = "np.typing.ArrayLike"
+__all__ = [
+    "PHCubic", "PHOffset", "derivation", "lcg_slope_expression", "lcg_slope_derivative_in_slope",
+    "bernstein_coefficients",
+]
 
 
 # --------------------------------------------------------------------------------------------------------------

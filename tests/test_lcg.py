@@ -76,7 +76,6 @@ def test_ph_closed_form_matches_generic_bezier_path():
     assert np.allclose(fd, m.lcg_slope(mid), rtol=1e-4, atol=1e-4)
     assert np.all(r_ph.slope <= 0.75)
     # closed form in sympy: 3/4 - (u0 v1)^2 / sigma'(t)^2 at the curve's own coefficients
-    t = sp.Symbol("t", real=True)
     f = sp.lambdify(sp.Symbol("t", real=True), r_ph.slope_expr)
     assert np.allclose([float(f(q)) for q in r_ph.t[::10]], r_ph.slope[::10])
 
@@ -156,6 +155,23 @@ class StandInClothoid:
 def test_spline_like_clothoid():
     r = lcg.analyze(StandInClothoid(), samples=50)
     assert abs(r.fitted_slope + 1) < 1e-5
+
+
+def _core_interpolate():
+    try:
+        from symspiral import interpolate
+    except Exception:  # pragma: no cover - depends on the core solver being present
+        return None
+    return interpolate
+
+
+@pytest.mark.skipif(_core_interpolate() is None, reason="needs the core solver")
+def test_log_spiral_spline_from_the_core_has_slope_one():
+    spl = _core_interpolate()(np.array([[0, 0], [1, 0.5], [2, 0.6], [3, 0.3]]))
+    r = lcg.analyze(spl, samples=150)
+    assert len(r.branches) == len(spl.s) - 1
+    assert np.allclose(r.branch_slopes, 1.0, atol=1e-6)
+    assert abs(r.fitted_slope - 1.0) < 1e-6
 
 
 def test_fig3_configurations():
