@@ -31,6 +31,7 @@ def parse_points(text: str, name: str = "input") -> np.ndarray:
             raise InputError(f'{name}: "points" must be a list of [x, y] pairs, got shape {arr.shape}')
         return arr
     rows = []
+    first = True
     for lineno, line in enumerate(text.splitlines(), 1):
         body = line.split("#", 1)[0].strip()
         if not body:
@@ -39,10 +40,11 @@ def parse_points(text: str, name: str = "input") -> np.ndarray:
         if len(fields) == 1:
             fields = body.split()
         fields = [f for f in fields if f != ""]
+        header_allowed, first = first, False
         try:
             values = [float(f) for f in fields]
         except ValueError:
-            if not rows and not any(_is_number(f) for f in fields):
+            if header_allowed and not any(_is_number(f) for f in fields):
                 continue  # a header line
             raise InputError(f"{name}, line {lineno}: cannot read {line.strip()!r} as two numbers x,y") from None
         if len(values) != 2:

@@ -1,0 +1,104 @@
+"""The command line end to end, bad inputs included (exit codes 0, 2, 3; no traceback; no half file)."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from conftest import log_spiral
+
+
+def run(*args, stdin=None):
+    return subprocess.run([sys.executable, "-m", "symspiral", *args], input=stdin, capture_output=True, text=True, timeout=300)
+
+
+@pytest.fixture
+def csv_file(tmp_path):
+    pts, *_ = log_spiral(0.2, np.linspace(0, 3 * np.pi, 10))
+    path = tmp_path / "pts.csv"
+    path.write_text("x,y\n" + "".join(f"{float(x)!r},{float(y)!r}\n" for x, y in pts))
+    return path, pts
+
+
+def test_solve_csv_to_stdout(csv_file):
+    path, pts = csv_file
+    r = run("solve", str(path))
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    for key in ("points", "multiplicity", "rho", "ds", "theta", "segments", "iterations", "residual", "converged"):
+        assert key in d
+    assert d["format"] == "symspiral.spline/1" and d["converged"]
+    assert np.allclose(d["points"], pts)
+    assert [s["family"] for s in d["segments"]] == ["logspiral"] * 9
+
+
+def test_solve_json_stdin_options_and_outputs(tmp_path):
+    pts, theta, rho, s = log_spiral(0.3, np.linspace(0.2, 4.0, 7))
+    out, png = tmp_path / "o.json", tmp_path / "o.png"
+    src = json.dumps({"points": pts.tolist(), "comment": "ignored"})
+    r = run("solve", "-", "-o", str(out), "--end-tangents", f"{float(theta[0])!r},{float(theta[-1])!r}", "--plot", str(png), stdin=src)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout == ""
+    d = json.loads(out.read_text())
+    assert np.allclose(d["rho"], rho, rtol=1e-10)
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_solve_constraint_flags(csv_file):
+    path, _ = csv_file
+    r = run("solve", str(path), "--end-tangents", "free", "--tangent", "0=1.7", "--merge", "2", "--multiplicity", "1,1,1,1,1,2,1,1,1,1")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert abs(d["theta"][0] - 1.7) < 1e-12 and d["multiplicity"][5] == 2
+    rho, ds = np.array(d["rho"]), np.array(d["ds"])
+    assert abs((rho[3] - rho[2]) / ds[2] - (rho[4] - rho[3]) / ds[3]) < 1e-9
+
+
+@pytest.mark.parametrize(
+    "content,args,message",
+    [
+        ("0,0\n", (), "at least 2 points"),
+        ("0,0\n1,1\n2,2\n", (), "collinear"),
+        ("0,0\n1,1\n1,1\n2,0\n", (), "coincide"),
+        ("x,y\n0,0\n1,abc\n", (), "line 3"),
+        ("0,0\n1,nan\n2,0\n", (), "not finite"),
+        ("0,0\n1,1\n2,1\n3,2\n4,2\n", (), "clothoid"),
+        ('{"pts": []}', (), "no \"points\" key"),
+        ("0,0\n1,1\n2,1.5\n3,1.6\n", ("--tangent", "1=0.5"), "too many constraints"),
+        ("0,0\n1,1\n2,1.5\n3,1.6\n", ("--tangent", "x=1"), "--tangent takes I=VALUE"),
+        ("0,0\n1,1\n2,1.5\n3,1.6\n", ("--end-tangents", "up"), "--end-tangents takes"),
+        ("0,0\n1,1\n2,1.5\n3,1.6\n", ("--multiplicity", "1,2"), "one entry per point"),
+        ("0,0\n1,1\n2,1.5\n3,1.6\n", ("--kind", "spline"), "unknown segment family"),
+    ],
+)
+def test_bad_input_exit_2(tmp_path, content, args, message):
+    src = tmp_path / "in.csv"
+    src.write_text(content)
+    out = tmp_path / "out.json"
+    r = run("solve", str(src), "-o", str(out), *args)
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and message in lines[0], r.stderr
+    assert "Traceback" not in r.stderr
+    assert not out.exists()
+
+
+def test_missing_file_exit_2(tmp_path):
+    r = run("solve", str(tmp_path / "nope.csv"))
+    assert r.returncode == 2 and r.stderr.startswith("error: ") and "no such file" in r.stderr
+
+
+def test_non_convergence_exit_3_leaves_no_file(csv_file, tmp_path):
+    path, _ = csv_file
+    out = tmp_path / "never.json"
+    r = run("solve", str(path), "--maxiter", "1", "-o", str(out))
+    assert r.returncode == 3
+    assert "after 1 iterations" in r.stderr and "residual" in r.stderr and "Traceback" not in r.stderr
+    assert not out.exists()
+
+
+def test_usage_error_is_one_line():
+    r = run("solve")
+    assert r.returncode == 2 and r.stderr.startswith("error: ") and len(r.stderr.strip().splitlines()) == 1
