@@ -38,12 +38,12 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def _build_parser() -> argparse.ArgumentParser:
-    from . import __version__
+#: modules that add a subcommand: each has ``register(subparsers)`` setting ``func=run(args) -> int``
+COMMAND_MODULES = ["symspiral.cli"]
 
-    p = _Parser(prog="symspiral", description="Fair curves: log-spiral splines derived in sympy.")
-    p.add_argument("--version", action="version", version=f"symspiral {__version__}")
-    sub = p.add_subparsers(dest="command", parser_class=_Parser)
+
+def register(sub) -> None:
+    """The ``solve`` subcommand."""
     s = sub.add_parser("solve", help="interpolate points with a log-spiral spline; JSON out")
     s.add_argument("points", help="CSV (x,y per line, optional header) or JSON {\"points\": [...]}, - for stdin")
     s.add_argument("-o", "--output", help="write the spline JSON here (default: stdout)")
@@ -60,6 +60,30 @@ def _build_parser() -> argparse.ArgumentParser:
     s.add_argument("--tol", type=float, default=1e-12, help="Newton tolerance (default 1e-12)")
     s.add_argument("--maxiter", type=int, default=50, help="Newton iteration cap (default 50)")
     s.add_argument("--plot", metavar="OUT.png", help="also draw the curve and its radius graph")
+    s.set_defaults(func=_solve)
+
+
+def save_figure(fig, path: str) -> None:
+    """Save a matplotlib figure atomically, the format from the file's extension."""
+    import io
+
+    from .spline import write_atomic
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format=path.rsplit(".", 1)[-1].lower() if "." in path else "png", dpi=150)
+    write_atomic(path, buf.getvalue())
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    import importlib
+
+    from . import __version__
+
+    p = _Parser(prog="symspiral", description="Fair curves: log-spiral splines derived in sympy.")
+    p.add_argument("--version", action="version", version=f"symspiral {__version__}")
+    sub = p.add_subparsers(dest="command", parser_class=_Parser)
+    for name in COMMAND_MODULES:
+        importlib.import_module(name).register(sub)
     return p
 
 
@@ -90,15 +114,10 @@ def _solve(args) -> int:
     )
     text = spline.to_json()
     if args.plot:
-        import io
-
         import matplotlib
 
         matplotlib.use("Agg")
-        fig = spline.plot()
-        buf = io.BytesIO()
-        fig.savefig(buf, format=args.plot.rsplit(".", 1)[-1] if "." in args.plot else "png", dpi=150)
-        write_atomic(args.plot, buf.getvalue())
+        save_figure(spline.plot(), args.plot)
     if args.output:
         write_atomic(args.output, text)
     else:
@@ -114,15 +133,13 @@ def main(argv=None) -> int:
         parser.print_help(sys.stderr)
         return 2
     try:
-        if args.command == "solve":
-            return _solve(args)
+        return int(args.func(args))
     except SymspiralError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return exc.exit_code
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
         return 130
-    return 2
 
 
 if __name__ == "__main__":  # pragma: no cover
