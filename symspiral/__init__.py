@@ -11,6 +11,7 @@ from .interpolate import interpolate
 from .numeric.cubic import cubic_interpolant
 from .spline import Spline
 from .symbolic import derive
+from .verify import VerifyReport, verify
 
 __version__ = "0.1.0"
 
@@ -30,4 +31,5 @@ __all__ = [
     "SymspiralError",
     "InputError",
     "ConvergenceError",
+    "verify",
 ]

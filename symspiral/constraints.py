@@ -39,6 +39,8 @@ __all__ = [
     "Merge",
     "Equation",
     "Layout",
+    "row_to_dict",
+    "row_from_dict",
 ]
 
 
@@ -124,6 +126,22 @@ class ConstraintKind:
 
         grad = sp.Matrix([sp.diff(self.expr, v) for v in self.unknowns])
         return make_bundle(self.unknowns + self.params, {"value": self.expr, "grad": grad})
+
+
+    def kernel_for(self, backend: str = "numpy"):
+        """The kernel of this kind for ``backend`` ("numpy" or "mpmath"), generated once per kind.
+
+        Both back ends lambdify the same expression and derived gradient; ``kernel`` is the numpy one.
+        """
+        if backend == "numpy":
+            return self.kernel
+        cache = self.__dict__.setdefault("_backend_kernels", {})
+        if backend not in cache:
+            from .codegen.bundle import make_bundle
+
+            grad = sp.Matrix([sp.diff(self.expr, v) for v in self.unknowns])
+            cache[backend] = make_bundle(self.unknowns + self.params, {"value": self.expr, "grad": grad}, backend)
+        return cache[backend]
 
 
 @dataclass(frozen=True)
@@ -279,3 +297,56 @@ def resolve(constraints: Sequence, layout: Layout) -> list[ConstraintRow]:
                 raise InputError(f"dependent constraints: {pinned[key]} and {r.label} fix the same unknown; drop one")
             pinned[key] = r.label
     return rows
+
+
+# ---------------------------------------------------------------- rows as plain data (spline JSON)
+_BUILTIN_KINDS = {k.name: k for k in (TANGENT, RADIUS, CURVATURE, MERGE)}
+
+
+def row_to_dict(row: ConstraintRow) -> dict:
+    """Plain-data form of an equation row, as stored in the spline JSON under ``"constraints"``.
+
+    ``{"kind": name, "cols": [unknown indices], "params": [floats], "label": str}``, plus
+    ``"target"`` for rows pinning one unknown and ``"expr"`` (the sympy expression as text, in the
+    unknown names of eq. (11)) for user equations.  :func:`row_from_dict` rebuilds the row exactly.
+    """
+    out = {
+        "kind": row.kind.name if row.kind.name in _BUILTIN_KINDS else "equation",
+        "cols": [int(c) for c in row.cols],
+        "params": [float(p) for p in row.params],
+        "label": row.label,
+    }
+    if row.target:
+        out["target"] = row.target
+    if out["kind"] == "equation":
+        out["expr"] = str(row.kind.expr)
+    return out
+
+
+def row_from_dict(d: dict, layout: Layout) -> ConstraintRow:
+    """Inverse of :func:`row_to_dict` for a spline of ``layout``; a malformed record raises InputError."""
+    try:
+        name = d["kind"]
+        cols = tuple(int(c) for c in d["cols"])
+        params = tuple(float(p) for p in d.get("params", ()))
+        label = str(d.get("label", name))
+    except (KeyError, TypeError, ValueError) as exc:
+        raise InputError(f"constraint record {d!r} is malformed: {exc}") from None
+    if any(not 0 <= c < layout.size for c in cols):
+        raise InputError(f"constraint {label!r}: unknown index out of range 0..{layout.size - 1}")
+    if name == "equation":
+        if "expr" not in d:
+            raise InputError(f"constraint {label!r}: an equation record needs its \"expr\"")
+        (row,) = Equation(str(d["expr"])).rows(layout)
+        if row.cols != cols:
+            raise InputError(f"constraint {label!r}: its expression names unknowns {row.cols}, the record says {cols}")
+        return ConstraintRow(row.kind, cols, (), label, str(d.get("target", "")))
+    kind = _BUILTIN_KINDS.get(name)
+    if kind is None:
+        raise InputError(f"constraint {label!r}: unknown kind {name!r} (known: {', '.join(_BUILTIN_KINDS)}, equation)")
+    if len(cols) != len(kind.unknowns) or len(params) != len(kind.params):
+        raise InputError(
+            f"constraint {label!r}: kind {name!r} takes {len(kind.unknowns)} unknown(s) and "
+            f"{len(kind.params)} parameter(s), the record has {len(cols)} and {len(params)}"
+        )
+    return ConstraintRow(kind, cols, params, label, str(d.get("target", "")))

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["SymspiralError", "InputError", "ConvergenceError"]
+__all__ = ["SymspiralError", "InputError", "ConvergenceError", "VerificationError"]
 
 
 class SymspiralError(Exception):
@@ -25,3 +25,16 @@ class ConvergenceError(SymspiralError, RuntimeError):
     def __init__(self, message: str, result=None):
         super().__init__(message)
         self.result = result
+
+
+class VerificationError(SymspiralError, RuntimeError):
+    """A stored solution did not verify in high precision (or could not be certified) (exit 4).
+
+    ``report`` is the :class:`~symspiral.verify.VerifyReport` saying what failed.
+    """
+
+    exit_code = 4
+
+    def __init__(self, message: str, report=None):
+        super().__init__(message)
+        self.report = report

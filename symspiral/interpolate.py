@@ -12,7 +12,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from .constraints import Layout, Merge, Radius, Tangent, Curvature, as_constraint, resolve
+from .constraints import Layout, Merge, Radius, Tangent, Curvature, as_constraint, resolve, row_to_dict
 from .errors import ConvergenceError, InputError
 from .families import get_family
 from .numeric.cubic import cubic_interpolant
@@ -421,6 +421,7 @@ def interpolate(
         residual=res.residual,
         converged=res.converged,
         residual_history=tuple(res.history),
+        constraints=tuple(row_to_dict(r) for r in rows),
     )
     if not res.converged and raise_on_failure:
         raise ConvergenceError(

@@ -61,6 +61,10 @@ class Spline:
     iterations, residual, converged, residual_history
         How the solve went: Newton steps, final max scaled residual, whether it met the tolerance,
         and ‖f‖∞ before each step.
+    constraints : tuple of dict
+        The constraint rows of the solved system as plain data
+        (:func:`symspiral.constraints.row_to_dict`), so that the equations can be rebuilt
+        (``symspiral.verify``); empty for splines read from files that predate them.
     """
 
     points: np.ndarray
@@ -73,6 +77,7 @@ class Spline:
     residual: float = 0.0
     converged: bool = True
     residual_history: tuple = field(default=())
+    constraints: tuple = field(default=())
 
     # ------------------------------------------------------------------ structure
     @property
@@ -185,6 +190,7 @@ class Spline:
             "residual": float(self.residual),
             "converged": bool(self.converged),
             "residual_history": [float(r) for r in self.residual_history],
+            "constraints": [dict(c) for c in self.constraints],
         }
 
     def to_json(self, path: str | os.PathLike | None = None, indent: int | None = None) -> str:
@@ -213,6 +219,7 @@ class Spline:
                 residual=float(d.get("residual", 0.0)),
                 converged=bool(d.get("converged", True)),
                 residual_history=tuple(float(r) for r in d.get("residual_history", ())),
+                constraints=tuple(dict(c) for c in d.get("constraints", ())),
             )
         except (KeyError, TypeError, ValueError) as exc:
             raise InputError(f"spline JSON is missing or has a malformed field: {exc}") from None

@@ -1,0 +1,49 @@
+"""The ``symspiral verify`` subcommand: check a spline JSON in mpmath, optionally certify it.
+
+``symspiral verify SPLINE.json [--dps 50] [--certify] [--min-digits 8] [--maxiter 20]`` reads the
+JSON that ``symspiral solve`` writes (``-`` for stdin) and prints the report of
+:func:`symspiral.verify.verify` as JSON on stdout.  Exit codes: 0 verified; 4 not verified — the
+report is still printed on stdout, and one ``error: …`` line on stderr says what failed; 2 bad
+input (unreadable file, not a spline JSON, bad options).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+__all__ = ["register"]
+
+
+def register(sub) -> None:
+    """Add the ``verify`` subcommand to the ``symspiral`` argument parser's subparsers."""
+    s = sub.add_parser("verify", help="check a spline JSON in high precision (mpmath); --certify for a proof")
+    s.add_argument("spline", help="spline JSON written by `symspiral solve`, - for stdin")
+    s.add_argument("--dps", type=int, default=50, help="decimal digits of the high-precision solution (default 50)")
+    s.add_argument("--certify", action="store_true",
+                   help="also prove a unique exact solution near it (Krawczyk interval test; square systems)")
+    s.add_argument("--min-digits", type=float, default=8.0,
+                   help="digits the stored values must agree to (default 8)")
+    s.add_argument("--maxiter", type=int, default=20, help="mpmath Newton step cap (default 20)")
+    s.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from .errors import InputError, VerificationError
+    from .spline import Spline
+    from .verify import verify
+
+    if args.spline == "-":
+        text = sys.stdin.read()
+        if not text.lstrip().startswith("{"):
+            raise InputError("stdin does not hold a spline JSON object")
+        spline = Spline.from_json(text)
+    else:
+        spline = Spline.from_json(args.spline)
+    report = verify(spline, dps=args.dps, certify=args.certify, maxiter=args.maxiter, min_digits=args.min_digits)
+    sys.stdout.write(json.dumps(report.to_dict(), indent=2) + "\n")
+    sys.stdout.flush()
+    if not report.verified:
+        raise VerificationError("not verified: " + "; ".join(report.failures), report=report)
+    return 0

@@ -1,0 +1,801 @@
+r"""High-precision verification of a solved spline, and a certificate of its solution.
+
+A spline's unknowns ``u = (ρ_0 … ρ_K, Δs_0 … Δs_{n−1}, θ_0 … θ_n)`` (Kuroda, Kuragano, Kubo 1998,
+eq. (11)) solve ``f(u) = 0``: per span the interpolation residuals (eq. (9), divided by the chord
+length) and the tangent-continuity residual (eq. (10)), then one row per constraint — the system
+that :class:`symspiral.system.System` assembles in double precision.  :func:`verify` rebuilds that
+system from the spline (its points, multiplicities, families and the constraint rows recorded in its
+JSON) and evaluates the *same* sympy-derived residuals and Jacobians in mpmath:
+
+1. **Newton in mpmath** (eq. (13)) from the double-precision solution at ``dps`` digits (plus guard
+   digits): ``δ = −J⁻¹ f`` (dense LU) for a square system; for fewer equations than unknowns the
+   minimum-norm step ``δ = −D (JD)ᵀ ((JD)(JD)ᵀ)⁻¹ f`` with the solver's column scaling D.  The
+   residual ``‖f‖∞`` before every step is reported: near a regular solution the number of correct
+   digits roughly doubles per step (quadratic convergence).
+2. **Agreement**: per unknown, the number of decimal digits to which the double-precision value
+   agrees with the high-precision one, ``−log10(|u_j − û_j| / w_j)`` with ``w_j = |û_j|`` for radii
+   and arclengths and ``w_j = max(1, |û_j|)`` for angles (radians).
+3. **Certificate** (square systems, ``certify=True``): the Krawczyk operator
+
+   .. math:: K(X) = c − Y f(c) + (I − Y J(X))(X − c),
+
+   with ``c = û``, ``Y ≈ J(c)^{-1}`` and ``J(X)`` the derived Jacobian evaluated in interval
+   arithmetic (mpmath's ``iv`` context) over a box ``X`` around ``c``.  If ``K(X) ⊂ int X`` then
+   ``f`` has exactly one zero in ``X`` and it lies in ``K(X)`` (Krawczyk 1969; Moore 1977).  The
+   report's ``box_radius`` is the radius of ``K(X)`` relative to ``w``; ``certified`` is True only
+   when that inclusion holds *and* the stored double-precision values are then provably within
+   ``10^-min_digits`` (relative to ``w``) of that exact zero.  Minimum-norm solutions lie on a
+   manifold of solutions, not at an isolated zero, and are never certified.
+
+Interval enclosures of the stable special functions: ``log1p_x(x) = log(1+x)/x`` is decreasing and
+``dlog1p_x`` increasing on (−1, ∞) (``log1p_x(x) = ∫_0^1 dt/(1+xt)``), so an interval maps to the
+values at its endpoints; near 0 these are the Taylor series with a rigorous bound of the tail,
+elsewhere the formula in interval arithmetic.  Families whose chord is a quadrature (an unevaluated
+``Integral`` in the derivation) are evaluated with ``mpmath.quad`` and its error estimate (reported
+as ``quadrature_error``); an error *estimate* is no enclosure, so such splines are reported as not
+certified, as are families using functions without a rigorous interval version.
+
+Examples
+--------
+>>> import numpy as np, symspiral as ss
+>>> a = np.linspace(0.0, 2.0, 5)
+>>> sp = ss.interpolate(np.c_[np.cos(a), np.sin(a)] * np.exp(0.2 * a)[:, None])
+>>> rep = ss.verify(sp, dps=30, certify=True)
+>>> rep.verified, rep.certified, rep.digits >= 12
+(True, True, True)
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable, Optional, Sequence
+
+import numpy as np
+import sympy as sp
+
+from .errors import InputError, VerificationError
+
+__all__ = ["VerifyReport", "verify"]
+
+#: guard digits carried above ``dps`` by the mpmath Newton iteration and the interval evaluation
+GUARD_DIGITS = 10
+
+
+# ---------------------------------------------------------------- the report
+@dataclass(frozen=True)
+class VerifyReport:
+    """Outcome of :func:`verify` (plain attributes; :meth:`to_dict` is the CLI's JSON).
+
+    Attributes
+    ----------
+    dps : int
+        Decimal digits of the high-precision solution (mpmath runs with ``GUARD_DIGITS`` more).
+    iterations : int
+        mpmath Newton steps taken.
+    residual_history : tuple of float
+        ``‖f‖∞`` of the scaled system before each step (the first entry at the double solution) and
+        at the final iterate.
+    residual : float
+        ``‖f‖∞`` at the high-precision solution.
+    converged : bool
+        Whether the mpmath Newton iteration reached ``10^-dps`` (or its round-off floor).
+    digits : float or None
+        Minimum over unknowns of ``digits_per_unknown`` (None when Newton did not converge).
+    digits_per_unknown : dict
+        Unknown name (``rho_0``, ``ds_2``, ``theta_5``) -> decimal digits of agreement, capped at dps.
+    certified : bool
+        A Krawczyk inclusion proved a unique exact zero near the high-precision solution and the
+        stored values agree with it to at least ``min_digits`` digits.
+    box_radius : float or None
+        Relative radius (in units of ``w_j``, rounded up) of the box ``K(X)`` around ``solution``
+        that provably contains the exact zero; None when no inclusion was proved.
+    uniqueness_radius : float or None
+        Relative radius of the box ``X`` in which that zero is the only one.
+    certified_digits : float or None
+        Rigorous lower bound of the stored values' digits of agreement with the exact zero.
+    verified : bool
+        ``converged``, ``digits ≥ min_digits``, and ``certified`` when a certificate was requested.
+    message : str
+        What was established, or what failed and why.
+    square : bool
+        Equations == unknowns (else the minimum-norm step was used).
+    n_equations, n_unknowns : int
+    min_digits : float
+    quadrature_error : float
+        Largest ``mpmath.quad`` error estimate in the final evaluation (0 for closed-form families).
+    failures : tuple of str
+        The reasons ``verified`` is False (empty when it is True).
+    unknowns : tuple of str
+        Names of the unknowns, in the order of ``solution``.
+    solution : tuple of mpmath.mpf
+        The high-precision solution û.
+    """
+
+    dps: int
+    iterations: int
+    residual_history: tuple
+    residual: float
+    converged: bool
+    digits: Optional[float]
+    digits_per_unknown: dict
+    certified: bool
+    box_radius: Optional[float]
+    uniqueness_radius: Optional[float]
+    certified_digits: Optional[float]
+    verified: bool
+    message: str
+    square: bool
+    n_equations: int
+    n_unknowns: int
+    min_digits: float
+    quadrature_error: float = 0.0
+    failures: tuple = ()
+    unknowns: tuple = ()
+    solution: tuple = field(default=(), repr=False)
+
+    def to_dict(self) -> dict:
+        """Plain data (JSON-ready): floats, strings, the solution as decimal strings of ``dps`` digits."""
+        from mpmath import mp
+
+        return {
+            "dps": self.dps,
+            "verified": self.verified,
+            "converged": self.converged,
+            "iterations": self.iterations,
+            "residual_history": list(self.residual_history),
+            "residual": self.residual,
+            "digits": self.digits,
+            "digits_per_unknown": dict(self.digits_per_unknown),
+            "certified": self.certified,
+            "box_radius": self.box_radius,
+            "uniqueness_radius": self.uniqueness_radius,
+            "certified_digits": self.certified_digits,
+            "min_digits": self.min_digits,
+            "square": self.square,
+            "n_equations": self.n_equations,
+            "n_unknowns": self.n_unknowns,
+            "quadrature_error": self.quadrature_error,
+            "message": self.message,
+            "failures": list(self.failures),
+            "solution": {k: mp.nstr(v, self.dps, strip_zeros=False) for k, v in zip(self.unknowns, self.solution)},
+        }
+
+
+# ---------------------------------------------------------------- interval special functions
+def _iv_point_enclosure(t, series: Callable, formula: Callable):
+    """Enclosure of a function at the point interval ``t``: series with tail bound for |t| < 1/8."""
+    from mpmath import iv, mp
+
+    tm = mp.make_mpf(t._mpi_[0])
+    if abs(tm) < mp.mpf(1) / 8:
+        return series(t, tm)
+    return formula(t)
+
+
+def _series_terms(tm) -> int:
+    """Number of Taylor terms making |t|^N below 2^-(prec+10) (at least 1)."""
+    from mpmath import iv, mp
+
+    if tm == 0:
+        return 1
+    return max(1, int(math.ceil((iv.prec + 10) / -float(mp.log(abs(tm), 2)))) + 1)
+
+
+def _log1p_x_series(t, tm):
+    """Σ_{k<N} (−t)^k/(k+1) ± |t|^N/((N+1)(1−|t|)): log1p_x at a point, |t| < 1/8."""
+    from mpmath import iv, mp
+
+    N = _series_terms(tm)
+    s, p = iv.mpf(0), iv.mpf(1)
+    for k in range(N):
+        s += p / (k + 1)
+        p *= -t
+    tail = (abs(t) ** N / ((N + 1) * (1 - abs(t)))).b
+    return s + iv.mpf([-tail, tail])
+
+
+def _dlog1p_x_series(t, tm):
+    """Σ_{1≤k≤N} (−1)^k k/(k+1) t^(k−1) ± |t|^N/(1−|t|): dlog1p_x at a point, |t| < 1/8."""
+    from mpmath import iv
+
+    N = _series_terms(tm)
+    s, p = iv.mpf(0), iv.mpf(1)
+    for k in range(1, N + 1):
+        s += (-1) ** k * iv.mpf(k) / (k + 1) * p
+        p *= t
+    tail = (abs(t) ** N / (1 - abs(t))).b
+    return s + iv.mpf([-tail, tail])
+
+
+def _monotone(x, point: Callable, increasing: bool):
+    """Enclosure of a monotone function on (−1, ∞) over the interval ``x`` from its endpoints."""
+    from mpmath import iv
+
+    x = iv.mpf(x)
+    if not x.a > -1:
+        return iv.mpf(["-inf", "inf"])  # the interval reaches the singularity at −1
+    lo, hi = point(x.a), point(x.b)
+    return iv.mpf([lo.a, hi.b]) if increasing else iv.mpf([hi.a, lo.b])
+
+
+def iv_log1p_x(x):
+    """Interval enclosure of ``log(1+x)/x`` (decreasing on (−1, ∞); 1 at 0)."""
+    from mpmath import iv
+
+    return _monotone(x, lambda t: _iv_point_enclosure(t, _log1p_x_series, lambda z: iv.log(1 + z) / z), False)
+
+
+def iv_dlog1p_x(x):
+    """Interval enclosure of ``(1/(1+x) − log(1+x)/x)/x`` (increasing on (−1, ∞); −1/2 at 0)."""
+    from mpmath import iv
+
+    return _monotone(
+        x, lambda t: _iv_point_enclosure(t, _dlog1p_x_series, lambda z: (1 / (1 + z) - iv.log(1 + z) / z) / z), True
+    )
+
+
+def _iv_sign(x):
+    from mpmath import iv
+
+    x = iv.mpf(x)
+    if x.a > 0:
+        return 1
+    if x.b < 0:
+        return -1
+    return iv.mpf([-1, 1])
+
+
+#: sympy functions with a rigorous interval version, by the name the mpmath printer uses
+_IV_FUNCTIONS: dict[str, Callable[[], Any]] = {
+    "sin": lambda: __import__("mpmath").iv.sin,
+    "cos": lambda: __import__("mpmath").iv.cos,
+    "tan": lambda: __import__("mpmath").iv.tan,
+    "exp": lambda: __import__("mpmath").iv.exp,
+    "log": lambda: __import__("mpmath").iv.ln,
+    "sqrt": lambda: __import__("mpmath").iv.sqrt,
+    "sign": lambda: _iv_sign,
+    "log1p_x": lambda: iv_log1p_x,
+    "dlog1p_x": lambda: iv_dlog1p_x,
+}
+_IV_SYMPY = {sp.sin: "sin", sp.cos: "cos", sp.tan: "tan", sp.exp: "exp", sp.log: "log", sp.sign: "sign"}
+
+
+def _iv_namespace() -> dict:
+    from mpmath import iv, mp
+
+    ns = {name: make() for name, make in _IV_FUNCTIONS.items()}
+    ns["mpf"] = lambda v: iv.mpf(mp.mpf(v)) if isinstance(v, tuple) else iv.mpf(v)
+    ns["pi"] = iv.pi
+    ns["abs"] = abs
+    return ns
+
+
+def _interval_obstacle(exprs: Sequence[sp.Basic]) -> str:
+    """Why the expressions cannot be enclosed in interval arithmetic here ('' when they can)."""
+    from .symbolic import functions as special
+
+    allowed = set(_IV_SYMPY) | {special.log1p_x, special.dlog1p_x, sp.Abs}
+    bad: set = set()
+    for e in exprs:
+        if e.has(sp.Integral):
+            return "its chord is a quadrature, and mpmath.quad's error estimate is not a rigorous bound"
+        for f in e.atoms(sp.Function):
+            if f.func not in allowed:
+                bad.add(str(f.func))
+        if e.has(sp.Derivative):
+            bad.add("Derivative")
+    if bad:
+        return "no rigorous interval enclosure of " + ", ".join(sorted(bad))
+    return ""
+
+
+def _printer(quad_name: str | None = None):
+    from sympy.printing.pycode import MpmathPrinter
+
+    class _Printer(MpmathPrinter):
+        def _print_Integral(self, e):  # mpmath.quad with its error estimate, recorded by ``quad_name``
+            if quad_name is None:
+                raise ValueError("integral in an interval expression")
+            (var, lo, hi), = e.limits
+            return "{}(lambda {}: {}, {}, {})".format(
+                quad_name, self._print(var), self._print(e.function), self._print(lo), self._print(hi)
+            )
+
+    names = {f.__name__: f.__name__ for f in _special_functions()}
+    return _Printer({"fully_qualified_modules": False, "inline": True, "allow_unknown_functions": True,
+                     "user_functions": names})
+
+
+def _special_functions() -> tuple:
+    """The stable special functions of :mod:`symspiral.symbolic.functions` (sympy classes)."""
+    from .symbolic import functions
+
+    return tuple(getattr(functions, "SPECIAL_FUNCTIONS", (functions.log1p_x, functions.dlog1p_x)))
+
+
+class _QuadTracker:
+    """``mpmath.quad`` with ``error=True``; keeps the largest error estimate since the last reset."""
+
+    def __init__(self):
+        self.error = 0.0
+
+    def __call__(self, f, lo, hi):
+        from mpmath import mp
+
+        value, err = mp.quad(f, [lo, hi], error=True)
+        self.error = max(self.error, float(err))
+        return value
+
+
+_QUAD = _QuadTracker()
+
+
+# ---------------------------------------------------------------- generated evaluators
+@dataclass(frozen=True)
+class _SpanEvaluator:
+    """``func(a, b, L, θa, θb, dx, dy) -> [r0, r1, r2, J00 … J24]`` (row-major 3 x 5) in one context."""
+
+    func: Optional[Callable]
+    obstacle: str = ""
+    quadrature: bool = False
+
+
+@functools.lru_cache(maxsize=None)
+def _span_evaluator(family: str, context: str) -> _SpanEvaluator:
+    """The span residual and Jacobian of ``family`` for ``context`` "mp" or "iv" (generated once).
+
+    "mp": the family's mpmath kernel bundle (:func:`symspiral.codegen.family_kernels`) when its chord
+    is in closed form, else the derived expressions lambdified with ``mpmath.quad`` (error estimate
+    tracked) for the chord integrals.  "iv": the same expressions over interval functions, or an
+    obstacle saying why there is no rigorous enclosure.
+    """
+    from .symbolic import derive
+
+    d = derive(family)
+    exprs = list(d.residuals) + list(d.jacobian)
+    has_integral = any(e.has(sp.Integral) for e in exprs)
+    if context == "mp":
+        if not has_integral:
+            from .codegen.kernels import family_kernels
+
+            span = family_kernels(family, "mpmath").span
+
+            def func(*args):
+                out = span(*args)
+                return list(out["residual"].ravel()) + list(out["jacobian"].ravel())
+
+            return _SpanEvaluator(func)
+        from .numeric import special
+
+        mp_funcs = {f.__name__: getattr(special, "mp_" + f.__name__) for f in _special_functions()
+                    if hasattr(special, "mp_" + f.__name__)}
+        mp_funcs["_quad"] = _QUAD
+        f = sp.lambdify(list(d.args), exprs, modules=[mp_funcs, "mpmath"], printer=_printer("_quad"),
+                        docstring_limit=0)
+        return _SpanEvaluator(f, quadrature=True)
+    obstacle = _interval_obstacle(exprs)
+    if obstacle:
+        return _SpanEvaluator(None, obstacle, has_integral)
+    f = sp.lambdify(list(d.args), exprs, modules=[_iv_namespace()], printer=_printer(), cse=True, docstring_limit=0)
+    return _SpanEvaluator(f)
+
+
+@functools.lru_cache(maxsize=256)
+def _iv_constraint(kind) -> Callable:
+    """Interval evaluator of a constraint kind: ``(*unknowns, *params) -> [value, *grad]``."""
+    grad = [sp.diff(kind.expr, v) for v in kind.unknowns]
+    obstacle = _interval_obstacle([kind.expr] + grad)
+    if obstacle:
+        raise _NoEnclosure(f"{kind.name}: {obstacle}")
+    return sp.lambdify(list(kind.unknowns + kind.params), [kind.expr] + grad, modules=[_iv_namespace()],
+                       printer=_printer(), docstring_limit=0)
+
+
+class _NoEnclosure(Exception):
+    pass
+
+
+# ---------------------------------------------------------------- the system in mpmath / intervals
+class _HighPrecisionSystem:
+    """The rows of :class:`~symspiral.system.System` for one spline, evaluated in "mp" or "iv".
+
+    The structure (which unknowns each span and constraint touches, the row order, the labels)
+    is taken from the double-precision ``System`` itself; the interpolation rows are divided by the
+    chord length computed in mpmath (a fixed positive factor per row, so the zeros are the same).
+    """
+
+    def __init__(self, system):
+        from mpmath import mp
+
+        self.system = system
+        self.n = system.layout.n
+        self.shape = system.shape
+        self.families = tuple(system.families)
+        self.dx = [mp.mpf(float(v)) for v in system.dp[:, 0]]
+        self.dy = [mp.mpf(float(v)) for v in system.dp[:, 1]]
+        self.inv_chord = [1 / mp.sqrt(x * x + y * y) for x, y in zip(self.dx, self.dy)]
+        self.span_cols = [tuple(int(c) for c in row) for row in system.span_cols]
+        self.rows = list(system.rows)
+        # spans whose start / end value is the reciprocal of the knot unknown (a radius-declared span
+        # next to a curvature knot), as System does: argument 1/u, Jacobian column times −(1/u)²
+        n = self.n
+        self.inv = [(bool(np.asarray(getattr(system, "_inv_a", np.zeros(n, bool)))[i]),
+                     bool(np.asarray(getattr(system, "_inv_b", np.zeros(n, bool)))[i])) for i in range(n)]
+
+    def evaluate(self, u: Sequence, context: str = "mp", jacobian: bool = True):
+        """``f`` (list, length m) and the Jacobian as ``{(row, col): value}`` in ``context``."""
+        from mpmath import iv, mp
+
+        conv = mp.mpf if context == "mp" else iv.mpf  # exact: every datum is a double
+        f: list = [None] * self.shape[0]
+        J: dict = {}
+        for i, cols in enumerate(self.span_cols):
+            ev = _span_evaluator(self.families[i], context)
+            if ev.func is None:
+                raise _NoEnclosure(f"family {self.families[i]!r} (span {i}): {ev.obstacle}")
+            args = [u[c] for c in cols]
+            chain = [1] * 5
+            for k in (0, 1):
+                if self.inv[i][k]:
+                    args[k] = 1 / args[k]
+                    chain[k] = -args[k] ** 2
+            vals = ev.func(*args, conv(self.dx[i]), conv(self.dy[i]))
+            scale = [conv(self.inv_chord[i])] * 2 + [1]
+            for r in range(3):
+                f[3 * i + r] = vals[r] * scale[r]
+                if jacobian:
+                    for k, c in enumerate(cols):
+                        g = vals[3 + 5 * r + k]
+                        if not (type(g) is int and g == 0):  # structural zeros of the generated code
+                            J[3 * i + r, c] = J.get((3 * i + r, c), 0) + g * chain[k] * scale[r]
+        for j, row in enumerate(self.rows):
+            r = 3 * self.n + j
+            args = [u[c] for c in row.cols] + [conv(p) for p in row.params]
+            if context == "mp":
+                out = row.kind.kernel_for("mpmath")(*args)
+                value = np.asarray(out["value"]).ravel()[0]
+                grad = list(np.asarray(out["grad"]).ravel())
+            else:
+                value, *grad = _iv_constraint(row.kind)(*args)
+            f[r] = value
+            if jacobian:
+                for c, g in zip(row.cols, grad):
+                    J[r, c] = J.get((r, c), 0) + g
+        return f, J
+
+
+def _dense(J: dict, shape):
+    from mpmath import mp
+
+    A = mp.zeros(*shape)
+    for (r, c), v in J.items():
+        A[r, c] = v
+    return A
+
+
+def _norm_inf(f) -> Any:
+    from mpmath import mp
+
+    return max((abs(v) for v in f), default=mp.mpf(0))
+
+
+def _newton_mp(hp: _HighPrecisionSystem, u0, dps: int, maxiter: int, col_scale):
+    """Newton in mpmath from ``u0``: LU for square systems, the scaled minimum-norm step otherwise.
+
+    Stops when ``‖f‖∞ ≤ max(10^-dps, 16 ε max_i (|J| |u|)_i)`` (ε of the working precision: the
+    change in f that rounding u alone causes), at a step that no longer reduces ``‖f‖`` after
+    halving it ten times, or after ``maxiter`` steps.
+    """
+    from mpmath import mp
+
+    m, N = hp.shape
+    u = list(u0)
+    f, J = hp.evaluate(u)
+    history = [_norm_inf(f)]
+    target = mp.mpf(10) ** (-dps)
+    message, converged, it = "", False, 0
+    while True:
+        rowsum: dict = {}
+        for (r, c), v in J.items():
+            rowsum[r] = rowsum.get(r, 0) + abs(v * u[c])
+        floor = 16 * mp.eps * max(rowsum.values(), default=0)
+        if history[-1] <= max(target, floor):
+            converged = True
+            break
+        if it >= maxiter:
+            message = f"mpmath Newton did not reach 1e-{dps} in {maxiter} steps"
+            break
+        A = _dense(J, (m, N))
+        rhs = mp.matrix([-v for v in f])
+        try:
+            if m == N:
+                step = mp.lu_solve(A, rhs)
+            else:
+                D = mp.diag([mp.mpf(float(s)) for s in col_scale])
+                AD = A * D
+                step = D * (AD.T * mp.lu_solve(AD * AD.T, rhs))
+        except ZeroDivisionError:
+            message = "the Jacobian is singular at the iterate"
+            break
+        lam, accepted = mp.mpf(1), False
+        for _ in range(11):
+            trial = [u[k] + lam * step[k] for k in range(N)]
+            try:
+                f_t, J_t = hp.evaluate(trial)
+                r_t = _norm_inf(f_t)
+            except (ValueError, ZeroDivisionError, TypeError):
+                r_t = None
+            if r_t is not None and mp.isfinite(r_t) and r_t < history[-1]:
+                accepted = True
+                break
+            lam /= 2
+        it += 1
+        if not accepted:
+            message = f"Newton stalled at residual {mp.nstr(history[-1], 3)}: no step reduces it"
+            break
+        u, f, J = trial, f_t, J_t
+        history.append(r_t)
+    return u, f, J, history, it, converged, message
+
+
+def _weights(names: Sequence[str], u, length: float = 1.0) -> list:
+    """Scale of each unknown: |û| for radii and arclengths, max(1, |û|) for angles (radians),
+    max(1/length, |û|) for curvatures (which may pass through 0 on a clothoid span)."""
+    from mpmath import mp
+
+    floor = {"theta": mp.mpf(1), "kappa": 1 / mp.mpf(length)}
+    return [max(abs(v), floor.get(nm.split("_")[0], mp.mpf(10) ** (-300))) for nm, v in zip(names, u)]
+
+
+def _round_up(x) -> float:
+    v = float(x)
+    return math.nextafter(v, math.inf) if v < math.inf else v
+
+
+def _krawczyk(hp: _HighPrecisionSystem, c, w, radii: Sequence[float], refine: int = 8):
+    """Krawczyk inclusion test over boxes ``c ± r w`` for each r in ``radii`` (largest first).
+
+    On the first box X with ``K(X) ⊂ int X`` the zero of f in X is unique and lies in K(X); the
+    enclosure is then tightened by ``X ← hull(K(X) ∩ X, c)`` (a zero in X stays in K(X)) for at
+    most ``refine`` rounds while its width keeps halving.  Returns ``(r, K)`` — K the final
+    enclosure, a list of intervals — or ``(None, reason)``.
+    """
+    from mpmath import iv, mp
+
+    m, N = hp.shape
+    Jc = _dense(hp.evaluate(c)[1], (m, N))
+    try:
+        Y = mp.inverse(Jc)
+    except ZeroDivisionError:
+        return None, "the Jacobian is singular at the high-precision solution"
+    Yiv = [[iv.mpf(Y[i, k]) for k in range(N)] for i in range(N)]
+    ci = [iv.mpf(v) for v in c]
+    fc = hp.evaluate(ci, "iv", jacobian=False)[0]
+    Yf = [sum((Yiv[i][k] * fc[k] for k in range(N)), iv.mpf(0)) for i in range(N)]
+
+    def K_of(X):
+        JX = hp.evaluate(X, "iv")[1]
+        cols: dict = {}
+        for (row, col), v in JX.items():
+            cols.setdefault(col, []).append((row, v))
+        dX = [X[j] - ci[j] for j in range(N)]
+        K = []
+        for i in range(N):
+            acc = ci[i] - Yf[i]
+            for j in range(N):
+                mij = iv.mpf(1 if i == j else 0) - sum((Yiv[i][k] * v for k, v in cols.get(j, ())), iv.mpf(0))
+                acc += mij * dX[j]
+            K.append(acc)
+        return K
+
+    def width(K):
+        return max(mp.make_mpf((Kj.delta)._mpi_[1]) / wj for Kj, wj in zip(K, w))
+
+    reason = ""
+    for r in radii:
+        rad = [mp.mpf(r) * wj for wj in w]
+        X = [iv.mpf([cj - rj, cj + rj]) for cj, rj in zip(c, rad)]
+        K = K_of(X)
+        bad = [j for j in range(N) if not (K[j].a > X[j].a and K[j].b < X[j].b)]
+        if bad:
+            reason = f"K(X) ⊄ int X for the box of relative radius {r:.0e} ({len(bad)} of {N} unknowns)"
+            continue
+        for _ in range(refine):
+            X = [iv.mpf([min(Kj.a, cj).a, max(Kj.b, cj).b]) for Kj, cj in zip(K, ci)]
+            K2 = K_of(X)
+            K2 = [iv.mpf([max(a.a, b.a).a, min(a.b, b.b).b]) for a, b in zip(K2, X)]  # K(X) ∩ X
+            shrunk = width(K2) < width(K) / 2
+            K = K2
+            if not shrunk:
+                break
+        return r, K
+    return None, reason
+
+
+# ---------------------------------------------------------------- the public function
+def _unknown_vector(spline) -> np.ndarray:
+    """u of eq. (11): the knot unknowns (radii; curvatures where the layout says so), Δs, θ."""
+    knots = getattr(spline, "knot_values", spline.rho)
+    return np.concatenate([np.asarray(knots, float), np.asarray(spline.ds, float),
+                           np.asarray(spline.theta, float)])
+
+
+def _system_of(spline):
+    """The double-precision System of ``spline``, rebuilt from its recorded constraint rows."""
+    from .constraints import row_from_dict
+    from .system import System
+
+    lay = spline.layout
+    if len(spline.families) != lay.n or len(spline.ds) != lay.n or len(spline.theta) != lay.n + 1 \
+            or len(spline.rho) != lay.K + 1 or len(spline.points) != lay.n + 1:
+        raise InputError(
+            f"the spline's arrays do not fit its multiplicities: {len(spline.points)} points, "
+            f"{len(spline.rho)} radii, {len(spline.ds)} arclengths, {len(spline.theta)} angles, "
+            f"{len(spline.families)} families for multiplicities {list(spline.multiplicity)}"
+        )
+    rows = [row_from_dict(dict(c), lay) for c in getattr(spline, "constraints", ())]
+    system = System(np.asarray(spline.points, float), lay, tuple(spline.families), rows)
+    if system.n_equations > system.n_unknowns:
+        raise InputError(f"the recorded constraints give {system.n_equations} equations for "
+                         f"{system.n_unknowns} unknowns")
+    return system
+
+
+def verify(
+    spline,
+    dps: int = 50,
+    certify: bool = False,
+    maxiter: int = 20,
+    *,
+    min_digits: float = 8.0,
+    raise_on_failure: bool = False,
+) -> VerifyReport:
+    """Check a double-precision spline solution in mpmath, and optionally certify it.
+
+    Parameters
+    ----------
+    spline : Spline
+        A solved spline (from :func:`symspiral.interpolate` or :meth:`Spline.from_json`).  Its
+        ``constraints`` (rows recorded by ``interpolate``) complete the system of eqs. (9)–(12); a
+        spline without them is checked as the unconstrained (minimum-norm) system.
+    dps : int
+        Decimal digits of the high-precision solution (≥ 20).
+    certify : bool
+        Also run the Krawczyk interval test (square systems only).
+    maxiter : int
+        Cap on mpmath Newton steps.
+    min_digits : float
+        Digits of agreement with the high-precision (and, when certifying, the exact) solution that
+        the double-precision values must reach to count as verified.
+    raise_on_failure : bool
+        Raise :class:`~symspiral.errors.VerificationError` (its ``.report`` attached) when the
+        spline does not verify, instead of returning the report.
+
+    Returns
+    -------
+    VerifyReport
+
+    Raises
+    ------
+    InputError
+        ``dps`` below 20, or a spline whose arrays or recorded constraints do not fit together.
+    """
+    from mpmath import iv, mp
+
+    from .system import System  # noqa: F401  (import errors surface here, not mid-run)
+
+    if int(dps) != dps or dps < 20:
+        raise InputError(f"dps must be an integer of at least 20 (double precision has ~16 digits), not {dps}")
+    if maxiter < 1:
+        raise InputError(f"maxiter must be at least 1, not {maxiter}")
+    dps = int(dps)
+    system = _system_of(spline)
+    names = system.layout.names
+    m, N = system.shape
+    square = m == N
+    ud = _unknown_vector(spline)
+    hp = _HighPrecisionSystem(system)
+    scale = float(np.mean(system.chord))
+    col_scale = system.column_scale(scale)
+
+    base = dict(dps=dps, square=square, n_equations=m, n_unknowns=N, min_digits=float(min_digits), unknowns=tuple(names))
+    with mp.workdps(dps + GUARD_DIGITS):
+        u0 = [mp.mpf(float(v)) for v in ud]
+        _QUAD.error = 0.0
+        try:
+            f0 = hp.evaluate(u0, jacobian=False)[0]
+        except _NoEnclosure as exc:  # pragma: no cover - mp evaluators always exist
+            raise InputError(str(exc)) from None
+        # the mpmath rows must be the double-precision system's rows (same model, same scaling)
+        fd = system.evaluate(ud)[0]
+        mismatch = max(abs(float(a) - b) for a, b in zip(f0, fd)) if m else 0.0
+        if not mismatch <= 1e-9 * (1.0 + float(np.max(np.abs(fd), initial=0.0))):
+            raise InputError(f"the mpmath system disagrees with the double-precision one by {mismatch:.2e} "
+                             f"at the stored solution: the derived kernels are out of step")
+        u, f, J, hist, iterations, converged, message = _newton_mp(hp, u0, dps, maxiter, col_scale)
+        quad_err = _QUAD.error
+        quad_bad = converged and quad_err > 10.0 ** (-dps)
+        converged = converged and not quad_bad
+        residual = float(hist[-1])
+        history = tuple(float(h) for h in hist)
+        w = _weights(names, u, scale)
+        err = [abs(mp.mpf(float(a)) - b) / wj for a, b, wj in zip(ud, u, w)]
+        per = {nm: (float(min(dps, -mp.log10(e))) if e > 0 else float(dps)) for nm, e in zip(names, err)}
+        digits = min(per.values()) if converged and per else None
+        if not converged:
+            per = {}
+
+        certified, box_radius, uniq, cdigits = False, None, None, None
+        notes: list = []  # what was established
+        failures: list = []  # what failed (the CLI's error line)
+        if quad_bad:
+            failures.append(f"the quadrature error estimate {quad_err:.1e} exceeds 1e-{dps}: the chord integrals "
+                            f"are not resolved to the working precision")
+        elif converged:
+            notes.append(f"mpmath Newton converged in {iterations} step(s) to residual {residual:.1e} at {dps} digits; "
+                         f"the double-precision values agree to {digits:.1f} digits (worst: {min(per, key=per.get)})")
+        else:
+            failures.append(message or "mpmath Newton did not converge")
+        if certify:
+            cert_note = ""
+            if not square:
+                cert_note = (f"not certified: {m} equations for {N} unknowns — the solutions form a "
+                             f"{N - m}-dimensional family and this is one point of it (minimum-norm step); "
+                             "an interval Newton test proves only isolated solutions")
+            elif not converged:
+                cert_note = "not certified: no high-precision solution to centre a box on"
+            else:
+                iv_prec = mp.prec
+                old = iv.prec
+                iv.prec = iv_prec
+                try:
+                    radii = [r for r in (1e-8, 10.0 ** (-(dps // 2)), 10.0 ** (-(dps - 8))) if r > 10.0 ** (-dps)]
+                    r, K = _krawczyk(hp, u, w, radii)
+                except _NoEnclosure as exc:
+                    r, K = None, str(exc)
+                finally:
+                    iv.prec = old
+                if r is None:
+                    cert_note = f"not certified: {K}"
+                else:
+                    iv.prec = iv_prec
+                    try:
+                        rel = [max(abs((Kj - iv.mpf(cj)).a), abs((Kj - iv.mpf(cj)).b)) / iv.mpf(wj)
+                               for Kj, cj, wj in zip(K, u, w)]
+                        box = max(x.b for x in rel)
+                        gap = max(((abs(iv.mpf(float(a)) - Kj)) / iv.mpf(wj)).b
+                                  for a, Kj, wj in zip(ud, K, w))
+                    finally:
+                        iv.prec = old
+                    box_radius = _round_up(mp.make_mpf(box._mpi_[1]))
+                    uniq = float(r)
+                    gap = mp.make_mpf(gap._mpi_[1])
+                    cdigits = float(mp.floor(-mp.log10(gap) * 100) / 100) if gap > 0 else float(dps)
+                    if cdigits >= min_digits:
+                        certified = True
+                        cert_note = (f"certified: a unique exact solution lies within relative {box_radius:.1e} of the "
+                                     f"{dps}-digit solution (unique within {uniq:.0e}); the stored values agree with it "
+                                     f"to at least {cdigits:.1f} digits")
+                    else:
+                        cert_note = (f"not certified: an exact solution is proved within relative {box_radius:.1e} of the "
+                                     f"{dps}-digit solution, but the stored values agree with it to only {cdigits:.1f} "
+                                     f"digits (min_digits={min_digits:g}): they are not that solution")
+            (notes if certified else failures).append(cert_note)
+        verified = bool(converged and digits is not None and digits >= min_digits and (certified or not certify))
+        if converged and digits is not None and digits < min_digits:
+            failures.append(f"the stored values agree with the {dps}-digit solution to only "
+                         f"{digits:.1f} digits (min_digits={min_digits:g}), worst {min(per, key=per.get)}")
+        if converged and not square and not getattr(spline, "constraints", ()):
+            notes.append("no constraints recorded: checked as the unconstrained system (minimum-norm Newton)")
+        report = VerifyReport(
+            iterations=iterations, residual_history=history, residual=residual, converged=converged,
+            digits=digits, digits_per_unknown=per, certified=certified, box_radius=box_radius,
+            uniqueness_radius=uniq, certified_digits=cdigits, verified=verified, message="; ".join(notes + failures),
+            failures=tuple(failures),
+            quadrature_error=quad_err, solution=tuple(u), **base,
+        )
+    if raise_on_failure and not verified:
+        raise VerificationError("; ".join(report.failures), report=report)
+    return report

@@ -1,0 +1,269 @@
+"""High-precision verification (mpmath Newton) and Krawczyk certificates of solved splines."""
+
+import dataclasses
+import importlib
+import json
+import math
+
+import mpmath
+import numpy as np
+import pytest
+from mpmath import iv, mp
+
+import symspiral as ss
+from symspiral.cli import main
+from conftest import log_spiral
+
+V = importlib.import_module("symspiral.verify")  # the module (``ss.verify`` is the function)
+
+
+def _ellipse():
+    a = np.array([0.0, 0.45, 1.1, 1.6, 2.3, 2.75, 3.3])
+    return np.c_[3.0 * np.cos(a), 1.8 * np.sin(a)]
+
+
+def _spiral_pts(n=6):
+    lam = np.linspace(0.3, 0.3 + 2.5, n)
+    pts, theta, *_ = log_spiral(0.2, lam, scale=1.3, rotate=0.7)
+    return pts, theta
+
+
+def _perturbed(sp, rel, seed=0):
+    """The same spline with every unknown multiplied by (1 ± rel), signs at random."""
+    rng = np.random.default_rng(seed)
+    sign = lambda k: rng.choice([-1.0, 1.0], k)  # noqa: E731
+    return dataclasses.replace(
+        sp,
+        rho=sp.rho * (1 + rel * sign(len(sp.rho))),
+        ds=sp.ds * (1 + rel * sign(len(sp.ds))),
+        theta=sp.theta * (1 + rel * sign(len(sp.theta))),
+    )
+
+
+# The solver's default tol=1e-12 may stop one Newton step early (residual 9.8e-13 here, 11.5
+# digits); the splines below are solved to its round-off floor (tol=1e-14), as a verification
+# reference should be (test_default_tolerance_is_reported_as_it_is checks the default).
+TOL = 1e-14
+
+
+@pytest.fixture(scope="module")
+def ellipse_spline():
+    return ss.interpolate(_ellipse(), tol=TOL)
+
+
+# ---------------------------------------------------------------- agreement with the 50-digit solution
+CASES = {
+    "cubic end tangents": lambda: ss.interpolate(_ellipse(), tol=TOL),
+    "exact log spiral": lambda: ss.interpolate(_spiral_pts()[0], end_tangents=tuple(_spiral_pts()[1][[0, -1]]), tol=TOL),
+    "circle (log1p_x at 0)": lambda: ss.interpolate(
+        2 * np.c_[np.cos(np.linspace(0, 3, 5)), np.sin(np.linspace(0, 3, 5))], tol=TOL),
+    "double knot and radius": lambda: ss.interpolate(
+        _ellipse(), multiplicity=[1, 1, 1, 2, 1, 1, 1], radii={3: (5.0, "before")}, tol=TOL),
+    "user equation": lambda: ss.interpolate(
+        _ellipse(), end_tangents="free", tangents={0: 1.6443272281202665}, constraints=["rho_6 - 0.9*rho_0"], tol=TOL),
+    "free ends (minimum norm)": lambda: ss.interpolate(_ellipse(), end_tangents="free", tol=TOL),
+}
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_typical_splines_agree_with_their_50_digit_solution(name):
+    sp = CASES[name]()
+    rep = ss.verify(sp, dps=50)
+    assert rep.converged and rep.verified, rep.message
+    assert rep.residual <= 1e-49
+    assert rep.digits >= 12, rep.digits_per_unknown
+    assert set(rep.digits_per_unknown) == set(sp.layout.names)
+    assert rep.square == (name != "free ends (minimum norm)")
+    # the recorded constraints are those of the solve: the system rebuilds square where it was square
+    assert rep.n_equations == 3 * sp.n_spans + len(sp.constraints)
+
+
+def test_default_tolerance_is_reported_as_it_is():
+    """The default solve (tol=1e-12) of these data stops at residual 9.8e-13: about 11.5 digits."""
+    rep = ss.verify(ss.interpolate(_ellipse()), dps=30)
+    assert rep.converged and 10.5 <= rep.digits < 12.5
+
+
+def test_mpmath_rows_are_the_double_precision_rows(ellipse_spline):
+    """The mpmath system evaluates the same rows, scaled the same way, as System (parity)."""
+    system = V._system_of(ellipse_spline)
+    hp = V._HighPrecisionSystem(system)
+    u = V._unknown_vector(ellipse_spline) * 1.001
+    f, J = system.evaluate(u)
+    with mp.workdps(30):
+        fm, Jm = hp.evaluate([mp.mpf(float(x)) for x in u])
+    assert np.allclose([float(x) for x in fm], f, rtol=1e-13, atol=1e-14)
+    Jd = J.toarray()
+    Jmd = np.zeros_like(Jd)
+    for (r, c), v in Jm.items():
+        Jmd[r, c] = float(v)
+    assert np.allclose(Jmd, Jd, rtol=1e-12, atol=1e-13)
+
+
+def test_residual_history_converges_quadratically(ellipse_spline):
+    rep = ss.verify(_perturbed(ellipse_spline, 1e-4, seed=1), dps=50)
+    h = np.log10(rep.residual_history)
+    assert rep.converged and rep.iterations >= 3
+    # while above the precision floor, each step roughly doubles the number of correct digits
+    steps = [(a, b) for a, b in zip(h[:-1], h[1:]) if b > -45]
+    assert len(steps) >= 2
+    for a, b in steps:
+        assert 1.6 <= b / a <= 2.6, rep.residual_history
+
+
+def test_perturbed_solution_agrees_to_about_six_digits(ellipse_spline):
+    rep = ss.verify(_perturbed(ellipse_spline, 1e-6), dps=40, certify=True)
+    assert rep.converged
+    assert 5.0 <= rep.digits <= 7.0
+    assert all(5.0 <= v <= 7.0 for v in rep.digits_per_unknown.values()), rep.digits_per_unknown
+    assert not rep.verified and not rep.certified
+    assert any("only 6.0 digits" in f for f in rep.failures), rep.failures
+
+
+# ---------------------------------------------------------------- the certificate
+def test_certified_box_contains_the_50_digit_solution(ellipse_spline):
+    r30 = ss.verify(ellipse_spline, dps=30, certify=True)
+    assert r30.certified and r30.verified, r30.message
+    assert r30.box_radius is not None and r30.box_radius < 1e-25
+    assert r30.certified_digits >= 12
+    r50 = ss.verify(ellipse_spline, dps=50)
+    with mp.workdps(60):
+        for name, a, b in zip(r30.unknowns, r30.solution, r50.solution):
+            w = max(abs(b), 1) if name.startswith("theta") else abs(b)
+            assert abs(a - b) <= r30.box_radius * w, name
+
+
+def test_krawczyk_rejects_a_box_without_a_zero(ellipse_spline):
+    """A small box beside the solution must fail the inclusion test (soundness, not just success)."""
+    system = V._system_of(ellipse_spline)
+    hp = V._HighPrecisionSystem(system)
+    rep = ss.verify(ellipse_spline, dps=30)
+    old = iv.prec
+    with mp.workdps(40):
+        iv.prec = mp.prec
+        try:
+            c = [x * (1 + mp.mpf("1e-6")) for x in rep.solution]
+            w = V._weights(rep.unknowns, c)
+            r, why = V._krawczyk(hp, c, w, [1e-12, 1e-20])
+        finally:
+            iv.prec = old
+    assert r is None and "K(X)" in why
+
+
+def test_minimum_norm_solution_is_not_certified():
+    sp = ss.interpolate(_ellipse(), end_tangents="free")
+    rep = ss.verify(sp, dps=30, certify=True)
+    assert rep.converged and rep.digits >= 12
+    assert not rep.certified and rep.box_radius is None and not rep.verified
+    assert "minimum-norm" in rep.message and "isolated" in rep.message
+
+
+def test_interval_special_functions_enclose_mpmath():
+    rng = np.random.default_rng(5)
+    with mp.workdps(40):
+        iv.prec = mp.prec
+        try:
+            for lo, hi in [(0, 0), (-1e-30, 1e-30), (1e-9, 2e-9), (-0.1, 0.05), (-0.5, -0.4), (0.3, 3.0), (0.12, 0.13)]:
+                X = iv.mpf([lo, hi])
+                F, D = V.iv_log1p_x(X), V.iv_dlog1p_x(X)
+                for x in np.linspace(lo, hi, 5):
+                    x = mp.mpf(x)
+                    with mp.workdps(200):  # references without cancellation
+                        f = mp.mpf(1) if x == 0 else mp.log1p(x) / x
+                        d = mp.mpf(-0.5) if x == 0 else (1 / (1 + x) - mp.log1p(x) / x) / x
+                    assert f in F and d in D, (lo, hi, x)
+                if lo == hi:
+                    assert F.delta < mp.mpf(10) ** -38 and D.delta < mp.mpf(10) ** -38
+            assert V.iv_log1p_x(iv.mpf([-1.5, 0.1])).b == mp.inf  # reaches the singularity: no bound
+        finally:
+            iv.prec = 53
+
+
+# ---------------------------------------------------------------- JSON and the command line
+def test_constraints_round_trip_through_json(ellipse_spline):
+    sp = ss.interpolate(_ellipse(), multiplicity=[1, 1, 1, 1, 1, 2, 1], end_tangents="free",
+                        tangents={0: 1.6443272281202665}, merge=[1], constraints=["rho_6 - 0.9*rho_0"],
+                        raise_on_failure=False)
+    back = ss.Spline.from_json(sp.to_json())
+    assert back.constraints == sp.constraints
+    kinds = [c["kind"] for c in back.constraints]
+    assert kinds == ["tangent", "merge", "equation"] and back.constraints[2]["expr"]
+    old = json.loads(ellipse_spline.to_json())
+    del old["constraints"]  # a file written before constraints were recorded still loads
+    assert ss.Spline.from_dict(old).constraints == ()
+
+
+def test_moved_point_is_not_certified(tmp_path, capsys):
+    sp = ss.interpolate(_ellipse(), tol=TOL)
+    d = json.loads(sp.to_json())
+    d["points"][3][1] += 1e-3
+    moved = ss.Spline.from_dict(d)
+    rep = ss.verify(moved, dps=30, certify=True)
+    assert not rep.certified and not rep.verified
+    assert rep.digits is None or rep.digits < 5
+    path = tmp_path / "moved.json"
+    path.write_text(json.dumps(d))
+    assert main(["verify", str(path), "--dps", "30", "--certify"]) == 4
+    out, err = capsys.readouterr()
+    assert json.loads(out)["certified"] is False
+    assert err.startswith("error: not verified") and err.count("\n") == 1
+
+
+def test_cli_solve_then_verify(tmp_path, capsys):
+    csv = tmp_path / "pts.csv"
+    np.savetxt(csv, _ellipse(), delimiter=",", header="x,y", comments="")
+    out_json = tmp_path / "s.json"
+    assert main(["solve", str(csv), "-o", str(out_json), "--tol", "1e-14"]) == 0
+    capsys.readouterr()
+    assert main(["verify", str(out_json), "--dps", "30", "--certify"]) == 0
+    out, err = capsys.readouterr()
+    rep = json.loads(out)
+    for key in ("dps", "iterations", "residual_history", "residual", "digits", "digits_per_unknown",
+                "certified", "box_radius"):
+        assert key in rep
+    assert rep["dps"] == 30 and rep["certified"] is True and rep["digits"] >= 12 and err == ""
+    assert len(rep["solution"]["rho_0"].replace("-", "").replace(".", "")) >= 30
+
+
+@pytest.mark.parametrize("argv", [["verify", "/nonexistent/s.json"], ["verify", "{bad"], ["verify", "X", "--dps", "10"]])
+def test_cli_bad_input_exits_2(argv, tmp_path, capsys, ellipse_spline):
+    if argv[1] == "X":
+        argv = list(argv)
+        argv[1] = str(tmp_path / "s.json")
+        ellipse_spline.to_json(argv[1])
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error:") and err.count("\n") == 1
+
+
+def test_not_a_spline_json_exits_2(tmp_path, capsys):
+    p = tmp_path / "x.json"
+    p.write_text('{"points": [[0, 0], [1, 0]]}')
+    assert main(["verify", str(p)]) == 2
+    p.write_text(json.dumps({**json.loads(ss.interpolate(_ellipse()).to_json()),
+                             "constraints": [{"kind": "nonsense", "cols": [0]}]}))
+    assert main(["verify", str(p)]) == 2
+    assert "unknown kind" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------- families without closed forms
+def test_quadrature_families_use_mpmath_quad_and_are_not_certified():
+    """A chord left to quadrature is evaluated by mpmath.quad (error estimate kept), never certified."""
+    from symspiral.families import family_names
+
+    if "clothoid" not in family_names():
+        pytest.skip("no quadrature family registered")
+    try:
+        ev = V._span_evaluator("clothoid", "mp")
+    except Exception as exc:  # the family's derivation is not available in this tree
+        pytest.skip(f"clothoid derivation unavailable: {exc}")
+    assert ev.quadrature
+    with mp.workdps(30):
+        ka, kb, L, ta = mp.mpf(0.5), mp.mpf(1.5), mp.mpf(1.2), mp.mpf(0.3)
+        V._QUAD.error = 0.0
+        out = ev.func(ka, kb, L, ta, mp.mpf(2), mp.mpf(0), mp.mpf(0))
+        th = lambda s: ta + L * (ka * s + (kb - ka) * s * s / 2)  # noqa: E731
+        assert abs(out[0] - L * mp.quad(lambda s: mp.cos(th(s)), [0, 1])) < mp.mpf(10) ** -28
+        assert abs(out[1] - L * mp.quad(lambda s: mp.sin(th(s)), [0, 1])) < mp.mpf(10) ** -28
+        assert 0 < V._QUAD.error < 1e-25
+    assert "quadrature" in V._span_evaluator("clothoid", "iv").obstacle
