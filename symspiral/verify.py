@@ -236,6 +236,31 @@ def iv_dlog1p_x(x):
     )
 
 
+def iv_logdiv(a, b):
+    """Enclosure of ``log(b/a)/(b − a)`` as ``log1p_x(x)/a``, x = (b − a)/a."""
+    from mpmath import iv
+
+    a, b = iv.mpf(a), iv.mpf(b)
+    return iv_log1p_x((b - a) / a) / a
+
+
+def iv_dlogdiv_a(a, b):
+    """Enclosure of ∂/∂a logdiv(a, b) = −log1p_x(x)/a² − dlog1p_x(x) b/a³, x = (b − a)/a."""
+    from mpmath import iv
+
+    a, b = iv.mpf(a), iv.mpf(b)
+    x = (b - a) / a
+    return -iv_log1p_x(x) / a**2 - iv_dlog1p_x(x) * b / a**3
+
+
+def iv_dlogdiv_b(a, b):
+    """Enclosure of ∂/∂b logdiv(a, b) = dlog1p_x(x)/a², x = (b − a)/a."""
+    from mpmath import iv
+
+    a, b = iv.mpf(a), iv.mpf(b)
+    return iv_dlog1p_x((b - a) / a) / a**2
+
+
 def _iv_sign(x):
     from mpmath import iv
 
@@ -258,6 +283,9 @@ _IV_FUNCTIONS: dict[str, Callable[[], Any]] = {
     "sign": lambda: _iv_sign,
     "log1p_x": lambda: iv_log1p_x,
     "dlog1p_x": lambda: iv_dlog1p_x,
+    "logdiv": lambda: iv_logdiv,
+    "dlogdiv_a": lambda: iv_dlogdiv_a,
+    "dlogdiv_b": lambda: iv_dlogdiv_b,
 }
 _IV_SYMPY = {sp.sin: "sin", sp.cos: "cos", sp.tan: "tan", sp.exp: "exp", sp.log: "log", sp.sign: "sign"}
 
@@ -274,15 +302,13 @@ def _iv_namespace() -> dict:
 
 def _interval_obstacle(exprs: Sequence[sp.Basic]) -> str:
     """Why the expressions cannot be enclosed in interval arithmetic here ('' when they can)."""
-    from .symbolic import functions as special
-
-    allowed = set(_IV_SYMPY) | {special.log1p_x, special.dlog1p_x, sp.Abs}
+    allowed = set(_IV_SYMPY) | {sp.Abs}
     bad: set = set()
     for e in exprs:
         if e.has(sp.Integral):
             return "its chord is a quadrature, and mpmath.quad's error estimate is not a rigorous bound"
         for f in e.atoms(sp.Function):
-            if f.func not in allowed:
+            if f.func not in allowed and f.func.__name__ not in _IV_FUNCTIONS:
                 bad.add(str(f.func))
         if e.has(sp.Derivative):
             bad.add("Derivative")

@@ -175,6 +175,14 @@ def test_interval_special_functions_enclose_mpmath():
                 if lo == hi:
                     assert F.delta < mp.mpf(10) ** -38 and D.delta < mp.mpf(10) ** -38
             assert V.iv_log1p_x(iv.mpf([-1.5, 0.1])).b == mp.inf  # reaches the singularity: no bound
+            for ra, rb in [(1.3, 1.3), (1.3, 2.9), (-2.0, -0.5), (0.7, 0.7000001)]:
+                A, B = iv.mpf(ra), iv.mpf(rb)
+                with mp.workdps(200):
+                    a_, b_ = mp.mpf(ra), mp.mpf(rb)
+                    g = 1 / a_ if a_ == b_ else mp.log(b_ / a_) / (b_ - a_)
+                    ga = -1 / (2 * a_**2) if a_ == b_ else (g - 1 / a_) / (b_ - a_)
+                    gb = -1 / (2 * a_**2) if a_ == b_ else (1 / b_ - g) / (b_ - a_)
+                assert g in V.iv_logdiv(A, B) and ga in V.iv_dlogdiv_a(A, B) and gb in V.iv_dlogdiv_b(A, B)
         finally:
             iv.prec = 53
 
