@@ -39,7 +39,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 #: modules that add a subcommand: each has ``register(subparsers)`` setting ``func=run(args) -> int``
-COMMAND_MODULES = ["symspiral.cli", "symspiral.cli_verify"]
+COMMAND_MODULES = ["symspiral.cli", "symspiral.cli_verify", "symspiral.cli_export"]
 
 
 def register(sub) -> None:

@@ -251,3 +251,22 @@ class Spline:
         from .plot import plot_spline
 
         return plot_spline(self, axes=axes, evolute=evolute, title=title, num=num)
+
+    # ------------------------------------------------------------------ associated curves (sec. 5)
+    def evolute(self):
+        """The exact evolute, a log-spiral spline (eq. (14)): :func:`symspiral.associated.evolute`."""
+        from .associated import evolute
+
+        return evolute(self)
+
+    def involute(self, c="eq18"):
+        """The exact involute of eq. (15): :func:`symspiral.associated.involute`."""
+        from .associated import involute
+
+        return involute(self, c)
+
+    def offset(self, w: float):
+        """The exact offset of eq. (16) at signed distance w: :func:`symspiral.associated.offset`."""
+        from .associated import offset
+
+        return offset(self, w)

@@ -1,0 +1,84 @@
+"""``symspiral export SPLINE.json --format svg|dxf|json --tol 1e-6 -o FILE``.
+
+SVG: polynomial cubic Béziers within ``--tol``; DXF: one rational cubic SPLINE (ezdxf); JSON: the
+spline, exact.  Output goes to ``-o`` (written atomically) or stdout; a summary line of the measured
+deviation goes to stderr with ``--report``.  Bad input exits 2 with one ``error: …`` line.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from .errors import InputError
+
+__all__ = ["register"]
+
+
+def register(sub) -> None:
+    """Add the ``export`` subcommand to the ``symspiral`` parser."""
+    from .export import FORMATS
+
+    e = sub.add_parser("export", help="write a spline as SVG (cubics), DXF (rational SPLINE) or JSON")
+    e.add_argument("spline", help="spline JSON (from symspiral solve), - for stdin")
+    e.add_argument("--format", choices=FORMATS, default="svg", help="svg | dxf | json (default svg)")
+    e.add_argument("--tol", type=float, default=1e-6, help="max distance of the cubics from the curve (default 1e-6)")
+    e.add_argument("-o", "--output", help="write here (default: stdout)")
+    e.add_argument("--report", action="store_true", help="print pieces and measured deviations to stderr")
+    e.set_defaults(func=_export)
+
+
+def _check(spline) -> None:
+    """The arrays of a spline read from JSON must fit together (else evaluation would fail later)."""
+    import numpy as np
+
+    n = len(spline.points) - 1
+    m = spline.multiplicity
+    problems = []
+    if n < 1:
+        problems.append("it needs at least 2 points")
+    elif len(spline.ds) != n or len(spline.theta) != n + 1 or len(m) != n + 1:
+        problems.append(f"{n + 1} points need {n} ds, {n + 1} theta and {n + 1} multiplicities")
+    elif any(v not in (1, 2) for v in m) or len(spline.rho) != sum(m) or m[0] != 1 or m[-1] != 1:
+        problems.append(f"multiplicities must be 1 or 2 (ends 1) and rho must have sum(multiplicity) = {sum(m)} values")
+    elif len(spline.families) != n:
+        problems.append(f"{n} spans need {n} segments")
+    elif not (np.all(np.isfinite(spline.points)) and np.all(np.isfinite(spline.rho))
+              and np.all(np.isfinite(spline.theta)) and np.all(spline.ds > 0)):
+        problems.append("points, rho, theta must be finite and ds positive")
+    if problems:
+        raise InputError(f"the spline JSON does not describe a spline: {problems[0]}")
+
+
+def _export(args) -> int:
+    from .export import export
+    from .spline import Spline, write_atomic
+
+    if not (args.tol > 0 and args.tol < float("inf")):
+        raise InputError(f"--tol must be a positive number, not {args.tol!r}")
+    if args.spline == "-":
+        text = sys.stdin.read()
+        if not text.lstrip().startswith("{"):
+            raise InputError("stdin is not a spline JSON object")
+        spline = Spline.from_json(text)
+    else:
+        spline = Spline.from_json(args.spline)
+    _check(spline)
+    try:
+        from .families import get_family
+
+        for f in dict.fromkeys(spline.families):
+            get_family(f)
+    except (KeyError, ValueError) as exc:
+        raise InputError(f"the spline JSON names an unknown segment family: {exc}") from None
+    out, approx = export(spline, args.format, args.tol)
+    if args.output:
+        write_atomic(args.output, out)
+    else:
+        sys.stdout.write(out)
+    if args.report and approx is not None:
+        print(
+            f"{args.format}: {len(approx.pieces)} cubic pieces, max deviation {approx.max_deviation:.3g} "
+            f"(tol {args.tol:g}), max radius deviation {approx.max_radius_deviation:.3g}",
+            file=sys.stderr,
+        )
+    return 0

@@ -1,0 +1,114 @@
+"""Export a spiral spline (or an exact associated curve) for drawing and CAD.
+
+* **SVG** — one ``<path>`` of *polynomial* cubic Béziers within the tolerance
+  (:func:`symspiral.rational.cubic_approximation`); SVG has no rational curves.
+* **DXF** — one ``SPLINE`` entity per curve, a *rational* cubic B-spline (NURBS) written by
+  ``ezdxf``: the rational cubic Bézier pieces of :func:`symspiral.rational.rational_approximation`
+  joined with triple interior knots (C0 in the knot vector, G1/G2 in the geometry), the knot values
+  the source's parameter (arclength for a spline) at the piece ends.
+* **JSON** — the spline itself (``"format": "symspiral.spline/1"``), exact.
+
+Every approximate format reports what it achieved: the functions return the text and the
+:class:`~symspiral.rational.BezierApproximation` (max distance and radius deviation, measured
+densely).  Kuroda et al. (1998) motivate it: CAD takes rational curves of degree ≤ 3.
+"""
+
+from __future__ import annotations
+
+import io
+from typing import Tuple
+
+import numpy as np
+
+from .errors import InputError
+from .rational import BezierApproximation, cubic_approximation, rational_approximation
+
+__all__ = ["to_svg", "to_dxf", "to_json", "export", "FORMATS"]
+
+FORMATS = ("svg", "dxf", "json")
+
+
+def _num(x: float) -> str:
+    return repr(float(x))
+
+
+def to_svg(curve, tol: float = 1e-6, *, stroke: str = "black", points: bool = True) -> Tuple[str, BezierApproximation]:
+    """SVG text of ``curve`` as polynomial cubics within ``tol``, and the approximation used.
+
+    The path is in the curve's own coordinates (y up) inside a ``scale(1,-1)`` group; the data
+    points of a spline are drawn as small circles when ``points`` is true.
+    """
+    approx = cubic_approximation(curve, tol)
+    cp = approx.control_points
+    d = [f"M {_num(cp[0, 0])} {_num(cp[0, 1])}"]
+    for j in range(len(approx.pieces)):
+        c = cp[3 * j + 1 : 3 * j + 4]
+        d.append("C " + " ".join(f"{_num(x)} {_num(y)}" for x, y in c))
+    lo, hi = cp.min(axis=0), cp.max(axis=0)
+    size = float(max(hi - lo)) or 1.0
+    pad = 0.05 * size
+    vb = (lo[0] - pad, -hi[1] - pad, hi[0] - lo[0] + 2 * pad, hi[1] - lo[1] + 2 * pad)
+    dots = ""
+    pts = getattr(curve, "points", None)
+    if points and pts is not None:
+        r = 0.006 * size
+        dots = "".join(
+            f'<circle cx="{_num(x)}" cy="{_num(y)}" r="{r:.6g}" fill="white" stroke="{stroke}" '
+            f'stroke-width="1" vector-effect="non-scaling-stroke"/>' for x, y in np.asarray(pts)
+        )
+    text = (
+        '<?xml version="1.0" encoding="UTF-8"?>\n'
+        f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="{" ".join(f"{v:.9g}" for v in vb)}" '
+        'width="800" height="' + f"{800 * vb[3] / vb[2]:.0f}" + '">\n'
+        f"<desc>symspiral: {len(approx.pieces)} cubic Bezier pieces, max deviation "
+        f"{approx.max_deviation:.3g} (tol {tol:g}), max radius deviation {approx.max_radius_deviation:.3g}</desc>\n"
+        '<g transform="scale(1,-1)">\n'
+        f'<path d="{" ".join(d)}" fill="none" stroke="{stroke}" stroke-width="1.5" '
+        'vector-effect="non-scaling-stroke"/>\n'
+        f"{dots}\n</g>\n</svg>\n"
+    )
+    return text, approx
+
+
+def dxf_document(curve, tol: float = 1e-6, *, layer: str = "SPIRAL"):
+    """An ``ezdxf`` document holding ``curve`` as one rational cubic SPLINE entity, and the approximation."""
+    try:
+        import ezdxf
+    except ImportError:  # pragma: no cover - ezdxf is in the test/all extras
+        raise InputError("DXF export needs the ezdxf package: pip install ezdxf") from None
+    approx = rational_approximation(curve, tol)
+    cp = approx.control_points
+    u = approx.breaks
+    knots = [u[0]] * 4 + [x for x in u[1:-1] for _ in range(3)] + [u[-1]] * 4
+    doc = ezdxf.new("R2010")
+    doc.layers.add(layer)
+    msp = doc.modelspace()
+    msp.add_rational_spline([(float(x), float(y), 0.0) for x, y in cp], [float(w) for w in approx.weights],
+                            degree=3, knots=[float(k) for k in knots], dxfattribs={"layer": layer})
+    return doc, approx
+
+
+def to_dxf(curve, tol: float = 1e-6) -> Tuple[str, BezierApproximation]:
+    """DXF (R2010) text of ``curve`` as a rational cubic SPLINE within ``tol``, and the approximation."""
+    doc, approx = dxf_document(curve, tol)
+    buf = io.StringIO()
+    doc.write(buf)
+    return buf.getvalue(), approx
+
+
+def to_json(spline) -> str:
+    """The spline's own JSON (exact; ``symspiral.spline/1``)."""
+    if not hasattr(spline, "to_json"):
+        raise InputError("JSON export writes a Spline; approximate an associated curve first (.approximate(tol))")
+    return spline.to_json(indent=1)
+
+
+def export(curve, fmt: str, tol: float = 1e-6):
+    """Text of ``curve`` in ``fmt`` (``svg``, ``dxf``, ``json``) and the approximation (None for JSON)."""
+    if fmt == "svg":
+        return to_svg(curve, tol)
+    if fmt == "dxf":
+        return to_dxf(curve, tol)
+    if fmt == "json":
+        return to_json(curve), None
+    raise InputError(f"format must be one of {', '.join(FORMATS)}, not {fmt!r}")
