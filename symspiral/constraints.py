@@ -49,9 +49,31 @@ class Layout:
     """Where each unknown lives in the vector u of eq. (11), for n spans and multiplicities m.
 
     ``k[i]`` is eq. (5): span i's radius goes from ``rho_{k_i}`` to ``rho_{k_i + 1}``.
+    ``knot_kinds[j]`` is ``"rho"`` or ``"kappa"``: whether knot j's unknown is a radius or (next to
+    a clothoid span, which may pass through zero curvature) a curvature; empty means all radii.
     """
 
     multiplicity: tuple
+    knot_kinds: tuple = ()
+
+    def kind(self, j: int) -> str:
+        return self.knot_kinds[j] if self.knot_kinds else "rho"
+
+    @classmethod
+    def for_families(cls, multiplicity, families) -> "Layout":
+        """The layout of a spline whose span i is of family ``families[i]``: a knot's unknown is a
+        curvature when a curvature-declared family (the clothoid) touches it, else a radius."""
+        from .families import get_family
+
+        plain = cls(tuple(multiplicity))
+        kinds = ["rho"] * (plain.K + 1)
+        ia, ib = plain.span_radii()
+        for i, f in enumerate(families):
+            if get_family(f).end_values == "curvature":
+                kinds[ia[i]] = kinds[ib[i]] = "kappa"
+        if all(k == "rho" for k in kinds):
+            return plain
+        return cls(tuple(multiplicity), tuple(kinds))
 
     @functools.cached_property
     def k(self) -> np.ndarray:
@@ -105,7 +127,7 @@ class Layout:
     @functools.cached_property
     def names(self) -> list[str]:
         return (
-            [f"rho_{j}" for j in range(self.K + 1)]
+            [f"{self.kind(j)}_{j}" for j in range(self.K + 1)]
             + [f"ds_{i}" for i in range(self.n)]
             + [f"theta_{i}" for i in range(self.n + 1)]
         )
@@ -126,7 +148,6 @@ class ConstraintKind:
 
         grad = sp.Matrix([sp.diff(self.expr, v) for v in self.unknowns])
         return make_bundle(self.unknowns + self.params, {"value": self.expr, "grad": grad})
-
 
     def kernel_for(self, backend: str = "numpy"):
         """The kernel of this kind for ``backend`` ("numpy" or "mpmath"), generated once per kind.
@@ -163,6 +184,10 @@ _L1, _L2 = sp.symbols("L_1 L_2", positive=True)
 TANGENT = ConstraintKind("tangent", _th - _A, (_th,), (_A,))
 RADIUS = ConstraintKind("radius", _r / _R - 1, (_r,), (_R,))
 CURVATURE = ConstraintKind("curvature", _r * _kap - 1, (_r,), (_kap,))
+# the same conditions on a curvature knot (unknown κ): κR − 1, and κ − K (K may be 0 there)
+_k = sp.Symbol("kappa", real=True)
+RADIUS_K = ConstraintKind("radius_k", _k * _R - 1, (_k,), (_R,))
+CURVATURE_K = ConstraintKind("curvature_k", _k - _kap, (_k,), (_kap,))
 MERGE = ConstraintKind("merge", (_rm - _ra) / _L1 - (_rb - _rm) / _L2, (_ra, _rm, _rb, _L1, _L2))
 
 
@@ -200,7 +225,8 @@ class Radius:
         if not np.isfinite(self.radius) or self.radius == 0:
             raise InputError(f"radius at point {i} must be finite and non-zero, not {self.radius}")
         j = layout.radius_index(i, self.side)
-        return [ConstraintRow(RADIUS, (j,), (float(self.radius),), f"radius at point {i}", "rho")]
+        kind = RADIUS if layout.kind(j) == "rho" else RADIUS_K
+        return [ConstraintRow(kind, (j,), (float(self.radius),), f"radius at point {i}", "rho")]
 
 
 @dataclass(frozen=True)
@@ -213,12 +239,16 @@ class Curvature:
 
     def rows(self, layout: Layout):
         i = _point(self.point, layout, "curvature")
+        j = layout.radius_index(i, self.side)
+        if layout.kind(j) == "kappa":
+            if not np.isfinite(self.curvature):
+                raise InputError(f"curvature at point {i} must be finite, not {self.curvature}")
+            return [ConstraintRow(CURVATURE_K, (j,), (float(self.curvature),), f"curvature at point {i}", "rho")]
         if not np.isfinite(self.curvature) or self.curvature == 0:
             raise InputError(
-                f"curvature at point {i} must be finite and non-zero (a log spiral never straightens), "
-                f"not {self.curvature}"
+                f"curvature at point {i} must be finite and non-zero (a log spiral never straightens; "
+                f"a clothoid span there can), not {self.curvature}"
             )
-        j = layout.radius_index(i, self.side)
         return [ConstraintRow(CURVATURE, (j,), (float(self.curvature),), f"curvature at point {i}", "rho")]
 
 
@@ -235,6 +265,9 @@ class Merge:
         if layout.multiplicity[i + 1] != 1:
             raise InputError(f"merge {i}: point {i + 1} is a double knot; a merged arc needs multiplicity 1 there")
         ka = int(layout.k[i])
+        kinds = {layout.kind(j) for j in (ka, ka + 1, ka + 2)}
+        if len(kinds) > 1:
+            raise InputError(f"merge {i}: spans {i} and {i + 1} are of different families; only like spans merge")
         cols = (ka, ka + 1, ka + 2, int(layout.ds(i)), int(layout.ds(i + 1)))
         return [ConstraintRow(MERGE, cols, (), f"merge of spans {i} and {i + 1}")]
 
@@ -262,7 +295,7 @@ class Equation:
         if unknown:
             raise InputError(
                 f"constraint {self.expr!r} names {', '.join(unknown)}, which are not unknowns: "
-                f"use rho_0..rho_{layout.K}, ds_0..ds_{layout.n - 1}, theta_0..theta_{layout.n}"
+                f"use {names[0]}..{names[layout.K]}, ds_0..ds_{layout.n - 1}, theta_0..theta_{layout.n}"
             )
         used = tuple(sorted((syms[s.name] for s in e.free_symbols), key=lambda s: names.index(s.name)))
         if not used:
@@ -300,7 +333,7 @@ def resolve(constraints: Sequence, layout: Layout) -> list[ConstraintRow]:
 
 
 # ---------------------------------------------------------------- rows as plain data (spline JSON)
-_BUILTIN_KINDS = {k.name: k for k in (TANGENT, RADIUS, CURVATURE, MERGE)}
+_BUILTIN_KINDS = {k.name: k for k in (TANGENT, RADIUS, CURVATURE, RADIUS_K, CURVATURE_K, MERGE)}
 
 
 def row_to_dict(row: ConstraintRow) -> dict:

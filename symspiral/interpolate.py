@@ -12,15 +12,15 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from .constraints import Layout, Merge, Radius, Tangent, Curvature, as_constraint, resolve, row_to_dict
+from .constraints import Curvature, Layout, Merge, Radius, Tangent, as_constraint, resolve, row_to_dict
 from .errors import ConvergenceError, InputError
 from .families import get_family
 from .numeric.cubic import cubic_interpolant
-from .numeric.newton import SingularJacobian, newton
+from .numeric.newton import NewtonResult, SingularJacobian, newton
 from .spline import Spline
 from .system import System
 
-__all__ = ["interpolate", "check_points", "turning_direction"]
+__all__ = ["interpolate", "check_points", "turning_direction", "span_families", "span_turning"]
 
 TWO_PI = 2.0 * np.pi
 
@@ -87,13 +87,83 @@ def _circumradius(p0, p1, p2):
     return a * b * c / (2.0 * cross)  # signed, positive turning left
 
 
-def _end_sides_ok(p, sigma, a0, a1):
+def _interior_sines(p):
+    d = np.diff(p, axis=0)
+    cross = d[:-1, 0] * d[1:, 1] - d[:-1, 1] * d[1:, 0]
+    return cross / (np.hypot(*d[:-1].T) * np.hypot(*d[1:].T))
+
+
+def span_families(p: np.ndarray, kind: str = "logspiral", *, alpha=None, span_kinds=None) -> tuple:
+    """Family key of each span: ``kind`` everywhere, ``"auto"`` (clothoids where the data's turning
+    direction changes sign, log spirals elsewhere), then the ``span_kinds`` overrides."""
+    n = len(p) - 1
+    if kind == "auto":
+        fams = ["logspiral"] * n
+        if n >= 3:
+            sg = np.sign(np.where(np.abs(_interior_sines(p)) <= 1e-10, 0.0, _interior_sines(p)))
+            for i in range(n):
+                ends = [sg[j - 1] for j in (i, i + 1) if 1 <= j <= n - 1]
+                if 0 in ends or len(set(ends)) > 1:
+                    fams[i] = "clothoid"
+        keys = [get_family(f).key for f in fams]
+    else:
+        if kind == "lac" or (alpha is not None and str(kind).startswith("lac")):
+            if alpha is None:
+                raise InputError("kind='lac' needs its LCG slope: pass alpha=... (or kind='lac:ALPHA')")
+            key = get_family("lac", alpha=alpha).key
+        else:
+            key = get_family(kind).key
+        keys = [key] * n
+    for i, f in (span_kinds or {}).items():
+        i = int(i)
+        if not 0 <= i < n:
+            raise InputError(f"span_kinds: span {i} does not exist (spans are 0..{n - 1})")
+        if f == "auto":
+            raise InputError("span_kinds: 'auto' is for the whole spline (kind='auto'), not one span")
+        keys[i] = get_family(f, **({"alpha": alpha} if f == "lac" and alpha is not None else {})).key
+    return tuple(keys)
+
+
+def span_turning(p: np.ndarray, radius_span) -> np.ndarray:
+    """Turning sign (+1 left, −1 right) each radius-family span must keep; 0 for clothoid spans.
+
+    Raises InputError naming the points for collinear data and the span for a change of turning
+    direction inside a span that cannot inflect.
+    """
+    radius_span = np.asarray(radius_span, bool)
+    n = len(p) - 1
+    if radius_span.all():
+        return np.full(n, float(turning_direction(p)))
+    sine = _interior_sines(p)
+    out = np.zeros(n)
+    for i in np.flatnonzero(radius_span):
+        pts = [j for j in (i, i + 1) if 1 <= j <= n - 1]
+        for j in pts:
+            if abs(sine[j - 1]) <= 1e-10:
+                raise InputError(
+                    f"points {j - 1}, {j} and {j + 1} are collinear: span {i} cannot pass through them "
+                    f"without an inflection (make it a clothoid span)"
+                )
+        signs = {float(np.sign(sine[j - 1])) for j in pts}
+        if len(signs) > 1:
+            raise InputError(
+                f"the data's turning direction changes between points {i} and {i + 1}: span {i} needs an "
+                f"inflection, which a log spiral cannot have (a clothoid span is needed there)"
+            )
+        out[i] = signs.pop() if signs else 0.0
+    return out
+
+
+def _end_sides_ok(p, span_sign, a0, a1):
     """Whether the end tangents leave p_0 to the outer side of the first chord and reach p_n from
     the inner side of the last, as a span without inflection does (turning below π)."""
+    s_first, s_last = float(span_sign[0]), float(span_sign[-1])
     d0, d1 = p[1] - p[0], p[-1] - p[-2]
     s0 = _wrap(a0 - np.arctan2(d0[1], d0[0]))
     s1 = _wrap(a1 - np.arctan2(d1[1], d1[0]))
-    return not (s0 * sigma >= 0 and abs(s0) < np.pi / 2), not (s1 * sigma <= 0 and abs(s1) < np.pi / 2)
+    ok0 = s_first == 0 or not (s0 * s_first >= 0 and abs(s0) < np.pi / 2)
+    ok1 = s_last == 0 or not (s1 * s_last <= 0 and abs(s1) < np.pi / 2)
+    return ok0, ok1
 
 
 def _circumcentre(q0, q1, q2):
@@ -102,18 +172,18 @@ def _circumcentre(q0, q1, q2):
     return q0 + np.array([(q2 - q0)[1] * a2 - (q1 - q0)[1] * b2, (q1 - q0)[0] * b2 - (q2 - q0)[0] * a2]) / d
 
 
-def _circle_end_tangents(p, sigma):
+def _circle_end_tangents(p, sigma0, sigma1):
     """Tangent angles at p_0 and p_n of the circles through the first and the last three points."""
     out = []
-    for q, (q0, q1, q2) in ((p[0], p[:3]), (p[-1], p[-3:])):
+    for q, (q0, q1, q2), sigma in ((p[0], p[:3], sigma0), (p[-1], p[-3:], sigma1)):
         r = q - _circumcentre(q0, q1, q2)
         out.append(float(np.arctan2(sigma * r[0], -sigma * r[1])))  # r rotated by σ·90°
     return out
 
 
-def _end_tangent_side_check(p, sigma, a0, a1):
+def _end_tangent_side_check(p, span_sign, a0, a1):
     """User-given end tangents must not force an inflection into an end span."""
-    ok0, ok1 = _end_sides_ok(p, sigma, a0, a1)
+    ok0, ok1 = _end_sides_ok(p, span_sign, a0, a1)
     n = len(p) - 1
     if not ok0:
         raise InputError(
@@ -182,25 +252,41 @@ def _two_point_start(p, rows, lay):
     return u, sigma
 
 
-def _cubic_start(p, lay, sigma, clamp):
-    """Initial values measured on the cubic C² interpolant (Kuroda et al. sec. 3.2)."""
+def _cubic_start(p, lay, span_sign, clamp):
+    """Initial values measured on the cubic C² interpolant (Kuroda et al. sec. 3.2).
+
+    A knot next to a span that cannot inflect must have that span's turning sign and a finite
+    radius: where the cubic's curvature disagrees (or is nearly zero) the circle through the three
+    nearest points gives the start instead.  Returns the start and whether that repair was needed
+    at the first and the last point.
+    """
     cub = cubic_interpolant(p, end_tangents=clamp)
     theta = cub.tangent_angles()
-    rho_pts = cub.radius(cub.u)
+    kap_pts = cub.curvature(cub.u)
     ds = cub.span_lengths()
     n = lay.n
-    # a log spiral's radius has the turning's sign and is finite: repair what the cubic gets wrong
-    circ = np.array([_circumradius(*p[min(max(i - 1, 0), n - 2) : min(max(i - 1, 0), n - 2) + 3]) for i in range(n + 1)])
-    bad = ~np.isfinite(rho_pts) | (rho_pts * sigma <= 0) | (np.abs(rho_pts) > 1e3 * np.abs(circ))
-    rho_pts = np.where(bad, circ, rho_pts)
-    inflects = (bool(bad[0]), bool(bad[-1]))
+    ia, ib = lay.span_radii()
+    kap = np.empty(lay.K + 1)
+    kap[ia] = kap_pts[:-1]
+    kap[ib] = kap_pts[1:]
+    need = np.zeros(lay.K + 1)
+    need[ia] = np.where(span_sign != 0, span_sign, need[ia])
+    need[ib] = np.where(span_sign != 0, span_sign, need[ib])
+    bad = np.zeros(lay.K + 1, bool)
+    if np.any(need != 0):
+        pt = np.empty(lay.K + 1, int)
+        pt[ia], pt[ib] = np.arange(n), np.arange(1, n + 1)
+        lo = np.clip(pt - 1, 0, n - 2)
+        circ = np.abs([_circumradius(p[k], p[k + 1], p[k + 2]) for k in lo])
+        bad = (need != 0) & (~np.isfinite(kap) | (kap * need <= 0) | (np.abs(kap) * 1e3 * circ < 1))
+        kap = np.where(bad, need / circ, kap)
     u = np.empty(lay.size)
-    ka, kb = lay.span_radii()
-    u[ka] = rho_pts[:-1]
-    u[kb] = rho_pts[1:]
+    is_k = np.array([lay.kind(j) == "kappa" for j in range(lay.K + 1)], bool)
+    with np.errstate(divide="ignore"):
+        u[: lay.K + 1] = np.where(is_k, kap, 1.0 / kap)
     u[lay.ds(np.arange(n))] = ds
     u[lay.theta(np.arange(n + 1))] = theta
-    return u, inflects
+    return u, (bool(bad[0]), bool(bad[-1]))
 
 
 def _explain_singular(system: System, J) -> str:
@@ -234,6 +320,8 @@ def interpolate(
     multiplicity: Sequence[int] | None = None,
     constraints: Sequence = (),
     kind: str = "logspiral",
+    alpha: float | None = None,
+    span_kinds: Mapping[int, str] | None = None,
     tol: float = 1e-12,
     maxiter: int = 50,
     backend: str = "numpy",
@@ -264,7 +352,13 @@ def interpolate(
         ``Merge``, ``Equation``, or sympy expressions / strings in the unknowns ``rho_j``, ``ds_i``,
         ``theta_i`` (``"ds_0 - ds_1"``).
     kind : str
-        Segment family (``"logspiral"``).
+        Segment family of every span: ``"logspiral"``, ``"clothoid"``, ``"lac"`` (log-aesthetic, with
+        ``alpha``; or ``"lac:ALPHA"``), or ``"auto"``: clothoid spans where the data's turning direction
+        changes (an inflection), log spirals elsewhere (Kuroda et al. sec. 6.1, Fig. 5).
+    alpha : float, optional
+        LCG slope of ``kind="lac"`` (1 log spiral, −1 clothoid, 0 Nielsen, 2 circle involute).
+    span_kinds : dict, optional
+        ``{span: family}`` overrides per span (``{3: "clothoid"}``).
     tol : float
         Newton target for the max scaled residual (lengths relative to the span chord, angles in
         radians); never below the residuals' round-off level.
@@ -305,9 +399,9 @@ def interpolate(
     if m[0] != 1 or m[-1] != 1:
         raise InputError("the end points have multiplicity 1 (eq. (4)): set m_0 = m_n = 1")
     m = tuple(int(v) for v in m)
-    lay = Layout(m)
-    get_family(kind)  # a clear error for an unknown family
-    families = (get_family(kind).name,) * n
+    families = span_families(p, kind, alpha=alpha, span_kinds=span_kinds)
+    lay = Layout.for_families(m, families)
+    radius_span = np.array([get_family(f).end_values == "radius" for f in families], bool)
 
     # end conditions
     clamp = None
@@ -342,21 +436,30 @@ def interpolate(
             )
         ends = [Tangent(0, clamp[0]), Tangent(1, clamp[1])] if clamp else []
         rows = resolve(ends + user, lay)
-        u0, sigma = _two_point_start(p, rows, lay)
+        given = {r.cols[0]: r.params[0] for r in rows if r.kind.name == "tangent"}
+        th0, th1 = int(lay.theta(0)), int(lay.theta(1))
+        if th0 in given and th1 in given and not radius_span[0]:
+            span_sign = np.zeros(1)
+            u0, _ = _cubic_start(p, lay, span_sign, (given[th0], given[th1]))
+        else:
+            u0, sigma = _two_point_start(p, rows, lay)
+            span_sign = np.array([float(sigma) if radius_span[0] else 0.0])
+            if lay.kind(0) == "kappa":
+                u0[: lay.K + 1] = 1.0 / u0[: lay.K + 1]
     else:
-        sigma = turning_direction(p)
+        span_sign = span_turning(p, radius_span)
         if clamp is not None:
-            _end_tangent_side_check(p, sigma, *clamp)
-        u0, cubic_inflects = _cubic_start(p, lay, sigma, clamp)
+            _end_tangent_side_check(p, span_sign, *clamp)
+        u0, cubic_inflects = _cubic_start(p, lay, span_sign, clamp)
         if end_tangents == "cubic":
             a0, a1 = float(u0[lay.theta(0)]), float(u0[lay.theta(n)])
-            ok0, ok1 = _end_sides_ok(p, sigma, a0, a1)
+            ok0, ok1 = _end_sides_ok(p, span_sign, a0, a1)
             ok0, ok1 = ok0 and not cubic_inflects[0], ok1 and not cubic_inflects[1]
             if not (ok0 and ok1):
                 # the cubic's curvature has the wrong sign at an end: it inflects in that end span and
                 # its tangent there may admit no spiral; take the tangent of the circle through the
                 # three end points instead
-                c0, c1 = _circle_end_tangents(p, sigma)
+                c0, c1 = _circle_end_tangents(p, span_sign[0] or 1.0, span_sign[-1] or 1.0)
                 a0 = a0 if ok0 else c0
                 a1 = a1 if ok1 else c1
             ends = [Tangent(0, a0), Tangent(n, a1)]
@@ -374,6 +477,12 @@ def interpolate(
             f"or add double knots (multiplicity 2)"
         )
 
+    # the sign each knot's radius or curvature must keep (0: free, e.g. between two clothoid spans)
+    ia, ib = lay.span_radii()
+    knot_sign = np.zeros(lay.K + 1)
+    knot_sign[ia] = np.where(span_sign != 0, span_sign, knot_sign[ia])
+    knot_sign[ib] = np.where(span_sign != 0, span_sign, knot_sign[ib])
+
     # constraints that pin one unknown set it in the start, on the branch nearest the cubic
     fixed = []
     for r in rows:
@@ -383,36 +492,59 @@ def interpolate(
             a += TWO_PI * np.round((u0[j] - a) / TWO_PI)
             r = type(r)(r.kind, r.cols, (a,), r.label, r.target)
             u0[j] = a
-        elif r.kind.name in ("radius", "curvature"):
-            val = r.params[0] if r.kind.name == "radius" else 1.0 / r.params[0]
-            if np.sign(val) != sigma:
-                turn = "left (counter-clockwise)" if sigma > 0 else "right (clockwise)"
+        elif r.kind.name in ("radius", "curvature", "radius_k", "curvature_k"):
+            value = r.params[0]
+            kap = 1.0 / value if r.kind.name.startswith("radius") else value
+            if knot_sign[j] != 0 and np.sign(kap) != knot_sign[j]:
+                turn = "left (counter-clockwise)" if knot_sign[j] > 0 else "right (clockwise)"
                 raise InputError(
-                    f"{r.label} is {r.params[0]:g}, but the curve turns {turn} there: "
-                    f"radii and curvatures carry the turning's sign, use {-r.params[0]:g}"
+                    f"{r.label} is {value:g}, but the curve turns {turn} there: "
+                    f"radii and curvatures carry the turning's sign, use {-value:g}"
                 )
-            u0[j] = val
+            u0[j] = kap if lay.kind(j) == "kappa" else 1.0 / kap
         fixed.append(r)
     rows = fixed
 
     system = System(p, lay, families, rows, backend=backend)
     scale = float(np.mean(system.chord))
-    try:
-        res = newton(
-            system.evaluate,
-            u0,
-            tol=tol,
-            maxiter=maxiter,
-            col_scale=system.column_scale(scale),
-            sign_locked=system.sign_locked(),
-            callback=callback,
-        )
-    except SingularJacobian as exc:
-        raise InputError(_explain_singular(system, exc.J)) from None
+
+    def solve(system, start):
+        try:
+            return newton(system.evaluate, start, tol=tol, maxiter=maxiter, col_scale=system.column_scale(scale),
+                          sign_locked=system.sign_locked(), callback=callback)
+        except SingularJacobian as exc:
+            if exc.x is None or np.array_equal(exc.x, start):
+                # singular at the start: the equations themselves are dependent
+                f0, J0 = system.evaluate(start)
+                raise InputError(_explain_singular(system, J0)) from None
+            f1, _ = system.evaluate(exc.x)
+            r = float(np.max(np.abs(f1)))
+            return NewtonResult(exc.x, False, maxiter, r, [r], "the Jacobian became singular on the way")
+
+    res = solve(system, u0.copy())
+    if not res.converged and n_eq < n_unk:
+        # the minimum-norm iteration strayed: pin the free end tangents (then interior ones) at the
+        # cubic's values, as many as the system lacks, and solve that; its solution solves this one
+        pinned = {r.cols[0] for r in rows if r.kind.name == "tangent"}
+        order = [0, n] + list(range(1, n))
+        extra = [Tangent(i, float(u0[lay.theta(i)])) for i in order if int(lay.theta(i)) not in pinned]
+        extra = resolve(extra[: n_unk - n_eq], lay)
+        res2 = solve(System(p, lay, families, rows + extra, backend=backend), u0.copy())
+        if res2.converged:
+            # report every Newton step taken, the strayed ones included
+            res2.iterations += res.iterations
+            res2.history = res.history + res2.history
+            res = res2
     u = res.x
+    knots = u[: lay.K + 1]
+    is_k = np.array([lay.kind(j) == "kappa" for j in range(lay.K + 1)], bool)
+    with np.errstate(divide="ignore"):
+        rho = np.where(is_k, 1.0 / knots, knots)
+        kappa = np.where(is_k, knots, 1.0 / knots) if is_k.any() else None
     spline = Spline(
         points=p,
-        rho=u[: lay.K + 1].copy(),
+        rho=rho,
+        kappa=kappa,
         ds=u[lay.ds(np.arange(n))].copy(),
         theta=u[lay.theta(np.arange(n + 1))].copy(),
         multiplicity=m,

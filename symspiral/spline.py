@@ -23,6 +23,13 @@ __all__ = ["Spline", "FORMAT", "write_atomic"]
 FORMAT = "symspiral.spline/1"
 
 
+def _family_key(seg: dict) -> str:
+    from .families import get_family
+
+    params = {k: v for k, v in seg.items() if k not in ("span", "family")}
+    return get_family(seg["family"], **params).key if params else get_family(seg["family"]).key
+
+
 def write_atomic(path: str | os.PathLike, data: str | bytes) -> None:
     """Write ``data`` to ``path`` through a temporary file in the same folder (no half-written file)."""
     path = os.fspath(path)
@@ -65,6 +72,9 @@ class Spline:
         The constraint rows of the solved system as plain data
         (:func:`symspiral.constraints.row_to_dict`), so that the equations can be rebuilt
         (``symspiral.verify``); empty for splines read from files that predate them.
+    kappa : ndarray, shape (k_n + 1,), optional
+        Signed curvatures at the knots, exact where the knot's unknown is a curvature (next to a
+        clothoid span, where ``rho`` may be infinite); None when every knot's unknown is a radius.
     """
 
     points: np.ndarray
@@ -78,6 +88,7 @@ class Spline:
     converged: bool = True
     residual_history: tuple = field(default=())
     constraints: tuple = field(default=())
+    kappa: np.ndarray | None = None
 
     # ------------------------------------------------------------------ structure
     @property
@@ -86,7 +97,27 @@ class Spline:
 
     @property
     def layout(self) -> Layout:
-        return Layout(tuple(self.multiplicity))
+        return Layout.for_families(tuple(self.multiplicity), self.families)
+
+    @property
+    def knot_values(self) -> np.ndarray:
+        """The knot unknowns of eq. (11): radii, or curvatures at knots touching a clothoid span."""
+        lay = self.layout
+        kinds = np.array([lay.kind(j) for j in range(lay.K + 1)])
+        if self.kappa is None:
+            return np.asarray(self.rho, float).copy()
+        return np.where(kinds == "kappa", self.kappa, self.rho)
+
+    def span_end_values(self):
+        """Each span's end values in its family's terms (radii or curvatures), two arrays (n,)."""
+        from .families import get_family
+
+        ia, ib = self.layout.span_radii()
+        kap = self.kappa if self.kappa is not None else 1.0 / np.asarray(self.rho, float)
+        curv = np.array([get_family(f).end_values == "curvature" for f in self.families], bool)
+        a = np.where(curv, kap[ia], self.rho[ia])
+        b = np.where(curv, kap[ib], self.rho[ib])
+        return a, b
 
     @property
     def s(self) -> np.ndarray:
@@ -102,15 +133,29 @@ class Spline:
         ia, ib = self.layout.span_radii()
         return self.rho[ia], self.rho[ib]
 
+    def segment_records(self) -> list[dict]:
+        """``{"span": i, "family": name, **parameters}`` for each span (the JSON's ``segments``)."""
+        from .families import get_family
+
+        out = []
+        for i, key in enumerate(self.families):
+            fam = get_family(key)
+            out.append({"span": i, "family": fam.name, **fam.param_dict})
+        return out
+
     @property
     def segments(self) -> list[dict]:
-        """One record per span: family, arclength, end radii and end tangent angles."""
+        """One record per span: family name and parameters, arclength, end radii, curvatures, tangents."""
         ra, rb = self.span_radii()
-        return [
-            dict(span=i, family=self.families[i], length=float(self.ds[i]), rho_a=float(ra[i]),
-                 rho_b=float(rb[i]), theta_a=float(self.theta[i]), theta_b=float(self.theta[i + 1]))
-            for i in range(self.n_spans)
-        ]
+        with np.errstate(divide="ignore"):
+            kap = self.kappa if self.kappa is not None else 1.0 / np.asarray(self.rho, float)
+        ia, ib = self.layout.span_radii()
+        recs = self.segment_records()
+        for i, r in enumerate(recs):
+            r.update(length=float(self.ds[i]), rho_a=float(ra[i]), rho_b=float(rb[i]),
+                     kappa_a=float(kap[ia[i]]), kappa_b=float(kap[ib[i]]),
+                     theta_a=float(self.theta[i]), theta_b=float(self.theta[i + 1]))
+        return recs
 
     # ------------------------------------------------------------------ evaluation
     def _locate(self, s):
@@ -120,16 +165,18 @@ class Spline:
         t = np.clip((s - knots[i]) / self.ds[i], 0.0, 1.0)
         return i, t
 
-    def _eval(self, s):
+    def _eval(self, s, with_curvature: bool = False):
+        """x, y, heading, radius at arclengths ``s`` (and curvature, finite through an inflection)."""
         from .codegen.kernels import family_kernels
 
         i, t = self._locate(s)
-        ra, rb = self.span_radii()
+        ra, rb = self.span_end_values()
         fam = np.asarray(self.families)[i]
         x = np.empty(i.shape)
         y = np.empty(i.shape)
         head = np.empty(i.shape)
         rad = np.empty(i.shape)
+        curv = np.empty(i.shape)
         for name in dict.fromkeys(self.families):
             sel = fam == name
             if not np.any(sel):
@@ -142,6 +189,9 @@ class Spline:
             y[sel] = self.points[j, 1] + sn * out["x"] + c * out["y"]
             head[sel] = th + out["heading"]
             rad[sel] = out["radius"]
+            curv[sel] = out["curvature"]
+        if with_curvature:
+            return x, y, head, rad, curv
         return x, y, head, rad
 
     def position(self, s) -> np.ndarray:
@@ -158,8 +208,8 @@ class Spline:
         return self._eval(s)[3]
 
     def curvature(self, s) -> np.ndarray:
-        """Signed curvature κ(s) = 1/ρ(s), positive turning left."""
-        return 1.0 / self.radius(s)
+        """Signed curvature κ(s) = 1/ρ(s), positive turning left (finite through an inflection)."""
+        return self._eval(s, with_curvature=True)[4]
 
     def sample(self, num: int = 64):
         """``num`` points per span (plus the end): arclengths ``s`` and points, shapes (M,), (M, 2)."""
@@ -180,10 +230,11 @@ class Spline:
             "format": FORMAT,
             "points": self.points.tolist(),
             "multiplicity": [int(m) for m in self.multiplicity],
-            "rho": self.rho.tolist(),
+            "rho": [float(r) if np.isfinite(r) else None for r in self.rho],
+            **({"kappa": np.asarray(self.kappa, float).tolist()} if self.kappa is not None else {}),
             "ds": self.ds.tolist(),
             "theta": self.theta.tolist(),
-            "segments": [{"span": i, "family": f} for i, f in enumerate(self.families)],
+            "segments": self.segment_records(),
             "s": self.s.tolist(),
             "length": self.length,
             "iterations": int(self.iterations),
@@ -207,10 +258,13 @@ class Spline:
         try:
             pts = np.asarray(d["points"], float)
             spans = len(pts) - 1
-            fams = tuple(seg["family"] for seg in d.get("segments", [{"family": "logspiral"}] * spans))
+            fams = tuple(_family_key(seg) for seg in d.get("segments", [{"family": "logspiral"}] * spans))
+            rho = np.array([np.inf if r is None else r for r in d["rho"]], float)
+            kappa = np.asarray(d["kappa"], float) if d.get("kappa") is not None else None
             return cls(
                 points=pts,
-                rho=np.asarray(d["rho"], float),
+                rho=rho,
+                kappa=kappa,
                 ds=np.asarray(d["ds"], float),
                 theta=np.asarray(d["theta"], float),
                 multiplicity=tuple(int(m) for m in d["multiplicity"]),

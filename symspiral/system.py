@@ -51,6 +51,18 @@ class System:
         spans = np.arange(n)
         self.span_cols = np.stack([ia, ib, lay.ds(spans), lay.theta(spans), lay.theta(spans + 1)], axis=1)
         fam = np.array(self.families)
+        # radius-family spans next to a curvature knot take 1/κ there (chain rule −ρ² on the column)
+        from .families import get_family
+
+        radius_span = np.array([get_family(f).end_values == "radius" for f in self.families], bool)
+        kinds = np.array([lay.kind(j) for j in range(lay.K + 1)])
+        self._inv_a = radius_span & (kinds[ia] == "kappa")
+        self._inv_b = radius_span & (kinds[ib] == "kappa")
+        self._any_inv = bool(self._inv_a.any() or self._inv_b.any())
+        locked = kinds == "rho"
+        locked[ia[radius_span]] = True
+        locked[ib[radius_span]] = True
+        self._locked_knots = locked
         self._span_groups = [(f, np.flatnonzero(fam == f)) for f in dict.fromkeys(self.families)]
         self._kernels = {f: family_kernels(f, self.backend) for f, _ in self._span_groups}
         # constraint rows grouped by kind
@@ -101,12 +113,19 @@ class System:
         f = np.empty(self.shape[0])
         data = np.empty(len(self._rows_idx))
         V = self.span_values(u)
+        if self._any_inv:
+            V = V.copy()
+            V[0, self._inv_a] = 1.0 / V[0, self._inv_a]
+            V[1, self._inv_b] = 1.0 / V[1, self._inv_b]
         blocks = np.empty((n, 3, 5))
         res = np.empty((3, n))
         for fam, idx in self._span_groups:
             out = self._kernels[fam].span(*V[:, idx], self.dp[idx, 0], self.dp[idx, 1])
             res[:, idx] = out["residual"]
             blocks[idx] = np.moveaxis(out["jacobian"], -1, 0)
+        if self._any_inv:
+            blocks[self._inv_a, :, 0] *= -(V[0, self._inv_a] ** 2)[:, None]
+            blocks[self._inv_b, :, 1] *= -(V[1, self._inv_b] ** 2)[:, None]
         f[: 3 * n] = res.T.ravel() * self.row_scale
         blocks[:, 0:2, :] /= self.chord[:, None, None]
         k = 15 * n
@@ -122,13 +141,17 @@ class System:
         return f, J
 
     def column_scale(self, length_scale: float) -> np.ndarray:
-        """Characteristic size of each unknown: ``length_scale`` for radii and arclengths, 1 for angles."""
+        """Characteristic size of each unknown: ``length_scale`` for radii and arclengths, its inverse
+        for curvatures, 1 for angles."""
         s = np.ones(self.n_unknowns)
         s[: self.layout.K + 1 + self.layout.n] = length_scale
+        kappa = np.array([self.layout.kind(j) == "kappa" for j in range(self.layout.K + 1)], bool)
+        s[: self.layout.K + 1][kappa] = 1.0 / length_scale
         return s
 
     def sign_locked(self) -> np.ndarray:
-        """Radii and arclengths must keep their sign."""
+        """Radii, curvatures next to radius-family spans, and arclengths must keep their sign."""
         m = np.zeros(self.n_unknowns, bool)
-        m[: self.layout.K + 1 + self.layout.n] = True
+        m[: self.layout.K + 1] = self._locked_knots
+        m[self.layout.K + 1 : self.layout.K + 1 + self.layout.n] = True
         return m

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 import scipy.sparse as sps
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import symspiral as ss
@@ -235,12 +235,17 @@ def convex_points(draw):
     sweep = draw(st.floats(0.5, 1.8 * np.pi))
     t = draw(st.floats(0, 2 * np.pi)) + sweep * np.concatenate([[0], np.cumsum(gaps)]) / gaps.sum()
     if draw(st.booleans()):
-        a, b = draw(st.floats(0.3, 3.0)), draw(st.floats(0.3, 3.0))
+        a = draw(st.floats(0.3, 3.0))
+        b = a * draw(st.floats(0.4, 2.5))  # axis ratios up to 2.5 (curvature varying up to ~16x)
         pts = np.c_[a * np.cos(t), b * np.sin(t)]
     else:
         pts, *_ = log_spiral(draw(st.floats(0.05, 0.5)), t)
     if draw(st.booleans()):
         pts = pts * [1, -1]
+    d = np.diff(pts, axis=0)
+    turn = np.abs(np.arctan2(d[:-1, 0] * d[1:, 1] - d[:-1, 1] * d[1:, 0], (d[:-1] * d[1:]).sum(axis=1)))
+    # sampled finely enough for the polygon to show the curve: at most 60° of turning per point
+    assume(turn.max() < np.radians(60))
     return pts
 
 

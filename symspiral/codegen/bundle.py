@@ -20,13 +20,14 @@ import numpy as np
 import sympy as sp
 
 from ..numeric import special
-from ..symbolic.functions import dlog1p_x, log1p_x
+from ..symbolic.functions import SPECIAL_FUNCTIONS
 
 __all__ = ["KernelBundle", "make_bundle"]
 
+# each stable special function's numeric twins, found by name in symspiral.numeric.special
 _NUMERIC_FUNCS = {
-    "numpy": {log1p_x.__name__: special.log1p_x, dlog1p_x.__name__: special.dlog1p_x},
-    "mpmath": {log1p_x.__name__: special.mp_log1p_x, dlog1p_x.__name__: special.mp_dlog1p_x},
+    "numpy": {f.__name__: getattr(special, f.__name__) for f in SPECIAL_FUNCTIONS},
+    "mpmath": {f.__name__: getattr(special, "mp_" + f.__name__) for f in SPECIAL_FUNCTIONS},
 }
 
 
@@ -101,6 +102,9 @@ def make_bundle(args: Sequence[sp.Symbol], outputs: dict, backend: str = "numpy"
         else:
             shapes[name] = ()
             flat.append(sp.sympify(expr))
+    # sign(a) of mirrored (positive-only) families is locally constant on valid spans (a ≠ 0):
+    # its derivative's DiracDelta terms vanish there
+    flat = [e.replace(sp.DiracDelta, lambda *args: sp.Integer(0)) for e in flat]
     missing = set().union(*(e.free_symbols for e in flat)) - set(args)
     if missing:
         names = ", ".join(sorted(map(str, missing)))

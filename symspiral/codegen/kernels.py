@@ -1,14 +1,39 @@
-"""Per-family kernel bundles generated from :func:`symspiral.symbolic.derive` (cached per process)."""
+"""Per-family kernels generated from :func:`symspiral.symbolic.derive` (cached per process).
+
+Closed-form families (log spiral): one bundle evaluates the span residuals and the 3×5 Jacobian.
+Quadrature families (clothoid, log-aesthetic): one bundle evaluates the derived integrand
+L (cos θ, sin θ) and its derivatives with respect to (a, b, L) at Gauss–Legendre nodes, for all
+spans at once; the chord and its Jacobian are the weighted sums, placed by the rotation R(θ_a).
+The number of panels of 16 nodes is chosen from the spans' largest turning so that the chord is
+right to about 1e-15 relative (``tests/test_families.py`` checks it against mpmath quadrature).
+"""
 
 from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
 
+import numpy as np
+import sympy as sp
+
 from ..families import Family, get_family
 from .bundle import KernelBundle, make_bundle
 
-__all__ = ["FamilyKernels", "family_kernels"]
+__all__ = ["FamilyKernels", "family_kernels", "gauss_nodes"]
+
+_GL_ORDER = 16
+_PANEL_TURN = 1.0  # radians of heading variation per 16-node panel
+
+
+@functools.lru_cache(maxsize=64)
+def gauss_nodes(panels: int, order: int = _GL_ORDER):
+    """Composite Gauss–Legendre nodes and weights on [0, 1]: ``panels`` panels of ``order`` nodes."""
+    x, w = np.polynomial.legendre.leggauss(order)
+    edges = np.linspace(0.0, 1.0, panels + 1)
+    h = np.diff(edges)[:, None]
+    nodes = (edges[:-1, None] + 0.5 * h * (x + 1.0)).ravel()
+    weights = (0.5 * h * w).ravel()
+    return nodes, weights
 
 
 @dataclass(frozen=True)
@@ -16,27 +41,114 @@ class FamilyKernels:
     """The generated kernels of one family.
 
     ``span(a, b, L, theta_a, theta_b, dx, dy)`` -> ``{"residual": (3, m), "jacobian": (3, 5, m)}``;
-    ``curve(t, a, b, L)`` -> ``{"x", "y", "heading", "radius"}`` on the canonical span (start at the
+    ``curve(t, a, b, L)`` -> ``{"x", "y", "heading", "radius", "curvature"}`` on the canonical span (start at the
     origin, heading 0), ``t`` in [0, 1].
     """
 
     family: Family
-    span: KernelBundle
-    curve: KernelBundle
+    method: str
+    backend: str
+    _span: KernelBundle
+    _curve: KernelBundle
+
+    # ------------------------------------------------------------------ spans
+    def span(self, a, b, L, theta_a, theta_b, dx, dy):
+        if self.method == "closed":
+            return self._span(a, b, L, theta_a, theta_b, dx, dy)
+        if self.backend == "mpmath":
+            return self._span_mpmath(a, b, L, theta_a, theta_b, dx, dy)
+        a, b, L, theta_a, theta_b, dx, dy = np.broadcast_arrays(
+            *(np.asarray(v, float) for v in (a, b, L, theta_a, theta_b, dx, dy))
+        )
+        nodes, w = gauss_nodes(self.panels(a, b, L))
+        q = self._span(nodes[:, None], a[None], b[None], L[None])
+        z = np.einsum("q,kqm->km", w, q["g"])  # (2, m)
+        dz = np.einsum("q,kjqm->kjm", w, q["dg"])  # (2, 3, m)
+        end = self._span(np.ones(1)[:, None], a[None], b[None], L[None])
+        phi1, dphi1 = end["phi"][0], end["dphi"][:, 0]  # (m,), (3, m)
+        c, s = np.cos(theta_a), np.sin(theta_a)
+        res = np.empty((3,) + a.shape)
+        jac = np.zeros((3, 5) + a.shape)
+        res[0] = c * z[0] - s * z[1] - dx
+        res[1] = s * z[0] + c * z[1] - dy
+        res[2] = theta_a + phi1 - theta_b
+        jac[0, :3] = c * dz[0] - s * dz[1]
+        jac[1, :3] = s * dz[0] + c * dz[1]
+        jac[0, 3] = -s * z[0] - c * z[1]
+        jac[1, 3] = c * z[0] - s * z[1]
+        jac[2, :3] = dphi1
+        jac[2, 3] = 1.0
+        jac[2, 4] = -1.0
+        return {"residual": res, "jacobian": jac}
+
+    def panels(self, a, b, L) -> int:
+        """Panels of 16 nodes for these spans: one per radian of the largest heading variation."""
+        probe = np.linspace(0.0, 1.0, 9)[:, None]
+        phi = self._curve_raw(probe, a[None], b[None], L[None])["heading"]
+        var = np.nanmax(np.abs(np.diff(phi, axis=0)).sum(axis=0)) if phi.size else 0.0
+        if not np.isfinite(var):
+            return 1
+        return int(min(256, max(1, np.ceil(var / _PANEL_TURN))))
+
+    def _span_mpmath(self, a, b, L, theta_a, theta_b, dx, dy):
+        import mpmath as mp
+
+        g = lambda k, tt: self._span(tt, a, b, L)["g"][k]  # noqa: E731
+        X = mp.quad(lambda tt: g(0, tt), [0, 1])
+        Y = mp.quad(lambda tt: g(1, tt), [0, 1])
+        dZ = [[mp.quad(lambda tt: self._span(tt, a, b, L)["dg"][k, j], [0, 1]) for j in range(3)] for k in range(2)]
+        end = self._span(mp.mpf(1), a, b, L)
+        c, s = mp.cos(theta_a), mp.sin(theta_a)
+        res = np.array([c * X - s * Y - dx, s * X + c * Y - dy, theta_a + end["phi"] - theta_b], dtype=object)
+        jac = np.zeros((3, 5), dtype=object)
+        for j in range(3):
+            jac[0, j] = c * dZ[0][j] - s * dZ[1][j]
+            jac[1, j] = s * dZ[0][j] + c * dZ[1][j]
+            jac[2, j] = end["dphi"][j]
+        jac[0, 3], jac[1, 3] = -s * X - c * Y, c * X - s * Y
+        jac[0, 4] = jac[1, 4] = 0
+        jac[2, 3], jac[2, 4] = 1, -1
+        return {"residual": res, "jacobian": jac}
+
+    # ------------------------------------------------------------------ evaluation on a span
+    def _curve_raw(self, t, a, b, L):
+        with np.errstate(divide="ignore"):  # radius 1/κ is infinite at an inflection
+            return self._curve(t, a, b, L)
+
+    def curve(self, t, a, b, L):
+        """Canonical position, heading and radius at fractions ``t`` of spans (a, b, L)."""
+        out = self._curve_raw(t, a, b, L)
+        if self.method == "closed":
+            return out
+        t, a, b, L = np.broadcast_arrays(*(np.asarray(v, float) for v in (t, a, b, L)))
+        nodes, w = gauss_nodes(self.panels(a.ravel(), b.ravel(), L.ravel()))
+        q = self._span(t[..., None] * nodes, a[..., None], b[..., None], L[..., None])["g"]
+        out = dict(out)
+        out["x"] = t * (q[0] @ w)
+        out["y"] = t * (q[1] @ w)
+        return out
 
 
 @functools.lru_cache(maxsize=None)
 def family_kernels(family: Family | str, backend: str = "numpy") -> FamilyKernels:
-    """Generate (once per process) the kernels of ``family`` for ``backend``."""
+    """Generate (once per process) the kernels of ``family`` for ``backend`` ("numpy" or "mpmath")."""
     from ..symbolic import derive
 
     fam = get_family(family)
     d = derive(fam)
     S = d.symbols
-    span = make_bundle(d.args, {"residual": d.residuals, "jacobian": d.jacobian}, backend)
-    curve = make_bundle(
-        (S["t"], S["a"], S["b"], S["L"]),
-        {"x": d.chord[0], "y": d.chord[1], "heading": d.heading, "radius": d.radius},
-        backend,
-    )
-    return FamilyKernels(family=fam, span=span, curve=curve)
+    cargs = (S["t"], S["a"], S["b"], S["L"])
+    if d.method == "closed":
+        span = make_bundle(d.args, {"residual": d.residuals, "jacobian": d.jacobian}, backend)
+        curve = make_bundle(cargs, {"x": d.chord[0], "y": d.chord[1], "heading": d.heading, "radius": d.radius, "curvature": d.curvature},
+                             backend)
+    else:
+        abL = sp.Matrix([S["a"], S["b"], S["L"]])
+        g = d.integrand
+        span = make_bundle(
+            cargs,
+            {"g": g, "dg": g.jacobian(abL), "phi": d.heading, "dphi": sp.Matrix([d.heading]).jacobian(abL).T},
+            backend,
+        )
+        curve = make_bundle(cargs, {"heading": d.heading, "radius": d.radius, "curvature": d.curvature}, backend)
+    return FamilyKernels(family=fam, method=d.method, backend=backend, _span=span, _curve=curve)

@@ -1,38 +1,68 @@
-"""Segment families: declarations only, and a registry (:func:`get_family`)."""
+"""Segment families: declarations only, and a registry (:func:`get_family`).
+
+Keys are family names, with parameters after a colon for parametrized families:
+``"logspiral"``, ``"clothoid"``, ``"lac:2"`` (log-aesthetic, α = 2).
+"""
 
 from __future__ import annotations
 
+import functools
+from typing import Callable
+
 from .base import Family
 
-__all__ = ["Family", "get_family", "register_family", "family_names"]
+__all__ = ["Family", "get_family", "register_family", "register_factory", "family_names"]
 
 _REGISTRY: dict[str, Family] = {}
+_FACTORIES: dict[str, Callable[..., Family]] = {}
 
 
 def register_family(family: Family) -> Family:
-    """Add ``family`` to the registry (replacing a family of the same name) and return it."""
-    _REGISTRY[family.name] = family
+    """Add ``family`` to the registry under its key (replacing one of the same key) and return it."""
+    _REGISTRY[family.key] = family
     return family
 
 
-def get_family(name: str | Family) -> Family:
-    """The declared family called ``name`` (a :class:`Family` passes through)."""
+def register_factory(name: str, factory: Callable[..., Family]) -> None:
+    """Register a parametrized family: ``factory(*params) -> Family`` for keys ``"name:p1,p2"``."""
+    _FACTORIES[name] = factory
+
+
+@functools.lru_cache(maxsize=None)
+def _from_factory(name: str, params: tuple) -> Family:
+    return _FACTORIES[name](*params)
+
+
+def get_family(name: str | Family, **params) -> Family:
+    """The family with key ``name`` (``"lac:2"``, or ``get_family("lac", alpha=2)``)."""
+    from ..errors import InputError
+
     if isinstance(name, Family):
         return name
-    try:
+    if name in _REGISTRY and not params:
         return _REGISTRY[name]
-    except KeyError:
-        known = ", ".join(sorted(_REGISTRY))
-        from ..errors import InputError
-
-        raise InputError(f"unknown segment family {name!r}: known families are {known}") from None
+    base, _, rest = str(name).partition(":")
+    if base in _FACTORIES:
+        try:
+            values = tuple(float(v) for v in rest.split(",")) if rest else tuple(float(v) for v in params.values())
+        except ValueError:
+            raise InputError(f"family {name!r}: parameters must be numbers (e.g. 'lac:2')") from None
+        if not values:
+            raise InputError(f"family {base!r} needs its parameter (e.g. '{base}:2' or alpha=2)")
+        return _from_factory(base, values)
+    known = ", ".join(sorted(set(_REGISTRY) | {f + ":ALPHA" for f in _FACTORIES}))
+    raise InputError(f"unknown segment family {name!r}: known families are {known}")
 
 
 def family_names() -> list[str]:
-    """Names of the registered families."""
-    return sorted(_REGISTRY)
+    """Keys of the registered families and names of the parametrized ones."""
+    return sorted(_REGISTRY) + sorted(_FACTORIES)
 
 
+from .clothoid import FAMILY as _CLOTHOID  # noqa: E402
+from .lac import lac_family  # noqa: E402
 from .logspiral import FAMILY as _LOGSPIRAL  # noqa: E402
 
 register_family(_LOGSPIRAL)
+register_family(_CLOTHOID)
+register_factory("lac", lac_family)

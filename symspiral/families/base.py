@@ -1,12 +1,14 @@
 """The declaration of a segment family: its curvature profile on a span, nothing more.
 
 A span of arclength ``L`` is parametrized by ``t ∈ [0, 1]`` (arclength ``s = L t`` from the span's
-start) and carries two shape values at its ends, ``a`` and ``b``: for the log spiral these are the
-signed radii of curvature ρ_a, ρ_b.  A family declares ``radius(t, a, b)`` (or ``curvature``);
-:mod:`symspiral.symbolic` derives the heading, the chord, the span residuals and their Jacobian.
+start) and carries two shape values at its ends, ``a`` and ``b``: the signed radii of curvature when
+the family declares ``radius(t, a, b)`` (log spiral, log-aesthetic), the signed curvatures when it
+declares ``curvature(t, a, b)`` (clothoid: finite through an inflection).  :mod:`symspiral.symbolic`
+derives the heading, the chord (closed form where sympy finds one, else Gauss–Legendre quadrature
+of the derived integrand), the span residuals and their Jacobian.
 
-Optional closed forms (``heading``, ``chord``) are *checked* against the derivation in mpmath
-before they are used, never trusted (see :func:`symspiral.symbolic.derive`).
+Optional closed forms (``heading``, ``chord``) are *checked* against the derivation in mpmath, never
+trusted (:meth:`symspiral.symbolic.SegmentDerivation.verify`).
 """
 
 from __future__ import annotations
@@ -31,20 +33,25 @@ class Family:
     Parameters
     ----------
     name : str
-        Registry name (``"logspiral"``).
+        Registry name (``"logspiral"``, ``"clothoid"``, ``"lac"``).
     radius : callable ``(t, a, b) -> sympy.Expr``, optional
-        Signed radius of curvature on the span, ``t`` in [0, 1], ``a``/``b`` the end values.
+        Signed radius of curvature on the span, ``t`` in [0, 1], ``a``/``b`` the end radii.
     curvature : callable ``(t, a, b) -> sympy.Expr``, optional
-        Alternatively the signed curvature.  Exactly one of ``radius``/``curvature`` is given.
+        Alternatively the signed curvature, ``a``/``b`` the end curvatures.  Exactly one is given.
     heading : callable ``(t, a, b, L) -> sympy.Expr``, optional
-        A numerically stable closed form of ``θ(t) - θ_a`` (checked against ``L ∫ κ dt``).
+        A numerically stable closed form of ``θ(t) − θ_a`` (checked against ``L ∫ κ dt``).
     chord : callable ``(t, a, b, L) -> (X, Y)``, optional
         A numerically stable closed form of the canonical chord (start at the origin, heading 0),
-        checked against the integral of ``(cos θ, sin θ) L dt``.
-    end_values : str
-        What ``a``, ``b`` are: ``"radius"`` (shared with neighbouring spans as radii).
-    citation : str
-        Where the family comes from.
+        checked against quadrature.
+    chord_method : {"auto", "quadrature"}
+        ``"auto"``: the declared chord, else sympy's closed form (via ds = ρ dθ), else quadrature;
+        ``"quadrature"``: always Gauss–Legendre (e.g. the clothoid, whose Fresnel closed form is
+        singular on the circle and the line).
+    positive_only : bool
+        The profile is declared for positive end values only (e.g. ``ρ**α`` with fractional α); a
+        span turning right is the mirror image of the one turning left with |a|, |b|.
+    params : tuple of (str, value)
+        Family parameters (``(("alpha", 2),)``); part of the family's key.
     """
 
     name: str
@@ -52,10 +59,35 @@ class Family:
     curvature: Optional[Profile] = None
     heading: Optional[Form] = None
     chord: Optional[ChordForm] = None
-    end_values: str = "radius"
+    chord_method: str = "auto"
+    positive_only: bool = False
+    params: tuple = ()
     citation: str = ""
     description: str = ""
 
     def __post_init__(self):
         if (self.radius is None) == (self.curvature is None):
             raise ValueError(f"family {self.name!r}: declare exactly one of radius= or curvature=")
+        if self.chord_method not in ("auto", "quadrature"):
+            raise ValueError(f"family {self.name!r}: chord_method is 'auto' or 'quadrature'")
+
+    @property
+    def end_values(self) -> str:
+        """``"radius"`` or ``"curvature"``: what the span's end values a, b are."""
+        return "radius" if self.radius is not None else "curvature"
+
+    @property
+    def key(self) -> str:
+        """Registry key: the name, with parameter values (``"lac:2"``)."""
+        if not self.params:
+            return self.name
+        return self.name + ":" + ",".join(_fmt(v) for _, v in self.params)
+
+    @property
+    def param_dict(self) -> dict:
+        return {k: (float(v) if isinstance(v, (sp.Basic, float, int)) else v) for k, v in self.params}
+
+
+def _fmt(v) -> str:
+    f = float(v)
+    return str(int(f)) if f == int(f) else repr(f)

@@ -1,10 +1,10 @@
 """Logarithmic spiral: the radius of curvature is linear in arclength (Kuroda et al. 1998, eq. (6)).
 
-With Δρ = ρ_b − ρ_a and x = Δρ/ρ_a, integrating κ = 1/ρ gives the heading
+With Δρ = ρ_b − ρ_a and ρ(t) = ρ_a + Δρ t, integrating κ = 1/ρ gives the heading
 
-    θ(t) − θ_a = (L/Δρ) log(1 + x t) = (L t/ρ_a) · log1p_x(x t),
+    θ(t) − θ_a = (L/Δρ) log(ρ(t)/ρ_a) = L t · logdiv(ρ_a, ρ(t)),   logdiv(a, b) = log(b/a)/(b − a),
 
-the second form finite on the circle (Δρ → 0).  Substituting ds = ρ dθ and ρ = ρ_a e^{cθ},
+the second form finite on the circle (Δρ → 0) and accurate near a corner (ρ_b/ρ_a → 0).  Substituting ds = ρ dθ and ρ = ρ_a e^{cθ},
 c = Δρ/L, the chord is ρ_a (e^{(c+i)φ} − 1)/(c + i) (eqs. (7)–(8) in complex form); with
 ρ(t) e^{iφ} − ρ_a = Δρ t e^{iφ} + 2iρ_a sin(φ/2) e^{iφ/2} it has no cancellation for short or
 nearly circular spans.  Both forms are checked against the derivation by symspiral.symbolic.
@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from ..symbolic.functions import log1p_x
+from ..symbolic.functions import logdiv
 from .base import Family
 
 
@@ -23,7 +23,7 @@ def _radius(t, ra, rb):
 
 
 def _heading(t, ra, rb, L):
-    return L * t / ra * log1p_x((rb - ra) * t / ra)
+    return L * t * logdiv(ra, ra + (rb - ra) * t)
 
 
 def _chord(t, ra, rb, L):

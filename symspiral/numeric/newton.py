@@ -8,8 +8,8 @@ unknowns of length by a characteristic length, so the step's norm does not mix u
 
 Safeguards: a step never moves a sign-locked unknown (radii, arclengths) across zero, nor shrinks
 it by more than a factor 10 at once (fraction to the boundary); Armijo backtracking on ‖f‖₂ down
-to α = 2⁻¹², then Levenberg–Marquardt steps of growing damping when the Newton direction is too
-nonlinear to follow; an iteration cap.  Stopping: ‖f‖∞ ≤ max(tol, floor), where floor = 16 eps max_i (|J| |x|)_i is the change in
+to α = 2⁻¹², then Levenberg–Marquardt steps of growing damping when no Newton step passes; an
+iteration cap.  Stopping: ‖f‖∞ ≤ max(tol, floor), where floor = 16 eps max_i (|J| |x|)_i is the change in
 f that rounding x to double precision alone causes (it grows with |θ| on long spirals and with
 ρ/Δs on nearly straight spans, where a fixed tolerance would never be met); or a step that no
 longer reduces ‖f‖ (then ``converged`` tells whether that level is within the target).
@@ -88,10 +88,28 @@ def _line_search(fun, x, f, step, lock, norm0, min_alpha):
         ft, Jt = fun(xt)
         nt = float(np.linalg.norm(ft))
         if np.isfinite(nt) and nt <= (1.0 - 1e-4 * alpha) * norm0:
-            return True, xt, ft, Jt
+            return True, xt, ft, Jt, alpha
         alpha *= 0.5
         if alpha < min_alpha * 0.999 or alpha < 1e-12:
-            return False, x, f, None
+            return False, x, f, None, 0.0
+
+
+def _lm_search(fun, x, f, J, col_scale, lock, norm0, tries):
+    """Levenberg–Marquardt steps δ = −D Aᵀ(AAᵀ + λI)⁻¹ f, A = JD, for growing λ; the first that
+    passes the Armijo test (full step) is taken.  As λ → 0 this is the Newton / minimum-norm step."""
+    d = col_scale if col_scale is not None else np.ones(len(x))
+    A = sps.csr_matrix(J @ sps.diags(d))
+    AAt = sps.csc_matrix(A @ A.T)
+    lam = 1e-3 * max(float(AAt.diagonal().max()), 1e-300)
+    eye = sps.identity(AAt.shape[0], format="csc")
+    for _ in range(tries):
+        lu = _factor(AAt + lam * eye, x)
+        step = d * (A.T @ lu.solve(-f))
+        ok, xt, ft, Jt, _ = _line_search(fun, x, f, step, lock, norm0, min_alpha=1.0)
+        if ok:
+            return True, xt, ft, Jt
+        lam *= 4.0
+    return False, x, f, None
 
 
 def roundoff_floor(J, x) -> float:
@@ -150,6 +168,22 @@ def newton(
             msg = "residual is not finite"
             break
         if r <= target:
+            # polish to round-off: full steps while each at least halves the residual
+            floor = roundoff_floor(J, x)
+            for _ in range(3):
+                if r <= floor or it >= maxiter:
+                    break
+                try:
+                    xt = x + newton_step(J, f, col_scale)
+                except SingularJacobian:
+                    break
+                ft, Jt = fun(xt)
+                rt = float(np.max(np.abs(ft)))
+                if not rt <= 0.5 * r:
+                    break
+                x, f, J, r = xt, ft, Jt, rt
+                it += 1
+                history.append(r)
             return NewtonResult(x, True, it, r, history, "converged")
         if it >= maxiter:
             msg = f"iteration cap ({maxiter}) reached"
@@ -160,21 +194,10 @@ def newton(
             exc.x = x
             raise
         norm0 = float(np.linalg.norm(f))
-        accepted, xt, ft, Jt = _line_search(fun, x, f, step, lock, norm0, min_alpha=2.0**-12)
+        accepted, xt, ft, Jt, alpha = _line_search(fun, x, f, step, lock, norm0, min_alpha=2.0**-12)
         if not accepted:
-            # the Newton step is too nonlinear here: Levenberg–Marquardt steps of growing damping
-            # λ, δ = −D Aᵀ(AAᵀ + λI)⁻¹ f with A = JD (tends to the Newton / minimum-norm step as λ → 0)
-            d = col_scale if col_scale is not None else np.ones(len(x))
-            A = sps.csr_matrix(J @ sps.diags(d))
-            AAt = sps.csc_matrix(A @ A.T)
-            lam = 1e-3 * max(float(AAt.diagonal().max()), 1e-300)
-            for _ in range(30):
-                lu = _factor(AAt + lam * sps.identity(AAt.shape[0], format="csc"), x)
-                lm_step = d * (A.T @ lu.solve(-f))
-                accepted, xt, ft, Jt = _line_search(fun, x, f, lm_step, lock, norm0, min_alpha=1.0)
-                if accepted:
-                    break
-                lam *= 4.0
+            # the Newton direction is too nonlinear to follow: Levenberg–Marquardt steps instead
+            accepted, xt, ft, Jt = _lm_search(fun, x, f, J, col_scale, lock, norm0, 30)
         it += 1
         if not accepted:
             msg = "no step reduces the residual (round-off level reached or a poor start)"

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-__all__ = ["log1p_x", "dlog1p_x"]
+__all__ = ["log1p_x", "dlog1p_x", "powm1_x", "dpowm1_x", "expm1_x", "dexpm1_x", "logdiv", "dlogdiv_a", "dlogdiv_b", "SPECIAL_FUNCTIONS", "plain"]
 
 
 class log1p_x(sp.Function):
@@ -71,3 +71,169 @@ class dlog1p_x(sp.Function):
 
     def _eval_is_real(self):
         return self.args[0].is_real
+
+
+class powm1_x(sp.Function):
+    r"""``((1 + x)**q − 1) / (q x)``, continued by 1 at x = 0 and by ``log1p_x`` at q = 0.
+
+    The heading of a log-aesthetic span (ρ^α linear in arclength) is ``(L t/ρ_a) powm1_x(x t, 1 − 1/α)``
+    with x = (ρ_b^α − ρ_a^α)/ρ_a^α; this form is finite on the circle x → 0.
+
+    .. math:: \operatorname{powm1\_x}(x, q) = \sum_{j\ge1} \frac{1}{q}\binom{q}{j} x^{j-1}
+    """
+
+    nargs = 2
+
+    @classmethod
+    def eval(cls, x, q):
+        if x.is_zero:
+            return sp.Integer(1)
+        if q.is_zero:
+            return log1p_x(x)
+        if x.is_Number and q.is_Number:
+            return ((1 + x) ** q - 1) / (q * x)
+        return None
+
+    def fdiff(self, argindex=1):
+        if argindex != 1:
+            raise sp.ArgumentIndexError(self, argindex)
+        return dpowm1_x(*self.args)
+
+    def _eval_rewrite_as_log(self, x, q, **kwargs):
+        return ((1 + x) ** q - 1) / (q * x)
+
+    def _eval_is_real(self):
+        return self.args[0].is_real
+
+
+class dpowm1_x(sp.Function):
+    r"""∂/∂x of :class:`powm1_x`: ``((1 + x)**(q − 1) − powm1_x(x, q)) / x``, (q − 1)/2 at x = 0."""
+
+    nargs = 2
+
+    @classmethod
+    def eval(cls, x, q):
+        if x.is_zero:
+            return (q - 1) / 2
+        if q.is_zero:
+            return dlog1p_x(x)
+        if x.is_Number and q.is_Number:
+            return ((1 + x) ** (q - 1) - ((1 + x) ** q - 1) / (q * x)) / x
+        return None
+
+    def _eval_rewrite_as_log(self, x, q, **kwargs):
+        return ((1 + x) ** (q - 1) - ((1 + x) ** q - 1) / (q * x)) / x
+
+
+class expm1_x(sp.Function):
+    r"""``(exp(y) − 1) / y``, continued by 1 at y = 0 (heading of Nielsen's spiral, α = 0)."""
+
+    nargs = 1
+
+    @classmethod
+    def eval(cls, y):
+        if y.is_zero:
+            return sp.Integer(1)
+        if y.is_Number:
+            return (sp.exp(y) - 1) / y
+        return None
+
+    def fdiff(self, argindex=1):
+        return dexpm1_x(self.args[0])
+
+    def _eval_rewrite_as_log(self, y, **kwargs):
+        return (sp.exp(y) - 1) / y
+
+    def _eval_is_real(self):
+        return self.args[0].is_real
+
+
+class dexpm1_x(sp.Function):
+    r"""Derivative of :class:`expm1_x`: ``(exp(y) − expm1_x(y)) / y``, 1/2 at y = 0."""
+
+    nargs = 1
+
+    @classmethod
+    def eval(cls, y):
+        if y.is_zero:
+            return sp.Rational(1, 2)
+        if y.is_Number:
+            return (sp.exp(y) - (sp.exp(y) - 1) / y) / y
+        return None
+
+    def _eval_rewrite_as_log(self, y, **kwargs):
+        return (sp.exp(y) - (sp.exp(y) - 1) / y) / y
+
+
+class logdiv(sp.Function):
+    r"""``log(b/a) / (b − a)`` for a, b of one sign, continued by ``1/a`` at b = a.
+
+    The log spiral's heading over a fraction t of a span is ``L t · logdiv(ρ_a, ρ(t))`` (eq. (6)).
+    With two arguments it stays accurate when ρ_b/ρ_a is far from 1 — a one-argument form
+    ``log1p(x)/x`` with x = Δρ/ρ_a loses digits forming x near −1, i.e. near a corner where ρ → 0.
+    """
+
+    nargs = 2
+
+    @classmethod
+    def eval(cls, a, b):
+        if (a - b).is_zero:
+            return 1 / a
+        if a.is_Number and b.is_Number:
+            return sp.log(b / a) / (b - a)
+        return None
+
+    def fdiff(self, argindex=1):
+        a, b = self.args
+        if argindex == 1:
+            return dlogdiv_a(a, b)
+        if argindex == 2:
+            return dlogdiv_b(a, b)
+        raise sp.ArgumentIndexError(self, argindex)
+
+    def _eval_rewrite_as_log(self, a, b, **kwargs):
+        return sp.log(b / a) / (b - a)
+
+    def _eval_is_real(self):
+        return self.args[0].is_real and self.args[1].is_real
+
+
+class dlogdiv_a(sp.Function):
+    r"""∂/∂a of :class:`logdiv`: ``(logdiv(a, b) − 1/a)/(b − a)``, −1/(2a²) at b = a."""
+
+    nargs = 2
+
+    @classmethod
+    def eval(cls, a, b):
+        if (a - b).is_zero:
+            return -1 / (2 * a**2)
+        return None
+
+    def _eval_rewrite_as_log(self, a, b, **kwargs):
+        return (sp.log(b / a) / (b - a) - 1 / a) / (b - a)
+
+
+class dlogdiv_b(sp.Function):
+    r"""∂/∂b of :class:`logdiv`: ``(1/b − logdiv(a, b))/(b − a)``, −1/(2a²) at b = a."""
+
+    nargs = 2
+
+    @classmethod
+    def eval(cls, a, b):
+        if (a - b).is_zero:
+            return -1 / (2 * a**2)
+        return None
+
+    def _eval_rewrite_as_log(self, a, b, **kwargs):
+        return (1 / b - sp.log(b / a) / (b - a)) / (b - a)
+
+
+#: every stable special function, by name (code generation registers their numeric twins)
+SPECIAL_FUNCTIONS = (log1p_x, dlog1p_x, powm1_x, dpowm1_x, expm1_x, dexpm1_x, logdiv, dlogdiv_a, dlogdiv_b)
+
+
+def plain(expr):
+    """Replace the stable special functions by their defining formulas."""
+    for f in SPECIAL_FUNCTIONS:
+        expr = expr.replace(f, lambda *args, f=f: f(*args)._eval_rewrite_as_log(*args))
+    return expr

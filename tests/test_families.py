@@ -1,0 +1,228 @@
+"""Segment families declared once: clothoid, log-aesthetic, mixed splines, limits, a peer cross-check."""
+
+import json
+
+import mpmath as mp
+import numpy as np
+import pytest
+import sympy as sp
+
+import symspiral as ss
+from symspiral import derive
+from symspiral.codegen.kernels import family_kernels
+from symspiral.families import Family, get_family
+from conftest import log_spiral
+
+FAMILIES = ["logspiral", "clothoid", "lac:2", "lac:0", "lac:0.5", "lac:-1", "lac:1", "lac:1.5"]
+rng = np.random.default_rng(5)
+
+
+@pytest.mark.parametrize("key", FAMILIES)
+def test_declared_forms_check_out(key):
+    checks = derive(key).verify()
+    assert checks and max(checks.values()) < 1e-20
+
+
+def _spans(key, m):
+    if get_family(key).end_values == "curvature":
+        a, b = rng.uniform(-2.5, 2.5, m), rng.uniform(-2.5, 2.5, m)
+    else:
+        a = rng.uniform(0.3, 3, m) * rng.choice([-1, 1], m)
+        b = a * rng.uniform(0.3, 3.0, m)
+    return a, b, rng.uniform(0.1, 4.0, m)
+
+
+@pytest.mark.parametrize("key", [k for k in FAMILIES if derive(k).method == "quadrature"])
+def test_quadrature_chord_against_mpmath(key):
+    """Gauss–Legendre chord right to 1e-14 relative, against mpmath's adaptive quadrature at 30 digits."""
+    a, b, L = _spans(key, 12)
+    out = family_kernels(key).span(a, b, L, 0.0, 0.0, 0.0, 0.0)["residual"]
+    km = family_kernels(key, "mpmath")
+    with mp.workdps(30):
+        for i in range(12):
+            ref = km.span(mp.mpf(a[i]), mp.mpf(b[i]), mp.mpf(L[i]), 0, 0, 0, 0)["residual"]
+            ref = np.array([float(ref[0]), float(ref[1])])
+            assert np.max(np.abs(out[:2, i] - ref)) <= 1e-14 * np.max(np.abs(ref))
+
+
+def test_clothoid_chord_with_much_turning():
+    """Large turning (L κ up to 12 rad inside one span) still meets 1e-14 through more panels."""
+    a, b, L = np.array([3.0, -3.0, 0.5]), np.array([-3.0, 2.0, 6.0]), np.array([4.0, 4.0, 2.0])
+    out = family_kernels("clothoid").span(a, b, L, 0.0, 0.0, 0.0, 0.0)["residual"]
+    with mp.workdps(30):
+        for i in range(3):
+            th = lambda t: L[i] * (a[i] * t + (b[i] - a[i]) * t * t / 2)  # noqa: E731
+            X = L[i] * mp.quad(lambda t: mp.cos(th(t)), np.linspace(0, 1, 9).tolist())
+            Y = L[i] * mp.quad(lambda t: mp.sin(th(t)), np.linspace(0, 1, 9).tolist())
+            assert abs(out[0, i] - X) <= 1e-14 * max(abs(X), abs(Y)) and abs(out[1, i] - Y) <= 1e-14 * max(abs(X), abs(Y))
+
+
+@pytest.mark.parametrize("key", FAMILIES)
+def test_span_jacobian_against_finite_differences(key):
+    a, b, L = _spans(key, 15)
+    th_a, th_b, dx, dy = rng.uniform(-3, 3, (4, 15))
+    k = family_kernels(key)
+    args = [a, b, L, th_a, th_b, dx, dy]
+    J = k.span(*args)["jacobian"]
+    for j in range(5):
+        h = 1e-6 * np.maximum(1.0, np.abs(args[j]))
+        up, dn = list(args), list(args)
+        up[j], dn[j] = args[j] + h, args[j] - h
+        fd = (k.span(*up)["residual"] - k.span(*dn)["residual"]) / (2 * h)
+        assert np.allclose(J[:, j], fd, rtol=1e-6, atol=1e-7)
+
+
+def test_clothoid_tangent_residual_is_corrected_eq22():
+    """2 ρ_k ρ_{k+1} × (tangent residual) = −(Δs(ρ_k + ρ_{k+1}) − 2Δθ ρ_k ρ_{k+1}): eq. (22) with radii.
+
+    The OCR text has Δρ_{k+1} Δρ_k in the last term; integrating eq. (19) gives the radii."""
+    d = derive("clothoid")
+    S = d.symbols
+    ra, rb, dth = sp.symbols("rho_k rho_k1 Delta_theta", positive=True)
+    r2 = d.residuals[2].subs({S["a"]: 1 / ra, S["b"]: 1 / rb, S["theta_b"]: S["theta_a"] + dth})
+    eq22 = S["L"] * (ra + rb) - 2 * dth * ra * rb
+    assert sp.simplify(2 * ra * rb * r2 - eq22) == 0
+
+
+def _clothoid_points(k0, c, s):
+    """Exact clothoid κ(s) = k0 + c s from the origin, heading 0: points by mpmath quadrature (30 digits)."""
+    with mp.workdps(30):
+        th = lambda q: k0 * q + c * q * q / 2  # noqa: E731
+        pts = [[float(mp.quad(lambda q: mp.cos(th(q)), [0, si])), float(mp.quad(lambda q: mp.sin(th(q)), [0, si]))] for si in s]
+    return np.array(pts), k0 * s + c * s * s / 2, k0 + c * s
+
+
+@pytest.mark.parametrize("k0,c", [(-0.8, 0.5), (0.3, 0.2), (1.0, -0.6)])
+def test_clothoid_recovered_through_an_inflection(k0, c):
+    s = np.array([0.0, 0.7, 1.3, 2.2, 3.0, 3.6])
+    pts, theta, kappa = _clothoid_points(k0, c, s)
+    sp_ = ss.interpolate(pts, kind="clothoid", end_tangents=(theta[0], theta[-1]))
+    assert np.allclose(sp_.kappa, kappa, atol=1e-10)
+    assert np.allclose(sp_.ds, np.diff(s), rtol=1e-10)
+    # curvature finite through the inflection, and linear in arclength
+    q = np.linspace(0, sp_.length, 301)
+    assert np.all(np.isfinite(sp_.curvature(q)))
+    assert np.allclose(sp_.curvature(q), k0 + c * q, atol=1e-9)
+
+
+def test_circle_involute_is_lac_alpha_2():
+    """The circle involute: ρ = Rφ, s = Rφ²/2, so ρ² is linear in s (α = 2); recovered exactly."""
+    R, phi = 0.8, np.linspace(1.0, 4.0, 8)
+    pts = R * np.c_[np.cos(phi) + phi * np.sin(phi), np.sin(phi) - phi * np.cos(phi)]
+    sp_ = ss.interpolate(pts, kind="lac", alpha=2, end_tangents=(phi[0], phi[-1]))
+    assert np.allclose(sp_.rho, R * phi, rtol=1e-10)
+    assert np.allclose(sp_.ds, np.diff(R * phi**2 / 2), rtol=1e-10)
+    assert sp_.segments[0]["family"] == "lac" and sp_.segments[0]["alpha"] == 2.0
+
+
+def _lac_points(alpha, r0, r1, length, s):
+    """A log-aesthetic arc with ρ^α (α ≠ 0) or log ρ (α = 0) linear in s, by mpmath quadrature."""
+    with mp.workdps(30):
+        if alpha == 0:
+            rho = lambda q: r0 * (r1 / r0) ** (q / length)  # noqa: E731
+        else:
+            rho = lambda q: (r0**alpha + (r1**alpha - r0**alpha) * q / length) ** (1 / mp.mpf(alpha))  # noqa: E731
+        th = lambda q: mp.quad(lambda v: 1 / rho(v), [0, q])  # noqa: E731
+        pts = [[float(mp.quad(lambda q: mp.cos(th(q)), [0, si])), float(mp.quad(lambda q: mp.sin(th(q)), [0, si]))] for si in s]
+        theta = [float(th(si)) for si in s]
+        rhos = [float(rho(si)) for si in s]
+    return np.array(pts), np.array(theta), np.array(rhos)
+
+
+@pytest.mark.parametrize("alpha", [0.0, 0.5, -0.5])
+def test_lac_single_arc_recovered(alpha):
+    s = np.array([0.0, 2.0])
+    pts, theta, rho = _lac_points(alpha, 1.0, 2.5, 2.0, s)
+    sp_ = ss.interpolate(pts, kind="lac", alpha=alpha, end_tangents=(theta[0], theta[-1]))
+    assert np.allclose(sp_.rho, rho, rtol=1e-9) and np.allclose(sp_.ds, [2.0], rtol=1e-10)
+
+
+def _ellipse(n=8):
+    a = np.linspace(0.2, 2.6, n) + 0.1 * np.sin(np.arange(n))
+    return np.c_[2.0 * np.cos(a), 1.2 * np.sin(a)]
+
+
+def test_lac_alpha_1_is_the_log_spiral_and_alpha_minus_1_the_clothoid():
+    p = _ellipse()
+    # determined end conditions: a minimum-norm solution depends on the unknowns' metric (ρ or κ)
+    for kw in ({}, {"end_tangents": (1.9, 4.0)}):
+        ls, l1 = ss.interpolate(p, **kw), ss.interpolate(p, kind="lac", alpha=1, **kw)
+        assert np.allclose(ls.rho, l1.rho, rtol=1e-9) and np.allclose(ls.ds, l1.ds, rtol=1e-9)
+        cl, lm = ss.interpolate(p, kind="clothoid", **kw), ss.interpolate(p, kind="lac", alpha=-1, **kw)
+        assert np.allclose(1 / cl.kappa, lm.rho, rtol=1e-9) and np.allclose(cl.ds, lm.ds, rtol=1e-9)
+
+
+def test_limits_circle_and_line():
+    # clothoid with equal end curvatures is a circular arc; with zero curvature a straight segment
+    k = family_kernels("clothoid").curve(np.linspace(0, 1, 5), 0.5, 0.5, 2.0)
+    phi = 0.5 * 2.0 * np.linspace(0, 1, 5)
+    assert np.allclose(k["x"], np.sin(phi) / 0.5, atol=1e-15) and np.allclose(k["y"], (1 - np.cos(phi)) / 0.5, atol=1e-15)
+    line = ss.interpolate(np.c_[np.linspace(0, 3, 5), 0.5 * np.linspace(0, 3, 5)], kind="clothoid")
+    assert np.allclose(line.kappa, 0.0, atol=1e-14) and abs(line.length - np.hypot(3, 1.5)) < 1e-12
+    # the log spiral at Δρ = 0 and the LAC near it are the circle
+    for key in ("logspiral", "lac:2", "lac:0"):
+        c = family_kernels(key).curve(np.linspace(0, 1, 5), 2.0, 2.0 * (1 + 1e-12), 1.0)
+        assert np.allclose(c["x"], 2 * np.sin(np.linspace(0, 0.5, 5)), atol=1e-11)
+
+
+def _wavy():
+    x = np.linspace(0.0, 6.0, 9)
+    return np.c_[x, np.sin(x)]
+
+
+def test_auto_puts_clothoids_at_inflections_and_is_g2():
+    p = _wavy()
+    sp_ = ss.interpolate(p, kind="auto")
+    assert sp_.families[4] == "clothoid" and sp_.families.count("clothoid") == 1
+    for k in sp_.s[1:-1]:
+        e = 1e-7
+        assert np.allclose(sp_.position(k - e), sp_.position(k + e), atol=1e-6)
+        assert abs(sp_.tangent_angle(k - e) - sp_.tangent_angle(k + e)) < 1e-6
+        assert abs(sp_.curvature(k - e) - sp_.curvature(k + e)) < 1e-5
+    assert np.allclose(sp_.position(sp_.s), p, atol=1e-10)
+    with pytest.raises(ss.InputError, match="span 4 needs an inflection"):
+        ss.interpolate(p)
+
+
+def test_span_kinds_override_and_json_records_families(tmp_path):
+    p = _ellipse()
+    sp_ = ss.interpolate(p, span_kinds={2: "clothoid", 5: "lac:2"})
+    assert sp_.families[2] == "clothoid" and sp_.families[5] == "lac:2"
+    d = json.loads(sp_.to_json())
+    assert [s["family"] for s in d["segments"]][2] == "clothoid" and d["segments"][5] == {"span": 5, "family": "lac", "alpha": 2.0}
+    back = ss.Spline.from_json(sp_.to_json())
+    assert back.families == sp_.families and np.array_equal(back.kappa, sp_.kappa)
+    q = np.linspace(0, sp_.length, 50)
+    assert np.allclose(back.position(q), sp_.position(q), atol=0)
+
+
+def test_clothoid_spline_agrees_with_the_clothoids_package():
+    """Peer check: feed Bertolazzi–Frego's G1 Hermite builder the points and solved tangents."""
+    Clothoids = pytest.importorskip("Clothoids")
+    p = _wavy()
+    sp_ = ss.interpolate(p, kind="clothoid")
+    for i in range(len(p) - 1):
+        c = Clothoids.ClothoidCurve("peer")
+        c.build_G1(p[i, 0], p[i, 1], sp_.theta[i], p[i + 1, 0], p[i + 1, 1], sp_.theta[i + 1])
+        assert abs(c.length() - sp_.ds[i]) < 1e-9
+        assert abs(c.kappa(0.0) - sp_.kappa[i]) < 1e-9 and abs(c.kappa(c.length()) - sp_.kappa[i + 1]) < 1e-9
+
+
+def test_declaring_a_family_from_scratch():
+    """The README's example: a family whose curvature is quadratic in arclength, one declaration."""
+    fam = Family(name="quadratic-curvature", curvature=lambda t, a, b: a + (b - a) * t**2, chord_method="quadrature")
+    ss.register_family(fam)
+    d = derive(fam)
+    assert d.method == "quadrature" and max(d.verify().values()) < 1e-20
+    p = _wavy()
+    sp_ = ss.interpolate(p, kind="quadratic-curvature")
+    assert sp_.converged and np.allclose(sp_.position(sp_.s), p, atol=1e-10)
+
+
+def test_bad_family_options():
+    with pytest.raises(ss.InputError, match="needs its LCG slope"):
+        ss.interpolate(_ellipse(), kind="lac")
+    with pytest.raises(ss.InputError, match="span 9 does not exist"):
+        ss.interpolate(_ellipse(), span_kinds={9: "clothoid"})
+    with pytest.raises(ss.InputError, match="unknown segment family"):
+        ss.interpolate(_ellipse(), span_kinds={1: "bezier"})
