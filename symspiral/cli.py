@@ -22,6 +22,14 @@ def _kv(text: str, what: str):
         raise InputError(f"--{what} takes I=VALUE (point index = number), not {text!r}") from None
 
 
+def _span_kind(text: str):
+    try:
+        k, v = text.split("=", 1)
+        return int(k), v.strip()
+    except ValueError:
+        raise InputError(f"--span-kind takes I=FAMILY (span index = family), not {text!r}") from None
+
+
 def _angles(text: str):
     if text in ("cubic", "free"):
         return text
@@ -56,7 +64,12 @@ def register(sub) -> None:
     s.add_argument("--multiplicity", help="knot multiplicities m0,m1,...,mn (1 or 2)")
     s.add_argument("--constraint", action="append", default=[], metavar="EXPR",
                    help="user constraint EXPR = 0 in rho_j, ds_i, theta_i")
-    s.add_argument("--kind", default="logspiral", help="segment family (default logspiral)")
+    s.add_argument("--kind", default="logspiral",
+                   help="segment family: logspiral | clothoid | lac:ALPHA | auto (default logspiral)")
+    s.add_argument("--span-kind", action="append", default=[], metavar="I=FAMILY",
+                   help="family of span I (e.g. 3=clothoid, 2=lac:2)")
+    s.add_argument("--formulation", default="full", choices=["full", "reduced"],
+                   help="full (eq. 11, sparse) or reduced (θ eliminated, dense; for comparison)")
     s.add_argument("--tol", type=float, default=1e-12, help="Newton tolerance (default 1e-12)")
     s.add_argument("--maxiter", type=int, default=50, help="Newton iteration cap (default 50)")
     s.add_argument("--plot", metavar="OUT.png", help="also draw the curve and its radius graph")
@@ -109,6 +122,8 @@ def _solve(args) -> int:
         multiplicity=mult,
         constraints=args.constraint,
         kind=args.kind,
+        span_kinds=dict(_span_kind(t) for t in args.span_kind),
+        formulation=args.formulation,
         tol=args.tol,
         maxiter=args.maxiter,
     )

@@ -18,6 +18,7 @@ from .families import get_family
 from .numeric.cubic import cubic_interpolant
 from .numeric.newton import NewtonResult, SingularJacobian, newton
 from .spline import Spline
+from .reduced import ReducedSystem
 from .system import System
 
 __all__ = ["interpolate", "check_points", "turning_direction", "span_families", "span_turning"]
@@ -322,6 +323,7 @@ def interpolate(
     kind: str = "logspiral",
     alpha: float | None = None,
     span_kinds: Mapping[int, str] | None = None,
+    formulation: str = "full",
     tol: float = 1e-12,
     maxiter: int = 50,
     backend: str = "numpy",
@@ -359,6 +361,9 @@ def interpolate(
         LCG slope of ``kind="lac"`` (1 log spiral, −1 clothoid, 0 Nielsen, 2 circle involute).
     span_kinds : dict, optional
         ``{span: family}`` overrides per span (``{3: "clothoid"}``).
+    formulation : {"full", "reduced"}
+        ``"full"``: the unknowns of eq. (11) (sparse, O(n)); ``"reduced"``: θ_1…θ_n eliminated through
+        eq. (10), the paper's slower alternative (dense Jacobian), for comparison.
     tol : float
         Newton target for the max scaled residual (lengths relative to the span chord, angles in
         radians); never below the residuals' round-off level.
@@ -389,6 +394,8 @@ def interpolate(
     >>> bool(np.allclose(sp.rho, 2.0, atol=1e-10))
     True
     """
+    if formulation not in ("full", "reduced"):
+        raise InputError(f"formulation must be 'full' or 'reduced', not {formulation!r}")
     p = check_points(points)
     n = len(p) - 1
     m = (1,) * (n + 1) if multiplicity is None else tuple(multiplicity)
@@ -509,6 +516,14 @@ def interpolate(
     scale = float(np.mean(system.chord))
 
     def solve(system, start):
+        if formulation == "reduced":
+            red = ReducedSystem(system)
+            res = solve_in(red, red.reduce(start))
+            res.x = red.expand(res.x)
+            return res
+        return solve_in(system, start)
+
+    def solve_in(system, start):
         try:
             return newton(system.evaluate, start, tol=tol, maxiter=maxiter, col_scale=system.column_scale(scale),
                           sign_locked=system.sign_locked(), callback=callback)

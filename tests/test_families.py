@@ -226,3 +226,38 @@ def test_bad_family_options():
         ss.interpolate(_ellipse(), span_kinds={9: "clothoid"})
     with pytest.raises(ss.InputError, match="unknown segment family"):
         ss.interpolate(_ellipse(), span_kinds={1: "bezier"})
+
+
+@pytest.mark.parametrize("kw", [{}, {"kind": "clothoid"}, {"multiplicity": [1, 1, 2, 1, 1, 1, 1, 1], "tangents": {2: "cubic"}},
+                                {"kind": "auto"}])
+def test_reduced_formulation_gives_the_same_spline(kw):
+    """Sec. 3.1: eliminating θ_1..θ_n through eq. (10) changes the system, not its solution."""
+    p = _ellipse() if kw.get("kind") != "auto" else _wavy()[:8]
+    if "tangents" in kw:
+        kw = dict(kw, tangents={2: float(ss.cubic_interpolant(p).tangent_angles()[2])})
+    full = ss.interpolate(p, **kw)
+    red = ss.interpolate(p, formulation="reduced", **kw)
+    assert np.allclose(red.rho, full.rho, rtol=1e-9) and np.allclose(red.ds, full.ds, rtol=1e-9)
+    assert np.allclose(red.theta, full.theta, atol=1e-9)
+    with pytest.raises(ss.InputError, match="formulation"):
+        ss.interpolate(p, formulation="sparse")
+
+
+def test_cli_kinds(tmp_path):
+    import subprocess
+    import sys
+
+    src = tmp_path / "w.csv"
+    src.write_text("".join(f"{x!r},{y!r}\n" for x, y in _wavy().tolist()))
+    r = subprocess.run([sys.executable, "-m", "symspiral", "solve", str(src), "--kind", "auto"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert [s["family"] for s in json.loads(r.stdout)["segments"]][4] == "clothoid"
+    r = subprocess.run([sys.executable, "-m", "symspiral", "solve", str(src), "--span-kind", "4=clothoid",
+                        "--span-kind", "1=lac:2", "--formulation", "reduced"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    segs = json.loads(r.stdout)["segments"]
+    assert segs[4]["family"] == "clothoid" and segs[1] == {"span": 1, "family": "lac", "alpha": 2.0}
+    r = subprocess.run([sys.executable, "-m", "symspiral", "solve", str(src)], capture_output=True, text=True)
+    assert r.returncode == 2 and "span 4 needs an inflection" in r.stderr and "clothoid" in r.stderr
+    r = subprocess.run([sys.executable, "-m", "symspiral", "solve", str(src), "--kind", "lac:x"], capture_output=True, text=True)
+    assert r.returncode == 2 and r.stderr.startswith("error: ")
