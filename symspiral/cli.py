@@ -47,7 +47,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 #: modules that add a subcommand: each has ``register(subparsers)`` setting ``func=run(args) -> int``
-COMMAND_MODULES = ["symspiral.cli", "symspiral.cli_verify", "symspiral.cli_export"]
+COMMAND_MODULES = ["symspiral.cli", "symspiral.cli_verify", "symspiral.cli_export", "symspiral.cli_figures"]
 
 
 def register(sub) -> None:

@@ -1,0 +1,16 @@
+"""Kuroda, Kuragano, Kubo 1998, Fig. 4: the minimum-norm spline on Fig. 2's points and its evolute, involutes, offsets.
+
+A thin wrapper: the figure is made by ``symspiral.figures.kuroda_fig4`` (also run by ``symspiral figures``).
+Usage: ``python paper_figures/kuroda_fig4.py [--out DIR]``.
+"""
+
+import pathlib
+import sys
+
+HERE = pathlib.Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent))  # run from a checkout without installing
+
+from symspiral.figures import script_main  # noqa: E402
+
+if __name__ == "__main__":
+    sys.exit(script_main("kuroda_fig4", data_dir=HERE / "data"))
