@@ -4,7 +4,9 @@ A bundle is generated once from sympy expressions by :func:`make_bundle` (``symp
 common-subexpression elimination) for a back end:
 
 * ``"numpy"`` — vectorized over the leading axis of the arguments (all spans of a family at once);
-* ``"mpmath"`` — the same expressions at mpmath's working precision, for verification.
+* ``"mpmath"`` — the same expressions at mpmath's working precision, for verification;
+* ``"c"`` — compiled C, one loop over all points (:mod:`symspiral.codegen.c_backend`);
+* ``"symengine"`` — symengine's LLVM ``Lambdify`` (:mod:`symspiral.codegen.symengine_backend`).
 
 Every output is an array of a declared shape (per span); constant entries are broadcast, so a
 caller can rely on ``out[name].shape == shape + (m,)``.
@@ -13,6 +15,7 @@ caller can rely on ``out[name].shape == shape + (m,)``.
 from __future__ import annotations
 
 import inspect
+import warnings
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
@@ -22,7 +25,7 @@ import sympy as sp
 from ..numeric import special
 from ..symbolic.functions import SPECIAL_FUNCTIONS
 
-__all__ = ["KernelBundle", "make_bundle"]
+__all__ = ["BACKENDS", "KernelBundle", "flatten_outputs", "make_bundle"]
 
 # each stable special function's numeric twins, found by name in symspiral.numeric.special
 _NUMERIC_FUNCS = {
@@ -76,24 +79,12 @@ class KernelBundle:
         return res
 
 
-def make_bundle(args: Sequence[sp.Symbol], outputs: dict, backend: str = "numpy") -> KernelBundle:
-    """Generate a kernel bundle from sympy expressions.
+def flatten_outputs(outputs: dict) -> tuple[list, dict]:
+    """Flat list of output entries (row-major) and each output's shape per point.
 
-    Parameters
-    ----------
-    args : sequence of sympy.Symbol
-        The arguments, in call order.  Every free symbol of the outputs must be among them.
-    outputs : dict
-        Name -> sympy expression or Matrix (its shape is the output's shape per point).
-    backend : {"numpy", "mpmath"}
-
-    Raises
-    ------
-    ValueError
-        If an output depends on a symbol that is not an argument.
+    ``DiracDelta`` terms are dropped: sign(a) of mirrored (positive-only) families is locally
+    constant on valid spans (a ≠ 0), so its derivative vanishes there.
     """
-    if backend not in _NUMERIC_FUNCS:
-        raise ValueError(f"unknown kernel back end {backend!r}: use 'numpy' or 'mpmath'")
     flat, shapes = [], {}
     for name, expr in outputs.items():
         if isinstance(expr, sp.MatrixBase):
@@ -102,13 +93,59 @@ def make_bundle(args: Sequence[sp.Symbol], outputs: dict, backend: str = "numpy"
         else:
             shapes[name] = ()
             flat.append(sp.sympify(expr))
-    # sign(a) of mirrored (positive-only) families is locally constant on valid spans (a ≠ 0):
-    # its derivative's DiracDelta terms vanish there
     flat = [e.replace(sp.DiracDelta, lambda *args: sp.Integer(0)) for e in flat]
+    return flat, shapes
+
+
+#: every back end make_bundle knows; "c" and "symengine" fall back to "numpy" with a warning
+BACKENDS = ("numpy", "mpmath", "c", "symengine")
+
+
+def make_bundle(args: Sequence[sp.Symbol], outputs: dict, backend: str = "numpy", name: str = "kernel"):
+    """Generate a kernel bundle from sympy expressions.
+
+    Parameters
+    ----------
+    args : sequence of sympy.Symbol
+        The arguments, in call order.  Every free symbol of the outputs must be among them.
+    outputs : dict
+        Name -> sympy expression or Matrix (its shape is the output's shape per point).
+    backend : {"numpy", "mpmath", "c", "symengine"}
+        ``"c"``: compiled C (:mod:`symspiral.codegen.c_backend`); ``"symengine"``: symengine's LLVM
+        ``Lambdify`` (:mod:`symspiral.codegen.symengine_backend`).  Either falls back to numpy with a
+        :class:`RuntimeWarning` when its tool (a C compiler, symengine) is missing.
+    name : str
+        Name of the generated function (C back end).
+
+    Raises
+    ------
+    ValueError
+        If an output depends on a symbol that is not an argument, or the back end is unknown.
+    """
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown kernel back end {backend!r}: use one of {', '.join(BACKENDS)}")
+    flat, shapes = flatten_outputs(outputs)
     missing = set().union(*(e.free_symbols for e in flat)) - set(args)
     if missing:
         names = ", ".join(sorted(map(str, missing)))
         raise ValueError(f"kernel outputs depend on symbols that are not arguments: {names}")
+    if backend == "c":
+        from .c_backend import CompilerNotFound, make_c_bundle
+
+        try:
+            return make_c_bundle(args, flat, shapes, name=name)
+        except CompilerNotFound as exc:
+            warnings.warn(f"C kernels unavailable ({exc}); using the numpy back end", RuntimeWarning, stacklevel=2)
+            backend = "numpy"
+    elif backend == "symengine":
+        from .symengine_backend import SymengineUnavailable, make_symengine_bundle
+
+        try:
+            return make_symengine_bundle(args, flat, shapes)
+        except SymengineUnavailable as exc:
+            warnings.warn(f"symengine kernels unavailable ({exc}); using the numpy back end", RuntimeWarning,
+                          stacklevel=2)
+            backend = "numpy"
     modules = [_NUMERIC_FUNCS[backend], backend]
     func = sp.lambdify(list(args), flat, modules=modules, cse=True, docstring_limit=0)
     return KernelBundle(

@@ -19,7 +19,7 @@ import sympy as sp
 from ..families import Family, get_family
 from .bundle import KernelBundle, make_bundle
 
-__all__ = ["FamilyKernels", "family_kernels", "gauss_nodes"]
+__all__ = ["FamilyKernels", "family_kernels", "gauss_nodes", "span_outputs"]
 
 _GL_ORDER = 16
 _PANEL_TURN = 1.0  # radians of heading variation per 16-node panel
@@ -129,26 +129,45 @@ class FamilyKernels:
         return out
 
 
+def span_outputs(d) -> tuple[tuple, dict]:
+    """Arguments and named outputs of a derivation's span kernel.
+
+    Closed form: ``(a, b, L, theta_a, theta_b, dx, dy) -> residual (3,), jacobian (3, 5)``.
+    Quadrature: ``(t, a, b, L) -> g (2,), dg (2, 3), phi, dphi (3,)``: the integrand L (cos θ, sin θ),
+    its derivatives with respect to (a, b, L), the heading θ(t) − θ_a and its derivatives.
+    """
+    S = d.symbols
+    if d.method == "closed":
+        return tuple(d.args), {"residual": d.residuals, "jacobian": d.jacobian}
+    abL = sp.Matrix([S["a"], S["b"], S["L"]])
+    g = d.integrand
+    return (S["t"], S["a"], S["b"], S["L"]), {
+        "g": g, "dg": g.jacobian(abL), "phi": d.heading, "dphi": sp.Matrix([d.heading]).jacobian(abL).T,
+    }
+
+
+def _c_name(key: str, what: str) -> str:
+    return "symspiral_" + "".join(ch if ch.isalnum() else "_" for ch in key) + "_" + what
+
+
 @functools.lru_cache(maxsize=None)
 def family_kernels(family: Family | str, backend: str = "numpy") -> FamilyKernels:
-    """Generate (once per process) the kernels of ``family`` for ``backend`` ("numpy" or "mpmath")."""
+    """Generate (once per process) the kernels of ``family`` for ``backend``.
+
+    ``backend`` is one of ``"numpy"``, ``"mpmath"``, ``"c"`` (compiled, cached on disk) or
+    ``"symengine"`` (LLVM); the last two fall back to numpy with a warning when unavailable.
+    """
     from ..symbolic import derive
 
     fam = get_family(family)
     d = derive(fam)
     S = d.symbols
     cargs = (S["t"], S["a"], S["b"], S["L"])
+    sargs, souts = span_outputs(d)
+    span = make_bundle(sargs, souts, backend, name=_c_name(fam.key, "span"))
     if d.method == "closed":
-        span = make_bundle(d.args, {"residual": d.residuals, "jacobian": d.jacobian}, backend)
-        curve = make_bundle(cargs, {"x": d.chord[0], "y": d.chord[1], "heading": d.heading, "radius": d.radius, "curvature": d.curvature},
-                             backend)
+        couts = {"x": d.chord[0], "y": d.chord[1], "heading": d.heading, "radius": d.radius, "curvature": d.curvature}
     else:
-        abL = sp.Matrix([S["a"], S["b"], S["L"]])
-        g = d.integrand
-        span = make_bundle(
-            cargs,
-            {"g": g, "dg": g.jacobian(abL), "phi": d.heading, "dphi": sp.Matrix([d.heading]).jacobian(abL).T},
-            backend,
-        )
-        curve = make_bundle(cargs, {"heading": d.heading, "radius": d.radius, "curvature": d.curvature}, backend)
+        couts = {"heading": d.heading, "radius": d.radius, "curvature": d.curvature}
+    curve = make_bundle(cargs, couts, backend, name=_c_name(fam.key, "curve"))
     return FamilyKernels(family=fam, method=d.method, backend=backend, _span=span, _curve=curve)

@@ -1,0 +1,455 @@
+"""C kernel back end: sympy's C99 printer with common subexpressions, compiled at first use.
+
+A bundle's flat list of outputs (see :mod:`symspiral.codegen.bundle`) becomes one C function
+
+.. code-block:: c
+
+    void NAME(int64_t rows, int64_t cols,
+              const double *x0, int64_t r0, int64_t c0,     /* one triple per argument */
+              ...,
+              double *out);                                  /* (n_outputs, rows, cols) */
+
+that loops once over a 2-D grid of evaluation points (all spans of a family, or Gauss nodes × spans),
+each argument read through its own pair of element strides, so numpy broadcasting costs no copy.
+The stable special functions of :mod:`symspiral.symbolic.functions` are C functions in a prelude
+with the same series branches and switch points as :mod:`symspiral.numeric.special`, their series
+coefficients printed from the very same numpy arrays (``powm1_x`` gets one coefficient table per
+constant exponent q, computed at generation time).
+
+The shared library is compiled with the system C compiler (``$CC``, else ``cc``/``gcc``/``clang``)
+and cached on disk under a SHA-256 key of the source, the compiler and its flags, in
+``$SYMSPIRAL_CACHE`` or the user cache folder (``$XDG_CACHE_HOME/symspiral``, ``~/.cache/symspiral``).
+It is loaded with :mod:`ctypes`.  Floating-point contraction is off (``-ffp-contract=off``), so the
+kernels round like the numpy ones; the back ends agree to about 1e-15 relative.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import platform
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import sympy as sp
+from sympy.printing.c import C99CodePrinter
+
+from ..numeric import special
+
+__all__ = [
+    "CompilerNotFound",
+    "CKernelBundle",
+    "cache_dir",
+    "c_prelude",
+    "find_compiler",
+    "generate_c",
+    "make_c_bundle",
+    "compile_library",
+    "write_standalone",
+]
+
+CFLAGS = ("-O3", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-math-errno")
+_SERIES_TERMS = 64  # as in symspiral.numeric.special
+
+
+class CompilerNotFound(RuntimeError):
+    """No working C compiler on this machine (or it failed on the generated source)."""
+
+
+# ----------------------------------------------------------------------------- the prelude
+def _c_array(name: str, values) -> str:
+    body = ",\n    ".join(", ".join(repr(float(v)) for v in values[i : i + 4]) for i in range(0, len(values), 4))
+    return f"static const double {name}[{len(values)}] = {{\n    {body}\n}};\n"
+
+
+def _horner(table: str, n: int, var: str) -> str:
+    """C loop evaluating ``sum_i table[n-1-i]`` … like ``np.polyval(table, var)`` (highest power first)."""
+    return (f"double acc = 0.0;\n    for (int i = 0; i < {n}; ++i) acc = acc * {var} + {table}[i];\n    return acc;")
+
+
+def c_prelude() -> str:
+    """C source of the stable special functions (static inline, no global state)."""
+    k = np.arange(1, _SERIES_TERMS + 1)
+    d_log = ((-1.0) ** k * k / (k + 1.0))[::-1]  # as special._D_COEF
+    fact = np.cumprod(np.arange(1, _SERIES_TERMS + 3, dtype=float))
+    d_exp = (k / fact[k])[::-1]
+    return (
+        "#include <math.h>\n#include <stdint.h>\n\n"
+        + _c_array("SYMSPIRAL_DLOG1P_COEF", d_log)
+        + _c_array("SYMSPIRAL_DEXPM1_COEF", d_exp)
+        + f"""
+static inline double log1p_x(double x) {{
+    if (fabs(x) < 1e-8) return 1.0 - 0.5 * x + x * x / 3.0;
+    return log1p(x) / x;
+}}
+static inline double dlog1p_x(double x) {{
+    if (fabs(x) < 0.5) {{
+    {_horner("SYMSPIRAL_DLOG1P_COEF", _SERIES_TERMS, "x")}
+    }}
+    return (1.0 / (1.0 + x) - log1p(x) / x) / x;
+}}
+static inline double expm1_x(double y) {{
+    if (fabs(y) < 1e-8) return 1.0 + y / 2.0 + y * y / 6.0;
+    return expm1(y) / y;
+}}
+static inline double dexpm1_x(double y) {{
+    if (fabs(y) < 0.5) {{
+    {_horner("SYMSPIRAL_DEXPM1_COEF", _SERIES_TERMS, "y")}
+    }}
+    return (exp(y) - expm1(y) / y) / y;
+}}
+static inline double logdiv(double a, double b) {{
+    double r = b / a;
+    if (fabs(r - 1.0) < 0.5) return log1p_x((b - a) / a) / a;
+    return log(r) / (b - a);
+}}
+static inline double dlogdiv_a(double a, double b) {{
+    double r = b / a;
+    if (fabs(r - 1.0) < 0.5) {{
+        double x = (b - a) / a;
+        return -log1p_x(x) / (a * a) - dlog1p_x(x) * r / (a * a);
+    }}
+    return (log(r) / (b - a) - 1.0 / a) / (b - a);
+}}
+static inline double dlogdiv_b(double a, double b) {{
+    double r = b / a;
+    if (fabs(r - 1.0) < 0.5) return dlog1p_x((b - a) / a) / (a * a);
+    return (1.0 / b - log(r) / (b - a)) / (b - a);
+}}
+static inline double symspiral_sign(double x) {{ return (double)((x > 0) - (x < 0)); }}
+/* generic-q versions (coefficients on the fly); constant q gets a specialised table below */
+static inline double powm1_x(double x, double q) {{
+    if (q == 0.0) return log1p_x(x);
+    if (fabs(x) < 0.5) {{
+        double c[{_SERIES_TERMS + 1}];
+        c[0] = 1.0;
+        for (int j = 1; j < {_SERIES_TERMS + 1}; ++j) c[j] = c[j - 1] * (q - j) / (j + 1);
+        double y = 0.0;
+        for (int j = {_SERIES_TERMS}; j >= 0; --j) y = y * x + c[j];
+        return y;
+    }}
+    return expm1(q * log1p(x)) / (q * x);
+}}
+static inline double dpowm1_x(double x, double q) {{
+    if (q == 0.0) return dlog1p_x(x);
+    if (fabs(x) < 0.5) {{
+        double c[{_SERIES_TERMS + 1}];
+        c[0] = 1.0;
+        for (int j = 1; j < {_SERIES_TERMS + 1}; ++j) c[j] = c[j - 1] * (q - j) / (j + 1);
+        double y = 0.0;
+        for (int j = {_SERIES_TERMS}; j >= 1; --j) y = y * x + j * c[j];
+        return y;
+    }}
+    return (exp((q - 1) * log1p(x)) - expm1(q * log1p(x)) / (q * x)) / x;
+}}
+"""
+    )
+
+
+def _powm1_specialised(tag: str, q: float) -> str:
+    """``powm1_x``/``dpowm1_x`` for one constant q, the series tables printed from numpy's."""
+    c = special._pow_coeffs(q)
+    d = np.arange(1, len(c)) * c[1:]
+    qs = repr(float(q))
+    return (
+        _c_array(f"SYMSPIRAL_POW_{tag}", c[::-1])
+        + _c_array(f"SYMSPIRAL_DPOW_{tag}", d[::-1])
+        + f"""static inline double powm1_x_{tag}(double x) {{
+    if (fabs(x) < 0.5) {{
+    {_horner(f"SYMSPIRAL_POW_{tag}", len(c), "x")}
+    }}
+    return expm1({qs} * log1p(x)) / ({qs} * x);
+}}
+static inline double dpowm1_x_{tag}(double x) {{
+    if (fabs(x) < 0.5) {{
+    {_horner(f"SYMSPIRAL_DPOW_{tag}", len(d), "x")}
+    }}
+    return (exp(({qs} - 1) * log1p(x)) - expm1({qs} * log1p(x)) / ({qs} * x)) / x;
+}}
+"""
+    )
+
+
+# ----------------------------------------------------------------------------- printing
+class _KernelPrinter(C99CodePrinter):
+    """C99 printer: the special functions by name, small integer powers as products, sign()."""
+
+    def __init__(self, pow_tags: dict):
+        super().__init__({"user_functions": {}})
+        self._pow_tags = pow_tags
+
+    def _print_Function(self, expr):
+        name = type(expr).__name__
+        if name in ("powm1_x", "dpowm1_x"):
+            x, q = expr.args
+            if q.is_Number and q != 0:
+                return f"{name}_{self._pow_tags[float(q)]}({self._print(x)})"
+            return f"{name}({self._print(x)}, {self._print(q)})"
+        if name in _SPECIAL_NAMES:
+            return f"{name}({', '.join(self._print(a) for a in expr.args)})"
+        return super()._print_Function(expr)
+
+    def _print_sign(self, expr):
+        return f"symspiral_sign({self._print(expr.args[0])})"
+
+    def _print_Pow(self, expr):
+        b, e = expr.as_base_exp()
+        if e.is_Integer and 1 <= abs(int(e)) <= 4:
+            base = f"({self._print(b)})"
+            prod = "*".join([base] * abs(int(e)))
+            return f"({prod})" if e > 0 else f"(1.0/({prod}))"
+        return super()._print_Pow(expr)
+
+    def _print_Rational(self, expr):
+        return f"({float(expr.p)}/{float(expr.q)})"
+
+    def _print_Integer(self, expr):
+        return f"{float(expr.p)!r}" if abs(int(expr)) < 2**53 else super()._print_Integer(expr)
+
+
+def _special_names():
+    from ..symbolic.functions import SPECIAL_FUNCTIONS
+
+    return {f.__name__ for f in SPECIAL_FUNCTIONS}
+
+
+_SPECIAL_NAMES = _special_names()
+
+
+def _c_ident(name: str) -> str:
+    s = re.sub(r"\W", "_", name)
+    return s if s and not s[0].isdigit() else "_" + s
+
+
+@dataclass(frozen=True)
+class CSource:
+    """Generated C source of one bundle: ``code`` (.c), ``header`` (.h), the function ``name``."""
+
+    name: str
+    code: str
+    header: str
+    args: tuple
+    n_outputs: int
+
+
+def generate_c(args: Sequence[sp.Symbol], flat: Sequence[sp.Expr], name: str = "kernel",
+               doc: str = "") -> CSource:
+    """C source of a function evaluating the expressions ``flat`` on a 2-D grid of points.
+
+    Parameters
+    ----------
+    args : sequence of sympy.Symbol
+        Arguments in call order; each is passed as ``(pointer, row stride, column stride)``.
+    flat : sequence of sympy.Expr
+        Outputs; entry k at grid point (i, j) goes to ``out[(k * rows + i) * cols + j]``.
+    name : str
+        C function name.
+    doc : str
+        A comment for the header.
+    """
+    name = _c_ident(name)
+    flat = [sp.sympify(e) for e in flat]
+    # one specialised powm1 table per constant exponent
+    qs = sorted({float(f.args[1]) for e in flat for f in e.atoms(sp.Function)
+                 if type(f).__name__ in ("powm1_x", "dpowm1_x") and f.args[1].is_Number and f.args[1] != 0})
+    tags = {q: f"q{i}" for i, q in enumerate(qs)}
+    printer = _KernelPrinter(tags)
+    symbols = sp.numbered_symbols("w")
+    reps, reduced = sp.cse(flat, symbols=symbols, optimizations="basic")
+    argnames = [_c_ident(str(a)) for a in args]
+    if len(set(argnames)) != len(argnames):
+        raise ValueError("argument names collide after conversion to C identifiers")
+    sub = {a: sp.Symbol(n) for a, n in zip(args, argnames)}
+    params = ",\n    ".join(f"const double *restrict p_{n}, int64_t r_{n}, int64_t c_{n}" for n in argnames)
+    signature = f"void {name}(int64_t rows, int64_t cols,\n    {params},\n    double *restrict out)"
+    lines = [f"{signature}\n{{", "    const int64_t M = rows * cols;",
+             "    for (int64_t i = 0; i < rows; ++i) {", "    for (int64_t j = 0; j < cols; ++j) {"]
+    for n in argnames:
+        lines.append(f"        const double {n} = p_{n}[i * r_{n} + j * c_{n}];")
+    lines.append("        const int64_t o = i * cols + j;")
+    for sym, expr in reps:
+        lines.append(f"        const double {sym} = {printer.doprint(expr.xreplace(sub))};")
+    for k, expr in enumerate(reduced):
+        lines.append(f"        out[{k} * M + o] = {printer.doprint(sp.sympify(expr).xreplace(sub))};")
+    lines += ["    }", "    }", "}"]
+    body = "\n".join(lines)
+    extra = "".join(_powm1_specialised(tags[q], q) for q in qs)
+    comment = "/* Generated by symspiral from sympy-derived expressions. Do not edit. */\n"
+    if doc:
+        comment += "/* " + doc.replace("*/", "* /") + " */\n"
+    outputs_doc = f"/* {len(flat)} outputs, arguments: {', '.join(argnames)} */\n"
+    header = (f"#ifndef SYMSPIRAL_{name.upper()}_H\n#define SYMSPIRAL_{name.upper()}_H\n#include <stdint.h>\n"
+              + comment + outputs_doc + signature + ";\n#endif\n")
+    code = comment + c_prelude() + extra + "\n" + outputs_doc + body + "\n"
+    return CSource(name=name, code=code, header=header, args=tuple(argnames), n_outputs=len(flat))
+
+
+# ----------------------------------------------------------------------------- compiling
+def cache_dir() -> Path:
+    """Where compiled kernels are cached: ``$SYMSPIRAL_CACHE``, else the user cache folder."""
+    env = os.environ.get("SYMSPIRAL_CACHE")
+    if env:
+        return Path(env).expanduser()
+    if sys.platform == "darwin":
+        base = Path.home() / "Library" / "Caches"
+    elif os.name == "nt":
+        base = Path(os.environ.get("LOCALAPPDATA", Path.home() / "AppData" / "Local"))
+    else:
+        base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
+    return base / "symspiral"
+
+
+def find_compiler() -> str | None:
+    """The C compiler to use: ``$CC``, else the first of cc, gcc, clang on the PATH (None if none)."""
+    cands = [os.environ["CC"]] if os.environ.get("CC") else ["cc", "gcc", "clang"]
+    for c in cands:
+        path = shutil.which(c.split()[0])
+        if path:
+            return c
+    return None
+
+
+def _compiler_id(cc: str) -> str:
+    try:
+        out = subprocess.run(cc.split() + ["--version"], capture_output=True, text=True, timeout=30).stdout
+    except (OSError, subprocess.SubprocessError):
+        out = ""
+    return out.splitlines()[0] if out else cc
+
+
+def compile_library(code: str, stem: str = "kernel") -> Path:
+    """Compile ``code`` to a shared library in the cache (or find it there); return its path.
+
+    Raises
+    ------
+    CompilerNotFound
+        No compiler, or it rejected the source (the message carries its output).
+    """
+    cc = find_compiler()
+    if cc is None:
+        raise CompilerNotFound("no C compiler found (set $CC, or install gcc or clang)")
+    key = hashlib.sha256("\0".join([code, _compiler_id(cc), " ".join(CFLAGS), platform.machine(),
+                                    sys.platform]).encode()).hexdigest()[:24]
+    ext = ".dll" if os.name == "nt" else ".so"
+    folder = cache_dir()
+    target = folder / f"{_c_ident(stem)}_{key}{ext}"
+    if target.exists():
+        return target
+    folder.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=folder) as tmp:
+        src = Path(tmp) / "kernel.c"
+        src.write_text(code)
+        lib = Path(tmp) / ("kernel" + ext)
+        cmd = cc.split() + list(CFLAGS) + [str(src), "-o", str(lib), "-lm"]
+        try:
+            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+        except (OSError, subprocess.SubprocessError) as exc:
+            raise CompilerNotFound(f"C compiler {cc!r} failed to run: {exc}") from exc
+        if proc.returncode != 0 or not lib.exists():
+            raise CompilerNotFound(f"C compiler {cc!r} failed on the generated kernel:\n{proc.stderr[-2000:]}")
+        os.replace(lib, target)  # atomic: concurrent processes see the whole file or none
+    return target
+
+
+# ----------------------------------------------------------------------------- the bundle
+@dataclass(frozen=True)
+class CKernelBundle:
+    """A compiled kernel with the :class:`~symspiral.codegen.bundle.KernelBundle` interface.
+
+    Calling it with arrays broadcastable to a common shape of at most two dimensions returns
+    ``{name: array of shape outputs[name] + broadcast shape}`` (views into one output block).
+    """
+
+    args: tuple
+    outputs: dict
+    backend: str
+    source: str
+    library: str
+    _func: object = field(repr=False)
+    _sizes: tuple = field(repr=False)
+
+    def __call__(self, *values):
+        arrs = [np.asarray(v, dtype=np.float64) for v in values]
+        bshape = np.broadcast_shapes(*(a.shape for a in arrs))
+        if len(bshape) > 2:
+            raise ValueError(f"C kernels take at most 2-D broadcasting, got shape {bshape}")
+        grid = (1,) * (2 - len(bshape)) + tuple(bshape)
+        rows, cols = grid
+        out = np.empty((self._sizes[-1],) + grid)
+        cargs = [rows, cols]
+        keep = []
+        for a in arrs:
+            b = np.broadcast_to(a.reshape((1,) * (2 - a.ndim) + a.shape), grid)
+            keep.append(b)
+            cargs += [b.ctypes.data, b.strides[0] // 8, b.strides[1] // 8]
+        cargs.append(out.ctypes.data)
+        self._func(*cargs)
+        res, k = {}, 0
+        for (name, shape), size in zip(self.outputs.items(), self._sizes[:-1]):
+            res[name] = out[k : k + size].reshape(shape + bshape)
+            k += size
+        return res
+
+
+_LOADED: dict = {}
+
+
+def make_c_bundle(args: Sequence[sp.Symbol], flat: Sequence[sp.Expr], shapes: dict,
+                  name: str = "kernel") -> CKernelBundle:
+    """Generate, compile (or fetch from the cache) and load the C kernel of one bundle.
+
+    Raises
+    ------
+    CompilerNotFound
+        When no compiler can build it (the caller falls back to numpy with a warning).
+    """
+    src = generate_c(args, flat, name=name)
+    path = compile_library(src.code, stem=name)
+    lib = _LOADED.get(str(path))
+    if lib is None:
+        lib = _LOADED[str(path)] = ctypes.CDLL(str(path))
+    func = getattr(lib, src.name)
+    func.restype = None
+    func.argtypes = [ctypes.c_int64, ctypes.c_int64] + [ctypes.c_void_p, ctypes.c_int64, ctypes.c_int64] * len(args) \
+        + [ctypes.c_void_p]
+    sizes = [int(np.prod(s, dtype=int)) for s in shapes.values()]
+    return CKernelBundle(args=tuple(str(a) for a in args), outputs=dict(shapes), backend="c", source=src.code,
+                         library=str(path), _func=func, _sizes=tuple(sizes) + (sum(sizes),))
+
+
+def write_standalone(family: str, folder: str | os.PathLike) -> list[Path]:
+    """Write the span kernel of ``family`` as a standalone ``.c``/``.h`` pair into ``folder``.
+
+    The function is ``symspiral_<family>_span``: arguments as the family's derived ``args`` (closed
+    form: a, b, L, θ_a, θ_b, dx, dy → residual (3) and Jacobian (3×5, row-major)) or, for
+    quadrature families, (t, a, b, L) → integrand, its (a, b, L) derivatives, heading and its
+    derivatives; the header documents the output order.  Returns the paths written.
+    """
+    from ..families import get_family
+    from ..symbolic import derive
+    from .bundle import flatten_outputs
+    from .kernels import span_outputs
+
+    fam = get_family(family)
+    d = derive(fam)
+    args, outputs = span_outputs(d)
+    flat, shapes = flatten_outputs(outputs)
+    stem = "symspiral_" + _c_ident(fam.key.replace(":", "_").replace(".", "p").replace("-", "m")) + "_span"
+    order = "; ".join(f"{k}{list(s) if s else ''}" for k, s in shapes.items())
+    doc = (f"Span kernel of the '{fam.key}' family ({d.method} chord). Outputs in order, row-major: {order}. "
+           "Grid point (i, j) of argument x is p_x[i*r_x + j*c_x]; output k at out[(k*rows + i)*cols + j].")
+    src = generate_c(args, flat, name=stem, doc=doc)
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    c_path, h_path = folder / f"{stem}.c", folder / f"{stem}.h"
+    c_path.write_text(f'#include "{stem}.h"\n' + src.code)
+    h_path.write_text(src.header)
+    return [c_path, h_path]
