@@ -68,6 +68,10 @@ def register(sub) -> None:
                    help="segment family: logspiral | clothoid | lac:ALPHA | auto (default logspiral)")
     s.add_argument("--span-kind", action="append", default=[], metavar="I=FAMILY",
                    help="family of span I (e.g. 3=clothoid, 2=lac:2)")
+    s.add_argument("--segments-per-span", type=int, default=1, metavar="K",
+                   help="split each span into K equal-arclength segments, merged into one arc by default")
+    s.add_argument("--release", action="append", default=[], type=int, metavar="I",
+                   help="do not merge the segments of span I (frees K-1 degrees of freedom)")
     s.add_argument("--formulation", default="full", choices=["full", "reduced"],
                    help="full (eq. 11, sparse) or reduced (θ eliminated, dense; for comparison)")
     s.add_argument("--tol", type=float, default=1e-12, help="Newton tolerance (default 1e-12)")
@@ -124,6 +128,8 @@ def _solve(args) -> int:
         kind=args.kind,
         span_kinds=dict(_span_kind(t) for t in args.span_kind),
         formulation=args.formulation,
+        segments_per_span=args.segments_per_span,
+        release=args.release,
         tol=args.tol,
         maxiter=args.maxiter,
     )

@@ -37,6 +37,7 @@ __all__ = [
     "Radius",
     "Curvature",
     "Merge",
+    "EqualLength",
     "Equation",
     "Layout",
     "row_to_dict",
@@ -55,12 +56,13 @@ class Layout:
 
     multiplicity: tuple
     knot_kinds: tuple = ()
+    free_points: tuple = ()
 
     def kind(self, j: int) -> str:
         return self.knot_kinds[j] if self.knot_kinds else "rho"
 
     @classmethod
-    def for_families(cls, multiplicity, families) -> "Layout":
+    def for_families(cls, multiplicity, families, free_points=()) -> "Layout":
         """The layout of a spline whose span i is of family ``families[i]``: a knot's unknown is a
         curvature when a curvature-declared family (the clothoid) touches it, else a radius."""
         from .families import get_family
@@ -71,9 +73,8 @@ class Layout:
         for i, f in enumerate(families):
             if get_family(f).end_values == "curvature":
                 kinds[ia[i]] = kinds[ib[i]] = "kappa"
-        if all(k == "rho" for k in kinds):
-            return plain
-        return cls(tuple(multiplicity), tuple(kinds))
+        kinds = () if all(k == "rho" for k in kinds) else tuple(kinds)
+        return cls(tuple(multiplicity), kinds, tuple(int(i) for i in free_points))
 
     @functools.cached_property
     def k(self) -> np.ndarray:
@@ -89,7 +90,13 @@ class Layout:
 
     @property
     def size(self) -> int:
-        return self.K + 1 + 2 * self.n + 1
+        return self.K + 1 + 2 * self.n + 1 + 2 * len(self.free_points)
+
+    def point_xy(self, k):
+        """Indices of the x and y unknowns of the k-th free point (``free_points[k]``)."""
+        base = self.K + 1 + 2 * self.n + 1
+        k = np.asarray(k)
+        return base + 2 * k, base + 2 * k + 1
 
     def rho(self, j):
         return np.asarray(j)
@@ -130,6 +137,7 @@ class Layout:
             [f"{self.kind(j)}_{j}" for j in range(self.K + 1)]
             + [f"ds_{i}" for i in range(self.n)]
             + [f"theta_{i}" for i in range(self.n + 1)]
+            + [f"{c}_{i}" for i in self.free_points for c in ("x", "y")]
         )
 
 
@@ -189,6 +197,7 @@ _k = sp.Symbol("kappa", real=True)
 RADIUS_K = ConstraintKind("radius_k", _k * _R - 1, (_k,), (_R,))
 CURVATURE_K = ConstraintKind("curvature_k", _k - _kap, (_k,), (_kap,))
 MERGE = ConstraintKind("merge", (_rm - _ra) / _L1 - (_rb - _rm) / _L2, (_ra, _rm, _rb, _L1, _L2))
+EQUAL_LENGTH = ConstraintKind("equal_length", (_L1 - _L2) / (_L1 + _L2), (_L1, _L2))
 
 
 def _point(i, layout, what):
@@ -273,6 +282,20 @@ class Merge:
 
 
 @dataclass(frozen=True)
+class EqualLength:
+    """Spans ``span`` and ``span + 1`` have equal arclength (segments of one span, sec. 6.2)."""
+
+    span: int
+
+    def rows(self, layout: Layout):
+        i = int(self.span)
+        if not 0 <= i < layout.n - 1:
+            raise InputError(f"equal length {i}: spans {i} and {i + 1} must both exist")
+        return [ConstraintRow(EQUAL_LENGTH, (int(layout.ds(i)), int(layout.ds(i + 1))), (),
+                              f"equal arclength of segments {i} and {i + 1}")]
+
+
+@dataclass(frozen=True)
 class Equation:
     """A user constraint ``expr = 0`` in the named unknowns (``rho_j``, ``ds_i``, ``theta_i``).
 
@@ -310,7 +333,7 @@ ConstraintLike = Union[Tangent, Radius, Curvature, Merge, Equation]
 
 def as_constraint(c) -> ConstraintLike:
     """Accept a constraint object, or a string/sympy expression meaning :class:`Equation`."""
-    if isinstance(c, (Tangent, Radius, Curvature, Merge, Equation)):
+    if isinstance(c, (Tangent, Radius, Curvature, Merge, EqualLength, Equation)):
         return c
     if isinstance(c, (str, sp.Basic)):
         return Equation(c)
@@ -333,7 +356,7 @@ def resolve(constraints: Sequence, layout: Layout) -> list[ConstraintRow]:
 
 
 # ---------------------------------------------------------------- rows as plain data (spline JSON)
-_BUILTIN_KINDS = {k.name: k for k in (TANGENT, RADIUS, CURVATURE, RADIUS_K, CURVATURE_K, MERGE)}
+_BUILTIN_KINDS = {k.name: k for k in (TANGENT, RADIUS, CURVATURE, RADIUS_K, CURVATURE_K, MERGE, EQUAL_LENGTH)}
 
 
 def row_to_dict(row: ConstraintRow) -> dict:

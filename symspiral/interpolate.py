@@ -12,7 +12,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from .constraints import Curvature, Layout, Merge, Radius, Tangent, as_constraint, resolve, row_to_dict
+from .constraints import Curvature, EqualLength, Layout, Merge, Radius, Tangent, as_constraint, resolve, row_to_dict
 from .errors import ConvergenceError, InputError
 from .families import get_family
 from .numeric.cubic import cubic_interpolant
@@ -253,7 +253,7 @@ def _two_point_start(p, rows, lay):
     return u, sigma
 
 
-def _cubic_start(p, lay, span_sign, clamp):
+def _cubic_start(p, lay, span_sign, clamp, cub=None, u_knots=None):
     """Initial values measured on the cubic C² interpolant (Kuroda et al. sec. 3.2).
 
     A knot next to a span that cannot inflect must have that span's turning sign and a finite
@@ -261,10 +261,12 @@ def _cubic_start(p, lay, span_sign, clamp):
     nearest points gives the start instead.  Returns the start and whether that repair was needed
     at the first and the last point.
     """
-    cub = cubic_interpolant(p, end_tangents=clamp)
-    theta = cub.tangent_angles()
-    kap_pts = cub.curvature(cub.u)
-    ds = cub.span_lengths()
+    if cub is None:
+        cub = cubic_interpolant(p, end_tangents=clamp)
+        u_knots = cub.u
+    theta = cub.tangent_angles(u_knots)
+    kap_pts = cub.curvature(u_knots)
+    ds = cub.span_lengths(u_knots)
     n = lay.n
     ia, ib = lay.span_radii()
     kap = np.empty(lay.K + 1)
@@ -287,7 +289,49 @@ def _cubic_start(p, lay, span_sign, clamp):
         u[: lay.K + 1] = np.where(is_k, kap, 1.0 / kap)
     u[lay.ds(np.arange(n))] = ds
     u[lay.theta(np.arange(n + 1))] = theta
+    if lay.free_points:
+        x, y = lay.point_xy(np.arange(len(lay.free_points)))
+        u[x], u[y] = p[list(lay.free_points)].T
     return u, (bool(bad[0]), bool(bad[-1]))
+
+
+def _split_spans(p, m, families, k, release, cub):
+    """Insert k − 1 points per span on the cubic interpolant ``cub`` of the data (free unknowns of
+    the solve), with the default rows of sec. 6.2: equal segment arclengths, segments merged."""
+    n = len(p) - 1
+    frac = np.arange(k) / k
+    u = (cub.u[:-1, None] + frac * np.diff(cub.u)[:, None]).ravel()
+    pts = np.vstack([cub.position(u), p[-1:]])
+    pts[::k] = p  # the data points themselves, exactly
+    mult = [1] * (n * k + 1)
+    for i, mi in enumerate(m):
+        mult[i * k] = mi
+    fams = tuple(f for f in families for _ in range(k))
+    free = [i * k + j for i in range(n) for j in range(1, k)]
+    release = {int(i) for i in release}
+    bad = sorted(i for i in release if not 0 <= i < n)
+    if bad:
+        raise InputError(f"release: span {bad[0]} does not exist (spans are 0..{n - 1})")
+    rows = []
+    for i in range(n):
+        for j in range(k - 1):
+            rows.append(EqualLength(i * k + j))
+            if i not in release:
+                rows.append(Merge(i * k + j))
+    return pts, tuple(mult), fams, tuple(free), rows, np.concatenate([u, cub.u[-1:]])
+
+
+def _remap(c, k):
+    """A constraint on data points/spans as a constraint on the knots/segments of split spans."""
+    if isinstance(c, Tangent):
+        return Tangent(c.point * k if c.point >= 0 else c.point, c.angle)
+    if isinstance(c, Radius):
+        return Radius(c.point * k if c.point >= 0 else c.point, c.radius, c.side)
+    if isinstance(c, Curvature):
+        return Curvature(c.point * k if c.point >= 0 else c.point, c.curvature, c.side)
+    if isinstance(c, Merge):
+        return Merge(c.span * k + k - 1)
+    return c
 
 
 def _explain_singular(system: System, J) -> str:
@@ -323,6 +367,8 @@ def interpolate(
     kind: str = "logspiral",
     alpha: float | None = None,
     span_kinds: Mapping[int, str] | None = None,
+    segments_per_span: int = 1,
+    release: Sequence[int] = (),
     formulation: str = "full",
     tol: float = 1e-12,
     maxiter: int = 50,
@@ -361,6 +407,15 @@ def interpolate(
         LCG slope of ``kind="lac"`` (1 log spiral, −1 clothoid, 0 Nielsen, 2 circle involute).
     span_kinds : dict, optional
         ``{span: family}`` overrides per span (``{3: "clothoid"}``).
+    segments_per_span : int
+        Split every span into this many segments of equal arclength (sec. 6.2), joined G2 and by
+        default merged into one arc, so the spline is the same as with one segment per span until a
+        merge is released.  Inner knots are knots of the result (``Spline.free_points`` lists them;
+        data point i is knot i·k, and ``Equation`` names refer to these knots).
+    release : sequence of int
+        Data spans whose segments are *not* merged into one arc: each releases k − 1 degrees of
+        freedom (e.g. for a curvature extremum inside the span) for other constraints or the
+        minimum-norm step.
     formulation : {"full", "reduced"}
         ``"full"``: the unknowns of eq. (11) (sparse, O(n)); ``"reduced"``: θ_1…θ_n eliminated through
         eq. (10), the paper's slower alternative (dense Jacobian), for comparison.
@@ -407,9 +462,7 @@ def interpolate(
         raise InputError("the end points have multiplicity 1 (eq. (4)): set m_0 = m_n = 1")
     m = tuple(int(v) for v in m)
     families = span_families(p, kind, alpha=alpha, span_kinds=span_kinds)
-    lay = Layout.for_families(m, families)
     radius_span = np.array([get_family(f).end_values == "radius" for f in families], bool)
-
     # end conditions
     clamp = None
     if isinstance(end_tangents, str):
@@ -424,6 +477,22 @@ def interpolate(
             raise InputError("end tangent angles must be finite")
         clamp = (a0, a1)
 
+    k_seg = int(segments_per_span)
+    if k_seg != segments_per_span or k_seg < 1:
+        raise InputError(f"segments_per_span must be a positive integer, not {segments_per_span!r}")
+    if release and k_seg == 1:
+        raise InputError("release= frees the merge of a span's segments: it needs segments_per_span >= 2")
+    free, span_sign_fixed, default_rows, cub_data, u_knots = (), None, [], None, None
+    if k_seg > 1:
+        if n < 2:
+            raise InputError("segments_per_span needs at least three points")
+        span_sign_fixed = np.repeat(span_turning(p, radius_span), k_seg)
+        cub_data = cubic_interpolant(p, end_tangents=clamp)
+        p, m, families, free, default_rows, u_knots = _split_spans(p, m, families, k_seg, release, cub_data)
+        radius_span = np.repeat(radius_span, k_seg)
+        n = len(p) - 1
+    lay = Layout.for_families(m, families, free)
+
     user = []
     for i, a in (tangents or {}).items():
         user.append(Tangent(int(i), float(a)))
@@ -433,7 +502,10 @@ def interpolate(
             user.append(cls(int(i), float(val), side))
     for i in merge:
         user.append(Merge(int(i)))
+    if k_seg > 1:  # data point i is knot i·k; merging data spans i, i+1 joins their adjoining segments
+        user = [_remap(c, k_seg) for c in user]
     user.extend(as_constraint(c) for c in constraints)
+    user.extend(default_rows)
 
     if n == 1:
         if end_tangents == "cubic":
@@ -454,10 +526,10 @@ def interpolate(
             if lay.kind(0) == "kappa":
                 u0[: lay.K + 1] = 1.0 / u0[: lay.K + 1]
     else:
-        span_sign = span_turning(p, radius_span)
+        span_sign = span_sign_fixed if span_sign_fixed is not None else span_turning(p, radius_span)
         if clamp is not None:
             _end_tangent_side_check(p, span_sign, *clamp)
-        u0, cubic_inflects = _cubic_start(p, lay, span_sign, clamp)
+        u0, cubic_inflects = _cubic_start(p, lay, span_sign, clamp, cub_data, u_knots)
         if end_tangents == "cubic":
             a0, a1 = float(u0[lay.theta(0)]), float(u0[lay.theta(n)])
             ok0, ok1 = _end_sides_ok(p, span_sign, a0, a1)
@@ -556,6 +628,10 @@ def interpolate(
     with np.errstate(divide="ignore"):
         rho = np.where(is_k, 1.0 / knots, knots)
         kappa = np.where(is_k, knots, 1.0 / knots) if is_k.any() else None
+    if lay.free_points:
+        p = p.copy()
+        x, y = lay.point_xy(np.arange(len(lay.free_points)))
+        p[list(lay.free_points)] = np.c_[u[x], u[y]]
     spline = Spline(
         points=p,
         rho=rho,
@@ -569,11 +645,18 @@ def interpolate(
         converged=res.converged,
         residual_history=tuple(res.history),
         constraints=tuple(row_to_dict(r) for r in rows),
+        free_points=tuple(free),
     )
     if not res.converged and raise_on_failure:
+        hint = ""
+        small = np.flatnonzero(np.isfinite(rho) & (np.abs(rho) < 1e-3 * scale))
+        if len(small):
+            hint = (f"; the radius at knot {int(small[0])} shrinks to zero: these data may admit no spline "
+                    f"of this kind with these end conditions (try end_tangents='free', other end "
+                    f"tangents, a clothoid span, or more points)")
         raise ConvergenceError(
             f"Newton did not converge after {res.iterations} iterations: residual {res.residual:.3e} "
-            f"({res.message})",
+            f"({res.message}){hint}",
             result=spline,
         )
     return spline

@@ -75,6 +75,8 @@ class Spline:
     kappa : ndarray, shape (k_n + 1,), optional
         Signed curvatures at the knots, exact where the knot's unknown is a curvature (next to a
         clothoid span, where ``rho`` may be infinite); None when every knot's unknown is a radius.
+    free_points : tuple of int
+        Indices into ``points`` of the inner knots of multi-segment spans (solved, not data).
     """
 
     points: np.ndarray
@@ -89,6 +91,7 @@ class Spline:
     residual_history: tuple = field(default=())
     constraints: tuple = field(default=())
     kappa: np.ndarray | None = None
+    free_points: tuple = ()
 
     # ------------------------------------------------------------------ structure
     @property
@@ -97,7 +100,14 @@ class Spline:
 
     @property
     def layout(self) -> Layout:
-        return Layout.for_families(tuple(self.multiplicity), self.families)
+        return Layout.for_families(tuple(self.multiplicity), self.families, self.free_points)
+
+    @property
+    def data_points(self) -> np.ndarray:
+        """The data points (``points`` without the inner knots of multi-segment spans)."""
+        keep = np.ones(len(self.points), bool)
+        keep[list(self.free_points)] = False
+        return self.points[keep]
 
     @property
     def knot_values(self) -> np.ndarray:
@@ -235,6 +245,7 @@ class Spline:
             "ds": self.ds.tolist(),
             "theta": self.theta.tolist(),
             "segments": self.segment_records(),
+            **({"free_points": [int(i) for i in self.free_points]} if self.free_points else {}),
             "s": self.s.tolist(),
             "length": self.length,
             "iterations": int(self.iterations),
@@ -265,6 +276,7 @@ class Spline:
                 points=pts,
                 rho=rho,
                 kappa=kappa,
+                free_points=tuple(int(i) for i in d.get("free_points", ())),
                 ds=np.asarray(d["ds"], float),
                 theta=np.asarray(d["theta"], float),
                 multiplicity=tuple(int(m) for m in d["multiplicity"]),

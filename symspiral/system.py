@@ -81,6 +81,19 @@ class System:
         for kind, idx, cols, _ in self._groups:
             rr.append(np.repeat(3 * n + idx, cols.shape[1]))
             cc.append(cols.ravel())
+        # free points (inner knots of multi-segment spans): ∂(chord − Δp)/∂p = ±1 on x, y rows
+        self._free = np.asarray(lay.free_points, int)
+        fdata = []
+        if len(self._free):
+            xc, yc = lay.point_xy(np.arange(len(self._free)))
+            for k, pnt in enumerate(self._free):
+                for span, sgn in ((pnt - 1, -1.0), (pnt, 1.0)):  # p is the end of span pnt-1, start of span pnt
+                    if 0 <= span < n:
+                        rr.append(np.array([3 * span, 3 * span + 1]))
+                        cc.append(np.array([xc[k], yc[k]]))
+                        fdata.append(np.full(2, sgn / self.chord[span]))
+            self._free_x, self._free_y = xc, yc
+        self._free_data = np.concatenate(fdata) if fdata else np.empty(0)
         self._rows_idx = np.concatenate(rr)
         self._cols_idx = np.concatenate(cc)
         self.shape = (3 * n + len(self.rows), lay.size)
@@ -113,6 +126,12 @@ class System:
         f = np.empty(self.shape[0])
         data = np.empty(len(self._rows_idx))
         V = self.span_values(u)
+        dp = self.dp
+        if len(self._free):
+            P = self.points.copy()
+            P[self._free, 0] = u[self._free_x]
+            P[self._free, 1] = u[self._free_y]
+            dp = np.diff(P, axis=0)
         if self._any_inv:
             V = V.copy()
             V[0, self._inv_a] = 1.0 / V[0, self._inv_a]
@@ -120,7 +139,7 @@ class System:
         blocks = np.empty((n, 3, 5))
         res = np.empty((3, n))
         for fam, idx in self._span_groups:
-            out = self._kernels[fam].span(*V[:, idx], self.dp[idx, 0], self.dp[idx, 1])
+            out = self._kernels[fam].span(*V[:, idx], dp[idx, 0], dp[idx, 1])
             res[:, idx] = out["residual"]
             blocks[idx] = np.moveaxis(out["jacobian"], -1, 0)
         if self._any_inv:
@@ -137,6 +156,7 @@ class System:
             g = out["grad"].T  # (g, nu)
             data[k : k + g.size] = g.ravel()
             k += g.size
+        data[k:] = self._free_data
         J = sps.csc_matrix((data, (self._rows_idx, self._cols_idx)), shape=self.shape)
         return f, J
 
@@ -145,6 +165,7 @@ class System:
         for curvatures, 1 for angles."""
         s = np.ones(self.n_unknowns)
         s[: self.layout.K + 1 + self.layout.n] = length_scale
+        s[self.layout.K + 1 + 2 * self.layout.n + 1 :] = length_scale  # free point coordinates
         kappa = np.array([self.layout.kind(j) == "kappa" for j in range(self.layout.K + 1)], bool)
         s[: self.layout.K + 1][kappa] = 1.0 / length_scale
         return s

@@ -261,3 +261,36 @@ def test_cli_kinds(tmp_path):
     assert r.returncode == 2 and "span 4 needs an inflection" in r.stderr and "clothoid" in r.stderr
     r = subprocess.run([sys.executable, "-m", "symspiral", "solve", str(src), "--kind", "lac:x"], capture_output=True, text=True)
     assert r.returncode == 2 and r.stderr.startswith("error: ")
+
+
+@pytest.mark.parametrize("k", [2, 3])
+def test_multi_segment_spans_merged_are_the_one_segment_spline(k):
+    """Sec. 6.2: k equal-arclength segments per span, merged by default, give the same curve."""
+    p = _ellipse()
+    one = ss.interpolate(p)
+    multi = ss.interpolate(p, segments_per_span=k)
+    assert len(multi.points) == k * (len(p) - 1) + 1 and np.allclose(multi.data_points, p)
+    assert np.allclose(multi.rho[::k], one.rho, rtol=1e-10)
+    assert np.allclose(multi.ds.reshape(-1, k).sum(axis=1), one.ds, rtol=1e-10)
+    assert np.allclose(multi.ds.reshape(-1, k), multi.ds.reshape(-1, k)[:, :1], rtol=1e-12)
+    q = np.linspace(0, one.length, 200)
+    assert np.allclose(multi.position(q), one.position(q), atol=1e-10)
+    back = ss.Spline.from_json(multi.to_json())
+    assert back.free_points == multi.free_points and np.array_equal(back.points, multi.points)
+
+
+def test_released_span_takes_a_curvature_extremum():
+    p = _ellipse()
+    base = ss.interpolate(p, segments_per_span=2)
+    # span 3 released: its middle knot (knot 7) gets a radius 25% above the arc's value
+    target = 1.25 * base.rho[7]
+    sp_ = ss.interpolate(p, segments_per_span=2, release=[3], constraints=[ss.Radius(7, float(target))])
+    assert abs(sp_.rho[7] - target) < 1e-12 and sp_.converged
+    assert sp_.rho[7] > sp_.rho[6] and sp_.rho[7] > sp_.rho[8]  # an extremum inside data span 3
+    assert np.allclose(sp_.position(sp_.s[::2]), p, atol=1e-10)
+    free = ss.interpolate(p, segments_per_span=2, release=[3])  # underdetermined: minimum norm
+    assert free.converged and free.residual <= 1e-12
+    with pytest.raises(ss.InputError, match="needs segments_per_span"):
+        ss.interpolate(p, release=[1])
+    with pytest.raises(ss.InputError, match="span 9 does not exist"):
+        ss.interpolate(p, segments_per_span=2, release=[9])

@@ -53,18 +53,20 @@ class CubicInterpolant:
         with np.errstate(divide="ignore"):
             return 1.0 / self.curvature(u)
 
-    def span_lengths(self):
-        """Arclength of each span by 10-point Gauss–Legendre, shape (n,)."""
-        a, b = self.u[:-1, None], self.u[1:, None]
+    def span_lengths(self, u=None):
+        """Arclength between consecutive parameters ``u`` (default: the knots), 10-point Gauss–Legendre."""
+        u = self.u if u is None else np.asarray(u, float)
+        a, b = u[:-1, None], u[1:, None]
         q = 0.5 * (b - a) * _GL_X + 0.5 * (a + b)
         d1 = self.spline(q, 1)
         return 0.5 * (b[:, 0] - a[:, 0]) * (np.hypot(d1[..., 0], d1[..., 1]) @ _GL_W)
 
-    def tangent_angles(self, samples_per_span: int = 16):
-        """Tangent angle at the knots, unwrapped along the curve by dense sampling."""
-        n = len(self.u) - 1
+    def tangent_angles(self, u=None, samples_per_span: int = 16):
+        """Tangent angle at parameters ``u`` (default: the knots), unwrapped by dense sampling."""
+        u = self.u if u is None else np.asarray(u, float)
+        n = len(u) - 1
         frac = np.arange(samples_per_span) / samples_per_span
-        uu = np.concatenate([(self.u[:-1, None] + frac * np.diff(self.u)[:, None]).ravel(), self.u[-1:]])
+        uu = np.concatenate([(u[:-1, None] + frac * np.diff(u)[:, None]).ravel(), u[-1:]])
         d1 = self.spline(uu, 1)
         ang = np.unwrap(np.arctan2(d1[:, 1], d1[:, 0]))
         return ang[:: samples_per_span][: n + 1]
