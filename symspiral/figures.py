@@ -746,7 +746,8 @@ def script_main(name: str, argv=None, data_dir=None) -> int:
     """
     import argparse
 
-    ap = argparse.ArgumentParser(prog=f"{name}.py", description=(FIGURES[name].__doc__ or "").splitlines()[0])
+    doc = (FIGURES[name].__doc__ or name).strip().splitlines()
+    ap = argparse.ArgumentParser(prog=f"{name}.py", description=doc[0] if doc else name)
     ap.add_argument("--out", default="figures", help="folder for the PNG/PDF or Markdown (default: figures)")
     if data_dir is not None and name in POINT_SETS:
         ap.add_argument("--write-data", action="store_true", help=f"(re)write {name}.json under {data_dir}")

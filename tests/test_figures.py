@@ -1,0 +1,175 @@
+"""The paper figures: every script runs, and the papers' observations hold on the numbers behind them.
+
+Each ``paper_figures/NAME.py`` is run once (in-process, as ``__main__``) into a temporary folder; the
+:class:`~symspiral.figures.FigureResult` it makes is recorded and the assertions below read its ``data``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import pathlib
+import runpy
+import sys
+
+import numpy as np
+import pytest
+
+from symspiral import figures
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+SCRIPTS = ROOT / "paper_figures"
+EXPECTED_FILES = {
+    "kuroda_fig2": ["kuroda_fig2.png", "kuroda_fig2.pdf"],
+    "kuroda_fig3": ["kuroda_fig3.png", "kuroda_fig3.pdf"],
+    "kuroda_fig4": ["kuroda_fig4.png", "kuroda_fig4.pdf"],
+    "kuroda_fig5": ["kuroda_fig5.png", "kuroda_fig5.pdf"],
+    "katayama_fig3": ["katayama_fig3.png", "katayama_fig3.pdf"],
+    "katayama_table1": ["katayama_table1.md"],
+    "timing": ["timing.md"],
+}
+
+
+@pytest.fixture(scope="module")
+def made(tmp_path_factory):
+    """Run every figure script once; name -> (FigureResult, output folder)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    out = tmp_path_factory.mktemp("figures")
+    got = {}
+    originals = dict(figures.FIGURES)
+
+    def recording(name):
+        def run(*args, **kw):
+            res = originals[name](*args, **kw)
+            got[name] = res
+            return res
+        return run
+
+    saved_argv = sys.argv
+    try:
+        for name in originals:
+            figures.FIGURES[name] = recording(name)
+            sys.argv = [str(SCRIPTS / f"{name}.py"), "--out", str(out)]
+            with pytest.raises(SystemExit) as exc:
+                runpy.run_path(str(SCRIPTS / f"{name}.py"), run_name="__main__")
+            assert exc.value.code == 0, name
+    finally:
+        sys.argv = saved_argv
+        figures.FIGURES.update(originals)
+    return got, out
+
+
+def test_every_script_runs_and_writes_its_files(made):
+    got, out = made
+    assert set(got) == set(EXPECTED_FILES)
+    for name, files in EXPECTED_FILES.items():
+        for f in files:
+            path = out / f
+            assert path.is_file() and path.stat().st_size > 500, f
+    assert (out / "kuroda_fig2.png").read_bytes()[:4] == b"\x89PNG"
+    assert (out / "kuroda_fig2.pdf").read_bytes()[:4] == b"%PDF"
+
+
+def test_one_script_per_figure_and_thin():
+    for name in EXPECTED_FILES:
+        text = (SCRIPTS / f"{name}.py").read_text()
+        assert f'script_main("{name}"' in text
+        assert len(text.splitlines()) < 30
+
+
+def test_data_files_match_the_package(made):
+    for name in ("kuroda_fig2", "kuroda_fig3", "kuroda_fig5"):
+        rec = json.loads((SCRIPTS / "data" / f"{name}.json").read_text())
+        assert rec == figures.data_record(name)
+        assert rec["note"] and rec["points"]
+    kat = json.loads((SCRIPTS / "data" / "katayama_fig3.json").read_text())
+    assert kat["note"]
+    for key, panel in figures.POINT_SETS["katayama_fig3"]["panels"].items():
+        assert kat["panels"][key]["V"] == panel["V"]
+
+
+# ---------------------------------------------------------------------------------------------- Kuroda
+def test_fig2b_radius_jumps_largest_at_the_fourth_point(made):
+    b = made[0]["kuroda_fig2"].data["b"]
+    jumps = np.array(b["jumps"])
+    assert np.all(jumps > 0.05)  # multiplicity 2: the radius jumps at every interior point
+    assert b["largest_jump_point"] == 3  # the 4th point
+    assert jumps[2] > 3 * np.max(np.delete(jumps, 2))  # a large gap
+
+
+def test_fig2cd_radius_piecewise_linear_and_unimodal(made):
+    d = made[0]["kuroda_fig2"].data
+    for key in "cd":
+        assert d[key]["linearity_defect"] < 1e-10
+        assert d[key]["direction_changes"] == 1
+        rho = np.array(d[key]["rho"])
+        assert np.all(rho > 0)
+        assert 0 < int(np.argmax(rho)) < len(rho) - 1  # one interior maximum
+    assert d["d"]["rate_span0"] == pytest.approx(d["d"]["rate_span1"], rel=1e-10)  # segments 1-2 one arc
+    assert d["cubic"]["linearity_defect"] > 0.05  # the cubic's is far from piecewise linear
+
+
+def test_fig3_evolute_has_two_cusps(made):
+    d = made[0]["kuroda_fig3"].data
+    assert d["n_cusps"] == 2
+    assert d["direction_changes"] == 2
+    assert d["evolute_length"] == pytest.approx(d["abs_drho_sum"], rel=1e-12)
+
+
+def test_fig4_equal_radius_slopes_curve_and_evolute(made):
+    d = made[0]["kuroda_fig4"].data
+    assert np.allclose(d["rates"], d["evolute_rates"], rtol=1e-10, atol=1e-12)
+    assert d["approximation"]["max_distance"] <= d["approximation"]["tol"]
+    for o in d["offsets"].values():
+        assert o["max_gap_to_eq16"] < 1e-9
+    assert d["c_eq18"] == pytest.approx(-d["ds"][0] * d["rho"][0] / (d["rho"][1] - d["rho"][0]))
+
+
+def test_fig5_spline_shorter_than_cubic(made):
+    d = made[0]["kuroda_fig5"].data
+    assert d["clothoid_spans"] == [3]  # the 4th segment
+    assert len(d["inflection_s"]) == 1
+    assert d["spline_length"] < d["cubic_length"]
+
+
+def test_timing_table(made):
+    res = made[0]["timing"]
+    ours = res.data["ours"]
+    for form in ("full", "reduced"):
+        assert ours[form]["to_5_digits"] is not None and ours[form]["to_6_digits"] is not None
+        assert ours[form]["seconds"] > 0
+    assert ours["reduced"]["unknowns"] < ours["full"]["unknowns"]
+    assert "64.2" in res.text and "| full (eq. 11)" in res.text
+
+
+# ---------------------------------------------------------------------------------------------- Katayama
+def test_katayama_fig3_slopes_within_001(made):
+    d = made[0]["katayama_fig3"].data
+    for key, target in (("a", -2.98), ("b", 0.31), ("c", 0.73)):
+        assert abs(d[key]["fitted_slope"] - target) < 0.01
+        assert d[key]["branches"] == 1
+
+
+def test_katayama_table1(made):
+    res = made[0]["katayama_table1"]
+    rows = res.data["rows"]
+    expected = {"nielsen": 0.0, "log_spiral": 1.0, "circle_involute": 2.0, "clothoid": -1.0, "circle": math.inf}
+    assert set(rows) == set(expected)
+    for key, slope in expected.items():
+        if math.isinf(slope):
+            assert math.isinf(rows[key]["fitted_slope"])
+        else:
+            assert rows[key]["fitted_slope"] == pytest.approx(slope, abs=1e-6)
+    assert "±∞" in res.text and "0.75" in res.text
+
+
+# ---------------------------------------------------------------------------------------------- CLI
+def test_cli_figures(tmp_path, capsys):
+    from symspiral.cli import main
+
+    assert main(["figures", "--out", str(tmp_path), "--only", "timing", "--quiet"]) == 0
+    assert (tmp_path / "timing.md").is_file()
+    assert main(["figures", "--out", str(tmp_path), "--only", "nonsense"]) == 2
+    assert "unknown figure" in capsys.readouterr().err
