@@ -64,7 +64,8 @@ print("Jacobian shape:", d.jacobian.shape, "  unknowns:", d.unknowns)
 # %%
 t, a, b, L, tha = S["t"], S["a"], S["b"], S["L"], S["theta_a"]
 eq6 = L / (b - a) * sp.log(1 + (b - a) / a * t)
-print("eq. (6) − derived heading:", sp.simplify(sp.expand_log(plain(d.heading) - eq6, force=True)))
+print("d/dt of the derived heading − L/ρ(t):", sp.simplify(sp.diff(plain(d.heading), t) - L / d.radius),
+      "; at t = 0:", plain(d.heading).subs(t, 0))
 
 
 def g(theta):
@@ -82,8 +83,9 @@ worst = 0.0
 for _ in range(5):
     vals = {a: rng.uniform(1, 3), b: rng.uniform(3, 6), L: rng.uniform(0.5, 2), tha: rng.uniform(-1, 1),
             t: rng.uniform(0, 1)}
-    worst = max(worst, float(max(abs(sp.N((eq7 - ours)[k].subs(vals), 30)) for k in range(2))))
-print("eqs. (7)-(8) − derived chord, worst of 5 random spans:", worst)
+    worst = max(worst, float(max(abs(sp.N((eq7 - ours)[k].subs(vals), 30)) for k in range(2))),
+                float(abs(sp.N((eq6 - plain(d.heading)).subs(vals), 30))))
+print("eq. (6) − derived heading and eqs. (7)-(8) − derived chord, worst of 5 random spans:", worst)
 f10 = L * sp.log(b / a) - (S["theta_b"] - tha) * (b - a)
 print("eq. (10) − Δρ · residual 3:", sp.simplify(sp.expand_log(f10 - (b - a) * plain(d.residuals[2]), force=True)))
 

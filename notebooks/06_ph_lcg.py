@@ -45,7 +45,8 @@ g
 # to a log-aesthetic curve.  Panel (c) shows it: its pointwise slope stays within a narrow band.
 
 # %%
-print(ph.lcg_slope_derivative_in_slope() if callable(getattr(ph, "lcg_slope_derivative_in_slope", None)) else "")
+g_sym, rhs = ph.lcg_slope_derivative_in_slope()
+print(f"d{g_sym}/dX =", rhs, " (zero at g = 3/4)")
 widths = {k: v["slope_range"][1] - v["slope_range"][0] for k, v in res.data.items()}
 print("spread of the pointwise slope per panel:", {k: round(w, 3) for k, w in widths.items()})
 
