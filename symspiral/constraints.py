@@ -61,18 +61,26 @@ class Layout:
     def kind(self, j: int) -> str:
         return self.knot_kinds[j] if self.knot_kinds else "rho"
 
+    @functools.cached_property
+    def is_kappa(self) -> np.ndarray:
+        """Boolean array over knots: whose unknown is a curvature."""
+        if not self.knot_kinds:
+            return np.zeros(self.K + 1, bool)
+        return np.asarray(self.knot_kinds, dtype=object) == "kappa"
+
     @classmethod
     def for_families(cls, multiplicity, families, free_points=()) -> "Layout":
         """The layout of a spline whose span i is of family ``families[i]``: a knot's unknown is a
         curvature when a curvature-declared family (the clothoid) touches it, else a radius."""
-        from .families import get_family
+        from .families import curvature_mask
 
         plain = cls(tuple(multiplicity))
-        kinds = ["rho"] * (plain.K + 1)
+        kinds = np.full(plain.K + 1, "rho", dtype=object)
         ia, ib = plain.span_radii()
-        for i, f in enumerate(families):
-            if get_family(f).end_values == "curvature":
-                kinds[ia[i]] = kinds[ib[i]] = "kappa"
+        curv = curvature_mask(families)
+        kinds[ia[curv]] = "kappa"
+        kinds[ib[curv]] = "kappa"
+        kinds = kinds.tolist()
         kinds = () if all(k == "rho" for k in kinds) else tuple(kinds)
         return cls(tuple(multiplicity), kinds, tuple(int(i) for i in free_points))
 

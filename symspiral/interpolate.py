@@ -14,7 +14,7 @@ import numpy as np
 
 from .constraints import Curvature, EqualLength, Layout, Merge, Radius, Tangent, as_constraint, resolve, row_to_dict
 from .errors import ConvergenceError, InputError
-from .families import get_family
+from .families import curvature_mask, get_family
 from .numeric.cubic import cubic_interpolant
 from .numeric.newton import NewtonResult, SingularJacobian, newton
 from .spline import Spline
@@ -83,9 +83,12 @@ def _wrap(a):
 
 
 def _circumradius(p0, p1, p2):
-    a, b, c = np.hypot(*(p1 - p0)), np.hypot(*(p2 - p1)), np.hypot(*(p2 - p0))
-    cross = (p1 - p0)[0] * (p2 - p0)[1] - (p1 - p0)[1] * (p2 - p0)[0]
-    return a * b * c / (2.0 * cross)  # signed, positive turning left
+    """Signed radius (positive turning left) of the circles through rows of p0, p1, p2 ((m, 2) each)."""
+    d1, d2, d3 = p1 - p0, p2 - p1, p2 - p0
+    a, b, c = (np.hypot(d[..., 0], d[..., 1]) for d in (d1, d2, d3))
+    cross = d1[..., 0] * d3[..., 1] - d1[..., 1] * d3[..., 0]
+    with np.errstate(divide="ignore"):
+        return a * b * c / (2.0 * cross)
 
 
 def _interior_sines(p):
@@ -280,11 +283,11 @@ def _cubic_start(p, lay, span_sign, clamp, cub=None, u_knots=None):
         pt = np.empty(lay.K + 1, int)
         pt[ia], pt[ib] = np.arange(n), np.arange(1, n + 1)
         lo = np.clip(pt - 1, 0, n - 2)
-        circ = np.abs([_circumradius(p[k], p[k + 1], p[k + 2]) for k in lo])
+        circ = np.abs(_circumradius(p[lo], p[lo + 1], p[lo + 2]))
         bad = (need != 0) & (~np.isfinite(kap) | (kap * need <= 0) | (np.abs(kap) * 1e3 * circ < 1))
         kap = np.where(bad, need / circ, kap)
     u = np.empty(lay.size)
-    is_k = np.array([lay.kind(j) == "kappa" for j in range(lay.K + 1)], bool)
+    is_k = lay.is_kappa
     with np.errstate(divide="ignore"):
         u[: lay.K + 1] = np.where(is_k, kap, 1.0 / kap)
     u[lay.ds(np.arange(n))] = ds
@@ -453,16 +456,17 @@ def interpolate(
         raise InputError(f"formulation must be 'full' or 'reduced', not {formulation!r}")
     p = check_points(points)
     n = len(p) - 1
-    m = (1,) * (n + 1) if multiplicity is None else tuple(multiplicity)
-    if len(m) != n + 1:
-        raise InputError(f"multiplicity needs one entry per point ({n + 1}), got {len(m)}")
-    if any(v not in (1, 2) for v in m):
-        raise InputError(f"multiplicities must be 1 or 2, got {list(m)}")
+    m = np.ones(n + 1, int) if multiplicity is None else np.asarray(multiplicity)
+    if m.ndim != 1 or len(m) != n + 1:
+        raise InputError(f"multiplicity needs one entry per point ({n + 1}), got {m.size}")
+    bad = np.flatnonzero((m != 1) & (m != 2))
+    if len(bad):
+        raise InputError(f"multiplicities must be 1 or 2: point {bad[0]} has {m[bad[0]]}")
     if m[0] != 1 or m[-1] != 1:
         raise InputError("the end points have multiplicity 1 (eq. (4)): set m_0 = m_n = 1")
-    m = tuple(int(v) for v in m)
+    m = tuple(m.astype(int).tolist())
     families = span_families(p, kind, alpha=alpha, span_kinds=span_kinds)
-    radius_span = np.array([get_family(f).end_values == "radius" for f in families], bool)
+    radius_span = ~curvature_mask(families)
     # end conditions
     clamp = None
     if isinstance(end_tangents, str):
@@ -624,7 +628,7 @@ def interpolate(
             res = res2
     u = res.x
     knots = u[: lay.K + 1]
-    is_k = np.array([lay.kind(j) == "kappa" for j in range(lay.K + 1)], bool)
+    is_k = lay.is_kappa
     with np.errstate(divide="ignore"):
         rho = np.where(is_k, 1.0 / knots, knots)
         kappa = np.where(is_k, knots, 1.0 / knots) if is_k.any() else None

@@ -113,18 +113,18 @@ class Spline:
     def knot_values(self) -> np.ndarray:
         """The knot unknowns of eq. (11): radii, or curvatures at knots touching a clothoid span."""
         lay = self.layout
-        kinds = np.array([lay.kind(j) for j in range(lay.K + 1)])
+        kinds = np.where(lay.is_kappa, "kappa", "rho")
         if self.kappa is None:
             return np.asarray(self.rho, float).copy()
         return np.where(kinds == "kappa", self.kappa, self.rho)
 
     def span_end_values(self):
         """Each span's end values in its family's terms (radii or curvatures), two arrays (n,)."""
-        from .families import get_family
+        from .families import curvature_mask
 
         ia, ib = self.layout.span_radii()
         kap = self.kappa if self.kappa is not None else 1.0 / np.asarray(self.rho, float)
-        curv = np.array([get_family(f).end_values == "curvature" for f in self.families], bool)
+        curv = curvature_mask(self.families)
         a = np.where(curv, kap[ia], self.rho[ia])
         b = np.where(curv, kap[ib], self.rho[ib])
         return a, b

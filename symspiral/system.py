@@ -10,12 +10,14 @@ of its spans and one per constraint kind.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Optional
 
 import numpy as np
 import scipy.sparse as sps
 
 from .codegen.kernels import family_kernels
 from .constraints import ConstraintRow, Layout
+from .numeric.newton import FixedPattern
 
 __all__ = ["System"]
 
@@ -41,6 +43,7 @@ class System:
     rows: list
     backend: str = "numpy"
     _groups: list = field(init=False, repr=False)
+    _pattern: Optional[FixedPattern] = field(init=False, repr=False, default=None)
 
     def __post_init__(self):
         lay, n = self.layout, self.layout.n
@@ -54,8 +57,9 @@ class System:
         # radius-family spans next to a curvature knot take 1/κ there (chain rule −ρ² on the column)
         from .families import get_family
 
-        radius_span = np.array([get_family(f).end_values == "radius" for f in self.families], bool)
-        kinds = np.array([lay.kind(j) for j in range(lay.K + 1)])
+        is_radius = {f: get_family(f).end_values == "radius" for f in set(self.families)}
+        radius_span = np.array([is_radius[f] for f in self.families], bool)
+        kinds = np.where(lay.is_kappa, "kappa", "rho")
         self._inv_a = radius_span & (kinds[ia] == "kappa")
         self._inv_b = radius_span & (kinds[ib] == "kappa")
         self._any_inv = bool(self._inv_a.any() or self._inv_b.any())
@@ -74,9 +78,10 @@ class System:
             cols = np.array([self.rows[i].cols for i in idx], dtype=int)
             params = np.array([self.rows[i].params for i in idx], dtype=float).reshape(len(idx), -1)
             self._groups.append((kind, np.asarray(idx), cols, params))
-        # fixed sparsity pattern: span blocks (3 x 5 each) then constraint rows
-        r_sp = (3 * spans[:, None, None] + np.arange(3)[None, :, None]) * np.ones((1, 1, 5), int)
-        c_sp = np.broadcast_to(self.span_cols[:, None, :], (n, 3, 5))
+        # fixed sparsity pattern: span blocks then constraint rows; the span entries are stored in the
+        # kernels' (3, 5, n) order (equation, unknown, span), so their output is copied without a transpose
+        r_sp = (3 * spans[None, None, :] + np.arange(3)[:, None, None]) * np.ones((1, 5, 1), int)
+        c_sp = np.broadcast_to(self.span_cols.T[None, :, :], (3, 5, n))
         rr, cc = [r_sp.ravel()], [c_sp.ravel()]
         for kind, idx, cols, _ in self._groups:
             rr.append(np.repeat(3 * n + idx, cols.shape[1]))
@@ -100,6 +105,8 @@ class System:
         self.row_scale = np.ones(3 * n)
         self.row_scale[0::3] = 1.0 / self.chord
         self.row_scale[1::3] = 1.0 / self.chord
+        self._inv_chord = (1.0 / self.chord)[None, None, :]
+        self._span_cols_t = np.ascontiguousarray(self.span_cols.T)
 
     @property
     def n_equations(self) -> int:
@@ -121,34 +128,46 @@ class System:
         return u[self.span_cols.T]
 
     def evaluate(self, u: np.ndarray):
-        """Scaled residual f(u), shape (m,), and sparse Jacobian (CSC), shape (m, N)."""
+        """Scaled residual f(u), shape (m,), and sparse Jacobian (CSC), shape (m, N).
+
+        The Jacobian shares one fixed sparsity pattern (:class:`~symspiral.numeric.newton.FixedPattern`,
+        built at the first call) between calls; the solver reuses its band layout.
+        """
         n = self.layout.n
         f = np.empty(self.shape[0])
         data = np.empty(len(self._rows_idx))
-        V = self.span_values(u)
+        X = np.empty((7, n))  # kernel arguments (a, b, L, θ_a, θ_b, dx, dy) per span, one block
+        V = X[:5]
+        np.take(u, self._span_cols_t, out=V)
         dp = self.dp
         if len(self._free):
             P = self.points.copy()
             P[self._free, 0] = u[self._free_x]
             P[self._free, 1] = u[self._free_y]
             dp = np.diff(P, axis=0)
+        X[5:] = dp.T
         if self._any_inv:
-            V = V.copy()
             V[0, self._inv_a] = 1.0 / V[0, self._inv_a]
             V[1, self._inv_b] = 1.0 / V[1, self._inv_b]
-        blocks = np.empty((n, 3, 5))
-        res = np.empty((3, n))
-        for fam, idx in self._span_groups:
-            out = self._kernels[fam].span(*V[:, idx], dp[idx, 0], dp[idx, 1])
-            res[:, idx] = out["residual"]
-            blocks[idx] = np.moveaxis(out["jacobian"], -1, 0)
+        jac = data[: 15 * n].reshape(3, 5, n)  # written in place: the pattern's span entries
+        if len(self._span_groups) == 1:
+            fam = self._span_groups[0][0]
+            out = self._kernels[fam].span_stacked(X)
+            res = out["residual"]
+            jac[...] = out["jacobian"]
+        else:
+            res = np.empty((3, n))
+            for fam, idx in self._span_groups:
+                out = self._kernels[fam].span(*X[:, idx])
+                res[:, idx] = out["residual"]
+                jac[:, :, idx] = out["jacobian"]
         if self._any_inv:
-            blocks[self._inv_a, :, 0] *= -(V[0, self._inv_a] ** 2)[:, None]
-            blocks[self._inv_b, :, 1] *= -(V[1, self._inv_b] ** 2)[:, None]
-        f[: 3 * n] = res.T.ravel() * self.row_scale
-        blocks[:, 0:2, :] /= self.chord[:, None, None]
+            jac[:, 0, self._inv_a] *= -(V[0, self._inv_a] ** 2)
+            jac[:, 1, self._inv_b] *= -(V[1, self._inv_b] ** 2)
+        f[: 3 * n].reshape(n, 3)[...] = res.T
+        f[: 3 * n] *= self.row_scale
+        jac[0:2] *= self._inv_chord
         k = 15 * n
-        data[:k] = blocks.ravel()
         for kind, idx, cols, params in self._groups:
             args = [u[cols[:, j]] for j in range(cols.shape[1])] + [params[:, j] for j in range(params.shape[1])]
             out = kind.kernel(*args)
@@ -157,8 +176,9 @@ class System:
             data[k : k + g.size] = g.ravel()
             k += g.size
         data[k:] = self._free_data
-        J = sps.csc_matrix((data, (self._rows_idx, self._cols_idx)), shape=self.shape)
-        return f, J
+        if self._pattern is None:  # built once: CSC order and band layout of the fixed pattern
+            self._pattern = FixedPattern.cached(self._rows_idx, self._cols_idx, self.shape)
+        return f, self._pattern.matrix(data)
 
     def column_scale(self, length_scale: float) -> np.ndarray:
         """Characteristic size of each unknown: ``length_scale`` for radii and arclengths, its inverse
@@ -166,7 +186,7 @@ class System:
         s = np.ones(self.n_unknowns)
         s[: self.layout.K + 1 + self.layout.n] = length_scale
         s[self.layout.K + 1 + 2 * self.layout.n + 1 :] = length_scale  # free point coordinates
-        kappa = np.array([self.layout.kind(j) == "kappa" for j in range(self.layout.K + 1)], bool)
+        kappa = self.layout.is_kappa
         s[: self.layout.K + 1][kappa] = 1.0 / length_scale
         return s
 

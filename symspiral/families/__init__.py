@@ -11,7 +11,7 @@ from typing import Callable
 
 from .base import Family
 
-__all__ = ["Family", "get_family", "register_family", "register_factory", "family_names"]
+__all__ = ["Family", "get_family", "register_family", "register_factory", "family_names", "curvature_mask"]
 
 _REGISTRY: dict[str, Family] = {}
 _FACTORIES: dict[str, Callable[..., Family]] = {}
@@ -52,6 +52,17 @@ def get_family(name: str | Family, **params) -> Family:
         return _from_factory(base, values)
     known = ", ".join(sorted(set(_REGISTRY) | {f + ":ALPHA" for f in _FACTORIES}))
     raise InputError(f"unknown segment family {name!r}: known families are {known}")
+
+
+def curvature_mask(families) -> "np.ndarray":
+    """Boolean array: which of ``families`` (keys, one per span) declare curvature end values.
+
+    One registry look-up per distinct family, not per span."""
+    import numpy as np
+
+    keys, inverse = np.unique(np.asarray(families, dtype=object).astype(str), return_inverse=True)
+    flags = np.array([get_family(k).end_values == "curvature" for k in keys], bool)
+    return flags[inverse].reshape(-1) if len(keys) else np.zeros(0, bool)
 
 
 def family_names() -> list[str]:
