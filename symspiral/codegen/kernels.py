@@ -52,6 +52,12 @@ class FamilyKernels:
     _curve: KernelBundle
 
     # ------------------------------------------------------------------ spans
+    def span_stacked(self, X: np.ndarray):
+        """:meth:`span` on a C-contiguous (7, m) array of the rows (a, b, L, θ_a, θ_b, dx, dy)."""
+        if self.method == "closed" and hasattr(self._span, "stacked"):
+            return self._span.stacked(X)
+        return self.span(*X)
+
     def span(self, a, b, L, theta_a, theta_b, dx, dy):
         if self.method == "closed":
             return self._span(a, b, L, theta_a, theta_b, dx, dy)

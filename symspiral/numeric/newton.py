@@ -24,7 +24,10 @@ import numpy as np
 import scipy.sparse as sps
 import scipy.sparse.linalg as spla
 
-__all__ = ["NewtonResult", "SingularJacobian", "newton", "newton_step", "roundoff_floor"]
+__all__ = ["FixedPattern", "NewtonResult", "SingularJacobian", "newton", "newton_step", "roundoff_floor"]
+
+#: widest band (kl + ku) solved by LAPACK's banded LU; wider patterns use sparse LU
+MAX_BAND = 64
 
 
 class SingularJacobian(RuntimeError):
@@ -47,6 +50,157 @@ class NewtonResult:
     message: str = ""
 
 
+class FixedPattern:
+    """A sparsity pattern fixed once, with a band layout for square matrices.
+
+    Built from the (row, column) of every entry a caller writes in a fixed order; then
+    :meth:`matrix` turns each new data vector into a CSC matrix sharing the pattern's index arrays
+    (no COO sort per call), and :func:`newton_step` solves square systems by LAPACK's banded LU
+    (``dgbsv``) on the band found here: columns in reverse Cuthill–McKee order of the pattern of
+    AᵀA, rows by their first column in that order.  Partial pivoting within the band makes this
+    Gaussian elimination with partial pivoting on the permuted matrix.  Patterns whose band is
+    wider than :data:`MAX_BAND` (far-reaching constraints) keep sparse LU.
+
+    Parameters
+    ----------
+    rows, cols : ndarray of int
+        Position of each entry, in the order of the data vectors to come (duplicates are summed).
+    shape : (int, int)
+    """
+
+    def __init__(self, rows, cols, shape):
+        rows = np.asarray(rows, np.int64)
+        cols = np.asarray(cols, np.int64)
+        m, n = shape
+        self.shape = (int(m), int(n))
+        order = np.lexsort((rows, cols))
+        key = cols[order] * max(m, 1) + rows[order]
+        first = np.ones(len(key), bool)
+        first[1:] = key[1:] != key[:-1]
+        self._order = order
+        self._dups = not bool(first.all())
+        self._starts = np.flatnonzero(first)
+        r_u, c_u = rows[order][first], cols[order][first]
+        idx_dtype = np.int32 if max(m, n, len(r_u)) < 2**31 - 1 else np.int64
+        self.indices = r_u.astype(idx_dtype)
+        self.indptr = np.searchsorted(c_u, np.arange(n + 1)).astype(idx_dtype)
+        self.entry_rows, self.entry_cols = r_u, c_u
+        self.band = self._band_layout() if m == n and n > 0 else None
+        self._template = None
+        self._cloning = False
+
+    @classmethod
+    def cached(cls, rows, cols, shape) -> "FixedPattern":
+        """The pattern of these entries, shared by every system of the same structure in this process
+        (repeated solves of one size, an editor dragging points) so the band layout is found once."""
+        import hashlib
+
+        rows = np.ascontiguousarray(rows, np.int64)
+        cols = np.ascontiguousarray(cols, np.int64)
+        h = hashlib.blake2b(rows.tobytes(), digest_size=16)
+        h.update(cols.tobytes())
+        key = (tuple(shape), len(rows), h.hexdigest())
+        pat = _PATTERNS.pop(key, None)
+        if pat is None:
+            pat = cls(rows, cols, shape)
+        _PATTERNS[key] = pat  # most recent last
+        while len(_PATTERNS) > 32:
+            _PATTERNS.pop(next(iter(_PATTERNS)))
+        return pat
+
+    def _band_layout(self):
+        from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+        m, n = self.shape
+        pat = sps.csc_matrix((np.ones(len(self.indices)), self.indices, self.indptr), shape=self.shape)
+        g = sps.csr_matrix(pat.T @ pat)
+        pc = np.asarray(reverse_cuthill_mckee(g, symmetric_mode=True), np.int64)
+        inv_c = np.empty(n, np.int64)
+        inv_c[pc] = np.arange(n)
+        jn = inv_c[self.entry_cols]
+        first_col = np.full(m, n, np.int64)
+        np.minimum.at(first_col, self.entry_rows, jn)
+        pr = np.argsort(first_col, kind="stable")
+        inv_r = np.empty(m, np.int64)
+        inv_r[pr] = np.arange(m)
+        i_n = inv_r[self.entry_rows]
+        kl = int(max(0, np.max(i_n - jn)))
+        ku = int(max(0, np.max(jn - i_n)))
+        if kl + ku > MAX_BAND and n > 2 * MAX_BAND:
+            return None
+        nrow = 2 * kl + ku + 1
+        flat = (kl + ku + i_n - jn) * n + jn  # LAPACK band storage: A[i, j] at ab[kl + ku + i - j, j]
+        return {"kl": kl, "ku": ku, "rows": pr, "cols": pc, "flat": flat, "ab_shape": (nrow, n)}
+
+    def csc_data(self, data: np.ndarray) -> np.ndarray:
+        """Entries in CSC order (duplicates summed)."""
+        d = np.asarray(data, float)[self._order]
+        return np.add.reduceat(d, self._starts) if self._dups else d
+
+    def _make(self, data):
+        J = sps.csc_matrix((data, self.indices, self.indptr), shape=self.shape, copy=False)
+        J._symspiral_pattern = self
+        return J
+
+    def matrix(self, data: np.ndarray) -> sps.csc_matrix:
+        """The CSC matrix with these entries (in the order given at construction).
+
+        scipy's constructor re-validates the index arrays on every call (tens of microseconds, more
+        than a small spline's kernels); a matrix of this fixed pattern is instead cloned from a
+        validated template with only its data replaced, when that clone is checked once to behave
+        like a constructed matrix (otherwise the constructor is used).
+        """
+        d = self.csc_data(data)
+        if self._template is None:
+            self._template = self._make(np.zeros(len(self.indices)))
+            probe = np.arange(1.0, len(self.indices) + 1.0)
+            try:
+                ok = _clone(self._template, probe).toarray().tolist() == self._make(probe).toarray().tolist() \
+                    if max(self.shape) <= 200 else True
+            except Exception:  # noqa: BLE001  (an unexpected scipy layout: use the constructor)
+                ok = False
+            self._cloning = bool(ok) and isinstance(getattr(self._template, "__dict__", None), dict)
+        return _clone(self._template, d) if self._cloning else self._make(d)
+
+    def solve(self, J, rhs: np.ndarray) -> np.ndarray:
+        """Solve J x = rhs by banded LU (J built by :meth:`matrix`); raises SingularJacobian."""
+        from scipy.linalg.lapack import dgbsv
+
+        b = self.band
+        ab = np.zeros(b["ab_shape"])
+        ab.flat[b["flat"]] = J.data
+        _, _, y, info = dgbsv(b["kl"], b["ku"], ab, rhs[b["rows"]], overwrite_ab=1, overwrite_b=1)
+        if info != 0:
+            raise SingularJacobian(J, None)
+        x = np.empty_like(y)
+        x[b["cols"]] = y
+        return x
+
+    def abs_matvec(self, J, v: np.ndarray) -> np.ndarray:
+        """|J| |v| without forming |J|."""
+        return np.bincount(self.entry_rows, weights=np.abs(J.data) * np.abs(v)[self.entry_cols],
+                           minlength=self.shape[0])
+
+
+_PATTERNS: dict = {}
+
+
+def _clone(template, data):
+    J = template.__class__.__new__(template.__class__)
+    J.__dict__.update(template.__dict__)
+    J.data = data
+    return J
+
+
+def _pattern(J):
+    p = getattr(J, "_symspiral_pattern", None)
+    # attributes do not survive scipy operations, so a present one belongs to this very matrix;
+    # the checks guard against in-place edits of its structure
+    if p is not None and J.shape == p.shape and len(J.indices) == len(p.indices) and J.format == "csc":
+        return p
+    return None
+
+
 def _factor(A, x):
     try:
         return spla.splu(sps.csc_matrix(A))
@@ -57,7 +211,10 @@ def _factor(A, x):
 def newton_step(J, f, col_scale=None):
     """Newton step for a square J, or the minimum-norm step for a wide J."""
     m, n = J.shape
-    if m == n:
+    pat = _pattern(J) if m == n else None
+    if pat is not None and pat.band is not None:
+        step = pat.solve(J, -np.asarray(f, float))
+    elif m == n:
         lu = _factor(J, None)
         step = lu.solve(-f)
     elif m < n:
@@ -116,7 +273,9 @@ def roundoff_floor(J, x) -> float:
     """16 eps max_i Σ_j |J_ij| |x_j|: the residual's uncertainty from rounding x alone."""
     if J.shape[0] == 0:
         return 0.0
-    return float(16 * np.finfo(float).eps * np.max(abs(J) @ np.abs(x)))
+    pat = _pattern(J)
+    ax = pat.abs_matvec(J, x) if pat is not None else abs(J) @ np.abs(x)
+    return float(16 * np.finfo(float).eps * np.max(ax))
 
 
 def newton(
