@@ -78,10 +78,13 @@ def test_typical_splines_agree_with_their_50_digit_solution(name):
     assert rep.n_equations == 3 * sp.n_spans + len(sp.constraints)
 
 
-def test_default_tolerance_is_reported_as_it_is():
-    """The default solve (tol=1e-12) of these data stops at residual 9.8e-13: about 11.5 digits."""
-    rep = ss.verify(ss.interpolate(_ellipse()), dps=30)
-    assert rep.converged and 10.5 <= rep.digits < 12.5
+def test_default_solve_is_polished_to_round_off():
+    """The default solve (tol=1e-12) reaches the target at residual 9.8e-13 on these data (about
+    11.5 digits) and then polishes with full Newton steps: 14 digits or more, as verified here."""
+    sp = ss.interpolate(_ellipse())
+    assert sp.residual < 1e-14
+    rep = ss.verify(sp, dps=30)
+    assert rep.converged and rep.digits >= 14
 
 
 def test_mpmath_rows_are_the_double_precision_rows(ellipse_spline):
