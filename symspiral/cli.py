@@ -47,7 +47,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 #: modules that add a subcommand: each has ``register(subparsers)`` setting ``func=run(args) -> int``
-COMMAND_MODULES = ["symspiral.cli", "symspiral.cli_verify", "symspiral.cli_export", "symspiral.cli_figures"]
+COMMAND_MODULES = ["symspiral.cli", "symspiral.cli_verify", "symspiral.cli_export", "symspiral.cli_figures",
+                   "symspiral.cli_codegen", "symspiral.cli_bench"]
 
 
 def register(sub) -> None:

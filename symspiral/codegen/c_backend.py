@@ -26,14 +26,8 @@ kernels round like the numpy ones; the back ends agree to about 1e-15 relative.
 from __future__ import annotations
 
 import ctypes
-import hashlib
 import os
-import platform
 import re
-import shutil
-import subprocess
-import sys
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Sequence
@@ -43,6 +37,8 @@ import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
 from ..numeric import special
+from ..numeric.cbuild import (CFLAGS, CompilerNotFound, cache_dir, compile_library, find_compiler,  # noqa: F401
+                              library_key, library_path)
 
 __all__ = [
     "CompilerNotFound",
@@ -56,14 +52,7 @@ __all__ = [
     "write_standalone",
 ]
 
-CFLAGS = ("-O3", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-math-errno")
 _SERIES_TERMS = 64  # as in symspiral.numeric.special
-#: part of the cache key: bump when the generated code changes for the same expressions
-GENERATOR_VERSION = "2"
-
-
-class CompilerNotFound(RuntimeError):
-    """No working C compiler on this machine (or it failed on the generated source)."""
 
 
 # ----------------------------------------------------------------------------- the prelude
@@ -313,81 +302,9 @@ def generate_c(args: Sequence[sp.Symbol], flat: Sequence[sp.Expr], name: str = "
 
 
 # ----------------------------------------------------------------------------- compiling
-def cache_dir() -> Path:
-    """Where compiled kernels are cached: ``$SYMSPIRAL_CACHE``, else the user cache folder."""
-    env = os.environ.get("SYMSPIRAL_CACHE")
-    if env:
-        return Path(env).expanduser()
-    if sys.platform == "darwin":
-        base = Path.home() / "Library" / "Caches"
-    elif os.name == "nt":
-        base = Path(os.environ.get("LOCALAPPDATA", Path.home() / "AppData" / "Local"))
-    else:
-        base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-    return base / "symspiral"
-
-
-def find_compiler() -> str | None:
-    """The C compiler to use: ``$CC``, else the first of cc, gcc, clang on the PATH (None if none)."""
-    cands = [os.environ["CC"]] if os.environ.get("CC") else ["cc", "gcc", "clang"]
-    for c in cands:
-        path = shutil.which(c.split()[0])
-        if path:
-            return c
-    return None
-
-
-def _compiler_id(cc: str) -> str:
-    try:
-        out = subprocess.run(cc.split() + ["--version"], capture_output=True, text=True, timeout=30).stdout
-    except (OSError, subprocess.SubprocessError):
-        out = ""
-    return out.splitlines()[0] if out else cc
-
-
-def _library_key(text: str, cc: str) -> str:
-    return hashlib.sha256("\0".join([text, _compiler_id(cc), " ".join(CFLAGS), platform.machine(),
-                                      sys.platform, GENERATOR_VERSION]).encode()).hexdigest()[:24]
-
-
-def _library_path(stem: str, key: str) -> Path:
-    ext = ".dll" if os.name == "nt" else ".so"
-    return cache_dir() / f"{_c_ident(stem)}_{key}{ext}"
-
-
-def compile_library(code: str, stem: str = "kernel", key_text: str | None = None) -> Path:
-    """Compile ``code`` to a shared library in the cache (or find it there); return its path.
-
-    The cache key hashes ``key_text`` (default: the code itself) with the compiler's identity and
-    flags; the source is kept beside the library as ``.c``.
-
-    Raises
-    ------
-    CompilerNotFound
-        No compiler, or it rejected the source (the message carries its output).
-    """
-    cc = find_compiler()
-    if cc is None:
-        raise CompilerNotFound("no C compiler found (set $CC, or install gcc or clang)")
-    target = _library_path(stem, _library_key(code if key_text is None else key_text, cc))
-    if target.exists():
-        return target
-    folder = target.parent
-    folder.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=folder) as tmp:
-        src = Path(tmp) / "kernel.c"
-        src.write_text(code)
-        lib = Path(tmp) / ("kernel" + target.suffix)
-        cmd = cc.split() + list(CFLAGS) + [str(src), "-o", str(lib), "-lm"]
-        try:
-            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
-        except (OSError, subprocess.SubprocessError) as exc:
-            raise CompilerNotFound(f"C compiler {cc!r} failed to run: {exc}") from exc
-        if proc.returncode != 0 or not lib.exists():
-            raise CompilerNotFound(f"C compiler {cc!r} failed on the generated kernel:\n{proc.stderr[-2000:]}")
-        os.replace(src, target.with_suffix(".c"))
-        os.replace(lib, target)  # atomic: concurrent processes see the whole file or none
-    return target
+# (sympy-free helpers, shared with the numeric layer's banded solver)
+_library_key = library_key
+_library_path = library_path
 
 
 # ----------------------------------------------------------------------------- the bundle

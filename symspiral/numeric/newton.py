@@ -17,6 +17,7 @@ longer reduces ‖f‖ (then ``converged`` tells whether that level is within th
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Callable, Optional
 
@@ -128,9 +129,10 @@ class FixedPattern:
         ku = int(max(0, np.max(jn - i_n)))
         if kl + ku > MAX_BAND and n > 2 * MAX_BAND:
             return None
-        nrow = 2 * kl + ku + 1
-        flat = (kl + ku + i_n - jn) * n + jn  # LAPACK band storage: A[i, j] at ab[kl + ku + i - j, j]
-        return {"kl": kl, "ku": ku, "rows": pr, "cols": pc, "flat": flat, "ab_shape": (nrow, n)}
+        ldab = 2 * kl + ku + 1
+        # LAPACK band storage, column-major: A[i, j] at ab[kl + ku + i - j, j], i.e. flat j*ldab + kl + ku + i - j
+        flat = jn * ldab + (kl + ku + i_n - jn)
+        return {"kl": kl, "ku": ku, "rows": pr, "cols": pc, "flat": flat, "ldab": ldab}
 
     def csc_data(self, data: np.ndarray) -> np.ndarray:
         """Entries in CSC order (duplicates summed)."""
@@ -163,13 +165,25 @@ class FixedPattern:
         return _clone(self._template, d) if self._cloning else self._make(d)
 
     def solve(self, J, rhs: np.ndarray) -> np.ndarray:
-        """Solve J x = rhs by banded LU (J built by :meth:`matrix`); raises SingularJacobian."""
-        from scipy.linalg.lapack import dgbsv
+        """Solve J x = rhs by banded LU with partial pivoting (J built by :meth:`matrix`).
 
+        The compiled band solver of :func:`_band_solver` when a C compiler is present (LAPACK's
+        ``dgbsv`` spends most of its time in per-column BLAS calls on bands this narrow), else
+        ``dgbsv``.  Raises :class:`SingularJacobian` on a zero pivot.
+        """
         b = self.band
-        ab = np.zeros(b["ab_shape"])
-        ab.flat[b["flat"]] = J.data
-        _, _, y, info = dgbsv(b["kl"], b["ku"], ab, rhs[b["rows"]], overwrite_ab=1, overwrite_b=1)
+        n = self.shape[1]
+        buf = np.zeros(n * b["ldab"])
+        buf[b["flat"]] = J.data
+        y = np.ascontiguousarray(rhs[b["rows"]], dtype=float)
+        cfun = _band_solver()
+        if cfun is not None:
+            info = cfun(n, b["kl"], b["ku"], buf.ctypes.data, y.ctypes.data)
+        else:
+            from scipy.linalg.lapack import dgbsv
+
+            ab = buf.reshape(n, b["ldab"]).T  # Fortran-ordered (ldab, n) view
+            _, _, y, info = dgbsv(b["kl"], b["ku"], ab, y, overwrite_ab=1, overwrite_b=1)
         if info != 0:
             raise SingularJacobian(J, None)
         x = np.empty_like(y)
@@ -183,6 +197,65 @@ class FixedPattern:
 
 
 _PATTERNS: dict = {}
+
+_BAND_C = r"""
+#include <math.h>
+#include <stdint.h>
+/* Banded LU with partial pivoting and the solve, in place (LAPACK dgbsv storage, column-major,
+   ldab = 2 kl + ku + 1, A(i, j) at ab[kl + ku + i - j + j*ldab]; rows 0..kl-1 hold the fill-in).
+   The right-hand side is eliminated along.  Returns 0, or j + 1 when pivot j is zero. */
+#define A(i, j) ab[kv + (i) - (j) + (j) * ldab]
+int symspiral_band_solve(int64_t n, int64_t kl, int64_t ku, double *ab, double *b)
+{
+    const int64_t kv = kl + ku, ldab = 2 * kl + ku + 1;
+    int64_t ju = 0;
+    for (int64_t j = 0; j < n; ++j) {
+        int64_t km = kl < n - 1 - j ? kl : n - 1 - j;
+        int64_t p = 0;
+        double amax = fabs(A(j, j));
+        for (int64_t r = 1; r <= km; ++r)
+            if (fabs(A(j + r, j)) > amax) { amax = fabs(A(j + r, j)); p = r; }
+        if (amax == 0.0 || !isfinite(amax)) return (int)(j + 1);
+        int64_t jl = j + ku + p < n - 1 ? j + ku + p : n - 1;
+        if (jl > ju) ju = jl;
+        if (p) {
+            for (int64_t c = j; c <= ju; ++c) { double t = A(j, c); A(j, c) = A(j + p, c); A(j + p, c) = t; }
+            double t = b[j]; b[j] = b[j + p]; b[j + p] = t;
+        }
+        const double piv = A(j, j);
+        for (int64_t r = 1; r <= km; ++r) {
+            const double l = A(j + r, j) / piv;
+            A(j + r, j) = l;
+            for (int64_t c = j + 1; c <= ju; ++c) A(j + r, c) -= l * A(j, c);
+            b[j + r] -= l * b[j];
+        }
+    }
+    for (int64_t j = n - 1; j >= 0; --j) {
+        double s = b[j];
+        int64_t cmax = j + kv < n - 1 ? j + kv : n - 1;
+        for (int64_t c = j + 1; c <= cmax; ++c) s -= A(j, c) * b[c];
+        b[j] = s / A(j, j);
+    }
+    return 0;
+}
+"""
+
+
+@functools.lru_cache(maxsize=1)
+def _band_solver():
+    """The compiled band solver (ctypes), or None without a C compiler."""
+    import ctypes
+
+    from .cbuild import CompilerNotFound, compile_library
+
+    try:
+        lib = ctypes.CDLL(str(compile_library(_BAND_C, stem="symspiral_band_solve")))
+    except (CompilerNotFound, OSError):
+        return None
+    f = lib.symspiral_band_solve
+    f.restype = ctypes.c_int
+    f.argtypes = [ctypes.c_int64, ctypes.c_int64, ctypes.c_int64, ctypes.c_void_p, ctypes.c_void_p]
+    return f
 
 
 def _clone(template, data):

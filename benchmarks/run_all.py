@@ -1,0 +1,18 @@
+"""The whole benchmark suite in one run (all parts side by side); same as ``symspiral bench``.
+
+Usage: python benchmarks/run_all.py [--quick | --huge]
+"""
+
+import argparse
+from pathlib import Path
+
+from symspiral.cli_bench import run_benchmarks
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser(description=__doc__)
+    g = ap.add_mutually_exclusive_group()
+    g.add_argument("--quick", action="store_true", help="shorter run (scaling stops at 10,000 points)")
+    g.add_argument("--huge", action="store_true", help="also n = 1,000,000")
+    ap.add_argument("--out", default=str(Path(__file__).parent / "results"))
+    a = ap.parse_args()
+    run_benchmarks("quick" if a.quick else "huge" if a.huge else "full", out=a.out)

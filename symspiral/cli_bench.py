@@ -1,0 +1,561 @@
+"""``symspiral bench``: the benchmark suite, measured side by side in one run on this machine.
+
+Four parts (the scripts in ``benchmarks/`` call the same functions):
+
+a. **solves** of a Fig.-2-size (7 points) and a 50-point spline: symspiral per kernel back end,
+   ``scipy.optimize.root(method="hybr")`` with a finite-difference Jacobian on the same residuals,
+   Raph Levien's Spiro (``libspiro``, ctypes ``run_spiro``, G2 ``'c'`` points) and the ``clothoids``
+   package (``ClothoidList().build_G1``) on the same points — different curves, the same job, so
+   the comparison is time per span;
+b. **scaling** n = 10 … 100,000 (1,000,000 with ``--full``): time, peak traced memory, iterations;
+c. **kernel throughput** (spans per second, residual + Jacobian) per back end against a hand-written
+   C loop evaluating only the kernel's transcendental calls;
+d. **high precision**: :func:`symspiral.verify` time at 30, 50 and 100 digits.
+
+Timings are the best of several repeats (the minimum is the least disturbed by other load).
+Results go to ``benchmarks/results/bench-<date>.md`` and ``latest.md`` (a table per part and the
+targets met or missed, with ratios) and ``scaling.png``.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import datetime as _dt
+import gc
+import os
+import platform
+import sys
+import time
+import tracemalloc
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["register", "run_benchmarks", "bench_solves", "bench_scaling", "bench_kernels", "bench_verify",
+           "spiral_points", "machine_info"]
+
+
+# ----------------------------------------------------------------------------- helpers
+def spiral_points(n_points: int, turns: float = 1.5, b: float = 0.2) -> np.ndarray:
+    """``n_points`` points on the log spiral r = e^{bλ}, λ ∈ [0, 2π·turns] (turning left)."""
+    lam = np.linspace(0.0, 2 * np.pi * turns, n_points)
+    r = np.exp(b * lam)
+    return np.c_[r * np.cos(lam), r * np.sin(lam)]
+
+
+def fig2_points() -> np.ndarray:
+    """7 points of the size of Kuroda et al.'s Fig. 2 (a spiral, as ``examples/spiral.csv`` begins)."""
+    lam = np.linspace(0.0, 2 * np.pi * 1.0, 7)
+    r = 1.0 + 0.35 * lam
+    return np.c_[r * np.cos(lam), r * np.sin(lam)]
+
+
+def best_time(fn, *, budget: float = 0.5, max_repeats: int = 200, min_repeats: int = 3) -> float:
+    """Best wall time of ``fn()`` over repeats within about ``budget`` seconds."""
+    best = np.inf
+    t_start = time.perf_counter()
+    k = 0
+    while k < min_repeats or (time.perf_counter() - t_start < budget and k < max_repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+        k += 1
+    return best
+
+
+def machine_info() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    import scipy
+
+    try:
+        load = ", load average %.1f" % os.getloadavg()[0]
+    except OSError:
+        load = ""
+    return (f"{cpu}, {os.cpu_count()} cores{load}; {platform.system()} {platform.release()}; "
+            f"Python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}")
+
+
+def available_backends() -> list[str]:
+    from .codegen.c_backend import find_compiler
+
+    out = ["numpy"]
+    if find_compiler() is not None:
+        out.append("c")
+    try:
+        import symengine  # noqa: F401
+
+        out.append("symengine")
+    except ImportError:
+        pass
+    return out
+
+
+# ----------------------------------------------------------------------------- peers
+class _Spiro:
+    """libspiro through ctypes: ``run_spiro`` on open-curve control points ('{', 'c'…, '}')."""
+
+    def __init__(self):
+        name = ctypes.util.find_library("spiro") or "libspiro.so.1"
+        self.lib = ctypes.CDLL(name)
+
+        class CP(ctypes.Structure):
+            _fields_ = [("x", ctypes.c_double), ("y", ctypes.c_double), ("ty", ctypes.c_char)]
+
+        self.CP = CP
+        self.lib.run_spiro.restype = ctypes.c_void_p
+        self.lib.run_spiro.argtypes = [ctypes.POINTER(CP), ctypes.c_int]
+        self.lib.free_spiro.argtypes = [ctypes.c_void_p]
+        self.lib.free_spiro.restype = None
+
+    def points(self, p):
+        n = len(p)
+        arr = (self.CP * n)()
+        for i, (x, y) in enumerate(p):
+            arr[i].x, arr[i].y, arr[i].ty = float(x), float(y), b"c"
+        arr[0].ty, arr[n - 1].ty = b"{", b"}"
+        return arr
+
+    def solve(self, arr, n):
+        s = self.lib.run_spiro(arr, n)
+        if not s:
+            raise RuntimeError("run_spiro failed")
+        self.lib.free_spiro(s)
+
+
+def _spiro():
+    try:
+        return _Spiro(), ""
+    except OSError as exc:
+        return None, f"libspiro not loadable ({exc}); on Debian: apt-get install libspiro1"
+
+
+def _clothoids():
+    try:
+        import Clothoids
+
+        return Clothoids, ""
+    except ImportError:
+        return None, "the clothoids package is not installed (pip install clothoids)"
+
+
+def _captured_start(points, backend="numpy"):
+    """The system and the Newton start ``interpolate`` builds for these points."""
+    from .batch import _setup
+
+    _, system, u0 = _setup(points, {"backend": backend})
+    return system, u0
+
+
+def _hybr_solver(points):
+    """What a user without the toolkit writes: residuals in numpy, scipy's hybrid Powell with a
+    finite-difference Jacobian.  Residual-only kernel (lambdify of the same derived expressions)."""
+    from scipy.optimize import root
+
+    from .codegen.bundle import make_bundle
+    from .symbolic import derive
+
+    system, u0 = _captured_start(points)
+    d = derive("logspiral")
+    res_k = make_bundle(d.args, {"residual": d.residuals}, "numpy")
+    n = system.layout.n
+    cols_t, dp, scale = system.span_cols.T, system.dp, system.row_scale
+
+    def fun(u):
+        V = u[cols_t]
+        f = np.empty(system.n_equations)
+        f[: 3 * n] = res_k(*V, dp[:, 0], dp[:, 1])["residual"].T.ravel() * scale
+        for kind, idx, cols, params in system._groups:
+            args = [u[cols[:, j]] for j in range(cols.shape[1])] + [params[:, j] for j in range(params.shape[1])]
+            f[3 * n + idx] = kind.kernel(*args)["value"]
+        return f
+
+    def solve():
+        return root(fun, u0, method="hybr", options={"xtol": 1e-13})
+
+    return solve
+
+
+# ----------------------------------------------------------------------------- a. solves
+def bench_solves(sizes=(7, 50), budget: float = 0.5, backends=None) -> dict:
+    """Time per solve and per span of symspiral (each back end) and the peers at each size."""
+    import symspiral as ss
+
+    backends = backends or available_backends()
+    spiro, spiro_why = _spiro()
+    clothoids, cl_why = _clothoids()
+    rows = []
+    for npts in sizes:
+        p = fig2_points() if npts == 7 else spiral_points(npts)
+        spans = npts - 1
+        for bk in backends:
+            sp = ss.interpolate(p, backend=bk)
+            t = best_time(lambda: ss.interpolate(p, backend=bk), budget=budget)
+            rows.append({"n": npts, "solver": f"symspiral ({bk})", "time": t, "per_span": t / spans,
+                         "iterations": sp.iterations, "note": f"residual {sp.residual:.1e}"})
+        solve = _hybr_solver(p)
+        sol = solve()
+        t = best_time(solve, budget=budget, max_repeats=20)
+        rows.append({"n": npts, "solver": "scipy root(hybr), FD Jacobian", "time": t, "per_span": t / spans,
+                     "iterations": int(sol.nfev), "note": f"{'converged' if sol.success else 'failed'}, "
+                                                           f"{sol.nfev} residual evaluations"})
+        if spiro is not None:
+            arr = spiro.points(p)
+            t = best_time(lambda: spiro.solve(arr, npts), budget=budget)
+            rows.append({"n": npts, "solver": "libspiro run_spiro (C)", "time": t, "per_span": t / spans,
+                         "iterations": None, "note": "G2 Euler-spiral spline"})
+        if clothoids is not None:
+            x, y = list(p[:, 0]), list(p[:, 1])
+
+            def g1():
+                c = clothoids.ClothoidList()
+                c.build_G1(x, y)
+
+            t = best_time(g1, budget=budget)
+            rows.append({"n": npts, "solver": "Clothoids build_G1 (C++)", "time": t, "per_span": t / spans,
+                         "iterations": None, "note": "G1 clothoid spline"})
+    return {"rows": rows, "notes": [w for w in (spiro_why, cl_why) if w]}
+
+
+# ----------------------------------------------------------------------------- b. scaling
+def _peak_memory(fn) -> float:
+    gc.collect()
+    tracemalloc.start()
+    try:
+        fn()
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    return peak
+
+
+def bench_scaling(sizes=(10, 100, 1000, 10_000, 100_000), backend: str = "c", budget: float = 0.3,
+                  peers: bool = True, hybr_max: int = 100) -> dict:
+    """Time, peak traced memory and iterations of one solve per size, for symspiral and the peers."""
+    import symspiral as ss
+
+    spiro, _ = _spiro() if peers else (None, "")
+    clothoids, _ = _clothoids() if peers else (None, "")
+    rows = []
+    for npts in sizes:
+        p = spiral_points(npts)
+        spans = npts - 1
+        holder = {}
+
+        def solve():
+            holder["s"] = ss.interpolate(p, backend=backend)
+
+        t = best_time(solve, budget=budget, max_repeats=50, min_repeats=1 if npts >= 100_000 else 3)
+        mem = _peak_memory(solve) if npts <= 100_000 else float("nan")
+        s = holder["s"]
+        rows.append({"n": npts, "solver": f"symspiral ({backend})", "time": t, "per_span": t / spans,
+                     "memory": mem, "iterations": s.iterations})
+        if peers and spiro is not None:
+            arr = spiro.points(p)
+            t = best_time(lambda: spiro.solve(arr, npts), budget=budget, max_repeats=50, min_repeats=1)
+            mem = _peak_memory(lambda: spiro.solve(arr, npts))
+            rows.append({"n": npts, "solver": "libspiro", "time": t, "per_span": t / spans, "memory": mem,
+                         "iterations": None})
+        if peers and clothoids is not None:
+            x, y = list(p[:, 0]), list(p[:, 1])
+
+            def g1():
+                c = clothoids.ClothoidList()
+                c.build_G1(x, y)
+
+            t = best_time(g1, budget=budget, max_repeats=50, min_repeats=1)
+            rows.append({"n": npts, "solver": "Clothoids G1", "time": t, "per_span": t / spans,
+                         "memory": _peak_memory(g1), "iterations": None})
+        if peers and npts <= hybr_max:
+            solve_h = _hybr_solver(p)
+            t = best_time(solve_h, budget=budget, max_repeats=5, min_repeats=1)
+            rows.append({"n": npts, "solver": "scipy hybr FD", "time": t, "per_span": t / spans,
+                         "memory": _peak_memory(solve_h), "iterations": int(solve_h().nfev)})
+    return {"rows": rows}
+
+
+# ----------------------------------------------------------------------------- c. kernels
+_TRANSCENDENTAL = ("log1p", "expm1", "log", "exp", "sin", "cos", "pow")
+
+
+def _transcendental_counts(source: str) -> dict:
+    import re
+
+    body = source[source.rindex("for (int64_t j"):]  # the kernel loop, after the prelude
+    counts = {}
+    for fn in _TRANSCENDENTAL:
+        c = len(re.findall(r"(?<![\w.])" + fn + r"\(", body))
+        if c:
+            counts[fn] = c
+    # the special functions inline one log/log1p each on their usual branch
+    for sf, inner in (("logdiv", "log"), ("dlogdiv_a", "log"), ("dlogdiv_b", "log"), ("log1p_x", "log1p"),
+                      ("dlog1p_x", "log1p"), ("powm1_x", "log1p"), ("expm1_x", "expm1")):
+        c = len(re.findall(r"(?<![\w.])" + sf + r"\w*\(", body))
+        if c:
+            counts[inner] = counts.get(inner, 0) + c
+    return counts
+
+
+def _transcendental_loop(counts: dict):
+    """Compile a C loop making exactly these calls per span on varied inputs; returns a timer."""
+    from .codegen.c_backend import compile_library
+
+    calls = []
+    for fn, c in counts.items():
+        for k in range(c):
+            arg = f"(x[i] + {0.013 * (k + 1)!r})"
+            calls.append(f"acc += {fn}({arg}, 0.5);" if fn == "pow" else f"acc += {fn}({arg});")
+    code = ("#include <math.h>\n#include <stdint.h>\n"
+            "void transcendental_loop(int64_t m, const double *x, double *out) {\n"
+            "    for (int64_t i = 0; i < m; ++i) {\n        double acc = 0.0;\n        "
+            + "\n        ".join(calls) + "\n        out[i] = acc;\n    }\n}\n")
+    lib = ctypes.CDLL(str(compile_library(code, stem="transcendental_loop")))
+    f = lib.transcendental_loop
+    f.restype = None
+    f.argtypes = [ctypes.c_int64, ctypes.c_void_p, ctypes.c_void_p]
+    return f
+
+
+def bench_kernels(m: int = 100_000, families=("logspiral", "clothoid"), budget: float = 0.5, backends=None) -> dict:
+    """Spans per second of the span kernel (residual + Jacobian) per back end, and the transcendental limit."""
+    from .codegen.kernels import family_kernels
+
+    backends = backends or available_backends()
+    rng = np.random.default_rng(0)
+    rows = []
+    for fam in families:
+        a = rng.uniform(0.5, 3.0, m)
+        b = a * rng.uniform(0.3, 3.0, m)
+        L = rng.uniform(0.2, 2.0, m)
+        X = np.ascontiguousarray(np.stack([a, b, L, rng.uniform(-3, 3, m), rng.uniform(-3, 3, m),
+                                           rng.uniform(-1, 1, m), rng.uniform(-1, 1, m)]))
+        for bk in backends:
+            k = family_kernels(fam, bk)
+            t = best_time(lambda: k.span_stacked(X), budget=budget, max_repeats=30)
+            rows.append({"family": fam, "backend": bk, "time": t, "rate": m / t})
+        if "c" in backends:
+            kc = family_kernels(fam, "c")
+            counts = _transcendental_counts(kc._span.source)
+            if kc.method == "quadrature":  # per span: the nodes of the panels used, plus the end heading
+                nodes = 16 * kc.panels(a, b, L) + 1
+                counts = {fn: c * nodes for fn, c in counts.items()}
+            loop = _transcendental_loop(counts)
+            xin = rng.uniform(0.5, 2.0, m)
+            out = np.empty(m)
+            t = best_time(lambda: loop(m, xin.ctypes.data, out.ctypes.data), budget=budget, max_repeats=30)
+            rows.append({"family": fam, "backend": "transcendental limit (C)", "time": t, "rate": m / t,
+                         "calls": ", ".join(f"{c}×{fn}" for fn, c in counts.items())})
+    return {"rows": rows, "m": m}
+
+
+# ----------------------------------------------------------------------------- d. verification
+def bench_verify(dps_list=(30, 50, 100), npts: int = 7) -> dict:
+    import symspiral as ss
+
+    p = fig2_points() if npts == 7 else spiral_points(npts)
+    sp = ss.interpolate(p)
+    rows = []
+    for dps in dps_list:
+        t0 = time.perf_counter()
+        rep = ss.verify(sp, dps=dps)
+        t = time.perf_counter() - t0
+        rows.append({"dps": dps, "time": t, "verified": bool(getattr(rep, "verified", False)),
+                     "digits": getattr(rep, "digits", None)})
+    return {"rows": rows, "n": npts}
+
+
+# ----------------------------------------------------------------------------- report
+def _fmt_t(t: float) -> str:
+    if not np.isfinite(t):
+        return "–"
+    if t < 1e-3:
+        return f"{t * 1e6:.1f} µs"
+    if t < 1:
+        return f"{t * 1e3:.2f} ms"
+    return f"{t:.2f} s"
+
+
+def _fmt_mem(b: float) -> str:
+    if not np.isfinite(b):
+        return "–"
+    return f"{b / 2**20:.1f} MiB" if b >= 2**20 else f"{b / 2**10:.0f} KiB"
+
+
+def _targets(res: dict) -> list[str]:
+    """Met/missed lines for the issue's targets, with ratios."""
+    out = []
+    solves = res.get("solves", {}).get("rows", [])
+    scaling = res.get("scaling", {}).get("rows", [])
+    kern = res.get("kernels", {}).get("rows", [])
+
+    def pick(rows, n, prefix):
+        c = [r for r in rows if r["n"] == n and r["solver"].startswith(prefix)]
+        return min((r["time"] for r in c), default=None)
+
+    def line(ok, text):
+        out.append(f"- {'**met**' if ok else '**missed**'}: {text}")
+
+    t_sym50, t_h50 = pick(solves, 50, "symspiral"), pick(solves, 50, "scipy")
+    if t_sym50 and t_h50:
+        line(t_h50 / t_sym50 >= 20, f"50 points ≥ 20× faster than scipy hybr + FD Jacobian: {t_h50 / t_sym50:.1f}×")
+    for n in (10_000, 100_000, 1_000_000):
+        ts, tl = pick(scaling, n, "symspiral"), pick(scaling, n, "libspiro")
+        if ts and tl:
+            line(ts <= tl, f"n = {n:,}: time per span ≤ libspiro's: {ts / (n - 1) * 1e6:.2f} µs vs "
+                           f"{tl / (n - 1) * 1e6:.2f} µs (ratio {ts / tl:.2f})")
+    ts, tl = pick(scaling, 10, "symspiral"), pick(scaling, 10, "libspiro")
+    if ts and tl:
+        line(ts <= 5 * tl, f"10 points within 5× of libspiro: {ts / tl:.1f}× ({_fmt_t(ts)} vs {_fmt_t(tl)})")
+    t4, t5 = pick(scaling, 10_000, "symspiral"), pick(scaling, 100_000, "symspiral")
+    if t4 and t5:
+        line(t5 / t4 <= 12, f"time(100,000)/time(10,000) ≤ 12: {t5 / t4:.1f}")
+    for fam in dict.fromkeys(r["family"] for r in kern):
+        rate = {r["backend"]: r["rate"] for r in kern if r["family"] == fam}
+        if "c" in rate and "numpy" in rate:
+            line(rate["c"] >= 3 * rate["numpy"], f"{fam}: C kernel ≥ 3× numpy's throughput: {rate['c'] / rate['numpy']:.1f}×")
+        lim = rate.get("transcendental limit (C)")
+        if "c" in rate and lim:
+            line(rate["c"] >= lim / 2, f"{fam}: C kernel within 2× of the transcendental limit: "
+                                      f"{lim / rate['c']:.2f}× slower than the limit")
+    return out
+
+
+def report_markdown(res: dict, machine: str, elapsed: float, mode: str) -> str:
+    lines = [f"# symspiral benchmarks ({mode})", "",
+             f"Run {res['date']} on {machine}; all figures measured in this one run ({elapsed:.0f} s).", ""]
+    if "solves" in res:
+        lines += ["## a. Solves: time per spline and per span", "",
+                  "Different curves, the same job (a fair curve through the points): compare time per span.", "",
+                  "| points | solver | time | per span | iterations / evaluations | note |",
+                  "| ---: | --- | ---: | ---: | ---: | --- |"]
+        for r in res["solves"]["rows"]:
+            it = "" if r["iterations"] is None else str(r["iterations"])
+            lines.append(f"| {r['n']} | {r['solver']} | {_fmt_t(r['time'])} | {_fmt_t(r['per_span'])} | {it} | {r['note']} |")
+        for n in res["solves"].get("notes", []):
+            lines.append(f"\n{n}")
+        lines.append("")
+    if "scaling" in res:
+        lines += ["## b. Scaling", "", "| points | solver | time | per span | peak traced memory | iterations |",
+                  "| ---: | --- | ---: | ---: | ---: | ---: |"]
+        for r in res["scaling"]["rows"]:
+            it = "" if r["iterations"] is None else str(r["iterations"])
+            lines.append(f"| {r['n']:,} | {r['solver']} | {_fmt_t(r['time'])} | {_fmt_t(r['per_span'])} | "
+                         f"{_fmt_mem(r['memory'])} | {it} |")
+        lines += ["", "Peak memory is what Python's tracemalloc sees (numpy buffers included; libspiro's and "
+                      "Clothoids' C allocations are not traced).", ""]
+    if "kernels" in res:
+        lines += [f"## c. Kernel throughput ({res['kernels']['m']:,} spans per call, residual + 3×5 Jacobian)", "",
+                  "| family | back end | time per call | spans per second | calls per span |",
+                  "| --- | --- | ---: | ---: | --- |"]
+        for r in res["kernels"]["rows"]:
+            lines.append(f"| {r['family']} | {r['backend']} | {_fmt_t(r['time'])} | {r['rate']:.3g} | {r.get('calls', '')} |")
+        lines.append("")
+    if "verify" in res:
+        lines += [f"## d. High precision: `symspiral.verify` of a {res['verify']['n']}-point spline", "",
+                  "| dps | time | verified |", "| ---: | ---: | --- |"]
+        for r in res["verify"]["rows"]:
+            lines.append(f"| {r['dps']} | {_fmt_t(r['time'])} | {r['verified']} |")
+        lines.append("")
+    tg = _targets(res)
+    if tg:
+        lines += ["## Targets", ""] + tg + [""]
+    return "\n".join(lines)
+
+
+def plot_results(res: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    rows = res.get("scaling", {}).get("rows", [])
+    for solver in dict.fromkeys(r["solver"] for r in rows):
+        rs = [r for r in rows if r["solver"] == solver]
+        axes[0].loglog([r["n"] for r in rs], [r["per_span"] * 1e6 for r in rs], "o-", label=solver)
+    axes[0].set_xlabel("points")
+    axes[0].set_ylabel("µs per span")
+    axes[0].set_title("time per span")
+    axes[0].legend(fontsize=8)
+    axes[0].grid(True, which="both", alpha=0.3)
+    kr = res.get("kernels", {}).get("rows", [])
+    if kr:
+        labels = [f"{r['family']}\n{r['backend'].replace('transcendental limit (C)', 'limit')}" for r in kr]
+        axes[1].bar(range(len(kr)), [r["rate"] for r in kr], color="tab:blue")
+        axes[1].set_xticks(range(len(kr)))
+        axes[1].set_xticklabels(labels, fontsize=7, rotation=45, ha="right")
+        axes[1].set_yscale("log")
+        axes[1].set_ylabel("spans per second")
+        axes[1].set_title("span kernel throughput")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def run_benchmarks(mode: str = "full", out: str | os.PathLike | None = None, parts=("a", "b", "c", "d"),
+                   echo=print) -> dict:
+    """Run the suite; ``mode`` is "full", "quick" (scaling stops at 10,000) or "smoke" (seconds)."""
+    t0 = time.perf_counter()
+    out = Path(out) if out is not None else Path("benchmarks") / "results"
+    out.mkdir(parents=True, exist_ok=True)
+    res: dict = {"date": _dt.datetime.now().strftime("%Y-%m-%d %H:%M")}
+    machine = machine_info()
+    smoke, quick = mode == "smoke", mode in ("quick", "smoke")
+    budget = 0.05 if smoke else (0.3 if quick else 1.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        if "a" in parts:
+            res["solves"] = bench_solves(sizes=(7,) if smoke else (7, 50), budget=budget,
+                                         backends=["numpy"] if smoke else None)
+            echo("a. solves done")
+        if "b" in parts:
+            sizes = (10, 100) if smoke else ((10, 100, 1000, 10_000) if quick else
+                                             (10, 100, 1000, 10_000, 100_000) + ((1_000_000,) if mode == "huge" else ()))
+            res["scaling"] = bench_scaling(sizes=sizes, backend="numpy" if smoke else "c", budget=budget,
+                                           peers=not smoke, hybr_max=100 if quick else 1000)
+            echo("b. scaling done")
+        if "c" in parts:
+            res["kernels"] = bench_kernels(m=2000 if smoke else (20_000 if quick else 100_000), budget=budget,
+                                           families=("logspiral",) if smoke else ("logspiral", "clothoid"),
+                                           backends=["numpy"] if smoke else None)
+            echo("c. kernels done")
+        if "d" in parts and not smoke:
+            res["verify"] = bench_verify(dps_list=(30, 50) if quick else (30, 50, 100))
+            echo("d. verification done")
+    elapsed = time.perf_counter() - t0
+    md = report_markdown(res, machine, elapsed, mode)
+    stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+    (out / f"bench-{mode}-{stamp}.md").write_text(md)
+    (out / ("latest.md" if mode == "full" else f"latest-{mode}.md")).write_text(md)
+    if not smoke:
+        plot_results(res, out / ("scaling.png" if mode == "full" else f"scaling-{mode}.png"))
+    echo(md)
+    res["markdown"] = md
+    return res
+
+
+def register(sub) -> None:
+    """Add the ``bench`` subcommand."""
+    s = sub.add_parser("bench", help="run the benchmark suite (tables to stdout and benchmarks/results)")
+    g = s.add_mutually_exclusive_group()
+    g.add_argument("--quick", action="store_true", help="shorter run: scaling stops at 10,000 points")
+    g.add_argument("--smoke", action="store_true", help="a few seconds: correctness of the suite only")
+    g.add_argument("--huge", action="store_true", help="full run plus n = 1,000,000")
+    s.add_argument("--out", default=None, metavar="DIR", help="results folder (default benchmarks/results)")
+    s.add_argument("--parts", default="abcd", help="which parts to run, e.g. 'ac' (default abcd)")
+    s.set_defaults(func=_run)
+
+
+def _run(args) -> int:
+    mode = "smoke" if args.smoke else "quick" if args.quick else "huge" if args.huge else "full"
+    run_benchmarks(mode, out=args.out, parts=tuple(args.parts), echo=lambda m: print(m, file=sys.stdout))
+    return 0

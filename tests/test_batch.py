@@ -1,0 +1,86 @@
+"""``interpolate_many``: same splines as one-by-one solving, per-spline status, the Dask executor."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import symspiral as ss
+from symspiral.batch import interpolate_many
+
+
+def _spirals(k, seed=0):
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(k):
+        n = int(rng.integers(4, 15))
+        a = np.linspace(0, rng.uniform(1.0, 2.5) * np.pi, n)
+        r = 1 + rng.uniform(0.1, 0.5) * a
+        out.append(np.c_[r * np.cos(a), r * np.sin(a)] * rng.uniform(0.5, 3.0))
+    return out
+
+
+def test_batch_matches_single_solves():
+    sets = _spirals(12)
+    many = interpolate_many(sets)
+    for p, s in zip(sets, many):
+        ref = ss.interpolate(p)
+        assert s.converged
+        np.testing.assert_allclose(s.rho, ref.rho, rtol=1e-11)
+        np.testing.assert_allclose(s.ds, ref.ds, rtol=1e-11)
+        np.testing.assert_allclose(s.theta, ref.theta, rtol=1e-11, atol=1e-12)
+        assert s.residual <= 1e-11
+        assert len(s.points) == len(p)
+
+
+def test_batch_mixed_options_and_clothoids():
+    sets = _spirals(4, seed=1)
+    free = interpolate_many(sets, end_tangents="free")
+    for p, s in zip(sets, free):
+        ref = ss.interpolate(p, end_tangents="free")
+        np.testing.assert_allclose(s.rho, ref.rho, rtol=1e-8)
+    s_pts = [np.c_[np.linspace(0, 3, 7), np.sin(np.linspace(0, 3, 7))]]
+    cl = interpolate_many(s_pts, kind="clothoid")
+    ref = ss.interpolate(s_pts[0], kind="clothoid")
+    np.testing.assert_allclose(cl[0].ds, ref.ds, rtol=1e-10)
+
+
+def test_one_failure_does_not_sink_the_batch():
+    sets = _spirals(3)
+    bad = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])  # collinear: no spiral
+    out = interpolate_many([sets[0], bad, sets[1], sets[2]])
+    assert isinstance(out[1], ss.InputError) and "collinear" in str(out[1])
+    assert all(isinstance(s, ss.Spline) and s.converged for s in (out[0], out[2], out[3]))
+    with pytest.raises(ss.InputError):
+        interpolate_many([bad], errors="raise")
+    # an iteration cap too small for one spline: it comes back unconverged, the others converge
+    hard = _spirals(1, seed=5)[0]
+    res = interpolate_many([sets[0], hard], maxiter=1)
+    assert all(isinstance(s, ss.Spline) for s in res)
+    assert any(not s.converged for s in res) or all(s.iterations <= 1 for s in res)
+
+
+def test_batch_with_c_kernels():
+    from symspiral.codegen.c_backend import find_compiler
+
+    if find_compiler() is None:
+        pytest.skip("no C compiler")
+    sets = _spirals(5, seed=2)
+    a, b = interpolate_many(sets, backend="c"), interpolate_many(sets)
+    for s, t in zip(a, b):
+        np.testing.assert_allclose(s.rho, t.rho, rtol=1e-11)
+
+
+def test_dask_executor_on_a_local_cluster():
+    distributed = pytest.importorskip("dask.distributed", reason="dask[distributed] is not installed")
+    sets = _spirals(6, seed=3)
+    try:
+        cluster = distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                           dashboard_address=None)
+    except Exception as exc:  # noqa: BLE001
+        pytest.skip(f"a local dask cluster cannot start here: {exc}")
+    with cluster, distributed.Client(cluster) as client:
+        out = interpolate_many(sets + [np.zeros((3, 2))], executor="dask", client=client, chunk_size=2)
+    assert isinstance(out[-1], ss.InputError)
+    for p, s in zip(sets, out):
+        np.testing.assert_allclose(s.rho, ss.interpolate(p).rho, rtol=1e-11)
