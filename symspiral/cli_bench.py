@@ -277,9 +277,11 @@ def bench_scaling(sizes=(10, 100, 1000, 10_000, 100_000), backend: str = "c", bu
                          "memory": _peak_memory(g1), "iterations": None})
         if peers and npts <= hybr_max:
             solve_h = _hybr_solver(p)
-            t = best_time(solve_h, budget=budget, max_repeats=5, min_repeats=1)
+            box = {}
+            t = best_time(lambda: box.__setitem__("sol", solve_h()), budget=budget, max_repeats=5, min_repeats=1)
+            mem = _peak_memory(solve_h) if npts <= 100 else float("nan")  # one 1,000-point run is ~2 minutes
             rows.append({"n": npts, "solver": "scipy hybr FD", "time": t, "per_span": t / spans,
-                         "memory": _peak_memory(solve_h), "iterations": int(solve_h().nfev)})
+                         "memory": mem, "iterations": int(box["sol"].nfev)})
     return {"rows": rows}
 
 
@@ -297,7 +299,7 @@ def _transcendental_counts(source: str) -> dict:
         if c:
             counts[fn] = c
     # the special functions inline one log/log1p each on their usual branch
-    for sf, inner in (("logdiv", "log"), ("dlogdiv_a", "log"), ("dlogdiv_b", "log"), ("log1p_x", "log1p"),
+    for sf, inner in (("symspiral_logdiv3", "log"), ("logdiv", "log"), ("dlogdiv_a", "log"), ("dlogdiv_b", "log"), ("log1p_x", "log1p"),
                       ("dlog1p_x", "log1p"), ("powm1_x", "log1p"), ("expm1_x", "expm1")):
         c = len(re.findall(r"(?<![\w.])" + sf + r"\w*\(", body))
         if c:
@@ -534,10 +536,12 @@ def run_benchmarks(mode: str = "full", out: str | os.PathLike | None = None, par
     elapsed = time.perf_counter() - t0
     md = report_markdown(res, machine, elapsed, mode)
     stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
-    (out / f"bench-{mode}-{stamp}.md").write_text(md)
-    (out / ("latest.md" if mode == "full" else f"latest-{mode}.md")).write_text(md)
+    (out / f"bench-{mode}{'' if tuple(parts) == ('a', 'b', 'c', 'd') else '-' + ''.join(parts)}-{stamp}.md").write_text(md)
+    tag = "" if tuple(parts) == ("a", "b", "c", "d") else "-" + "".join(parts)
+    (out / ("latest" + ("" if mode == "full" else f"-{mode}") + tag + ".md")).write_text(md)
     if not smoke:
-        plot_results(res, out / ("scaling.png" if mode == "full" else f"scaling-{mode}.png"))
+        if "b" in parts:
+            plot_results(res, out / ("scaling.png" if mode == "full" else f"scaling-{mode}.png"))
     echo(md)
     res["markdown"] = md
     return res

@@ -128,6 +128,22 @@ static inline double dlogdiv_b(double a, double b) {{
     if (fabs(r - 1.0) < 0.5) return dlog1p_x((b - a) / a) / (a * a);
     return (1.0 / b - log(r) / (b - a)) / (b - a);
 }}
+/* logdiv, dlogdiv_a, dlogdiv_b at once: the same branches and expressions as the three above */
+static inline void symspiral_logdiv3(double a, double b, double *v, double *da, double *db) {{
+    double r = b / a;
+    if (fabs(r - 1.0) < 0.5) {{
+        double x = (b - a) / a;
+        double l = log1p_x(x), d = dlog1p_x(x);
+        *v = l / a;
+        *da = -l / (a * a) - d * r / (a * a);
+        *db = d / (a * a);
+        return;
+    }}
+    double lg = log(r);
+    *v = lg / (b - a);
+    *da = (lg / (b - a) - 1.0 / a) / (b - a);
+    *db = (1.0 / b - lg / (b - a)) / (b - a);
+}}
 static inline double symspiral_sign(double x) {{ return (double)((x > 0) - (x < 0)); }}
 /* generic-q versions (coefficients on the fly); constant q gets a specialised table below */
 static inline double powm1_x(double x, double q) {{
@@ -226,6 +242,7 @@ def _special_names():
 
 
 _SPECIAL_NAMES = _special_names()
+_LOGDIV3 = ("logdiv", "dlogdiv_a", "dlogdiv_b")
 
 
 def _c_ident(name: str) -> str:
@@ -279,10 +296,32 @@ def generate_c(args: Sequence[sp.Symbol], flat: Sequence[sp.Expr], name: str = "
     for n in argnames:
         lines.append(f"        const double {n} = p_{n}[i * r_{n} + j * c_{n}];")
     lines.append("        const int64_t o = i * cols + j;")
+    fused: dict = {}  # (a, b) -> symbols of logdiv, dlogdiv_a, dlogdiv_b on those arguments
+
+    def fuse(expr):
+        """Evaluate logdiv and its two derivatives on equal arguments in one call (one log1p, one
+        series): emit the call before the first use and put its results in place of the calls."""
+        expr = sp.sympify(expr)
+        calls = [f for f in expr.atoms(sp.Function) if type(f).__name__ in _LOGDIV3]
+        rep = {}
+        for f in sorted(calls, key=sp.default_sort_key):
+            key = f.args
+            if key not in fused:
+                k = len(fused)
+                fused[key] = tuple(sp.Symbol(f"{nm}{k}") for nm in ("ldv", "lda", "ldb"))
+                v, da, db = fused[key]
+                a, b = (printer.doprint(x.xreplace(sub)) for x in key)
+                lines.append(f"        double {v}, {da}, {db};")
+                lines.append(f"        symspiral_logdiv3({a}, {b}, &{v}, &{da}, &{db});")
+            rep[f] = fused[key][_LOGDIV3.index(type(f).__name__)]
+        return expr.xreplace(rep) if rep else expr
+
     for sym, expr in reps:
+        expr = fuse(expr)
         lines.append(f"        const double {sym} = {printer.doprint(expr.xreplace(sub))};")
     for k, expr in enumerate(reduced):
-        lines.append(f"        out[{k} * M + o] = {printer.doprint(sp.sympify(expr).xreplace(sub))};")
+        expr = fuse(expr)
+        lines.append(f"        out[{k} * M + o] = {printer.doprint(expr.xreplace(sub))};")
     lines += ["    }", "    }", "}"]
     # the entry point ctypes calls: one pointer to (rows, cols, then pointer, row stride, column
     # stride of each argument), so a call converts two arguments instead of 3 + 3 per argument
