@@ -8,6 +8,7 @@ from .constraints import Curvature, Equation, Merge, Radius, Tangent
 from .errors import ConvergenceError, InputError, SymspiralError
 from .families import Family, get_family, register_family
 from .interpolate import interpolate
+from .batch import interpolate_many
 from .numeric.cubic import cubic_interpolant
 from .spline import Spline
 from .symbolic import derive
@@ -17,6 +18,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "interpolate",
+    "interpolate_many",
     "Spline",
     "derive",
     "cubic_interpolant",

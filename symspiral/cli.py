@@ -22,6 +22,16 @@ def _kv(text: str, what: str):
         raise InputError(f"--{what} takes I=VALUE (point index = number), not {text!r}") from None
 
 
+def _unique(pairs, what: str) -> dict:
+    """``--what I=V`` flags as a dict; the same I twice is an error, not a silent override."""
+    out = {}
+    for k, v in pairs:
+        if k in out:
+            raise InputError(f"--{what} {k} is given twice ({out[k]} and {v}): keep one")
+        out[k] = v
+    return out
+
+
 def _span_kind(text: str):
     try:
         k, v = text.split("=", 1)
@@ -110,6 +120,16 @@ def _solve(args) -> int:
     from .io import read_points
     from .spline import write_atomic
 
+    if args.plot:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        from matplotlib.figure import Figure
+
+        ext = args.plot.rsplit(".", 1)[-1].lower() if "." in args.plot else ""
+        supported = Figure().canvas.get_supported_filetypes()
+        if ext not in supported:
+            raise InputError(f"--plot {args.plot}: use one of the extensions {', '.join(sorted(supported))}")
     pts = read_points(args.points)
     mult = None
     if args.multiplicity:
@@ -120,14 +140,14 @@ def _solve(args) -> int:
     spline = interpolate(
         pts,
         end_tangents=_angles(args.end_tangents),
-        tangents=dict(_kv(t, "tangent") for t in args.tangent),
-        radii=dict(_kv(t, "radius") for t in args.radius),
-        curvatures=dict(_kv(t, "curvature") for t in args.curvature),
+        tangents=_unique((_kv(t, "tangent") for t in args.tangent), "tangent"),
+        radii=_unique((_kv(t, "radius") for t in args.radius), "radius"),
+        curvatures=_unique((_kv(t, "curvature") for t in args.curvature), "curvature"),
         merge=args.merge,
         multiplicity=mult,
         constraints=args.constraint,
         kind=args.kind,
-        span_kinds=dict(_span_kind(t) for t in args.span_kind),
+        span_kinds=_unique((_span_kind(t) for t in args.span_kind), "span-kind"),
         formulation=args.formulation,
         segments_per_span=args.segments_per_span,
         release=args.release,

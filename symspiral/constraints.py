@@ -319,7 +319,10 @@ class Equation:
         try:
             e = sp.sympify(self.expr, locals=syms) if isinstance(self.expr, str) else sp.sympify(self.expr)
         except (sp.SympifyError, SyntaxError, TypeError, AttributeError, ValueError) as exc:
-            raise InputError(f"constraint {self.expr!r} is not an expression sympy can parse: {exc}") from None
+            raise InputError(
+                f"constraint {self.expr!r} is not an expression sympy can parse: write it in "
+                f"the unknowns, e.g. 'rho_0 - 2*rho_3' or 'ds_0 - ds_1'"
+            ) from None
         # accept the user's own Symbols of the same names, whatever their assumptions
         e = e.subs({s: syms[s.name] for s in e.free_symbols if s.name in syms})
         unknown = sorted(s.name for s in e.free_symbols if s.name not in syms)

@@ -554,9 +554,10 @@ def interpolate(
 
     n_eq, n_unk = 3 * n + len(rows), lay.size
     if n_eq > n_unk:
+        named = "; ".join(r.label for r in rows)
         raise InputError(
-            f"too many constraints: {n_eq} equations ({3 * n} span equations and {len(rows)} constraints) "
-            f"for {n_unk} unknowns; remove {n_eq - n_unk} constraint(s), use end_tangents='free', "
+            f"too many constraints: {n_eq} equations ({3 * n} span equations and {len(rows)} constraints: "
+            f"{named}) for {n_unk} unknowns; remove {n_eq - n_unk} constraint(s), use end_tangents='free', "
             f"or add double knots (multiplicity 2)"
         )
 

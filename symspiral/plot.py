@@ -21,6 +21,8 @@ def radius_axis(ax, spline, num: int = 64, label_knots: bool = True, **kw):
             r = np.insert(r, idx, np.nan)
     ax.plot(s, r, color=kw.pop("color", "k"), lw=kw.pop("lw", 1.2), **kw)
     ax.axhline(0.0, color="0.6", lw=0.6)
+    for k in spline.s:  # knots marked on the graph as well as on the axis
+        ax.axvline(k, color="0.85", lw=0.5, zorder=0)
     if label_knots:
         knots = spline.s
         crowded = len(knots) > 1 and np.min(np.diff(knots)) < 0.06 * spline.length

@@ -35,7 +35,12 @@ def write_atomic(path: str | os.PathLike, data: str | bytes) -> None:
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
     mode = "wb" if isinstance(data, bytes) else "w"
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=os.path.basename(path))
+    if os.path.isdir(path):
+        raise InputError(f"cannot write {path}: it is a folder; give a file name")
+    try:
+        fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=os.path.basename(path))
+    except OSError as exc:
+        raise InputError(f"cannot write {path}: {exc.strerror or exc} (does the folder exist?)") from None
     try:
         with os.fdopen(fd, mode) as fh:
             fh.write(data)

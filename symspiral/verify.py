@@ -644,8 +644,10 @@ def _krawczyk(hp: _HighPrecisionSystem, c, w, radii: Sequence[float], refine: in
 def _unknown_vector(spline) -> np.ndarray:
     """u of eq. (11): the knot unknowns (radii; curvatures where the layout says so), Δs, θ."""
     knots = getattr(spline, "knot_values", spline.rho)
+    free = list(getattr(spline, "free_points", ()))
+    xy = np.asarray(spline.points, float)[free].ravel()  # inner knots of multi-segment spans: x, y
     return np.concatenate([np.asarray(knots, float), np.asarray(spline.ds, float),
-                           np.asarray(spline.theta, float)])
+                           np.asarray(spline.theta, float), xy])
 
 
 def _system_of(spline):
@@ -654,6 +656,11 @@ def _system_of(spline):
     from .system import System
 
     lay = spline.layout
+    if getattr(spline, "free_points", ()):
+        raise InputError(
+            "verify does not handle multi-segment spans yet (their inner knots are free points, which "
+            "the high-precision system does not model); verify the spline solved with segments_per_span=1"
+        )
     if len(spline.families) != lay.n or len(spline.ds) != lay.n or len(spline.theta) != lay.n + 1 \
             or len(spline.rho) != lay.K + 1 or len(spline.points) != lay.n + 1:
         raise InputError(

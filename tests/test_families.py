@@ -28,21 +28,30 @@ def _spans(key, m):
         a, b = rng.uniform(-2.5, 2.5, m), rng.uniform(-2.5, 2.5, m)
     else:
         a = rng.uniform(0.3, 3, m) * rng.choice([-1, 1], m)
-        b = a * rng.uniform(0.3, 3.0, m)
+        # radius ratios from 1/30 to 30: a small end radius makes the integrand steep there
+        b = a * 10.0 ** rng.uniform(-1.5, 1.5, m)
     return a, b, rng.uniform(0.1, 4.0, m)
 
 
 @pytest.mark.parametrize("key", [k for k in FAMILIES if derive(k).method == "quadrature"])
 def test_quadrature_chord_against_mpmath(key):
     """Gauss–Legendre chord right to 1e-14 relative, against mpmath's adaptive quadrature at 30 digits."""
-    a, b, L = _spans(key, 12)
+    a, b, L = _spans(key, 40)
+    # spans turning at most 2π: on spans that wind many times the chord is a small difference of
+    # large integrals, and no double-precision quadrature keeps 1e-14 relative to it
+    turn = np.abs(family_kernels(key).curve(np.ones(40), a, b, L)["heading"])
+    keep = np.flatnonzero(turn <= 2 * np.pi)[:12]
+    assert len(keep) >= 8
+    a, b, L = a[keep], b[keep], L[keep]
     out = family_kernels(key).span(a, b, L, 0.0, 0.0, 0.0, 0.0)["residual"]
     km = family_kernels(key, "mpmath")
     with mp.workdps(30):
-        for i in range(12):
+        for i in range(len(keep)):
             ref = km.span(mp.mpf(a[i]), mp.mpf(b[i]), mp.mpf(L[i]), 0, 0, 0, 0)["residual"]
             ref = np.array([float(ref[0]), float(ref[1])])
-            assert np.max(np.abs(out[:2, i] - ref)) <= 1e-14 * np.max(np.abs(ref))
+            # relative to the span length L = ∫|integrand|: where the span turns a lot the chord is
+            # shorter than L and round-off in the sum (~eps·L) dominates any relative-to-|z| measure
+            assert np.max(np.abs(out[:2, i] - ref)) <= 1e-14 * max(np.max(np.abs(ref)), L[i])
 
 
 def test_clothoid_chord_with_much_turning():

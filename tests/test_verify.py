@@ -260,14 +260,7 @@ def test_not_a_spline_json_exits_2(tmp_path, capsys):
 # ---------------------------------------------------------------- families without closed forms
 def test_quadrature_families_use_mpmath_quad_and_are_not_certified():
     """A chord left to quadrature is evaluated by mpmath.quad (error estimate kept), never certified."""
-    from symspiral.families import family_names
-
-    if "clothoid" not in family_names():
-        pytest.skip("no quadrature family registered")
-    try:
-        ev = V._span_evaluator("clothoid", "mp")
-    except Exception as exc:  # the family's derivation is not available in this tree
-        pytest.skip(f"clothoid derivation unavailable: {exc}")
+    ev = V._span_evaluator("clothoid", "mp")
     assert ev.quadrature
     with mp.workdps(30):
         ka, kb, L, ta = mp.mpf(0.5), mp.mpf(1.5), mp.mpf(1.2), mp.mpf(0.3)
@@ -278,3 +271,17 @@ def test_quadrature_families_use_mpmath_quad_and_are_not_certified():
         assert abs(out[1] - L * mp.quad(lambda s: mp.sin(th(s)), [0, 1])) < mp.mpf(10) ** -28
         assert 0 < V._QUAD.error < 1e-25
     assert "quadrature" in V._span_evaluator("clothoid", "iv").obstacle
+
+
+@pytest.mark.parametrize("kind", ["clothoid", "lac:2", "lac:0.5", "lac:0"])
+def test_every_family_verifies(kind):
+    """Quadrature families (mirrored ones included) verify in mpmath; they are not certified."""
+    pts = np.array([[0.0, 0.0], [1.0, 0.5], [2.0, 0.6], [3.0, 0.3]])
+    rep = ss.verify(ss.interpolate(pts, kind=kind), dps=30, certify=True)
+    assert rep.converged and rep.digits >= 12 and not rep.certified
+
+
+def test_multi_segment_splines_are_refused_clearly():
+    pts = np.array([[0.0, 0.0], [1.0, 0.5], [2.0, 0.6], [3.0, 0.3]])
+    with pytest.raises(ss.InputError, match="multi-segment"):
+        ss.verify(ss.interpolate(pts, segments_per_span=2))

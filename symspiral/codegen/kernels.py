@@ -66,10 +66,7 @@ class FamilyKernels:
         a, b, L, theta_a, theta_b, dx, dy = np.broadcast_arrays(
             *(np.asarray(v, float) for v in (a, b, L, theta_a, theta_b, dx, dy))
         )
-        nodes, w = gauss_nodes(self.panels(a, b, L))
-        q = self._span(nodes[:, None], a[None], b[None], L[None])
-        z = np.einsum("q,kqm->km", w, q["g"])  # (2, m)
-        dz = np.einsum("q,kjqm->kjm", w, q["dg"])  # (2, 3, m)
+        z, dz = self._chord_quadrature(a, b, L)
         end = self._span(np.ones(1)[:, None], a[None], b[None], L[None])
         phi1, dphi1 = end["phi"][0], end["dphi"][:, 0]  # (m,), (3, m)
         c, s = np.cos(theta_a), np.sin(theta_a)
@@ -86,6 +83,42 @@ class FamilyKernels:
         jac[2, 3] = 1.0
         jac[2, 4] = -1.0
         return {"residual": res, "jacobian": jac}
+
+    def _chord_quadrature(self, a, b, L, rtol: float = 2e-16):
+        """Chord (2, m) and its (a, b, L)-derivatives (2, 3, m) by composite Gauss–Legendre.
+
+        The panel count starts from :meth:`panels` and doubles until the chord changes by less than
+        ``rtol`` relative (up to 1024 panels): an end radius far smaller than the other makes the
+        integrand steep near that end (the profile's singularity is close), which heading variation
+        alone does not show."""
+        P = self.panels(a, b, L)
+
+        def at(P):
+            nodes, w = gauss_nodes(P)
+            q = self._span(nodes[:, None], a[None], b[None], L[None])
+            return np.einsum("q,kqm->km", w, q["g"]), np.einsum("q,kjqm->kjm", w, q["dg"])
+
+        z, dz = at(P)
+        while P < 1024:
+            z2, dz2 = at(2 * P)
+            scale = np.maximum(np.abs(z2).max(axis=0), 1e-300)
+            done = np.max(np.abs(z2 - z).max(axis=0) / scale) <= rtol * 8
+            z, dz, P = z2, dz2, 2 * P
+            if done:
+                break
+        return z, dz
+
+    def _converged_panels(self, a, b, L) -> int:
+        """The panel count at which the full-span chords have converged (used for partial chords)."""
+        P = self.panels(a, b, L)
+        prev = None
+        while P <= 1024:
+            nodes, w = gauss_nodes(P)
+            z = np.einsum("q,kqm->km", w, self._span(nodes[:, None], a[None], b[None], L[None])["g"])
+            if prev is not None and np.max(np.abs(z - prev).max(axis=0) / np.maximum(np.abs(z).max(axis=0), 1e-300)) <= 2e-15:
+                return P
+            prev, P = z, 2 * P
+        return 1024
 
     def panels(self, a, b, L) -> int:
         """Panels of 16 nodes for these spans: one per radian of the largest heading variation."""
@@ -127,7 +160,7 @@ class FamilyKernels:
         if self.method == "closed":
             return out
         t, a, b, L = np.broadcast_arrays(*(np.asarray(v, float) for v in (t, a, b, L)))
-        nodes, w = gauss_nodes(self.panels(a.ravel(), b.ravel(), L.ravel()))
+        nodes, w = gauss_nodes(self._converged_panels(a.ravel(), b.ravel(), L.ravel()))
         q = self._span(t[..., None] * nodes, a[..., None], b[..., None], L[..., None])["g"]
         out = dict(out)
         out["x"] = t * (q[0] @ w)

@@ -49,6 +49,8 @@ def get_family(name: str | Family, **params) -> Family:
             raise InputError(f"family {name!r}: parameters must be numbers (e.g. 'lac:2')") from None
         if not values:
             raise InputError(f"family {base!r} needs its parameter (e.g. '{base}:2' or alpha=2)")
+        if not all(abs(v) <= 20 for v in values):  # also rejects nan and inf
+            raise InputError(f"family {name!r}: parameters must be finite numbers between -20 and 20")
         return _from_factory(base, values)
     known = ", ".join(sorted(set(_REGISTRY) | {f + ":ALPHA" for f in _FACTORIES}))
     raise InputError(f"unknown segment family {name!r}: known families are {known}")

@@ -150,8 +150,10 @@ class SegmentDerivation:
 
     def evaluate(self, expr, **values):
         """Substitute numbers given by role (``a=1.0, b=2.0, L=1.5, t=1``) and evaluate."""
-        subs = {self.symbols[k]: v for k, v in values.items()}
-        return plain(sp.sympify(expr)).evalf(30, subs=subs)
+        subs = {self.symbols[k]: sp.Float(v, 30) if isinstance(v, float) else v for k, v in values.items()}
+        # substitute first: the stable functions take their limits at removable singularities
+        # (logdiv(a, a) = 1/a) before anything is rewritten into 0/0
+        return plain(sp.sympify(expr).subs(subs)).evalf(30)
 
 
 def _sample_points(rng: random.Random, d: SegmentDerivation, k: int = 5):
@@ -312,6 +314,9 @@ def derive(family: Family | str) -> SegmentDerivation:
     c, s = sp.cos(theta_a), sp.sin(theta_a)
     residuals = sp.Matrix([c * X1 - s * Y1 - dx, s * X1 + c * Y1 - dy, theta_a + phi1 - theta_b])
     jac = residuals.jacobian(sp.Matrix([A, B, L, theta_a, theta_b]))
+    if fam.positive_only:
+        # sign(a) of the mirror image is locally constant on valid spans (a ≠ 0): drop its DiracDelta
+        jac = jac.replace(sp.DiracDelta, lambda *args: sp.Integer(0))
     return SegmentDerivation(
         family=fam,
         symbols=S,
