@@ -120,9 +120,10 @@ def test_user_equation_constraint():
     c = float(ref.rho[0] + 2 * ref.rho[1])
     sp = ss.interpolate(p, end_tangents="free", tangents={6: ref.theta[6]}, constraints=[f"rho_0 + 2*rho_1 - {c!r}"])
     assert _same(sp, ref)
-    sp = ss.interpolate(p, end_tangents="free", constraints=["ds_0 - ds_1"], raise_on_failure=False)
-    # equal first spans are far from these data (Δs_0/Δs_1 ≈ 0.53): where Newton gets there, it holds
-    assert not sp.converged or abs(sp.ds[0] - sp.ds[1]) < 1e-10
+    # a mild arclength ratio, from the reference itself: the constraint holds exactly
+    c = float(1.05 * ref.ds[0] / ref.ds[1])
+    sp = ss.interpolate(p, end_tangents="free", constraints=[f"ds_0 - {c!r}*ds_1"])
+    assert abs(sp.ds[0] - c * sp.ds[1]) < 1e-10 and sp.residual <= 1e-12
     sp = ss.interpolate(p, end_tangents="free", constraints=["rho_6 - 0.9*rho_0"])
     assert abs(sp.rho[6] - 0.9 * sp.rho[0]) < 1e-10 and sp.residual <= 1e-12
 
