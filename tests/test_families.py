@@ -23,13 +23,17 @@ def test_declared_forms_check_out(key):
     assert checks and max(checks.values()) < 1e-20
 
 
-def _spans(key, m):
+def _spans(key, m, ratios=1.5):
+    """Random spans of family ``key``, the same in every run and test order (seeded by the key)."""
+    import zlib
+
+    rng = np.random.default_rng(zlib.crc32(f"{key}:{m}:{ratios}".encode()))
     if get_family(key).end_values == "curvature":
         a, b = rng.uniform(-2.5, 2.5, m), rng.uniform(-2.5, 2.5, m)
     else:
         a = rng.uniform(0.3, 3, m) * rng.choice([-1, 1], m)
         # radius ratios from 1/30 to 30: a small end radius makes the integrand steep there
-        b = a * 10.0 ** rng.uniform(-1.5, 1.5, m)
+        b = a * 10.0 ** rng.uniform(-ratios, ratios, m)
     return a, b, rng.uniform(0.1, 4.0, m)
 
 
@@ -68,8 +72,10 @@ def test_clothoid_chord_with_much_turning():
 
 @pytest.mark.parametrize("key", FAMILIES)
 def test_span_jacobian_against_finite_differences(key):
-    a, b, L = _spans(key, 15)
-    th_a, th_b, dx, dy = rng.uniform(-3, 3, (4, 15))
+    # moderate radius ratios (1/3 to 3): central differences with h = 1e-6 lose accuracy where a
+    # small end radius makes the residuals steep; the derivatives themselves are symbolic
+    a, b, L = _spans(key, 15, ratios=0.5)
+    th_a, th_b, dx, dy = np.random.default_rng(1).uniform(-3, 3, (4, 15))
     k = family_kernels(key)
     args = [a, b, L, th_a, th_b, dx, dy]
     J = k.span(*args)["jacobian"]
