@@ -51,17 +51,12 @@ def _check(spline) -> None:
 
 def _export(args) -> int:
     from .export import export
-    from .spline import Spline, write_atomic
+    from .io import read_spline
+    from .spline import write_atomic
 
     if not (args.tol > 0 and args.tol < float("inf")):
         raise InputError(f"--tol must be a positive number, not {args.tol!r}")
-    if args.spline == "-":
-        text = sys.stdin.read()
-        if not text.lstrip().startswith("{"):
-            raise InputError("stdin is not a spline JSON object")
-        spline = Spline.from_json(text)
-    else:
-        spline = Spline.from_json(args.spline)
+    spline = read_spline(args.spline)
     _check(spline)
     try:
         from .families import get_family

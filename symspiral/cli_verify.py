@@ -30,17 +30,11 @@ def register(sub) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from .errors import InputError, VerificationError
-    from .spline import Spline
+    from .errors import VerificationError
+    from .io import read_spline
     from .verify import verify
 
-    if args.spline == "-":
-        text = sys.stdin.read()
-        if not text.lstrip().startswith("{"):
-            raise InputError("stdin does not hold a spline JSON object")
-        spline = Spline.from_json(text)
-    else:
-        spline = Spline.from_json(args.spline)
+    spline = read_spline(args.spline)
     report = verify(spline, dps=args.dps, certify=args.certify, maxiter=args.maxiter, min_digits=args.min_digits)
     sys.stdout.write(json.dumps(report.to_dict(), indent=2) + "\n")
     sys.stdout.flush()

@@ -9,7 +9,7 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["read_points", "parse_points"]
+__all__ = ["read_points", "parse_points", "read_spline"]
 
 
 def parse_points(text: str, name: str = "input") -> np.ndarray:
@@ -75,3 +75,15 @@ def read_points(path: str) -> np.ndarray:
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"{path}: cannot read it ({exc})") from None
     return parse_points(text, path)
+
+
+def read_spline(path: str):
+    """Read a spline JSON from a file path, or from standard input when ``path`` is ``-``."""
+    from .spline import Spline
+
+    if path == "-":
+        text = sys.stdin.read()
+        if not text.lstrip().startswith("{"):
+            raise InputError("stdin does not hold a spline JSON object")
+        return Spline.from_json(text)
+    return Spline.from_json(path)
