@@ -2,36 +2,55 @@
 
 The log-spiral spline of Kuroda, Kuragano and Kubo (1998), derived in sympy, solved by sparse
 Newton from generated kernels, and the curves around it.
+
+The public names are loaded on first use, so ``import symspiral`` costs little and a solve from a
+warm kernel cache never imports sympy (it is imported when a derivation is asked for).
 """
 
-from .constraints import Curvature, Equation, Merge, Radius, Tangent
-from .errors import ConvergenceError, InputError, SymspiralError
-from .families import Family, get_family, register_family
-from .interpolate import interpolate
-from .batch import interpolate_many
-from .numeric.cubic import cubic_interpolant
-from .spline import Spline
-from .symbolic import derive
-from .verify import VerifyReport, verify
+from __future__ import annotations
+
+import importlib
+
+from .verify import VerifyReport, verify  # a function named like its module: bound here, not lazily
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "interpolate",
-    "interpolate_many",
-    "Spline",
-    "derive",
-    "cubic_interpolant",
-    "Family",
-    "get_family",
-    "register_family",
-    "Tangent",
-    "Radius",
-    "Curvature",
-    "Merge",
-    "Equation",
-    "SymspiralError",
-    "InputError",
-    "ConvergenceError",
-    "verify",
-]
+_EXPORTS = {
+    "interpolate": "symspiral.core.solve",
+    "build_problem": "symspiral.core.problem",
+    "solve": "symspiral.core.solve",
+    "solve_many": "symspiral.core.solve",
+    "spline_from_solution": "symspiral.core.solve",
+    "Problem": "symspiral.core.problem",
+    "Solution": "symspiral.core.solve",
+    "interpolate_many": "symspiral.batch",
+    "Spline": "symspiral.spline",
+    "derive": "symspiral.symbolic",
+    "cubic_interpolant": "symspiral.numeric.cubic",
+    "Family": "symspiral.families",
+    "get_family": "symspiral.families",
+    "register_family": "symspiral.families",
+    "Tangent": "symspiral.constraints",
+    "Radius": "symspiral.constraints",
+    "Curvature": "symspiral.constraints",
+    "Merge": "symspiral.constraints",
+    "Equation": "symspiral.constraints",
+    "SymspiralError": "symspiral.errors",
+    "InputError": "symspiral.errors",
+    "ConvergenceError": "symspiral.errors",
+}
+
+__all__ = sorted(_EXPORTS) + ["verify", "VerifyReport"]
+
+
+def __getattr__(name: str):
+    mod = _EXPORTS.get(name)
+    if mod is None:
+        raise AttributeError(f"module 'symspiral' has no attribute {name!r}")
+    value = getattr(importlib.import_module(mod), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_EXPORTS))

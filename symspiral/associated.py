@@ -704,7 +704,7 @@ def _measure(curve: _Associated, sp: Spline, S: np.ndarray, samples: int):
 
 def _solve_through(curve: _Associated, S: np.ndarray):
     """The G2 log-spiral spline through the exact curve's points at S, exact end tangents; or None."""
-    from .interpolate import interpolate
+    from .core.solve import interpolate
 
     pts = curve.position(S)
     a0 = float(curve.tangent_angle(np.array([S[0]]))[0])

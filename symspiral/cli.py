@@ -116,7 +116,7 @@ def _build_parser() -> argparse.ArgumentParser:
 
 
 def _solve(args) -> int:
-    from .interpolate import interpolate
+    from .core.solve import interpolate
     from .io import read_points
     from .spline import write_atomic
 

@@ -150,10 +150,10 @@ def _clothoids():
 
 def _captured_start(points, backend="numpy"):
     """The system and the Newton start ``interpolate`` builds for these points."""
-    from .batch import _setup
+    from .core.problem import build_problem
 
-    _, system, u0 = _setup(points, {"backend": backend})
-    return system, u0
+    prob = build_problem(points, kind="logspiral")
+    return prob.system(backend), prob.u0
 
 
 def _hybr_solver(points):
@@ -174,9 +174,9 @@ def _hybr_solver(points):
         V = u[cols_t]
         f = np.empty(system.n_equations)
         f[: 3 * n] = res_k(*V, dp[:, 0], dp[:, 1])["residual"].T.ravel() * scale
-        for kind, idx, cols, params in system._groups:
+        for kind, idx, cols, params, *_ in system._groups:
             args = [u[cols[:, j]] for j in range(cols.shape[1])] + [params[:, j] for j in range(params.shape[1])]
-            f[3 * n + idx] = kind.kernel(*args)["value"]
+            f[idx] = kind.kernel(*args)["value"]
         return f
 
     def solve():

@@ -23,10 +23,9 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
-from typing import Sequence, Union
+from typing import Any, Sequence, Union
 
 import numpy as np
-import sympy as sp
 
 from .errors import InputError
 
@@ -149,36 +148,98 @@ class Layout:
         )
 
 
-@dataclass(frozen=True)
 class ConstraintKind:
-    """A constraint equation ``expr(unknowns; params) = 0`` with its derived gradient."""
+    """A constraint equation ``expr(unknowns; params) = 0`` with its derived gradient.
 
-    name: str
-    expr: sp.Expr
-    unknowns: tuple
-    params: tuple = ()
+    ``expr`` is a sympy expression in the sympy symbols ``unknowns`` and ``params``; or, for the
+    built-in kinds, a function building it from symbols named by the strings ``unknowns`` and
+    ``params`` (declared so, this module imports no sympy until a derivation is needed).
+    """
+
+    def __init__(self, name: str, expr, unknowns: tuple, params: tuple = (), *, assumptions: dict | None = None):
+        self.name = name
+        self._expr = expr
+        self._unknowns = tuple(unknowns)
+        self._params = tuple(params)
+        self._assumptions = assumptions or {}
+        self._kernels: dict = {}
+
+    def __repr__(self):
+        return f"ConstraintKind({self.name!r})"
+
+    @property
+    def n_unknowns(self) -> int:
+        return len(self._unknowns)
+
+    @property
+    def n_params(self) -> int:
+        return len(self._params)
+
+    def _symbols(self, names):
+        import sympy as sp
+
+        return tuple(sp.Symbol(n, **self._assumptions.get(n, {"real": True})) if isinstance(n, str) else n
+                     for n in names)
 
     @functools.cached_property
+    def unknowns(self) -> tuple:
+        return self._symbols(self._unknowns)
+
+    @functools.cached_property
+    def params(self) -> tuple:
+        return self._symbols(self._params)
+
+    @functools.cached_property
+    def expr(self):
+        return self._expr(*self.unknowns, *self.params) if callable(self._expr) else self._expr
+
+    @property
     def kernel(self):
+        return self.kernel_for("numpy")
+
+    def solver_kernel(self, backend: str):
+        """The kernel a solve with kernel back end ``backend`` uses: compiled for the built-in kinds
+        (cached), numpy for user equations (compiling each would cost more than it saves)."""
+        if backend in ("c", "symengine") and not (callable(self._expr) and self.name in _BUILTIN_NAMES):
+            backend = "numpy"
+        return self.kernel_for(backend)
+
+    def kernel_for(self, backend: str = "numpy"):
+        """The kernel of this kind for ``backend`` ("numpy", "mpmath", "c"), generated once per kind.
+
+        Every back end evaluates the same expression and derived gradient.  The compiled kernels of
+        the built-in kinds are found from a warm cache without sympy (:mod:`symspiral.codegen.store`).
+        """
+        if backend in self._kernels:
+            return self._kernels[backend]
+        store_name = f"constraint {self.name}" if backend == "c" and callable(self._expr) and \
+            self.name in _BUILTIN_NAMES else None
+        if store_name is not None:
+            from .codegen import store
+            from .codegen.cload import load_c_bundle
+
+            man = store.lookup(store_name)
+            if man is not None:
+                try:
+                    k = load_c_bundle(man["path"], man["name"], man["args"], man["outputs"])
+                    self._kernels[backend] = k
+                    return k
+                except (OSError, KeyError, TypeError, AttributeError):
+                    pass
+        import sympy as sp
+
         from .codegen.bundle import make_bundle
 
         grad = sp.Matrix([sp.diff(self.expr, v) for v in self.unknowns])
-        return make_bundle(self.unknowns + self.params, {"value": self.expr, "grad": grad})
+        name = "symspiral_constraint_" + "".join(ch if ch.isalnum() else "_" for ch in self.name)
+        k = make_bundle(self.unknowns + self.params, {"value": self.expr, "grad": grad}, backend, name=name)
+        if store_name is not None and getattr(k, "backend", "") == "c":
+            from .codegen import store
 
-    def kernel_for(self, backend: str = "numpy"):
-        """The kernel of this kind for ``backend`` ("numpy" or "mpmath"), generated once per kind.
-
-        Both back ends lambdify the same expression and derived gradient; ``kernel`` is the numpy one.
-        """
-        if backend == "numpy":
-            return self.kernel
-        cache = self.__dict__.setdefault("_backend_kernels", {})
-        if backend not in cache:
-            from .codegen.bundle import make_bundle
-
-            grad = sp.Matrix([sp.diff(self.expr, v) for v in self.unknowns])
-            cache[backend] = make_bundle(self.unknowns + self.params, {"value": self.expr, "grad": grad}, backend)
-        return cache[backend]
+            store.record(store_name, {"path": k.library, "name": name, "args": list(k.args),
+                                      "outputs": {a: list(b) for a, b in k.outputs.items()}}, [k.library])
+        self._kernels[backend] = k
+        return k
 
 
 @dataclass(frozen=True)
@@ -192,20 +253,18 @@ class ConstraintRow:
     target: str = ""  # 'theta' / 'rho' for rows that pin one unknown (used for initial values)
 
 
-_th, _A = sp.symbols("theta A", real=True)
-_r, _R, _kap = sp.symbols("rho R kappa", real=True)
-_ra, _rm, _rb = sp.symbols("rho_a rho_m rho_b", real=True)
-_L1, _L2 = sp.symbols("L_1 L_2", positive=True)
-
-TANGENT = ConstraintKind("tangent", _th - _A, (_th,), (_A,))
-RADIUS = ConstraintKind("radius", _r / _R - 1, (_r,), (_R,))
-CURVATURE = ConstraintKind("curvature", _r * _kap - 1, (_r,), (_kap,))
+_POS = {"L_1": {"positive": True}, "L_2": {"positive": True}}
+TANGENT = ConstraintKind("tangent", lambda th, A: th - A, ("theta",), ("A",))
+RADIUS = ConstraintKind("radius", lambda r, R: r / R - 1, ("rho",), ("R",))
+CURVATURE = ConstraintKind("curvature", lambda r, kap: r * kap - 1, ("rho",), ("kappa",))
 # the same conditions on a curvature knot (unknown κ): κR − 1, and κ − K (K may be 0 there)
-_k = sp.Symbol("kappa", real=True)
-RADIUS_K = ConstraintKind("radius_k", _k * _R - 1, (_k,), (_R,))
-CURVATURE_K = ConstraintKind("curvature_k", _k - _kap, (_k,), (_kap,))
-MERGE = ConstraintKind("merge", (_rm - _ra) / _L1 - (_rb - _rm) / _L2, (_ra, _rm, _rb, _L1, _L2))
-EQUAL_LENGTH = ConstraintKind("equal_length", (_L1 - _L2) / (_L1 + _L2), (_L1, _L2))
+RADIUS_K = ConstraintKind("radius_k", lambda k, R: k * R - 1, ("kappa",), ("R",))
+CURVATURE_K = ConstraintKind("curvature_k", lambda k, kap: k - kap, ("kappa",), ("K",))
+MERGE = ConstraintKind("merge", lambda ra, rm, rb, L1, L2: (rm - ra) / L1 - (rb - rm) / L2,
+                       ("rho_a", "rho_m", "rho_b", "L_1", "L_2"), assumptions=_POS)
+EQUAL_LENGTH = ConstraintKind("equal_length", lambda L1, L2: (L1 - L2) / (L1 + L2), ("L_1", "L_2"),
+                              assumptions=_POS)
+_BUILTIN_NAMES = {"tangent", "radius", "curvature", "radius_k", "curvature_k", "merge", "equal_length"}
 
 
 def _point(i, layout, what):
@@ -311,9 +370,11 @@ class Equation:
     ``"ds_0 - ds_1"``; its Jacobian row is derived by sympy.
     """
 
-    expr: Union[str, sp.Expr]
+    expr: Union[str, Any]
 
     def rows(self, layout: Layout):
+        import sympy as sp
+
         names = layout.names
         syms = {nm: sp.Symbol(nm, real=True) for nm in names}
         try:
@@ -342,11 +403,19 @@ class Equation:
 ConstraintLike = Union[Tangent, Radius, Curvature, Merge, Equation]
 
 
+def _is_sympy(obj) -> bool:
+    """A sympy object, told without importing sympy (it is loaded when the object exists)."""
+    import sys
+
+    sp = sys.modules.get("sympy")
+    return sp is not None and isinstance(obj, sp.Basic)
+
+
 def as_constraint(c) -> ConstraintLike:
     """Accept a constraint object, or a string/sympy expression meaning :class:`Equation`."""
     if isinstance(c, (Tangent, Radius, Curvature, Merge, EqualLength, Equation)):
         return c
-    if isinstance(c, (str, sp.Basic)):
+    if isinstance(c, str) or _is_sympy(c):
         return Equation(c)
     raise InputError(f"not a constraint: {c!r} (use Tangent, Radius, Curvature, Merge, Equation or an expression)")
 

@@ -157,7 +157,7 @@ def g1_with_cubic_tangents(p, **kw):
     Every interior knot is double (multiplicity 2, eqs. (4)–(5)), which adds one radius unknown per
     interior point; the n+1 tangent constraints make the system square (4n + 1 equations).
     """
-    from .interpolate import interpolate
+    from .core.solve import interpolate
     from .numeric.cubic import cubic_interpolant
 
     p = np.asarray(p, float)
@@ -334,7 +334,7 @@ def kuroda_fig2(out=None, *, keep: bool = False) -> FigureResult:
     (d) keeps the cubic's end tangent at the last point only: merging spans 0 and 1 is a constraint,
     and a G2 spline takes two.
     """
-    from .interpolate import interpolate
+    from .core.solve import interpolate
     from .numeric.cubic import cubic_interpolant
 
     p = points("kuroda_fig2")
@@ -399,7 +399,7 @@ def kuroda_fig2(out=None, *, keep: bool = False) -> FigureResult:
 def kuroda_fig3(out=None, *, keep: bool = False) -> FigureResult:
     """Fig. 3: a G2 log-spiral spline with its evolute (two cusps) and the radius drawn at the points."""
     from .associated import evolute
-    from .interpolate import interpolate
+    from .core.solve import interpolate
 
     p = points("kuroda_fig3")
     sp = interpolate(p)
@@ -441,7 +441,7 @@ def kuroda_fig4(out=None, *, keep: bool = False, tol: float = 1e-3) -> FigureRes
     printed belongs to r − (c + s)T).
     """
     from .associated import evolute, involute, offset, offset_via_evolute
-    from .interpolate import interpolate
+    from .core.solve import interpolate
 
     p = points("kuroda_fig2")
     sp = interpolate(p, end_tangents="free")
@@ -516,7 +516,7 @@ def kuroda_fig5(out=None, *, keep: bool = False) -> FigureResult:
 
     Radius graphs clipped to [−10, 10] (the radius is infinite at the inflection).
     """
-    from .interpolate import interpolate
+    from .core.solve import interpolate
     from .numeric.cubic import cubic_interpolant
 
     p = points("kuroda_fig5")
@@ -558,7 +558,7 @@ def timing(out=None, *, repeats: int = 20, keep: bool = False) -> FigureResult:
     has 5 and 6 correct significant digits (against the converged solution) and the wall time of a
     whole solve (median of ``repeats``), beside the paper's Mathematica figures.
     """
-    from .interpolate import interpolate
+    from .core.solve import interpolate
 
     p = points("kuroda_fig2")
     rows = {}

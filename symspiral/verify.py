@@ -53,7 +53,6 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
-import sympy as sp
 
 from .errors import InputError, VerificationError
 
@@ -287,7 +286,12 @@ _IV_FUNCTIONS: dict[str, Callable[[], Any]] = {
     "dlogdiv_a": lambda: iv_dlogdiv_a,
     "dlogdiv_b": lambda: iv_dlogdiv_b,
 }
-_IV_SYMPY = {sp.sin: "sin", sp.cos: "cos", sp.tan: "tan", sp.exp: "exp", sp.log: "log", sp.sign: "sign"}
+
+
+def _iv_sympy() -> dict:
+    import sympy as sp  # this module imports sympy only when an expression is handled
+
+    return {sp.sin: "sin", sp.cos: "cos", sp.tan: "tan", sp.exp: "exp", sp.log: "log", sp.sign: "sign"}
 
 
 def _iv_namespace() -> dict:
@@ -300,9 +304,11 @@ def _iv_namespace() -> dict:
     return ns
 
 
-def _interval_obstacle(exprs: Sequence[sp.Basic]) -> str:
+def _interval_obstacle(exprs: Sequence) -> str:
     """Why the expressions cannot be enclosed in interval arithmetic here ('' when they can)."""
-    allowed = set(_IV_SYMPY) | {sp.Abs}
+    import sympy as sp
+
+    allowed = set(_iv_sympy()) | {sp.Abs}
     bad: set = set()
     for e in exprs:
         if e.has(sp.Integral):
@@ -377,6 +383,8 @@ def _span_evaluator(family: str, context: str) -> _SpanEvaluator:
     tracked) for the chord integrals.  "iv": the same expressions over interval functions, or an
     obstacle saying why there is no rigorous enclosure.
     """
+    import sympy as sp
+
     from .symbolic import derive
 
     d = derive(family)
@@ -411,6 +419,8 @@ def _span_evaluator(family: str, context: str) -> _SpanEvaluator:
 @functools.lru_cache(maxsize=256)
 def _iv_constraint(kind) -> Callable:
     """Interval evaluator of a constraint kind: ``(*unknowns, *params) -> [value, *grad]``."""
+    import sympy as sp
+
     grad = [sp.diff(kind.expr, v) for v in kind.unknowns]
     obstacle = _interval_obstacle([kind.expr] + grad)
     if obstacle:
@@ -651,9 +661,8 @@ def _unknown_vector(spline) -> np.ndarray:
 
 
 def _system_of(spline):
-    """The double-precision System of ``spline``, rebuilt from its recorded constraint rows."""
-    from .constraints import row_from_dict
-    from .system import System
+    """The double-precision System of ``spline``, rebuilt from its recorded constraint rows
+    (:meth:`Problem.from_spline <symspiral.core.problem.Problem.from_spline>`)."""
 
     lay = spline.layout
     if getattr(spline, "free_points", ()):
@@ -668,8 +677,9 @@ def _system_of(spline):
             f"{len(spline.rho)} radii, {len(spline.ds)} arclengths, {len(spline.theta)} angles, "
             f"{len(spline.families)} families for multiplicities {list(spline.multiplicity)}"
         )
-    rows = [row_from_dict(dict(c), lay) for c in getattr(spline, "constraints", ())]
-    system = System(np.asarray(spline.points, float), lay, tuple(spline.families), rows)
+    from .core.problem import Problem
+
+    system = Problem.from_spline(spline).system()
     if system.n_equations > system.n_unknowns:
         raise InputError(f"the recorded constraints give {system.n_equations} equations for "
                          f"{system.n_unknowns} unknowns")
@@ -717,7 +727,7 @@ def verify(
     """
     from mpmath import iv, mp
 
-    from .system import System  # noqa: F401  (import errors surface here, not mid-run)
+    from .core.system import System  # noqa: F401  (import errors surface here, not mid-run)
 
     if int(dps) != dps or dps < 20:
         raise InputError(f"dps must be an integer of at least 20 (double precision has ~16 digits), not {dps}")

@@ -14,10 +14,8 @@ import functools
 from dataclasses import dataclass
 
 import numpy as np
-import sympy as sp
 
 from ..families import Family, get_family
-from .bundle import KernelBundle, make_bundle
 
 __all__ = ["FamilyKernels", "family_kernels", "gauss_nodes", "span_outputs"]
 
@@ -48,8 +46,8 @@ class FamilyKernels:
     family: Family
     method: str
     backend: str
-    _span: KernelBundle
-    _curve: KernelBundle
+    _span: object
+    _curve: object
 
     # ------------------------------------------------------------------ spans
     def span_stacked(self, X: np.ndarray):
@@ -175,6 +173,8 @@ def span_outputs(d) -> tuple[tuple, dict]:
     Quadrature: ``(t, a, b, L) -> g (2,), dg (2, 3), phi, dphi (3,)``: the integrand L (cos θ, sin θ),
     its derivatives with respect to (a, b, L), the heading θ(t) − θ_a and its derivatives.
     """
+    import sympy as sp
+
     S = d.symbols
     if d.method == "closed":
         return tuple(d.args), {"residual": d.residuals, "jacobian": d.jacobian}
@@ -189,16 +189,60 @@ def _c_name(key: str, what: str) -> str:
     return "symspiral_" + "".join(ch if ch.isalnum() else "_" for ch in key) + "_" + what
 
 
-@functools.lru_cache(maxsize=None)
 def family_kernels(family: Family | str, backend: str = "numpy") -> FamilyKernels:
     """Generate (once per process) the kernels of ``family`` for ``backend``.
 
-    ``backend`` is one of ``"numpy"``, ``"mpmath"``, ``"c"`` (compiled, cached on disk) or
-    ``"symengine"`` (LLVM); the last two fall back to numpy with a warning when unavailable.
+    ``backend`` is one of ``"numpy"``, ``"mpmath"``, ``"c"`` (compiled, cached on disk),
+    ``"symengine"`` (LLVM) or ``"auto"`` (``"c"`` where a C compiler exists); ``"c"`` and
+    ``"symengine"`` fall back to numpy with a warning when unavailable.  Compiled kernels of the
+    package's own families are found from a warm cache without sympy
+    (:mod:`symspiral.codegen.store`).
     """
-    from ..symbolic import derive
+    if backend == "auto":
+        from ..numeric.cbuild import find_compiler
 
+        backend = "c" if find_compiler() is not None else "numpy"
     fam = get_family(family)
+    return _family_kernels(fam.key if _registered(fam) else fam, backend)
+
+
+def _registered(fam: Family) -> bool:
+    try:
+        return get_family(fam.key) is fam
+    except Exception:  # noqa: BLE001  (an unregistered user family: keyed by the object itself)
+        return False
+
+
+def _store_name(fam: Family) -> str | None:
+    from . import store
+
+    decl = fam.radius or fam.curvature
+    if not (store.package_declared(decl) and (fam.heading is None or store.package_declared(fam.heading))):
+        return None
+    return f"family {fam.key}"
+
+
+@functools.lru_cache(maxsize=None)
+def _family_kernels(family, backend: str) -> FamilyKernels:
+    fam = get_family(family)
+    name = _store_name(fam) if backend == "c" else None
+    if name is not None:
+        from . import store
+        from .cload import load_c_bundle
+
+        man = store.lookup(name)
+        if man is not None:
+            try:
+                span = load_c_bundle(man["span"]["path"], man["span"]["name"], man["span"]["args"],
+                                     man["span"]["outputs"])
+                curve = load_c_bundle(man["curve"]["path"], man["curve"]["name"], man["curve"]["args"],
+                                      man["curve"]["outputs"])
+                return FamilyKernels(family=fam, method=man["method"], backend="c", _span=span, _curve=curve)
+            except (OSError, KeyError, TypeError, AttributeError):
+                pass  # a manifest that does not load: derive again
+    from ..symbolic import derive
+    from .bundle import make_bundle
+
     d = derive(fam)
     S = d.symbols
     cargs = (S["t"], S["a"], S["b"], S["L"])
@@ -209,4 +253,20 @@ def family_kernels(family: Family | str, backend: str = "numpy") -> FamilyKernel
     else:
         couts = {"heading": d.heading, "radius": d.radius, "curvature": d.curvature}
     curve = make_bundle(cargs, couts, backend, name=_c_name(fam.key, "curve"))
-    return FamilyKernels(family=fam, method=d.method, backend=backend, _span=span, _curve=curve)
+    if name is not None and span.backend == "c" and curve.backend == "c":
+        from . import store
+
+        def entry(b, nm):
+            return {"path": b.library, "name": nm, "args": list(b.args),
+                    "outputs": {k: list(v) for k, v in b.outputs.items()}}
+
+        store.record(name, {"method": d.method, "span": entry(span, _c_ident(_c_name(fam.key, "span"))),
+                            "curve": entry(curve, _c_ident(_c_name(fam.key, "curve")))},
+                     [span.library, curve.library])
+    return FamilyKernels(family=fam, method=d.method, backend=span.backend, _span=span, _curve=curve)
+
+
+def _c_ident(name: str) -> str:
+    from ..numeric.cbuild import _ident
+
+    return _ident(name)

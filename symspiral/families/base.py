@@ -14,13 +14,13 @@ trusted (:meth:`symspiral.symbolic.SegmentDerivation.verify`).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Optional
-
-import sympy as sp
+from typing import Any, Callable, Optional
 
 __all__ = ["Family"]
 
-Expr = sp.Expr
+# declarations are sympy callables, but this module does not import sympy: the solver reads a
+# family's name, key and end values without a derivation
+Expr = Any
 Profile = Callable[[Expr, Expr, Expr], Expr]
 Form = Callable[[Expr, Expr, Expr, Expr], Expr]
 ChordForm = Callable[[Expr, Expr, Expr, Expr], "tuple[Expr, Expr]"]
@@ -85,7 +85,13 @@ class Family:
 
     @property
     def param_dict(self) -> dict:
-        return {k: (float(v) if isinstance(v, (sp.Basic, float, int)) else v) for k, v in self.params}
+        out = {}
+        for k, v in self.params:
+            try:
+                out[k] = float(v)
+            except (TypeError, ValueError):
+                out[k] = v
+        return out
 
 
 def _fmt(v) -> str:

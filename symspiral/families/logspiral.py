@@ -12,9 +12,6 @@ nearly circular spans.  Both forms are checked against the derivation by symspir
 
 from __future__ import annotations
 
-import sympy as sp
-
-from ..symbolic.functions import logdiv
 from .base import Family
 
 
@@ -23,10 +20,14 @@ def _radius(t, ra, rb):
 
 
 def _heading(t, ra, rb, L):
+    from ..symbolic.functions import logdiv
+
     return L * t * logdiv(ra, ra + (rb - ra) * t)
 
 
 def _chord(t, ra, rb, L):
+    import sympy as sp
+
     d = rb - ra
     phi = _heading(t, ra, rb, L)
     A = d * t * sp.cos(phi) - 2 * ra * sp.sin(phi / 2) ** 2  # Re(ρ(t) e^{iφ} − ρ_a)

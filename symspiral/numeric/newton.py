@@ -1,23 +1,34 @@
-"""Sparse Newton–Raphson with a minimum-norm step for underdetermined systems (Kuroda et al. eq. (13)).
+"""One damped Newton–Raphson for every solve (Kuroda et al. 1998, eq. (13)): single systems, stacked
+batches of independent systems, any precision.
 
-Square systems: the Newton step solves J δ = −f by sparse LU.  Fewer equations than unknowns: the
-minimum-norm step δ = −D (JD)ᵀ((JD)(JD)ᵀ)⁻¹ f, the Moore–Penrose inverse of the column-scaled
-Jacobian JD applied to f, computed from the sparse augmented system [[I, (JD)ᵀ], [JD, 0]] (never
-a dense pseudo-inverse, and without squaring the condition number as (JD)(JD)ᵀ would).  D scales
-unknowns of length by a characteristic length, so the step's norm does not mix units.
+The loop is written once; what varies is given to it:
 
-Safeguards: a step never moves a sign-locked unknown (radii, arclengths) across zero, nor shrinks
-it by more than a factor 10 at once (fraction to the boundary); Armijo backtracking on ‖f‖₂ down
-to α = 2⁻¹², then Levenberg–Marquardt steps of growing damping when no Newton step passes; an
-iteration cap.  Stopping: ‖f‖∞ ≤ max(tol, floor), where floor = 16 eps max_i (|J| |x|)_i is the change in
-f that rounding x to double precision alone causes (it grows with |θ| on long spirals and with
-ρ/Δs on nearly straight spans, where a fixed tolerance would never be met); or a step that no
-longer reduces ‖f‖ (then ``converged`` tells whether that level is within the target).
+* the **linear step** (:class:`SparseStep`: banded LU on the fixed pattern, sparse LU, or the
+  minimum-norm step for fewer equations than unknowns; a dense or banded mpmath step for
+  verification), an object with ``step(J, f)``, ``abs_matvec(J, x)`` and, optionally,
+  ``lm_step(J, f, lam)``;
+* the **blocks**: a stacked batch of independent splines is one block-diagonal system; stopping,
+  fraction to the boundary, line search and polish are per block, with masks, so a block that is
+  done stops moving and one that fails is reported without stopping the others;
+* the **arithmetic**: float64 arrays, or numpy object arrays of mpmath numbers (``eps`` and
+  ``sqrt`` of the working precision are arguments).
+
+Square systems: the Newton step solves J δ = −f.  Fewer equations than unknowns: the minimum-norm
+step δ = −D (JD)ᵀ((JD)(JD)ᵀ)⁻¹ f of the column-scaled Jacobian JD (D: the unknowns'
+characteristic sizes, so the step's norm does not mix units), from the sparse augmented system
+[[I, (JD)ᵀ], [JD, 0]] (the condition of JD, where (JD)(JD)ᵀ would square it).
+
+Safeguards: a step never moves a sign-locked unknown (radii, arclengths) across zero, nor shrinks it
+by more than a factor 10 at once (fraction to the boundary); Armijo backtracking on ‖f‖₂ down to
+α = 2⁻¹²; for a single system, Levenberg–Marquardt steps of growing damping when no Newton step
+passes.  Stopping: ‖f‖∞ ≤ max(tol, floor), floor = 16 eps maxᵢ (|J| |x|)ᵢ, the change in f that
+rounding x alone causes (it grows with |θ| on long spirals and with ρ/Δs on nearly straight spans,
+where a fixed tolerance would never be met); then a polish of at most three full steps while each
+at least halves the residual.
 """
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass, field
 from typing import Callable, Optional
 
@@ -25,23 +36,21 @@ import numpy as np
 import scipy.sparse as sps
 import scipy.sparse.linalg as spla
 
-__all__ = ["FixedPattern", "NewtonResult", "SingularJacobian", "newton", "newton_step", "roundoff_floor"]
+from .band import MAX_BAND, FixedPattern, SingularJacobian, pattern_of
 
-#: widest band (kl + ku) solved by LAPACK's banded LU; wider patterns use sparse LU
-MAX_BAND = 64
+__all__ = ["FixedPattern", "MAX_BAND", "NewtonResult", "SingularJacobian", "SparseStep", "newton", "newton_step",
+           "roundoff_floor"]
 
-
-class SingularJacobian(RuntimeError):
-    """The Jacobian (or JJᵀ) is singular at ``x``; ``J`` is kept for diagnosis."""
-
-    def __init__(self, J, x):
-        super().__init__("singular Jacobian")
-        self.J, self.x = J, x
+_EPS = float(np.finfo(float).eps)
 
 
 @dataclass
 class NewtonResult:
-    """Outcome of :func:`newton`: the iterate, the history of ‖f‖∞, and why it stopped."""
+    """Outcome of :func:`newton`: the iterate, the history of ‖f‖∞, and why it stopped.
+
+    For a stacked batch (``blocks=``) ``converged``, ``iterations``, ``residual`` and ``history`` are
+    per block (arrays and a list of lists) and ``failed`` marks the blocks whose iteration broke down.
+    """
 
     x: np.ndarray
     converged: bool
@@ -49,231 +58,10 @@ class NewtonResult:
     residual: float
     history: list = field(default_factory=list)
     message: str = ""
+    failed: Optional[np.ndarray] = None
 
 
-class FixedPattern:
-    """A sparsity pattern fixed once, with a band layout for square matrices.
-
-    Built from the (row, column) of every entry a caller writes in a fixed order; then
-    :meth:`matrix` turns each new data vector into a CSC matrix sharing the pattern's index arrays
-    (no COO sort per call), and :func:`newton_step` solves square systems by LAPACK's banded LU
-    (``dgbsv``) on the band found here: columns in reverse Cuthill–McKee order of the pattern of
-    AᵀA, rows by their first column in that order.  Partial pivoting within the band makes this
-    Gaussian elimination with partial pivoting on the permuted matrix.  Patterns whose band is
-    wider than :data:`MAX_BAND` (far-reaching constraints) keep sparse LU.
-
-    Parameters
-    ----------
-    rows, cols : ndarray of int
-        Position of each entry, in the order of the data vectors to come (duplicates are summed).
-    shape : (int, int)
-    """
-
-    def __init__(self, rows, cols, shape):
-        rows = np.asarray(rows, np.int64)
-        cols = np.asarray(cols, np.int64)
-        m, n = shape
-        self.shape = (int(m), int(n))
-        order = np.lexsort((rows, cols))
-        key = cols[order] * max(m, 1) + rows[order]
-        first = np.ones(len(key), bool)
-        first[1:] = key[1:] != key[:-1]
-        self._order = order
-        self._dups = not bool(first.all())
-        self._starts = np.flatnonzero(first)
-        r_u, c_u = rows[order][first], cols[order][first]
-        idx_dtype = np.int32 if max(m, n, len(r_u)) < 2**31 - 1 else np.int64
-        self.indices = r_u.astype(idx_dtype)
-        self.indptr = np.searchsorted(c_u, np.arange(n + 1)).astype(idx_dtype)
-        self.entry_rows, self.entry_cols = r_u, c_u
-        self.band = self._band_layout() if m == n and n > 0 else None
-        self._template = None
-        self._cloning = False
-
-    @classmethod
-    def cached(cls, rows, cols, shape) -> "FixedPattern":
-        """The pattern of these entries, shared by every system of the same structure in this process
-        (repeated solves of one size, an editor dragging points) so the band layout is found once."""
-        import hashlib
-
-        rows = np.ascontiguousarray(rows, np.int64)
-        cols = np.ascontiguousarray(cols, np.int64)
-        h = hashlib.blake2b(rows.tobytes(), digest_size=16)
-        h.update(cols.tobytes())
-        key = (tuple(shape), len(rows), h.hexdigest())
-        pat = _PATTERNS.pop(key, None)
-        if pat is None:
-            pat = cls(rows, cols, shape)
-        _PATTERNS[key] = pat  # most recent last
-        while len(_PATTERNS) > 32:
-            _PATTERNS.pop(next(iter(_PATTERNS)))
-        return pat
-
-    def _band_layout(self):
-        from scipy.sparse.csgraph import reverse_cuthill_mckee
-
-        m, n = self.shape
-        pat = sps.csc_matrix((np.ones(len(self.indices)), self.indices, self.indptr), shape=self.shape)
-        g = sps.csr_matrix(pat.T @ pat)
-        pc = np.asarray(reverse_cuthill_mckee(g, symmetric_mode=True), np.int64)
-        inv_c = np.empty(n, np.int64)
-        inv_c[pc] = np.arange(n)
-        jn = inv_c[self.entry_cols]
-        first_col = np.full(m, n, np.int64)
-        np.minimum.at(first_col, self.entry_rows, jn)
-        pr = np.argsort(first_col, kind="stable")
-        inv_r = np.empty(m, np.int64)
-        inv_r[pr] = np.arange(m)
-        i_n = inv_r[self.entry_rows]
-        kl = int(max(0, np.max(i_n - jn)))
-        ku = int(max(0, np.max(jn - i_n)))
-        if kl + ku > MAX_BAND and n > 2 * MAX_BAND:
-            return None
-        ldab = 2 * kl + ku + 1
-        # LAPACK band storage, column-major: A[i, j] at ab[kl + ku + i - j, j], i.e. flat j*ldab + kl + ku + i - j
-        flat = jn * ldab + (kl + ku + i_n - jn)
-        return {"kl": kl, "ku": ku, "rows": pr, "cols": pc, "flat": flat, "ldab": ldab}
-
-    def csc_data(self, data: np.ndarray) -> np.ndarray:
-        """Entries in CSC order (duplicates summed)."""
-        d = np.asarray(data, float)[self._order]
-        return np.add.reduceat(d, self._starts) if self._dups else d
-
-    def _make(self, data):
-        J = sps.csc_matrix((data, self.indices, self.indptr), shape=self.shape, copy=False)
-        J._symspiral_pattern = self
-        return J
-
-    def matrix(self, data: np.ndarray) -> sps.csc_matrix:
-        """The CSC matrix with these entries (in the order given at construction).
-
-        scipy's constructor re-validates the index arrays on every call (tens of microseconds, more
-        than a small spline's kernels); a matrix of this fixed pattern is instead cloned from a
-        validated template with only its data replaced, when that clone is checked once to behave
-        like a constructed matrix (otherwise the constructor is used).
-        """
-        d = self.csc_data(data)
-        if self._template is None:
-            self._template = self._make(np.zeros(len(self.indices)))
-            probe = np.arange(1.0, len(self.indices) + 1.0)
-            try:
-                ok = _clone(self._template, probe).toarray().tolist() == self._make(probe).toarray().tolist() \
-                    if max(self.shape) <= 200 else True
-            except Exception:  # noqa: BLE001  (an unexpected scipy layout: use the constructor)
-                ok = False
-            self._cloning = bool(ok) and isinstance(getattr(self._template, "__dict__", None), dict)
-        return _clone(self._template, d) if self._cloning else self._make(d)
-
-    def solve(self, J, rhs: np.ndarray) -> np.ndarray:
-        """Solve J x = rhs by banded LU with partial pivoting (J built by :meth:`matrix`).
-
-        The compiled band solver of :func:`_band_solver` when a C compiler is present (LAPACK's
-        ``dgbsv`` spends most of its time in per-column BLAS calls on bands this narrow), else
-        ``dgbsv``.  Raises :class:`SingularJacobian` on a zero pivot.
-        """
-        b = self.band
-        n = self.shape[1]
-        buf = np.zeros(n * b["ldab"])
-        buf[b["flat"]] = J.data
-        y = np.ascontiguousarray(rhs[b["rows"]], dtype=float)
-        cfun = _band_solver()
-        if cfun is not None:
-            info = cfun(n, b["kl"], b["ku"], buf.ctypes.data, y.ctypes.data)
-        else:
-            from scipy.linalg.lapack import dgbsv
-
-            ab = buf.reshape(n, b["ldab"]).T  # Fortran-ordered (ldab, n) view
-            _, _, y, info = dgbsv(b["kl"], b["ku"], ab, y, overwrite_ab=1, overwrite_b=1)
-        if info != 0:
-            raise SingularJacobian(J, None)
-        x = np.empty_like(y)
-        x[b["cols"]] = y
-        return x
-
-    def abs_matvec(self, J, v: np.ndarray) -> np.ndarray:
-        """|J| |v| without forming |J|."""
-        return np.bincount(self.entry_rows, weights=np.abs(J.data) * np.abs(v)[self.entry_cols],
-                           minlength=self.shape[0])
-
-
-_PATTERNS: dict = {}
-
-_BAND_C = r"""
-#include <math.h>
-#include <stdint.h>
-/* Banded LU with partial pivoting and the solve, in place (LAPACK dgbsv storage, column-major,
-   ldab = 2 kl + ku + 1, A(i, j) at ab[kl + ku + i - j + j*ldab]; rows 0..kl-1 hold the fill-in).
-   The right-hand side is eliminated along.  Returns 0, or j + 1 when pivot j is zero. */
-#define A(i, j) ab[kv + (i) - (j) + (j) * ldab]
-int symspiral_band_solve(int64_t n, int64_t kl, int64_t ku, double *ab, double *b)
-{
-    const int64_t kv = kl + ku, ldab = 2 * kl + ku + 1;
-    int64_t ju = 0;
-    for (int64_t j = 0; j < n; ++j) {
-        int64_t km = kl < n - 1 - j ? kl : n - 1 - j;
-        int64_t p = 0;
-        double amax = fabs(A(j, j));
-        for (int64_t r = 1; r <= km; ++r)
-            if (fabs(A(j + r, j)) > amax) { amax = fabs(A(j + r, j)); p = r; }
-        if (amax == 0.0 || !isfinite(amax)) return (int)(j + 1);
-        int64_t jl = j + ku + p < n - 1 ? j + ku + p : n - 1;
-        if (jl > ju) ju = jl;
-        if (p) {
-            for (int64_t c = j; c <= ju; ++c) { double t = A(j, c); A(j, c) = A(j + p, c); A(j + p, c) = t; }
-            double t = b[j]; b[j] = b[j + p]; b[j + p] = t;
-        }
-        const double piv = A(j, j);
-        for (int64_t r = 1; r <= km; ++r) {
-            const double l = A(j + r, j) / piv;
-            A(j + r, j) = l;
-            for (int64_t c = j + 1; c <= ju; ++c) A(j + r, c) -= l * A(j, c);
-            b[j + r] -= l * b[j];
-        }
-    }
-    for (int64_t j = n - 1; j >= 0; --j) {
-        double s = b[j];
-        int64_t cmax = j + kv < n - 1 ? j + kv : n - 1;
-        for (int64_t c = j + 1; c <= cmax; ++c) s -= A(j, c) * b[c];
-        b[j] = s / A(j, j);
-    }
-    return 0;
-}
-"""
-
-
-@functools.lru_cache(maxsize=1)
-def _band_solver():
-    """The compiled band solver (ctypes), or None without a C compiler."""
-    import ctypes
-
-    from .cbuild import CompilerNotFound, compile_library
-
-    try:
-        lib = ctypes.CDLL(str(compile_library(_BAND_C, stem="symspiral_band_solve")))
-    except (CompilerNotFound, OSError):
-        return None
-    f = lib.symspiral_band_solve
-    f.restype = ctypes.c_int
-    f.argtypes = [ctypes.c_int64, ctypes.c_int64, ctypes.c_int64, ctypes.c_void_p, ctypes.c_void_p]
-    return f
-
-
-def _clone(template, data):
-    J = template.__class__.__new__(template.__class__)
-    J.__dict__.update(template.__dict__)
-    J.data = data
-    return J
-
-
-def _pattern(J):
-    p = getattr(J, "_symspiral_pattern", None)
-    # attributes do not survive scipy operations, so a present one belongs to this very matrix;
-    # the checks guard against in-place edits of its structure
-    if p is not None and J.shape == p.shape and len(J.indices) == len(p.indices) and J.format == "csc":
-        return p
-    return None
-
-
+# ----------------------------------------------------------------------------- linear steps
 def _factor(A, x):
     try:
         return spla.splu(sps.csc_matrix(A))
@@ -281,18 +69,17 @@ def _factor(A, x):
         raise SingularJacobian(A, x) from exc
 
 
-def newton_step(J, f, col_scale=None):
-    """Newton step for a square J, or the minimum-norm step for a wide J."""
+def newton_step(J, f, col_scale=None, engine: str = "auto"):
+    """Newton step for a square J (banded LU on its fixed pattern, else sparse LU), or the
+    minimum-norm step for a wide J."""
     m, n = J.shape
-    pat = _pattern(J) if m == n else None
+    pat = pattern_of(J) if m == n else None
     if pat is not None and pat.band is not None:
-        step = pat.solve(J, -np.asarray(f, float))
+        step = pat.solve(J, -np.asarray(f, float), engine=engine)
     elif m == n:
         lu = _factor(J, None)
         step = lu.solve(-f)
     elif m < n:
-        # minimum-norm step z of JD z = -f from the augmented system [[I, (JD)ᵀ], [JD, 0]]:
-        # its condition is that of JD, where the normal equations (JD)(JD)ᵀ would square it
         d = col_scale if col_scale is not None else np.ones(n)
         JD = sps.csr_matrix(J @ sps.diags(d))
         K = sps.bmat([[sps.identity(n), JD.T], [JD, None]], format="csc")
@@ -306,49 +93,90 @@ def newton_step(J, f, col_scale=None):
     return step
 
 
-def _line_search(fun, x, f, step, lock, norm0, min_alpha):
-    """Backtracking from α = 1 (halving to ``min_alpha``) with the fraction-to-boundary rule:
-    locked unknowns keep their sign and shrink at most 10× in one step.  Armijo test on ‖f‖₂."""
-    alpha = 1.0
-    shrink = lock & (step * x < 0)
-    if np.any(shrink):
-        alpha = min(1.0, float(np.min(0.9 * np.abs(x[shrink]) / np.abs(step[shrink]))))
-    while True:
-        xt = x + alpha * step
-        ft, Jt = fun(xt)
-        nt = float(np.linalg.norm(ft))
-        if np.isfinite(nt) and nt <= (1.0 - 1e-4 * alpha) * norm0:
-            return True, xt, ft, Jt, alpha
-        alpha *= 0.5
-        if alpha < min_alpha * 0.999 or alpha < 1e-12:
-            return False, x, f, None, 0.0
+class SparseStep:
+    """The double-precision linear step on scipy sparse Jacobians.
+
+    Parameters
+    ----------
+    col_scale : ndarray, optional
+        Characteristic size of each unknown (the D of the minimum-norm and LM steps).
+    engine : {"auto", "lapack"}
+        Band LU: the compiled solver where present (``"auto"``), or LAPACK's ``dgbsv``.
+    """
+
+    def __init__(self, col_scale=None, engine: str = "auto"):
+        self.col_scale = col_scale
+        self.engine = engine
+
+    def step(self, J, f):
+        return newton_step(J, f, self.col_scale, self.engine)
+
+    @staticmethod
+    def abs_matvec(J, x):
+        pat = pattern_of(J)
+        return pat.abs_matvec(J, x) if pat is not None else abs(J) @ np.abs(x)
+
+    def lm_step(self, J, f, lam_rel):
+        """δ = −D Aᵀ(AAᵀ + λI)⁻¹ f, A = JD, λ = lam_rel · max diag(AAᵀ)."""
+        d = self.col_scale if self.col_scale is not None else np.ones(J.shape[1])
+        A = sps.csr_matrix(J @ sps.diags(d))
+        AAt = sps.csc_matrix(A @ A.T)
+        lam = lam_rel * max(float(AAt.diagonal().max()), 1e-300)
+        lu = _factor(AAt + lam * sps.identity(AAt.shape[0], format="csc"), None)
+        return d * (A.T @ lu.solve(-f))
 
 
-def _lm_search(fun, x, f, J, col_scale, lock, norm0, tries):
-    """Levenberg–Marquardt steps δ = −D Aᵀ(AAᵀ + λI)⁻¹ f, A = JD, for growing λ; the first that
-    passes the Armijo test (full step) is taken.  As λ → 0 this is the Newton / minimum-norm step."""
-    d = col_scale if col_scale is not None else np.ones(len(x))
-    A = sps.csr_matrix(J @ sps.diags(d))
-    AAt = sps.csc_matrix(A @ A.T)
-    lam = 1e-3 * max(float(AAt.diagonal().max()), 1e-300)
-    eye = sps.identity(AAt.shape[0], format="csc")
-    for _ in range(tries):
-        lu = _factor(AAt + lam * eye, x)
-        step = d * (A.T @ lu.solve(-f))
-        ok, xt, ft, Jt, _ = _line_search(fun, x, f, step, lock, norm0, min_alpha=1.0)
-        if ok:
-            return True, xt, ft, Jt
-        lam *= 4.0
-    return False, x, f, None
-
-
-def roundoff_floor(J, x) -> float:
+def roundoff_floor(J, x, solver=None, eps: float = _EPS) -> float:
     """16 eps max_i Σ_j |J_ij| |x_j|: the residual's uncertainty from rounding x alone."""
     if J.shape[0] == 0:
         return 0.0
-    pat = _pattern(J)
-    ax = pat.abs_matvec(J, x) if pat is not None else abs(J) @ np.abs(x)
-    return float(16 * np.finfo(float).eps * np.max(ax))
+    ax = (solver or SparseStep).abs_matvec(J, x)
+    return 16 * eps * np.max(ax)
+
+
+# ----------------------------------------------------------------------------- blocks
+class _Blocks:
+    """Per-block reductions over rows and columns (one block: plain reductions)."""
+
+    def __init__(self, blocks, m, n):
+        if blocks is None:
+            self.K, self.rows, self.cols = 1, None, None
+        else:
+            self.rows, self.cols = np.asarray(blocks[0]), np.asarray(blocks[1])
+            self.K = int(blocks[2])
+        self.single = self.rows is None
+
+    def max(self, v):
+        if self.single:
+            return np.array([np.max(v)]) if len(v) else np.zeros(1)
+        out = np.zeros(self.K)
+        np.maximum.at(out, self.rows, v)
+        return out
+
+    def norm2(self, f, sqrt):
+        if self.single:
+            return np.array([sqrt((f * f).sum())])
+        return np.sqrt(np.bincount(self.rows, weights=f * f, minlength=self.K))
+
+    def min_cols(self, v):
+        if self.single:
+            return np.array([np.min(v)]) if len(v) else np.array([np.inf])
+        out = np.full(self.K, np.inf)
+        np.minimum.at(out, self.cols, v)
+        return out
+
+    def on_cols(self, per_block):
+        return per_block[0] if self.single else per_block[self.cols]
+
+    def on_rows(self, per_block):
+        return per_block[0] if self.single else per_block[self.rows]
+
+
+def _finite(v):
+    try:
+        return np.isfinite(v)
+    except TypeError:  # object arrays of mpmath numbers
+        return np.array([bool(abs(x) < float("inf")) for x in np.ravel(v)]).reshape(np.shape(v))
 
 
 def newton(
@@ -360,81 +188,211 @@ def newton(
     col_scale: Optional[np.ndarray] = None,
     sign_locked: Optional[np.ndarray] = None,
     callback: Optional[Callable] = None,
+    solver=None,
+    blocks=None,
+    eps: float = _EPS,
+    sqrt: Callable = np.sqrt,
+    lm: bool = True,
+    max_polish: int = 3,
 ) -> NewtonResult:
     """Solve ``f(x) = 0`` by damped Newton.
 
     Parameters
     ----------
     fun : callable
-        ``fun(x) -> (f, J)`` with ``f`` of shape (m,) and ``J`` a scipy sparse (m, n) matrix.
+        ``fun(x) -> (f, J)``: ``f`` of shape (m,), ``J`` in the form ``solver`` takes (scipy sparse
+        for :class:`SparseStep`).
     x0 : ndarray, shape (n,)
     tol : float
-        Target for ‖f‖∞.
+        Target for ‖f‖∞ (per block).
     maxiter : int
-        Cap on Newton steps.
+        Cap on Newton steps (per block).
     col_scale : ndarray, optional
         Characteristic size of each unknown (the D of the minimum-norm step).
     sign_locked : ndarray of bool, optional
         Unknowns whose sign must not change (and that may not shrink by more than 10× a step).
     callback : callable, optional
-        Called as ``callback(iteration, x, residual)`` after each evaluation.
+        ``callback(iteration, x, residual)`` after each evaluation (single systems).
+    solver : object, optional
+        The linear step (default :class:`SparseStep` with ``col_scale``).
+    blocks : (row_block, col_block, K), optional
+        Block index of every row and every unknown of a block-diagonal system of K independent
+        systems; stopping, line search and polish are then per block.
+    eps, sqrt
+        Unit round-off and square root of the arithmetic (float64 by default; mpmath's for
+        object arrays of mpmath numbers).
+    lm : bool
+        Levenberg–Marquardt steps when no Newton step passes the line search (single systems with
+        a solver that has ``lm_step``).
+    max_polish : int
+        Full steps after convergence while each at least halves the residual.
 
     Raises
     ------
     SingularJacobian
-        When a step cannot be computed; the caller names the dependent equations.
+        When a step cannot be computed for a single system (the caller names the dependent
+        equations); in a batch the singular block is marked failed instead.
     """
-    x = np.array(x0, dtype=float)
-    lock = np.zeros(len(x), bool) if sign_locked is None else np.asarray(sign_locked, bool)
+    solver = solver if solver is not None else SparseStep(col_scale)
+    x = np.array(x0, dtype=object if np.asarray(x0).dtype == object else float)
+    n = len(x)
+    lock = np.zeros(n, bool) if sign_locked is None else np.asarray(sign_locked, bool)
     f, J = fun(x)
-    history = []
-    it = 0
+    B = _Blocks(blocks, len(f), n)
+    K = B.K
+    done = np.zeros(K, bool)
+    failed = np.zeros(K, bool)
+    polish = np.full(K, -1)  # ≥ 0: polishing steps taken after convergence
+    its = np.zeros(K, int)
+    r = B.max(np.abs(f))
+    hist: list = [[r[k]] for k in range(K)]
     msg = ""
+    if callback is not None:
+        callback(0, x, r[0])
     while True:
-        r = float(np.max(np.abs(f))) if len(f) else 0.0
-        history.append(r)
-        if callback is not None:
-            callback(it, x, r)
-        target = max(tol, roundoff_floor(J, x))
-        if not np.isfinite(r):
+        floor = 16 * eps * B.max(solver.abs_matvec(J, x)) if len(f) else np.zeros(K)
+        bad = ~_finite(r)
+        if bad.any() and B.single:
             msg = "residual is not finite"
-            break
-        if r <= target:
-            # polish to round-off: full steps while each at least halves the residual
-            floor = roundoff_floor(J, x)
-            for _ in range(3):
-                if r <= floor or it >= maxiter:
-                    break
-                try:
-                    xt = x + newton_step(J, f, col_scale)
-                except SingularJacobian:
-                    break
-                ft, Jt = fun(xt)
-                rt = float(np.max(np.abs(ft)))
-                if not rt <= 0.5 * r:
-                    break
-                x, f, J, r = xt, ft, Jt, rt
-                it += 1
-                history.append(r)
-            return NewtonResult(x, True, it, r, history, "converged")
-        if it >= maxiter:
+        failed |= bad & ~done
+        newly = ~done & ~failed & (polish < 0) & (r <= np.maximum(tol, floor))
+        polish[newly] = 0
+        fin = (polish >= 0) & ~done & ((r <= floor) | (polish >= max_polish) | (its >= maxiter))
+        done |= fin
+        capped = ~done & ~failed & (polish < 0) & (its >= maxiter)
+        if capped.any() and B.single:
             msg = f"iteration cap ({maxiter}) reached"
+        failed |= capped
+        active = ~done & ~failed
+        if not active.any():
             break
+        pol = active & (polish >= 0)
         try:
-            step = newton_step(J, f, col_scale)
+            step = solver.step(J, f)
         except SingularJacobian as exc:
-            exc.x = x
-            raise
-        norm0 = float(np.linalg.norm(f))
-        accepted, xt, ft, Jt, alpha = _line_search(fun, x, f, step, lock, norm0, min_alpha=2.0**-12)
-        if not accepted:
-            # the Newton direction is too nonlinear to follow: Levenberg–Marquardt steps instead
-            accepted, xt, ft, Jt = _lm_search(fun, x, f, J, col_scale, lock, norm0, 30)
-        it += 1
-        if not accepted:
-            msg = "no step reduces the residual (round-off level reached or a poor start)"
-            break
-        x, f, J = xt, ft, Jt
-    r = history[-1]
-    target = max(tol, roundoff_floor(J, x))
-    return NewtonResult(x, r <= target, it, r, history, msg)
+            if pol.all():  # a singular polish step: stop where it is
+                done |= pol
+                continue
+            if B.single:
+                exc.x = x
+                raise
+            step = _blockwise_steps(solver, J, f, B, active, failed)
+            active = ~done & ~failed
+            pol &= active
+            if not active.any():
+                break
+        if not B.single:
+            step[~active[B.cols]] = 0.0
+        # fraction to the boundary, per block (not while polishing: full steps only)
+        alpha = np.ones(K)
+        shrink = lock & (step * x < 0)
+        if not B.single:
+            shrink &= active[B.cols]
+        if shrink.any():
+            ratio = np.full(n, np.inf)
+            ratio[shrink] = 0.9 * np.abs(x[shrink] / step[shrink]).astype(float)
+            alpha = np.minimum(1.0, B.min_cols(ratio))
+            alpha[pol] = 1.0
+        norm0 = B.norm2(f, sqrt)
+        pending = active.copy()
+        accepted = np.zeros(K, bool)
+        x_new, f_new = x.copy(), f.copy()
+        J_last, consistent = None, None
+        while pending.any():
+            xt = x + B.on_cols(alpha * pending) * step
+            try:
+                ft, Jt = fun(xt)
+                nt, rt = B.norm2(ft, sqrt), B.max(np.abs(ft))
+                fin_t = _finite(nt)
+            except (ValueError, ZeroDivisionError, FloatingPointError, OverflowError):
+                ft = Jt = None
+                nt = rt = np.zeros(K)
+                fin_t = np.zeros(K, bool)
+            ok = pending & fin_t & np.where(pol, rt <= 0.5 * r, nt <= (1.0 - 1e-4 * alpha) * norm0)
+            if B.single:
+                if ok[0]:
+                    x_new, f_new, J_last, consistent = xt, ft, Jt, True
+            else:
+                if consistent is None:  # every block took its first trial: ft, Jt hold at the new point
+                    consistent = bool(np.array_equal(ok, pending))
+                    J_last = Jt
+                x_new[ok[B.cols]] = xt[ok[B.cols]]
+                f_new[ok[B.rows]] = ft[ok[B.rows]]
+            accepted |= ok
+            stop_pol = pending & pol & ~ok  # a polish step that does not halve: done where it is
+            done |= stop_pol
+            pending &= ~ok & ~stop_pol
+            alpha[pending] *= 0.5
+            gave_up = pending & (alpha < 2.0**-12 * 0.999)
+            pending &= ~gave_up
+            if gave_up.any():
+                if B.single and lm and hasattr(solver, "lm_step"):
+                    lm_ok, x_lm, f_lm, J_lm = _lm_search(fun, solver, x, f, J, lock, norm0[0], 30, sqrt)
+                    if lm_ok:
+                        accepted[:] = True
+                        x_new, f_new, J_last, consistent = x_lm, f_lm, J_lm, True
+                        continue
+                failed |= gave_up
+                if B.single:
+                    msg = "no step reduces the residual (round-off level reached or a poor start)"
+        its[accepted] += 1
+        polish[accepted & pol] += 1
+        x = x_new
+        if consistent and J_last is not None:
+            f, J = f_new, J_last
+        else:
+            f, J = fun(x)
+        r = B.max(np.abs(f))
+        for k in np.flatnonzero(accepted):
+            hist[k].append(r[k])
+        if callback is not None and accepted.any():
+            callback(int(its[0]), x, r[0])
+    conv = done & ~failed
+    if B.single:
+        if conv[0]:
+            msg = "converged"
+        return NewtonResult(x, bool(conv[0]), int(its[0]), r[0], hist[0], msg)
+    return NewtonResult(x, conv, its, r, hist, "", failed)
+
+
+def _lm_search(fun, solver, x, f, J, lock, norm0, tries, sqrt):
+    """Levenberg–Marquardt steps for growing λ; the first that passes the Armijo test (full step)
+    is taken.  As λ → 0 this is the Newton / minimum-norm step."""
+    lam = 1e-3
+    for _ in range(tries):
+        try:
+            step = solver.lm_step(J, f, lam)
+        except SingularJacobian:
+            lam *= 4.0
+            continue
+        shrink = lock & (step * x < 0)
+        alpha = 1.0
+        if np.any(shrink):
+            alpha = min(1.0, float(np.min(0.9 * np.abs(x[shrink] / step[shrink]))))
+        xt = x + alpha * step
+        try:
+            ft, Jt = fun(xt)
+        except (ValueError, ZeroDivisionError, FloatingPointError, OverflowError):
+            lam *= 4.0
+            continue
+        nt = sqrt((ft * ft).sum())
+        if bool(_finite(np.array([nt]))[0]) and nt <= (1.0 - 1e-4 * alpha) * norm0:
+            return True, xt, ft, Jt
+        lam *= 4.0
+    return False, x, f, None
+
+
+def _blockwise_steps(solver, J, f, B, active, failed):
+    """Newton steps block by block (after a singular stacked factorization); singular blocks fail."""
+    Jc = J.tocsr()
+    step = np.zeros(J.shape[1])
+    r_idx = [np.flatnonzero(B.rows == k) for k in range(B.K)]
+    for k in np.flatnonzero(active):
+        rows = r_idx[k]
+        cols = np.flatnonzero(B.cols == k)
+        d = getattr(solver, "col_scale", None)
+        try:
+            step[cols] = newton_step(Jc[rows][:, cols].tocsc(), f[rows], None if d is None else d[cols])
+        except (SingularJacobian, RuntimeError, ValueError):
+            failed[k] = True
+    return step

@@ -1,0 +1,14 @@
+"""The solver core: layout of unknowns and constraint rows -> problem -> system -> one Newton -> spline.
+
+``build_problem(points, **options) -> Problem`` → ``solve(problem) -> Solution`` →
+``spline_from_solution(solution) -> Spline``; :func:`interpolate` composes the three and
+:func:`solve_many` solves independent problems as one stacked system.
+"""
+
+from .problem import Frame, Problem, build_problem, check_points, span_families, span_turning, turning_direction
+from .solve import Solution, interpolate, resolve_backend, solve, solve_many, spline_from_solution
+from .system import Block, System
+
+__all__ = ["Block", "Frame", "Problem", "Solution", "System", "build_problem", "check_points", "interpolate",
+           "resolve_backend", "solve", "solve_many", "span_families", "span_turning", "spline_from_solution",
+           "turning_direction"]

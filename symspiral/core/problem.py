@@ -1,0 +1,573 @@
+"""``build_problem``: data points and options -> :class:`Problem` (Kuroda et al. 1998, secs. 3.1–3.2).
+
+A problem is everything the solver needs and nothing it has to guess: the layout of the unknowns
+u = (ρ_0…ρ_{k_n}, Δs_0…Δs_{n−1}, θ_0…θ_n) of eq. (11) (curvatures where a clothoid span touches a
+knot), the span families, the constraint rows, the start vector from the cubic C² interpolant,
+and the frame the solve runs in.
+
+**Frame.** A geometric construction has no preferred position or size, but floating point does:
+the data are moved to the centre of their bounding box and divided by a power of two near their
+extent before anything else (so the division is exact and the same data at any scale give the same
+solve frame up to the rounding of the input), and the solution is mapped back exactly — radii and
+lengths times the scale, curvatures divided by it, angles unchanged.  The bounding box's centre
+(rather than the centroid) never overflows for data near the limits of double precision.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, field
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from ..constraints import Curvature, EqualLength, Layout, Merge, Radius, Tangent, as_constraint, resolve
+from ..errors import InputError
+from ..families import curvature_mask, get_family
+from ..numeric.cubic import cubic_interpolant
+from .start import cubic_start, circle_end_tangents, end_sides_ok, end_tangent_side_check, two_point_start
+from .system import Block, System, _units
+
+__all__ = ["Frame", "Problem", "build_problem", "check_points", "turning_direction", "span_families",
+           "span_turning"]
+
+TWO_PI = 2.0 * np.pi
+_SEGMENTS_MAX = 64  # segments per span: more is no use for a fair curve and costs memory
+
+
+# ----------------------------------------------------------------------------- points
+def check_points(points) -> np.ndarray:
+    """Validate data points: an (n+1, 2) finite real array, n ≥ 1, no consecutive duplicates.
+
+    Two consecutive points coincide when they are closer than the rounding of the coordinates
+    allows to tell apart (relative to the data's extent and to their distance from the origin).
+    """
+    arr = np.asarray(points) if not isinstance(points, np.ndarray) else points
+    if arr.dtype.kind == "c":
+        raise InputError("points must be real (x, y) pairs, not complex numbers")
+    if arr.dtype.kind not in "iuf":
+        what = {"b": "booleans", "O": "objects (ragged rows or mixed types?)"}.get(arr.dtype.kind, f"{arr.dtype} values")
+        raise InputError(f"points must be an (n+1, 2) array of real numbers, not {what}")
+    try:
+        p = np.asarray(arr, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        raise InputError("points must be an (n+1, 2) array of numbers") from None
+    if p.ndim != 2 or p.shape[1] != 2:
+        raise InputError(f"points must be an (n+1, 2) array of (x, y); got shape {p.shape}")
+    if len(p) < 2:
+        raise InputError(f"need at least 2 points, got {len(p)}")
+    bad = np.flatnonzero(~np.all(np.isfinite(p), axis=1))
+    if len(bad):
+        raise InputError(f"point {bad[0]} is not finite: {p[bad[0]].tolist()}")
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    extent = float(np.max(hi / 2 - lo / 2)) * 2
+    d = np.hypot(*np.diff(p, axis=0).T)
+    mag = np.maximum(np.abs(p[:-1]).max(axis=1), np.abs(p[1:]).max(axis=1))
+    dup = np.flatnonzero((d <= 1e-14 * extent) | (d <= 8 * np.finfo(float).eps * mag) | (d == 0))
+    if len(dup):
+        i = int(dup[0])
+        raise InputError(f"points {i} and {i + 1} coincide ({p[i].tolist()}): remove the duplicate")
+    return p
+
+
+def _interior_sines(p):
+    d = np.diff(p, axis=0)
+    cross = d[:-1, 0] * d[1:, 1] - d[:-1, 1] * d[1:, 0]
+    return cross / (np.hypot(*d[:-1].T) * np.hypot(*d[1:].T))
+
+
+def turning_direction(p: np.ndarray, rel_tol: float = 1e-10) -> int:
+    """+1 if the data turn left (counter-clockwise) at every interior point, −1 if right.
+
+    Raises InputError naming the points for collinear data and the span for a change of turning
+    direction (a log spiral has no inflection: that span needs a clothoid).
+    """
+    sine = _interior_sines(p)
+    flat = np.flatnonzero(np.abs(sine) <= rel_tol)
+    if len(flat) == len(sine):
+        raise InputError("the points are collinear: no spiral passes through them")
+    if len(flat):
+        i = int(flat[0]) + 1
+        raise InputError(
+            f"points {i - 1}, {i} and {i + 1} are collinear: a spiral without inflection cannot pass "
+            f"through them (move point {i}, or split the data there)"
+        )
+    sign = np.sign(sine)
+    change = np.flatnonzero(sign[1:] != sign[:-1])
+    if len(change):
+        i = int(change[0]) + 1  # turning differs at points i and i+1: inflection in span i
+        raise InputError(
+            f"the data's turning direction changes between points {i} and {i + 1}: span {i} needs an "
+            f"inflection, which a log spiral cannot have (a clothoid span is needed there)"
+        )
+    return int(sign[0])
+
+
+def span_families(p: np.ndarray, kind: str = "logspiral", *, alpha=None, span_kinds=None) -> tuple:
+    """Family key of each span: ``kind`` everywhere, ``"auto"`` (clothoids where the data's turning
+    direction changes sign, log spirals elsewhere), then the ``span_kinds`` overrides."""
+    n = len(p) - 1
+    if not isinstance(kind, str):
+        raise InputError(f"kind must be a family name such as 'logspiral', 'clothoid', 'lac:2' or 'auto', "
+                         f"not {kind!r}")
+    if kind == "auto":
+        if n >= 3:
+            s = _interior_sines(p)
+            sg = np.sign(np.where(np.abs(s) <= 1e-10, 0.0, s))  # turning sign at points 1..n-1
+            left = np.concatenate([[np.nan], sg])  # sign at each span's start point (nan: an end)
+            right = np.concatenate([sg, [np.nan]])
+            zero = (left == 0) | (right == 0)
+            differ = np.isfinite(left) & np.isfinite(right) & (left != right)
+            keys = np.where(zero | differ, get_family("clothoid").key, get_family("logspiral").key).tolist()
+        else:
+            keys = [get_family("logspiral").key] * n
+    else:
+        if kind == "lac" or (alpha is not None and str(kind).startswith("lac")):
+            if alpha is None:
+                raise InputError("kind='lac' needs its LCG slope: pass alpha=... (or kind='lac:ALPHA')")
+            key = get_family("lac", alpha=_number(alpha, "alpha")).key
+        else:
+            key = get_family(kind).key
+        keys = [key] * n
+    for i, f in _mapping(span_kinds, "span_kinds").items():
+        i = _index(i, "span_kinds")
+        if not 0 <= i < n:
+            raise InputError(f"span_kinds: span {i} does not exist (spans are 0..{n - 1})")
+        if f == "auto":
+            raise InputError("span_kinds: 'auto' is for the whole spline (kind='auto'), not one span")
+        if not isinstance(f, str):
+            raise InputError(f"span_kinds: the family of span {i} must be a name, not {f!r}")
+        keys[i] = get_family(f, **({"alpha": alpha} if f == "lac" and alpha is not None else {})).key
+    return tuple(keys)
+
+
+def span_turning(p: np.ndarray, radius_span) -> np.ndarray:
+    """Turning sign (+1 left, −1 right) each radius-family span must keep; 0 for clothoid spans.
+
+    Raises InputError naming the points for collinear data and the span for a change of turning
+    direction inside a span that cannot inflect.
+    """
+    radius_span = np.asarray(radius_span, bool)
+    n = len(p) - 1
+    if radius_span.all():
+        return np.full(n, float(turning_direction(p)))
+    sine = _interior_sines(p)
+    out = np.zeros(n)
+    for i in np.flatnonzero(radius_span):
+        pts = [j for j in (i, i + 1) if 1 <= j <= n - 1]
+        for j in pts:
+            if abs(sine[j - 1]) <= 1e-10:
+                raise InputError(
+                    f"points {j - 1}, {j} and {j + 1} are collinear: span {i} cannot pass through them "
+                    f"without an inflection (make it a clothoid span)"
+                )
+        signs = {float(np.sign(sine[j - 1])) for j in pts}
+        if len(signs) > 1:
+            raise InputError(
+                f"the data's turning direction changes between points {i} and {i + 1}: span {i} needs an "
+                f"inflection, which a log spiral cannot have (a clothoid span is needed there)"
+            )
+        out[i] = signs.pop() if signs else 0.0
+    return out
+
+
+# ----------------------------------------------------------------------------- option values
+def _number(v, what: str, *, positive: bool = False) -> float:
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
+        raise InputError(f"{what} must be a number, not {v!r}")
+    try:
+        x = float(v)
+    except OverflowError:
+        raise InputError(f"{what} is too large: {v!r}") from None
+    if not math.isfinite(x):
+        raise InputError(f"{what} must be finite, not {x}")
+    if positive and not x > 0:
+        raise InputError(f"{what} must be positive, not {x}")
+    return x
+
+
+def _index(i, what: str) -> int:
+    if isinstance(i, (bool, np.bool_)) or not isinstance(i, (int, np.integer)):
+        raise InputError(f"{what}: {i!r} is not a point or span index (an integer)")
+    return int(i)
+
+
+def _mapping(m, what: str) -> Mapping:
+    if m is None:
+        return {}
+    if not isinstance(m, Mapping):
+        raise InputError(f"{what} must be a mapping {{index: value}}, not {type(m).__name__}")
+    return m
+
+
+def _positive_int(v, what: str, cap: int | None = None) -> int:
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)) or int(v) < 1:
+        raise InputError(f"{what} must be a positive integer, not {v!r}")
+    if cap is not None and int(v) > cap:
+        raise InputError(f"{what} = {v} is more than this toolkit allows ({cap})")
+    return int(v)
+
+
+# ----------------------------------------------------------------------------- frame and problem
+@dataclass(frozen=True)
+class Frame:
+    """The solve frame: data = ``centre`` + ``scale`` · frame coordinates; ``scale`` a power of 2."""
+
+    centre: np.ndarray
+    scale: float
+
+    @classmethod
+    def of(cls, p: np.ndarray) -> "Frame":
+        lo, hi = p.min(axis=0), p.max(axis=0)
+        centre = lo / 2 + hi / 2
+        extent = float(np.max(hi / 2 - lo / 2))  # half the extent: never overflows
+        _, e = math.frexp(extent)
+        return cls(centre, math.ldexp(1.0, e + 1))
+
+    @classmethod
+    def identity(cls) -> "Frame":
+        return cls(np.zeros(2), 1.0)
+
+    def to_frame(self, p: np.ndarray) -> np.ndarray:
+        return (p - self.centre) / self.scale
+
+    def to_data(self, q: np.ndarray) -> np.ndarray:
+        return self.centre + q * self.scale
+
+
+@dataclass(eq=False)
+class Problem:
+    """One spline problem: points, layout of unknowns, families, rows, start and frame.
+
+    Attributes
+    ----------
+    points : ndarray, shape (N+1, 2)
+        The knots in the solve frame (data points, and inner knots of multi-segment spans).
+    data_points : ndarray, shape (N+1, 2)
+        The same in the data's coordinates (the data points exactly as given).
+    layout : Layout
+    families : tuple of str
+        Family key of each span.
+    rows : list of ConstraintRow
+        Constraint rows, in the data's units (see :mod:`symspiral.core.system`).
+    u0 : ndarray
+        Start vector in the solve frame.
+    frame : Frame
+    knot_sign : ndarray
+        The sign each knot's radius or curvature must keep (0: free).
+    free_points : tuple of int
+        Knot indices of the inner knots of multi-segment spans.
+    """
+
+    points: np.ndarray
+    data_points: np.ndarray
+    layout: Layout
+    families: tuple
+    rows: list
+    u0: np.ndarray
+    frame: Frame
+    knot_sign: np.ndarray | None = None
+    free_points: tuple = ()
+    end_mode: str = "given"
+    formulation: str = "full"
+    _system: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def n(self) -> int:
+        return self.layout.n
+
+    @property
+    def n_equations(self) -> int:
+        return 3 * self.layout.n + len(self.rows)
+
+    @property
+    def n_unknowns(self) -> int:
+        return self.layout.size
+
+    @functools.cached_property
+    def units(self) -> np.ndarray:
+        """Unit of each unknown in the data's units (frame scale for lengths, 1 for angles)."""
+        return _units(self.layout, self.frame.scale)
+
+    def block(self, rows=None) -> Block:
+        rows = self.rows if rows is None else rows
+        units = None if self.frame.scale == 1.0 else self.units
+        return Block(self.points, self.layout, self.families, tuple(rows), units)
+
+    def system(self, backend: str = "numpy") -> System:
+        """The (cached) system of this problem for a kernel back end."""
+        if backend not in self._system:
+            self._system[backend] = System.stacked([self.block()], backend)
+        return self._system[backend]
+
+    def with_rows(self, extra) -> "Problem":
+        """The same problem with more constraint rows (a start of the same layout)."""
+        return Problem(self.points, self.data_points, self.layout, self.families, list(self.rows) + list(extra),
+                       self.u0, self.frame, self.knot_sign, self.free_points, self.end_mode, self.formulation)
+
+    def to_data_units(self, u: np.ndarray) -> np.ndarray:
+        """Unknowns from the solve frame to the data's units (free point coordinates shifted too)."""
+        out = np.asarray(u, float) * self.units if self.frame.scale != 1.0 else np.array(u, float)
+        if self.layout.free_points:
+            x, y = self.layout.point_xy(np.arange(len(self.layout.free_points)))
+            out[x] += self.frame.centre[0]
+            out[y] += self.frame.centre[1]
+        return out
+
+    def to_frame_units(self, u: np.ndarray) -> np.ndarray:
+        out = np.array(u, float)
+        if self.layout.free_points:
+            x, y = self.layout.point_xy(np.arange(len(self.layout.free_points)))
+            out[x] -= self.frame.centre[0]
+            out[y] -= self.frame.centre[1]
+        return out / self.units if self.frame.scale != 1.0 else out
+
+    @classmethod
+    def from_spline(cls, spline) -> "Problem":
+        """The problem a solved spline answers (its points, layout, families and recorded rows),
+        in the data's own frame, started from the spline's solution."""
+        from ..constraints import row_from_dict
+
+        lay = spline.layout
+        rows = [row_from_dict(dict(c), lay) for c in getattr(spline, "constraints", ())]
+        p = np.asarray(spline.points, float)
+        knots = getattr(spline, "knot_values", spline.rho)
+        free = list(getattr(spline, "free_points", ()))
+        u = np.concatenate([np.asarray(knots, float), np.asarray(spline.ds, float),
+                            np.asarray(spline.theta, float), p[free].ravel()])
+        return cls(p, p, lay, tuple(spline.families), rows, u, Frame.identity(), None, tuple(free))
+
+
+def _split_spans(p, m, families, k, release, cub):
+    """Insert k − 1 points per span on the cubic interpolant ``cub`` of the data (free unknowns of
+    the solve), with the default rows of sec. 6.2: equal segment arclengths, segments merged."""
+    n = len(p) - 1
+    frac = np.arange(k) / k
+    u = (cub.u[:-1, None] + frac * np.diff(cub.u)[:, None]).ravel()
+    pts = np.vstack([cub.position(u), p[-1:]])
+    pts[::k] = p  # the data points themselves, exactly
+    mult = [1] * (n * k + 1)
+    for i, mi in enumerate(m):
+        mult[i * k] = mi
+    fams = tuple(f for f in families for _ in range(k))
+    free = [i * k + j for i in range(n) for j in range(1, k)]
+    release = {_index(i, "release") for i in release}
+    bad = sorted(i for i in release if not 0 <= i < n)
+    if bad:
+        raise InputError(f"release: span {bad[0]} does not exist (spans are 0..{n - 1})")
+    rows = []
+    for i in range(n):
+        for j in range(k - 1):
+            rows.append(EqualLength(i * k + j))
+            if i not in release:
+                rows.append(Merge(i * k + j))
+    return pts, tuple(mult), fams, tuple(free), rows, np.concatenate([u, cub.u[-1:]])
+
+
+def _remap(c, k):
+    """A constraint on data points/spans as a constraint on the knots/segments of split spans."""
+    if isinstance(c, Tangent):
+        return Tangent(c.point * k if c.point >= 0 else c.point, c.angle)
+    if isinstance(c, Radius):
+        return Radius(c.point * k if c.point >= 0 else c.point, c.radius, c.side)
+    if isinstance(c, Curvature):
+        return Curvature(c.point * k if c.point >= 0 else c.point, c.curvature, c.side)
+    if isinstance(c, Merge):
+        return Merge(c.span * k + k - 1)
+    return c
+
+
+def _user_constraints(tangents, radii, curvatures, merge, n):
+    user = []
+    for i, a in _mapping(tangents, "tangents").items():
+        user.append(Tangent(_index(i, "tangents"), _number(a, f"tangents: the angle at point {i}")))
+    for what, cls, values in (("radii", Radius, radii), ("curvatures", Curvature, curvatures)):
+        for i, v in _mapping(values, what).items():
+            i = _index(i, what)
+            val, side = (v if isinstance(v, (tuple, list)) and len(v) == 2 else (v, None))
+            val = _number(val, f"{what}: the value at point {i}")
+            if what == "radii" and val == 0:
+                raise InputError(f"radii: the radius at point {i} must be non-zero (a curvature of 0 is "
+                                 f"curvatures={{{i}: 0}} on a clothoid knot)")
+            if side is not None and side not in ("before", "after"):
+                raise InputError(f"{what}: the side at point {i} must be 'before' or 'after', not {side!r}")
+            user.append(cls(i, val, side))
+    if isinstance(merge, (str, bytes)) or not hasattr(merge, "__iter__"):
+        raise InputError(f"merge must be a list of span indices, not {merge!r}")
+    for i in merge:
+        user.append(Merge(_index(i, "merge")))
+    return user
+
+
+def build_problem(
+    points,
+    *,
+    end_tangents="cubic",
+    tangents: Mapping[int, float] | None = None,
+    radii: Mapping[int, float] | None = None,
+    curvatures: Mapping[int, float] | None = None,
+    merge: Sequence[int] = (),
+    multiplicity: Sequence[int] | None = None,
+    constraints: Sequence = (),
+    kind: str = "auto",
+    alpha: float | None = None,
+    span_kinds: Mapping[int, str] | None = None,
+    segments_per_span: int = 1,
+    release: Sequence[int] = (),
+    formulation: str = "full",
+) -> Problem:
+    """The :class:`Problem` of a spline through ``points`` with these options.
+
+    The options are those of :func:`symspiral.interpolate` that describe the curve (not the
+    solver's ``tol``, ``maxiter``, ``backend``); see there.  Every option value is checked on its
+    own and a bad one raises :class:`~symspiral.errors.InputError` naming it.
+    """
+    if formulation not in ("full", "reduced"):
+        raise InputError(f"formulation must be 'full' or 'reduced', not {formulation!r}")
+    data = check_points(points)
+    frame = Frame.of(data)
+    p = frame.to_frame(data)
+    n = len(p) - 1
+    if multiplicity is None:
+        m = np.ones(n + 1, int)
+    else:
+        try:
+            m = np.asarray(multiplicity)
+        except (TypeError, ValueError):
+            raise InputError("multiplicity must be a list of 1s and 2s, one per point") from None
+        if m.ndim != 1 or len(m) != n + 1:
+            raise InputError(f"multiplicity needs one entry per point ({n + 1}), got {m.size}")
+        if m.dtype.kind not in "iuf" or m.dtype == bool:
+            raise InputError("multiplicity entries must be the integers 1 or 2")
+    bad = np.flatnonzero((m != 1) & (m != 2))
+    if len(bad):
+        raise InputError(f"multiplicities must be 1 or 2: point {bad[0]} has {m[bad[0]]}")
+    if m[0] != 1 or m[-1] != 1:
+        raise InputError("the end points have multiplicity 1 (eq. (4)): set m_0 = m_n = 1")
+    m = tuple(m.astype(int).tolist())
+    families = span_families(p, kind, alpha=alpha, span_kinds=span_kinds)
+    radius_span = ~curvature_mask(families)
+    # end conditions
+    clamp = None
+    if isinstance(end_tangents, str):
+        if end_tangents not in ("cubic", "free"):
+            raise InputError(f"end_tangents must be 'cubic', 'free' or two angles, not {end_tangents!r}")
+    else:
+        try:
+            a0, a1 = end_tangents
+        except (TypeError, ValueError):
+            raise InputError(f"end_tangents must be 'cubic', 'free' or two angles, not {end_tangents!r}") from None
+        clamp = (_number(a0, "end_tangents[0]"), _number(a1, "end_tangents[1]"))
+
+    k_seg = _positive_int(segments_per_span, "segments_per_span", _SEGMENTS_MAX)
+    if isinstance(release, (str, bytes)) or not hasattr(release, "__iter__"):
+        raise InputError(f"release must be a list of span indices, not {release!r}")
+    release = list(release)
+    if release and k_seg == 1:
+        raise InputError("release= frees the merge of a span's segments: it needs segments_per_span >= 2")
+    free, span_sign_fixed, default_rows, cub_data, u_knots = (), None, [], None, None
+    if k_seg > 1:
+        if n < 2:
+            raise InputError("segments_per_span needs at least three points")
+        span_sign_fixed = np.repeat(span_turning(p, radius_span), k_seg)
+        cub_data = cubic_interpolant(p, end_tangents=clamp)
+        p, m, families, free, default_rows, u_knots = _split_spans(p, m, families, k_seg, release, cub_data)
+        radius_span = np.repeat(radius_span, k_seg)
+        n = len(p) - 1
+    lay = Layout.for_families(m, families, free)
+    units = _units(lay, frame.scale)
+
+    user = _user_constraints(tangents, radii, curvatures, merge, n)
+    if k_seg > 1:  # data point i is knot i·k; merging data spans i, i+1 joins their adjoining segments
+        user = [_remap(c, k_seg) for c in user]
+    if isinstance(constraints, (str, bytes)) or not hasattr(constraints, "__iter__"):
+        constraints = [constraints]
+    user.extend(as_constraint(c) for c in constraints)
+    user.extend(default_rows)
+
+    end_mode = "cubic" if end_tangents == "cubic" else ("free" if end_tangents == "free" else "given")
+    if n == 1:
+        if end_tangents == "cubic":
+            raise InputError(
+                "a single span needs two of its end tangents and radii: pass end_tangents=(a0, a1) "
+                "or 'free' with tangents={...} / radii={...}"
+            )
+        ends = [Tangent(0, clamp[0]), Tangent(1, clamp[1])] if clamp else []
+        rows = resolve(ends + user, lay)
+        given = {r.cols[0]: r.params[0] for r in rows if r.kind.name == "tangent"}
+        th0, th1 = int(lay.theta(0)), int(lay.theta(1))
+        if th0 in given and th1 in given and not radius_span[0]:
+            span_sign = np.zeros(1)
+            u0, _ = cubic_start(p, lay, span_sign, (given[th0], given[th1]))
+        else:
+            u0, sigma = two_point_start(p, rows, lay, frame.scale)
+            span_sign = np.array([float(sigma) if radius_span[0] else 0.0])
+            if lay.kind(0) == "kappa":
+                u0[: lay.K + 1] = 1.0 / u0[: lay.K + 1]
+    else:
+        span_sign = span_sign_fixed if span_sign_fixed is not None else span_turning(p, radius_span)
+        if clamp is not None:
+            end_tangent_side_check(p, span_sign, *clamp)
+        u0, cubic_inflects = cubic_start(p, lay, span_sign, clamp, cub_data, u_knots)
+        if end_tangents == "cubic":
+            a0, a1 = float(u0[lay.theta(0)]), float(u0[lay.theta(n)])
+            ok0, ok1 = end_sides_ok(p, span_sign, a0, a1)
+            ok0, ok1 = ok0 and not cubic_inflects[0], ok1 and not cubic_inflects[1]
+            if not (ok0 and ok1):
+                # the cubic's curvature has the wrong sign at an end: it inflects in that end span and
+                # its tangent there may admit no spiral; take the tangent of the circle through the
+                # three end points instead
+                c0, c1 = circle_end_tangents(p, span_sign[0] or 1.0, span_sign[-1] or 1.0)
+                a0 = a0 if ok0 else c0
+                a1 = a1 if ok1 else c1
+            ends = [Tangent(0, a0), Tangent(n, a1)]
+        elif clamp is not None:
+            ends = [Tangent(0, clamp[0]), Tangent(n, clamp[1])]
+        else:
+            ends = []
+        rows = resolve(ends + user, lay)
+
+    n_eq, n_unk = 3 * n + len(rows), lay.size
+    if n_eq > n_unk:
+        named = "; ".join(r.label for r in rows)
+        raise InputError(
+            f"too many constraints: {n_eq} equations ({3 * n} span equations and {len(rows)} constraints: "
+            f"{named}) for {n_unk} unknowns; remove {n_eq - n_unk} constraint(s), use end_tangents='free', "
+            f"or add double knots (multiplicity 2)"
+        )
+
+    # the sign each knot's radius or curvature must keep (0: free, e.g. between two clothoid spans)
+    ia, ib = lay.span_radii()
+    knot_sign = np.zeros(lay.K + 1)
+    knot_sign[ia] = np.where(span_sign != 0, span_sign, knot_sign[ia])
+    knot_sign[ib] = np.where(span_sign != 0, span_sign, knot_sign[ib])
+
+    # constraints that pin one unknown set it in the start, on the branch nearest the cubic
+    fixed = []
+    for r in rows:
+        j = r.cols[0]
+        if r.kind.name == "tangent":
+            a = r.params[0]
+            a += TWO_PI * np.round((u0[j] - a) / TWO_PI)
+            r = type(r)(r.kind, r.cols, (a,), r.label, r.target)
+            u0[j] = a
+        elif r.kind.name in ("radius", "curvature", "radius_k", "curvature_k"):
+            value = r.params[0]
+            kap = 1.0 / value if r.kind.name.startswith("radius") else value
+            if knot_sign[j] != 0 and np.sign(kap) != knot_sign[j]:
+                turn = "left (counter-clockwise)" if knot_sign[j] > 0 else "right (clockwise)"
+                raise InputError(
+                    f"{r.label} is {value:g}, but the curve turns {turn} there: "
+                    f"radii and curvatures carry the turning's sign, use {-value:g}"
+                )
+            u0[j] = (kap if lay.kind(j) == "kappa" else 1.0 / kap) / units[j]
+        fixed.append(r)
+    rows = fixed
+
+    data_pts = frame.to_data(p)
+    if k_seg > 1:
+        data_pts[::k_seg] = data
+    else:
+        data_pts = data
+    return Problem(p, data_pts, lay, families, rows, u0, frame, knot_sign, tuple(free), end_mode, formulation)

@@ -1,0 +1,374 @@
+"""``solve``: a :class:`~symspiral.core.problem.Problem` -> :class:`Solution`, and ``interpolate``,
+the composition points -> problem -> solution -> :class:`~symspiral.spline.Spline`.
+
+One Newton (:func:`symspiral.numeric.newton.newton`) serves every path: a single system, stacked
+batches (:func:`solve_many`), the reduced formulation.  The whole solve runs in one compiled call
+where the problem is one the compiled engine covers (:mod:`symspiral.codegen.whole_solve`); an
+iterate it does not bring to convergence continues in the general Newton.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+from typing import Callable, Optional, Sequence
+
+import numpy as np
+
+from ..constraints import Tangent, resolve, row_to_dict
+from ..errors import ConvergenceError, InputError
+from ..numeric.newton import NewtonResult, SingularJacobian, SparseStep, newton
+from .problem import Problem, build_problem
+
+__all__ = ["Solution", "solve", "solve_many", "interpolate", "resolve_backend", "spline_from_solution"]
+
+_BACKENDS = ("auto", "numpy", "c", "symengine", "compiled")
+
+
+@dataclass
+class Solution:
+    """The outcome of :func:`solve`: the unknowns (solve frame), how Newton went, the final rows."""
+
+    problem: Problem
+    u: np.ndarray
+    converged: bool
+    iterations: int
+    residual: float
+    history: list = field(default_factory=list)
+    message: str = ""
+    rows: list = field(default_factory=list)
+    path: str = "general"
+
+
+_WARNED: set = set()
+
+
+def resolve_backend(backend: str) -> str:
+    """The kernel back end ``backend`` names: ``"auto"`` is ``"c"`` where a C compiler exists (or
+    the kernels are already built), else ``"numpy"`` with one warning saying why."""
+    if backend not in _BACKENDS:
+        raise InputError(f"backend must be one of {', '.join(_BACKENDS)}, not {backend!r}")
+    if backend == "compiled":
+        backend = "c"
+    if backend != "auto":
+        return backend
+    from ..numeric.cbuild import find_compiler
+
+    if find_compiler() is not None:
+        return "c"
+    if "auto" not in _WARNED:
+        _WARNED.add("auto")
+        warnings.warn("no C compiler found (set $CC or install gcc/clang): symspiral uses its numpy kernels, "
+                      "which are slower", RuntimeWarning, stacklevel=3)
+    return "numpy"
+
+
+def _explain_singular(system, J) -> str:
+    labels = system.labels()
+    m, N = J.shape
+    if m * N > 4e6:
+        return "the Jacobian is singular: some constraints are dependent or inconsistent"
+    A = J.toarray()
+    U, s, Vt = np.linalg.svd(A if m <= N else A.T)
+    null = U[:, -1] if m <= N else Vt[-1]
+    w = np.abs(null)
+    involved = [labels[i] for i in np.flatnonzero(w > 0.1 * w.max())]
+    user = [lab for lab in involved if not lab.startswith(("interpolation", "tangent continuity"))]
+    names = user if user else involved
+    return "dependent equations (the Jacobian is singular): " + "; ".join(names[:8]) + (
+        " …" if len(names) > 8 else ""
+    ) + ". Remove or change one of these constraints."
+
+
+def _newton_on(problem: Problem, system, start, *, tol, maxiter, callback) -> NewtonResult:
+    """The general Newton on one problem's system (full or reduced formulation)."""
+    cb = None
+    if callback is not None:
+        def cb(it, x, r):
+            callback(it, problem.to_data_units(x) if problem.formulation == "full" else x, r)
+    try:
+        if problem.formulation == "reduced":
+            from ..reduced import ReducedSystem
+
+            red = ReducedSystem(system)
+            res = newton(red.evaluate, red.reduce(start), tol=tol, maxiter=maxiter,
+                         solver=SparseStep(red.column_scale(float(np.mean(system.chord)))),
+                         sign_locked=red.sign_locked(), callback=cb)
+            res.x = red.expand(res.x)
+            return res
+        return newton(system.evaluate, start, tol=tol, maxiter=maxiter, solver=SparseStep(system.column_scale()),
+                      sign_locked=system.sign_locked(), callback=cb)
+    except SingularJacobian as exc:
+        if exc.x is None or np.array_equal(exc.x, start):
+            _, J0 = system.evaluate(start)  # singular at the start: the equations themselves are dependent
+            raise InputError(_explain_singular(system, J0)) from None
+        f1, _ = system.evaluate(exc.x)
+        r = float(np.max(np.abs(f1)))
+        return NewtonResult(exc.x, False, maxiter, r, [r], "the Jacobian became singular on the way")
+
+
+def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxiter: int = 50,
+          callback: Optional[Callable] = None, start: Optional[np.ndarray] = None) -> Solution:
+    """Solve a problem by damped Newton (Kuroda et al. 1998, eq. (13)).
+
+    Parameters
+    ----------
+    problem : Problem
+    backend : {"auto", "numpy", "c", "symengine"}
+        Kernel back end (``"auto"``: compiled C where a compiler exists).
+    tol : float
+        Target for the max scaled residual (never below its round-off level).
+    maxiter : int
+        Newton iteration cap.
+    callback : callable, optional
+        ``callback(iteration, u, residual)`` after each Newton evaluation (u in the data's units).
+    start : ndarray, optional
+        Start vector (solve frame); default the problem's.
+
+    Returns
+    -------
+    Solution
+        Converged or not; the caller decides whether that is an error.
+    """
+    tol = _check_tol(tol)
+    maxiter = _check_maxiter(maxiter)
+    backend = resolve_backend(backend)
+    u0 = problem.u0 if start is None else start
+    if callback is None and start is None and problem.formulation == "full":
+        fast = _compiled(problem, backend, tol, maxiter)
+        if fast is not None and fast.converged:
+            return fast
+        if fast is not None:
+            u0 = fast.u  # continue in the general Newton from the compiled iterate
+    system = problem.system(backend)
+    res = _newton_on(problem, system, u0.copy(), tol=tol, maxiter=maxiter, callback=callback)
+    rows = list(problem.rows)
+    n, n_eq, n_unk = problem.n, problem.n_equations, problem.n_unknowns
+    if not res.converged and n_eq < n_unk:
+        # the minimum-norm iteration strayed: pin the free end tangents (then interior ones) at the
+        # cubic's values, as many as the system lacks, and solve that; its solution solves this one
+        lay = problem.layout
+        pinned = {r.cols[0] for r in rows if r.kind.name == "tangent"}
+        order = [0, n] + list(range(1, n))
+        extra = [Tangent(i, float(problem.u0[lay.theta(i)])) for i in order if int(lay.theta(i)) not in pinned]
+        extra = resolve(extra[: n_unk - n_eq], lay)
+        p2 = problem.with_rows(extra)
+        res2 = _newton_on(p2, p2.system(backend), problem.u0.copy(), tol=tol, maxiter=maxiter, callback=callback)
+        if res2.converged:
+            # report every Newton step taken, the strayed ones included
+            res2.iterations += res.iterations
+            res2.history = res.history + res2.history
+            res, rows = res2, rows + extra
+    return Solution(problem, res.x, bool(res.converged), int(res.iterations), float(res.residual),
+                    [float(h) for h in res.history], res.message, rows)
+
+
+def _compiled(problem, backend, tol, maxiter) -> Optional[Solution]:
+    """The whole solve in one compiled call, where the engine covers this problem."""
+    if backend != "c":
+        return None
+    try:
+        from ..codegen import whole_solve
+    except ImportError:
+        return None
+    return whole_solve.solve_problem(problem, tol=tol, maxiter=maxiter)
+
+
+def solve_many(problems: Sequence[Problem], *, backend: str = "auto", tol: float = 1e-12,
+               maxiter: int = 50) -> list:
+    """Solve independent problems together: one stacked block-diagonal system, one kernel call per
+    family and evaluation, one Newton with per-problem masks.  A problem whose iteration fails
+    there is solved again on its own by :func:`solve` (with its fallbacks).  Returns one
+    :class:`Solution` per problem."""
+    from .system import System
+
+    tol = _check_tol(tol)
+    maxiter = _check_maxiter(maxiter)
+    backend = resolve_backend(backend)
+    out: list = [None] * len(problems)
+    todo = [i for i, p in enumerate(problems) if p.formulation == "full"]
+    if backend == "c" and todo:
+        try:
+            from ..codegen import whole_solve
+        except ImportError:
+            whole_solve = None
+        if whole_solve is not None and hasattr(whole_solve, "solve_problems"):
+            for i, sol in zip(todo, whole_solve.solve_problems([problems[i] for i in todo], tol=tol, maxiter=maxiter)):
+                if sol is not None and sol.converged:
+                    out[i] = sol
+            todo = [i for i in todo if out[i] is None]
+    if len(todo) > 1:
+        stack = System.stacked([problems[i].block() for i in todo], backend)
+        u0 = np.concatenate([problems[i].u0 for i in todo])
+        try:
+            res = newton(stack.evaluate, u0, tol=tol, maxiter=maxiter, solver=SparseStep(stack.column_scale()),
+                         sign_locked=stack.sign_locked(),
+                         blocks=(stack.block_of_rows, stack.block_of_cols, len(todo)))
+        except SingularJacobian:
+            res = None
+        if res is not None:
+            for k, i in enumerate(todo):
+                if res.converged[k]:
+                    u = res.x[stack.u_off[k] : stack.u_off[k + 1]].copy()
+                    out[i] = Solution(problems[i], u, True, int(res.iterations[k]), float(res.residual[k]),
+                                      [float(h) for h in res.history[k]], "converged", list(problems[i].rows))
+    for i, p in enumerate(problems):
+        if out[i] is None:
+            out[i] = solve(p, backend=backend, tol=tol, maxiter=maxiter)
+    return out
+
+
+# ----------------------------------------------------------------------------- the spline
+def spline_from_solution(sol: Solution):
+    """The :class:`~symspiral.spline.Spline` of a solution, in the data's units."""
+    from ..spline import Spline
+
+    prob = sol.problem
+    lay = prob.layout
+    n = lay.n
+    u = prob.to_data_units(sol.u) if prob.frame.scale != 1.0 or lay.free_points else sol.u
+    knots = u[: lay.K + 1]
+    is_k = lay.is_kappa
+    with np.errstate(divide="ignore"):
+        rho = np.where(is_k, 1.0 / knots, knots)
+        kappa = np.where(is_k, knots, 1.0 / knots) if is_k.any() else None
+    p = prob.data_points
+    if lay.free_points:
+        p = p.copy()
+        x, y = lay.point_xy(np.arange(len(lay.free_points)))
+        p[list(lay.free_points)] = np.c_[u[x], u[y]]
+    return Spline(
+        points=p,
+        rho=rho,
+        kappa=kappa,
+        ds=u[lay.ds(np.arange(n))].copy(),
+        theta=u[lay.theta(np.arange(n + 1))].copy(),
+        multiplicity=lay.multiplicity,
+        families=prob.families,
+        iterations=sol.iterations,
+        residual=sol.residual,
+        converged=sol.converged,
+        residual_history=tuple(sol.history),
+        constraints=tuple(row_to_dict(r) for r in sol.rows),
+        free_points=tuple(prob.free_points),
+    )
+
+
+def _check_tol(tol) -> float:
+    if isinstance(tol, bool) or not isinstance(tol, (int, float, np.integer, np.floating)):
+        raise InputError(f"tol must be a positive number, not {tol!r}")
+    t = float(tol)
+    if not (np.isfinite(t) and 0 < t < 1):
+        raise InputError(f"tol must be positive, finite and below 1 (e.g. 1e-12), not {tol!r}")
+    return t
+
+
+def _check_maxiter(maxiter) -> int:
+    if isinstance(maxiter, bool) or not isinstance(maxiter, (int, np.integer)):
+        raise InputError(f"maxiter must be a non-negative integer, not {maxiter!r}")
+    if not 0 <= int(maxiter) <= 100000:
+        raise InputError(f"maxiter must be between 0 and 100000, not {maxiter!r}")
+    return int(maxiter)
+
+
+def _failure(spline, sol: Solution):
+    hint = ""
+    rho = spline.rho
+    scale = float(np.mean(np.hypot(*np.diff(sol.problem.data_points, axis=0).T)))
+    small = np.flatnonzero(np.isfinite(rho) & (np.abs(rho) < 1e-3 * scale))
+    if len(small):
+        hint = (f"; the radius at knot {int(small[0])} shrinks to zero: these data may admit no spline "
+                f"of this kind with these end conditions (try end_tangents='free', other end "
+                f"tangents, a clothoid span, or more points)")
+    return ConvergenceError(
+        f"Newton did not converge after {sol.iterations} iterations: residual {sol.residual:.3e} "
+        f"({sol.message}){hint}",
+        result=spline,
+    )
+
+
+def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str = "auto",
+                raise_on_failure: bool = True, callback=None, **options):
+    """Curvature-continuous spiral spline through ``points`` (Kuroda, Kuragano, Kubo 1998).
+
+    ``build_problem(points, **options)`` → :func:`solve` → :func:`spline_from_solution`.
+
+    Parameters
+    ----------
+    points : array_like, shape (n+1, 2)
+        Data points p_0 … p_n.
+    end_tangents : "cubic", "free" or (float, float)
+        End conditions: the cubic C² interpolant's end tangents (Fig. 2(c)); none (minimum-norm
+        Newton, Fig. 4); or two tangent angles in radians.
+    tangents : dict, optional
+        ``{point: angle}`` tangent angle constraints (radians, taken modulo 2π on the branch nearest
+        the cubic's tangent there).
+    radii, curvatures : dict, optional
+        ``{point: value}`` signed radius (curvature) constraints, positive where the curve turns
+        left; at a double knot the value is ``(value, "before" | "after")``.
+    merge : sequence of int
+        Span i in ``merge``: spans i and i+1 form one spiral arc (Fig. 2(d)).
+    multiplicity : sequence of int, optional
+        Knot multiplicities m_i ∈ {1, 2} (eq. (4)), ends 1; 2 lets the radius jump (G1) at point i.
+    constraints : sequence
+        More constraints: :class:`~symspiral.constraints.Tangent`, ``Radius``, ``Curvature``,
+        ``Merge``, ``Equation``, or expressions in the unknowns ``rho_j``, ``ds_i``, ``theta_i``
+        (``"ds_0 - ds_1"``).
+    kind : str
+        Segment family: ``"auto"`` (default: log spirals wherever the data do not inflect, a
+        clothoid span where they do — Kuroda et al. sec. 6.1, Fig. 5), ``"logspiral"`` (the paper's
+        pure family: an inflection is an error), ``"clothoid"``, ``"lac"`` with ``alpha`` (or
+        ``"lac:ALPHA"``).
+    alpha : float, optional
+        LCG slope of ``kind="lac"`` (1 log spiral, −1 clothoid, 0 Nielsen, 2 circle involute).
+    span_kinds : dict, optional
+        ``{span: family}`` overrides per span (``{3: "clothoid"}``).
+    segments_per_span : int
+        Split every span into this many segments of equal arclength (sec. 6.2), merged by default.
+    release : sequence of int
+        Data spans whose segments are *not* merged into one arc.
+    formulation : {"full", "reduced"}
+        ``"full"``: the unknowns of eq. (11) (sparse, O(n)); ``"reduced"``: θ_1…θ_n eliminated
+        through eq. (10), the paper's slower alternative (dense Jacobian), for comparison.
+    tol : float
+        Newton target for the max scaled residual (lengths relative to the span chord, angles in
+        radians); never below the residuals' round-off level.
+    maxiter : int
+        Newton iteration cap.
+    backend : {"auto", "numpy", "c", "symengine"}
+        Kernel back end; ``"auto"`` is compiled C where a C compiler exists, else numpy.
+    raise_on_failure : bool
+        Raise :class:`~symspiral.errors.ConvergenceError` when Newton does not converge (default);
+        otherwise return the last iterate with ``converged=False``.
+    callback : callable, optional
+        ``callback(iteration, u, residual)`` after each Newton evaluation.
+
+    Returns
+    -------
+    Spline
+
+    Raises
+    ------
+    InputError
+        Bad points or options, an inflection in the data with ``kind="logspiral"``, too many or
+        dependent constraints.
+    ConvergenceError
+        Newton did not converge (the message gives the iterations and the residual reached).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> a = np.linspace(0, np.pi, 6)
+    >>> sp = interpolate(np.c_[2 * np.cos(a), 2 * np.sin(a)], end_tangents=(np.pi / 2, 3 * np.pi / 2))
+    >>> bool(np.allclose(sp.rho, 2.0, atol=1e-10))   # points on a circle of radius 2, its end tangents
+    True
+    """
+    backend = resolve_backend(backend)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # overflow on the way is handled by the line search
+        problem = build_problem(points, **options)
+        sol = solve(problem, backend=backend, tol=tol, maxiter=maxiter, callback=callback)
+        spline = spline_from_solution(sol)
+    if not sol.converged and raise_on_failure:
+        raise _failure(spline, sol)
+    return spline

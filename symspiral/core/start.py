@@ -1,0 +1,178 @@
+"""Starting values of the spline's Newton iteration (Kuroda et al. 1998, sec. 3.2).
+
+Newton starts from the tangent angles, radii of curvature and span arclengths of the cubic C²
+interpolant of the data (not-a-knot, or clamped to given end tangents), repaired where a span that
+cannot inflect would start with the wrong turning; a single span starts from the circular arc its
+given end tangents or radii describe (the Baumgarten–Farin case).  The end-tangent rule of
+``end_tangents="cubic"`` lives here too: where the cubic inflects in an end span, the tangent of the
+circle through the three end points replaces the cubic's.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InputError
+from ..numeric.cubic import cubic_interpolant
+
+__all__ = ["cubic_start", "two_point_start", "end_sides_ok", "circle_end_tangents", "end_tangent_side_check",
+           "circumradius", "wrap_angle"]
+
+TWO_PI = 2.0 * np.pi
+
+
+def wrap_angle(a):
+    return (a + np.pi) % TWO_PI - np.pi
+
+
+def circumradius(p0, p1, p2):
+    """Signed radius (positive turning left) of the circles through rows of p0, p1, p2 ((m, 2) each)."""
+    d1, d2, d3 = p1 - p0, p2 - p1, p2 - p0
+    a, b, c = (np.hypot(d[..., 0], d[..., 1]) for d in (d1, d2, d3))
+    cross = d1[..., 0] * d3[..., 1] - d1[..., 1] * d3[..., 0]
+    with np.errstate(divide="ignore"):
+        return a * b * c / (2.0 * cross)
+
+
+def end_sides_ok(p, span_sign, a0, a1):
+    """Whether the end tangents leave p_0 to the outer side of the first chord and reach p_n from
+    the inner side of the last, as a span without inflection does (turning below π)."""
+    s_first, s_last = float(span_sign[0]), float(span_sign[-1])
+    d0, d1 = p[1] - p[0], p[-1] - p[-2]
+    s0 = wrap_angle(a0 - np.arctan2(d0[1], d0[0]))
+    s1 = wrap_angle(a1 - np.arctan2(d1[1], d1[0]))
+    ok0 = s_first == 0 or not (s0 * s_first >= 0 and abs(s0) < np.pi / 2)
+    ok1 = s_last == 0 or not (s1 * s_last <= 0 and abs(s1) < np.pi / 2)
+    return ok0, ok1
+
+
+def _circumcentre(q0, q1, q2):
+    d = 2.0 * ((q1 - q0)[0] * (q2 - q0)[1] - (q1 - q0)[1] * (q2 - q0)[0])
+    a2, b2 = (q1 - q0) @ (q1 - q0), (q2 - q0) @ (q2 - q0)
+    return q0 + np.array([(q2 - q0)[1] * a2 - (q1 - q0)[1] * b2, (q1 - q0)[0] * b2 - (q2 - q0)[0] * a2]) / d
+
+
+def circle_end_tangents(p, sigma0, sigma1):
+    """Tangent angles at p_0 and p_n of the circles through the first and the last three points."""
+    out = []
+    for q, (q0, q1, q2), sigma in ((p[0], p[:3], sigma0), (p[-1], p[-3:], sigma1)):
+        r = q - _circumcentre(q0, q1, q2)
+        out.append(float(np.arctan2(sigma * r[0], -sigma * r[1])))  # r rotated by σ·90°
+    return out
+
+
+def end_tangent_side_check(p, span_sign, a0, a1):
+    """User-given end tangents must not force an inflection into an end span."""
+    ok0, ok1 = end_sides_ok(p, span_sign, a0, a1)
+    n = len(p) - 1
+    if not ok0:
+        raise InputError(
+            "the end tangent at point 0 points to the inner side of the first chord: with this turning "
+            "direction span 0 would need an inflection (a clothoid span)"
+        )
+    if not ok1:
+        raise InputError(
+            f"the end tangent at point {n} points to the outer side of the last chord: span {n - 1} "
+            "would need an inflection (a clothoid span)"
+        )
+
+
+def two_point_start(p, rows, lay, scale: float = 1.0):
+    """Initial values for one span from whatever two end values are given (Baumgarten–Farin case).
+
+    ``p`` is in the solve frame, ``rows`` in the data's units (``scale``: the frame's length unit)."""
+    chord = p[1] - p[0]
+    c = float(np.hypot(*chord))
+    phi = float(np.arctan2(chord[1], chord[0]))
+    given_t = {r.cols[0]: r.params[0] for r in rows if r.kind.name == "tangent"}
+    given_r = {}
+    for r in rows:
+        if r.kind.name == "radius":
+            given_r[r.cols[0]] = r.params[0] / scale
+        elif r.kind.name == "curvature":
+            given_r[r.cols[0]] = 1.0 / (r.params[0] * scale)
+    th0, th1 = lay.theta(0), lay.theta(1)
+    if th0 in given_t or th1 in given_t:
+        a0 = given_t.get(th0)
+        a1 = given_t.get(th1)
+        dev0 = wrap_angle(a0 - phi) if a0 is not None else None
+        dev1 = wrap_angle(a1 - phi) if a1 is not None else None
+        if dev0 is not None and dev1 is not None:
+            if dev0 * dev1 >= 0:
+                raise InputError(
+                    "the two end tangents lie on the same side of the chord: the span needs an inflection "
+                    "(a clothoid span), a log spiral cannot have one"
+                )
+            sigma = 1 if dev1 > 0 else -1
+            half = 0.5 * (abs(dev0) + abs(dev1))
+        else:
+            dev = dev0 if dev0 is not None else -dev1
+            if dev == 0:
+                raise InputError("the end tangent points along the chord: no spiral turns from it to the other point")
+            sigma = -1 if dev > 0 else 1
+            half = abs(dev)
+        radius = sigma * c / (2.0 * np.sin(min(half, 0.49 * TWO_PI / 2)))
+    elif given_r:
+        vals = list(given_r.values())
+        if len({np.sign(v) for v in vals}) > 1:
+            raise InputError("the two radii have opposite signs: that is an inflection, not a log spiral")
+        radius = float(np.mean(vals))
+        sigma = int(np.sign(radius))
+        if c > 2 * abs(radius):
+            radius = sigma * 0.51 * c
+        half = float(np.arcsin(min(1.0, c / (2 * abs(radius)))))
+    else:
+        raise InputError(
+            "a single span needs two of its end tangents and radii: pass end_tangents=(a0, a1), "
+            "or tangents={...} / radii={...} for the two end points"
+        )
+    u = np.empty(lay.size)
+    u[: lay.K + 1] = radius
+    u[lay.ds(0)] = 2.0 * abs(radius) * half
+    u[th0] = phi - sigma * half
+    u[th1] = phi + sigma * half
+    return u, sigma
+
+
+def cubic_start(p, lay, span_sign, clamp, cub=None, u_knots=None):
+    """Initial values measured on the cubic C² interpolant (Kuroda et al. sec. 3.2).
+
+    A knot next to a span that cannot inflect must have that span's turning sign and a finite
+    radius: where the cubic's curvature disagrees (or is nearly zero) the circle through the three
+    nearest points gives the start instead.  Returns the start and whether that repair was needed
+    at the first and the last point.
+    """
+    if cub is None:
+        cub = cubic_interpolant(p, end_tangents=clamp)
+        u_knots = cub.u
+    theta = cub.tangent_angles(u_knots)
+    kap_pts = cub.curvature(u_knots)
+    ds = cub.span_lengths(u_knots)
+    n = lay.n
+    ia, ib = lay.span_radii()
+    kap = np.empty(lay.K + 1)
+    kap[ia] = kap_pts[:-1]
+    kap[ib] = kap_pts[1:]
+    need = np.zeros(lay.K + 1)
+    need[ia] = np.where(span_sign != 0, span_sign, need[ia])
+    need[ib] = np.where(span_sign != 0, span_sign, need[ib])
+    bad = np.zeros(lay.K + 1, bool)
+    if np.any(need != 0):
+        pt = np.empty(lay.K + 1, int)
+        pt[ia], pt[ib] = np.arange(n), np.arange(1, n + 1)
+        lo = np.clip(pt - 1, 0, n - 2)
+        circ = np.abs(circumradius(p[lo], p[lo + 1], p[lo + 2]))
+        bad = (need != 0) & (~np.isfinite(kap) | (kap * need <= 0) | (np.abs(kap) * 1e3 * circ < 1))
+        kap = np.where(bad, need / circ, kap)
+    u = np.empty(lay.size)
+    is_k = lay.is_kappa
+    with np.errstate(divide="ignore"):
+        u[: lay.K + 1] = np.where(is_k, kap, 1.0 / kap)
+    u[lay.ds(np.arange(n))] = ds
+    u[lay.theta(np.arange(n + 1))] = theta
+    if lay.free_points:
+        x, y = lay.point_xy(np.arange(len(lay.free_points)))
+        u[x], u[y] = p[list(lay.free_points)].T
+    return u, (bool(bad[0]), bool(bad[-1]))
+
+

@@ -1,0 +1,324 @@
+"""Assembly of the spline's nonlinear system f(u) = 0 (Kuroda et al. 1998, eqs. (9)–(12)): one
+assembly for one spline and for stacked batches of independent splines.
+
+Rows: for each span three rows (interpolation x, y divided by the chord length |Δp_i|, so
+dimensionless; tangent continuity, an angle), then one row per constraint.  Each span touches only
+its own five unknowns (ρ_a, ρ_b, Δs, θ_a, θ_b), so the Jacobian is block-banded; its sparsity
+pattern is fixed by the structure (layouts and row kinds) and shared by every system of the same
+structure.  An evaluation calls one generated kernel per family for all spans of all blocks and one
+per constraint kind.
+
+Constraint rows are evaluated in the data's units: a problem solved in a centred, scaled frame
+(:class:`~symspiral.core.problem.Frame`) hands each row its unknowns times their unit, so a row
+declared on radii and lengths (``"rho_0 - 2*rho_3"``, ``Radius``) means what the user wrote.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from ..numeric.band import FixedPattern
+
+__all__ = ["System", "Block"]
+
+
+@dataclass(frozen=True, eq=False)
+class Block:
+    """One spline's part of a system: its points (solve frame), layout, span families, rows, and
+    the unit of each unknown (the factor to the data's units; ones without a frame)."""
+
+    points: np.ndarray
+    layout: object
+    families: tuple
+    rows: tuple
+    units: np.ndarray | None = None
+
+
+def _units(layout, scale: float) -> np.ndarray:
+    """Unit of every unknown of ``layout`` in a frame of length ``scale``: lengths scale, curvatures
+    scale inversely, angles not at all."""
+    u = np.ones(layout.size)
+    K1, n = layout.K + 1, layout.n
+    u[:K1] = np.where(layout.is_kappa, 1.0 / scale, scale)
+    u[K1 : K1 + n] = scale
+    u[K1 + 2 * n + 1 :] = scale
+    return u
+
+
+class System:
+    """The equations of one spline problem, or of several stacked block-diagonally.
+
+    Parameters
+    ----------
+    points : ndarray, shape (n+1, 2)
+    layout : Layout
+    families : sequence of str, length n
+        Segment family of each span.
+    rows : list of ConstraintRow
+    backend : str
+        Kernel back end.
+
+    :meth:`stacked` builds one system of several blocks; ``block_of_rows`` and ``block_of_cols``
+    then give each row's and unknown's block (the ``blocks`` argument of
+    :func:`symspiral.numeric.newton.newton`).
+    """
+
+    def __init__(self, points, layout, families, rows, backend: str = "numpy", *, units=None):
+        self._build([Block(np.asarray(points, float), layout, tuple(families), tuple(rows), units)], backend)
+
+    @classmethod
+    def stacked(cls, blocks: Sequence[Block], backend: str = "numpy") -> "System":
+        self = cls.__new__(cls)
+        self._build(list(blocks), backend)
+        return self
+
+    # ------------------------------------------------------------------ structure
+    def _build(self, blocks: list, backend: str):
+        from ..codegen.kernels import family_kernels
+        from ..families import get_family
+
+        self.blocks = blocks
+        self.backend = backend
+        nu = np.array([b.layout.size for b in blocks])
+        ne = np.array([3 * b.layout.n + len(b.rows) for b in blocks])
+        self.u_off = np.concatenate([[0], np.cumsum(nu)]).astype(int)
+        self.r_off = np.concatenate([[0], np.cumsum(ne)]).astype(int)
+        self.shape = (int(self.r_off[-1]), int(self.u_off[-1]))
+        single = len(blocks) == 1
+        cols, dps, inv_a, inv_b, fam, span_row0, locked = [], [], [], [], [], [], []
+        is_radius: dict = {}
+        for k, b in enumerate(blocks):
+            lay, n = b.layout, b.layout.n
+            ia, ib = lay.span_radii()
+            spans = np.arange(n)
+            sc = np.stack([ia, ib, lay.ds(spans), lay.theta(spans), lay.theta(spans + 1)], axis=1)
+            cols.append(sc + self.u_off[k])
+            dps.append(np.diff(b.points, axis=0))
+            for f in set(b.families) - set(is_radius):
+                is_radius[f] = get_family(f).end_values == "radius"
+            rs = np.fromiter((is_radius[f] for f in b.families), bool, n) if len(is_radius) > 1 else \
+                np.full(n, is_radius[b.families[0]] if n else True)
+            kap = lay.is_kappa
+            inv_a.append(rs & kap[ia])
+            inv_b.append(rs & kap[ib])
+            lk = ~kap.copy()
+            lk[ia[rs]] = True
+            lk[ib[rs]] = True
+            locked.append(lk)
+            fam.append(b.families)
+            span_row0.append(self.r_off[k] + 3 * spans)
+        self.span_cols = np.concatenate(cols) if not single else cols[0]
+        self.dp = np.concatenate(dps) if not single else dps[0]
+        self.chord = np.hypot(self.dp[:, 0], self.dp[:, 1])
+        self.inv_a = np.concatenate(inv_a) if not single else inv_a[0]
+        self.inv_b = np.concatenate(inv_b) if not single else inv_b[0]
+        self._inv_a, self._inv_b = self.inv_a, self.inv_b
+        self._any_inv = bool(self.inv_a.any() or self.inv_b.any())
+        self._locked_knots = locked
+        families = tuple(f for fs in fam for f in fs) if not single else fam[0]
+        self.families = families
+        self.S = len(families)
+        distinct = list(dict.fromkeys(families))
+        if len(distinct) == 1:
+            self._span_groups = [(distinct[0], slice(None))]
+        else:
+            fa = np.array(families)
+            self._span_groups = [(f, np.flatnonzero(fa == f)) for f in distinct]
+        self._kernels = {f: family_kernels(f, backend) for f in distinct}
+        self.span_rows = (np.concatenate(span_row0) if not single else span_row0[0])[None, :] + np.arange(3)[:, None]
+        # constraint rows of one kind across all blocks, in data units
+        groups: dict = {}
+        self.rows = [r for b in blocks for r in b.rows]
+        for k, b in enumerate(blocks):
+            base = self.r_off[k] + 3 * b.layout.n
+            units = b.units
+            for j, row in enumerate(b.rows):
+                g = groups.setdefault(row.kind, ([], [], [], []))
+                g[0].append(base + j)
+                c = np.asarray(row.cols, int)
+                g[1].append(c + self.u_off[k])
+                g[2].append(row.params)
+                g[3].append(units[c] if units is not None else np.ones(len(c)))
+        self._groups = []
+        for kind, (ridx, ccols, params, units) in groups.items():
+            cc = np.array(ccols, dtype=int)
+            un = np.array(units, dtype=float)
+            pp = np.array(params, dtype=float).reshape(len(ridx), -1)
+            self._groups.append((kind, np.asarray(ridx), cc, pp, None if np.all(un == 1.0) else un))
+        self._ckernels = {kind: kind.solver_kernel(backend) for kind, *_ in self._groups}
+        # free points (inner knots of multi-segment spans): ∂(chord − Δp)/∂p = ±1 on x, y rows
+        fr, fc, fd, fx, fy, fpts, fspan0 = [], [], [], [], [], [], []
+        span0 = 0
+        for k, b in enumerate(blocks):
+            lay, n = b.layout, b.layout.n
+            if lay.free_points:
+                xc, yc = lay.point_xy(np.arange(len(lay.free_points)))
+                for q, pnt in enumerate(lay.free_points):
+                    fpts.append((k, pnt, span0 + pnt, int(xc[q] + self.u_off[k]), int(yc[q] + self.u_off[k])))
+                    for span, sgn in ((pnt - 1, -1.0), (pnt, 1.0)):  # end of span pnt-1, start of span pnt
+                        if 0 <= span < n:
+                            r0 = self.r_off[k] + 3 * span
+                            fr.append(np.array([r0, r0 + 1]))
+                            fc.append(np.array([xc[q], yc[q]]) + self.u_off[k])
+                            fd.append(np.full(2, sgn / self.chord[span0 + span]))
+            span0 += n
+        self._free = fpts
+        self._free_rows = fr
+        self._free_cols = fc
+        self._free_data = np.concatenate(fd) if fd else np.empty(0)
+        self._span_point = np.concatenate([[0], np.cumsum([b.layout.n + 1 for b in blocks])])
+        self._inv_chord = 1.0 / self.chord
+        self.row_scale = np.ones(3 * self.S)  # per span row, spans in order: 1/chord on x and y
+        self.row_scale[0::3] = self._inv_chord
+        self.row_scale[1::3] = self._inv_chord
+        self._span_cols_t = np.ascontiguousarray(self.span_cols.T)
+        self._nnz = 15 * self.S + sum(c.size for _, _, c, _, _ in self._groups) + len(self._free_data)
+        self._pattern = None
+        self.block_of_rows = np.repeat(np.arange(len(blocks)), ne)
+        self.block_of_cols = np.repeat(np.arange(len(blocks)), nu)
+
+    def _entries(self):
+        """(rows, cols) of every Jacobian entry, in the order :meth:`evaluate` writes them."""
+        S = self.S
+        rr = [np.broadcast_to(self.span_rows[:, None, :], (3, 5, S)).ravel()]
+        cc = [np.broadcast_to(self._span_cols_t[None], (3, 5, S)).ravel()]
+        for _, ridx, ccols, _, _ in self._groups:
+            rr.append(np.repeat(ridx, ccols.shape[1]))
+            cc.append(ccols.ravel())
+        rr += self._free_rows
+        cc += self._free_cols
+        return np.concatenate(rr), np.concatenate(cc)
+
+    def structure_key(self):
+        """A hashable description fixing the sparsity pattern: layouts and row kinds/columns."""
+        return tuple((b.layout.multiplicity, b.layout.knot_kinds, b.layout.free_points,
+                      tuple((r.kind.name, r.cols) for r in b.rows)) for b in self.blocks)
+
+    @property
+    def pattern(self) -> FixedPattern:
+        if self._pattern is None:  # built once per structure: CSC order and band layout
+            e = None
+
+            def entries():
+                nonlocal e
+                e = e if e is not None else self._entries()
+                return e
+
+            self._pattern = FixedPattern.cached(lambda: entries()[0], lambda: entries()[1], self.shape,
+                                                key=self.structure_key())
+        return self._pattern
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def layout(self):
+        return self.blocks[0].layout
+
+    @property
+    def points(self):
+        return self.blocks[0].points
+
+    @property
+    def n_equations(self) -> int:
+        return self.shape[0]
+
+    @property
+    def n_unknowns(self) -> int:
+        return self.shape[1]
+
+    def labels(self) -> list[str]:
+        """A label for every equation row (of the first block, for a single system)."""
+        out = []
+        for b in self.blocks:
+            for i in range(b.layout.n):
+                out += [f"interpolation x of span {i}", f"interpolation y of span {i}",
+                        f"tangent continuity of span {i}"]
+            out += [r.label for r in b.rows]
+        return out
+
+    def span_values(self, u):
+        """Per-span unknowns (ρ_a, ρ_b, Δs, θ_a, θ_b) as a (5, n) array."""
+        return u[self._span_cols_t]
+
+    # ------------------------------------------------------------------ evaluation
+    def evaluate(self, u: np.ndarray):
+        """Scaled residual f(u), shape (m,), and sparse Jacobian (CSC), shape (m, N)."""
+        S = self.S
+        data = np.empty(self._nnz)
+        X = np.empty((7, S))  # kernel arguments (a, b, L, θ_a, θ_b, dx, dy) per span, one block
+        V = X[:5]
+        np.take(u, self._span_cols_t, out=V)
+        if self._free:
+            dp = self.dp.copy()
+            for k, pnt, g, xc, yc in self._free:  # a free point ends span g-1 and starts span g (global)
+                P = self.blocks[k].points
+                ox, oy = u[xc] - P[pnt, 0], u[yc] - P[pnt, 1]
+                dp[g - 1] += (ox, oy)
+                dp[g] -= (ox, oy)
+            X[5:] = dp.T
+        else:
+            X[5:] = self.dp.T
+        if self._any_inv:
+            V[0, self.inv_a] = 1.0 / V[0, self.inv_a]
+            V[1, self.inv_b] = 1.0 / V[1, self.inv_b]
+        jac = data[: 15 * S].reshape(3, 5, S)  # written in place: the pattern's span entries
+        if len(self._span_groups) == 1:
+            out = self._kernels[self._span_groups[0][0]].span_stacked(X)
+            res = out["residual"]
+            jac[...] = out["jacobian"]
+        else:
+            res = np.empty((3, S))
+            for fam, idx in self._span_groups:
+                out = self._kernels[fam].span(*X[:, idx])
+                res[:, idx] = out["residual"]
+                jac[:, :, idx] = out["jacobian"]
+        if self._any_inv:
+            jac[:, 0, self.inv_a] *= -(V[0, self.inv_a] ** 2)
+            jac[:, 1, self.inv_b] *= -(V[1, self.inv_b] ** 2)
+        f = np.empty(self.shape[0])
+        rs = np.empty((3, S))
+        rs[0:2] = res[0:2] * self._inv_chord
+        rs[2] = res[2]
+        f[self.span_rows] = rs
+        jac[0:2] *= self._inv_chord
+        k = 15 * S
+        for kind, ridx, cols, params, units in self._groups:
+            if units is None:
+                args = [u[cols[:, j]] for j in range(cols.shape[1])]
+            else:
+                args = [u[cols[:, j]] * units[:, j] for j in range(cols.shape[1])]
+            args += [params[:, j] for j in range(params.shape[1])]
+            out = self._ckernels[kind](*args)
+            f[ridx] = out["value"]
+            g = out["grad"].T  # (rows, nu)
+            if units is not None:
+                g = g * units
+            data[k : k + g.size] = g.ravel()
+            k += g.size
+        data[k:] = self._free_data
+        return f, self.pattern.matrix(data)
+
+    # ------------------------------------------------------------------ scaling
+    def column_scale(self, length_scale=None) -> np.ndarray:
+        """Characteristic size of each unknown: a length for radii, arclengths and free points (the
+        block's mean chord, or ``length_scale``), its inverse for curvatures, 1 for angles."""
+        out = []
+        for k, b in enumerate(self.blocks):
+            lay = b.layout
+            L = float(length_scale) if length_scale is not None else \
+                float(np.mean(self.chord[self._span_point[k] - k: self._span_point[k] - k + lay.n]))
+            out.append(_units(lay, L))
+        return out[0] if len(out) == 1 else np.concatenate(out)
+
+    def sign_locked(self) -> np.ndarray:
+        """Radii, curvatures next to radius-family spans, and arclengths must keep their sign."""
+        out = []
+        for b, lk in zip(self.blocks, self._locked_knots):
+            lay = b.layout
+            m = np.zeros(lay.size, bool)
+            m[: lay.K + 1] = lk
+            m[lay.K + 1 : lay.K + 1 + lay.n] = True
+            out.append(m)
+        return out[0] if len(out) == 1 else np.concatenate(out)
