@@ -200,7 +200,7 @@ class Spline:
             if not np.any(sel):
                 continue
             j = i[sel]
-            out = family_kernels(name).curve(t[sel], ra[j], rb[j], self.ds[j])
+            out = family_kernels(name, "auto").curve(t[sel], ra[j], rb[j], self.ds[j])
             th = self.theta[j]
             c, sn = np.cos(th), np.sin(th)
             x[sel] = self.points[j, 0] + c * out["x"] - sn * out["y"]

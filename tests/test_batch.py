@@ -53,11 +53,18 @@ def test_one_failure_does_not_sink_the_batch():
     assert all(isinstance(s, ss.Spline) and s.converged for s in (out[0], out[2], out[3]))
     with pytest.raises(ss.InputError):
         interpolate_many([bad], errors="raise")
-    # an iteration cap too small for one spline: it comes back unconverged, the others converge
-    hard = _spirals(1, seed=5)[0]
-    res = interpolate_many([sets[0], hard], maxiter=1)
+    # an iteration cap that one spline needs more steps than: that one comes back unconverged (with
+    # its last iterate), the other converges; the cap is set from the spline's own count, so the
+    # test does not depend on which spline happens to be hard
+    easy = np.c_[np.cos(np.linspace(0, 2, 6)), np.sin(np.linspace(0, 2, 6))] * 3.0  # a circle: few steps
+    hard = np.c_[np.linspace(0, 4, 9), 0.05 * np.linspace(0, 4, 9) ** 3 + 0.3 * np.linspace(0, 4, 9) ** 2]
+    need_easy = ss.interpolate(easy).iterations
+    need_hard = ss.interpolate(hard).iterations
+    assert need_hard > need_easy
+    res = interpolate_many([easy, hard], maxiter=need_easy)
     assert all(isinstance(s, ss.Spline) for s in res)
-    assert any(not s.converged for s in res) or all(s.iterations <= 1 for s in res)
+    assert res[0].converged and not res[1].converged
+    assert res[1].iterations <= need_easy
 
 
 def test_batch_with_c_kernels():

@@ -266,11 +266,12 @@ def test_typical_iteration_counts():
     """The paper reports 3-5 Newton iterations; on smooth data the median here is within 3-6."""
     rng = np.random.default_rng(11)
     its = []
-    for _ in range(40):
+    while len(its) < 40:  # only samples whose points are not crowded count; none is made up
         n = rng.integers(5, 25)
         t = np.sort(rng.uniform(0, 1, n)) * rng.uniform(0.5, 1.5 * np.pi)
         a, b = rng.uniform(0.5, 2.0, 2)
-        its.append(ss.interpolate(np.c_[a * np.cos(t), b * np.sin(t)]).iterations if np.min(np.diff(t)) > 0.02 else 4)
+        if np.min(np.diff(t)) > 0.02:
+            its.append(ss.interpolate(np.c_[a * np.cos(t), b * np.sin(t)]).iterations)
     assert 3 <= np.median(its) <= 6
 
 
