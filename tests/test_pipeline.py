@@ -188,3 +188,34 @@ def test_no_compiler_falls_back_to_numpy_with_a_warning():
     out = _run(code, CC="/nonexistent/cc")
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["True", "1", "True"]
+
+
+# ---------------------------------------------------------------- pins a solution satisfies
+def _convex_set(rng):
+    n = int(rng.integers(4, 10))
+    turns = rng.uniform(0.1, 0.9, n - 1)
+    lens = rng.uniform(0.3, 2.0, n - 1)
+    h = np.concatenate([[0], np.cumsum(turns)])
+    d = np.c_[np.cos(h), np.sin(h)] * np.concatenate([[1.0], lens])[:, None]
+    return np.vstack([[0, 0], np.cumsum(d, axis=0)])
+
+
+def test_pins_of_a_solutions_own_values_are_solved():
+    """Pinning a radius, curvature or tangent to its value in the free (minimum-norm) solution — a
+    constraint that solution satisfies — converges, on 200 random convex sets (before the
+    continuation from the unpinned solution, about 1 in 40 hit the iteration cap)."""
+    rng = np.random.default_rng(2024)
+    done = 0
+    while done < 200:
+        p = _convex_set(rng)
+        try:
+            free = ss.interpolate(p, end_tangents="free")
+        except ss.ConvergenceError:
+            continue
+        j = int(rng.integers(0, len(p)))
+        what = ("radii", "curvatures", "tangents")[done % 3]
+        value = {"radii": free.rho[j], "curvatures": 1.0 / free.rho[j], "tangents": free.theta[j]}[what]
+        sp = ss.interpolate(p, end_tangents="free", **{what: {j: float(value)}})
+        got = {"radii": sp.rho[j], "curvatures": 1.0 / sp.rho[j], "tangents": sp.theta[j]}[what]
+        assert sp.converged and abs(got - value) <= 1e-10 * max(1.0, abs(value)), (done, what, j)
+        done += 1

@@ -159,8 +159,68 @@ def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxite
             res2.iterations += res.iterations
             res2.history = res.history + res2.history
             res, rows = res2, rows + extra
+    if not res.converged and any(r.target for r in problem.rows):
+        cont = _continuation(problem, backend, tol, maxiter)
+        if cont is not None:
+            cont.iterations += res.iterations
+            cont.history = [float(h) for h in res.history] + cont.history
+            return cont
     return Solution(problem, res.x, bool(res.converged), int(res.iterations), float(res.residual),
                     [float(h) for h in res.history], res.message, rows)
+
+
+def _pin_value(row, u_data):
+    """The parameter value with which ``row`` (a pin of one unknown) holds at ``u_data``."""
+    v = float(u_data[row.cols[0]])
+    name = row.kind.name
+    if name in ("tangent", "radius", "curvature_k"):
+        return v
+    if name in ("curvature", "radius_k"):
+        return 1.0 / v if v != 0 else None
+    return None
+
+
+def _continuation(problem: Problem, backend, tol, maxiter) -> Optional[Solution]:
+    """Pins the Newton iteration could not meet from the cubic start, met by continuation: solve the
+    problem without its pins of single unknowns, then move each pinned value from the one that
+    solution has to the one asked for, in as few steps as converge (1, 2, 4, … up to 64), each step
+    started from the last solution.  A pin that some solution satisfies is met this way even where
+    the first iteration wanders."""
+    pins = [r for r in problem.rows if r.target]
+    rest = [r for r in problem.rows if not r.target]
+    base = Problem(problem.points, problem.data_points, problem.layout, problem.families, rest, problem.u0,
+                   problem.frame, problem.knot_sign, problem.free_points, "free", problem.formulation)
+    free = solve(base, backend=backend, tol=tol, maxiter=maxiter, start=problem.u0.copy())
+    if not free.converged:
+        return None
+    u_data = problem.to_data_units(free.u)
+    start_vals = [_pin_value(r, u_data) for r in pins]
+    if any(v is None for v in start_vals):
+        return None
+    its, hist = free.iterations, list(free.history)
+    for steps in (1, 2, 4, 8, 16, 32, 64):
+        u = free.u.copy()
+        ok, k_its, k_hist = True, 0, []
+        for k in range(1, steps + 1):
+            lam = k / steps
+            rows = rest + [type(r)(r.kind, r.cols, ((1 - lam) * v0 + lam * r.params[0],), r.label, r.target)
+                           for r, v0 in zip(pins, start_vals)]
+            step_prob = problem.with_rows([])
+            step_prob.rows = rows
+            res = _newton_on(step_prob, step_prob.system(backend), u.copy(), tol=tol, maxiter=maxiter,
+                             callback=None)
+            k_its += res.iterations
+            k_hist += [float(h) for h in res.history]
+            if not res.converged:
+                ok = False
+                break
+            u = res.x
+        its += k_its
+        hist += k_hist
+        if ok:
+            return Solution(problem, u, True, its, float(res.residual), hist, "converged (by continuation from "
+                            "the solution without the pinned values)", list(problem.rows), "continuation")
+    return None
 
 
 def _compiled(problem, backend, tol, maxiter) -> Optional[Solution]:
