@@ -195,8 +195,9 @@ def test_auto_puts_clothoids_at_inflections_and_is_g2():
         assert abs(sp_.tangent_angle(k - e) - sp_.tangent_angle(k + e)) < 1e-6
         assert abs(sp_.curvature(k - e) - sp_.curvature(k + e)) < 1e-5
     assert np.allclose(sp_.position(sp_.s), p, atol=1e-10)
+    assert ss.interpolate(p).families == sp_.families  # "auto" is the default
     with pytest.raises(ss.InputError, match="span 4 needs an inflection"):
-        ss.interpolate(p)
+        ss.interpolate(p, kind="logspiral")  # the paper's pure family keeps its clear error
 
 
 def test_span_kinds_override_and_json_records_families(tmp_path):

@@ -192,6 +192,30 @@ class System:
         cc += self._free_cols
         return np.concatenate(rr), np.concatenate(cc)
 
+    def _col_order(self) -> np.ndarray:
+        """Position of every unknown along the curve: the unknowns interleaved per knot (radii at
+        their point, then the tangent angle, the free point, the span's arclength half-way to the
+        next point), blocks one after the other, so the band is as narrow as the spans make it."""
+        out = []
+        base = 0.0
+        for b in self.blocks:
+            lay, n = b.layout, b.layout.n
+            pos = np.empty(lay.size)
+            k = lay.k
+            m = np.asarray(lay.multiplicity)
+            pt = np.repeat(np.arange(n + 1), m)  # the point each knot value belongs to
+            within = np.arange(lay.K + 1) - np.repeat(k - m + 1, m)
+            pos[: lay.K + 1] = pt + 0.05 * within
+            pos[lay.ds(np.arange(n))] = np.arange(n) + 0.5
+            pos[lay.theta(np.arange(n + 1))] = np.arange(n + 1) + 0.2
+            if lay.free_points:
+                x, y = lay.point_xy(np.arange(len(lay.free_points)))
+                pos[x] = np.asarray(lay.free_points) + 0.3
+                pos[y] = np.asarray(lay.free_points) + 0.31
+            out.append(base + pos)
+            base += n + 2.0
+        return out[0] if len(out) == 1 else np.concatenate(out)
+
     def structure_key(self):
         """A hashable description fixing the sparsity pattern: layouts and row kinds/columns."""
         return tuple((b.layout.multiplicity, b.layout.knot_kinds, b.layout.free_points,
@@ -208,7 +232,7 @@ class System:
                 return e
 
             self._pattern = FixedPattern.cached(lambda: entries()[0], lambda: entries()[1], self.shape,
-                                                key=self.structure_key())
+                                                key=self.structure_key(), col_order=self._col_order)
         return self._pattern
 
     # ------------------------------------------------------------------ properties

@@ -43,9 +43,13 @@ class FixedPattern:
     rows, cols : ndarray of int
         Position of each entry, in the order of the data vectors to come (duplicates are summed).
     shape : (int, int)
+    col_order : ndarray of float, optional
+        A position of each unknown along the curve (the spline's unknowns interleaved per knot);
+        given, the band's columns follow it (a stable sort) instead of reverse Cuthill–McKee.
     """
 
-    def __init__(self, rows, cols, shape):
+    def __init__(self, rows, cols, shape, col_order=None):
+        self._col_order = None if col_order is None else np.asarray(col_order, float)
         rows = np.asarray(rows, np.int64)
         cols = np.asarray(cols, np.int64)
         m, n = shape
@@ -67,7 +71,7 @@ class FixedPattern:
         self._cloning = False
 
     @classmethod
-    def cached(cls, rows, cols, shape, key=None) -> "FixedPattern":
+    def cached(cls, rows, cols, shape, key=None, col_order=None) -> "FixedPattern":
         """The pattern of these entries, shared by every system of the same structure in this process
         (repeated solves of one size, an editor dragging points) so the band layout is found once.
 
@@ -86,7 +90,8 @@ class FixedPattern:
         key = (tuple(shape), key)
         pat = _PATTERNS.pop(key, None)
         if pat is None:
-            pat = cls(rows() if callable(rows) else rows, cols() if callable(cols) else cols, shape)
+            pat = cls(rows() if callable(rows) else rows, cols() if callable(cols) else cols, shape,
+                      col_order() if callable(col_order) else col_order)
         _PATTERNS[key] = pat  # most recent last
         while len(_PATTERNS) > 32:
             _PATTERNS.pop(next(iter(_PATTERNS)))
@@ -96,9 +101,12 @@ class FixedPattern:
         from scipy.sparse.csgraph import reverse_cuthill_mckee
 
         m, n = self.shape
-        pat = sps.csc_matrix((np.ones(len(self.indices)), self.indices, self.indptr), shape=self.shape)
-        g = sps.csr_matrix(pat.T @ pat)
-        pc = np.asarray(reverse_cuthill_mckee(g, symmetric_mode=True), np.int64)
+        if self._col_order is not None:
+            pc = np.argsort(self._col_order, kind="stable").astype(np.int64)
+        else:
+            pat = sps.csc_matrix((np.ones(len(self.indices)), self.indices, self.indptr), shape=self.shape)
+            g = sps.csr_matrix(pat.T @ pat)
+            pc = np.asarray(reverse_cuthill_mckee(g, symmetric_mode=True), np.int64)
         inv_c = np.empty(n, np.int64)
         inv_c[pc] = np.arange(n)
         jn = inv_c[self.entry_cols]
