@@ -82,10 +82,10 @@ def _explain_singular(system, J) -> str:
 
 def _newton_on(problem: Problem, system, start, *, tol, maxiter, callback) -> NewtonResult:
     """The general Newton on one problem's system (full or reduced formulation)."""
-    cb = None
-    if callback is not None:
-        def cb(it, x, r):
-            callback(it, problem.to_data_units(x) if problem.formulation == "full" else x, r)
+    def cb(it, x, r):
+        callback(it, problem.to_data_units(x) if problem.formulation == "full" else x, r)
+
+    cb = cb if callback is not None else None
     try:
         if problem.formulation == "reduced":
             from ..reduced import ReducedSystem

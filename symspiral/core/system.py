@@ -150,7 +150,7 @@ class System:
             self._groups.append((kind, np.asarray(ridx), cc, pp, None if np.all(un == 1.0) else un))
         self._ckernels = {kind: kind.solver_kernel(backend) for kind, *_ in self._groups}
         # free points (inner knots of multi-segment spans): ∂(chord − Δp)/∂p = ±1 on x, y rows
-        fr, fc, fd, fx, fy, fpts, fspan0 = [], [], [], [], [], [], []
+        fr, fc, fd, fpts = [], [], [], []
         span0 = 0
         for k, b in enumerate(blocks):
             lay, n = b.layout, b.layout.n

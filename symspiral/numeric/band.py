@@ -11,7 +11,6 @@ from __future__ import annotations
 import functools
 
 import numpy as np
-import scipy.sparse as sps
 
 __all__ = ["FixedPattern", "SingularJacobian", "MAX_BAND", "pattern_of"]
 
@@ -98,6 +97,7 @@ class FixedPattern:
         return pat
 
     def _band_layout(self):
+        import scipy.sparse as sps
         from scipy.sparse.csgraph import reverse_cuthill_mckee
 
         m, n = self.shape
@@ -131,12 +131,15 @@ class FixedPattern:
         return np.add.reduceat(d, self._starts) if self._dups else d
 
     def _make(self, data):
+        import scipy.sparse as sps
+
         J = sps.csc_matrix((data, self.indices, self.indptr), shape=self.shape, copy=False)
         J._symspiral_pattern = self
         return J
 
-    def matrix(self, data: np.ndarray) -> sps.csc_matrix:
-        """The CSC matrix with these entries (in the order given at construction).
+    def matrix(self, data: np.ndarray):
+        """The CSC matrix (``scipy.sparse.csc_matrix``) with these entries (in the order given at
+        construction).
 
         scipy's constructor re-validates the index arrays on every call (tens of microseconds, more
         than a small spline's kernels); a matrix of this fixed pattern is instead cloned from a

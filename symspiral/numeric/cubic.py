@@ -16,7 +16,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 __all__ = ["CubicInterpolant", "cubic_interpolant"]
 
@@ -36,7 +35,7 @@ class CubicInterpolant:
     """
 
     u: np.ndarray
-    spline: CubicSpline
+    spline: object  # scipy.interpolate.CubicSpline
 
     def position(self, u):
         """Points at parameters ``u``, shape ``u.shape + (2,)``."""
@@ -91,6 +90,8 @@ def cubic_interpolant(points, end_tangents=None) -> CubicInterpolant:
     >>> round(float(c.curvature(c.u[1])), 6)
     1.414214
     """
+    from scipy.interpolate import CubicSpline  # imported here: the compiled solve never needs it
+
     p = np.asarray(points, dtype=float)
     u = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))])
     if end_tangents is not None:

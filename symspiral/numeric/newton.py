@@ -33,8 +33,6 @@ from dataclasses import dataclass, field
 from typing import Callable, Optional
 
 import numpy as np
-import scipy.sparse as sps
-import scipy.sparse.linalg as spla
 
 from .band import MAX_BAND, FixedPattern, SingularJacobian, pattern_of
 
@@ -63,6 +61,9 @@ class NewtonResult:
 
 # ----------------------------------------------------------------------------- linear steps
 def _factor(A, x):
+    import scipy.sparse as sps
+    import scipy.sparse.linalg as spla
+
     try:
         return spla.splu(sps.csc_matrix(A))
     except RuntimeError as exc:  # "Factor is exactly singular"
@@ -72,6 +73,8 @@ def _factor(A, x):
 def newton_step(J, f, col_scale=None, engine: str = "auto"):
     """Newton step for a square J (banded LU on its fixed pattern, else sparse LU), or the
     minimum-norm step for a wide J."""
+    import scipy.sparse as sps
+
     m, n = J.shape
     pat = pattern_of(J) if m == n else None
     if pat is not None and pat.band is not None:
@@ -118,6 +121,7 @@ class SparseStep:
 
     def lm_step(self, J, f, lam_rel):
         """δ = −D Aᵀ(AAᵀ + λI)⁻¹ f, A = JD, λ = lam_rel · max diag(AAᵀ)."""
+        import scipy.sparse as sps
         d = self.col_scale if self.col_scale is not None else np.ones(J.shape[1])
         A = sps.csr_matrix(J @ sps.diags(d))
         AAt = sps.csc_matrix(A @ A.T)
