@@ -23,7 +23,7 @@ _EXPORTS = {
     "spline_from_solution": "symspiral.core.solve",
     "Problem": "symspiral.core.problem",
     "Solution": "symspiral.core.solve",
-    "interpolate_many": "symspiral.batch",
+    "interpolate_many": "symspiral.core.batch",
     "Spline": "symspiral.spline",
     "derive": "symspiral.symbolic",
     "cubic_interpolant": "symspiral.numeric.cubic",

@@ -3,7 +3,7 @@ r"""High-precision verification of a solved spline, and a certificate of its sol
 A spline's unknowns ``u = (ρ_0 … ρ_K, Δs_0 … Δs_{n−1}, θ_0 … θ_n)`` (Kuroda, Kuragano, Kubo 1998,
 eq. (11)) solve ``f(u) = 0``: per span the interpolation residuals (eq. (9), divided by the chord
 length) and the tangent-continuity residual (eq. (10)), then one row per constraint — the system
-that :class:`symspiral.system.System` assembles in double precision.  :func:`verify` rebuilds that
+that :class:`symspiral.core.system.System` assembles in double precision.  :func:`verify` rebuilds that
 system from the spline (its points, multiplicities, families and the constraint rows recorded in its
 JSON) and evaluates the *same* sympy-derived residuals and Jacobians in mpmath:
 
@@ -435,7 +435,7 @@ class _NoEnclosure(Exception):
 
 # ---------------------------------------------------------------- the system in mpmath / intervals
 class _HighPrecisionSystem:
-    """The rows of :class:`~symspiral.system.System` for one spline, evaluated in "mp" or "iv".
+    """The rows of :class:`~symspiral.core.system.System` for one spline, evaluated in "mp" or "iv".
 
     The structure (which unknowns each span and constraint touches, the row order, the labels)
     is taken from the double-precision ``System`` itself; the interpolation rows are divided by the

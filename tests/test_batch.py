@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import symspiral as ss
-from symspiral.batch import interpolate_many
+from symspiral.core.batch import interpolate_many
 
 
 def _spirals(k, seed=0):

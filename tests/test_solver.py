@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 
 import symspiral as ss
 from symspiral.constraints import Layout, resolve
-from symspiral.system import System
+from symspiral.core.system import System
 from conftest import log_spiral
 
 

@@ -88,7 +88,7 @@ def _newton_on(problem: Problem, system, start, *, tol, maxiter, callback) -> Ne
     cb = cb if callback is not None else None
     try:
         if problem.formulation == "reduced":
-            from ..reduced import ReducedSystem
+            from .reduced import ReducedSystem
 
             red = ReducedSystem(system)
             res = newton(red.evaluate, red.reduce(start), tol=tol, maxiter=maxiter,

@@ -24,8 +24,8 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
-from .errors import InputError
-from .spline import Spline
+from ..errors import InputError
+from ..spline import Spline
 
 __all__ = ["interpolate_many"]
 
@@ -127,8 +127,8 @@ def _solve_dask(point_sets, *, client, chunk_size, errors, **options):
 
 # ----------------------------------------------------------------------------- local
 def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
-    from .core.problem import build_problem
-    from .core.solve import interpolate, resolve_backend, solve_many, spline_from_solution, _failure
+    from .problem import build_problem
+    from .solve import interpolate, resolve_backend, solve_many, spline_from_solution, _failure
 
     options = dict(options)
     raise_on_failure = bool(options.pop("raise_on_failure", False))

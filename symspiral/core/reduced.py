@@ -20,7 +20,7 @@ __all__ = ["ReducedSystem"]
 
 
 class ReducedSystem:
-    """θ-eliminated view of a :class:`~symspiral.system.System` (dense Jacobian, O(n²))."""
+    """θ-eliminated view of a :class:`~symspiral.core.system.System` (dense Jacobian, O(n²))."""
 
     def __init__(self, system: System):
         self.full = system
