@@ -694,3 +694,21 @@ class PHOffset:
 
     def sample(self, n: int = 101) -> np.ndarray:
         return self.position(np.linspace(0.0, 1.0, n))
+
+
+# --------------------------------------------------------------------------------------------------------------
+# PH quintics live in symspiral.ph_quintic; their names are offered here too (loaded on first use).
+# --------------------------------------------------------------------------------------------------------------
+
+_QUINTIC_NAMES = (
+    "PHQuintic", "HermiteSolution", "PHQuinticSpline", "ph_quintic_spline", "SpiralPair", "spiral_segment",
+    "spiral_pair", "certify_monotone", "monotone_numerator", "quintic_derivation",
+)
+
+
+def __getattr__(name: str):
+    if name in _QUINTIC_NAMES:
+        from symspiral import ph_quintic
+
+        return getattr(ph_quintic, name)
+    raise AttributeError(f"module 'symspiral.ph' has no attribute {name!r}")
