@@ -398,11 +398,20 @@ def _arclength_table(speed: Callable, t0: float, t1: float, cells: int, order: i
 # --------------------------------------------------------------------------------------------------------------
 
 
+def _quintic_adapter(curve, t_range) -> _Adapter:
+    """A :class:`symspiral.ph_quintic.PHQuintic`: derived kappa, kappa_s, kappa_ss; exact arclength."""
+    return _Adapter(t_range=t_range or (0.0, 1.0), derivs=curve.curvature_derivatives,
+                    arclength=curve.arclength, inverse_arclength=curve.parameter_at_arclength)
+
+
 def _adapter_for(curve, t_range, symbolic: bool, fd_step: float) -> _Adapter:
     from symspiral.ph import PHCubic
+    from symspiral.ph_quintic import PHQuintic
 
     if isinstance(curve, PHCubic):
         return _ph_adapter(curve, t_range)
+    if isinstance(curve, PHQuintic):
+        return _quintic_adapter(curve, t_range)
     if isinstance(curve, (tuple, list)) and len(curve) == 3 and not np.isscalar(curve[0]) and _is_sympy(curve):
         return _sympy_adapter(curve, t_range, symbolic)
     if all(hasattr(curve, a) for a in ("radius", "length", "position")):
@@ -416,7 +425,8 @@ def _adapter_for(curve, t_range, symbolic: bool, fd_step: float) -> _Adapter:
             raise InputError("Bezier control points must be finite")
         return _bezier_adapter(P, t_range)
     raise InputError(
-        "analyze() takes a PHCubic, an (m, 2) array of Bezier control points, a sympy triple (x(t), y(t), t), "
+        "analyze() takes a PHCubic, a PHQuintic, an (m, 2) array of Bezier control points, a sympy triple "
+        "(x(t), y(t), t), "
         f"or an object with length, radius(s) and position(s); got {type(curve).__name__}")
 
 
@@ -436,7 +446,7 @@ def analyze(curve, t_range: Optional[Sequence[float]] = None, samples: int = 256
     Parameters
     ----------
     curve
-        A :class:`symspiral.ph.PHCubic`; an (m, 2) array of Bezier control points; a sympy triple
+        A :class:`symspiral.ph.PHCubic` or :class:`symspiral.ph.PHQuintic`; an (m, 2) array of Bezier control points; a sympy triple
         ``(x(t), y(t), t)``; or a spline-like object with ``length``, ``radius(s)`` (signed radius of
         curvature, vectorized over arclength ``s``) and ``position(s)``, and optionally ``s`` (knot
         arclengths, where the radius may have kinks).
