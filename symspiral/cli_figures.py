@@ -12,7 +12,7 @@ def register(sub) -> None:
     f.add_argument("--out", default="figures", help="output folder (default: figures)")
     f.add_argument("--only", action="append", default=[], metavar="NAME",
                    help="make only this figure (repeatable): kuroda_fig2 … kuroda_fig5, katayama_fig3, "
-                        "katayama_table1, timing")
+                        "katayama_table1, timing, ph_quintic_lcg")
     f.add_argument("--quiet", action="store_true", help="no progress output")
     f.set_defaults(func=_run)
 

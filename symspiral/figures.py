@@ -43,6 +43,7 @@ __all__ = [
     "katayama_fig3",
     "katayama_table1",
     "timing",
+    "ph_quintic_lcg",
     "g1_with_cubic_tangents",
     "knot_jumps",
     "direction_changes",
@@ -696,6 +697,15 @@ def katayama_table1(out=None, *, keep: bool = False) -> FigureResult:
     return FigureResult("katayama_table1", {"rows": rows, "ph_slope": str(slope_expr)}, files, None, text)
 
 
+# ------------------------------------------------------------------------------------------------ PH quintics
+def ph_quintic_lcg(out=None, *, keep: bool = False) -> FigureResult:
+    """PH quintic spirals and their LCGs against the PH cubic's: the slopes each family reaches and how straight
+    the graphs are (made by :func:`symspiral.figures_quintic.ph_quintic_lcg`)."""
+    from .figures_quintic import ph_quintic_lcg as make
+
+    return make(out, keep=keep)
+
+
 # ------------------------------------------------------------------------------------------------ all
 #: name -> figure function, in the order ``symspiral figures`` makes them
 FIGURES: dict = {
@@ -706,6 +716,7 @@ FIGURES: dict = {
     "katayama_fig3": katayama_fig3,
     "katayama_table1": katayama_table1,
     "timing": timing,
+    "ph_quintic_lcg": ph_quintic_lcg,
 }
 
 

@@ -27,6 +27,7 @@ EXPECTED_FILES = {
     "katayama_fig3": ["katayama_fig3.png", "katayama_fig3.pdf"],
     "katayama_table1": ["katayama_table1.md"],
     "timing": ["timing.md"],
+    "ph_quintic_lcg": ["ph_quintic_lcg.png", "ph_quintic_lcg.pdf"],
 }
 
 
@@ -173,3 +174,20 @@ def test_cli_figures(tmp_path, capsys):
     assert (tmp_path / "timing.md").is_file()
     assert main(["figures", "--out", str(tmp_path), "--only", "nonsense"]) == 2
     assert "unknown figure" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------------------------------------- PH quintics
+def test_ph_quintic_spirals_lcg_against_the_cubic(made):
+    d = made[0]["ph_quintic_lcg"].data
+    q, c = d["quintic"], d["cubic"]
+    assert len(q["rows"]) > 30
+    # every quintic spiral starts as a clothoid: pointwise slope -1 at its zero-curvature end
+    assert all(abs(r["start_slope"] + 1) < 0.01 for r in q["rows"])
+    # the cubic never exceeds 3/4 (closed form); its straightest graphs sit there
+    assert c["fitted_range"][1] <= 0.75 and abs(c["straightest"]["fitted"] - 0.75) < 0.01
+    assert c["straightest"]["spread"] < 1e-3
+    # the quintic spirals reach slopes from below -1 to above 0, and their straightest graph is the clothoid-like one
+    assert q["fitted_range"][0] < -1 and q["fitted_range"][1] > 0
+    assert abs(q["straightest"]["fitted"] + 1) < 0.05
+    # but none is as straight as a log-aesthetic curve: the graph bends from -1 toward the cubic's 3/4
+    assert min(r["spread"] for r in q["rows"]) > 0.1
