@@ -1,11 +1,12 @@
-"""Interactive matplotlib editors for PH cubics and spiral splines.
+"""Interactive matplotlib editors for PH cubics, PH quintic Hermite interpolants and spiral splines.
 
-Both editors use only ``Figure.canvas.mpl_connect`` and ``draw_idle``, so they work in any interactive
+The editors use only ``Figure.canvas.mpl_connect`` and ``draw_idle``, so they work in any interactive
 matplotlib back end (Qt, Tk, macOS, ...) and in Jupyter with ipympl (``%matplotlib widget``)::
 
-    from symspiral.editors import PHEditor, SplineEditor
+    from symspiral.editors import PHEditor, PHQuinticEditor, SplineEditor
     ed = PHEditor((0, 0), (0.4, -0.5), (1, 0))      # drag P0, V, P3
     sp = SplineEditor([[0, 0], [1, 0.6], [2, 0.8], [3, 0.5]])
+    pq = PHQuinticEditor((0, 0), (1, 0), (1, 1), (1, -1))   # P0, P1, d0, d1: drag ends and tangent handles
 
 They also run headless (Agg): every edit goes through the same methods as a mouse event, and the tests drive
 them with synthetic ``MouseEvent`` objects.
@@ -13,6 +14,7 @@ them with synthetic ``MouseEvent`` objects.
 Mouse bindings
 --------------
 ``PHEditor``: left-drag a handle (P0, V, P3).
+``PHQuinticEditor``: left-drag an end point (its tangent handle follows) or a tangent handle.
 ``SplineEditor``: left-drag a data point; left-click on empty space adds a point (inserted next to the nearest
 polygon leg); right-click on a point deletes it.
 
@@ -30,7 +32,7 @@ import numpy as np
 from symspiral.errors import ConvergenceError, InputError
 from symspiral.ph import PHCubic
 
-__all__ = ["PHEditor", "SplineEditor"]
+__all__ = ["PHEditor", "SplineEditor", "PHQuinticEditor"]
 
 
 def _new_figure(fig, layout):
@@ -434,5 +436,167 @@ class SplineEditor(_DragMixin):
             res = getattr(spl, "residual", float("nan"))
             self.status = f"{conv}, residual {res:.2e}, {len(P)} points"
         self._status.set_text(self.status)
+        self._status.set_color("C3" if self.error else "0.2")
+        self.fig.canvas.draw_idle()
+
+
+# --------------------------------------------------------------------------------------------------------------
+# PH quintic Hermite editor
+# --------------------------------------------------------------------------------------------------------------
+
+
+class PHQuinticEditor(_DragMixin):
+    """Drag the end points and tangent handles of a first-order Hermite PH quintic (:mod:`symspiral.ph_quintic`).
+
+    Handles: ``P0``, ``H0 = P0 + d0/5``, ``H1 = P1 - d1/5``, ``P1`` -- the handles are the quintic's second and
+    fifth control points, so the end derivatives are ``d0 = 5 (H0 - P0)``, ``d1 = 5 (P1 - H1)``.  Dragging an end
+    point carries its handle along.  Drawn: the four Hermite solutions faintly, the chosen one
+    (:meth:`~symspiral.ph_quintic.PHQuintic.hermite`: smallest absolute rotation index, then least bending energy)
+    bold with its curvature comb, and its logarithmic curvature graph on the right; the status line gives the
+    rotation index, the energy and whether the curvature is certified monotone.
+
+    Attributes
+    ----------
+    handles : ndarray, shape (4, 2)
+        ``P0, H0, H1, P1``.
+    solutions : list of HermiteSolution
+        The four interpolants of the last good configuration.
+    curve : PHQuintic
+        The chosen one.
+    monotone : True or (Fraction, Fraction)
+        :func:`~symspiral.ph_quintic.certify_monotone` of the chosen curve.
+    error : str or None
+    """
+
+    names = ("P0", "H0", "H1", "P1")
+
+    def __init__(self, P0: Sequence[float] = (0.0, 0.0), P1: Sequence[float] = (1.0, 0.0),
+                 d0: Sequence[float] = (1.0, 1.0), d1: Sequence[float] = (1.0, -1.0), *,
+                 comb_scale: Optional[float] = None, samples: int = 200, lcg_samples: int = 128,
+                 pick_radius: float = 10.0, fig=None) -> None:
+        from symspiral.ph_quintic import PHQuintic
+
+        P0, P1 = np.asarray(P0, float), np.asarray(P1, float)
+        self.handles = np.array([P0, P0 + np.asarray(d0, float) / 5, P1 - np.asarray(d1, float) / 5, P1])
+        self.comb_scale = comb_scale
+        self.samples = int(samples)
+        self.lcg_samples = int(lcg_samples)
+        self.pick_radius = float(pick_radius)
+        self.error: Optional[str] = None
+        self.lcg = None
+        self.solutions = PHQuintic.hermite_all(*self.data)   # the first configuration must be valid
+        self.curve = PHQuintic.hermite(*self.data)
+        self.monotone = None
+        self.fig, (self.ax, self.ax_lcg) = _new_figure(fig, (3, 2))
+        ax = self.ax
+        ax.set_aspect("equal", adjustable="box")
+        ax.set_title("PH quintic Hermite interpolant: drag end points and tangent handles", fontsize=10)
+        self._faint = [ax.plot([], [], color="0.55", lw=0.8, alpha=0.5)[0] for _ in range(4)]
+        (self._comb,) = ax.plot([], [], color="0.75", lw=0.8, label="curvature comb")
+        (self._comb_tip,) = ax.plot([], [], color="0.55", lw=0.8)
+        (self._arms,) = ax.plot([], [], ":", color="C1", lw=1)
+        (self._line,) = ax.plot([], [], color="C0", lw=2.2, label="chosen interpolant")
+        (self._handles,) = ax.plot([], [], "s", color="C1", ms=8)
+        self._labels = [ax.annotate(n, (0, 0), xytext=(6, 6), textcoords="offset points") for n in self.names]
+        self._status = ax.text(0.01, 0.01, "", transform=ax.transAxes, fontsize=9, va="bottom")
+        self._faint[0].set_label("the other Hermite solutions")
+        ax.legend(loc="upper right", fontsize=8)
+        (self._lcg_line,) = self.ax_lcg.plot([], [], color="C0")
+        self.ax_lcg.set_xlabel(r"$\log\,|\rho|$")
+        self.ax_lcg.set_ylabel(r"$\log\,|\rho\, ds/d\rho|$")
+        self._connect()
+        self._redraw()
+        self._set_limits()
+
+    @property
+    def data(self) -> tuple:
+        """``(P0, P1, d0, d1)`` of the current handles."""
+        P0, H0, H1, P1 = self.handles
+        return P0, P1, 5 * (H0 - P0), 5 * (P1 - H1)
+
+    def set_handles(self, P0=None, H0=None, H1=None, P1=None) -> None:
+        """Move any handle (end points do not carry their tangent handle here) and update."""
+        for i, p in enumerate((P0, H0, H1, P1)):
+            if p is not None:
+                self.handles[i] = np.asarray(p, float)
+        self._rebuild()
+
+    def _handle_points(self) -> np.ndarray:
+        return self.handles
+
+    def _move(self, i: int, xy) -> None:
+        xy = np.asarray(xy, float)
+        if i in (0, 3):                      # an end point carries its handle
+            j = 1 if i == 0 else 2
+            self.handles[j] += xy - self.handles[i]
+        self.handles[i] = xy
+        self._rebuild()
+
+    def _rebuild(self) -> None:
+        from symspiral.ph_quintic import PHQuintic, _choose
+
+        try:
+            sols = PHQuintic.hermite_all(*self.data)
+        except (InputError, ConvergenceError) as exc:
+            self.error = str(exc)
+        else:
+            self.solutions = sols
+            self.curve = _choose(sols, 1e-9).curve
+            self.error = None
+        self._redraw()
+
+    def _set_limits(self) -> None:
+        pts = np.vstack([self.handles] + [s.curve.sample(50) for s in self.solutions])
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        pad = 0.15 * max(float(np.max(hi - lo)), 1e-9)
+        self.ax.set_xlim(lo[0] - pad, hi[0] + pad)
+        self.ax.set_ylim(lo[1] - pad, hi[1] + pad)
+
+    def _redraw(self) -> None:
+        from symspiral import lcg
+        from symspiral.ph_quintic import certify_monotone
+
+        t = np.linspace(0.0, 1.0, self.samples)
+        for line, s in zip(self._faint, self.solutions):
+            q = s.curve.position(t)
+            line.set_data(q[:, 0], q[:, 1])
+        c = self.curve
+        q = c.position(t)
+        self._line.set_data(q[:, 0], q[:, 1])
+        H = self.handles
+        arms = np.array([H[0], H[1], [np.nan, np.nan], H[2], H[3]])
+        self._arms.set_data(arms[:, 0], arms[:, 1])
+        self._handles.set_data(H[:, 0], H[:, 1])
+        for lab, p in zip(self._labels, H):
+            lab.xy = (float(p[0]), float(p[1]))
+        tc = np.linspace(0.0, 1.0, 41)
+        pc, n, kap = c.position(tc), c.normal(tc), c.curvature(tc)
+        scale = self.comb_scale
+        if scale is None:
+            scale = 0.25 * max(c.length, 1e-12) / max(float(np.max(np.abs(kap))), 1e-12)
+        tips = pc - scale * kap[:, None] * n
+        teeth = np.full((3 * len(tc), 2), np.nan)
+        teeth[0::3], teeth[1::3] = pc, tips
+        self._comb.set_data(teeth[:, 0], teeth[:, 1])
+        self._comb_tip.set_data(tips[:, 0], tips[:, 1])
+        self.lcg = r = lcg.analyze(c, samples=self.lcg_samples)
+        xs = np.full(len(r.x) + len(r.branches), np.nan)
+        ys = np.full_like(xs, np.nan)
+        k = 0
+        for idx in r.branches:
+            xs[k:k + len(idx)], ys[k:k + len(idx)] = r.x[idx], r.y[idx]
+            k += len(idx) + 1
+        self._lcg_line.set_data(xs, ys)
+        self.ax_lcg.set_title(f"LCG slope {r.fitted_slope:.3f}, {len(r.branches)} branch(es)", fontsize=10)
+        self.ax_lcg.relim()
+        self.ax_lcg.autoscale_view()
+        self.monotone = certify_monotone(c)
+        chosen = next(s for s in self.solutions if s.curve == c)
+        mono = "curvature monotone (certified)" if self.monotone is True else \
+            f"curvature turns back near t = {float(self.monotone[0]):.4f}"
+        msg = f"rotation index {chosen.rotation_index:.3f}, energy {chosen.energy:.4g}, {mono}"
+        if self.error:
+            msg = f"no PH quintic: {self.error} (showing the last good curve)"
+        self._status.set_text(msg)
         self._status.set_color("C3" if self.error else "0.2")
         self.fig.canvas.draw_idle()

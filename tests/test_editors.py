@@ -175,3 +175,46 @@ def test_spline_editor_with_the_core_solver():
     ed.move_point(2, (2.0, 0.0))
     if ed.error is not None:
         assert ed.spline is good and "last good" in ed.status
+
+
+# ----------------------------------------------------------------------------- PH quintic Hermite editor
+
+def test_ph_quintic_editor_drag_a_tangent_handle():
+    from symspiral.editors import PHQuinticEditor
+    from symspiral.ph import PHQuintic
+
+    ed = PHQuinticEditor((0, 0), (1, 0), (1, 1), (1, -1))
+    assert np.allclose(ed.handles, [(0, 0), (0.2, 0.2), (0.8, 0.2), (1, 0)])
+    drag(ed.fig, ed.ax, (0.2, 0.2), [(0.25, 0.3), (0.3, 0.35)])
+    p0, p1, d0, d1 = (0, 0), (1, 0), (1.5, 1.75), (1, -1)
+    assert np.allclose(ed.data[2], d0, atol=1e-12)
+    want = PHQuintic.hermite(p0, p1, d0, d1)
+    assert np.allclose(ed.curve.control_points, want.control_points, atol=1e-12)
+    # drawn: the chosen curve bold, the four Hermite solutions faint
+    x, y = ed._line.get_data()
+    assert np.allclose(np.c_[x, y], want.sample(ed.samples), atol=1e-12)
+    assert ed._line.get_linewidth() > ed._faint[0].get_linewidth()
+    faint = {tuple(np.round(np.c_[ln.get_data()][ed.samples // 2], 9)) for ln in ed._faint}
+    tm = np.linspace(0, 1, ed.samples)[ed.samples // 2]
+    sols = {tuple(np.round(s.curve.position(tm), 9)) for s in PHQuintic.hermite_all(p0, p1, d0, d1)}
+    assert faint == sols
+    assert f"{ed.lcg.fitted_slope:.3f}" in ed.ax_lcg.get_title()
+    assert "rotation index" in ed._status.get_text() and ed.error is None
+
+
+def test_ph_quintic_editor_end_point_carries_its_handle_and_bad_data_keeps_the_curve():
+    from symspiral.editors import PHQuinticEditor
+
+    ed = PHQuinticEditor((0, 0), (1, 0), (1, 1), (1, -1))
+    drag(ed.fig, ed.ax, (1, 0), [(1.1, 0.1)])                   # inside the axes (x up to 1.15)
+    assert np.allclose(ed.handles[3], (1.1, 0.1)) and np.allclose(ed.handles[2], (0.9, 0.3))
+    assert np.allclose(ed.data[3], (1, -1))                     # the end derivative is kept
+    assert np.allclose(ed.curve.position(1.0), (1.1, 0.1), atol=1e-13)
+    good = ed.curve
+    send(ed.fig, "button_press_event", ed.ax, (0.2, 0.2))
+    send(ed.fig, "motion_notify_event", ed.ax, (0.0, 0.0))     # handle onto P0: zero end derivative
+    assert ed.error is not None and "non-zero" in ed.error
+    assert ed.curve is good and "last good" in ed._status.get_text()
+    send(ed.fig, "motion_notify_event", ed.ax, (0.2, 0.1))
+    send(ed.fig, "button_release_event", ed.ax, (0.2, 0.1))
+    assert ed.error is None and np.allclose(ed.data[2], (1.0, 0.5))
