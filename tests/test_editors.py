@@ -212,9 +212,11 @@ def test_ph_quintic_editor_end_point_carries_its_handle_and_bad_data_keeps_the_c
     assert np.allclose(ed.curve.position(1.0), (1.1, 0.1), atol=1e-13)
     good = ed.curve
     send(ed.fig, "button_press_event", ed.ax, (0.2, 0.2))
-    send(ed.fig, "motion_notify_event", ed.ax, (0.0, 0.0))     # handle onto P0: zero end derivative
-    assert ed.error is not None and "non-zero" in ed.error
+    send(ed.fig, "motion_notify_event", ed.ax, (0.0, 0.0))     # handle onto P0 (to pixel rounding): a cusp
+    assert ed.error is not None and ("non-zero" in ed.error or "cusp" in ed.error)
     assert ed.curve is good and "last good" in ed._status.get_text()
     send(ed.fig, "motion_notify_event", ed.ax, (0.2, 0.1))
     send(ed.fig, "button_release_event", ed.ax, (0.2, 0.1))
     assert ed.error is None and np.allclose(ed.data[2], (1.0, 0.5))
+    ed.set_handles(H1=ed.handles[3])                              # exactly: zero end derivative
+    assert "non-zero" in ed.error
