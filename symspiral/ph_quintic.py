@@ -403,25 +403,28 @@ class PHQuintic:
         cuts = [0.0, *self._inflections().tolist(), 1.0]
         return float(sum(abs(self._turn(a, b)) for a, b in zip(cuts[:-1], cuts[1:])) / (2 * math.pi))
 
-    def bending_energy(self, accuracy: float = 1e-12, max_panels: int = 4096) -> float:
+    def bending_energy(self, accuracy: float = 1e-12, max_panels: int = 256) -> float:
         r"""Elastic bending energy :math:`E = \int_0^L \kappa^2 ds = \int_0^1 4N^2/\sigma^3\,dt`.
 
         Composite 16-point Gauss-Legendre on ``2^k`` panels, doubled until two estimates agree to ``accuracy``
-        (relative).
+        (relative).  Near a cusp (:math:`w(t)` close to 0 at some :math:`t_0`) the integrand peaks sharply; then
+        panels graded geometrically toward each nearby root of :math:`w` (halved until converged) take over.
 
         Raises
         ------
         ConvergenceError
-            If ``max_panels`` panels do not reach ``accuracy`` (the curve nearly has a cusp).
+            If neither reaches ``accuracy``.
         """
         x, wq = np.polynomial.legendre.leggauss(16)
+
+        def f(tq):
+            return 4 * _bernstein_eval(self._coef.N, tq) ** 2 / self.speed(tq) ** 3
 
         def estimate(panels):
             edges = np.linspace(0.0, 1.0, panels + 1)
             h = np.diff(edges)[:, None]
             tq = (0.5 * (edges[:-1, None] + edges[1:, None]) + 0.5 * h * x).ravel()
-            f = 4 * _bernstein_eval(self._coef.N, tq) ** 2 / self.speed(tq) ** 3
-            return float(np.sum((0.5 * h * wq).ravel() * f))
+            return float(np.sum((0.5 * h * wq).ravel() * f(tq)))
 
         panels, prev = 2, estimate(1)
         while panels <= max_panels:
@@ -429,8 +432,31 @@ class PHQuintic:
             if abs(cur - prev) <= accuracy * abs(cur):
                 return cur
             panels, prev = 2 * panels, cur
-        raise ConvergenceError(f"bending energy did not reach relative accuracy {accuracy:g} with {max_panels} "
-                               "panels: the curve nearly has a cusp (w(t) close to 0)")
+        # Graded panels: geometric toward the point of [0, 1] nearest each root of w (width ~ its distance).
+        w0, w1, w2 = self.w
+        edges = {0.0, 1.0}
+        for z in np.roots([w0 - 2 * w1 + w2, 2 * (w1 - w0), w0]):
+            c = min(max(z.real, 0.0), 1.0)
+            dist = max(abs(z - c), 1e-300)
+            if dist < 0.1:
+                k = dist * 2.0 ** np.arange(0, 60)
+                edges.update(float(e) for e in np.concatenate([c - k, c + k, [c]]) if 0 < e < 1)
+        edges = np.array(sorted(edges))
+
+        def graded(e):
+            h = np.diff(e)[:, None]
+            tq = (0.5 * (e[:-1, None] + e[1:, None]) + 0.5 * h * x).ravel()
+            return float(np.sum((0.5 * h * wq).ravel() * f(tq)))
+
+        prev = graded(edges)
+        for _ in range(6):
+            edges = np.sort(np.concatenate([edges, 0.5 * (edges[1:] + edges[:-1])]))
+            cur = graded(edges)
+            if abs(cur - prev) <= accuracy * abs(cur):
+                return cur
+            prev = cur
+        raise ConvergenceError(f"bending energy did not reach relative accuracy {accuracy:g} (estimates {prev:.6g}): "
+                               "the curve nearly has a cusp (w(t) close to 0)")
 
     def offset(self, d: float) -> PHOffset:
         r"""The offset at signed distance ``d`` (positive to the left): an exact rational curve of degree 9.
@@ -454,7 +480,7 @@ class PHQuintic:
 
     @classmethod
     def hermite_all(cls, p0: Sequence[float], p1: Sequence[float], d0: Sequence[float],
-                    d1: Sequence[float]) -> list:
+                    d1: Sequence[float], *, energy_accuracy: float = 1e-12) -> list:
         r"""The four PH quintics with :math:`r(0) = p_0, r(1) = p_1, r'(0) = d_0, r'(1) = d_1`.
 
         From :math:`w_0^2 = d_0`, :math:`w_2^2 = d_1` and :math:`\int_0^1 w^2 = p_1 - p_0`, a quadratic in
@@ -469,7 +495,7 @@ class PHQuintic:
         -------
         list of HermiteSolution
             In the order (w2 sign, w1 sign) = (+, +), (+, -), (-, +), (-, -); each with its curve, absolute rotation
-            index and bending energy.
+            index and bending energy (to relative ``energy_accuracy``, see :meth:`bending_energy`).
 
         Raises
         ------
@@ -492,7 +518,7 @@ class PHQuintic:
                 q = cls((P0.real, P0.imag), (w0, w1, w2))
                 out.append(HermiteSolution(curve=q, signs=(s2, s1),
                                            rotation_index=q.absolute_rotation_index,
-                                           energy=q.bending_energy()))
+                                           energy=q.bending_energy(energy_accuracy)))
         return out
 
     @classmethod

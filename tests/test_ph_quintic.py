@@ -522,3 +522,21 @@ def test_spiral_pair_existence_errors():
     # far too close for these curvatures: closure fails
     with pytest.raises(InputError, match="no PH quintic spiral pair"):
         spiral_pair((0, 0), (1, 0), 1.0, (1e-3, 0), (1, 0), -1.0)
+
+
+@pytest.mark.parametrize("eps", [1e-3, 1e-7])
+def test_bending_energy_near_a_cusp_in_mpmath(eps):
+    """A tiny start derivative makes the integrand peak at t = 0; graded panels still reach 1e-12 (mpmath truth)."""
+    c = PHQuintic.hermite((0, 0), (1, 0), (eps, eps), (1, -1))
+    mpmath.mp.dps = 30
+    w = [mpmath.mpc(z.real, z.imag) for z in c.w]
+
+    def k2ds(t):
+        wt = w[0] * (1 - t) ** 2 + 2 * w[1] * t * (1 - t) + w[2] * t**2
+        dw = 2 * (w[1] - w[0]) * (1 - t) + 2 * (w[2] - w[1]) * t
+        a, b = wt**2, 2 * wt * dw
+        return (a.real * b.imag - a.imag * b.real) ** 2 / abs(a) ** 5
+
+    ref = float(mpmath.quad(k2ds, [0, 1e-8, 1e-6, 1e-4, 1e-2, 0.1, 1]))
+    mpmath.mp.dps = 15
+    assert abs(c.bending_energy() - ref) <= 1e-12 * ref
