@@ -30,12 +30,12 @@ def main():
     ph_quintic_spline([[0, 0], [1, 1], [2, 0]])
     PHQuintic.hermite_all((0, 0), (1, 0), (1, 1), (1, -1))
     lines = ["# PH quintics: CPU time (median of %d, time.process_time)" % a.repeats, "",
-             "| points | open spline (s) | iterations | closed spline (s) | iterations |", "| --- | --- | --- | --- | --- |"]
+             "| points | open spline (s) | iterations | closed spline (s) | iterations |",
+             "| --- | --- | --- | --- | --- |"]
     for n in (100, 1000, 10000, 100000):
         T = np.linspace(0, 2 * np.pi, n + 1)
         P = np.c_[np.cos(T) * (1 + 0.2 * np.cos(7 * T)), np.sin(T) * (1 + 0.2 * np.cos(7 * T))]
         Po, Pc = P, P[:-1]
-        to = tc = 0.0
         res_o, res_c = [], []
         for _ in range(a.repeats):       # interleaved: open, closed, open, closed ...
             t0 = time.process_time()

@@ -1,8 +1,8 @@
 """The figure that answers Katayama, Yoshida and Saito's closing question for PH quintics (:mod:`symspiral.ph_quintic`).
 
 The paper ends on the cubic's limits and asks how quintic PH curves relate to other curves through the logarithmic
-curvature graph.  :func:`ph_quintic_lcg` takes the PH quintic spirals of Walton and Meek's form (zero curvature at
-``t = 0``, :func:`symspiral.ph_quintic.spiral_segment`) on a grid of shapes ``(rho, phi)``, keeps those whose
+curvature graph.  :func:`ph_quintic_lcg` takes PH quintic spirals with zero curvature at ``t = 0`` (the kind of
+segment Walton and Meek pair, :func:`symspiral.ph_quintic.spiral_segment`) on a grid of shapes ``(rho, phi)``, keeps those whose
 curvature is *certified* monotone (:func:`symspiral.ph_quintic.certify_monotone`), and measures each LCG: the fitted
 slope (which slopes the family reaches) and the spread of the pointwise slope between the 5 % and 95 % quantiles of
 arclength (how straight the graph is: 0 for a log-aesthetic curve).  The PH cubics with monotone curvature are

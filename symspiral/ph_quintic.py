@@ -24,7 +24,8 @@ Contents
 :class:`PHQuinticSpline`, :func:`ph_quintic_spline`
     C² PH quintic splines through points, open or closed (Newton on the derived nonlinear system).
 :func:`spiral_segment`, :class:`SpiralPair`, :func:`spiral_pair`
-    PH quintic spirals with zero curvature at one end (the form Walton and Meek use) and G2 Hermite pairs of them.
+    PH quintic spirals with zero curvature at one end (the kind of segment Walton and Meek pair) and G2 Hermite
+    pairs of them.
 :func:`certify_monotone`
     exact (rational Bernstein, subdivision) proof that the curvature of a PH curve is monotone, or the interval
     where :math:`d\kappa/dt` changes sign.
@@ -375,21 +376,15 @@ class PHQuintic:
         return np.sort(roots[(roots > 0) & (roots < 1)])
 
     def _turn(self, a: float, b: float) -> float:
-        r"""Signed tangent turn on [a, b] where :math:`\kappa` has one sign: :math:`2\,\Delta\arg w`, exact branch.
+        r"""Signed tangent turn on [a, b]: :math:`2\,\Delta\arg w`, exactly, from the roots of ``w``.
 
-        The argument difference is exact up to a multiple of :math:`2\pi`, which a 64-point Gauss-Legendre
-        estimate of :math:`\int N/\sigma` picks.
+        With :math:`w = c\,(t - z_1)(t - z_2)`, :math:`\Delta\arg w = \sum_k \mathrm{Arg}\,\frac{b - z_k}{a - z_k}`:
+        as ``t`` runs along the real segment, :math:`t - z_k` sweeps less than pi, so each principal value is the
+        true change (no unwrapping, no quadrature).
         """
-        x, wq = np.polynomial.legendre.leggauss(16)
-        edges = np.linspace(a, b, 5)
-        est = 0.0
-        for lo, hi in zip(edges[:-1], edges[1:]):
-            tq = 0.5 * (lo + hi) + 0.5 * (hi - lo) * x
-            est += 0.5 * (hi - lo) * float(np.sum(wq * _bernstein_eval(self._coef.N, tq) / self.speed(tq)))
-        wa, wb = self.preimage(a), self.preimage(b)
-        delta = math.atan2((wb / wa).imag, (wb / wa).real)
-        k = round((est - delta) / (2 * math.pi))
-        return 2 * (delta + 2 * math.pi * k)
+        w0, w1, w2 = self.w
+        roots = np.roots([w0 - 2 * w1 + w2, 2 * (w1 - w0), w0])   # power form of the Bernstein quadratic
+        return float(2 * sum(np.angle((b - z) / (a - z)) for z in roots))
 
     @property
     def turning_angle(self) -> float:
@@ -673,12 +668,14 @@ def _cubic_start(P: np.ndarray, closed: bool, d0, d1):
 
 
 def _continuous_sqrt(h: np.ndarray) -> np.ndarray:
-    """Square roots of ``h`` with signs chosen so that consecutive roots point the same way (Re z_k conj z_{k-1} > 0)."""
+    """Square roots of ``h`` with signs chosen so that consecutive roots point the same way.
+
+    ``Re(z_k conj z_{k-1}) >= 0``: the sign of each principal root relative to its predecessor, multiplied along
+    the data (a cumulative product).
+    """
     z = np.sqrt(h.astype(complex))
-    flip = np.ones(len(z))
-    for k in range(1, len(z)):   # sign propagation along the data (a prefix product, done once per solve)
-        flip[k] = flip[k - 1] * (1.0 if (z[k] * np.conj(z[k - 1])).real >= 0 else -1.0)
-    return z * flip
+    rel = np.where((z[1:] * np.conj(z[:-1])).real >= 0, 1.0, -1.0)
+    return z * np.concatenate([[1.0], np.cumprod(rel)])
 
 
 def ph_quintic_spline(points, *, closed: bool = False, d0: Optional[Sequence[float]] = None,
@@ -1002,7 +999,8 @@ def spiral_segment(p0: Sequence[float], heading: float, scale: float, rho: float
     :math:`w_1 = w_0` makes the curvature vanish at ``t = 0``; then (derived)
     :math:`\kappa(t) = 4\rho\sin\varphi\,t/(a\,|(1-t^2) + \rho e^{i\varphi}t^2|^4)`, of one sign, with
     :math:`\kappa(1) = 4\sin\varphi/(a\rho^3)`, and the tangent turns from ``heading`` to ``heading + 2 phi``.  This
-    is the zero-curvature-end PH quintic spiral form of Walton and Meek.  Its curvature is monotone only for
+    is a PH quintic spiral with a zero-curvature end, the kind of segment Walton and Meek pair (the parametrization
+    by ``rho, phi`` is this module's).  Its curvature is monotone only for
     small enough ``rho`` (at ``t = 1`` it needs :math:`\rho \le \tfrac87\cos\varphi`); :func:`certify_monotone`
     decides it exactly.
 

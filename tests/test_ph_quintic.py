@@ -3,7 +3,6 @@ polynomials, mpmath at 50 digits."""
 
 from __future__ import annotations
 
-import cmath
 import math
 
 import mpmath
