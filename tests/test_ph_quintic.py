@@ -254,6 +254,26 @@ def test_hermite_is_invariant_under_rigid_motion_and_scaling():
     assert abs(g.bending_energy() * k - c.bending_energy()) <= 1e-10 * c.bending_energy()
 
 
+def test_hermite_end_conditions_on_random_data():
+    rng = np.random.default_rng(7)
+    for _ in range(25):
+        p0, p1, d0, d1 = rng.normal(size=(4, 2)) * [[1], [3], [2], [2]]
+        for s in PHQuintic.hermite_all(p0, p1, d0, d1):
+            c = s.curve
+            scale = max(1.0, float(np.max(np.abs([p0, p1, d0, d1]))))
+            assert np.allclose(c.position(np.array([0.0, 1.0])), [p0, p1], rtol=0, atol=1e-13 * scale)
+            assert np.allclose(c.hodograph(np.array([0.0, 1.0])), [d0, d1], rtol=0, atol=1e-13 * scale)
+
+
+def test_hermite_reversed_data_gives_the_reversed_curve():
+    p0, p1, d0, d1 = (np.asarray(x, float) for x in HERMITE_DATA[1])
+    c = PHQuintic.hermite(p0, p1, d0, d1)
+    r = PHQuintic.hermite(p1, p0, -d1, -d0)
+    t = np.linspace(0, 1, 11)
+    assert np.allclose(r.position(t), c.position(1 - t), atol=1e-12)
+    assert abs(r.absolute_rotation_index - c.absolute_rotation_index) <= 1e-12
+
+
 # ----------------------------------------------------------------------------- C2 splines
 
 def _second_derivatives(spl):
@@ -312,6 +332,8 @@ def test_closed_spline_is_periodic_c2_and_has_the_good_branch():
     assert np.allclose(h[0], h[1], atol=1e-13)
     a, b = _second_derivatives(spl)
     assert np.allclose(a[0], b[-1], atol=1e-11) and np.allclose(a[1:], b[:-1], atol=1e-11)
+    # one turn of the tangent: the preimage closes with the opposite sign, z_{k+n} = -z_k
+    assert np.allclose(spl.w[0, 0], -spl.w[-1, 2], atol=1e-13)
     # the ellipse's spline is convex (curvature of one sign) and turns once
     k = spl.curvature(np.linspace(0, n, 50 * n))
     assert np.all(k > 0)
@@ -330,6 +352,18 @@ def test_closed_spline_with_even_turning_keeps_the_preimage_sign():
     assert np.allclose(spl.position(np.arange(13.0)), np.vstack([P, P[:1]]), atol=1e-13)
     assert abs(sum(s.turning_angle for s in spl.spans)) < 1e-9
     assert np.allclose(spl.w[0, 0], spl.w[-1, 2], atol=1e-13)
+
+
+def test_spline_is_invariant_under_similarity():
+    P = np.array([[0, 0], [1, 0.6], [2, 0.8], [3, 0.5], [4, 1.2]])
+    a, k, shift = -1.1, 0.3, np.array([5.0, 2.0])
+    R = np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+    for closed in (False, True):
+        s1 = ph_quintic_spline(P, closed=closed)
+        s2 = ph_quintic_spline(k * P @ R.T + shift, closed=closed)
+        T = np.linspace(0, s1.n_spans, 57)
+        assert np.allclose(s2.position(T), k * s1.position(T) @ R.T + shift, atol=1e-12)
+        assert np.allclose(s2.curvature(T), s1.curvature(T) / k, rtol=1e-10)
 
 
 def test_spline_follows_the_cubic_and_scales_linearly():
