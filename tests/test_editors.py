@@ -211,12 +211,10 @@ def test_ph_quintic_editor_end_point_carries_its_handle_and_bad_data_keeps_the_c
     assert np.allclose(ed.data[3], (1, -1))                     # the end derivative is kept
     assert np.allclose(ed.curve.position(1.0), (1.1, 0.1), atol=1e-13)
     good = ed.curve
-    send(ed.fig, "button_press_event", ed.ax, (0.2, 0.2))
-    send(ed.fig, "motion_notify_event", ed.ax, (0.0, 0.0))     # handle onto P0 (to pixel rounding): a cusp
-    assert ed.error is not None and ("non-zero" in ed.error or "cusp" in ed.error)
+    ed.set_handles(H0=ed.handles[0])                              # handle onto P0: zero end derivative
+    assert ed.error is not None and "non-zero" in ed.error
     assert ed.curve is good and "last good" in ed._status.get_text()
-    send(ed.fig, "motion_notify_event", ed.ax, (0.2, 0.1))
-    send(ed.fig, "button_release_event", ed.ax, (0.2, 0.1))
-    assert ed.error is None and np.allclose(ed.data[2], (1.0, 0.5))
-    ed.set_handles(H1=ed.handles[3])                              # exactly: zero end derivative
-    assert "non-zero" in ed.error
+    drag(ed.fig, ed.ax, (0.0, 0.0), [(0.2, 0.1)])                  # P0 and H0 coincide: the nearest is P0 (first)
+    assert ed.error is not None                                    # P0 carried H0 along: still zero derivative
+    ed.set_handles(H0=(0.4, 0.2))
+    assert ed.error is None and np.allclose(ed.data[2], 5 * (np.array([0.4, 0.2]) - ed.handles[0]))
