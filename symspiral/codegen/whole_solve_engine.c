@@ -1,0 +1,928 @@
+/* The whole square G2 solve of a spiral spline in one call: cubic C2 start, Newton with band LU,
+   line search and polish.  Included after the generated kernels (whole_solve_kernels_*.c), which
+   define
+       ws_span(rows, cols, a, b, L, theta_a, theta_b, dx, dy -> out[18])   span residuals and Jacobian
+       ws_c_tangent / ws_c_radius / ws_c_curvature / ws_c_merge            constraint rows
+   The semantics are those of symspiral.interpolate (backend "numpy") for the cases it covers:
+   interpolate._cubic_start, numeric.cubic (scipy's CubicSpline, not-a-knot or clamped),
+   System.evaluate's row scaling and numeric.newton.newton's stopping rule, line search and polish.
+   Unknowns are interleaved per point: (radii of the point's knots, theta_i, ds_i), so a span's five
+   unknowns are adjacent columns and the band is 3/3 without constraints. */
+
+#include <stdlib.h>
+#include <string.h>
+
+enum { ST_CONVERGED = 0, ST_CAP = 1, ST_NO_DESCENT = 2, ST_SINGULAR = 3, ST_NONFINITE = 4, ST_NOT_HANDLED = 5 };
+enum { NH_NONE = 0, NH_POINTS = 1, NH_TURNING = 2, NH_END_SIDE = 3, NH_CONSTRAINT = 4, NH_COUNT = 5,
+       NH_SINGULAR_START = 6, NH_MULTIPLICITY = 7, NH_SIZE = 8, NH_MEMORY = 9 };
+enum { C_TANGENT = 0, C_RADIUS = 1, C_CURVATURE = 2, C_MERGE = 3 };
+enum { END_CUBIC = 0, END_GIVEN = 1, END_FREE = 2 };
+
+#define WS_PI 3.141592653589793
+#define WS_TWO_PI 6.283185307179586
+#define WS_EPS 2.220446049250313e-16
+
+/* ------------------------------------------------------------------ work buffers, kept across calls */
+static double *g_dwork = NULL;
+static size_t g_dcap = 0;
+static int64_t *g_iwork = NULL;
+static size_t g_icap = 0;
+static double *g_band = NULL;
+static size_t g_bcap = 0;
+
+static int ws_reserve(size_t nd, size_t ni)
+{
+    if (nd > g_dcap) {
+        double *p = (double *)realloc(g_dwork, nd * sizeof(double));
+        if (!p) return -1;
+        g_dwork = p;
+        g_dcap = nd;
+    }
+    if (ni > g_icap) {
+        int64_t *p = (int64_t *)realloc(g_iwork, ni * sizeof(int64_t));
+        if (!p) return -1;
+        g_iwork = p;
+        g_icap = ni;
+    }
+    return 0;
+}
+
+/* ------------------------------------------------------------------ numpy's rounding helpers */
+static double ws_mod(double a, double b) /* numpy's floor modulo */
+{
+    double m = fmod(a, b);
+    if (m != 0.0) {
+        if ((b < 0) != (m < 0)) m += b;
+    } else {
+        m = copysign(0.0, b);
+    }
+    return m;
+}
+
+static double ws_wrap(double a) { return ws_mod(a + WS_PI, WS_TWO_PI) - WS_PI; }
+
+/* ------------------------------------------------------------------ the cubic C2 interpolant */
+/* LAPACK dgtsv (Gaussian elimination with partial pivoting) for two right-hand sides bx, by. */
+static int ws_gtsv(int64_t n, double *dl, double *d, double *du, double *bx, double *by)
+{
+    for (int64_t i = 0; i < n - 1; ++i) {
+        if (fabs(d[i]) >= fabs(dl[i])) {
+            if (d[i] == 0.0) return -1;
+            double fact = dl[i] / d[i];
+            d[i + 1] -= fact * du[i];
+            bx[i + 1] -= fact * bx[i];
+            by[i + 1] -= fact * by[i];
+            if (i < n - 2) dl[i] = 0.0;
+        } else {
+            double fact = d[i] / dl[i];
+            d[i] = dl[i];
+            double temp = d[i + 1];
+            d[i + 1] = du[i] - fact * temp;
+            if (i < n - 2) {
+                dl[i] = du[i + 1];
+                du[i + 1] = -fact * dl[i];
+            }
+            du[i] = temp;
+            temp = bx[i]; bx[i] = bx[i + 1]; bx[i + 1] = temp - fact * bx[i + 1];
+            temp = by[i]; by[i] = by[i + 1]; by[i + 1] = temp - fact * by[i + 1];
+        }
+    }
+    if (d[n - 1] == 0.0) return -1;
+    bx[n - 1] /= d[n - 1];
+    by[n - 1] /= d[n - 1];
+    if (n > 1) {
+        bx[n - 2] = (bx[n - 2] - du[n - 2] * bx[n - 1]) / d[n - 2];
+        by[n - 2] = (by[n - 2] - du[n - 2] * by[n - 1]) / d[n - 2];
+    }
+    for (int64_t i = n - 3; i >= 0; --i) {
+        bx[i] = (bx[i] - du[i] * bx[i + 1] - dl[i] * bx[i + 2]) / d[i];
+        by[i] = (by[i] - du[i] * by[i + 1] - dl[i] * by[i + 2]) / d[i];
+    }
+    return 0;
+}
+
+/* 3x3 solve with partial pivoting (LU, multipliers by the pivot's reciprocal), two right-hand sides. */
+static int ws_solve3(double A[3][3], double *bx, double *by)
+{
+    int piv[3] = {0, 1, 2};
+    for (int k = 0; k < 3; ++k) {
+        int p = k;
+        for (int r = k + 1; r < 3; ++r) if (fabs(A[r][k]) > fabs(A[p][k])) p = r;
+        if (A[p][k] == 0.0) return -1;
+        if (p != k) {
+            for (int c = 0; c < 3; ++c) { double t = A[k][c]; A[k][c] = A[p][c]; A[p][c] = t; }
+            int t = piv[k]; piv[k] = piv[p]; piv[p] = t;
+            double u = bx[k]; bx[k] = bx[p]; bx[p] = u;
+            u = by[k]; by[k] = by[p]; by[p] = u;
+        }
+        double rinv = 1.0 / A[k][k];
+        for (int r = k + 1; r < 3; ++r) {
+            A[r][k] *= rinv;
+            for (int c = k + 1; c < 3; ++c) A[r][c] -= A[r][k] * A[k][c];
+            bx[r] -= A[r][k] * bx[k];
+            by[r] -= A[r][k] * by[k];
+        }
+    }
+    for (int k = 2; k >= 0; --k) {
+        for (int c = k + 1; c < 3; ++c) { bx[k] -= A[k][c] * bx[c]; by[k] -= A[k][c] * by[c]; }
+        bx[k] /= A[k][k];
+        by[k] /= A[k][k];
+    }
+    (void)piv;
+    return 0;
+}
+
+typedef struct {
+    int64_t n;              /* spans */
+    const double *u;        /* knot parameters, n + 1 */
+    const double *c0x, *c1x, *c2x, *c0y, *c1y, *c2y;  /* PPoly coefficients (x^3, x^2, x^1) per span */
+} Cubic;
+
+/* first and second derivative in span i at local parameter s, as scipy's PPoly evaluates them */
+static inline void ws_d1(const Cubic *C, int64_t i, double s, double *dx, double *dy)
+{
+    double z = s * s;
+    *dx = ((0.0 + C->c2x[i] * 1.0 * 1.0) + C->c1x[i] * s * 2.0) + C->c0x[i] * z * 3.0;
+    *dy = ((0.0 + C->c2y[i] * 1.0 * 1.0) + C->c1y[i] * s * 2.0) + C->c0y[i] * z * 3.0;
+}
+
+static inline void ws_d2(const Cubic *C, int64_t i, double s, double *dx, double *dy)
+{
+    *dx = (0.0 + C->c1x[i] * 1.0 * 2.0) + C->c0x[i] * s * 6.0;
+    *dy = (0.0 + C->c1y[i] * 1.0 * 2.0) + C->c0y[i] * s * 6.0;
+}
+
+/* Gauss-Legendre nodes and weights of numeric.cubic (numpy's leggauss(10)); defined by the generator */
+/* WS_GL_X[10], WS_GL_W[10] */
+
+/* Cubic start values at the points: tangent angle (unwrapped over 16 samples per span), signed
+   curvature, span lengths.  clamp: 0 not-a-knot, 1 clamped to the angles a0, a1.
+   Work: dwork of 13 (n + 1) doubles.  Returns 0, or -1 when the tridiagonal system is singular. */
+static int ws_cubic_start(int64_t n, const double *px, const double *py, const double *dpx, const double *dpy,
+                          int clamp, double a0, double a1, double *theta, double *kap, double *ds, double *w)
+{
+    const int64_t np1 = n + 1;
+    double *u = w, *h = u + np1, *sx = h + np1, *sy = sx + np1, *sxx = sy + np1, *syy = sxx + np1;
+    double *dl = syy + np1, *d = dl + np1, *du = d + np1;
+    double *c0x = du + np1, *c1x = c0x + np1, *c0y = c1x + np1, *c1y = c0y + np1;
+    u[0] = 0.0;
+    for (int64_t i = 0; i < n; ++i) u[i + 1] = u[i] + hypot(dpx[i], dpy[i]);
+    for (int64_t i = 0; i < n; ++i) {
+        h[i] = u[i + 1] - u[i];
+        sx[i] = (px[i + 1] - px[i]) / h[i];
+        sy[i] = (py[i + 1] - py[i]) / h[i];
+    }
+    /* slopes (first derivatives at the knots) sxx, syy */
+    if (np1 == 3 && !clamp) {
+        double A[3][3] = {{1.0, 1.0, 0.0}, {h[1], 2.0 * (h[0] + h[1]), h[0]}, {0.0, 1.0, 1.0}};
+        sxx[0] = 2.0 * sx[0];
+        sxx[1] = 3.0 * (h[0] * sx[1] + h[1] * sx[0]);
+        sxx[2] = 2.0 * sx[1];
+        syy[0] = 2.0 * sy[0];
+        syy[1] = 3.0 * (h[0] * sy[1] + h[1] * sy[0]);
+        syy[2] = 2.0 * sy[1];
+        if (ws_solve3(A, sxx, syy)) return -1;
+    } else {
+        /* scipy's banded (3, n) matrix: upper A[0, 1:], diagonal A[1], lower A[2, :-1] */
+        for (int64_t i = 1; i < n; ++i) {
+            d[i] = 2.0 * (h[i - 1] + h[i]);
+            du[i] = h[i - 1];       /* A[0, i + 1] = dx[i - 1]: entry (i, i + 1) */
+            dl[i - 1] = h[i];       /* A[2, i - 1] = dx[i]: entry (i, i - 1) */
+            sxx[i] = 3.0 * (h[i] * sx[i - 1] + h[i - 1] * sx[i]);
+            syy[i] = 3.0 * (h[i] * sy[i - 1] + h[i - 1] * sy[i]);
+        }
+        if (clamp) {
+            d[0] = 1.0; du[0] = 0.0;
+            sxx[0] = cos(a0); syy[0] = sin(a0);
+            d[n] = 1.0; dl[n - 1] = 0.0;
+            sxx[n] = cos(a1); syy[n] = sin(a1);
+        } else {
+            double dd = u[2] - u[0];
+            d[0] = h[1]; du[0] = dd;
+            sxx[0] = ((h[0] + 2.0 * dd) * h[1] * sx[0] + h[0] * h[0] * sx[1]) / dd;
+            syy[0] = ((h[0] + 2.0 * dd) * h[1] * sy[0] + h[0] * h[0] * sy[1]) / dd;
+            dd = u[n] - u[n - 2];
+            d[n] = h[n - 2]; dl[n - 1] = dd;
+            sxx[n] = (h[n - 1] * h[n - 1] * sx[n - 2] + (2.0 * dd + h[n - 1]) * h[n - 2] * sx[n - 1]) / dd;
+            syy[n] = (h[n - 1] * h[n - 1] * sy[n - 2] + (2.0 * dd + h[n - 1]) * h[n - 2] * sy[n - 1]) / dd;
+        }
+        if (ws_gtsv(np1, dl, d, du, sxx, syy)) return -1;
+    }
+    /* CubicHermiteSpline's coefficients */
+    for (int64_t i = 0; i < n; ++i) {
+        double tx = (sxx[i] + sxx[i + 1] - 2.0 * sx[i]) / h[i];
+        double ty = (syy[i] + syy[i + 1] - 2.0 * sy[i]) / h[i];
+        c0x[i] = tx / h[i];
+        c1x[i] = (sx[i] - sxx[i]) / h[i] - tx;
+        c0y[i] = ty / h[i];
+        c1y[i] = (sy[i] - syy[i]) / h[i] - ty;
+    }
+    Cubic C = {n, u, c0x, c1x, sxx, c0y, c1y, syy};
+    /* tangent angles: np.unwrap over 16 samples per span and the end, every 16th kept */
+    double prev = 0.0, corr = 0.0;
+    for (int64_t i = 0; i <= n; ++i) {
+        int64_t nsamp = i < n ? 16 : 1;
+        for (int64_t j = 0; j < nsamp; ++j) {
+            double gx, gy;
+            if (i < n) {
+                double uu = u[i] + ((double)j / 16.0) * (u[i + 1] - u[i]);
+                ws_d1(&C, i, uu - u[i], &gx, &gy);
+            } else {
+                ws_d1(&C, n - 1, u[n] - u[n - 1], &gx, &gy);
+            }
+            double a = atan2(gy, gx);
+            if (i > 0 || j > 0) {
+                double dd = a - prev;
+                double ddmod = ws_mod(dd + WS_PI, WS_TWO_PI) - WS_PI;
+                if (ddmod == -WS_PI && dd > 0) ddmod = WS_PI;
+                double pc = ddmod - dd;
+                if (fabs(dd) < WS_PI) pc = 0.0;
+                corr += pc;
+            }
+            prev = a;
+            if (j == 0) theta[i] = a + corr;
+        }
+    }
+    /* curvature at the knots */
+    for (int64_t i = 0; i <= n; ++i) {
+        int64_t sp = i < n ? i : n - 1;
+        double s = i < n ? 0.0 : u[n] - u[n - 1];
+        double gx, gy, qx, qy;
+        ws_d1(&C, sp, s, &gx, &gy);
+        ws_d2(&C, sp, s, &qx, &qy);
+        kap[i] = (gx * qy - gy * qx) / pow(hypot(gx, gy), 3.0);
+    }
+    /* span lengths, 10-point Gauss-Legendre */
+    for (int64_t i = 0; i < n; ++i) {
+        double hh = 0.5 * (u[i + 1] - u[i]), m = 0.5 * (u[i] + u[i + 1]), acc = 0.0;
+        for (int k = 0; k < 10; ++k) {
+            double q = hh * WS_GL_X[k] + m, gx, gy;
+            ws_d1(&C, i, q - u[i], &gx, &gy);
+            acc += hypot(gx, gy) * WS_GL_W[k];
+        }
+        ds[i] = hh * acc;
+    }
+    return 0;
+}
+
+/* ------------------------------------------------------------------ band LU (dgbsv storage) */
+#define BA(i, j) ab[kv + (i) - (j) + (j) * ldab]
+static inline int ws_band_solve(int64_t n, int64_t kl, int64_t ku, double *restrict ab, double *restrict b)
+{
+    const int64_t kv = kl + ku, ldab = 2 * kl + ku + 1;
+    int64_t ju = 0;
+    for (int64_t j = 0; j < n; ++j) {
+        int64_t km = kl < n - 1 - j ? kl : n - 1 - j;
+        int64_t p = 0;
+        double amax = fabs(BA(j, j));
+        for (int64_t r = 1; r <= km; ++r)
+            if (fabs(BA(j + r, j)) > amax) { amax = fabs(BA(j + r, j)); p = r; }
+        if (amax == 0.0 || !isfinite(amax)) return (int)(j + 1);
+        int64_t jl = j + ku + p < n - 1 ? j + ku + p : n - 1;
+        if (jl > ju) ju = jl;
+        if (p) {
+            for (int64_t c = j; c <= ju; ++c) { double t = BA(j, c); BA(j, c) = BA(j + p, c); BA(j + p, c) = t; }
+            double t = b[j]; b[j] = b[j + p]; b[j + p] = t;
+        }
+        const double piv = BA(j, j);
+        for (int64_t r = 1; r <= km; ++r) {
+            const double l = BA(j + r, j) / piv;
+            BA(j + r, j) = l;
+            for (int64_t c = j + 1; c <= ju; ++c) BA(j + r, c) -= l * BA(j, c);
+            b[j + r] -= l * b[j];
+        }
+    }
+    for (int64_t j = n - 1; j >= 0; --j) {
+        double s = b[j];
+        int64_t cmax = j + kv < n - 1 ? j + kv : n - 1;
+        for (int64_t c = j + 1; c <= cmax; ++c) s -= BA(j, c) * b[c];
+        b[j] = s / BA(j, j);
+    }
+    return 0;
+}
+#undef BA
+
+/* ------------------------------------------------------------------ one problem */
+typedef struct {
+    int64_t n, K, N, R, nc, nnz, kl, ku, ldab;
+    const double *dpx, *dpy, *inv;
+    const int64_t *ka, *kb, *crho, *cth, *cds;
+    const int64_t *rptr, *rcol, *rpos, *ckind;  /* rows: entries; band position; constraint kinds */
+    const double *cpar;                           /* constraint parameters */
+    const char *lock;
+    double *X, *out;                              /* span kernel arguments (7, n), outputs (18, n) */
+    double *ab, *rhs;
+} Prob;
+
+static void ws_evaluate(const Prob *P, const double *restrict x, double *restrict f, double *restrict v)
+{
+    const int64_t n = P->n;
+    double *X = P->X, *o = P->out;
+    for (int64_t i = 0; i < n; ++i) {
+        X[i] = x[P->crho[P->ka[i]]];
+        X[n + i] = x[P->crho[P->kb[i]]];
+        X[2 * n + i] = x[P->cds[i]];
+        X[3 * n + i] = x[P->cth[i]];
+        X[4 * n + i] = x[P->cth[i + 1]];
+        X[5 * n + i] = P->dpx[i];
+        X[6 * n + i] = P->dpy[i];
+    }
+    ws_span(1, n, X, 0, 1, X + n, 0, 1, X + 2 * n, 0, 1, X + 3 * n, 0, 1, X + 4 * n, 0, 1, X + 5 * n, 0, 1,
+            X + 6 * n, 0, 1, o);
+    for (int64_t i = 0; i < n; ++i) {
+        const double inv = P->inv[i];
+        f[3 * i] = o[i] * inv;
+        f[3 * i + 1] = o[n + i] * inv;
+        f[3 * i + 2] = o[2 * n + i];
+        double *vi = v + 15 * i;
+        for (int c = 0; c < 5; ++c) {
+            vi[c] = o[(3 + c) * n + i] * inv;
+            vi[5 + c] = o[(8 + c) * n + i] * inv;
+            vi[10 + c] = o[(13 + c) * n + i];
+        }
+    }
+    double co[6];
+    for (int64_t c = 0; c < P->nc; ++c) {
+        const int64_t r = 3 * n + c, e = P->rptr[r];
+        const int64_t *cols = P->rcol + e;
+        const double prm = P->cpar[c];
+        switch (P->ckind[c]) {
+        case C_TANGENT:
+            ws_c_tangent(1, 1, x + cols[0], 0, 0, &prm, 0, 0, co);
+            break;
+        case C_RADIUS:
+            ws_c_radius(1, 1, x + cols[0], 0, 0, &prm, 0, 0, co);
+            break;
+        case C_CURVATURE:
+            ws_c_curvature(1, 1, x + cols[0], 0, 0, &prm, 0, 0, co);
+            break;
+        default:
+            ws_c_merge(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, x + cols[2], 0, 0, x + cols[3], 0, 0,
+                       x + cols[4], 0, 0, co);
+        }
+        f[r] = co[0];
+        for (int64_t k = 0; k < P->rptr[r + 1] - e; ++k) v[e + k] = co[1 + k];
+    }
+}
+
+static double ws_maxabs(const double *f, int64_t m)
+{
+    double r = 0.0;
+    for (int64_t i = 0; i < m; ++i) {
+        double a = fabs(f[i]);
+        if (!(a <= r)) r = a;  /* a NaN propagates */
+    }
+    return r;
+}
+
+static double ws_norm2(const double *f, int64_t m)
+{
+    double s = 0.0;
+    for (int64_t i = 0; i < m; ++i) s += f[i] * f[i];
+    return sqrt(s);
+}
+
+/* 16 eps max_i sum_j |J_ij| |x_j| */
+static double ws_floor(const Prob *P, const double *x, const double *v)
+{
+    double mx = 0.0;
+    for (int64_t r = 0; r < P->R; ++r) {
+        double s = 0.0;
+        for (int64_t e = P->rptr[r]; e < P->rptr[r + 1]; ++e) s += fabs(v[e]) * fabs(x[P->rcol[e]]);
+        if (s > mx) mx = s;
+    }
+    return 16.0 * WS_EPS * mx;
+}
+
+/* Newton step J step = -f; 0, or 1 when singular (or not finite) */
+static int ws_step(const Prob *P, const double *f, const double *v, double *step)
+{
+    const int64_t N = P->N, ldab = P->ldab, kv = P->kl + P->ku;
+    double *ab = P->ab, *b = P->rhs;
+    memset(ab, 0, (size_t)(N * ldab) * sizeof(double));
+    for (int64_t r = 0; r < P->R; ++r) {
+        const int64_t i = P->rpos[r];
+        b[i] = -f[r];
+        for (int64_t e = P->rptr[r]; e < P->rptr[r + 1]; ++e) {
+            const int64_t j = P->rcol[e];
+            ab[kv + i - j + j * ldab] = v[e];
+        }
+    }
+    int info = (P->kl == 3 && P->ku == 3) ? ws_band_solve(N, 3, 3, ab, b) : ws_band_solve(N, P->kl, P->ku, ab, b);
+    if (info) return 1;
+    for (int64_t j = 0; j < N; ++j) {
+        if (!isfinite(b[j])) return 1;
+        step[j] = b[j];
+    }
+    return 0;
+}
+
+typedef struct {
+    int64_t status, reason, iterations, hlen;
+    double residual;
+} Outcome;
+
+/* numeric.newton.newton on a square system; x holds the start and receives the last iterate */
+static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, double *hist, double *w, Outcome *res)
+{
+    const int64_t N = P->N, R = P->R, nnz = P->nnz;
+    double *f = w, *ft = f + R, *xt = ft + R, *step = xt + N, *v = step + N, *vt = v + nnz;
+    ws_evaluate(P, x, f, v);
+    int64_t it = 0, hl = 0;
+    double r;
+    int status;
+    while (1) {
+        r = ws_maxabs(f, R);
+        hist[hl++] = r;
+        double fl = ws_floor(P, x, v);
+        double target = tol > fl ? tol : fl;
+        if (!isfinite(r)) { status = ST_NONFINITE; break; }
+        if (r <= target) {
+            for (int k = 0; k < 3; ++k) {  /* polish: full steps while each at least halves the residual */
+                if (r <= fl || it >= maxiter) break;
+                if (ws_step(P, f, v, step)) break;
+                for (int64_t j = 0; j < N; ++j) xt[j] = x[j] + step[j];
+                ws_evaluate(P, xt, ft, vt);
+                double rt = ws_maxabs(ft, R);
+                if (!(rt <= 0.5 * r)) break;
+                memcpy(x, xt, (size_t)N * sizeof(double));
+                double *t = f; f = ft; ft = t;
+                t = v; v = vt; vt = t;
+                r = rt;
+                ++it;
+                hist[hl++] = r;
+                fl = ws_floor(P, x, v);
+            }
+            res->status = ST_CONVERGED;
+            res->iterations = it;
+            res->hlen = hl;
+            res->residual = r;
+            return;
+        }
+        if (it >= maxiter) { status = ST_CAP; break; }
+        if (ws_step(P, f, v, step)) {
+            status = it == 0 ? ST_NOT_HANDLED : ST_SINGULAR;
+            res->reason = it == 0 ? NH_SINGULAR_START : NH_NONE;
+            break;
+        }
+        const double norm0 = ws_norm2(f, R);
+        double alpha = 1.0;
+        for (int64_t j = 0; j < N; ++j)
+            if (P->lock[j] && step[j] * x[j] < 0) {
+                double a = 0.9 * fabs(x[j]) / fabs(step[j]);
+                if (a < alpha) alpha = a;
+            }
+        int accepted = 0;
+        while (1) {
+            for (int64_t j = 0; j < N; ++j) xt[j] = x[j] + alpha * step[j];
+            ws_evaluate(P, xt, ft, vt);
+            double nt = ws_norm2(ft, R);
+            if (isfinite(nt) && nt <= (1.0 - 1e-4 * alpha) * norm0) { accepted = 1; break; }
+            alpha *= 0.5;
+            if (alpha < 0.000244140625 * 0.999 || alpha < 1e-12) break;
+        }
+        if (!accepted) { status = ST_NO_DESCENT; break; }
+        ++it;
+        memcpy(x, xt, (size_t)N * sizeof(double));
+        double *t = f; f = ft; ft = t;
+        t = v; v = vt; vt = t;
+    }
+    res->status = status;
+    res->iterations = it;
+    res->hlen = hl;
+    res->residual = hist[hl - 1];
+}
+
+/* ------------------------------------------------------------------ the whole solve of one spline */
+/* points (np1, 2); mult (np1) or NULL; end mode and angles; constraints (kind, point, side) with
+   values; u_out in symspiral.constraints.Layout order (sum(mult) + 2 n + 1 entries). */
+static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, int64_t end_mode, double a0,
+                         double a1, int64_t nuser, const int64_t *cint, const double *cval, double tol,
+                         int64_t maxiter, double *u_out, double *hist, Outcome *res)
+{
+    res->status = ST_NOT_HANDLED;
+    res->reason = NH_NONE;
+    res->iterations = 0;
+    res->hlen = 0;
+    res->residual = NAN;
+    const int64_t n = np1 - 1;
+    if (n < 2) { res->reason = NH_SIZE; return; }
+    int64_t K1 = 0;
+    for (int64_t i = 0; i <= n; ++i) {
+        int64_t m = mult ? mult[i] : 1;
+        if (m != 1 && m != 2) { res->reason = NH_MULTIPLICITY; return; }
+        K1 += m;
+    }
+    if (mult && (mult[0] != 1 || mult[n] != 1)) { res->reason = NH_MULTIPLICITY; return; }
+    const int64_t K = K1 - 1, N = K1 + 2 * n + 1, nc = nuser + (end_mode == END_FREE ? 0 : 2);
+    const int64_t R = 3 * n + nc, nnz_max = 15 * n + 5 * nc;
+    if (R != N) { res->reason = NH_COUNT; return; }
+    /* memory: doubles (the cubic's work and then Newton's share one region) and ints; the band apart */
+    const size_t newton_d = (size_t)(N / 8 + 2 + 25 * n + N + 2 * R + 2 * N + 2 * nnz_max);
+    const size_t cubic_d = (size_t)(13 * np1);
+    size_t nd = (size_t)(2 * np1 + 3 * n + 2 * np1 + n + K1 + nc + 1 + N) + (newton_d > cubic_d ? newton_d : cubic_d) + 8;
+    size_t ni = (size_t)(2 * n + K1 + 2 * np1 + n + (R + 1) + nnz_max + 2 * R + nc + 1 + N + 1 + 8);
+    if (ws_reserve(nd, ni)) { res->reason = NH_MEMORY; return; }
+    double *dw = g_dwork;
+    int64_t *iw = g_iwork;
+    double *px = dw; dw += np1;
+    double *py = dw; dw += np1;
+    double *dpx = dw; dw += n;
+    double *dpy = dw; dw += n;
+    double *inv = dw; dw += n;
+    double *theta = dw; dw += np1;
+    double *kpt = dw; dw += np1;
+    double *dsc = dw; dw += n;
+    double *kap = dw; dw += K1;
+    double *cpar = dw; dw += nc + 1;
+    double *x = dw; dw += N;
+    double *cw = dw; /* cubic work, reused afterwards as Newton work */
+    int64_t *ka = iw; iw += n;
+    int64_t *kb = iw; iw += n;
+    int64_t *crho = iw; iw += K1;
+    int64_t *cth = iw; iw += np1;
+    int64_t *cds = iw; iw += n;
+    int64_t *kk = iw; iw += np1;
+    int64_t *rptr = iw; iw += R + 1;
+    int64_t *rcol = iw; iw += nnz_max;
+    int64_t *rpos = iw; iw += R;
+    int64_t *rmin = iw; iw += R;
+    int64_t *ckind = iw; iw += nc + 1;
+    int64_t *cnt = iw; iw += N + 1;
+
+    /* points: finite, no coincident neighbours, one turning direction (interpolate.check_points,
+       turning_direction) */
+    double scale = 0.0;
+    for (int64_t i = 0; i <= n; ++i) {
+        px[i] = pts[2 * i];
+        py[i] = pts[2 * i + 1];
+        if (!isfinite(px[i]) || !isfinite(py[i])) { res->reason = NH_POINTS; return; }
+        if (fabs(px[i]) > scale) scale = fabs(px[i]);
+        if (fabs(py[i]) > scale) scale = fabs(py[i]);
+    }
+    if (scale == 0.0) scale = 1.0;
+    for (int64_t i = 0; i < n; ++i) {
+        dpx[i] = px[i + 1] - px[i];
+        dpy[i] = py[i + 1] - py[i];
+        double c = hypot(dpx[i], dpy[i]);
+        if (c <= 1e-14 * scale) { res->reason = NH_POINTS; return; }
+        inv[i] = 1.0 / c;
+    }
+    double sgn = 0.0;
+    for (int64_t i = 0; i + 1 < n; ++i) {
+        double cross = dpx[i] * dpy[i + 1] - dpy[i] * dpx[i + 1];
+        double sine = cross / (hypot(dpx[i], dpy[i]) * hypot(dpx[i + 1], dpy[i + 1]));
+        if (!(fabs(sine) > 1e-10)) { res->reason = NH_TURNING; return; }
+        double s = sine > 0 ? 1.0 : -1.0;
+        if (i == 0) sgn = s;
+        else if (s != sgn) { res->reason = NH_TURNING; return; }
+    }
+    if (end_mode == END_GIVEN) { /* interpolate._end_tangent_side_check */
+        double s0 = ws_wrap(a0 - atan2(dpy[0], dpx[0])), s1 = ws_wrap(a1 - atan2(dpy[n - 1], dpx[n - 1]));
+        int ok0 = !(s0 * sgn >= 0 && fabs(s0) < WS_PI / 2), ok1 = !(s1 * sgn <= 0 && fabs(s1) < WS_PI / 2);
+        if (!ok0 || !ok1) { res->reason = NH_END_SIDE; return; }
+    }
+    /* layout: knots k_i = cumsum(m) - 1; interleaved columns per point */
+    int64_t acc = -1;
+    for (int64_t i = 0; i <= n; ++i) { acc += mult ? mult[i] : 1; kk[i] = acc; }
+    for (int64_t i = 0; i < n; ++i) { ka[i] = kk[i]; kb[i] = kk[i] + 1; }
+    int64_t col = 0;
+    for (int64_t i = 0; i <= n; ++i) {
+        for (int64_t j = i > 0 ? kk[i - 1] + 1 : 0; j <= kk[i]; ++j) crho[j] = col++;
+        cth[i] = col++;
+        if (i < n) cds[i] = col++;
+    }
+    /* cubic start (interpolate._cubic_start) */
+    if (ws_cubic_start(n, px, py, dpx, dpy, end_mode == END_GIVEN, a0, a1, theta, kpt, dsc, cw)) {
+        res->reason = NH_SINGULAR_START;
+        return;
+    }
+    int bad0 = 0, badK = 0;
+    for (int64_t i = 0; i < n; ++i)
+        for (int side = 0; side < 2; ++side) {
+            int64_t j = side ? kb[i] : ka[i], pt = i + side;
+            int64_t lo = pt - 1 < 0 ? 0 : (pt - 1 > n - 2 ? n - 2 : pt - 1);
+            /* interpolate._circumradius of points lo, lo + 1, lo + 2 */
+            double d1x = px[lo + 1] - px[lo], d1y = py[lo + 1] - py[lo];
+            double d2x = px[lo + 2] - px[lo + 1], d2y = py[lo + 2] - py[lo + 1];
+            double d3x = px[lo + 2] - px[lo], d3y = py[lo + 2] - py[lo];
+            double cross = d1x * d3y - d1y * d3x;
+            double circ = fabs(hypot(d1x, d1y) * hypot(d2x, d2y) * hypot(d3x, d3y) / (2.0 * cross));
+            double k = kpt[pt];
+            int bad = !isfinite(k) || (k * sgn <= 0) || (fabs(k) * 1e3 * circ < 1);
+            kap[j] = bad ? sgn / circ : k;
+            if (j == 0) bad0 = bad;
+            if (j == K) badK = bad;
+        }
+    for (int64_t j = 0; j <= K; ++j) x[crho[j]] = 1.0 / kap[j];
+    for (int64_t i = 0; i < n; ++i) x[cds[i]] = dsc[i];
+    for (int64_t i = 0; i <= n; ++i) x[cth[i]] = theta[i];
+    /* rows: 3 per span, then the end tangents, then the user's constraints */
+    int64_t e = 0;
+    for (int64_t i = 0; i < n; ++i)
+        for (int q = 0; q < 3; ++q) {
+            rptr[3 * i + q] = e;
+            rcol[e++] = crho[ka[i]];
+            rcol[e++] = crho[kb[i]];
+            rcol[e++] = cds[i];
+            rcol[e++] = cth[i];
+            rcol[e++] = cth[i + 1];
+        }
+    int64_t c = 0;
+    if (end_mode != END_FREE) {
+        double e0 = a0, e1 = a1;
+        if (end_mode == END_CUBIC) { /* interpolate(): the cubic's end tangents, or the end circles' */
+            e0 = theta[0];
+            e1 = theta[n];
+            double s0 = ws_wrap(e0 - atan2(dpy[0], dpx[0])), s1 = ws_wrap(e1 - atan2(dpy[n - 1], dpx[n - 1]));
+            int ok0 = !(s0 * sgn >= 0 && fabs(s0) < WS_PI / 2) && !bad0;
+            int ok1 = !(s1 * sgn <= 0 && fabs(s1) < WS_PI / 2) && !badK;
+            if (!(ok0 && ok1)) {
+                double ang[2];
+                for (int end = 0; end < 2; ++end) {
+                    int64_t b = end ? n - 2 : 0;
+                    double q0x = px[b], q0y = py[b], q1x = px[b + 1], q1y = py[b + 1], q2x = px[b + 2], q2y = py[b + 2];
+                    double ux = q1x - q0x, uy = q1y - q0y, vx = q2x - q0x, vy = q2y - q0y;
+                    double d = 2.0 * (ux * vy - uy * vx);
+                    double A2 = ux * ux + uy * uy, B2 = vx * vx + vy * vy;
+                    double cx = q0x + (vy * A2 - uy * B2) / d, cy = q0y + (ux * B2 - vx * A2) / d;
+                    double rx = (end ? px[n] : px[0]) - cx, ry = (end ? py[n] : py[0]) - cy;
+                    ang[end] = atan2(sgn * rx, -sgn * ry);
+                }
+                if (!ok0) e0 = ang[0];
+                if (!ok1) e1 = ang[1];
+            }
+        }
+        ckind[c] = C_TANGENT; cpar[c] = e0; rptr[3 * n + c] = e; rcol[e++] = cth[0]; ++c;
+        ckind[c] = C_TANGENT; cpar[c] = e1; rptr[3 * n + c] = e; rcol[e++] = cth[n]; ++c;
+    }
+    for (int64_t q = 0; q < nuser; ++q, ++c) {
+        int64_t kind = cint[3 * q], pt = cint[3 * q + 1], side = cint[3 * q + 2];
+        double val = cval[q];
+        ckind[c] = kind;
+        cpar[c] = val;
+        rptr[3 * n + c] = e;
+        if (kind == C_MERGE) {
+            if (!(pt >= 0 && pt < n - 1) || (mult && mult[pt + 1] != 1)) { res->reason = NH_CONSTRAINT; return; }
+            int64_t a = kk[pt];
+            rcol[e++] = crho[a];
+            rcol[e++] = crho[a + 1];
+            rcol[e++] = crho[a + 2];
+            rcol[e++] = cds[pt];
+            rcol[e++] = cds[pt + 1];
+            continue;
+        }
+        if (pt < 0) pt += n + 1;
+        if (pt < 0 || pt > n) { res->reason = NH_CONSTRAINT; return; }
+        if (kind == C_TANGENT) {
+            if (!isfinite(val)) { res->reason = NH_CONSTRAINT; return; }
+            rcol[e++] = cth[pt];
+            continue;
+        }
+        if (kind != C_RADIUS && kind != C_CURVATURE) { res->reason = NH_CONSTRAINT; return; }
+        if (!isfinite(val) || val == 0.0) { res->reason = NH_CONSTRAINT; return; }
+        /* Layout.radius_index */
+        int64_t before = pt > 0 ? kk[pt - 1] + 1 : -1, after = pt < n ? kk[pt] : -1, j;
+        if (side == 0) {
+            if (before >= 0 && after >= 0 && before != after) { res->reason = NH_CONSTRAINT; return; }
+            j = after >= 0 ? after : before;
+        } else {
+            j = side == 1 ? before : after;
+            if (j < 0) { res->reason = NH_CONSTRAINT; return; }
+        }
+        rcol[e++] = crho[j];
+    }
+    rptr[R] = e;
+    const int64_t nnz = e;
+    /* pins: one unknown pinned twice is a dependent pair; set the start (interpolate's "fixed" rows) */
+    for (c = 0; c < nc; ++c) {
+        if (ckind[c] == C_MERGE) continue;
+        const int64_t jc = rcol[rptr[3 * n + c]];
+        for (int64_t q = 0; q < c; ++q)
+            if (ckind[q] != C_MERGE && rcol[rptr[3 * n + q]] == jc) { res->reason = NH_CONSTRAINT; return; }
+        if (ckind[c] == C_TANGENT) {
+            double a = cpar[c];
+            a += WS_TWO_PI * nearbyint((x[jc] - a) / WS_TWO_PI);
+            cpar[c] = a;
+            x[jc] = a;
+        } else {
+            double k = ckind[c] == C_RADIUS ? 1.0 / cpar[c] : cpar[c];
+            if ((k > 0 ? 1.0 : -1.0) != sgn) { res->reason = NH_CONSTRAINT; return; }
+            x[jc] = 1.0 / k;
+        }
+    }
+    /* band rows: stable order by first column (counting sort) */
+    for (int64_t j = 0; j <= N; ++j) cnt[j] = 0;
+    for (int64_t r = 0; r < R; ++r) {
+        int64_t mn = N;
+        for (int64_t q = rptr[r]; q < rptr[r + 1]; ++q) if (rcol[q] < mn) mn = rcol[q];
+        rmin[r] = mn;
+        cnt[mn + 1]++;
+    }
+    for (int64_t j = 0; j < N; ++j) cnt[j + 1] += cnt[j];
+    for (int64_t r = 0; r < R; ++r) rpos[r] = cnt[rmin[r]]++;
+    int64_t kl = 0, ku = 0;
+    for (int64_t r = 0; r < R; ++r)
+        for (int64_t q = rptr[r]; q < rptr[r + 1]; ++q) {
+            int64_t d = rpos[r] - rcol[q];
+            if (d > kl) kl = d;
+            if (-d > ku) ku = -d;
+        }
+    const int64_t ldab = 2 * kl + ku + 1;
+    /* Newton work where the cubic's was: lock, X, out, rhs, f, ft, xt, step, v, vt; the band apart */
+    if ((size_t)(N * ldab) > g_bcap) {
+        double *pb = (double *)realloc(g_band, (size_t)(N * ldab) * sizeof(double));
+        if (!pb) { res->reason = NH_MEMORY; return; }
+        g_band = pb;
+        g_bcap = (size_t)(N * ldab);
+    }
+    dw = cw;
+    char *lock = (char *)dw; dw += N / 8 + 2;
+    for (int64_t j = 0; j < N; ++j) lock[j] = 0;
+    for (int64_t j = 0; j <= K; ++j) lock[crho[j]] = 1;
+    for (int64_t i = 0; i < n; ++i) lock[cds[i]] = 1;
+    double *X = dw; dw += 7 * n;
+    double *out = dw; dw += 18 * n;
+    double *rhs = dw; dw += N;
+    double *nw = dw;
+    double *ab = g_band;
+    Prob P = {n, K, N, R, nc, nnz, kl, ku, ldab, dpx, dpy, inv, ka, kb, crho, cth, cds, rptr, rcol, rpos, ckind,
+              cpar, lock, X, out, ab, rhs};
+    ws_newton(&P, x, tol, maxiter, hist, nw, res);
+    for (int64_t j = 0; j <= K; ++j) u_out[j] = x[crho[j]];
+    for (int64_t i = 0; i < n; ++i) u_out[K1 + i] = x[cds[i]];
+    for (int64_t i = 0; i <= n; ++i) u_out[K1 + n + i] = x[cth[i]];
+}
+
+/* ------------------------------------------------------------------ Python interface */
+static int ws_buf(PyObject *o, Py_buffer *b, int writable, Py_ssize_t itemsize, Py_ssize_t count, const char *what)
+{
+    if (PyObject_GetBuffer(o, b, (writable ? PyBUF_WRITABLE : 0) | PyBUF_C_CONTIGUOUS) < 0) return -1;
+    if (b->len < itemsize * count) {
+        PyErr_Format(PyExc_ValueError, "%s: buffer too small (%zd bytes, need %zd)", what, b->len, itemsize * count);
+        PyBuffer_Release(b);
+        return -1;
+    }
+    return 0;
+}
+
+/* solve_many(points, pt_off, mult|None, end_mode, end_val, c_off, c_int, c_val, tol, maxiter,
+              u_out, u_off, info, resid, hist)
+   points: doubles (all point sets back to back, x y); pt_off: int64 (S + 1) point offsets;
+   mult: int64 per point or None; end_mode: int64 (S); end_val: double (2 S); c_off: int64 (S + 1)
+   constraint offsets; c_int: int64 (3 per constraint: kind, point, side 0/1 before/2 after);
+   c_val: double per constraint; u_out: double, spline s's unknowns at u_off[s]; info: int64 (4 S:
+   status, reason, iterations, history length); resid: double (S); hist: double ((maxiter + 1) S). */
+static PyObject *ws_py_solve_many(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 15) {
+        PyErr_SetString(PyExc_TypeError, "solve_many takes 15 arguments");
+        return NULL;
+    }
+    Py_buffer bp, bo, bm, be, bv, bco, bci, bcv, bu, buo, bi, br, bh;
+    int have_m = args[2] != Py_None;
+    double tol = PyFloat_AsDouble(args[8]);
+    Py_ssize_t maxiter = PyLong_AsSsize_t(args[9]);
+    if (PyErr_Occurred()) return NULL;
+    if (maxiter < 0) { PyErr_SetString(PyExc_ValueError, "maxiter must be >= 0"); return NULL; }
+    if (ws_buf(args[1], &bo, 0, 8, 1, "pt_off") < 0) return NULL;
+    Py_ssize_t S = bo.len / 8 - 1;
+    const int64_t *po = (const int64_t *)bo.buf;
+    int ok = S >= 0;
+    int got = 1;
+    PyObject *ret = NULL;
+    if (ok && ws_buf(args[0], &bp, 0, 16, (Py_ssize_t)po[S], "points") == 0) got = 2; else goto done;
+    if (have_m) { if (ws_buf(args[2], &bm, 0, 8, (Py_ssize_t)po[S], "mult") == 0) got = 3; else goto done; }
+    if (ws_buf(args[3], &be, 0, 8, S, "end_mode") == 0) got = 4; else goto done;
+    if (ws_buf(args[4], &bv, 0, 8, 2 * S, "end_val") == 0) got = 5; else goto done;
+    if (ws_buf(args[5], &bco, 0, 8, S + 1, "c_off") == 0) got = 6; else goto done;
+    const int64_t *co = (const int64_t *)bco.buf;
+    if (ws_buf(args[6], &bci, 0, 8, 3 * co[S], "c_int") == 0) got = 7; else goto done;
+    if (ws_buf(args[7], &bcv, 0, 8, co[S], "c_val") == 0) got = 8; else goto done;
+    if (ws_buf(args[11], &buo, 0, 8, S + 1, "u_off") == 0) got = 9; else goto done;
+    const int64_t *uo = (const int64_t *)buo.buf;
+    if (ws_buf(args[10], &bu, 1, 8, uo[S], "u_out") == 0) got = 10; else goto done;
+    if (ws_buf(args[12], &bi, 1, 8, 4 * S, "info") == 0) got = 11; else goto done;
+    if (ws_buf(args[13], &br, 1, 8, S, "resid") == 0) got = 12; else goto done;
+    if (ws_buf(args[14], &bh, 1, 8, (maxiter + 1) * S, "hist") == 0) got = 13; else goto done;
+    {
+        const double *pts = (const double *)bp.buf, *ev = (const double *)bv.buf, *cv = (const double *)bcv.buf;
+        const int64_t *mu = have_m ? (const int64_t *)bm.buf : NULL, *em = (const int64_t *)be.buf;
+        const int64_t *ci = (const int64_t *)bci.buf;
+        double *u = (double *)bu.buf, *rs = (double *)br.buf, *hs = (double *)bh.buf;
+        int64_t *info = (int64_t *)bi.buf;
+        for (Py_ssize_t s = 0; s < S; ++s) {
+            Outcome o;
+            int64_t np1 = po[s + 1] - po[s], N = uo[s + 1] - uo[s];
+            int64_t K1 = 0;
+            for (int64_t i = 0; i < np1; ++i) K1 += mu ? mu[po[s] + i] : 1;
+            if (np1 < 3 || N != K1 + 2 * (np1 - 1) + 1) {
+                o.status = ST_NOT_HANDLED; o.reason = NH_SIZE; o.iterations = 0; o.hlen = 0; o.residual = NAN;
+            } else {
+                ws_solve_one(np1, pts + 2 * po[s], mu ? mu + po[s] : NULL, em[s], ev[2 * s], ev[2 * s + 1],
+                             co[s + 1] - co[s], ci + 3 * co[s], cv + co[s], tol, maxiter, u + uo[s],
+                             hs + (maxiter + 1) * s, &o);
+            }
+            info[4 * s] = o.status;
+            info[4 * s + 1] = o.reason;
+            info[4 * s + 2] = o.iterations;
+            info[4 * s + 3] = o.hlen;
+            rs[s] = o.residual;
+        }
+    }
+    ret = Py_None;
+    Py_INCREF(ret);
+done:
+    if (got >= 13) PyBuffer_Release(&bh);
+    if (got >= 12) PyBuffer_Release(&br);
+    if (got >= 11) PyBuffer_Release(&bi);
+    if (got >= 10) PyBuffer_Release(&bu);
+    if (got >= 9) PyBuffer_Release(&buo);
+    if (got >= 8) PyBuffer_Release(&bcv);
+    if (got >= 7) PyBuffer_Release(&bci);
+    if (got >= 6) PyBuffer_Release(&bco);
+    if (got >= 5) PyBuffer_Release(&bv);
+    if (got >= 4) PyBuffer_Release(&be);
+    if (got >= 3 && have_m) PyBuffer_Release(&bm);
+    if (got >= 2) PyBuffer_Release(&bp);
+    PyBuffer_Release(&bo);
+    if (!ok && !PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "pt_off is empty");
+    return ret;
+}
+
+/* solve_one(points, mult|None, end_mode, a0, a1, c_int|None, c_val|None, tol, maxiter, u_out, hist)
+   -> (status, reason, iterations, history length, residual) */
+static PyObject *ws_py_solve_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 11) {
+        PyErr_SetString(PyExc_TypeError, "solve_one takes 11 arguments");
+        return NULL;
+    }
+    long long end_mode = PyLong_AsLongLong(args[2]);
+    double a0 = PyFloat_AsDouble(args[3]), a1 = PyFloat_AsDouble(args[4]), tol = PyFloat_AsDouble(args[7]);
+    Py_ssize_t maxiter = PyLong_AsSsize_t(args[8]);
+    if (PyErr_Occurred()) return NULL;
+    if (maxiter < 0) { PyErr_SetString(PyExc_ValueError, "maxiter must be >= 0"); return NULL; }
+    Py_buffer bp, bm, bci, bcv, bu, bh;
+    int have_m = args[1] != Py_None, have_c = args[5] != Py_None;
+    if (PyObject_GetBuffer(args[0], &bp, PyBUF_C_CONTIGUOUS) < 0) return NULL;
+    Py_ssize_t np1 = bp.len / 16;
+    int got = 1;
+    PyObject *ret = NULL;
+    Py_ssize_t nuser = 0;
+    if (have_m) { if (ws_buf(args[1], &bm, 0, 8, np1, "mult") == 0) got = 2; else goto done; }
+    if (have_c) {
+        if (PyObject_GetBuffer(args[6], &bcv, PyBUF_C_CONTIGUOUS) < 0) goto done;
+        got = 3;
+        nuser = bcv.len / 8;
+        if (ws_buf(args[5], &bci, 0, 8, 3 * nuser, "c_int") == 0) got = 4; else goto done;
+    }
+    got = 4;
+    if (PyObject_GetBuffer(args[10], &bh, PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS) < 0) goto done;
+    got = 5;
+    if (bh.len < 8 * (maxiter + 1)) { PyErr_SetString(PyExc_ValueError, "hist: buffer too small"); goto done; }
+    if (PyObject_GetBuffer(args[9], &bu, PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS) < 0) goto done;
+    got = 6;
+    {
+        const int64_t *mu = have_m ? (const int64_t *)bm.buf : NULL;
+        int64_t K1 = 0;
+        for (Py_ssize_t i = 0; i < np1; ++i) K1 += mu ? mu[i] : 1;
+        Outcome o;
+        if (np1 < 3 || bu.len != 8 * (K1 + 2 * (np1 - 1) + 1)) {
+            o.status = ST_NOT_HANDLED; o.reason = NH_SIZE; o.iterations = 0; o.hlen = 0; o.residual = NAN;
+        } else {
+            ws_solve_one(np1, (const double *)bp.buf, mu, end_mode, a0, a1, nuser,
+                         have_c ? (const int64_t *)bci.buf : NULL, have_c ? (const double *)bcv.buf : NULL, tol,
+                         maxiter, (double *)bu.buf, (double *)bh.buf, &o);
+        }
+        ret = Py_BuildValue("(LLLLd)", (long long)o.status, (long long)o.reason, (long long)o.iterations,
+                            (long long)o.hlen, o.residual);
+    }
+done:
+    if (got >= 6) PyBuffer_Release(&bu);
+    if (got >= 5) PyBuffer_Release(&bh);
+    if (got >= 4 && have_c) PyBuffer_Release(&bci);
+    if (got >= 3 && have_c) PyBuffer_Release(&bcv);
+    if (got >= 2 && have_m) PyBuffer_Release(&bm);
+    PyBuffer_Release(&bp);
+    return ret;
+}
+
+static PyMethodDef ws_methods[] = {
+    {"solve_many", (PyCFunction)(void (*)(void))ws_py_solve_many, METH_FASTCALL, "Solve many splines."},
+    {"solve_one", (PyCFunction)(void (*)(void))ws_py_solve_one, METH_FASTCALL, "Solve one spline."},
+    {NULL, NULL, 0, NULL}};
+
+static struct PyModuleDef ws_module = {PyModuleDef_HEAD_INIT, WS_MODULE_NAME_STR, NULL, -1, ws_methods};
+
+PyMODINIT_FUNC WS_INIT_FUNC(void)
+{
+    PyObject *m = PyModule_Create(&ws_module);
+    if (m && PyModule_AddStringConstant(m, "build_key", WS_BUILD_KEY) < 0) {
+        Py_DECREF(m);
+        return NULL;
+    }
+    return m;
+}
