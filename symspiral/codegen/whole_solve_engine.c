@@ -11,6 +11,15 @@
 
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
+
+/* CPU time spent in each phase of the last solves (seconds, summed): checks and layout, cubic start, rows
+   and band layout, Newton; read by _phase_times() */
+static double g_phase[4];
+static int g_timing = 0;
+static double ws_now(void) {
+    if (!g_timing) return 0.0;
+    struct timespec t; clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }
 
 enum { ST_CONVERGED = 0, ST_CAP = 1, ST_NO_DESCENT = 2, ST_SINGULAR = 3, ST_NONFINITE = 4, ST_NOT_HANDLED = 5 };
 enum { NH_NONE = 0, NH_POINTS = 1, NH_TURNING = 2, NH_END_SIDE = 3, NH_CONSTRAINT = 4, NH_COUNT = 5,
@@ -157,8 +166,8 @@ static inline void ws_d2(const Cubic *C, int64_t i, double s, double *dx, double
 
 /* Cubic start values at the points: tangent angle (unwrapped over 16 samples per span), signed
    curvature, span lengths.  clamp: 0 not-a-knot, 1 clamped to the angles a0, a1.
-   Work: dwork of 13 (n + 1) doubles.  Returns 0, or -1 when the tridiagonal system is singular. */
-static int ws_cubic_start(int64_t n, const double *px, const double *py, const double *dpx, const double *dpy,
+   Work: 13 (n + 1) doubles.  Returns 0, or -1 when the tridiagonal system is singular. */
+static int ws_cubic_start(int64_t n, const double *px, const double *py, const double *chord,
                           int clamp, double a0, double a1, double *theta, double *kap, double *ds, double *w)
 {
     const int64_t np1 = n + 1;
@@ -166,7 +175,7 @@ static int ws_cubic_start(int64_t n, const double *px, const double *py, const d
     double *dl = syy + np1, *d = dl + np1, *du = d + np1;
     double *c0x = du + np1, *c1x = c0x + np1, *c0y = c1x + np1, *c1y = c0y + np1;
     u[0] = 0.0;
-    for (int64_t i = 0; i < n; ++i) u[i + 1] = u[i] + hypot(dpx[i], dpy[i]);
+    for (int64_t i = 0; i < n; ++i) u[i + 1] = u[i] + chord[i];
     for (int64_t i = 0; i < n; ++i) {
         h[i] = u[i + 1] - u[i];
         sx[i] = (px[i + 1] - px[i]) / h[i];
@@ -218,8 +227,12 @@ static int ws_cubic_start(int64_t n, const double *px, const double *py, const d
         c1y[i] = (sy[i] - syy[i]) / h[i] - ty;
     }
     Cubic C = {n, u, c0x, c1x, sxx, c0y, c1y, syy};
-    /* tangent angles: np.unwrap over 16 samples per span and the end, every 16th kept */
-    double prev = 0.0, corr = 0.0;
+    /* tangent angles: np.unwrap over 16 samples per span and the end, every 16th kept.  A
+       correction needs |a_k - a_(k-1)| >= pi, impossible when two consecutive derivative vectors lie
+       in one open half-plane x > 0, y > 0 or y < 0 (both raw angles then within an interval of
+       length pi): atan2 is evaluated only at the knots and around the other sample pairs. */
+    double prev = 0.0, corr = 0.0, pgx = 0.0, pgy = 0.0;
+    int have_prev = 0; /* prev holds atan2 of the previous sample */
     for (int64_t i = 0; i <= n; ++i) {
         int64_t nsamp = i < n ? 16 : 1;
         for (int64_t j = 0; j < nsamp; ++j) {
@@ -230,17 +243,31 @@ static int ws_cubic_start(int64_t n, const double *px, const double *py, const d
             } else {
                 ws_d1(&C, n - 1, u[n] - u[n - 1], &gx, &gy);
             }
-            double a = atan2(gy, gx);
-            if (i > 0 || j > 0) {
+            int first = i == 0 && j == 0;
+            int skip = !first && ((gx > 0 && pgx > 0) || (gy > 0 && pgy > 0) || (gy < 0 && pgy < 0));
+            if (!skip && !first) {
+                if (!have_prev) prev = atan2(pgy, pgx);
+                double a = atan2(gy, gx);
                 double dd = a - prev;
                 double ddmod = ws_mod(dd + WS_PI, WS_TWO_PI) - WS_PI;
                 if (ddmod == -WS_PI && dd > 0) ddmod = WS_PI;
                 double pc = ddmod - dd;
                 if (fabs(dd) < WS_PI) pc = 0.0;
                 corr += pc;
+                prev = a;
+                have_prev = 1;
+            } else if (first) {
+                prev = atan2(gy, gx);
+                have_prev = 1;
+            } else {
+                have_prev = 0;
             }
-            prev = a;
-            if (j == 0) theta[i] = a + corr;
+            if (j == 0) {
+                if (!have_prev) { prev = atan2(gy, gx); have_prev = 1; }
+                theta[i] = prev + corr;
+            }
+            pgx = gx;
+            pgy = gy;
         }
     }
     /* curvature at the knots */
@@ -258,7 +285,7 @@ static int ws_cubic_start(int64_t n, const double *px, const double *py, const d
         for (int k = 0; k < 10; ++k) {
             double q = hh * WS_GL_X[k] + m, gx, gy;
             ws_d1(&C, i, q - u[i], &gx, &gy);
-            acc += hypot(gx, gy) * WS_GL_W[k];
+            acc += sqrt(gx * gx + gy * gy) * WS_GL_W[k]; /* np.hypot to rounding: no overflow at unit speed */
         }
         ds[i] = hh * acc;
     }
@@ -267,7 +294,7 @@ static int ws_cubic_start(int64_t n, const double *px, const double *py, const d
 
 /* ------------------------------------------------------------------ band LU (dgbsv storage) */
 #define BA(i, j) ab[kv + (i) - (j) + (j) * ldab]
-static inline int ws_band_solve(int64_t n, int64_t kl, int64_t ku, double *restrict ab, double *restrict b)
+static inline __attribute__((always_inline)) int ws_band_solve(int64_t n, int64_t kl, int64_t ku, double *restrict ab, double *restrict b)
 {
     const int64_t kv = kl + ku, ldab = 2 * kl + ku + 1;
     int64_t ju = 0;
@@ -500,6 +527,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
                          double a1, int64_t nuser, const int64_t *cint, const double *cval, double tol,
                          int64_t maxiter, double *u_out, double *hist, Outcome *res)
 {
+    double t0 = ws_now();
     res->status = ST_NOT_HANDLED;
     res->reason = NH_NONE;
     res->iterations = 0;
@@ -520,7 +548,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     /* memory: doubles (the cubic's work and then Newton's share one region) and ints; the band apart */
     const size_t newton_d = (size_t)(N / 8 + 2 + 25 * n + N + 2 * R + 2 * N + 2 * nnz_max);
     const size_t cubic_d = (size_t)(13 * np1);
-    size_t nd = (size_t)(2 * np1 + 3 * n + 2 * np1 + n + K1 + nc + 1 + N) + (newton_d > cubic_d ? newton_d : cubic_d) + 8;
+    size_t nd = (size_t)(2 * np1 + 5 * n + 2 * np1 + n + K1 + nc + 1 + N) + (newton_d > cubic_d ? newton_d : cubic_d) + 8;
     size_t ni = (size_t)(2 * n + K1 + 2 * np1 + n + (R + 1) + nnz_max + 2 * R + nc + 1 + N + 1 + 8);
     if (ws_reserve(nd, ni)) { res->reason = NH_MEMORY; return; }
     double *dw = g_dwork;
@@ -530,6 +558,8 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     double *dpx = dw; dw += n;
     double *dpy = dw; dw += n;
     double *inv = dw; dw += n;
+    double *chd = dw; dw += n;
+    double *circ = dw; dw += n;
     double *theta = dw; dw += np1;
     double *kpt = dw; dw += np1;
     double *dsc = dw; dw += n;
@@ -566,12 +596,13 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
         dpy[i] = py[i + 1] - py[i];
         double c = hypot(dpx[i], dpy[i]);
         if (c <= 1e-14 * scale) { res->reason = NH_POINTS; return; }
+        chd[i] = c;
         inv[i] = 1.0 / c;
     }
     double sgn = 0.0;
     for (int64_t i = 0; i + 1 < n; ++i) {
         double cross = dpx[i] * dpy[i + 1] - dpy[i] * dpx[i + 1];
-        double sine = cross / (hypot(dpx[i], dpy[i]) * hypot(dpx[i + 1], dpy[i + 1]));
+        double sine = cross / (chd[i] * chd[i + 1]);
         if (!(fabs(sine) > 1e-10)) { res->reason = NH_TURNING; return; }
         double s = sine > 0 ? 1.0 : -1.0;
         if (i == 0) sgn = s;
@@ -592,31 +623,36 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
         cth[i] = col++;
         if (i < n) cds[i] = col++;
     }
+    double t1 = ws_now();
+    g_phase[0] += t1 - t0;
     /* cubic start (interpolate._cubic_start) */
-    if (ws_cubic_start(n, px, py, dpx, dpy, end_mode == END_GIVEN, a0, a1, theta, kpt, dsc, cw)) {
+    if (ws_cubic_start(n, px, py, chd, end_mode == END_GIVEN, a0, a1, theta, kpt, dsc, cw)) {
         res->reason = NH_SINGULAR_START;
         return;
+    }
+    /* radii, repaired by the circle through three nearest points (interpolate._circumradius) */
+    for (int64_t lo = 0; lo + 2 <= n; ++lo) {
+        double d1x = dpx[lo], d1y = dpy[lo];
+        double d3x = px[lo + 2] - px[lo], d3y = py[lo + 2] - py[lo];
+        double cross = d1x * d3y - d1y * d3x;
+        circ[lo] = fabs(chd[lo] * chd[lo + 1] * hypot(d3x, d3y) / (2.0 * cross));
     }
     int bad0 = 0, badK = 0;
     for (int64_t i = 0; i < n; ++i)
         for (int side = 0; side < 2; ++side) {
             int64_t j = side ? kb[i] : ka[i], pt = i + side;
             int64_t lo = pt - 1 < 0 ? 0 : (pt - 1 > n - 2 ? n - 2 : pt - 1);
-            /* interpolate._circumradius of points lo, lo + 1, lo + 2 */
-            double d1x = px[lo + 1] - px[lo], d1y = py[lo + 1] - py[lo];
-            double d2x = px[lo + 2] - px[lo + 1], d2y = py[lo + 2] - py[lo + 1];
-            double d3x = px[lo + 2] - px[lo], d3y = py[lo + 2] - py[lo];
-            double cross = d1x * d3y - d1y * d3x;
-            double circ = fabs(hypot(d1x, d1y) * hypot(d2x, d2y) * hypot(d3x, d3y) / (2.0 * cross));
             double k = kpt[pt];
-            int bad = !isfinite(k) || (k * sgn <= 0) || (fabs(k) * 1e3 * circ < 1);
-            kap[j] = bad ? sgn / circ : k;
+            int bad = !isfinite(k) || (k * sgn <= 0) || (fabs(k) * 1e3 * circ[lo] < 1);
+            kap[j] = bad ? sgn / circ[lo] : k;
             if (j == 0) bad0 = bad;
             if (j == K) badK = bad;
         }
     for (int64_t j = 0; j <= K; ++j) x[crho[j]] = 1.0 / kap[j];
     for (int64_t i = 0; i < n; ++i) x[cds[i]] = dsc[i];
     for (int64_t i = 0; i <= n; ++i) x[cth[i]] = theta[i];
+    double t2 = ws_now();
+    g_phase[1] += t2 - t1;
     /* rows: 3 per span, then the end tangents, then the user's constraints */
     int64_t e = 0;
     for (int64_t i = 0; i < n; ++i)
@@ -711,23 +747,33 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
             x[jc] = 1.0 / k;
         }
     }
-    /* band rows: stable order by first column (counting sort) */
-    for (int64_t j = 0; j <= N; ++j) cnt[j] = 0;
-    for (int64_t r = 0; r < R; ++r) {
-        int64_t mn = N;
-        for (int64_t q = rptr[r]; q < rptr[r + 1]; ++q) if (rcol[q] < mn) mn = rcol[q];
-        rmin[r] = mn;
-        cnt[mn + 1]++;
-    }
-    for (int64_t j = 0; j < N; ++j) cnt[j + 1] += cnt[j];
-    for (int64_t r = 0; r < R; ++r) rpos[r] = cnt[rmin[r]]++;
+    /* band rows: stable order by first column (counting sort); the plain case in closed form */
     int64_t kl = 0, ku = 0;
-    for (int64_t r = 0; r < R; ++r)
-        for (int64_t q = rptr[r]; q < rptr[r + 1]; ++q) {
-            int64_t d = rpos[r] - rcol[q];
-            if (d > kl) kl = d;
-            if (-d > ku) ku = -d;
+    if (nuser == 0 && !mult && end_mode != END_FREE) {
+        for (int64_t q = 0; q < 3; ++q) rpos[q] = q;
+        for (int64_t i = 1; i < n; ++i)
+            for (int64_t q = 0; q < 3; ++q) rpos[3 * i + q] = 3 * i + 1 + q;
+        rpos[3 * n] = 3;
+        rpos[3 * n + 1] = R - 1;
+        kl = 3;
+        ku = 3;
+    } else {
+        for (int64_t j = 0; j <= N; ++j) cnt[j] = 0;
+        for (int64_t r = 0; r < R; ++r) {
+            int64_t mn = N;
+            for (int64_t q = rptr[r]; q < rptr[r + 1]; ++q) if (rcol[q] < mn) mn = rcol[q];
+            rmin[r] = mn;
+            cnt[mn + 1]++;
         }
+        for (int64_t j = 0; j < N; ++j) cnt[j + 1] += cnt[j];
+        for (int64_t r = 0; r < R; ++r) rpos[r] = cnt[rmin[r]]++;
+        for (int64_t r = 0; r < R; ++r)
+            for (int64_t q = rptr[r]; q < rptr[r + 1]; ++q) {
+                int64_t d = rpos[r] - rcol[q];
+                if (d > kl) kl = d;
+                if (-d > ku) ku = -d;
+            }
+    }
     const int64_t ldab = 2 * kl + ku + 1;
     /* Newton work where the cubic's was: lock, X, out, rhs, f, ft, xt, step, v, vt; the band apart */
     if ((size_t)(N * ldab) > g_bcap) {
@@ -748,7 +794,10 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     double *ab = g_band;
     Prob P = {n, K, N, R, nc, nnz, kl, ku, ldab, dpx, dpy, inv, ka, kb, crho, cth, cds, rptr, rcol, rpos, ckind,
               cpar, lock, X, out, ab, rhs};
+    double t3 = ws_now();
+    g_phase[2] += t3 - t2;
     ws_newton(&P, x, tol, maxiter, hist, nw, res);
+    g_phase[3] += ws_now() - t3;
     for (int64_t j = 0; j <= K; ++j) u_out[j] = x[crho[j]];
     for (int64_t i = 0; i < n; ++i) u_out[K1 + i] = x[cds[i]];
     for (int64_t i = 0; i <= n; ++i) u_out[K1 + n + i] = x[cth[i]];
@@ -910,7 +959,18 @@ done:
     return ret;
 }
 
+static PyObject *ws_py_phase_times(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs == 1) g_timing = PyObject_IsTrue(args[0]);
+    PyObject *r = Py_BuildValue("(dddd)", g_phase[0], g_phase[1], g_phase[2], g_phase[3]);
+    g_phase[0] = g_phase[1] = g_phase[2] = g_phase[3] = 0.0;
+    return r;
+}
+
 static PyMethodDef ws_methods[] = {
+    {"_phase_times", (PyCFunction)(void (*)(void))ws_py_phase_times, METH_FASTCALL,
+     "_phase_times([on]): CPU seconds per phase (checks, cubic start, rows, Newton) since the last call, then reset; on: whether to time."},
     {"solve_many", (PyCFunction)(void (*)(void))ws_py_solve_many, METH_FASTCALL, "Solve many splines."},
     {"solve_one", (PyCFunction)(void (*)(void))ws_py_solve_one, METH_FASTCALL, "Solve one spline."},
     {NULL, NULL, 0, NULL}};
