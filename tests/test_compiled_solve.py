@@ -1,0 +1,285 @@
+"""The compiled whole solve against the general path (``interpolate(..., backend="numpy")``)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import symspiral
+from symspiral.codegen import whole_solve as ws
+from symspiral.codegen.whole_solve import compiled_available, compiled_covers, compiled_solve, compiled_solve_many
+
+from conftest import log_spiral
+
+AVAILABLE, WHY = compiled_available("logspiral")
+needs_compiler = pytest.mark.skipif(not AVAILABLE, reason=f"compiled whole solve unavailable: {WHY}")
+
+# Both paths stop at the residuals' round-off floor; what is left is rounding amplified by the
+# condition of the system, ~1e-15 on these well-conditioned problems, so 1e-13 has a margin of 100.
+TOL = 1e-13
+
+
+def _agree(p, **kw):
+    g = symspiral.interpolate(p, backend="numpy", **kw)
+    r = compiled_solve(p, **kw)
+    assert r is not None and r.status == "converged", r.message
+    assert r.converged and g.converged
+    np.testing.assert_allclose(r.rho, g.rho, rtol=TOL, atol=0)
+    np.testing.assert_allclose(r.ds, g.ds, rtol=TOL, atol=0)
+    np.testing.assert_allclose(r.theta, g.theta, rtol=0, atol=TOL)
+    assert abs(r.iterations - g.iterations) <= 1, (r.history, g.residual_history)
+    assert r.residual <= max(1e-12, 10 * g.residual)
+    assert len(r.history) == r.iterations + 1
+    return r, g
+
+
+def _random_spiral(rng, npts):
+    b = rng.uniform(0.05, 0.5)
+    lam = np.sort(rng.uniform(0.0, 1.2 * npts * 0.4, npts))
+    lam = lam[np.r_[True, np.diff(lam) > 0.05]]
+    return log_spiral(b, lam, scale=rng.uniform(0.5, 3.0), rotate=rng.uniform(-np.pi, np.pi),
+                      shift=rng.uniform(-5, 5, 2))
+
+
+@needs_compiler
+@pytest.mark.parametrize("seed", range(8))
+def test_random_exact_spirals_cubic_ends(seed):
+    rng = np.random.default_rng(seed)
+    p, th, rho, s = _random_spiral(rng, int(rng.integers(4, 25)))
+    _agree(p)
+
+
+@needs_compiler
+@pytest.mark.parametrize("seed", range(6))
+def test_exact_spiral_recovered_with_its_end_tangents(seed):
+    """Samples of one log spiral with its own end tangents: the spline is that spiral."""
+    rng = np.random.default_rng(100 + seed)
+    p, th, rho, s = _random_spiral(rng, int(rng.integers(4, 20)))
+    r, _ = _agree(p, end_tangents=(th[0], th[-1]))
+    np.testing.assert_allclose(r.rho, rho, rtol=1e-10)
+    branch = 2 * np.pi * np.round((r.theta[0] - th[0]) / (2 * np.pi))  # angles are taken modulo 2π
+    np.testing.assert_allclose(r.theta, th + branch, atol=1e-10)
+    np.testing.assert_allclose(r.ds, np.diff(s), rtol=1e-10)
+
+
+@needs_compiler
+@pytest.mark.parametrize("clockwise", [False, True])
+def test_circles(clockwise):
+    a = np.linspace(0.3, 2.5, 7)
+    p = np.c_[2.5 * np.cos(a), 2.5 * np.sin(a)]
+    if clockwise:
+        p[:, 1] *= -1
+    _agree(p)
+    sig = -1 if clockwise else 1
+    ends = (sig * (a[0] + np.pi / 2), sig * (a[-1] + np.pi / 2))  # the circle's own tangents
+    r, _ = _agree(p, end_tangents=ends)
+    np.testing.assert_allclose(r.rho, sig * 2.5, rtol=1e-12)
+    np.testing.assert_allclose(r.ds, 2.5 * np.diff(a), rtol=1e-12)
+
+
+@needs_compiler
+@pytest.mark.parametrize("turn", [1.0, 1.6, 2.2])
+def test_coarse_spirals(turn):
+    """Few points, a large turning per span."""
+    p, th, rho, s = log_spiral(0.25, np.arange(5) * turn)
+    _agree(p)
+    _agree(p, end_tangents=(th[0], th[-1]))
+
+
+@needs_compiler
+@pytest.mark.parametrize("seed", range(4))
+def test_clockwise_data(seed):
+    rng = np.random.default_rng(200 + seed)
+    p, th, rho, s = _random_spiral(rng, 12)
+    q = p * np.array([1.0, -1.0])
+    r, _ = _agree(q)
+    assert np.all(r.rho < 0)
+    _agree(q, end_tangents=(-th[0], -th[-1]))
+
+
+@needs_compiler
+@pytest.mark.parametrize("scale", [1e-6, 1e-3, 1.0, 1e3, 1e6])
+def test_scaled_data(scale):
+    p, th, rho, s = log_spiral(0.2, np.linspace(0, 5, 9))
+    r, _ = _agree(p * scale)
+    r1 = compiled_solve(p)
+    np.testing.assert_allclose(r.rho / scale, r1.rho, rtol=1e-12)
+    np.testing.assert_allclose(r.theta, r1.theta, atol=1e-12)
+
+
+@needs_compiler
+def test_given_end_tangents_off_the_spiral():
+    p, th, rho, s = log_spiral(0.2, np.linspace(0, 4, 8))
+    _agree(p, end_tangents=(th[0] + 0.1, th[-1] - 0.05))
+    # the same angles on another branch of 2π pin the same spline
+    r1 = compiled_solve(p, end_tangents=(th[0] + 0.1 + 2 * np.pi, th[-1] - 0.05 - 4 * np.pi))
+    r2 = compiled_solve(p, end_tangents=(th[0] + 0.1, th[-1] - 0.05))
+    np.testing.assert_allclose(r1.u, r2.u, rtol=1e-14, atol=1e-14)
+
+
+@needs_compiler
+def test_end_circle_repair_matches():
+    """Data whose cubic inflects near an end: the circle through the end points gives the start."""
+    p = np.array([[0.0, 0.0], [1.0, 0.02], [2.0, 0.3], [2.8, 1.0], [3.2, 2.0], [3.3, 3.0]])
+    _agree(p)
+
+
+@needs_compiler
+def test_double_knot_with_radius_pins():
+    p, th, rho, s = log_spiral(0.2, np.linspace(0, 4, 9))
+    m = [1, 1, 1, 1, 2, 1, 1, 1, 1]
+    r, g = _agree(p, multiplicity=m, radii={4: (rho[4] * 1.1, "before")})
+    assert r.rho.shape == (10,)
+    np.testing.assert_allclose(r.rho[4], rho[4] * 1.1, rtol=1e-14)
+    _agree(p, multiplicity=m, curvatures={4: (1 / (rho[4] * 0.9), "after")})
+    m2 = [1, 1, 2, 1, 1, 1, 2, 1, 1]
+    _agree(p, multiplicity=m2, radii={2: (rho[2], "after"), 6: (rho[6] * 1.05, "before")})
+
+
+@needs_compiler
+def test_merge_with_a_double_knot():
+    p, th, rho, s = log_spiral(0.2, np.linspace(0, 4, 9))
+    m = [1, 1, 1, 1, 1, 1, 2, 1, 1]
+    r, _ = _agree(p, multiplicity=m, merge=[1])
+    # merged spans 1, 2: one spiral arc, the radius linear in arclength over both
+    slope1 = (r.rho[2] - r.rho[1]) / r.ds[1]
+    slope2 = (r.rho[3] - r.rho[2]) / r.ds[2]
+    assert abs(slope1 - slope2) <= 1e-12 * abs(slope1)
+
+
+@needs_compiler
+def test_free_ends_with_pins():
+    p, th, rho, s = log_spiral(0.2, np.linspace(0, 4, 9))
+    _agree(p, end_tangents="free", tangents={0: th[0], -1: th[-1]})
+    _agree(p, end_tangents="free", radii={0: rho[0]}, curvatures={8: 1 / rho[-1]})
+    _agree(p, end_tangents="free", tangents={0: th[0]}, radii={8: rho[-1] * 1.02})
+    r, _ = _agree(p, end_tangents="free", tangents={0: th[0], 8: th[-1]}, radii={3: (rho[3], "before")},
+                  multiplicity=[1, 1, 1, 2, 1, 1, 1, 1, 1][:9])
+    assert r.rho.shape == (10,)
+
+
+@needs_compiler
+def test_batch_equals_single_calls():
+    rng = np.random.default_rng(7)
+    sets = [_random_spiral(rng, int(k))[0] for k in rng.integers(4, 30, size=25)]
+    sets.insert(5, np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]))  # collinear: not handled
+    many = compiled_solve_many(sets)
+    assert len(many) == len(sets)
+    for pts, r in zip(sets, many):
+        one = compiled_solve(pts)
+        assert r.status == one.status
+        assert np.array_equal(r.u, one.u)
+        assert r.iterations == one.iterations and r.history == one.history
+    assert many[5].status == "not handled"
+    # with options: given end tangents and a double knot with a pin, same sizes
+    p, th, rho, s = log_spiral(0.2, np.linspace(0, 4, 9))
+    opts = dict(multiplicity=[1, 1, 1, 1, 2, 1, 1, 1, 1], radii={4: (rho[4] * 1.1, "before")},
+                end_tangents=(th[0], th[-1]))
+    sets2 = [p, p * 2.0, p + 1.0]
+    for pts, r in zip(sets2, compiled_solve_many(sets2, **opts)):
+        one = compiled_solve(pts, **opts)
+        assert r.converged and np.array_equal(r.u, one.u)
+
+
+@needs_compiler
+def test_u_continues_in_the_general_newton():
+    """The unknown vector is in Layout order: the general Newton finishes a capped compiled solve."""
+    from symspiral.constraints import Layout, Tangent, resolve
+    from symspiral.numeric.newton import newton
+    from symspiral.system import System
+
+    p, th, rho, s = log_spiral(0.3, np.linspace(0, 6, 10))
+    capped = compiled_solve(p, maxiter=1)
+    assert capped.status == "iteration cap" and not capped.converged
+    n = len(p) - 1
+    lay = Layout.for_families((1,) * (n + 1), ("logspiral",) * n)
+    rows = resolve([Tangent(0, capped.theta[0]), Tangent(n, capped.theta[-1])], lay)
+    system = System(p, lay, ("logspiral",) * n, rows)
+    res = newton(system.evaluate, capped.u.copy(), tol=1e-12, maxiter=50, sign_locked=system.sign_locked())
+    g = symspiral.interpolate(p, backend="numpy")
+    assert res.converged
+    np.testing.assert_allclose(res.x[: n + 1], g.rho, rtol=TOL)
+
+
+@needs_compiler
+def test_no_descent_is_reported_with_the_last_iterate():
+    p, th, rho, s = log_spiral(0.1, np.linspace(0, 30, 10))  # 3.3 rad per span: Newton stalls
+    r = compiled_solve(p)
+    g = symspiral.interpolate(p, backend="numpy", raise_on_failure=False)
+    assert not g.converged
+    assert r.status in ("no descent", "iteration cap") and not r.converged
+    assert r.u.shape == (3 * 9 + 2,) and np.all(np.isfinite(r.u))
+    assert r.history[0] == pytest.approx(g.residual_history[0], rel=1e-12)
+
+
+@needs_compiler
+@pytest.mark.parametrize(
+    "points, options, error",
+    [
+        ([[0, 0], [1, 0], [2, 0], [3, 1]], {}, True),  # collinear points
+        ([[0, 0], [1, 1], [2, 1], [3, 0], [4, 0.5]], {}, True),  # change of turning direction
+        ([[0, 0], [1, 1]], {"end_tangents": (0.0, 1.0)}, False),  # one span (two-point start)
+        ([[0, 0], [1, 0], [1, 1], [0, 1.5]], {"end_tangents": "free"}, False),  # minimum-norm Newton
+        ([[0, 0], [1, 0], [1, 1], [0, 1.5]], {"tangents": {1: 1.0}}, True),  # too many constraints
+        ([[0, 0], [1, 0], [1, 1], [0, 1.5]], {"end_tangents": "free", "tangents": {0: 0.1, -4: 0.2}}, True),
+        ([[0, 0], [1, 0], [1, 1], [0, 1.5]], {"end_tangents": "free", "radii": {0: -1.0, 3: 1.0}}, True),
+        ([[0, 0], [1, 0], [1, 1], [0, 1.5]], {"multiplicity": [2, 1, 1, 1]}, True),  # end multiplicity
+        ([[0, 0], [1, 0], [1, 0], [0, 1.5]], {}, True),  # coincident points
+        ([[0, 0], [1, 0], [1, 1], [0, 1.5]], {"end_tangents": (0.3, 2.5)}, True),  # inner side of chord 0
+        ([[0, 0], [1, 0], [1, 1], [0, 1.5]], {"end_tangents": "free", "radii": {0: 1.0, 2: 1.0}, "tangents": {3: 2.0},
+                                              "multiplicity": [1, 1, 2, 1]}, True),  # knot 2 needs a side
+    ],
+)
+def test_not_handled_cases_take_the_general_path(points, options, error):
+    """Inputs outside the compiled solve come back "not handled"; the general path raises for the
+    invalid ones (the check is that the compiled solve never accepts what the general path refuses)."""
+    r = compiled_solve(np.asarray(points, float), **options)
+    assert r.status == "not handled" and not r.converged and r.u.size == 0
+    assert "not handled" in r.message
+    if error:
+        with pytest.raises(symspiral.InputError):
+            symspiral.interpolate(np.asarray(points, float), backend="numpy", **options)
+    else:
+        symspiral.interpolate(np.asarray(points, float), backend="numpy", **options)
+
+
+def test_covers():
+    assert compiled_covers()
+    assert compiled_covers(end_tangents=(0.1, 0.2))
+    assert compiled_covers(end_tangents="free")
+    assert not compiled_covers(kind="clothoid")
+    assert not compiled_covers(kind="auto")
+    assert not compiled_covers(constraints=["ds_0 - ds_1"])
+    assert not compiled_covers(segments_per_span=2)
+    assert not compiled_covers(formulation="reduced")
+    assert not compiled_covers(span_kinds={1: "clothoid"})
+    assert not compiled_covers(end_tangents=(0.0, float("nan")))
+
+
+def test_no_compiler_is_reported(monkeypatch, tmp_path):
+    monkeypatch.setenv("CC", "symspiral-no-such-compiler")
+    monkeypatch.setenv("SYMSPIRAL_CACHE", str(tmp_path))
+    ws._module_or_reason.cache_clear()
+    try:
+        ok, why = compiled_available()
+        assert not ok and "compiler" in why
+        p, *_ = log_spiral(0.2, np.linspace(0, 3, 6))
+        assert compiled_solve(p) is None
+        assert compiled_solve_many([p, p]) is None
+        with pytest.raises(ws.CompilerNotFound):
+            ws.build_module()
+    finally:
+        ws._module_or_reason.cache_clear()
+
+
+@needs_compiler
+def test_module_carries_its_build_key():
+    from symspiral.numeric.cbuild import find_compiler
+
+    mod = ws.build_module()
+    assert mod.build_key == ws.build_key(ws.module_source(), find_compiler())
+
+
+def test_held_kernels_are_the_generated_ones():
+    """The kernel source shipped with the package is exactly what the generator makes today."""
+    assert ws.kernels_path("logspiral").read_text() == ws.generate_kernels("logspiral")
