@@ -120,7 +120,12 @@ def test_given_end_tangents_off_the_spiral():
 @needs_compiler
 def test_end_circle_repair_matches():
     """Data whose cubic inflects near an end: the circle through the end points gives the start."""
-    p = np.array([[0.0, 0.0], [1.0, 0.02], [2.0, 0.3], [2.8, 1.0], [3.2, 2.0], [3.3, 3.0]])
+    p = np.array([[0.0, 0.0], [1.0, 0.0005], [2.0, 0.1], [2.8, 1.0], [3.2, 2.0], [3.3, 3.0]])
+    from symspiral.constraints import Layout
+    from symspiral.interpolate import _cubic_start
+
+    _, inflects = _cubic_start(p, Layout((1,) * 6), np.ones(5), None)
+    assert inflects[0]  # the repair is exercised
     _agree(p)
 
 
