@@ -67,6 +67,8 @@ def _horner(table: str, n: int, var: str) -> str:
     Terms below the double-precision level are skipped: at |x| < 1/16 the n/4 lowest powers and
     at |x| < 1/4 the n/2 lowest already truncate below 2⁻⁶⁴ relative (the full series is for
     |x| < 1/2), which quarters the work near the circle without changing the value beyond rounding.
+    The terms kept are summed in four interleaved Horner chains (powers 4k + r in x⁴), so the
+    evaluation's latency is a quarter of one chain's; the sum differs from Horner's by rounding.
     """
     return f"return symspiral_poly({table}, {n}, {var});"
 
@@ -79,12 +81,22 @@ def c_prelude() -> str:
     d_exp = (k / fact[k])[::-1]
     return (
         "#include <math.h>\n#include <stdint.h>\n\n"
-        + """static inline double symspiral_poly(const double *c, int n, double x) {
+        + """/* The series sum_j a_j x^j, a_j = c[n - 1 - j], over the terms kept: four interleaved Horner
+   chains in x^4 (powers j = 4k + r), joined at the end, a quarter of one chain's latency. */
+static inline double symspiral_poly(const double *c, int n, double x) {
     double ax = fabs(x);
     int start = ax < 0.0625 ? n - n / 4 : (ax < 0.25 ? n - n / 2 : 0);
-    double acc = 0.0;
-    for (int i = start; i < n; ++i) acc = acc * x + c[i];
-    return acc;
+    int m = n - start;
+    double x2 = x * x, x4 = x2 * x2;
+    double p0 = 0.0, p1 = 0.0, p2 = 0.0, p3 = 0.0;
+    for (int k = (m - 1) / 4; k >= 0; --k) {
+        int j = 4 * k;
+        p0 = p0 * x4 + c[n - 1 - j];
+        p1 = p1 * x4 + (j + 1 < m ? c[n - 2 - j] : 0.0);
+        p2 = p2 * x4 + (j + 2 < m ? c[n - 3 - j] : 0.0);
+        p3 = p3 * x4 + (j + 3 < m ? c[n - 4 - j] : 0.0);
+    }
+    return (p0 + x * p1) + x2 * (p2 + x * p3);
 }
 """
         + _c_array("SYMSPIRAL_DLOG1P_COEF", d_log)

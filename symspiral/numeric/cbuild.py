@@ -25,7 +25,7 @@ __all__ = ["CFLAGS", "CompilerNotFound", "cache_dir", "compile_library", "find_c
 
 CFLAGS = ("-O3", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-math-errno")
 #: part of the cache key: bump when the generated code changes for the same key text
-GENERATOR_VERSION = "3"
+GENERATOR_VERSION = "4"
 
 
 class CompilerNotFound(RuntimeError):
