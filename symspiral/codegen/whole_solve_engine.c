@@ -16,6 +16,7 @@
 /* CPU time spent in each phase of the last solves (seconds, summed): checks and layout, cubic start, rows
    and band layout, Newton; read by _phase_times() */
 static double g_phase[4];
+static int64_t g_count[2]; /* evaluations, Newton steps (LU solves) */
 static int g_timing = 0;
 static double ws_now(void) {
     if (!g_timing) return 0.0;
@@ -147,18 +148,27 @@ typedef struct {
     const double *c0x, *c1x, *c2x, *c0y, *c1y, *c2y;  /* PPoly coefficients (x^3, x^2, x^1) per span */
 } Cubic;
 
-/* first and second derivative in span i at local parameter s, as scipy's PPoly evaluates them */
-static inline void ws_d1(const Cubic *C, int64_t i, double s, double *dx, double *dy)
+/* one span's coefficients, held in registers while the span is sampled */
+typedef struct { double c0x, c1x, c2x, c0y, c1y, c2y; } Coef;
+
+static inline Coef ws_coef(const Cubic *C, int64_t i)
 {
-    double z = s * s;
-    *dx = ((0.0 + C->c2x[i] * 1.0 * 1.0) + C->c1x[i] * s * 2.0) + C->c0x[i] * z * 3.0;
-    *dy = ((0.0 + C->c2y[i] * 1.0 * 1.0) + C->c1y[i] * s * 2.0) + C->c0y[i] * z * 3.0;
+    Coef k = {C->c0x[i], C->c1x[i], C->c2x[i], C->c0y[i], C->c1y[i], C->c2y[i]};
+    return k;
 }
 
-static inline void ws_d2(const Cubic *C, int64_t i, double s, double *dx, double *dy)
+/* first and second derivative at local parameter s, as scipy's PPoly evaluates them */
+static inline void ws_d1(Coef k, double s, double *dx, double *dy)
 {
-    *dx = (0.0 + C->c1x[i] * 1.0 * 2.0) + C->c0x[i] * s * 6.0;
-    *dy = (0.0 + C->c1y[i] * 1.0 * 2.0) + C->c0y[i] * s * 6.0;
+    double z = s * s;
+    *dx = ((0.0 + k.c2x * 1.0 * 1.0) + k.c1x * s * 2.0) + k.c0x * z * 3.0;
+    *dy = ((0.0 + k.c2y * 1.0 * 1.0) + k.c1y * s * 2.0) + k.c0y * z * 3.0;
+}
+
+static inline void ws_d2(Coef k, double s, double *dx, double *dy)
+{
+    *dx = (0.0 + k.c1x * 1.0 * 2.0) + k.c0x * s * 6.0;
+    *dy = (0.0 + k.c1y * 1.0 * 2.0) + k.c0y * s * 6.0;
 }
 
 /* Gauss-Legendre nodes and weights of numeric.cubic (numpy's leggauss(10)); defined by the generator */
@@ -235,13 +245,15 @@ static int ws_cubic_start(int64_t n, const double *px, const double *py, const d
     int have_prev = 0; /* prev holds atan2 of the previous sample */
     for (int64_t i = 0; i <= n; ++i) {
         int64_t nsamp = i < n ? 16 : 1;
+        const Coef cf = ws_coef(&C, i < n ? i : n - 1);
+        const double ui = u[i], du = i < n ? u[i + 1] - u[i] : 0.0;
         for (int64_t j = 0; j < nsamp; ++j) {
             double gx, gy;
             if (i < n) {
-                double uu = u[i] + ((double)j / 16.0) * (u[i + 1] - u[i]);
-                ws_d1(&C, i, uu - u[i], &gx, &gy);
+                double uu = ui + ((double)j / 16.0) * du;
+                ws_d1(cf, uu - ui, &gx, &gy);
             } else {
-                ws_d1(&C, n - 1, u[n] - u[n - 1], &gx, &gy);
+                ws_d1(cf, u[n] - u[n - 1], &gx, &gy);
             }
             int first = i == 0 && j == 0;
             int skip = !first && ((gx > 0 && pgx > 0) || (gy > 0 && pgy > 0) || (gy < 0 && pgy < 0));
@@ -275,16 +287,18 @@ static int ws_cubic_start(int64_t n, const double *px, const double *py, const d
         int64_t sp = i < n ? i : n - 1;
         double s = i < n ? 0.0 : u[n] - u[n - 1];
         double gx, gy, qx, qy;
-        ws_d1(&C, sp, s, &gx, &gy);
-        ws_d2(&C, sp, s, &qx, &qy);
+        const Coef cf = ws_coef(&C, sp);
+        ws_d1(cf, s, &gx, &gy);
+        ws_d2(cf, s, &qx, &qy);
         kap[i] = (gx * qy - gy * qx) / pow(hypot(gx, gy), 3.0);
     }
     /* span lengths, 10-point Gauss-Legendre */
     for (int64_t i = 0; i < n; ++i) {
-        double hh = 0.5 * (u[i + 1] - u[i]), m = 0.5 * (u[i] + u[i + 1]), acc = 0.0;
+        double hh = 0.5 * (u[i + 1] - u[i]), m = 0.5 * (u[i] + u[i + 1]), acc = 0.0, ui = u[i];
+        const Coef cf = ws_coef(&C, i);
         for (int k = 0; k < 10; ++k) {
             double q = hh * WS_GL_X[k] + m, gx, gy;
-            ws_d1(&C, i, q - u[i], &gx, &gy);
+            ws_d1(cf, q - ui, &gx, &gy);
             acc += sqrt(gx * gx + gy * gy) * WS_GL_W[k]; /* np.hypot to rounding: no overflow at unit speed */
         }
         ds[i] = hh * acc;
@@ -294,7 +308,7 @@ static int ws_cubic_start(int64_t n, const double *px, const double *py, const d
 
 /* ------------------------------------------------------------------ band LU (dgbsv storage) */
 #define BA(i, j) ab[kv + (i) - (j) + (j) * ldab]
-static inline __attribute__((always_inline)) int ws_band_solve(int64_t n, int64_t kl, int64_t ku, double *restrict ab, double *restrict b)
+static int ws_band_solve(int64_t n, int64_t kl, int64_t ku, double *restrict ab, double *restrict b)
 {
     const int64_t kv = kl + ku, ldab = 2 * kl + ku + 1;
     int64_t ju = 0;
@@ -322,12 +336,56 @@ static inline __attribute__((always_inline)) int ws_band_solve(int64_t n, int64_
     for (int64_t j = n - 1; j >= 0; --j) {
         double s = b[j];
         int64_t cmax = j + kv < n - 1 ? j + kv : n - 1;
-        for (int64_t c = j + 1; c <= cmax; ++c) s -= BA(j, c) * b[c];
+        for (int64_t c = cmax; c > j; --c) s -= BA(j, c) * b[c];  /* b[j + 1], just found, last */
         b[j] = s / BA(j, j);
     }
     return 0;
 }
 #undef BA
+
+/* The same elimination for kl = ku = 3 with the row operations over the whole band width kl + ku
+   (entries beyond the fill so far are zeros, which the operations leave unchanged): fixed trip
+   counts the compiler unrolls. */
+#define BA3(i, j) ab[6 + (i) - (j) + (j) * 10]
+static int ws_band_solve33(int64_t n, double *restrict ab, double *restrict b)
+{
+    for (int64_t j = 0; j < n; ++j) {
+        const int64_t km = 3 < n - 1 - j ? 3 : n - 1 - j, cmax = j + 6 < n - 1 ? j + 6 : n - 1;
+        int64_t p = 0;
+        double amax = fabs(BA3(j, j));
+        for (int64_t r = 1; r <= km; ++r)
+            if (fabs(BA3(j + r, j)) > amax) { amax = fabs(BA3(j + r, j)); p = r; }
+        if (amax == 0.0 || !isfinite(amax)) return (int)(j + 1);
+        if (p) {
+            for (int64_t c = j; c <= cmax; ++c) { double t = BA3(j, c); BA3(j, c) = BA3(j + p, c); BA3(j + p, c) = t; }
+            double t = b[j]; b[j] = b[j + p]; b[j + p] = t;
+        }
+        const double piv = BA3(j, j);
+        if (km == 3 && cmax == j + 6) {
+            for (int64_t r = 1; r <= 3; ++r) {
+                const double l = BA3(j + r, j) / piv;
+                BA3(j + r, j) = l;
+                for (int64_t c = j + 1; c <= j + 6; ++c) BA3(j + r, c) -= l * BA3(j, c);
+                b[j + r] -= l * b[j];
+            }
+        } else {
+            for (int64_t r = 1; r <= km; ++r) {
+                const double l = BA3(j + r, j) / piv;
+                BA3(j + r, j) = l;
+                for (int64_t c = j + 1; c <= cmax; ++c) BA3(j + r, c) -= l * BA3(j, c);
+                b[j + r] -= l * b[j];
+            }
+        }
+    }
+    for (int64_t j = n - 1; j >= 0; --j) {
+        double s = b[j];
+        const int64_t cmax = j + 6 < n - 1 ? j + 6 : n - 1;
+        for (int64_t c = cmax; c > j; --c) s -= BA3(j, c) * b[c];
+        b[j] = s / BA3(j, j);
+    }
+    return 0;
+}
+#undef BA3
 
 /* ------------------------------------------------------------------ one problem */
 typedef struct {
@@ -343,6 +401,7 @@ typedef struct {
 
 static void ws_evaluate(const Prob *P, const double *restrict x, double *restrict f, double *restrict v)
 {
+    g_count[0]++;
     const int64_t n = P->n;
     double *X = P->X, *o = P->out;
     for (int64_t i = 0; i < n; ++i) {
@@ -424,6 +483,7 @@ static double ws_floor(const Prob *P, const double *x, const double *v)
 /* Newton step J step = -f; 0, or 1 when singular (or not finite) */
 static int ws_step(const Prob *P, const double *f, const double *v, double *step)
 {
+    g_count[1]++;
     const int64_t N = P->N, ldab = P->ldab, kv = P->kl + P->ku;
     double *ab = P->ab, *b = P->rhs;
     memset(ab, 0, (size_t)(N * ldab) * sizeof(double));
@@ -435,7 +495,7 @@ static int ws_step(const Prob *P, const double *f, const double *v, double *step
             ab[kv + i - j + j * ldab] = v[e];
         }
     }
-    int info = (P->kl == 3 && P->ku == 3) ? ws_band_solve(N, 3, 3, ab, b) : ws_band_solve(N, P->kl, P->ku, ab, b);
+    int info = (P->kl == 3 && P->ku == 3) ? ws_band_solve33(N, ab, b) : ws_band_solve(N, P->kl, P->ku, ab, b);
     if (info) return 1;
     for (int64_t j = 0; j < N; ++j) {
         if (!isfinite(b[j])) return 1;
@@ -963,14 +1023,16 @@ static PyObject *ws_py_phase_times(PyObject *self, PyObject *const *args, Py_ssi
 {
     (void)self;
     if (nargs == 1) g_timing = PyObject_IsTrue(args[0]);
-    PyObject *r = Py_BuildValue("(dddd)", g_phase[0], g_phase[1], g_phase[2], g_phase[3]);
+    PyObject *r = Py_BuildValue("(ddddLL)", g_phase[0], g_phase[1], g_phase[2], g_phase[3], (long long)g_count[0],
+                                (long long)g_count[1]);
     g_phase[0] = g_phase[1] = g_phase[2] = g_phase[3] = 0.0;
+    g_count[0] = g_count[1] = 0;
     return r;
 }
 
 static PyMethodDef ws_methods[] = {
     {"_phase_times", (PyCFunction)(void (*)(void))ws_py_phase_times, METH_FASTCALL,
-     "_phase_times([on]): CPU seconds per phase (checks, cubic start, rows, Newton) since the last call, then reset; on: whether to time."},
+     "_phase_times([on]): CPU seconds per phase (checks, cubic start, rows, Newton), evaluations and Newton steps since the last call, then reset; on: whether to time."},
     {"solve_many", (PyCFunction)(void (*)(void))ws_py_solve_many, METH_FASTCALL, "Solve many splines."},
     {"solve_one", (PyCFunction)(void (*)(void))ws_py_solve_one, METH_FASTCALL, "Solve one spline."},
     {NULL, NULL, 0, NULL}};
