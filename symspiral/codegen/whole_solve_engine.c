@@ -399,32 +399,45 @@ typedef struct {
     double *ab, *rhs;
 } Prob;
 
-static void ws_evaluate(const Prob *P, const double *restrict x, double *restrict f, double *restrict v)
+#define WS_CHUNK 128 /* spans per kernel call: its arguments and outputs stay in the L1 cache */
+/* f(x) and the Jacobian's entries v; returns the round-off floor 16 eps max_i sum_j |J_ij| |x_j| */
+static double ws_evaluate(const Prob *P, const double *restrict x, double *restrict f, double *restrict v)
 {
     g_count[0]++;
     const int64_t n = P->n;
+    double mx = 0.0;
     double *X = P->X, *o = P->out;
-    for (int64_t i = 0; i < n; ++i) {
-        X[i] = x[P->crho[P->ka[i]]];
-        X[n + i] = x[P->crho[P->kb[i]]];
-        X[2 * n + i] = x[P->cds[i]];
-        X[3 * n + i] = x[P->cth[i]];
-        X[4 * n + i] = x[P->cth[i + 1]];
-        X[5 * n + i] = P->dpx[i];
-        X[6 * n + i] = P->dpy[i];
-    }
-    ws_span(1, n, X, 0, 1, X + n, 0, 1, X + 2 * n, 0, 1, X + 3 * n, 0, 1, X + 4 * n, 0, 1, X + 5 * n, 0, 1,
-            X + 6 * n, 0, 1, o);
-    for (int64_t i = 0; i < n; ++i) {
-        const double inv = P->inv[i];
-        f[3 * i] = o[i] * inv;
-        f[3 * i + 1] = o[n + i] * inv;
-        f[3 * i + 2] = o[2 * n + i];
-        double *vi = v + 15 * i;
-        for (int c = 0; c < 5; ++c) {
-            vi[c] = o[(3 + c) * n + i] * inv;
-            vi[5 + c] = o[(8 + c) * n + i] * inv;
-            vi[10 + c] = o[(13 + c) * n + i];
+    for (int64_t i0 = 0; i0 < n; i0 += WS_CHUNK) {
+        const int64_t m = n - i0 < WS_CHUNK ? n - i0 : WS_CHUNK;
+        for (int64_t q = 0; q < m; ++q) {
+            const int64_t i = i0 + q;
+            X[q] = x[P->crho[P->ka[i]]];
+            X[m + q] = x[P->crho[P->kb[i]]];
+            X[2 * m + q] = x[P->cds[i]];
+            X[3 * m + q] = x[P->cth[i]];
+            X[4 * m + q] = x[P->cth[i + 1]];
+            X[5 * m + q] = P->dpx[i];
+            X[6 * m + q] = P->dpy[i];
+        }
+        ws_span(1, m, X, 0, 1, X + m, 0, 1, X + 2 * m, 0, 1, X + 3 * m, 0, 1, X + 4 * m, 0, 1, X + 5 * m, 0, 1,
+                X + 6 * m, 0, 1, o);
+        for (int64_t q = 0; q < m; ++q) {
+            const int64_t i = i0 + q;
+            const double inv = P->inv[i];
+            f[3 * i] = o[q] * inv;
+            f[3 * i + 1] = o[m + q] * inv;
+            f[3 * i + 2] = o[2 * m + q];
+            double *vi = v + 15 * i;
+            for (int c = 0; c < 5; ++c) {
+                vi[c] = o[(3 + c) * m + q] * inv;
+                vi[5 + c] = o[(8 + c) * m + q] * inv;
+                vi[10 + c] = o[(13 + c) * m + q];
+            }
+            for (int e = 0; e < 3; ++e) {
+                double sum = 0.0;
+                for (int c = 0; c < 5; ++c) sum += fabs(vi[5 * e + c]) * fabs(X[c * m + q]);
+                if (sum > mx) mx = sum;
+            }
         }
     }
     double co[6];
@@ -447,8 +460,14 @@ static void ws_evaluate(const Prob *P, const double *restrict x, double *restric
                        x + cols[4], 0, 0, co);
         }
         f[r] = co[0];
-        for (int64_t k = 0; k < P->rptr[r + 1] - e; ++k) v[e + k] = co[1 + k];
+        double sum = 0.0;
+        for (int64_t k = 0; k < P->rptr[r + 1] - e; ++k) {
+            v[e + k] = co[1 + k];
+            sum += fabs(co[1 + k]) * fabs(x[cols[k]]);
+        }
+        if (sum > mx) mx = sum;
     }
+    return 16.0 * WS_EPS * mx;
 }
 
 static double ws_maxabs(const double *f, int64_t m)
@@ -466,18 +485,6 @@ static double ws_norm2(const double *f, int64_t m)
     double s = 0.0;
     for (int64_t i = 0; i < m; ++i) s += f[i] * f[i];
     return sqrt(s);
-}
-
-/* 16 eps max_i sum_j |J_ij| |x_j| */
-static double ws_floor(const Prob *P, const double *x, const double *v)
-{
-    double mx = 0.0;
-    for (int64_t r = 0; r < P->R; ++r) {
-        double s = 0.0;
-        for (int64_t e = P->rptr[r]; e < P->rptr[r + 1]; ++e) s += fabs(v[e]) * fabs(x[P->rcol[e]]);
-        if (s > mx) mx = s;
-    }
-    return 16.0 * WS_EPS * mx;
 }
 
 /* Newton step J step = -f; 0, or 1 when singular (or not finite) */
@@ -514,14 +521,14 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
 {
     const int64_t N = P->N, R = P->R, nnz = P->nnz;
     double *f = w, *ft = f + R, *xt = ft + R, *step = xt + N, *v = step + N, *vt = v + nnz;
-    ws_evaluate(P, x, f, v);
+    double *const x_out = x;  /* iterates alternate between x and xt by pointer swaps */
+    double fl = ws_evaluate(P, x, f, v), flt;
     int64_t it = 0, hl = 0;
     double r;
     int status;
     while (1) {
         r = ws_maxabs(f, R);
         hist[hl++] = r;
-        double fl = ws_floor(P, x, v);
         double target = tol > fl ? tol : fl;
         if (!isfinite(r)) { status = ST_NONFINITE; break; }
         if (r <= target) {
@@ -529,17 +536,17 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
                 if (r <= fl || it >= maxiter) break;
                 if (ws_step(P, f, v, step)) break;
                 for (int64_t j = 0; j < N; ++j) xt[j] = x[j] + step[j];
-                ws_evaluate(P, xt, ft, vt);
+                flt = ws_evaluate(P, xt, ft, vt);
                 double rt = ws_maxabs(ft, R);
                 if (!(rt <= 0.5 * r)) break;
-                memcpy(x, xt, (size_t)N * sizeof(double));
-                double *t = f; f = ft; ft = t;
+                double *t = x; x = xt; xt = t;
+                t = f; f = ft; ft = t;
                 t = v; v = vt; vt = t;
                 r = rt;
                 ++it;
-                hist[hl++] = r;
-                fl = ws_floor(P, x, v);
+                hist[hl++] = r;  /* the floor stays the one at the first converged iterate, as in newton() */
             }
+            if (x != x_out) memcpy(x_out, x, (size_t)N * sizeof(double));
             res->status = ST_CONVERGED;
             res->iterations = it;
             res->hlen = hl;
@@ -562,7 +569,7 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
         int accepted = 0;
         while (1) {
             for (int64_t j = 0; j < N; ++j) xt[j] = x[j] + alpha * step[j];
-            ws_evaluate(P, xt, ft, vt);
+            flt = ws_evaluate(P, xt, ft, vt);
             double nt = ws_norm2(ft, R);
             if (isfinite(nt) && nt <= (1.0 - 1e-4 * alpha) * norm0) { accepted = 1; break; }
             alpha *= 0.5;
@@ -570,10 +577,12 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
         }
         if (!accepted) { status = ST_NO_DESCENT; break; }
         ++it;
-        memcpy(x, xt, (size_t)N * sizeof(double));
-        double *t = f; f = ft; ft = t;
+        double *t = x; x = xt; xt = t;
+        t = f; f = ft; ft = t;
         t = v; v = vt; vt = t;
+        fl = flt;
     }
+    if (x != x_out) memcpy(x_out, x, (size_t)N * sizeof(double));
     res->status = status;
     res->iterations = it;
     res->hlen = hl;
@@ -606,7 +615,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     const int64_t R = 3 * n + nc, nnz_max = 15 * n + 5 * nc;
     if (R != N) { res->reason = NH_COUNT; return; }
     /* memory: doubles (the cubic's work and then Newton's share one region) and ints; the band apart */
-    const size_t newton_d = (size_t)(N / 8 + 2 + 25 * n + N + 2 * R + 2 * N + 2 * nnz_max);
+    const size_t newton_d = (size_t)(N / 8 + 2 + 25 * WS_CHUNK + N + 2 * R + 2 * N + 2 * nnz_max);
     const size_t cubic_d = (size_t)(13 * np1);
     size_t nd = (size_t)(2 * np1 + 5 * n + 2 * np1 + n + K1 + nc + 1 + N) + (newton_d > cubic_d ? newton_d : cubic_d) + 8;
     size_t ni = (size_t)(2 * n + K1 + 2 * np1 + n + (R + 1) + nnz_max + 2 * R + nc + 1 + N + 1 + 8);
@@ -847,8 +856,8 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     for (int64_t j = 0; j < N; ++j) lock[j] = 0;
     for (int64_t j = 0; j <= K; ++j) lock[crho[j]] = 1;
     for (int64_t i = 0; i < n; ++i) lock[cds[i]] = 1;
-    double *X = dw; dw += 7 * n;
-    double *out = dw; dw += 18 * n;
+    double *X = dw; dw += 7 * WS_CHUNK;
+    double *out = dw; dw += 18 * WS_CHUNK;
     double *rhs = dw; dw += N;
     double *nw = dw;
     double *ab = g_band;
