@@ -140,7 +140,8 @@ def main(argv=None):
         mod._phase_times()
         for _ in range(5):
             compiled_solve(p)
-        phases = [t / 5 for t in mod._phase_times(False)]
+        ph = mod._phase_times(False)
+        phases = [t / 5 for t in ph[:4]] + [ph[4] // 5, ph[5] // 5]
         rows.append(dict(n=npts, tc=tc, tl=tl, it=res.iterations, reps=reps, phases=phases))
         print(f"{npts:>7} points: compiled {fmt_t(tc)} ({res.iterations} it), libspiro {fmt_t(tl)}, "
               f"ratio {tc / tl:.2f}", flush=True)
@@ -180,15 +181,18 @@ def main(argv=None):
          "from Python (`compiled_solve` with its checks and result object; `run_spiro` + `free_spiro` "
          "through ctypes on a prepared point array). Points: the log spiral r = e^{0.1λ} over two turns.",
          "", "## One spline: compiled solve vs libspiro", "",
-         "| points | compiled solve | libspiro run_spiro | ratio | per span (compiled / libspiro) | Newton iterations | "
-         "C phases: checks / cubic start / rows / Newton | repetitions |",
+         "| points | compiled solve | libspiro run_spiro | ratio | per span (compiled / libspiro) | Newton iterations "
+         "(evaluations, LU solves) | C phases: checks / cubic start / rows / Newton | repetitions |",
          "|---:|---:|---:|---:|---:|---:|---|---:|"]
     for r in rows:
-        ph = " / ".join(fmt_t(t) for t in r["phases"])
+        ph = " / ".join(fmt_t(t) for t in r["phases"][:4])
         L.append(f"| {r['n']:,} | {fmt_t(r['tc'])} | {fmt_t(r['tl'])} | {r['tc'] / r['tl']:.2f}× | "
-                 f"{r['tc'] / (r['n'] - 1) * 1e6:.3f} / {r['tl'] / (r['n'] - 1) * 1e6:.3f} µs | {r['it']} | {ph} | "
+                 f"{r['tc'] / (r['n'] - 1) * 1e6:.3f} / {r['tl'] / (r['n'] - 1) * 1e6:.3f} µs | {r['it']} "
+                 f"({r['phases'][4]}, {r['phases'][5]}) | {ph} | "
                  f"{r['reps']} |")
-    L += ["", f"For context, `symspiral.interpolate` (numpy back end) takes {fmt_t(ti)} on the 10-point case.",
+    L += ["", "The C phases are measured in separate calls with the engine's phase timers on (their clock "
+          "reads add a little); the timed calls run with them off.",
+          "", f"For context, `symspiral.interpolate` (numpy back end) takes {fmt_t(ti)} on the 10-point case.",
           "", "## Batch: 10-point splines", "",
           "| what | time | per spline | splines/s |", "|---|---:|---:|---:|",
           f"| `compiled_solve_many` of {S:,} splines, one call | {fmt_t(tb)} | {fmt_t(tb / S)} | {rate:,.0f} |",
