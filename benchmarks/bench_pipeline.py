@@ -212,13 +212,18 @@ def main(argv=None):
              f"{verdict(rate >= TARGETS['batch_rate'])} ({rate:,.0f}/s; "
              f"{tloop / (tb / S):.0f}× faster than the loop of `interpolate`).")
     L += ["", "## Why", "",
-          "The compiled solve does what the general path does, in the same order: the cubic C² start "
-          "(16 tangent samples and a 10-point Gauss–Legendre length per span, the circle repair), then "
-          "Newton with the same stopping rule, so it evaluates the generated span kernel at least twice "
-          "per iteration (the step's trial point and the start) with three sines/cosines and a stable "
-          "`logdiv` (log1p plus its derivative's series) per span. libspiro fits with a cheaper, "
-          "lower-order parametrisation per span. The C phase times above show where the time goes; what is "
-          "left above the C time is the Python call (array checks, the result object)."]
+          "The compiled solve does what the general path does, in the same order: the cubic C² start (16 "
+          "tangent samples and a 10-point Gauss–Legendre length per span, the circle repair), then Newton "
+          "with the same stopping rule, so its cost is (evaluations × span kernel) + (LU solves × band LU) "
+          "+ the start: per span about 0.2 µs for the start, 0.15 µs per evaluation of the generated "
+          "kernel (three sine/cosine pairs and the stable `logdiv` with its derivatives) and 0.1–0.2 µs per "
+          "band LU solve. Large splines take one Newton iteration from the cubic start (two evaluations, "
+          "one solve); the 10-point spline here takes five (seven evaluations, five solves), and at that "
+          "size a few microseconds go to the Python call (array checks, the result object).",
+          "",
+          "The batch call costs about what a Python loop of single compiled calls costs (the work is in C "
+          "either way); both are two orders of magnitude faster than a loop of `interpolate`, whose time "
+          "at 10 points is set-up and Python overhead around compiled kernels."]
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text("\n".join(L) + "\n")
