@@ -30,6 +30,10 @@ def _agree(p, **kw):
     assert abs(r.iterations - g.iterations) <= 1, (r.history, g.residual_history)
     assert r.residual <= max(1e-12, 10 * g.residual)
     assert len(r.history) == r.iterations + 1
+    # the constraint rows as the general path solved them (end tangents first)
+    assert len(r.row_params) == len(g.constraints)
+    for val, row in zip(r.row_params, g.constraints):
+        assert (np.isnan(val) and not row["params"]) or abs(val - row["params"][0]) <= TOL * max(1.0, abs(val))
     return r, g
 
 
@@ -175,6 +179,7 @@ def test_batch_equals_single_calls():
         assert r.status == one.status
         assert np.array_equal(r.u, one.u)
         assert r.iterations == one.iterations and r.history == one.history
+        assert r.row_params == one.row_params
     assert many[5].status == "not handled"
     # with options: given end tangents and a double knot with a pin, same sizes
     p, th, rho, s = log_spiral(0.2, np.linspace(0, 4, 9))
@@ -183,7 +188,8 @@ def test_batch_equals_single_calls():
     sets2 = [p, p * 2.0, p + 1.0]
     for pts, r in zip(sets2, compiled_solve_many(sets2, **opts)):
         one = compiled_solve(pts, **opts)
-        assert r.converged and np.array_equal(r.u, one.u)
+        assert r.converged and np.array_equal(r.u, one.u) and r.row_params == one.row_params
+        assert len(r.row_params) == 3 and r.row_params[2] == rho[4] * 1.1
 
 
 @needs_compiler

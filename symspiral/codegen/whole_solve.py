@@ -225,7 +225,10 @@ class CompiledResult:
     angles), so the general Newton can continue from it; ``rho``, ``ds``, ``theta`` are views of it.
     ``status`` is one of ``"converged"``, ``"iteration cap"``, ``"no descent"`` (continue in the
     general Newton), ``"singular"``, ``"not finite"``, ``"not handled"`` (take the general path;
-    ``u`` is then empty).
+    ``u`` is then empty).  ``row_params`` is each constraint row's parameter as solved, in the general
+    path's row order: the end tangents (unless ``end_tangents="free"``: the cubic's or the end circles'
+    angles, or the given ones, on the branch nearest the start), then the ``tangents`` (on the branch
+    nearest the start), ``radii``, ``curvatures`` values, and NaN for each merge.
     """
 
     u: np.ndarray
@@ -239,6 +242,7 @@ class CompiledResult:
     status: str
     message: str = ""
     multiplicity: tuple = field(default=())
+    row_params: tuple = field(default=())
 
 
 def _message(status: int, reason: int, maxiter: int) -> str:
@@ -263,12 +267,12 @@ def _not_handled(why: str) -> CompiledResult:
                           "not handled by the compiled solve: " + why)
 
 
-def _result(u, n, K1, st, reason, it, hl, res, hist, maxiter, mult) -> CompiledResult:
+def _result(u, n, K1, st, reason, it, hl, res, hist, maxiter, mult, rowpar) -> CompiledResult:
     if st == 5:
         return CompiledResult(_EMPTY, _EMPTY, _EMPTY, _EMPTY, 0, float("nan"), (), False, "not handled",
                               _message(st, reason, maxiter), mult)
     return CompiledResult(u, u[:K1], u[K1:K1 + n], u[K1 + n:], it, res, tuple(hist[:hl].tolist()), st == 0,
-                          STATUS[st], _message(st, reason, maxiter), mult)
+                          STATUS[st], _message(st, reason, maxiter), mult, tuple(rowpar.tolist()))
 
 
 def compiled_covers(*, family="logspiral", kind=None, end_tangents="cubic", constraints=(), span_kinds=None,
@@ -385,10 +389,12 @@ def compiled_solve(
     n = len(p) - 1
     u = np.empty(K1 + 2 * n + 1)
     hist = np.empty(maxiter + 1)
+    nrow = (0 if enc[0] == 2 else 2) + (0 if enc[4] is None else len(enc[4]))
+    rowpar = np.empty(2 + (0 if enc[4] is None else len(enc[4])))
     st, reason, it, hl, res = mod.solve_one(p, m, enc[0], enc[1], enc[2], enc[3], enc[4], float(tol), maxiter,
-                                            u, hist)
+                                            u, hist, rowpar)
     return _result(u, n, K1, st, reason, it, hl, res, hist, maxiter,
-                   tuple(m.tolist()) if m is not None else ())
+                   tuple(m.tolist()) if m is not None else (), rowpar[:nrow])
 
 
 def compiled_solve_many(point_sets: Sequence, **options) -> list:
@@ -452,8 +458,10 @@ def compiled_solve_many(point_sets: Sequence, **options) -> list:
     info = np.empty(4 * S, np.int64)
     resid = np.empty(S)
     hist = np.empty((maxiter + 1) * S)
+    rowpar = np.empty(2 * S + nc * S)
     mod.solve_many(pts, pt_off, mults, end_mode, end_val, c_off, c_int, c_val, tol, maxiter, u, u_off, info,
-                   resid, hist)
+                   resid, hist, rowpar)
+    nrow = (0 if mode == 2 else 2) + nc
     info = info.reshape(S, 4).tolist()
     hist = hist.reshape(S, maxiter + 1)
     resid = resid.tolist()
@@ -464,6 +472,7 @@ def compiled_solve_many(point_sets: Sequence, **options) -> list:
             out.append(_not_handled("points must be an (n+1, 2) array with n >= 2 (and one multiplicity each)"))
             continue
         st, reason, it, hl = info[s]
+        q = 2 * s + nc * s
         out.append(_result(u[u_off[s]:u_off[s + 1]], int(sizes[s]) - 1, int(K1[s]), st, reason, it, hl, resid[s],
-                           hist[s], maxiter, mt))
+                           hist[s], maxiter, mt, rowpar[q:q + nrow]))
     return out

@@ -594,7 +594,7 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
    values; u_out in symspiral.constraints.Layout order (sum(mult) + 2 n + 1 entries). */
 static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, int64_t end_mode, double a0,
                          double a1, int64_t nuser, const int64_t *cint, const double *cval, double tol,
-                         int64_t maxiter, double *u_out, double *hist, Outcome *res)
+                         int64_t maxiter, double *u_out, double *hist, double *rowpar, Outcome *res)
 {
     double t0 = ws_now();
     res->status = ST_NOT_HANDLED;
@@ -870,6 +870,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     for (int64_t j = 0; j <= K; ++j) u_out[j] = x[crho[j]];
     for (int64_t i = 0; i < n; ++i) u_out[K1 + i] = x[cds[i]];
     for (int64_t i = 0; i <= n; ++i) u_out[K1 + n + i] = x[cth[i]];
+    for (c = 0; c < nc; ++c) rowpar[c] = ckind[c] == C_MERGE ? NAN : cpar[c];
 }
 
 /* ------------------------------------------------------------------ Python interface */
@@ -885,20 +886,22 @@ static int ws_buf(PyObject *o, Py_buffer *b, int writable, Py_ssize_t itemsize, 
 }
 
 /* solve_many(points, pt_off, mult|None, end_mode, end_val, c_off, c_int, c_val, tol, maxiter,
-              u_out, u_off, info, resid, hist)
+              u_out, u_off, info, resid, hist, rowpar)
    points: doubles (all point sets back to back, x y); pt_off: int64 (S + 1) point offsets;
    mult: int64 per point or None; end_mode: int64 (S); end_val: double (2 S); c_off: int64 (S + 1)
    constraint offsets; c_int: int64 (3 per constraint: kind, point, side 0/1 before/2 after);
    c_val: double per constraint; u_out: double, spline s's unknowns at u_off[s]; info: int64 (4 S:
-   status, reason, iterations, history length); resid: double (S); hist: double ((maxiter + 1) S). */
+   status, reason, iterations, history length); resid: double (S); hist: double ((maxiter + 1) S);
+   rowpar: double (2 S + constraints), spline s's at 2 s + c_off[s]: each constraint row's parameter
+   as solved (end tangents first, tangent pins on the branch nearest the start; merges NaN). */
 static PyObject *ws_py_solve_many(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 15) {
-        PyErr_SetString(PyExc_TypeError, "solve_many takes 15 arguments");
+    if (nargs != 16) {
+        PyErr_SetString(PyExc_TypeError, "solve_many takes 16 arguments");
         return NULL;
     }
-    Py_buffer bp, bo, bm, be, bv, bco, bci, bcv, bu, buo, bi, br, bh;
+    Py_buffer bp, bo, bm, be, bv, bco, bci, bcv, bu, buo, bi, br, bh, bq;
     int have_m = args[2] != Py_None;
     double tol = PyFloat_AsDouble(args[8]);
     Py_ssize_t maxiter = PyLong_AsSsize_t(args[9]);
@@ -924,11 +927,12 @@ static PyObject *ws_py_solve_many(PyObject *self, PyObject *const *args, Py_ssiz
     if (ws_buf(args[12], &bi, 1, 8, 4 * S, "info") == 0) got = 11; else goto done;
     if (ws_buf(args[13], &br, 1, 8, S, "resid") == 0) got = 12; else goto done;
     if (ws_buf(args[14], &bh, 1, 8, (maxiter + 1) * S, "hist") == 0) got = 13; else goto done;
+    if (ws_buf(args[15], &bq, 1, 8, 2 * S + co[S], "rowpar") == 0) got = 14; else goto done;
     {
         const double *pts = (const double *)bp.buf, *ev = (const double *)bv.buf, *cv = (const double *)bcv.buf;
         const int64_t *mu = have_m ? (const int64_t *)bm.buf : NULL, *em = (const int64_t *)be.buf;
         const int64_t *ci = (const int64_t *)bci.buf;
-        double *u = (double *)bu.buf, *rs = (double *)br.buf, *hs = (double *)bh.buf;
+        double *u = (double *)bu.buf, *rs = (double *)br.buf, *hs = (double *)bh.buf, *rq = (double *)bq.buf;
         int64_t *info = (int64_t *)bi.buf;
         for (Py_ssize_t s = 0; s < S; ++s) {
             Outcome o;
@@ -940,7 +944,7 @@ static PyObject *ws_py_solve_many(PyObject *self, PyObject *const *args, Py_ssiz
             } else {
                 ws_solve_one(np1, pts + 2 * po[s], mu ? mu + po[s] : NULL, em[s], ev[2 * s], ev[2 * s + 1],
                              co[s + 1] - co[s], ci + 3 * co[s], cv + co[s], tol, maxiter, u + uo[s],
-                             hs + (maxiter + 1) * s, &o);
+                             hs + (maxiter + 1) * s, rq + 2 * s + co[s], &o);
             }
             info[4 * s] = o.status;
             info[4 * s + 1] = o.reason;
@@ -952,6 +956,7 @@ static PyObject *ws_py_solve_many(PyObject *self, PyObject *const *args, Py_ssiz
     ret = Py_None;
     Py_INCREF(ret);
 done:
+    if (got >= 14) PyBuffer_Release(&bq);
     if (got >= 13) PyBuffer_Release(&bh);
     if (got >= 12) PyBuffer_Release(&br);
     if (got >= 11) PyBuffer_Release(&bi);
@@ -969,13 +974,13 @@ done:
     return ret;
 }
 
-/* solve_one(points, mult|None, end_mode, a0, a1, c_int|None, c_val|None, tol, maxiter, u_out, hist)
-   -> (status, reason, iterations, history length, residual) */
+/* solve_one(points, mult|None, end_mode, a0, a1, c_int|None, c_val|None, tol, maxiter, u_out, hist, rowpar)
+   -> (status, reason, iterations, history length, residual); rowpar: 2 + constraints doubles */
 static PyObject *ws_py_solve_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 11) {
-        PyErr_SetString(PyExc_TypeError, "solve_one takes 11 arguments");
+    if (nargs != 12) {
+        PyErr_SetString(PyExc_TypeError, "solve_one takes 12 arguments");
         return NULL;
     }
     long long end_mode = PyLong_AsLongLong(args[2]);
@@ -983,7 +988,7 @@ static PyObject *ws_py_solve_one(PyObject *self, PyObject *const *args, Py_ssize
     Py_ssize_t maxiter = PyLong_AsSsize_t(args[8]);
     if (PyErr_Occurred()) return NULL;
     if (maxiter < 0) { PyErr_SetString(PyExc_ValueError, "maxiter must be >= 0"); return NULL; }
-    Py_buffer bp, bm, bci, bcv, bu, bh;
+    Py_buffer bp, bm, bci, bcv, bu, bh, bq;
     int have_m = args[1] != Py_None, have_c = args[5] != Py_None;
     if (PyObject_GetBuffer(args[0], &bp, PyBUF_C_CONTIGUOUS) < 0) return NULL;
     Py_ssize_t np1 = bp.len / 16;
@@ -1003,6 +1008,9 @@ static PyObject *ws_py_solve_one(PyObject *self, PyObject *const *args, Py_ssize
     if (bh.len < 8 * (maxiter + 1)) { PyErr_SetString(PyExc_ValueError, "hist: buffer too small"); goto done; }
     if (PyObject_GetBuffer(args[9], &bu, PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS) < 0) goto done;
     got = 6;
+    if (PyObject_GetBuffer(args[11], &bq, PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS) < 0) goto done;
+    got = 7;
+    if (bq.len < 8 * (2 + nuser)) { PyErr_SetString(PyExc_ValueError, "rowpar: buffer too small"); goto done; }
     {
         const int64_t *mu = have_m ? (const int64_t *)bm.buf : NULL;
         int64_t K1 = 0;
@@ -1013,12 +1021,13 @@ static PyObject *ws_py_solve_one(PyObject *self, PyObject *const *args, Py_ssize
         } else {
             ws_solve_one(np1, (const double *)bp.buf, mu, end_mode, a0, a1, nuser,
                          have_c ? (const int64_t *)bci.buf : NULL, have_c ? (const double *)bcv.buf : NULL, tol,
-                         maxiter, (double *)bu.buf, (double *)bh.buf, &o);
+                         maxiter, (double *)bu.buf, (double *)bh.buf, (double *)bq.buf, &o);
         }
         ret = Py_BuildValue("(LLLLd)", (long long)o.status, (long long)o.reason, (long long)o.iterations,
                             (long long)o.hlen, o.residual);
     }
 done:
+    if (got >= 7) PyBuffer_Release(&bq);
     if (got >= 6) PyBuffer_Release(&bu);
     if (got >= 5) PyBuffer_Release(&bh);
     if (got >= 4 && have_c) PyBuffer_Release(&bci);
