@@ -20,9 +20,17 @@ TOL = 1e-13
 
 
 def _agree(p, **kw):
+    """The compiled solve and the general path on the same data: both in the solve frame
+    (``symspiral.core.problem.Frame``: centred, scaled by a power of two), compared in data units."""
+    from symspiral.core.fast import _frame, _scaled
+
     g = symspiral.interpolate(p, backend="numpy", **kw)
-    r = compiled_solve(p, **kw)
+    c, h = _frame(np.asarray(p, float))
+    r = compiled_solve((np.asarray(p, float) - c) / h, **_scaled(kw, h))
     assert r is not None and r.status == "converged", r.message
+    r.rho, r.ds = r.rho * h, r.ds * h  # data units (u stays in the frame)
+    fast = symspiral.interpolate(p, backend="c", **kw)  # the route interpolate takes
+    assert np.array_equal(fast.rho, r.rho) and np.array_equal(fast.theta, r.theta)
     assert r.converged and g.converged
     np.testing.assert_allclose(r.rho, g.rho, rtol=TOL, atol=0)
     np.testing.assert_allclose(r.ds, g.ds, rtol=TOL, atol=0)
@@ -33,6 +41,7 @@ def _agree(p, **kw):
     # the constraint rows as the general path solved them (end tangents first)
     assert len(r.row_params) == len(g.constraints)
     for val, row in zip(r.row_params, g.constraints):
+        val = val * h if row["kind"] == "radius" else val / h if row["kind"] == "curvature" else val  # to data units
         assert (np.isnan(val) and not row["params"]) or abs(val - row["params"][0]) <= TOL * max(1.0, abs(val))
     return r, g
 
@@ -126,7 +135,7 @@ def test_end_circle_repair_matches():
     """Data whose cubic inflects near an end: the circle through the end points gives the start."""
     p = np.array([[0.0, 0.0], [1.0, 0.0005], [2.0, 0.1], [2.8, 1.0], [3.2, 2.0], [3.3, 3.0]])
     from symspiral.constraints import Layout
-    from symspiral.interpolate import _cubic_start
+    from symspiral.core.start import cubic_start as _cubic_start
 
     _, inflects = _cubic_start(p, Layout((1,) * 6), np.ones(5), None)
     assert inflects[0]  # the repair is exercised
@@ -197,7 +206,7 @@ def test_u_continues_in_the_general_newton():
     """The unknown vector is in Layout order: the general Newton finishes a capped compiled solve."""
     from symspiral.constraints import Layout, Tangent, resolve
     from symspiral.numeric.newton import newton
-    from symspiral.system import System
+    from symspiral.core.system import System
 
     p, th, rho, s = log_spiral(0.3, np.linspace(0, 6, 10))
     capped = compiled_solve(p, maxiter=1)
@@ -247,11 +256,13 @@ def test_not_handled_cases_take_the_general_path(points, options, error):
     r = compiled_solve(np.asarray(points, float), **options)
     assert r.status == "not handled" and not r.converged and r.u.size == 0
     assert "not handled" in r.message
+    # the compiled solve is the log-spiral family's: compare with that family (kind="auto" would put
+    # clothoid spans where the data turn the other way or are collinear, and solve)
     if error:
         with pytest.raises(symspiral.InputError):
-            symspiral.interpolate(np.asarray(points, float), backend="numpy", **options)
+            symspiral.interpolate(np.asarray(points, float), backend="numpy", kind="logspiral", **options)
     else:
-        symspiral.interpolate(np.asarray(points, float), backend="numpy", **options)
+        symspiral.interpolate(np.asarray(points, float), backend="numpy", kind="logspiral", **options)
 
 
 def test_covers():

@@ -137,7 +137,20 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
     callback = options.pop("callback", None)
     out: list = [None] * len(point_sets)
     problems, where = [], []
+    if backend == "c" and callback is None:
+        from .fast import interpolate_many_compiled
+        from .solve import _check_maxiter, _check_tol
+
+        tol = _check_tol(solver_opts.get("tol", 1e-12))
+        maxiter = _check_maxiter(solver_opts.get("maxiter", 50))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            fast = interpolate_many_compiled(point_sets, options, tol, maxiter)
+        if fast is not None:
+            out = fast
     for i, pts in enumerate(point_sets):
+        if out[i] is not None:
+            continue
         try:
             if callback is not None:  # per-iteration reports: one solve at a time
                 out[i] = interpolate(pts, backend=backend, raise_on_failure=False, callback=callback,

@@ -2,8 +2,9 @@
 the composition points -> problem -> solution -> :class:`~symspiral.spline.Spline`.
 
 One Newton (:func:`symspiral.numeric.newton.newton`) serves every path: a single system, stacked
-batches (:func:`solve_many`), the reduced formulation.  The whole solve runs in one compiled call
-where the problem is one the compiled engine covers (:mod:`symspiral.codegen.whole_solve`); an
+batches (:func:`solve_many`), the reduced formulation.  :func:`interpolate` runs the whole solve in
+one compiled call where its options are ones the compiled engine covers (:mod:`symspiral.core.fast`,
+:mod:`symspiral.codegen.whole_solve`); what that engine declines takes the general path, and an
 iterate it does not bring to convergence continues in the general Newton.
 """
 
@@ -134,12 +135,6 @@ def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxite
     maxiter = _check_maxiter(maxiter)
     backend = resolve_backend(backend)
     u0 = problem.u0 if start is None else start
-    if callback is None and start is None and problem.formulation == "full":
-        fast = _compiled(problem, backend, tol, maxiter)
-        if fast is not None and fast.converged:
-            return fast
-        if fast is not None:
-            u0 = fast.u  # continue in the general Newton from the compiled iterate
     system = problem.system(backend)
     res = _newton_on(problem, system, u0.copy(), tol=tol, maxiter=maxiter, callback=callback)
     rows = list(problem.rows)
@@ -223,17 +218,6 @@ def _continuation(problem: Problem, backend, tol, maxiter) -> Optional[Solution]
     return None
 
 
-def _compiled(problem, backend, tol, maxiter) -> Optional[Solution]:
-    """The whole solve in one compiled call, where the engine covers this problem."""
-    if backend != "c":
-        return None
-    try:
-        from ..codegen import whole_solve
-    except ImportError:
-        return None
-    return whole_solve.solve_problem(problem, tol=tol, maxiter=maxiter)
-
-
 def solve_many(problems: Sequence[Problem], *, backend: str = "auto", tol: float = 1e-12,
                maxiter: int = 50) -> list:
     """Solve independent problems together: one stacked block-diagonal system, one kernel call per
@@ -247,16 +231,6 @@ def solve_many(problems: Sequence[Problem], *, backend: str = "auto", tol: float
     backend = resolve_backend(backend)
     out: list = [None] * len(problems)
     todo = [i for i, p in enumerate(problems) if p.formulation == "full"]
-    if backend == "c" and todo:
-        try:
-            from ..codegen import whole_solve
-        except ImportError:
-            whole_solve = None
-        if whole_solve is not None and hasattr(whole_solve, "solve_problems"):
-            for i, sol in zip(todo, whole_solve.solve_problems([problems[i] for i in todo], tol=tol, maxiter=maxiter)):
-                if sol is not None and sol.converged:
-                    out[i] = sol
-            todo = [i for i in todo if out[i] is None]
     if len(todo) > 1:
         stack = System.stacked([problems[i].block() for i in todo], backend)
         u0 = np.concatenate([problems[i].u0 for i in todo])
@@ -318,7 +292,7 @@ def _check_tol(tol) -> float:
     if isinstance(tol, bool) or not isinstance(tol, (int, float, np.integer, np.floating)):
         raise InputError(f"tol must be a positive number, not {tol!r}")
     t = float(tol)
-    if not (np.isfinite(t) and 0 < t < 1):
+    if not (0 < t < 1):  # also refuses nan
         raise InputError(f"tol must be positive, finite and below 1 (e.g. 1e-12), not {tol!r}")
     return t
 
@@ -424,10 +398,18 @@ def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str =
     True
     """
     backend = resolve_backend(backend)
+    tol, maxiter = _check_tol(tol), _check_maxiter(maxiter)
+    start = None
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # overflow on the way is handled by the line search
+        if backend == "c" and callback is None:
+            from .fast import interpolate_compiled
+
+            spline, start = interpolate_compiled(points, options, tol, maxiter)
+            if spline is not None:
+                return spline
         problem = build_problem(points, **options)
-        sol = solve(problem, backend=backend, tol=tol, maxiter=maxiter, callback=callback)
+        sol = solve(problem, backend=backend, tol=tol, maxiter=maxiter, callback=callback, start=start)
         spline = spline_from_solution(sol)
     if not sol.converged and raise_on_failure:
         raise _failure(spline, sol)

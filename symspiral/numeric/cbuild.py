@@ -47,8 +47,16 @@ def cache_dir() -> Path:
 
 
 def find_compiler() -> str | None:
-    """The C compiler to use: ``$CC``, else the first of cc, gcc, clang on the PATH (None if none)."""
-    cands = [os.environ["CC"]] if os.environ.get("CC") else ["cc", "gcc", "clang"]
+    """The C compiler to use: ``$CC``, else the first of cc, gcc, clang on the PATH (None if none).
+
+    Looked up once per value of ``$CC`` and ``$PATH`` (a search of the PATH costs more than a
+    small solve)."""
+    return _find_compiler(os.environ.get("CC", ""), os.environ.get("PATH", ""))
+
+
+@functools.lru_cache(maxsize=8)
+def _find_compiler(cc_env: str, path: str) -> str | None:
+    cands = [cc_env] if cc_env else ["cc", "gcc", "clang"]
     for c in cands:
         if shutil.which(c.split()[0]):
             return c

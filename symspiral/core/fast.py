@@ -1,0 +1,188 @@
+"""The compiled route of :func:`~symspiral.core.solve.interpolate` and ``interpolate_many``.
+
+Where the options are ones the compiled whole solve covers (:func:`symspiral.codegen.whole_solve.
+compiled_covers`: log-spiral spans, end tangents, pins of tangents, radii and curvatures, merges,
+double knots), the points go to the solve frame (:class:`~symspiral.core.problem.Frame`), one
+compiled call does the checks, the cubic start and Newton, and the :class:`~symspiral.spline.Spline`
+is built from its arrays directly.  ``kind="auto"`` takes this route too: on data that do not
+inflect it means log spirals everywhere; where they do, the compiled solve declines (it checks the
+turning) and the general path puts its clothoid spans in.  Anything the compiled solve declines, or
+does not bring to convergence, goes on in the general path (from the compiled iterate in the second
+case), so no input fares worse than there.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Optional, Sequence
+
+import numpy as np
+
+__all__ = ["fast_options", "interpolate_compiled", "interpolate_many_compiled"]
+
+_COVERED = {"end_tangents", "tangents", "radii", "curvatures", "merge", "multiplicity", "kind"}
+
+
+def fast_options(options: dict) -> Optional[dict]:
+    """The compiled solve's options for these ``interpolate`` options, or None when not covered."""
+    if not set(options) <= _COVERED:
+        return None
+    kind = options.get("kind", "auto")
+    if kind not in ("auto", "logspiral"):
+        return None
+    end = options.get("end_tangents", "cubic")
+    if isinstance(end, str):
+        if end not in ("cubic", "free"):
+            return None
+    else:
+        try:
+            a0, a1 = end
+        except (TypeError, ValueError):
+            return None
+        if not all(isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
+                   and math.isfinite(v) for v in (a0, a1)):
+            return None
+    for name in ("tangents", "radii", "curvatures"):
+        m = options.get(name)
+        if m is None:
+            continue
+        if not isinstance(m, dict):
+            return None
+        for i, v in m.items():
+            val = v[0] if isinstance(v, (tuple, list)) and len(v) == 2 else v
+            if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or isinstance(val, bool) \
+                    or not isinstance(val, (int, float, np.integer, np.floating)) or not math.isfinite(val):
+                return None  # the general path names the bad value
+    merge = options.get("merge", ())
+    if isinstance(merge, (str, bytes)) or not all(isinstance(i, (int, np.integer)) and not isinstance(i, bool)
+                                                  for i in merge):
+        return None
+    return {k: v for k, v in options.items() if k != "kind"}
+
+
+def _frame(p: np.ndarray):
+    """Centre of the bounding box and a power of two near the extent (as ``Frame.of``)."""
+    lo, hi = p.min(axis=0).tolist(), p.max(axis=0).tolist()
+    cx, cy = lo[0] / 2 + hi[0] / 2, lo[1] / 2 + hi[1] / 2
+    extent = max(hi[0] / 2 - lo[0] / 2, hi[1] / 2 - lo[1] / 2)
+    if not (extent > 0 and math.isfinite(extent)):
+        return None
+    return np.array([cx, cy]), math.ldexp(1.0, math.frexp(extent)[1] + 1)
+
+
+def _scaled(opts: dict, h: float) -> dict:
+    """Radii and curvatures in the solve frame (lengths / h, curvatures · h)."""
+    out = dict(opts)
+    for name, f in (("radii", lambda v: v / h), ("curvatures", lambda v: v * h)):
+        m = opts.get(name)
+        if m:
+            out[name] = {i: ((f(float(v[0])), v[1]) if isinstance(v, (tuple, list)) else f(float(v)))
+                         for i, v in m.items()}
+    return out
+
+
+def _rows(res, p_len: int, opts: dict) -> tuple:
+    """The constraint records of the solved system (as the general path records them)."""
+    from ..constraints import Curvature, Layout, Merge, Radius, Tangent, resolve, row_to_dict
+
+    n = p_len - 1
+    K1 = len(res.rho)
+    end = opts.get("end_tangents", "cubic")
+    params = list(res.row_params)
+    simple = not (opts.get("tangents") or opts.get("radii") or opts.get("curvatures") or opts.get("merge"))
+    if simple and K1 == n + 1:
+        if end == "free":
+            return ()
+        th0, thn = K1 + n, K1 + 2 * n
+        return ({"kind": "tangent", "cols": [th0], "params": [params[0]], "label": "tangent at point 0",
+                 "target": "theta"},
+                {"kind": "tangent", "cols": [thn], "params": [params[1]], "label": f"tangent at point {n}",
+                 "target": "theta"})
+    m = res.multiplicity or (1,) * p_len
+    lay = Layout(tuple(m))
+    cons = [] if end == "free" else [Tangent(0, 0.0), Tangent(n, 0.0)]
+    cons += [Tangent(int(i), 0.0) for i in (opts.get("tangents") or {})]
+    for cls, name in ((Radius, "radii"), (Curvature, "curvatures")):
+        for i, v in (opts.get(name) or {}).items():
+            val, side = (v if isinstance(v, (tuple, list)) else (v, None))
+            cons.append(cls(int(i), float(val), side))
+    cons += [Merge(int(i)) for i in opts.get("merge", ())]
+    rows = resolve(cons, lay)
+    out = []
+    for r, par in zip(rows, params):
+        d = row_to_dict(r)
+        if r.kind.name == "tangent":
+            d["params"] = [float(par)]  # on the branch the solve chose
+        out.append(d)
+    return tuple(out)
+
+
+def _spline(res, p: np.ndarray, h: float, opts: dict):
+    from ..spline import Spline
+
+    n = len(p) - 1
+    return Spline(points=p, rho=res.rho * h, ds=res.ds * h, theta=res.theta.copy(),
+                  multiplicity=res.multiplicity or (1,) * (n + 1), families=("logspiral",) * n,
+                  iterations=int(res.iterations), residual=float(res.residual), converged=True,
+                  residual_history=tuple(res.history), constraints=_rows(res, len(p), opts))
+
+
+def _points(points) -> Optional[np.ndarray]:
+    arr = points if isinstance(points, np.ndarray) else np.asarray(points) if not isinstance(points, (str, bytes)) \
+        else None
+    if arr is None or arr.dtype.kind not in "fiu" or arr.ndim != 2 or arr.shape[1] != 2 or len(arr) < 3:
+        return None
+    return np.asarray(arr, float)
+
+
+def interpolate_compiled(points, options: dict, tol: float, maxiter: int):
+    """``(spline, None)`` when the compiled solve converged; ``(None, u)`` with its frame iterate when it
+    ran but did not converge; ``(None, None)`` when it declined (or is not available)."""
+    from ..codegen.whole_solve import compiled_solve
+
+    opts = fast_options(options)
+    if opts is None:
+        return None, None
+    p = _points(points)
+    if p is None:
+        return None, None
+    fr = _frame(p)
+    if fr is None:
+        return None, None
+    c, h = fr
+    q = (p - c) / h
+    res = compiled_solve(q, tol=tol, maxiter=maxiter, **_scaled(opts, h))
+    if res is None or res.status == "not handled":
+        return None, None
+    if not res.converged:
+        return None, res.u
+    return _spline(res, p, h, opts), None
+
+
+def interpolate_many_compiled(point_sets: Sequence, options: dict, tol: float, maxiter: int) -> Optional[list]:
+    """The compiled batch: one call for every point set; entries the compiled solve declined or did
+    not converge are None (the caller solves those by the general path)."""
+    from ..codegen.whole_solve import compiled_solve_many
+
+    opts = fast_options(options)
+    if opts is None or opts.get("radii") or opts.get("curvatures"):
+        return None  # radii and curvatures scale with each set's frame: not one set of options
+    frames, qs, ps = [], [], []
+    for pts in point_sets:
+        p = _points(pts)
+        fr = _frame(p) if p is not None else None
+        if fr is None:
+            frames.append(None)
+            ps.append(None)
+            qs.append(np.empty((0, 2)))
+            continue
+        frames.append(fr)
+        ps.append(p)
+        qs.append((p - fr[0]) / fr[1])
+    res = compiled_solve_many(qs, tol=tol, maxiter=maxiter, **opts)
+    if res is None:
+        return None
+    out = []
+    for r, p, fr in zip(res, ps, frames):
+        out.append(_spline(r, p, fr[1], opts) if fr is not None and r.converged else None)
+    return out
