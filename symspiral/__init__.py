@@ -7,6 +7,8 @@ Newton from generated kernels, and the curves around it.
 from .constraints import Curvature, Equation, Merge, Radius, Tangent
 from .errors import ConvergenceError, InputError, SymspiralError
 from .families import Family, get_family, register_family
+from . import geometry
+from .geometry import Intersections, Line
 from .interpolate import interpolate
 from .batch import interpolate_many
 from .numeric.cubic import cubic_interpolant
@@ -34,4 +36,7 @@ __all__ = [
     "InputError",
     "ConvergenceError",
     "verify",
+    "geometry",
+    "Line",
+    "Intersections",
 ]

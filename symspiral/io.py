@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import json
+import re
 import sys
 
 import numpy as np
 
 from .errors import InputError
 
-__all__ = ["read_points", "parse_points", "read_spline"]
+__all__ = ["read_points", "parse_points", "read_spline", "read_svg_path"]
 
 
 def parse_points(text: str, name: str = "input") -> np.ndarray:
@@ -87,3 +88,131 @@ def read_spline(path: str):
             raise InputError("stdin does not hold a spline JSON object")
         return Spline.from_json(text)
     return Spline.from_json(path)
+
+
+# ------------------------------------------------------------------------------------ SVG paths
+_SVG_ARGS = {"M": 2, "L": 2, "H": 1, "V": 1, "C": 6, "S": 4, "Q": 4, "T": 2, "A": 7, "Z": 0}
+_SVG_NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+_SVG_SPACE = " \t\r\n,"
+
+
+def _svg_tokens(d: str):
+    """Commands and numbers of SVG path data; the arc flags (one character, 0 or 1) are read as such."""
+    out = []
+    i, n = 0, len(d)
+    cmd = None
+    argi = 0
+    while i < n:
+        ch = d[i]
+        if ch in _SVG_SPACE:
+            i += 1
+            continue
+        if ch.upper() in _SVG_ARGS and ch.isalpha():
+            cmd, argi = ch, 0
+            out.append(ch)
+            i += 1
+            continue
+        if cmd is None:
+            raise InputError(f"SVG path data must begin with a command (M or m), found {ch!r} at character {i}")
+        if cmd.upper() == "A" and argi % 7 in (3, 4):  # large-arc and sweep flags
+            if ch not in "01":
+                raise InputError(f"SVG arc flag at character {i} must be 0 or 1, found {ch!r}")
+            out.append(float(ch))
+            i += 1
+            argi += 1
+            continue
+        m = _SVG_NUMBER.match(d, i)
+        if not m:
+            raise InputError(f"SVG path data: cannot read {d[i:i + 12]!r} at character {i} as a number or command")
+        out.append(float(m.group()))
+        i = m.end()
+        argi += 1
+    return out
+
+
+def read_svg_path(d: str, subpath: int | None = None):
+    """The on-curve nodes of an SVG path as data points, and whether the path is closed.
+
+    Every command of SVG 1.1 path data is read (M L H V C S Q T A Z, absolute and relative); the
+    nodes are the end points of its segments (control points are not on the curve and are left
+    out).  Repeated nodes (zero-length segments) are dropped, and so is the last node of a closed
+    path when it repeats the first.  Nothing in ``d`` is evaluated: it is parsed as numbers.
+
+    Parameters
+    ----------
+    d : str
+        The ``d`` attribute of a ``<path>`` element.
+    subpath : int, optional
+        Which subpath (each begins with M/m) to read when there are several; required then.
+
+    Returns
+    -------
+    points : ndarray, shape (k, 2)
+    closed : bool
+        The subpath ends with Z/z.
+
+    Examples
+    --------
+    >>> pts, closed = read_svg_path("M 0 0 C 1 1 2 1 3 0 S 5 -1 6 0")
+    >>> pts.tolist(), closed
+    ([[0.0, 0.0], [3.0, 0.0], [6.0, 0.0]], False)
+    """
+    if not isinstance(d, str):
+        raise InputError(f"read_svg_path takes the path data as a string, not {type(d).__name__}")
+    toks = _svg_tokens(d)
+    subpaths = []  # each: [nodes, closed]
+    cur = np.zeros(2)
+    start = np.zeros(2)
+    i = 0
+    cmd = None
+    while i < len(toks):
+        if isinstance(toks[i], str):
+            cmd = toks[i]
+            i += 1
+            if cmd in "Zz":
+                if not subpaths:
+                    raise InputError("SVG path data: Z before any M")
+                subpaths[-1][1] = True
+                cur = start.copy()
+                continue
+        elif cmd in ("Z", "z", None):
+            raise InputError(f"SVG path data: numbers after {cmd or 'the start'} without a command")
+        k = _SVG_ARGS[cmd.upper()]
+        args = toks[i : i + k]
+        if len(args) < k or any(isinstance(a, str) for a in args):
+            raise InputError(f"SVG path data: command {cmd} needs {k} numbers, got {len([a for a in args if not isinstance(a, str)])}")
+        i += k
+        rel = cmd.islower()
+        up = cmd.upper()
+        if up == "H":
+            end = np.array([args[0] + (cur[0] if rel else 0.0), cur[1]])
+        elif up == "V":
+            end = np.array([cur[0], args[0] + (cur[1] if rel else 0.0)])
+        else:
+            end = np.array(args[-2:], float) + (cur if rel else 0.0)
+        if up == "M":
+            subpaths.append([[end], False])
+            start = end.copy()
+            cmd = "l" if rel else "L"  # further pairs after M are line-to
+        else:
+            if not subpaths:
+                raise InputError("SVG path data must begin with M or m")
+            subpaths[-1][0].append(end)
+        cur = end
+    if not subpaths:
+        raise InputError("SVG path data holds no path (no M command)")
+    if subpath is None:
+        if len(subpaths) > 1:
+            raise InputError(f"the SVG path has {len(subpaths)} subpaths: choose one with subpath=0..{len(subpaths) - 1}")
+        subpath = 0
+    if not 0 <= subpath < len(subpaths):
+        raise InputError(f"subpath {subpath} does not exist: the path has subpaths 0..{len(subpaths) - 1}")
+    nodes, closed = subpaths[subpath]
+    pts = np.asarray(nodes, float)
+    keep = np.r_[True, np.any(np.diff(pts, axis=0) != 0, axis=1)]
+    pts = pts[keep]
+    if closed and len(pts) > 1 and np.all(pts[-1] == pts[0]):
+        pts = pts[:-1]
+    if not np.all(np.isfinite(pts)):
+        raise InputError("SVG path data has a coordinate that is not a finite number")
+    return pts, bool(closed)

@@ -241,6 +241,49 @@ class Spline:
         x, y, th, r = self._eval(s)
         return np.stack([x - r * np.sin(th), y + r * np.cos(th)], axis=-1)
 
+    # ------------------------------------------------------------------ geometry (symspiral.geometry)
+    def derivative(self, s, order: int = 1) -> np.ndarray:
+        """d^order r/ds^order (orders 1–3), shape ``s.shape + (2,)``: :func:`symspiral.geometry.derivative`."""
+        from .geometry import derivative
+
+        return derivative(self, s, order)
+
+    def project(self, q, **options):
+        """Global nearest point(s) to ``q``: ``(s, distance)``, :func:`symspiral.geometry.project`."""
+        from .geometry import project
+
+        return project(self, q, **options)
+
+    def bounding_box(self, **options) -> tuple:
+        """``(xmin, ymin, xmax, ymax)``, exact: :func:`symspiral.geometry.bounding_box`."""
+        from .geometry import bounding_box
+
+        return bounding_box(self, **options)
+
+    def split(self, s: float) -> tuple:
+        """Two splines, cut exactly at arclength ``s``: :func:`symspiral.geometry.split`."""
+        from .geometry import split
+
+        return split(self, s)
+
+    def reverse(self) -> "Spline":
+        """The same curve run backwards (exact): :func:`symspiral.geometry.reverse`."""
+        from .geometry import reverse
+
+        return reverse(self)
+
+    def transformed(self, matrix) -> "Spline":
+        """The spline under a similarity (2×3 or 3×3 matrix), exact: :func:`symspiral.geometry.transformed`."""
+        from .geometry import transformed
+
+        return transformed(self, matrix)
+
+    def intersections(self, other, **options):
+        """Meetings with another curve or a line: :func:`symspiral.geometry.intersections`."""
+        from .geometry import intersections
+
+        return intersections(self, other, **options)
+
     # ------------------------------------------------------------------ JSON
     def to_dict(self) -> dict:
         """Plain-data form (the JSON of ``symspiral solve``)."""

@@ -1,0 +1,760 @@
+r"""Everyday geometry on curves: projection, bounding box, split, reverse, similarity transforms,
+derivatives and intersections.
+
+Every function takes a *curve*: a :class:`~symspiral.spline.Spline` (its evolute included),
+an exact involute or offset (:mod:`symspiral.associated`, parametrized by the original's
+arclength) or a :class:`~symspiral.ph.PHCubic` (parameter t in [0, 1]).  Points are arrays of
+shape (m, 2), parameters arrays of shape (m,).
+
+Accuracy
+--------
+The searches (``project``, ``bounding_box``, ``intersections``) start from samples of the
+curve, at least ``samples`` per span and one for every ``max_turn`` radians of tangent turning,
+and polish every candidate with Newton's method (bisection for the bounding box).  A feature
+is found when the samples see it: a local minimum of the distance, a sign change of a velocity
+component or a box overlap of two sample chords.  Two features closer together than a sample
+spacing may be reported as one.  The polished values are exact to round-off.
+
+``split``, ``reverse`` and ``transformed`` are exact: a span of a log spiral, clothoid or
+log-aesthetic curve cut at any point is two spans of the same family, the same curve run
+backwards is a span of the same family with end values (−b, −a), and a similarity maps each
+family onto itself.  Families declared elsewhere are checked numerically for these properties
+before use; one that lacks them raises :class:`~symspiral.errors.InputError`.
+
+Frenet relations used for the derivatives of a unit-speed curve r(s) (tangent T, left normal N,
+signed curvature κ):
+
+.. math::  r' = T, \qquad r'' = \kappa N, \qquad r''' = \kappa' N - \kappa^2 T,
+
+with κ' = dκ/ds derived in sympy from each family's declared profile.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from ._projection import project as _newton_project
+from ._projection import safe_curvature
+from .errors import InputError
+
+__all__ = [
+    "Line",
+    "Intersections",
+    "as_curve",
+    "project",
+    "bounding_box",
+    "split",
+    "reverse",
+    "transformed",
+    "derivative",
+    "intersections",
+]
+
+_BLOCK = 2_000_000  # entries of a (queries × samples) distance block
+
+
+# ------------------------------------------------------------------------------------------ curves
+@dataclass(frozen=True)
+class _Curve:
+    """A curve as the searches see it: ``evaluate(u) -> (points, heading, curvature, speed)``
+    and the increasing break points (knots) of its parameter."""
+
+    evaluate: Callable
+    breaks: np.ndarray
+
+    @property
+    def domain(self) -> tuple:
+        return float(self.breaks[0]), float(self.breaks[-1])
+
+
+def as_curve(curve) -> _Curve:
+    """The evaluator and break points of a spline, an associated curve or a PH cubic."""
+    from .spline import Spline
+
+    if isinstance(curve, _Curve):
+        return curve
+    if isinstance(curve, Spline):
+        def ev(u):
+            x, y, th, _, k = curve._eval(np.asarray(u, float), with_curvature=True)
+            return np.stack([x, y], axis=-1), th, k, np.ones_like(th)
+
+        return _Curve(ev, np.asarray(curve.s, float))
+    state = getattr(curve, "state", None)
+    if state is not None and hasattr(curve, "spline"):
+        def ev_state(u):
+            p, th, r, v = state(np.asarray(u, float))
+            return p, th, safe_curvature(r), v
+
+        return _Curve(ev_state, np.asarray(curve.spline.s, float))
+    if hasattr(curve, "hodograph") and hasattr(curve, "curvature"):
+        def ev_ph(u):
+            u = np.asarray(u, float)
+            h = curve.hodograph(u)
+            return curve.position(u), np.arctan2(h[..., 1], h[..., 0]), curve.curvature(u), np.hypot(h[..., 0], h[..., 1])
+
+        return _Curve(ev_ph, np.array([0.0, 1.0]))
+    raise InputError(
+        f"geometry needs a Spline, an evolute, an involute or offset, or a PHCubic; got {type(curve).__name__}"
+    )
+
+
+def _wrap(a):
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+def _sample_params(c: _Curve, samples: int, max_turn: float) -> np.ndarray:
+    """Increasing parameters covering the domain: per break interval at least ``samples`` pieces
+    and one per ``max_turn`` radians of turning (measured on 9 points per interval)."""
+    if samples < 2:
+        raise InputError(f"samples must be at least 2, not {samples}")
+    if not max_turn > 0:
+        raise InputError(f"max_turn must be positive, not {max_turn}")
+    b = c.breaks
+    lo, w = b[:-1], np.diff(b)
+    coarse = lo[:, None] + w[:, None] * (np.arange(9) / 8.0)
+    coarse[:, -1] = np.where(w > 0, np.nextafter(b[1:], b[:-1]), b[1:])  # stay on the interval
+    th = c.evaluate(coarse.ravel())[1].reshape(coarse.shape)
+    turn = np.sum(np.abs(_wrap(np.diff(th, axis=1))), axis=1)
+    count = np.clip(np.maximum(samples, np.ceil(turn / max_turn)), samples, 4096).astype(int)
+    idx = np.repeat(np.arange(len(lo)), count)
+    start = np.concatenate([[0], np.cumsum(count)[:-1]])
+    frac = (np.arange(idx.size) - np.repeat(start, count)) / np.repeat(count, count)
+    return np.concatenate([lo[idx] + frac * w[idx], b[-1:]])
+
+
+# ------------------------------------------------------------------------------------ projection
+def project(curve, q, *, samples: int = 16, max_turn: float = np.pi / 16, iterations: int = 12):
+    """Nearest points of a curve to points ``q``: the global nearest, every span checked.
+
+    Parameters
+    ----------
+    curve : Spline, Evolute, Involute, Offset or PHCubic
+    q : array_like, shape (2,) or (m, 2)
+    samples, max_turn : int, float
+        Sampling of the candidate search (see the module's *Accuracy*).
+    iterations : int
+        Newton steps on the foot-point condition (q − r(u))·r'(u) = 0 from each candidate.
+
+    Returns
+    -------
+    u : ndarray, shape (m,) (or a float for one point)
+        Parameter of the nearest point (arclength for a spline).
+    distance : ndarray, shape (m,) (or a float)
+
+    Examples
+    --------
+    >>> import numpy as np, symspiral as ss
+    >>> a = np.linspace(0, np.pi, 7)
+    >>> sp = ss.interpolate(np.c_[np.cos(a), np.sin(a)])      # a half circle of radius 1
+    >>> s, d = sp.project([0.0, 3.0])
+    >>> round(float(d), 12), round(float(s), 6)
+    (2.0, 1.570796)
+    """
+    c = as_curve(curve)
+    q = np.asarray(q, float)
+    single = q.ndim == 1
+    q = np.atleast_2d(q)
+    if q.shape[-1] != 2 or q.ndim != 2 or not np.all(np.isfinite(q)):
+        raise InputError(f"project takes finite points of shape (2,) or (m, 2), got shape {np.shape(q)}")
+    u = _sample_params(c, samples, max_turn)
+    P = c.evaluate(u)[0]
+    gap = np.hypot(*np.diff(P, axis=0).T)
+    reach = 1.5 * np.maximum(np.r_[0.0, gap], np.r_[gap, 0.0])  # arc to a neighbour ≤ this
+    N = len(u)
+    best_u = np.empty(len(q))
+    best_d = np.empty(len(q))
+    rows = max(1, _BLOCK // N)
+    for r0 in range(0, len(q), rows):
+        qb = q[r0 : r0 + rows]
+        D = np.hypot(qb[:, None, 0] - P[None, :, 0], qb[:, None, 1] - P[None, :, 1])
+        left = np.concatenate([np.full((len(qb), 1), np.inf), D[:, :-1]], axis=1)
+        right = np.concatenate([D[:, 1:], np.full((len(qb), 1), np.inf)], axis=1)
+        dmin = D.min(axis=1, keepdims=True)
+        cand = (D <= left) & (D <= right) & (D - reach[None] <= dmin)
+        qi, j = np.nonzero(cand)
+        lo = u[np.maximum(j - 1, 0)]
+        hi = u[np.minimum(j + 1, N - 1)]
+        uu, dd = _newton_project(c.evaluate, qb[qi], u[j], lo, hi, iterations=iterations)
+        worse = ~(dd <= D[qi, j])  # never worse than the sample it started from
+        uu = np.where(worse, u[j], uu)
+        dd = np.where(worse, D[qi, j], dd)
+        order = np.lexsort((dd, qi))
+        first = order[np.r_[True, qi[order][1:] != qi[order][:-1]]]
+        best_u[r0 + qi[first]] = uu[first]
+        best_d[r0 + qi[first]] = dd[first]
+    if single:
+        return float(best_u[0]), float(best_d[0])
+    return best_u, best_d
+
+
+# ---------------------------------------------------------------------------------- bounding box
+def _bisect_sign(fun, lo, hi, flo, steps: int = 52):
+    """Vectorized bisection for a sign change of ``fun`` on [lo, hi] (``flo`` = fun(lo))."""
+    lo, hi, flo = lo.copy(), hi.copy(), flo.copy()
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        fm = fun(mid)
+        same = np.sign(fm) == np.sign(flo)
+        lo = np.where(same, mid, lo)
+        flo = np.where(same, fm, flo)
+        hi = np.where(same, hi, mid)
+        if np.all(hi - lo <= 4e-16 * np.maximum(1.0, np.abs(hi))):
+            break
+    return 0.5 * (lo + hi)
+
+
+def _velocity(c: _Curve, u):
+    _, th, _, v = c.evaluate(u)
+    return np.stack([v * np.cos(th), v * np.sin(th)], axis=-1)
+
+
+def bounding_box(curve, *, samples: int = 16, max_turn: float = np.pi / 16) -> tuple:
+    """``(xmin, ymin, xmax, ymax)`` of a curve, exact: the extrema of x and y on each span.
+
+    The extrema are the ends and the points where a velocity component changes sign (the tangent
+    is vertical or horizontal; a cusp counts), bracketed by the samples and bisected to round-off.
+
+    Examples
+    --------
+    >>> import numpy as np, symspiral as ss
+    >>> a = np.linspace(0, np.pi, 7)
+    >>> box = ss.interpolate(np.c_[np.cos(a), np.sin(a)]).bounding_box()
+    >>> [round(float(v), 9) for v in box]
+    [-1.0, 0.0, 1.0, 1.0]
+    """
+    c = as_curve(curve)
+    u = _sample_params(c, samples, max_turn)
+    P = c.evaluate(u)[0]
+    V = _velocity(c, u)
+    xs, ys = [P[:, 0]], [P[:, 1]]
+    for axis, out in ((0, xs), (1, ys)):
+        f = V[:, axis]
+        j = np.flatnonzero(np.sign(f[:-1]) * np.sign(f[1:]) < 0)
+        if len(j):
+            r = _bisect_sign(lambda t, a=axis: _velocity(c, t)[:, a], u[j], u[j + 1], f[j])
+            out.append(c.evaluate(r)[0][:, axis])
+    x = np.concatenate(xs)
+    y = np.concatenate(ys)
+    return float(x.min()), float(y.min()), float(x.max()), float(y.max())
+
+
+# --------------------------------------------------------------------------- span-wise operations
+def _require_spline(curve, what: str):
+    from .spline import Spline
+
+    if not isinstance(curve, Spline):
+        raise InputError(f"{what} works on a Spline (or an evolute); got {type(curve).__name__}")
+
+
+def _span_states(sp, i, t):
+    """Canonical kernel outputs of spans ``i`` at fractions ``t`` (arrays), grouped per family."""
+    from .codegen.kernels import family_kernels
+
+    i = np.asarray(i, int)
+    t = np.broadcast_to(np.asarray(t, float), i.shape)
+    a, b = sp.span_end_values()
+    fams = np.asarray(sp.families, dtype=object)[i]
+    out = {k: np.empty(i.shape) for k in ("x", "y", "heading", "radius", "curvature")}
+    for name in dict.fromkeys(fams.tolist()):
+        sel = fams == name
+        j = i[sel]
+        res = family_kernels(name).curve(t[sel], a[j], b[j], sp.ds[j])
+        for k in out:
+            out[k][sel] = res[k]
+    return out
+
+
+def _end_values(sp):
+    """Per-span end radii and curvatures ``(rho_a, rho_b, kappa_a, kappa_b)``."""
+    ia, ib = sp.layout.span_radii()
+    rho = np.asarray(sp.rho, float)
+    with np.errstate(divide="ignore"):
+        kap = np.asarray(sp.kappa, float) if sp.kappa is not None else safe_curvature(rho)
+    return rho[ia], rho[ib], kap[ia], kap[ib]
+
+
+def _build(template, points, theta, ds, families, rho_a, rho_b, kap_a, kap_b, multiplicity, free_points=()):
+    """A plain :class:`Spline` from per-span values (no solve record: it was not solved)."""
+    from .constraints import Layout
+    from .spline import Spline
+
+    mult = tuple(int(m) for m in multiplicity)
+    lay = Layout(mult)
+    ia, ib = lay.span_radii()
+    rho = np.empty(lay.K + 1)
+    kap = np.empty(lay.K + 1)
+    rho[ib], kap[ib] = rho_b, kap_b
+    rho[ia], kap[ia] = rho_a, kap_a  # at a single knot the span leaving it wins (equal to round-off)
+    from .families import curvature_mask
+
+    keep_kappa = template.kappa is not None or bool(np.any(curvature_mask(families)))
+    return Spline(
+        points=np.asarray(points, float),
+        rho=rho,
+        ds=np.asarray(ds, float),
+        theta=np.asarray(theta, float),
+        multiplicity=mult,
+        families=tuple(families),
+        kappa=kap if keep_kappa else None,
+        free_points=tuple(int(p) for p in free_points),
+    )
+
+
+@functools.lru_cache(maxsize=None)
+def _family_properties(key: str) -> dict:
+    """Whether family ``key`` is closed under subdivision, reversal, mirroring and scaling,
+    checked on its profile at a few spans (relative 1e-9)."""
+    from .codegen.kernels import family_kernels
+    from .families import get_family
+
+    fam = get_family(key)
+    kern = family_kernels(key)
+    pick = "radius" if fam.end_values == "radius" else "curvature"
+
+    def prof(t, a, b):
+        return kern.curve(np.asarray(t, float), np.asarray(a, float), np.asarray(b, float), np.ones_like(t))[pick]
+
+    t = np.array([0.13, 0.37, 0.61, 0.88])
+    spans = [(1.0, 2.7), (3.1, 1.4), (-1.2, -2.2)]
+    if pick == "curvature":
+        spans.append((0.8, -1.3))
+
+    def close(x, y):
+        return bool(np.all(np.abs(x - y) <= 1e-9 * (np.abs(x) + np.abs(y) + 1e-300)))
+
+    ok = dict(split=True, reverse=True, mirror=True, scale=True)
+    for a, b in spans:
+        a_ = np.full_like(t, a)
+        b_ = np.full_like(t, b)
+        tau = 0.4
+        c = prof(np.full_like(t, tau), a_, b_)
+        ok["split"] &= close(prof(tau * t, a_, b_), prof(t, a_, c)) and close(
+            prof(tau + (1 - tau) * t, a_, b_), prof(t, c, b_))
+        ok["reverse"] &= close(prof(1 - t, a_, b_), prof(t, b_, a_))
+        ok["mirror"] &= close(prof(t, -a_, -b_), -prof(t, a_, b_))
+        lam = 2.5 if pick == "radius" else 0.4
+        ok["scale"] &= close(prof(t, lam * a_, lam * b_), lam * prof(t, a_, b_))
+    return ok
+
+
+_PROPERTY = {"split": "closed under subdivision", "reverse": "symmetric under reversal",
+             "mirror": "odd in its end values", "scale": "homogeneous in its end values"}
+
+
+def _require(sp, prop: str, what: str):
+    for key in dict.fromkeys(sp.families):
+        if not _family_properties(key)[prop]:
+            raise InputError(f"{what} is not exact for family {key!r}: its curvature profile is not "
+                             f"{_PROPERTY[prop]}; sample the curve (spline.sample()) instead")
+
+
+def _spans_at(sp, s):
+    """The span index and fraction of arclength ``s`` (a knot counts as the start of its span)."""
+    i, t = sp._locate(np.asarray([s], float))
+    return int(i[0]), float(t[0])
+
+
+def split(spline, s: float):
+    """The spline cut at arclength ``s`` into two splines, exactly.
+
+    The span holding ``s`` becomes two spans of its family, with the end value there given by the
+    family's profile (log spiral: ρ linear; clothoid: κ linear; log-aesthetic: ρ^α linear).  At a
+    knot the cut is at that knot.  The halves carry no solve record.
+
+    Returns
+    -------
+    (Spline, Spline)
+        ``first.position(u) == spline.position(u)`` and ``second.position(u) == spline.position(s + u)``.
+    """
+    _require_spline(spline, "split")
+    s = float(s)
+    L = spline.length
+    if not (0.0 < s < L):
+        raise InputError(f"split at s = {s!r}: give an arclength strictly between 0 and the length {L:.6g}")
+    sp = spline
+    knots = sp.s
+    ra, rb, ka, kb = _end_values(sp)
+    pts = np.asarray(sp.points, float)
+    ends = _span_states(sp, np.arange(sp.n_spans), np.ones(sp.n_spans))
+    th_end = sp.theta[:-1] + ends["heading"]  # heading arriving at each span's end
+    j = int(np.argmin(np.abs(knots - s)))
+    mult = list(sp.multiplicity)
+    free = list(sp.free_points)
+    if abs(knots[j] - s) <= 1e-13 * L and 0 < j < sp.n_spans:  # cut at a knot: no new span
+        a1 = (ra[:j], rb[:j], ka[:j], kb[:j])
+        a2 = (ra[j:], rb[j:], ka[j:], kb[j:])
+        ds1, ds2 = sp.ds[:j], sp.ds[j:]
+        fam1, fam2 = sp.families[:j], sp.families[j:]
+        p1, p2 = pts[: j + 1], pts[j:]
+        th1 = np.r_[sp.theta[:j], th_end[j - 1]]
+        th2 = sp.theta[j:]
+        m1, m2 = mult[:j] + [1], [1] + mult[j + 1:]
+        f1 = [p for p in free if p < j]
+        f2 = [p - j for p in free if p > j]
+    else:
+        _require(sp, "split", "split")
+        i, t = _spans_at(sp, s)
+        st = _span_states(sp, np.array([i]), np.array([t]))
+        c, sn = np.cos(sp.theta[i]), np.sin(sp.theta[i])
+        cut_pt = pts[i] + np.array([c * st["x"][0] - sn * st["y"][0], sn * st["x"][0] + c * st["y"][0]])
+        cut_th = sp.theta[i] + st["heading"][0]
+        rc, kc = st["radius"][0], st["curvature"][0]
+        a1 = (ra[: i + 1], np.r_[rb[:i], rc], ka[: i + 1], np.r_[kb[:i], kc])
+        a2 = (np.r_[rc, ra[i + 1:]], rb[i:], np.r_[kc, ka[i + 1:]], kb[i:])
+        ds1 = np.r_[sp.ds[:i], s - knots[i]]
+        ds2 = np.r_[knots[i + 1] - s, sp.ds[i + 1:]]
+        fam1, fam2 = sp.families[: i + 1], sp.families[i:]
+        p1 = np.vstack([pts[: i + 1], cut_pt])
+        p2 = np.vstack([cut_pt, pts[i + 1:]])
+        th1 = np.r_[sp.theta[: i + 1], cut_th]
+        th2 = np.r_[cut_th, sp.theta[i + 1:]]
+        m1, m2 = mult[: i + 1] + [1], [1] + mult[i + 1:]
+        f1 = [p for p in free if p <= i]
+        f2 = [p - i for p in free if p > i]
+    m1[0] = m2[-1] = 1
+    first = _build(sp, p1, th1, ds1, fam1, *a1, m1, f1)
+    second = _build(sp, p2, th2, ds2, fam2, *a2, m2, f2)
+    return first, second
+
+
+def reverse(spline):
+    """The same curve run backwards, exactly: ``r.position(L - s) == spline.position(s)``.
+
+    Span i becomes span n−1−i of the same family with end values (−b, −a): the radius (curvature)
+    changes sign because a left turn becomes a right turn.  Headings are θ + π.
+    """
+    _require_spline(spline, "reverse")
+    sp = spline
+    _require(sp, "reverse", "reverse")
+    _require(sp, "mirror", "reverse")
+    n = sp.n_spans
+    ra, rb, ka, kb = _end_values(sp)
+    ends = _span_states(sp, np.arange(n), np.ones(n))
+    th_end = sp.theta[:-1] + ends["heading"]
+    theta = np.r_[th_end[::-1], sp.theta[0]] + np.pi
+    return _build(sp, sp.points[::-1], theta, sp.ds[::-1], sp.families[::-1],
+                  -rb[::-1], -ra[::-1], -kb[::-1], -ka[::-1], sp.multiplicity[::-1],
+                  [n - p for p in sp.free_points])
+
+
+def _similarity(matrix):
+    M = np.asarray(matrix, float)
+    if M.shape not in ((2, 3), (3, 3)):
+        raise InputError(f"transformed takes a 2x3 or 3x3 affine matrix, got shape {M.shape}")
+    if not np.all(np.isfinite(M)):
+        raise InputError("the transformation matrix has a non-finite entry")
+    if M.shape == (3, 3) and not np.allclose(M[2], [0.0, 0.0, 1.0], rtol=0, atol=1e-12):
+        raise InputError(f"the 3x3 matrix is not affine: its last row is {M[2].tolist()}, not [0, 0, 1]")
+    A, t = M[:2, :2], M[:2, 2]
+    G = A.T @ A
+    lam2 = 0.5 * np.trace(G)
+    if not lam2 > 0:
+        raise InputError("the transformation matrix is singular (it maps the plane to a line or a point)")
+    if np.max(np.abs(G - lam2 * np.eye(2))) > 1e-9 * lam2:
+        raise InputError(
+            "transformed is exact only for similarity transforms (rotation, reflection, uniform scaling, "
+            "translation): this matrix shears or scales unevenly, which maps no spiral family onto itself; "
+            "sample the curve (spline.sample()) and transform the points instead")
+    det = float(np.linalg.det(A))
+    return A, t, float(np.sqrt(lam2)), det < 0
+
+
+def transformed(spline, matrix):
+    """The spline mapped by a similarity (a 2×3 or 3×3 affine matrix), exactly.
+
+    A similarity scales lengths by λ and maps log spirals, clothoids and log-aesthetic curves onto
+    themselves: arclengths and radii scale by λ, curvatures by 1/λ; a reflection reverses the sign of
+    the curvature and maps headings θ to φ − θ.  Any other affine map raises :class:`InputError`.
+    """
+    _require_spline(spline, "transformed")
+    sp = spline
+    A, t, lam, mirror = _similarity(matrix)
+    _require(sp, "scale", "transformed")
+    if mirror:
+        _require(sp, "mirror", "a reflection")
+    ra, rb, ka, kb = _end_values(sp)
+    pts = sp.points @ A.T + t
+    sign = -1.0 if mirror else 1.0
+    if mirror:
+        phi = np.arctan2(A[1, 0], A[0, 0])  # A = λ R(φ) diag(1, −1)
+        theta = phi - sp.theta
+    else:
+        theta = sp.theta + np.arctan2(A[1, 0], A[0, 0])
+    return _build(sp, pts, theta, lam * sp.ds, sp.families, sign * lam * ra, sign * lam * rb,
+                  sign * ka / lam, sign * kb / lam, sp.multiplicity, sp.free_points)
+
+
+# ------------------------------------------------------------------------------------ derivatives
+@functools.lru_cache(maxsize=None)
+def _curvature_rate_kernel(key: str):
+    """dκ/ds on a canonical span, ``(t, a, b, L) -> array``: sympy's derivative of the declared profile."""
+    import sympy
+
+    from .codegen.bundle import make_bundle
+    from .symbolic import derive
+
+    d = derive(key)
+    S = d.symbols
+    expr = sympy.diff(d.curvature, S["t"]) / S["L"]
+    return make_bundle((S["t"], S["a"], S["b"], S["L"]), {"dk": expr}, "numpy", name="dkappa")
+
+
+def derivative(spline, s, order: int = 1) -> np.ndarray:
+    """Derivative of order 1, 2 or 3 of the position with respect to arclength, shape ``s.shape + (2,)``.
+
+    r' = T, r'' = κN, r''' = κ'N − κ²T (Frenet); κ' is sympy's derivative of the family's profile.
+    """
+    _require_spline(spline, "derivative")
+    if order not in (1, 2, 3) or isinstance(order, bool):
+        raise InputError(f"derivative order must be 1, 2 or 3, not {order!r}")
+    s = np.asarray(s, float)
+    shape = s.shape
+    s = s.ravel()
+    x, y, th, _, k = spline._eval(s, with_curvature=True)
+    T = np.stack([np.cos(th), np.sin(th)], axis=-1)
+    Nn = np.stack([-np.sin(th), np.cos(th)], axis=-1)
+    if order == 1:
+        out = T
+    elif order == 2:
+        out = k[:, None] * Nn
+    else:
+        i, t = spline._locate(s)
+        a, b = spline.span_end_values()
+        fams = np.asarray(spline.families, dtype=object)[i]
+        dk = np.empty(len(s))
+        for name in dict.fromkeys(fams.tolist()):
+            sel = fams == name
+            j = i[sel]
+            dk[sel] = np.broadcast_to(_curvature_rate_kernel(name)(t[sel], a[j], b[j], spline.ds[j])["dk"], j.shape)
+        out = dk[:, None] * Nn - (k * k)[:, None] * T
+    return out.reshape(shape + (2,))
+
+
+# ---------------------------------------------------------------------------------- intersections
+@dataclass(frozen=True)
+class Line:
+    """The infinite straight line ``point + t · direction``."""
+
+    point: tuple
+    direction: tuple
+
+    def __post_init__(self):
+        p = np.asarray(self.point, float)
+        d = np.asarray(self.direction, float)
+        if p.shape != (2,) or d.shape != (2,) or not (np.all(np.isfinite(p)) and np.all(np.isfinite(d))):
+            raise InputError("Line takes a point (x, y) and a direction (dx, dy) of finite numbers")
+        if not np.hypot(*d) > 0:
+            raise InputError("Line direction is zero: give a nonzero (dx, dy)")
+
+    @classmethod
+    def through(cls, p0, p1) -> "Line":
+        """The line through two points (t = 0 at ``p0``, t = 1 at ``p1``)."""
+        p0 = np.asarray(p0, float)
+        return cls(tuple(p0), tuple(np.asarray(p1, float) - p0))
+
+
+@dataclass(frozen=True)
+class Intersections:
+    """Where two curves (or a curve and a line) meet, sorted along the first curve.
+
+    Attributes
+    ----------
+    s : ndarray, shape (k,)
+        Parameter on the first curve (arclength for a spline).
+    t : ndarray, shape (k,)
+        Parameter on the other curve, or along the line (``point + t · direction``).
+    points : ndarray, shape (k, 2)
+    angle : ndarray, shape (k,)
+        Angle between the tangents, in [0, π/2].
+    tangent : ndarray of bool, shape (k,)
+        The curves touch there (angle below ``angle_tol``): a tangency, crossing or not.
+    """
+
+    s: np.ndarray
+    t: np.ndarray
+    points: np.ndarray
+    angle: np.ndarray
+    tangent: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.s)
+
+
+def _pack(s, t, pts, ang, angle_tol, dedupe):
+    order = np.argsort(s, kind="stable")
+    s, t, pts, ang = s[order], t[order], pts[order], ang[order]
+    keep = np.ones(len(s), bool)
+    for a in range(1, len(s)):  # merge duplicates (found from two neighbouring pieces)
+        prev = np.flatnonzero(keep[:a])
+        if len(prev) and np.min(np.hypot(*(pts[prev] - pts[a]).T)) <= dedupe:
+            keep[a] = False
+    s, t, pts, ang = s[keep], t[keep], pts[keep], ang[keep]
+    return Intersections(s, t, pts.reshape(-1, 2), ang, ang <= angle_tol)
+
+
+def _tangent_angle_between(th1, th2):
+    d = np.abs(_wrap(np.asarray(th1) - np.asarray(th2)))
+    return np.minimum(d, np.pi - d)
+
+
+def _scale_of(P):
+    return float(max(np.ptp(P[:, 0]), np.ptp(P[:, 1]), np.max(np.abs(P)), 1e-300))
+
+
+def _line_intersections(c: _Curve, line: Line, samples, max_turn, tol, angle_tol):
+    p = np.asarray(line.point, float)
+    d = np.asarray(line.direction, float)
+    dh = d / np.hypot(*d)
+    u = _sample_params(c, samples, max_turn)
+    P, th, _, v = c.evaluate(u)
+    scale = _scale_of(np.vstack([P, p]))
+
+    def g(uu):
+        Q = c.evaluate(uu)[0]
+        return dh[0] * (Q[:, 1] - p[1]) - dh[1] * (Q[:, 0] - p[0])
+
+    def gp(uu):
+        _, t_, _, v_ = c.evaluate(uu)
+        return v_ * (dh[0] * np.sin(t_) - dh[1] * np.cos(t_))
+
+    f = dh[0] * (P[:, 1] - p[1]) - dh[1] * (P[:, 0] - p[0])
+    fp = v * (dh[0] * np.sin(th) - dh[1] * np.cos(th))
+    ends = np.array([u[0], u[-1]])
+    roots = [u[f == 0.0], ends[np.abs(f[[0, -1]]) <= tol * scale]]  # on the line at an end
+    j = np.flatnonzero(np.sign(f[:-1]) * np.sign(f[1:]) < 0)
+    if len(j):
+        roots.append(_bisect_sign(g, u[j], u[j + 1], f[j]))
+    # touching points: extrema of the signed distance that reach zero
+    j = np.flatnonzero(np.sign(fp[:-1]) * np.sign(fp[1:]) < 0)
+    if len(j):
+        r = _bisect_sign(gp, u[j], u[j + 1], fp[j])
+        roots.append(r[np.abs(g(r)) <= tol * scale])
+    r = np.concatenate(roots)
+    if len(r) == 0:
+        e = np.zeros(0)
+        return Intersections(e, e, np.zeros((0, 2)), e, np.zeros(0, bool))
+    Q, th_r, _, _ = c.evaluate(r)
+    tl = (Q - p) @ d / (d @ d)
+    ang = _tangent_angle_between(th_r, np.arctan2(d[1], d[0]))
+    return _pack(r, tl, Q, ang, angle_tol, 1e-9 * scale)
+
+
+def _pieces(c: _Curve, samples, max_turn):
+    u = _sample_params(c, samples, max_turn)
+    P, th, _, _ = c.evaluate(u)
+    chord = np.hypot(*np.diff(P, axis=0).T)
+    turn = np.abs(_wrap(np.diff(th)))
+    pad = chord * (0.5 * np.minimum(turn, np.pi) + 0.1)
+    lo = np.minimum(P[:-1], P[1:]) - pad[:, None]
+    hi = np.maximum(P[:-1], P[1:]) + pad[:, None]
+    return u, P, lo, hi
+
+
+def _overlaps(lo1, hi1, lo2, hi2):
+    """Index pairs of overlapping boxes, through groups of 16 boxes first (two-level subdivision)."""
+    def groups(lo, hi, g=16):
+        starts = np.arange(0, len(lo), g)
+        return starts, np.minimum.reduceat(lo, starts, axis=0), np.maximum.reduceat(hi, starts, axis=0)
+
+    s1, glo1, ghi1 = groups(lo1, hi1)
+    s2, glo2, ghi2 = groups(lo2, hi2)
+    hit = np.all((glo1[:, None] <= ghi2[None]) & (glo2[None] <= ghi1[:, None]), axis=-1)
+    I, J = [], []
+    for a, b in zip(*np.nonzero(hit)):
+        i = np.arange(s1[a], min(s1[a] + 16, len(lo1)))
+        j = np.arange(s2[b], min(s2[b] + 16, len(lo2)))
+        ok = np.all((lo1[i][:, None] <= hi2[j][None]) & (lo2[j][None] <= hi1[i][:, None]), axis=-1)
+        ii, jj = np.nonzero(ok)
+        I.append(i[ii])
+        J.append(j[jj])
+    if not I:
+        return np.zeros(0, int), np.zeros(0, int)
+    return np.concatenate(I), np.concatenate(J)
+
+
+def _curve_intersections(c1: _Curve, c2: _Curve, samples, max_turn, tol, angle_tol, iterations=40):
+    u1, P1, lo1, hi1 = _pieces(c1, samples, max_turn)
+    u2, P2, lo2, hi2 = _pieces(c2, samples, max_turn)
+    scale = _scale_of(np.vstack([P1, P2]))
+    I, J = _overlaps(lo1, hi1, lo2, hi2)
+    e = np.zeros(0)
+    empty = Intersections(e, e, np.zeros((0, 2)), e, np.zeros(0, bool))
+    if len(I) == 0:
+        return empty
+    # start: where the two chords' lines cross, clipped to the chords
+    a0, a1 = P1[I], P1[I + 1]
+    b0, b1 = P2[J], P2[J + 1]
+    da, db, w = a1 - a0, b1 - b0, b0 - a0
+    den = da[:, 0] * db[:, 1] - da[:, 1] * db[:, 0]
+    safe = np.where(np.abs(den) > 1e-300, den, 1.0)
+    alpha = np.where(np.abs(den) > 1e-300, (w[:, 0] * db[:, 1] - w[:, 1] * db[:, 0]) / safe, 0.5)
+    beta = np.where(np.abs(den) > 1e-300, (w[:, 0] * da[:, 1] - w[:, 1] * da[:, 0]) / safe, 0.5)
+    alpha, beta = np.clip(alpha, 0, 1), np.clip(beta, 0, 1)
+    # Newton on a(u) - b(v) = 0 (Levenberg–Marquardt damping: tangencies make J singular)
+    lo_u, hi_u = u1[np.maximum(I - 1, 0)], u1[np.minimum(I + 2, len(u1) - 1)]
+    lo_v, hi_v = u2[np.maximum(J - 1, 0)], u2[np.minimum(J + 2, len(u2) - 1)]
+    uu = u1[I] + alpha * (u1[I + 1] - u1[I])
+    vv = u2[J] + beta * (u2[J + 1] - u2[J])
+    for _ in range(iterations):
+        pa, tha, _, va = c1.evaluate(uu)
+        pb, thb, _, vb = c2.evaluate(vv)
+        F = pa - pb
+        ja = va[:, None] * np.stack([np.cos(tha), np.sin(tha)], -1)
+        jb = -vb[:, None] * np.stack([np.cos(thb), np.sin(thb)], -1)
+        g11, g12, g22 = np.sum(ja * ja, 1), np.sum(ja * jb, 1), np.sum(jb * jb, 1)
+        r1, r2 = -np.sum(ja * F, 1), -np.sum(jb * F, 1)
+        mu = 1e-14 * (g11 + g22) + 1e-300
+        det = (g11 + mu) * (g22 + mu) - g12 * g12
+        du = ((g22 + mu) * r1 - g12 * r2) / det
+        dv = ((g11 + mu) * r2 - g12 * r1) / det
+        uu = np.clip(uu + du, lo_u, hi_u)
+        vv = np.clip(vv + dv, lo_v, hi_v)
+        if np.all(np.abs(du) <= 1e-15 * (1 + np.abs(uu))) and np.all(np.abs(dv) <= 1e-15 * (1 + np.abs(vv))):
+            break
+    pa, tha, _, _ = c1.evaluate(uu)
+    pb, thb, _, _ = c2.evaluate(vv)
+    ok = np.hypot(*(pa - pb).T) <= tol * scale
+    if not np.any(ok):
+        return empty
+    ang = _tangent_angle_between(tha[ok], thb[ok])
+    return _pack(uu[ok], vv[ok], 0.5 * (pa[ok] + pb[ok]), ang, angle_tol, max(1e-7 * scale, 10 * tol * scale))
+
+
+def intersections(curve, other, *, samples: int = 16, max_turn: float = np.pi / 16, tol: float = 1e-10,
+                  angle_tol: float = 1e-6) -> Intersections:
+    """Every point where ``curve`` meets ``other`` (another curve, or a :class:`Line`).
+
+    Sample chords are boxed (padded by their turning), overlapping boxes found through groups of
+    boxes, and each overlapping pair polished by damped Newton on a(u) − b(v) = 0 from where the
+    chords cross.  Against a line, the signed distance to the line is bracketed and bisected;
+    its extrema that reach the line are the touching points.
+
+    Parameters
+    ----------
+    curve, other : curves (see the module), ``other`` may be a :class:`Line` or a (2, 2) array of
+        two points of a line.
+    tol : float
+        A meeting is accepted where the two points are within ``tol`` times the curves' size.
+    angle_tol : float
+        Meetings whose tangents differ by less (radians) are reported as tangencies.
+
+    Returns
+    -------
+    Intersections
+    """
+    c1 = as_curve(curve)
+    if isinstance(other, Line):
+        return _line_intersections(c1, other, samples, max_turn, tol, angle_tol)
+    arr = None
+    if isinstance(other, (list, tuple, np.ndarray)):
+        arr = np.asarray(other, float)
+        if arr.shape != (2, 2):
+            raise InputError(f"a line is given as a Line or two points [[x0, y0], [x1, y1]]; got shape {arr.shape}")
+        return _line_intersections(c1, Line.through(arr[0], arr[1]), samples, max_turn, tol, angle_tol)
+    if other is curve:
+        raise InputError("intersections of a curve with itself are not supported: give two different curves")
+    return _curve_intersections(c1, as_curve(other), samples, max_turn, tol, angle_tol)
