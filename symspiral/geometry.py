@@ -149,7 +149,7 @@ def project(curve, q, *, samples: int = 16, max_turn: float = np.pi / 16, iterat
     --------
     >>> import numpy as np, symspiral as ss
     >>> a = np.linspace(0, np.pi, 7)
-    >>> sp = ss.interpolate(np.c_[np.cos(a), np.sin(a)])      # a half circle of radius 1
+    >>> sp = ss.interpolate(np.c_[np.cos(a), np.sin(a)], end_tangents=(np.pi / 2, 3 * np.pi / 2))  # half circle
     >>> s, d = sp.project([0.0, 3.0])
     >>> round(float(d), 12), round(float(s), 6)
     (2.0, 1.570796)
@@ -222,7 +222,7 @@ def bounding_box(curve, *, samples: int = 16, max_turn: float = np.pi / 16) -> t
     --------
     >>> import numpy as np, symspiral as ss
     >>> a = np.linspace(0, np.pi, 7)
-    >>> box = ss.interpolate(np.c_[np.cos(a), np.sin(a)]).bounding_box()
+    >>> box = ss.interpolate(np.c_[np.cos(a), np.sin(a)], end_tangents=(np.pi / 2, 3 * np.pi / 2)).bounding_box()
     >>> [round(float(v), 9) for v in box]
     [-1.0, 0.0, 1.0, 1.0]
     """
