@@ -7,7 +7,7 @@ Newton from generated kernels, and the curves around it.
 from .constraints import Curvature, Equation, Merge, Radius, Tangent
 from .errors import ConvergenceError, InputError, SymspiralError
 from .families import Family, get_family, register_family
-from . import geometry
+from . import examples, geometry
 from .geometry import Intersections, Line
 from .interpolate import interpolate
 from .batch import interpolate_many
@@ -37,6 +37,7 @@ __all__ = [
     "ConvergenceError",
     "verify",
     "geometry",
+    "examples",
     "Line",
     "Intersections",
 ]

@@ -475,6 +475,25 @@ class _Associated:
         """dσ/ds: the curve's own arclength per unit arclength of the original."""
         return self._terms(s)[3]
 
+    # -- geometry (symspiral.geometry)
+    def project(self, q, **options):
+        """Global nearest point(s) to ``q``: ``(s, distance)``, :func:`symspiral.geometry.project`."""
+        from .geometry import project
+
+        return project(self, q, **options)
+
+    def bounding_box(self, **options) -> tuple:
+        """``(xmin, ymin, xmax, ymax)``, exact: :func:`symspiral.geometry.bounding_box`."""
+        from .geometry import bounding_box
+
+        return bounding_box(self, **options)
+
+    def intersections(self, other, **options):
+        """Meetings with another curve or a line: :func:`symspiral.geometry.intersections`."""
+        from .geometry import intersections
+
+        return intersections(self, other, **options)
+
     @property
     def knots(self) -> np.ndarray:
         """Break points in s (the original's knots)."""

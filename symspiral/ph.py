@@ -653,6 +653,25 @@ class PHCubic:
         hom_xy = num @ self.frame.T + den[:, None] * np.asarray(self.p0)
         return PHOffset(base=self, distance=float(d), weights=den, weighted_points=hom_xy)
 
+    # -- geometry (symspiral.geometry)
+    def project(self, q, **options):
+        """Global nearest point(s) to ``q``: ``(t, distance)``, :func:`symspiral.geometry.project`."""
+        from .geometry import project
+
+        return project(self, q, **options)
+
+    def bounding_box(self, **options) -> tuple:
+        """``(xmin, ymin, xmax, ymax)``, exact: :func:`symspiral.geometry.bounding_box`."""
+        from .geometry import bounding_box
+
+        return bounding_box(self, **options)
+
+    def intersections(self, other, **options):
+        """Meetings with another curve or a line: :func:`symspiral.geometry.intersections`."""
+        from .geometry import intersections
+
+        return intersections(self, other, **options)
+
     def sample(self, n: int = 101) -> np.ndarray:
         """``n`` points at uniform parameter values, shape (n, 2)."""
         return self.position(np.linspace(0.0, 1.0, n))
