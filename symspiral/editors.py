@@ -23,6 +23,7 @@ good curve and puts the reason in its status line.
 from __future__ import annotations
 
 import math
+import warnings
 from typing import Callable, Optional, Sequence
 
 import numpy as np
@@ -33,8 +34,39 @@ from symspiral.ph import PHCubic
 __all__ = ["PHEditor", "SplineEditor"]
 
 
+#: back ends that draw static images (a figure from them cannot be dragged)
+_STATIC_BACKENDS = {"agg", "cairo", "pdf", "pgf", "ps", "svg", "template"}
+_warned_static = False
+
+
+def _static_backend() -> Optional[str]:
+    """The name of the current matplotlib back end if it draws static images, else None."""
+    import matplotlib
+
+    name = str(matplotlib.get_backend())
+    low = name.lower()
+    return name if (low in _STATIC_BACKENDS or "inline" in low) else None
+
+
+def _warn_if_static() -> None:
+    """Warn once per process that dragging does nothing on a static back end, and how to get another."""
+    global _warned_static
+    name = _static_backend()
+    if name is None or _warned_static:
+        return
+    _warned_static = True
+    warnings.warn(
+        f"matplotlib back end {name!r} is not interactive: the editor shows a static image and dragging does "
+        "nothing. In Jupyter, run `%matplotlib widget` first (ipympl: pip install \"symspiral[notebooks]\"); "
+        "in a script, choose an interactive back end, e.g. MPLBACKEND=QtAgg or TkAgg (needs PyQt/PySide or Tk). "
+        "The editing methods (move_point, add_point, set_points) work either way.",
+        UserWarning, stacklevel=3)
+
+
 def _new_figure(fig, layout):
     import matplotlib.pyplot as plt
+
+    _warn_if_static()
 
     if fig is None:
         fig = plt.figure(figsize=(11, 5))
@@ -272,7 +304,7 @@ class PHEditor(_DragMixin):
 def _default_interpolate(points):
     from symspiral import interpolate
 
-    return interpolate(points)
+    return interpolate(points, kind="auto")  # a clothoid span where the data inflect
 
 
 class SplineEditor(_DragMixin):
@@ -283,7 +315,8 @@ class SplineEditor(_DragMixin):
     points : array_like, shape (n+1, 2)
         Initial data points.
     interpolate : callable, optional
-        ``points -> spline``; default :func:`symspiral.interpolate`.  The spline must offer ``position(s)``
+        ``points -> spline``; default :func:`symspiral.interpolate` with ``kind="auto"`` (log spirals, a
+        clothoid span where the data inflect).  The spline must offer ``position(s)``
         (shape (m, 2)), ``radius(s)`` (signed), ``s`` (knot arclengths), ``length``, ``converged`` and
         ``residual``; failures raise :class:`~symspiral.errors.InputError` or
         :class:`~symspiral.errors.ConvergenceError`.
@@ -354,6 +387,7 @@ class SplineEditor(_DragMixin):
                 i = j + 1
         self.points = np.insert(P, i, p, axis=0)
         self._solve()
+        self._set_limits()
         return i
 
     def delete_point(self, i: int) -> None:
@@ -363,6 +397,7 @@ class SplineEditor(_DragMixin):
             return
         self.points = np.delete(self.points, i, axis=0)
         self._solve()
+        self._set_limits()
 
     def _handle_points(self) -> np.ndarray:
         return self.points
@@ -389,13 +424,26 @@ class SplineEditor(_DragMixin):
         self._redraw()
 
     def _set_limits(self) -> None:
+        """Axes around the points, the curve and its evolute (the evolute's far parts, where the curve is
+        nearly straight, are cut at three times the curve's extent from its centre)."""
         pts = self.points
         if self.spline is not None:
             pts = np.vstack([pts, self.spline.position(np.linspace(0, float(self.spline.length), 50))])
         lo, hi = pts.min(axis=0), pts.max(axis=0)
-        pad = 0.3 * max(float(np.max(hi - lo)), 1e-9)
+        ev = np.asarray(self._evolute.get_xydata(), float).reshape(-1, 2)
+        ev = ev[np.all(np.isfinite(ev), axis=1)]
+        if len(ev):
+            mid, half = 0.5 * (lo + hi), 1.5 * max(float(np.max(hi - lo)), 1e-9)
+            ev = ev[np.all(np.abs(ev - mid) <= 2 * half, axis=1)]
+            if len(ev):
+                lo, hi = np.minimum(lo, ev.min(axis=0)), np.maximum(hi, ev.max(axis=0))
+        pad = 0.1 * max(float(np.max(hi - lo)), 1e-9)
         self.ax.set_xlim(lo[0] - pad, hi[0] + pad)
         self.ax.set_ylim(lo[1] - pad, hi[1] + pad)
+
+    def _released(self) -> None:
+        self._set_limits()  # after a drag: the new curve and its evolute in view
+        self.fig.canvas.draw_idle()
 
     def _evolute_points(self, spl, s: np.ndarray, q: np.ndarray, rho: np.ndarray) -> np.ndarray:
         """Centres of curvature ``q + rho * n``, ``n`` the left unit normal."""

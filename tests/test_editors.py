@@ -175,3 +175,60 @@ def test_spline_editor_with_the_core_solver():
     ed.move_point(2, (2.0, 0.0))
     if ed.error is not None:
         assert ed.spline is good and "last good" in ed.status
+
+
+def test_editors_warn_once_on_a_static_back_end(monkeypatch):
+    import symspiral.editors as editors
+
+    monkeypatch.setattr(editors, "_warned_static", False)
+    with pytest.warns(UserWarning, match=r"not interactive.*%matplotlib widget.*MPLBACKEND"):
+        PHEditor()
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the second editor stays quiet
+        SplineEditor([[0, 0], [1, 0.5], [2, 0.6]], interpolate=_Line)
+
+
+class _Line:
+    """A stand-in spline: the data polygon's first leg as a straight line (radius infinite)."""
+
+    def __init__(self, p):
+        self.p = np.asarray(p, float)
+        self.length = float(np.hypot(*(self.p[1] - self.p[0])))
+        self.s = np.array([0.0, self.length])
+        self.converged, self.residual = True, 0.0
+
+    def position(self, s):
+        u = np.asarray(s, float)[:, None] / self.length
+        return self.p[0] + u * (self.p[1] - self.p[0])
+
+    def radius(self, s):
+        return np.full(np.shape(s), np.inf)
+
+
+def test_static_back_end_detection(monkeypatch):
+    import matplotlib as mpl
+
+    import symspiral.editors as editors
+
+    for name, static in (("agg", True), ("module://matplotlib_inline.backend_inline", True),
+                         ("QtAgg", False), ("module://ipympl.backend_nbagg", False)):
+        monkeypatch.setattr(mpl, "get_backend", lambda n=name: n)
+        assert (editors._static_backend() is not None) == static, name
+
+
+@pytest.mark.skipif(_core_interpolate() is None, reason="needs the core solver")
+def test_spline_editor_takes_inflections_and_keeps_the_evolute_in_view():
+    pts = [[0, 0], [1, 0.6], [2, 0.8], [3, 0.5], [4, -0.2], [5, -0.5], [6, -0.4]]  # an S-bend
+    ed = SplineEditor(pts)
+    assert ed.error is None, ed.status
+    assert "clothoid" in ed.spline.families  # kind="auto": the inflection is a clothoid span
+    ev = ed._evolute.get_xydata()
+    ev = ev[np.all(np.isfinite(ev), axis=1)]
+    (x0, x1), (y0, y1) = ed.ax.get_xlim(), ed.ax.get_ylim()
+    P = np.asarray(pts, float)
+    near = ev[np.all(np.abs(ev - P.mean(axis=0)) <= 3 * np.ptp(P, axis=0).max(), axis=1)]
+    assert len(near) and np.all((near[:, 0] >= x0) & (near[:, 0] <= x1) & (near[:, 1] >= y0) & (near[:, 1] <= y1))
+    drag(ed.fig, ed.ax, (3, 0.5), [(3.0, 1.5), (3.0, 2.5)])  # after a drag the limits follow
+    assert ed.ax.get_ylim()[1] >= 2.5
