@@ -88,7 +88,70 @@ def register(sub) -> None:
     s.add_argument("--tol", type=float, default=1e-12, help="Newton tolerance (default 1e-12)")
     s.add_argument("--maxiter", type=int, default=50, help="Newton iteration cap (default 50)")
     s.add_argument("--plot", metavar="OUT.png", help="also draw the curve and its radius graph")
+    s.add_argument("--backend", default="auto", choices=sorted(BACKEND_CHOICES),
+                   help="span kernels: numpy, c (compiled; numpy with a warning without a C compiler) or auto "
+                        "(default; today the numpy kernels, interpolate's default)")
+    s.add_argument("-v", "--verbose", action="store_true",
+                   help="print the residual of every Newton iteration on stderr")
     s.set_defaults(func=_solve)
+
+
+#: ``--backend`` choices and the ``interpolate(backend=...)`` each stands for.  "auto" is the numpy kernels,
+#: interpolate's own default, until the solver picks a back end by itself.
+BACKEND_CHOICES = {"auto": "numpy", "numpy": "numpy", "c": "c"}
+
+
+class SolveMonitor:
+    """``interpolate(callback=...)`` for the command line: the residual per iteration on stderr
+    (``verbose``), else a progress indication once a solve has run longer than ``delay`` seconds
+    (a tqdm bar when tqdm is installed and stderr is a terminal, else one line per second)."""
+
+    def __init__(self, verbose: bool = False, maxiter: int = 50, delay: float = 1.0, stream=None, clock=None):
+        import time
+
+        self.verbose = verbose
+        self.maxiter = maxiter
+        self.delay = delay
+        self.stream = stream if stream is not None else sys.stderr
+        self.clock = clock or time.monotonic
+        self.start = self.clock()
+        self.last_line = None
+        self.bar = None
+        self.shown = False
+
+    def __call__(self, iteration, u, residual) -> None:
+        if self.verbose:
+            print(f"iteration {iteration}: residual {residual:.3e}", file=self.stream, flush=True)
+            return
+        now = self.clock()
+        if now - self.start < self.delay:
+            return
+        if not self.shown:
+            self.shown = True
+            self.bar = self._tqdm()
+        if self.bar is not None:
+            self.bar.n = min(iteration, self.maxiter)
+            self.bar.set_postfix_str(f"residual {residual:.2e}", refresh=False)
+            self.bar.refresh()
+        elif self.last_line is None or now - self.last_line >= 1.0:
+            self.last_line = now
+            print(f"solving: iteration {iteration}, residual {residual:.2e}, {now - self.start:.1f} s",
+                  file=self.stream, flush=True)
+
+    def _tqdm(self):
+        isatty = getattr(self.stream, "isatty", None)
+        if not (isatty and isatty()):
+            return None
+        try:
+            from tqdm import tqdm
+        except ImportError:
+            return None
+        return tqdm(total=self.maxiter, desc="Newton", unit="it", file=self.stream, leave=False)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
 
 
 def save_figure(fig, path: str) -> None:
@@ -131,6 +194,7 @@ def _solve(args) -> int:
         if ext not in supported:
             raise InputError(f"--plot {args.plot}: use one of the extensions {', '.join(sorted(supported))}")
     pts = read_points(args.points)
+    monitor = SolveMonitor(verbose=args.verbose, maxiter=args.maxiter)
     mult = None
     if args.multiplicity:
         try:
@@ -153,7 +217,10 @@ def _solve(args) -> int:
         release=args.release,
         tol=args.tol,
         maxiter=args.maxiter,
+        backend=BACKEND_CHOICES[args.backend],
+        callback=monitor,
     )
+    monitor.close()
     text = spline.to_json()
     if args.plot:
         import matplotlib

@@ -102,3 +102,49 @@ def test_non_convergence_exit_3_leaves_no_file(csv_file, tmp_path):
 def test_usage_error_is_one_line():
     r = run("solve")
     assert r.returncode == 2 and r.stderr.startswith("error: ") and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_solve_verbose_prints_every_newton_residual(csv_file):
+    path, _ = csv_file
+    r = run("solve", str(path), "--verbose")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    lines = [ln for ln in r.stderr.splitlines() if ln.startswith("iteration ")]
+    printed = [float(ln.rsplit(" ", 1)[1]) for ln in lines]
+    assert len(printed) == len(d["residual_history"])
+    assert np.allclose(printed, d["residual_history"], rtol=1e-3)  # printed to 4 digits
+    assert run("solve", str(path)).stderr == ""  # quiet without it (a fast solve shows no progress)
+
+
+def test_solve_backends_agree(csv_file):
+    path, _ = csv_file
+    out = {}
+    for b in ("auto", "numpy", "c"):
+        r = run("solve", str(path), "--backend", b)
+        assert r.returncode == 0, r.stderr
+        out[b] = json.loads(r.stdout)
+    for b in ("numpy", "c"):
+        assert np.allclose(out[b]["rho"], out["auto"]["rho"], rtol=1e-11)
+        assert np.allclose(out[b]["theta"], out["auto"]["theta"], rtol=0, atol=1e-11)
+    r = run("solve", str(path), "--backend", "fortran")
+    assert r.returncode == 2 and "invalid choice" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_solve_monitor_shows_progress_only_after_a_second():
+    import io
+
+    from symspiral.cli import SolveMonitor
+
+    t = [0.0]
+    buf = io.StringIO()
+    mon = SolveMonitor(stream=buf, clock=lambda: t[0], delay=1.0)
+    for it, tt in enumerate([0.1, 0.5, 0.9]):
+        t[0] = tt
+        mon(it, None, 10.0 ** -it)
+    assert buf.getvalue() == ""
+    for it, tt in enumerate([1.2, 1.5, 2.3, 2.4], start=3):
+        t[0] = tt
+        mon(it, None, 10.0 ** -it)
+    lines = buf.getvalue().splitlines()  # not a terminal: one line per second at most
+    assert [ln.split(",")[0] for ln in lines] == ["solving: iteration 3", "solving: iteration 5"]
+    mon.close()
