@@ -584,14 +584,14 @@ class Intersections:
         return len(self.s)
 
 
-def _pack(s, t, pts, ang, angle_tol, dedupe):
-    order = np.argsort(s, kind="stable")
+def _pack(s, t, pts, ang, angle_tol, dedupe, ds_tol=np.inf, dt_tol=np.inf):
+    """Sorted along the first curve, with the copies of one meeting (found from neighbouring pieces:
+    close in both parameters and in space) kept once."""
+    order = np.lexsort((t, s))
     s, t, pts, ang = s[order], t[order], pts[order], ang[order]
-    keep = np.ones(len(s), bool)
-    for a in range(1, len(s)):  # merge duplicates (found from two neighbouring pieces)
-        prev = np.flatnonzero(keep[:a])
-        if len(prev) and np.min(np.hypot(*(pts[prev] - pts[a]).T)) <= dedupe:
-            keep[a] = False
+    same = ((np.abs(np.diff(s)) <= ds_tol) & (np.abs(np.diff(t)) <= dt_tol)
+            & (np.hypot(*np.diff(pts, axis=0).T) <= dedupe))
+    keep = np.r_[True, ~same]
     s, t, pts, ang = s[keep], t[keep], pts[keep], ang[keep]
     return Intersections(s, t, pts.reshape(-1, 2), ang, ang <= angle_tol)
 
@@ -640,7 +640,7 @@ def _line_intersections(c: _Curve, line: Line, samples, max_turn, tol, angle_tol
     Q, th_r, _, _ = c.evaluate(r)
     tl = (Q - p) @ d / (d @ d)
     ang = _tangent_angle_between(th_r, np.arctan2(d[1], d[0]))
-    return _pack(r, tl, Q, ang, angle_tol, 1e-9 * scale)
+    return _pack(r, tl, Q, ang, angle_tol, 1e-9 * scale, 1e-9 * (c.domain[1] - c.domain[0]))
 
 
 def _pieces(c: _Curve, samples, max_turn):
@@ -654,26 +654,22 @@ def _pieces(c: _Curve, samples, max_turn):
     return u, P, lo, hi
 
 
-def _overlaps(lo1, hi1, lo2, hi2):
-    """Index pairs of overlapping boxes, through groups of 16 boxes first (two-level subdivision)."""
-    def groups(lo, hi, g=16):
+def _overlaps(lo1, hi1, lo2, hi2, g: int = 16):
+    """Index pairs of overlapping boxes, through groups of ``g`` boxes first (two-level subdivision)."""
+    def groups(lo, hi):
         starts = np.arange(0, len(lo), g)
         return starts, np.minimum.reduceat(lo, starts, axis=0), np.maximum.reduceat(hi, starts, axis=0)
 
     s1, glo1, ghi1 = groups(lo1, hi1)
     s2, glo2, ghi2 = groups(lo2, hi2)
-    hit = np.all((glo1[:, None] <= ghi2[None]) & (glo2[None] <= ghi1[:, None]), axis=-1)
-    I, J = [], []
-    for a, b in zip(*np.nonzero(hit)):
-        i = np.arange(s1[a], min(s1[a] + 16, len(lo1)))
-        j = np.arange(s2[b], min(s2[b] + 16, len(lo2)))
-        ok = np.all((lo1[i][:, None] <= hi2[j][None]) & (lo2[j][None] <= hi1[i][:, None]), axis=-1)
-        ii, jj = np.nonzero(ok)
-        I.append(i[ii])
-        J.append(j[jj])
-    if not I:
-        return np.zeros(0, int), np.zeros(0, int)
-    return np.concatenate(I), np.concatenate(J)
+    A, B = np.nonzero(np.all((glo1[:, None] <= ghi2[None]) & (glo2[None] <= ghi1[:, None]), axis=-1))
+    ar = np.arange(g)
+    i = np.minimum(s1[A][:, None, None] + ar[None, :, None], len(lo1) - 1)  # (hits, g, 1)
+    j = np.minimum(s2[B][:, None, None] + ar[None, None, :], len(lo2) - 1)  # (hits, 1, g)
+    valid = (s1[A][:, None, None] + ar[None, :, None] < len(lo1)) & (s2[B][:, None, None] + ar[None, None, :] < len(lo2))
+    ok = valid & np.all((lo1[i] <= hi2[j]) & (lo2[j] <= hi1[i]), axis=-1)
+    h, a, b = np.nonzero(ok)
+    return i[h, a, 0], j[h, 0, b]
 
 
 def _curve_intersections(c1: _Curve, c2: _Curve, samples, max_turn, tol, angle_tol, iterations=40):
@@ -721,7 +717,11 @@ def _curve_intersections(c1: _Curve, c2: _Curve, samples, max_turn, tol, angle_t
     if not np.any(ok):
         return empty
     ang = _tangent_angle_between(tha[ok], thb[ok])
-    return _pack(uu[ok], vv[ok], 0.5 * (pa[ok] + pb[ok]), ang, angle_tol, max(1e-7 * scale, 10 * tol * scale))
+    w1 = c1.domain[1] - c1.domain[0]
+    w2 = c2.domain[1] - c2.domain[0]
+    # a tangency is polished only to about sqrt(tol) in the parameters: copies lie that close
+    return _pack(uu[ok], vv[ok], 0.5 * (pa[ok] + pb[ok]), ang, angle_tol, max(1e-7 * scale, 10 * tol * scale),
+                 1e-4 * w1, 1e-4 * w2)
 
 
 def intersections(curve, other, *, samples: int = 16, max_turn: float = np.pi / 16, tol: float = 1e-10,
