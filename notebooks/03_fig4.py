@@ -23,25 +23,72 @@
 
 # %%
 # %matplotlib inline
+import matplotlib.pyplot as plt
 import numpy as np
 
-from symspiral import figures
+import symspiral as ss
+from symspiral.associated import offset_via_evolute
 
-res = figures.kuroda_fig4(keep=True)
+p = ss.examples.points("kuroda_fig2")
+sp = ss.interpolate(p, end_tangents="free")  # minimum-norm Newton
+ev = sp.evolute()
+inv = sp.involute("eq18")
+approx = inv.approximate(1e-3)  # a G2 log-spiral spline through points of the exact involute
+print(f"{sp.iterations} iterations, residual {sp.residual:.1e}; c (eq. 18) = {inv.c:.4f}; "
+      f"approximation: {approx.n_spans} spans, {approx.max_distance:.1e} from the involute")
 
 # %% [markdown]
-# (b) the involute's radius: approximation ρ*(s) and the exact ρ_I(s) shifted by −5; (c) the curve's
-# radius; (d) the evolute's radius.  The paper: "the slopes of the radius of corresponding segments are
-# equal" — curve and evolute, segment by segment:
+# The offsets: unwinding a string of length c from the evolute (switching branch at its cusps) is the
+# offset at w = ρ0 − c; eq. (16) gives the same curve as r + wN directly.
 
 # %%
-D = res.data
-print("curve   dρ/ds per segment:", np.round(D["rates"], 6))
-print("evolute dρ/dσ per segment:", np.round(D["evolute_rates"], 6))
-print("largest difference:", np.max(np.abs(np.subtract(D["rates"], D["evolute_rates"]))))
-A = D["approximation"]
-print(f"eq. (18): c = {D['c_eq18']:.4f}; involute approximated by {A['spans']} log-spiral spans within "
-      f"{A['max_distance']:.2e} (asked {A['tol']:g}), radius within {A['max_radius_deviation']:.3f}")
-for k, o in D["offsets"].items():
-    print(f"offset for c = {k} ρ0 (w = {o['w']:+.3f}): drawn as an involute of the evolute, "
-          f"{o['max_gap_to_eq16']:.1e} from eq. (16)")
+s = np.linspace(0, sp.length, 600)
+rho0 = float(sp.rho[0])
+offsets = {}
+for k in (2.0, 1.5, 0.5):
+    w = rho0 - k * rho0
+    offsets[k] = (w, offset_via_evolute(sp, w, s), sp.offset(w).position(s))
+
+fig = plt.figure(figsize=(10.5, 8))
+gs = fig.add_gridspec(2, 3, height_ratios=[3.2, 1.5])
+ax = fig.add_subplot(gs[0, :])
+for curve, style, label in ((sp, "k-", "curve"), (ev, "C0-", "evolute (log-spiral spline)"),
+                            (approx, "k:", f"involute's log-spiral approximation ({approx.n_spans} spans)")):
+    _, xy = curve.sample(48)
+    ax.plot(xy[:, 0], xy[:, 1], style, lw=1.2, label=label)
+xi = inv.position(s)
+ax.plot(xi[:, 0], xi[:, 1], "C2-", lw=0.9, label=f"involute, eq. (15), c = {inv.c:.2f}")
+for k, (w, via, _) in offsets.items():
+    ax.plot(via[:, 0], via[:, 1], "--", color="C4", lw=0.9, label="offsets, c = 2, 1.5, 0.5 ρ0" if k == 2 else None)
+ax.plot(p[:, 0], p[:, 1], "o", mfc="white", mec="k", ms=5, zorder=5)
+ax.set_aspect("equal", adjustable="datalim")
+ax.legend(fontsize=7)
+axb, axc, axd = (fig.add_subplot(gs[1, j]) for j in range(3))
+sa, _ = approx.sample(48)
+axb.plot(sa, approx.radius(sa), "k-", label="approximation")
+axb.set_title("(b) radius of the involute's approximation", fontsize=8)
+for a, curve, title in ((axc, sp, "(c) radius of the curve"), (axd, ev, "(d) radius of the evolute")):
+    u, _ = curve.sample(48)
+    a.plot(u, curve.radius(u), "k-")
+    a.set_title(title, fontsize=8)
+fig.tight_layout()
+plt.show()
+
+# %% [markdown]
+# ## The claims, checked
+#
+# "The slopes of the radius of corresponding segments are equal" (curve and evolute); the approximation is
+# within its tolerance; the offsets drawn from the evolute are eq. (16).
+
+# %%
+ra, rb = sp.span_radii()
+era, erb = ev.span_radii()
+rate, erate = (rb - ra) / sp.ds, (erb - era) / ev.ds
+print("curve   dρ/ds per segment:", np.round(rate, 6))
+print("evolute dρ/dσ per segment:", np.round(erate, 6))
+assert np.allclose(rate, erate, rtol=0, atol=1e-12)
+assert approx.max_distance <= 1e-3
+for k, (w, via, exact) in offsets.items():
+    gap = np.max(np.hypot(*(via - exact).T))
+    print(f"c = {k} ρ0 (w = {w:+.3f}): involute of the evolute vs eq. (16): {gap:.1e}")
+    assert gap < 1e-10

@@ -18,14 +18,48 @@
 
 # %%
 # %matplotlib inline
-from symspiral import figures
+import matplotlib.pyplot as plt
+import numpy as np
 
-print(figures.POINT_SETS["kuroda_fig5"]["note"])
-res = figures.kuroda_fig5(keep=True)
+import symspiral as ss
+
+p = ss.examples.points("kuroda_fig5")
+print(ss.examples.note("kuroda_fig5"))
+sp = ss.interpolate(p, kind="auto")
+cub = ss.cubic_interpolant(p)
+print("span families:", sp.families)
 
 # %%
-D = res.data
-print("span families:", D["families"])
-print(f"inflection at s = {D['inflection_s'][0]:.3f}")
-print(f"length: spline {D['spline_length']:.4f}, cubic {D['cubic_length']:.4f} "
-      f"(the spline is {D['cubic_length'] - D['spline_length']:.4f} shorter, as in the paper)")
+s, xy = sp.sample(64)
+kap = sp.curvature(s)  # finite through the inflection
+u = np.linspace(cub.u[0], cub.u[-1], 2000)
+speed = np.hypot(*cub.spline(u, 1).T)
+s_cub = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(u))])
+kc = cub.curvature(u)
+fig, axes = plt.subplots(2, 2, figsize=(8, 7), gridspec_kw={"height_ratios": [3, 1.5]})
+for col, (pts, sk, k, title) in enumerate(((xy, s, kap, f"(a) spline, length {sp.length:.2f}"),
+                                           (cub.position(u), s_cub, kc, f"(b) cubic, length {cub.length:.2f}"))):
+    axes[0, col].plot(pts[:, 0], pts[:, 1], "k-")
+    axes[0, col].plot(p[:, 0], p[:, 1], "o", mfc="white", mec="k", ms=5, zorder=5)
+    axes[0, col].set_aspect("equal", adjustable="datalim")
+    axes[0, col].set_title(title, fontsize=9)
+    with np.errstate(divide="ignore"):
+        axes[1, col].plot(sk, np.where(np.abs(k) > 0.1, 1 / k, np.nan), "k-")
+    axes[1, col].set_ylim(-10, 10)
+    axes[1, col].axhline(0, color="0.7", lw=0.5)
+fig.tight_layout()
+plt.show()
+
+# %% [markdown]
+# ## The claims, checked
+#
+# The 4th span (index 3) is the clothoid, the inflection lies inside it, and the spline is shorter than the
+# cubic.
+
+# %%
+assert sp.families[3] == "clothoid" and sp.families.count("clothoid") == 1
+inflection = s[:-1][np.sign(kap[1:]) != np.sign(kap[:-1])]
+print(f"inflection at s = {inflection[0]:.3f}, inside span 3: [{sp.s[3]:.3f}, {sp.s[4]:.3f}]")
+assert len(inflection) == 1 and sp.s[3] < inflection[0] < sp.s[4]
+print(f"length: spline {sp.length:.4f}, cubic {cub.length:.4f}: shorter by {cub.length - sp.length:.4f}")
+assert sp.length < cub.length

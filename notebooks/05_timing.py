@@ -19,21 +19,55 @@
 # the iterate has 5 and 6 correct significant digits.
 
 # %%
+# %matplotlib inline
+import time
+
 import matplotlib.pyplot as plt
-from IPython.display import Markdown, display
+import numpy as np
 
-from symspiral import figures
+import symspiral as ss
 
-res = figures.timing(repeats=10)
-display(Markdown(res.text))
+p = ss.examples.points("kuroda_fig2")
+
+
+def digits(iterates):
+    """Correct significant digits of each iterate against the last: −log10(max|u_k − u*| / max|u*|)."""
+    u_star = iterates[-1]
+    err = [np.max(np.abs(u - u_star)) / np.max(np.abs(u_star)) for u in iterates]
+    return [16.0 if e <= 1e-16 else min(16.0, -np.log10(e)) for e in err]
+
+
+rows = {}
+for form in ("full", "reduced"):
+    its = []  # the Newton iterate after each step, through interpolate's callback
+    sp = ss.interpolate(p, formulation=form, callback=lambda k, u, r: its.append(np.array(u, float)))
+    dig = digits(its)
+    times = []
+    for _ in range(10):
+        t0 = time.perf_counter()
+        ss.interpolate(p, formulation=form)
+        times.append(time.perf_counter() - t0)
+    rows[form] = dict(unknowns=len(its[0]), digits=dig, seconds=float(np.median(times)),
+                      to5=next(k for k, d in enumerate(dig) if d >= 5), to6=next(k for k, d in enumerate(dig) if d >= 6))
+    print(f"{form:8s}: {rows[form]['unknowns']:2d} unknowns, 5 digits after {rows[form]['to5']} iterations, "
+          f"6 after {rows[form]['to6']}, {sp.iterations} to 1e-12; {1e3 * rows[form]['seconds']:.1f} ms per solve")
 
 # %%
 fig, ax = plt.subplots(figsize=(5, 3))
 for form in ("full", "reduced"):
-    ax.plot(res.data["ours"][form]["digits"], "o-", label=form)
+    ax.plot(rows[form]["digits"], "o-", label=form)
 ax.axhline(5, color="0.7", lw=0.7)
 ax.axhline(6, color="0.7", lw=0.7)
 ax.set_xlabel("Newton iteration")
 ax.set_ylabel("correct digits")
 ax.legend()
 plt.show()
+
+# %% [markdown]
+# Both converge quadratically; the two systems have the same solution (θ eliminated is still there):
+
+# %%
+full, reduced = ss.interpolate(p), ss.interpolate(p, formulation="reduced")
+print("largest difference in the radii:", np.max(np.abs(full.rho - reduced.rho)))
+assert np.allclose(full.rho, reduced.rho, rtol=1e-9)
+assert rows["reduced"]["unknowns"] < rows["full"]["unknowns"]
