@@ -476,6 +476,12 @@ class _Associated:
         return self._terms(s)[3]
 
     # -- geometry (symspiral.geometry)
+    def derivative(self, s, order: int = 1) -> np.ndarray:
+        """d^order position / ds^order (orders 1–3): :func:`symspiral.geometry.derivative`."""
+        from .geometry import derivative
+
+        return derivative(self, s, order)
+
     def project(self, q, **options):
         """Global nearest point(s) to ``q``: ``(s, distance)``, :func:`symspiral.geometry.project`."""
         from .geometry import project

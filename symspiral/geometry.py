@@ -491,7 +491,8 @@ def transformed(spline, matrix):
 # ------------------------------------------------------------------------------------ derivatives
 @functools.lru_cache(maxsize=None)
 def _curvature_rate_kernel(key: str):
-    """dκ/ds on a canonical span, ``(t, a, b, L) -> array``: sympy's derivative of the declared profile."""
+    """dκ/ds and d²κ/ds² on a canonical span, ``(t, a, b, L) -> {"dk", "ddk"}``: sympy's derivatives of the
+    declared profile (s = L t)."""
     import sympy
 
     from .codegen.bundle import make_bundle
@@ -499,38 +500,67 @@ def _curvature_rate_kernel(key: str):
 
     d = derive(key)
     S = d.symbols
-    expr = sympy.diff(d.curvature, S["t"]) / S["L"]
-    return make_bundle((S["t"], S["a"], S["b"], S["L"]), {"dk": expr}, "numpy", name="dkappa")
+    t, L = S["t"], S["L"]
+    dk = sympy.diff(d.curvature, t) / L
+    ddk = sympy.diff(d.curvature, t, 2) / L**2
+    return make_bundle((t, S["a"], S["b"], L), {"dk": dk, "ddk": ddk}, "numpy", name="dkappa")
 
 
-def derivative(spline, s, order: int = 1) -> np.ndarray:
-    """Derivative of order 1, 2 or 3 of the position with respect to arclength, shape ``s.shape + (2,)``.
-
-    r' = T, r'' = κN, r''' = κ'N − κ²T (Frenet); κ' is sympy's derivative of the family's profile.
-    """
-    _require_spline(spline, "derivative")
-    if order not in (1, 2, 3) or isinstance(order, bool):
-        raise InputError(f"derivative order must be 1, 2 or 3, not {order!r}")
-    s = np.asarray(s, float)
-    shape = s.shape
-    s = s.ravel()
-    x, y, th, _, k = spline._eval(s, with_curvature=True)
+def _spline_jet(spline, s: np.ndarray, kmax: int) -> list:
+    """[r', r'', ...] up to order ``kmax`` (at most 4) of a spline at arclengths ``s`` (flat), each (m, 2)."""
+    _, _, th, _, k = spline._eval(s, with_curvature=True)
     T = np.stack([np.cos(th), np.sin(th)], axis=-1)
-    Nn = np.stack([-np.sin(th), np.cos(th)], axis=-1)
-    if order == 1:
-        out = T
-    elif order == 2:
-        out = k[:, None] * Nn
-    else:
+    N = np.stack([-np.sin(th), np.cos(th)], axis=-1)
+    out = [T, k[:, None] * N]
+    if kmax >= 3:
         i, t = spline._locate(s)
         a, b = spline.span_end_values()
         fams = np.asarray(spline.families, dtype=object)[i]
         dk = np.empty(len(s))
+        ddk = np.empty(len(s))
         for name in dict.fromkeys(fams.tolist()):
             sel = fams == name
             j = i[sel]
-            dk[sel] = np.broadcast_to(_curvature_rate_kernel(name)(t[sel], a[j], b[j], spline.ds[j])["dk"], j.shape)
-        out = dk[:, None] * Nn - (k * k)[:, None] * T
+            res = _curvature_rate_kernel(name)(t[sel], a[j], b[j], spline.ds[j])
+            dk[sel] = np.broadcast_to(res["dk"], j.shape)
+            ddk[sel] = np.broadcast_to(res["ddk"], j.shape)
+        out.append(dk[:, None] * N - (k * k)[:, None] * T)  # r(3) = κ'N − κ²T
+        out.append((ddk - k**3)[:, None] * N - (3 * k * dk)[:, None] * T)  # r(4) = (κ'' − κ³)N − 3κκ'T
+    return out[:kmax]
+
+
+def derivative(curve, s, order: int = 1) -> np.ndarray:
+    """Derivative of order 1, 2 or 3 of a curve's position with respect to its parameter, shape ``s.shape + (2,)``.
+
+    Spline (arclength s): r' = T, r'' = κN, r(3) = κ'N − κ²T (Frenet), κ' from sympy's derivative of the
+    family's profile.  Offset r + wN (parameter: the original's s): r(k) + w J r(k+1), J the quarter turn;
+    involute r + (c − s)T: (1 − k) r(k) + (c − s) r(k+1).  PHCubic (parameter t): the derivatives of its
+    Bézier form.
+    """
+    from .spline import Spline
+
+    if order not in (1, 2, 3) or isinstance(order, bool):
+        raise InputError(f"derivative order must be 1, 2 or 3, not {order!r}")
+    s = np.asarray(s, float)
+    shape = s.shape
+    u = s.ravel()
+    if isinstance(curve, Spline):
+        out = _spline_jet(curve, u, order)[order - 1]
+    elif hasattr(curve, "spline") and hasattr(curve, "w"):  # Offset
+        jet = _spline_jet(curve.spline, u, order + 1)
+        nxt = jet[order]
+        out = jet[order - 1] + curve.w * np.stack([-nxt[:, 1], nxt[:, 0]], axis=-1)
+    elif hasattr(curve, "spline") and hasattr(curve, "c"):  # Involute
+        jet = _spline_jet(curve.spline, u, order + 1)
+        out = (1 - order) * jet[order - 1] + (curve.c - u)[:, None] * jet[order]
+    elif hasattr(curve, "control_points") and hasattr(curve, "hodograph"):  # PHCubic, degree 3
+        from .ph import _bernstein_eval
+
+        P = np.asarray(curve.control_points, float)
+        D = np.diff(P, n=order, axis=0) * {1: 3.0, 2: 6.0, 3: 6.0}[order]  # 3!/(3 − k)!
+        out = np.asarray(_bernstein_eval(D, u), float).reshape(-1, 2)
+    else:
+        raise InputError(f"derivative needs a Spline, an involute or offset, or a PHCubic; got {type(curve).__name__}")
     return out.reshape(shape + (2,))
 
 

@@ -654,6 +654,12 @@ class PHCubic:
         return PHOffset(base=self, distance=float(d), weights=den, weighted_points=hom_xy)
 
     # -- geometry (symspiral.geometry)
+    def derivative(self, t, order: int = 1) -> np.ndarray:
+        """d^order position / dt^order (orders 1–3): :func:`symspiral.geometry.derivative`."""
+        from .geometry import derivative
+
+        return derivative(self, t, order)
+
     def project(self, q, **options):
         """Global nearest point(s) to ``q``: ``(t, distance)``, :func:`symspiral.geometry.project`."""
         from .geometry import project
