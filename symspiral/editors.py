@@ -60,7 +60,7 @@ def _warn_if_static() -> None:
         "nothing. In Jupyter, run `%matplotlib widget` first (ipympl: pip install \"symspiral[notebooks]\"); "
         "in a script, choose an interactive back end, e.g. MPLBACKEND=QtAgg or TkAgg (needs PyQt/PySide or Tk). "
         "The editing methods (move_point, add_point, set_points) work either way.",
-        UserWarning, stacklevel=3)
+        UserWarning, stacklevel=4)  # the line that made the editor
 
 
 def _new_figure(fig, layout):

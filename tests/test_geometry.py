@@ -398,3 +398,26 @@ def test_derivatives_of_offsets_involutes_and_ph_cubics(splines):
             got = curve.derivative(u, order)
             assert np.max(np.abs(got - fd)) < 1e-6 * (1 + np.max(np.abs(got))), (type(curve).__name__, order)
     assert np.allclose(ph.derivative(0.3, 1), ph.hodograph(0.3), rtol=1e-14, atol=1e-15)
+
+
+def test_properties_under_random_similarities_and_cuts(splines):
+    hyp = pytest.importorskip("hypothesis")
+    st = pytest.importorskip("hypothesis.strategies")
+    sp = splines["logspiral"]
+    s = np.linspace(0, sp.length, 97)
+
+    @hyp.settings(max_examples=30, deadline=None)
+    @hyp.given(angle=st.floats(-7, 7), scale=st.floats(0.01, 100), dx=st.floats(-50, 50), dy=st.floats(-50, 50),
+               mirror=st.booleans(), cut=st.floats(0.001, 0.999))
+    def check(angle, scale, dx, dy, mirror, cut):
+        M = _similarity(angle, scale, (dx, dy), mirror)
+        t = sp.transformed(M)
+        want = sp.position(s) @ M[:, :2].T + M[:, 2]
+        assert np.max(np.abs(t.position(scale * s) - want)) < 1e-12 * (scale * sp.length + abs(dx) + abs(dy))
+        a, b = t.split(cut * t.length)
+        r = b.reverse()  # the tail, run backwards, ends where the cut was
+        assert np.allclose(r.position(r.length), a.position(a.length), rtol=0, atol=1e-11 * t.length)
+        box = np.array(t.bounding_box())
+        assert np.all(box[:2] <= want.min(0) + 1e-12 * scale) and np.all(box[2:] >= want.max(0) - 1e-12 * scale)
+
+    check()
