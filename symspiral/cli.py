@@ -88,17 +88,12 @@ def register(sub) -> None:
     s.add_argument("--tol", type=float, default=1e-12, help="Newton tolerance (default 1e-12)")
     s.add_argument("--maxiter", type=int, default=50, help="Newton iteration cap (default 50)")
     s.add_argument("--plot", metavar="OUT.png", help="also draw the curve and its radius graph")
-    s.add_argument("--backend", default="auto", choices=sorted(BACKEND_CHOICES),
+    s.add_argument("--backend", default="auto", choices=["auto", "c", "numpy"],
                    help="span kernels: numpy, c (compiled; numpy with a warning without a C compiler) or auto "
-                        "(default; today the numpy kernels, interpolate's default)")
+                        "(default: interpolate's own default back end, today numpy)")
     s.add_argument("-v", "--verbose", action="store_true",
                    help="print the residual of every Newton iteration on stderr")
     s.set_defaults(func=_solve)
-
-
-#: ``--backend`` choices and the ``interpolate(backend=...)`` each stands for.  "auto" is the numpy kernels,
-#: interpolate's own default, until the solver picks a back end by itself.
-BACKEND_CHOICES = {"auto": "numpy", "numpy": "numpy", "c": "c"}
 
 
 class SolveMonitor:
@@ -217,8 +212,9 @@ def _solve(args) -> int:
         release=args.release,
         tol=args.tol,
         maxiter=args.maxiter,
-        backend=BACKEND_CHOICES[args.backend],
         callback=monitor,
+        # "auto" leaves the choice to interpolate (its default back end; numpy until it picks by itself)
+        **({} if args.backend == "auto" else {"backend": args.backend}),
     )
     monitor.close()
     text = spline.to_json()
