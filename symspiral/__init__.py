@@ -38,12 +38,18 @@ _EXPORTS = {
     "SymspiralError": "symspiral.errors",
     "InputError": "symspiral.errors",
     "ConvergenceError": "symspiral.errors",
+    "Line": "symspiral.geometry",
+    "Intersections": "symspiral.geometry",
 }
+#: submodules reachable as attributes (``ss.examples.points("spiral")``), imported on first use
+_SUBMODULES = {"examples", "geometry", "io", "ph", "lcg", "core", "families", "symbolic", "codegen", "numeric"}
 
-__all__ = sorted(_EXPORTS) + ["verify", "VerifyReport"]
+__all__ = sorted(_EXPORTS) + ["verify", "VerifyReport", "examples", "geometry"]
 
 
 def __getattr__(name: str):
+    if name in _SUBMODULES:
+        return importlib.import_module(f"symspiral.{name}")
     mod = _EXPORTS.get(name)
     if mod is None:
         raise AttributeError(f"module 'symspiral' has no attribute {name!r}")
@@ -53,4 +59,4 @@ def __getattr__(name: str):
 
 
 def __dir__():
-    return sorted(set(globals()) | set(_EXPORTS))
+    return sorted(set(globals()) | set(_EXPORTS) | _SUBMODULES)

@@ -75,8 +75,9 @@ def register(sub) -> None:
     s.add_argument("--multiplicity", help="knot multiplicities m0,m1,...,mn (1 or 2)")
     s.add_argument("--constraint", action="append", default=[], metavar="EXPR",
                    help="user constraint EXPR = 0 in rho_j, ds_i, theta_i")
-    s.add_argument("--kind", default="logspiral",
-                   help="segment family: logspiral | clothoid | lac:ALPHA | auto (default logspiral)")
+    s.add_argument("--kind", default="auto",
+                   help="segment family: auto (log spirals, clothoid spans where the data inflect; the default) | "
+                        "logspiral | clothoid | lac:ALPHA")
     s.add_argument("--span-kind", action="append", default=[], metavar="I=FAMILY",
                    help="family of span I (e.g. 3=clothoid, 2=lac:2)")
     s.add_argument("--segments-per-span", type=int, default=1, metavar="K",
@@ -88,7 +89,65 @@ def register(sub) -> None:
     s.add_argument("--tol", type=float, default=1e-12, help="Newton tolerance (default 1e-12)")
     s.add_argument("--maxiter", type=int, default=50, help="Newton iteration cap (default 50)")
     s.add_argument("--plot", metavar="OUT.png", help="also draw the curve and its radius graph")
+    s.add_argument("--backend", default="auto", choices=["auto", "c", "numpy"],
+                   help="kernels: auto (the default: compiled C where a C compiler exists, else numpy with a "
+                        "warning), c, or numpy")
+    s.add_argument("-v", "--verbose", action="store_true",
+                   help="print the residual of every Newton iteration on stderr")
     s.set_defaults(func=_solve)
+
+
+class SolveMonitor:
+    """``interpolate(callback=...)`` for the command line: the residual per iteration on stderr
+    (``verbose``), else a progress indication once a solve has run longer than ``delay`` seconds
+    (a tqdm bar when tqdm is installed and stderr is a terminal, else one line per second)."""
+
+    def __init__(self, verbose: bool = False, maxiter: int = 50, delay: float = 1.0, stream=None, clock=None):
+        import time
+
+        self.verbose = verbose
+        self.maxiter = maxiter
+        self.delay = delay
+        self.stream = stream if stream is not None else sys.stderr
+        self.clock = clock or time.monotonic
+        self.start = self.clock()
+        self.last_line = None
+        self.bar = None
+        self.shown = False
+
+    def __call__(self, iteration, u, residual) -> None:
+        if self.verbose:
+            print(f"iteration {iteration}: residual {residual:.3e}", file=self.stream, flush=True)
+            return
+        now = self.clock()
+        if now - self.start < self.delay:
+            return
+        if not self.shown:
+            self.shown = True
+            self.bar = self._tqdm()
+        if self.bar is not None:
+            self.bar.n = min(iteration, self.maxiter)
+            self.bar.set_postfix_str(f"residual {residual:.2e}", refresh=False)
+            self.bar.refresh()
+        elif self.last_line is None or now - self.last_line >= 1.0:
+            self.last_line = now
+            print(f"solving: iteration {iteration}, residual {residual:.2e}, {now - self.start:.1f} s",
+                  file=self.stream, flush=True)
+
+    def _tqdm(self):
+        isatty = getattr(self.stream, "isatty", None)
+        if not (isatty and isatty()):
+            return None
+        try:
+            from tqdm import tqdm
+        except ImportError:
+            return None
+        return tqdm(total=self.maxiter, desc="Newton", unit="it", file=self.stream, leave=False)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
 
 
 def save_figure(fig, path: str) -> None:
@@ -131,14 +190,14 @@ def _solve(args) -> int:
         if ext not in supported:
             raise InputError(f"--plot {args.plot}: use one of the extensions {', '.join(sorted(supported))}")
     pts = read_points(args.points)
+    monitor = SolveMonitor(verbose=args.verbose, maxiter=args.maxiter)
     mult = None
     if args.multiplicity:
         try:
             mult = [int(x) for x in args.multiplicity.split(",")]
         except ValueError:
             raise InputError(f"--multiplicity takes integers m0,m1,...,mn, not {args.multiplicity!r}") from None
-    spline = interpolate(
-        pts,
+    options = dict(
         end_tangents=_angles(args.end_tangents),
         tangents=_unique((_kv(t, "tangent") for t in args.tangent), "tangent"),
         radii=_unique((_kv(t, "radius") for t in args.radius), "radius"),
@@ -151,9 +210,14 @@ def _solve(args) -> int:
         formulation=args.formulation,
         segments_per_span=args.segments_per_span,
         release=args.release,
-        tol=args.tol,
-        maxiter=args.maxiter,
     )
+    from .core.fast import fast_options
+
+    # per-iteration reports when asked for, or progress on a solve of the general path; a solve the
+    # compiled route covers is one call, far below the second after which progress is shown
+    callback = monitor if args.verbose or fast_options(options) is None else None
+    spline = interpolate(pts, tol=args.tol, maxiter=args.maxiter, callback=callback, backend=args.backend, **options)
+    monitor.close()
     text = spline.to_json()
     if args.plot:
         import matplotlib

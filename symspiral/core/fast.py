@@ -23,8 +23,22 @@ __all__ = ["fast_options", "interpolate_compiled", "interpolate_many_compiled"]
 _COVERED = {"end_tangents", "tangents", "radii", "curvatures", "merge", "multiplicity", "kind"}
 
 
+_DEFAULTS = {"constraints": (), "span_kinds": None, "segments_per_span": 1, "release": (), "formulation": "full",
+             "alpha": None}
+
+
+def _is_default(key, value) -> bool:
+    if key not in _DEFAULTS:
+        return False
+    d = _DEFAULTS[key]
+    if d is None or d == ():
+        return value is None or (isinstance(value, (list, tuple, dict)) and len(value) == 0)
+    return type(value) is type(d) and value == d
+
+
 def fast_options(options: dict) -> Optional[dict]:
     """The compiled solve's options for these ``interpolate`` options, or None when not covered."""
+    options = {k: v for k, v in options.items() if not _is_default(k, v)}
     if not set(options) <= _COVERED:
         return None
     kind = options.get("kind", "auto")
