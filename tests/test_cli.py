@@ -64,7 +64,7 @@ def test_solve_constraint_flags(csv_file):
         ("0,0\n1,1\n1,1\n2,0\n", (), "coincide"),
         ("x,y\n0,0\n1,abc\n", (), "line 3"),
         ("0,0\n1,nan\n2,0\n", (), "not finite"),
-        ("0,0\n1,1\n2,1\n3,2\n4,2\n", (), "clothoid"),
+        ("0,0\n1,1\n2,1\n3,2\n4,2\n", ("--kind", "logspiral"), "clothoid"),  # auto would solve it
         ('{"pts": []}', (), "no \"points\" key"),
         ("0,0\n1,1\n2,1.5\n3,1.6\n", ("--tangent", "1=0.5"), "too many constraints"),
         ("0,0\n1,1\n2,1.5\n3,1.6\n", ("--tangent", "x=1"), "--tangent takes I=VALUE"),
