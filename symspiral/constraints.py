@@ -307,30 +307,35 @@ class EqualLength:
 class Equation:
     """A user constraint ``expr = 0`` in the named unknowns (``rho_j``, ``ds_i``, ``theta_i``).
 
-    ``expr`` is a sympy expression or a string sympy can parse, e.g. ``"rho_0 - 2*rho_3"`` or
-    ``"ds_0 - ds_1"``; its Jacobian row is derived by sympy.
+    ``expr`` is a sympy expression or a string in the constraint language of
+    :mod:`symspiral.expr` (numbers, the unknowns' names, ``+ - * / **``, parentheses, ``pi`` and
+    sin cos tan exp log sqrt atan2 abs), e.g. ``"rho_0 - 2*rho_3"`` or ``"ds_0 - ds_1"``.  Strings are
+    parsed, never evaluated as Python.  Its Jacobian row is derived by sympy.
     """
 
     expr: Union[str, sp.Expr]
 
     def rows(self, layout: Layout):
+        from .expr import check_expression, parse_expression
+
         names = layout.names
         syms = {nm: sp.Symbol(nm, real=True) for nm in names}
-        try:
-            e = sp.sympify(self.expr, locals=syms) if isinstance(self.expr, str) else sp.sympify(self.expr)
-        except (sp.SympifyError, SyntaxError, TypeError, AttributeError, ValueError) as exc:
-            raise InputError(
-                f"constraint {self.expr!r} is not an expression sympy can parse: write it in "
-                f"the unknowns, e.g. 'rho_0 - 2*rho_3' or 'ds_0 - ds_1'"
-            ) from None
+        hint = (f"use {names[0]}..{names[layout.K]}, ds_0..ds_{layout.n - 1}, theta_0..theta_{layout.n}, "
+                f"e.g. 'rho_0 - 2*rho_3' or 'ds_0 - ds_1'")
+        if isinstance(self.expr, str):
+            try:
+                e = parse_expression(self.expr, syms)
+            except InputError as exc:
+                raise InputError(f"constraint: {exc} ({hint})") from None
+        elif isinstance(self.expr, sp.Basic):
+            e = check_expression(self.expr, "constraint")
+        else:
+            raise InputError(f"constraint {self.expr!r}: give a string or a sympy expression ({hint})")
         # accept the user's own Symbols of the same names, whatever their assumptions
         e = e.subs({s: syms[s.name] for s in e.free_symbols if s.name in syms})
         unknown = sorted(s.name for s in e.free_symbols if s.name not in syms)
         if unknown:
-            raise InputError(
-                f"constraint {self.expr!r} names {', '.join(unknown)}, which are not unknowns: "
-                f"use {names[0]}..{names[layout.K]}, ds_0..ds_{layout.n - 1}, theta_0..theta_{layout.n}"
-            )
+            raise InputError(f"constraint {self.expr!r} names {', '.join(unknown)}, which are not unknowns: {hint}")
         used = tuple(sorted((syms[s.name] for s in e.free_symbols), key=lambda s: names.index(s.name)))
         if not used:
             raise InputError(f"constraint {self.expr!r} names no unknown")
@@ -404,7 +409,9 @@ def row_from_dict(d: dict, layout: Layout) -> ConstraintRow:
     if name == "equation":
         if "expr" not in d:
             raise InputError(f"constraint {label!r}: an equation record needs its \"expr\"")
-        (row,) = Equation(str(d["expr"])).rows(layout)
+        if not isinstance(d["expr"], str):
+            raise InputError(f"constraint {label!r}: \"expr\" must be a string")
+        (row,) = Equation(d["expr"]).rows(layout)
         if row.cols != cols:
             raise InputError(f"constraint {label!r}: its expression names unknowns {row.cols}, the record says {cols}")
         return ConstraintRow(row.kind, cols, (), label, str(d.get("target", "")))
