@@ -38,7 +38,7 @@ from sympy.printing.c import C99CodePrinter
 
 from ..numeric import special
 from ..numeric.cbuild import (CFLAGS, CompilerNotFound, cache_dir, compile_library, find_compiler,  # noqa: F401
-                              library_key, library_path)
+                              library_key, library_path, trusted_library)
 
 __all__ = [
     "CompilerNotFound",
@@ -435,7 +435,7 @@ def make_c_bundle(args: Sequence[sp.Symbol], flat: Sequence[sp.Expr], shapes: di
     name = _c_ident(name)
     key_text = "\0".join([name, sp.srepr(tuple(args)), sp.srepr(tuple(flat))])
     path = _library_path(name, _library_key(key_text, cc))
-    if not path.exists():  # generate only on a cache miss: printing with CSE takes about a second
+    if not trusted_library(path):  # generate only on a cache miss: printing with CSE takes about a second
         src = generate_c(args, flat, name=name)
         path = compile_library(src.code, stem=name, key_text=key_text)
     lib = _LOADED.get(str(path))

@@ -5,6 +5,12 @@ The cache folder is ``$SYMSPIRAL_CACHE`` or the user cache folder (``$XDG_CACHE_
 Windows).  A library's file name carries a SHA-256 key of its key text (by default the source),
 the compiler's identity, the flags and the platform, so a changed source or compiler never loads a
 stale build.  Libraries are written atomically (built in a temporary folder, then renamed).
+
+Trust: the folder is created private to the user (mode 0700); a folder owned by someone else or
+writable by group or others is not used (a :class:`CacheWarning`, and a fresh private folder for
+this process instead).  Beside each library its SHA-256 is recorded when it is built
+(``NAME.so.sha256``); a library is loaded only when it is a regular file of the user's, not
+writable by others, whose bytes hash to the recorded value — otherwise it is built again.
 """
 
 from __future__ import annotations
@@ -16,12 +22,14 @@ import platform
 import re
 import shutil
 import subprocess
+import stat
 import sys
 import tempfile
+import warnings
 from pathlib import Path
 
-__all__ = ["CFLAGS", "CompilerNotFound", "cache_dir", "compile_library", "find_compiler", "library_key",
-           "library_path"]
+__all__ = ["CFLAGS", "CacheWarning", "CompilerNotFound", "cache_dir", "cache_folder", "compile_library",
+           "find_compiler", "library_key", "library_path", "trusted_library"]
 
 CFLAGS = ("-O3", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-math-errno")
 #: part of the cache key: bump when the generated code changes for the same key text
@@ -30,6 +38,10 @@ GENERATOR_VERSION = "3"
 
 class CompilerNotFound(RuntimeError):
     """No working C compiler on this machine (or it failed on the source)."""
+
+
+class CacheWarning(UserWarning):
+    """The kernel cache folder or a library in it is not trusted (it is replaced, not used)."""
 
 
 def cache_dir() -> Path:
@@ -44,6 +56,77 @@ def cache_dir() -> Path:
     else:
         base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
     return base / "symspiral"
+
+
+def _private_to_user(st: os.stat_result) -> bool:
+    """Owned by this user and not writable by group or others (always true where uids do not exist)."""
+    if not hasattr(os, "getuid"):
+        return True
+    return st.st_uid == os.getuid() and not (st.st_mode & (stat.S_IWGRP | stat.S_IWOTH))
+
+
+_FOLDERS: dict[str, Path] = {}
+
+
+def _fresh_folder() -> Path:
+    import atexit
+
+    tmp = Path(tempfile.mkdtemp(prefix="symspiral-cache-"))  # mode 0700
+    atexit.register(shutil.rmtree, tmp, True)
+    return tmp
+
+
+def cache_folder() -> Path:
+    """The folder libraries are built in and loaded from: :func:`cache_dir` when it is the user's own
+    and private (created with mode 0700 when missing), else a fresh private folder for this process."""
+    want = cache_dir()
+    key = str(want)
+    if key in _FOLDERS:
+        return _FOLDERS[key]
+    problem = None
+    try:
+        if not want.exists():
+            want.mkdir(parents=True, mode=0o700, exist_ok=True)
+            os.chmod(want, 0o700)
+        st = os.stat(want)
+        if not stat.S_ISDIR(st.st_mode):
+            problem = "is not a folder"
+        elif not _private_to_user(st):
+            problem = ("is owned by another user" if hasattr(os, "getuid") and st.st_uid != os.getuid()
+                       else "is writable by group or others")
+    except OSError as exc:
+        problem = f"cannot be created ({exc.strerror or exc})"
+    if problem is None:
+        folder = want
+    else:
+        folder = _fresh_folder()
+        warnings.warn(f"kernel cache {want} {problem}: not using it; building in {folder} for this run "
+                      f"(make the folder private with chmod 700, or set $SYMSPIRAL_CACHE)", CacheWarning,
+                      stacklevel=2)
+    _FOLDERS[key] = folder
+    return folder
+
+
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _record(path: Path) -> Path:
+    return path.with_name(path.name + ".sha256")
+
+
+def trusted_library(path: str | os.PathLike) -> bool:
+    """Whether ``path`` may be loaded: a regular file of this user's, not writable by others, whose
+    SHA-256 is the one recorded when it was built (``path.sha256``, equally private)."""
+    path = Path(path)
+    try:
+        for p in (path, _record(path)):
+            st = os.lstat(p)
+            if not stat.S_ISREG(st.st_mode) or not _private_to_user(st):
+                return False
+        return _record(path).read_text().strip() == _digest(path)
+    except (OSError, UnicodeDecodeError):
+        return False
 
 
 def find_compiler() -> str | None:
@@ -76,8 +159,9 @@ def library_key(text: str, cc: str) -> str:
 
 
 def library_path(stem: str, key: str) -> Path:
+    """Path of the library ``stem`` of cache key ``key`` in :func:`cache_folder`."""
     ext = ".dll" if os.name == "nt" else ".so"
-    return cache_dir() / f"{_ident(stem)}_{key}{ext}"
+    return cache_folder() / f"{_ident(stem)}_{key}{ext}"
 
 
 def compile_library(code: str, stem: str = "kernel", key_text: str | None = None) -> Path:
@@ -94,21 +178,28 @@ def compile_library(code: str, stem: str = "kernel", key_text: str | None = None
     if cc is None:
         raise CompilerNotFound("no C compiler found (set $CC, or install gcc or clang)")
     target = library_path(stem, library_key(code if key_text is None else key_text, cc))
-    if target.exists():
+    if trusted_library(target):
         return target
+    if os.path.lexists(target) and os.path.lexists(_record(target)):
+        warnings.warn(f"kernel library {target} is not the one recorded when it was built (its hash or "
+                      f"permissions changed): building it again", CacheWarning, stacklevel=2)
     folder = target.parent
-    folder.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=folder) as tmp:
         src = Path(tmp) / "kernel.c"
         src.write_text(code)
         lib = Path(tmp) / ("kernel" + target.suffix)
-        cmd = cc.split() + list(CFLAGS) + [str(src), "-o", str(lib), "-lm"]
+        # relative names, run in the build folder: the same source gives the same bytes
+        cmd = cc.split() + list(CFLAGS) + [src.name, "-o", lib.name, "-lm"]
         try:
-            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=tmp)
         except (OSError, subprocess.SubprocessError) as exc:
             raise CompilerNotFound(f"C compiler {cc!r} failed to run: {exc}") from exc
         if proc.returncode != 0 or not lib.exists():
             raise CompilerNotFound(f"C compiler {cc!r} failed on the source:\n{proc.stderr[-2000:]}")
+        os.chmod(lib, 0o700)
+        record = Path(tmp) / "kernel.sha256"
+        record.write_text(_digest(lib) + "\n")
         os.replace(src, target.with_suffix(".c"))
+        os.replace(record, _record(target))
         os.replace(lib, target)  # atomic: concurrent processes see the whole file or none
     return target

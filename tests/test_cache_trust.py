@@ -1,0 +1,111 @@
+"""The kernel cache is trusted only for what it built: private folder, recorded hashes, rebuilds."""
+
+import ctypes
+import os
+import stat
+import warnings
+
+import pytest
+
+from symspiral.numeric import cbuild
+
+needs_cc = pytest.mark.skipif(cbuild.find_compiler() is None, reason="no C compiler")
+
+CODE = "double cache_trust_probe(double x) { return 3.0 * x + 1.0; }\n"
+
+
+def _call(path, x=2.0):
+    f = ctypes.CDLL(str(path)).cache_trust_probe
+    f.restype, f.argtypes = ctypes.c_double, [ctypes.c_double]
+    return f(x)
+
+
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    folder = tmp_path / "sub" / "cache"
+    monkeypatch.setenv("SYMSPIRAL_CACHE", str(folder))
+    monkeypatch.setattr(cbuild, "_FOLDERS", {})
+    return folder
+
+
+@needs_cc
+def test_new_cache_is_private_and_records_the_hash(cache):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        lib = cbuild.compile_library(CODE, stem="cache_trust_probe")
+    assert lib.parent == cache
+    assert stat.S_IMODE(os.stat(cache).st_mode) == 0o700
+    record = lib.with_name(lib.name + ".sha256").read_text().strip()
+    import hashlib
+
+    assert record == hashlib.sha256(lib.read_bytes()).hexdigest()
+    assert cbuild.trusted_library(lib)
+    assert _call(lib) == 7.0
+
+
+@needs_cc
+def test_tampered_library_is_rebuilt_not_loaded(cache):
+    lib = cbuild.compile_library(CODE, stem="cache_trust_probe")
+    good = lib.read_bytes()
+    # another shared object, put in its place (what an attacker with write access would do)
+    evil = cbuild.compile_library(CODE.replace("3.0 * x + 1.0", "-1.0"), stem="cache_trust_other")
+    os.replace(evil, lib)
+    assert not cbuild.trusted_library(lib)
+    with pytest.warns(cbuild.CacheWarning, match="not the one recorded"):
+        again = cbuild.compile_library(CODE, stem="cache_trust_probe")
+    assert again == lib and cbuild.trusted_library(lib)
+    assert lib.read_bytes() == good  # deterministic build: the same bytes as before
+    assert _call(lib) == 7.0
+
+
+@needs_cc
+def test_one_flipped_byte_fails_the_check(cache):
+    lib = cbuild.compile_library(CODE, stem="cache_trust_probe")
+    data = bytearray(lib.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    lib.write_bytes(bytes(data))
+    assert not cbuild.trusted_library(lib)
+
+
+@needs_cc
+def test_library_writable_by_others_is_not_trusted(cache):
+    lib = cbuild.compile_library(CODE, stem="cache_trust_probe")
+    os.chmod(lib, 0o777)
+    assert not cbuild.trusted_library(lib)
+    with pytest.warns(cbuild.CacheWarning, match="permissions"):
+        cbuild.compile_library(CODE, stem="cache_trust_probe")
+    assert cbuild.trusted_library(lib)
+
+
+@needs_cc
+@pytest.mark.parametrize("mode", [0o777, 0o770, 0o1777])
+def test_cache_writable_by_others_is_replaced_by_a_private_folder(cache, mode):
+    cache.mkdir(parents=True)
+    os.chmod(cache, mode)
+    with pytest.warns(cbuild.CacheWarning, match="writable by group or others"):
+        lib = cbuild.compile_library(CODE, stem="cache_trust_probe")
+    assert lib.parent != cache and not any(cache.iterdir())
+    st = os.stat(lib.parent)
+    assert stat.S_IMODE(st.st_mode) == 0o700 and st.st_uid == os.getuid()
+    assert _call(lib) == 7.0
+    with warnings.catch_warnings():  # one warning per process, then the same private folder
+        warnings.simplefilter("error")
+        assert cbuild.compile_library(CODE, stem="cache_trust_probe") == lib
+
+
+@pytest.mark.skipif(not hasattr(os, "getuid") or os.getuid() != 0, reason="needs root to chown")
+def test_cache_owned_by_someone_else_is_not_used(cache):
+    cache.mkdir(parents=True, mode=0o700)
+    os.chown(cache, 12345, 12345)
+    with pytest.warns(cbuild.CacheWarning, match="owned by another user"):
+        folder = cbuild.cache_folder()
+    assert folder != cache
+
+
+def test_cache_path_that_is_a_file_is_not_used(tmp_path, monkeypatch):
+    f = tmp_path / "file"
+    f.write_text("x")
+    monkeypatch.setenv("SYMSPIRAL_CACHE", str(f))
+    monkeypatch.setattr(cbuild, "_FOLDERS", {})
+    with pytest.warns(cbuild.CacheWarning, match="not a folder"):
+        assert cbuild.cache_folder() != f
