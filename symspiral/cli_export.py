@@ -55,8 +55,8 @@ def _export(args) -> int:
     from .spline import write_atomic
 
     if not (args.tol > 0 and args.tol < float("inf")):
-        raise InputError(f"--tol must be a positive number, not {args.tol!r}")
-    spline = read_spline(args.spline)
+        raise InputError(f"--tol must be a positive finite number, not {args.tol!r}")
+    spline = read_spline(args.spline)  # checked: arrays fit, radii finite and non-zero, no sign flip
     _check(spline)
     try:
         from .families import get_family

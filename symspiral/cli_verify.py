@@ -1,6 +1,6 @@
 """The ``symspiral verify`` subcommand: check a spline JSON in mpmath, optionally certify it.
 
-``symspiral verify SPLINE.json [--dps 50] [--certify] [--min-digits 8] [--maxiter 20]`` reads the
+``symspiral verify SPLINE.json [--dps 50] [--certify] [--min-digits 12] [--maxiter 20]`` reads the
 JSON that ``symspiral solve`` writes (``-`` for stdin) and prints the report of
 :func:`symspiral.verify.verify` as JSON on stdout.  Exit codes: 0 verified; 4 not verified — the
 report is still printed on stdout, and one ``error: …`` line on stderr says what failed; 2 bad
@@ -23,8 +23,8 @@ def register(sub) -> None:
     s.add_argument("--dps", type=int, default=50, help="decimal digits of the high-precision solution (default 50)")
     s.add_argument("--certify", action="store_true",
                    help="also prove a unique exact solution near it (Krawczyk interval test; square systems)")
-    s.add_argument("--min-digits", type=float, default=8.0,
-                   help="digits the stored values must agree to (default 8)")
+    s.add_argument("--min-digits", type=float, default=None,
+                   help="digits the stored values must agree to (default 12: what stored doubles carry)")
     s.add_argument("--maxiter", type=int, default=20, help="mpmath Newton step cap (default 20)")
     s.set_defaults(func=_run)
 

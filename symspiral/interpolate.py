@@ -20,6 +20,7 @@ from .numeric.newton import NewtonResult, SingularJacobian, newton
 from .spline import Spline
 from .reduced import ReducedSystem
 from .system import System
+from .validate import checked_interpolate
 
 __all__ = ["interpolate", "check_points", "turning_direction", "span_families", "span_turning"]
 
@@ -357,6 +358,7 @@ def _explain_singular(system: System, J) -> str:
     ) + ". Remove or change one of these constraints."
 
 
+@checked_interpolate  # every argument checked on its own first (symspiral.validate)
 def interpolate(
     points,
     *,

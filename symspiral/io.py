@@ -1,4 +1,8 @@
-"""Reading data points: CSV (x,y per line, optional header, # comments) or JSON ``{"points": [...]}``."""
+"""Reading data points: CSV (x,y per line, optional header, # comments) or JSON ``{"points": [...]}``.
+
+Input is read as UTF-8 (a byte-order mark is skipped), JSON strictly (numbers must be numbers), and
+at most :data:`MAX_INPUT_BYTES` bytes; anything else is an :class:`~symspiral.errors.InputError`.
+"""
 
 from __future__ import annotations
 
@@ -9,24 +13,58 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["read_points", "parse_points", "read_spline"]
+__all__ = ["read_points", "parse_points", "read_spline", "read_text", "MAX_INPUT_BYTES"]
+
+#: largest input file read (bytes)
+MAX_INPUT_BYTES = 1 << 28
+
+
+def read_text(path: str, name: str | None = None) -> str:
+    """The UTF-8 text of the file ``path`` (``-``: standard input), byte-order mark removed."""
+    import os
+    import stat
+
+    name = name or ("stdin" if path == "-" else path)
+    try:
+        if path == "-":
+            data = sys.stdin.buffer.read(MAX_INPUT_BYTES + 1)
+        else:
+            with open(path, "rb") as fh:
+                if stat.S_ISDIR(os.fstat(fh.fileno()).st_mode):
+                    raise InputError(f"{name}: is a folder, not a file")
+                data = fh.read(MAX_INPUT_BYTES + 1)
+    except FileNotFoundError:
+        raise InputError(f"{name}: no such file") from None
+    except IsADirectoryError:
+        raise InputError(f"{name}: is a folder, not a file") from None
+    except (OSError, ValueError) as exc:
+        raise InputError(f"{name}: cannot read it ({getattr(exc, 'strerror', None) or exc})") from None
+    if len(data) > MAX_INPUT_BYTES:
+        raise InputError(f"{name}: larger than {MAX_INPUT_BYTES >> 20} MiB")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{name}: not UTF-8 text (undecodable byte at offset {exc.start}); "
+                         f"is it a binary file?") from None
+    if "\x00" in text:
+        raise InputError(f"{name}: holds NUL bytes; is it a binary file?")
+    return text.lstrip("\ufeff")
 
 
 def parse_points(text: str, name: str = "input") -> np.ndarray:
     """Parse CSV or JSON text into an (n+1, 2) array; errors name the file and line."""
+    from .validate import load_json, real_array
+
+    text = text.lstrip("\ufeff")
     stripped = text.lstrip()
     if stripped.startswith("{") or stripped.startswith("["):
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise InputError(f"{name}: not valid JSON (line {exc.lineno}, column {exc.colno}): {exc.msg}") from None
+        data = load_json(text, name)
         pts = data.get("points") if isinstance(data, dict) else data
         if pts is None:
             raise InputError(f'{name}: the JSON has no "points" key (expected {{"points": [[x, y], ...]}})')
-        try:
-            arr = np.asarray(pts, dtype=float)
-        except (TypeError, ValueError):
-            raise InputError(f'{name}: "points" must be a list of [x, y] number pairs') from None
+        if not isinstance(pts, list):
+            raise InputError(f'{name}: "points" must be a list of [x, y] number pairs')
+        arr = real_array(pts, f'{name}: "points"')
         if arr.ndim != 2 or arr.shape[1] != 2:
             raise InputError(f'{name}: "points" must be a list of [x, y] pairs, got shape {arr.shape}')
         return arr
@@ -65,25 +103,19 @@ def _is_number(s: str) -> bool:
 
 def read_points(path: str) -> np.ndarray:
     """Read points from a file path, or from standard input when ``path`` is ``-``."""
-    if path == "-":
-        return parse_points(sys.stdin.read(), "stdin")
-    try:
-        with open(path, encoding="utf-8") as fh:
-            text = fh.read()
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot read it ({exc})") from None
-    return parse_points(text, path)
+    return parse_points(read_text(path), "stdin" if path == "-" else path)
 
 
 def read_spline(path: str):
-    """Read a spline JSON from a file path, or from standard input when ``path`` is ``-``."""
+    """Read a spline JSON from a file path, or from standard input when ``path`` is ``-``; it must
+    describe a curve (:func:`symspiral.validate.check_spline`)."""
     from .spline import Spline
+    from .validate import check_spline, load_json
 
-    if path == "-":
-        text = sys.stdin.read()
-        if not text.lstrip().startswith("{"):
-            raise InputError("stdin does not hold a spline JSON object")
-        return Spline.from_json(text)
-    return Spline.from_json(path)
+    name = "stdin" if path == "-" else path
+    text = read_text(path)
+    if not text.lstrip().startswith("{"):
+        raise InputError(f"{name} does not hold a spline JSON object")
+    spline = Spline.from_dict(load_json(text, name))
+    check_spline(spline)
+    return spline

@@ -31,23 +31,58 @@ def _family_key(seg: dict) -> str:
 
 
 def write_atomic(path: str | os.PathLike, data: str | bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file in the same folder (no half-written file)."""
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
+    """Write ``data`` to ``path`` through a temporary file in the same folder (no half-written file).
+
+    A symbolic link is written through: the file it points to is replaced (atomically, in its own
+    folder) and the link stays.  An existing file keeps its permission bits; a new one gets the
+    usual mode (0666 less the umask).  A FIFO, device, socket or folder is refused with an
+    InputError, never replaced.
+    """
+    import stat
+
+    given = os.fspath(path)
+    if isinstance(given, bytes):
+        given = os.fsdecode(given)
+    try:
+        real = os.path.realpath(given)  # through every symbolic link, to the file to replace
+    except (OSError, ValueError) as exc:
+        raise InputError(f"cannot write {given}: {exc}") from None
+    if os.path.islink(real):  # a link loop: realpath stopped on a link
+        raise InputError(f"cannot write {given}: its symbolic links form a loop")
+    try:
+        st = os.stat(real)
+    except FileNotFoundError:
+        st = None
+    except (OSError, ValueError) as exc:
+        raise InputError(f"cannot write {given}: {getattr(exc, 'strerror', None) or exc}") from None
+    if st is not None:
+        if stat.S_ISDIR(st.st_mode):
+            raise InputError(f"cannot write {given}: it is a folder; give a file name")
+        if not stat.S_ISREG(st.st_mode):
+            what = ("a FIFO" if stat.S_ISFIFO(st.st_mode) else "a device" if stat.S_ISCHR(st.st_mode)
+                    or stat.S_ISBLK(st.st_mode) else "a socket" if stat.S_ISSOCK(st.st_mode) else "not a regular file")
+            raise InputError(f"cannot write {given}: it is {what}, not a regular file; give a file name")
+    folder = os.path.dirname(real)
     mode = "wb" if isinstance(data, bytes) else "w"
-    if os.path.isdir(path):
-        raise InputError(f"cannot write {path}: it is a folder; give a file name")
     try:
-        fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=os.path.basename(path))
+        fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=os.path.basename(real))
     except OSError as exc:
-        raise InputError(f"cannot write {path}: {exc.strerror or exc} (does the folder exist?)") from None
+        raise InputError(f"cannot write {given}: {exc.strerror or exc} (does the folder exist?)") from None
     try:
-        with os.fdopen(fd, mode) as fh:
+        with os.fdopen(fd, mode, **({} if mode == "wb" else {"encoding": "utf-8"})) as fh:
             fh.write(data)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; a written file gets the usual mode
-        os.replace(tmp, path)
+        if st is not None:
+            perm = stat.S_IMODE(st.st_mode)
+        else:
+            umask = os.umask(0)
+            os.umask(umask)
+            perm = 0o666 & ~umask  # mkstemp makes 0600; a new file gets the usual mode
+        os.chmod(tmp, perm)
+        os.replace(tmp, real)
+    except OSError as exc:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise InputError(f"cannot write {given}: {exc.strerror or exc}") from None
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
@@ -272,47 +307,21 @@ class Spline:
 
     @classmethod
     def from_dict(cls, d: dict) -> "Spline":
-        if d.get("format") != FORMAT:
-            raise InputError(f"not a symspiral spline: the JSON needs \"format\": \"{FORMAT}\"")
-        try:
-            pts = np.asarray(d["points"], float)
-            spans = len(pts) - 1
-            fams = tuple(_family_key(seg) for seg in d.get("segments", [{"family": "logspiral"}] * spans))
-            rho = np.array([np.inf if r is None else r for r in d["rho"]], float)
-            kappa = np.asarray(d["kappa"], float) if d.get("kappa") is not None else None
-            return cls(
-                points=pts,
-                rho=rho,
-                kappa=kappa,
-                free_points=tuple(int(i) for i in d.get("free_points", ())),
-                ds=np.asarray(d["ds"], float),
-                theta=np.asarray(d["theta"], float),
-                multiplicity=tuple(int(m) for m in d["multiplicity"]),
-                families=fams,
-                iterations=int(d.get("iterations", 0)),
-                residual=float(d.get("residual", 0.0)),
-                converged=bool(d.get("converged", True)),
-                residual_history=tuple(float(r) for r in d.get("residual_history", ())),
-                constraints=tuple(dict(c) for c in d.get("constraints", ())),
-            )
-        except (KeyError, TypeError, ValueError) as exc:
-            raise InputError(f"spline JSON is missing or has a malformed field: {exc}") from None
+        """A spline from its plain-data form; every field is checked (:func:`symspiral.validate.spline_fields`)."""
+        from .validate import spline_fields
+
+        return cls(**spline_fields(d))
 
     @classmethod
     def from_json(cls, source: str | os.PathLike) -> "Spline":
-        """Read a spline from JSON text or from a file path."""
-        text = str(source)
-        if not text.lstrip().startswith("{"):
-            try:
-                with open(source) as fh:
-                    text = fh.read()
-            except OSError as exc:
-                raise InputError(f"cannot read {source}: {exc.strerror}") from None
-        try:
-            d = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise InputError(f"not valid JSON (line {exc.lineno}): {exc.msg}") from None
-        return cls.from_dict(d)
+        """Read a spline from JSON text or from a file path (UTF-8, strict JSON)."""
+        from .io import read_text
+        from .validate import load_json
+
+        text = source if isinstance(source, str) and source.lstrip("\ufeff").lstrip().startswith("{") else None
+        if text is None:
+            text = read_text(os.fspath(source))
+        return cls.from_dict(load_json(text, "spline JSON" if text is source else os.fspath(source)))
 
     # ------------------------------------------------------------------ plotting
     def plot(self, axes=None, *, evolute: bool = True, title: str | None = None, num: int = 64):

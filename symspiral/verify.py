@@ -640,6 +640,11 @@ def _krawczyk(hp: _HighPrecisionSystem, c, w, radii: Sequence[float], refine: in
     return None, reason
 
 
+#: default digits the stored values must agree to (see :func:`verify`)
+DEFAULT_MIN_DIGITS = 12.0
+#: highest working precision accepted (decimal digits)
+MAX_DPS = 2000
+
 # ---------------------------------------------------------------- the public function
 def _unknown_vector(spline) -> np.ndarray:
     """u of eq. (11): the knot unknowns (radii; curvatures where the layout says so), Δs, θ."""
@@ -682,7 +687,7 @@ def verify(
     certify: bool = False,
     maxiter: int = 20,
     *,
-    min_digits: float = 8.0,
+    min_digits: float | None = None,
     raise_on_failure: bool = False,
 ) -> VerifyReport:
     """Check a double-precision spline solution in mpmath, and optionally certify it.
@@ -699,9 +704,11 @@ def verify(
         Also run the Krawczyk interval test (square systems only).
     maxiter : int
         Cap on mpmath Newton steps.
-    min_digits : float
+    min_digits : float, optional
         Digits of agreement with the high-precision (and, when certifying, the exact) solution that
-        the double-precision values must reach to count as verified.
+        the double-precision values must reach to count as verified.  Default
+        :data:`DEFAULT_MIN_DIGITS` (12): what stored doubles of a well-conditioned solve carry (16
+        digits less a margin for the conditioning), so an edit of one value by 1e-9 fails.
     raise_on_failure : bool
         Raise :class:`~symspiral.errors.VerificationError` (its ``.report`` attached) when the
         spline does not verify, instead of returning the report.
@@ -719,11 +726,16 @@ def verify(
 
     from .system import System  # noqa: F401  (import errors surface here, not mid-run)
 
-    if int(dps) != dps or dps < 20:
-        raise InputError(f"dps must be an integer of at least 20 (double precision has ~16 digits), not {dps}")
-    if maxiter < 1:
-        raise InputError(f"maxiter must be at least 1, not {maxiter}")
-    dps = int(dps)
+    from .validate import check_spline, integer, real
+
+    dps = integer(dps, "dps", 20, MAX_DPS)
+    maxiter = integer(maxiter, "maxiter", 1, 1000)
+    min_digits = DEFAULT_MIN_DIGITS if min_digits is None else real(min_digits, "min_digits")
+    if not 0 < min_digits <= dps:
+        raise InputError(f"min_digits must be in (0, dps={dps}], not {min_digits:g}")
+    if not isinstance(certify, (bool, np.bool_)):
+        raise InputError(f"certify must be True or False, not {certify!r}")
+    check_spline(spline)
     system = _system_of(spline)
     names = system.layout.names
     m, N = system.shape

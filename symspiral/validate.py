@@ -1,0 +1,500 @@
+"""Checks of everything a user hands in: each value on its own, before any of it is used.
+
+Every check raises :class:`~symspiral.errors.InputError` with a message naming the value and what
+to change.  Numbers must be real numbers (Python or numpy ints and floats — never booleans, strings,
+complex or ``None``); arrays must have a real numeric dtype; JSON is read strictly
+(:func:`load_json`).  :func:`checked_interpolate` wraps :func:`symspiral.interpolate` so that its
+arguments are checked first and numpy's floating-point warnings stay inside the solve.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+import numbers
+import warnings
+from typing import Any, Mapping
+
+import numpy as np
+
+from .errors import InputError
+
+__all__ = [
+    "real", "integer", "positive_tolerance", "real_array", "load_json", "check_interpolate_arguments",
+    "checked_interpolate", "MAX_SEGMENTS", "MAX_SEGMENTS_PER_SPAN", "MAX_ITER", "MAX_JSON_DEPTH",
+]
+
+#: most segments of one spline (data spans × segments per span)
+MAX_SEGMENTS = 1_000_000
+#: most segments one data span is split into
+MAX_SEGMENTS_PER_SPAN = 1000
+#: most Newton iterations one may ask for
+MAX_ITER = 100_000
+#: deepest nesting of a JSON input ({"points": [[x, y], ...]} is 3; a spline file 4)
+MAX_JSON_DEPTH = 8
+#: most digits of an integer in JSON
+MAX_JSON_INT_DIGITS = 30
+
+
+def _show(v: Any) -> str:
+    s = repr(v)
+    return s if len(s) <= 60 else s[:57] + "..."
+
+
+def real(v: Any, what: str, *, finite: bool = True, nonzero: bool = False) -> float:
+    """``v`` as a float: a real number (not a bool, string or complex), finite, optionally non-zero."""
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, (numbers.Real, np.floating, np.integer)):
+        raise InputError(f"{what} must be a number, not {_show(v)} ({type(v).__name__})")
+    try:
+        f = float(v)
+    except (OverflowError, ValueError, TypeError):
+        raise InputError(f"{what} = {_show(v)} is too large for a double") from None
+    if finite and not math.isfinite(f):
+        raise InputError(f"{what} must be finite, not {f}")
+    if nonzero and f == 0:
+        raise InputError(f"{what} must be non-zero")
+    return f
+
+
+def integer(v: Any, what: str, lo: int | None = None, hi: int | None = None) -> int:
+    """``v`` as an int: a Python or numpy integer (not a bool, float or string), within [lo, hi]."""
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, (numbers.Integral, np.integer)):
+        raise InputError(f"{what} must be an integer, not {_show(v)} ({type(v).__name__})")
+    i = int(v)
+    if (lo is not None and i < lo) or (hi is not None and i > hi):
+        rng = f"{lo}..{hi}" if lo is not None and hi is not None else (f">= {lo}" if lo is not None else f"<= {hi}")
+        shown = str(i) if len(str(i)) <= 30 else f"an integer of {len(str(i))} digits"
+        raise InputError(f"{what} must be in {rng}, not {shown}")
+    return i
+
+
+def positive_tolerance(v: Any, what: str, hi: float = 0.1) -> float:
+    """A tolerance: a finite number in (0, hi]."""
+    f = real(v, what)
+    if not 0 < f <= hi:
+        raise InputError(f"{what} must be positive and at most {hi:g}, not {f:g}")
+    return f
+
+
+def real_array(v: Any, what: str) -> np.ndarray:
+    """``v`` as a float array: real numeric dtype, or a (nested) list of real numbers.
+
+    Complex, boolean, string and object arrays (other than of plain numbers) are refused: nothing is
+    silently cast.  Integers too large for a double are refused."""
+    if isinstance(v, np.ndarray):
+        arr = v
+    else:
+        if isinstance(v, (str, bytes, Mapping)) or v is None:
+            raise InputError(f"{what} must be an array of numbers, not {type(v).__name__}")
+        try:
+            arr = np.asarray(v, dtype=object)
+        except (TypeError, ValueError, RecursionError):
+            raise InputError(f"{what} must be a rectangular array of numbers") from None
+    kind = arr.dtype.kind
+    if kind in "iuf":
+        out = arr.astype(float)
+    elif kind == "O":
+        flat = arr.ravel()
+        types = set(map(type, flat.tolist())) if flat.size else set()
+        ok = {int, float, np.float64, np.float32, np.int64, np.int32}
+        bad = [t for t in types if t not in ok and not (issubclass(t, (numbers.Real,)) and not issubclass(t, bool))]
+        if bad or bool in types or np.bool_ in types:
+            t = next(iter(bad)) if bad else bool
+            if t in (list, tuple, np.ndarray):
+                raise InputError(f"{what} must be a rectangular array of numbers (rows of equal length)")
+            ex = next(x for x in flat.tolist() if type(x) is t)
+            raise InputError(f"{what} must hold numbers only, not {_show(ex)} ({t.__name__})")
+        try:
+            out = flat.astype(float).reshape(arr.shape)
+        except (OverflowError, TypeError, ValueError):
+            raise InputError(f"{what} holds an integer too large for a double") from None
+    elif kind == "c":
+        raise InputError(f"{what} must be real numbers, not complex ({arr.dtype})")
+    elif kind == "b":
+        raise InputError(f"{what} must be numbers, not booleans")
+    else:
+        raise InputError(f"{what} must be numbers, not {arr.dtype} values")
+    return out
+
+
+# ---------------------------------------------------------------- JSON
+def _no_constant(name: str):
+    raise InputError(f"JSON holds {name}, which is not a number JSON allows (use null where allowed)")
+
+
+def _bounded_int(text: str):
+    if len(text.lstrip("-")) > MAX_JSON_INT_DIGITS:
+        raise InputError(f"JSON holds an integer of {len(text)} digits (at most {MAX_JSON_INT_DIGITS} are read)")
+    return int(text)
+
+
+def _depth(obj, limit: int) -> int:
+    stack, deepest = [(obj, 1)], 0
+    while stack:
+        o, d = stack.pop()
+        if isinstance(o, (list, dict)):
+            deepest = max(deepest, d)
+            if deepest > limit:
+                return deepest
+            stack.extend((x, d + 1) for x in (o.values() if isinstance(o, dict) else o))
+    return deepest
+
+
+def load_json(text: str | bytes, name: str = "input"):
+    """Parse JSON strictly: UTF-8 (a byte-order mark is skipped), no NaN/Infinity, integers of at most
+    30 digits, nesting at most :data:`MAX_JSON_DEPTH` deep."""
+    if isinstance(text, bytes):
+        try:
+            text = text.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise InputError(f"{name}: not UTF-8 text (byte {exc.start})") from None
+    text = text.lstrip("\ufeff")
+    brackets = 0
+    for c in text:  # refuse absurd nesting before the parser recurses into it
+        if c in "[{":
+            brackets += 1
+            if brackets > MAX_JSON_DEPTH:
+                break
+        elif c in "]}":
+            brackets -= 1
+    try:
+        data = json.loads(text, parse_constant=_no_constant, parse_int=_bounded_int)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{name}: not valid JSON (line {exc.lineno}, column {exc.colno}): {exc.msg}") from None
+    except RecursionError:
+        raise InputError(f"{name}: JSON nested too deeply (at most {MAX_JSON_DEPTH} levels)") from None
+    except InputError as exc:
+        raise InputError(f"{name}: {exc}") from None
+    except ValueError as exc:  # e.g. Python's own limit on integer digits
+        raise InputError(f"{name}: JSON holds a value that cannot be read ({exc})") from None
+    if _depth(data, MAX_JSON_DEPTH) > MAX_JSON_DEPTH:
+        raise InputError(f"{name}: JSON nested too deeply (at most {MAX_JSON_DEPTH} levels)")
+    return data
+
+
+# ---------------------------------------------------------------- interpolate()
+def _mapping(v, what: str) -> dict:
+    if v is None:
+        return {}
+    if not isinstance(v, Mapping):
+        raise InputError(f"{what} must be a dict {{point: value}}, not {type(v).__name__}")
+    return dict(v)
+
+
+def _index_list(v, what: str, lo: int, hi: int) -> list:
+    if v is None:
+        return []
+    if isinstance(v, (str, bytes, Mapping)) or not hasattr(v, "__iter__"):
+        raise InputError(f"{what} must be a list of integers, not {_show(v)}")
+    return [integer(i, f"{what} entry", lo, hi) for i in list(v)]
+
+
+def _turning_sign(p: np.ndarray) -> int:
+    """The data's turning direction when it is one and the same everywhere, else 0."""
+    if len(p) < 3:
+        return 0
+    d = np.diff(p, axis=0)
+    with np.errstate(all="ignore"):
+        cross = d[:-1, 0] * d[1:, 1] - d[:-1, 1] * d[1:, 0]
+        sine = cross / (np.hypot(*d[:-1].T) * np.hypot(*d[1:].T))
+    if not np.all(np.isfinite(sine)) or np.any(np.abs(sine) <= 1e-10):
+        return 0
+    s = np.sign(sine)
+    return int(s[0]) if np.all(s == s[0]) else 0
+
+
+def _signed_value(i, v, what: str, sign: int, recip: bool):
+    """A radius or curvature option value: a number or (number, side); its sign must be the turning's."""
+    side = None
+    if isinstance(v, (tuple, list)):
+        if len(v) != 2:
+            raise InputError(f"{what} at point {i}: give a number or (number, 'before'|'after'), not {_show(v)}")
+        v, side = v
+        if side not in ("before", "after"):
+            raise InputError(f"{what} at point {i}: the side is 'before' or 'after', not {_show(side)}")
+    f = real(v, f"{what} at point {i}", nonzero=(what == "radius"))
+    if sign and f != 0 and np.sign(f) != sign:
+        turn = "left (counter-clockwise)" if sign > 0 else "right (clockwise)"
+        raise InputError(f"{what} at point {i} is {f:g}, but the data turn {turn}: radii and curvatures carry "
+                         f"the turning's sign, use {-f:g}")
+    return f, side
+
+
+def _constraint_object(c, n: int):
+    from .constraints import Curvature, EqualLength, Equation, Merge, Radius, Tangent
+
+    if isinstance(c, Tangent):
+        integer(c.point, "Tangent point", -(n + 1), n)
+        real(c.angle, f"Tangent angle at point {c.point}")
+    elif isinstance(c, (Radius, Curvature)):
+        what = "Radius" if isinstance(c, Radius) else "Curvature"
+        integer(c.point, f"{what} point", -(n + 1), n)
+        real(c.radius if isinstance(c, Radius) else c.curvature, f"{what} at point {c.point}",
+             nonzero=isinstance(c, Radius))
+        if c.side not in (None, "before", "after"):
+            raise InputError(f"{what} at point {c.point}: side is 'before', 'after' or None, not {_show(c.side)}")
+    elif isinstance(c, (Merge, EqualLength)):
+        integer(c.span, f"{type(c).__name__} span", 0, None)
+    elif isinstance(c, Equation):
+        import sympy as sp
+
+        if not isinstance(c.expr, (str, sp.Basic)):
+            raise InputError(f"Equation takes a string or a sympy expression, not {_show(c.expr)}")
+    else:
+        import sympy as sp
+
+        if not isinstance(c, (str, sp.Basic)):
+            raise InputError(f"not a constraint: {_show(c)} (use Tangent, Radius, Curvature, Merge, Equation "
+                             f"or an expression string)")
+        if isinstance(c, str):
+            from .expr import MAX_LENGTH
+
+            if len(c) > MAX_LENGTH:
+                raise InputError(f"constraint of {len(c)} characters: at most {MAX_LENGTH}")
+
+
+def check_interpolate_arguments(args: Mapping[str, Any]) -> None:
+    """Check each argument of :func:`symspiral.interpolate` on its own; raise InputError naming the first
+    bad one.  ``args`` maps the parameter names to the values given."""
+    from .codegen.bundle import BACKENDS
+
+    p = real_array(args["points"], "points")
+    if p.ndim != 2 or p.shape[1] != 2:
+        raise InputError(f"points must be an (n+1, 2) array of (x, y); got shape {p.shape}")
+    n = len(p) - 1
+    if n < 1:
+        raise InputError(f"need at least 2 points, got {len(p)}")
+    if not np.all(np.isfinite(p)):
+        bad = int(np.flatnonzero(~np.all(np.isfinite(p), axis=1))[0])
+        raise InputError(f"point {bad} is not finite: {p[bad].tolist()}")
+
+    et = args.get("end_tangents", "cubic")
+    if isinstance(et, str):
+        if et not in ("cubic", "free"):
+            raise InputError(f"end_tangents must be 'cubic', 'free' or two angles, not {_show(et)}")
+    else:
+        if isinstance(et, Mapping) or not hasattr(et, "__len__") or len(et) != 2:
+            raise InputError(f"end_tangents must be 'cubic', 'free' or two angles, not {_show(et)}")
+        real(et[0], "end tangent at point 0")
+        real(et[1], f"end tangent at point {n}")
+
+    kind = args.get("kind", "logspiral")
+    if not isinstance(kind, str):
+        raise InputError(f"kind must be a family name (str), not {_show(kind)}")
+    alpha = args.get("alpha")
+    if alpha is not None:
+        real(alpha, "alpha")
+    span_kinds = _mapping(args.get("span_kinds"), "span_kinds")
+    for i, f in span_kinds.items():
+        integer(i, "span_kinds span", 0, n - 1)
+        if not isinstance(f, str):
+            raise InputError(f"span_kinds: the family of span {i} must be a name (str), not {_show(f)}")
+
+    # the turning sign every knot keeps, where it is one for the whole spline (radius families only)
+    radius_only = not span_kinds and (kind == "logspiral" or kind.startswith("lac"))
+    sign = _turning_sign(p) if radius_only else 0
+
+    for i, v in _mapping(args.get("tangents"), "tangents").items():
+        integer(i, "tangents: point", -(n + 1), n)
+        real(v, f"tangent at point {i}")
+    for what, key in (("radius", "radii"), ("curvature", "curvatures")):
+        for i, v in _mapping(args.get(key), key).items():
+            integer(i, f"{key}: point", -(n + 1), n)
+            _signed_value(i, v, what, sign, what == "curvature")
+
+    mult = args.get("multiplicity")
+    if mult is not None:
+        _index_list(mult, "multiplicity", 1, 2)
+    _index_list(args.get("merge", ()), "merge", 0, max(n - 2, 0))
+
+    k = integer(args.get("segments_per_span", 1), "segments_per_span", 1, MAX_SEGMENTS_PER_SPAN)
+    if n * k > MAX_SEGMENTS:
+        raise InputError(f"segments_per_span={k} makes {n * k} segments: at most {MAX_SEGMENTS}")
+    _index_list(args.get("release", ()), "release", 0, n - 1)
+
+    cons = args.get("constraints", ())
+    if cons is None:
+        cons = ()
+    import sympy as sp
+
+    if isinstance(cons, (str, bytes, sp.Basic, Mapping)) or not hasattr(cons, "__iter__"):
+        raise InputError(f"constraints must be a list (of expressions or constraint objects), not {_show(cons)}")
+    for c in list(cons):
+        _constraint_object(c, n)
+
+    formulation = args.get("formulation", "full")
+    if formulation not in ("full", "reduced"):
+        raise InputError(f"formulation must be 'full' or 'reduced', not {_show(formulation)}")
+    positive_tolerance(args.get("tol", 1e-12), "tol")
+    integer(args.get("maxiter", 50), "maxiter", 1, MAX_ITER)
+    backend = args.get("backend", "numpy")
+    if not isinstance(backend, str) or backend not in BACKENDS:
+        raise InputError(f"backend must be one of {', '.join(BACKENDS)}, not {_show(backend)}")
+    if not isinstance(args.get("raise_on_failure", True), (bool, np.bool_)):
+        raise InputError(f"raise_on_failure must be True or False, not {_show(args.get('raise_on_failure'))}")
+    cb = args.get("callback")
+    if cb is not None and not callable(cb):
+        raise InputError(f"callback must be callable, not {_show(cb)}")
+
+
+def checked_interpolate(func):
+    """Decorate :func:`symspiral.interpolate`: check its arguments (:func:`check_interpolate_arguments`)
+    and keep numpy's floating-point warnings (overflow, invalid value …) of the solve off the console."""
+    import inspect
+
+    sig = inspect.signature(func)
+
+    @functools.wraps(func)
+    def wrapper(*a, **kw):
+        try:
+            bound = sig.bind(*a, **kw)
+        except TypeError as exc:
+            raise InputError(f"interpolate: {exc}") from None
+        bound.apply_defaults()
+        check_interpolate_arguments(bound.arguments)
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message=r".*encountered in", category=RuntimeWarning)
+            try:
+                return func(*a, **kw)
+            except RecursionError:
+                raise InputError("interpolate: the input is nested too deeply to be read") from None
+
+    return wrapper
+
+
+# ---------------------------------------------------------------- spline files
+def _list(v, what: str) -> list:
+    if not isinstance(v, list):
+        raise InputError(f"spline JSON: \"{what}\" must be a list, not {type(v).__name__}")
+    return v
+
+
+def _vector(v, what: str, size: int | None = None, *, positive: bool = False) -> np.ndarray:
+    arr = real_array(_list(v, what), f"spline JSON: \"{what}\"")
+    if arr.ndim != 1 or (size is not None and len(arr) != size):
+        raise InputError(f"spline JSON: \"{what}\" must be a list of {size} numbers, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"spline JSON: \"{what}\" holds a value that is not finite")
+    if positive and not np.all(arr > 0):
+        raise InputError(f"spline JSON: \"{what}\" must be positive, entry {int(np.argmin(arr > 0))} is not")
+    return arr
+
+
+def spline_fields(d: Any) -> dict:
+    """The fields of a :class:`~symspiral.spline.Spline` from its plain-data form, each checked.
+
+    Types must be exact (numbers are numbers, flags are booleans), the arrays must fit the
+    multiplicities, and the redundant fields must agree with what they repeat: ``s`` with the
+    running sum of ``ds``, ``length`` with its total, ``rho`` with ``kappa`` (ρ κ = 1, κ = 0 where ρ is
+    null); a file whose arrays disagree is refused rather than one of them silently preferred."""
+    from .spline import FORMAT, _family_key
+
+    if not isinstance(d, dict):
+        raise InputError(f"a spline JSON is an object {{\"format\": \"{FORMAT}\", ...}}, not a {type(d).__name__}")
+    if d.get("format") != FORMAT:
+        raise InputError(f"not a symspiral spline: the JSON needs \"format\": \"{FORMAT}\"")
+    for key in ("points", "multiplicity", "rho", "ds", "theta"):
+        if key not in d:
+            raise InputError(f"spline JSON: the field \"{key}\" is missing")
+    pts = real_array(_list(d["points"], "points"), "spline JSON: \"points\"")
+    if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 2:
+        raise InputError(f"spline JSON: \"points\" must be a list of at least two [x, y] pairs, got shape {pts.shape}")
+    if not np.all(np.isfinite(pts)):
+        raise InputError("spline JSON: \"points\" holds a value that is not finite")
+    n = len(pts) - 1
+    mult = [integer(m, "spline JSON: a multiplicity", 1, 2) for m in _list(d["multiplicity"], "multiplicity")]
+    if len(mult) != n + 1 or mult[0] != 1 or mult[-1] != 1:
+        raise InputError(f"spline JSON: \"multiplicity\" needs {n + 1} entries of 1 or 2, the ends 1")
+    K = sum(mult) - 1
+    rho_in = _list(d["rho"], "rho")
+    if len(rho_in) != K + 1:
+        raise InputError(f"spline JSON: \"rho\" needs sum(multiplicity) = {K + 1} values, has {len(rho_in)}")
+    rho = np.array([np.inf if r is None else real(r, f"spline JSON: rho[{j}]", nonzero=True)
+                    for j, r in enumerate(rho_in)], float)
+    kappa = None if d.get("kappa") is None else _vector(d["kappa"], "kappa", K + 1)
+    ds = _vector(d["ds"], "ds", n, positive=True)
+    theta = _vector(d["theta"], "theta", n + 1)
+    segs = _list(d.get("segments", [{"family": "logspiral"}] * n), "segments")
+    if len(segs) != n:
+        raise InputError(f"spline JSON: {n} spans need {n} \"segments\" records, there are {len(segs)}")
+    fams = []
+    for i, seg in enumerate(segs):
+        if not isinstance(seg, dict) or not isinstance(seg.get("family"), str):
+            raise InputError(f"spline JSON: segment {i} must be an object with a \"family\" name")
+        if "span" in seg and integer(seg["span"], f"spline JSON: segment {i} \"span\"") != i:
+            raise InputError(f"spline JSON: segment {i} says it is span {seg['span']}")
+        for k, v in seg.items():
+            if k not in ("span", "family"):
+                real(v, f"spline JSON: segment {i} parameter {k!r}")
+        fams.append(_family_key(seg))
+    free = tuple(integer(i, "spline JSON: a free point", 1, n - 1) for i in _list(d.get("free_points", []), "free_points"))
+    if len(set(free)) != len(free):
+        raise InputError("spline JSON: \"free_points\" lists a point twice")
+    converged = d.get("converged", True)
+    if not isinstance(converged, bool):
+        raise InputError(f"spline JSON: \"converged\" must be true or false, not {_show(converged)}")
+    hist = tuple(real(r, "spline JSON: a residual_history entry") for r in _list(d.get("residual_history", []),
+                                                                             "residual_history"))
+    cons = _list(d.get("constraints", []), "constraints")
+    if not all(isinstance(c, dict) for c in cons):
+        raise InputError("spline JSON: each \"constraints\" record must be an object")
+
+    # redundant fields must repeat what they repeat
+    s = np.concatenate([[0.0], np.cumsum(ds)])
+    total = float(np.sum(ds))
+    slack = 8 * np.finfo(float).eps * n
+    if d.get("s") is not None:
+        s_in = _vector(d["s"], "s", n + 1)
+        if not np.all(np.abs(s_in - s) <= slack * s[-1]):
+            j = int(np.argmax(np.abs(s_in - s)))
+            raise InputError(f"spline JSON: \"s\"[{j}] = {s_in[j]!r} disagrees with the running sum of \"ds\" "
+                             f"({s[j]!r}): the file was edited inconsistently")
+    if d.get("length") is not None:
+        length = real(d["length"], "spline JSON: \"length\"")
+        if abs(length - total) > slack * total:
+            raise InputError(f"spline JSON: \"length\" = {length!r} disagrees with the sum of \"ds\" ({total!r})")
+    if kappa is not None:
+        with np.errstate(all="ignore"):
+            ok = np.where(np.isinf(rho), kappa == 0, np.abs(rho * kappa - 1) <= 1e-13)
+        if not np.all(ok):
+            j = int(np.flatnonzero(~ok)[0])
+            raise InputError(f"spline JSON: rho[{j}] = {rho[j]!r} and kappa[{j}] = {kappa[j]!r} disagree "
+                             f"(rho * kappa must be 1): the file was edited inconsistently")
+    elif np.any(np.isinf(rho)):
+        raise InputError("spline JSON: a radius is null (infinite) but the file has no \"kappa\"")
+    return dict(
+        points=pts, rho=rho, kappa=kappa, free_points=free, ds=ds, theta=theta, multiplicity=tuple(mult),
+        families=tuple(fams), iterations=integer(d.get("iterations", 0), "spline JSON: \"iterations\"", 0),
+        residual=real(d.get("residual", 0.0), "spline JSON: \"residual\""), converged=converged,
+        residual_history=hist, constraints=tuple(dict(c) for c in cons),
+    )
+
+
+def check_spline(spline) -> None:
+    """A spline handed to ``verify`` or ``export`` must describe a curve: arrays that fit, finite
+    values, non-zero radii, and no change of turning sign inside a span that cannot inflect."""
+    from .families import curvature_mask
+
+    n = len(spline.ds)
+    lay = spline.layout
+    if len(spline.points) != n + 1 or len(spline.theta) != n + 1 or lay.n != n or len(spline.rho) != lay.K + 1 \
+            or len(spline.families) != n:
+        raise InputError(f"the spline's arrays do not fit together: {len(spline.points)} points, {n} ds, "
+                         f"{len(spline.theta)} theta, {len(spline.rho)} rho, {len(spline.families)} segments, "
+                         f"multiplicities {list(spline.multiplicity)}")
+    if not (np.all(np.isfinite(spline.points)) and np.all(np.isfinite(spline.theta))
+            and np.all(np.isfinite(spline.ds)) and np.all(spline.ds > 0)):
+        raise InputError("the spline's points and theta must be finite and its ds positive")
+    knots = np.asarray(spline.knot_values, float)
+    is_k = lay.is_kappa
+    if not np.all(np.isfinite(knots)) or np.any((knots == 0) & ~is_k):
+        j = int(np.flatnonzero(~np.isfinite(knots) | ((knots == 0) & ~is_k))[0])
+        raise InputError(f"the spline's radius at knot {j} is {spline.rho[j]}: radii must be finite and non-zero")
+    ia, ib = lay.span_radii()
+    radius = ~curvature_mask(spline.families)
+    flip = radius & (np.sign(knots[ia]) != np.sign(knots[ib]))
+    if np.any(flip):
+        i = int(np.flatnonzero(flip)[0])
+        raise InputError(f"span {i} of the spline has end radii of opposite signs ({spline.rho[ia[i]]!r}, "
+                         f"{spline.rho[ib[i]]!r}): a {spline.families[i]} span cannot inflect")
