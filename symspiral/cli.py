@@ -17,9 +17,12 @@ __all__ = ["main"]
 def _kv(text: str, what: str):
     try:
         k, v = text.split("=", 1)
-        return int(k), float(v)
+        k, v = int(k), float(v)
     except ValueError:
         raise InputError(f"--{what} takes I=VALUE (point index = number), not {text!r}") from None
+    if abs(k) > 10**9:
+        raise InputError(f"--{what} {text}: no such point")
+    return k, v
 
 
 def _unique(pairs, what: str) -> dict:
@@ -174,14 +177,40 @@ def main(argv=None) -> int:
     if args.command is None:
         parser.print_help(sys.stderr)
         return 2
+    import warnings
+
+    import numpy as np
+
     try:
-        return int(args.func(args))
+        # numpy's floating-point warnings are the solver's business, never console lines
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message=r".*encountered in", category=RuntimeWarning)
+            return int(args.func(args))
     except SymspiralError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
         return exc.exit_code
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
         return 130
+    except (BrokenPipeError, OSError) as exc:  # e.g. standard output closed or full
+        print(f"error: cannot write the output: {exc.strerror or exc}", file=sys.stderr)
+        try:  # no second complaint when the interpreter flushes the broken stream at exit
+            import os
+
+            sys.stdout = open(os.devnull, "w")
+        except OSError:
+            pass
+        return 2
+    except (RecursionError, MemoryError) as exc:
+        print(f"error: the input is too large or nested too deeply ({type(exc).__name__})", file=sys.stderr)
+        return 2
+    except Exception as exc:  # a bug: still one line, and a non-zero exit
+        print(f"error: internal error {type(exc).__name__}: {_one_line(exc)} (please report it)", file=sys.stderr)
+        return 1
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split())
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import sys
 
+import numpy as np
+
 from .errors import InputError
 
 __all__ = ["register"]
@@ -58,6 +60,10 @@ def _export(args) -> int:
         raise InputError(f"--tol must be a positive finite number, not {args.tol!r}")
     spline = read_spline(args.spline)  # checked: arrays fit, radii finite and non-zero, no sign flip
     _check(spline)
+    size = max(spline.length, float(np.max(np.abs(spline.points))))
+    if args.tol < 1e-12 * size:
+        raise InputError(f"--tol {args.tol:g} is below what doubles resolve on a curve of size {size:.3g}: "
+                         f"use at least {1e-12 * size:.1e}")
     try:
         from .families import get_family
 

@@ -119,7 +119,7 @@ def _build(node: ast.AST, text: str, names: Mapping[str, sp.Symbol], depth: int)
             return CONSTANTS[node.id]
         if node.id in FUNCTIONS:
             raise _fail(f"the function {node.id!r} must be called, e.g. {node.id}(theta_0)", text)
-        raise _fail(f"unknown name {node.id!r}", text)
+        raise _fail(f"it names {node.id!r}, which is not one of the unknowns nor a constant", text)
     if isinstance(node, ast.UnaryOp):
         if isinstance(node.op, ast.USub):
             return -_build(node.operand, text, names, depth + 1)

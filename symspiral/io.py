@@ -34,11 +34,11 @@ def read_text(path: str, name: str | None = None) -> str:
                     raise InputError(f"{name}: is a folder, not a file")
                 data = fh.read(MAX_INPUT_BYTES + 1)
     except FileNotFoundError:
-        raise InputError(f"{name}: no such file") from None
+        raise InputError(f"cannot read {name}: no such file") from None
     except IsADirectoryError:
         raise InputError(f"{name}: is a folder, not a file") from None
     except (OSError, ValueError) as exc:
-        raise InputError(f"{name}: cannot read it ({getattr(exc, 'strerror', None) or exc})") from None
+        raise InputError(f"cannot read {name}: {getattr(exc, 'strerror', None) or exc}") from None
     if len(data) > MAX_INPUT_BYTES:
         raise InputError(f"{name}: larger than {MAX_INPUT_BYTES >> 20} MiB")
     try:
@@ -114,8 +114,6 @@ def read_spline(path: str):
 
     name = "stdin" if path == "-" else path
     text = read_text(path)
-    if not text.lstrip().startswith("{"):
-        raise InputError(f"{name} does not hold a spline JSON object")
     spline = Spline.from_dict(load_json(text, name))
     check_spline(spline)
     return spline

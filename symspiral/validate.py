@@ -33,6 +33,7 @@ MAX_SEGMENTS_PER_SPAN = 1000
 MAX_ITER = 100_000
 #: deepest nesting of a JSON input ({"points": [[x, y], ...]} is 3; a spline file 4)
 MAX_JSON_DEPTH = 8
+_BIG = 10**9  # bound of indices checked for type only
 #: most digits of an integer in JSON
 MAX_JSON_INT_DIGITS = 30
 
@@ -216,7 +217,7 @@ def _signed_value(i, v, what: str, sign: int, recip: bool):
     f = real(v, f"{what} at point {i}", nonzero=(what == "radius"))
     if sign and f != 0 and np.sign(f) != sign:
         turn = "left (counter-clockwise)" if sign > 0 else "right (clockwise)"
-        raise InputError(f"{what} at point {i} is {f:g}, but the data turn {turn}: radii and curvatures carry "
+        raise InputError(f"{what} at point {i} is {f:g}, but the curve turns {turn} there: radii and curvatures carry "
                          f"the turning's sign, use {-f:g}")
     return f, side
 
@@ -305,13 +306,13 @@ def check_interpolate_arguments(args: Mapping[str, Any]) -> None:
 
     mult = args.get("multiplicity")
     if mult is not None:
-        _index_list(mult, "multiplicity", 1, 2)
-    _index_list(args.get("merge", ()), "merge", 0, max(n - 2, 0))
+        _index_list(mult, "multiplicity", -_BIG, _BIG)  # values and ranges: interpolate's own messages
+    _index_list(args.get("merge", ()), "merge", -_BIG, _BIG)
 
     k = integer(args.get("segments_per_span", 1), "segments_per_span", 1, MAX_SEGMENTS_PER_SPAN)
     if n * k > MAX_SEGMENTS:
         raise InputError(f"segments_per_span={k} makes {n * k} segments: at most {MAX_SEGMENTS}")
-    _index_list(args.get("release", ()), "release", 0, n - 1)
+    _index_list(args.get("release", ()), "release", -_BIG, _BIG)
 
     cons = args.get("constraints", ())
     if cons is None:

@@ -184,7 +184,7 @@ def test_cli_export_formats(spline_file, tmp_path, fmt, capsys):
         ("not json", [], "not valid JSON"),
         ('{"format": "other"}', [], "not a symspiral spline"),
         ('{"format": "symspiral.spline/1", "points": [[0, 0], [1, 0]], "rho": [1], "ds": [1], "theta": [0, 1],'
-         ' "multiplicity": [1, 1]}', [], "does not describe a spline"),
+         ' "multiplicity": [1, 1]}', [], '"rho" needs sum(multiplicity) = 2 values'),
         (None, ["--tol", "-1"], "--tol"),
         (None, ["--format", "png"], "invalid choice"),
     ],

@@ -303,7 +303,7 @@ def test_many_points_linear_structure():
         (_pts(), {"multiplicity": [1, 3, 1, 1, 1, 1, 1]}, "1 or 2"),
         (_pts(), {"multiplicity": [2, 1, 1, 1, 1, 1, 1]}, "end points"),
         (_pts(), {"kind": "bogus"}, "unknown segment family"),
-        (_pts(), {"constraints": ["foo - 1"]}, "not unknowns"),
+        (_pts(), {"constraints": ["foo - 1"]}, "not one of the unknowns"),
         (_pts(), {"merge": [5]}, "must both exist"),
         (_pts(), {"end_tangents": "free", "constraints": ["theta_2 - 1", "2*theta_2 - 2"]}, "dependent"),
     ],
