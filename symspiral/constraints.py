@@ -391,7 +391,9 @@ def row_to_dict(row: ConstraintRow) -> dict:
     if row.target:
         out["target"] = row.target
     if out["kind"] == "equation":
-        out["expr"] = str(row.kind.expr)
+        from .expr import to_text
+
+        out["expr"] = to_text(row.kind.expr)
     return out
 
 

@@ -29,7 +29,7 @@ import sympy as sp
 
 from .errors import InputError
 
-__all__ = ["parse_expression", "check_expression", "FUNCTIONS", "CONSTANTS", "MAX_LENGTH", "MAX_DEPTH",
+__all__ = ["parse_expression", "check_expression", "to_text", "FUNCTIONS", "CONSTANTS", "MAX_LENGTH", "MAX_DEPTH",
            "MAX_DIGITS"]
 
 #: longest accepted expression text (characters)
@@ -86,7 +86,14 @@ def _number(value, node, text):
         return sp.Integer(value)
     if not math.isfinite(value):
         raise _fail(f"the number {_token(node, text)!r} is not finite", text)
-    return sp.Float(value)
+    return sp.Float(value, 17)  # the double exactly; printed with 17 digits it reads back the same
+
+
+def to_text(expr: sp.Expr) -> str:
+    """The text of ``expr`` in the language, floats with 17 significant digits so that
+    :func:`parse_expression` rebuilds the same doubles (sympy prints 15 by default)."""
+    floats = {f: sp.Float(float(f), 17) for f in expr.atoms(sp.Float) if f._prec <= 53}
+    return sp.sstr(expr.xreplace(floats) if floats else expr)
 
 
 def _power(base: sp.Expr, expo: sp.Expr, node, text) -> sp.Expr:
