@@ -21,7 +21,7 @@ def _kv(text: str, what: str):
     except ValueError:
         raise InputError(f"--{what} takes I=VALUE (point index = number), not {text!r}") from None
     if abs(k) > 10**9:
-        raise InputError(f"--{what} {text}: no such point")
+        raise InputError(f"--{what}: point index {str(k)[:12]}... does not exist")
     return k, v
 
 
@@ -172,6 +172,8 @@ def _solve(args) -> int:
 
 def main(argv=None) -> int:
     """Entry point of the ``symspiral`` command; returns the exit code."""
+    if sys.stdout is None:  # started with standard output closed
+        sys.stdout = _Closed()
     parser = _build_parser()
     args = parser.parse_args(argv)
     if args.command is None:
@@ -185,7 +187,10 @@ def main(argv=None) -> int:
         # numpy's floating-point warnings are the solver's business, never console lines
         with np.errstate(all="ignore"), warnings.catch_warnings():
             warnings.filterwarnings("ignore", message=r".*encountered in", category=RuntimeWarning)
-            return int(args.func(args))
+            code = int(args.func(args))
+            if sys.stdout is not None:
+                sys.stdout.flush()  # a full or closed output fails here, inside the error handling
+            return code
     except SymspiralError as exc:
         print(f"error: {_one_line(exc)}", file=sys.stderr)
         return exc.exit_code
@@ -207,6 +212,16 @@ def main(argv=None) -> int:
     except Exception as exc:  # a bug: still one line, and a non-zero exit
         print(f"error: internal error {type(exc).__name__}: {_one_line(exc)} (please report it)", file=sys.stderr)
         return 1
+
+
+class _Closed:
+    """Standard output of a process started without one: writing to it is an error."""
+
+    def write(self, text):
+        raise OSError("standard output is closed")
+
+    def flush(self):
+        pass
 
 
 def _one_line(exc: BaseException) -> str:

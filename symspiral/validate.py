@@ -449,8 +449,8 @@ def spline_fields(d: Any) -> dict:
         s_in = _vector(d["s"], "s", n + 1)
         if not np.all(np.abs(s_in - s) <= slack * s[-1]):
             j = int(np.argmax(np.abs(s_in - s)))
-            raise InputError(f"spline JSON: \"s\"[{j}] = {s_in[j]!r} disagrees with the running sum of \"ds\" "
-                             f"({s[j]!r}): the file was edited inconsistently")
+            raise InputError(f"spline JSON: \"s\"[{j}] = {float(s_in[j])!r} disagrees with the running sum of "
+                             f"\"ds\" ({float(s[j])!r}): the file was edited inconsistently")
     if d.get("length") is not None:
         length = real(d["length"], "spline JSON: \"length\"")
         if abs(length - total) > slack * total:
@@ -460,7 +460,7 @@ def spline_fields(d: Any) -> dict:
             ok = np.where(np.isinf(rho), kappa == 0, np.abs(rho * kappa - 1) <= 1e-13)
         if not np.all(ok):
             j = int(np.flatnonzero(~ok)[0])
-            raise InputError(f"spline JSON: rho[{j}] = {rho[j]!r} and kappa[{j}] = {kappa[j]!r} disagree "
+            raise InputError(f"spline JSON: rho[{j}] = {float(rho[j])!r} and kappa[{j}] = {float(kappa[j])!r} disagree "
                              f"(rho * kappa must be 1): the file was edited inconsistently")
     elif np.any(np.isinf(rho)):
         raise InputError("spline JSON: a radius is null (infinite) but the file has no \"kappa\"")
@@ -491,11 +491,11 @@ def check_spline(spline) -> None:
     is_k = lay.is_kappa
     if not np.all(np.isfinite(knots)) or np.any((knots == 0) & ~is_k):
         j = int(np.flatnonzero(~np.isfinite(knots) | ((knots == 0) & ~is_k))[0])
-        raise InputError(f"the spline's radius at knot {j} is {spline.rho[j]}: radii must be finite and non-zero")
+        raise InputError(f"the spline's radius at knot {j} is {float(spline.rho[j])}: radii must be finite and non-zero")
     ia, ib = lay.span_radii()
     radius = ~curvature_mask(spline.families)
     flip = radius & (np.sign(knots[ia]) != np.sign(knots[ib]))
     if np.any(flip):
         i = int(np.flatnonzero(flip)[0])
-        raise InputError(f"span {i} of the spline has end radii of opposite signs ({spline.rho[ia[i]]!r}, "
-                         f"{spline.rho[ib[i]]!r}): a {spline.families[i]} span cannot inflect")
+        raise InputError(f"span {i} of the spline has end radii of opposite signs ({float(spline.rho[ia[i]])!r}, "
+                         f"{float(spline.rho[ib[i]])!r}): a {spline.families[i]} span cannot inflect")
