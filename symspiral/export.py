@@ -38,6 +38,10 @@ def to_svg(curve, tol: float = 1e-6, *, stroke: str = "black", points: bool = Tr
     The path is in the curve's own coordinates (y up) inside a ``scale(1,-1)`` group; the data
     points of a spline are drawn as small circles when ``points`` is true.
     """
+    import re
+
+    if not isinstance(stroke, str) or not re.fullmatch(r"#?[A-Za-z0-9]{1,32}", stroke):
+        raise InputError(f"stroke must be a colour name or #hex (letters and digits), not {stroke!r}")
     approx = cubic_approximation(curve, tol)
     cp = approx.control_points
     d = [f"M {_num(cp[0, 0])} {_num(cp[0, 1])}"]
@@ -105,6 +109,10 @@ def to_json(spline) -> str:
 
 def export(curve, fmt: str, tol: float = 1e-6):
     """Text of ``curve`` in ``fmt`` (``svg``, ``dxf``, ``json``) and the approximation (None for JSON)."""
+    from .validate import real
+
+    if fmt != "json" and not 0 < real(tol, "tol") < float("inf"):
+        raise InputError(f"tol must be a positive distance, not {tol!r}")
     if fmt == "svg":
         return to_svg(curve, tol)
     if fmt == "dxf":

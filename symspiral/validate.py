@@ -477,8 +477,11 @@ def check_spline(spline) -> None:
     values, non-zero radii, and no change of turning sign inside a span that cannot inflect."""
     from .families import curvature_mask
 
-    n = len(spline.ds)
-    lay = spline.layout
+    try:
+        n = len(spline.ds)
+        lay = spline.layout
+    except (AttributeError, TypeError):
+        raise InputError(f"not a spline: {_show(spline)} (read one with Spline.from_json)") from None
     if len(spline.points) != n + 1 or len(spline.theta) != n + 1 or lay.n != n or len(spline.rho) != lay.K + 1 \
             or len(spline.families) != n:
         raise InputError(f"the spline's arrays do not fit together: {len(spline.points)} points, {n} ds, "
