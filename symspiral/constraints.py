@@ -399,13 +399,18 @@ def row_to_dict(row: ConstraintRow) -> dict:
 
 def row_from_dict(d: dict, layout: Layout) -> ConstraintRow:
     """Inverse of :func:`row_to_dict` for a spline of ``layout``; a malformed record raises InputError."""
-    try:
-        name = d["kind"]
-        cols = tuple(int(c) for c in d["cols"])
-        params = tuple(float(p) for p in d.get("params", ()))
-        label = str(d.get("label", name))
-    except (KeyError, TypeError, ValueError) as exc:
-        raise InputError(f"constraint record {d!r} is malformed: {exc}") from None
+    from .validate import integer, real
+
+    if not isinstance(d, dict):
+        raise InputError(f"a constraint record is an object, not {type(d).__name__}")
+    name, label = d.get("kind"), d.get("label", d.get("kind"))
+    if not isinstance(name, str) or not isinstance(label, str):
+        raise InputError(f"constraint record {str(d)[:80]}: \"kind\" and \"label\" must be strings")
+    if not isinstance(d.get("cols"), list) or not isinstance(d.get("params", []), list) \
+            or not isinstance(d.get("target", ""), str):
+        raise InputError(f"constraint {label!r}: \"cols\" and \"params\" must be lists, \"target\" a string")
+    cols = tuple(integer(c, f"constraint {label!r}: an unknown index") for c in d["cols"])
+    params = tuple(real(p, f"constraint {label!r}: a parameter") for p in d.get("params", ()))
     if any(not 0 <= c < layout.size for c in cols):
         raise InputError(f"constraint {label!r}: unknown index out of range 0..{layout.size - 1}")
     if name == "equation":

@@ -13,6 +13,7 @@ import functools
 import json
 import math
 import numbers
+import re
 import warnings
 from typing import Any, Mapping
 
@@ -130,16 +131,14 @@ def _bounded_int(text: str):
     return int(text)
 
 
-def _depth(obj, limit: int) -> int:
-    stack, deepest = [(obj, 1)], 0
-    while stack:
-        o, d = stack.pop()
-        if isinstance(o, (list, dict)):
-            deepest = max(deepest, d)
-            if deepest > limit:
-                return deepest
-            stack.extend((x, d + 1) for x in (o.values() if isinstance(o, dict) else o))
-    return deepest
+_JSON_STRING = re.compile(r'"(?:[^"\\]|\\.)*"', re.S)
+
+
+def _max_depth(text: str) -> int:
+    """Deepest bracket nesting of JSON text, strings left out (vectorized: no per-character loop)."""
+    b = np.frombuffer(_JSON_STRING.sub("", text).encode("utf-8", "replace"), np.uint8)
+    step = (b == ord("[")).astype(np.int64) + (b == ord("{")) - (b == ord("]")) - (b == ord("}"))
+    return int(np.max(np.cumsum(step), initial=0))
 
 
 def load_json(text: str | bytes, name: str = "input"):
@@ -151,14 +150,8 @@ def load_json(text: str | bytes, name: str = "input"):
         except UnicodeDecodeError as exc:
             raise InputError(f"{name}: not UTF-8 text (byte {exc.start})") from None
     text = text.lstrip("\ufeff")
-    brackets = 0
-    for c in text:  # refuse absurd nesting before the parser recurses into it
-        if c in "[{":
-            brackets += 1
-            if brackets > MAX_JSON_DEPTH:
-                break
-        elif c in "]}":
-            brackets -= 1
+    if _max_depth(text) > MAX_JSON_DEPTH:  # before the parser recurses into it
+        raise InputError(f"{name}: JSON nested too deeply (at most {MAX_JSON_DEPTH} levels)")
     try:
         data = json.loads(text, parse_constant=_no_constant, parse_int=_bounded_int)
     except json.JSONDecodeError as exc:
@@ -169,8 +162,6 @@ def load_json(text: str | bytes, name: str = "input"):
         raise InputError(f"{name}: {exc}") from None
     except ValueError as exc:  # e.g. Python's own limit on integer digits
         raise InputError(f"{name}: JSON holds a value that cannot be read ({exc})") from None
-    if _depth(data, MAX_JSON_DEPTH) > MAX_JSON_DEPTH:
-        raise InputError(f"{name}: JSON nested too deeply (at most {MAX_JSON_DEPTH} levels)")
     return data
 
 
@@ -184,8 +175,6 @@ def _mapping(v, what: str) -> dict:
 
 
 def _index_list(v, what: str, lo: int, hi: int) -> list:
-    if v is None:
-        return []
     if isinstance(v, (str, bytes, Mapping)) or not hasattr(v, "__iter__"):
         raise InputError(f"{what} must be a list of integers, not {_show(v)}")
     return [integer(i, f"{what} entry", lo, hi) for i in list(v)]
@@ -255,15 +244,19 @@ def _constraint_object(c, n: int):
                 raise InputError(f"constraint of {len(c)} characters: at most {MAX_LENGTH}")
 
 
-def check_interpolate_arguments(args: Mapping[str, Any]) -> None:
+def check_interpolate_arguments(args: Mapping[str, Any]) -> dict:
     """Check each argument of :func:`symspiral.interpolate` on its own; raise InputError naming the first
-    bad one.  ``args`` maps the parameter names to the values given."""
+    bad one.  ``args`` maps the parameter names to the values given; returns the values to pass on in
+    plain form where they differ (the points as a float array, end tangents as two floats)."""
     from .codegen.bundle import BACKENDS
+
+    fixes: dict = {}
 
     p = real_array(args["points"], "points")
     if p.ndim != 2 or p.shape[1] != 2:
         raise InputError(f"points must be an (n+1, 2) array of (x, y); got shape {p.shape}")
     n = len(p) - 1
+    fixes["points"] = p
     if n < 1:
         raise InputError(f"need at least 2 points, got {len(p)}")
     if not np.all(np.isfinite(p)):
@@ -277,8 +270,7 @@ def check_interpolate_arguments(args: Mapping[str, Any]) -> None:
     else:
         if isinstance(et, Mapping) or not hasattr(et, "__len__") or len(et) != 2:
             raise InputError(f"end_tangents must be 'cubic', 'free' or two angles, not {_show(et)}")
-        real(et[0], "end tangent at point 0")
-        real(et[1], f"end tangent at point {n}")
+        fixes["end_tangents"] = (real(et[0], "end tangent at point 0"), real(et[1], f"end tangent at point {n}"))
 
     kind = args.get("kind", "logspiral")
     if not isinstance(kind, str):
@@ -315,8 +307,6 @@ def check_interpolate_arguments(args: Mapping[str, Any]) -> None:
     _index_list(args.get("release", ()), "release", -_BIG, _BIG)
 
     cons = args.get("constraints", ())
-    if cons is None:
-        cons = ()
     import sympy as sp
 
     if isinstance(cons, (str, bytes, sp.Basic, Mapping)) or not hasattr(cons, "__iter__"):
@@ -325,7 +315,7 @@ def check_interpolate_arguments(args: Mapping[str, Any]) -> None:
         _constraint_object(c, n)
 
     formulation = args.get("formulation", "full")
-    if formulation not in ("full", "reduced"):
+    if not isinstance(formulation, str) or formulation not in ("full", "reduced"):
         raise InputError(f"formulation must be 'full' or 'reduced', not {_show(formulation)}")
     positive_tolerance(args.get("tol", 1e-12), "tol")
     integer(args.get("maxiter", 50), "maxiter", 1, MAX_ITER)
@@ -337,6 +327,7 @@ def check_interpolate_arguments(args: Mapping[str, Any]) -> None:
     cb = args.get("callback")
     if cb is not None and not callable(cb):
         raise InputError(f"callback must be callable, not {_show(cb)}")
+    return fixes
 
 
 def checked_interpolate(func):
@@ -353,11 +344,11 @@ def checked_interpolate(func):
         except TypeError as exc:
             raise InputError(f"interpolate: {exc}") from None
         bound.apply_defaults()
-        check_interpolate_arguments(bound.arguments)
+        bound.arguments.update(check_interpolate_arguments(bound.arguments))
         with np.errstate(all="ignore"), warnings.catch_warnings():
             warnings.filterwarnings("ignore", message=r".*encountered in", category=RuntimeWarning)
             try:
-                return func(*a, **kw)
+                return func(*bound.args, **bound.kwargs)
             except RecursionError:
                 raise InputError("interpolate: the input is nested too deeply to be read") from None
 

@@ -473,3 +473,66 @@ def test_symlink_loop_is_refused(tmp_path):
     b.symlink_to(a)
     with pytest.raises(InputError, match="loop"):
         write_atomic(a, "x")
+
+
+# ---------------------------------------------------------------- every option, every odd value
+ODD = [None, "x", "", float("nan"), float("inf"), -float("inf"), 10**400, -10**400, True, False, [], {}, (), object(),
+       1j, np.array([1.0, 2.0]), -1, 0, 1, 2, 7, -8, 1e308, -1e-308, 0.5, "free", "cubic", [1], [1.0, "a"], {1: 2},
+       {1: "x"}, {0: float("nan")}, {"a": 1}, {1: (1.0, "up")}, {1: (1.0,)}, {10**30: 1}, np.float64(np.nan),
+       np.int64(3), [10**400], ["rho_0-1"], [ss.Tangent(1, float("nan"))], [ss.Merge(10**20)], [ss.Radius(2, 0.0)],
+       ("a", "b"), (1.0, float("nan"))]
+OPTIONS = ["end_tangents", "tangents", "radii", "curvatures", "merge", "multiplicity", "constraints", "kind", "alpha",
+           "span_kinds", "segments_per_span", "release", "formulation", "tol", "maxiter", "backend",
+           "raise_on_failure", "callback"]
+
+
+@pytest.mark.parametrize("option", OPTIONS)
+def test_every_odd_option_value_is_an_input_or_convergence_error(option):
+    p = _ellipse()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no warning either
+        for value in ODD:
+            try:
+                ss.interpolate(p, **{option: value, **({} if option == "maxiter" else {"maxiter": 20})})
+            except (InputError, ss.ConvergenceError):
+                pass
+
+
+ODD_JSON = [None, "x", "", True, [], {}, 1, 0, -1, 1e308, 10**25, [1], [[1, 2]], [None], ["a"], {"a": 1}, [True], 0.5,
+            [[]], [{}]]
+
+
+@pytest.mark.parametrize("which", ["s.json", "c.json"])
+def test_every_odd_spline_field_is_refused_or_harmless(files, which):
+    """Each field of a spline file (and each entry, and each constraint record field) replaced by odd
+    JSON values: reading, checking and building its system raise InputError or succeed."""
+    from symspiral.validate import check_spline
+    from symspiral.verify import _system_of
+
+    D = json.loads((files / which).read_text())
+    variants = []
+    for k in D:
+        for w in ODD_JSON:
+            variants.append({**D, k: w})
+            if isinstance(D[k], list) and D[k]:
+                entry = list(D[k])
+                entry[len(entry) // 2] = w
+                variants.append({**D, k: entry})
+    for c in range(len(D["constraints"])):
+        for f in list(D["constraints"][c]) + ["extra"]:
+            for w in ODD_JSON:
+                recs = [dict(r) for r in D["constraints"]]
+                recs[c][f] = w
+                variants.append({**D, "constraints": recs})
+    for f in ("family", "span", "alpha"):
+        for w in ODD_JSON:
+            variants.append({**D, "segments": [{**D["segments"][0], f: w}] + D["segments"][1:]})
+    refused = 0
+    for d in variants:
+        try:
+            s = ss.Spline.from_dict(json.loads(json.dumps(d)))
+            check_spline(s)
+            _system_of(s)
+        except InputError:
+            refused += 1
+    assert refused > 0.8 * len(variants)
