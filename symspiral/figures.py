@@ -145,7 +145,7 @@ def write_data(folder, names=None) -> list:
     out = []
     for name in names or [k for k in POINT_SETS if k != "katayama_fig3"]:
         path = folder / f"{name}.json"
-        path.write_text(json.dumps(data_record(name), indent=2) + "\n")
+        _write(path, json.dumps(data_record(name), indent=2) + "\n")
         out.append(path)
     return out
 
@@ -600,7 +600,7 @@ def timing(out=None, *, repeats: int = 20, keep: bool = False) -> FigureResult:
     if out is not None:
         Path(out).mkdir(parents=True, exist_ok=True)
         path = Path(out) / "timing.md"
-        path.write_text(text)
+        _write(path, text)
         files.append(str(path))
     return FigureResult("timing", data, files, None, text)
 
@@ -691,7 +691,7 @@ def katayama_table1(out=None, *, keep: bool = False) -> FigureResult:
     if out is not None:
         Path(out).mkdir(parents=True, exist_ok=True)
         path = Path(out) / "katayama_table1.md"
-        path.write_text(text)
+        _write(path, text)
         files.append(str(path))
     return FigureResult("katayama_table1", {"rows": rows, "ph_slope": str(slope_expr)}, files, None, text)
 
@@ -759,10 +759,17 @@ def script_main(name: str, argv=None, data_dir=None) -> int:
         path = Path(data_dir) / f"{name}.json"
         path.parent.mkdir(parents=True, exist_ok=True)
         rec = katayama_solve() if name == "katayama_fig3" else data_record(name)
-        path.write_text(json.dumps(rec, indent=2) + "\n")
+        _write(path, json.dumps(rec, indent=2) + "\n")
         print("wrote", path)
     res = FIGURES[name](args.out)
     print(res.text if res.text else json.dumps(res.data, indent=1, default=float))
     for f in res.files:
         print("wrote", f)
     return 0
+
+
+def _write(path, text: str) -> None:
+    """Write a figure's text file atomically (links written through, FIFOs and devices refused)."""
+    from .spline import write_atomic
+
+    write_atomic(path, text)

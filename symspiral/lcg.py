@@ -263,7 +263,11 @@ def _bezier_adapter(P: np.ndarray, t_range) -> _Adapter:
 def _sympy_adapter(triple, t_range, symbolic: bool) -> _Adapter:
     import sympy as sp
 
-    xe, ye, t = (sp.sympify(q) for q in triple)
+    try:  # strict: sympy objects and numbers only, never a string (that would be evaluated)
+        xe, ye, t = (sp.sympify(q, strict=True) for q in triple)
+    except sp.SympifyError:
+        raise InputError("a sympy curve is given as (x(t), y(t), t) of sympy expressions; strings are not "
+                         "parsed here (build the expressions with sympy)") from None
     if not isinstance(t, sp.Symbol):
         raise InputError("a sympy curve is given as (x(t), y(t), t) with t a Symbol")
     if t_range is None:

@@ -536,3 +536,24 @@ def test_every_odd_spline_field_is_refused_or_harmless(files, which):
         except InputError:
             refused += 1
     assert refused > 0.8 * len(variants)
+
+
+def test_lcg_sympy_curve_never_parses_strings(sentinel):
+    from symspiral.lcg import analyze
+
+    t = sp.Symbol("t")
+    with pytest.raises(InputError, match="strings are not"):
+        analyze((sp.cos(t), f"__import__('pathlib').Path({str(sentinel)!r}).touch()", t), t_range=(0.1, 1.0))
+
+
+def test_codegen_output_refuses_a_fifo(tmp_path, capsys):
+    from symspiral.codegen.c_backend import write_standalone
+
+    write_standalone("logspiral", tmp_path)  # names the files it writes
+    c_file = next(tmp_path.glob("*.c"))
+    c_file.unlink()
+    os.mkfifo(c_file)
+    assert main(["codegen", "logspiral", "-o", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "FIFO" in err
+    assert stat.S_ISFIFO(os.stat(c_file).st_mode)

@@ -472,8 +472,14 @@ def write_standalone(family: str, folder: str | os.PathLike) -> list[Path]:
            "Grid point (i, j) of argument x is p_x[i*r_x + j*c_x]; output k at out[(k*rows + i)*cols + j].")
     src = generate_c(args, flat, name=stem, doc=doc)
     folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
+    from ..errors import InputError
+    from ..spline import write_atomic
+
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except (OSError, ValueError) as exc:
+        raise InputError(f"cannot write into {folder}: {getattr(exc, 'strerror', None) or exc}") from None
     c_path, h_path = folder / f"{stem}.c", folder / f"{stem}.h"
-    c_path.write_text(f'#include "{stem}.h"\n' + src.code)
-    h_path.write_text(src.header)
+    write_atomic(c_path, f'#include "{stem}.h"\n' + src.code)  # atomic; links written through, FIFOs refused
+    write_atomic(h_path, src.header)
     return [c_path, h_path]
