@@ -133,6 +133,9 @@ def _solve(args) -> int:
         supported = Figure().canvas.get_supported_filetypes()
         if ext not in supported:
             raise InputError(f"--plot {args.plot}: use one of the extensions {', '.join(sorted(supported))}")
+    from .validate import integer
+
+    integer(args.maxiter, "--maxiter", 1, None)  # the API's maxiter=0 (start only) is no command-line run
     pts = read_points(args.points)
     mult = None
     if args.multiplicity:

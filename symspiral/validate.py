@@ -65,9 +65,9 @@ def integer(v: Any, what: str, lo: int | None = None, hi: int | None = None) -> 
         raise InputError(f"{what} must be an integer, not {_show(v)} ({type(v).__name__})")
     i = int(v)
     if (lo is not None and i < lo) or (hi is not None and i > hi):
-        rng = f"{lo}..{hi}" if lo is not None and hi is not None else (f">= {lo}" if lo is not None else f"<= {hi}")
+        rng = f"in {lo}..{hi}" if lo is not None and hi is not None else (f">= {lo}" if lo is not None else f"<= {hi}")
         shown = str(i) if len(str(i)) <= 30 else f"an integer of {len(str(i))} digits"
-        raise InputError(f"{what} must be in {rng}, not {shown}")
+        raise InputError(f"{what} must be {rng}, not {shown}")
     return i
 
 
@@ -318,7 +318,7 @@ def check_interpolate_arguments(args: Mapping[str, Any]) -> dict:
     if not isinstance(formulation, str) or formulation not in ("full", "reduced"):
         raise InputError(f"formulation must be 'full' or 'reduced', not {_show(formulation)}")
     positive_tolerance(args.get("tol", 1e-12), "tol")
-    integer(args.get("maxiter", 50), "maxiter", 1, MAX_ITER)
+    integer(args.get("maxiter", 50), "maxiter", 0, MAX_ITER)  # 0: the start only (with raise_on_failure=False)
     backend = args.get("backend", "numpy")
     if not isinstance(backend, str) or backend not in BACKENDS:
         raise InputError(f"backend must be one of {', '.join(BACKENDS)}, not {_show(backend)}")

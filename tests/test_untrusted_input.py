@@ -384,7 +384,7 @@ def test_lac_negative_alpha_prints_no_warnings(tmp_path):
     dict(constraints=[ss.Radius(1, True)]), dict(end_tangents=("1", "2")), dict(end_tangents=(True, 1.0)),
     dict(kind=3), dict(alpha="2", kind="lac"), dict(span_kinds={0: 1}), dict(segments_per_span=2.5),
     dict(segments_per_span=10**6), dict(release=["a"]), dict(tol=np.inf), dict(tol=-1.0), dict(tol="1e-9"),
-    dict(maxiter=0), dict(maxiter=1.5), dict(backend="fortran"), dict(raise_on_failure="no"), dict(callback=3),
+    dict(maxiter=-1), dict(maxiter=1.5), dict(backend="fortran"), dict(raise_on_failure="no"), dict(callback=3),
     dict(formulation=None), dict(bogus=1),
 ])
 def test_api_bad_options_are_input_errors(kw):
