@@ -280,7 +280,7 @@ def check_interpolate_arguments(args: Mapping[str, Any]) -> dict:
         real(alpha, "alpha")
     span_kinds = _mapping(args.get("span_kinds"), "span_kinds")
     for i, f in span_kinds.items():
-        integer(i, "span_kinds span", 0, n - 1)
+        integer(i, "span_kinds span", -_BIG, _BIG)  # the range: span_families' own message
         if not isinstance(f, str):
             raise InputError(f"span_kinds: the family of span {i} must be a name (str), not {_show(f)}")
 
