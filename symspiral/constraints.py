@@ -366,8 +366,10 @@ class EqualLength:
 class Equation:
     """A user constraint ``expr = 0`` in the named unknowns (``rho_j``, ``ds_i``, ``theta_i``).
 
-    ``expr`` is a sympy expression or a string sympy can parse, e.g. ``"rho_0 - 2*rho_3"`` or
-    ``"ds_0 - ds_1"``; its Jacobian row is derived by sympy.
+    ``expr`` is a sympy expression or a string in the constraint language of
+    :mod:`symspiral.expr` (numbers, the unknowns' names, ``+ - * / **``, parentheses, ``pi`` and
+    sin cos tan exp log sqrt atan2 abs), e.g. ``"rho_0 - 2*rho_3"`` or ``"ds_0 - ds_1"``.  Strings are
+    parsed, never evaluated as Python.  Its Jacobian row is derived by sympy.
     """
 
     expr: Union[str, Any]
@@ -375,23 +377,26 @@ class Equation:
     def rows(self, layout: Layout):
         import sympy as sp
 
+        from .expr import check_expression, parse_expression
+
         names = layout.names
         syms = {nm: sp.Symbol(nm, real=True) for nm in names}
-        try:
-            e = sp.sympify(self.expr, locals=syms) if isinstance(self.expr, str) else sp.sympify(self.expr)
-        except (sp.SympifyError, SyntaxError, TypeError, AttributeError, ValueError) as exc:
-            raise InputError(
-                f"constraint {self.expr!r} is not an expression sympy can parse: write it in "
-                f"the unknowns, e.g. 'rho_0 - 2*rho_3' or 'ds_0 - ds_1'"
-            ) from None
+        hint = (f"use {names[0]}..{names[layout.K]}, ds_0..ds_{layout.n - 1}, theta_0..theta_{layout.n}, "
+                f"e.g. 'rho_0 - 2*rho_3' or 'ds_0 - ds_1'")
+        if isinstance(self.expr, str):
+            try:
+                e = parse_expression(self.expr, syms)
+            except InputError as exc:
+                raise InputError(f"constraint: {exc} ({hint})") from None
+        elif isinstance(self.expr, sp.Basic):
+            e = check_expression(self.expr, "constraint")
+        else:
+            raise InputError(f"constraint {self.expr!r}: give a string or a sympy expression ({hint})")
         # accept the user's own Symbols of the same names, whatever their assumptions
         e = e.subs({s: syms[s.name] for s in e.free_symbols if s.name in syms})
         unknown = sorted(s.name for s in e.free_symbols if s.name not in syms)
         if unknown:
-            raise InputError(
-                f"constraint {self.expr!r} names {', '.join(unknown)}, which are not unknowns: "
-                f"use {names[0]}..{names[layout.K]}, ds_0..ds_{layout.n - 1}, theta_0..theta_{layout.n}"
-            )
+            raise InputError(f"constraint {self.expr!r} names {', '.join(unknown)}, which are not unknowns: {hint}")
         used = tuple(sorted((syms[s.name] for s in e.free_symbols), key=lambda s: names.index(s.name)))
         if not used:
             raise InputError(f"constraint {self.expr!r} names no unknown")
@@ -455,25 +460,34 @@ def row_to_dict(row: ConstraintRow) -> dict:
     if row.target:
         out["target"] = row.target
     if out["kind"] == "equation":
-        out["expr"] = str(row.kind.expr)
+        from .expr import to_text
+
+        out["expr"] = to_text(row.kind.expr)
     return out
 
 
 def row_from_dict(d: dict, layout: Layout) -> ConstraintRow:
     """Inverse of :func:`row_to_dict` for a spline of ``layout``; a malformed record raises InputError."""
-    try:
-        name = d["kind"]
-        cols = tuple(int(c) for c in d["cols"])
-        params = tuple(float(p) for p in d.get("params", ()))
-        label = str(d.get("label", name))
-    except (KeyError, TypeError, ValueError) as exc:
-        raise InputError(f"constraint record {d!r} is malformed: {exc}") from None
+    from .validate import integer, real
+
+    if not isinstance(d, dict):
+        raise InputError(f"a constraint record is an object, not {type(d).__name__}")
+    name, label = d.get("kind"), d.get("label", d.get("kind"))
+    if not isinstance(name, str) or not isinstance(label, str):
+        raise InputError(f"constraint record {str(d)[:80]}: \"kind\" and \"label\" must be strings")
+    if not isinstance(d.get("cols"), list) or not isinstance(d.get("params", []), list) \
+            or not isinstance(d.get("target", ""), str):
+        raise InputError(f"constraint {label!r}: \"cols\" and \"params\" must be lists, \"target\" a string")
+    cols = tuple(integer(c, f"constraint {label!r}: an unknown index") for c in d["cols"])
+    params = tuple(real(p, f"constraint {label!r}: a parameter") for p in d.get("params", ()))
     if any(not 0 <= c < layout.size for c in cols):
         raise InputError(f"constraint {label!r}: unknown index out of range 0..{layout.size - 1}")
     if name == "equation":
         if "expr" not in d:
             raise InputError(f"constraint {label!r}: an equation record needs its \"expr\"")
-        (row,) = Equation(str(d["expr"])).rows(layout)
+        if not isinstance(d["expr"], str):
+            raise InputError(f"constraint {label!r}: \"expr\" must be a string")
+        (row,) = Equation(d["expr"]).rows(layout)
         if row.cols != cols:
             raise InputError(f"constraint {label!r}: its expression names unknowns {row.cols}, the record says {cols}")
         return ConstraintRow(row.kind, cols, (), label, str(d.get("target", "")))

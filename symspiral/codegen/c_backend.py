@@ -38,7 +38,7 @@ from sympy.printing.c import C99CodePrinter
 from ..numeric import special
 from .cload import CKernelBundle, load_c_bundle
 from ..numeric.cbuild import (CFLAGS, CompilerNotFound, cache_dir, compile_library, find_compiler,  # noqa: F401
-                              library_key, library_path)
+                              library_key, library_path, trusted_library)
 
 __all__ = [
     "CompilerNotFound",
@@ -376,7 +376,7 @@ def make_c_bundle(args: Sequence[sp.Symbol], flat: Sequence[sp.Expr], shapes: di
     name = _c_ident(name)
     key_text = "\0".join([name, sp.srepr(tuple(args)), sp.srepr(tuple(flat))])
     path = _library_path(name, _library_key(key_text, cc))
-    if not path.exists():  # generate only on a cache miss: printing with CSE takes about a second
+    if not trusted_library(path):  # generate only on a cache miss: printing with CSE takes about a second
         src = generate_c(args, flat, name=name)
         path = compile_library(src.code, stem=name, key_text=key_text)
     return load_c_bundle(path, name, tuple(str(a) for a in args), dict(shapes))
@@ -405,8 +405,14 @@ def write_standalone(family: str, folder: str | os.PathLike) -> list[Path]:
            "Grid point (i, j) of argument x is p_x[i*r_x + j*c_x]; output k at out[(k*rows + i)*cols + j].")
     src = generate_c(args, flat, name=stem, doc=doc)
     folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
+    from ..errors import InputError
+    from ..spline import write_atomic
+
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except (OSError, ValueError) as exc:
+        raise InputError(f"cannot write into {folder}: {getattr(exc, 'strerror', None) or exc}") from None
     c_path, h_path = folder / f"{stem}.c", folder / f"{stem}.h"
-    c_path.write_text(f'#include "{stem}.h"\n' + src.code)
-    h_path.write_text(src.header)
+    write_atomic(c_path, f'#include "{stem}.h"\n' + src.code)  # atomic; links written through, FIFOs refused
+    write_atomic(h_path, src.header)
     return [c_path, h_path]

@@ -423,8 +423,14 @@ def build_problem(
     solver's ``tol``, ``maxiter``, ``backend``); see there.  Every option value is checked on its
     own and a bad one raises :class:`~symspiral.errors.InputError` naming it.
     """
-    if formulation not in ("full", "reduced"):
-        raise InputError(f"formulation must be 'full' or 'reduced', not {formulation!r}")
+    from ..validate import check_interpolate_arguments
+
+    fixes = check_interpolate_arguments(dict(
+        points=points, end_tangents=end_tangents, tangents=tangents, radii=radii, curvatures=curvatures, merge=merge,
+        multiplicity=multiplicity, constraints=constraints, kind=kind, alpha=alpha, span_kinds=span_kinds,
+        segments_per_span=segments_per_span, release=release, formulation=formulation))
+    points = fixes.get("points", points)
+    end_tangents = fixes.get("end_tangents", end_tangents)
     data = check_points(points)
     frame = Frame.of(data)
     p = frame.to_frame(data)

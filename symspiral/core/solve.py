@@ -399,8 +399,12 @@ def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str =
     """
     backend = resolve_backend(backend)
     tol, maxiter = _check_tol(tol), _check_maxiter(maxiter)
+    if not isinstance(raise_on_failure, (bool, np.bool_)):
+        raise InputError(f"raise_on_failure must be True or False, not {raise_on_failure!r}")
+    if callback is not None and not callable(callback):
+        raise InputError(f"callback must be callable, not {callback!r}")
     start = None
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore", RuntimeWarning)  # overflow on the way is handled by the line search
         if backend == "c" and callback is None:
             from .fast import interpolate_compiled
