@@ -130,11 +130,14 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
     from .problem import build_problem
     from .solve import interpolate, resolve_backend, solve_many, spline_from_solution, _failure
 
+    from .solve import _check_option_names
+
     options = dict(options)
     raise_on_failure = bool(options.pop("raise_on_failure", False))
     solver_opts = {k: options.pop(k) for k in ("tol", "maxiter") if k in options}
     backend = resolve_backend(options.pop("backend", "auto"))
     callback = options.pop("callback", None)
+    _check_option_names(options)
     out: list = [None] * len(point_sets)
     problems, where = [], []
     if backend == "c" and callback is None:

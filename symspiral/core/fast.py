@@ -37,7 +37,15 @@ def _is_default(key, value) -> bool:
 
 
 def fast_options(options: dict) -> Optional[dict]:
-    """The compiled solve's options for these ``interpolate`` options, or None when not covered."""
+    """The compiled solve's options for these ``interpolate`` options, or None when not covered
+    (or odd in any way: the general path then checks them and names what is wrong)."""
+    try:
+        return _fast_options(options)
+    except (TypeError, ValueError, OverflowError, AttributeError):
+        return None
+
+
+def _fast_options(options: dict) -> Optional[dict]:
     options = {k: v for k, v in options.items() if not _is_default(k, v)}
     if not set(options) <= _COVERED:
         return None
@@ -64,12 +72,17 @@ def fast_options(options: dict) -> Optional[dict]:
             return None
         for i, v in m.items():
             val = v[0] if isinstance(v, (tuple, list)) and len(v) == 2 else v
-            if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or isinstance(val, bool) \
+            if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or abs(int(i)) > 2**31 \
+                    or isinstance(val, bool) \
                     or not isinstance(val, (int, float, np.integer, np.floating)) or not math.isfinite(val):
                 return None  # the general path names the bad value
     merge = options.get("merge", ())
     if isinstance(merge, (str, bytes)) or not all(isinstance(i, (int, np.integer)) and not isinstance(i, bool)
-                                                  for i in merge):
+                                                  and abs(int(i)) <= 2**31 for i in merge):
+        return None
+    mult = options.get("multiplicity")
+    if mult is not None and (isinstance(mult, (str, bytes, dict)) or not all(
+            isinstance(m, (int, np.integer)) and not isinstance(m, bool) and m in (1, 2) for m in mult)):
         return None
     return {k: v for k, v in options.items() if k != "kind"}
 
@@ -142,9 +155,16 @@ def _spline(res, p: np.ndarray, h: float, opts: dict):
 
 
 def _points(points) -> Optional[np.ndarray]:
-    arr = points if isinstance(points, np.ndarray) else np.asarray(points) if not isinstance(points, (str, bytes)) \
-        else None
-    if arr is None or arr.dtype.kind not in "fiu" or arr.ndim != 2 or arr.shape[1] != 2 or len(arr) < 3:
+    if isinstance(points, np.ndarray):
+        arr = points
+    else:  # a list is read strictly (no booleans or strings taken for numbers)
+        from ..validate import real_array
+
+        try:
+            arr = real_array(points, "points")
+        except Exception:  # noqa: BLE001  (the general path names the problem)
+            return None
+    if arr.dtype.kind not in "fiu" or arr.ndim != 2 or arr.shape[1] != 2 or len(arr) < 3:
         return None
     return np.asarray(arr, float)
 

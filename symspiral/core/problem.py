@@ -534,6 +534,23 @@ def build_problem(
             ends = []
         rows = resolve(ends + user, lay)
 
+    # the sign each knot's radius or curvature must keep (0: free, e.g. between two clothoid spans)
+    ia, ib = lay.span_radii()
+    knot_sign = np.zeros(lay.K + 1)
+    knot_sign[ia] = np.where(span_sign != 0, span_sign, knot_sign[ia])
+    knot_sign[ib] = np.where(span_sign != 0, span_sign, knot_sign[ib])
+
+    for r in rows:  # a value of the wrong sign is named before any count of equations
+        if r.kind.name in ("radius", "curvature", "radius_k", "curvature_k"):
+            j, value = r.cols[0], r.params[0]
+            kap = 1.0 / value if r.kind.name.startswith("radius") else value
+            if knot_sign[j] != 0 and np.sign(kap) != knot_sign[j]:
+                turn = "left (counter-clockwise)" if knot_sign[j] > 0 else "right (clockwise)"
+                raise InputError(
+                    f"{r.label} is {value:g}, but the curve turns {turn} there: "
+                    f"radii and curvatures carry the turning's sign, use {-value:g}"
+                )
+
     n_eq, n_unk = 3 * n + len(rows), lay.size
     if n_eq > n_unk:
         named = "; ".join(r.label for r in rows)
@@ -542,12 +559,6 @@ def build_problem(
             f"{named}) for {n_unk} unknowns; remove {n_eq - n_unk} constraint(s), use end_tangents='free', "
             f"or add double knots (multiplicity 2)"
         )
-
-    # the sign each knot's radius or curvature must keep (0: free, e.g. between two clothoid spans)
-    ia, ib = lay.span_radii()
-    knot_sign = np.zeros(lay.K + 1)
-    knot_sign[ia] = np.where(span_sign != 0, span_sign, knot_sign[ia])
-    knot_sign[ib] = np.where(span_sign != 0, span_sign, knot_sign[ib])
 
     # constraints that pin one unknown set it in the start, on the branch nearest the cubic
     fixed = []
@@ -561,12 +572,6 @@ def build_problem(
         elif r.kind.name in ("radius", "curvature", "radius_k", "curvature_k"):
             value = r.params[0]
             kap = 1.0 / value if r.kind.name.startswith("radius") else value
-            if knot_sign[j] != 0 and np.sign(kap) != knot_sign[j]:
-                turn = "left (counter-clockwise)" if knot_sign[j] > 0 else "right (clockwise)"
-                raise InputError(
-                    f"{r.label} is {value:g}, but the curve turns {turn} there: "
-                    f"radii and curvatures carry the turning's sign, use {-value:g}"
-                )
             u0[j] = (kap if lay.kind(j) == "kappa" else 1.0 / kap) / units[j]
         fixed.append(r)
     rows = fixed

@@ -47,8 +47,8 @@ _WARNED: set = set()
 def resolve_backend(backend: str) -> str:
     """The kernel back end ``backend`` names: ``"auto"`` is ``"c"`` where a C compiler exists (or
     the kernels are already built), else ``"numpy"`` with one warning saying why."""
-    if backend not in _BACKENDS:
-        raise InputError(f"backend must be one of {', '.join(_BACKENDS)}, not {backend!r}")
+    if not isinstance(backend, str) or backend not in _BACKENDS:
+        raise InputError(f"backend must be one of {', '.join(_BACKENDS)}, not {backend!r:.60}")
     if backend == "compiled":
         backend = "c"
     if backend != "auto":
@@ -288,21 +288,26 @@ def spline_from_solution(sol: Solution):
     )
 
 
+def _check_option_names(options) -> None:
+    import inspect
+
+    known = [p for p in inspect.signature(build_problem).parameters if p != "points"]
+    bad = sorted(set(options) - set(known))
+    if bad:
+        raise InputError(f"interpolate got unknown option(s) {', '.join(map(repr, bad))}: the options are "
+                         f"{', '.join(known)}, tol, maxiter, backend, raise_on_failure, callback")
+
+
 def _check_tol(tol) -> float:
-    if isinstance(tol, bool) or not isinstance(tol, (int, float, np.integer, np.floating)):
-        raise InputError(f"tol must be a positive number, not {tol!r}")
-    t = float(tol)
-    if not (0 < t < 1):  # also refuses nan
-        raise InputError(f"tol must be positive, finite and below 1 (e.g. 1e-12), not {tol!r}")
-    return t
+    from ..validate import positive_tolerance
+
+    return positive_tolerance(tol, "tol")
 
 
 def _check_maxiter(maxiter) -> int:
-    if isinstance(maxiter, bool) or not isinstance(maxiter, (int, np.integer)):
-        raise InputError(f"maxiter must be a non-negative integer, not {maxiter!r}")
-    if not 0 <= int(maxiter) <= 100000:
-        raise InputError(f"maxiter must be between 0 and 100000, not {maxiter!r}")
-    return int(maxiter)
+    from ..validate import MAX_ITER, integer
+
+    return integer(maxiter, "maxiter", 0, MAX_ITER)
 
 
 def _failure(spline, sol: Solution):
@@ -397,6 +402,7 @@ def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str =
     >>> bool(np.allclose(sp.rho, 2.0, atol=1e-10))   # points on a circle of radius 2, its end tangents
     True
     """
+    _check_option_names(options)
     backend = resolve_backend(backend)
     tol, maxiter = _check_tol(tol), _check_maxiter(maxiter)
     if not isinstance(raise_on_failure, (bool, np.bool_)):
