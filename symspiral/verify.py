@@ -454,11 +454,17 @@ class _HighPrecisionSystem:
         """``f`` (list, length m) and the Jacobian as ``{(row, col): value}`` in ``context``."""
         from mpmath import iv, mp
 
-        conv = mp.mpf if context == "mp" else iv.mpf  # exact: every datum is a double
+        if context == "arb":  # Arb balls (python-flint): the same derived expressions
+            from .interval import arb_span_evaluator, mpf_to_arb
+
+            conv = mpf_to_arb
+        else:
+            conv = mp.mpf if context == "mp" else iv.mpf  # exact: every datum is a double
         f: list = [None] * self.shape[0]
         J: dict = {}
         for i, cols in enumerate(self.span_cols):
-            ev = _span_evaluator(self.families[i], context)
+            ev = _span_evaluator(self.families[i], context) if context != "arb" else \
+                _SpanEvaluator(*arb_span_evaluator(self.families[i]))
             if ev.func is None:
                 raise _NoEnclosure(f"family {self.families[i]!r} (span {i}): {ev.obstacle}")
             args = [u[c] for c in cols]
@@ -483,6 +489,13 @@ class _HighPrecisionSystem:
                 out = row.kind.kernel_for("mpmath")(*args)
                 value = np.asarray(out["value"]).ravel()[0]
                 grad = list(np.asarray(out["grad"]).ravel())
+            elif context == "arb":
+                from .interval import arb_constraint
+
+                fn = arb_constraint(row.kind)
+                if fn is None:
+                    raise _NoEnclosure(f"{row.kind.name}: no rigorous ball enclosure")
+                value, *grad = fn(*args)
             else:
                 value, *grad = _iv_constraint(row.kind)(*args)
             f[r] = value
@@ -507,8 +520,32 @@ def _norm_inf(f) -> Any:
     return max((abs(v) for v in f), default=mp.mpf(0))
 
 
-def _newton_mp(hp: _HighPrecisionSystem, u0, dps: int, maxiter: int, col_scale):
+def _linear_step(J: dict, f, shape, col_scale, method: str):
+    """Newton step ``J δ = −f`` (square) or its scaled minimum-norm solution (fewer equations)."""
+    from mpmath import mp
+
+    m, N = shape
+    if method == "banded":
+        from .numeric.band_mp import BandLU, min_norm_step
+
+        if m == N:
+            return BandLU(J, N).solve([-v for v in f])
+        return min_norm_step(J, f, shape, [mp.mpf(float(s)) for s in col_scale])
+    A = _dense(J, shape)
+    rhs = mp.matrix([-v for v in f])
+    if m == N:
+        return mp.lu_solve(A, rhs)
+    D = mp.diag([mp.mpf(float(s)) for s in col_scale])
+    AD = A * D
+    return D * (AD.T * mp.lu_solve(AD * AD.T, rhs))
+
+
+def _newton_mp(hp: _HighPrecisionSystem, u0, dps: int, maxiter: int, col_scale, method: str = "banded"):
     """Newton in mpmath from ``u0``: LU for square systems, the scaled minimum-norm step otherwise.
+
+    ``method="banded"``: LU with partial pivoting on the band-ordered Jacobian, and the minimum-norm
+    step through the augmented system (:mod:`symspiral.numeric.band_mp`), ``O(n b²)`` per step;
+    ``"dense"``: mpmath's dense LU and normal equations, ``O(n³)`` (the reference).
 
     Stops when ``‖f‖∞ ≤ max(10^-dps, 16 ε max_i (|J| |u|)_i)`` (ε of the working precision: the
     change in f that rounding u alone causes), at a step that no longer reduces ``‖f‖`` after
@@ -533,15 +570,8 @@ def _newton_mp(hp: _HighPrecisionSystem, u0, dps: int, maxiter: int, col_scale):
         if it >= maxiter:
             message = f"mpmath Newton did not reach 1e-{dps} in {maxiter} steps"
             break
-        A = _dense(J, (m, N))
-        rhs = mp.matrix([-v for v in f])
         try:
-            if m == N:
-                step = mp.lu_solve(A, rhs)
-            else:
-                D = mp.diag([mp.mpf(float(s)) for s in col_scale])
-                AD = A * D
-                step = D * (AD.T * mp.lu_solve(AD * AD.T, rhs))
+            step = _linear_step(J, f, (m, N), col_scale, method)
         except ZeroDivisionError:
             message = "the Jacobian is singular at the iterate"
             break
@@ -580,8 +610,14 @@ def _round_up(x) -> float:
     return math.nextafter(v, math.inf) if v < math.inf else v
 
 
-def _krawczyk(hp: _HighPrecisionSystem, c, w, radii: Sequence[float], refine: int = 8):
+def _krawczyk(hp: _HighPrecisionSystem, c, w, radii: Sequence[float], refine: int = 8, method: str = "banded",
+              engine: str = "auto"):
     """Krawczyk inclusion test over boxes ``c ± r w`` for each r in ``radii`` (largest first).
+
+    ``method="banded"``: the norm-wise Krawczyk test of :func:`symspiral.interval.krawczyk_banded`
+    (preconditioner ``J(c)⁻¹`` bounded through a banded Cholesky factor; ``O(n b²)``) in the
+    interval ``engine`` ("auto", "arb", "mpmath").  ``method="dense"``, the reference, described next
+    (``O(n³)``, mpmath intervals):
 
     On the first box X with ``K(X) ⊂ int X`` the zero of f in X is unique and lies in K(X); the
     enclosure is then tightened by ``X ← hull(K(X) ∩ X, c)`` (a zero in X stays in K(X)) for at
@@ -590,6 +626,10 @@ def _krawczyk(hp: _HighPrecisionSystem, c, w, radii: Sequence[float], refine: in
     """
     from mpmath import iv, mp
 
+    if method == "banded":
+        from .interval import krawczyk_banded
+
+        return krawczyk_banded(hp, c, w, radii, engine)
     m, N = hp.shape
     Jc = _dense(hp.evaluate(c)[1], (m, N))
     try:
@@ -684,6 +724,8 @@ def verify(
     *,
     min_digits: float = 8.0,
     raise_on_failure: bool = False,
+    method: str = "banded",
+    engine: str = "auto",
 ) -> VerifyReport:
     """Check a double-precision spline solution in mpmath, and optionally certify it.
 
@@ -705,6 +747,13 @@ def verify(
     raise_on_failure : bool
         Raise :class:`~symspiral.errors.VerificationError` (its ``.report`` attached) when the
         spline does not verify, instead of returning the report.
+    method : {"banded", "dense"}
+        Linear algebra of the Newton steps and the certificate: banded LU / augmented system and
+        the norm-wise banded Krawczyk test (cost linear in the number of spans), or dense mpmath
+        LU and the entrywise Krawczyk operator (cubic; the reference).
+    engine : {"auto", "arb", "mpmath"}
+        Interval arithmetic of the banded certificate: Arb balls through python-flint
+        (``symspiral[certify]``), mpmath ``iv``, or Arb when installed.
 
     Returns
     -------
@@ -723,6 +772,11 @@ def verify(
         raise InputError(f"dps must be an integer of at least 20 (double precision has ~16 digits), not {dps}")
     if maxiter < 1:
         raise InputError(f"maxiter must be at least 1, not {maxiter}")
+    if method not in ("banded", "dense"):
+        raise InputError(f"method must be 'banded' or 'dense', not {method!r}")
+    from .interval import resolve_engine
+
+    engine = resolve_engine(engine)
     dps = int(dps)
     system = _system_of(spline)
     names = system.layout.names
@@ -747,7 +801,7 @@ def verify(
         if not mismatch <= 1e-9 * (1.0 + float(np.max(np.abs(fd), initial=0.0))):
             raise InputError(f"the mpmath system disagrees with the double-precision one by {mismatch:.2e} "
                              f"at the stored solution: the derived kernels are out of step")
-        u, f, J, hist, iterations, converged, message = _newton_mp(hp, u0, dps, maxiter, col_scale)
+        u, f, J, hist, iterations, converged, message = _newton_mp(hp, u0, dps, maxiter, col_scale, method)
         quad_err = _QUAD.error
         quad_bad = converged and quad_err > 10.0 ** (-dps)
         converged = converged and not quad_bad
@@ -785,7 +839,7 @@ def verify(
                 iv.prec = iv_prec
                 try:
                     radii = [r for r in (1e-8, 10.0 ** (-(dps // 2)), 10.0 ** (-(dps - 8))) if r > 10.0 ** (-dps)]
-                    r, K = _krawczyk(hp, u, w, radii)
+                    r, K = _krawczyk(hp, u, w, radii, method=method, engine=engine)
                 except _NoEnclosure as exc:
                     r, K = None, str(exc)
                 finally:

@@ -1,0 +1,502 @@
+r"""Rigorous interval engines and the banded (norm-wise Krawczyk) certificate of a spline's zero.
+
+Engines
+-------
+An engine is the interval arithmetic in which the derived residuals and Jacobians are enclosed:
+``"arb"`` (Arb balls through ``python-flint``, install ``symspiral[certify]``; C speed) or
+``"mpmath"`` (``mpmath.iv``, pure Python; the reference).  ``"auto"`` takes Arb when it imports.
+Both enclose the *same* sympy-derived expressions; the stable special functions ``log1p_x`` and
+``dlog1p_x`` are monotone on (−1, ∞) and are enclosed from their values at the interval's ends
+(a Taylor series with a rigorous tail bound near 0), as in :mod:`symspiral.verify`.
+
+The banded certificate
+----------------------
+Let ``c`` be the high-precision solution, ``W = diag(w)`` the scale of the unknowns, ``S`` a
+diagonal row scaling by powers of two and ``g(z) = S f(c + W z)``.  Take the point matrix
+``A ≈ S J(c) W`` (any nonsingular matrix will do) and the Newton-type map
+``T(z) = z − A⁻¹ g(z)``, whose fixed points are the zeros of ``g``.  On the ball
+``B_r = {‖z‖₂ ≤ r}`` the mean-value form ``g(z) = g(0) + M z``, ``M`` in the interval Jacobian
+``[S J(X) W]`` over the box ``X = c + W·[−r, r]ᴺ ⊇ c + W B_r``, gives
+
+.. math:: ‖T(z)‖₂ ≤ β (η + γ r),  \quad  ‖T(z₁) − T(z₂)‖₂ ≤ β γ ‖z₁ − z₂‖₂,
+
+with ``β ≥ ‖A⁻¹‖₂``, ``η ≥ ‖g(0)‖₂`` and ``γ ≥ ‖A − M‖₂`` for every ``M`` in the interval matrix.
+If ``β (η + γ r) ≤ r`` then ``T`` maps ``B_r`` into itself and contracts (``βγ < 1``): ``g`` has
+exactly one zero in ``B_r`` (Banach), and it lies within ``r* = βη / (1 − βγ)`` of 0.  This is
+the Krawczyk operator ``K(X) = c − Y f(c) + (I − Y J(X))(X − c)`` with ``Y = A⁻¹`` bounded in a
+norm instead of entrywise, the approach of Rump's verification methods for large sparse systems
+(S. M. Rump, *Verification methods: rigorous results using floating-point arithmetic*, Acta
+Numerica 19 (2010), sec. 10 and 13): the preconditioner is never formed, only its norm is bounded.
+
+* ``β``: ``σ_min(A)² = λ_min(AᵀA)``.  With ``λ̃`` (a power of two below an inverse-iteration
+  estimate of ``λ_min``) the Cholesky factor ``R`` of ``AᵀA − λ̃ I`` is computed in mpmath
+  (banded, :func:`symspiral.numeric.band_mp.band_cholesky`); then ``E = RᵀR − (AᵀA − λ̃ I)`` is
+  enclosed entrywise in interval arithmetic (each entry a short sum — no interval elimination, so
+  no wrapping), and ``AᵀA = RᵀR + λ̃ I − E ⪰ (λ̃ − ‖E‖₂) I`` (Weyl), ``‖E‖₂ ≤ ‖E‖∞`` for symmetric
+  ``E``: ``β = (λ̃ − ‖E‖∞)^{-1/2}`` rounded up (Rump, *Verification of positive definiteness*,
+  BIT 46 (2006), uses the same idea with an a-priori bound in place of the enclosure of E).
+* ``η``: the interval residual at the point ``c``.
+* ``γ ≤ (‖|Δ|‖₁ ‖|Δ|‖∞)^{1/2}`` with ``|Δ|`` the entrywise magnitude bound of ``[S J(X) W] − A``.
+
+Every product is an interval (or ball) operation with outward rounding; the only non-rigorous
+computations (``A``, ``λ̃``, ``R``) choose quantities whose effect is then enclosed.  The cost is
+two interval evaluations of the system and ``O(N b²)`` operations for bandwidth ``b``: linear in
+the number of spans.  The zero is proved unique in the 2-norm ball of relative radius ``r``,
+which contains the box of relative radius ``r/√N`` reported as the uniqueness radius.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from typing import Any, Callable, Optional, Sequence
+
+import numpy as np
+import sympy as sp
+
+__all__ = ["ENGINES", "resolve_engine", "have_arb", "krawczyk_banded"]
+
+ENGINES = ("auto", "arb", "mpmath")
+
+
+def have_arb() -> bool:
+    """Whether ``python-flint`` (Arb) imports."""
+    try:
+        import flint  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def resolve_engine(engine: str) -> str:
+    """``"arb"`` or ``"mpmath"`` for ``engine`` in :data:`ENGINES`."""
+    from .errors import InputError
+
+    if engine not in ENGINES:
+        raise InputError(f"interval engine must be one of {', '.join(ENGINES)}, not {engine!r}")
+    if engine == "auto":
+        return "arb" if have_arb() else "mpmath"
+    if engine == "arb" and not have_arb():
+        raise InputError("the 'arb' interval engine needs python-flint: pip install 'symspiral[certify]'")
+    return engine
+
+
+# ---------------------------------------------------------------- engines
+class _IvEngine:
+    """mpmath ``iv`` intervals."""
+
+    name, context = "mpmath", "iv"
+
+    def __init__(self):
+        from mpmath import iv
+
+        self.iv = iv
+        self.unit = iv.mpf([-1, 1])
+
+    def set_prec(self, prec: int) -> int:
+        old, self.iv.prec = self.iv.prec, prec
+        return old
+
+    def point(self, x):
+        return self.iv.mpf(x)
+
+    def lift(self, x):
+        return self.iv.mpf(x)
+
+    def upper(self, x):
+        from mpmath import mp
+
+        return mp.make_mpf(self.iv.mpf(x)._mpi_[1])
+
+    def lower(self, x):
+        from mpmath import mp
+
+        return mp.make_mpf(self.iv.mpf(x)._mpi_[0])
+
+    def mag(self, x):
+        x = self.iv.mpf(x)
+        return max(abs(self.upper(x)), abs(self.lower(x)))
+
+    def sqrt(self, x):
+        return self.iv.sqrt(x)
+
+    def to_iv(self, x):
+        return self.iv.mpf(x)
+
+
+class _ArbEngine:
+    """Arb balls (python-flint)."""
+
+    name, context = "arb", "arb"
+
+    def __init__(self):
+        import flint
+
+        self.flint = flint
+        self.arb = flint.arb
+        self.unit = flint.arb(0, 1)
+
+    def set_prec(self, prec: int) -> int:
+        old, self.flint.ctx.prec = self.flint.ctx.prec, prec
+        return old
+
+    def point(self, x):
+        return mpf_to_arb(x)
+
+    def lift(self, x):
+        return x if isinstance(x, self.arb) else mpf_to_arb(x) if not isinstance(x, int) else self.arb(x)
+
+    def upper(self, x):
+        return _arf_to_mpf(self.lift(x).upper(), math.inf)
+
+    def lower(self, x):
+        return _arf_to_mpf(self.lift(x).lower(), -math.inf)
+
+    def mag(self, x):
+        return _arf_to_mpf(self.lift(x).abs_upper(), math.inf)
+
+    def sqrt(self, x):
+        return self.lift(x).sqrt()
+
+    def to_iv(self, x):
+        from mpmath import iv
+
+        return iv.mpf([self.lower(x), self.upper(x)])
+
+
+def engine_of(name: str):
+    return _ArbEngine() if resolve_engine(name) == "arb" else _IvEngine()
+
+
+def mpf_to_arb(x):
+    """The exact Arb ball of an mpmath ``mpf`` (or int / float)."""
+    import flint
+    from mpmath import mp
+
+    if isinstance(x, (int, float)):
+        return flint.arb(x)
+    x = mp.mpf(x)
+    if not mp.isfinite(x):
+        return flint.arb("nan")
+    man, exp = x.man_exp
+    return flint.arb(flint.arf((int(man), int(exp))))
+
+
+def _arf_to_mpf(a, inf):
+    from mpmath import mp
+    from mpmath.libmp import from_man_exp
+
+    if not a.is_finite():
+        return mp.mpf(inf)
+    man, exp = a.man_exp()
+    return mp.make_mpf(from_man_exp(int(man), int(exp)))
+
+
+# ---------------------------------------------------------------- Arb special functions
+def _arb_series_terms(t_abs, prec: int) -> int:
+    if t_abs == 0:
+        return 1
+    return max(1, int(math.ceil((prec + 10) / -math.log2(float(t_abs)))) + 1)
+
+
+def _arb_log1p_x_point(t):
+    """log(1+t)/t at an exact point t (series with tail bound for |t| < 1/8)."""
+    import flint
+
+    arb = flint.arb
+    if t.is_zero():
+        return arb(1)
+    ta = abs(t)
+    if ta < arb(1) / 8:
+        N = _arb_series_terms(float(ta.upper()), flint.ctx.prec)
+        s, p = arb(0), arb(1)
+        for k in range(N):
+            s += p / (k + 1)
+            p *= -t
+        tail = ta**N / ((N + 1) * (1 - ta))
+        return s + arb(0, tail.upper())
+    return t.log1p() / t
+
+
+def _arb_dlog1p_x_point(t):
+    """(1/(1+t) − log(1+t)/t)/t at an exact point t (series with tail bound for |t| < 1/8)."""
+    import flint
+
+    arb = flint.arb
+    ta = abs(t)
+    if ta < arb(1) / 8:
+        N = _arb_series_terms(float(ta.upper()), flint.ctx.prec)
+        s, p = arb(0), arb(1)
+        for k in range(1, N + 1):
+            s += (-1) ** k * arb(k) / (k + 1) * p
+            p *= t
+        tail = ta**N / (1 - ta)
+        return s + arb(0, tail.upper())
+    return (1 / (1 + t) - t.log1p() / t) / t
+
+
+def _arb_monotone(x, point: Callable):
+    import flint
+
+    x = flint.arb(x)
+    if not x.lower() > -1:
+        return flint.arb("nan")  # the ball reaches the singularity at −1: no bound
+    lo, hi = flint.arb(x.lower()), flint.arb(x.upper())
+    return point(lo).union(point(hi))
+
+
+def arb_log1p_x(x):
+    """Ball enclosure of ``log(1+x)/x`` (monotone on (−1, ∞))."""
+    return _arb_monotone(x, _arb_log1p_x_point)
+
+
+def arb_dlog1p_x(x):
+    """Ball enclosure of ``(1/(1+x) − log(1+x)/x)/x`` (monotone on (−1, ∞))."""
+    return _arb_monotone(x, _arb_dlog1p_x_point)
+
+
+def arb_logdiv(a, b):
+    return arb_log1p_x((b - a) / a) / a
+
+
+def arb_dlogdiv_a(a, b):
+    x = (b - a) / a
+    return -arb_log1p_x(x) / a**2 - arb_dlog1p_x(x) * b / a**3
+
+
+def arb_dlogdiv_b(a, b):
+    return arb_dlog1p_x((b - a) / a) / a**2
+
+
+def _arb_sign(x):
+    import flint
+
+    x = flint.arb(x)
+    if x > 0:
+        return 1
+    if x < 0:
+        return -1
+    return flint.arb(0, 1)
+
+
+def _arb_namespace() -> dict:
+    import flint
+
+    A = flint.arb
+
+    def mpf(v):
+        if isinstance(v, tuple):  # mpmath's raw (sign, man, exp, bc): exact
+            sign, man, exp, _ = v
+            return A(flint.arf(((-1) ** sign * int(man), int(exp))))
+        return A(v) if isinstance(v, (int, str)) else mpf_to_arb(v)
+
+    ns = {name: (lambda meth: (lambda x: getattr(A(x), meth)()))(meth)
+          for name, meth in [("sin", "sin"), ("cos", "cos"), ("tan", "tan"), ("exp", "exp"), ("log", "log"),
+                             ("sqrt", "sqrt")]}
+    ns.update(sign=_arb_sign, log1p_x=arb_log1p_x, dlog1p_x=arb_dlog1p_x, logdiv=arb_logdiv,
+              dlogdiv_a=arb_dlogdiv_a, dlogdiv_b=arb_dlogdiv_b, mpf=mpf, pi=A.pi(), abs=abs)
+    return ns
+
+
+@functools.lru_cache(maxsize=None)
+def arb_span_evaluator(family: str):
+    """``(func, obstacle)``: the family's residuals and Jacobian over Arb balls (None and why not)."""
+    from .symbolic import derive
+    from .verify import _interval_obstacle, _printer
+
+    d = derive(family)
+    exprs = list(d.residuals) + list(d.jacobian)
+    obstacle = _interval_obstacle(exprs)
+    if obstacle:
+        return None, obstacle
+    f = sp.lambdify(list(d.args), exprs, modules=[_arb_namespace()], printer=_printer(), cse=True,
+                    docstring_limit=0)
+    return f, ""
+
+
+@functools.lru_cache(maxsize=256)
+def arb_constraint(kind) -> Optional[Callable]:
+    """Ball evaluator ``(*unknowns, *params) -> [value, *grad]`` of a constraint kind (None: no enclosure)."""
+    from .verify import _interval_obstacle, _printer
+
+    grad = [sp.diff(kind.expr, v) for v in kind.unknowns]
+    if _interval_obstacle([kind.expr] + grad):
+        return None
+    return sp.lambdify(list(kind.unknowns + kind.params), [kind.expr] + grad, modules=[_arb_namespace()],
+                       printer=_printer(), docstring_limit=0)
+
+
+# ---------------------------------------------------------------- the banded certificate
+def _row_scaled(J: dict, w: Sequence, m: int):
+    """``A = S J W`` (point, mpmath) with ``S`` powers of two making each row's largest entry ~1."""
+    from mpmath import mp
+
+    big = [mp.mpf(0)] * m
+    for (r, c), v in J.items():
+        a = abs(v * w[c])
+        if a > big[r]:
+            big[r] = a
+    s = [mp.ldexp(1, -int(mp.floor(mp.log(b, 2)))) if b > 0 else mp.mpf(1) for b in big]
+    return {(r, c): v * w[c] * s[r] for (r, c), v in J.items()}, s
+
+
+def _gram(A: dict, m: int, mul: Callable, zero) -> dict:
+    """Upper triangle ``{(i, j): Σ_r A[r,i] A[r,j]}`` (i ≤ j) of ``AᵀA``."""
+    rows: list[list] = [[] for _ in range(m)]
+    for (r, c), v in A.items():
+        rows[r].append((c, v))
+    G: dict = {}
+    for row in rows:
+        row.sort(key=lambda t: t[0])
+        for a, (i, vi) in enumerate(row):
+            for j, vj in row[a:]:
+                G[i, j] = G.get((i, j), zero) + mul(vi, vj)
+    return G
+
+
+def _chol_solve(R: list, order: np.ndarray, b: Sequence) -> list:
+    """Solve ``RᵀR x = b`` (``R`` upper, rows in permuted positions ``order``)."""
+    n = len(R)
+    y = [b[c] for c in order.tolist()]
+    for k in range(n):  # Rᵀ y' = y
+        y[k] = y[k] / R[k][k]
+        yk = y[k]
+        for j, v in R[k].items():
+            if j > k:
+                y[j] = y[j] - v * yk
+    for k in range(n - 1, -1, -1):  # R x = y'
+        acc = y[k]
+        for j, v in R[k].items():
+            if j > k:
+                acc = acc - v * y[j]
+        y[k] = acc / R[k][k]
+    x = [None] * n
+    for pos, c in enumerate(order.tolist()):
+        x[c] = y[pos]
+    return x
+
+
+def sigma_min_lower_bound(A: dict, shape, E_) -> tuple[Optional[Any], str]:
+    """Rigorous lower bound (mpf) of the smallest singular value of the point matrix ``A``, or why not."""
+    from mpmath import mp
+
+    from .numeric.band_mp import band_cholesky, symmetric_band_order
+
+    m, N = shape
+    G = _gram(A, m, lambda a, b: a * b, mp.mpf(0))
+    order = symmetric_band_order(G.keys(), N)
+    try:
+        R0 = band_cholesky(G, N, order, mp.sqrt)
+    except ValueError:
+        return None, "the Jacobian is numerically singular at the high-precision solution"
+    x = [mp.mpf(1) + mp.mpf(k % 7) / 7 for k in range(N)]  # deterministic, not orthogonal to anything simple
+    lam = None
+    for _ in range(8):  # inverse iteration: ‖x‖/‖G⁻¹x‖ ≥ λ_min, decreasing towards it
+        nx = mp.sqrt(mp.fsum(v * v for v in x))
+        x = [v / nx for v in x]
+        y = _chol_solve(R0, order, x)
+        ny = mp.sqrt(mp.fsum(v * v for v in y))
+        lam_new = 1 / ny
+        x = y
+        if lam is not None and abs(lam_new - lam) < lam / 100:
+            lam = lam_new
+            break
+        lam = lam_new
+    shift = mp.ldexp(1, int(mp.floor(mp.log(lam / 2, 2))))
+    Gi = _gram(A, m, lambda a, b: E_.point(a) * E_.point(b), E_.point(0))
+    for _ in range(12):
+        B = dict(G)
+        for j in range(N):
+            B[j, j] = B.get((j, j), mp.mpf(0)) - shift
+        try:
+            R = band_cholesky(B, N, order, mp.sqrt)
+        except ValueError:
+            shift /= 4
+            continue
+        inv = np.empty(N, np.int64)
+        inv[order] = np.arange(N)
+        # E = RᵀR − (AᵀA − shift·I), upper triangle in permuted positions, enclosed entrywise
+        E: dict = {}
+        zero = E_.point(0)
+        for k in range(N):
+            items = sorted((j, E_.point(v)) for j, v in R[k].items())
+            for a, (i, vi) in enumerate(items):
+                for j, vj in items[a:]:
+                    E[i, j] = E.get((i, j), zero) + vi * vj
+        for (ci, cj), g in Gi.items():
+            i, j = int(inv[ci]), int(inv[cj])
+            key = (i, j) if i <= j else (j, i)
+            E[key] = E.get(key, zero) - g
+        s_iv = E_.point(shift)
+        for j in range(N):
+            E[j, j] = E.get((j, j), zero) + s_iv
+        rowsum = [zero] * N
+        for (i, j), e in E.items():
+            a = E_.point(E_.mag(e))
+            rowsum[i] = rowsum[i] + a
+            if i != j:
+                rowsum[j] = rowsum[j] + a
+        normE = max((E_.upper(v) for v in rowsum), default=mp.mpf(0))
+        low = E_.point(shift) - E_.point(normE)
+        if not E_.lower(low) > 0:
+            shift /= 4
+            continue
+        return E_.lower(E_.sqrt(low)), ""
+    return None, "no positive lower bound of the Jacobian's smallest singular value could be proved"
+
+
+def krawczyk_banded(hp, c: Sequence, w: Sequence, radii: Sequence[float], engine: str = "auto"):
+    """Banded certificate over 2-norm balls of relative radius r in ``radii`` (module docstring).
+
+    Returns ``(u, K)`` on success — ``u`` the relative radius of a box in which the zero is unique
+    (``r/√N``) and ``K`` the enclosure as mpmath intervals ``c_j ± r* w_j`` — or ``(None, reason)``.
+    The caller sets ``mp`` (and ``iv``) to the working precision; the engine follows ``mp.prec``.
+    """
+    from mpmath import iv, mp
+
+    E_ = engine_of(engine)
+    m, N = hp.shape
+    old = E_.set_prec(mp.prec)
+    try:
+        Jc = hp.evaluate(list(c))[1]
+        A, s = _row_scaled(Jc, w, m)
+        sig, why = sigma_min_lower_bound(A, (m, N), E_)
+        if sig is None:
+            return None, why
+        beta = E_.upper(1 / E_.point(sig))
+        fc = hp.evaluate([E_.point(v) for v in c], E_.context, jacobian=False)[0]
+        eta = E_.upper(E_.sqrt(sum((E_.point(E_.mag(E_.lift(v) * E_.point(sr))) ** 2 for v, sr in zip(fc, s)),
+                                   E_.point(0))))
+        cI = [E_.point(v) for v in c]
+        wI = [E_.point(v) for v in w]
+        reason = ""
+        for r in radii:
+            rI = E_.point(mp.mpf(r))
+            X = [cj + wj * rI * E_.unit for cj, wj in zip(cI, wI)]
+            JX = hp.evaluate(X, E_.context)[1]
+            keys = set(JX) | set(A)
+            rows = [E_.point(0)] * m
+            cols = [E_.point(0)] * N
+            for key in keys:
+                rr, cc = key
+                v = JX.get(key, 0)
+                d = E_.lift(v) * wI[cc] * E_.point(s[rr]) - E_.point(A.get(key, mp.mpf(0)))
+                a = E_.point(E_.mag(d))
+                rows[rr] = rows[rr] + a
+                cols[cc] = cols[cc] + a
+            rmax = max(E_.upper(v) for v in rows)
+            cmax = max(E_.upper(v) for v in cols)
+            gamma = E_.upper(E_.sqrt(E_.point(rmax) * E_.point(cmax)))
+            bI, gI, eI = E_.point(beta), E_.point(gamma), E_.point(eta)
+            q = E_.upper(bI * gI)
+            bound = E_.upper(bI * (eI + gI * rI))
+            if not (q < 1 and bound <= mp.mpf(r)):
+                reason = (f"K(X) ⊄ X for the ball of relative radius {r:.0e}: β(η + γr) = {mp.nstr(bound, 3)} "
+                          f"(β = {mp.nstr(beta, 3)}, η = {mp.nstr(eta, 3)}, γ = {mp.nstr(gamma, 3)})")
+                continue
+            rstar = E_.upper(bI * eI / (1 - bI * gI))
+            K = [iv.mpf(cj) + iv.mpf(rstar) * iv.mpf(wj) * iv.mpf([-1, 1]) for cj, wj in zip(c, w)]
+            return mp.mpf(r) / mp.sqrt(N) * (1 - mp.mpf(10) ** -10), K
+        return None, reason
+    finally:
+        E_.set_prec(old)
