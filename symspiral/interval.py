@@ -175,11 +175,12 @@ def mpf_to_arb(x):
 
     if isinstance(x, (int, float)):
         return flint.arb(x)
-    x = mp.mpf(x)
+    if not isinstance(x, mp.mpf):
+        x = mp.mpf(x)
     if not mp.isfinite(x):
         return flint.arb("nan")
-    man, exp = x.man_exp
-    return flint.arb(flint.arf((int(man), int(exp))))
+    sign, man, exp, _ = x._mpf_  # exact (mpf.man_exp drops the sign)
+    return flint.arb(flint.arf(((-1) ** sign * int(man), int(exp))))
 
 
 def _arf_to_mpf(a, inf):
