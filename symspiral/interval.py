@@ -98,10 +98,10 @@ class _IvEngine:
         return old
 
     def point(self, x):
+        """The exact interval of an mpf / float / int (at ``iv.prec`` ≥ its precision)."""
         return self.iv.mpf(x)
 
-    def lift(self, x):
-        return self.iv.mpf(x)
+    lift = point
 
     def upper(self, x):
         from mpmath import mp
@@ -114,14 +114,29 @@ class _IvEngine:
         return mp.make_mpf(self.iv.mpf(x)._mpi_[0])
 
     def mag(self, x):
+        """An mpf ≥ |t| for every t in x."""
         x = self.iv.mpf(x)
         return max(abs(self.upper(x)), abs(self.lower(x)))
 
+    def magI(self, x):
+        return self.iv.mpf(self.mag(x))
+
+    def upI(self, x):
+        return self.iv.mpf(self.upper(x))
+
+    def mid(self, x):
+        """A point (exact) near the middle of x."""
+        x = self.iv.mpf(x)
+        return self.iv.mpf(x.mid)
+
+    def to_float(self, x) -> float:
+        return float(self.iv.mpf(x).mid)
+
+    def positive(self, x) -> bool:
+        return bool(self.iv.mpf(x).a > 0)
+
     def sqrt(self, x):
         return self.iv.sqrt(x)
-
-    def to_iv(self, x):
-        return self.iv.mpf(x)
 
 
 class _ArbEngine:
@@ -144,7 +159,7 @@ class _ArbEngine:
         return mpf_to_arb(x)
 
     def lift(self, x):
-        return x if isinstance(x, self.arb) else mpf_to_arb(x) if not isinstance(x, int) else self.arb(x)
+        return x if isinstance(x, self.arb) else mpf_to_arb(x)
 
     def upper(self, x):
         return _arf_to_mpf(self.lift(x).upper(), math.inf)
@@ -155,16 +170,27 @@ class _ArbEngine:
     def mag(self, x):
         return _arf_to_mpf(self.lift(x).abs_upper(), math.inf)
 
+    def magI(self, x):
+        return self.arb(self.lift(x).abs_upper())
+
+    def upI(self, x):
+        return self.arb(self.lift(x).upper())
+
+    def mid(self, x):
+        return self.arb(self.lift(x).mid())
+
+    def to_float(self, x) -> float:
+        return float(self.lift(x).mid())
+
+    def positive(self, x) -> bool:
+        return bool(self.lift(x) > 0)
+
     def sqrt(self, x):
         return self.lift(x).sqrt()
 
-    def to_iv(self, x):
-        from mpmath import iv
-
-        return iv.mpf([self.lower(x), self.upper(x)])
-
 
 def engine_of(name: str):
+    """The engine object of ``name`` in :data:`ENGINES`."""
     return _ArbEngine() if resolve_engine(name) == "arb" else _IvEngine()
 
 
@@ -328,20 +354,7 @@ def arb_constraint(kind) -> Optional[Callable]:
 
 
 # ---------------------------------------------------------------- the banded certificate
-def _row_scaled(J: dict, w: Sequence, m: int):
-    """``A = S J W`` (point, mpmath) with ``S`` powers of two making each row's largest entry ~1."""
-    from mpmath import mp
-
-    big = [mp.mpf(0)] * m
-    for (r, c), v in J.items():
-        a = abs(v * w[c])
-        if a > big[r]:
-            big[r] = a
-    s = [mp.ldexp(1, -int(mp.floor(mp.log(b, 2)))) if b > 0 else mp.mpf(1) for b in big]
-    return {(r, c): v * w[c] * s[r] for (r, c), v in J.items()}, s
-
-
-def _gram(A: dict, m: int, mul: Callable, zero) -> dict:
+def _gram(A: dict, m: int, zero) -> dict:
     """Upper triangle ``{(i, j): Σ_r A[r,i] A[r,j]}`` (i ≤ j) of ``AᵀA``."""
     rows: list[list] = [[] for _ in range(m)]
     for (r, c), v in A.items():
@@ -351,107 +364,157 @@ def _gram(A: dict, m: int, mul: Callable, zero) -> dict:
         row.sort(key=lambda t: t[0])
         for a, (i, vi) in enumerate(row):
             for j, vj in row[a:]:
-                G[i, j] = G.get((i, j), zero) + mul(vi, vj)
+                G[i, j] = G.get((i, j), zero) + vi * vj
     return G
 
 
-def _chol_solve(R: list, order: np.ndarray, b: Sequence) -> list:
-    """Solve ``RᵀR x = b`` (``R`` upper, rows in permuted positions ``order``)."""
-    n = len(R)
-    y = [b[c] for c in order.tolist()]
-    for k in range(n):  # Rᵀ y' = y
-        y[k] = y[k] / R[k][k]
-        yk = y[k]
-        for j, v in R[k].items():
-            if j > k:
-                y[j] = y[j] - v * yk
-    for k in range(n - 1, -1, -1):  # R x = y'
-        acc = y[k]
-        for j, v in R[k].items():
-            if j > k:
-                acc = acc - v * y[j]
-        y[k] = acc / R[k][k]
-    x = [None] * n
-    for pos, c in enumerate(order.tolist()):
-        x[c] = y[pos]
-    return x
+def _float_band(G: dict, order: np.ndarray, n: int, shift: float = 0.0):
+    """Upper band storage ``ab[u + i − j, j]`` of the permuted symmetric float matrix, and u."""
+    inv = np.empty(n, np.int64)
+    inv[order] = np.arange(n)
+    ij = np.array(list(G.keys()), np.int64).reshape(-1, 2)
+    pi, pj = inv[ij[:, 0]], inv[ij[:, 1]]
+    lo, hi = np.minimum(pi, pj), np.maximum(pi, pj)
+    u = int((hi - lo).max(initial=0))
+    ab = np.zeros((u + 1, n))
+    ab[u + lo - hi, hi] = np.fromiter(G.values(), float, len(G))
+    ab[u] -= shift
+    return ab, u
+
+
+def _lambda_min_estimate(ab) -> Optional[float]:
+    """Inverse-iteration estimate (from above) of the smallest eigenvalue of the band SPD matrix."""
+    from scipy.linalg import cho_solve_banded, cholesky_banded
+
+    try:
+        cb = cholesky_banded(ab)
+    except np.linalg.LinAlgError:
+        return None
+    n = ab.shape[1]
+    x = 1.0 + (np.arange(n) % 7) / 7.0
+    lam = None
+    for _ in range(12):  # ‖x‖/‖G⁻¹x‖ ≥ λ_min, decreasing towards it
+        x /= np.linalg.norm(x)
+        y = cho_solve_banded((cb, False), x)
+        new = 1.0 / np.linalg.norm(y)
+        x = y
+        if lam is not None and abs(new - lam) < lam / 100:
+            return new
+        lam = new
+    return lam
+
+
+def _spd_lower_bound(Gi: dict, order: np.ndarray, n: int, R: list, shift, E_):
+    """Rigorous ``λ_min(G) ≥ shift − ‖E‖∞``, ``E = RᵀR − (G − shift·I)`` enclosed entrywise.
+
+    ``Gi`` is the enclosure of G (upper triangle, original indices); ``R`` the rows of an upper
+    factor in permuted positions, as ``{j: exact point}``.  Returns an engine number (may be ≤ 0).
+    """
+    inv = np.empty(n, np.int64)
+    inv[order] = np.arange(n)
+    zero = E_.point(0)
+    E: dict = {}
+    for k in range(n):
+        items = sorted(R[k].items())
+        for a, (i, vi) in enumerate(items):
+            for j, vj in items[a:]:
+                E[i, j] = E.get((i, j), zero) + vi * vj
+    for (ci, cj), g in Gi.items():
+        i, j = int(inv[ci]), int(inv[cj])
+        key = (i, j) if i <= j else (j, i)
+        E[key] = E.get(key, zero) - g
+    s_iv = E_.point(shift)
+    for j in range(n):
+        E[j, j] = E.get((j, j), zero) + s_iv
+    rowsum = [zero] * n
+    for (i, j), e in E.items():
+        a = E_.magI(e)
+        rowsum[i] = rowsum[i] + a
+        if i != j:
+            rowsum[j] = rowsum[j] + a
+    normE = max((E_.upI(v) for v in rowsum), key=E_.to_float, default=zero)
+    return s_iv - normE
 
 
 def sigma_min_lower_bound(A: dict, shape, E_) -> tuple[Optional[Any], str]:
-    """Rigorous lower bound (mpf) of the smallest singular value of the point matrix ``A``, or why not."""
+    """Rigorous lower bound (engine number) of the smallest singular value of the point matrix A.
+
+    The factor of ``AᵀA − λ̃ I`` comes from LAPACK's banded Cholesky in double precision when that
+    suffices (its backward error, about ``10⁻¹⁶ ‖AᵀA‖``, must stay below λ̃), else from the banded
+    Cholesky in mpmath; either way only its effect ``E`` enters the bound, enclosed in ``E_``.
+    """
     from mpmath import mp
+    from scipy.linalg import cholesky_banded
 
     from .numeric.band_mp import band_cholesky, symmetric_band_order
 
     m, N = shape
-    G = _gram(A, m, lambda a, b: a * b, mp.mpf(0))
-    order = symmetric_band_order(G.keys(), N)
-    try:
-        R0 = band_cholesky(G, N, order, mp.sqrt)
-    except ValueError:
-        return None, "the Jacobian is numerically singular at the high-precision solution"
-    x = [mp.mpf(1) + mp.mpf(k % 7) / 7 for k in range(N)]  # deterministic, not orthogonal to anything simple
-    lam = None
-    for _ in range(8):  # inverse iteration: ‖x‖/‖G⁻¹x‖ ≥ λ_min, decreasing towards it
-        nx = mp.sqrt(mp.fsum(v * v for v in x))
-        x = [v / nx for v in x]
-        y = _chol_solve(R0, order, x)
-        ny = mp.sqrt(mp.fsum(v * v for v in y))
-        lam_new = 1 / ny
-        x = y
-        if lam is not None and abs(lam_new - lam) < lam / 100:
-            lam = lam_new
-            break
-        lam = lam_new
-    shift = mp.ldexp(1, int(mp.floor(mp.log(lam / 2, 2))))
-    Gi = _gram(A, m, lambda a, b: E_.point(a) * E_.point(b), E_.point(0))
+    Gi = _gram(A, m, E_.point(0))
+    order = symmetric_band_order(Gi.keys(), N)
+    Gf = {k: E_.to_float(v) for k, v in Gi.items()}
+    ab, u = _float_band(Gf, order, N)
+    lam = _lambda_min_estimate(ab)
+    if lam is not None and lam > 0:
+        shift = mp.ldexp(1, int(math.floor(math.log2(lam / 2))))
+        for _ in range(6):
+            try:
+                cb = cholesky_banded(_float_band(Gf, order, N, float(shift))[0])
+            except np.linalg.LinAlgError:
+                shift /= 4
+                continue
+            R = [{} for _ in range(N)]
+            for d in range(u + 1):  # cb[u + i − j, j] = R[i, j]
+                for j in range(u - d, N):
+                    v = cb[d, j]
+                    if v != 0.0:
+                        R[j - (u - d)][j] = E_.point(float(v))
+            low = _spd_lower_bound(Gi, order, N, R, shift, E_)
+            if E_.positive(low):
+                return E_.sqrt(low), ""
+            break  # double precision is not enough here: the mpmath factor below
+    # mpmath Cholesky: as accurate as the working precision
+    Gm = {k: E_.upper(E_.mid(v)) for k, v in Gi.items()}
+    if lam is None:
+        try:
+            R0 = band_cholesky(Gm, N, order, mp.sqrt)
+        except ValueError:
+            return None, "the Jacobian is numerically singular at the high-precision solution"
+        lam = float(min(row[k] for k, row in enumerate(R0))) ** 2 / N  # crude: the smallest pivot
+    shift = mp.ldexp(1, int(math.floor(math.log2(max(lam, 1e-300) / 2))))
     for _ in range(12):
-        B = dict(G)
+        B = dict(Gm)
         for j in range(N):
             B[j, j] = B.get((j, j), mp.mpf(0)) - shift
         try:
-            R = band_cholesky(B, N, order, mp.sqrt)
+            Rm = band_cholesky(B, N, order, mp.sqrt)
         except ValueError:
             shift /= 4
             continue
-        inv = np.empty(N, np.int64)
-        inv[order] = np.arange(N)
-        # E = RᵀR − (AᵀA − shift·I), upper triangle in permuted positions, enclosed entrywise
-        E: dict = {}
-        zero = E_.point(0)
-        for k in range(N):
-            items = sorted((j, E_.point(v)) for j, v in R[k].items())
-            for a, (i, vi) in enumerate(items):
-                for j, vj in items[a:]:
-                    E[i, j] = E.get((i, j), zero) + vi * vj
-        for (ci, cj), g in Gi.items():
-            i, j = int(inv[ci]), int(inv[cj])
-            key = (i, j) if i <= j else (j, i)
-            E[key] = E.get(key, zero) - g
-        s_iv = E_.point(shift)
-        for j in range(N):
-            E[j, j] = E.get((j, j), zero) + s_iv
-        rowsum = [zero] * N
-        for (i, j), e in E.items():
-            a = E_.point(E_.mag(e))
-            rowsum[i] = rowsum[i] + a
-            if i != j:
-                rowsum[j] = rowsum[j] + a
-        normE = max((E_.upper(v) for v in rowsum), default=mp.mpf(0))
-        low = E_.point(shift) - E_.point(normE)
-        if not E_.lower(low) > 0:
-            shift /= 4
-            continue
-        return E_.lower(E_.sqrt(low)), ""
+        R = [{j: E_.point(v) for j, v in row.items()} for row in Rm]
+        low = _spd_lower_bound(Gi, order, N, R, shift, E_)
+        if E_.positive(low):
+            return E_.sqrt(low), ""
+        shift /= 4
     return None, "no positive lower bound of the Jacobian's smallest singular value could be proved"
+
+
+def _row_scale(J: dict, m: int, E_) -> list:
+    """Powers of two making each row's largest entry about 1 (exact scalings)."""
+    big = [0.0] * m
+    for (r, _), v in J.items():
+        a = abs(E_.to_float(v))
+        if a > big[r]:
+            big[r] = a
+    return [math.ldexp(1.0, -math.frexp(b)[1]) if b > 0 and math.isfinite(b) else 1.0 for b in big]
 
 
 def krawczyk_banded(hp, c: Sequence, w: Sequence, radii: Sequence[float], engine: str = "auto"):
     """Banded certificate over 2-norm balls of relative radius r in ``radii`` (module docstring).
 
     Returns ``(u, K)`` on success — ``u`` the relative radius of a box in which the zero is unique
-    (``r/√N``) and ``K`` the enclosure as mpmath intervals ``c_j ± r* w_j`` — or ``(None, reason)``.
-    The caller sets ``mp`` (and ``iv``) to the working precision; the engine follows ``mp.prec``.
+    (``r/√N``, rounded down) and ``K`` the enclosure as mpmath intervals ``c_j ± r* w_j`` — or
+    ``(None, reason)``.  The caller sets ``mp`` and ``iv`` to the working precision; the engine
+    follows ``mp.prec``.
     """
     from mpmath import iv, mp
 
@@ -459,41 +522,51 @@ def krawczyk_banded(hp, c: Sequence, w: Sequence, radii: Sequence[float], engine
     m, N = hp.shape
     old = E_.set_prec(mp.prec)
     try:
-        Jc = hp.evaluate(list(c))[1]
-        A, s = _row_scaled(Jc, w, m)
+        cI = [E_.point(v) for v in c]
+        wI = [E_.point(v) for v in w]
+        fc, Jc = hp.evaluate(cI, E_.context)  # enclosures at the point c
+        # the point matrix A = S mid(J(c)) W: any matrix does, its distance to J(X) is enclosed below
+        wJ = {(r, k): E_.lift(v) * wI[k] for (r, k), v in Jc.items()}
+        s = [E_.point(x) for x in _row_scale(wJ, m, E_)]
+        A = {(r, k): E_.mid(v * s[r]) for (r, k), v in wJ.items()}
         sig, why = sigma_min_lower_bound(A, (m, N), E_)
         if sig is None:
             return None, why
-        beta = E_.upper(1 / E_.point(sig))
-        fc = hp.evaluate([E_.point(v) for v in c], E_.context, jacobian=False)[0]
-        eta = E_.upper(E_.sqrt(sum((E_.point(E_.mag(E_.lift(v) * E_.point(sr))) ** 2 for v, sr in zip(fc, s)),
-                                   E_.point(0))))
-        cI = [E_.point(v) for v in c]
-        wI = [E_.point(v) for v in w]
+        bI = E_.upI(1 / sig)
+        eta2 = E_.point(0)
+        for v, sr in zip(fc, s):
+            eta2 = eta2 + E_.magI(E_.lift(v) * sr) ** 2
+        eI = E_.upI(E_.sqrt(eta2))
+        beta, eta = E_.upper(bI), E_.upper(eI)
+        zero = E_.point(0)
         reason = ""
-        for r in radii:
+        todo = [float(r) for r in radii]
+        retried = False
+        while todo:
+            r = todo.pop(0)
             rI = E_.point(mp.mpf(r))
             X = [cj + wj * rI * E_.unit for cj, wj in zip(cI, wI)]
             JX = hp.evaluate(X, E_.context)[1]
-            keys = set(JX) | set(A)
-            rows = [E_.point(0)] * m
-            cols = [E_.point(0)] * N
-            for key in keys:
+            rows, cols = [zero] * m, [zero] * N
+            for key in set(JX) | set(A):
                 rr, cc = key
-                v = JX.get(key, 0)
-                d = E_.lift(v) * wI[cc] * E_.point(s[rr]) - E_.point(A.get(key, mp.mpf(0)))
-                a = E_.point(E_.mag(d))
+                d = E_.lift(JX.get(key, 0)) * wI[cc] * s[rr] - A.get(key, zero)
+                a = E_.magI(d)
                 rows[rr] = rows[rr] + a
                 cols[cc] = cols[cc] + a
-            rmax = max(E_.upper(v) for v in rows)
-            cmax = max(E_.upper(v) for v in cols)
-            gamma = E_.upper(E_.sqrt(E_.point(rmax) * E_.point(cmax)))
-            bI, gI, eI = E_.point(beta), E_.point(gamma), E_.point(eta)
+            rmax = max((E_.upI(v) for v in rows), key=E_.to_float)
+            cmax = max((E_.upI(v) for v in cols), key=E_.to_float)
+            gI = E_.upI(E_.sqrt(rmax * cmax))
             q = E_.upper(bI * gI)
             bound = E_.upper(bI * (eI + gI * rI))
             if not (q < 1 and bound <= mp.mpf(r)):
                 reason = (f"K(X) ⊄ X for the ball of relative radius {r:.0e}: β(η + γr) = {mp.nstr(bound, 3)} "
-                          f"(β = {mp.nstr(beta, 3)}, η = {mp.nstr(eta, 3)}, γ = {mp.nstr(gamma, 3)})")
+                          f"(β = {mp.nstr(beta, 3)}, η = {mp.nstr(eta, 3)}, γ = {mp.nstr(E_.upper(gI), 3)})")
+                # γ grows about linearly with r: once, the radius at which βγ would be about 1/4
+                guess = float(r / (4 * max(q, mp.mpf(1))))
+                if not retried and q > 1 / 4 and (not todo or guess > 10 * todo[0]) and guess > float(eta) * 1e3:
+                    todo.insert(0, guess)
+                    retried = True
                 continue
             rstar = E_.upper(bI * eI / (1 - bI * gI))
             K = [iv.mpf(cj) + iv.mpf(rstar) * iv.mpf(wj) * iv.mpf([-1, 1]) for cj, wj in zip(c, w)]

@@ -540,12 +540,14 @@ def _linear_step(J: dict, f, shape, col_scale, method: str):
     return D * (AD.T * mp.lu_solve(AD * AD.T, rhs))
 
 
-def _newton_mp(hp: _HighPrecisionSystem, u0, dps: int, maxiter: int, col_scale, method: str = "banded"):
+def _newton_mp(hp: _HighPrecisionSystem, u0, dps: int, maxiter: int, col_scale, method: str = "banded",
+               first: Optional[tuple] = None):
     """Newton in mpmath from ``u0``: LU for square systems, the scaled minimum-norm step otherwise.
 
     ``method="banded"``: LU with partial pivoting on the band-ordered Jacobian, and the minimum-norm
     step through the augmented system (:mod:`symspiral.numeric.band_mp`), ``O(n b²)`` per step;
-    ``"dense"``: mpmath's dense LU and normal equations, ``O(n³)`` (the reference).
+    ``"dense"``: mpmath's dense LU and normal equations, ``O(n³)`` (the reference).  ``first``:
+    ``(f, J)`` already evaluated at ``u0``.
 
     Stops when ``‖f‖∞ ≤ max(10^-dps, 16 ε max_i (|J| |u|)_i)`` (ε of the working precision: the
     change in f that rounding u alone causes), at a step that no longer reduces ``‖f‖`` after
@@ -555,7 +557,7 @@ def _newton_mp(hp: _HighPrecisionSystem, u0, dps: int, maxiter: int, col_scale, 
 
     m, N = hp.shape
     u = list(u0)
-    f, J = hp.evaluate(u)
+    f, J = first if first is not None else hp.evaluate(u)
     history = [_norm_inf(f)]
     target = mp.mpf(10) ** (-dps)
     message, converged, it = "", False, 0
@@ -792,7 +794,7 @@ def verify(
         u0 = [mp.mpf(float(v)) for v in ud]
         _QUAD.error = 0.0
         try:
-            f0 = hp.evaluate(u0, jacobian=False)[0]
+            f0, J0 = hp.evaluate(u0)  # reused as the Newton iteration's first evaluation
         except _NoEnclosure as exc:  # pragma: no cover - mp evaluators always exist
             raise InputError(str(exc)) from None
         # the mpmath rows must be the double-precision system's rows (same model, same scaling)
@@ -801,7 +803,7 @@ def verify(
         if not mismatch <= 1e-9 * (1.0 + float(np.max(np.abs(fd), initial=0.0))):
             raise InputError(f"the mpmath system disagrees with the double-precision one by {mismatch:.2e} "
                              f"at the stored solution: the derived kernels are out of step")
-        u, f, J, hist, iterations, converged, message = _newton_mp(hp, u0, dps, maxiter, col_scale, method)
+        u, f, J, hist, iterations, converged, message = _newton_mp(hp, u0, dps, maxiter, col_scale, method, first=(f0, J0))
         quad_err = _QUAD.error
         quad_bad = converged and quad_err > 10.0 ** (-dps)
         converged = converged and not quad_bad
