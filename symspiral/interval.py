@@ -138,6 +138,10 @@ class _IvEngine:
     def sqrt(self, x):
         return self.iv.sqrt(x)
 
+    def to_iv(self, x):
+        """The mpmath interval of x (at ``iv.prec``)."""
+        return self.iv.mpf(x)
+
 
 class _ArbEngine:
     """Arb balls (python-flint)."""
@@ -187,6 +191,12 @@ class _ArbEngine:
 
     def sqrt(self, x):
         return self.lift(x).sqrt()
+
+    def to_iv(self, x):
+        """An mpmath interval containing the ball x (at ``iv.prec``: rounded outward)."""
+        from mpmath import iv
+
+        return iv.mpf([self.lower(x), self.upper(x)])
 
 
 def engine_of(name: str):
