@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import datetime as _dt
 import math
+import os
 import resource
 import statistics
 import sys
@@ -134,12 +135,21 @@ def report(res: dict, quick: bool) -> str:
         (f"certify ({eng}) cost exponent, 100 → 1,000 points", TARGETS["certify_exponent"],
          _exponent(rows, f"certify banded/{eng}", 50, 100, 1000), ""),
     ]
+    for variant in ("verify banded", f"certify banded/{eng}"):
+        x = _exponent(rows, variant, 50, 1000, 10000)
+        if x is not None:
+            label = variant.split()[0] + (f" ({eng})" if "certify" in variant else "")
+            checks.append((f"{label} cost exponent, 1,000 → 10,000 points", TARGETS[variant.split()[0] + "_exponent"],
+                           x, ""))
     for name, goal, got, unit in checks:
         if got is None:
             lines.append(f"| {name} | ≤ {goal:g}{unit} | not run | — |")
         else:
             lines.append(f"| {name} | ≤ {goal:g}{unit} | {got:.2f}{unit} | {'yes' if got <= goal else 'no'} |")
-    lines.append("")
+    lines += ["", "Notes: a `certify` row is the whole `verify(certify=True)` call, so it includes the Newton "
+              "iteration of the `verify` row. Rows of 1,000 points and more are single runs. "
+              f"Load average at the end of the run: {os.getloadavg()[0]:.1f} (CPU time is reported, but "
+              "cores shared with other work also share caches).", ""]
     return "\n".join(lines)
 
 

@@ -1,6 +1,7 @@
 """The ``symspiral verify`` subcommand: check a spline JSON in mpmath, optionally certify it.
 
-``symspiral verify SPLINE.json [--dps 50] [--certify] [--min-digits 8] [--maxiter 20]`` reads the
+``symspiral verify SPLINE.json [--dps 50] [--certify] [--min-digits 8] [--maxiter 20]
+[--method banded|dense] [--engine auto|arb|mpmath]`` reads the
 JSON that ``symspiral solve`` writes (``-`` for stdin) and prints the report of
 :func:`symspiral.verify.verify` as JSON on stdout.  Exit codes: 0 verified; 4 not verified — the
 report is still printed on stdout, and one ``error: …`` line on stderr says what failed; 2 bad
@@ -26,6 +27,10 @@ def register(sub) -> None:
     s.add_argument("--min-digits", type=float, default=8.0,
                    help="digits the stored values must agree to (default 8)")
     s.add_argument("--maxiter", type=int, default=20, help="mpmath Newton step cap (default 20)")
+    s.add_argument("--method", choices=("banded", "dense"), default="banded",
+                   help="linear algebra: banded (linear cost, default) or dense (cubic; the reference)")
+    s.add_argument("--engine", choices=("auto", "arb", "mpmath"), default="auto",
+                   help="interval arithmetic of the certificate: Arb (python-flint) when installed, or mpmath")
     s.set_defaults(func=_run)
 
 
@@ -35,7 +40,8 @@ def _run(args: argparse.Namespace) -> int:
     from .verify import verify
 
     spline = read_spline(args.spline)
-    report = verify(spline, dps=args.dps, certify=args.certify, maxiter=args.maxiter, min_digits=args.min_digits)
+    report = verify(spline, dps=args.dps, certify=args.certify, maxiter=args.maxiter, min_digits=args.min_digits,
+                    method=args.method, engine=args.engine)
     sys.stdout.write(json.dumps(report.to_dict(), indent=2) + "\n")
     sys.stdout.flush()
     if not report.verified:

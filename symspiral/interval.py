@@ -24,13 +24,15 @@ with ``β ≥ ‖A⁻¹‖₂``, ``η ≥ ‖g(0)‖₂`` and ``γ ≥ ‖A − 
 If ``β (η + γ r) ≤ r`` then ``T`` maps ``B_r`` into itself and contracts (``βγ < 1``): ``g`` has
 exactly one zero in ``B_r`` (Banach), and it lies within ``r* = βη / (1 − βγ)`` of 0.  This is
 the Krawczyk operator ``K(X) = c − Y f(c) + (I − Y J(X))(X − c)`` with ``Y = A⁻¹`` bounded in a
-norm instead of entrywise, the approach of Rump's verification methods for large sparse systems
+norm instead of entrywise, as in Rump's verification methods for large sparse systems, where the
+smallest singular value is bounded below through a Cholesky factorization of ``AᵀA − λ̃ I``
 (S. M. Rump, *Verification methods: rigorous results using floating-point arithmetic*, Acta
-Numerica 19 (2010), sec. 10 and 13): the preconditioner is never formed, only its norm is bounded.
+Numerica 19 (2010) 287–449): the preconditioner is never formed, only its norm is bounded.
 
 * ``β``: ``σ_min(A)² = λ_min(AᵀA)``.  With ``λ̃`` (a power of two below an inverse-iteration
-  estimate of ``λ_min``) the Cholesky factor ``R`` of ``AᵀA − λ̃ I`` is computed in mpmath
-  (banded, :func:`symspiral.numeric.band_mp.band_cholesky`); then ``E = RᵀR − (AᵀA − λ̃ I)`` is
+  estimate of ``λ_min``) a Cholesky factor ``R`` of ``AᵀA − λ̃ I`` is computed — LAPACK's banded
+  Cholesky in double precision, or :func:`symspiral.numeric.band_mp.band_cholesky` in mpmath when
+  double precision is not enough (``AᵀA`` condition near 10¹⁶); then ``E = RᵀR − (AᵀA − λ̃ I)`` is
   enclosed entrywise in interval arithmetic (each entry a short sum — no interval elimination, so
   no wrapping), and ``AᵀA = RᵀR + λ̃ I − E ⪰ (λ̃ − ‖E‖₂) I`` (Weyl), ``‖E‖₂ ≤ ‖E‖∞`` for symmetric
   ``E``: ``β = (λ̃ − ‖E‖∞)^{-1/2}`` rounded up (Rump, *Verification of positive definiteness*,

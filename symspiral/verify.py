@@ -27,6 +27,13 @@ JSON) and evaluates the *same* sympy-derived residuals and Jacobians in mpmath:
    ``10^-min_digits`` (relative to ``w``) of that exact zero.  Minimum-norm solutions lie on a
    manifold of solutions, not at an isolated zero, and are never certified.
 
+By default (``method="banded"``) the Newton steps use a banded LU on a band ordering of the
+Jacobian and the minimum-norm step goes through the banded augmented system
+(:mod:`symspiral.numeric.band_mp`), and the certificate is the norm-wise Krawczyk test of
+:func:`symspiral.interval.krawczyk_banded` (the preconditioner's norm bounded through a banded
+Cholesky factor), in Arb balls when python-flint is installed: cost linear in the number of spans.
+``method="dense"`` is the dense LU and the entrywise Krawczyk operator above (cubic; the reference).
+
 Interval enclosures of the stable special functions: ``log1p_x(x) = log(1+x)/x`` is decreasing and
 ``dlog1p_x`` increasing on (−1, ∞) (``log1p_x(x) = ∫_0^1 dt/(1+xt)``), so an interval maps to the
 values at its endpoints; near 0 these are the Taylor series with a rigorous bound of the tail,

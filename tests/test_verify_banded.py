@@ -128,7 +128,7 @@ def test_singular_value_bound_is_a_lower_bound(engine):
         old = E.set_prec(mp.prec)
         try:
             sig, why = I.sigma_min_lower_bound({k: E.point(v) for k, v in A.items()}, (n, n), E)
-            lo = E.upper(sig)
+            lo = E.lower(sig)
         finally:
             E.set_prec(old)
         s = mp.svd_r(_dense_of(A, (n, n)), compute_uv=False)
@@ -139,7 +139,7 @@ def test_singular_value_bound_is_a_lower_bound(engine):
         old = E.set_prec(mp.prec)
         try:
             sig3, why3 = I.sigma_min_lower_bound({k: E.point(v) for k, v in A3.items()}, (n, n), E)
-            lo3 = E.upper(sig3)
+            lo3 = E.lower(sig3)
         finally:
             E.set_prec(old)
         smin3 = min(mp.svd_r(_dense_of(A3, (n, n)), compute_uv=False))
@@ -201,9 +201,9 @@ def test_banded_certificate_agrees_with_dense_krawczyk():
                 assert abs(rb.certified_digits - rd.certified_digits) <= 0.1
 
 
-@pytest.mark.parametrize("engine", ENGINES)
-def test_banded_krawczyk_rejects_a_box_without_a_zero(engine, ellipse_spline):
-    """Centred beside the solution, the ball contains no zero: the banded test must fail."""
+@pytest.mark.parametrize("method,engine", [("banded", e) for e in ENGINES] + [("dense", "mpmath")])
+def test_banded_krawczyk_rejects_a_box_without_a_zero(method, engine, ellipse_spline):
+    """Centred beside the solution, the ball contains no zero: the test must fail (both methods)."""
     hp = V._HighPrecisionSystem(V._system_of(ellipse_spline))
     rep = ss.verify(ellipse_spline, dps=30)
     with mp.workdps(40):
@@ -211,10 +211,10 @@ def test_banded_krawczyk_rejects_a_box_without_a_zero(engine, ellipse_spline):
         try:
             c = [x * (1 + mp.mpf("1e-6")) for x in rep.solution]
             w = V._weights(rep.unknowns, c)
-            r, why = V._krawczyk(hp, c, w, [1e-12, 1e-20], engine=engine)
+            r, why = V._krawczyk(hp, c, w, [1e-12, 1e-20], method=method, engine=engine)
             # and the same ball around the solution itself passes
             r0, K0 = V._krawczyk(hp, list(rep.solution), V._weights(rep.unknowns, rep.solution), [1e-12],
-                                 engine=engine)
+                                 method=method, engine=engine)
         finally:
             iv.prec = 53
     assert r is None and "K(X)" in why
@@ -307,3 +307,17 @@ def test_200_point_file_with_one_radius_off_by_1e_9_is_not_certified(spiral_200,
     # the exact zero is still proved; the stored rho_100 is about 1e-9 away from it
     assert rep.box_radius is not None and 8.5 <= rep.certified_digits <= 9.5, rep.message
     assert rep.digits_per_unknown["rho_100"] == min(rep.digits_per_unknown.values())
+
+
+def test_cli_selects_method_and_engine(tmp_path, capsys, ellipse_spline):
+    from symspiral.cli import main
+
+    path = tmp_path / "s.json"
+    ellipse_spline.to_json(str(path))
+    out = {}
+    for method, engine in [("dense", "mpmath"), ("banded", "mpmath"), ("banded", "auto")]:
+        assert main(["verify", str(path), "--dps", "30", "--certify", "--method", method, "--engine", engine]) == 0
+        out[method, engine] = json.loads(capsys.readouterr().out)
+    assert all(r["certified"] for r in out.values())
+    assert out["dense", "mpmath"]["digits_per_unknown"] == out["banded", "mpmath"]["digits_per_unknown"]
+    assert main(["verify", str(path), "--method", "sparse"]) == 2
