@@ -218,7 +218,9 @@ def test_banded_krawczyk_rejects_a_box_without_a_zero(method, engine, ellipse_sp
         finally:
             iv.prec = 53
     assert r is None and "K(X)" in why
-    assert r0 is not None and all(x in k for x, k in zip(rep.solution, K0))
+    exact = ss.verify(ellipse_spline, dps=60).solution  # the zero to 60 digits lies in the enclosure
+    with mp.workdps(70):
+        assert r0 is not None and all(x in k for x, k in zip(exact, K0))
 
 
 @pytest.fixture(scope="module")
@@ -320,4 +322,6 @@ def test_cli_selects_method_and_engine(tmp_path, capsys, ellipse_spline):
         out[method, engine] = json.loads(capsys.readouterr().out)
     assert all(r["certified"] for r in out.values())
     assert out["dense", "mpmath"]["digits_per_unknown"] == out["banded", "mpmath"]["digits_per_unknown"]
-    assert main(["verify", str(path), "--method", "sparse"]) == 2
+    with pytest.raises(SystemExit) as exc:  # a usage error: one line on stderr, exit 2
+        main(["verify", str(path), "--method", "sparse"])
+    assert exc.value.code == 2 and "--method" in capsys.readouterr().err
