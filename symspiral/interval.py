@@ -54,7 +54,6 @@ import math
 from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
-import sympy as sp
 
 __all__ = ["ENGINES", "resolve_engine", "have_arb", "krawczyk_banded"]
 
@@ -340,6 +339,8 @@ def _arb_namespace() -> dict:
 @functools.lru_cache(maxsize=None)
 def arb_span_evaluator(family: str):
     """``(func, obstacle)``: the family's residuals and Jacobian over Arb balls (None and why not)."""
+    import sympy as sp
+
     from .symbolic import derive
     from .verify import _interval_obstacle, _printer
 
@@ -356,6 +357,8 @@ def arb_span_evaluator(family: str):
 @functools.lru_cache(maxsize=256)
 def arb_constraint(kind) -> Optional[Callable]:
     """Ball evaluator ``(*unknowns, *params) -> [value, *grad]`` of a constraint kind (None: no enclosure)."""
+    import sympy as sp
+
     from .verify import _interval_obstacle, _printer
 
     grad = [sp.diff(kind.expr, v) for v in kind.unknowns]
