@@ -464,8 +464,7 @@ class _HighPrecisionSystem:
         # spans whose start / end value is the reciprocal of the knot unknown (a radius-declared span
         # next to a curvature knot), as System does: argument 1/u, Jacobian column times −(1/u)²
         n = self.n
-        self.inv = [(bool(np.asarray(getattr(system, "_inv_a", np.zeros(n, bool)))[i]),
-                     bool(np.asarray(getattr(system, "_inv_b", np.zeros(n, bool)))[i])) for i in range(n)]
+        self.inv = list(zip(system.inv_a.tolist(), system.inv_b.tolist()))
 
     def evaluate(self, u: Sequence, context: str = "mp", jacobian: bool = True):
         """``f`` (list, length m) and the Jacobian as ``{(row, col): value}`` in ``context``."""
@@ -561,58 +560,62 @@ def _newton_mp(hp: _HighPrecisionSystem, u0, dps: int, maxiter: int, col_scale, 
                first: Optional[tuple] = None):
     """Newton in mpmath from ``u0``: LU for square systems, the scaled minimum-norm step otherwise.
 
-    ``method="banded"``: LU with partial pivoting on the band-ordered Jacobian, and the minimum-norm
-    step through the augmented system (:mod:`symspiral.numeric.band_mp`), ``O(n b²)`` per step;
-    ``"dense"``: mpmath's dense LU and normal equations, ``O(n³)`` (the reference).  ``first``:
-    ``(f, J)`` already evaluated at ``u0``.
+    The one Newton of :func:`symspiral.numeric.newton.newton` on numpy arrays of mpmath numbers, with
+    an mpmath linear step: ``method="banded"``: LU with partial pivoting on the band-ordered
+    Jacobian, and the minimum-norm step through the augmented system
+    (:mod:`symspiral.numeric.band_mp`), ``O(n b²)`` per step; ``"dense"``: mpmath's dense LU and
+    normal equations, ``O(n³)`` (the reference).  ``first``: ``(f, J)`` already evaluated at ``u0``.
 
     Stops when ``‖f‖∞ ≤ max(10^-dps, 16 ε max_i (|J| |u|)_i)`` (ε of the working precision: the
-    change in f that rounding u alone causes), at a step that no longer reduces ``‖f‖`` after
-    halving it ten times, or after ``maxiter`` steps.
+    change in f that rounding u alone causes), when no step passes the line search, or after
+    ``maxiter`` steps.  No polish: the target is already below the double-precision level.
     """
     from mpmath import mp
 
+    from .numeric.newton import newton
+
     m, N = hp.shape
-    u = list(u0)
-    f, J = first if first is not None else hp.evaluate(u)
-    history = [_norm_inf(f)]
-    target = mp.mpf(10) ** (-dps)
-    message, converged, it = "", False, 0
-    while True:
-        rowsum: dict = {}
-        for (r, c), v in J.items():
-            rowsum[r] = rowsum.get(r, 0) + abs(v * u[c])
-        floor = 16 * mp.eps * max(rowsum.values(), default=0)
-        if history[-1] <= max(target, floor):
-            converged = True
-            break
-        if it >= maxiter:
-            message = f"mpmath Newton did not reach 1e-{dps} in {maxiter} steps"
-            break
+    cache = {}
+    if first is not None:
+        cache[tuple(u0)] = first
+
+    def fun(x):
+        key = tuple(x)
+        f, J = cache.pop(key) if key in cache else hp.evaluate(list(x))
+        return np.array(f, dtype=object), J
+
+    res = newton(fun, np.array(list(u0), dtype=object), tol=mp.mpf(10) ** (-dps), maxiter=maxiter,
+                 solver=_MpStep((m, N), col_scale, method), eps=mp.eps, sqrt=mp.sqrt, lm=False, max_polish=0)
+    u = list(res.x)
+    f, J = hp.evaluate(u)
+    message = "" if res.converged else (
+        f"mpmath Newton did not reach 1e-{dps} in {maxiter} steps" if "cap" in res.message
+        else f"Newton stalled at residual {mp.nstr(res.residual, 3)}: no step reduces it")
+    return u, f, J, list(res.history), int(res.iterations), bool(res.converged), message
+
+
+class _MpStep:
+    """The mpmath linear step of :func:`symspiral.numeric.newton.newton` on the sparse dict Jacobian."""
+
+    def __init__(self, shape, col_scale, method):
+        self.shape, self.col_scale, self.method = shape, col_scale, method
+
+    def step(self, J, f):
+        from .numeric.newton import SingularJacobian
+
         try:
-            step = _linear_step(J, f, (m, N), col_scale, method)
-        except ZeroDivisionError:
-            message = "the Jacobian is singular at the iterate"
-            break
-        lam, accepted = mp.mpf(1), False
-        for _ in range(11):
-            trial = [u[k] + lam * step[k] for k in range(N)]
-            try:
-                f_t, J_t = hp.evaluate(trial)
-                r_t = _norm_inf(f_t)
-            except (ValueError, ZeroDivisionError, TypeError):
-                r_t = None
-            if r_t is not None and mp.isfinite(r_t) and r_t < history[-1]:
-                accepted = True
-                break
-            lam /= 2
-        it += 1
-        if not accepted:
-            message = f"Newton stalled at residual {mp.nstr(history[-1], 3)}: no step reduces it"
-            break
-        u, f, J = trial, f_t, J_t
-        history.append(r_t)
-    return u, f, J, history, it, converged, message
+            d = _linear_step(J, list(f), self.shape, self.col_scale, self.method)
+        except ZeroDivisionError as exc:
+            raise SingularJacobian(J, None) from exc
+        return np.array([d[k] for k in range(self.shape[1])], dtype=object)
+
+    def abs_matvec(self, J, x):
+        from mpmath import mp
+
+        out = [mp.mpf(0)] * self.shape[0]
+        for (r, c), v in J.items():
+            out[r] += abs(v * x[c])
+        return np.array(out, dtype=object)
 
 
 def _weights(names: Sequence[str], u, length: float = 1.0) -> list:

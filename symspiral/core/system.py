@@ -115,7 +115,6 @@ class System:
         self.chord = np.hypot(self.dp[:, 0], self.dp[:, 1])
         self.inv_a = np.concatenate(inv_a) if not single else inv_a[0]
         self.inv_b = np.concatenate(inv_b) if not single else inv_b[0]
-        self._inv_a, self._inv_b = self.inv_a, self.inv_b
         self._any_inv = bool(self.inv_a.any() or self.inv_b.any())
         self._locked_knots = locked
         families = tuple(f for fs in fam for f in fs) if not single else fam[0]
