@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from symspiral.ph import PHQuintic, certify_monotone, ph_quintic_spline, spiral_pair, spiral_segment
+from symspiral.curves.ph import PHQuintic, certify_monotone, ph_quintic_spline, spiral_pair, spiral_segment
 
 
 def cpu(f, repeats):

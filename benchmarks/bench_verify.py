@@ -1,9 +1,15 @@
-"""Benchmark part d (verify); see ``symspiral.cli_bench``.  Usage: python benchmarks/bench_verify.py [--quick]"""
+"""Benchmark part d (verify); see ``suite.py``.  Usage: python benchmarks/bench_verify.py [--quick]"""
 
 import argparse
 from pathlib import Path
 
-from symspiral.cli_bench import run_benchmarks
+import pathlib
+import sys
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))  # suite.py beside this script
+sys.path.insert(1, str(pathlib.Path(__file__).resolve().parents[1]))  # a checkout used without installing
+
+from suite import run_benchmarks  # noqa: E402
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__)

@@ -1,4 +1,4 @@
-"""The whole benchmark suite in one run (all parts side by side); same as ``symspiral bench``.
+"""The whole benchmark suite in one run (all parts side by side); the suite of ``suite.py``.
 
 Usage: python benchmarks/run_all.py [--quick | --huge]
 """
@@ -6,7 +6,13 @@ Usage: python benchmarks/run_all.py [--quick | --huge]
 import argparse
 from pathlib import Path
 
-from symspiral.cli_bench import run_benchmarks
+import pathlib
+import sys
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))  # suite.py beside this script
+sys.path.insert(1, str(pathlib.Path(__file__).resolve().parents[1]))  # a checkout used without installing
+
+from suite import run_benchmarks  # noqa: E402
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__)

@@ -18,7 +18,7 @@
 #
 # Sign conventions: eq. (15) is kept as printed, r + (c − s)T; the constant making the first involute
 # segment a spiral is then c = −Δs0 ρ0/Δρ0 (the paper prints +, which belongs to r − (c + s)T; see
-# `symspiral.associated.eq18_constant`).  In eq. (17) c is read as the string length unwound from the
+# `symspiral.curves.associated.eq18_constant`).  In eq. (17) c is read as the string length unwound from the
 # evolute's start on the curve's side, so c = ρ0 gives the curve itself and the offset distance is ρ0 − c.
 
 # %%
@@ -27,7 +27,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import symspiral as ss
-from symspiral.associated import offset_via_evolute
+from symspiral.curves.associated import offset_via_evolute
 
 p = ss.examples.points("kuroda_fig2")
 sp = ss.interpolate(p, end_tangents="free")  # minimum-norm Newton

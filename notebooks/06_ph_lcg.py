@@ -21,7 +21,11 @@ import numpy as np
 import sympy as sp
 from IPython.display import Markdown, display
 
-from symspiral import figures, ph
+import sys
+
+sys.path.insert(0, "../paper_figures")  # the figures' code lives with the figure scripts
+import figures  # noqa: E402
+from symspiral.curves import ph  # noqa: E402
 
 print(figures.POINT_SETS["katayama_fig3"]["note"])
 res = figures.katayama_fig3(keep=True)

@@ -25,7 +25,11 @@ import numpy as np
 import sympy as sp
 
 import symspiral as ss
-from symspiral import figures, lcg
+import sys
+
+sys.path.insert(0, "../paper_figures")  # the figures' code lives with the figure scripts
+import figures  # noqa: E402
+from symspiral.curves import lcg  # noqa: E402
 
 
 def radius(t, a, b):

@@ -21,8 +21,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 import sympy as sp
 
-from symspiral import figures, lcg
-from symspiral.ph import (PHQuintic, certify_monotone, ph_quintic_spline, quintic_derivation, spiral_pair,
+import sys
+
+sys.path.insert(0, "../paper_figures")  # the figures' code lives with the figure scripts
+import figures  # noqa: E402
+from symspiral.curves import lcg  # noqa: E402
+from symspiral.curves.ph import (PHQuintic, certify_monotone, ph_quintic_spline, quintic_derivation, spiral_pair,
                           spiral_segment)
 
 D = quintic_derivation()
@@ -119,7 +123,7 @@ plt.show()
 # %% [markdown]
 # ## The paper's question: the LCG of PH quintic spirals against the cubic's
 #
-# The figure `symspiral figures` writes as `ph_quintic_lcg.png`.
+# The figure `paper_figures/make_all.py` writes as `ph_quintic_lcg.png`.
 
 # %%
 res = figures.ph_quintic_lcg(keep=True)

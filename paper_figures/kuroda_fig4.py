@@ -1,6 +1,6 @@
 """Kuroda, Kuragano, Kubo 1998, Fig. 4: the minimum-norm spline on Fig. 2's points and its evolute, involutes, offsets.
 
-A thin wrapper: the figure is made by ``symspiral.figures.kuroda_fig4`` (also run by ``symspiral figures``).
+A thin wrapper: the figure is made by ``figures.kuroda_fig4`` (also run by ``make_all.py``).
 Usage: ``python paper_figures/kuroda_fig4.py [--out DIR]``.
 """
 
@@ -8,9 +8,10 @@ import pathlib
 import sys
 
 HERE = pathlib.Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent))  # run from a checkout without installing
+sys.path.insert(0, str(HERE))  # figures.py beside this script
+sys.path.insert(1, str(HERE.parent))  # a checkout used without installing
 
-from symspiral.figures import script_main  # noqa: E402
+from figures import script_main  # noqa: E402
 
 if __name__ == "__main__":
     sys.exit(script_main("kuroda_fig4", data_dir=HERE / "data"))

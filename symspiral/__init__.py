@@ -24,32 +24,35 @@ _EXPORTS = {
     "Problem": "symspiral.core.problem",
     "Solution": "symspiral.core.solve",
     "interpolate_many": "symspiral.core.batch",
-    "Spline": "symspiral.spline",
+    "Spline": "symspiral.core.spline",
     "derive": "symspiral.symbolic",
     "cubic_interpolant": "symspiral.numeric.cubic",
     "Family": "symspiral.families",
     "get_family": "symspiral.families",
     "register_family": "symspiral.families",
-    "Tangent": "symspiral.constraints",
-    "Radius": "symspiral.constraints",
-    "Curvature": "symspiral.constraints",
-    "Merge": "symspiral.constraints",
-    "Equation": "symspiral.constraints",
+    "Tangent": "symspiral.core.constraints",
+    "Radius": "symspiral.core.constraints",
+    "Curvature": "symspiral.core.constraints",
+    "Merge": "symspiral.core.constraints",
+    "Equation": "symspiral.core.constraints",
     "SymspiralError": "symspiral.errors",
     "InputError": "symspiral.errors",
     "ConvergenceError": "symspiral.errors",
-    "Line": "symspiral.geometry",
-    "Intersections": "symspiral.geometry",
+    "Line": "symspiral.curves.geometry",
+    "Intersections": "symspiral.curves.geometry",
 }
 #: submodules reachable as attributes (``ss.examples.points("spiral")``), imported on first use
-_SUBMODULES = {"examples", "geometry", "io", "ph", "lcg", "core", "families", "symbolic", "codegen", "numeric"}
+_SUBMODULES = {name: f"symspiral.{name}" for name in ("examples", "io", "core", "curves", "families", "symbolic",
+                                                     "codegen", "numeric", "export", "editors", "plot")}
+_SUBMODULES.update({"geometry": "symspiral.curves.geometry", "ph": "symspiral.curves.ph", "lcg": "symspiral.curves.lcg",
+                    "associated": "symspiral.curves.associated", "rational": "symspiral.export.rational"})
 
 __all__ = sorted(_EXPORTS) + ["verify", "VerifyReport", "examples", "geometry"]
 
 
 def __getattr__(name: str):
     if name in _SUBMODULES:
-        return importlib.import_module(f"symspiral.{name}")
+        return importlib.import_module(_SUBMODULES[name])
     mod = _EXPORTS.get(name)
     if mod is None:
         raise AttributeError(f"module 'symspiral' has no attribute {name!r}")

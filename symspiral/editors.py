@@ -31,7 +31,7 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 
 from symspiral.errors import ConvergenceError, InputError
-from symspiral.ph import PHCubic
+from symspiral.curves.ph import PHCubic
 
 __all__ = ["PHEditor", "SplineEditor", "PHQuinticEditor"]
 
@@ -156,7 +156,7 @@ class PHEditor(_DragMixin):
 
     Shown live: the curve, its Bezier control polygon, the tangent triangle, the offset at ``offset``
     (positive to the left), the curvature comb (teeth of length ``comb_scale * kappa`` along the outward normal)
-    and, on the right, the logarithmic curvature graph with its fitted slope (:func:`symspiral.lcg.analyze`).
+    and, on the right, the logarithmic curvature graph with its fitted slope (:func:`symspiral.curves.lcg.analyze`).
 
     Attributes
     ----------
@@ -494,12 +494,12 @@ class SplineEditor(_DragMixin):
 
 
 class PHQuinticEditor(_DragMixin):
-    """Drag the end points and tangent handles of a first-order Hermite PH quintic (:mod:`symspiral.ph_quintic`).
+    """Drag the end points and tangent handles of a first-order Hermite PH quintic (:mod:`symspiral.curves.ph_quintic`).
 
     Handles: ``P0``, ``H0 = P0 + d0/5``, ``H1 = P1 - d1/5``, ``P1`` -- the handles are the quintic's second and
     fifth control points, so the end derivatives are ``d0 = 5 (H0 - P0)``, ``d1 = 5 (P1 - H1)``.  Dragging an end
     point carries its handle along.  Drawn: the four Hermite solutions faintly, the chosen one
-    (:meth:`~symspiral.ph_quintic.PHQuintic.hermite`: smallest absolute rotation index, then least bending energy)
+    (:meth:`~symspiral.curves.ph_quintic.PHQuintic.hermite`: smallest absolute rotation index, then least bending energy)
     bold with its curvature comb, and its logarithmic curvature graph on the right; the status line gives the
     rotation index, the energy and whether the curvature is certified monotone.
 
@@ -512,7 +512,7 @@ class PHQuinticEditor(_DragMixin):
     curve : PHQuintic
         The chosen one.
     monotone : True or (Fraction, Fraction)
-        :func:`~symspiral.ph_quintic.certify_monotone` of the chosen curve.
+        :func:`~symspiral.curves.ph_quintic.certify_monotone` of the chosen curve.
     error : str or None
     """
 
@@ -522,7 +522,7 @@ class PHQuinticEditor(_DragMixin):
                  d0: Sequence[float] = (1.0, 1.0), d1: Sequence[float] = (1.0, -1.0), *,
                  comb_scale: Optional[float] = None, samples: int = 200, lcg_samples: int = 128,
                  pick_radius: float = 10.0, fig=None) -> None:
-        from symspiral.ph_quintic import PHQuintic
+        from symspiral.curves.ph_quintic import PHQuintic
 
         P0, P1 = np.asarray(P0, float), np.asarray(P1, float)
         self.handles = np.array([P0, P0 + np.asarray(d0, float) / 5, P1 - np.asarray(d1, float) / 5, P1])
@@ -581,7 +581,7 @@ class PHQuinticEditor(_DragMixin):
         self._rebuild()
 
     def _rebuild(self) -> None:
-        from symspiral.ph_quintic import PHQuintic, _choose
+        from symspiral.curves.ph_quintic import PHQuintic, _choose
 
         try:
             sols = PHQuintic.hermite_all(*self.data)
@@ -602,7 +602,7 @@ class PHQuinticEditor(_DragMixin):
 
     def _redraw(self) -> None:
         from symspiral import lcg
-        from symspiral.ph_quintic import certify_monotone
+        from symspiral.curves.ph_quintic import certify_monotone
 
         t = np.linspace(0.0, 1.0, self.samples)
         for line, s in zip(self._faint, self.solutions):

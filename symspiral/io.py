@@ -6,15 +6,16 @@ at most :data:`MAX_INPUT_BYTES` bytes; anything else is an :class:`~symspiral.er
 
 from __future__ import annotations
 
-import json
+import os
 import re
 import sys
+import tempfile
 
 import numpy as np
 
 from .errors import InputError
 
-__all__ = ["read_points", "parse_points", "read_spline", "read_svg_path", "read_text", "MAX_INPUT_BYTES"]
+__all__ = ["read_points", "parse_points", "read_spline", "read_svg_path", "read_text", "write_atomic", "MAX_INPUT_BYTES"]
 
 #: largest input file read (bytes)
 MAX_INPUT_BYTES = 1 << 28
@@ -110,7 +111,7 @@ def read_points(path: str) -> np.ndarray:
 def read_spline(path: str):
     """Read a spline JSON from a file path, or from standard input when ``path`` is ``-``; it must
     describe a curve (:func:`symspiral.validate.check_spline`)."""
-    from .spline import Spline
+    from symspiral.core.spline import Spline
     from .validate import check_spline, load_json
 
     name = "stdin" if path == "-" else path
@@ -246,3 +247,63 @@ def read_svg_path(d: str, subpath: int | None = None):
     if not np.all(np.isfinite(pts)):
         raise InputError("SVG path data has a coordinate that is not a finite number")
     return pts, bool(closed)
+
+
+# ------------------------------------------------------------------------------------ writing
+def write_atomic(path: str | os.PathLike, data: str | bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file in the same folder (no half-written file).
+
+    A symbolic link is written through: the file it points to is replaced (atomically, in its own
+    folder) and the link stays.  An existing file keeps its permission bits; a new one gets the
+    usual mode (0666 less the umask).  A FIFO, device, socket or folder is refused with an
+    InputError, never replaced.
+    """
+    import stat
+
+    given = os.fspath(path)
+    if isinstance(given, bytes):
+        given = os.fsdecode(given)
+    try:
+        real = os.path.realpath(given)  # through every symbolic link, to the file to replace
+    except (OSError, ValueError) as exc:
+        raise InputError(f"cannot write {given}: {exc}") from None
+    if os.path.islink(real):  # a link loop: realpath stopped on a link
+        raise InputError(f"cannot write {given}: its symbolic links form a loop")
+    try:
+        st = os.stat(real)
+    except FileNotFoundError:
+        st = None
+    except (OSError, ValueError) as exc:
+        raise InputError(f"cannot write {given}: {getattr(exc, 'strerror', None) or exc}") from None
+    if st is not None:
+        if stat.S_ISDIR(st.st_mode):
+            raise InputError(f"cannot write {given}: it is a folder; give a file name")
+        if not stat.S_ISREG(st.st_mode):
+            what = ("a FIFO" if stat.S_ISFIFO(st.st_mode) else "a device" if stat.S_ISCHR(st.st_mode)
+                    or stat.S_ISBLK(st.st_mode) else "a socket" if stat.S_ISSOCK(st.st_mode) else "not a regular file")
+            raise InputError(f"cannot write {given}: it is {what}, not a regular file; give a file name")
+    folder = os.path.dirname(real)
+    mode = "wb" if isinstance(data, bytes) else "w"
+    try:
+        fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=os.path.basename(real))
+    except OSError as exc:
+        raise InputError(f"cannot write {given}: {exc.strerror or exc} (does the folder exist?)") from None
+    try:
+        with os.fdopen(fd, mode, **({} if mode == "wb" else {"encoding": "utf-8"})) as fh:
+            fh.write(data)
+        if st is not None:
+            perm = stat.S_IMODE(st.st_mode)
+        else:
+            umask = os.umask(0)
+            os.umask(umask)
+            perm = 0o666 & ~umask  # mkstemp makes 0600; a new file gets the usual mode
+        os.chmod(tmp, perm)
+        os.replace(tmp, real)
+    except OSError as exc:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise InputError(f"cannot write {given}: {exc.strerror or exc}") from None
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["plot_spline", "radius_axis"]
+__all__ = ["plot_spline", "radius_axis", "save_figure"]
 
 
 def radius_axis(ax, spline, num: int = 64, label_knots: bool = True, **kw):
@@ -58,3 +58,14 @@ def plot_spline(spline, axes=None, *, evolute: bool = True, title=None, num: int
     radius_axis(ax1, spline, num=num)
     fig.tight_layout()
     return fig
+
+
+def save_figure(fig, path: str) -> None:
+    """Save a matplotlib figure atomically, the format from the file's extension."""
+    import io
+
+    from .io import write_atomic
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format=path.rsplit(".", 1)[-1].lower() if "." in path else "png", dpi=150)
+    write_atomic(path, buf.getvalue())

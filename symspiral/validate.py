@@ -212,7 +212,7 @@ def _signed_value(i, v, what: str, sign: int, recip: bool):
 
 
 def _constraint_object(c, n: int):
-    from .constraints import Curvature, EqualLength, Equation, Merge, Radius, Tangent
+    from symspiral.core.constraints import Curvature, EqualLength, Equation, Merge, Radius, Tangent
 
     if isinstance(c, Tangent):
         integer(c.point, "Tangent point", -(n + 1), n)
@@ -238,7 +238,7 @@ def _constraint_object(c, n: int):
             raise InputError(f"not a constraint: {_show(c)} (use Tangent, Radius, Curvature, Merge, Equation "
                              f"or an expression string)")
         if isinstance(c, str):
-            from .expr import MAX_LENGTH
+            from symspiral.core.expr import MAX_LENGTH
 
             if len(c) > MAX_LENGTH:
                 raise InputError(f"constraint of {len(c)} characters: at most {MAX_LENGTH}")
@@ -376,13 +376,13 @@ def _vector(v, what: str, size: int | None = None, *, positive: bool = False) ->
 
 
 def spline_fields(d: Any) -> dict:
-    """The fields of a :class:`~symspiral.spline.Spline` from its plain-data form, each checked.
+    """The fields of a :class:`~symspiral.core.spline.Spline` from its plain-data form, each checked.
 
     Types must be exact (numbers are numbers, flags are booleans), the arrays must fit the
     multiplicities, and the redundant fields must agree with what they repeat: ``s`` with the
     running sum of ``ds``, ``length`` with its total, ``rho`` with ``kappa`` (ρ κ = 1, κ = 0 where ρ is
     null); a file whose arrays disagree is refused rather than one of them silently preferred."""
-    from .spline import FORMAT, _family_key
+    from symspiral.core.spline import FORMAT, _family_key
 
     if not isinstance(d, dict):
         raise InputError(f"a spline JSON is an object {{\"format\": \"{FORMAT}\", ...}}, not a {type(d).__name__}")

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from symspiral.codegen.kernels import family_kernels
-from symspiral.spline import Spline
+from symspiral.core.spline import Spline
 
 
 def build(rho, ds, mult=None, p0=(0.0, 0.0), th0=0.0, family="logspiral") -> Spline:

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import symspiral as ss
-from symspiral._projection import project, spline_evaluator
-from symspiral.associated import (
+from symspiral.numeric.projection import project, spline_evaluator
+from symspiral.curves.associated import (
     Evolute,
     SpiralApproximation,
     eq18_constant,
@@ -18,7 +18,7 @@ from symspiral.associated import (
     offset_via_evolute,
 )
 
-from symspiral.rational import rational_approximation
+from symspiral.export.rational import rational_approximation
 
 from _spiral_builders import build
 
@@ -96,7 +96,7 @@ def test_evolute_json_round_trip(example):
     back = ss.Spline.from_json(ev.to_json())
     s = np.linspace(0, ev.length, 777)
     assert np.array_equal(back.position(s), ev.position(s))
-    assert json.loads(ev.to_json())["format"] == "symspiral.spline/1"
+    assert json.loads(ev.to_json())["format"] == "symspiral.core.spline/1"
 
 
 def test_merged_spans_keep_a_simple_knot():

@@ -29,7 +29,7 @@ def test_solve_csv_to_stdout(csv_file):
     d = json.loads(r.stdout)
     for key in ("points", "multiplicity", "rho", "ds", "theta", "segments", "iterations", "residual", "converged"):
         assert key in d
-    assert d["format"] == "symspiral.spline/1" and d["converged"]
+    assert d["format"] == "symspiral.core.spline/1" and d["converged"]
     assert np.allclose(d["points"], pts)
     assert [s["family"] for s in d["segments"]] == ["logspiral"] * 9
 
@@ -133,7 +133,7 @@ def test_solve_backends_agree(csv_file):
 def test_solve_monitor_shows_progress_only_after_a_second():
     import io
 
-    from symspiral.cli import SolveMonitor
+    from symspiral.cli.solve import SolveMonitor
 
     t = [0.0]
     buf = io.StringIO()

@@ -252,12 +252,15 @@ def test_codegen_cli_writes_standalone_pair_that_compiles(tmp_path):
 
 
 def test_bench_quick_smoke(tmp_path):
-    """One tiny benchmark run (correctness of the script only; no timing is asserted)."""
-    from symspiral.cli import main
+    """One tiny run of the benchmark suite (correctness of the script only; no timing is asserted)."""
+    import pathlib
+    import sys
+
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "benchmarks"))
+    from suite import run_benchmarks
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        code = main(["bench", "--smoke", "--out", str(tmp_path)])
-    assert code == 0
+        run_benchmarks("smoke", out=str(tmp_path), parts=tuple("abcd"), echo=lambda m: None)
     md = list(tmp_path.glob("*.md"))
     assert md and "| " in md[0].read_text()

@@ -134,7 +134,7 @@ def test_given_end_tangents_off_the_spiral():
 def test_end_circle_repair_matches():
     """Data whose cubic inflects near an end: the circle through the end points gives the start."""
     p = np.array([[0.0, 0.0], [1.0, 0.0005], [2.0, 0.1], [2.8, 1.0], [3.2, 2.0], [3.3, 3.0]])
-    from symspiral.constraints import Layout
+    from symspiral.core.constraints import Layout
     from symspiral.core.start import cubic_start as _cubic_start
 
     _, inflects = _cubic_start(p, Layout((1,) * 6), np.ones(5), None)
@@ -204,7 +204,7 @@ def test_batch_equals_single_calls():
 @needs_compiler
 def test_u_continues_in_the_general_newton():
     """The unknown vector is in Layout order: the general Newton finishes a capped compiled solve."""
-    from symspiral.constraints import Layout, Tangent, resolve
+    from symspiral.core.constraints import Layout, Tangent, resolve
     from symspiral.numeric.newton import newton
     from symspiral.core.system import System
 

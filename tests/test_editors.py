@@ -13,7 +13,7 @@ from matplotlib.backend_bases import MouseEvent
 
 from symspiral.editors import PHEditor, SplineEditor
 from symspiral.errors import ConvergenceError, InputError
-from symspiral.ph import PHCubic
+from symspiral.curves.ph import PHCubic
 
 
 def send(fig, name: str, ax, xy, button=1):
@@ -181,7 +181,7 @@ def test_spline_editor_with_the_core_solver():
 
 def test_ph_quintic_editor_drag_a_tangent_handle():
     from symspiral.editors import PHQuinticEditor
-    from symspiral.ph import PHQuintic
+    from symspiral.curves.ph import PHQuintic
 
     ed = PHQuinticEditor((0, 0), (1, 0), (1, 1), (1, -1))
     assert np.allclose(ed.handles, [(0, 0), (0.2, 0.2), (0.8, 0.2), (1, 0)])

@@ -1,17 +1,20 @@
 """Example data in the package: the same points as the repository's files and the figures' records."""
 
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 import symspiral as ss
-from symspiral import examples, figures
+from symspiral import examples
 from symspiral.errors import InputError
 from symspiral.examples.__main__ import main as examples_main
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "paper_figures"))  # the figures' code lives with the figure scripts
+import figures  # noqa: E402
 
 
 def test_spiral_matches_the_repository_file():

@@ -1,7 +1,7 @@
 """The paper figures: every script runs, and the papers' observations hold on the numbers behind them.
 
 Each ``paper_figures/NAME.py`` is run once (in-process, as ``__main__``) into a temporary folder; the
-:class:`~symspiral.figures.FigureResult` it makes is recorded and the assertions below read its ``data``.
+``FigureResult`` of ``paper_figures/figures.py`` it makes is recorded and the assertions below read its ``data``.
 """
 
 from __future__ import annotations
@@ -12,13 +12,17 @@ import pathlib
 import runpy
 import sys
 
+import sys
+
 import numpy as np
 import pytest
 
-from symspiral import figures
-
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SCRIPTS = ROOT / "paper_figures"
+sys.path.insert(0, str(SCRIPTS))  # the figures' code lives with the figure scripts, not in the package
+
+import figures  # noqa: E402
+import make_all  # noqa: E402
 EXPECTED_FILES = {
     "kuroda_fig2": ["kuroda_fig2.png", "kuroda_fig2.pdf"],
     "kuroda_fig3": ["kuroda_fig3.png", "kuroda_fig3.pdf"],
@@ -167,12 +171,10 @@ def test_katayama_table1(made):
 
 
 # ---------------------------------------------------------------------------------------------- CLI
-def test_cli_figures(tmp_path, capsys):
-    from symspiral.cli import main
-
-    assert main(["figures", "--out", str(tmp_path), "--only", "timing", "--quiet"]) == 0
+def test_make_all(tmp_path, capsys):
+    assert make_all.main(["--out", str(tmp_path), "--only", "timing", "--quiet"]) == 0
     assert (tmp_path / "timing.md").is_file()
-    assert main(["figures", "--out", str(tmp_path), "--only", "nonsense"]) == 2
+    assert make_all.main(["--out", str(tmp_path), "--only", "nonsense"]) == 2
     assert "unknown figure" in capsys.readouterr().err
 
 

@@ -1,4 +1,4 @@
-"""Geometry on curves (symspiral.geometry): against dense sampling and exact curves."""
+"""Geometry on curves (symspiral.curves.geometry): against dense sampling and exact curves."""
 
 import numpy as np
 import pytest
@@ -7,7 +7,7 @@ import symspiral as ss
 from symspiral import geometry
 from symspiral.errors import InputError
 from symspiral.io import read_svg_path
-from symspiral.ph import PHCubic
+from symspiral.curves.ph import PHCubic
 
 from _spiral_builders import build
 

@@ -1,4 +1,4 @@
-"""Tests of symspiral.lcg: Table 1, the PH cubic's closed form, splines, and the Fig. 3 configurations."""
+"""Tests of symspiral.curves.lcg: Table 1, the PH cubic's closed form, splines, and the Fig. 3 configurations."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from scipy.integrate import quad
 
 from symspiral import lcg
 from symspiral.errors import InputError
-from symspiral.ph import PHCubic
+from symspiral.curves.ph import PHCubic
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 TABLE1 = lcg.table1_curves()

@@ -1,4 +1,4 @@
-"""Tests of symspiral.ph against independent evaluations (Katayama, Yoshida, Saito, eqs. (1)-(13))."""
+"""Tests of symspiral.curves.ph against independent evaluations (Katayama, Yoshida, Saito, eqs. (1)-(13))."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from scipy.special import comb
 
 from symspiral import ph
 from symspiral.errors import InputError
-from symspiral.ph import PHCubic
+from symspiral.curves.ph import PHCubic
 
 FAST = settings(max_examples=40, deadline=None)
 

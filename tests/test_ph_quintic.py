@@ -1,4 +1,4 @@
-"""Tests of symspiral.ph_quintic against independent evaluations: quadrature, finite differences, exact sympy
+"""Tests of symspiral.curves.ph_quintic against independent evaluations: quadrature, finite differences, exact sympy
 polynomials, mpmath at 50 digits."""
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from scipy.special import comb
 
 from symspiral import lcg
 from symspiral.errors import InputError
-from symspiral.ph import PHCubic, PHQuintic, certify_monotone, ph_quintic_spline, spiral_pair, spiral_segment
+from symspiral.curves.ph import PHCubic, PHQuintic, certify_monotone, ph_quintic_spline, spiral_pair, spiral_segment
 from symspiral import ph_quintic as q5
 
 RNG = np.random.default_rng(20261215)

@@ -7,7 +7,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import symspiral as ss
-from symspiral.constraints import Layout, resolve
+from symspiral.core.constraints import Layout, resolve
 from symspiral.core.system import System
 from conftest import log_spiral
 

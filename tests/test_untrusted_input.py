@@ -19,8 +19,8 @@ import sympy as sp
 import symspiral as ss
 from symspiral.cli import main
 from symspiral.errors import InputError
-from symspiral.expr import MAX_DEPTH, MAX_LENGTH, parse_expression, to_text
-from symspiral.spline import write_atomic
+from symspiral.core.expr import MAX_DEPTH, MAX_LENGTH, parse_expression, to_text
+from symspiral.io import write_atomic
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -539,7 +539,7 @@ def test_every_odd_spline_field_is_refused_or_harmless(files, which):
 
 
 def test_lcg_sympy_curve_never_parses_strings(sentinel):
-    from symspiral.lcg import analyze
+    from symspiral.curves.lcg import analyze
 
     t = sp.Symbol("t")
     with pytest.raises(InputError, match="strings are not"):

@@ -406,7 +406,7 @@ def write_standalone(family: str, folder: str | os.PathLike) -> list[Path]:
     src = generate_c(args, flat, name=stem, doc=doc)
     folder = Path(folder)
     from ..errors import InputError
-    from ..spline import write_atomic
+    from symspiral.io import write_atomic
 
     try:
         folder.mkdir(parents=True, exist_ok=True)

@@ -84,12 +84,12 @@ def generate_kernels(family: str = "logspiral") -> str:
 
     ``ws_span``: the family's span residuals (3) and Jacobian (3×5) of
     :func:`symspiral.symbolic.derive`; ``ws_c_tangent``, ``ws_c_radius``, ``ws_c_curvature``,
-    ``ws_c_merge``: value and gradient of the constraint kinds of :mod:`symspiral.constraints`;
+    ``ws_c_merge``: value and gradient of the constraint kinds of :mod:`symspiral.core.constraints`;
     ``WS_GL_X``/``WS_GL_W``: numpy's 10-point Gauss–Legendre rule of :mod:`symspiral.numeric.cubic`.
     """
     import sympy as sp
 
-    from .. import constraints as C
+    from ..core import constraints as C
     from ..families import get_family
     from ..symbolic import derive
     from .bundle import flatten_outputs
@@ -221,7 +221,7 @@ def compiled_available(family: str = "logspiral") -> tuple[bool, str]:
 class CompiledResult:
     """Outcome of a compiled solve.
 
-    ``u`` is the unknown vector in :class:`symspiral.constraints.Layout` order (radii, arclengths,
+    ``u`` is the unknown vector in :class:`symspiral.core.constraints.Layout` order (radii, arclengths,
     angles), so the general Newton can continue from it; ``rho``, ``ds``, ``theta`` are views of it.
     ``status`` is one of ``"converged"``, ``"iteration cap"``, ``"no descent"`` (continue in the
     general Newton), ``"singular"``, ``"not finite"``, ``"not handled"`` (take the general path;

@@ -25,7 +25,7 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 
 from ..errors import InputError
-from ..spline import Spline
+from symspiral.core.spline import Spline
 
 __all__ = ["interpolate_many"]
 
@@ -64,7 +64,7 @@ def interpolate_many(
     Returns
     -------
     list
-        One :class:`~symspiral.spline.Spline` per point set, in order (or an ``InputError``).
+        One :class:`~symspiral.core.spline.Spline` per point set, in order (or an ``InputError``).
 
     Examples
     --------

@@ -3,7 +3,7 @@
 Where the options are ones the compiled whole solve covers (:func:`symspiral.codegen.whole_solve.
 compiled_covers`: log-spiral spans, end tangents, pins of tangents, radii and curvatures, merges,
 double knots), the points go to the solve frame (:class:`~symspiral.core.problem.Frame`), one
-compiled call does the checks, the cubic start and Newton, and the :class:`~symspiral.spline.Spline`
+compiled call does the checks, the cubic start and Newton, and the :class:`~symspiral.core.spline.Spline`
 is built from its arrays directly.  ``kind="auto"`` takes this route too: on data that do not
 inflect it means log spirals everywhere; where they do, the compiled solve declines (it checks the
 turning) and the general path puts its clothoid spans in.  Anything the compiled solve declines, or
@@ -110,7 +110,7 @@ def _scaled(opts: dict, h: float) -> dict:
 
 def _rows(res, p_len: int, opts: dict) -> tuple:
     """The constraint records of the solved system (as the general path records them)."""
-    from ..constraints import Curvature, Layout, Merge, Radius, Tangent, resolve, row_to_dict
+    from symspiral.core.constraints import Curvature, Layout, Merge, Radius, Tangent, resolve, row_to_dict
 
     n = p_len - 1
     K1 = len(res.rho)
@@ -145,7 +145,7 @@ def _rows(res, p_len: int, opts: dict) -> tuple:
 
 
 def _spline(res, p: np.ndarray, h: float, opts: dict):
-    from ..spline import Spline
+    from symspiral.core.spline import Spline
 
     n = len(p) - 1
     return Spline(points=p, rho=res.rho * h, ds=res.ds * h, theta=res.theta.copy(),

@@ -22,7 +22,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from ..constraints import Curvature, EqualLength, Layout, Merge, Radius, Tangent, as_constraint, resolve
+from symspiral.core.constraints import Curvature, EqualLength, Layout, Merge, Radius, Tangent, as_constraint, resolve
 from ..errors import InputError
 from ..families import curvature_mask, get_family
 from ..numeric.cubic import cubic_interpolant
@@ -327,7 +327,7 @@ class Problem:
     def from_spline(cls, spline) -> "Problem":
         """The problem a solved spline answers (its points, layout, families and recorded rows),
         in the data's own frame, started from the spline's solution."""
-        from ..constraints import row_from_dict
+        from symspiral.core.constraints import row_from_dict
 
         lay = spline.layout
         rows = [row_from_dict(dict(c), lay) for c in getattr(spline, "constraints", ())]

@@ -1,5 +1,5 @@
 """``solve``: a :class:`~symspiral.core.problem.Problem` -> :class:`Solution`, and ``interpolate``,
-the composition points -> problem -> solution -> :class:`~symspiral.spline.Spline`.
+the composition points -> problem -> solution -> :class:`~symspiral.core.spline.Spline`.
 
 One Newton (:func:`symspiral.numeric.newton.newton`) serves every path: a single system, stacked
 batches (:func:`solve_many`), the reduced formulation.  :func:`interpolate` runs the whole solve in
@@ -16,7 +16,7 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
-from ..constraints import Tangent, resolve, row_to_dict
+from symspiral.core.constraints import Tangent, resolve, row_to_dict
 from ..errors import ConvergenceError, InputError
 from ..numeric.newton import NewtonResult, SingularJacobian, SparseStep, newton
 from .problem import Problem, build_problem
@@ -254,8 +254,8 @@ def solve_many(problems: Sequence[Problem], *, backend: str = "auto", tol: float
 
 # ----------------------------------------------------------------------------- the spline
 def spline_from_solution(sol: Solution):
-    """The :class:`~symspiral.spline.Spline` of a solution, in the data's units."""
-    from ..spline import Spline
+    """The :class:`~symspiral.core.spline.Spline` of a solution, in the data's units."""
+    from symspiral.core.spline import Spline
 
     prob = sol.problem
     lay = prob.layout
@@ -350,7 +350,7 @@ def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str =
     multiplicity : sequence of int, optional
         Knot multiplicities m_i ∈ {1, 2} (eq. (4)), ends 1; 2 lets the radius jump (G1) at point i.
     constraints : sequence
-        More constraints: :class:`~symspiral.constraints.Tangent`, ``Radius``, ``Curvature``,
+        More constraints: :class:`~symspiral.core.constraints.Tangent`, ``Radius``, ``Curvature``,
         ``Merge``, ``Equation``, or expressions in the unknowns ``rho_j``, ``ds_i``, ``theta_i``
         (``"ds_0 - ds_1"``).
     kind : str

@@ -6,7 +6,7 @@ whatever the working folder:
 * ``"spiral"``: ten points of a log spiral turning about 2.5 times (``examples/spiral.csv``);
 * ``"kuroda_fig2"``, ``"kuroda_fig3"``, ``"kuroda_fig5"``: the point sets of Kuroda, Kuragano and
   Kubo (1998), Figs. 2 (and 4), 3 and 5, with a note saying what each was chosen to show (the
-  same records as :data:`symspiral.figures.POINT_SETS`).
+  same records as ``POINT_SETS`` of ``paper_figures/figures.py``).
 
 ``python -m symspiral.examples NAME`` prints a set as CSV (``x,y`` header), e.g. to feed
 ``symspiral solve -``.

@@ -11,14 +11,14 @@ import sys
 
 import numpy as np
 
-from .errors import InputError
+from symspiral.errors import InputError
 
 __all__ = ["register"]
 
 
 def register(sub) -> None:
     """Add the ``export`` subcommand to the ``symspiral`` parser."""
-    from .export import FORMATS
+    from symspiral.export import FORMATS
 
     e = sub.add_parser("export", help="write a spline as SVG (cubics), DXF (rational SPLINE) or JSON")
     e.add_argument("spline", help="spline JSON (from symspiral solve), - for stdin")
@@ -52,9 +52,9 @@ def _check(spline) -> None:
 
 
 def _export(args) -> int:
-    from .export import export
-    from .io import read_spline
-    from .spline import write_atomic
+    from symspiral.export import export
+    from symspiral.io import read_spline
+    from symspiral.io import write_atomic
 
     if not (args.tol > 0 and args.tol < float("inf")):
         raise InputError(f"--tol must be a positive finite number, not {args.tol!r}")
@@ -65,7 +65,7 @@ def _export(args) -> int:
         raise InputError(f"--tol {args.tol:g} is below what doubles resolve on a curve of size {size:.3g}: "
                          f"use at least {1e-12 * size:.1e}")
     try:
-        from .families import get_family
+        from symspiral.families import get_family
 
         for f in dict.fromkeys(spline.families):
             get_family(f)

@@ -1,15 +1,15 @@
 """Export a spiral spline (or an exact associated curve) for drawing and CAD.
 
 * **SVG** — one ``<path>`` of *polynomial* cubic Béziers within the tolerance
-  (:func:`symspiral.rational.cubic_approximation`); SVG has no rational curves.
+  (:func:`symspiral.export.rational.cubic_approximation`); SVG has no rational curves.
 * **DXF** — one ``SPLINE`` entity per curve, a *rational* cubic B-spline (NURBS) written by
-  ``ezdxf``: the rational cubic Bézier pieces of :func:`symspiral.rational.rational_approximation`
+  ``ezdxf``: the rational cubic Bézier pieces of :func:`symspiral.export.rational.rational_approximation`
   joined with triple interior knots (C0 in the knot vector, G1/G2 in the geometry), the knot values
   the source's parameter (arclength for a spline) at the piece ends.
-* **JSON** — the spline itself (``"format": "symspiral.spline/1"``), exact.
+* **JSON** — the spline itself (``"format": "symspiral.core.spline/1"``), exact.
 
 Every approximate format reports what it achieved: the functions return the text and the
-:class:`~symspiral.rational.BezierApproximation` (max distance and radius deviation, measured
+:class:`~symspiral.export.rational.BezierApproximation` (max distance and radius deviation, measured
 densely).  Kuroda et al. (1998) motivate it: CAD takes rational curves of degree ≤ 3.
 """
 
@@ -20,8 +20,8 @@ from typing import Tuple
 
 import numpy as np
 
-from .errors import InputError
-from .rational import BezierApproximation, cubic_approximation, rational_approximation
+from symspiral.errors import InputError
+from symspiral.export.rational import BezierApproximation, cubic_approximation, rational_approximation
 
 __all__ = ["to_svg", "to_dxf", "to_json", "export", "FORMATS"]
 
@@ -101,7 +101,7 @@ def to_dxf(curve, tol: float = 1e-6) -> Tuple[str, BezierApproximation]:
 
 
 def to_json(spline) -> str:
-    """The spline's own JSON (exact; ``symspiral.spline/1``)."""
+    """The spline's own JSON (exact; ``symspiral.core.spline/1``)."""
     if not hasattr(spline, "to_json"):
         raise InputError("JSON export writes a Spline; approximate an associated curve first (.approximate(tol))")
     return spline.to_json(indent=1)
@@ -109,7 +109,7 @@ def to_json(spline) -> str:
 
 def export(curve, fmt: str, tol: float = 1e-6):
     """Text of ``curve`` in ``fmt`` (``svg``, ``dxf``, ``json``) and the approximation (None for JSON)."""
-    from .validate import real
+    from symspiral.validate import real
 
     if fmt != "json" and not 0 < real(tol, "tol") < float("inf"):
         raise InputError(f"tol must be a positive distance, not {tol!r}")

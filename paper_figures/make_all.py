@@ -1,20 +1,21 @@
-"""``symspiral figures --out DIR``: make every figure of the two papers (:mod:`symspiral.figures`)."""
+"""Make every figure and table of the two papers into a folder (``figures.py`` in this folder).
+
+    python paper_figures/make_all.py [--out DIR] [--only NAME]... [--quiet]
+
+Exit codes: 0 done; 2 bad input (an unknown figure name, an unwritable folder), one ``error:`` line.
+"""
 
 from __future__ import annotations
 
+import argparse
+import pathlib
 import sys
 
-__all__ = ["register"]
+HERE = pathlib.Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))  # figures.py beside this script
+sys.path.insert(1, str(HERE.parent))  # a checkout used without installing
 
-
-def register(sub) -> None:
-    f = sub.add_parser("figures", help="make the papers' figures (PNG, PDF) and tables (Markdown) into a folder")
-    f.add_argument("--out", default="figures", help="output folder (default: figures)")
-    f.add_argument("--only", action="append", default=[], metavar="NAME",
-                   help="make only this figure (repeatable): kuroda_fig2 … kuroda_fig5, katayama_fig3, "
-                        "katayama_table1, timing, ph_quintic_lcg")
-    f.add_argument("--quiet", action="store_true", help="no progress output")
-    f.set_defaults(func=_run)
+__all__ = ["main"]
 
 
 class _Progress:
@@ -44,7 +45,7 @@ class _Progress:
 
 
 def _run(args) -> int:
-    from .figures import run_all
+    from figures import run_all
 
     results = run_all(args.out, names=args.only or None, progress=_Progress(args.quiet))
     for r in results:

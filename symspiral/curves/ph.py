@@ -26,7 +26,7 @@ is used and the docstring says so.
 
 Examples
 --------
->>> from symspiral.ph import PHCubic
+>>> from symspiral.curves.ph import PHCubic
 >>> c = PHCubic.from_points((0, 0), (1, 1), (2, 0))
 >>> bool(abs(c.position(0.5)[0] - 1.0) < 1e-12)        # symmetric configuration
 True
@@ -653,28 +653,28 @@ class PHCubic:
         hom_xy = num @ self.frame.T + den[:, None] * np.asarray(self.p0)
         return PHOffset(base=self, distance=float(d), weights=den, weighted_points=hom_xy)
 
-    # -- geometry (symspiral.geometry)
+    # -- geometry (symspiral.curves.geometry)
     def derivative(self, t, order: int = 1) -> np.ndarray:
-        """d^order position / dt^order (orders 1–3): :func:`symspiral.geometry.derivative`."""
-        from .geometry import derivative
+        """d^order position / dt^order (orders 1–3): :func:`symspiral.curves.geometry.derivative`."""
+        from symspiral.curves.geometry import derivative
 
         return derivative(self, t, order)
 
     def project(self, q, **options):
-        """Global nearest point(s) to ``q``: ``(t, distance)``, :func:`symspiral.geometry.project`."""
-        from .geometry import project
+        """Global nearest point(s) to ``q``: ``(t, distance)``, :func:`symspiral.curves.geometry.project`."""
+        from symspiral.curves.geometry import project
 
         return project(self, q, **options)
 
     def bounding_box(self, **options) -> tuple:
-        """``(xmin, ymin, xmax, ymax)``, exact: :func:`symspiral.geometry.bounding_box`."""
-        from .geometry import bounding_box
+        """``(xmin, ymin, xmax, ymax)``, exact: :func:`symspiral.curves.geometry.bounding_box`."""
+        from symspiral.curves.geometry import bounding_box
 
         return bounding_box(self, **options)
 
     def intersections(self, other, **options):
-        """Meetings with another curve or a line: :func:`symspiral.geometry.intersections`."""
-        from .geometry import intersections
+        """Meetings with another curve or a line: :func:`symspiral.curves.geometry.intersections`."""
+        from symspiral.curves.geometry import intersections
 
         return intersections(self, other, **options)
 
@@ -722,7 +722,7 @@ class PHOffset:
 
 
 # --------------------------------------------------------------------------------------------------------------
-# PH quintics live in symspiral.ph_quintic; their names are offered here too (loaded on first use).
+# PH quintics live in symspiral.curves.ph_quintic; their names are offered here too (loaded on first use).
 # --------------------------------------------------------------------------------------------------------------
 
 _QUINTIC_NAMES = (
@@ -736,4 +736,4 @@ def __getattr__(name: str):
         from symspiral import ph_quintic
 
         return getattr(ph_quintic, name)
-    raise AttributeError(f"module 'symspiral.ph' has no attribute {name!r}")
+    raise AttributeError(f"module 'symspiral.curves.ph' has no attribute {name!r}")

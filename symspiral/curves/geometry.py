@@ -1,9 +1,9 @@
 r"""Everyday geometry on curves: projection, bounding box, split, reverse, similarity transforms,
 derivatives and intersections.
 
-Every function takes a *curve*: a :class:`~symspiral.spline.Spline` (its evolute included),
-an exact involute or offset (:mod:`symspiral.associated`, parametrized by the original's
-arclength) or a :class:`~symspiral.ph.PHCubic` (parameter t in [0, 1]).  Points are arrays of
+Every function takes a *curve*: a :class:`~symspiral.core.spline.Spline` (its evolute included),
+an exact involute or offset (:mod:`symspiral.curves.associated`, parametrized by the original's
+arclength) or a :class:`~symspiral.curves.ph.PHCubic` (parameter t in [0, 1]).  Points are arrays of
 shape (m, 2), parameters arrays of shape (m,).
 
 Accuracy
@@ -37,9 +37,9 @@ from typing import Callable
 
 import numpy as np
 
-from ._projection import project as _newton_project
-from ._projection import safe_curvature
-from .errors import InputError
+from symspiral.numeric.projection import project as _newton_project
+from symspiral.numeric.projection import safe_curvature
+from symspiral.errors import InputError
 
 __all__ = [
     "Line",
@@ -73,7 +73,7 @@ class _Curve:
 
 def as_curve(curve) -> _Curve:
     """The evaluator and break points of a spline, an associated curve or a PH cubic."""
-    from .spline import Spline
+    from symspiral.core.spline import Spline
 
     if isinstance(curve, _Curve):
         return curve
@@ -244,7 +244,7 @@ def bounding_box(curve, *, samples: int = 16, max_turn: float = np.pi / 16) -> t
 
 # --------------------------------------------------------------------------- span-wise operations
 def _require_spline(curve, what: str):
-    from .spline import Spline
+    from symspiral.core.spline import Spline
 
     if not isinstance(curve, Spline):
         raise InputError(f"{what} works on a Spline (or an evolute); got {type(curve).__name__}")
@@ -252,7 +252,7 @@ def _require_spline(curve, what: str):
 
 def _span_states(sp, i, t):
     """Canonical kernel outputs of spans ``i`` at fractions ``t`` (arrays), grouped per family."""
-    from .codegen.kernels import family_kernels
+    from symspiral.codegen.kernels import family_kernels
 
     i = np.asarray(i, int)
     t = np.broadcast_to(np.asarray(t, float), i.shape)
@@ -279,8 +279,8 @@ def _end_values(sp):
 
 def _build(template, points, theta, ds, families, rho_a, rho_b, kap_a, kap_b, multiplicity, free_points=()):
     """A plain :class:`Spline` from per-span values (no solve record: it was not solved)."""
-    from .constraints import Layout
-    from .spline import Spline
+    from symspiral.core.constraints import Layout
+    from symspiral.core.spline import Spline
 
     mult = tuple(int(m) for m in multiplicity)
     lay = Layout(mult)
@@ -289,7 +289,7 @@ def _build(template, points, theta, ds, families, rho_a, rho_b, kap_a, kap_b, mu
     kap = np.empty(lay.K + 1)
     rho[ib], kap[ib] = rho_b, kap_b
     rho[ia], kap[ia] = rho_a, kap_a  # at a single knot the span leaving it wins (equal to round-off)
-    from .families import curvature_mask
+    from symspiral.families import curvature_mask
 
     keep_kappa = template.kappa is not None or bool(np.any(curvature_mask(families)))
     return Spline(
@@ -308,8 +308,8 @@ def _build(template, points, theta, ds, families, rho_a, rho_b, kap_a, kap_b, mu
 def _family_properties(key: str) -> dict:
     """Whether family ``key`` is closed under subdivision, reversal, mirroring and scaling,
     checked on its profile at a few spans (relative 1e-9)."""
-    from .codegen.kernels import family_kernels
-    from .families import get_family
+    from symspiral.codegen.kernels import family_kernels
+    from symspiral.families import get_family
 
     fam = get_family(key)
     kern = family_kernels(key)
@@ -495,8 +495,8 @@ def _curvature_rate_kernel(key: str):
     declared profile (s = L t)."""
     import sympy
 
-    from .codegen.bundle import make_bundle
-    from .symbolic import derive
+    from symspiral.codegen.bundle import make_bundle
+    from symspiral.symbolic import derive
 
     d = derive(key)
     S = d.symbols
@@ -537,7 +537,7 @@ def derivative(curve, s, order: int = 1) -> np.ndarray:
     involute r + (c − s)T: (1 − k) r(k) + (c − s) r(k+1).  PHCubic (parameter t): the derivatives of its
     Bézier form.
     """
-    from .spline import Spline
+    from symspiral.core.spline import Spline
 
     if order not in (1, 2, 3) or isinstance(order, bool):
         raise InputError(f"derivative order must be 1, 2 or 3, not {order!r}")
@@ -554,7 +554,7 @@ def derivative(curve, s, order: int = 1) -> np.ndarray:
         jet = _spline_jet(curve.spline, u, order + 1)
         out = (1 - order) * jet[order - 1] + (curve.c - u)[:, None] * jet[order]
     elif hasattr(curve, "control_points") and hasattr(curve, "hodograph"):  # PHCubic, degree 3
-        from .ph import _bernstein_eval
+        from symspiral.curves.ph import _bernstein_eval
 
         P = np.asarray(curve.control_points, float)
         D = np.diff(P, n=order, axis=0) * {1: 3.0, 2: 6.0, 3: 6.0}[order]  # 3!/(3 − k)!

@@ -100,7 +100,7 @@ POINT_SETS: dict = {
         },
         "note": (
             "P0=(0,0), P3=(1,0), V=(a,-0.1); a solved by Brent's method so that the least-squares LCG slope "
-            "(256 samples uniform in arclength, symspiral.lcg.analyze defaults) equals the target, within a "
+            "(256 samples uniform in arclength, symspiral.curves.lcg.analyze defaults) equals the target, within a "
             "bracket where the curvature is monotone (one LCG branch). The paper gives neither the points nor "
             "the sampling."),
     },
@@ -158,8 +158,8 @@ def g1_with_cubic_tangents(p, **kw):
     Every interior knot is double (multiplicity 2, eqs. (4)–(5)), which adds one radius unknown per
     interior point; the n+1 tangent constraints make the system square (4n + 1 equations).
     """
-    from .core.solve import interpolate
-    from .numeric.cubic import cubic_interpolant
+    from symspiral.core.solve import interpolate
+    from symspiral.numeric.cubic import cubic_interpolant
 
     p = np.asarray(p, float)
     n = len(p) - 1
@@ -283,7 +283,7 @@ def _spline_radius(ax, spline, num=48, **kw):
 def _save(fig, out, name, files):
     if out is None:
         return
-    from .cli import save_figure
+    from symspiral.plot import save_figure
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -335,8 +335,8 @@ def kuroda_fig2(out=None, *, keep: bool = False) -> FigureResult:
     (d) keeps the cubic's end tangent at the last point only: merging spans 0 and 1 is a constraint,
     and a G2 spline takes two.
     """
-    from .core.solve import interpolate
-    from .numeric.cubic import cubic_interpolant
+    from symspiral.core.solve import interpolate
+    from symspiral.numeric.cubic import cubic_interpolant
 
     p = points("kuroda_fig2")
     n = len(p) - 1
@@ -399,8 +399,8 @@ def kuroda_fig2(out=None, *, keep: bool = False) -> FigureResult:
 
 def kuroda_fig3(out=None, *, keep: bool = False) -> FigureResult:
     """Fig. 3: a G2 log-spiral spline with its evolute (two cusps) and the radius drawn at the points."""
-    from .associated import evolute
-    from .core.solve import interpolate
+    from symspiral.curves.associated import evolute
+    from symspiral.core.solve import interpolate
 
     p = points("kuroda_fig3")
     sp = interpolate(p)
@@ -438,11 +438,11 @@ def kuroda_fig4(out=None, *, keep: bool = False, tol: float = 1e-3) -> FigureRes
 
     Reading of eq. (17): c is the string length unwound from the evolute's start on the curve's side,
     so c = ρ0 draws the curve itself and c gives the offset at distance w = ρ0 − c toward the centres
-    of curvature.  Reading of eq. (18): see :func:`symspiral.associated.eq18_constant` (the sign
+    of curvature.  Reading of eq. (18): see :func:`symspiral.curves.associated.eq18_constant` (the sign
     printed belongs to r − (c + s)T).
     """
-    from .associated import evolute, involute, offset, offset_via_evolute
-    from .core.solve import interpolate
+    from symspiral.curves.associated import evolute, involute, offset, offset_via_evolute
+    from symspiral.core.solve import interpolate
 
     p = points("kuroda_fig2")
     sp = interpolate(p, end_tangents="free")
@@ -517,8 +517,8 @@ def kuroda_fig5(out=None, *, keep: bool = False) -> FigureResult:
 
     Radius graphs clipped to [−10, 10] (the radius is infinite at the inflection).
     """
-    from .core.solve import interpolate
-    from .numeric.cubic import cubic_interpolant
+    from symspiral.core.solve import interpolate
+    from symspiral.numeric.cubic import cubic_interpolant
 
     p = points("kuroda_fig5")
     sp = interpolate(p, kind="auto")
@@ -559,7 +559,7 @@ def timing(out=None, *, repeats: int = 20, keep: bool = False) -> FigureResult:
     has 5 and 6 correct significant digits (against the converged solution) and the wall time of a
     whole solve (median of ``repeats``), beside the paper's Mathematica figures.
     """
-    from .core.solve import interpolate
+    from symspiral.core.solve import interpolate
 
     p = points("kuroda_fig2")
     rows = {}
@@ -611,8 +611,8 @@ def katayama_solve() -> dict:
     """Solve again for Katayama Fig. 3's configurations (Brent's method on the fitted LCG slope)."""
     from scipy.optimize import brentq
 
-    from . import lcg
-    from .ph import PHCubic
+    from symspiral.curves import lcg
+    from symspiral.curves.ph import PHCubic
 
     rec = data_record("katayama_fig3")
     panels = {}
@@ -633,8 +633,8 @@ def katayama_solve() -> dict:
 
 def katayama_fig3(out=None, *, keep: bool = False) -> FigureResult:
     """Katayama Fig. 3: three cubic PH curves from (P0, V, P3) and their LCGs (slopes −2.98, 0.31, 0.73)."""
-    from . import lcg
-    from .ph import PHCubic
+    from symspiral.curves import lcg
+    from symspiral.curves.ph import PHCubic
 
     panels = POINT_SETS["katayama_fig3"]["panels"]
     fig, top, bottom = _panels(3, width=3.6, curve_h=2.2, radius_h=2.6)
@@ -664,7 +664,7 @@ def katayama_table1(out=None, *, keep: bool = False) -> FigureResult:
     and the PH cubic's closed-form slope dY/dX = 3/4 − (u0 v1 − u1 v0)²/σ'(t)²."""
     import sympy as sp
 
-    from . import lcg, ph
+    from symspiral.curves import lcg, ph
 
     names = {"nielsen": "Nielsen's spiral", "log_spiral": "logarithmic spiral",
              "circle_involute": "involute of a circle", "clothoid": "clothoid", "circle": "circle"}
@@ -676,13 +676,13 @@ def katayama_table1(out=None, *, keep: bool = False) -> FigureResult:
                      "t_range": list(t_range)}
     slope_expr = ph.lcg_slope_expression()
     lines = ["# Katayama, Yoshida, Saito, Table 1: curves and their LCG slopes", "",
-             "Measured by `symspiral.lcg.analyze` (256 samples uniform in arclength, least-squares slope).", "",
+             "Measured by `symspiral.curves.lcg.analyze` (256 samples uniform in arclength, least-squares slope).", "",
              "| curve | parametric form | t range | paper | measured |", "| --- | --- | --- | --- | --- |"]
     for r in rows.values():
         paper = "±∞" if np.isinf(r["paper_slope"]) else f"{r['paper_slope']:g}"
         got = "±∞" if np.isinf(r["fitted_slope"]) else f"{r['fitted_slope']:.6f}"
         lines.append(f"| {r['name']} | `{r['expression']}` | {r['t_range'][0]:g}–{r['t_range'][1]:g} | {paper} | {got} |")
-    lines += ["", "Cubic PH curve, closed form of the slope (`symspiral.ph.lcg_slope_expression()`):", "",
+    lines += ["", "Cubic PH curve, closed form of the slope (`symspiral.curves.ph.lcg_slope_expression()`):", "",
               f"    dY/dX = {sp.sstr(slope_expr)}", "",
               "It never exceeds 3/4 and satisfies dg/dX = (3 − 4g)(1 − g)/2 in the slope g alone, so the graph "
               "straightens as the slope approaches 0.75: the paper's remark that a cubic PH curve whose LCG "
@@ -701,7 +701,7 @@ def katayama_table1(out=None, *, keep: bool = False) -> FigureResult:
 def ph_quintic_lcg(out=None, *, keep: bool = False) -> FigureResult:
     """PH quintic spirals and their LCGs against the PH cubic's: the slopes each family reaches and how straight
     the graphs are (made by :func:`symspiral.figures_quintic.ph_quintic_lcg`)."""
-    from .figures_quintic import ph_quintic_lcg as make
+    from figures_quintic import ph_quintic_lcg as make
 
     return make(out, keep=keep)
 
@@ -732,7 +732,7 @@ def run_all(out, names=None, progress: Callable | None = None) -> list:
     names = list(names or FIGURES)
     unknown = [n for n in names if n not in FIGURES]
     if unknown:
-        from .errors import InputError
+        from symspiral.errors import InputError
 
         raise InputError(f"unknown figure(s) {unknown}; choose from {list(FIGURES)}")
     os.makedirs(out, exist_ok=True)
@@ -781,6 +781,6 @@ def script_main(name: str, argv=None, data_dir=None) -> int:
 
 def _write(path, text: str) -> None:
     """Write a figure's text file atomically (links written through, FIFOs and devices refused)."""
-    from .spline import write_atomic
+    from symspiral.io import write_atomic
 
     write_atomic(path, text)

@@ -10,83 +10,23 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .constraints import Layout
-from .errors import InputError
+from symspiral.core.constraints import Layout
+from symspiral.errors import InputError
 
-__all__ = ["Spline", "FORMAT", "write_atomic"]
+__all__ = ["Spline", "FORMAT"]
 
-FORMAT = "symspiral.spline/1"
+FORMAT = "symspiral.core.spline/1"
 
 
 def _family_key(seg: dict) -> str:
-    from .families import get_family
+    from symspiral.families import get_family
 
     params = {k: v for k, v in seg.items() if k not in ("span", "family")}
     return get_family(seg["family"], **params).key if params else get_family(seg["family"]).key
-
-
-def write_atomic(path: str | os.PathLike, data: str | bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file in the same folder (no half-written file).
-
-    A symbolic link is written through: the file it points to is replaced (atomically, in its own
-    folder) and the link stays.  An existing file keeps its permission bits; a new one gets the
-    usual mode (0666 less the umask).  A FIFO, device, socket or folder is refused with an
-    InputError, never replaced.
-    """
-    import stat
-
-    given = os.fspath(path)
-    if isinstance(given, bytes):
-        given = os.fsdecode(given)
-    try:
-        real = os.path.realpath(given)  # through every symbolic link, to the file to replace
-    except (OSError, ValueError) as exc:
-        raise InputError(f"cannot write {given}: {exc}") from None
-    if os.path.islink(real):  # a link loop: realpath stopped on a link
-        raise InputError(f"cannot write {given}: its symbolic links form a loop")
-    try:
-        st = os.stat(real)
-    except FileNotFoundError:
-        st = None
-    except (OSError, ValueError) as exc:
-        raise InputError(f"cannot write {given}: {getattr(exc, 'strerror', None) or exc}") from None
-    if st is not None:
-        if stat.S_ISDIR(st.st_mode):
-            raise InputError(f"cannot write {given}: it is a folder; give a file name")
-        if not stat.S_ISREG(st.st_mode):
-            what = ("a FIFO" if stat.S_ISFIFO(st.st_mode) else "a device" if stat.S_ISCHR(st.st_mode)
-                    or stat.S_ISBLK(st.st_mode) else "a socket" if stat.S_ISSOCK(st.st_mode) else "not a regular file")
-            raise InputError(f"cannot write {given}: it is {what}, not a regular file; give a file name")
-    folder = os.path.dirname(real)
-    mode = "wb" if isinstance(data, bytes) else "w"
-    try:
-        fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=os.path.basename(real))
-    except OSError as exc:
-        raise InputError(f"cannot write {given}: {exc.strerror or exc} (does the folder exist?)") from None
-    try:
-        with os.fdopen(fd, mode, **({} if mode == "wb" else {"encoding": "utf-8"})) as fh:
-            fh.write(data)
-        if st is not None:
-            perm = stat.S_IMODE(st.st_mode)
-        else:
-            umask = os.umask(0)
-            os.umask(umask)
-            perm = 0o666 & ~umask  # mkstemp makes 0600; a new file gets the usual mode
-        os.chmod(tmp, perm)
-        os.replace(tmp, real)
-    except OSError as exc:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise InputError(f"cannot write {given}: {exc.strerror or exc}") from None
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 @dataclass(frozen=True, eq=False)
@@ -113,7 +53,7 @@ class Spline:
         and ‖f‖∞ before each step.
     constraints : tuple of dict
         The constraint rows of the solved system as plain data
-        (:func:`symspiral.constraints.row_to_dict`), so that the equations can be rebuilt
+        (:func:`symspiral.core.constraints.row_to_dict`), so that the equations can be rebuilt
         (``symspiral.verify``); empty for splines read from files that predate them.
     kappa : ndarray, shape (k_n + 1,), optional
         Signed curvatures at the knots, exact where the knot's unknown is a curvature (next to a
@@ -163,7 +103,7 @@ class Spline:
 
     def span_end_values(self):
         """Each span's end values in its family's terms (radii or curvatures), two arrays (n,)."""
-        from .families import curvature_mask
+        from symspiral.families import curvature_mask
 
         ia, ib = self.layout.span_radii()
         kap = self.kappa if self.kappa is not None else 1.0 / np.asarray(self.rho, float)
@@ -188,7 +128,7 @@ class Spline:
 
     def segment_records(self) -> list[dict]:
         """``{"span": i, "family": name, **parameters}`` for each span (the JSON's ``segments``)."""
-        from .families import get_family
+        from symspiral.families import get_family
 
         out = []
         for i, key in enumerate(self.families):
@@ -220,7 +160,7 @@ class Spline:
 
     def _eval(self, s, with_curvature: bool = False):
         """x, y, heading, radius at arclengths ``s`` (and curvature, finite through an inflection)."""
-        from .codegen.kernels import family_kernels
+        from symspiral.codegen.kernels import family_kernels
 
         i, t = self._locate(s)
         ra, rb = self.span_end_values()
@@ -276,46 +216,46 @@ class Spline:
         x, y, th, r = self._eval(s)
         return np.stack([x - r * np.sin(th), y + r * np.cos(th)], axis=-1)
 
-    # ------------------------------------------------------------------ geometry (symspiral.geometry)
+    # ------------------------------------------------------------------ geometry (symspiral.curves.geometry)
     def derivative(self, s, order: int = 1) -> np.ndarray:
-        """d^order r/ds^order (orders 1–3), shape ``s.shape + (2,)``: :func:`symspiral.geometry.derivative`."""
-        from .geometry import derivative
+        """d^order r/ds^order (orders 1–3), shape ``s.shape + (2,)``: :func:`symspiral.curves.geometry.derivative`."""
+        from symspiral.curves.geometry import derivative
 
         return derivative(self, s, order)
 
     def project(self, q, **options):
-        """Global nearest point(s) to ``q``: ``(s, distance)``, :func:`symspiral.geometry.project`."""
-        from .geometry import project
+        """Global nearest point(s) to ``q``: ``(s, distance)``, :func:`symspiral.curves.geometry.project`."""
+        from symspiral.curves.geometry import project
 
         return project(self, q, **options)
 
     def bounding_box(self, **options) -> tuple:
-        """``(xmin, ymin, xmax, ymax)``, exact: :func:`symspiral.geometry.bounding_box`."""
-        from .geometry import bounding_box
+        """``(xmin, ymin, xmax, ymax)``, exact: :func:`symspiral.curves.geometry.bounding_box`."""
+        from symspiral.curves.geometry import bounding_box
 
         return bounding_box(self, **options)
 
     def split(self, s: float) -> tuple:
-        """Two splines, cut exactly at arclength ``s``: :func:`symspiral.geometry.split`."""
-        from .geometry import split
+        """Two splines, cut exactly at arclength ``s``: :func:`symspiral.curves.geometry.split`."""
+        from symspiral.curves.geometry import split
 
         return split(self, s)
 
     def reverse(self) -> "Spline":
-        """The same curve run backwards (exact): :func:`symspiral.geometry.reverse`."""
-        from .geometry import reverse
+        """The same curve run backwards (exact): :func:`symspiral.curves.geometry.reverse`."""
+        from symspiral.curves.geometry import reverse
 
         return reverse(self)
 
     def transformed(self, matrix) -> "Spline":
-        """The spline under a similarity (2×3 or 3×3 matrix), exact: :func:`symspiral.geometry.transformed`."""
-        from .geometry import transformed
+        """The spline under a similarity (2×3 or 3×3 matrix), exact: :func:`symspiral.curves.geometry.transformed`."""
+        from symspiral.curves.geometry import transformed
 
         return transformed(self, matrix)
 
     def intersections(self, other, **options):
-        """Meetings with another curve or a line: :func:`symspiral.geometry.intersections`."""
-        from .geometry import intersections
+        """Meetings with another curve or a line: :func:`symspiral.curves.geometry.intersections`."""
+        from symspiral.curves.geometry import intersections
 
         return intersections(self, other, **options)
 
@@ -345,21 +285,23 @@ class Spline:
         """JSON text; written atomically to ``path`` when given.  Floats round-trip exactly."""
         text = json.dumps(self.to_dict(), indent=indent) + "\n"
         if path is not None:
+            from symspiral.io import write_atomic
+
             write_atomic(path, text)
         return text
 
     @classmethod
     def from_dict(cls, d: dict) -> "Spline":
         """A spline from its plain-data form; every field is checked (:func:`symspiral.validate.spline_fields`)."""
-        from .validate import spline_fields
+        from symspiral.validate import spline_fields
 
         return cls(**spline_fields(d))
 
     @classmethod
     def from_json(cls, source: str | os.PathLike) -> "Spline":
         """Read a spline from JSON text or from a file path (UTF-8, strict JSON)."""
-        from .io import read_text
-        from .validate import load_json
+        from symspiral.io import read_text
+        from symspiral.validate import load_json
 
         text = source if isinstance(source, str) and source.lstrip("\ufeff").lstrip().startswith("{") else None
         if text is None:
@@ -374,25 +316,25 @@ class Spline:
         ticked on the arclength axis and labelled to two decimals (Kuroda et al. 1998, sec. 4).
         Returns the figure.
         """
-        from .plot import plot_spline
+        from symspiral.plot import plot_spline
 
         return plot_spline(self, axes=axes, evolute=evolute, title=title, num=num)
 
     # ------------------------------------------------------------------ associated curves (sec. 5)
     def evolute(self):
-        """The exact evolute, a log-spiral spline (eq. (14)): :func:`symspiral.associated.evolute`."""
-        from .associated import evolute
+        """The exact evolute, a log-spiral spline (eq. (14)): :func:`symspiral.curves.associated.evolute`."""
+        from symspiral.curves.associated import evolute
 
         return evolute(self)
 
     def involute(self, c="eq18"):
-        """The exact involute of eq. (15): :func:`symspiral.associated.involute`."""
-        from .associated import involute
+        """The exact involute of eq. (15): :func:`symspiral.curves.associated.involute`."""
+        from symspiral.curves.associated import involute
 
         return involute(self, c)
 
     def offset(self, w: float):
-        """The exact offset of eq. (16) at signed distance w: :func:`symspiral.associated.offset`."""
-        from .associated import offset
+        """The exact offset of eq. (16) at signed distance w: :func:`symspiral.curves.associated.offset`."""
+        from symspiral.curves.associated import offset
 
         return offset(self, w)

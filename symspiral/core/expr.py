@@ -27,7 +27,7 @@ from typing import Mapping
 
 import sympy as sp
 
-from .errors import InputError
+from symspiral.errors import InputError
 
 __all__ = ["parse_expression", "check_expression", "to_text", "FUNCTIONS", "CONSTANTS", "MAX_LENGTH", "MAX_DEPTH",
            "MAX_DIGITS"]

@@ -1,4 +1,4 @@
-"""``symspiral bench``: the benchmark suite, measured side by side in one run on this machine.
+"""The benchmark suite (``python benchmarks/run_all.py``), measured side by side in one run on this machine.
 
 Four parts (the scripts in ``benchmarks/`` call the same functions):
 
@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["register", "run_benchmarks", "bench_solves", "bench_scaling", "bench_kernels", "bench_verify",
+__all__ = ["run_benchmarks", "bench_solves", "bench_scaling", "bench_kernels", "bench_verify",
            "spiral_points", "machine_info"]
 
 
@@ -86,7 +86,7 @@ def machine_info() -> str:
 
 
 def available_backends() -> list[str]:
-    from .codegen.c_backend import find_compiler
+    from symspiral.codegen.c_backend import find_compiler
 
     out = ["numpy"]
     if find_compiler() is not None:
@@ -150,7 +150,7 @@ def _clothoids():
 
 def _captured_start(points, backend="numpy"):
     """The system and the Newton start ``interpolate`` builds for these points."""
-    from .core.problem import build_problem
+    from symspiral.core.problem import build_problem
 
     prob = build_problem(points, kind="logspiral")
     return prob.system(backend), prob.u0
@@ -161,8 +161,8 @@ def _hybr_solver(points):
     finite-difference Jacobian.  Residual-only kernel (lambdify of the same derived expressions)."""
     from scipy.optimize import root
 
-    from .codegen.bundle import make_bundle
-    from .symbolic import derive
+    from symspiral.codegen.bundle import make_bundle
+    from symspiral.symbolic import derive
 
     system, u0 = _captured_start(points)
     d = derive("logspiral")
@@ -309,7 +309,7 @@ def _transcendental_counts(source: str) -> dict:
 
 def _transcendental_loop(counts: dict):
     """Compile a C loop making exactly these calls per span on varied inputs; returns a timer."""
-    from .codegen.c_backend import compile_library
+    from symspiral.codegen.c_backend import compile_library
 
     calls = []
     for fn, c in counts.items():
@@ -329,7 +329,7 @@ def _transcendental_loop(counts: dict):
 
 def bench_kernels(m: int = 100_000, families=("logspiral", "clothoid"), budget: float = 0.5, backends=None) -> dict:
     """Spans per second of the span kernel (residual + Jacobian) per back end, and the transcendental limit."""
-    from .codegen.kernels import family_kernels
+    from symspiral.codegen.kernels import family_kernels
 
     backends = backends or available_backends()
     rng = np.random.default_rng(0)
@@ -545,18 +545,6 @@ def run_benchmarks(mode: str = "full", out: str | os.PathLike | None = None, par
     echo(md)
     res["markdown"] = md
     return res
-
-
-def register(sub) -> None:
-    """Add the ``bench`` subcommand."""
-    s = sub.add_parser("bench", help="run the benchmark suite (tables to stdout and benchmarks/results)")
-    g = s.add_mutually_exclusive_group()
-    g.add_argument("--quick", action="store_true", help="shorter run: scaling stops at 10,000 points")
-    g.add_argument("--smoke", action="store_true", help="a few seconds: correctness of the suite only")
-    g.add_argument("--huge", action="store_true", help="full run plus n = 1,000,000")
-    s.add_argument("--out", default=None, metavar="DIR", help="results folder (default benchmarks/results)")
-    s.add_argument("--parts", default="abcd", help="which parts to run, e.g. 'ac' (default abcd)")
-    s.set_defaults(func=_run)
 
 
 def _run(args) -> int:

@@ -16,7 +16,7 @@ def register(sub) -> None:
 
 
 def _run(args) -> int:
-    from .codegen.c_backend import write_standalone
+    from symspiral.codegen.c_backend import write_standalone
 
     paths = write_standalone(args.family, args.output)
     for p in paths:

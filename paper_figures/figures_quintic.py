@@ -1,9 +1,9 @@
-"""The figure that answers Katayama, Yoshida and Saito's closing question for PH quintics (:mod:`symspiral.ph_quintic`).
+"""The figure that answers Katayama, Yoshida and Saito's closing question for PH quintics (:mod:`symspiral.curves.ph_quintic`).
 
 The paper ends on the cubic's limits and asks how quintic PH curves relate to other curves through the logarithmic
 curvature graph.  :func:`ph_quintic_lcg` takes PH quintic spirals with zero curvature at ``t = 0`` (the kind of
-segment Walton and Meek pair, :func:`symspiral.ph_quintic.spiral_segment`) on a grid of shapes ``(rho, phi)``, keeps those whose
-curvature is *certified* monotone (:func:`symspiral.ph_quintic.certify_monotone`), and measures each LCG: the fitted
+segment Walton and Meek pair, :func:`symspiral.curves.ph_quintic.spiral_segment`) on a grid of shapes ``(rho, phi)``, keeps those whose
+curvature is *certified* monotone (:func:`symspiral.curves.ph_quintic.certify_monotone`), and measures each LCG: the fitted
 slope (which slopes the family reaches) and the spread of the pointwise slope between the 5 % and 95 % quantiles of
 arclength (how straight the graph is: 0 for a log-aesthetic curve).  The PH cubics with monotone curvature are
 measured the same way, against their closed form :math:`3/4 - (u_0v_1)^2/\\sigma'(t)^2`.
@@ -19,7 +19,7 @@ __all__ = ["ph_quintic_lcg", "spiral_lcg_table", "cubic_lcg_table"]
 
 
 def _measure(curve, samples: int) -> dict:
-    from . import lcg
+    from symspiral.curves import lcg
 
     r = lcg.analyze(curve, samples=samples)
     sl = r.slope[np.isfinite(r.slope)]
@@ -31,7 +31,7 @@ def _measure(curve, samples: int) -> dict:
 def spiral_lcg_table(rhos, phis, samples: int = 192) -> list:
     """LCG measures of the PH quintic spirals ``spiral_segment(0, 0, 1, rho, phi)`` whose curvature is certified
     monotone; one dict per admissible shape (``rho``, ``phi``, ``fitted``, ``spread``, ``start_slope``, ...)."""
-    from .ph_quintic import certify_monotone, spiral_segment
+    from symspiral.curves.ph_quintic import certify_monotone, spiral_segment
 
     rows = []
     for phi in phis:
@@ -48,7 +48,7 @@ def spiral_lcg_table(rhos, phis, samples: int = 192) -> list:
 def cubic_lcg_table(u1s, v1s, samples: int = 192) -> list:
     """The same measures for PH cubics ``PHCubic((0, 0), 0, 1, u1, v1)`` with monotone curvature (``t*`` outside
     [0, 1])."""
-    from .ph import PHCubic
+    from symspiral.curves.ph import PHCubic
 
     rows = []
     for u1 in u1s:
@@ -63,10 +63,10 @@ def cubic_lcg_table(u1s, v1s, samples: int = 192) -> list:
 def ph_quintic_lcg(out=None, *, keep: bool = False):
     """PH quintic spirals and their logarithmic curvature graphs, against the PH cubic's: which LCG slopes each
     family reaches and how straight the graphs are."""
-    from . import lcg
-    from .figures import _finish, _plt
-    from .ph import PHCubic
-    from .ph_quintic import spiral_segment
+    from symspiral.curves import lcg
+    from figures import _finish, _plt
+    from symspiral.curves.ph import PHCubic
+    from symspiral.curves.ph_quintic import spiral_segment
 
     plt = _plt()
     rhos = np.linspace(0.1, 1.1, 11)

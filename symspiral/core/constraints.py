@@ -27,7 +27,7 @@ from typing import Any, Sequence, Union
 
 import numpy as np
 
-from .errors import InputError
+from symspiral.errors import InputError
 
 __all__ = [
     "ConstraintKind",
@@ -71,7 +71,7 @@ class Layout:
     def for_families(cls, multiplicity, families, free_points=()) -> "Layout":
         """The layout of a spline whose span i is of family ``families[i]``: a knot's unknown is a
         curvature when a curvature-declared family (the clothoid) touches it, else a radius."""
-        from .families import curvature_mask
+        from symspiral.families import curvature_mask
 
         plain = cls(tuple(multiplicity))
         kinds = np.full(plain.K + 1, "rho", dtype=object)
@@ -215,8 +215,8 @@ class ConstraintKind:
         store_name = f"constraint {self.name}" if backend == "c" and callable(self._expr) and \
             self.name in _BUILTIN_NAMES else None
         if store_name is not None:
-            from .codegen import store
-            from .codegen.cload import load_c_bundle
+            from symspiral.codegen import store
+            from symspiral.codegen.cload import load_c_bundle
 
             man = store.lookup(store_name)
             if man is not None:
@@ -228,13 +228,13 @@ class ConstraintKind:
                     pass
         import sympy as sp
 
-        from .codegen.bundle import make_bundle
+        from symspiral.codegen.bundle import make_bundle
 
         grad = sp.Matrix([sp.diff(self.expr, v) for v in self.unknowns])
         name = "symspiral_constraint_" + "".join(ch if ch.isalnum() else "_" for ch in self.name)
         k = make_bundle(self.unknowns + self.params, {"value": self.expr, "grad": grad}, backend, name=name)
         if store_name is not None and getattr(k, "backend", "") == "c":
-            from .codegen import store
+            from symspiral.codegen import store
 
             store.record(store_name, {"path": k.library, "name": name, "args": list(k.args),
                                       "outputs": {a: list(b) for a, b in k.outputs.items()}}, [k.library])
@@ -367,7 +367,7 @@ class Equation:
     """A user constraint ``expr = 0`` in the named unknowns (``rho_j``, ``ds_i``, ``theta_i``).
 
     ``expr`` is a sympy expression or a string in the constraint language of
-    :mod:`symspiral.expr` (numbers, the unknowns' names, ``+ - * / **``, parentheses, ``pi`` and
+    :mod:`symspiral.core.expr` (numbers, the unknowns' names, ``+ - * / **``, parentheses, ``pi`` and
     sin cos tan exp log sqrt atan2 abs), e.g. ``"rho_0 - 2*rho_3"`` or ``"ds_0 - ds_1"``.  Strings are
     parsed, never evaluated as Python.  Its Jacobian row is derived by sympy.
     """
@@ -377,7 +377,7 @@ class Equation:
     def rows(self, layout: Layout):
         import sympy as sp
 
-        from .expr import check_expression, parse_expression
+        from symspiral.core.expr import check_expression, parse_expression
 
         names = layout.names
         syms = {nm: sp.Symbol(nm, real=True) for nm in names}
@@ -460,7 +460,7 @@ def row_to_dict(row: ConstraintRow) -> dict:
     if row.target:
         out["target"] = row.target
     if out["kind"] == "equation":
-        from .expr import to_text
+        from symspiral.core.expr import to_text
 
         out["expr"] = to_text(row.kind.expr)
     return out
@@ -468,7 +468,7 @@ def row_to_dict(row: ConstraintRow) -> dict:
 
 def row_from_dict(d: dict, layout: Layout) -> ConstraintRow:
     """Inverse of :func:`row_to_dict` for a spline of ``layout``; a malformed record raises InputError."""
-    from .validate import integer, real
+    from symspiral.validate import integer, real
 
     if not isinstance(d, dict):
         raise InputError(f"a constraint record is an object, not {type(d).__name__}")

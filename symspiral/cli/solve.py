@@ -1,17 +1,12 @@
-"""The ``symspiral`` command line.
-
-Exit codes: 0 success, 2 bad input (one ``error: …`` line on stderr), 3 Newton did not converge.
-Output files are written atomically: a failed run leaves none behind.
-"""
+"""``symspiral solve POINTS``: a spline through the points (:func:`symspiral.interpolate`), JSON out."""
 
 from __future__ import annotations
 
-import argparse
 import sys
 
-from .errors import InputError, SymspiralError
+from symspiral.errors import InputError
 
-__all__ = ["main"]
+__all__ = ["register", "SolveMonitor"]
 
 
 def _kv(text: str, what: str):
@@ -51,17 +46,6 @@ def _angles(text: str):
         return (a, b)
     except ValueError:
         raise InputError(f"--end-tangents takes cubic, free or A0,AN (radians), not {text!r}") from None
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # usage errors: one line, exit 2
-        print(f"error: {message} (see {self.prog} --help)", file=sys.stderr)
-        raise SystemExit(2)
-
-
-#: modules that add a subcommand: each has ``register(subparsers)`` setting ``func=run(args) -> int``
-COMMAND_MODULES = ["symspiral.cli", "symspiral.cli_verify", "symspiral.cli_export", "symspiral.cli_figures",
-                   "symspiral.cli_codegen", "symspiral.cli_bench"]
 
 
 def register(sub) -> None:
@@ -153,34 +137,11 @@ class SolveMonitor:
             self.bar = None
 
 
-def save_figure(fig, path: str) -> None:
-    """Save a matplotlib figure atomically, the format from the file's extension."""
-    import io
-
-    from .spline import write_atomic
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format=path.rsplit(".", 1)[-1].lower() if "." in path else "png", dpi=150)
-    write_atomic(path, buf.getvalue())
-
-
-def _build_parser() -> argparse.ArgumentParser:
-    import importlib
-
-    from . import __version__
-
-    p = _Parser(prog="symspiral", description="Fair curves: log-spiral splines derived in sympy.")
-    p.add_argument("--version", action="version", version=f"symspiral {__version__}")
-    sub = p.add_subparsers(dest="command", parser_class=_Parser)
-    for name in COMMAND_MODULES:
-        importlib.import_module(name).register(sub)
-    return p
-
-
 def _solve(args) -> int:
-    from .core.solve import interpolate
-    from .io import read_points
-    from .spline import write_atomic
+    from symspiral.plot import save_figure
+    from symspiral.core.solve import interpolate
+    from symspiral.io import read_points
+    from symspiral.io import write_atomic
 
     if args.plot:
         import matplotlib
@@ -192,7 +153,7 @@ def _solve(args) -> int:
         supported = Figure().canvas.get_supported_filetypes()
         if ext not in supported:
             raise InputError(f"--plot {args.plot}: use one of the extensions {', '.join(sorted(supported))}")
-    from .validate import integer
+    from symspiral.validate import integer
 
     integer(args.maxiter, "--maxiter", 1, None)  # the API's maxiter=0 (start only) is no command-line run
     pts = read_points(args.points)
@@ -217,7 +178,7 @@ def _solve(args) -> int:
         segments_per_span=args.segments_per_span,
         release=args.release,
     )
-    from .core.fast import fast_options
+    from symspiral.core.fast import fast_options
 
     # per-iteration reports when asked for, or progress on a solve of the general path; a solve the
     # compiled route covers is one call, far below the second after which progress is shown
@@ -237,63 +198,3 @@ def _solve(args) -> int:
     return 0
 
 
-def main(argv=None) -> int:
-    """Entry point of the ``symspiral`` command; returns the exit code."""
-    if sys.stdout is None:  # started with standard output closed
-        sys.stdout = _Closed()
-    parser = _build_parser()
-    args = parser.parse_args(argv)
-    if args.command is None:
-        parser.print_help(sys.stderr)
-        return 2
-    import warnings
-
-    import numpy as np
-
-    try:
-        # numpy's floating-point warnings are the solver's business, never console lines
-        with np.errstate(all="ignore"), warnings.catch_warnings():
-            warnings.filterwarnings("ignore", message=r".*encountered in", category=RuntimeWarning)
-            code = int(args.func(args))
-            if sys.stdout is not None:
-                sys.stdout.flush()  # a full or closed output fails here, inside the error handling
-            return code
-    except SymspiralError as exc:
-        print(f"error: {_one_line(exc)}", file=sys.stderr)
-        return exc.exit_code
-    except KeyboardInterrupt:
-        print("error: interrupted", file=sys.stderr)
-        return 130
-    except (BrokenPipeError, OSError) as exc:  # e.g. standard output closed or full
-        print(f"error: cannot write the output: {exc.strerror or exc}", file=sys.stderr)
-        try:  # no second complaint when the interpreter flushes the broken stream at exit
-            import os
-
-            sys.stdout = open(os.devnull, "w")
-        except OSError:
-            pass
-        return 2
-    except (RecursionError, MemoryError) as exc:
-        print(f"error: the input is too large or nested too deeply ({type(exc).__name__})", file=sys.stderr)
-        return 2
-    except Exception as exc:  # a bug: still one line, and a non-zero exit
-        print(f"error: internal error {type(exc).__name__}: {_one_line(exc)} (please report it)", file=sys.stderr)
-        return 1
-
-
-class _Closed:
-    """Standard output of a process started without one: writing to it is an error."""
-
-    def write(self, text):
-        raise OSError("standard output is closed")
-
-    def flush(self):
-        pass
-
-
-def _one_line(exc: BaseException) -> str:
-    return " ".join(str(exc).split())
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

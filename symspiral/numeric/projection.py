@@ -1,7 +1,7 @@
 """Dense distance measurement between two nearby planar curves (private helpers).
 
-Both :mod:`symspiral.associated` (log-spiral approximations of involutes and offsets) and
-:mod:`symspiral.rational` (Bézier approximations) report the largest distance between a curve and
+Both :mod:`symspiral.curves.associated` (log-spiral approximations of involutes and offsets) and
+:mod:`symspiral.export.rational` (Bézier approximations) report the largest distance between a curve and
 its approximant, measured densely.  Each sample point ``q`` of one curve is projected onto the
 other curve ``c(u)`` by Newton's method on the foot-point condition
 
@@ -32,7 +32,7 @@ def safe_curvature(radius: np.ndarray) -> np.ndarray:
 
 
 def spline_evaluator(spline) -> Evaluator:
-    """Evaluator of a :class:`~symspiral.spline.Spline` (unit speed), of an associated curve (its
+    """Evaluator of a :class:`~symspiral.core.spline.Spline` (unit speed), of an associated curve (its
     ``state(u)``: position, tangent angle, radius, speed), or of anything with ``position``,
     ``tangent_angle``, ``radius`` (unit speed assumed)."""
     state = getattr(spline, "state", None)

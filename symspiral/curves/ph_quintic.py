@@ -9,7 +9,7 @@ A planar PH quintic is the integral of the square of a complex quadratic, the *p
 so that :math:`|r'| = \sigma = u^2 + v^2` is a quartic polynomial, the arclength a quintic polynomial and every
 offset a rational curve of degree 9 (Farouki and Neff, "Hermite interpolation by Pythagorean hodograph quintics",
 Math. Comp. 64 (1995); Farouki, *Pythagorean-Hodograph Curves*, Springer 2008, chs. 17, 25).  This is the next
-step named at the end of Katayama, Yoshida and Saito: the cubic (``symspiral.ph.PHCubic``) has a constrained control
+step named at the end of Katayama, Yoshida and Saito: the cubic (``symspiral.curves.ph.PHCubic``) has a constrained control
 polygon (their eq. (13)); the quintic matches first-order Hermite data and C² splines through any points.
 
 Everything is derived once in sympy (:func:`quintic_derivation`) from ``w`` in Bernstein form and turned into numpy
@@ -32,7 +32,7 @@ Contents
 
 Examples
 --------
->>> from symspiral.ph import PHQuintic
+>>> from symspiral.curves.ph import PHQuintic
 >>> c = PHQuintic.hermite((0, 0), (1, 0), (1, 1), (1, -1))
 >>> bool(abs(c.position(1.0)[0] - 1.0) < 1e-13)
 True
@@ -52,7 +52,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from symspiral.errors import ConvergenceError, InputError
-from symspiral.ph import PHOffset, _bernstein_eval, _is_zero, _point, bernstein_coefficients
+from symspiral.curves.ph import PHOffset, _bernstein_eval, _is_zero, _point, bernstein_coefficients
 
 __all__ = [
     "PHQuintic", "HermiteSolution", "PHQuinticSpline", "ph_quintic_spline", "SpiralPair", "spiral_segment",
@@ -837,11 +837,11 @@ def monotone_numerator(curve) -> list:
 
     Parameters
     ----------
-    curve : PHQuintic or symspiral.ph.PHCubic
+    curve : PHQuintic or symspiral.curves.ph.PHCubic
     """
     import sympy as sp
 
-    from symspiral.ph import PHCubic
+    from symspiral.curves.ph import PHCubic
 
     if isinstance(curve, PHQuintic):
         D = quintic_derivation()

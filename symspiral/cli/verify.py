@@ -35,9 +35,9 @@ def register(sub) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from .errors import VerificationError
-    from .io import read_spline
-    from .verify import verify
+    from symspiral.errors import VerificationError
+    from symspiral.io import read_spline
+    from symspiral.verify import verify
 
     spline = read_spline(args.spline)
     report = verify(spline, dps=args.dps, certify=args.certify, maxiter=args.maxiter, min_digits=args.min_digits,

@@ -26,9 +26,9 @@ piece falls back to G1 (circle arms α = β) and is split further.  Joins inside
 G2 (position, tangent and curvature are the curve's); at a double knot G1; at an evolute's cusp
 the tangent reverses, as the curve's does.
 
-The curve may be any :class:`~symspiral.spline.Spline` (any family: only ``position``,
+The curve may be any :class:`~symspiral.core.spline.Spline` (any family: only ``position``,
 ``tangent_angle`` and ``radius`` are used) or an exact associated curve of
-:mod:`symspiral.associated` (involute, offset; evaluated as functions of the original's s).
+:mod:`symspiral.curves.associated` (involute, offset; evaluated as functions of the original's s).
 """
 
 from __future__ import annotations
@@ -39,8 +39,8 @@ from typing import Sequence
 
 import numpy as np
 
-from ._projection import project, spline_evaluator
-from .errors import InputError
+from symspiral.numeric.projection import project, spline_evaluator
+from symspiral.errors import InputError
 
 __all__ = ["RationalCubic", "BezierApproximation", "bezier_approximation", "rational_approximation",
            "cubic_approximation"]

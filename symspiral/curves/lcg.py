@@ -403,14 +403,14 @@ def _arclength_table(speed: Callable, t0: float, t1: float, cells: int, order: i
 
 
 def _quintic_adapter(curve, t_range) -> _Adapter:
-    """A :class:`symspiral.ph_quintic.PHQuintic`: derived kappa, kappa_s, kappa_ss; exact arclength."""
+    """A :class:`symspiral.curves.ph_quintic.PHQuintic`: derived kappa, kappa_s, kappa_ss; exact arclength."""
     return _Adapter(t_range=t_range or (0.0, 1.0), derivs=curve.curvature_derivatives,
                     arclength=curve.arclength, inverse_arclength=curve.parameter_at_arclength)
 
 
 def _adapter_for(curve, t_range, symbolic: bool, fd_step: float) -> _Adapter:
-    from symspiral.ph import PHCubic
-    from symspiral.ph_quintic import PHQuintic
+    from symspiral.curves.ph import PHCubic
+    from symspiral.curves.ph_quintic import PHQuintic
 
     if isinstance(curve, PHCubic):
         return _ph_adapter(curve, t_range)
@@ -450,7 +450,7 @@ def analyze(curve, t_range: Optional[Sequence[float]] = None, samples: int = 256
     Parameters
     ----------
     curve
-        A :class:`symspiral.ph.PHCubic` or :class:`symspiral.ph.PHQuintic`; an (m, 2) array of Bezier control points; a sympy triple
+        A :class:`symspiral.curves.ph.PHCubic` or :class:`symspiral.curves.ph.PHQuintic`; an (m, 2) array of Bezier control points; a sympy triple
         ``(x(t), y(t), t)``; or a spline-like object with ``length``, ``radius(s)`` (signed radius of
         curvature, vectorized over arclength ``s``) and ``position(s)``, and optionally ``s`` (knot
         arclengths, where the radius may have kinks).

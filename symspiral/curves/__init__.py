@@ -1,0 +1,1 @@
+"""Curve features: evolute, involute, offset, PH curves, the LCG, geometry queries."""

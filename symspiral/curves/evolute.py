@@ -1,0 +1,216 @@
+"""The evolute of a log-spiral spline, exact (Kuroda et al. 1998, eq. (14)); see :mod:`.associated`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from symspiral.core.spline import Spline
+from symspiral.errors import InputError
+
+from .pieces import _HALF_PI, Singularity, _normal, _require_logspiral, _scale, _span_ends, sub_spline
+
+# ---------------------------------------------------------------------------------- evolute
+@dataclass(frozen=True, eq=False)
+class Evolute(Spline):
+    """The evolute of a log-spiral spline, exact, as a log-spiral :class:`Spline` (eq. (14)).
+
+    Parametrized by its own arclength σ from the centre of curvature at the original's first point;
+    its length is Σ|Δρ_i|.  Besides the ``Spline`` fields:
+
+    Attributes
+    ----------
+    singularities : tuple of Singularity
+        Cusps (the original radius has an extremum at that knot) and corners (circular spans).
+        At such a knot ``theta`` holds the heading *leaving* it.
+    source_s : ndarray
+        Original arclength at each knot of the evolute.
+    source_sigma : ndarray
+        Evolute arclength σ at every knot of the *original* (constant over circular spans).
+
+    Notes
+    -----
+    ``to_json`` writes the plain spline (the extra attributes are recomputed by calling
+    :func:`evolute` again).
+    """
+
+    singularities: tuple = ()
+    source_s: np.ndarray = None
+    source_sigma: np.ndarray = None
+    original_s: np.ndarray = None
+
+    @property
+    def cusps(self) -> tuple:
+        """The singularities of kind ``"cusp"``."""
+        return tuple(x for x in self.singularities if x.kind == "cusp")
+
+    def sigma(self, s) -> np.ndarray:
+        """Evolute arclength σ(s) at original arclength s (piecewise linear: dσ = |Δρ/Δs| ds)."""
+        return np.interp(np.asarray(s, float), self.original_s, self.source_sigma)
+
+    def s_of_sigma(self, sigma) -> np.ndarray:
+        """Original arclength at evolute arclength σ (the start of a circular span at a corner)."""
+        return np.interp(np.asarray(sigma, float), self.s, self.source_s)
+
+    @property
+    def branches(self) -> tuple:
+        """The G1 pieces between cusps and corners, each an ordinary :class:`Spline`."""
+        cuts = [0]
+        sk = self.s
+        for x in self.singularities:
+            if x.kind in ("cusp", "corner"):
+                j = int(np.argmin(np.abs(sk - float(self.sigma(x.s)))))
+                if 0 < j < self.n_spans and j not in cuts:
+                    cuts.append(j)
+        cuts = sorted(cuts) + [self.n_spans]
+        return tuple(sub_spline(self, a, b) for a, b in zip(cuts[:-1], cuts[1:]))
+
+
+def _gaps(spline: Spline, rtol: float):
+    """Knots where the centre of curvature jumps (a radius or heading jump of the original)."""
+    (p0, th0, r0), (p1, th1, r1) = _span_ends(spline)
+    e0 = p0 + r0[:, None] * _normal(th0)
+    e1 = p1 + r1[:, None] * _normal(th1)
+    jump = np.hypot(*(e0[1:] - e1[:-1]).T)
+    return [int(i) + 1 for i in np.flatnonzero(jump > rtol * _scale(spline))], e0, e1, th0, th1
+
+
+def evolute_components(spline: Spline, *, rtol: float = 1e-10) -> tuple:
+    """The evolute as one :class:`Evolute` per connected component.
+
+    The evolute is disconnected at the knots where the centre of curvature jumps (a double knot
+    with a radius jump, eqs. (4)–(5)); elsewhere see :func:`evolute`.
+    """
+    _require_logspiral(spline, "evolute")
+    gaps = _gaps(spline, rtol)[0]
+    cuts = [0] + gaps + [spline.n_spans]
+    return tuple(
+        _evolute_connected(sub_spline(spline, a, b) if (a, b) != (0, spline.n_spans) else spline, rtol, a,
+                           float(spline.s[a]))
+        for a, b in zip(cuts[:-1], cuts[1:])
+    )
+
+
+def evolute(spline: Spline, *, rtol: float = 1e-10) -> Evolute:
+    r"""The evolute of a log-spiral spline, exactly, as a log-spiral spline (Kuroda et al. sec. 5).
+
+    Eq. (14): r_E(s) = r(s) + ρ(s) N(s).  Span i (radius ρ_a → ρ_b over Δs, rate k = Δρ/Δs)
+    becomes an evolute span of arclength |Δρ|, radius |k|ρ_a → |k|ρ_b (so the same rate k), heading
+    θ + sgn(k) π/2, starting at the centre of curvature r + ρ_a N.
+
+    Parameters
+    ----------
+    spline : Spline
+        All spans log spirals, the evolute connected (no radius jump at a double knot).
+    rtol : float
+        Relative tolerance deciding that two radii (or two centres) are the same: below it a knot of
+        the evolute is simple (its rate does not jump), a span counts as circular when
+        |Δρ| ≤ 1e-12 max|ρ|.
+
+    Returns
+    -------
+    Evolute
+        A :class:`Spline` with its :attr:`~Evolute.singularities` (cusps, corners).
+
+    Raises
+    ------
+    InputError
+        A span is not a log spiral; the evolute is disconnected (use :func:`evolute_components`);
+        every span is circular (the evolute is one point).
+
+    Examples
+    --------
+    >>> import numpy as np, symspiral as ss
+    >>> a = np.linspace(0.0, 2.0, 5); r = np.exp(0.3 * a)
+    >>> sp = ss.interpolate(np.c_[r * np.cos(a), r * np.sin(a)])
+    >>> ev = evolute(sp)
+    >>> bool(np.isclose(ev.length, np.sum(np.abs(np.diff(sp.rho)))))
+    True
+    """
+    _require_logspiral(spline, "evolute")
+    gaps = _gaps(spline, rtol)[0]
+    if gaps:
+        i = gaps[0]
+        raise InputError(
+            f"the evolute is disconnected at point {i}: the centre of curvature jumps there (the radius "
+            f"jumps at that double knot); use evolute_components(spline) for its pieces"
+        )
+    return _evolute_connected(spline, rtol, 0, 0.0)
+
+
+def _evolute_connected(spline: Spline, rtol: float, knot_offset: int, s_offset: float) -> Evolute:
+    """Evolute of a spline whose centre of curvature is continuous; knots and arclengths in the
+    records are shifted by ``knot_offset`` / ``s_offset`` (a component of a larger spline)."""
+    n = spline.n_spans
+    ra, rb = spline.span_radii()
+    drho = rb - ra
+    k = drho / spline.ds
+    (p0, th0, r0), (p1, th1, r1) = _span_ends(spline)
+    e0 = p0 + r0[:, None] * _normal(th0)
+    e1 = p1 + r1[:, None] * _normal(th1)
+    flat = np.abs(drho) <= 1e-12 * float(np.max(np.abs(spline.rho)))
+    keep = np.flatnonzero(~flat)
+    if len(keep) == 0:
+        c = e0[0]
+        raise InputError(
+            f"every span is a circular arc: the evolute is the single point ({c[0]:.6g}, {c[1]:.6g})"
+        )
+    sg = np.sign(k[keep])
+    ak = np.abs(k[keep])
+    length_e = np.abs(drho[keep])
+    rho_a = ak * ra[keep]
+    rho_b = ak * rb[keep]
+    head0 = th0[keep] + sg * _HALF_PI
+    head1 = th1[keep] + sg * _HALF_PI
+
+    pts = np.vstack([e0[keep], e1[keep[-1]][None, :]])
+    theta = np.concatenate([head0, [head1[-1]]])
+    rho = [rho_a[0]]
+    mult = [1]
+    sing = []
+    orig_s = spline.s + s_offset
+    for j in range(len(keep) - 1):
+        i, i2 = keep[j], keep[j + 1]
+        knot = int(i + 1)
+        same_rate = abs(rho_b[j] - rho_a[j + 1]) <= rtol * max(abs(rho_b[j]), abs(rho_a[j + 1]))
+        if i2 > i + 1:
+            turn = float(th0[i2] - th1[i])
+            jump = float(head0[j + 1] - head1[j])
+            sing.append(Singularity(
+                "corner", float(orig_s[knot]), tuple(map(float, e1[i])), knot + knot_offset,
+                f"spans {i + knot_offset + 1}..{i2 + knot_offset - 1} are circular arcs: their evolute is "
+                f"one point, where the evolute's heading jumps by {jump:.6g} rad (the arcs turn "
+                f"{turn:.6g} rad"
+                + ("; the radius has an extremum over them, so the evolute also reverses)" if sg[j] != sg[j + 1]
+                   else ")"),
+            ))
+        elif sg[j] != sg[j + 1]:
+            sing.append(Singularity(
+                "cusp", float(orig_s[knot]), tuple(map(float, e1[i])), knot + knot_offset,
+                f"the radius of curvature has an extremum at point {knot + knot_offset} "
+                f"(rho = {rb[i]:.6g}): the evolute has a cusp there",
+            ))
+        if same_rate and i2 == i + 1:
+            rho.append(0.5 * (rho_b[j] + rho_a[j + 1]))
+            mult.append(1)
+        else:
+            rho.extend([rho_b[j], rho_a[j + 1]])
+            mult.append(2)
+    rho.append(rho_b[-1])
+    mult.append(1)
+
+    sigma_knots = np.concatenate([[0.0], np.cumsum(np.where(flat, 0.0, np.abs(drho)))])
+    source_s = np.concatenate([orig_s[keep], [orig_s[keep[-1] + 1]]])
+    return Evolute(
+        points=pts,
+        rho=np.asarray(rho, float),
+        ds=length_e,
+        theta=theta,
+        multiplicity=tuple(mult),
+        families=("logspiral",) * len(keep),
+        singularities=tuple(sing),
+        source_s=source_s,
+        source_sigma=sigma_knots,
+        original_s=orig_s.copy(),
+    )
