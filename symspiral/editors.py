@@ -239,7 +239,7 @@ class PHEditor(_DragMixin):
         self.ax.set_ylim(lo[1] - pad, hi[1] + pad)
 
     def _redraw(self) -> None:
-        from symspiral import lcg
+        from symspiral.curves import lcg
 
         c = self.curve
         t = np.linspace(0.0, 1.0, self.samples)
@@ -601,7 +601,7 @@ class PHQuinticEditor(_DragMixin):
         self.ax.set_ylim(lo[1] - pad, hi[1] + pad)
 
     def _redraw(self) -> None:
-        from symspiral import lcg
+        from symspiral.curves import lcg
         from symspiral.curves.ph_quintic import certify_monotone
 
         t = np.linspace(0.0, 1.0, self.samples)

@@ -273,7 +273,8 @@ def test_cli_kinds(tmp_path):
     assert r.returncode == 0, r.stderr
     segs = json.loads(r.stdout)["segments"]
     assert segs[4]["family"] == "clothoid" and segs[1] == {"span": 1, "family": "lac", "alpha": 2.0}
-    r = subprocess.run([sys.executable, "-m", "symspiral", "solve", str(src)], capture_output=True, text=True)
+    r = subprocess.run([sys.executable, "-m", "symspiral", "solve", str(src), "--kind", "logspiral"],
+                       capture_output=True, text=True)  # the paper's pure family ("auto" is the default)
     assert r.returncode == 2 and "span 4 needs an inflection" in r.stderr and "clothoid" in r.stderr
     r = subprocess.run([sys.executable, "-m", "symspiral", "solve", str(src), "--kind", "lac:x"], capture_output=True, text=True)
     assert r.returncode == 2 and r.stderr.startswith("error: ")

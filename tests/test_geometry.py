@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import symspiral as ss
-from symspiral import geometry
+from symspiral.curves import geometry
 from symspiral.errors import InputError
 from symspiral.io import read_svg_path
 from symspiral.curves.ph import PHCubic

@@ -15,7 +15,7 @@ import pytest
 import sympy as sp
 from scipy.integrate import quad
 
-from symspiral import lcg
+from symspiral.curves import lcg
 from symspiral.errors import InputError
 from symspiral.curves.ph import PHCubic
 

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from scipy.integrate import quad
 from scipy.special import comb
 
-from symspiral import ph
+from symspiral.curves import ph
 from symspiral.errors import InputError
 from symspiral.curves.ph import PHCubic
 

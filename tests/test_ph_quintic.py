@@ -12,10 +12,10 @@ import sympy as sp
 from scipy.integrate import quad
 from scipy.special import comb
 
-from symspiral import lcg
+from symspiral.curves import lcg
 from symspiral.errors import InputError
 from symspiral.curves.ph import PHCubic, PHQuintic, certify_monotone, ph_quintic_spline, spiral_pair, spiral_segment
-from symspiral import ph_quintic as q5
+from symspiral.curves import ph_quintic as q5
 
 RNG = np.random.default_rng(20261215)
 

@@ -27,7 +27,8 @@ from ..numeric.cbuild import CFLAGS, GENERATOR_VERSION, _compiler_id, _ident, ca
 __all__ = ["fingerprint", "lookup", "record", "file_sha256", "package_declared"]
 
 _PACKAGE = Path(__file__).resolve().parent.parent
-_SOURCES = ("families", "symbolic", "codegen", "numeric/special.py", "numeric/cbuild.py", "constraints.py")
+_SOURCES = ("families", "symbolic", "codegen", "special", "numeric/special.py", "numeric/cbuild.py",
+            "core/constraints.py")
 
 
 @functools.lru_cache(maxsize=1)
@@ -36,7 +37,7 @@ def fingerprint() -> str:
     h = hashlib.sha256()
     for rel in _SOURCES:
         p = _PACKAGE / rel
-        files = sorted(p.glob("*.py")) if p.is_dir() else [p]
+        files = sorted(p.glob("*.py")) if p.is_dir() else [p] if p.exists() else []
         for f in files:
             h.update(f.name.encode())
             h.update(f.read_bytes())

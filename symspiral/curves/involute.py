@@ -34,7 +34,6 @@ def eq18_constant(spline: Spline) -> float:
         raise InputError("the first span is a circular arc (Δρ_0 = 0): eq. (18) has no finite c")
     return -float(spline.ds[0]) * float(ra[0]) / d
 
-
 @dataclass(frozen=True, eq=False)
 class Involute(_Associated):
     r"""The involute of eq. (15), exact: r_I(s) = r(s) + (c − s) T(s).
@@ -74,10 +73,6 @@ class Involute(_Associated):
                     f"(c = {self.c:.6g} lies on the curve, 0 <= c <= {self.spline.length:.6g}); choose c "
                     f"outside [0, length]")
         return f"the involute has a cusp at s = {s:.6g} (the curve inflects there)"
-
-
-@dataclass(frozen=True, eq=False)
-
 
 def involute(spline: Spline, c: Union[float, str] = "eq18") -> Involute:
     """The exact involute of eq. (15) (``c="eq18"``: :func:`eq18_constant`)."""

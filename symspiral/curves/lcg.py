@@ -29,7 +29,7 @@ uniformly in the curve's parameter instead.  Each branch's own fit is in ``branc
 Examples
 --------
 >>> import sympy as sp
->>> from symspiral import lcg
+>>> from symspiral.curves import lcg
 >>> t = sp.Symbol("t")
 >>> r = lcg.analyze((sp.cos(t) + t * sp.sin(t), sp.sin(t) - t * sp.cos(t), t), t_range=(1, 5))
 >>> round(r.fitted_slope, 9), r.slope_expr
@@ -202,7 +202,7 @@ class _Adapter:
 def _ph_adapter(curve, t_range) -> _Adapter:
     import sympy as sp
 
-    from symspiral import ph
+    from symspiral.curves import ph
 
     K = _ph_lambdas()
     par = (curve.u0, curve.u1, curve.v1)
@@ -224,7 +224,7 @@ def _ph_adapter(curve, t_range) -> _Adapter:
 def _ph_lambdas():
     import sympy as sp
 
-    from symspiral import ph
+    from symspiral.curves import ph
 
     D = ph.derivation()
     z = {D.v0: 0}

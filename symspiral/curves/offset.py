@@ -3,6 +3,8 @@ the evolute (Fig. 4); see :mod:`.associated`."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from symspiral.core.spline import Spline
@@ -13,6 +15,7 @@ from .approximation import _Associated
 from .evolute import evolute
 from .pieces import _normal, _tangent
 
+@dataclass(frozen=True, eq=False)
 class Offset(_Associated):
     r"""The offset of eq. (16), exact: r_O(s) = r(s) + w N(s) (w > 0 to the left).
 

@@ -733,7 +733,7 @@ _QUINTIC_NAMES = (
 
 def __getattr__(name: str):
     if name in _QUINTIC_NAMES:
-        from symspiral import ph_quintic
+        from symspiral.curves import ph_quintic
 
         return getattr(ph_quintic, name)
     raise AttributeError(f"module 'symspiral.curves.ph' has no attribute {name!r}")

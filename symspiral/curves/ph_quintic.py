@@ -848,7 +848,7 @@ def monotone_numerator(curve) -> list:
         sub = dict(zip((*D.U, *D.V), (_exact(q) for q in curve._uv)))
         return [sp.expand(b.subs(sub)) for b in D.M_b]
     if isinstance(curve, PHCubic):
-        from symspiral import ph
+        from symspiral.curves import ph
 
         D = ph.derivation()
         sub = {D.u0: _exact(curve.u0), D.u1: _exact(curve.u1), D.v0: 0, D.v1: _exact(curve.v1)}
