@@ -23,14 +23,18 @@ import numpy as np
 import sympy as sp
 
 from ..numeric import special
+from ..special import fresnel
 from ..symbolic.functions import SPECIAL_FUNCTIONS
 
 __all__ = ["BACKENDS", "KernelBundle", "flatten_outputs", "make_bundle"]
 
 # each stable special function's numeric twins, found by name in symspiral.numeric.special
+# (the clothoid moments in symspiral.special.fresnel)
 _NUMERIC_FUNCS = {
-    "numpy": {f.__name__: getattr(special, f.__name__) for f in SPECIAL_FUNCTIONS},
-    "mpmath": {f.__name__: getattr(special, "mp_" + f.__name__) for f in SPECIAL_FUNCTIONS},
+    "numpy": {**{f.__name__: getattr(special, f.__name__) for f in SPECIAL_FUNCTIONS if hasattr(special, f.__name__)},
+              **fresnel.NUMPY_TWINS},
+    "mpmath": {**{f.__name__: getattr(special, "mp_" + f.__name__) for f in SPECIAL_FUNCTIONS
+                  if hasattr(special, "mp_" + f.__name__)}, **fresnel.MPMATH_TWINS},
 }
 
 

@@ -37,6 +37,7 @@ import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
 from ..numeric import special
+from ..special import fresnel
 from ..numeric.cbuild import (CFLAGS, CompilerNotFound, cache_dir, compile_library, find_compiler,  # noqa: F401
                               library_key, library_path)
 
@@ -144,6 +145,7 @@ static inline void symspiral_logdiv3(double a, double b, double *v, double *da, 
     *da = (lg / (b - a) - 1.0 / a) / (b - a);
     *db = (1.0 / b - lg / (b - a)) / (b - a);
 }}
+""" + fresnel.c_source() + f"""
 static inline double symspiral_sign(double x) {{ return (double)((x > 0) - (x < 0)); }}
 /* generic-q versions (coefficients on the fly); constant q gets a specialised table below */
 static inline double powm1_x(double x, double q) {{
@@ -243,6 +245,8 @@ def _special_names():
 
 _SPECIAL_NAMES = _special_names()
 _LOGDIV3 = ("logdiv", "dlogdiv_a", "dlogdiv_b")
+# functions evaluated together by one C call on equal arguments: (names, C function, result prefix)
+_FUSED = ((_LOGDIV3, "symspiral_logdiv3", "ld"), (fresnel.FUSED_NAMES, "symspiral_clothoid6", "cm"))
 
 
 def _c_ident(name: str) -> str:
@@ -296,24 +300,25 @@ def generate_c(args: Sequence[sp.Symbol], flat: Sequence[sp.Expr], name: str = "
     for n in argnames:
         lines.append(f"        const double {n} = p_{n}[i * r_{n} + j * c_{n}];")
     lines.append("        const int64_t o = i * cols + j;")
-    fused: dict = {}  # (a, b) -> symbols of logdiv, dlogdiv_a, dlogdiv_b on those arguments
+    fused: dict = {}  # (group, args) -> symbols of the group's functions on those arguments
 
     def fuse(expr):
-        """Evaluate logdiv and its two derivatives on equal arguments in one call (one log1p, one
-        series): emit the call before the first use and put its results in place of the calls."""
+        """Evaluate a fused group (logdiv and its two derivatives; the six clothoid moments) on equal
+        arguments in one call: emit the call before the first use and put its results in place."""
         expr = sp.sympify(expr)
-        calls = [f for f in expr.atoms(sp.Function) if type(f).__name__ in _LOGDIV3]
         rep = {}
-        for f in sorted(calls, key=sp.default_sort_key):
-            key = f.args
-            if key not in fused:
-                k = len(fused)
-                fused[key] = tuple(sp.Symbol(f"{nm}{k}") for nm in ("ldv", "lda", "ldb"))
-                v, da, db = fused[key]
-                a, b = (printer.doprint(x.xreplace(sub)) for x in key)
-                lines.append(f"        double {v}, {da}, {db};")
-                lines.append(f"        symspiral_logdiv3({a}, {b}, &{v}, &{da}, &{db});")
-            rep[f] = fused[key][_LOGDIV3.index(type(f).__name__)]
+        for g, (names, cname, prefix) in enumerate(_FUSED):
+            calls = [f for f in expr.atoms(sp.Function) if type(f).__name__ in names]
+            for f in sorted(calls, key=sp.default_sort_key):
+                key = (g, f.args)
+                if key not in fused:
+                    k = len(fused)
+                    fused[key] = tuple(sp.Symbol(f"{prefix}{k}_{j}") for j in range(len(names)))
+                    vs = fused[key]
+                    a = ", ".join(printer.doprint(x.xreplace(sub)) for x in f.args)
+                    lines.append(f"        double {', '.join(map(str, vs))};")
+                    lines.append(f"        {cname}({a}, {', '.join('&' + str(v) for v in vs)});")
+                rep[f] = fused[key][names.index(type(f).__name__)]
         return expr.xreplace(rep) if rep else expr
 
     for sym, expr in reps:

@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import sympy as sp
 
-__all__ = ["log1p_x", "dlog1p_x", "powm1_x", "dpowm1_x", "expm1_x", "dexpm1_x", "logdiv", "dlogdiv_a", "dlogdiv_b", "SPECIAL_FUNCTIONS", "plain"]
+__all__ = ["log1p_x", "dlog1p_x", "powm1_x", "dpowm1_x", "expm1_x", "dexpm1_x", "logdiv", "dlogdiv_a", "dlogdiv_b",
+           "clothoid_moment", "CLOTHOID_MOMENTS", "SPECIAL_FUNCTIONS", "plain"]
 
 
 class log1p_x(sp.Function):
@@ -228,12 +229,83 @@ class dlogdiv_b(sp.Function):
         return (1 / b - sp.log(b / a) / (b - a)) / (b - a)
 
 
+class _ClothoidMoment(sp.Function):
+    r"""One real part of the clothoid moment M_n(b, c) = ∫_0^1 t^n e^{i(bt + ct²/2)} dt.
+
+    ``clothoid_cos<n>(b, c)`` = ∫ t^n cos φ dt, ``clothoid_sin<n>(b, c)`` = ∫ t^n sin φ dt.  The canonical
+    chord of a clothoid span is L (cos0, sin0)(κ_a L, (κ_b − κ_a) L); the derivatives follow from
+    ∂φ/∂b = t, ∂φ/∂c = t²/2 (numeric forms: :mod:`symspiral.special.fresnel`, n ≤ 2).
+    """
+
+    nargs = 2
+    _n = 0
+    _part = "cos"
+
+    @classmethod
+    def eval(cls, b, c):
+        if b.is_zero and c.is_zero:  # the straight line
+            return sp.Rational(1, cls._n + 1) if cls._part == "cos" else sp.Integer(0)
+        nb, nc = sp.expand(b), sp.expand(c)  # one canonical form of the arguments, so that equal
+        if nb != b or nc != c:  # calls are recognised (and evaluated once) by the kernels
+            return cls(nb, nc)
+        return None
+
+    def fdiff(self, argindex=1):
+        b, c = self.args
+        if argindex not in (1, 2):
+            raise sp.ArgumentIndexError(self, argindex)
+        k = self._n + argindex  # d/db brings t, d/dc brings t²/2
+        scale = 1 if argindex == 1 else sp.Rational(1, 2)
+        if self._part == "cos":
+            return -scale * clothoid_moment(k, "sin")(b, c)
+        return scale * clothoid_moment(k, "cos")(b, c)
+
+    def _eval_rewrite_as_log(self, b, c, **kwargs):  # plain(): the defining integral
+        t = sp.Dummy("t")
+        f = sp.cos if self._part == "cos" else sp.sin
+        return sp.Integral(t**self._n * f(b * t + c * t**2 / 2), (t, 0, 1))
+
+    def _eval_evalf(self, prec):
+        import mpmath as mp
+
+        from ..special.fresnel import mp_clothoid_moments
+
+        if self._n > 2:
+            return self._eval_rewrite_as_log(*self.args).evalf(prec_to_dps(prec))
+        with mp.workprec(prec):
+            v = mp_clothoid_moments(*(mp.mpf(a.evalf(prec_to_dps(prec) + 5)) for a in self.args))[self._n]
+            return sp.Float(v.real if self._part == "cos" else v.imag, prec_to_dps(prec))
+
+    def _eval_is_real(self):
+        return self.args[0].is_real and self.args[1].is_real
+
+
+def prec_to_dps(prec: int) -> int:
+    return max(1, int(round(int(prec) / 3.3219280948873626) - 1))
+
+
+_MOMENT_CLASSES: dict = {}
+
+
+def clothoid_moment(n: int, part: str):
+    """The sympy function ``clothoid_<part><n>`` (part "cos" or "sin"), created once."""
+    key = (int(n), part)
+    if key not in _MOMENT_CLASSES:
+        _MOMENT_CLASSES[key] = type(f"clothoid_{part}{int(n)}", (_ClothoidMoment,), {"_n": int(n), "_part": part})
+    return _MOMENT_CLASSES[key]
+
+
+#: the six with numeric twins: Re/Im of M_0, M_1, M_2 (chord and Jacobian of a clothoid span)
+CLOTHOID_MOMENTS = tuple(clothoid_moment(n, p) for n in range(3) for p in ("cos", "sin"))
+
+
 #: every stable special function, by name (code generation registers their numeric twins)
-SPECIAL_FUNCTIONS = (log1p_x, dlog1p_x, powm1_x, dpowm1_x, expm1_x, dexpm1_x, logdiv, dlogdiv_a, dlogdiv_b)
+SPECIAL_FUNCTIONS = (log1p_x, dlog1p_x, powm1_x, dpowm1_x, expm1_x, dexpm1_x, logdiv, dlogdiv_a, dlogdiv_b,
+                     *CLOTHOID_MOMENTS)
 
 
 def plain(expr):
     """Replace the stable special functions by their defining formulas."""
-    for f in SPECIAL_FUNCTIONS:
+    for f in SPECIAL_FUNCTIONS + tuple(_MOMENT_CLASSES.values()):
         expr = expr.replace(f, lambda *args, f=f: f(*args)._eval_rewrite_as_log(*args))
     return expr

@@ -1,0 +1,1 @@
+"""Special functions with stable numeric forms, one record per function (sympy-free at import)."""
