@@ -1,11 +1,15 @@
 """Per-family kernels generated from :func:`symspiral.symbolic.derive` (cached per process).
 
 Closed-form families (log spiral): one bundle evaluates the span residuals and the 3×5 Jacobian.
-Quadrature families (clothoid, log-aesthetic): one bundle evaluates the derived integrand
-L (cos θ, sin θ) and its derivatives with respect to (a, b, L) at Gauss–Legendre nodes, for all
-spans at once; the chord and its Jacobian are the weighted sums, placed by the rotation R(θ_a).
-The number of panels of 16 nodes is chosen from the spans' largest turning so that the chord is
-right to about 1e-15 relative (``tests/test_families.py`` checks it against mpmath quadrature).
+Quadrature families (log-aesthetic, families declared without a closed chord): one bundle evaluates
+the derived integrand L (cos θ, sin θ) and its derivatives with respect to (a, b, L) at Gauss–Legendre
+nodes; the chord and its Jacobian are the weighted sums, placed by the rotation R(θ_a).  Each span
+gets its own number of panels of 16 nodes: one per radian of its heading variation to start, doubled
+(for that span only) until its chord changes by less than about 1e-15 relative.  Spans are evaluated
+in groups of equal panel count and in chunks of at most ``NODE_BUDGET`` node evaluations, so memory
+is bounded whatever the spans; with the C back end the weighted sums run inside the compiled kernel
+(no nodes × spans array at all).  A span that would need more than ``MAX_PANELS`` panels is named in
+a :class:`~symspiral.errors.ConvergenceError` instead.
 """
 
 from __future__ import annotations
@@ -19,11 +23,14 @@ import sympy as sp
 from ..families import Family, get_family
 from .bundle import KernelBundle, make_bundle
 
-__all__ = ["FamilyKernels", "family_kernels", "gauss_nodes", "span_outputs"]
+__all__ = ["FamilyKernels", "family_kernels", "gauss_nodes", "span_outputs", "MAX_PANELS", "NODE_BUDGET"]
 
 _GL_ORDER = 16
 _PANEL_TURN = 1.0  # radians of heading variation per 16-node panel
-
+MAX_PANELS = 4096  # per span; beyond it the span is named in a ConvergenceError
+NODE_BUDGET = 1 << 18  # node evaluations per numpy chunk (outputs × budget × 8 bytes ≈ 25 MB)
+_RTOL = 2e-16
+_LOOSE = 1e-10  # at the cap, a chord changing by less than this (relative) is accepted
 
 @functools.lru_cache(maxsize=64)
 def gauss_nodes(panels: int, order: int = _GL_ORDER):
@@ -50,6 +57,7 @@ class FamilyKernels:
     backend: str
     _span: KernelBundle
     _curve: KernelBundle
+    _quad: object = None  # compiled weighted sums (C back end, quadrature families)
 
     # ------------------------------------------------------------------ spans
     def span_stacked(self, X: np.ndarray):
@@ -84,50 +92,91 @@ class FamilyKernels:
         jac[2, 4] = -1.0
         return {"residual": res, "jacobian": jac}
 
-    def _chord_quadrature(self, a, b, L, rtol: float = 2e-16):
-        """Chord (2, m) and its (a, b, L)-derivatives (2, 3, m) by composite Gauss–Legendre.
-
-        The panel count starts from :meth:`panels` and doubles until the chord changes by less than
-        ``rtol`` relative (up to 1024 panels): an end radius far smaller than the other makes the
-        integrand steep near that end (the profile's singularity is close), which heading variation
-        alone does not show."""
-        P = self.panels(a, b, L)
-
-        def at(P):
-            nodes, w = gauss_nodes(P)
-            q = self._span(nodes[:, None], a[None], b[None], L[None])
-            return np.einsum("q,kqm->km", w, q["g"]), np.einsum("q,kjqm->kjm", w, q["dg"])
-
-        z, dz = at(P)
-        while P < 1024:
-            z2, dz2 = at(2 * P)
-            scale = np.maximum(np.abs(z2).max(axis=0), 1e-300)
-            done = np.max(np.abs(z2 - z).max(axis=0) / scale) <= rtol * 8
-            z, dz, P = z2, dz2, 2 * P
-            if done:
-                break
+    def _chord_quadrature(self, a, b, L):
+        """Chord (2, m) and its (a, b, L)-derivatives (2, 3, m) by composite Gauss–Legendre, panels per span."""
+        z, dz, _ = self._adaptive(a, b, L, np.ones(a.shape), with_jacobian=True)
         return z, dz
 
-    def _converged_panels(self, a, b, L) -> int:
-        """The panel count at which the full-span chords have converged (used for partial chords)."""
-        P = self.panels(a, b, L)
-        prev = None
-        while P <= 1024:
-            nodes, w = gauss_nodes(P)
-            z = np.einsum("q,kqm->km", w, self._span(nodes[:, None], a[None], b[None], L[None])["g"])
-            if prev is not None and np.max(np.abs(z - prev).max(axis=0) / np.maximum(np.abs(z).max(axis=0), 1e-300)) <= 2e-15:
-                return P
-            prev, P = z, 2 * P
-        return 1024
+    def _integrate(self, u, a, b, L, P, with_jacobian):
+        """∫_0^u g dt (2, m) and optionally ∫_0^u ∂g/∂(a, b, L) dt (2, 3, m), span k on ``P[k]`` panels."""
+        m = a.shape[0]
+        z = np.empty((2, m))
+        dz = np.empty((2, 3, m)) if with_jacobian else None
+        for p in np.unique(P):
+            idx = np.flatnonzero(P == p)
+            nodes, w = gauss_nodes(int(p))
+            if self._quad is not None:
+                out = self._quad(nodes, w, u[idx], a[idx], b[idx], L[idx])
+                z[:, idx] = out["g"]
+                if with_jacobian:
+                    dz[:, :, idx] = out["dg"]
+                continue
+            step = max(1, NODE_BUDGET // len(nodes))
+            for lo in range(0, len(idx), step):
+                j = idx[lo : lo + step]
+                uu = u[j]
+                q = self._span(nodes[:, None] * uu[None], a[None, j], b[None, j], L[None, j])
+                z[:, j] = np.einsum("q,kqm->km", w, q["g"]) * uu
+                if with_jacobian:
+                    dz[:, :, j] = np.einsum("q,kjqm->kjm", w, q["dg"]) * uu
+        return z, dz
 
-    def panels(self, a, b, L) -> int:
-        """Panels of 16 nodes for these spans: one per radian of the largest heading variation."""
+    def _adaptive(self, a, b, L, u, with_jacobian):
+        """Per-span panel doubling to convergence; returns (z, dz, panels per span)."""
+        a, b, L, u = (np.ascontiguousarray(np.ravel(v), dtype=float) for v in np.broadcast_arrays(a, b, L, u))
+        P = self.panels_per_span(a, b, L)
+        self._check_cap(P, a, b, L, "its heading varies by more than {} radians".format(MAX_PANELS))
+        z, dz = self._integrate(u, a, b, L, P, with_jacobian)
+        todo = np.arange(a.shape[0])
+        while todo.size:
+            P2 = 2 * P[todo]
+            z2, dz2 = self._integrate(u[todo], a[todo], b[todo], L[todo], P2, with_jacobian)
+            scale = np.maximum(np.abs(z2).max(axis=0), 1e-300)
+            change = np.abs(z2 - z[:, todo]).max(axis=0) / scale
+            z[:, todo] = z2
+            if with_jacobian:
+                dz[:, :, todo] = dz2
+            P[todo] = P2
+            ok = ~(change > 8 * _RTOL)  # NaN spans (a trial step out of the domain) are not refined
+            capped = ~ok & (P2 >= MAX_PANELS)
+            if capped.any():
+                bad = capped & (change > _LOOSE)
+                self._check_cap(np.where(bad, MAX_PANELS + 1, 0), a[todo], b[todo], L[todo],
+                                "its chord has not converged on {} panels".format(MAX_PANELS), index=todo)
+            todo = todo[~ok & ~capped]
+        return z, dz, P
+
+    def _check_cap(self, P, a, b, L, why, index=None):
+        over = np.flatnonzero(P > MAX_PANELS)
+        if not over.size:
+            return
+        from ..errors import ConvergenceError
+
+        k = over[0]
+        span = int(index[k]) if index is not None else int(k)
+        more = f" (and {over.size - 1} more)" if over.size > 1 else ""
+        raise ConvergenceError(
+            f"{self.family.key} span {span}{more} (end values {a[k]:.6g}, {b[k]:.6g}, length {L[k]:.6g}): "
+            f"the chord quadrature would need more than {MAX_PANELS} panels of {_GL_ORDER} nodes because {why}; "
+            "such a span is far from a fair curve — use more points there, another family, or a better start")
+
+    def panels_per_span(self, a, b, L) -> np.ndarray:
+        """Starting panels of 16 nodes per span: one per radian of its heading variation, rounded
+        up to a power of two (int array; above ``MAX_PANELS`` where the span turns that much)."""
         probe = np.linspace(0.0, 1.0, 9)[:, None]
         phi = self._curve_raw(probe, a[None], b[None], L[None])["heading"]
-        var = np.nanmax(np.abs(np.diff(phi, axis=0)).sum(axis=0)) if phi.size else 0.0
-        if not np.isfinite(var):
-            return 1
-        return int(min(256, max(1, np.ceil(var / _PANEL_TURN))))
+        var = np.abs(np.diff(phi, axis=0)).sum(axis=0)
+        var = np.where(np.isfinite(var), var, 0.0)
+        need = np.maximum(1.0, np.ceil(var / _PANEL_TURN))
+        out = np.ones(a.shape, dtype=np.int64)
+        big = need > 1
+        out[big] = 2 ** np.ceil(np.log2(np.minimum(need[big], 2.0 * MAX_PANELS))).astype(np.int64)
+        return out
+
+    def panels(self, a, b, L) -> int:
+        """Largest starting panel count over these spans (see :meth:`panels_per_span`)."""
+        P = self.panels_per_span(np.ravel(a), np.ravel(b), np.ravel(L))
+        return int(P.max()) if P.size else 1
 
     def _span_mpmath(self, a, b, L, theta_a, theta_b, dx, dy):
         import mpmath as mp
@@ -160,11 +209,16 @@ class FamilyKernels:
         if self.method == "closed":
             return out
         t, a, b, L = np.broadcast_arrays(*(np.asarray(v, float) for v in (t, a, b, L)))
-        nodes, w = gauss_nodes(self._converged_panels(a.ravel(), b.ravel(), L.ravel()))
-        q = self._span(t[..., None] * nodes, a[..., None], b[..., None], L[..., None])["g"]
+        shape = t.shape
+        # panels from the full spans' convergence (each distinct span once), then the partial chords
+        spans, inv = np.unique(np.stack([a.ravel(), b.ravel(), L.ravel()]), axis=1, return_inverse=True)
+        _, _, P = self._adaptive(spans[0], spans[1], spans[2], np.ones(spans.shape[1]), with_jacobian=False)
+        z, _ = self._integrate(np.ascontiguousarray(t.ravel()), np.ascontiguousarray(a.ravel()),
+                               np.ascontiguousarray(b.ravel()), np.ascontiguousarray(L.ravel()),
+                               P[np.ravel(inv)], with_jacobian=False)
         out = dict(out)
-        out["x"] = t * (q[0] @ w)
-        out["y"] = t * (q[1] @ w)
+        out["x"] = z[0].reshape(shape)
+        out["y"] = z[1].reshape(shape)
         return out
 
 
@@ -209,4 +263,23 @@ def family_kernels(family: Family | str, backend: str = "numpy") -> FamilyKernel
     else:
         couts = {"heading": d.heading, "radius": d.radius, "curvature": d.curvature}
     curve = make_bundle(cargs, couts, backend, name=_c_name(fam.key, "curve"))
-    return FamilyKernels(family=fam, method=d.method, backend=backend, _span=span, _curve=curve)
+    quad = None
+    if d.method == "quadrature" and getattr(span, "backend", "") == "c":
+        quad = _quadrature_bundle(d, _c_name(fam.key, "quad"))
+    return FamilyKernels(family=fam, method=d.method, backend=backend, _span=span, _curve=curve, _quad=quad)
+
+
+def _quadrature_bundle(d, name):
+    """C weighted sums of u·g(s·u) and u·∂g/∂(a, b, L)(s·u) over nodes s (the chord over [0, u])."""
+    from .bundle import flatten_outputs
+    from .c_backend import CompilerNotFound, make_c_quadrature
+
+    S = d.symbols
+    s_, u_ = sp.Symbol("s_node", positive=True), sp.Symbol("u_frac", positive=True)
+    _, outs = span_outputs(d)
+    sub = {S["t"]: s_ * u_}
+    flat, shapes = flatten_outputs({"g": u_ * outs["g"].subs(sub), "dg": u_ * outs["dg"].subs(sub)})
+    try:
+        return make_c_quadrature((s_, u_, S["a"], S["b"], S["L"]), flat, shapes, name=name)
+    except CompilerNotFound:
+        return None
