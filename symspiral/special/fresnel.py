@@ -380,7 +380,8 @@ def derive_forms() -> dict:
     """The reductions above, derived in sympy (imported here only).
 
     Returns a dict of sympy expressions: ``"phase_square"`` (φ − (y² − x_0²), zero),
-    ``"fresnel"`` (sympy's own antiderivative of e^{iφ} over [0, 1] for c > 0, in Fresnel/erf form),
+    ``"fresnel"`` (M_0 for c > 0 from sympy's own integral of e^{iy²} after the substitution, erf form;
+    ``"dt_dy"`` checks the substitution's Jacobian, zero),
     ``"fresnel_form"`` (the auxiliary-function form used here, with ``K`` as a sympy function),
     ``"ode"`` (K' + 2ixK + e^{−iπ/4}/√π with K written through erfc, zero),
     ``"ibp0"``/``"ibp1"`` (the integration-by-parts identities as integrands whose integral over
@@ -397,7 +398,11 @@ def derive_forms() -> dict:
     ysub = (b + c * t) / sp.sqrt(2 * c)
     x0 = b / sp.sqrt(2 * c)
     out = {"phase_square": sp.simplify(phi - (ysub**2 - x0**2))}
-    out["fresnel"] = sp.integrate(sp.exp(sp.I * phi), (t, 0, 1), conds="none")
+    # dt = √(2/c) dy and e^{iφ} = e^{−i x_0²} e^{i y²}: the reduction to ∫ e^{iy²} (erf / Fresnel form, sympy's)
+    xa, xb = sp.symbols("x_a x_b", real=True)
+    inner = sp.integrate(sp.exp(sp.I * y**2), (y, xa, xb))
+    out["dt_dy"] = sp.simplify(sp.diff(ysub, t) * sp.sqrt(2 / c) - 1)  # zero
+    out["fresnel"] = sp.sqrt(2 / c) * sp.exp(-sp.I * x0**2) * inner.subs({xa: x0, xb: ysub.subs(t, 1)})
     Kx = sp.exp(-sp.I * (x**2 + sp.pi / 4)) / sp.sqrt(sp.pi) * (
         sp.exp(sp.I * sp.pi / 4) * sp.sqrt(sp.pi) / 2 * sp.erfc(sp.exp(-sp.I * sp.pi / 4) * x))
     out["ode"] = sp.simplify(sp.diff(Kx, x) + 2 * sp.I * x * Kx + sp.exp(-sp.I * sp.pi / 4) / sp.sqrt(sp.pi))
