@@ -8,6 +8,7 @@ arclengths that fall in its spans.
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import tempfile
@@ -100,6 +101,13 @@ class Spline:
     constraints: tuple = field(default=())
     kappa: np.ndarray | None = None
     free_points: tuple = ()
+
+    @functools.cached_property
+    def warnings(self) -> tuple:
+        """Messages about spans that loop (:func:`symspiral.diagnostics.loop_warnings`); empty when fair."""
+        from .diagnostics import loop_warnings
+
+        return tuple(loop_warnings(self))
 
     # ------------------------------------------------------------------ structure
     @property
