@@ -52,8 +52,9 @@ print(json.dumps(out))
 """
 
 
-def solve_case(n: int, noise: float, timeout: float, mem_gb: float, seed: int = 1) -> dict:
-    env = dict(os.environ, PYTHONPATH=str(HERE.parent) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+def solve_case(n: int, noise: float, timeout: float, mem_gb: float, seed: int = 1, root: str | None = None) -> dict:
+    """One solve in a child process importing symspiral from ``root`` (default: this checkout)."""
+    env = dict(os.environ, PYTHONPATH=str(root or HERE.parent) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     t0 = time.monotonic()
     try:
         p = subprocess.run([sys.executable, "-c", CHILD, str(n), str(noise), str(seed), str(int(mem_gb * 2**30))],
@@ -118,6 +119,9 @@ def main(argv=None):
     ap.add_argument("--timeout", type=float, default=120.0, help="wall-clock limit per solve, seconds")
     ap.add_argument("--mem-gb", type=float, default=4.0, help="address-space cap per solve, GB")
     ap.add_argument("--out", default=str(HERE / "results" / "clothoid.md"))
+    ap.add_argument("--before", default=None, metavar="ROOT",
+                    help="also solve each case with the symspiral checkout at ROOT (e.g. the previous version)")
+    ap.add_argument("--solves-only", action="store_true", help="skip the kernel throughput part")
     a = ap.parse_args(argv)
     sizes = (300, 3000) if a.quick else (300, 3000, 30000)
     lines = ["# Clothoid and quadrature-family benchmarks", "",
@@ -128,14 +132,23 @@ def main(argv=None):
              "Peak memory is the process's maximum resident set (includes the interpreter and imports, ~150 MB).", "",
              "| points | noise | outcome | iterations | clothoid spans | loops reported | CPU s | wall s | peak MB |",
              "| ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    if a.before:
+        lines[-2] = "| version " + lines[-2]
+        lines[-1] = "| --- " + lines[-1]
     for n in sizes:
         for noise in (0.01, 0.05):
-            r = solve_case(n, noise, a.timeout, a.mem_gb)
-            outcome = r["outcome"] + (f": {r['message']}" if r.get("message") else "")
-            lines.append(f"| {n} | {noise:.0%} | {outcome} | {r.get('iterations', '')} | {r.get('clothoid_spans', '')} "
-                         f"| {r.get('loops', '')} | {r['cpu_s']:.2f} | {r.get('wall_s', float('nan')):.1f} "
-                         f"| {r['peak_mb']:.0f} |")
-            print(lines[-1], flush=True)
+            for label, root in ((("this", None), ("before", a.before)) if a.before else (("", None),)):
+                r = solve_case(n, noise, a.timeout, a.mem_gb, root=root)
+                outcome = r["outcome"] + (f": {r['message']}" if r.get("message") else "")
+                lines.append((f"| {label} " if a.before else "")
+                             + f"| {n} | {noise:.0%} | {outcome} | {r.get('iterations', '')} "
+                             f"| {r.get('clothoid_spans', '')} | {r.get('loops', '')} | {r['cpu_s']:.2f} "
+                             f"| {r.get('wall_s', float('nan')):.1f} | {r['peak_mb']:.0f} |")
+                print(lines[-1], flush=True)
+    if a.solves_only:
+        Path(a.out).write_text("\n".join(lines) + "\n")
+        print(f"wrote {a.out}")
+        return
     repeats = 5 if a.quick else 15
     lines += ["", "## Span kernels: C against numpy (CPU time per span, median of interleaved repeats)", "",
               "| family (chord) | spans | numpy µs/span | C µs/span | C speed-up |", "| --- | ---: | ---: | ---: | ---: |"]

@@ -45,8 +45,8 @@ class Family:
         checked against quadrature.
     chord_method : {"auto", "quadrature"}
         ``"auto"``: the declared chord, else sympy's closed form (via ds = ρ dθ), else quadrature;
-        ``"quadrature"``: always Gauss–Legendre (e.g. the clothoid, whose Fresnel closed form is
-        singular on the circle and the line).
+        ``"quadrature"``: always Gauss–Legendre (e.g. the log-aesthetic families, whose chords have
+        no closed form; ``symspiral.families.clothoid.QUADRATURE`` for comparison).
     positive_only : bool
         The profile is declared for positive end values only (e.g. ``ρ**α`` with fractional α); a
         span turning right is the mirror image of the one turning left with |a|, |b|.

@@ -285,7 +285,9 @@ def c_source() -> str:
             T = mp.expj(mp.pi / 4) * mp.sqrt(mp.pi) / 2 * mp.erfc(mp.expj(-mp.pi / 4) * x)
             cent.append(complex(mp.expj(-(x * x + mp.pi / 4)) * T / mp.sqrt(mp.pi)))
     lim, flim, tol = repr(C_SERIES_LIMIT), repr(_FRESNEL_LIMIT), repr(_TOL)
-    return ("#include <complex.h>\n" + _c_complex_table("SYMSPIRAL_AUXF_CENTRE", cent) + f"""
+    inv = ",".join(repr(1.0 / k) if k else "0.0" for k in range(512))
+    return ("#include <complex.h>\n" + _c_complex_table("SYMSPIRAL_AUXF_CENTRE", cent)
+            + f"static const double SYMSPIRAL_INV[512] = {{{inv}}};\n" + f"""
 /* complex products without the C99 Annex G infinity checks (no library call) */
 static inline double complex symspiral_cmul(double complex a, double complex b) {{
     double ar = creal(a), ai = cimag(a), br = creal(b), bi = cimag(b);
@@ -317,17 +319,17 @@ static void symspiral_clothoid_moments(double b, double c, double complex *F, do
     if (!(fabs(b) <= 1e300 && fabs(c) <= 1e300)) {{ *F = *M1 = *M2 = NAN; return; }}
     if (fabs(c) <= {lim}) {{ /* series in c over the moments m_j(b) of e^(ibt) */
         int K = 0; double term = 1.0, ab = fabs(b);
-        while (term > {tol}) {{ ++K; term *= 0.5 * fabs(c) / K; }}
+        while (term > {tol}) {{ ++K; term *= 0.5 * fabs(c) * SYMSPIRAL_INV[K]; }}
         int top = 2 * K + 2;
         double complex m[2 * 64 + 3];
         if (top > 2 * 64 + 2) top = 2 * 64 + 2;
         double complex e = cos(b) + sin(b) * I;
         if (ab < top) {{ /* downward, stable for j >= |b| */
             int N = top; double damp = 1.0;
-            while (damp > {tol}) {{ ++N; damp *= ab / N; }}
+            while (damp > {tol}) {{ ++N; damp *= ab * (N < 512 ? SYMSPIRAL_INV[N] : 1.0 / N); }}
             double complex mk = 0.0;
             for (int k = N; k > 0; --k) {{
-                mk = (e - CMUL(b * I, mk)) * (1.0 / k);
+                mk = (e - CMUL(b * I, mk)) * (k < 512 ? SYMSPIRAL_INV[k] : 1.0 / k);
                 if (k - 1 <= top) m[k - 1] = mk;
             }}
         }}
@@ -341,7 +343,7 @@ static void symspiral_clothoid_moments(double b, double c, double complex *F, do
         }}
         double complex w = 0.5 * I * c, f = 0.0, g = 0.0, h = 0.0;
         for (int k = K; k >= 0; --k) {{
-            double complex wk = w * (1.0 / (k + 1));
+            double complex wk = w * SYMSPIRAL_INV[k + 1];
             f = CMUL(f, wk) + m[2 * k];
             g = CMUL(g, wk) + m[2 * k + 1];
             h = CMUL(h, wk) + m[2 * k + 2];
