@@ -28,6 +28,8 @@ HERE = Path(__file__).resolve().parent
 CHILD = r"""
 import json, resource, sys, time
 import numpy as np
+import symspiral
+assert symspiral.__file__.startswith(sys.argv[5]), symspiral.__file__
 limit = int(sys.argv[4])
 resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
 import symspiral as ss
@@ -40,7 +42,7 @@ t0 = time.process_time()
 try:
     s = ss.interpolate(np.c_[x, y], kind="auto")
     out.update(outcome="converged" if s.converged else "not converged", iterations=int(s.iterations),
-               residual=float(s.residual), loops=len(s.warnings),
+               residual=float(s.residual), loops=len(s.warnings) if hasattr(type(s), "warnings") else "n/a",
                clothoid_spans=int(sum(f == "clothoid" for f in s.families)))
 except MemoryError as exc:
     out.update(outcome="MemoryError", message=str(exc)[:200])
@@ -54,11 +56,13 @@ print(json.dumps(out))
 
 def solve_case(n: int, noise: float, timeout: float, mem_gb: float, seed: int = 1, root: str | None = None) -> dict:
     """One solve in a child process importing symspiral from ``root`` (default: this checkout)."""
-    env = dict(os.environ, PYTHONPATH=str(root or HERE.parent) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    env = dict(os.environ, PYTHONPATH=str(root or HERE.parent))
     t0 = time.monotonic()
     try:
-        p = subprocess.run([sys.executable, "-c", CHILD, str(n), str(noise), str(seed), str(int(mem_gb * 2**30))],
-                           capture_output=True, text=True, timeout=timeout, env=env)
+        p = subprocess.run([sys.executable, "-c", CHILD, str(n), str(noise), str(seed), str(int(mem_gb * 2**30)),
+                            str(Path(root or HERE.parent).resolve())],
+                           capture_output=True, text=True, timeout=timeout, env=env,
+                           cwd=str(root or HERE.parent))  # `python -c` puts the working folder first on sys.path
     except subprocess.TimeoutExpired:
         return {"outcome": f"killed after {timeout:.0f} s wall", "cpu_s": float("nan"), "peak_mb": float("nan")}
     wall = time.monotonic() - t0
