@@ -181,3 +181,32 @@ def test_clothoid_spline_solves_with_the_closed_chord():
     assert sp_.converged
     kap = sp_.curvature(sp_.s)
     assert np.max(np.abs(kap - (kap0 + c * s))) < 1e-6
+
+
+def test_memory_follows_the_nodes_used():
+    """20,000 short spans beside one turning ~2,000 radians: the short ones stay on one panel, so the
+    peak is tens of MB (one shared panel count would be 12 outputs × 32,768 nodes × 20,001 spans ≈ 63 GB)."""
+    import tracemalloc
+
+    k = family_kernels("lac:2")
+    m = 20001
+    a, b, L = np.ones(m), np.full(m, 1.1), np.full(m, 0.3)
+    L[-1] = 2000.0
+    tracemalloc.start()
+    try:
+        out = k.span(a, b, L, 0.0, 0.0, 0.0, 0.0)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert np.all(np.isfinite(out["residual"]))
+    assert peak < 300e6, peak
+
+
+def test_numpy_twins_share_one_evaluation_but_never_a_stale_one():
+    tw = fresnel.NUMPY_TWINS
+    b, c = np.array([0.3, 2.0]), np.array([0.1, 7.0])
+    first = tw["clothoid_sin1"](b, c).copy()
+    b[0] = 5.0  # the same array object, changed in place
+    again = tw["clothoid_sin1"](b, c)
+    assert again[0] != first[0] and again[1] == first[1]
+    assert again[0] == clothoid_moments(5.0, 0.1)[1].imag

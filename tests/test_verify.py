@@ -259,8 +259,16 @@ def test_not_a_spline_json_exits_2(tmp_path, capsys):
 
 # ---------------------------------------------------------------- families without closed forms
 def test_quadrature_families_use_mpmath_quad_and_are_not_certified():
-    """A chord left to quadrature is evaluated by mpmath.quad (error estimate kept), never certified."""
-    ev = V._span_evaluator("clothoid", "mp")
+    """A chord left to quadrature is evaluated by mpmath.quad (error estimate kept), never certified.
+
+    The registered clothoid declares its chord in closed form (clothoid moments, mpmath twins); its
+    quadrature-chord variant is the quadrature case here."""
+    from symspiral.families.clothoid import QUADRATURE
+
+    closed = V._span_evaluator("clothoid", "mp")
+    assert not closed.quadrature
+    assert "clothoid_cos0" in V._span_evaluator("clothoid", "iv").obstacle  # no interval form yet
+    ev = V._span_evaluator(QUADRATURE, "mp")
     assert ev.quadrature
     with mp.workdps(30):
         ka, kb, L, ta = mp.mpf(0.5), mp.mpf(1.5), mp.mpf(1.2), mp.mpf(0.3)
@@ -270,7 +278,10 @@ def test_quadrature_families_use_mpmath_quad_and_are_not_certified():
         assert abs(out[0] - L * mp.quad(lambda s: mp.cos(th(s)), [0, 1])) < mp.mpf(10) ** -28
         assert abs(out[1] - L * mp.quad(lambda s: mp.sin(th(s)), [0, 1])) < mp.mpf(10) ** -28
         assert 0 < V._QUAD.error < 1e-25
-    assert "quadrature" in V._span_evaluator("clothoid", "iv").obstacle
+        # the closed form gives the same residuals and Jacobian
+        ref = closed.func(ka, kb, L, ta, mp.mpf(2), mp.mpf(0), mp.mpf(0))
+        assert max(abs(x - y) for x, y in zip(out, ref)) < mp.mpf(10) ** -25
+    assert "quadrature" in V._span_evaluator(QUADRATURE, "iv").obstacle
 
 
 @pytest.mark.parametrize("kind", ["clothoid", "lac:2", "lac:0.5", "lac:0"])

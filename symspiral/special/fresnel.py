@@ -198,25 +198,25 @@ def clothoid_moments(b, c):
 #: the six real components, in this order: Re/Im of M_0, M_1, M_2 (``clothoid_cos0`` = ∫ cos φ, ...)
 FUSED_NAMES = ("clothoid_cos0", "clothoid_sin0", "clothoid_cos1", "clothoid_sin1", "clothoid_cos2", "clothoid_sin2")
 
-_last: list = [None, None, None]  # (b, c, components) of the last evaluation
+_last: list = [None, None, None]  # copies of (b, c) of the last evaluation, and its components
 
 
 def _components(b, c):
-    """All six components at once; a generated kernel calls the six twins with the same two arrays,
-    so the last evaluation is kept (by identity of the argument objects, which it also holds)."""
-    if _last[0] is b and _last[1] is c and _last[2] is not None:
-        return _last[2]
+    """All six components at once.  A generated kernel calls the six twins on the same two arrays, so
+    the last evaluation is kept and reused when the arguments are equal (compared by value: O(m))."""
+    lb, lc, comps = _last
+    if (lb is not None and lb.shape == b.shape and lc.shape == c.shape
+            and np.array_equal(lb, b) and np.array_equal(lc, c)):
+        return comps
     F, M1, M2 = clothoid_moments(b, c)
     comps = (F.real, F.imag, M1.real, M1.imag, M2.real, M2.imag)
-    if isinstance(b, np.ndarray) and isinstance(c, np.ndarray) and not b.flags.writeable is False:
-        _last[:] = [b, c, comps]
+    _last[:] = [np.array(b, dtype=float), np.array(c, dtype=float), comps]
     return comps
 
 
 def _twin(k):
     def f(b, c):
-        if not (isinstance(b, np.ndarray) and isinstance(c, np.ndarray)):
-            return clothoid_moments(b, c)[k // 2].real if k % 2 == 0 else clothoid_moments(b, c)[k // 2].imag
+        b, c = np.broadcast_arrays(np.asarray(b, dtype=float), np.asarray(c, dtype=float))
         return _components(b, c)[k]
 
     f.__name__ = FUSED_NAMES[k]
