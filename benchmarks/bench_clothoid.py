@@ -104,12 +104,17 @@ def kernel_throughput(family, X: np.ndarray, repeats: int) -> dict:
 
     ks = {bk: family_kernels(family, bk) for bk in ("numpy", "c")}
     for k in ks.values():
-        k.span_stacked(X)  # warm (compilation, caches)
+        k.span_stacked(X)  # warm (compilation)
+    # alternate two argument sets: the numpy clothoid twins reuse an evaluation on equal arguments,
+    # which a repeated identical call would measure instead of the kernel
+    X2 = X.copy()
+    X2[2] *= 1 + 1e-9
     times = {bk: [] for bk in ks}
-    for _ in range(repeats):
+    for r in range(repeats):
         for bk, k in ks.items():
+            Xr = X if r % 2 == 0 else X2
             t0 = time.thread_time()
-            k.span_stacked(X)
+            k.span_stacked(Xr)
             times[bk].append(time.thread_time() - t0)
     med = {bk: float(np.median(v)) for bk, v in times.items()}
     m = X.shape[1]
