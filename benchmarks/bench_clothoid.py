@@ -16,7 +16,6 @@ import argparse
 import json
 import os
 import platform
-import resource
 import subprocess
 import sys
 import time
@@ -138,7 +137,8 @@ def main(argv=None):
              f"{os.cpu_count()} cores (shared), Python {platform.python_version()}, numpy {np.__version__}", "",
              "## kind=\"auto\" on y = sin(x), x in [0, 4π], Gaussian noise in y", "",
              f"Each solve in its own process, address space capped at {a.mem_gb:g} GB, {a.timeout:.0f} s wall limit.",
-             "Peak memory is the process's maximum resident set (includes the interpreter and imports, ~150 MB).", "",
+             "Peak memory is the process's maximum resident set (includes the interpreter and imports, ~150 MB); "
+             "wall time includes importing and the one-time sympy derivation of the kernels (~7 s).", "",
              "| points | noise | outcome | iterations | clothoid spans | loops reported | CPU s | wall s | peak MB |",
              "| ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
     if a.before:
@@ -162,7 +162,7 @@ def main(argv=None):
     lines += ["", "## Span kernels: C against numpy (CPU time per span, median of interleaved repeats)", "",
               "| family (chord) | spans | numpy µs/span | C µs/span | C speed-up |", "| --- | ---: | ---: | ---: | ---: |"]
     cases = [("clothoid (closed form), spans of a clothoid spline through sin(x)", "clothoid", _spans_of("clothoid", 3000)),
-             ("clothoid (closed form), random spans |κ|L ≤ 4", "clothoid", _random_spans("clothoid", 20000)),
+             ("clothoid (closed form), random spans, κL up to 4 in size", "clothoid", _random_spans("clothoid", 20000)),
              ("lac:2 (quadrature), random spans", "lac:2", _random_spans("lac:2", 5000))]
     from symspiral.families.clothoid import QUADRATURE
 

@@ -1,7 +1,6 @@
 """Loops in converged solutions are reported (symspiral.diagnostics, Spline.warnings)."""
 
 import numpy as np
-import pytest
 
 import symspiral as ss
 from symspiral.diagnostics import LENGTH_RATIO, loop_warnings, span_turning
