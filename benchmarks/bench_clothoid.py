@@ -130,6 +130,7 @@ def main(argv=None):
     ap.add_argument("--before", default=None, metavar="ROOT",
                     help="also solve each case with the symspiral checkout at ROOT (e.g. the previous version)")
     ap.add_argument("--solves-only", action="store_true", help="skip the kernel throughput part")
+    ap.add_argument("--kernels-only", action="store_true", help="skip the solves")
     a = ap.parse_args(argv)
     sizes = (300, 3000) if a.quick else (300, 3000, 30000)
     lines = ["# Clothoid and quadrature-family benchmarks", "",
@@ -144,7 +145,7 @@ def main(argv=None):
     if a.before:
         lines[-2] = "| version " + lines[-2]
         lines[-1] = "| --- " + lines[-1]
-    for n in sizes:
+    for n in (() if a.kernels_only else sizes):
         for noise in (0.01, 0.05):
             for label, root in ((("this", None), ("before", a.before)) if a.before else (("", None),)):
                 r = solve_case(n, noise, a.timeout, a.mem_gb, root=root)
@@ -163,6 +164,7 @@ def main(argv=None):
               "| family (chord) | spans | numpy µs/span | C µs/span | C speed-up |", "| --- | ---: | ---: | ---: | ---: |"]
     cases = [("clothoid (closed form), spans of a clothoid spline through sin(x)", "clothoid", _spans_of("clothoid", 3000)),
              ("clothoid (closed form), random spans, κL up to 4 in size", "clothoid", _random_spans("clothoid", 20000)),
+             ("logspiral (closed form, for scale), random spans", "logspiral", _random_spans("logspiral", 20000)),
              ("lac:2 (quadrature), random spans", "lac:2", _random_spans("lac:2", 5000))]
     from symspiral.families.clothoid import QUADRATURE
 
