@@ -163,6 +163,13 @@ def test_a_span_past_the_panel_cap_is_named(backend):
     L[17] = 3.0 * MAX_PANELS  # turns about 2.9 · MAX_PANELS radians
     with pytest.raises(ConvergenceError, match=r"lac:2 span 17 .*more than 4096 panels"):
         k.span(a, b, L, 0.0, 0.0, 0.0, 0.0)
+    # for Newton trial steps: NaN for that span only, the others as usual
+    from symspiral.codegen.kernels import panel_cap_policy
+
+    with panel_cap_policy("nan"):
+        r = k.span(a, b, L, 0.0, 0.0, 0.0, 0.0)["residual"]
+    assert np.isnan(r[:2, 17]).all() and np.isfinite(np.delete(r, 17, axis=1)).all()
+    assert np.array_equal(np.delete(r, 17, axis=1), np.delete(k.span(a, b, 0.5 + 0 * L, 0.0, 0.0, 0.0, 0.0)["residual"], 17, axis=1))
 
 
 def test_clothoid_spline_solves_with_the_closed_chord():

@@ -14,6 +14,7 @@ a :class:`~symspiral.errors.ConvergenceError` instead.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 from dataclasses import dataclass
 
@@ -23,7 +24,8 @@ import sympy as sp
 from ..families import Family, get_family
 from .bundle import KernelBundle, make_bundle
 
-__all__ = ["FamilyKernels", "family_kernels", "gauss_nodes", "span_outputs", "MAX_PANELS", "NODE_BUDGET"]
+__all__ = ["FamilyKernels", "family_kernels", "gauss_nodes", "span_outputs", "MAX_PANELS", "NODE_BUDGET",
+           "panel_cap_policy"]
 
 _GL_ORDER = 16
 _PANEL_TURN = 1.0  # radians of heading variation per 16-node panel
@@ -31,6 +33,21 @@ MAX_PANELS = 4096  # per span; beyond it the span is named in a ConvergenceError
 NODE_BUDGET = 1 << 18  # node evaluations per numpy chunk (outputs × budget × 8 bytes ≈ 25 MB)
 _RTOL = 2e-16
 _LOOSE = 1e-10  # at the cap, a chord changing by less than this (relative) is accepted
+_CAP_POLICY = ["raise"]
+
+
+@contextlib.contextmanager
+def panel_cap_policy(policy: str):
+    """Within the block, spans past the panel cap get NaN chords (``"nan"``: a Newton trial step far
+    out is then rejected by the line search) instead of a :class:`ConvergenceError` (``"raise"``, default)."""
+    if policy not in ("raise", "nan"):
+        raise ValueError("panel_cap_policy is 'raise' or 'nan'")
+    old = _CAP_POLICY[0]
+    _CAP_POLICY[0] = policy
+    try:
+        yield
+    finally:
+        _CAP_POLICY[0] = old
 
 @functools.lru_cache(maxsize=64)
 def gauss_nodes(panels: int, order: int = _GL_ORDER):
@@ -125,9 +142,13 @@ class FamilyKernels:
         """Per-span panel doubling to convergence; returns (z, dz, panels per span)."""
         a, b, L, u = (np.ascontiguousarray(np.ravel(v), dtype=float) for v in np.broadcast_arrays(a, b, L, u))
         P = self.panels_per_span(a, b, L)
-        self._check_cap(P, a, b, L, "its heading varies by more than {} radians".format(MAX_PANELS))
+        over = self._check_cap(P, a, b, L, "its heading varies by more than {} radians".format(MAX_PANELS))
+        P[over] = 1  # NaN policy: not integrated
         z, dz = self._integrate(u, a, b, L, P, with_jacobian)
-        todo = np.arange(a.shape[0])
+        z[:, over] = np.nan
+        if with_jacobian:
+            dz[:, :, over] = np.nan
+        todo = np.flatnonzero(~over)
         while todo.size:
             P2 = 2 * P[todo]
             z2, dz2 = self._integrate(u[todo], a[todo], b[todo], L[todo], P2, with_jacobian)
@@ -141,15 +162,20 @@ class FamilyKernels:
             capped = ~ok & (P2 >= MAX_PANELS)
             if capped.any():
                 bad = capped & (change > _LOOSE)
-                self._check_cap(np.where(bad, MAX_PANELS + 1, 0), a[todo], b[todo], L[todo],
-                                "its chord has not converged on {} panels".format(MAX_PANELS), index=todo)
+                bad = self._check_cap(np.where(bad, MAX_PANELS + 1, 0), a[todo], b[todo], L[todo],
+                                      "its chord has not converged on {} panels".format(MAX_PANELS), index=todo)
+                z[:, todo[bad]] = np.nan
+                if with_jacobian:
+                    dz[:, :, todo[bad]] = np.nan
             todo = todo[~ok & ~capped]
         return z, dz, P
 
-    def _check_cap(self, P, a, b, L, why, index=None):
-        over = np.flatnonzero(P > MAX_PANELS)
-        if not over.size:
-            return
+    def _check_cap(self, P, a, b, L, why, index=None) -> np.ndarray:
+        """Mask of spans past the cap (NaN policy), or a ConvergenceError naming the first."""
+        mask = P > MAX_PANELS
+        over = np.flatnonzero(mask)
+        if not over.size or _CAP_POLICY[0] == "nan":
+            return mask
         from ..errors import ConvergenceError
 
         k = over[0]
