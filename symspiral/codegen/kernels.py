@@ -111,8 +111,9 @@ class FamilyKernels:
 
     def _chord_quadrature(self, a, b, L):
         """Chord (2, m) and its (a, b, L)-derivatives (2, 3, m) by composite Gauss–Legendre, panels per span."""
-        z, dz, _ = self._adaptive(a, b, L, np.ones(a.shape), with_jacobian=True)
-        return z, dz
+        shape = np.shape(a)
+        z, dz, _ = self._adaptive(a, b, L, np.ones(shape), with_jacobian=True)
+        return z.reshape((2,) + shape), dz.reshape((2, 3) + shape)
 
     def _integrate(self, u, a, b, L, P, with_jacobian):
         """∫_0^u g dt (2, m) and optionally ∫_0^u ∂g/∂(a, b, L) dt (2, 3, m), span k on ``P[k]`` panels."""
