@@ -25,9 +25,10 @@ kernels round like the numpy ones; the back ends agree to about 1e-15 relative.
 
 from __future__ import annotations
 
+import ctypes
 import os
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Sequence
 
@@ -36,7 +37,8 @@ import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
 from ..numeric import special
-from .cload import CKernelBundle, load_c_bundle
+from ..special import fresnel
+from .cload import _LOADED, CKernelBundle, load_c_bundle
 from ..numeric.cbuild import (CFLAGS, CompilerNotFound, cache_dir, compile_library, find_compiler,  # noqa: F401
                               library_key, library_path, trusted_library)
 
@@ -48,6 +50,7 @@ __all__ = [
     "find_compiler",
     "generate_c",
     "make_c_bundle",
+    "make_c_quadrature",
     "compile_library",
     "write_standalone",
 ]
@@ -156,6 +159,7 @@ static inline void symspiral_logdiv3(double a, double b, double *v, double *da, 
     *da = (lg / (b - a) - 1.0 / a) / (b - a);
     *db = (1.0 / b - lg / (b - a)) / (b - a);
 }}
+""" + fresnel.c_source() + f"""
 static inline double symspiral_sign(double x) {{ return (double)((x > 0) - (x < 0)); }}
 /* generic-q versions (coefficients on the fly); constant q gets a specialised table below */
 static inline double powm1_x(double x, double q) {{
@@ -255,6 +259,8 @@ def _special_names():
 
 _SPECIAL_NAMES = _special_names()
 _LOGDIV3 = ("logdiv", "dlogdiv_a", "dlogdiv_b")
+# functions evaluated together by one C call on equal arguments: (names, C function, result prefix)
+_FUSED = ((_LOGDIV3, "symspiral_logdiv3", "ld"), (fresnel.FUSED_NAMES, "symspiral_clothoid6", "cm"))
 
 
 def _c_ident(name: str) -> str:
@@ -274,7 +280,7 @@ class CSource:
 
 
 def generate_c(args: Sequence[sp.Symbol], flat: Sequence[sp.Expr], name: str = "kernel",
-               doc: str = "") -> CSource:
+               doc: str = "", reduce_rows: bool = False) -> CSource:
     """C source of a function evaluating the expressions ``flat`` on a 2-D grid of points.
 
     Parameters
@@ -287,6 +293,10 @@ def generate_c(args: Sequence[sp.Symbol], flat: Sequence[sp.Expr], name: str = "
         C function name.
     doc : str
         A comment for the header.
+    reduce_rows : bool
+        Weighted sums over the rows instead of a grid of outputs: the function takes a further
+        ``const double *wts`` (one weight per row) and writes ``out[k * cols + j] = Σ_i wts[i] · expr_k(i, j)``
+        (quadrature: rows are nodes, columns spans), so no (outputs × nodes × spans) array is formed.
     """
     name = _c_ident(name)
     flat = [sp.sympify(e) for e in flat]
@@ -302,30 +312,34 @@ def generate_c(args: Sequence[sp.Symbol], flat: Sequence[sp.Expr], name: str = "
         raise ValueError("argument names collide after conversion to C identifiers")
     sub = {a: sp.Symbol(n) for a, n in zip(args, argnames)}
     params = ",\n    ".join(f"const double *restrict p_{n}, int64_t r_{n}, int64_t c_{n}" for n in argnames)
-    signature = f"void {name}(int64_t rows, int64_t cols,\n    {params},\n    double *restrict out)"
-    lines = [f"{signature}\n{{", "    const int64_t M = rows * cols;",
-             "    for (int64_t i = 0; i < rows; ++i) {", "    for (int64_t j = 0; j < cols; ++j) {"]
+    wparam = "const double *restrict wts, " if reduce_rows else ""
+    signature = f"void {name}(int64_t rows, int64_t cols,\n    {params},\n    {wparam}double *restrict out)"
+    lines = [f"{signature}\n{{", "    const int64_t M = rows * cols;"]
+    if reduce_rows:
+        lines += [f"    for (int64_t q = 0; q < {len(flat)} * cols; ++q) out[q] = 0.0;"]
+    lines += ["    for (int64_t i = 0; i < rows; ++i) {", "    for (int64_t j = 0; j < cols; ++j) {"]
     for n in argnames:
         lines.append(f"        const double {n} = p_{n}[i * r_{n} + j * c_{n}];")
-    lines.append("        const int64_t o = i * cols + j;")
-    fused: dict = {}  # (a, b) -> symbols of logdiv, dlogdiv_a, dlogdiv_b on those arguments
+    lines.append("        const int64_t o = i * cols + j;" if not reduce_rows else "        const double wt = wts[i];")
+    fused: dict = {}  # (group, args) -> symbols of the group's functions on those arguments
 
     def fuse(expr):
-        """Evaluate logdiv and its two derivatives on equal arguments in one call (one log1p, one
-        series): emit the call before the first use and put its results in place of the calls."""
+        """Evaluate a fused group (logdiv and its two derivatives; the six clothoid moments) on equal
+        arguments in one call: emit the call before the first use and put its results in place."""
         expr = sp.sympify(expr)
-        calls = [f for f in expr.atoms(sp.Function) if type(f).__name__ in _LOGDIV3]
         rep = {}
-        for f in sorted(calls, key=sp.default_sort_key):
-            key = f.args
-            if key not in fused:
-                k = len(fused)
-                fused[key] = tuple(sp.Symbol(f"{nm}{k}") for nm in ("ldv", "lda", "ldb"))
-                v, da, db = fused[key]
-                a, b = (printer.doprint(x.xreplace(sub)) for x in key)
-                lines.append(f"        double {v}, {da}, {db};")
-                lines.append(f"        symspiral_logdiv3({a}, {b}, &{v}, &{da}, &{db});")
-            rep[f] = fused[key][_LOGDIV3.index(type(f).__name__)]
+        for g, (names, cname, prefix) in enumerate(_FUSED):
+            calls = [f for f in expr.atoms(sp.Function) if type(f).__name__ in names]
+            for f in sorted(calls, key=sp.default_sort_key):
+                key = (g, f.args)
+                if key not in fused:
+                    k = len(fused)
+                    fused[key] = tuple(sp.Symbol(f"{prefix}{k}_{j}") for j in range(len(names)))
+                    vs = fused[key]
+                    a = ", ".join(printer.doprint(x.xreplace(sub)) for x in f.args)
+                    lines.append(f"        double {', '.join(map(str, vs))};")
+                    lines.append(f"        {cname}({a}, {', '.join('&' + str(v) for v in vs)});")
+                rep[f] = fused[key][names.index(type(f).__name__)]
         return expr.xreplace(rep) if rep else expr
 
     for sym, expr in reps:
@@ -333,13 +347,20 @@ def generate_c(args: Sequence[sp.Symbol], flat: Sequence[sp.Expr], name: str = "
         lines.append(f"        const double {sym} = {printer.doprint(expr.xreplace(sub))};")
     for k, expr in enumerate(reduced):
         expr = fuse(expr)
-        lines.append(f"        out[{k} * M + o] = {printer.doprint(expr.xreplace(sub))};")
+        if reduce_rows:
+            lines.append(f"        out[{k} * cols + j] += wt * ({printer.doprint(expr.xreplace(sub))});")
+        else:
+            lines.append(f"        out[{k} * M + o] = {printer.doprint(expr.xreplace(sub))};")
     lines += ["    }", "    }", "}"]
     # the entry point ctypes calls: one pointer to (rows, cols, then pointer, row stride, column
     # stride of each argument), so a call converts two arguments instead of 3 + 3 per argument
     unpack = ", ".join(f"(const double *)(intptr_t)meta[{2 + 3 * k}], meta[{3 + 3 * k}], meta[{4 + 3 * k}]"
                        for k in range(len(argnames)))
-    lines.append(f"void {name}_packed(const int64_t *meta, double *out)\n{{\n    {name}(meta[0], meta[1], {unpack}, out);\n}}")
+    if reduce_rows:
+        lines.append(f"void {name}_packed(const int64_t *meta, const double *wts, double *out)\n{{\n"
+                     f"    {name}(meta[0], meta[1], {unpack}, wts, out);\n}}")
+    else:
+        lines.append(f"void {name}_packed(const int64_t *meta, double *out)\n{{\n    {name}(meta[0], meta[1], {unpack}, out);\n}}")
     body = "\n".join(lines)
     extra = "".join(_powm1_specialised(tags[q], q) for q in qs)
     comment = "/* Generated by symspiral from sympy-derived expressions. Do not edit. */\n"
@@ -359,6 +380,66 @@ _library_path = library_path
 
 
 # ----------------------------------------------------------------------------- the bundle
+
+
+@dataclass(frozen=True)
+class CQuadratureBundle:
+    """A compiled weighted sum: ``(nodes (q,), weights (q,), *span_args (m,)) -> {name: shape + (m,)}``.
+
+    The first argument of the expressions runs over the nodes (row stride 1), the others over the
+    spans (column stride 1); each output is Σ_i w_i · expr(node_i, span_j)."""
+
+    args: tuple
+    outputs: dict
+    library: str
+    _func: object = field(repr=False)
+    _sizes: tuple = field(repr=False)
+
+    def __call__(self, nodes, weights, *values):
+        nodes = np.ascontiguousarray(nodes, dtype=np.float64)
+        weights = np.ascontiguousarray(weights, dtype=np.float64)
+        arrs = [np.ascontiguousarray(v, dtype=np.float64) for v in values]
+        m = arrs[0].shape[0] if arrs else 1
+        meta = [len(nodes), m, nodes.ctypes.data, 1, 0]
+        for a in arrs:
+            meta += [a.ctypes.data, 0, 1 if a.shape and a.shape[0] != 1 else 0]
+        packed = np.array(meta, dtype=np.int64)
+        out = np.empty((self._sizes[-1], m))
+        self._func(packed.ctypes.data, weights.ctypes.data, out.ctypes.data)
+        res, k = {}, 0
+        for (name, shape), size in zip(self.outputs.items(), self._sizes[:-1]):
+            res[name] = out[k : k + size].reshape(shape + (m,))
+            k += size
+        return res
+
+
+def make_c_quadrature(args: Sequence[sp.Symbol], flat: Sequence[sp.Expr], shapes: dict,
+                      name: str = "quadrature") -> CQuadratureBundle:
+    """Generate, compile (or fetch) and load a weighted-sum kernel (see :class:`CQuadratureBundle`).
+
+    Raises
+    ------
+    CompilerNotFound
+        When no compiler can build it.
+    """
+    cc = find_compiler()
+    if cc is None:
+        raise CompilerNotFound("no C compiler found (set $CC, or install gcc or clang)")
+    name = _c_ident(name)
+    key_text = "\0".join(["reduce", name, sp.srepr(tuple(args)), sp.srepr(tuple(flat))])
+    path = _library_path(name, _library_key(key_text, cc))
+    if not path.exists():
+        src = generate_c(args, flat, name=name, reduce_rows=True)
+        path = compile_library(src.code, stem=name, key_text=key_text)
+    lib = _LOADED.get(str(path))
+    if lib is None:
+        lib = _LOADED[str(path)] = ctypes.CDLL(str(path))
+    func = getattr(lib, name + "_packed")
+    func.restype = None
+    func.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
+    sizes = [int(np.prod(s, dtype=int)) for s in shapes.values()]
+    return CQuadratureBundle(args=tuple(str(a) for a in args), outputs=dict(shapes), library=str(path), _func=func,
+                             _sizes=tuple(sizes) + (sum(sizes),))
 
 
 def make_c_bundle(args: Sequence[sp.Symbol], flat: Sequence[sp.Expr], shapes: dict,
