@@ -44,11 +44,32 @@ class _Progress:
             self.bar.set_description(name)
 
 
-def _run(args) -> int:
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="make_all.py", description="make the papers' figures (PNG, PDF) and tables "
+                                 "(Markdown) into a folder")
+    ap.add_argument("--out", default="figures", help="output folder (default: figures)")
+    ap.add_argument("--only", action="append", default=[], metavar="NAME",
+                    help="make only this figure (repeatable): kuroda_fig2 … kuroda_fig5, katayama_fig3, "
+                         "katayama_table1, timing, ph_quintic_lcg")
+    ap.add_argument("--quiet", action="store_true", help="no progress output")
+    args = ap.parse_args(argv)
     from figures import run_all
 
-    results = run_all(args.out, names=args.only or None, progress=_Progress(args.quiet))
+    from symspiral.errors import SymspiralError
+
+    try:
+        results = run_all(args.out, names=args.only or None, progress=_Progress(args.quiet))
+    except SymspiralError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"error: cannot write into {args.out}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     for r in results:
         for path in r.files:
             print(path)
     return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
