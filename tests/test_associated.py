@@ -96,7 +96,7 @@ def test_evolute_json_round_trip(example):
     back = ss.Spline.from_json(ev.to_json())
     s = np.linspace(0, ev.length, 777)
     assert np.array_equal(back.position(s), ev.position(s))
-    assert json.loads(ev.to_json())["format"] == "symspiral.core.spline/1"
+    assert json.loads(ev.to_json())["format"] == "symspiral.spline/1"
 
 
 def test_merged_spans_keep_a_simple_knot():

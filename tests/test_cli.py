@@ -29,7 +29,7 @@ def test_solve_csv_to_stdout(csv_file):
     d = json.loads(r.stdout)
     for key in ("points", "multiplicity", "rho", "ds", "theta", "segments", "iterations", "residual", "converged"):
         assert key in d
-    assert d["format"] == "symspiral.core.spline/1" and d["converged"]
+    assert d["format"] == "symspiral.spline/1" and d["converged"]
     assert np.allclose(d["points"], pts)
     assert [s["family"] for s in d["segments"]] == ["logspiral"] * 9
 

@@ -172,7 +172,7 @@ def test_cli_export_formats(spline_file, tmp_path, fmt, capsys):
     elif fmt == "dxf":
         assert len(list(ezdxf.readfile(str(out)).modelspace().query("SPLINE"))) == 1
     else:
-        assert json.loads(text)["format"] == "symspiral.core.spline/1"
+        assert json.loads(text)["format"] == "symspiral.spline/1"
     err = capsys.readouterr().err
     assert (fmt == "json" and err == "") or "max deviation" in err
 
@@ -183,7 +183,7 @@ def test_cli_export_formats(spline_file, tmp_path, fmt, capsys):
         (None, [], "cannot read"),
         ("not json", [], "not valid JSON"),
         ('{"format": "other"}', [], "not a symspiral spline"),
-        ('{"format": "symspiral.core.spline/1", "points": [[0, 0], [1, 0]], "rho": [1], "ds": [1], "theta": [0, 1],'
+        ('{"format": "symspiral.spline/1", "points": [[0, 0], [1, 0]], "rho": [1], "ds": [1], "theta": [0, 1],'
          ' "multiplicity": [1, 1]}', [], '"rho" needs sum(multiplicity) = 2 values'),
         (None, ["--tol", "-1"], "--tol"),
         (None, ["--format", "png"], "invalid choice"),

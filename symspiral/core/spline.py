@@ -20,7 +20,7 @@ from symspiral.errors import InputError
 
 __all__ = ["Spline", "FORMAT"]
 
-FORMAT = "symspiral.core.spline/1"
+FORMAT = "symspiral.spline/1"
 
 
 def _family_key(seg: dict) -> str:

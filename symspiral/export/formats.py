@@ -6,7 +6,7 @@
   ``ezdxf``: the rational cubic Bézier pieces of :func:`symspiral.export.rational.rational_approximation`
   joined with triple interior knots (C0 in the knot vector, G1/G2 in the geometry), the knot values
   the source's parameter (arclength for a spline) at the piece ends.
-* **JSON** — the spline itself (``"format": "symspiral.core.spline/1"``), exact.
+* **JSON** — the spline itself (``"format": "symspiral.spline/1"``), exact.
 
 Every approximate format reports what it achieved: the functions return the text and the
 :class:`~symspiral.export.rational.BezierApproximation` (max distance and radius deviation, measured
@@ -101,7 +101,7 @@ def to_dxf(curve, tol: float = 1e-6) -> Tuple[str, BezierApproximation]:
 
 
 def to_json(spline) -> str:
-    """The spline's own JSON (exact; ``symspiral.core.spline/1``)."""
+    """The spline's own JSON (exact; ``symspiral.spline/1``)."""
     if not hasattr(spline, "to_json"):
         raise InputError("JSON export writes a Spline; approximate an associated curve first (.approximate(tol))")
     return spline.to_json(indent=1)
