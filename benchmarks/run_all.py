@@ -19,6 +19,12 @@ if __name__ == "__main__":
     g = ap.add_mutually_exclusive_group()
     g.add_argument("--quick", action="store_true", help="shorter run (scaling stops at 10,000 points)")
     g.add_argument("--huge", action="store_true", help="also n = 1,000,000")
-    ap.add_argument("--out", default=str(Path(__file__).parent / "results"))
+    ap.add_argument("--out", default=None, metavar="DIR",
+                    help="results folder (default: a new folder under benchmarks/results, named on stderr)")
     a = ap.parse_args()
-    run_benchmarks("quick" if a.quick else "huge" if a.huge else "full", out=a.out)
+    try:
+        run_benchmarks("quick" if a.quick else "huge" if a.huge else "full", out=a.out)
+    except MemoryError:
+        print("error: the benchmark ran out of memory; the parts finished so far are in the results folder",
+              file=sys.stderr)
+        sys.exit(2)

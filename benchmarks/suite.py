@@ -503,11 +503,19 @@ def plot_results(res: dict, path: Path) -> None:
     plt.close(fig)
 
 
+def _partial(res, machine, t0, mode, out) -> None:
+    """The parts finished so far, written at once (a later part that fails loses nothing)."""
+    (out / f"partial-{mode}.md").write_text(report_markdown(res, machine, time.perf_counter() - t0, mode))
+
+
 def run_benchmarks(mode: str = "full", out: str | os.PathLike | None = None, parts=("a", "b", "c", "d"),
                    echo=print) -> dict:
     """Run the suite; ``mode`` is "full", "quick" (scaling stops at 10,000) or "smoke" (seconds)."""
     t0 = time.perf_counter()
-    out = Path(out) if out is not None else Path("benchmarks") / "results"
+    if out is None:  # a new folder beside this script, named on stderr (never the caller's working folder)
+        out = Path(__file__).resolve().parent / "results" / _dt.datetime.now().strftime("run-%Y%m%d-%H%M%S")
+        print(f"results in {out}", file=sys.stderr)
+    out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     res: dict = {"date": _dt.datetime.now().strftime("%Y-%m-%d %H:%M")}
     machine = machine_info()
@@ -519,20 +527,24 @@ def run_benchmarks(mode: str = "full", out: str | os.PathLike | None = None, par
             res["solves"] = bench_solves(sizes=(7,) if smoke else (7, 50), budget=budget,
                                          backends=["numpy"] if smoke else None)
             echo("a. solves done")
+            _partial(res, machine, t0, mode, out)
         if "b" in parts:
             sizes = (10, 100) if smoke else ((10, 100, 1000, 10_000) if quick else
                                              (10, 100, 1000, 10_000, 100_000) + ((1_000_000,) if mode == "huge" else ()))
             res["scaling"] = bench_scaling(sizes=sizes, backend="numpy" if smoke else "c", budget=budget,
                                            peers=not smoke, hybr_max=100 if quick else 1000)
             echo("b. scaling done")
+            _partial(res, machine, t0, mode, out)
         if "c" in parts:
             res["kernels"] = bench_kernels(m=2000 if smoke else (20_000 if quick else 100_000), budget=budget,
                                            families=("logspiral",) if smoke else ("logspiral", "clothoid"),
                                            backends=["numpy"] if smoke else None)
             echo("c. kernels done")
+            _partial(res, machine, t0, mode, out)
         if "d" in parts and not smoke:
             res["verify"] = bench_verify(dps_list=(30, 50) if quick else (30, 50, 100))
             echo("d. verification done")
+            _partial(res, machine, t0, mode, out)
     elapsed = time.perf_counter() - t0
     md = report_markdown(res, machine, elapsed, mode)
     stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")

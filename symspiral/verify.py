@@ -140,6 +140,7 @@ class VerifyReport:
     failures: tuple = ()
     unknowns: tuple = ()
     solution: tuple = field(default=(), repr=False)
+    stage: str = "done"
 
     def to_dict(self) -> dict:
         """Plain data (JSON-ready): floats, strings, the solution as decimal strings of ``dps`` digits."""
@@ -165,6 +166,7 @@ class VerifyReport:
             "quadrature_error": self.quadrature_error,
             "message": self.message,
             "failures": list(self.failures),
+            "stage": self.stage,
             "solution": {k: mp.nstr(v, self.dps, strip_zeros=False) for k, v in zip(self.unknowns, self.solution)},
         }
 
@@ -557,7 +559,7 @@ def _linear_step(J: dict, f, shape, col_scale, method: str):
 
 
 def _newton_mp(hp: _HighPrecisionSystem, u0, dps: int, maxiter: int, col_scale, method: str = "banded",
-               first: Optional[tuple] = None):
+               first: Optional[tuple] = None, callback: Optional[Callable] = None):
     """Newton in mpmath from ``u0``: LU for square systems, the scaled minimum-norm step otherwise.
 
     The one Newton of :func:`symspiral.numeric.newton.newton` on numpy arrays of mpmath numbers, with
@@ -585,7 +587,8 @@ def _newton_mp(hp: _HighPrecisionSystem, u0, dps: int, maxiter: int, col_scale, 
         return np.array(f, dtype=object), J
 
     res = newton(fun, np.array(list(u0), dtype=object), tol=mp.mpf(10) ** (-dps), maxiter=maxiter,
-                 solver=_MpStep((m, N), col_scale, method), eps=mp.eps, sqrt=mp.sqrt, lm=False, max_polish=0)
+                 solver=_MpStep((m, N), col_scale, method), eps=mp.eps, sqrt=mp.sqrt, lm=False, max_polish=0,
+                 callback=None if callback is None else (lambda it, x, r: callback(it, r)))
     u = list(res.x)
     f, J = hp.evaluate(u)
     message = "" if res.converged else (
@@ -753,6 +756,8 @@ def verify(
     raise_on_failure: bool = False,
     method: str = "banded",
     engine: str = "auto",
+    progress: Optional[Callable[[str], None]] = None,
+    timeout: Optional[float] = None,
 ) -> VerifyReport:
     """Check a double-precision spline solution in mpmath, and optionally certify it.
 
@@ -783,6 +788,12 @@ def verify(
     engine : {"auto", "arb", "mpmath"}
         Interval arithmetic of the banded certificate: Arb balls through python-flint
         (``symspiral[certify]``), mpmath ``iv``, or Arb when installed.
+    progress : callable, optional
+        ``progress(text)`` at each stage: the evaluation of the system, every Newton step (its
+        residual), the certificate.
+    timeout : float, optional
+        Seconds (wall clock) after which verification stops at the next stage boundary or Newton
+        step; the report then says the stage reached (``report.stage``) and is not verified.
 
     Returns
     -------
@@ -813,6 +824,65 @@ def verify(
 
     engine = resolve_engine(engine)
     dps = int(dps)
+    if timeout is not None:
+        timeout = real(timeout, "timeout")
+        if not timeout > 0:
+            raise InputError(f"timeout must be a positive number of seconds, not {timeout:g}")
+    clock = _Clock(progress, timeout)
+    try:
+        return _verify(spline, dps, certify, maxiter, min_digits, raise_on_failure, method, engine, clock)
+    except _Stopped as stop:
+        report = VerifyReport(
+            dps=dps, iterations=clock.steps, residual_history=tuple(clock.history),
+            residual=clock.history[-1] if clock.history else float("nan"), converged=False, digits=None,
+            digits_per_unknown={}, certified=False, box_radius=None, uniqueness_radius=None, certified_digits=None,
+            verified=False, message=str(stop), failures=(str(stop),), square=clock.square,
+            n_equations=clock.shape[0], n_unknowns=clock.shape[1], min_digits=float(min_digits), stage=clock.stage)
+        if raise_on_failure:
+            raise VerificationError(str(stop), report=report) from None
+        return report
+
+
+class _Stopped(Exception):
+    """Verification stopped by its time limit."""
+
+
+class _Clock:
+    """Stages, progress reports and the time limit of one verification."""
+
+    def __init__(self, progress, timeout):
+        import time
+
+        self.progress, self.timeout = progress, timeout
+        self.t0 = time.monotonic()
+        self.stage, self.steps, self.history = "start", 0, []
+        self.square, self.shape = True, (0, 0)
+
+    def enter(self, stage: str, text: str = "") -> None:
+        self.stage = stage
+        self.check()
+        if self.progress is not None:
+            self.progress(text or stage)
+
+    def step(self, it, residual) -> None:
+        self.steps = int(it)
+        self.history.append(float(residual))
+        if self.progress is not None:
+            self.progress(f"Newton step {it}: residual {float(residual):.2e}")
+        self.check()
+
+    def check(self) -> None:
+        import time
+
+        if self.timeout is not None and time.monotonic() - self.t0 > self.timeout:
+            raise _Stopped(f"stopped by the time limit of {self.timeout:g} s during {self.stage} "
+                           f"(after {self.steps} Newton step(s))")
+
+
+def _verify(spline, dps, certify, maxiter, min_digits, raise_on_failure, method, engine, clock):
+    from mpmath import iv, mp
+
+    clock.enter("set-up", "building the high-precision system")
     system = _system_of(spline)
     names = system.layout.names
     m, N = system.shape
@@ -836,7 +906,10 @@ def verify(
         if not mismatch <= 1e-9 * (1.0 + float(np.max(np.abs(fd), initial=0.0))):
             raise InputError(f"the mpmath system disagrees with the double-precision one by {mismatch:.2e} "
                              f"at the stored solution: the derived kernels are out of step")
-        u, f, J, hist, iterations, converged, message = _newton_mp(hp, u0, dps, maxiter, col_scale, method, first=(f0, J0))
+        clock.square, clock.shape = square, (m, N)
+        clock.enter("Newton", f"mpmath Newton at {dps} digits ({m} equations, {N} unknowns)")
+        u, f, J, hist, iterations, converged, message = _newton_mp(hp, u0, dps, maxiter, col_scale, method,
+                                                                   first=(f0, J0), callback=clock.step)
         quad_err = _QUAD.error
         quad_bad = converged and quad_err > 10.0 ** (-dps)
         converged = converged and not quad_bad
@@ -872,6 +945,7 @@ def verify(
                 iv_prec = mp.prec
                 old = iv.prec
                 iv.prec = iv_prec
+                clock.enter("certificate", f"certificate ({method}, {engine} intervals)")
                 try:
                     radii = [r for r in (1e-8, 10.0 ** (-(dps // 2)), 10.0 ** (-(dps - 8))) if r > 10.0 ** (-dps)]
                     r, K = _krawczyk(hp, u, w, radii, method=method, engine=engine)

@@ -325,3 +325,43 @@ def test_cli_selects_method_and_engine(tmp_path, capsys, ellipse_spline):
     with pytest.raises(SystemExit) as exc:  # a usage error: one line on stderr, exit 2
         main(["verify", str(path), "--method", "sparse"])
     assert exc.value.code == 2 and "--method" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------- progress and limits
+def test_progress_reports_each_stage_and_newton_step():
+    import symspiral as ss
+
+    a = np.linspace(0.0, 3.0, 30)
+    sp = ss.interpolate(np.c_[np.cos(a), np.sin(a)] * np.exp(0.2 * a)[:, None])
+    seen = []
+    rep = ss.verify(sp, dps=40, certify=True, progress=seen.append)
+    assert rep.verified and rep.stage == "done"
+    assert seen[0].startswith("building") and any(t.startswith("mpmath Newton") for t in seen)
+    steps = [t for t in seen if t.startswith("Newton step")]
+    assert len(steps) == rep.iterations + 1  # the start and every step taken
+    assert any(t.startswith("certificate") for t in seen)
+
+
+def test_timeout_reports_the_stage_reached(tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    import symspiral as ss
+
+    a = np.linspace(0.0, 3.0, 200)
+    sp = ss.interpolate(np.c_[np.cos(a), np.sin(a)] * np.exp(0.2 * a)[:, None])
+    rep = ss.verify(sp, dps=50, certify=True, timeout=1e-9)
+    assert not rep.verified and rep.stage != "done" and "time limit" in rep.failures[0]
+    f = tmp_path / "s.json"
+    f.write_text(sp.to_json())
+    r = subprocess.run([sys.executable, "-m", "symspiral", "verify", str(f), "--certify", "--timeout", "1e-9",
+                        "--progress"], capture_output=True, text=True)
+    assert r.returncode == 4
+    out = json.loads(r.stdout)
+    assert out["stage"] != "done" and not out["verified"]
+    errors = [ln for ln in r.stderr.splitlines() if ln.startswith("error:")]
+    assert len(errors) == 1 and "time limit" in errors[0]
+    assert all(ln.startswith(("verify:", "error:")) for ln in r.stderr.splitlines())
+    with pytest.raises(ss.InputError):
+        ss.verify(sp, timeout=-1)

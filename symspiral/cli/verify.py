@@ -29,6 +29,10 @@ def register(sub) -> None:
     s.add_argument("--maxiter", type=int, default=20, help="mpmath Newton step cap (default 20)")
     s.add_argument("--method", choices=("banded", "dense"), default="banded",
                    help="linear algebra: banded (linear cost, default) or dense (cubic; the reference)")
+    s.add_argument("--timeout", type=float, default=None, metavar="SECONDS",
+                   help="stop after this many seconds; the report says the stage reached (exit 4)")
+    s.add_argument("--progress", action="store_true",
+                   help="report each stage and Newton step on stderr (large splines take a while)")
     s.add_argument("--engine", choices=("auto", "arb", "mpmath"), default="auto",
                    help="interval arithmetic of the certificate: Arb (python-flint) when installed, or mpmath")
     s.set_defaults(func=_run)
@@ -40,8 +44,12 @@ def _run(args: argparse.Namespace) -> int:
     from symspiral.verify import verify
 
     spline = read_spline(args.spline)
+    def show(text):
+        print(f"verify: {text}", file=sys.stderr, flush=True)
+
     report = verify(spline, dps=args.dps, certify=args.certify, maxiter=args.maxiter, min_digits=args.min_digits,
-                    method=args.method, engine=args.engine)
+                    method=args.method, engine=args.engine, timeout=args.timeout,
+                    progress=show if args.progress else None)
     sys.stdout.write(json.dumps(report.to_dict(), indent=2) + "\n")
     sys.stdout.flush()
     if not report.verified:
