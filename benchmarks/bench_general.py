@@ -95,10 +95,12 @@ def bench_hybr(n=50, rounds=5):
     p = spiral(n)
     h = hybr_solver(p)
     ts, th = [], []
-    for _ in range(rounds):
+    ss.interpolate(p)
+    for _ in range(rounds):  # interleaved; 20 solves per round (one is near the timer's resolution)
         t = time.process_time()
-        ss.interpolate(p)
-        ts.append(time.process_time() - t)
+        for _ in range(20):
+            ss.interpolate(p)
+        ts.append((time.process_time() - t) / 20)
         t = time.process_time()
         h()
         th.append(time.process_time() - t)
