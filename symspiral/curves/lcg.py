@@ -172,7 +172,7 @@ def generic_kernel() -> Callable:
     syms = sp.symbols("x1:5 y1:5")
     rep = {sp.diff(X, t, k): syms[k - 1] for k in range(4, 0, -1)}
     rep.update({sp.diff(Y, t, k): syms[3 + k] for k in range(4, 0, -1)})
-    exprs = [sp.sympify(e).subs(rep) for e in (kappa, k_s, k_ss)]
+    exprs = [sp.sympify(e, strict=True).subs(rep) for e in (kappa, k_s, k_ss)]
     # eq. (10) as printed, for the record: (det(Q',Q''') Q'.Q' - 3 det(Q',Q'') Q'.Q'') / |Q'|^6
     x1, x2, x3, x4, y1, y2, y3, y4 = syms
     eq10 = ((x1 * y3 - y1 * x3) * (x1**2 + y1**2) - 3 * (x1 * y2 - y1 * x2) * (x1 * x2 + y1 * y2)) / (

@@ -247,7 +247,7 @@ def _kernels() -> SimpleNamespace:
     z = {D.v0: 0}
 
     def lam(expr, extra=()):
-        return sp.lambdify(args + tuple(extra), sp.sympify(expr).subs(z), modules="numpy")
+        return sp.lambdify(args + tuple(extra), sp.sympify(expr, strict=True).subs(z), modules="numpy")
 
     ctrl = [lam(sp.Matrix(D.ctrl).T)]
     a, b, c = D.quadratic

@@ -153,7 +153,7 @@ class SegmentDerivation:
         subs = {self.symbols[k]: sp.Float(v, 30) if isinstance(v, float) else v for k, v in values.items()}
         # substitute first: the stable functions take their limits at removable singularities
         # (logdiv(a, a) = 1/a) before anything is rewritten into 0/0
-        return plain(sp.sympify(expr).subs(subs)).evalf(30)
+        return plain(sp.sympify(expr, strict=True).subs(subs)).evalf(30)  # strict: a string is refused, never run
 
 
 def _sample_points(rng: random.Random, d: SegmentDerivation, k: int = 5):
@@ -275,14 +275,14 @@ def derive(family: Family | str) -> SegmentDerivation:
     S = dict(t=t, a=A, b=B, L=L, theta_a=theta_a, theta_b=theta_b, dx=dx, dy=dy)
     sa, sb = (_ap, _bp) if fam.positive_only else (A, B)
     if fam.radius is not None:
-        radius = sp.sympify(fam.radius(t, sa, sb))
+        radius = sp.sympify(fam.radius(t, sa, sb), strict=True)
         curvature = 1 / radius
     else:
-        curvature = sp.sympify(fam.curvature(t, sa, sb))
+        curvature = sp.sympify(fam.curvature(t, sa, sb), strict=True)
         radius = 1 / curvature
 
     if fam.heading is not None:
-        heading = sp.sympify(fam.heading(t, sa, sb, L))
+        heading = sp.sympify(fam.heading(t, sa, sb, L), strict=True)
     else:
         heading = _integrate_heading(curvature.subs({sa: A, sb: B}), S)
         if heading is None:
