@@ -9,23 +9,44 @@ from symspiral.diagnostics import LENGTH_RATIO, loop_warnings, span_turning
 PATH3 = np.array([(233, 144), (341, 138), (386, 72), (443, 141), (467, 231), (377, 333)], float)
 
 
-def test_path3_with_the_cubic_end_tangents_loops_and_is_reported():
-    s = ss.interpolate(PATH3, kind="clothoid")  # end tangents of the cubic (the default)
-    assert s.converged
+def _looping_clothoid_spline():
+    """An exact clothoid span turning 3π (κ from 0.2 to 1.0 over L = 14), as a Spline: a loop."""
+    from scipy.integrate import quad
+
+    ka, kb, L = 0.2, 1.0, 14.0
+    th = lambda t: L * (ka * t + (kb - ka) * t * t / 2)  # noqa: E731
+    x = L * quad(lambda t: np.cos(th(t)), 0, 1, limit=200, epsabs=1e-13)[0]
+    y = L * quad(lambda t: np.sin(th(t)), 0, 1, limit=200, epsabs=1e-13)[0]
+    return ss.Spline(points=np.array([[0.0, 0.0], [x, y]]), rho=np.array([1 / ka, 1 / kb]), kappa=np.array([ka, kb]),
+                     ds=np.array([L]), theta=np.array([0.0, th(1.0)]), multiplicity=(1, 1), families=("clothoid",))
+
+
+def test_a_looping_span_is_reported():
+    s = _looping_clothoid_spline()
     w = loop_warnings(s)
-    named = sorted(int(m.split()[1]) for m in w)
-    ratio = s.ds / np.hypot(*np.diff(PATH3, axis=0).T)
-    expected = np.flatnonzero((ratio > LENGTH_RATIO) | (span_turning(s) > 2 * np.pi))
-    assert named == list(expected) and len(named) >= 1
-    assert all("loops" in m and "turns" in m for m in w)
+    chord = float(np.hypot(*s.points[1]))
+    assert s.ds[0] / chord > LENGTH_RATIO and span_turning(s)[0] > 2 * np.pi
+    assert len(w) == 1 and "loops" in w[0] and "turns" in w[0]
     assert s.warnings == tuple(w)
+
+
+def test_path3_with_the_cubic_end_tangents_is_fair():
+    """libspiro's path3 with the cubic's end tangents: Newton from the cubic start loops (the iteration
+    is ended by the watch) and the continuation from the free-ended solution finds a fair spline with
+    the same end tangents, no longer than the free one by much and without loop warnings."""
+    s = ss.interpolate(PATH3, kind="clothoid")  # end tangents of the cubic (the default)
+    free = ss.interpolate(PATH3, kind="clothoid", end_tangents="free")
+    assert s.converged and s.warnings == ()
+    assert s.length < 1.1 * free.length
+    ratio = s.ds / np.hypot(*np.diff(PATH3, axis=0).T)
+    assert np.all(ratio < LENGTH_RATIO) and np.all(span_turning(s) < 2 * np.pi)
 
 
 def test_path3_free_ended_is_fair():
     s = ss.interpolate(PATH3, kind="clothoid", end_tangents="free")
     assert s.converged and s.warnings == ()
-    # and it is much shorter than the looping solution
-    assert s.length < 0.7 * ss.interpolate(PATH3, kind="clothoid").length
+    # and far shorter than the looping solution (length 940) the iteration used to accept
+    assert s.length < 0.7 * 940
 
 
 def test_turning_of_clothoid_spans_is_the_integral_of_abs_curvature():

@@ -219,3 +219,15 @@ def test_pins_of_a_solutions_own_values_are_solved():
         got = {"radii": sp.rho[j], "curvatures": 1.0 / sp.rho[j], "tangents": sp.theta[j]}[what]
         assert sp.converged and abs(got - value) <= 1e-10 * max(1.0, abs(value)), (done, what, j)
         done += 1
+
+
+def test_a_hopeless_newton_ends_early_and_says_why():
+    """3.3 rad of turning per span from the cubic start: no spline is found; the watch ends the
+    iteration long before the cap, naming what went wrong (a stall, a collapsing radius, a loop)."""
+    lam = np.linspace(0, 30, 10)
+    p = np.c_[np.cos(lam), np.sin(lam)] * np.exp(0.1 * lam)[:, None]
+    with pytest.raises(ss.ConvergenceError) as err:
+        ss.interpolate(p, maxiter=200)
+    msg = str(err.value)
+    assert any(w in msg for w in ("stalls", "collapses", "looping")), msg
+    assert err.value.result.iterations < 200

@@ -81,12 +81,60 @@ def _explain_singular(system, J) -> str:
     ) + ". Remove or change one of these constraints."
 
 
-def _newton_on(problem: Problem, system, start, *, tol, maxiter, callback) -> NewtonResult:
-    """The general Newton on one problem's system (full or reduced formulation)."""
-    def cb(it, x, r):
-        callback(it, problem.to_data_units(x) if problem.formulation == "full" else x, r)
+class _Lost(Exception):
+    """Newton is lost: the watch below says where."""
 
-    cb = cb if callback is not None else None
+    def __init__(self, message, x, r, history):
+        super().__init__(message)
+        self.x, self.r, self.history = x, r, history
+
+
+#: Newton watch: residual progress over this many steps, the collapse and loop thresholds
+STALL_STEPS, STALL_RATIO = 12, 0.9
+COLLAPSE = 1e-9  # a radius below this times the mean chord
+LOOP_RATIO = 100.0  # a span longer than this many chords
+
+
+def _watch(problem: Problem, system):
+    """A Newton callback that ends a hopeless iteration with a message saying which and where: the
+    residual has not fallen by 10 % over 12 steps, a radius next to a radius-family span collapses to
+    zero, or a span grows past 100 chords (the iteration is looping)."""
+    lay = problem.layout
+    hist: list = []
+    locked = system.sign_locked()[: lay.K + 1] & ~lay.is_kappa
+    chord = system.chord
+    mean = float(np.mean(chord)) if len(chord) else 1.0
+    ds_cols = lay.ds(np.arange(lay.n))
+
+    def watch(it, x, r):
+        hist.append(float(r))
+        if len(hist) > STALL_STEPS and hist[-1] > STALL_RATIO * hist[-1 - STALL_STEPS] and hist[-1] > 1e-8:
+            raise _Lost(f"Newton stalls: the residual fell only from {hist[-1 - STALL_STEPS]:.2e} to {hist[-1]:.2e} "
+                        f"over the last {STALL_STEPS} steps", x, r, hist)
+        knots = np.abs(x[: lay.K + 1])
+        small = np.flatnonzero(locked & (knots < COLLAPSE * mean))
+        if len(small):
+            raise _Lost(f"the radius at knot {int(small[0])} collapses to zero", x, r, hist)
+        long = np.flatnonzero(x[ds_cols] > LOOP_RATIO * chord)
+        if len(long):
+            i = int(long[0])
+            raise _Lost(f"span {i} grows to {float(x[ds_cols[i]] / chord[i]):.0f} times its chord: the iteration "
+                        f"is looping", x, r, hist)
+
+    return watch
+
+
+def _newton_on(problem: Problem, system, start, *, tol, maxiter, callback) -> NewtonResult:
+    """The general Newton on one problem's system (full or reduced formulation), watched
+    (:func:`_watch`) so a hopeless iteration ends early with a message."""
+    watch = _watch(problem, system) if problem.formulation == "full" else None
+
+    def cb(it, x, r):
+        if watch is not None:
+            watch(it, x, r)
+        if callback is not None:
+            callback(it, problem.to_data_units(x) if problem.formulation == "full" else x, r)
+
     try:
         if problem.formulation == "reduced":
             from .reduced import ReducedSystem
@@ -94,11 +142,14 @@ def _newton_on(problem: Problem, system, start, *, tol, maxiter, callback) -> Ne
             red = ReducedSystem(system)
             res = newton(red.evaluate, red.reduce(start), tol=tol, maxiter=maxiter,
                          solver=SparseStep(red.column_scale(float(np.mean(system.chord)))),
-                         sign_locked=red.sign_locked(), callback=cb)
+                         sign_locked=red.sign_locked(), callback=callback and cb)
             res.x = red.expand(res.x)
             return res
         return newton(system.evaluate, start, tol=tol, maxiter=maxiter, solver=SparseStep(system.column_scale()),
                       sign_locked=system.sign_locked(), callback=cb)
+    except _Lost as lost:
+        return NewtonResult(np.array(lost.x, float), False, len(lost.history) - 1, float(lost.r), list(lost.history),
+                            str(lost))
     except SingularJacobian as exc:
         if exc.x is None or np.array_equal(exc.x, start):
             _, J0 = system.evaluate(start)  # singular at the start: the equations themselves are dependent
