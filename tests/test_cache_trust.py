@@ -109,3 +109,49 @@ def test_cache_path_that_is_a_file_is_not_used(tmp_path, monkeypatch):
     monkeypatch.setattr(cbuild, "_FOLDERS", {})
     with pytest.warns(cbuild.CacheWarning, match="not a folder"):
         assert cbuild.cache_folder() != f
+
+
+def test_whole_solve_module_and_manifests_are_trusted_only_as_built(tmp_path):
+    """The compiled whole-solve module is loaded only when its file is the one recorded at its build
+    (a flipped byte means a rebuild, never a load); a kernel manifest that others may write is ignored."""
+    import os
+    import subprocess
+    import sys
+
+    from symspiral.numeric.cbuild import find_compiler
+
+    if find_compiler() is None:
+        pytest.skip("no C compiler")
+    cache = tmp_path / "cache"
+    env = dict(os.environ, SYMSPIRAL_CACHE=str(cache))
+    code = ("import numpy as np, symspiral as ss\n"
+            "from symspiral.codegen.whole_solve import compiled_available\n"
+            "a = np.linspace(0, 2, 7)\n"
+            "sp = ss.interpolate(np.c_[np.cos(a), np.sin(a)] * np.exp(0.3 * a)[:, None])\n"
+            "sp.position(np.linspace(0, sp.length, 3))\n"  # the curve kernel: recorded in a manifest
+            "print(compiled_available()[0], sp.converged)")
+    first = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert first.returncode == 0, first.stderr
+    assert first.stdout.split() == ["True", "True"]
+    (mod,) = [p for p in cache.glob("_symspiral_whole_*") if p.suffix not in (".c", ".sha256")]
+    data = bytearray(mod.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    mod.write_bytes(bytes(data))
+    second = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert second.returncode == 0, second.stderr
+    assert second.stdout.split() == ["True", "True"]
+    assert mod.read_bytes() != bytes(data)  # rebuilt, not loaded
+    manifests = list(cache.glob("manifest-*.json"))
+    assert manifests
+    from symspiral.codegen import store
+
+    os.environ["SYMSPIRAL_CACHE"] = str(cache)
+    try:
+        store.fingerprint.cache_clear()
+        assert store.lookup("family logspiral") is not None  # trusted as written
+        for m in manifests:
+            os.chmod(m, 0o666)
+        assert store.lookup("family logspiral") is None  # others may write it: ignored
+    finally:
+        del os.environ["SYMSPIRAL_CACHE"]
+        store.fingerprint.cache_clear()

@@ -19,10 +19,12 @@ import hashlib
 import json
 import os
 import platform
+import stat
 import sys
 from pathlib import Path
 
-from ..numeric.cbuild import CFLAGS, GENERATOR_VERSION, _compiler_id, _ident, cache_dir, find_compiler
+from ..numeric.cbuild import (CFLAGS, GENERATOR_VERSION, _compiler_id, _ident, _private_to_user, cache_folder,
+                              find_compiler, trusted_library)
 
 __all__ = ["fingerprint", "lookup", "record", "file_sha256", "package_declared"]
 
@@ -52,7 +54,7 @@ def file_sha256(path) -> str:
 
 
 def _manifest_path(name: str) -> Path:
-    return cache_dir() / f"manifest-{fingerprint()[:20]}-{_ident(name)}.json"
+    return cache_folder() / f"manifest-{fingerprint()[:20]}-{_ident(name)}.json"
 
 
 def package_declared(func) -> bool:
@@ -66,8 +68,9 @@ def lookup(name: str) -> dict | None:
     it names present and unchanged; else None."""
     try:
         path = _manifest_path(name)
-        if not path.is_file():
-            return None
+        st = os.lstat(path) if os.path.lexists(path) else None
+        if st is None or not stat.S_ISREG(st.st_mode) or not _private_to_user(st):
+            return None  # missing, or not a private file of this user's: not trusted
         man = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
@@ -75,7 +78,7 @@ def lookup(name: str) -> dict | None:
         return None
     for lib in man.get("libraries", []):
         try:
-            if file_sha256(lib["path"]) != lib["sha256"]:
+            if not trusted_library(lib["path"]) or file_sha256(lib["path"]) != lib["sha256"]:
                 return None
         except (OSError, KeyError, TypeError):
             return None
@@ -90,7 +93,9 @@ def record(name: str, manifest: dict, libraries) -> None:
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(f".tmp{os.getpid()}")
-        tmp.write_text(json.dumps(man), encoding="utf-8")
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(json.dumps(man))
         os.replace(tmp, path)
     except OSError:
         pass  # a read-only cache only costs the next process a derivation

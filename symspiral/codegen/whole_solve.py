@@ -40,7 +40,8 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from ..numeric.cbuild import CompilerNotFound, _compiler_id, cache_dir, find_compiler
+from ..numeric.cbuild import CompilerNotFound, _compiler_id, _digest, _record, cache_folder, find_compiler, \
+    trusted_library
 
 __all__ = [
     "CompiledResult",
@@ -174,9 +175,9 @@ def build_module(family: str = "logspiral"):
     key = build_key(src, cc)
     name = f"_symspiral_whole_{family}"
     suffix = sysconfig.get_config_var("EXT_SUFFIX") or ".so"
-    target = cache_dir() / f"{name}_{key[:24]}{suffix}"
+    target = cache_folder() / f"{name}_{key[:24]}{suffix}"
     defines = [f"-DWS_BUILD_KEY=\"{key}\"", f"-DWS_MODULE_NAME_STR=\"{name}\"", f"-DWS_INIT_FUNC=PyInit_{name}"]
-    if not target.exists():
+    if not trusted_library(target):  # missing, or not the file recorded when it was built: build it
         target.parent.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
             c = Path(tmp) / "whole_solve.c"
@@ -190,7 +191,10 @@ def build_module(family: str = "logspiral"):
                 raise CompilerNotFound(f"C compiler {cc!r} failed to run: {exc}") from exc
             if proc.returncode != 0 or not lib.exists():
                 raise CompilerNotFound(f"C compiler {cc!r} failed on the whole-solve source:\n{proc.stderr[-2000:]}")
+            record = Path(tmp) / "mod.sha256"
+            record.write_text(_digest(lib) + "\n")
             os.replace(c, target.with_suffix(".c"))
+            os.replace(record, _record(target))
             os.replace(lib, target)
     mod = _load(target, name)
     if getattr(mod, "build_key", None) != key:
