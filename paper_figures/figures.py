@@ -158,7 +158,7 @@ def g1_with_cubic_tangents(p, **kw):
     Every interior knot is double (multiplicity 2, eqs. (4)–(5)), which adds one radius unknown per
     interior point; the n+1 tangent constraints make the system square (4n + 1 equations).
     """
-    from symspiral.core.solve import interpolate
+    from symspiral.core.solver import interpolate
     from symspiral.numeric.cubic import cubic_interpolant
 
     p = np.asarray(p, float)
@@ -335,7 +335,7 @@ def kuroda_fig2(out=None, *, keep: bool = False) -> FigureResult:
     (d) keeps the cubic's end tangent at the last point only: merging spans 0 and 1 is a constraint,
     and a G2 spline takes two.
     """
-    from symspiral.core.solve import interpolate
+    from symspiral.core.solver import interpolate
     from symspiral.numeric.cubic import cubic_interpolant
 
     p = points("kuroda_fig2")
@@ -400,7 +400,7 @@ def kuroda_fig2(out=None, *, keep: bool = False) -> FigureResult:
 def kuroda_fig3(out=None, *, keep: bool = False) -> FigureResult:
     """Fig. 3: a G2 log-spiral spline with its evolute (two cusps) and the radius drawn at the points."""
     from symspiral.curves.associated import evolute
-    from symspiral.core.solve import interpolate
+    from symspiral.core.solver import interpolate
 
     p = points("kuroda_fig3")
     sp = interpolate(p)
@@ -442,7 +442,7 @@ def kuroda_fig4(out=None, *, keep: bool = False, tol: float = 1e-3) -> FigureRes
     printed belongs to r − (c + s)T).
     """
     from symspiral.curves.associated import evolute, involute, offset, offset_via_evolute
-    from symspiral.core.solve import interpolate
+    from symspiral.core.solver import interpolate
 
     p = points("kuroda_fig2")
     sp = interpolate(p, end_tangents="free")
@@ -517,7 +517,7 @@ def kuroda_fig5(out=None, *, keep: bool = False) -> FigureResult:
 
     Radius graphs clipped to [−10, 10] (the radius is infinite at the inflection).
     """
-    from symspiral.core.solve import interpolate
+    from symspiral.core.solver import interpolate
     from symspiral.numeric.cubic import cubic_interpolant
 
     p = points("kuroda_fig5")
@@ -559,7 +559,7 @@ def timing(out=None, *, repeats: int = 20, keep: bool = False) -> FigureResult:
     has 5 and 6 correct significant digits (against the converged solution) and the wall time of a
     whole solve (median of ``repeats``), beside the paper's Mathematica figures.
     """
-    from symspiral.core.solve import interpolate
+    from symspiral.core.solver import interpolate
 
     p = points("kuroda_fig2")
     rows = {}

@@ -16,13 +16,13 @@ from .verify import VerifyReport, verify  # a function named like its module: bo
 __version__ = "0.1.0"
 
 _EXPORTS = {
-    "interpolate": "symspiral.core.solve",
+    "interpolate": "symspiral.core.solver",
     "build_problem": "symspiral.core.problem",
-    "solve": "symspiral.core.solve",
-    "solve_many": "symspiral.core.solve",
-    "spline_from_solution": "symspiral.core.solve",
+    "solve": "symspiral.core.solver",
+    "solve_many": "symspiral.core.solver",
+    "spline_from_solution": "symspiral.core.solver",
     "Problem": "symspiral.core.problem",
-    "Solution": "symspiral.core.solve",
+    "Solution": "symspiral.core.solver",
     "interpolate_many": "symspiral.core.batch",
     "Spline": "symspiral.core.spline",
     "derive": "symspiral.symbolic",

@@ -38,3 +38,8 @@ class VerificationError(SymspiralError, RuntimeError):
     def __init__(self, message: str, report=None):
         super().__init__(message)
         self.report = report
+
+
+class LoopWarning(UserWarning):
+    """A converged spline has a span that loops (:func:`symspiral.diagnostics.loop_warnings`): the
+    equations are met, but the curve winds round where a fair one would not."""

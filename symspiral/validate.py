@@ -248,7 +248,7 @@ def check_interpolate_arguments(args: Mapping[str, Any]) -> dict:
     """Check each argument of :func:`symspiral.interpolate` on its own; raise InputError naming the first
     bad one.  ``args`` maps the parameter names to the values given; returns the values to pass on in
     plain form where they differ (the points as a float array, end tangents as two floats)."""
-    from .core.solve import _BACKENDS as BACKENDS
+    from .core.solver import _BACKENDS as BACKENDS
 
     fixes: dict = {}
 

@@ -65,3 +65,24 @@ def test_thresholds_are_parameters():
     assert len(w) == int(np.sum(ratio > np.median(ratio))) and all("times its chord" in m for m in w)
     w = loop_warnings(s, length_ratio=np.inf, max_turning=1.0)
     assert len(w) == int(np.sum(span_turning(s) > 1.0)) and all("rad" in m for m in w)
+
+
+def test_a_loop_never_passes_silently():
+    """interpolate warns (LoopWarning) on a converged looping spline and stays quiet on fair ones; its
+    cheap bound uses the thresholds of symspiral.diagnostics."""
+    import warnings
+
+    import pytest
+
+    from symspiral.core import solver
+    from symspiral.diagnostics import MAX_TURNING
+    from symspiral.errors import LoopWarning
+
+    assert (solver._LENGTH_RATIO, solver._MAX_TURNING) == (LENGTH_RATIO, MAX_TURNING)
+    with pytest.warns(LoopWarning, match="span 0"):
+        solver._warn_loops(_looping_clothoid_spline())
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        solver._warn_loops(ss.interpolate(PATH3, kind="clothoid", end_tangents="free"))
+        a = np.linspace(0, 3, 12)
+        solver._warn_loops(ss.interpolate(np.c_[np.cos(a), np.sin(a)] * np.exp(0.1 * a)[:, None]))

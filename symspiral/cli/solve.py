@@ -139,7 +139,7 @@ class SolveMonitor:
 
 def _solve(args) -> int:
     from symspiral.plot import save_figure
-    from symspiral.core.solve import interpolate
+    from symspiral.core.solver import interpolate
     from symspiral.io import read_points
     from symspiral.io import write_atomic
 
@@ -183,7 +183,18 @@ def _solve(args) -> int:
     # per-iteration reports when asked for, or progress on a solve of the general path; a solve the
     # compiled route covers is one call, far below the second after which progress is shown
     callback = monitor if args.verbose or fast_options(options) is None else None
-    spline = interpolate(pts, tol=args.tol, maxiter=args.maxiter, callback=callback, backend=args.backend, **options)
+    import warnings
+
+    from symspiral.errors import LoopWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", LoopWarning)
+        spline = interpolate(pts, tol=args.tol, maxiter=args.maxiter, callback=callback, backend=args.backend,
+                             **options)
+    for w in caught:  # a converged spline that loops: said, one line each, not a Python warning
+        if issubclass(w.category, LoopWarning):
+            for msg in str(w.message).split("; "):
+                print(f"warning: {msg}", file=sys.stderr)
     monitor.close()
     text = spline.to_json()
     if args.plot:

@@ -6,7 +6,7 @@
 """
 
 from .problem import Frame, Problem, build_problem, check_points, span_families, span_turning, turning_direction
-from .solve import Solution, interpolate, resolve_backend, solve, solve_many, spline_from_solution
+from .solver import Solution, interpolate, resolve_backend, solve, solve_many, spline_from_solution
 from .system import Block, System
 
 __all__ = ["Block", "Frame", "Problem", "Solution", "System", "build_problem", "check_points", "interpolate",

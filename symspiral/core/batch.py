@@ -2,7 +2,7 @@
 
 Each spline's :class:`~symspiral.core.problem.Problem` is built by the same ``build_problem`` as
 :func:`symspiral.interpolate` uses (its checks, end conditions, constraint rows and cubic starting
-values); :func:`symspiral.core.solve.solve_many` then stacks the systems into one block-diagonal
+values); :func:`symspiral.core.solver.solve_many` then stacks the systems into one block-diagonal
 system (:meth:`System.stacked <symspiral.core.system.System.stacked>`): the spans of all splines go through one vectorized kernel call per family and
 per evaluation, constraint rows of one kind through one call, and one sparse (banded) factorization
 gives every spline's Newton step (a block-diagonal matrix decouples, so the minimum-norm step of the
@@ -128,9 +128,9 @@ def _solve_dask(point_sets, *, client, chunk_size, errors, **options):
 # ----------------------------------------------------------------------------- local
 def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
     from .problem import build_problem
-    from .solve import interpolate, resolve_backend, solve_many, spline_from_solution, _failure
+    from .solver import interpolate, resolve_backend, solve_many, spline_from_solution, _failure
 
-    from .solve import _check_option_names
+    from .solver import _check_option_names
 
     options = dict(options)
     raise_on_failure = bool(options.pop("raise_on_failure", False))
@@ -142,7 +142,7 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
     problems, where = [], []
     if backend == "c" and callback is None:
         from .fast import interpolate_many_compiled
-        from .solve import _check_maxiter, _check_tol
+        from .solver import _check_maxiter, _check_tol
 
         tol = _check_tol(solver_opts.get("tol", 1e-12))
         maxiter = _check_maxiter(solver_opts.get("maxiter", 50))

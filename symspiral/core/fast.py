@@ -1,4 +1,4 @@
-"""The compiled route of :func:`~symspiral.core.solve.interpolate` and ``interpolate_many``.
+"""The compiled route of :func:`~symspiral.core.solver.interpolate` and ``interpolate_many``.
 
 Where the options are ones the compiled whole solve covers (:func:`symspiral.codegen.whole_solve.
 compiled_covers`: log-spiral spans, end tangents, pins of tangents, radii and curvatures, merges,

@@ -334,7 +334,7 @@ def _measure(curve: _Associated, sp: Spline, S: np.ndarray, samples: int):
 
 def _solve_through(curve: _Associated, S: np.ndarray):
     """The G2 log-spiral spline through the exact curve's points at S, exact end tangents; or None."""
-    from symspiral.core.solve import interpolate
+    from symspiral.core.solver import interpolate
 
     pts = curve.position(S)
     a0 = float(curve.tangent_angle(np.array([S[0]]))[0])

@@ -10,6 +10,8 @@ iterate it does not bring to convergence continues in the general Newton.
 
 from __future__ import annotations
 
+import functools
+import math
 import warnings
 from dataclasses import dataclass, field
 from typing import Callable, Optional, Sequence
@@ -17,7 +19,7 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 
 from symspiral.core.constraints import Tangent, resolve, row_to_dict
-from ..errors import ConvergenceError, InputError
+from ..errors import ConvergenceError, InputError, LoopWarning
 from ..numeric.newton import NewtonResult, SingularJacobian, SparseStep, newton
 from .problem import Problem, build_problem
 
@@ -339,10 +341,15 @@ def spline_from_solution(sol: Solution):
     )
 
 
-def _check_option_names(options) -> None:
+@functools.lru_cache(maxsize=1)
+def _option_names() -> tuple:
     import inspect
 
-    known = [p for p in inspect.signature(build_problem).parameters if p != "points"]
+    return tuple(p for p in inspect.signature(build_problem).parameters if p != "points")
+
+
+def _check_option_names(options) -> None:
+    known = _option_names()
     bad = sorted(set(options) - set(known))
     if bad:
         raise InputError(f"interpolate got unknown option(s) {', '.join(map(repr, bad))}: the options are "
@@ -359,6 +366,39 @@ def _check_maxiter(maxiter) -> int:
     from ..validate import MAX_ITER, integer
 
     return integer(maxiter, "maxiter", 0, MAX_ITER)
+
+
+_MONOTONE_CURVATURE = ("logspiral", "lac")  # radius families: |κ| between its end values on every span
+_LENGTH_RATIO, _MAX_TURNING = 2.5, 2 * math.pi  # as symspiral.diagnostics (a test checks they agree)
+
+
+def _warn_loops(spline) -> None:
+    """Warn (:class:`~symspiral.errors.LoopWarning`) when a converged spline has a span that loops.
+
+    A cheap bound first: with |κ| between its end values on a span (the built-in families), the
+    turning is at most Δs · max(|κ_a|, |κ_b|); only when that bound or the length ratio exceeds the
+    thresholds is the span measured (:func:`symspiral.diagnostics.loop_warnings`)."""
+    ds = spline.ds
+    fams = set(spline.families)
+    simple = spline.kappa is None and len(spline.rho) == len(ds) + 1 and \
+        all(str(f).split(":")[0] in _MONOTONE_CURVATURE for f in fams)
+    if simple and len(ds) < 64:  # a few spans: plain floats are cheaper than numpy calls
+        pts, rho = spline.points.tolist(), spline.rho.tolist()
+        flagged = False
+        for i, L in enumerate(ds.tolist()):
+            (x0, y0), (x1, y1) = pts[i], pts[i + 1]
+            if L > _LENGTH_RATIO * math.hypot(x1 - x0, y1 - y0) or \
+                    L > _MAX_TURNING * min(abs(rho[i]), abs(rho[i + 1])):
+                flagged = True
+                break
+    elif simple:
+        chord = np.hypot(*np.diff(spline.points, axis=0).T)
+        r = np.abs(spline.rho)
+        flagged = bool(np.any(ds > _LENGTH_RATIO * chord) or np.any(ds > _MAX_TURNING * np.minimum(r[:-1], r[1:])))
+    else:  # curvature knots, double knots or a user family: measure
+        flagged = True
+    if flagged and spline.warnings:
+        warnings.warn("; ".join(spline.warnings), LoopWarning, stacklevel=3)
 
 
 def _failure(spline, sol: Solution):
@@ -460,18 +500,20 @@ def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str =
         raise InputError(f"raise_on_failure must be True or False, not {raise_on_failure!r}")
     if callback is not None and not callable(callback):
         raise InputError(f"callback must be callable, not {callback!r}")
-    start = None
+    start, spline, sol = None, None, None
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore", RuntimeWarning)  # overflow on the way is handled by the line search
         if backend == "c" and callback is None:
             from .fast import interpolate_compiled
 
             spline, start = interpolate_compiled(points, options, tol, maxiter)
-            if spline is not None:
-                return spline
-        problem = build_problem(points, **options)
-        sol = solve(problem, backend=backend, tol=tol, maxiter=maxiter, callback=callback, start=start)
-        spline = spline_from_solution(sol)
-    if not sol.converged and raise_on_failure:
-        raise _failure(spline, sol)
+        if spline is None:
+            problem = build_problem(points, **options)
+            sol = solve(problem, backend=backend, tol=tol, maxiter=maxiter, callback=callback, start=start)
+            spline = spline_from_solution(sol)
+    if sol is not None and not sol.converged:
+        if raise_on_failure:
+            raise _failure(spline, sol)
+        return spline
+    _warn_loops(spline)  # a loop never passes silently
     return spline
