@@ -15,8 +15,6 @@ Usage: python benchmarks/bench_pipeline.py [--quick] [--out benchmarks/results/p
 from __future__ import annotations
 
 import argparse
-import ctypes
-import ctypes.util
 import os
 import platform
 import subprocess
@@ -29,36 +27,10 @@ import numpy as np
 import symspiral
 from symspiral.codegen.whole_solve import _module_or_reason, compiled_available, compiled_solve, compiled_solve_many
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from suite import _Spiro as Spiro  # noqa: E402  (one libspiro binding for every benchmark)
+
 TARGETS = {"10": 1.0, "span": 0.5, "batch_rate": 20000.0}
-
-
-class Spiro:
-    """libspiro's ``run_spiro`` through ctypes ('{', 'c'…, '}': G2 points, open ends)."""
-
-    def __init__(self):
-        self.lib = ctypes.CDLL(ctypes.util.find_library("spiro") or "libspiro.so.1")
-
-        class CP(ctypes.Structure):
-            _fields_ = [("x", ctypes.c_double), ("y", ctypes.c_double), ("ty", ctypes.c_char)]
-
-        self.CP = CP
-        self.lib.run_spiro.restype = ctypes.c_void_p
-        self.lib.run_spiro.argtypes = [ctypes.POINTER(CP), ctypes.c_int]
-        self.lib.free_spiro.argtypes = [ctypes.c_void_p]
-        self.lib.free_spiro.restype = None
-
-    def points(self, p):
-        arr = (self.CP * len(p))()
-        for i, (x, y) in enumerate(p):
-            arr[i].x, arr[i].y, arr[i].ty = float(x), float(y), b"c"
-        arr[0].ty, arr[len(p) - 1].ty = b"{", b"}"
-        return arr
-
-    def solve(self, arr, n):
-        s = self.lib.run_spiro(arr, n)
-        if not s:
-            raise RuntimeError("run_spiro failed")
-        self.lib.free_spiro(s)
 
 
 def spiral_points(npts: int, turns: float = 2.0, b: float = 0.1) -> np.ndarray:
@@ -118,7 +90,7 @@ def main(argv=None):
     if not ok:
         sys.exit(f"compiled whole solve unavailable: {why}")
     try:
-        spiro = Spiro()
+        spiro = Spiro()  # the suite's binding (suite.py beside this script)
     except OSError as exc:
         sys.exit(f"libspiro not loadable ({exc}); on Debian: apt-get install libspiro1")
     mod = _module_or_reason("logspiral")[0]
