@@ -88,13 +88,14 @@ def _fast_options(options: dict) -> Optional[dict]:
 
 
 def _frame(p: np.ndarray):
-    """Centre of the bounding box and a power of two near the extent (as ``Frame.of``)."""
-    lo, hi = p.min(axis=0).tolist(), p.max(axis=0).tolist()
-    cx, cy = lo[0] / 2 + hi[0] / 2, lo[1] / 2 + hi[1] / 2
-    extent = max(hi[0] / 2 - lo[0] / 2, hi[1] / 2 - lo[1] / 2)
-    if not (extent > 0 and math.isfinite(extent)):
+    """``(centre, scale)`` of :meth:`Frame.of <symspiral.core.problem.Frame.of>`, or None for points
+    without a finite, positive extent (the general path names what is wrong with them)."""
+    from .problem import Frame
+
+    f = Frame.of(p)
+    if not (np.isfinite(f.centre).all() and np.ptp(p, axis=0).max() > 0):  # a nan or inf reaches the centre
         return None
-    return np.array([cx, cy]), math.ldexp(1.0, math.frexp(extent)[1] + 1)
+    return f.centre, f.scale
 
 
 def _scaled(opts: dict, h: float) -> dict:

@@ -219,11 +219,10 @@ class Frame:
 
     @classmethod
     def of(cls, p: np.ndarray) -> "Frame":
-        lo, hi = p.min(axis=0), p.max(axis=0)
-        centre = lo / 2 + hi / 2
-        extent = float(np.max(hi / 2 - lo / 2))  # half the extent: never overflows
-        _, e = math.frexp(extent)
-        return cls(centre, math.ldexp(1.0, e + 1))
+        lo, hi = p.min(axis=0).tolist(), p.max(axis=0).tolist()  # two coordinates: plain floats
+        centre = np.array([lo[0] / 2 + hi[0] / 2, lo[1] / 2 + hi[1] / 2])
+        extent = max(hi[0] / 2 - lo[0] / 2, hi[1] / 2 - lo[1] / 2)  # half the extent: never overflows
+        return cls(centre, math.ldexp(1.0, math.frexp(extent)[1] + 1))
 
     @classmethod
     def identity(cls) -> "Frame":
