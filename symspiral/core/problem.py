@@ -43,16 +43,9 @@ def check_points(points) -> np.ndarray:
     Two consecutive points coincide when they are closer than the rounding of the coordinates
     allows to tell apart (relative to the data's extent and to their distance from the origin).
     """
-    arr = np.asarray(points) if not isinstance(points, np.ndarray) else points
-    if arr.dtype.kind == "c":
-        raise InputError("points must be real (x, y) pairs, not complex numbers")
-    if arr.dtype.kind not in "iuf":
-        what = {"b": "booleans", "O": "objects (ragged rows or mixed types?)"}.get(arr.dtype.kind, f"{arr.dtype} values")
-        raise InputError(f"points must be an (n+1, 2) array of real numbers, not {what}")
-    try:
-        p = np.asarray(arr, dtype=float)
-    except (TypeError, ValueError, OverflowError):
-        raise InputError("points must be an (n+1, 2) array of numbers") from None
+    from ..validate import real_array  # the one strict reader of numeric input
+
+    p = real_array(points, "points")
     if p.ndim != 2 or p.shape[1] != 2:
         raise InputError(f"points must be an (n+1, 2) array of (x, y); got shape {p.shape}")
     if len(p) < 2:
