@@ -569,20 +569,9 @@ class PHCubic:
         L = self.length
         if np.any((s < -tol * L) | (s > L * (1 + tol))):
             raise InputError(f"arclength outside [0, {L}]")
-        lo, hi = np.zeros_like(s), np.ones_like(s)
-        t = np.clip(s / L, 0, 1)
-        for _ in range(max_iter):
-            f = self.arclength(t) - s
-            lo = np.where(f < 0, t, lo)
-            hi = np.where(f >= 0, t, hi)
-            tn = t - f / self.speed(t)
-            bad = (tn <= lo) | (tn >= hi)
-            tn = np.where(bad, 0.5 * (lo + hi), tn)
-            done = np.max(np.abs(tn - t)) <= tol
-            t = tn
-            if done:
-                break
-        return t
+        from symspiral.numeric.roots import invert_increasing
+
+        return invert_increasing(self.arclength, self.speed, s, np.clip(s / L, 0, 1), tol=tol, max_iter=max_iter)
 
     def curvature(self, t) -> np.ndarray:
         r"""Signed curvature :math:`\kappa = 2(u v' - u' v)/\sigma^2 = 2u_0v_1/\sigma^2` (eq. (12), sign for ``M``).

@@ -346,21 +346,9 @@ class PHQuintic:
         L = self.length
         if np.any((s < -tol * L) | (s > L * (1 + tol))):
             raise InputError(f"arclength outside [0, {L}]")
-        lo, hi = np.zeros_like(s), np.ones_like(s)
-        t = np.clip(s / L, 0, 1)
-        for _ in range(max_iter):
-            f = self.arclength(t) - s
-            lo = np.where(f < 0, t, lo)
-            hi = np.where(f >= 0, t, hi)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                tn = t - f / self.speed(t)
-            bad = ~((tn > lo) & (tn < hi))
-            tn = np.where(bad, 0.5 * (lo + hi), tn)
-            done = np.max(np.abs(tn - t)) <= tol
-            t = tn
-            if done:
-                break
-        return t
+        from symspiral.numeric.roots import invert_increasing
+
+        return invert_increasing(self.arclength, self.speed, s, np.clip(s / L, 0, 1), tol=tol, max_iter=max_iter)
 
     def sample(self, n: int = 101) -> np.ndarray:
         """``n`` points at uniform parameter values, shape (n, 2)."""
