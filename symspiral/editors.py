@@ -264,20 +264,10 @@ class PHEditor(_DragMixin):
         if scale is None:
             chord = float(np.hypot(*(cp[3] - cp[0]))) or 1.0
             scale = 0.25 * chord / max(float(np.max(np.abs(kap))), 1e-12)
-        tips = pc - scale * kap[:, None] * n
-        teeth = np.full((3 * len(tc), 2), np.nan)
-        teeth[0::3], teeth[1::3] = pc, tips
-        self._comb.set_data(teeth[:, 0], teeth[:, 1])
-        self._comb_tip.set_data(tips[:, 0], tips[:, 1])
+        _draw_comb(self._comb, self._comb_tip, pc, pc - scale * kap[:, None] * n)
         # LCG
         self.lcg = r = lcg.analyze(c, samples=self.lcg_samples)
-        xs = np.full(len(r.x) + len(r.branches), np.nan)
-        ys = np.full_like(xs, np.nan)
-        k = 0
-        for idx in r.branches:
-            xs[k:k + len(idx)], ys[k:k + len(idx)] = r.x[idx], r.y[idx]
-            k += len(idx) + 1
-        self._lcg_line.set_data(xs, ys)
+        self._lcg_line.set_data(*_lcg_polyline(r))
         if r.branches and math.isfinite(r.fitted_slope):
             j = int(np.argmax([len(idx) for idx in r.branches]))   # the fit line on the longest branch
             b = r.branches[j]
@@ -622,19 +612,9 @@ class PHQuinticEditor(_DragMixin):
         scale = self.comb_scale
         if scale is None:
             scale = 0.25 * max(c.length, 1e-12) / max(float(np.max(np.abs(kap))), 1e-12)
-        tips = pc - scale * kap[:, None] * n
-        teeth = np.full((3 * len(tc), 2), np.nan)
-        teeth[0::3], teeth[1::3] = pc, tips
-        self._comb.set_data(teeth[:, 0], teeth[:, 1])
-        self._comb_tip.set_data(tips[:, 0], tips[:, 1])
+        _draw_comb(self._comb, self._comb_tip, pc, pc - scale * kap[:, None] * n)
         self.lcg = r = lcg.analyze(c, samples=self.lcg_samples)
-        xs = np.full(len(r.x) + len(r.branches), np.nan)
-        ys = np.full_like(xs, np.nan)
-        k = 0
-        for idx in r.branches:
-            xs[k:k + len(idx)], ys[k:k + len(idx)] = r.x[idx], r.y[idx]
-            k += len(idx) + 1
-        self._lcg_line.set_data(xs, ys)
+        self._lcg_line.set_data(*_lcg_polyline(r))
         self.ax_lcg.set_title(f"LCG slope {r.fitted_slope:.3f}, {len(r.branches)} branch(es)", fontsize=10)
         self.ax_lcg.relim()
         self.ax_lcg.autoscale_view()
@@ -648,3 +628,22 @@ class PHQuinticEditor(_DragMixin):
         self._status.set_text(msg)
         self._status.set_color("C3" if self.error else "0.2")
         self.fig.canvas.draw_idle()
+
+
+def _draw_comb(comb, comb_tip, base, tips) -> None:
+    """A curvature comb: a tooth from each base point to its tip (NaN-separated), and the tips' line."""
+    teeth = np.full((3 * len(base), 2), np.nan)
+    teeth[0::3], teeth[1::3] = base, tips
+    comb.set_data(teeth[:, 0], teeth[:, 1])
+    comb_tip.set_data(tips[:, 0], tips[:, 1])
+
+
+def _lcg_polyline(r):
+    """The LCG's branches as one NaN-separated polyline (x, y)."""
+    xs = np.full(len(r.x) + len(r.branches), np.nan)
+    ys = np.full_like(xs, np.nan)
+    k = 0
+    for idx in r.branches:
+        xs[k:k + len(idx)], ys[k:k + len(idx)] = r.x[idx], r.y[idx]
+        k += len(idx) + 1
+    return xs, ys
