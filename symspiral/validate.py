@@ -408,7 +408,20 @@ def spline_fields(d: Any) -> dict:
                     for j, r in enumerate(rho_in)], float)
     kappa = None if d.get("kappa") is None else _vector(d["kappa"], "kappa", K + 1)
     ds = _vector(d["ds"], "ds", n, positive=True)
-    theta = _vector(d["theta"], "theta", n + 1)
+    closed = d.get("closed", False)
+    if not isinstance(closed, bool):
+        raise InputError(f"spline JSON: \"closed\" must be true or false, not {_show(closed)}")
+    if closed and not np.array_equal(pts[0], pts[-1]):
+        raise InputError("spline JSON: a closed spline's last point must repeat its first")
+    tmult = tuple(integer(t, "spline JSON: a tangent multiplicity", 1, 2)
+                  for t in _list(d.get("tangent_multiplicity", []), "tangent_multiplicity"))
+    if tmult and (len(tmult) != n + 1 or tmult[0] != 1 or tmult[-1] != 1):
+        raise InputError(f"spline JSON: \"tangent_multiplicity\" needs {n + 1} entries of 1 or 2, the ends 1")
+    if any(t == 2 and m != 2 for t, m in zip(tmult, mult)):
+        raise InputError("spline JSON: a corner (tangent multiplicity 2) needs multiplicity 2 there too")
+    tmult = () if all(t == 1 for t in tmult) else tmult
+    theta = _vector(d["theta"], "theta", n + 1 + sum(t - 1 for t in tmult))
+    lines = tuple(integer(i, "spline JSON: a straight span", 0, n - 1) for i in _list(d.get("lines", []), "lines"))
     segs = _list(d.get("segments", [{"family": "logspiral"}] * n), "segments")
     if len(segs) != n:
         raise InputError(f"spline JSON: {n} spans need {n} \"segments\" records, there are {len(segs)}")
@@ -459,6 +472,7 @@ def spline_fields(d: Any) -> dict:
         raise InputError("spline JSON: a radius is null (infinite) but the file has no \"kappa\"")
     return dict(
         points=pts, rho=rho, kappa=kappa, free_points=free, ds=ds, theta=theta, multiplicity=tuple(mult),
+        tangent_multiplicity=tmult, closed=closed, lines=lines,
         families=tuple(fams), iterations=integer(d.get("iterations", 0), "spline JSON: \"iterations\"", 0),
         residual=real(d.get("residual", 0.0), "spline JSON: \"residual\""), converged=converged,
         residual_history=hist, constraints=tuple(dict(c) for c in cons),

@@ -37,6 +37,7 @@ __all__ = [
     "Curvature",
     "Merge",
     "EqualLength",
+    "Seam",
     "Equation",
     "Layout",
     "row_to_dict",
@@ -51,11 +52,18 @@ class Layout:
     ``k[i]`` is eq. (5): span i's radius goes from ``rho_{k_i}`` to ``rho_{k_i + 1}``.
     ``knot_kinds[j]`` is ``"rho"`` or ``"kappa"``: whether knot j's unknown is a radius or (next to
     a clothoid span, which may pass through zero curvature) a curvature; empty means all radii.
+
+    ``tangent_multiplicity`` does for the tangent angles what eq. (4) does for the radii: 2 at a
+    corner point (two angles, ``theta_{h_i - 1}`` ending span i − 1 and ``theta_{h_i}`` starting
+    span i, h = cumsum − 1); empty means one angle per point.  ``closed``: point n is point 0 again
+    (a closed contour; its seam rows are ordinary constraint rows).
     """
 
     multiplicity: tuple
     knot_kinds: tuple = ()
     free_points: tuple = ()
+    tangent_multiplicity: tuple = ()
+    closed: bool = False
 
     def kind(self, j: int) -> str:
         return self.knot_kinds[j] if self.knot_kinds else "rho"
@@ -68,11 +76,14 @@ class Layout:
         return np.asarray(self.knot_kinds, dtype=object) == "kappa"
 
     @classmethod
-    def for_families(cls, multiplicity, families, free_points=()) -> "Layout":
+    def for_families(cls, multiplicity, families, free_points=(), tangent_multiplicity=(),
+                     closed: bool = False) -> "Layout":
         """The layout of a spline whose span i is of family ``families[i]``: a knot's unknown is a
         curvature when a curvature-declared family (the clothoid) touches it, else a radius."""
         from symspiral.families import curvature_mask
 
+        tm = tuple(int(t) for t in tangent_multiplicity)
+        tm = () if all(t == 1 for t in tm) else tm
         plain = cls(tuple(multiplicity))
         kinds = np.full(plain.K + 1, "rho", dtype=object)
         ia, ib = plain.span_radii()
@@ -81,7 +92,7 @@ class Layout:
         kinds[ib[curv]] = "kappa"
         kinds = kinds.tolist()
         kinds = () if all(k == "rho" for k in kinds) else tuple(kinds)
-        return cls(tuple(multiplicity), kinds, tuple(int(i) for i in free_points))
+        return cls(tuple(multiplicity), kinds, tuple(int(i) for i in free_points), tm, bool(closed))
 
     @functools.cached_property
     def k(self) -> np.ndarray:
@@ -95,13 +106,30 @@ class Layout:
     def K(self) -> int:
         return int(self.k[-1])
 
+    @functools.cached_property
+    def h(self) -> np.ndarray:
+        """Tangent-angle knot of each point (the one starting span i; at a corner h_i − 1 ends span i − 1)."""
+        if not self.tangent_multiplicity:
+            return np.arange(self.n + 1)
+        return np.cumsum(self.tangent_multiplicity) - 1
+
+    @property
+    def T(self) -> int:
+        """Index of the last tangent-angle knot (n without corners)."""
+        return int(self.h[-1])
+
+    @property
+    def corners(self) -> tuple:
+        """Points with two tangent angles."""
+        return tuple(int(i) for i, t in enumerate(self.tangent_multiplicity) if t == 2)
+
     @property
     def size(self) -> int:
-        return self.K + 1 + 2 * self.n + 1 + 2 * len(self.free_points)
+        return self.K + 1 + self.n + self.T + 1 + 2 * len(self.free_points)
 
     def point_xy(self, k):
         """Indices of the x and y unknowns of the k-th free point (``free_points[k]``)."""
-        base = self.K + 1 + 2 * self.n + 1
+        base = self.K + 1 + self.n + self.T + 1
         k = np.asarray(k)
         return base + 2 * k, base + 2 * k + 1
 
@@ -112,12 +140,39 @@ class Layout:
         return self.K + 1 + np.asarray(i)
 
     def theta(self, i):
-        return self.K + 1 + self.n + np.asarray(i)
+        """Index of the tangent angle at point(s) ``i`` (at a corner: the one starting span i)."""
+        i = np.asarray(i)
+        if self.tangent_multiplicity:
+            i = self.h[i]
+        return self.K + 1 + self.n + i
+
+    def theta_knot(self, j):
+        """Index of tangent-angle knot ``j`` (0..T)."""
+        return self.K + 1 + self.n + np.asarray(j)
 
     def span_radii(self):
         """Indices (a, b) of each span's start and end radius."""
         a = self.k[:-1]
         return a, a + 1
+
+    def span_thetas(self):
+        """Indices (a, b) of each span's start and end tangent angle."""
+        a = self.theta(np.arange(self.n))
+        return a, a + 1
+
+    def theta_index(self, point: int, side: str | None = None) -> int:
+        """Index of the tangent angle at ``point``; ``side`` ('before'/'after') picks one at a corner."""
+        if not 0 <= point <= self.n:
+            raise InputError(f"point {point} does not exist: points are numbered 0..{self.n}")
+        after = int(self.theta(point))
+        two = bool(self.tangent_multiplicity) and self.tangent_multiplicity[point] == 2
+        if not two:
+            return after
+        if side is None:
+            raise InputError(f"point {point} is a corner with two tangents: say side='before' or side='after'")
+        if side not in ("before", "after"):
+            raise InputError(f"side must be 'before' or 'after', not {side!r}")
+        return after - 1 if side == "before" else after
 
     def radius_index(self, point: int, side: str | None = None) -> int:
         """Index of the radius at ``point``; ``side`` ('before'/'after') picks one at a double knot."""
@@ -143,7 +198,7 @@ class Layout:
         return (
             [f"{self.kind(j)}_{j}" for j in range(self.K + 1)]
             + [f"ds_{i}" for i in range(self.n)]
-            + [f"theta_{i}" for i in range(self.n + 1)]
+            + [f"theta_{i}" for i in range(self.T + 1)]
             + [f"{c}_{i}" for i in self.free_points for c in ("x", "y")]
         )
 
@@ -264,7 +319,14 @@ MERGE = ConstraintKind("merge", lambda ra, rm, rb, L1, L2: (rm - ra) / L1 - (rb 
                        ("rho_a", "rho_m", "rho_b", "L_1", "L_2"), assumptions=_POS)
 EQUAL_LENGTH = ConstraintKind("equal_length", lambda L1, L2: (L1 - L2) / (L1 + L2), ("L_1", "L_2"),
                               assumptions=_POS)
-_BUILTIN_NAMES = {"tangent", "radius", "curvature", "radius_k", "curvature_k", "merge", "equal_length"}
+# the seam of a closed contour (point n is point 0): the tangent turns by W = 2π·(turning number)
+# over the contour, and the two knot values there agree (radii, curvatures, or one of each)
+SEAM_TANGENT = ConstraintKind("seam_tangent", lambda ta, tb, W: tb - ta - W, ("theta_a", "theta_b"), ("W",))
+SEAM_RADIUS = ConstraintKind("seam_radius", lambda ra, rb: rb / ra - 1, ("rho_a", "rho_b"))
+SEAM_CURVATURE = ConstraintKind("seam_curvature", lambda ka, kb, C: (kb - ka) * C, ("kappa_a", "kappa_b"), ("C",))
+SEAM_MIXED = ConstraintKind("seam_mixed", lambda r, k: r * k - 1, ("rho", "kappa"))
+_BUILTIN_NAMES = {"tangent", "radius", "curvature", "radius_k", "curvature_k", "merge", "equal_length",
+                  "seam_tangent", "seam_radius", "seam_curvature", "seam_mixed"}
 
 
 def _point(i, layout, what):
@@ -282,10 +344,13 @@ class Tangent:
 
     point: int
     angle: float
+    side: str | None = None
 
     def rows(self, layout: Layout):
         i = _point(self.point, layout, "tangent")
-        return [ConstraintRow(TANGENT, (int(layout.theta(i)),), (float(self.angle),), f"tangent at point {i}", "theta")]
+        j = layout.theta_index(i, self.side)
+        label = f"tangent at point {i}" + (f" ({self.side})" if self.side else "")
+        return [ConstraintRow(TANGENT, (j,), (float(self.angle),), label, "theta")]
 
 
 @dataclass(frozen=True)
@@ -363,6 +428,34 @@ class EqualLength:
 
 
 @dataclass(frozen=True)
+class Seam:
+    """The seam of a closed contour: point n is point 0, joined G2 (``"g2"``) or G1 (``"g1"``).
+
+    ``winding`` is the tangent's total turning 2π·w; ``scale`` a length making the curvature row
+    dimensionless."""
+
+    continuity: str = "g2"
+    winding: float = 2 * np.pi
+    scale: float = 1.0
+
+    def rows(self, layout: Layout):
+        n, K = layout.n, layout.K
+        out = [ConstraintRow(SEAM_TANGENT, (int(layout.theta(0)), int(layout.theta(n))), (float(self.winding),),
+                             "tangent continuity at the seam (point 0 = point n)")]
+        if self.continuity == "g2":
+            ka, kb = layout.kind(0), layout.kind(K)
+            label = "curvature continuity at the seam (point 0 = point n)"
+            if ka == kb == "rho":
+                out.append(ConstraintRow(SEAM_RADIUS, (0, K), (), label))
+            elif ka == kb == "kappa":
+                out.append(ConstraintRow(SEAM_CURVATURE, (0, K), (float(self.scale),), label))
+            else:
+                cols = (0, K) if ka == "rho" else (K, 0)
+                out.append(ConstraintRow(SEAM_MIXED, cols, (), label))
+        return out
+
+
+@dataclass(frozen=True)
 class Equation:
     """A user constraint ``expr = 0`` in the named unknowns (``rho_j``, ``ds_i``, ``theta_i``).
 
@@ -418,7 +511,7 @@ def _is_sympy(obj) -> bool:
 
 def as_constraint(c) -> ConstraintLike:
     """Accept a constraint object, or a string/sympy expression meaning :class:`Equation`."""
-    if isinstance(c, (Tangent, Radius, Curvature, Merge, EqualLength, Equation)):
+    if isinstance(c, (Tangent, Radius, Curvature, Merge, EqualLength, Seam, Equation)):
         return c
     if isinstance(c, str) or _is_sympy(c):
         return Equation(c)
@@ -441,7 +534,8 @@ def resolve(constraints: Sequence, layout: Layout) -> list[ConstraintRow]:
 
 
 # ---------------------------------------------------------------- rows as plain data (spline JSON)
-_BUILTIN_KINDS = {k.name: k for k in (TANGENT, RADIUS, CURVATURE, RADIUS_K, CURVATURE_K, MERGE, EQUAL_LENGTH)}
+_BUILTIN_KINDS = {k.name: k for k in (TANGENT, RADIUS, CURVATURE, RADIUS_K, CURVATURE_K, MERGE, EQUAL_LENGTH,
+                                      SEAM_TANGENT, SEAM_RADIUS, SEAM_CURVATURE, SEAM_MIXED)}
 
 
 def row_to_dict(row: ConstraintRow) -> dict:

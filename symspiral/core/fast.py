@@ -24,7 +24,7 @@ _COVERED = {"end_tangents", "tangents", "radii", "curvatures", "merge", "multipl
 
 
 _DEFAULTS = {"constraints": (), "span_kinds": None, "segments_per_span": 1, "release": (), "formulation": "full",
-             "alpha": None}
+             "alpha": None, "closed": False, "point_types": None, "lines": ()}
 
 
 def _is_default(key, value) -> bool:

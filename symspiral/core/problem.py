@@ -37,11 +37,13 @@ _SEGMENTS_MAX = 64  # segments per span: more is no use for a fair curve and cos
 
 
 # ----------------------------------------------------------------------------- points
-def check_points(points) -> np.ndarray:
+def check_points(points, closed: bool = False) -> np.ndarray:
     """Validate data points: an (n+1, 2) finite real array, n ≥ 1, no consecutive duplicates.
 
     Two consecutive points coincide when they are closer than the rounding of the coordinates
     allows to tell apart (relative to the data's extent and to their distance from the origin).
+    On a closed contour the last point may repeat the first (it is dropped: the contour closes by
+    itself), and the last and the first point are consecutive too.
     """
     from ..validate import real_array  # the one strict reader of numeric input
 
@@ -53,6 +55,13 @@ def check_points(points) -> np.ndarray:
     bad = np.flatnonzero(~np.all(np.isfinite(p), axis=1))
     if len(bad):
         raise InputError(f"point {bad[0]} is not finite: {p[bad[0]].tolist()}")
+    if closed:
+        if len(p) > 1 and np.array_equal(p[0], p[-1]):
+            p = p[:-1]
+        if len(p) < 3:
+            raise InputError(f"a closed contour needs at least 3 distinct points, got {len(p)}")
+        q = check_points(np.vstack([p, p[:1]]))
+        return q[:-1]
     lo, hi = p.min(axis=0), p.max(axis=0)
     extent = float(np.max(hi / 2 - lo / 2)) * 2
     d = np.hypot(*np.diff(p, axis=0).T)
@@ -202,6 +211,75 @@ def _positive_int(v, what: str, cap: int | None = None) -> int:
     return int(v)
 
 
+def _nonempty(seq, what: str) -> bool:
+    if isinstance(seq, (str, bytes)) or not hasattr(seq, "__len__"):
+        raise InputError(f"{what} must be a list of span indices, not {seq!r}")
+    return len(seq) > 0
+
+
+def _has_straight_runs(p) -> bool:
+    """Whether ``kind="auto"`` sees straight parts in open data (:func:`topology.collinear_runs`)."""
+    if len(p) < 3:
+        return False
+    from .topology import collinear_runs, point_sines
+
+    sine = point_sines(p, False)
+    if not np.any(np.abs(sine[1:-1]) <= 1e-10):
+        return False
+    return bool(collinear_runs(sine, False, np.zeros(len(p), bool)))
+
+
+def _typed(data, frame, *, closed, point_types, lines, kind, alpha, span_kinds, end_tangents, multiplicity,
+           tangents, radii, curvatures, merge, constraints, segments_per_span, release, formulation):
+    """A closed contour, point types or straight spans: :func:`symspiral.core.topology.build_typed`."""
+    from .topology import build_typed
+
+    if segments_per_span != 1 or len(release):
+        raise InputError("segments_per_span and release are for open curves without point types or straight "
+                         "spans")
+    clamp = None
+    if not isinstance(end_tangents, str):
+        if closed:
+            raise InputError("a closed contour has no end tangents: use end_tangents='cubic' or 'free', or "
+                             "tangents={point: angle}")
+        a0, a1 = end_tangents
+        clamp = (_number(a0, "end_tangents[0]"), _number(a1, "end_tangents[1]"))
+        end_tangents = "given"
+    elif end_tangents not in ("cubic", "free"):
+        raise InputError(f"end_tangents must be 'cubic', 'free' or two angles, not {end_tangents!r}")
+    N = len(data)
+    user = _user_constraints(tangents, radii, curvatures, merge, N if closed else N - 1)
+    if isinstance(constraints, (str, bytes)) or not hasattr(constraints, "__iter__"):
+        constraints = [constraints]
+    extra = [as_constraint(c) for c in constraints]
+
+    def user_rows_of(layout, qpt):
+        def pt(i):
+            i = int(i) % N if -N <= int(i) < N else int(i)
+            if not 0 <= i < N:
+                raise InputError(f"point {i} does not exist (points are 0..{N - 1})")
+            return int(qpt[i])
+
+        out = []
+        for c in user:
+            if isinstance(c, Tangent):
+                out.append(Tangent(pt(c.point), c.angle, c.side))
+            elif isinstance(c, Radius):
+                out.append(Radius(pt(c.point), c.radius, c.side))
+            elif isinstance(c, Curvature):
+                out.append(Curvature(pt(c.point), c.curvature, c.side))
+            elif isinstance(c, Merge):
+                if not 0 <= c.span < len(qpt) - 2 or qpt[c.span + 1] - qpt[c.span] != 1:
+                    raise InputError(f"merge {c.span}: spans {c.span} and {c.span + 1} must both exist and be "
+                                     f"single segments")
+                out.append(Merge(int(qpt[c.span])))
+        return out + extra
+
+    return build_typed(data, frame, closed=closed, point_types=point_types, lines=lines, kind=kind, alpha=alpha,
+                       span_kinds=span_kinds, end_tangents=end_tangents, clamp=clamp, multiplicity=multiplicity,
+                       user_rows_of=user_rows_of, formulation=formulation)
+
+
 # ----------------------------------------------------------------------------- frame and problem
 @dataclass(frozen=True)
 class Frame:
@@ -263,6 +341,7 @@ class Problem:
     free_points: tuple = ()
     end_mode: str = "given"
     formulation: str = "full"
+    lines: tuple = ()  # straight segments (spans of zero curvature)
     _system: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -296,7 +375,8 @@ class Problem:
     def with_rows(self, extra) -> "Problem":
         """The same problem with more constraint rows (a start of the same layout)."""
         return Problem(self.points, self.data_points, self.layout, self.families, list(self.rows) + list(extra),
-                       self.u0, self.frame, self.knot_sign, self.free_points, self.end_mode, self.formulation)
+                       self.u0, self.frame, self.knot_sign, self.free_points, self.end_mode, self.formulation,
+                       self.lines)
 
     def to_data_units(self, u: np.ndarray) -> np.ndarray:
         """Unknowns from the solve frame to the data's units (free point coordinates shifted too)."""
@@ -328,7 +408,8 @@ class Problem:
         free = list(getattr(spline, "free_points", ()))
         u = np.concatenate([np.asarray(knots, float), np.asarray(spline.ds, float),
                             np.asarray(spline.theta, float), p[free].ravel()])
-        return cls(p, p, lay, tuple(spline.families), rows, u, Frame.identity(), None, tuple(free))
+        return cls(p, p, lay, tuple(spline.families), rows, u, Frame.identity(), None, tuple(free),
+                   lines=tuple(getattr(spline, "lines", ())))
 
 
 def _split_spans(p, m, families, k, release, cub):
@@ -373,7 +454,10 @@ def _remap(c, k):
 def _user_constraints(tangents, radii, curvatures, merge, n):
     user = []
     for i, a in _mapping(tangents, "tangents").items():
-        user.append(Tangent(_index(i, "tangents"), _number(a, f"tangents: the angle at point {i}")))
+        a, side = (a if isinstance(a, (tuple, list)) and len(a) == 2 else (a, None))
+        if side is not None and side not in ("before", "after"):
+            raise InputError(f"tangents: the side at point {i} must be 'before' or 'after', not {side!r}")
+        user.append(Tangent(_index(i, "tangents"), _number(a, f"tangents: the angle at point {i}"), side))
     for what, cls, values in (("radii", Radius, radii), ("curvatures", Curvature, curvatures)):
         for i, v in _mapping(values, what).items():
             i = _index(i, what)
@@ -408,6 +492,9 @@ def build_problem(
     segments_per_span: int = 1,
     release: Sequence[int] = (),
     formulation: str = "full",
+    closed: bool = False,
+    point_types=None,
+    lines: Sequence[int] = (),
 ) -> Problem:
     """The :class:`Problem` of a spline through ``points`` with these options.
 
@@ -423,10 +510,18 @@ def build_problem(
         segments_per_span=segments_per_span, release=release, formulation=formulation))
     points = fixes.get("points", points)
     end_tangents = fixes.get("end_tangents", end_tangents)
-    data = check_points(points)
+    if not isinstance(closed, (bool, np.bool_)):
+        raise InputError(f"closed must be True or False, not {closed!r}")
+    data = check_points(points, closed=bool(closed))
     frame = Frame.of(data)
     p = frame.to_frame(data)
     n = len(p) - 1
+    if closed or point_types is not None or _nonempty(lines, "lines") or \
+            (kind == "auto" and _has_straight_runs(p)):
+        return _typed(data, frame, closed=bool(closed), point_types=point_types, lines=lines, kind=kind,
+                      alpha=alpha, span_kinds=span_kinds, end_tangents=end_tangents, multiplicity=multiplicity,
+                      tangents=tangents, radii=radii, curvatures=curvatures, merge=merge, constraints=constraints,
+                      segments_per_span=segments_per_span, release=release, formulation=formulation)
     if multiplicity is None:
         m = np.ones(n + 1, int)
     else:

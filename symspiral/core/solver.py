@@ -197,7 +197,7 @@ def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxite
         # cubic's values, as many as the system lacks, and solve that; its solution solves this one
         lay = problem.layout
         pinned = {r.cols[0] for r in rows if r.kind.name == "tangent"}
-        order = [0, n] + list(range(1, n))
+        order = [i for i in [0, n] + list(range(1, n)) if i not in lay.corners]
         extra = [Tangent(i, float(problem.u0[lay.theta(i)])) for i in order if int(lay.theta(i)) not in pinned]
         extra = resolve(extra[: n_unk - n_eq], lay)
         p2 = problem.with_rows(extra)
@@ -237,7 +237,7 @@ def _continuation(problem: Problem, backend, tol, maxiter) -> Optional[Solution]
     pins = [r for r in problem.rows if r.target]
     rest = [r for r in problem.rows if not r.target]
     base = Problem(problem.points, problem.data_points, problem.layout, problem.families, rest, problem.u0,
-                   problem.frame, problem.knot_sign, problem.free_points, "free", problem.formulation)
+                   problem.frame, problem.knot_sign, problem.free_points, "free", problem.formulation, problem.lines)
     free = solve(base, backend=backend, tol=tol, maxiter=maxiter, start=problem.u0.copy())
     if not free.converged:
         return None
@@ -329,7 +329,7 @@ def spline_from_solution(sol: Solution):
         rho=rho,
         kappa=kappa,
         ds=u[lay.ds(np.arange(n))].copy(),
-        theta=u[lay.theta(np.arange(n + 1))].copy(),
+        theta=u[lay.theta_knot(np.arange(lay.T + 1))].copy(),
         multiplicity=lay.multiplicity,
         families=prob.families,
         iterations=sol.iterations,
@@ -338,6 +338,9 @@ def spline_from_solution(sol: Solution):
         residual_history=tuple(sol.history),
         constraints=tuple(row_to_dict(r) for r in sol.rows),
         free_points=tuple(prob.free_points),
+        tangent_multiplicity=lay.tangent_multiplicity,
+        closed=lay.closed,
+        lines=tuple(prob.lines),
     )
 
 

@@ -43,8 +43,8 @@ class Spline:
         where the curve turns left.
     ds : ndarray, shape (n,)
         Span arclengths Δs_i.
-    theta : ndarray, shape (n+1,)
-        Tangent angles at the points, radians, unwrapped along the curve.
+    theta : ndarray, shape (n+1 + corners,)
+        Tangent angles at the points, radians, unwrapped along the curve (two at a corner).
     multiplicity : tuple of int
         Knot multiplicities m_i (eq. (4)); 2 means the radius jumps at point i (G1 there).
     families : tuple of str
@@ -61,6 +61,13 @@ class Spline:
         clothoid span, where ``rho`` may be infinite); None when every knot's unknown is a radius.
     free_points : tuple of int
         Indices into ``points`` of the inner knots of multi-segment spans (solved, not data).
+    tangent_multiplicity : tuple of int
+        2 at a corner point (``theta`` then holds two angles there, ending and starting a span);
+        empty when there is no corner.
+    closed : bool
+        A closed contour: the last point is the first again, and arclength wraps around.
+    lines : tuple of int
+        The straight spans (zero curvature throughout).
     """
 
     points: np.ndarray
@@ -76,6 +83,9 @@ class Spline:
     constraints: tuple = field(default=())
     kappa: np.ndarray | None = None
     free_points: tuple = ()
+    tangent_multiplicity: tuple = ()
+    closed: bool = False
+    lines: tuple = ()
 
     @functools.cached_property
     def warnings(self) -> tuple:
@@ -91,7 +101,8 @@ class Spline:
 
     @property
     def layout(self) -> Layout:
-        return Layout.for_families(tuple(self.multiplicity), self.families, self.free_points)
+        return Layout.for_families(tuple(self.multiplicity), self.families, self.free_points,
+                                   self.tangent_multiplicity, self.closed)
 
     @property
     def data_points(self) -> np.ndarray:
@@ -129,6 +140,23 @@ class Spline:
     def length(self) -> float:
         return float(np.sum(self.ds))
 
+    def span_thetas(self):
+        """Start and end tangent angle of each span, two arrays of shape (n,)."""
+        if not self.tangent_multiplicity:
+            return self.theta[:-1], self.theta[1:]
+        ta, tb = self.layout.span_thetas()
+        off = self.layout.K + 1 + self.n_spans
+        return self.theta[ta - off], self.theta[tb - off]
+
+    @property
+    def corners(self) -> tuple:
+        """Indices into ``points`` of the corner points (where the tangent jumps); on a closed contour
+        point 0 is one when no seam row ties its two tangents."""
+        out = tuple(i for i, t in enumerate(self.tangent_multiplicity) if t == 2)
+        if self.closed and not any(c.get("kind") == "seam_tangent" for c in self.constraints):
+            out = (0,) + out
+        return out
+
     def span_radii(self):
         """Start and end radius of each span, two arrays of shape (n,)."""
         ia, ib = self.layout.span_radii()
@@ -150,17 +178,22 @@ class Spline:
         ra, rb = self.span_radii()
         with np.errstate(divide="ignore"):
             kap = self.kappa if self.kappa is not None else 1.0 / np.asarray(self.rho, float)
-        ia, ib = self.layout.span_radii()
+        lay = self.layout
+        ia, ib = lay.span_radii()
+        ta, tb = self.span_thetas()
         recs = self.segment_records()
         for i, r in enumerate(recs):
             r.update(length=float(self.ds[i]), rho_a=float(ra[i]), rho_b=float(rb[i]),
                      kappa_a=float(kap[ia[i]]), kappa_b=float(kap[ib[i]]),
-                     theta_a=float(self.theta[i]), theta_b=float(self.theta[i + 1]))
+                     theta_a=float(ta[i]), theta_b=float(tb[i]))
         return recs
 
     # ------------------------------------------------------------------ evaluation
     def _locate(self, s):
         s = np.asarray(s, dtype=float)
+        if self.closed:  # arclength wraps around a closed contour
+            L = self.length
+            s = np.where((s >= 0) & (s <= L), s, np.mod(s, L))
         knots = self.s
         i = np.clip(np.searchsorted(knots, s, side="right") - 1, 0, self.n_spans - 1)
         t = np.clip((s - knots[i]) / self.ds[i], 0.0, 1.0)
@@ -172,6 +205,7 @@ class Spline:
 
         i, t = self._locate(s)
         ra, rb = self.span_end_values()
+        theta_a = self.span_thetas()[0]
         fam = np.asarray(self.families)[i]
         x = np.empty(i.shape)
         y = np.empty(i.shape)
@@ -184,7 +218,7 @@ class Spline:
                 continue
             j = i[sel]
             out = family_kernels(name, "auto").curve(t[sel], ra[j], rb[j], self.ds[j])
-            th = self.theta[j]
+            th = theta_a[j]
             c, sn = np.cos(th), np.sin(th)
             x[sel] = self.points[j, 0] + c * out["x"] - sn * out["y"]
             y[sel] = self.points[j, 1] + sn * out["x"] + c * out["y"]
@@ -280,6 +314,10 @@ class Spline:
             "theta": self.theta.tolist(),
             "segments": self.segment_records(),
             **({"free_points": [int(i) for i in self.free_points]} if self.free_points else {}),
+            **({"closed": True} if self.closed else {}),
+            **({"tangent_multiplicity": [int(t) for t in self.tangent_multiplicity]}
+               if self.tangent_multiplicity else {}),
+            **({"lines": [int(i) for i in self.lines]} if self.lines else {}),
             "s": self.s.tolist(),
             "length": self.length,
             "iterations": int(self.iterations),

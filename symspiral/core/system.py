@@ -44,7 +44,7 @@ def _units(layout, scale: float) -> np.ndarray:
     K1, n = layout.K + 1, layout.n
     u[:K1] = np.where(layout.is_kappa, 1.0 / scale, scale)
     u[K1 : K1 + n] = scale
-    u[K1 + 2 * n + 1 :] = scale
+    u[K1 + n + layout.T + 1 :] = scale
     return u
 
 
@@ -94,7 +94,8 @@ class System:
             lay, n = b.layout, b.layout.n
             ia, ib = lay.span_radii()
             spans = np.arange(n)
-            sc = np.stack([ia, ib, lay.ds(spans), lay.theta(spans), lay.theta(spans + 1)], axis=1)
+            ta, tb = lay.span_thetas()
+            sc = np.stack([ia, ib, lay.ds(spans), ta, tb], axis=1)
             cols.append(sc + self.u_off[k])
             dps.append(np.diff(b.points, axis=0))
             for f in set(b.families) - set(is_radius):
@@ -206,11 +207,17 @@ class System:
             within = np.arange(lay.K + 1) - np.repeat(k - m + 1, m)
             pos[: lay.K + 1] = pt + 0.05 * within
             pos[lay.ds(np.arange(n))] = np.arange(n) + 0.5
-            pos[lay.theta(np.arange(n + 1))] = np.arange(n + 1) + 0.2
+            tm = np.asarray(lay.tangent_multiplicity or (1,) * (n + 1))
+            tpt = np.repeat(np.arange(n + 1), tm)
+            pos[lay.theta_knot(np.arange(lay.T + 1))] = tpt + 0.2 + 0.05 * (np.arange(lay.T + 1) - np.repeat(lay.h - tm + 1, tm))
             if lay.free_points:
                 x, y = lay.point_xy(np.arange(len(lay.free_points)))
                 pos[x] = np.asarray(lay.free_points) + 0.3
                 pos[y] = np.asarray(lay.free_points) + 0.31
+            if lay.closed:
+                # the seam couples point n to point 0: fold the contour (0, n, 1, n−1, …) so that every
+                # span, the seam's rows included, stays within a band about twice as wide
+                pos = np.where(pos < n / 2, 2 * pos, 2 * (n - pos) + 1.0)
             out.append(base + pos)
             base += n + 2.0
         return out[0] if len(out) == 1 else np.concatenate(out)
@@ -218,6 +225,7 @@ class System:
     def structure_key(self):
         """A hashable description fixing the sparsity pattern: layouts and row kinds/columns."""
         return tuple((b.layout.multiplicity, b.layout.knot_kinds, b.layout.free_points,
+                      b.layout.tangent_multiplicity, b.layout.closed,
                       tuple((r.kind.name, r.cols) for r in b.rows)) for b in self.blocks)
 
     @property

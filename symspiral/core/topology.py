@@ -1,0 +1,485 @@
+"""Closed contours and point types on the one spline system of eq. (11) (Kuroda et al. 1998).
+
+Every point type is a choice of unknowns and rows of the same system:
+
+=============  ==============================================================================
+``"g2"``       the default: one tangent angle and one radius (or curvature) at the point
+``"g1"``       a double knot, m_i = 2 in eq. (4): two radii, the curvature may jump
+``"corner"``   G0: two tangent angles (tangent multiplicity 2) and two radii; the spans either
+               side meet only in the point.  With ``end_tangents="cubic"`` each side takes the
+               tangent of the cubic C² interpolant of its own piece, as an open end does
+straight span  span i is a clothoid span with zero curvature at both ends, so θ_i = θ_{i+1} is the
+               chord's direction and Δs_i the chord.  A curved neighbour of a curvature family
+               (the clothoid) joins it G2 — one knot, κ = 0 there — and, since that is one row
+               more than a G1 join, that neighbour span is split into two segments of equal
+               arclength (the free inner knot of sec. 6.2 gives the missing freedom).  A log
+               spiral or a log-aesthetic span never reaches κ = 0 (its knot unknown is a finite
+               radius): it joins a straight span G1, through a double knot
+=============  ==============================================================================
+
+A **closed** contour of N points is solved as N spans over the points p_0 … p_{N−1}, p_N = p_0: the
+seam adds two rows, θ_N − θ_0 = 2π·w (w the turning number) and equal knot values at point 0 and
+point N (:class:`~symspiral.core.constraints.Seam`); a seam of type ``"g1"`` keeps the first, a
+corner at point 0 neither.  The start is the periodic cubic C² interpolant, or, where the contour
+has breaks (corners, straight spans), one cubic per piece between breaks.  Unknowns are ordered
+so that the seam's rows stay inside a band (:meth:`System._col_order` folds the contour).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+
+__all__ = ["POINT_TYPES", "parse_point_types", "parse_lines", "point_sines", "collinear_runs", "Pieces"]
+
+POINT_TYPES = ("g2", "g1", "corner")
+_COLLINEAR = 1e-10  # |sin| of the turn at a point below which its neighbours are collinear with it
+
+
+def parse_point_types(point_types, N: int, closed: bool) -> list:
+    """One type per data point from ``None``, a sequence of N names or a mapping ``{point: name}``."""
+    out = ["g2"] * N
+    if point_types is None:
+        return out
+    if isinstance(point_types, dict):
+        items = list(point_types.items())
+    elif isinstance(point_types, (str, bytes)) or not hasattr(point_types, "__iter__"):
+        raise InputError(f"point_types must be a list of {', '.join(POINT_TYPES)} (one per point) or a "
+                         f"mapping {{point: type}}, not {point_types!r}")
+    else:
+        items = list(enumerate(point_types))
+        if len(items) != N:
+            raise InputError(f"point_types has {len(items)} entries for {N} points: give one per point, "
+                             f"or a mapping {{point: type}}")
+    for i, t in items:
+        if isinstance(i, (bool, np.bool_)) or not isinstance(i, (int, np.integer)):
+            raise InputError(f"point_types: {i!r} is not a point index")
+        i = int(i)
+        if not -N <= i < N:
+            raise InputError(f"point_types: point {i} does not exist (points are 0..{N - 1})")
+        i %= N
+        name = t.lower() if isinstance(t, str) else t
+        if name not in POINT_TYPES:
+            raise InputError(f"point {i}: unknown point type {t!r} (known: {', '.join(POINT_TYPES)})")
+        if not closed and i in (0, N - 1) and name != "g2":
+            raise InputError(f"point {i} is an open end: it cannot be a {name} (only inner points, or any "
+                             f"point of a closed contour, take a type)")
+        out[i] = name
+    return out
+
+
+def parse_lines(lines, n_spans: int) -> set:
+    if isinstance(lines, (str, bytes)) or not hasattr(lines, "__iter__"):
+        raise InputError(f"lines must be a list of span indices, not {lines!r}")
+    out = set()
+    for i in lines:
+        if isinstance(i, (bool, np.bool_)) or not isinstance(i, (int, np.integer)):
+            raise InputError(f"lines: {i!r} is not a span index")
+        if not 0 <= int(i) < n_spans:
+            raise InputError(f"lines: span {int(i)} does not exist (spans are 0..{n_spans - 1})")
+        out.add(int(i))
+    return out
+
+
+def point_sines(p: np.ndarray, closed: bool) -> np.ndarray:
+    """Sine of the turn at each of the N distinct points (nan at the two ends of an open curve)."""
+    q = p[:-1] if closed else p
+    d = np.diff(np.vstack([q, q[:1]]), axis=0) if closed else np.diff(q, axis=0)
+    d_in = np.roll(d, 1, axis=0) if closed else d[:-1]
+    d_out = d if closed else d[1:]
+    cross = d_in[:, 0] * d_out[:, 1] - d_in[:, 1] * d_out[:, 0]
+    s = cross / (np.hypot(*d_in.T) * np.hypot(*d_out.T))
+    return s if closed else np.concatenate([[np.nan], s, [np.nan]])
+
+
+def collinear_runs(sine: np.ndarray, closed: bool, breaks: np.ndarray) -> set:
+    """Spans of the straight parts of the data: every maximal run of collinear points (three or
+    more in a line) whose neighbours turn the same way on both sides — a curve that does not
+    inflect cannot pass through three collinear points unless it is straight there.  A run with
+    turning of opposite signs on its two sides is an inflection and stays curved."""
+    N = len(sine)
+    zero = np.abs(np.nan_to_num(sine, nan=1.0)) <= _COLLINEAR
+    zero &= ~breaks
+    if not zero.any():
+        return set()
+    if closed and zero.all():
+        raise InputError("the points of the closed contour are collinear: it encloses nothing")
+    if closed:  # start the scan at a point that is not collinear, so no run wraps
+        first = int(np.flatnonzero(~zero)[0])
+        order = (np.arange(N) + first) % N
+    else:
+        order = np.arange(N)
+    z = zero[order]
+    edges = np.diff(np.concatenate([[0], z.astype(int), [0]]))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)  # run = order[starts:ends]
+    spans = set()
+    for a, b in zip(starts.tolist(), ends.tolist()):
+        left, right = sine[order[a - 1]] if a > 0 or closed else np.nan, \
+            sine[order[b % N]] if b < N or closed else np.nan
+        if np.isfinite(left) and np.isfinite(right) and np.sign(left) != np.sign(right):
+            continue  # an inflection through collinear points: a clothoid span passes it
+        pts = [int(order[(a - 1) % N])] + [int(order[k % N]) for k in range(a, b + 1)]
+        spans.update(pt for pt in pts[:-1])  # span j joins point j to point j + 1
+    return spans
+
+
+@dataclass
+class Pieces:
+    """The curved pieces between breaks, as runs of data spans (indices mod N for closed contours)."""
+
+    runs: list  # each a list of data span indices, in order along the curve
+    periodic: bool  # one piece around a closed contour without breaks
+
+
+def curved_pieces(n_spans: int, closed: bool, breaks: np.ndarray, lines: set) -> Pieces:
+    """Maximal runs of curved spans whose inner points are not breaks."""
+    if closed and not breaks[:n_spans].any() and not lines:
+        return Pieces([list(range(n_spans))], True)
+    runs, cur = [], []
+    start = 0
+    if closed:  # begin at a break so that no run wraps past the scan's start
+        start = int(np.flatnonzero(breaks[:n_spans])[0]) if breaks[:n_spans].any() else 0
+    for k in range(n_spans):
+        i = (start + k) % n_spans
+        if i in lines:
+            if cur:
+                runs.append(cur)
+            cur = []
+            continue
+        if cur and breaks[i % (n_spans if closed else n_spans + 1)]:
+            runs.append(cur)
+            cur = []
+        cur.append(i)
+    if cur:
+        runs.append(cur)
+    return Pieces(runs, False)
+
+
+# ----------------------------------------------------------------------------- the typed problem
+def _piece_cubic(q: np.ndarray, clamp0, clamp1, periodic: bool):
+    """Cubic C² interpolant of a piece's points ``q`` (not-a-knot ends, clamped where a straight span
+    gives the tangent, periodic around a closed contour without breaks)."""
+    from scipy.interpolate import CubicSpline
+
+    from ..numeric.cubic import CubicInterpolant
+
+    u = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(q, axis=0).T))])
+    if periodic:
+        return CubicInterpolant(u=u, spline=CubicSpline(u, q, bc_type="periodic", axis=0))
+    if len(q) == 2 and (clamp0 is None) != (clamp1 is None):
+        # one span from a straight span's tangent: the circular arc (mirror that tangent in the chord)
+        phi = float(np.arctan2(*(q[1] - q[0])[::-1]))
+        if clamp0 is None:
+            clamp0 = 2 * phi - clamp1
+        else:
+            clamp1 = 2 * phi - clamp0
+    ends = []
+    for c in (clamp0, clamp1):
+        ends.append((1, np.array([np.cos(c), np.sin(c)])) if c is not None else "not-a-knot")
+    if len(q) == 2 and ends[0] == "not-a-knot":
+        ends = ["not-a-knot", "not-a-knot"]
+    if len(q) == 3 and ends.count("not-a-knot") == 1:
+        # not-a-knot at one end of three points is not enough conditions for scipy: natural there
+        ends = [e if e != "not-a-knot" else (2, np.zeros(2)) for e in ends]
+    return CubicInterpolant(u=u, spline=CubicSpline(u, q, bc_type=tuple(ends), axis=0))
+
+
+def _end_tangent(p, j, direction, angle, span_sign, kappa, closed):
+    """The cubic's tangent at a piece end (point j; the piece goes on in ``direction`` ±1), or, where the
+    cubic inflects in the end span of a log-spiral-like span or leaves to the wrong side of its chord,
+    the tangent of the circle through the three end points (as :func:`start.circle_end_tangents`)."""
+    from .start import _circumcentre, wrap_angle
+
+    n = len(p) - 1
+    i = j if direction > 0 else j - 1  # the end span
+    sg = float(span_sign[i % n])
+    if sg == 0:
+        return angle
+    a, b = (j, j + 1) if direction > 0 else (j - 1, j)
+    chord = p[b % (n + 1)] - p[a % (n + 1)]
+    dev = float(wrap_angle(angle - np.arctan2(chord[1], chord[0])))
+    ok = not (dev * sg >= 0 and abs(dev) < np.pi / 2) if direction > 0 else not (dev * sg <= 0 and abs(dev) < np.pi / 2)
+    ok = ok and kappa * sg > 0
+    k2 = j + 2 * direction
+    if ok or (not closed and not 0 <= k2 <= n):
+        return angle
+    q = p[[j % (n + 1), (j + direction) % (n + 1) if closed else j + direction, k2 % n if closed else k2]]
+    r = q[0] - _circumcentre(q[0], q[1], q[2])
+    t = np.array([-r[1], r[0]]) * sg  # r turned by σ·90°: the direction of travel turning σ
+    if direction < 0:
+        pass  # travelling into point j along the piece: the same circle, the same direction of travel
+    return float(angle + wrap_angle(np.arctan2(t[1], t[0]) - angle))
+
+
+def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_kinds, end_tangents, clamp,
+                multiplicity, user_rows_of, formulation):
+    """The :class:`~symspiral.core.problem.Problem` of a closed contour or of data with point types or
+    straight spans (see the module's docstring).  ``user_rows_of(layout, knot_of_point)`` returns the
+    user's constraint objects mapped onto the knots."""
+    from ..families import curvature_mask, get_family
+    from .constraints import EqualLength, Layout, Seam, resolve
+    from .problem import Problem, span_families
+    from .start import circumradius
+    from .system import _units
+
+    if formulation != "full":
+        raise InputError("formulation='reduced' is for open curves without corners or straight spans: use 'full'")
+    p0 = frame.to_frame(data)
+    N = len(p0)  # distinct data points
+    if closed and N < 3:
+        raise InputError(f"a closed contour needs at least 3 points, got {N}")
+    p = np.vstack([p0, p0[:1]]) if closed else p0
+    n = len(p) - 1  # data spans
+    types = parse_point_types(point_types, N, closed)
+    if multiplicity is not None:
+        m_in = np.asarray(multiplicity)
+        if m_in.ndim != 1 or len(m_in) != N:
+            raise InputError(f"multiplicity needs one entry per point ({N}), got {m_in.size}")
+        for i, mi in enumerate(m_in.tolist()):
+            if mi not in (1, 2):
+                raise InputError(f"multiplicities must be 1 or 2: point {i} has {mi}")
+            if mi == 2 and types[i] == "g2":
+                types[i] = "g1"
+        if not closed and (m_in[0] != 1 or m_in[-1] != 1):
+            raise InputError("the end points have multiplicity 1 (eq. (4)): set m_0 = m_n = 1")
+    line_set = parse_lines(lines, n)
+    # point flags over the n + 1 points of the curve (point n is point 0 on a closed contour)
+    tp = types + ([types[0]] if closed else [])
+    corner = np.array([t == "corner" for t in tp])
+    sine = point_sines(p, closed)
+    if kind == "auto":
+        line_set |= collinear_runs(sine, closed, corner[:N])
+    line_span = np.zeros(n, bool)
+    line_span[list(line_set)] = True
+    # the point between two straight spans is a corner; a curved span between two breaks with no data
+    # to bend it is straight (as in Spiro)
+    before = np.r_[line_span[-1:] if closed else [False], line_span]  # span ending at point j is straight
+    after = np.r_[line_span, line_span[:1] if closed else [False]]   # span starting at point j is straight
+    corner |= before & after
+    if closed:
+        corner[0] = corner[n] = corner[0] | corner[n]
+    end = np.zeros(n + 1, bool)
+    if not closed:
+        end[[0, n]] = True
+    brk = corner | end | before | after
+    alone = ~line_span & brk[:-1] & brk[1:] & ~(before[:-1] | after[1:])
+    if alone.any() and not (n == 1 and not closed):
+        line_span |= alone
+        before = np.r_[line_span[-1:] if closed else [False], line_span]
+        after = np.r_[line_span, line_span[:1] if closed else [False]]
+        corner |= before & after
+        brk = corner | end | before | after
+    # families: straight spans are clothoid spans; with kind="auto" their curved neighbours too
+    sig = np.where(brk, np.nan, np.r_[sine, sine[:1]] if closed else sine)
+    if kind == "auto":
+        lo, hi = sig[:-1], sig[1:]
+        zero = (lo == 0) | (hi == 0) | (np.abs(np.nan_to_num(lo, nan=1)) <= _COLLINEAR) | \
+            (np.abs(np.nan_to_num(hi, nan=1)) <= _COLLINEAR)
+        differ = np.isfinite(lo) & np.isfinite(hi) & (np.sign(lo) != np.sign(hi))
+        # a piece that meets a straight span G2 must reach κ = 0: all its spans are clothoids
+        near_line = np.zeros(n, bool)
+        for run in curved_pieces(n, closed, brk, set(np.flatnonzero(line_span).tolist())).runs:
+            j0, j1 = run[0], (run[-1] + 1)
+            if (before[j0] and not corner[j0]) or (after[j1] and not corner[j1]):
+                near_line[run] = True
+        clo = get_family("clothoid").key
+        fams = np.where(zero | differ | near_line | line_span, clo, get_family("logspiral").key).tolist()
+        for i, f in (span_kinds or {}).items():
+            fams[int(i)] = get_family(f).key
+    else:
+        fams = list(span_families(p, kind, alpha=alpha, span_kinds=span_kinds))
+    for i in np.flatnonzero(line_span):
+        fams[i] = get_family("clothoid").key
+    curv = curvature_mask(fams)
+    # joins of straight spans with curved neighbours: G2 through κ = 0 where the neighbour's family is
+    # a curvature family (and the point is not a corner or G1), G1 (a double knot) otherwise
+    g1 = np.array([t == "g1" for t in tp])
+    dbl = corner | g1
+    split = np.ones(n, int)
+    for j in range(N) if closed else range(1, n):
+        if not (before[j] or after[j]) or corner[j]:
+            continue
+        c = (j - 1) % n if after[j] else j % n  # the curved span at point j
+        if line_span[c]:
+            continue
+        if curv[c] and not g1[j]:
+            split[c] += 1
+        else:
+            dbl[j] = True
+    if closed:
+        dbl[n] = dbl[0]
+    # turning sign of every radius-family span (from the data where the points say it)
+    span_sign = np.zeros(n)
+    rad = ~curv
+    for i in np.flatnonzero(rad):
+        sg = {float(np.sign(v)) for v in (sig[i], sig[i + 1]) if np.isfinite(v)}
+        for j in (i, i + 1):
+            if np.isfinite(sig[j]) and abs(sig[j]) <= _COLLINEAR:
+                raise InputError(f"points {(j - 1) % N}, {j % N} and {(j + 1) % N} are collinear: span {i} cannot "
+                                 f"pass through them without an inflection (make it a clothoid span)")
+        if len(sg) > 1:
+            raise InputError(f"the data's turning direction changes between points {i} and {(i + 1) % N}: span {i} "
+                             f"needs an inflection, which a log spiral cannot have (a clothoid span is needed there)")
+        span_sign[i] = sg.pop() if sg else 0.0
+    # pieces between breaks, each with its own cubic (clamped at straight spans)
+    pieces = curved_pieces(n, closed, brk, line_set | set(np.flatnonzero(line_span).tolist()))
+    chord_dir = np.arctan2(*np.diff(p, axis=0).T[::-1])
+    seg_u = [None] * n  # start-curve parameters of each span's knots, and the curve
+    for run in pieces.runs:
+        pts_idx = [run[0]] + [(i + 1) for i in run]  # points along the run (on the n + 1 numbering)
+        c0 = chord_dir[(run[0] - 1) % n] if before[run[0]] and not corner[run[0]] else None
+        c1 = chord_dir[(run[-1] + 1) % n] if after[run[-1] + 1] and not corner[run[-1] + 1] else None
+        cub = _piece_cubic(p[pts_idx], c0, c1, pieces.periodic)
+        for k, i in enumerate(run):
+            seg_u[i] = (cub, cub.u[k], cub.u[k + 1])
+    # knots: data spans split into segments; point j of the data is knot point q[j]
+    qpt = np.concatenate([[0], np.cumsum(split)])
+    Q = int(qpt[-1])
+    P = np.empty((Q + 1, 2))
+    P[qpt] = p
+    kappa_a = np.zeros(Q + 1)
+    kappa_b = np.zeros(Q + 1)
+    th_a = np.zeros(Q + 1)
+    th_b = np.zeros(Q + 1)
+    ds = np.zeros(Q)
+    seg_fam, seg_line, free, rows_len = [], [], [], []
+    for i in range(n):
+        a, k = int(qpt[i]), int(split[i])
+        seg_fam += [fams[i]] * k
+        seg_line += [bool(line_span[i])] * k
+        if line_span[i]:
+            L = float(np.hypot(*(p[i + 1] - p[i])))
+            ds[a] = L
+            th_a[a], th_b[a + 1] = chord_dir[i], chord_dir[i]
+            continue
+        cub, ua, ub = seg_u[i]
+        uu = ua + (ub - ua) * np.arange(k + 1) / k
+        if k > 1:
+            P[a + 1: a + k] = cub.position(uu[1:-1])
+            free += list(range(a + 1, a + k))
+            rows_len += [EqualLength(a + j) for j in range(k - 1)]
+        kap = cub.curvature(uu)
+        th = cub.tangent_angles(uu)  # 2π offsets between spans go in the unwrapping below
+        kappa_a[a: a + k] = kap[:-1]
+        kappa_b[a + 1: a + k + 1] = kap[1:]
+        th_a[a: a + k] = th[:-1]
+        th_b[a + 1: a + k + 1] = th[1:]
+        ds[a: a + k] = cub.span_lengths(uu)
+    seg_line = np.array(seg_line)
+    # tangent angles unwrapped along the whole curve: at a break the jump is the smallest turn
+    jump = np.zeros(Q + 1)
+    jump[1:] = th_a[1:] - th_b[1:]
+    want = np.angle(np.exp(1j * jump))
+    corr = np.cumsum(want - jump)
+    th_a = th_a + corr
+    th_b[1:] = th_b[1:] + corr[:-1]
+    # layout over the knot points
+    m = np.ones(Q + 1, int)
+    tm = np.ones(Q + 1, int)
+    m[qpt] = np.where(dbl, 2, 1)
+    tm[qpt] = np.where(corner, 2, 1)
+    m[[0, Q]] = 1
+    tm[[0, Q]] = 1
+    lay = Layout.for_families(tuple(m.tolist()), tuple(seg_fam), tuple(free), tuple(tm.tolist()), closed)
+    units = _units(lay, frame.scale)
+    # start vector
+    K = lay.K
+    ka_idx, kb_idx = lay.span_radii()
+    kap_knot = np.empty(K + 1)
+    kap_knot[ka_idx] = kappa_a[:-1]
+    kap_knot[kb_idx] = kappa_b[1:]
+    kap_knot[ka_idx[seg_line]] = 0.0
+    kap_knot[kb_idx[seg_line]] = 0.0
+    seg_sign = np.repeat(span_sign, split)
+    need = np.zeros(K + 1)
+    need[ka_idx] = np.where(seg_sign != 0, seg_sign, need[ka_idx])
+    need[kb_idx] = np.where(seg_sign != 0, seg_sign, need[kb_idx])
+    if np.any(need != 0):
+        ptk = np.empty(K + 1, int)
+        ptk[ka_idx], ptk[kb_idx] = np.arange(Q), np.arange(1, Q + 1)
+        lo = np.clip(ptk - 1, 0, Q - 2) if not closed else ptk - 1
+        i0, i1, i2 = lo % Q, (lo + 1) % Q, (lo + 2) % Q
+        circ = np.abs(circumradius(P[i0], P[i1], P[i2]))
+        circ = np.where(np.isfinite(circ), circ, 1.0)
+        bad = (need != 0) & (~np.isfinite(kap_knot) | (kap_knot * need <= 0) | (np.abs(kap_knot) * 1e3 * circ < 1))
+        kap_knot = np.where(bad, need / circ, kap_knot)
+    u0 = np.empty(lay.size)
+    with np.errstate(divide="ignore"):
+        u0[: K + 1] = np.where(lay.is_kappa, kap_knot, 1.0 / kap_knot)
+    u0[lay.ds(np.arange(Q))] = ds
+    ta, tb = lay.span_thetas()
+    u0[ta] = th_a[:-1]
+    u0[tb] = th_b[1:]
+    if free:
+        x, y = lay.point_xy(np.arange(len(free)))
+        u0[x], u0[y] = P[free].T
+    # rows: straight spans (κ = 0 at both ends), equal segment lengths, ends and corners, the seam, user's
+    rows = []
+    zero_k = sorted({int(j) for j in np.r_[ka_idx[seg_line], kb_idx[seg_line]]})
+    from .constraints import CURVATURE_K, TANGENT, ConstraintRow
+
+    rows += [ConstraintRow(CURVATURE_K, (j,), (0.0,), f"zero curvature of a straight span at knot {j}", "rho")
+             for j in zero_k]
+    ends = []
+    if end_tangents != "free":
+        # open ends and the sides of corners not taken by a straight span: the piece cubic's tangent
+        for j in range(n + 1):
+            jq = int(qpt[j])
+            side = " (after)" if corner[j] else ""
+            if j < n and (end[j] or corner[j]) and not after[j]:
+                a = clamp[0] if clamp is not None and end[j] else _end_tangent(p, j, +1, float(th_a[jq]),
+                                                                                 span_sign, kappa_a[jq], closed)
+                ends.append(ConstraintRow(TANGENT, (int(lay.theta(jq)),), (a,), f"tangent at point {j % N}{side}",
+                                          "theta"))
+            side = " (before)" if corner[j] else ""
+            if j > 0 and (end[j] or corner[j]) and not before[j]:
+                a = clamp[1] if clamp is not None and end[j] else _end_tangent(p, j, -1, float(th_b[jq]),
+                                                                                 span_sign, kappa_b[jq], closed)
+                idx = int(lay.theta(jq)) - (1 if corner[j] and j < n else 0)
+                ends.append(ConstraintRow(TANGENT, (idx,), (a,), f"tangent at point {j % N}{side}", "theta"))
+    elif clamp is not None:
+        raise InputError("end_tangents: give two angles or 'cubic' / 'free', not both")
+    seam = []
+    if closed and not corner[0]:
+        W = float(u0[lay.theta(Q)] - u0[lay.theta(0)])
+        W = 2 * np.pi * round(W / (2 * np.pi))
+        scale = float(np.mean(np.hypot(*np.diff(data if not closed else np.vstack([data, data[:1]]), axis=0).T)))
+        seam = Seam("g1" if dbl[0] else "g2", W, scale).rows(lay)
+    user = user_rows_of(lay, qpt)
+    rows = rows + ends + seam + resolve(list(user) + rows_len, lay)
+    # sign each knot keeps
+    knot_sign = np.zeros(K + 1)
+    knot_sign[ka_idx] = np.where(seg_sign != 0, seg_sign, knot_sign[ka_idx])
+    knot_sign[kb_idx] = np.where(seg_sign != 0, seg_sign, knot_sign[kb_idx])
+    n_eq, n_unk = 3 * Q + len(rows), lay.size
+    if n_eq > n_unk:
+        named = "; ".join(r.label for r in rows)
+        raise InputError(f"too many constraints: {n_eq} equations for {n_unk} unknowns ({named}); remove "
+                         f"{n_eq - n_unk} constraint(s), use end_tangents='free', or make a point 'g1'")
+    fixed = []
+    for r in rows:
+        j = r.cols[0]
+        if r.kind.name == "tangent":
+            a = r.params[0]
+            a += 2 * np.pi * np.round((u0[j] - a) / (2 * np.pi))
+            r = type(r)(r.kind, r.cols, (a,), r.label, r.target)
+            u0[j] = a
+        elif r.kind.name in ("radius", "curvature", "radius_k", "curvature_k"):
+            value = r.params[0]
+            if r.kind.name == "curvature_k":
+                u0[j] = value / units[j]
+            else:
+                kap = 1.0 / value if r.kind.name.startswith("radius") else value
+                u0[j] = (kap if lay.kind(j) == "kappa" else 1.0 / kap) / units[j]
+        fixed.append(r)
+    data_pts = frame.to_data(P)
+    data_pts[qpt[:N]] = data
+    if closed:
+        data_pts[Q] = data[0]
+    return Problem(P, data_pts, lay, tuple(seg_fam), fixed, u0, frame, knot_sign, tuple(free),
+                   "cubic" if end_tangents == "cubic" else ("free" if end_tangents == "free" else "given"), "full",
+                   lines=tuple(int(i) for i in np.flatnonzero(seg_line)))
+
