@@ -47,9 +47,10 @@ def test_batch_mixed_options_and_clothoids():
 
 def test_one_failure_does_not_sink_the_batch():
     sets = _spirals(3)
-    bad = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])  # collinear: no spiral
+    # (collinear points were the failing set here; kind="auto" now makes them a straight line)
+    bad = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.0]])  # coincident points
     out = interpolate_many([sets[0], bad, sets[1], sets[2]])
-    assert isinstance(out[1], ss.InputError) and "collinear" in str(out[1])
+    assert isinstance(out[1], ss.InputError) and "coincide" in str(out[1])
     assert all(isinstance(s, ss.Spline) and s.converged for s in (out[0], out[2], out[3]))
     with pytest.raises(ss.InputError):
         interpolate_many([bad], errors="raise")

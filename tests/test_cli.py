@@ -60,7 +60,7 @@ def test_solve_constraint_flags(csv_file):
     "content,args,message",
     [
         ("0,0\n", (), "at least 2 points"),
-        ("0,0\n1,1\n2,2\n", (), "collinear"),
+        ("0,0\n1,1\n2,2\n", ("--kind", "logspiral"), "collinear"),  # auto: a straight line
         ("0,0\n1,1\n1,1\n2,0\n", (), "coincide"),
         ("x,y\n0,0\n1,abc\n", (), "line 3"),
         ("0,0\n1,nan\n2,0\n", (), "not finite"),

@@ -248,7 +248,8 @@ def _cases():
         ("JSON no points", P('{"pts": []}')),
         ("JSON object points", P('{"points": {"a": 1}}')),
         ("duplicate points", P("0,0\n1,1\n1,1\n2,0\n")),
-        ("collinear", P("0,0\n1,1\n2,2\n")),
+        # collinear points are a straight line for kind="auto": an error for the log spiral
+        ("collinear", lambda t, f: ["solve", _raw(t, "0,0\n1,1\n2,2\n"), "-o", "OUT", "--kind", "logspiral"]),
         ("tangent nan", S("--tangent", "2=nan", "--end-tangents", "free")),
         ("tangent nan, square system", S("--tangent", "2=nan")),
         ("tangent index text", S("--tangent", "x=1")),

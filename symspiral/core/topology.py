@@ -250,7 +250,8 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
     tp = types + ([types[0]] if closed else [])
     corner = np.array([t == "corner" for t in tp])
     sine = point_sines(p, closed)
-    if kind == "auto":
+    if kind == "auto" and point_types is None and not line_set:
+        # straight parts are inferred only where the topology is not given (point types or lines)
         line_set |= collinear_runs(sine, closed, corner[:N])
     line_span = np.zeros(n, bool)
     line_span[list(line_set)] = True

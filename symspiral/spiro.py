@@ -1,0 +1,126 @@
+"""Spiro's point lists (libspiro, FontForge, Inkscape) as symspiral splines.
+
+A Spiro control point is ``(x, y, type)``; the types map onto symspiral's point types
+(:mod:`symspiral.core.topology`):
+
+=======  ====================================================================================
+``v``    corner: the tangent may jump (``"corner"``)
+``c``    G2 point (``"g2"``)
+``o``    G4 in Spiro (continuous up to the fourth derivative); here G2: a spline of spiral spans
+         interpolating points is curvature-continuous, the curvature's derivatives are not
+         unknowns of eq. (11) — the spline is the same as with ``c``
+``[``    start of a straight segment: the curve comes in curved and leaves straight
+``]``    end of a straight segment: the span from the ``[`` before it is a straight line
+``{``    open start (first point only)
+``}``    open end (last point only)
+``z``    end of the list (an optional last entry, its coordinates ignored)
+=======  ====================================================================================
+
+As in libspiro, the contour is open when the list starts with ``{`` and ends with ``}``, and closed
+otherwise.  Nothing in a list is evaluated: type letters are compared with the table above.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from .errors import InputError
+
+__all__ = ["SPIRO_TYPES", "from_spiro", "spiro_arguments"]
+
+SPIRO_TYPES = {"v": "corner", "c": "g2", "o": "g2", "[": "g2", "]": "g2", "{": "open", "}": "open", "z": "end"}
+
+
+def spiro_arguments(control_points: Sequence) -> tuple:
+    """``(points, options)`` for :func:`symspiral.interpolate` from a Spiro point list.
+
+    ``options`` holds ``closed``, ``point_types`` and ``lines``.  Raises
+    :class:`~symspiral.errors.InputError` naming the point for an unknown type letter, a ``[``
+    without its ``]`` (or the reverse), ``{`` or ``}`` anywhere but the ends, or a corner at an open end.
+    """
+    from .validate import real
+
+    if isinstance(control_points, (str, bytes)) or not hasattr(control_points, "__iter__"):
+        raise InputError("control_points must be a sequence of (x, y, type) entries")
+    cps = list(control_points)
+    xy, ty = [], []
+    for i, cp in enumerate(cps):
+        if isinstance(cp, (str, bytes)) or not hasattr(cp, "__len__") or len(cp) != 3:
+            raise InputError(f"control point {i}: expected (x, y, type), got {str(cp)[:60]!r}")
+        t = cp[2]
+        if not isinstance(t, str) or t not in SPIRO_TYPES:
+            raise InputError(f"control point {i}: unknown Spiro type {str(t)[:20]!r} (known: "
+                             f"{' '.join(SPIRO_TYPES)})")
+        if t == "z":
+            if i != len(cps) - 1:
+                raise InputError(f"control point {i}: 'z' ends the list; {len(cps) - 1 - i} entries follow it")
+            break
+        xy.append((real(cp[0], f"control point {i}: x"), real(cp[1], f"control point {i}: y")))
+        ty.append(t)
+    N = len(ty)
+    if N < 2:
+        raise InputError(f"a Spiro list needs at least 2 points, got {N}")
+    is_open = ty[0] == "{" and ty[-1] == "}"
+    for i, t in enumerate(ty):
+        if t == "{" and not (i == 0 and is_open):
+            raise InputError(f"control point {i}: '{{' opens a contour, it is only the first point of a list "
+                             f"that ends with '}}'")
+        if t == "}" and not (i == N - 1 and is_open):
+            raise InputError(f"control point {i}: '}}' ends an open contour, it is only the last point of a "
+                             f"list that starts with '{{'")
+    closed = not is_open
+    if closed and N < 3:
+        raise InputError(f"a closed Spiro contour needs at least 3 points, got {N}")
+    lines = []
+    for i, t in enumerate(ty):
+        nxt = (i + 1) % N if closed else i + 1
+        prv = (i - 1) % N if closed else i - 1
+        if t == "[":
+            if nxt >= N or ty[nxt] != "]":
+                raise InputError(f"control point {i}: '[' starts a straight segment that needs its ']' at the "
+                                 f"next point")
+            lines.append(i)
+        if t == "]" and (prv < 0 or ty[prv] != "["):
+            raise InputError(f"control point {i}: ']' ends a straight segment that needs its '[' at the point before")
+    types = ["g2"] * N
+    for i, t in enumerate(ty):
+        if t == "v":
+            if not closed and i in (0, N - 1):  # unreachable for '{'…'}' lists; kept for a clear message
+                raise InputError(f"control point {i}: a corner at an open end")
+            types[i] = "corner"
+    options = {"closed": closed, "point_types": types, "lines": lines}
+    return np.asarray(xy, float), options
+
+
+def from_spiro(control_points: Sequence, **options):
+    """The spline through a Spiro point list: :func:`symspiral.interpolate` with the list's closed
+    flag, point types and straight segments (see the module's table).
+
+    Parameters
+    ----------
+    control_points : sequence of (x, y, type)
+        Spiro control points; type letters ``v c o [ ] { } z``.
+    **options
+        Further options of :func:`symspiral.interpolate` (``kind`` defaults to ``"auto"``, which puts
+        clothoid spans — Spiro's own Euler spirals — next to straight segments and at inflections).
+
+    Returns
+    -------
+    Spline
+
+    Examples
+    --------
+    >>> import symspiral
+    >>> sp = symspiral.from_spiro([(-100, 0, "o"), (0, 100, "o"), (100, 0, "o"), (0, -100, "o")])
+    >>> sp.closed, round(float(sp.length), 6)   # libspiro's cyclic test path: a circle
+    (True, 628.318531)
+    """
+    from .core.solver import interpolate
+
+    pts, opts = spiro_arguments(control_points)
+    clash = sorted(set(opts) & set(options))
+    if clash:
+        raise InputError(f"from_spiro takes {', '.join(clash)} from the point list; do not pass it too")
+    return interpolate(pts, **opts, **options)
