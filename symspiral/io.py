@@ -95,6 +95,42 @@ def parse_points(text: str, name: str = "input") -> np.ndarray:
     return np.asarray(rows, dtype=float)
 
 
+def parse_point_list(text: str, name: str = "input"):
+    """Points, or a Spiro point list of ``x,y,type`` rows (type letters ``v c o [ ] { } z``).
+
+    Returns ``(points, None)`` for plain x,y data and ``(control_points, "spiro")`` when the rows
+    carry a third field, a type letter (compared with the known letters, never evaluated)."""
+    from .spiro import SPIRO_TYPES
+
+    body = text.lstrip("\ufeff")
+    if body.lstrip().startswith(("{", "[")):
+        return parse_points(text, name), None
+    cps, xy_only = [], True
+    for lineno, line in enumerate(body.splitlines(), 1):
+        b = line.split("#", 1)[0].strip()
+        if not b:
+            continue
+        fields = [f.strip() for f in b.replace(";", ",").replace("\t", ",").split(",")]
+        if len(fields) == 1:
+            fields = b.split()
+        fields = [f for f in fields if f != ""]
+        if len(fields) == 3 and not _is_number(fields[2]):
+            xy_only = False
+            if not (_is_number(fields[0]) and _is_number(fields[1])):
+                raise InputError(f"{name}, line {lineno}: cannot read {line.strip()!r} as x,y,type")
+            if fields[2] not in SPIRO_TYPES:
+                raise InputError(f"{name}, line {lineno}: unknown Spiro point type {fields[2][:20]!r} "
+                                 f"(known: {' '.join(SPIRO_TYPES)})")
+            cps.append((float(fields[0]), float(fields[1]), fields[2]))
+        elif not xy_only:
+            raise InputError(f"{name}, line {lineno}: expected x,y,type like the lines before it")
+        elif cps == [] and not all(_is_number(f) for f in fields) and len(fields) == 3:
+            continue  # a header line x,y,type
+    if xy_only:
+        return parse_points(text, name), None
+    return cps, "spiro"
+
+
 def _is_number(s: str) -> bool:
     try:
         float(s)
@@ -106,6 +142,11 @@ def _is_number(s: str) -> bool:
 def read_points(path: str) -> np.ndarray:
     """Read points from a file path, or from standard input when ``path`` is ``-``."""
     return parse_points(read_text(path), "stdin" if path == "-" else path)
+
+
+def read_point_list(path: str):
+    """:func:`parse_point_list` of a file path, or of standard input when ``path`` is ``-``."""
+    return parse_point_list(read_text(path), "stdin" if path == "-" else path)
 
 
 def read_spline(path: str):

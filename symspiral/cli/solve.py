@@ -38,6 +38,20 @@ def _span_kind(text: str):
         raise InputError(f"--span-kind takes I=FAMILY (span index = family), not {text!r}") from None
 
 
+def _point_types(items) -> dict | None:
+    out = {}
+    for text in items:
+        try:
+            k, v = text.split("=", 1)
+            k = int(k)
+        except ValueError:
+            raise InputError(f"--point-type takes I=TYPE (point index = g2, g1 or corner), not {text!r}") from None
+        if k in out:
+            raise InputError(f"--point-type {k} is given twice: keep one")
+        out[k] = v.strip()
+    return out or None
+
+
 def _angles(text: str):
     if text in ("cubic", "free"):
         return text
@@ -73,6 +87,11 @@ def register(sub) -> None:
                    help="do not merge the segments of span I (frees K-1 degrees of freedom)")
     s.add_argument("--formulation", default="full", choices=["full", "reduced"],
                    help="full (eq. 11, sparse) or reduced (θ eliminated, dense; for comparison)")
+    s.add_argument("--closed", action="store_true", help="a closed contour: the last point joins the first")
+    s.add_argument("--point-type", action="append", default=[], metavar="I=TYPE",
+                   help="type of point I: g2 (default), g1 or corner (repeatable)")
+    s.add_argument("--line", action="append", default=[], type=int, metavar="I",
+                   help="span I is a straight segment (repeatable)")
     s.add_argument("--tol", type=float, default=1e-12, help="Newton tolerance (default 1e-12)")
     s.add_argument("--maxiter", type=int, default=50, help="Newton iteration cap (default 50)")
     s.add_argument("--plot", metavar="OUT.png", help="also draw the curve and its radius graph")
@@ -140,7 +159,7 @@ class SolveMonitor:
 def _solve(args) -> int:
     from symspiral.plot import save_figure
     from symspiral.core.solver import interpolate
-    from symspiral.io import read_points
+    from symspiral.io import read_point_list
     from symspiral.io import write_atomic
 
     if args.plot:
@@ -156,7 +175,15 @@ def _solve(args) -> int:
     from symspiral.validate import integer
 
     integer(args.maxiter, "--maxiter", 1, None)  # the API's maxiter=0 (start only) is no command-line run
-    pts = read_points(args.points)
+    pts, fmt = read_point_list(args.points)
+    topology = {"closed": args.closed, "point_types": _point_types(args.point_type), "lines": args.line}
+    if fmt == "spiro":  # x,y,type rows: the list says closed, types and straight segments
+        if args.closed or args.point_type or args.line:
+            raise InputError("the points are a Spiro list (x,y,type rows), which gives closed, point types and "
+                             "straight segments itself: drop --closed / --point-type / --line")
+        from symspiral.spiro import spiro_arguments
+
+        pts, topology = spiro_arguments(pts)
     monitor = SolveMonitor(verbose=args.verbose, maxiter=args.maxiter)
     mult = None
     if args.multiplicity:
@@ -177,6 +204,7 @@ def _solve(args) -> int:
         formulation=args.formulation,
         segments_per_span=args.segments_per_span,
         release=args.release,
+        **topology,
     )
     from symspiral.core.fast import fast_options
 

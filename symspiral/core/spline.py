@@ -191,10 +191,10 @@ class Spline:
     # ------------------------------------------------------------------ evaluation
     def _locate(self, s):
         s = np.asarray(s, dtype=float)
-        if self.closed:  # arclength wraps around a closed contour
-            L = self.length
-            s = np.where((s >= 0) & (s <= L), s, np.mod(s, L))
         knots = self.s
+        if self.closed:  # arclength wraps around a closed contour (of length knots[-1], the running sum)
+            L = knots[-1]
+            s = np.where((s >= 0) & (s <= L), s, np.mod(s, L))
         i = np.clip(np.searchsorted(knots, s, side="right") - 1, 0, self.n_spans - 1)
         t = np.clip((s - knots[i]) / self.ds[i], 0.0, 1.0)
         return i, t

@@ -325,9 +325,23 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
             raise InputError(f"the data's turning direction changes between points {i} and {(i + 1) % N}: span {i} "
                              f"needs an inflection, which a log spiral cannot have (a clothoid span is needed there)")
         span_sign[i] = sg.pop() if sg else 0.0
+    # a log spiral meeting a straight span leaves (or reaches) it in the line's direction: that must lie
+    # on the side of its chord its turning allows, or the span would need an inflection
+    chord_dir = np.arctan2(*np.diff(p, axis=0).T[::-1])
+    for j in range(N) if closed else range(1, n):
+        for c, line, start in (((j % n), (j - 1) % n, True), ((j - 1) % n, j % n, False)):
+            if not line_span[line] or line_span[c] or curv[c] or span_sign[c] == 0 or corner[j]:
+                continue
+            dev = float(np.angle(np.exp(1j * (chord_dir[line] - chord_dir[c]))))
+            sg = span_sign[c]
+            bad = (dev * sg >= 0 and abs(dev) < np.pi / 2) if start else (dev * sg <= 0 and abs(dev) < np.pi / 2)
+            if bad:
+                raise InputError(
+                    f"straight span {line} cannot be met by span {c} ({fams[c]}) at point {j % N}: from the line's "
+                    f"direction the span would need an inflection; make span {c} a clothoid (kind='auto', or "
+                    f"span_kinds={{{c}: 'clothoid'}}) or point {j % N} a corner")
     # pieces between breaks, each with its own cubic (clamped at straight spans)
     pieces = curved_pieces(n, closed, brk, line_set | set(np.flatnonzero(line_span).tolist()))
-    chord_dir = np.arctan2(*np.diff(p, axis=0).T[::-1])
     seg_u = [None] * n  # start-curve parameters of each span's knots, and the curve
     for run in pieces.runs:
         pts_idx = [run[0]] + [(i + 1) for i in run]  # points along the run (on the n + 1 numbering)

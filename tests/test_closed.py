@@ -1,0 +1,221 @@
+"""Closed contours and point types (corner, G1, straight spans) on the one spline system."""
+
+import numpy as np
+import pytest
+
+import symspiral as ss
+from symspiral.core.problem import build_problem
+from symspiral.families import get_family
+
+
+def _circle(n, r=2.0, c=(0.3, -1.2), phase=0.4, cw=False, jitter=0.0, seed=0):
+    rng = np.random.default_rng(seed)
+    a = phase + 2 * np.pi * np.arange(n) / n + jitter * rng.uniform(-1, 1, n) * 2 * np.pi / n
+    if cw:
+        a = -a
+    return np.c_[c[0] + r * np.cos(a), c[1] + r * np.sin(a)]
+
+
+def _knot_curvatures(sp):
+    return sp.kappa if sp.kappa is not None else 1.0 / sp.rho
+
+
+@pytest.mark.parametrize("kind", ["logspiral", "clothoid", "auto", "lac:2"])
+@pytest.mark.parametrize("n, cw, jitter", [(3, False, 0.0), (5, True, 0.3), (12, False, 0.4), (40, True, 0.2)])
+def test_points_of_a_circle_give_that_circle(kind, n, cw, jitter):
+    r = 2.0 if n != 40 else 1e3
+    sp = ss.interpolate(_circle(n, r=r, cw=cw, jitter=jitter, seed=n), closed=True, kind=kind)
+    assert sp.closed and np.array_equal(sp.points[0], sp.points[-1])
+    sign = -1.0 if cw else 1.0
+    np.testing.assert_allclose(_knot_curvatures(sp), sign / r, rtol=1e-10)
+    assert sp.length == pytest.approx(2 * np.pi * r, rel=1e-12)
+    s = np.linspace(0, sp.length, 301)
+    np.testing.assert_allclose(np.hypot(*(sp.position(s) - (0.3, -1.2)).T), r, rtol=1e-10)
+
+
+def test_the_seam_is_g2_to_round_off_and_arclength_wraps():
+    a = np.linspace(0, 2 * np.pi, 13)[:-1] + 0.1
+    p = np.c_[3 * np.cos(a), np.sin(a)] + 0.05 * np.c_[np.cos(3 * a), np.sin(2 * a)]
+    sp = ss.interpolate(p, closed=True)
+    L = sp.length
+    th0, th1 = sp.tangent_angle(np.array([0.0, L]))
+    assert th1 - th0 == pytest.approx(2 * np.pi, abs=1e-12)
+    k = sp.curvature(np.array([0.0, L, 1e-9 * L, L - 1e-9 * L]))
+    assert abs(k[0] - k[1]) <= 1e-12 * abs(k[0])
+    np.testing.assert_allclose(sp.position(np.array([0.25 * L, 1.25 * L, -0.75 * L])),
+                               np.repeat(sp.position(np.array([0.25 * L])), 3, axis=0), atol=1e-12)
+
+
+def test_symmetric_data_give_a_symmetric_solution():
+    a = 2 * np.pi * np.arange(16) / 16
+    p = np.c_[3 * np.cos(a), np.sin(a)]  # symmetric in both axes, point 0 on the x axis
+    for kind in ("logspiral", "clothoid"):
+        sp = ss.interpolate(p, closed=True, kind=kind)
+        k = _knot_curvatures(sp)[:16]
+        np.testing.assert_allclose(k[1:], k[1:][::-1], rtol=1e-11)  # mirror in the x axis
+        np.testing.assert_allclose(k[:8], k[8:], rtol=1e-11)  # half-turn
+        np.testing.assert_allclose(sp.ds[:8], sp.ds[8:], rtol=1e-11)
+
+
+def test_the_seam_can_be_anywhere():
+    """Rolling a closed list of points gives the same curve (the seam is not special)."""
+    a = np.linspace(0, 2 * np.pi, 10, endpoint=False) + 0.2
+    p = np.c_[2 * np.cos(a) + 0.3 * np.cos(2 * a), np.sin(a)]
+    base = ss.interpolate(p, closed=True)
+    for shift in (1, 4, 7):
+        sp = ss.interpolate(np.roll(p, -shift, axis=0), closed=True)
+        np.testing.assert_allclose(sp.rho[:-1], np.roll(base.rho[:-1], -shift), rtol=1e-10)
+        np.testing.assert_allclose(sp.ds, np.roll(base.ds, -shift), rtol=1e-10)
+
+
+def test_a_corner_splits_the_curve_into_independent_pieces():
+    x = np.linspace(0, 3, 9)
+    p = np.c_[x, np.abs(x - 1.5) ** 1.4 + 0.1 * x]
+    sp = ss.interpolate(p, point_types={4: "corner"}, kind="logspiral")
+    assert sp.corners == (4,) and len(sp.theta) == len(p) + 1
+    left = ss.interpolate(p[:5], kind="logspiral")
+    right = ss.interpolate(p[4:], kind="logspiral")
+    np.testing.assert_allclose(sp.rho, np.r_[left.rho, right.rho], rtol=1e-10)
+    np.testing.assert_allclose(sp.theta, np.r_[left.theta, right.theta], atol=1e-10)
+    ta, tb = sp.span_thetas()
+    assert tb[3] == pytest.approx(left.theta[-1], abs=1e-10) and ta[4] == pytest.approx(right.theta[0], abs=1e-10)
+
+
+def test_a_closed_contour_with_a_corner_at_the_seam_is_the_open_loop():
+    a = np.linspace(0.3, 2 * np.pi + 0.3, 9)[:-1]
+    p = np.c_[2 * np.cos(a), np.sin(a)]
+    sp = ss.interpolate(p, closed=True, point_types={0: "corner"}, kind="logspiral")
+    assert 0 in sp.corners
+    loop = ss.interpolate(np.vstack([p, p[:1]]), kind="logspiral")
+    np.testing.assert_allclose(sp.rho, loop.rho, rtol=1e-10)
+    np.testing.assert_allclose(sp.ds, loop.ds, rtol=1e-10)
+
+
+def test_g1_points_are_double_knots():
+    x = np.linspace(0, 2, 7)
+    p = np.c_[x, 0.3 * x**2 + 0.05 * x**3]
+    a = ss.interpolate(p, point_types={3: "g1"}, end_tangents="free")
+    b = ss.interpolate(p, multiplicity=[1, 1, 1, 2, 1, 1, 1], end_tangents="free")
+    np.testing.assert_allclose(a.rho, b.rho, rtol=1e-12)
+    assert a.multiplicity == b.multiplicity == (1, 1, 1, 2, 1, 1, 1)
+
+
+def _stadium(k=5):
+    t = np.linspace(-np.pi / 2, np.pi / 2, k)
+    return np.vstack([np.c_[2 + np.cos(t), np.sin(t)], np.c_[-2 - np.cos(t), -np.sin(t)]])
+
+
+def test_straight_spans_join_clothoids_g2_and_log_spirals_g1():
+    p = _stadium()
+    sp = ss.interpolate(p, closed=True, lines=[4, 9])  # auto: clothoids in the pieces meeting a line
+    assert len(sp.lines) == 2
+    k = sp.kappa
+    ia, ib = sp.layout.span_radii()
+    for i in sp.lines:
+        assert abs(k[ia[i]]) < 1e-15 and abs(k[ib[i]]) < 1e-15  # κ = 0 rows, met to round-off
+        assert sp.ds[i] == pytest.approx(4.0, rel=1e-14)  # the chord of the straight span
+        ta, tb = sp.span_thetas()
+        assert ta[i] == pytest.approx(tb[i], abs=1e-15)
+    # G2 everywhere: one knot value per point, the curvature continuous along the whole contour
+    assert set(sp.multiplicity) == {1}
+    eps = 1e-9 * sp.length
+    jump = sp.curvature(sp.s[1:-1] + eps) - sp.curvature(sp.s[1:-1] - eps)
+    assert np.max(np.abs(jump)) < 1e-6  # the slope of the curvature times 2 eps: no jump
+    g1 = ss.interpolate(p, closed=True, lines=[4, 9], kind="logspiral")  # log spirals never reach κ = 0
+    # four G1 joins: three double knots and the seam (point 0 ends line 9), which keeps only its tangent row
+    assert g1.multiplicity.count(2) == 3 and len(g1.lines) == 2
+    kinds = [c["kind"] for c in g1.constraints]
+    assert "seam_tangent" in kinds and not any(k in kinds for k in ("seam_radius", "seam_curvature", "seam_mixed"))
+    curved = np.abs(g1.rho) < 1e6  # the straight spans' knots have κ = 0 to round-off
+    np.testing.assert_allclose(g1.rho[curved], 1.0, rtol=1e-10)  # the half circles, exactly
+
+
+def test_an_exact_line_clothoid_curve_is_recovered():
+    """A straight line joined G2 to a clothoid κ = s: the sampled exact curve is reproduced."""
+    import mpmath as mp
+
+    def clothoid(s):  # x = ∫cos(t²/2), y = ∫sin(t²/2), heading s²/2, curvature s
+        return float(mp.quad(lambda t: mp.cos(t * t / 2), [0, s])), float(mp.quad(lambda t: mp.sin(t * t / 2), [0, s]))
+
+    s = np.array([0.5, 1.0, 1.4, 1.8])
+    pts = np.array([[-1.0, 0.0], [0.0, 0.0]] + [clothoid(v) for v in s])
+    sp = ss.interpolate(pts, kind="clothoid", lines=[0], end_tangents=(0.0, float(s[-1] ** 2 / 2)))
+    assert sp.lines == (0,)
+    assert sp.length == pytest.approx(1.0 + s[-1], rel=1e-10)
+    np.testing.assert_allclose(sp.curvature(sp.s[sp.s > 1.0] ), sp.s[sp.s > 1.0] - 1.0, atol=1e-9)
+
+
+def test_auto_makes_collinear_runs_straight():
+    p = np.array([[0, 0], [1, 0], [2, 0], [3, 0], [4, 1], [4.5, 2.5]], float)
+    sp = ss.interpolate(p)
+    assert sp.lines[:3] == (0, 1, 2) and np.all(sp.kappa[:6] == 0)
+    line = ss.interpolate([[0, 0], [1, 1], [2, 2], [3, 3]])
+    assert line.length == pytest.approx(3 * np.sqrt(2), rel=1e-14)
+    # three collinear points at an inflection stay curved (a clothoid passes them)
+    x = np.linspace(0, 2 * np.pi, 11)
+    sine = ss.interpolate(np.c_[x, np.sin(x)])
+    assert sine.lines == ()
+
+
+def test_the_jacobian_of_a_closed_typed_system_matches_finite_differences():
+    p = _stadium(4)
+    prob = build_problem(p, closed=True, lines=[3], point_types={5: "corner", 1: "g1"})
+    sysm = prob.system("numpy")
+    u = prob.u0 * (1 + 1e-3 * np.sin(np.arange(len(prob.u0))))
+    f, J = sysm.evaluate(u)
+    J = J.toarray()
+    h = 1e-7
+    for j in range(len(u)):
+        e = np.zeros_like(u)
+        e[j] = h * max(1.0, abs(u[j]))
+        fd = (sysm.evaluate(u + e)[0] - sysm.evaluate(u - e)[0]) / (2 * e[j])
+        np.testing.assert_allclose(J[:, j], fd, atol=2e-6 * max(1.0, np.abs(fd).max()))
+
+
+def test_compiled_and_numpy_kernels_agree_on_closed_contours():
+    p = _circle(9, jitter=0.3, seed=3) * np.array([2.0, 1.0])
+    a = ss.interpolate(p, closed=True, backend="numpy")
+    b = ss.interpolate(p, closed=True, backend="auto")
+    np.testing.assert_allclose(a.rho, b.rho, rtol=1e-12)
+
+
+def test_json_round_trip_keeps_closed_corners_and_lines():
+    sp = ss.interpolate(_stadium(), closed=True, lines=[4, 9], point_types={2: "corner"})
+    back = ss.Spline.from_json(sp.to_json())
+    assert back.closed and back.lines == sp.lines and back.corners == sp.corners
+    assert back.tangent_multiplicity == sp.tangent_multiplicity
+    s = np.linspace(-1, sp.length + 1, 50)
+    np.testing.assert_array_equal(back.position(s), sp.position(s))
+
+
+def test_families_of_a_typed_spline():
+    sp = ss.interpolate(_stadium(), closed=True, lines=[4, 9], kind="logspiral")
+    assert {sp.families[i] for i in sp.lines} == {get_family("clothoid").key}
+
+
+@pytest.mark.parametrize("args, message", [
+    (dict(points=_circle(2), closed=True), "at least 3"),
+    (dict(points=_circle(6), point_types={2: "cusp"}), "unknown point type"),
+    (dict(points=_circle(6), point_types={0: "corner"}), "open end"),
+    (dict(points=_circle(6), point_types=["g2"] * 5), "one per point"),
+    (dict(points=_circle(6), closed=True, end_tangents=(0.0, 1.0)), "no end tangents"),
+    (dict(points=_circle(6), lines=[9]), "span 9 does not exist"),
+    (dict(points=_circle(6), closed="yes"), "closed must be True or False"),
+    (dict(points=np.array([[0, 0], [1, 0], [2, -0.5], [3, -0.6], [4, -0.2]], float), kind="logspiral", lines=[0]),
+     "cannot be met by span 1"),
+    (dict(points=np.array([[0, 0], [1, 0], [2, 0]], float), closed=True), "collinear"),
+])
+def test_bad_input_names_the_problem(args, message):
+    with pytest.raises(ss.InputError, match=message):
+        ss.interpolate(**args)
+
+
+def test_from_spiro_errors_name_the_point():
+    with pytest.raises(ss.InputError, match="control point 1: unknown Spiro type"):
+        ss.from_spiro([(0, 0, "{"), (1, 1, "x"), (2, 0, "}")])
+    with pytest.raises(ss.InputError, match="control point 1: '\\['"):
+        ss.from_spiro([(0, 0, "{"), (1, 1, "["), (2, 0, "c"), (3, 1, "}")])
+    with pytest.raises(ss.InputError, match="control point 2: '\\]'"):
+        ss.from_spiro([(0, 0, "{"), (1, 1, "c"), (2, 0, "]"), (3, 1, "}")])
+    with pytest.raises(ss.InputError, match="control point 1: '\\{'"):
+        ss.from_spiro([(0, 0, "c"), (1, 1, "{"), (2, 0, "c")])
