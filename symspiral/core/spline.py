@@ -194,7 +194,7 @@ class Spline:
         knots = self.s
         if self.closed:  # arclength wraps around a closed contour (of length knots[-1], the running sum)
             L = knots[-1]
-            s = np.where((s >= 0) & (s <= L), s, np.mod(s, L))
+            s = np.where((s >= 0) & (s <= L * (1 + 1e-14)), s, np.mod(s, L))  # L itself: the end, not 0
         i = np.clip(np.searchsorted(knots, s, side="right") - 1, 0, self.n_spans - 1)
         t = np.clip((s - knots[i]) / self.ds[i], 0.0, 1.0)
         return i, t

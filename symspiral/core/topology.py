@@ -300,8 +300,8 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
     g1 = np.array([t == "g1" for t in tp])
     dbl = corner | g1
     split = np.ones(n, int)
-    for j in range(N) if closed else range(1, n):
-        if not (before[j] or after[j]) or corner[j]:
+    for j in np.flatnonzero((before | after)[: N if closed else n]).tolist():
+        if corner[j] or (not closed and j == 0):
             continue
         c = (j - 1) % n if after[j] else j % n  # the curved span at point j
         if line_span[c]:
@@ -313,22 +313,26 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
     if closed:
         dbl[n] = dbl[0]
     # turning sign of every radius-family span (from the data where the points say it)
-    span_sign = np.zeros(n)
     rad = ~curv
-    for i in np.flatnonzero(rad):
-        sg = {float(np.sign(v)) for v in (sig[i], sig[i + 1]) if np.isfinite(v)}
-        for j in (i, i + 1):
-            if np.isfinite(sig[j]) and abs(sig[j]) <= _COLLINEAR:
-                raise InputError(f"points {(j - 1) % N}, {j % N} and {(j + 1) % N} are collinear: span {i} cannot "
-                                 f"pass through them without an inflection (make it a clothoid span)")
-        if len(sg) > 1:
-            raise InputError(f"the data's turning direction changes between points {i} and {(i + 1) % N}: span {i} "
-                             f"needs an inflection, which a log spiral cannot have (a clothoid span is needed there)")
-        span_sign[i] = sg.pop() if sg else 0.0
+    lo, hi = sig[:-1], sig[1:]
+    flat = rad & ((np.isfinite(lo) & (np.abs(lo) <= _COLLINEAR)) | (np.isfinite(hi) & (np.abs(hi) <= _COLLINEAR)))
+    if flat.any():
+        i = int(np.flatnonzero(flat)[0])
+        jj = i if np.isfinite(lo[i]) and abs(lo[i]) <= _COLLINEAR else i + 1
+        raise InputError(f"points {(jj - 1) % N}, {jj % N} and {(jj + 1) % N} are collinear: span {i} cannot "
+                         f"pass through them without an inflection (make it a clothoid span)")
+    differ = rad & np.isfinite(lo) & np.isfinite(hi) & (np.sign(lo) != np.sign(hi))
+    if differ.any():
+        i = int(np.flatnonzero(differ)[0])
+        raise InputError(f"the data's turning direction changes between points {i} and {(i + 1) % N}: span {i} "
+                         f"needs an inflection, which a log spiral cannot have (a clothoid span is needed there)")
+    span_sign = np.where(rad, np.where(np.isfinite(lo), np.sign(np.nan_to_num(lo)), np.sign(np.nan_to_num(hi))), 0.0)
     # a log spiral meeting a straight span leaves (or reaches) it in the line's direction: that must lie
     # on the side of its chord its turning allows, or the span would need an inflection
     chord_dir = np.arctan2(*np.diff(p, axis=0).T[::-1])
-    for j in range(N) if closed else range(1, n):
+    for j in np.flatnonzero((before | after)[: N if closed else n]).tolist():
+        if not closed and j == 0:
+            continue
         for c, line, start in (((j % n), (j - 1) % n, True), ((j - 1) % n, j % n, False)):
             if not line_span[line] or line_span[c] or curv[c] or span_sign[c] == 0 or corner[j]:
                 continue
@@ -342,14 +346,7 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
                     f"span_kinds={{{c}: 'clothoid'}}) or point {j % N} a corner")
     # pieces between breaks, each with its own cubic (clamped at straight spans)
     pieces = curved_pieces(n, closed, brk, line_set | set(np.flatnonzero(line_span).tolist()))
-    seg_u = [None] * n  # start-curve parameters of each span's knots, and the curve
-    for run in pieces.runs:
-        pts_idx = [run[0]] + [(i + 1) for i in run]  # points along the run (on the n + 1 numbering)
-        c0 = chord_dir[(run[0] - 1) % n] if before[run[0]] and not corner[run[0]] else None
-        c1 = chord_dir[(run[-1] + 1) % n] if after[run[-1] + 1] and not corner[run[-1] + 1] else None
-        cub = _piece_cubic(p[pts_idx], c0, c1, pieces.periodic)
-        for k, i in enumerate(run):
-            seg_u[i] = (cub, cub.u[k], cub.u[k + 1])
+    runs = pieces.runs
     # knots: data spans split into segments; point j of the data is knot point q[j]
     qpt = np.concatenate([[0], np.cumsum(split)])
     Q = int(qpt[-1])
@@ -360,30 +357,36 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
     th_a = np.zeros(Q + 1)
     th_b = np.zeros(Q + 1)
     ds = np.zeros(Q)
-    seg_fam, seg_line, free, rows_len = [], [], [], []
-    for i in range(n):
-        a, k = int(qpt[i]), int(split[i])
-        seg_fam += [fams[i]] * k
-        seg_line += [bool(line_span[i])] * k
-        if line_span[i]:
-            L = float(np.hypot(*(p[i + 1] - p[i])))
-            ds[a] = L
-            th_a[a], th_b[a + 1] = chord_dir[i], chord_dir[i]
-            continue
-        cub, ua, ub = seg_u[i]
-        uu = ua + (ub - ua) * np.arange(k + 1) / k
-        if k > 1:
-            P[a + 1: a + k] = cub.position(uu[1:-1])
-            free += list(range(a + 1, a + k))
-            rows_len += [EqualLength(a + j) for j in range(k - 1)]
+    seg_fam = np.repeat(np.asarray(fams, dtype=object), split).tolist()
+    seg_line = np.repeat(line_span, split)
+    free, rows_len = [], []
+    li = np.flatnonzero(line_span)
+    ds[qpt[li]] = np.hypot(*(p[li + 1] - p[li]).T)
+    th_a[qpt[li]] = chord_dir[li]
+    th_b[qpt[li] + 1] = chord_dir[li]
+    for run in runs:  # one cubic per piece, all its spans and segments at once
+        run = np.asarray(run)
+        pts_idx = np.r_[run[:1], run + 1]  # points along the run (on the n + 1 numbering)
+        c0 = chord_dir[(run[0] - 1) % n] if before[run[0]] and not corner[run[0]] else None
+        c1 = chord_dir[(run[-1] + 1) % n] if after[run[-1] + 1] and not corner[run[-1] + 1] else None
+        cub = _piece_cubic(p[pts_idx], c0, c1, pieces.periodic)
+        k = split[run]
+        ua = np.repeat(cub.u[:-1], k)
+        frac = np.arange(int(k.sum())) - np.repeat(np.cumsum(k) - k, k)
+        uu = np.r_[ua + np.repeat(np.diff(cub.u) / k, k) * frac, cub.u[-1]]  # segment boundaries
+        g = (int(qpt[run[0]]) + np.arange(len(uu) - 1)) % Q  # global segment indices
         kap = cub.curvature(uu)
-        th = cub.tangent_angles(uu)  # 2π offsets between spans go in the unwrapping below
-        kappa_a[a: a + k] = kap[:-1]
-        kappa_b[a + 1: a + k + 1] = kap[1:]
-        th_a[a: a + k] = th[:-1]
-        th_b[a + 1: a + k + 1] = th[1:]
-        ds[a: a + k] = cub.span_lengths(uu)
-    seg_line = np.array(seg_line)
+        th = cub.tangent_angles(uu)  # 2π offsets between pieces go in the unwrapping below
+        kappa_a[g], kappa_b[g + 1] = kap[:-1], kap[1:]
+        th_a[g], th_b[g + 1] = th[:-1], th[1:]
+        ds[g] = cub.span_lengths(uu)
+        inner = frac != 0
+        if inner.any():
+            P[g[inner]] = cub.position(uu[:-1][inner])
+            free += g[inner].tolist()
+        for i in run[k > 1].tolist():
+            rows_len += [EqualLength(int(qpt[i]) + j) for j in range(int(split[i]) - 1)]
+    free.sort()
     # tangent angles unwrapped along the whole curve: at a break the jump is the smallest turn
     jump = np.zeros(Q + 1)
     jump[1:] = th_a[1:] - th_b[1:]
