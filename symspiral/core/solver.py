@@ -378,14 +378,15 @@ _LENGTH_RATIO, _MAX_TURNING = 2.5, 2 * math.pi  # as symspiral.diagnostics (a te
 def _warn_loops(spline) -> None:
     """Warn (:class:`~symspiral.errors.LoopWarning`) when a converged spline has a span that loops.
 
-    A cheap bound first: with |κ| between its end values on a span (the built-in families), the
-    turning is at most Δs · max(|κ_a|, |κ_b|); only when that bound or the length ratio exceeds the
-    thresholds is the span measured (:func:`symspiral.diagnostics.loop_warnings`)."""
+    A cheap bound first: with |κ| between its end values on a span (the built-in families: monotone
+    for the radius families, linear for the clothoid), the turning is at most Δs · max(|κ_a|, |κ_b|);
+    only when that bound or the length ratio exceeds the thresholds is the spline measured
+    (:func:`symspiral.diagnostics.loop_warnings`)."""
     ds = spline.ds
     fams = set(spline.families)
-    simple = spline.kappa is None and len(spline.rho) == len(ds) + 1 and \
-        all(str(f).split(":")[0] in _MONOTONE_CURVATURE for f in fams)
-    if simple and len(ds) < 64:  # a few spans: plain floats are cheaper than numpy calls
+    simple = all(str(f).split(":")[0] in _MONOTONE_CURVATURE + ("clothoid",) for f in fams)
+    if simple and len(ds) < 64 and spline.kappa is None and len(spline.rho) == len(ds) + 1:
+        # a few spans: plain floats are cheaper than numpy calls
         pts, rho = spline.points.tolist(), spline.rho.tolist()
         flagged = False
         for i, L in enumerate(ds.tolist()):
@@ -395,10 +396,12 @@ def _warn_loops(spline) -> None:
                 flagged = True
                 break
     elif simple:
+        # |κ| lies between its end values on a span of these families (linear for the clothoid)
         chord = np.hypot(*np.diff(spline.points, axis=0).T)
-        r = np.abs(spline.rho)
-        flagged = bool(np.any(ds > _LENGTH_RATIO * chord) or np.any(ds > _MAX_TURNING * np.minimum(r[:-1], r[1:])))
-    else:  # curvature knots, double knots or a user family: measure
+        kap = np.abs(spline.kappa) if spline.kappa is not None else 1.0 / np.abs(spline.rho)
+        ia, ib = spline.layout.span_radii()
+        flagged = bool(np.any(ds > _LENGTH_RATIO * chord) or np.any(ds * np.maximum(kap[ia], kap[ib]) > _MAX_TURNING))
+    else:  # a user family: measure
         flagged = True
     if flagged and spline.warnings:
         warnings.warn("; ".join(spline.warnings), LoopWarning, stacklevel=3)
