@@ -219,3 +219,29 @@ def test_from_spiro_errors_name_the_point():
         ss.from_spiro([(0, 0, "{"), (1, 1, "c"), (2, 0, "]"), (3, 1, "}")])
     with pytest.raises(ss.InputError, match="control point 1: '\\{'"):
         ss.from_spiro([(0, 0, "c"), (1, 1, "{"), (2, 0, "c")])
+
+
+def test_random_closed_contours_converge_with_a_g2_seam():
+    """Contours not in this file: random smooth star-shaped outlines, some with corners or G1 points,
+    at random scales; every one that is not refused for an inflection in a log-spiral span solves."""
+    rng = np.random.default_rng(2024)
+    solved = 0
+    for _ in range(40):
+        n = int(rng.integers(4, 40))
+        a = 2 * np.pi * (np.arange(n) + rng.uniform(-0.35, 0.35, n)) / n + rng.uniform(0, 6)
+        r = 1 + 0.3 * rng.uniform(-1, 1) * np.cos(2 * a + rng.uniform(0, 6)) + 0.1 * np.sin(3 * a)
+        p = np.c_[r * np.cos(a), r * np.sin(a)] * rng.uniform(0.01, 100)
+        kind = str(rng.choice(["auto", "clothoid", "logspiral"]))
+        types = None
+        if rng.uniform() < 0.4:
+            types = {int(i): str(rng.choice(["corner", "g1"])) for i in rng.choice(n, size=2, replace=False)}
+        try:
+            sp = ss.interpolate(p, closed=True, kind=kind, point_types=types)
+        except ss.InputError as exc:
+            assert kind == "logspiral" and "inflection" in str(exc)
+            continue
+        solved += 1
+        if types is None or 0 not in types:
+            k0, k1 = sp.curvature(np.array([0.0, sp.s[-1]]))
+            assert abs(k0 - k1) <= 1e-9 * abs(k0)
+    assert solved >= 25

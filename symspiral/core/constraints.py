@@ -90,6 +90,10 @@ class Layout:
         curv = curvature_mask(families)
         kinds[ia[curv]] = "kappa"
         kinds[ib[curv]] = "kappa"
+        if closed and "kappa" in (kinds[0], kinds[-1]):
+            # the seam's two knots are one point: one kind, as an inner knot next to a clothoid span has
+            # (a radius there would be infinite where the clothoid passes through zero curvature)
+            kinds[0] = kinds[-1] = "kappa"
         kinds = kinds.tolist()
         kinds = () if all(k == "rho" for k in kinds) else tuple(kinds)
         return cls(tuple(multiplicity), kinds, tuple(int(i) for i in free_points), tm, bool(closed))
