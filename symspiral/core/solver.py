@@ -197,18 +197,24 @@ def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxite
         # cubic's values, as many as the system lacks, and solve that; its solution solves this one
         lay = problem.layout
         pinned = {r.cols[0] for r in rows if r.kind.name == "tangent"}
-        order = [i for i in [0, n] + list(range(1, n)) if i not in lay.corners]
+        order = [i for i in ([] if lay.closed else [0, n]) + list(range(1, n)) if i not in lay.corners]
         extra = [Tangent(i, float(problem.u0[lay.theta(i)])) for i in order if int(lay.theta(i)) not in pinned]
         extra = resolve(extra[: n_unk - n_eq], lay)
         p2 = problem.with_rows(extra)
-        res2 = _newton_on(p2, p2.system(backend), problem.u0.copy(), tol=tol, maxiter=maxiter, callback=callback)
-        if res2.converged:
+        try:
+            res2 = _newton_on(p2, p2.system(backend), problem.u0.copy(), tol=tol, maxiter=maxiter, callback=callback)
+        except InputError:  # those pins are dependent on the other rows: this fallback does not apply
+            res2 = None
+        if res2 is not None and res2.converged:
             # report every Newton step taken, the strayed ones included
             res2.iterations += res.iterations
             res2.history = res.history + res2.history
             res, rows = res2, rows + extra
     if not res.converged and any(r.target for r in problem.rows):
-        cont = _continuation(problem, backend, tol, maxiter)
+        try:
+            cont = _continuation(problem, backend, tol, maxiter)
+        except InputError:  # the problem without its pins is singular: no continuation from there
+            cont = None
         if cont is not None:
             cont.iterations += res.iterations
             cont.history = [float(h) for h in res.history] + cont.history

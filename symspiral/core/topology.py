@@ -266,7 +266,8 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
     if not closed:
         end[[0, n]] = True
     brk = corner | end | before | after
-    alone = ~line_span & brk[:-1] & brk[1:] & ~(before[:-1] | after[1:])
+    joined = (before & ~corner)[:-1] | (after & ~corner)[1:]  # meets a straight span other than at a corner
+    alone = ~line_span & brk[:-1] & brk[1:] & ~joined
     if alone.any() and not (n == 1 and not closed):
         line_span |= alone
         before = np.r_[line_span[-1:] if closed else [False], line_span]
