@@ -268,3 +268,27 @@ def test_random_open_curves_with_corners_g1_points_and_straight_spans_solve():
         for i in sp.lines:
             assert abs(ta[i] - tb[i]) < 1e-12
     assert failed <= 2  # measured: 5 of 200 such random sets fail, 2 of them also without point types
+
+
+def test_the_compiled_solve_takes_closed_log_spiral_contours_and_agrees_with_the_general_path():
+    from symspiral.codegen.whole_solve import compiled_available
+    from symspiral.core.fast import interpolate_compiled
+
+    if not compiled_available()[0]:
+        pytest.skip("no C compiler: the compiled solve is not built")
+    rng = np.random.default_rng(8)
+    for k in range(12):
+        n = int(rng.integers(4, 60))
+        a = 2 * np.pi * (np.arange(n) + rng.uniform(-0.3, 0.3, n)) / n
+        p = np.c_[(2 + 0.5 * np.cos(a)) * np.cos(a), np.sin(a)] * 10.0 ** rng.uniform(-6, 6)
+        if k % 2:
+            p = p[::-1]  # clockwise
+        fast, _ = interpolate_compiled(p, {"closed": True}, 1e-12, 50)
+        assert fast is not None and fast.closed
+        general = ss.interpolate(p, closed=True, backend="numpy")
+        np.testing.assert_allclose(fast.rho, general.rho, rtol=1e-13)
+        np.testing.assert_allclose(fast.ds, general.ds, rtol=1e-13)
+        np.testing.assert_allclose(fast.theta, general.theta, rtol=0, atol=1e-13)
+        assert fast.constraints == general.constraints
+    # outside its cover the compiled solve declines and the general path solves
+    assert interpolate_compiled(_stadium(), {"closed": True, "lines": [4]}, 1e-12, 50) == (None, None)

@@ -85,7 +85,8 @@ def generate_kernels(family: str = "logspiral") -> str:
 
     ``ws_span``: the family's span residuals (3) and Jacobian (3×5) of
     :func:`symspiral.symbolic.derive`; ``ws_c_tangent``, ``ws_c_radius``, ``ws_c_curvature``,
-    ``ws_c_merge``: value and gradient of the constraint kinds of :mod:`symspiral.core.constraints`;
+    ``ws_c_merge``, ``ws_c_seam_tangent``, ``ws_c_seam_radius``: value and gradient of the constraint
+    kinds of :mod:`symspiral.core.constraints`;
     ``WS_GL_X``/``WS_GL_W``: numpy's 10-point Gauss–Legendre rule of :mod:`symspiral.numeric.cubic`.
     """
     import sympy as sp
@@ -105,7 +106,8 @@ def generate_kernels(family: str = "logspiral") -> str:
     flat, _ = flatten_outputs(outputs)
     parts = [("ws_span", args, flat)]
     for name, kind in (("ws_c_tangent", C.TANGENT), ("ws_c_radius", C.RADIUS), ("ws_c_curvature", C.CURVATURE),
-                       ("ws_c_merge", C.MERGE)):
+                       ("ws_c_merge", C.MERGE), ("ws_c_seam_tangent", C.SEAM_TANGENT),
+                       ("ws_c_seam_radius", C.SEAM_RADIUS)):
         grad = sp.Matrix([sp.diff(kind.expr, v) for v in kind.unknowns])
         f, _ = flatten_outputs({"value": kind.expr, "grad": grad})
         parts.append((name, kind.unknowns + kind.params, f))
@@ -358,12 +360,15 @@ def compiled_solve(
     curvatures: Mapping[int, float] | None = None,
     merge: Sequence[int] = (),
     multiplicity: Sequence[int] | None = None,
+    closed: bool = False,
     tol: float = 1e-12,
     maxiter: int = 50,
 ) -> CompiledResult | None:
     """The square G2 solve of :func:`symspiral.interpolate` in one compiled call.
 
-    Parameters are those of :func:`symspiral.interpolate` (``family`` is its ``kind``).
+    Parameters are those of :func:`symspiral.interpolate` (``family`` is its ``kind``).  A closed
+    contour (``closed=True``) takes ``points`` with the last equal to the first and no other
+    options: its start is the periodic cubic, its rows the seam's two (``core.constraints.Seam``).
 
     Returns
     -------
@@ -384,6 +389,11 @@ def compiled_solve(
     enc = _encode(end_tangents, tangents, radii, curvatures, merge)
     if enc is None:
         return _not_handled("options outside the compiled solve")
+    if closed:
+        if enc[3] is not None or end_tangents != "cubic" or multiplicity is not None or len(p) < 4 \
+                or not np.array_equal(p[0], p[-1]):
+            return _not_handled("a closed contour: points[-1] == points[0], no other options")
+        enc = (3, 0.0, 0.0, None, None)
     m, K1 = _mult(multiplicity, len(p))
     if m is False:
         return _not_handled("multiplicity needs one integer per point")

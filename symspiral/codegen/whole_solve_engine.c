@@ -25,8 +25,9 @@ static double ws_now(void) {
 enum { ST_CONVERGED = 0, ST_CAP = 1, ST_NO_DESCENT = 2, ST_SINGULAR = 3, ST_NONFINITE = 4, ST_NOT_HANDLED = 5 };
 enum { NH_NONE = 0, NH_POINTS = 1, NH_TURNING = 2, NH_END_SIDE = 3, NH_CONSTRAINT = 4, NH_COUNT = 5,
        NH_SINGULAR_START = 6, NH_MULTIPLICITY = 7, NH_SIZE = 8, NH_MEMORY = 9 };
-enum { C_TANGENT = 0, C_RADIUS = 1, C_CURVATURE = 2, C_MERGE = 3 };
-enum { END_CUBIC = 0, END_GIVEN = 1, END_FREE = 2 };
+enum { C_TANGENT = 0, C_RADIUS = 1, C_CURVATURE = 2, C_MERGE = 3, C_SEAM_TANGENT = 4, C_SEAM_RADIUS = 5 };
+/* END_CLOSED: a closed contour, points[n] = points[0], the seam's two rows instead of end tangents */
+enum { END_CUBIC = 0, END_GIVEN = 1, END_FREE = 2, END_CLOSED = 3 };
 
 #define WS_PI 3.141592653589793
 #define WS_TWO_PI 6.283185307179586
@@ -175,8 +176,9 @@ static inline void ws_d2(Coef k, double s, double *dx, double *dy)
 /* WS_GL_X[10], WS_GL_W[10] */
 
 /* Cubic start values at the points: tangent angle (unwrapped over 16 samples per span), signed
-   curvature, span lengths.  clamp: 0 not-a-knot, 1 clamped to the angles a0, a1.
-   Work: 13 (n + 1) doubles.  Returns 0, or -1 when the tridiagonal system is singular. */
+   curvature, span lengths.  clamp: 0 not-a-knot, 1 clamped to the angles a0, a1, 2 periodic (a
+   closed contour, points[n] = points[0]).
+   Work: 18 (n + 1) doubles.  Returns 0, or -1 when the tridiagonal system is singular. */
 static int ws_cubic_start(int64_t n, const double *px, const double *py, const double *chord,
                           int clamp, double a0, double a1, double *theta, double *kap, double *ds, double *w)
 {
@@ -192,7 +194,43 @@ static int ws_cubic_start(int64_t n, const double *px, const double *py, const d
         sy[i] = (py[i + 1] - py[i]) / h[i];
     }
     /* slopes (first derivatives at the knots) sxx, syy */
-    if (np1 == 3 && !clamp) {
+    if (clamp == 2) {
+        /* periodic: the C2 conditions at every knot, cyclically (h_-1 = h_n-1), a cyclic tridiagonal
+           system solved by Sherman-Morrison on two tridiagonal solves */
+        const int64_t m = n;
+        double *cdl = c0x + np1 * 4, *cd = cdl + np1, *cdu = cd + np1, *z = cdu + np1, *z2 = z + np1;
+        for (int64_t i = 0; i < m; ++i) {
+            const double hp = i > 0 ? h[i - 1] : h[m - 1];
+            const double spx = i > 0 ? sx[i - 1] : sx[m - 1], spy = i > 0 ? sy[i - 1] : sy[m - 1];
+            d[i] = 2.0 * (hp + h[i]);
+            if (i + 1 < m) du[i] = hp;   /* entry (i, i + 1) */
+            if (i > 0) dl[i - 1] = h[i]; /* entry (i, i - 1) */
+            sxx[i] = 3.0 * (h[i] * spx + hp * sx[i]);
+            syy[i] = 3.0 * (h[i] * spy + hp * sy[i]);
+        }
+        const double a_0 = h[0], c_m = h[m - 2]; /* row 0's entry at column m-1, row m-1's at column 0 */
+        const double gam = -d[0];
+        d[0] -= gam;
+        d[m - 1] -= a_0 * c_m / gam;
+        for (int64_t i = 0; i < m; ++i) {
+            cd[i] = d[i];
+            if (i + 1 < m) { cdl[i] = dl[i]; cdu[i] = du[i]; }
+            z[i] = 0.0;
+            z2[i] = 0.0;
+        }
+        z[0] = gam;
+        z[m - 1] = c_m;
+        if (ws_gtsv(m, dl, d, du, sxx, syy)) return -1;
+        if (ws_gtsv(m, cdl, cd, cdu, z, z2)) return -1;
+        const double den = 1.0 + z[0] + a_0 * z[m - 1] / gam;
+        const double fx = (sxx[0] + a_0 * sxx[m - 1] / gam) / den, fy = (syy[0] + a_0 * syy[m - 1] / gam) / den;
+        for (int64_t i = 0; i < m; ++i) {
+            sxx[i] -= fx * z[i];
+            syy[i] -= fy * z[i];
+        }
+        sxx[n] = sxx[0];
+        syy[n] = syy[0];
+    } else if (np1 == 3 && !clamp) {
         double A[3][3] = {{1.0, 1.0, 0.0}, {h[1], 2.0 * (h[0] + h[1]), h[0]}, {0.0, 1.0, 1.0}};
         sxx[0] = 2.0 * sx[0];
         sxx[1] = 3.0 * (h[0] * sx[1] + h[1] * sx[0]);
@@ -455,6 +493,12 @@ static double ws_evaluate(const Prob *P, const double *restrict x, double *restr
         case C_CURVATURE:
             ws_c_curvature(1, 1, x + cols[0], 0, 0, &prm, 0, 0, co);
             break;
+        case C_SEAM_TANGENT:
+            ws_c_seam_tangent(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, &prm, 0, 0, co);
+            break;
+        case C_SEAM_RADIUS:
+            ws_c_seam_radius(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, co);
+            break;
         default:
             ws_c_merge(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, x + cols[2], 0, 0, x + cols[3], 0, 0,
                        x + cols[4], 0, 0, co);
@@ -603,7 +647,9 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     res->hlen = 0;
     res->residual = NAN;
     const int64_t n = np1 - 1;
+    const int closed = end_mode == END_CLOSED;
     if (n < 2) { res->reason = NH_SIZE; return; }
+    if (closed && (nuser != 0 || n < 3)) { res->reason = closed && nuser ? NH_CONSTRAINT : NH_SIZE; return; }
     int64_t K1 = 0;
     for (int64_t i = 0; i <= n; ++i) {
         int64_t m = mult ? mult[i] : 1;
@@ -611,12 +657,13 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
         K1 += m;
     }
     if (mult && (mult[0] != 1 || mult[n] != 1)) { res->reason = NH_MULTIPLICITY; return; }
+    if (closed && K1 != np1) { res->reason = NH_MULTIPLICITY; return; }
     const int64_t K = K1 - 1, N = K1 + 2 * n + 1, nc = nuser + (end_mode == END_FREE ? 0 : 2);
     const int64_t R = 3 * n + nc, nnz_max = 15 * n + 5 * nc;
     if (R != N) { res->reason = NH_COUNT; return; }
     /* memory: doubles (the cubic's work and then Newton's share one region) and ints; the band apart */
     const size_t newton_d = (size_t)(N / 8 + 2 + 25 * WS_CHUNK + N + 2 * R + 2 * N + 2 * nnz_max);
-    const size_t cubic_d = (size_t)(13 * np1);
+    const size_t cubic_d = (size_t)(18 * np1);
     size_t nd = (size_t)(2 * np1 + 5 * n + 2 * np1 + n + K1 + nc + 1 + N) + (newton_d > cubic_d ? newton_d : cubic_d) + 8;
     size_t ni = (size_t)(2 * n + K1 + 2 * np1 + n + (R + 1) + nnz_max + 2 * R + nc + 1 + N + 1 + 8);
     if (ws_reserve(nd, ni)) { res->reason = NH_MEMORY; return; }
@@ -669,9 +716,10 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
         inv[i] = 1.0 / c;
     }
     double sgn = 0.0;
-    for (int64_t i = 0; i + 1 < n; ++i) {
-        double cross = dpx[i] * dpy[i + 1] - dpy[i] * dpx[i + 1];
-        double sine = cross / (chd[i] * chd[i + 1]);
+    for (int64_t i = 0; i + 1 < n + closed; ++i) {  /* closed: the turn at point 0 = n as well */
+        const int64_t i1 = i + 1 < n ? i + 1 : 0;
+        double cross = dpx[i] * dpy[i1] - dpy[i] * dpx[i1];
+        double sine = cross / (chd[i] * chd[i1]);
         if (!(fabs(sine) > 1e-10)) { res->reason = NH_TURNING; return; }
         double s = sine > 0 ? 1.0 : -1.0;
         if (i == 0) sgn = s;
@@ -687,30 +735,47 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     for (int64_t i = 0; i <= n; ++i) { acc += mult ? mult[i] : 1; kk[i] = acc; }
     for (int64_t i = 0; i < n; ++i) { ka[i] = kk[i]; kb[i] = kk[i] + 1; }
     int64_t col = 0;
-    for (int64_t i = 0; i <= n; ++i) {
-        for (int64_t j = i > 0 ? kk[i - 1] + 1 : 0; j <= kk[i]; ++j) crho[j] = col++;
-        cth[i] = col++;
-        if (i < n) cds[i] = col++;
+    if (closed) {
+        /* the contour folded in two, points 0, n, 1, n-1, 2, ...: every span and the seam's rows
+           stay within a band (System._col_order); a span's length after its later point */
+        int64_t *placed = cnt; /* reset before the band's counting sort */
+        for (int64_t i = 0; i <= n; ++i) placed[i] = 0;
+        for (int64_t q = 0; q <= n; ++q) {
+            const int64_t i = q % 2 == 0 ? q / 2 : n - q / 2;
+            crho[i] = col++;  /* one knot per point: K = n */
+            cth[i] = col++;
+            placed[i] = 1;
+            if (i > 0 && placed[i - 1]) cds[i - 1] = col++;  /* a span once both its points are placed */
+            if (i < n && placed[i + 1]) cds[i] = col++;
+        }
+    } else {
+        for (int64_t i = 0; i <= n; ++i) {
+            for (int64_t j = i > 0 ? kk[i - 1] + 1 : 0; j <= kk[i]; ++j) crho[j] = col++;
+            cth[i] = col++;
+            if (i < n) cds[i] = col++;
+        }
     }
     double t1 = ws_now();
     g_phase[0] += t1 - t0;
     /* cubic start (interpolate._cubic_start) */
-    if (ws_cubic_start(n, px, py, chd, end_mode == END_GIVEN, a0, a1, theta, kpt, dsc, cw)) {
+    if (ws_cubic_start(n, px, py, chd, closed ? 2 : end_mode == END_GIVEN, a0, a1, theta, kpt, dsc, cw)) {
         res->reason = NH_SINGULAR_START;
         return;
     }
     /* radii, repaired by the circle through three nearest points (interpolate._circumradius) */
-    for (int64_t lo = 0; lo + 2 <= n; ++lo) {
+    for (int64_t lo = 0; lo + 2 <= n + (closed ? 1 : 0); ++lo) {  /* closed: triples around the seam */
+        const int64_t l1 = lo + 1 < n ? lo + 1 : lo + 1 - n, l2 = lo + 2 <= n ? lo + 2 : lo + 2 - n;
         double d1x = dpx[lo], d1y = dpy[lo];
-        double d3x = px[lo + 2] - px[lo], d3y = py[lo + 2] - py[lo];
+        double d3x = px[l2] - px[lo], d3y = py[l2] - py[lo];
         double cross = d1x * d3y - d1y * d3x;
-        circ[lo] = fabs(chd[lo] * chd[lo + 1] * hypot(d3x, d3y) / (2.0 * cross));
+        circ[lo] = fabs(chd[lo] * chd[l1] * hypot(d3x, d3y) / (2.0 * cross));
     }
     int bad0 = 0, badK = 0;
     for (int64_t i = 0; i < n; ++i)
         for (int side = 0; side < 2; ++side) {
             int64_t j = side ? kb[i] : ka[i], pt = i + side;
-            int64_t lo = pt - 1 < 0 ? 0 : (pt - 1 > n - 2 ? n - 2 : pt - 1);
+            int64_t lo = closed ? (pt - 1 < 0 ? n - 1 : (pt - 1 > n - 1 ? pt - 1 - n : pt - 1))
+                                : (pt - 1 < 0 ? 0 : (pt - 1 > n - 2 ? n - 2 : pt - 1));
             double k = kpt[pt];
             int bad = !isfinite(k) || (k * sgn <= 0) || (fabs(k) * 1e3 * circ[lo] < 1);
             kap[j] = bad ? sgn / circ[lo] : k;
@@ -734,7 +799,12 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
             rcol[e++] = cth[i + 1];
         }
     int64_t c = 0;
-    if (end_mode != END_FREE) {
+    if (closed) {
+        /* the seam: theta_n - theta_0 = 2 pi w and rho_n = rho_0 (core.constraints.Seam) */
+        double W = WS_TWO_PI * nearbyint((theta[n] - theta[0]) / WS_TWO_PI);
+        ckind[c] = C_SEAM_TANGENT; cpar[c] = W; rptr[3 * n + c] = e; rcol[e++] = cth[0]; rcol[e++] = cth[n]; ++c;
+        ckind[c] = C_SEAM_RADIUS; cpar[c] = 0.0; rptr[3 * n + c] = e; rcol[e++] = crho[0]; rcol[e++] = crho[K]; ++c;
+    } else if (end_mode != END_FREE) {
         double e0 = a0, e1 = a1;
         if (end_mode == END_CUBIC) { /* interpolate(): the cubic's end tangents, or the end circles' */
             e0 = theta[0];
@@ -801,7 +871,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     const int64_t nnz = e;
     /* pins: one unknown pinned twice is a dependent pair; set the start (interpolate's "fixed" rows) */
     for (c = 0; c < nc; ++c) {
-        if (ckind[c] == C_MERGE) continue;
+        if (ckind[c] == C_MERGE || ckind[c] == C_SEAM_TANGENT || ckind[c] == C_SEAM_RADIUS) continue;
         const int64_t jc = rcol[rptr[3 * n + c]];
         for (int64_t q = 0; q < c; ++q)
             if (ckind[q] != C_MERGE && rcol[rptr[3 * n + q]] == jc) { res->reason = NH_CONSTRAINT; return; }
@@ -818,7 +888,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     }
     /* band rows: stable order by first column (counting sort); the plain case in closed form */
     int64_t kl = 0, ku = 0;
-    if (nuser == 0 && !mult && end_mode != END_FREE) {
+    if (nuser == 0 && !mult && end_mode != END_FREE && !closed) {
         for (int64_t q = 0; q < 3; ++q) rpos[q] = q;
         for (int64_t i = 1; i < n; ++i)
             for (int64_t q = 0; q < 3; ++q) rpos[3 * i + q] = 3 * i + 1 + q;

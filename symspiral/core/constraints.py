@@ -431,6 +431,10 @@ class EqualLength:
                               f"equal arclength of segments {i} and {i + 1}")]
 
 
+SEAM_LABELS = ("tangent continuity at the seam (point 0 = point n)",
+               "curvature continuity at the seam (point 0 = point n)")
+
+
 @dataclass(frozen=True)
 class Seam:
     """The seam of a closed contour: point n is point 0, joined G2 (``"g2"``) or G1 (``"g1"``).
@@ -445,10 +449,10 @@ class Seam:
     def rows(self, layout: Layout):
         n, K = layout.n, layout.K
         out = [ConstraintRow(SEAM_TANGENT, (int(layout.theta(0)), int(layout.theta(n))), (float(self.winding),),
-                             "tangent continuity at the seam (point 0 = point n)")]
+                             SEAM_LABELS[0])]
         if self.continuity == "g2":
             ka, kb = layout.kind(0), layout.kind(K)
-            label = "curvature continuity at the seam (point 0 = point n)"
+            label = SEAM_LABELS[1]
             if ka == kb == "rho":
                 out.append(ConstraintRow(SEAM_RADIUS, (0, K), (), label))
             elif ka == kb == "kappa":

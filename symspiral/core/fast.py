@@ -20,7 +20,7 @@ import numpy as np
 
 __all__ = ["fast_options", "interpolate_compiled", "interpolate_many_compiled"]
 
-_COVERED = {"end_tangents", "tangents", "radii", "curvatures", "merge", "multiplicity", "kind"}
+_COVERED = {"end_tangents", "tangents", "radii", "curvatures", "merge", "multiplicity", "kind", "closed"}
 
 
 _DEFAULTS = {"constraints": (), "span_kinds": None, "segments_per_span": 1, "release": (), "formulation": "full",
@@ -49,6 +49,9 @@ def _fast_options(options: dict) -> Optional[dict]:
     options = {k: v for k, v in options.items() if not _is_default(k, v)}
     if not set(options) <= _COVERED:
         return None
+    if "closed" in options:  # a closed contour of log spirals with nothing else given
+        if options["closed"] is not True or not set(options) <= {"closed", "kind"}:
+            return None
     kind = options.get("kind", "auto")
     if kind not in ("auto", "logspiral"):
         return None
@@ -145,14 +148,26 @@ def _rows(res, p_len: int, opts: dict) -> tuple:
     return tuple(out)
 
 
+def _seam_rows(res, n: int) -> tuple:
+    """The seam's rows as the general path records them (:class:`~symspiral.core.constraints.Seam`
+    on n + 1 radius knots: θ_0 and θ_n at 2n + 1 and 3n + 1)."""
+    from symspiral.core.constraints import SEAM_LABELS
+
+    return ({"kind": "seam_tangent", "cols": [2 * n + 1, 3 * n + 1], "params": [float(res.row_params[0])],
+             "label": SEAM_LABELS[0]},
+            {"kind": "seam_radius", "cols": [0, n], "params": [], "label": SEAM_LABELS[1]})
+
+
 def _spline(res, p: np.ndarray, h: float, opts: dict):
     from symspiral.core.spline import Spline
 
     n = len(p) - 1
+    closed = bool(opts.get("closed"))
     return Spline(points=p, rho=res.rho * h, ds=res.ds * h, theta=res.theta.copy(),
                   multiplicity=res.multiplicity or (1,) * (n + 1), families=("logspiral",) * n,
                   iterations=int(res.iterations), residual=float(res.residual), converged=True,
-                  residual_history=tuple(res.history), constraints=_rows(res, len(p), opts))
+                  residual_history=tuple(res.history),
+                  constraints=_seam_rows(res, n) if closed else _rows(res, len(p), opts), closed=closed)
 
 
 def _points(points) -> Optional[np.ndarray]:
@@ -184,6 +199,15 @@ def interpolate_compiled(points, options: dict, tol: float, maxiter: int):
     fr = _frame(p)
     if fr is None:
         return None, None
+    if opts.get("closed"):
+        if np.array_equal(p[0], p[-1]):
+            p = p[:-1]  # a repeated first point closes nothing more
+            if len(p) < 3:
+                return None, None
+            fr = _frame(p)
+            if fr is None:
+                return None, None
+        p = np.vstack([p, p[:1]])
     c, h = fr
     q = (p - c) / h
     res = compiled_solve(q, tol=tol, maxiter=maxiter, **_scaled(opts, h))

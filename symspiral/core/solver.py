@@ -384,29 +384,34 @@ _LENGTH_RATIO, _MAX_TURNING = 2.5, 2 * math.pi  # as symspiral.diagnostics (a te
 def _warn_loops(spline) -> None:
     """Warn (:class:`~symspiral.errors.LoopWarning`) when a converged spline has a span that loops.
 
-    A cheap bound first: with |κ| between its end values on a span (the built-in families: monotone
-    for the radius families, linear for the clothoid), the turning is at most Δs · max(|κ_a|, |κ_b|);
-    only when that bound or the length ratio exceeds the thresholds is the spline measured
-    (:func:`symspiral.diagnostics.loop_warnings`)."""
+    Cheap figures first: a span of a family that cannot inflect (log spiral, log-aesthetic) has a
+    monotone heading, so it turns by |θ_b − θ_a| exactly; a clothoid span's |κ| is linear, so it turns
+    by at most Δs · max(|κ_a|, |κ_b|).  Only when one of these or the length ratio exceeds the
+    thresholds is the spline measured (:func:`symspiral.diagnostics.loop_warnings`)."""
     ds = spline.ds
     fams = set(spline.families)
-    simple = all(str(f).split(":")[0] in _MONOTONE_CURVATURE + ("clothoid",) for f in fams)
-    if simple and len(ds) < 64 and spline.kappa is None and len(spline.rho) == len(ds) + 1:
-        # a few spans: plain floats are cheaper than numpy calls
-        pts, rho = spline.points.tolist(), spline.rho.tolist()
+    radius_only = all(str(f).split(":")[0] in _MONOTONE_CURVATURE for f in fams)
+    simple = radius_only or all(str(f).split(":")[0] in _MONOTONE_CURVATURE + ("clothoid",) for f in fams)
+    if radius_only and len(ds) < 64 and not spline.tangent_multiplicity:
+        # a few spans: plain floats are cheaper than numpy calls; the heading of a span that cannot
+        # inflect is monotone, so its turning is |θ_b − θ_a| exactly
+        pts, th = spline.points.tolist(), spline.theta.tolist()
         flagged = False
         for i, L in enumerate(ds.tolist()):
             (x0, y0), (x1, y1) = pts[i], pts[i + 1]
-            if L > _LENGTH_RATIO * math.hypot(x1 - x0, y1 - y0) or \
-                    L > _MAX_TURNING * min(abs(rho[i]), abs(rho[i + 1])):
+            if L > _LENGTH_RATIO * math.hypot(x1 - x0, y1 - y0) or abs(th[i + 1] - th[i]) > _MAX_TURNING:
                 flagged = True
                 break
     elif simple:
-        # |κ| lies between its end values on a span of these families (linear for the clothoid)
+        # turning: |θ_b − θ_a| on spans that cannot inflect, at most Δs · max(|κ_a|, |κ_b|) on a clothoid
         chord = np.hypot(*np.diff(spline.points, axis=0).T)
         kap = np.abs(spline.kappa) if spline.kappa is not None else 1.0 / np.abs(spline.rho)
         ia, ib = spline.layout.span_radii()
-        flagged = bool(np.any(ds > _LENGTH_RATIO * chord) or np.any(ds * np.maximum(kap[ia], kap[ib]) > _MAX_TURNING))
+        ta, tb = spline.span_thetas()
+        from symspiral.families import curvature_mask
+
+        turn = np.where(curvature_mask(spline.families), ds * np.maximum(kap[ia], kap[ib]), np.abs(tb - ta))
+        flagged = bool(np.any(ds > _LENGTH_RATIO * chord) or np.any(turn > _MAX_TURNING))
     else:  # a user family: measure
         flagged = True
     if flagged and spline.warnings:
