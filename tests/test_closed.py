@@ -292,3 +292,13 @@ def test_the_compiled_solve_takes_closed_log_spiral_contours_and_agrees_with_the
         assert fast.constraints == general.constraints
     # outside its cover the compiled solve declines and the general path solves
     assert interpolate_compiled(_stadium(), {"closed": True, "lines": [4]}, 1e-12, 50) == (None, None)
+
+
+def test_interpolate_many_takes_closed_contours():
+    sets = [_circle(n, r=1.5, jitter=0.2, seed=n) * np.array([1.5, 1.0]) for n in (5, 8, 13)]
+    for kind in ("logspiral", "clothoid"):
+        many = ss.interpolate_many(sets, closed=True, kind=kind)
+        for sp, p in zip(many, sets):
+            one = ss.interpolate(p, closed=True, kind=kind)
+            assert sp.closed
+            np.testing.assert_allclose(_knot_curvatures(sp), _knot_curvatures(one), rtol=1e-12)

@@ -224,8 +224,9 @@ def interpolate_many_compiled(point_sets: Sequence, options: dict, tol: float, m
     from ..codegen.whole_solve import compiled_solve_many
 
     opts = fast_options(options)
-    if opts is None or opts.get("radii") or opts.get("curvatures"):
-        return None  # radii and curvatures scale with each set's frame: not one set of options
+    if opts is None or opts.get("radii") or opts.get("curvatures") or opts.get("closed"):
+        return None  # radii and curvatures scale with each set's frame: not one set of options; closed
+        # contours are solved one by one
     frames, qs, ps = [], [], []
     for pts in point_sets:
         p = _points(pts)
