@@ -72,14 +72,7 @@ def parse_points(text: str, name: str = "input") -> np.ndarray:
         return arr
     rows = []
     first = True
-    for lineno, line in enumerate(text.splitlines(), 1):
-        body = line.split("#", 1)[0].strip()
-        if not body:
-            continue
-        fields = [f.strip() for f in body.replace(";", ",").replace("\t", ",").split(",")]
-        if len(fields) == 1:
-            fields = body.split()
-        fields = [f for f in fields if f != ""]
+    for lineno, line, fields in _csv_fields(text):
         header_allowed, first = first, False
         try:
             values = [float(f) for f in fields]
@@ -95,6 +88,19 @@ def parse_points(text: str, name: str = "input") -> np.ndarray:
     return np.asarray(rows, dtype=float)
 
 
+def _csv_fields(text: str):
+    """``(line number, line, fields)`` of each non-empty line: comments after ``#`` dropped, fields
+    split at commas, semicolons or tabs (or at spaces when there are none)."""
+    for lineno, line in enumerate(text.splitlines(), 1):
+        body = line.split("#", 1)[0].strip()
+        if not body:
+            continue
+        fields = [f.strip() for f in body.replace(";", ",").replace("\t", ",").split(",")]
+        if len(fields) == 1:
+            fields = body.split()
+        yield lineno, line, [f for f in fields if f != ""]
+
+
 def parse_point_list(text: str, name: str = "input"):
     """Points, or a Spiro point list of ``x,y,type`` rows (type letters ``v c o [ ] { } z``).
 
@@ -105,16 +111,15 @@ def parse_point_list(text: str, name: str = "input"):
     body = text.lstrip("\ufeff")
     if body.lstrip().startswith(("{", "[")):
         return parse_points(text, name), None
-    cps, xy_only = [], True
-    for lineno, line in enumerate(body.splitlines(), 1):
-        b = line.split("#", 1)[0].strip()
-        if not b:
-            continue
-        fields = [f.strip() for f in b.replace(";", ",").replace("\t", ",").split(",")]
-        if len(fields) == 1:
-            fields = b.split()
-        fields = [f for f in fields if f != ""]
+    cps, xy_only, first, plain = [], True, True, 0
+    for lineno, line, fields in _csv_fields(body):
+        header, first = first and not any(_is_number(f) for f in fields), False
+        if header:
+            continue  # a header line such as x,y,type
         if len(fields) == 3 and not _is_number(fields[2]):
+            if plain:
+                raise InputError(f"{name}, line {lineno}: an x,y,type row after {plain} x,y row(s): give every "
+                                 f"point a type, or none")
             xy_only = False
             if not (_is_number(fields[0]) and _is_number(fields[1])):
                 raise InputError(f"{name}, line {lineno}: cannot read {line.strip()!r} as x,y,type")
@@ -124,8 +129,8 @@ def parse_point_list(text: str, name: str = "input"):
             cps.append((float(fields[0]), float(fields[1]), fields[2]))
         elif not xy_only:
             raise InputError(f"{name}, line {lineno}: expected x,y,type like the lines before it")
-        elif cps == [] and not all(_is_number(f) for f in fields) and len(fields) == 3:
-            continue  # a header line x,y,type
+        else:
+            plain += 1
     if xy_only:
         return parse_points(text, name), None
     return cps, "spiro"

@@ -302,3 +302,34 @@ def test_interpolate_many_takes_closed_contours():
             one = ss.interpolate(p, closed=True, kind=kind)
             assert sp.closed
             np.testing.assert_allclose(_knot_curvatures(sp), _knot_curvatures(one), rtol=1e-12)
+
+
+def test_command_line_closed_contours_point_types_and_spiro_rows(tmp_path, capsys):
+    import json
+
+    from symspiral.cli import main
+
+    spiro = tmp_path / "path5.csv"
+    spiro.write_text("x,y,type\n0,0,{\n100,100,c\n200,200,[\n300,200,]\n400,150,c\n300,100,[\n200,100,]\n"
+                     "150,50,c\n100,0,[\n0,-100,]\n-50,-200,c\n-80,-250,}\n")
+    out = tmp_path / "s.json"
+    assert main(["solve", str(spiro), "-o", str(out)]) == 0
+    d = json.loads(out.read_text())
+    assert len(d["lines"]) == 3 and not d.get("closed")
+    ring = tmp_path / "ring.csv"
+    ring.write_text("".join(f"{np.cos(t)},{np.sin(t)}\n" for t in np.linspace(0, 2 * np.pi, 9)[:-1]))
+    assert main(["solve", str(ring), "--closed", "--point-type", "2=corner", "-o", str(out)]) == 0
+    d = json.loads(out.read_text())
+    assert d["closed"] and d["tangent_multiplicity"][2] == 2
+    for content, args, message in [
+        ("0,0,{\n1,1,q\n2,0,}\n", (), "line 2: unknown Spiro point type 'q'"),
+        ("0,0\n1,1,c\n2,0,c\n", (), "line 2: an x,y,type row after 1 x,y row"),
+        ("0,0,{\n1,1,[\n2,0,c\n3,1,}\n", (), "control point 1"),
+        ("0,0,c\n1,1,c\n2,0,c\n", ("--closed",), "drop --closed"),
+        ("1,0\n0,1\n-1,0\n0,-1\n", ("--closed", "--point-type", "1=cusp"), "unknown point type"),
+    ]:
+        src = tmp_path / "bad.csv"
+        src.write_text(content)
+        assert main(["solve", str(src), *args, "-o", str(tmp_path / "never.json")]) == 2
+        assert message in capsys.readouterr().err
+        assert not (tmp_path / "never.json").exists()
