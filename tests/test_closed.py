@@ -333,3 +333,16 @@ def test_command_line_closed_contours_point_types_and_spiro_rows(tmp_path, capsy
         assert main(["solve", str(src), *args, "-o", str(tmp_path / "never.json")]) == 2
         assert message in capsys.readouterr().err
         assert not (tmp_path / "never.json").exists()
+
+
+def test_segments_per_span_on_closed_contours():
+    p = _circle(8, jitter=0.3, seed=4) * np.array([2.0, 1.0])
+    one = ss.interpolate(p, closed=True)
+    two = ss.interpolate(p, closed=True, segments_per_span=3)  # merged: the same arcs (sec. 6.2)
+    assert len(two.ds) == 24 and len(two.free_points) == 16
+    s = np.linspace(0, one.length, 97)
+    np.testing.assert_allclose(two.position(s * two.length / one.length), one.position(s), atol=1e-12)
+    free = ss.interpolate(p, closed=True, segments_per_span=2, release=[0, 3])
+    assert free.converged and free.closed
+    with pytest.raises(ss.InputError, match="release: span 9"):
+        ss.interpolate(p, closed=True, segments_per_span=2, release=[9])

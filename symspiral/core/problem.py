@@ -234,9 +234,12 @@ def _typed(data, frame, *, closed, point_types, lines, kind, alpha, span_kinds, 
     """A closed contour, point types or straight spans: :func:`symspiral.core.topology.build_typed`."""
     from .topology import build_typed
 
-    if segments_per_span != 1 or len(release):
-        raise InputError("segments_per_span and release are for open curves without point types or straight "
-                         "spans")
+    k_seg = _positive_int(segments_per_span, "segments_per_span", _SEGMENTS_MAX)
+    if isinstance(release, (str, bytes)) or not hasattr(release, "__iter__"):
+        raise InputError(f"release must be a list of span indices, not {release!r}")
+    release = {_index(i, "release") for i in release}
+    if release and k_seg == 1:
+        raise InputError("release= frees the merge of a span's segments: it needs segments_per_span >= 2")
     clamp = None
     if not isinstance(end_tangents, str):
         if closed:
@@ -277,7 +280,7 @@ def _typed(data, frame, *, closed, point_types, lines, kind, alpha, span_kinds, 
 
     return build_typed(data, frame, closed=closed, point_types=point_types, lines=lines, kind=kind, alpha=alpha,
                        span_kinds=span_kinds, end_tangents=end_tangents, clamp=clamp, multiplicity=multiplicity,
-                       user_rows_of=user_rows_of, formulation=formulation)
+                       user_rows_of=user_rows_of, formulation=formulation, segments=k_seg, release=release)
 
 
 # ----------------------------------------------------------------------------- frame and problem

@@ -215,12 +215,12 @@ def _end_tangent(p, j, direction, angle, span_sign, kappa, closed):
 
 
 def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_kinds, end_tangents, clamp,
-                multiplicity, user_rows_of, formulation):
+                multiplicity, user_rows_of, formulation, segments=1, release=frozenset()):
     """The :class:`~symspiral.core.problem.Problem` of a closed contour or of data with point types or
     straight spans (see the module's docstring).  ``user_rows_of(layout, knot_of_point)`` returns the
     user's constraint objects mapped onto the knots."""
     from ..families import curvature_mask, get_family
-    from .constraints import EqualLength, Layout, Seam, resolve
+    from .constraints import EqualLength, Layout, Merge, Seam, resolve
     from .problem import Problem, span_families
     from .start import circumradius
     from .system import _units
@@ -300,7 +300,11 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
     # a curvature family (and the point is not a corner or G1), G1 (a double knot) otherwise
     g1 = np.array([t == "g1" for t in tp])
     dbl = corner | g1
-    split = np.ones(n, int)
+    bad = sorted(i for i in release if not 0 <= i < n)
+    if bad:
+        raise InputError(f"release: span {bad[0]} does not exist (spans are 0..{n - 1})")
+    split = np.where(line_span, 1, segments)  # sec. 6.2: segments of equal arclength, merged unless released
+    merged = np.array([segments > 1 and i not in release for i in range(n)])
     for j in np.flatnonzero((before | after)[: N if closed else n]).tolist():
         if corner[j] or (not closed and j == 0):
             continue
@@ -309,6 +313,7 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
             continue
         if curv[c] and not g1[j]:
             split[c] += 1
+            merged[c] = False  # the extra segment is the freedom the G2 join needs: not merged
         else:
             dbl[j] = True
     if closed:
@@ -387,6 +392,8 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
             free += g[inner].tolist()
         for i in run[k > 1].tolist():
             rows_len += [EqualLength(int(qpt[i]) + j) for j in range(int(split[i]) - 1)]
+            if merged[i]:
+                rows_len += [Merge(int(qpt[i]) + j) for j in range(int(split[i]) - 1)]
     free.sort()
     # tangent angles unwrapped along the whole curve: at a break the jump is the smallest turn
     jump = np.zeros(Q + 1)
