@@ -130,6 +130,44 @@ def test_lapack_band_path_agrees_with_the_compiled_one():
     np.testing.assert_allclose(res_l.x, res_c.x, rtol=1e-13, atol=1e-14)
 
 
+def test_one_band_lu_source_for_both_c_paths():
+    """The ctypes band solver and the whole-solve engine compile the same band_lu.h."""
+    from symspiral.codegen.whole_solve import module_source
+    from symspiral.numeric import band
+
+    src = band.band_lu_source()
+    assert "symspiral_band_solve(" in src and "symspiral_band_solve33(" in src
+    assert src in band._band_c() and src in module_source("logspiral")
+    assert "int ws_band_solve" not in module_source("logspiral")  # no second copy in the engine
+    # the 3/3 variant and the general one agree with a dense solve on a random banded matrix
+    import ctypes
+
+    from symspiral.numeric.cbuild import CompilerNotFound, compile_library
+
+    try:
+        lib = ctypes.CDLL(str(compile_library(band._band_c(), stem="symspiral_band_solve")))
+    except (CompilerNotFound, OSError):
+        pytest.skip("no C compiler")
+    rng = np.random.default_rng(3)
+    n, kl, ku = 40, 3, 3
+    A = np.zeros((n, n))
+    for d in range(-kl, ku + 1):
+        A += np.diag(rng.normal(size=n - abs(d)), d)
+    rhs = rng.normal(size=n)
+    ldab = 2 * kl + ku + 1
+    for fname, args in (("symspiral_band_solve", (n, kl, ku)), ("symspiral_band_solve33", (n,))):
+        ab = np.zeros((n, ldab))  # column j at ab[j], A(i, j) at ab[j, kl + ku + i - j]
+        for j in range(n):
+            for i in range(max(0, j - ku), min(n, j + kl + 1)):
+                ab[j, kl + ku + i - j] = A[i, j]
+        y = rhs.copy()
+        f = getattr(lib, fname)
+        f.restype = ctypes.c_int
+        f.argtypes = [ctypes.c_int64] * len(args) + [ctypes.c_void_p, ctypes.c_void_p]
+        assert f(*args, ab.ctypes.data, y.ctypes.data) == 0
+        np.testing.assert_allclose(A @ y, rhs, rtol=0, atol=1e-11 * np.abs(rhs).max() * np.linalg.cond(A))
+
+
 def test_pattern_cache_is_keyed_by_structure():
     a = build_problem(_spiral(12)).system("numpy")
     b = build_problem(_spiral(12, b=0.3)).system("numpy")

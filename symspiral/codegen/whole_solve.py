@@ -142,6 +142,12 @@ def module_source(family: str = "logspiral") -> str:
         raise ValueError(f"no compiled whole solve for family {family!r} (have: {', '.join(FAMILIES)})")
     kern = kernels_path(family).read_text()
     engine = (_HERE / "whole_solve_engine.c").read_text()
+    from ..numeric.band import band_lu_source
+
+    inc = '#include "band_lu.h"\n'
+    if inc not in engine:
+        raise ValueError("the whole-solve engine source does not include band_lu.h")
+    engine = engine.replace(inc, band_lu_source(), 1)  # expanded: the build key covers the band LU too
     return "#define PY_SSIZE_T_CLEAN\n#include <Python.h>\n" + kern + "\n" + engine
 
 

@@ -9,6 +9,7 @@ compiled solver below where a C compiler exists).
 from __future__ import annotations
 
 import functools
+from pathlib import Path
 
 import numpy as np
 
@@ -192,47 +193,17 @@ class FixedPattern:
 
 _PATTERNS: dict = {}
 
-_BAND_C = r"""
-#include <math.h>
-#include <stdint.h>
-/* Banded LU with partial pivoting and the solve, in place (LAPACK dgbsv storage, column-major,
-   ldab = 2 kl + ku + 1, A(i, j) at ab[kl + ku + i - j + j*ldab]; rows 0..kl-1 hold the fill-in).
-   The right-hand side is eliminated along.  Returns 0, or j + 1 when pivot j is zero. */
-#define A(i, j) ab[kv + (i) - (j) + (j) * ldab]
-int symspiral_band_solve(int64_t n, int64_t kl, int64_t ku, double *ab, double *b)
-{
-    const int64_t kv = kl + ku, ldab = 2 * kl + ku + 1;
-    int64_t ju = 0;
-    for (int64_t j = 0; j < n; ++j) {
-        int64_t km = kl < n - 1 - j ? kl : n - 1 - j;
-        int64_t p = 0;
-        double amax = fabs(A(j, j));
-        for (int64_t r = 1; r <= km; ++r)
-            if (fabs(A(j + r, j)) > amax) { amax = fabs(A(j + r, j)); p = r; }
-        if (amax == 0.0 || !isfinite(amax)) return (int)(j + 1);
-        int64_t jl = j + ku + p < n - 1 ? j + ku + p : n - 1;
-        if (jl > ju) ju = jl;
-        if (p) {
-            for (int64_t c = j; c <= ju; ++c) { double t = A(j, c); A(j, c) = A(j + p, c); A(j + p, c) = t; }
-            double t = b[j]; b[j] = b[j + p]; b[j + p] = t;
-        }
-        const double piv = A(j, j);
-        for (int64_t r = 1; r <= km; ++r) {
-            const double l = A(j + r, j) / piv;
-            A(j + r, j) = l;
-            for (int64_t c = j + 1; c <= ju; ++c) A(j + r, c) -= l * A(j, c);
-            b[j + r] -= l * b[j];
-        }
-    }
-    for (int64_t j = n - 1; j >= 0; --j) {
-        double s = b[j];
-        int64_t cmax = j + kv < n - 1 ? j + kv : n - 1;
-        for (int64_t c = j + 1; c <= cmax; ++c) s -= A(j, c) * b[c];
-        b[j] = s / A(j, j);
-    }
-    return 0;
-}
-"""
+_BAND_LU_H = Path(__file__).resolve().parent / "band_lu.h"
+
+
+def band_lu_source() -> str:
+    """The C source of the band LU (``band_lu.h``, package data), shared with the whole-solve engine."""
+    return _BAND_LU_H.read_text()
+
+
+def _band_c() -> str:
+    # exported (not static) for ctypes
+    return "#define SYMSPIRAL_BAND_API\n" + band_lu_source()
 
 
 @functools.lru_cache(maxsize=1)
@@ -243,7 +214,7 @@ def _band_solver():
     from .cbuild import CompilerNotFound, compile_library
 
     try:
-        lib = ctypes.CDLL(str(compile_library(_BAND_C, stem="symspiral_band_solve")))
+        lib = ctypes.CDLL(str(compile_library(_band_c(), stem="symspiral_band_solve")))
     except (CompilerNotFound, OSError):
         return None
     f = lib.symspiral_band_solve
