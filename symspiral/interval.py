@@ -231,79 +231,9 @@ def _arf_to_mpf(a, inf):
 
 
 # ---------------------------------------------------------------- Arb special functions
-def _arb_series_terms(t_abs, prec: int) -> int:
-    if t_abs == 0:
-        return 1
-    return max(1, int(math.ceil((prec + 10) / -math.log2(float(t_abs)))) + 1)
-
-
-def _arb_log1p_x_point(t):
-    """log(1+t)/t at an exact point t (series with tail bound for |t| < 1/8)."""
-    import flint
-
-    arb = flint.arb
-    if t.is_zero():
-        return arb(1)
-    ta = abs(t)
-    if ta < arb(1) / 8:
-        N = _arb_series_terms(float(ta.upper()), flint.ctx.prec)
-        s, p = arb(0), arb(1)
-        for k in range(N):
-            s += p / (k + 1)
-            p *= -t
-        tail = ta**N / ((N + 1) * (1 - ta))
-        return s + arb(0, tail.upper())
-    return t.log1p() / t
-
-
-def _arb_dlog1p_x_point(t):
-    """(1/(1+t) − log(1+t)/t)/t at an exact point t (series with tail bound for |t| < 1/8)."""
-    import flint
-
-    arb = flint.arb
-    ta = abs(t)
-    if ta < arb(1) / 8:
-        N = _arb_series_terms(float(ta.upper()), flint.ctx.prec)
-        s, p = arb(0), arb(1)
-        for k in range(1, N + 1):
-            s += (-1) ** k * arb(k) / (k + 1) * p
-            p *= t
-        tail = ta**N / (1 - ta)
-        return s + arb(0, tail.upper())
-    return (1 / (1 + t) - t.log1p() / t) / t
-
-
-def _arb_monotone(x, point: Callable):
-    import flint
-
-    x = flint.arb(x)
-    if not x.lower() > -1:
-        return flint.arb("nan")  # the ball reaches the singularity at −1: no bound
-    lo, hi = flint.arb(x.lower()), flint.arb(x.upper())
-    return point(lo).union(point(hi))
-
-
-def arb_log1p_x(x):
-    """Ball enclosure of ``log(1+x)/x`` (monotone on (−1, ∞))."""
-    return _arb_monotone(x, _arb_log1p_x_point)
-
-
-def arb_dlog1p_x(x):
-    """Ball enclosure of ``(1/(1+x) − log(1+x)/x)/x`` (monotone on (−1, ∞))."""
-    return _arb_monotone(x, _arb_dlog1p_x_point)
-
-
-def arb_logdiv(a, b):
-    return arb_log1p_x((b - a) / a) / a
-
-
-def arb_dlogdiv_a(a, b):
-    x = (b - a) / a
-    return -arb_log1p_x(x) / a**2 - arb_dlog1p_x(x) * b / a**3
-
-
-def arb_dlogdiv_b(a, b):
-    return arb_dlog1p_x((b - a) / a) / a**2
+# (declared with their records in symspiral.special; re-exported here by name)
+from .special.log1p import arb_dlog1p_x, arb_log1p_x  # noqa: E402
+from .special.logdiv import arb_dlogdiv_a, arb_dlogdiv_b, arb_logdiv  # noqa: E402
 
 
 def _arb_sign(x):
@@ -331,9 +261,16 @@ def _arb_namespace() -> dict:
     ns = {name: (lambda meth: (lambda x: getattr(A(x), meth)()))(meth)
           for name, meth in [("sin", "sin"), ("cos", "cos"), ("tan", "tan"), ("exp", "exp"), ("log", "log"),
                              ("sqrt", "sqrt")]}
-    ns.update(sign=_arb_sign, log1p_x=arb_log1p_x, dlog1p_x=arb_dlog1p_x, logdiv=arb_logdiv,
-              dlogdiv_a=arb_dlogdiv_a, dlogdiv_b=arb_dlogdiv_b, mpf=mpf, pi=A.pi(), abs=abs)
+    ns.update(sign=_arb_sign, mpf=mpf, pi=A.pi(), abs=abs)
+    ns.update(_arb_functions())
     return ns
+
+
+def _arb_functions() -> dict:
+    """Each special-function record's Arb ball enclosure, by name."""
+    from .special import registry
+
+    return {r.name: r.arb for r in registry.records() if r.arb is not None}
 
 
 @functools.lru_cache(maxsize=None)

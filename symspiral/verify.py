@@ -172,101 +172,9 @@ class VerifyReport:
 
 
 # ---------------------------------------------------------------- interval special functions
-def _iv_point_enclosure(t, series: Callable, formula: Callable):
-    """Enclosure of a function at the point interval ``t``: series with tail bound for |t| < 1/8."""
-    from mpmath import iv, mp
-
-    tm = mp.make_mpf(t._mpi_[0])
-    if abs(tm) < mp.mpf(1) / 8:
-        return series(t, tm)
-    return formula(t)
-
-
-def _series_terms(tm) -> int:
-    """Number of Taylor terms making |t|^N below 2^-(prec+10) (at least 1)."""
-    from mpmath import iv, mp
-
-    if tm == 0:
-        return 1
-    return max(1, int(math.ceil((iv.prec + 10) / -float(mp.log(abs(tm), 2)))) + 1)
-
-
-def _log1p_x_series(t, tm):
-    """Σ_{k<N} (−t)^k/(k+1) ± |t|^N/((N+1)(1−|t|)): log1p_x at a point, |t| < 1/8."""
-    from mpmath import iv, mp
-
-    N = _series_terms(tm)
-    s, p = iv.mpf(0), iv.mpf(1)
-    for k in range(N):
-        s += p / (k + 1)
-        p *= -t
-    tail = (abs(t) ** N / ((N + 1) * (1 - abs(t)))).b
-    return s + iv.mpf([-tail, tail])
-
-
-def _dlog1p_x_series(t, tm):
-    """Σ_{1≤k≤N} (−1)^k k/(k+1) t^(k−1) ± |t|^N/(1−|t|): dlog1p_x at a point, |t| < 1/8."""
-    from mpmath import iv
-
-    N = _series_terms(tm)
-    s, p = iv.mpf(0), iv.mpf(1)
-    for k in range(1, N + 1):
-        s += (-1) ** k * iv.mpf(k) / (k + 1) * p
-        p *= t
-    tail = (abs(t) ** N / (1 - abs(t))).b
-    return s + iv.mpf([-tail, tail])
-
-
-def _monotone(x, point: Callable, increasing: bool):
-    """Enclosure of a monotone function on (−1, ∞) over the interval ``x`` from its endpoints."""
-    from mpmath import iv
-
-    x = iv.mpf(x)
-    if not x.a > -1:
-        return iv.mpf(["-inf", "inf"])  # the interval reaches the singularity at −1
-    lo, hi = point(x.a), point(x.b)
-    return iv.mpf([lo.a, hi.b]) if increasing else iv.mpf([hi.a, lo.b])
-
-
-def iv_log1p_x(x):
-    """Interval enclosure of ``log(1+x)/x`` (decreasing on (−1, ∞); 1 at 0)."""
-    from mpmath import iv
-
-    return _monotone(x, lambda t: _iv_point_enclosure(t, _log1p_x_series, lambda z: iv.log(1 + z) / z), False)
-
-
-def iv_dlog1p_x(x):
-    """Interval enclosure of ``(1/(1+x) − log(1+x)/x)/x`` (increasing on (−1, ∞); −1/2 at 0)."""
-    from mpmath import iv
-
-    return _monotone(
-        x, lambda t: _iv_point_enclosure(t, _dlog1p_x_series, lambda z: (1 / (1 + z) - iv.log(1 + z) / z) / z), True
-    )
-
-
-def iv_logdiv(a, b):
-    """Enclosure of ``log(b/a)/(b − a)`` as ``log1p_x(x)/a``, x = (b − a)/a."""
-    from mpmath import iv
-
-    a, b = iv.mpf(a), iv.mpf(b)
-    return iv_log1p_x((b - a) / a) / a
-
-
-def iv_dlogdiv_a(a, b):
-    """Enclosure of ∂/∂a logdiv(a, b) = −log1p_x(x)/a² − dlog1p_x(x) b/a³, x = (b − a)/a."""
-    from mpmath import iv
-
-    a, b = iv.mpf(a), iv.mpf(b)
-    x = (b - a) / a
-    return -iv_log1p_x(x) / a**2 - iv_dlog1p_x(x) * b / a**3
-
-
-def iv_dlogdiv_b(a, b):
-    """Enclosure of ∂/∂b logdiv(a, b) = dlog1p_x(x)/a², x = (b − a)/a."""
-    from mpmath import iv
-
-    a, b = iv.mpf(a), iv.mpf(b)
-    return iv_dlog1p_x((b - a) / a) / a**2
+# (declared with their records in symspiral.special; re-exported here by name)
+from .special.log1p import iv_dlog1p_x, iv_log1p_x  # noqa: E402
+from .special.logdiv import iv_dlogdiv_a, iv_dlogdiv_b, iv_logdiv  # noqa: E402
 
 
 def _iv_sign(x):
@@ -280,8 +188,8 @@ def _iv_sign(x):
     return iv.mpf([-1, 1])
 
 
-#: sympy functions with a rigorous interval version, by the name the mpmath printer uses
-_IV_FUNCTIONS: dict[str, Callable[[], Any]] = {
+#: elementary sympy functions with a rigorous interval version, by the name the mpmath printer uses
+_IV_ELEMENTARY: dict[str, Callable[[], Any]] = {
     "sin": lambda: __import__("mpmath").iv.sin,
     "cos": lambda: __import__("mpmath").iv.cos,
     "tan": lambda: __import__("mpmath").iv.tan,
@@ -289,12 +197,17 @@ _IV_FUNCTIONS: dict[str, Callable[[], Any]] = {
     "log": lambda: __import__("mpmath").iv.ln,
     "sqrt": lambda: __import__("mpmath").iv.sqrt,
     "sign": lambda: _iv_sign,
-    "log1p_x": lambda: iv_log1p_x,
-    "dlog1p_x": lambda: iv_dlog1p_x,
-    "logdiv": lambda: iv_logdiv,
-    "dlogdiv_a": lambda: iv_dlogdiv_a,
-    "dlogdiv_b": lambda: iv_dlogdiv_b,
 }
+
+
+def _iv_functions() -> dict:
+    """Every function with a rigorous ``iv`` enclosure: the elementary ones and each special-function
+    record's ``iv`` form."""
+    from .special import registry
+
+    out = {name: make() for name, make in _IV_ELEMENTARY.items()}
+    out.update({r.name: r.iv for r in registry.records() if r.iv is not None})
+    return out
 
 
 def _iv_sympy() -> dict:
@@ -306,7 +219,7 @@ def _iv_sympy() -> dict:
 def _iv_namespace() -> dict:
     from mpmath import iv, mp
 
-    ns = {name: make() for name, make in _IV_FUNCTIONS.items()}
+    ns = _iv_functions()
     ns["mpf"] = lambda v: iv.mpf(mp.mpf(v)) if isinstance(v, tuple) else iv.mpf(v)
     ns["pi"] = iv.pi
     ns["abs"] = abs
@@ -318,12 +231,13 @@ def _interval_obstacle(exprs: Sequence) -> str:
     import sympy as sp
 
     allowed = set(_iv_sympy()) | {sp.Abs}
+    known = set(_iv_functions())
     bad: set = set()
     for e in exprs:
         if e.has(sp.Integral):
             return "its chord is a quadrature, and mpmath.quad's error estimate is not a rigorous bound"
         for f in e.atoms(sp.Function):
-            if f.func not in allowed and f.func.__name__ not in _IV_FUNCTIONS:
+            if f.func not in allowed and f.func.__name__ not in known:
                 bad.add(str(f.func))
         if e.has(sp.Derivative):
             bad.add("Derivative")
@@ -350,10 +264,10 @@ def _printer(quad_name: str | None = None):
 
 
 def _special_functions() -> tuple:
-    """The stable special functions of :mod:`symspiral.symbolic.functions` (sympy classes)."""
-    from .symbolic import functions
+    """The sympy classes of every registered special function."""
+    from .symbolic.functions import special_functions
 
-    return tuple(getattr(functions, "SPECIAL_FUNCTIONS", (functions.log1p_x, functions.dlog1p_x)))
+    return special_functions()
 
 
 class _QuadTracker:
@@ -410,10 +324,9 @@ def _span_evaluator(family: str, context: str) -> _SpanEvaluator:
                 return list(out["residual"].ravel()) + list(out["jacobian"].ravel())
 
             return _SpanEvaluator(func)
-        from .numeric import special
+        from .special import registry
 
-        mp_funcs = {f.__name__: getattr(special, "mp_" + f.__name__) for f in _special_functions()
-                    if hasattr(special, "mp_" + f.__name__)}
+        mp_funcs = {r.name: r.mpmath for r in registry.records()}
         mp_funcs["_quad"] = _QUAD
         f = sp.lambdify(list(d.args), exprs, modules=[mp_funcs, "mpmath"], printer=_printer("_quad"),
                         docstring_limit=0)

@@ -22,20 +22,15 @@ from typing import Callable, Sequence
 import numpy as np
 import sympy as sp
 
-from ..numeric import special
-from ..special import fresnel
-from ..symbolic.functions import SPECIAL_FUNCTIONS
-
 __all__ = ["BACKENDS", "KernelBundle", "flatten_outputs", "make_bundle"]
 
-# each stable special function's numeric twins, found by name in symspiral.numeric.special
-# (the clothoid moments in symspiral.special.fresnel)
-_NUMERIC_FUNCS = {
-    "numpy": {**{f.__name__: getattr(special, f.__name__) for f in SPECIAL_FUNCTIONS if hasattr(special, f.__name__)},
-              **fresnel.NUMPY_TWINS},
-    "mpmath": {**{f.__name__: getattr(special, "mp_" + f.__name__) for f in SPECIAL_FUNCTIONS
-                  if hasattr(special, "mp_" + f.__name__)}, **fresnel.MPMATH_TWINS},
-}
+
+def _numeric_funcs(backend: str) -> dict:
+    """Each registered special function's numpy or mpmath form, by name (the lambdify namespace)."""
+    from ..special import registry
+
+    attr = "numpy" if backend == "numpy" else "mpmath"
+    return {r.name: getattr(r, attr) for r in registry.records()}
 
 
 @dataclass(frozen=True)
@@ -150,7 +145,7 @@ def make_bundle(args: Sequence[sp.Symbol], outputs: dict, backend: str = "numpy"
             warnings.warn(f"symengine kernels unavailable ({exc}); using the numpy back end", RuntimeWarning,
                           stacklevel=2)
             backend = "numpy"
-    modules = [_NUMERIC_FUNCS[backend], backend]
+    modules = [_numeric_funcs(backend), backend]
     func = sp.lambdify(list(args), flat, modules=modules, cse=True, docstring_limit=0)
     return KernelBundle(
         args=tuple(str(a) for a in args),

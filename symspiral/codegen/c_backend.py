@@ -11,10 +11,10 @@ A bundle's flat list of outputs (see :mod:`symspiral.codegen.bundle`) becomes on
 
 that loops once over a 2-D grid of evaluation points (all spans of a family, or Gauss nodes × spans),
 each argument read through its own pair of element strides, so numpy broadcasting costs no copy.
-The stable special functions of :mod:`symspiral.symbolic.functions` are C functions in a prelude
-with the same series branches and switch points as :mod:`symspiral.numeric.special`, their series
-coefficients printed from the very same numpy arrays (``powm1_x`` gets one coefficient table per
-constant exponent q, computed at generation time).
+The stable special functions are C functions in a prelude made from their records
+(:mod:`symspiral.special`: the same series branches, switch points and coefficient arrays as the
+numpy forms; ``powm1_x`` gets one coefficient table per constant exponent q, computed at
+generation time).
 
 The shared library is compiled with the system C compiler (``$CC``, else ``cc``/``gcc``/``clang``)
 and cached on disk under a SHA-256 key of the source, the compiler and its flags, in
@@ -36,8 +36,6 @@ import numpy as np
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
-from ..numeric import special
-from ..special import fresnel
 from .cload import _LOADED, CKernelBundle, load_c_bundle
 from ..numeric.cbuild import (CFLAGS, CompilerNotFound, cache_dir, compile_library, find_compiler,  # noqa: F401
                               library_key, library_path, trusted_library)
@@ -55,37 +53,14 @@ __all__ = [
     "write_standalone",
 ]
 
-_SERIES_TERMS = 64  # as in symspiral.numeric.special
-
-
 # ----------------------------------------------------------------------------- the prelude
-def _c_array(name: str, values) -> str:
-    body = ",\n    ".join(", ".join(repr(float(v)) for v in values[i : i + 4]) for i in range(0, len(values), 4))
-    return f"static const double {name}[{len(values)}] = {{\n    {body}\n}};\n"
+_HEAD = """#include <math.h>
+#include <stdint.h>
 
-
-def _horner(table: str, n: int, var: str) -> str:
-    """C return statement evaluating the series ``table`` (highest power first, as ``np.polyval``).
-
-    Terms below the double-precision level are skipped: at |x| < 1/16 the n/4 lowest powers and
-    at |x| < 1/4 the n/2 lowest already truncate below 2⁻⁶⁴ relative (the full series is for
-    |x| < 1/2), which quarters the work near the circle without changing the value beyond rounding.
-    The terms kept are summed in four interleaved Horner chains (powers 4k + r in x⁴), so the
-    evaluation's latency is a quarter of one chain's; the sum differs from Horner's by rounding.
-    """
-    return f"return symspiral_poly({table}, {n}, {var});"
-
-
-def c_prelude() -> str:
-    """C source of the stable special functions (static inline, no global state)."""
-    k = np.arange(1, _SERIES_TERMS + 1)
-    d_log = ((-1.0) ** k * k / (k + 1.0))[::-1]  # as special._D_COEF
-    fact = np.cumprod(np.arange(1, _SERIES_TERMS + 3, dtype=float))
-    d_exp = (k / fact[k])[::-1]
-    return (
-        "#include <math.h>\n#include <stdint.h>\n\n"
-        + """/* The series sum_j a_j x^j, a_j = c[n - 1 - j], over the terms kept: four interleaved Horner
-   chains in x^4 (powers j = 4k + r), joined at the end, a quarter of one chain's latency. */
+/* The series sum_j a_j x^j, a_j = c[n - 1 - j], over the terms kept: four interleaved Horner
+   chains in x^4 (powers j = 4k + r), joined at the end, a quarter of one chain's latency.
+   Terms below the double-precision level are skipped: at |x| < 1/16 the n/4 lowest powers and at
+   |x| < 1/4 the n/2 lowest already truncate below 2^-64 relative (the full series is for |x| < 1/2). */
 static inline double symspiral_poly(const double *c, int n, double x) {
     double ax = fabs(x);
     int start = ax < 0.0625 ? n - n / 4 : (ax < 0.25 ? n - n / 2 : 0);
@@ -101,137 +76,78 @@ static inline double symspiral_poly(const double *c, int n, double x) {
     }
     return (p0 + x * p1) + x2 * (p2 + x * p3);
 }
+static inline double symspiral_sign(double x) { return (double)((x > 0) - (x < 0)); }
 """
-        + _c_array("SYMSPIRAL_DLOG1P_COEF", d_log)
-        + _c_array("SYMSPIRAL_DEXPM1_COEF", d_exp)
-        + f"""
-static inline double log1p_x(double x) {{
-    if (fabs(x) < 1e-8) return 1.0 - 0.5 * x + x * x / 3.0;
-    return log1p(x) / x;
-}}
-static inline double dlog1p_x(double x) {{
-    if (fabs(x) < 0.5) {{
-    {_horner("SYMSPIRAL_DLOG1P_COEF", _SERIES_TERMS, "x")}
-    }}
-    return (1.0 / (1.0 + x) - log1p(x) / x) / x;
-}}
-static inline double expm1_x(double y) {{
-    if (fabs(y) < 1e-8) return 1.0 + y / 2.0 + y * y / 6.0;
-    return expm1(y) / y;
-}}
-static inline double dexpm1_x(double y) {{
-    if (fabs(y) < 0.5) {{
-    {_horner("SYMSPIRAL_DEXPM1_COEF", _SERIES_TERMS, "y")}
-    }}
-    return (exp(y) - expm1(y) / y) / y;
-}}
-static inline double logdiv(double a, double b) {{
-    double r = b / a;
-    if (fabs(r - 1.0) < 0.5) return log1p_x((b - a) / a) / a;
-    return log(r) / (b - a);
-}}
-static inline double dlogdiv_a(double a, double b) {{
-    double r = b / a;
-    if (fabs(r - 1.0) < 0.5) {{
-        double x = (b - a) / a;
-        return -log1p_x(x) / (a * a) - dlog1p_x(x) * r / (a * a);
-    }}
-    return (log(r) / (b - a) - 1.0 / a) / (b - a);
-}}
-static inline double dlogdiv_b(double a, double b) {{
-    double r = b / a;
-    if (fabs(r - 1.0) < 0.5) return dlog1p_x((b - a) / a) / (a * a);
-    return (1.0 / b - log(r) / (b - a)) / (b - a);
-}}
-/* logdiv, dlogdiv_a, dlogdiv_b at once: the same branches and expressions as the three above */
-static inline void symspiral_logdiv3(double a, double b, double *v, double *da, double *db) {{
-    double r = b / a;
-    if (fabs(r - 1.0) < 0.5) {{
-        double x = (b - a) / a;
-        double l = log1p_x(x), d = dlog1p_x(x);
-        *v = l / a;
-        *da = -l / (a * a) - d * r / (a * a);
-        *db = d / (a * a);
-        return;
-    }}
-    double lg = log(r);
-    *v = lg / (b - a);
-    *da = (lg / (b - a) - 1.0 / a) / (b - a);
-    *db = (1.0 / b - lg / (b - a)) / (b - a);
-}}
-""" + fresnel.c_source() + f"""
-static inline double symspiral_sign(double x) {{ return (double)((x > 0) - (x < 0)); }}
-/* generic-q versions (coefficients on the fly); constant q gets a specialised table below */
-static inline double powm1_x(double x, double q) {{
-    if (q == 0.0) return log1p_x(x);
-    if (fabs(x) < 0.5) {{
-        double c[{_SERIES_TERMS + 1}];
-        c[0] = 1.0;
-        for (int j = 1; j < {_SERIES_TERMS + 1}; ++j) c[j] = c[j - 1] * (q - j) / (j + 1);
-        double y = 0.0;
-        for (int j = {_SERIES_TERMS}; j >= 0; --j) y = y * x + c[j];
-        return y;
-    }}
-    return expm1(q * log1p(x)) / (q * x);
-}}
-static inline double dpowm1_x(double x, double q) {{
-    if (q == 0.0) return dlog1p_x(x);
-    if (fabs(x) < 0.5) {{
-        double c[{_SERIES_TERMS + 1}];
-        c[0] = 1.0;
-        for (int j = 1; j < {_SERIES_TERMS + 1}; ++j) c[j] = c[j - 1] * (q - j) / (j + 1);
-        double y = 0.0;
-        for (int j = {_SERIES_TERMS}; j >= 1; --j) y = y * x + j * c[j];
-        return y;
-    }}
-    return (exp((q - 1) * log1p(x)) - expm1(q * log1p(x)) / (q * x)) / x;
-}}
-"""
-    )
+_PRELUDE_CACHE: dict = {}
 
 
-def _powm1_specialised(tag: str, q: float) -> str:
-    """``powm1_x``/``dpowm1_x`` for one constant q, the series tables printed from numpy's."""
-    c = special._pow_coeffs(q)
-    d = np.arange(1, len(c)) * c[1:]
-    qs = repr(float(q))
-    return (
-        _c_array(f"SYMSPIRAL_POW_{tag}", c[::-1])
-        + _c_array(f"SYMSPIRAL_DPOW_{tag}", d[::-1])
-        + f"""static inline double powm1_x_{tag}(double x) {{
-    if (fabs(x) < 0.5) {{
-    {_horner(f"SYMSPIRAL_POW_{tag}", len(c), "x")}
-    }}
-    return expm1({qs} * log1p(x)) / ({qs} * x);
-}}
-static inline double dpowm1_x_{tag}(double x) {{
-    if (fabs(x) < 0.5) {{
-    {_horner(f"SYMSPIRAL_DPOW_{tag}", len(d), "x")}
-    }}
-    return (exp(({qs} - 1) * log1p(x)) - expm1({qs} * log1p(x)) / ({qs} * x)) / x;
-}}
-"""
-    )
+def c_prelude() -> str:
+    """C source of every registered special function (static inline, no global state).
+
+    The records' C code (:mod:`symspiral.special`), each after the ones it needs, then the fused
+    groups' (functions evaluated by one call on equal arguments)."""
+    from ..special import registry
+    from ..special.record import c_code
+
+    key = registry.version()
+    if key not in _PRELUDE_CACHE:
+        parts = [_HEAD] + [c_code(r) for r in registry.c_order()] + [c_code(g) for g in registry.fused_groups()]
+        _PRELUDE_CACHE.clear()
+        _PRELUDE_CACHE[key] = "\n".join(p for p in parts if p)
+    return _PRELUDE_CACHE[key]
+
+
+def _prelude_digest() -> str:
+    """SHA-256 of the prelude: part of a library's cache key (a changed record is a new library)."""
+    import hashlib
+
+    return hashlib.sha256(c_prelude().encode()).hexdigest()
+
+
+def _specialisations(flat) -> dict:
+    """``{(group, constants): tag}`` for the calls of records with ``c_constant_args`` all numbers."""
+    from ..special import registry
+
+    recs = {r.name: r for r in registry.records() if r.c_constant_args and r.c_specialise is not None}
+    keys = set()
+    for e in flat:
+        for f in e.atoms(sp.Function):
+            r = recs.get(type(f).__name__)
+            if r is None:
+                continue
+            consts = tuple(f.args[i] for i in r.c_constant_args)
+            if all(c.is_Number for c in consts) and not any(c == 0 for c in consts):
+                keys.add((r.c_group or r.name, tuple(float(c) for c in consts)))
+    tags, per_group = {}, {}
+    for g, consts in sorted(keys):
+        tags[g, consts] = f"q{per_group.get(g, 0)}"
+        per_group[g] = per_group.get(g, 0) + 1
+    return tags
 
 
 # ----------------------------------------------------------------------------- printing
 class _KernelPrinter(C99CodePrinter):
     """C99 printer: the special functions by name, small integer powers as products, sign()."""
 
-    def __init__(self, pow_tags: dict):
+    def __init__(self, tags: dict):
         super().__init__({"user_functions": {}})
-        self._pow_tags = pow_tags
+        self._tags = tags
+        from ..special import registry
+
+        self._records = {r.name: r for r in registry.records()}
 
     def _print_Function(self, expr):
         name = type(expr).__name__
-        if name in ("powm1_x", "dpowm1_x"):
-            x, q = expr.args
-            if q.is_Number and q != 0:
-                return f"{name}_{self._pow_tags[float(q)]}({self._print(x)})"
-            return f"{name}({self._print(x)}, {self._print(q)})"
-        if name in _SPECIAL_NAMES:
-            return f"{name}({', '.join(self._print(a) for a in expr.args)})"
-        return super()._print_Function(expr)
+        rec = self._records.get(name)
+        if rec is None:
+            return super()._print_Function(expr)
+        if rec.c_constant_args:
+            consts = tuple(expr.args[i] for i in rec.c_constant_args)
+            if all(c.is_Number for c in consts) and not any(c == 0 for c in consts):
+                tag = self._tags[rec.c_group or rec.name, tuple(float(c) for c in consts)]
+                rest = [a for i, a in enumerate(expr.args) if i not in rec.c_constant_args]
+                return f"{name}_{tag}({', '.join(self._print(a) for a in rest)})"
+        return f"{name}({', '.join(self._print(a) for a in expr.args)})"
 
     def _print_sign(self, expr):
         return f"symspiral_sign({self._print(expr.args[0])})"
@@ -251,16 +167,11 @@ class _KernelPrinter(C99CodePrinter):
         return f"{float(expr.p)!r}" if abs(int(expr)) < 2**53 else super()._print_Integer(expr)
 
 
-def _special_names():
-    from ..symbolic.functions import SPECIAL_FUNCTIONS
+def _fused():
+    """Functions evaluated together by one C call on equal arguments: (names, C function, result prefix)."""
+    from ..special import registry
 
-    return {f.__name__ for f in SPECIAL_FUNCTIONS}
-
-
-_SPECIAL_NAMES = _special_names()
-_LOGDIV3 = ("logdiv", "dlogdiv_a", "dlogdiv_b")
-# functions evaluated together by one C call on equal arguments: (names, C function, result prefix)
-_FUSED = ((_LOGDIV3, "symspiral_logdiv3", "ld"), (fresnel.FUSED_NAMES, "symspiral_clothoid6", "cm"))
+    return tuple((g.names, g.c_function, g.prefix) for g in registry.fused_groups())
 
 
 def _c_ident(name: str) -> str:
@@ -300,10 +211,8 @@ def generate_c(args: Sequence[sp.Symbol], flat: Sequence[sp.Expr], name: str = "
     """
     name = _c_ident(name)
     flat = [sp.sympify(e) for e in flat]
-    # one specialised powm1 table per constant exponent
-    qs = sorted({float(f.args[1]) for e in flat for f in e.atoms(sp.Function)
-                 if type(f).__name__ in ("powm1_x", "dpowm1_x") and f.args[1].is_Number and f.args[1] != 0})
-    tags = {q: f"q{i}" for i, q in enumerate(qs)}
+    # one specialised function (series table printed once) per constant argument tuple
+    tags = _specialisations(flat)
     printer = _KernelPrinter(tags)
     symbols = sp.numbered_symbols("w")
     reps, reduced = sp.cse(flat, symbols=symbols, optimizations="basic")
@@ -322,13 +231,14 @@ def generate_c(args: Sequence[sp.Symbol], flat: Sequence[sp.Expr], name: str = "
         lines.append(f"        const double {n} = p_{n}[i * r_{n} + j * c_{n}];")
     lines.append("        const int64_t o = i * cols + j;" if not reduce_rows else "        const double wt = wts[i];")
     fused: dict = {}  # (group, args) -> symbols of the group's functions on those arguments
+    fused_groups = _fused()
 
     def fuse(expr):
         """Evaluate a fused group (logdiv and its two derivatives; the six clothoid moments) on equal
         arguments in one call: emit the call before the first use and put its results in place."""
         expr = sp.sympify(expr)
         rep = {}
-        for g, (names, cname, prefix) in enumerate(_FUSED):
+        for g, (names, cname, prefix) in enumerate(fused_groups):
             calls = [f for f in expr.atoms(sp.Function) if type(f).__name__ in names]
             for f in sorted(calls, key=sp.default_sort_key):
                 key = (g, f.args)
@@ -362,7 +272,13 @@ def generate_c(args: Sequence[sp.Symbol], flat: Sequence[sp.Expr], name: str = "
     else:
         lines.append(f"void {name}_packed(const int64_t *meta, double *out)\n{{\n    {name}(meta[0], meta[1], {unpack}, out);\n}}")
     body = "\n".join(lines)
-    extra = "".join(_powm1_specialised(tags[q], q) for q in qs)
+    from ..special import registry
+
+    spec = {}
+    for r in registry.records():
+        if r.c_specialise is not None:
+            spec.setdefault(r.c_group or r.name, r.c_specialise)
+    extra = "".join(spec[g](consts, tag) for (g, consts), tag in tags.items())
     comment = "/* Generated by symspiral from sympy-derived expressions. Do not edit. */\n"
     if doc:
         comment += "/* " + doc.replace("*/", "* /") + " */\n"
@@ -426,7 +342,7 @@ def make_c_quadrature(args: Sequence[sp.Symbol], flat: Sequence[sp.Expr], shapes
     if cc is None:
         raise CompilerNotFound("no C compiler found (set $CC, or install gcc or clang)")
     name = _c_ident(name)
-    key_text = "\0".join(["reduce", name, sp.srepr(tuple(args)), sp.srepr(tuple(flat))])
+    key_text = "\0".join(["reduce", name, sp.srepr(tuple(args)), sp.srepr(tuple(flat)), _prelude_digest()])
     path = _library_path(name, _library_key(key_text, cc))
     if not path.exists():
         src = generate_c(args, flat, name=name, reduce_rows=True)
@@ -455,7 +371,7 @@ def make_c_bundle(args: Sequence[sp.Symbol], flat: Sequence[sp.Expr], shapes: di
     if cc is None:
         raise CompilerNotFound("no C compiler found (set $CC, or install gcc or clang)")
     name = _c_ident(name)
-    key_text = "\0".join([name, sp.srepr(tuple(args)), sp.srepr(tuple(flat))])
+    key_text = "\0".join([name, sp.srepr(tuple(args)), sp.srepr(tuple(flat)), _prelude_digest()])
     path = _library_path(name, _library_key(key_text, cc))
     if not trusted_library(path):  # generate only on a cache miss: printing with CSE takes about a second
         src = generate_c(args, flat, name=name)

@@ -1,9 +1,9 @@
 """symengine kernel back end: ``symengine.Lambdify(..., backend="llvm", cse=True)``.
 
 symengine compiles expressions to machine code through LLVM but knows none of the stable special
-functions of :mod:`symspiral.symbolic.functions`.  They are rewritten here into elementary
-``Piecewise`` expressions with the same series branches (Horner polynomials whose coefficients are
-:mod:`symspiral.numeric.special`'s arrays) and switch points chosen so that the formula branch uses
+functions.  Each is rewritten into the elementary ``Piecewise`` expression its record declares
+(:mod:`symspiral.special`: the same series coefficient arrays as the numpy form, as Horner
+polynomials) with switch points chosen so that the formula branch uses
 only ``log``/``exp`` where they lose no digits (symengine has no ``log1p``/``expm1``): the series
 runs up to |x| < 1/2 for every function (truncation below 2⁻⁶⁴), the defining formula beyond.
 
@@ -20,113 +20,18 @@ from typing import Sequence
 import numpy as np
 import sympy as sp
 
-from ..numeric import special
-
 __all__ = ["SymengineUnavailable", "SymengineKernelBundle", "elementary", "make_symengine_bundle"]
-
-_N = 64
 
 
 class SymengineUnavailable(RuntimeError):
     """symengine (with its LLVM back end) is not installed, or cannot take these expressions."""
 
 
-def _horner(coeffs_high_first, x):
-    import symengine as se
+def _rewrites() -> dict:
+    """Each registered special function's elementary symengine form, by name."""
+    from ..special import registry
 
-    acc = se.RealDouble(0.0)
-    for c in coeffs_high_first:
-        acc = acc * x + se.RealDouble(float(c))
-    return acc
-
-
-def _pw(series, x, formula):
-    import symengine as se
-
-    return se.Piecewise((series, se.Abs(x) < se.Rational(1, 2)), (formula, True))
-
-
-def _log1p_x(x):
-    import symengine as se
-
-    k = np.arange(0, _N)
-    return _pw(_horner((((-1.0) ** k) / (k + 1.0))[::-1], x), x, se.log(1 + x) / x)
-
-
-def _dlog1p_x(x):
-    import symengine as se
-
-    return _pw(_horner(special._D_COEF, x), x, (1 / (1 + x) - se.log(1 + x) / x) / x)
-
-
-def _expm1_x(y):
-    import symengine as se
-
-    k = np.arange(0, _N)
-    return _pw(_horner((1.0 / special._FACT[k])[::-1], y), y, (se.exp(y) - 1) / y)  # Σ y^k/(k+1)!
-
-
-def _dexpm1_x(y):
-    import symengine as se
-
-    k = np.arange(1, _N + 1)
-    return _pw(_horner((k / special._FACT[k])[::-1], y), y, (se.exp(y) - (se.exp(y) - 1) / y) / y)
-
-
-def _q(q) -> float:
-    try:
-        return float(q)
-    except (TypeError, RuntimeError) as exc:
-        raise SymengineUnavailable("powm1_x with a symbolic exponent is not supported by this back end") from exc
-
-
-def _powm1_x(x, q):
-    import symengine as se
-
-    qf = _q(q)
-    if qf == 0.0:
-        return _log1p_x(x)
-    c = special._pow_coeffs(qf)
-    return _pw(_horner(c[::-1], x), x, (se.exp(q * se.log(1 + x)) - 1) / (q * x))
-
-
-def _dpowm1_x(x, q):
-    import symengine as se
-
-    qf = _q(q)
-    if qf == 0.0:
-        return _dlog1p_x(x)
-    c = special._pow_coeffs(qf)
-    d = np.arange(1, len(c)) * c[1:]
-    lg = se.log(1 + x)
-    return _pw(_horner(d[::-1], x), x, (se.exp((q - 1) * lg) - (se.exp(q * lg) - 1) / (q * x)) / x)
-
-
-def _logdiv(a, b):
-    import symengine as se
-
-    return _pw(_log1p_x((b - a) / a) / a, b / a - 1, se.log(b / a) / (b - a))
-
-
-def _dlogdiv_a(a, b):
-    import symengine as se
-
-    x = (b - a) / a
-    return _pw(-_log1p_x(x) / a**2 - _dlog1p_x(x) * (b / a) / a**2, b / a - 1,
-               (se.log(b / a) / (b - a) - 1 / a) / (b - a))
-
-
-def _dlogdiv_b(a, b):
-    import symengine as se
-
-    return _pw(_dlog1p_x((b - a) / a) / a**2, b / a - 1, (1 / b - se.log(b / a) / (b - a)) / (b - a))
-
-
-_REWRITE = {
-    "log1p_x": _log1p_x, "dlog1p_x": _dlog1p_x, "expm1_x": _expm1_x, "dexpm1_x": _dexpm1_x,
-    "powm1_x": _powm1_x, "dpowm1_x": _dpowm1_x,
-    "logdiv": _logdiv, "dlogdiv_a": _dlogdiv_a, "dlogdiv_b": _dlogdiv_b,
-}
+    return {r.name: r.symengine for r in registry.records() if r.symengine is not None}
 
 
 def elementary(flat: Sequence[sp.Expr]) -> list:
@@ -137,7 +42,8 @@ def elementary(flat: Sequence[sp.Expr]) -> list:
     """
     import symengine as se
 
-    names = set(_REWRITE)
+    rewrite = _rewrites()
+    names = set(rewrite)
     exprs = [sp.sympify(e).replace(sp.sign, lambda x: sp.Piecewise((1, x > 0), (-1, x < 0), (0, True)))
              for e in flat]
     defs = []
@@ -152,7 +58,7 @@ def elementary(flat: Sequence[sp.Expr]) -> list:
             sym = sp.Symbol(f"_sf{counter}")
             counter += 1
             rep[f] = sym
-            defs.append((se.Symbol(sym.name), _REWRITE[type(f).__name__](*(se.sympify(a) for a in f.args))))
+            defs.append((se.Symbol(sym.name), rewrite[type(f).__name__](*(se.sympify(a) for a in f.args))))
         exprs = [e.xreplace(rep) for e in exprs]
     out = [se.sympify(e) for e in exprs]
     for sym, value in reversed(defs):

@@ -3,7 +3,9 @@
 #include <stdint.h>
 
 /* The series sum_j a_j x^j, a_j = c[n - 1 - j], over the terms kept: four interleaved Horner
-   chains in x^4 (powers j = 4k + r), joined at the end, a quarter of one chain's latency. */
+   chains in x^4 (powers j = 4k + r), joined at the end, a quarter of one chain's latency.
+   Terms below the double-precision level are skipped: at |x| < 1/16 the n/4 lowest powers and at
+   |x| < 1/4 the n/2 lowest already truncate below 2^-64 relative (the full series is for |x| < 1/2). */
 static inline double symspiral_poly(const double *c, int n, double x) {
     double ax = fabs(x);
     int start = ax < 0.0625 ? n - n / 4 : (ax < 0.25 ? n - n / 2 : 0);
@@ -19,6 +21,13 @@ static inline double symspiral_poly(const double *c, int n, double x) {
     }
     return (p0 + x * p1) + x2 * (p2 + x * p3);
 }
+static inline double symspiral_sign(double x) { return (double)((x > 0) - (x < 0)); }
+
+static inline double log1p_x(double x) {
+    if (fabs(x) < 1e-08) return 1.0 - 0.5 * x + x * x / 3.0;
+    return log1p(x) / x;
+}
+
 static const double SYMSPIRAL_DLOG1P_COEF[64] = {
     0.9846153846153847, -0.984375, 0.9841269841269841, -0.9838709677419355,
     0.9836065573770492, -0.9833333333333333, 0.9830508474576272, -0.9827586206896551,
@@ -37,17 +46,27 @@ static const double SYMSPIRAL_DLOG1P_COEF[64] = {
     0.8888888888888888, -0.875, 0.8571428571428571, -0.8333333333333334,
     0.8, -0.75, 0.6666666666666666, -0.5
 };
+static inline double dlog1p_x(double x) {
+    if (fabs(x) < 0.5) return symspiral_poly(SYMSPIRAL_DLOG1P_COEF, 64, x);
+    return (1.0 / (1.0 + x) - log1p(x) / x) / x;
+}
+
+static inline double expm1_x(double y) {
+    if (fabs(y) < 1e-08) return 1.0 + y / 2.0 + y * y / 6.0;
+    return expm1(y) / y;
+}
+
 static const double SYMSPIRAL_DEXPM1_COEF[64] = {
     7.759785563835394e-90, 4.965050294360303e-88, 3.127193582225664e-86, 1.9383556349182623e-84,
-    1.1820791740813009e-82, 7.090504912531003e-81, 4.182196117899642e-79, 2.424952680085603e-77,
+    1.1820791740813009e-82, 7.0905049125310035e-81, 4.182196117899643e-79, 2.4249526800856032e-77,
     1.381797597354042e-75, 7.735599049473075e-74, 4.253173004655741e-72, 2.2959257978836086e-70,
     1.2164074793315421e-68, 6.322979647371458e-67, 3.2234798202285863e-65, 1.6110952141502475e-63,
-    7.89107859991958e-62, 3.786073753253082e-60, 1.7786491164218734e-58, 8.177919307026657e-57,
-    3.6782463727604336e-55, 1.6175924389298726e-53, 6.95188564451722e-52, 2.9181367598294903e-50,
-    1.195724330856962e-48, 4.779908012600705e-47, 1.8629385074751467e-45, 7.0742638586490445e-44,
-    2.615565664495106e-42, 9.408770932003228e-41, 3.290381605934843e-39, 1.1177619867219834e-37,
-    3.685227398647024e-36, 1.1781211340049706e-34, 3.648375124660554e-33, 1.0932964123566128e-31,
-    3.166789608205361e-30, 8.855700940088563e-29, 2.387759364586842e-27, 6.198990658061994e-26,
+    7.89107859991958e-62, 3.786073753253082e-60, 1.7786491164218734e-58, 8.177919307026656e-57,
+    3.6782463727604336e-55, 1.6175924389298726e-53, 6.95188564451722e-52, 2.91813675982949e-50,
+    1.1957243308569618e-48, 4.779908012600705e-47, 1.8629385074751463e-45, 7.074263858649044e-44,
+    2.6155656644951056e-42, 9.408770932003226e-41, 3.290381605934843e-39, 1.1177619867219834e-37,
+    3.685227398647024e-36, 1.1781211340049706e-34, 3.648375124660554e-33, 1.0932964123566126e-31,
+    3.166789608205361e-30, 8.855700940088562e-29, 2.387759364586842e-27, 6.198990658061994e-26,
     1.5472680682522736e-24, 3.706996413521072e-23, 8.509974375387503e-22, 1.8683261924146203e-20,
     3.9145882126782523e-19, 7.809603484293113e-18, 1.4797143443923793e-16, 2.6552651846596585e-15,
     4.498331606952833e-14, 7.169215998581078e-13, 1.0706029224547743e-11, 1.4911969277048643e-10,
@@ -55,32 +74,17 @@ static const double SYMSPIRAL_DEXPM1_COEF[64] = {
     2.2045855379188714e-05, 0.00017361111111111112, 0.0011904761904761906, 0.006944444444444444,
     0.03333333333333333, 0.125, 0.3333333333333333, 0.5
 };
-
-static inline double log1p_x(double x) {
-    if (fabs(x) < 1e-8) return 1.0 - 0.5 * x + x * x / 3.0;
-    return log1p(x) / x;
-}
-static inline double dlog1p_x(double x) {
-    if (fabs(x) < 0.5) {
-    return symspiral_poly(SYMSPIRAL_DLOG1P_COEF, 64, x);
-    }
-    return (1.0 / (1.0 + x) - log1p(x) / x) / x;
-}
-static inline double expm1_x(double y) {
-    if (fabs(y) < 1e-8) return 1.0 + y / 2.0 + y * y / 6.0;
-    return expm1(y) / y;
-}
 static inline double dexpm1_x(double y) {
-    if (fabs(y) < 0.5) {
-    return symspiral_poly(SYMSPIRAL_DEXPM1_COEF, 64, y);
-    }
+    if (fabs(y) < 0.5) return symspiral_poly(SYMSPIRAL_DEXPM1_COEF, 64, y);
     return (exp(y) - expm1(y) / y) / y;
 }
+
 static inline double logdiv(double a, double b) {
     double r = b / a;
     if (fabs(r - 1.0) < 0.5) return log1p_x((b - a) / a) / a;
     return log(r) / (b - a);
 }
+
 static inline double dlogdiv_a(double a, double b) {
     double r = b / a;
     if (fabs(r - 1.0) < 0.5) {
@@ -89,11 +93,40 @@ static inline double dlogdiv_a(double a, double b) {
     }
     return (log(r) / (b - a) - 1.0 / a) / (b - a);
 }
+
 static inline double dlogdiv_b(double a, double b) {
     double r = b / a;
     if (fabs(r - 1.0) < 0.5) return dlog1p_x((b - a) / a) / (a * a);
     return (1.0 / b - log(r) / (b - a)) / (b - a);
 }
+
+/* generic q (coefficients on the fly); a constant q gets a specialised table */
+static inline double powm1_x(double x, double q) {
+    if (q == 0.0) return log1p_x(x);
+    if (fabs(x) < 0.5) {
+        double c[65];
+        c[0] = 1.0;
+        for (int j = 1; j < 65; ++j) c[j] = c[j - 1] * (q - j) / (j + 1);
+        double y = 0.0;
+        for (int j = 64; j >= 0; --j) y = y * x + c[j];
+        return y;
+    }
+    return expm1(q * log1p(x)) / (q * x);
+}
+
+static inline double dpowm1_x(double x, double q) {
+    if (q == 0.0) return dlog1p_x(x);
+    if (fabs(x) < 0.5) {
+        double c[65];
+        c[0] = 1.0;
+        for (int j = 1; j < 65; ++j) c[j] = c[j - 1] * (q - j) / (j + 1);
+        double y = 0.0;
+        for (int j = 64; j >= 1; --j) y = y * x + j * c[j];
+        return y;
+    }
+    return (exp((q - 1) * log1p(x)) - expm1(q * log1p(x)) / (q * x)) / x;
+}
+
 /* logdiv, dlogdiv_a, dlogdiv_b at once: the same branches and expressions as the three above */
 static inline void symspiral_logdiv3(double a, double b, double *v, double *da, double *db) {
     double r = b / a;
@@ -110,6 +143,7 @@ static inline void symspiral_logdiv3(double a, double b, double *v, double *da, 
     *da = (lg / (b - a) - 1.0 / a) / (b - a);
     *db = (1.0 / b - lg / (b - a)) / (b - a);
 }
+
 #include <complex.h>
 static const double complex SYMSPIRAL_AUXF_CENTRE[7] = {
     0.5 + 0.0 * I,
@@ -211,33 +245,6 @@ static inline double clothoid_cos1(double b, double c) { double v[6]; symspiral_
 static inline double clothoid_sin1(double b, double c) { double v[6]; symspiral_clothoid6(b, c, v, v + 1, v + 2, v + 3, v + 4, v + 5); return v[3]; }
 static inline double clothoid_cos2(double b, double c) { double v[6]; symspiral_clothoid6(b, c, v, v + 1, v + 2, v + 3, v + 4, v + 5); return v[4]; }
 static inline double clothoid_sin2(double b, double c) { double v[6]; symspiral_clothoid6(b, c, v, v + 1, v + 2, v + 3, v + 4, v + 5); return v[5]; }
-
-static inline double symspiral_sign(double x) { return (double)((x > 0) - (x < 0)); }
-/* generic-q versions (coefficients on the fly); constant q gets a specialised table below */
-static inline double powm1_x(double x, double q) {
-    if (q == 0.0) return log1p_x(x);
-    if (fabs(x) < 0.5) {
-        double c[65];
-        c[0] = 1.0;
-        for (int j = 1; j < 65; ++j) c[j] = c[j - 1] * (q - j) / (j + 1);
-        double y = 0.0;
-        for (int j = 64; j >= 0; --j) y = y * x + c[j];
-        return y;
-    }
-    return expm1(q * log1p(x)) / (q * x);
-}
-static inline double dpowm1_x(double x, double q) {
-    if (q == 0.0) return dlog1p_x(x);
-    if (fabs(x) < 0.5) {
-        double c[65];
-        c[0] = 1.0;
-        for (int j = 1; j < 65; ++j) c[j] = c[j - 1] * (q - j) / (j + 1);
-        double y = 0.0;
-        for (int j = 64; j >= 1; --j) y = y * x + j * c[j];
-        return y;
-    }
-    return (exp((q - 1) * log1p(x)) - expm1(q * log1p(x)) / (q * x)) / x;
-}
 /* Generated by symspiral from sympy-derived expressions. Do not edit. */
 
 /* 18 outputs, arguments: rho_a, rho_b, L, theta_a, theta_b, dx, dy */

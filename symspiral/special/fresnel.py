@@ -420,3 +420,52 @@ def derive_forms() -> dict:
     cs = sp.Symbol("c")
     out["series"] = sp.series(sp.exp(sp.I * cs * t**2 / 2), cs, 0, 4).removeO()
     return out
+
+
+# --------------------------------------------------------------------------- the records
+def _records():
+    """One record per component; the six share one C call (``symspiral_clothoid6``, a fused group)."""
+    from .record import FusedGroup, SpecialFunction
+
+    def sympy_class(n, part):
+        def make():
+            from ..symbolic.functions import clothoid_moment
+
+            return clothoid_moment(n, part)
+
+        return make
+
+    def definition(n, part):
+        def d(b, c):
+            import sympy as sp
+
+            t = sp.Dummy("t")
+            f = sp.cos if part == "cos" else sp.sin
+            return sp.Integral(t**n * f(b * t + c * t**2 / 2), (t, 0, 1))
+
+        return d
+
+    def samples():
+        """Both branches (|c| ≤ 4 series, Fresnel form beyond), c → 0 (the Fresnel form's division),
+        the line b = c = 0 and an inflection inside the span; |b|, |c| ≤ 60 (the 50-digit quadrature
+        of the definition converges there; test_fresnel covers |c| ≤ 1e4 against the erf form)."""
+        b = np.array([0.0, 0.3, -2.0, 1e-9, 2.5, -7.0, 12.0, 0.5, -0.5, 30.0, -3.0, 1.0, 0.0, -60.0, 5.0])
+        c = np.array([0.0, 0.2, 1e-12, 3e-7, C_SERIES_LIMIT, np.nextafter(C_SERIES_LIMIT, 9), -9.0, 40.0, -4.0,
+                      -25.0, 6.0, -1e-3, 50.0, 20.0, -60.0])
+        return b, c
+
+    def accuracy(b, c, truth):  # the integral's conditioning: (1 + |b| + |c|/2)·eps absolute
+        return 8.0 * (1.0 + np.abs(b) + np.abs(c) / 2) * np.finfo(float).eps
+
+    out = []
+    for k, name in enumerate(FUSED_NAMES):
+        n, part = k // 2, ("cos", "sin")[k % 2]
+        out.append(SpecialFunction(
+            name=name, nargs=2, definition=definition(n, part), numpy=NUMPY_TWINS[name], mpmath=MPMATH_TWINS[name],
+            series_limit=C_SERIES_LIMIT, sympy_class=sympy_class(n, part), samples=samples, accuracy=accuracy,
+            doc=f"∫_0^1 t^{n} {part}(b t + c t²/2) dt"))
+    return tuple(out), (FusedGroup(FUSED_NAMES, "symspiral_clothoid6", "cm", c_source),)
+
+
+#: registered by :mod:`.registry`, in this order
+RECORDS, FUSED = _records()

@@ -1,232 +1,101 @@
-"""Special functions with a removable singularity, as sympy functions with stable numeric twins.
+"""Special functions with a removable singularity, as sympy functions made from their records.
 
-``log1p_x(x) = log(1 + x) / x`` (equal to 1 at x = 0) is what turns the log-spiral heading
-``(L / Δρ) log(ρ_b / ρ_a)`` into a form that stays finite on the circle, Δρ → 0
-(Kuroda et al. 1998, eq. (6) and (10) as printed divide by Δρ).  Its derivative
-``dlog1p_x(x) = (1/(1 + x) - log1p_x(x)) / x`` (equal to -1/2 at x = 0) appears in the Jacobian.
-
-The numeric implementations (numpy and mpmath) are registered for code generation in
-:mod:`symspiral.codegen`; their series branches are tested against mpmath at 50 digits.
+Each function is declared once, as a record in :mod:`symspiral.special` (its defining formula, the
+value at the removable singularity, its derivatives and every numeric and interval form); the sympy
+class here is made from that record (:func:`function_of`), so ``log1p_x(x)`` evaluates to 1 at
+x = 0, differentiates to ``dlog1p_x(x)``, and ``rewrite(sp.log)`` (or :func:`plain`) gives the
+defining formula.  ``log1p_x(x) = log(1 + x)/x`` turns the log-spiral heading
+``(L / Δρ) log(ρ_b / ρ_a)`` into a form finite on the circle (Kuroda et al. 1998, eqs. (6), (10)).
 """
 
 from __future__ import annotations
 
 import sympy as sp
 
+from ..special import registry
+
 __all__ = ["log1p_x", "dlog1p_x", "powm1_x", "dpowm1_x", "expm1_x", "dexpm1_x", "logdiv", "dlogdiv_a", "dlogdiv_b",
-           "clothoid_moment", "CLOTHOID_MOMENTS", "SPECIAL_FUNCTIONS", "plain"]
+           "clothoid_moment", "CLOTHOID_MOMENTS", "SPECIAL_FUNCTIONS", "function_of", "function_named",
+           "special_functions", "plain"]
 
 
-class log1p_x(sp.Function):
-    r"""``log(1 + x) / x``, continued by 1 at x = 0.
+class _RecordFunction(sp.Function):
+    """A sympy function whose rules come from a :class:`~symspiral.special.record.SpecialFunction`."""
 
-    .. math:: \operatorname{log1p\_x}(x) = \frac{\log(1+x)}{x} = \sum_{k\ge0} \frac{(-x)^k}{k+1}
-    """
-
-    nargs = 1
+    _record = None
 
     @classmethod
-    def eval(cls, x):
-        if x.is_zero:
-            return sp.Integer(1)
-        if x.is_Number:
-            return sp.log(1 + x) / x
+    def eval(cls, *args):
+        rec = cls._record
+        if rec.limit is not None:
+            v = rec.limit(*args)
+            if v is not None:
+                return sp.sympify(v)
+        if rec.evaluate is not None:
+            v = rec.evaluate(*args)
+            if v is not None:
+                return v
+        if all(a.is_Number for a in args):
+            return rec.definition(*args)
         return None
 
     def fdiff(self, argindex=1):
-        return dlog1p_x(self.args[0])
+        d = self._record.derivatives
+        if not d:
+            return super().fdiff(argindex)
+        if argindex > len(d) or d[argindex - 1] is None:
+            raise sp.ArgumentIndexError(self, argindex)
+        return d[argindex - 1](*self.args)
 
-    def _eval_rewrite_as_log(self, x, **kwargs):
-        return sp.log(1 + x) / x
+    def _eval_rewrite_as_log(self, *args, **kwargs):
+        return self._record.definition(*args)
 
     def _eval_nseries(self, x, n, logx, cdir=0):
         return self.rewrite(sp.log)._eval_nseries(x, n, logx, cdir)
 
-    def _eval_is_real(self):
-        return self.args[0].is_real
+    def _eval_evalf(self, prec):
+        import mpmath as mp
 
-
-class dlog1p_x(sp.Function):
-    r"""Derivative of :class:`log1p_x`: ``(1/(1+x) - log(1+x)/x) / x``, continued by -1/2 at x = 0.
-
-    .. math:: \sum_{k\ge1} (-1)^k \frac{k}{k+1} x^{k-1}
-    """
-
-    nargs = 1
-
-    @classmethod
-    def eval(cls, x):
-        if x.is_zero:
-            return sp.Rational(-1, 2)
-        if x.is_Number:
-            return (1 / (1 + x) - sp.log(1 + x) / x) / x
-        return None
-
-    def fdiff(self, argindex=1):
-        x = self.args[0]
-        # d/dx [(1/(1+x) - f)/x] = (-1/(1+x)^2 - f')/x - (1/(1+x) - f)/x^2, with f' = this function
-        return (-1 / (1 + x) ** 2 - 2 * dlog1p_x(x)) / x
-
-    def _eval_rewrite_as_log(self, x, **kwargs):
-        return (1 / (1 + x) - sp.log(1 + x) / x) / x
+        if not all(a.is_number for a in self.args):
+            return None
+        dps = prec_to_dps(prec)
+        with mp.workprec(prec + 20):
+            vals = [mp.mpf(a.evalf(dps + 10)) for a in self.args]
+            v = self._record.mpmath(*vals)
+        return sp.Float(v, dps)
 
     def _eval_is_real(self):
-        return self.args[0].is_real
+        if not self._record.real:
+            return None
+        return True if all(a.is_real for a in self.args) else None
 
 
-class powm1_x(sp.Function):
-    r"""``((1 + x)**q − 1) / (q x)``, continued by 1 at x = 0 and by ``log1p_x`` at q = 0.
-
-    The heading of a log-aesthetic span (ρ^α linear in arclength) is ``(L t/ρ_a) powm1_x(x t, 1 − 1/α)``
-    with x = (ρ_b^α − ρ_a^α)/ρ_a^α; this form is finite on the circle x → 0.
-
-    .. math:: \operatorname{powm1\_x}(x, q) = \sum_{j\ge1} \frac{1}{q}\binom{q}{j} x^{j-1}
-    """
-
-    nargs = 2
-
-    @classmethod
-    def eval(cls, x, q):
-        if x.is_zero:
-            return sp.Integer(1)
-        if q.is_zero:
-            return log1p_x(x)
-        if x.is_Number and q.is_Number:
-            return ((1 + x) ** q - 1) / (q * x)
-        return None
-
-    def fdiff(self, argindex=1):
-        if argindex != 1:
-            raise sp.ArgumentIndexError(self, argindex)
-        return dpowm1_x(*self.args)
-
-    def _eval_rewrite_as_log(self, x, q, **kwargs):
-        return ((1 + x) ** q - 1) / (q * x)
-
-    def _eval_is_real(self):
-        return self.args[0].is_real
+_CLASSES: dict = {}
 
 
-class dpowm1_x(sp.Function):
-    r"""∂/∂x of :class:`powm1_x`: ``((1 + x)**(q − 1) − powm1_x(x, q)) / x``, (q − 1)/2 at x = 0."""
-
-    nargs = 2
-
-    @classmethod
-    def eval(cls, x, q):
-        if x.is_zero:
-            return (q - 1) / 2
-        if q.is_zero:
-            return dlog1p_x(x)
-        if x.is_Number and q.is_Number:
-            return ((1 + x) ** (q - 1) - ((1 + x) ** q - 1) / (q * x)) / x
-        return None
-
-    def _eval_rewrite_as_log(self, x, q, **kwargs):
-        return ((1 + x) ** (q - 1) - ((1 + x) ** q - 1) / (q * x)) / x
+def function_of(record):
+    """The sympy class of ``record`` (made once per record; its name is the record's)."""
+    hit = _CLASSES.get(id(record))
+    if hit is not None and hit[0] is record:
+        return hit[1]
+    if record.sympy_class is not None:
+        cls = record.sympy_class()
+    else:
+        cls = type(record.name, (_RecordFunction,), {"_record": record, "nargs": record.nargs,
+                                                      "__doc__": record.doc or record.name,
+                                                      "__module__": __name__})
+    _CLASSES[id(record)] = (record, cls)
+    return cls
 
 
-class expm1_x(sp.Function):
-    r"""``(exp(y) − 1) / y``, continued by 1 at y = 0 (heading of Nielsen's spiral, α = 0)."""
-
-    nargs = 1
-
-    @classmethod
-    def eval(cls, y):
-        if y.is_zero:
-            return sp.Integer(1)
-        if y.is_Number:
-            return (sp.exp(y) - 1) / y
-        return None
-
-    def fdiff(self, argindex=1):
-        return dexpm1_x(self.args[0])
-
-    def _eval_rewrite_as_log(self, y, **kwargs):
-        return (sp.exp(y) - 1) / y
-
-    def _eval_is_real(self):
-        return self.args[0].is_real
+def function_named(name: str):
+    """The sympy class of the registered function ``name``."""
+    return function_of(registry.get(name))
 
 
-class dexpm1_x(sp.Function):
-    r"""Derivative of :class:`expm1_x`: ``(exp(y) − expm1_x(y)) / y``, 1/2 at y = 0."""
-
-    nargs = 1
-
-    @classmethod
-    def eval(cls, y):
-        if y.is_zero:
-            return sp.Rational(1, 2)
-        if y.is_Number:
-            return (sp.exp(y) - (sp.exp(y) - 1) / y) / y
-        return None
-
-    def _eval_rewrite_as_log(self, y, **kwargs):
-        return (sp.exp(y) - (sp.exp(y) - 1) / y) / y
-
-
-class logdiv(sp.Function):
-    r"""``log(b/a) / (b − a)`` for a, b of one sign, continued by ``1/a`` at b = a.
-
-    The log spiral's heading over a fraction t of a span is ``L t · logdiv(ρ_a, ρ(t))`` (eq. (6)).
-    With two arguments it stays accurate when ρ_b/ρ_a is far from 1 — a one-argument form
-    ``log1p(x)/x`` with x = Δρ/ρ_a loses digits forming x near −1, i.e. near a corner where ρ → 0.
-    """
-
-    nargs = 2
-
-    @classmethod
-    def eval(cls, a, b):
-        if (a - b).is_zero:
-            return 1 / a
-        if a.is_Number and b.is_Number:
-            return sp.log(b / a) / (b - a)
-        return None
-
-    def fdiff(self, argindex=1):
-        a, b = self.args
-        if argindex == 1:
-            return dlogdiv_a(a, b)
-        if argindex == 2:
-            return dlogdiv_b(a, b)
-        raise sp.ArgumentIndexError(self, argindex)
-
-    def _eval_rewrite_as_log(self, a, b, **kwargs):
-        return sp.log(b / a) / (b - a)
-
-    def _eval_is_real(self):
-        return self.args[0].is_real and self.args[1].is_real
-
-
-class dlogdiv_a(sp.Function):
-    r"""∂/∂a of :class:`logdiv`: ``(logdiv(a, b) − 1/a)/(b − a)``, −1/(2a²) at b = a."""
-
-    nargs = 2
-
-    @classmethod
-    def eval(cls, a, b):
-        if (a - b).is_zero:
-            return -1 / (2 * a**2)
-        return None
-
-    def _eval_rewrite_as_log(self, a, b, **kwargs):
-        return (sp.log(b / a) / (b - a) - 1 / a) / (b - a)
-
-
-class dlogdiv_b(sp.Function):
-    r"""∂/∂b of :class:`logdiv`: ``(1/b − logdiv(a, b))/(b − a)``, −1/(2a²) at b = a."""
-
-    nargs = 2
-
-    @classmethod
-    def eval(cls, a, b):
-        if (a - b).is_zero:
-            return -1 / (2 * a**2)
-        return None
-
-    def _eval_rewrite_as_log(self, a, b, **kwargs):
-        return (1 / b - sp.log(b / a) / (b - a)) / (b - a)
+def special_functions() -> tuple:
+    """The sympy classes of every registered special function (built-in and registered at run time)."""
+    return tuple(function_of(r) for r in registry.records())
 
 
 class _ClothoidMoment(sp.Function):
@@ -298,14 +167,23 @@ def clothoid_moment(n: int, part: str):
 #: the six with numeric twins: Re/Im of M_0, M_1, M_2 (chord and Jacobian of a clothoid span)
 CLOTHOID_MOMENTS = tuple(clothoid_moment(n, p) for n in range(3) for p in ("cos", "sin"))
 
+log1p_x = function_named("log1p_x")
+dlog1p_x = function_named("dlog1p_x")
+powm1_x = function_named("powm1_x")
+dpowm1_x = function_named("dpowm1_x")
+expm1_x = function_named("expm1_x")
+dexpm1_x = function_named("dexpm1_x")
+logdiv = function_named("logdiv")
+dlogdiv_a = function_named("dlogdiv_a")
+dlogdiv_b = function_named("dlogdiv_b")
 
-#: every stable special function, by name (code generation registers their numeric twins)
+#: the built-in stable special functions (code generation reads the registry, which may hold more)
 SPECIAL_FUNCTIONS = (log1p_x, dlog1p_x, powm1_x, dpowm1_x, expm1_x, dexpm1_x, logdiv, dlogdiv_a, dlogdiv_b,
                      *CLOTHOID_MOMENTS)
 
 
 def plain(expr):
     """Replace the stable special functions by their defining formulas."""
-    for f in SPECIAL_FUNCTIONS + tuple(_MOMENT_CLASSES.values()):
+    for f in special_functions() + tuple(_MOMENT_CLASSES.values()):
         expr = expr.replace(f, lambda *args, f=f: f(*args)._eval_rewrite_as_log(*args))
     return expr
