@@ -232,8 +232,8 @@ def _arf_to_mpf(a, inf):
 
 # ---------------------------------------------------------------- Arb special functions
 # (declared with their records in symspiral.special; re-exported here by name)
-from .special.log1p import arb_dlog1p_x, arb_log1p_x  # noqa: E402
-from .special.logdiv import arb_dlogdiv_a, arb_dlogdiv_b, arb_logdiv  # noqa: E402
+from .special.log1p import arb_dlog1p_x, arb_log1p_x  # noqa: E402,F401
+from .special.logdiv import arb_dlogdiv_a, arb_dlogdiv_b, arb_logdiv  # noqa: E402,F401
 
 
 def _arb_sign(x):

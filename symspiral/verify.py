@@ -173,8 +173,8 @@ class VerifyReport:
 
 # ---------------------------------------------------------------- interval special functions
 # (declared with their records in symspiral.special; re-exported here by name)
-from .special.log1p import iv_dlog1p_x, iv_log1p_x  # noqa: E402
-from .special.logdiv import iv_dlogdiv_a, iv_dlogdiv_b, iv_logdiv  # noqa: E402
+from .special.log1p import iv_dlog1p_x, iv_log1p_x  # noqa: E402,F401
+from .special.logdiv import iv_dlogdiv_a, iv_dlogdiv_b, iv_logdiv  # noqa: E402,F401
 
 
 def _iv_sign(x):

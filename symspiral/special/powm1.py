@@ -190,7 +190,10 @@ DPOWM1_X = SpecialFunction(
     name="dpowm1_x", nargs=2, definition=_def_dpowm1, numpy=dpowm1_x, mpmath=mp_dpowm1_x, c=C_DPOWM1,
     c_needs=("dlog1p_x",), limit=lambda x, q: (q - 1) / 2 if x.is_zero else None, evaluate=_eval_q0("dlog1p_x"),
     series_limit=CUT, symengine=se_dpowm1_x, c_constant_args=(1,), c_specialise=c_specialise, c_group="powm1",
-    samples=_samples, real=False, doc="∂/∂x powm1_x, (q − 1)/2 at x = 0")
+    samples=_samples,
+    # just above |x| = 1/2 the formula subtracts powm1_x from (1 + x)^(q−1), about ten times their
+    # difference at q = 0.7: measured 10 eps there, so 16 eps (the other records: 8)
+    rel_tol=16 * 2.0**-52, real=False, doc="∂/∂x powm1_x, (q − 1)/2 at x = 0")
 
 #: registered by :mod:`.registry`, in this order
 RECORDS = (POWM1_X, DPOWM1_X)
