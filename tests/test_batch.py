@@ -91,3 +91,43 @@ def test_dask_executor_on_a_local_cluster():
     assert isinstance(out[-1], ss.InputError)
     for p, s in zip(sets, out):
         np.testing.assert_allclose(s.rho, ss.interpolate(p).rho, rtol=1e-11)
+
+
+@pytest.mark.parametrize("options", [{}, {"end_tangents": "free", "tangents": {0: 0.3, -1: 2.0}},
+                                     {"multiplicity": [1, 1, 1, 2, 1, 1, 1, 1], "merge": [5]},
+                                     {"end_tangents": (1.6, 4.0), "tangents": {3: 3.0}}])
+def test_compiled_batch_builds_the_splines_interpolate_builds(options):
+    """The batch's bulk route (sets stacked by length, framed together, splines built from the packed
+    outputs) gives every field exactly as ``interpolate`` does, set by set; sets it cannot take (a NaN,
+    collinear points, another length than the multiplicities) come out as interpolate has them."""
+    from symspiral.codegen.whole_solve import compiled_available
+
+    if not compiled_available()[0]:
+        pytest.skip("no compiled whole solve here")
+    rng = np.random.default_rng(11)
+    sets = []
+    for k in range(14):
+        a = np.linspace(0, rng.uniform(1.0, 2.0) * np.pi, 8 if k % 3 else 9)
+        r = np.exp(rng.uniform(0.05, 0.3) * a)
+        sets.append(np.c_[r * np.cos(a), r * np.sin(a)] * rng.uniform(1e-3, 1e3) + rng.uniform(-5, 5, 2))
+    sets[4] = sets[4].copy()
+    sets[4][2, 0] = np.nan
+    sets[7] = np.c_[np.arange(8.0), np.zeros(8)]
+    sets[9] = sets[9].tolist()  # a nested list is read like an array
+    many = interpolate_many(sets, **options)
+    fields = ("points", "rho", "ds", "theta", "multiplicity", "families", "iterations", "residual", "converged",
+              "residual_history", "constraints", "kappa", "free_points")
+    for p, s in zip(sets, many):
+        try:
+            ref = ss.interpolate(p, raise_on_failure=False, **options)
+        except ss.InputError as exc:
+            assert isinstance(s, ss.InputError) and str(s) == str(exc)
+            continue
+        assert isinstance(s, ss.Spline)
+        for f in fields:
+            a, b = getattr(s, f), getattr(ref, f)
+            if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+                assert np.array_equal(a, b, equal_nan=True), f
+            else:
+                assert a == b, f
+        assert s.warnings == ref.warnings

@@ -407,6 +407,54 @@ def compiled_solve(
                    tuple(m.tolist()) if m is not None else (), rowpar[:nrow])
 
 
+def solve_packed(mod, pts: np.ndarray, sizes: np.ndarray, ok: np.ndarray, enc, tol: float, maxiter: int,
+                 multiplicity=None) -> dict | None:
+    """The compiled batch on packed input: ``pts`` (sum of sizes, 2) the point sets one after another
+    (each in its solve frame), ``sizes`` their lengths, ``ok`` which to solve.  Returns the raw outputs
+    (``u`` with offsets ``u_off``; ``info`` (S, 4): status, reason, iterations, history length;
+    ``resid``, ``hist`` (S, maxiter + 1), ``rowpar``, ``K1``, ``nrow``, ``nc``, ``ok``), or None when
+    ``multiplicity`` is not one integer per point.  No per-set Python work."""
+    S = len(sizes)
+    ok = np.array(ok, bool)
+    pt_off = np.zeros(S + 1, np.int64)
+    np.cumsum(sizes, out=pt_off[1:])
+    pts = np.ascontiguousarray(pts, dtype=np.float64)
+    mults = None
+    if multiplicity is not None:
+        m1 = np.asarray(multiplicity, np.int64)
+        if m1.ndim != 1:
+            return None
+        ok &= sizes == len(m1)
+        mults = np.zeros(int(pt_off[-1]), np.int64)
+        sel = np.flatnonzero(ok)
+        if len(sel):
+            idx = (pt_off[sel][:, None] + np.arange(len(m1))).ravel()
+            mults[idx] = np.tile(m1, len(sel))
+        K1 = np.where(ok, int(m1.sum()), sizes)
+    else:
+        K1 = sizes
+    N = np.where(ok, K1 + 2 * (sizes - 1) + 1, 0)
+    u_off = np.zeros(S + 1, np.int64)
+    np.cumsum(N, out=u_off[1:])
+    mode, a0, a1, ci, cv = enc
+    nc = 0 if ci is None else len(ci)
+    c_off = np.arange(S + 1, dtype=np.int64) * nc
+    c_int = np.tile(ci.ravel(), S) if nc else np.empty(0, np.int64)
+    c_val = np.tile(cv, S) if nc else np.empty(0)
+    end_mode = np.full(S, mode, np.int64)
+    end_val = np.tile(np.array([a0, a1]), S)
+    u = np.empty(int(u_off[-1]))
+    info = np.empty(4 * S, np.int64)
+    resid = np.empty(S)
+    hist = np.empty((maxiter + 1) * S)
+    rowpar = np.empty(2 * S + nc * S)
+    if S:
+        mod.solve_many(pts, pt_off, mults, end_mode, end_val, c_off, c_int, c_val, float(tol), int(maxiter), u,
+                       u_off, info, resid, hist, rowpar)
+    return {"u": u, "u_off": u_off, "info": info.reshape(S, 4), "resid": resid, "hist": hist.reshape(S, maxiter + 1),
+            "rowpar": rowpar, "K1": K1, "nrow": (0 if mode == 2 else 2) + nc, "nc": nc, "ok": ok}
+
+
 def compiled_solve_many(point_sets: Sequence, **options) -> list:
     """:func:`compiled_solve` of every point set (same options for all), in one compiled call.
 
@@ -438,42 +486,14 @@ def compiled_solve_many(point_sets: Sequence, **options) -> list:
             a, ok[s] = np.empty((0, 2)), False
         arrays.append(a)
     sizes = np.fromiter((len(a) for a in arrays), np.int64, S)
-    pt_off = np.zeros(S + 1, np.int64)
-    np.cumsum(sizes, out=pt_off[1:])
     pts = np.concatenate(arrays) if S else np.empty((0, 2))
-    pts = np.ascontiguousarray(pts)
-    mults = None
-    if multiplicity is not None:
-        m1 = np.asarray(multiplicity, np.int64)
-        if m1.ndim != 1:
-            return [_not_handled("multiplicity needs one integer per point") for _ in range(S)]
-        ok &= sizes == len(m1)
-        mults = np.zeros(int(pt_off[-1]), np.int64)
-        for s in np.flatnonzero(ok):
-            mults[pt_off[s]:pt_off[s + 1]] = m1
-        K1 = np.where(ok, int(m1.sum()), sizes)
-    else:
-        K1 = sizes
-    N = np.where(ok, K1 + 2 * (sizes - 1) + 1, 0)
-    u_off = np.zeros(S + 1, np.int64)
-    np.cumsum(N, out=u_off[1:])
-    mode, a0, a1, ci, cv = enc
-    nc = 0 if ci is None else len(ci)
-    c_off = np.arange(S + 1, dtype=np.int64) * nc
-    c_int = np.tile(ci.ravel(), S) if nc else np.empty(0, np.int64)
-    c_val = np.tile(cv, S) if nc else np.empty(0)
-    end_mode = np.full(S, mode, np.int64)
-    end_val = np.tile(np.array([a0, a1]), S)
-    u = np.empty(int(u_off[-1]))
-    info = np.empty(4 * S, np.int64)
-    resid = np.empty(S)
-    hist = np.empty((maxiter + 1) * S)
-    rowpar = np.empty(2 * S + nc * S)
-    mod.solve_many(pts, pt_off, mults, end_mode, end_val, c_off, c_int, c_val, tol, maxiter, u, u_off, info,
-                   resid, hist, rowpar)
-    nrow = (0 if mode == 2 else 2) + nc
-    info = info.reshape(S, 4).tolist()
-    hist = hist.reshape(S, maxiter + 1)
+    raw = solve_packed(mod, pts, sizes, ok, enc, tol, maxiter, multiplicity)
+    if raw is None:
+        return [_not_handled("multiplicity needs one integer per point") for _ in range(S)]
+    u, u_off, info, resid, hist, rowpar, K1, nrow, nc = (raw[k] for k in ("u", "u_off", "info", "resid", "hist",
+                                                                          "rowpar", "K1", "nrow", "nc"))
+    ok = raw["ok"]
+    info = info.tolist()
     resid = resid.tolist()
     mt = tuple(np.asarray(multiplicity).tolist()) if multiplicity is not None else ()
     out = []

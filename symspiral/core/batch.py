@@ -138,6 +138,8 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
     backend = resolve_backend(options.pop("backend", "auto"))
     callback = options.pop("callback", None)
     _check_option_names(options)
+    from .fast import ALONE
+
     out: list = [None] * len(point_sets)
     problems, where = [], []
     if backend == "c" and callback is None:
@@ -152,12 +154,12 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
         if fast is not None:
             out = fast
     for i, pts in enumerate(point_sets):
-        if out[i] is not None:
+        if out[i] is not None and out[i] is not ALONE:
             continue
         try:
-            if callback is not None:  # per-iteration reports: one solve at a time
-                out[i] = interpolate(pts, backend=backend, raise_on_failure=False, callback=callback,
-                                     **solver_opts, **options)
+            if callback is not None or out[i] is ALONE:  # per-iteration reports; or as interpolate goes on
+                out[i] = interpolate(pts, backend=backend, callback=callback, **solver_opts, **options,
+                                     raise_on_failure=raise_on_failure and out[i] is ALONE)
                 continue
             problems.append(build_problem(pts, **options))
             where.append(i)

@@ -13,12 +13,20 @@ case), so no input fares worse than there.
 
 from __future__ import annotations
 
+import dataclasses
+import functools
+import gc
 import math
 from typing import Optional, Sequence
 
 import numpy as np
 
-__all__ = ["fast_options", "interpolate_compiled", "interpolate_many_compiled"]
+__all__ = ["fast_options", "interpolate_compiled", "interpolate_many_compiled", "ALONE"]
+
+#: an entry of :func:`interpolate_many_compiled`: the compiled Newton found no descent, so the set is
+#: to be solved as :func:`~symspiral.core.solver.interpolate` solves it (the general Newton, with its
+#: Levenberg–Marquardt steps, from the compiled iterate)
+ALONE = "alone"
 
 _COVERED = {"end_tangents", "tangents", "radii", "curvatures", "merge", "multiplicity", "kind"}
 
@@ -194,30 +202,149 @@ def interpolate_compiled(points, options: dict, tol: float, maxiter: int):
     return _spline(res, p, h, opts), None
 
 
+def _frames_stacked(P: np.ndarray):
+    """:meth:`Frame.of <symspiral.core.problem.Frame.of>` of every set of a stack (G, n, 2) at once, the same
+    floating-point operations: centres (G, 2), scales (G,), and which sets have a finite, positive extent."""
+    lo, hi = P.min(axis=1), P.max(axis=1)
+    with np.errstate(all="ignore"):
+        centre = lo / 2 + hi / 2
+        half = hi / 2 - lo / 2
+        extent = np.where(half[:, 0] >= half[:, 1], half[:, 0], half[:, 1])  # max() of two floats, as Frame.of
+        scale = np.ldexp(1.0, np.frexp(extent)[1] + 1)
+        good = np.isfinite(centre).all(axis=1) & ((hi - lo).max(axis=1) > 0)
+    return centre, scale, good
+
+
+@functools.lru_cache(maxsize=1)
+def _spline_defaults() -> tuple:
+    """``Spline``'s fields with their defaults (so splines built from a dict keep every field)."""
+    from symspiral.core.spline import Spline
+
+    out = {}
+    for f in dataclasses.fields(Spline):
+        if f.default is not dataclasses.MISSING:
+            out[f.name] = f.default
+        elif f.default_factory is not dataclasses.MISSING:  # type: ignore[misc]
+            out[f.name] = None  # filled per spline below
+    return Spline, out, tuple(k for k, f in ((f.name, f) for f in dataclasses.fields(Spline))
+                              if f.default_factory is not dataclasses.MISSING)
+
+
+def _new_spline(values: dict):
+    """A ``Spline`` from already-checked arrays: one dict update, none of the dataclass machinery per field."""
+    cls, defaults, factories = _spline_defaults()
+    obj = object.__new__(cls)
+    d = dict(defaults)
+    d.update(values)
+    for k in factories:
+        if d[k] is None:
+            d[k] = next(f for f in dataclasses.fields(cls) if f.name == k).default_factory()
+    obj.__dict__.update(d)
+    return obj
+
+
 def interpolate_many_compiled(point_sets: Sequence, options: dict, tol: float, maxiter: int) -> Optional[list]:
-    """The compiled batch: one call for every point set; entries the compiled solve declined or did
-    not converge are None (the caller solves those by the general path)."""
-    from ..codegen.whole_solve import compiled_solve_many
+    """The compiled batch: one call for every point set; entries the compiled solve declined are None
+    or stopped at the iteration cap are None (the caller solves those by the general path), entries
+    whose Newton found no descent are :data:`ALONE` (the caller solves those one by one, as
+    ``interpolate`` does).
+
+    The point sets of one length are stacked, framed and scaled together, and the splines are built
+    from the compiled outputs in bulk (no per-set result objects): per set only the ``Spline`` itself
+    and its constraint records are made in Python."""
+    from ..codegen.whole_solve import _encode, _module_or_reason, solve_packed
 
     opts = fast_options(options)
     if opts is None or opts.get("radii") or opts.get("curvatures"):
         return None  # radii and curvatures scale with each set's frame: not one set of options
-    frames, qs, ps = [], [], []
-    for pts in point_sets:
-        p = _points(pts)
-        fr = _frame(p) if p is not None else None
-        if fr is None:
-            frames.append(None)
-            ps.append(None)
-            qs.append(np.empty((0, 2)))
-            continue
-        frames.append(fr)
-        ps.append(p)
-        qs.append((p - fr[0]) / fr[1])
-    res = compiled_solve_many(qs, tol=tol, maxiter=maxiter, **opts)
-    if res is None:
+    mod = _module_or_reason("logspiral")[0]
+    if mod is None:
         return None
-    out = []
-    for r, p, fr in zip(res, ps, frames):
-        out.append(_spline(r, p, fr[1], opts) if fr is not None and r.converged else None)
+    enc = _encode(opts.get("end_tangents", "cubic"), opts.get("tangents"), None, None, opts.get("merge", ()))
+    if enc is None:
+        return None
+    S = len(point_sets)
+    ps = [_points(pts) for pts in point_sets]
+    by_len: dict = {}
+    for i, p in enumerate(ps):
+        if p is not None:
+            by_len.setdefault(len(p), []).append(i)
+    out: list = [None] * S
+    mult = opts.get("multiplicity")
+    mt = tuple(int(m) for m in mult) if mult is not None else None
+    for n1, idx in by_len.items():
+        if mt is not None and len(mt) != n1:
+            continue  # the general path names the mismatch
+        P = np.stack([ps[i] for i in idx])
+        centre, scale, good = _frames_stacked(P)
+        if not good.any():
+            continue
+        idx = [i for i, g in zip(idx, good) if g]
+        P, centre, scale = P[good], centre[good], scale[good]
+        Q = (P - centre[:, None, :]) / scale[:, None, None]
+        G = len(idx)
+        raw = solve_packed(mod, Q.reshape(-1, 2), np.full(G, n1, np.int64), np.ones(G, bool), enc, tol, maxiter, mult)
+        if raw is None:
+            return None
+        _build(out, idx, P, scale, raw, n1, opts, mt, maxiter)
     return out
+
+
+def _build(out: list, idx: list, P: np.ndarray, scale: np.ndarray, raw: dict, n1: int, opts: dict, mt, maxiter):
+    """Splines of the converged sets of one stack, from the packed outputs."""
+    info = raw["info"]
+    for s in np.flatnonzero(info[:, 0] == 2).tolist():
+        out[idx[s]] = ALONE  # no descent: interpolate goes on from the compiled iterate (Levenberg–Marquardt)
+    conv = np.flatnonzero(info[:, 0] == 0)
+    if not len(conv):
+        return
+    n = n1 - 1
+    K1 = int(raw["K1"][0])
+    N = K1 + 2 * n + 1
+    U = raw["u"][raw["u_off"][conv][:, None] + np.arange(N)]  # (C, N): each converged set's unknowns
+    h = scale[conv][:, None]
+    RHO, DS, TH = U[:, :K1] * h, U[:, K1:K1 + n] * h, U[:, K1 + n:]
+    its = info[conv, 2].tolist()
+    hls = info[conv, 3].tolist()
+    top = max(hls) if hls else 0
+    hist = raw["hist"][conv, :top].tolist()
+    resid = raw["resid"][conv].tolist()
+    nrow, nc = raw["nrow"], raw["nc"]
+    stride = 2 + nc
+    rp = raw["rowpar"].reshape(-1, stride)[conv, :nrow].tolist()
+    mult = mt or (1,) * n1
+    fams = ("logspiral",) * n
+    template = _row_template(n1, opts, K1)
+    enabled = gc.isenabled()
+    gc.disable()  # only acyclic objects are made here: no cycle collections while thousands are
+    try:
+        for j, s in enumerate(conv.tolist()):
+            out[idx[s]] = _new_spline({
+                "points": P[s], "rho": RHO[j], "ds": DS[j], "theta": TH[j], "multiplicity": mult, "families": fams,
+                "iterations": its[j], "residual": resid[j], "converged": True,
+                "residual_history": tuple(hist[j][:hls[j]]), "constraints": _fill_rows(template, rp[j])})
+    finally:
+        if enabled:
+            gc.enable()
+
+
+def _row_template(n1: int, opts: dict, K1: int) -> tuple:
+    """The constraint records of one stack with the tangent parameters left to fill (``_rows``'s records)."""
+
+    class _Res:  # what _rows reads of a result: sizes and the row parameters (placeholders)
+        rho = np.empty(K1)
+        multiplicity = tuple(int(m) for m in opts["multiplicity"]) if opts.get("multiplicity") is not None else ()
+        row_params = (0.0,) * (2 + len(opts.get("tangents") or {}) + len(opts.get("merge") or ()))
+
+    rows = _rows(_Res, n1, opts)
+    return tuple((d, d.get("kind") == "tangent") for d in rows)
+
+
+def _fill_rows(template: tuple, params: list) -> tuple:
+    out = []
+    for (d, tangent), par in zip(template, params):
+        e = dict(d)
+        e["cols"] = list(d["cols"])
+        e["params"] = [par] if tangent else list(d["params"])
+        out.append(e)
+    return tuple(out)
