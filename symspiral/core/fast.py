@@ -315,14 +315,16 @@ def _build(out: list, idx: list, P: np.ndarray, scale: np.ndarray, raw: dict, n1
     mult = mt or (1,) * n1
     fams = ("logspiral",) * n
     template = _row_template(n1, opts, K1)
+    fill = _filler(template)
+    Pc = P[conv]
     enabled = gc.isenabled()
     gc.disable()  # only acyclic objects are made here: no cycle collections while thousands are
     try:
-        for j, s in enumerate(conv.tolist()):
+        for s, p, rho, ds, th, it, res, hl, hs, par in zip(conv.tolist(), Pc, RHO, DS, TH, its, resid, hls, hist, rp):
             out[idx[s]] = _new_spline({
-                "points": P[s], "rho": RHO[j], "ds": DS[j], "theta": TH[j], "multiplicity": mult, "families": fams,
-                "iterations": its[j], "residual": resid[j], "converged": True,
-                "residual_history": tuple(hist[j][:hls[j]]), "constraints": _fill_rows(template, rp[j])})
+                "points": p, "rho": rho, "ds": ds, "theta": th, "multiplicity": mult, "families": fams,
+                "iterations": it, "residual": res, "converged": True, "residual_history": tuple(hs[:hl]),
+                "constraints": fill(par)})
     finally:
         if enabled:
             gc.enable()
@@ -340,11 +342,26 @@ def _row_template(n1: int, opts: dict, K1: int) -> tuple:
     return tuple((d, d.get("kind") == "tangent") for d in rows)
 
 
-def _fill_rows(template: tuple, params: list) -> tuple:
-    out = []
-    for (d, tangent), par in zip(template, params):
-        e = dict(d)
-        e["cols"] = list(d["cols"])
-        e["params"] = [par] if tangent else list(d["params"])
-        out.append(e)
-    return tuple(out)
+def _filler(template: tuple):
+    """``params -> constraint records``: fresh dicts and lists per spline (none shared between splines)."""
+    if len(template) == 2 and all(t for _, t in template):  # the common case: the two end tangents
+        (a, _), (b, _) = template
+        ca, la, cb, lb = a["cols"][0], a["label"], b["cols"][0], b["label"]
+
+        def fill(par):
+            return ({"kind": "tangent", "cols": [ca], "params": [par[0]], "label": la, "target": "theta"},
+                    {"kind": "tangent", "cols": [cb], "params": [par[1]], "label": lb, "target": "theta"})
+
+        if all(tuple(d) == ("kind", "cols", "params", "label", "target") for d, _ in template):
+            return fill
+
+    def fill_any(par):
+        out = []
+        for (d, tangent), v in zip(template, par):
+            e = dict(d)
+            e["cols"] = list(d["cols"])
+            e["params"] = [v] if tangent else list(d["params"])
+            out.append(e)
+        return tuple(out)
+
+    return fill_any
