@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -281,6 +283,7 @@ def test_covers():
 def test_no_compiler_is_reported(monkeypatch, tmp_path):
     monkeypatch.setenv("CC", "symspiral-no-such-compiler")
     monkeypatch.setenv("SYMSPIRAL_CACHE", str(tmp_path))
+    monkeypatch.setattr(ws, "_prebuilt", lambda family: None)  # as if installed without a compiler too
     ws._module_or_reason.cache_clear()
     try:
         ok, why = compiled_available()
@@ -305,3 +308,47 @@ def test_module_carries_its_build_key():
 def test_held_kernels_are_the_generated_ones():
     """The kernel source shipped with the package is exactly what the generator makes today."""
     assert ws.kernels_path("logspiral").read_text() == ws.generate_kernels("logspiral")
+
+
+def test_module_built_at_install_is_used_only_when_current(monkeypatch):
+    """setup.py's module (symspiral.codegen._whole_solve_<family>) is taken when its build_key is the SHA-256
+    of today's source, else refused (the first-use build then runs); the key is what setup.py embeds."""
+    import importlib
+    import types
+
+    from symspiral.codegen import _ws_source
+
+    src = ws.module_source("logspiral")
+    assert _ws_source.installed_key(src) == "installed:" + __import__("hashlib").sha256(src.encode()).hexdigest()
+    real_import = importlib.import_module
+
+    def fake(key):
+        def imp(name, *a):
+            if name.endswith("._whole_solve_logspiral"):
+                return types.SimpleNamespace(build_key=key)
+            return real_import(name, *a)
+
+        return imp
+
+    monkeypatch.setattr(importlib, "import_module", fake(_ws_source.installed_key(src)))
+    assert ws._prebuilt("logspiral") is not None
+    monkeypatch.setattr(importlib, "import_module", fake(_ws_source.installed_key(src + " ")))  # stale sources
+    assert ws._prebuilt("logspiral") is None
+    monkeypatch.setattr(importlib, "import_module", fake("0" * 64))  # a first-use key: not an installed module
+    assert ws._prebuilt("logspiral") is None
+    monkeypatch.undo()
+    mod = ws._prebuilt("logspiral")  # the real one, where the package was installed with a compiler
+    if mod is not None:
+        p, *_ = log_spiral(0.2, np.linspace(0, 3, 8))
+        ws._module_or_reason.cache_clear()
+        try:
+            a = compiled_solve(p)
+        finally:
+            ws._module_or_reason.cache_clear()
+        assert a.converged
+
+
+def test_setup_builds_from_the_same_source():
+    """setup.py assembles the extension's source with the package's own function (no second copy)."""
+    text = (Path(ws.__file__).resolve().parents[2] / "setup.py").read_text()
+    assert "_ws_source.py" in text and "ws.module_source(family)" in text and "ws.installed_key(src)" in text

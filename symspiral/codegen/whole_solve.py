@@ -12,10 +12,11 @@ The span kernel and the constraint kernels are generated from the derived sympy 
 :func:`symspiral.codegen.c_backend.generate_c` and held, as generated, in
 ``whole_solve_kernels_<family>.c`` (:func:`write_kernels` writes it; a test checks it equals a fresh
 generation), so solving needs no sympy.  The engine (``whole_solve_engine.c``) is compiled with the
-kernels into a CPython extension module at first use and cached on disk like
-:mod:`symspiral.numeric.cbuild`'s libraries: the file name carries the SHA-256 key of the source, the
-compiler, the flags and the Python ABI, and the module carries that key (``build_key``), checked on
-load.
+kernels into a CPython extension module when the package is installed (``setup.py``:
+``symspiral.codegen._whole_solve_<family>``, used when its ``build_key`` is the SHA-256 of today's
+source) or else at first use, cached on disk like :mod:`symspiral.numeric.cbuild`'s libraries: the
+file name carries the SHA-256 key of the source, the compiler, the flags and the Python ABI, and the
+module carries that key (``build_key``), checked on load.
 
 Inputs it cannot solve exactly as the general path does come back with status ``"not handled"``
 (the caller then takes the general path, which also raises the right :class:`~symspiral.errors.InputError`);
@@ -137,18 +138,12 @@ def write_kernels(family: str = "logspiral") -> Path:
 
 # ----------------------------------------------------------------------------- building (no sympy)
 def module_source(family: str = "logspiral") -> str:
-    """The extension module's C source: Python.h, the held kernels, the engine."""
+    """The extension module's C source: Python.h, the held kernels, the engine (with the band LU)."""
     if family not in FAMILIES:
         raise ValueError(f"no compiled whole solve for family {family!r} (have: {', '.join(FAMILIES)})")
-    kern = kernels_path(family).read_text()
-    engine = (_HERE / "whole_solve_engine.c").read_text()
-    from ..numeric.band import band_lu_source
+    from ._ws_source import module_source as assemble
 
-    inc = '#include "band_lu.h"\n'
-    if inc not in engine:
-        raise ValueError("the whole-solve engine source does not include band_lu.h")
-    engine = engine.replace(inc, band_lu_source(), 1)  # expanded: the build key covers the band LU too
-    return "#define PY_SSIZE_T_CLEAN\n#include <Python.h>\n" + kern + "\n" + engine
+    return assemble(family)
 
 
 def build_key(source: str, cc: str) -> str:
@@ -208,8 +203,30 @@ def build_module(family: str = "logspiral"):
     return mod
 
 
+def _prebuilt(family: str):
+    """The module built when the package was installed (``setup.py``), or None: not built then (no
+    compiler at install), or built from other sources than the package's now (its key says so)."""
+    from ._ws_source import INSTALLED, installed_key
+
+    try:
+        mod = importlib.import_module(f"{__package__}.{INSTALLED.format(family=family)}")
+    except ImportError:
+        return None
+    if getattr(mod, "build_key", None) != installed_key(module_source(family)):
+        return None
+    return mod
+
+
 @functools.lru_cache(maxsize=None)
 def _module_or_reason(family: str):
+    """The compiled module: the one built at install time when it is current, else built (or taken from
+    the cache) at first use; or None and why not."""
+    try:
+        mod = _prebuilt(family)
+    except OSError:
+        mod = None
+    if mod is not None:
+        return mod, ""
     try:
         return build_module(family), ""
     except CompilerNotFound as exc:
