@@ -217,28 +217,25 @@ def _frames_stacked(P: np.ndarray):
 
 @functools.lru_cache(maxsize=1)
 def _spline_defaults() -> tuple:
-    """``Spline``'s fields with their defaults (so splines built from a dict keep every field)."""
+    """``Spline``, its fields' plain defaults, and its fields made by a default factory (so splines built
+    from a dict keep every field, whatever fields ``Spline`` gains)."""
     from symspiral.core.spline import Spline
 
-    out = {}
-    for f in dataclasses.fields(Spline):
-        if f.default is not dataclasses.MISSING:
-            out[f.name] = f.default
-        elif f.default_factory is not dataclasses.MISSING:  # type: ignore[misc]
-            out[f.name] = None  # filled per spline below
-    return Spline, out, tuple(k for k, f in ((f.name, f) for f in dataclasses.fields(Spline))
-                              if f.default_factory is not dataclasses.MISSING)
+    fields = dataclasses.fields(Spline)
+    plain = {f.name: f.default for f in fields if f.default is not dataclasses.MISSING}
+    made = tuple((f.name, f.default_factory) for f in fields if f.default_factory is not dataclasses.MISSING)
+    return Spline, plain, made
 
 
 def _new_spline(values: dict):
     """A ``Spline`` from already-checked arrays: one dict update, none of the dataclass machinery per field."""
-    cls, defaults, factories = _spline_defaults()
+    cls, plain, made = _spline_defaults()
     obj = object.__new__(cls)
-    d = dict(defaults)
+    d = dict(plain)
+    for name, factory in made:
+        if name not in values:
+            d[name] = factory()
     d.update(values)
-    for k in factories:
-        if d[k] is None:
-            d[k] = next(f for f in dataclasses.fields(cls) if f.name == k).default_factory()
     obj.__dict__.update(d)
     return obj
 
@@ -352,7 +349,8 @@ def _filler(template: tuple):
             return ({"kind": "tangent", "cols": [ca], "params": [par[0]], "label": la, "target": "theta"},
                     {"kind": "tangent", "cols": [cb], "params": [par[1]], "label": lb, "target": "theta"})
 
-        if all(tuple(d) == ("kind", "cols", "params", "label", "target") for d, _ in template):
+        if all(tuple(d) == ("kind", "cols", "params", "label", "target") and d["target"] == "theta"
+               and len(d["cols"]) == 1 for d, _ in template):
             return fill
 
     def fill_any(par):
