@@ -298,3 +298,17 @@ def test_register_refuses_bad_records():
     with pytest.raises(ValueError, match="needs 'nothing_here'"):
         registry.register(SpecialFunction(**{**toy.__dict__, "c_needs": ("nothing_here",)}))
     assert "toy_sinc" not in registry.names()
+
+
+def test_a_new_file_in_the_package_is_found_without_a_list(monkeypatch):
+    """Built-in records come from BUILTIN (in order, the C prelude's order), then any other module of the
+    package: a new function's file needs no entry elsewhere."""
+    import pkgutil
+    import types
+
+    real = pkgutil.iter_modules
+    extra = [types.SimpleNamespace(name=n) for n in ("zeta_new", "_helpers", "registry", "record", "aa_new")]
+    monkeypatch.setattr(pkgutil, "iter_modules", lambda path=None, prefix="": list(real(path, prefix)) + extra)
+    mods = registry._builtin_modules()
+    assert mods[:len(registry.BUILTIN)] == registry.BUILTIN
+    assert mods[len(registry.BUILTIN):] == ("aa_new", "zeta_new")

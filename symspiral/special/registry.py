@@ -1,10 +1,10 @@
 """The registry of special-function records, read by every consumer (sympy-free).
 
 The built-in records (``RECORDS`` and ``FUSED`` of :mod:`.log1p`, :mod:`.expm1`, :mod:`.logdiv`,
-:mod:`.fresnel`, :mod:`.powm1`) are registered, in that order, when the registry is first read.  A new
-built-in function is one file declaring its :class:`~symspiral.special.record.SpecialFunction` in
-``RECORDS``, named in ``BUILTIN``; a user's family (or a test) registers its own at run time with
-:func:`register` (:func:`registered` does it for a ``with`` block).
+:mod:`.fresnel`, :mod:`.powm1`, then of any other module of this package, by name) are registered when
+the registry is first read.  A new built-in function is one file here declaring its
+:class:`~symspiral.special.record.SpecialFunction` in ``RECORDS``; a user's family (or a test) registers
+its own at run time with :func:`register` (:func:`registered` does it for a ``with`` block).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from .record import FusedGroup, SpecialFunction
 __all__ = ["BUILTIN", "register", "register_fused", "unregister", "registered", "get", "records", "names",
            "fused_groups", "version", "c_order"]
 
-#: modules holding the built-in records, in registration order
+#: modules holding the built-in records, registered first and in this order (the C prelude's order)
 BUILTIN = ("log1p", "expm1", "logdiv", "fresnel", "powm1")
 
 _RECORDS: dict = {}
@@ -28,14 +28,26 @@ _STATE = {"version": 0, "loaded": False, "loading": False}
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 
 
+def _builtin_modules() -> tuple:
+    """``BUILTIN``, then any other module of this package (sorted by name; not ``_private``, ``record``
+    or ``registry``): a new function's file is found without being listed anywhere."""
+    import pkgutil
+    from pathlib import Path
+
+    here = [str(Path(__file__).resolve().parent)]
+    others = sorted(m.name for m in pkgutil.iter_modules(here)
+                    if not m.name.startswith("_") and m.name not in BUILTIN + ("record", "registry"))
+    return BUILTIN + tuple(others)
+
+
 def _load_builtins() -> None:
     if _STATE["loaded"] or _STATE["loading"]:
         return
     _STATE["loading"] = True
     try:
-        for name in BUILTIN:
+        for name in _builtin_modules():
             mod = importlib.import_module(f"{__package__}.{name}")
-            for rec in mod.RECORDS:
+            for rec in getattr(mod, "RECORDS", ()):
                 if rec.name not in _RECORDS:
                     register(rec)
             for group in getattr(mod, "FUSED", ()):
