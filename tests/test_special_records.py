@@ -150,8 +150,8 @@ def test_symengine_form(rec):
         for j in idx:
             got[j] = float(np.asarray(f([args[i][j] for i in range(rec.nargs) if i not in rec.c_constant_args])).ravel()[0])
     # symengine has no log1p/expm1: beyond the series (|x| ≥ 1/2) the formulas in log/exp lose a few
-    # more ulps than numpy's; 4× the record's bound covers that (measured worst about 1.3×)
-    bad = np.abs(got - t) > 4 * bound
+    # more ulps than numpy's; measured worst 1.1× the record's bound (dpowm1_x just above x = 1/2), so 2×
+    bad = np.abs(got - t) > 2 * bound
     assert not bad.any(), (rec.name, [a[bad][:3] for a in args], got[bad][:3], t[bad][:3])
 
 
