@@ -102,34 +102,160 @@ def available_backends() -> list[str]:
 
 # ----------------------------------------------------------------------------- peers
 class _Spiro:
-    """libspiro through ctypes: ``run_spiro`` on open-curve control points ('{', 'c'…, '}')."""
+    """libspiro through ctypes: ``run_spiro`` on Spiro control points of any type (``v c o [ ] { }``),
+    open (``{`` … ``}``) or closed contours; the solved segments (``spiro_seg``) as arrays, their exact
+    geometry, and ``spiro_to_bpath``'s Béziers through a bezctx of Python callbacks.
+
+    Struct layouts follow libspiro's public ``spiro.h`` / ``bezctx.h`` (``spiro_seg`` carries a trailing
+    ``l`` since the 0.5 releases; checked in :meth:`run` against the input points).
+    """
 
     def __init__(self):
         name = ctypes.util.find_library("spiro") or "libspiro.so.1"
         self.lib = ctypes.CDLL(name)
+        dbl = ctypes.c_double
 
         class CP(ctypes.Structure):
-            _fields_ = [("x", ctypes.c_double), ("y", ctypes.c_double), ("ty", ctypes.c_char)]
+            _fields_ = [("x", dbl), ("y", dbl), ("ty", ctypes.c_char)]
 
-        self.CP = CP
+        class Seg(ctypes.Structure):
+            _fields_ = [("x", dbl), ("y", dbl), ("ty", ctypes.c_char), ("bend_th", dbl), ("ks", dbl * 4),
+                        ("seg_ch", dbl), ("seg_th", dbl), ("l", dbl)]
+
+        class BezCtx(ctypes.Structure):
+            pass
+
+        pb = ctypes.POINTER(BezCtx)
+        self._cb_types = dict(
+            moveto=ctypes.CFUNCTYPE(None, pb, dbl, dbl, ctypes.c_int),
+            lineto=ctypes.CFUNCTYPE(None, pb, dbl, dbl),
+            quadto=ctypes.CFUNCTYPE(None, pb, dbl, dbl, dbl, dbl),
+            curveto=ctypes.CFUNCTYPE(None, pb, dbl, dbl, dbl, dbl, dbl, dbl),
+            mark_knot=ctypes.CFUNCTYPE(None, pb, ctypes.c_int))
+        BezCtx._fields_ = list(self._cb_types.items())
+        self.CP, self.Seg, self.BezCtx = CP, Seg, BezCtx
         self.lib.run_spiro.restype = ctypes.c_void_p
         self.lib.run_spiro.argtypes = [ctypes.POINTER(CP), ctypes.c_int]
         self.lib.free_spiro.argtypes = [ctypes.c_void_p]
         self.lib.free_spiro.restype = None
+        self.lib.spiro_to_bpath.argtypes = [ctypes.c_void_p, ctypes.c_int, pb]
+        self.lib.spiro_to_bpath.restype = None
 
-    def points(self, p):
+    def points(self, p, types=None):
+        """A ``spiro_cp`` array of the points ``p`` (n, 2): ``types`` one letter per point, or None for
+        an open curve of G2 points (``{``, ``c`` …, ``}``)."""
         n = len(p)
         arr = (self.CP * n)()
+        if types is None:
+            types = "{" + "c" * (n - 2) + "}"
+        if len(types) != n:
+            raise ValueError(f"{len(types)} types for {n} points")
         for i, (x, y) in enumerate(p):
-            arr[i].x, arr[i].y, arr[i].ty = float(x), float(y), b"c"
-        arr[0].ty, arr[n - 1].ty = b"{", b"}"
+            arr[i].x, arr[i].y, arr[i].ty = float(x), float(y), types[i].encode("ascii")
         return arr
 
     def solve(self, arr, n):
+        """``run_spiro`` + ``free_spiro`` (what the timings call); raises when libspiro fails."""
         s = self.lib.run_spiro(arr, n)
         if not s:
             raise RuntimeError("run_spiro failed")
         self.lib.free_spiro(s)
+
+    @staticmethod
+    def n_segments(arr, n) -> int:
+        return n - 1 if arr[0].ty == b"{" else n
+
+    def run(self, arr, n):
+        """The solved segments as arrays (``x, y, ty, bend_th, ks (m, 4), seg_ch, seg_th`` of the m
+        segments, m = n − 1 open, n closed; ``x, y`` hold m + 1 entries), or None when libspiro does
+        not converge."""
+        ptr = self.lib.run_spiro(arr, n)
+        if not ptr:
+            return None
+        m = self.n_segments(arr, n)
+        try:
+            seg = ctypes.cast(ptr, ctypes.POINTER(self.Seg))
+            out = dict(x=np.array([seg[i].x for i in range(m + 1)]), y=np.array([seg[i].y for i in range(m + 1)]),
+                       ty="".join(seg[i].ty.decode("latin-1") for i in range(m + 1)),
+                       bend_th=np.array([seg[i].bend_th for i in range(m)]),
+                       ks=np.array([list(seg[i].ks) for i in range(m)]).reshape(m, 4),
+                       seg_ch=np.array([seg[i].seg_ch for i in range(m)]),
+                       seg_th=np.array([seg[i].seg_th for i in range(m)]))
+        finally:
+            self.lib.free_spiro(ptr)
+        xin = np.array([[arr[i % n].x, arr[i % n].y] for i in range(m + 1)])
+        if not np.allclose(np.c_[out["x"], out["y"]], xin, rtol=0, atol=1e-9 * (1 + np.abs(xin).max())):
+            raise RuntimeError("spiro_seg layout does not match this libspiro (segment points differ from the input)")
+        return out
+
+    def beziers(self, arr, n):
+        """``spiro_to_bpath`` output: a list of ``(kind, array of points)`` with kind ``"M"``, ``"L"``,
+        ``"Q"`` or ``"C"`` (each array starts at the previous end point), or None when libspiro fails."""
+        ptr = self.lib.run_spiro(arr, n)
+        if not ptr:
+            return None
+        out, cur = [], [None]
+
+        def moveto(bc, x, y, is_open):
+            out.append(("M", np.array([[x, y]])))
+            cur[0] = (x, y)
+
+        def lineto(bc, x, y):
+            out.append(("L", np.array([cur[0], (x, y)])))
+            cur[0] = (x, y)
+
+        def quadto(bc, x1, y1, x2, y2):
+            out.append(("Q", np.array([cur[0], (x1, y1), (x2, y2)])))
+            cur[0] = (x2, y2)
+
+        def curveto(bc, x1, y1, x2, y2, x3, y3):
+            out.append(("C", np.array([cur[0], (x1, y1), (x2, y2), (x3, y3)])))
+            cur[0] = (x3, y3)
+
+        def mark_knot(bc, k):
+            pass
+
+        cbs = dict(moveto=moveto, lineto=lineto, quadto=quadto, curveto=curveto, mark_knot=mark_knot)
+        keep = {k: self._cb_types[k](f) for k, f in cbs.items()}  # alive until spiro_to_bpath returns
+        ctx = self.BezCtx(**keep)
+        try:
+            self.lib.spiro_to_bpath(ptr, n, ctypes.byref(ctx))  # n points: n − 1 segments open ('}' last), n closed
+        finally:
+            self.lib.free_spiro(ptr)
+        return out
+
+    @staticmethod
+    def sample(segs, num: int = 256, gauss: int = 8):
+        """Exact geometry of solved segments: per segment ``num`` + 1 samples of arclength, point and
+        curvature, arrays (m, num + 1), (m, num + 1, 2), (m, num + 1), and each segment's length (m,).
+
+        A Spiro segment is, on the unit-length parameter u ∈ [−½, ½], the curve with tangent angle
+        θ(u) = k₀u + k₁u²/2 + k₂u³/6 + k₃u⁴/24, scaled and rotated so that its chord is the segment's
+        (``seg_ch`` at angle ``seg_th``); its curvature is θ'(u)/L with L = seg_ch / |unit chord|.
+        Positions are integrated by composite Gauss–Legendre (``gauss`` nodes per sample interval).
+        """
+        ks = segs["ks"]
+        m = len(ks)
+        u = np.linspace(-0.5, 0.5, num + 1)
+        g, w = np.polynomial.legendre.leggauss(gauss)
+        h = u[1] - u[0]
+        un = (u[:-1, None] + 0.5 * h * (g[None, :] + 1)).ravel()  # nodes, (num * gauss,)
+
+        def theta(v):
+            return v * (ks[:, 0:1] + v * (ks[:, 1:2] / 2 + v * (ks[:, 2:3] / 6 + v * ks[:, 3:4] / 24)))
+
+        e = np.exp(1j * theta(un[None, :])).reshape(m, num, gauss)
+        dz = 0.5 * h * (e * w).sum(axis=2)
+        z = np.concatenate([np.zeros((m, 1), complex), np.cumsum(dz, axis=1)], axis=1)  # unit curve, (m, num+1)
+        chord = z[:, -1]
+        L = segs["seg_ch"] / np.abs(chord)
+        rot = np.exp(1j * (segs["seg_th"] - np.angle(chord)))
+        p0 = segs["x"][:m] + 1j * segs["y"][:m]
+        zz = p0[:, None] + (L * rot)[:, None] * z
+        dth = ks[:, 0:1] + u * (ks[:, 1:2] + u * (ks[:, 2:3] / 2 + u * ks[:, 3:4] / 6))
+        kappa = dth / L[:, None]
+        s = L[:, None] * (u + 0.5)
+        return s, np.stack([zz.real, zz.imag], axis=-1), kappa, L
 
 
 def _spiro():

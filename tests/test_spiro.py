@@ -1,0 +1,219 @@
+"""Spiro point lists (``symspiral.from_spiro``) on libspiro's six test paths, the exact circle of its
+cyclic path, symmetry, bad lists, and — where libspiro loads — the curves against libspiro's own."""
+
+import pathlib
+import sys
+
+import numpy as np
+import pytest
+
+import symspiral as ss
+from symspiral import InputError
+
+# libspiro's tests/call-test.c, path0 … path5 (data)
+PATHS = {
+    0: [(334, 117, "v"), (305, 176, "v"), (212, 142, "c"), (159, 171, "c"), (224, 237, "c"), (347, 335, "c"),
+        (202, 467, "c"), (81, 429, "v"), (114, 368, "v"), (201, 402, "c"), (276, 369, "c"), (218, 308, "c"),
+        (91, 211, "c"), (124, 111, "c"), (229, 82, "c"), (0, 0, "z")],
+    1: [(80, 738, "{"), (749, 540, "o"), (671, 309, "o"), (521, 396, "o"), (377, 333, "o"), (467, 231, "}")],
+    2: [(233, 143, "{"), (341, 138, "o"), (386, 72, "o"), (444, 141, "}")],
+    3: [(233, 144, "{"), (341, 138, "o"), (386, 72, "o"), (443, 141, "o"), (467, 231, "o"), (377, 333, "}")],
+    4: [(-100, 0, "o"), (0, 100, "o"), (100, 0, "o"), (0, -100, "o")],
+    5: [(0, 0, "{"), (100, 100, "c"), (200, 200, "["), (300, 200, "]"), (400, 150, "c"), (300, 100, "["),
+        (200, 100, "]"), (150, 50, "c"), (100, 0, "["), (0, -100, "]"), (-50, -200, "c"), (-80, -250, "}")],
+}
+KINDS = ("auto", "clothoid")
+
+
+def _xy(cps):
+    return np.array([c[:2] for c in cps if c[2] != "z"], float)
+
+
+def _data_positions(sp):
+    keep = [i for i in range(len(sp.points)) if i not in set(sp.free_points)]
+    return sp.position(sp.s[keep])
+
+
+# ----------------------------------------------------------------------------- the six paths
+@pytest.mark.parametrize("kind", KINDS)
+@pytest.mark.parametrize("k", sorted(PATHS))
+def test_call_test_paths_converge_through_the_points(k, kind):
+    """Every path converges, including path3 (on which libspiro gives up by design: its G4 'o'
+    points carry curvature-derivative conditions; here 'o' is G2 and the solve converges)."""
+    cps = PATHS[k]
+    sp = ss.from_spiro(cps, kind=kind)
+    assert sp.converged and sp.residual <= 1e-10
+    assert sp.closed == (cps[0][2] != "{")
+    P = _xy(cps)
+    got = _data_positions(sp)[: len(P)]
+    assert np.abs(got - P).max() <= 1e-9 * np.abs(P).max()
+    assert sp.warnings == ()  # no loops reported
+    if sp.closed:  # the seam closes: the curve ends where it starts, with the same tangent
+        end = sp.position(np.array([sp.length * (1 - 1e-13)]))[0]
+        assert np.hypot(*(end - P[0])) <= 1e-7 * np.abs(P).max()
+    corners = [i for i, c in enumerate(c for c in cps if c[2] != "z") if c[2] == "v"]
+    if kind == "auto" and k == 0:
+        assert set(corners) <= set(sp.corners)
+    if k == 5:  # '[' … ']' spans are straight: zero curvature along them
+        for i in sp.lines:
+            s = sp.s[i] + sp.ds[i] * np.linspace(0.05, 0.95, 7)
+            assert np.abs(sp.curvature(s)).max() <= 1e-12
+
+
+def test_path3_what_symspiral_does():
+    """path3 (libspiro: 'will not pass, on purpose'): both kinds converge to curves through the six
+    points that turn the same way; the clothoid kind needs many more damped Newton steps."""
+    a = ss.from_spiro(PATHS[3])
+    c = ss.from_spiro(PATHS[3], kind="clothoid")
+    assert a.converged and c.converged
+    assert abs((a.theta[-1] - a.theta[0]) - (c.theta[-1] - c.theta[0])) <= 1e-9
+    assert abs(a.length - c.length) / a.length < 1e-2  # same shape: lengths within 1 % (measured 2e-4)
+
+
+# ----------------------------------------------------------------------------- path4: the circle
+@pytest.mark.parametrize("kind", KINDS)
+def test_path4_is_the_circle(kind):
+    sp = ss.from_spiro(PATHS[4], kind=kind)
+    s = np.linspace(0.0, sp.length, 20001)
+    r = np.hypot(*sp.position(s).T)
+    assert np.abs(r - 100.0).max() <= 1e-9
+    assert abs(sp.length - 200 * np.pi) <= 1e-9 * 200 * np.pi
+    assert np.abs(np.abs(sp.curvature(s)) - 0.01).max() <= 1e-11
+
+
+def _rot90(xy):
+    return np.c_[-xy[:, 1], xy[:, 0]]
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_path4_rotation_invariance(kind):
+    """Rotating path4's data by 90° maps the data onto themselves (a relabelling): the solution of the
+    rotated data is the rotated solution, and its span data are the same."""
+    sp = ss.from_spiro(PATHS[4], kind=kind)
+    R = _rot90(_xy(PATHS[4]))
+    rot = ss.from_spiro([(x, y, "o") for x, y in R], kind=kind)
+    s = np.linspace(0.0, sp.length, 401)
+    assert np.abs(rot.position(s) - _rot90(sp.position(s))).max() <= 1e-9
+    assert np.allclose(rot.ds, sp.ds, rtol=1e-12, atol=0)
+    assert np.allclose(rot.knot_values, sp.knot_values, rtol=1e-10, atol=0)
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_fourfold_symmetric_contour(kind):
+    """A non-circular contour with a 90° symmetry (eight points, every second one pulled in): the span
+    lengths and knot curvatures repeat every two spans, and the rotated data give the rotated curve."""
+    a = np.arange(8) * np.pi / 4 + 0.1
+    r = np.where(np.arange(8) % 2 == 0, 100.0, 80.0)
+    P = np.c_[r * np.cos(a), r * np.sin(a)]
+    sp = ss.from_spiro([(x, y, "c") for x, y in P], kind=kind)
+    assert np.allclose(sp.ds, np.roll(sp.ds, 2), rtol=1e-10, atol=0)
+    kap = np.array([seg["kappa_a"] for seg in sp.segments])
+    assert np.allclose(kap, np.roll(kap, 2), rtol=1e-9, atol=0)
+    assert np.ptp(kap) > 0.1 * np.abs(kap).max()  # not a circle: the symmetry is not trivial
+    rot = ss.from_spiro([(x, y, "c") for x, y in _rot90(P)], kind=kind)
+    s = np.linspace(0.0, sp.length, 401)
+    assert np.abs(rot.position(s) - _rot90(sp.position(s))).max() <= 1e-9
+
+
+# ----------------------------------------------------------------------------- bad lists
+@pytest.mark.parametrize("cps, words", [
+    ([(0, 0, "c"), (1, 0, "c"), (1, 1, "x"), (0, 1, "c")], ["control point 2", "'x'"]),
+    ([(0, 0, "{"), (1, 0, "c"), (2, 1, "["), (3, 1, "c"), (4, 0, "}")], ["control point 2", "'['", "']'"]),
+    ([(0, 0, "{"), (1, 0, "c"), (2, 1, "{"), (3, 1, "c"), (4, 0, "}")], ["control point 2", "'{'"]),
+    ([(0, 0, "c"), (1, 0, "c")], ["closed", "at least 3 points", "got 2"]),
+    ([(0, 0, "c"), (1, 0, "c"), (0, 0, "z")], ["closed", "at least 3 points", "got 2"]),
+    ([(0, 0, "c"), (1, 0, "]"), (1, 1, "c"), (0, 1, "c")], ["control point 1", "']'", "'['"]),
+])
+def test_bad_spiro_lists_name_the_point(cps, words):
+    with pytest.raises(InputError) as exc:
+        ss.from_spiro(cps)
+    msg = str(exc.value)
+    for w in words:
+        assert w in msg, msg
+
+
+# ----------------------------------------------------------------------------- against libspiro
+def _libspiro():
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "benchmarks"))
+    try:
+        from suite import _Spiro
+
+        return _Spiro()
+    except OSError:
+        return None
+
+
+def _polyline_distance(q, P):
+    """Distance from each point of q to the polyline P (dense), brute force in chunks."""
+    A, B = P[:-1], P[1:]
+    AB = B - A
+    L2 = np.maximum((AB * AB).sum(1), 1e-300)
+    out = np.empty(len(q))
+    for i0 in range(0, len(q), 256):
+        Q = q[i0:i0 + 256, None, :]
+        t = np.clip(((Q - A) * AB).sum(-1) / L2, 0.0, 1.0)
+        out[i0:i0 + 256] = np.hypot(*np.moveaxis(Q - A - t[..., None] * AB, -1, 0)).min(axis=1)
+    return out
+
+
+def _lib_curve(spiro, cps, num):
+    cps = [c for c in cps if c[2] != "z"]
+    arr = spiro.points([c[:2] for c in cps], "".join(c[2] for c in cps))
+    segs = spiro.run(arr, len(cps))
+    assert segs is not None
+    s, xy, kap, L = spiro.sample(segs, num)
+    return segs, xy, kap, L
+
+
+def _sym_samples(sp, num):
+    t = np.arange(num) / num
+    s = (sp.s[:-1, None] + t * sp.ds[:, None]).ravel()
+    return sp.position(s)
+
+
+# Largest distance from symspiral's kind="clothoid" curve to libspiro's, measured (bench_spiro.py,
+# results/spiro.md) and bounded here with a margin.  The curves differ by design: libspiro's 'o' spans are
+# cubic-curvature spirals, G4 at 'o' points, with κ' = κ'' = 0 at an open end; symspiral's are clothoids,
+# G2, with the cubic interpolant's end tangents.  Measured: path4 1e-8 (both the circle), path1 269 on a
+# path of diagonal 839 (libspiro's first span inflects into an S, symspiral's bows out), path2 47 on a
+# diagonal of 223 (libspiro's last span loops once round).
+LIB_BOUNDS = {4: 1e-6, 1: 300.0, 2: 55.0}
+
+
+@pytest.mark.parametrize("k", sorted(LIB_BOUNDS))
+def test_clothoid_curve_near_libspiro(k):
+    spiro = _libspiro()
+    if spiro is None:
+        pytest.skip("libspiro not loadable")
+    segs, xy, kap, L = _lib_curve(spiro, PATHS[k], 4096)
+    P = np.vstack([xy[i, :-1] for i in range(len(L))] + [xy[-1, -1:]])
+    sp = ss.from_spiro(PATHS[k], kind="clothoid")
+    d = _polyline_distance(_sym_samples(sp, 64), P).max()
+    assert d <= LIB_BOUNDS[k]
+    if k == 4:
+        assert abs(L.sum() - sp.length) <= 1e-6 * sp.length
+    if k == 2:  # libspiro's path2 turns a full loop more than symspiral's (the 47 above)
+        ks = segs["ks"]  # a segment turns by θ(½) − θ(−½) = k₀ + k₂/24
+        lib_turn = float(np.sum(ks[:, 0] + ks[:, 2] / 24))
+        sym_turn = float(sp.theta[-1] - sp.theta[0])
+        assert abs(lib_turn - sym_turn) > 2 * np.pi
+
+
+def test_closed_g2_contour_is_libspiros():
+    """On a closed contour of G2 'c' points libspiro solves the same equations as kind="clothoid"
+    (two curvature coefficients per segment: a clothoid; θ and κ continuous at every point): span
+    lengths and positions agree at equal arclength to libspiro's integration accuracy."""
+    spiro = _libspiro()
+    if spiro is None:
+        pytest.skip("libspiro not loadable")
+    a = 2 * np.pi * (np.arange(12) + 0.25 * np.sin(np.arange(12))) / 12
+    P = np.c_[300 * np.cos(a), 200 * np.sin(a) + 30 * np.cos(3 * a)]
+    cps = [(x, y, "c") for x, y in P]
+    sp = ss.from_spiro(cps, kind="clothoid")
+    segs, xy, kap, L = _lib_curve(spiro, cps, 32)
+    # libspiro's series integration (order 12, 4 steps a segment) is good to ~1e-12 relative here; 1e-9 leaves room
+    assert np.allclose(L, sp.ds, rtol=1e-9, atol=0)
+    ours = np.stack([sp.position(sp.s[i] + sp.ds[i] * np.arange(33) / 32 * (1 - 1e-15)) for i in range(sp.n_spans)])
+    assert np.abs(ours - xy).max() <= 1e-9 * 300
+    kap_ours = np.array([[seg["kappa_a"], seg["kappa_b"]] for seg in sp.segments])
+    assert np.abs(kap_ours - kap[:, [0, -1]]).max() <= 1e-9 * np.abs(kap).max()
