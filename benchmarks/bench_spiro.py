@@ -278,9 +278,11 @@ def bench_closed(spiro, sizes, reps_of) -> list:
         fns["libspiro c"] = lambda: spiro.solve(arr_c, n)
         fns["libspiro o"] = lambda: spiro.solve(arr_o, n)
         t = interleaved(fns, reps_of(n))
-        row = dict(n=n, t=t, it={k: sps[k].iterations for k in KINDS}, fam={k: sorted(set(sps[k].families)) for k in KINDS})
+        row = dict(n=n, t=t, it={k: sps[k].iterations for k in KINDS}, fam={k: sorted(set(sps[k].families)) for k in KINDS},
+                   warn={k: len(sps[k].warnings) for k in KINDS})
+        segs = spiro.run(arr_c, n)  # span lengths against libspiro's 'c' segments (the same spline)
+        row["ds_rel"] = float(np.abs(Spiro.sample(segs, 2)[3] / sps["clothoid"].ds - 1).max())
         if n <= 100:  # the same G2 clothoid spline: symspiral's kind="clothoid" against libspiro's 'c' contour
-            segs = spiro.run(arr_c, n)
             lm = libspiro_measures(segs, True, num=512)
             sm = symspiral_measures(sps["clothoid"], num=128)
             row["dist"] = float(polyline_distance(sm["xy"], lm["xy"], True).max())
@@ -296,19 +298,21 @@ def profile_closed(n: int, kind: str, top: int = 14) -> str:
     ss.from_spiro(cps, kind=kind)
     pr = cProfile.Profile(time.process_time)
     pr.enable()
-    for _ in range(3 if n >= 1000 else 50):
+    for _ in range(2 if n >= 1000 else 50):
         ss.from_spiro(cps, kind=kind)
     pr.disable()
-    buf = io.StringIO()
-    st = pstats.Stats(pr, stream=buf)
-    st.sort_stats("tottime").print_stats(top)
-    lines = buf.getvalue().splitlines()
-    keep = [ln for ln in lines if ln.strip()]
-    i0 = next(i for i, ln in enumerate(keep) if ln.strip().startswith("ncalls"))
-    head = [ln for ln in keep[:i0] if "function calls" in ln]
-    root = str(HERE.parent) + "/"
-    body = [ln.replace(root, "") for ln in keep[i0:]]
-    return "\n".join(head + body)
+    out = []
+    for order, restrict, label in (("cumulative", ("symspiral/", top), "cumulative time, symspiral's functions"),
+                                   ("tottime", (top,), "own time, everything")):
+        buf = io.StringIO()
+        pstats.Stats(pr, stream=buf).sort_stats(order).print_stats(*restrict)
+        keep = [ln for ln in buf.getvalue().splitlines() if ln.strip()]
+        i0 = next(i for i, ln in enumerate(keep) if ln.strip().startswith("ncalls"))
+        head = [ln.strip() for ln in keep[:i0] if "function calls" in ln]
+        root = str(HERE.parent) + "/"
+        site = str(Path(np.__file__).resolve().parents[1]) + "/"
+        out += [f"-- by {label}"] + head + [ln.replace(root, "").replace(site, "") for ln in keep[i0:]]
+    return "\n".join(out)
 
 
 # ----------------------------------------------------------------------------- report
@@ -394,8 +398,14 @@ def report(rows, closed_rows, profiles, quick: bool) -> str:
         if "dist" in r:
             js, jl, km = r["jump"]
             L.append(f"- {r['n']} points: symspiral `clothoid` and libspiro 'c' are the same curve: largest distance "
-                     f"{r['dist']:.1e} (contour size 600 × 400); largest Δκ at the points {js:.1e} (symspiral) and "
-                     f"{jl:.1e} (libspiro), max |κ| {km:.3g}. `auto` picks {', '.join(r['fam']['auto'])} spans.")
+                     f"{r['dist']:.1e} (contour size 600 × 400), span lengths equal to {r['ds_rel']:.1e} (relative); "
+                     f"largest Δκ at the points {js:.1e} (symspiral) and {jl:.1e} (libspiro), max |κ| {km:.3g}. "
+                     f"`auto` picks {', '.join(r['fam']['auto'])} spans.")
+        else:
+            L.append(f"- {r['n']:,} points: span lengths of symspiral `clothoid` and libspiro 'c' equal to "
+                     f"{r['ds_rel']:.1e} (relative).")
+    L.append("- Loop warnings on these contours (`Spline.warnings`): " +
+             ", ".join(f"{r['n']:,}: {r['warn']['auto']} / {r['warn']['clothoid']}" for r in closed_rows) + ".")
     L += ["", "## Where symspiral's closed solve spends its time (cProfile, sorted by own time)", ""]
     for title, txt in profiles:
         L += [f"### {title}", "", "```", txt, "```", ""]

@@ -217,3 +217,21 @@ def test_closed_g2_contour_is_libspiros():
     assert np.abs(ours - xy).max() <= 1e-9 * 300
     kap_ours = np.array([[seg["kappa_a"], seg["kappa_b"]] for seg in sp.segments])
     assert np.abs(kap_ours - kap[:, [0, -1]]).max() <= 1e-9 * np.abs(kap).max()
+
+
+def test_large_closed_contour_no_spurious_loop_warning():
+    """10,000 G2 points on a closed contour: no loop reported (the arclength grid's cumulative sum may
+    end a few ulps past ``length``, which wraps to the start on a closed curve), the seam turns 2π, and —
+    where libspiro loads — the span lengths are libspiro's."""
+    n = 10000
+    rng = np.random.default_rng(1)
+    a = 2 * np.pi * (np.arange(n) + rng.uniform(-0.3, 0.3, n)) / n
+    P = np.c_[300 * np.cos(a), 200 * np.sin(a)]
+    sp = ss.from_spiro([(x, y, "c") for x, y in P], kind="clothoid")
+    assert sp.warnings == ()
+    assert abs(sp.theta[-1] - sp.theta[0] - 2 * np.pi) <= 1e-9
+    spiro = _libspiro()
+    if spiro is not None:
+        segs = spiro.run(spiro.points(P, "c" * n), n)
+        L = spiro.sample(segs, 2)[3]
+        assert np.allclose(L, sp.ds, rtol=1e-9, atol=0)
