@@ -183,7 +183,9 @@ def libspiro_measures(segs, closed: bool, num: int = 2048) -> dict:
     g2 = np.array([(j > 0 or closed) and ty[j] not in "v{}" for j in range(m)])
     jumps = [abs(kap[j - 1, -1] - kap[j, 0]) for j in range(m) if g2[j]]
     pts = np.vstack([xy[i, :-1] for i in range(m)] + [xy[-1, -1:]])
-    return dict(length=float(L.sum()), energy=energy, extrema=count_extrema(list(kap), g2, closed),
+    k0 = (float(kap[0].min()), float(kap[0].max()))  # curvature range of the first segment
+    turning = float(np.sum(ks[:, 0] + ks[:, 2] / 24))  # a segment turns by θ(½) − θ(−½) = k₀ + k₂/24
+    return dict(length=float(L.sum()), energy=energy, extrema=count_extrema(list(kap), g2, closed), turning=turning, k0=k0,
                 jump=max(jumps) if jumps else 0.0, kmax=float(np.abs(kap).max()), xy=pts)
 
 
@@ -302,7 +304,7 @@ def profile_closed(n: int, kind: str, top: int = 14) -> str:
         ss.from_spiro(cps, kind=kind)
     pr.disable()
     out = []
-    for order, restrict, label in (("cumulative", ("symspiral/", top), "cumulative time, symspiral's functions"),
+    for order, restrict, label in (("cumulative", ("symspiral/", top + 8), "cumulative time, symspiral's functions"),
                                    ("tottime", (top,), "own time, everything")):
         buf = io.StringIO()
         pstats.Stats(pr, stream=buf).sort_stats(order).print_stats(*restrict)
@@ -355,7 +357,16 @@ def report(rows, closed_rows, profiles, quick: bool) -> str:
             it = f"not exposed ({CALLTEST_ITERATIONS[k]})" if k in CALLTEST_ITERATIONS else "not exposed"
             L.append(f"| | libspiro | {fmt_t(row['t']['libspiro'])} | {it} | {lm['length']:.3f} | {lm['energy']:.5g} | "
                      f"{lm['extrema']} | {lm['jump']:.1e} | — |")
-    L += ["", "Path diagonals (bounding box of the points): " +
+    r1, r2 = (next(r for r in rows if r["path"] == k) for k in (1, 2))
+    L += ["", "symspiral's Δκ at G2 points is 0 by construction (one curvature unknown per G2 knot, shared by both "
+          "spans); libspiro's is what its Newton leaves. The large distances on paths 1 and 2 are different "
+          "curves, not errors: on path1 libspiro's first segment inflects into an S (κ from "
+          f"{r1['lib']['k0'][0]:.2g} to {r1['lib']['k0'][1]:.2g}) where symspiral's first span bows out under the cubic "
+          f"interpolant's end tangent; on path2 libspiro's last segment loops (total turning "
+          f"{r2['lib']['turning']:.2f} rad against symspiral's {r2['sym']['clothoid']['sp'].theta[-1] - r2['sym']['clothoid']['sp'].theta[0]:.2f}; "
+          f"length {r2['lib']['length']:,.0f} against {r2['sym']['clothoid']['m']['length']:,.0f}), which is why the "
+          f"distance back from libspiro's curve is {r2['sym']['clothoid']['m']['dist_back']:.0f}.", ""]
+    L += ["Path diagonals (bounding box of the points): " +
           ", ".join(f"path{r['path']} {r['size']:.0f}" for r in rows if r["path"] != "3c") + ". "
           "libspiro's own Béziers (`spiro_to_bpath`) lie within " +
           ", ".join(f"{r['bez_dev']:.2g}" for r in rows if r["path"] != "3c" and r.get("lib") is not None) +
@@ -406,7 +417,8 @@ def report(rows, closed_rows, profiles, quick: bool) -> str:
                      f"{r['ds_rel']:.1e} (relative).")
     L.append("- Loop warnings on these contours (`Spline.warnings`): " +
              ", ".join(f"{r['n']:,}: {r['warn']['auto']} / {r['warn']['clothoid']}" for r in closed_rows) + ".")
-    L += ["", "## Where symspiral's closed solve spends its time (cProfile, sorted by own time)", ""]
+    L += ["", "## Where symspiral's closed solve spends its time (cProfile, CPU time)", "",
+          "Under the profiler a call takes about 2.5× its unprofiled time; the shares are what matters.", ""]
     for title, txt in profiles:
         L += [f"### {title}", "", "```", txt, "```", ""]
     return "\n".join(L) + "\n"
