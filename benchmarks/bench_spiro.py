@@ -294,6 +294,20 @@ def bench_closed(spiro, sizes, reps_of) -> list:
     return rows
 
 
+def bench_open(spiro, n: int, reps: int) -> dict:
+    """Context: the same points as an open list ('{', 'c' …, '}'): ``from_spiro`` (which passes point
+    types, so the general route) against ``interpolate(points)`` (the compiled route) and libspiro."""
+    p = contour(n)[: n]
+    cps = [(x, y, "c") for x, y in p]
+    cps[0], cps[-1] = (*p[0], "{"), (*p[-1], "}")
+    arr = spiro.points(p)
+    fns = {"from_spiro": lambda: ss.from_spiro(cps), "interpolate": lambda: ss.interpolate(p),
+           "libspiro": lambda: spiro.solve(arr, n)}
+    t = interleaved(fns, reps)
+    a, b = ss.from_spiro(cps), ss.interpolate(p)
+    return dict(n=n, t=t, same=float(np.abs(a.ds - b.ds).max() / b.ds.max()))
+
+
 # ----------------------------------------------------------------------------- part 3
 def profile_closed(n: int, kind: str, top: int = 14) -> str:
     cps = [(x, y, "c") for x, y in contour(n)]
@@ -318,7 +332,7 @@ def profile_closed(n: int, kind: str, top: int = 14) -> str:
 
 
 # ----------------------------------------------------------------------------- report
-def report(rows, closed_rows, profiles, quick: bool) -> str:
+def report(rows, closed_rows, open_row, profiles, quick: bool) -> str:
     L = ["# Spiro point lists: symspiral `from_spiro` against libspiro", "",
          f"Machine: {machine()}; libspiro {_lib_version()} (Debian `libspiro1`), "
          "through ctypes.", "",
@@ -417,10 +431,33 @@ def report(rows, closed_rows, profiles, quick: bool) -> str:
                      f"{r['ds_rel']:.1e} (relative).")
     L.append("- Loop warnings on these contours (`Spline.warnings`): " +
              ", ".join(f"{r['n']:,}: {r['warn']['auto']} / {r['warn']['clothoid']}" for r in closed_rows) + ".")
+    t = open_row["t"]
+    L += ["", f"For comparison, the same {open_row['n']:,} points as an open list ('{{', 'c' …, '}}'): `from_spiro` "
+          f"{fmt_t(t['from_spiro'])}, `interpolate(points)` {fmt_t(t['interpolate'])} (the compiled whole solve; the same "
+          f"spline, span lengths equal to {open_row['same']:.0e}), libspiro {fmt_t(t['libspiro'])}. `from_spiro` passes "
+          "`point_types`, which the compiled route does not take, so even an open list of G2 points goes the general "
+          "way."]
     L += ["", "## Where symspiral's closed solve spends its time (cProfile, CPU time)", "",
           "Under the profiler a call takes about 2.5× its unprofiled time; the shares are what matters.", ""]
     for title, txt in profiles:
         L += [f"### {title}", "", "```", txt, "```", ""]
+    L += ["## What the profile points to", "",
+          "Newton itself is a small share at 10,000 points (one step from the periodic cubic's start, the banded "
+          "solve in C): the time goes to Python loops of one iteration per span or point around it.", "",
+          "1. `core/topology.build_typed` evaluates the piece's start cubic span by span (`curvature`, "
+          "`tangent_angles`, `span_lengths`, each a scipy spline call with its own unwrap); one call per piece "
+          "for all its knots gives the same start. The sign loop over radius-family spans (`kind=\"auto\"`) is "
+          "another per-span loop.",
+          "2. `diagnostics.span_turning` samples 65 headings a span through the full evaluator; for clothoid and "
+          "log-spiral spans the turning ∫|κ| ds has a closed form from the end values (κ linear, resp. ρ linear: "
+          "ds·|ln(ρ_b/ρ_a)/(ρ_b − ρ_a)|).",
+          "3. `spiro.spiro_arguments` checks every coordinate through `validate.real`, formatting its message "
+          "string before the check; numbers of the plain types can be taken at once, the message built only on "
+          "failure. `core/topology.parse_point_types` is a per-point loop too.",
+          "4. The compiled whole solve covers open curves only: a cyclic band solve (the band LU plus a "
+          "low-rank correction for the corner blocks) would bring closed G2 contours onto it, and an all-G2 "
+          "`point_types` with no lines could count as the default so that open Spiro lists of 'c'/'o' points "
+          "take the compiled route (the open-list timing above).", ""]
     return "\n".join(L) + "\n"
 
 
@@ -445,9 +482,11 @@ def main(argv=None):
     rows = bench_paths(spiro, 5 if a.quick else 21)
     sizes = (10, 100) if a.quick else (10, 100, 10000)
     closed_rows = bench_closed(spiro, sizes, lambda n: (3 if a.quick else 15) if n < 10000 else 5)
+    open_row = bench_open(spiro, max(sizes), 3 if a.quick else 5)
+    print("open list: " + ", ".join(f"{k} {fmt_t(v)}" for k, v in open_row["t"].items()), flush=True)
     profiles = [(f"{n:,} points, kind=\"{kind}\"", profile_closed(n, kind))
                 for n, kind in ((10, "clothoid"), (max(sizes), "clothoid"))]
-    text = report(rows, closed_rows, profiles, a.quick)
+    text = report(rows, closed_rows, open_row, profiles, a.quick)
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text(text)
     print(f"wrote {a.out}")

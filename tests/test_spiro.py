@@ -52,8 +52,7 @@ def test_call_test_paths_converge_through_the_points(k, kind):
         end = sp.position(np.array([sp.length * (1 - 1e-13)]))[0]
         assert np.hypot(*(end - P[0])) <= 1e-7 * np.abs(P).max()
     corners = [i for i, c in enumerate(c for c in cps if c[2] != "z") if c[2] == "v"]
-    if kind == "auto" and k == 0:
-        assert set(corners) <= set(sp.corners)
+    assert set(corners) <= set(sp.corners)  # 'v' points are corners (path0)
     if k == 5:  # '[' … ']' spans are straight: zero curvature along them
         for i in sp.lines:
             s = sp.s[i] + sp.ds[i] * np.linspace(0.05, 0.95, 7)
