@@ -24,9 +24,6 @@ def span_turning(spline, samples: int = _SAMPLES) -> np.ndarray:
     s = spline.s[:-1, None] + spline.ds[:, None] * t[None, :]
     # the last sample of a span is the next span's start: evaluate just inside the span
     s[:, -1] = np.nextafter(spline.s[1:], spline.s[:-1])
-    # on a closed contour arclengths past ``length`` wrap to the start, and the cumulative sum ``s`` can
-    # end a few ulps past the pairwise ``length``: keep the last span's samples on the last span
-    s = np.minimum(s, spline.length)
     head = spline.tangent_angle(s.ravel()).reshape(n, samples + 1)
     return np.abs(np.diff(head, axis=1)).sum(axis=1)
 

@@ -33,18 +33,10 @@ __all__ = ["SPIRO_TYPES", "from_spiro", "spiro_arguments"]
 SPIRO_TYPES = {"v": "corner", "c": "g2", "o": "g2", "[": "g2", "]": "g2", "{": "open", "}": "open", "z": "end"}
 
 
-def spiro_arguments(control_points: Sequence) -> tuple:
-    """``(points, options)`` for :func:`symspiral.interpolate` from a Spiro point list.
-
-    ``options`` holds ``closed``, ``point_types`` and ``lines``.  Raises
-    :class:`~symspiral.errors.InputError` naming the point for an unknown type letter, a ``[``
-    without its ``]`` (or the reverse), ``{`` or ``}`` anywhere but the ends, or a corner at an open end.
-    """
+def _read_one_by_one(cps) -> tuple:
+    """Coordinates and type letters of a Spiro list, each entry checked; the first bad one named."""
     from .validate import real
 
-    if isinstance(control_points, (str, bytes)) or not hasattr(control_points, "__iter__"):
-        raise InputError("control_points must be a sequence of (x, y, type) entries")
-    cps = list(control_points)
     xy, ty = [], []
     for i, cp in enumerate(cps):
         if isinstance(cp, (str, bytes)) or not hasattr(cp, "__len__") or len(cp) != 3:
@@ -57,39 +49,67 @@ def spiro_arguments(control_points: Sequence) -> tuple:
             if i != len(cps) - 1:
                 raise InputError(f"control point {i}: 'z' ends the list; {len(cps) - 1 - i} entries follow it")
             break
-        xy.append((real(cp[0], f"control point {i}: x"), real(cp[1], f"control point {i}: y")))
+        x, y = real(cp[0], f"control point {i}: x"), real(cp[1], f"control point {i}: y")
+        if not (np.isfinite(x) and np.isfinite(y)):
+            raise InputError(f"control point {i}: its coordinates must be finite, not ({x}, {y})")
+        xy.append((x, y))
         ty.append(t)
+    return np.asarray(xy, float).reshape(-1, 2), ty
+
+
+def spiro_arguments(control_points: Sequence) -> tuple:
+    """``(points, options)`` for :func:`symspiral.interpolate` from a Spiro point list.
+
+    ``options`` holds ``closed``, ``point_types`` and ``lines``.  Raises
+    :class:`~symspiral.errors.InputError` naming the point for an unknown type letter, a ``[``
+    without its ``]`` (or the reverse), ``{`` or ``}`` anywhere but the ends, or a corner at an open end.
+    """
+    from .validate import real_array
+
+    if isinstance(control_points, (str, bytes)) or not hasattr(control_points, "__iter__"):
+        raise InputError("control_points must be a sequence of (x, y, type) entries")
+    cps = list(control_points)
+    try:  # the usual list, read in bulk; anything odd is read again point by point for its message
+        if any(isinstance(cp, (str, bytes)) or len(cp) != 3 for cp in cps):
+            raise ValueError
+        ty = [cp[2] for cp in cps]
+        if not all(isinstance(t, str) for t in ty) or not set(ty) <= set(SPIRO_TYPES) or "z" in ty[:-1]:
+            raise ValueError
+        if ty and ty[-1] == "z":
+            cps, ty = cps[:-1], ty[:-1]
+        xy = real_array([cp[:2] for cp in cps], "control points") if cps else np.zeros((0, 2))
+        if xy.ndim != 2 or not np.all(np.isfinite(xy)):
+            raise ValueError
+    except (TypeError, ValueError, IndexError, KeyError, InputError):
+        xy, ty = _read_one_by_one(cps)
     N = len(ty)
     if N < 2:
         raise InputError(f"a Spiro list needs at least 2 points, got {N}")
     is_open = ty[0] == "{" and ty[-1] == "}"
-    for i, t in enumerate(ty):
-        if t == "{" and not (i == 0 and is_open):
+    t = np.array(ty)
+    for i in np.flatnonzero(t == "{").tolist():
+        if not (i == 0 and is_open):
             raise InputError(f"control point {i}: '{{' opens a contour, it is only the first point of a list "
                              f"that ends with '}}'")
-        if t == "}" and not (i == N - 1 and is_open):
+    for i in np.flatnonzero(t == "}").tolist():
+        if not (i == N - 1 and is_open):
             raise InputError(f"control point {i}: '}}' ends an open contour, it is only the last point of a "
                              f"list that starts with '{{'")
     closed = not is_open
     if closed and N < 3:
         raise InputError(f"a closed Spiro contour needs at least 3 points, got {N}")
-    lines = []
-    for i, t in enumerate(ty):
-        nxt = (i + 1) % N if closed else i + 1
-        prv = (i - 1) % N if closed else i - 1
-        if t == "[":
-            if nxt >= N or ty[nxt] != "]":
-                raise InputError(f"control point {i}: '[' starts a straight segment that needs its ']' at the "
-                                 f"next point")
-            lines.append(i)
-        if t == "]" and (prv < 0 or ty[prv] != "["):
-            raise InputError(f"control point {i}: ']' ends a straight segment that needs its '[' at the point before")
-    types = ["g2"] * N
-    for i, t in enumerate(ty):
-        if t == "v":
-            if not closed and i in (0, N - 1):  # unreachable for '{'…'}' lists; kept for a clear message
-                raise InputError(f"control point {i}: a corner at an open end")
-            types[i] = "corner"
+    left, right = np.flatnonzero(t == "["), np.flatnonzero(t == "]")
+    nxt, prv = (left + 1) % N if closed else left + 1, (right - 1) % N if closed else right - 1
+    bad = left[(nxt >= N) | (t[np.minimum(nxt, N - 1)] != "]")]
+    if len(bad):
+        raise InputError(f"control point {int(bad[0])}: '[' starts a straight segment that needs its ']' at the "
+                         f"next point")
+    bad = right[(prv < 0) | (t[np.maximum(prv, 0)] != "[")]
+    if len(bad):
+        raise InputError(f"control point {int(bad[0])}: ']' ends a straight segment that needs its '[' at the "
+                         f"point before")
+    lines = left.tolist()
+    types = np.where(t == "v", "corner", "g2").tolist()
     options = {"closed": closed, "point_types": types, "lines": lines}
     return np.asarray(xy, float), options
 

@@ -198,6 +198,10 @@ def interpolate_compiled(points, options: dict, tol: float, maxiter: int):
     ran but did not converge; ``(None, None)`` when it declined (or is not available)."""
     from ..codegen.whole_solve import compiled_solve
 
+    pt = options.get("point_types")
+    if isinstance(pt, (list, tuple)) and hasattr(points, "__len__") and len(pt) == len(points) and \
+            all(isinstance(t, str) and t.lower() == "g2" for t in pt):
+        options = {**options, "point_types": None}  # one G2 point each: the plain system
     opts = fast_options(options)
     if opts is None:
         return None, None

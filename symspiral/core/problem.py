@@ -217,6 +217,20 @@ def _nonempty(seq, what: str) -> bool:
     return len(seq) > 0
 
 
+def _all_g2(point_types, n_points: int) -> bool:
+    """No point types, or only ``"g2"`` ones, one per point (the plain system; given, they still stop
+    ``kind="auto"`` from inferring straight spans)."""
+    if point_types is None:
+        return True
+    if isinstance(point_types, (str, bytes, Mapping)) or not hasattr(point_types, "__len__") or \
+            len(point_types) != n_points:
+        return False  # the typed path reads mappings and names what is wrong
+    try:
+        return all(isinstance(t, str) and t.lower() == "g2" for t in point_types)
+    except TypeError:
+        return False
+
+
 def _has_straight_runs(p) -> bool:
     """Whether ``kind="auto"`` sees straight parts in open data (:func:`topology.collinear_runs`)."""
     if len(p) < 3:
@@ -519,8 +533,8 @@ def build_problem(
     frame = Frame.of(data)
     p = frame.to_frame(data)
     n = len(p) - 1
-    if closed or point_types is not None or _nonempty(lines, "lines") or \
-            (kind == "auto" and _has_straight_runs(p)):
+    if closed or not _all_g2(point_types, len(p)) or _nonempty(lines, "lines") or \
+            (kind == "auto" and point_types is None and _has_straight_runs(p)):
         return _typed(data, frame, closed=bool(closed), point_types=point_types, lines=lines, kind=kind,
                       alpha=alpha, span_kinds=span_kinds, end_tangents=end_tangents, multiplicity=multiplicity,
                       tangents=tangents, radii=radii, curvatures=curvatures, merge=merge, constraints=constraints,
