@@ -434,9 +434,8 @@ def report(rows, closed_rows, open_row, profiles, quick: bool) -> str:
     t = open_row["t"]
     L += ["", f"For comparison, the same {open_row['n']:,} points as an open list ('{{', 'c' …, '}}'): `from_spiro` "
           f"{fmt_t(t['from_spiro'])}, `interpolate(points)` {fmt_t(t['interpolate'])} (the compiled whole solve; the same "
-          f"spline, span lengths equal to {open_row['same']:.0e}), libspiro {fmt_t(t['libspiro'])}. `from_spiro` passes "
-          "`point_types`, which the compiled route does not take, so even an open list of G2 points goes the general "
-          "way."]
+          f"spline, span lengths equal to {open_row['same']:.0e}), libspiro {fmt_t(t['libspiro'])}. Both symspiral calls take the "
+          "compiled whole solve (a list of G2 points is the plain system); `from_spiro` adds reading the list."]
     L += ["", "## Where symspiral's closed solve spends its time (cProfile, CPU time)", "",
           "Under the profiler a call takes about 2.5× its unprofiled time; the shares are what matters.", ""]
     for title, txt in profiles:
