@@ -259,10 +259,10 @@ def bench_paths(spiro, reps: int) -> list:
 
 
 # ----------------------------------------------------------------------------- part 2
-def contour(n: int, seed: int = 1) -> np.ndarray:
+def contour(n: int, seed: int = 1, jitter: float = 0.3) -> np.ndarray:
     """n points on the superellipse |x/300|^2.5 + |y/200|^2.5 = 1 at jittered angles, counter-clockwise."""
     rng = np.random.default_rng(seed)
-    a = 2 * np.pi * (np.arange(n) + rng.uniform(-0.3, 0.3, n)) / n
+    a = 2 * np.pi * (np.arange(n) + rng.uniform(-jitter, jitter, n)) / n
     c, s = np.cos(a), np.sin(a)
     e = 2 / 2.5
     return np.c_[300 * np.sign(c) * np.abs(c) ** e, 200 * np.sign(s) * np.abs(s) ** e]
@@ -291,6 +291,21 @@ def bench_closed(spiro, sizes, reps_of) -> list:
             row["jump"] = (sm["jump"], lm["jump"], sm["kmax"])
         rows.append(row)
         print(f"closed {n}: " + ", ".join(f"{a} {fmt_t(b / n)}/span" for a, b in t.items()), flush=True)
+    return rows
+
+
+def bench_smooth(spiro, sizes, reps: int) -> list:
+    """Evenly spaced points of the same superellipse (no jitter): the start is close, few iterations;
+    symspiral's default kind (log spirals: the compiled closed solve) against libspiro 'c'."""
+    rows = []
+    for n in sizes:
+        p = contour(n, jitter=0.0)
+        cps = [(x, y, "c") for x, y in p]
+        arr_c = spiro.points(p, "c" * n)
+        sp = ss.from_spiro(cps)
+        t = interleaved({"auto": lambda: ss.from_spiro(cps), "libspiro c": lambda: spiro.solve(arr_c, n)}, reps)
+        rows.append(dict(n=n, t=t, it=sp.iterations))
+        print(f"smooth closed {n}: " + ", ".join(f"{a} {fmt_t(b / n)}/span" for a, b in t.items()), flush=True)
     return rows
 
 
@@ -482,10 +497,16 @@ def main(argv=None):
     sizes = (10, 100) if a.quick else (10, 100, 10000)
     closed_rows = bench_closed(spiro, sizes, lambda n: (3 if a.quick else 15) if n < 10000 else 5)
     open_row = bench_open(spiro, max(sizes), 3 if a.quick else 5)
+    smooth = bench_smooth(spiro, (1000,) if a.quick else (1000, 10000, 100000), 3 if a.quick else 5)
     print("open list: " + ", ".join(f"{k} {fmt_t(v)}" for k, v in open_row["t"].items()), flush=True)
     profiles = [(f"{n:,} points, kind=\"{kind}\"", profile_closed(n, kind))
                 for n, kind in ((10, "clothoid"), (max(sizes), "clothoid"))]
     text = report(rows, closed_rows, open_row, profiles, a.quick)
+    text += "\n## Closed contours without jitter (evenly spaced points of the superellipse)\n\n" + \
+        "| points | symspiral default kind, per span | libspiro 'c', per span | ratio | iterations |\n" + \
+        "| ---: | ---: | ---: | ---: | ---: |\n" + "".join(
+            f"| {r['n']:,} | {fmt_t(r['t']['auto'] / r['n'])} | {fmt_t(r['t']['libspiro c'] / r['n'])} | "
+            f"{r['t']['auto'] / r['t']['libspiro c']:.2f}× | {r['it']} |\n" for r in smooth)
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text(text)
     print(f"wrote {a.out}")
