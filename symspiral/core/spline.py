@@ -151,11 +151,40 @@ class Spline:
     @property
     def corners(self) -> tuple:
         """Indices into ``points`` of the corner points (where the tangent jumps); on a closed contour
-        point 0 is one when no seam row ties its two tangents."""
+        point 0 is one when the seam is a corner (:attr:`seam`)."""
         out = tuple(i for i, t in enumerate(self.tangent_multiplicity) if t == 2)
-        if self.closed and not any(c.get("kind") == "seam_tangent" for c in self.constraints):
+        if self.closed and self.seam == "corner":
             out = (0,) + out
         return out
+
+    @functools.cached_property
+    def seam(self) -> str | None:
+        """How a closed contour joins at point 0 = point n: ``"g2"``, ``"g1"`` (the curvature jumps)
+        or ``"corner"`` (the tangent jumps); None for an open spline.
+
+        From the recorded seam rows (kinds ``seam_tangent`` and ``seam_radius``/``seam_curvature``/
+        ``seam_mixed``) of a solved spline; for one without a solve record (a split, reversed or
+        associated curve) from the geometry, to 1e-9 relative."""
+        if not self.closed:
+            return None
+        kinds = {c.get("kind") for c in self.constraints}
+        if self.constraints:
+            tangent = "seam_tangent" in kinds
+            radius = bool(kinds & {"seam_radius", "seam_curvature", "seam_mixed"})
+        else:  # no solve record: from the geometry
+            ta, tb = self.span_thetas()
+            turn = float(tb[-1] - ta[0])
+            tangent = abs(turn - 2 * np.pi * round(turn / (2 * np.pi))) <= 1e-9
+            a, b = self.span_end_values()
+            from symspiral.families import curvature_mask
+
+            curv = curvature_mask(self.families)
+            with np.errstate(divide="ignore"):
+                k0 = a[0] if curv[0] else 1.0 / a[0]
+                k1 = b[-1] if curv[-1] else 1.0 / b[-1]
+                big = float(np.max(np.abs(np.where(curv, a, 1.0 / a))))
+            radius = abs(k1 - k0) <= 1e-9 * max(abs(k0), abs(k1), big, 1e-300)
+        return "corner" if not tangent else ("g2" if radius else "g1")
 
     def span_radii(self):
         """Start and end radius of each span, two arrays of shape (n,)."""
@@ -277,8 +306,9 @@ class Spline:
 
         return bounding_box(self, **options)
 
-    def split(self, s: float) -> tuple:
-        """Two splines, cut exactly at arclength ``s``: :func:`symspiral.curves.geometry.split`."""
+    def split(self, s: float):
+        """Two splines cut exactly at arclength ``s`` (a closed spline: one open spline starting at
+        ``s``): :func:`symspiral.curves.geometry.split`."""
         from symspiral.curves.geometry import split
 
         return split(self, s)

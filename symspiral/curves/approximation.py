@@ -173,7 +173,11 @@ class _Associated:
                         self._cusp_detail(s))
             for s, kn in self._zeros()
         ]
-        return tuple(cusps) + tuple(self._self_intersections())
+        return tuple(cusps) + tuple(self._gaps()) + tuple(self._self_intersections())
+
+    def _gaps(self) -> list:
+        """Where the curve jumps: none by default (an offset jumps at the original's corners)."""
+        return []
 
     def _cusp_detail(self, s: float) -> str:  # pragma: no cover - overridden
         return f"the {self.what} has a cusp at s = {s:.6g}"
@@ -199,6 +203,8 @@ class _Associated:
             idx_i = np.arange(lo, hi)[:, None]
             idx_j = np.arange(m)[None, :]
             ok = (np.abs(den) > 1e-300) & (u >= 0) & (u < 1) & (v >= 0) & (v < 1) & (idx_j > idx_i + 1)
+            if getattr(self, "closed", False):  # the last chord meets the first at the seam
+                ok &= ~((idx_i == 0) & (idx_j == m - 1))
             for i, j in zip(*np.nonzero(ok)):
                 gi = lo + i
                 hits.append((gi, j, u[i, j]))
@@ -282,17 +288,23 @@ class _Associated:
             raise InputError(f"tol must be a positive number, not {tol!r}")
         self.check()
         lo, hi = self.domain
-        edges = [lo] + self._breaks() + [hi]
+        breaks = self._breaks()
+        closed = bool(getattr(self, "closed", False))
+        edges = [lo] + breaks + [hi]
         parts, src, dmax, rmax = [], [], 0.0, 0.0
         for a, b in zip(edges[:-1], edges[1:]):
-            sp, S, d, r = _fit_piece(self, a, b, tol, max_spans, samples, coarsen)
+            sp, S, d, r = _fit_piece(self, a, b, tol, max_spans, samples, coarsen, closed and not breaks)
             parts.append(sp)
             src.append(S if not src else S[1:])
             dmax, rmax = max(dmax, d), max(rmax, r)
         whole = join_splines(parts)
+        points = whole.points
+        if closed:  # a closed curve's approximation is a closed spline (G1 at the seam when pieces meet there)
+            points = points.copy()
+            points[-1] = points[0]
         return SpiralApproximation(
-            points=whole.points, rho=whole.rho, ds=whole.ds, theta=whole.theta,
-            multiplicity=whole.multiplicity, families=whole.families,
+            points=points, rho=whole.rho, ds=whole.ds, theta=whole.theta,
+            multiplicity=whole.multiplicity, families=whole.families, closed=closed,
             tol=float(tol), max_distance=float(dmax), max_radius_deviation=float(rmax),
             source_s=np.concatenate(src),
         )
@@ -332,11 +344,17 @@ def _measure(curve: _Associated, sp: Spline, S: np.ndarray, samples: int):
     return np.maximum(d1, d2), rdev
 
 
-def _solve_through(curve: _Associated, S: np.ndarray):
-    """The G2 log-spiral spline through the exact curve's points at S, exact end tangents; or None."""
+def _solve_through(curve: _Associated, S: np.ndarray, periodic: bool = False):
+    """The G2 log-spiral spline through the exact curve's points at S, exact end tangents (``periodic``:
+    the closed G2 spline through them, S spanning the whole closed curve); or None."""
     from symspiral.core.solver import interpolate
 
     pts = curve.position(S)
+    if periodic:
+        try:
+            return interpolate(pts[:-1], closed=True)
+        except (InputError, ConvergenceError):
+            return None
     a0 = float(curve.tangent_angle(np.array([S[0]]))[0])
     a1 = float(curve.tangent_angle(np.array([np.nextafter(S[-1], S[0])]))[0])
     try:
@@ -380,12 +398,15 @@ def _remesh(S: np.ndarray, d: np.ndarray, fixed: Sequence[float], target: float,
 
 
 def _fit_piece(curve: _Associated, a: float, b: float, tol: float, max_spans: int, samples: int,
-               coarsen: bool):
-    """Adaptive G2 fit on [a, b]: refine until within tol, then re-space the nodes for fewer spans."""
+               coarsen: bool, periodic: bool = False):
+    """Adaptive G2 fit on [a, b]: refine until within tol, then re-space the nodes for fewer spans
+    (``periodic``: [a, b] is the whole of a closed curve, fitted by a closed spline)."""
     fixed = [x for x in curve._rate_breaks() if a < x < b]
 
     def solve(S):
-        sp = _solve_through(curve, S)
+        if periodic and len(S) < 4:  # a closed spline takes three points at least
+            return None
+        sp = _solve_through(curve, S, periodic)
         if sp is None:
             return None
         d, r = _measure(curve, sp, S, samples)

@@ -80,10 +80,24 @@ def evolute_components(spline: Spline, *, rtol: float = 1e-10) -> tuple:
     """The evolute as one :class:`Evolute` per connected component.
 
     The evolute is disconnected at the knots where the centre of curvature jumps (a double knot
-    with a radius jump, eqs. (4)–(5)); elsewhere see :func:`evolute`.
+    with a radius jump, eqs. (4)–(5), or a corner); elsewhere see :func:`evolute`.  A closed
+    contour is opened at its first such knot, so the component across its seam is one piece.
     """
     _require_logspiral(spline, "evolute")
     gaps = _gaps(spline, rtol)[0]
+    if getattr(spline, "closed", False) and gaps:  # a closed contour: open it at its first gap
+        from .geometry import split
+
+        g0 = gaps[0]
+        opened = split(spline, float(spline.s[g0]))
+        n = spline.n_spans
+        gaps = _gaps(opened, rtol)[0]
+        cuts = [0] + gaps + [n]
+        return tuple(
+            _evolute_connected(sub_spline(opened, a, b) if (a, b) != (0, n) else opened, rtol, (a + g0) % n,
+                               float(spline.s[(a + g0) % n]))
+            for a, b in zip(cuts[:-1], cuts[1:])
+        )
     cuts = [0] + gaps + [spline.n_spans]
     return tuple(
         _evolute_connected(sub_spline(spline, a, b) if (a, b) != (0, spline.n_spans) else spline, rtol, a,
@@ -111,7 +125,9 @@ def evolute(spline: Spline, *, rtol: float = 1e-10) -> Evolute:
     Returns
     -------
     Evolute
-        A :class:`Spline` with its :attr:`~Evolute.singularities` (cusps, corners).
+        A :class:`Spline` with its :attr:`~Evolute.singularities` (cusps, corners); closed
+        (``closed=True``, last point the first) when the spline is a closed contour whose centre of
+        curvature is continuous across the seam (a G2 seam).
 
     Raises
     ------
@@ -134,7 +150,7 @@ def evolute(spline: Spline, *, rtol: float = 1e-10) -> Evolute:
         i = gaps[0]
         raise InputError(
             f"the evolute is disconnected at point {i}: the centre of curvature jumps there (the radius "
-            f"jumps at that double knot); use evolute_components(spline) for its pieces"
+            f"jumps at that double knot, or the tangent at a corner); use evolute_components(spline) for its pieces"
         )
     return _evolute_connected(spline, rtol, 0, 0.0)
 
@@ -154,7 +170,8 @@ def _evolute_connected(spline: Spline, rtol: float, knot_offset: int, s_offset: 
     if len(keep) == 0:
         c = e0[0]
         raise InputError(
-            f"every span is a circular arc: the evolute is the single point ({c[0]:.6g}, {c[1]:.6g})"
+            f"every span is a circular arc: the evolute collapses to the single point ({c[0]:.6g}, {c[1]:.6g}), "
+            f"the centre of the circle"
         )
     sg = np.sign(k[keep])
     ak = np.abs(k[keep])
@@ -166,6 +183,9 @@ def _evolute_connected(spline: Spline, rtol: float, knot_offset: int, s_offset: 
 
     pts = np.vstack([e0[keep], e1[keep[-1]][None, :]])
     theta = np.concatenate([head0, [head1[-1]]])
+    # a closed contour whose centre of curvature is continuous across the seam has a closed evolute
+    closed = bool(getattr(spline, "closed", False)) and \
+        float(np.hypot(*(e0[0] - e1[-1]))) <= rtol * _scale(spline)
     rho = [rho_a[0]]
     mult = [1]
     sing = []
@@ -199,6 +219,19 @@ def _evolute_connected(spline: Spline, rtol: float, knot_offset: int, s_offset: 
             mult.append(2)
     rho.append(rho_b[-1])
     mult.append(1)
+    if closed:
+        pts[-1] = pts[0]
+        i, i2 = keep[-1], keep[0]
+        if i2 > 0 or i < n - 1:  # circular spans about the seam: the evolute turns at their centre
+            sing.append(Singularity(
+                "corner", float(orig_s[0]), tuple(map(float, pts[0])), knot_offset,
+                "circular arcs about the seam of the closed contour: their evolute is one point, where "
+                "the evolute's heading jumps"))
+        elif sg[-1] != sg[0]:
+            sing.append(Singularity(
+                "cusp", float(orig_s[0]), tuple(map(float, pts[0])), knot_offset,
+                f"the radius of curvature has an extremum at the seam (point 0, rho = {ra[0]:.6g}): the "
+                f"evolute has a cusp there"))
 
     sigma_knots = np.concatenate([[0.0], np.cumsum(np.where(flat, 0.0, np.abs(drho)))])
     source_s = np.concatenate([orig_s[keep], [orig_s[keep[-1] + 1]]])
@@ -209,6 +242,7 @@ def _evolute_connected(spline: Spline, rtol: float, knot_offset: int, s_offset: 
         theta=theta,
         multiplicity=tuple(mult),
         families=("logspiral",) * len(keep),
+        closed=closed,
         singularities=tuple(sing),
         source_s=source_s,
         source_sigma=sigma_knots,

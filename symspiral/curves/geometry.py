@@ -65,6 +65,7 @@ class _Curve:
 
     evaluate: Callable
     breaks: np.ndarray
+    period: float | None = None  # a closed curve: the parameter wraps around by this much
 
     @property
     def domain(self) -> tuple:
@@ -82,14 +83,16 @@ def as_curve(curve) -> _Curve:
             x, y, th, _, k = curve._eval(np.asarray(u, float), with_curvature=True)
             return np.stack([x, y], axis=-1), th, k, np.ones_like(th)
 
-        return _Curve(ev, np.asarray(curve.s, float))
+        return _Curve(ev, np.asarray(curve.s, float), curve.length if curve.closed else None)
     state = getattr(curve, "state", None)
     if state is not None and hasattr(curve, "spline"):
         def ev_state(u):
             p, th, r, v = state(np.asarray(u, float))
             return p, th, safe_curvature(r), v
 
-        return _Curve(ev_state, np.asarray(curve.spline.s, float))
+        base = curve.spline
+        return _Curve(ev_state, np.asarray(base.s, float),
+                      base.length if getattr(base, "closed", False) else None)
     if hasattr(curve, "hodograph") and hasattr(curve, "curvature"):
         def ev_ph(u):
             u = np.asarray(u, float)
@@ -142,7 +145,8 @@ def project(curve, q, *, samples: int = 16, max_turn: float = np.pi / 16, iterat
     Returns
     -------
     u : ndarray, shape (m,) (or a float for one point)
-        Parameter of the nearest point (arclength for a spline).
+        Parameter of the nearest point (arclength for a spline; in [0, length) on a closed
+        spline, whose seam the search crosses).
     distance : ndarray, shape (m,) (or a float)
 
     Examples
@@ -171,13 +175,19 @@ def project(curve, q, *, samples: int = 16, max_turn: float = np.pi / 16, iterat
     for r0 in range(0, len(q), rows):
         qb = q[r0 : r0 + rows]
         D = np.hypot(qb[:, None, 0] - P[None, :, 0], qb[:, None, 1] - P[None, :, 1])
-        left = np.concatenate([np.full((len(qb), 1), np.inf), D[:, :-1]], axis=1)
-        right = np.concatenate([D[:, 1:], np.full((len(qb), 1), np.inf)], axis=1)
+        # a closed curve: the samples at 0 and at its length are one point, neighbours across the seam
+        edge_l = D[:, N - 2 : N - 1] if c.period else np.full((len(qb), 1), np.inf)
+        edge_r = D[:, 1:2] if c.period else np.full((len(qb), 1), np.inf)
+        left = np.concatenate([edge_l, D[:, :-1]], axis=1)
+        right = np.concatenate([D[:, 1:], edge_r], axis=1)
         dmin = D.min(axis=1, keepdims=True)
         cand = (D <= left) & (D <= right) & (D - reach[None] <= dmin)
         qi, j = np.nonzero(cand)
         lo = u[np.maximum(j - 1, 0)]
         hi = u[np.minimum(j + 1, N - 1)]
+        if c.period:  # the search brackets reach across the seam (the evaluation wraps)
+            lo = np.where(j == 0, u[N - 2] - c.period, lo)
+            hi = np.where(j == N - 1, c.period + u[1], hi)
         uu, dd = _newton_project(c.evaluate, qb[qi], u[j], lo, hi, iterations=iterations)
         worse = ~(dd <= D[qi, j])  # never worse than the sample it started from
         uu = np.where(worse, u[j], uu)
@@ -186,6 +196,9 @@ def project(curve, q, *, samples: int = 16, max_turn: float = np.pi / 16, iterat
         first = order[np.r_[True, qi[order][1:] != qi[order][:-1]]]
         best_u[r0 + qi[first]] = uu[first]
         best_d[r0 + qi[first]] = dd[first]
+    if c.period:  # one parameter per point of a closed curve: [0, length)
+        best_u = np.mod(best_u, c.period)
+        best_u = np.where(best_u >= c.period, 0.0, best_u)
     if single:
         return float(best_u[0]), float(best_d[0])
     return best_u, best_d
@@ -277,31 +290,125 @@ def _end_values(sp):
     return rho[ia], rho[ib], kap[ia], kap[ib]
 
 
-def _build(template, points, theta, ds, families, rho_a, rho_b, kap_a, kap_b, multiplicity, free_points=()):
-    """A plain :class:`Spline` from per-span values (no solve record: it was not solved)."""
-    from symspiral.core.constraints import Layout
-    from symspiral.core.spline import Spline
+class _Spans:
+    """A spline as per-span data, for exact cutting, reordering and mapping: start points, start
+    and end headings, arclengths, families, end radii and curvatures, and per point the radius
+    multiplicity, tangent multiplicity (2 at a corner) and whether it is a free point."""
 
-    mult = tuple(int(m) for m in multiplicity)
-    lay = Layout(mult)
-    ia, ib = lay.span_radii()
-    rho = np.empty(lay.K + 1)
-    kap = np.empty(lay.K + 1)
-    rho[ib], kap[ib] = rho_b, kap_b
-    rho[ia], kap[ia] = rho_a, kap_a  # at a single knot the span leaving it wins (equal to round-off)
-    from symspiral.families import curvature_mask
+    def __init__(self, p, ta, te, ds, fam, ra, rb, ka, kb, mult, tm, free, line, closed=False):
+        self.p, self.ta, self.te, self.ds = np.asarray(p, float), np.asarray(ta, float), np.asarray(te, float), \
+            np.asarray(ds, float)
+        self.fam = tuple(fam)
+        self.ra, self.rb, self.ka, self.kb = (np.asarray(v, float) for v in (ra, rb, ka, kb))
+        self.mult, self.tm = np.asarray(mult, int), np.asarray(tm, int)
+        self.free, self.line = np.asarray(free, bool), np.asarray(line, bool)
+        self.closed = bool(closed)
 
-    keep_kappa = template.kappa is not None or bool(np.any(curvature_mask(families)))
-    return Spline(
-        points=np.asarray(points, float),
-        rho=rho,
-        ds=np.asarray(ds, float),
-        theta=np.asarray(theta, float),
-        multiplicity=mult,
-        families=tuple(families),
-        kappa=kap if keep_kappa else None,
-        free_points=tuple(int(p) for p in free_points),
-    )
+    @property
+    def n(self) -> int:
+        return len(self.ds)
+
+    @classmethod
+    def of(cls, sp) -> "_Spans":
+        n = sp.n_spans
+        ra, rb, ka, kb = _end_values(sp)
+        ta = np.asarray(sp.span_thetas()[0], float)
+        te = ta + _span_states(sp, np.arange(n), np.ones(n))["heading"]  # heading arriving at each span's end
+        tm = np.asarray(sp.tangent_multiplicity or (1,) * (n + 1), int)
+        free = np.zeros(n + 1, bool)
+        free[list(sp.free_points)] = True
+        line = np.zeros(n, bool)
+        line[list(sp.lines)] = True
+        out = cls(sp.points, ta, te, sp.ds, sp.families, ra, rb, ka, kb, sp.multiplicity, tm, free, line,
+                  sp.closed)
+        out.seam = sp.seam if sp.closed else None
+        return out
+
+    def cut(self, sp, i: int, t: float) -> "_Spans":
+        """Span ``i`` cut at fraction ``t`` (0 < t < 1) into two spans of its family (a simple knot)."""
+        st = _span_states(sp, np.array([i]), np.array([t]))
+        c, sn = np.cos(self.ta[i]), np.sin(self.ta[i])
+        pt = self.p[i] + np.array([c * st["x"][0] - sn * st["y"][0], sn * st["x"][0] + c * st["y"][0]])
+        th = self.ta[i] + st["heading"][0]
+        rc, kc = st["radius"][0], st["curvature"][0]
+        L = self.ds[i]
+        out = _Spans(np.insert(self.p, i + 1, pt, axis=0), np.insert(self.ta, i + 1, th), np.insert(self.te, i, th),
+                     np.r_[self.ds[:i], t * L, (1 - t) * L, self.ds[i + 1:]],
+                     self.fam[: i + 1] + self.fam[i:], np.insert(self.ra, i + 1, rc), np.insert(self.rb, i, rc),
+                     np.insert(self.ka, i + 1, kc), np.insert(self.kb, i, kc), np.insert(self.mult, i + 1, 1),
+                     np.insert(self.tm, i + 1, 1), np.insert(self.free, i + 1, False),
+                     np.insert(self.line, i, self.line[i]), self.closed)
+        out.seam = getattr(self, "seam", None)
+        return out
+
+    def take(self, a: int, b: int) -> "_Spans":
+        """Spans a … b−1 as an open curve."""
+        mult, tm = self.mult[a : b + 1].copy(), self.tm[a : b + 1].copy()
+        mult[[0, -1]] = tm[[0, -1]] = 1
+        free = self.free[a : b + 1].copy()
+        free[[0, -1]] = False
+        return _Spans(self.p[a : b + 1], self.ta[a:b], self.te[a:b], self.ds[a:b], self.fam[a:b], self.ra[a:b],
+                      self.rb[a:b], self.ka[a:b], self.kb[a:b], mult, tm, free, self.line[a:b])
+
+    def rotated(self, k: int) -> "_Spans":
+        """A closed curve opened at point ``k``: spans k … n−1, then 0 … k−1 (headings continued
+        by the turning of the contour), joined at the seam as the seam was."""
+        n = self.n
+        if k % n == 0:
+            return self.take(0, n)
+        order = np.r_[np.arange(k, n), np.arange(k)]
+        turn = 2 * np.pi * np.round((self.te[n - 1] - self.ta[0]) / (2 * np.pi))
+        shift = np.where(order < k, turn, 0.0)
+        seam = getattr(self, "seam", "g2")
+        mult = np.r_[1, self.mult[k + 1 : n], 2 if seam in ("g1", "corner") else 1, self.mult[1:k], 1]
+        tm = np.r_[1, self.tm[k + 1 : n], 2 if seam == "corner" else 1, self.tm[1:k], 1]
+        free = np.r_[False, self.free[k + 1 : n], False, self.free[1:k], False]
+        p = np.vstack([self.p[k:n], self.p[:k], self.p[k : k + 1]])
+        return _Spans(p, self.ta[order] + shift, self.te[order] + shift, self.ds[order],
+                      tuple(self.fam[j] for j in order), self.ra[order], self.rb[order], self.ka[order],
+                      self.kb[order], mult, tm, free, self.line[order])
+
+    def reversed(self) -> "_Spans":
+        out = _Spans(self.p[::-1], self.te[::-1] + np.pi, self.ta[::-1] + np.pi, self.ds[::-1], self.fam[::-1],
+                     -self.rb[::-1], -self.ra[::-1], -self.kb[::-1], -self.ka[::-1], self.mult[::-1], self.tm[::-1],
+                     self.free[::-1], self.line[::-1], self.closed)
+        out.seam = getattr(self, "seam", None)
+        return out
+
+    def theta(self) -> np.ndarray:
+        """The Spline's tangent angles: one per point, two (arriving, leaving) at a corner."""
+        n = self.n
+        out = [self.ta[0]]
+        for j in range(1, n):
+            if self.tm[j] == 2:
+                out.append(self.te[j - 1])
+            out.append(self.ta[j])
+        out.append(self.te[n - 1])
+        return np.asarray(out, float)
+
+    def spline(self, template):
+        """A plain :class:`Spline` (no solve record: it was not solved)."""
+        from symspiral.core.constraints import Layout
+        from symspiral.core.spline import Spline
+        from symspiral.families import curvature_mask
+
+        mult = tuple(int(m) for m in self.mult)
+        lay = Layout(mult)
+        ia, ib = lay.span_radii()
+        rho = np.empty(lay.K + 1)
+        kap = np.empty(lay.K + 1)
+        rho[ib], kap[ib] = self.rb, self.kb
+        rho[ia], kap[ia] = self.ra, self.ka  # at a single knot the span leaving it wins (equal to round-off)
+        keep_kappa = template.kappa is not None or bool(np.any(curvature_mask(self.fam)))
+        tm = tuple(int(t) for t in self.tm)
+        p = self.p.copy()
+        if self.closed:
+            p[-1] = p[0]
+        return Spline(points=p, rho=rho, ds=self.ds.copy(), theta=self.theta(), multiplicity=mult,
+                      families=self.fam, kappa=kap if keep_kappa else None,
+                      free_points=tuple(int(i) for i in np.flatnonzero(self.free)),
+                      tangent_multiplicity=tm if any(t == 2 for t in tm) else (), closed=self.closed,
+                      lines=tuple(int(i) for i in np.flatnonzero(self.line)))
 
 
 @functools.lru_cache(maxsize=None)
@@ -359,86 +466,60 @@ def _spans_at(sp, s):
 
 
 def split(spline, s: float):
-    """The spline cut at arclength ``s`` into two splines, exactly.
+    """The spline cut at arclength ``s``, exactly.
 
     The span holding ``s`` becomes two spans of its family, with the end value there given by the
     family's profile (log spiral: ρ linear; clothoid: κ linear; log-aesthetic: ρ^α linear).  At a
-    knot the cut is at that knot.  The halves carry no solve record.
+    knot the cut is at that knot.  Corners, double knots and straight spans keep their type.  The
+    pieces carry no solve record.
+
+    An open spline is cut into two; a **closed** spline is opened at ``s`` into one open spline
+    that starts and ends there, its old seam (point 0) an inner point of the seam's type.
 
     Returns
     -------
-    (Spline, Spline)
-        ``first.position(u) == spline.position(u)`` and ``second.position(u) == spline.position(s + u)``.
+    (Spline, Spline) or Spline
+        Open: ``first.position(u) == spline.position(u)`` and ``second.position(u) == spline.position(s + u)``.
+        Closed (``0 <= s < length``): ``opened.position(u) == spline.position(s + u)`` for u in [0, length].
     """
     _require_spline(spline, "split")
     s = float(s)
     L = spline.length
-    if not (0.0 < s < L):
-        raise InputError(f"split at s = {s!r}: give an arclength strictly between 0 and the length {L:.6g}")
     sp = spline
+    if sp.closed:
+        if not (0.0 <= s < L):
+            raise InputError(f"split of a closed spline at s = {s!r}: give an arclength in [0, {L:.6g})")
+    elif not (0.0 < s < L):
+        raise InputError(f"split at s = {s!r}: give an arclength strictly between 0 and the length {L:.6g}")
     knots = sp.s
-    ra, rb, ka, kb = _end_values(sp)
-    pts = np.asarray(sp.points, float)
-    ends = _span_states(sp, np.arange(sp.n_spans), np.ones(sp.n_spans))
-    th_end = sp.theta[:-1] + ends["heading"]  # heading arriving at each span's end
+    spans = _Spans.of(sp)
     j = int(np.argmin(np.abs(knots - s)))
-    mult = list(sp.multiplicity)
-    free = list(sp.free_points)
-    if abs(knots[j] - s) <= 1e-13 * L and 0 < j < sp.n_spans:  # cut at a knot: no new span
-        a1 = (ra[:j], rb[:j], ka[:j], kb[:j])
-        a2 = (ra[j:], rb[j:], ka[j:], kb[j:])
-        ds1, ds2 = sp.ds[:j], sp.ds[j:]
-        fam1, fam2 = sp.families[:j], sp.families[j:]
-        p1, p2 = pts[: j + 1], pts[j:]
-        th1 = np.r_[sp.theta[:j], th_end[j - 1]]
-        th2 = sp.theta[j:]
-        m1, m2 = mult[:j] + [1], [1] + mult[j + 1:]
-        f1 = [p for p in free if p < j]
-        f2 = [p - j for p in free if p > j]
+    n = sp.n_spans
+    if abs(knots[j] - s) <= 1e-13 * L and (0 < j < n or (sp.closed and j == 0)):  # at a knot: no new span
+        k = j
     else:
         _require(sp, "split", "split")
         i, t = _spans_at(sp, s)
-        st = _span_states(sp, np.array([i]), np.array([t]))
-        c, sn = np.cos(sp.theta[i]), np.sin(sp.theta[i])
-        cut_pt = pts[i] + np.array([c * st["x"][0] - sn * st["y"][0], sn * st["x"][0] + c * st["y"][0]])
-        cut_th = sp.theta[i] + st["heading"][0]
-        rc, kc = st["radius"][0], st["curvature"][0]
-        a1 = (ra[: i + 1], np.r_[rb[:i], rc], ka[: i + 1], np.r_[kb[:i], kc])
-        a2 = (np.r_[rc, ra[i + 1:]], rb[i:], np.r_[kc, ka[i + 1:]], kb[i:])
-        ds1 = np.r_[sp.ds[:i], s - knots[i]]
-        ds2 = np.r_[knots[i + 1] - s, sp.ds[i + 1:]]
-        fam1, fam2 = sp.families[: i + 1], sp.families[i:]
-        p1 = np.vstack([pts[: i + 1], cut_pt])
-        p2 = np.vstack([cut_pt, pts[i + 1:]])
-        th1 = np.r_[sp.theta[: i + 1], cut_th]
-        th2 = np.r_[cut_th, sp.theta[i + 1:]]
-        m1, m2 = mult[: i + 1] + [1], [1] + mult[i + 1:]
-        f1 = [p for p in free if p <= i]
-        f2 = [p - i for p in free if p > i]
-    m1[0] = m2[-1] = 1
-    first = _build(sp, p1, th1, ds1, fam1, *a1, m1, f1)
-    second = _build(sp, p2, th2, ds2, fam2, *a2, m2, f2)
-    return first, second
+        spans = spans.cut(sp, i, t)
+        k = i + 1
+    if sp.closed:
+        return spans.rotated(k).spline(sp)
+    return spans.take(0, k).spline(sp), spans.take(k, spans.n).spline(sp)
 
 
 def reverse(spline):
     """The same curve run backwards, exactly: ``r.position(L - s) == spline.position(s)``.
 
     Span i becomes span n−1−i of the same family with end values (−b, −a): the radius (curvature)
-    changes sign because a left turn becomes a right turn.  Headings are θ + π.
+    changes sign because a left turn becomes a right turn.  Headings are θ + π.  Corners, double
+    knots, straight spans and ``closed`` are kept (a closed contour keeps its seam at point 0).
     """
     _require_spline(spline, "reverse")
     sp = spline
     _require(sp, "reverse", "reverse")
     _require(sp, "mirror", "reverse")
-    n = sp.n_spans
-    ra, rb, ka, kb = _end_values(sp)
-    ends = _span_states(sp, np.arange(n), np.ones(n))
-    th_end = sp.theta[:-1] + ends["heading"]
-    theta = np.r_[th_end[::-1], sp.theta[0]] + np.pi
-    return _build(sp, sp.points[::-1], theta, sp.ds[::-1], sp.families[::-1],
-                  -rb[::-1], -ra[::-1], -kb[::-1], -ka[::-1], sp.multiplicity[::-1],
-                  [n - p for p in sp.free_points])
+    return _Spans.of(sp).reversed().spline(sp)
+
 
 
 def _similarity(matrix):
@@ -469,6 +550,7 @@ def transformed(spline, matrix):
     A similarity scales lengths by λ and maps log spirals, clothoids and log-aesthetic curves onto
     themselves: arclengths and radii scale by λ, curvatures by 1/λ; a reflection reverses the sign of
     the curvature and maps headings θ to φ − θ.  Any other affine map raises :class:`InputError`.
+    Corners, straight spans and ``closed`` are kept.
     """
     _require_spline(spline, "transformed")
     sp = spline
@@ -476,16 +558,18 @@ def transformed(spline, matrix):
     _require(sp, "scale", "transformed")
     if mirror:
         _require(sp, "mirror", "a reflection")
-    ra, rb, ka, kb = _end_values(sp)
-    pts = sp.points @ A.T + t
+    g = _Spans.of(sp)
     sign = -1.0 if mirror else 1.0
     if mirror:
         phi = np.arctan2(A[1, 0], A[0, 0])  # A = λ R(φ) diag(1, −1)
-        theta = phi - sp.theta
+        ta, te = phi - g.ta, phi - g.te
     else:
-        theta = sp.theta + np.arctan2(A[1, 0], A[0, 0])
-    return _build(sp, pts, theta, lam * sp.ds, sp.families, sign * lam * ra, sign * lam * rb,
-                  sign * ka / lam, sign * kb / lam, sp.multiplicity, sp.free_points)
+        rot = np.arctan2(A[1, 0], A[0, 0])
+        ta, te = g.ta + rot, g.te + rot
+    out = _Spans(sp.points @ A.T + t, ta, te, lam * g.ds, g.fam, sign * lam * g.ra, sign * lam * g.rb,
+                 sign * g.ka / lam, sign * g.kb / lam, g.mult, g.tm, g.free, g.line, g.closed)
+    return out.spline(sp)
+
 
 
 # ------------------------------------------------------------------------------------ derivatives

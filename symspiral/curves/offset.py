@@ -34,6 +34,16 @@ class Offset(_Associated):
     w: float
     what = "offset"
 
+    @property
+    def closed(self) -> bool:
+        """The offset of a closed contour without corners is closed (at a corner it has a gap)."""
+        return bool(getattr(self.spline, "closed", False)) and not self.spline.corners
+
+    @property
+    def lines(self) -> tuple:
+        """The straight spans (the offset of a straight span is a straight segment)."""
+        return tuple(getattr(self.spline, "lines", ()))
+
     def _terms(self, s):
         s = np.asarray(s, float)
         p, th, rho = self._base(s)
@@ -56,6 +66,24 @@ class Offset(_Associated):
         k = (rb - ra) / sp.ds
         jump = np.abs(np.diff(k)) > 1e-10 + 1e-9 * np.maximum(np.abs(k[1:]), np.abs(k[:-1]))
         return [float(x) for x in sp.s[1:-1][jump]]
+
+    def _gaps(self) -> list:
+        from .pieces import Singularity
+
+        sp = self.spline
+        if self.w == 0 or not sp.corners:
+            return []
+        out = []
+        ta, tb = sp.span_thetas()
+        for c in sp.corners:
+            before, after = (tb[c - 1] if c > 0 else tb[-1]), ta[c % sp.n_spans]
+            p = sp.points[c]
+            out.append(Singularity(
+                "gap", float(sp.s[c]), tuple(map(float, p)), int(c),
+                f"the offset w = {self.w:.6g} has a gap at the corner point {c} ({p[0]:.6g}, {p[1]:.6g}): the "
+                f"normals either side differ by {float(after - before):.6g} rad; offset the pieces between "
+                f"corners (split the spline there) and join them as the drawing needs"))
+        return out
 
     def _cusp_detail(self, s: float) -> str:
         r = float(self.spline.radius(np.array([s]))[0])

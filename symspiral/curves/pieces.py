@@ -47,23 +47,16 @@ def _scale(spline: Spline) -> float:
 
 
 def sub_spline(spline: Spline, i0: int, i1: int) -> Spline:
-    """Spans ``i0 … i1−1`` of ``spline`` as a spline of their own (end heading re-evaluated)."""
+    """Spans ``i0 … i1−1`` of ``spline`` as an open spline of their own (end heading re-evaluated;
+    corners, double knots and straight spans inside kept)."""
+    from .geometry import _Spans
+
     if not 0 <= i0 < i1 <= spline.n_spans:
         raise InputError(f"no spans {i0}..{i1 - 1}: the spline has spans 0..{spline.n_spans - 1}")
-    k = spline.layout.k
-    theta = spline.theta[i0 : i1 + 1].copy()
-    theta[-1] = float(spline.tangent_angle(_inside(spline, i1 - 1, 1.0)))
-    pts = spline.points[i0 : i1 + 1].copy()
-    pts[-1] = spline.position(_inside(spline, i1 - 1, 1.0))
-    mult = (1,) + tuple(spline.multiplicity[i0 + 1 : i1]) + (1,)
-    return Spline(
-        points=pts,
-        rho=spline.rho[k[i0] : k[i1 - 1] + 2].copy(),
-        ds=spline.ds[i0:i1].copy(),
-        theta=theta,
-        multiplicity=mult,
-        families=tuple(spline.families[i0:i1]),
-    )
+    out = _Spans.of(spline).take(i0, i1)
+    out.p = out.p.copy()
+    out.p[-1] = spline.position(_inside(spline, i1 - 1, 1.0))
+    return out.spline(spline)
 
 
 def join_splines(parts: Sequence[Spline]) -> Spline:

@@ -5,7 +5,9 @@
 * **DXF** — one ``SPLINE`` entity per curve, a *rational* cubic B-spline (NURBS) written by
   ``ezdxf``: the rational cubic Bézier pieces of :func:`symspiral.export.rational.rational_approximation`
   joined with triple interior knots (C0 in the knot vector, G1/G2 in the geometry), the knot values
-  the source's parameter (arclength for a spline) at the piece ends.
+  the source's parameter (arclength for a spline) at the piece ends.  A closed contour is one
+  entity with the closed flag (its last control point its first); a straight span is a piece
+  whose control points lie on the segment (weights 1), a corner a join where the tangent jumps.
 * **JSON** — the spline itself (``"format": "symspiral.spline/1"``), exact.
 
 Every approximate format reports what it achieved: the functions return the text and the
@@ -36,7 +38,8 @@ def to_svg(curve, tol: float = 1e-6, *, stroke: str = "black", points: bool = Tr
     """SVG text of ``curve`` as polynomial cubics within ``tol``, and the approximation used.
 
     The path is in the curve's own coordinates (y up) inside a ``scale(1,-1)`` group; the data
-    points of a spline are drawn as small circles when ``points`` is true.
+    points of a spline are drawn as small circles when ``points`` is true.  A straight span is an
+    ``L`` segment; a closed curve is one path closed by ``Z``.
     """
     import re
 
@@ -45,9 +48,14 @@ def to_svg(curve, tol: float = 1e-6, *, stroke: str = "black", points: bool = Tr
     approx = cubic_approximation(curve, tol)
     cp = approx.control_points
     d = [f"M {_num(cp[0, 0])} {_num(cp[0, 1])}"]
-    for j in range(len(approx.pieces)):
+    for j, piece in enumerate(approx.pieces):
+        if piece.line:  # a straight span: one line segment
+            d.append(f"L {_num(cp[3 * j + 3, 0])} {_num(cp[3 * j + 3, 1])}")
+            continue
         c = cp[3 * j + 1 : 3 * j + 4]
         d.append("C " + " ".join(f"{_num(x)} {_num(y)}" for x, y in c))
+    if approx.closed:
+        d.append("Z")
     lo, hi = cp.min(axis=0), cp.max(axis=0)
     size = float(max(hi - lo)) or 1.0
     pad = 0.05 * size
@@ -87,8 +95,11 @@ def dxf_document(curve, tol: float = 1e-6, *, layer: str = "SPIRAL"):
     doc = ezdxf.new("R2010")
     doc.layers.add(layer)
     msp = doc.modelspace()
-    msp.add_rational_spline([(float(x), float(y), 0.0) for x, y in cp], [float(w) for w in approx.weights],
-                            degree=3, knots=[float(k) for k in knots], dxfattribs={"layer": layer})
+    entity = msp.add_rational_spline([(float(x), float(y), 0.0) for x, y in cp],
+                                     [float(w) for w in approx.weights], degree=3,
+                                     knots=[float(k) for k in knots], dxfattribs={"layer": layer})
+    if approx.closed:  # a closed contour: the end control point is the start one, flagged closed
+        entity.closed = True
     return doc, approx
 
 

@@ -23,8 +23,11 @@ to rounding; for a spiral the error of this G2 Hermite scheme falls like h^6 wit
 length h.  A piece whose densely measured distance exceeds the tolerance is split at its middle
 (in the source parameter).  Where the two curvature equations have no admissible solution the
 piece falls back to G1 (circle arms α = β) and is split further.  Joins inside a source span are
-G2 (position, tangent and curvature are the curve's); at a double knot G1; at an evolute's cusp
-the tangent reverses, as the curve's does.
+G2 (position, tangent and curvature are the curve's); at a double knot G1; at a corner and at an
+evolute's cusp the tangent jumps or reverses, as the curve's does.  A straight span is one line
+piece (control points at thirds of the chord, weights 1).  A closed curve (a closed
+:class:`~symspiral.core.spline.Spline`, or the offset of one) ends exactly at its start
+(``closed=True`` on the result, the seam's join listed last).
 
 The curve may be any :class:`~symspiral.core.spline.Spline` (any family: only ``position``,
 ``tangent_angle`` and ``radius`` are used) or an exact associated curve of
@@ -69,6 +72,7 @@ class RationalCubic:
     s1: float
     span: int
     g2: bool = True
+    line: bool = False  # a straight piece (its control points collinear): drawn as a line segment
 
     def _parts(self, t):
         t = np.asarray(t, float)[..., None]
@@ -124,7 +128,9 @@ class BezierApproximation:
         The same relative to |ρ_curve| (|κ_Bézier/κ_curve − 1| where the curve is straight).
     joins : tuple of str
         Continuity at each interior join: ``"G2"``, ``"G1"``, ``"cusp"`` (tangent reversal) or
-        ``"corner"``.
+        ``"corner"``; for a closed curve the seam's join (last piece to first) is the last entry.
+    closed : bool
+        The curve is a closed contour: the last piece ends exactly at the first piece's start.
     """
 
     pieces: tuple
@@ -134,6 +140,7 @@ class BezierApproximation:
     max_radius_deviation: float
     max_radius_deviation_rel: float
     joins: tuple
+    closed: bool = False
 
     @property
     def control_points(self) -> np.ndarray:
@@ -344,6 +351,8 @@ def bezier_approximation(curve, tol: float = 1e-6, *, rational: bool = True, sam
                 done[(a, b)] = (piece, d, dr, rel)
         work = nxt
     keys = sorted(done)
+    closed = bool(getattr(curve, "closed", False))
+    straight = {int(i) for i in (getattr(curve, "lines", ()) or ())}
     pieces = []
     dmax = rmax = relmax = 0.0
     for key in keys:
@@ -352,10 +361,23 @@ def bezier_approximation(curve, tol: float = 1e-6, *, rational: bool = True, sam
             cp = piece.control_points.copy()
             cp[0] = pieces[-1].control_points[3]
             piece = RationalCubic(cp, piece.weights, piece.s0, piece.s1, piece.span, piece.g2)
+        if piece.span in straight:  # a straight span: its cubic is a line segment (thirds of the chord)
+            a_, b_ = piece.control_points[0], piece.control_points[3]
+            cp = np.array([a_, a_ + (b_ - a_) / 3.0, b_ - (b_ - a_) / 3.0, b_])
+            piece = RationalCubic(cp, np.ones(4), piece.s0, piece.s1, piece.span, True, True)
         pieces.append(piece)
         dmax, rmax, relmax = max(dmax, d), max(rmax, dr), max(relmax, rel)
-    joins = tuple(_join_kind(p, q) for p, q in zip(pieces[:-1], pieces[1:]))
-    return BezierApproximation(tuple(pieces), float(tol), bool(rational), dmax, rmax, relmax, joins)
+    if closed and len(pieces) > 1:  # the contour ends exactly where it starts
+        last = pieces[-1]
+        cp = last.control_points.copy()
+        shift = pieces[0].control_points[0] - cp[3]
+        cp[3] = pieces[0].control_points[0]
+        if last.line:
+            cp[2] = cp[2] + shift * (2.0 / 3.0)
+        pieces[-1] = RationalCubic(cp, last.weights, last.s0, last.s1, last.span, last.g2, last.line)
+    pairs = list(zip(pieces[:-1], pieces[1:])) + ([(pieces[-1], pieces[0])] if closed else [])
+    joins = tuple(_join_kind(p, q) for p, q in pairs)
+    return BezierApproximation(tuple(pieces), float(tol), bool(rational), dmax, rmax, relmax, joins, closed)
 
 
 def _join_kind(p: RationalCubic, q: RationalCubic) -> str:
