@@ -489,7 +489,7 @@ def check_spline(spline) -> None:
         lay = spline.layout
     except (AttributeError, TypeError):
         raise InputError(f"not a spline: {_show(spline)} (read one with Spline.from_json)") from None
-    if len(spline.points) != n + 1 or len(spline.theta) != n + 1 or lay.n != n or len(spline.rho) != lay.K + 1 \
+    if len(spline.points) != n + 1 or len(spline.theta) != lay.T + 1 or lay.n != n or len(spline.rho) != lay.K + 1 \
             or len(spline.families) != n:
         raise InputError(f"the spline's arrays do not fit together: {len(spline.points)} points, {n} ds, "
                          f"{len(spline.theta)} theta, {len(spline.rho)} rho, {len(spline.families)} segments, "

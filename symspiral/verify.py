@@ -467,6 +467,14 @@ class _HighPrecisionSystem:
         # next to a curvature knot), as System does: argument 1/u, Jacobian column times −(1/u)²
         n = self.n
         self.inv = list(zip(system.inv_a.tolist(), system.inv_b.tolist()))
+        # free points (inner knots of multi-segment spans), as System: the point's unknowns x, y move
+        # the end of span p − 1 and the start of span p; the chord's x/y rows gain ∓1/chord there
+        self.free = {}  # span -> [(x column, y column, x stored, y stored, sign)]
+        for _, pnt, g, xc, yc in system._free:
+            px, py = (float(v) for v in system.points[pnt])
+            for span, sgn in ((g - 1, 1), (g, -1)):
+                if 0 <= span < n:
+                    self.free.setdefault(span, []).append((xc, yc, px, py, sgn))
 
     def evaluate(self, u: Sequence, context: str = "mp", jacobian: bool = True):
         """``f`` (list, length m) and the Jacobian as ``{(row, col): value}`` in ``context``."""
@@ -491,7 +499,11 @@ class _HighPrecisionSystem:
                 if self.inv[i][k]:
                     args[k] = 1 / args[k]
                     chain[k] = -args[k] ** 2
-            vals = ev.func(*args, conv(self.dx[i]), conv(self.dy[i]))
+            dx, dy = conv(self.dx[i]), conv(self.dy[i])
+            for xc, yc, px, py, sgn in self.free.get(i, ()):
+                dx = dx + sgn * (u[xc] - conv(px))
+                dy = dy + sgn * (u[yc] - conv(py))
+            vals = ev.func(*args, dx, dy)
             scale = [conv(self.inv_chord[i])] * 2 + [1]
             for r in range(3):
                 f[3 * i + r] = vals[r] * scale[r]
@@ -500,6 +512,10 @@ class _HighPrecisionSystem:
                         g = vals[3 + 5 * r + k]
                         if not (type(g) is int and g == 0):  # structural zeros of the generated code
                             J[3 * i + r, c] = J.get((3 * i + r, c), 0) + g * chain[k] * scale[r]
+            if jacobian:  # the chord rows are (curve − chord)/|chord|: −sign/|chord| on the point's x, y
+                for xc, yc, px, py, sgn in self.free.get(i, ()):
+                    J[3 * i, xc] = J.get((3 * i, xc), 0) - sgn * scale[0]
+                    J[3 * i + 1, yc] = J.get((3 * i + 1, yc), 0) - sgn * scale[1]
         for j, row in enumerate(self.rows):
             r = 3 * self.n + j
             args = [u[c] for c in row.cols] + [conv(p) for p in row.params]
@@ -626,7 +642,7 @@ def _weights(names: Sequence[str], u, length: float = 1.0) -> list:
     max(1/length, |û|) for curvatures (which may pass through 0 on a clothoid span)."""
     from mpmath import mp
 
-    floor = {"theta": mp.mpf(1), "kappa": 1 / mp.mpf(length)}
+    floor = {"theta": mp.mpf(1), "kappa": 1 / mp.mpf(length), "x": mp.mpf(length), "y": mp.mpf(length)}
     return [max(abs(v), floor.get(nm.split("_")[0], mp.mpf(10) ** (-300))) for nm, v in zip(names, u)]
 
 
@@ -725,12 +741,7 @@ def _system_of(spline):
     (:meth:`Problem.from_spline <symspiral.core.problem.Problem.from_spline>`)."""
 
     lay = spline.layout
-    if getattr(spline, "free_points", ()):
-        raise InputError(
-            "verify does not handle multi-segment spans yet (their inner knots are free points, which "
-            "the high-precision system does not model); verify the spline solved with segments_per_span=1"
-        )
-    if len(spline.families) != lay.n or len(spline.ds) != lay.n or len(spline.theta) != lay.n + 1 \
+    if len(spline.families) != lay.n or len(spline.ds) != lay.n or len(spline.theta) != lay.T + 1 \
             or len(spline.rho) != lay.K + 1 or len(spline.points) != lay.n + 1:
         raise InputError(
             f"the spline's arrays do not fit its multiplicities: {len(spline.points)} points, "

@@ -192,7 +192,8 @@ def mp_logdiv(a, b):
     import mpmath as mp
 
     a, b = mp.mpmathify(a), mp.mpmathify(b)
-    return 1 / a if a == b else mp.log(b / a) / (b - a)
+    # log1p of the exact difference: log(b/a) would round b/a first and lose the digits of b − a
+    return 1 / a if a == b else mp.log1p((b - a) / a) / (b - a)
 
 
 def _mp_guarded(f, a, b):
