@@ -328,11 +328,46 @@ def _spline_adapter(curve, t_range, fd_step: float) -> _Adapter:
     if knots.size < 2:
         knots = np.array([0.0, length])
     a, b = t_range or (0.0, length)
+    straight = np.asarray([int(i) for i in (getattr(curve, "lines", ()) or ())], int)
 
     def radius(s):
-        return np.asarray(curve.radius(np.asarray(s, float)), dtype=float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.asarray(curve.radius(np.asarray(s, float)), dtype=float)
+
+    from symspiral.core.spline import Spline
+
+    exact = isinstance(curve, Spline)
 
     def derivs(s):
+        with np.errstate(all="ignore"):
+            kappa, k_s, k_ss, v = _exact(s) if exact else _derivs(s)
+        if straight.size:  # a straight span: κ = κ_s = κ_ss = 0 exactly (its radius is infinite)
+            j = np.clip(np.searchsorted(knots, np.asarray(s, float), side="right") - 1, 0, knots.size - 2)
+            on = np.isin(j, straight)
+            kappa, k_s, k_ss = (np.where(on, 0.0, q) for q in (kappa, k_s, k_ss))
+        return kappa, k_s, k_ss, v
+
+    def _exact(s):
+        # a Spline: κ from its kernels, κ_s and κ_ss from sympy's derivatives of each family's profile
+        from symspiral.curves.geometry import _curvature_rate_kernel
+
+        s = np.asarray(s, float)
+        flat = s.ravel()
+        kappa = curve.curvature(flat)
+        i, t = curve._locate(flat)
+        ea, eb = curve.span_end_values()
+        fams = np.asarray(curve.families, dtype=object)[i]
+        k_s, k_ss = np.empty(flat.size), np.empty(flat.size)
+        for name in dict.fromkeys(fams.tolist()):
+            sel = fams == name
+            j = i[sel]
+            res = _curvature_rate_kernel(name)(t[sel], ea[j], eb[j], curve.ds[j])
+            k_s[sel] = np.broadcast_to(res["dk"], j.shape)
+            k_ss[sel] = np.broadcast_to(res["ddk"], j.shape)
+        return (np.asarray(kappa).reshape(s.shape), k_s.reshape(s.shape), k_ss.reshape(s.shape),
+                np.ones_like(s))
+
+    def _derivs(s):
         s = np.asarray(s, float)
         j = np.clip(np.searchsorted(knots, s, side="right") - 1, 0, knots.size - 2)
         lo, hi = knots[j], knots[j + 1]
@@ -453,7 +488,12 @@ def analyze(curve, t_range: Optional[Sequence[float]] = None, samples: int = 256
         A :class:`symspiral.curves.ph.PHCubic` or :class:`symspiral.curves.ph.PHQuintic`; an (m, 2) array of Bezier control points; a sympy triple
         ``(x(t), y(t), t)``; or a spline-like object with ``length``, ``radius(s)`` (signed radius of
         curvature, vectorized over arclength ``s``) and ``position(s)``, and optionally ``s`` (knot
-        arclengths, where the radius may have kinks).
+        arclengths, where the radius may have kinks) and ``lines`` (straight spans).  A closed
+        :class:`~symspiral.core.spline.Spline` is sampled once around, from point 0 to point 0;
+        corners and double knots (G1 points) break the graph, as every knot does.  Straight spans
+        have curvature 0, so no point of the graph (log|ρ| is infinite): their samples are skipped
+        (kept in the arrays with ``x = inf``, in no branch); a spline of straight spans only is
+        ``kind="line"``.
     t_range : (float, float), optional
         Parameter interval; default (0, 1) for PH and Bezier curves, (0, length) (arclength) for splines;
         required for a sympy curve.
@@ -468,8 +508,10 @@ def analyze(curve, t_range: Optional[Sequence[float]] = None, samples: int = 256
         Cells of the Gauss-Legendre arclength table (8 points each) used to sample uniformly in arclength when
         the curve has no exact arclength; the table is inverted by cubic Hermite interpolation.
     fd_step : float
-        Spline inputs: finite-difference step, relative to the span, for :math:`d\rho/ds`,
-        :math:`d^2\rho/ds^2` (5-point stencils, kept inside each span).
+        Spline-like inputs other than a :class:`~symspiral.core.spline.Spline`: finite-difference step,
+        relative to the span, for :math:`d\rho/ds`, :math:`d^2\rho/ds^2` (5-point stencils, kept inside
+        each span).  A ``Spline`` takes :math:`\kappa_s`, :math:`\kappa_{ss}` from sympy's derivatives
+        of its families' profiles (exact, also through :math:`\kappa = 0`).
     symbolic : bool
         For sympy input, also derive the pointwise slope in closed form (``slope_expr``).
 
@@ -531,7 +573,9 @@ def analyze(curve, t_range: Optional[Sequence[float]] = None, samples: int = 256
                       fitted_slope=math.nan, intercept=math.nan, kind="line")
     if float(np.nanmax(np.abs(k_s))) * s_total <= rtol * kmax:
         inf = np.full_like(t, np.inf)
-        return result(rho=rho, drho_ds=drho, x=-np.log(np.abs(kappa)), y=inf, slope=inf,
+        with np.errstate(divide="ignore"):  # a straight span of a circle-and-line contour: x = inf
+            x_circle = -np.log(np.abs(kappa))
+        return result(rho=rho, drho_ds=drho, x=x_circle, y=inf, slope=inf,
                       fitted_slope=math.inf, intercept=math.nan, kind="circle",
                       branches=(np.arange(len(t)),), branch_slopes=(math.inf,))
 
