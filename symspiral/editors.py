@@ -16,7 +16,9 @@ Mouse bindings
 ``PHEditor``: left-drag a handle (P0, V, P3).
 ``PHQuinticEditor``: left-drag an end point (its tangent handle follows) or a tangent handle.
 ``SplineEditor``: left-drag a data point; left-click on empty space adds a point (inserted next to the nearest
-polygon leg); right-click on a point deletes it.
+polygon leg); right-click on a point deletes it.  Keys: ``c`` closes the curve (the last point joins the first)
+or opens it again; ``t`` over a point cycles its type g2 → g1 → corner → g2 (:mod:`symspiral.core.topology`;
+the ends of an open curve stay g2).  Corners are drawn as squares, G1 points as diamonds.
 
 When a configuration has no curve (``InputError`` or ``ConvergenceError``), the editor keeps showing the last
 good curve and puts the reason in its status line.
@@ -293,10 +295,14 @@ class PHEditor(_DragMixin):
 # --------------------------------------------------------------------------------------------------------------
 
 
-def _default_interpolate(points):
+def _default_interpolate(points, **options):
     from symspiral import interpolate
 
-    return interpolate(points, kind="auto")  # a clothoid span where the data inflect
+    return interpolate(points, kind="auto", **options)  # a clothoid span where the data inflect
+
+
+#: the order in which the ``t`` key cycles a point's type
+POINT_TYPE_CYCLE = ("g2", "g1", "corner")
 
 
 class SplineEditor(_DragMixin):
@@ -308,7 +314,9 @@ class SplineEditor(_DragMixin):
         Initial data points.
     interpolate : callable, optional
         ``points -> spline``; default :func:`symspiral.interpolate` with ``kind="auto"`` (log spirals, a
-        clothoid span where the data inflect).  The spline must offer ``position(s)``
+        clothoid span where the data inflect).  A closed curve or typed points are passed on as the
+        keywords ``closed=True`` and ``point_types=[...]`` (only when used), so a callable that should
+        take them accepts those keywords.  The spline must offer ``position(s)``
         (shape (m, 2)), ``radius(s)`` (signed), ``s`` (knot arclengths), ``length``, ``converged`` and
         ``residual``; failures raise :class:`~symspiral.errors.InputError` or
         :class:`~symspiral.errors.ConvergenceError`.
@@ -323,11 +331,21 @@ class SplineEditor(_DragMixin):
         The reason the current points have no spline.
     status : str
         The text of the status line.
+    closed : bool
+        Whether the curve is a closed contour (key ``c``).
+    point_types : list of str
+        The type of each data point, ``"g2"``, ``"g1"`` or ``"corner"`` (key ``t``).
     """
 
     def __init__(self, points, *, interpolate: Optional[Callable] = None, samples: int = 400,
-                 pick_radius: float = 10.0, min_points: int = 2, fig=None) -> None:
+                 pick_radius: float = 10.0, min_points: int = 2, closed: bool = False,
+                 point_types: Optional[Sequence[str]] = None, fig=None) -> None:
         self.points = np.array(points, dtype=float).reshape(-1, 2)
+        self.closed = bool(closed)
+        self.point_types = list(point_types) if point_types is not None else ["g2"] * len(self.points)
+        if len(self.point_types) != len(self.points) or any(t not in POINT_TYPE_CYCLE for t in self.point_types):
+            raise InputError(f"point_types must give one of {', '.join(POINT_TYPE_CYCLE)} for each of the "
+                             f"{len(self.points)} points")
         self.interpolate = interpolate or _default_interpolate
         self.samples = int(samples)
         self.pick_radius = float(pick_radius)
@@ -342,6 +360,8 @@ class SplineEditor(_DragMixin):
         (self._evolute,) = ax.plot([], [], color="C2", lw=0.8, label="evolute")
         (self._line,) = ax.plot([], [], color="C0", lw=2, label="spline")
         (self._pts,) = ax.plot([], [], "o", color="C1", ms=7, label="data points")
+        (self._corner_pts,) = ax.plot([], [], "s", color="C3", ms=8, label="corners")
+        (self._g1_pts,) = ax.plot([], [], "D", color="C4", ms=7, label="G1 points")
         ax.legend(loc="upper right", fontsize=8)
         self._status = ax.text(0.01, 0.01, "", transform=ax.transAxes, fontsize=9, va="bottom")
         (self._rho,) = self.ax_rho.plot([], [], color="C0")
@@ -349,10 +369,45 @@ class SplineEditor(_DragMixin):
         self.ax_rho.set_xlabel("arclength s")
         self.ax_rho.set_ylabel(r"radius of curvature $\rho$")
         self._connect()
+        self._cids.append(self.fig.canvas.mpl_connect("key_press_event", self._on_key))
         self._solve()
         self._set_limits()
 
     # -- editing API
+
+    def toggle_closed(self) -> None:
+        """Close the curve (the last point joins the first) or open it again; opening resets the types
+        of the two end points to g2 (an open end has no type)."""
+        self.closed = not self.closed
+        if not self.closed and self.point_types:
+            self.point_types[0] = self.point_types[-1] = "g2"
+        self._solve()
+        self._set_limits()
+
+    def set_point_type(self, i: int, kind: str) -> None:
+        """Give point ``i`` the type ``kind`` (``"g2"``, ``"g1"`` or ``"corner"``)."""
+        if kind not in POINT_TYPE_CYCLE:
+            raise InputError(f"point type must be one of {', '.join(POINT_TYPE_CYCLE)}, not {kind!r}")
+        if not self.closed and i in (0, len(self.points) - 1) and kind != "g2":
+            self.error = f"point {i} is an open end: close the curve (key c) to give it a type"
+            self._redraw()
+            return
+        self.point_types[i] = kind
+        self._solve()
+
+    def cycle_point_type(self, i: int) -> str:
+        """Next type of point ``i`` in the cycle g2 → g1 → corner → g2; returns the type it has now."""
+        nxt = POINT_TYPE_CYCLE[(POINT_TYPE_CYCLE.index(self.point_types[i]) + 1) % len(POINT_TYPE_CYCLE)]
+        self.set_point_type(i, nxt)
+        return self.point_types[i]
+
+    def _on_key(self, event) -> None:
+        if event.key == "c":
+            self.toggle_closed()
+        elif event.key == "t" and event.inaxes is self.ax:
+            i = self._nearest(event)
+            if i is not None:
+                self.cycle_point_type(i)
 
     def move_point(self, i: int, xy) -> None:
         self.points[i] = xy
@@ -364,6 +419,12 @@ class SplineEditor(_DragMixin):
         P = self.points
         if len(P) < 2:
             i = len(P)
+        elif self.closed:  # the closing leg (last point to the first) is a leg too
+            a, b = P, np.roll(P, -1, axis=0)
+            d = b - a
+            L2 = np.maximum(np.einsum("ij,ij->i", d, d), 1e-300)
+            u = np.clip(np.einsum("ij,ij->i", p - a, d) / L2, 0.0, 1.0)
+            i = int(np.argmin(np.hypot(*(a + u[:, None] * d - p).T))) + 1
         else:
             a, b = P[:-1], P[1:]
             d = b - a
@@ -378,6 +439,9 @@ class SplineEditor(_DragMixin):
             else:
                 i = j + 1
         self.points = np.insert(P, i, p, axis=0)
+        self.point_types.insert(i, "g2")
+        if not self.closed:  # a new end point has no type
+            self.point_types[0] = self.point_types[-1] = "g2"
         self._solve()
         self._set_limits()
         return i
@@ -388,6 +452,9 @@ class SplineEditor(_DragMixin):
             self._redraw()
             return
         self.points = np.delete(self.points, i, axis=0)
+        del self.point_types[i]
+        if not self.closed and self.point_types:
+            self.point_types[0] = self.point_types[-1] = "g2"
         self._solve()
         self._set_limits()
 
@@ -406,8 +473,13 @@ class SplineEditor(_DragMixin):
     # -- solving and drawing
 
     def _solve(self) -> None:
+        options = {}
+        if self.closed:
+            options["closed"] = True
+        if any(t != "g2" for t in self.point_types):
+            options["point_types"] = list(self.point_types)
         try:
-            spl = self.interpolate(self.points.copy())
+            spl = self.interpolate(self.points.copy(), **options)
         except (InputError, ConvergenceError) as exc:
             self.error = str(exc)
         else:
@@ -446,19 +518,24 @@ class SplineEditor(_DragMixin):
             tan = np.gradient(q, s, axis=0)
             tan = tan / np.hypot(tan[:, 0], tan[:, 1])[:, None]
         n = np.stack([-tan[:, 1], tan[:, 0]], axis=-1)
-        e = q + rho[:, None] * n
+        with np.errstate(invalid="ignore"):
+            e = q + rho[:, None] * n
         e[~np.isfinite(rho)] = np.nan
         return e
 
     def _redraw(self) -> None:
         P = self.points
         self._pts.set_data(P[:, 0], P[:, 1])
+        ty = np.asarray(self.point_types, dtype=object)
+        self._corner_pts.set_data(P[ty == "corner", 0], P[ty == "corner", 1])
+        self._g1_pts.set_data(P[ty == "g1", 0], P[ty == "g1", 1])
         spl = self.spline
         if spl is not None:
             L = float(spl.length() if callable(spl.length) else spl.length)
             s = np.linspace(0.0, L, self.samples)
             q = np.asarray(spl.position(s), float)
-            rho = np.asarray(spl.radius(s), float)
+            with np.errstate(divide="ignore", invalid="ignore"):  # ρ = ∞ on a straight span
+                rho = np.asarray(spl.radius(s), float)
             self._line.set_data(q[:, 0], q[:, 1])
             e = self._evolute_points(spl, s, q, rho)
             self._evolute.set_data(e[:, 0], e[:, 1])
@@ -472,7 +549,7 @@ class SplineEditor(_DragMixin):
         elif spl is not None:
             conv = "converged" if getattr(spl, "converged", True) else "NOT converged"
             res = getattr(spl, "residual", float("nan"))
-            self.status = f"{conv}, residual {res:.2e}, {len(P)} points"
+            self.status = f"{conv}, residual {res:.2e}, {len(P)} points" + (", closed" if self.closed else "")
         self._status.set_text(self.status)
         self._status.set_color("C3" if self.error else "0.2")
         self.fig.canvas.draw_idle()
