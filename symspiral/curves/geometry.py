@@ -862,13 +862,42 @@ def intersections(curve, other, *, samples: int = 16, max_turn: float = np.pi / 
     """
     c1 = as_curve(curve)
     if isinstance(other, Line):
-        return _line_intersections(c1, other, samples, max_turn, tol, angle_tol)
+        return _periodic(_line_intersections(c1, other, samples, max_turn, tol, angle_tol), c1, None)
     arr = None
     if isinstance(other, (list, tuple, np.ndarray)):
         arr = np.asarray(other, float)
         if arr.shape != (2, 2):
             raise InputError(f"a line is given as a Line or two points [[x0, y0], [x1, y1]]; got shape {arr.shape}")
-        return _line_intersections(c1, Line.through(arr[0], arr[1]), samples, max_turn, tol, angle_tol)
+        return _periodic(_line_intersections(c1, Line.through(arr[0], arr[1]), samples, max_turn, tol, angle_tol),
+                         c1, None)
     if other is curve:
         raise InputError("intersections of a curve with itself are not supported: give two different curves")
-    return _curve_intersections(c1, as_curve(other), samples, max_turn, tol, angle_tol)
+    c2 = as_curve(other)
+    return _periodic(_curve_intersections(c1, c2, samples, max_turn, tol, angle_tol), c1, c2)
+
+
+def _periodic(res: Intersections, c1: _Curve, c2) -> Intersections:
+    """Parameters of a closed curve in [0, length), the meeting at its seam reported once."""
+    if not (c1.period or (c2 is not None and c2.period)) or len(res) == 0:
+        return res
+
+    def wrap(u, per):
+        if not per:
+            return u
+        u = np.mod(u, per)
+        return np.where(u >= per * (1 - 1e-14), 0.0, u)
+
+    s = wrap(res.s, c1.period)
+    t = wrap(res.t, c2.period if c2 is not None else None)
+    return _dedupe(s, t, res)
+
+
+def _dedupe(s, t, res: Intersections) -> Intersections:
+    """Sorted along the first curve; a meeting found at both ends of a closed curve's parameter kept once."""
+    order = np.lexsort((t, s))
+    s, t = s[order], t[order]
+    pts, ang, tg = res.points[order], res.angle[order], res.tangent[order]
+    same = np.r_[False, (np.abs(np.diff(s)) <= 1e-12 * max(1.0, float(np.max(np.abs(s)))))
+                 & (np.hypot(*np.diff(pts, axis=0).T) <= 1e-9 * _scale_of(pts))]
+    keep = ~same
+    return Intersections(s[keep], t[keep], pts[keep], ang[keep], tg[keep])
