@@ -379,13 +379,11 @@ def test_mpmath_logdiv_keeps_its_digits_near_a_circle():
     from symspiral.numeric.special import mp_logdiv
 
     with mp.workdps(50):
-        a = mp.mpf(2)
-        b = a + mp.mpf("1e-17")
-        exact = mp.log1p((b - a) / a) / (b - a)  # reference: the series of log(1 + x)/x
-        x = (b - a) / a
-        series = sum((-x) ** k / (k + 1) for k in range(6)) / a
-        assert abs(mp_logdiv(a, b) - series) < mp.mpf(10) ** -48
-        assert abs(exact - series) < mp.mpf(10) ** -48
+        for a, b in ((mp.mpf(2.0000000000000009), mp.mpf(1.9999999999999999)),  # radii of the closed circle
+                     (mp.mpf(2.0000000000000009), mp.mpf(2.0000000000000009) + mp.mpf("1e-40"))):
+            with mp.workdps(200):
+                ref = mp.log1p((b - a) / a) / (b - a)
+            assert abs(mp_logdiv(a, b) - ref) < mp.mpf(10) ** -49  # ten units in the 50th digit
 
 
 # ------------------------------------------------------------------------------------------- editor
