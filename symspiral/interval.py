@@ -317,6 +317,25 @@ def _arb_sign(x):
     return flint.arb(0, 1)
 
 
+def arb_clothoid_moment(n: int, part: str):
+    """Ball enclosure of ``clothoid_<part><n>(b, c)`` = ∫_0^1 t^n (cos | sin)(bt + ct²/2) dt
+    (:class:`symspiral.symbolic.functions._ClothoidMoment`): Arb's rigorous integration of the entire
+    integrand t^n e^{i(bt + ct²/2)} over [0, 1], the arguments balls."""
+    import flint
+
+    def moment(b, c):
+        b, c = flint.arb(b), flint.arb(c)
+        one_i = flint.acb(0, 1)
+        z = flint.acb.integral(lambda t, _: t**n * (one_i * (b * t + c * t * t / 2)).exp(), 0, 1)
+        return z.real if part == "cos" else z.imag
+
+    return moment
+
+
+#: the clothoid moments with a ball enclosure (the chord and Jacobian of a clothoid span)
+ARB_CLOTHOID_MOMENTS = tuple(f"clothoid_{p}{n}" for n in range(3) for p in ("cos", "sin"))
+
+
 def _arb_namespace() -> dict:
     import flint
 
@@ -333,6 +352,7 @@ def _arb_namespace() -> dict:
                              ("sqrt", "sqrt")]}
     ns.update(sign=_arb_sign, log1p_x=arb_log1p_x, dlog1p_x=arb_dlog1p_x, logdiv=arb_logdiv,
               dlogdiv_a=arb_dlogdiv_a, dlogdiv_b=arb_dlogdiv_b, mpf=mpf, pi=A.pi(), abs=abs)
+    ns.update({name: arb_clothoid_moment(int(name[-1]), name[9:12]) for name in ARB_CLOTHOID_MOMENTS})
     return ns
 
 
@@ -346,7 +366,7 @@ def arb_span_evaluator(family: str):
 
     d = derive(family)
     exprs = list(d.residuals) + list(d.jacobian)
-    obstacle = _interval_obstacle(exprs)
+    obstacle = _interval_obstacle(exprs, ARB_CLOTHOID_MOMENTS)
     if obstacle:
         return None, obstacle
     f = sp.lambdify(list(d.args), exprs, modules=[_arb_namespace()], printer=_printer(), cse=True,

@@ -313,8 +313,9 @@ def _iv_namespace() -> dict:
     return ns
 
 
-def _interval_obstacle(exprs: Sequence) -> str:
-    """Why the expressions cannot be enclosed in interval arithmetic here ('' when they can)."""
+def _interval_obstacle(exprs: Sequence, extra: Sequence[str] = ()) -> str:
+    """Why the expressions cannot be enclosed in interval arithmetic here ('' when they can);
+    ``extra``: names of further functions the interval engine encloses."""
     import sympy as sp
 
     allowed = set(_iv_sympy()) | {sp.Abs}
@@ -323,7 +324,7 @@ def _interval_obstacle(exprs: Sequence) -> str:
         if e.has(sp.Integral):
             return "its chord is a quadrature, and mpmath.quad's error estimate is not a rigorous bound"
         for f in e.atoms(sp.Function):
-            if f.func not in allowed and f.func.__name__ not in _IV_FUNCTIONS:
+            if f.func not in allowed and f.func.__name__ not in _IV_FUNCTIONS and f.func.__name__ not in extra:
                 bad.add(str(f.func))
         if e.has(sp.Derivative):
             bad.add("Derivative")

@@ -355,10 +355,15 @@ def test_verify_and_certify_closed_log_spiral_splines(name):
 
 
 @pytest.mark.parametrize("name", ["square", "stadium", "stadium_g1"])
-def test_verify_splines_with_straight_spans(name):
+def test_verify_and_certify_splines_with_straight_spans(name):
+    """Straight spans are clothoid spans: certified with Arb's enclosure of the clothoid moments."""
+    from symspiral.interval import have_arb
+
     sp = CURVES[name]()
-    rep = symspiral.verify(sp)
-    assert rep.verified and rep.digits >= 12, rep.message
+    rep = symspiral.verify(sp, certify=have_arb())
+    assert rep.square and rep.verified and rep.digits >= 12, rep.message
+    if have_arb():
+        assert rep.certified and rep.certified_digits >= 12
     if name == "stadium":  # the G2 joins split the curved neighbours: free points in the system
         assert sp.free_points and any(n.startswith("x_") for n in rep.unknowns)
 

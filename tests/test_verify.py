@@ -12,6 +12,7 @@ from mpmath import iv, mp
 
 import symspiral as ss
 from symspiral.cli import main
+from symspiral.interval import have_arb
 from conftest import log_spiral
 
 V = importlib.import_module("symspiral.verify")  # the module (``ss.verify`` is the function)
@@ -286,13 +287,25 @@ def test_quadrature_families_use_mpmath_quad_and_are_not_certified():
 
 @pytest.mark.parametrize("kind", ["clothoid", "lac:2", "lac:0.5", "lac:0"])
 def test_every_family_verifies(kind):
-    """Quadrature families (mirrored ones included) verify in mpmath; they are not certified."""
+    """Quadrature families (mirrored ones included) verify in mpmath; they are not certified.  The
+    clothoid's chord is in closed form (clothoid moments): Arb encloses the moments by its rigorous
+    integration, so the clothoid is certified with Arb intervals and not with mpmath's."""
     pts = np.array([[0.0, 0.0], [1.0, 0.5], [2.0, 0.6], [3.0, 0.3]])
-    rep = ss.verify(ss.interpolate(pts, kind=kind), dps=30, certify=True)
+    sp = ss.interpolate(pts, kind=kind)
+    rep = ss.verify(sp, dps=30, certify=True, engine="mpmath")
     assert rep.converged and rep.digits >= 12 and not rep.certified
+    if kind == "clothoid" and have_arb():
+        rep = ss.verify(sp, dps=30, certify=True, engine="arb")
+        assert rep.verified and rep.certified and rep.certified_digits >= 12, rep.message
 
 
-def test_multi_segment_splines_are_refused_clearly():
+def test_multi_segment_splines_verify():
+    """The inner knots of multi-segment spans are unknowns (free points) of the high-precision system too."""
     pts = np.array([[0.0, 0.0], [1.0, 0.5], [2.0, 0.6], [3.0, 0.3]])
-    with pytest.raises(ss.InputError, match="multi-segment"):
-        ss.verify(ss.interpolate(pts, segments_per_span=2))
+    sp = ss.interpolate(pts, segments_per_span=2)
+    rep = ss.verify(sp, certify=True)
+    assert sp.free_points and rep.verified and rep.digits >= 12, rep.message
+    assert {f"x_{i}" for i in sp.free_points} <= set(rep.unknowns)
+    moved = sp.points.copy()
+    moved[sp.free_points[0], 0] += 1e-9 * sp.length  # one inner knot off the solution
+    assert not ss.verify(dataclasses.replace(sp, points=moved)).verified
