@@ -446,3 +446,16 @@ def test_spline_editor_passes_closed_and_types_only_when_used():
     assert calls[-1] == {"closed": True, "point_types": ["g2", "corner", "g2", "g2", "g2", "g2"]}
     i = ed.add_point((2.1, -0.3))  # nearest to the closing leg (last point to the first)
     assert i == len(ed.points) - 1 and len(ed.point_types) == len(ed.points) and ed.spline.closed
+
+
+def test_command_line_exports_and_verifies_a_closed_cornered_spline(tmp_path, capsys):
+    from symspiral.cli import main
+
+    p = tmp_path / "square.json"
+    square().to_json(p)
+    out = tmp_path / "square.svg"
+    assert main(["export", str(p), "--format", "svg", "-o", str(out)]) == 0
+    d = _path_d(out.read_text())
+    assert d.count("L") == 4 and d.endswith("Z")
+    assert main(["verify", str(p)]) == 0
+    assert '"verified": true' in capsys.readouterr().out

@@ -38,15 +38,19 @@ def _check(spline) -> None:
     problems = []
     if n < 1:
         problems.append("it needs at least 2 points")
-    elif len(spline.ds) != n or len(spline.theta) != n + 1 or len(m) != n + 1:
-        problems.append(f"{n + 1} points need {n} ds, {n + 1} theta and {n + 1} multiplicities")
+    elif len(spline.ds) != n or len(m) != n + 1 or \
+            len(spline.theta) != n + 1 + sum(t - 1 for t in spline.tangent_multiplicity):
+        corners = sum(t - 1 for t in spline.tangent_multiplicity)
+        problems.append(f"{n + 1} points need {n} ds, {n + 1 + corners} theta (two at each of {corners} corners) "
+                        f"and {n + 1} multiplicities")
     elif any(v not in (1, 2) for v in m) or len(spline.rho) != sum(m) or m[0] != 1 or m[-1] != 1:
         problems.append(f"multiplicities must be 1 or 2 (ends 1) and rho must have sum(multiplicity) = {sum(m)} values")
     elif len(spline.families) != n:
         problems.append(f"{n} spans need {n} segments")
-    elif not (np.all(np.isfinite(spline.points)) and np.all(np.isfinite(spline.rho))
+    elif not (np.all(np.isfinite(spline.points)) and np.all(np.isfinite(spline.knot_values))
               and np.all(np.isfinite(spline.theta)) and np.all(spline.ds > 0)):
-        problems.append("points, rho, theta must be finite and ds positive")
+        # (the knot unknowns: a radius may be infinite where its knot's unknown is a curvature, κ = 0)
+        problems.append("points, rho (kappa at curvature knots), theta must be finite and ds positive")
     if problems:
         raise InputError(f"the spline JSON does not describe a spline: {problems[0]}")
 
