@@ -378,13 +378,13 @@ class _Spans:
     def theta(self) -> np.ndarray:
         """The Spline's tangent angles: one per point, two (arriving, leaving) at a corner."""
         n = self.n
-        out = [self.ta[0]]
-        for j in range(1, n):
-            if self.tm[j] == 2:
-                out.append(self.te[j - 1])
-            out.append(self.ta[j])
-        out.append(self.te[n - 1])
-        return np.asarray(out, float)
+        corner = self.tm[1:n] == 2  # inner points with two angles
+        at = np.arange(n) + np.concatenate([[0], np.cumsum(corner)])  # where each span's start angle goes
+        out = np.empty(n + 1 + int(corner.sum()))
+        out[at] = self.ta
+        out[at[1:][corner] - 1] = self.te[:-1][corner]  # the angle arriving at a corner
+        out[-1] = self.te[-1]
+        return out
 
     def spline(self, template):
         """A plain :class:`Spline` (no solve record: it was not solved)."""
