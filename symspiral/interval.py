@@ -7,7 +7,11 @@ An engine is the interval arithmetic in which the derived residuals and Jacobian
 ``"mpmath"`` (``mpmath.iv``, pure Python; the reference).  ``"auto"`` takes Arb when it imports.
 Both enclose the *same* sympy-derived expressions; the stable special functions ``log1p_x`` and
 ``dlog1p_x`` are monotone on (−1, ∞) and are enclosed from their values at the interval's ends
-(a Taylor series with a rigorous tail bound near 0), as in :mod:`symspiral.verify`.
+(a Taylor series with a rigorous tail bound near 0), as in :mod:`symspiral.verify`.  Arb alone
+also encloses the clothoid moments ``clothoid_cos<n>``, ``clothoid_sin<n>`` (n ≤ 2: the chord of
+a clothoid span and its Jacobian) by its rigorous integration of the entire integrand
+t^n e^{i(bt + ct²/2)} (:func:`arb_clothoid_moment`), so clothoid spans, straight spans among them,
+are certified with ``"arb"`` and not with ``"mpmath"``.
 
 The banded certificate
 ----------------------
