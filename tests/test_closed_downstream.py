@@ -459,3 +459,29 @@ def test_command_line_exports_and_verifies_a_closed_cornered_spline(tmp_path, ca
     assert d.count("L") == 4 and d.endswith("Z")
     assert main(["verify", str(p)]) == 0
     assert '"verified": true' in capsys.readouterr().out
+
+
+def test_arclength_wraps_at_the_knots_own_end():
+    """``length`` (a pairwise sum) and the last knot (a cumulative sum) may differ by ulps: evaluation
+    up to the last knot stays on the last span, so no span of a fair closed spline looks like a loop."""
+    import warnings
+
+    from symspiral.diagnostics import span_turning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a LoopWarning would be an error here
+        sp = symspiral.interpolate(_ellipse_points(), closed=True, point_types={3: "g1"})
+    assert np.all(span_turning(sp) < np.pi / 2)
+    end = float(sp.s[-1])
+    assert abs(float(sp.tangent_angle(np.nextafter(end, 0.0))) - sp.theta[-1]) < 1e-9
+    assert np.allclose(sp.position(end), sp.points[0], atol=1e-13)
+
+
+def test_offset_of_a_closed_contour_with_a_g1_point_is_closed_and_g1_there():
+    el = symspiral.interpolate(_ellipse_points(), closed=True, point_types={3: "g1"})
+    o = el.offset(0.1)
+    ap = o.approximate(1e-6)
+    assert ap.closed and ap.seam == "g1"  # the fit starts at the radius jump, which is its seam
+    assert np.allclose(ap.points[0], o.position(el.s[3]), atol=1e-12)
+    s = np.linspace(0, el.length, 200)
+    assert ap.project(o.position(s))[1].max() <= 1e-6

@@ -220,10 +220,10 @@ class Spline:
     # ------------------------------------------------------------------ evaluation
     def _locate(self, s):
         s = np.asarray(s, dtype=float)
-        if self.closed:  # arclength wraps around a closed contour
-            L = self.length
-            s = np.where((s >= 0) & (s <= L), s, np.mod(s, L))
         knots = self.s
+        if self.closed:  # arclength wraps around a closed contour
+            L = knots[-1]  # (the knots' own end: np.sum(ds) may differ from the cumulative sum by an ulp)
+            s = np.where((s >= 0) & (s <= L), s, np.mod(s, L))
         i = np.clip(np.searchsorted(knots, s, side="right") - 1, 0, self.n_spans - 1)
         t = np.clip((s - knots[i]) / self.ds[i], 0.0, 1.0)
         return i, t

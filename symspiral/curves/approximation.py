@@ -265,7 +265,10 @@ class _Associated:
         inside them if there is one, else at the middle) until all are within; then each inserted
         point is removed again if the spline stays within ``tol`` without it.  Where the exact
         curve's radius jumps (a double knot of the original, for offsets) the pieces are fitted
-        apart and joined with a double knot (G1).
+        apart and joined with a double knot (G1).  A closed curve gives a closed spline: one
+        periodic G2 fit, or, with radius jumps, the pieces from the first jump round to it again
+        (the spline then starts there; ``source_s`` runs past the length, modulo which it is the
+        original's arclength).
 
         Parameters
         ----------
@@ -291,6 +294,8 @@ class _Associated:
         breaks = self._breaks()
         closed = bool(getattr(self, "closed", False))
         edges = [lo] + breaks + [hi]
+        if closed and breaks:  # a closed curve is fitted from its first break round to it again
+            edges = breaks + [breaks[0] + (hi - lo)]
         parts, src, dmax, rmax = [], [], 0.0, 0.0
         for a, b in zip(edges[:-1], edges[1:]):
             sp, S, d, r = _fit_piece(self, a, b, tol, max_spans, samples, coarsen, closed and not breaks)
@@ -299,7 +304,7 @@ class _Associated:
             dmax, rmax = max(dmax, d), max(rmax, r)
         whole = join_splines(parts)
         points = whole.points
-        if closed:  # a closed curve's approximation is a closed spline (G1 at the seam when pieces meet there)
+        if closed:  # a closed curve's approximation is a closed spline (G1 at the seam when it is a break)
             points = points.copy()
             points[-1] = points[0]
         return SpiralApproximation(

@@ -83,7 +83,8 @@ def as_curve(curve) -> _Curve:
             x, y, th, _, k = curve._eval(np.asarray(u, float), with_curvature=True)
             return np.stack([x, y], axis=-1), th, k, np.ones_like(th)
 
-        return _Curve(ev, np.asarray(curve.s, float), curve.length if curve.closed else None)
+        knots = np.asarray(curve.s, float)
+        return _Curve(ev, knots, float(knots[-1]) if curve.closed else None)
     state = getattr(curve, "state", None)
     if state is not None and hasattr(curve, "spline"):
         def ev_state(u):
@@ -91,8 +92,8 @@ def as_curve(curve) -> _Curve:
             return p, th, safe_curvature(r), v
 
         base = curve.spline
-        return _Curve(ev_state, np.asarray(base.s, float),
-                      base.length if getattr(base, "closed", False) else None)
+        knots = np.asarray(base.s, float)
+        return _Curve(ev_state, knots, float(knots[-1]) if getattr(base, "closed", False) else None)
     if hasattr(curve, "hodograph") and hasattr(curve, "curvature"):
         def ev_ph(u):
             u = np.asarray(u, float)
