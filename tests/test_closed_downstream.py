@@ -270,6 +270,13 @@ def test_svg_of_the_stadium_draws_its_straight_spans_as_lines():
     assert len(segs) == 2 and d.endswith("Z") and approx.max_deviation <= 1e-7
     ends = np.array(segs, float)
     assert np.allclose(ends[np.argsort(ends[:, 1])], [[1, -1], [-1, 1]], atol=1e-12)
+    # its offset outwards (to the right of a left-turning contour): closed, sides at y = ±1.25
+    o = st.offset(-0.25)
+    svg, approx = to_svg(o, 1e-7)
+    d = _path_d(svg)
+    ends = np.array(re.findall(r"L (\S+) (\S+)", d), float)
+    assert o.closed and approx.closed and d.endswith("Z") and len(ends) == 2
+    assert np.allclose(ends[np.argsort(ends[:, 1])], [[1, -1.25], [-1, 1.25]], atol=1e-12)
 
 
 def test_dxf_of_a_closed_contour_is_one_closed_spline_entity():
