@@ -7,7 +7,11 @@ An engine is the interval arithmetic in which the derived residuals and Jacobian
 ``"mpmath"`` (``mpmath.iv``, pure Python; the reference).  ``"auto"`` takes Arb when it imports.
 Both enclose the *same* sympy-derived expressions; the stable special functions ``log1p_x`` and
 ``dlog1p_x`` are monotone on (−1, ∞) and are enclosed from their values at the interval's ends
-(a Taylor series with a rigorous tail bound near 0), as in :mod:`symspiral.verify`.
+(a Taylor series with a rigorous tail bound near 0), as in :mod:`symspiral.verify`.  Arb alone
+also encloses the clothoid moments ``clothoid_cos<n>``, ``clothoid_sin<n>`` (n ≤ 2: the chord of
+a clothoid span and its Jacobian) by its rigorous integration of the entire integrand
+t^n e^{i(bt + ct²/2)} (the Arb forms of the records in :mod:`symspiral.special.fresnel`), so clothoid spans, straight spans among them,
+are certified with ``"arb"`` and not with ``"mpmath"``.
 
 The banded certificate
 ----------------------
@@ -247,6 +251,10 @@ def _arb_sign(x):
     return flint.arb(0, 1)
 
 
+#: the clothoid moments with a ball enclosure (the chord and Jacobian of a clothoid span)
+from .special.fresnel import FUSED_NAMES as ARB_CLOTHOID_MOMENTS  # noqa: E402  (their Arb forms: the records)
+
+
 def _arb_namespace() -> dict:
     import flint
 
@@ -283,7 +291,7 @@ def arb_span_evaluator(family: str):
 
     d = derive(family)
     exprs = list(d.residuals) + list(d.jacobian)
-    obstacle = _interval_obstacle(exprs)
+    obstacle = _interval_obstacle(exprs, ARB_CLOTHOID_MOMENTS)
     if obstacle:
         return None, obstacle
     f = sp.lambdify(list(d.args), exprs, modules=[_arb_namespace()], printer=_printer(), cse=True,

@@ -462,9 +462,25 @@ def _records():
         n, part = k // 2, ("cos", "sin")[k % 2]
         out.append(SpecialFunction(
             name=name, nargs=2, definition=definition(n, part), numpy=NUMPY_TWINS[name], mpmath=MPMATH_TWINS[name],
+            arb=arb_moment(n, part),
             series_limit=C_SERIES_LIMIT, sympy_class=sympy_class(n, part), samples=samples, accuracy=accuracy,
             doc=f"∫_0^1 t^{n} {part}(b t + c t²/2) dt"))
     return tuple(out), (FusedGroup(FUSED_NAMES, "symspiral_clothoid6", "cm", c_source),)
+
+
+def arb_moment(n: int, part: str):
+    """Ball enclosure of ``clothoid_<part><n>(b, c)`` = ∫_0^1 t^n (cos | sin)(bt + ct²/2) dt, the
+    arguments balls: Arb's rigorous integration of the entire integrand t^n e^{i(bt + ct²/2)}."""
+
+    def moment(b, c):
+        import flint
+
+        b, c = flint.arb(b), flint.arb(c)
+        one_i = flint.acb(0, 1)
+        z = flint.acb.integral(lambda t, _: t**n * (one_i * (b * t + c * t * t / 2)).exp(), 0, 1)
+        return z.real if part == "cos" else z.imag
+
+    return moment
 
 
 #: registered by :mod:`.registry`, in this order
