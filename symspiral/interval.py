@@ -344,6 +344,11 @@ def arb_span_evaluator(family: str):
     from .symbolic import derive
     from .verify import _interval_obstacle, _printer
 
+    from .certify_quad import span_evaluator as chord_integral_evaluator
+
+    quad = chord_integral_evaluator(family)  # chords that are integrals: acb.integral enclosures
+    if quad is not None:
+        return quad
     d = derive(family)
     exprs = list(d.residuals) + list(d.jacobian)
     obstacle = _interval_obstacle(exprs)
