@@ -448,3 +448,45 @@ class _SpanFunc:
         q = [values[k].real if part == "re" else values[k].imag for k, part in self.parts]
         out = self.outer(*z, *q)
         return [o if (type(o) is int and o == 0) else A(o).real for o in out]
+
+
+def mp_span_evaluator(family, tracker) -> Optional[Callable]:
+    """The span evaluator of :func:`span_evaluator` on mpmath numbers (None without python-flint or
+    when the family's chord is no integral): balls at ``mp.prec``, their midpoints returned as mpf,
+    the largest ball radius recorded in ``tracker.error`` (a rigorous bound where ``mpmath.quad``
+    gives an estimate).  For the high-precision Newton iteration of :func:`symspiral.verify`."""
+    try:
+        import flint
+    except ImportError:
+        return None
+    got = span_evaluator(family)
+    if got is None or got[0] is None:
+        return None
+    func = got[0]
+
+    def evaluate(*args):
+        from mpmath import mp
+
+        from .interval import _arf_to_mpf, mpf_to_arb
+
+        old, flint.ctx.prec = flint.ctx.prec, mp.prec
+        try:
+            out = func(*(mpf_to_arb(v) for v in args))
+            vals = []
+            for i, o in enumerate(out):  # the residuals' radii are the quadrature error (the Jacobian's
+                # integrals stop at 2^-JAC_BITS: enough for Newton's steps)
+                if type(o) is int:
+                    vals.append(mp.mpf(o))
+                    continue
+                if not o.is_finite():
+                    vals.append(mp.nan)
+                    tracker.error = math.inf if i < 3 else tracker.error
+                    continue
+                vals.append(_arf_to_mpf(o.mid(), math.nan))
+                if i < 3:
+                    tracker.error = max(tracker.error, float(o.rad()))
+            return vals
+        finally:
+            flint.ctx.prec = old
+
+    return evaluate

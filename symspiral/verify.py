@@ -321,15 +321,22 @@ def _interval_obstacle(exprs: Sequence) -> str:
     bad: set = set()
     for e in exprs:
         if e.has(sp.Integral):
-            return "its chord is a quadrature, and mpmath.quad's error estimate is not a rigorous bound"
+            return ("its chord is a quadrature, and mpmath.quad's error estimate is not a rigorous bound: "
+                    + _ARB_HINT)
         for f in e.atoms(sp.Function):
             if f.func not in allowed and f.func.__name__ not in _IV_FUNCTIONS:
                 bad.add(str(f.func))
         if e.has(sp.Derivative):
             bad.add("Derivative")
     if bad:
-        return "no rigorous interval enclosure of " + ", ".join(sorted(bad))
+        hint = "; " + _ARB_HINT if any(b.startswith("clothoid_") for b in bad) else ""
+        return "no rigorous interval enclosure of " + ", ".join(sorted(bad)) + hint
     return ""
+
+
+#: what certifying a chord integral needs (:mod:`symspiral.certify_quad`)
+_ARB_HINT = ("Arb's enclosures of the chord integrals need python-flint (pip install 'symspiral[certify]') "
+             "and the 'arb' engine with method='banded'")
 
 
 def _printer(quad_name: str | None = None):
@@ -410,6 +417,11 @@ def _span_evaluator(family: str, context: str) -> _SpanEvaluator:
                 return list(out["residual"].ravel()) + list(out["jacobian"].ravel())
 
             return _SpanEvaluator(func)
+        from .certify_quad import mp_span_evaluator
+
+        arb = mp_span_evaluator(family, _QUAD)  # Arb's acb.integral (python-flint), when installed
+        if arb is not None:
+            return _SpanEvaluator(arb, quadrature=True)
         from .numeric import special
 
         mp_funcs = {f.__name__: getattr(special, "mp_" + f.__name__) for f in _special_functions()

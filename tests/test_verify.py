@@ -258,38 +258,50 @@ def test_not_a_spline_json_exits_2(tmp_path, capsys):
 
 
 # ---------------------------------------------------------------- families without closed forms
-def test_quadrature_families_use_mpmath_quad_and_are_not_certified():
-    """A chord left to quadrature is evaluated by mpmath.quad (error estimate kept), never certified.
+def test_quadrature_families_use_mpmath_quad_without_arb(monkeypatch):
+    """Without python-flint a chord left to quadrature is evaluated by mpmath.quad (error estimate
+    kept), and has no interval enclosure (tests/test_certify_quad.py: the Arb enclosures).
 
     The registered clothoid declares its chord in closed form (clothoid moments, mpmath twins); its
     quadrature-chord variant is the quadrature case here."""
+    import sys
+
     from symspiral.families.clothoid import QUADRATURE
 
-    closed = V._span_evaluator("clothoid", "mp")
-    assert not closed.quadrature
-    assert "clothoid_cos0" in V._span_evaluator("clothoid", "iv").obstacle  # no interval form yet
-    ev = V._span_evaluator(QUADRATURE, "mp")
-    assert ev.quadrature
-    with mp.workdps(30):
-        ka, kb, L, ta = mp.mpf(0.5), mp.mpf(1.5), mp.mpf(1.2), mp.mpf(0.3)
-        V._QUAD.error = 0.0
-        out = ev.func(ka, kb, L, ta, mp.mpf(2), mp.mpf(0), mp.mpf(0))
-        th = lambda s: ta + L * (ka * s + (kb - ka) * s * s / 2)  # noqa: E731
-        assert abs(out[0] - L * mp.quad(lambda s: mp.cos(th(s)), [0, 1])) < mp.mpf(10) ** -28
-        assert abs(out[1] - L * mp.quad(lambda s: mp.sin(th(s)), [0, 1])) < mp.mpf(10) ** -28
-        assert 0 < V._QUAD.error < 1e-25
-        # the closed form gives the same residuals and Jacobian
-        ref = closed.func(ka, kb, L, ta, mp.mpf(2), mp.mpf(0), mp.mpf(0))
-        assert max(abs(x - y) for x, y in zip(out, ref)) < mp.mpf(10) ** -25
-    assert "quadrature" in V._span_evaluator(QUADRATURE, "iv").obstacle
+    V._span_evaluator.cache_clear()
+    monkeypatch.setitem(sys.modules, "flint", None)
+    try:
+        closed = V._span_evaluator("clothoid", "mp")
+        assert not closed.quadrature
+        assert "clothoid_cos0" in V._span_evaluator("clothoid", "iv").obstacle  # no iv form: Arb needed
+        ev = V._span_evaluator(QUADRATURE, "mp")
+        assert ev.quadrature
+        with mp.workdps(30):
+            ka, kb, L, ta = mp.mpf(0.5), mp.mpf(1.5), mp.mpf(1.2), mp.mpf(0.3)
+            V._QUAD.error = 0.0
+            out = ev.func(ka, kb, L, ta, mp.mpf(2), mp.mpf(0), mp.mpf(0))
+            th = lambda s: ta + L * (ka * s + (kb - ka) * s * s / 2)  # noqa: E731
+            assert abs(out[0] - L * mp.quad(lambda s: mp.cos(th(s)), [0, 1])) < mp.mpf(10) ** -28
+            assert abs(out[1] - L * mp.quad(lambda s: mp.sin(th(s)), [0, 1])) < mp.mpf(10) ** -28
+            assert 0 < V._QUAD.error < 1e-25
+            # the closed form gives the same residuals and Jacobian
+            ref = closed.func(ka, kb, L, ta, mp.mpf(2), mp.mpf(0), mp.mpf(0))
+            assert max(abs(x - y) for x, y in zip(out, ref)) < mp.mpf(10) ** -25
+        assert "quadrature" in V._span_evaluator(QUADRATURE, "iv").obstacle
+        assert "python-flint" in V._span_evaluator(QUADRATURE, "iv").obstacle
+    finally:
+        V._span_evaluator.cache_clear()  # the evaluators built without Arb are not kept
 
 
 @pytest.mark.parametrize("kind", ["clothoid", "lac:2", "lac:0.5", "lac:0"])
 def test_every_family_verifies(kind):
-    """Quadrature families (mirrored ones included) verify in mpmath; they are not certified."""
+    """Every family (mirrored ones included) verifies in mpmath; with python-flint it is certified
+    (Arb enclosures of its chord integrals), without it not."""
+    from symspiral.interval import have_arb
+
     pts = np.array([[0.0, 0.0], [1.0, 0.5], [2.0, 0.6], [3.0, 0.3]])
     rep = ss.verify(ss.interpolate(pts, kind=kind), dps=30, certify=True)
-    assert rep.converged and rep.digits >= 12 and not rep.certified
+    assert rep.converged and rep.digits >= 12 and rep.certified == have_arb(), rep.message
 
 
 def test_multi_segment_splines_are_refused_clearly():

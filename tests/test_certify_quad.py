@@ -1,0 +1,172 @@
+"""Certificates of clothoid and quadrature-chord splines: Arb enclosures of the chord integrals."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+import pytest
+
+import symspiral as ss
+
+flint = pytest.importorskip("flint")
+mpmath = pytest.importorskip("mpmath")
+mp = mpmath.mp
+
+from symspiral import certify_quad as CQ  # noqa: E402
+from symspiral.interval import mpf_to_arb  # noqa: E402
+
+PTS = np.array([[0.0, 0.0], [1.0, 0.5], [2.0, 0.6], [3.0, 0.3]])
+S_CURVE = np.array([[0, 0], [1, 0.6], [2, 0.7], [3, 0.2], [4, -0.5], [5, -0.6], [6, -0.1]], float)
+
+
+@pytest.fixture(autouse=True)
+def _prec():
+    old = flint.ctx.prec
+    flint.ctx.prec = 200
+    with mp.workprec(200):
+        yield
+    flint.ctx.prec = old
+
+
+def _contains(ball, value) -> bool:
+    """The Arb ball (arb or acb) contains the mpmath number."""
+    z = mp.mpc(value)
+    return bool(flint.acb(ball).contains(flint.acb(mpf_to_arb(z.real), mpf_to_arb(z.imag))))
+
+
+# ---------------------------------------------------------------- the stable functions on balls
+_REF = {  # the defining formulas in mpmath at 50 digits (removable singularity at 0 taken by limits)
+    "log1p_x": lambda z, q: mp.log1p(z) / z,
+    "dlog1p_x": lambda z, q: (1 / (1 + z) - mp.log1p(z) / z) / z,
+    "expm1_x": lambda z, q: mp.expm1(z) / z,
+    "dexpm1_x": lambda z, q: (mp.exp(z) - mp.expm1(z) / z) / z,
+    "powm1_x": lambda z, q: mp.expm1(q * mp.log1p(z)) / (q * z),
+    "dpowm1_x": lambda z, q: (mp.exp((q - 1) * mp.log1p(z)) - mp.expm1(q * mp.log1p(z)) / (q * z)) / z,
+}
+
+
+@pytest.mark.parametrize("name", sorted(_REF))
+@pytest.mark.parametrize("q", [-1.0, 0.5, 3.25, -7.0])
+def test_stable_functions_enclose_mpmath_at_50_digits(name, q):
+    fn = getattr(CQ, "acb_" + name)
+    two = name.startswith(("powm1", "dpowm1"))
+    for z in [1e-30, -3e-9, 0.01, -0.1 + 0.05j, 0.3, 0.7 - 0.2j, -0.6, 4.0, 0.12 + 0.0j]:
+        with mp.workdps(200):  # the formulas cancel near 0: 200 digits leave 50 at z = 1e-30
+            ref = _REF[name](mp.mpc(z), mp.mpf(q))
+        arg = flint.acb(z)
+        got = fn(arg, flint.arb(q)) if two else fn(arg)
+        assert got.is_finite() and _contains(got, ref), (name, z, got, ref)
+        assert float(abs(got).rad()) < 1e-50 * max(1.0, float(abs(ref)))  # tight at a point
+
+
+@pytest.mark.parametrize("name", sorted(_REF))
+def test_stable_functions_on_balls_through_zero(name):
+    """A ball around the removable singularity (the series branch) encloses every value in it."""
+    fn = getattr(CQ, "acb_" + name)
+    two = name.startswith(("powm1", "dpowm1"))
+    q = 0.5
+    ball = flint.acb(flint.arb(0, 0.3), flint.arb(0, 0.1))
+    got = fn(ball, flint.arb(q)) if two else fn(ball)
+    assert got.is_finite()
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        z = complex(rng.uniform(-0.3, 0.3), rng.uniform(-0.1, 0.1))
+        with mp.workdps(120):
+            assert _contains(got, _REF[name](mp.mpc(z), mp.mpf(q)))
+    # a ball through 0 reaching |z| ≥ 1/2 has no bound here: the integrator must subdivide
+    wide = flint.acb(flint.arb(0, 0.9))
+    assert not (fn(wide, flint.arb(q)) if two else fn(wide)).is_finite()
+
+
+# ---------------------------------------------------------------- span enclosures
+def _mp_span(family, args, dps=50):
+    """Residuals and Jacobian of the span in mpmath: mpmath.quad of the derived integrals (the special
+    functions replaced by their defining formulas and integrals)."""
+    import sympy as sp
+
+    from symspiral.symbolic import derive
+    from symspiral.symbolic.functions import plain
+
+    d = derive(family)
+    exprs = [plain(e) for e in list(d.residuals) + list(d.jacobian)]
+    f = sp.lambdify(list(d.args), exprs, modules="mpmath")
+    with mp.workdps(dps + 20):
+        return [mp.mpf(v) for v in f(*(mp.mpf(float(a)) for a in args))]  # doubles: exact
+
+
+@pytest.mark.parametrize("family,args", [
+    ("clothoid", (0.4, -1.3, 1.7, 0.3, 0.1, 1.2, 0.4)),
+    ("clothoid", (0.0, 0.0, 1.1, 0.0, 0.0, 1.0, 0.0)),  # the straight line: c = b = 0
+    ("lac:0.5", (0.8, 2.5, 1.4, 0.2, 1.0, 1.0, 0.5)),
+    ("lac:0.5", (-0.8, -2.5, 1.4, 0.2, 1.0, 1.0, 0.5)),  # the mirror image (turning right)
+    ("lac:0", (1.5, 0.7, 1.0, -0.3, 0.5, 0.8, 0.2)),
+])
+def test_span_enclosure_contains_the_50_digit_values(family, args):
+    func, why = CQ.span_evaluator(family)
+    assert func is not None, why
+    out = func(*(flint.arb(a) for a in args))
+    ref = _mp_span(family, args)
+    for k, (o, r) in enumerate(zip(out, ref)):
+        if type(o) is int:
+            assert abs(float(r)) == 0.0
+            continue
+        assert _contains(o, r), (k, o, r)
+        bits = 190 if k < 3 else CQ.JAC_BITS - 10
+        assert float(o.rad()) < 2.0 ** -bits * max(1.0, abs(float(r))), (k, o)
+
+
+def test_span_enclosure_over_a_box_contains_every_point_jacobian():
+    """Over a box of the unknowns the enclosure holds the Jacobian at every point (J(X), not J(c))."""
+    c = (0.8, 2.5, 1.4, 0.2, 1.0, 1.0, 0.5)
+    r = 1e-3
+    func, _ = CQ.span_evaluator("lac:0.5")
+    box = [flint.arb(v, r * abs(v)) if k < 5 else flint.arb(v) for k, v in enumerate(c)]
+    out = func(*box)
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        pt = [v * (1 + r * rng.uniform(-1, 1)) if k < 5 else v for k, v in enumerate(c)]
+        pt = [float(flint.arb(v).mid()) if k >= 5 else v for k, v in enumerate(pt)]
+        ref = _mp_span("lac:0.5", pt, dps=30)
+        for o, v in zip(out, ref):
+            if type(o) is not int:
+                assert _contains(o, v)
+    # the box's Jacobian is genuinely wider than the point's
+    point = func(*(flint.arb(v) for v in c))
+    assert float(out[3].rad()) > 1e3 * float(point[3].rad())
+
+
+# ---------------------------------------------------------------- certified splines
+def _edit(spline, key, index, rel):
+    d = json.loads(spline.to_json())
+    d[key][index] *= 1 + rel
+    return ss.Spline.from_json(json.dumps(d))
+
+
+@pytest.mark.parametrize("kind,pts", [("clothoid", PTS), ("auto", S_CURVE), ("lac:0.5", PTS)])
+def test_quadrature_and_clothoid_splines_are_certified(kind, pts):
+    sp = ss.interpolate(pts, kind=kind, tol=1e-14)
+    fams = set(sp.families)
+    if kind == "auto":
+        assert fams == {"logspiral", "clothoid"}  # a mixed spline
+    rep = ss.verify(sp, dps=40, certify=True)
+    assert rep.certified and rep.verified, rep.message
+    assert rep.certified_digits >= 12 and rep.box_radius < 1e-30
+    # the same file with one value changed by 1e-9: a solution is still proved, but not the stored one
+    bad = ss.verify(_edit(sp, "theta", 1, 1e-9), dps=40, certify=True)
+    assert not bad.certified and not bad.verified
+    assert bad.certified_digits is not None and bad.certified_digits < 12, bad.message
+
+
+def test_without_python_flint_the_report_says_what_is_missing(monkeypatch):
+    sp = ss.interpolate(PTS, kind="clothoid")
+    monkeypatch.setitem(sys.modules, "flint", None)  # import flint raises ImportError
+    rep = ss.verify(sp, dps=30, certify=True)
+    assert rep.converged and not rep.certified
+    assert "python-flint" in rep.message and "symspiral[certify]" in rep.message
+
+
+def test_the_mpmath_engine_says_it_needs_arb():
+    rep = ss.verify(ss.interpolate(PTS, kind="lac:0.5"), dps=30, certify=True, engine="mpmath")
+    assert rep.converged and not rep.certified and "python-flint" in rep.message
