@@ -6,6 +6,8 @@
 2. Span-kernel throughput of the clothoid (closed-form chord) and of LAC(α = 2) (quadrature chord),
    C against numpy: CPU time per call, medians of interleaved repeats, on the spans of a solved spline
    and on random spans.
+3. A clothoid G2 spline (``kind="clothoid"``) through 10,000 points against libspiro's ``run_spiro`` (its
+   Euler spirals are clothoids) on the same points: CPU time per span, medians of interleaved repeats.
 
 Usage: python benchmarks/bench_clothoid.py [--quick] [--out results/clothoid.md]
 """
@@ -121,6 +123,28 @@ def kernel_throughput(family, X: np.ndarray, repeats: int) -> dict:
             "speedup": med["numpy"] / med["c"]}
 
 
+def spiro_comparison(npts: int, repeats: int) -> dict:
+    """``interpolate(kind="clothoid")`` against libspiro on ``npts`` points of a log spiral (the points of
+    ``bench_pipeline.py``), CPU time medians of interleaved repeats (alternating which goes first)."""
+    import symspiral as ss
+
+    sys.path.insert(0, str(HERE))
+    from bench_pipeline import median_pair, spiral_points
+    from suite import _spiro
+
+    spiro, why = _spiro()
+    if spiro is None:
+        return {"error": why}
+    pts = spiral_points(npts)
+    arr = spiro.points(pts)
+    sp = ss.interpolate(pts, kind="clothoid")  # warm: kernels, caches
+    ours, theirs = median_pair(lambda: ss.interpolate(pts, kind="clothoid"), lambda: spiro.solve(arr, npts), repeats)
+    n = npts - 1
+    return {"points": npts, "ours_s": ours, "spiro_s": theirs, "ratio": ours / theirs, "iterations": int(sp.iterations),
+            "converged": bool(sp.converged), "families": sorted(set(sp.families)),
+            "ours_us_span": 1e6 * ours / n, "spiro_us_span": 1e6 * theirs / n}
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="300 and 3,000 points only, fewer repeats")
@@ -174,6 +198,17 @@ def main(argv=None):
         lines.append(f"| {label} | {r['spans']} | {r['numpy_us_per_span']:.3f} | {r['c_us_per_span']:.3f} "
                      f"| {r['speedup']:.1f}× |")
         print(lines[-1], flush=True)
+    lines += ["", "## A clothoid G2 spline of 10,000 points against libspiro (CPU time, median of interleaved repeats)",
+              "", "| points | `interpolate(kind=\"clothoid\")` | libspiro `run_spiro` | ratio | per span | target |",
+              "| ---: | ---: | ---: | ---: | ---: | --- |"]
+    r = spiro_comparison(10000, 5 if a.quick else 11)
+    if "error" in r:
+        lines.append(f"| 10000 | error: {r['error']} | | | | |")
+    else:
+        lines.append(f"| {r['points']} | {1e3 * r['ours_s']:.1f} ms ({r['iterations']} iterations) "
+                     f"| {1e3 * r['spiro_s']:.1f} ms | {r['ratio']:.2f}× | {r['ours_us_span']:.2f} / "
+                     f"{r['spiro_us_span']:.2f} µs | ≤ 1.0×: {'met' if r['ratio'] <= 1.0 else 'missed'} |")
+    print(lines[-1], flush=True)
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text("\n".join(lines) + "\n")
     print(f"wrote {a.out}")

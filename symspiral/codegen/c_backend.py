@@ -26,6 +26,7 @@ kernels round like the numpy ones; the back ends agree to about 1e-15 relative.
 from __future__ import annotations
 
 import ctypes
+import functools
 import os
 import re
 from dataclasses import dataclass, field
@@ -74,6 +75,14 @@ def _horner(table: str, n: int, var: str) -> str:
     evaluation's latency is a quarter of one chain's; the sum differs from Horner's by rounding.
     """
     return f"return symspiral_poly({table}, {n}, {var});"
+
+
+@functools.lru_cache(maxsize=1)
+def _prelude_digest() -> str:
+    """SHA-256 of the prelude: part of every library key, so an edited special function is rebuilt."""
+    import hashlib
+
+    return hashlib.sha256(c_prelude().encode()).hexdigest()
 
 
 def c_prelude() -> str:
@@ -426,7 +435,7 @@ def make_c_quadrature(args: Sequence[sp.Symbol], flat: Sequence[sp.Expr], shapes
     if cc is None:
         raise CompilerNotFound("no C compiler found (set $CC, or install gcc or clang)")
     name = _c_ident(name)
-    key_text = "\0".join(["reduce", name, sp.srepr(tuple(args)), sp.srepr(tuple(flat))])
+    key_text = "\0".join(["reduce", name, sp.srepr(tuple(args)), sp.srepr(tuple(flat)), _prelude_digest()])
     path = _library_path(name, _library_key(key_text, cc))
     if not path.exists():
         src = generate_c(args, flat, name=name, reduce_rows=True)
@@ -455,7 +464,7 @@ def make_c_bundle(args: Sequence[sp.Symbol], flat: Sequence[sp.Expr], shapes: di
     if cc is None:
         raise CompilerNotFound("no C compiler found (set $CC, or install gcc or clang)")
     name = _c_ident(name)
-    key_text = "\0".join([name, sp.srepr(tuple(args)), sp.srepr(tuple(flat))])
+    key_text = "\0".join([name, sp.srepr(tuple(args)), sp.srepr(tuple(flat)), _prelude_digest()])
     path = _library_path(name, _library_key(key_text, cc))
     if not trusted_library(path):  # generate only on a cache miss: printing with CSE takes about a second
         src = generate_c(args, flat, name=name)

@@ -395,7 +395,19 @@ def _warn_loops(spline) -> None:
         chord = np.hypot(*np.diff(spline.points, axis=0).T)
         r = np.abs(spline.rho)
         flagged = bool(np.any(ds > _LENGTH_RATIO * chord) or np.any(ds > _MAX_TURNING * np.minimum(r[:-1], r[1:])))
-    else:  # curvature knots, double knots or a user family: measure
+    elif all(str(f).split(":")[0] in _MONOTONE_CURVATURE + ("clothoid",) for f in fams):
+        # curvature knots next to clothoid spans (κ linear in s: |κ| ≤ max(|κ_a|, |κ_b|) there too)
+        from ..families import curvature_mask
+
+        a, b = spline.span_end_values()
+        curv = curvature_mask(spline.families)
+        with np.errstate(divide="ignore"):
+            ka = np.where(curv, np.abs(a), 1.0 / np.abs(a))
+            kb = np.where(curv, np.abs(b), 1.0 / np.abs(b))
+        chord = np.hypot(*np.diff(spline.points, axis=0).T)
+        flagged = bool(np.any(ds > _LENGTH_RATIO * chord) or np.any(ds * np.maximum(ka, kb) > _MAX_TURNING)
+                       or not np.all(np.isfinite(ka * kb)))
+    else:  # double knots or a user family: measure
         flagged = True
     if flagged and spline.warnings:
         warnings.warn("; ".join(spline.warnings), LoopWarning, stacklevel=3)

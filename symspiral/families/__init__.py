@@ -62,6 +62,9 @@ def curvature_mask(families) -> "np.ndarray":
     One registry look-up per distinct family, not per span."""
     import numpy as np
 
+    fams = families if isinstance(families, (tuple, list)) else None
+    if fams is not None and fams and all(f == fams[0] for f in fams):  # one family (the common case)
+        return np.full(len(fams), get_family(fams[0]).end_values == "curvature", bool)
     keys, inverse = np.unique(np.asarray(families, dtype=object).astype(str), return_inverse=True)
     flags = np.array([get_family(k).end_values == "curvature" for k in keys], bool)
     return flags[inverse].reshape(-1) if len(keys) else np.zeros(0, bool)
