@@ -340,9 +340,27 @@ def bench_kernels(m: int = 100_000, families=("logspiral", "clothoid"), budget: 
         L = rng.uniform(0.2, 2.0, m)
         X = np.ascontiguousarray(np.stack([a, b, L, rng.uniform(-3, 3, m), rng.uniform(-3, 3, m),
                                            rng.uniform(-1, 1, m), rng.uniform(-1, 1, m)]))
-        for bk in backends:
-            k = family_kernels(fam, bk)
-            t = best_time(lambda: k.span_stacked(X), budget=budget, max_repeats=30)
+        # CPU time, medians of repeats interleaved over the back ends, on two alternating argument sets:
+        # the numpy clothoid twins reuse an evaluation on equal arguments, which repeating one call would
+        # measure instead of the kernel
+        X2 = X.copy()
+        X2[2] *= 1 + 1e-9
+        ks = {bk: family_kernels(fam, bk) for bk in backends}
+        once = 0.0
+        for k in ks.values():
+            k.span_stacked(X)  # warm (compilation)
+            t0 = time.thread_time()
+            k.span_stacked(X2)
+            once += time.thread_time() - t0
+        reps = int(min(30, max(5, budget / max(once, 1e-9))))
+        times: dict = {bk: [] for bk in ks}
+        for r in range(reps):
+            for bk in (list(ks) if r % 2 == 0 else list(ks)[::-1]):
+                t0 = time.thread_time()
+                ks[bk].span_stacked(X if r % 2 == 0 else X2)
+                times[bk].append(time.thread_time() - t0)
+        for bk in ks:
+            t = float(np.median(times[bk]))
             rows.append({"family": fam, "backend": bk, "time": t, "rate": m / t})
         if "c" in backends:
             kc = family_kernels(fam, "c")
@@ -460,7 +478,9 @@ def report_markdown(res: dict, machine: str, elapsed: float, mode: str) -> str:
                   "| --- | --- | ---: | ---: | --- |"]
         for r in res["kernels"]["rows"]:
             lines.append(f"| {r['family']} | {r['backend']} | {_fmt_t(r['time'])} | {r['rate']:.3g} | {r.get('calls', '')} |")
-        lines.append("")
+        lines += ["", "Back ends: CPU time, median of repeats interleaved over the back ends, on two alternating "
+                      "argument sets (a repeated identical call would let the numpy clothoid twins reuse their "
+                      "last evaluation); the transcendental limit: best wall time of a loop of those libm calls.", ""]
     if "verify" in res:
         lines += [f"## d. High precision: `symspiral.verify` of a {res['verify']['n']}-point spline", "",
                   "| dps | time | verified |", "| ---: | ---: | --- |"]
@@ -553,7 +573,10 @@ def run_benchmarks(mode: str = "full", out: str | os.PathLike | None = None, par
     (out / ("latest" + ("" if mode == "full" else f"-{mode}") + tag + ".md")).write_text(md)
     if not smoke:
         if "b" in parts:
-            plot_results(res, out / ("scaling.png" if mode == "full" else f"scaling-{mode}.png"))
+            try:
+                plot_results(res, out / ("scaling.png" if mode == "full" else f"scaling-{mode}.png"))
+            except (MemoryError, ImportError, OSError) as exc:  # the tables are written; the figure is extra
+                print(f"note: no scaling plot ({type(exc).__name__}: {str(exc)[:120]})", file=sys.stderr)
     echo(md)
     res["markdown"] = md
     return res

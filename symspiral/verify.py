@@ -37,10 +37,12 @@ Cholesky factor), in Arb balls when python-flint is installed: cost linear in th
 Interval enclosures of the stable special functions: ``log1p_x(x) = log(1+x)/x`` is decreasing and
 ``dlog1p_x`` increasing on (−1, ∞) (``log1p_x(x) = ∫_0^1 dt/(1+xt)``), so an interval maps to the
 values at its endpoints; near 0 these are the Taylor series with a rigorous bound of the tail,
-elsewhere the formula in interval arithmetic.  Families whose chord is a quadrature (an unevaluated
-``Integral`` in the derivation) are evaluated with ``mpmath.quad`` and its error estimate (reported
-as ``quadrature_error``); an error *estimate* is no enclosure, so such splines are reported as not
-certified, as are families using functions without a rigorous interval version.
+elsewhere the formula in interval arithmetic.  Chords that are integrals — an unevaluated
+``Integral`` in the derivation (log-aesthetic and quadrature families) or the clothoid moments — are
+enclosed with Arb's ``acb.integral`` when python-flint is installed (:mod:`symspiral.certify_quad`),
+in the Newton iteration too (``quadrature_error``: the largest residual ball radius); without it they
+are evaluated with ``mpmath.quad`` and its error estimate, which is no enclosure, and such splines
+are reported as not certified, as are families using functions without a rigorous interval version.
 
 Examples
 --------
@@ -110,7 +112,8 @@ class VerifyReport:
     n_equations, n_unknowns : int
     min_digits : float
     quadrature_error : float
-        Largest ``mpmath.quad`` error estimate in the final evaluation (0 for closed-form families).
+        Largest error of the chord integrals in the Newton iteration: Arb's ball radius (a bound) with
+        python-flint, else ``mpmath.quad``'s error estimate (0 for elementary closed-form families).
     failures : tuple of str
         The reasons ``verified`` is False (empty when it is True).
     unknowns : tuple of str
