@@ -269,7 +269,7 @@ def test_covers():
     assert compiled_covers()
     assert compiled_covers(end_tangents=(0.1, 0.2))
     assert compiled_covers(end_tangents="free")
-    assert not compiled_covers(kind="clothoid")
+    assert compiled_covers(kind="clothoid")
     assert not compiled_covers(kind="auto")
     assert not compiled_covers(constraints=["ds_0 - ds_1"])
     assert not compiled_covers(segments_per_span=2)
@@ -304,4 +304,65 @@ def test_module_carries_its_build_key():
 
 def test_held_kernels_are_the_generated_ones():
     """The kernel source shipped with the package is exactly what the generator makes today."""
-    assert ws.kernels_path("logspiral").read_text() == ws.generate_kernels("logspiral")
+    for family in ws.FAMILIES:
+        assert ws.kernels_path(family).read_text() == ws.generate_kernels(family)
+
+
+# ---------------------------------------------------------------- the clothoid engine
+def _general(p, **kw):
+    """The general path alone (the compiled route switched off)."""
+    import symspiral.core.fast as F
+
+    orig = F.interpolate_compiled
+    F.interpolate_compiled = lambda *a, **k: (None, None)
+    try:
+        return symspiral.interpolate(p, backend="c", **kw)
+    finally:
+        F.interpolate_compiled = orig
+
+
+_X = np.linspace(0.0, 4 * np.pi, 40)
+CLOTHOID_CASES = {
+    "spiral, cubic ends": (log_spiral(0.2, np.linspace(0.3, 6.0, 30))[0], {}),
+    "spiral, given ends": (log_spiral(0.2, np.linspace(0.3, 6.0, 30))[0], {"end_tangents": (0.5, 2.0)}),
+    "sin(x): inflections": (np.c_[_X, np.sin(_X)], {}),
+    "straight run, then a bend": (np.array([[0, 0], [1, 0], [2, 0], [3, 0.5], [4, 1.5]], float), {}),
+    "free ends, tangent pins": (np.c_[_X[:8], np.sin(_X[:8])], {"end_tangents": "free", "tangents": {0: 0.9, 7: 0.4}}),
+}
+
+
+@needs_compiler
+@pytest.mark.parametrize("case", sorted(CLOTHOID_CASES))
+def test_compiled_clothoid_equals_the_general_path(case):
+    from symspiral.core.fast import _frame, interpolate_compiled
+
+    p, kw = CLOTHOID_CASES[case]
+    if not compiled_available("clothoid")[0]:
+        pytest.skip("no compiled clothoid solve")
+    kw = dict(kw, kind="clothoid")
+    fast, u = interpolate_compiled(p, kw, 1e-12, 50)
+    assert fast is not None, "the compiled clothoid solve declined or did not converge"
+    g = _general(p, **kw)
+    assert fast.families == g.families == ("clothoid",) * (len(p) - 1)
+    scale = float(np.mean(g.ds))
+    np.testing.assert_allclose(fast.kappa * scale, g.kappa * scale, rtol=0, atol=TOL)
+    np.testing.assert_allclose(fast.ds, g.ds, rtol=TOL, atol=0)
+    np.testing.assert_allclose(fast.theta, g.theta, rtol=0, atol=TOL)
+    assert abs(fast.iterations - g.iterations) <= 1
+    assert fast.constraints == g.constraints
+    # and interpolate takes that route
+    s = symspiral.interpolate(p, **kw)
+    assert np.array_equal(s.kappa, fast.kappa) and s.iterations == fast.iterations
+
+
+@needs_compiler
+@pytest.mark.parametrize("kw", [{"radii": {1: 2.0}}, {"curvatures": {1: 0.5}}, {"merge": [0]},
+                                {"multiplicity": [1, 2, 1, 1, 1]}])
+def test_compiled_clothoid_declines_what_it_does_not_cover(kw):
+    from symspiral.core.fast import interpolate_compiled
+
+    p = np.array([[0, 0], [1, 0.3], [2, 0.2], [3, 0.6], [4, 1.5]], float)
+    kw = dict(kw, kind="clothoid")
+    assert interpolate_compiled(p, kw, 1e-12, 50) == (None, None)
+    r = compiled_solve(p, family="clothoid", tangents={1: 0.2}, end_tangents="free")  # not square: declined
+    assert r.status == "not handled"

@@ -1,4 +1,4 @@
-"""The whole square G2 solve in one compiled call (closed-form families: the log spiral).
+"""The whole square G2 solve in one compiled call (closed-form families: the log spiral, the clothoid).
 
 One C entry point does what :func:`symspiral.interpolate` does for the common square cases: the
 checks of the points, the cubic C² start (not-a-knot, or clamped to given end tangents) with the
@@ -16,6 +16,10 @@ kernels into a CPython extension module at first use and cached on disk like
 :mod:`symspiral.numeric.cbuild`'s libraries: the file name carries the SHA-256 key of the source, the
 compiler, the flags and the Python ABI, and the module carries that key (``build_key``), checked on
 load.
+
+The clothoid's engine is the same source compiled with ``WS_CURVATURE_KNOTS``: its knot unknowns are
+curvatures (started at the cubic's curvature, no circle repair, no sign kept — a clothoid span may
+inflect or be straight, as in the general path), and it takes single knots and tangent pins only.
 
 Inputs it cannot solve exactly as the general path does come back with status ``"not handled"``
 (the caller then takes the general path, which also raises the right :class:`~symspiral.errors.InputError`);
@@ -58,7 +62,9 @@ __all__ = [
 
 _HERE = Path(__file__).resolve().parent
 #: families with a held kernel source
-FAMILIES = ("logspiral",)
+FAMILIES = ("logspiral", "clothoid")
+#: families whose knot unknowns are curvatures (the engine built with WS_CURVATURE_KNOTS)
+CURVATURE_FAMILIES = ("clothoid",)
 #: flags of the extension module (contraction off so rounding matches numpy's)
 EXT_CFLAGS = ("-O2", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-math-errno")
 
@@ -142,7 +148,8 @@ def module_source(family: str = "logspiral") -> str:
         raise ValueError(f"no compiled whole solve for family {family!r} (have: {', '.join(FAMILIES)})")
     kern = kernels_path(family).read_text()
     engine = (_HERE / "whole_solve_engine.c").read_text()
-    return "#define PY_SSIZE_T_CLEAN\n#include <Python.h>\n" + kern + "\n" + engine
+    flags = "#define WS_CURVATURE_KNOTS 1\n" if family in CURVATURE_FAMILIES else ""
+    return "#define PY_SSIZE_T_CLEAN\n#include <Python.h>\n" + flags + kern + "\n" + engine
 
 
 def build_key(source: str, cc: str) -> str:
@@ -284,7 +291,8 @@ def compiled_covers(*, family="logspiral", kind=None, end_tangents="cubic", cons
     """Whether the compiled solve covers these options of :func:`symspiral.interpolate` (before looking
     at the data: a covered call can still come back ``"not handled"``, e.g. for a non-square system).
 
-    Covered: the log spiral everywhere, ``end_tangents`` ``"cubic"``, two angles, or ``"free"`` with
+    Covered: the log spiral everywhere, and ``kind="clothoid"`` (single knots and tangent pins; other
+    pins come back "not handled"), ``end_tangents`` ``"cubic"``, two angles, or ``"free"`` with
     pins that make the system square; ``tangents``, ``radii``, ``curvatures`` pins, ``merge``,
     ``multiplicity``; not ``constraints=`` (equations), ``span_kinds``, ``segments_per_span > 1``, the
     reduced formulation or a callback.

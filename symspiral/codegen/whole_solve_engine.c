@@ -669,6 +669,12 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
         inv[i] = 1.0 / c;
     }
     double sgn = 0.0;
+#ifdef WS_CURVATURE_KNOTS
+    /* clothoid spans: curvature knot unknowns; inflections and straight runs allowed, no sign kept
+       (interpolate's span_sign is 0, so no turning or end-side check); single knots and tangent pins */
+    if (mult) for (int64_t i = 0; i <= n; ++i) if (mult[i] != 1) { res->reason = NH_MULTIPLICITY; return; }
+    for (int64_t q = 0; q < nuser; ++q) if (cint[3 * q] != C_TANGENT) { res->reason = NH_CONSTRAINT; return; }
+#else
     for (int64_t i = 0; i + 1 < n; ++i) {
         double cross = dpx[i] * dpy[i + 1] - dpy[i] * dpx[i + 1];
         double sine = cross / (chd[i] * chd[i + 1]);
@@ -682,6 +688,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
         int ok0 = !(s0 * sgn >= 0 && fabs(s0) < WS_PI / 2), ok1 = !(s1 * sgn <= 0 && fabs(s1) < WS_PI / 2);
         if (!ok0 || !ok1) { res->reason = NH_END_SIDE; return; }
     }
+#endif
     /* layout: knots k_i = cumsum(m) - 1; interleaved columns per point */
     int64_t acc = -1;
     for (int64_t i = 0; i <= n; ++i) { acc += mult ? mult[i] : 1; kk[i] = acc; }
@@ -699,6 +706,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
         res->reason = NH_SINGULAR_START;
         return;
     }
+#ifndef WS_CURVATURE_KNOTS
     /* radii, repaired by the circle through three nearest points (interpolate._circumradius) */
     for (int64_t lo = 0; lo + 2 <= n; ++lo) {
         double d1x = dpx[lo], d1y = dpy[lo];
@@ -706,7 +714,13 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
         double cross = d1x * d3y - d1y * d3x;
         circ[lo] = fabs(chd[lo] * chd[lo + 1] * hypot(d3x, d3y) / (2.0 * cross));
     }
+#endif
     int bad0 = 0, badK = 0;
+#ifdef WS_CURVATURE_KNOTS
+    (void)circ; (void)bad0; (void)badK;
+    for (int64_t i = 0; i < n; ++i) { kap[ka[i]] = kpt[i]; kap[kb[i]] = kpt[i + 1]; }
+    for (int64_t j = 0; j <= K; ++j) x[crho[j]] = kap[j];
+#else
     for (int64_t i = 0; i < n; ++i)
         for (int side = 0; side < 2; ++side) {
             int64_t j = side ? kb[i] : ka[i], pt = i + side;
@@ -718,6 +732,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
             if (j == K) badK = bad;
         }
     for (int64_t j = 0; j <= K; ++j) x[crho[j]] = 1.0 / kap[j];
+#endif
     for (int64_t i = 0; i < n; ++i) x[cds[i]] = dsc[i];
     for (int64_t i = 0; i <= n; ++i) x[cth[i]] = theta[i];
     double t2 = ws_now();
@@ -740,8 +755,13 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
             e0 = theta[0];
             e1 = theta[n];
             double s0 = ws_wrap(e0 - atan2(dpy[0], dpx[0])), s1 = ws_wrap(e1 - atan2(dpy[n - 1], dpx[n - 1]));
+#ifdef WS_CURVATURE_KNOTS
+            int ok0 = 1, ok1 = 1;
+            (void)s0; (void)s1;
+#else
             int ok0 = !(s0 * sgn >= 0 && fabs(s0) < WS_PI / 2) && !bad0;
             int ok1 = !(s1 * sgn <= 0 && fabs(s1) < WS_PI / 2) && !badK;
+#endif
             if (!(ok0 && ok1)) {
                 double ang[2];
                 for (int end = 0; end < 2; ++end) {
@@ -854,7 +874,9 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     dw = cw;
     char *lock = (char *)dw; dw += N / 8 + 2;
     for (int64_t j = 0; j < N; ++j) lock[j] = 0;
+#ifndef WS_CURVATURE_KNOTS
     for (int64_t j = 0; j <= K; ++j) lock[crho[j]] = 1;
+#endif
     for (int64_t i = 0; i < n; ++i) lock[cds[i]] = 1;
     double *X = dw; dw += 7 * WS_CHUNK;
     double *out = dw; dw += 18 * WS_CHUNK;

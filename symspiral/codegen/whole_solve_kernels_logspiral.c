@@ -157,22 +157,36 @@ static void symspiral_clothoid_moments(double b, double c, double complex *F, do
         int top = 2 * K + 2;
         double complex m[2 * 64 + 3];
         if (top > 2 * 64 + 2) top = 2 * 64 + 2;
-        double complex e = cos(b) + sin(b) * I;
-        if (ab < top) { /* downward, stable for j >= |b| */
-            int N = top; double damp = 1.0;
-            while (damp > 1e-17) { ++N; damp *= ab * (N < 512 ? SYMSPIRAL_INV[N] : 1.0 / N); }
-            double complex mk = 0.0;
-            for (int k = N; k > 0; --k) {
-                mk = (e - CMUL(b * I, mk)) * (k < 512 ? SYMSPIRAL_INV[k] : 1.0 / k);
-                if (k - 1 <= top) m[k - 1] = mk;
+        if (ab <= 0.5 && top <= 24) { /* small |b|: m_j(b) = sum_l (ib)^l / (l! (j + l + 1)), each j on its
+            own (no serial recurrence, no sine or cosine); the tail beyond nl is below 2 |b|^nl / nl! */
+            int nl = 0; double term = 1.0;
+            while (term > 1e-17) { ++nl; term *= ab * SYMSPIRAL_INV[nl]; }
+            double p[40]; p[0] = 1.0; /* p[l] = (-1)^floor(l/2) b^l / l!: (ib)^l is p[l] (l even), i p[l] (l odd) */
+            for (int l = 1; l <= nl; ++l) p[l] = p[l - 1] * b * SYMSPIRAL_INV[l] * (l % 2 ? 1.0 : -1.0);
+            for (int j = 0; j <= top; ++j) {
+                double re = 0.0, im = 0.0;
+                for (int l = nl - (nl % 2); l >= 0; l -= 2) re += p[l] * SYMSPIRAL_INV[j + l + 1];
+                for (int l = nl - 1 + (nl % 2); l >= 1; l -= 2) im += p[l] * SYMSPIRAL_INV[j + l + 1];
+                m[j] = re + im * I;
             }
-        }
-        if (ab >= 1.0) { /* upward, stable for j < |b| */
-            double half = 0.5 * b;
-            double complex cur = sin(half) / half * (cos(half) + sin(half) * I), mib = (-1.0 / b) * I;
-            for (int j = 0; j <= top && j < ab; ++j) {
-                if (j > 0) cur = CMUL(e - j * cur, mib);
-                m[j] = cur;
+        } else {
+            double complex e = cos(b) + sin(b) * I;
+            if (ab < top) { /* downward, stable for j >= |b| */
+                int N = top; double damp = 1.0;
+                while (damp > 1e-17) { ++N; damp *= ab * (N < 512 ? SYMSPIRAL_INV[N] : 1.0 / N); }
+                double complex mk = 0.0;
+                for (int k = N; k > 0; --k) {
+                    mk = (e - CMUL(b * I, mk)) * (k < 512 ? SYMSPIRAL_INV[k] : 1.0 / k);
+                    if (k - 1 <= top) m[k - 1] = mk;
+                }
+            }
+            if (ab >= 1.0) { /* upward, stable for j < |b| */
+                double half = 0.5 * b;
+                double complex cur = sin(half) / half * (cos(half) + sin(half) * I), mib = (-1.0 / b) * I;
+                for (int j = 0; j <= top && j < ab; ++j) {
+                    if (j > 0) cur = CMUL(e - j * cur, mib);
+                    m[j] = cur;
+                }
             }
         }
         double complex w = 0.5 * I * c, f = 0.0, g = 0.0, h = 0.0;

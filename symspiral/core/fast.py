@@ -50,7 +50,7 @@ def _fast_options(options: dict) -> Optional[dict]:
     if not set(options) <= _COVERED:
         return None
     kind = options.get("kind", "auto")
-    if kind not in ("auto", "logspiral"):
+    if kind not in ("auto", "logspiral", "clothoid"):
         return None
     end = options.get("end_tangents", "cubic")
     if isinstance(end, str):
@@ -84,7 +84,12 @@ def _fast_options(options: dict) -> Optional[dict]:
     if mult is not None and (isinstance(mult, (str, bytes, dict)) or not all(
             isinstance(m, (int, np.integer)) and not isinstance(m, bool) and m in (1, 2) for m in mult)):
         return None
-    return {k: v for k, v in options.items() if k != "kind"}
+    out = {k: v for k, v in options.items() if k != "kind"}
+    if kind == "clothoid":
+        if out.get("radii") or out.get("curvatures") or out.get("merge") or out.get("multiplicity"):
+            return None  # the compiled clothoid solve takes single knots and tangent pins only
+        out["family"] = "clothoid"
+    return out
 
 
 def _frame(p: np.ndarray):
@@ -149,10 +154,14 @@ def _spline(res, p: np.ndarray, h: float, opts: dict):
     from symspiral.core.spline import Spline
 
     n = len(p) - 1
-    return Spline(points=p, rho=res.rho * h, ds=res.ds * h, theta=res.theta.copy(),
-                  multiplicity=res.multiplicity or (1,) * (n + 1), families=("logspiral",) * n,
+    common = dict(points=p, ds=res.ds * h, theta=res.theta.copy(), multiplicity=res.multiplicity or (1,) * (n + 1),
                   iterations=int(res.iterations), residual=float(res.residual), converged=True,
                   residual_history=tuple(res.history), constraints=_rows(res, len(p), opts))
+    if opts.get("family") == "clothoid":  # the knot unknowns are curvatures (frame units: κ·h)
+        kappa = res.rho / h
+        with np.errstate(divide="ignore"):
+            return Spline(rho=1.0 / kappa, kappa=kappa, families=("clothoid",) * n, **common)
+    return Spline(rho=res.rho * h, families=("logspiral",) * n, **common)
 
 
 def _points(points) -> Optional[np.ndarray]:
