@@ -149,8 +149,41 @@ static double complex symspiral_auxf(double x) { /* K(x), x >= 0 */
     for (int k = depth; k > 0; --k) f = z + (0.5 * k) * symspiral_cinv(f);
     return symspiral_cinv(3.5449077018110318 * f);
 }
+/* small |b| and |c|: sum_k (ic/2)^k/k! m_(n+2k)(b), m_j(b) = sum_l (ib)^l / (l! (j + l + 1)), with the term
+   counts K, NL fixed per tier (constants at each call: loops unrolled, no data-dependent trip counts) */
+#if defined(__GNUC__)
+#define SYMSPIRAL_ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define SYMSPIRAL_ALWAYS_INLINE inline
+#endif
+static SYMSPIRAL_ALWAYS_INLINE void symspiral_moments_small(double b, double c, const int K, const int NL,
+                                                            double complex *F, double complex *M1, double complex *M2) {
+    double p[24], mr[32], mi[32];
+    p[0] = 1.0; /* p[l] = (-1)^floor(l/2) b^l / l!: (ib)^l is p[l] (l even), i p[l] (l odd) */
+    for (int l = 1; l <= NL; ++l) p[l] = p[l - 1] * b * SYMSPIRAL_INV[l] * (l % 2 ? 1.0 : -1.0);
+    for (int j = 0; j <= 2 * K + 2; ++j) {
+        double re = 0.0, im = 0.0;
+        for (int l = NL - (NL % 2); l >= 0; l -= 2) re += p[l] * SYMSPIRAL_INV[j + l + 1];
+        for (int l = NL - 1 + (NL % 2); l >= 1; l -= 2) im += p[l] * SYMSPIRAL_INV[j + l + 1];
+        mr[j] = re; mi[j] = im;
+    }
+    double complex w = 0.5 * I * c, f = 0.0, g = 0.0, h = 0.0;
+    for (int k = K; k >= 0; --k) {
+        double complex wk = w * SYMSPIRAL_INV[k + 1];
+        f = CMUL(f, wk) + (mr[2 * k] + mi[2 * k] * I);
+        g = CMUL(g, wk) + (mr[2 * k + 1] + mi[2 * k + 1] * I);
+        h = CMUL(h, wk) + (mr[2 * k + 2] + mi[2 * k + 2] * I);
+    }
+    *F = f; *M1 = g; *M2 = h;
+}
 static void symspiral_clothoid_moments(double b, double c, double complex *F, double complex *M1, double complex *M2) {
     if (!(fabs(b) <= 1e300 && fabs(c) <= 1e300)) { *F = *M1 = *M2 = NAN; return; }
+    { /* tiers: K terms in c suffice for |c| <= CK (|c|/2)^K/K! <= tol, NL terms in b for |b| <= BL */
+        double ac = fabs(c), ab = fabs(b);
+        if (ac <= 0.0002464438590062374) { if (ab <= 0.004350347447852823) { symspiral_moments_small(b, c, 4, 6, F, M1, M2); return; } else if (ab <= 0.08945641669256654) { symspiral_moments_small(b, c, 4, 10, F, M1, M2); return; } else if (ab <= 0.5) { symspiral_moments_small(b, c, 4, 16, F, M1, M2); return; } }
+        if (ac <= 0.024946660097933115) { if (ab <= 0.004350347447852823) { symspiral_moments_small(b, c, 7, 6, F, M1, M2); return; } else if (ab <= 0.08945641669256654) { symspiral_moments_small(b, c, 7, 10, F, M1, M2); return; } else if (ab <= 0.5) { symspiral_moments_small(b, c, 7, 16, F, M1, M2); return; } }
+        if (ac <= 0.2768374249932527) { if (ab <= 0.004350347447852823) { symspiral_moments_small(b, c, 11, 6, F, M1, M2); return; } else if (ab <= 0.08945641669256654) { symspiral_moments_small(b, c, 11, 10, F, M1, M2); return; } else if (ab <= 0.5) { symspiral_moments_small(b, c, 11, 16, F, M1, M2); return; } }
+    }
     if (fabs(c) <= 4.0) { /* series in c over the moments m_j(b) of e^(ibt) */
         int K = 0; double term = 1.0, ab = fabs(b);
         while (term > 1e-17) { ++K; term *= 0.5 * fabs(c) * SYMSPIRAL_INV[K]; }

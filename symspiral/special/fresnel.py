@@ -267,6 +267,25 @@ MPMATH_TWINS = {name: _mp_twin(k) for k, name in enumerate(FUSED_NAMES)}
 
 
 # --------------------------------------------------------------------------- C
+#: term counts of the small-argument tiers of the C form: K terms in c, NL terms in b
+_TIERS_K, _TIERS_NL = (4, 7, 11), (6, 10, 16)
+
+
+def _small_tiers() -> str:
+    """C branches of the small-argument tiers, bounds from the tolerance: (|c|/2)^K/K! ≤ tol for
+    |c| ≤ 2 (tol K!)^(1/K), |b|^NL/NL! ≤ tol for |b| ≤ (tol NL!)^(1/NL) (both 1 % inside)."""
+    import math
+
+    cks = [0.99 * 2 * (_TOL * math.factorial(K)) ** (1 / K) for K in _TIERS_K]
+    bls = [min(0.5, 0.99 * (_TOL * math.factorial(nl)) ** (1 / nl)) for nl in _TIERS_NL]
+    lines = []
+    for K, ck in zip(_TIERS_K, cks):
+        inner = " else ".join(f"if (ab <= {bl!r}) {{ symspiral_moments_small(b, c, {K}, {nl}, F, M1, M2); return; }}"
+                              for nl, bl in zip(_TIERS_NL, bls))
+        lines.append(f"        if (ac <= {ck!r}) {{ {inner} }}")
+    return "\n".join(lines)
+
+
 def _c_complex_table(name: str, values) -> str:
     body = ",\n    ".join(f"{v.real!r} + {v.imag!r} * I" for v in values)
     return f"static const double complex {name}[{len(values)}] = {{\n    {body}\n}};\n"
@@ -285,6 +304,7 @@ def c_source() -> str:
             T = mp.expj(mp.pi / 4) * mp.sqrt(mp.pi) / 2 * mp.erfc(mp.expj(-mp.pi / 4) * x)
             cent.append(complex(mp.expj(-(x * x + mp.pi / 4)) * T / mp.sqrt(mp.pi)))
     lim, flim, tol = repr(C_SERIES_LIMIT), repr(_FRESNEL_LIMIT), repr(_TOL)
+    tiers = _small_tiers()
     inv = ",".join(repr(1.0 / k) if k else "0.0" for k in range(512))
     return ("#include <complex.h>\n" + _c_complex_table("SYMSPIRAL_AUXF_CENTRE", cent)
             + f"static const double SYMSPIRAL_INV[512] = {{{inv}}};\n" + f"""
@@ -315,8 +335,39 @@ static double complex symspiral_auxf(double x) {{ /* K(x), x >= 0 */
     for (int k = depth; k > 0; --k) f = z + (0.5 * k) * symspiral_cinv(f);
     return symspiral_cinv({float(2 * _SQRT_PI)!r} * f);
 }}
+/* small |b| and |c|: sum_k (ic/2)^k/k! m_(n+2k)(b), m_j(b) = sum_l (ib)^l / (l! (j + l + 1)), with the term
+   counts K, NL fixed per tier (constants at each call: loops unrolled, no data-dependent trip counts) */
+#if defined(__GNUC__)
+#define SYMSPIRAL_ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define SYMSPIRAL_ALWAYS_INLINE inline
+#endif
+static SYMSPIRAL_ALWAYS_INLINE void symspiral_moments_small(double b, double c, const int K, const int NL,
+                                                            double complex *F, double complex *M1, double complex *M2) {{
+    double p[24], mr[32], mi[32];
+    p[0] = 1.0; /* p[l] = (-1)^floor(l/2) b^l / l!: (ib)^l is p[l] (l even), i p[l] (l odd) */
+    for (int l = 1; l <= NL; ++l) p[l] = p[l - 1] * b * SYMSPIRAL_INV[l] * (l % 2 ? 1.0 : -1.0);
+    for (int j = 0; j <= 2 * K + 2; ++j) {{
+        double re = 0.0, im = 0.0;
+        for (int l = NL - (NL % 2); l >= 0; l -= 2) re += p[l] * SYMSPIRAL_INV[j + l + 1];
+        for (int l = NL - 1 + (NL % 2); l >= 1; l -= 2) im += p[l] * SYMSPIRAL_INV[j + l + 1];
+        mr[j] = re; mi[j] = im;
+    }}
+    double complex w = 0.5 * I * c, f = 0.0, g = 0.0, h = 0.0;
+    for (int k = K; k >= 0; --k) {{
+        double complex wk = w * SYMSPIRAL_INV[k + 1];
+        f = CMUL(f, wk) + (mr[2 * k] + mi[2 * k] * I);
+        g = CMUL(g, wk) + (mr[2 * k + 1] + mi[2 * k + 1] * I);
+        h = CMUL(h, wk) + (mr[2 * k + 2] + mi[2 * k + 2] * I);
+    }}
+    *F = f; *M1 = g; *M2 = h;
+}}
 static void symspiral_clothoid_moments(double b, double c, double complex *F, double complex *M1, double complex *M2) {{
     if (!(fabs(b) <= 1e300 && fabs(c) <= 1e300)) {{ *F = *M1 = *M2 = NAN; return; }}
+    {{ /* tiers: K terms in c suffice for |c| <= CK (|c|/2)^K/K! <= tol, NL terms in b for |b| <= BL */
+        double ac = fabs(c), ab = fabs(b);
+{tiers}
+    }}
     if (fabs(c) <= {lim}) {{ /* series in c over the moments m_j(b) of e^(ibt) */
         int K = 0; double term = 1.0, ab = fabs(b);
         while (term > {tol}) {{ ++K; term *= 0.5 * fabs(c) * SYMSPIRAL_INV[K]; }}
