@@ -353,14 +353,14 @@ static SYMSPIRAL_ALWAYS_INLINE void symspiral_moments_small(double b, double c, 
         for (int l = NL - 1 + (NL % 2); l >= 1; l -= 2) im += p[l] * SYMSPIRAL_INV[j + l + 1];
         mr[j] = re; mi[j] = im;
     }}
-    double complex w = 0.5 * I * c, f = 0.0, g = 0.0, h = 0.0;
-    for (int k = K; k >= 0; --k) {{
-        double complex wk = w * SYMSPIRAL_INV[k + 1];
-        f = CMUL(f, wk) + (mr[2 * k] + mi[2 * k] * I);
-        g = CMUL(g, wk) + (mr[2 * k + 1] + mi[2 * k + 1] * I);
-        h = CMUL(h, wk) + (mr[2 * k + 2] + mi[2 * k + 2] * I);
+    double hc = 0.5 * c, fr = 0.0, fi = 0.0, gr = 0.0, gi = 0.0, hr = 0.0, hi = 0.0, t;
+    for (int k = K; k >= 0; --k) {{ /* Horner in w = ic/2: times w/(k+1) = i s, s real */
+        double sk = hc * SYMSPIRAL_INV[k + 1];
+        t = -sk * fi + mr[2 * k]; fi = sk * fr + mi[2 * k]; fr = t;
+        t = -sk * gi + mr[2 * k + 1]; gi = sk * gr + mi[2 * k + 1]; gr = t;
+        t = -sk * hi + mr[2 * k + 2]; hi = sk * hr + mi[2 * k + 2]; hr = t;
     }}
-    *F = f; *M1 = g; *M2 = h;
+    *F = fr + fi * I; *M1 = gr + gi * I; *M2 = hr + hi * I;
 }}
 static void symspiral_clothoid_moments(double b, double c, double complex *F, double complex *M1, double complex *M2) {{
     if (!(fabs(b) <= 1e300 && fabs(c) <= 1e300)) {{ *F = *M1 = *M2 = NAN; return; }}
@@ -391,11 +391,20 @@ static void symspiral_clothoid_moments(double b, double c, double complex *F, do
             if (ab < top) {{ /* downward, stable for j >= |b| */
                 int N = top; double damp = 1.0;
                 while (damp > {tol}) {{ ++N; damp *= ab * (N < 512 ? SYMSPIRAL_INV[N] : 1.0 / N); }}
+                /* two steps per link of the serial chain: m_(k-2) = e (1 - ib/k)/(k-1) - b^2/(k(k-1)) m_k
+                   (the two one-step recurrences composed), m_(k-1) = (e - ib m_k)/k beside it */
                 double complex mk = 0.0;
-                for (int k = N; k > 0; --k) {{
-                    mk = (e - CMUL(b * I, mk)) * (k < 512 ? SYMSPIRAL_INV[k] : 1.0 / k);
-                    if (k - 1 <= top) m[k - 1] = mk;
+                int k = N;
+                for (; k >= 2; k -= 2) {{
+                    double ik = k < 512 ? SYMSPIRAL_INV[k] : 1.0 / k, ik1 = k - 1 < 512 ? SYMSPIRAL_INV[k - 1] : 1.0 / (k - 1);
+                    double complex a = CMUL(e, 1.0 - (b * ik) * I) * ik1;
+                    double complex m1 = (e - CMUL(b * I, mk)) * ik;
+                    double complex m2 = a - (b * b * ik * ik1) * mk;
+                    if (k - 1 <= top) m[k - 1] = m1;
+                    if (k - 2 <= top) m[k - 2] = m2;
+                    mk = m2;
                 }}
+                if (k == 1) m[0] = e - CMUL(b * I, mk);
             }}
             if (ab >= 1.0) {{ /* upward, stable for j < |b| */
                 double half = 0.5 * b;
@@ -406,13 +415,14 @@ static void symspiral_clothoid_moments(double b, double c, double complex *F, do
                 }}
             }}
         }}
-        double complex w = 0.5 * I * c, f = 0.0, g = 0.0, h = 0.0;
-        for (int k = K; k >= 0; --k) {{
-            double complex wk = w * SYMSPIRAL_INV[k + 1];
-            f = CMUL(f, wk) + m[2 * k];
-            g = CMUL(g, wk) + m[2 * k + 1];
-            h = CMUL(h, wk) + m[2 * k + 2];
+        double hc = 0.5 * c, fr = 0.0, fi = 0.0, gr = 0.0, gi = 0.0, hr = 0.0, hi = 0.0, t;
+        for (int k = K; k >= 0; --k) {{ /* Horner in w = ic/2: times w/(k+1) = i s, s real */
+            double sk = hc * SYMSPIRAL_INV[k + 1];
+            t = -sk * fi + creal(m[2 * k]); fi = sk * fr + cimag(m[2 * k]); fr = t;
+            t = -sk * gi + creal(m[2 * k + 1]); gi = sk * gr + cimag(m[2 * k + 1]); gr = t;
+            t = -sk * hi + creal(m[2 * k + 2]); hi = sk * hr + cimag(m[2 * k + 2]); hr = t;
         }}
+        double complex f = fr + fi * I, g = gr + gi * I, h = hr + hi * I;
         *F = f; *M1 = g; *M2 = h;
         return;
     }}
