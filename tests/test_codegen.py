@@ -264,3 +264,37 @@ def test_bench_quick_smoke(tmp_path):
         run_benchmarks("smoke", out=str(tmp_path), parts=tuple("abcd"), echo=lambda m: None)
     md = list(tmp_path.glob("*.md"))
     assert md and "| " in md[0].read_text()
+
+
+def test_library_key_follows_the_c_prelude(monkeypatch):
+    """An edited special function (the C prelude) gets a new library, never the old cached one."""
+    import sympy as sp
+
+    from symspiral.codegen import c_backend as cb
+    from symspiral.numeric.cbuild import find_compiler
+
+    if find_compiler() is None:
+        pytest.skip("no C compiler")
+    x = sp.Symbol("x")
+    first = cb.make_c_bundle((x,), [x + 1], {"y": ()}, name="prelude_key_probe")
+    original = cb.c_prelude
+    monkeypatch.setattr(cb, "c_prelude", lambda: original() + "\n/* an edited special function */\n")
+    cb._prelude_digest.cache_clear()
+    try:
+        second = cb.make_c_bundle((x,), [x + 1], {"y": ()}, name="prelude_key_probe")
+        assert second.library != first.library
+        assert "an edited special function" in second.source
+    finally:
+        cb._prelude_digest.cache_clear()
+
+
+def test_a_family_variant_under_a_registered_key_gets_its_own_kernels():
+    """clothoid.QUADRATURE shares the key "clothoid": the compiled-kernel store must not hand it the
+    registered clothoid's closed-form kernels."""
+    from symspiral.codegen.kernels import family_kernels
+    from symspiral.families.clothoid import QUADRATURE
+
+    family_kernels("clothoid", "c")  # the registered family's kernels recorded in the store first
+    k = family_kernels(QUADRATURE, "c")
+    assert k.method == "quadrature" and k.family is QUADRATURE
+    assert family_kernels("clothoid", "c").method == "closed"

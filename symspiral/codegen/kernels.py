@@ -297,6 +297,8 @@ def _registered(fam: Family) -> bool:
 def _store_name(fam: Family) -> str | None:
     from . import store
 
+    if not _registered(fam):  # a variant under a registered family's key (e.g. clothoid.QUADRATURE): its own kernels
+        return None
     decl = fam.radius or fam.curvature
     if not (store.package_declared(decl) and (fam.heading is None or store.package_declared(fam.heading))):
         return None
