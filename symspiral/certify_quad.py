@@ -327,8 +327,6 @@ class _Atoms:
     which integrand and which part (real / imaginary) it is."""
 
     def __init__(self, d):
-        import sympy as sp
-
         self.t = d.symbols["t"]
         self.G: list = []
         self.index: dict = {}
