@@ -344,7 +344,7 @@ def bench_kernels(m: int = 100_000, families=("logspiral", "clothoid"), budget: 
         # the numpy clothoid twins reuse an evaluation on equal arguments, which repeating one call would
         # measure instead of the kernel
         X2 = X.copy()
-        X2[2] *= 1 + 1e-9
+        X2[2] *= 1 - 1e-9
         ks = {bk: family_kernels(fam, bk) for bk in backends}
         once = 0.0
         for k in ks.values():
@@ -354,14 +354,24 @@ def bench_kernels(m: int = 100_000, families=("logspiral", "clothoid"), budget: 
             once += time.thread_time() - t0
         reps = int(min(30, max(5, budget / max(once, 1e-9))))
         times: dict = {bk: [] for bk in ks}
+        # each back end its own two argument sets, used in turn: no call ever finds its arguments in the
+        # twins' cache (a back end that fell back to numpy shares numpy's twins)
+        own = {}
+        for i, bk in enumerate(ks):
+            pair = (X.copy(), X.copy())
+            pair[0][2] *= 1 + (2 * i + 1) * 1e-9
+            pair[1][2] *= 1 + (2 * i + 2) * 1e-9
+            own[bk] = pair
         for r in range(reps):
             for bk in (list(ks) if r % 2 == 0 else list(ks)[::-1]):
                 t0 = time.thread_time()
-                ks[bk].span_stacked(X if r % 2 == 0 else X2)
+                ks[bk].span_stacked(own[bk][r % 2])
                 times[bk].append(time.thread_time() - t0)
         for bk in ks:
             t = float(np.median(times[bk]))
-            rows.append({"family": fam, "backend": bk, "time": t, "rate": m / t})
+            got = getattr(ks[bk], "backend", bk)
+            label = bk if got == bk else f"{bk} (unavailable: {got} used)"
+            rows.append({"family": fam, "backend": label, "time": t, "rate": m / t})
         if "c" in backends:
             kc = family_kernels(fam, "c")
             counts = _transcendental_counts(kc._span.source)
@@ -478,9 +488,9 @@ def report_markdown(res: dict, machine: str, elapsed: float, mode: str) -> str:
                   "| --- | --- | ---: | ---: | --- |"]
         for r in res["kernels"]["rows"]:
             lines.append(f"| {r['family']} | {r['backend']} | {_fmt_t(r['time'])} | {r['rate']:.3g} | {r.get('calls', '')} |")
-        lines += ["", "Back ends: CPU time, median of repeats interleaved over the back ends, on two alternating "
-                      "argument sets (a repeated identical call would let the numpy clothoid twins reuse their "
-                      "last evaluation); the transcendental limit: best wall time of a loop of those libm calls.", ""]
+        lines += ["", "Back ends: CPU time, median of repeats interleaved over the back ends, each on its own two "
+                      "alternating argument sets (a repeated identical call would let the numpy clothoid twins "
+                      "reuse their last evaluation); the transcendental limit: best wall time of a loop of those libm calls.", ""]
     if "verify" in res:
         lines += [f"## d. High precision: `symspiral.verify` of a {res['verify']['n']}-point spline", "",
                   "| dps | time | verified |", "| ---: | ---: | --- |"]
