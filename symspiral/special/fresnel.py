@@ -23,6 +23,11 @@ Branches (the same in numpy and C; switch points chosen from the error analysis 
   m_j = (e^{ib} − j m_{j−1})/(ib) for j < |b| and downward from a start index where the neglected
   start value is damped below 1e-17 for j ≥ |b| (each direction is the stable one there);
   the sum's terms exceed it by at most e^{|c|/2} ≤ e², so about one digit is lost at |c| = 4.
+  The C form evaluates the same sums faster: for |b| ≤ 1/2 the m_j directly,
+  m_j(b) = Σ_l (ib)^l/(l!(j + l + 1)) (no serial recurrence, no sine or cosine), with the numbers of
+  terms in c and in b fixed per tier of |c| and |b| (bounds from the tolerance, :func:`_small_tiers`)
+  so that its loops unroll; elsewhere the downward recurrence two steps per link,
+  m_{k−2} = e^{ib}(1 − ib/k)/(k − 1) − b² m_k/(k(k − 1)).  Results agree with numpy's to rounding.
 * |c| > 4: the Fresnel form above, the moments from the two identities (division by |c| > 4).
   K(x) for x ≤ 3 from ``scipy.special.fresnel`` (numpy) or a Taylor series about tabulated
   centres x_j = j/2 derived from K' = −2ixK − e^{−iπ/4}/√π (C), and for x > 3 from the Laplace
