@@ -37,10 +37,12 @@ Cholesky factor), in Arb balls when python-flint is installed: cost linear in th
 Interval enclosures of the stable special functions: ``log1p_x(x) = log(1+x)/x`` is decreasing and
 ``dlog1p_x`` increasing on (−1, ∞) (``log1p_x(x) = ∫_0^1 dt/(1+xt)``), so an interval maps to the
 values at its endpoints; near 0 these are the Taylor series with a rigorous bound of the tail,
-elsewhere the formula in interval arithmetic.  Families whose chord is a quadrature (an unevaluated
-``Integral`` in the derivation) are evaluated with ``mpmath.quad`` and its error estimate (reported
-as ``quadrature_error``); an error *estimate* is no enclosure, so such splines are reported as not
-certified, as are families using functions without a rigorous interval version.
+elsewhere the formula in interval arithmetic.  Chords that are integrals — an unevaluated
+``Integral`` in the derivation (log-aesthetic and quadrature families) or the clothoid moments — are
+enclosed with Arb's ``acb.integral`` when python-flint is installed (:mod:`symspiral.certify_quad`),
+in the Newton iteration too (``quadrature_error``: the largest residual ball radius); without it they
+are evaluated with ``mpmath.quad`` and its error estimate, which is no enclosure, and such splines
+are reported as not certified, as are families using functions without a rigorous interval version.
 
 Examples
 --------
@@ -110,7 +112,8 @@ class VerifyReport:
     n_equations, n_unknowns : int
     min_digits : float
     quadrature_error : float
-        Largest ``mpmath.quad`` error estimate in the final evaluation (0 for closed-form families).
+        Largest error of the chord integrals in the Newton iteration: Arb's ball radius (a bound) with
+        python-flint, else ``mpmath.quad``'s error estimate (0 for elementary closed-form families).
     failures : tuple of str
         The reasons ``verified`` is False (empty when it is True).
     unknowns : tuple of str
@@ -236,15 +239,22 @@ def _interval_obstacle(exprs: Sequence, extra: Sequence[str] = ()) -> str:
     bad: set = set()
     for e in exprs:
         if e.has(sp.Integral):
-            return "its chord is a quadrature, and mpmath.quad's error estimate is not a rigorous bound"
+            return ("its chord is a quadrature, and mpmath.quad's error estimate is not a rigorous bound: "
+                    + _ARB_HINT)
         for f in e.atoms(sp.Function):
             if f.func not in allowed and f.func.__name__ not in known and f.func.__name__ not in extra:
                 bad.add(str(f.func))
         if e.has(sp.Derivative):
             bad.add("Derivative")
     if bad:
-        return "no rigorous interval enclosure of " + ", ".join(sorted(bad))
+        hint = "; " + _ARB_HINT if any(b.startswith("clothoid_") for b in bad) else ""
+        return "no rigorous interval enclosure of " + ", ".join(sorted(bad)) + hint
     return ""
+
+
+#: what certifying a chord integral needs (:mod:`symspiral.certify_quad`)
+_ARB_HINT = ("Arb's enclosures of the chord integrals need python-flint (pip install 'symspiral[certify]') "
+             "and the 'arb' engine with method='banded'")
 
 
 def _printer(quad_name: str | None = None):
@@ -325,6 +335,11 @@ def _span_evaluator(family: str, context: str) -> _SpanEvaluator:
                 return list(out["residual"].ravel()) + list(out["jacobian"].ravel())
 
             return _SpanEvaluator(func)
+        from .certify_quad import mp_span_evaluator
+
+        arb = mp_span_evaluator(family, _QUAD)  # Arb's acb.integral (python-flint), when installed
+        if arb is not None:
+            return _SpanEvaluator(arb, quadrature=True)
         from .special import registry
 
         mp_funcs = {r.name: r.mpmath for r in registry.records()}

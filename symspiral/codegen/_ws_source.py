@@ -13,6 +13,8 @@ CODEGEN = Path(__file__).resolve().parent
 #: the band LU, expanded into the engine where it includes it
 BAND_LU = CODEGEN.parent / "numeric" / "band_lu.h"
 _INCLUDE = '#include "band_lu.h"\n'
+#: families whose knot unknowns are curvatures: the engine compiled with ``WS_CURVATURE_KNOTS``
+CURVATURE_FAMILIES = ("clothoid",)
 #: the name of the module built at install time, in the package (``symspiral.codegen._whole_solve_<family>``)
 INSTALLED = "_whole_solve_{family}"
 
@@ -24,7 +26,8 @@ def module_source(family: str, codegen: Path = CODEGEN, band_lu: Path = BAND_LU)
     if _INCLUDE not in engine:
         raise ValueError("the whole-solve engine source does not include band_lu.h")
     engine = engine.replace(_INCLUDE, band_lu.read_text(), 1)  # expanded: the build key covers the band LU too
-    return "#define PY_SSIZE_T_CLEAN\n#include <Python.h>\n" + kern + "\n" + engine
+    flags = "#define WS_CURVATURE_KNOTS 1\n" if family in CURVATURE_FAMILIES else ""
+    return "#define PY_SSIZE_T_CLEAN\n#include <Python.h>\n" + flags + kern + "\n" + engine
 
 
 def installed_key(source: str) -> str:

@@ -58,10 +58,11 @@ def _fast_options(options: dict) -> Optional[dict]:
     if not set(options) <= _COVERED:
         return None
     if "closed" in options:  # a closed contour of log spirals with nothing else given
-        if options["closed"] is not True or not set(options) <= {"closed", "kind"}:
+        if options["closed"] is not True or not set(options) <= {"closed", "kind"} or \
+                options.get("kind", "auto") not in ("auto", "logspiral"):
             return None
     kind = options.get("kind", "auto")
-    if kind not in ("auto", "logspiral"):
+    if kind not in ("auto", "logspiral", "clothoid"):
         return None
     end = options.get("end_tangents", "cubic")
     if isinstance(end, str):
@@ -95,7 +96,12 @@ def _fast_options(options: dict) -> Optional[dict]:
     if mult is not None and (isinstance(mult, (str, bytes, dict)) or not all(
             isinstance(m, (int, np.integer)) and not isinstance(m, bool) and m in (1, 2) for m in mult)):
         return None
-    return {k: v for k, v in options.items() if k != "kind"}
+    out = {k: v for k, v in options.items() if k != "kind"}
+    if kind == "clothoid":
+        if out.get("radii") or out.get("curvatures") or out.get("merge") or out.get("multiplicity"):
+            return None  # the compiled clothoid solve takes single knots and tangent pins only
+        out["family"] = "clothoid"
+    return out
 
 
 def _frame(p: np.ndarray):
@@ -171,11 +177,15 @@ def _spline(res, p: np.ndarray, h: float, opts: dict):
 
     n = len(p) - 1
     closed = bool(opts.get("closed"))
-    return Spline(points=p, rho=res.rho * h, ds=res.ds * h, theta=res.theta.copy(),
-                  multiplicity=res.multiplicity or (1,) * (n + 1), families=("logspiral",) * n,
+    common = dict(points=p, ds=res.ds * h, theta=res.theta.copy(), multiplicity=res.multiplicity or (1,) * (n + 1),
                   iterations=int(res.iterations), residual=float(res.residual), converged=True,
-                  residual_history=tuple(res.history),
-                  constraints=_seam_rows(res, n) if closed else _rows(res, len(p), opts), closed=closed)
+                  residual_history=tuple(res.history), closed=closed,
+                  constraints=_seam_rows(res, n) if closed else _rows(res, len(p), opts))
+    if opts.get("family") == "clothoid":  # the knot unknowns are curvatures (frame units: κ·h)
+        kappa = res.rho / h
+        with np.errstate(divide="ignore"):
+            return Spline(rho=1.0 / kappa, kappa=kappa, families=("clothoid",) * n, **common)
+    return Spline(rho=res.rho * h, families=("logspiral",) * n, **common)
 
 
 def _points(points) -> Optional[np.ndarray]:

@@ -23,6 +23,11 @@ Branches (the same in numpy and C; switch points chosen from the error analysis 
   m_j = (e^{ib} − j m_{j−1})/(ib) for j < |b| and downward from a start index where the neglected
   start value is damped below 1e-17 for j ≥ |b| (each direction is the stable one there);
   the sum's terms exceed it by at most e^{|c|/2} ≤ e², so about one digit is lost at |c| = 4.
+  The C form evaluates the same sums faster: for |b| ≤ 1/2 the m_j directly,
+  m_j(b) = Σ_l (ib)^l/(l!(j + l + 1)) (no serial recurrence, no sine or cosine), with the numbers of
+  terms in c and in b fixed per tier of |c| and |b| (bounds from the tolerance, :func:`_small_tiers`)
+  so that its loops unroll; elsewhere the downward recurrence two steps per link,
+  m_{k−2} = e^{ib}(1 − ib/k)/(k − 1) − b² m_k/(k(k − 1)).  Results agree with numpy's to rounding.
 * |c| > 4: the Fresnel form above, the moments from the two identities (division by |c| > 4).
   K(x) for x ≤ 3 from ``scipy.special.fresnel`` (numpy) or a Taylor series about tabulated
   centres x_j = j/2 derived from K' = −2ixK − e^{−iπ/4}/√π (C), and for x > 3 from the Laplace
@@ -267,6 +272,25 @@ MPMATH_TWINS = {name: _mp_twin(k) for k, name in enumerate(FUSED_NAMES)}
 
 
 # --------------------------------------------------------------------------- C
+#: term counts of the small-argument tiers of the C form: K terms in c, NL terms in b
+_TIERS_K, _TIERS_NL = (4, 7, 11), (6, 10, 16)
+
+
+def _small_tiers() -> str:
+    """C branches of the small-argument tiers, bounds from the tolerance: (|c|/2)^K/K! ≤ tol for
+    |c| ≤ 2 (tol K!)^(1/K), |b|^NL/NL! ≤ tol for |b| ≤ (tol NL!)^(1/NL) (both 1 % inside)."""
+    import math
+
+    cks = [0.99 * 2 * (_TOL * math.factorial(K)) ** (1 / K) for K in _TIERS_K]
+    bls = [min(0.5, 0.99 * (_TOL * math.factorial(nl)) ** (1 / nl)) for nl in _TIERS_NL]
+    lines = []
+    for K, ck in zip(_TIERS_K, cks):
+        inner = " else ".join(f"if (ab <= {bl!r}) {{ symspiral_moments_small(b, c, {K}, {nl}, F, M1, M2); return; }}"
+                              for nl, bl in zip(_TIERS_NL, bls))
+        lines.append(f"        if (ac <= {ck!r}) {{ {inner} }}")
+    return "\n".join(lines)
+
+
 def _c_complex_table(name: str, values) -> str:
     body = ",\n    ".join(f"{v.real!r} + {v.imag!r} * I" for v in values)
     return f"static const double complex {name}[{len(values)}] = {{\n    {body}\n}};\n"
@@ -285,6 +309,7 @@ def c_source() -> str:
             T = mp.expj(mp.pi / 4) * mp.sqrt(mp.pi) / 2 * mp.erfc(mp.expj(-mp.pi / 4) * x)
             cent.append(complex(mp.expj(-(x * x + mp.pi / 4)) * T / mp.sqrt(mp.pi)))
     lim, flim, tol = repr(C_SERIES_LIMIT), repr(_FRESNEL_LIMIT), repr(_TOL)
+    tiers = _small_tiers()
     inv = ",".join(repr(1.0 / k) if k else "0.0" for k in range(512))
     return ("#include <complex.h>\n" + _c_complex_table("SYMSPIRAL_AUXF_CENTRE", cent)
             + f"static const double SYMSPIRAL_INV[512] = {{{inv}}};\n" + f"""
@@ -315,39 +340,94 @@ static double complex symspiral_auxf(double x) {{ /* K(x), x >= 0 */
     for (int k = depth; k > 0; --k) f = z + (0.5 * k) * symspiral_cinv(f);
     return symspiral_cinv({float(2 * _SQRT_PI)!r} * f);
 }}
+/* small |b| and |c|: sum_k (ic/2)^k/k! m_(n+2k)(b), m_j(b) = sum_l (ib)^l / (l! (j + l + 1)), with the term
+   counts K, NL fixed per tier (constants at each call: loops unrolled, no data-dependent trip counts) */
+#if defined(__GNUC__)
+#define SYMSPIRAL_ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define SYMSPIRAL_ALWAYS_INLINE inline
+#endif
+static SYMSPIRAL_ALWAYS_INLINE void symspiral_moments_small(double b, double c, const int K, const int NL,
+                                                            double complex *F, double complex *M1, double complex *M2) {{
+    double p[24], mr[32], mi[32];
+    p[0] = 1.0; /* p[l] = (-1)^floor(l/2) b^l / l!: (ib)^l is p[l] (l even), i p[l] (l odd) */
+    for (int l = 1; l <= NL; ++l) p[l] = p[l - 1] * b * SYMSPIRAL_INV[l] * (l % 2 ? 1.0 : -1.0);
+    for (int j = 0; j <= 2 * K + 2; ++j) {{
+        double re = 0.0, im = 0.0;
+        for (int l = NL - (NL % 2); l >= 0; l -= 2) re += p[l] * SYMSPIRAL_INV[j + l + 1];
+        for (int l = NL - 1 + (NL % 2); l >= 1; l -= 2) im += p[l] * SYMSPIRAL_INV[j + l + 1];
+        mr[j] = re; mi[j] = im;
+    }}
+    double hc = 0.5 * c, fr = 0.0, fi = 0.0, gr = 0.0, gi = 0.0, hr = 0.0, hi = 0.0, t;
+    for (int k = K; k >= 0; --k) {{ /* Horner in w = ic/2: times w/(k+1) = i s, s real */
+        double sk = hc * SYMSPIRAL_INV[k + 1];
+        t = -sk * fi + mr[2 * k]; fi = sk * fr + mi[2 * k]; fr = t;
+        t = -sk * gi + mr[2 * k + 1]; gi = sk * gr + mi[2 * k + 1]; gr = t;
+        t = -sk * hi + mr[2 * k + 2]; hi = sk * hr + mi[2 * k + 2]; hr = t;
+    }}
+    *F = fr + fi * I; *M1 = gr + gi * I; *M2 = hr + hi * I;
+}}
 static void symspiral_clothoid_moments(double b, double c, double complex *F, double complex *M1, double complex *M2) {{
     if (!(fabs(b) <= 1e300 && fabs(c) <= 1e300)) {{ *F = *M1 = *M2 = NAN; return; }}
+    {{ /* tiers: K terms in c suffice for |c| <= CK (|c|/2)^K/K! <= tol, NL terms in b for |b| <= BL */
+        double ac = fabs(c), ab = fabs(b);
+{tiers}
+    }}
     if (fabs(c) <= {lim}) {{ /* series in c over the moments m_j(b) of e^(ibt) */
         int K = 0; double term = 1.0, ab = fabs(b);
         while (term > {tol}) {{ ++K; term *= 0.5 * fabs(c) * SYMSPIRAL_INV[K]; }}
         int top = 2 * K + 2;
         double complex m[2 * 64 + 3];
         if (top > 2 * 64 + 2) top = 2 * 64 + 2;
-        double complex e = cos(b) + sin(b) * I;
-        if (ab < top) {{ /* downward, stable for j >= |b| */
-            int N = top; double damp = 1.0;
-            while (damp > {tol}) {{ ++N; damp *= ab * (N < 512 ? SYMSPIRAL_INV[N] : 1.0 / N); }}
-            double complex mk = 0.0;
-            for (int k = N; k > 0; --k) {{
-                mk = (e - CMUL(b * I, mk)) * (k < 512 ? SYMSPIRAL_INV[k] : 1.0 / k);
-                if (k - 1 <= top) m[k - 1] = mk;
+        if (ab <= 0.5 && top <= 24) {{ /* small |b|: m_j(b) = sum_l (ib)^l / (l! (j + l + 1)), each j on its
+            own (no serial recurrence, no sine or cosine); the tail beyond nl is below 2 |b|^nl / nl! */
+            int nl = 0; double term = 1.0;
+            while (term > {tol}) {{ ++nl; term *= ab * SYMSPIRAL_INV[nl]; }}
+            double p[40]; p[0] = 1.0; /* p[l] = (-1)^floor(l/2) b^l / l!: (ib)^l is p[l] (l even), i p[l] (l odd) */
+            for (int l = 1; l <= nl; ++l) p[l] = p[l - 1] * b * SYMSPIRAL_INV[l] * (l % 2 ? 1.0 : -1.0);
+            for (int j = 0; j <= top; ++j) {{
+                double re = 0.0, im = 0.0;
+                for (int l = nl - (nl % 2); l >= 0; l -= 2) re += p[l] * SYMSPIRAL_INV[j + l + 1];
+                for (int l = nl - 1 + (nl % 2); l >= 1; l -= 2) im += p[l] * SYMSPIRAL_INV[j + l + 1];
+                m[j] = re + im * I;
+            }}
+        }} else {{
+            double complex e = cos(b) + sin(b) * I;
+            if (ab < top) {{ /* downward, stable for j >= |b| */
+                int N = top; double damp = 1.0;
+                while (damp > {tol}) {{ ++N; damp *= ab * (N < 512 ? SYMSPIRAL_INV[N] : 1.0 / N); }}
+                /* two steps per link of the serial chain: m_(k-2) = e (1 - ib/k)/(k-1) - b^2/(k(k-1)) m_k
+                   (the two one-step recurrences composed), m_(k-1) = (e - ib m_k)/k beside it */
+                double complex mk = 0.0;
+                int k = N;
+                for (; k >= 2; k -= 2) {{
+                    double ik = k < 512 ? SYMSPIRAL_INV[k] : 1.0 / k, ik1 = k - 1 < 512 ? SYMSPIRAL_INV[k - 1] : 1.0 / (k - 1);
+                    double complex a = CMUL(e, 1.0 - (b * ik) * I) * ik1;
+                    double complex m1 = (e - CMUL(b * I, mk)) * ik;
+                    double complex m2 = a - (b * b * ik * ik1) * mk;
+                    if (k - 1 <= top) m[k - 1] = m1;
+                    if (k - 2 <= top) m[k - 2] = m2;
+                    mk = m2;
+                }}
+                if (k == 1) m[0] = e - CMUL(b * I, mk);
+            }}
+            if (ab >= 1.0) {{ /* upward, stable for j < |b| */
+                double half = 0.5 * b;
+                double complex cur = sin(half) / half * (cos(half) + sin(half) * I), mib = (-1.0 / b) * I;
+                for (int j = 0; j <= top && j < ab; ++j) {{
+                    if (j > 0) cur = CMUL(e - j * cur, mib);
+                    m[j] = cur;
+                }}
             }}
         }}
-        if (ab >= 1.0) {{ /* upward, stable for j < |b| */
-            double half = 0.5 * b;
-            double complex cur = sin(half) / half * (cos(half) + sin(half) * I), mib = (-1.0 / b) * I;
-            for (int j = 0; j <= top && j < ab; ++j) {{
-                if (j > 0) cur = CMUL(e - j * cur, mib);
-                m[j] = cur;
-            }}
+        double hc = 0.5 * c, fr = 0.0, fi = 0.0, gr = 0.0, gi = 0.0, hr = 0.0, hi = 0.0, t;
+        for (int k = K; k >= 0; --k) {{ /* Horner in w = ic/2: times w/(k+1) = i s, s real */
+            double sk = hc * SYMSPIRAL_INV[k + 1];
+            t = -sk * fi + creal(m[2 * k]); fi = sk * fr + cimag(m[2 * k]); fr = t;
+            t = -sk * gi + creal(m[2 * k + 1]); gi = sk * gr + cimag(m[2 * k + 1]); gr = t;
+            t = -sk * hi + creal(m[2 * k + 2]); hi = sk * hr + cimag(m[2 * k + 2]); hr = t;
         }}
-        double complex w = 0.5 * I * c, f = 0.0, g = 0.0, h = 0.0;
-        for (int k = K; k >= 0; --k) {{
-            double complex wk = w * SYMSPIRAL_INV[k + 1];
-            f = CMUL(f, wk) + m[2 * k];
-            g = CMUL(g, wk) + m[2 * k + 1];
-            h = CMUL(h, wk) + m[2 * k + 2];
-        }}
+        double complex f = fr + fi * I, g = gr + gi * I, h = hr + hi * I;
         *F = f; *M1 = g; *M2 = h;
         return;
     }}
