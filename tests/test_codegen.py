@@ -279,13 +279,9 @@ def test_library_key_follows_the_c_prelude(monkeypatch):
     first = cb.make_c_bundle((x,), [x + 1], {"y": ()}, name="prelude_key_probe")
     original = cb.c_prelude
     monkeypatch.setattr(cb, "c_prelude", lambda: original() + "\n/* an edited special function */\n")
-    cb._prelude_digest.cache_clear()
-    try:
-        second = cb.make_c_bundle((x,), [x + 1], {"y": ()}, name="prelude_key_probe")
-        assert second.library != first.library
-        assert "an edited special function" in second.source
-    finally:
-        cb._prelude_digest.cache_clear()
+    second = cb.make_c_bundle((x,), [x + 1], {"y": ()}, name="prelude_key_probe")  # the digest is not cached
+    assert second.library != first.library
+    assert "an edited special function" in second.source
 
 
 def test_a_family_variant_under_a_registered_key_gets_its_own_kernels():

@@ -290,9 +290,10 @@ def interpolate_many_compiled(point_sets: Sequence, options: dict, tol: float, m
     from ..codegen.whole_solve import _encode, _module_or_reason, solve_packed
 
     opts = fast_options(options)
-    if opts is None or opts.get("radii") or opts.get("curvatures") or opts.get("closed"):
+    if opts is None or opts.get("radii") or opts.get("curvatures") or opts.get("closed") or \
+            opts.get("family", "logspiral") != "logspiral":
         return None  # radii and curvatures scale with each set's frame: not one set of options; closed
-        # contours are solved one by one
+        # contours and clothoid splines are solved one by one (each takes the compiled route it can)
     mod = _module_or_reason("logspiral")[0]
     if mod is None:
         return None
