@@ -293,7 +293,7 @@ def interpolate_many_compiled(point_sets: Sequence, options: dict, tol: float, m
     if opts is None or opts.get("radii") or opts.get("curvatures") or opts.get("closed") or \
             opts.get("family", "logspiral") != "logspiral":
         return None  # radii and curvatures scale with each set's frame: not one set of options; closed
-        # contours and clothoid splines are solved one by one (each takes the compiled route it can)
+        # contours and clothoid splines go to the general stacked Newton
     mod = _module_or_reason("logspiral")[0]
     if mod is None:
         return None
