@@ -1,0 +1,1060 @@
+"""``fit``: a fair G2 spline of declared-family spans within a distance ``tol`` of dense or noisy data.
+
+The fit is the interpolation problem with other residuals.  Its unknowns are those of eq. (11) of
+Kuroda et al. (1998) — knot radii or curvatures, span arclengths, tangent angles — together with the
+positions of all knots (every knot is a free point of :class:`~symspiral.core.system.System`).  The
+equations are split in two:
+
+* **constraints** (kept to round-off on every accepted iterate): the span rows of
+  :class:`~symspiral.core.system.System` (chord − Δp, θ(1) − θ_b, with their derived Jacobian), the end
+  tangents when given, the closure of a closed contour, and the active curvature bounds;
+* **data residuals** (least squares): the signed distance r_j = N_j · (q_j − c(t_j)) of each data point
+  q_j to its foot point c(t_j) on its span, N_j the unit normal there.  At a foot point the tangent is
+  orthogonal to q_j − c, so ∂r_j/∂u = −N_j · ∂c/∂u at fixed t_j; the point's derivatives with respect
+  to the span's end values and length, ∂z(t)/∂(a, b, L), are derived by sympy from the family's chord
+  (quadrature families: Gauss–Legendre of the derived integrand's derivatives, as for the span rows).
+
+Each iteration solves the equality-constrained Levenberg–Marquardt step
+
+.. math::  \\begin{pmatrix} J_r^T J_r + \\mu\\,\\mathrm{diag}(J_r^T J_r) + \\epsilon D & A^T \\\\ A & 0 \\end{pmatrix}
+           \\begin{pmatrix} \\delta u \\\\ \\lambda \\end{pmatrix} = -\\begin{pmatrix} J_r^T r \\\\ c \\end{pmatrix}
+
+(sparse, scipy's SuperLU; every data row touches the six unknowns of its span, so J_r^T J_r is
+banded and forming it is O(m) in the data count), then restores the constraints to round-off by
+minimum-norm Newton steps, moves every foot point by Newton on its own span (a point that leaves its
+span moves to the neighbour; no Python loop over points), and accepts the step when the sum of
+squared distances decreased (else μ grows).
+
+Around that optimisation, **refinement passes**: a span whose largest distance exceeds ``tol`` is
+split at its worst point (exactly: a sub-span of these families is a span of the same family);
+knots whose neighbouring spans fit well below ``tol`` are removed when the fit without them stays
+within ``tol``.  **Curvature bounds** are inequality constraints handled by an active set: a knot whose
+curvature would leave [κ_min, κ_max] is pinned to the bound (one more linear row) for the rest of the
+refinement pass and released at the start of the next.  With the built-in families the curvature is
+monotone along each span, so bounds at the knots bound the whole curve.
+
+A closed contour is the open spline whose last knot is its first: the closure rows
+x_n = x_0, y_n = y_0, θ_n = θ_0 ± 2π and equal curvature there (:func:`_closed_spline`).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Optional
+
+import numpy as np
+
+from ..errors import ConvergenceError, InputError
+
+__all__ = ["fit", "FitResult"]
+
+_MIN_POINTS = 4  # a fit needs more data than the few points a single span interpolates
+_SPAN_CAP = 100_000
+
+
+# ----------------------------------------------------------------------------- point kernels
+@functools.lru_cache(maxsize=None)
+def _closed_point_bundle(key: str):
+    """Derived kernel of a closed-chord family: canonical point z(t), heading, curvature and
+    ∂z/∂(a, b, L) at fractions t of spans (a, b, L), by sympy from the family's chord."""
+    import sympy as sp
+
+    from ..codegen.bundle import make_bundle
+    from ..symbolic import derive
+
+    d = derive(key)
+    S = d.symbols
+    dz = sp.Matrix(d.chord).jacobian(sp.Matrix([S["a"], S["b"], S["L"]]))
+    if d.family.positive_only:
+        dz = dz.replace(sp.DiracDelta, lambda *args: sp.Integer(0))
+    outs = {"x": d.chord[0], "y": d.chord[1], "heading": d.heading, "curvature": d.curvature, "dz": dz}
+    return make_bundle((S["t"], S["a"], S["b"], S["L"]), outs, "numpy", name="fit_point_" + key.replace(":", "_"))
+
+
+def span_points(key: str, t, a, b, L, derivatives: bool = False, backend: str = "numpy") -> dict:
+    """Canonical points of spans of family ``key`` at fractions ``t``: ``x, y, heading, curvature``
+    (arrays (m,)) and, with ``derivatives``, ``dz`` (2, 3, m) = ∂(x, y)/∂(a, b, L).
+
+    ``a, b`` are the spans' end values in the family's terms (radii, or curvatures for the clothoid).
+    """
+    from ..codegen.kernels import family_kernels
+
+    t, a, b, L = (np.ascontiguousarray(v, dtype=float) for v in np.broadcast_arrays(t, a, b, L))
+    fk = family_kernels(key, backend)
+    if fk.method == "closed":
+        if not derivatives:
+            out = fk.curve(t, a, b, L)
+            return {k: out[k] for k in ("x", "y", "heading", "curvature")}
+        out = _closed_point_bundle(fk.family.key)(t, a, b, L)
+        return {k: out[k] for k in ("x", "y", "heading", "curvature", "dz")}
+    # quadrature families: panels from the whole spans (each distinct span once), then ∫_0^t
+    spans, inv = np.unique(np.stack([a, b, L]), axis=1, return_inverse=True)
+    _, _, P = fk._adaptive(spans[0], spans[1], spans[2], np.ones(spans.shape[1]), with_jacobian=False)
+    z, dz = fk._integrate(t, a, b, L, P[np.ravel(inv)], with_jacobian=derivatives)
+    with np.errstate(divide="ignore"):
+        raw = fk._curve_raw(t, a, b, L)
+    out = {"x": z[0], "y": z[1], "heading": raw["heading"], "curvature": raw["curvature"]}
+    if derivatives:
+        out["dz"] = dz
+    return out
+
+
+# ----------------------------------------------------------------------------- state
+@dataclass
+class _State:
+    """One spline structure and its unknowns, in the fit frame.
+
+    ``u`` follows :class:`~symspiral.core.constraints.Layout` with every knot a free point:
+    knot values (n+1), arclengths (n), angles (n+1), then x, y of each knot."""
+
+    families: tuple
+    u: np.ndarray
+    closed: bool = False
+
+    @functools.cached_property
+    def layout(self):
+        from .constraints import Layout
+
+        n = len(self.families)
+        return Layout.for_families((1,) * (n + 1), self.families, tuple(range(n + 1)))
+
+    @property
+    def n(self) -> int:
+        return len(self.families)
+
+    def kv(self, u=None):
+        return (self.u if u is None else u)[: self.n + 1]
+
+    def L(self, u=None):
+        n = self.n
+        return (self.u if u is None else u)[n + 1 : 2 * n + 1]
+
+    def theta(self, u=None):
+        n = self.n
+        return (self.u if u is None else u)[2 * n + 1 : 3 * n + 2]
+
+    def xy(self, u=None):
+        n = self.n
+        return (self.u if u is None else u)[3 * n + 2 :].reshape(n + 1, 2)
+
+    @functools.cached_property
+    def is_kappa(self) -> np.ndarray:
+        return self.layout.is_kappa
+
+    @functools.cached_property
+    def radius_span(self) -> np.ndarray:
+        from ..families import curvature_mask
+
+        return ~curvature_mask(self.families)
+
+    def curvature(self, u=None) -> np.ndarray:
+        """Signed curvature at each knot."""
+        kv = self.kv(u)
+        with np.errstate(divide="ignore"):
+            return np.where(self.is_kappa, kv, 1.0 / kv)
+
+    def end_values(self, u=None):
+        """(a, b) of each span in its family's terms, and whether each was inverted from a κ knot."""
+        kv = self.kv(u)
+        n = self.n
+        ka, kb = kv[:n], kv[1:]
+        inv_a = self.radius_span & self.is_kappa[:n]
+        inv_b = self.radius_span & self.is_kappa[1:]
+        with np.errstate(divide="ignore"):
+            a = np.where(inv_a, 1.0 / ka, ka)
+            b = np.where(inv_b, 1.0 / kb, kb)
+        return a, b, inv_a, inv_b
+
+    @functools.cached_property
+    def groups(self):
+        fam = np.asarray(self.families, dtype=object)
+        distinct = list(dict.fromkeys(self.families))
+        return [(f, fam == f) for f in distinct]
+
+    @functools.cached_property
+    def fam_index(self) -> np.ndarray:
+        keys = list(dict.fromkeys(self.families))
+        return np.array([keys.index(f) for f in self.families], int)
+
+    def system(self, backend):
+        """The span rows: :class:`~symspiral.core.system.System` of the knots at their present
+        positions, with the knot positions' columns added by :class:`_SpanRows`."""
+        if getattr(self, "_system", None) is None:
+            self._system = _SpanRows(self, backend)
+        return self._system
+
+    def columns(self, spans):
+        """Columns (x, y, θ_a, a, b, L) of each span in ``spans`` (6, m)."""
+        n = self.n
+        spans = np.asarray(spans)
+        return np.stack([3 * n + 2 + 2 * spans, 3 * n + 3 + 2 * spans, 2 * n + 1 + spans, spans, spans + 1,
+                         n + 1 + spans])
+
+
+def _evaluate(state: _State, u, spans, t, derivatives=False, backend="numpy"):
+    """Points (m, 2), tangent angle, curvature at (span, t) and optionally ∂c/∂(x, y, θ, a, b, L) (m, 2, 6)."""
+    a, b, inv_a, inv_b = state.end_values(u)
+    L = state.L(u)
+    th = state.theta(u)
+    P = state.xy(u)
+    m = len(spans)
+    zx, zy, head, curv = np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    dz = np.empty((2, 3, m)) if derivatives else None
+    groups = state.groups
+    for k, (fam, mask) in enumerate(groups):
+        sel = slice(None) if len(groups) == 1 else np.flatnonzero(state.fam_index[spans] == k)
+        j = spans[sel]
+        out = span_points(fam, t[sel], a[j], b[j], L[j], derivatives, backend)
+        zx[sel], zy[sel], head[sel], curv[sel] = out["x"], out["y"], out["heading"], out["curvature"]
+        if derivatives:
+            dz[:, :, sel] = out["dz"]
+    c, s = np.cos(th[spans]), np.sin(th[spans])
+    px = P[spans, 0] + c * zx - s * zy
+    py = P[spans, 1] + s * zx + c * zy
+    out = {"p": np.stack([px, py], axis=1), "phi": th[spans] + head, "kappa": curv}
+    if derivatives:
+        D = np.zeros((m, 2, 6))
+        D[:, 0, 0] = 1.0
+        D[:, 1, 1] = 1.0
+        D[:, 0, 2] = -(s * zx + c * zy)
+        D[:, 1, 2] = c * zx - s * zy
+        for q in range(3):
+            D[:, 0, 3 + q] = c * dz[0, q] - s * dz[1, q]
+            D[:, 1, 3 + q] = s * dz[0, q] + c * dz[1, q]
+        # a radius family next to a curvature knot: the unknown is κ = 1/a, ∂a/∂κ = −a²
+        ia, ib = inv_a[spans], inv_b[spans]
+        if ia.any():
+            D[ia, :, 3] *= -(a[spans][ia] ** 2)[:, None]
+        if ib.any():
+            D[ib, :, 4] *= -(b[spans][ib] ** 2)[:, None]
+        out["D"] = D
+    return out
+
+
+# ----------------------------------------------------------------------------- foot points
+def _project(state: _State, u, q, spans, t, backend, sweeps: int = 4):
+    """Foot points of the data ``q`` on their spans, moving to a neighbouring span where the foot
+    leaves its own; returns updated (spans, t).  Vectorised: a few Newton sweeps over all points."""
+    n = state.n
+    L = state.L(u)
+    spans, t = spans.copy(), t.copy()
+    for _ in range(sweeps):
+        ev = _evaluate(state, u, spans, t, backend=backend)
+        d = q - ev["p"]
+        c, s = np.cos(ev["phi"]), np.sin(ev["phi"])
+        dt = d[:, 0] * c + d[:, 1] * s
+        dn = -d[:, 0] * s + d[:, 1] * c
+        den = 1.0 - ev["kappa"] * dn
+        den = np.where(den < 0.2, 0.2, den)  # far on the concave side: a damped step
+        t = t + dt / den / L[spans]
+        # hop to the neighbouring span (one hop per sweep; data move little between iterations)
+        hi, lo = t > 1.0, t < 0.0
+        if state.closed:
+            nxt = (spans + 1) % n
+            prv = (spans - 1) % n
+            t = np.where(hi, (t - 1.0) * L[spans] / L[nxt], t)
+            spans = np.where(hi, nxt, spans)
+            t = np.where(lo, 1.0 + t * L[spans] / L[prv], t)
+            spans = np.where(lo, prv, spans)
+        else:
+            hi &= spans < n - 1
+            lo &= spans > 0
+            nxt = np.minimum(spans + 1, n - 1)
+            prv = np.maximum(spans - 1, 0)
+            t = np.where(hi, (t - 1.0) * L[spans] / L[nxt], t)
+            spans = np.where(hi, nxt, spans)
+            t = np.where(lo, 1.0 + t * L[spans] / L[prv], t)
+            spans = np.where(lo, prv, spans)
+        t = np.clip(t, 0.0, 1.0)
+        if np.max(np.abs(dt), initial=0.0) < 1e-15:
+            break
+    return spans, t
+
+
+def _residuals(state: _State, u, q, spans, t, jacobian: bool, backend):
+    """Residuals r, the distance of each data point to the curve (m,), and with ``jacobian`` the
+    sparse ∂r/∂u.
+
+    r holds the signed normal distance N · (q − c) of every point and, for a point whose foot is an
+    end of an open curve (there the curve does not reach orthogonally), also its tangential offset
+    T · (q − c): the distance is then the length of both."""
+    ev = _evaluate(state, u, spans, t, derivatives=jacobian, backend=backend)
+    c_, s_ = np.cos(ev["phi"]), np.sin(ev["phi"])
+    d = q - ev["p"]
+    rn = -d[:, 0] * s_ + d[:, 1] * c_
+    if state.closed:
+        ends = np.zeros(0, int)
+    else:
+        ends = np.flatnonzero(((spans == 0) & (t <= 0.0)) | ((spans == state.n - 1) & (t >= 1.0)))
+    rt = d[ends, 0] * c_[ends] + d[ends, 1] * s_[ends]
+    r = np.concatenate([rn, rt])
+    dist = np.abs(rn)
+    dist[ends] = np.hypot(rn[ends], rt)
+    if not jacobian:
+        return r, None, dist
+    import scipy.sparse as sps
+
+    D = ev["D"]
+    g = np.concatenate([-(-s_[:, None] * D[:, 0] + c_[:, None] * D[:, 1]),
+                        -(c_[ends, None] * D[ends, 0] + s_[ends, None] * D[ends, 1])])  # (m + k, 6)
+    cols = np.concatenate([state.columns(spans).T, state.columns(spans[ends]).T])
+    mm = len(r)
+    J = sps.csr_matrix((g.ravel(), cols.ravel(), np.arange(0, 6 * mm + 1, 6)), shape=(mm, state.u.size))
+    return r, J, dist
+
+
+# ----------------------------------------------------------------------------- linear rows
+@dataclass
+class _Linear:
+    """Linear equality rows E u = e (end tangents, closure, active curvature bounds)."""
+
+    rows: list = field(default_factory=list)  # (cols, coefficients, value, label)
+
+    def add(self, cols, coef, value, label):
+        self.rows.append((np.asarray(cols, int), np.asarray(coef, float), float(value), label))
+
+    def matrix(self, N):
+        import scipy.sparse as sps
+
+        if not self.rows:
+            return sps.csr_matrix((0, N)), np.zeros(0)
+        r = np.concatenate([np.full(len(c), i) for i, (c, _, _, _) in enumerate(self.rows)])
+        c = np.concatenate([c for c, _, _, _ in self.rows])
+        v = np.concatenate([k for _, k, _, _ in self.rows])
+        e = np.array([val for _, _, val, _ in self.rows])
+        return sps.csr_matrix((v, (r, c)), shape=(len(self.rows), N)), e
+
+
+def _linear_rows(state: _State, end_tangents, active: dict, turns: float) -> _Linear:
+    n = state.n
+    lin = _Linear()
+    th0, thn = 2 * n + 1, 3 * n + 1
+    if end_tangents is not None and not state.closed:
+        lin.add([th0], [1.0], end_tangents[0], "end tangent at the start")
+        lin.add([thn], [1.0], end_tangents[1], "end tangent at the end")
+    if state.closed:
+        x0, xn = 3 * n + 2, 3 * n + 2 + 2 * n
+        lin.add([xn, x0], [1.0, -1.0], 0.0, "closure x")
+        lin.add([xn + 1, x0 + 1], [1.0, -1.0], 0.0, "closure y")
+        lin.add([thn, th0], [1.0, -1.0], turns, "closure of the tangent")
+        lin.add([n, 0], [1.0, -1.0], 0.0, "closure of the curvature")
+    for j, value in active.items():
+        lin.add([j], [1.0], value, f"curvature bound at knot {j}")
+    return lin
+
+
+# ----------------------------------------------------------------------------- linear algebra
+def _kkt_solve(H, A, g, c):
+    """Solve [[H, Aᵀ], [A, 0]] [x; λ] = −[g; c] (sparse LU); None when singular."""
+    import scipy.sparse as sps
+    from scipy.sparse.linalg import splu
+
+    N, M = H.shape[0], A.shape[0]
+    K = sps.bmat([[H, A.T], [A, None]], format="csc")
+    try:
+        lu = splu(K, permc_spec="COLAMD")
+        x = lu.solve(-np.concatenate([g, c]))
+    except RuntimeError:  # exactly singular
+        return None
+    if not np.all(np.isfinite(x)):
+        return None
+    return x[:N]
+
+
+class _SpanRows:
+    """Span rows of :class:`~symspiral.core.system.System` with every knot position an unknown.
+
+    The System is built on the knots at reference positions P⁰ (its x, y rows are chord − Δp over
+    the reference chord |Δp⁰|); the rows are linear in the knots, so at positions P they are the
+    System's value minus (Δp − Δp⁰)/|Δp⁰|, and the knots' columns are ∓1/|Δp⁰|."""
+
+    def __init__(self, state, backend):
+        import scipy.sparse as sps
+
+        from .constraints import Layout
+        from .system import System
+
+        n = state.n
+        self.n = n
+        self.P0 = state.xy().copy()
+        lay = Layout.for_families((1,) * (n + 1), state.families)
+        self.system = System(self.P0, lay, state.families, (), backend)
+        chord = np.hypot(*np.diff(self.P0, axis=0).T)
+        self.inv_chord = 1.0 / chord
+        # the System divides each span's x, y rows by its chord; here they are in one length unit
+        # (the mean chord), so that a short span's round-off is not magnified
+        self.w = np.ones(3 * n)
+        self.w[0::3] = self.w[1::3] = chord / np.mean(chord)
+        i = np.arange(n)
+        rows = np.concatenate([3 * i, 3 * i, 3 * i + 1, 3 * i + 1])
+        cols = np.concatenate([2 * i, 2 * i + 2, 2 * i + 1, 2 * i + 3])
+        vals = np.concatenate([self.inv_chord, -self.inv_chord, self.inv_chord, -self.inv_chord])
+        self.Cp = sps.csr_matrix((vals, (rows, cols)), shape=(3 * n, 2 * (n + 1)))
+
+    def column_scale(self, length):
+        from .system import _units
+
+        cs = self.system.column_scale(length)
+        return np.concatenate([cs, np.full(2 * (self.n + 1), length)])
+
+    def evaluate(self, u):
+        import scipy.sparse as sps
+
+        n = self.n
+        f, C = self.system.evaluate(u[: 3 * n + 2])
+        P = u[3 * n + 2 :].reshape(n + 1, 2)
+        shift = np.diff(P - self.P0, axis=0) * self.inv_chord[:, None]
+        f = f.copy()
+        f[0::3] -= shift[:, 0]
+        f[1::3] -= shift[:, 1]
+        W = sps.diags(self.w)
+        return f * self.w, W @ sps.hstack([C, self.Cp], format="csr")
+
+
+class _Constraints:
+    """The constraint rows at u: span rows (System) and the linear rows, value and Jacobian."""
+
+    def __init__(self, state, lin, backend):
+        self.state, self.backend = state, backend
+        self.E, self.e = lin.matrix(state.u.size)
+        self.system = state.system(backend)
+
+    def __call__(self, u):
+        import scipy.sparse as sps
+
+        f, C = self.system.evaluate(u)
+        val = np.concatenate([f, self.E @ u - self.e])
+        return val, sps.vstack([C, self.E], format="csr")
+
+
+def _restore(cons: _Constraints, u, D, iters: int = 12, target: float = 1e-12):
+    """Minimum-norm (weights D) Newton on the constraints from u; (u, max |c|) or (None, inf)."""
+    import scipy.sparse as sps
+
+    H = sps.diags(D)
+    c, A = cons(u)
+    best = np.max(np.abs(c)) if np.all(np.isfinite(c)) else np.inf
+    for _ in range(iters):
+        if best <= target:
+            break
+        du = _kkt_solve(H, A, np.zeros(len(u)), c)
+        if du is None:
+            return None, np.inf
+        lam, ok = 1.0, False
+        for _ in range(8):
+            un = u + lam * du
+            cn, An = cons(un)
+            v = np.max(np.abs(cn)) if np.all(np.isfinite(cn)) else np.inf
+            if v < best:
+                u, c, A, best, ok = un, cn, An, v, True
+                break
+            lam *= 0.5
+        if not ok:
+            break
+    return u, best
+
+
+# ----------------------------------------------------------------------------- one structure
+def _valid(state: _State, u, bounds) -> bool:
+    kv = state.kv(u)
+    if not np.all(np.isfinite(u)) or np.any(state.L(u) <= 0):
+        return False
+    sign0 = np.sign(state.kv())
+    lock = ~state.is_kappa  # radius knots keep their sign (a radius through zero is a cusp)
+    if np.any(np.sign(kv[lock]) != sign0[lock]):
+        return False
+    if bounds is not None:
+        k = state.curvature(u)
+        slack = 1e-9 * max(abs(bounds[0]), abs(bounds[1]), 1.0)
+        if np.any(k < bounds[0] - slack) or np.any(k > bounds[1] + slack):
+            return False
+    return True
+
+
+def _bound_violations(state: _State, u, bounds) -> dict:
+    """Knot unknown index -> the bound value (in the unknown's own terms) for each knot outside the bounds."""
+    k = state.curvature(u)
+    out = {}
+    for j in np.flatnonzero((k < bounds[0]) | (k > bounds[1])):
+        kb = bounds[0] if k[j] < bounds[0] else bounds[1]
+        out[int(j)] = kb if state.is_kappa[j] else 1.0 / kb
+    return out
+
+
+def _optimise(state: _State, q, spans, t, *, tol, end_tangents, bounds, backend, maxiter, turns, clock):
+    """Levenberg–Marquardt on one structure; returns (u, spans, t, iterations)."""
+    import scipy.sparse as sps
+
+    active: dict = {}
+    u = state.u
+    lin = _linear_rows(state, end_tangents, active, turns)
+    cons = _Constraints(state, lin, backend)
+    colscale = cons.system.column_scale(float(np.mean(state.L())))
+    D = 1.0 / colscale**2
+    u, viol = _restore(cons, u, D)
+    if u is None or viol > 1e-9:
+        raise ConvergenceError("the fit could not make its start spline curvature-continuous "
+                               f"(constraint residual {viol:.2e}): try fewer spans or a larger tol")
+    spans, t = _project(state, u, q, spans, t, backend)
+    # a weak prior keeps knots where the pass started unless the data say otherwise: a knot sliding
+    # along the curve changes the distances little, and unchecked it slides onto its neighbour.
+    # A span length changed by 10 % costs as much as all the span's points off by tol / 10; within
+    # a pass no span shrinks below a third of its length (a trust region: steps that do are refused).
+    L0 = state.L(u).copy()
+    w_len = math.sqrt(max(len(q) / state.n, 1.0)) * tol / L0
+    Lcol = state.n + 1 + np.arange(state.n)
+
+    def residuals(uu, sp, tt, jac):
+        r_, J_, _ = _residuals(state, uu, q, sp, tt, jac, backend)
+        rp = w_len * (state.L(uu) - L0)
+        r_ = np.concatenate([r_, rp])
+        if jac:
+            J_ = sps.vstack([J_, sps.csr_matrix((w_len, (np.arange(state.n), Lcol)), shape=(state.n, uu.size))],
+                            format="csr")
+        return r_, J_
+
+    r, J = residuals(u, spans, t, True)
+    cost = float(r @ r)
+    mu, it = 1e-4, 0
+    floor_cost = (1e-14) ** 2 * len(r)  # round-off of distances in the fit frame (extent about 1)
+    for it in range(1, maxiter + 1):
+        clock()
+        if cost <= floor_cost:
+            break
+        H = (J.T @ J).tocsc()
+        g = J.T @ r
+        # Marquardt's diag(H) plus a Levenberg term in the unknowns' own scales: directions the data
+        # do not see (a knot sliding along the curve) are damped too
+        dH = H.diagonal()
+        lev = float(np.mean(dH / D)) * D
+        c, A = cons(u)
+        improved = False
+        for _ in range(12):
+            Hm = H + sps.diags(mu * (dH + lev))
+            du = _kkt_solve(Hm, A, g, c)
+            if du is None:
+                mu *= 10
+                continue
+            un, viol = _restore(cons, u + du, D)
+            if un is None or viol > 1e-9 or not _valid(state, un, None) or np.any(state.L(un) < L0 / 3):
+                mu *= 4
+                continue
+            if bounds is not None:
+                new = {j: v for j, v in _bound_violations(state, un, bounds).items() if j not in active}
+                if new:  # pin them to the bound and solve again with the larger active set
+                    active.update(new)
+                    lin = _linear_rows(state, end_tangents, active, turns)
+                    cons = _Constraints(state, lin, backend)
+                    c, A = cons(u)
+                    continue
+            sn, tn = _project(state, un, q, spans, t, backend)
+            rn, _ = residuals(un, sn, tn, False)
+            cn = float(rn @ rn)
+            # gain ratio: actual over predicted decrease of the sum of squares (Nielsen's μ update)
+            pred = -(2.0 * float(g @ du) + float(du @ (H @ du)))
+            gain = (cost - cn) / pred if pred > 0 else -1.0
+            if cn <= cost and gain > 0:
+                small = cost - cn <= 1e-10 * cost + 1e-30
+                u, spans, t, cost = un, sn, tn, cn
+                r, J = residuals(u, spans, t, True)
+                mu = max(mu * max(1 / 3, 1 - (2 * gain - 1) ** 3), 1e-12)
+                improved = not small
+                break
+            mu *= 4
+        if not improved:
+            break
+    return u, spans, t, it
+
+
+# ----------------------------------------------------------------------------- structure changes
+def _split(state: _State, spans_to_split, where, backend) -> tuple:
+    """New state with each span in ``spans_to_split`` cut at its fraction ``where`` (exact)."""
+    u = state.u
+    n = state.n
+    a, b, _, _ = state.end_values()
+    L, th, P, kap = state.L(), state.theta(), state.xy(), state.curvature()
+    cut = dict(zip((int(i) for i in spans_to_split), (float(w) for w in where)))
+    ev_sp = np.array(sorted(cut), int)
+    ev = _evaluate(state, u, ev_sp, np.array([cut[i] for i in ev_sp]), backend=backend)
+    new_fam, new_k, new_L, new_th, new_P = [], [kap[0]], [], [th[0]], [P[0]]
+    k = 0
+    for i in range(n):
+        if i in cut:
+            w = cut[i]
+            new_fam += [state.families[i]] * 2
+            new_k += [ev["kappa"][k], kap[i + 1]]
+            new_L += [w * L[i], (1 - w) * L[i]]
+            new_th += [ev["phi"][k], th[i + 1]]
+            new_P += [ev["p"][k], P[i + 1]]
+            k += 1
+        else:
+            new_fam.append(state.families[i])
+            new_k.append(kap[i + 1])
+            new_L.append(L[i])
+            new_th.append(th[i + 1])
+            new_P.append(P[i + 1])
+    return _make_state(tuple(new_fam), np.array(new_k), np.array(new_L), np.array(new_th), np.array(new_P),
+                       state.closed)
+
+
+def _merge(state: _State, knots) -> _State:
+    """New state without the inner knots ``knots`` (their spans merged; a clothoid wins)."""
+    from ..families import get_family
+
+    drop = set(int(j) for j in knots)
+    n = state.n
+    kap, L, th, P = state.curvature(), state.L(), state.theta(), state.xy()
+    keep = [j for j in range(n + 1) if j not in drop]
+    fam, Ls = [], []
+    for a, b in zip(keep[:-1], keep[1:]):
+        fs = state.families[a:b]
+        curv = [f for f in fs if get_family(f).end_values == "curvature"]
+        fam.append(curv[0] if curv else fs[0])
+        Ls.append(float(np.sum(L[a:b])))
+    keep = np.array(keep)
+    return _make_state(tuple(fam), kap[keep], np.array(Ls), th[keep], P[keep], state.closed)
+
+
+def _make_state(families, kappa, L, theta, P, closed) -> _State:
+    from .constraints import Layout
+
+    lay = Layout.for_families((1,) * (len(families) + 1), families)
+    with np.errstate(divide="ignore"):
+        kv = np.where(lay.is_kappa, kappa, 1.0 / kappa)
+    u = np.concatenate([kv, L, theta, np.asarray(P, float).ravel()])
+    return _State(tuple(families), u, closed)
+
+
+def _reassign(old: _State, new: _State, spans, t):
+    """Data (span, t) on ``old`` as (span, t) on ``new`` through arclength."""
+    s_old = np.concatenate([[0.0], np.cumsum(old.L())])
+    s = s_old[spans] + t * old.L()[spans]
+    s_new = np.concatenate([[0.0], np.cumsum(new.L())])
+    # the same curve (split) or nearly (merge): map total arclength proportionally
+    s = s * (s_new[-1] / s_old[-1])
+    sp = np.clip(np.searchsorted(s_new, s, side="right") - 1, 0, new.n - 1)
+    return sp, np.clip((s - s_new[sp]) / new.L()[sp], 0.0, 1.0)
+
+
+# ----------------------------------------------------------------------------- start
+def _chord_params(q, closed):
+    d = np.hypot(*np.diff(np.vstack([q, q[:1]]) if closed else q, axis=0).T)
+    return np.concatenate([[0.0], np.cumsum(d)])
+
+
+def _start(q, kind, closed, end_tangents, n0, alpha=None):
+    """A first spline: interpolation (:func:`symspiral.interpolate`) through ``n0`` + 1 data points
+    spaced evenly by chord length, and each point's span and fraction on it."""
+    from .solver import interpolate
+
+    s = _chord_params(q, closed)
+    total = s[-1]
+    m = len(q)
+    if closed:
+        idx = np.unique(np.searchsorted(s[:-1], np.linspace(0, total, n0 + 1)[:-1]))
+        idx = idx[idx < m]
+        knots = np.vstack([q[idx], q[idx[:1]]])
+    else:
+        idx = np.unique(np.clip(np.searchsorted(s, np.linspace(0, total, n0 + 1)), 0, m - 1))
+        idx[-1] = m - 1
+        knots = q[idx]
+    options = dict(kind=kind)
+    if closed:
+        d = knots[1] - knots[-2]
+        a0 = math.atan2(d[1], d[0])
+        k_turn = _winding(q)
+        options["end_tangents"] = (a0, a0 + 2 * math.pi * k_turn)
+    elif end_tangents is not None:
+        options["end_tangents"] = tuple(end_tangents)
+    with np.errstate(all="ignore"):
+        import warnings
+
+        from ..errors import LoopWarning
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", LoopWarning)
+            sp = interpolate(knots, backend="numpy", **options)
+    kappa = sp.kappa if sp.kappa is not None else 1.0 / sp.rho
+    state = _make_state(tuple(sp.families), np.asarray(kappa, float), np.asarray(sp.ds, float),
+                        np.asarray(sp.theta, float), np.asarray(sp.points, float), closed)
+    if closed:  # the interpolant's curvatures at the closing knot differ a little; start from their mean
+        kv = state.u[: state.n + 1]
+        kv[0] = kv[-1] = 0.5 * (kv[0] + kv[-1])
+    # data between knots idx[k] and idx[k+1] -> span k, fraction by chord length
+    kn_s = np.concatenate([s[idx], [total]]) if closed else s[idx]
+    ss = s[:m]
+    sp_i = np.clip(np.searchsorted(kn_s, ss, side="right") - 1, 0, state.n - 1)
+    if closed:  # points before the first knot belong to the last span
+        before = ss < kn_s[0]
+        ss = np.where(before, ss + total, ss)
+        sp_i = np.where(before, state.n - 1, sp_i)
+    t = np.clip((ss - kn_s[sp_i]) / (kn_s[sp_i + 1] - kn_s[sp_i]), 0.0, 1.0)
+    return state, sp_i, t
+
+
+def _winding(q) -> int:
+    """Turns of a closed polygon: +1 counter-clockwise, −1 clockwise."""
+    x, y = q[:, 0], q[:, 1]
+    area = 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+    return 1 if area >= 0 else -1
+
+
+# ----------------------------------------------------------------------------- result
+@dataclass(frozen=True, eq=False)
+class FitResult:
+    """The outcome of :func:`fit`.
+
+    Attributes
+    ----------
+    spline : Spline
+        An ordinary :class:`~symspiral.core.spline.Spline` through its knots (a closed contour is
+        the open spline whose last knot is its first, with the same tangent and curvature there).
+    max_distance, rms_distance : float
+        Largest and root-mean-square distance of the data points to the curve (data units).
+    n_spans : int
+    iterations : int
+        Levenberg–Marquardt iterations over all refinement passes.
+    distances : ndarray, shape (m,)
+        Distance of each data point to its foot point.
+    passes : tuple of dict
+        Per refinement pass: ``{"pass", "spans", "max_distance", "rms_distance", "action"}``.
+    closed : bool
+    """
+
+    spline: object
+    max_distance: float
+    rms_distance: float
+    n_spans: int
+    iterations: int
+    distances: np.ndarray
+    passes: tuple = ()
+    closed: bool = False
+    tol: float = 0.0
+
+    @functools.cached_property
+    def fairness(self) -> dict:
+        """:func:`symspiral.curves.fairness.fairness` of the fitted spline."""
+        from ..curves.fairness import fairness
+
+        return fairness(self.spline, closed=self.closed)
+
+
+def _closed_spline(points, rho, kappa, ds, theta, families, **kw):
+    """The :class:`Spline` of a closed contour: the open spline whose last knot is the first one
+    (position, tangent modulo 2π, curvature); the one place to change when splines gain ``closed``."""
+    from .spline import Spline
+
+    points = np.array(points, float)
+    points[-1] = points[0]
+    return Spline(points=points, rho=rho, kappa=kappa, ds=ds, theta=theta, multiplicity=(1,) * len(points),
+                  families=tuple(families), **kw)
+
+
+def _to_spline(state: _State, frame, iterations, residual):
+    from .constraints import Tangent, resolve, row_to_dict
+    from .spline import Spline
+
+    n = state.n
+    sc = frame.scale
+    kap = state.curvature() / sc
+    with np.errstate(divide="ignore"):
+        rho = 1.0 / kap
+    kappa = kap if state.is_kappa.any() else None
+    th = state.theta().copy()
+    lay = state.layout
+    from .constraints import Layout
+
+    plain = Layout.for_families((1,) * (n + 1), state.families)
+    rows = resolve([Tangent(0, float(th[0])), Tangent(n, float(th[-1]))], plain)
+    kw = dict(iterations=iterations, residual=residual, converged=True, residual_history=(),
+              constraints=tuple(row_to_dict(r) for r in rows))
+    pts = frame.to_data(state.xy())
+    del lay
+    if state.closed:
+        return _closed_spline(pts, rho, kappa, state.L() * sc, th, state.families, **kw)
+    return Spline(points=pts, rho=rho, kappa=kappa, ds=state.L() * sc, theta=th, multiplicity=(1,) * (n + 1),
+                  families=state.families, **kw)
+
+
+# ----------------------------------------------------------------------------- checks
+def _check_tol(tol) -> float:
+    from ..validate import real
+
+    x = real(tol, "tol")
+    if not x > 0:
+        raise InputError(f"tol must be a positive distance (in the data's units), not {x:g}")
+    return x
+
+
+def _check_bounds(b, scale):
+    if b is None:
+        return None
+    from ..validate import real
+
+    if isinstance(b, (tuple, list, np.ndarray)):
+        if len(b) != 2:
+            raise InputError("curvature_bounds must be K (|κ| ≤ K) or a pair (K_MIN, K_MAX)")
+        lo, hi = real(b[0], "curvature_bounds[0]"), real(b[1], "curvature_bounds[1]")
+    else:
+        k = real(b, "curvature_bounds")
+        if not k > 0:
+            raise InputError(f"curvature_bounds K (|κ| ≤ K) must be positive, not {k:g}")
+        lo, hi = -k, k
+    if not lo < hi:
+        raise InputError(f"curvature_bounds: the lower bound {lo:g} must be below the upper bound {hi:g}")
+    return lo * scale, hi * scale  # the fit frame's curvatures are the data's times the scale
+
+
+def _check_kind(kind, alpha):
+    from ..families import get_family
+
+    if not isinstance(kind, str):
+        raise InputError(f"kind must be a family name such as 'logspiral', 'clothoid', 'lac:2' or 'auto', not {kind!r}")
+    if kind != "auto":
+        if kind == "lac":
+            if alpha is None:
+                raise InputError("kind='lac' needs its LCG slope: pass alpha=... (or kind='lac:ALPHA')")
+            return get_family("lac", alpha=float(alpha)).key
+        return get_family(kind).key
+    return kind
+
+
+# ----------------------------------------------------------------------------- the public function
+def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spans: Optional[int] = None,
+        curvature_bounds=None, end_tangents=None, alpha: Optional[float] = None, maxiter: int = 40,
+        progress: Optional[Callable[[dict], None]] = None, backend: str = "numpy") -> FitResult:
+    """A fair G2 spline of declared-family spans within distance ``tol`` of ordered data points.
+
+    Parameters
+    ----------
+    points : array_like, shape (m, 2)
+        Data points, ordered along the curve (dense or noisy: digitised drawings, scans, traces).
+    tol : float
+        Largest distance allowed from any data point to the curve, in the data's units.
+    kind : str
+        Span family: ``"auto"`` (log spirals, clothoid spans where the curve inflects or runs
+        straight), ``"logspiral"``, ``"clothoid"``, ``"lac"`` with ``alpha`` (or ``"lac:ALPHA"``).
+    closed : bool
+        The data are a closed contour (the last point is followed by the first).
+    max_spans : int, optional
+        At most this many spans; when ``tol`` cannot be reached with them, a
+        :class:`~symspiral.errors.ConvergenceError` says the best distance reached (the fit is its
+        ``result``).
+    curvature_bounds : float or (float, float), optional
+        ``K``: |κ| ≤ K everywhere; ``(K_MIN, K_MAX)``: K_MIN ≤ κ ≤ K_MAX (signed, positive turning
+        left), in the data's units (1/length).
+    end_tangents : (float, float), optional
+        Tangent angles (radians) at the two ends of an open curve; free by default.
+    maxiter : int
+        Levenberg–Marquardt iterations per refinement pass.
+    progress : callable, optional
+        Called after each refinement pass with ``{"pass", "spans", "max_distance", "rms_distance",
+        "action"}``.
+
+    Returns
+    -------
+    FitResult
+
+    Raises
+    ------
+    InputError
+        ``tol`` ≤ 0, too few points, bad options.
+    ConvergenceError
+        ``tol`` not reached within ``max_spans`` spans (the message gives the best distance).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> a = np.linspace(0, np.pi, 200)
+    >>> res = fit(np.c_[np.cos(a), np.sin(a)], 1e-6, kind="logspiral")
+    >>> bool(res.max_distance <= 1e-6 and np.allclose(res.spline.rho, 1.0, rtol=1e-4))
+    True
+    """
+    from ..validate import integer, real
+    from .problem import Frame, check_points
+
+    t_start = time.process_time()
+    tol = _check_tol(tol)
+    if not isinstance(closed, (bool, np.bool_)):
+        raise InputError(f"closed must be True or False, not {closed!r}")
+    closed = bool(closed)
+    key = _check_kind(kind, alpha)
+    q = check_points(points)
+    if closed and np.all(q[0] == q[-1]):
+        q = q[:-1]  # a contour given with its first point repeated at the end
+    need = _MIN_POINTS + (2 if closed else 0)
+    if len(q) < need:
+        raise InputError(f"fit needs at least {need} points{' for a closed contour' if closed else ''}, got "
+                         f"{len(q)}: with fewer, interpolate them (symspiral.interpolate)")
+    cap = integer(max_spans, "max_spans", 1, _SPAN_CAP) if max_spans is not None else None
+    if closed and cap is not None and cap < 3:
+        raise InputError(f"a closed contour needs at least 3 spans: max_spans = {cap} is too few")
+    maxiter = integer(maxiter, "maxiter", 1, 1000)
+    if end_tangents is not None:
+        if closed:
+            raise InputError("end_tangents is for open curves: a closed contour has no ends")
+        try:
+            a0, a1 = end_tangents
+        except (TypeError, ValueError):
+            raise InputError(f"end_tangents must be two angles (radians), not {end_tangents!r}") from None
+        end_tangents = (real(a0, "end_tangents[0]"), real(a1, "end_tangents[1]"))
+    if progress is not None and not callable(progress):
+        raise InputError(f"progress must be callable, not {progress!r}")
+    frame = Frame.of(q)
+    qf = frame.to_frame(q)
+    tol_f = tol / frame.scale
+    bounds = _check_bounds(curvature_bounds, frame.scale)
+    if bounds is not None and bounds[0] > 0 or bounds is not None and bounds[1] < 0:
+        pass  # a one-signed band (a curve turning one way) is allowed
+
+    m = len(qf)
+    n0 = 6 if closed else 4
+    n0 = max(3 if closed else 1, min(n0, (m - 1) // 3, cap if cap is not None else n0))
+    if n0 == 1 and end_tangents is None:
+        n0 = 2 if m >= 6 and (cap is None or cap >= 2) else 1
+    fam_kind = "clothoid" if key == "auto" else key  # auto: clothoids first, log spirals where they fit
+    try:
+        if n0 == 1 and end_tangents is None:
+            raise InputError("a fit with a single span needs end_tangents=(a0, a1), or allow max_spans >= 2")
+        state, spans, t = _start(qf, fam_kind, closed, end_tangents, n0)
+    except InputError as exc:
+        raise InputError(f"the fit's start (interpolating {n0 + 1} of the points) failed: {exc}") from None
+    if end_tangents is not None:
+        th = state.theta()
+        e0 = end_tangents[0] + 2 * math.pi * round((th[0] - end_tangents[0]) / (2 * math.pi))
+        e1 = end_tangents[1] + 2 * math.pi * round((th[-1] - end_tangents[1]) / (2 * math.pi))
+        end_tangents = (e0, e1)
+    turns = float(state.theta()[-1] - state.theta()[0]) if closed else 0.0
+
+    def clock():
+        pass
+
+    run = _Run(qf, tol_f, frame, end_tangents, bounds, backend, maxiter, turns, progress, closed)
+    state = run.refine(state, spans, t, cap)
+    state = run.remove(state)
+    if key == "auto":
+        state = run.to_logspirals(state)
+    return run.result(state)
+
+
+class _Run:
+    """The refinement passes of one fit: insert knots until within tol, remove the ones not
+    needed, and (``kind="auto"``) make log spirals of the spans that neither inflect nor run straight."""
+
+    def __init__(self, q, tol, frame, end_tangents, bounds, backend, maxiter, turns, progress, closed):
+        self.q, self.tol, self.frame = q, tol, frame
+        self.opts = dict(tol=tol, end_tangents=end_tangents, bounds=bounds, backend=backend, maxiter=maxiter,
+                         turns=turns, clock=lambda: None)
+        self.backend, self.progress, self.closed = backend, progress, closed
+        self.iterations, self.passes = 0, []
+
+    def optimise(self, state, spans, t, action):
+        u, spans, t, it = _optimise(state, self.q, spans, t, **self.opts)
+        self.iterations += it
+        state = _State(state.families, u, self.closed)
+        _, _, d = _residuals(state, u, self.q, spans, t, False, self.backend)
+        state.fit = (spans, t, d)
+        info = {"pass": len(self.passes) + 1, "spans": state.n, "max_distance": float(d.max()) * self.frame.scale,
+                "rms_distance": float(np.sqrt(np.mean(d * d))) * self.frame.scale, "action": action,
+                "iterations": it}
+        self.passes.append(info)
+        if self.progress is not None:
+            self.progress(dict(info))
+        return state, float(d.max()) <= self.tol
+
+    def refine(self, state, spans, t, cap):
+        action = "start"
+        m = len(self.q)
+        while True:
+            state, ok = self.optimise(state, spans, t, action)
+            if ok:
+                return state
+            spans, t, d = state.fit
+            per = np.full(state.n, -1.0)
+            np.maximum.at(per, spans, d)
+            over = np.flatnonzero(per > self.tol)
+            room = len(over) if cap is None else cap - state.n
+            if room <= 0 or 2 * state.n >= m:
+                res = self.result(state)
+                why = (f"with at most {cap} spans" if room <= 0 and cap is not None else
+                       f"with {state.n} spans for {m} points (the noise may exceed tol)")
+                raise ConvergenceError(
+                    f"cannot fit within tol = {self.tol * self.frame.scale:g} {why}: the best largest distance "
+                    f"reached is {res.max_distance:.3g} (allow more spans with max_spans, or a larger tol)", result=res)
+            order = over[np.argsort(-per[over])][:room]
+            where = []
+            for i in order:
+                sel = np.flatnonzero(spans == i)
+                where.append(float(np.clip(t[sel[np.argmax(d[sel])]], 0.25, 0.75)))
+            new = _split(state, order, where, self.backend)
+            spans, t = _reassign(state, new, spans, t)
+            state, action = new, f"split {len(order)} span(s)"
+
+    def remove(self, state):
+        lo = 3 if self.closed else 1
+        batch = max(1, state.n // 3)
+        while batch >= 1 and state.n > lo:
+            spans, t, d = state.fit
+            per = np.zeros(state.n)
+            np.maximum.at(per, spans, d)
+            quiet = sorted((j for j in range(1, state.n) if max(per[j - 1], per[j]) < 0.6 * self.tol),
+                           key=lambda j: max(per[j - 1], per[j]))
+            picked: list = []
+            for j in quiet:  # non-adjacent knots
+                if all(abs(j - k) >= 2 for k in picked):
+                    picked.append(j)
+                if len(picked) >= min(batch, state.n - lo):
+                    break
+            if not picked:
+                break
+            new = _merge(state, picked)
+            sp, tt = _reassign(state, new, spans, t)
+            try:
+                trial, ok = self.optimise(new, sp, tt, f"removed {len(picked)} knot(s)")
+            except ConvergenceError:
+                ok = False
+            if ok:
+                state = trial
+            else:
+                batch //= 2
+        return state
+
+    def to_logspirals(self, state):
+        from ..families import get_family
+
+        k = state.curvature()
+        ka, kb = k[:-1], k[1:]
+        big = np.maximum(np.abs(ka), np.abs(kb))
+        keep_sign = (ka * kb > 0) & (np.minimum(np.abs(ka), np.abs(kb)) > 0.05 * big)
+        curv = ~state.radius_span
+        change = keep_sign & curv
+        if not change.any():
+            return state
+        log = get_family("logspiral").key
+        fams = tuple(log if c else f for c, f in zip(change, state.families))
+        new = _make_state(fams, k, state.L().copy(), state.theta().copy(), state.xy().copy(), state.closed)
+        spans, t, _ = state.fit
+        try:
+            trial, ok = self.optimise(new, spans, t, f"{int(change.sum())} span(s) made log spirals")
+        except ConvergenceError:
+            return state
+        return trial if ok else state
+
+    def result(self, state):
+        spans, t, _ = state.fit
+        return _result(state, self.frame, self.q, spans, t, self.iterations, self.passes, self.closed,
+                       self.tol * self.frame.scale, self.backend)
+
+
+def _result(state, frame, qf, spans, t, iterations, passes, closed, tol, backend):
+    spans, t = _project(state, state.u, qf, spans, t, backend)
+    _, _, r = _residuals(state, state.u, qf, spans, t, False, backend)
+    cons_res = float(np.max(np.abs(state.system(backend).evaluate(state.u)[0])))
+    spline = _to_spline(state, frame, iterations, cons_res)
+    d = np.abs(r) * frame.scale
+    return FitResult(spline=spline, max_distance=float(d.max()), rms_distance=float(np.sqrt(np.mean(d * d))),
+                     n_spans=state.n, iterations=iterations, distances=d, passes=tuple(passes), closed=closed,
+                     tol=tol)
