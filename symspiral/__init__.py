@@ -17,6 +17,8 @@ __version__ = "0.1.0"
 
 _EXPORTS = {
     "interpolate": "symspiral.core.solver",
+    "fit": "symspiral.core.fit",
+    "FitResult": "symspiral.core.fit",
     "build_problem": "symspiral.core.problem",
     "solve": "symspiral.core.solver",
     "solve_many": "symspiral.core.solver",

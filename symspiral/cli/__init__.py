@@ -1,5 +1,6 @@
 """The ``symspiral`` command line: one module per subcommand (solve, verify, export, codegen).
 
+Subcommands: solve, verify, export, codegen, fit.
 Exit codes: 0 success, 2 bad input (one ``error: …`` line on stderr), 3 Newton did not converge.
 Output files are written atomically: a failed run leaves none behind.
 """
@@ -21,7 +22,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 #: modules that add a subcommand: each has ``register(subparsers)`` setting ``func=run(args) -> int``
-COMMAND_MODULES = ["symspiral.cli.solve", "symspiral.cli.verify", "symspiral.cli.export", "symspiral.cli.codegen"]
+COMMAND_MODULES = ["symspiral.cli.solve", "symspiral.cli.verify", "symspiral.cli.export", "symspiral.cli.codegen",
+                   "symspiral.cli.fit"]
 
 
 def _build_parser() -> argparse.ArgumentParser:

@@ -557,7 +557,7 @@ def _optimise(state: _State, q, spans, t, *, tol, end_tangents, bounds, backend,
             pred = -(2.0 * float(g @ du) + float(du @ (H @ du)))
             gain = (cost - cn) / pred if pred > 0 else -1.0
             if cn <= cost and gain > 0:
-                small = cost - cn <= 1e-10 * cost + 1e-30
+                small = cost - cn <= 1e-6 * cost + 1e-30  # within tol, not a least-squares race
                 u, spans, t, cost = un, sn, tn, cn
                 r, J = residuals(u, spans, t, True)
                 mu = max(mu * max(1 / 3, 1 - (2 * gain - 1) ** 3), 1e-12)
@@ -825,7 +825,7 @@ def _check_kind(kind, alpha):
 # ----------------------------------------------------------------------------- the public function
 def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spans: Optional[int] = None,
         curvature_bounds=None, end_tangents=None, alpha: Optional[float] = None, maxiter: int = 40,
-        progress: Optional[Callable[[dict], None]] = None, backend: str = "numpy") -> FitResult:
+        progress: Optional[Callable[[dict], None]] = None, backend: str = "auto") -> FitResult:
     """A fair G2 spline of declared-family spans within distance ``tol`` of ordered data points.
 
     Parameters
@@ -876,7 +876,9 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
     from ..validate import integer, real
     from .problem import Frame, check_points
 
-    t_start = time.process_time()
+    from .solver import resolve_backend
+
+    backend = resolve_backend(backend)
     tol = _check_tol(tol)
     if not isinstance(closed, (bool, np.bool_)):
         raise InputError(f"closed must be True or False, not {closed!r}")
