@@ -176,7 +176,7 @@ def test_cli_fit_writes_an_ordinary_spline_file(tmp_path):
 def test_cli_fit_exit_codes(tmp_path):
     src = tmp_path / "pts.csv"
     x = np.linspace(0, 4 * np.pi, 200)
-    src.write_text("".join(f"{a!r},{b!r}\n" for a, b in zip(x, np.sin(x))))
+    src.write_text("".join(f"{a!r},{b!r}\n" for a, b in zip(x.tolist(), np.sin(x).tolist())))
     out = tmp_path / "o.json"
     r = run("fit", str(src), "--tol", "0", "-o", str(out))
     assert r.returncode == 2 and r.stderr.startswith("error: tol must be a positive") and not out.exists()

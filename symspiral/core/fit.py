@@ -269,6 +269,8 @@ def _project(state: _State, u, q, spans, t, backend, sweeps: int = 4):
             t = np.where(lo, 1.0 + t * L[spans] / L[prv], t)
             spans = np.where(lo, prv, spans)
         t = np.clip(t, 0.0, 1.0)
+        if not state.closed:  # the curve ends at the data's ends: their residuals are both components
+            spans[0], t[0], spans[-1], t[-1] = 0, 0.0, n - 1, 1.0
         if np.max(np.abs(dt), initial=0.0) < 1e-15:
             break
     return spans, t
@@ -494,6 +496,10 @@ def _optimise(state: _State, q, spans, t, *, tol, end_tangents, bounds, backend,
     cons = _Constraints(state, lin, backend)
     colscale = cons.system.column_scale(float(np.mean(state.L())))
     D = 1.0 / colscale**2
+    if bounds is not None:  # a start outside the bounds is pinned to them first
+        active.update(_bound_violations(state, u, bounds))
+        lin = _linear_rows(state, end_tangents, active, turns)
+        cons = _Constraints(state, lin, backend)
     u, viol = _restore(cons, u, D)
     if u is None or viol > 1e-9:
         raise ConvergenceError("the fit could not make its start spline curvature-continuous "
@@ -544,10 +550,22 @@ def _optimise(state: _State, q, spans, t, *, tol, end_tangents, bounds, backend,
                 continue
             if bounds is not None:
                 new = {j: v for j, v in _bound_violations(state, un, bounds).items() if j not in active}
-                if new:  # pin them to the bound and solve again with the larger active set
+                if new:  # pin them to the bound, move there, and go on from that point
                     active.update(new)
                     lin = _linear_rows(state, end_tangents, active, turns)
                     cons = _Constraints(state, lin, backend)
+                    up, viol = _restore(cons, u, D)
+                    if up is None or viol > 1e-9:
+                        raise ConvergenceError("the fit cannot meet the curvature bounds at knots "
+                                               f"{sorted(new)}: widen curvature_bounds or allow more spans")
+                    u = up
+                    spans, t = _project(state, u, q, spans, t, backend)
+                    r, J = residuals(u, spans, t, True)
+                    cost = float(r @ r)
+                    H = (J.T @ J).tocsc()
+                    g = J.T @ r
+                    dH = H.diagonal()
+                    lev = float(np.mean(dH / D)) * D
                     c, A = cons(u)
                     continue
             sn, tn = _project(state, un, q, spans, t, backend)
