@@ -22,7 +22,7 @@ import numpy as np
 __all__ = ["fairness", "fairness_of_samples", "splprep_at_distance", "distances_to_bspline"]
 
 
-def fairness_of_samples(s, kappa, knot_jumps=None, rel: float = 1e-6) -> dict:
+def fairness_of_samples(s, kappa, knot_jumps=None, rel: float = 1e-6, closed: bool = False) -> dict:
     """Fairness measures of a curve sampled at increasing arclengths ``s`` with curvatures ``kappa``.
 
     Parameters
@@ -32,6 +32,8 @@ def fairness_of_samples(s, kappa, knot_jumps=None, rel: float = 1e-6) -> dict:
         |κ⁺ − κ⁻| at the curve's knots; their largest is reported.
     rel : float
         Curvature changes below ``rel`` × (max κ − min κ) between samples are taken as none.
+    closed : bool
+        The samples go once round a closed curve: the extrema are counted cyclically.
 
     Returns
     -------
@@ -45,6 +47,8 @@ def fairness_of_samples(s, kappa, knot_jumps=None, rel: float = 1e-6) -> dict:
     sig = np.sign(np.where(np.abs(dk) <= rel * max(span, 1e-300), 0.0, dk))
     sig = sig[sig != 0]
     extrema = int(np.count_nonzero(sig[1:] != sig[:-1]))
+    if closed and sig.size > 1 and sig[0] != sig[-1]:
+        extrema += 1
     bending = float(np.sum(0.5 * (k[1:] ** 2 + k[:-1] ** 2) * ds))
     with np.errstate(divide="ignore", invalid="ignore"):
         slope = np.where(ds > 0, dk / ds, 0.0)
@@ -65,9 +69,6 @@ def fairness(spline, num: int = 20000, closed: bool = False) -> dict:
     s = np.linspace(0.0, L, int(num))
     s = np.union1d(s, spline.s)  # the knots themselves, where the extrema of monotone spans are
     k = spline.curvature(s)
-    if closed:  # the contour's curvature continues across its first point
-        s = np.concatenate([s, L + s[1:3]])
-        k = np.concatenate([k, k[1:3]])
     a, b = spline.span_end_values()
     ends = np.empty((2, spline.n_spans))
     for name in dict.fromkeys(spline.families):
@@ -78,7 +79,7 @@ def fairness(spline, num: int = 20000, closed: bool = False) -> dict:
     jumps = ends[0, 1:] - ends[1, :-1]
     if closed:
         jumps = np.append(jumps, ends[0, 0] - ends[1, -1])
-    return fairness_of_samples(s, k, jumps)
+    return fairness_of_samples(s, k, jumps, closed=closed)
 
 
 def distances_to_bspline(tck, q, u0, iterations: int = 8):
@@ -107,17 +108,19 @@ def splprep_at_distance(q, target: float, closed: bool = False, k: int = 3, iter
 
     q = np.asarray(q, float)
     m = len(q)
-    lo, hi = 0.0, m * target**2 * 4.0  # s is a sum of squared distances
+    data = np.vstack([q, q[:1]]) if closed else q  # splprep's periodic data repeat the first point
+    hi = m * target**2 * 4.0  # s bounds a sum of squared distances
+    lo = hi * 1e-10
     best = None
     for _ in range(iterations):
-        s = 0.5 * (lo + hi) if lo > 0 else hi / 4 if best is None else np.sqrt(max(lo, hi * 1e-12) * hi)
+        s = float(np.sqrt(lo * hi))
         with np.errstate(all="ignore"):
             import warnings
 
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                tck, u = splprep([q[:, 0], q[:, 1]], s=s, k=k, per=int(closed), quiet=2)
-        dmax = float(distances_to_bspline(tck, q, u).max())
+                tck, u = splprep([data[:, 0], data[:, 1]], s=s, k=k, per=int(closed), quiet=2)
+        dmax = float(distances_to_bspline(tck, data, u).max())
         if dmax <= target:
             best = (tck, u, dmax, s)
             lo = s
@@ -126,8 +129,8 @@ def splprep_at_distance(q, target: float, closed: bool = False, k: int = 3, iter
         if best is not None and abs(best[2] - target) <= 0.01 * target:
             break
     if best is None:
-        tck, u = splprep([q[:, 0], q[:, 1]], s=0.0, k=k, per=int(closed), quiet=2)
-        best = (tck, u, float(distances_to_bspline(tck, q, u).max()), 0.0)
+        tck, u = splprep([data[:, 0], data[:, 1]], s=0.0, k=k, per=int(closed), quiet=2)
+        best = (tck, u, float(distances_to_bspline(tck, data, u).max()), 0.0)
     return best
 
 

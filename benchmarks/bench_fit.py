@@ -1,0 +1,230 @@
+"""Fair-curve fitting (symspiral.fit): fairness against splprep and the exact curve, and scale.
+
+Usage: python benchmarks/bench_fit.py [--quick] [--out benchmarks/results/fit.md]
+
+Part 1, fairness: three exact curves — a log-aesthetic span (LCG slope α = 2), a clothoid–arc–line road
+alignment, an ellipse (closed) — sampled at 1,000 points, with Gaussian noise of 0, 1e-4, 1e-3 and 1e-2
+of the curve's size.  Each is fitted (``kind="auto"``, tol = 4 σ, or 1e-4 of the size without noise);
+``scipy.interpolate.splprep`` is tuned by bisection on ``s`` to the fit's largest distance; the three
+curves' curvature extrema, ∫κ² ds, ∫κ'² ds and largest curvature jump at knots are measured by one
+function (:func:`symspiral.curves.fairness.fairness_of_samples`) on dense samples.
+
+Part 2, scale: 1,000 / 10,000 / 100,000 noisy points of the road alignment, each fit in its own process
+(CPU time by ``time.process_time``, peak RSS), interleaved over repeats; the median is reported.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import pathlib
+import statistics
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))  # a checkout used without installing
+
+import symspiral as ss  # noqa: E402
+from symspiral.curves.fairness import (bspline_samples, fairness, fairness_of_samples,  # noqa: E402
+                                       splprep_at_distance)
+
+
+# ----------------------------------------------------------------------------- exact curves
+def chain(families, kappa, lengths, theta0=0.0):
+    """The exact spline of spans ``families`` with knot curvatures ``kappa`` and lengths, from the origin."""
+    from symspiral.codegen.kernels import family_kernels
+    from symspiral.core.constraints import Layout
+    from symspiral.families import get_family
+
+    n = len(families)
+    kappa = np.asarray(kappa, float)
+    pts, th = [np.zeros(2)], [theta0]
+    for i, f in enumerate(families):
+        curv = get_family(f).end_values == "curvature"
+        a, b = (kappa[i], kappa[i + 1]) if curv else (1 / kappa[i], 1 / kappa[i + 1])
+        out = family_kernels(f, "numpy").curve(np.ones(1), np.array([a]), np.array([b]), np.array([lengths[i]]))
+        c, s = math.cos(th[-1]), math.sin(th[-1])
+        z = np.array([out["x"][0], out["y"][0]])
+        pts.append(pts[-1] + np.array([c * z[0] - s * z[1], s * z[0] + c * z[1]]))
+        th.append(th[-1] + float(out["heading"][0]))
+    lay = Layout.for_families((1,) * (n + 1), tuple(families))
+    with np.errstate(divide="ignore"):
+        rho = 1 / kappa
+    return ss.Spline(points=np.array(pts), rho=rho, kappa=kappa if lay.is_kappa.any() else None,
+                     ds=np.asarray(lengths, float), theta=np.array(th), multiplicity=(1,) * (n + 1),
+                     families=tuple(families))
+
+
+def case_lac():
+    sp = chain(["lac:2"], [1.0, 1 / 4.0], [6.0])
+    return "log-aesthetic α=2", False, lambda m: _on_spline(sp, m), lambda: _exact_spline(sp)
+
+
+def case_road():
+    sp = chain(["clothoid"] * 5, [0, 0, 0.4, 0.4, 0, 0], [2.0, 3.0, 3.0, 3.0, 2.0])
+    return "clothoid–arc–line road", False, lambda m: _on_spline(sp, m), lambda: _exact_spline(sp)
+
+
+def case_ellipse():
+    def sample(m):
+        a = np.linspace(0, 2 * np.pi, m, endpoint=False)
+        return np.c_[2 * np.cos(a), np.sin(a)]
+
+    def exact():
+        a = np.linspace(0, 2 * np.pi, 200001)
+        p = np.c_[2 * np.cos(a), np.sin(a)]
+        k = 2.0 / (4 * np.sin(a) ** 2 + np.cos(a) ** 2) ** 1.5
+        s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))])
+        return fairness_of_samples(s[:-1], k[:-1], closed=True)
+
+    return "ellipse 2:1 (closed)", True, sample, exact
+
+
+def _on_spline(sp, m):
+    return sp.position(np.linspace(0, sp.length, m))
+
+
+def _exact_spline(sp):
+    return fairness(sp, num=200000)
+
+
+def _size(q):
+    return float(np.hypot(*(q.max(axis=0) - q.min(axis=0))))
+
+
+# ----------------------------------------------------------------------------- part 1
+def fairness_table(m=1000, noises=(0.0, 1e-4, 1e-3, 1e-2), seed=1):
+    rows = []
+    rng = np.random.default_rng(seed)
+    for name, closed, sample, exact in (case_lac(), case_road(), case_ellipse()):
+        clean = sample(m)
+        size = _size(clean)
+        ex = exact()
+        for noise in noises:
+            sigma = noise * size
+            q = clean + rng.normal(0.0, sigma, clean.shape) if sigma else clean
+            tol = 4 * sigma if sigma else 1e-4 * size
+            t0 = time.process_time()
+            try:
+                res = ss.fit(q, tol, closed=closed)
+            except ss.ConvergenceError as exc:
+                rows.append(dict(case=name, noise=noise, tol=tol, error=str(exc)))
+                continue
+            cpu = time.process_time() - t0
+            fit_f = res.fairness
+            tck, u, dsp, _ = splprep_at_distance(q, res.max_distance, closed=closed)
+            s_b, k_b = bspline_samples(tck, 200000)
+            if closed:
+                s_b, k_b = s_b[:-1], k_b[:-1]
+            spl_f = fairness_of_samples(s_b, k_b, closed=closed)
+            rows.append(dict(case=name, noise=noise, tol=tol, spans=res.n_spans, dist=res.max_distance, cpu=cpu,
+                             families=sorted(set(res.spline.families)), splprep_dist=dsp,
+                             splprep_knots=int(len(tck[0])), fit=fit_f, splprep=spl_f, exact=ex))
+            print(f"{name} noise {noise:g}: {res.n_spans} spans, dist {res.max_distance:.3g}, extrema "
+                  f"fit {fit_f['extrema']} / splprep {spl_f['extrema']} / exact {ex['extrema']}, {cpu:.1f} s",
+                  file=sys.stderr, flush=True)
+    return rows
+
+
+# ----------------------------------------------------------------------------- part 2
+def one_scale(m: int) -> dict:
+    import resource
+
+    _, _, sample, _ = case_road()
+    rng = np.random.default_rng(m)
+    clean = sample(m)
+    sigma = 1e-3 * _size(clean)
+    q = clean + rng.normal(0.0, sigma, clean.shape)
+    t0 = time.process_time()
+    res = ss.fit(q, 4 * sigma)
+    cpu = time.process_time() - t0
+    return {"m": m, "cpu": cpu, "spans": res.n_spans, "dist": res.max_distance, "iterations": res.iterations,
+            "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+
+
+def scale_table(sizes=(1000, 10000, 100000), repeats=3):
+    runs = {m: [] for m in sizes}
+    for _ in range(repeats):  # interleaved: each repeat runs every size once
+        for m in sizes:
+            out = subprocess.run([sys.executable, __file__, "--one", str(m)], capture_output=True, text=True,
+                                 check=True, cwd=str(ROOT))
+            runs[m].append(json.loads(out.stdout.strip().splitlines()[-1]))
+            print(f"scale {m}: {runs[m][-1]['cpu']:.2f} s", file=sys.stderr, flush=True)
+    out = []
+    for m in sizes:
+        r = runs[m]
+        out.append({"m": m, "cpu": statistics.median(x["cpu"] for x in r), "rss_mb": max(x["rss_mb"] for x in r),
+                    "spans": r[-1]["spans"], "dist": r[-1]["dist"], "iterations": r[-1]["iterations"]})
+    return out
+
+
+# ----------------------------------------------------------------------------- report
+def report(rows, scale) -> str:
+    lines = ["# Fitting: fairness and scale (benchmarks/bench_fit.py)", "",
+             "Fit: `symspiral.fit(points, tol)` with `kind=\"auto\"`, 1,000 points, tol = 4σ (1e-4 of the size "
+             "without noise). splprep: cubic, `s` bisected until its largest distance equals the fit's. "
+             "Measures on 200,000 samples by one function (`symspiral.curves.fairness`): curvature extrema, "
+             "∫κ² ds, ∫κ'² ds, largest curvature jump at the knots.", "",
+             "| case | noise | tol | spans | largest distance (fit / splprep) | extrema fit / splprep / exact | "
+             "∫κ² ds fit / splprep / exact | ∫κ'² ds fit / splprep / exact | jump at knots | CPU s |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    missed = []
+    for r in rows:
+        if "error" in r:
+            lines.append(f"| {r['case']} | {r['noise']:g} | {r['tol']:.2g} | – | {r['error']} | | | | | |")
+            missed.append(f"{r['case']}, noise {r['noise']:g}: {r['error']}")
+            continue
+        f, b, e = r["fit"], r["splprep"], r["exact"]
+        lines.append(
+            f"| {r['case']} | {r['noise']:g} | {r['tol']:.2g} | {r['spans']} ({', '.join(r['families'])}) | "
+            f"{r['dist']:.3g} / {r['splprep_dist']:.3g} | {f['extrema']} / {b['extrema']} / {e['extrema']} | "
+            f"{f['bending']:.4g} / {b['bending']:.4g} / {e['bending']:.4g} | "
+            f"{f['variation']:.4g} / {b['variation']:.4g} / {e['variation']:.4g} | {f['max_jump']:.1e} | "
+            f"{r['cpu']:.1f} |")
+        if f["extrema"] > e["extrema"]:
+            missed.append(f"{r['case']}, noise {r['noise']:g}: {f['extrema']} curvature extrema against the exact "
+                          f"curve's {e['extrema']}")
+    lines += ["", "Target: no more curvature extrema than the exact curve on every case.", ""]
+    if missed:
+        lines += ["Missed:", ""] + [f"- {x}" for x in missed]
+    else:
+        lines += ["Met on every case."]
+    if scale:
+        lines += ["", "## Scale", "",
+                  "Road alignment with noise 1e-3 of its size, tol 4σ; each size in its own process, medians of "
+                  "interleaved repeats (CPU time), peak RSS of the process.", "",
+                  "| points | CPU s | peak RSS MB | spans | largest distance | LM iterations |",
+                  "| --- | --- | --- | --- | --- | --- |"]
+        for s in scale:
+            lines.append(f"| {s['m']:,} | {s['cpu']:.2f} | {s['rss_mb']:.0f} | {s['spans']} | {s['dist']:.3g} | "
+                         f"{s['iterations']} |")
+        by = {s["m"]: s["cpu"] for s in scale}
+        if 10000 in by and 100000 in by:
+            lines += ["", f"time(100k) / time(10k) = {by[100000] / by[10000]:.2f} (target ≤ 12)."]
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="one repeat of the scale part, sizes up to 10,000")
+    ap.add_argument("--no-scale", action="store_true")
+    ap.add_argument("--one", type=int, help=argparse.SUPPRESS)
+    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "fit.md"))
+    a = ap.parse_args()
+    if a.one:
+        print(json.dumps(one_scale(a.one)))
+        sys.exit(0)
+    rows = fairness_table()
+    scale = None
+    if not a.no_scale:
+        scale = scale_table((1000, 10000) if a.quick else (1000, 10000, 100000), 1 if a.quick else 3)
+    text = report(rows, scale)
+    from symspiral.io import write_atomic
+
+    write_atomic(a.out, text)
+    print(text)
