@@ -486,7 +486,8 @@ def _bound_violations(state: _State, u, bounds) -> dict:
     return out
 
 
-def _optimise(state: _State, q, spans, t, *, tol, end_tangents, bounds, backend, maxiter, turns, clock):
+def _optimise(state: _State, q, spans, t, *, tol, end_tangents, bounds, backend, maxiter, turns, clock,
+              fair: float = 0.0):
     """Levenberg–Marquardt on one structure; returns (u, spans, t, iterations)."""
     import scipy.sparse as sps
 
@@ -513,13 +514,31 @@ def _optimise(state: _State, q, spans, t, *, tol, end_tangents, bounds, backend,
     w_len = math.sqrt(max(len(q) / state.n, 1.0)) * tol / L0
     Lcol = state.n + 1 + np.arange(state.n)
 
+    n = state.n
+    ii = np.arange(n)
+    sq = math.sqrt(fair)
+
     def residuals(uu, sp, tt, jac):
         r_, J_, _ = _residuals(state, uu, q, sp, tt, jac, backend)
         rp = w_len * (state.L(uu) - L0)
-        r_ = np.concatenate([r_, rp])
+        blocks = [J_, sps.csr_matrix((w_len, (ii, Lcol)), shape=(n, uu.size))] if jac else None
+        parts = [r_, rp]
+        if fair > 0:
+            # fairness: √fair · (κ_{i+1} − κ_i)/√L_i, whose square is ∫κ'² ds of a clothoid span
+            k = state.curvature(uu)
+            L = state.L(uu)
+            dk = k[1:] - k[:-1]
+            parts.append(sq * dk / np.sqrt(L))
+            if jac:
+                dkdv = np.where(state.is_kappa, 1.0, -(k**2))  # κ = 1/ρ at a radius knot
+                rows = np.concatenate([ii, ii, ii])
+                cols = np.concatenate([ii + 1, ii, Lcol])
+                vals = np.concatenate([sq / np.sqrt(L) * dkdv[1:], -sq / np.sqrt(L) * dkdv[:-1],
+                                       -0.5 * sq * dk / L**1.5])
+                blocks.append(sps.csr_matrix((vals, (rows, cols)), shape=(n, uu.size)))
+        r_ = np.concatenate(parts)
         if jac:
-            J_ = sps.vstack([J_, sps.csr_matrix((w_len, (np.arange(state.n), Lcol)), shape=(state.n, uu.size))],
-                            format="csr")
+            J_ = sps.vstack(blocks, format="csr")
         return r_, J_
 
     r, J = residuals(u, spans, t, True)
@@ -843,7 +862,7 @@ def _check_kind(kind, alpha):
 # ----------------------------------------------------------------------------- the public function
 def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spans: Optional[int] = None,
         curvature_bounds=None, end_tangents=None, alpha: Optional[float] = None, maxiter: int = 40,
-        progress: Optional[Callable[[dict], None]] = None, backend: str = "auto") -> FitResult:
+        progress: Optional[Callable[[dict], None]] = None, backend: str = "auto", fairing: bool = True) -> FitResult:
     """A fair G2 spline of declared-family spans within distance ``tol`` of ordered data points.
 
     Parameters
@@ -868,6 +887,9 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
         Tangent angles (radians) at the two ends of an open curve; free by default.
     maxiter : int
         Levenberg–Marquardt iterations per refinement pass.
+    fairing : bool
+        After the fewest spans are found, raise the weight of a fairness term (∫κ'² ds) as long as the
+        fit stays within ``tol`` (default); False: the plain least-squares fit.
     progress : callable, optional
         Called after each refinement pass with ``{"pass", "spans", "max_distance", "rms_distance",
         "action"}``.
@@ -955,6 +977,8 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
     run = _Run(qf, tol_f, frame, end_tangents, bounds, backend, maxiter, turns, progress, closed)
     state = run.refine(state, spans, t, cap)
     state = run.remove(state)
+    if fairing:
+        state = run.fairing(state)
     if key == "auto":
         state = run.to_logspirals(state)
     return run.result(state)
@@ -970,9 +994,10 @@ class _Run:
                          turns=turns, clock=lambda: None)
         self.backend, self.progress, self.closed = backend, progress, closed
         self.iterations, self.passes = 0, []
+        self.fair = 0.0
 
-    def optimise(self, state, spans, t, action):
-        u, spans, t, it = _optimise(state, self.q, spans, t, **self.opts)
+    def optimise(self, state, spans, t, action, fair=None):
+        u, spans, t, it = _optimise(state, self.q, spans, t, fair=self.fair if fair is None else fair, **self.opts)
         self.iterations += it
         state = _State(state.families, u, self.closed)
         _, _, d = _residuals(state, u, self.q, spans, t, False, self.backend)
@@ -1040,6 +1065,21 @@ class _Run:
                 state = trial
             else:
                 batch //= 2
+        return state
+
+    def fairing(self, state, steps=(1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0)):
+        """The fairest of a few fits within tol: a fairness term w Σ (κ_{i+1} − κ_i)²/L_i (∫κ'² ds of
+        clothoid spans) joins the distances, its weight raised while the fit stays within tol."""
+        m = len(self.q)
+        for beta in steps:
+            w = beta * m * self.tol**2
+            try:
+                trial, ok = self.optimise(state, *state.fit[:2], f"fairing, weight {beta:g}", fair=w)
+            except ConvergenceError:
+                break
+            if not ok:
+                break
+            state, self.fair = trial, w
         return state
 
     def to_logspirals(self, state):

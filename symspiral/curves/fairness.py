@@ -89,6 +89,7 @@ def distances_to_bspline(tck, q, u0, iterations: int = 8):
 
     q = np.asarray(q, float)
     u = np.asarray(u0, float).copy()
+    best = np.hypot(*(np.array(splev(u, tck)).T - q).T)  # the data's own parameters: an upper bound
     for _ in range(iterations):
         p = np.array(splev(u, tck)).T
         d1 = np.array(splev(u, tck, der=1)).T
@@ -96,9 +97,13 @@ def distances_to_bspline(tck, q, u0, iterations: int = 8):
         e = p - q
         f = np.sum(e * d1, axis=1)
         fp = np.sum(d1 * d1, axis=1) + np.sum(e * d2, axis=1)
-        u = np.clip(u - f / np.where(np.abs(fp) > 1e-300, fp, 1e-300), 0.0, 1.0)
-    p = np.array(splev(u, tck)).T
-    return np.hypot(*(p - q).T)
+        fp = np.where(fp > 0, fp, np.sum(d1 * d1, axis=1))  # a Gauss–Newton step where Newton's would climb
+        un = np.clip(u - f / np.maximum(fp, 1e-300), 0.0, 1.0)
+        dn = np.hypot(*(np.array(splev(un, tck)).T - q).T)
+        better = dn < best  # a step is kept only where it brings the point nearer
+        u = np.where(better, un, u)
+        best = np.where(better, dn, best)
+    return best
 
 
 def splprep_at_distance(q, target: float, closed: bool = False, k: int = 3, iterations: int = 40):
