@@ -25,12 +25,21 @@ minimum-norm Newton steps, moves every foot point by Newton on its own span (a p
 span moves to the neighbour; no Python loop over points), and accepts the step when the sum of
 squared distances decreased (else μ grows).
 
+Two more residual groups join the distances: a weak prior on the span lengths (a knot sliding along the
+curve changes the distances little, and unchecked it slides onto its neighbour; a span may not shrink
+below a third of its length within a pass), and, in the last passes, a fairness term
+w Σ (κ_{i+1} − κ_i)²/Δs_i (∫κ'² ds of clothoid spans) whose weight is raised while the fit stays within
+``tol`` ("fairing").  A pass stops once its largest distance is under tol/2 and the sum of squares gains
+less than 5 % an iteration.
+
 Around that optimisation, **refinement passes**: a span whose largest distance exceeds ``tol`` is
 split at its worst point (exactly: a sub-span of these families is a span of the same family);
 knots whose neighbouring spans fit well below ``tol`` are removed when the fit without them stays
 within ``tol``.  **Curvature bounds** are inequality constraints handled by an active set: a knot whose
 curvature would leave [κ_min, κ_max] is pinned to the bound (one more linear row) for the rest of the
-refinement pass and released at the start of the next.  With the built-in families the curvature is
+refinement pass and released at the start of the next.  With ``kind="auto"`` the passes run with
+clothoid spans; a last pass makes log spirals of the spans whose curvature neither changes sign nor comes
+near zero, kept when that fit is within ``tol`` too.  With the built-in families the curvature is
 monotone along each span, so bounds at the knots bound the whole curve.
 
 A closed contour is the open spline whose last knot is its first: the closure rows
@@ -41,7 +50,6 @@ from __future__ import annotations
 
 import functools
 import math
-import time
 from dataclasses import dataclass, field
 from typing import Callable, Optional
 
@@ -354,7 +362,7 @@ def _kkt_solve(H, A, g, c):
     import scipy.sparse as sps
     from scipy.sparse.linalg import splu
 
-    N, M = H.shape[0], A.shape[0]
+    N = H.shape[0]
     K = sps.bmat([[H, A.T], [A, None]], format="csc")
     try:
         lu = splu(K, permc_spec="COLAMD")
@@ -397,8 +405,6 @@ class _SpanRows:
         self.Cp = sps.csr_matrix((vals, (rows, cols)), shape=(3 * n, 2 * (n + 1)))
 
     def column_scale(self, length):
-        from .system import _units
-
         cs = self.system.column_scale(length)
         return np.concatenate([cs, np.full(2 * (self.n + 1), length)])
 
@@ -486,7 +492,7 @@ def _bound_violations(state: _State, u, bounds) -> dict:
     return out
 
 
-def _optimise(state: _State, q, spans, t, *, tol, end_tangents, bounds, backend, maxiter, turns, clock,
+def _optimise(state: _State, q, spans, t, *, tol, end_tangents, bounds, backend, maxiter, turns,
               fair: float = 0.0):
     """Levenberg–Marquardt on one structure; returns (u, spans, t, iterations)."""
     import scipy.sparse as sps
@@ -543,10 +549,10 @@ def _optimise(state: _State, q, spans, t, *, tol, end_tangents, bounds, backend,
 
     r, J = residuals(u, spans, t, True)
     cost = float(r @ r)
+    cost_prev = cost
     mu, it = 1e-4, 0
     floor_cost = (1e-14) ** 2 * len(r)  # round-off of distances in the fit frame (extent about 1)
     for it in range(1, maxiter + 1):
-        clock()
         if cost <= floor_cost:
             break
         H = (J.T @ J).tocsc()
@@ -594,9 +600,14 @@ def _optimise(state: _State, q, spans, t, *, tol, end_tangents, bounds, backend,
             pred = -(2.0 * float(g @ du) + float(du @ (H @ du)))
             gain = (cost - cn) / pred if pred > 0 else -1.0
             if cn <= cost and gain > 0:
-                small = cost - cn <= 1e-6 * cost + 1e-30  # within tol, not a least-squares race
+                small = cost - cn <= 1e-6 * cost + 1e-30
                 u, spans, t, cost = un, sn, tn, cn
                 r, J = residuals(u, spans, t, True)
+                # within tol and the sum of squares improving by less than 5 %: the rest would be knots
+                # sliding along the curve at the weak prior's pace (the fit is within tol, not a race)
+                dmax = float(np.max(np.abs(r[: len(q)])))
+                small = small or (dmax <= 0.5 * tol and (cost_prev - cost) < 0.05 * cost_prev)
+                cost_prev = cost
                 mu = max(mu * max(1 / 3, 1 - (2 * gain - 1) ** 3), 1e-12)
                 improved = not small
                 break
@@ -801,7 +812,6 @@ def _to_spline(state: _State, frame, iterations, residual):
         rho = 1.0 / kap
     kappa = kap if state.is_kappa.any() else None
     th = state.theta().copy()
-    lay = state.layout
     from .constraints import Layout
 
     plain = Layout.for_families((1,) * (n + 1), state.families)
@@ -809,7 +819,6 @@ def _to_spline(state: _State, frame, iterations, residual):
     kw = dict(iterations=iterations, residual=residual, converged=True, residual_history=(),
               constraints=tuple(row_to_dict(r) for r in rows))
     pts = frame.to_data(state.xy())
-    del lay
     if state.closed:
         return _closed_spline(pts, rho, kappa, state.L() * sc, th, state.families, **kw)
     return Spline(points=pts, rho=rho, kappa=kappa, ds=state.L() * sc, theta=th, multiplicity=(1,) * (n + 1),
@@ -915,7 +924,6 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
     """
     from ..validate import integer, real
     from .problem import Frame, check_points
-
     from .solver import resolve_backend
 
     backend = resolve_backend(backend)
@@ -943,14 +951,14 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
         except (TypeError, ValueError):
             raise InputError(f"end_tangents must be two angles (radians), not {end_tangents!r}") from None
         end_tangents = (real(a0, "end_tangents[0]"), real(a1, "end_tangents[1]"))
+    if not isinstance(fairing, (bool, np.bool_)):
+        raise InputError(f"fairing must be True or False, not {fairing!r}")
     if progress is not None and not callable(progress):
         raise InputError(f"progress must be callable, not {progress!r}")
     frame = Frame.of(q)
     qf = frame.to_frame(q)
     tol_f = tol / frame.scale
     bounds = _check_bounds(curvature_bounds, frame.scale)
-    if bounds is not None and bounds[0] > 0 or bounds is not None and bounds[1] < 0:
-        pass  # a one-signed band (a curve turning one way) is allowed
 
     m = len(qf)
     n0 = 6 if closed else 4
@@ -971,9 +979,6 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
         end_tangents = (e0, e1)
     turns = float(state.theta()[-1] - state.theta()[0]) if closed else 0.0
 
-    def clock():
-        pass
-
     run = _Run(qf, tol_f, frame, end_tangents, bounds, backend, maxiter, turns, progress, closed)
     state = run.refine(state, spans, t, cap)
     state = run.remove(state)
@@ -991,7 +996,7 @@ class _Run:
     def __init__(self, q, tol, frame, end_tangents, bounds, backend, maxiter, turns, progress, closed):
         self.q, self.tol, self.frame = q, tol, frame
         self.opts = dict(tol=tol, end_tangents=end_tangents, bounds=bounds, backend=backend, maxiter=maxiter,
-                         turns=turns, clock=lambda: None)
+                         turns=turns)
         self.backend, self.progress, self.closed = backend, progress, closed
         self.iterations, self.passes = 0, []
         self.fair = 0.0
