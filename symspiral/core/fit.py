@@ -493,7 +493,7 @@ def _bound_violations(state: _State, u, bounds) -> dict:
 
 
 def _optimise(state: _State, q, spans, t, *, tol, end_tangents, bounds, backend, maxiter, turns,
-              fair: float = 0.0):
+              fair: float = 0.0, weights=None):
     """Levenberg–Marquardt on one structure; returns (u, spans, t, iterations)."""
     import scipy.sparse as sps
 
@@ -524,8 +524,15 @@ def _optimise(state: _State, q, spans, t, *, tol, end_tangents, bounds, backend,
     ii = np.arange(n)
     sq = math.sqrt(fair)
 
+    sw = None if weights is None else np.sqrt(weights)
+
     def residuals(uu, sp, tt, jac):
         r_, J_, _ = _residuals(state, uu, q, sp, tt, jac, backend)
+        if sw is not None:  # the points' weights on their normal distances
+            scale = np.concatenate([sw, np.ones(len(r_) - len(sw))])
+            r_ = r_ * scale
+            if jac:
+                J_ = sps.diags(scale) @ J_
         rp = w_len * (state.L(uu) - L0)
         blocks = [J_, sps.csr_matrix((w_len, (ii, Lcol)), shape=(n, uu.size))] if jac else None
         parts = [r_, rp]
@@ -605,7 +612,7 @@ def _optimise(state: _State, q, spans, t, *, tol, end_tangents, bounds, backend,
                 r, J = residuals(u, spans, t, True)
                 # within tol and the sum of squares improving by less than 5 %: the rest would be knots
                 # sliding along the curve at the weak prior's pace (the fit is within tol, not a race)
-                dmax = float(np.max(np.abs(r[: len(q)])))
+                dmax = float(np.max(np.abs(r[: len(q)] if sw is None else r[: len(q)] / sw)))
                 small = small or (dmax <= 0.5 * tol and (cost_prev - cost) < 0.05 * cost_prev)
                 cost_prev = cost
                 mu = max(mu * max(1 / 3, 1 - (2 * gain - 1) ** 3), 1e-12)
@@ -1000,9 +1007,11 @@ class _Run:
         self.backend, self.progress, self.closed = backend, progress, closed
         self.iterations, self.passes = 0, []
         self.fair = 0.0
+        self.weights = None
 
     def optimise(self, state, spans, t, action, fair=None):
-        u, spans, t, it = _optimise(state, self.q, spans, t, fair=self.fair if fair is None else fair, **self.opts)
+        u, spans, t, it = _optimise(state, self.q, spans, t, fair=self.fair if fair is None else fair,
+                                    weights=self.weights, **self.opts)
         self.iterations += it
         state = _State(state.families, u, self.closed)
         _, _, d = _residuals(state, u, self.q, spans, t, False, self.backend)
@@ -1020,6 +1029,8 @@ class _Run:
         m = len(self.q)
         while True:
             state, ok = self.optimise(state, spans, t, action)
+            if not ok:
+                state, ok = self.reweight(state)
             if ok:
                 return state
             spans, t, d = state.fit
@@ -1042,6 +1053,31 @@ class _Run:
             new = _split(state, order, where, self.backend)
             spans, t = _reassign(state, new, spans, t)
             state, action = new, f"split {len(order)} span(s)"
+
+    def reweight(self, state, rounds: int = 3):
+        """Lawson-like reweighting towards the smallest largest distance: a fit just over tol (at most
+        1.5 tol) is tried again with the points over 0.7 tol weighted by (d / 0.7 tol)², cumulatively,
+        before a span is split for a few outlying points (the weights stay for the later passes)."""
+        best, ok = state, False
+        for _ in range(rounds):
+            d = best.fit[2]
+            if d.max() > 1.5 * self.tol:
+                break
+            w = np.ones(len(d)) if self.weights is None else self.weights
+            old = self.weights
+            self.weights = w * np.maximum(1.0, d / (0.7 * self.tol)) ** 2
+            try:
+                trial, ok = self.optimise(best, *best.fit[:2], "reweighted towards the largest distances")
+            except ConvergenceError:
+                self.weights = old
+                break
+            if trial.fit[2].max() < best.fit[2].max():
+                best = trial
+            else:
+                self.weights = old
+            if ok:
+                break
+        return best, ok
 
     def remove(self, state):
         lo = 3 if self.closed else 1
