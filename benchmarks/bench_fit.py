@@ -141,7 +141,7 @@ def one_scale(m: int) -> dict:
     sigma = 1e-3 * _size(clean)
     q = clean + rng.normal(0.0, sigma, clean.shape)
     t0 = time.process_time()
-    res = ss.fit(q, 4 * sigma)
+    res = ss.fit(q, 6 * sigma)  # the largest of 100,000 normal deviates is about 4.4 σ: tol 6 σ at every size
     cpu = time.process_time() - t0
     return {"m": m, "cpu": cpu, "spans": res.n_spans, "dist": res.max_distance, "iterations": res.iterations,
             "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
@@ -196,7 +196,8 @@ def report(rows, scale) -> str:
         lines += ["Met on every case."]
     if scale:
         lines += ["", "## Scale", "",
-                  "Road alignment with noise 1e-3 of its size, tol 4σ; each size in its own process, medians of "
+                  "Road alignment with noise 1e-3 of its size, tol 6σ (the largest of 100,000 normal deviates is "
+                  "about 4.4σ); each size in its own process, medians of "
                   "interleaved repeats (CPU time), peak RSS of the process.", "",
                   "| points | CPU s | peak RSS MB | spans | largest distance | LM iterations |",
                   "| --- | --- | --- | --- | --- | --- |"]

@@ -61,7 +61,8 @@ def _fit(args) -> int:
     def progress(info):
         if not args.quiet:
             print(f"pass {info['pass']}: {info['spans']} spans, largest distance {info['max_distance']:.3g}, "
-                  f"rms {info['rms_distance']:.3g} ({info['action']})", file=sys.stderr, flush=True)
+                  f"rms {info['rms_distance']:.3g}, {'within' if info['within_tol'] else 'over'} tol "
+                  f"({info['action']})", file=sys.stderr, flush=True)
 
     res = fit(pts, args.tol, kind=args.kind, closed=args.closed, max_spans=args.max_spans,
               curvature_bounds=_bounds(args.curvature_bounds), end_tangents=_angles(args.end_tangents),

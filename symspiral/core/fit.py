@@ -65,7 +65,7 @@ _SPAN_CAP = 100_000
 
 # ----------------------------------------------------------------------------- point kernels
 @functools.lru_cache(maxsize=None)
-def _closed_point_bundle(key: str):
+def _closed_point_bundle(key: str, backend: str = "numpy"):
     """Derived kernel of a closed-chord family: canonical point z(t), heading, curvature and
     ∂z/∂(a, b, L) at fractions t of spans (a, b, L), by sympy from the family's chord."""
     import sympy as sp
@@ -79,7 +79,14 @@ def _closed_point_bundle(key: str):
     if d.family.positive_only:
         dz = dz.replace(sp.DiracDelta, lambda *args: sp.Integer(0))
     outs = {"x": d.chord[0], "y": d.chord[1], "heading": d.heading, "curvature": d.curvature, "dz": dz}
-    return make_bundle((S["t"], S["a"], S["b"], S["L"]), outs, "numpy", name="fit_point_" + key.replace(":", "_"))
+    name = "symspiral_fit_point_" + "".join(ch if ch.isalnum() else "_" for ch in key)
+    if backend == "c":
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # no compiler: numpy, as make_bundle says
+            return make_bundle((S["t"], S["a"], S["b"], S["L"]), outs, "c", name=name)
+    return make_bundle((S["t"], S["a"], S["b"], S["L"]), outs, "numpy", name=name)
 
 
 def span_points(key: str, t, a, b, L, derivatives: bool = False, backend: str = "numpy") -> dict:
@@ -96,7 +103,7 @@ def span_points(key: str, t, a, b, L, derivatives: bool = False, backend: str = 
         if not derivatives:
             out = fk.curve(t, a, b, L)
             return {k: out[k] for k in ("x", "y", "heading", "curvature")}
-        out = _closed_point_bundle(fk.family.key)(t, a, b, L)
+        out = _closed_point_bundle(fk.family.key, "c" if fk.backend == "c" else "numpy")(t, a, b, L)
         return {k: out[k] for k in ("x", "y", "heading", "curvature", "dz")}
     # quadrature families: panels from the whole spans (each distinct span once), then ∫_0^t
     spans, inv = np.unique(np.stack([a, b, L]), axis=1, return_inverse=True)
@@ -279,7 +286,7 @@ def _project(state: _State, u, q, spans, t, backend, sweeps: int = 4):
         t = np.clip(t, 0.0, 1.0)
         if not state.closed:  # the curve ends at the data's ends: their residuals are both components
             spans[0], t[0], spans[-1], t[-1] = 0, 0.0, n - 1, 1.0
-        if np.max(np.abs(dt), initial=0.0) < 1e-15:
+        if np.max(np.abs(dt), initial=0.0) < 1e-13:  # the fit frame's extent is about 1
             break
     return spans, t
 
@@ -908,7 +915,8 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
         fit stays within ``tol`` (default); False: the plain least-squares fit.
     progress : callable, optional
         Called after each refinement pass with ``{"pass", "spans", "max_distance", "rms_distance",
-        "action"}``.
+        "action", "iterations", "within_tol"}`` (a trial pass over tol — a removal, a fairing weight — is
+        not kept).
 
     Returns
     -------
@@ -1018,7 +1026,7 @@ class _Run:
         state.fit = (spans, t, d)
         info = {"pass": len(self.passes) + 1, "spans": state.n, "max_distance": float(d.max()) * self.frame.scale,
                 "rms_distance": float(np.sqrt(np.mean(d * d))) * self.frame.scale, "action": action,
-                "iterations": it}
+                "iterations": it, "within_tol": bool(float(d.max()) <= self.tol)}
         self.passes.append(info)
         if self.progress is not None:
             self.progress(dict(info))
