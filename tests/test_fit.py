@@ -182,3 +182,21 @@ def test_cli_fit_exit_codes(tmp_path):
     assert r.returncode == 2 and r.stderr.startswith("error: tol must be a positive") and not out.exists()
     r = run("fit", str(src), "--tol", "1e-5", "--kind", "clothoid", "--max-spans", "2", "-o", str(out))
     assert r.returncode == 3 and "best largest distance" in r.stderr and not out.exists()
+
+
+def test_fairness_measures_on_known_curves():
+    from symspiral.curves.fairness import fairness_of_samples, splprep_at_distance
+
+    s = np.linspace(0, 3.0, 3001)
+    arc = fairness_of_samples(s, np.full_like(s, 0.5) + 1e-17 * np.sin(s))  # round-off is no extremum
+    assert arc["extrema"] == 0 and np.isclose(arc["bending"], 3.0 * 0.25) and arc["variation"] == 0
+    wave = fairness_of_samples(s, np.sin(2 * np.pi * s))  # κ = sin 2πs: extrema at s = 1/4, 3/4, …, 11/4
+    assert wave["extrema"] == 6
+    assert np.isclose(wave["variation"], 3.0 * 2 * np.pi**2, rtol=1e-4)  # ∫ (2π cos 2πs)² ds
+    ring = fairness_of_samples(s[:-1], np.cos(2 * np.pi * s[:-1] / 3.0), closed=True)
+    assert ring["extrema"] == 2
+    rng = np.random.default_rng(0)
+    x = np.linspace(0, 3, 300)
+    q = np.c_[x, 0.2 * x**2] + rng.normal(0, 1e-3, (300, 2))
+    tck, u, d, _ = splprep_at_distance(q, 5e-3)
+    assert d <= 5e-3 and d > 4e-3

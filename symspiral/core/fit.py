@@ -1140,6 +1140,8 @@ class _Run:
         keep_sign = (ka * kb > 0) & (np.minimum(np.abs(ka), np.abs(kb)) > 0.05 * big)
         curv = ~state.radius_span
         change = keep_sign & curv
+        if state.closed and change[0] != change[-1]:  # the closing knot's unknown is of one kind on both sides
+            change[0] = change[-1] = False
         if not change.any():
             return state
         log = get_family("logspiral").key
