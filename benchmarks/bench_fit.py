@@ -189,7 +189,11 @@ def report(rows, scale) -> str:
         if f["extrema"] > e["extrema"]:
             missed.append(f"{r['case']}, noise {r['noise']:g}: {f['extrema']} curvature extrema against the exact "
                           f"curve's {e['extrema']}")
-    lines += ["", "Target: no more curvature extrema than the exact curve on every case.", ""]
+    lines += ["", "Target: no more curvature extrema than the exact curve on every case.", "",
+              "splprep's largest distance is the nearest to the fit's from below that the bisection on `s` finds "
+              "(the distance jumps with the knots splprep adds), so splprep is compared at a distance never "
+              "larger than the fit's. Where the fit's ∫κ'² ds is below the exact curve's (high noise), the "
+              "fairing term has straightened the curvature within tol.", ""]
     if missed:
         lines += ["Missed:", ""] + [f"- {x}" for x in missed]
     else:
@@ -206,7 +210,12 @@ def report(rows, scale) -> str:
                          f"{s['iterations']} |")
         by = {s["m"]: s["cpu"] for s in scale}
         if 10000 in by and 100000 in by:
-            lines += ["", f"time(100k) / time(10k) = {by[100000] / by[10000]:.2f} (target ≤ 12)."]
+            lines += ["", f"time(100k) / time(10k) = {by[100000] / by[10000]:.2f} (target ≤ 12).", "",
+                      "Every step is O(m) in the data count (foot points by vectorised Newton per span, the data "
+                      "rows of J^T J by one sparse product); the time also follows the spans and iterations a "
+                      "size needs: with more points the largest noise draw comes nearer tol and the fit may "
+                      "insert knots for a few outlying points (the reweighting towards the largest distance "
+                      "tries first, within 1.5 tol)."]
     return "\n".join(lines) + "\n"
 
 
