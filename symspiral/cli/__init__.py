@@ -1,6 +1,5 @@
-"""The ``symspiral`` command line: one module per subcommand (solve, verify, export, codegen).
+"""The ``symspiral`` command line: one module per subcommand (solve, verify, export, codegen, fit).
 
-Subcommands: solve, verify, export, codegen, fit.
 Exit codes: 0 success, 2 bad input (one ``error: …`` line on stderr), 3 Newton did not converge.
 Output files are written atomically: a failed run leaves none behind.
 """

@@ -2,8 +2,9 @@
 
 The fit is the interpolation problem with other residuals.  Its unknowns are those of eq. (11) of
 Kuroda et al. (1998) — knot radii or curvatures, span arclengths, tangent angles — together with the
-positions of all knots (every knot is a free point of :class:`~symspiral.core.system.System`).  The
-equations are split in two:
+positions of all knots.  The span rows come from :class:`~symspiral.core.system.System` built on the knots
+at their positions when a pass starts; the rows are linear in the knot positions, so moving the knots
+adds ∓1/chord columns (:class:`_SpanRows`).  The equations are split in two:
 
 * **constraints** (kept to round-off on every accepted iterate): the span rows of
   :class:`~symspiral.core.system.System` (chord − Δp, θ(1) − θ_b, with their derived Jacobian), the end
@@ -16,14 +17,16 @@ equations are split in two:
 
 Each iteration solves the equality-constrained Levenberg–Marquardt step
 
-.. math::  \\begin{pmatrix} J_r^T J_r + \\mu\\,\\mathrm{diag}(J_r^T J_r) + \\epsilon D & A^T \\\\ A & 0 \\end{pmatrix}
+.. math::  \\begin{pmatrix} J_r^T J_r + \\mu\\,(\\mathrm{diag}(J_r^T J_r) + \\bar h D) & A^T \\\\ A & 0 \\end{pmatrix}
            \\begin{pmatrix} \\delta u \\\\ \\lambda \\end{pmatrix} = -\\begin{pmatrix} J_r^T r \\\\ c \\end{pmatrix}
 
 (sparse, scipy's SuperLU; every data row touches the six unknowns of its span, so J_r^T J_r is
 banded and forming it is O(m) in the data count), then restores the constraints to round-off by
 minimum-norm Newton steps, moves every foot point by Newton on its own span (a point that leaves its
 span moves to the neighbour; no Python loop over points), and accepts the step when the sum of
-squared distances decreased (else μ grows).
+squared distances decreased (μ from the gain ratio, Nielsen's rule).  D is the unknowns' own scale
+(lengths, inverse lengths, angles), h̄ the mean of diag(J_r^T J_r)/D: directions the data do not see
+are damped too.
 
 Two more residual groups join the distances: a weak prior on the span lengths (a knot sliding along the
 curve changes the distances little, and unchecked it slides onto its neighbour; a span may not shrink
@@ -707,7 +710,7 @@ def _chord_params(q, closed):
     return np.concatenate([[0.0], np.cumsum(d)])
 
 
-def _start(q, kind, closed, end_tangents, n0, alpha=None):
+def _start(q, kind, closed, end_tangents, n0):
     """A first spline: interpolation (:func:`symspiral.interpolate`) through ``n0`` + 1 data points
     spaced evenly by chord length, and each point's span and fraction on it."""
     from .solver import interpolate
