@@ -37,7 +37,7 @@ less than 5 % an iteration.
 
 Around that optimisation, **refinement passes**: a span whose largest distance exceeds ``tol`` is
 split at its worst point (exactly: a sub-span of these families is a span of the same family);
-knots whose neighbouring spans fit well below ``tol`` are removed when the fit without them stays
+knots are removed (those whose spans fit best first, in batches halved on failure) when the fit without them stays
 within ``tol``.  **Curvature bounds** are inequality constraints handled by an active set: a knot whose
 curvature would leave [κ_min, κ_max] is pinned to the bound (one more linear row) for the rest of the
 refinement pass and released at the start of the next.  With ``kind="auto"`` the passes run with
@@ -1097,8 +1097,8 @@ class _Run:
             spans, t, d = state.fit
             per = np.zeros(state.n)
             np.maximum.at(per, spans, d)
-            quiet = sorted((j for j in range(1, state.n) if max(per[j - 1], per[j]) < 0.6 * self.tol),
-                           key=lambda j: max(per[j - 1], per[j]))
+            # every inner knot is a candidate, those whose spans fit best first; a failed try halves the batch
+            quiet = sorted(range(1, state.n), key=lambda j: max(per[j - 1], per[j]))
             picked: list = []
             for j in quiet:  # non-adjacent knots
                 if all(abs(j - k) >= 2 for k in picked):
