@@ -19,6 +19,8 @@ _EXPORTS = {
     "interpolate": "symspiral.core.solver",
     "from_spiro": "symspiral.spiro",
     "spiro_arguments": "symspiral.spiro",
+    "fit": "symspiral.core.fit",
+    "FitResult": "symspiral.core.fit",
     "build_problem": "symspiral.core.problem",
     "solve": "symspiral.core.solver",
     "solve_many": "symspiral.core.solver",
