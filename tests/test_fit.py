@@ -101,6 +101,12 @@ def test_closed_contour_ellipse():
     res = ss.fit(pts, 2e-3, closed=True)
     assert res.max_distance <= 2e-3 and res.closed
     sp = res.spline
+    assert sp.closed and np.array_equal(sp.points[0], sp.points[-1])
+    k0, k1 = sp.curvature(np.array([0.0, sp.s[-1]]))
+    assert abs(k0 - k1) <= 1e-9 * abs(k0)  # G2 at the seam
+    rep = ss.verify(sp)  # the periodic system rebuilt from the recorded seam rows
+    assert rep.verified, rep.message
+    sp = res.spline
     assert np.array_equal(sp.points[0], sp.points[-1])
     assert abs(sp.theta[-1] - sp.theta[0] - 2 * np.pi) < 1e-9
     k = sp.curvature(np.array([0.0, sp.length]))

@@ -45,8 +45,10 @@ clothoid spans; a last pass makes log spirals of the spans whose curvature neith
 near zero, kept when that fit is within ``tol`` too.  With the built-in families the curvature is
 monotone along each span, so bounds at the knots bound the whole curve.
 
-A closed contour is the open spline whose last knot is its first: the closure rows
-x_n = x_0, y_n = y_0, θ_n = θ_0 ± 2π and equal curvature there (:func:`_closed_spline`).
+A closed contour's unknowns close on themselves: the closure rows x_n = x_0, y_n = y_0,
+θ_n = θ_0 ± 2π and equal curvature there; the result is a closed :class:`Spline` whose recorded
+seam rows (:class:`~symspiral.core.constraints.Seam`) are those of an interpolating closed spline
+(:func:`_closed_spline`).
 """
 
 from __future__ import annotations
@@ -808,14 +810,20 @@ class FitResult:
 
 
 def _closed_spline(points, rho, kappa, ds, theta, families, **kw):
-    """The :class:`Spline` of a closed contour: the open spline whose last knot is the first one
-    (position, tangent modulo 2π, curvature); the one place to change when splines gain ``closed``."""
+    """The closed :class:`Spline` of a closed fit: the last knot is the first, and the seam's rows
+    (:class:`~symspiral.core.constraints.Seam`: tangent turning 2π·w, equal curvature) are its
+    recorded constraints, so ``verify`` rebuilds the periodic system."""
+    from .constraints import Layout, Seam, row_to_dict
     from .spline import Spline
 
     points = np.array(points, float)
     points[-1] = points[0]
+    lay = Layout.for_families((1,) * len(points), tuple(families), closed=True)
+    winding = 2 * np.pi * round(float(theta[-1] - theta[0]) / (2 * np.pi))
+    scale = float(np.mean(np.hypot(*np.diff(points, axis=0).T)))
+    kw["constraints"] = tuple(row_to_dict(r) for r in Seam("g2", winding, scale).rows(lay))
     return Spline(points=points, rho=rho, kappa=kappa, ds=ds, theta=theta, multiplicity=(1,) * len(points),
-                  families=tuple(families), **kw)
+                  families=tuple(families), closed=True, **kw)
 
 
 def _to_spline(state: _State, frame, iterations, residual):
