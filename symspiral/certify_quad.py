@@ -18,10 +18,10 @@ precision ball arithmetic*, ICMS 2018) through python-flint (``pip install 'syms
   the ball: on the Krawczyk box this is the interval Jacobian ``J(X)``, not its value at the
   centre;
 * functions with a branch cut (``log``, ``sqrt``, non-integer powers, ``|x|``, ``sign``) use
-  Arb's analytic-checked versions, and the stable special functions (``log1p_x``, ``powm1_x``,
-  ``expm1_x`` and their derivatives) a Taylor series with a rigorous tail bound on balls near
-  their removable singularity, so a ball touching a singularity or a cut gives a non-finite
-  value and the integrator subdivides.
+  Arb's analytic-checked versions, and the stable special functions their records' ``acb`` forms
+  (:mod:`symspiral.special`: a Taylor series with a rigorous tail bound on balls near the
+  removable singularity), so a ball touching a singularity or a cut gives a non-finite value and
+  the integrator subdivides.
 
 Residual integrals are computed to the working precision; Jacobian integrals to ``2^-JAC_BITS``
 (a Jacobian enclosure needs only to be narrow enough for the contraction test), and no integral
@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import functools
 import math
-from typing import Any, Callable, Optional
+from typing import Callable, Optional
 
 __all__ = ["span_evaluator", "acb_functions", "JAC_BITS", "chord_obstacle"]
 
@@ -41,187 +41,6 @@ JAC_BITS = 96
 
 
 # ---------------------------------------------------------------- stable functions on acb balls
-def _terms(u: float, prec: int) -> int:
-    """Taylor terms N with u^N below 2^-(prec+10) (u = bound of |z| < 1/2)."""
-    if u <= 0:
-        return 1
-    return max(1, min(8 * prec, int(math.ceil((prec + 10) / -math.log2(u))) + 1))
-
-
-def _series(z, coef: Callable[[int], Any], N: int, tail_head, ratio):
-    """Σ_{j<N} c_j z^j ± tail_head·|z|^N / (1 − ratio·|z|) (ratio·|z| < 1 required)."""
-    import flint
-
-    s, p = flint.acb(0), flint.acb(1)
-    for j in range(N):
-        s += coef(j) * p
-        p *= z
-    u = flint.arb(z.abs_upper())
-    den = 1 - ratio * u
-    if not den > 0:
-        return flint.acb("nan")
-    tail = flint.arb(tail_head) * u**N / den
-    r = tail.abs_upper()
-    return s + flint.acb(flint.arb(0, r), flint.arb(0, r))
-
-
-def _near_zero(z) -> Optional[float]:
-    """|z| bound when the series branch applies (|z| < 1/8, or a ball through 0 within |z| < 1/2)."""
-    u = float(z.abs_upper())
-    if u < 0.125 or (z.abs_lower() == 0 and u < 0.5):
-        return u
-    return None
-
-
-def _nan():
-    import flint
-
-    return flint.acb("nan")
-
-
-def _right_half(z) -> bool:
-    """Re(1 + z) > 0 on the whole ball: log1p is analytic there."""
-    return bool((1 + z).real > 0)
-
-
-def acb_log1p_x(z):
-    """log(1+z)/z on a ball (1 at 0): Σ (−z)^j/(j+1), |c_j| ≤ 1; else log1p(z)/z (Re(1+z) > 0)."""
-    import flint
-
-    z = flint.acb(z)
-    u = _near_zero(z)
-    if u is not None:
-        N = _terms(u, flint.ctx.prec)
-        return _series(z, lambda j: flint.arb((-1) ** j) / (j + 1), N, 1, 1)
-    if not _right_half(z) or z.abs_lower() == 0:
-        return _nan()
-    return z.log1p() / z
-
-
-def acb_dlog1p_x(z):
-    """(1/(1+z) − log1p_x(z))/z (−1/2 at 0): Σ (−1)^(j+1) (j+1)/(j+2) z^j, |c_j| ≤ 1."""
-    import flint
-
-    z = flint.acb(z)
-    u = _near_zero(z)
-    if u is not None:
-        N = _terms(u, flint.ctx.prec)
-        return _series(z, lambda j: flint.arb((-1) ** (j + 1) * (j + 1)) / (j + 2), N, 1, 1)
-    if not _right_half(z) or z.abs_lower() == 0:
-        return _nan()
-    return (1 / (1 + z) - z.log1p() / z) / z
-
-
-def acb_expm1_x(y):
-    """(e^y − 1)/y (1 at 0): Σ y^j/(j+1)!, term ratio ≤ 1/(N+2) beyond N."""
-    import flint
-
-    y = flint.acb(y)
-    u = _near_zero(y)
-    if u is not None:
-        N = _terms(u, flint.ctx.prec)
-        head = flint.arb(1) / flint.arb(N + 1).gamma() / (N + 1)  # 1/(N+1)!
-        return _series(y, lambda j: flint.arb(1) / flint.arb(j + 2).gamma(), N, head, flint.arb(1) / (N + 2))
-    if y.abs_lower() == 0:
-        return _nan()
-    return y.expm1() / y
-
-
-def acb_dexpm1_x(y):
-    """(e^y − expm1_x(y))/y (1/2 at 0): Σ (j+1) y^j/(j+2)!, term ratio ≤ 1/(N+1) beyond N."""
-    import flint
-
-    y = flint.acb(y)
-    u = _near_zero(y)
-    if u is not None:
-        N = _terms(u, flint.ctx.prec)
-        head = flint.arb(N + 1) / flint.arb(N + 3).gamma()
-        return _series(y, lambda j: flint.arb(j + 1) / flint.arb(j + 3).gamma(), N, head, flint.arb(1) / (N + 1))
-    if y.abs_lower() == 0:
-        return _nan()
-    return (y.exp() - y.expm1() / y) / y
-
-
-def _powm1_coefs(q, N: int) -> list:
-    """c_j = binom(q, j+1)/q = Π_{i≤j} (q − i) / (j+1)!, j ≤ N (the series of powm1_x(·, q))."""
-    import flint
-
-    c = [flint.arb(1)]
-    for j in range(1, N + 1):
-        c.append(c[-1] * (q - j) / (j + 1))
-    return c
-
-
-def _powm1_bound(qa, j: int):
-    """m_j = Π_{i≤j} (|q| + i)/(j+1)! ≥ |c_j| (upper bound, exact-ish arb)."""
-    import flint
-
-    m = flint.arb(1)
-    for i in range(1, j + 1):
-        m = m * (qa + i) / (i + 1)
-    return m
-
-
-def acb_powm1_x(z, q):
-    """((1+z)^q − 1)/(q z) (1 at z = 0, log1p_x at q = 0) on a ball.
-
-    Near 0: Σ c_j z^j with |c_j| ≤ m_j = Π_{i≤j}(|q|+i)/(j+1)!, whose ratio
-    m_{j+1}/m_j = (|q|+j+1)/(j+2) is at most max(1, (|q|+N+1)/(N+2)) beyond N.  Elsewhere
-    expm1(q log1p z)/(q z) where Re(1+z) > 0.
-    """
-    import flint
-
-    z, q = flint.acb(z), flint.acb(q).real
-    if q.is_zero():
-        return acb_log1p_x(z)
-    u = _near_zero(z)
-    if u is not None:
-        N = _terms(u, flint.ctx.prec)
-        c = _powm1_coefs(q, N)
-        qa = flint.arb(abs(q).upper())
-        ratio = max(flint.arb(1), (qa + N + 1) / (N + 2), key=lambda v: float(v.upper()))
-        return _series(z, lambda j: c[j], N, _powm1_bound(qa, N), ratio)
-    if not _right_half(z) or z.abs_lower() == 0:
-        return _nan()
-    return (q * z.log1p()).expm1() / (q * z)
-
-
-def acb_dpowm1_x(z, q):
-    """∂/∂z powm1_x = ((1+z)^(q−1) − powm1_x(z, q))/z ((q − 1)/2 at 0).
-
-    Near 0: Σ (j+1) c_{j+1} z^j, |(j+1) c_{j+1}| ≤ (j+1) m_{j+1}, ratio ≤ (1 + 1/(N+1)) ρ_{N+1}."""
-    import flint
-
-    z, q = flint.acb(z), flint.acb(q).real
-    if q.is_zero():
-        return acb_dlog1p_x(z)
-    u = _near_zero(z)
-    if u is not None:
-        N = _terms(u, flint.ctx.prec)
-        c = _powm1_coefs(q, N + 1)
-        qa = flint.arb(abs(q).upper())
-        rho = max(flint.arb(1), (qa + N + 2) / (N + 3), key=lambda v: float(v.upper()))
-        ratio = (1 + flint.arb(1) / (N + 1)) * rho
-        return _series(z, lambda j: (j + 1) * c[j + 1], N, (N + 1) * _powm1_bound(qa, N + 1), ratio)
-    if not _right_half(z) or z.abs_lower() == 0:
-        return _nan()
-    return (((q - 1) * z.log1p()).exp() - acb_powm1_x(z, q)) / z
-
-
-def acb_logdiv(a, b):
-    """log(b/a)/(b − a) = log1p_x((b − a)/a)/a."""
-    return acb_log1p_x((b - a) / a) / a
-
-
-def acb_dlogdiv_a(a, b):
-    x = (b - a) / a
-    return -acb_log1p_x(x) / a**2 - acb_dlog1p_x(x) * b / a**3
-
-
-def acb_dlogdiv_b(a, b):
-    return acb_dlog1p_x((b - a) / a) / a**2
-
-
 def acb_functions() -> dict:
     """Name -> function on Arb complex balls, for every function the printed expressions call."""
     import flint
@@ -245,16 +64,26 @@ def acb_functions() -> dict:
         "exp": lambda x: A(x).exp(), "log": lambda x: A(x).log(analytic=True),
         "sqrt": lambda x: A(x).sqrt(analytic=True), "_pow": power,
         "_abs": lambda x: A(x).real_abs(analytic=True), "_sign": lambda x: A(x).real_sgn(analytic=True),
-        "log1p_x": acb_log1p_x, "dlog1p_x": acb_dlog1p_x, "expm1_x": acb_expm1_x, "dexpm1_x": acb_dexpm1_x,
-        "powm1_x": acb_powm1_x, "dpowm1_x": acb_dpowm1_x, "logdiv": acb_logdiv, "dlogdiv_a": acb_dlogdiv_a,
-        "dlogdiv_b": acb_dlogdiv_b, "mpf": mpf, "pi": A.pi(), "_I": A(0, 1),
+        "mpf": mpf, "pi": A.pi(), "_I": A(0, 1),
     }
+    ns.update(_record_forms())
     return ns
 
 
+def _record_forms() -> dict:
+    """The special-function records' complex-ball forms, by name (:mod:`symspiral.special`)."""
+    from .special import registry
+
+    return {r.name: r.acb for r in registry.records() if r.acb is not None}
+
+
 # ---------------------------------------------------------------- printing sympy into acb code
-_KNOWN = ("sin", "cos", "tan", "exp", "log", "sqrt", "log1p_x", "dlog1p_x", "expm1_x", "dexpm1_x", "powm1_x",
-          "dpowm1_x", "logdiv", "dlogdiv_a", "dlogdiv_b")
+_ELEMENTARY = ("sin", "cos", "tan", "exp", "log", "sqrt")
+
+
+def _known() -> tuple:
+    """Functions the printed code may call: the elementary ones and every record with an acb form."""
+    return _ELEMENTARY + tuple(sorted(_record_forms()))
 
 
 def _printer():
@@ -282,7 +111,7 @@ def _printer():
             raise ValueError("an integral left in an Arb expression")
 
     return _AcbPrinter({"fully_qualified_modules": False, "inline": True, "allow_unknown_functions": True,
-                        "user_functions": {n: n for n in _KNOWN}})
+                        "user_functions": {n: n for n in _known()}})
 
 
 def _lambdify(args, exprs):

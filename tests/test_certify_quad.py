@@ -16,6 +16,7 @@ mp = mpmath.mp
 
 from symspiral import certify_quad as CQ  # noqa: E402
 from symspiral.interval import mpf_to_arb  # noqa: E402
+from symspiral.special import registry  # noqa: E402
 
 PTS = np.array([[0.0, 0.0], [1.0, 0.5], [2.0, 0.6], [3.0, 0.3]])
 S_CURVE = np.array([[0, 0], [1, 0.6], [2, 0.7], [3, 0.2], [4, -0.5], [5, -0.6], [6, -0.1]], float)
@@ -50,7 +51,7 @@ _REF = {  # the defining formulas in mpmath at 50 digits (removable singularity 
 @pytest.mark.parametrize("name", sorted(_REF))
 @pytest.mark.parametrize("q", [-1.0, 0.5, 3.25, -7.0])
 def test_stable_functions_enclose_mpmath_at_50_digits(name, q):
-    fn = getattr(CQ, "acb_" + name)
+    fn = registry.get(name).acb  # the record's complex-ball form
     two = name.startswith(("powm1", "dpowm1"))
     for z in [1e-30, -3e-9, 0.01, -0.1 + 0.05j, 0.3, 0.7 - 0.2j, -0.6, 4.0, 0.12 + 0.0j]:
         with mp.workdps(200):  # the formulas cancel near 0: 200 digits leave 50 at z = 1e-30
@@ -64,7 +65,7 @@ def test_stable_functions_enclose_mpmath_at_50_digits(name, q):
 @pytest.mark.parametrize("name", sorted(_REF))
 def test_stable_functions_on_balls_through_zero(name):
     """A ball around the removable singularity (the series branch) encloses every value in it."""
-    fn = getattr(CQ, "acb_" + name)
+    fn = registry.get(name).acb  # the record's complex-ball form
     two = name.startswith(("powm1", "dpowm1"))
     q = 0.5
     ball = flint.acb(flint.arb(0, 0.3), flint.arb(0, 0.1))

@@ -1,10 +1,11 @@
 """Shared building blocks of the records' forms: series/formula switches in numpy and symengine,
-and the enclosure of a monotone function in mpmath ``iv`` and Arb from its values at the ends."""
+the enclosure of a monotone function in mpmath ``iv`` and Arb from its values at the ends, and
+Taylor series with a rigorous tail bound on Arb complex balls (the ``acb`` forms)."""
 
 from __future__ import annotations
 
 import math
-from typing import Callable
+from typing import Any, Callable, Optional
 
 import numpy as np
 
@@ -102,3 +103,47 @@ def log_samples(lo: float, hi: float, n: int = 40, negative: bool = True, zero: 
     pos = np.logspace(lo, hi, n)
     parts = [pos] + ([-pos] if negative else []) + ([np.zeros(1)] if zero else [])
     return np.concatenate(parts)
+
+
+# ----------------------------------------------------------------- complex Arb balls (acb)
+def acb_terms(u: float, prec: int) -> int:
+    """Taylor terms N with u^N below 2^-(prec+10) (u = bound of |z| < 1/2)."""
+    if u <= 0:
+        return 1
+    return max(1, min(8 * prec, int(math.ceil((prec + 10) / -math.log2(u))) + 1))
+
+
+def acb_series(z, coef: Callable[[int], Any], N: int, tail_head, ratio):
+    """Σ_{j<N} c_j z^j ± tail_head·|z|^N / (1 − ratio·|z|) (ratio·|z| < 1 required)."""
+    import flint
+
+    s, p = flint.acb(0), flint.acb(1)
+    for j in range(N):
+        s += coef(j) * p
+        p *= z
+    u = flint.arb(z.abs_upper())
+    den = 1 - ratio * u
+    if not den > 0:
+        return flint.acb("nan")
+    tail = flint.arb(tail_head) * u**N / den
+    r = tail.abs_upper()
+    return s + flint.acb(flint.arb(0, r), flint.arb(0, r))
+
+
+def acb_near_zero(z) -> Optional[float]:
+    """|z| bound when the series branch applies (|z| < 1/8, or a ball through 0 within |z| < 1/2)."""
+    u = float(z.abs_upper())
+    if u < 0.125 or (z.abs_lower() == 0 and u < 0.5):
+        return u
+    return None
+
+
+def acb_nan():
+    import flint
+
+    return flint.acb("nan")
+
+
+def acb_right_half(z) -> bool:
+    """Re(1 + z) > 0 on the whole ball: log1p is analytic there."""
+    return bool((1 + z).real > 0)

@@ -111,14 +111,48 @@ def _half(y):
     return sp.Rational(1, 2) if y.is_zero else None
 
 
+from ._forms import acb_nan, acb_near_zero, acb_series, acb_terms  # noqa: E402
+
+
+def acb_expm1_x(y):
+    """(e^y − 1)/y (1 at 0): Σ y^j/(j+1)!, term ratio ≤ 1/(N+2) beyond N."""
+    import flint
+
+    y = flint.acb(y)
+    u = acb_near_zero(y)
+    if u is not None:
+        N = acb_terms(u, flint.ctx.prec)
+        head = flint.arb(1) / flint.arb(N + 1).gamma() / (N + 1)  # 1/(N+1)!
+        return acb_series(y, lambda j: flint.arb(1) / flint.arb(j + 2).gamma(), N, head, flint.arb(1) / (N + 2))
+    if y.abs_lower() == 0:
+        return acb_nan()
+    return y.expm1() / y
+
+
+def acb_dexpm1_x(y):
+    """(e^y − expm1_x(y))/y (1/2 at 0): Σ (j+1) y^j/(j+2)!, term ratio ≤ 1/(N+1) beyond N."""
+    import flint
+
+    y = flint.acb(y)
+    u = acb_near_zero(y)
+    if u is not None:
+        N = acb_terms(u, flint.ctx.prec)
+        head = flint.arb(N + 1) / flint.arb(N + 3).gamma()
+        return acb_series(y, lambda j: flint.arb(j + 1) / flint.arb(j + 3).gamma(), N, head, flint.arb(1) / (N + 1))
+    if y.abs_lower() == 0:
+        return acb_nan()
+    return (y.exp() - y.expm1() / y) / y
+
+
 EXPM1_X = SpecialFunction(
     name="expm1_x", nargs=1, definition=_def_expm1, numpy=expm1_x, mpmath=mp_expm1_x, c=C_EXPM1,
     limit=lambda y: 1 if y.is_zero else None, derivatives=(lambda y: sympy_function("dexpm1_x")(y),),
-    series_limit=SMALL, symengine=se_expm1_x, samples=_samples, doc="(e^y − 1)/y, 1 at y = 0")
+    series_limit=SMALL, symengine=se_expm1_x, acb=acb_expm1_x, samples=_samples, doc="(e^y − 1)/y, 1 at y = 0")
 
 DEXPM1_X = SpecialFunction(
     name="dexpm1_x", nargs=1, definition=_def_dexpm1, numpy=dexpm1_x, mpmath=mp_dexpm1_x, c=C_DEXPM1,
-    limit=_half, series_limit=CUT, symengine=se_dexpm1_x, samples=_samples, real=False, doc="d/dy expm1_x, 1/2 at y = 0")
+    limit=_half, series_limit=CUT, symengine=se_dexpm1_x, acb=acb_dexpm1_x, samples=_samples, real=False,
+    doc="d/dy expm1_x, 1/2 at y = 0")
 
 #: registered by :mod:`.registry`, in this order
 RECORDS = (EXPM1_X, DEXPM1_X)

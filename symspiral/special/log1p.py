@@ -213,11 +213,43 @@ def _samples():
     return (np.concatenate([x[x > -0.99], [0.4999, 0.5001, -0.4999, -0.5001, 3.0, 20.0, 1e3]]),)
 
 
+from ._forms import acb_near_zero, acb_nan, acb_right_half, acb_series, acb_terms  # noqa: E402
+
+
+def acb_log1p_x(z):
+    """log(1+z)/z on a ball (1 at 0): Σ (−z)^j/(j+1), |c_j| ≤ 1; else log1p(z)/z (Re(1+z) > 0)."""
+    import flint
+
+    z = flint.acb(z)
+    u = acb_near_zero(z)
+    if u is not None:
+        N = acb_terms(u, flint.ctx.prec)
+        return acb_series(z, lambda j: flint.arb((-1) ** j) / (j + 1), N, 1, 1)
+    if not acb_right_half(z) or z.abs_lower() == 0:
+        return acb_nan()
+    return z.log1p() / z
+
+
+def acb_dlog1p_x(z):
+    """(1/(1+z) − log1p_x(z))/z (−1/2 at 0): Σ (−1)^(j+1) (j+1)/(j+2) z^j, |c_j| ≤ 1."""
+    import flint
+
+    z = flint.acb(z)
+    u = acb_near_zero(z)
+    if u is not None:
+        N = acb_terms(u, flint.ctx.prec)
+        return acb_series(z, lambda j: flint.arb((-1) ** (j + 1) * (j + 1)) / (j + 2), N, 1, 1)
+    if not acb_right_half(z) or z.abs_lower() == 0:
+        return acb_nan()
+    return (1 / (1 + z) - z.log1p() / z) / z
+
+
 LOG1P_X = SpecialFunction(
     name="log1p_x", nargs=1, definition=_def_log1p, numpy=log1p_x, mpmath=mp_log1p_x, c=C_LOG1P,
     limit=lambda x: 1 if x.is_zero else None,
     derivatives=(lambda x: sympy_function("dlog1p_x")(x),),
-    series_limit=SMALL, symengine=se_log1p_x, iv=iv_log1p_x, arb=arb_log1p_x, samples=_samples,
+    series_limit=SMALL, symengine=se_log1p_x, iv=iv_log1p_x, arb=arb_log1p_x, acb=acb_log1p_x,
+    samples=_samples,
     doc="log(1 + x)/x, 1 at x = 0")
 
 DLOG1P_X = SpecialFunction(
@@ -225,7 +257,8 @@ DLOG1P_X = SpecialFunction(
     limit=lambda x: -__import__("sympy").Rational(1, 2) if x.is_zero else None,
     # d/dx [(1/(1+x) − f)/x] = (−1/(1+x)² − f')/x − (1/(1+x) − f)/x², f' = dlog1p_x
     derivatives=(lambda x: (-1 / (1 + x) ** 2 - 2 * sympy_function("dlog1p_x")(x)) / x,),
-    series_limit=CUT, symengine=se_dlog1p_x, iv=iv_dlog1p_x, arb=arb_dlog1p_x, samples=_samples,
+    series_limit=CUT, symengine=se_dlog1p_x, iv=iv_dlog1p_x, arb=arb_dlog1p_x, acb=acb_dlog1p_x,
+    samples=_samples,
     doc="d/dx log1p_x, −1/2 at x = 0")
 
 #: registered by :mod:`.registry`, in this order

@@ -225,22 +225,41 @@ def _at_equal(value):
     return limit
 
 
+from .log1p import acb_dlog1p_x, acb_log1p_x  # noqa: E402
+
+
+def acb_logdiv(a, b):
+    """log(b/a)/(b − a) = log1p_x((b − a)/a)/a."""
+    return acb_log1p_x((b - a) / a) / a
+
+
+def acb_dlogdiv_a(a, b):
+    x = (b - a) / a
+    return -acb_log1p_x(x) / a**2 - acb_dlog1p_x(x) * b / a**3
+
+
+def acb_dlogdiv_b(a, b):
+    return acb_dlog1p_x((b - a) / a) / a**2
+
+
 LOGDIV = SpecialFunction(
     name="logdiv", nargs=2, definition=_def_logdiv, numpy=logdiv, mpmath=mp_logdiv, c=C_LOGDIV,
     c_needs=("log1p_x",), limit=_at_equal(lambda a: 1 / a),
     derivatives=(lambda a, b: sympy_function("dlogdiv_a")(a, b), lambda a, b: sympy_function("dlogdiv_b")(a, b)),
-    series_limit=CUT, symengine=se_logdiv, iv=iv_logdiv, arb=arb_logdiv, samples=_samples,
+    series_limit=CUT, symengine=se_logdiv, iv=iv_logdiv, arb=arb_logdiv, acb=acb_logdiv, samples=_samples,
     doc="log(b/a)/(b − a), 1/a at b = a")
 
 DLOGDIV_A = SpecialFunction(
     name="dlogdiv_a", nargs=2, definition=_def_da, numpy=dlogdiv_a, mpmath=mp_dlogdiv_a, c=C_DLOGDIV_A,
     c_needs=("log1p_x", "dlog1p_x"), limit=_at_equal(lambda a: -1 / (2 * a**2)), series_limit=CUT,
-    symengine=se_dlogdiv_a, iv=iv_dlogdiv_a, arb=arb_dlogdiv_a, samples=_samples, real=False, doc="∂/∂a logdiv")
+    symengine=se_dlogdiv_a, iv=iv_dlogdiv_a, arb=arb_dlogdiv_a, acb=acb_dlogdiv_a, samples=_samples, real=False,
+    doc="∂/∂a logdiv")
 
 DLOGDIV_B = SpecialFunction(
     name="dlogdiv_b", nargs=2, definition=_def_db, numpy=dlogdiv_b, mpmath=mp_dlogdiv_b, c=C_DLOGDIV_B,
     c_needs=("log1p_x", "dlog1p_x"), limit=_at_equal(lambda a: -1 / (2 * a**2)), series_limit=CUT,
-    symengine=se_dlogdiv_b, iv=iv_dlogdiv_b, arb=arb_dlogdiv_b, samples=_samples, real=False, doc="∂/∂b logdiv")
+    symengine=se_dlogdiv_b, iv=iv_dlogdiv_b, arb=arb_dlogdiv_b, acb=acb_dlogdiv_b, samples=_samples, real=False,
+    doc="∂/∂b logdiv")
 
 LOGDIV3 = FusedGroup(("logdiv", "dlogdiv_a", "dlogdiv_b"), "symspiral_logdiv3", "ld", C_LOGDIV3)
 

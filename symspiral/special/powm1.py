@@ -179,18 +179,89 @@ def _samples():
     return np.tile(x, len(qs)), np.repeat(qs, len(x))
 
 
+from ._forms import acb_nan, acb_near_zero, acb_right_half, acb_series, acb_terms  # noqa: E402
+from .log1p import acb_dlog1p_x, acb_log1p_x  # noqa: E402
+
+
+def _powm1_coefs(q, N: int) -> list:
+    """c_j = binom(q, j+1)/q = Π_{i≤j} (q − i) / (j+1)!, j ≤ N (the series of powm1_x(·, q))."""
+    import flint
+
+    c = [flint.arb(1)]
+    for j in range(1, N + 1):
+        c.append(c[-1] * (q - j) / (j + 1))
+    return c
+
+
+def _powm1_bound(qa, j: int):
+    """m_j = Π_{i≤j} (|q| + i)/(j+1)! ≥ |c_j| (upper bound, exact-ish arb)."""
+    import flint
+
+    m = flint.arb(1)
+    for i in range(1, j + 1):
+        m = m * (qa + i) / (i + 1)
+    return m
+
+
+def acb_powm1_x(z, q):
+    """((1+z)^q − 1)/(q z) (1 at z = 0, log1p_x at q = 0) on a ball.
+
+    Near 0: Σ c_j z^j with |c_j| ≤ m_j = Π_{i≤j}(|q|+i)/(j+1)!, whose ratio
+    m_{j+1}/m_j = (|q|+j+1)/(j+2) is at most max(1, (|q|+N+1)/(N+2)) beyond N.  Elsewhere
+    expm1(q log1p z)/(q z) where Re(1+z) > 0.
+    """
+    import flint
+
+    z, q = flint.acb(z), flint.acb(q).real
+    if q.is_zero():
+        return acb_log1p_x(z)
+    u = acb_near_zero(z)
+    if u is not None:
+        N = acb_terms(u, flint.ctx.prec)
+        c = _powm1_coefs(q, N)
+        qa = flint.arb(abs(q).upper())
+        ratio = max(flint.arb(1), (qa + N + 1) / (N + 2), key=lambda v: float(v.upper()))
+        return acb_series(z, lambda j: c[j], N, _powm1_bound(qa, N), ratio)
+    if not acb_right_half(z) or z.abs_lower() == 0:
+        return acb_nan()
+    return (q * z.log1p()).expm1() / (q * z)
+
+
+def acb_dpowm1_x(z, q):
+    """∂/∂z powm1_x = ((1+z)^(q−1) − powm1_x(z, q))/z ((q − 1)/2 at 0).
+
+    Near 0: Σ (j+1) c_{j+1} z^j, |(j+1) c_{j+1}| ≤ (j+1) m_{j+1}, ratio ≤ (1 + 1/(N+1)) ρ_{N+1}."""
+    import flint
+
+    z, q = flint.acb(z), flint.acb(q).real
+    if q.is_zero():
+        return acb_dlog1p_x(z)
+    u = acb_near_zero(z)
+    if u is not None:
+        N = acb_terms(u, flint.ctx.prec)
+        c = _powm1_coefs(q, N + 1)
+        qa = flint.arb(abs(q).upper())
+        rho = max(flint.arb(1), (qa + N + 2) / (N + 3), key=lambda v: float(v.upper()))
+        ratio = (1 + flint.arb(1) / (N + 1)) * rho
+        return acb_series(z, lambda j: (j + 1) * c[j + 1], N, (N + 1) * _powm1_bound(qa, N + 1), ratio)
+    if not acb_right_half(z) or z.abs_lower() == 0:
+        return acb_nan()
+    return (((q - 1) * z.log1p()).exp() - acb_powm1_x(z, q)) / z
+
+
 POWM1_X = SpecialFunction(
     name="powm1_x", nargs=2, definition=_def_powm1, numpy=powm1_x, mpmath=mp_powm1_x, c=C_POWM1,
     c_needs=("log1p_x",), limit=lambda x, q: 1 if x.is_zero else None, evaluate=_eval_q0("log1p_x"),
     derivatives=(lambda x, q: sympy_function("dpowm1_x")(x, q), None), series_limit=CUT,
-    symengine=se_powm1_x, c_constant_args=(1,), c_specialise=c_specialise, c_group="powm1", samples=_samples,
+    symengine=se_powm1_x, c_constant_args=(1,), c_specialise=c_specialise, c_group="powm1", acb=acb_powm1_x,
+    samples=_samples,
     doc="((1 + x)^q − 1)/(q x), 1 at x = 0")
 
 DPOWM1_X = SpecialFunction(
     name="dpowm1_x", nargs=2, definition=_def_dpowm1, numpy=dpowm1_x, mpmath=mp_dpowm1_x, c=C_DPOWM1,
     c_needs=("dlog1p_x",), limit=lambda x, q: (q - 1) / 2 if x.is_zero else None, evaluate=_eval_q0("dlog1p_x"),
     series_limit=CUT, symengine=se_dpowm1_x, c_constant_args=(1,), c_specialise=c_specialise, c_group="powm1",
-    samples=_samples,
+    acb=acb_dpowm1_x, samples=_samples,
     # just above |x| = 1/2 the formula subtracts powm1_x from (1 + x)^(q−1), about ten times their
     # difference at q = 0.7: measured 10 eps there, so 16 eps (the other records: 8)
     rel_tol=16 * 2.0**-52, real=False, doc="∂/∂x powm1_x, (q − 1)/2 at x = 0")

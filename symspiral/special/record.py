@@ -54,6 +54,10 @@ class SpecialFunction:
     symengine, iv, arb : callable, optional
         Elementary symengine expression (no log1p/expm1 there), mpmath ``iv`` enclosure and Arb ball
         enclosure; ``None`` where there is none (such functions are never "certified").
+    acb : callable, optional
+        Enclosure on Arb complex balls, analytic where the function is and non-finite across a branch
+        cut or near a singularity it cannot bound (Arb's rigorous integrator of complex integrands,
+        :mod:`symspiral.certify_quad`, subdivides there).
     c_constant_args : tuple of int
         Arguments that, when numbers, get a C function specialised to them (series table printed
         once): ``c_specialise(constants, tag) -> C code`` defining ``NAME_TAG(remaining args)``;
@@ -87,6 +91,7 @@ class SpecialFunction:
     symengine: Optional[Callable[..., Any]] = None
     iv: Optional[Callable[..., Any]] = None
     arb: Optional[Callable[..., Any]] = None
+    acb: Optional[Callable[..., Any]] = None
     c_constant_args: tuple = ()
     c_specialise: Optional[Callable[..., str]] = None
     c_group: str = ""
