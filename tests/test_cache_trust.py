@@ -125,6 +125,8 @@ def test_whole_solve_module_and_manifests_are_trusted_only_as_built(tmp_path):
     cache = tmp_path / "cache"
     env = dict(os.environ, SYMSPIRAL_CACHE=str(cache))
     code = ("import numpy as np, symspiral as ss\n"
+            "import symspiral.codegen.whole_solve as ws\n"
+            "ws._prebuilt = lambda family: None\n"  # the module built at install time aside: the cached one
             "from symspiral.codegen.whole_solve import compiled_available\n"
             "a = np.linspace(0, 2, 7)\n"
             "sp = ss.interpolate(np.c_[np.cos(a), np.sin(a)] * np.exp(0.3 * a)[:, None])\n"

@@ -206,3 +206,30 @@ def test_fairness_measures_on_known_curves():
     q = np.c_[x, 0.2 * x**2] + rng.normal(0, 1e-3, (300, 2))
     tck, u, d, _ = splprep_at_distance(q, 5e-3)
     assert d <= 5e-3 and d > 4e-3
+
+
+def test_corners_and_straight_pieces():
+    """A D shape (half circle and its diameter, closed, noise 1e-4): corners at the two joins, the
+    diameter straight; a V (open) with a corner at its tip.  Within tol, corners kept, verified."""
+    rng = np.random.default_rng(0)
+    t = np.linspace(-np.pi / 2, np.pi / 2, 120)
+    d_shape = np.vstack([np.c_[np.cos(t), np.sin(t)], np.c_[np.zeros(38), np.linspace(1, -1, 40)[1:-1]]])
+    d_shape = d_shape + 1e-4 * rng.standard_normal(d_shape.shape)
+    res = ss.fit(d_shape, 1e-3, closed=True, corners=[0, 119], lines=[1])
+    sp = res.spline
+    assert res.max_distance <= 1e-3 and sp.closed and sp.corners == (0, 1) and sp.lines == (1,)
+    assert res.distances.shape == (len(d_shape),)
+    np.testing.assert_allclose(sp.points[[0, 1]], d_shape[[0, 119]], rtol=0, atol=0)  # held at the corners
+    s = np.linspace(0, sp.s[1], 50)
+    np.testing.assert_allclose(np.hypot(*sp.position(s).T), 1.0, atol=2e-3)  # the arc
+    assert ss.verify(sp).verified
+    x = np.linspace(-1, 1, 201)
+    v = np.c_[x, np.abs(x) ** 1.3] + 1e-4 * rng.standard_normal((201, 2))
+    res = ss.fit(v, 1e-3, corners=[100])
+    ta, tb = res.spline.span_thetas()
+    c = res.spline.corners[0]
+    assert res.max_distance <= 1e-3 and abs(ta[c] - tb[c - 1]) > 0.5  # the tangent jumps at the tip
+    with pytest.raises(ss.InputError, match="open end"):
+        ss.fit(v, 1e-3, corners=[0])
+    with pytest.raises(ss.InputError, match="not straight within tol"):
+        ss.fit(v, 1e-3, corners=[100], lines=[0])

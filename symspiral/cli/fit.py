@@ -47,6 +47,10 @@ def register(sub) -> None:
     s.add_argument("--max-spans", type=int, default=None, help="at most this many spans")
     s.add_argument("--curvature-bounds", metavar="K|KMIN,KMAX", help="|κ| ≤ K, or KMIN ≤ κ ≤ KMAX")
     s.add_argument("--end-tangents", default=None, help="free (the default) or A0,AN in radians")
+    s.add_argument("--corner", action="append", default=[], type=int, metavar="I",
+                   help="data point I is a corner (the tangent may jump; repeatable)")
+    s.add_argument("--line", action="append", default=[], type=int, metavar="K",
+                   help="piece K (between corners and ends, from 0) is straight (repeatable)")
     s.add_argument("--maxiter", type=int, default=40, help="Levenberg–Marquardt iterations per pass (default 40)")
     s.add_argument("-q", "--quiet", action="store_true", help="no progress line per refinement pass")
     s.set_defaults(func=_fit)
@@ -66,7 +70,7 @@ def _fit(args) -> int:
 
     res = fit(pts, args.tol, kind=args.kind, closed=args.closed, max_spans=args.max_spans,
               curvature_bounds=_bounds(args.curvature_bounds), end_tangents=_angles(args.end_tangents),
-              maxiter=args.maxiter, progress=progress)
+              maxiter=args.maxiter, progress=progress, corners=args.corner or None, lines=args.line)
     text = res.spline.to_json()
     if not args.quiet:
         print(f"fit: {res.n_spans} spans, largest distance {res.max_distance:.3g} (tol {args.tol:g}), "

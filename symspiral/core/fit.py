@@ -350,10 +350,15 @@ class _Linear:
         return sps.csr_matrix((v, (r, c)), shape=(len(self.rows), N)), e
 
 
-def _linear_rows(state: _State, end_tangents, active: dict, turns: float) -> _Linear:
+def _linear_rows(state: _State, end_tangents, active: dict, turns: float, end_points=None) -> _Linear:
     n = state.n
     lin = _Linear()
     th0, thn = 2 * n + 1, 3 * n + 1
+    for k, p in enumerate(end_points or ()):  # an end held at a given point (a corner shared with a piece)
+        if p is not None:
+            x = 3 * n + 2 + 2 * n * k
+            lin.add([x], [1.0], p[0], f"end point {k} x")
+            lin.add([x + 1], [1.0], p[1], f"end point {k} y")
     if end_tangents is not None and not state.closed:
         lin.add([th0], [1.0], end_tangents[0], "end tangent at the start")
         lin.add([thn], [1.0], end_tangents[1], "end tangent at the end")
@@ -505,19 +510,19 @@ def _bound_violations(state: _State, u, bounds) -> dict:
 
 
 def _optimise(state: _State, q, spans, t, *, tol, end_tangents, bounds, backend, maxiter, turns,
-              fair: float = 0.0, weights=None):
+              fair: float = 0.0, weights=None, end_points=None):
     """Levenberg–Marquardt on one structure; returns (u, spans, t, iterations)."""
     import scipy.sparse as sps
 
     active: dict = {}
     u = state.u
-    lin = _linear_rows(state, end_tangents, active, turns)
+    lin = _linear_rows(state, end_tangents, active, turns, end_points)
     cons = _Constraints(state, lin, backend)
     colscale = cons.system.column_scale(float(np.mean(state.L())))
     D = 1.0 / colscale**2
     if bounds is not None:  # a start outside the bounds is pinned to them first
         active.update(_bound_violations(state, u, bounds))
-        lin = _linear_rows(state, end_tangents, active, turns)
+        lin = _linear_rows(state, end_tangents, active, turns, end_points)
         cons = _Constraints(state, lin, backend)
     u, viol = _restore(cons, u, D)
     if u is None or viol > 1e-9:
@@ -596,7 +601,7 @@ def _optimise(state: _State, q, spans, t, *, tol, end_tangents, bounds, backend,
                 new = {j: v for j, v in _bound_violations(state, un, bounds).items() if j not in active}
                 if new:  # pin them to the bound, move there, and go on from that point
                     active.update(new)
-                    lin = _linear_rows(state, end_tangents, active, turns)
+                    lin = _linear_rows(state, end_tangents, active, turns, end_points)
                     cons = _Constraints(state, lin, backend)
                     up, viol = _restore(cons, u, D)
                     if up is None or viol > 1e-9:
@@ -896,7 +901,8 @@ def _check_kind(kind, alpha):
 # ----------------------------------------------------------------------------- the public function
 def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spans: Optional[int] = None,
         curvature_bounds=None, end_tangents=None, alpha: Optional[float] = None, maxiter: int = 40,
-        progress: Optional[Callable[[dict], None]] = None, backend: str = "auto", fairing: bool = True) -> FitResult:
+        progress: Optional[Callable[[dict], None]] = None, backend: str = "auto", fairing: bool = True,
+        corners=None, lines=(), _ends=None) -> FitResult:
     """A fair G2 spline of declared-family spans within distance ``tol`` of ordered data points.
 
     Parameters
@@ -924,6 +930,14 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
     fairing : bool
         After the fewest spans are found, raise the weight of a fairness term (∫κ'² ds) as long as the
         fit stays within ``tol`` (default); False: the plain least-squares fit.
+    corners : sequence of int, optional
+        Data points where the tangent may jump (point type ``"corner"`` of
+        :mod:`symspiral.core.topology`): the pieces between corners are fitted on their own, each
+        held at the corner points, and joined there; on a closed contour the result starts at the
+        first corner.
+    lines : sequence of int, optional
+        Pieces (numbered from 0 between consecutive corners and ends) that are straight: the chord
+        between their end points, which must lie within ``tol`` of the piece's data.
     progress : callable, optional
         Called after each refinement pass with ``{"pass", "spans", "max_distance", "rms_distance",
         "action", "iterations", "within_tol"}`` (a trial pass over tol — a removal, a fairing weight — is
@@ -957,6 +971,12 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
     if not isinstance(closed, (bool, np.bool_)):
         raise InputError(f"closed must be True or False, not {closed!r}")
     closed = bool(closed)
+    if corners is not None or (not isinstance(lines, (str, bytes)) and hasattr(lines, "__len__") and len(lines)):
+        from .fit_pieces import fit_pieces
+
+        return fit_pieces(points, tol, corners=corners, lines=lines, kind=kind, closed=closed, max_spans=max_spans,
+                          curvature_bounds=curvature_bounds, end_tangents=end_tangents, alpha=alpha, maxiter=maxiter,
+                          progress=progress, backend=backend, fairing=fairing)
     key = _check_kind(kind, alpha)
     q = check_points(points)
     if closed and np.all(q[0] == q[-1]):
@@ -1005,7 +1025,9 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
         end_tangents = (e0, e1)
     turns = float(state.theta()[-1] - state.theta()[0]) if closed else 0.0
 
-    run = _Run(qf, tol_f, frame, end_tangents, bounds, backend, maxiter, turns, progress, closed)
+    ends_f = None if _ends is None else tuple(None if p is None else frame.to_frame(np.asarray(p, float))
+                                              for p in _ends)
+    run = _Run(qf, tol_f, frame, end_tangents, bounds, backend, maxiter, turns, progress, closed, ends_f)
     state = run.refine(state, spans, t, cap)
     state = run.remove(state)
     if fairing:
@@ -1019,10 +1041,11 @@ class _Run:
     """The refinement passes of one fit: insert knots until within tol, remove the ones not
     needed, and (``kind="auto"``) make log spirals of the spans that neither inflect nor run straight."""
 
-    def __init__(self, q, tol, frame, end_tangents, bounds, backend, maxiter, turns, progress, closed):
+    def __init__(self, q, tol, frame, end_tangents, bounds, backend, maxiter, turns, progress, closed,
+                 end_points=None):
         self.q, self.tol, self.frame = q, tol, frame
         self.opts = dict(tol=tol, end_tangents=end_tangents, bounds=bounds, backend=backend, maxiter=maxiter,
-                         turns=turns)
+                         turns=turns, end_points=end_points)
         self.backend, self.progress, self.closed = backend, progress, closed
         self.iterations, self.passes = 0, []
         self.fair = 0.0
