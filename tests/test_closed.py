@@ -270,7 +270,7 @@ def test_random_open_curves_with_corners_g1_points_and_straight_spans_solve():
     assert failed <= 2  # measured: 5 of 200 such random sets fail, 2 of them also without point types
 
 
-def test_the_compiled_solve_takes_closed_log_spiral_contours_and_agrees_with_the_general_path():
+def test_the_compiled_solve_takes_closed_contours_and_agrees_with_the_general_path():
     from symspiral.codegen.whole_solve import compiled_available
     from symspiral.core.fast import interpolate_compiled
 
@@ -283,10 +283,11 @@ def test_the_compiled_solve_takes_closed_log_spiral_contours_and_agrees_with_the
         p = np.c_[(2 + 0.5 * np.cos(a)) * np.cos(a), np.sin(a)] * 10.0 ** rng.uniform(-6, 6)
         if k % 2:
             p = p[::-1]  # clockwise
-        fast, _ = interpolate_compiled(p, {"closed": True}, 1e-12, 50)
+        kind = ("logspiral", "clothoid")[k % 3 == 2]
+        fast, _ = interpolate_compiled(p, {"closed": True, "kind": kind}, 1e-12, 50)
         assert fast is not None and fast.closed
-        general = ss.interpolate(p, closed=True, backend="numpy")
-        np.testing.assert_allclose(fast.rho, general.rho, rtol=1e-13)
+        general = ss.interpolate(p, closed=True, kind=kind, backend="numpy")
+        np.testing.assert_allclose(_knot_curvatures(fast), _knot_curvatures(general), rtol=1e-13)
         np.testing.assert_allclose(fast.ds, general.ds, rtol=1e-13)
         np.testing.assert_allclose(fast.theta, general.theta, rtol=0, atol=1e-13)
         assert fast.constraints == general.constraints

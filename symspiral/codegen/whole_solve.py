@@ -92,7 +92,8 @@ def generate_kernels(family: str = "logspiral") -> str:
 
     ``ws_span``: the family's span residuals (3) and Jacobian (3×5) of
     :func:`symspiral.symbolic.derive`; ``ws_c_tangent``, ``ws_c_radius``, ``ws_c_curvature``,
-    ``ws_c_merge``, ``ws_c_seam_tangent``, ``ws_c_seam_radius``: value and gradient of the constraint
+    ``ws_c_merge``, ``ws_c_seam_tangent``, ``ws_c_seam_radius``, ``ws_c_seam_curvature``: value and
+    gradient of the constraint
     kinds of :mod:`symspiral.core.constraints`;
     ``WS_GL_X``/``WS_GL_W``: numpy's 10-point Gauss–Legendre rule of :mod:`symspiral.numeric.cubic`.
     """
@@ -114,7 +115,7 @@ def generate_kernels(family: str = "logspiral") -> str:
     parts = [("ws_span", args, flat)]
     for name, kind in (("ws_c_tangent", C.TANGENT), ("ws_c_radius", C.RADIUS), ("ws_c_curvature", C.CURVATURE),
                        ("ws_c_merge", C.MERGE), ("ws_c_seam_tangent", C.SEAM_TANGENT),
-                       ("ws_c_seam_radius", C.SEAM_RADIUS)):
+                       ("ws_c_seam_radius", C.SEAM_RADIUS), ("ws_c_seam_curvature", C.SEAM_CURVATURE)):
         grad = sp.Matrix([sp.diff(kind.expr, v) for v in kind.unknowns])
         f, _ = flatten_outputs({"value": kind.expr, "grad": grad})
         parts.append((name, kind.unknowns + kind.params, f))

@@ -25,7 +25,8 @@ static double ws_now(void) {
 enum { ST_CONVERGED = 0, ST_CAP = 1, ST_NO_DESCENT = 2, ST_SINGULAR = 3, ST_NONFINITE = 4, ST_NOT_HANDLED = 5 };
 enum { NH_NONE = 0, NH_POINTS = 1, NH_TURNING = 2, NH_END_SIDE = 3, NH_CONSTRAINT = 4, NH_COUNT = 5,
        NH_SINGULAR_START = 6, NH_MULTIPLICITY = 7, NH_SIZE = 8, NH_MEMORY = 9 };
-enum { C_TANGENT = 0, C_RADIUS = 1, C_CURVATURE = 2, C_MERGE = 3, C_SEAM_TANGENT = 4, C_SEAM_RADIUS = 5 };
+enum { C_TANGENT = 0, C_RADIUS = 1, C_CURVATURE = 2, C_MERGE = 3, C_SEAM_TANGENT = 4, C_SEAM_RADIUS = 5,
+       C_SEAM_CURVATURE = 6 };
 /* END_CLOSED: a closed contour, points[n] = points[0], the seam's two rows instead of end tangents */
 enum { END_CUBIC = 0, END_GIVEN = 1, END_FREE = 2, END_CLOSED = 3 };
 
@@ -421,6 +422,9 @@ static double ws_evaluate(const Prob *P, const double *restrict x, double *restr
         case C_SEAM_RADIUS:
             ws_c_seam_radius(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, co);
             break;
+        case C_SEAM_CURVATURE:
+            ws_c_seam_curvature(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, &prm, 0, 0, co);
+            break;
         default:
             ws_c_merge(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, x + cols[2], 0, 0, x + cols[3], 0, 0,
                        x + cols[4], 0, 0, co);
@@ -641,8 +645,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
 #ifdef WS_CURVATURE_KNOTS
     /* clothoid spans: curvature knot unknowns; inflections and straight runs allowed, no sign kept
        (interpolate's span_sign is 0, so no turning or end-side check); single knots and tangent pins;
-       open curves only (a closed clothoid contour takes the general path) */
-    if (closed) { res->reason = NH_CONSTRAINT; return; }
+       closed contours too (the seam's curvature row instead of its radius row) */
     if (mult) for (int64_t i = 0; i <= n; ++i) if (mult[i] != 1) { res->reason = NH_MULTIPLICITY; return; }
     for (int64_t q = 0; q < nuser; ++q) if (cint[3 * q] != C_TANGENT) { res->reason = NH_CONSTRAINT; return; }
 #else
@@ -742,7 +745,15 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
         /* the seam: theta_n - theta_0 = 2 pi w and rho_n = rho_0 (core.constraints.Seam) */
         double W = WS_TWO_PI * nearbyint((theta[n] - theta[0]) / WS_TWO_PI);
         ckind[c] = C_SEAM_TANGENT; cpar[c] = W; rptr[3 * n + c] = e; rcol[e++] = cth[0]; rcol[e++] = cth[n]; ++c;
+#ifdef WS_CURVATURE_KNOTS
+        double mean_chord = 0.0;  /* the row's length scale (Seam's): (kappa_n - kappa_0) * mean chord */
+        for (int64_t i = 0; i < n; ++i) mean_chord += chd[i];
+        mean_chord /= (double)n;
+        ckind[c] = C_SEAM_CURVATURE; cpar[c] = mean_chord; rptr[3 * n + c] = e; rcol[e++] = crho[0];
+        rcol[e++] = crho[K]; ++c;
+#else
         ckind[c] = C_SEAM_RADIUS; cpar[c] = 0.0; rptr[3 * n + c] = e; rcol[e++] = crho[0]; rcol[e++] = crho[K]; ++c;
+#endif
     } else if (end_mode != END_FREE) {
         double e0 = a0, e1 = a1;
         if (end_mode == END_CUBIC) { /* interpolate(): the cubic's end tangents, or the end circles' */
@@ -815,7 +826,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     const int64_t nnz = e;
     /* pins: one unknown pinned twice is a dependent pair; set the start (interpolate's "fixed" rows) */
     for (c = 0; c < nc; ++c) {
-        if (ckind[c] == C_MERGE || ckind[c] == C_SEAM_TANGENT || ckind[c] == C_SEAM_RADIUS) continue;
+        if (ckind[c] == C_MERGE || ckind[c] >= C_SEAM_TANGENT) continue;
         const int64_t jc = rcol[rptr[3 * n + c]];
         for (int64_t q = 0; q < c; ++q)
             if (ckind[q] != C_MERGE && rcol[rptr[3 * n + q]] == jc) { res->reason = NH_CONSTRAINT; return; }

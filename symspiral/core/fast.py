@@ -58,8 +58,7 @@ def _fast_options(options: dict) -> Optional[dict]:
     if not set(options) <= _COVERED:
         return None
     if "closed" in options:  # a closed contour of log spirals with nothing else given
-        if options["closed"] is not True or not set(options) <= {"closed", "kind"} or \
-                options.get("kind", "auto") not in ("auto", "logspiral"):
+        if options["closed"] is not True or not set(options) <= {"closed", "kind"}:
             return None
     kind = options.get("kind", "auto")
     if kind not in ("auto", "logspiral", "clothoid"):
@@ -162,14 +161,17 @@ def _rows(res, p_len: int, opts: dict) -> tuple:
     return tuple(out)
 
 
-def _seam_rows(res, n: int) -> tuple:
+def _seam_rows(res, p: np.ndarray, clothoid: bool) -> tuple:
     """The seam's rows as the general path records them (:class:`~symspiral.core.constraints.Seam`
-    on n + 1 radius knots: θ_0 and θ_n at 2n + 1 and 3n + 1)."""
+    on n + 1 knots: θ_0 and θ_n at 2n + 1 and 3n + 1; a curvature row with the data's mean chord)."""
     from symspiral.core.constraints import SEAM_LABELS
 
+    n = len(p) - 1
+    knots = ({"kind": "seam_curvature", "cols": [0, n], "params": [float(np.mean(np.hypot(*np.diff(p, axis=0).T)))],
+              "label": SEAM_LABELS[1]} if clothoid else
+             {"kind": "seam_radius", "cols": [0, n], "params": [], "label": SEAM_LABELS[1]})
     return ({"kind": "seam_tangent", "cols": [2 * n + 1, 3 * n + 1], "params": [float(res.row_params[0])],
-             "label": SEAM_LABELS[0]},
-            {"kind": "seam_radius", "cols": [0, n], "params": [], "label": SEAM_LABELS[1]})
+             "label": SEAM_LABELS[0]}, knots)
 
 
 def _spline(res, p: np.ndarray, h: float, opts: dict):
@@ -180,7 +182,8 @@ def _spline(res, p: np.ndarray, h: float, opts: dict):
     common = dict(points=p, ds=res.ds * h, theta=res.theta.copy(), multiplicity=res.multiplicity or (1,) * (n + 1),
                   iterations=int(res.iterations), residual=float(res.residual), converged=True,
                   residual_history=tuple(res.history), closed=closed,
-                  constraints=_seam_rows(res, n) if closed else _rows(res, len(p), opts))
+                  constraints=_seam_rows(res, p, opts.get("family") == "clothoid") if closed
+                  else _rows(res, len(p), opts))
     if opts.get("family") == "clothoid":  # the knot unknowns are curvatures (frame units: κ·h)
         kappa = res.rho / h
         with np.errstate(divide="ignore"):
