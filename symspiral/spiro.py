@@ -22,6 +22,7 @@ otherwise.  Nothing in a list is evaluated: type letters are compared with the t
 
 from __future__ import annotations
 
+import re
 from typing import Sequence
 
 import numpy as np
@@ -86,30 +87,30 @@ def spiro_arguments(control_points: Sequence) -> tuple:
     if N < 2:
         raise InputError(f"a Spiro list needs at least 2 points, got {N}")
     is_open = ty[0] == "{" and ty[-1] == "}"
-    t = np.array(ty)
-    for i in np.flatnonzero(t == "{").tolist():
-        if not (i == 0 and is_open):
-            raise InputError(f"control point {i}: '{{' opens a contour, it is only the first point of a list "
-                             f"that ends with '}}'")
-    for i in np.flatnonzero(t == "}").tolist():
-        if not (i == N - 1 and is_open):
-            raise InputError(f"control point {i}: '}}' ends an open contour, it is only the last point of a "
-                             f"list that starts with '{{'")
+    t = "".join(ty)  # one letter each: the checks are string searches, no loop over the points
+    for m in re.finditer(r"\{", t):
+        if not (m.start() == 0 and is_open):
+            raise InputError(f"control point {m.start()}: '{{' opens a contour, it is only the first point of a "
+                             f"list that ends with '}}'")
+    for m in re.finditer(r"\}", t):
+        if not (m.start() == N - 1 and is_open):
+            raise InputError(f"control point {m.start()}: '}}' ends an open contour, it is only the last point of "
+                             f"a list that starts with '{{'")
     closed = not is_open
     if closed and N < 3:
         raise InputError(f"a closed Spiro contour needs at least 3 points, got {N}")
-    left, right = np.flatnonzero(t == "["), np.flatnonzero(t == "]")
-    nxt, prv = (left + 1) % N if closed else left + 1, (right - 1) % N if closed else right - 1
-    bad = left[(nxt >= N) | (t[np.minimum(nxt, N - 1)] != "]")]
-    if len(bad):
-        raise InputError(f"control point {int(bad[0])}: '[' starts a straight segment that needs its ']' at the "
+    ring = t + t[:1] if closed else t  # a closed list's last '[' pairs with its first ']'
+    bad = next((m for m in re.finditer(r"\[(?!\])", ring) if m.start() < N), None)
+    if bad:
+        raise InputError(f"control point {bad.start()}: '[' starts a straight segment that needs its ']' at the "
                          f"next point")
-    bad = right[(prv < 0) | (t[np.maximum(prv, 0)] != "[")]
-    if len(bad):
-        raise InputError(f"control point {int(bad[0])}: ']' ends a straight segment that needs its '[' at the "
-                         f"point before")
-    lines = left.tolist()
-    types = np.where(t == "v", "corner", "g2").tolist()
+    bad = next((m for m in re.finditer(r"(?<!\[)\]", (t[-1:] + t) if closed else t)
+                if m.start() >= (1 if closed else 0)), None)
+    if bad:
+        i = bad.start() - (1 if closed else 0)
+        raise InputError(f"control point {i}: ']' ends a straight segment that needs its '[' at the point before")
+    lines = [m.start() for m in re.finditer(r"\[", t)]
+    types = ["corner" if c == "v" else "g2" for c in t]
     options = {"closed": closed, "point_types": types, "lines": lines}
     return np.asarray(xy, float), options
 

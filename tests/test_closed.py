@@ -347,3 +347,15 @@ def test_segments_per_span_on_closed_contours():
     assert free.converged and free.closed
     with pytest.raises(ss.InputError, match="release: span 9"):
         ss.interpolate(p, closed=True, segments_per_span=2, release=[9])
+
+
+def test_spiro_straight_segment_across_the_seam():
+    """A closed list whose last point is '[' and first ']': the closing span is the straight one."""
+    t = np.linspace(0.0, np.pi, 7)
+    arc = [(float(np.cos(a)), float(np.sin(a)), "c") for a in t]
+    cps = [(1.0, 0.0, "]")] + arc[1:-1] + [(-1.0, 0.0, "[")]
+    pts, opts = ss.spiro_arguments(cps)
+    assert opts["closed"] and opts["lines"] == [len(cps) - 1]
+    sp = ss.from_spiro(cps)
+    assert sp.closed and sp.lines[-1] == len(sp.ds) - 1
+    assert sp.ds[-1] == pytest.approx(2.0, rel=1e-14)  # the diameter
