@@ -34,23 +34,12 @@ sys.path.insert(0, str(HERE.parent))
 sys.path.insert(0, str(HERE))
 
 import symspiral as ss  # noqa: E402
+from symspiral.examples import spiro_note, spiro_path  # noqa: E402
 from suite import _Spiro as Spiro  # noqa: E402  (one libspiro binding for every benchmark)
 
-# libspiro's tests/call-test.c, path0 … path5 (data; path0's trailing 'z' only ends the list)
-PATHS = {
-    0: [(334, 117, "v"), (305, 176, "v"), (212, 142, "c"), (159, 171, "c"), (224, 237, "c"), (347, 335, "c"),
-        (202, 467, "c"), (81, 429, "v"), (114, 368, "v"), (201, 402, "c"), (276, 369, "c"), (218, 308, "c"),
-        (91, 211, "c"), (124, 111, "c"), (229, 82, "c"), (0, 0, "z")],
-    1: [(80, 738, "{"), (749, 540, "o"), (671, 309, "o"), (521, 396, "o"), (377, 333, "o"), (467, 231, "}")],
-    2: [(233, 143, "{"), (341, 138, "o"), (386, 72, "o"), (444, 141, "}")],
-    3: [(233, 144, "{"), (341, 138, "o"), (386, 72, "o"), (443, 141, "o"), (467, 231, "o"), (377, 333, "}")],
-    4: [(-100, 0, "o"), (0, 100, "o"), (100, 0, "o"), (0, -100, "o")],
-    5: [(0, 0, "{"), (100, 100, "c"), (200, 200, "["), (300, 200, "]"), (400, 150, "c"), (300, 100, "["),
-        (200, 100, "]"), (150, 50, "c"), (100, 0, "["), (0, -100, "]"), (-50, -200, "c"), (-80, -250, "}")],
-}
-PATH_NOTES = {0: "closed, corners 'v' and G2 'c'", 1: "open, G4 'o'", 2: "open, G4 'o' (many iterations)",
-              3: "open, G4 'o' (libspiro: fails to converge, on purpose)", 4: "closed, 4 'o' points on a circle",
-              5: "open, straight segments '[' ']'"}
+# libspiro's tests/call-test.c, path0 … path5 (packaged data: symspiral.examples.spiro_path)
+PATHS = {k: spiro_path(k) for k in range(6)}
+PATH_NOTES = {k: spiro_note(k) for k in range(6)}
 # Newton iterations libspiro's own call-test.c notes for its solutions (a VERBOSE build prints them);
 # the library does not return the count.
 CALLTEST_ITERATIONS = {0: 5, 1: 6, 2: 26, 4: 2}

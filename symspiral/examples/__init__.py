@@ -6,7 +6,9 @@ whatever the working folder:
 * ``"spiral"``: ten points of a log spiral turning about 2.5 times (``examples/spiral.csv``);
 * ``"kuroda_fig2"``, ``"kuroda_fig3"``, ``"kuroda_fig5"``: the point sets of Kuroda, Kuragano and
   Kubo (1998), Figs. 2 (and 4), 3 and 5, with a note saying what each was chosen to show (the
-  same records as ``POINT_SETS`` of ``paper_figures/figures.py``).
+  same records as ``POINT_SETS`` of ``paper_figures/figures.py``);
+* :func:`spiro_path` ``(0 … 5)``: libspiro's six test paths (its ``tests/call-test.c``) as Spiro
+  point lists ``(x, y, type)`` for :func:`symspiral.from_spiro`.
 
 ``python -m symspiral.examples NAME`` prints a set as CSV (``x,y`` header), e.g. to feed
 ``symspiral solve -``.
@@ -21,7 +23,7 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["names", "points", "note", "path", "csv_text"]
+__all__ = ["names", "points", "note", "path", "csv_text", "spiro_path", "spiro_note"]
 
 _FILES = {"spiral": "spiral.csv", "kuroda_fig2": "kuroda_fig2.json", "kuroda_fig3": "kuroda_fig3.json",
           "kuroda_fig5": "kuroda_fig5.json"}
@@ -67,3 +69,28 @@ def note(name: str) -> str:
 def csv_text(name: str) -> str:
     """Example ``name`` as CSV text with an ``x,y`` header (full float precision)."""
     return "x,y\n" + "".join(f"{x!r},{y!r}\n" for x, y in points(name).tolist())
+
+
+def _spiro_paths() -> dict:
+    text = resources.files(__name__).joinpath("data", "spiro_paths.json").read_text(encoding="utf-8")
+    return json.loads(text)["paths"]
+
+
+def spiro_path(k: int) -> list:
+    """libspiro's test path ``k`` (0 … 5) as a Spiro point list of ``(x, y, type)`` tuples.
+
+    Examples
+    --------
+    >>> spiro_path(4)[:2]
+    [(-100, 0, 'o'), (0, 100, 'o')]
+    """
+    paths = _spiro_paths()
+    if str(k) not in paths:
+        raise InputError(f"no Spiro test path {k!r}: they are {', '.join(paths)}")
+    return [(x, y, t) for x, y, t in paths[str(k)]["points"]]
+
+
+def spiro_note(k: int) -> str:
+    """What libspiro's test path ``k`` is (closed or open, its point types)."""
+    spiro_path(k)
+    return str(_spiro_paths()[str(k)]["note"])
