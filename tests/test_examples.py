@@ -47,4 +47,4 @@ def test_package_data_is_declared():
     text = (ROOT / "pyproject.toml").read_text()
     assert '"symspiral.examples" = ["data/*.csv", "data/*.json"]' in text
     shipped = {p.name for p in (ROOT / "symspiral" / "examples" / "data").iterdir()}
-    assert shipped == {"spiral.csv", "kuroda_fig2.json", "kuroda_fig3.json", "kuroda_fig5.json"}
+    assert shipped == {"spiral.csv", "kuroda_fig2.json", "kuroda_fig3.json", "kuroda_fig5.json", "spiro_paths.json"}
