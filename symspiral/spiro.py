@@ -97,6 +97,12 @@ def spiro_arguments(control_points: Sequence) -> tuple:
             raise InputError(f"control point {m.start()}: '}}' ends an open contour, it is only the last point of "
                              f"a list that starts with '{{'")
     closed = not is_open
+    if closed and N > 3 and np.array_equal(xy[0], xy[-1]):  # the first point repeated to close the list
+        if ty[-1] != ty[0]:
+            raise InputError(f"control point {N - 1} repeats point 0 to close the list: give it point 0's type "
+                             f"{ty[0]!r} or drop it")
+        xy, ty, N = xy[:-1], ty[:-1], N - 1
+        t = t[:-1]
     if closed and N < 3:
         raise InputError(f"a closed Spiro contour needs at least 3 points, got {N}")
     ring = t + t[:1] if closed else t  # a closed list's last '[' pairs with its first ']'
@@ -110,6 +116,8 @@ def spiro_arguments(control_points: Sequence) -> tuple:
         i = bad.start() - (1 if closed else 0)
         raise InputError(f"control point {i}: ']' ends a straight segment that needs its '[' at the point before")
     lines = [m.start() for m in re.finditer(r"\[", t)]
+    if N == 2:
+        lines = [0]  # two points: a straight segment, as libspiro draws it
     types = ["corner" if c == "v" else "g2" for c in t]
     options = {"closed": closed, "point_types": types, "lines": lines}
     return np.asarray(xy, float), options

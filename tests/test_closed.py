@@ -359,3 +359,53 @@ def test_spiro_straight_segment_across_the_seam():
     sp = ss.from_spiro(cps)
     assert sp.closed and sp.lines[-1] == len(sp.ds) - 1
     assert sp.ds[-1] == pytest.approx(2.0, rel=1e-14)  # the diameter
+
+
+@pytest.mark.parametrize("args, message", [
+    (dict(points=_circle(4), closed=True, span_kinds={4: "clothoid"}), "span_kinds: span 4 does not exist"),
+    (dict(points=_circle(4), closed=True, span_kinds={-1: "clothoid"}), "span_kinds: span -1 does not exist"),
+    (dict(points=_circle(5), closed=True, point_types={1: "g1"}, radii={2: -0.7}), "use 0.7"),
+    (dict(points=[(0, 0), (1, 0), (2, 0)], closed=True, kind="clothoid"), "collinear"),
+    (dict(points=[(0, 0), (1, 0), (2, 0), (3, 0)], closed=True, lines=[0]), "collinear"),
+    (dict(points=_circle(6), closed=True, tangents={0: 0.3}), "make a point 'g1' or a corner"),
+])
+def test_bad_closed_and_typed_input_is_named(args, message):
+    with pytest.raises(ss.InputError, match=message):
+        ss.interpolate(**args)
+
+
+def test_a_repeated_closing_point_takes_its_types_along():
+    sq = [(0, 0), (1, 0), (1, 1), (0, 1), (0, 0)]
+    a = ss.interpolate(sq, closed=True, point_types=["corner"] * 5, backend="numpy")
+    b = ss.interpolate(sq[:-1], closed=True, point_types=["corner"] * 4, backend="numpy")
+    assert a.length == b.length == 4.0
+    assert ss.from_spiro([(x, y, "v") for x, y in sq]).length == 4.0
+    with pytest.raises(ss.InputError, match="repeats"):
+        ss.interpolate(sq, closed=True, point_types=["corner", "g2", "g2", "g2", "g2"])
+    assert ss.from_spiro([(0, 0, "{"), (1, 0, "}")]).lines == (0,)  # two points: a straight segment
+
+
+@pytest.mark.parametrize("n, aspect", [(6, 6.0), (10, 6.0), (12, 8.0)])
+def test_elongated_closed_clothoid_contours_converge(n, aspect):
+    """The periodic cubic's curvature overshoots at the tips of an elongated ellipse; the circles
+    through each point and its neighbours start Newton again (libspiro solves these too)."""
+    a = 2 * np.pi * np.arange(n) / n
+    p = np.c_[aspect * np.cos(a), np.sin(a)]
+    for backend in ("auto", "numpy"):
+        sp = ss.interpolate(p, closed=True, kind="clothoid", backend=backend)
+        k = sp.kappa[: n]
+        np.testing.assert_allclose(k[1:], k[1:][::-1], rtol=1e-9)  # the ellipse's symmetry
+
+
+def test_straight_spans_make_the_same_closed_curve_whatever_the_seam():
+    t = np.array([(0, 0), (100, 0), (100, 100)], float)[::-1]
+    lengths = [ss.interpolate(np.roll(t, r, 0), closed=True, lines=[(1 + r) % 3]).length for r in range(3)]
+    np.testing.assert_allclose(lengths, lengths[0], rtol=1e-12)
+
+
+def test_auto_falls_back_to_clothoids_where_no_log_spiral_spline_converges():
+    p = np.array([[1.146, -0.024], [-0.603, 1.695], [-0.616, -1.681]])  # three points, unevenly spread
+    with pytest.raises(ss.ConvergenceError):
+        ss.interpolate(p, closed=True, kind="logspiral")
+    sp = ss.interpolate(p, closed=True)
+    assert sp.converged and set(sp.families) == {get_family("clothoid").key}

@@ -247,13 +247,13 @@ def test_pins_of_a_solutions_own_values_are_solved():
     while done < 200:
         p = _convex_set(rng)
         try:
-            free = ss.interpolate(p, end_tangents="free")
+            free = ss.interpolate(p, end_tangents="free", kind="logspiral")  # (auto could fall back to clothoids)
         except ss.ConvergenceError:
             continue
         j = int(rng.integers(0, len(p)))
         what = ("radii", "curvatures", "tangents")[done % 3]
         value = {"radii": free.rho[j], "curvatures": 1.0 / free.rho[j], "tangents": free.theta[j]}[what]
-        sp = ss.interpolate(p, end_tangents="free", **{what: {j: float(value)}})
+        sp = ss.interpolate(p, end_tangents="free", kind="logspiral", **{what: {j: float(value)}})
         got = {"radii": sp.rho[j], "curvatures": 1.0 / sp.rho[j], "tangents": sp.theta[j]}[what]
         assert sp.converged and abs(got - value) <= 1e-10 * max(1.0, abs(value)), (done, what, j)
         done += 1

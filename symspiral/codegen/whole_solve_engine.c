@@ -709,6 +709,18 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     int bad0 = 0, badK = 0;
 #ifdef WS_CURVATURE_KNOTS
     (void)circ; (void)bad0; (void)badK;
+    if (closed) {
+        /* a closed contour starts from the circles through each point and its two neighbours (the
+           periodic cubic's curvature overshoots at the tips of elongated contours; solver._circle_start) */
+        for (int64_t i = 0; i <= n; ++i) {
+            const int64_t m0 = i % n, a = (m0 + n - 1) % n, c = (m0 + 1) % n;
+            const double ux = px[m0] - px[a], uy = py[m0] - py[a], vx = px[c] - px[m0], vy = py[c] - py[m0];
+            const double wx = px[c] - px[a], wy = py[c] - py[a];
+            const double cross = ux * wy - uy * wx;
+            const double den = hypot(ux, uy) * hypot(vx, vy) * hypot(wx, wy);
+            kpt[i] = den > 0 ? 2.0 * cross / den : 0.0;
+        }
+    }
     for (int64_t i = 0; i < n; ++i) { kap[ka[i]] = kpt[i]; kap[kb[i]] = kpt[i + 1]; }
     for (int64_t j = 0; j <= K; ++j) x[crho[j]] = kap[j];
 #else

@@ -211,6 +211,28 @@ def _positive_int(v, what: str, cap: int | None = None) -> int:
     return int(v)
 
 
+def _drop_repeated_entry(points, point_types, multiplicity):
+    """A closed contour given with its first point repeated at the end: per-point lists one entry
+    longer lose that last entry too (it must say what the first says)."""
+    try:
+        p = np.asarray(points, float)
+        repeated = p.ndim == 2 and len(p) > 1 and np.array_equal(p[0], p[-1])
+    except (TypeError, ValueError):
+        return point_types, multiplicity
+    if not repeated:
+        return point_types, multiplicity
+    out = []
+    for what, v in (("point_types", point_types), ("multiplicity", multiplicity)):
+        if v is not None and not isinstance(v, (str, bytes, Mapping)) and hasattr(v, "__len__") and len(v) == len(p):
+            v = list(v)
+            if v[-1] != v[0]:
+                raise InputError(f"{what}: the last point repeats the first, so its entry must too "
+                                 f"({v[-1]!r} against {v[0]!r})")
+            v = v[:-1]
+        out.append(v)
+    return tuple(out)
+
+
 def _nonempty(seq, what: str) -> bool:
     if isinstance(seq, (str, bytes)) or not hasattr(seq, "__len__"):
         raise InputError(f"{what} must be a list of span indices, not {seq!r}")
@@ -529,6 +551,8 @@ def build_problem(
     end_tangents = fixes.get("end_tangents", end_tangents)
     if not isinstance(closed, (bool, np.bool_)):
         raise InputError(f"closed must be True or False, not {closed!r}")
+    if closed:
+        point_types, multiplicity = _drop_repeated_entry(points, point_types, multiplicity)
     data = check_points(points, closed=bool(closed))
     frame = Frame.of(data)
     p = frame.to_frame(data)

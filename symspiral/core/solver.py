@@ -190,6 +190,19 @@ def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxite
     u0 = problem.u0 if start is None else start
     system = problem.system(backend)
     res = _newton_on(problem, system, u0.copy(), tol=tol, maxiter=maxiter, callback=callback)
+    if not res.converged and problem.layout.is_kappa.any():
+        # curvature knots (clothoid spans): the cubic's curvature can overshoot where the data turn
+        # sharply (the tips of an elongated closed contour); start again from the circles through
+        # each knot and its neighbours
+        u1 = _circle_start(problem, problem.u0)
+        try:
+            res1 = _newton_on(problem, system, u1, tol=tol, maxiter=maxiter, callback=callback)
+        except InputError:
+            res1 = None
+        if res1 is not None and res1.converged:
+            res1.iterations += res.iterations
+            res1.history = list(res.history) + list(res1.history)
+            res = res1
     rows = list(problem.rows)
     n, n_eq, n_unk = problem.n, problem.n_equations, problem.n_unknowns
     if not res.converged and n_eq < n_unk:
@@ -221,6 +234,67 @@ def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxite
             return cont
     return Solution(problem, res.x, bool(res.converged), int(res.iterations), float(res.residual),
                     [float(h) for h in res.history], res.message, rows)
+
+
+def _circle_start(problem: Problem, u0: np.ndarray) -> np.ndarray:
+    """``u0`` with every curvature knot's value replaced by the signed curvature of the circle through
+    its point and the two next to it (one-sided at open ends and at corners), pins kept."""
+    from .start import circumradius
+
+    lay = problem.layout
+    P = problem.points
+    Q = len(P) - 1
+    ia, ib = lay.span_radii()
+    pt = np.empty(lay.K + 1, int)
+    pt[ia], pt[ib] = np.arange(Q), np.arange(1, Q + 1)
+    side = np.zeros(lay.K + 1, int)  # -1: the knot ends a span (before its point), +1: starts one
+    side[ib], side[ia] = -1, 1
+    corner = np.zeros(Q + 1, bool)
+    corner[list(lay.corners)] = True
+    if lay.closed and not any(r.kind.name == "seam_tangent" for r in problem.rows):
+        corner[[0, Q]] = True  # a corner at the seam
+    one_sided = corner[pt] | (~lay.closed & ((pt == 0) | (pt == Q)))
+    step = np.where(one_sided, side, 0)  # one-sided: the knot's own span's points j, j±1, j±2
+    if lay.closed:
+        a = np.where(one_sided, pt + 2 * np.minimum(step, 0), pt - 1) % Q
+        b = np.where(one_sided, pt + step, pt) % Q
+        c = np.where(one_sided, pt + 2 * np.maximum(step, 0), pt + 1) % Q
+    else:
+        mid = np.clip(pt, 1, Q - 1)
+        a = np.clip(np.where(one_sided, pt + 2 * np.minimum(step, 0), mid - 1), 0, Q)
+        b = np.clip(np.where(one_sided, pt + step, mid), 0, Q)
+        c = np.clip(np.where(one_sided, pt + 2 * np.maximum(step, 0), mid + 1), 0, Q)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        kap = 1.0 / circumradius(P[a], P[b], P[c])
+    kap = np.where(np.isfinite(kap), kap, 0.0)
+    u = np.array(u0, float)
+    k = lay.is_kappa
+    u[: lay.K + 1][k] = kap[k]
+    units = problem.units
+    for r in problem.rows:  # pinned curvatures keep their values
+        if r.kind.name == "curvature_k":
+            u[r.cols[0]] = r.params[0] / units[r.cols[0]]
+    return u
+
+
+def _auto_fallback(points, options, problem, sol, backend, tol, maxiter, callback):
+    """``kind="auto"`` whose log-spiral spans did not converge: a G2 log-spiral spline may not exist
+    there (sparse samples of an eccentric curve; Kuroda et al.'s radii must stay positive), so the
+    clothoid, whose curvature may pass through zero, takes every span; the first solution otherwise."""
+    from ..families import curvature_mask
+
+    if curvature_mask(problem.families).all():
+        return sol
+    try:
+        alt = build_problem(points, **{**options, "kind": "clothoid"})
+        sol2 = solve(alt, backend=backend, tol=tol, maxiter=maxiter, callback=callback)
+    except InputError:
+        return sol
+    if not sol2.converged:
+        return sol
+    sol2.iterations += sol.iterations
+    sol2.history = list(sol.history) + list(sol2.history)
+    return sol2
 
 
 def _pin_value(row, u_data):
@@ -465,7 +539,9 @@ def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str =
         Segment family: ``"auto"`` (default: log spirals wherever the data do not inflect, a
         clothoid span where they do — Kuroda et al. sec. 6.1, Fig. 5), ``"logspiral"`` (the paper's
         pure family: an inflection is an error), ``"clothoid"``, ``"lac"`` with ``alpha`` (or
-        ``"lac:ALPHA"``).
+        ``"lac:ALPHA"``).  Where the log-spiral spans of ``"auto"`` do not converge (a G2
+        log-spiral spline may not exist on sparse samples of an eccentric curve), every span is
+        made a clothoid span and solved again.
     alpha : float, optional
         LCG slope of ``kind="lac"`` (1 log spiral, −1 clothoid, 0 Nielsen, 2 circle involute).
     span_kinds : dict, optional
@@ -527,6 +603,8 @@ def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str =
         if spline is None:
             problem = build_problem(points, **options)
             sol = solve(problem, backend=backend, tol=tol, maxiter=maxiter, callback=callback, start=start)
+            if not sol.converged and options.get("kind", "auto") == "auto" and not options.get("span_kinds"):
+                sol = _auto_fallback(points, options, problem, sol, backend, tol, maxiter, callback)
             spline = spline_from_solution(sol)
     if sol is not None and not sol.converged:
         if raise_on_failure:

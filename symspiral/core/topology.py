@@ -250,6 +250,8 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
     tp = types + ([types[0]] if closed else [])
     corner = np.array([t == "corner" for t in tp])
     sine = point_sines(p, closed)
+    if closed and np.all(np.abs(sine) <= _COLLINEAR):
+        raise InputError("the points of the closed contour are collinear: it encloses nothing")
     if kind == "auto" and point_types is None and not line_set:
         # straight parts are inferred only where the topology is not given (point types or lines)
         line_set |= collinear_runs(sine, closed, corner[:N])
@@ -289,8 +291,9 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
                 near_line[run] = True
         clo = get_family("clothoid").key
         fams = np.where(zero | differ | near_line | line_span, clo, get_family("logspiral").key).tolist()
-        for i, f in (span_kinds or {}).items():
-            fams[int(i)] = get_family(f).key
+        overrides = span_families(p, "logspiral", span_kinds=span_kinds)  # checks the indices and names
+        for i in (span_kinds or {}):
+            fams[int(i)] = overrides[int(i)]
     else:
         fams = list(span_families(p, kind, alpha=alpha, span_kinds=span_kinds))
     for i in np.flatnonzero(line_span):
@@ -419,6 +422,8 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
     kap_knot[kb_idx] = kappa_b[1:]
     kap_knot[ka_idx[seg_line]] = 0.0
     kap_knot[kb_idx[seg_line]] = 0.0
+    if closed and not corner[0] and (seg_line[0] or seg_line[-1]):
+        kap_knot[[0, K]] = 0.0  # the seam is one point: a straight span at either side sets both knots
     seg_sign = np.repeat(span_sign, split)
     need = np.zeros(K + 1)
     need[ka_idx] = np.where(seg_sign != 0, seg_sign, need[ka_idx])
@@ -480,11 +485,20 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
     knot_sign = np.zeros(K + 1)
     knot_sign[ka_idx] = np.where(seg_sign != 0, seg_sign, knot_sign[ka_idx])
     knot_sign[kb_idx] = np.where(seg_sign != 0, seg_sign, knot_sign[kb_idx])
+    for r in rows:  # a pinned radius or curvature of the wrong sign is named before any count of equations
+        if r.kind.name in ("radius", "curvature", "radius_k", "curvature_k"):
+            j, value = r.cols[0], r.params[0]
+            kap = 1.0 / value if r.kind.name.startswith("radius") else value
+            if knot_sign[j] != 0 and kap != 0 and np.sign(kap) != knot_sign[j]:
+                turn = "left (counter-clockwise)" if knot_sign[j] > 0 else "right (clockwise)"
+                raise InputError(f"{r.label} is {value:g}, but the curve turns {turn} there: radii and curvatures "
+                                 f"carry the turning's sign, use {-value:g}")
     n_eq, n_unk = 3 * Q + len(rows), lay.size
     if n_eq > n_unk:
         named = "; ".join(r.label for r in rows)
+        hint = "make a point 'g1' or a corner" if closed else "use end_tangents='free', or make a point 'g1'"
         raise InputError(f"too many constraints: {n_eq} equations for {n_unk} unknowns ({named}); remove "
-                         f"{n_eq - n_unk} constraint(s), use end_tangents='free', or make a point 'g1'")
+                         f"{n_eq - n_unk} constraint(s), or {hint}")
     fixed = []
     for r in rows:
         j = r.cols[0]
@@ -505,7 +519,15 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
     data_pts[qpt[:N]] = data
     if closed:
         data_pts[Q] = data[0]
-    return Problem(P, data_pts, lay, tuple(seg_fam), fixed, u0, frame, knot_sign, tuple(free),
+    prob = Problem(P, data_pts, lay, tuple(seg_fam), fixed, u0, frame, knot_sign, tuple(free),
                    "cubic" if end_tangents == "cubic" else ("free" if end_tangents == "free" else "given"), "full",
                    lines=tuple(int(i) for i in np.flatnonzero(seg_line)))
+    if pieces.periodic and lay.is_kappa.any():
+        # curvature knots of a closed contour without breaks start from the circles through each
+        # knot and its neighbours: the periodic cubic's curvature overshoots at the tips of elongated
+        # contours (with breaks the pieces' cubics start, and the circles only if they fail)
+        from .solver import _circle_start
+
+        prob.u0 = _circle_start(prob, prob.u0)
+    return prob
 
