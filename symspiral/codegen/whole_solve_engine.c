@@ -710,15 +710,16 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
 #ifdef WS_CURVATURE_KNOTS
     (void)circ; (void)bad0; (void)badK;
     if (closed) {
-        /* a closed contour starts from the circles through each point and its two neighbours (the
-           periodic cubic's curvature overshoots at the tips of elongated contours; solver._circle_start) */
-        for (int64_t i = 0; i <= n; ++i) {
-            const int64_t m0 = i % n, a = (m0 + n - 1) % n, c = (m0 + 1) % n;
-            const double ux = px[m0] - px[a], uy = py[m0] - py[a], vx = px[c] - px[m0], vy = py[c] - py[m0];
+        /* the curvature of the circle through each point and its two neighbours: the other start of a
+           closed contour (the periodic cubic's curvature overshoots at the tips of elongated contours;
+           the one with the smaller residual is taken below, as solver.solve does) */
+        for (int64_t i = 0; i < n; ++i) {
+            const int64_t a = (i + n - 1) % n, c = (i + 1) % n;
+            const double ux = px[i] - px[a], uy = py[i] - py[a], vx = px[c] - px[i], vy = py[c] - py[i];
             const double wx = px[c] - px[a], wy = py[c] - py[a];
             const double cross = ux * wy - uy * wx;
             const double den = hypot(ux, uy) * hypot(vx, vy) * hypot(wx, wy);
-            kpt[i] = den > 0 ? 2.0 * cross / den : 0.0;
+            circ[i] = den > 0 ? 2.0 * cross / den : 0.0;
         }
     }
     for (int64_t i = 0; i < n; ++i) { kap[ka[i]] = kpt[i]; kap[kb[i]] = kpt[i + 1]; }
@@ -904,6 +905,18 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
               cpar, lock, X, out, ab, rhs};
     double t3 = ws_now();
     g_phase[2] += t3 - t2;
+#ifdef WS_CURVATURE_KNOTS
+    if (closed) {  /* the start with the smaller residual: the periodic cubic's or the circles' */
+        double *f0 = nw, *v0 = nw + R;
+        ws_evaluate(&P, x, f0, v0);
+        const double r_cubic = ws_maxabs(f0, R);
+        for (int64_t j = 0; j <= K; ++j) x[crho[j]] = circ[j % n];
+        ws_evaluate(&P, x, f0, v0);
+        const double r_circle = ws_maxabs(f0, R);
+        if (!(r_circle < r_cubic))
+            for (int64_t j = 0; j <= K; ++j) x[crho[j]] = kap[j];
+    }
+#endif
     ws_newton(&P, x, tol, maxiter, hist, nw, res);
     g_phase[3] += ws_now() - t3;
     for (int64_t j = 0; j <= K; ++j) u_out[j] = x[crho[j]];

@@ -381,6 +381,7 @@ class Problem:
     end_mode: str = "given"
     formulation: str = "full"
     lines: tuple = ()  # straight segments (spans of zero curvature)
+    alt_u0: np.ndarray | None = None  # another start; solve() takes the one of smaller residual
     _system: dict = field(default_factory=dict, repr=False)
 
     @property

@@ -189,6 +189,12 @@ def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxite
     backend = resolve_backend(backend)
     u0 = problem.u0 if start is None else start
     system = problem.system(backend)
+    if start is None and problem.alt_u0 is not None:
+        with np.errstate(all="ignore"):
+            r0 = np.max(np.abs(system.evaluate(u0)[0]))
+            r1 = np.max(np.abs(system.evaluate(problem.alt_u0)[0]))
+        if r1 < r0:
+            u0 = problem.alt_u0
     res = _newton_on(problem, system, u0.copy(), tol=tol, maxiter=maxiter, callback=callback)
     if not res.converged and problem.layout.is_kappa.any():
         # curvature knots (clothoid spans): the cubic's curvature can overshoot where the data turn

@@ -523,11 +523,11 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
                    "cubic" if end_tangents == "cubic" else ("free" if end_tangents == "free" else "given"), "full",
                    lines=tuple(int(i) for i in np.flatnonzero(seg_line)))
     if pieces.periodic and lay.is_kappa.any():
-        # curvature knots of a closed contour without breaks start from the circles through each
-        # knot and its neighbours: the periodic cubic's curvature overshoots at the tips of elongated
-        # contours (with breaks the pieces' cubics start, and the circles only if they fail)
+        # curvature knots of a closed contour without breaks: a second start from the circles through
+        # each knot and its neighbours, for the periodic cubic's curvature overshoots at the tips of
+        # elongated contours; solve() takes the one with the smaller residual
         from .solver import _circle_start
 
-        prob.u0 = _circle_start(prob, prob.u0)
+        prob.alt_u0 = _circle_start(prob, prob.u0)
     return prob
 
