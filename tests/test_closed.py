@@ -409,3 +409,5 @@ def test_auto_falls_back_to_clothoids_where_no_log_spiral_spline_converges():
         ss.interpolate(p, closed=True, kind="logspiral")
     sp = ss.interpolate(p, closed=True)
     assert sp.converged and set(sp.families) == {get_family("clothoid").key}
+    (many,) = ss.interpolate_many([p], closed=True)  # the batch falls back the same way
+    np.testing.assert_allclose(many.kappa, sp.kappa, rtol=1e-12)

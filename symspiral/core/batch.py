@@ -128,7 +128,7 @@ def _solve_dask(point_sets, *, client, chunk_size, errors, **options):
 # ----------------------------------------------------------------------------- local
 def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
     from .problem import build_problem
-    from .solver import interpolate, resolve_backend, solve_many, spline_from_solution, _failure
+    from .solver import _auto_fallback, _failure, interpolate, resolve_backend, solve_many, spline_from_solution
 
     from .solver import _check_option_names
 
@@ -169,7 +169,10 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
             out[i] = exc
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        for i, sol in zip(where, solve_many(problems, backend=backend, **solver_opts)):
+        for i, p, sol in zip(where, problems, solve_many(problems, backend=backend, **solver_opts)):
+            if not sol.converged and options.get("kind", "auto") == "auto" and not options.get("span_kinds"):
+                sol = _auto_fallback(point_sets[i], options, p, sol, backend, solver_opts.get("tol", 1e-12),
+                                     solver_opts.get("maxiter", 50), None)  # as interpolate does
             out[i] = spline_from_solution(sol)
             if raise_on_failure and not sol.converged:
                 raise _failure(out[i], sol)

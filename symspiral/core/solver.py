@@ -286,11 +286,12 @@ def _circle_start(problem: Problem, u0: np.ndarray) -> np.ndarray:
 def _auto_fallback(points, options, problem, sol, backend, tol, maxiter, callback):
     """``kind="auto"`` whose log-spiral spans did not converge: a G2 log-spiral spline may not exist
     there (sparse samples of an eccentric curve; Kuroda et al.'s radii must stay positive), so the
-    clothoid, whose curvature may pass through zero, takes every span; the first solution otherwise."""
+    clothoid, whose curvature may pass through zero, takes every span; the first solution otherwise
+    (and when the first stopped at the iteration cap, which bounds the work asked for)."""
     from ..families import curvature_mask
 
-    if curvature_mask(problem.families).all():
-        return sol
+    if curvature_mask(problem.families).all() or str(sol.message).startswith("iteration cap"):
+        return sol  # clothoids already, or the caller's cap on the work: no second solve
     try:
         alt = build_problem(points, **{**options, "kind": "clothoid"})
         sol2 = solve(alt, backend=backend, tol=tol, maxiter=maxiter, callback=callback)
