@@ -744,8 +744,6 @@ def verify(
     InputError
         ``dps`` below 20, or a spline whose arrays or recorded constraints do not fit together.
     """
-    from mpmath import iv, mp
-
     from .core.system import System  # noqa: F401  (import errors surface here, not mid-run)
 
     from .validate import check_spline, integer, real

@@ -37,7 +37,6 @@ class ReducedSystem:
         """u = T(v): the full unknowns, with θ_{i+1} = θ_i + φ_i."""
         u = np.empty(self.full.layout.size)
         u[: self.n_shape] = v[: self.n_shape]
-        n = self.layout.n
         u[self._theta_cols] = v[-1]
         for _ in range(2):  # φ_i does not depend on θ: one pass gives the headings exactly
             f, _ = self.full.evaluate(u)

@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Sequence
+
 
 import numpy as np
 
@@ -331,7 +331,6 @@ def bezier_approximation(curve, tol: float = 1e-6, *, rational: bool = True, sam
         return P, th, k
 
     done = {}
-    worst = (0.0, 0.0, 0.0)
     while work:
         if len(done) + len(work) > max_pieces:
             raise InputError(
