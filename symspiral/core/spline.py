@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from symspiral.core.constraints import Layout
-from symspiral.errors import InputError
+from symspiral.curves.queries import GeometryQueries
 
 __all__ = ["Spline", "FORMAT"]
 
@@ -31,7 +31,7 @@ def _family_key(seg: dict) -> str:
 
 
 @dataclass(frozen=True, eq=False)
-class Spline:
+class Spline(GeometryQueries):
     """An interpolating spline of curvature-defined segments.
 
     Attributes
@@ -287,25 +287,8 @@ class Spline:
         x, y, th, r = self._eval(s)
         return np.stack([x - r * np.sin(th), y + r * np.cos(th)], axis=-1)
 
-    # ------------------------------------------------------------------ geometry (symspiral.curves.geometry)
-    def derivative(self, s, order: int = 1) -> np.ndarray:
-        """d^order r/ds^order (orders 1–3), shape ``s.shape + (2,)``: :func:`symspiral.curves.geometry.derivative`."""
-        from symspiral.curves.geometry import derivative
-
-        return derivative(self, s, order)
-
-    def project(self, q, **options):
-        """Global nearest point(s) to ``q``: ``(s, distance)``, :func:`symspiral.curves.geometry.project`."""
-        from symspiral.curves.geometry import project
-
-        return project(self, q, **options)
-
-    def bounding_box(self, **options) -> tuple:
-        """``(xmin, ymin, xmax, ymax)``, exact: :func:`symspiral.curves.geometry.bounding_box`."""
-        from symspiral.curves.geometry import bounding_box
-
-        return bounding_box(self, **options)
-
+    # ------------------------------------------------------------------ geometry (symspiral.curves.geometry;
+    # derivative, project, bounding_box and intersections come from GeometryQueries)
     def split(self, s: float):
         """Two splines cut exactly at arclength ``s`` (a closed spline: one open spline starting at
         ``s``): :func:`symspiral.curves.geometry.split`."""
@@ -324,12 +307,6 @@ class Spline:
         from symspiral.curves.geometry import transformed
 
         return transformed(self, matrix)
-
-    def intersections(self, other, **options):
-        """Meetings with another curve or a line: :func:`symspiral.curves.geometry.intersections`."""
-        from symspiral.curves.geometry import intersections
-
-        return intersections(self, other, **options)
 
     # ------------------------------------------------------------------ JSON
     def to_dict(self) -> dict:

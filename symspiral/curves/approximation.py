@@ -14,6 +14,7 @@ from symspiral.errors import ConvergenceError, InputError
 from symspiral.numeric.projection import project, safe_curvature, spline_evaluator
 
 from .pieces import Singularity, _inside, join_splines
+from .queries import GeometryQueries
 
 # ---------------------------------------------------------------------------------- involute / offset
 @dataclass(frozen=True, eq=False)
@@ -39,7 +40,7 @@ class SpiralApproximation(Spline):
     source_s: np.ndarray = None
 
 
-class _Associated:
+class _Associated(GeometryQueries):
     """Shared machinery of the exact curves of eqs. (15), (16), parametrized by the original's s."""
 
     spline: Spline
@@ -79,31 +80,6 @@ class _Associated:
     def speed(self, s) -> np.ndarray:
         """dσ/ds: the curve's own arclength per unit arclength of the original."""
         return self._terms(s)[3]
-
-    # -- geometry (symspiral.curves.geometry)
-    def derivative(self, s, order: int = 1) -> np.ndarray:
-        """d^order position / ds^order (orders 1–3): :func:`symspiral.curves.geometry.derivative`."""
-        from symspiral.curves.geometry import derivative
-
-        return derivative(self, s, order)
-
-    def project(self, q, **options):
-        """Global nearest point(s) to ``q``: ``(s, distance)``, :func:`symspiral.curves.geometry.project`."""
-        from symspiral.curves.geometry import project
-
-        return project(self, q, **options)
-
-    def bounding_box(self, **options) -> tuple:
-        """``(xmin, ymin, xmax, ymax)``, exact: :func:`symspiral.curves.geometry.bounding_box`."""
-        from symspiral.curves.geometry import bounding_box
-
-        return bounding_box(self, **options)
-
-    def intersections(self, other, **options):
-        """Meetings with another curve or a line: :func:`symspiral.curves.geometry.intersections`."""
-        from symspiral.curves.geometry import intersections
-
-        return intersections(self, other, **options)
 
     @property
     def knots(self) -> np.ndarray:

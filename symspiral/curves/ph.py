@@ -45,6 +45,7 @@ from typing import Sequence
 import numpy as np
 
 from symspiral.errors import InputError
+from symspiral.curves.queries import GeometryQueries
 
 __all__ = [
     "PHCubic", "PHOffset", "derivation", "lcg_slope_expression", "lcg_slope_derivative_in_slope",
@@ -311,7 +312,7 @@ def _solve_ratio(tau: float, k: float, h: float) -> float:
 
 
 @dataclass(frozen=True)
-class PHCubic:
+class PHCubic(GeometryQueries):
     r"""A planar cubic PH curve :math:`Q(t) = P_0 + x(t)\,T + y(t)\,M`, :math:`t \in [0, 1]`, with :math:`v_0 = 0`.
 
     Parameters
@@ -641,31 +642,6 @@ class PHCubic:
         # Place: homogeneous points (w X, w Y, w) with X = P0 + R local.
         hom_xy = num @ self.frame.T + den[:, None] * np.asarray(self.p0)
         return PHOffset(base=self, distance=float(d), weights=den, weighted_points=hom_xy)
-
-    # -- geometry (symspiral.curves.geometry)
-    def derivative(self, t, order: int = 1) -> np.ndarray:
-        """d^order position / dt^order (orders 1–3): :func:`symspiral.curves.geometry.derivative`."""
-        from symspiral.curves.geometry import derivative
-
-        return derivative(self, t, order)
-
-    def project(self, q, **options):
-        """Global nearest point(s) to ``q``: ``(t, distance)``, :func:`symspiral.curves.geometry.project`."""
-        from symspiral.curves.geometry import project
-
-        return project(self, q, **options)
-
-    def bounding_box(self, **options) -> tuple:
-        """``(xmin, ymin, xmax, ymax)``, exact: :func:`symspiral.curves.geometry.bounding_box`."""
-        from symspiral.curves.geometry import bounding_box
-
-        return bounding_box(self, **options)
-
-    def intersections(self, other, **options):
-        """Meetings with another curve or a line: :func:`symspiral.curves.geometry.intersections`."""
-        from symspiral.curves.geometry import intersections
-
-        return intersections(self, other, **options)
 
     def sample(self, n: int = 101) -> np.ndarray:
         """``n`` points at uniform parameter values, shape (n, 2)."""
