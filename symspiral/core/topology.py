@@ -276,6 +276,8 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
         after = np.r_[line_span, line_span[:1] if closed else [False]]
         corner |= before & after
         brk = corner | end | before | after
+    # the curved pieces between breaks (each gets its own cubic below)
+    pieces = curved_pieces(n, closed, brk, set(np.flatnonzero(line_span).tolist()))
     # families: straight spans are clothoid spans; with kind="auto" their curved neighbours too
     sig = np.where(brk, np.nan, np.r_[sine, sine[:1]] if closed else sine)
     if kind == "auto":
@@ -285,7 +287,7 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
         differ = np.isfinite(lo) & np.isfinite(hi) & (np.sign(lo) != np.sign(hi))
         # a piece that meets a straight span G2 must reach κ = 0: all its spans are clothoids
         near_line = np.zeros(n, bool)
-        for run in curved_pieces(n, closed, brk, set(np.flatnonzero(line_span).tolist())).runs:
+        for run in pieces.runs:
             j0, j1 = run[0], (run[-1] + 1)
             if (before[j0] and not corner[j0]) or (after[j1] and not corner[j1]):
                 near_line[run] = True
@@ -353,9 +355,7 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
                     f"straight span {line} cannot be met by span {c} ({fams[c]}) at point {j % N}: from the line's "
                     f"direction the span would need an inflection; make span {c} a clothoid (kind='auto', or "
                     f"span_kinds={{{c}: 'clothoid'}}) or point {j % N} a corner")
-    # pieces between breaks, each with its own cubic (clamped at straight spans)
-    pieces = curved_pieces(n, closed, brk, line_set | set(np.flatnonzero(line_span).tolist()))
-    runs = pieces.runs
+    runs = pieces.runs  # each with its own cubic (clamped at straight spans)
     # knots: data spans split into segments; point j of the data is knot point q[j]
     qpt = np.concatenate([[0], np.cumsum(split)])
     Q = int(qpt[-1])
