@@ -275,6 +275,16 @@ class Spline(GeometryQueries):
         """Signed curvature κ(s) = 1/ρ(s), positive turning left (finite through an inflection)."""
         return self._eval(s, with_curvature=True)[4]
 
+    @property
+    def knots(self) -> np.ndarray:
+        """Break points of the parameter (the curve protocol's name for :attr:`s`)."""
+        return self.s
+
+    def curve_state(self, s):
+        """Points, tangent angle, curvature and speed (1) at arclengths ``s`` (m,), in one kernel pass."""
+        x, y, th, _, k = self._eval(np.asarray(s, float), with_curvature=True)
+        return np.stack([x, y], axis=-1), th, k, np.ones_like(th)
+
     def sample(self, num: int = 64):
         """``num`` points per span (plus the end): arclengths ``s`` and points, shapes (M,), (M, 2)."""
         frac = np.arange(num) / num

@@ -62,6 +62,11 @@ class _Associated(GeometryQueries):
         """Position, tangent angle, signed radius and speed dσ/ds at ``s``, in one evaluation."""
         return self._terms(np.asarray(s, float))
 
+    def curve_state(self, s):
+        """Points, tangent angle, curvature and speed at original arclengths ``s``, in one evaluation."""
+        p, th, r, v = self._terms(np.asarray(s, float))
+        return p, th, safe_curvature(r), v
+
     def position(self, s) -> np.ndarray:
         """Points at original arclengths ``s``, shape ``s.shape + (2,)``."""
         return self._terms(s)[0]

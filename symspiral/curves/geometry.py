@@ -1,9 +1,10 @@
 r"""Everyday geometry on curves: projection, bounding box, split, reverse, similarity transforms,
 derivatives and intersections.
 
-Every function takes a *curve*: a :class:`~symspiral.core.spline.Spline` (its evolute included),
-an exact involute or offset (:mod:`symspiral.curves.associated`, parametrized by the original's
-arclength) or a :class:`~symspiral.curves.ph.PHCubic` (parameter t in [0, 1]).  Points are arrays of
+Every function takes a *curve*: anything that follows the :class:`Curve` protocol — a
+:class:`~symspiral.core.spline.Spline` (its evolute included), an exact involute or offset
+(:mod:`symspiral.curves.associated`, parametrized by the original's arclength), a
+:class:`~symspiral.curves.ph.PHCubic` or a PH quintic (parameter t in [0, 1]).  Points are arrays of
 shape (m, 2), parameters arrays of shape (m,).
 
 Accuracy
@@ -33,7 +34,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -42,6 +43,7 @@ from symspiral.numeric.projection import safe_curvature
 from symspiral.errors import InputError
 
 __all__ = [
+    "Curve",
     "Line",
     "Intersections",
     "as_curve",
@@ -58,6 +60,38 @@ _BLOCK = 2_000_000  # entries of a (queries × samples) distance block
 
 
 # ------------------------------------------------------------------------------------------ curves
+@runtime_checkable
+class Curve(Protocol):
+    """The one curve protocol: what every curve answers, and all that the searches and exports use.
+
+    The parameter ``u`` is the curve's own (arclength of a spline, the original's arclength for an
+    associated curve, t ∈ [0, 1] of a PH cubic); ``knots`` are its break points, increasing, and each
+    interval between two is a *span* (evaluated from its own formula, so a query at a knot belongs to
+    the span that starts there).  Angles are radians, curvature is signed (positive turning left).
+    :class:`~symspiral.curves.queries.GeometryQueries` gives the shared defaults.
+    """
+
+    closed: bool
+
+    @property
+    def knots(self) -> np.ndarray: ...
+
+    @property
+    def length(self) -> float: ...
+
+    def position(self, u) -> np.ndarray: ...
+
+    def tangent_angle(self, u) -> np.ndarray: ...
+
+    def curvature(self, u) -> np.ndarray: ...
+
+    def speed(self, u) -> np.ndarray: ...
+
+    def curve_state(self, u) -> tuple: ...
+
+    def draw(self, pen, tol: float, *, extrema: bool = False, pieces=None): ...
+
+
 @dataclass(frozen=True)
 class _Curve:
     """A curve as the searches see it: ``evaluate(u) -> (points, heading, curvature, speed)``
@@ -73,37 +107,19 @@ class _Curve:
 
 
 def as_curve(curve) -> _Curve:
-    """The evaluator and break points of a spline, an associated curve or a PH cubic."""
-    from symspiral.core.spline import Spline
-
+    """The evaluator (``curve_state``) and break points (``knots``) of any :class:`Curve`."""
     if isinstance(curve, _Curve):
         return curve
-    if isinstance(curve, Spline):
-        def ev(u):
-            x, y, th, _, k = curve._eval(np.asarray(u, float), with_curvature=True)
-            return np.stack([x, y], axis=-1), th, k, np.ones_like(th)
-
-        knots = np.asarray(curve.s, float)
-        return _Curve(ev, knots, float(knots[-1]) if curve.closed else None)
-    state = getattr(curve, "state", None)
-    if state is not None and hasattr(curve, "spline"):
-        def ev_state(u):
-            p, th, r, v = state(np.asarray(u, float))
-            return p, th, safe_curvature(r), v
-
-        base = curve.spline
-        knots = np.asarray(base.s, float)
-        return _Curve(ev_state, knots, float(knots[-1]) if getattr(base, "closed", False) else None)
-    if hasattr(curve, "hodograph") and hasattr(curve, "curvature"):
-        def ev_ph(u):
-            u = np.asarray(u, float)
-            h = curve.hodograph(u)
-            return curve.position(u), np.arctan2(h[..., 1], h[..., 0]), curve.curvature(u), np.hypot(h[..., 0], h[..., 1])
-
-        return _Curve(ev_ph, np.array([0.0, 1.0]))
-    raise InputError(
-        f"geometry needs a Spline, an evolute, an involute or offset, or a PHCubic; got {type(curve).__name__}"
-    )
+    state = getattr(curve, "curve_state", None)
+    knots = getattr(curve, "knots", None)
+    if state is None or knots is None:
+        raise InputError(
+            f"geometry and export need a curve (a Spline, an evolute, an involute or offset, a PHCubic or a PH "
+            f"quintic: anything with curve_state and knots); got {type(curve).__name__}"
+        )
+    knots = np.asarray(knots, float)
+    period = float(knots[-1] - knots[0]) if bool(getattr(curve, "closed", False)) else None
+    return _Curve(state, knots, period)
 
 
 def _wrap(a):
@@ -638,11 +654,15 @@ def derivative(curve, s, order: int = 1) -> np.ndarray:
     elif hasattr(curve, "spline") and hasattr(curve, "c"):  # Involute
         jet = _spline_jet(curve.spline, u, order + 1)
         out = (1 - order) * jet[order - 1] + (curve.c - u)[:, None] * jet[order]
-    elif hasattr(curve, "control_points") and hasattr(curve, "hodograph"):  # PHCubic, degree 3
+    elif hasattr(curve, "control_points") and hasattr(curve, "hodograph") and \
+            np.ndim(curve.control_points) == 2:  # a PH cubic or quintic: one Bézier curve of degree d
+        from math import factorial
+
         from symspiral.curves.ph import _bernstein_eval
 
         P = np.asarray(curve.control_points, float)
-        D = np.diff(P, n=order, axis=0) * {1: 3.0, 2: 6.0, 3: 6.0}[order]  # 3!/(3 − k)!
+        deg = len(P) - 1
+        D = np.diff(P, n=order, axis=0) * (factorial(deg) / factorial(max(deg - order, 0)))  # d!/(d − k)!
         out = np.asarray(_bernstein_eval(D, u), float).reshape(-1, 2)
     else:
         raise InputError(f"derivative needs a Spline, an involute or offset, or a PHCubic; got {type(curve).__name__}")

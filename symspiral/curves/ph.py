@@ -547,6 +547,11 @@ class PHCubic(GeometryQueries):
         """Points :math:`Q(t)`, shape ``t.shape + (2,)``, by de Casteljau on :attr:`control_points`."""
         return _bernstein_eval(self.control_points, t)
 
+    def tangent_angle(self, t) -> np.ndarray:
+        r"""Tangent angle :math:`\theta_0 + 2\arg(u + iv)`, continuous on [0, 1] (v = v_1 t keeps one sign)."""
+        t = np.asarray(t, dtype=float)
+        return self.heading0 + 2.0 * np.arctan2(self.v1 * t, self.u0 * (1 - t) + self.u1 * t)
+
     def speed(self, t) -> np.ndarray:
         r""":math:`|Q'(t)| = \sigma(t) = u^2 + v^2` (a polynomial -- the Pythagorean property)."""
         return np.asarray(_kernels().sigma(self.u0, self.u1, self.v1, np.asarray(t, dtype=float)), dtype=float)

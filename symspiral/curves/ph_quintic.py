@@ -53,6 +53,7 @@ import numpy as np
 
 from symspiral.errors import ConvergenceError, InputError
 from symspiral.curves.ph import PHOffset, _bernstein_eval, _is_zero, _point, bernstein_coefficients
+from symspiral.curves.queries import GeometryQueries
 
 __all__ = [
     "PHQuintic", "HermiteSolution", "PHQuinticSpline", "ph_quintic_spline", "SpiralPair", "spiral_segment",
@@ -227,7 +228,7 @@ def _xy(z) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class PHQuintic:
+class PHQuintic(GeometryQueries):
     r"""A planar PH quintic :math:`r(t) = p_0 + \int_0^t w(\tau)^2\,d\tau`, :math:`t \in [0, 1]`.
 
     Parameters
@@ -310,6 +311,11 @@ class PHQuintic:
     def speed(self, t) -> np.ndarray:
         r""":math:`|r'(t)| = \sigma(t)`, a quartic polynomial (the Pythagorean property)."""
         return np.asarray(_bernstein_eval(self._coef.sigma, t), dtype=float)
+
+    def tangent_angle(self, t) -> np.ndarray:
+        """Tangent angle :math:`2\\arg w(t)`, in (−π, π] (the curve protocol)."""
+        h = self.hodograph(t)
+        return np.arctan2(h[..., 1], h[..., 0])
 
     def tangent(self, t) -> np.ndarray:
         """Unit tangent :math:`r'/\\sigma`, shape ``t.shape + (2,)``."""
@@ -541,7 +547,7 @@ def _choose(sols: list, rtol: float) -> HermiteSolution:
 
 
 @dataclass(frozen=True, eq=False)
-class PHQuinticSpline:
+class PHQuinticSpline(GeometryQueries):
     r"""A C² PH quintic spline: span ``k`` (``k = 0 .. n-1``) is the PH quintic with preimage
     :math:`((z_{k-1} + z_k)/2,\ z_k,\ (z_k + z_{k+1})/2)` through ``points[k]``, ``points[k+1]``.
 
@@ -612,6 +618,16 @@ class PHQuinticSpline:
         w = self.w[j]
         z = w[:, 0] * (1 - t) ** 2 + w[:, 1] * 2 * t * (1 - t) + w[:, 2] * t**2
         return _xy(z**2).reshape(shape + (2,))
+
+    @property
+    def knots(self) -> np.ndarray:
+        """The span boundaries 0, 1, …, n of the global parameter (the curve protocol)."""
+        return np.arange(self.n_spans + 1, dtype=float)
+
+    def tangent_angle(self, T) -> np.ndarray:
+        """Tangent angle of :meth:`hodograph`, in (−π, π] (the curve protocol)."""
+        h = self.hodograph(T)
+        return np.arctan2(h[..., 1], h[..., 0])
 
     def speed(self, T) -> np.ndarray:
         shape, j, t = self._locate(T)
