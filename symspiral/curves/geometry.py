@@ -49,6 +49,7 @@ __all__ = [
     "as_curve",
     "project",
     "bounding_box",
+    "axis_extrema",
     "split",
     "reverse",
     "transformed",
@@ -259,17 +260,27 @@ def bounding_box(curve, *, samples: int = 16, max_turn: float = np.pi / 16) -> t
     c = as_curve(curve)
     u = _sample_params(c, samples, max_turn)
     P = c.evaluate(u)[0]
-    V = _velocity(c, u)
     xs, ys = [P[:, 0]], [P[:, 1]]
     for axis, out in ((0, xs), (1, ys)):
-        f = V[:, axis]
-        j = np.flatnonzero(np.sign(f[:-1]) * np.sign(f[1:]) < 0)
-        if len(j):
-            r = _bisect_sign(lambda t, a=axis: _velocity(c, t)[:, a], u[j], u[j + 1], f[j])
+        r = axis_extrema(c, axis, samples=samples, max_turn=max_turn, _u=u)
+        if len(r):
             out.append(c.evaluate(r)[0][:, axis])
     x = np.concatenate(xs)
     y = np.concatenate(ys)
     return float(x.min()), float(y.min()), float(x.max()), float(y.max())
+
+
+def axis_extrema(curve, axis: int, *, samples: int = 16, max_turn: float = np.pi / 16, _u=None) -> np.ndarray:
+    """Parameters, increasing, where the velocity's component ``axis`` (0: x, 1: y) changes sign: the
+    extrema of that coordinate inside the curve (a vertical or horizontal tangent), bisected to round-off
+    from the samples of the module's *Accuracy* note."""
+    c = as_curve(curve)
+    u = _sample_params(c, samples, max_turn) if _u is None else _u
+    f = _velocity(c, u)[:, axis]
+    j = np.flatnonzero(np.sign(f[:-1]) * np.sign(f[1:]) < 0)
+    if not len(j):
+        return np.zeros(0)
+    return _bisect_sign(lambda t: _velocity(c, t)[:, axis], u[j], u[j + 1], f[j])
 
 
 # --------------------------------------------------------------------------- span-wise operations
