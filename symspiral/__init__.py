@@ -42,6 +42,8 @@ _EXPORTS = {
     "SymspiralError": "symspiral.errors",
     "InputError": "symspiral.errors",
     "ConvergenceError": "symspiral.errors",
+    "read_opendrive": "symspiral.export.opendrive",
+    "from_glyph": "symspiral.export.glyphs",
     "Line": "symspiral.curves.geometry",
     "Intersections": "symspiral.curves.geometry",
 }

@@ -1,8 +1,11 @@
-"""``symspiral export SPLINE.json --format svg|dxf|json --tol 1e-6 -o FILE``.
+"""``symspiral export SPLINE.json --format svg|dxf|json|xodr|glif --tol T -o FILE``.
 
 SVG: polynomial cubic Béziers within ``--tol``; DXF: one rational cubic SPLINE (ezdxf); JSON: the
-spline, exact.  Output goes to ``-o`` (written atomically) or stdout; a summary line of the measured
-deviation goes to stderr with ``--report``.  Bad input exits 2 with one ``error: …`` line.
+spline, exact; xodr: OpenDRIVE, the spline as a road's reference line (clothoid spans exact, other
+spans clothoid chains within ``--tol``, default 1e-6 of the length); glif: one UFO glyph (cubics within
+``--tol``, the spline kept in its lib).  Output goes to ``-o`` (written atomically) or stdout; a summary
+line of the measured deviation (for xodr the computed deviation bound) goes to stderr with ``--report``.
+Bad input exits 2 with one ``error: …`` line.
 """
 
 from __future__ import annotations
@@ -20,10 +23,13 @@ def register(sub) -> None:
     """Add the ``export`` subcommand to the ``symspiral`` parser."""
     from symspiral.export import FORMATS
 
-    e = sub.add_parser("export", help="write a spline as SVG (cubics), DXF (rational SPLINE) or JSON")
+    e = sub.add_parser("export", help="write a spline as SVG (cubics), DXF (rational SPLINE), JSON, OpenDRIVE "
+                                      "(xodr) or a UFO glyph (glif)")
     e.add_argument("spline", help="spline JSON (from symspiral solve), - for stdin")
-    e.add_argument("--format", choices=FORMATS, default="svg", help="svg | dxf | json (default svg)")
-    e.add_argument("--tol", type=float, default=1e-6, help="max distance of the cubics from the curve (default 1e-6)")
+    e.add_argument("--format", choices=FORMATS, default="svg", help="svg | dxf | json | xodr | glif (default svg)")
+    e.add_argument("--tol", type=float, default=None,
+                   help="max distance from the curve (default 1e-6; xodr: 1e-6 of the length)")
+    e.add_argument("--name", default=None, help="the road's name (xodr) or the glyph's name (glif)")
     e.add_argument("-o", "--output", help="write here (default: stdout)")
     e.add_argument("--report", action="store_true", help="print pieces and measured deviations to stderr")
     e.set_defaults(func=_export)
@@ -60,12 +66,12 @@ def _export(args) -> int:
     from symspiral.io import read_spline
     from symspiral.io import write_atomic
 
-    if not (args.tol > 0 and args.tol < float("inf")):
+    if args.tol is not None and not (args.tol > 0 and args.tol < float("inf")):
         raise InputError(f"--tol must be a positive finite number, not {args.tol!r}")
     spline = read_spline(args.spline)  # checked: arrays fit, radii finite and non-zero, no sign flip
     _check(spline)
     size = max(spline.length, float(np.max(np.abs(spline.points))))
-    if args.tol < 1e-12 * size:
+    if args.tol is not None and args.tol < 1e-12 * size:
         raise InputError(f"--tol {args.tol:g} is below what doubles resolve on a curve of size {size:.3g}: "
                          f"use at least {1e-12 * size:.1e}")
     try:
@@ -75,15 +81,21 @@ def _export(args) -> int:
             get_family(f)
     except (KeyError, ValueError) as exc:
         raise InputError(f"the spline JSON names an unknown segment family: {exc}") from None
-    out, approx = export(spline, args.format, args.tol)
+    out, approx = export(spline, args.format, args.tol, name=args.name)
     if args.output:
         write_atomic(args.output, out)
     else:
         sys.stdout.write(out)
     if args.report and approx is not None:
-        print(
-            f"{args.format}: {len(approx.pieces)} cubic pieces, max deviation {approx.max_deviation:.3g} "
-            f"(tol {args.tol:g}), max radius deviation {approx.max_radius_deviation:.3g}",
-            file=sys.stderr,
-        )
+        if args.format == "xodr":
+            print(approx.summary(), file=sys.stderr)
+        elif args.format == "glif":
+            print(f"glif: {len(approx.span)} cubic pieces ({', '.join(map(str, approx.counts))} per span), max "
+                  f"deviation {approx.max_deviation:.3g} (tol {approx.tol:g})", file=sys.stderr)
+        else:
+            print(
+                f"{args.format}: {len(approx.pieces)} cubic pieces, max deviation {approx.max_deviation:.3g} "
+                f"(tol {approx.tol:g}), max radius deviation {approx.max_radius_deviation:.3g}",
+                file=sys.stderr,
+            )
     return 0

@@ -9,6 +9,11 @@
   entity with the closed flag (its last control point its first); a straight span is a piece
   whose control points lie on the segment (weights 1), a corner a join where the tangent jumps.
 * **JSON** — the spline itself (``"format": "symspiral.spline/1"``), exact.
+* **xodr** — OpenDRIVE: the spline as a road's reference line (:mod:`.opendrive`).
+* **glif** — one UFO glyph: the curve as cubics within the tolerance, the spline kept in its lib
+  (:mod:`.glyphs`; needs the ``fonts`` extra).
+
+Every format reaches the curve only through the curve protocol (:class:`~symspiral.curves.geometry.Curve`).
 
 Every approximate format reports what it achieved: the functions return the text and the
 :class:`~symspiral.export.rational.BezierApproximation` (max distance and radius deviation, measured
@@ -27,7 +32,7 @@ from symspiral.export.rational import BezierApproximation, cubic_approximation, 
 
 __all__ = ["to_svg", "to_dxf", "to_json", "export", "FORMATS"]
 
-FORMATS = ("svg", "dxf", "json")
+FORMATS = ("svg", "dxf", "json", "xodr", "glif")
 
 
 def _num(x: float) -> str:
@@ -118,16 +123,31 @@ def to_json(spline) -> str:
     return spline.to_json(indent=1)
 
 
-def export(curve, fmt: str, tol: float = 1e-6):
-    """Text of ``curve`` in ``fmt`` (``svg``, ``dxf``, ``json``) and the approximation (None for JSON)."""
+def export(curve, fmt: str, tol: float | None = None, *, name: str | None = None):
+    """Text of ``curve`` in ``fmt`` and what the writer reports.
+
+    ``svg``, ``dxf``: the :class:`~symspiral.export.rational.BezierApproximation` (``tol`` default 1e-6);
+    ``json``: None; ``xodr``: the :class:`~symspiral.export.opendrive.RoadReport` (``tol`` default 1e-6 of
+    the length; ``name`` the road's); ``glif``: the :class:`~symspiral.export.pens.CubicOutline` (``tol``
+    default 1e-6; ``name`` the glyph's).
+    """
     from symspiral.validate import real
 
-    if fmt != "json" and not 0 < real(tol, "tol") < float("inf"):
+    if fmt not in FORMATS:
+        raise InputError(f"format must be one of {', '.join(FORMATS)}, not {fmt!r}")
+    if tol is not None and not 0 < real(tol, "tol") < float("inf"):
         raise InputError(f"tol must be a positive distance, not {tol!r}")
     if fmt == "svg":
-        return to_svg(curve, tol)
+        return to_svg(curve, 1e-6 if tol is None else tol)
     if fmt == "dxf":
-        return to_dxf(curve, tol)
+        return to_dxf(curve, 1e-6 if tol is None else tol)
     if fmt == "json":
         return to_json(curve), None
-    raise InputError(f"format must be one of {', '.join(FORMATS)}, not {fmt!r}")
+    if fmt == "xodr":
+        from .opendrive import to_opendrive
+
+        return to_opendrive(curve, tol, **({"name": name} if name else {}))
+    from .glyphs import to_glif
+
+    text, outlines = to_glif(curve, 1e-6 if tol is None else tol, **({"name": name} if name else {}))
+    return text, outlines[0]
