@@ -36,7 +36,8 @@ interpolated correction), so |e| ≤ max(e_j, e_{j+1}) + min(x, ℓ_j − x) c_j
 .. math::  d(s) \le \max(d_j, d_{j+1}) + \ell_j \max(e_j, e_{j+1}) + \tfrac14 \ell_j^2 c_j
            \quad\text{on piece } j,
 
-whose largest value over the pieces, plus the rounding of the chain's running sums, is the reported
+whose largest value over the pieces, plus the worst-case rounding of the chain's running sums
+(16 ε m L (1 + max|θ|), so a tolerance near it is refused as needing too many pieces), is the reported
 bound B (and max(e_j, e_{j+1}) + ℓ_j c_j / 2 the heading bound).  M_j = max|d²κ/ds²| on the piece is
 the largest of κ'' (sympy's derivative of the family's declared profile) at the piece's ends and seven
 inner points: exact for log spirals and log-aesthetic curves, whose κ'' is a power of a linear function
@@ -214,9 +215,12 @@ def _chain_span(key, a, b, L, p0, h0, p1, h1, k0, k1, tol):
         d = np.hypot(*(p - R).T)  # position and heading deviation at the nodes (computed to rounding)
         e = np.abs(h - H)
         emax = np.maximum(e[:-1], e[1:])
-        margin = 8 * np.finfo(float).eps * (m + 1) * scale  # rounding of the chain's running sums
+        # rounding of the chain's running sums, worst case: m additions of steps within L of the start, and
+        # m of heading steps (a heading error η moves the end by at most L η)
+        hmax = float(np.max(np.abs(h)))
+        margin = 16 * np.finfo(float).eps * (m * L * (1.0 + hmax) + float(np.max(np.abs(p0))))
         bound = float(np.max(np.maximum(d[:-1], d[1:]) + ell * emax + 0.25 * ell**2 * cj)) + margin
-        heading_bound = float(np.max(emax + 0.5 * ell * cj)) + 8 * np.finfo(float).eps * (m + 1)
+        heading_bound = float(np.max(emax + 0.5 * ell * cj)) + 16 * np.finfo(float).eps * m * hmax
         if bound <= tol:
             return kap, ell, p, h, bound, heading_bound
         m = max(m + 1, int(math.ceil(m * math.sqrt(bound / tol) * 1.05)))
@@ -382,8 +386,8 @@ def _parse_xml(text: str, name: str) -> _Node:
     try:
         parser.Parse(text.encode("utf-8"), True)
     except expat.ExpatError as exc:
-        raise InputError(f"{name}: not well-formed XML (line {exc.lineno}, column {exc.offset + 1}): "
-                         f"{expat.ErrorString(exc.code)}") from None
+        raise InputError(f"{name}: line {exc.lineno}, column {exc.offset + 1}: not well-formed XML "
+                         f"({expat.ErrorString(exc.code)})") from None
     return root[0]
 
 
