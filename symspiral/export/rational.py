@@ -29,9 +29,10 @@ piece (control points at thirds of the chord, weights 1).  A closed curve (a clo
 :class:`~symspiral.core.spline.Spline`, or the offset of one) ends exactly at its start
 (``closed=True`` on the result, the seam's join listed last).
 
-The curve may be any :class:`~symspiral.core.spline.Spline` (any family: only ``position``,
-``tangent_angle`` and ``radius`` are used) or an exact associated curve of
-:mod:`symspiral.curves.associated` (involute, offset; evaluated as functions of the original's s).
+The curve may be any curve of the protocol (:class:`~symspiral.curves.geometry.Curve`: only its
+``curve_state`` and ``knots`` are used): a :class:`~symspiral.core.spline.Spline` of any family, an
+evolute, an exact involute or offset of :mod:`symspiral.curves.associated` (evaluated as functions of
+the original's s), a PH cubic or quintic.
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from symspiral.numeric.projection import project, spline_evaluator
+from symspiral.numeric.projection import project
 from symspiral.errors import InputError
 
 __all__ = ["RationalCubic", "BezierApproximation", "bezier_approximation", "rational_approximation",
@@ -255,12 +256,12 @@ def _measure(curve, ev, piece: RationalCubic, samples: int, domain):
 
 # ------------------------------------------------------------------------------ driver
 def _source(curve):
-    """Break points (knots) and domain of a Spline or an associated curve."""
-    knots = getattr(curve, "knots", None)
-    if knots is None:
-        knots = curve.s
-    knots = np.asarray(knots, float)
-    return knots, (float(knots[0]), float(knots[-1]))
+    """Evaluator, break points (knots) and domain of any curve of the protocol
+    (:class:`~symspiral.curves.geometry.Curve`)."""
+    from symspiral.curves.geometry import as_curve
+
+    c = as_curve(curve)
+    return c.evaluate, c.breaks, c.domain
 
 
 def bezier_approximation(curve, tol: float = 1e-6, *, rational: bool = True, samples: int = 32,
@@ -269,9 +270,9 @@ def bezier_approximation(curve, tol: float = 1e-6, *, rational: bool = True, sam
 
     Parameters
     ----------
-    curve : Spline or associated curve
-        Anything with ``position``, ``tangent_angle``, ``radius`` of a parameter (arclength for a
-        spline) and knots ``s`` (or ``knots``); the pieces never straddle a knot.
+    curve : Curve
+        Any curve of the protocol (:class:`~symspiral.curves.geometry.Curve`), parameter arclength
+        for a spline; the pieces never straddle a knot.
     tol : float
         Largest distance allowed, in the curve's length unit.
     rational : bool
@@ -306,8 +307,7 @@ def bezier_approximation(curve, tol: float = 1e-6, *, rational: bool = True, sam
     check = getattr(curve, "check", None)
     if check is not None:  # an associated curve: refuse cusps and self-intersections (reported)
         check()
-    ev = spline_evaluator(curve)
-    knots, domain = _source(curve)
+    ev, knots, domain = _source(curve)
 
     # initial pieces: each span cut so that no piece turns more than π/2
     work = []
