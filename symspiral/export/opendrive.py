@@ -82,17 +82,6 @@ def _clothoid_ends(k0, k1, ell):
     return np.asarray(out["x"], float), np.asarray(out["y"], float), np.asarray(out["heading"], float)
 
 
-def _chain(p0, h0, kap, ell):
-    """Starts (m+1, 2) and headings (m+1,) of a clothoid chain from ``p0``, heading ``h0``, node curvatures
-    ``kap`` (m+1,) and lengths ``ell`` (m,); the last entries are the chain's end."""
-    dx, dy, dh = _clothoid_ends(kap[:-1], kap[1:], ell)
-    h = np.concatenate([[h0], h0 + np.cumsum(dh)])
-    c, s = np.cos(h[:-1]), np.sin(h[:-1])
-    step = np.stack([c * dx - s * dy, s * dx + c * dy], axis=-1)
-    p = np.concatenate([np.asarray(p0, float)[None], np.asarray(p0, float) + np.cumsum(step, axis=0)])
-    return p, h
-
-
 @dataclass(frozen=True)
 class _Element:
     kind: str  # "line" | "arc" | "spiral"
@@ -154,76 +143,112 @@ def _knot_curvatures(sp):
 
 
 def _exact_nodes(key: str, t, a, b, L, p0, h0):
-    """Exact points (m, 2), headings, curvatures and d²κ/ds² of a family's span at fractions ``t``."""
+    """Exact points (..., 2), headings, curvatures and d²κ/ds² of a family's spans at fractions ``t``
+    (shape (n, k); the span data a, b, L, h0 of shape (n,), p0 (n, 2))."""
     from symspiral.codegen.kernels import family_kernels
     from symspiral.curves.geometry import _curvature_rate_kernel
 
     t = np.asarray(t, float)
-    A, B, LL = (np.full_like(t, v) for v in (a, b, L))
-    out = family_kernels(key).curve(t, A, B, LL)
-    c, s = math.cos(h0), math.sin(h0)
-    X, Y = np.asarray(out["x"], float), np.asarray(out["y"], float)
-    P = np.stack([p0[0] + c * X - s * Y, p0[1] + s * X + c * Y], axis=-1)
-    ddk = np.broadcast_to(np.asarray(_curvature_rate_kernel(key)(t, A, B, LL)["ddk"], float), t.shape)
-    return P, h0 + np.asarray(out["heading"], float), np.asarray(out["curvature"], float), ddk
+    A, B, LL = (np.broadcast_to(np.asarray(v, float)[:, None], t.shape).ravel() for v in (a, b, L))
+    out = family_kernels(key).curve(t.ravel(), A, B, LL)
+    c, s = np.cos(h0)[:, None], np.sin(h0)[:, None]
+    X, Y = np.asarray(out["x"], float).reshape(t.shape), np.asarray(out["y"], float).reshape(t.shape)
+    P = np.stack([p0[:, :1] + c * X - s * Y, p0[:, 1:] + s * X + c * Y], axis=-1)
+    ddk = np.broadcast_to(np.asarray(_curvature_rate_kernel(key)(t.ravel(), A, B, LL)["ddk"], float), A.shape)
+    return (P, h0[:, None] + np.asarray(out["heading"], float).reshape(t.shape),
+            np.asarray(out["curvature"], float).reshape(t.shape), ddk.reshape(t.shape))
 
 
-def _chain_span(key, a, b, L, p0, h0, p1, h1, k0, k1, tol):
-    """Node curvatures, lengths, starts/headings and bounds of the clothoid chain of one span."""
-    p0 = np.asarray(p0, float)
+def _chain_batch(key, m, a, b, L, p0, h0, p1, h1, k0, k1):
+    """Clothoid chains of several spans of one family at once, span i cut into m[i] pieces (the arrays are
+    padded to the largest count with zero-length pieces): node curvatures, lengths, nodes, headings, and
+    the position and heading bounds of the module notes."""
+    eps = np.finfo(float).eps
+    n, Mx = len(m), int(np.max(m))
+    j = np.arange(Mx + 1)
+    t = np.minimum(j[None, :] / m[:, None], 1.0)  # (n, Mx+1); t = 1 from the span's end on
+    valid = j[None, :-1] < m[:, None]  # real pieces (n, Mx)
+    ell = np.diff(L[:, None] * t, axis=1)
+    R, H, kex, _ = _exact_nodes(key, t, a, b, L, p0, h0)
+    end = j[None, :] >= m[:, None]
+    kex[:, 0] = k0
+    kex = np.where(end, k1[:, None], kex)
+    phi = np.stack([t ** (k + 1) * (1 - t) for k in range(3)], axis=-1)  # (n, Mx+1, 3), zero at both ends
+    ell_k = np.where(valid, ell, 1.0)  # (the padding evaluated on unit lengths, then zeroed)
 
-    def curvature_bound(m):  # M_j: |κ''| at the piece ends and 7 inner points (see the module notes)
-        t = (np.arange(m)[:, None] + np.linspace(0.0, 1.0, 9)[None]) / m
-        return np.max(np.abs(_exact_nodes(key, t.ravel(), a, b, L, p0, h0)[3].reshape(t.shape)), axis=1)
+    def chain(c):
+        kap = kex + np.einsum("nmk,nk->nm", phi, c)
+        kap[:, 0] = k0
+        kap = np.where(end, k1[:, None], kap)
+        dx, dy, dh = (np.where(valid, v.reshape(n, Mx), 0.0)
+                      for v in _clothoid_ends(kap[:, :-1].ravel(), kap[:, 1:].ravel(), ell_k.ravel()))
+        h = np.concatenate([h0[:, None], h0[:, None] + np.cumsum(dh, axis=1)], axis=1)
+        cs, sn = np.cos(h[:, :-1]), np.sin(h[:, :-1])
+        step = np.stack([cs * dx - sn * dy, sn * dx + cs * dy], axis=-1)
+        p = np.concatenate([p0[:, None], p0[:, None] + np.cumsum(step, axis=1)], axis=1)
+        F = np.stack([p[:, -1, 0] - p1[:, 0], p[:, -1, 1] - p1[:, 1], L * (h[:, -1] - h1)], axis=-1)
+        return F, kap, p, h
 
-    M = float(np.max(curvature_bound(8)))
+    c = np.zeros((n, 3))
+    F, kap, p, h = chain(c)
+    scale = np.maximum(L, np.max(np.abs(p), axis=(1, 2)))
+    step_fd = 1e-6 * np.maximum.reduce([np.abs(k0), np.abs(k1), np.max(np.abs(kex), axis=1), 1.0 / L])
+    for _ in range(12):  # Newton for all spans, Jacobian by central differences
+        J = np.empty((n, 3, 3))
+        for k in range(3):
+            e = np.zeros((n, 3))
+            e[:, k] = step_fd
+            J[:, :, k] = (chain(c + e)[0] - chain(c - e)[0]) / (2 * step_fd[:, None])
+        c = c + np.linalg.solve(J, -F[..., None])[..., 0]
+        F, kap, p, h = chain(c)
+        if np.all(np.max(np.abs(F), axis=1) <= 16 * eps * scale):
+            break
+    # M_j: |κ''| at the piece ends and 7 inner points (see the module notes)
+    tq = np.minimum((j[None, :-1, None] + np.linspace(0.0, 1.0, 9)[None, None]) / m[:, None, None], 1.0)
+    Mj = np.max(np.abs(_exact_nodes(key, tq.reshape(n, -1), a, b, L, p0, h0)[3].reshape(n, Mx, 9)), axis=2)
+    delta = np.abs(kap - kex)
+    cj = np.maximum(delta[:, :-1], delta[:, 1:]) + ell**2 * Mj / 8.0  # ≥ |κ̃ − κ| on piece j
+    d = np.hypot(p[..., 0] - R[..., 0], p[..., 1] - R[..., 1])  # deviations at the nodes (to rounding)
+    e = np.abs(h - H)
+    emax = np.maximum(e[:, :-1], e[:, 1:])
+    # rounding of the chain's running sums, worst case: m additions of steps within L of the start, and
+    # m of heading steps (a heading error η moves the end by at most L η)
+    hmax = np.max(np.abs(h), axis=1)
+    margin = 16 * eps * (m * L * (1.0 + hmax) + np.max(np.abs(p0), axis=1))
+    piece = np.where(valid, np.maximum(d[:, :-1], d[:, 1:]) + ell * emax + 0.25 * ell**2 * cj, 0.0)
+    bound = np.max(piece, axis=1) + margin
+    heading = np.max(np.where(valid, emax + 0.5 * ell * cj, 0.0), axis=1) + 16 * eps * m * hmax
+    return kap, ell, p, h, bound, heading
+
+
+def _chains(key, a, b, L, p0, h0, p1, h1, k0, k1, tol):
+    """Clothoid chains within ``tol`` for spans of one family (arrays over the spans): per span
+    ``(kap, ell, p, h, bound, heading_bound)``, the count m the smallest found (at least 4)."""
+    n = len(L)
+    one = np.ones(n, int)
+    tq = (np.arange(8)[:, None] + np.linspace(0.0, 1.0, 9)[None]).ravel() / 8
+    M = np.max(np.abs(_exact_nodes(key, np.broadcast_to(tq, (n, tq.size)), a, b, L, p0, h0)[3]), axis=1)
     # start from a tenth of the count the crude estimate B ≈ L² ℓ² M / 16 asks for, then grow
-    m = 4 if M == 0 else max(4, int(math.ceil(0.1 * L * L * math.sqrt(M / (16.0 * tol)))))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        m0 = np.ceil(0.1 * L * L * np.sqrt(M / (16.0 * tol)))
+    m = np.maximum(4 * one, np.where(np.isfinite(m0), m0, 4)).astype(np.int64)
+    out = [None] * n
+    todo = np.arange(n)
     for _ in range(40):
-        if m > 200_000:
+        if np.any(m[todo] > 200_000):
             raise InputError(f"a span needs more than 200000 clothoids for tol = {tol:g} m: raise the tolerance")
-        s = L * (np.arange(m + 1) / m)
-        s[-1] = L
-        ell = np.diff(s)
-        t = s / L
-        R, H, kex, _ = _exact_nodes(key, t, a, b, L, p0, h0)
-        kex[0], kex[-1] = k0, k1
-        phi = np.stack([t ** (k + 1) * (1 - t) for k in range(3)], axis=1)  # (m+1, 3), zero at both ends
-
-        def resid(cc):
-            kap = kex + phi @ cc
-            kap[0], kap[-1] = k0, k1
-            p, h = _chain(p0, h0, kap, ell)
-            return np.array([p[-1, 0] - p1[0], p[-1, 1] - p1[1], L * (h[-1] - h1)]), kap, p, h
-
-        c = np.zeros(3)
-        F, kap, p, h = resid(c)
-        scale = max(L, float(np.max(np.abs(p))))
-        for _ in range(12):  # Newton, Jacobian by central differences
-            eps = 1e-6 * max(abs(k0), abs(k1), float(np.max(np.abs(kex))), 1.0 / L)
-            J = np.empty((3, 3))
-            for k in range(3):
-                e = np.zeros(3)
-                e[k] = eps
-                J[:, k] = (resid(c + e)[0] - resid(c - e)[0]) / (2 * eps)
-            c = c + np.linalg.solve(J, -F)
-            F, kap, p, h = resid(c)
-            if np.max(np.abs(F)) <= 16 * np.finfo(float).eps * scale:
-                break
-        delta = np.abs(kap - kex)
-        cj = np.maximum(delta[:-1], delta[1:]) + ell**2 * curvature_bound(m) / 8.0  # ≥ |κ̃ − κ| on piece j
-        d = np.hypot(*(p - R).T)  # position and heading deviation at the nodes (computed to rounding)
-        e = np.abs(h - H)
-        emax = np.maximum(e[:-1], e[1:])
-        # rounding of the chain's running sums, worst case: m additions of steps within L of the start, and
-        # m of heading steps (a heading error η moves the end by at most L η)
-        hmax = float(np.max(np.abs(h)))
-        margin = 16 * np.finfo(float).eps * (m * L * (1.0 + hmax) + float(np.max(np.abs(p0))))
-        bound = float(np.max(np.maximum(d[:-1], d[1:]) + ell * emax + 0.25 * ell**2 * cj)) + margin
-        heading_bound = float(np.max(emax + 0.5 * ell * cj)) + 16 * np.finfo(float).eps * m * hmax
-        if bound <= tol:
-            return kap, ell, p, h, bound, heading_bound
-        m = max(m + 1, int(math.ceil(m * math.sqrt(bound / tol) * 1.05)))
+        sel = todo
+        kap, ell, p, h, bound, hb = _chain_batch(key, m[sel], a[sel], b[sel], L[sel], p0[sel], h0[sel], p1[sel],
+                                                 h1[sel], k0[sel], k1[sel])
+        ok = bound <= tol
+        for r in np.flatnonzero(ok):
+            i, mi = int(sel[r]), int(m[sel[r]])
+            out[i] = (kap[r, :mi + 1], ell[r, :mi], p[r, :mi + 1], h[r, :mi + 1], float(bound[r]), float(hb[r]))
+        todo = sel[~ok]
+        if not len(todo):
+            return out
+        grow = np.ceil(m[todo] * np.sqrt(bound[~ok] / tol) * 1.05).astype(np.int64)
+        m[todo] = np.maximum(m[todo] + 1, grow)
     raise InputError(f"no clothoid chain within tol = {tol:g} m found for a span: raise the tolerance")
 
 
@@ -246,20 +271,32 @@ def road_elements(sp, tol: float | None = None):
     a_all, b_all = sp.span_end_values()
     clothoid = curvature_mask(sp.families)
     lines = set(int(i) for i in sp.lines)
+    kind = np.full(sp.n_spans, "chain", dtype=object)
+    for i in range(sp.n_spans):
+        k0, k1 = float(k0s[i]), float(k1s[i])
+        if i in lines or (k0 == 0.0 and k1 == 0.0 and (clothoid[i] or a_all[i] == b_all[i])):
+            kind[i] = "line"
+        elif k0 == k1:
+            kind[i] = "arc"
+        elif get_family(sp.families[i]).key == "clothoid":
+            kind[i] = "spiral"
+    chain = {}
+    fams = np.asarray(sp.families, dtype=object)
+    for key in dict.fromkeys(fams[kind == "chain"].tolist()):  # the chains of one family at once
+        idx = np.flatnonzero((kind == "chain") & (fams == key))
+        res = _chains(key, a_all[idx], b_all[idx], sp.ds[idx], sp.points[idx], ta[idx], sp.points[idx + 1],
+                      tb[idx], k0s[idx], k1s[idx], tol)
+        chain.update(zip(idx.tolist(), res))
     elements, chains = [], []
     for i in range(sp.n_spans):
-        p0 = sp.points[i]
-        k0, k1 = float(k0s[i]), float(k1s[i])
-        L = float(sp.ds[i])
-        if i in lines or (k0 == 0.0 and k1 == 0.0 and (clothoid[i] or a_all[i] == b_all[i])):
-            elements.append(_Element("line", float(p0[0]), float(p0[1]), float(ta[i]), L, 0.0, 0.0, i))
-        elif k0 == k1:
-            elements.append(_Element("arc", float(p0[0]), float(p0[1]), float(ta[i]), L, k0, k1, i))
-        elif get_family(sp.families[i]).key == "clothoid":
-            elements.append(_Element("spiral", float(p0[0]), float(p0[1]), float(ta[i]), L, k0, k1, i))
+        x0, y0 = float(sp.points[i, 0]), float(sp.points[i, 1])
+        L, k0, k1 = float(sp.ds[i]), float(k0s[i]), float(k1s[i])
+        if kind[i] == "line":
+            elements.append(_Element("line", x0, y0, float(ta[i]), L, 0.0, 0.0, i))
+        elif kind[i] in ("arc", "spiral"):
+            elements.append(_Element(kind[i], x0, y0, float(ta[i]), L, k0, k1, i))
         else:
-            kap, ell, p, h, bound, hb = _chain_span(sp.families[i], float(a_all[i]), float(b_all[i]), L, p0,
-                                                    float(ta[i]), sp.points[i + 1], float(tb[i]), k0, k1, tol)
+            kap, ell, p, h, bound, hb = chain[i]
             for j in range(len(ell)):
                 elements.append(_Element("spiral", float(p[j, 0]), float(p[j, 1]), float(h[j]), float(ell[j]),
                                          float(kap[j]), float(kap[j + 1]), i))
