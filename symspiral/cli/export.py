@@ -3,7 +3,7 @@
 SVG: polynomial cubic Béziers within ``--tol``; DXF: one rational cubic SPLINE (ezdxf); JSON: the
 spline, exact; xodr: OpenDRIVE, the spline as a road's reference line (clothoid spans exact, other
 spans clothoid chains within ``--tol``, default 1e-6 of the length); glif: one UFO glyph (cubics within
-``--tol``, the spline kept in its lib).  Output goes to ``-o`` (written atomically) or stdout; a summary
+``--tol``, default half a font unit, the spline kept in its lib).  Output goes to ``-o`` (written atomically) or stdout; a summary
 line of the measured deviation (for xodr the computed deviation bound) goes to stderr with ``--report``.
 Bad input exits 2 with one ``error: …`` line.
 """
@@ -28,7 +28,7 @@ def register(sub) -> None:
     e.add_argument("spline", help="spline JSON (from symspiral solve), - for stdin")
     e.add_argument("--format", choices=FORMATS, default="svg", help="svg | dxf | json | xodr | glif (default svg)")
     e.add_argument("--tol", type=float, default=None,
-                   help="max distance from the curve (default 1e-6; xodr: 1e-6 of the length)")
+                   help="max distance from the curve (default 1e-6; xodr: 1e-6 of the length; glif: 0.5)")
     e.add_argument("--name", default=None, help="the road's name (xodr) or the glyph's name (glif)")
     e.add_argument("-o", "--output", help="write here (default: stdout)")
     e.add_argument("--report", action="store_true", help="print pieces and measured deviations to stderr")

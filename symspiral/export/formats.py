@@ -129,7 +129,7 @@ def export(curve, fmt: str, tol: float | None = None, *, name: str | None = None
     ``svg``, ``dxf``: the :class:`~symspiral.export.rational.BezierApproximation` (``tol`` default 1e-6);
     ``json``: None; ``xodr``: the :class:`~symspiral.export.opendrive.RoadReport` (``tol`` default 1e-6 of
     the length; ``name`` the road's); ``glif``: the :class:`~symspiral.export.pens.CubicOutline` (``tol``
-    default 1e-6; ``name`` the glyph's).
+    default 0.5, half a font unit; ``name`` the glyph's).
     """
     from symspiral.validate import real
 
@@ -149,5 +149,5 @@ def export(curve, fmt: str, tol: float | None = None, *, name: str | None = None
         return to_opendrive(curve, tol, **({"name": name} if name else {}))
     from .glyphs import to_glif
 
-    text, outlines = to_glif(curve, 1e-6 if tol is None else tol, **({"name": name} if name else {}))
+    text, outlines = to_glif(curve, 0.5 if tol is None else tol, **({"name": name} if name else {}))
     return text, outlines[0]

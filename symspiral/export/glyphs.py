@@ -33,7 +33,7 @@ def _curves(curves) -> list:
     return out
 
 
-def to_glyph(curves, glyph, tol: float, *, extrema: bool = True, pieces=None):
+def to_glyph(curves, glyph, tol: float = 0.5, *, extrema: bool = True, pieces=None):
     """Draw ``curves`` (one contour each) into ``glyph`` and keep the splines among them in its lib.
 
     Parameters
@@ -41,7 +41,8 @@ def to_glyph(curves, glyph, tol: float, *, extrema: bool = True, pieces=None):
     curves : Curve or sequence of Curve
     glyph : ufoLib2.objects.Glyph (anything with ``getPen()`` and a ``lib`` dict)
     tol : float
-        Largest distance of the cubics from the curves (font units).
+        Largest distance of the cubics from the curves, in font units; the default, half a unit, is
+        what the integer coordinates of a compiled font resolve.
     extrema : bool
         On-curve points at x and y extrema (default True, as font tools expect).
     pieces : optional

@@ -41,9 +41,9 @@ whose largest value over the pieces, plus the worst-case rounding of the chain's
 bound B (and max(e_j, e_{j+1}) + ℓ_j c_j / 2 the heading bound).  M_j = max|d²κ/ds²| on the piece is
 the largest of κ'' (sympy's derivative of the family's declared profile) at the piece's ends and seven
 inner points: exact for log spirals and log-aesthetic curves, whose κ'' is a power of a linear function
-and so monotone on a span; for a declared family it is an estimate.  m is the smallest count (at least
-4) found with B ≤ tol, grown from an estimate.  The bound is reported (:class:`RoadReport`) and
-``symspiral export --report`` prints it.
+and so monotone on a span; for a declared family it is an estimate.  m (at least 4) grows from an
+estimate until B ≤ tol; the chains of all spans of one family are built together (padded arrays, one
+batched Newton).  The bound is reported (:class:`RoadReport`) and ``symspiral export --report`` prints it.
 
 Reading (:func:`read_opendrive`)
 --------------------------------
