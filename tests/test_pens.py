@@ -345,3 +345,38 @@ def test_cli_glif(tmp_path):
     r = subprocess.run([sys.executable, "-m", "symspiral", "export", str(src), "--format", "glif", "--name", "<bad>"],
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 2 and r.stderr.startswith("error: the glyph name")
+
+
+# ------------------------------------------------------------------------------------ the curve protocol
+@pytest.mark.parametrize("name", list(CURVES))
+def test_every_curve_answers_the_one_protocol(name):
+    from symspiral.curves.geometry import Curve, as_curve
+
+    curve = CURVES[name]
+    assert isinstance(curve, Curve)
+    k = np.asarray(curve.knots, float)
+    u = np.linspace(k[0], np.nextafter(k[-1], k[0]), 2001)
+    P, th, kap, v = curve.curve_state(u)
+    assert np.array_equal(P, curve.position(u)) and np.allclose(kap, curve.curvature(u), rtol=1e-12, atol=0)
+    # tangent angle and speed against finite differences of the position
+    h = 1e-6 * (k[-1] - k[0])
+    inner = np.min(np.abs(u[:, None] - k[None, :]), axis=1) > 4 * h  # (no difference across a knot)
+    um = u[inner]
+    dP = (curve.position(um + h) - curve.position(um - h)) / (2 * h)
+    assert np.allclose(np.hypot(*dP.T), v[inner], rtol=1e-6, atol=1e-9 * np.max(v))
+    turn = np.angle(np.exp(1j * (np.arctan2(dP[:, 1], dP[:, 0]) - th[inner])))
+    assert np.max(np.abs(turn)) <= 1e-6
+    # the box of the geometry queries holds the dense samples and touches them
+    box = curve.bounding_box()
+    assert box[0] <= P[:, 0].min() + 1e-9 and box[2] >= P[:, 0].max() - 1e-9
+    assert P[:, 0].min() - box[0] <= 1e-3 and box[2] - P[:, 0].max() <= 1e-3
+    assert as_curve(curve).breaks.tolist() == k.tolist()
+
+
+def test_ph_quintic_derivatives_are_the_bezier_ones():
+    q = CURVES["ph-quintic"]
+    t = np.linspace(0.05, 0.95, 7)
+    assert np.allclose(q.derivative(t, 1), q.hodograph(t), rtol=1e-12, atol=1e-9)
+    h = 1e-5
+    fd2 = (q.hodograph(t + h) - q.hodograph(t - h)) / (2 * h)
+    assert np.allclose(q.derivative(t, 2), fd2, rtol=1e-6, atol=1e-4)

@@ -69,10 +69,9 @@ class Curve(Protocol):
     associated curve, t ∈ [0, 1] of a PH cubic); ``knots`` are its break points, increasing, and each
     interval between two is a *span* (evaluated from its own formula, so a query at a knot belongs to
     the span that starts there).  Angles are radians, curvature is signed (positive turning left).
-    :class:`~symspiral.curves.queries.GeometryQueries` gives the shared defaults.
+    :class:`~symspiral.curves.queries.GeometryQueries` gives the shared defaults.  A curve whose
+    parameter wraps around has ``closed`` true; a curve without that attribute is open.
     """
-
-    closed: bool
 
     @property
     def knots(self) -> np.ndarray: ...
