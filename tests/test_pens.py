@@ -121,6 +121,7 @@ def curves():
         "ph-cubic": PHCubic.from_points((0, 0), (100, 150), (300, 0)),
         "ph-quintic": PHQuintic.hermite((0, 0), (300, 0), (300, 300), (300, -300)),
         "ph-quintic-spline": ph_quintic_spline(pts),
+        "ph-quintic-closed": ph_quintic_spline(np.c_[300 * np.cos(a), 180 * np.sin(a)], closed=True),
     }
 
 

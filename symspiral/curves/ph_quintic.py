@@ -629,6 +629,14 @@ class PHQuinticSpline(GeometryQueries):
         h = self.hodograph(T)
         return np.arctan2(h[..., 1], h[..., 0])
 
+    def curve_state(self, T):
+        """The curve protocol's evaluation; a closed spline's parameter wraps around [0, n]."""
+        T = np.asarray(T, dtype=float)
+        if self.closed:
+            n = self.n_spans
+            T = np.where((T >= 0) & (T <= n), T, np.mod(T, n))
+        return super().curve_state(T)
+
     def speed(self, T) -> np.ndarray:
         shape, j, t = self._locate(T)
         return _casteljau(self._coef.sigma[j], t).reshape(shape)
