@@ -134,7 +134,7 @@ def test_lines_arcs_and_spirals_round_trip_through_a_hand_written_file(tmp_path)
 
 
 @pytest.mark.parametrize("kind", ["logspiral", "lac:0.5", "lac:2"])
-def test_other_families_become_clothoid_chains_within_their_bound(kind):
+def test_other_families_become_clothoid_chains_within_their_bound(kind, tmp_path):
     sp = ss.interpolate(PTS, kind=kind)
     tol = 1e-6 * sp.length
     text, rep = to_opendrive(sp)
@@ -145,13 +145,9 @@ def test_other_families_become_clothoid_chains_within_their_bound(kind):
         assert a[6]["curvEnd"] == b[6]["curvStart"]
     assert 0 < rep.max_bound <= tol
     # dense check of the bound: the chain, read back, against the exact spline (global nearest points)
-    import tempfile, os
-
-    with tempfile.TemporaryDirectory() as d:
-        p = os.path.join(d, "r.xodr")
-        with open(p, "w") as fh:
-            fh.write(text)
-        back = read_opendrive(p)["1"]
+    p = tmp_path / "r.xodr"
+    p.write_text(text)
+    back = read_opendrive(p)["1"]
     assert abs(back.length - sp.length) <= 1e-9 * sp.length  # the chain's lengths are the exact arclengths
     s = np.linspace(0, back.length, 3001)
     _, d1 = sp.project(back.position(s))  # global nearest points, both ways

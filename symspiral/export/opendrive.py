@@ -428,11 +428,9 @@ def _parse_xml(text: str, name: str) -> _Node:
     return root[0]
 
 
-def _num(node: _Node, key: str, name: str, *, default=None) -> float:
+def _num(node: _Node, key: str, name: str) -> float:
     v = node.attrs.get(key)
     if v is None:
-        if default is not None:
-            return default
         raise InputError(f"{name}: line {node.line}: <{node.tag}> needs the attribute {key}")
     v = v.strip()
     if not _NUMBER.fullmatch(v) or not math.isfinite(float(v)):

@@ -172,7 +172,7 @@ def _deviation(c, P, u0, u1, samples: int) -> np.ndarray:
     return np.maximum(d1.reshape(m, samples).max(axis=1), d2.max(axis=1))
 
 
-def _segments(curve, c, extrema: bool):
+def _segments(c, extrema: bool):
     """On-curve break points (knots, and extrema inside spans) and the span of each segment between them."""
     knots = np.asarray(c.breaks, float)
     n = len(knots) - 1
@@ -200,7 +200,7 @@ def _turning(c, a, b):
     return np.sum(np.abs(_wrap(np.diff(th, axis=1))), axis=1)
 
 
-def _build(curve, c, b, seg_span, counts, lines, closed, samples):
+def _build(c, b, seg_span, counts, lines, closed, samples):
     """Cubic pieces for per-span counts: control points, straight flags, spans, ends, deviations."""
     k = counts[seg_span]
     seg = np.repeat(np.arange(len(seg_span)), k)
@@ -263,7 +263,7 @@ def cubic_outline(curve, tol: float, *, extrema: bool = False, pieces=None, samp
         check()
     c = as_curve(curve)
     closed = c.period is not None
-    b, seg_span, n = _segments(curve, c, extrema)
+    b, seg_span, n = _segments(c, extrema)
     lines = np.asarray(tuple(getattr(curve, "lines", ()) or ()), int)
     if pieces is not None:
         counts = np.broadcast_to(np.asarray(pieces), (n,)) if np.ndim(pieces) == 0 else np.asarray(pieces)
@@ -282,7 +282,7 @@ def cubic_outline(curve, tol: float, *, extrema: bool = False, pieces=None, samp
     while True:
         if int(np.sum(counts[seg_span])) > max_pieces:
             raise InputError(f"more than {max_pieces} cubic pieces needed for tol = {tol:g}: raise tol or max_pieces")
-        P, straight, span, u, dev = _build(curve, c, b, seg_span, counts, lines, closed, samples)
+        P, straight, span, u, dev = _build(c, b, seg_span, counts, lines, closed, samples)
         bad = dev > 0.5 * tol
         if not np.any(bad):
             break
