@@ -26,7 +26,7 @@ from symspiral.core.constraints import Curvature, EqualLength, Layout, Merge, Ra
 from ..errors import InputError
 from ..families import curvature_mask, get_family
 from ..numeric.cubic import cubic_interpolant
-from .start import cubic_start, circle_end_tangents, end_sides_ok, end_tangent_side_check, two_point_start
+from .start import clothoid_g1_start, cubic_start, circle_end_tangents, end_sides_ok, end_tangent_side_check, two_point_start
 from .system import Block, System, _units
 
 __all__ = ["Frame", "Problem", "build_problem", "check_points", "turning_direction", "span_families",
@@ -662,6 +662,7 @@ def build_problem(
         else:
             ends = []
         rows = resolve(ends + user, lay)
+    u0 = clothoid_g1_start(u0, p, lay, families)  # clothoid spans: the minimal G1 clothoid's values
 
     # the sign each knot's radius or curvature must keep (0: free, e.g. between two clothoid spans)
     ia, ib = lay.span_radii()

@@ -196,6 +196,14 @@ def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxite
         if r1 < r0:
             u0 = problem.alt_u0
     res = _newton_on(problem, system, u0.copy(), tol=tol, maxiter=maxiter, callback=callback)
+    if not res.converged and start is not None and problem.layout.is_kappa.any():
+        # a given start (the compiled solve's iterate) that went astray: the problem's own start
+        # (the minimal G1 clothoids on clothoid spans, core.start.clothoid_g1_start)
+        res1 = _newton_on(problem, system, problem.u0.copy(), tol=tol, maxiter=maxiter, callback=callback)
+        if res1.converged:
+            res1.iterations += res.iterations
+            res1.history = list(res.history) + list(res1.history)
+            res = res1
     if not res.converged and problem.layout.is_kappa.any():
         # curvature knots (clothoid spans): the cubic's curvature can overshoot where the data turn
         # sharply (the tips of an elongated closed contour); start again from the circles through
@@ -462,6 +470,16 @@ _MONOTONE_CURVATURE = ("logspiral", "lac")  # radius families: |κ| between its 
 _LENGTH_RATIO, _MAX_TURNING = 2.5, 2 * math.pi  # as symspiral.diagnostics (a test checks they agree)
 
 
+def _looping_spans(spline) -> int:
+    """How many clothoid spans are longer than 2.5 chords or turn by more than 2π (bounds as in
+    :func:`_warn_loops`: a clothoid span turns by at most Δs · max(|κ_a|, |κ_b|))."""
+    chord = np.hypot(*np.diff(spline.points, axis=0).T)
+    ia, ib = spline.layout.span_radii()
+    kap = np.abs(spline.kappa)
+    turn = spline.ds * np.maximum(kap[ia], kap[ib])
+    return int(np.count_nonzero((spline.ds > _LENGTH_RATIO * chord) | (turn > _MAX_TURNING)))
+
+
 def _warn_loops(spline) -> None:
     """Warn (:class:`~symspiral.errors.LoopWarning`) when a converged spline has a span that loops.
 
@@ -607,6 +625,14 @@ def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str =
             from .fast import interpolate_compiled
 
             spline, start = interpolate_compiled(points, options, tol, maxiter)
+        if spline is not None and spline.kappa is not None and _looping_spans(spline):
+            # the compiled solve's own (cubic) start led to a looping clothoid spline: solve again from
+            # the minimal G1 clothoids (core.start.clothoid_g1_start), keep the one that loops less
+            sol = solve(build_problem(points, **options), backend=backend, tol=tol, maxiter=maxiter)
+            again = spline_from_solution(sol) if sol.converged else None
+            if again is not None and _looping_spans(again) < _looping_spans(spline):
+                spline = again
+            sol = None
         if spline is None:
             problem = build_problem(points, **options)
             sol = solve(problem, backend=backend, tol=tol, maxiter=maxiter, callback=callback, start=start)

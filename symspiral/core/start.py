@@ -3,7 +3,9 @@
 Newton starts from the tangent angles, radii of curvature and span arclengths of the cubic C²
 interpolant of the data (not-a-knot, or clamped to given end tangents), repaired where a span that
 cannot inflect would start with the wrong turning; a single span starts from the circular arc its
-given end tangents or radii describe (the Baumgarten–Farin case).  The end-tangent rule of
+given end tangents or radii describe (the Baumgarten–Farin case).  Clothoid spans then start from
+the minimal G1 Hermite clothoid between their points and start tangents (:func:`clothoid_g1_start`,
+Bertolazzi–Frego), so Newton starts next to the fair, non-looping branch.  The end-tangent rule of
 ``end_tangents="cubic"`` lives here too: where the cubic inflects in an end span, the tangent of the
 circle through the three end points replaces the cubic's.
 """
@@ -16,7 +18,7 @@ from ..errors import InputError
 from ..numeric.cubic import cubic_interpolant
 
 __all__ = ["cubic_start", "two_point_start", "end_sides_ok", "circle_end_tangents", "end_tangent_side_check",
-           "circumradius", "wrap_angle"]
+           "circumradius", "wrap_angle", "clothoid_g1_start"]
 
 TWO_PI = 2.0 * np.pi
 
@@ -176,3 +178,53 @@ def cubic_start(p, lay, span_sign, clamp, cub=None, u_knots=None):
     return u, (bool(bad[0]), bool(bad[-1]))
 
 
+
+
+def clothoid_g1_start(u: np.ndarray, p: np.ndarray, lay, families, lines=()) -> np.ndarray:
+    """``u`` with the arclength and end curvatures of every clothoid span taken from the minimal G1
+    Hermite clothoid between its two points with the start's tangent angles there
+    (:func:`symspiral.numeric.g1_clothoid.g1_clothoid`).
+
+    A curvature knot between two clothoid spans takes the mean of their two fits.  Where the start's
+    turning over a span differs from the minimal clothoid's by whole turns (the cubic loops there),
+    the tangent angles from that span on move by those turns, so the start has the fit's turning.  On
+    a closed contour the winding is kept: a span whose shift would change it keeps its values.
+    ``p`` is in the solve frame, as ``u``; straight spans (``lines``) keep their values.
+    """
+    from ..numeric.g1_clothoid import g1_clothoid
+
+    fam = np.asarray(families, dtype=object).astype(str)
+    use = fam == "clothoid"
+    if len(lines):
+        use[np.asarray(list(lines), int)] = False
+    if not use.any():
+        return u
+    idx = np.flatnonzero(use)
+    ta, tb = lay.span_thetas()
+    ia, ib = lay.span_radii()
+    u = np.array(u, float)
+    th_a, th_b = u[ta[idx]], u[tb[idx]]
+    with np.errstate(all="ignore"):
+        k0, k1, L, turn = g1_clothoid(p[idx], th_a, p[idx + 1], th_b)
+    ok = np.isfinite(k0) & np.isfinite(k1) & np.isfinite(L) & (L > 0)
+    turns = np.zeros(lay.n)
+    turns[idx] = np.where(ok, np.round((turn - (th_b - th_a)) / TWO_PI), 0.0)
+    if lay.closed and turns.sum() != 0:
+        ok &= turns[idx] == 0  # keep the contour's winding: a span that would change it keeps its start
+        turns[:] = 0.0
+    if turns.any():
+        shift = TWO_PI * np.cumsum(turns)  # span i's end angle (and all after it) moves by shift[i]
+        before = np.r_[0.0, shift[:-1]]
+        tha, thb = u[ta].copy(), u[tb].copy()
+        u[ta], u[tb] = tha + before, thb + shift
+    idx, k0, k1, L = idx[ok], k0[ok], k1[ok], L[ok]
+    u[lay.ds(idx)] = L
+    kap = np.zeros(lay.K + 1)
+    cnt = np.zeros(lay.K + 1)
+    np.add.at(kap, ia[idx], k0)
+    np.add.at(kap, ib[idx], k1)
+    np.add.at(cnt, ia[idx], 1.0)
+    np.add.at(cnt, ib[idx], 1.0)
+    j = np.flatnonzero((cnt > 0) & lay.is_kappa)
+    u[j] = kap[j] / cnt[j]
+    return u

@@ -447,6 +447,9 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
     if free:
         x, y = lay.point_xy(np.arange(len(free)))
         u0[x], u0[y] = P[free].T
+    from .start import clothoid_g1_start
+
+    u0 = clothoid_g1_start(u0, P, lay, seg_fam, np.flatnonzero(seg_line))  # clothoid spans: minimal G1 fits
     # rows: straight spans (κ = 0 at both ends), equal segment lengths, ends and corners, the seam, user's
     rows = []
     zero_k = sorted({int(j) for j in np.r_[ka_idx[seg_line], kb_idx[seg_line]]})
