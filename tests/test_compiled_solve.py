@@ -227,7 +227,8 @@ def test_u_continues_in_the_general_newton():
 def test_no_descent_is_reported_with_the_last_iterate():
     p, th, rho, s = log_spiral(0.1, np.linspace(0, 30, 10))  # 3.3 rad per span: Newton stalls
     r = compiled_solve(p)
-    g = symspiral.interpolate(p, backend="numpy", raise_on_failure=False)
+    # kind="logspiral": with "auto" the clothoid fallback (from the minimal G1 clothoids) converges
+    g = symspiral.interpolate(p, backend="numpy", raise_on_failure=False, kind="logspiral")
     assert not g.converged
     assert r.status in ("no descent", "iteration cap") and not r.converged
     assert r.u.shape == (3 * 9 + 2,) and np.all(np.isfinite(r.u))
