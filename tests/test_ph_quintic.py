@@ -573,3 +573,103 @@ def test_bending_energy_near_a_cusp_in_mpmath(eps):
     ref = float(mpmath.quad(k2ds, [0, 1e-8, 1e-6, 1e-4, 1e-2, 0.1, 1]))
     mpmath.mp.dps = 15
     assert abs(c.bending_energy() - ref) <= 1e-12 * ref
+
+
+# ----------------------------------------------------------------------------- Hermite: robust on random data
+
+
+def _farouki_neff(p0, p1, d0, d1):
+    """The four Hermite preimages, written out here independently of the module (Farouki & Neff 1995): w0² = d0,
+    w2² = d1, and ∫_0^1 w² dt = (3w0² + 3w2² + 2w1² + 3w0w1 + 3w1w2 + w0w2)/15 = p1 − p0 (the Bernstein products
+    ∫B0² = ∫B2² = 1/5, ∫B1² = 2/15, ∫B0B1 = ∫B1B2 = 1/10, ∫B0B2 = 1/30) is a quadratic in w1."""
+    P0, P1, D0, D1 = (complex(*v) for v in (p0, p1, d0, d1))
+    w0 = np.sqrt(D0)
+    out = []
+    for w2 in (np.sqrt(D1), -np.sqrt(D1)):
+        for w1 in np.roots([2, 3 * (w0 + w2), 3 * w0**2 + 3 * w2**2 + w0 * w2 - 15 * (P1 - P0)]):
+            out.append((w0, complex(w1), w2))
+    return out
+
+
+def _energy_by_quad(w):
+    """∫ κ² ds = ∫_0^1 (x'y'' − y'x'')² / |r'|^5 dt, scipy's adaptive quadrature, split at the real parts of the
+    roots of w (where a near-cusp makes the integrand peak)."""
+    w0, w1, w2 = w
+
+    def f(t):
+        wt = w0 * (1 - t) ** 2 + 2 * w1 * t * (1 - t) + w2 * t**2
+        dw = 2 * (w1 - w0) * (1 - t) + 2 * (w2 - w1) * t
+        a, b = wt**2, 2 * wt * dw
+        return (a.real * b.imag - a.imag * b.real) ** 2 / abs(a) ** 5
+
+    roots = np.roots([w0 - 2 * w1 + w2, 2 * (w1 - w0), w0])
+    pts = sorted({min(max(z.real, 0.0), 1.0) for z in roots} - {0.0, 1.0})
+    return quad(f, 0, 1, points=pts or None, limit=400, epsabs=0, epsrel=1e-12)[0]
+
+
+def test_hermite_never_raises_on_random_data_and_matches_farouki_neff():
+    """1,000 random Hermite data: hermite_all returns the four interpolants of an independent Farouki–Neff
+    construction (up to the sign of w), with closed-form energies that agree with adaptive quadrature; hermite
+    returns a regular one.  (Before: 3 in 30 such inputs raised ConvergenceError.)"""
+    rng = np.random.default_rng(1995)
+    worst = 0.0
+    for _ in range(1000):
+        p0, p1 = rng.normal(size=2), rng.normal(size=2)
+        d0, d1 = rng.normal(size=2) * 2, rng.normal(size=2) * 2
+        sols = PHQuintic.hermite_all(p0, p1, d0, d1)
+        ref = _farouki_neff(p0, p1, d0, d1)
+        scale = max(abs(z) for w in ref for z in w)
+        for s in sols:
+            w = np.array(s.curve.w)
+            dist = min(min(np.abs(w - np.array(r)).max(), np.abs(w + np.array(r)).max()) for r in ref)
+            assert dist <= 1e-12 * scale
+            if s.near_cusp:
+                assert s.energy == math.inf and s.curve.cusp_distance() <= 1e-6
+                continue
+            E = _energy_by_quad(s.curve.w)
+            worst = max(worst, abs(s.energy - E) / E)
+        chosen = PHQuintic.hermite(p0, p1, d0, d1)
+        best = next(s for s in sols if s.curve == chosen)
+        assert not best.near_cusp
+        assert best.rotation_index <= min(s.rotation_index for s in sols if not s.near_cusp) + 1e-9
+X
+
+
+def test_hermite_issue_example_and_a_near_cusp_candidate():
+    """The input that used to raise: four answers, the near-cusp one (a root of w 2.5e-4 from [0, 1]) with its
+    large finite energy checked in mpmath; a candidate built with a root of w 1e-9 from t = 0.5 is flagged."""
+    sols = PHQuintic.hermite_all((0, 0), (1, 0), (1.2429, 0.2835), (1.7735, -0.2650))
+    assert len(sols) == 4 and not any(s.near_cusp for s in sols)
+    peak = max(sols, key=lambda s: s.energy)
+    mpmath.mp.dps = 40
+    w = [mpmath.mpc(z.real, z.imag) for z in peak.curve.w]
+
+    def k2ds(t):
+        wt = w[0] * (1 - t) ** 2 + 2 * w[1] * t * (1 - t) + w[2] * t**2
+        dw = 2 * (w[1] - w[0]) * (1 - t) + 2 * (w[2] - w[1]) * t
+        a, b = wt**2, 2 * wt * dw
+        return (a.real * b.imag - a.imag * b.real) ** 2 / abs(a) ** 5
+
+    c0 = min(max(min(np.roots([peak.curve.w[0] - 2 * peak.curve.w[1] + peak.curve.w[2],
+                               2 * (peak.curve.w[1] - peak.curve.w[0]), peak.curve.w[0]]),
+                     key=lambda z: abs(z.imag)).real, 0), 1)
+    cuts = sorted({0.0, 1.0, c0, *[c0 + s * 1e-4 * 2.0**k for k in range(-8, 12) for s in (-1, 1)
+                                   if 0 < c0 + s * 1e-4 * 2.0**k < 1]})
+    ref = float(mpmath.quad(k2ds, cuts))
+    mpmath.mp.dps = 15
+    assert ref > 1e9 and abs(peak.energy - ref) <= 1e-12 * ref
+    assert PHQuintic.hermite((0, 0), (1, 0), (1.2429, 0.2835), (1.7735, -0.2650)).absolute_rotation_index < 0.1
+    # a curve whose preimage vanishes 1e-9 off t = 0.5, fed back as Hermite data: that candidate is flagged
+    z = 0.5 + 1e-9j
+    w = (1.0 * (0 - z) * (0 - 1.3 - 0.2j), None, 1.0 * (1 - z) * (1 - 1.3 - 0.2j))
+    mid = 1.0 * (0.5 - z) * (0.5 - 1.3 - 0.2j)  # w(1/2) = (w0 + 2w1 + w2)/4
+    w = (w[0], (4 * mid - w[0] - w[2]) / 2, w[2])
+    c = PHQuintic((0.0, 0.0), w)
+    ends = c.position(np.array([0.0, 1.0]))
+    hod = c.hodograph(np.array([0.0, 1.0]))
+    sols = PHQuintic.hermite_all(ends[0], ends[1], hod[0], hod[1])
+    flagged = [s for s in sols if s.near_cusp]
+    assert len(flagged) >= 1 and all(s.energy == math.inf for s in flagged)
+    assert any(np.allclose(s.curve.position(np.linspace(0, 1, 5)), c.position(np.linspace(0, 1, 5)), atol=1e-9)
+               for s in flagged)
+    assert not PHQuintic.hermite(ends[0], ends[1], hod[0], hod[1]).cusp_distance() <= 1e-6

@@ -226,6 +226,86 @@ def _xy(z) -> np.ndarray:
 # --------------------------------------------------------------------------------------------------------------
 
 
+def _quadratic_roots(a, b, c, mp: bool = False) -> list:
+    """Roots of a t² + b t + c (complex; one root when a = 0), by the cancellation-free quadratic formula."""
+    if mp:
+        import mpmath
+
+        sqrt, zero = mpmath.sqrt, mpmath.mpf(0)
+    else:
+        sqrt, zero = (lambda z: complex(np.sqrt(complex(z)))), 0.0
+    if a == zero:
+        return [] if b == zero else [-c / b]
+    d = sqrt(b * b - 4 * a * c)
+    if (b.conjugate() * d).real < 0:  # pick the sign that adds |b| and |d|
+        d = -d
+    q = -(b + d) / 2
+    if q == zero:
+        return [zero * a, zero * a]
+    return [q / a, c / q]
+
+
+def _power_N_exact(w) -> list:
+    """Power-form coefficients (ascending) of N = Im(conj(w) w') from the preimage (derivation: w = c + b t + a t²,
+    conj(w) w' = (c̄ + b̄ t + ā t²)(b + 2 a t))."""
+    import mpmath
+
+    w0, w1, w2 = (mpmath.mpc(z.real, z.imag) for z in w)
+    a, b, c = w0 - 2 * w1 + w2, 2 * (w1 - w0), w0
+    prod = [mpmath.conj(c) * b, 2 * mpmath.conj(c) * a + mpmath.conj(b) * b,
+            2 * mpmath.conj(b) * a + mpmath.conj(a) * b, 2 * mpmath.conj(a) * a]
+    return [mpmath.im(q) for q in prod[:3]]  # the cubic term 2|a|² is real
+
+
+def _rational_energy(N, lead, roots, real) -> tuple:
+    r"""``(E, bound)``: :math:`\int_0^1 4N^2/\sigma^3 dt` for :math:`\sigma = lead \prod_r (t - r)` over the roots of
+    w and their conjugates (triple poles), by partial fractions; ``bound`` bounds its rounding error.
+
+    ``N`` ascending power coefficients; ``real`` is ``float`` or ``mpmath.mpf`` (the number type of the sum)."""
+    import cmath
+
+    if real is float:
+        log, conj, eps = cmath.log, (lambda z: z.conjugate()), 2.0 ** -52
+    else:
+        import mpmath
+
+        log, conj, eps = mpmath.log, mpmath.conj, mpmath.mpf(2) ** (-mpmath.mp.prec)
+    poles = list(roots) + [conj(z) for z in roots]
+    # P = 4 N², ascending coefficients, and its derivatives at a point
+    n0, n1, n2 = N
+    P = [4 * n0 * n0, 8 * n0 * n1, 4 * (n1 * n1 + 2 * n0 * n2), 8 * n1 * n2, 4 * n2 * n2]
+
+    def pval(t, k):  # k-th derivative of P at t
+        out, fact = 0, 1
+        coefs = P
+        for _ in range(k):
+            coefs = [j * coefs[j] for j in range(1, len(coefs))]
+        for q in reversed(coefs):
+            out = out * t + q
+        del fact
+        return out
+
+    total, mag = 0, 0
+    for i, r in enumerate(poles):
+        others = [q for j, q in enumerate(poles) if j != i]
+        h = 1 / lead ** 3
+        for q in others:
+            h = h / (r - q) ** 3
+        L1 = sum(-3 / (r - q) for q in others)
+        L2 = sum(3 / (r - q) ** 2 for q in others)
+        p0, p1, p2 = pval(r, 0), pval(r, 1), pval(r, 2)
+        c3 = h * p0
+        c2 = h * (p1 + p0 * L1)
+        c1 = h * (p2 + 2 * p1 * L1 + p0 * (L1 * L1 + L2)) / 2
+        terms = (c1 * log(1 - r), -c1 * log(-r), -c2 / (1 - r), c2 / (-r), -c3 / (2 * (1 - r) ** 2),
+                 c3 / (2 * r * r))
+        for tm in terms:
+            total += tm
+            mag += abs(tm)
+    E = total.real
+    return (float(E) if real is float else E), float(64 * eps * mag)
+
+
 @dataclass(frozen=True)
 class PHQuintic:
     r"""A planar PH quintic :math:`r(t) = p_0 + \int_0^t w(\tau)^2\,d\tau`, :math:`t \in [0, 1]`.
@@ -387,27 +467,60 @@ class PHQuintic:
         return float(sum(abs(self._turn(a, b)) for a, b in zip(cuts[:-1], cuts[1:])) / (2 * math.pi))
 
     def bending_energy(self, accuracy: float = 1e-12, max_panels: int = 256) -> float:
-        r"""Elastic bending energy :math:`E = \int_0^L \kappa^2 ds = \int_0^1 4N^2/\sigma^3\,dt`.
+        r"""Elastic bending energy :math:`E = \int_0^L \kappa^2 ds = \int_0^1 4N^2/\sigma^3\,dt`, in closed form.
 
-        Composite 16-point Gauss-Legendre on ``2^k`` panels, doubled until two estimates agree to ``accuracy``
-        (relative).  Near a cusp (:math:`w(t)` close to 0 at some :math:`t_0`) the integrand peaks sharply; then
-        panels graded geometrically toward each nearby root of :math:`w` (halved until converged) take over.
+        With :math:`w(t) = a(t - z_1)(t - z_2)` the speed is :math:`\sigma = |a|^2\prod_k (t - z_k)(t - \bar z_k)`,
+        so the integrand is rational with triple poles at :math:`z_k, \bar z_k`, none on [0, 1] for a regular
+        curve.  Partial fractions give :math:`E = \mathrm{Re}\sum_r [c_1 \log(t - r) - c_2/(t - r)
+        - c_3/(2(t - r)^2)]_0^1` with :math:`c_3 = g(r), c_2 = g'(r), c_1 = g''(r)/2` for
+        :math:`g = 4N^2 (t - r)^3/\sigma^3` (principal logarithms: ``t - r`` keeps the sign of its imaginary part
+        along the real segment, so no branch cut is crossed).  The terms are summed in floating point with a
+        bound on their rounding (:math:`4\epsilon \sum |{\rm terms}|`); where that bound exceeds ``accuracy``
+        times the sum (a near-cusp: a root of ``w`` close to [0, 1] makes the terms cancel), the same sum is taken
+        again in mpmath with enough digits for it.  A double root of ``w`` (rare, far from a cusp) takes graded
+        Gauss-Legendre quadrature (:meth:`_energy_quadrature`).
 
-        Raises
-        ------
-        ConvergenceError
-            If neither reaches ``accuracy``.
+        ``max_panels`` bounds that quadrature.  Returns ``inf`` for a curve with a cusp (``w`` = 0 on [0, 1]).
         """
-        x, wq = np.polynomial.legendre.leggauss(16)
+        w0, w1, w2 = self.w
+        a, b, c = w0 - 2 * w1 + w2, 2 * (w1 - w0), w0  # power form of w
+        scale = max(abs(w0), abs(w1), abs(w2))
+        if abs(a) <= 1e-14 * scale and abs(b) <= 1e-14 * scale:
+            return 0.0  # w constant: a straight line
+        roots = _quadratic_roots(a, b, c)
+        if any(abs(z.imag) == 0 and 0 <= z.real <= 1 for z in roots):
+            return math.inf
+        if len(roots) == 2 and abs(roots[0] - roots[1]) <= 1e-6 * max(1.0, abs(roots[0])):
+            return self._energy_quadrature(accuracy, max_panels)
+        n0, n1, n2 = (float(q) for q in self._coef.N)
+        N = [n0, 2 * (n1 - n0), n0 - 2 * n1 + n2]  # power form of N (ascending)
+        lead = abs(a) ** 2 if len(roots) == 2 else abs(b) ** 2  # leading coefficient of sigma
+        E, bound = _rational_energy(N, lead, roots, float)
+        # rounding of the roots themselves: E ~ |Im z|^-3 near a cusp, so a relative error 3 δz/|Im z|
+        cond = sum(3 * 2.0**-50 * max(1.0, abs(z)) / abs(z.imag) for z in roots) * abs(E)
+        if bound + cond <= accuracy * abs(E):
+            return E
+        import mpmath
 
-        def f(tq):
-            return 4 * _bernstein_eval(self._coef.N, tq) ** 2 / self.speed(tq) ** 3
+        digits = 20 + int(max(0.0, math.log10(max(bound + cond, 1e-300) / max(abs(E), 1e-300))))
+        with mpmath.workdps(digits + 15):  # the same sum from the exact preimage, with digits to spare
+            mw = [mpmath.mpc(z.real, z.imag) for z in self.w]
+            ma, mb, mc = mw[0] - 2 * mw[1] + mw[2], 2 * (mw[1] - mw[0]), mw[0]
+            mroots = _quadratic_roots(ma, mb, mc, mp=True) if ma != 0 else [-mc / mb]
+            E_mp, _ = _rational_energy(_power_N_exact(self.w), abs(ma if ma != 0 else mb) ** 2, mroots, mpmath.mpf)
+            return float(E_mp)
+
+    def _energy_quadrature(self, accuracy: float, max_panels: int) -> float:
+        """The energy by composite 16-point Gauss-Legendre on ``2^k`` panels, doubled until two estimates agree
+        to ``accuracy`` (for a double root of ``w``, where the partial fractions merge)."""
+        x, wq = np.polynomial.legendre.leggauss(16)
 
         def estimate(panels):
             edges = np.linspace(0.0, 1.0, panels + 1)
             h = np.diff(edges)[:, None]
             tq = (0.5 * (edges[:-1, None] + edges[1:, None]) + 0.5 * h * x).ravel()
-            return float(np.sum((0.5 * h * wq).ravel() * f(tq)))
+            f = 4 * _bernstein_eval(self._coef.N, tq) ** 2 / self.speed(tq) ** 3
+            return float(np.sum((0.5 * h * wq).ravel() * f))
 
         panels, prev = 2, estimate(1)
         while panels <= max_panels:
@@ -415,31 +528,15 @@ class PHQuintic:
             if abs(cur - prev) <= accuracy * abs(cur):
                 return cur
             panels, prev = 2 * panels, cur
-        # Graded panels: geometric toward the point of [0, 1] nearest each root of w (width ~ its distance).
+        raise ConvergenceError(f"bending energy did not reach relative accuracy {accuracy:g} on {max_panels} panels "
+                               f"(estimates {prev:.6g})")
+
+    def cusp_distance(self) -> float:
+        """Distance from the roots of ``w`` (where the hodograph vanishes) to the parameter segment [0, 1]: 0 for a
+        cusp, small for a near-cusp (``inf`` for a straight line)."""
         w0, w1, w2 = self.w
-        edges = {0.0, 1.0}
-        for z in np.roots([w0 - 2 * w1 + w2, 2 * (w1 - w0), w0]):
-            c = min(max(z.real, 0.0), 1.0)
-            dist = max(abs(z - c), 1e-300)
-            if dist < 0.1:
-                k = dist * 2.0 ** np.arange(0, 60)
-                edges.update(float(e) for e in np.concatenate([c - k, c + k, [c]]) if 0 < e < 1)
-        edges = np.array(sorted(edges))
-
-        def graded(e):
-            h = np.diff(e)[:, None]
-            tq = (0.5 * (e[:-1, None] + e[1:, None]) + 0.5 * h * x).ravel()
-            return float(np.sum((0.5 * h * wq).ravel() * f(tq)))
-
-        prev = graded(edges)
-        for _ in range(6):
-            edges = np.sort(np.concatenate([edges, 0.5 * (edges[1:] + edges[:-1])]))
-            cur = graded(edges)
-            if abs(cur - prev) <= accuracy * abs(cur):
-                return cur
-            prev = cur
-        raise ConvergenceError(f"bending energy did not reach relative accuracy {accuracy:g} (estimates {prev:.6g}): "
-                               "the curve nearly has a cusp (w(t) close to 0)")
+        roots = _quadratic_roots(w0 - 2 * w1 + w2, 2 * (w1 - w0), w0)
+        return min((abs(z - min(max(z.real, 0.0), 1.0)) for z in roots), default=math.inf)
 
     def offset(self, d: float) -> PHOffset:
         r"""The offset at signed distance ``d`` (positive to the left): an exact rational curve of degree 9.
@@ -463,7 +560,7 @@ class PHQuintic:
 
     @classmethod
     def hermite_all(cls, p0: Sequence[float], p1: Sequence[float], d0: Sequence[float],
-                    d1: Sequence[float], *, energy_accuracy: float = 1e-12) -> list:
+                    d1: Sequence[float], *, energy_accuracy: float = 1e-12, cusp_tol: float = 1e-6) -> list:
         r"""The four PH quintics with :math:`r(0) = p_0, r(1) = p_1, r'(0) = d_0, r'(1) = d_1`.
 
         From :math:`w_0^2 = d_0`, :math:`w_2^2 = d_1` and :math:`\int_0^1 w^2 = p_1 - p_0`, a quadratic in
@@ -474,11 +571,20 @@ class PHQuintic:
         with :math:`w_0 = \sqrt{d_0}` (the overall sign of ``w`` does not matter) and :math:`w_2 = \pm\sqrt{d_1}`:
         four solutions (Farouki and Neff 1995).
 
+        Parameters
+        ----------
+        energy_accuracy : float
+            Relative accuracy of the bending energies (:meth:`bending_energy`, in closed form).
+        cusp_tol : float
+            A candidate whose preimage has a root within ``cusp_tol`` of the parameter segment [0, 1]
+            (:meth:`cusp_distance`; its hodograph nearly vanishes there) is flagged ``near_cusp`` and gets
+            energy ``inf``.
+
         Returns
         -------
         list of HermiteSolution
             In the order (w2 sign, w1 sign) = (+, +), (+, -), (-, +), (-, -); each with its curve, absolute rotation
-            index and bending energy (to relative ``energy_accuracy``, see :meth:`bending_energy`).
+            index, bending energy and near-cusp flag.  Never raises on regular data (non-zero d0, d1).
 
         Raises
         ------
@@ -499,9 +605,11 @@ class PHQuintic:
             for s1 in (1, -1):
                 w1 = (-b + s1 * disc) / (2 * a)
                 q = cls((P0.real, P0.imag), (w0, w1, w2))
+                cusp = q.cusp_distance() <= cusp_tol
                 out.append(HermiteSolution(curve=q, signs=(s2, s1),
                                            rotation_index=q.absolute_rotation_index,
-                                           energy=q.bending_energy(energy_accuracy)))
+                                           energy=math.inf if cusp else q.bending_energy(energy_accuracy),
+                                           near_cusp=cusp))
         return out
 
     @classmethod
@@ -513,7 +621,7 @@ class PHQuintic:
 
         This is Farouki and Neff's criterion for the "good" interpolant: the other three have loops or extra
         turning and a much larger energy; on well-behaved data the chosen one is close to the ordinary cubic
-        Hermite interpolant.
+        Hermite interpolant.  Candidates flagged ``near_cusp`` are passed over while a regular one exists.
         """
         return _choose(cls.hermite_all(p0, p1, d0, d1), rtol).curve
 
@@ -521,15 +629,18 @@ class PHQuintic:
 @dataclass(frozen=True)
 class HermiteSolution:
     """One of the four Hermite PH quintics: ``curve``, its ``signs`` (w2 sign, w1 sign), ``rotation_index``
-    (absolute rotation index) and bending ``energy``."""
+    (absolute rotation index), bending ``energy`` (``inf`` when ``near_cusp``) and ``near_cusp`` (a root of the
+    preimage within ``cusp_tol`` of [0, 1])."""
 
     curve: PHQuintic
     signs: tuple
     rotation_index: float
     energy: float
+    near_cusp: bool = False
 
 
 def _choose(sols: list, rtol: float) -> HermiteSolution:
+    sols = [s for s in sols if not s.near_cusp] or sols
     best = min(s.rotation_index for s in sols)
     tied = [s for s in sols if s.rotation_index <= best + rtol * max(1.0, best)]
     return min(tied, key=lambda s: s.energy)
