@@ -632,7 +632,7 @@ def test_hermite_never_raises_on_random_data_and_matches_farouki_neff():
         best = next(s for s in sols if s.curve == chosen)
         assert not best.near_cusp
         assert best.rotation_index <= min(s.rotation_index for s in sols if not s.near_cusp) + 1e-9
-X
+    assert worst <= 1e-10  # scipy's quad at epsrel 1e-12 against the closed form: measured 5.0e-12
 
 
 def test_hermite_issue_example_and_a_near_cusp_candidate():
