@@ -18,6 +18,17 @@ A Spiro control point is ``(x, y, type)``; the types map onto symspiral's point 
 
 As in libspiro, the contour is open when the list starts with ``{`` and ends with ``}``, and closed
 otherwise.  Nothing in a list is evaluated: type letters are compared with the table above.
+
+:func:`from_spiro` without a ``kind`` gives libspiro's curve (its ``run_spiro``, spiro.c): every curved
+span a clothoid (Spiro's Euler spiral: two curvature coefficients a segment between two ``c`` points);
+end tangents free, and the spans libspiro gives a single coefficient constant curvature — those from
+``{`` or a corner ``v`` to a ``c`` and from a ``c`` to a ``v`` or ``}`` (so κ_0 = κ_1 and
+κ_{n−1} = κ_n on an open list); the spans libspiro gives none straight — between two of ``{ v }``.
+Two kinds of span stay G2 clothoids where libspiro's differ: those touching an ``o`` point, which
+libspiro makes cubic-curvature spirals continuous to the fourth derivative, and those from a ``c`` to a
+``[`` or from a ``]`` to a ``c``, which libspiro also makes cubic-curvature (symspiral's families have two
+shape values a span, not four).  With an explicit ``kind`` (``"auto"``, ``"clothoid"``, …) the list's
+point types alone are used, with :func:`symspiral.interpolate`'s own defaults (the cubic's end tangents).
 """
 
 from __future__ import annotations
@@ -123,17 +134,55 @@ def spiro_arguments(control_points: Sequence) -> tuple:
     return np.asarray(xy, float), options
 
 
+def _libspiro_options(pts: np.ndarray, opts: dict, letters: str) -> dict:
+    """libspiro's span conditions for a list (the module docstring): straight spans between two of
+    ``{ v }``, free end tangents, and κ_a = κ_b on the spans from ``{``/``v`` to ``c`` and from ``c``
+    to ``v``/``}`` (libspiro's one-coefficient segments, spiro.c ``compute_jinc``)."""
+    from .core.problem import build_problem
+
+    N = len(letters)
+    n = N if opts["closed"] else N - 1
+    ends = set("{v}")
+    lines = sorted(set(opts["lines"]) | {i for i in range(n) if letters[i] in ends and letters[(i + 1) % N] in ends})
+    out = {**opts, "lines": lines, "kind": "clothoid", "end_tangents": "free"}  # the sides of corners too
+    arcs = [i for i in range(n) if i not in lines and
+            ((letters[i] in ends and letters[(i + 1) % N] == "c") or
+             (letters[i] == "c" and letters[(i + 1) % N] in ends))]
+    if not arcs:
+        return out
+    # the spans' knots in the solved layout (straight joins may split a span into two segments)
+    prob = build_problem(pts, **out)
+    lay = prob.layout
+    free = np.zeros(lay.n + 1, bool)
+    free[list(lay.free_points)] = True
+    q = np.flatnonzero(~free)  # knot point of each data point
+    q = np.r_[q, lay.n] if opts["closed"] and len(q) == N else q
+    ia, ib = lay.span_radii()
+    names = lay.names
+    cons = []
+    for i in arcs:
+        if q[i + 1] - q[i] != 1:
+            continue  # a split span (next to a straight one) keeps its segments' own conditions
+        j = int(q[i])
+        cons.append(f"{names[ia[j]]} - {names[ib[j]]}")
+    out["constraints"] = cons
+    return out
+
+
 def from_spiro(control_points: Sequence, **options):
-    """The spline through a Spiro point list: :func:`symspiral.interpolate` with the list's closed
-    flag, point types and straight segments (see the module's table).
+    """The spline through a Spiro point list: libspiro's curve by default, or, with an explicit
+    ``kind``, :func:`symspiral.interpolate` with the list's closed flag, point types and straight
+    segments (see the module's docstring for the difference).
 
     Parameters
     ----------
     control_points : sequence of (x, y, type)
         Spiro control points; type letters ``v c o [ ] { } z``.
     **options
-        Further options of :func:`symspiral.interpolate` (``kind`` defaults to ``"auto"``, which puts
-        clothoid spans — Spiro's own Euler spirals — next to straight segments and at inflections).
+        Further options of :func:`symspiral.interpolate`.  Without ``kind``: clothoid spans and
+        libspiro's end and corner conditions (then ``end_tangents`` and ``constraints`` are set from
+        the list and may not be passed).  ``kind="auto"`` (log spirals where the data do not inflect)
+        or any other kind: the point types only, with ``interpolate``'s defaults.
 
     Returns
     -------
@@ -152,4 +201,17 @@ def from_spiro(control_points: Sequence, **options):
     clash = sorted(set(opts) & set(options))
     if clash:
         raise InputError(f"from_spiro takes {', '.join(clash)} from the point list; do not pass it too")
+    if "kind" not in options:
+        letters = "".join("c" if t == "o" else t for t in _letters(control_points, len(pts), opts["closed"]))
+        opts = _libspiro_options(pts, opts, letters)
+        clash = sorted(set(opts) & set(options))
+        if clash:
+            raise InputError(f"from_spiro with libspiro's semantics sets {', '.join(clash)} from the point list; "
+                             f"pass kind='clothoid' (or 'auto') to give it yourself")
     return interpolate(pts, **opts, **options)
+
+
+def _letters(control_points, N: int, closed: bool) -> str:
+    """The type letters of the points :func:`spiro_arguments` kept (no ``z``, no repeated closing point)."""
+    ty = [cp[2] for cp in control_points if cp[2] != "z"]
+    return "".join(ty[:N])

@@ -53,7 +53,7 @@ def test_call_test_paths_converge_through_the_points(k, kind):
 def test_path3_what_symspiral_does():
     """path3 (libspiro: 'will not pass, on purpose'): both kinds converge to curves through the six
     points that turn the same way; the clothoid kind needs many more damped Newton steps."""
-    a = ss.from_spiro(PATHS[3])
+    a = ss.from_spiro(PATHS[3], kind="auto")
     c = ss.from_spiro(PATHS[3], kind="clothoid")
     assert a.converged and c.converged
     assert abs((a.theta[-1] - a.theta[0]) - (c.theta[-1] - c.theta[0])) <= 1e-9
@@ -225,3 +225,77 @@ def test_large_closed_contour_no_spurious_loop_warning():
         segs = spiro.run(spiro.points(P, "c" * n), n)
         L = spiro.sample(segs, 2)[3]
         assert np.allclose(L, sp.ds, rtol=1e-9, atol=0)
+
+
+# ----------------------------------------------------------------------------- the default is libspiro's curve
+def _size(cps):
+    return float(np.ptp(_xy(cps), axis=0).max())
+
+
+def _default_vs_libspiro(spiro, cps, num=256):
+    """Largest distance, over the contour's size, from the default from_spiro curve to libspiro's (its
+    segments evaluated from their curvature coefficients), and the difference of the span lengths."""
+    segs, xy, kap, L = _lib_curve(spiro, cps, num)
+    sp = ss.from_spiro(cps)
+    assert sp.n_spans == len(L)
+    # positions at equal fractions of each span's arclength: libspiro's samples are uniform in arclength too
+    ours = np.stack([sp.position(sp.s[i] + sp.ds[i] * np.arange(num + 1) / num * (1 - 1e-15))
+                     for i in range(sp.n_spans)])
+    return np.abs(ours - xy).max() / _size(cps), np.abs(sp.ds - L).max() / _size(cps)
+
+
+def _contours():
+    rng = np.random.default_rng(24)
+    out = {}
+    for n in (10, 100):
+        a = 2 * np.pi * (np.arange(n) + rng.uniform(-0.3, 0.3, n)) / n
+        P = np.c_[300 * np.cos(a), 200 * np.sin(a) + 30 * np.cos(3 * a)]
+        out[f"closed{n}"] = [(x, y, "c") for x, y in P]
+        t = np.linspace(0, 3, n)
+        Q = np.c_[100 * t, 40 * np.sin(2 * t) + rng.normal(0, 1, n)]
+        out[f"open{n}"] = [(x, y, "{" if i == 0 else ("}" if i == n - 1 else "c")) for i, (x, y) in enumerate(Q)]
+    # corners: a closed list of 'v' and 'c' (straight v-v spans, arcs next to the corners), and an open one
+    out["corners_open"] = [(0, 0, "{"), (40, 30, "c"), (90, 35, "v"), (140, 0, "c"), (170, -20, "c"), (220, 10, "}")]
+    out["path0"] = PATHS[0]
+    out["path4"] = PATHS[4]
+    return out
+
+
+CONTOURS = _contours()
+
+
+@pytest.mark.parametrize("name", sorted(CONTOURS))
+def test_default_is_libspiros_curve(name):
+    """Without a kind, from_spiro is libspiro's run_spiro: clothoid spans, free end tangents, constant curvature
+    on the spans libspiro gives one coefficient ('{'/'v' to 'c', 'c' to 'v'/'}'), straight spans between two of
+    '{ v }'.  Agreement to 1e-9 of the contour's size (measured: 1e-14 and below, path4's circle 7e-11)."""
+    spiro = _libspiro()
+    if spiro is None:
+        pytest.skip("libspiro not loadable (install libspiro-dev)")
+    d, dl = _default_vs_libspiro(spiro, CONTOURS[name])
+    assert d <= 1e-9 and dl <= 1e-9
+
+
+def test_default_open_ends_have_constant_curvature():
+    cps = CONTOURS["open10"]
+    sp = ss.from_spiro(cps)
+    assert abs(sp.kappa[0] - sp.kappa[1]) <= 1e-12 * np.abs(sp.kappa).max()
+    assert abs(sp.kappa[-1] - sp.kappa[-2]) <= 1e-12 * np.abs(sp.kappa).max()
+    assert set(sp.families) == {"clothoid"}
+    old = ss.from_spiro(cps, kind="auto")  # the point types only, with interpolate's defaults, by name
+    assert abs(old.kappa[0] - old.kappa[1]) > 1e-6 * np.abs(old.kappa).max()
+
+
+def test_default_rejects_options_it_sets():
+    with pytest.raises(InputError, match="kind='clothoid'"):
+        ss.from_spiro(CONTOURS["open10"], end_tangents="cubic")
+
+
+@pytest.mark.parametrize("k", [1, 2, 5])
+def test_default_differs_where_libspiro_uses_cubic_curvature(k):
+    """Documented difference: spans touching 'o' (G4 in libspiro) and spans from 'c' to '[' or from ']' to 'c'
+    are cubic-curvature spirals in libspiro, G2 clothoids here; the default still converges through the points."""
+    sp = ss.from_spiro(PATHS[k])
+    assert sp.converged and set(sp.families) == {"clothoid"}
+    P = _xy(PATHS[k])
+    assert np.abs(_data_positions(sp)[: len(P)] - P).max() <= 1e-9 * np.abs(P).max()
