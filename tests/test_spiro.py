@@ -268,7 +268,7 @@ CONTOURS = _contours()
 def test_default_is_libspiros_curve(name):
     """Without a kind, from_spiro is libspiro's run_spiro: clothoid spans, free end tangents, constant curvature
     on the spans libspiro gives one coefficient ('{'/'v' to 'c', 'c' to 'v'/'}'), straight spans between two of
-    '{ v }'.  Agreement to 1e-9 of the contour's size (measured: 1e-14 and below, path4's circle 7e-11)."""
+    '{ v }'.  Agreement to 1e-9 of the contour's size (measured: 6e-14 and below; path4's circle 7e-11)."""
     spiro = _libspiro()
     if spiro is None:
         pytest.skip("libspiro not loadable (install libspiro-dev)")
