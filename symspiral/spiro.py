@@ -34,10 +34,12 @@ point types alone are used, with :func:`symspiral.interpolate`'s own defaults (t
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
 
+from .core.constraints import Equation
 from .errors import InputError
 
 __all__ = ["SPIRO_TYPES", "from_spiro", "spiro_arguments"]
@@ -144,29 +146,58 @@ def _libspiro_options(pts: np.ndarray, opts: dict, letters: str) -> dict:
     n = N if opts["closed"] else N - 1
     ends = set("{v}")
     lines = sorted(set(opts["lines"]) | {i for i in range(n) if letters[i] in ends and letters[(i + 1) % N] in ends})
-    out = {**opts, "lines": lines, "kind": "clothoid", "end_tangents": "free"}  # the sides of corners too
+    out = {**opts, "lines": lines, "kind": "clothoid"}
+    if not opts["closed"] or "v" in letters:
+        out["end_tangents"] = "free"  # open ends and the sides of corners (a closed G2 list has none)
     arcs = [i for i in range(n) if i not in lines and
             ((letters[i] in ends and letters[(i + 1) % N] == "c") or
              (letters[i] == "c" and letters[(i + 1) % N] in ends))]
     if not arcs:
         return out
-    # the spans' knots in the solved layout (straight joins may split a span into two segments)
+    if not lines and "v" not in letters:  # an open list of G2 points: single knots, span i has knots i, i + 1
+        out["constraints"] = [_EqualCurvature(i, i + 1, i) for i in arcs]
+        return out
+    # the spans' knots in the solved layout (double knots at corners; a straight join may split a span)
     prob = build_problem(pts, **out)
     lay = prob.layout
     free = np.zeros(lay.n + 1, bool)
     free[list(lay.free_points)] = True
     q = np.flatnonzero(~free)  # knot point of each data point
-    q = np.r_[q, lay.n] if opts["closed"] and len(q) == N else q
     ia, ib = lay.span_radii()
-    names = lay.names
     cons = []
     for i in arcs:
         if q[i + 1] - q[i] != 1:
             continue  # a split span (next to a straight one) keeps its segments' own conditions
         j = int(q[i])
-        cons.append(f"{names[ia[j]]} - {names[ib[j]]}")
+        cons.append(_EqualCurvature(int(ia[j]), int(ib[j]), i))
     out["constraints"] = cons
     return out
+
+
+@dataclass(frozen=True)
+class _EqualCurvature(Equation):
+    """κ at knot ``a`` equals κ at knot ``b`` (both ends of data span ``span``): libspiro's one-coefficient
+    segment.  One row of the built-in kind κ_b − κ_a (scaled by the span's chord in the solve frame, as the
+    seam's curvature row), so no symbols are made for the other unknowns."""
+
+    expr: str = ""
+    a: int = 0
+    b: int = 0
+    span: int = 0
+
+    def __init__(self, a: int, b: int, span: int):
+        object.__setattr__(self, "expr", f"kappa_{b} - kappa_{a}")
+        object.__setattr__(self, "a", a)
+        object.__setattr__(self, "b", b)
+        object.__setattr__(self, "span", span)
+
+    def rows(self, layout):
+        from .core.constraints import SEAM_CURVATURE, ConstraintRow
+
+        if layout.kind(self.a) != "kappa" or layout.kind(self.b) != "kappa":
+            raise InputError(f"span {self.span}: libspiro's constant-curvature span needs clothoid spans")
+        return [ConstraintRow(SEAM_CURVATURE, (self.a, self.b), (1.0,),
+                              f"constant curvature on span {self.span} (libspiro's one-coefficient segment)")]
 
 
 def from_spiro(control_points: Sequence, **options):

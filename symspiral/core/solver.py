@@ -473,11 +473,15 @@ _LENGTH_RATIO, _MAX_TURNING = 2.5, 2 * math.pi  # as symspiral.diagnostics (a te
 def _looping_spans(spline) -> int:
     """How many clothoid spans are longer than 2.5 chords or turn by more than 2π (bounds as in
     :func:`_warn_loops`: a clothoid span turns by at most Δs · max(|κ_a|, |κ_b|))."""
-    chord = np.hypot(*np.diff(spline.points, axis=0).T)
-    ia, ib = spline.layout.span_radii()
-    kap = np.abs(spline.kappa)
-    turn = spline.ds * np.maximum(kap[ia], kap[ib])
-    return int(np.count_nonzero((spline.ds > _LENGTH_RATIO * chord) | (turn > _MAX_TURNING)))
+    d = np.diff(spline.points, axis=0)
+    ds, kap = spline.ds, np.abs(spline.kappa)
+    if len(kap) == len(ds) + 1:  # single knots (the compiled clothoid solve's): span i has knots i, i + 1
+        ka, kb = kap[:-1], kap[1:]
+    else:
+        ia, ib = spline.layout.span_radii()
+        ka, kb = kap[ia], kap[ib]
+    bad = (ds * ds > _LENGTH_RATIO**2 * np.einsum("ij,ij->i", d, d)) | (ds * np.maximum(ka, kb) > _MAX_TURNING)
+    return int(np.count_nonzero(bad))
 
 
 def _warn_loops(spline) -> None:
