@@ -189,7 +189,7 @@ def clothoid_g1_start(u: np.ndarray, p: np.ndarray, lay, families, lines=()) -> 
     turning over a span differs from the minimal clothoid's by whole turns (the cubic loops there),
     the tangent angles from that span on move by those turns, so the start has the fit's turning.  On
     a closed contour the winding is kept: a span whose shift would change it keeps its values.
-    ``p`` is in the solve frame, as ``u``; straight spans (``lines``) keep their values.
+    ``p`` is in the solve frame, as ``u``; straight spans (``lines``) and their knots keep their values.
     """
     from ..numeric.g1_clothoid import g1_clothoid
 
@@ -225,6 +225,12 @@ def clothoid_g1_start(u: np.ndarray, p: np.ndarray, lay, families, lines=()) -> 
     np.add.at(kap, ib[idx], k1)
     np.add.at(cnt, ia[idx], 1.0)
     np.add.at(cnt, ib[idx], 1.0)
-    j = np.flatnonzero((cnt > 0) & lay.is_kappa)
+    keep = np.zeros(lay.K + 1, bool)  # a knot of a straight span keeps its κ = 0 (the seam: both of its knots)
+    if len(lines):
+        li = np.asarray(list(lines), int)
+        keep[ia[li]] = keep[ib[li]] = True
+        if lay.closed and (keep[0] or keep[-1]):
+            keep[0] = keep[-1] = True
+    j = np.flatnonzero((cnt > 0) & lay.is_kappa & ~keep)
     u[j] = kap[j] / cnt[j]
     return u
