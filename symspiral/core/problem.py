@@ -26,7 +26,8 @@ from symspiral.core.constraints import Curvature, EqualLength, Layout, Merge, Ra
 from ..errors import InputError
 from ..families import curvature_mask, get_family
 from ..numeric.cubic import cubic_interpolant
-from .start import clothoid_g1_start, cubic_start, circle_end_tangents, end_sides_ok, end_tangent_side_check, two_point_start
+from .start import (circle_end_tangents, clothoid_g1_start, cubic_start, end_sides_ok, end_tangent_side_check,
+                    two_point_start)
 from .system import Block, System, _units
 
 __all__ = ["Frame", "Problem", "build_problem", "check_points", "turning_direction", "span_families",
