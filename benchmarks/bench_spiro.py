@@ -6,8 +6,8 @@ the largest curvature jump at G2 points and the largest distance between the cur
 Part 2: closed contours of 10, 100 and 10,000 G2 points (a jittered superellipse): time per span.
 Part 3: where a closed solve spends its time (cProfile).
 
-symspiral runs ``from_spiro`` with ``kind="auto"`` and ``kind="clothoid"`` (the default, libspiro's conditions, is tested in tests/test_spiro.py); libspiro runs
-``run_spiro`` + ``free_spiro`` through ctypes (the binding in ``suite.py``).  Geometry: libspiro's
+symspiral runs ``from_spiro`` with ``kind="auto"`` and ``kind="clothoid"`` (its default, libspiro's
+conditions, is compared in tests/test_spiro.py); libspiro runs ``run_spiro`` + ``free_spiro`` through ctypes (the binding in ``suite.py``).  Geometry: libspiro's
 segments are evaluated exactly from their ``spiro_seg`` fields (``_Spiro.sample``); its
 ``spiro_to_bpath`` Béziers are compared with that too.  CPU time (``time.process_time``), medians of
 repetitions interleaved across the compared solvers.  Writes ``benchmarks/results/spiro.md`` (or ``--out``).
