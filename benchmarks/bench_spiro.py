@@ -10,7 +10,8 @@ symspiral runs ``from_spiro`` with ``kind="auto"`` and ``kind="clothoid"`` (its 
 conditions, is compared in tests/test_spiro.py); libspiro runs ``run_spiro`` + ``free_spiro`` through
 ctypes (the binding in ``suite.py``).  Geometry: libspiro's segments are evaluated exactly from their
 ``spiro_seg`` fields (``_Spiro.sample``); its ``spiro_to_bpath`` Béziers are compared with that too.
-CPU time (``time.process_time``), medians of repetitions interleaved across the compared solvers.  Writes ``benchmarks/results/spiro.md`` (or ``--out``).
+CPU time (``time.process_time``), medians of repetitions interleaved across the compared solvers.
+Writes ``benchmarks/results/spiro.md`` (or ``--out``).
 
     python benchmarks/bench_spiro.py [--quick] [--out FILE]
 """
