@@ -275,14 +275,13 @@ def _rational_energy(N, lead, roots, real) -> tuple:
     n0, n1, n2 = N
     P = [4 * n0 * n0, 8 * n0 * n1, 4 * (n1 * n1 + 2 * n0 * n2), 8 * n1 * n2, 4 * n2 * n2]
 
-    def pval(t, k):  # k-th derivative of P at t
-        out, fact = 0, 1
+    def pval(t, k):  # k-th derivative of P at t (Horner on the differentiated coefficients)
         coefs = P
         for _ in range(k):
             coefs = [j * coefs[j] for j in range(1, len(coefs))]
+        out = 0
         for q in reversed(coefs):
             out = out * t + q
-        del fact
         return out
 
     total, mag = 0, 0

@@ -117,7 +117,7 @@ def g1_clothoid(p0, theta0, p1, theta1, *, tol: float = 1e-14, max_iter: int = 6
             if not len(act):
                 break
             a, dd, ff = A[act], d[act], f0[act]
-            y, dy_, _x = _g(a, dd, ff)
+            y, dy_, _ = _g(a, dd, ff)
             same = np.sign(y) == g_lo[act]
             l, h = np.where(same, a, lo[act]), np.where(same, hi[act], a)  # keep g(lo)·g(hi) <= 0
             an = a - y / dy_
