@@ -265,7 +265,9 @@ def test_a_hopeless_newton_ends_early_and_says_why():
     lam = np.linspace(0, 30, 10)
     p = np.c_[np.cos(lam), np.sin(lam)] * np.exp(0.1 * lam)[:, None]
     with pytest.raises(ss.ConvergenceError) as err:
-        ss.interpolate(p, maxiter=200)
+        # kind="logspiral": with "auto" the clothoid fallback, started from minimal G1 clothoids, now
+        # converges to a spline that turns the other way and loops (with a LoopWarning)
+        ss.interpolate(p, maxiter=200, kind="logspiral")
     msg = str(err.value)
     assert any(w in msg for w in ("stalls", "collapses", "looping")), msg
     assert err.value.result.iterations < 200
