@@ -15,15 +15,13 @@ longer has the recorded hash is not loaded (the kernel is rebuilt instead).
 from __future__ import annotations
 
 import functools
-import hashlib
 import json
 import os
-import platform
 import stat
 import sys
 from pathlib import Path
 
-from ..numeric.cbuild import (CFLAGS, GENERATOR_VERSION, _compiler_id, _ident, _private_to_user, cache_folder,
+from ..numeric.cbuild import (sha256, CFLAGS, GENERATOR_VERSION, _compiler_id, _ident, _private_to_user, cache_folder,
                               find_compiler, trusted_library)
 
 __all__ = ["fingerprint", "lookup", "record", "file_sha256", "package_declared"]
@@ -36,13 +34,15 @@ _SOURCES = ("families", "symbolic", "codegen", "special", "numeric/special.py", 
 @functools.lru_cache(maxsize=1)
 def fingerprint() -> str:
     """SHA-256 over the package's declaring and generating sources, the compiler and the flags."""
-    h = hashlib.sha256()
+    h = sha256()
     for rel in _SOURCES:
         p = _PACKAGE / rel
         files = sorted(p.glob("*.py")) if p.is_dir() else [p] if p.exists() else []
         for f in files:
             h.update(f.name.encode())
             h.update(f.read_bytes())
+    import platform
+
     cc = find_compiler() or ""
     for part in (_compiler_id(cc) if cc else "", " ".join(CFLAGS), platform.machine(), sys.platform, GENERATOR_VERSION):
         h.update(b"\0" + part.encode())
@@ -50,7 +50,7 @@ def fingerprint() -> str:
 
 
 def file_sha256(path) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    return sha256(Path(path).read_bytes()).hexdigest()
 
 
 def _manifest_path(name: str) -> Path:

@@ -31,21 +31,17 @@ continues in the general Newton (which has Levenberg–Marquardt steps).
 from __future__ import annotations
 
 import functools
-import hashlib
 import importlib.machinery
 import importlib.util
 import os
-import subprocess
 import sys
-import sysconfig
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
 
-from ..numeric.cbuild import CompilerNotFound, _compiler_id, _digest, _record, cache_folder, find_compiler, \
+from ..numeric.cbuild import sha256, CompilerNotFound, _compiler_id, _digest, _record, cache_folder, find_compiler, \
     trusted_library
 
 __all__ = [
@@ -57,7 +53,11 @@ __all__ = [
     "compiled_covers",
     "compiled_solve",
     "compiled_solve_many",
+    "curvature_knots",
+    "declaration_fingerprint",
     "generate_kernels",
+    "NotCompilable",
+    "span_turning",
     "write_kernels",
 ]
 
@@ -87,50 +87,93 @@ _END = {"cubic": 0, "given": 1, "free": 2}
 
 
 # ----------------------------------------------------------------------------- generation (sympy)
-def generate_kernels(family: str = "logspiral") -> str:
+class NotCompilable(ValueError):
+    """A family the compiled whole solve cannot take (the message says why): the general path solves it."""
+
+
+_CONSTRAINT_KERNELS = (("ws_c_tangent", "tangent"), ("ws_c_radius", "radius"), ("ws_c_curvature", "curvature"),
+                       ("ws_c_merge", "merge"), ("ws_c_seam_tangent", "seam_tangent"),
+                       ("ws_c_seam_radius", "seam_radius"), ("ws_c_seam_curvature", "seam_curvature"))
+
+
+def _grid_function(args, flat, name: str) -> str:
+    """One static grid function of :func:`~symspiral.codegen.c_backend.generate_c`, without its prelude."""
+    from .c_backend import c_prelude, generate_c
+
+    code = generate_c(args, flat, name=name).code.replace(c_prelude(), "", 1)
+    cut = code.index(f"void {name}_packed(")
+    return code[:cut].replace(f"void {name}(", f"static void {name}(", 1)
+
+
+def _table(name: str, values) -> str:
+    return f"static const double {name}[{len(values)}] = {{" + ", ".join(repr(float(v)) for v in values) + "};\n"
+
+
+def generate_kernels(family="logspiral") -> str:
     """C source of the static kernels the engine calls, generated from the derived expressions.
 
     ``ws_span``: the family's span residuals (3) and Jacobian (3×5) of
-    :func:`symspiral.symbolic.derive`; ``ws_c_tangent``, ``ws_c_radius``, ``ws_c_curvature``,
-    ``ws_c_merge``, ``ws_c_seam_tangent``, ``ws_c_seam_radius``, ``ws_c_seam_curvature``: value and
-    gradient of the constraint
-    kinds of :mod:`symspiral.core.constraints`;
-    ``WS_GL_X``/``WS_GL_W``: numpy's 10-point Gauss–Legendre rule of :mod:`symspiral.numeric.cubic`.
+    :func:`symspiral.symbolic.derive` — generated from the closed-form chord, or, for a family whose
+    chord is a quadrature, the held Gauss–Legendre span kernel (``whole_solve_quadrature.h``) over
+    the generated node functions ``ws_node`` (the integrand L (cos θ, sin θ) and its derivatives
+    with respect to (a, b, L), and θ), ``ws_node_g`` and ``ws_end`` (θ(1) and its derivatives);
+    ``ws_heading``: θ(t) − θ_a (the loop check's turning);
+    ``ws_c_tangent``, ``ws_c_radius``, ``ws_c_curvature``, ``ws_c_merge``, ``ws_c_seam_tangent``,
+    ``ws_c_seam_radius``, ``ws_c_seam_curvature``: value and gradient of the constraint kinds of
+    :mod:`symspiral.symbolic.constraint_kinds`; ``WS_GL_X``/``WS_GL_W``: numpy's 10-point
+    Gauss–Legendre rule of :mod:`symspiral.numeric.cubic`.  The special-function prelude is included
+    (``whole_solve_prelude.h``), not repeated.
+
+    Raises
+    ------
+    NotCompilable
+        The family's heading is not in closed form (a quadrature heading): the general path solves it.
     """
     import sympy as sp
 
-    from ..core import constraints as C
     from ..families import get_family
     from ..symbolic import derive
+    from ..symbolic.constraint_kinds import expression
+    from ._ws_source import PRELUDE_INCLUDE, QUADRATURE_INCLUDE
     from .bundle import flatten_outputs
-    from .c_backend import c_prelude, generate_c
+    from .c_backend import generate_scalar_functions
     from .kernels import span_outputs
 
     fam = get_family(family)
     d = derive(fam)
-    if d.method != "closed":
-        raise ValueError(f"family {fam.key!r} has no closed-form chord: the whole-solve engine needs one")
-    args, outputs = span_outputs(d)
-    flat, _ = flatten_outputs(outputs)
-    parts = [("ws_span", args, flat)]
-    for name, kind in (("ws_c_tangent", C.TANGENT), ("ws_c_radius", C.RADIUS), ("ws_c_curvature", C.CURVATURE),
-                       ("ws_c_merge", C.MERGE), ("ws_c_seam_tangent", C.SEAM_TANGENT),
-                       ("ws_c_seam_radius", C.SEAM_RADIUS), ("ws_c_seam_curvature", C.SEAM_CURVATURE)):
-        grad = sp.Matrix([sp.diff(kind.expr, v) for v in kind.unknowns])
-        f, _ = flatten_outputs({"value": kind.expr, "grad": grad})
-        parts.append((name, kind.unknowns + kind.params, f))
-    prelude = c_prelude()
-    out = [f"/* Kernels of the whole solve, family '{fam.key}': generated by "
-           "symspiral.codegen.whole_solve.write_kernels. Do not edit. */\n", prelude]
-    for name, a, f in parts:
-        code = generate_c(a, f, name=name).code
-        code = code.replace(prelude, "", 1)
-        cut = code.index(f"void {name}_packed(")
-        code = code[:cut].replace(f"void {name}(", f"static void {name}(", 1)
-        out.append(code)
+    S = d.symbols
+    t, a, b, L = S["t"], S["a"], S["b"], S["L"]
+    heading = d.heading
+    if heading.has(sp.Integral) or not heading.free_symbols <= {t, a, b, L}:
+        raise NotCompilable(f"family {fam.key!r}: its heading has no closed form (the general path integrates it)")
+    scalar = [("ws_heading", (t, a, b, L), flatten_outputs({"h": heading})[0])]
+    grid = []
+    if d.method == "closed":
+        args, outputs = span_outputs(d)
+        grid.append(("ws_span", args, flatten_outputs(outputs)[0]))
+    else:
+        abL = sp.Matrix([a, b, L])
+        g = d.integrand
+        phi1 = heading.subs(t, 1)
+        node, _ = flatten_outputs({"g": g, "dg": g.jacobian(abL), "h": heading})
+        end, _ = flatten_outputs({"phi": phi1, "dphi": sp.Matrix([phi1]).jacobian(abL).T})
+        scalar += [("ws_node", (t, a, b, L), node), ("ws_node_g", (t, a, b, L), flatten_outputs({"g": g})[0]),
+                   ("ws_end", (a, b, L), end)]
+    for name, kind in _CONSTRAINT_KERNELS:
+        expr, unknowns, params = expression(kind)
+        f, _ = flatten_outputs({"value": expr, "grad": sp.Matrix([sp.diff(expr, v) for v in unknowns])})
+        grid.append((name, unknowns + params, f))
+    out = [f"/* Kernels of the whole solve, family '{fam.key}' ({d.method} chord): generated by "
+           "symspiral.codegen.whole_solve.generate_kernels. Do not edit. */\n", PRELUDE_INCLUDE,
+           generate_scalar_functions(scalar), "\n"]
+    out += [_grid_function(a_, f, name) for name, a_, f in grid]
     x, w = np.polynomial.legendre.leggauss(10)
-    out.append("static const double WS_GL_X[10] = {" + ", ".join(repr(float(v)) for v in x) + "};\n")
-    out.append("static const double WS_GL_W[10] = {" + ", ".join(repr(float(v)) for v in w) + "};\n")
+    out += [_table("WS_GL_X", x), _table("WS_GL_W", w)]
+    if d.method != "closed":
+        for n in (16, 8):
+            x, w = np.polynomial.legendre.leggauss(n)
+            out += [_table(f"WS_Q{n}_X", 0.5 * (x + 1.0)), _table(f"WS_Q{n}_W", 0.5 * w)]
+        out.append(QUADRATURE_INCLUDE)
     return "".join(out)
 
 
@@ -138,28 +181,123 @@ def kernels_path(family: str = "logspiral") -> Path:
     return _HERE / f"whole_solve_kernels_{family}.c"
 
 
+def prelude_path() -> Path:
+    """The held special-function prelude the held kernels include."""
+    from ._ws_source import PRELUDE
+
+    return PRELUDE
+
+
+def generate_prelude() -> str:
+    """The text of ``whole_solve_prelude.h``: the special functions' C (:func:`~symspiral.codegen.c_backend.c_prelude`)."""
+    from .c_backend import c_prelude
+
+    return "/* The special functions of the whole solve's kernels: generated by symspiral.codegen.whole_solve." \
+           "write_kernels from symspiral.special. Do not edit. */\n" + c_prelude() + "\n"
+
+
 def write_kernels(family: str = "logspiral") -> Path:
-    """Generate the kernels of ``family`` and write them where the engine's build reads them."""
+    """Generate the kernels of the built-in ``family`` (and the shared prelude) and write them where
+    the engine's build reads them."""
     path = kernels_path(family)
     path.write_text(generate_kernels(family))
+    prelude_path().write_text(generate_prelude())
     return path
 
 
-# ----------------------------------------------------------------------------- building (no sympy)
-def module_source(family: str = "logspiral") -> str:
-    """The extension module's C source: Python.h, the held kernels, the engine (with the band LU)."""
-    if family not in FAMILIES:
-        raise ValueError(f"no compiled whole solve for family {family!r} (have: {', '.join(FAMILIES)})")
-    from ._ws_source import module_source as assemble
+# ----------------------------------------------------------------------------- the declaration's fingerprint
+def _value_fingerprint(v, depth: int) -> str:
+    import types
 
-    return assemble(family)
+    if v is None or isinstance(v, (bool, int, float, complex, str, bytes)):
+        return repr(v)
+    if isinstance(v, (tuple, list, frozenset)):
+        return type(v).__name__ + "(" + ",".join(_value_fingerprint(x, depth) for x in v) + ")"
+    if isinstance(v, types.ModuleType):
+        return "module " + v.__name__
+    if isinstance(v, types.FunctionType):
+        return _function_fingerprint(v, depth + 1) if depth < 4 else f"function {v.__module__}.{v.__qualname__}"
+    if isinstance(v, type) or callable(v):
+        return f"{type(v).__name__} {getattr(v, '__module__', '')}.{getattr(v, '__qualname__', repr(v))}"
+    r = repr(v)
+    return r if " at 0x" not in r else type(v).__name__
+
+
+def _code_fingerprint(code, depth: int) -> list:
+    import types
+
+    parts = [code.co_code.hex(), repr(code.co_names), repr(code.co_varnames), repr(code.co_freevars)]
+    for c in code.co_consts:
+        parts.append("(" + "|".join(_code_fingerprint(c, depth)) + ")" if isinstance(c, types.CodeType)
+                     else _value_fingerprint(c, depth))
+    return parts
+
+
+def _function_fingerprint(fn, depth: int = 0) -> str:
+    """Bytecode, constants, the numbers and functions it reads from globals and closures."""
+    import builtins
+
+    code = fn.__code__
+    parts = _code_fingerprint(code, depth)
+    g = getattr(fn, "__globals__", {})
+    for name in code.co_names:
+        if name in g:
+            parts.append(name + "=" + _value_fingerprint(g[name], depth))
+        elif hasattr(builtins, name):
+            parts.append(name + "=builtin")
+    for cell in fn.__closure__ or ():
+        try:
+            parts.append(_value_fingerprint(cell.cell_contents, depth))
+        except ValueError:  # an empty cell
+            parts.append("empty")
+    parts.append(_value_fingerprint(fn.__defaults__, depth))
+    return "\0".join(parts)
+
+
+def declaration_fingerprint(fam) -> str | None:
+    """SHA-256 of a family's declaration, computed without sympy: its key, end values, options and
+    each declared function's bytecode with the values it reads (globals, closures, defaults), under
+    this Python's version (whose bytecode it is).  None when a declared form is not a plain Python
+    function (its kernels are then derived in each process)."""
+    import types
+
+    parts = [fam.key, fam.end_values, fam.chord_method, repr(fam.positive_only), repr(fam.params),
+             sys.version.split()[0]]
+    for attr in ("radius", "curvature", "heading", "chord"):
+        fn = getattr(fam, attr)
+        if fn is None:
+            parts.append(attr + ": none")
+        elif isinstance(fn, types.FunctionType):
+            parts.append(attr + ": " + _function_fingerprint(fn))
+        else:
+            return None
+    return sha256("\0\0".join(parts).encode()).hexdigest()
+
+
+# ----------------------------------------------------------------------------- building (no sympy)
+def module_source(family="logspiral") -> str:
+    """The extension module's C source: Python.h, the kernels (held for the built-in families,
+    generated for a declared one), the engine (with the band LU)."""
+    from ._ws_source import assemble, module_source as assemble_held
+
+    if isinstance(family, str) and family in FAMILIES:
+        return assemble_held(family)
+    from ..families import get_family
+    from .c_backend import c_prelude
+
+    fam = get_family(family)
+    return assemble(generate_kernels(fam), fam.end_values == "curvature", prelude=c_prelude())
+
+
+def _ext_suffix() -> str:
+    """The extension modules' file suffix (sysconfig's EXT_SUFFIX, read without importing sysconfig)."""
+    return importlib.machinery.EXTENSION_SUFFIXES[0] if importlib.machinery.EXTENSION_SUFFIXES else ".so"
 
 
 def build_key(source: str, cc: str) -> str:
     """SHA-256 of the source, the compiler's identity, the flags and the Python ABI."""
-    parts = [source, _compiler_id(cc), " ".join(EXT_CFLAGS), sysconfig.get_config_var("EXT_SUFFIX") or "",
-             sys.platform]
-    return hashlib.sha256("\0".join(parts).encode()).hexdigest()
+    parts = [source, _compiler_id(cc), " ".join(EXT_CFLAGS), _ext_suffix(), sys.platform]
+    return sha256("\0".join(parts).encode()).hexdigest()
 
 
 def _load(path: Path, name: str):
@@ -170,24 +308,21 @@ def _load(path: Path, name: str):
     return mod
 
 
-def build_module(family: str = "logspiral"):
-    """Compile (or load from the cache) the whole-solve extension module of ``family``.
+def _module_name(key: str) -> str:
+    return "_symspiral_whole_" + "".join(ch if ch.isalnum() else "_" for ch in key)
 
-    Raises
-    ------
-    CompilerNotFound
-        No C compiler, it failed on the source, or a cached module does not carry the expected key.
-    """
-    cc = find_compiler()
-    if cc is None:
-        raise CompilerNotFound("no C compiler found (set $CC, or install gcc or clang)")
-    src = module_source(family)
+
+def _compile_module(src: str, name: str, cc: str):
+    """Build ``src`` into the cache (or find it there, trusted) and load it; ``(module, path, key)``."""
     key = build_key(src, cc)
-    name = f"_symspiral_whole_{family}"
-    suffix = sysconfig.get_config_var("EXT_SUFFIX") or ".so"
+    suffix = _ext_suffix()
     target = cache_folder() / f"{name}_{key[:24]}{suffix}"
     defines = [f"-DWS_BUILD_KEY=\"{key}\"", f"-DWS_MODULE_NAME_STR=\"{name}\"", f"-DWS_INIT_FUNC=PyInit_{name}"]
     if not trusted_library(target):  # missing, or not the file recorded when it was built: build it
+        import subprocess
+        import sysconfig
+        import tempfile
+
         target.parent.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
             c = Path(tmp) / "whole_solve.c"
@@ -209,6 +344,59 @@ def build_module(family: str = "logspiral"):
     mod = _load(target, name)
     if getattr(mod, "build_key", None) != key:
         raise CompilerNotFound(f"cached module {target} does not carry the expected build key; delete it")
+    return mod, target, key
+
+
+def build_module(family="logspiral"):
+    """Compile (or load from the cache) the whole-solve extension module of ``family`` (a built-in
+    family's key, or any family: its kernels are generated first).
+
+    Raises
+    ------
+    CompilerNotFound
+        No C compiler, it failed on the source, or a cached module does not carry the expected key.
+    NotCompilable
+        The family's heading has no closed form.
+    """
+    cc = find_compiler()
+    if cc is None:
+        raise CompilerNotFound("no C compiler found (set $CC, or install gcc or clang)")
+    if isinstance(family, str) and family in FAMILIES:
+        return _compile_module(module_source(family), f"_symspiral_whole_{family}", cc)[0]
+    from ..families import get_family
+
+    fam = get_family(family)
+    return _compile_module(module_source(fam), _module_name(fam.key), cc)[0]
+
+
+def _declared_module(fam):
+    """The module of a family without held kernels: from the manifest recorded under its declaration's
+    fingerprint (no sympy, no generation), else generated, built and recorded.
+
+    The manifest (:mod:`symspiral.codegen.store`, plain JSON) is found under the package's source
+    fingerprint (the toolkit's version), the compiler, and the declaration's fingerprint; it names the
+    module file (loaded only when it hashes to the recorded value) and its build key (the SHA-256 of
+    the generated source: the derived expressions), which the loaded module must carry."""
+    from . import store
+
+    cc = find_compiler()
+    if cc is None:
+        raise CompilerNotFound("no C compiler found (set $CC, or install gcc or clang)")
+    fp = declaration_fingerprint(fam)
+    entry = f"whole solve {fam.key} {fp}" if fp is not None else None
+    name = _module_name(fam.key)
+    if entry is not None:
+        man = store.lookup(entry)
+        if man is not None:
+            try:
+                mod = _load(Path(man["module"]), name)
+                if getattr(mod, "build_key", None) == man["build_key"]:
+                    return mod
+            except (OSError, ImportError, KeyError, TypeError):
+                pass  # rebuilt below
+    mod, target, key = _compile_module(module_source(fam), name, cc)
+    if entry is not None:
+        store.record(entry, {"module": str(target), "build_key": key, "family": fam.key}, [target])
     return mod
 
 
@@ -226,10 +414,43 @@ def _prebuilt(family: str):
     return mod
 
 
-@functools.lru_cache(maxsize=None)
-def _module_or_reason(family: str):
+def _family_of(family):
+    """The Family declared under ``family`` (a key or a Family), or None."""
+    from ..families import Family, get_family
+
+    if isinstance(family, Family):
+        return family
+    try:
+        return get_family(family)
+    except Exception:  # noqa: BLE001  (an unknown key: not ours to report; the general path names it)
+        return None
+
+
+#: modules loaded in this process, by family (key of a built-in family, or the Family)
+_LOADED: dict = {}
+
+
+def _module_or_reason(family):
     """The compiled module: the one built at install time when it is current, else built (or taken from
     the cache) at first use; or None and why not."""
+    if isinstance(family, str) and family in FAMILIES:
+        out = _builtin_module_or_reason(family)
+        ident = family
+    else:
+        fam = _family_of(family)
+        if fam is None:
+            return None, f"no segment family {family!r}"
+        if fam.key in FAMILIES and fam is _family_of(fam.key):
+            out, ident = _builtin_module_or_reason(fam.key), fam.key
+        else:
+            out, ident = _declared_module_or_reason(fam), fam
+    if out[0] is not None:
+        _LOADED[ident] = out[0]
+    return out
+
+
+@functools.lru_cache(maxsize=None)
+def _builtin_module_or_reason(family: str):
     try:
         mod = _prebuilt(family)
     except OSError:
@@ -244,12 +465,57 @@ def _module_or_reason(family: str):
         return None, f"the compiled whole solve could not be loaded: {exc}"
 
 
-def compiled_available(family: str = "logspiral") -> tuple[bool, str]:
-    """Whether the compiled solve of ``family`` can be used here, and if not, why."""
-    if family not in FAMILIES:
-        return False, f"no compiled whole solve for family {family!r}"
+@functools.lru_cache(maxsize=64)
+def _declared_module_or_reason(fam):
+    try:
+        return _declared_module(fam), ""
+    except CompilerNotFound as exc:
+        return None, str(exc)
+    except NotCompilable as exc:
+        return None, str(exc)
+    except NotImplementedError as exc:  # the derivation cannot take the family: the general path says so
+        return None, f"family {fam.key!r} cannot be derived: {exc}"
+    except OSError as exc:
+        return None, f"the compiled whole solve could not be loaded: {exc}"
+
+
+def _clear_module_caches() -> None:
+    _LOADED.clear()
+    _builtin_module_or_reason.cache_clear()
+    _declared_module_or_reason.cache_clear()
+
+
+_module_or_reason.cache_clear = _clear_module_caches  # type: ignore[attr-defined]
+
+
+def compiled_available(family="logspiral") -> tuple[bool, str]:
+    """Whether the compiled solve of ``family`` (a key or a Family) can be used here, and if not, why."""
     mod, why = _module_or_reason(family)
     return mod is not None, why
+
+
+def curvature_knots(family) -> bool:
+    """Whether the family's knot unknowns are curvatures (the engine built with ``WS_CURVATURE_KNOTS``)."""
+    if isinstance(family, str) and family in FAMILIES:
+        return family in CURVATURE_FAMILIES
+    fam = _family_of(family)
+    return fam is not None and fam.end_values == "curvature"
+
+
+def span_turning(family, a, b, L, samples: int = 64):
+    """The heading's total variation over each span (a, b, L arrays), from ``samples + 1`` points of
+    the compiled heading; None when the family's compiled module is not loaded in this process (it
+    is not built for this)."""
+    fam = family if isinstance(family, str) and family in FAMILIES else _family_of(family)
+    if fam is not None and not isinstance(fam, str) and fam.key in FAMILIES and fam is _family_of(fam.key):
+        fam = fam.key
+    mod = _LOADED.get(fam) if fam is not None else None
+    if mod is None or not hasattr(mod, "span_turning"):
+        return None
+    a, b, L = (np.ascontiguousarray(v, dtype=np.float64) for v in (a, b, L))
+    out = np.empty(len(a))
+    mod.span_turning(a, b, L, int(samples), out)
+    return out
 
 
 # ----------------------------------------------------------------------------- the Python interface
@@ -316,14 +582,17 @@ def compiled_covers(*, family="logspiral", kind=None, end_tangents="cubic", cons
     """Whether the compiled solve covers these options of :func:`symspiral.interpolate` (before looking
     at the data: a covered call can still come back ``"not handled"``, e.g. for a non-square system).
 
-    Covered: the log spiral everywhere, and ``kind="clothoid"`` (single knots and tangent pins; other
-    pins come back "not handled"), ``end_tangents`` ``"cubic"``, two angles, or ``"free"`` with
+    Covered: the log spiral everywhere, and ``kind="clothoid"`` or any other family (a declared one:
+    its kernels generated at first use; a curvature-valued family takes single knots and tangent
+    pins, other pins come back "not handled"), ``end_tangents`` ``"cubic"``, two angles, or ``"free"`` with
     pins that make the system square; ``tangents``, ``radii``, ``curvatures`` pins, ``merge``,
     ``multiplicity``; not ``constraints=`` (equations), ``span_kinds``, ``segments_per_span > 1``, the
     reduced formulation or a callback.
     """
     fam = kind if kind is not None else family
-    if fam not in FAMILIES or alpha is not None or span_kinds or constraints or callback is not None:
+    if alpha is not None or span_kinds or constraints or callback is not None:
+        return False
+    if not (isinstance(fam, str) and fam in FAMILIES) and (fam == "auto" or _family_of(fam) is None):
         return False
     if segments_per_span != 1 or formulation != "full":
         return False
@@ -408,7 +677,7 @@ def compiled_solve(
         :func:`compiled_available` says why); a result with ``status == "not handled"`` when these
         inputs need the general path.
     """
-    mod = _module_or_reason(family)[0] if family in FAMILIES else None
+    mod = _module_or_reason(family)[0]
     if mod is None:
         return None
     try:
@@ -505,7 +774,7 @@ def compiled_solve_many(point_sets: Sequence, **options) -> list:
                   options.pop("curvatures", None), options.pop("merge", ()))
     if options:
         raise TypeError(f"compiled_solve_many got unexpected options: {', '.join(options)}")
-    mod = _module_or_reason(family)[0] if family in FAMILIES else None
+    mod = _module_or_reason(family)[0]
     if mod is None:
         return None
     S = len(point_sets)

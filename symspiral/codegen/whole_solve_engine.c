@@ -2,6 +2,7 @@
    line search and polish.  Included after the generated kernels (whole_solve_kernels_*.c), which
    define
        ws_span(rows, cols, a, b, L, theta_a, theta_b, dx, dy -> out[18])   span residuals and Jacobian
+       ws_heading(t, a, b, L -> out[1])                                    heading th(t) - theta_a
        ws_c_tangent / ws_c_radius / ws_c_curvature / ws_c_merge            constraint rows
    The semantics are those of symspiral.interpolate (backend "numpy") for the cases it covers:
    interpolate._cubic_start, numeric.cubic (scipy's CubicSpline, not-a-knot or clamped),
@@ -1100,11 +1101,57 @@ static PyObject *ws_py_phase_times(PyObject *self, PyObject *const *args, Py_ssi
     return r;
 }
 
+/* span_turning(a, b, L, samples, out): the heading's total variation over each span (radians), from
+   samples + 1 points t = k / samples of ws_heading; a, b, L, out: m doubles each (the loop check's cheap
+   figure, symspiral.diagnostics.span_turning's, without the chord) */
+static PyObject *ws_py_span_turning(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 5) {
+        PyErr_SetString(PyExc_TypeError, "span_turning takes 5 arguments");
+        return NULL;
+    }
+    Py_ssize_t samples = PyLong_AsSsize_t(args[3]);
+    if (PyErr_Occurred()) return NULL;
+    if (samples < 1) { PyErr_SetString(PyExc_ValueError, "samples must be >= 1"); return NULL; }
+    Py_buffer ba, bb, bl, bo;
+    if (PyObject_GetBuffer(args[4], &bo, PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS) < 0) return NULL;
+    Py_ssize_t m = bo.len / 8;
+    int got = 1;
+    PyObject *ret = NULL;
+    if (ws_buf(args[0], &ba, 0, 8, m, "a") == 0) got = 2; else goto done;
+    if (ws_buf(args[1], &bb, 0, 8, m, "b") == 0) got = 3; else goto done;
+    if (ws_buf(args[2], &bl, 0, 8, m, "L") == 0) got = 4; else goto done;
+    {
+        const double *a = (const double *)ba.buf, *b = (const double *)bb.buf, *L = (const double *)bl.buf;
+        double *o = (double *)bo.buf;
+        for (Py_ssize_t i = 0; i < m; ++i) {
+            double prev = 0.0, var = 0.0, h;
+            for (Py_ssize_t k = 1; k <= samples; ++k) {
+                ws_heading((double)k / (double)samples, a[i], b[i], L[i], &h);
+                var += fabs(h - prev);
+                prev = h;
+            }
+            o[i] = var;
+        }
+    }
+    ret = Py_None;
+    Py_INCREF(ret);
+done:
+    if (got >= 4) PyBuffer_Release(&bl);
+    if (got >= 3) PyBuffer_Release(&bb);
+    if (got >= 2) PyBuffer_Release(&ba);
+    PyBuffer_Release(&bo);
+    return ret;
+}
+
 static PyMethodDef ws_methods[] = {
     {"_phase_times", (PyCFunction)(void (*)(void))ws_py_phase_times, METH_FASTCALL,
      "_phase_times([on]): CPU seconds per phase (checks, cubic start, rows, Newton), evaluations and Newton steps since the last call, then reset; on: whether to time."},
     {"solve_many", (PyCFunction)(void (*)(void))ws_py_solve_many, METH_FASTCALL, "Solve many splines."},
     {"solve_one", (PyCFunction)(void (*)(void))ws_py_solve_one, METH_FASTCALL, "Solve one spline."},
+    {"span_turning", (PyCFunction)(void (*)(void))ws_py_span_turning, METH_FASTCALL,
+     "span_turning(a, b, L, samples, out): the heading's total variation over each span."},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef ws_module = {PyModuleDef_HEAD_INIT, WS_MODULE_NAME_STR, NULL, -1, ws_methods};

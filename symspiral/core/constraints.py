@@ -28,6 +28,7 @@ from typing import Any, Sequence, Union
 import numpy as np
 
 from symspiral.errors import InputError
+from symspiral.symbolic.constraint_kinds import KINDS as _KINDS
 
 __all__ = [
     "ConstraintKind",
@@ -312,23 +313,17 @@ class ConstraintRow:
     target: str = ""  # 'theta' / 'rho' for rows that pin one unknown (used for initial values)
 
 
-_POS = {"L_1": {"positive": True}, "L_2": {"positive": True}}
-TANGENT = ConstraintKind("tangent", lambda th, A: th - A, ("theta",), ("A",))
-RADIUS = ConstraintKind("radius", lambda r, R: r / R - 1, ("rho",), ("R",))
-CURVATURE = ConstraintKind("curvature", lambda r, kap: r * kap - 1, ("rho",), ("kappa",))
-# the same conditions on a curvature knot (unknown κ): κR − 1, and κ − K (K may be 0 there)
-RADIUS_K = ConstraintKind("radius_k", lambda k, R: k * R - 1, ("kappa",), ("R",))
-CURVATURE_K = ConstraintKind("curvature_k", lambda k, kap: k - kap, ("kappa",), ("K",))
-MERGE = ConstraintKind("merge", lambda ra, rm, rb, L1, L2: (rm - ra) / L1 - (rb - rm) / L2,
-                       ("rho_a", "rho_m", "rho_b", "L_1", "L_2"), assumptions=_POS)
-EQUAL_LENGTH = ConstraintKind("equal_length", lambda L1, L2: (L1 - L2) / (L1 + L2), ("L_1", "L_2"),
-                              assumptions=_POS)
-# the seam of a closed contour (point n is point 0): the tangent turns by W = 2π·(turning number)
-# over the contour, and the two knot values there agree (radii, curvatures, or one of each)
-SEAM_TANGENT = ConstraintKind("seam_tangent", lambda ta, tb, W: tb - ta - W, ("theta_a", "theta_b"), ("W",))
-SEAM_RADIUS = ConstraintKind("seam_radius", lambda ra, rb: rb / ra - 1, ("rho_a", "rho_b"))
-SEAM_CURVATURE = ConstraintKind("seam_curvature", lambda ka, kb, C: (kb - ka) * C, ("kappa_a", "kappa_b"), ("C",))
-SEAM_MIXED = ConstraintKind("seam_mixed", lambda r, k: r * k - 1, ("rho", "kappa"))
+# the built-in kinds, from their declarations in symspiral.symbolic.constraint_kinds (sympy-free)
+def _builtin(name: str) -> ConstraintKind:
+    d = _KINDS[name]
+    return ConstraintKind(d.name, d.expr, d.unknowns, d.params, assumptions=d.assumptions or None)
+
+
+TANGENT, RADIUS, CURVATURE = _builtin("tangent"), _builtin("radius"), _builtin("curvature")
+RADIUS_K, CURVATURE_K = _builtin("radius_k"), _builtin("curvature_k")
+MERGE, EQUAL_LENGTH = _builtin("merge"), _builtin("equal_length")
+SEAM_TANGENT, SEAM_RADIUS = _builtin("seam_tangent"), _builtin("seam_radius")
+SEAM_CURVATURE, SEAM_MIXED = _builtin("seam_curvature"), _builtin("seam_mixed")
 _BUILTIN_NAMES = {"tangent", "radius", "curvature", "radius_k", "curvature_k", "merge", "equal_length",
                   "seam_tangent", "seam_radius", "seam_curvature", "seam_mixed"}
 

@@ -61,8 +61,12 @@ def _fast_options(options: dict) -> Optional[dict]:
         if options["closed"] is not True or not set(options) <= {"closed", "kind"}:
             return None
     kind = options.get("kind", "auto")
+    curvature = kind == "clothoid"
     if kind not in ("auto", "logspiral", "clothoid"):
-        return None
+        fam = _declared(kind)
+        if fam is None:
+            return None
+        curvature = fam.end_values == "curvature"
     end = options.get("end_tangents", "cubic")
     if isinstance(end, str):
         if end not in ("cubic", "free"):
@@ -96,11 +100,26 @@ def _fast_options(options: dict) -> Optional[dict]:
             isinstance(m, (int, np.integer)) and not isinstance(m, bool) and m in (1, 2) for m in mult)):
         return None
     out = {k: v for k, v in options.items() if k != "kind"}
-    if kind == "clothoid":
+    if curvature:
         if out.get("radii") or out.get("curvatures") or out.get("merge") or out.get("multiplicity"):
-            return None  # the compiled clothoid solve takes single knots and tangent pins only
-        out["family"] = "clothoid"
+            return None  # the compiled curvature-knot solve takes single knots and tangent pins only
+    elif kind not in ("auto", "logspiral") and out.get("merge"):
+        return None  # a merge row makes two spans one arc of radius linear in arclength: the log spiral's
+    if kind not in ("auto", "logspiral"):
+        out["family"] = str(kind)
     return out
+
+
+def _declared(kind):
+    """The registered family ``kind`` names (not "auto"), or None (the general path names a bad kind)."""
+    if not isinstance(kind, str) or kind == "auto" or kind == "lac":
+        return None
+    from ..families import get_family
+
+    try:
+        return get_family(kind)
+    except Exception:  # noqa: BLE001
+        return None
 
 
 def _frame(p: np.ndarray):
@@ -177,18 +196,21 @@ def _seam_rows(res, p: np.ndarray, clothoid: bool) -> tuple:
 def _spline(res, p: np.ndarray, h: float, opts: dict):
     from symspiral.core.spline import Spline
 
+    from ..codegen.whole_solve import curvature_knots
+
     n = len(p) - 1
     closed = bool(opts.get("closed"))
+    family = opts.get("family", "logspiral")
+    curvature = curvature_knots(family)
     common = dict(points=p, ds=res.ds * h, theta=res.theta.copy(), multiplicity=res.multiplicity or (1,) * (n + 1),
                   iterations=int(res.iterations), residual=float(res.residual), converged=True,
                   residual_history=tuple(res.history), closed=closed,
-                  constraints=_seam_rows(res, p, opts.get("family") == "clothoid") if closed
-                  else _rows(res, len(p), opts))
-    if opts.get("family") == "clothoid":  # the knot unknowns are curvatures (frame units: κ·h)
+                  constraints=_seam_rows(res, p, curvature) if closed else _rows(res, len(p), opts))
+    if curvature:  # the knot unknowns are curvatures (frame units: κ·h)
         kappa = res.rho / h
         with np.errstate(divide="ignore"):
-            return Spline(rho=1.0 / kappa, kappa=kappa, families=("clothoid",) * n, **common)
-    return Spline(rho=res.rho * h, families=("logspiral",) * n, **common)
+            return Spline(rho=1.0 / kappa, kappa=kappa, families=(family,) * n, **common)
+    return Spline(rho=res.rho * h, families=(family,) * n, **common)
 
 
 def _points(points) -> Optional[np.ndarray]:

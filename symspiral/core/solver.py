@@ -493,10 +493,28 @@ def _warn_loops(spline) -> None:
 
         turn = np.where(curvature_mask(spline.families), ds * np.maximum(kap[ia], kap[ib]), np.abs(tb - ta))
         flagged = bool(np.any(ds > _LENGTH_RATIO * chord) or np.any(turn > _MAX_TURNING))
-    else:  # a user family: measure
-        flagged = True
+    else:  # a declared family: the compiled heading's turning where its module is loaded, else measure
+        flagged = _declared_turning_flag(spline)
     if flagged and spline.warnings:
         warnings.warn("; ".join(spline.warnings), LoopWarning, stacklevel=3)
+
+
+def _declared_turning_flag(spline) -> bool:
+    """Whether a spline of one declared family may loop, from cheap figures: its spans' length ratios
+    and the turning the compiled module's heading gives at 65 points per span (as
+    :func:`symspiral.diagnostics.span_turning` samples it); True (measure) without the module, or
+    within 10 % of the threshold (the measurement then decides)."""
+    fams = set(spline.families)
+    if len(fams) != 1 or spline.tangent_multiplicity:
+        return True
+    from ..codegen.whole_solve import span_turning
+
+    a, b = spline.span_end_values()
+    turn = span_turning(fams.pop(), a, b, spline.ds)
+    if turn is None:
+        return True
+    chord = np.hypot(*np.diff(spline.points, axis=0).T)
+    return bool(np.any(spline.ds > _LENGTH_RATIO * chord) or not np.all(turn <= 0.9 * _MAX_TURNING))
 
 
 def _failure(spline, sol: Solution):

@@ -16,17 +16,31 @@ writable by others, whose bytes hash to the recorded value — otherwise it is b
 from __future__ import annotations
 
 import functools
-import hashlib
 import os
-import platform
 import re
-import shutil
-import subprocess
 import stat
 import sys
-import tempfile
 import warnings
 from pathlib import Path
+
+# subprocess, tempfile, shutil and platform are imported where they are used: a solve from a warm
+# cache runs no compiler, and their imports would be most of a small solve's first-call cost
+
+
+def _sha256_constructor():
+    """SHA-256: the interpreter's built-in module where it has one (hashlib's OpenSSL binding takes
+    longer to import than a small solve takes), else hashlib's.  Either computes the same digest."""
+    for name in ("_sha256", "_sha2"):  # CPython <= 3.11, >= 3.12
+        try:
+            return __import__(name).sha256
+        except (ImportError, AttributeError):
+            continue
+    import hashlib
+
+    return hashlib.sha256
+
+
+sha256 = _sha256_constructor()
 
 __all__ = ["CFLAGS", "CacheWarning", "CompilerNotFound", "cache_dir", "cache_folder", "compile_library",
            "find_compiler", "library_key", "library_path", "trusted_library"]
@@ -70,6 +84,8 @@ _FOLDERS: dict[str, Path] = {}
 
 def _fresh_folder() -> Path:
     import atexit
+    import shutil
+    import tempfile
 
     tmp = Path(tempfile.mkdtemp(prefix="symspiral-cache-"))  # mode 0700
     atexit.register(shutil.rmtree, tmp, True)
@@ -108,7 +124,7 @@ def cache_folder() -> Path:
 
 
 def _digest(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
+    return sha256(path.read_bytes()).hexdigest()
 
 
 def _record(path: Path) -> Path:
@@ -137,22 +153,65 @@ def find_compiler() -> str | None:
     return _find_compiler(os.environ.get("CC", ""), os.environ.get("PATH", ""))
 
 
+def _which(name: str, path: str) -> str | None:
+    """``shutil.which`` for an executable name (or a path), without importing shutil."""
+    if os.sep in name or (os.altsep and os.altsep in name):
+        return name if os.path.isfile(name) and os.access(name, os.X_OK) else None
+    exts = os.environ.get("PATHEXT", ".EXE").split(os.pathsep) if os.name == "nt" else [""]
+    for folder in path.split(os.pathsep):
+        for ext in exts:
+            cand = os.path.join(folder or ".", name + ext)
+            if os.path.isfile(cand) and os.access(cand, os.X_OK):
+                return cand
+    return None
+
+
 @functools.lru_cache(maxsize=8)
 def _find_compiler(cc_env: str, path: str) -> str | None:
     cands = [cc_env] if cc_env else ["cc", "gcc", "clang"]
     for c in cands:
-        if shutil.which(c.split()[0]):
+        if _which(c.split()[0], path):
             return c
     return None
 
 
 @functools.lru_cache(maxsize=8)
 def _compiler_id(cc: str) -> str:
+    """The first line of ``cc --version``.  Kept in the cache folder under the compiler executable's
+    resolved path, size and modification time (a private file of the user's, read only if so), so a
+    process that only loads cached kernels runs no compiler at all."""
+    exe = _which(cc.split()[0], os.environ.get("PATH", ""))
+    memo = None
+    if exe is not None:
+        try:
+            real = os.path.realpath(exe)
+            st = os.stat(real)
+            sig = "\0".join([cc, real, str(st.st_size), str(st.st_mtime_ns)])
+            memo = cache_folder() / f"compiler-{sha256(sig.encode()).hexdigest()[:24]}.txt"
+            mst = os.lstat(memo) if os.path.lexists(memo) else None
+            if mst is not None and stat.S_ISREG(mst.st_mode) and _private_to_user(mst):
+                text = memo.read_text(encoding="utf-8")
+                if text.startswith(sig + "\n"):
+                    return text[len(sig) + 1:].rstrip("\n") or cc
+        except (OSError, UnicodeDecodeError):
+            memo = None
+    import subprocess
+
     try:
         out = subprocess.run(cc.split() + ["--version"], capture_output=True, text=True, timeout=30).stdout
     except (OSError, subprocess.SubprocessError):
         out = ""
-    return out.splitlines()[0] if out else cc
+    ident = out.splitlines()[0] if out else cc
+    if memo is not None and out:
+        try:
+            tmp = memo.with_suffix(f".tmp{os.getpid()}")
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+            with os.fdopen(fd, "w", encoding="utf-8") as fh:
+                fh.write(sig + "\n" + ident + "\n")
+            os.replace(tmp, memo)
+        except OSError:
+            pass
+    return ident
 
 
 def _ident(name: str) -> str:
@@ -162,8 +221,10 @@ def _ident(name: str) -> str:
 
 def library_key(text: str, cc: str) -> str:
     """Cache key of a library built by ``cc`` from a source identified by ``text``."""
+    import platform
+
     parts = [text, _compiler_id(cc), " ".join(CFLAGS), platform.machine(), sys.platform, GENERATOR_VERSION]
-    return hashlib.sha256("\0".join(parts).encode()).hexdigest()[:24]
+    return sha256("\0".join(parts).encode()).hexdigest()[:24]
 
 
 def library_path(stem: str, key: str) -> Path:
@@ -191,6 +252,9 @@ def compile_library(code: str, stem: str = "kernel", key_text: str | None = None
     if os.path.lexists(target) and os.path.lexists(_record(target)):
         warnings.warn(f"kernel library {target} is not the one recorded when it was built (its hash or "
                       f"permissions changed): building it again", CacheWarning, stacklevel=2)
+    import subprocess
+    import tempfile
+
     folder = target.parent
     with tempfile.TemporaryDirectory(dir=folder) as tmp:
         src = Path(tmp) / "kernel.c"

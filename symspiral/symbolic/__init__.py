@@ -1,7 +1,29 @@
-"""Symbolic layer (sympy only): derive headings, chords, residuals and Jacobians of families."""
+"""Symbolic layer (sympy only): derive headings, chords, residuals and Jacobians of families, and the
+built-in constraint kinds' equations (:mod:`.constraint_kinds`, which loads no sympy until asked).
 
-from .derive import SYMBOLS, SegmentDerivation, derive
-from .functions import SPECIAL_FUNCTIONS, dexpm1_x, dlog1p_x, dpowm1_x, expm1_x, log1p_x, plain, powm1_x
+The names below are loaded on first use (PEP 562), so importing a sympy-free submodule of this
+package (the constraint kinds' declarations) does not import sympy."""
+
+import importlib
+
+_EXPORTS = {
+    "derive": "derive", "SegmentDerivation": "derive", "SYMBOLS": "derive",
+    "SPECIAL_FUNCTIONS": "functions", "dexpm1_x": "functions", "dlog1p_x": "functions", "dpowm1_x": "functions",
+    "expm1_x": "functions", "log1p_x": "functions", "plain": "functions", "powm1_x": "functions",
+}
 
 __all__ = ["derive", "SegmentDerivation", "SYMBOLS", "log1p_x", "dlog1p_x", "powm1_x", "dpowm1_x",
            "expm1_x", "dexpm1_x", "SPECIAL_FUNCTIONS", "plain"]
+
+
+def __getattr__(name):
+    mod = _EXPORTS.get(name)
+    if mod is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{mod}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))
