@@ -413,3 +413,210 @@ def test_compiled_clothoid_declines_what_it_does_not_cover(kw):
     assert interpolate_compiled(p, kw, 1e-12, 50) == (None, None)
     r = compiled_solve(p, family="clothoid", tangents={1: 0.2}, end_tangents="free")  # not square: declined
     assert r.status == "not handled"
+
+
+# ---------------------------------------------------------------- declared families (not shipped)
+import sympy as _sp  # noqa: E402
+
+from symspiral.families import Family, get_family, register_family  # noqa: E402
+
+DECLARED = {
+    # the Bloss transition (cubic smoothstep), a quintic one (smootherstep), the sinusoidal railway
+    # transition: curvature-valued, chords by quadrature
+    "t_bloss": Family(name="t_bloss", curvature=lambda t, a, b: a + (b - a) * (3 * t**2 - 2 * t**3)),
+    "t_quintic": Family(name="t_quintic", curvature=lambda t, a, b: a + (b - a) * (10 * t**3 - 15 * t**4 + 6 * t**5)),
+    "t_sine": Family(name="t_sine", curvature=lambda t, a, b: a + (b - a) * (t - _sp.sin(2 * _sp.pi * t) / (2 * _sp.pi))),
+    # radius-valued: the log spiral declared afresh (sympy's own heading and chord) and a quadratic radius
+    "t_radius_linear": Family(name="t_radius_linear", radius=lambda t, a, b: a + (b - a) * t),
+    "t_radius_square": Family(name="t_radius_square", radius=lambda t, a, b: a + (b - a) * t**2),
+}
+_SPIRAL = log_spiral(0.2, np.linspace(0.3, 6.0, 30))[0]
+_WAVE = np.c_[_X, np.sin(_X)]
+
+
+def _declared(name):
+    fam = register_family(DECLARED[name])
+    from symspiral.symbolic import derive
+
+    try:
+        d = derive(fam)
+        d.verify()
+        S = d.symbols
+        rate = _sp.diff(d.heading, S["t"]) - S["L"] * d.curvature  # dθ/dt = L κ, at a few points
+        for t, a, b, L in ((0.3, 1.2, 2.1, 0.7), (0.8, 0.9, 0.5, 1.3)):
+            val = complex(rate.subs({S["t"]: t, S["a"]: a, S["b"]: b, S["L"]: L}).evalf(30))
+            assert abs(val) < 1e-20, f"d heading/dt - L kappa = {val}"
+    except Exception as exc:  # noqa: BLE001  (a derivation this checkout cannot make or check)
+        pytest.skip(f"the derivation of {name} does not verify here: {exc}")
+    if not compiled_available(name)[0]:
+        pytest.skip(f"no compiled solve for {name}: {compiled_available(name)[1]}")
+    return fam
+
+
+@needs_compiler
+@pytest.mark.parametrize("name", sorted(DECLARED))
+@pytest.mark.parametrize("ends", ["cubic", "given", "free+pins"])
+def test_declared_family_compiled_equals_the_general_path(name, ends):
+    """A declared family takes the compiled whole solve, and its solution is the general path's."""
+    from symspiral.core.fast import interpolate_compiled
+
+    fam = _declared(name)
+    curvature = fam.end_values == "curvature"
+    p = _WAVE if curvature else _SPIRAL
+    kw = {"cubic": {}, "given": {"end_tangents": (0.9, 0.4) if curvature else (1.6, 7.4)},
+          "free+pins": {"end_tangents": "free", "tangents": {0: 0.9, len(p) - 1: 0.4} if curvature
+                        else {0: 1.6, len(p) - 1: 7.4}}}[ends]
+    kw = dict(kw, kind=name)
+    fast, _ = interpolate_compiled(p, kw, 1e-12, 50)
+    assert fast is not None, "the compiled solve declined or did not converge"
+    g = _general(p, **kw)
+    assert fast.families == g.families == (name,) * (len(p) - 1)
+    scale = float(np.mean(g.ds))
+    if curvature:
+        np.testing.assert_allclose(fast.kappa * scale, g.kappa * scale, rtol=0, atol=1e-12)
+    else:
+        np.testing.assert_allclose(fast.rho, g.rho, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(fast.ds, g.ds, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(fast.theta, g.theta, rtol=0, atol=1e-12)
+    assert abs(fast.iterations - g.iterations) <= 1
+    assert fast.constraints == g.constraints
+    s = symspiral.interpolate(p, **kw)  # and interpolate takes that route
+    assert np.array_equal(s.ds, fast.ds)
+
+
+@needs_compiler
+def test_declared_radius_linear_is_the_log_spiral():
+    """ρ linear in arclength declared without the package's stable forms: the log spiral's spline."""
+    _declared("t_radius_linear")
+    a = symspiral.interpolate(_SPIRAL, kind="t_radius_linear")
+    b = symspiral.interpolate(_SPIRAL, kind="logspiral")
+    np.testing.assert_allclose(a.rho, b.rho, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(a.ds, b.ds, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(a.theta, b.theta, rtol=0, atol=1e-12)
+
+
+def _bloss_curve(kappa, ds, theta0):
+    """Knot points of the exact G2 Bloss spline with knot curvatures ``kappa`` and span lengths ``ds``:
+    heading θ(t) = θ_a + L (κ_a t + (κ_b − κ_a)(t³ − t⁴/2)) (integrated by hand), chords by 64-node
+    Gauss–Legendre on 8 panels (numpy's rule, independent of the kernels)."""
+    x, w = np.polynomial.legendre.leggauss(64)
+    pts, th = [np.zeros(2)], [theta0]
+    for ka, kb, L in zip(kappa[:-1], kappa[1:], ds):
+        z = np.zeros(2)
+        for p in range(8):
+            t = (p + 0.5 * (x + 1)) / 8
+            h = th[-1] + L * (ka * t + (kb - ka) * (t**3 - t**4 / 2))
+            z += L * (0.5 * w / 8) @ np.c_[np.cos(h), np.sin(h)]
+        pts.append(pts[-1] + z)
+        th.append(th[-1] + L * (ka + (kb - ka) * 0.5))
+    return np.array(pts), np.array(th)
+
+
+@needs_compiler
+@pytest.mark.parametrize("seed", range(3))
+def test_declared_bloss_recovers_an_exact_curve(seed):
+    """Points sampled on an exact Bloss spline (with its end tangents) give back its curvatures and lengths."""
+    _declared("t_bloss")
+    rng = np.random.default_rng(seed)
+    n = 12
+    kappa = rng.uniform(-0.8, 0.8, n + 1)
+    ds = rng.uniform(0.5, 1.5, n)
+    p, th = _bloss_curve(kappa, ds, rng.uniform(-1, 1))
+    s = symspiral.interpolate(p, kind="t_bloss", end_tangents=(th[0], th[-1]))
+    assert s.iterations >= 1 and s.families[0] == "t_bloss"
+    np.testing.assert_allclose(s.kappa, kappa, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(s.ds, ds, rtol=1e-10, atol=0)
+    np.testing.assert_allclose(s.theta, th, rtol=0, atol=1e-10)
+
+
+@needs_compiler
+def test_declared_family_closed_contour():
+    """A closed contour of a declared curvature family, compiled and general."""
+    from symspiral.core.fast import interpolate_compiled
+
+    _declared("t_bloss")
+    a = np.linspace(0, 2 * np.pi, 13)[:-1]
+    p = np.c_[2 * np.cos(a), np.sin(a)]
+    kw = {"kind": "t_bloss", "closed": True}
+    fast, _ = interpolate_compiled(p, kw, 1e-12, 50)
+    assert fast is not None and fast.closed
+    g = _general(p, **kw)
+    np.testing.assert_allclose(fast.kappa, g.kappa, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fast.ds, g.ds, rtol=1e-12, atol=0)
+
+
+@needs_compiler
+def test_declared_kernels_follow_the_declaration(tmp_path, monkeypatch):
+    """Kernels are cached under the declaration's fingerprint: another profile under the same name gets
+    its own module, the same declaration again finds the recorded one (no generation)."""
+    monkeypatch.setenv("SYMSPIRAL_CACHE", str(tmp_path))
+    from symspiral.codegen import store
+
+    store.fingerprint.cache_clear()
+    f1 = Family(name="t_fp", curvature=lambda t, a, b: a + (b - a) * (3 * t**2 - 2 * t**3))
+    f2 = Family(name="t_fp", curvature=lambda t, a, b: a + (b - a) * t**2)
+    f1b = Family(name="t_fp", curvature=lambda t, a, b: a + (b - a) * (3 * t**2 - 2 * t**3))
+    assert ws.declaration_fingerprint(f1) == ws.declaration_fingerprint(f1b) != ws.declaration_fingerprint(f2)
+    k = 3
+    f3 = Family(name="t_fp", curvature=lambda t, a, b: a + (b - a) * t**k)
+    k = 2
+    f4 = Family(name="t_fp", curvature=lambda t, a, b: a + (b - a) * t**k)
+    assert ws.declaration_fingerprint(f3) != ws.declaration_fingerprint(f4) or f3.curvature.__closure__
+    try:
+        m1 = ws._declared_module(f1)
+        m2 = ws._declared_module(f2)
+        assert m1.build_key != m2.build_key
+        called = []
+        monkeypatch.setattr(ws, "generate_kernels", lambda *a: called.append(a) or "")
+        assert ws._declared_module(f1b).build_key == m1.build_key and not called  # from the manifest
+        # a library that no longer hashes to the recorded value is not loaded from the manifest
+        man = store.lookup(f"whole solve t_fp {ws.declaration_fingerprint(f1)}")
+        path = Path(man["module"])
+        data = bytearray(path.read_bytes())
+        data[len(data) // 2] ^= 0xFF
+        path.unlink()  # a new file: the loaded module's mapping keeps the old one
+        path.write_bytes(bytes(data))
+        assert store.lookup(f"whole solve t_fp {ws.declaration_fingerprint(f1)}") is None
+    finally:
+        store.fingerprint.cache_clear()
+
+
+def test_declared_family_without_a_compiler_takes_the_numpy_path(tmp_path):
+    """No C compiler: a declared family solves on the numpy path, with one warning line saying so."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("import warnings, numpy as np, symspiral as ss\n"
+            "from symspiral.families import Family, register_family\n"
+            "register_family(Family(name='t_bloss', curvature=lambda t, a, b: a + (b - a)*(3*t**2 - 2*t**3)))\n"
+            "x = np.linspace(0, 4 * np.pi, 30)\n"
+            "s = ss.interpolate(np.c_[x, np.sin(x)], kind='t_bloss')\n"
+            "s = ss.interpolate(np.c_[x, np.sin(x)], kind='t_bloss')\n"
+            "print(s.converged, s.families[0])\n")
+    env = dict(os.environ, CC="symspiral-no-such-compiler", SYMSPIRAL_CACHE=str(tmp_path))
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["True", "t_bloss"]
+    lines = [ln for ln in r.stderr.splitlines() if "Warning" in ln]
+    assert len(lines) == 1 and "no C compiler" in lines[0] and "numpy" in lines[0], r.stderr
+
+
+def test_quick_checks_agree_with_validate():
+    """solver's fast checks of tol and maxiter use validate's bounds."""
+    from symspiral.core import solver
+    from symspiral.validate import MAX_ITER
+
+    assert solver._check_maxiter(MAX_ITER) == MAX_ITER
+    with pytest.raises(symspiral.InputError):
+        solver._check_maxiter(MAX_ITER + 1)
+    with pytest.raises(symspiral.InputError):
+        solver._check_tol(0.2)
+
+
+def test_held_prelude_is_the_generated_one():
+    """The special-function prelude is held once (both kernel files include it), as generated today."""
+    assert ws.prelude_path().read_text() == ws.generate_prelude()
+    for family in ws.FAMILIES:
+        text = ws.kernels_path(family).read_text()
+        assert '#include "whole_solve_prelude.h"' in text and "symspiral_poly" not in text

@@ -447,12 +447,16 @@ def _check_option_names(options) -> None:
 
 
 def _check_tol(tol) -> float:
+    if type(tol) is float and 0 < tol <= 0.1:  # the common case, without loading the checks' module
+        return tol
     from ..validate import positive_tolerance
 
     return positive_tolerance(tol, "tol")
 
 
 def _check_maxiter(maxiter) -> int:
+    if type(maxiter) is int and 0 <= maxiter <= 100_000:  # as validate.MAX_ITER (a test checks they agree)
+        return maxiter
     from ..validate import MAX_ITER, integer
 
     return integer(maxiter, "maxiter", 0, MAX_ITER)
