@@ -294,3 +294,48 @@ def test_a_family_variant_under_a_registered_key_gets_its_own_kernels():
     k = family_kernels(QUADRATURE, "c")
     assert k.method == "quadrature" and k.family is QUADRATURE
     assert family_kernels("clothoid", "c").method == "closed"
+
+
+def test_back_ends_are_a_registry():
+    """make_bundle dispatches through the registry; a registered back end is used, an unknown one refused."""
+    from symspiral.codegen import backends
+
+    assert {"numpy", "mpmath", "c", "symengine"} <= set(backends.backend_names())
+    x = sp.Symbol("x")
+    seen = []
+
+    def build(args, flat, shapes, name):
+        seen.append(name)
+        return backends.get_backend("numpy").build(args, flat, shapes, name)
+
+    backends.register_backend(backends.Backend("probe", build, (), "probe kernels"))
+    try:
+        with pytest.raises(ValueError, match="already registered"):
+            backends.register_backend(backends.Backend("probe", build))
+        b = make_bundle((x,), {"y": 3 * x}, "probe", name="probe_kernel")
+        assert seen == ["probe_kernel"] and float(b(np.array([2.0]))["y"][0]) == 6.0
+    finally:
+        backends._REGISTRY.pop("probe", None)
+
+
+def test_codegen_imports_nothing_from_core_or_io():
+    """The code generator sits below the core layer and io (it reads symbolic/, families/, special/, numeric/)."""
+    import ast
+    from pathlib import Path
+
+    folder = Path(c_backend.__file__).resolve().parent
+    bad = []
+    for f in sorted(folder.glob("*.py")):
+        for node in ast.walk(ast.parse(f.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                mod = ("." * node.level) + (node.module or "")
+                names = [mod] + [f"{mod}.{a.name}" if node.module else mod + a.name for a in node.names]
+            elif isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            else:
+                continue
+            for n in names:
+                if n.startswith(("..core", "..io", "symspiral.core", "symspiral.io")) or n in ("..", "symspiral"):
+                    if n not in ("..", "symspiral") or any(a.name in ("core", "io") for a in node.names):
+                        bad.append(f"{f.name}: {n}")
+    assert not bad, bad

@@ -14,7 +14,6 @@ caller can rely on ``out[name].shape == shape + (m,)``.
 
 from __future__ import annotations
 
-import inspect
 import warnings
 from dataclasses import dataclass
 from typing import Callable, Sequence
@@ -96,12 +95,17 @@ def flatten_outputs(outputs: dict) -> tuple[list, dict]:
     return flat, shapes
 
 
-#: every back end make_bundle knows; "c" and "symengine" fall back to "numpy" with a warning
-BACKENDS = ("numpy", "mpmath", "c", "symengine")
+def __getattr__(name):
+    if name == "BACKENDS":  # every back end make_bundle knows (the registry of symspiral.codegen.backends)
+        from .backends import backend_names
+
+        return backend_names()
+    raise AttributeError(name)
 
 
 def make_bundle(args: Sequence[sp.Symbol], outputs: dict, backend: str = "numpy", name: str = "kernel"):
-    """Generate a kernel bundle from sympy expressions.
+    """Generate a kernel bundle from sympy expressions, with a back end of the registry
+    (:mod:`symspiral.codegen.backends`).
 
     Parameters
     ----------
@@ -109,10 +113,12 @@ def make_bundle(args: Sequence[sp.Symbol], outputs: dict, backend: str = "numpy"
         The arguments, in call order.  Every free symbol of the outputs must be among them.
     outputs : dict
         Name -> sympy expression or Matrix (its shape is the output's shape per point).
-    backend : {"numpy", "mpmath", "c", "symengine"}
-        ``"c"``: compiled C (:mod:`symspiral.codegen.c_backend`); ``"symengine"``: symengine's LLVM
-        ``Lambdify`` (:mod:`symspiral.codegen.symengine_backend`).  Either falls back to numpy with a
-        :class:`RuntimeWarning` when its tool (a C compiler, symengine) is missing.
+    backend : str
+        A registered back end: ``"numpy"``, ``"mpmath"``, ``"c"`` (compiled C,
+        :mod:`symspiral.codegen.c_backend`), ``"symengine"`` (symengine's LLVM ``Lambdify``,
+        :mod:`symspiral.codegen.symengine_backend`), or one added with
+        :func:`~symspiral.codegen.backends.register_backend`.  One whose tool is missing (a C
+        compiler, symengine) falls back to numpy with a :class:`RuntimeWarning`.
     name : str
         Name of the generated function (C back end).
 
@@ -121,36 +127,18 @@ def make_bundle(args: Sequence[sp.Symbol], outputs: dict, backend: str = "numpy"
     ValueError
         If an output depends on a symbol that is not an argument, or the back end is unknown.
     """
-    if backend not in BACKENDS:
-        raise ValueError(f"unknown kernel back end {backend!r}: use one of {', '.join(BACKENDS)}")
+    from .backends import get_backend, unavailable_errors
+
+    be = get_backend(backend)
     flat, shapes = flatten_outputs(outputs)
     missing = set().union(*(e.free_symbols for e in flat)) - set(args)
     if missing:
         names = ", ".join(sorted(map(str, missing)))
         raise ValueError(f"kernel outputs depend on symbols that are not arguments: {names}")
-    if backend == "c":
-        from .c_backend import CompilerNotFound, make_c_bundle
-
-        try:
-            return make_c_bundle(args, flat, shapes, name=name)
-        except CompilerNotFound as exc:
-            warnings.warn(f"C kernels unavailable ({exc}); using the numpy back end", RuntimeWarning, stacklevel=2)
-            backend = "numpy"
-    elif backend == "symengine":
-        from .symengine_backend import SymengineUnavailable, make_symengine_bundle
-
-        try:
-            return make_symengine_bundle(args, flat, shapes)
-        except SymengineUnavailable as exc:
-            warnings.warn(f"symengine kernels unavailable ({exc}); using the numpy back end", RuntimeWarning,
-                          stacklevel=2)
-            backend = "numpy"
-    modules = [_numeric_funcs(backend), backend]
-    func = sp.lambdify(list(args), flat, modules=modules, cse=True, docstring_limit=0)
-    return KernelBundle(
-        args=tuple(str(a) for a in args),
-        outputs=shapes,
-        func=func,
-        backend=backend,
-        source=inspect.getsource(func),
-    )
+    errors = unavailable_errors(be)
+    try:
+        return be.build(args, flat, shapes, name)
+    except errors as exc:
+        warnings.warn(f"{be.label or be.name} unavailable ({exc}); using the numpy back end", RuntimeWarning,
+                      stacklevel=2)
+    return get_backend("numpy").build(args, flat, shapes, name)

@@ -439,7 +439,7 @@ def write_standalone(family: str, folder: str | os.PathLike) -> list[Path]:
     src = generate_c(args, flat, name=stem, doc=doc)
     folder = Path(folder)
     from ..errors import InputError
-    from symspiral.io import write_atomic
+    from ..files import write_atomic
 
     try:
         folder.mkdir(parents=True, exist_ok=True)

@@ -1,0 +1,181 @@
+"""Declared segment families against the built-in clothoid: CPU time, warm and cold, side by side.
+
+Two families the package does not ship, declared in a few lines (``FAMILIES`` below): the Bloss
+transition κ(t) = a + (b − a)(3t² − 2t³) and the sinusoidal railway transition
+κ(t) = a + (b − a)(t − sin(2πt)/(2π)) (both curvature-valued, chords by Gauss–Legendre quadrature
+inside the compiled whole solve), against ``kind="clothoid"`` (closed-form chord) on the same points
+(y = sin(x), x in [0, 4π]) at 10, 1,000 and 10,000 points.
+
+* warm: one process, every kind solved once first (kernels compiled or loaded), then repeats
+  interleaved (kinds and sizes in turn), CPU time (``time.process_time``) per ``interpolate``, medians;
+* cold: a fresh child process per solve, the disk cache warm (one child per kind is run first and not
+  counted), children interleaved over kinds and sizes; each child reports the CPU time of its first
+  ``interpolate`` call (after ``import symspiral`` and the family's declaration) and of a second one;
+  the parent reads the child's whole CPU time (user + system, ``resource.getrusage``).
+
+Usage: python benchmarks/bench_declared.py [--quick] [--out results/declared.md]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+
+#: the declarations, as a user writes them (each child runs only its own kind's)
+DECLARATIONS = {
+    "clothoid": "",
+    "bloss": "from symspiral.families import Family, register_family\n"
+             "register_family(Family(name='bloss', curvature=lambda t, a, b: a + (b - a) * (3 * t**2 - 2 * t**3)))\n",
+    "sine_transition": "import sympy as sp\nfrom symspiral.families import Family, register_family\n"
+                       "register_family(Family(name='sine_transition', curvature=lambda t, a, b: "
+                       "a + (b - a) * (t - sp.sin(2 * sp.pi * t) / (2 * sp.pi))))\n",
+}
+KINDS = tuple(DECLARATIONS)
+
+CHILD = r"""
+import json, sys, time
+import numpy as np
+import symspiral
+assert symspiral.__file__.startswith(sys.argv[3]), symspiral.__file__
+from symspiral import interpolate
+exec(sys.argv[4])
+kind, n = sys.argv[1], int(sys.argv[2])
+x = np.linspace(0.0, 4 * np.pi, n)
+pts = np.c_[x, np.sin(x)]
+t0 = time.process_time()
+s = interpolate(pts, kind=kind)
+t1 = time.process_time()
+interpolate(pts, kind=kind)
+t2 = time.process_time()
+print(json.dumps({"first": t1 - t0, "second": t2 - t1, "iterations": int(s.iterations),
+                  "derived": "symspiral.symbolic.derive" in sys.modules}))
+"""
+
+
+def points(n: int) -> np.ndarray:
+    x = np.linspace(0.0, 4 * np.pi, n)
+    return np.c_[x, np.sin(x)]
+
+
+def child(kind: str, n: int) -> dict:
+    """One cold solve in a fresh process; its own figures and its whole CPU time."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    env.pop("PYTHONDONTWRITEBYTECODE", None)  # the byte code cached as an installed package has it
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    p = subprocess.run([sys.executable, "-c", CHILD, kind, str(n), str(ROOT), DECLARATIONS[kind]],
+                       capture_output=True, text=True,
+                       env=env, cwd=str(ROOT), timeout=900)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if p.returncode != 0:
+        raise RuntimeError(f"child {kind} {n} failed: {p.stderr.strip()[-2000:]}")
+    out = json.loads(p.stdout.strip().splitlines()[-1])
+    out["process"] = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return out
+
+
+def warm(sizes, repeats: int) -> dict:
+    import symspiral as ss
+
+    for code in DECLARATIONS.values():
+        exec(code, {})  # noqa: S102  (the script's own declarations)
+    data = {n: points(n) for n in sizes}
+    info = {}
+    for kind in KINDS:
+        for n in sizes:
+            s = ss.interpolate(data[n], kind=kind)  # kernels built or loaded, caches warm
+            info[kind, n] = int(s.iterations)
+    times = {(k, n): [] for k in KINDS for n in sizes}
+    for r in range(repeats):
+        order = KINDS if r % 2 == 0 else KINDS[::-1]
+        for n in sizes:
+            for kind in order:
+                t = time.process_time()
+                ss.interpolate(data[n], kind=kind)
+                times[kind, n].append(time.process_time() - t)
+    return {key: (statistics.median(v), info[key]) for key, v in times.items()}
+
+
+def cold(sizes, rounds: int) -> dict:
+    for kind in KINDS:  # the disk cache warm: kernels generated and compiled once, not counted
+        child(kind, sizes[0])
+    runs = {(k, n): [] for k in KINDS for n in sizes}
+    for r in range(rounds):
+        order = KINDS if r % 2 == 0 else KINDS[::-1]
+        for n in sizes:
+            for kind in order:
+                runs[kind, n].append(child(kind, n))
+    out = {}
+    for key, rs in runs.items():
+        out[key] = {f: statistics.median(x[f] for x in rs) for f in ("first", "second", "process")}
+        out[key]["derived"] = any(x["derived"] for x in rs)
+    return out
+
+
+def machine() -> str:
+    model = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{model}, {os.cpu_count()} cores (shared), Python {platform.python_version()}, numpy {np.__version__}"
+
+
+def fmt(s: float) -> str:
+    return f"{1e3 * s:.2f} ms"
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="fewer repeats")
+    ap.add_argument("--out", default=str(HERE / "results" / "declared.md"))
+    args = ap.parse_args(argv)
+    sys.path.insert(0, str(ROOT))
+    sizes = (10, 1000, 10000)
+    reps, rounds = (5, 2) if args.quick else (21, 5)
+    w = warm(sizes, reps)
+    c = cold(sizes, rounds)
+    lines = ["# Declared families against the built-in clothoid", "",
+             time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()) + ", " + machine(), "",
+             "`python benchmarks/bench_declared.py` — CPU time; warm: medians of "
+             f"{reps} interleaved repeats in one process; cold: medians of {rounds} fresh processes per cell, "
+             "interleaved, disk cache warm (the kernels loaded as recorded: no derivation, no compiler run).", "",
+             "Families (declared in the script, not shipped): `bloss` κ = a + (b − a)(3t² − 2t³); "
+             "`sine_transition` κ = a + (b − a)(t − sin(2πt)/(2π)). Points: y = sin(x), x ∈ [0, 4π].", "",
+             "| points | kind | Newton steps | warm solve | × clothoid | cold first solve | cold / warm "
+             "| cold process (whole child) | derived in the child |",
+             "| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
+    for n in sizes:
+        base = w["clothoid", n][0]
+        for kind in KINDS:
+            t, it = w[kind, n]
+            cc = c[kind, n]
+            lines.append(f"| {n:,} | {kind} | {it} | {fmt(t)} | {t / base:.2f}× | {fmt(cc['first'])} | "
+                         f"{cc['first'] / t:.1f}× | {fmt(cc['process'])} | {'yes' if cc['derived'] else 'no'} |")
+    lines += ["", "The cold first solve includes the first-use imports of the solve's modules (spline, the "
+              "compiled-solve driver) and loading the compiled module from the cache; the whole child adds "
+              "the interpreter's start, `import numpy`, `import symspiral` and the declaration (`sine_transition`'s "
+              "imports sympy for `sp.sin`).", ""]
+    text = "\n".join(lines)
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
