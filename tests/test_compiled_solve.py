@@ -620,3 +620,23 @@ def test_held_prelude_is_the_generated_one():
     for family in ws.FAMILIES:
         text = ws.kernels_path(family).read_text()
         assert '#include "whole_solve_prelude.h"' in text and "symspiral_poly" not in text
+
+
+@needs_compiler
+@pytest.mark.parametrize("key", ["lac:2", "lac:0.5", "lac:-1"])
+@pytest.mark.parametrize("mirror", [1.0, -1.0])
+def test_log_aesthetic_families_take_the_compiled_solve(key, mirror):
+    """The log-aesthetic families (radius-valued, quadrature chords, declared for positive radii and
+    mirrored for spans turning right) solve compiled, as the general path does."""
+    from symspiral.core.fast import interpolate_compiled
+
+    if not compiled_available(key)[0]:
+        pytest.skip(compiled_available(key)[1])
+    p = _SPIRAL * np.array([1.0, mirror])
+    fast, _ = interpolate_compiled(p, {"kind": key}, 1e-12, 50)
+    assert fast is not None and fast.families[0] == get_family(key).key
+    g = _general(p, kind=key)
+    # the quadrature's rounding (~1e-16 per span) amplified by the condition: ~1e-14 seen, 1e-12 allowed
+    np.testing.assert_allclose(fast.rho, g.rho, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(fast.ds, g.ds, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(fast.theta, g.theta, rtol=0, atol=1e-12)

@@ -1,4 +1,4 @@
-"""The whole square G2 solve in one compiled call (closed-form families: the log spiral, the clothoid).
+"""The whole square G2 solve in one compiled call, for the built-in families and any declared one.
 
 One C entry point does what :func:`symspiral.interpolate` does for the common square cases: the
 checks of the points, the cubic C² start (not-a-knot, or clamped to given end tangents) with the
@@ -8,19 +8,34 @@ with :func:`symspiral.numeric.newton.newton`'s stopping rule, line search and po
 interleaved per point — (ρ of the point's knots, θ_i, Δs_i) — so a span's five unknowns are adjacent
 columns and the Jacobian's band is fixed (3 below, 3 above the diagonal without constraints).
 
-The span kernel and the constraint kernels are generated from the derived sympy expressions by
-:func:`symspiral.codegen.c_backend.generate_c` and held, as generated, in
-``whole_solve_kernels_<family>.c`` (:func:`write_kernels` writes it; a test checks it equals a fresh
-generation), so solving needs no sympy.  The engine (``whole_solve_engine.c``) is compiled with the
-kernels into a CPython extension module when the package is installed (``setup.py``:
-``symspiral.codegen._whole_solve_<family>``, used when its ``build_key`` is the SHA-256 of today's
-source) or else at first use, cached on disk like :mod:`symspiral.numeric.cbuild`'s libraries: the
-file name carries the SHA-256 key of the source, the compiler, the flags and the Python ABI, and the
-module carries that key (``build_key``), checked on load.
+The span kernel and the constraint kernels are generated from the derived sympy expressions
+(:func:`generate_kernels`): from the closed-form chord where the family has one, else the held
+Gauss–Legendre span kernel (``whole_solve_quadrature.h``: panels per span until the 8- and 16-node
+rules agree) over generated functions of the integrand and its derivatives.  For the built-in log
+spiral and clothoid they are held, as generated, in ``whole_solve_kernels_<family>.c`` with the
+special-function prelude in ``whole_solve_prelude.h`` (:func:`write_kernels` writes them; a test
+checks they equal a fresh generation), so solving needs no sympy.  The engine
+(``whole_solve_engine.c``) is compiled with the kernels into a CPython extension module when the
+package is installed (``setup.py``: ``symspiral.codegen._whole_solve_<family>``, used when its
+``build_key`` is the SHA-256 of today's source) or else at first use, cached on disk like
+:mod:`symspiral.numeric.cbuild`'s libraries: the file name carries the SHA-256 key of the source, the
+compiler, the flags and the Python ABI, and the module carries that key (``build_key``), checked on load.
 
-The clothoid's engine is the same source compiled with ``WS_CURVATURE_KNOTS``: its knot unknowns are
-curvatures (started at the cubic's curvature, no circle repair, no sign kept — a clothoid span may
-inflect or be straight, as in the general path), and it takes single knots and tangent pins only.
+A declared family (any other :class:`~symspiral.families.Family`) gets its kernels generated at
+first use and its module recorded in a manifest (:mod:`symspiral.codegen.store`) under the
+fingerprint of the package's generating sources (the toolkit's version), the compiler, and
+:func:`declaration_fingerprint` (the declaration's bytecode and the values it reads, computed without
+sympy); the manifest names the module file with its SHA-256 and its build key (the hash of the
+generated source, i.e. of the derived expressions).  A later process loads it without sympy, a
+derivation or a compiler.  A family whose heading has no closed form is not compiled
+(:class:`NotCompilable`, the general path integrates it).
+
+Curvature-valued families (the clothoid, declared ones) use the engine compiled with
+``WS_CURVATURE_KNOTS``: their knot unknowns are curvatures (started at the cubic's curvature, no
+circle repair, no sign kept — a span may inflect or be straight, as in the general path), and they
+take single knots and tangent pins only.  Radius-valued families take the log spiral's engine: one
+turning direction, the circle repair of the start, radius pins, double knots (merges only for the
+log spiral).
 
 Inputs it cannot solve exactly as the general path does come back with status ``"not handled"``
 (the caller then takes the general path, which also raises the right :class:`~symspiral.errors.InputError`);
