@@ -640,3 +640,30 @@ def test_log_aesthetic_families_take_the_compiled_solve(key, mirror):
     np.testing.assert_allclose(fast.rho, g.rho, rtol=1e-12, atol=0)
     np.testing.assert_allclose(fast.ds, g.ds, rtol=1e-12, atol=0)
     np.testing.assert_allclose(fast.theta, g.theta, rtol=0, atol=1e-12)
+
+
+@needs_compiler
+def test_a_declared_family_from_a_warm_cache_needs_no_sympy(tmp_path):
+    """A second process solves a declared family and evaluates the spline without importing sympy
+    (the kernels found through the declaration's fingerprint), with the same numbers as the first."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    code = ("import json, sys, numpy as np\n"
+            "from symspiral import interpolate\n"
+            "from symspiral.families import Family, register_family\n"
+            "register_family(Family(name='t_bloss', curvature=lambda t, a, b: a + (b - a)*(3*t**2 - 2*t**3)))\n"
+            "x = np.linspace(0, 4 * np.pi, 40)\n"
+            "s = interpolate(np.c_[x, np.sin(x)], kind='t_bloss')\n"
+            "xy = s.position(np.linspace(0, s.length, 7))\n"
+            "print(json.dumps({'kappa': s.kappa.tolist(), 'xy': xy.tolist(), 'sympy': 'sympy' in sys.modules}))\n")
+    env = dict(os.environ, SYMSPIRAL_CACHE=str(tmp_path))
+    runs = []
+    for _ in range(2):
+        r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=600)
+        assert r.returncode == 0, r.stderr
+        runs.append(json.loads(r.stdout.strip().splitlines()[-1]))
+    assert runs[0]["sympy"] and not runs[1]["sympy"]
+    assert runs[0]["kappa"] == runs[1]["kappa"] and runs[0]["xy"] == runs[1]["xy"]

@@ -36,7 +36,7 @@ import numpy as np
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
-from .cload import _LOADED, CKernelBundle, load_c_bundle
+from .cload import _LOADED, CKernelBundle, CQuadratureBundle, load_c_bundle, load_c_quadrature  # noqa: F401
 from ..numeric.cbuild import (CFLAGS, CompilerNotFound, cache_dir, compile_library, find_compiler,  # noqa: F401
                               library_key, library_path, trusted_library)
 
@@ -334,37 +334,6 @@ _library_path = library_path
 # ----------------------------------------------------------------------------- the bundle
 
 
-@dataclass(frozen=True)
-class CQuadratureBundle:
-    """A compiled weighted sum: ``(nodes (q,), weights (q,), *span_args (m,)) -> {name: shape + (m,)}``.
-
-    The first argument of the expressions runs over the nodes (row stride 1), the others over the
-    spans (column stride 1); each output is Σ_i w_i · expr(node_i, span_j)."""
-
-    args: tuple
-    outputs: dict
-    library: str
-    _func: object = field(repr=False)
-    _sizes: tuple = field(repr=False)
-
-    def __call__(self, nodes, weights, *values):
-        nodes = np.ascontiguousarray(nodes, dtype=np.float64)
-        weights = np.ascontiguousarray(weights, dtype=np.float64)
-        arrs = [np.ascontiguousarray(v, dtype=np.float64) for v in values]
-        m = arrs[0].shape[0] if arrs else 1
-        meta = [len(nodes), m, nodes.ctypes.data, 1, 0]
-        for a in arrs:
-            meta += [a.ctypes.data, 0, 1 if a.shape and a.shape[0] != 1 else 0]
-        packed = np.array(meta, dtype=np.int64)
-        out = np.empty((self._sizes[-1], m))
-        self._func(packed.ctypes.data, weights.ctypes.data, out.ctypes.data)
-        res, k = {}, 0
-        for (name, shape), size in zip(self.outputs.items(), self._sizes[:-1]):
-            res[name] = out[k : k + size].reshape(shape + (m,))
-            k += size
-        return res
-
-
 def make_c_quadrature(args: Sequence[sp.Symbol], flat: Sequence[sp.Expr], shapes: dict,
                       name: str = "quadrature") -> CQuadratureBundle:
     """Generate, compile (or fetch) and load a weighted-sum kernel (see :class:`CQuadratureBundle`).
@@ -383,15 +352,7 @@ def make_c_quadrature(args: Sequence[sp.Symbol], flat: Sequence[sp.Expr], shapes
     if not path.exists():
         src = generate_c(args, flat, name=name, reduce_rows=True)
         path = compile_library(src.code, stem=name, key_text=key_text)
-    lib = _LOADED.get(str(path))
-    if lib is None:
-        lib = _LOADED[str(path)] = ctypes.CDLL(str(path))
-    func = getattr(lib, name + "_packed")
-    func.restype = None
-    func.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
-    sizes = [int(np.prod(s, dtype=int)) for s in shapes.values()]
-    return CQuadratureBundle(args=tuple(str(a) for a in args), outputs=dict(shapes), library=str(path), _func=func,
-                             _sizes=tuple(sizes) + (sum(sizes),))
+    return load_c_quadrature(path, name, tuple(str(a) for a in args), dict(shapes))
 
 
 def make_c_bundle(args: Sequence[sp.Symbol], flat: Sequence[sp.Expr], shapes: dict,

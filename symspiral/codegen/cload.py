@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["CKernelBundle", "load_c_bundle"]
+__all__ = ["CKernelBundle", "CQuadratureBundle", "load_c_bundle", "load_c_quadrature"]
 
 
 @dataclass(frozen=True)
@@ -100,3 +100,48 @@ def load_c_bundle(path, name: str, args: tuple, shapes: dict) -> CKernelBundle:
     sizes = [int(np.prod(s, dtype=int)) for s in shapes.values()]
     return CKernelBundle(args=tuple(args), outputs={k: tuple(v) for k, v in shapes.items()}, backend="c",
                          library=path, _func=func, _sizes=tuple(sizes) + (sum(sizes),))
+
+
+@dataclass(frozen=True)
+class CQuadratureBundle:
+    """A compiled weighted sum: ``(nodes (q,), weights (q,), *span_args (m,)) -> {name: shape + (m,)}``.
+
+    The first argument of the expressions runs over the nodes (row stride 1), the others over the
+    spans (column stride 1); each output is Σ_i w_i · expr(node_i, span_j)."""
+
+    args: tuple
+    outputs: dict
+    library: str
+    _func: object = field(repr=False)
+    _sizes: tuple = field(repr=False)
+
+    def __call__(self, nodes, weights, *values):
+        nodes = np.ascontiguousarray(nodes, dtype=np.float64)
+        weights = np.ascontiguousarray(weights, dtype=np.float64)
+        arrs = [np.ascontiguousarray(v, dtype=np.float64) for v in values]
+        m = arrs[0].shape[0] if arrs else 1
+        meta = [len(nodes), m, nodes.ctypes.data, 1, 0]
+        for a in arrs:
+            meta += [a.ctypes.data, 0, 1 if a.shape and a.shape[0] != 1 else 0]
+        packed = np.array(meta, dtype=np.int64)
+        out = np.empty((self._sizes[-1], m))
+        self._func(packed.ctypes.data, weights.ctypes.data, out.ctypes.data)
+        res, k = {}, 0
+        for (name, shape), size in zip(self.outputs.items(), self._sizes[:-1]):
+            res[name] = out[k : k + size].reshape(shape + (m,))
+            k += size
+        return res
+
+
+def load_c_quadrature(path, name: str, args: tuple, shapes: dict) -> CQuadratureBundle:
+    """Load the weighted-sum kernel ``name`` (its ``_packed`` entry point) from the library at ``path``."""
+    path = str(path)
+    lib = _LOADED.get(path)
+    if lib is None:
+        lib = _LOADED[path] = ctypes.CDLL(path)
+    func = getattr(lib, name + "_packed")
+    func.restype = None
+    func.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
+    sizes = [int(np.prod(s, dtype=int)) for s in shapes.values()]
+    return CQuadratureBundle(args=tuple(args), outputs={k: tuple(v) for k, v in shapes.items()}, library=path,
+                             _func=func, _sizes=tuple(sizes) + (sum(sizes),))

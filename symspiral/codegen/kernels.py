@@ -295,14 +295,20 @@ def _registered(fam: Family) -> bool:
 
 
 def _store_name(fam: Family) -> str | None:
+    """The store's name of a family's compiled kernels: the key for the package's own registered
+    families (the store's fingerprint covers their sources), else the key with the declaration's
+    fingerprint (:func:`~symspiral.codegen.whole_solve.declaration_fingerprint`; a variant under a
+    registered family's key, e.g. ``clothoid.QUADRATURE``, has its own), or None when it has none."""
     from . import store
 
-    if not _registered(fam):  # a variant under a registered family's key (e.g. clothoid.QUADRATURE): its own kernels
-        return None
     decl = fam.radius or fam.curvature
-    if not (store.package_declared(decl) and (fam.heading is None or store.package_declared(fam.heading))):
-        return None
-    return f"family {fam.key}"
+    if _registered(fam) and store.package_declared(decl) and (fam.heading is None or
+                                                               store.package_declared(fam.heading)):
+        return f"family {fam.key}"
+    from .whole_solve import declaration_fingerprint
+
+    fp = declaration_fingerprint(fam)
+    return None if fp is None else f"family {fam.key} {fp}"
 
 
 @functools.lru_cache(maxsize=None)
@@ -320,7 +326,14 @@ def _family_kernels(family, backend: str) -> FamilyKernels:
                                      man["span"]["outputs"])
                 curve = load_c_bundle(man["curve"]["path"], man["curve"]["name"], man["curve"]["args"],
                                       man["curve"]["outputs"])
-                return FamilyKernels(family=fam, method=man["method"], backend="c", _span=span, _curve=curve)
+                quad = None
+                if man["method"] != "closed":
+                    from .cload import load_c_quadrature
+
+                    q = man["quad"]
+                    quad = load_c_quadrature(q["path"], q["name"], q["args"], q["outputs"])
+                return FamilyKernels(family=fam, method=man["method"], backend="c", _span=span, _curve=curve,
+                                     _quad=quad)
             except (OSError, KeyError, TypeError, AttributeError):
                 pass  # a manifest that does not load: derive again
     from ..symbolic import derive
@@ -339,16 +352,20 @@ def _family_kernels(family, backend: str) -> FamilyKernels:
     quad = None
     if d.method == "quadrature" and getattr(span, "backend", "") == "c":
         quad = _quadrature_bundle(d, _c_name(fam.key, "quad"))
-    if name is not None and d.method == "closed" and span.backend == "c" and curve.backend == "c":
+    if name is not None and span.backend == "c" and curve.backend == "c" and (d.method == "closed" or quad is not None):
         from . import store
 
         def entry(b, nm):
             return {"path": b.library, "name": nm, "args": list(b.args),
                     "outputs": {k: list(v) for k, v in b.outputs.items()}}
 
-        store.record(name, {"method": d.method, "span": entry(span, _c_ident(_c_name(fam.key, "span"))),
-                            "curve": entry(curve, _c_ident(_c_name(fam.key, "curve")))},
-                     [span.library, curve.library])
+        man = {"method": d.method, "span": entry(span, _c_ident(_c_name(fam.key, "span"))),
+               "curve": entry(curve, _c_ident(_c_name(fam.key, "curve")))}
+        libs = [span.library, curve.library]
+        if quad is not None:
+            man["quad"] = entry(quad, _c_ident(_c_name(fam.key, "quad")))
+            libs.append(quad.library)
+        store.record(name, man, libs)
     return FamilyKernels(family=fam, method=d.method, backend=span.backend, _span=span, _curve=curve, _quad=quad)
 
 
