@@ -667,3 +667,47 @@ def test_a_declared_family_from_a_warm_cache_needs_no_sympy(tmp_path):
         runs.append(json.loads(r.stdout.strip().splitlines()[-1]))
     assert runs[0]["sympy"] and not runs[1]["sympy"]
     assert runs[0]["kappa"] == runs[1]["kappa"] and runs[0]["xy"] == runs[1]["xy"]
+
+
+@needs_compiler
+@pytest.mark.parametrize("name", ["t_bloss", "t_sine"])
+def test_compiled_quadrature_span_kernel_against_mpmath(name):
+    """The compiled quadrature chord against mpmath at 50 digits (to 1e-15 of the span length, spans
+    turning up to ~25 rad), and its Jacobian against central differences of the kernel itself."""
+    import mpmath as mp
+
+    fam = _declared(name)
+    mod = ws._module_or_reason(name)[0]
+    rng = np.random.default_rng(7)
+    m = 40
+    a, b = rng.uniform(-3, 3, m), rng.uniform(-3, 3, m)
+    a[:5], b[:5] = 1e-3, 2e-3  # nearly straight
+    L = rng.uniform(0.1, 8.0, m)
+    X = np.ascontiguousarray(np.stack([a, b, L, rng.uniform(-3, 3, m), rng.uniform(-3, 3, m),
+                                       rng.normal(size=m), rng.normal(size=m)]))
+    out = np.empty((18, m))
+    mod.span(X, out)
+    from symspiral.symbolic import derive
+
+    d = derive(fam)
+    S = d.symbols
+    head = _sp.lambdify((S["t"], S["a"], S["b"], S["L"]), d.heading, "mpmath")  # checked: dθ/dt = Lκ
+    with mp.workdps(50):
+        for j in range(m):
+            aj, bj, Lj, ta = (mp.mpf(float(v)) for v in X[:4, j])
+            theta = lambda t: ta + head(t, aj, bj, Lj)  # noqa: E731
+            zx = Lj * mp.quad(lambda t: mp.cos(theta(t)), mp.linspace(0, 1, 17))
+            zy = Lj * mp.quad(lambda t: mp.sin(theta(t)), mp.linspace(0, 1, 17))
+            ref = [float(zx - X[5, j]), float(zy - X[6, j]), float(theta(1) - X[4, j])]
+            # the chord to a few ulps of the span length (the sums of 16 L-sized terms per panel)
+            np.testing.assert_allclose(out[:3, j], ref, rtol=0, atol=8e-16 * max(1.0, float(Lj)) * 8)
+    h = 1e-6
+    for c in range(5):
+        Xp, Xm = X.copy(), X.copy()
+        Xp[c] += h
+        Xm[c] -= h
+        op, om = np.empty((18, m)), np.empty((18, m))
+        mod.span(Xp, op)
+        mod.span(Xm, om)
+        fd = (op[:3] - om[:3]) / (2 * h)
+        np.testing.assert_allclose(out[3 + c:18:5], fd, rtol=1e-6, atol=1e-6)

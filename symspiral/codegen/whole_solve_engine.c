@@ -1145,11 +1145,35 @@ done:
     return ret;
 }
 
+/* span(X, out): the span kernel on the rows X (7, m) = (a, b, L, theta_a, theta_b, dx, dy), C-contiguous;
+   out (18, m): residuals (3), then the Jacobian (3 x 5, row-major) -- the rows ws_evaluate scales */
+static PyObject *ws_py_span(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 2) {
+        PyErr_SetString(PyExc_TypeError, "span takes 2 arguments");
+        return NULL;
+    }
+    Py_buffer bx, bo;
+    if (PyObject_GetBuffer(args[0], &bx, PyBUF_C_CONTIGUOUS) < 0) return NULL;
+    Py_ssize_t m = bx.len / (7 * 8);
+    if (ws_buf(args[1], &bo, 1, 8, 18 * m, "out") < 0) { PyBuffer_Release(&bx); return NULL; }
+    const double *X = (const double *)bx.buf;
+    if (m > 0)
+        ws_span(1, m, X, 0, 1, X + m, 0, 1, X + 2 * m, 0, 1, X + 3 * m, 0, 1, X + 4 * m, 0, 1, X + 5 * m, 0, 1,
+                X + 6 * m, 0, 1, (double *)bo.buf);
+    PyBuffer_Release(&bo);
+    PyBuffer_Release(&bx);
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef ws_methods[] = {
     {"_phase_times", (PyCFunction)(void (*)(void))ws_py_phase_times, METH_FASTCALL,
      "_phase_times([on]): CPU seconds per phase (checks, cubic start, rows, Newton), evaluations and Newton steps since the last call, then reset; on: whether to time."},
     {"solve_many", (PyCFunction)(void (*)(void))ws_py_solve_many, METH_FASTCALL, "Solve many splines."},
     {"solve_one", (PyCFunction)(void (*)(void))ws_py_solve_one, METH_FASTCALL, "Solve one spline."},
+    {"span", (PyCFunction)(void (*)(void))ws_py_span, METH_FASTCALL,
+     "span(X, out): the span kernel on rows X (7, m): residuals and Jacobian (18, m)."},
     {"span_turning", (PyCFunction)(void (*)(void))ws_py_span_turning, METH_FASTCALL,
      "span_turning(a, b, L, samples, out): the heading's total variation over each span."},
     {NULL, NULL, 0, NULL}};
