@@ -425,7 +425,8 @@ DECLARED = {
     # transition: curvature-valued, chords by quadrature
     "t_bloss": Family(name="t_bloss", curvature=lambda t, a, b: a + (b - a) * (3 * t**2 - 2 * t**3)),
     "t_quintic": Family(name="t_quintic", curvature=lambda t, a, b: a + (b - a) * (10 * t**3 - 15 * t**4 + 6 * t**5)),
-    "t_sine": Family(name="t_sine", curvature=lambda t, a, b: a + (b - a) * (t - _sp.sin(2 * _sp.pi * t) / (2 * _sp.pi))),
+    "t_sine": Family(name="t_sine",
+                     curvature=lambda t, a, b: a + (b - a) * (t - _sp.sin(2 * _sp.pi * t) / (2 * _sp.pi))),
     # radius-valued: the log spiral declared afresh (sympy's own heading and chord) and a quadratic radius
     "t_radius_linear": Family(name="t_radius_linear", radius=lambda t, a, b: a + (b - a) * t),
     "t_radius_square": Family(name="t_radius_square", radius=lambda t, a, b: a + (b - a) * t**2),

@@ -28,25 +28,82 @@ __all__ = ["fingerprint", "lookup", "record", "file_sha256", "package_declared"]
 
 _PACKAGE = Path(__file__).resolve().parent.parent
 _SOURCES = ("families", "symbolic", "codegen", "special", "numeric/special.py", "numeric/cbuild.py",
-            "core/constraints.py")
+            "numeric/band_lu.h", "core/constraints.py")
+_SUFFIXES = (".py", ".c", ".h")  # the held C (the whole-solve engine, prelude, quadrature kernel) too
+
+
+def _source_files() -> list:
+    out = []
+    for rel in _SOURCES:
+        p = os.path.join(_PACKAGE, rel)
+        if os.path.isdir(p):  # os.listdir: pathlib's glob costs more than a small solve
+            out += sorted(os.path.join(p, f) for f in os.listdir(p) if f.endswith(_SUFFIXES))
+        elif os.path.exists(p):
+            out.append(p)
+    return out
+
+
+def _sources_digest() -> str:
+    """SHA-256 of the source files' names and bytes.  Kept in the cache folder under their stat
+    signature (path, size, modification time in ns, inode), in a private file of the user's, so a
+    process whose sources are as last hashed reads none of them."""
+    files = _source_files()
+    try:
+        sig = "\n".join(f"{f}\0{st.st_size}\0{st.st_mtime_ns}\0{st.st_ino}" for f in files for st in [os.stat(f)])
+    except OSError:
+        sig = None
+    memo = None
+    if sig is not None:
+        memo = cache_folder() / f"sources-{sha256(sig.encode()).hexdigest()[:24]}.txt"
+        try:
+            st = os.lstat(memo) if os.path.lexists(memo) else None
+            if st is not None and stat.S_ISREG(st.st_mode) and _private_to_user(st):
+                text = memo.read_text(encoding="utf-8")
+                if text.startswith(sig + "\n\n"):
+                    return text[len(sig) + 2:].strip()
+        except (OSError, UnicodeDecodeError):
+            pass
+    h = sha256()
+    for f in files:
+        h.update(os.path.basename(f).encode())
+        with open(f, "rb") as fh:
+            h.update(fh.read())
+    digest = h.hexdigest()
+    if memo is not None:
+        _write_private(memo, sig + "\n\n" + digest + "\n")
+    return digest
+
+
+def _write_private(path: Path, text: str) -> None:
+    """Write ``text`` atomically to a file only the user may read and write (ignored if it cannot)."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(f".tmp{os.getpid()}")
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except OSError:
+        pass
 
 
 @functools.lru_cache(maxsize=1)
 def fingerprint() -> str:
-    """SHA-256 over the package's declaring and generating sources, the compiler and the flags."""
+    """SHA-256 over the package's declaring and generating sources (Python and held C), the compiler
+    and the flags."""
     h = sha256()
-    for rel in _SOURCES:
-        p = _PACKAGE / rel
-        files = sorted(p.glob("*.py")) if p.is_dir() else [p] if p.exists() else []
-        for f in files:
-            h.update(f.name.encode())
-            h.update(f.read_bytes())
+    h.update(_sources_digest().encode())
     import platform
 
     cc = find_compiler() or ""
     for part in (_compiler_id(cc) if cc else "", " ".join(CFLAGS), platform.machine(), sys.platform, GENERATOR_VERSION):
         h.update(b"\0" + part.encode())
     return h.hexdigest()
+
+
+def _recorded(path) -> str:
+    """The SHA-256 recorded beside a library when it was built."""
+    return Path(str(path) + ".sha256").read_text().strip()
 
 
 def file_sha256(path) -> str:
@@ -78,9 +135,10 @@ def lookup(name: str) -> dict | None:
         return None
     for lib in man.get("libraries", []):
         try:
-            if not trusted_library(lib["path"]) or file_sha256(lib["path"]) != lib["sha256"]:
+            # trusted: its bytes hash to the value recorded beside it, which must be the manifest's
+            if not trusted_library(lib["path"]) or _recorded(lib["path"]) != lib["sha256"]:
                 return None
-        except (OSError, KeyError, TypeError):
+        except (OSError, KeyError, TypeError, UnicodeDecodeError):
             return None
     return man
 
@@ -89,13 +147,5 @@ def record(name: str, manifest: dict, libraries) -> None:
     """Write the manifest of kernel ``name`` (atomically), with the hashes of ``libraries``."""
     man = dict(manifest)
     man["libraries"] = [{"path": str(p), "sha256": file_sha256(p)} for p in dict.fromkeys(map(str, libraries))]
-    path = _manifest_path(name)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(f".tmp{os.getpid()}")
-        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(json.dumps(man))
-        os.replace(tmp, path)
-    except OSError:
-        pass  # a read-only cache only costs the next process a derivation
+    # a read-only cache only costs the next process a derivation
+    _write_private(_manifest_path(name), json.dumps(man))

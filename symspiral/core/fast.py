@@ -2,7 +2,8 @@
 
 Where the options are ones the compiled whole solve covers (:func:`symspiral.codegen.whole_solve.
 compiled_covers`: log-spiral spans, end tangents, pins of tangents, radii and curvatures, merges,
-double knots; the clothoid and any declared family, their kernels generated at first use), the points go to the solve frame (:class:`~symspiral.core.problem.Frame`), one
+double knots; the clothoid and any declared family, their kernels generated at first use), the
+points go to the solve frame (:class:`~symspiral.core.problem.Frame`), one
 compiled call does the checks, the cubic start and Newton, and the :class:`~symspiral.core.spline.Spline`
 is built from its arrays directly.  ``kind="auto"`` takes this route too: on data that do not
 inflect it means log spirals everywhere; where they do, the compiled solve declines (it checks the
