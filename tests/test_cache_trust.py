@@ -157,3 +157,48 @@ def test_whole_solve_module_and_manifests_are_trusted_only_as_built(tmp_path):
     finally:
         del os.environ["SYMSPIRAL_CACHE"]
         store.fingerprint.cache_clear()
+
+
+def test_source_digest_memo_is_trusted_only_when_private(cache, tmp_path, monkeypatch):
+    """The store's digest of the generating sources is kept under their stat signature; a changed file
+    (size or time) is hashed again, and a memo others may write is ignored."""
+    from symspiral.codegen import store
+
+    src = tmp_path / "gen.c"
+    src.write_text("int a;\n")
+    monkeypatch.setattr(store, "_source_files", lambda: [str(src)])
+    d1 = store._sources_digest()
+    assert store._sources_digest() == d1  # from the memo
+    st = os.stat(src)
+    src.write_text("int b;\n")  # same size
+    os.utime(src, ns=(st.st_atime_ns, st.st_mtime_ns + 1000))
+    d2 = store._sources_digest()
+    assert d2 != d1
+    # a memo writable by others is not read: tamper with the digest recorded for the current signature
+    (memo,) = [m for m in cache.glob("sources-*.txt") if m.read_text().endswith(d2 + "\n")]
+    memo.write_text(memo.read_text().replace(d2, "0" * 64))
+    os.chmod(memo, 0o600)
+    assert store._sources_digest() == "0" * 64  # a private memo is the user's own: taken
+    os.chmod(memo, 0o666)
+    assert store._sources_digest() == d2  # others may write it: hashed again
+
+
+def test_compiler_identity_memo_is_trusted_only_when_private(cache, tmp_path, monkeypatch):
+    """The compiler's identity is kept under its executable's signature; a memo others may write is ignored."""
+    exe = tmp_path / "fakecc"
+    exe.write_text("#!/bin/sh\necho 'fakecc 1.0'\n")
+    os.chmod(exe, 0o755)
+    monkeypatch.setenv("PATH", str(tmp_path) + os.pathsep + os.environ.get("PATH", ""))
+    cbuild._compiler_id.cache_clear()
+    try:
+        assert cbuild._compiler_id("fakecc") == "fakecc 1.0"
+        (memo,) = cache.glob("compiler-*.txt")
+        memo.write_text(memo.read_text().replace("fakecc 1.0", "tampered"))
+        os.chmod(memo, 0o600)
+        cbuild._compiler_id.cache_clear()
+        assert cbuild._compiler_id("fakecc") == "tampered"  # the user's own private file
+        os.chmod(memo, 0o666)
+        cbuild._compiler_id.cache_clear()
+        assert cbuild._compiler_id("fakecc") == "fakecc 1.0"  # writable by others: run again
+    finally:
+        cbuild._compiler_id.cache_clear()
