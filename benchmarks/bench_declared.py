@@ -133,7 +133,8 @@ def machine() -> str:
                 break
     except OSError:
         pass
-    return f"{model}, {os.cpu_count()} cores (shared), Python {platform.python_version()}, numpy {np.__version__}"
+    load = ", load average %.1f" % os.getloadavg()[0] if hasattr(os, "getloadavg") else ""
+    return f"{model}, {os.cpu_count()} cores (shared{load}), Python {platform.python_version()}, numpy {np.__version__}"
 
 
 def fmt(s: float) -> str:

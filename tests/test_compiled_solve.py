@@ -560,9 +560,16 @@ def test_declared_kernels_follow_the_declaration(tmp_path, monkeypatch):
     assert ws.declaration_fingerprint(f1) == ws.declaration_fingerprint(f1b) != ws.declaration_fingerprint(f2)
     k = 3
     f3 = Family(name="t_fp", curvature=lambda t, a, b: a + (b - a) * t**k)
-    k = 2
-    f4 = Family(name="t_fp", curvature=lambda t, a, b: a + (b - a) * t**k)
-    assert ws.declaration_fingerprint(f3) != ws.declaration_fingerprint(f4) or f3.curvature.__closure__
+    fp3 = ws.declaration_fingerprint(f3)
+    k = 2  # the value the closure reads is part of the declaration
+    assert ws.declaration_fingerprint(f3) != fp3 and fp3 is not None
+
+    class Opaque:
+        p = 2
+
+    o = Opaque()
+    f5 = Family(name="t_fp", curvature=lambda t, a, b: a + (b - a) * t**o.p)
+    assert ws.declaration_fingerprint(f5) is None  # content it cannot see: not cached under a fingerprint
     try:
         m1 = ws._declared_module(f1)
         m2 = ws._declared_module(f2)
@@ -712,3 +719,20 @@ def test_compiled_quadrature_span_kernel_against_mpmath(name):
         mod.span(Xm, om)
         fd = (op[:3] - om[:3]) / (2 * h)
         np.testing.assert_allclose(out[3 + c:18:5], fd, rtol=1e-6, atol=1e-6)
+
+
+def test_a_family_without_a_closed_form_heading_is_not_compiled(monkeypatch):
+    """A heading left as an integral: the compiled solve declines with the reason, nothing is built."""
+    import dataclasses
+
+    import symspiral.symbolic as S
+
+    fam = Family(name="t_integral_heading", curvature=lambda t, a, b: a + (b - a) * t**3)
+    real = S.derive(fam)
+    t, tau = real.symbols["t"], _sp.Symbol("tau")
+    fake = dataclasses.replace(real, heading=_sp.Integral(real.curvature.subs(t, tau), (tau, 0, t)) * real.symbols["L"])
+    monkeypatch.setattr(S, "derive", lambda f: fake)
+    with pytest.raises(ws.NotCompilable, match="no closed form"):
+        ws.generate_kernels(fam)
+    ok, why = compiled_available(fam)
+    assert not ok and "closed form" in why

@@ -222,21 +222,38 @@ def write_kernels(family: str = "logspiral") -> Path:
 
 
 # ----------------------------------------------------------------------------- the declaration's fingerprint
+class _NoFingerprint(Exception):
+    """A value whose content this fingerprint cannot tell apart from another's."""
+
+
+_MAX_DEPTH = 4  # functions called from a declaration, followed this deep
+
+
 def _value_fingerprint(v, depth: int) -> str:
     import types
 
     if v is None or isinstance(v, (bool, int, float, complex, str, bytes)):
-        return repr(v)
+        return type(v).__name__ + ":" + repr(v)
     if isinstance(v, (tuple, list, frozenset)):
-        return type(v).__name__ + "(" + ",".join(_value_fingerprint(x, depth) for x in v) + ")"
+        items = sorted(v, key=repr) if isinstance(v, frozenset) else v
+        return type(v).__name__ + "(" + ",".join(_value_fingerprint(x, depth) for x in items) + ")"
+    if isinstance(v, dict):
+        return "dict(" + ",".join(_value_fingerprint(k, depth) + ":" + _value_fingerprint(x, depth)
+                                  for k, x in sorted(v.items(), key=lambda kv: repr(kv[0]))) + ")"
     if isinstance(v, types.ModuleType):
         return "module " + v.__name__
     if isinstance(v, types.FunctionType):
-        return _function_fingerprint(v, depth + 1) if depth < 4 else f"function {v.__module__}.{v.__qualname__}"
-    if isinstance(v, type) or callable(v):
-        return f"{type(v).__name__} {getattr(v, '__module__', '')}.{getattr(v, '__qualname__', repr(v))}"
-    r = repr(v)
-    return r if " at 0x" not in r else type(v).__name__
+        if depth >= _MAX_DEPTH:
+            raise _NoFingerprint(v)
+        return _function_fingerprint(v, depth + 1)
+    if isinstance(v, (type, types.BuiltinFunctionType)):
+        return f"{type(v).__name__} {getattr(v, '__module__', '')}.{getattr(v, '__qualname__', '')}"
+    if hasattr(v, "tobytes") and hasattr(v, "dtype"):  # an array: its bytes, not its (abridged) repr
+        return f"array {v.dtype} {getattr(v, 'shape', '')} " + sha256(v.tobytes()).hexdigest()
+    mod = type(v).__module__ or ""
+    if mod.split(".")[0] in ("sympy", "mpmath", "fractions", "decimal", "numpy"):
+        return type(v).__name__ + ":" + repr(v)  # values whose repr is their content
+    raise _NoFingerprint(v)
 
 
 def _code_fingerprint(code, depth: int) -> list:
@@ -250,43 +267,53 @@ def _code_fingerprint(code, depth: int) -> list:
 
 
 def _function_fingerprint(fn, depth: int = 0) -> str:
-    """Bytecode, constants, the numbers and functions it reads from globals and closures."""
+    """Bytecode, constants, and the values it reads from globals, closures and defaults."""
     import builtins
 
     code = fn.__code__
     parts = _code_fingerprint(code, depth)
     g = getattr(fn, "__globals__", {})
-    for name in code.co_names:
+    for name in code.co_names:  # globals read, and attribute names (``sp.sin``: "sin" is not a global)
         if name in g:
             parts.append(name + "=" + _value_fingerprint(g[name], depth))
         elif hasattr(builtins, name):
             parts.append(name + "=builtin")
     for cell in fn.__closure__ or ():
         try:
-            parts.append(_value_fingerprint(cell.cell_contents, depth))
+            value = cell.cell_contents
         except ValueError:  # an empty cell
             parts.append("empty")
+            continue
+        parts.append(_value_fingerprint(value, depth))
     parts.append(_value_fingerprint(fn.__defaults__, depth))
+    parts.append(_value_fingerprint(fn.__kwdefaults__, depth))
     return "\0".join(parts)
 
 
 def declaration_fingerprint(fam) -> str | None:
     """SHA-256 of a family's declaration, computed without sympy: its key, end values, options and
-    each declared function's bytecode with the values it reads (globals, closures, defaults), under
-    this Python's version (whose bytecode it is).  None when a declared form is not a plain Python
-    function (its kernels are then derived in each process)."""
+    each declared function's bytecode with the values it reads (globals, closures, defaults: numbers,
+    strings, containers of them, modules by name, sympy objects by their text, functions followed
+    four calls deep), under this Python's version (whose bytecode it is).
+
+    None when a declared form is not a plain Python function or reads a value whose content it
+    cannot fingerprint (an object of another kind): its kernels are then generated in each process,
+    never taken from a cache under a fingerprint that might stand for another declaration."""
     import types
 
     parts = [fam.key, fam.end_values, fam.chord_method, repr(fam.positive_only), repr(fam.params),
              sys.version.split()[0]]
-    for attr in ("radius", "curvature", "heading", "chord"):
-        fn = getattr(fam, attr)
-        if fn is None:
-            parts.append(attr + ": none")
-        elif isinstance(fn, types.FunctionType):
-            parts.append(attr + ": " + _function_fingerprint(fn))
-        else:
-            return None
+    try:
+        for attr in ("radius", "curvature", "heading", "chord"):
+            fn = getattr(fam, attr)
+            if fn is None:
+                parts.append(attr + ": none")
+            elif isinstance(fn, types.FunctionType):
+                parts.append(attr + ": " + _function_fingerprint(fn))
+            else:
+                return None
+    except _NoFingerprint:
+        return None
     return sha256("\0\0".join(parts).encode()).hexdigest()
 
 
