@@ -171,7 +171,19 @@ def main(argv=None):
     lines += ["", "The cold first solve includes the first-use imports of the solve's modules (spline, the "
               "compiled-solve driver) and loading the compiled module from the cache; the whole child adds "
               "the interpreter's start, `import numpy`, `import symspiral` and the declaration (`sine_transition`'s "
-              "imports sympy for `sp.sin`).", ""]
+              "imports sympy for `sp.sin`).", "",
+              "Where the cold cost went (cProfile and `-X importtime` of a fresh process's first solve of `bloss` "
+              "at 1,000 points, while this was built): before, the first solve imported sympy and derived, "
+              "generated and loaded the numpy kernels (~0.9 s) and the warm solve took the general path (98 ms, "
+              "65× the clothoid; 88 % of it the loop check sampling the heading through the chord quadrature). "
+              "With the compiled module found from its manifest, the first call still spent ~15 ms on: importing "
+              "subprocess, tempfile and sysconfig for the compiler (3.4 ms; now imported only to compile), "
+              "hashlib's OpenSSL binding (2.5 ms; the interpreter's built-in SHA-256 now), a `cc --version` run "
+              "for the compiler's identity (now kept on disk under the executable's size and time), pathlib's glob "
+              "and the hashing of the package's generating sources for the store's fingerprint (~3 ms; now "
+              "`os.listdir` and a digest kept under the files' stat signature), the tolerance checks' module "
+              "(1.5 ms; plain floats and ints are checked inline). What is left: the first-use imports of the "
+              "solve's own modules (~4 ms), loading the module, and the first call's page faults.", ""]
     text = "\n".join(lines)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(text)

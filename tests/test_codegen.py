@@ -339,3 +339,20 @@ def test_codegen_imports_nothing_from_core_or_io():
                     if n not in ("..", "symspiral") or any(a.name in ("core", "io") for a in node.names):
                         bad.append(f"{f.name}: {n}")
     assert not bad, bad
+
+
+@needs_cc
+def test_a_profile_with_pi_compiles():
+    """sympy prints π as M_PI, which ISO C99's <math.h> need not define: the prelude does, so such a
+    family's kernels are compiled (not a numpy fallback), and agree with numpy."""
+    from symspiral.families import Family
+
+    fam = Family(name="pi_probe", curvature=lambda t, a, b: a + (b - a) * (t - sp.sin(2 * sp.pi * t) / (2 * sp.pi)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # a fallback would warn
+        kc = family_kernels(fam, "c")
+    assert kc.backend == "c"
+    kn = family_kernels(fam, "numpy")
+    t = np.linspace(0, 1, 7)
+    a, b, L = np.full(7, 0.3), np.full(7, -0.8), np.full(7, 1.7)
+    np.testing.assert_allclose(kc.curve(t, a, b, L)["heading"], kn.curve(t, a, b, L)["heading"], rtol=1e-14, atol=1e-15)

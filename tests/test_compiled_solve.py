@@ -736,3 +736,23 @@ def test_a_family_without_a_closed_form_heading_is_not_compiled(monkeypatch):
         ws.generate_kernels(fam)
     ok, why = compiled_available(fam)
     assert not ok and "closed form" in why
+
+
+@needs_compiler
+def test_declared_family_loop_check_uses_the_compiled_heading():
+    """The loop check's cheap figure for a declared family is diagnostics.span_turning's figure,
+    computed by the compiled heading; a span past the thresholds is still measured."""
+    import dataclasses
+
+    from symspiral.core.solver import _declared_turning_flag
+    from symspiral.diagnostics import span_turning
+
+    _declared("t_sine")
+    s = symspiral.interpolate(_WAVE, kind="t_sine")
+    a, b = s.span_end_values()
+    fast = ws.span_turning("t_sine", a, b, s.ds)
+    np.testing.assert_allclose(fast, span_turning(s), rtol=1e-9, atol=1e-12)
+    assert not _declared_turning_flag(s)
+    assert _declared_turning_flag(dataclasses.replace(s, ds=s.ds * 3.0))  # longer than 2.5 chords
+    big = dataclasses.replace(s, ds=s.ds * 60.0)  # turning past a full turn on some span
+    assert _declared_turning_flag(big)
