@@ -756,3 +756,22 @@ def test_declared_family_loop_check_uses_the_compiled_heading():
     assert _declared_turning_flag(dataclasses.replace(s, ds=s.ds * 3.0))  # longer than 2.5 chords
     big = dataclasses.replace(s, ds=s.ds * 60.0)  # turning past a full turn on some span
     assert _declared_turning_flag(big)
+
+
+@needs_compiler
+def test_declared_radius_family_double_knot_with_a_radius_pin():
+    """A radius-valued declared family takes double knots and radius pins in the compiled solve, as
+    the general path solves them; a merge (the log spiral's one-arc row) is left to the general path."""
+    from symspiral.core.fast import interpolate_compiled
+
+    _declared("t_radius_linear")
+    p = log_spiral(0.2, np.linspace(0.3, 6.0, 12))[0]
+    kw = {"kind": "t_radius_linear", "multiplicity": [1] * 5 + [2] + [1] * 6, "radii": {5: (2.0, "before")}}
+    fast, _ = interpolate_compiled(p, kw, 1e-12, 50)
+    assert fast is not None
+    g = _general(p, **kw)
+    np.testing.assert_allclose(fast.rho, g.rho, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(fast.ds, g.ds, rtol=1e-12, atol=0)
+    assert fast.constraints == g.constraints
+    assert interpolate_compiled(p, {"kind": "t_radius_linear", "end_tangents": "free", "merge": [2]}, 1e-12, 50) \
+        == (None, None)
