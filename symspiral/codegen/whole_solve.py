@@ -528,6 +528,7 @@ def _clear_module_caches() -> None:
     _declared_module_or_reason.cache_clear()
 
 
+# forget every module loaded in this process (as functools' cache_clear, which this function had)
 _module_or_reason.cache_clear = _clear_module_caches  # type: ignore[attr-defined]
 
 
