@@ -294,3 +294,65 @@ def test_a_family_variant_under_a_registered_key_gets_its_own_kernels():
     k = family_kernels(QUADRATURE, "c")
     assert k.method == "quadrature" and k.family is QUADRATURE
     assert family_kernels("clothoid", "c").method == "closed"
+
+
+def test_back_ends_are_a_registry():
+    """make_bundle dispatches through the registry; a registered back end is used, an unknown one refused."""
+    from symspiral.codegen import backends
+
+    assert {"numpy", "mpmath", "c", "symengine"} <= set(backends.backend_names())
+    x = sp.Symbol("x")
+    seen = []
+
+    def build(args, flat, shapes, name):
+        seen.append(name)
+        return backends.get_backend("numpy").build(args, flat, shapes, name)
+
+    backends.register_backend(backends.Backend("probe", build, (), "probe kernels"))
+    try:
+        with pytest.raises(ValueError, match="already registered"):
+            backends.register_backend(backends.Backend("probe", build))
+        b = make_bundle((x,), {"y": 3 * x}, "probe", name="probe_kernel")
+        assert seen == ["probe_kernel"] and float(b(np.array([2.0]))["y"][0]) == 6.0
+    finally:
+        backends._REGISTRY.pop("probe", None)
+
+
+def test_codegen_imports_nothing_from_core_or_io():
+    """The code generator sits below the core layer and io (it reads symbolic/, families/, special/, numeric/)."""
+    import ast
+    from pathlib import Path
+
+    folder = Path(c_backend.__file__).resolve().parent
+    bad = []
+    for f in sorted(folder.glob("*.py")):
+        for node in ast.walk(ast.parse(f.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                mod = ("." * node.level) + (node.module or "")
+                names = [mod] + [f"{mod}.{a.name}" if node.module else mod + a.name for a in node.names]
+            elif isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            else:
+                continue
+            for n in names:
+                if n.startswith(("..core", "..io", "symspiral.core", "symspiral.io")) or n in ("..", "symspiral"):
+                    if n not in ("..", "symspiral") or any(a.name in ("core", "io") for a in node.names):
+                        bad.append(f"{f.name}: {n}")
+    assert not bad, bad
+
+
+@needs_cc
+def test_a_profile_with_pi_compiles():
+    """sympy prints π as M_PI, which ISO C99's <math.h> need not define: the prelude does, so such a
+    family's kernels are compiled (not a numpy fallback), and agree with numpy."""
+    from symspiral.families import Family
+
+    fam = Family(name="pi_probe", curvature=lambda t, a, b: a + (b - a) * (t - sp.sin(2 * sp.pi * t) / (2 * sp.pi)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # a fallback would warn
+        kc = family_kernels(fam, "c")
+    assert kc.backend == "c"
+    kn = family_kernels(fam, "numpy")
+    t = np.linspace(0, 1, 7)
+    a, b, L = np.full(7, 0.3), np.full(7, -0.8), np.full(7, 1.7)
+    np.testing.assert_allclose(kc.curve(t, a, b, L)["heading"], kn.curve(t, a, b, L)["heading"], rtol=1e-14, atol=1e-15)
