@@ -43,6 +43,9 @@ _EXPORTS = {
     "InputError": "symspiral.errors",
     "ConvergenceError": "symspiral.errors",
     "Line": "symspiral.curves.geometry",
+    "RadiusGraph": "symspiral.curves.design",
+    "from_radius_graph": "symspiral.curves.design",
+    "from_evolute": "symspiral.curves.design",
     "Intersections": "symspiral.curves.geometry",
 }
 #: submodules reachable as attributes (``ss.examples.points("spiral")``), imported on first use

@@ -308,6 +308,26 @@ class Spline(GeometryQueries):
 
         return transformed(self, matrix)
 
+    # ------------------------------------------------------------------ design (symspiral.curves.design)
+    def radius_graph(self):
+        """The radius-of-curvature graph with its start point and tangent: :func:`symspiral.curves.design.radius_graph`."""
+        from symspiral.curves.design import radius_graph
+
+        return radius_graph(self)
+
+    def with_radius(self, i: int, rho: float, hold: str = "ends") -> "Spline":
+        """Knot ``i`` of the radius graph at radius ``rho``, the ends held (minimum-norm Newton) or
+        integrated forward (``hold="start"``): :func:`symspiral.curves.design.with_radius`."""
+        from symspiral.curves.design import with_radius
+
+        return with_radius(self, i, rho, hold)
+
+    def with_length(self, i: int, ds: float, hold: str = "ends") -> "Spline":
+        """Span ``i`` of arclength ``ds``: :func:`symspiral.curves.design.with_length`."""
+        from symspiral.curves.design import with_length
+
+        return with_length(self, i, ds, hold)
+
     # ------------------------------------------------------------------ JSON
     def to_dict(self) -> dict:
         """Plain-data form (the JSON of ``symspiral solve``)."""

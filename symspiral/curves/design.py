@@ -1,0 +1,555 @@
+r"""Design by the radius-of-curvature graph and by the evolute (Kuroda et al. 1998, sec. 7).
+
+A spline of curvature-defined spans is fixed by its *radius graph*: the start point p_0, the start
+tangent θ_0, the knot arclengths s_i and the knot values (radii ρ, or curvatures κ at knots next to a
+clothoid span) with each span's family.  Integrating the spans forward in closed form,
+
+.. math::  θ_{a,i+1} = θ_{a,i} + φ_i(a_i, b_i, Δs_i) (+ \text{the turn at a corner}),\qquad
+           p_{i+1} = p_i + R(θ_{a,i})\, z_i(a_i, b_i, Δs_i),
+
+with z_i, φ_i the canonical chord and heading change of span i (its family's generated span kernel),
+gives the curve (:func:`from_radius_graph`).
+
+Editing one knot of the graph with the ends held (:func:`with_radius`, :func:`with_length`,
+``hold="ends"``) solves the paper's system, eqs. (9)–(12), with the inner points released: the
+unknowns are ρ (or κ), Δs, θ and the inner points p_1 … p_{n−1}; the equations are the span rows
+(chord and tangent continuity), the recorded structural rows (merges, equal lengths, equations);
+the end points, the end tangents and the edited knot value are held.  There are more unknowns than
+equations, and Newton takes the Moore–Penrose (minimum-norm) step of eq. (13) in the solver's column
+scaling (lengths by the mean span, curvatures by its inverse, angles in radians) from the current
+curve, so the curve changes as little as the edit allows.  ``hold="start"`` integrates the edited
+graph forward instead (the far end moves).
+
+:func:`from_evolute` unwinds an involute from a given evolute (eq. (15) read backwards): see there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from symspiral.core.spline import Spline
+from symspiral.errors import InputError
+
+__all__ = ["RadiusGraph", "radius_graph", "from_radius_graph", "with_radius", "with_length", "from_evolute"]
+
+_PIN_KINDS = {"tangent", "radius", "curvature", "radius_k", "curvature_k"}
+
+
+# ---------------------------------------------------------------------------------- the graph
+@dataclass(frozen=True, eq=False)
+class RadiusGraph:
+    """The radius-of-curvature graph of a spline, with what places it: all a spline is made of.
+
+    Attributes
+    ----------
+    start : ndarray, shape (2,)
+        The first point p_0.
+    theta0 : float
+        The tangent angle at p_0 (radians).
+    ds : ndarray, shape (n,)
+        Span arclengths Δs_i (the knot arclengths are :attr:`s`).
+    values : ndarray, shape (K + 1,)
+        Knot values: the radius ρ where ``kinds[j] == "rho"``, the curvature κ where ``"kappa"``
+        (next to a clothoid span, which may pass through zero curvature).
+    kinds : tuple of str
+        ``"rho"`` or ``"kappa"`` per knot.
+    multiplicity : tuple of int
+        Knot multiplicity per point (2: the radius jumps there, two values).
+    families : tuple of str
+        Family of each span.
+    turn : ndarray, shape (n + 1,)
+        Tangent jump at each point (non-zero only at corners).
+    tangent_multiplicity : tuple of int
+        2 at a corner (as :attr:`Spline.tangent_multiplicity`); empty without corners.
+    lines : tuple of int
+        Straight spans (zero curvature at both knots).
+    constraints : tuple of dict
+        Equation rows recorded with the spline (plain data); :func:`from_radius_graph` rewrites
+        their pinned values to the rebuilt curve's, so the result verifies.
+    """
+
+    start: np.ndarray
+    theta0: float
+    ds: np.ndarray
+    values: np.ndarray
+    kinds: tuple
+    multiplicity: tuple
+    families: tuple
+    turn: np.ndarray = None
+    tangent_multiplicity: tuple = ()
+    lines: tuple = ()
+    constraints: tuple = field(default=())
+
+    @property
+    def n_spans(self) -> int:
+        return len(self.ds)
+
+    @property
+    def s(self) -> np.ndarray:
+        """Knot arclengths s_0 = 0, …, s_n, shape (n + 1,)."""
+        return np.concatenate([[0.0], np.cumsum(self.ds)])
+
+    @property
+    def is_kappa(self) -> np.ndarray:
+        return np.asarray(self.kinds, dtype=object) == "kappa"
+
+    @property
+    def rho(self) -> np.ndarray:
+        """Radius at each knot (infinite where a curvature knot is zero)."""
+        with np.errstate(divide="ignore"):
+            return np.where(self.is_kappa, 1.0 / self.values, self.values)
+
+    @property
+    def kappa(self) -> np.ndarray:
+        """Curvature at each knot."""
+        with np.errstate(divide="ignore"):
+            return np.where(self.is_kappa, self.values, 1.0 / self.values)
+
+    @property
+    def knot_s(self) -> np.ndarray:
+        """Arclength of each knot (a double knot's two values share one), shape (K + 1,)."""
+        return np.repeat(self.s, np.asarray(self.multiplicity, int))
+
+    def layout(self, free_points=()):
+        from symspiral.core.constraints import Layout
+
+        return Layout.for_families(tuple(self.multiplicity), self.families, tuple(free_points),
+                                   self.tangent_multiplicity, False)
+
+    def span_values(self):
+        """Each span's end values in its family's terms (a, b), two arrays (n,)."""
+        from symspiral.families import curvature_mask
+
+        lay = self.layout()
+        ia, ib = lay.span_radii()
+        curv = curvature_mask(self.families)
+        kap, rho = self.kappa, self.rho
+        return np.where(curv, kap[ia], rho[ia]), np.where(curv, kap[ib], rho[ib])
+
+
+def _check_designable(spline: Spline, what: str) -> None:
+    if spline.closed:
+        raise InputError(f"{what}: a closed contour has no free end to integrate to; split it "
+                         f"(spline.split(s)) and design the open piece")
+    if spline.free_points:
+        raise InputError(f"{what}: the spline has multi-segment spans (free points {list(spline.free_points)}); "
+                         f"the radius graph describes one segment per span — interpolate without them")
+
+
+def radius_graph(spline: Spline) -> RadiusGraph:
+    """The radius graph of ``spline`` (:class:`RadiusGraph`); :func:`from_radius_graph` inverts it.
+
+    Raises
+    ------
+    InputError
+        A closed contour, or one with multi-segment spans (free points).
+    """
+    _check_designable(spline, "radius_graph")
+    lay = spline.layout
+    ta, tb = spline.span_thetas()
+    turn = np.zeros(spline.n_spans + 1)
+    turn[1:-1] = ta[1:] - tb[:-1]
+    return RadiusGraph(
+        start=np.array(spline.points[0], float),
+        theta0=float(ta[0]),
+        ds=np.array(spline.ds, float),
+        values=np.array(spline.knot_values, float),
+        kinds=tuple(lay.kind(j) for j in range(lay.K + 1)),
+        multiplicity=tuple(int(m) for m in spline.multiplicity),
+        families=tuple(spline.families),
+        turn=turn,
+        tangent_multiplicity=tuple(spline.tangent_multiplicity),
+        lines=tuple(spline.lines),
+        constraints=tuple(dict(c) for c in spline.constraints),
+    )
+
+
+def _check_graph(g: RadiusGraph) -> None:
+    n = len(g.ds)
+    if n < 1:
+        raise InputError("a radius graph needs at least one span")
+    if len(g.multiplicity) != n + 1 or len(g.families) != n:
+        raise InputError(f"radius graph: {n} spans need {n + 1} multiplicities and {n} families, "
+                         f"got {len(g.multiplicity)} and {len(g.families)}")
+    if len(g.values) != int(np.sum(g.multiplicity)) or len(g.kinds) != len(g.values):
+        raise InputError(f"radius graph: multiplicities {tuple(g.multiplicity)} need {int(np.sum(g.multiplicity))} "
+                         f"knot values and kinds, got {len(g.values)} and {len(g.kinds)}")
+    ds = np.asarray(g.ds, float)
+    bad = np.flatnonzero(~(np.isfinite(ds) & (ds > 0)))
+    if bad.size:
+        i = int(bad[0])
+        raise InputError(f"radius graph: span {i} has arclength {ds[i]!r}; arclengths must be finite and positive")
+    if not (np.all(np.isfinite(g.start)) and np.isfinite(g.theta0)):
+        raise InputError("radius graph: the start point and tangent must be finite")
+    lay = g.layout()
+    want = tuple(lay.kind(j) for j in range(lay.K + 1))
+    if tuple(g.kinds) != want:
+        raise InputError(f"radius graph: knot kinds {tuple(g.kinds)} do not match the families "
+                         f"(a knot next to a clothoid span holds a curvature): expected {want}")
+    v = np.asarray(g.values, float)
+    isk = g.is_kappa
+    bad = np.flatnonzero(~np.isfinite(v) | (~isk & (v == 0)))
+    if bad.size:
+        j = int(bad[0])
+        raise InputError(f"radius graph: knot {j} has {g.kinds[j]} = {v[j]!r}; radii must be finite and non-zero "
+                         "(a log spiral never straightens), curvatures finite")
+    # a radius-family span (log spiral) keeps one sign of radius: it cannot pass through zero curvature
+    from symspiral.families import get_family
+
+    a, b = g.span_values()
+    for i, fam in enumerate(g.families):
+        f = get_family(fam)
+        if f.end_values == "radius" and not (a[i] * b[i] > 0 and np.isfinite(a[i] * b[i])):
+            raise InputError(f"radius graph: span {i} ({f.name}) runs from radius {a[i]:.6g} to {b[i]:.6g}; a "
+                             f"{f.name} span keeps the sign of its radius (it cannot pass through an inflection) — "
+                             f"give both ends the same sign or make the span a clothoid")
+
+
+def _span_chords(families, a, b, L):
+    """Canonical chord z (2, n) and heading change φ (n,) of each span: one kernel call per family."""
+    from symspiral.codegen.kernels import family_kernels
+
+    n = len(L)
+    z = np.empty((2, n))
+    phi = np.empty(n)
+    fam = np.asarray(families, dtype=object)
+    zero = np.zeros(n)
+    for name in dict.fromkeys(families):
+        sel = np.flatnonzero(fam == name) if len(set(families)) > 1 else slice(None)
+        out = family_kernels(name, "auto").span(a[sel], b[sel], L[sel], zero[sel], zero[sel], zero[sel], zero[sel])
+        r = out["residual"]
+        z[:, sel] = r[0:2]
+        phi[sel] = r[2]
+    return z, phi
+
+
+def _integrate(g: RadiusGraph):
+    """Points (n + 1, 2) and span start/end headings (n,), (n,) of the graph, by forward integration."""
+    a, b = g.span_values()
+    L = np.asarray(g.ds, float)
+    z, phi = _span_chords(g.families, a, b, L)
+    turn = np.zeros(len(L) + 1) if g.turn is None else np.asarray(g.turn, float)
+    step = phi.copy()
+    step[:-1] += turn[1:-1]
+    ta = float(g.theta0) + np.concatenate([[0.0], np.cumsum(step[:-1])])
+    tb = ta + phi
+    c, sn = np.cos(ta), np.sin(ta)
+    d = np.stack([c * z[0] - sn * z[1], sn * z[0] + c * z[1]], axis=1)
+    pts = np.asarray(g.start, float) + np.vstack([[0.0, 0.0], np.cumsum(d, axis=0)])
+    if not np.all(np.isfinite(pts)):
+        raise InputError("radius graph: a span's chord is not finite (its heading varies too much for the family); "
+                         "shorten it or change its radii")
+    return pts, ta, tb
+
+
+def _thetas(tm, ta, tb) -> np.ndarray:
+    """The ``theta`` array of a spline from span start/end headings (two angles at a corner)."""
+    n = len(ta)
+    out = [ta[0]]
+    for i in range(1, n):
+        if tm and tm[i] == 2:
+            out.extend([tb[i - 1], ta[i]])
+        else:
+            out.append(ta[i])
+    out.append(tb[-1])
+    return np.asarray(out, float)
+
+
+def _spline(g: RadiusGraph, pts, theta, rows=None, **extra) -> Spline:
+    isk = g.is_kappa
+    v = np.asarray(g.values, float)
+    with np.errstate(divide="ignore"):
+        rho = np.where(isk, 1.0 / v, v)
+        kappa = np.where(isk, v, 1.0 / v) if isk.any() else None
+    sp = Spline(points=np.asarray(pts, float), rho=rho, kappa=kappa, ds=np.array(g.ds, float), theta=theta,
+                multiplicity=tuple(g.multiplicity), families=tuple(g.families),
+                tangent_multiplicity=tuple(g.tangent_multiplicity), lines=tuple(g.lines), **extra)
+    rows = _default_rows(sp) if rows is None and not g.constraints else (rows if rows is not None else g.constraints)
+    return replace(sp, constraints=_true_rows(sp, rows))
+
+
+def from_radius_graph(graph: RadiusGraph) -> Spline:
+    r"""The spline of a radius graph, by integrating its spans forward in closed form.
+
+    Span i starts at p_i with heading θ_{a,i}; its family's kernel gives the canonical chord z_i and
+    heading change φ_i, so p_{i+1} = p_i + R(θ_{a,i}) z_i and θ_{a,i+1} = θ_{a,i} + φ_i (+ the turn at
+    a corner).  Cumulative sums, one kernel call per family: O(n).
+
+    The recorded constraint rows of the graph are kept with their pinned values rewritten to the
+    new curve's (a structural row the new graph breaks is replaced by a pin of one of its unknowns);
+    a graph without rows gets the end tangents (and the second value of each double knot, the
+    leaving tangent of each corner) pinned, so the equations of the result are square and
+    :func:`symspiral.verify` judges it.
+
+    Examples
+    --------
+    >>> import numpy as np, symspiral as ss
+    >>> sp = ss.interpolate([[0, 0], [1, 0.4], [2, 0.5], [3, 0.2]])
+    >>> back = ss.from_radius_graph(sp.radius_graph())
+    >>> bool(np.allclose(back.points, sp.points, atol=1e-13))
+    True
+    """
+    if not isinstance(graph, RadiusGraph):
+        raise InputError(f"from_radius_graph needs a RadiusGraph (spline.radius_graph()), not {type(graph).__name__}")
+    _check_graph(graph)
+    pts, ta, tb = _integrate(graph)
+    return _spline(graph, pts, _thetas(graph.tangent_multiplicity, ta, tb))
+
+
+# ---------------------------------------------------------------------------------- constraint rows
+def _default_rows(sp: Spline) -> tuple:
+    """Pins that make the system of ``sp`` square and true: end tangents, the second value of each
+    double knot, the leaving tangent of each corner."""
+    from symspiral.core.constraints import Curvature, Radius, Tangent, resolve, row_to_dict
+
+    lay = sp.layout
+    n = sp.n_spans
+    ta, tb = sp.span_thetas()
+    cons = [Tangent(0, float(ta[0]), "after" if lay.tangent_multiplicity and lay.tangent_multiplicity[0] == 2
+                    else None),
+            Tangent(n, float(tb[-1]))]
+    vals = sp.knot_values
+    for i in range(1, n):
+        if sp.multiplicity[i] == 2:
+            j = lay.radius_index(i, "after")
+            cons.append(Curvature(i, float(vals[j]), "after") if lay.kind(j) == "kappa"
+                        else Radius(i, float(vals[j]), "after"))
+        if lay.tangent_multiplicity and lay.tangent_multiplicity[i] == 2:
+            cons.append(Tangent(i, float(ta[i]), "after"))
+    return tuple(row_to_dict(r) for r in resolve(cons, lay))
+
+
+def _unknowns(sp: Spline) -> np.ndarray:
+    lay = sp.layout
+    return np.concatenate([sp.knot_values, sp.ds, sp.theta])[: lay.size]
+
+
+def _pin_value(kind: str, v: float) -> float:
+    if kind in ("curvature", "radius_k"):
+        return 1.0 / v if v != 0 else np.inf
+    return v
+
+
+def _true_rows(sp: Spline, rows) -> tuple:
+    """``rows`` (plain data) made true at ``sp``: pins take its values; a structural row it breaks is
+    replaced by a pin of its first unknown not pinned already."""
+    from symspiral.core.constraints import Equation, row_from_dict, row_to_dict
+
+    lay = sp.layout
+    u = _unknowns(sp)
+    out, pinned, structural = [], set(), []
+    for d in rows:
+        d = dict(d)
+        if d.get("kind") in _PIN_KINDS and len(d.get("cols", ())) == 1:
+            c = int(d["cols"][0])
+            val = _pin_value(d["kind"], float(u[c]))
+            if not np.isfinite(val):  # a radius pin on a curvature that became zero: pin the curvature
+                d = {**d, "kind": "curvature_k", "params": [0.0]}
+            else:
+                d["params"] = [val]
+            pinned.add(c)
+            out.append(d)
+        else:
+            structural.append(d)
+    if not structural:
+        return tuple(out)
+    from symspiral.core.system import System
+
+    objs = [row_from_dict(d, lay) for d in structural]
+    f = System(sp.points, lay, sp.families, objs).evaluate(u)[0][3 * sp.n_spans:]
+    names = lay.names
+    for d, r, val in zip(structural, objs, f):
+        if abs(val) <= 1e-10:
+            out.append(d)
+            continue
+        free = [c for c in r.cols if c not in pinned]
+        if not free:  # nothing left to pin: the row is dropped (its unknowns are pinned already)
+            continue
+        c = free[0]
+        pinned.add(c)
+        name = names[c]
+        if name.startswith("theta_"):
+            out.append({"kind": "tangent", "cols": [c], "params": [float(u[c])], "label": f"tangent {name}",
+                        "target": "theta"})
+        elif c <= lay.K:
+            kind = "curvature_k" if lay.kind(c) == "kappa" else "radius"
+            out.append({"kind": kind, "cols": [c], "params": [float(u[c])], "label": f"value of {name}",
+                        "target": "rho"})
+        else:
+            (row,) = Equation(f"{name} - {float(u[c])!r}").rows(lay)
+            out.append(row_to_dict(row))
+    return tuple(out)
+
+
+# ---------------------------------------------------------------------------------- edits
+def _check_hold(hold: str) -> str:
+    if hold not in ("ends", "start"):
+        raise InputError(f"hold must be 'ends' (keep both end points and tangents) or 'start' (integrate "
+                         f"forward), not {hold!r}")
+    return hold
+
+
+def with_radius(spline: Spline, i: int, rho: float, hold: str = "ends", *, tol: float = 1e-12,
+                maxiter: int = 30) -> Spline:
+    r"""The spline with knot ``i`` of its radius graph at radius ``rho``.
+
+    Parameters
+    ----------
+    spline : Spline
+        Open, one segment per span.
+    i : int
+        Knot index 0 … K (the point index when no knot is double; a double knot has two).
+    rho : float
+        The new signed radius (positive turning left).  At a curvature knot (next to a clothoid)
+        its curvature becomes 1/ρ; ``rho = inf`` there means zero curvature.
+    hold : {"ends", "start"}
+        ``"ends"``: keep both end points and end tangents; the other unknowns (radii, arclengths,
+        tangents, inner points) move by minimum-norm Newton steps (Kuroda et al. eq. (13) with the
+        Moore–Penrose inverse), so the curve changes as little as the edit allows.  ``"start"``:
+        keep the rest of the graph and integrate forward (the far end moves).
+    tol, maxiter
+        Newton target for the scaled residual and step cap (``hold="ends"``).
+
+    Raises
+    ------
+    InputError
+        A knot that does not exist, a radius of the wrong sign for a log-spiral knot (which cannot
+        pass through an inflection), or an edit with no solution holding the ends.
+    """
+    _check_designable(spline, "with_radius")
+    g = radius_graph(spline)
+    K = len(g.values) - 1
+    try:
+        i = int(i)
+    except (TypeError, ValueError):
+        raise InputError(f"with_radius: the knot index must be an integer, not {i!r}") from None
+    if not 0 <= i <= K:
+        raise InputError(f"with_radius: knot {i} does not exist (knots are numbered 0..{K})")
+    rho = float(rho)
+    if g.kinds[i] == "kappa":
+        if np.isnan(rho) or rho == 0:
+            raise InputError(f"with_radius: radius {rho!r} at knot {i}; give a non-zero radius (inf for zero curvature)")
+        value = 0.0 if np.isinf(rho) else 1.0 / rho
+    else:
+        if not np.isfinite(rho) or rho == 0:
+            raise InputError(f"with_radius: knot {i} holds a log-spiral radius, which must be finite and non-zero, "
+                             f"not {rho!r}")
+        old = float(g.values[i])
+        if np.sign(rho) != np.sign(old):
+            raise InputError(
+                f"with_radius: knot {i} has radius {old:.6g} and {rho:.6g} has the wrong sign: its log-spiral span "
+                f"cannot pass through an inflection (zero curvature); keep the sign "
+                f"({'positive, turning left' if old > 0 else 'negative, turning right'}) or use a clothoid span")
+        value = rho
+    if i in _line_knots(g):
+        raise InputError(f"with_radius: knot {i} ends a straight span (curvature 0); it cannot take a radius")
+    return _edit(spline, g, ("knot", i, value), _check_hold(hold), tol, maxiter)
+
+
+def with_length(spline: Spline, i: int, ds: float, hold: str = "ends", *, tol: float = 1e-12,
+                maxiter: int = 30) -> Spline:
+    """The spline with span ``i`` of arclength ``ds`` (see :func:`with_radius` for ``hold``).
+
+    Raises
+    ------
+    InputError
+        A span that does not exist, a non-positive length, or no solution holding the ends.
+    """
+    _check_designable(spline, "with_length")
+    g = radius_graph(spline)
+    try:
+        i = int(i)
+    except (TypeError, ValueError):
+        raise InputError(f"with_length: the span index must be an integer, not {i!r}") from None
+    if not 0 <= i < g.n_spans:
+        raise InputError(f"with_length: span {i} does not exist (spans are numbered 0..{g.n_spans - 1})")
+    ds = float(ds)
+    if not (np.isfinite(ds) and ds > 0):
+        raise InputError(f"with_length: span {i} needs a finite positive arclength, not {ds!r}")
+    return _edit(spline, g, ("ds", i, ds), _check_hold(hold), tol, maxiter)
+
+
+def _line_knots(g: RadiusGraph) -> set:
+    lay = g.layout()
+    ia, ib = lay.span_radii()
+    return {int(ia[i]) for i in g.lines} | {int(ib[i]) for i in g.lines}
+
+
+def _edit(spline: Spline, g: RadiusGraph, edit, hold: str, tol: float, maxiter: int) -> Spline:
+    what, i, value = edit
+    if hold == "start":
+        if what == "knot":
+            vals = np.array(g.values, float)
+            vals[i] = value
+            g2 = replace(g, values=vals)
+        else:
+            ds = np.array(g.ds, float)
+            ds[i] = value
+            g2 = replace(g, ds=ds)
+        return from_radius_graph(g2)
+    return _solve_ends(spline, g, edit, tol, maxiter)
+
+
+def _solve_ends(spline: Spline, g: RadiusGraph, edit, tol: float, maxiter: int, depth: int = 0) -> Spline:
+    """The ends held: minimum-norm Newton on eqs. (9)–(12) with the inner points released."""
+    from symspiral.core.constraints import row_from_dict
+    from symspiral.core.system import System, _units
+    from symspiral.numeric.band import SingularJacobian
+    from symspiral.numeric.newton import newton
+
+    what, i, value = edit
+    n = spline.n_spans
+    inner = tuple(range(1, n))
+    lay = g.layout(inner)
+    structural = [row_from_dict(d, lay) for d in spline.constraints if d.get("kind") not in _PIN_KINDS]
+    u0 = np.concatenate([spline.knot_values, spline.ds, spline.theta, spline.points[1:-1].ravel()])
+    col = int(i) if what == "knot" else int(lay.ds(i))
+    start = u0.copy()
+    start[col] = value
+    L = float(np.mean(spline.ds))
+    D = _units(lay, L)
+    D[col] = 0.0  # held: the minimum-norm step does not move an unknown of zero scale
+    D[int(lay.theta_knot(0))] = 0.0
+    D[int(lay.theta_knot(lay.T))] = 0.0
+    for j in _line_knots(g):
+        D[j] = 0.0
+    sysm = System(spline.points, lay, spline.families, structural)
+    lock = sysm.sign_locked()
+    try:
+        res = newton(sysm.evaluate, start, tol=tol, maxiter=maxiter, col_scale=D, sign_locked=lock)
+        ok = bool(res.converged) and np.all(np.isfinite(res.x))
+    except (SingularJacobian, FloatingPointError, ValueError, ArithmeticError):
+        ok, res = False, None
+    if not ok:
+        old = u0[col]
+        if depth < 6 and abs(value - old) > 1e-9 * max(abs(old), abs(value)):
+            # continuation: reach the target through its midpoint (a large drag in smaller steps)
+            mid = 0.5 * (old + value)
+            try:
+                half = _solve_ends(spline, g, (what, i, mid), tol, maxiter, depth + 1)
+                return _solve_ends(half, radius_graph(half), edit, tol, maxiter, depth + 1)
+            except InputError:
+                pass
+        name = (f"knot {i} at {'curvature' if g.kinds[i] == 'kappa' else 'radius'} {value:.6g}" if what == "knot"
+                else f"span {i} of arclength {value:.6g}")
+        raise InputError(
+            f"no curve with {name} keeps both end points and end tangents (minimum-norm Newton did not converge"
+            + (f": {res.message}" if res is not None and res.message else "")
+            + "); try a smaller change, or hold='start' to let the far end move")
+    x = res.x
+    K1 = lay.K + 1
+    pts = spline.points.copy()
+    xc, yc = lay.point_xy(np.arange(len(inner)))
+    pts[1:-1] = np.c_[x[xc], x[yc]]
+    vals = x[:K1]
+    g2 = replace(g, values=vals.copy(), ds=x[K1:K1 + n].copy())
+    _check_graph(g2)
+    theta = x[K1 + n:K1 + n + lay.T + 1].copy()
+    return _spline(g2, pts, theta, rows=spline.constraints or None, iterations=int(res.iterations),
+                   residual=float(res.residual), converged=True, residual_history=tuple(res.history))
+
+
+def from_evolute(E, rho0: float):  # defined below (part 2)
+    raise NotImplementedError
