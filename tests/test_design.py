@@ -1,0 +1,214 @@
+"""Design by the radius graph and by the evolute (symspiral.curves.design)."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+
+import mpmath as mp
+import numpy as np
+import pytest
+
+import symspiral as ss
+from symspiral.curves.design import RadiusGraph, from_radius_graph, with_length, with_radius
+from symspiral.errors import InputError
+
+DATA = pathlib.Path(__file__).resolve().parents[1] / "paper_figures" / "data"
+WAVE = [[0, 0], [1, 0.4], [2, 0.5], [3, 0.2], [4, -0.4], [5, -0.6], [6, -0.4]]
+
+
+def fig3_points():
+    return np.array(json.loads((DATA / "kuroda_fig3.json").read_text())["points"], float)
+
+
+def size(sp):
+    return float(max(np.ptp(sp.points[:, 0]), np.ptp(sp.points[:, 1])))
+
+
+# ---------------------------------------------------------------------------------- the graph
+CASES = {
+    "fig3": lambda: ss.interpolate(fig3_points()),
+    "auto": lambda: ss.interpolate(WAVE, kind="auto"),
+    "clothoid": lambda: ss.interpolate(WAVE, kind="clothoid"),
+    "lac": lambda: ss.interpolate(fig3_points(), kind="lac", alpha=0.5),
+    "double knot": lambda: ss.interpolate(fig3_points(), point_types={3: "g1"}),
+    "corner": lambda: ss.interpolate(fig3_points(), point_types={4: "corner"}),
+}
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_round_trip(case):
+    sp = CASES[case]()
+    g = sp.radius_graph()
+    assert isinstance(g, RadiusGraph)
+    back = ss.from_radius_graph(g)
+    assert np.array_equal(back.knot_values, sp.knot_values) and np.array_equal(back.ds, sp.ds)
+    # the points come from integrating the spans: equal to the solved data points to rounding
+    assert np.abs(back.points - sp.points).max() <= 1e-13 * size(sp)
+    assert np.abs(back.theta - sp.theta).max() <= 1e-13 * (1 + np.abs(sp.theta).max())
+    assert back.families == sp.families and back.multiplicity == sp.multiplicity
+    assert back.tangent_multiplicity == sp.tangent_multiplicity
+    assert ss.verify(back).verified
+    g2 = back.radius_graph()
+    assert np.array_equal(g2.values, g.values) and np.array_equal(g2.s, g.s)
+
+
+def test_graph_against_quadrature():
+    """A hand-made graph of a log-spiral span, a clothoid span (through an inflection) and a log-spiral
+    span, integrated independently: θ(s) = θ0 + ∫κ, p(s) = p0 + ∫(cos θ, sin θ), in mpmath."""
+    kinds = ("rho", "kappa", "kappa", "rho")
+    g = RadiusGraph(start=np.array([0.3, -0.2]), theta0=0.4, ds=np.array([1.0, 1.5, 0.8]),
+                    values=np.array([2.0, 1 / 1.5, -0.5, -1.2]), kinds=kinds, multiplicity=(1, 1, 1, 1),
+                    families=("logspiral", "clothoid", "logspiral"))
+    sp = from_radius_graph(g)
+    mp.mp.dps = 30
+    rho0, k1, k2, rho3 = 2.0, 1 / 1.5, -0.5, -1.2
+
+    def kappa(s):
+        if s <= 1.0:
+            return 1 / (rho0 + (1.5 - rho0) * s)  # radius linear in s on a log spiral
+        if s <= 2.5:
+            return k1 + (k2 - k1) * (s - 1.0) / 1.5  # curvature linear on a clothoid
+        return 1 / (1 / k2 + (rho3 - 1 / k2) * (s - 2.5) / 0.8)
+
+    knots = [0, 1.0, 2.5, 3.3]
+
+    def theta(s):
+        pieces = [k for k in knots if k < s] + [s]
+        return 0.4 + sum(mp.quad(kappa, [a, b]) for a, b in zip(pieces[:-1], pieces[1:]))
+
+    for j, sj in enumerate(knots[1:], 1):
+        pieces = [k for k in knots if k < sj] + [sj]
+        x = 0.3 + sum(mp.quad(lambda t: mp.cos(theta(t)), [a, b]) for a, b in zip(pieces[:-1], pieces[1:]))
+        y = -0.2 + sum(mp.quad(lambda t: mp.sin(theta(t)), [a, b]) for a, b in zip(pieces[:-1], pieces[1:]))
+        assert abs(sp.points[j, 0] - float(x)) < 1e-13 and abs(sp.points[j, 1] - float(y)) < 1e-13
+        assert abs(sp.theta[j] - float(theta(sj))) < 1e-13
+    assert ss.verify(sp).verified
+
+
+def test_graph_bad_input():
+    g = ss.interpolate(fig3_points()).radius_graph()
+    from dataclasses import replace
+
+    with pytest.raises(InputError, match="arclength"):
+        from_radius_graph(replace(g, ds=np.where(np.arange(g.n_spans) == 2, -1.0, g.ds)))
+    with pytest.raises(InputError, match="inflection"):
+        from_radius_graph(replace(g, values=np.where(np.arange(len(g.values)) == 3, -2.0, g.values)))
+    with pytest.raises(InputError, match="RadiusGraph"):
+        from_radius_graph({"start": [0, 0]})
+    closed = ss.interpolate([[1, 0], [0, 1], [-1, 0], [0, -1], [1, 0]], closed=True)
+    with pytest.raises(InputError, match="closed"):
+        closed.radius_graph()
+
+
+# ---------------------------------------------------------------------------------- edits, ends held
+def _null_component(sp, out, edited):
+    """‖P_null (D⁻¹ δ)‖ / ‖D⁻¹ δ‖ over the unknowns the edit left free (all but the end tangents and the
+    edited one): the part of the scaled change along the null space of the held system's Jacobian at
+    the start, found with a dense SVD (independent of the sparse augmented solve)."""
+    from symspiral.core.constraints import row_from_dict
+    from symspiral.core.system import System, _units
+
+    n = sp.n_spans
+    lay = sp.radius_graph().layout(tuple(range(1, n)))
+    rows = [row_from_dict(d, lay) for d in sp.constraints if d["kind"] not in ("tangent", "radius")]
+    u0 = np.concatenate([sp.knot_values, sp.ds, sp.theta, sp.points[1:-1].ravel()])
+    u1 = np.concatenate([out.knot_values, out.ds, out.theta, out.points[1:-1].ravel()])
+    D = _units(lay, float(np.mean(sp.ds)))
+    held = [int(lay.theta_knot(0)), int(lay.theta_knot(lay.T)), edited]
+    J = System(sp.points, lay, sp.families, rows).evaluate(u0)[1].toarray()
+    moved = np.flatnonzero(np.abs(u1 - u0) > 0)
+    free = np.setdiff1d(np.arange(lay.size), held)
+    y = (u1 - u0)[free] / D[free]
+    A = J[:, free] * D[free]
+    _, sv, vt = np.linalg.svd(A)
+    rank = int(np.sum(sv > 1e-12 * sv[0]))
+    null = vt[rank:]
+    return float(np.linalg.norm(null @ y) / np.linalg.norm(y)), moved
+
+
+@pytest.mark.parametrize("case", ["fig3", "auto", "double knot"])
+def test_with_radius_holds_the_ends(case):
+    sp = CASES[case]()
+    g = sp.radius_graph()
+    j = 3
+    rho = (1 / g.values[j] if g.kinds[j] == "kappa" else g.values[j]) * 1.15
+    out = sp.with_radius(j, rho)
+    assert out.radius_graph().rho[j] == pytest.approx(rho, rel=1e-15)
+    assert np.array_equal(out.points[[0, -1]], sp.points[[0, -1]])
+    ta, tb = out.span_thetas()
+    ta0, tb0 = sp.span_thetas()
+    assert abs(ta[0] - ta0[0]) <= 1e-15 and abs(tb[-1] - tb0[-1]) <= 1e-13
+    assert np.abs(out.points - sp.points).max() > 1e-3 * size(sp)  # the inner points moved
+    # the result is the spline of its own graph: integrating it forward lands on the held end
+    fwd = from_radius_graph(out.radius_graph())
+    assert np.abs(fwd.points - out.points).max() <= 1e-12 * size(sp)
+    rep = ss.verify(out)
+    assert rep.verified, rep.message
+    # with the start only held, the far end moves: the held edit is a different curve
+    free = sp.with_radius(j, rho, hold="start")
+    assert np.hypot(*(free.points[-1] - sp.points[-1])) > 1e-3 * size(sp)
+    assert ss.verify(free).verified
+
+
+def test_minimum_norm_step():
+    """A small edit changes the unknowns along the row space of the held system only: the component in
+    the Jacobian's null space is second order in the edit (the Moore–Penrose step of eq. (13))."""
+    sp = ss.interpolate(fig3_points())
+    comps = []
+    for eps in (1e-3, 1e-4):
+        out = sp.with_radius(3, sp.rho[3] * (1 + eps))
+        comps.append(_null_component(sp, out, 3)[0])
+    assert comps[1] < 2e-4 and comps[1] < comps[0] / 5  # shrinks with the edit (first order: none)
+    # the same edit with the curve moved otherwise (an arbitrary solution): its null component is O(1)
+    other = sp.with_length(2, sp.ds[2] * (1 + 1e-4)).with_radius(3, sp.rho[3] * (1 + 1e-4))
+    assert _null_component(sp, other, 3)[0] > 10 * comps[1]
+
+
+def test_with_length():
+    sp = ss.interpolate(fig3_points())
+    out = sp.with_length(2, sp.ds[2] * 0.9)
+    assert out.ds[2] == sp.ds[2] * 0.9
+    assert np.array_equal(out.points[[0, -1]], sp.points[[0, -1]])
+    assert ss.verify(out).verified
+    fwd = sp.with_length(2, sp.ds[2] * 0.9, hold="start")
+    assert np.array_equal(fwd.knot_values, sp.knot_values)
+    assert fwd.ds[2] == sp.ds[2] * 0.9 and np.array_equal(np.delete(fwd.ds, 2), np.delete(sp.ds, 2))
+    assert ss.verify(fwd).verified
+
+
+def test_merge_kept():
+    """A structural row (Fig. 2(d): two spans one spiral) stays true when a knot is edited."""
+    pts = np.array(json.loads((DATA / "kuroda_fig2.json").read_text())["points"])
+    th = ss.cubic_interpolant(pts).tangent_angles()
+    sp = ss.interpolate(pts, end_tangents="free", tangents={6: float(th[6])}, merge=[0])
+    out = sp.with_radius(4, sp.rho[4] * 0.95)
+    r = out.rho
+    rate = np.diff(r) / out.ds
+    assert rate[0] == pytest.approx(rate[1], rel=1e-10)
+    assert any(c["kind"] == "merge" for c in out.constraints)
+    assert ss.verify(out).verified
+
+
+def test_large_edit_by_continuation():
+    sp = ss.interpolate(fig3_points())
+    out = sp.with_radius(3, sp.rho[3] * 1.6)
+    assert out.rho[3] == sp.rho[3] * 1.6
+    assert ss.verify(out).verified
+
+
+def test_edit_bad_input():
+    sp = ss.interpolate(fig3_points())
+    with pytest.raises(InputError, match="wrong sign"):
+        sp.with_radius(3, -5.0)
+    with pytest.raises(InputError, match="does not exist"):
+        sp.with_radius(99, 1.0)
+    with pytest.raises(InputError, match="positive"):
+        sp.with_length(1, 0.0)
+    with pytest.raises(InputError, match="hold"):
+        sp.with_radius(3, 10.0, hold="middle")
+    # one span: two end tangents, both end points and a radius leave nothing to move
+    one = ss.interpolate([[0, 0], [1, 0.3]], end_tangents=(0.5, 0.1))
+    with pytest.raises(InputError, match="keeps both end points"):
+        one.with_radius(0, one.rho[0] * 1.5)
+    assert one.with_radius(0, one.rho[0] * 1.5, hold="start").rho[0] == pytest.approx(one.rho[0] * 1.5)
