@@ -55,34 +55,38 @@ def test_round_trip(case):
 
 def test_graph_against_quadrature():
     """A hand-made graph of a log-spiral span, a clothoid span (through an inflection) and a log-spiral
-    span, integrated independently: θ(s) = θ0 + ∫κ, p(s) = p0 + ∫(cos θ, sin θ), in mpmath."""
+    span, integrated independently: θ(s) = θ0 + ∫κ by hand, p(s) = p0 + ∫(cos θ, sin θ) in mpmath."""
     kinds = ("rho", "kappa", "kappa", "rho")
     g = RadiusGraph(start=np.array([0.3, -0.2]), theta0=0.4, ds=np.array([1.0, 1.5, 0.8]),
                     values=np.array([2.0, 1 / 1.5, -0.5, -1.2]), kinds=kinds, multiplicity=(1, 1, 1, 1),
                     families=("logspiral", "clothoid", "logspiral"))
     sp = from_radius_graph(g)
-    mp.mp.dps = 30
     rho0, k1, k2, rho3 = 2.0, 1 / 1.5, -0.5, -1.2
-
-    def kappa(s):
-        if s <= 1.0:
-            return 1 / (rho0 + (1.5 - rho0) * s)  # radius linear in s on a log spiral
-        if s <= 2.5:
-            return k1 + (k2 - k1) * (s - 1.0) / 1.5  # curvature linear on a clothoid
-        return 1 / (1 / k2 + (rho3 - 1 / k2) * (s - 2.5) / 0.8)
 
     knots = [0, 1.0, 2.5, 3.3]
 
-    def theta(s):
-        pieces = [k for k in knots if k < s] + [s]
-        return 0.4 + sum(mp.quad(kappa, [a, b]) for a, b in zip(pieces[:-1], pieces[1:]))
+    def turn(s):  # ∫κ over [0, s]: radius linear on the log spirals, curvature linear on the clothoid
+        s = mp.mpf(s)
+        k0 = (1.5 - rho0) / 1.0
+        out = mp.log(1 + k0 * min(s, 1) / rho0) / k0
+        if s > 1:
+            t = min(s, 2.5) - 1
+            out += k1 * t + (k2 - k1) * t ** 2 / (2 * 1.5)
+        if s > 2.5:
+            k3 = (rho3 - 1 / k2) / 0.8
+            out += mp.log(1 + k3 * (s - 2.5) * k2) / k3
+        return out
 
-    for j, sj in enumerate(knots[1:], 1):
-        pieces = [k for k in knots if k < sj] + [sj]
-        x = 0.3 + sum(mp.quad(lambda t: mp.cos(theta(t)), [a, b]) for a, b in zip(pieces[:-1], pieces[1:]))
-        y = -0.2 + sum(mp.quad(lambda t: mp.sin(theta(t)), [a, b]) for a, b in zip(pieces[:-1], pieces[1:]))
-        assert abs(sp.points[j, 0] - float(x)) < 1e-13 and abs(sp.points[j, 1] - float(y)) < 1e-13
-        assert abs(sp.theta[j] - float(theta(sj))) < 1e-13
+    def theta(s):
+        return 0.4 + turn(s)
+
+    with mp.workdps(30):
+        for j, sj in enumerate(knots[1:], 1):
+            pieces = [k for k in knots if k < sj] + [sj]
+            x = 0.3 + mp.quad(lambda t: mp.cos(theta(t)), pieces)
+            y = -0.2 + mp.quad(lambda t: mp.sin(theta(t)), pieces)
+            assert abs(sp.points[j, 0] - float(x)) < 1e-13 and abs(sp.points[j, 1] - float(y)) < 1e-13
+            assert abs(sp.theta[j] - float(theta(sj))) < 1e-13
     assert ss.verify(sp).verified
 
 
