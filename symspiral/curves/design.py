@@ -551,5 +551,209 @@ def _solve_ends(spline: Spline, g: RadiusGraph, edit, tol: float, maxiter: int, 
                    residual=float(res.residual), converged=True, residual_history=tuple(res.history))
 
 
-def from_evolute(E, rho0: float):  # defined below (part 2)
-    raise NotImplementedError
+# ---------------------------------------------------------------------------------- the evolute
+def _wrap(a):
+    """Angles to (−π, π]."""
+    return np.pi - np.mod(np.pi - np.asarray(a, float), 2 * np.pi)
+
+
+def _evolute_spans(E: Spline):
+    """E's spans: length ℓ, end radii, start and arriving headings, and the kind of each inner knot
+    (0 smooth, 1 cusp: the heading reverses, 2 corner: it turns by ``jump``)."""
+    if getattr(E, "closed", False):
+        raise InputError("from_evolute: E is a closed contour; give an open evolute (split it)")
+    Ra, Rb = E.span_end_values()
+    from symspiral.families import get_family
+
+    for i, fam in enumerate(E.families):
+        if get_family(fam).end_values != "radius":
+            raise InputError(f"from_evolute: span {i} of E is a {get_family(fam).name} span; the evolute must be a "
+                             "log-spiral spline (the evolute of a log-spiral spline is one, eq. (14))")
+    ell = np.asarray(E.ds, float)
+    ta = E.span_thetas()[0]
+    _, phi = _span_chords(E.families, Ra, Rb, ell)
+    tb = ta + phi
+    jump = _wrap(ta[1:] - tb[:-1])
+    kind = np.zeros(len(jump), int)
+    cusp = np.abs(np.abs(jump) - np.pi) <= 1e-9
+    kind[cusp] = 1
+    kind[~cusp & (np.abs(jump) > 1e-12)] = 2
+    for x in getattr(E, "singularities", ()):  # an Evolute names its cusps
+        if x.kind == "cusp":
+            j = int(np.argmin(np.abs(E.s - float(E.sigma(x.s))))) if hasattr(E, "sigma") else None
+            if j is not None and 0 < j < E.n_spans:
+                kind[j - 1] = 1
+    return ell, Ra, Rb, ta, tb, jump, kind
+
+
+def from_evolute(E: Spline, rho0: float, *, rtol: float = 1e-9, tol: float | None = None) -> Spline:
+    r"""The curve whose evolute is ``E`` and whose signed radius at the start is ``rho0``.
+
+    The involute of E unwound from E's start (eq. (15) read backwards): a string of length |ρ_0|
+    tangent to E at E(0), so the curve is r(σ) = E(σ) + g(σ) T_E(σ), with g' = −1 along E (σ its
+    arclength) and g reflected (g → −g) at a cusp of E, where E's tangent reverses and the curve's
+    radius |g| has an extremum; at a corner of E (its heading turns by δ) the curve is a circular arc
+    of the string's radius turning by δ.  The curve's radius is ρ = −sgn(k) g, k = dR_E/dσ the rate
+    of E's radius on the span (the same on both curves, Kuroda et al. sec. 5).
+
+    On E's span j (radius R_a → R_b over ℓ, rate k = (R_b − R_a)/ℓ) the involute is a log spiral
+    exactly when its radius there is ρ_a = R_a/|k|: it then runs ρ_a → ρ_a + sgn(k) ℓ over the
+    arclength ℓ/|k|.  When every span is so (E is the evolute of a log-spiral spline, to ``rtol``)
+    the result is that spline, exactly (built from its radius graph).  Otherwise (E edited, as a
+    spline) the involute is still the exact curve with evolute E, but no log-spiral spline: the
+    result is its log-spiral approximation within ``tol`` (default 1e-7 of E's size) —
+    a :class:`~symspiral.curves.approximation.SpiralApproximation`, fitted branch by branch between
+    E's cusps (:meth:`~symspiral.curves.involute.Involute.approximate`).
+
+    Parameters
+    ----------
+    E : Spline
+        An open log-spiral spline (e.g. :meth:`Spline.evolute`, or one edited from it).
+    rho0 : float
+        Signed radius of curvature of the curve at its start (positive turning left).
+    rtol : float
+        Relative tolerance of the log-spiral test above.
+    tol : float, optional
+        Distance allowed to the exact involute when it is not a log-spiral spline.
+
+    Raises
+    ------
+    InputError
+        E closed or not log spirals; ``rho0`` of the wrong sign for E (the curve turns the way E
+        turns) or zero; the string runs out on E (the radius would pass through zero: the curve
+        has a cusp there, E is not the evolute of a regular curve with this start radius).
+
+    Examples
+    --------
+    >>> import numpy as np, symspiral as ss
+    >>> a = np.linspace(0.0, 2.0, 5); r = np.exp(0.3 * a)
+    >>> sp = ss.interpolate(np.c_[r * np.cos(a), r * np.sin(a)])
+    >>> back = ss.from_evolute(sp.evolute(), sp.rho[0])
+    >>> bool(np.allclose(back.points, sp.points, atol=1e-10))
+    True
+    """
+    if not isinstance(E, Spline):
+        raise InputError(f"from_evolute needs a spline for E, not {type(E).__name__}")
+    try:
+        rho0 = float(rho0)
+    except (TypeError, ValueError):
+        raise InputError(f"from_evolute: rho0 must be a number, not {rho0!r}") from None
+    if not np.isfinite(rho0) or rho0 == 0:
+        raise InputError(f"from_evolute: rho0 must be finite and non-zero, not {rho0!r}")
+    ell, Ra, Rb, ta, tb, jump, kind = _evolute_spans(E)
+    k = (Rb - Ra) / ell
+    if np.any(k == 0) or not np.all(np.isfinite(k)):
+        j = int(np.flatnonzero((k == 0) | ~np.isfinite(k))[0])
+        raise InputError(f"from_evolute: span {j} of E is a circular arc; an evolute is never one "
+                         "(its curve's radius would be constant and the evolute one point)")
+    sg = np.sign(k)
+    if np.sign(rho0) != np.sign(Ra[0]):
+        raise InputError(f"from_evolute: rho0 = {rho0:.6g} has the wrong sign: E turns "
+                         f"{'left' if Ra[0] > 0 else 'right'} at its start, and so does the curve "
+                         f"(use {-rho0:.6g})")
+    # the string along E: radius of the curve at each E knot (continuous: a G2 curve)
+    rho_a = rho0 + np.concatenate([[0.0], np.cumsum(sg * ell)[:-1]])
+    rho_b = rho_a + sg * ell
+    bad = np.flatnonzero((np.sign(rho_b) != np.sign(Ra)) | (rho_b == 0))
+    if bad.size:
+        j = int(bad[0])
+        sigma = float(np.sum(ell[:j]) + abs(rho_a[j]))
+        raise InputError(
+            f"from_evolute: with rho0 = {rho0:.6g} the unwound string runs out on E's span {j} (at E arclength "
+            f"{sigma:.6g}): the curve's radius would pass through zero, a cusp, so E is not the evolute of a "
+            f"regular curve starting with that radius; use a larger |rho0| (> {abs(rho0) + float(np.max(-np.cumsum(sg * ell) * np.sign(rho0))):.6g})")
+    scale = float(max(np.max(np.abs(rho_a)), np.max(np.abs(rho_b)), 1e-300))
+    exact = np.abs(np.abs(rho_a) - np.abs(Ra) / np.abs(k)) <= rtol * scale
+    start_heading = float(ta[0] - sg[0] * 0.5 * np.pi)
+    start = np.asarray(E.points[0], float) - rho0 * np.array([-np.sin(start_heading), np.cos(start_heading)])
+    if np.all(exact):
+        return _exact_involute(E, rho0, start, start_heading, ell, k, sg, rho_a, rho_b, ta, tb, kind)
+    if np.any(kind == 2):
+        j = int(np.flatnonzero(kind == 2)[0]) + 1
+        raise InputError(f"from_evolute: E has a corner at point {j} and is not the evolute of a log-spiral "
+                         "spline with this rho0; the approximation of its involute through corners is not supported "
+                         "(give E without corners, or the exact evolute)")
+    return _approx_involute(E, rho0, sg, rho_a, kind, tol)
+
+
+def _exact_involute(E, rho0, start, heading, ell, k, sg, rho_a, rho_b, ta, tb, kind) -> Spline:
+    """The log-spiral spline whose evolute is E: one span per E span, a circular span per corner."""
+    ds, vals, fams = [], [float(rho_a[0])], []
+    for j in range(len(ell)):
+        if j and kind[j - 1] == 2:  # a corner of E: the curve turns about it on a circular arc
+            th_arr = tb[j - 1] - sg[j - 1] * 0.5 * np.pi
+            th_dep = ta[j] - sg[j] * 0.5 * np.pi
+            turn = float(_wrap(th_dep - th_arr))
+            r = float(rho_a[j])
+            if np.sign(turn) != np.sign(r):
+                turn += 2 * np.pi * np.sign(r)
+            ds.append(r * turn)
+            vals.append(r)
+            fams.append("logspiral")
+        ds.append(float(ell[j] / abs(k[j])))
+        vals.append(float(rho_b[j]))
+        fams.append("logspiral")
+    n = len(ds)
+    g = RadiusGraph(start=start, theta0=heading, ds=np.asarray(ds), values=np.asarray(vals), kinds=("rho",) * (n + 1),
+                    multiplicity=(1,) * (n + 1), families=tuple(fams))
+    return from_radius_graph(g)
+
+
+def _approx_involute(E, rho0, sg, rho_a, kind, tol):
+    """The exact involute of E (through its cusps) approximated by one G2 log-spiral spline."""
+    cut = np.flatnonzero(kind == 1) + 1
+    first = np.concatenate([[0], cut])
+    sigma = E.s[cut]
+    # r = E + (c_b − σ) T_E on branch b: c_b − σ_b = g at its start, g = −sgn(k) ρ
+    c = -sg[first] * rho_a[first] + E.s[first]
+    size = float(max(np.ptp(E.points[:, 0]), np.ptp(E.points[:, 1]), abs(rho0)))
+    tol = 1e-7 * size if tol is None else float(tol)
+    out = EvoluteInvolute(E, tuple(map(float, c)), tuple(map(float, sigma))).approximate(tol)
+    return replace(out, constraints=_default_rows(out))
+
+
+def _involute_base():
+    from .approximation import _Associated
+
+    return _Associated
+
+
+@dataclass(frozen=True, eq=False)
+class EvoluteInvolute(_involute_base()):
+    r"""The exact involute of a spline E through its cusps: r(σ) = E(σ) + g(σ) T_E(σ), g = c_b − σ on
+    the branch b between cusps (σ: E's arclength).  Its radius is sgn(R_E)|g|, its speed |g|/|R_E|.
+
+    Attributes
+    ----------
+    spline : Spline
+        The evolute E.
+    c : tuple of float
+        The unwinding constant of each branch.
+    cusps : tuple of float
+        E's arclength at its cusps (the branch boundaries).
+    """
+
+    spline: Spline
+    c: tuple
+    cusps: tuple = ()
+    what = "involute"
+
+    def _g(self, s):
+        b = np.searchsorted(np.asarray(self.cusps, float), s, side="right")
+        return np.asarray(self.c, float)[b] - s
+
+    def _terms(self, s):
+        from .pieces import _HALF_PI, _tangent
+
+        s = np.asarray(s, float)
+        p, th, R = self._base(s)
+        g = self._g(s)
+        pos = p + g[..., None] * _tangent(th)
+        head = th + np.where(g / R >= 0, _HALF_PI, -_HALF_PI)
+        return pos, head, np.sign(R) * np.abs(g), np.abs(g / R)
+
+    def _sign_function(self, s):
+        return np.abs(self._g(np.asarray(s, float)))  # the string is checked never to run out
+
+    def _cusp_detail(self, s: float) -> str:
+        return f"the involute has a cusp at E arclength {s:.6g}, where the unwound string runs out"
