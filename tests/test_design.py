@@ -216,3 +216,96 @@ def test_edit_bad_input():
     with pytest.raises(InputError, match="keeps both end points"):
         one.with_radius(0, one.rho[0] * 1.5)
     assert one.with_radius(0, one.rho[0] * 1.5, hold="start").rho[0] == pytest.approx(one.rho[0] * 1.5)
+
+
+# ---------------------------------------------------------------------------------- the evolute
+def _same_spline(a, b, tol):
+    assert a.n_spans == b.n_spans and a.families == b.families
+    assert np.abs(a.points - b.points).max() <= tol
+    assert np.abs(a.rho - b.rho).max() <= tol and np.abs(a.ds - b.ds).max() <= tol
+    assert np.abs(a.theta - b.theta).max() <= tol
+
+
+def test_from_evolute_fig3():
+    """Kuroda Fig. 3 (two cusps): the curve comes back from its evolute and its first radius."""
+    sp = ss.interpolate(fig3_points())
+    E = sp.evolute()
+    assert [x.kind for x in E.singularities] == ["cusp", "cusp"]
+    back = ss.from_evolute(E, sp.rho[0])
+    assert isinstance(back, ss.Spline)
+    _same_spline(back, sp, 1e-10 * size(sp))
+    assert ss.verify(back).verified
+    # the same from E as a plain spline (its cusps found from its headings, not its records)
+    plain = ss.Spline(points=E.points, rho=E.rho, ds=E.ds, theta=E.theta, multiplicity=E.multiplicity,
+                      families=E.families)
+    _same_spline(ss.from_evolute(plain, sp.rho[0]), sp, 1e-10 * size(sp))
+
+
+def test_from_evolute_corner():
+    """A circular span of the curve is a corner of its evolute; unwinding turns a circular arc there."""
+    g = RadiusGraph(start=np.zeros(2), theta0=0.1, ds=np.array([1.0, 1.2, 0.9]), values=np.array([2.0, 3.0, 3.0, 2.5]),
+                    kinds=("rho",) * 4, multiplicity=(1,) * 4, families=("logspiral",) * 3)
+    sp = from_radius_graph(g)
+    E = sp.evolute()
+    assert [x.kind for x in E.singularities] == ["corner"] and E.n_spans == 2
+    back = ss.from_evolute(E, 2.0)
+    _same_spline(back, sp, 1e-12)
+
+
+def test_longer_string_is_the_offset():
+    """Unwinding with the string longer by w gives the offset of the curve at −w (eq. (16), the paper:
+    involutes of one evolute are offsets of each other) — not a log-spiral spline, the exact curve."""
+    sp = ss.interpolate(fig3_points())
+    w = 0.4
+    inv = ss.from_evolute(sp.evolute(), sp.rho[0] + w)
+    assert isinstance(inv, ss.curves.design.EvoluteInvolute)
+    off = sp.offset(-w)
+    E = sp.evolute()
+    sig = np.linspace(0, E.length, 301)
+    s = E.s_of_sigma(sig)  # the original's arclength at each σ
+    assert np.abs(inv.position(sig) - off.position(s)).max() <= 1e-12 * size(sp)
+    # the centre of curvature of the exact involute is on E
+    p, th, r, _ = inv.state(sig)
+    centre = p + r[:, None] * np.c_[-np.sin(th), np.cos(th)]
+    assert np.abs(centre - E.position(sig)).max() <= 1e-12 * size(sp)
+    approx = inv.approximate(1e-6)
+    assert approx.max_distance <= 1e-6 and ss.verify(approx).verified is not None
+
+
+def test_edit_evolute_gives_a_fair_curve():
+    from symspiral.curves.design import edit_evolute
+
+    sp = ss.interpolate(fig3_points())
+    E = sp.evolute()
+    E2 = edit_evolute(E, 4, E.points[4] + [0.05, 0.05])
+    assert np.array_equal(E2.points[4], E.points[4] + [0.05, 0.05])
+    for j in (0, 3, 6, 7):  # ends and cusps held
+        assert np.abs(E2.points[j] - E.points[j]).max() <= 1e-12 * size(sp)
+    C = ss.from_evolute(E2, sp.rho[0])
+    sig = np.linspace(0, E2.length, 401)
+    p, th, r, speed = C.state(sig)
+    centre = p + r[:, None] * np.c_[-np.sin(th), np.cos(th)]
+    assert np.abs(centre - E2.position(sig)).max() <= 1e-12 * size(sp)
+    assert np.all(speed > 0)  # regular: no cusp
+    knots = E2.s[1:-1]
+    h = 1e-9 * E2.length
+    for f in (C.position, C.tangent_angle, C.radius):  # G2 across E's knots and cusps
+        jump = np.abs(f(knots + h) - f(knots - h))
+        assert jump.max() <= 1e-6
+    with pytest.raises(InputError, match="cusp of E"):
+        edit_evolute(E, 3, E.points[3])
+
+
+def test_from_evolute_bad_input():
+    sp = ss.interpolate(fig3_points())
+    E = sp.evolute()
+    with pytest.raises(InputError, match="wrong sign"):
+        ss.from_evolute(E, -sp.rho[0])
+    with pytest.raises(InputError, match="runs out"):
+        ss.from_evolute(sp.reverse().evolute(), -0.1)  # the radius falls by 0.16 on the first span
+    with pytest.raises(InputError, match="non-zero"):
+        ss.from_evolute(E, 0.0)
+    with pytest.raises(InputError, match="log-spiral"):
+        ss.from_evolute(ss.interpolate(WAVE, kind="clothoid"), 1.0)
+    with pytest.raises(InputError, match="spline for E"):
+        ss.from_evolute(E.points, 1.0)

@@ -25,6 +25,7 @@ graph forward instead (the far end moves).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -32,7 +33,8 @@ import numpy as np
 from symspiral.core.spline import Spline
 from symspiral.errors import InputError
 
-__all__ = ["RadiusGraph", "radius_graph", "from_radius_graph", "with_radius", "with_length", "from_evolute"]
+__all__ = ["RadiusGraph", "radius_graph", "from_radius_graph", "with_radius", "with_length", "with_point", "from_evolute",
+           "edit_evolute", "EvoluteInvolute"]
 
 _PIN_KINDS = {"tangent", "radius", "curvature", "radius_k", "curvature_k"}
 
@@ -471,6 +473,32 @@ def with_length(spline: Spline, i: int, ds: float, hold: str = "ends", *, tol: f
     return _edit(spline, g, ("ds", i, ds), _check_hold(hold), tol, maxiter)
 
 
+def with_point(spline: Spline, i: int, xy, *, tol: float = 1e-12, maxiter: int = 30) -> Spline:
+    """The spline with inner point ``i`` moved to ``xy``, both end points and end tangents held, the
+    other unknowns (radii, arclengths, tangents and the other inner points) moved by minimum-norm
+    Newton steps as in :func:`with_radius`: a drag of one point that changes the curve as little as it
+    allows.  Used to edit an evolute knot (:func:`edit_evolute`).
+
+    Raises
+    ------
+    InputError
+        Not an inner point, a point that is not finite, or no solution holding the ends.
+    """
+    _check_designable(spline, "with_point")
+    g = radius_graph(spline)
+    try:
+        i = int(i)
+        xy = np.asarray(xy, float).reshape(2)
+    except (TypeError, ValueError):
+        raise InputError(f"with_point: give a point index and (x, y), not {i!r}, {xy!r}") from None
+    if not 0 < i < g.n_spans:
+        raise InputError(f"with_point: point {i} is not an inner point (inner points are 1..{g.n_spans - 1}; "
+                         "the ends are held)")
+    if not np.all(np.isfinite(xy)):
+        raise InputError(f"with_point: the point must be finite, not {xy.tolist()}")
+    return _solve_ends(spline, g, ("point", i, xy), tol, maxiter)
+
+
 def _line_knots(g: RadiusGraph) -> set:
     lay = g.layout()
     ia, ib = lay.span_radii()
@@ -505,12 +533,18 @@ def _solve_ends(spline: Spline, g: RadiusGraph, edit, tol: float, maxiter: int, 
     lay = g.layout(inner)
     structural = [row_from_dict(d, lay) for d in spline.constraints if d.get("kind") not in _PIN_KINDS]
     u0 = np.concatenate([spline.knot_values, spline.ds, spline.theta, spline.points[1:-1].ravel()])
-    col = int(i) if what == "knot" else int(lay.ds(i))
+    if what == "point":  # inner point i (the (i−1)-th free point) moved to value = (x, y)
+        xc, yc = lay.point_xy(i - 1)
+        cols = [int(xc), int(yc)]
+        vals = list(value)
+    else:
+        cols = [int(i) if what == "knot" else int(lay.ds(i))]
+        vals = [value]
     start = u0.copy()
-    start[col] = value
+    start[cols] = vals
     L = float(np.mean(spline.ds))
     D = _units(lay, L)
-    D[col] = 0.0  # held: the minimum-norm step does not move an unknown of zero scale
+    D[cols] = 0.0  # held: the minimum-norm step does not move an unknown of zero scale
     D[int(lay.theta_knot(0))] = 0.0
     D[int(lay.theta_knot(lay.T))] = 0.0
     for j in _line_knots(g):
@@ -523,17 +557,19 @@ def _solve_ends(spline: Spline, g: RadiusGraph, edit, tol: float, maxiter: int, 
     except (SingularJacobian, FloatingPointError, ValueError, ArithmeticError):
         ok, res = False, None
     if not ok:
-        old = u0[col]
-        if depth < 6 and abs(value - old) > 1e-9 * max(abs(old), abs(value)):
+        old = u0[cols] if what == "point" else u0[cols[0]]
+        big = np.max(np.abs(np.asarray(value) - old)) > 1e-9 * max(np.max(np.abs(old)), np.max(np.abs(value)))
+        if depth < 6 and big:
             # continuation: reach the target through its midpoint (a large drag in smaller steps)
-            mid = 0.5 * (old + value)
+            mid = 0.5 * (old + np.asarray(value)) if what == "point" else 0.5 * (old + value)
             try:
                 half = _solve_ends(spline, g, (what, i, mid), tol, maxiter, depth + 1)
                 return _solve_ends(half, radius_graph(half), edit, tol, maxiter, depth + 1)
             except InputError:
                 pass
         name = (f"knot {i} at {'curvature' if g.kinds[i] == 'kappa' else 'radius'} {value:.6g}" if what == "knot"
-                else f"span {i} of arclength {value:.6g}")
+                else f"span {i} of arclength {value:.6g}" if what == "ds"
+                else f"point {i} at ({value[0]:.6g}, {value[1]:.6g})")
         raise InputError(
             f"no curve with {name} keeps both end points and end tangents (minimum-norm Newton did not converge"
             + (f": {res.message}" if res is not None and res.message else "")
@@ -586,7 +622,7 @@ def _evolute_spans(E: Spline):
     return ell, Ra, Rb, ta, tb, jump, kind
 
 
-def from_evolute(E: Spline, rho0: float, *, rtol: float = 1e-9, tol: float | None = None) -> Spline:
+def from_evolute(E: Spline, rho0: float, *, rtol: float = 1e-9):
     r"""The curve whose evolute is ``E`` and whose signed radius at the start is ``rho0``.
 
     The involute of E unwound from E's start (eq. (15) read backwards): a string of length |ρ_0|
@@ -600,10 +636,10 @@ def from_evolute(E: Spline, rho0: float, *, rtol: float = 1e-9, tol: float | Non
     exactly when its radius there is ρ_a = R_a/|k|: it then runs ρ_a → ρ_a + sgn(k) ℓ over the
     arclength ℓ/|k|.  When every span is so (E is the evolute of a log-spiral spline, to ``rtol``)
     the result is that spline, exactly (built from its radius graph).  Otherwise (E edited, as a
-    spline) the involute is still the exact curve with evolute E, but no log-spiral spline: the
-    result is its log-spiral approximation within ``tol`` (default 1e-7 of E's size) —
-    a :class:`~symspiral.curves.approximation.SpiralApproximation`, fitted branch by branch between
-    E's cusps (:meth:`~symspiral.curves.involute.Involute.approximate`).
+    spline: :func:`edit_evolute`) the involute is still the exact curve with evolute E, but not a
+    log-spiral spline (its radius is linear in σ, not in its own arclength): the result is then the
+    exact curve, an :class:`EvoluteInvolute` (position, tangent, radius as functions of σ), whose
+    ``approximate(tol)`` gives a log-spiral spline within ``tol``.
 
     Parameters
     ----------
@@ -613,8 +649,10 @@ def from_evolute(E: Spline, rho0: float, *, rtol: float = 1e-9, tol: float | Non
         Signed radius of curvature of the curve at its start (positive turning left).
     rtol : float
         Relative tolerance of the log-spiral test above.
-    tol : float, optional
-        Distance allowed to the exact involute when it is not a log-spiral spline.
+
+    Returns
+    -------
+    Spline or EvoluteInvolute
 
     Raises
     ------
@@ -661,7 +699,7 @@ def from_evolute(E: Spline, rho0: float, *, rtol: float = 1e-9, tol: float | Non
         raise InputError(
             f"from_evolute: with rho0 = {rho0:.6g} the unwound string runs out on E's span {j} (at E arclength "
             f"{sigma:.6g}): the curve's radius would pass through zero, a cusp, so E is not the evolute of a "
-            f"regular curve starting with that radius; use a larger |rho0| (> {abs(rho0) + float(np.max(-np.cumsum(sg * ell) * np.sign(rho0))):.6g})")
+            f"regular curve starting with that radius; use a larger |rho0| (> {float(np.max(-np.cumsum(sg * ell) * np.sign(rho0))):.6g})")
     scale = float(max(np.max(np.abs(rho_a)), np.max(np.abs(rho_b)), 1e-300))
     exact = np.abs(np.abs(rho_a) - np.abs(Ra) / np.abs(k)) <= rtol * scale
     start_heading = float(ta[0] - sg[0] * 0.5 * np.pi)
@@ -673,7 +711,7 @@ def from_evolute(E: Spline, rho0: float, *, rtol: float = 1e-9, tol: float | Non
         raise InputError(f"from_evolute: E has a corner at point {j} and is not the evolute of a log-spiral "
                          "spline with this rho0; the approximation of its involute through corners is not supported "
                          "(give E without corners, or the exact evolute)")
-    return _approx_involute(E, rho0, sg, rho_a, kind, tol)
+    return _general_involute(E, sg, rho_a, kind)
 
 
 def _exact_involute(E, rho0, start, heading, ell, k, sg, rho_a, rho_b, ta, tb, kind) -> Spline:
@@ -699,17 +737,13 @@ def _exact_involute(E, rho0, start, heading, ell, k, sg, rho_a, rho_b, ta, tb, k
     return from_radius_graph(g)
 
 
-def _approx_involute(E, rho0, sg, rho_a, kind, tol):
-    """The exact involute of E (through its cusps) approximated by one G2 log-spiral spline."""
+def _general_involute(E, sg, rho_a, kind) -> "EvoluteInvolute":
+    """The exact involute of E through its cusps (no log-spiral spline)."""
     cut = np.flatnonzero(kind == 1) + 1
     first = np.concatenate([[0], cut])
-    sigma = E.s[cut]
     # r = E + (c_b − σ) T_E on branch b: c_b − σ_b = g at its start, g = −sgn(k) ρ
     c = -sg[first] * rho_a[first] + E.s[first]
-    size = float(max(np.ptp(E.points[:, 0]), np.ptp(E.points[:, 1]), abs(rho0)))
-    tol = 1e-7 * size if tol is None else float(tol)
-    out = EvoluteInvolute(E, tuple(map(float, c)), tuple(map(float, sigma))).approximate(tol)
-    return replace(out, constraints=_default_rows(out))
+    return EvoluteInvolute(E, tuple(map(float, c)), tuple(map(float, E.s[cut])))
 
 
 def _involute_base():
@@ -742,7 +776,7 @@ class EvoluteInvolute(_involute_base()):
         b = np.searchsorted(np.asarray(self.cusps, float), s, side="right")
         return np.asarray(self.c, float)[b] - s
 
-    def _terms(self, s):
+    def _raw(self, s):
         from .pieces import _HALF_PI, _tangent
 
         s = np.asarray(s, float)
@@ -752,8 +786,80 @@ class EvoluteInvolute(_involute_base()):
         head = th + np.where(g / R >= 0, _HALF_PI, -_HALF_PI)
         return pos, head, np.sign(R) * np.abs(g), np.abs(g / R)
 
+    @functools.cached_property
+    def _turns(self) -> np.ndarray:
+        """Multiples of 2π added on each branch so the tangent angle is continuous through E's cusps."""
+        out = [0.0]
+        for c in self.cusps:
+            eps = 1e-9 * max(1.0, abs(c))
+            before = float(self._raw(np.array([c - eps]))[1][0]) + out[-1]
+            after = float(self._raw(np.array([c + eps]))[1][0])
+            out.append(2 * np.pi * round((before - after) / (2 * np.pi)))
+        return np.asarray(out)
+
+    def _terms(self, s):
+        pos, head, rad, speed = self._raw(s)
+        b = np.searchsorted(np.asarray(self.cusps, float), np.asarray(s, float), side="right")
+        return pos, head + self._turns[b], rad, speed
+
     def _sign_function(self, s):
         return np.abs(self._g(np.asarray(s, float)))  # the string is checked never to run out
 
     def _cusp_detail(self, s: float) -> str:
         return f"the involute has a cusp at E arclength {s:.6g}, where the unwound string runs out"
+
+
+def edit_evolute(E: Spline, j: int, xy) -> Spline:
+    """``E`` with its knot ``j`` moved to ``xy`` (:func:`with_point` on the branch of E between cusps
+    or corners that holds it: the branch's ends and end tangents held, its double knots kept, the
+    rest moved as little as the drag allows).  :func:`from_evolute` of the result is the new curve.
+
+    Raises
+    ------
+    InputError
+        A knot that does not exist, a cusp, corner or end of E (held), a point that is not finite,
+        or no branch through the moved point.
+    """
+    from .pieces import sub_spline
+
+    ell, Ra, Rb, ta, tb, jump, kind = _evolute_spans(E)
+    n = E.n_spans
+    try:
+        j = int(j)
+    except (TypeError, ValueError):
+        raise InputError(f"edit_evolute: the knot index must be an integer, not {j!r}") from None
+    cuts = [0] + [int(c) + 1 for c in np.flatnonzero(kind != 0)] + [n]
+    if not 0 <= j <= n:
+        raise InputError(f"edit_evolute: knot {j} does not exist (E's knots are numbered 0..{n})")
+    if j in cuts:
+        what = "an end" if j in (0, n) else ("a cusp" if kind[j - 1] == 1 else "a corner")
+        raise InputError(f"edit_evolute: knot {j} is {what} of E and is held; move a knot between them")
+    parts = []
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        branch = sub_spline(E, a, b) if (a, b) != (0, n) else Spline(
+            points=E.points, rho=E.rho, ds=E.ds, theta=E.theta, multiplicity=E.multiplicity, families=E.families)
+        if a < j < b:
+            branch = with_point(branch, j - a, xy)
+        parts.append(branch)
+    return _join_branches(parts)
+
+
+def _join_branches(parts) -> Spline:
+    """Branches end to start, each keeping its own start heading at the join (the heading leaving a
+    cusp or corner, as :class:`~symspiral.curves.evolute.Evolute` stores it), a double knot there."""
+    if len(parts) == 1:
+        p = parts[0]
+        return Spline(points=p.points, rho=p.rho, ds=p.ds, theta=p.theta, multiplicity=p.multiplicity,
+                      families=p.families)
+    pts, theta, mult = [parts[0].points], list(parts[0].theta[:-1]), list(parts[0].multiplicity)
+    for p in parts[1:]:
+        th = np.asarray(p.theta, float)
+        th = th + 2 * np.pi * np.round((theta[-1] - th[0]) / (2 * np.pi))
+        pts.append(p.points[1:])
+        theta.extend(th[:-1])
+        mult[-1] = 2
+        mult.extend(p.multiplicity[1:])
+    theta.append(float(th[-1]))
+    return Spline(points=np.concatenate(pts), rho=np.concatenate([p.rho for p in parts]),
+                  ds=np.concatenate([p.ds for p in parts]), theta=np.asarray(theta, float),
+                  multiplicity=tuple(int(m) for m in mult), families=tuple(f for p in parts for f in p.families))
