@@ -221,7 +221,7 @@ def test_ph_quintic_editor_end_point_carries_its_handle_and_bad_data_keeps_the_c
 
 
 def test_editors_warn_once_on_a_static_back_end(monkeypatch):
-    import symspiral.editors as editors
+    import symspiral.editors.mpl as editors
 
     monkeypatch.setattr(editors, "_warned_static", False)
     with pytest.warns(UserWarning, match=r"not interactive.*%matplotlib widget.*MPLBACKEND"):
@@ -253,7 +253,7 @@ class _Line:
 def test_static_back_end_detection(monkeypatch):
     import matplotlib as mpl
 
-    import symspiral.editors as editors
+    import symspiral.editors.mpl as editors
 
     for name, static in (("agg", True), ("module://matplotlib_inline.backend_inline", True),
                          ("QtAgg", False), ("module://ipympl.backend_nbagg", False)):
@@ -275,3 +275,103 @@ def test_spline_editor_takes_inflections_and_keeps_the_evolute_in_view():
     assert len(near) and np.all((near[:, 0] >= x0) & (near[:, 0] <= x1) & (near[:, 1] >= y0) & (near[:, 1] <= y1))
     drag(ed.fig, ed.ax, (3, 0.5), [(3.0, 1.5), (3.0, 2.5)])  # after a drag the limits follow
     assert ed.ax.get_ylim()[1] >= 2.5
+
+
+# ---------------------------------------------------------------------------------- browser widgets: the models
+# The widgets' Python side, driven through its traitlets exactly as the view's messages do.
+FIG3 = [[7.52, 1.37], [5.66, 2.83], [2.74, 3.76], [-0.7, 3.98], [-4.0, 3.46], [-6.55, 2.29], [-7.88, 0.69],
+        [-7.73, -1.04]]
+
+
+def _widgets():
+    pytest.importorskip("anywidget")
+    from symspiral.editors import widgets
+
+    return widgets
+
+
+def test_ph_cubic_widget_follows_its_points():
+    from symspiral.curves import lcg
+
+    w = _widgets().PHCubicWidget()
+    rev = w.revision
+    w.points = [[0, 0], [0.4, -0.8], [1, 0]]
+    assert w.revision == rev + 1 and not w.error
+    truth = PHCubic.from_points((0, 0), (0.4, -0.8), (1, 0))
+    assert np.allclose(w.scene["control"], truth.control_points, rtol=0, atol=1e-15)
+    assert w.scene["slope"] == pytest.approx(lcg.analyze(truth, samples=128).fitted_slope, rel=1e-12)
+    # a configuration without a curve: the message, the inputs back, the curve and scene as they were
+    scene = dict(w.scene)
+    w.points = [[0, 0], [2, 0], [1, 0]]
+    assert w.revision == rev + 2 and "no PH cubic" in w.error and "last good" in w.error
+    assert w.points == [[0, 0], [0.4, -0.8], [1, 0]] and w.scene == scene
+    assert np.allclose(w.curve.control_points, truth.control_points)
+    w.set_points(V=(0.5, -0.3))
+    assert not w.error and np.allclose(w.points[1], [0.5, -0.3])
+
+
+def test_spline_widget_edits():
+    import symspiral as ss
+
+    w = _widgets().SplineWidget(FIG3)
+    sp0 = w.spline
+    assert set(w.scene) >= {"curve", "evolute", "radius", "knots", "evolute_knots", "span_slopes"}
+    assert w.scene["span_slopes"] == ["α=1"] * 7
+    # a data point dragged: the spline through the new points
+    w.move_point(3, [-0.6, 4.1])
+    truth = ss.interpolate(np.array(w.points), kind="auto")
+    assert np.allclose(w.spline.points[3], [-0.6, 4.1]) and np.allclose(w.spline.rho, truth.rho, rtol=1e-12)
+    # a knot of the radius graph dragged: what with_radius gives, the ends held
+    sp1 = w.spline
+    w.drag_radius(3, 1.1 * sp1.rho[3])
+    want = sp1.with_radius(3, 1.1 * sp1.rho[3])
+    assert np.allclose(w.spline.points, want.points, rtol=0, atol=1e-12) and np.allclose(w.points, want.points)
+    assert np.array_equal(w.spline.points[[0, -1]], sp1.points[[0, -1]])
+    # a span boundary dragged: with_length of the span before it
+    sp2 = w.spline
+    w.drag_boundary(2, sp2.s[2] + 0.2)
+    assert w.spline.ds[1] == pytest.approx(sp2.s[2] + 0.2 - sp2.s[1], rel=1e-14)
+    assert np.allclose(w.spline.points, sp2.with_length(1, sp2.s[2] + 0.2 - sp2.s[1]).points, atol=1e-12)
+    # an evolute knot dragged: a new fair curve, the ends kept
+    sp3 = w.spline
+    E = sp3.evolute()
+    held = {x.knot for x in E.singularities}
+    j = next(k for k in (4, 5, 2, 1) if k not in held)
+    w.drag_evolute(j, E.points[j] + [0.05, 0.05])
+    assert not w.error, w.error
+    assert np.allclose(w.spline.points[[0, -1]], sp3.points[[0, -1]], atol=1e-12)
+    assert not np.allclose(w.spline.points, sp3.points) and ss.verify(w.spline).verified
+    del sp0
+
+
+def test_spline_widget_bad_input_changes_nothing():
+    w = _widgets().SplineWidget(FIG3)
+    sp, pts, scene, rev = w.spline, list(w.points), dict(w.scene), w.revision
+    w.drag_radius(3, -2.0)  # a log spiral cannot pass through zero curvature
+    assert "wrong sign" in w.error and "last good" in w.error
+    assert w.spline is sp and w.points == pts and w.scene == scene and w.revision == rev + 1
+    w.drag_boundary(0, 1.0)  # the first point's arclength is 0 for ever
+    assert "does not exist" in w.error and w.spline is sp
+    w.action = {"op": "bend", "index": 1, "value": 0.0, "seq": 99}
+    assert "unknown edit" in w.error
+    w.points = [[0, 0], [0, 0], [1, 1]]  # two equal points: no spline
+    assert w.error.startswith("no spline") and w.points == pts and w.spline is sp
+    w.move_point(2, [2.7, 3.8])
+    assert not w.error  # the next good edit clears the message
+
+
+def test_ph_quintic_widget():
+    from symspiral.curves.ph_quintic import PHQuintic
+
+    w = _widgets().PHQuinticWidget()
+    assert len(w.scene["curves"]) == 4 and w.monotone is None
+    w.set_handles(H0=(0.3, 0.25))
+    P0, H0, H1, P1 = np.array(w.handles)
+    best = PHQuintic.hermite(P0, P1, 5 * (H0 - P0), 5 * (P1 - H1))
+    assert np.allclose(w.solutions[w.scene["best"]].curve.control_points, best.control_points)
+    assert w.monotone is None  # no certificate while dragging
+    w.released += 1
+    assert w.monotone is not None and "curvature" in w.status
+    good = list(w.handles)
+    w.set_handles(H0=tuple(P0))  # zero end derivative: no interpolant
+    assert "no PH quintic" in w.error and w.handles == good
