@@ -244,7 +244,7 @@ class SplineWidget(_Editor):
     def _scene(self, sp):
         from symspiral.families import get_family
 
-        s, q = sp.sample(self.samples)
+        s, q = sp.sample(max(4, min(self.samples, 960 // max(sp.n_spans, 1))))  # at most ~1000 points
         _, _, th, rho = sp._eval(s)
         knots_rho = sp.radius_graph().rho
         finite = np.abs(knots_rho[np.isfinite(knots_rho)])
@@ -292,10 +292,14 @@ class SplineWidget(_Editor):
     def _on_points(self, change) -> None:
         if self._quiet:
             return
+        import time
+
+        t0 = time.perf_counter()
         try:
             pts = _points_arg(change["new"], None, "points")
             sp = self._interpolate(pts, self.kind)
             sc, status = self._scene(sp)
+            self.last_edit_ms = 1e3 * (time.perf_counter() - t0)  # solve and scene, for the benchmarks
         except _FAILURES as exc:
             self._set_inputs(points=self._good.tolist())
             self._answer(error=f"no spline: {exc} (the last good curve stays)")

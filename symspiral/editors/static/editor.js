@@ -95,6 +95,7 @@ class Panel {
           c.setPointerCapture(ev.pointerId);
           const move = e2 => { const xy = this.pointer(e2); this._place(c, xy); onDrag(i, xy, "move"); };
           const up = e2 => {
+            stats().lastUp = performance.now();
             c.releasePointerCapture(ev.pointerId);
             c.removeEventListener("pointermove", move);
             c.removeEventListener("pointerup", up);
@@ -140,6 +141,7 @@ function channel(model) {
       model.save_changes();
     },
     answered() {
+      if (inflight) stats().rtts.push(performance.now() - sentAt);
       inflight = false;
       if (pending) { const p = pending; pending = null; ch.send(p); }
     },
@@ -152,7 +154,7 @@ function channel(model) {
 
 function stats() {
   // frame times of scene redraws, read by the browser tests
-  if (!window.symspiralStats) window.symspiralStats = { frames: [], lastAnswer: 0 };
+  if (!window.symspiralStats) window.symspiralStats = { frames: [], rtts: [], lastAnswer: 0, lastUp: 0 };
   return window.symspiralStats;
 }
 

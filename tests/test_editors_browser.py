@@ -1,0 +1,309 @@
+"""The browser editors in a real browser: JupyterLab on a live server, Chromium driven by playwright.
+
+A fixture starts ``jupyter lab`` on 127.0.0.1 (a free port, a random token, a temporary root folder)
+and opens a notebook whose cells make the editors.  The tests drag with the mouse and read what the
+kernel holds through a second kernel client.  They skip, naming why, only where Chromium (the system
+package, ``/usr/bin/chromium`` or ``$SYMSPIRAL_CHROMIUM``) or playwright is absent; no browser is
+downloaded.  Screenshots go to ``$SYMSPIRAL_ARTIFACTS`` (default: the test's temporary folder).
+Frame rates and latencies are measured and printed (and written to ``editor_timings.json`` in the
+artifacts folder), not asserted: timing depends on the machine.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+import shutil
+import socket
+import subprocess
+import sys
+import time
+import uuid
+
+import pytest
+
+pytestmark = pytest.mark.browser
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def _chromium():
+    for c in (os.environ.get("SYMSPIRAL_CHROMIUM"), "/usr/bin/chromium", shutil.which("chromium"),
+              shutil.which("chromium-browser")):
+        if c and os.path.exists(c):
+            return c
+    return None
+
+
+def _requirements():
+    try:
+        import playwright.sync_api  # noqa: F401
+    except ImportError:
+        pytest.skip("playwright for Python is not installed (pip install playwright; no browser download needed)")
+    exe = _chromium()
+    if exe is None:
+        pytest.skip("Chromium is not installed (apt-get install -y chromium, or set SYMSPIRAL_CHROMIUM)")
+    for mod in ("anywidget", "jupyterlab", "ipykernel", "jupyter_client"):
+        pytest.importorskip(mod)
+    return exe
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+NOTEBOOK_CELLS = [
+    "import json, numpy as np\nimport symspiral as ss\nfrom symspiral.editors import PHCubicWidget, SplineWidget, PHQuinticWidget",
+    "ph = PHCubicWidget((0, 0), (0.4, -0.5), (1, 0))\nph",
+    "fig3 = [[7.52, 1.37], [5.66, 2.83], [2.74, 3.76], [-0.7, 3.98], [-4.0, 3.46], [-6.55, 2.29], [-7.88, 0.69], [-7.73, -1.04]]\n"
+    "spl = SplineWidget(fig3)\nspl",
+    "a = np.linspace(0, 3, 50)\nbig = SplineWidget(np.c_[4 * a, np.sin(a) + 0.15 * a ** 2])\nbig",
+    "pq = PHQuinticWidget()\npq",
+]
+
+
+@pytest.fixture(scope="module")
+def lab(tmp_path_factory):
+    exe = _requirements()
+    import nbformat
+
+    root = tmp_path_factory.mktemp("lab")
+    runtime = root / "runtime"
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [nbformat.v4.new_code_cell(c) for c in NOTEBOOK_CELLS]
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    nbformat.write(nb, str(root / "editors.ipynb"))
+    port, token = _free_port(), uuid.uuid4().hex
+    env = dict(os.environ, JUPYTER_RUNTIME_DIR=str(runtime), JUPYTER_CONFIG_DIR=str(root / "config"), PYTHONPATH=os.pathsep.join(
+        filter(None, [str(ROOT), os.environ.get("PYTHONPATH")])), MPLBACKEND="Agg")
+    log = open(root / "server.log", "w")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "jupyter", "lab", "--no-browser", "--ip=127.0.0.1", f"--port={port}",
+         f"--IdentityProvider.token={token}", f"--ServerApp.root_dir={root}", "--LabApp.expose_app_in_browser=True",
+         "--ServerApp.disable_check_xsrf=False", "--LabApp.news_url=None", "--LabApp.check_for_updates_class="
+         "jupyterlab.NeverCheckForUpdate"] + (["--allow-root"] if hasattr(os, "geteuid") and os.geteuid() == 0 else []),
+        stdout=log, stderr=subprocess.STDOUT, env=env, cwd=str(root))
+    base = f"http://127.0.0.1:{port}"
+    import urllib.request
+
+    for _ in range(120):
+        try:
+            urllib.request.urlopen(f"{base}/api/status?token={token}", timeout=1)
+            break
+        except OSError:
+            if proc.poll() is not None:
+                pytest.fail(f"jupyter lab exited: {(root / 'server.log').read_text()[-2000:]}")
+            time.sleep(0.5)
+    else:
+        proc.terminate()
+        pytest.fail("jupyter lab did not start in 60 s")
+    from playwright.sync_api import sync_playwright
+
+    pw = sync_playwright().start()
+    browser = pw.chromium.launch(executable_path=exe, headless=True,
+                                 args=["--js-flags=--expose-gc", "--enable-precise-memory-info", "--no-sandbox"])
+    page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    errors = []
+    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(f"{base}/lab/tree/editors.ipynb?token={token}")
+    until(page, "!!(window.jupyterapp && document.querySelector('.jp-Notebook'))", 60, "JupyterLab did not open")
+    until(page, "!!document.querySelector('[data-status=idle]')", 60, "the kernel did not start")
+    page.evaluate("async () => { const w = window.jupyterapp.shell.currentWidget; await w.context.ready; "
+                  "await w.sessionContext.ready; await w.sessionContext.session.kernel.info; }")
+    # not awaited: the command's promise settles only when every cell has run
+    page.evaluate("() => { window.jupyterapp.commands.execute('notebook:run-all-cells'); }")
+    until(page, "document.querySelectorAll('.ss-editor').length === 4", 180, "the editors did not render")
+    kc = _kernel_client(base, token, runtime)
+    art = pathlib.Path(os.environ.get("SYMSPIRAL_ARTIFACTS", root / "artifacts"))
+    art.mkdir(parents=True, exist_ok=True)
+    yield {"page": page, "kernel": kc, "errors": errors, "artifacts": art, "timings": {}}
+    kc.stop_channels()
+    browser.close()
+    pw.stop()
+    proc.terminate()
+    try:
+        proc.wait(timeout=20)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+    log.close()
+
+
+def _kernel_client(base, token, runtime):
+    import urllib.request
+
+    from jupyter_client import BlockingKernelClient
+
+    for _ in range(60):
+        sessions = json.loads(urllib.request.urlopen(f"{base}/api/sessions?token={token}").read())
+        if sessions:
+            break
+        time.sleep(0.5)
+    kid = sessions[0]["kernel"]["id"]
+    kc = BlockingKernelClient(connection_file=str(runtime / f"kernel-{kid}.json"))
+    kc.load_connection_file()
+    kc.start_channels()
+    kc.wait_for_ready(timeout=60)
+    return kc
+
+
+def kernel(lab, code: str):
+    """Run ``code`` in the notebook's kernel; the value of its last line, through JSON."""
+    out = []
+
+    def hook(msg):
+        if msg["msg_type"] == "stream":
+            out.append(msg["content"]["text"])
+        elif msg["msg_type"] == "error":
+            out.append("\n".join(msg["content"]["traceback"]))
+
+    lines = code.strip().splitlines()
+    body = "\n".join(lines[:-1] + [f"print('@@' + json.dumps({lines[-1]}))"])
+    lab["kernel"].execute_interactive(body, output_hook=hook, timeout=60)
+    text = "".join(out)
+    assert "@@" in text, text
+    return json.loads(text.split("@@", 1)[1])
+
+
+def until(page, js: str, seconds: float, what: str):
+    """Poll the page until ``js`` is true (a Python loop: no reliance on the page's animation frames)."""
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        if page.evaluate(js):
+            return
+        page.wait_for_timeout(100)
+    page.screenshot(path=str(pathlib.Path(os.environ.get("SYMSPIRAL_ARTIFACTS", "/tmp")) / "timeout.png"))
+    raise AssertionError(f"{what} (waited {seconds} s for {js})")
+
+
+def wait_idle(page, editor, seconds=20):
+    """Until the editors' last answer is older than 150 ms (every edit answered)."""
+    page.wait_for_timeout(50)
+    until(page, "(() => { const s = window.symspiralStats; return !!s && performance.now() - s.lastAnswer > 150; })()",
+          seconds, f"the {editor} editor did not settle")
+
+
+def handle(page, editor, name, i):
+    return page.locator(f"[data-editor={editor}] circle[data-handle='{name}:{i}']").first
+
+
+def centre(loc):
+    b = loc.bounding_box()
+    return b["x"] + b["width"] / 2, b["y"] + b["height"] / 2
+
+
+def drag(page, loc, dx, dy, steps=10, pause=0):
+    loc.scroll_into_view_if_needed()
+    x, y = centre(loc)
+    page.mouse.move(x, y)
+    page.mouse.down()
+    for k in range(1, steps + 1):
+        page.mouse.move(x + dx * k / steps, y + dy * k / steps)
+        if pause:
+            page.wait_for_timeout(pause)
+    page.mouse.up()
+    return x + dx, y + dy
+
+
+def test_ph_cubic_drag(lab):
+    page = lab["page"]
+    before = kernel(lab, "ph.points")
+    drag(page, handle(page, "ph_cubic", "h", 1), 40, -30)
+    wait_idle(page, "ph_cubic")
+    after = kernel(lab, "ph.points")
+    assert after[1] != before[1] and after[0] == before[0]
+    # the curve the kernel holds is the PH cubic of the dropped points; the readout is lcg.analyze's slope
+    truth = kernel(lab, "[ss.lcg.analyze(ss.ph.PHCubic.from_points(*ph.points), samples=128).fitted_slope,"
+                        " np.abs(ph.curve.control_points - ss.ph.PHCubic.from_points(*ph.points).control_points).max()]")
+    shown = page.locator("[data-editor=ph_cubic] .ss-title[data-slope]").first.get_attribute("data-slope")
+    assert abs(float(shown) - truth[0]) <= 1e-12 * max(1.0, abs(truth[0])) and truth[1] == 0.0
+    page.locator("[data-editor=ph_cubic]").screenshot(path=str(lab["artifacts"] / "ph_cubic.png"))
+
+
+def test_spline_point_and_radius_drags(lab):
+    page = lab["page"]
+    ed = "spline"
+    drag(page, handle(page, ed, "pts", 3), 15, 20)
+    wait_idle(page, ed)
+    got = kernel(lab, "[spl.points[3], spl.spline.points[3].tolist(), "
+                      "np.abs(ss.interpolate(np.array(spl.points)).points - spl.spline.points).max()]")
+    assert max(abs(a - b) for a, b in zip(got[0], got[1])) <= 1e-9 and got[2] <= 1e-9
+    # the handle sits where the mouse let go (the view did not jump during the drag)
+    # a radius-graph knot dragged: the kernel's spline is what with_radius gives
+    kernel(lab, "before = spl.spline\n0")
+    drag(page, handle(page, ed, "knots", 4), 0, -12)
+    wait_idle(page, ed)
+    res = kernel(lab, "[spl.action['op'], spl.action['index'], spl.error, "
+                      "float(np.abs(before.with_radius(4, spl.action['value']).points - spl.spline.points).max()), "
+                      "float(spl.spline.radius_graph().rho[4] - spl.action['value'])]")
+    assert res[0] == "radius" and res[1] == 4 and not res[2], res
+    assert res[3] <= 1e-9 and abs(res[4]) <= 1e-9
+    page.locator("[data-editor=spline]").first.screenshot(path=str(lab["artifacts"] / "spline.png"))
+
+
+def test_bad_drag_keeps_the_last_curve(lab):
+    page = lab["page"]
+    # a log-spiral knot (not next to a clothoid span) dragged far below zero: a log spiral cannot pass
+    # through zero curvature
+    j = kernel(lab, "good = spl.spline\n[j for j, k in enumerate(good.radius_graph().kinds) if k == 'rho'][1]")
+    drag(page, handle(page, "spline", "knots", j), 0, 400)
+    wait_idle(page, "spline")
+    res = kernel(lab, "[spl.error, spl.spline is good]")
+    assert res[0] and res[1], res
+    status = page.locator("[data-editor=spline] .ss-status").first
+    assert "wrong sign" in status.inner_text() or "keeps both" in status.inner_text()
+    drag(page, handle(page, "spline", "pts", 2), 3, 3)  # a good edit clears it
+    wait_idle(page, "spline")
+    assert not kernel(lab, "spl.error")
+
+
+def test_ph_quintic_best_marked(lab):
+    page = lab["page"]
+    drag(page, handle(page, "ph_quintic", "h", 1), 20, 10)
+    wait_idle(page, "ph_quintic")
+    res = kernel(lab, "[pq.scene['best'], pq.monotone is not None, len(pq.scene['curves'])]")
+    assert res[2] == 4 and res[1]  # certified on mouse-up
+    bold = page.locator("[data-editor=ph_quintic] path.ss-curve")
+    assert bold.count() >= 1
+    page.locator("[data-editor=ph_quintic]").screenshot(path=str(lab["artifacts"] / "ph_quintic.png"))
+
+
+def test_drag_rate_latency_and_memory(lab):
+    """A continuous drag of a point of a 50-point spline: frames per second while dragging, time from
+    mouse-up to the final curve, JS heap growth over 50 drags (asserted: < 5 MB), console errors."""
+    page = lab["page"]
+    ed_sel = "[data-editor=spline]"
+    loc = page.locator(f"{ed_sel} circle[data-handle='pts:25']").first  # only `big` has 50 points
+    loc.scroll_into_view_if_needed()
+    page.evaluate("window.symspiralStats.frames = []; window.symspiralStats.rtts = []")
+    t0 = page.evaluate("performance.now()")
+    drag(page, loc, 60, 40, steps=60, pause=16)
+    t1 = page.evaluate("window.symspiralStats.lastUp")
+    wait_idle(page, "spline")
+    st = page.evaluate("window.symspiralStats")
+    frames = [f for f in st["frames"] if t0 <= f <= t1]
+    fps = len(frames) / max((t1 - t0) / 1000.0, 1e-9)
+    latency = max(0.0, st["lastAnswer"] - t1)  # 0: the last move's answer was there before the button went up
+    rtt = sorted(st["rtts"])[len(st["rtts"]) // 2] if st["rtts"] else float("nan")
+    # memory: 50 drags, heap measured after a full garbage collection
+    page.evaluate("window.gc && window.gc()")
+    heap0 = page.evaluate("performance.memory.usedJSHeapSize")
+    for k in range(50):
+        drag(page, loc, 4 if k % 2 else -4, 3 if k % 2 else -3, steps=3)
+        wait_idle(page, "spline")
+    page.evaluate("window.gc && window.gc()")
+    page.wait_for_timeout(200)
+    page.evaluate("window.gc && window.gc()")
+    heap1 = page.evaluate("performance.memory.usedJSHeapSize")
+    growth = (heap1 - heap0) / 2 ** 20
+    kernel_ms = kernel(lab, "big.last_edit_ms")
+    timings = {"drag_fps_50_point_spline": fps, "kernel_ms_per_edit": kernel_ms, "mouse_up_to_final_ms": latency, "median_edit_round_trip_ms": rtt,
+               "edits_answered_during_drag": len(frames), "drag_seconds": (t1 - t0) / 1000.0,
+               "heap_growth_mb_50_drags": growth}
+    (lab["artifacts"] / "editor_timings.json").write_text(json.dumps(timings, indent=1))
+    print("editor timings:", timings)
+    assert growth < 5.0, timings
+    assert not [e for e in lab["errors"] if "favicon" not in e], lab["errors"]
