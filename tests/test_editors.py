@@ -298,7 +298,7 @@ def test_ph_cubic_widget_follows_its_points():
     w.points = [[0, 0], [0.4, -0.8], [1, 0]]
     assert w.revision == rev + 1 and not w.error
     truth = PHCubic.from_points((0, 0), (0.4, -0.8), (1, 0))
-    assert np.allclose(w.scene["control"], truth.control_points, rtol=0, atol=1e-15)
+    assert np.allclose(_widgets().points_of(w.scene["control"]), truth.control_points, rtol=0, atol=1e-15)
     assert w.scene["slope"] == pytest.approx(lcg.analyze(truth, samples=128).fitted_slope, rel=1e-12)
     # a configuration without a curve: the message, the inputs back, the curve and scene as they were
     scene = dict(w.scene)

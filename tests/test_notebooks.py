@@ -23,7 +23,7 @@ pytest.importorskip("ipykernel")
 def test_the_notebooks_are_there():
     names = [p.stem for p in NOTEBOOKS]
     assert names == ["00_derivation", "01_fig2", "02_fig3", "03_fig4", "04_fig5", "05_timing", "06_ph_lcg",
-                     "07_new_family", "08_ph_quintics", "09_fitting"]
+                     "07_new_family", "08_ph_quintics", "09_fitting", "10_editors"]
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])

@@ -37,11 +37,18 @@ _STATIC = pathlib.Path(__file__).resolve().parent / "static"
 _FAILURES = (InputError, ConvergenceError)
 
 
-def _pts(a) -> list:
-    """An (m, 2) array as JSON-able [[x, y], ...], None where not finite (a break in a polyline)."""
-    a = np.asarray(a, float).reshape(-1, 2)
-    ok = np.all(np.isfinite(a), axis=1)
-    return [[float(x), float(y)] if k else None for (x, y), k in zip(a.tolist(), ok)]
+def _pts(a) -> bytes:
+    """An (m, 2) array of points as little-endian float64 bytes, x0 y0 x1 y1 …; NaN (any non-finite
+    value) breaks a polyline.  Sent as a binary buffer: ipywidgets scans nested lists element by
+    element, which for a thousand points costs more than the solve."""
+    a = np.array(np.asarray(a, float).reshape(-1, 2), dtype="<f8")
+    a[~np.all(np.isfinite(a), axis=1)] = np.nan
+    return a.tobytes()
+
+
+def points_of(buf) -> np.ndarray:
+    """The (m, 2) array of a scene entry made by :func:`_pts` (NaN rows are breaks)."""
+    return np.frombuffer(bytes(buf), dtype="<f8").reshape(-1, 2)
 
 
 def _xy(x, y) -> list:
@@ -64,16 +71,17 @@ def _lcg_scene(r) -> dict:
     """The LCG's branches as one polyline (None between branches) and the fitted line on the longest."""
     pts = []
     for idx in r.branches:
-        pts.extend(_xy(r.x[idx], r.y[idx]))
-        pts.append(None)
-    fit = []
+        pts.append(np.c_[r.x[idx], r.y[idx]])
+        pts.append(np.full((1, 2), np.nan))
+    fit = None
     if r.branches and math.isfinite(r.fitted_slope):
         j = int(np.argmax([len(idx) for idx in r.branches]))
         b = r.branches[j]
         x2 = np.array([np.min(r.x[b]), np.max(r.x[b])])
         fit = _xy(x2, r.fitted_slope * x2 + r.branch_intercepts[j])
     slope = float(r.fitted_slope) if math.isfinite(r.fitted_slope) else None
-    return {"lcg": pts, "lcg_fit": fit, "slope": slope}
+    return {"lcg": _pts(np.vstack(pts) if pts else np.zeros((0, 2))), "lcg_fit": fit or _pts(np.zeros((0, 2))),
+            "slope": slope}
 
 
 def _comb(base, normal, kappa, length) -> tuple:
@@ -254,6 +262,8 @@ class SplineWidget(_Editor):
         far = ~np.isfinite(rho) | (np.abs(rho) > cap)
         ev = q + np.where(far, np.nan, rho)[:, None] * np.stack([-np.sin(th), np.cos(th)], axis=-1)
         rview = np.where(far, np.nan, rho)
+        centre = 0.5 * (q.min(axis=0) + q.max(axis=0))
+        near = np.all(np.abs(ev - centre) <= 1.5 * size, axis=1)  # the evolute's view: within 3 sizes
         g = sp.radius_graph()
         ks = g.knot_s
         kr = np.where(np.isfinite(g.rho) & (np.abs(g.rho) <= cap), g.rho, np.nan)
@@ -272,7 +282,7 @@ class SplineWidget(_Editor):
         sc = {
             "curve": _pts(q), "evolute": _pts(ev), "radius": _xy(s, rview), "radius_view": _xy(s, rview),
             "knots": _xy(ks, kr), "bounds": _xy(sp.s[1:-1], np.full(sp.n_spans - 1, bot)),
-            "evolute_knots": _pts(ek), "evolute_editable": bool(allspiral and sp.n_spans > 1),
+            "evolute_knots": _pts(ek), "evolute_view": _pts(ev[near]), "evolute_editable": bool(allspiral and sp.n_spans > 1),
             "span_slopes": slopes, "span_mid": _pts(mids), "length_range": [0.0, float(sp.length)],
             "families": list(sp.families),
         }

@@ -6,6 +6,20 @@
 
 const SVGNS = "http://www.w3.org/2000/svg";
 
+// A scene's point list: float64 bytes x0 y0 x1 y1 … (NaN: a break), or a plain array of [x, y] / null.
+function XY(v) {
+  if (!v) return [];
+  if (Array.isArray(v)) return v;
+  const buf = v.buffer ? v : new DataView(v);
+  const a = new Float64Array(buf.buffer.slice(buf.byteOffset, buf.byteOffset + buf.byteLength));
+  const out = new Array(a.length / 2);
+  for (let i = 0; i < out.length; i++) {
+    const x = a[2 * i], y = a[2 * i + 1];
+    out[i] = isFinite(x) && isFinite(y) ? [x, y] : null;
+  }
+  return out;
+}
+
 function svg(tag, attrs = {}, parent = null) {
   const e = document.createElementNS(SVGNS, tag);
   for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, v);
@@ -181,20 +195,20 @@ function phCubic(el, model) {
   statusLine(el, model);
   const ch = channel(model);
   let local = model.get("points").map(p => p.slice());
-  const refit = () => { const sc = model.get("scene"); P.fit([...local, ...(sc.control || []), ...(sc.offset || [])], 0.12); };
+  const refit = () => { const sc = model.get("scene"); P.fit([...local, ...XY(sc.control), ...XY(sc.offset)], 0.12); };
   const draw = () => {
     const sc = model.get("scene");
-    P.line("comb", sc.comb, "ss-comb");
-    P.line("combtip", sc.comb_tip, "ss-combtip");
-    P.line("poly", sc.control, "ss-poly");
+    P.line("comb", XY(sc.comb), "ss-comb");
+    P.line("combtip", XY(sc.comb_tip), "ss-combtip");
+    P.line("poly", XY(sc.control), "ss-poly");
     P.line("tri", local, "ss-tri");
-    P.line("offset", sc.offset, "ss-offset");
-    P.bezier("curve", sc.control || [], "ss-curve");
+    P.line("offset", XY(sc.offset), "ss-offset");
+    P.bezier("curve", XY(sc.control), "ss-curve");
     P.handles("h", local, "ss-handle", onDrag, 7, ["P0", "V", "P3"]);
     ["P0", "V", "P3"].forEach((n, i) => P.label("lab" + i, local[i], n));
-    L.fit([...(sc.lcg || []), ...(sc.lcg_fit || [])]);
-    L.line("lcg", sc.lcg, "ss-curve");
-    L.line("fit", sc.lcg_fit, "ss-fit");
+    L.fit([...XY(sc.lcg), ...XY(sc.lcg_fit)]);
+    L.line("lcg", XY(sc.lcg), "ss-curve");
+    L.line("fit", XY(sc.lcg_fit), "ss-fit");
     L.title.textContent = sc.slope_text || "LCG";
     L.title.setAttribute("data-slope", sc.slope === null || sc.slope === undefined ? "" : String(sc.slope));
     stats().frames.push(performance.now());
@@ -233,25 +247,25 @@ function spline(el, model) {
   let dragEnded = false;
   const refit = () => {
     const sc = model.get("scene");
-    C.fit([...local, ...(sc.curve || [])], 0.06);
-    E.fit([...(sc.evolute_knots || []), ...(sc.curve || [])], 0.06);
-    R.fit([...(sc.knots || []), ...(sc.radius_view || [])], 0.08);
+    C.fit([...local, ...XY(sc.curve)], 0.06);
+    E.fit([...XY(sc.evolute_knots), ...XY(sc.evolute_view), ...XY(sc.curve)], 0.06);
+    R.fit([...XY(sc.knots), ...XY(sc.radius_view)], 0.08);
   };
   const draw = () => {
     const sc = model.get("scene");
-    C.line("curve", sc.curve, "ss-curve");
-    C.line("evol", sc.evolute, "ss-evolute");
+    C.line("curve", XY(sc.curve), "ss-curve");
+    C.line("evol", XY(sc.evolute), "ss-evolute");
     C.handles("pts", local, "ss-handle", onPoint, 6);
-    E.line("curve", sc.curve, "ss-ghost");
-    E.line("evol", sc.evolute, "ss-evolute-bold");
-    E.handles("ek", sc.evolute_knots || [], "ss-handle ss-small", sc.evolute_editable ? onEvolute : null, 5);
-    R.line("rho", sc.radius, "ss-curve");
+    E.line("curve", XY(sc.curve), "ss-ghost");
+    E.line("evol", XY(sc.evolute), "ss-evolute-bold");
+    E.handles("ek", XY(sc.evolute_knots), "ss-handle ss-small", sc.evolute_editable ? onEvolute : null, 5);
+    R.line("rho", XY(sc.radius), "ss-curve");
     R.line("zero", [[sc.length_range ? sc.length_range[0] : 0, 0], [sc.length_range ? sc.length_range[1] : 1, 0]], "ss-axisline");
-    R.handles("knots", sc.knots || [], "ss-handle ss-small", onKnot, 5);
-    R.handles("bounds", (sc.bounds || []), "ss-bound", onBound, 5);
+    R.handles("knots", XY(sc.knots), "ss-handle ss-small", onKnot, 5);
+    R.handles("bounds", XY(sc.bounds), "ss-bound", onBound, 5);
     const slopes = sc.span_slopes || [];
-    (sc.span_mid || []).forEach((p, i) => R.label("sl" + i, p, slopes[i], "ss-slope"));
-    for (let i = (sc.span_mid || []).length; R.paths["sl" + i]; i++) R.label("sl" + i, null, "");
+    XY(sc.span_mid).forEach((p, i) => R.label("sl" + i, p, slopes[i], "ss-slope"));
+    for (let i = XY(sc.span_mid).length; R.paths["sl" + i]; i++) R.label("sl" + i, null, "");
     stats().frames.push(performance.now());
   };
   let dragKnot = null;
@@ -292,16 +306,16 @@ function phQuintic(el, model) {
   const ch = channel(model);
   let local = model.get("handles").map(p => p.slice());
   let dragEnded = false;
-  const refit = () => { const sc = model.get("scene"); P.fit([...local, ...[].concat(...(sc.curves || []))], 0.06); };
+  const refit = () => { const sc = model.get("scene"); P.fit([...local, ...[].concat(...(sc.curves || []).map(XY))], 0.06); };
   const draw = () => {
     const sc = model.get("scene");
-    (sc.curves || []).forEach((c, k) => P.line("c" + k, c, k === sc.best ? "ss-curve" : "ss-ghost"));
-    P.line("comb", sc.comb, "ss-comb");
+    (sc.curves || []).forEach((c, k) => P.line("c" + k, XY(c), k === sc.best ? "ss-curve" : "ss-ghost"));
+    P.line("comb", XY(sc.comb), "ss-comb");
     P.line("arms", [local[0], local[1], null, local[2], local[3]], "ss-tri");
     P.handles("h", local, "ss-handle", onDrag, 7);
     ["P0", "H0", "H1", "P1"].forEach((n, i) => P.label("lab" + i, local[i], n));
-    L.fit(sc.lcg || []);
-    L.line("lcg", sc.lcg, "ss-curve");
+    L.fit(XY(sc.lcg));
+    L.line("lcg", XY(sc.lcg), "ss-curve");
     L.title.textContent = sc.slope_text || "LCG";
     stats().frames.push(performance.now());
   };
