@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import symspiral as ss
-from symspiral.curves.design import RadiusGraph, from_radius_graph, with_length, with_radius
+from symspiral.curves.design import RadiusGraph, from_radius_graph
 from symspiral.errors import InputError
 
 DATA = pathlib.Path(__file__).resolve().parents[1] / "paper_figures" / "data"

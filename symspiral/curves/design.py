@@ -33,6 +33,8 @@ import numpy as np
 from symspiral.core.spline import Spline
 from symspiral.errors import InputError
 
+from .approximation import _Associated
+
 __all__ = ["RadiusGraph", "radius_graph", "from_radius_graph", "with_radius", "with_length", "with_point", "from_evolute",
            "edit_evolute", "EvoluteInvolute"]
 
@@ -746,14 +748,8 @@ def _general_involute(E, sg, rho_a, kind) -> "EvoluteInvolute":
     return EvoluteInvolute(E, tuple(map(float, c)), tuple(map(float, E.s[cut])))
 
 
-def _involute_base():
-    from .approximation import _Associated
-
-    return _Associated
-
-
 @dataclass(frozen=True, eq=False)
-class EvoluteInvolute(_involute_base()):
+class EvoluteInvolute(_Associated):
     r"""The exact involute of a spline E through its cusps: r(σ) = E(σ) + g(σ) T_E(σ), g = c_b − σ on
     the branch b between cusps (σ: E's arclength).  Its radius is sgn(R_E)|g|, its speed |g|/|R_E|.
 

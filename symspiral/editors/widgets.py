@@ -51,7 +51,7 @@ def points_of(buf) -> np.ndarray:
     return np.frombuffer(bytes(buf), dtype="<f8").reshape(-1, 2)
 
 
-def _xy(x, y) -> list:
+def _xy(x, y) -> bytes:
     return _pts(np.stack([np.asarray(x, float), np.asarray(y, float)], axis=-1))
 
 
@@ -280,7 +280,7 @@ class SplineWidget(_Editor):
         bot = float(np.min(rfin)) if rfin.size else 0.0
         mids[:, 1] = bot - 0.06 * max(top - bot, 1e-12)
         sc = {
-            "curve": _pts(q), "evolute": _pts(ev), "radius": _xy(s, rview), "radius_view": _xy(s, rview),
+            "curve": _pts(q), "evolute": _pts(ev), "radius": _xy(s, rview),
             "knots": _xy(ks, kr), "bounds": _xy(sp.s[1:-1], np.full(sp.n_spans - 1, bot)),
             "evolute_knots": _pts(ek), "evolute_view": _pts(ev[near]), "evolute_editable": bool(allspiral and sp.n_spans > 1),
             "span_slopes": slopes, "span_mid": _pts(mids), "length_range": [0.0, float(sp.length)],

@@ -249,7 +249,7 @@ function spline(el, model) {
     const sc = model.get("scene");
     C.fit([...local, ...XY(sc.curve)], 0.06);
     E.fit([...XY(sc.evolute_knots), ...XY(sc.evolute_view), ...XY(sc.curve)], 0.06);
-    R.fit([...XY(sc.knots), ...XY(sc.radius_view)], 0.08);
+    R.fit([...XY(sc.knots), ...XY(sc.radius)], 0.08);
   };
   const draw = () => {
     const sc = model.get("scene");
