@@ -70,7 +70,10 @@ def main():
     ap.add_argument("--browser", action="store_true")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results"))
     a = ap.parse_args()
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     lines = [f"# Editors: kernel CPU per edit (median of {a.repeats}, time.process_time)", "",
+             f"{os.cpu_count()} CPUs, load average {load:.1f} when run (the browser figures are wall clock and "
+             "share the CPUs with Chromium, the Jupyter server and the kernel)", "",
              "| edit | CPU ms |", "| --- | --- |"]
     for name, t in kernel_times(a.repeats).items():
         lines.append(f"| {name} | {1e3 * t:.2f} |")

@@ -300,7 +300,7 @@ def test_drag_rate_latency_and_memory(lab):
     heap1 = page.evaluate("performance.memory.usedJSHeapSize")
     growth = (heap1 - heap0) / 2 ** 20
     kernel_ms = kernel(lab, "big.last_edit_ms")
-    timings = {"drag_fps_50_point_spline": fps, "kernel_ms_per_edit": kernel_ms, "mouse_up_to_final_ms": latency, "median_edit_round_trip_ms": rtt,
+    timings = {"drag_fps_50_point_spline": fps, "kernel_wall_ms_last_edit": kernel_ms, "mouse_up_to_final_ms": latency, "median_edit_round_trip_ms": rtt,
                "edits_answered_during_drag": len(frames), "drag_seconds": (t1 - t0) / 1000.0,
                "heap_growth_mb_50_drags": growth}
     (lab["artifacts"] / "editor_timings.json").write_text(json.dumps(timings, indent=1))
