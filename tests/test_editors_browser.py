@@ -251,8 +251,10 @@ def test_bad_drag_keeps_the_last_curve(lab):
     j = kernel(lab, "good = spl.spline\n[j for j, k in enumerate(good.radius_graph().kinds) if k == 'rho'][1]")
     drag(page, handle(page, "spline", "knots", j), 0, 400)
     wait_idle(page, "spline")
-    res = kernel(lab, "[spl.error, spl.spline is good]")
-    assert res[0] and res[1], res
+    # the refused edit left the last good curve: its inputs are its points, its radius kept its sign
+    res = kernel(lab, f"[spl.error, bool(np.array_equal(np.array(spl.points), spl.spline.points)), "
+                      f"bool(spl.spline.rho[{j}] * good.rho[{j}] > 0)]")
+    assert res[0] and res[1] and res[2], res
     status = page.locator("[data-editor=spline] .ss-status").first
     assert "wrong sign" in status.inner_text() or "keeps both" in status.inner_text()
     drag(page, handle(page, "spline", "pts", 2), 3, 3)  # a good edit clears it

@@ -140,27 +140,29 @@ class Panel {
   }
 }
 
-// Edit coalescing: `send({trait: value, ...})` sets the traits and saves, unless an edit is in
-// flight; then the latest edit waits for the model's answer.  An edit that changes nothing is dropped
-// (the model would not answer it).
+// Edit coalescing: `send({trait: value, ...})` sets the traits and saves, unless MAX_INFLIGHT edits are
+// being solved; then only the latest edit waits, and goes when the model answers one (its `revision`
+// changes).  Two in flight overlap one edit's trip through the server with the next one's solve, so a
+// drag is not held to one frame per round trip, and the kernel never queues more than two.  An edit
+// that changes nothing is dropped (the model would not answer it).
+const MAX_INFLIGHT = 2;
 function channel(model) {
-  let inflight = false, pending = null, sentAt = 0;
+  let inflight = 0, pending = null;
+  const sent = [];
   const ch = {
     send(values) {
-      if (inflight) { pending = values; return; }
+      if (inflight >= MAX_INFLIGHT) { pending = values; return; }
       const same = Object.entries(values).every(([k, v]) => JSON.stringify(model.get(k)) === JSON.stringify(v));
       if (same) return;
-      inflight = true; sentAt = performance.now();
+      inflight += 1; sent.push(performance.now());
       for (const [k, v] of Object.entries(values)) model.set(k, v);
       model.save_changes();
     },
     answered() {
-      if (inflight) stats().rtts.push(performance.now() - sentAt);
-      inflight = false;
-      if (pending) { const p = pending; pending = null; ch.send(p); }
+      if (inflight > 0) { stats().rtts.push(performance.now() - sent.shift()); inflight -= 1; }
+      if (pending && inflight < MAX_INFLIGHT) { const p = pending; pending = null; ch.send(p); }
     },
-    get busy() { return inflight || pending !== null; },
-    get sentAt() { return sentAt; },
+    get busy() { return inflight > 0 || pending !== null; },
   };
   model.on("change:revision", () => ch.answered());
   return ch;
