@@ -304,6 +304,8 @@ def test_drag_rate_latency_and_memory(lab):
     kernel_ms = kernel(lab, "big.last_edit_ms")
     timings = {"drag_fps_50_point_spline": fps, "kernel_wall_ms_last_edit": kernel_ms, "mouse_up_to_final_ms": latency, "median_edit_round_trip_ms": rtt,
                "edits_answered_during_drag": len(frames), "drag_seconds": (t1 - t0) / 1000.0,
+               # the drag's own rate: playwright's mouse moves, which bound the frames that can be answered
+               "mouse_moves_per_s": 60 / max((t1 - t0) / 1000.0, 1e-9),
                "heap_growth_mb_50_drags": growth}
     (lab["artifacts"] / "editor_timings.json").write_text(json.dumps(timings, indent=1))
     print("editor timings:", timings)
