@@ -45,6 +45,9 @@ _EXPORTS = {
     "read_opendrive": "symspiral.export.opendrive",
     "from_glyph": "symspiral.export.glyphs",
     "Line": "symspiral.curves.geometry",
+    "RadiusGraph": "symspiral.curves.design",
+    "from_radius_graph": "symspiral.curves.design",
+    "from_evolute": "symspiral.curves.design",
     "Intersections": "symspiral.curves.geometry",
 }
 #: submodules reachable as attributes (``ss.examples.points("spiral")``), imported on first use
