@@ -63,7 +63,7 @@ from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
 
-from .errors import InputError, VerificationError
+from ..errors import InputError, VerificationError
 
 __all__ = ["VerifyReport", "verify"]
 
@@ -176,8 +176,8 @@ class VerifyReport:
 
 # ---------------------------------------------------------------- interval special functions
 # (declared with their records in symspiral.special; re-exported here by name)
-from .special.log1p import iv_dlog1p_x, iv_log1p_x  # noqa: E402,F401
-from .special.logdiv import iv_dlogdiv_a, iv_dlogdiv_b, iv_logdiv  # noqa: E402,F401
+from ..special.log1p import iv_dlog1p_x, iv_log1p_x  # noqa: E402,F401
+from ..special.logdiv import iv_dlogdiv_a, iv_dlogdiv_b, iv_logdiv  # noqa: E402,F401
 
 
 def _iv_sign(x):
@@ -206,7 +206,7 @@ _IV_ELEMENTARY: dict[str, Callable[[], Any]] = {
 def _iv_functions() -> dict:
     """Every function with a rigorous ``iv`` enclosure: the elementary ones and each special-function
     record's ``iv`` form."""
-    from .special import registry
+    from ..special import registry
 
     out = {name: make() for name, make in _IV_ELEMENTARY.items()}
     out.update({r.name: r.iv for r in registry.records() if r.iv is not None})
@@ -276,7 +276,7 @@ def _printer(quad_name: str | None = None):
 
 def _special_functions() -> tuple:
     """The sympy classes of every registered special function."""
-    from .symbolic.functions import special_functions
+    from ..symbolic.functions import special_functions
 
     return special_functions()
 
@@ -319,14 +319,14 @@ def _span_evaluator(family: str, context: str) -> _SpanEvaluator:
     """
     import sympy as sp
 
-    from .symbolic import derive
+    from ..symbolic import derive
 
     d = derive(family)
     exprs = list(d.residuals) + list(d.jacobian)
     has_integral = any(e.has(sp.Integral) for e in exprs)
     if context == "mp":
         if not has_integral:
-            from .codegen.kernels import family_kernels
+            from ..codegen.kernels import family_kernels
 
             span = family_kernels(family, "mpmath").span
 
@@ -340,7 +340,7 @@ def _span_evaluator(family: str, context: str) -> _SpanEvaluator:
         arb = mp_span_evaluator(family, _QUAD)  # Arb's acb.integral (python-flint), when installed
         if arb is not None:
             return _SpanEvaluator(arb, quadrature=True)
-        from .special import registry
+        from ..special import registry
 
         mp_funcs = {r.name: r.mpmath for r in registry.records()}
         mp_funcs["_quad"] = _QUAD
@@ -489,7 +489,7 @@ def _linear_step(J: dict, f, shape, col_scale, method: str):
 
     m, N = shape
     if method == "banded":
-        from .numeric.band_mp import BandLU, min_norm_step
+        from ..numeric.band_mp import BandLU, min_norm_step
 
         if m == N:
             return BandLU(J, N).solve([-v for v in f])
@@ -519,7 +519,7 @@ def _newton_mp(hp: _HighPrecisionSystem, u0, dps: int, maxiter: int, col_scale, 
     """
     from mpmath import mp
 
-    from .numeric.newton import newton
+    from ..numeric.newton import newton
 
     m, N = hp.shape
     cache = {}
@@ -549,7 +549,7 @@ class _MpStep:
         self.shape, self.col_scale, self.method = shape, col_scale, method
 
     def step(self, J, f):
-        from .numeric.newton import SingularJacobian
+        from ..numeric.newton import SingularJacobian
 
         try:
             d = _linear_step(J, list(f), self.shape, self.col_scale, self.method)
@@ -677,7 +677,7 @@ def _system_of(spline):
             f"{len(spline.rho)} radii, {len(spline.ds)} arclengths, {len(spline.theta)} angles, "
             f"{len(spline.families)} families for multiplicities {list(spline.multiplicity)}"
         )
-    from .core.problem import Problem
+    from ..core.problem import Problem
 
     system = Problem.from_spline(spline).system()
     if system.n_equations > system.n_unknowns:
@@ -744,9 +744,9 @@ def verify(
     InputError
         ``dps`` below 20, or a spline whose arrays or recorded constraints do not fit together.
     """
-    from .core.system import System  # noqa: F401  (import errors surface here, not mid-run)
+    from ..core.system import System  # noqa: F401  (import errors surface here, not mid-run)
 
-    from .validate import check_spline, integer, real
+    from ..validate import check_spline, integer, real
 
     dps = integer(dps, "dps", 20, MAX_DPS)
     maxiter = integer(maxiter, "maxiter", 1, 1000)

@@ -72,7 +72,7 @@ def acb_functions() -> dict:
 
 def _record_forms() -> dict:
     """The special-function records' complex-ball forms, by name (:mod:`symspiral.special`)."""
-    from .special import registry
+    from ..special import registry
 
     return {r.name: r.acb for r in registry.records() if r.acb is not None}
 
@@ -129,7 +129,7 @@ def _drop_delta(e):
 
 
 def _moment_classes() -> tuple:
-    from .symbolic import functions
+    from ..symbolic import functions
 
     return tuple(getattr(functions, "_MOMENT_CLASSES", {}).values())
 
@@ -176,7 +176,7 @@ def chord_obstacle(family) -> str:
         import flint  # noqa: F401
     except ImportError:
         return "rigorous enclosures of the chord integrals need python-flint (pip install 'symspiral[certify]')"
-    from .symbolic import derive
+    from ..symbolic import derive
 
     d = derive(family)
     exprs = list(d.residuals) + list(d.jacobian)
@@ -195,7 +195,7 @@ def span_evaluator(family) -> Optional[tuple]:
     """
     import sympy as sp
 
-    from .symbolic import derive
+    from ..symbolic import derive
 
     d = derive(family)
     res, jac = list(d.residuals), list(d.jacobian)

@@ -75,7 +75,7 @@ def have_arb() -> bool:
 
 def resolve_engine(engine: str) -> str:
     """``"arb"`` or ``"mpmath"`` for ``engine`` in :data:`ENGINES`."""
-    from .errors import InputError
+    from ..errors import InputError
 
     if engine not in ENGINES:
         raise InputError(f"interval engine must be one of {', '.join(ENGINES)}, not {engine!r}")
@@ -236,8 +236,8 @@ def _arf_to_mpf(a, inf):
 
 # ---------------------------------------------------------------- Arb special functions
 # (declared with their records in symspiral.special; re-exported here by name)
-from .special.log1p import arb_dlog1p_x, arb_log1p_x  # noqa: E402,F401
-from .special.logdiv import arb_dlogdiv_a, arb_dlogdiv_b, arb_logdiv  # noqa: E402,F401
+from ..special.log1p import arb_dlog1p_x, arb_log1p_x  # noqa: E402,F401
+from ..special.logdiv import arb_dlogdiv_a, arb_dlogdiv_b, arb_logdiv  # noqa: E402,F401
 
 
 def _arb_sign(x):
@@ -252,7 +252,7 @@ def _arb_sign(x):
 
 
 #: the clothoid moments with a ball enclosure (the chord and Jacobian of a clothoid span)
-from .special.fresnel import FUSED_NAMES as ARB_CLOTHOID_MOMENTS  # noqa: E402  (their Arb forms: the records)
+from ..special.fresnel import FUSED_NAMES as ARB_CLOTHOID_MOMENTS  # noqa: E402  (their Arb forms: the records)
 
 
 def _arb_namespace() -> dict:
@@ -276,7 +276,7 @@ def _arb_namespace() -> dict:
 
 def _arb_functions() -> dict:
     """Each special-function record's Arb ball enclosure, by name."""
-    from .special import registry
+    from ..special import registry
 
     return {r.name: r.arb for r in registry.records() if r.arb is not None}
 
@@ -286,8 +286,8 @@ def arb_span_evaluator(family: str):
     """``(func, obstacle)``: the family's residuals and Jacobian over Arb balls (None and why not)."""
     import sympy as sp
 
-    from .symbolic import derive
-    from .verify import _interval_obstacle, _printer
+    from ..symbolic import derive
+    from .verdict import _interval_obstacle, _printer
 
     from .certify_quad import span_evaluator as chord_integral_evaluator
 
@@ -309,7 +309,7 @@ def arb_constraint(kind) -> Optional[Callable]:
     """Ball evaluator ``(*unknowns, *params) -> [value, *grad]`` of a constraint kind (None: no enclosure)."""
     import sympy as sp
 
-    from .verify import _interval_obstacle, _printer
+    from .verdict import _interval_obstacle, _printer
 
     grad = [sp.diff(kind.expr, v) for v in kind.unknowns]
     if _interval_obstacle([kind.expr] + grad):
@@ -411,7 +411,7 @@ def sigma_min_lower_bound(A: dict, shape, E_) -> tuple[Optional[Any], str]:
     from mpmath import mp
     from scipy.linalg import cholesky_banded
 
-    from .numeric.band_mp import band_cholesky, symmetric_band_order
+    from ..numeric.band_mp import band_cholesky, symmetric_band_order
 
     m, N = shape
     Gi = _gram(A, m, E_.point(0))
