@@ -156,7 +156,7 @@ def test_quadrature_and_clothoid_splines_are_certified(kind, pts):
     assert rep.certified_digits >= 12 and rep.box_radius < 1e-30
     # the same file with one value changed by 1e-9: a solution is still proved, but not the stored one
     bad = ss.verify(_edit(sp, "theta", 1, 1e-9), dps=40, certify=True)
-    assert not bad.certified and not bad.verified
+    assert not bad.verified  # certified: the proof of the exact solution, which the stored values miss
     assert bad.certified_digits is not None and bad.certified_digits < 12, bad.message
 
 

@@ -120,8 +120,11 @@ def test_perturbed_solution_agrees_to_about_six_digits(ellipse_spline):
     assert rep.converged
     assert 5.0 <= rep.digits <= 7.0
     assert all(5.0 <= v <= 7.0 for v in rep.digits_per_unknown.values()), rep.digits_per_unknown
-    assert not rep.verified and not rep.certified
-    assert any("only 6.0 digits" in f for f in rep.failures), rep.failures
+    # the verdict judges the stored values' residual, not their digits: a 1e-6 edit is ~1e10 times
+    # the rounding level; the certificate still proves the exact solution nearby, ~6 digits away
+    assert not rep.verified and rep.backward_error > 1e8
+    assert rep.certified and 5.0 <= rep.certified_digits <= 7.0
+    assert any("do not satisfy" in f for f in rep.failures), rep.failures
 
 
 # ---------------------------------------------------------------- the certificate
@@ -154,12 +157,15 @@ def test_krawczyk_rejects_a_box_without_a_zero(ellipse_spline):
     assert r is None and "K(X)" in why
 
 
-def test_minimum_norm_solution_is_not_certified():
-    sp = ss.interpolate(_ellipse(), end_tangents="free")
+def test_minimum_norm_solution_gets_a_certificate_of_its_point_of_the_family():
+    # formerly never certified: now the free directions (the columns a pivoted QR leaves out) are
+    # fixed at the high-precision values and the point of the family they select is certified
+    sp = ss.interpolate(_ellipse(), end_tangents="free", tol=TOL)
     rep = ss.verify(sp, dps=30, certify=True)
     assert rep.converged and rep.digits >= 12
-    assert not rep.certified and rep.box_radius is None and not rep.verified
-    assert "minimum-norm" in rep.message and "isolated" in rep.message
+    assert rep.certified and rep.box_radius is not None
+    assert "family" in rep.certificate and "fixed" in rep.certificate
+    assert "minimum-norm" in rep.message
 
 
 def test_interval_special_functions_enclose_mpmath():
@@ -211,13 +217,15 @@ def test_moved_point_is_not_certified(tmp_path, capsys):
     d["points"][3][1] += 1e-3
     moved = ss.Spline.from_dict(d)
     rep = ss.verify(moved, dps=30, certify=True)
-    assert not rep.certified and not rep.verified
+    # the moved point's own solution exists (certified), but the stored values are far from it
+    assert not rep.verified and rep.backward_error > 1e8
     assert rep.digits is None or rep.digits < 5
+    assert not rep.certified or rep.certified_digits < 5
     path = tmp_path / "moved.json"
     path.write_text(json.dumps(d))
     assert main(["verify", str(path), "--dps", "30", "--certify"]) == 4
     out, err = capsys.readouterr()
-    assert json.loads(out)["certified"] is False
+    assert json.loads(out)["verified"] is False
     assert err.startswith("error: not verified") and err.count("\n") == 1
 
 

@@ -184,8 +184,10 @@ def _verdict_cases():
 
 
 def test_banded_certificate_agrees_with_dense_krawczyk():
-    expected = {"ellipse": True, "spiral 12": True, "perturbed 1e-6": False, "moved point": False,
-                "minimum norm": False}
+    # a certificate proves the exact solution of the file's equations (the perturbed and moved files
+    # have one too, far from their stored values; the minimum-norm file's point of the family)
+    expected = {"ellipse": True, "spiral 12": True, "perturbed 1e-6": True, "moved point": True,
+                "minimum norm": True}
     for name, sp in _verdict_cases().items():
         rd = ss.verify(sp, dps=30, certify=True, method="dense")
         reps = [ss.verify(sp, dps=30, certify=True, engine=e) for e in ENGINES]

@@ -332,6 +332,11 @@ class Frame:
         lo, hi = p.min(axis=0).tolist(), p.max(axis=0).tolist()  # two coordinates: plain floats
         centre = np.array([lo[0] / 2 + hi[0] / 2, lo[1] / 2 + hi[1] / 2])
         extent = max(hi[0] / 2 - lo[0] / 2, hi[1] / 2 - lo[1] / 2)  # half the extent: never overflows
+        # no shift: p - centre would round each point by up to ε|p - centre|, far more than the
+        # differences p_{i+1} - p_i carry (ε of themselves), and the stored solution would then
+        # solve the equations of other points (symspiral.verify judges the data's own equations);
+        # the division by a power of two is exact, so the frame's equations are the data's
+        centre = np.where(np.isfinite(centre), 0.0, centre)
         return cls(centre, math.ldexp(1.0, math.frexp(extent)[1] + 1))
 
     @classmethod

@@ -138,12 +138,18 @@ class VerifyReport:
     square: bool
     n_equations: int
     n_unknowns: int
-    min_digits: float
+    min_digits: Optional[float]
     quadrature_error: float = 0.0
     failures: tuple = ()
     unknowns: tuple = ()
     solution: tuple = field(default=(), repr=False)
     stage: str = "done"
+    backward_error: Optional[float] = None
+    bound_factor: float = 0.0
+    worst_equation: str = ""
+    stored_residual: Optional[float] = None
+    condition: Optional[float] = None
+    certificate: str = ""
 
     def to_dict(self) -> dict:
         """Plain data (JSON-ready): floats, strings, the solution as decimal strings of ``dps`` digits."""
@@ -170,6 +176,12 @@ class VerifyReport:
             "message": self.message,
             "failures": list(self.failures),
             "stage": self.stage,
+            "backward_error": self.backward_error,
+            "bound_factor": self.bound_factor,
+            "worst_equation": self.worst_equation,
+            "stored_residual": self.stored_residual,
+            "condition": self.condition,
+            "certificate": self.certificate,
             "solution": {k: mp.nstr(v, self.dps, strip_zeros=False) for k, v in zip(self.unknowns, self.solution)},
         }
 
@@ -387,9 +399,9 @@ class _HighPrecisionSystem:
         self.n = system.layout.n
         self.shape = system.shape
         self.families = tuple(system.families)
-        self.dx = [mp.mpf(float(v)) for v in system.dp[:, 0]]
-        self.dy = [mp.mpf(float(v)) for v in system.dp[:, 1]]
-        self.inv_chord = [1 / mp.sqrt(x * x + y * y) for x, y in zip(self.dx, self.dy)]
+        # the stored points are data, exact doubles: the rows use their differences computed in the
+        # evaluation's context (exact, or enclosed), never the differences rounded to doubles
+        self.points = [(float(x), float(y)) for x, y in np.asarray(system.points, float)]
         self.span_cols = [tuple(int(c) for c in row) for row in system.span_cols]
         self.rows = list(system.rows)
         # spans whose start / end value is the reciprocal of the knot unknown (a radius-declared span
@@ -428,12 +440,14 @@ class _HighPrecisionSystem:
                 if self.inv[i][k]:
                     args[k] = 1 / args[k]
                     chain[k] = -args[k] ** 2
-            dx, dy = conv(self.dx[i]), conv(self.dy[i])
+            (xa, ya), (xb, yb) = self.points[i], self.points[i + 1]
+            dx, dy = conv(xb) - conv(xa), conv(yb) - conv(ya)
+            inv_chord = 1 / _ctx_sqrt(context, dx * dx + dy * dy)
             for xc, yc, px, py, sgn in self.free.get(i, ()):
                 dx = dx + sgn * (u[xc] - conv(px))
                 dy = dy + sgn * (u[yc] - conv(py))
             vals = ev.func(*args, dx, dy)
-            scale = [conv(self.inv_chord[i])] * 2 + [1]
+            scale = [inv_chord] * 2 + [1]
             for r in range(3):
                 f[3 * i + r] = vals[r] * scale[r]
                 if jacobian:
@@ -466,6 +480,15 @@ class _HighPrecisionSystem:
                 for c, g in zip(row.cols, grad):
                     J[r, c] = J.get((r, c), 0) + g
         return f, J
+
+
+def _ctx_sqrt(context: str, x):
+    """Square root in the evaluation context ("mp", "iv" or "arb")."""
+    from mpmath import iv, mp
+
+    if context == "arb":
+        return x.sqrt()
+    return (mp if context == "mp" else iv).sqrt(x)
 
 
 def _dense(J: dict, shape):
@@ -650,8 +673,10 @@ def _krawczyk(hp: _HighPrecisionSystem, c, w, radii: Sequence[float], refine: in
     return None, reason
 
 
-#: default digits the stored values must agree to (see :func:`verify`)
-DEFAULT_MIN_DIGITS = 12.0
+#: unit roundoff of double precision, 2^-53
+UNIT_ROUNDOFF = 2.0 ** -53
+#: the verdict's factor c of the rounding-level bound ``c u T_i`` of every equation (see :func:`verify`)
+BOUND_FACTOR = 4.0
 #: highest working precision accepted (decimal digits)
 MAX_DPS = 2000
 
@@ -750,8 +775,8 @@ def verify(
 
     dps = integer(dps, "dps", 20, MAX_DPS)
     maxiter = integer(maxiter, "maxiter", 1, 1000)
-    min_digits = DEFAULT_MIN_DIGITS if min_digits is None else real(min_digits, "min_digits")
-    if not 0 < min_digits <= dps:
+    min_digits = None if min_digits is None else real(min_digits, "min_digits")
+    if min_digits is not None and not 0 < min_digits <= dps:
         raise InputError(f"min_digits must be in (0, dps={dps}], not {min_digits:g}")
     if not isinstance(certify, (bool, np.bool_)):
         raise InputError(f"certify must be True or False, not {certify!r}")
@@ -775,7 +800,7 @@ def verify(
             residual=clock.history[-1] if clock.history else float("nan"), converged=False, digits=None,
             digits_per_unknown={}, certified=False, box_radius=None, uniqueness_radius=None, certified_digits=None,
             verified=False, message=str(stop), failures=(str(stop),), square=clock.square,
-            n_equations=clock.shape[0], n_unknowns=clock.shape[1], min_digits=float(min_digits), stage=clock.stage)
+            n_equations=clock.shape[0], n_unknowns=clock.shape[1], min_digits=min_digits, stage=clock.stage)
         if raise_on_failure:
             raise VerificationError(str(stop), report=report) from None
         return report
@@ -817,12 +842,51 @@ class _Clock:
                            f"(after {self.steps} Newton step(s))")
 
 
+def _row_terms(hp: "_HighPrecisionSystem", J: dict, u) -> list:
+    r"""``T_i`` of every equation: the magnitude its double-precision evaluation works with.
+
+    .. math:: T_i = \sum_j |∂f_i/∂u_j|\,|u_j| + \sum_k |∂f_i/∂d_k|\,|d_k| + M_i
+
+    — the change of row ``i`` when every stored unknown ``u_j`` and every datum ``d_k`` (the point
+    differences Δx, Δy of a chord row, whose double-precision rounding is relative) moves by one
+    unit of its own size, plus ``M_i = 1`` for a chord row: its terms, the rotated chord
+    ``L (A cos θ_a − B sin θ_a)`` and Δx, divided by ``|Δp|``, are of magnitude ≈ 1 whatever
+    their difference.  Tangent and constraint rows are covered by the first sum (their terms are
+    their unknowns' contributions).
+    """
+    from mpmath import mp
+
+    T = [mp.mpf(0)] * hp.shape[0]
+    for (r, c), v in J.items():
+        T[r] += abs(v * u[c])
+    for i in range(hp.n):
+        (xa, ya), (xb, yb) = hp.points[i], hp.points[i + 1]
+        dx, dy = mp.mpf(xb) - mp.mpf(xa), mp.mpf(yb) - mp.mpf(ya)
+        c = mp.sqrt(dx * dx + dy * dy)
+        T[3 * i] += abs(dx) / c + 1
+        T[3 * i + 1] += abs(dy) / c + 1
+    return T
+
+
+def _backward(f, T) -> tuple[float, int]:
+    """``(max_i |f_i| / (u T_i), i)``: the residual of the stored values in units of each row's
+    rounding level (inf for a row with T_i = 0 and a non-zero residual)."""
+    worst, k = 0.0, 0
+    for i, (fi, ti) in enumerate(zip(f, T)):
+        a = abs(fi)
+        q = float(a / (UNIT_ROUNDOFF * ti)) if ti > 0 else (math.inf if a > 0 else 0.0)
+        if not q <= worst:  # nan (a non-finite residual) counts as the worst
+            worst, k = (q if q == q else math.inf), i
+    return worst, k
+
+
 def _verify(spline, dps, certify, maxiter, min_digits, raise_on_failure, method, engine, clock):
     from mpmath import iv, mp
 
     clock.enter("set-up", "building the high-precision system")
     system = _system_of(spline)
     names = system.layout.names
+    labels = system.labels()
     m, N = system.shape
     square = m == N
     ud = _unknown_vector(spline)
@@ -830,7 +894,8 @@ def _verify(spline, dps, certify, maxiter, min_digits, raise_on_failure, method,
     scale = float(np.mean(system.chord))
     col_scale = system.column_scale(scale)
 
-    base = dict(dps=dps, square=square, n_equations=m, n_unknowns=N, min_digits=float(min_digits), unknowns=tuple(names))
+    base = dict(dps=dps, square=square, n_equations=m, n_unknowns=N, min_digits=min_digits, unknowns=tuple(names),
+                bound_factor=BOUND_FACTOR)
     with mp.workdps(dps + GUARD_DIGITS):
         u0 = [mp.mpf(float(v)) for v in ud]
         _QUAD.error = 0.0
@@ -844,12 +909,18 @@ def _verify(spline, dps, certify, maxiter, min_digits, raise_on_failure, method,
         if not mismatch <= 1e-9 * (1.0 + float(np.max(np.abs(fd), initial=0.0))):
             raise InputError(f"the mpmath system disagrees with the double-precision one by {mismatch:.2e} "
                              f"at the stored solution: the derived kernels are out of step")
+        # the verdict: the stored values' residual, row by row, against the row's rounding level
+        T = _row_terms(hp, J0, u0)
+        backward, worst_row = _backward(f0, T) if m else (0.0, 0)
+        stored_res = float(_norm_inf(f0)) if m else 0.0
+        worst_eq = labels[worst_row] if m else ""
+        quad0 = _QUAD.error
         clock.square, clock.shape = square, (m, N)
         clock.enter("Newton", f"mpmath Newton at {dps} digits ({m} equations, {N} unknowns)")
         u, f, J, hist, iterations, converged, message = _newton_mp(hp, u0, dps, maxiter, col_scale, method,
                                                                    first=(f0, J0), callback=clock.step)
-        quad_err = _QUAD.error
-        quad_bad = converged and quad_err > 10.0 ** (-dps)
+        quad_err = max(_QUAD.error, quad0)
+        quad_bad = quad_err > 10.0 ** (-dps) and quad_err > UNIT_ROUNDOFF * 1e-3 * float(min(T, default=1))
         converged = converged and not quad_bad
         residual = float(hist[-1])
         history = tuple(float(h) for h in hist)
@@ -859,34 +930,54 @@ def _verify(spline, dps, certify, maxiter, min_digits, raise_on_failure, method,
         digits = min(per.values()) if converged and per else None
         if not converged:
             per = {}
+        condition = None
+        if digits is not None and backward > 0:  # forward error / backward error (information)
+            condition = float(10.0 ** (-digits) / (UNIT_ROUNDOFF * backward))
 
         certified, box_radius, uniq, cdigits = False, None, None, None
         notes: list = []  # what was established
         failures: list = []  # what failed (the CLI's error line)
+        bound_ok = backward <= BOUND_FACTOR
+        if bound_ok:
+            notes.append(f"the stored values satisfy every equation to rounding level: worst {worst_eq}, "
+                         f"residual {backward:.2g} u T (bound {BOUND_FACTOR:g} u T)")
+        else:
+            failures.append(f"the stored values do not satisfy {worst_eq}: its residual "
+                            f"{float(abs(f0[worst_row])):.2e} is {backward:.3g} times its rounding level u T = "
+                            f"{float(UNIT_ROUNDOFF * T[worst_row]):.2e} (bound {BOUND_FACTOR:g} u T)")
         if quad_bad:
-            failures.append(f"the quadrature error estimate {quad_err:.1e} exceeds 1e-{dps}: the chord integrals "
-                            f"are not resolved to the working precision")
+            failures.append(f"the quadrature error {quad_err:.1e} exceeds 1e-{dps} and the rounding level: the "
+                            f"chord integrals are not resolved to the working precision")
         elif converged:
             notes.append(f"mpmath Newton converged in {iterations} step(s) to residual {residual:.1e} at {dps} digits; "
-                         f"the double-precision values agree to {digits:.1f} digits (worst: {min(per, key=per.get)})")
+                         f"the stored values agree with that solution to {digits:.1f} digits "
+                         f"(worst: {min(per, key=per.get)}; information: the condition is about {condition or 0:.1e})")
         else:
-            failures.append(message or "mpmath Newton did not converge")
+            (failures if bound_ok else notes).append(message or "mpmath Newton did not converge")
+        cert_system, cert_kind = None, ""
         if certify:
             cert_note = ""
-            if not square:
-                cert_note = (f"not certified: {m} equations for {N} unknowns — the solutions form a "
-                             f"{N - m}-dimensional family and this is one point of it (minimum-norm step); "
-                             "an interval Newton test proves only isolated solutions")
-            elif not converged:
+            if not converged:
                 cert_note = "not certified: no high-precision solution to centre a box on"
+            elif square:
+                cert_system, cert_kind = hp, "the isolated solution"
             else:
+                pins = _free_directions(J, (m, N), col_scale)
+                if pins is None:
+                    cert_note = (f"not certified: {m} equations for {N} unknowns — the solutions form a "
+                                 f"{N - m}-dimensional family, and no {N - m} unknowns fixing it were found")
+                else:
+                    cert_system = _Pinned(hp, pins, u)
+                    cert_kind = ("the point of the " + f"{N - m}-dimensional family of solutions with "
+                                 + ", ".join(names[j] for j in pins) + " fixed at the high-precision values")
+            if cert_system is not None:
                 iv_prec = mp.prec
                 old = iv.prec
                 iv.prec = iv_prec
                 clock.enter("certificate", f"certificate ({method}, {engine} intervals)")
                 try:
                     radii = [r for r in (1e-8, 10.0 ** (-(dps // 2)), 10.0 ** (-(dps - 8))) if r > 10.0 ** (-dps)]
-                    r, K = _krawczyk(hp, u, w, radii, method=method, engine=engine)
+                    r, K = _krawczyk(cert_system, u, w, radii, method=method, engine=engine)
                 except _NoEnclosure as exc:
                     r, K = None, str(exc)
                 finally:
@@ -907,29 +998,76 @@ def _verify(spline, dps, certify, maxiter, min_digits, raise_on_failure, method,
                     uniq = float(r)
                     gap = mp.make_mpf(gap._mpi_[1])
                     cdigits = float(mp.floor(-mp.log10(gap) * 100) / 100) if gap > 0 else float(dps)
-                    if cdigits >= min_digits:
+                    if min_digits is None or cdigits >= min_digits:
                         certified = True
-                        cert_note = (f"certified: a unique exact solution lies within relative {box_radius:.1e} of the "
-                                     f"{dps}-digit solution (unique within {uniq:.0e}); the stored values agree with it "
-                                     f"to at least {cdigits:.1f} digits")
+                        cert_note = (f"certified: {cert_kind} exists, unique within relative {uniq:.0e}, and lies "
+                                     f"within relative {box_radius:.1e} of the {dps}-digit solution; the stored "
+                                     f"values are within relative 1e-{cdigits:.1f} of it")
                     else:
-                        cert_note = (f"not certified: an exact solution is proved within relative {box_radius:.1e} of the "
-                                     f"{dps}-digit solution, but the stored values agree with it to only {cdigits:.1f} "
-                                     f"digits (min_digits={min_digits:g}): they are not that solution")
+                        cert_note = (f"not certified: an exact solution is proved within relative {box_radius:.1e} of "
+                                     f"the {dps}-digit solution, but the stored values agree with it to only "
+                                     f"{cdigits:.1f} digits (min_digits={min_digits:g})")
             (notes if certified else failures).append(cert_note)
-        verified = bool(converged and digits is not None and digits >= min_digits and (certified or not certify))
-        if converged and digits is not None and digits < min_digits:
+        digits_ok = min_digits is None or (digits is not None and digits >= min_digits)
+        if min_digits is not None and converged and digits is not None and digits < min_digits:
             failures.append(f"the stored values agree with the {dps}-digit solution to only "
-                         f"{digits:.1f} digits (min_digits={min_digits:g}), worst {min(per, key=per.get)}")
+                            f"{digits:.1f} digits (min_digits={min_digits:g}), worst {min(per, key=per.get)}")
+        verified = bool(bound_ok and not quad_bad and digits_ok and (certified or not certify)
+                        and (converged or min_digits is None))
         if converged and not square and not getattr(spline, "constraints", ()):
             notes.append("no constraints recorded: checked as the unconstrained system (minimum-norm Newton)")
         report = VerifyReport(
             iterations=iterations, residual_history=history, residual=residual, converged=converged,
             digits=digits, digits_per_unknown=per, certified=certified, box_radius=box_radius,
             uniqueness_radius=uniq, certified_digits=cdigits, verified=verified, message="; ".join(notes + failures),
-            failures=tuple(failures),
-            quadrature_error=quad_err, solution=tuple(u), **base,
+            failures=tuple(failures), quadrature_error=quad_err, solution=tuple(u),
+            backward_error=float(backward), worst_equation=worst_eq, stored_residual=stored_res,
+            condition=condition, certificate=cert_kind if certified else "", **base,
         )
     if raise_on_failure and not verified:
         raise VerificationError("; ".join(report.failures), report=report)
     return report
+
+
+def _free_directions(J: dict, shape, col_scale) -> Optional[list]:
+    """``N − m`` unknowns whose values fix a point of the solutions' family: the columns left out
+    by a column-pivoted QR factorization of the scaled Jacobian ``J D`` in double precision (the
+    ``m`` columns it keeps are the best-conditioned basis; None when J is rank-deficient or too
+    large for the dense factorization)."""
+    import scipy.linalg as sla
+
+    m, N = shape
+    if N > 4000:
+        return None
+    A = np.zeros((m, N))
+    for (r, c), v in J.items():
+        A[r, c] = float(v) * float(col_scale[c])
+    _, R, piv = sla.qr(A, mode="economic", pivoting=True)
+    d = np.abs(np.diag(R))
+    if m and not d[-1] > 1e-12 * d[0]:
+        return None
+    return sorted(int(j) for j in piv[m:])
+
+
+class _Pinned:
+    """A wide system made square by rows ``u_j − c_j = 0`` for the pinned unknowns ``j``."""
+
+    def __init__(self, hp, pins: Sequence[int], c):
+        self.hp, self.pins, self.c = hp, list(pins), list(c)
+        m, N = hp.shape
+        self.shape = (m + len(self.pins), N)
+
+    def evaluate(self, u, context: str = "mp", jacobian: bool = True):
+        f, J = self.hp.evaluate(u, context, jacobian)
+        m = self.hp.shape[0]
+        if context == "arb":
+            from .interval import mpf_to_arb as conv
+        else:
+            from mpmath import iv, mp
+
+            conv = mp.mpf if context == "mp" else iv.mpf
+        for k, j in enumerate(self.pins):
+            f.append(u[j] - conv(self.c[j]))
+            if jacobian:
+                J[m + k, j] = conv(1)
+        return f, J
