@@ -17,6 +17,7 @@ __version__ = "0.1.0"
 
 _EXPORTS = {
     "interpolate": "symspiral.core.solver",
+    "polish": "symspiral.verify.polish",
     "from_spiro": "symspiral.spiro",
     "spiro_arguments": "symspiral.spiro",
     "fit": "symspiral.core.fit",

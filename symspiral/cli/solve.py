@@ -94,6 +94,8 @@ def register(sub) -> None:
                    help="span I is a straight segment (repeatable)")
     s.add_argument("--tol", type=float, default=1e-12, help="Newton tolerance (default 1e-12)")
     s.add_argument("--maxiter", type=int, default=50, help="Newton iteration cap (default 50)")
+    s.add_argument("--polish", action="store_true",
+                   help="store the correctly rounded solution (residuals in high precision; symspiral.polish)")
     s.add_argument("--plot", metavar="OUT.png", help="also draw the curve and its radius graph")
     s.add_argument("--backend", default="auto", choices=["auto", "c", "numpy"],
                    help="kernels: auto (the default: compiled C where a C compiler exists, else numpy with a "
@@ -218,7 +220,7 @@ def _solve(args) -> int:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LoopWarning)
         spline = interpolate(pts, tol=args.tol, maxiter=args.maxiter, callback=callback, backend=args.backend,
-                             **options)
+                             polish=True if args.polish else None, **options)
     for w in caught:  # a converged spline that loops: said, one line each, not a Python warning
         if issubclass(w.category, LoopWarning):
             for msg in str(w.message).split("; "):

@@ -1,9 +1,10 @@
 """The ``symspiral verify`` subcommand: check a spline JSON in mpmath, optionally certify it.
 
-``symspiral verify SPLINE.json [--dps 50] [--certify] [--min-digits 12] [--maxiter 20]
+``symspiral verify SPLINE.json [--dps 50] [--certify] [--min-digits D] [--maxiter 20]
 [--method banded|dense] [--engine auto|arb|mpmath]`` reads the
 JSON that ``symspiral solve`` writes (``-`` for stdin) and prints the report of
-:func:`symspiral.verify.verify` as JSON on stdout.  Exit codes: 0 verified; 4 not verified — the
+:func:`symspiral.verify.verify` as JSON on stdout: verified when every equation's residual at the
+stored values is at its rounding level.  Exit codes: 0 verified; 4 not verified — the
 report is still printed on stdout, and one ``error: …`` line on stderr says what failed; 2 bad
 input (unreadable file, not a spline JSON, bad options).
 """
@@ -25,7 +26,8 @@ def register(sub) -> None:
     s.add_argument("--certify", action="store_true",
                    help="also prove a unique exact solution near it (Krawczyk interval test; square systems)")
     s.add_argument("--min-digits", type=float, default=None,
-                   help="digits the stored values must agree to (default 12: what stored doubles carry)")
+                   help="also demand this many digits of agreement with the high-precision solution "
+                        "(default: not demanded; the verdict judges the residual)")
     s.add_argument("--maxiter", type=int, default=20, help="mpmath Newton step cap (default 20)")
     s.add_argument("--method", choices=("banded", "dense"), default="banded",
                    help="linear algebra: banded (linear cost, default) or dense (cubic; the reference)")

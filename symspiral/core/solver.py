@@ -516,7 +516,7 @@ def _failure(spline, sol: Solution):
 
 
 def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str = "auto",
-                raise_on_failure: bool = True, callback=None, **options):
+                raise_on_failure: bool = True, callback=None, polish=None, **options):
     """Curvature-continuous spiral spline through ``points`` (Kuroda, Kuragano, Kubo 1998).
 
     ``build_problem(points, **options)`` → :func:`solve` → :func:`spline_from_solution`.
@@ -572,6 +572,12 @@ def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str =
         otherwise return the last iterate with ``converged=False``.
     callback : callable, optional
         ``callback(iteration, u, residual)`` after each Newton evaluation.
+    polish : bool or "double", optional
+        True: the stored unknowns refined to the correctly rounded solution
+        (:func:`symspiral.polish`); "double": double-precision Newton steps on the data's own
+        equations until every residual is at its rounding level; False: the solver's iterate as
+        it is.  Default None: "double" where the solver's stopping rule can leave residuals above
+        their rows' rounding level (minimum-norm systems, quadrature families), else False.
 
     Returns
     -------
@@ -594,6 +600,8 @@ def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str =
     True
     """
     _check_option_names(options)
+    if polish not in (None, True, False, "double"):
+        raise InputError(f"polish must be True, False or 'double', not {polish!r}")
     backend = resolve_backend(backend)
     tol, maxiter = _check_tol(tol), _check_maxiter(maxiter)
     if not isinstance(raise_on_failure, (bool, np.bool_)):
@@ -618,4 +626,18 @@ def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str =
             raise _failure(spline, sol)
         return spline
     _warn_loops(spline)  # a loop never passes silently
-    return spline
+    return _polished(spline, polish)
+
+
+def _polished(spline, polish):
+    """``spline`` polished as ``interpolate``'s ``polish`` option asks (see there)."""
+    if polish is None:
+        wide = spline.layout.size > 3 * len(spline.ds) + len(spline.constraints)
+        polish = "double" if wide or set(spline.families) - {"logspiral", "clothoid"} else False
+    if polish is False:
+        return spline
+    if polish not in (True, "double"):
+        raise InputError(f"polish must be True, False or 'double', not {polish!r}")
+    from symspiral.verify.polish import finish, polish as refine
+
+    return finish(spline) if polish == "double" else refine(spline)

@@ -868,12 +868,26 @@ def _row_terms(hp: "_HighPrecisionSystem", J: dict, u) -> list:
     return T
 
 
-def _backward(f, T) -> tuple[float, int]:
-    """``(max_i |f_i| / (u T_i), i)``: the residual of the stored values in units of each row's
-    rounding level (inf for a row with T_i = 0 and a non-zero residual)."""
+def _quadrature_slack(hp: "_HighPrecisionSystem", f, fd) -> list:
+    """Per row, the truncation error of the double-precision kernels where they are quadratures:
+    ``2 |f̃_i − f_i|`` (f̃ the double-precision rows at the stored values, f the exact ones) on the
+    rows of spans whose chord is an integral (Gauss–Legendre in double precision: the solver
+    zeroes f̃, so its solution is that far from zeroing f), 0 elsewhere."""
+    out = [0.0] * len(f)
+    for i, fam in enumerate(hp.families):
+        if _span_evaluator(fam, "mp").quadrature:
+            for r in range(3 * i, 3 * i + 3):
+                out[r] = 2.0 * abs(float(f[r]) - float(fd[r]))
+    return out
+
+
+def _backward(f, T, slack=None) -> tuple[float, int]:
+    """``(max_i (|f_i| − s_i) / (u T_i), i)``: the residual of the stored values, less the slack
+    ``s_i`` of :func:`_quadrature_slack`, in units of each row's rounding level (inf for a row with
+    T_i = 0 and a non-zero residual)."""
     worst, k = 0.0, 0
     for i, (fi, ti) in enumerate(zip(f, T)):
-        a = abs(fi)
+        a = max(abs(fi) - slack[i], 0) if slack is not None else abs(fi)
         q = float(a / (UNIT_ROUNDOFF * ti)) if ti > 0 else (math.inf if a > 0 else 0.0)
         if not q <= worst:  # nan (a non-finite residual) counts as the worst
             worst, k = (q if q == q else math.inf), i
@@ -911,7 +925,7 @@ def _verify(spline, dps, certify, maxiter, min_digits, raise_on_failure, method,
                              f"at the stored solution: the derived kernels are out of step")
         # the verdict: the stored values' residual, row by row, against the row's rounding level
         T = _row_terms(hp, J0, u0)
-        backward, worst_row = _backward(f0, T) if m else (0.0, 0)
+        backward, worst_row = _backward(f0, T, _quadrature_slack(hp, f0, fd)) if m else (0.0, 0)
         stored_res = float(_norm_inf(f0)) if m else 0.0
         worst_eq = labels[worst_row] if m else ""
         quad0 = _QUAD.error
