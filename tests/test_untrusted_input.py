@@ -419,7 +419,7 @@ def test_a_1e_9_edit_fails_verification_by_default(files, tmp_path, capsys):
     assert main(["verify", edited, "--dps", "30"]) == 4
     o, e = capsys.readouterr()
     assert json.loads(o)["verified"] is False and e.startswith("error: not verified")
-    assert "min_digits=12" in e
+    assert "do not satisfy" in e  # the residual, row by row, is the verdict (no default min_digits)
 
 
 # ---------------------------------------------------------------- writing

@@ -331,6 +331,74 @@ class System:
         data[k:] = self._free_data
         return f, self.pattern.matrix(data)
 
+    def evaluate_in(self, u, context, jacobian: bool = True):
+        """f(u) and its Jacobian in another number context: the assembly of :meth:`evaluate`, entry
+        by entry, for mpmath numbers, intervals or balls (:mod:`symspiral.verify`).
+
+        ``context`` provides ``number(x)`` (a double, exactly), ``sqrt(x)``, ``span(family)`` — a
+        function ``(a, b, L, θa, θb, dx, dy) -> [r0, r1, r2, J00 … J24]`` (row-major 3 × 5; an int 0
+        for a structural zero) — and ``constraint(kind)`` — ``(*unknowns, *params) -> [value,
+        *grad]``.  The chord rows are divided by the chord ``|Δp|`` computed in the context from the
+        points' exact differences.  Returns ``(f, J)``: a list of length m and ``{(row, col): value}``.
+        """
+        num = context.number
+        f: list = [None] * self.shape[0]
+        J: dict = {}
+        moved: dict = {}  # global span -> [(x column, y column, stored x, stored y, sign of the shift)]
+        for k, pnt, g, xc, yc in self._free:
+            px, py = (float(v) for v in self.blocks[k].points[pnt])
+            moved.setdefault(g - 1, []).append((xc, yc, px, py, 1))  # the end of span g − 1
+            moved.setdefault(g, []).append((xc, yc, px, py, -1))  # the start of span g
+        cols_all = self.span_cols.tolist()
+        inv_a, inv_b = self.inv_a.tolist(), self.inv_b.tolist()
+        rows_all = self.span_rows.T.tolist()
+        funcs = {}
+        g = 0
+        for b in self.blocks:
+            P = np.asarray(b.points, float).tolist()
+            for i, fam in enumerate(b.families):
+                func = funcs.get(fam) or funcs.setdefault(fam, context.span(fam))
+                cols = cols_all[g]
+                args = [u[c] for c in cols]
+                chain = [1] * 5
+                for j, inv in ((0, inv_a[g]), (1, inv_b[g])):
+                    if inv:
+                        args[j] = 1 / args[j]
+                        chain[j] = -args[j] ** 2
+                (xa, ya), (xb, yb) = P[i], P[i + 1]
+                dx, dy = num(xb) - num(xa), num(yb) - num(ya)
+                inv_chord = 1 / context.sqrt(dx * dx + dy * dy)
+                for xc, yc, px, py, sgn in moved.get(g, ()):
+                    dx = dx + sgn * (u[xc] - num(px))
+                    dy = dy + sgn * (u[yc] - num(py))
+                vals = func(*args, dx, dy)
+                scale = (inv_chord, inv_chord, 1)
+                rows = rows_all[g]
+                for r in range(3):
+                    f[rows[r]] = vals[r] * scale[r]
+                    if jacobian:
+                        for j, c in enumerate(cols):
+                            d = vals[3 + 5 * r + j]
+                            if not (type(d) is int and d == 0):
+                                J[rows[r], c] = J.get((rows[r], c), 0) + d * chain[j] * scale[r]
+                if jacobian:  # (curve − chord)/|chord|: ∓1/|chord| on the moved point's x, y
+                    for xc, yc, px, py, sgn in moved.get(g, ()):
+                        J[rows[0], xc] = J.get((rows[0], xc), 0) - sgn * inv_chord
+                        J[rows[1], yc] = J.get((rows[1], yc), 0) - sgn * inv_chord
+                g += 1
+        for kind, ridx, ccols, params, units in self._groups:
+            func = context.constraint(kind)
+            for q, r in enumerate(ridx.tolist()):
+                cols = ccols[q].tolist()
+                args = [u[c] if units is None else u[c] * num(float(units[q, j])) for j, c in enumerate(cols)]
+                value, *grad = func(*args, *(num(float(p)) for p in params[q]))
+                f[r] = value
+                if jacobian:
+                    for j, (c, d) in enumerate(zip(cols, grad)):
+                        d = d if units is None else d * num(float(units[q, j]))
+                        J[r, c] = J.get((r, c), 0) + d
+        return f, J
+
     # ------------------------------------------------------------------ scaling
     def column_scale(self, length_scale=None) -> np.ndarray:
         """Characteristic size of each unknown: a length for radii, arclengths and free points (the

@@ -59,7 +59,7 @@ from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
 
-__all__ = ["ENGINES", "resolve_engine", "have_arb", "krawczyk_banded"]
+__all__ = ["ENGINES", "resolve_engine", "have_arb", "krawczyk_banded", "arb_namespace", "engine_of", "mpf_to_arb"]
 
 ENGINES = ("auto", "arb", "mpmath")
 
@@ -255,7 +255,7 @@ def _arb_sign(x):
 from ..special.fresnel import FUSED_NAMES as ARB_CLOTHOID_MOMENTS  # noqa: E402  (their Arb forms: the records)
 
 
-def _arb_namespace() -> dict:
+def arb_namespace() -> dict:
     import flint
 
     A = flint.arb
@@ -279,43 +279,6 @@ def _arb_functions() -> dict:
     from ..special import registry
 
     return {r.name: r.arb for r in registry.records() if r.arb is not None}
-
-
-@functools.lru_cache(maxsize=None)
-def arb_span_evaluator(family: str):
-    """``(func, obstacle)``: the family's residuals and Jacobian over Arb balls (None and why not)."""
-    import sympy as sp
-
-    from ..symbolic import derive
-    from .verdict import _interval_obstacle, _printer
-
-    from .certify_quad import span_evaluator as chord_integral_evaluator
-
-    quad = chord_integral_evaluator(family)  # chords that are integrals: acb.integral enclosures
-    if quad is not None:
-        return quad
-    d = derive(family)
-    exprs = list(d.residuals) + list(d.jacobian)
-    obstacle = _interval_obstacle(exprs, ARB_CLOTHOID_MOMENTS)
-    if obstacle:
-        return None, obstacle
-    f = sp.lambdify(list(d.args), exprs, modules=[_arb_namespace()], printer=_printer(), cse=True,
-                    docstring_limit=0)
-    return f, ""
-
-
-@functools.lru_cache(maxsize=256)
-def arb_constraint(kind) -> Optional[Callable]:
-    """Ball evaluator ``(*unknowns, *params) -> [value, *grad]`` of a constraint kind (None: no enclosure)."""
-    import sympy as sp
-
-    from .verdict import _interval_obstacle, _printer
-
-    grad = [sp.diff(kind.expr, v) for v in kind.unknowns]
-    if _interval_obstacle([kind.expr] + grad):
-        return None
-    return sp.lambdify(list(kind.unknowns + kind.params), [kind.expr] + grad, modules=[_arb_namespace()],
-                       printer=_printer(), docstring_limit=0)
 
 
 # ---------------------------------------------------------------- the banded certificate

@@ -71,7 +71,7 @@ def finish(spline, steps: int = 3):
     """Double-precision Newton steps on the data's own equations while each lowers the largest
     residual relative to its rounding level (the spline itself when it is already there)."""
     from ..numeric.newton import newton_step
-    from .verdict import _system_of, _unknown_vector
+    from .assembly import system_of as _system_of, unknown_vector as _unknown_vector
 
     system = _system_of(spline)
     u = _unknown_vector(spline)
@@ -125,7 +125,7 @@ def polish(spline, *, precision: str = "high", dps: int = 40, maxiter: int = 8):
 
     from ..numeric.newton import newton_step
     from ..validate import check_spline, integer
-    from .verdict import _HighPrecisionSystem, _system_of, _unknown_vector
+    from .assembly import _HighPrecisionSystem, system_of as _system_of, unknown_vector as _unknown_vector
 
     if precision not in ("high", "double"):
         raise InputError(f"precision must be 'high' or 'double', not {precision!r}")
