@@ -148,12 +148,25 @@ def test_interpolate_polish_option_and_cli(tmp_path, capsys):
     assert rep["verified"] and rep["min_digits"] is None and rep["backward_error"] <= rep["bound_factor"]
 
 
-def test_non_finite_and_inconsistent_files_get_a_clear_error(tmp_path, capsys):
-    sp = ss.interpolate(_spiral(8))
+def _bad_files(sp):
     d = json.loads(sp.to_json())
-    d["rho"][2] = float("nan")
-    path = tmp_path / "nan.json"
-    path.write_text(json.dumps(d).replace("NaN", "NaN"))
-    assert main(["verify", str(path)]) in (2, 4)
-    err = capsys.readouterr().err
-    assert err.startswith("error:") and "Traceback" not in err
+    out = {}
+    e = json.loads(json.dumps(d)); e["kappa"][2] *= 1.01; out["rho against kappa"] = (e, "disagree")
+    e = json.loads(json.dumps(d)); e["ds"][1] *= 1.001; out["s against ds"] = (e, "running sum")
+    e = json.loads(json.dumps(d)); e["rho"][2] = "nan"; out["non-finite radius"] = (e, "must be a number")
+    e = json.loads(json.dumps(d)); e["segments"][0]["family"] = "spline9"; out["unknown family"] = (e, "unknown segment family")
+    return out
+
+
+def test_bad_files_get_a_clear_error_not_a_traceback(tmp_path, capsys):
+    sp = ss.interpolate(_spiral(8), kind="clothoid")  # stores both rho and kappa
+    for name, (d, words) in _bad_files(sp).items():
+        path = tmp_path / "bad.json"
+        path.write_text(json.dumps(d))
+        assert main(["verify", str(path)]) == 2, name
+        err = capsys.readouterr().err
+        assert err.startswith("error:") and words in err and "Traceback" not in err, (name, err)
+    path = tmp_path / "inf.json"
+    path.write_text(sp.to_json().replace(str(json.loads(sp.to_json())["theta"][2]), "Infinity", 1))
+    assert main(["verify", str(path)]) == 2
+    assert capsys.readouterr().err.startswith("error:")

@@ -263,6 +263,33 @@ class _MpContext:
         return func
 
 
+@functools.lru_cache(maxsize=None)
+def _residual_evaluator(family: str) -> Optional[Callable]:
+    """The span's three residuals alone in mpmath (no Jacobian: a fifth of the work), lambdified
+    from the derived expressions with common subexpressions shared; None for chords that are
+    integrals (the full evaluator then serves)."""
+    import sympy as sp
+
+    from ..special import registry
+    from ..symbolic import derive
+
+    d = derive(family)
+    res = list(d.residuals)
+    if any(e.has(sp.Integral) for e in res):
+        return None
+    mp_funcs = {r.name: r.mpmath for r in registry.records()}
+    return sp.lambdify(list(d.args), res, modules=[mp_funcs, "mpmath"], printer=_printer(), cse=True,
+                       docstring_limit=0)
+
+
+class _MpResidualContext(_MpContext):
+    """mpmath numbers, residual rows only (``evaluate_in(..., jacobian=False)``)."""
+
+    @staticmethod
+    def span(family):
+        return _residual_evaluator(family) or _MpContext.span(family)
+
+
 class _IvContext:
     """mpmath intervals: the derived expressions over interval functions."""
 
@@ -311,7 +338,7 @@ class _ArbContext:
 
 
 def _context(name: str):
-    return {"mp": _MpContext, "iv": _IvContext, "arb": _ArbContext}[name]()
+    return {"mp": _MpContext, "mp-residual": _MpResidualContext, "iv": _IvContext, "arb": _ArbContext}[name]()
 
 
 

@@ -139,12 +139,14 @@ def polish(spline, *, precision: str = "high", dps: int = 40, maxiter: int = 8):
     f, J = system.evaluate(ud)
     cs = system.column_scale()
     hp = _HighPrecisionSystem(system)
-    ulp = np.spacing(np.abs(ud))
+    # an ulp of each unknown; for values near 0 (an angle, a curvature) that of 1e-8 of its scale
+    ulp = np.maximum(np.spacing(np.abs(ud)), np.spacing(1e-8 * cs))
     with mp.workdps(dps):
         u = [mp.mpf(float(v)) for v in ud]
         done = False
+        last = None
         for _ in range(maxiter):
-            r = hp.evaluate(u, "mp", jacobian=False)[0]
+            r = hp.evaluate(u, "mp-residual", jacobian=False)[0]
             rf = np.array([float(v) for v in r])
             if not np.all(np.isfinite(rf)):
                 raise InputError("polish: the spline's equations are not finite at its stored values")
@@ -153,9 +155,13 @@ def polish(spline, *, precision: str = "high", dps: int = 40, maxiter: int = 8):
                 break
             d = newton_step(J, rf, col_scale=cs)
             u = [a + mp.mpf(float(b)) for a, b in zip(u, d)]
-            if np.all(np.abs(d) <= 1e-6 * ulp):  # the last correction far below an ulp: rounding is final
+            # the error left after a correction d is about ρ·|d|, ρ = |d| / |previous d| the observed
+            # contraction (≈ cond(J)·2^-53): once that is far below an ulp the rounding is final
+            size = float(np.max(np.abs(d) / ulp))
+            if size <= 1e-6 or (last is not None and size <= 1e-3 and size / last <= 1e-3):
                 done = True
                 break
+            last = size
         if not done:
             raise InputError(f"polish: the refinement did not converge in {maxiter} steps (the Jacobian's "
                              "condition times 2^-53 is not below 1: use verify(..., dps=...) for this spline)")
