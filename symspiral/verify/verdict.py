@@ -5,27 +5,44 @@ eq. (11)) solve ``f(u) = 0``: per span the interpolation residuals (eq. (9), div
 length) and the tangent-continuity residual (eq. (10)), then one row per constraint — the system
 that :class:`symspiral.core.system.System` assembles in double precision.  :func:`verify` rebuilds that
 system from the spline (its points, multiplicities, families and the constraint rows recorded in its
-JSON) and evaluates the *same* sympy-derived residuals and Jacobians in mpmath:
+JSON) and evaluates it in mpmath through the System's own assembly
+(:meth:`~symspiral.core.system.System.evaluate_in`, :mod:`symspiral.verify.assembly`):
 
-1. **Newton in mpmath** (eq. (13)) from the double-precision solution at ``dps`` digits (plus guard
-   digits): ``δ = −J⁻¹ f`` (dense LU) for a square system; for fewer equations than unknowns the
-   minimum-norm step ``δ = −D (JD)ᵀ ((JD)(JD)ᵀ)⁻¹ f`` with the solver's column scaling D.  The
-   residual ``‖f‖∞`` before every step is reported: near a regular solution the number of correct
-   digits roughly doubles per step (quadratic convergence).
-2. **Agreement**: per unknown, the number of decimal digits to which the double-precision value
-   agrees with the high-precision one, ``−log10(|u_j − û_j| / w_j)`` with ``w_j = |û_j|`` for radii
-   and arclengths and ``w_j = max(1, |û_j|)`` for angles (radians).
-3. **Certificate** (square systems, ``certify=True``): the Krawczyk operator
+1. **The verdict** judges the stored values: row by row, the residual of the stored doubles
+   (evaluated at ``dps`` digits; the points are data and enter through their exact differences)
+   against the row's rounding level,
+
+   .. math:: |f_i(u)| ≤ c\,u\,T_i, \qquad
+             T_i = \sum_j |∂f_i/∂u_j|\,|u_j| + \sum_k |∂f_i/∂d_k|\,|d_k| + M_i,
+
+   ``u = 2^-53``, ``c =`` :data:`BOUND_FACTOR` ``= 4``.  Rounding each stored unknown ``u_j`` and
+   each datum ``d_k`` (the chord's Δx, Δy) to a double moves row ``i`` by at most ``u T_i`` (first
+   order; ``M_i = 1`` on chord rows, whose terms are of the chord's size), and a double-precision
+   Newton stalls where the residual is as large as the error of evaluating it in double precision,
+   of the same size: ``c = 2 × 2``.  Rows of spans whose double-precision chord is a quadrature also
+   get twice its measured truncation error.  ``backward_error`` is ``max_i |f_i| / (u T_i)`` and
+   ``worst_equation`` its row.  This does not depend on the conditioning: a 1e-12 edit of a length,
+   angle or point moves its rows by ~1e-12, thousands of times the bound, however ill-conditioned the
+   problem; a radius edit moves them by ``(Δs/ρ)·1e-12``, caught while that exceeds ``c u T_i``.
+2. **Newton in mpmath** (eq. (13)) from the stored values at ``dps`` digits (plus guard digits):
+   ``δ = −J⁻¹ f`` for a square system; for fewer equations than unknowns the minimum-norm step
+   ``δ = −D (JD)ᵀ ((JD)(JD)ᵀ)⁻¹ f`` with the solver's column scaling D.  The residual ``‖f‖∞``
+   before every step is reported (quadratic convergence).
+3. **Forward digits** (information, beside the verdict): per unknown ``−log10(|u_j − û_j| / w_j)``
+   with ``w_j = |û_j|`` for radii and arclengths and ``w_j = max(1, |û_j|)`` for angles; and
+   ``condition``, the forward error over the backward error.  ``min_digits`` makes a number of
+   digits an extra demand (none by default).
+4. **Certificate** (``certify=True``): the Krawczyk operator
 
    .. math:: K(X) = c − Y f(c) + (I − Y J(X))(X − c),
 
    with ``c = û``, ``Y ≈ J(c)^{-1}`` and ``J(X)`` the derived Jacobian evaluated in interval
-   arithmetic (mpmath's ``iv`` context) over a box ``X`` around ``c``.  If ``K(X) ⊂ int X`` then
-   ``f`` has exactly one zero in ``X`` and it lies in ``K(X)`` (Krawczyk 1969; Moore 1977).  The
-   report's ``box_radius`` is the radius of ``K(X)`` relative to ``w``; ``certified`` is True only
-   when that inclusion holds *and* the stored double-precision values are then provably within
-   ``10^-min_digits`` (relative to ``w``) of that exact zero.  Minimum-norm solutions lie on a
-   manifold of solutions, not at an isolated zero, and are never certified.
+   arithmetic over a box ``X`` around ``c``.  If ``K(X) ⊂ int X`` then ``f`` has exactly one zero
+   in ``X`` and it lies in ``K(X)`` (Krawczyk 1969; Moore 1977): ``certified``.  ``box_radius`` is
+   the radius of ``K(X)`` relative to ``w`` and ``certified_digits`` the proved distance of the
+   stored values from that zero.  A minimum-norm solution lies on a family of solutions: the
+   unknowns a column-pivoted QR of ``J D`` leaves out are fixed at ``û`` (rows ``u_j − û_j = 0``)
+   and the point of the family they select is certified (``certificate`` names them).
 
 By default (``method="banded"``) the Newton steps use a banded LU on a band ordering of the
 Jacobian and the minimum-norm step goes through the banded augmented system
@@ -94,8 +111,8 @@ class VerifyReport:
     digits_per_unknown : dict
         Unknown name (``rho_0``, ``ds_2``, ``theta_5``) -> decimal digits of agreement, capped at dps.
     certified : bool
-        A Krawczyk inclusion proved a unique exact zero near the high-precision solution and the
-        stored values agree with it to at least ``min_digits`` digits.
+        A Krawczyk inclusion proved a unique exact zero near the high-precision solution (and the
+        stored values agree with it to ``min_digits`` digits, when demanded).
     box_radius : float or None
         Relative radius (in units of ``w_j``, rounded up) of the box ``K(X)`` around ``solution``
         that provably contains the exact zero; None when no inclusion was proved.
@@ -104,7 +121,9 @@ class VerifyReport:
     certified_digits : float or None
         Rigorous lower bound of the stored values' digits of agreement with the exact zero.
     verified : bool
-        ``converged``, ``digits ≥ min_digits``, and ``certified`` when a certificate was requested.
+        Every row's residual at the stored values within ``bound_factor · u · T_i`` (module
+        docstring), and ``digits ≥ min_digits`` when demanded, and ``certified`` when a certificate
+        was requested.
     message : str
         What was established, or what failed and why.
     square : bool
@@ -144,6 +163,7 @@ class VerifyReport:
     unknowns: tuple = ()
     solution: tuple = field(default=(), repr=False)
     stage: str = "done"
+    #: max_i |f_i(u_stored)| / (u T_i): the stored values' residual in units of each row's rounding level
     backward_error: Optional[float] = None
     bound_factor: float = 0.0
     worst_equation: str = ""
@@ -247,19 +267,21 @@ def _newton_mp(hp: _HighPrecisionSystem, u0, dps: int, maxiter: int, col_scale, 
 
     m, N = hp.shape
     cache = {}
+    last: list = [None, None, None]  # the latest evaluation: the final iterate's is reused
     if first is not None:
         cache[tuple(u0)] = first
 
     def fun(x):
         key = tuple(x)
         f, J = cache.pop(key) if key in cache else hp.evaluate(list(x))
+        last[:] = [key, f, J]
         return np.array(f, dtype=object), J
 
     res = newton(fun, np.array(list(u0), dtype=object), tol=mp.mpf(10) ** (-dps), maxiter=maxiter,
                  solver=_MpStep((m, N), col_scale, method), eps=mp.eps, sqrt=mp.sqrt, lm=False, max_polish=0,
                  callback=None if callback is None else (lambda it, x, r: callback(it, r)))
     u = list(res.x)
-    f, J = hp.evaluate(u)
+    f, J = (last[1], last[2]) if last[0] == tuple(u) else hp.evaluate(u)
     message = "" if res.converged else (
         f"mpmath Newton did not reach 1e-{dps} in {maxiter} steps" if "cap" in res.message
         else f"Newton stalled at residual {mp.nstr(res.residual, 3)}: no step reduces it")
@@ -409,14 +431,14 @@ def verify(
     dps : int
         Decimal digits of the high-precision solution (≥ 20).
     certify : bool
-        Also run the Krawczyk interval test (square systems only).
+        Also run the Krawczyk interval test (a wide system: at the point of its family fixed by
+        its free directions).
     maxiter : int
         Cap on mpmath Newton steps.
     min_digits : float, optional
-        Digits of agreement with the high-precision (and, when certifying, the exact) solution that
-        the double-precision values must reach to count as verified.  Default
-        :data:`DEFAULT_MIN_DIGITS` (12): what stored doubles of a well-conditioned solve carry (16
-        digits less a margin for the conditioning), so an edit of one value by 1e-9 fails.
+        An extra demand: digits of agreement with the high-precision (and, when certifying, the
+        exact) solution that the stored values must also reach.  Default None: not demanded (the
+        verdict is the residual test; the digits depend on the problem's conditioning).
     raise_on_failure : bool
         Raise :class:`~symspiral.errors.VerificationError` (its ``.report`` attached) when the
         spline does not verify, instead of returning the report.
