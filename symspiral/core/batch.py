@@ -176,4 +176,6 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
             out[i] = spline_from_solution(sol)
             if raise_on_failure and not sol.converged:
                 raise _failure(out[i], sol)
-    return out
+    from .solver import _polished  # interpolate's default finish (minimum-norm and quadrature sets), as there
+
+    return [_polished(s, None) if isinstance(s, Spline) and s.converged and s is not ALONE else s for s in out]

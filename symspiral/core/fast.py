@@ -253,6 +253,7 @@ def _frames_stacked(P: np.ndarray):
         extent = np.where(half[:, 0] >= half[:, 1], half[:, 0], half[:, 1])  # max() of two floats, as Frame.of
         scale = np.ldexp(1.0, np.frexp(extent)[1] + 1)
         good = np.isfinite(centre).all(axis=1) & ((hi - lo).max(axis=1) > 0)
+    centre = np.where(np.isfinite(centre), 0.0, centre)  # no shift, as Frame.of (its comment says why)
     return centre, scale, good
 
 
