@@ -6,11 +6,13 @@ knot), the span families, the constraint rows, the start vector from the cubic C
 and the frame the solve runs in.
 
 **Frame.** A geometric construction has no preferred position or size, but floating point does:
-the data are moved to the centre of their bounding box and divided by a power of two near their
-extent before anything else (so the division is exact and the same data at any scale give the same
-solve frame up to the rounding of the input), and the solution is mapped back exactly — radii and
-lengths times the scale, curvatures divided by it, angles unchanged.  The bounding box's centre
-(rather than the centroid) never overflows for data near the limits of double precision.
+the data are divided by a power of two near their extent before anything else (so the division is
+exact and the same data at any scale give the same solve frame up to the rounding of the input), and
+the solution is mapped back exactly — radii and lengths times the scale, curvatures divided by it,
+angles unchanged.  They are not shifted: ``p − centre`` would round every point by up to
+``ε |p − centre|``, far more than the differences ``p_{i+1} − p_i`` the equations use carry, and the
+stored solution would solve the equations of other points than the data (:mod:`symspiral.verify`
+judges the data's own); ``Frame.centre`` stays (zero) for the free points' mapping.
 """
 
 from __future__ import annotations

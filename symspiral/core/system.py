@@ -8,7 +8,7 @@ pattern is fixed by the structure (layouts and row kinds) and shared by every sy
 structure.  An evaluation calls one generated kernel per family for all spans of all blocks and one
 per constraint kind.
 
-Constraint rows are evaluated in the data's units: a problem solved in a centred, scaled frame
+Constraint rows are evaluated in the data's units: a problem solved in a scaled frame
 (:class:`~symspiral.core.problem.Frame`) hands each row its unknowns times their unit, so a row
 declared on radii and lengths (``"rho_0 - 2*rho_3"``, ``Radius``) means what the user wrote.
 """
