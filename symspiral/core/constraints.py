@@ -596,9 +596,9 @@ def row_from_dict(d: dict, layout: Layout) -> ConstraintRow:
     kind = _BUILTIN_KINDS.get(name)
     if kind is None:
         raise InputError(f"constraint {label!r}: unknown kind {name!r} (known: {', '.join(_BUILTIN_KINDS)}, equation)")
-    if len(cols) != len(kind.unknowns) or len(params) != len(kind.params):
+    if len(cols) != kind.n_unknowns or len(params) != kind.n_params:  # the counts: no sympy symbols made
         raise InputError(
-            f"constraint {label!r}: kind {name!r} takes {len(kind.unknowns)} unknown(s) and "
-            f"{len(kind.params)} parameter(s), the record has {len(cols)} and {len(params)}"
+            f"constraint {label!r}: kind {name!r} takes {kind.n_unknowns} unknown(s) and "
+            f"{kind.n_params} parameter(s), the record has {len(cols)} and {len(params)}"
         )
     return ConstraintRow(kind, cols, params, label, str(d.get("target", "")))

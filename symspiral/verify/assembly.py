@@ -391,7 +391,7 @@ def unknown_vector(spline) -> np.ndarray:
                            np.asarray(spline.theta, float), xy])
 
 
-def system_of(spline):
+def system_of(spline, backend: str = "numpy"):
     """The double-precision System of ``spline``, rebuilt from its recorded constraint rows
     (:meth:`Problem.from_spline <symspiral.core.problem.Problem.from_spline>`)."""
 
@@ -406,7 +406,7 @@ def system_of(spline):
     from ..core.problem import Problem
     from ..errors import InputError
 
-    system = Problem.from_spline(spline).system()
+    system = Problem.from_spline(spline).system(backend)
     if system.n_equations > system.n_unknowns:
         raise InputError(f"the recorded constraints give {system.n_equations} equations for "
                          f"{system.n_unknowns} unknowns")

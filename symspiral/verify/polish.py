@@ -57,6 +57,7 @@ def _ratio(system, f: np.ndarray, J, u: np.ndarray) -> float:
     """Largest ``|f_i| / (u T_i)`` in double precision (``T_i`` as in :func:`verify`, ≈)."""
     T = abs(J) @ np.abs(u)
     n = system.layout.n
+    T[3 * n :] = np.maximum(T[3 * n :], (abs(J) @ system.column_scale(float(np.mean(system.chord))))[3 * n :])
     dp = np.diff(np.asarray(system.points, float), axis=0)
     c = np.hypot(dp[:, 0], dp[:, 1])
     T[0 : 3 * n : 3] += np.abs(dp[:, 0]) / c + 1
@@ -73,7 +74,9 @@ def finish(spline, steps: int = 3):
     from ..numeric.newton import newton_step
     from .assembly import system_of as _system_of, unknown_vector as _unknown_vector
 
-    system = _system_of(spline)
+    from ..core.solver import resolve_backend
+
+    system = _system_of(spline, resolve_backend("auto"))  # the solve's own kernels (compiled: no sympy)
     u = _unknown_vector(spline)
     f, J = system.evaluate(u)
     best = _ratio(system, f, J, u)

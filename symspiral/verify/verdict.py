@@ -538,7 +538,7 @@ class _Clock:
                            f"(after {self.steps} Newton step(s))")
 
 
-def _row_terms(hp: "_HighPrecisionSystem", J: dict, u) -> list:
+def _row_terms(hp: "_HighPrecisionSystem", J: dict, u, col_scale=None) -> list:
     r"""``T_i`` of every equation: the magnitude its double-precision evaluation works with.
 
     .. math:: T_i = \sum_j |∂f_i/∂u_j|\,|u_j| + \sum_k |∂f_i/∂d_k|\,|d_k| + M_i
@@ -548,13 +548,21 @@ def _row_terms(hp: "_HighPrecisionSystem", J: dict, u) -> list:
     unit of its own size, plus ``M_i = 1`` for a chord row: its terms, the rotated chord
     ``L (A cos θ_a − B sin θ_a)`` and Δx, divided by ``|Δp|``, are of magnitude ≈ 1 whatever
     their difference.  Tangent and constraint rows are covered by the first sum (their terms are
-    their unknowns' contributions).
+    their unknowns' contributions); a constraint row also counts each unknown at no less than its
+    scale ``s_j`` (``col_scale``): a row pinning an unknown to 0 (zero curvature of a straight span)
+    is met by a Newton whose steps had that scale, so to ``u s_j``, not to ``u |u_j| = 0``.
     """
     from mpmath import mp
 
     T = [mp.mpf(0)] * hp.shape[0]
+    F = [mp.mpf(0)] * hp.shape[0]
+    first = 3 * hp.n
     for (r, c), v in J.items():
         T[r] += abs(v * u[c])
+        if col_scale is not None and r >= first:
+            F[r] += abs(v) * mp.mpf(float(col_scale[c]))
+    for r in range(first, hp.shape[0]):
+        T[r] = max(T[r], F[r])
     for i in range(hp.n):
         (xa, ya), (xb, yb) = hp.points[i], hp.points[i + 1]
         dx, dy = mp.mpf(xb) - mp.mpf(xa), mp.mpf(yb) - mp.mpf(ya)
@@ -620,7 +628,7 @@ def _verify(spline, dps, certify, maxiter, min_digits, raise_on_failure, method,
             raise InputError(f"the mpmath system disagrees with the double-precision one by {mismatch:.2e} "
                              f"at the stored solution: the derived kernels are out of step")
         # the verdict: the stored values' residual, row by row, against the row's rounding level
-        T = _row_terms(hp, J0, u0)
+        T = _row_terms(hp, J0, u0, col_scale)
         backward, worst_row = _backward(f0, T, _quadrature_slack(hp, f0, fd)) if m else (0.0, 0)
         stored_res = float(_norm_inf(f0)) if m else 0.0
         worst_eq = labels[worst_row] if m else ""
