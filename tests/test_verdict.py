@@ -104,6 +104,12 @@ def test_tampered_1000_point_file_fails():
     for key in ("ds", "theta", "points"):  # radii: see the README (below rounding at large angles)
         j = int(rng.integers(1, 999))
         assert not ss.verify(_edit(sp, key, j, 1e-12), dps=30).verified, (key, j)
+    # with a G1 point (multiplicity 2) in the middle: honest verifies, a span length edited fails
+    m = [1] * 1000
+    m[500] = 2
+    g1 = ss.interpolate(_spiral(1000), multiplicity=m)
+    assert ss.verify(g1, dps=30).verified
+    assert not ss.verify(_edit(g1, "ds", 500, 1e-12), dps=30).verified
     # a radius: its 1e-12 edit moves the tangent rows by ~(Δs/ρ)·1e-12 ≈ 1e-15, the rounding level of
     # angles of a few radians; 1e-11 is caught
     assert not ss.verify(_edit(sp, "rho", 500, 1e-11), dps=30).verified
