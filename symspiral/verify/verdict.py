@@ -682,8 +682,10 @@ def _verify(spline, dps, certify, maxiter, min_digits, raise_on_failure, method,
             else:
                 pins = _free_directions(J, (m, N), col_scale)
                 if pins is None:
+                    why = ("the dense pivoted QR that picks the free directions is limited to 4,000 unknowns"
+                           if N > 4000 else f"no {N - m} unknowns fixing it were found (the Jacobian is rank-deficient)")
                     cert_note = (f"not certified: {m} equations for {N} unknowns — the solutions form a "
-                                 f"{N - m}-dimensional family, and no {N - m} unknowns fixing it were found")
+                                 f"{N - m}-dimensional family, and {why}")
                 else:
                     cert_system = _Pinned(hp, pins, u)
                     cert_kind = ("the point of the " + f"{N - m}-dimensional family of solutions with "
