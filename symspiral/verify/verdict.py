@@ -5,27 +5,44 @@ eq. (11)) solve ``f(u) = 0``: per span the interpolation residuals (eq. (9), div
 length) and the tangent-continuity residual (eq. (10)), then one row per constraint — the system
 that :class:`symspiral.core.system.System` assembles in double precision.  :func:`verify` rebuilds that
 system from the spline (its points, multiplicities, families and the constraint rows recorded in its
-JSON) and evaluates the *same* sympy-derived residuals and Jacobians in mpmath:
+JSON) and evaluates it in mpmath through the System's own assembly
+(:meth:`~symspiral.core.system.System.evaluate_in`, :mod:`symspiral.verify.assembly`):
 
-1. **Newton in mpmath** (eq. (13)) from the double-precision solution at ``dps`` digits (plus guard
-   digits): ``δ = −J⁻¹ f`` (dense LU) for a square system; for fewer equations than unknowns the
-   minimum-norm step ``δ = −D (JD)ᵀ ((JD)(JD)ᵀ)⁻¹ f`` with the solver's column scaling D.  The
-   residual ``‖f‖∞`` before every step is reported: near a regular solution the number of correct
-   digits roughly doubles per step (quadratic convergence).
-2. **Agreement**: per unknown, the number of decimal digits to which the double-precision value
-   agrees with the high-precision one, ``−log10(|u_j − û_j| / w_j)`` with ``w_j = |û_j|`` for radii
-   and arclengths and ``w_j = max(1, |û_j|)`` for angles (radians).
-3. **Certificate** (square systems, ``certify=True``): the Krawczyk operator
+1. **The verdict** judges the stored values: row by row, the residual of the stored doubles
+   (evaluated at ``dps`` digits; the points are data and enter through their exact differences)
+   against the row's rounding level,
+
+   .. math:: |f_i(u)| ≤ c\,u\,T_i, \qquad
+             T_i = \sum_j |∂f_i/∂u_j|\,|u_j| + \sum_k |∂f_i/∂d_k|\,|d_k| + M_i,
+
+   ``u = 2^-53``, ``c =`` :data:`BOUND_FACTOR` ``= 4``.  Rounding each stored unknown ``u_j`` and
+   each datum ``d_k`` (the chord's Δx, Δy) to a double moves row ``i`` by at most ``u T_i`` (first
+   order; ``M_i = 1`` on chord rows, whose terms are of the chord's size), and a double-precision
+   Newton stalls where the residual is as large as the error of evaluating it in double precision,
+   of the same size: ``c = 2 × 2``.  Rows of spans whose double-precision chord is a quadrature also
+   get twice its measured truncation error.  ``backward_error`` is ``max_i |f_i| / (u T_i)`` and
+   ``worst_equation`` its row.  This does not depend on the conditioning: a 1e-12 edit of a length,
+   angle or point moves its rows by ~1e-12, thousands of times the bound, however ill-conditioned the
+   problem; a radius edit moves them by ``(Δs/ρ)·1e-12``, caught while that exceeds ``c u T_i``.
+2. **Newton in mpmath** (eq. (13)) from the stored values at ``dps`` digits (plus guard digits):
+   ``δ = −J⁻¹ f`` for a square system; for fewer equations than unknowns the minimum-norm step
+   ``δ = −D (JD)ᵀ ((JD)(JD)ᵀ)⁻¹ f`` with the solver's column scaling D.  The residual ``‖f‖∞``
+   before every step is reported (quadratic convergence).
+3. **Forward digits** (information, beside the verdict): per unknown ``−log10(|u_j − û_j| / w_j)``
+   with ``w_j = |û_j|`` for radii and arclengths and ``w_j = max(1, |û_j|)`` for angles; and
+   ``condition``, the forward error over the backward error.  ``min_digits`` makes a number of
+   digits an extra demand (none by default).
+4. **Certificate** (``certify=True``): the Krawczyk operator
 
    .. math:: K(X) = c − Y f(c) + (I − Y J(X))(X − c),
 
    with ``c = û``, ``Y ≈ J(c)^{-1}`` and ``J(X)`` the derived Jacobian evaluated in interval
-   arithmetic (mpmath's ``iv`` context) over a box ``X`` around ``c``.  If ``K(X) ⊂ int X`` then
-   ``f`` has exactly one zero in ``X`` and it lies in ``K(X)`` (Krawczyk 1969; Moore 1977).  The
-   report's ``box_radius`` is the radius of ``K(X)`` relative to ``w``; ``certified`` is True only
-   when that inclusion holds *and* the stored double-precision values are then provably within
-   ``10^-min_digits`` (relative to ``w``) of that exact zero.  Minimum-norm solutions lie on a
-   manifold of solutions, not at an isolated zero, and are never certified.
+   arithmetic over a box ``X`` around ``c``.  If ``K(X) ⊂ int X`` then ``f`` has exactly one zero
+   in ``X`` and it lies in ``K(X)`` (Krawczyk 1969; Moore 1977): ``certified``.  ``box_radius`` is
+   the radius of ``K(X)`` relative to ``w`` and ``certified_digits`` the proved distance of the
+   stored values from that zero.  A minimum-norm solution lies on a family of solutions: the
+   unknowns a column-pivoted QR of ``J D`` leaves out are fixed at ``û`` (rows ``u_j − û_j = 0``)
+   and the point of the family they select is certified (``certificate`` names them).
 
 By default (``method="banded"``) the Newton steps use a banded LU on a band ordering of the
 Jacobian and the minimum-norm step goes through the banded augmented system
@@ -63,7 +80,7 @@ from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
 
-from .errors import InputError, VerificationError
+from ..errors import InputError, VerificationError
 
 __all__ = ["VerifyReport", "verify"]
 
@@ -94,8 +111,8 @@ class VerifyReport:
     digits_per_unknown : dict
         Unknown name (``rho_0``, ``ds_2``, ``theta_5``) -> decimal digits of agreement, capped at dps.
     certified : bool
-        A Krawczyk inclusion proved a unique exact zero near the high-precision solution and the
-        stored values agree with it to at least ``min_digits`` digits.
+        A Krawczyk inclusion proved a unique exact zero near the high-precision solution (and the
+        stored values agree with it to ``min_digits`` digits, when demanded).
     box_radius : float or None
         Relative radius (in units of ``w_j``, rounded up) of the box ``K(X)`` around ``solution``
         that provably contains the exact zero; None when no inclusion was proved.
@@ -104,7 +121,9 @@ class VerifyReport:
     certified_digits : float or None
         Rigorous lower bound of the stored values' digits of agreement with the exact zero.
     verified : bool
-        ``converged``, ``digits ≥ min_digits``, and ``certified`` when a certificate was requested.
+        Every row's residual at the stored values within ``bound_factor · u · T_i`` (module
+        docstring), and ``digits ≥ min_digits`` when demanded, and ``certified`` when a certificate
+        was requested.
     message : str
         What was established, or what failed and why.
     square : bool
@@ -138,12 +157,19 @@ class VerifyReport:
     square: bool
     n_equations: int
     n_unknowns: int
-    min_digits: float
+    min_digits: Optional[float]
     quadrature_error: float = 0.0
     failures: tuple = ()
     unknowns: tuple = ()
     solution: tuple = field(default=(), repr=False)
     stage: str = "done"
+    #: max_i |f_i(u_stored)| / (u T_i): the stored values' residual in units of each row's rounding level
+    backward_error: Optional[float] = None
+    bound_factor: float = 0.0
+    worst_equation: str = ""
+    stored_residual: Optional[float] = None
+    condition: Optional[float] = None
+    certificate: str = ""
 
     def to_dict(self) -> dict:
         """Plain data (JSON-ready): floats, strings, the solution as decimal strings of ``dps`` digits."""
@@ -170,302 +196,20 @@ class VerifyReport:
             "message": self.message,
             "failures": list(self.failures),
             "stage": self.stage,
+            "backward_error": self.backward_error,
+            "bound_factor": self.bound_factor,
+            "worst_equation": self.worst_equation,
+            "stored_residual": self.stored_residual,
+            "condition": self.condition,
+            "certificate": self.certificate,
             "solution": {k: mp.nstr(v, self.dps, strip_zeros=False) for k, v in zip(self.unknowns, self.solution)},
         }
 
 
-# ---------------------------------------------------------------- interval special functions
-# (declared with their records in symspiral.special; re-exported here by name)
-from .special.log1p import iv_dlog1p_x, iv_log1p_x  # noqa: E402,F401
-from .special.logdiv import iv_dlogdiv_a, iv_dlogdiv_b, iv_logdiv  # noqa: E402,F401
-
-
-def _iv_sign(x):
-    from mpmath import iv
-
-    x = iv.mpf(x)
-    if x.a > 0:
-        return 1
-    if x.b < 0:
-        return -1
-    return iv.mpf([-1, 1])
-
-
-#: elementary sympy functions with a rigorous interval version, by the name the mpmath printer uses
-_IV_ELEMENTARY: dict[str, Callable[[], Any]] = {
-    "sin": lambda: __import__("mpmath").iv.sin,
-    "cos": lambda: __import__("mpmath").iv.cos,
-    "tan": lambda: __import__("mpmath").iv.tan,
-    "exp": lambda: __import__("mpmath").iv.exp,
-    "log": lambda: __import__("mpmath").iv.ln,
-    "sqrt": lambda: __import__("mpmath").iv.sqrt,
-    "sign": lambda: _iv_sign,
-}
-
-
-def _iv_functions() -> dict:
-    """Every function with a rigorous ``iv`` enclosure: the elementary ones and each special-function
-    record's ``iv`` form."""
-    from .special import registry
-
-    out = {name: make() for name, make in _IV_ELEMENTARY.items()}
-    out.update({r.name: r.iv for r in registry.records() if r.iv is not None})
-    return out
-
-
-def _iv_sympy() -> dict:
-    import sympy as sp  # this module imports sympy only when an expression is handled
-
-    return {sp.sin: "sin", sp.cos: "cos", sp.tan: "tan", sp.exp: "exp", sp.log: "log", sp.sign: "sign"}
-
-
-def _iv_namespace() -> dict:
-    from mpmath import iv, mp
-
-    ns = _iv_functions()
-    ns["mpf"] = lambda v: iv.mpf(mp.mpf(v)) if isinstance(v, tuple) else iv.mpf(v)
-    ns["pi"] = iv.pi
-    ns["abs"] = abs
-    return ns
-
-
-def _interval_obstacle(exprs: Sequence, extra: Sequence[str] = ()) -> str:
-    """Why the expressions cannot be enclosed in interval arithmetic here ('' when they can);
-    ``extra``: names of further functions the interval engine encloses."""
-    import sympy as sp
-
-    allowed = set(_iv_sympy()) | {sp.Abs}
-    known = set(_iv_functions())
-    bad: set = set()
-    for e in exprs:
-        if e.has(sp.Integral):
-            return ("its chord is a quadrature, and mpmath.quad's error estimate is not a rigorous bound: "
-                    + _ARB_HINT)
-        for f in e.atoms(sp.Function):
-            if f.func not in allowed and f.func.__name__ not in known and f.func.__name__ not in extra:
-                bad.add(str(f.func))
-        if e.has(sp.Derivative):
-            bad.add("Derivative")
-    if bad:
-        hint = "; " + _ARB_HINT if any(b.startswith("clothoid_") for b in bad) else ""
-        return "no rigorous interval enclosure of " + ", ".join(sorted(bad)) + hint
-    return ""
-
-
-#: what certifying a chord integral needs (:mod:`symspiral.certify_quad`)
-_ARB_HINT = ("Arb's enclosures of the chord integrals need python-flint (pip install 'symspiral[certify]') "
-             "and the 'arb' engine with method='banded'")
-
-
-def _printer(quad_name: str | None = None):
-    from sympy.printing.pycode import MpmathPrinter
-
-    class _Printer(MpmathPrinter):
-        def _print_Integral(self, e):  # mpmath.quad with its error estimate, recorded by ``quad_name``
-            if quad_name is None:
-                raise ValueError("integral in an interval expression")
-            (var, lo, hi), = e.limits
-            return "{}(lambda {}: {}, {}, {})".format(
-                quad_name, self._print(var), self._print(e.function), self._print(lo), self._print(hi)
-            )
-
-    names = {f.__name__: f.__name__ for f in _special_functions()}
-    return _Printer({"fully_qualified_modules": False, "inline": True, "allow_unknown_functions": True,
-                     "user_functions": names})
-
-
-def _special_functions() -> tuple:
-    """The sympy classes of every registered special function."""
-    from .symbolic.functions import special_functions
-
-    return special_functions()
-
-
-class _QuadTracker:
-    """``mpmath.quad`` with ``error=True``; keeps the largest error estimate since the last reset."""
-
-    def __init__(self):
-        self.error = 0.0
-
-    def __call__(self, f, lo, hi):
-        from mpmath import mp
-
-        value, err = mp.quad(f, [lo, hi], error=True)
-        self.error = max(self.error, float(err))
-        return value
-
-
-_QUAD = _QuadTracker()
-
-
-# ---------------------------------------------------------------- generated evaluators
-@dataclass(frozen=True)
-class _SpanEvaluator:
-    """``func(a, b, L, θa, θb, dx, dy) -> [r0, r1, r2, J00 … J24]`` (row-major 3 x 5) in one context."""
-
-    func: Optional[Callable]
-    obstacle: str = ""
-    quadrature: bool = False
-
-
-@functools.lru_cache(maxsize=None)
-def _span_evaluator(family: str, context: str) -> _SpanEvaluator:
-    """The span residual and Jacobian of ``family`` for ``context`` "mp" or "iv" (generated once).
-
-    "mp": the family's mpmath kernel bundle (:func:`symspiral.codegen.family_kernels`) when its chord
-    is in closed form, else the derived expressions lambdified with ``mpmath.quad`` (error estimate
-    tracked) for the chord integrals.  "iv": the same expressions over interval functions, or an
-    obstacle saying why there is no rigorous enclosure.
-    """
-    import sympy as sp
-
-    from .symbolic import derive
-
-    d = derive(family)
-    exprs = list(d.residuals) + list(d.jacobian)
-    has_integral = any(e.has(sp.Integral) for e in exprs)
-    if context == "mp":
-        if not has_integral:
-            from .codegen.kernels import family_kernels
-
-            span = family_kernels(family, "mpmath").span
-
-            def func(*args):
-                out = span(*args)
-                return list(out["residual"].ravel()) + list(out["jacobian"].ravel())
-
-            return _SpanEvaluator(func)
-        from .certify_quad import mp_span_evaluator
-
-        arb = mp_span_evaluator(family, _QUAD)  # Arb's acb.integral (python-flint), when installed
-        if arb is not None:
-            return _SpanEvaluator(arb, quadrature=True)
-        from .special import registry
-
-        mp_funcs = {r.name: r.mpmath for r in registry.records()}
-        mp_funcs["_quad"] = _QUAD
-        f = sp.lambdify(list(d.args), exprs, modules=[mp_funcs, "mpmath"], printer=_printer("_quad"),
-                        docstring_limit=0)
-        return _SpanEvaluator(f, quadrature=True)
-    obstacle = _interval_obstacle(exprs)
-    if obstacle:
-        return _SpanEvaluator(None, obstacle, has_integral)
-    f = sp.lambdify(list(d.args), exprs, modules=[_iv_namespace()], printer=_printer(), cse=True, docstring_limit=0)
-    return _SpanEvaluator(f)
-
-
-@functools.lru_cache(maxsize=256)
-def _iv_constraint(kind) -> Callable:
-    """Interval evaluator of a constraint kind: ``(*unknowns, *params) -> [value, *grad]``."""
-    import sympy as sp
-
-    grad = [sp.diff(kind.expr, v) for v in kind.unknowns]
-    obstacle = _interval_obstacle([kind.expr] + grad)
-    if obstacle:
-        raise _NoEnclosure(f"{kind.name}: {obstacle}")
-    return sp.lambdify(list(kind.unknowns + kind.params), [kind.expr] + grad, modules=[_iv_namespace()],
-                       printer=_printer(), docstring_limit=0)
-
-
-class _NoEnclosure(Exception):
-    pass
-
-
-# ---------------------------------------------------------------- the system in mpmath / intervals
-class _HighPrecisionSystem:
-    """The rows of :class:`~symspiral.core.system.System` for one spline, evaluated in "mp" or "iv".
-
-    The structure (which unknowns each span and constraint touches, the row order, the labels)
-    is taken from the double-precision ``System`` itself; the interpolation rows are divided by the
-    chord length computed in mpmath (a fixed positive factor per row, so the zeros are the same).
-    """
-
-    def __init__(self, system):
-        from mpmath import mp
-
-        self.system = system
-        self.n = system.layout.n
-        self.shape = system.shape
-        self.families = tuple(system.families)
-        self.dx = [mp.mpf(float(v)) for v in system.dp[:, 0]]
-        self.dy = [mp.mpf(float(v)) for v in system.dp[:, 1]]
-        self.inv_chord = [1 / mp.sqrt(x * x + y * y) for x, y in zip(self.dx, self.dy)]
-        self.span_cols = [tuple(int(c) for c in row) for row in system.span_cols]
-        self.rows = list(system.rows)
-        # spans whose start / end value is the reciprocal of the knot unknown (a radius-declared span
-        # next to a curvature knot), as System does: argument 1/u, Jacobian column times −(1/u)²
-        n = self.n
-        self.inv = list(zip(system.inv_a.tolist(), system.inv_b.tolist()))
-        # free points (inner knots of multi-segment spans), as System: the point's unknowns x, y move
-        # the end of span p − 1 and the start of span p; the chord's x/y rows gain ∓1/chord there
-        self.free = {}  # span -> [(x column, y column, x stored, y stored, sign)]
-        for _, pnt, g, xc, yc in system._free:
-            px, py = (float(v) for v in system.points[pnt])
-            for span, sgn in ((g - 1, 1), (g, -1)):
-                if 0 <= span < n:
-                    self.free.setdefault(span, []).append((xc, yc, px, py, sgn))
-
-    def evaluate(self, u: Sequence, context: str = "mp", jacobian: bool = True):
-        """``f`` (list, length m) and the Jacobian as ``{(row, col): value}`` in ``context``."""
-        from mpmath import iv, mp
-
-        if context == "arb":  # Arb balls (python-flint): the same derived expressions
-            from .interval import arb_span_evaluator, mpf_to_arb
-
-            conv = mpf_to_arb
-        else:
-            conv = mp.mpf if context == "mp" else iv.mpf  # exact: every datum is a double
-        f: list = [None] * self.shape[0]
-        J: dict = {}
-        for i, cols in enumerate(self.span_cols):
-            ev = _span_evaluator(self.families[i], context) if context != "arb" else \
-                _SpanEvaluator(*arb_span_evaluator(self.families[i]))
-            if ev.func is None:
-                raise _NoEnclosure(f"family {self.families[i]!r} (span {i}): {ev.obstacle}")
-            args = [u[c] for c in cols]
-            chain = [1] * 5
-            for k in (0, 1):
-                if self.inv[i][k]:
-                    args[k] = 1 / args[k]
-                    chain[k] = -args[k] ** 2
-            dx, dy = conv(self.dx[i]), conv(self.dy[i])
-            for xc, yc, px, py, sgn in self.free.get(i, ()):
-                dx = dx + sgn * (u[xc] - conv(px))
-                dy = dy + sgn * (u[yc] - conv(py))
-            vals = ev.func(*args, dx, dy)
-            scale = [conv(self.inv_chord[i])] * 2 + [1]
-            for r in range(3):
-                f[3 * i + r] = vals[r] * scale[r]
-                if jacobian:
-                    for k, c in enumerate(cols):
-                        g = vals[3 + 5 * r + k]
-                        if not (type(g) is int and g == 0):  # structural zeros of the generated code
-                            J[3 * i + r, c] = J.get((3 * i + r, c), 0) + g * chain[k] * scale[r]
-            if jacobian:  # the chord rows are (curve − chord)/|chord|: −sign/|chord| on the point's x, y
-                for xc, yc, px, py, sgn in self.free.get(i, ()):
-                    J[3 * i, xc] = J.get((3 * i, xc), 0) - sgn * scale[0]
-                    J[3 * i + 1, yc] = J.get((3 * i + 1, yc), 0) - sgn * scale[1]
-        for j, row in enumerate(self.rows):
-            r = 3 * self.n + j
-            args = [u[c] for c in row.cols] + [conv(p) for p in row.params]
-            if context == "mp":
-                out = row.kind.kernel_for("mpmath")(*args)
-                value = np.asarray(out["value"]).ravel()[0]
-                grad = list(np.asarray(out["grad"]).ravel())
-            elif context == "arb":
-                from .interval import arb_constraint
-
-                fn = arb_constraint(row.kind)
-                if fn is None:
-                    raise _NoEnclosure(f"{row.kind.name}: no rigorous ball enclosure")
-                value, *grad = fn(*args)
-            else:
-                value, *grad = _iv_constraint(row.kind)(*args)
-            f[r] = value
-            if jacobian:
-                for c, g in zip(row.cols, grad):
-                    J[r, c] = J.get((r, c), 0) + g
-        return f, J
+from .assembly import (  # noqa: E402,F401  (the evaluators, by their former names here)
+    _HighPrecisionSystem, _NoEnclosure, _QUAD, _SpanEvaluator, _interval_obstacle, _iv_constraint,
+    _iv_functions, _printer, _span_evaluator, system_of, unknown_vector, iv_dlog1p_x, iv_dlogdiv_a, iv_dlogdiv_b, iv_log1p_x, iv_logdiv,
+)
 
 
 def _dense(J: dict, shape):
@@ -489,7 +233,7 @@ def _linear_step(J: dict, f, shape, col_scale, method: str):
 
     m, N = shape
     if method == "banded":
-        from .numeric.band_mp import BandLU, min_norm_step
+        from ..numeric.band_mp import BandLU, min_norm_step
 
         if m == N:
             return BandLU(J, N).solve([-v for v in f])
@@ -519,23 +263,25 @@ def _newton_mp(hp: _HighPrecisionSystem, u0, dps: int, maxiter: int, col_scale, 
     """
     from mpmath import mp
 
-    from .numeric.newton import newton
+    from ..numeric.newton import newton
 
     m, N = hp.shape
     cache = {}
+    last: list = [None, None, None]  # the latest evaluation: the final iterate's is reused
     if first is not None:
         cache[tuple(u0)] = first
 
     def fun(x):
         key = tuple(x)
         f, J = cache.pop(key) if key in cache else hp.evaluate(list(x))
+        last[:] = [key, f, J]
         return np.array(f, dtype=object), J
 
     res = newton(fun, np.array(list(u0), dtype=object), tol=mp.mpf(10) ** (-dps), maxiter=maxiter,
                  solver=_MpStep((m, N), col_scale, method), eps=mp.eps, sqrt=mp.sqrt, lm=False, max_polish=0,
                  callback=None if callback is None else (lambda it, x, r: callback(it, r)))
     u = list(res.x)
-    f, J = hp.evaluate(u)
+    f, J = (last[1], last[2]) if last[0] == tuple(u) else hp.evaluate(u)
     message = "" if res.converged else (
         f"mpmath Newton did not reach 1e-{dps} in {maxiter} steps" if "cap" in res.message
         else f"Newton stalled at residual {mp.nstr(res.residual, 3)}: no step reduces it")
@@ -549,7 +295,7 @@ class _MpStep:
         self.shape, self.col_scale, self.method = shape, col_scale, method
 
     def step(self, J, f):
-        from .numeric.newton import SingularJacobian
+        from ..numeric.newton import SingularJacobian
 
         try:
             d = _linear_step(J, list(f), self.shape, self.col_scale, self.method)
@@ -650,40 +396,15 @@ def _krawczyk(hp: _HighPrecisionSystem, c, w, radii: Sequence[float], refine: in
     return None, reason
 
 
-#: default digits the stored values must agree to (see :func:`verify`)
-DEFAULT_MIN_DIGITS = 12.0
+#: unit roundoff of double precision, 2^-53
+UNIT_ROUNDOFF = 2.0 ** -53
+#: the verdict's factor c of the rounding-level bound ``c u T_i`` of every equation (see :func:`verify`)
+BOUND_FACTOR = 4.0
 #: highest working precision accepted (decimal digits)
 MAX_DPS = 2000
 
 # ---------------------------------------------------------------- the public function
-def _unknown_vector(spline) -> np.ndarray:
-    """u of eq. (11): the knot unknowns (radii; curvatures where the layout says so), Δs, θ."""
-    knots = getattr(spline, "knot_values", spline.rho)
-    free = list(getattr(spline, "free_points", ()))
-    xy = np.asarray(spline.points, float)[free].ravel()  # inner knots of multi-segment spans: x, y
-    return np.concatenate([np.asarray(knots, float), np.asarray(spline.ds, float),
-                           np.asarray(spline.theta, float), xy])
-
-
-def _system_of(spline):
-    """The double-precision System of ``spline``, rebuilt from its recorded constraint rows
-    (:meth:`Problem.from_spline <symspiral.core.problem.Problem.from_spline>`)."""
-
-    lay = spline.layout
-    if len(spline.families) != lay.n or len(spline.ds) != lay.n or len(spline.theta) != lay.T + 1 \
-            or len(spline.rho) != lay.K + 1 or len(spline.points) != lay.n + 1:
-        raise InputError(
-            f"the spline's arrays do not fit its multiplicities: {len(spline.points)} points, "
-            f"{len(spline.rho)} radii, {len(spline.ds)} arclengths, {len(spline.theta)} angles, "
-            f"{len(spline.families)} families for multiplicities {list(spline.multiplicity)}"
-        )
-    from .core.problem import Problem
-
-    system = Problem.from_spline(spline).system()
-    if system.n_equations > system.n_unknowns:
-        raise InputError(f"the recorded constraints give {system.n_equations} equations for "
-                         f"{system.n_unknowns} unknowns")
-    return system
+_unknown_vector, _system_of = unknown_vector, system_of  # by their former names
 
 
 def verify(
@@ -710,14 +431,14 @@ def verify(
     dps : int
         Decimal digits of the high-precision solution (≥ 20).
     certify : bool
-        Also run the Krawczyk interval test (square systems only).
+        Also run the Krawczyk interval test (a wide system: at the point of its family fixed by
+        its free directions).
     maxiter : int
         Cap on mpmath Newton steps.
     min_digits : float, optional
-        Digits of agreement with the high-precision (and, when certifying, the exact) solution that
-        the double-precision values must reach to count as verified.  Default
-        :data:`DEFAULT_MIN_DIGITS` (12): what stored doubles of a well-conditioned solve carry (16
-        digits less a margin for the conditioning), so an edit of one value by 1e-9 fails.
+        An extra demand: digits of agreement with the high-precision (and, when certifying, the
+        exact) solution that the stored values must also reach.  Default None: not demanded (the
+        verdict is the residual test; the digits depend on the problem's conditioning).
     raise_on_failure : bool
         Raise :class:`~symspiral.errors.VerificationError` (its ``.report`` attached) when the
         spline does not verify, instead of returning the report.
@@ -744,14 +465,14 @@ def verify(
     InputError
         ``dps`` below 20, or a spline whose arrays or recorded constraints do not fit together.
     """
-    from .core.system import System  # noqa: F401  (import errors surface here, not mid-run)
+    from ..core.system import System  # noqa: F401  (import errors surface here, not mid-run)
 
-    from .validate import check_spline, integer, real
+    from ..validate import check_spline, integer, real
 
     dps = integer(dps, "dps", 20, MAX_DPS)
     maxiter = integer(maxiter, "maxiter", 1, 1000)
-    min_digits = DEFAULT_MIN_DIGITS if min_digits is None else real(min_digits, "min_digits")
-    if not 0 < min_digits <= dps:
+    min_digits = None if min_digits is None else real(min_digits, "min_digits")
+    if min_digits is not None and not 0 < min_digits <= dps:
         raise InputError(f"min_digits must be in (0, dps={dps}], not {min_digits:g}")
     if not isinstance(certify, (bool, np.bool_)):
         raise InputError(f"certify must be True or False, not {certify!r}")
@@ -775,7 +496,7 @@ def verify(
             residual=clock.history[-1] if clock.history else float("nan"), converged=False, digits=None,
             digits_per_unknown={}, certified=False, box_radius=None, uniqueness_radius=None, certified_digits=None,
             verified=False, message=str(stop), failures=(str(stop),), square=clock.square,
-            n_equations=clock.shape[0], n_unknowns=clock.shape[1], min_digits=float(min_digits), stage=clock.stage)
+            n_equations=clock.shape[0], n_unknowns=clock.shape[1], min_digits=min_digits, stage=clock.stage)
         if raise_on_failure:
             raise VerificationError(str(stop), report=report) from None
         return report
@@ -817,12 +538,73 @@ class _Clock:
                            f"(after {self.steps} Newton step(s))")
 
 
+def _row_terms(hp: "_HighPrecisionSystem", J: dict, u, col_scale=None) -> list:
+    r"""``T_i`` of every equation: the magnitude its double-precision evaluation works with.
+
+    .. math:: T_i = \sum_j |∂f_i/∂u_j|\,|u_j| + \sum_k |∂f_i/∂d_k|\,|d_k| + M_i
+
+    — the change of row ``i`` when every stored unknown ``u_j`` and every datum ``d_k`` (the point
+    differences Δx, Δy of a chord row, whose double-precision rounding is relative) moves by one
+    unit of its own size, plus ``M_i = 1`` for a chord row: its terms, the rotated chord
+    ``L (A cos θ_a − B sin θ_a)`` and Δx, divided by ``|Δp|``, are of magnitude ≈ 1 whatever
+    their difference.  Tangent and constraint rows are covered by the first sum (their terms are
+    their unknowns' contributions); a constraint row also counts each unknown at no less than its
+    scale ``s_j`` (``col_scale``): a row pinning an unknown to 0 (zero curvature of a straight span)
+    is met by a Newton whose steps had that scale, so to ``u s_j``, not to ``u |u_j| = 0``.
+    """
+    from mpmath import mp
+
+    T = [mp.mpf(0)] * hp.shape[0]
+    F = [mp.mpf(0)] * hp.shape[0]
+    first = 3 * hp.n
+    for (r, c), v in J.items():
+        T[r] += abs(v * u[c])
+        if col_scale is not None and r >= first:
+            F[r] += abs(v) * mp.mpf(float(col_scale[c]))
+    for r in range(first, hp.shape[0]):
+        T[r] = max(T[r], F[r])
+    for i in range(hp.n):
+        (xa, ya), (xb, yb) = hp.points[i], hp.points[i + 1]
+        dx, dy = mp.mpf(xb) - mp.mpf(xa), mp.mpf(yb) - mp.mpf(ya)
+        c = mp.sqrt(dx * dx + dy * dy)
+        T[3 * i] += abs(dx) / c + 1
+        T[3 * i + 1] += abs(dy) / c + 1
+    return T
+
+
+def _quadrature_slack(hp: "_HighPrecisionSystem", f, fd) -> list:
+    """Per row, the truncation error of the double-precision kernels where they are quadratures:
+    ``2 |f̃_i − f_i|`` (f̃ the double-precision rows at the stored values, f the exact ones) on the
+    rows of spans whose chord is an integral (Gauss–Legendre in double precision: the solver
+    zeroes f̃, so its solution is that far from zeroing f), 0 elsewhere."""
+    out = [0.0] * len(f)
+    for i, fam in enumerate(hp.families):
+        if _span_evaluator(fam, "mp").quadrature:
+            for r in range(3 * i, 3 * i + 3):
+                out[r] = 2.0 * abs(float(f[r]) - float(fd[r]))
+    return out
+
+
+def _backward(f, T, slack=None) -> tuple[float, int]:
+    """``(max_i (|f_i| − s_i) / (u T_i), i)``: the residual of the stored values, less the slack
+    ``s_i`` of :func:`_quadrature_slack`, in units of each row's rounding level (inf for a row with
+    T_i = 0 and a non-zero residual)."""
+    worst, k = 0.0, 0
+    for i, (fi, ti) in enumerate(zip(f, T)):
+        a = max(abs(fi) - slack[i], 0) if slack is not None else abs(fi)
+        q = float(a / (UNIT_ROUNDOFF * ti)) if ti > 0 else (math.inf if a > 0 else 0.0)
+        if not q <= worst:  # nan (a non-finite residual) counts as the worst
+            worst, k = (q if q == q else math.inf), i
+    return worst, k
+
+
 def _verify(spline, dps, certify, maxiter, min_digits, raise_on_failure, method, engine, clock):
     from mpmath import iv, mp
 
     clock.enter("set-up", "building the high-precision system")
     system = _system_of(spline)
     names = system.layout.names
+    labels = system.labels()
     m, N = system.shape
     square = m == N
     ud = _unknown_vector(spline)
@@ -830,7 +612,8 @@ def _verify(spline, dps, certify, maxiter, min_digits, raise_on_failure, method,
     scale = float(np.mean(system.chord))
     col_scale = system.column_scale(scale)
 
-    base = dict(dps=dps, square=square, n_equations=m, n_unknowns=N, min_digits=float(min_digits), unknowns=tuple(names))
+    base = dict(dps=dps, square=square, n_equations=m, n_unknowns=N, min_digits=min_digits, unknowns=tuple(names),
+                bound_factor=BOUND_FACTOR)
     with mp.workdps(dps + GUARD_DIGITS):
         u0 = [mp.mpf(float(v)) for v in ud]
         _QUAD.error = 0.0
@@ -844,12 +627,18 @@ def _verify(spline, dps, certify, maxiter, min_digits, raise_on_failure, method,
         if not mismatch <= 1e-9 * (1.0 + float(np.max(np.abs(fd), initial=0.0))):
             raise InputError(f"the mpmath system disagrees with the double-precision one by {mismatch:.2e} "
                              f"at the stored solution: the derived kernels are out of step")
+        # the verdict: the stored values' residual, row by row, against the row's rounding level
+        T = _row_terms(hp, J0, u0, col_scale)
+        backward, worst_row = _backward(f0, T, _quadrature_slack(hp, f0, fd)) if m else (0.0, 0)
+        stored_res = float(_norm_inf(f0)) if m else 0.0
+        worst_eq = labels[worst_row] if m else ""
+        quad0 = _QUAD.error
         clock.square, clock.shape = square, (m, N)
         clock.enter("Newton", f"mpmath Newton at {dps} digits ({m} equations, {N} unknowns)")
         u, f, J, hist, iterations, converged, message = _newton_mp(hp, u0, dps, maxiter, col_scale, method,
                                                                    first=(f0, J0), callback=clock.step)
-        quad_err = _QUAD.error
-        quad_bad = converged and quad_err > 10.0 ** (-dps)
+        quad_err = max(_QUAD.error, quad0)
+        quad_bad = quad_err > 10.0 ** (-dps) and quad_err > UNIT_ROUNDOFF * 1e-3 * float(min(T, default=1))
         converged = converged and not quad_bad
         residual = float(hist[-1])
         history = tuple(float(h) for h in hist)
@@ -859,34 +648,56 @@ def _verify(spline, dps, certify, maxiter, min_digits, raise_on_failure, method,
         digits = min(per.values()) if converged and per else None
         if not converged:
             per = {}
+        condition = None
+        if digits is not None and backward > 0:  # forward error / backward error (information)
+            condition = float(10.0 ** (-digits) / (UNIT_ROUNDOFF * backward))
 
         certified, box_radius, uniq, cdigits = False, None, None, None
         notes: list = []  # what was established
         failures: list = []  # what failed (the CLI's error line)
+        bound_ok = backward <= BOUND_FACTOR
+        if bound_ok:
+            notes.append(f"the stored values satisfy every equation to rounding level: worst {worst_eq}, "
+                         f"residual {backward:.2g} u T (bound {BOUND_FACTOR:g} u T)")
+        else:
+            failures.append(f"the stored values do not satisfy {worst_eq}: its residual "
+                            f"{float(abs(f0[worst_row])):.2e} is {backward:.3g} times its rounding level u T = "
+                            f"{float(UNIT_ROUNDOFF * T[worst_row]):.2e} (bound {BOUND_FACTOR:g} u T)")
         if quad_bad:
-            failures.append(f"the quadrature error estimate {quad_err:.1e} exceeds 1e-{dps}: the chord integrals "
-                            f"are not resolved to the working precision")
+            failures.append(f"the quadrature error {quad_err:.1e} exceeds 1e-{dps} and the rounding level: the "
+                            f"chord integrals are not resolved to the working precision")
         elif converged:
             notes.append(f"mpmath Newton converged in {iterations} step(s) to residual {residual:.1e} at {dps} digits; "
-                         f"the double-precision values agree to {digits:.1f} digits (worst: {min(per, key=per.get)})")
+                         f"the stored values agree with that solution to {digits:.1f} digits "
+                         f"(worst: {min(per, key=per.get)}; information: the condition is about {condition or 0:.1e})")
         else:
-            failures.append(message or "mpmath Newton did not converge")
+            (failures if bound_ok else notes).append(message or "mpmath Newton did not converge")
+        cert_system, cert_kind = None, ""
         if certify:
             cert_note = ""
-            if not square:
-                cert_note = (f"not certified: {m} equations for {N} unknowns — the solutions form a "
-                             f"{N - m}-dimensional family and this is one point of it (minimum-norm step); "
-                             "an interval Newton test proves only isolated solutions")
-            elif not converged:
+            if not converged:
                 cert_note = "not certified: no high-precision solution to centre a box on"
+            elif square:
+                cert_system, cert_kind = hp, "the isolated solution"
             else:
+                pins = _free_directions(J, (m, N), col_scale)
+                if pins is None:
+                    why = ("the dense pivoted QR that picks the free directions is limited to 4,000 unknowns"
+                           if N > 4000 else f"no {N - m} unknowns fixing it were found (the Jacobian is rank-deficient)")
+                    cert_note = (f"not certified: {m} equations for {N} unknowns — the solutions form a "
+                                 f"{N - m}-dimensional family, and {why}")
+                else:
+                    cert_system = _Pinned(hp, pins, u)
+                    cert_kind = ("the point of the " + f"{N - m}-dimensional family of solutions with "
+                                 + ", ".join(names[j] for j in pins) + " fixed at the high-precision values")
+            if cert_system is not None:
                 iv_prec = mp.prec
                 old = iv.prec
                 iv.prec = iv_prec
                 clock.enter("certificate", f"certificate ({method}, {engine} intervals)")
                 try:
                     radii = [r for r in (1e-8, 10.0 ** (-(dps // 2)), 10.0 ** (-(dps - 8))) if r > 10.0 ** (-dps)]
-                    r, K = _krawczyk(hp, u, w, radii, method=method, engine=engine)
+                    r, K = _krawczyk(cert_system, u, w, radii, method=method, engine=engine)
                 except _NoEnclosure as exc:
                     r, K = None, str(exc)
                 finally:
@@ -907,29 +718,76 @@ def _verify(spline, dps, certify, maxiter, min_digits, raise_on_failure, method,
                     uniq = float(r)
                     gap = mp.make_mpf(gap._mpi_[1])
                     cdigits = float(mp.floor(-mp.log10(gap) * 100) / 100) if gap > 0 else float(dps)
-                    if cdigits >= min_digits:
+                    if min_digits is None or cdigits >= min_digits:
                         certified = True
-                        cert_note = (f"certified: a unique exact solution lies within relative {box_radius:.1e} of the "
-                                     f"{dps}-digit solution (unique within {uniq:.0e}); the stored values agree with it "
-                                     f"to at least {cdigits:.1f} digits")
+                        cert_note = (f"certified: {cert_kind} exists, unique within relative {uniq:.0e}, and lies "
+                                     f"within relative {box_radius:.1e} of the {dps}-digit solution; the stored "
+                                     f"values are within relative 1e-{cdigits:.1f} of it")
                     else:
-                        cert_note = (f"not certified: an exact solution is proved within relative {box_radius:.1e} of the "
-                                     f"{dps}-digit solution, but the stored values agree with it to only {cdigits:.1f} "
-                                     f"digits (min_digits={min_digits:g}): they are not that solution")
+                        cert_note = (f"not certified: an exact solution is proved within relative {box_radius:.1e} of "
+                                     f"the {dps}-digit solution, but the stored values agree with it to only "
+                                     f"{cdigits:.1f} digits (min_digits={min_digits:g})")
             (notes if certified else failures).append(cert_note)
-        verified = bool(converged and digits is not None and digits >= min_digits and (certified or not certify))
-        if converged and digits is not None and digits < min_digits:
+        digits_ok = min_digits is None or (digits is not None and digits >= min_digits)
+        if min_digits is not None and converged and digits is not None and digits < min_digits:
             failures.append(f"the stored values agree with the {dps}-digit solution to only "
-                         f"{digits:.1f} digits (min_digits={min_digits:g}), worst {min(per, key=per.get)}")
+                            f"{digits:.1f} digits (min_digits={min_digits:g}), worst {min(per, key=per.get)}")
+        verified = bool(bound_ok and not quad_bad and digits_ok and (certified or not certify)
+                        and (converged or min_digits is None))
         if converged and not square and not getattr(spline, "constraints", ()):
             notes.append("no constraints recorded: checked as the unconstrained system (minimum-norm Newton)")
         report = VerifyReport(
             iterations=iterations, residual_history=history, residual=residual, converged=converged,
             digits=digits, digits_per_unknown=per, certified=certified, box_radius=box_radius,
             uniqueness_radius=uniq, certified_digits=cdigits, verified=verified, message="; ".join(notes + failures),
-            failures=tuple(failures),
-            quadrature_error=quad_err, solution=tuple(u), **base,
+            failures=tuple(failures), quadrature_error=quad_err, solution=tuple(u),
+            backward_error=float(backward), worst_equation=worst_eq, stored_residual=stored_res,
+            condition=condition, certificate=cert_kind if certified else "", **base,
         )
     if raise_on_failure and not verified:
         raise VerificationError("; ".join(report.failures), report=report)
     return report
+
+
+def _free_directions(J: dict, shape, col_scale) -> Optional[list]:
+    """``N − m`` unknowns whose values fix a point of the solutions' family: the columns left out
+    by a column-pivoted QR factorization of the scaled Jacobian ``J D`` in double precision (the
+    ``m`` columns it keeps are the best-conditioned basis; None when J is rank-deficient or too
+    large for the dense factorization)."""
+    import scipy.linalg as sla
+
+    m, N = shape
+    if N > 4000:
+        return None
+    A = np.zeros((m, N))
+    for (r, c), v in J.items():
+        A[r, c] = float(v) * float(col_scale[c])
+    _, R, piv = sla.qr(A, mode="economic", pivoting=True)
+    d = np.abs(np.diag(R))
+    if m and not d[-1] > 1e-12 * d[0]:
+        return None
+    return sorted(int(j) for j in piv[m:])
+
+
+class _Pinned:
+    """A wide system made square by rows ``u_j − c_j = 0`` for the pinned unknowns ``j``."""
+
+    def __init__(self, hp, pins: Sequence[int], c):
+        self.hp, self.pins, self.c = hp, list(pins), list(c)
+        m, N = hp.shape
+        self.shape = (m + len(self.pins), N)
+
+    def evaluate(self, u, context: str = "mp", jacobian: bool = True):
+        f, J = self.hp.evaluate(u, context, jacobian)
+        m = self.hp.shape[0]
+        if context == "arb":
+            from .interval import mpf_to_arb as conv
+        else:
+            from mpmath import iv, mp
+
+            conv = mp.mpf if context == "mp" else iv.mpf
+        for k, j in enumerate(self.pins):
+            f.append(u[j] - conv(self.c[j]))
+            if jacobian:
+                J[m + k, j] = conv(1)
+        return f, J
