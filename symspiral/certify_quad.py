@@ -34,10 +34,144 @@ import functools
 import math
 from typing import Callable, Optional
 
-__all__ = ["span_evaluator", "acb_functions", "JAC_BITS", "chord_obstacle"]
+__all__ = ["span_evaluator", "acb_functions", "JAC_BITS", "chord_obstacle", "not_certifiable", "mp_quad"]
 
 #: accuracy goal (bits) of the Jacobian's integrals
 JAC_BITS = 96
+
+
+# ---------------------------------------------------------------- sympy -> Arb: the function table
+#: sympy function class name -> (Arb method, has a branch cut): the functions the printed code calls.
+#: A branch-cut function gets the integrator's ``analytic`` flag: on a ball touching its cut it
+#: returns a non-finite value, and ``acb.integral`` subdivides (or gives up) rather than integrate
+#: across the cut.
+_ELEMENTARY = {
+    "sin": ("sin", False), "cos": ("cos", False), "tan": ("tan", False), "cot": ("cot", False),
+    "sec": ("sec", False), "csc": ("csc", False), "sinh": ("sinh", False), "cosh": ("cosh", False),
+    "tanh": ("tanh", False), "coth": ("coth", False), "sech": ("sech", False), "csch": ("csch", False),
+    "exp": ("exp", False), "log": ("log", True), "atan": ("atan", True), "asin": ("asin", True),
+    "acos": ("acos", True), "atanh": ("atanh", True), "asinh": ("asinh", True), "acosh": ("acosh", True),
+    "Abs": ("real_abs", True), "sign": ("real_sgn", True),
+}
+#: where the inverse functions' (principal) branch cuts lie: on the real axis outside (−1, 1)
+#: ("real"), on the imaginary axis outside (−i, i) ("imag"), on the real axis left of 1 ("left1")
+_CUTS = {"atanh": "real", "asin": "real", "acos": "real", "atan": "imag", "asinh": "imag", "acosh": "left1"}
+
+
+def _cut_free(z, where: str) -> bool:
+    """The complex ball z keeps away from the branch cut ``where`` (:data:`_CUTS`)."""
+    if where == "imag":
+        z = z * _acb()(0, 1)  # rotates the imaginary axis onto the real one
+    re, im = z.real, z.imag
+    if not (im.contains(0)):  # off the real axis
+        return True
+    if where == "left1":
+        return bool(re > 1)
+    return bool(abs(re) < 1)
+
+
+def _acb():
+    import flint
+
+    return flint.acb
+
+
+def _method(name: str, cut: bool):
+    """``f(x, analytic)`` on complex balls: Arb's method, with the analytic check where there is a cut."""
+    A = _acb()
+    if name in ("log", "real_abs", "real_sgn"):
+        return lambda x, an=False: getattr(A(x), name)(analytic=bool(an))
+    if cut:
+        where = _CUTS[name]
+
+        def f(x, an=False):
+            x = A(x)
+            if an and not _cut_free(x, where):
+                return A("nan")
+            return getattr(x, name)()
+
+        return f
+    return lambda x, an=False: getattr(A(x), name)()
+
+
+# ---------------------------------------------------------------- three-valued logic on balls
+# A condition of a Piecewise evaluated on balls is True, False or undecided (None): a ball may hold
+# points on both sides.  Comparisons never call Python's ordering of complex balls (which raises).
+def _real_part(x):
+    """The real ball of x when x is real (an acb's imaginary part exactly 0), else None."""
+    import flint
+
+    if isinstance(x, flint.acb):
+        return x.real if x.imag.is_zero() else None
+    if isinstance(x, flint.arb):
+        return x
+    if isinstance(x, (bool, int, float)):
+        return flint.arb(x)
+    return None
+
+
+def _cmp(op: str, x, y):
+    """``x op y`` on balls: True / False where decided for every point of the balls, else None."""
+    d = _real_part(x - y)
+    if op in ("==", "!="):
+        import flint
+
+        z = flint.acb(x - y)
+        if z.is_exact() and z.is_zero():
+            same = True
+        elif not z.contains(0):
+            same = False
+        else:
+            return None
+        return same if op == "==" else not same
+    if d is None:  # an ordering of complex numbers: no decision (the formula is not analytic there)
+        return None
+    if op in ("<", "<="):
+        d, op = -d, op.replace("<", ">")
+    if op == ">":
+        return True if d > 0 else (False if d <= 0 else None)
+    return True if d >= 0 else (False if d < 0 else None)
+
+
+def _and(*xs):
+    if any(x is False for x in xs):
+        return False
+    return True if all(x is True for x in xs) else None
+
+
+def _or(*xs):
+    if any(x is True for x in xs):
+        return True
+    return False if all(x is False for x in xs) else None
+
+
+def _not(x):
+    return None if x is None else not x
+
+
+def _pw(*pairs):
+    """Piecewise on balls: the first branch certainly taken, joined with every undecided branch before it.
+
+    Each branch's formula evaluated on the whole ball encloses its values on the part where its
+    condition holds, so the union of the possible branches encloses the Piecewise; a branch that
+    cannot be bounded there makes the result non-finite.
+    """
+    out = None
+    for value, cond in pairs:
+        if cond is False:
+            continue
+        out = value if out is None else _union(out, value)
+        if cond is True:
+            return out
+    return out if out is not None else _acb()("nan")
+
+
+def _union(x, y):
+    import flint
+
+    if not (isinstance(x, flint.acb) or isinstance(y, flint.acb)):
+        return flint.arb(x).union(flint.arb(y))
+    return flint.acb(x).union(flint.acb(y))
 
 
 # ---------------------------------------------------------------- stable functions on acb balls
@@ -53,19 +187,19 @@ def acb_functions() -> dict:
             return A(flint.arb(flint.arf(((-1) ** sign * int(man), int(exp)))))
         return A(v)
 
-    def power(x, y):
+    def power(x, y, an=False):
         x = A(x)
         if isinstance(y, int):
             return x**y
-        return x.pow(A(y), analytic=True)
+        return x.pow(A(y), analytic=bool(an))
 
-    ns = {
-        "sin": lambda x: A(x).sin(), "cos": lambda x: A(x).cos(), "tan": lambda x: A(x).tan(),
-        "exp": lambda x: A(x).exp(), "log": lambda x: A(x).log(analytic=True),
-        "sqrt": lambda x: A(x).sqrt(analytic=True), "_pow": power,
-        "_abs": lambda x: A(x).real_abs(analytic=True), "_sign": lambda x: A(x).real_sgn(analytic=True),
-        "mpf": mpf, "pi": A.pi(), "_I": A(0, 1),
-    }
+    ns = {name: _method(meth, cut) for name, (meth, cut) in _ELEMENTARY.items()}
+    ns.update(_pow=power, mpf=mpf, _I=A(0, 1), _an=False, _cmp=_cmp, _and=_and, _or=_or, _not=_not, _pw=_pw,
+              _sqrt=lambda x, an=False: A(x).sqrt(analytic=bool(an)),
+              _rsqrt=lambda x, an=False: A(x).rsqrt(analytic=bool(an)),
+              # constants at the precision of the call, not of the moment the code was made
+              _pi=lambda: A.pi(), _e=lambda: A(1).exp(), _euler=lambda: A(flint.arb.const_euler()),
+              _catalan=lambda: A(flint.arb.const_catalan()), _phi=lambda: (1 + A(5).sqrt()) / 2)
     ns.update(_record_forms())
     return ns
 
@@ -77,47 +211,112 @@ def _record_forms() -> dict:
     return {r.name: r.acb for r in registry.records() if r.acb is not None}
 
 
-# ---------------------------------------------------------------- printing sympy into acb code
-_ELEMENTARY = ("sin", "cos", "tan", "exp", "log", "sqrt")
+# ---------------------------------------------------------------- printing sympy into Arb code
+_CONSTANTS = {"Pi": "_pi()", "Exp1": "_e()", "EulerGamma": "_euler()", "Catalan": "_catalan()",
+              "GoldenRatio": "_phi()"}
+_RELATIONS = {"StrictLessThan": "<", "LessThan": "<=", "StrictGreaterThan": ">", "GreaterThan": ">=",
+              "Equality": "==", "Unequality": "!="}
 
 
-def _known() -> tuple:
-    """Functions the printed code may call: the elementary ones and every record with an acb form."""
-    return _ELEMENTARY + tuple(sorted(_record_forms()))
+def not_certifiable(exprs, allowed=()) -> list:
+    """Names of the functions in ``exprs`` that have no ball version here (sorted; [] when all have).
+
+    ``allowed``: further sympy function classes handled elsewhere (the clothoid moments).  An
+    unevaluated ``Derivative`` or ``Subs`` is reported by that name.
+    """
+    import sympy as sp
+
+    known = set(_ELEMENTARY) | set(_record_forms()) | {"Piecewise"}  # Piecewise: decided on balls
+    bad = set()
+    for e in exprs:
+        e = sp.sympify(e)
+        for f in e.atoms(sp.Function):
+            name = type(f).__name__
+            if name not in known and not isinstance(f, tuple(allowed)):
+                bad.add(name)
+        for cls in (sp.Derivative, sp.Subs):
+            if e.has(cls):
+                bad.add(cls.__name__)
+    return sorted(bad)
+
+
+def obstacle_text(names) -> str:
+    """The report's words for functions without a ball version."""
+    return "not certifiable: " + ", ".join(names) + " (no interval version)"
 
 
 def _printer():
+    """A printer of sympy expressions into calls of :func:`acb_functions` (also valid on arb balls
+    through :func:`symspiral.interval.arb_namespace`): branch-cut functions take the integrator's
+    ``analytic`` flag ``_an``, constants are made at the working precision, and a Piecewise is
+    decided on balls (:func:`_pw`), never by comparing complex numbers."""
     from sympy.printing.pycode import MpmathPrinter
 
-    class _AcbPrinter(MpmathPrinter):
+    class _ArbPrinter(MpmathPrinter):
         def _print_ImaginaryUnit(self, e):
             return "_I"
 
-        def _print_Abs(self, e):
-            return f"_abs({self._print(e.args[0])})"
-
-        def _print_sign(self, e):
-            return f"_sign({self._print(e.args[0])})"
-
         def _print_Pow(self, e, rational=False):
             base, ex = e.args
+            b = self._print(base)
             if ex.is_Integer:
-                return f"({self._print(base)})**({int(ex)})"
-            if ex == 1 / 2:
-                return f"sqrt({self._print(base)})"
-            return f"_pow({self._print(base)}, {self._print(ex)})"
+                return f"({b})**({int(ex)})"
+            if ex == sp_half():
+                return f"_sqrt({b}, _an)"
+            if ex == -sp_half():
+                return f"_rsqrt({b}, _an)"
+            return f"_pow({b}, {self._print(ex)}, _an)"
+
+        def _print_Piecewise(self, e):
+            return "_pw(" + ", ".join(f"({self._print(v)}, {self._print(c)})" for v, c in e.args) + ")"
+
+        def _print_Relational(self, e):
+            op = _RELATIONS[type(e).__name__]
+            return f"_cmp({op!r}, {self._print(e.lhs)}, {self._print(e.rhs)})"
+
+        def _print_And(self, e):
+            return "_and(" + ", ".join(self._print(a) for a in e.args) + ")"
+
+        def _print_Or(self, e):
+            return "_or(" + ", ".join(self._print(a) for a in e.args) + ")"
+
+        def _print_Not(self, e):
+            return f"_not({self._print(e.args[0])})"
+
+        def _print_BooleanTrue(self, e):
+            return "True"
+
+        def _print_BooleanFalse(self, e):
+            return "False"
 
         def _print_Integral(self, e):
             raise ValueError("an integral left in an Arb expression")
 
-    return _AcbPrinter({"fully_qualified_modules": False, "inline": True, "allow_unknown_functions": True,
-                        "user_functions": {n: n for n in _known()}})
+    for name, code in _CONSTANTS.items():
+        setattr(_ArbPrinter, f"_print_{name}", lambda self, e, code=code: code)
+    for rel in _RELATIONS:
+        setattr(_ArbPrinter, f"_print_{rel}", _ArbPrinter._print_Relational)
+    for name, (_, cut) in _ELEMENTARY.items():
+        def fn(self, e, name=name, cut=cut):
+            args = ", ".join(self._print(a) for a in e.args)
+            return f"{name}({args}, _an)" if cut else f"{name}({args})"
+
+        setattr(_ArbPrinter, f"_print_{name}", fn)
+    records = {n: n for n in _record_forms()}
+    return _ArbPrinter({"fully_qualified_modules": False, "inline": True, "allow_unknown_functions": True,
+                        "user_functions": records})
 
 
-def _lambdify(args, exprs):
+def sp_half():
     import sympy as sp
 
-    return sp.lambdify(list(args), exprs, modules=[acb_functions()], printer=_printer(), cse=True,
+    return sp.Rational(1, 2)
+
+
+def _lambdify(args, exprs, namespace=None):
+    import sympy as sp
+
+    return sp.lambdify(list(args), exprs, modules=[namespace or acb_functions()], printer=_printer(), cse=True,
                        docstring_limit=0)
 
 
@@ -169,9 +368,8 @@ class _Atoms:
 
 
 def chord_obstacle(family) -> str:
-    """Why the family's chord integrals cannot be enclosed here ('' when they can)."""
-    import sympy as sp
-
+    """Why the family's span expressions cannot be enclosed here ('' when they can): python-flint
+    missing, or the functions without a ball version named ("not certifiable: gamma")."""
     try:
         import flint  # noqa: F401
     except ImportError:
@@ -179,19 +377,34 @@ def chord_obstacle(family) -> str:
     from .symbolic import derive
 
     d = derive(family)
-    exprs = list(d.residuals) + list(d.jacobian)
-    if any(e.has(sp.Derivative) for e in exprs):
-        return "an unevaluated Derivative in the derived expressions"
+    bad = not_certifiable(list(d.residuals) + list(d.jacobian), _moment_classes())
+    return obstacle_text(bad) if bad else ""
+
+
+def _integrals_ok(exprs, t) -> str:
+    """'' when every Integral in ``exprs`` is over t ∈ [0, 1] with no integral inside, else why not."""
+    import sympy as sp
+
+    for e in exprs:
+        for node in e.atoms(sp.Integral):
+            (var, lo, hi), *more = node.limits
+            if more or (lo, hi) != (0, 1):
+                return f"not certifiable: an integral over {node.limits} in the derived expressions"
+            if node.function.has(sp.Integral):
+                return "not certifiable: an integral inside the chord's integrand (a heading without closed form)"
     return ""
 
 
 @functools.lru_cache(maxsize=None)
-def span_evaluator(family) -> Optional[tuple]:
+def span_evaluator(family, closed: bool = False) -> Optional[tuple]:
     """``(func, obstacle)`` over Arb balls for a family whose chord is an integral, else None.
 
     ``func(a, b, L, θa, θb, dx, dy)`` (arb balls) returns the 3 residuals and the 3 × 5 Jacobian
     (row-major) as arb balls, or the int 0 for structural zeros: the layout of
-    :func:`symspiral.interval.arb_span_evaluator`.
+    :func:`symspiral.interval.arb_span_evaluator`.  ``closed=True``: also for a closed-form
+    chord (its expressions evaluated on complex balls, the real parts returned), for expressions
+    the real-ball engine cannot hold (the imaginary unit of a complex-logarithm branch).
+    ``func`` is None when there is no enclosure, and ``obstacle`` says why.
     """
     import sympy as sp
 
@@ -205,9 +418,9 @@ def span_evaluator(family) -> Optional[tuple]:
     calls = set()
     for e in exprs:
         calls |= {f for f in e.atoms(sp.Function) if isinstance(f, moments)}
-    if not has_int and not calls:
+    if not has_int and not calls and not closed:
         return None
-    why = chord_obstacle(family)
+    why = chord_obstacle(family) or _integrals_ok(exprs, d.symbols["t"])
     if why:
         return None, why
     t = d.symbols["t"]
@@ -224,14 +437,12 @@ def span_evaluator(family) -> Optional[tuple]:
                 if node in A.atoms:
                     continue
                 (var, lo, hi), = node.limits
-                if (lo, hi) != (0, 1):
-                    return None, f"an integral over ({lo}, {hi}) in the derived expressions"
                 A.atoms[node] = (A.integrand(node.function.subs(var, t)), "re")
     for f in calls:
         try:
             G, part = _moment_integrand(f, t)
         except ValueError as exc:
-            return None, str(exc)
+            return None, f"not certifiable: {exc}"
         A.atoms[f] = (A.integrand(G), part)
     used = [node for node in A.atoms if any(e.has(node) for e in exprs)]
     syms = sp.symbols(f"_q0:{len(used)}", real=True)
@@ -240,8 +451,9 @@ def span_evaluator(family) -> Optional[tuple]:
     jac_s = [e.xreplace(sub) for e in jac]
     in_res = {A.atoms[node][0] for node in used if any(e.has(node) for e in res)}
     args = tuple(d.args)
+    an = sp.Symbol("_an")
     outer = _lambdify(args + syms, res_s + jac_s)
-    integrands = [_lambdify((t,) + args, G) for G in A.G]
+    integrands = [_lambdify((t, an) + args, G) for G in A.G]  # f(t, analytic, *args)
     parts = [A.atoms[node] for node in used]
     return _SpanFunc(outer, integrands, parts, in_res), ""
 
@@ -271,7 +483,8 @@ class _SpanFunc:
         for k, g in enumerate(self.integrands):
             goal = prec if k in self.in_res else min(prec, JAC_BITS)
             tol = max(2.0 ** -goal, width * 2.0 ** -10)
-            values.append(A.integral(lambda x, _an, g=g: g(x, *z), 0, 1, rel_tol=tol, abs_tol=tol))
+            # the integrand gets the integrator's analytic flag: branch-cut functions check it
+            values.append(A.integral(lambda x, an, g=g: g(x, an, *z), 0, 1, rel_tol=tol, abs_tol=tol))
         q = [values[k].real if part == "re" else values[k].imag for k, part in self.parts]
         out = self.outer(*z, *q)
         return [o if (type(o) is int and o == 0) else A(o).real for o in out]
@@ -317,3 +530,36 @@ def mp_span_evaluator(family, tracker) -> Optional[Callable]:
             flint.ctx.prec = old
 
     return evaluate
+
+
+# ---------------------------------------------------------------- without python-flint
+def mp_quad(f: Callable, lo, hi) -> tuple:
+    """``(value, error estimate)`` of ``∫_lo^hi f`` in mpmath, aiming at the working precision.
+
+    Tanh–sinh at mpmath's default degree for ``mp.prec``; while its error estimate (the change
+    between the last two levels: an estimate, not a bound) is above ``2^(20 − prec)·max(1, |value|)``,
+    two more levels, then Gauss–Legendre, then the interval split in 4 and 16.  The best estimate
+    is returned when none reaches the goal; :func:`symspiral.verify` then reports the chord
+    integrals as unresolved instead of a stalled Newton iteration.
+    """
+    from mpmath import mp
+
+    goal = mp.ldexp(1, 20 - mp.prec)
+    best = None
+    for pieces in (1, 4, 16):
+        pts = mp.linspace(lo, hi, pieces + 1)
+        for kw in ({}, {"maxdegree": _default_degree() + 2}, {"method": "gauss-legendre"}):
+            value, err = mp.quad(f, pts, error=True, **kw)
+            if best is None or err < best[1]:
+                best = (value, err)
+            if err <= goal * max(1, abs(value)):
+                return value, err
+    return best
+
+
+def _default_degree() -> int:
+    """mpmath's tanh–sinh degree for the working precision (its ``guess_degree``)."""
+    from mpmath import mp
+    from mpmath.calculus.quadrature import TanhSinh
+
+    return int(TanhSinh(mp).guess_degree(mp.prec))

@@ -256,7 +256,12 @@ from .special.fresnel import FUSED_NAMES as ARB_CLOTHOID_MOMENTS  # noqa: E402  
 
 
 def _arb_namespace() -> dict:
+    """Name -> function on real Arb balls for the code of :func:`symspiral.certify_quad._printer`
+    (branch-cut functions take an ``analytic`` flag, unused on the real line: outside its real
+    domain an Arb function returns a non-finite ball)."""
     import flint
+
+    from .certify_quad import _ELEMENTARY, _and, _cmp, _not, _or, _pw
 
     A = flint.arb
 
@@ -266,10 +271,16 @@ def _arb_namespace() -> dict:
             return A(flint.arf(((-1) ** sign * int(man), int(exp))))
         return A(v) if isinstance(v, (int, str)) else mpf_to_arb(v)
 
-    ns = {name: (lambda meth: (lambda x: getattr(A(x), meth)()))(meth)
-          for name, meth in [("sin", "sin"), ("cos", "cos"), ("tan", "tan"), ("exp", "exp"), ("log", "log"),
-                             ("sqrt", "sqrt")]}
-    ns.update(sign=_arb_sign, mpf=mpf, pi=A.pi(), abs=abs)
+    def power(x, y, an=False):
+        return A(x) ** (y if isinstance(y, int) else A(y))
+
+    ns = {name: (lambda meth: (lambda x, an=False: getattr(A(x), meth)()))(meth)
+          for name, (meth, _) in _ELEMENTARY.items() if name not in ("Abs", "sign")}
+    ns.update(Abs=lambda x, an=False: abs(A(x)), sign=lambda x, an=False: _arb_sign(x), mpf=mpf, _an=False,
+              _pow=power, _sqrt=lambda x, an=False: A(x).sqrt(), _rsqrt=lambda x, an=False: A(x).rsqrt(),
+              _cmp=_cmp, _and=_and, _or=_or, _not=_not, _pw=_pw,
+              _pi=lambda: A.pi(), _e=lambda: A(1).exp(), _euler=lambda: A.const_euler(),
+              _catalan=lambda: A.const_catalan(), _phi=lambda: (1 + A(5).sqrt()) / 2)
     ns.update(_arb_functions())
     return ns
 
@@ -283,25 +294,33 @@ def _arb_functions() -> dict:
 
 @functools.lru_cache(maxsize=None)
 def arb_span_evaluator(family: str):
-    """``(func, obstacle)``: the family's residuals and Jacobian over Arb balls (None and why not)."""
+    """``(func, obstacle)``: the family's residuals and Jacobian over Arb balls (None and why not).
+
+    Chords that are integrals (and clothoid moments) are enclosed by :mod:`symspiral.certify_quad`
+    (``acb.integral``); a closed-form chord in real balls when every function in it has a real-ball
+    form and no imaginary unit appears, else on complex balls (:mod:`symspiral.certify_quad`, its
+    real parts).  A function with no ball version at all is named in ``obstacle``
+    ("not certifiable: gamma (no interval version)").
+    """
     import sympy as sp
 
-    from .symbolic import derive
-    from .verify import _interval_obstacle, _printer
-
+    from .certify_quad import _ELEMENTARY, _lambdify, not_certifiable, obstacle_text
     from .certify_quad import span_evaluator as chord_integral_evaluator
+    from .symbolic import derive
 
     quad = chord_integral_evaluator(family)  # chords that are integrals: acb.integral enclosures
     if quad is not None:
         return quad
     d = derive(family)
     exprs = list(d.residuals) + list(d.jacobian)
-    obstacle = _interval_obstacle(exprs, ARB_CLOTHOID_MOMENTS)
-    if obstacle:
-        return None, obstacle
-    f = sp.lambdify(list(d.args), exprs, modules=[_arb_namespace()], printer=_printer(), cse=True,
-                    docstring_limit=0)
-    return f, ""
+    bad = not_certifiable(exprs)
+    if bad:
+        return None, obstacle_text(bad)
+    real_ok = set(_ELEMENTARY) | set(_arb_functions()) | {"Piecewise"}
+    if any(e.has(sp.I) for e in exprs) or any(type(f).__name__ not in real_ok
+                                              for e in exprs for f in e.atoms(sp.Function)):
+        return chord_integral_evaluator(family, closed=True)
+    return _lambdify(d.args, exprs, _arb_namespace()), ""
 
 
 @functools.lru_cache(maxsize=256)
@@ -309,13 +328,15 @@ def arb_constraint(kind) -> Optional[Callable]:
     """Ball evaluator ``(*unknowns, *params) -> [value, *grad]`` of a constraint kind (None: no enclosure)."""
     import sympy as sp
 
-    from .verify import _interval_obstacle, _printer
+    from .certify_quad import _ELEMENTARY, _lambdify, not_certifiable
 
     grad = [sp.diff(kind.expr, v) for v in kind.unknowns]
-    if _interval_obstacle([kind.expr] + grad):
+    exprs = [kind.expr] + grad
+    real_ok = set(_ELEMENTARY) | set(_arb_functions()) | {"Piecewise"}
+    if not_certifiable(exprs) or any(e.has(sp.I) or e.has(sp.Integral) for e in exprs) \
+            or any(type(f).__name__ not in real_ok for e in exprs for f in e.atoms(sp.Function)):
         return None
-    return sp.lambdify(list(kind.unknowns + kind.params), [kind.expr] + grad, modules=[_arb_namespace()],
-                       printer=_printer(), docstring_limit=0)
+    return _lambdify(list(kind.unknowns + kind.params), exprs, _arb_namespace())
 
 
 # ---------------------------------------------------------------- the banded certificate

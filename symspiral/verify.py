@@ -246,9 +246,11 @@ def _interval_obstacle(exprs: Sequence, extra: Sequence[str] = ()) -> str:
                 bad.add(str(f.func))
         if e.has(sp.Derivative):
             bad.add("Derivative")
+        if e.has(sp.Piecewise):  # an undecided condition on intervals would pick a branch silently
+            return "not certifiable in mpmath intervals: a Piecewise; " + _ARB_HINT
     if bad:
         hint = "; " + _ARB_HINT if any(b.startswith("clothoid_") for b in bad) else ""
-        return "no rigorous interval enclosure of " + ", ".join(sorted(bad)) + hint
+        return "not certifiable: " + ", ".join(sorted(bad)) + " (no rigorous interval enclosure)" + hint
     return ""
 
 
@@ -282,15 +284,16 @@ def _special_functions() -> tuple:
 
 
 class _QuadTracker:
-    """``mpmath.quad`` with ``error=True``; keeps the largest error estimate since the last reset."""
+    """``mpmath.quad`` to the working precision where its error estimate allows
+    (:func:`symspiral.certify_quad.mp_quad`); keeps the largest error estimate since the last reset."""
 
     def __init__(self):
         self.error = 0.0
 
     def __call__(self, f, lo, hi):
-        from mpmath import mp
+        from .certify_quad import mp_quad
 
-        value, err = mp.quad(f, [lo, hi], error=True)
+        value, err = mp_quad(f, lo, hi)
         self.error = max(self.error, float(err))
         return value
 
@@ -889,6 +892,8 @@ def _verify(spline, dps, certify, maxiter, min_digits, raise_on_failure, method,
                     r, K = _krawczyk(hp, u, w, radii, method=method, engine=engine)
                 except _NoEnclosure as exc:
                     r, K = None, str(exc)
+                except (TypeError, ValueError, ArithmeticError) as exc:  # an evaluation the engine cannot do
+                    r, K = None, f"the interval evaluation failed ({type(exc).__name__}: {exc})"
                 finally:
                     iv.prec = old
                 if r is None:
