@@ -537,14 +537,15 @@ def mp_quad(f: Callable, lo, hi) -> tuple:
     """``(value, error estimate)`` of ``∫_lo^hi f`` in mpmath, aiming at the working precision.
 
     Tanh–sinh at mpmath's default degree for ``mp.prec``; while its error estimate (the change
-    between the last two levels: an estimate, not a bound) is above ``2^(20 − prec)·max(1, |value|)``,
+    between the last two levels: an estimate, not a bound) is above ``2^(24 − prec)·max(1, |value|)`` (7 digits inside mpmath's
+    guard digits),
     two more levels, then Gauss–Legendre, then the interval split in 4 and 16.  The best estimate
     is returned when none reaches the goal; :func:`symspiral.verify` then reports the chord
     integrals as unresolved instead of a stalled Newton iteration.
     """
     from mpmath import mp
 
-    goal = mp.ldexp(1, 20 - mp.prec)
+    goal = mp.ldexp(1, 24 - mp.prec)
     best = None
     for pieces in (1, 4, 16):
         pts = mp.linspace(lo, hi, pieces + 1)

@@ -131,11 +131,30 @@ def test_declared_family_verifies_and_certifies(name, splines):
     assert rep.box_radius < 1e-45 and rep.certified_digits >= 12
 
 
-@pytest.mark.parametrize("name", ["decl-sine", "decl-rational", "decl-radius-quadratic"])
-def test_certified_box_contains_an_independent_solution(name, splines, monkeypatch):
-    """The Arb-certified box around the 50-digit solution holds the solution Newton finds in mpmath
-    at 60 digits with mpmath's own quadrature (python-flint hidden): two quadratures, one zero."""
+def _gap(rep, ref):
+    """Largest relative distance (in the verifier's units w) between two high-precision solutions."""
+    scale = float(np.mean(np.hypot(*np.diff(POINTS, axis=0).T)))
+    with mp.workdps(90):
+        w = V._weights(rep.unknowns, rep.solution, scale)
+        return max(abs(a - b) / wj for a, b, wj in zip(ref.solution, rep.solution, w))
+
+
+@pytest.mark.parametrize("name", ["decl-sine", "decl-radius-quadratic", "decl-sqrt"])
+def test_certified_box_contains_the_80_digit_solution(name, splines):
+    """The box certified around the 50-digit solution holds the solution found at 80 digits."""
     spl = _spline(splines, name)
+    rep = ss.verify(spl, dps=50, certify=True)
+    assert rep.certified, rep.message
+    ref = ss.verify(spl, dps=80)
+    assert ref.verified and ref.residual < 1e-80, ref.message
+    gap = _gap(rep, ref)
+    assert 0 < gap <= rep.box_radius + 1e-78, (float(gap), rep.box_radius)
+
+
+def test_certified_box_contains_a_solution_found_without_arb(splines, monkeypatch):
+    """The Arb-certified box holds the solution Newton finds at 60 digits with mpmath's own
+    quadrature (python-flint hidden): two quadratures, one zero."""
+    spl = _spline(splines, "decl-rational")
     rep = ss.verify(spl, dps=50, certify=True)
     assert rep.certified, rep.message
     V._span_evaluator.cache_clear()
@@ -146,13 +165,8 @@ def test_certified_box_contains_an_independent_solution(name, splines, monkeypat
         monkeypatch.undo()
         V._span_evaluator.cache_clear()  # the evaluators built without Arb are not kept
     assert ref.verified and ref.quadrature_error < 1e-60, ref.message
-    scale = float(np.mean(np.hypot(*np.diff(POINTS, axis=0).T)))
-    with mp.workdps(70):
-        w = V._weights(rep.unknowns, rep.solution, scale)
-        gap = max(abs(a - b) / wj for a, b, wj in zip(ref.solution, rep.solution, w))
     # the box's relative radius, plus the 60-digit reference's own error (residual ~1e-60)
-    assert gap <= rep.box_radius + 1e-59, (float(gap), rep.box_radius)
-    assert gap > 0  # two computations, not one number read twice
+    assert 0 < _gap(rep, ref) <= rep.box_radius + 1e-59, (float(_gap(rep, ref)), rep.box_radius)
 
 
 def test_without_python_flint_the_sine_transition_verifies_but_is_not_certified(splines, monkeypatch):

@@ -171,3 +171,60 @@ def test_without_python_flint_the_report_says_what_is_missing(monkeypatch):
 def test_the_mpmath_engine_says_it_needs_arb():
     rep = ss.verify(ss.interpolate(PTS, kind="lac:0.5"), dps=30, certify=True, engine="mpmath")
     assert rep.converged and not rep.certified and "python-flint" in rep.message
+
+
+# ---------------------------------------------------------------- the sympy -> Arb translation
+def test_piecewise_on_balls_never_compares_complex_numbers():
+    """A condition is decided on balls (three-valued): a ball across it joins both branches, a
+    complex ball gives no decision, and nothing raises (python-flint's ``acb < acb`` does)."""
+    import sympy as sp
+
+    x = sp.Symbol("x", real=True)
+    f = CQ._lambdify([x], sp.Piecewise((x, x > 0), (-2 * x, sp.Ne(x, 0)), (7, True)))
+    with pytest.raises(TypeError):  # what the generated code must never do
+        _ = flint.acb(1) > 0
+    assert _contains(f(flint.acb(0.5)), 0.5) and float(f(flint.acb(0.5)).rad()) == 0
+    assert _contains(f(flint.acb(-0.5)), 1.0)
+    assert _contains(f(flint.acb(0)), 7)
+    across = f(flint.acb(flint.arb(0, 0.1)))  # both sides of 0: every branch that may be taken
+    for v in (0.1, 0.2, 7):
+        assert _contains(across, v)
+    z = f(flint.acb(1, 1))  # a complex argument: no ordering, the union of the possible branches
+    assert _contains(z, mp.mpc(1, 1)) and _contains(z, mp.mpc(-2, -2))
+
+
+def test_constants_are_made_at_the_working_precision():
+    """π, e in the printed code are balls of the current precision, not of the moment of printing
+    (a 53-bit π capped the sine transition's chord at 1e-17)."""
+    import sympy as sp
+
+    x = sp.Symbol("x", real=True)
+    f = CQ._lambdify([x], sp.sin(2 * sp.pi * x) / (2 * sp.pi) + sp.E)
+    flint.ctx.prec = 400
+    got = f(flint.acb(flint.arb(1) / 3))
+    with mp.workprec(450):
+        ref = mp.sin(2 * mp.pi / 3) / (2 * mp.pi) + mp.e
+        assert _contains(got, ref) and float(abs(got).rad()) < 2.0 ** -390
+
+
+def test_branch_cut_functions_take_the_analytic_flag():
+    """∫_0^1 √t dt = 2/3 and ∫_0^1 log(t + 1/100) dt: the branch point at the end of the path (or
+    near it) is handled by subdivision, not integrated across."""
+    import sympy as sp
+
+    t, an = sp.Symbol("t", positive=True), sp.Symbol("_an")
+    for expr, exact in [(sp.sqrt(t), mp.mpf(2) / 3),
+                        (sp.log(t + sp.Rational(1, 100)),
+                         mp.mpf(101) / 100 * mp.log(mp.mpf(101) / 100) - mp.mpf(1) / 100 * mp.log(mp.mpf(1) / 100) - 1)]:
+        g = CQ._lambdify([t, an], expr)
+        got = flint.acb.integral(lambda x, a: g(x, a), 0, 1)
+        assert got.is_finite() and _contains(got, exact), (expr, got)
+        assert float(abs(got).rad()) < 1e-40
+
+
+def test_functions_without_a_ball_version_are_named():
+    import sympy as sp
+
+    t, a = sp.symbols("t a", real=True)
+    assert CQ.not_certifiable([sp.gamma(t) + sp.sin(t), sp.besselj(0, t) * a]) == ["besselj", "gamma"]
+    assert CQ.not_certifiable([sp.Piecewise((sp.atan(t), t > 0), (sp.atanh(t), True)), sp.sqrt(t) ** a]) == []
