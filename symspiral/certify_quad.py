@@ -34,7 +34,7 @@ import functools
 import math
 from typing import Callable, Optional
 
-__all__ = ["span_evaluator", "acb_functions", "JAC_BITS", "chord_obstacle", "not_certifiable", "mp_quad"]
+__all__ = ["span_evaluator", "acb_functions", "JAC_BITS", "chord_obstacle", "not_certifiable", "mp_quad", "with_fallback"]
 
 #: accuracy goal (bits) of the Jacobian's integrals
 JAC_BITS = 96
@@ -518,16 +518,32 @@ def mp_span_evaluator(family, tracker) -> Optional[Callable]:
                 if type(o) is int:
                     vals.append(mp.mpf(o))
                     continue
-                if not o.is_finite():
-                    vals.append(mp.nan)
-                    tracker.error = math.inf if i < 3 else tracker.error
-                    continue
+                if not o.is_finite():  # no bound here (a branch cut reached): the caller's fallback
+                    raise ArithmeticError(f"no finite Arb enclosure of span output {i}")
                 vals.append(_arf_to_mpf(o.mid(), math.nan))
                 if i < 3:
                     tracker.error = max(tracker.error, float(o.rad()))
             return vals
         finally:
             flint.ctx.prec = old
+
+    return evaluate
+
+
+def with_fallback(primary: Callable, make_fallback: Callable[[], Callable]) -> Callable:
+    """``primary(*args)``, or where it raises an arithmetic, type or value error (an enclosure
+    that is not finite, an expression the ball code cannot evaluate), the function
+    ``make_fallback()`` returns (made once, when first needed): the high-precision Newton
+    iteration goes on in mpmath instead of stopping with a traceback."""
+    made: list = []
+
+    def evaluate(*args):
+        try:
+            return primary(*args)
+        except (ArithmeticError, TypeError, ValueError):
+            if not made:
+                made.append(make_fallback())
+            return made[0](*args)
 
     return evaluate
 

@@ -338,18 +338,19 @@ def _span_evaluator(family: str, context: str) -> _SpanEvaluator:
                 return list(out["residual"].ravel()) + list(out["jacobian"].ravel())
 
             return _SpanEvaluator(func)
-        from .certify_quad import mp_span_evaluator
-
-        arb = mp_span_evaluator(family, _QUAD)  # Arb's acb.integral (python-flint), when installed
-        if arb is not None:
-            return _SpanEvaluator(arb, quadrature=True)
+        from .certify_quad import mp_span_evaluator, with_fallback
         from .special import registry
 
-        mp_funcs = {r.name: r.mpmath for r in registry.records()}
-        mp_funcs["_quad"] = _QUAD
-        f = sp.lambdify(list(d.args), exprs, modules=[mp_funcs, "mpmath"], printer=_printer("_quad"),
-                        docstring_limit=0)
-        return _SpanEvaluator(f, quadrature=True)
+        def quad_func():  # the derived expressions with mpmath.quad (error estimate tracked)
+            mp_funcs = {r.name: r.mpmath for r in registry.records()}
+            mp_funcs["_quad"] = _QUAD
+            return sp.lambdify(list(d.args), exprs, modules=[mp_funcs, "mpmath"], printer=_printer("_quad"),
+                               docstring_limit=0)
+
+        arb = mp_span_evaluator(family, _QUAD)  # Arb's acb.integral (python-flint), when installed
+        if arb is not None:  # where Arb gives no finite enclosure, mpmath.quad
+            return _SpanEvaluator(with_fallback(arb, quad_func), quadrature=True)
+        return _SpanEvaluator(quad_func(), quadrature=True)
     obstacle = _interval_obstacle(exprs)
     if obstacle:
         return _SpanEvaluator(None, obstacle, has_integral)
