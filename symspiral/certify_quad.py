@@ -381,18 +381,80 @@ def chord_obstacle(family) -> str:
     return obstacle_text(bad) if bad else ""
 
 
+def _top_integrals(e) -> list:
+    """The Integral nodes of e that are not inside another Integral."""
+    import sympy as sp
+
+    out: list = []
+
+    def walk(x):
+        if isinstance(x, sp.Integral):
+            if x not in out:
+                out.append(x)
+            return
+        for a in x.args:
+            walk(a)
+
+    walk(e)
+    return out
+
+
 def _integrals_ok(exprs, t) -> str:
-    """'' when every Integral in ``exprs`` is over t ∈ [0, 1] with no integral inside, else why not."""
+    """'' when the integrals in ``exprs`` can be enclosed here, else why not: every outer one over
+    [0, 1], and inside a chord's integrand only integrals of the heading kind (one variable, limits
+    free of it, no integral further inside)."""
     import sympy as sp
 
     for e in exprs:
-        for node in e.atoms(sp.Integral):
+        for node in _top_integrals(e):
             (var, lo, hi), *more = node.limits
             if more or (lo, hi) != (0, 1):
                 return f"not certifiable: an integral over {node.limits} in the derived expressions"
-            if node.function.has(sp.Integral):
-                return "not certifiable: an integral inside the chord's integrand (a heading without closed form)"
+            for inner in _top_integrals(node.function):
+                (v, lo, hi), *more = inner.limits
+                if more or lo.has(v) or hi.has(v) or inner.function.has(sp.Integral):
+                    return "not certifiable: integrals nested more than two deep in the chord's integrand"
     return ""
+
+
+def _integrand(t, an, args, G) -> Callable:
+    """``f(t, analytic, *args)`` on complex balls for the integrand G, whose own integrals (a heading
+    without closed form, ``∫_lo^hi κ dτ``) are enclosed by ``acb.integral`` on each call, over
+    u ∈ [0, 1] with τ = lo + (hi − lo) u: fixed endpoints, the ball argument inside the integrand
+    (so the value encloses the integral for every t in the ball, and is analytic in t where the
+    integrand is)."""
+    import sympy as sp
+
+    inner = _top_integrals(G)
+    if not inner:
+        return _lambdify((t, an) + args, G)
+    u = sp.Dummy("u")
+    syms = sp.symbols(f"_h0:{len(inner)}")
+    bodies = []
+    for node in inner:
+        (v, lo, hi), = node.limits
+        bodies.append(_lambdify((u, an, t) + args, (hi - lo) * node.function.subs(v, lo + (hi - lo) * u)))
+    outer = _lambdify((t, an) + args + syms, G.xreplace(dict(zip(inner, syms))))
+
+    def f(x, analytic, *z):
+        import flint
+
+        # no finer than the widths the arguments already have (the outer integrator's bound on a
+        # wide ball, the certificate's box): past that, subdividing cannot narrow the result
+        xw = float(flint.acb(x).rad())
+        width = max([xw] + [float(flint.acb(v).rad()) for v in z])
+        if xw > 2.0 ** -20:  # a bound on a wide ball (the integrator's error estimate): the mean
+            # value ∫_0^1 g du lies in the convex hull of g's range, so g over the ball u ∈ [0, 1]
+            # encloses it (one evaluation, analytic-checked when the outer integrator asks)
+            unit = flint.acb(flint.arb(0.5, 0.5))
+            h = [g(unit, analytic, x, *z) for g in bodies]
+        else:
+            tol = max(2.0 ** -flint.ctx.prec, width * 2.0 ** -8)
+            h = [flint.acb.integral(lambda y, a, g=g: g(y, a, x, *z), 0, 1, rel_tol=tol, abs_tol=tol)
+                 for g in bodies]
+        return outer(x, analytic, *z, *h)
+
+    return f
 
 
 @functools.lru_cache(maxsize=None)
@@ -433,7 +495,7 @@ def span_evaluator(family, closed: bool = False) -> Optional[tuple]:
             A.atoms[sp.Integral(gx, (t, 0, 1))] = (k, "re")
             A.atoms[sp.Integral(gy, (t, 0, 1))] = (k, "im")
         for e in exprs:
-            for node in e.atoms(sp.Integral):
+            for node in _top_integrals(e):
                 if node in A.atoms:
                     continue
                 (var, lo, hi), = node.limits
@@ -453,7 +515,7 @@ def span_evaluator(family, closed: bool = False) -> Optional[tuple]:
     args = tuple(d.args)
     an = sp.Symbol("_an")
     outer = _lambdify(args + syms, res_s + jac_s)
-    integrands = [_lambdify((t, an) + args, G) for G in A.G]  # f(t, analytic, *args)
+    integrands = [_integrand(t, an, args, G) for G in A.G]  # f(t, analytic, *args)
     parts = [A.atoms[node] for node in used]
     return _SpanFunc(outer, integrands, parts, in_res), ""
 

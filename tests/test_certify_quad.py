@@ -228,3 +228,35 @@ def test_functions_without_a_ball_version_are_named():
     t, a = sp.symbols("t a", real=True)
     assert CQ.not_certifiable([sp.gamma(t) + sp.sin(t), sp.besselj(0, t) * a]) == ["besselj", "gamma"]
     assert CQ.not_certifiable([sp.Piecewise((sp.atan(t), t > 0), (sp.atanh(t), True)), sp.sqrt(t) ** a]) == []
+
+
+def test_a_heading_without_closed_form_is_enclosed_by_nested_integration():
+    """A heading left as ``L ∫_0^t κ dτ`` (no closed form) inside the chord's integrand: the inner
+    integral is enclosed on every call, and the span's balls hold the 50-digit values of the same
+    profile with its closed-form heading (mpmath quadrature), at a point and over a box."""
+    import sympy as sp
+
+    from symspiral.families import Family
+
+    tau = sp.Dummy("tau")
+
+    def prof(t, a, b):
+        return a + (b - a) * (t - sp.sin(2 * sp.pi * t) / (2 * sp.pi))
+
+    ss.register_family(Family(name="cq-nested-sine", curvature=prof, chord_method="quadrature",
+                              heading=lambda t, a, b, L: L * sp.Integral(prof(tau, a, b), (tau, 0, t))))
+    ss.register_family(Family(name="cq-closed-sine", curvature=prof))
+    func, why = CQ.span_evaluator("cq-nested-sine")
+    assert func is not None, why
+    c = (0.4, 1.3, 1.7, 0.3, 0.1, 1.2, 0.4)
+    ref = _mp_span("cq-closed-sine", c)
+    out = func(*(flint.arb(v) for v in c))
+    for k, (o, r) in enumerate(zip(out, ref)):
+        if type(o) is not int:
+            assert _contains(o, r), (k, o, r)
+            assert float(o.rad()) < 2.0 ** -(185 if k < 3 else CQ.JAC_BITS - 10) * max(1.0, abs(float(r)))
+    box = [flint.arb(v, 1e-6 * abs(v)) if k < 5 else flint.arb(v) for k, v in enumerate(c)]
+    wide = func(*box)
+    for o, r in zip(wide, ref):
+        if type(o) is not int:
+            assert _contains(o, r) and float(o.rad()) < 1e-3
