@@ -1,4 +1,4 @@
-r"""Rigorous Arb enclosures of chord integrals, for certifying clothoid and quadrature families.
+r"""Rigorous Arb enclosures of span expressions and chord integrals: clothoid, quadrature and declared families.
 
 A span whose chord is an integral — an unevaluated ``Integral`` of the derived integrand
 ``L (cos θ(t), sin θ(t))`` (log-aesthetic and user-declared quadrature families) or a clothoid
@@ -17,11 +17,22 @@ precision ball arithmetic*, ICMS 2018) through python-flint (``pip install 'syms
 * the span's unknowns enter as balls, so the result encloses the integral for *every* value in
   the ball: on the Krawczyk box this is the interval Jacobian ``J(X)``, not its value at the
   centre;
-* functions with a branch cut (``log``, ``sqrt``, non-integer powers, ``|x|``, ``sign``) use
-  Arb's analytic-checked versions, and the stable special functions their records' ``acb`` forms
-  (:mod:`symspiral.special`: a Taylor series with a rigorous tail bound on balls near the
-  removable singularity), so a ball touching a singularity or a cut gives a non-finite value and
-  the integrator subdivides.
+* functions with a branch cut (``log``, ``sqrt``, non-integer powers, ``|x|``, ``sign``, the
+  inverse trigonometric and hyperbolic functions) get the integrator's ``analytic`` flag and
+  return a non-finite ball on a ball touching their cut, and the stable special functions use
+  their records' ``acb`` forms (:mod:`symspiral.special`: a Taylor series with a rigorous tail
+  bound on balls near the removable singularity), so the integrator subdivides there;
+* constants (π, e) are made at the precision of each call; a ``Piecewise`` (the arctan / artanh
+  branches of a rational profile's heading, sympy's case splits) is decided on balls in
+  three-valued logic (:func:`_pw`): an undecided condition joins the branches, and no complex
+  numbers are ever compared;
+* a heading left as an unevaluated integral (no closed form) is enclosed inside the integrand by
+  a nested ``acb.integral`` on each call;
+* a function with no ball version here (Γ, Bessel functions, ...) is named, never evaluated:
+  ``chord_obstacle`` returns "not certifiable: gamma (no interval version)".
+
+Without python-flint, :func:`mp_quad` takes mpmath's quadrature to the working precision where its
+error estimate allows (an estimate: such splines verify but are not certified).
 
 Residual integrals are computed to the working precision; Jacobian integrals to ``2^-JAC_BITS``
 (a Jacobian enclosure needs only to be narrow enough for the contraction test), and no integral
@@ -34,7 +45,8 @@ import functools
 import math
 from typing import Callable, Optional
 
-__all__ = ["span_evaluator", "acb_functions", "JAC_BITS", "chord_obstacle", "not_certifiable", "mp_quad", "with_fallback"]
+__all__ = ["span_evaluator", "acb_functions", "JAC_BITS", "chord_obstacle", "not_certifiable", "obstacle_text",
+           "mp_quad", "with_fallback"]
 
 #: accuracy goal (bits) of the Jacobian's integrals
 JAC_BITS = 96
@@ -261,9 +273,9 @@ def _printer():
             b = self._print(base)
             if ex.is_Integer:
                 return f"({b})**({int(ex)})"
-            if ex == sp_half():
+            if ex == _half():
                 return f"_sqrt({b}, _an)"
-            if ex == -sp_half():
+            if ex == -_half():
                 return f"_rsqrt({b}, _an)"
             return f"_pow({b}, {self._print(ex)}, _an)"
 
@@ -307,7 +319,7 @@ def _printer():
                         "user_functions": records})
 
 
-def sp_half():
+def _half():
     import sympy as sp
 
     return sp.Rational(1, 2)
@@ -399,7 +411,7 @@ def _top_integrals(e) -> list:
     return out
 
 
-def _integrals_ok(exprs, t) -> str:
+def _integrals_ok(exprs) -> str:
     """'' when the integrals in ``exprs`` can be enclosed here, else why not: every outer one over
     [0, 1], and inside a chord's integrand only integrals of the heading kind (one variable, limits
     free of it, no integral further inside)."""
@@ -482,7 +494,7 @@ def span_evaluator(family, closed: bool = False) -> Optional[tuple]:
         calls |= {f for f in e.atoms(sp.Function) if isinstance(f, moments)}
     if not has_int and not calls and not closed:
         return None
-    why = chord_obstacle(family) or _integrals_ok(exprs, d.symbols["t"])
+    why = chord_obstacle(family) or _integrals_ok(exprs)
     if why:
         return None, why
     t = d.symbols["t"]
@@ -615,11 +627,11 @@ def mp_quad(f: Callable, lo, hi) -> tuple:
     """``(value, error estimate)`` of ``∫_lo^hi f`` in mpmath, aiming at the working precision.
 
     Tanh–sinh at mpmath's default degree for ``mp.prec``; while its error estimate (the change
-    between the last two levels: an estimate, not a bound) is above ``2^(24 − prec)·max(1, |value|)`` (7 digits inside mpmath's
-    guard digits),
-    two more levels, then Gauss–Legendre, then the interval split in 4 and 16.  The best estimate
-    is returned when none reaches the goal; :func:`symspiral.verify` then reports the chord
-    integrals as unresolved instead of a stalled Newton iteration.
+    between the last two levels: an estimate, not a bound) is above ``2^(24 − prec)·max(1, |value|)``
+    (7 digits inside mpmath's guard digits), two more levels, then Gauss–Legendre, then the
+    interval split in 4 and 16.  The best estimate is returned when none reaches the goal;
+    :func:`symspiral.verify` then reports the chord integrals as unresolved instead of a stalled
+    Newton iteration.
     """
     from mpmath import mp
 

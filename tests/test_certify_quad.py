@@ -213,9 +213,9 @@ def test_branch_cut_functions_take_the_analytic_flag():
     import sympy as sp
 
     t, an = sp.Symbol("t", positive=True), sp.Symbol("_an")
+    c, d = mp.mpf(1) / 100, mp.mpf(101) / 100
     for expr, exact in [(sp.sqrt(t), mp.mpf(2) / 3),
-                        (sp.log(t + sp.Rational(1, 100)),
-                         mp.mpf(101) / 100 * mp.log(mp.mpf(101) / 100) - mp.mpf(1) / 100 * mp.log(mp.mpf(1) / 100) - 1)]:
+                        (sp.log(t + sp.Rational(1, 100)), d * mp.log(d) - c * mp.log(c) - 1)]:
         g = CQ._lambdify([t, an], expr)
         got = flint.acb.integral(lambda x, a: g(x, a), 0, 1)
         assert got.is_finite() and _contains(got, exact), (expr, got)
