@@ -8,7 +8,8 @@ module gives it the number contexts: the span residual and Jacobian of each fami
 of each constraint kind, generated from the same sympy derivation (:func:`symspiral.symbolic.derive`)
 — the family's mpmath kernel bundle, the expressions over interval functions, or over Arb balls
 (chord integrals through :mod:`symspiral.verify.certify_quad`).  Imports run one way:
-interval ← certify_quad ← assembly ← verdict, polish.
+interval ← certify_quad ← assembly ← verdict, polish (interval's ball namespace takes
+certify_quad's printer helpers at call time).
 """
 
 from __future__ import annotations
@@ -94,9 +95,11 @@ def _interval_obstacle(exprs: Sequence, extra: Sequence[str] = ()) -> str:
                 bad.add(str(f.func))
         if e.has(sp.Derivative):
             bad.add("Derivative")
+        if e.has(sp.Piecewise):  # an undecided condition on intervals would pick a branch silently
+            return "not certifiable in mpmath intervals: a Piecewise; " + _ARB_HINT
     if bad:
         hint = "; " + _ARB_HINT if any(b.startswith("clothoid_") for b in bad) else ""
-        return "no rigorous interval enclosure of " + ", ".join(sorted(bad)) + hint
+        return "not certifiable: " + ", ".join(sorted(bad)) + " (no rigorous interval enclosure)" + hint
     return ""
 
 
@@ -130,15 +133,16 @@ def _special_functions() -> tuple:
 
 
 class _QuadTracker:
-    """``mpmath.quad`` with ``error=True``; keeps the largest error estimate since the last reset."""
+    """``mpmath.quad`` to the working precision where its error estimate allows
+    (:func:`symspiral.verify.certify_quad.mp_quad`); keeps the largest error estimate since the last reset."""
 
     def __init__(self):
         self.error = 0.0
 
     def __call__(self, f, lo, hi):
-        from mpmath import mp
+        from .certify_quad import mp_quad
 
-        value, err = mp.quad(f, [lo, hi], error=True)
+        value, err = mp_quad(f, lo, hi)
         self.error = max(self.error, float(err))
         return value
 
@@ -183,18 +187,19 @@ def _span_evaluator(family: str, context: str) -> _SpanEvaluator:
                 return list(out["residual"].ravel()) + list(out["jacobian"].ravel())
 
             return _SpanEvaluator(func)
-        from .certify_quad import mp_span_evaluator
+        from ..special import registry
+        from .certify_quad import mp_span_evaluator, with_fallback
+
+        def quad_func():  # the derived expressions with mpmath.quad (error estimate tracked)
+            mp_funcs = {r.name: r.mpmath for r in registry.records()}
+            mp_funcs["_quad"] = _QUAD
+            return sp.lambdify(list(d.args), exprs, modules=[mp_funcs, "mpmath"], printer=_printer("_quad"),
+                               docstring_limit=0)
 
         arb = mp_span_evaluator(family, _QUAD)  # Arb's acb.integral (python-flint), when installed
-        if arb is not None:
-            return _SpanEvaluator(arb, quadrature=True)
-        from ..special import registry
-
-        mp_funcs = {r.name: r.mpmath for r in registry.records()}
-        mp_funcs["_quad"] = _QUAD
-        f = sp.lambdify(list(d.args), exprs, modules=[mp_funcs, "mpmath"], printer=_printer("_quad"),
-                        docstring_limit=0)
-        return _SpanEvaluator(f, quadrature=True)
+        if arb is not None:  # where Arb gives no finite enclosure, mpmath.quad
+            return _SpanEvaluator(with_fallback(arb, quad_func), quadrature=True)
+        return _SpanEvaluator(quad_func(), quadrature=True)
     obstacle = _interval_obstacle(exprs)
     if obstacle:
         return _SpanEvaluator(None, obstacle, has_integral)
@@ -345,24 +350,43 @@ def _context(name: str):
 # ---------------------------------------------------------------- Arb balls
 @functools.lru_cache(maxsize=None)
 def arb_span_evaluator(family: str):
-    """``(func, obstacle)``: the family's residuals and Jacobian over Arb balls (None and why not)."""
+    """``(func, obstacle)``: the family's residuals and Jacobian over Arb balls (None and why not).
+
+    Chords that are integrals (and clothoid moments) are enclosed by :mod:`symspiral.verify.certify_quad`
+    (``acb.integral``); a closed-form chord in real balls when every function in it has a real-ball
+    form and no imaginary unit appears, else on complex balls (:mod:`symspiral.verify.certify_quad`,
+    its real parts).  A function with no ball version at all is named in ``obstacle``
+    ("not certifiable: gamma (no interval version)").
+    """
     import sympy as sp
 
     from ..symbolic import derive
+    from .certify_quad import _lambdify, not_certifiable, obstacle_text
     from .certify_quad import span_evaluator as chord_integral_evaluator
-    from .interval import ARB_CLOTHOID_MOMENTS, arb_namespace
+    from .interval import arb_namespace
 
     quad = chord_integral_evaluator(family)  # chords that are integrals: acb.integral enclosures
     if quad is not None:
         return quad
     d = derive(family)
     exprs = list(d.residuals) + list(d.jacobian)
-    obstacle = _interval_obstacle(exprs, ARB_CLOTHOID_MOMENTS)
-    if obstacle:
-        return None, obstacle
-    f = sp.lambdify(list(d.args), exprs, modules=[arb_namespace()], printer=_printer(), cse=True,
-                    docstring_limit=0)
-    return f, ""
+    bad = not_certifiable(exprs)
+    if bad:
+        return None, obstacle_text(bad)
+    if any(e.has(sp.I) for e in exprs) or not _real_ball_functions(exprs):
+        return chord_integral_evaluator(family, closed=True)
+    return _lambdify(d.args, exprs, arb_namespace()), ""
+
+
+def _real_ball_functions(exprs) -> bool:
+    """Every function called in ``exprs`` has a real-ball form (:func:`symspiral.verify.interval.arb_namespace`)."""
+    import sympy as sp
+
+    from .certify_quad import _ELEMENTARY
+    from .interval import _arb_functions
+
+    real_ok = set(_ELEMENTARY) | set(_arb_functions()) | {"Piecewise"}
+    return all(type(f).__name__ in real_ok for e in exprs for f in e.atoms(sp.Function))
 
 
 @functools.lru_cache(maxsize=256)
@@ -370,15 +394,15 @@ def arb_constraint(kind) -> Optional[Callable]:
     """Ball evaluator ``(*unknowns, *params) -> [value, *grad]`` of a constraint kind (None: no enclosure)."""
     import sympy as sp
 
+    from .certify_quad import _lambdify, not_certifiable
     from .interval import arb_namespace
 
     grad = [sp.diff(kind.expr, v) for v in kind.unknowns]
-    if _interval_obstacle([kind.expr] + grad):
+    exprs = [kind.expr] + grad
+    if not_certifiable(exprs) or any(e.has(sp.I) or e.has(sp.Integral) for e in exprs) \
+            or not _real_ball_functions(exprs):
         return None
-    return sp.lambdify(list(kind.unknowns + kind.params), [kind.expr] + grad, modules=[arb_namespace()],
-                       printer=_printer(), docstring_limit=0)
-
-
+    return _lambdify(list(kind.unknowns + kind.params), exprs, arb_namespace())
 
 
 # ---------------------------------------------------------------- the spline's system

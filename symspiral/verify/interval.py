@@ -256,7 +256,13 @@ from ..special.fresnel import FUSED_NAMES as ARB_CLOTHOID_MOMENTS  # noqa: E402 
 
 
 def arb_namespace() -> dict:
+    """Name -> function on real Arb balls for the code of :func:`symspiral.verify.certify_quad._printer`
+    (branch-cut functions take an ``analytic`` flag, unused on the real line: outside its real
+    domain an Arb function returns a non-finite ball)."""
     import flint
+
+    # the printer's function table and ball logic, at call time (certify_quad imports this module)
+    from .certify_quad import _ELEMENTARY, _and, _cmp, _not, _or, _pw
 
     A = flint.arb
 
@@ -266,10 +272,16 @@ def arb_namespace() -> dict:
             return A(flint.arf(((-1) ** sign * int(man), int(exp))))
         return A(v) if isinstance(v, (int, str)) else mpf_to_arb(v)
 
-    ns = {name: (lambda meth: (lambda x: getattr(A(x), meth)()))(meth)
-          for name, meth in [("sin", "sin"), ("cos", "cos"), ("tan", "tan"), ("exp", "exp"), ("log", "log"),
-                             ("sqrt", "sqrt")]}
-    ns.update(sign=_arb_sign, mpf=mpf, pi=A.pi(), abs=abs)
+    def power(x, y, an=False):
+        return A(x) ** (y if isinstance(y, int) else A(y))
+
+    ns = {name: (lambda meth: (lambda x, an=False: getattr(A(x), meth)()))(meth)
+          for name, (meth, _) in _ELEMENTARY.items() if name not in ("Abs", "sign")}
+    ns.update(Abs=lambda x, an=False: abs(A(x)), sign=lambda x, an=False: _arb_sign(x), mpf=mpf, _an=False,
+              _pow=power, _sqrt=lambda x, an=False: A(x).sqrt(), _rsqrt=lambda x, an=False: A(x).rsqrt(),
+              _cmp=_cmp, _and=_and, _or=_or, _not=_not, _pw=_pw,
+              _pi=lambda: A.pi(), _e=lambda: A(1).exp(), _euler=lambda: A.const_euler(),
+              _catalan=lambda: A.const_catalan(), _phi=lambda: (1 + A(5).sqrt()) / 2)
     ns.update(_arb_functions())
     return ns
 

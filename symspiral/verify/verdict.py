@@ -700,6 +700,8 @@ def _verify(spline, dps, certify, maxiter, min_digits, raise_on_failure, method,
                     r, K = _krawczyk(cert_system, u, w, radii, method=method, engine=engine)
                 except _NoEnclosure as exc:
                     r, K = None, str(exc)
+                except (TypeError, ValueError, ArithmeticError) as exc:  # an evaluation the engine cannot do
+                    r, K = None, f"the interval evaluation failed ({type(exc).__name__}: {exc})"
                 finally:
                     iv.prec = old
                 if r is None:
