@@ -482,7 +482,9 @@ def test_declared_family_compiled_equals_the_general_path(name, ends):
     np.testing.assert_allclose(fast.theta, g.theta, rtol=0, atol=1e-12)
     assert abs(fast.iterations - g.iterations) <= 1
     assert fast.constraints == g.constraints
-    s = symspiral.interpolate(p, **kw)  # and interpolate takes that route
+    # and interpolate takes that route (polish=False: by default a quadrature family's solve is
+    # finished by double-precision Newton steps to its rows' rounding level, which moves the last bits)
+    s = symspiral.interpolate(p, polish=False, **kw)
     assert np.array_equal(s.ds, fast.ds)
 
 
