@@ -172,7 +172,9 @@ def test_minimum_norm_step():
 def test_with_length():
     sp = ss.interpolate(fig3_points())
     out = sp.with_length(2, sp.ds[2] * 0.9)
-    assert out.ds[2] == sp.ds[2] * 0.9
+    # held to rounding, not to the bit: the result is finished by double-precision Newton steps on its own
+    # equations (the pin is one of them) so that every row is at its rounding level (the verdict)
+    assert out.ds[2] == pytest.approx(sp.ds[2] * 0.9, rel=4e-16, abs=0)
     assert np.array_equal(out.points[[0, -1]], sp.points[[0, -1]])
     assert ss.verify(out).verified
     fwd = sp.with_length(2, sp.ds[2] * 0.9, hold="start")
@@ -197,7 +199,8 @@ def test_merge_kept():
 def test_large_edit_by_continuation():
     sp = ss.interpolate(fig3_points())
     out = sp.with_radius(3, sp.rho[3] * 1.6)
-    assert out.rho[3] == sp.rho[3] * 1.6
+    # held to its row's rounding level (see test_with_length); the large edit takes a few more ulps
+    assert out.rho[3] == pytest.approx(sp.rho[3] * 1.6, rel=2e-15, abs=0)
     assert ss.verify(out).verified
 
 

@@ -585,8 +585,13 @@ def _solve_ends(spline: Spline, g: RadiusGraph, edit, tol: float, maxiter: int, 
     g2 = replace(g, values=vals.copy(), ds=x[K1:K1 + n].copy())
     _check_graph(g2)
     theta = x[K1 + n:K1 + n + lay.T + 1].copy()
-    return _spline(g2, pts, theta, rows=spline.constraints or None, iterations=int(res.iterations),
-                   residual=float(res.residual), converged=True, residual_history=tuple(res.history))
+    out = _spline(g2, pts, theta, rows=spline.constraints or None, iterations=int(res.iterations),
+                  residual=float(res.residual), converged=True, residual_history=tuple(res.history))
+    # the moved points are data now: double-precision Newton steps on the spline's own equations bring
+    # every row to its rounding level, the verdict of symspiral.verify (the edit's rows released the points)
+    from symspiral.verify.polish import finish
+
+    return finish(out)
 
 
 # ---------------------------------------------------------------------------------- the evolute
