@@ -20,7 +20,7 @@ __all__ = ["BUILTIN", "register", "register_fused", "unregister", "registered", 
            "fused_groups", "version", "c_order"]
 
 #: modules holding the built-in records, registered first and in this order (the C prelude's order)
-BUILTIN = ("log1p", "expm1", "logdiv", "fresnel", "powm1")
+BUILTIN = ("log1p", "expm1", "logdiv", "fresnel", "powm1", "atan_sqrt")
 
 _RECORDS: dict = {}
 _FUSED: dict = {}

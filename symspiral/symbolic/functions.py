@@ -15,6 +15,7 @@ import sympy as sp
 from ..special import registry
 
 __all__ = ["log1p_x", "dlog1p_x", "powm1_x", "dpowm1_x", "expm1_x", "dexpm1_x", "logdiv", "dlogdiv_a", "dlogdiv_b",
+           "atan_sqrt_x", "datan_sqrt_x",
            "clothoid_moment", "CLOTHOID_MOMENTS", "SPECIAL_FUNCTIONS", "function_of", "function_named",
            "special_functions", "plain"]
 
@@ -176,10 +177,12 @@ dexpm1_x = function_named("dexpm1_x")
 logdiv = function_named("logdiv")
 dlogdiv_a = function_named("dlogdiv_a")
 dlogdiv_b = function_named("dlogdiv_b")
+atan_sqrt_x = function_named("atan_sqrt_x")
+datan_sqrt_x = function_named("datan_sqrt_x")
 
 #: the built-in stable special functions (code generation reads the registry, which may hold more)
 SPECIAL_FUNCTIONS = (log1p_x, dlog1p_x, powm1_x, dpowm1_x, expm1_x, dexpm1_x, logdiv, dlogdiv_a, dlogdiv_b,
-                     *CLOTHOID_MOMENTS)
+                     atan_sqrt_x, datan_sqrt_x, *CLOTHOID_MOMENTS)
 
 
 def plain(expr):
