@@ -327,6 +327,10 @@ def _family_kernels(family, backend: str) -> FamilyKernels:
     from .bundle import make_bundle
 
     d = derive(fam)
+    if d.method == "quadrature-heading":  # the heading is an integral too: nested quadrature
+        from .nested import nested_kernels
+
+        return nested_kernels(fam, d, backend)
     S = d.symbols
     cargs = (S["t"], S["a"], S["b"], S["L"])
     sargs, souts = span_outputs(d)

@@ -1,0 +1,187 @@
+"""Kernels of a family whose heading is a quadrature (``derive(f).method == "quadrature-heading"``).
+
+The heading θ(t) = L ∫_0^t κ dτ has no checked closed form, so it is integrated too: at every
+node t_q of the chord's composite Gauss–Legendre rule (P panels of 16 nodes on [0, u]) the heading
+is L t_q Σ_j w_j κ(t_q s_j), the same P-panel rule on [0, t_q], and its (a, b)-derivatives are the
+same sums of ∂κ/∂a, ∂κ/∂b (∂θ/∂L = θ/L).  The generated bundle evaluates only κ and its two
+derivatives; the rest is numpy.  Panels are chosen per span as for a quadrature chord (one per
+radian of heading variation, doubled until the chord changes by less than about 1e-15 relative), so
+refining the chord refines the heading with it; the heading at t = 1 and at curve points is
+refined the same way, on its own.  Evaluations grow as (16 P)² per span and are summed in chunks of
+at most ``NODE_BUDGET``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .kernels import MAX_PANELS, NODE_BUDGET, FamilyKernels, _RTOL, gauss_nodes
+
+__all__ = ["NestedKernels", "nested_kernels"]
+
+
+class NestedKernels(FamilyKernels):
+    """:class:`~symspiral.codegen.kernels.FamilyKernels` with the heading integrated numerically."""
+
+    # ------------------------------------------------------------------ the heading
+    def _kappa(self, t, a, b):
+        out = self._span(t, a, b)
+        return out["k"], out["dk"]
+
+    def _heading_rule(self, u, a, b, L, p):
+        """θ(u), ∂θ/∂(a, b, L) (3, m) with the p-panel rule on [0, u] (u, a, b, L of shape (m,))."""
+        s, w = gauss_nodes(int(p))
+        k, dk = self._kappa(s[:, None] * u[None], a[None], b[None])
+        I = np.einsum("q,qm->m", w, np.broadcast_to(k, (len(s),) + u.shape)) * u
+        dI = np.einsum("q,jqm->jm", w, np.broadcast_to(dk, (2, len(s)) + u.shape)) * u
+        return L * I, np.stack([L * dI[0], L * dI[1], I])
+
+    def heading(self, u, a, b, L):
+        """θ(u) − θ_a and its (a, b, L)-derivatives, refined per span until it changes by less than
+        about 1e-15 relative (flat arrays of equal length)."""
+        u, a, b, L = (np.ascontiguousarray(np.ravel(v), dtype=float) for v in np.broadcast_arrays(u, a, b, L))
+        P = self.panels_per_span(a, b, L)
+        over = self._check_cap(P, a, b, L, "its heading varies by more than {} radians".format(MAX_PANELS))
+        P[over] = 1
+        th = np.empty(len(a))
+        dth = np.empty((3, len(a)))
+        for p in np.unique(P):
+            idx = np.flatnonzero(P == p)
+            th[idx], dth[:, idx] = self._heading_rule(u[idx], a[idx], b[idx], L[idx], p)
+        todo = np.flatnonzero(~over)
+        while todo.size:
+            P2 = 2 * P[todo]
+            t2, d2 = np.empty(todo.size), np.empty((3, todo.size))
+            for p in np.unique(P2):
+                j = np.flatnonzero(P2 == p)
+                k = todo[j]
+                t2[j], d2[:, j] = self._heading_rule(u[k], a[k], b[k], L[k], p)
+            change = np.abs(t2 - th[todo])
+            th[todo], dth[:, todo] = t2, d2
+            P[todo] = P2
+            ok = ~(change > 8 * _RTOL * np.maximum(np.abs(t2), 1.0)) | (P2 >= MAX_PANELS)  # radians
+            todo = todo[~ok]
+        th[over] = np.nan
+        dth[:, over] = np.nan
+        return th, dth
+
+    def _probe_heading(self, t, a, b, L):
+        """Heading at fractions ``t`` (probe grid, shape (k, 1)) for panel estimates: a fixed 4-panel rule."""
+        t = np.asarray(t, float)
+        a, b, L = (np.ravel(v) for v in (a, b, L))
+        out = np.empty((t.shape[0], a.size))
+        for i, tt in enumerate(t[:, 0]):
+            out[i] = self._heading_rule(np.full(a.size, tt), a, b, L, 4)[0]
+        return out
+
+    # ------------------------------------------------------------------ the chord
+    def _integrate(self, u, a, b, L, P, with_jacobian):
+        m = a.shape[0]
+        z = np.empty((2, m))
+        dz = np.empty((2, 3, m)) if with_jacobian else None
+        for p in np.unique(P):
+            idx = np.flatnonzero(P == p)
+            s, w = gauss_nodes(int(p))
+            n = len(s)
+            step = max(1, NODE_BUDGET // (n * n))
+            for lo in range(0, len(idx), step):
+                j = idx[lo : lo + step]
+                uu, aa, bb, LL = u[j], a[j], b[j], L[j]
+                tq = s[:, None] * uu[None]  # chord nodes (n, mj)
+                ti = tq[:, None, :] * s[None, :, None]  # heading nodes on [0, t_q] (n, n, mj)
+                k, dk = self._kappa(ti, aa[None, None], bb[None, None])
+                k = np.broadcast_to(k, ti.shape)
+                I = np.einsum("j,qjm->qm", w, k) * tq
+                th = LL * I
+                c, sn = np.cos(th), np.sin(th)
+                z[0, j] = np.einsum("q,qm->m", w, LL * c) * uu
+                z[1, j] = np.einsum("q,qm->m", w, LL * sn) * uu
+                if with_jacobian:
+                    dk = np.broadcast_to(dk, (2,) + ti.shape)
+                    dth = [LL * np.einsum("j,qjm->qm", w, dk[0]) * tq, LL * np.einsum("j,qjm->qm", w, dk[1]) * tq, I]
+                    for r in range(3):
+                        gx = -LL * sn * dth[r] + (c if r == 2 else 0.0)
+                        gy = LL * c * dth[r] + (sn if r == 2 else 0.0)
+                        dz[0, r, j] = np.einsum("q,qm->m", w, gx) * uu
+                        dz[1, r, j] = np.einsum("q,qm->m", w, gy) * uu
+        return z, dz
+
+    # ------------------------------------------------------------------ spans and curves
+    def span(self, a, b, L, theta_a, theta_b, dx, dy):
+        if self.backend == "mpmath":
+            raise NotImplementedError(f"family {self.family.key!r}: its heading is a quadrature; the mpmath "
+                                      "kernels do not integrate it (use the numpy or C kernels)")
+        a, b, L, theta_a, theta_b, dx, dy = np.broadcast_arrays(
+            *(np.asarray(v, float) for v in (a, b, L, theta_a, theta_b, dx, dy)))
+        shape = a.shape
+        z, dz = self._chord_quadrature(a, b, L)
+        phi1, dphi1 = self.heading(np.ones(shape), a, b, L)
+        phi1, dphi1 = phi1.reshape(shape), dphi1.reshape((3,) + shape)
+        c, s = np.cos(theta_a), np.sin(theta_a)
+        res = np.empty((3,) + shape)
+        jac = np.zeros((3, 5) + shape)
+        res[0] = c * z[0] - s * z[1] - dx
+        res[1] = s * z[0] + c * z[1] - dy
+        res[2] = theta_a + phi1 - theta_b
+        jac[0, :3] = c * dz[0] - s * dz[1]
+        jac[1, :3] = s * dz[0] + c * dz[1]
+        jac[0, 3] = -s * z[0] - c * z[1]
+        jac[1, 3] = c * z[0] - s * z[1]
+        jac[2, :3] = dphi1
+        jac[2, 3] = 1.0
+        jac[2, 4] = -1.0
+        return {"residual": res, "jacobian": jac}
+
+    def span_stacked(self, X):
+        return self.span(*X)
+
+    def _curve_raw(self, t, a, b, L):
+        t, a, b, L = np.broadcast_arrays(*(np.asarray(v, float) for v in (t, a, b, L)))
+        with np.errstate(divide="ignore"):
+            out = dict(self._curve(t, a, b, L))
+        out["heading"] = self.heading(t, a, b, L)[0].reshape(t.shape)
+        return out
+
+    def panels_per_span(self, a, b, L) -> np.ndarray:
+        probe = np.linspace(0.0, 1.0, 9)[:, None]
+        phi = self._probe_heading(probe, a, b, L)
+        var = np.abs(np.diff(phi, axis=0)).sum(axis=0)
+        var = np.where(np.isfinite(var), var, 0.0)
+        need = np.maximum(1.0, np.ceil(var / 1.0))
+        out = np.ones(np.shape(a), dtype=np.int64)
+        big = need > 1
+        out[big] = 2 ** np.ceil(np.log2(np.minimum(need[big], 2.0 * MAX_PANELS))).astype(np.int64)
+        return out
+
+    def curve(self, t, a, b, L):
+        t, a, b, L = np.broadcast_arrays(*(np.asarray(v, float) for v in (t, a, b, L)))
+        shape = t.shape
+        out = self._curve_raw(t, a, b, L)
+        spans, inv = np.unique(np.stack([a.ravel(), b.ravel(), L.ravel()]), axis=1, return_inverse=True)
+        _, _, P = self._adaptive(spans[0], spans[1], spans[2], np.ones(spans.shape[1]), with_jacobian=False)
+        z, _ = self._integrate(np.ascontiguousarray(t.ravel()), np.ascontiguousarray(a.ravel()),
+                               np.ascontiguousarray(b.ravel()), np.ascontiguousarray(L.ravel()),
+                               P[np.ravel(inv)], with_jacobian=False)
+        out["x"] = z[0].reshape(shape)
+        out["y"] = z[1].reshape(shape)
+        return out
+
+
+def nested_kernels(fam, d, backend: str) -> NestedKernels:
+    """The kernels of ``fam`` (derivation ``d``, a quadrature heading) for ``backend``."""
+    import sympy as sp
+
+    from .bundle import make_bundle
+    from .kernels import _c_name
+
+    S = d.symbols
+    kappa = d.curvature
+    ab = sp.Matrix([S["a"], S["b"]])
+    # sign(a) of a mirror image is locally constant on valid spans: its DiracDelta dropped
+    dk = sp.Matrix([kappa]).jacobian(ab).T.replace(sp.DiracDelta, lambda *args: sp.Integer(0))
+    kb = make_bundle((S["t"], S["a"], S["b"]), {"k": kappa, "dk": dk},
+                     "numpy" if backend == "mpmath" else backend, name=_c_name(fam.key, "kappa"))
+    cb = make_bundle((S["t"], S["a"], S["b"], S["L"]), {"radius": d.radius, "curvature": d.curvature},
+                     "numpy" if backend == "mpmath" else backend, name=_c_name(fam.key, "curve"))
+    return NestedKernels(family=fam, method=d.method, backend=backend if backend == "mpmath" else kb.backend,
+                         _span=kb, _curve=cb)
