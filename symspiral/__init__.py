@@ -34,6 +34,7 @@ _EXPORTS = {
     "Family": "symspiral.families",
     "get_family": "symspiral.families",
     "register_family": "symspiral.families",
+    "declare_family": "symspiral.families",
     "Tangent": "symspiral.core.constraints",
     "Radius": "symspiral.core.constraints",
     "Curvature": "symspiral.core.constraints",

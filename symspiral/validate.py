@@ -432,7 +432,7 @@ def spline_fields(d: Any) -> dict:
         if "span" in seg and integer(seg["span"], f"spline JSON: segment {i} \"span\"") != i:
             raise InputError(f"spline JSON: segment {i} says it is span {seg['span']}")
         for k, v in seg.items():
-            if k not in ("span", "family"):
+            if k not in ("span", "family", "profile", "end_values", "positive_only"):  # a profile: _family_key
                 real(v, f"spline JSON: segment {i} parameter {k!r}")
         fams.append(_family_key(seg))
     free = tuple(integer(i, "spline JSON: a free point", 1, n - 1) for i in _list(d.get("free_points", []), "free_points"))

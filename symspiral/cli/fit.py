@@ -43,6 +43,9 @@ def register(sub) -> None:
     s.add_argument("--kind", default="auto",
                    help="span family: auto (clothoids, log spirals where the curve neither inflects nor runs "
                         "straight; the default) | logspiral | clothoid | lac:ALPHA")
+    from symspiral.cli.solve import add_profile_options
+
+    add_profile_options(s)
     s.add_argument("--closed", action="store_true", help="the points are a closed contour")
     s.add_argument("--max-spans", type=int, default=None, help="at most this many spans")
     s.add_argument("--curvature-bounds", metavar="K|KMIN,KMAX", help="|κ| ≤ K, or KMIN ≤ κ ≤ KMAX")
@@ -60,6 +63,9 @@ def _fit(args) -> int:
     from symspiral.core.fit import fit
     from symspiral.io import read_points, write_atomic
 
+    from symspiral.cli.solve import profile_kind
+
+    kind = profile_kind(args, args.kind)
     pts = read_points(args.points)
 
     def progress(info):
@@ -68,7 +74,7 @@ def _fit(args) -> int:
                   f"rms {info['rms_distance']:.3g}, {'within' if info['within_tol'] else 'over'} tol "
                   f"({info['action']})", file=sys.stderr, flush=True)
 
-    res = fit(pts, args.tol, kind=args.kind, closed=args.closed, max_spans=args.max_spans,
+    res = fit(pts, args.tol, kind=kind, closed=args.closed, max_spans=args.max_spans,
               curvature_bounds=_bounds(args.curvature_bounds), end_tangents=_angles(args.end_tangents),
               maxiter=args.maxiter, progress=progress, corners=args.corner or None, lines=args.line)
     text = res.spline.to_json()

@@ -62,6 +62,34 @@ def _angles(text: str):
         raise InputError(f"--end-tangents takes cubic, free or A0,AN (radians), not {text!r}") from None
 
 
+def add_profile_options(s) -> None:
+    """``--curvature-profile`` / ``--radius-profile``: a family declared on the command line."""
+    g = s.add_mutually_exclusive_group()
+    g.add_argument("--curvature-profile", metavar="EXPR",
+                   help="declare the segment family by its curvature on a span, in t (0..1 along the span), a, b "
+                        "(end curvatures), e.g. 'a + (b - a)*(3*t**2 - 2*t**3)'; parsed, never run")
+    g.add_argument("--radius-profile", metavar="EXPR",
+                   help="declare the segment family by its radius of curvature on a span, in t, a, b (end radii), "
+                        "e.g. 'a + (b - a)*t**2'")
+
+
+def profile_kind(args, kind: str | None, default: str = "auto") -> str | None:
+    """The key of the family declared by ``--curvature-profile`` / ``--radius-profile`` (then ``--kind``
+    must be left at its default), else ``kind``."""
+    text = getattr(args, "curvature_profile", None) or getattr(args, "radius_profile", None)
+    if not text:
+        return kind
+    if kind not in (None, default):
+        raise InputError(f"--kind {kind} and a profile option both name the family: keep one")
+    from symspiral.families import declare_family
+
+    fam = declare_family(**({"curvature": text} if args.curvature_profile else {"radius": text}))
+    from symspiral.symbolic import derive
+
+    derive(fam)  # checked now: a profile that cannot be derived is named before any solve
+    return fam.key
+
+
 def register(sub) -> None:
     """The ``solve`` subcommand."""
     s = sub.add_parser("solve", help="interpolate points with a log-spiral spline; JSON out")
@@ -79,6 +107,7 @@ def register(sub) -> None:
     s.add_argument("--kind", default="auto",
                    help="segment family: auto (log spirals, clothoid spans where the data inflect; the default) | "
                         "logspiral | clothoid | lac:ALPHA")
+    add_profile_options(s)
     s.add_argument("--span-kind", action="append", default=[], metavar="I=FAMILY",
                    help="family of span I (e.g. 3=clothoid, 2=lac:2)")
     s.add_argument("--segments-per-span", type=int, default=1, metavar="K",
@@ -199,7 +228,7 @@ def _solve(args) -> int:
         merge=args.merge,
         multiplicity=mult,
         constraints=args.constraint,
-        kind=args.kind,
+        kind=profile_kind(args, args.kind),
         span_kinds=_unique((_span_kind(t) for t in args.span_kind), "span-kind"),
         formulation=args.formulation,
         segments_per_span=args.segments_per_span,

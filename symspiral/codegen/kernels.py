@@ -253,12 +253,17 @@ def span_outputs(d) -> tuple[tuple, dict]:
     Closed form: ``(a, b, L, theta_a, theta_b, dx, dy) -> residual (3,), jacobian (3, 5)``.
     Quadrature: ``(t, a, b, L) -> g (2,), dg (2, 3), phi, dphi (3,)``: the integrand L (cos θ, sin θ),
     its derivatives with respect to (a, b, L), the heading θ(t) − θ_a and its derivatives.
+    Quadrature heading: ``(t, a, b) -> k, dk (2,)``: the curvature and its (a, b)-derivatives.
     """
     import sympy as sp
 
     S = d.symbols
     if d.method == "closed":
         return tuple(d.args), {"residual": d.residuals, "jacobian": d.jacobian}
+    if d.method == "quadrature-heading":  # the heading is an integral too: κ and ∂κ/∂(a, b) (codegen.nested)
+        k = sp.Matrix([d.curvature])
+        dk = k.jacobian(sp.Matrix([S["a"], S["b"]])).T.replace(sp.DiracDelta, lambda *args: sp.Integer(0))
+        return (S["t"], S["a"], S["b"]), {"k": d.curvature, "dk": dk}
     abL = sp.Matrix([S["a"], S["b"], S["L"]])
     g = d.integrand
     return (S["t"], S["a"], S["b"], S["L"]), {

@@ -25,8 +25,12 @@ class NestedKernels(FamilyKernels):
 
     # ------------------------------------------------------------------ the heading
     def _kappa(self, t, a, b):
-        out = self._span(t, a, b)
-        return out["k"], out["dk"]
+        """κ and ∂κ/∂(a, b) at nodes ``t`` (..., m) of spans (a, b) (broadcast; 2-D calls for C)."""
+        t, a, b = np.broadcast_arrays(*(np.asarray(v, float) for v in (t, a, b)))
+        shape = t.shape
+        flat = [np.ascontiguousarray(v.reshape(-1, shape[-1]) if len(shape) > 1 else v) for v in (t, a, b)]
+        out = self._span(*flat)
+        return out["k"].reshape(shape), out["dk"].reshape((2,) + shape)
 
     def _heading_rule(self, u, a, b, L, p):
         """θ(u), ∂θ/∂(a, b, L) (3, m) with the p-panel rule on [0, u] (u, a, b, L of shape (m,))."""
@@ -169,18 +173,12 @@ class NestedKernels(FamilyKernels):
 
 def nested_kernels(fam, d, backend: str) -> NestedKernels:
     """The kernels of ``fam`` (derivation ``d``, a quadrature heading) for ``backend``."""
-    import sympy as sp
-
     from .bundle import make_bundle
-    from .kernels import _c_name
+    from .kernels import _c_name, span_outputs
 
     S = d.symbols
-    kappa = d.curvature
-    ab = sp.Matrix([S["a"], S["b"]])
-    # sign(a) of a mirror image is locally constant on valid spans: its DiracDelta dropped
-    dk = sp.Matrix([kappa]).jacobian(ab).T.replace(sp.DiracDelta, lambda *args: sp.Integer(0))
-    kb = make_bundle((S["t"], S["a"], S["b"]), {"k": kappa, "dk": dk},
-                     "numpy" if backend == "mpmath" else backend, name=_c_name(fam.key, "kappa"))
+    sargs, souts = span_outputs(d)
+    kb = make_bundle(sargs, souts, "numpy" if backend == "mpmath" else backend, name=_c_name(fam.key, "kappa"))
     cb = make_bundle((S["t"], S["a"], S["b"], S["L"]), {"radius": d.radius, "curvature": d.curvature},
                      "numpy" if backend == "mpmath" else backend, name=_c_name(fam.key, "curve"))
     return NestedKernels(family=fam, method=d.method, backend=backend if backend == "mpmath" else kb.backend,

@@ -411,7 +411,7 @@ def spline_from_solution(sol: Solution):
         p = p.copy()
         x, y = lay.point_xy(np.arange(len(lay.free_points)))
         p[list(lay.free_points)] = np.c_[u[x], u[y]]
-    return Spline(
+    spline = Spline(
         points=p,
         rho=rho,
         kappa=kappa,
@@ -429,6 +429,10 @@ def spline_from_solution(sol: Solution):
         closed=lay.closed,
         lines=tuple(prob.lines),
     )
+    from symspiral.symbolic.derive import check_span_poles
+
+    check_span_poles(spline)  # a declared profile with a pole inside a span: named, not returned
+    return spline
 
 
 @functools.lru_cache(maxsize=1)

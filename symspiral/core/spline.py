@@ -24,8 +24,17 @@ FORMAT = "symspiral.spline/1"
 
 
 def _family_key(seg: dict) -> str:
-    from symspiral.families import get_family
+    from symspiral.families import declare_family, get_family
 
+    if "profile" in seg:  # a family declared from text: rebuilt from it (through the expression whitelist)
+        from symspiral.errors import InputError
+
+        kind, text = seg.get("end_values"), seg["profile"]
+        if kind not in ("radius", "curvature") or not isinstance(text, str):
+            raise InputError("spline JSON: a segment with a \"profile\" needs \"end_values\": \"radius\" or "
+                             "\"curvature\" and the profile as a string")
+        return declare_family(name=seg["family"], positive_only=bool(seg.get("positive_only", False)),
+                              **{kind: text}).key
     params = {k: v for k, v in seg.items() if k not in ("span", "family")}
     return get_family(seg["family"], **params).key if params else get_family(seg["family"]).key
 
@@ -198,7 +207,11 @@ class Spline(GeometryQueries):
         out = []
         for i, key in enumerate(self.families):
             fam = get_family(key)
-            out.append({"span": i, "family": fam.name, **fam.param_dict})
+            rec = {"span": i, "family": fam.name, **fam.param_dict}
+            if fam.profile:  # declared from text: the text rebuilds it
+                rec.update(end_values=fam.end_values, profile=fam.profile,
+                           **({"positive_only": True} if fam.positive_only else {}))
+            out.append(rec)
         return out
 
     @property

@@ -11,16 +11,36 @@ from typing import Callable
 
 from .base import Family
 
-__all__ = ["Family", "get_family", "register_family", "register_factory", "family_names", "curvature_mask"]
+__all__ = ["Family", "get_family", "register_family", "register_factory", "family_names", "curvature_mask",
+           "declare_family", "BUILTIN_NAMES"]
+
+#: names the package's own families (and kind options) take; a declared family may not use them
+BUILTIN_NAMES = frozenset({"logspiral", "clothoid", "lac", "auto", "line"})
 
 _REGISTRY: dict[str, Family] = {}
 _FACTORIES: dict[str, Callable[..., Family]] = {}
 
 
 def register_family(family: Family) -> Family:
-    """Add ``family`` to the registry under its key (replacing one of the same key) and return it."""
+    """Add ``family`` to the registry under its key (replacing one of the same key) and return it.
+
+    Raises
+    ------
+    InputError
+        The family's name is a built-in one (``logspiral``, ``clothoid``, ``lac``, ``auto``) and it is
+        not that family.
+    """
+    from ..errors import InputError
+
+    builtin = _BUILTIN.get(family.name)
+    if family.name in BUILTIN_NAMES and not _BUILTIN_LOADING[0] and family is not builtin:
+        raise InputError(f"family name {family.name!r} is a built-in family's: give your family another name")
     _REGISTRY[family.key] = family
     return family
+
+
+_BUILTIN: dict = {}
+_BUILTIN_LOADING = [True]
 
 
 def register_factory(name: str, factory: Callable[..., Family]) -> None:
@@ -82,3 +102,7 @@ from .logspiral import FAMILY as _LOGSPIRAL  # noqa: E402
 register_family(_LOGSPIRAL)
 register_family(_CLOTHOID)
 register_factory("lac", lac_family)
+_BUILTIN.update(logspiral=_LOGSPIRAL, clothoid=_CLOTHOID)
+_BUILTIN_LOADING[0] = False
+
+from .declared import declare_family  # noqa: E402

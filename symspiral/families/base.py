@@ -52,6 +52,9 @@ class Family:
         span turning right is the mirror image of the one turning left with |a|, |b|.
     params : tuple of (str, value)
         Family parameters (``(("alpha", 2),)``); part of the family's key.
+    profile : str
+        The profile as text in t, a, b, when the family was declared from text
+        (:func:`symspiral.families.declare_family`): what a spline file records to rebuild it.
     """
 
     name: str
@@ -64,6 +67,7 @@ class Family:
     params: tuple = ()
     citation: str = ""
     description: str = ""
+    profile: str = ""
 
     def __post_init__(self):
         if (self.radius is None) == (self.curvature is None):

@@ -47,7 +47,8 @@ from ..errors import InputError
 from ..families import Family, get_family
 from .functions import plain
 
-__all__ = ["SegmentDerivation", "derive", "SYMBOLS", "check_heading", "check_chord", "QUADRATURE_HEADING"]
+__all__ = ["SegmentDerivation", "derive", "SYMBOLS", "check_heading", "check_chord", "check_span_poles",
+           "QUADRATURE_HEADING"]
 
 t, tau, u = sp.symbols("t tau u", positive=True)
 L = sp.Symbol("L", positive=True)
@@ -480,6 +481,11 @@ def derive(family: Family | str) -> SegmentDerivation:
     else:
         curvature = sp.sympify(fam.curvature(t, sa, sb), strict=True)
         radius = 1 / curvature
+    extra = (radius if fam.radius is not None else curvature).free_symbols - {t, sa, sb}
+    if extra:
+        raise InputError(f"family {fam.key!r} ({_profile_text(fam)}): the profile uses "
+                         f"{', '.join(sorted(map(str, extra)))}; a profile may use t, a, b only (give parameters "
+                         "numbers, e.g. params= of declare_family)")
     mirror, mirror_chord = _mirror(fam, A, B, sa, sb)
     radius_m, curvature_m = mirror(radius), mirror(curvature)
     trusted = not getattr(fam, "profile", "") and package_declared(fam.radius or fam.curvature)
@@ -579,3 +585,31 @@ def derive(family: Family | str) -> SegmentDerivation:
         heading_method=how,
         derivation_checks=checks,
     )
+
+
+def _declared_elsewhere(fam: Family) -> bool:
+    """A family not declared by the package itself (its profile may have poles for some end values)."""
+    from ..codegen.store import package_declared
+
+    return bool(fam.profile) or not package_declared(fam.radius or fam.curvature)
+
+
+def check_span_poles(spline) -> None:
+    """Raise :class:`InputError` naming the spans of ``spline`` whose declared profile has a pole
+    (or a zero radius) inside for the span's end values; one vectorized test per family, for the
+    families not declared by the package (its own are checked by their turning-sign rules)."""
+    fams = np.asarray(spline.families, dtype=object).astype(str)
+    keys = [k for k in dict.fromkeys(fams.tolist()) if _declared_elsewhere(get_family(k))]
+    if not keys:
+        return
+    a, b = spline.span_end_values()
+    for key in keys:
+        idx = np.flatnonzero(fams == key)
+        bad = idx[derive(get_family(key)).pole_mask(a[idx], b[idx])]
+        if bad.size:
+            i = int(bad[0])
+            more = f" (and {bad.size - 1} more: {', '.join(map(str, bad[1:6].tolist()))}{'...' if bad.size > 6 else ''})" \
+                if bad.size > 1 else ""
+            raise InputError(f"span {i}{more}: the {key} profile ({_profile_text(get_family(key))}) has a pole or a "
+                             f"zero radius inside the span for its end values a = {a[i]:.6g}, b = {b[i]:.6g}; use "
+                             "a family whose profile is finite there, or other constraints")
