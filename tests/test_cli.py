@@ -148,3 +148,38 @@ def test_solve_monitor_shows_progress_only_after_a_second():
     lines = buf.getvalue().splitlines()  # not a terminal: one line per second at most
     assert [ln.split(",")[0] for ln in lines] == ["solving: iteration 3", "solving: iteration 5"]
     mon.close()
+
+
+def test_declared_family_on_the_command_line(csv_file, tmp_path):
+    """--radius-profile solves with a declared family; the file records it, verify and export rebuild it."""
+    path, pts = csv_file
+    out = tmp_path / "q.json"
+    r = run("solve", str(path), "--radius-profile", "a + (b - a)*t**2", "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    d = json.loads(out.read_text())
+    assert d["converged"] and d["segments"][0]["profile"] == "a + t**2*(-a + b)"
+    assert d["segments"][0]["family"].startswith("profile-") and d["segments"][0]["end_values"] == "radius"
+    r = run("verify", str(out))
+    assert r.returncode == 0, r.stdout + r.stderr
+    r = run("export", str(out), "-o", str(tmp_path / "q.svg"))
+    assert r.returncode == 0, r.stderr
+    r = run("fit", str(path), "--tol", "1e-3", "--curvature-profile", "a + (b - a)*(3*t**2 - 2*t**3)", "-q")
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["segments"][0]["end_values"] == "curvature"
+
+
+@pytest.mark.parametrize("args, message", [
+    (("--curvature-profile", "__import__('os').system('true')"), "profile .* is refused"),
+    (("--radius-profile", "a + c*t"), "names 'c'"),
+    (("--radius-profile", "a + t", "--kind", "clothoid"), "keep one"),
+])
+def test_refused_command_line_profiles(csv_file, args, message):
+    import re
+
+    path, _ = csv_file
+    r = run("solve", str(path), *args)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert re.search(message, r.stderr), r.stderr
+    r = run("codegen", *args[:2], "-o", str(path.parent))
+    if "--kind" not in args:
+        assert r.returncode == 2 and "Traceback" not in r.stderr and re.search(message, r.stderr)

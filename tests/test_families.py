@@ -20,7 +20,9 @@ rng = np.random.default_rng(5)
 @pytest.mark.parametrize("key", FAMILIES)
 def test_declared_forms_check_out(key):
     checks = derive(key).verify()
-    assert checks and max(checks.values()) < 1e-20
+    # 50-digit forms to 1e-20; their double-precision evaluation (``*_double``) to a few ulps
+    assert checks and max(v for k, v in checks.items() if not k.endswith("_double")) < 1e-20
+    assert max((v for k, v in checks.items() if k.endswith("_double")), default=0.0) < 1e-14
 
 
 def _spans(key, m, ratios=1.5):
@@ -229,7 +231,8 @@ def test_declaring_a_family_from_scratch():
     fam = Family(name="quadratic-curvature", curvature=lambda t, a, b: a + (b - a) * t**2, chord_method="quadrature")
     ss.register_family(fam)
     d = derive(fam)
-    assert d.method == "quadrature" and max(d.verify().values()) < 1e-20
+    checks = d.verify()
+    assert d.method == "quadrature" and checks["heading"] < 1e-20 and checks["heading_double"] < 1e-14
     p = _wavy()
     sp_ = ss.interpolate(p, kind="quadratic-curvature")
     assert sp_.converged and np.allclose(sp_.position(sp_.s), p, atol=1e-10)

@@ -17,8 +17,9 @@ rng = np.random.default_rng(7)
 
 def test_declared_forms_check_out():
     checks = derive("logspiral").verify()
-    assert set(checks) == {"heading", "chord_quadrature", "chord_closed_form"}
-    assert max(checks.values()) < 1e-20
+    assert set(checks) == {"heading", "heading_double", "chord_quadrature", "chord_double", "chord_closed_form"}
+    assert max(checks[k] for k in ("heading", "chord_quadrature", "chord_closed_form")) < 1e-20
+    assert max(checks["heading_double"], checks["chord_double"]) < 1e-14  # a few ulps in double precision
 
 
 def test_heading_derivative_is_curvature():
