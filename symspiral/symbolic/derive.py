@@ -387,8 +387,14 @@ def _chord_by_substitution(heading_int, radius):
     """Closed-form canonical chord via ds = ρ dθ, or None.
 
     Solves θ(t) = u for t, then integrates ρ(t(u)) (cos u, sin u) du from 0 to θ(t) — the route of
-    Kuroda et al. (1998) from eq. (6) to eqs. (7)–(8).
+    Kuroda et al. (1998) from eq. (6) to eqs. (7)–(8).  Tried only where t occurs once in θ(t) and
+    no stable special function does (θ = u then inverts by unwinding; elsewhere ``solve`` runs for
+    minutes and rarely finds a closed chord).
     """
+    from .functions import special_functions
+
+    if sum(1 for e in sp.preorder_traversal(heading_int) if e == t) != 1 or heading_int.has(*special_functions()):
+        return None
     try:
         sols = sp.solve(sp.Eq(heading_int, u), t)
     except NotImplementedError:
