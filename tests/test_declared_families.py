@@ -46,9 +46,12 @@ def _family(spec):
 
 
 def _truth_heading(spec, a, b, L, t):
-    _, kind, _, f = spec
+    name, kind, _, f = spec
     with mp.workdps(50):
         a, b, L, t = (mp.mpf(v) for v in (a, b, L, t))
+        if name == "sqrt-radius":  # declared for positive radii: a right turn is the mirror image
+            g, sg = f, mp.sign(a)
+            f = lambda q, a, b: sg * g(q, abs(a), abs(b))  # noqa: E731
         k = (lambda q: 1 / f(q, a, b)) if kind == "radius" else (lambda q: f(q, a, b))
         return L * mp.quad(k, mp.linspace(0, t, 5))
 
@@ -107,10 +110,10 @@ def test_radius_quadratic_is_arctan_or_atanh_by_the_sign_of_a_b_minus_a():
     for a, b in ((1.0, 3.0), (1.0, 0.4), (-1.0, -3.0), (2.0, 2.0)):
         L = 1.3
         c = b - a
-        if a * c > 0:
-            exact = L * np.arctan(np.sqrt(c / a)) / np.sqrt(a * c)
+        if a * c > 0:  # L ∫ dτ/(a + cτ²) = L atan(√(c/a))/(a √(c/a))
+            exact = L * np.arctan(np.sqrt(c / a)) / (a * np.sqrt(c / a))
         elif a * c < 0:
-            exact = L * np.arctanh(np.sqrt(-c / a)) / np.sqrt(-a * c)
+            exact = L * np.arctanh(np.sqrt(-c / a)) / (a * np.sqrt(-c / a))
         else:
             exact = L / a
         assert np.isclose(k.curve(1.0, a, b, L)["heading"], exact, rtol=1e-14, atol=0)
