@@ -163,7 +163,8 @@ def test_declared_family_on_the_command_line(csv_file, tmp_path):
     assert r.returncode == 0, r.stdout + r.stderr
     r = run("export", str(out), "-o", str(tmp_path / "q.svg"))
     assert r.returncode == 0, r.stderr
-    r = run("fit", str(path), "--tol", "1e-3", "--curvature-profile", "a + (b - a)*(3*t**2 - 2*t**3)", "-q")
+    # the log spiral declared by its curvature, fitting points sampled from a log spiral
+    r = run("fit", str(path), "--tol", "1e-4", "--curvature-profile", "a*b/(b + (a - b)*t)", "-q")
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout)["segments"][0]["end_values"] == "curvature"
 

@@ -9,14 +9,18 @@ discriminant of a quadratic denominator: for Q(τ) = α + βτ + γτ² without 
 heading like that of a radius quadratic in arclength, ρ = a + (b − a)t², is finite on the circle
 (z → 0, where the arctan and the artanh forms meet) with no switch between forms there.
 ``datan_sqrt_x(z) = (1/(1 + z) − atan_sqrt_x(z))/(2z)`` is its derivative (−1/3 at z = 0).
-Series (64 terms for |z| < 1/2, truncation below 2⁻⁶⁴), the formulas beyond.  No interval forms.
+Series (64 terms for |z| < 1/2, truncation below 2⁻⁶⁴), the formulas beyond.  Enclosures: Arb complex
+balls (series with a tail bound near 0, the arctan form for Re z > 0 and the artanh form for
+−1 < Re z ≤ 0, each away from its branch cut), and real balls from the values at the ends (on (−1, ∞)
+atan_sqrt_x = ∫_0^1 ds/(1 + zs²) decreases and its derivative increases); no mpmath ``iv`` form.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ._forms import SERIES_TERMS, guarded_dps, log_samples, series_or_formula
+from ._forms import (SERIES_TERMS, acb_nan, acb_near_zero, acb_series, acb_terms, arb_monotone, guarded_dps,
+                     log_samples, series_or_formula)
 from .record import SpecialFunction, c_array, sympy_function
 
 __all__ = ["atan_sqrt_x", "datan_sqrt_x", "mp_atan_sqrt_x", "mp_datan_sqrt_x", "ATAN_SQRT_X", "DATAN_SQRT_X"]
@@ -111,10 +115,55 @@ def _samples():
     return (np.concatenate([z, [0.4999, 0.5001, -0.4999, -0.5001, 3.0, 40.0, 1e6]]),)
 
 
+def _acb_f(z):
+    """atan(√z)/√z on a ball away from 0 (Re(1 + z) > 0), else NaN."""
+    if not (1 + z).real > 0 or z.abs_lower() == 0:
+        return acb_nan()
+    if z.real > 0:
+        r = z.sqrt()
+        return r.atan() / r
+    w = (-z).sqrt()
+    return w.atanh() / w
+
+
+def acb_atan_sqrt_x(z):
+    """atan(√z)/√z (1 at 0): Σ (−z)^j/(2j + 1), |c_j| ≤ 1 near 0."""
+    import flint
+
+    z = flint.acb(z)
+    u = acb_near_zero(z)
+    if u is not None:
+        N = acb_terms(u, flint.ctx.prec)
+        return acb_series(z, lambda j: flint.arb((-1) ** j) / (2 * j + 1), N, 1, 1)
+    return _acb_f(z)
+
+
+def acb_datan_sqrt_x(z):
+    """(1/(1 + z) − atan_sqrt_x(z))/(2z) (−1/3 at 0): Σ (−1)^(j+1) (j + 1)/(2j + 3) z^j, |c_j| ≤ 1."""
+    import flint
+
+    z = flint.acb(z)
+    u = acb_near_zero(z)
+    if u is not None:
+        N = acb_terms(u, flint.ctx.prec)
+        return acb_series(z, lambda j: flint.arb((-1) ** (j + 1) * (j + 1)) / (2 * j + 3), N, 1, 1)
+    f = _acb_f(z)
+    return (1 / (1 + z) - f) / (2 * z)
+
+
+def arb_atan_sqrt_x(x):
+    return arb_monotone(x, lambda p: acb_atan_sqrt_x(p).real)
+
+
+def arb_datan_sqrt_x(x):
+    return arb_monotone(x, lambda p: acb_datan_sqrt_x(p).real)
+
+
 ATAN_SQRT_X = SpecialFunction(
     name="atan_sqrt_x", nargs=1, definition=_def_atan, numpy=atan_sqrt_x, mpmath=mp_atan_sqrt_x, c=C_ATAN,
     limit=lambda z: 1 if z.is_zero else None, derivatives=(lambda z: sympy_function("datan_sqrt_x")(z),),
-    series_limit=CUT, samples=_samples, doc="atan(√z)/√z, atanh(√−z)/√−z for z < 0, 1 at z = 0")
+    series_limit=CUT, arb=arb_atan_sqrt_x, acb=acb_atan_sqrt_x, samples=_samples,
+    doc="atan(√z)/√z, atanh(√−z)/√−z for z < 0, 1 at z = 0")
 
 DATAN_SQRT_X = SpecialFunction(
     name="datan_sqrt_x", nargs=1, definition=_def_datan, numpy=datan_sqrt_x, mpmath=mp_datan_sqrt_x, c=C_DATAN,
@@ -122,7 +171,8 @@ DATAN_SQRT_X = SpecialFunction(
     limit=lambda z: -__import__("sympy").Rational(1, 3) if z.is_zero else None,
     # d/dz [(1/(1+z) − f)/(2z)] = (−1/(1+z)² − 3 f')/(2z), f' = datan_sqrt_x
     derivatives=(lambda z: (-1 / (1 + z) ** 2 - 3 * sympy_function("datan_sqrt_x")(z)) / (2 * z),),
-    series_limit=CUT, samples=_samples, real=True, doc="d/dz atan_sqrt_x, −1/3 at z = 0")
+    series_limit=CUT, arb=arb_datan_sqrt_x, acb=acb_datan_sqrt_x, samples=_samples, real=True,
+    doc="d/dz atan_sqrt_x, −1/3 at z = 0")
 
 #: registered by :mod:`.registry`, in this order
 RECORDS = (ATAN_SQRT_X, DATAN_SQRT_X)
