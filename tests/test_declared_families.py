@@ -87,7 +87,7 @@ def test_closed_heading_at_50_digits(spec):
     """The closed form itself (not its double evaluation) equals the quadrature to 1e-40."""
     fam = _family(spec)
     d = derive(fam)
-    assert d.heading_method in ("rational", "sympy")
+    assert d.heading_method in ("rational", "elementary", "sympy")
     rng = np.random.default_rng(11)
     for _ in range(6):
         a = float(rng.uniform(0.5, 2.0))
@@ -117,6 +117,21 @@ def test_radius_quadratic_is_arctan_or_atanh_by_the_sign_of_a_b_minus_a():
         else:
             exact = L / a
         assert np.isclose(k.curve(1.0, a, b, L)["heading"], exact, rtol=1e-14, atol=0)
+
+
+@pytest.mark.parametrize("kw", [dict(radius="sqrt(a**2 + (b**2 - a**2)*t)", positive_only=True),
+                                dict(curvature="a*(b/a)**t", positive_only=True)], ids=["sqrt", "exp"])
+def test_powers_and_exponentials_get_stable_closed_headings(kw):
+    """√(linear) radius, exponential curvature: powm1_x / expm1_x forms, exact on the circle a = b."""
+    fam = ss.declare_family(**kw)
+    d = derive(fam)
+    assert d.heading_method == "elementary"
+    k = family_kernels(fam, "numpy")
+    for a in (0.7, -1.9):  # the circle: heading L t / ρ, or L t κ
+        rho = a if fam.end_values == "radius" else 1 / a
+        for b in (a, a * (1 + 1e-10)):
+            got = k.curve(np.array([0.4, 1.0]), a, b, 1.3)["heading"]
+            np.testing.assert_allclose(got, 1.3 * np.array([0.4, 1.0]) / rho, rtol=1e-9 if b != a else 1e-15)
 
 
 def test_log_spiral_declared_by_its_curvature_gives_the_log_spiral():

@@ -15,7 +15,7 @@ __all__ = ["Family", "get_family", "register_family", "register_factory", "famil
            "declare_family", "BUILTIN_NAMES"]
 
 #: names the package's own families (and kind options) take; a declared family may not use them
-BUILTIN_NAMES = frozenset({"logspiral", "clothoid", "lac", "auto", "line"})
+BUILTIN_NAMES = frozenset({"logspiral", "clothoid", "lac", "auto"})
 
 _REGISTRY: dict[str, Family] = {}
 _FACTORIES: dict[str, Callable[..., Family]] = {}

@@ -9,7 +9,8 @@ For a span of arclength ``L`` with end values ``a``, ``b`` (radii or curvatures)
 
 The heading is, in this order: the family's declared form; for a curvature rational in t, partial
 fractions integrated term by term into forms finite at the removable singularities (:mod:`.rational`:
-``logdiv`` for linear factors, ``atan_sqrt_x`` for quadratic ones of either discriminant sign);
+``logdiv`` for linear factors, ``atan_sqrt_x`` for quadratic ones of either discriminant sign); for
+sums of exponentials and powers of linear functions, ``expm1_x`` and ``powm1_x`` forms;
 sympy's antiderivative for other profiles; else the unevaluated ``L ∫_0^t κ dτ`` (method
 ``"quadrature-heading"``: the kernels integrate it by Gauss–Legendre inside the chord's quadrature).
 A closed form is used only when it passes :func:`check_heading`: at 24 or more end values the family
@@ -101,7 +102,9 @@ class SegmentDerivation:
         ``"closed"`` (closed heading and chord), ``"quadrature"`` (closed heading, chord by
         quadrature) or ``"quadrature-heading"`` (heading and chord by quadrature).
     heading_method : str
-        Where the heading came from: ``"declared"``, ``"rational"``, ``"sympy"`` or ``"quadrature"``.
+        Where the heading came from: ``"declared"``, ``"rational"`` (partial fractions),
+        ``"elementary"`` (exponentials and powers of linear functions, :func:`.rational.elementary_heading`),
+        ``"sympy"`` or ``"quadrature"``.
     derivation_checks : dict
         The checks run when the family was derived (empty for the package's own declarations,
         which the test suite checks): worst relative errors by name, see :attr:`checks`.
@@ -530,6 +533,14 @@ def derive(family: Family | str) -> SegmentDerivation:
             rat = rat.subs({A: sa, B: sb}) if fam.positive_only else rat
             if accept(rat):
                 heading, how = rat, "rational"
+        if heading is None:
+            from .rational import elementary_heading
+
+            el = elementary_heading(k_int, t, L)
+            if el is not None:
+                el = el.subs({A: sa, B: sb}) if fam.positive_only else el
+                if accept(el):
+                    heading, how = el, "elementary"
         if heading is None and not sp.cancel(sp.together(curvature)).is_rational_function(t):
             h = _integrate_heading(curvature.subs({sa: A, sb: B}), S)
             if h is not None:

@@ -121,3 +121,57 @@ def rational_heading(curvature: sp.Expr, t: sp.Symbol, L: sp.Symbol) -> sp.Expr 
                 return None
             out += part
     return L * out
+
+
+def _power_of_linear(rest, t):
+    """(α, β, p) when ``rest`` is (α + βt)^p with p a number, else None."""
+    if rest.is_Pow and rest.exp.is_Number and not rest.exp.has(t):
+        base = sp.expand(rest.base)
+        if base.is_polynomial(t) and sp.degree(base, t) == 1:
+            beta, alpha = sp.Poly(base, t).all_coeffs()
+            return alpha, beta, rest.exp
+    return None
+
+
+def _exponent_rate(rest, t):
+    """(λ, μ) when ``rest`` is exp(λt + μ) or B^(λ't + μ') (B free of t), else None."""
+    if isinstance(rest, sp.exp):
+        arg = sp.expand(rest.args[0])
+    elif rest.is_Pow and not rest.base.has(t) and rest.exp.has(t):
+        arg = sp.expand(rest.exp * sp.log(rest.base))
+    else:
+        return None
+    if not (arg.is_polynomial(t) and sp.degree(arg, t) == 1):
+        return None
+    lam, mu = sp.Poly(arg, t).all_coeffs()
+    return lam, mu
+
+
+def elementary_heading(curvature: sp.Expr, t: sp.Symbol, L: sp.Symbol) -> sp.Expr | None:
+    """L ∫_0^t κ dτ for κ a sum of terms c·τ^k, c·exp(λτ + μ) (or B^(λτ)) and c·(α + βτ)^p, c free of τ,
+    in forms finite as λ → 0 and β → 0, or None:
+
+    * ∫_0^t e^{λτ} dτ = t · expm1_x(λt)                      (Nielsen's spiral; the exponential transition)
+    * ∫_0^t (α + βτ)^p dτ = α^p t · powm1_x(βt/α, p + 1)    (p = −1: log1p_x; the log-aesthetic headings)
+    """
+    from .functions import expm1_x, powm1_x
+
+    out = sp.Integer(0)
+    tau = sp.Dummy("tau")
+    for term in sp.Add.make_args(sp.expand(curvature, power_base=False, power_exp=False, log=False)):
+        c, rest = term.as_independent(t, as_Add=False)
+        if rest == 1 or (rest.is_polynomial(t)):
+            out += sp.integrate(term.subs(t, tau), (tau, 0, t))
+            continue
+        er = _exponent_rate(rest, t)
+        if er is not None:
+            lam, mu = er
+            out += c * sp.exp(mu) * t * expm1_x(lam * t)
+            continue
+        pl = _power_of_linear(rest, t)
+        if pl is not None:
+            alpha, beta, p = pl
+            out += c * alpha**p * t * powm1_x(beta * t / alpha, p + 1)
+            continue
+        return None
+    return L * out
