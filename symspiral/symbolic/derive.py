@@ -321,14 +321,24 @@ def check_heading(d: SegmentDerivation, heading: sp.Expr, points: list[dict]) ->
             ref = LL * mp.quad(kk, mp.linspace(0, tt, 5))
             scale = LL * tt * max(abs(mp.mpmathify(kk(mp.mpf(q) * tt))) for q in np.linspace(0, 1, 17))
             scale = max(scale, mp.mpf(10) ** -30)
-            val = mp.mpmathify(h(tt, a, b, LL))
-            err = abs(val - ref) / scale if mp.isfinite(val) else mp.inf
-            err = max(err, abs(mp.mpmathify(h(mp.mpf(0), a, b, LL))) / scale)
+            val, at0 = _mp_value(h, tt, a, b, LL), _mp_value(h, mp.mpf(0), a, b, LL)
+            err = abs(val - ref) / scale if mp.isfinite(val) and mp.isfinite(at0) else mp.inf
+            err = max(err, abs(at0) / scale) if mp.isfinite(at0) else err
             worst = max(worst, float(err))
             vd = _double(hn, p)
             ed = abs(vd - complex(ref)) / float(scale) if np.isfinite(vd) else float("inf")
             worst_d = max(worst_d, ed)
     return {"heading": worst, "heading_double": worst_d}
+
+
+def _mp_value(f, *args):
+    """``f(*args)`` in mpmath (NaN where it fails: a division by zero, a domain error)."""
+    import mpmath as mp
+
+    try:
+        return mp.mpmathify(f(*args))
+    except (ArithmeticError, ValueError, TypeError):
+        return mp.nan
 
 
 def _double(f, p) -> complex:
@@ -358,7 +368,7 @@ def check_chord(d: SegmentDerivation, heading: sp.Expr, chord: tuple, points: li
             ref = (LL * mp.quad(lambda q: mp.cos(th(q, a, b, LL)), nodes),
                    LL * mp.quad(lambda q: mp.sin(th(q, a, b, LL)), nodes))
             for f, fn, r in zip(cm, cn, ref):
-                v = mp.mpmathify(f(tt, a, b, LL))
+                v = _mp_value(f, tt, a, b, LL)
                 worst = max(worst, float(abs(v - r) / (LL * tt)) if mp.isfinite(v) else float("inf"))
                 vd = _double(fn, p)
                 worst_d = max(worst_d, abs(vd - complex(r)) / float(LL * tt) if np.isfinite(vd) else float("inf"))
