@@ -167,6 +167,9 @@ def test_declared_family_on_the_command_line(csv_file, tmp_path):
     r = run("fit", str(path), "--tol", "1e-4", "--curvature-profile", "a*b/(b + (a - b)*t)", "-q")
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout)["segments"][0]["end_values"] == "curvature"
+    r = run("codegen", "--radius-profile", "a + (b - a)*t**2", "-o", str(tmp_path / "c"))
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.rsplit(".", 1)[-1] for p in r.stdout.split()) == ["c", "h"]
 
 
 @pytest.mark.parametrize("args, message", [

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kernels import MAX_PANELS, NODE_BUDGET, FamilyKernels, _RTOL, gauss_nodes
+from .kernels import _LOOSE, _RTOL, MAX_PANELS, NODE_BUDGET, FamilyKernels, gauss_nodes
 
 __all__ = ["NestedKernels", "nested_kernels"]
 
@@ -63,8 +63,15 @@ class NestedKernels(FamilyKernels):
             change = np.abs(t2 - th[todo])
             th[todo], dth[:, todo] = t2, d2
             P[todo] = P2
-            ok = ~(change > 8 * _RTOL * np.maximum(np.abs(t2), 1.0)) | (P2 >= MAX_PANELS)  # radians
-            todo = todo[~ok]
+            ok = ~(change > 8 * _RTOL * np.maximum(np.abs(t2), 1.0))  # radians; NaN spans are not refined
+            capped = ~ok & (P2 >= MAX_PANELS)
+            if capped.any():  # as the chord: accepted within _LOOSE, else named (or NaN under the "nan" policy)
+                bad = capped & (change > _LOOSE * np.maximum(np.abs(t2), 1.0))
+                bad = self._check_cap(np.where(bad, MAX_PANELS + 1, 0), a[todo], b[todo], L[todo],
+                                      "its heading has not converged on {} panels".format(MAX_PANELS), index=todo)
+                th[todo[bad]] = np.nan
+                dth[:, todo[bad]] = np.nan
+            todo = todo[~ok & ~capped]
         th[over] = np.nan
         dth[:, over] = np.nan
         return th, dth
