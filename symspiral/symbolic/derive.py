@@ -213,7 +213,8 @@ class SegmentDerivation:
 
     def pole_mask(self, a, b) -> np.ndarray:
         """Which spans (end values ``a``, ``b``, arrays) have a pole of κ, a zero radius or a complex
-        profile inside [0, 1] (a radius family also where a, b differ in sign); vectorized over
+        profile inside [0, 1] (a radius family or one declared for positive values also where a, b
+        differ in sign or vanish); vectorized over
         spans on a grid of 129 values of t, so a pole between two grid values that the profile's
         denominator does not change sign across (a double zero) is found only when the denominator
         comes within 1e-12 of zero relative to its largest value there."""
@@ -232,7 +233,8 @@ def _numeric(args, expr, backend: str):
 
 def _admissible(d: SegmentDerivation, a: np.ndarray, b: np.ndarray, margin: float) -> np.ndarray:
     """Spans whose profile is finite and real on [0, 1], its denominator bounded away from zero by
-    ``margin`` times its largest value (radius families: the radius itself, and a·b > 0)."""
+    ``margin`` times its largest value (radius families: the radius itself; radius families and those
+    declared for positive end values: a·b > 0)."""
     kappa, den = d._pole_functions
     a, b = np.broadcast_arrays(np.ravel(a), np.ravel(b))
     tg = _GRID[:, None]
@@ -244,7 +246,7 @@ def _admissible(d: SegmentDerivation, a: np.ndarray, b: np.ndarray, margin: floa
             big = np.abs(q).max(axis=0)
             ok &= np.isfinite(q).all(axis=0) & ((q.min(axis=0) > 0) | (q.max(axis=0) < 0))
             ok &= np.abs(q).min(axis=0) > margin * big
-    if d.family.end_values == "radius":
+    if d.family.end_values == "radius" or d.family.positive_only:  # one turning sense per span
         ok &= a * b > 0
     return ok
 
