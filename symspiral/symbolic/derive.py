@@ -48,8 +48,8 @@ from ..errors import InputError
 from ..families import Family, get_family
 from .functions import plain
 
-__all__ = ["SegmentDerivation", "derive", "SYMBOLS", "check_heading", "check_chord", "check_span_poles",
-           "QUADRATURE_HEADING"]
+__all__ = ["SegmentDerivation", "derive", "SYMBOLS", "check_heading", "check_chord", "QUADRATURE_HEADING",
+           "profile_text"]
 
 t, tau, u = sp.symbols("t tau u", positive=True)
 L = sp.Symbol("L", positive=True)
@@ -280,7 +280,7 @@ def check_points(d: SegmentDerivation, n: int = _N_POINTS, seed: int = 20261220)
     ok = _admissible(d, ca, cb, margin=0.02)
     picked = [c for c, good in zip(cand, ok) if good][: n]
     if len(picked) < 20:
-        raise InputError(f"family {fam.key!r} ({_profile_text(fam)}): cannot be checked — fewer than 20 of "
+        raise InputError(f"family {fam.key!r} ({profile_text(fam)}): cannot be checked — fewer than 20 of "
                          f"{len(cand)} trial end values give a span without a pole or zero radius; "
                          "declare a profile finite for end values near each other")
     out = []
@@ -289,7 +289,8 @@ def check_points(d: SegmentDerivation, n: int = _N_POINTS, seed: int = 20261220)
     return out
 
 
-def _profile_text(fam: Family) -> str:
+def profile_text(fam: Family) -> str:
+    """The family's profile for messages: its text, else the printed declaration."""
     text = getattr(fam, "profile", "")
     if text:
         return f"{fam.end_values} {text}"
@@ -504,7 +505,7 @@ def derive(family: Family | str) -> SegmentDerivation:
         radius = 1 / curvature
     extra = (radius if fam.radius is not None else curvature).free_symbols - {t, sa, sb}
     if extra:
-        raise InputError(f"family {fam.key!r} ({_profile_text(fam)}): the profile uses "
+        raise InputError(f"family {fam.key!r} ({profile_text(fam)}): the profile uses "
                          f"{', '.join(sorted(map(str, extra)))}; a profile may use t, a, b only (give parameters "
                          "numbers, e.g. params= of declare_family)")
     mirror, mirror_chord = _mirror(fam, A, B, sa, sb)
@@ -532,7 +533,7 @@ def derive(family: Family | str) -> SegmentDerivation:
         h = sp.sympify(fam.heading(t, sa, sb, L), strict=True)
         if not accept(h):
             c = check_heading(probe, mirror(h), points)
-            raise InputError(f"family {fam.key!r} ({_profile_text(fam)}): the declared heading disagrees with "
+            raise InputError(f"family {fam.key!r} ({profile_text(fam)}): the declared heading disagrees with "
                              f"L ∫κ dt (worst relative error {c['heading']:.3g} at 50 digits, "
                              f"{c['heading_double']:.3g} in double precision): correct or drop heading=")
         heading, how = h, "declared"
@@ -569,7 +570,7 @@ def derive(family: Family | str) -> SegmentDerivation:
             if not trusted:
                 c = check_chord(probe, mirror(heading), mirror_chord(chord), points[:20])
                 if not (c["chord_quadrature"] <= _TOL_50 and c["chord_double"] <= _TOL_DOUBLE):
-                    raise InputError(f"family {fam.key!r} ({_profile_text(fam)}): the declared chord disagrees "
+                    raise InputError(f"family {fam.key!r} ({profile_text(fam)}): the declared chord disagrees "
                                      f"with L ∫(cos θ, sin θ) dt (worst error {c['chord_quadrature']:.3g} at 50 "
                                      f"digits, {c['chord_double']:.3g} in double precision): correct or drop chord=")
                 checks.update(c)
@@ -615,30 +616,3 @@ def derive(family: Family | str) -> SegmentDerivation:
         derivation_checks=checks,
     )
 
-
-def _declared_elsewhere(fam: Family) -> bool:
-    """A family not declared by the package itself (its profile may have poles for some end values)."""
-    from ..codegen.store import package_declared
-
-    return bool(fam.profile) or not package_declared(fam.radius or fam.curvature)
-
-
-def check_span_poles(spline) -> None:
-    """Raise :class:`InputError` naming the spans of ``spline`` whose declared profile has a pole
-    (or a zero radius) inside for the span's end values; one vectorized test per family, for the
-    families not declared by the package (its own are checked by their turning-sign rules)."""
-    fams = np.asarray(spline.families, dtype=object).astype(str)
-    keys = [k for k in dict.fromkeys(fams.tolist()) if _declared_elsewhere(get_family(k))]
-    if not keys:
-        return
-    a, b = spline.span_end_values()
-    for key in keys:
-        idx = np.flatnonzero(fams == key)
-        bad = idx[derive(get_family(key)).pole_mask(a[idx], b[idx])]
-        if bad.size:
-            i = int(bad[0])
-            more = f" (and {bad.size - 1} more: {', '.join(map(str, bad[1:6].tolist()))}{'...' if bad.size > 6 else ''})" \
-                if bad.size > 1 else ""
-            raise InputError(f"span {i}{more}: the {key} profile ({_profile_text(get_family(key))}) has a pole or a "
-                             f"zero radius inside the span for its end values a = {a[i]:.6g}, b = {b[i]:.6g}; use "
-                             "a family whose profile is finite there, or other constraints")
