@@ -419,7 +419,7 @@ def spline_from_solution(sol: Solution):
         p = p.copy()
         x, y = lay.point_xy(np.arange(len(lay.free_points)))
         p[list(lay.free_points)] = np.c_[u[x], u[y]]
-    return Spline(
+    spline = Spline(
         points=p,
         rho=rho,
         kappa=kappa,
@@ -437,6 +437,10 @@ def spline_from_solution(sol: Solution):
         closed=lay.closed,
         lines=tuple(prob.lines),
     )
+    from symspiral.families.declared import check_span_poles
+
+    check_span_poles(spline)  # a declared profile with a pole inside a span: named, not returned
+    return spline
 
 
 @functools.lru_cache(maxsize=1)
