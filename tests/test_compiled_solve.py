@@ -446,7 +446,9 @@ def _declared(name):
         S = d.symbols
         rate = _sp.diff(d.heading, S["t"]) - S["L"] * d.curvature  # dθ/dt = L κ, at a few points
         for t, a, b, L in ((0.3, 1.2, 2.1, 0.7), (0.8, 0.9, 0.5, 1.3)):
-            val = complex(rate.subs({S["t"]: t, S["a"]: a, S["b"]: b, S["L"]: L}).evalf(30))
+            # exact rationals: 15-digit Floats would limit evalf to double precision
+            q = {S[k]: _sp.Rational(str(v)) for k, v in (("t", t), ("a", a), ("b", b), ("L", L))}
+            val = complex(rate.subs(q).evalf(30))
             assert abs(val) < 1e-20, f"d heading/dt - L kappa = {val}"
     except Exception as exc:  # noqa: BLE001  (a derivation this checkout cannot make or check)
         pytest.skip(f"the derivation of {name} does not verify here: {exc}")

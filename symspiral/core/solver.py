@@ -682,14 +682,19 @@ def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str =
             raise _failure(spline, sol)
         return spline
     _warn_loops(spline)  # a loop never passes silently
-    return _polished(spline, polish)
+    return _polished(spline, polish, compiled=sol is None)
 
 
-def _polished(spline, polish):
-    """``spline`` polished as ``interpolate``'s ``polish`` option asks (see there)."""
+def _polished(spline, polish, compiled: bool = False):
+    """``spline`` polished as ``interpolate``'s ``polish`` option asks (see there).
+
+    By default the double-precision finish runs where the general path's stopping rule can leave rows
+    above their rounding level (wide systems; quadrature families off the compiled path); the compiled
+    whole solve ends with its own polishing steps, so its square solutions are taken as they are."""
     if polish is None:
         wide = spline.layout.size > 3 * len(spline.ds) + len(spline.constraints)
-        polish = "double" if wide or set(spline.families) - {"logspiral", "clothoid"} else False
+        quad = bool(set(spline.families) - {"logspiral", "clothoid"})
+        polish = "double" if wide or (quad and not compiled) else False
     if polish is False:
         return spline
     if polish not in (True, "double"):
