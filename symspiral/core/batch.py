@@ -71,7 +71,8 @@ def interpolate_many(
     >>> import numpy as np
     >>> a = np.linspace(0, np.pi, 6)
     >>> sets = [np.c_[r * np.cos(a), r * np.sin(a)] for r in (1.0, 2.0, 3.0)]
-    >>> [round(float(s.rho[0]), 9) for s in interpolate_many(sets)]
+    >>> tangents = (np.pi / 2, 3 * np.pi / 2)            # the circles' own end tangents
+    >>> [round(float(s.rho[0]), 9) for s in interpolate_many(sets, end_tangents=tangents)]
     [1.0, 2.0, 3.0]
     """
     point_sets = list(point_sets)

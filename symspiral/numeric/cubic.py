@@ -86,9 +86,9 @@ def cubic_interpolant(points, end_tangents=None) -> CubicInterpolant:
 
     Examples
     --------
-    >>> c = cubic_interpolant([[1, 0], [0, 1], [-1, 0]])   # the parabola through three points
+    >>> c = cubic_interpolant([[1, 0], [0, 1], [-1, 0]])   # y = 1 - x², curvature 2 at its vertex
     >>> round(float(c.curvature(c.u[1])), 6)
-    1.414214
+    2.0
     """
     from scipy.interpolate import CubicSpline  # imported here: the compiled solve never needs it
 

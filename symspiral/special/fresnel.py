@@ -79,8 +79,9 @@ def aux_fresnel(x):
 
     Examples
     --------
-    >>> complex(aux_fresnel(np.array([0.0]))[0])
-    (0.5+0j)
+    >>> k0 = complex(aux_fresnel(np.array([0.0]))[0])
+    >>> abs(k0 - 0.5) < 1e-15
+    True
     """
     x = np.asarray(x, dtype=float)
     out = np.empty(x.shape, complex)

@@ -1,0 +1,223 @@
+"""The import rules between the package's layers, read from the source with ``ast``.
+
+Every ``import`` and ``from … import`` of every module counts, at module level and inside functions alike
+(a function-level import is a dependency that is only paid later).  The rules are those of the README's
+Layout section and of the architecture notes:
+
+* ``numeric/`` never imports sympy;
+* the families (declarations) never import kernels (``codegen``, ``numeric``);
+* the package imports neither ``benchmarks/`` nor ``paper_figures/``;
+* the layers ``codegen`` < ``core`` < ``curves`` < ``export`` / ``verify`` < ``cli`` import only downward,
+  and ``codegen`` imports nothing from ``core`` or ``io``;
+* no module imports itself back through others: the module graph has no cycle.
+
+``KNOWN_VIOLATIONS`` lists, edge by edge, what the code did not yet satisfy when this test was written;
+each entry is a (importer, imported) pair of module-name prefixes.  It is meant to shrink to empty: an entry
+that no longer matches any import is reported (a warning, not a failure) by ``test_known_violations_still_exist``
+so that it is removed.
+"""
+
+from __future__ import annotations
+
+import ast
+import pathlib
+import warnings
+from collections import defaultdict
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+PKG = ROOT / "symspiral"
+
+#: (importer prefix, imported prefix) -> why it is tolerated for now.  Emptied as the code is fixed.
+KNOWN_VIOLATIONS: dict[tuple[str, str], str] = {
+    # layer rules: core reaches up into curves (the geometry queries and associated curves of Spline)
+    ("symspiral.core.spline", "symspiral.curves"): "Spline's geometry queries and associated-curve methods",
+    ("symspiral.core.fit", "symspiral.curves.fairness"): "the fit's fairness report",
+    # layer rules: codegen reaches into core (constraint rows) and io (atomic writes)
+    ("symspiral.codegen.whole_solve", "symspiral.core"): "the whole solve reads the constraint rows",
+    ("symspiral.codegen.c_backend", "symspiral.io"): "the kernel cache writes through io.write_atomic",
+    # cycles closed by function-level imports (each entry breaks one or more cycles)
+    ("symspiral.interval", "symspiral.verify"): "interval verification calls back into verify",
+    ("symspiral.certify_quad", "symspiral.interval"): "certify_quad <-> interval",
+    ("symspiral.special.fresnel", "symspiral.symbolic.functions"): "special records <-> their sympy side",
+    ("symspiral.special.record", "symspiral.symbolic.functions"): "special records <-> their sympy side",
+    ("symspiral.codegen.bundle", "symspiral.codegen.c_backend"): "bundle <-> C back end",
+    ("symspiral.codegen.kernels", "symspiral.codegen.c_backend"): "kernels <-> C back end",
+    ("symspiral.core.constraints", "symspiral.validate"): "validate <-> core",
+    ("symspiral.core.problem", "symspiral.validate"): "validate <-> core",
+    ("symspiral.core.solver", "symspiral.validate"): "validate <-> core",
+    ("symspiral.core.spline", "symspiral.validate"): "validate <-> core",
+    ("symspiral.core.spline", "symspiral.io"): "io <-> core.spline",
+    ("symspiral.core.spline", "symspiral.plot"): "plot -> io -> core.spline",
+    ("symspiral.core.solver", "symspiral.core.fast"): "fast <-> solver",
+    ("symspiral.core.topology", "symspiral.core.problem"): "topology <-> problem",
+    ("symspiral.core.topology", "symspiral.core.solver"): "topology <-> solver",
+    ("symspiral.core.fit_pieces", "symspiral.core.fit"): "fit <-> fit_pieces",
+    ("symspiral.curves.ph_quintic", "symspiral.curves.ph"): "ph <-> ph_quintic",
+    ("symspiral.curves.queries", "symspiral.curves.geometry"): "geometry -> ... -> queries",
+}
+
+#: layer -> the layers it must not import
+FORBIDDEN = {
+    "codegen": {"core", "io", "curves", "export", "verify", "cli"},
+    "core": {"curves", "export", "verify", "cli"},
+    "curves": {"export", "verify", "cli"},
+    "export": {"verify", "cli"},
+    "verify": {"export", "cli"},
+    "families": {"codegen", "numeric"},
+}
+
+
+def _modules() -> dict[str, tuple[pathlib.Path, bool]]:
+    mods = {}
+    for f in sorted(PKG.rglob("*.py")):
+        parts = list(f.relative_to(ROOT).with_suffix("").parts)
+        is_pkg = parts[-1] == "__init__"
+        if is_pkg:
+            parts = parts[:-1]
+        mods[".".join(parts)] = (f, is_pkg)
+    return mods
+
+
+MODULES = _modules()
+
+
+def _resolve(name: str) -> str | None:
+    """The package module a dotted name lives in (``symspiral.core.spline.Spline`` -> ``symspiral.core.spline``)."""
+    while name and name not in MODULES:
+        name = name.rpartition(".")[0]
+    return name or None
+
+
+def _imports(module: str) -> list[tuple[str, int, bool]]:
+    """Every import of ``module``: (absolute dotted target, line, at module level)."""
+    path, is_pkg = MODULES[module]
+    tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
+    top = {id(n) for n in tree.body}
+    base = module if is_pkg else module.rpartition(".")[0]
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out += [(a.name, node.lineno, id(node) in top) for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                head = base.split(".")[: len(base.split(".")) - (node.level - 1)]
+                full = ".".join(head + ([node.module] if node.module else []))
+            else:
+                full = node.module or ""
+            for a in node.names:  # ``from pkg import submodule`` imports the submodule
+                sub = f"{full}.{a.name}"
+                out.append((sub if sub in MODULES else full, node.lineno, id(node) in top))
+    return out
+
+
+def _graph() -> dict[str, dict[str, int]]:
+    """module -> {imported package module: first line}."""
+    g: dict[str, dict[str, int]] = defaultdict(dict)
+    for m in MODULES:
+        for target, line, _ in _imports(m):
+            if target.split(".")[0] == "symspiral":
+                t = _resolve(target)
+                if t and t != m:
+                    g[m].setdefault(t, line)
+    return g
+
+
+GRAPH = _graph()
+
+
+def _layer(module: str) -> str:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else ""
+
+
+def _known(a: str, b: str) -> bool:
+    return any(a.startswith(x) and b.startswith(y) for x, y in KNOWN_VIOLATIONS)
+
+
+def _where(a: str, b: str) -> str:
+    return f"{MODULES[a][0].relative_to(ROOT)}:{GRAPH[a][b]} imports {b}"
+
+
+def test_the_graph_is_read():
+    # the parser sees both module-level and function-level imports (a test that sees nothing passes nothing)
+    assert "symspiral.core.problem" in GRAPH["symspiral.core.solver"]  # a module-level import
+    assert "symspiral.core.fast" in GRAPH["symspiral.core.solver"]  # a function-level one
+    levels = {lvl for m in MODULES for _, _, lvl in _imports(m)}
+    assert levels == {True, False}
+    assert len(MODULES) > 50
+
+
+def test_numeric_never_imports_sympy():
+    bad = [f"{MODULES[m][0].relative_to(ROOT)}:{line} imports {t}" for m in MODULES if _layer(m) == "numeric"
+           for t, line, _ in _imports(m) if t.split(".")[0] in ("sympy", "symengine")
+           or (t.startswith("symspiral.") and _layer(_resolve(t) or "") == "symbolic")]
+    assert not bad, "numeric/ is arrays only:\n" + "\n".join(bad)
+
+
+def test_the_package_imports_no_scripts():
+    bad = [f"{MODULES[m][0].relative_to(ROOT)}:{line} imports {t}" for m in MODULES
+           for t, line, _ in _imports(m) if t.split(".")[0] in ("benchmarks", "paper_figures", "figures", "make_all")]
+    assert not bad, "\n".join(bad)
+
+
+def test_only_the_entry_point_imports_cli():
+    bad = [_where(a, b) for a in GRAPH for b in GRAPH[a]
+           if _layer(b) == "cli" and _layer(a) != "cli" and a != "symspiral.__main__"]
+    assert not bad, "\n".join(bad)
+
+
+@pytest.mark.parametrize("layer", sorted(FORBIDDEN))
+def test_layers_import_downward(layer):
+    bad = [_where(a, b) for a in GRAPH if _layer(a) == layer for b in GRAPH[a]
+           if _layer(b) in FORBIDDEN[layer] and not _known(a, b)]
+    assert not bad, f"{layer}/ must not import {sorted(FORBIDDEN[layer])}:\n" + "\n".join(bad)
+
+
+def _find_cycle(edges: dict[str, set[str]]) -> list[str] | None:
+    colour: dict[str, int] = {}
+    stack: list[str] = []
+
+    def visit(v):
+        colour[v] = 1
+        stack.append(v)
+        for w in sorted(edges.get(v, ())):
+            if colour.get(w) == 1:
+                return stack[stack.index(w):] + [w]
+            if not colour.get(w):
+                found = visit(w)
+                if found:
+                    return found
+        colour[v] = 2
+        stack.pop()
+        return None
+
+    for v in sorted(edges):
+        if not colour.get(v):
+            found = visit(v)
+            if found:
+                return found
+    return None
+
+
+def test_no_import_cycle():
+    edges = {a: {b for b in bs if not _known(a, b)} for a, bs in GRAPH.items()}
+    cycle = _find_cycle(edges)
+    assert cycle is None, "import cycle (function-level imports count):\n" + "\n".join(
+        _where(a, b) for a, b in zip(cycle[:-1], cycle[1:]))
+
+
+def test_the_cycle_finder_finds_cycles():
+    assert _find_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
+    assert _find_cycle({"a": {"b"}, "b": {"c"}, "c": set()}) is None
+    # and today's graph, allowlist ignored, has the cycles the allowlist names
+    if KNOWN_VIOLATIONS:
+        assert _find_cycle({a: set(b) for a, b in GRAPH.items()}) is not None
+
+
+def test_known_violations_still_exist():
+    stale = [k for k in KNOWN_VIOLATIONS
+             if not any(a.startswith(k[0]) and b.startswith(k[1]) for a in GRAPH for b in GRAPH[a])]
+    if stale:  # a warning: fixing the code must not fail the suite, only ask for the entry to go
+        warnings.warn(f"fixed, remove from KNOWN_VIOLATIONS in tests/test_layering.py: {stale}", stacklevel=1)
