@@ -4,15 +4,15 @@ Every constraint is an instance of a :class:`ConstraintKind`: a sympy expression
 unknowns and parameters, whose gradient sympy derives and whose kernel is generated once per
 kind and evaluated vectorized over all instances.  The built-in kinds:
 
-================  ========================================================  ==================
-kind              residual (dimensionless or angle)                          unknowns
-================  ========================================================  ==================
-``tangent``       θ_i − A                                                    θ_i
-``radius``        ρ/R − 1                                                    one radius at i
-``curvature``     ρ κ − 1                                                    one radius at i
-``merge``         Δρ_i/Δs_i − Δρ_{i+1}/Δs_{i+1} (one arc over spans i, i+1)   ρ, ρ, ρ, Δs, Δs
-``equation``      any sympy expression in the named unknowns                 those it names
-================  ========================================================  ==================
+================  ==========================================================  ==================
+kind              residual (dimensionless or angle)                           unknowns
+================  ==========================================================  ==================
+``tangent``       θ_i − A                                                     θ_i
+``radius``        ρ/R − 1                                                     one radius at i
+``curvature``     ρ κ − 1                                                     one radius at i
+``merge``         Δρ_i/Δs_i − Δρ_{i+1}/Δs_{i+1} (one arc over spans i, i+1)    ρ, ρ, ρ, Δs, Δs
+``equation``      any sympy expression in the named unknowns                  those it names
+================  ==========================================================  ==================
 
 Unknowns are named as in eq. (11): ``rho_0 … rho_K`` (K = k_n of eq. (5); with double knots a point
 has two radii), ``ds_0 … ds_{n-1}``, ``theta_0 … theta_n``.  Radii carry the sign of the turning

@@ -32,7 +32,7 @@ spline through points of the exact curve (as the paper's Fig. 4 does), refining 
 measured distance is within ``tol``.
 
 What a :class:`~symspiral.core.spline.Spline` can represent, and the choice made for the evolute
---------------------------------------------------------------------------------------------
+------------------------------------------------------------------------------------------------
 A ``Spline`` is connected, and every span starts at ``points[i]`` with heading ``theta[i]``.  The
 evolute of a G2 log-spiral spline is connected and exact as such a spline, with two kinds of
 singular knot where its tangent direction jumps:
