@@ -25,11 +25,7 @@ import numpy as np
 import sympy as sp
 
 import symspiral as ss
-import sys
-
-sys.path.insert(0, "../paper_figures")  # the figures' code lives with the figure scripts
-import figures  # noqa: E402
-from symspiral.curves import lcg  # noqa: E402
+from symspiral.curves import lcg
 
 
 def radius(t, a, b):
@@ -56,7 +52,7 @@ sp.simplify(d.heading)
 # Solve Fig. 2's points with it, and with the built-in log-aesthetic family of the same slope:
 
 # %%
-p = figures.points("kuroda_fig2")
+p = ss.examples.points("kuroda_fig2")
 mine = ss.interpolate(p, kind="rho2_linear")
 builtin = ss.interpolate(p, kind="lac", alpha=2.0)
 logspiral = ss.interpolate(p)

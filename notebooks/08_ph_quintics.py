@@ -21,12 +21,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import sympy as sp
 
-import sys
-
-sys.path.insert(0, "../paper_figures")  # the figures' code lives with the figure scripts
-import figures  # noqa: E402
-from symspiral.curves import lcg  # noqa: E402
-from symspiral.curves.ph import (PHQuintic, certify_monotone, ph_quintic_spline, quintic_derivation, spiral_pair,
+from symspiral.curves import lcg
+from symspiral.curves.ph import (PHCubic, PHQuintic, certify_monotone, ph_quintic_spline, quintic_derivation, spiral_pair,
                           spiral_segment)
 
 D = quintic_derivation()
@@ -123,11 +119,36 @@ plt.show()
 # %% [markdown]
 # ## The paper's question: the LCG of PH quintic spirals against the cubic's
 #
-# The figure `paper_figures/make_all.py` writes as `ph_quintic_lcg.png`.
+# PH quintic spirals with zero curvature at t = 0 on a grid of shapes (ρ, φ), kept where the curvature is
+# *certified* monotone, against the PH cubics with monotone curvature.  For each: the fitted LCG slope (which
+# slopes the family reaches) and the spread of the pointwise slope between the 5 % and 95 % quantiles of
+# arclength (how straight the graph is: 0 for a log-aesthetic curve).  `paper_figures/make_all.py` draws the
+# same measures as `ph_quintic_lcg.png`.
 
 # %%
-res = figures.ph_quintic_lcg(keep=True)
-q, cu = res.data["quintic"], res.data["cubic"]
-print("quintic spirals: fitted slopes in", np.round(q["fitted_range"], 3), "; straightest:", q["straightest"])
-print("cubics:          fitted slopes in", np.round(cu["fitted_range"], 3), "; straightest:", cu["straightest"])
-res.figure
+def measure(curve):
+    r = lcg.analyze(curve, samples=192)
+    sl = r.slope[np.isfinite(r.slope)]
+    lo, hi = np.quantile(sl, [0.05, 0.95])
+    return float(r.fitted_slope), float(hi - lo)
+
+
+quintics = [measure(spiral_segment((0.0, 0.0), 0.0, 1.0, rho, phi))
+            for phi in np.linspace(0.1, 1.4, 9) for rho in np.linspace(0.1, 1.1, 11)
+            if rho <= 8 / 7 * np.cos(phi)  # necessary at t = 1 (see spiral_segment)
+            and certify_monotone(spiral_segment((0.0, 0.0), 0.0, 1.0, rho, phi)) is True]
+cubics = [measure(c) for u1 in np.linspace(1.05, 4.0, 9) for v1 in np.linspace(0.1, 2.5, 9)
+          for c in [PHCubic((0.0, 0.0), 0.0, 1.0, u1, v1)] if not 0 <= c.curvature_extremum <= 1]
+Q, C = np.array(quintics), np.array(cubics)
+print("quintic spirals: fitted slopes in", np.round([Q[:, 0].min(), Q[:, 0].max()], 3),
+      "; straightest spread", round(Q[:, 1].min(), 4))
+print("cubics:          fitted slopes in", np.round([C[:, 0].min(), C[:, 0].max()], 3),
+      "; straightest spread", round(C[:, 1].min(), 4))
+fig, ax = plt.subplots(figsize=(5.5, 3.5))
+ax.scatter(Q[:, 0], Q[:, 1], s=14, label="PH quintic spirals")
+ax.scatter(C[:, 0], C[:, 1], s=14, marker="x", color="C3", label="PH cubics (monotone κ)")
+ax.set_yscale("log")
+ax.set_xlabel("fitted LCG slope")
+ax.set_ylabel("slope spread (5–95 %)")
+ax.legend(fontsize=8)
+plt.show()

@@ -9,7 +9,7 @@ returns the numbers behind it (``result.data``, plain floats and lists, which th
 papers' observations on) and, when ``out`` is a folder, writes ``name.png`` and ``name.pdf`` there
 (or ``name.md`` for the tables).  The layout is the paper's (sec. 4): the curve above, its radius of
 curvature against arclength below, knots ticked on the arclength axis and labelled to two decimals
-(only the length where the labels would overlap), data points as white circles and the centres
+(every knot whose label does not overlap another, and the length), data points as white circles and the centres
 of curvature at the data points (points of the evolute) as small black dots.
 
 Neither paper prints its data points.  The point sets are in :data:`POINT_SETS`, each with a note
@@ -46,6 +46,7 @@ __all__ = [
     "ph_quintic_lcg",
     "g1_with_cubic_tangents",
     "knot_jumps",
+    "knot_labels",
     "direction_changes",
     "linearity_defect",
     "digits_per_iteration",
@@ -248,23 +249,48 @@ def _evolute_points(ax, p, centres, radii_lines: bool = True):
 
 
 def knot_ticks(ax, knots, *, label_width: float = 0.3) -> None:
-    """Ticks at the knots labelled to two decimals; where two labels would overlap (closer than
-    ``label_width`` inches on the axes), only the first and the last (the length) are labelled."""
+    """Ticks at the knots, each labelled to two decimals where its label does not overlap another.
+
+    The labels are chosen when the figure is drawn, on the axes' final width (:func:`knot_labels`).
+    """
+    from matplotlib.ticker import FixedLocator, FuncFormatter
+
+    knots = np.asarray(knots, float)
+
+    def label(x, pos):
+        width_in = ax.get_position().width * ax.figure.get_figwidth()
+        return knot_labels(knots, width_in, label_width)[int(np.argmin(np.abs(knots - x)))]
+
+    ax.xaxis.set_major_locator(FixedLocator(knots))
+    ax.xaxis.set_major_formatter(FuncFormatter(label))
+    ax.tick_params(axis="x", labelsize=6)
+
+
+def knot_labels(knots, width_in: float, label_width: float = 0.3) -> list:
+    """The tick labels of :func:`knot_ticks` for knots drawn on an axis ``width_in`` inches wide ('' = unlabelled)."""
     knots = np.asarray(knots, float)
     length = float(knots[-1] - knots[0]) or 1.0
-    width_in = ax.get_position().width * ax.figure.get_figwidth()
-    crowded = len(knots) > 2 and float(np.min(np.diff(knots))) / length * width_in < label_width
-    ax.set_xticks(knots)
-    ax.set_xticklabels([f"{k:.2f}" if (not crowded or j in (0, len(knots) - 1)) else ""
-                        for j, k in enumerate(knots)], fontsize=6)
+    x = (knots - knots[0]) / length * width_in
+    keep = [0]
+    for j in range(1, len(knots)):
+        if x[j] - x[keep[-1]] >= label_width:
+            keep.append(j)
+    last = len(knots) - 1
+    if keep[-1] != last:
+        if len(keep) > 1 and x[last] - x[keep[-1]] < label_width:
+            keep.pop()
+        keep.append(last)
+    return [f"{k:.2f}" if j in keep else "" for j, k in enumerate(knots)]
 
 
-def _radius_graph(ax, s, r, knots, *, color="k", ylim=None, label=None, ticks=True, **kw):
+def _radius_graph(ax, s, r, knots, *, color="k", ylim=None, label=None, ticks=True, ylabel="radius of curvature ρ", **kw):
     ax.plot(s, r, color=color, lw=1.1, label=label, **kw)
     ax.axhline(0.0, color="0.7", lw=0.5)
     if ticks:
         knot_ticks(ax, knots)
     ax.tick_params(axis="y", labelsize=6)
+    if ylabel:
+        ax.set_ylabel(ylabel, fontsize=7)
     if ylim is not None:
         ax.set_ylim(*ylim)
 
@@ -293,9 +319,9 @@ def _save(fig, out, name, files):
         files.append(str(path))
 
 
-def _finish(fig, out, name, data, keep):
+def _finish(fig, out, name, data, keep, rect=None):
     files: list = []
-    fig.tight_layout()
+    fig.tight_layout(rect=rect)
     _save(fig, out, name, files)
     if not keep:
         _plt().close(fig)
@@ -391,7 +417,26 @@ def kuroda_fig2(out=None, *, keep: bool = False) -> FigureResult:
     hi = max(np.nanmax(r_cub), *(np.max(x.rho) for x in (b, c, d)))
     for ax in bottom:
         ax.set_ylim(min(0.0, lo) - 0.05 * (hi - lo), hi + 0.05 * (hi - lo))
-    bottom[0].set_ylabel("radius of curvature ρ", fontsize=7)
+    # (c) and (d) differ in one place: the slope of ρ(s) changes at knot 1 in (c) and not in (d)
+    rc_a, rc_b = c.span_radii()
+    rate_c = (rc_b - rc_a) / c.ds
+    data["c"]["rate_span0"], data["c"]["rate_span1"] = float(rate_c[0]), float(rate_c[1])
+    for ax, own, other in ((bottom[2], (c, rate_c, "(c)"), (d, rate_d, "(d)")),
+                           (bottom[3], (d, rate_d, "(d)"), (c, rate_c, "(c)"))):
+        ins = ax.inset_axes([0.42, 0.07, 0.55, 0.36])
+        for (sp, rate, name), style in ((other, {"color": "0.6", "ls": "--", "lw": 0.8}),
+                                        (own, {"color": "k", "lw": 1.1})):
+            ins.step(sp.s[:4], np.r_[rate[:3], rate[2]], where="post", label=name, **style)
+        ins.axvline(c.s[1], color="C3", lw=0.5, ls=":")
+        ins.set_title("dρ/ds, spans 1–3", fontsize=5, pad=1.5)
+        ins.tick_params(labelsize=4.5, length=1.5, pad=1)
+        ins.set_xticks([])
+        ins.legend(fontsize=4.5, frameon=False, loc="lower left", handlelength=1.5)
+    for ax, sp, text in ((bottom[2], c, f"slope {rate_c[0]:.3f} → {rate_c[1]:.3f}\nat knot 1"),
+                         (bottom[3], d, f"one slope {rate_d[0]:.3f}\nover spans 1–2")):
+        ax.plot([sp.s[1]], [sp.rho[1]], "o", mfc="none", mec="C3", ms=6)
+        ax.annotate(text, (sp.s[1], sp.rho[1]), xytext=(0.05, 0.93), textcoords="axes fraction", fontsize=6,
+                    va="top", color="C3", arrowprops={"arrowstyle": "->", "color": "C3", "lw": 0.7})
     for ax in bottom:
         ax.set_xlabel("arclength s", fontsize=7)
     return _finish(fig, out, "kuroda_fig2", data, keep)
@@ -496,7 +541,24 @@ def kuroda_fig4(out=None, *, keep: bool = False, tol: float = 1e-3) -> FigureRes
     _evolute_points(ax, p, sp.centres_of_curvature())
     _data_points(ax, p)
     _curve_axes(ax, "(a) log-spiral spline (no end conditions, minimum-norm Newton) and its associated curves")
-    ax.legend(fontsize=6, loc="best")
+    ax.legend(fontsize=6, loc="upper left")
+    # the involute sets the scale of (a): the curve, its evolute and the eq. (14) overlay again, zoomed in
+    zoom = ax.inset_axes([0.565, 0.34, 0.21, 0.62])
+    zoom.plot(xy[:, 0], xy[:, 1], "k-", lw=1.5)
+    zoom.plot(exy[:, 0], exy[:, 1], "-", color="C0", lw=1.2)
+    zoom.plot(ee[:, 0], ee[:, 1], ":", color="C1", lw=2.0)
+    _evolute_points(zoom, p, sp.centres_of_curvature())
+    _data_points(zoom, p)
+    box = np.vstack([xy, exy])
+    lo, hi = box.min(axis=0), box.max(axis=0)
+    pad = 0.08 * float(np.max(hi - lo))
+    zoom.set_xlim(lo[0] - pad, hi[0] + pad)
+    zoom.set_ylim(lo[1] - pad, hi[1] + pad)
+    zoom.set_aspect("equal", adjustable="box", anchor="NW")
+    zoom.set_xticks([])
+    zoom.set_yticks([])
+    zoom.set_title("curve and evolute, enlarged", fontsize=6, pad=2)
+    ax.indicate_inset_zoom(zoom, edgecolor="0.4", lw=0.6)
     axb, axc, axd = (fig.add_subplot(gs[1, j]) for j in range(3))
     sa, _ = approx.sample(48)
     _radius_graph(axb, sa, approx.radius(sa), approx.s, label="ρ*(s), approximation")
@@ -532,21 +594,47 @@ def kuroda_fig5(out=None, *, keep: bool = False) -> FigureResult:
             "inflection_s": inflections.tolist(), "iterations": sp.iterations,
             "kappa": (sp.kappa.tolist() if sp.kappa is not None else (1.0 / sp.rho).tolist())}
 
+    # where each curve bends most, span by span: the cubic bends more than the spline in the 3rd segment
+    # (the paper: the cubic "bends too sharply around the 3rd segment")
+    q = cub.position(u)
+    kc = cub.curvature(u)
+    k_sp = [float(np.max(np.abs(kap[(s >= a) & (s <= b)]))) for a, b in zip(sp.s[:-1], sp.s[1:])]
+    k_cu = [float(np.max(np.abs(kc[(s_cub >= a) & (s_cub <= b)]))) for a, b in zip(knots_cub[:-1], knots_cub[1:])]
+    excess = np.array(k_cu) - np.array(k_sp)
+    worst = int(np.argmax(excess))
+    data.update({"max_curvature_per_span": {"spline": k_sp, "cubic": k_cu}, "cubic_bends_more_span": worst})
+
     fig, top, bottom = _panels(2, width=3.6, curve_h=4.6)
+    # curvature combs, one scale for both panels: teeth along the outward normal, length ∝ |κ|
+    scale = 0.12 * sp.length / max(max(k_sp), max(k_cu))
+    d1 = cub.spline(u, 1)
+    t_cub = d1 / np.hypot(d1[:, 0], d1[:, 1])[:, None]
+    th = sp.tangent_angle(s)
+    for ax, pts, tan, kk, kn in ((top[0], xy, np.c_[np.cos(th), np.sin(th)], kap, sp.s),
+                                 (top[1], q, t_cub, kc, knots_cub)):
+        normal = np.c_[-tan[:, 1], tan[:, 0]]
+        tip = pts - scale * kk[:, None] * normal
+        for a, b in zip(pts[::2], tip[::2]):
+            ax.plot([a[0], b[0]], [a[1], b[1]], color="C0", lw=0.4)
+        ax.plot(tip[:, 0], tip[:, 1], color="C0", lw=0.8)
+    lo, hi = knots_cub[worst], knots_cub[worst + 1]
+    mid = q[np.argmin(np.abs(s_cub - 0.5 * (lo + hi)))]
+    top[1].annotate(f"bends more here:\nmax κ {k_cu[worst]:.3f}\n(spline {k_sp[worst]:.3f})", mid,
+                    xytext=(0.62, 0.62), textcoords="axes fraction", fontsize=7, color="C3",
+                    arrowprops={"arrowstyle": "->", "color": "C3", "lw": 0.8})
     with np.errstate(divide="ignore"):
         r_sp = np.where(np.abs(kap) > 0.1, 1.0 / kap, np.nan)
     top[0].plot(xy[:, 0], xy[:, 1], "k-", lw=1.3)
     _data_points(top[0], p)
-    _curve_axes(top[0], f"(a) log-spiral spline, clothoid span 4\nlength {sp.length:.2f}")
+    _curve_axes(top[0], f"(a) log-spiral spline, clothoid span 4\nlength {sp.length:.2f}; curvature comb")
     _radius_graph(bottom[0], s, r_sp, sp.s, ylim=(-10, 10))
-    q = cub.position(u)
-    kc = cub.curvature(u)
     with np.errstate(divide="ignore"):
         r_c = np.where(np.abs(kc) > 0.1, 1.0 / kc, np.nan)
     top[1].plot(q[:, 0], q[:, 1], "k-", lw=1.3)
     _data_points(top[1], p)
-    _curve_axes(top[1], f"(b) cubic C² interpolant\nlength {knots_cub[-1]:.2f}")
+    _curve_axes(top[1], f"(b) cubic C² interpolant\nlength {knots_cub[-1]:.2f}; curvature comb, same scale")
     _radius_graph(bottom[1], s_cub, r_c, knots_cub, ylim=(-10, 10))
+    bottom[1].axvspan(lo, hi, color="C3", alpha=0.08, lw=0)
     for ax in bottom:
         ax.set_xlabel("arclength s", fontsize=7)
     return _finish(fig, out, "kuroda_fig5", data, keep)
@@ -556,36 +644,43 @@ def timing(out=None, *, repeats: int = 20, keep: bool = False) -> FigureResult:
     """The paper's comparison (sec. 4): the full formulation of eq. (11) against the reduced one.
 
     On Fig. 2's points with the cubic's end tangents (Fig. 2(c)): Newton iterations until the iterate
-    has 5 and 6 correct significant digits (against the converged solution) and the wall time of a
-    whole solve (median of ``repeats``), beside the paper's Mathematica figures.
+    has 5 and 6 correct significant digits (against the converged solution) and the CPU time of a
+    whole solve (median of ``repeats``, the two formulations interleaved), beside the paper's Mathematica
+    figures.  Both formulations take the same path, the general Newton with the numpy kernels
+    (``backend="numpy"``): the compiled whole solve covers only the full one, and comparing it with the
+    general path would measure the path, not the formulation.
     """
     from symspiral.core.solver import interpolate
 
     p = points("kuroda_fig2")
-    rows = {}
-    for form in ("full", "reduced"):
+    forms = ("full", "reduced")
+    rows, times = {}, {form: [] for form in forms}
+    for form in forms:
         its = []
-        sp = interpolate(p, formulation=form, callback=lambda k, u, r: its.append(np.array(u, float)))
+        sp = interpolate(p, formulation=form, backend="numpy",
+                         callback=lambda k, u, r: its.append(np.array(u, float)))
         digits = digits_per_iteration(its)
-        times = []
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            interpolate(p, formulation=form)
-            times.append(time.perf_counter() - t0)
         rows[form] = {"iterations": int(sp.iterations), "unknowns": int(len(its[0])),
                       "to_5_digits": _first_at(digits, 5), "to_6_digits": _first_at(digits, 6),
-                      "digits": [round(d, 2) for d in digits], "seconds": float(np.median(times)),
-                      "residual": float(sp.residual)}
+                      "digits": [round(d, 2) for d in digits], "residual": float(sp.residual)}
+    for _ in range(repeats):
+        for form in forms:
+            t0 = time.process_time()
+            interpolate(p, formulation=form, backend="numpy")
+            times[form].append(time.process_time() - t0)
+    for form in forms:
+        rows[form]["seconds"] = float(np.median(times[form]))
     ratio = rows["reduced"]["seconds"] / rows["full"]["seconds"]
     paper_ratio = PAPER_TIMING["reduced"]["seconds"] / PAPER_TIMING["full"]["seconds"]
     data = {"ours": rows, "paper": PAPER_TIMING, "ratio": ratio, "paper_ratio": paper_ratio,
-            "repeats": repeats}
+            "repeats": repeats, "backend": "numpy"}
     lines = [
         "# Full vs reduced formulation (Kuroda et al. 1998, sec. 4)",
         "",
         "Fig. 2's points, G2 with the cubic's end tangents. Iterations counted until the Newton iterate has "
-        "5 (6) correct significant digits against the converged solution; time of a whole solve (cubic start, "
-        f"Newton, spline), median of {repeats}. The paper: Mathematica at 16 digits on a Sun-4/SPARC 10, 40 MHz.",
+        "5 (6) correct significant digits against the converged solution; CPU time of a whole solve (cubic start, "
+        f"Newton, spline), median of {repeats}, the two interleaved, both on the same path (the general Newton, "
+        "numpy kernels). The paper: Mathematica at 16 digits on a Sun-4/SPARC 10, 40 MHz.",
         "",
         "| formulation | unknowns | iterations to 5 digits | to 6 digits | iterations to 1e-12 | time (ours) | paper |",
         "| --- | --- | --- | --- | --- | --- | --- |",
@@ -637,7 +732,7 @@ def katayama_fig3(out=None, *, keep: bool = False) -> FigureResult:
     from symspiral.curves.ph import PHCubic
 
     panels = POINT_SETS["katayama_fig3"]["panels"]
-    fig, top, bottom = _panels(3, width=3.6, curve_h=2.2, radius_h=2.6)
+    fig, top, bottom = _panels(3, width=3.6, curve_h=1.1, radius_h=2.6)
     data = {}
     for j, (key, pan) in enumerate(sorted(panels.items())):
         c = PHCubic.from_points(pan["P0"], pan["V"], pan["P3"])
@@ -649,13 +744,25 @@ def katayama_fig3(out=None, *, keep: bool = False) -> FigureResult:
         pts = c.sample(200)
         cp = c.control_points
         ax = top[j]
-        ax.plot(pts[:, 0], pts[:, 1], "k-", lw=1.3)
-        ax.plot(cp[:, 0], cp[:, 1], "o--", color="0.6", ms=3, lw=0.7)
-        ax.plot(*zip(pan["P0"], pan["V"], pan["P3"]), "s:", color="C1", ms=4, lw=0.7)
-        _curve_axes(ax, f"({key}) LCG slope {pan['target_slope']} (fitted {r.fitted_slope:.3f})")
+        ax.plot(pts[:, 0], pts[:, 1], "k-", lw=1.3, label="PH cubic")
+        ax.plot(cp[:, 0], cp[:, 1], "--", color="0.6", lw=0.7)
+        ax.plot(cp[1:3, 0], cp[1:3, 1], "o", color="0.45", ms=3.5, label="control points P1, P2")
+        ax.plot(*zip(pan["P0"], pan["V"], pan["P3"]), "s:", color="C1", ms=4, lw=0.7, label="P0, V, P3 (input)")
+        ax.set_title(f"({key}) LCG slope {pan['target_slope']} (fitted {r.fitted_slope:.3f}), V = "
+                     f"({pan['V'][0]:.3f}, {pan['V'][1]:g})", fontsize=8)
+        box = np.vstack([pts, cp, [pan["V"]]])
+        lo, hi = box.min(axis=0), box.max(axis=0)
+        pad = 0.03 * (hi - lo) + np.array([0.0, 0.1 * (hi - lo)[1]])  # room for the markers, no more
+        ax.set_xlim(lo[0] - pad[0], hi[0] + pad[0])
+        ax.set_ylim(lo[1] - pad[1], hi[1] + pad[1])
+        ax.set_aspect("equal", adjustable="box")
+        ax.tick_params(labelsize=6)
         r.plot(bottom[j])
         bottom[j].title.set_fontsize(7)
         bottom[j].tick_params(labelsize=6)
+    handles, labels = top[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper center", ncol=3, fontsize=7, frameon=False, bbox_to_anchor=(0.5, 1.0))
+    return _finish(fig, out, "katayama_fig3", data, keep, rect=(0, 0, 1, 0.93))
     return _finish(fig, out, "katayama_fig3", data, keep)
 
 

@@ -10,8 +10,7 @@ import json
 import math
 import pathlib
 import runpy
-import sys
-
+import re
 import sys
 
 import numpy as np
@@ -19,7 +18,9 @@ import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SCRIPTS = ROOT / "paper_figures"
+COMMITTED = ROOT / "docs" / "figures"
 sys.path.insert(0, str(SCRIPTS))  # the figures' code lives with the figure scripts, not in the package
+pytestmark = pytest.mark.xdist_group("figures")  # one worker makes the figures once for all these tests
 
 import figures  # noqa: E402
 import make_all  # noqa: E402
@@ -37,8 +38,12 @@ EXPECTED_FILES = {
 
 @pytest.fixture(scope="module")
 def made(tmp_path_factory):
-    """Run every figure script once; name -> (FigureResult, output folder)."""
+    """Run every figure script once; name -> (FigureResult, output folder).
+
+    The figures are kept open (``keep=True``) so that the tests can read their axes; closed at the end.
+    """
     import matplotlib
+    import matplotlib.pyplot as plt
 
     matplotlib.use("Agg")
     out = tmp_path_factory.mktemp("figures")
@@ -47,7 +52,7 @@ def made(tmp_path_factory):
 
     def recording(name):
         def run(*args, **kw):
-            res = originals[name](*args, **kw)
+            res = originals[name](*args, **dict(kw, keep=True))
             got[name] = res
             return res
         return run
@@ -63,7 +68,8 @@ def made(tmp_path_factory):
     finally:
         sys.argv = saved_argv
         figures.FIGURES.update(originals)
-    return got, out
+    yield got, out
+    plt.close("all")
 
 
 def test_every_script_runs_and_writes_its_files(made):
@@ -113,6 +119,7 @@ def test_fig2cd_radius_piecewise_linear_and_unimodal(made):
         assert np.all(rho > 0)
         assert 0 < int(np.argmax(rho)) < len(rho) - 1  # one interior maximum
     assert d["d"]["rate_span0"] == pytest.approx(d["d"]["rate_span1"], rel=1e-10)  # segments 1-2 one arc
+    assert abs(d["c"]["rate_span0"] - d["c"]["rate_span1"]) > 1e-3  # where (c) is not: the slope changes at knot 1
     assert d["cubic"]["linearity_defect"] > 0.05  # the cubic's is far from piecewise linear
 
 
@@ -137,6 +144,11 @@ def test_fig5_spline_shorter_than_cubic(made):
     assert d["clothoid_spans"] == [3]  # the 4th segment
     assert len(d["inflection_s"]) == 1
     assert d["spline_length"] < d["cubic_length"]
+    # the paper: the cubic "bends too sharply around the 3rd segment"; it is where its largest curvature exceeds
+    # the spline's the most
+    k = d["max_curvature_per_span"]
+    assert d["cubic_bends_more_span"] == 2
+    assert k["cubic"][2] > 1.05 * k["spline"][2]
 
 
 def test_timing_table(made):
@@ -193,3 +205,116 @@ def test_ph_quintic_spirals_lcg_against_the_cubic(made):
     assert abs(q["straightest"]["fitted"] + 1) < 0.05
     # but none is as straight as a log-aesthetic curve: the graph bends from -1 toward the cubic's 3/4
     assert min(r["spread"] for r in q["rows"]) > 0.1
+
+
+# ---------------------------------------------------------------------------------------------- legibility
+def _radius_axes(fig):
+    return [ax for ax in fig.axes if "arclength" in ax.get_xlabel()]
+
+
+@pytest.mark.parametrize("name", ["kuroda_fig2", "kuroda_fig3", "kuroda_fig4", "kuroda_fig5"])
+def test_every_radius_panel_is_labelled_and_its_knot_labels_do_not_overlap(made, name):
+    fig = made[0][name].figure
+    axes = _radius_axes(fig)
+    assert axes, name
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    for ax in axes:
+        assert ax.get_ylabel(), f"{name}: a radius panel without a y label"
+        labels = [lab for lab in ax.get_xticklabels() if lab.get_text()]
+        assert len(labels) >= 2 and labels[0].get_text() == f"{ax.get_xticks()[0]:.2f}"
+        boxes = [lab.get_window_extent(renderer) for lab in labels]
+        assert not any(a.overlaps(b) for a, b in zip(boxes[:-1], boxes[1:])), f"{name}: knot labels overlap"
+    # Fig. 3's knots are evenly spread: every one is labelled, as in the paper
+    if name == "kuroda_fig3":
+        ax = axes[0]
+        assert all(lab.get_text() for lab in ax.get_xticklabels())
+
+
+def test_knot_labels_greedy_and_the_length_always():
+    knots = np.array([0.0, 1.0, 1.1, 2.0, 3.0, 3.05])
+    labels = figures.knot_labels(knots, width_in=3.05, label_width=0.3)  # one inch per unit of length
+    assert labels == ["0.00", "1.00", "", "2.00", "", "3.05"]
+    assert figures.knot_labels(np.array([0.0, 1.0, 2.0]), width_in=10.0) == ["0.00", "1.00", "2.00"]
+
+
+def test_fig4_has_the_zoomed_inset(made):
+    fig = made[0]["kuroda_fig4"].figure
+    main = fig.axes[0]
+    insets = [a for a in main.child_axes]
+    assert insets, "Fig. 4(a) has no zoomed inset"
+    zx, zy = insets[0].get_xlim(), insets[0].get_ylim()
+    mx, my = main.get_xlim(), main.get_ylim()
+    assert (zx[1] - zx[0]) < 0.5 * (mx[1] - mx[0]) and (zy[1] - zy[0]) < 0.5 * (my[1] - my[0])
+
+
+def test_katayama_fig3_legend_equal_aspect_tight_boxes(made):
+    fig = made[0]["katayama_fig3"].figure
+    assert fig.legends and {"P0, V, P3 (input)", "control points P1, P2"} <= {t.get_text() for t in fig.legends[0].texts}
+    curves = fig.axes[:3]
+    for ax, key in zip(curves, "abc"):
+        assert ax.get_aspect() == 1.0
+        cp = np.array(made[0]["katayama_fig3"].data[key]["control_points"])
+        (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+        # the box hugs the curve and its control polygon (no empty two thirds)
+        assert (y1 - y0) < 1.5 * (np.ptp(np.r_[cp[:, 1], -0.1, 0.0]))
+
+
+# ---------------------------------------------------------------------------------------------- committed outputs
+_TIMES = re.compile(r"\d+\.\d+ ms|ours \d+\.\d+")
+
+
+def test_committed_tables_are_current(made):
+    """docs/figures/*.md are what the scripts write now: equal text, the timings within a tolerance."""
+    out = made[1]
+    for name in ("katayama_table1.md", "timing.md"):
+        fresh, committed = (out / name).read_text(encoding="utf-8"), (COMMITTED / name).read_text(encoding="utf-8")
+        hint = f"docs/figures/{name} is stale: python paper_figures/make_all.py --out docs/figures"
+        assert _TIMES.sub("<t>", fresh) == _TIMES.sub("<t>", committed), hint
+        if name == "timing.md":
+            def times(text):
+                return [float(x) for x in re.findall(r"(\d+\.\d+) ms", text)]
+
+            def ratio(text):
+                return float(re.search(r"ours (\d+\.\d+)", text).group(1))
+
+            # CPU times on a shared machine: the absolute times within a factor 4, the ratio within a factor 2
+            for a, b in zip(times(fresh), times(committed)):
+                assert b / 4 < a < 4 * b, hint
+            assert ratio(committed) / 2 < ratio(fresh) < 2 * ratio(committed), hint
+
+
+def _grey(path, block: int = 6):
+    import matplotlib.image as mpimg
+
+    img = mpimg.imread(str(path))[..., :3].mean(axis=2)
+    h, w = (img.shape[0] // block) * block, (img.shape[1] // block) * block
+    return img[:h, :w].reshape(h // block, block, w // block, block).mean(axis=(1, 3))
+
+
+@pytest.mark.parametrize("name", [f[:-4] for fs in EXPECTED_FILES.values() for f in fs if f.endswith(".png")])
+def test_committed_images_are_current(made, name):
+    """docs/figures/*.png look like what the scripts draw now: same size, small RMS difference at 1/6 scale."""
+    fresh, committed = _grey(made[1] / f"{name}.png"), _grey(COMMITTED / f"{name}.png")
+    hint = f"docs/figures/{name}.png is stale: python paper_figures/make_all.py --out docs/figures"
+    assert fresh.shape == committed.shape, hint
+    rms = float(np.sqrt(np.mean((fresh - committed) ** 2)))
+    assert rms < 0.02, f"{hint} (RMS difference {rms:.3f})"
+
+
+def test_the_image_comparison_sees_a_change(tmp_path):
+    import matplotlib.pyplot as plt
+
+    def draw(path, y):
+        fig, ax = plt.subplots(figsize=(3, 2))
+        ax.plot([0, 1], [0, y], "k-", lw=2)
+        ax.set_ylim(0, 1)
+        fig.savefig(path, dpi=100)
+        plt.close(fig)
+
+    draw(tmp_path / "a.png", 0.2)
+    draw(tmp_path / "b.png", 0.2)
+    draw(tmp_path / "c.png", 0.9)
+    same = np.sqrt(np.mean((_grey(tmp_path / "a.png") - _grey(tmp_path / "b.png")) ** 2))
+    other = np.sqrt(np.mean((_grey(tmp_path / "a.png") - _grey(tmp_path / "c.png")) ** 2))
+    assert same == 0.0 and other > 0.02

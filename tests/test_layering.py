@@ -221,3 +221,17 @@ def test_known_violations_still_exist():
              if not any(a.startswith(k[0]) and b.startswith(k[1]) for a in GRAPH for b in GRAPH[a])]
     if stale:  # a warning: fixing the code must not fail the suite, only ask for the entry to go
         warnings.warn(f"fixed, remove from KNOWN_VIOLATIONS in tests/test_layering.py: {stale}", stacklevel=1)
+
+
+def test_notebooks_import_only_the_installed_package():
+    bad = []
+    for nb in sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.py")):
+        tree = ast.parse(nb.read_text(encoding="utf-8"), str(nb))
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Attribute) and node.attr == "path" and getattr(node.value, "id", "") == "sys":
+                bad.append(f"{nb.name}:{node.lineno} edits sys.path")
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            bad += [f"{nb.name}:{node.lineno} imports {n}" for n in names
+                    if n.split(".")[0] in ("figures", "figures_quintic", "make_all", "paper_figures", "benchmarks")]
+    assert not bad, "\n".join(bad)
