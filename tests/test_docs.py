@@ -78,3 +78,16 @@ def test_the_pages_have_examples():
 @pytest.mark.parametrize("marker, code, where", BLOCKS)
 def test_page_block_runs_anywhere(marker, code, where, tmp_path, monkeypatch):
     run_block(marker, code, where, tmp_path, monkeypatch)
+
+
+def test_the_extras_install_the_docs_build():
+    import tomllib
+
+    extras = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]["optional-dependencies"]
+
+    def names(reqs):
+        return {r.split(">")[0].split("=")[0].split(";")[0].split("[")[0].strip().lower() for r in reqs}
+
+    assert {"sphinx", "myst-parser"} <= names(extras["docs"])
+    assert {"sphinx", "myst-parser", "pytest-xdist"} <= names(extras["test"])  # the test run builds the manual
+    assert any("docs" in r and r.startswith("symspiral[") for r in extras["all"])
