@@ -91,3 +91,14 @@ def test_the_extras_install_the_docs_build():
     assert {"sphinx", "myst-parser"} <= names(extras["docs"])
     assert {"sphinx", "myst-parser", "pytest-xdist"} <= names(extras["test"])  # the test run builds the manual
     assert any("docs" in r and r.startswith("symspiral[") for r in extras["all"])
+
+
+_PATH = __import__("re").compile(r"`((?:symspiral|benchmarks|paper_figures|notebooks|tests|docs|examples|\.ci)/[\w/.\-]+)`")
+
+
+@pytest.mark.parametrize("page", PAGES + [ROOT / "README.md"], ids=lambda p: p.name)
+def test_the_files_a_page_names_exist(page):
+    text = page.read_text(encoding="utf-8")
+    elsewhere = {"tests/call-test.c"}  # libspiro's test program, named as the source of its six test paths
+    missing = sorted({m for m in _PATH.findall(text) if m not in elsewhere and not (ROOT / m.rstrip("/.")).exists()})
+    assert not missing, f"{page.name} names files that do not exist: {missing}"
