@@ -13,7 +13,7 @@ import symspiral as ss
 from symspiral.numeric.projection import project, spline_evaluator
 from symspiral.cli import main
 from symspiral.export import to_dxf, to_json, to_svg
-from symspiral.export.rational import RationalCubic, _project_bezier, cubic_approximation, rational_approximation
+from symspiral.export.rational import RationalCubic, cubic_approximation, rational_approximation
 
 from _spiral_builders import build
 
@@ -85,9 +85,8 @@ def test_associated_curves_export(tmp_path):
     off = sp.offset(-0.5)
     b = rational_approximation(off, 1e-7)
     assert b.max_deviation <= 1e-7
-    for p in b.pieces:  # independent: exact points projected onto each Bézier piece
-        s = np.linspace(p.s0, p.s1, 50)
-        _, d = _project_bezier(p, off.position(s), np.linspace(0, 1, 50))
+    for p in b.pieces:  # independent of the fit: points of each Bézier piece projected onto the exact offset
+        _, d = off.project(p.evaluate(np.linspace(0, 1, 50)))
         assert d.max() <= 1.02e-7
 
 
