@@ -17,6 +17,7 @@ __version__ = "0.1.0"
 
 _EXPORTS = {
     "interpolate": "symspiral.core.solver",
+    "polish": "symspiral.verify.polish",
     "from_spiro": "symspiral.spiro",
     "spiro_arguments": "symspiral.spiro",
     "fit": "symspiral.core.fit",
@@ -34,6 +35,7 @@ _EXPORTS = {
     "Family": "symspiral.families",
     "get_family": "symspiral.families",
     "register_family": "symspiral.families",
+    "declare_family": "symspiral.families",
     "Tangent": "symspiral.core.constraints",
     "Radius": "symspiral.core.constraints",
     "Curvature": "symspiral.core.constraints",
@@ -42,7 +44,12 @@ _EXPORTS = {
     "SymspiralError": "symspiral.errors",
     "InputError": "symspiral.errors",
     "ConvergenceError": "symspiral.errors",
+    "read_opendrive": "symspiral.export.opendrive",
+    "from_glyph": "symspiral.export.glyphs",
     "Line": "symspiral.curves.geometry",
+    "RadiusGraph": "symspiral.curves.design",
+    "from_radius_graph": "symspiral.curves.design",
+    "from_evolute": "symspiral.curves.design",
     "Intersections": "symspiral.curves.geometry",
 }
 #: submodules reachable as attributes (``ss.examples.points("spiral")``), imported on first use

@@ -196,6 +196,14 @@ def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxite
         if r1 < r0:
             u0 = problem.alt_u0
     res = _newton_on(problem, system, u0.copy(), tol=tol, maxiter=maxiter, callback=callback)
+    if not res.converged and start is not None and problem.layout.is_kappa.any():
+        # a given start (the compiled solve's iterate) that went astray: the problem's own start
+        # (the minimal G1 clothoids on clothoid spans, core.start.clothoid_g1_start)
+        res1 = _newton_on(problem, system, problem.u0.copy(), tol=tol, maxiter=maxiter, callback=callback)
+        if res1.converged:
+            res1.iterations += res.iterations
+            res1.history = list(res.history) + list(res1.history)
+            res = res1
     if not res.converged and problem.layout.is_kappa.any():
         # curvature knots (clothoid spans): the cubic's curvature can overshoot where the data turn
         # sharply (the tips of an elongated closed contour); start again from the circles through
@@ -411,7 +419,7 @@ def spline_from_solution(sol: Solution):
         p = p.copy()
         x, y = lay.point_xy(np.arange(len(lay.free_points)))
         p[list(lay.free_points)] = np.c_[u[x], u[y]]
-    return Spline(
+    spline = Spline(
         points=p,
         rho=rho,
         kappa=kappa,
@@ -429,6 +437,10 @@ def spline_from_solution(sol: Solution):
         closed=lay.closed,
         lines=tuple(prob.lines),
     )
+    from symspiral.families.declared import check_span_poles
+
+    check_span_poles(spline)  # a declared profile with a pole inside a span: named, not returned
+    return spline
 
 
 @functools.lru_cache(maxsize=1)
@@ -447,12 +459,16 @@ def _check_option_names(options) -> None:
 
 
 def _check_tol(tol) -> float:
+    if type(tol) is float and 0 < tol <= 0.1:  # the common case, without loading the checks' module
+        return tol
     from ..validate import positive_tolerance
 
     return positive_tolerance(tol, "tol")
 
 
 def _check_maxiter(maxiter) -> int:
+    if type(maxiter) is int and 0 <= maxiter <= 100_000:  # as validate.MAX_ITER (a test checks they agree)
+        return maxiter
     from ..validate import MAX_ITER, integer
 
     return integer(maxiter, "maxiter", 0, MAX_ITER)
@@ -460,6 +476,20 @@ def _check_maxiter(maxiter) -> int:
 
 _MONOTONE_CURVATURE = ("logspiral", "lac")  # radius families: |κ| between its end values on every span
 _LENGTH_RATIO, _MAX_TURNING = 2.5, 2 * math.pi  # as symspiral.diagnostics (a test checks they agree)
+
+
+def _looping_spans(spline) -> int:
+    """How many clothoid spans are longer than 2.5 chords or turn by more than 2π (bounds as in
+    :func:`_warn_loops`: a clothoid span turns by at most Δs · max(|κ_a|, |κ_b|))."""
+    d = np.diff(spline.points, axis=0)
+    ds, kap = spline.ds, np.abs(spline.kappa)
+    if len(kap) == len(ds) + 1:  # single knots (the compiled clothoid solve's): span i has knots i, i + 1
+        ka, kb = kap[:-1], kap[1:]
+    else:
+        ia, ib = spline.layout.span_radii()
+        ka, kb = kap[ia], kap[ib]
+    bad = (ds * ds > _LENGTH_RATIO**2 * np.einsum("ij,ij->i", d, d)) | (ds * np.maximum(ka, kb) > _MAX_TURNING)
+    return int(np.count_nonzero(bad))
 
 
 def _warn_loops(spline) -> None:
@@ -493,10 +523,28 @@ def _warn_loops(spline) -> None:
 
         turn = np.where(curvature_mask(spline.families), ds * np.maximum(kap[ia], kap[ib]), np.abs(tb - ta))
         flagged = bool(np.any(ds > _LENGTH_RATIO * chord) or np.any(turn > _MAX_TURNING))
-    else:  # a user family: measure
-        flagged = True
+    else:  # a declared family: the compiled heading's turning where its module is loaded, else measure
+        flagged = _declared_turning_flag(spline)
     if flagged and spline.warnings:
         warnings.warn("; ".join(spline.warnings), LoopWarning, stacklevel=3)
+
+
+def _declared_turning_flag(spline) -> bool:
+    """Whether a spline of one declared family may loop, from cheap figures: its spans' length ratios
+    and the turning the compiled module's heading gives at 65 points per span (as
+    :func:`symspiral.diagnostics.span_turning` samples it); True (measure) without the module, or
+    within 10 % of the threshold (the measurement then decides)."""
+    fams = set(spline.families)
+    if len(fams) != 1 or spline.tangent_multiplicity:
+        return True
+    from ..codegen.whole_solve import span_turning
+
+    a, b = spline.span_end_values()
+    turn = span_turning(fams.pop(), a, b, spline.ds)
+    if turn is None:
+        return True
+    chord = np.hypot(*np.diff(spline.points, axis=0).T)
+    return bool(np.any(spline.ds > _LENGTH_RATIO * chord) or not np.all(turn <= 0.9 * _MAX_TURNING))
 
 
 def _failure(spline, sol: Solution):
@@ -516,7 +564,7 @@ def _failure(spline, sol: Solution):
 
 
 def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str = "auto",
-                raise_on_failure: bool = True, callback=None, **options):
+                raise_on_failure: bool = True, callback=None, polish=None, **options):
     """Curvature-continuous spiral spline through ``points`` (Kuroda, Kuragano, Kubo 1998).
 
     ``build_problem(points, **options)`` → :func:`solve` → :func:`spline_from_solution`.
@@ -572,6 +620,12 @@ def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str =
         otherwise return the last iterate with ``converged=False``.
     callback : callable, optional
         ``callback(iteration, u, residual)`` after each Newton evaluation.
+    polish : bool or "double", optional
+        True: the stored unknowns refined to the correctly rounded solution
+        (:func:`symspiral.polish`); "double": double-precision Newton steps on the data's own
+        equations until every residual is at its rounding level; False: the solver's iterate as
+        it is.  Default None: "double" where the solver's stopping rule can leave residuals above
+        their rows' rounding level (minimum-norm systems, quadrature families), else False.
 
     Returns
     -------
@@ -594,6 +648,8 @@ def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str =
     True
     """
     _check_option_names(options)
+    if polish not in (None, True, False, "double"):
+        raise InputError(f"polish must be True, False or 'double', not {polish!r}")
     backend = resolve_backend(backend)
     tol, maxiter = _check_tol(tol), _check_maxiter(maxiter)
     if not isinstance(raise_on_failure, (bool, np.bool_)):
@@ -607,6 +663,14 @@ def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str =
             from .fast import interpolate_compiled
 
             spline, start = interpolate_compiled(points, options, tol, maxiter)
+        if spline is not None and spline.kappa is not None and _looping_spans(spline):
+            # the compiled solve's own (cubic) start led to a looping clothoid spline: solve again from
+            # the minimal G1 clothoids (core.start.clothoid_g1_start), keep the one that loops less
+            sol = solve(build_problem(points, **options), backend=backend, tol=tol, maxiter=maxiter)
+            again = spline_from_solution(sol) if sol.converged else None
+            if again is not None and _looping_spans(again) < _looping_spans(spline):
+                spline = again
+            sol = None
         if spline is None:
             problem = build_problem(points, **options)
             sol = solve(problem, backend=backend, tol=tol, maxiter=maxiter, callback=callback, start=start)
@@ -618,4 +682,18 @@ def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str =
             raise _failure(spline, sol)
         return spline
     _warn_loops(spline)  # a loop never passes silently
-    return spline
+    return _polished(spline, polish)
+
+
+def _polished(spline, polish):
+    """``spline`` polished as ``interpolate``'s ``polish`` option asks (see there)."""
+    if polish is None:
+        wide = spline.layout.size > 3 * len(spline.ds) + len(spline.constraints)
+        polish = "double" if wide or set(spline.families) - {"logspiral", "clothoid"} else False
+    if polish is False:
+        return spline
+    if polish not in (True, "double"):
+        raise InputError(f"polish must be True, False or 'double', not {polish!r}")
+    from symspiral.verify.polish import finish, polish as refine
+
+    return finish(spline) if polish == "double" else refine(spline)

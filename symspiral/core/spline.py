@@ -24,8 +24,17 @@ FORMAT = "symspiral.spline/1"
 
 
 def _family_key(seg: dict) -> str:
-    from symspiral.families import get_family
+    from symspiral.families import declare_family, get_family
 
+    if "profile" in seg:  # a family declared from text: rebuilt from it (through the expression whitelist)
+        from symspiral.errors import InputError
+
+        kind, text = seg.get("end_values"), seg["profile"]
+        if kind not in ("radius", "curvature") or not isinstance(text, str):
+            raise InputError("spline JSON: a segment with a \"profile\" needs \"end_values\": \"radius\" or "
+                             "\"curvature\" and the profile as a string")
+        return declare_family(name=seg["family"], positive_only=bool(seg.get("positive_only", False)),
+                              **{kind: text}).key
     params = {k: v for k, v in seg.items() if k not in ("span", "family")}
     return get_family(seg["family"], **params).key if params else get_family(seg["family"]).key
 
@@ -198,7 +207,11 @@ class Spline(GeometryQueries):
         out = []
         for i, key in enumerate(self.families):
             fam = get_family(key)
-            out.append({"span": i, "family": fam.name, **fam.param_dict})
+            rec = {"span": i, "family": fam.name, **fam.param_dict}
+            if fam.profile:  # declared from text: the text rebuilds it
+                rec.update(end_values=fam.end_values, profile=fam.profile,
+                           **({"positive_only": True} if fam.positive_only else {}))
+            out.append(rec)
         return out
 
     @property
@@ -275,6 +288,16 @@ class Spline(GeometryQueries):
         """Signed curvature κ(s) = 1/ρ(s), positive turning left (finite through an inflection)."""
         return self._eval(s, with_curvature=True)[4]
 
+    @property
+    def knots(self) -> np.ndarray:
+        """Break points of the parameter (the curve protocol's name for :attr:`s`)."""
+        return self.s
+
+    def curve_state(self, s):
+        """Points, tangent angle, curvature and speed (1) at arclengths ``s`` (m,), in one kernel pass."""
+        x, y, th, _, k = self._eval(np.asarray(s, float), with_curvature=True)
+        return np.stack([x, y], axis=-1), th, k, np.ones_like(th)
+
     def sample(self, num: int = 64):
         """``num`` points per span (plus the end): arclengths ``s`` and points, shapes (M,), (M, 2)."""
         frac = np.arange(num) / num
@@ -307,6 +330,26 @@ class Spline(GeometryQueries):
         from symspiral.curves.geometry import transformed
 
         return transformed(self, matrix)
+
+    # ------------------------------------------------------------------ design (symspiral.curves.design)
+    def radius_graph(self):
+        """The radius-of-curvature graph with its start point and tangent: :func:`symspiral.curves.design.radius_graph`."""
+        from symspiral.curves.design import radius_graph
+
+        return radius_graph(self)
+
+    def with_radius(self, i: int, rho: float, hold: str = "ends") -> "Spline":
+        """Knot ``i`` of the radius graph at radius ``rho``, the ends held (minimum-norm Newton) or
+        integrated forward (``hold="start"``): :func:`symspiral.curves.design.with_radius`."""
+        from symspiral.curves.design import with_radius
+
+        return with_radius(self, i, rho, hold)
+
+    def with_length(self, i: int, ds: float, hold: str = "ends") -> "Spline":
+        """Span ``i`` of arclength ``ds``: :func:`symspiral.curves.design.with_length`."""
+        from symspiral.curves.design import with_length
+
+        return with_length(self, i, ds, hold)
 
     # ------------------------------------------------------------------ JSON
     def to_dict(self) -> dict:

@@ -59,7 +59,7 @@ from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
 
-__all__ = ["ENGINES", "resolve_engine", "have_arb", "krawczyk_banded"]
+__all__ = ["ENGINES", "resolve_engine", "have_arb", "krawczyk_banded", "arb_namespace", "engine_of", "mpf_to_arb"]
 
 ENGINES = ("auto", "arb", "mpmath")
 
@@ -75,7 +75,7 @@ def have_arb() -> bool:
 
 def resolve_engine(engine: str) -> str:
     """``"arb"`` or ``"mpmath"`` for ``engine`` in :data:`ENGINES`."""
-    from .errors import InputError
+    from ..errors import InputError
 
     if engine not in ENGINES:
         raise InputError(f"interval engine must be one of {', '.join(ENGINES)}, not {engine!r}")
@@ -236,8 +236,8 @@ def _arf_to_mpf(a, inf):
 
 # ---------------------------------------------------------------- Arb special functions
 # (declared with their records in symspiral.special; re-exported here by name)
-from .special.log1p import arb_dlog1p_x, arb_log1p_x  # noqa: E402,F401
-from .special.logdiv import arb_dlogdiv_a, arb_dlogdiv_b, arb_logdiv  # noqa: E402,F401
+from ..special.log1p import arb_dlog1p_x, arb_log1p_x  # noqa: E402,F401
+from ..special.logdiv import arb_dlogdiv_a, arb_dlogdiv_b, arb_logdiv  # noqa: E402,F401
 
 
 def _arb_sign(x):
@@ -252,11 +252,17 @@ def _arb_sign(x):
 
 
 #: the clothoid moments with a ball enclosure (the chord and Jacobian of a clothoid span)
-from .special.fresnel import FUSED_NAMES as ARB_CLOTHOID_MOMENTS  # noqa: E402  (their Arb forms: the records)
+from ..special.fresnel import FUSED_NAMES as ARB_CLOTHOID_MOMENTS  # noqa: E402  (their Arb forms: the records)
 
 
-def _arb_namespace() -> dict:
+def arb_namespace() -> dict:
+    """Name -> function on real Arb balls for the code of :func:`symspiral.verify.certify_quad._printer`
+    (branch-cut functions take an ``analytic`` flag, unused on the real line: outside its real
+    domain an Arb function returns a non-finite ball)."""
     import flint
+
+    # the printer's function table and ball logic, at call time (certify_quad imports this module)
+    from .certify_quad import _ELEMENTARY, _and, _cmp, _not, _or, _pw
 
     A = flint.arb
 
@@ -266,56 +272,25 @@ def _arb_namespace() -> dict:
             return A(flint.arf(((-1) ** sign * int(man), int(exp))))
         return A(v) if isinstance(v, (int, str)) else mpf_to_arb(v)
 
-    ns = {name: (lambda meth: (lambda x: getattr(A(x), meth)()))(meth)
-          for name, meth in [("sin", "sin"), ("cos", "cos"), ("tan", "tan"), ("exp", "exp"), ("log", "log"),
-                             ("sqrt", "sqrt")]}
-    ns.update(sign=_arb_sign, mpf=mpf, pi=A.pi(), abs=abs)
+    def power(x, y, an=False):
+        return A(x) ** (y if isinstance(y, int) else A(y))
+
+    ns = {name: (lambda meth: (lambda x, an=False: getattr(A(x), meth)()))(meth)
+          for name, (meth, _) in _ELEMENTARY.items() if name not in ("Abs", "sign")}
+    ns.update(Abs=lambda x, an=False: abs(A(x)), sign=lambda x, an=False: _arb_sign(x), mpf=mpf, _an=False,
+              _pow=power, _sqrt=lambda x, an=False: A(x).sqrt(), _rsqrt=lambda x, an=False: A(x).rsqrt(),
+              _cmp=_cmp, _and=_and, _or=_or, _not=_not, _pw=_pw,
+              _pi=lambda: A.pi(), _e=lambda: A(1).exp(), _euler=lambda: A.const_euler(),
+              _catalan=lambda: A.const_catalan(), _phi=lambda: (1 + A(5).sqrt()) / 2)
     ns.update(_arb_functions())
     return ns
 
 
 def _arb_functions() -> dict:
     """Each special-function record's Arb ball enclosure, by name."""
-    from .special import registry
+    from ..special import registry
 
     return {r.name: r.arb for r in registry.records() if r.arb is not None}
-
-
-@functools.lru_cache(maxsize=None)
-def arb_span_evaluator(family: str):
-    """``(func, obstacle)``: the family's residuals and Jacobian over Arb balls (None and why not)."""
-    import sympy as sp
-
-    from .symbolic import derive
-    from .verify import _interval_obstacle, _printer
-
-    from .certify_quad import span_evaluator as chord_integral_evaluator
-
-    quad = chord_integral_evaluator(family)  # chords that are integrals: acb.integral enclosures
-    if quad is not None:
-        return quad
-    d = derive(family)
-    exprs = list(d.residuals) + list(d.jacobian)
-    obstacle = _interval_obstacle(exprs, ARB_CLOTHOID_MOMENTS)
-    if obstacle:
-        return None, obstacle
-    f = sp.lambdify(list(d.args), exprs, modules=[_arb_namespace()], printer=_printer(), cse=True,
-                    docstring_limit=0)
-    return f, ""
-
-
-@functools.lru_cache(maxsize=256)
-def arb_constraint(kind) -> Optional[Callable]:
-    """Ball evaluator ``(*unknowns, *params) -> [value, *grad]`` of a constraint kind (None: no enclosure)."""
-    import sympy as sp
-
-    from .verify import _interval_obstacle, _printer
-
-    grad = [sp.diff(kind.expr, v) for v in kind.unknowns]
-    if _interval_obstacle([kind.expr] + grad):
-        return None
-    return sp.lambdify(list(kind.unknowns + kind.params), [kind.expr] + grad, modules=[_arb_namespace()],
-                       printer=_printer(), docstring_limit=0)
 
 
 # ---------------------------------------------------------------- the banded certificate
@@ -411,7 +386,7 @@ def sigma_min_lower_bound(A: dict, shape, E_) -> tuple[Optional[Any], str]:
     from mpmath import mp
     from scipy.linalg import cholesky_banded
 
-    from .numeric.band_mp import band_cholesky, symmetric_band_order
+    from ..numeric.band_mp import band_cholesky, symmetric_band_order
 
     m, N = shape
     Gi = _gram(A, m, E_.point(0))
