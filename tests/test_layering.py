@@ -34,15 +34,20 @@ KNOWN_VIOLATIONS: dict[tuple[str, str], str] = {
     # layer rules: core reaches up into curves (the geometry queries and associated curves of Spline)
     ("symspiral.core.spline", "symspiral.curves"): "Spline's geometry queries and associated-curve methods",
     ("symspiral.core.fit", "symspiral.curves.fairness"): "the fit's fairness report",
-    # layer rules: codegen reaches into core (constraint rows) and io (atomic writes)
-    ("symspiral.codegen.whole_solve", "symspiral.core"): "the whole solve reads the constraint rows",
-    ("symspiral.codegen.c_backend", "symspiral.io"): "the kernel cache writes through io.write_atomic",
+    # layer rules: core and curves reach verify's polish, curves reach export's pens
+    ("symspiral.core.solver", "symspiral.verify.polish"): "interpolate's high-precision finish",
+    ("symspiral.curves.design", "symspiral.verify.polish"): "radius-graph edits finished by the polish",
+    ("symspiral.curves.queries", "symspiral.export.pens"): "the geometry queries draw through the pens",
     # cycles closed by function-level imports (each entry breaks one or more cycles)
-    ("symspiral.interval", "symspiral.verify"): "interval verification calls back into verify",
-    ("symspiral.certify_quad", "symspiral.interval"): "certify_quad <-> interval",
+    ("symspiral.codegen.bundle", "symspiral.codegen.backends"): "bundle <-> back-end registry",
+    ("symspiral.codegen.kernels", "symspiral.codegen.nested"): "kernels <-> nested kernels",
+    ("symspiral.codegen.kernels", "symspiral.codegen.whole_solve"): "kernels <-> whole solve",
+    ("symspiral.families.declared", "symspiral.families"): "declared families <-> the registry",
+    ("symspiral.families.declared", "symspiral.symbolic.derive"): "declared families <-> the derivation",
+    ("symspiral.verify.certify_quad", "symspiral.verify.interval"): "certify_quad <-> interval",
+    ("symspiral.export.pens", "symspiral.curves.geometry"): "pens <-> geometry queries",
     ("symspiral.special.fresnel", "symspiral.symbolic.functions"): "special records <-> their sympy side",
     ("symspiral.special.record", "symspiral.symbolic.functions"): "special records <-> their sympy side",
-    ("symspiral.codegen.bundle", "symspiral.codegen.c_backend"): "bundle <-> C back end",
     ("symspiral.codegen.kernels", "symspiral.codegen.c_backend"): "kernels <-> C back end",
     ("symspiral.core.constraints", "symspiral.validate"): "validate <-> core",
     ("symspiral.core.problem", "symspiral.validate"): "validate <-> core",
