@@ -23,7 +23,8 @@ import uuid
 
 import pytest
 
-pytestmark = pytest.mark.browser
+# one worker runs them all under pytest-xdist (--dist loadgroup), so the Jupyter server starts once
+pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("browser")]
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
