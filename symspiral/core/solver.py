@@ -688,13 +688,16 @@ def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str =
 def _polished(spline, polish, compiled: bool = False):
     """``spline`` polished as ``interpolate``'s ``polish`` option asks (see there).
 
-    By default the double-precision finish runs where the general path's stopping rule can leave rows
-    above their rounding level (wide systems; quadrature families off the compiled path); the compiled
-    whole solve ends with its own polishing steps, so its square solutions are taken as they are."""
+    By default the double-precision finish runs where the solver's global stopping rule can leave rows
+    above their rounding level: wide systems, and families other than the log spiral and the clothoid
+    (quadrature chords, declared forms), on the compiled path too (its polishing steps use the same
+    global rule; a quadratic-radius or lac:0.5 spline was seen at 20x its rows' rounding level).  The
+    finish evaluates the system once more in Python: about 4x the compiled solve of a declared
+    polynomial family at 1,000 points (``polish=False`` skips it)."""
     if polish is None:
         wide = spline.layout.size > 3 * len(spline.ds) + len(spline.constraints)
         quad = bool(set(spline.families) - {"logspiral", "clothoid"})
-        polish = "double" if wide or (quad and not compiled) else False
+        polish = "double" if wide or quad else False
     if polish is False:
         return spline
     if polish not in (True, "double"):

@@ -228,7 +228,29 @@ def _numeric(args, expr, backend: str):
 
     attr = "numpy" if backend == "numpy" else "mpmath"
     ns = {r.name: getattr(r, attr) for r in registry.records()}
-    return sp.lambdify(args, expr, modules=[ns, backend])
+    if backend != "numpy":
+        return sp.lambdify(args, expr, modules=[ns, backend])
+    # a function numpy does not have (besselj, an unevaluated Integral) is evaluated elementwise in
+    # mpmath at double precision instead: the checks then still run, and name what the kernels lack later
+    slow = None
+    try:
+        fast = sp.lambdify(args, expr, modules=[ns, backend])
+    except Exception:  # noqa: BLE001  (sympy's printers raise their own error types)
+        fast = None
+
+    def f(*xs):
+        nonlocal slow
+        if fast is not None:
+            try:
+                return fast(*xs)
+            except (NameError, AttributeError):
+                pass
+        if slow is None:
+            g = _numeric(args, expr, "mpmath")
+            slow = np.frompyfunc(lambda *v: complex(g(*(float(np.real(x)) for x in v))), len(args), 1)
+        return np.asarray(slow(*xs), dtype=complex)
+
+    return f
 
 
 def _admissible(d: SegmentDerivation, a: np.ndarray, b: np.ndarray, margin: float) -> np.ndarray:
