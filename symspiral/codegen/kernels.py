@@ -58,6 +58,27 @@ def gauss_nodes(panels: int, order: int = _GL_ORDER):
     return nodes, weights
 
 
+
+def place_span(z, dz, phi1, dphi1, theta_a, theta_b, dx, dy) -> dict:
+    """Span residuals (3, m) and Jacobian (3, 5, m) from a canonical chord ``z`` (2, m), its
+    (a, b, L)-derivatives ``dz`` (2, 3, m) and the span's turning ``phi1`` (m,), ``dphi1`` (3, m):
+    the chord placed by the rotation R(θ_a) (eqs. (9)–(10) in the scaled form of the derivation)."""
+    c, s = np.cos(theta_a), np.sin(theta_a)
+    shape = np.shape(theta_a)
+    res = np.empty((3,) + shape)
+    jac = np.zeros((3, 5) + shape)
+    res[0] = c * z[0] - s * z[1] - dx
+    res[1] = s * z[0] + c * z[1] - dy
+    res[2] = theta_a + phi1 - theta_b
+    jac[0, :3] = c * dz[0] - s * dz[1]
+    jac[1, :3] = s * dz[0] + c * dz[1]
+    jac[0, 3] = -s * z[0] - c * z[1]
+    jac[1, 3] = c * z[0] - s * z[1]
+    jac[2, :3] = dphi1
+    jac[2, 3] = 1.0
+    jac[2, 4] = -1.0
+    return {"residual": res, "jacobian": jac}
+
 @dataclass(frozen=True)
 class FamilyKernels:
     """The generated kernels of one family.
@@ -92,20 +113,7 @@ class FamilyKernels:
         z, dz = self._chord_quadrature(a, b, L)
         end = self._span(np.ones(1)[:, None], a[None], b[None], L[None])
         phi1, dphi1 = end["phi"][0], end["dphi"][:, 0]  # (m,), (3, m)
-        c, s = np.cos(theta_a), np.sin(theta_a)
-        res = np.empty((3,) + a.shape)
-        jac = np.zeros((3, 5) + a.shape)
-        res[0] = c * z[0] - s * z[1] - dx
-        res[1] = s * z[0] + c * z[1] - dy
-        res[2] = theta_a + phi1 - theta_b
-        jac[0, :3] = c * dz[0] - s * dz[1]
-        jac[1, :3] = s * dz[0] + c * dz[1]
-        jac[0, 3] = -s * z[0] - c * z[1]
-        jac[1, 3] = c * z[0] - s * z[1]
-        jac[2, :3] = dphi1
-        jac[2, 3] = 1.0
-        jac[2, 4] = -1.0
-        return {"residual": res, "jacobian": jac}
+        return place_span(z, dz, phi1, dphi1, theta_a, theta_b, dx, dy)
 
     def _chord_quadrature(self, a, b, L):
         """Chord (2, m) and its (a, b, L)-derivatives (2, 3, m) by composite Gauss–Legendre, panels per span."""

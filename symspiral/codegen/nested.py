@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kernels import _LOOSE, _RTOL, MAX_PANELS, NODE_BUDGET, FamilyKernels, gauss_nodes
+from .kernels import _LOOSE, _RTOL, MAX_PANELS, NODE_BUDGET, FamilyKernels, gauss_nodes, place_span
 
 __all__ = ["NestedKernels", "nested_kernels"]
 
@@ -128,20 +128,7 @@ class NestedKernels(FamilyKernels):
         z, dz = self._chord_quadrature(a, b, L)
         phi1, dphi1 = self.heading(np.ones(shape), a, b, L)
         phi1, dphi1 = phi1.reshape(shape), dphi1.reshape((3,) + shape)
-        c, s = np.cos(theta_a), np.sin(theta_a)
-        res = np.empty((3,) + shape)
-        jac = np.zeros((3, 5) + shape)
-        res[0] = c * z[0] - s * z[1] - dx
-        res[1] = s * z[0] + c * z[1] - dy
-        res[2] = theta_a + phi1 - theta_b
-        jac[0, :3] = c * dz[0] - s * dz[1]
-        jac[1, :3] = s * dz[0] + c * dz[1]
-        jac[0, 3] = -s * z[0] - c * z[1]
-        jac[1, 3] = c * z[0] - s * z[1]
-        jac[2, :3] = dphi1
-        jac[2, 3] = 1.0
-        jac[2, 4] = -1.0
-        return {"residual": res, "jacobian": jac}
+        return place_span(z, dz, phi1, dphi1, theta_a, theta_b, dx, dy)
 
     def span_stacked(self, X):
         return self.span(*X)
