@@ -14,6 +14,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
+from .lambdify_backend import lambdify_bundle
+
 __all__ = ["Backend", "register_backend", "get_backend", "backend_names"]
 
 
@@ -67,15 +69,7 @@ def backend_names() -> tuple:
 # ----------------------------------------------------------------------------- the built-in back ends
 def _lambdify(kind: str):
     def build(args, flat, shapes, name):
-        import inspect
-
-        import sympy as sp
-
-        from .bundle import KernelBundle, _numeric_funcs
-
-        func = sp.lambdify(list(args), flat, modules=[_numeric_funcs(kind), kind], cse=True, docstring_limit=0)
-        return KernelBundle(args=tuple(str(a) for a in args), outputs=shapes, func=func, backend=kind,
-                            source=inspect.getsource(func))
+        return lambdify_bundle(kind, args, flat, shapes)
 
     return build
 

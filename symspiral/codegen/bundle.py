@@ -15,90 +15,19 @@ caller can rely on ``out[name].shape == shape + (m,)``.
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
-from typing import Callable, Sequence
+from typing import Sequence
 
-import numpy as np
 import sympy as sp
+
+from .backends import backend_names, get_backend, unavailable_errors
+from .lambdify_backend import KernelBundle, _numeric_funcs  # noqa: F401  (the interface; the lambdify namespace)
+from .outputs import flatten_outputs
 
 __all__ = ["BACKENDS", "KernelBundle", "flatten_outputs", "make_bundle"]
 
 
-def _numeric_funcs(backend: str) -> dict:
-    """Each registered special function's numpy or mpmath form, by name (the lambdify namespace)."""
-    from ..special import registry
-
-    attr = "numpy" if backend == "numpy" else "mpmath"
-    return {r.name: getattr(r, attr) for r in registry.records()}
-
-
-@dataclass(frozen=True)
-class KernelBundle:
-    """Generated function evaluating several named array outputs from one argument list.
-
-    Attributes
-    ----------
-    args : tuple of str
-        Argument names, in call order.
-    outputs : dict
-        Output name -> shape per evaluation point (``()`` scalar, ``(3,)``, ``(3, 5)``).
-    func : callable
-        The generated function; returns the flat list of all output entries.
-    backend : str
-    source : str
-        The generated Python source (inspectable).
-    """
-
-    args: tuple
-    outputs: dict
-    func: Callable
-    backend: str
-    source: str
-
-    def __call__(self, *values):
-        """Evaluate; returns ``{name: array of shape outputs[name] + broadcast(values).shape}``."""
-        flat = self.func(*values)
-        if self.backend == "mpmath":
-            res, k = {}, 0
-            for name, shape in self.outputs.items():
-                size = int(np.prod(shape, dtype=int))
-                res[name] = np.array(flat[k : k + size], dtype=object).reshape(shape)
-                k += size
-            return res
-        bshape = np.broadcast(*[np.asarray(v) for v in values]).shape
-        res, k = {}, 0
-        for name, shape in self.outputs.items():
-            size = int(np.prod(shape, dtype=int))
-            arr = np.empty((size,) + bshape)
-            for j in range(size):
-                arr[j] = flat[k + j]
-            res[name] = arr.reshape(shape + bshape)
-            k += size
-        return res
-
-
-def flatten_outputs(outputs: dict) -> tuple[list, dict]:
-    """Flat list of output entries (row-major) and each output's shape per point.
-
-    ``DiracDelta`` terms are dropped: sign(a) of mirrored (positive-only) families is locally
-    constant on valid spans (a ≠ 0), so its derivative vanishes there.
-    """
-    flat, shapes = [], {}
-    for name, expr in outputs.items():
-        if isinstance(expr, sp.MatrixBase):
-            shapes[name] = (expr.shape[0],) if expr.shape[1] == 1 else tuple(expr.shape)
-            flat.extend(list(expr))
-        else:
-            shapes[name] = ()
-            flat.append(sp.sympify(expr))
-    flat = [e.replace(sp.DiracDelta, lambda *args: sp.Integer(0)) for e in flat]
-    return flat, shapes
-
-
 def __getattr__(name):
     if name == "BACKENDS":  # every back end make_bundle knows (the registry of symspiral.codegen.backends)
-        from .backends import backend_names
-
         return backend_names()
     raise AttributeError(name)
 
@@ -127,8 +56,6 @@ def make_bundle(args: Sequence[sp.Symbol], outputs: dict, backend: str = "numpy"
     ValueError
         If an output depends on a symbol that is not an argument, or the back end is unknown.
     """
-    from .backends import get_backend, unavailable_errors
-
     be = get_backend(backend)
     flat, shapes = flatten_outputs(outputs)
     missing = set().union(*(e.free_symbols for e in flat)) - set(args)

@@ -404,8 +404,7 @@ def write_standalone(family: str, folder: str | os.PathLike) -> list[Path]:
     """
     from ..families import get_family
     from ..symbolic import derive
-    from .bundle import flatten_outputs
-    from .kernels import span_outputs
+    from .outputs import flatten_outputs, span_outputs
 
     fam = get_family(family)
     d = derive(fam)

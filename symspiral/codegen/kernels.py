@@ -1,286 +1,23 @@
 """Per-family kernels generated from :func:`symspiral.symbolic.derive` (cached per process).
 
-Closed-form families (log spiral): one bundle evaluates the span residuals and the 3×5 Jacobian.
-Quadrature families (log-aesthetic, families declared without a closed chord): one bundle evaluates
-the derived integrand L (cos θ, sin θ) and its derivatives with respect to (a, b, L) at Gauss–Legendre
-nodes; the chord and its Jacobian are the weighted sums, placed by the rotation R(θ_a).  Each span
-gets its own number of panels of 16 nodes: one per radian of its heading variation to start, doubled
-(for that span only) until its chord changes by less than about 1e-15 relative.  Spans are evaluated
-in groups of equal panel count and in chunks of at most ``NODE_BUDGET`` node evaluations, so memory
-is bounded whatever the spans; with the C back end the weighted sums run inside the compiled kernel
-(no nodes × spans array at all).  A span that would need more than ``MAX_PANELS`` panels is named in
-a :class:`~symspiral.errors.ConvergenceError` instead.
+:func:`family_kernels` derives a family's span and curve expressions (:func:`~symspiral.codegen.outputs.span_outputs`),
+generates their bundles for a back end (:func:`~symspiral.codegen.bundle.make_bundle`; with the C back
+end, the compiled weighted sums of quadrature families too) and wraps them in a
+:class:`~symspiral.codegen.evaluation.FamilyKernels`, whose module describes the quadrature; families
+with a quadrature heading get :class:`~symspiral.codegen.nested.NestedKernels`.  The package's own
+compiled kernels are found from a warm cache without sympy (:mod:`symspiral.codegen.store`).
 """
 
 from __future__ import annotations
 
-import contextlib
 import functools
-from dataclasses import dataclass
-
-import numpy as np
 
 from ..families import Family, get_family
+from .evaluation import MAX_PANELS, NODE_BUDGET, FamilyKernels, gauss_nodes, panel_cap_policy
+from .outputs import flatten_outputs, kernel_name, span_outputs
 
 __all__ = ["FamilyKernels", "family_kernels", "gauss_nodes", "span_outputs", "MAX_PANELS", "NODE_BUDGET",
            "panel_cap_policy"]
-
-_GL_ORDER = 16
-_PANEL_TURN = 1.0  # radians of heading variation per 16-node panel
-MAX_PANELS = 4096  # per span; beyond it the span is named in a ConvergenceError
-NODE_BUDGET = 1 << 18  # node evaluations per numpy chunk (outputs × budget × 8 bytes ≈ 25 MB)
-_RTOL = 2e-16
-_LOOSE = 1e-10  # at the cap, a chord changing by less than this (relative) is accepted
-_CAP_POLICY = ["raise"]
-
-
-@contextlib.contextmanager
-def panel_cap_policy(policy: str):
-    """Within the block, spans past the panel cap get NaN chords (``"nan"``: a Newton trial step far
-    out is then rejected by the line search) instead of a :class:`ConvergenceError` (``"raise"``, default)."""
-    if policy not in ("raise", "nan"):
-        raise ValueError("panel_cap_policy is 'raise' or 'nan'")
-    old = _CAP_POLICY[0]
-    _CAP_POLICY[0] = policy
-    try:
-        yield
-    finally:
-        _CAP_POLICY[0] = old
-
-@functools.lru_cache(maxsize=64)
-def gauss_nodes(panels: int, order: int = _GL_ORDER):
-    """Composite Gauss–Legendre nodes and weights on [0, 1]: ``panels`` panels of ``order`` nodes."""
-    x, w = np.polynomial.legendre.leggauss(order)
-    edges = np.linspace(0.0, 1.0, panels + 1)
-    h = np.diff(edges)[:, None]
-    nodes = (edges[:-1, None] + 0.5 * h * (x + 1.0)).ravel()
-    weights = (0.5 * h * w).ravel()
-    return nodes, weights
-
-
-
-def place_span(z, dz, phi1, dphi1, theta_a, theta_b, dx, dy) -> dict:
-    """Span residuals (3, m) and Jacobian (3, 5, m) from a canonical chord ``z`` (2, m), its
-    (a, b, L)-derivatives ``dz`` (2, 3, m) and the span's turning ``phi1`` (m,), ``dphi1`` (3, m):
-    the chord placed by the rotation R(θ_a) (eqs. (9)–(10) in the scaled form of the derivation)."""
-    c, s = np.cos(theta_a), np.sin(theta_a)
-    shape = np.shape(theta_a)
-    res = np.empty((3,) + shape)
-    jac = np.zeros((3, 5) + shape)
-    res[0] = c * z[0] - s * z[1] - dx
-    res[1] = s * z[0] + c * z[1] - dy
-    res[2] = theta_a + phi1 - theta_b
-    jac[0, :3] = c * dz[0] - s * dz[1]
-    jac[1, :3] = s * dz[0] + c * dz[1]
-    jac[0, 3] = -s * z[0] - c * z[1]
-    jac[1, 3] = c * z[0] - s * z[1]
-    jac[2, :3] = dphi1
-    jac[2, 3] = 1.0
-    jac[2, 4] = -1.0
-    return {"residual": res, "jacobian": jac}
-
-@dataclass(frozen=True)
-class FamilyKernels:
-    """The generated kernels of one family.
-
-    ``span(a, b, L, theta_a, theta_b, dx, dy)`` -> ``{"residual": (3, m), "jacobian": (3, 5, m)}``;
-    ``curve(t, a, b, L)`` -> ``{"x", "y", "heading", "radius", "curvature"}`` on the canonical span (start at the
-    origin, heading 0), ``t`` in [0, 1].
-    """
-
-    family: Family
-    method: str
-    backend: str
-    _span: object
-    _curve: object
-    _quad: object = None  # compiled weighted sums (C back end, quadrature families)
-
-    # ------------------------------------------------------------------ spans
-    def span_stacked(self, X: np.ndarray):
-        """:meth:`span` on a C-contiguous (7, m) array of the rows (a, b, L, θ_a, θ_b, dx, dy)."""
-        if self.method == "closed" and hasattr(self._span, "stacked"):
-            return self._span.stacked(X)
-        return self.span(*X)
-
-    def span(self, a, b, L, theta_a, theta_b, dx, dy):
-        if self.method == "closed":
-            return self._span(a, b, L, theta_a, theta_b, dx, dy)
-        if self.backend == "mpmath":
-            return self._span_mpmath(a, b, L, theta_a, theta_b, dx, dy)
-        a, b, L, theta_a, theta_b, dx, dy = np.broadcast_arrays(
-            *(np.asarray(v, float) for v in (a, b, L, theta_a, theta_b, dx, dy))
-        )
-        z, dz = self._chord_quadrature(a, b, L)
-        end = self._span(np.ones(1)[:, None], a[None], b[None], L[None])
-        phi1, dphi1 = end["phi"][0], end["dphi"][:, 0]  # (m,), (3, m)
-        return place_span(z, dz, phi1, dphi1, theta_a, theta_b, dx, dy)
-
-    def _chord_quadrature(self, a, b, L):
-        """Chord (2, m) and its (a, b, L)-derivatives (2, 3, m) by composite Gauss–Legendre, panels per span."""
-        shape = np.shape(a)
-        z, dz, _ = self._adaptive(a, b, L, np.ones(shape), with_jacobian=True)
-        return z.reshape((2,) + shape), dz.reshape((2, 3) + shape)
-
-    def _integrate(self, u, a, b, L, P, with_jacobian):
-        """∫_0^u g dt (2, m) and optionally ∫_0^u ∂g/∂(a, b, L) dt (2, 3, m), span k on ``P[k]`` panels."""
-        m = a.shape[0]
-        z = np.empty((2, m))
-        dz = np.empty((2, 3, m)) if with_jacobian else None
-        for p in np.unique(P):
-            idx = np.flatnonzero(P == p)
-            nodes, w = gauss_nodes(int(p))
-            if self._quad is not None:
-                out = self._quad(nodes, w, u[idx], a[idx], b[idx], L[idx])
-                z[:, idx] = out["g"]
-                if with_jacobian:
-                    dz[:, :, idx] = out["dg"]
-                continue
-            step = max(1, NODE_BUDGET // len(nodes))
-            for lo in range(0, len(idx), step):
-                j = idx[lo : lo + step]
-                uu = u[j]
-                q = self._span(nodes[:, None] * uu[None], a[None, j], b[None, j], L[None, j])
-                z[:, j] = np.einsum("q,kqm->km", w, q["g"]) * uu
-                if with_jacobian:
-                    dz[:, :, j] = np.einsum("q,kjqm->kjm", w, q["dg"]) * uu
-        return z, dz
-
-    def _adaptive(self, a, b, L, u, with_jacobian):
-        """Per-span panel doubling to convergence; returns (z, dz, panels per span)."""
-        a, b, L, u = (np.ascontiguousarray(np.ravel(v), dtype=float) for v in np.broadcast_arrays(a, b, L, u))
-        P = self.panels_per_span(a, b, L)
-        over = self._check_cap(P, a, b, L, "its heading varies by more than {} radians".format(MAX_PANELS))
-        P[over] = 1  # NaN policy: not integrated
-        z, dz = self._integrate(u, a, b, L, P, with_jacobian)
-        z[:, over] = np.nan
-        if with_jacobian:
-            dz[:, :, over] = np.nan
-        todo = np.flatnonzero(~over)
-        while todo.size:
-            P2 = 2 * P[todo]
-            z2, dz2 = self._integrate(u[todo], a[todo], b[todo], L[todo], P2, with_jacobian)
-            scale = np.maximum(np.abs(z2).max(axis=0), 1e-300)
-            change = np.abs(z2 - z[:, todo]).max(axis=0) / scale
-            z[:, todo] = z2
-            if with_jacobian:
-                dz[:, :, todo] = dz2
-            P[todo] = P2
-            ok = ~(change > 8 * _RTOL)  # NaN spans (a trial step out of the domain) are not refined
-            capped = ~ok & (P2 >= MAX_PANELS)
-            if capped.any():
-                bad = capped & (change > _LOOSE)
-                bad = self._check_cap(np.where(bad, MAX_PANELS + 1, 0), a[todo], b[todo], L[todo],
-                                      "its chord has not converged on {} panels".format(MAX_PANELS), index=todo)
-                z[:, todo[bad]] = np.nan
-                if with_jacobian:
-                    dz[:, :, todo[bad]] = np.nan
-            todo = todo[~ok & ~capped]
-        return z, dz, P
-
-    def _check_cap(self, P, a, b, L, why, index=None) -> np.ndarray:
-        """Mask of spans past the cap (NaN policy), or a ConvergenceError naming the first."""
-        mask = P > MAX_PANELS
-        over = np.flatnonzero(mask)
-        if not over.size or _CAP_POLICY[0] == "nan":
-            return mask
-        from ..errors import ConvergenceError
-
-        k = over[0]
-        span = int(index[k]) if index is not None else int(k)
-        more = f" (and {over.size - 1} more)" if over.size > 1 else ""
-        raise ConvergenceError(
-            f"{self.family.key} span {span}{more} (end values {a[k]:.6g}, {b[k]:.6g}, length {L[k]:.6g}): "
-            f"the chord quadrature would need more than {MAX_PANELS} panels of {_GL_ORDER} nodes because {why}; "
-            "such a span is far from a fair curve — use more points there, another family, or a better start")
-
-    def panels_per_span(self, a, b, L) -> np.ndarray:
-        """Starting panels of 16 nodes per span: one per radian of its heading variation, rounded
-        up to a power of two (int array; above ``MAX_PANELS`` where the span turns that much)."""
-        probe = np.linspace(0.0, 1.0, 9)[:, None]
-        phi = self._curve_raw(probe, a[None], b[None], L[None])["heading"]
-        var = np.abs(np.diff(phi, axis=0)).sum(axis=0)
-        var = np.where(np.isfinite(var), var, 0.0)
-        need = np.maximum(1.0, np.ceil(var / _PANEL_TURN))
-        out = np.ones(a.shape, dtype=np.int64)
-        big = need > 1
-        out[big] = 2 ** np.ceil(np.log2(np.minimum(need[big], 2.0 * MAX_PANELS))).astype(np.int64)
-        return out
-
-    def panels(self, a, b, L) -> int:
-        """Largest starting panel count over these spans (see :meth:`panels_per_span`)."""
-        P = self.panels_per_span(np.ravel(a), np.ravel(b), np.ravel(L))
-        return int(P.max()) if P.size else 1
-
-    def _span_mpmath(self, a, b, L, theta_a, theta_b, dx, dy):
-        import mpmath as mp
-
-        g = lambda k, tt: self._span(tt, a, b, L)["g"][k]  # noqa: E731
-        X = mp.quad(lambda tt: g(0, tt), [0, 1])
-        Y = mp.quad(lambda tt: g(1, tt), [0, 1])
-        dZ = [[mp.quad(lambda tt: self._span(tt, a, b, L)["dg"][k, j], [0, 1]) for j in range(3)] for k in range(2)]
-        end = self._span(mp.mpf(1), a, b, L)
-        c, s = mp.cos(theta_a), mp.sin(theta_a)
-        res = np.array([c * X - s * Y - dx, s * X + c * Y - dy, theta_a + end["phi"] - theta_b], dtype=object)
-        jac = np.zeros((3, 5), dtype=object)
-        for j in range(3):
-            jac[0, j] = c * dZ[0][j] - s * dZ[1][j]
-            jac[1, j] = s * dZ[0][j] + c * dZ[1][j]
-            jac[2, j] = end["dphi"][j]
-        jac[0, 3], jac[1, 3] = -s * X - c * Y, c * X - s * Y
-        jac[0, 4] = jac[1, 4] = 0
-        jac[2, 3], jac[2, 4] = 1, -1
-        return {"residual": res, "jacobian": jac}
-
-    # ------------------------------------------------------------------ evaluation on a span
-    def _curve_raw(self, t, a, b, L):
-        with np.errstate(divide="ignore"):  # radius 1/κ is infinite at an inflection
-            return self._curve(t, a, b, L)
-
-    def curve(self, t, a, b, L):
-        """Canonical position, heading and radius at fractions ``t`` of spans (a, b, L)."""
-        out = self._curve_raw(t, a, b, L)
-        if self.method == "closed":
-            return out
-        t, a, b, L = np.broadcast_arrays(*(np.asarray(v, float) for v in (t, a, b, L)))
-        shape = t.shape
-        # panels from the full spans' convergence (each distinct span once), then the partial chords
-        spans, inv = np.unique(np.stack([a.ravel(), b.ravel(), L.ravel()]), axis=1, return_inverse=True)
-        _, _, P = self._adaptive(spans[0], spans[1], spans[2], np.ones(spans.shape[1]), with_jacobian=False)
-        z, _ = self._integrate(np.ascontiguousarray(t.ravel()), np.ascontiguousarray(a.ravel()),
-                               np.ascontiguousarray(b.ravel()), np.ascontiguousarray(L.ravel()),
-                               P[np.ravel(inv)], with_jacobian=False)
-        out = dict(out)
-        out["x"] = z[0].reshape(shape)
-        out["y"] = z[1].reshape(shape)
-        return out
-
-
-def span_outputs(d) -> tuple[tuple, dict]:
-    """Arguments and named outputs of a derivation's span kernel.
-
-    Closed form: ``(a, b, L, theta_a, theta_b, dx, dy) -> residual (3,), jacobian (3, 5)``.
-    Quadrature: ``(t, a, b, L) -> g (2,), dg (2, 3), phi, dphi (3,)``: the integrand L (cos θ, sin θ),
-    its derivatives with respect to (a, b, L), the heading θ(t) − θ_a and its derivatives.
-    Quadrature heading: ``(t, a, b) -> k, dk (2,)``: the curvature and its (a, b)-derivatives.
-    """
-    import sympy as sp
-
-    S = d.symbols
-    if d.method == "closed":
-        return tuple(d.args), {"residual": d.residuals, "jacobian": d.jacobian}
-    if d.method == "quadrature-heading":  # the heading is an integral too: κ and ∂κ/∂(a, b) (codegen.nested)
-        k = sp.Matrix([d.curvature])
-        dk = k.jacobian(sp.Matrix([S["a"], S["b"]])).T.replace(sp.DiracDelta, lambda *args: sp.Integer(0))
-        return (S["t"], S["a"], S["b"]), {"k": d.curvature, "dk": dk}
-    abL = sp.Matrix([S["a"], S["b"], S["L"]])
-    g = d.integrand
-    return (S["t"], S["a"], S["b"], S["L"]), {
-        "g": g, "dg": g.jacobian(abL), "phi": d.heading, "dphi": sp.Matrix([d.heading]).jacobian(abL).T,
-    }
-
-
-def _c_name(key: str, what: str) -> str:
-    return "symspiral_" + "".join(ch if ch.isalnum() else "_" for ch in key) + "_" + what
 
 
 def family_kernels(family: Family | str, backend: str = "numpy") -> FamilyKernels:
@@ -360,15 +97,15 @@ def _family_kernels(family, backend: str) -> FamilyKernels:
     S = d.symbols
     cargs = (S["t"], S["a"], S["b"], S["L"])
     sargs, souts = span_outputs(d)
-    span = make_bundle(sargs, souts, backend, name=_c_name(fam.key, "span"))
+    span = make_bundle(sargs, souts, backend, name=kernel_name(fam.key, "span"))
     if d.method == "closed":
         couts = {"x": d.chord[0], "y": d.chord[1], "heading": d.heading, "radius": d.radius, "curvature": d.curvature}
     else:
         couts = {"heading": d.heading, "radius": d.radius, "curvature": d.curvature}
-    curve = make_bundle(cargs, couts, backend, name=_c_name(fam.key, "curve"))
+    curve = make_bundle(cargs, couts, backend, name=kernel_name(fam.key, "curve"))
     quad = None
     if d.method == "quadrature" and getattr(span, "backend", "") == "c":
-        quad = _quadrature_bundle(d, _c_name(fam.key, "quad"))
+        quad = _quadrature_bundle(d, kernel_name(fam.key, "quad"))
     if name is not None and span.backend == "c" and curve.backend == "c" and (d.method == "closed" or quad is not None):
         from . import store
 
@@ -376,11 +113,11 @@ def _family_kernels(family, backend: str) -> FamilyKernels:
             return {"path": b.library, "name": nm, "args": list(b.args),
                     "outputs": {k: list(v) for k, v in b.outputs.items()}}
 
-        man = {"method": d.method, "span": entry(span, _c_ident(_c_name(fam.key, "span"))),
-               "curve": entry(curve, _c_ident(_c_name(fam.key, "curve")))}
+        man = {"method": d.method, "span": entry(span, _c_ident(kernel_name(fam.key, "span"))),
+               "curve": entry(curve, _c_ident(kernel_name(fam.key, "curve")))}
         libs = [span.library, curve.library]
         if quad is not None:
-            man["quad"] = entry(quad, _c_ident(_c_name(fam.key, "quad")))
+            man["quad"] = entry(quad, _c_ident(kernel_name(fam.key, "quad")))
             libs.append(quad.library)
         store.record(name, man, libs)
     return FamilyKernels(family=fam, method=d.method, backend=span.backend, _span=span, _curve=curve, _quad=quad)
@@ -396,7 +133,6 @@ def _quadrature_bundle(d, name):
     """C weighted sums of u·g(s·u) and u·∂g/∂(a, b, L)(s·u) over nodes s (the chord over [0, u])."""
     import sympy as sp
 
-    from .bundle import flatten_outputs
     from .c_backend import CompilerNotFound, make_c_quadrature
 
     S = d.symbols

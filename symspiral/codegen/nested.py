@@ -15,13 +15,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kernels import _LOOSE, _RTOL, MAX_PANELS, NODE_BUDGET, FamilyKernels, gauss_nodes, place_span
+from .evaluation import _LOOSE, _RTOL, MAX_PANELS, NODE_BUDGET, FamilyKernels, gauss_nodes, place_span
+from .outputs import kernel_name, span_outputs
 
 __all__ = ["NestedKernels", "nested_kernels"]
 
 
 class NestedKernels(FamilyKernels):
-    """:class:`~symspiral.codegen.kernels.FamilyKernels` with the heading integrated numerically."""
+    """:class:`~symspiral.codegen.evaluation.FamilyKernels` with the heading integrated numerically."""
 
     # ------------------------------------------------------------------ the heading
     def _kappa(self, t, a, b):
@@ -168,12 +169,11 @@ class NestedKernels(FamilyKernels):
 def nested_kernels(fam, d, backend: str) -> NestedKernels:
     """The kernels of ``fam`` (derivation ``d``, a quadrature heading) for ``backend``."""
     from .bundle import make_bundle
-    from .kernels import _c_name, span_outputs
 
     S = d.symbols
     sargs, souts = span_outputs(d)
-    kb = make_bundle(sargs, souts, "numpy" if backend == "mpmath" else backend, name=_c_name(fam.key, "kappa"))
+    kb = make_bundle(sargs, souts, "numpy" if backend == "mpmath" else backend, name=kernel_name(fam.key, "kappa"))
     cb = make_bundle((S["t"], S["a"], S["b"], S["L"]), {"radius": d.radius, "curvature": d.curvature},
-                     "numpy" if backend == "mpmath" else backend, name=_c_name(fam.key, "curve"))
+                     "numpy" if backend == "mpmath" else backend, name=kernel_name(fam.key, "curve"))
     return NestedKernels(family=fam, method=d.method, backend=backend if backend == "mpmath" else kb.backend,
                          _span=kb, _curve=cb)

@@ -152,7 +152,7 @@ def generate_kernels(family="logspiral") -> str:
     from ._ws_source import PRELUDE_INCLUDE, QUADRATURE_INCLUDE
     from .bundle import flatten_outputs
     from .c_backend import generate_scalar_functions
-    from .kernels import span_outputs
+    from .outputs import span_outputs
 
     fam = get_family(family)
     d = derive(fam)
