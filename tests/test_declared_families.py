@@ -20,7 +20,7 @@ import symspiral as ss
 from symspiral import Family, derive
 from symspiral.codegen.kernels import family_kernels
 from symspiral.errors import InputError
-from symspiral.families.declared import check_span_poles
+from symspiral.symbolic.poles import check_span_poles
 
 PI = sp.pi
 

@@ -39,9 +39,8 @@ KNOWN_VIOLATIONS: dict[tuple[str, str], str] = {
     ("symspiral.curves.design", "symspiral.verify.polish"): "radius-graph edits finished by the polish",
     ("symspiral.curves.queries", "symspiral.export.pens"): "the geometry queries draw through the pens",
     # cycles closed by function-level imports (each entry breaks one or more cycles)
-    ("symspiral.families.declared", "symspiral.families"): "declared families <-> the registry",
-    ("symspiral.families.declared", "symspiral.symbolic.derive"): "declared families <-> the derivation",
-    ("symspiral.verify.certify_quad", "symspiral.verify.interval"): "certify_quad <-> interval",
+    ("symspiral.families.declared", "symspiral.symbolic.poles"):
+        "check_span_poles' former path, on which core/solver.py imports it (goes when it imports symbolic.poles)",
     ("symspiral.export.pens", "symspiral.curves.geometry"): "pens <-> geometry queries",
     ("symspiral.special.fresnel", "symspiral.symbolic.functions"): "special records <-> their sympy side",
     ("symspiral.special.record", "symspiral.symbolic.functions"): "special records <-> their sympy side",

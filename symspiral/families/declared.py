@@ -15,7 +15,7 @@ import re
 
 from .base import Family
 
-__all__ = ["declare_family", "profile_key", "check_span_poles"]
+__all__ = ["declare_family", "profile_key"]
 
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_.\-]{0,63}\Z")
 
@@ -86,7 +86,7 @@ def declare_family(*, curvature: str | None = None, radius: str | None = None, n
 
     from ..core.expr import to_text
     from ..errors import InputError
-    from . import BUILTIN_NAMES, _REGISTRY, register_family
+    from .registry import _REGISTRY, BUILTIN_NAMES, register_family
 
     if (curvature is None) == (radius is None):
         raise InputError("declare_family: give exactly one of curvature= or radius= (the profile as text)")
@@ -124,37 +124,12 @@ def declare_family(*, curvature: str | None = None, radius: str | None = None, n
     return register_family(fam) if register else fam
 
 
-def _declared_elsewhere(fam: Family) -> bool:
-    """A family not declared by the package itself (its profile may have poles for some end values)."""
-    decl = fam.radius or fam.curvature
-    return bool(fam.profile) or not (getattr(decl, "__module__", "") or "").startswith("symspiral.")
 
+def __getattr__(name):
+    # the former home of check_span_poles, which derives families and so lives with the derivation
+    # (symspiral.symbolic.poles); loaded on use, so that declaring a family loads no derivation
+    if name == "check_span_poles":
+        from ..symbolic.poles import check_span_poles
 
-def check_span_poles(spline) -> None:
-    """Raise :class:`~symspiral.errors.InputError` naming the spans of ``spline`` whose declared profile
-    has a pole (or a zero radius) inside for the span's end values: one vectorized test per family
-    (:meth:`symspiral.symbolic.SegmentDerivation.pole_mask`), for the families not declared by the
-    package (its own are checked by their turning-sign rules; sympy is not loaded for them)."""
-    import numpy as np
-
-    from . import get_family
-
-    fams = np.asarray(spline.families, dtype=object).astype(str)
-    keys = [k for k in dict.fromkeys(fams.tolist()) if _declared_elsewhere(get_family(k))]
-    if not keys:
-        return
-    from ..errors import InputError
-    from ..symbolic.derive import derive, profile_text
-
-    a, b = spline.span_end_values()
-    for key in keys:
-        idx = np.flatnonzero(fams == key)
-        bad = idx[derive(get_family(key)).pole_mask(a[idx], b[idx])]
-        if bad.size:
-            i = int(bad[0])
-            more = ""
-            if bad.size > 1:
-                more = f" (and {bad.size - 1} more: {', '.join(map(str, bad[1:6].tolist()))}{'...' if bad.size > 6 else ''})"
-            raise InputError(f"span {i}{more}: the {key} profile ({profile_text(get_family(key))}) has a pole or a "
-                             f"zero radius inside the span for its end values a = {a[i]:.6g}, b = {b[i]:.6g}; use "
-                             "a family whose profile is finite there, or other constraints")
+        return check_span_poles
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

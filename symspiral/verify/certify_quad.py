@@ -581,7 +581,7 @@ def mp_span_evaluator(family, tracker) -> Optional[Callable]:
     def evaluate(*args):
         from mpmath import mp
 
-        from .interval import _arf_to_mpf, mpf_to_arb
+        from .balls import arf_to_mpf, mpf_to_arb
 
         old, flint.ctx.prec = flint.ctx.prec, mp.prec
         try:
@@ -594,7 +594,7 @@ def mp_span_evaluator(family, tracker) -> Optional[Callable]:
                     continue
                 if not o.is_finite():  # no bound here (a branch cut reached): the caller's fallback
                     raise ArithmeticError(f"no finite Arb enclosure of span output {i}")
-                vals.append(_arf_to_mpf(o.mid(), math.nan))
+                vals.append(arf_to_mpf(o.mid(), math.nan))
                 if i < 3:
                     tracker.error = max(tracker.error, float(o.rad()))
             return vals

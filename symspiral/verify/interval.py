@@ -59,6 +59,8 @@ from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
 
+from .balls import arf_to_mpf, mpf_to_arb  # noqa: F401  (mpf_to_arb: a public name here)
+
 __all__ = ["ENGINES", "resolve_engine", "have_arb", "krawczyk_banded", "arb_namespace", "engine_of", "mpf_to_arb"]
 
 ENGINES = ("auto", "arb", "mpmath")
@@ -171,13 +173,13 @@ class _ArbEngine:
         return x if isinstance(x, self.arb) else mpf_to_arb(x)
 
     def upper(self, x):
-        return _arf_to_mpf(self.lift(x).upper(), math.inf)
+        return arf_to_mpf(self.lift(x).upper(), math.inf)
 
     def lower(self, x):
-        return _arf_to_mpf(self.lift(x).lower(), -math.inf)
+        return arf_to_mpf(self.lift(x).lower(), -math.inf)
 
     def mag(self, x):
-        return _arf_to_mpf(self.lift(x).abs_upper(), math.inf)
+        return arf_to_mpf(self.lift(x).abs_upper(), math.inf)
 
     def magI(self, x):
         return self.arb(self.lift(x).abs_upper())
@@ -207,31 +209,6 @@ class _ArbEngine:
 def engine_of(name: str):
     """The engine object of ``name`` in :data:`ENGINES`."""
     return _ArbEngine() if resolve_engine(name) == "arb" else _IvEngine()
-
-
-def mpf_to_arb(x):
-    """The exact Arb ball of an mpmath ``mpf`` (or int / float)."""
-    import flint
-    from mpmath import mp
-
-    if isinstance(x, (int, float)):
-        return flint.arb(x)
-    if not isinstance(x, mp.mpf):
-        x = mp.mpf(x)
-    if not mp.isfinite(x):
-        return flint.arb("nan")
-    sign, man, exp, _ = x._mpf_  # exact (mpf.man_exp drops the sign)
-    return flint.arb(flint.arf(((-1) ** sign * int(man), int(exp))))
-
-
-def _arf_to_mpf(a, inf):
-    from mpmath import mp
-    from mpmath.libmp import from_man_exp
-
-    if not a.is_finite():
-        return mp.mpf(inf)
-    man, exp = a.man_exp()
-    return mp.make_mpf(from_man_exp(int(man), int(exp)))
 
 
 # ---------------------------------------------------------------- Arb special functions

@@ -1,0 +1,92 @@
+"""The registry of segment families: :func:`get_family` by key, :func:`register_family`,
+:func:`register_factory` for parametrized families (the package registers its own in
+:mod:`symspiral.families`)."""
+
+from __future__ import annotations
+
+import functools
+from typing import Callable
+
+from .base import Family
+
+__all__ = ["get_family", "register_family", "register_factory", "family_names", "curvature_mask", "BUILTIN_NAMES"]
+
+#: names the package's own families (and kind options) take; a declared family may not use them
+BUILTIN_NAMES = frozenset({"logspiral", "clothoid", "lac", "auto"})
+
+_REGISTRY: dict[str, Family] = {}
+_FACTORIES: dict[str, Callable[..., Family]] = {}
+
+
+def register_family(family: Family) -> Family:
+    """Add ``family`` to the registry under its key (replacing one of the same key) and return it.
+
+    Raises
+    ------
+    InputError
+        The family's name is a built-in one (``logspiral``, ``clothoid``, ``lac``, ``auto``) and it is
+        not that family.
+    """
+    from ..errors import InputError
+
+    builtin = _BUILTIN.get(family.name)
+    if family.name in BUILTIN_NAMES and not _BUILTIN_LOADING[0] and family is not builtin:
+        raise InputError(f"family name {family.name!r} is a built-in family's: give your family another name")
+    _REGISTRY[family.key] = family
+    return family
+
+
+_BUILTIN: dict = {}
+_BUILTIN_LOADING = [True]
+
+
+def register_factory(name: str, factory: Callable[..., Family]) -> None:
+    """Register a parametrized family: ``factory(*params) -> Family`` for keys ``"name:p1,p2"``."""
+    _FACTORIES[name] = factory
+
+
+@functools.lru_cache(maxsize=None)
+def _from_factory(name: str, params: tuple) -> Family:
+    return _FACTORIES[name](*params)
+
+
+def get_family(name: str | Family, **params) -> Family:
+    """The family with key ``name`` (``"lac:2"``, or ``get_family("lac", alpha=2)``)."""
+    from ..errors import InputError
+
+    if isinstance(name, Family):
+        return name
+    if name in _REGISTRY and not params:
+        return _REGISTRY[name]
+    base, _, rest = str(name).partition(":")
+    if base in _FACTORIES:
+        try:
+            values = tuple(float(v) for v in rest.split(",")) if rest else tuple(float(v) for v in params.values())
+        except ValueError:
+            raise InputError(f"family {name!r}: parameters must be numbers (e.g. 'lac:2')") from None
+        if not values:
+            raise InputError(f"family {base!r} needs its parameter (e.g. '{base}:2' or alpha=2)")
+        if not all(abs(v) <= 20 for v in values):  # also rejects nan and inf
+            raise InputError(f"family {name!r}: parameters must be finite numbers between -20 and 20")
+        return _from_factory(base, values)
+    known = ", ".join(sorted(set(_REGISTRY) | {f + ":ALPHA" for f in _FACTORIES}))
+    raise InputError(f"unknown segment family {name!r}: known families are {known}")
+
+
+def curvature_mask(families) -> "np.ndarray":
+    """Boolean array: which of ``families`` (keys, one per span) declare curvature end values.
+
+    One registry look-up per distinct family, not per span."""
+    import numpy as np
+
+    fams = families if isinstance(families, (tuple, list)) else None
+    if fams is not None and fams and all(f == fams[0] for f in fams):  # one family (the common case)
+        return np.full(len(fams), get_family(fams[0]).end_values == "curvature", bool)
+    keys, inverse = np.unique(np.asarray(families, dtype=object).astype(str), return_inverse=True)
+    flags = np.array([get_family(k).end_values == "curvature" for k in keys], bool)
+    return flags[inverse].reshape(-1) if len(keys) else np.zeros(0, bool)
+
+
+def family_names() -> list[str]:
+    """Keys of the registered families and names of the parametrized ones."""
+    return sorted(_REGISTRY) + sorted(_FACTORIES)

@@ -1,0 +1,42 @@
+"""Spans whose declared profile has a pole inside: :func:`check_span_poles` (one vectorized test per
+family, from its derivation)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InputError
+from ..families.base import Family
+from ..families.registry import get_family
+from .derive import derive, profile_text
+
+__all__ = ["check_span_poles"]
+
+
+def _declared_elsewhere(fam: Family) -> bool:
+    """A family not declared by the package itself (its profile may have poles for some end values)."""
+    decl = fam.radius or fam.curvature
+    return bool(fam.profile) or not (getattr(decl, "__module__", "") or "").startswith("symspiral.")
+
+
+def check_span_poles(spline) -> None:
+    """Raise :class:`~symspiral.errors.InputError` naming the spans of ``spline`` whose declared profile
+    has a pole (or a zero radius) inside for the span's end values: one vectorized test per family
+    (:meth:`symspiral.symbolic.derive.SegmentDerivation.pole_mask`), for the families not declared by the
+    package (its own are checked by their turning-sign rules; sympy is not loaded for them)."""
+    fams = np.asarray(spline.families, dtype=object).astype(str)
+    keys = [k for k in dict.fromkeys(fams.tolist()) if _declared_elsewhere(get_family(k))]
+    if not keys:
+        return
+    a, b = spline.span_end_values()
+    for key in keys:
+        idx = np.flatnonzero(fams == key)
+        bad = idx[derive(get_family(key)).pole_mask(a[idx], b[idx])]
+        if bad.size:
+            i = int(bad[0])
+            more = ""
+            if bad.size > 1:
+                more = f" (and {bad.size - 1} more: {', '.join(map(str, bad[1:6].tolist()))}{'...' if bad.size > 6 else ''})"
+            raise InputError(f"span {i}{more}: the {key} profile ({profile_text(get_family(key))}) has a pole or a "
+                             f"zero radius inside the span for its end values a = {a[i]:.6g}, b = {b[i]:.6g}; use "
+                             "a family whose profile is finite there, or other constraints")
