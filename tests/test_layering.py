@@ -37,11 +37,9 @@ KNOWN_VIOLATIONS: dict[tuple[str, str], str] = {
     # layer rules: core and curves reach verify's polish, curves reach export's pens
     ("symspiral.core.solver", "symspiral.verify.polish"): "interpolate's high-precision finish",
     ("symspiral.curves.design", "symspiral.verify.polish"): "radius-graph edits finished by the polish",
-    ("symspiral.curves.queries", "symspiral.export.pens"): "the geometry queries draw through the pens",
     # cycles closed by function-level imports (each entry breaks one or more cycles)
     ("symspiral.families.declared", "symspiral.symbolic.poles"):
         "check_span_poles' former path, on which core/solver.py imports it (goes when it imports symbolic.poles)",
-    ("symspiral.export.pens", "symspiral.curves.geometry"): "pens <-> geometry queries",
     ("symspiral.special.fresnel", "symspiral.symbolic.functions"): "special records <-> their sympy side",
     ("symspiral.special.record", "symspiral.symbolic.functions"): "special records <-> their sympy side",
     ("symspiral.core.constraints", "symspiral.validate"): "validate <-> core",
@@ -55,7 +53,6 @@ KNOWN_VIOLATIONS: dict[tuple[str, str], str] = {
     ("symspiral.core.topology", "symspiral.core.solver"): "topology <-> solver",
     ("symspiral.core.fit_pieces", "symspiral.core.fit"): "fit <-> fit_pieces",
     ("symspiral.curves.ph_quintic", "symspiral.curves.ph"): "ph <-> ph_quintic",
-    ("symspiral.curves.queries", "symspiral.curves.geometry"): "geometry -> ... -> queries",
 }
 
 #: layer -> the layers it must not import

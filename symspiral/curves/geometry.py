@@ -668,12 +668,12 @@ def derivative(curve, s, order: int = 1) -> np.ndarray:
             np.ndim(curve.control_points) == 2:  # a PH cubic or quintic: one Bézier curve of degree d
         from math import factorial
 
-        from symspiral.curves.ph import _bernstein_eval
+        from symspiral.curves.bernstein import bernstein_eval
 
         P = np.asarray(curve.control_points, float)
         deg = len(P) - 1
         D = np.diff(P, n=order, axis=0) * (factorial(deg) / factorial(max(deg - order, 0)))  # d!/(d − k)!
-        out = np.asarray(_bernstein_eval(D, u), float).reshape(-1, 2)
+        out = np.asarray(bernstein_eval(D, u), float).reshape(-1, 2)
     else:
         raise InputError(f"derivative needs a Spline, an involute or offset, or a PHCubic; got {type(curve).__name__}")
     return out.reshape(shape + (2,))

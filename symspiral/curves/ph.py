@@ -45,6 +45,7 @@ from typing import Sequence
 import numpy as np
 
 from symspiral.errors import InputError
+from symspiral.curves.bernstein import bernstein_coefficients, bernstein_eval as _bernstein_eval
 from symspiral.curves.queries import GeometryQueries
 
 __all__ = [
@@ -65,23 +66,6 @@ def _is_zero(expr) -> bool:
     num, _ = sp.fraction(sp.together(expr))
     syms = sorted(num.free_symbols, key=str)
     return sp.Poly(num, *syms).is_zero if syms else sp.simplify(num) == 0
-
-
-def bernstein_coefficients(poly, t, degree: int) -> list:
-    r"""Bernstein coefficients :math:`b_i` of a polynomial ``poly`` in ``t`` on [0, 1].
-
-    With monomial coefficients :math:`a_j`, :math:`b_i = \sum_{j \le i} \binom{i}{j} \binom{n}{j}^{-1} a_j`.
-    """
-    import sympy as sp
-
-    p = sp.Poly(sp.expand(poly), t)
-    if p.degree() > degree:
-        raise ValueError(f"polynomial of degree {p.degree()} has no degree-{degree} Bernstein form")
-    a = [p.coeff_monomial(t**j) for j in range(degree + 1)]
-    return [
-        sp.expand(sum(sp.binomial(i, j) / sp.binomial(degree, j) * a[j] for j in range(i + 1)))
-        for i in range(degree + 1)
-    ]
 
 
 @functools.lru_cache(maxsize=None)
@@ -284,16 +268,6 @@ def _rot(angle: float) -> np.ndarray:
 
 def _cross(a: np.ndarray, b: np.ndarray) -> float:
     return float(a[0] * b[1] - a[1] * b[0])
-
-
-def _bernstein_eval(coeffs: np.ndarray, t) -> np.ndarray:
-    """De Casteljau evaluation of Bernstein coefficients ``coeffs`` (shape (n+1, ...)) at ``t``."""
-    t = np.asarray(t, dtype=float)
-    b = [np.asarray(c, dtype=float) for c in coeffs]
-    tt = t[..., None] if b[0].ndim == 1 else t
-    while len(b) > 1:
-        b = [(1 - tt) * b[i] + tt * b[i + 1] for i in range(len(b) - 1)]
-    return b[0] * np.ones_like(tt)
 
 
 def _solve_ratio(tau: float, k: float, h: float) -> float:

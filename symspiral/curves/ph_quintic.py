@@ -52,7 +52,8 @@ from typing import Optional, Sequence
 import numpy as np
 
 from symspiral.errors import ConvergenceError, InputError
-from symspiral.curves.ph import PHOffset, _bernstein_eval, _is_zero, _point, bernstein_coefficients
+from symspiral.curves.bernstein import bernstein_coefficients, bernstein_eval as _bernstein_eval
+from symspiral.curves.ph import PHOffset, _is_zero, _point
 from symspiral.curves.queries import GeometryQueries
 
 __all__ = [

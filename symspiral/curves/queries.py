@@ -9,7 +9,7 @@ the geometry searches use only that interface, never the curve's type.
 
 The mixin below gives the parts every curve shares: unit speed and one ``curve_state`` built from the
 single queries (a class with a faster combined evaluation overrides it), ``draw`` and the geometry
-queries, each handed to :mod:`symspiral.curves.geometry` or :mod:`symspiral.export.pens` (imported when
+queries, each handed to :mod:`symspiral.curves.geometry` or :mod:`symspiral.curves.outline` (imported when
 first called, so the classes' modules stay light).  The curve's own parameter is ``s`` (arclength of a
 spline, of the original for an associated curve, t ∈ [0, 1] of a PH cubic).
 """
@@ -45,8 +45,8 @@ class GeometryQueries:
 
     def draw(self, pen, tol: float, *, extrema: bool = False, pieces=None):
         """Draw the curve into a fontTools pen as cubic Béziers within ``tol``:
-        :func:`symspiral.export.pens.draw`."""
-        from symspiral.export.pens import draw
+        :func:`symspiral.curves.outline.draw`."""
+        from symspiral.curves.outline import draw
 
         return draw(self, pen, tol, extrema=extrema, pieces=pieces)
 
