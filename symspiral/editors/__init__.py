@@ -11,22 +11,10 @@ Names are imported on first use, so importing this package needs neither anywidg
 
 from __future__ import annotations
 
-import importlib
+from ..lazy import lazy_exports
 
 _WHERE = {"PHEditor": "mpl", "SplineEditor": "mpl", "PHQuinticEditor": "mpl",
           "PHCubicWidget": "widgets", "SplineWidget": "widgets", "PHQuinticWidget": "widgets"}
 
 __all__ = sorted(_WHERE)
-
-
-def __getattr__(name: str):
-    mod = _WHERE.get(name)
-    if mod is None:
-        raise AttributeError(f"module 'symspiral.editors' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"symspiral.editors.{mod}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(set(globals()) | set(_WHERE))
+__getattr__, __dir__ = lazy_exports(__name__, _WHERE, globals())

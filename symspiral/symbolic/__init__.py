@@ -4,7 +4,7 @@ built-in constraint kinds' equations (:mod:`.constraint_kinds`, which loads no s
 The names below are loaded on first use (PEP 562), so importing a sympy-free submodule of this
 package (the constraint kinds' declarations) does not import sympy."""
 
-import importlib
+from ..lazy import lazy_exports
 
 _EXPORTS = {
     "derive": "derive", "SegmentDerivation": "derive", "SYMBOLS": "derive",
@@ -14,16 +14,4 @@ _EXPORTS = {
 
 __all__ = ["derive", "SegmentDerivation", "SYMBOLS", "log1p_x", "dlog1p_x", "powm1_x", "dpowm1_x",
            "expm1_x", "dexpm1_x", "SPECIAL_FUNCTIONS", "plain"]
-
-
-def __getattr__(name):
-    mod = _EXPORTS.get(name)
-    if mod is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"{__name__}.{mod}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())
