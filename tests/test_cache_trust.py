@@ -126,7 +126,8 @@ def test_whole_solve_module_and_manifests_are_trusted_only_as_built(tmp_path):
     env = dict(os.environ, SYMSPIRAL_CACHE=str(cache))
     code = ("import numpy as np, symspiral as ss\n"
             "import symspiral.codegen.whole_solve as ws\n"
-            "ws._prebuilt = lambda family: None\n"  # the module built at install time aside: the cached one
+            # private: no option sets the module built at install time aside (only then is the cached one loaded)
+            "ws._prebuilt = lambda family: None\n"
             "from symspiral.codegen.whole_solve import compiled_available\n"
             "a = np.linspace(0, 2, 7)\n"
             "sp = ss.interpolate(np.c_[np.cos(a), np.sin(a)] * np.exp(0.3 * a)[:, None])\n"
@@ -161,26 +162,40 @@ def test_whole_solve_module_and_manifests_are_trusted_only_as_built(tmp_path):
 
 def test_source_digest_memo_is_trusted_only_when_private(cache, tmp_path, monkeypatch):
     """The store's digest of the generating sources is kept under their stat signature; a changed file
-    (size or time) is hashed again, and a memo others may write is ignored."""
+    (size or time) is hashed again, and a memo others may write is ignored.  Seen through the store's
+    fingerprint (recomputed after each cache_clear, as in a new process)."""
     from symspiral.codegen import store
 
     src = tmp_path / "gen.c"
     src.write_text("int a;\n")
+    # private: no option points the store at other sources than the package's own
     monkeypatch.setattr(store, "_source_files", lambda: [str(src)])
-    d1 = store._sources_digest()
-    assert store._sources_digest() == d1  # from the memo
-    st = os.stat(src)
-    src.write_text("int b;\n")  # same size
-    os.utime(src, ns=(st.st_atime_ns, st.st_mtime_ns + 1000))
-    d2 = store._sources_digest()
-    assert d2 != d1
-    # a memo writable by others is not read: tamper with the digest recorded for the current signature
-    (memo,) = [m for m in cache.glob("sources-*.txt") if m.read_text().endswith(d2 + "\n")]
-    memo.write_text(memo.read_text().replace(d2, "0" * 64))
-    os.chmod(memo, 0o600)
-    assert store._sources_digest() == "0" * 64  # a private memo is the user's own: taken
-    os.chmod(memo, 0o666)
-    assert store._sources_digest() == d2  # others may write it: hashed again
+
+    def fingerprint():
+        store.fingerprint.cache_clear()
+        return store.fingerprint()
+
+    try:
+        d1 = fingerprint()
+        assert fingerprint() == d1  # from the memo
+        st = os.stat(src)
+        src.write_text("int b;\n")  # same size
+        os.utime(src, ns=(st.st_atime_ns, st.st_mtime_ns + 1000))
+        d2 = fingerprint()
+        assert d2 != d1
+        # a memo writable by others is not read: tamper with the digest recorded for the current signature
+        memos = sorted(cache.glob("sources-*.txt"), key=lambda m: os.stat(m).st_mtime_ns)
+        assert len(memos) == 2  # one per signature
+        memo = memos[-1]  # the current signature's
+        text = memo.read_text()
+        digest = text.split()[-1]
+        memo.write_text(text.replace(digest, "0" * 64))
+        os.chmod(memo, 0o600)
+        assert fingerprint() not in (d1, d2)  # a private memo is the user's own: taken
+        os.chmod(memo, 0o666)
+        assert fingerprint() == d2  # others may write it: hashed again
+    finally:
+        store.fingerprint.cache_clear()
 
 
 def test_compiler_identity_memo_is_trusted_only_when_private(cache, tmp_path, monkeypatch):
@@ -189,6 +204,8 @@ def test_compiler_identity_memo_is_trusted_only_when_private(cache, tmp_path, mo
     exe.write_text("#!/bin/sh\necho 'fakecc 1.0'\n")
     os.chmod(exe, 0o755)
     monkeypatch.setenv("PATH", str(tmp_path) + os.pathsep + os.environ.get("PATH", ""))
+    # private: the identity is an input of every cache key (library_key) but is only readable here;
+    # cache_clear stands for a new process
     cbuild._compiler_id.cache_clear()
     try:
         assert cbuild._compiler_id("fakecc") == "fakecc 1.0"

@@ -21,14 +21,24 @@ needs_compiler = pytest.mark.skipif(not AVAILABLE, reason=f"compiled whole solve
 TOL = 1e-13
 
 
+def _in_frame(kw: dict, h: float) -> dict:
+    """Options in the solve frame of scale ``h``: radii / h, curvatures · h (a value or a (value, side) pair)."""
+    out = dict(kw)
+    for name, f in (("radii", lambda v: v / h), ("curvatures", lambda v: v * h)):
+        if kw.get(name):
+            out[name] = {i: (f(float(v[0])), v[1]) if isinstance(v, tuple) else f(float(v)) for i, v in kw[name].items()}
+    return out
+
+
 def _agree(p, **kw):
     """The compiled solve and the general path on the same data: both in the solve frame
     (``symspiral.core.problem.Frame``: centred, scaled by a power of two), compared in data units."""
-    from symspiral.core.fast import _frame, _scaled
+    from symspiral.core.problem import Frame
 
     g = symspiral.interpolate(p, backend="numpy", **kw)
-    c, h = _frame(np.asarray(p, float))
-    r = compiled_solve((np.asarray(p, float) - c) / h, **_scaled(kw, h))
+    f = Frame.of(np.asarray(p, float))
+    r = compiled_solve(f.to_frame(np.asarray(p, float)), **_in_frame(kw, f.scale))
+    h = f.scale
     assert r is not None and r.status == "converged", r.message
     r.rho, r.ds = r.rho * h, r.ds * h  # data units (u stays in the frame)
     fast = symspiral.interpolate(p, backend="c", **kw)  # the route interpolate takes
@@ -137,9 +147,9 @@ def test_end_circle_repair_matches():
     """Data whose cubic inflects near an end: the circle through the end points gives the start."""
     p = np.array([[0.0, 0.0], [1.0, 0.0005], [2.0, 0.1], [2.8, 1.0], [3.2, 2.0], [3.3, 3.0]])
     from symspiral.core.constraints import Layout
-    from symspiral.core.start import cubic_start as _cubic_start
+    from symspiral.core.start import cubic_start
 
-    _, inflects = _cubic_start(p, Layout((1,) * 6), np.ones(5), None)
+    _, inflects = cubic_start(p, Layout((1,) * 6), np.ones(5), None)
     assert inflects[0]  # the repair is exercised
     _agree(p)
 
@@ -284,6 +294,8 @@ def test_covers():
 def test_no_compiler_is_reported(monkeypatch, tmp_path):
     monkeypatch.setenv("CC", "symspiral-no-such-compiler")
     monkeypatch.setenv("SYMSPIRAL_CACHE", str(tmp_path))
+    # private: no option sets the module built at install time aside, or forgets the loaded module (as a
+    # new process would)
     monkeypatch.setattr(ws, "_prebuilt", lambda family: None)  # as if installed without a compiler too
     ws._module_or_reason.cache_clear()
     try:
@@ -318,7 +330,7 @@ def test_module_built_at_install_is_used_only_when_current(monkeypatch):
     import importlib
     import types
 
-    from symspiral.codegen import _ws_source
+    from symspiral.codegen import _ws_source  # private: the key function setup.py itself imports
 
     src = ws.module_source("logspiral")
     assert _ws_source.installed_key(src) == "installed:" + __import__("hashlib").sha256(src.encode()).hexdigest()
@@ -333,6 +345,7 @@ def test_module_built_at_install_is_used_only_when_current(monkeypatch):
         return imp
 
     monkeypatch.setattr(importlib, "import_module", fake(_ws_source.installed_key(src)))
+    # private: _prebuilt is the installed module's check alone (the public loaders fall back to a build)
     assert ws._prebuilt("logspiral") is not None
     monkeypatch.setattr(importlib, "import_module", fake(_ws_source.installed_key(src + " ")))  # stale sources
     assert ws._prebuilt("logspiral") is None
@@ -382,7 +395,7 @@ CLOTHOID_CASES = {
 @needs_compiler
 @pytest.mark.parametrize("case", sorted(CLOTHOID_CASES))
 def test_compiled_clothoid_equals_the_general_path(case):
-    from symspiral.core.fast import _frame, interpolate_compiled
+    from symspiral.core.fast import interpolate_compiled
 
     p, kw = CLOTHOID_CASES[case]
     if not compiled_available("clothoid")[0]:
@@ -575,7 +588,7 @@ def test_declared_kernels_follow_the_declaration(tmp_path, monkeypatch):
     o = Opaque()
     f5 = Family(name="t_fp", curvature=lambda t, a, b: a + (b - a) * t**o.p)
     assert ws.declaration_fingerprint(f5) is None  # content it cannot see: not cached under a fingerprint
-    try:
+    try:  # private: _declared_module is the manifest's loader (build_module always compiles)
         m1 = ws._declared_module(f1)
         m2 = ws._declared_module(f2)
         assert m1.build_key != m2.build_key
@@ -617,14 +630,14 @@ def test_declared_family_without_a_compiler_takes_the_numpy_path(tmp_path):
 
 def test_quick_checks_agree_with_validate():
     """solver's fast checks of tol and maxiter use validate's bounds."""
-    from symspiral.core import solver
     from symspiral.validate import MAX_ITER
 
-    assert solver._check_maxiter(MAX_ITER) == MAX_ITER
-    with pytest.raises(symspiral.InputError):
-        solver._check_maxiter(MAX_ITER + 1)
-    with pytest.raises(symspiral.InputError):
-        solver._check_tol(0.2)
+    p, *_ = log_spiral(0.2, np.linspace(0, 3, 5))
+    assert symspiral.interpolate(p, maxiter=MAX_ITER).converged
+    with pytest.raises(symspiral.InputError, match="maxiter"):
+        symspiral.interpolate(p, maxiter=MAX_ITER + 1)
+    with pytest.raises(symspiral.InputError, match="tol"):
+        symspiral.interpolate(p, tol=0.2)
 
 
 def test_held_prelude_is_the_generated_one():
@@ -690,7 +703,7 @@ def test_compiled_quadrature_span_kernel_against_mpmath(name):
     import mpmath as mp
 
     fam = _declared(name)
-    mod = ws._module_or_reason(name)[0]
+    mod = ws._module_or_reason(name)[0]  # private: the loaded module itself (its span kernel), no public handle
     rng = np.random.default_rng(7)
     m = 40
     a, b = rng.uniform(-3, 3, m), rng.uniform(-3, 3, m)
@@ -749,7 +762,7 @@ def test_declared_family_loop_check_uses_the_compiled_heading():
     computed by the compiled heading; a span past the thresholds is still measured."""
     import dataclasses
 
-    from symspiral.core.solver import _declared_turning_flag
+    from symspiral.core.solver import _declared_turning_flag  # private: interpolate's cheap loop bound alone
     from symspiral.diagnostics import span_turning
 
     _declared("t_sine")

@@ -78,11 +78,14 @@ def test_a_loop_never_passes_silently():
     from symspiral.diagnostics import MAX_TURNING
     from symspiral.errors import LoopWarning
 
+    # private: the solver keeps its own copies of the thresholds (no diagnostics import on the solve path)
     assert (solver._LENGTH_RATIO, solver._MAX_TURNING) == (LENGTH_RATIO, MAX_TURNING)
     with pytest.warns(LoopWarning, match="span 0"):
+        # private: interpolate converges to the fair solution of these two points, never to this loop, so
+        # only the check interpolate runs on its result (solver._warn_loops) can be handed the loop
         solver._warn_loops(_looping_clothoid_spline())
-    with warnings.catch_warnings():
+    with warnings.catch_warnings():  # fair splines: interpolate, which runs the check, stays quiet
         warnings.simplefilter("error")
-        solver._warn_loops(ss.interpolate(PATH3, kind="clothoid", end_tangents="free"))
+        ss.interpolate(PATH3, kind="clothoid", end_tangents="free")
         a = np.linspace(0, 3, 12)
-        solver._warn_loops(ss.interpolate(np.c_[np.cos(a), np.sin(a)] * np.exp(0.1 * a)[:, None]))
+        ss.interpolate(np.c_[np.cos(a), np.sin(a)] * np.exp(0.1 * a)[:, None])

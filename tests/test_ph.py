@@ -81,10 +81,11 @@ def test_other_root_satisfies_eq9_but_loops_the_other_way():
     P0, V, P3 = tri(1.0, 1.5, 1.0)   # c < 4, both roots satisfy eq. (9)
     k, h, theta = 1.0, 1.5, 1.0
     tau = math.tan(theta / 2)
-    a, b, c = (float(q) for q in ph._kernels().quadratic(tau, k, h))
+    D = ph.derivation()  # the derived quadratic and k̂, evaluated exactly by substitution
+    a, b, c = (float(q.subs({D.tau: tau, D.k: k, D.h: h})) for q in D.quadratic)
     roots = np.roots([a, b, c])
     neg = float(roots[roots < 0][0])
-    u0 = math.sqrt(k / float(ph._kernels().k_hat(neg, tau)))
+    u0 = math.sqrt(k / float(D.k_hat.subs({D.r: neg, D.tau: tau})))
     other = PHCubic(tuple(P0), 0.3, u0, neg * u0, neg * u0 * tau)
     assert np.allclose(other.position(1.0), P3, atol=1e-12)      # also interpolates the end
     assert abs(other.turning_angle - (theta - 2 * math.pi)) < 1e-12

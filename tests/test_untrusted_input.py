@@ -508,7 +508,7 @@ def test_every_odd_spline_field_is_refused_or_harmless(files, which):
     """Each field of a spline file (and each entry, and each constraint record field) replaced by odd
     JSON values: reading, checking and building its system raise InputError or succeed."""
     from symspiral.validate import check_spline
-    from symspiral.verify import _system_of
+    from symspiral.verify.assembly import system_of
 
     D = json.loads((files / which).read_text())
     variants = []
@@ -533,7 +533,7 @@ def test_every_odd_spline_field_is_refused_or_harmless(files, which):
         try:
             s = ss.Spline.from_dict(json.loads(json.dumps(d)))
             check_spline(s)
-            _system_of(s)
+            system_of(s)
         except InputError:
             refused += 1
     assert refused > 0.8 * len(variants)
