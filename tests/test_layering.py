@@ -232,3 +232,30 @@ def test_notebooks_import_only_the_installed_package():
             bad += [f"{nb.name}:{node.lineno} imports {n}" for n in names
                     if n.split(".")[0] in ("figures", "figures_quintic", "make_all", "paper_figures", "benchmarks")]
     assert not bad, "\n".join(bad)
+
+
+@pytest.mark.parametrize("old, new", [
+    ("symspiral.export.pens", "symspiral.curves.outline"),
+    ("symspiral.codegen.kernels", "symspiral.codegen.evaluation"),
+    ("symspiral.codegen.kernels", "symspiral.codegen.outputs"),
+    ("symspiral.codegen.bundle", "symspiral.codegen.lambdify_backend"),
+    ("symspiral.codegen.bundle", "symspiral.codegen.outputs"),
+    ("symspiral.families", "symspiral.families.registry"),
+    ("symspiral.verify.interval", "symspiral.verify.balls"),
+    ("symspiral.curves.ph", "symspiral.curves.bernstein"),
+])
+def test_moved_names_keep_their_former_paths(old, new):
+    """Code moved to break a cycle is still importable where users found it (the names the old module lists)."""
+    import importlib
+
+    was, now = importlib.import_module(old), importlib.import_module(new)
+    moved = [n for n in getattr(was, "__all__", ()) if n in getattr(now, "__all__", ())]
+    assert moved, f"{old} lists none of {new}'s names"
+    assert all(getattr(was, n) is getattr(now, n) for n in moved)
+
+
+def test_check_span_poles_keeps_its_former_path():
+    from symspiral.families.declared import check_span_poles
+    from symspiral.symbolic.poles import check_span_poles as now
+
+    assert check_span_poles is now
