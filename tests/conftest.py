@@ -27,3 +27,16 @@ def log_spiral(b, lam, scale=1.0, rotate=0.0, shift=(0.0, 0.0)):
 @pytest.fixture
 def spiral():
     return log_spiral
+
+
+#: test files whose tests take longest (``--durations``: the browser and figure groups, the high-precision
+#: certificates, the command-line and notebook runs in fresh processes), dispatched first: pytest-xdist
+#: hands tests out in collection order, so the longest go out while the short ones can still fill the
+#: gaps, instead of one worker ending the run alone on a long one
+LONGEST_FIRST = ("test_editors_browser.py", "test_figures.py", "test_notebooks.py", "test_certify_declared.py",
+                 "test_cli.py", "test_docs.py", "test_compiled_solve.py", "test_certify_quad.py")
+
+
+def pytest_collection_modifyitems(config, items):
+    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: each file keeps its order
