@@ -132,9 +132,14 @@ def test_declared_family_verifies_and_certifies(name, splines):
     assert rep.box_radius < 1e-45 and rep.certified_digits >= 12
 
 
-def _gap(rep, ref):
+#: four of the points (three spans), for the properties that need no more: each span's high-precision
+#: quadratures dominate these tests' time
+FEW = POINTS[::2]
+
+
+def _gap(rep, ref, points=POINTS):
     """Largest relative distance (in the verifier's units w) between two high-precision solutions."""
-    scale = float(np.mean(np.hypot(*np.diff(POINTS, axis=0).T)))
+    scale = float(np.mean(np.hypot(*np.diff(points, axis=0).T)))
     with mp.workdps(90):
         w = V._weights(rep.unknowns, rep.solution, scale)
         return max(abs(a - b) / wj for a, b, wj in zip(ref.solution, rep.solution, w))
@@ -152,10 +157,10 @@ def test_certified_box_contains_the_80_digit_solution(name, splines):
     assert 0 < gap <= rep.box_radius + 1e-78, (float(gap), rep.box_radius)
 
 
-def test_certified_box_contains_a_solution_found_without_arb(splines, monkeypatch):
+def test_certified_box_contains_a_solution_found_without_arb(monkeypatch):
     """The Arb-certified box holds the solution Newton finds at 60 digits with mpmath's own
     quadrature (python-flint hidden): two quadratures, one zero."""
-    spl = _spline(splines, "decl-rational")
+    spl = ss.interpolate(FEW, kind="decl-rational", tol=1e-14)
     rep = ss.verify(spl, dps=50, certify=True)
     assert rep.certified, rep.message
     V._span_evaluator.cache_clear()
@@ -167,13 +172,13 @@ def test_certified_box_contains_a_solution_found_without_arb(splines, monkeypatc
         V._span_evaluator.cache_clear()  # the evaluators built without Arb are not kept
     assert ref.verified and ref.quadrature_error < 1e-60, ref.message
     # the box's relative radius, plus the 60-digit reference's own error (residual ~1e-60)
-    assert 0 < _gap(rep, ref) <= rep.box_radius + 1e-59, (float(_gap(rep, ref)), rep.box_radius)
+    assert 0 < _gap(rep, ref, FEW) <= rep.box_radius + 1e-59, (float(_gap(rep, ref, FEW)), rep.box_radius)
 
 
-def test_without_python_flint_the_sine_transition_verifies_but_is_not_certified(splines, monkeypatch):
+def test_without_python_flint_the_sine_transition_verifies_but_is_not_certified(monkeypatch):
     """mpmath quadrature taken to the working precision (its error estimate checked): the Newton
     iteration reaches the working precision; without Arb nothing is certified, and the report says so."""
-    spl = _spline(splines, "decl-sine")
+    spl = ss.interpolate(FEW, kind="decl-sine", tol=1e-14)
     V._span_evaluator.cache_clear()
     monkeypatch.setitem(sys.modules, "flint", None)
     try:
@@ -190,7 +195,7 @@ def test_a_profile_with_gamma_is_reported_not_certifiable():
     """A profile with Γ (no ball version here): verified in mpmath, the certificate names Γ, no exception."""
     g = sp.gamma(_third) / 10
     ss.register_family(Family(name="decl-gamma", curvature=lambda t, a, b: a + (b - a) * (t + g * t * (1 - t))))
-    spl = ss.interpolate(POINTS, kind="decl-gamma", tol=1e-14)
+    spl = ss.interpolate(FEW, kind="decl-gamma", tol=1e-14)
     rep = ss.verify(spl, dps=30, certify=True)
     assert rep.converged and rep.digits >= 12, rep.message
     # the verdict: a requested certificate that fails leaves the spline unverified; without

@@ -28,9 +28,13 @@ def test_the_bracket_holds_one_root():
     f0, f1 = f0[keep], f1[keep]
     sig, d = f0 + f1, f1 - f0
     frac = np.linspace(0, 1, 161)
-    y = _g(3 * sig[:, None] * frac, np.repeat(d[:, None], len(frac), 1), np.repeat(f0[:, None], len(frac), 1))
-    changes = np.count_nonzero(np.sign(y[:, 1:]) != np.sign(y[:, :-1]), axis=1)
-    assert np.all(changes == 1)
+    changes = []
+    for k in range(0, len(sig), 64):  # in row blocks: 64 × 161 × 200 nodes at a time, not 1521 × 161 × 200
+        s_, d_, f_ = sig[k:k + 64, None], d[k:k + 64, None], f0[k:k + 64, None]
+        y = _g(3 * s_ * frac, np.repeat(d_, len(frac), 1), np.repeat(f_, len(frac), 1))
+        changes.append(np.count_nonzero(np.sign(y[:, 1:]) != np.sign(y[:, :-1]), axis=1))
+    changes = np.concatenate(changes)
+    assert changes.shape == sig.shape and np.all(changes == 1)
 
 
 def test_end_conditions_in_mpmath():
