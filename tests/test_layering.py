@@ -255,7 +255,16 @@ def test_moved_names_keep_their_former_paths(old, new):
 
 
 def test_check_span_poles_keeps_its_former_path():
+    """Also in a fresh process: taking it loads no sympy, and leaves ``symspiral.symbolic.derive`` the
+    function (a submodule imported by its own path first would have replaced the package's lazy name)."""
+    import subprocess
+    import sys
+
     from symspiral.families.declared import check_span_poles
     from symspiral.symbolic.poles import check_span_poles as now
 
     assert check_span_poles is now
+    code = ("import sys\nfrom symspiral.families.declared import check_span_poles\n"
+            "print('sympy' in sys.modules)\nfrom symspiral.symbolic import derive\nprint(callable(derive))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and r.stdout.split() == ["False", "True"], r.stdout + r.stderr

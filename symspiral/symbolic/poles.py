@@ -8,7 +8,6 @@ import numpy as np
 from ..errors import InputError
 from ..families.base import Family
 from ..families.registry import get_family
-from .derive import derive, profile_text
 
 __all__ = ["check_span_poles"]
 
@@ -28,6 +27,10 @@ def check_span_poles(spline) -> None:
     keys = [k for k in dict.fromkeys(fams.tolist()) if _declared_elsewhere(get_family(k))]
     if not keys:
         return
+    # sympy only now, for a family declared outside the package (and the submodule by its own path: the
+    # package's lazy name `derive` is the function)
+    from .derive import derive, profile_text
+
     a, b = spline.span_end_values()
     for key in keys:
         idx = np.flatnonzero(fams == key)
