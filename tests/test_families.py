@@ -50,10 +50,17 @@ def test_quadrature_chord_against_mpmath(key):
     assert len(keep) >= 8
     a, b, L = a[keep], b[keep], L[keep]
     out = family_kernels(key).span(a, b, L, 0.0, 0.0, 0.0, 0.0)["residual"]
-    km = family_kernels(key, "mpmath")
+    # the reference: the chord L ∫ (cos θ, sin θ) dt of the derived heading θ (its special functions
+    # written out), two 30-digit quadratures per span (the mpmath kernel would add its Jacobian's six)
+    from symspiral.symbolic.functions import plain
+
+    d = derive(key)
+    S = d.symbols
+    heading = sp.lambdify((S["t"], S["a"], S["b"], S["L"]), plain(d.heading), "mpmath")
     with mp.workdps(30):
         for i in range(len(keep)):
-            ref = km.span(mp.mpf(a[i]), mp.mpf(b[i]), mp.mpf(L[i]), 0, 0, 0, 0)["residual"]
+            ai, bi, Li = mp.mpf(a[i]), mp.mpf(b[i]), mp.mpf(L[i])
+            ref = [Li * mp.quad(lambda t, f=f: f(heading(t, ai, bi, Li)), [0, 1]) for f in (mp.cos, mp.sin)]
             ref = np.array([float(ref[0]), float(ref[1])])
             # relative to the span length L = ∫|integrand|: where the span turns a lot the chord is
             # shorter than L and round-off in the sum (~eps·L) dominates any relative-to-|z| measure
