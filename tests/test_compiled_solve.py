@@ -698,7 +698,7 @@ def test_a_declared_family_from_a_warm_cache_needs_no_sympy(tmp_path):
 @needs_compiler
 @pytest.mark.parametrize("name", ["t_bloss", "t_sine"])
 def test_compiled_quadrature_span_kernel_against_mpmath(name):
-    """The compiled quadrature chord against mpmath at 50 digits (to 1e-15 of the span length, spans
+    """The compiled quadrature chord against mpmath at 30 digits (to 1e-15 of the span length, spans
     turning up to ~25 rad), and its Jacobian against central differences of the kernel itself."""
     import mpmath as mp
 
@@ -718,7 +718,7 @@ def test_compiled_quadrature_span_kernel_against_mpmath(name):
     d = derive(fam)
     S = d.symbols
     head = _sp.lambdify((S["t"], S["a"], S["b"], S["L"]), d.heading, "mpmath")  # checked: dθ/dt = Lκ
-    with mp.workdps(50):
+    with mp.workdps(30):  # a reference 15 digits beyond the 1e-15 checked (50 digits: 1.4 times the CPU time)
         for j in range(m):
             aj, bj, Lj, ta = (mp.mpf(float(v)) for v in X[:4, j])
             theta = lambda t: ta + head(t, aj, bj, Lj)  # noqa: E731
