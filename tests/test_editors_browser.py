@@ -181,9 +181,10 @@ def until(page, js: str, seconds: float, what: str):
 
 
 def wait_idle(page, editor, seconds=20):
-    """Until the editors' last answer is older than 150 ms (every edit answered)."""
+    """Until every edit is answered and the last answer is older than 150 ms."""
     page.wait_for_timeout(50)
-    until(page, "(() => { const s = window.symspiralStats; return !!s && performance.now() - s.lastAnswer > 150; })()",
+    until(page, "(() => { const s = window.symspiralStats; return !!s && !s.inflight && "
+                "performance.now() - Math.max(s.lastAnswer, s.lastDraw) > 150; })()",
           seconds, f"the {editor} editor did not settle")
 
 
@@ -274,23 +275,61 @@ def test_ph_quintic_best_marked(lab):
     page.locator("[data-editor=ph_quintic]").screenshot(path=str(lab["artifacts"] / "ph_quintic.png"))
 
 
-def test_drag_rate_latency_and_memory(lab):
-    """A continuous drag of a point of a 50-point spline: frames per second while dragging, time from
-    mouse-up to the final curve, JS heap growth over 50 drags (asserted: < 5 MB), console errors."""
-    page = lab["page"]
-    ed_sel = "[data-editor=spline]"
-    loc = page.locator(f"{ed_sel} circle[data-handle='pts:25']").first  # only `big` has 50 points
-    loc.scroll_into_view_if_needed()
-    page.evaluate("window.symspiralStats.frames = []; window.symspiralStats.rtts = []")
-    t0 = page.evaluate("performance.now()")
-    drag(page, loc, 60, 40, steps=60, pause=16)
-    t1 = page.evaluate("window.symspiralStats.lastUp")
+SYNTHETIC_DRAG = """async ({sel, dx, dy, n, dt}) => {
+  // a 60 Hz mouse in the page: pointer events dispatched on the handle every dt ms (they bubble to the
+  // editor's one pointer handler), independent of the rate at which playwright can deliver input
+  const c = document.querySelector(sel), r = c.getBoundingClientRect();
+  const x0 = r.x + r.width / 2, y0 = r.y + r.height / 2;
+  const ev = (type, x, y) => c.dispatchEvent(new PointerEvent(type, {bubbles: true, cancelable: true, pointerId: 77,
+    pointerType: "mouse", isPrimary: true, buttons: type === "pointerup" ? 0 : 1, clientX: x, clientY: y}));
+  ev("pointerdown", x0, y0);
+  const t0 = performance.now();
+  for (let k = 1; k <= n; k++) {
+    await new Promise(res => setTimeout(res, dt));
+    ev("pointermove", x0 + dx * k / n, y0 + dy * k / n);
+  }
+  const t1 = performance.now();
+  ev("pointerup", x0 + dx, y0 + dy);
+  return [t0, t1];
+}"""
+
+
+def _drag_figures(lab, page, t0, t1, moves):
+    """Frames drawn while the mouse was down, per second; mouse-up to the final curve drawn; round trips."""
     wait_idle(page, "spline")
     st = page.evaluate("window.symspiralStats")
     frames = [f for f in st["frames"] if t0 <= f <= t1]
-    fps = len(frames) / max((t1 - t0) / 1000.0, 1e-9)
-    latency = max(0.0, st["lastAnswer"] - t1)  # 0: the last move's answer was there before the button went up
-    rtt = sorted(st["rtts"])[len(st["rtts"]) // 2] if st["rtts"] else float("nan")
+    secs = max((t1 - t0) / 1000.0, 1e-9)
+    draws = sorted(st["draws"][-len(frames):]) if frames else [float("nan")]
+    rtts = sorted(st["rtts"]) or [float("nan")]
+    return {"fps": len(frames) / secs, "moves_per_s": moves / secs, "mouse_up_to_final_ms": st["lastDraw"] - st["lastUp"],
+            "median_round_trip_ms": rtts[len(rtts) // 2], "median_draw_ms": draws[len(draws) // 2], "seconds": secs}
+
+
+def test_drag_rate_latency_and_memory(lab):
+    """A continuous drag of a point of a 50-point spline: frames per second while dragging, time from
+    mouse-up to the final curve, both with playwright's mouse and with a 60 Hz mouse in the page; the
+    kernel's time per edit; JS heap growth over 50 drags (asserted: < 5 MB); console errors."""
+    page = lab["page"]
+    ed_sel = "[data-editor=spline]"
+    sel = f"{ed_sel} circle[data-handle='pts:25']"  # only `big` has 50 points
+    loc = page.locator(sel).first
+    loc.scroll_into_view_if_needed()
+    kernel(lab, "big.edit_log = []\n0")
+    # playwright's mouse: real input events, as fast as playwright delivers them (each move waits for the page)
+    page.evaluate("window.symspiralStats.frames = []; window.symspiralStats.rtts = []; window.symspiralStats.draws = []")
+    t0 = page.evaluate("performance.now()")
+    drag(page, loc, 60, 40, steps=60)
+    t1 = page.evaluate("window.symspiralStats.lastUp")
+    pw = _drag_figures(lab, page, t0, t1, 60)
+    # the page's own 60 Hz mouse (1 s of moves)
+    page.evaluate("window.symspiralStats.frames = []; window.symspiralStats.rtts = []; window.symspiralStats.draws = []")
+    t0, t1 = page.evaluate(SYNTHETIC_DRAG, {"sel": sel, "dx": -60, "dy": -40, "n": 60, "dt": 16})
+    hz = _drag_figures(lab, page, t0, t1, 60)
+    log = kernel(lab, "big.edit_log")
+    assert log, "the kernel saw no edits"
+    got = kernel(lab, "[big.points[25], big.spline.points[25].tolist(), big.error]")
+    assert max(abs(a - b) for a, b in zip(got[0], got[1])) <= 1e-9 and not got[2], got
     # memory: 50 drags, heap measured after a full garbage collection
     page.evaluate("window.gc && window.gc()")
     heap0 = page.evaluate("performance.memory.usedJSHeapSize")
@@ -302,13 +341,22 @@ def test_drag_rate_latency_and_memory(lab):
     page.evaluate("window.gc && window.gc()")
     heap1 = page.evaluate("performance.memory.usedJSHeapSize")
     growth = (heap1 - heap0) / 2 ** 20
-    kernel_ms = kernel(lab, "big.last_edit_ms")
-    timings = {"drag_fps_50_point_spline": fps, "kernel_wall_ms_last_edit": kernel_ms, "mouse_up_to_final_ms": latency, "median_edit_round_trip_ms": rtt,
-               "edits_answered_during_drag": len(frames), "drag_seconds": (t1 - t0) / 1000.0,
-               # the drag's own rate: playwright's mouse moves, which bound the frames that can be answered
-               "mouse_moves_per_s": 60 / max((t1 - t0) / 1000.0, 1e-9),
-               "heap_growth_mb_50_drags": growth}
+
+    def med(key, rows):
+        v = sorted(r[key] for r in rows)
+        return v[len(v) // 2]
+
+    timings = {"drag_fps_60hz_mouse": hz["fps"], "mouse_up_to_final_ms_60hz_mouse": hz["mouse_up_to_final_ms"],
+               "moves_per_s_60hz_mouse": hz["moves_per_s"], "median_round_trip_ms_60hz_mouse": hz["median_round_trip_ms"],
+               "drag_fps_playwright_mouse": pw["fps"], "mouse_up_to_final_ms_playwright_mouse": pw["mouse_up_to_final_ms"],
+               # playwright's own event rate bounds the frames its mouse can cause
+               "moves_per_s_playwright_mouse": pw["moves_per_s"],
+               "median_round_trip_ms_playwright_mouse": pw["median_round_trip_ms"],
+               "median_draw_ms": hz["median_draw_ms"],
+               "kernel_median_cpu_ms_per_edit": med("cpu_ms", log), "kernel_median_wall_ms_per_edit": med("wall_ms", log),
+               "kernel_edits": len(log), "median_scene_kb": med("scene_bytes", log) / 1024,
+               "heap_growth_mb_50_drags": growth, "load_average_1min": os.getloadavg()[0]}
     (lab["artifacts"] / "editor_timings.json").write_text(json.dumps(timings, indent=1))
-    print("editor timings:", timings)
+    print("editor timings:", json.dumps(timings, indent=1))
     assert growth < 5.0, timings
     assert not [e for e in lab["errors"] if "favicon" not in e], lab["errors"]

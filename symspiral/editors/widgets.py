@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import pathlib
+import time
 from typing import Optional, Sequence
 
 import numpy as np
@@ -112,15 +113,29 @@ class _Editor(anywidget.AnyWidget):
         finally:
             self._quiet = False
 
-    def _answer(self, scene: Optional[dict] = None, status: str = "", error: str = "") -> None:
-        """Publish one edit's outcome in one message: scene (when it changed), status, error, revision."""
+    def _answer(self, scene: Optional[dict] = None, status: str = "", error: str = "",
+                inputs: Optional[dict] = None) -> None:
+        """Publish one edit's outcome in one message: the inputs the model set itself (``inputs``), the
+        scene (when it changed), status, error, revision."""
         with self.hold_sync():
+            if inputs:
+                self._set_inputs(**inputs)
             if scene is not None:
                 self.scene = scene
             if status:
                 self.status = status
             self.error = error
             self.revision = self.revision + 1
+
+    def _timed(self, t0: float, c0: float, scene: Optional[dict]) -> None:
+        """Record one edit's kernel wall and CPU time (ms) and its scene's binary size (bytes)."""
+        wall, cpu = 1e3 * (time.perf_counter() - t0), 1e3 * (time.process_time() - c0)
+        size = sum(len(v) for v in (scene or {}).values() if isinstance(v, (bytes, bytearray)))
+        self.last_edit_ms = wall
+        log = self.__dict__.setdefault("edit_log", [])
+        if len(log) >= 2000:
+            del log[:1000]
+        log.append({"wall_ms": wall, "cpu_ms": cpu, "scene_bytes": size})
 
 
 # ---------------------------------------------------------------------------------- PH cubic
@@ -222,7 +237,9 @@ class SplineWidget(_Editor):
     points : list
         The data points (trait); after a radius-graph or evolute edit, the new curve's points.
     action : dict
-        ``{"op": "radius" | "boundary" | "evolute", "index": int, "value": number or [x, y], "seq": int}``.
+        ``{"op": "move" | "radius" | "boundary" | "evolute", "index": int, "value": number or [x, y],
+        "seq": int, "phase": "move" | "end"}`` (``"move"``: a data point; ``phase`` "move" while the mouse
+        is down, which draws a lighter scene, "end" or absent on mouse-up).
     spline : Spline
         The last good spline.
     """
@@ -249,12 +266,14 @@ class SplineWidget(_Editor):
         return interpolate(pts, kind=kind)
 
     # -- the scene
-    def _scene(self, sp):
+    def _scene(self, sp, light: bool = False):
         from symspiral.families import get_family
 
-        s, q = sp.sample(max(4, min(self.samples, 960 // max(sp.n_spans, 1))))  # at most ~1000 points
+        most = 400 if light else 960  # points sampled: fewer while the mouse is down
+        s, q = sp.sample(max(4, min(self.samples, most // max(sp.n_spans, 1))))
         _, _, th, rho = sp._eval(s)
-        knots_rho = sp.radius_graph().rho
+        g = sp.radius_graph()
+        knots_rho = g.rho
         finite = np.abs(knots_rho[np.isfinite(knots_rho)])
         size = float(max(np.ptp(q[:, 0]), np.ptp(q[:, 1]), 1e-12))
         cap = 3.0 * max(float(np.max(finite)) if finite.size else size, 1e-12)
@@ -264,7 +283,6 @@ class SplineWidget(_Editor):
         rview = np.where(far, np.nan, rho)
         centre = 0.5 * (q.min(axis=0) + q.max(axis=0))
         near = np.all(np.abs(ev - centre) <= 1.5 * size, axis=1)  # the evolute's view: within 3 sizes
-        g = sp.radius_graph()
         ks = g.knot_s
         kr = np.where(np.isfinite(g.rho) & (np.abs(g.rho) <= cap), g.rho, np.nan)
         allspiral = set(sp.families) == {"logspiral"}
@@ -290,52 +308,60 @@ class SplineWidget(_Editor):
         status = f"{sp.n_spans} spans, length {sp.length:.4g}, {it}residual {sp.residual:.1e}"
         return sc, status
 
-    def _publish(self, sp, pts=None) -> None:
-        sc, status = self._scene(sp)
-        self.spline = sp
-        if pts is not None:
-            self._set_inputs(points=np.asarray(pts, float).tolist())
-            self._good = np.asarray(pts, float)
-        self._answer(sc, status)
-
     # -- edits
+    def _edit(self, make, failure: str) -> None:
+        """Apply one edit whole or not at all: ``make()`` gives ``(spline, points, final)``; the scene
+        is light (fewer samples) unless ``final`` (mouse-up, or an edit from a script)."""
+        t0, c0 = time.perf_counter(), time.process_time()
+        try:
+            sp, pts, final = make()
+            sc, status = self._scene(sp, light=not final)
+        except _FAILURES as exc:
+            self._timed(t0, c0, None)
+            self._answer(error=f"{failure}{exc} (the last good curve stays)", inputs={"points": self._good.tolist()})
+            return
+        self._timed(t0, c0, sc)
+        self.spline, self._good = sp, np.asarray(pts, float)
+        self._answer(sc, status, inputs={"points": self._good.tolist()})
+
     def _on_points(self, change) -> None:
         if self._quiet:
             return
-        import time
 
-        t0 = time.perf_counter()
-        try:
+        def make():
             pts = _points_arg(change["new"], None, "points")
-            sp = self._interpolate(pts, self.kind)
-            sc, status = self._scene(sp)
-            self.last_edit_ms = 1e3 * (time.perf_counter() - t0)  # solve and scene, for the benchmarks
-        except _FAILURES as exc:
-            self._set_inputs(points=self._good.tolist())
-            self._answer(error=f"no spline: {exc} (the last good curve stays)")
-            return
-        self.spline, self._good = sp, pts
-        self._answer(sc, status)
+            return self._interpolate(pts, self.kind), pts, True
+
+        self._edit(make, "no spline: ")
 
     def _on_action(self, change) -> None:
         a = change["new"]
         if not a:
             return
-        try:
-            sp = self._act(dict(a))
-        except _FAILURES as exc:
-            self._set_inputs(points=self._good.tolist())
-            self._answer(error=f"{exc} (the last good curve stays)")
-            return
-        self._publish(sp, sp.points)
+
+        def make():
+            sp, pts = self._act(dict(a))
+            return sp, pts, a.get("phase", "end") != "move"
+
+        self._edit(make, "no spline: " if a.get("op") == "move" else "")
 
     def _act(self, a: dict):
-        from symspiral.curves.design import edit_evolute, from_evolute
-
         sp = self.spline
         op, i = a.get("op"), a.get("index")
         if not isinstance(i, int) or isinstance(i, bool):
             raise InputError(f"the edit's index must be an integer, not {i!r}")
+        if op == "move":  # one data point dragged: the spline through the points with it moved
+            pts = np.array(self._good, float)
+            if not 0 <= i < len(pts):
+                raise InputError(f"point {i} does not exist (points 0..{len(pts) - 1})")
+            pts[i] = _points_arg([a.get("value")], 1, f"point {i}")[0]
+            return self._interpolate(pts, self.kind), pts
+        sp2 = self._act_graph(sp, op, i, a)
+        return sp2, sp2.points
+
+    def _act_graph(self, sp, op, i, a: dict):
+        from symspiral.curves.design import edit_evolute, from_evolute
+
         if op == "radius":
             return sp.with_radius(i, float(a["value"]))
         if op == "boundary":  # knot i's arclength: the span before it changes length
@@ -355,13 +381,19 @@ class SplineWidget(_Editor):
             pts[0], pts[-1] = sp.points[0], sp.points[-1]
             head = C.tangent_angle(np.array([0.0, E2.length]))
             return interpolate(pts, end_tangents=(float(head[0]), float(head[1])))
-        raise InputError(f"unknown edit {op!r}: 'radius', 'boundary' or 'evolute'")
+        raise InputError(f"unknown edit {op!r}: 'move', 'radius', 'boundary' or 'evolute'")
 
     # -- the same edits from a script
     def move_point(self, i: int, xy) -> None:
         pts = np.array(self.points, float)
         pts[int(i)] = np.asarray(xy, float)
         self.points = pts.tolist()
+
+    def drag_point(self, i: int, xy, phase: str = "end") -> None:
+        """Move data point ``i`` as the mouse does: ``phase`` "move" while dragging (a lighter scene),
+        "end" on mouse-up."""
+        self.action = {"op": "move", "index": int(i), "value": [float(v) for v in xy], "phase": str(phase),
+                       "seq": self.revision + 1}
 
     def drag_radius(self, knot: int, rho: float) -> None:
         self.action = {"op": "radius", "index": int(knot), "value": float(rho), "seq": self.revision + 1}

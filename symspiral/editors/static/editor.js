@@ -1,18 +1,28 @@
 // symspiral editors: the browser view.  The Python model (symspiral.editors.widgets) holds the curve and
 // solves; this module only draws the model's `scene` in SVG and turns mouse drags into edits of the
-// model's input traits.  Edits are coalesced: while one is being solved, only the latest pending edit
-// is kept, and it is sent when the model answers (its `revision` changes), so a fast drag never
-// queues work in the kernel.
+// model's input traits.  A drag sends at most one edit per animation frame (the latest position wins),
+// at most two edits are in the kernel at once (the rest wait, latest wins again), and a scene that
+// arrives is drawn on the next animation frame, so a fast drag never queues work anywhere.
 
 const SVGNS = "http://www.w3.org/2000/svg";
 
-// A scene's point list: float64 bytes x0 y0 x1 y1 … (NaN: a break), or a plain array of [x, y] / null.
-function XY(v) {
-  if (!v) return [];
-  if (Array.isArray(v)) return v;
+// A scene's point list as a flat Float64Array x0 y0 x1 y1 … (NaN: a break in a polyline), from the
+// model's float64 bytes or from a plain array of [x, y] / null.
+function F(v) {
+  if (!v) return new Float64Array(0);
+  if (Array.isArray(v)) {
+    const a = new Float64Array(2 * v.length);
+    v.forEach((p, i) => { a[2 * i] = p ? p[0] : NaN; a[2 * i + 1] = p ? p[1] : NaN; });
+    return a;
+  }
   const buf = v.buffer ? v : new DataView(v);
-  const a = new Float64Array(buf.buffer.slice(buf.byteOffset, buf.byteOffset + buf.byteLength));
-  const out = new Array(a.length / 2);
+  if (buf.byteOffset % 8 === 0) return new Float64Array(buf.buffer, buf.byteOffset, buf.byteLength / 8);
+  return new Float64Array(buf.buffer.slice(buf.byteOffset, buf.byteOffset + buf.byteLength));
+}
+
+// The same as a list of [x, y] or null (for handles: a few points).
+function XY(v) {
+  const a = F(v), out = new Array(a.length / 2);
   for (let i = 0; i < out.length; i++) {
     const x = a[2 * i], y = a[2 * i + 1];
     out[i] = isFinite(x) && isFinite(y) ? [x, y] : null;
@@ -26,6 +36,26 @@ function svg(tag, attrs = {}, parent = null) {
   if (parent) parent.appendChild(e);
   return e;
 }
+
+// Run `cb` once on the next animation frame (or after 50 ms where frames do not come, e.g. a hidden tab).
+function nextFrame(cb) {
+  let done = false;
+  const run = () => { if (!done) { done = true; clearTimeout(timer); cb(); } };
+  const timer = setTimeout(run, 50);
+  requestAnimationFrame(run);
+  return { cancel() { done = true; clearTimeout(timer); } };
+}
+
+function stats() {
+  // read by the browser tests: frame (redraw) times, draw durations, edit round trips, mouse-up, last answer,
+  // edits in flight (all editors)
+  if (!window.symspiralStats) {
+    window.symspiralStats = { frames: [], draws: [], rtts: [], lastAnswer: 0, lastUp: 0, lastDraw: 0, moves: 0, inflight: 0 };
+  }
+  return window.symspiralStats;
+}
+
+function keep(list, v, cap = 5000) { if (list.length >= cap) list.splice(0, list.length - cap + 1); list.push(v); }
 
 // A panel: an SVG with a world -> screen transform fitted to given bounds.
 class Panel {
@@ -42,14 +72,19 @@ class Panel {
     if (xlabel) svg("text", { x: width - 8, y: height - 6, class: "ss-axis", "text-anchor": "end" }, this.root).textContent = xlabel;
     if (ylabel) svg("text", { x: 8, y: 32, class: "ss-axis" }, this.root).textContent = ylabel;
     this.paths = {};
-    this.fit([[0, 0], [1, 1]]);
+    this.drags = {}; // handle set name -> onDrag(i, xy, phase), phase "move" | "end"
+    this.fit([new Float64Array([0, 0, 1, 1])]);
   }
-  fit(pts, pad = 0.08) {
+  // fit the view to flat point arrays (F)
+  fit(arrays, pad = 0.08) {
     let x0 = Infinity, y0 = Infinity, x1 = -Infinity, y1 = -Infinity;
-    for (const p of pts) {
-      if (!p || !isFinite(p[0]) || !isFinite(p[1])) continue;
-      x0 = Math.min(x0, p[0]); x1 = Math.max(x1, p[0]);
-      y0 = Math.min(y0, p[1]); y1 = Math.max(y1, p[1]);
+    for (const a of arrays) {
+      for (let i = 0; i + 1 < a.length; i += 2) {
+        const x = a[i], y = a[i + 1];
+        if (!isFinite(x) || !isFinite(y)) continue;
+        if (x < x0) x0 = x; if (x > x1) x1 = x;
+        if (y < y0) y0 = y; if (y > y1) y1 = y;
+      }
     }
     if (!isFinite(x0)) { x0 = 0; y0 = 0; x1 = 1; y1 = 1; }
     let dx = Math.max(x1 - x0, 1e-9), dy = Math.max(y1 - y0, 1e-9);
@@ -67,60 +102,41 @@ class Panel {
     const r = this.root.getBoundingClientRect();
     return this.world((ev.clientX - r.left) * this.w / r.width, (ev.clientY - r.top) * this.h / r.height);
   }
-  // a polyline; null (or non-finite) points break it
-  line(name, pts, cls) {
-    let d = "", pen = false;
-    for (const p of pts || []) {
-      if (!p || !isFinite(p[0]) || !isFinite(p[1])) { pen = false; continue; }
-      const X = this.X(p[0]), Y = this.Y(p[1]);
-      if (Math.abs(X) > 1e5 || Math.abs(Y) > 1e5) { pen = false; continue; }
-      d += (pen ? "L" : "M") + X.toFixed(2) + " " + Y.toFixed(2);
+  // a polyline through a flat point array; NaN points break it
+  line(name, a, cls) {
+    const ox = this.w / 2 - this.cx * this.sx, oy = this.h / 2 + 7 + this.cy * this.sy, sx = this.sx, sy = this.sy;
+    const parts = [];
+    let pen = false;
+    for (let i = 0; i + 1 < a.length; i += 2) {
+      const X = ox + a[i] * sx, Y = oy - a[i + 1] * sy;
+      if (!(Math.abs(X) <= 1e5 && Math.abs(Y) <= 1e5)) { pen = false; continue; } // NaN too
+      parts.push((pen ? "L" : "M") + (Math.round(X * 10) / 10) + " " + (Math.round(Y * 10) / 10));
       pen = true;
     }
     let e = this.paths[name];
     if (!e) e = this.paths[name] = svg("path", { class: cls }, this.g);
-    e.setAttribute("d", d);
+    e.setAttribute("d", parts.join(""));
     return e;
   }
-  // cubic Bezier pieces (control points in groups of 4)
-  bezier(name, cp, cls) {
+  // cubic Bezier pieces (control points in groups of 4, flat)
+  bezier(name, a, cls) {
     let d = "";
-    for (let i = 0; i + 3 < cp.length; i += 3) {
-      const q = cp.slice(i, i + 4).map(p => [this.X(p[0]), this.Y(p[1])]);
-      if (i === 0) d += `M${q[0][0]} ${q[0][1]}`;
-      d += `C${q[1][0]} ${q[1][1]} ${q[2][0]} ${q[2][1]} ${q[3][0]} ${q[3][1]}`;
+    for (let i = 0; i + 7 < a.length; i += 6) {
+      if (i === 0) d += `M${this.X(a[0])} ${this.Y(a[1])}`;
+      d += `C${this.X(a[i + 2])} ${this.Y(a[i + 3])} ${this.X(a[i + 4])} ${this.Y(a[i + 5])} ${this.X(a[i + 6])} ${this.Y(a[i + 7])}`;
     }
     let e = this.paths[name];
     if (!e) e = this.paths[name] = svg("path", { class: cls }, this.g);
     e.setAttribute("d", d);
     return e;
   }
-  // draggable handles: circles kept in `this.top`; onDrag(i, xy, phase) with phase "move" | "end"
-  handles(name, pts, cls, onDrag, r = 6, labels = null) {
+  // handles: circles kept in `this.top`, `data-handle="name:i"`; dragged through `this.drags[name]`
+  // (one pointer handler per editor serves every panel: `dragging` below)
+  handles(name, pts, cls, r = 6, labels = null) {
     let list = this.paths[name];
     if (!list) list = this.paths[name] = [];
     while (list.length > pts.length) list.pop().remove();
-    while (list.length < pts.length) {
-      const i = list.length;
-      const c = svg("circle", { r, class: cls, "data-handle": `${name}:${i}` }, this.top);
-      if (onDrag) {
-        c.addEventListener("pointerdown", ev => {
-          ev.preventDefault();
-          c.setPointerCapture(ev.pointerId);
-          const move = e2 => { const xy = this.pointer(e2); this._place(c, xy); onDrag(i, xy, "move"); };
-          const up = e2 => {
-            stats().lastUp = performance.now();
-            c.releasePointerCapture(ev.pointerId);
-            c.removeEventListener("pointermove", move);
-            c.removeEventListener("pointerup", up);
-            onDrag(i, this.pointer(e2), "end");
-          };
-          c.addEventListener("pointermove", move);
-          c.addEventListener("pointerup", up);
-        });
-      }
-      list.push(c);
-    }
+    while (list.length < pts.length) list.push(svg("circle", { r, class: cls, "data-handle": `${name}:${list.length}` }, this.top));
     pts.forEach((p, i) => {
       if (!p || !isFinite(p[0]) || !isFinite(p[1])) { list[i].setAttribute("visibility", "hidden"); return; }
       list[i].setAttribute("visibility", "visible");
@@ -140,26 +156,70 @@ class Panel {
   }
 }
 
+// One pointer handler for all of an editor's panels.  Pointer-down on a handle circle whose set has a
+// drag callback (`panel.drags[name]`) starts a drag; each move places the circle at once and, once per
+// animation frame, calls the callback with the latest position ("move"); pointer-up calls it with
+// "end" at once.  The pointer is captured, so a handle can be dragged past the panel's edge.
+function dragging(el, panels) {
+  let active = null, latest = null, frame = null;
+  const flush = () => {
+    frame = null;
+    if (active && latest) { const xy = latest; latest = null; active.onDrag(active.i, xy, "move"); }
+  };
+  el.addEventListener("pointerdown", ev => {
+    const c = ev.target instanceof Element ? ev.target.closest("circle[data-handle]") : null;
+    const panel = c && panels.find(p => p.root.contains(c));
+    if (!panel) return;
+    const [name, idx] = c.getAttribute("data-handle").split(":");
+    const onDrag = panel.drags[name];
+    if (!onDrag) return;
+    ev.preventDefault();
+    try { c.setPointerCapture(ev.pointerId); } catch (e) { /* a synthetic pointer: the events still bubble here */ }
+    active = { panel, c, i: Number(idx), onDrag, id: ev.pointerId };
+  });
+  el.addEventListener("pointermove", ev => {
+    if (!active || ev.pointerId !== active.id) return;
+    stats().moves += 1;
+    latest = active.panel.pointer(ev);
+    active.panel._place(active.c, latest);
+    if (!frame) frame = nextFrame(flush);
+  });
+  const up = ev => {
+    if (!active || ev.pointerId !== active.id) return;
+    stats().lastUp = performance.now();
+    if (frame) { frame.cancel(); frame = null; }
+    const a = active;
+    active = null; latest = null;
+    try { a.c.releasePointerCapture(ev.pointerId); } catch (e) { /* not captured */ }
+    a.onDrag(a.i, a.panel.pointer(ev), "end");
+  };
+  el.addEventListener("pointerup", up);
+  el.addEventListener("pointercancel", up);
+}
+
 // Edit coalescing: `send({trait: value, ...})` sets the traits and saves, unless MAX_INFLIGHT edits are
 // being solved; then only the latest edit waits, and goes when the model answers one (its `revision`
-// changes).  Two in flight overlap one edit's trip through the server with the next one's solve, so a
-// drag is not held to one frame per round trip, and the kernel never queues more than two.  An edit
-// that changes nothing is dropped (the model would not answer it).
+// changes).  Several in flight overlap one edit's trip through the server with the next one's solve, so
+// a drag is not held to one frame per round trip, and the kernel never queues more than MAX_INFLIGHT.
+// The edit of a mouse-up (`final`) goes at once: waiting for an answer would add a round trip to the
+// time until the final curve.  An edit that changes nothing is dropped (the model would not answer it).
 const MAX_INFLIGHT = 2;
 function channel(model) {
   let inflight = 0, pending = null;
   const sent = [];
+  const st = stats();
   const ch = {
-    send(values) {
-      if (inflight >= MAX_INFLIGHT) { pending = values; return; }
+    send(values, final = false) {
+      if (inflight >= MAX_INFLIGHT && !final) { pending = values; return; }
+      pending = null;
       const same = Object.entries(values).every(([k, v]) => JSON.stringify(model.get(k)) === JSON.stringify(v));
       if (same) return;
-      inflight += 1; sent.push(performance.now());
+      inflight += 1; st.inflight += 1; sent.push(performance.now());
       for (const [k, v] of Object.entries(values)) model.set(k, v);
       model.save_changes();
     },
     answered() {
-      if (inflight > 0) { stats().rtts.push(performance.now() - sent.shift()); inflight -= 1; }
+      if (inflight > 0) { keep(st.rtts, performance.now() - sent.shift()); inflight -= 1; st.inflight -= 1; }
       if (pending && inflight < MAX_INFLIGHT) { const p = pending; pending = null; ch.send(p); }
     },
     get busy() { return inflight > 0 || pending !== null; },
@@ -168,10 +228,22 @@ function channel(model) {
   return ch;
 }
 
-function stats() {
-  // frame times of scene redraws, read by the browser tests
-  if (!window.symspiralStats) window.symspiralStats = { frames: [], rtts: [], lastAnswer: 0, lastUp: 0 };
-  return window.symspiralStats;
+// Redraw on the next animation frame after a scene arrives (several arrivals, one redraw), timed.
+function redrawer(draw) {
+  let frame = null;
+  const run = () => {
+    frame = null;
+    const t0 = performance.now();
+    draw();
+    const t1 = performance.now();
+    const st = stats();
+    keep(st.frames, t1); keep(st.draws, t1 - t0);
+    st.lastDraw = t1;
+  };
+  return {
+    soon() { if (!frame) frame = nextFrame(run); },
+    now() { if (frame) { frame.cancel(); frame = null; } run(); },
+  };
 }
 
 function statusLine(el, model) {
@@ -197,44 +269,42 @@ function phCubic(el, model) {
   statusLine(el, model);
   const ch = channel(model);
   let local = model.get("points").map(p => p.slice());
-  const refit = () => { const sc = model.get("scene"); P.fit([...local, ...XY(sc.control), ...XY(sc.offset)], 0.12); };
-  const draw = () => {
+  let dragEnded = false;
+  const refit = () => { const sc = model.get("scene"); P.fit([F(local), F(sc.control), F(sc.offset)], 0.12); };
+  const rd = redrawer(() => {
     const sc = model.get("scene");
-    P.line("comb", XY(sc.comb), "ss-comb");
-    P.line("combtip", XY(sc.comb_tip), "ss-combtip");
-    P.line("poly", XY(sc.control), "ss-poly");
-    P.line("tri", local, "ss-tri");
-    P.line("offset", XY(sc.offset), "ss-offset");
-    P.bezier("curve", XY(sc.control), "ss-curve");
-    P.handles("h", local, "ss-handle", onDrag, 7, ["P0", "V", "P3"]);
+    const control = F(sc.control), lcgPts = F(sc.lcg);
+    P.line("comb", F(sc.comb), "ss-comb");
+    P.line("combtip", F(sc.comb_tip), "ss-combtip");
+    P.line("poly", control, "ss-poly");
+    P.line("tri", F(local), "ss-tri");
+    P.line("offset", F(sc.offset), "ss-offset");
+    P.bezier("curve", control, "ss-curve");
+    P.handles("h", local, "ss-handle", 7, ["P0", "V", "P3"]);
     ["P0", "V", "P3"].forEach((n, i) => P.label("lab" + i, local[i], n));
-    L.fit([...XY(sc.lcg), ...XY(sc.lcg_fit)]);
-    L.line("lcg", XY(sc.lcg), "ss-curve");
-    L.line("fit", XY(sc.lcg_fit), "ss-fit");
+    L.fit([lcgPts, F(sc.lcg_fit)]);
+    L.line("lcg", lcgPts, "ss-curve");
+    L.line("fit", F(sc.lcg_fit), "ss-fit");
     L.title.textContent = sc.slope_text || "LCG";
     L.title.setAttribute("data-slope", sc.slope === null || sc.slope === undefined ? "" : String(sc.slope));
-    stats().frames.push(performance.now());
-  };
-  function onDrag(i, xy, phase) {
+  });
+  P.drags.h = (i, xy, phase) => {
     local[i] = xy;
-    P.handles("h", local, "ss-handle", onDrag, 7);
-    P.line("tri", local, "ss-tri");
-    const pts = local.map(p => p.slice());
-    ch.send({ points: pts });
+    P.line("tri", F(local), "ss-tri");
+    ch.send({ points: local.map(p => p.slice()) }, phase === "end");
     if (phase === "end") dragEnded = true;
-  }
-  let dragEnded = false;
-  model.on("change:scene", () => { stats().lastAnswer = performance.now(); draw(); });
-  model.on("change:points", () => { if (!ch.busy) { local = model.get("points").map(p => p.slice()); draw(); } });
+  };
+  dragging(el, [P, L]);
+  model.on("change:scene", () => { stats().lastAnswer = performance.now(); rd.soon(); });
   model.on("change:revision", () => {
     if (!ch.busy) {
       local = model.get("points").map(p => p.slice());
       if (dragEnded) { dragEnded = false; refit(); }
-      draw();
+      rd.soon();
     }
   });
   refit();
-  draw();
+  rd.now();
 }
 
 // ------------------------------------------------------------------------------- spline
@@ -249,54 +319,51 @@ function spline(el, model) {
   let dragEnded = false;
   const refit = () => {
     const sc = model.get("scene");
-    C.fit([...local, ...XY(sc.curve)], 0.06);
-    E.fit([...XY(sc.evolute_knots), ...XY(sc.evolute_view), ...XY(sc.curve)], 0.06);
-    R.fit([...XY(sc.knots), ...XY(sc.radius)], 0.08);
+    C.fit([F(local), F(sc.curve)], 0.06);
+    E.fit([F(sc.evolute_knots), F(sc.evolute_view), F(sc.curve)], 0.06);
+    R.fit([F(sc.knots), F(sc.radius)], 0.08);
   };
-  const draw = () => {
+  const rd = redrawer(() => {
     const sc = model.get("scene");
-    C.line("curve", XY(sc.curve), "ss-curve");
-    C.line("evol", XY(sc.evolute), "ss-evolute");
-    C.handles("pts", local, "ss-handle", onPoint, 6);
-    E.line("curve", XY(sc.curve), "ss-ghost");
-    E.line("evol", XY(sc.evolute), "ss-evolute-bold");
-    E.handles("ek", XY(sc.evolute_knots), "ss-handle ss-small", sc.evolute_editable ? onEvolute : null, 5);
-    R.line("rho", XY(sc.radius), "ss-curve");
-    R.line("zero", [[sc.length_range ? sc.length_range[0] : 0, 0], [sc.length_range ? sc.length_range[1] : 1, 0]], "ss-axisline");
-    R.handles("knots", XY(sc.knots), "ss-handle ss-small", onKnot, 5);
-    R.handles("bounds", XY(sc.bounds), "ss-bound", onBound, 5);
-    const slopes = sc.span_slopes || [];
-    XY(sc.span_mid).forEach((p, i) => R.label("sl" + i, p, slopes[i], "ss-slope"));
-    for (let i = XY(sc.span_mid).length; R.paths["sl" + i]; i++) R.label("sl" + i, null, "");
-    stats().frames.push(performance.now());
-  };
-  let dragKnot = null;
-  function onPoint(i, xy, phase) {
-    local[i] = xy;
-    C.handles("pts", local, "ss-handle", onPoint, 6);
-    const pts = local.map(p => p.slice());
-    ch.send({ points: pts });
-    if (phase === "end") dragEnded = true;
-  }
+    const curve = F(sc.curve), evol = F(sc.evolute);
+    C.line("curve", curve, "ss-curve");
+    C.line("evol", evol, "ss-evolute");
+    C.handles("pts", local, "ss-handle", 6);
+    E.line("curve", curve, "ss-ghost");
+    E.line("evol", evol, "ss-evolute-bold");
+    E.drags.ek = sc.evolute_editable ? onEvolute : null;
+    E.handles("ek", XY(sc.evolute_knots), "ss-handle ss-small", 5);
+    R.line("rho", F(sc.radius), "ss-curve");
+    const lr = sc.length_range || [0, 1];
+    R.line("zero", new Float64Array([lr[0], 0, lr[1], 0]), "ss-axisline");
+    R.handles("knots", XY(sc.knots), "ss-handle ss-small", 5);
+    R.handles("bounds", XY(sc.bounds), "ss-bound", 5);
+    const slopes = sc.span_slopes || [], mids = XY(sc.span_mid);
+    mids.forEach((p, i) => R.label("sl" + i, p, slopes[i], "ss-slope"));
+    for (let i = mids.length; R.paths["sl" + i]; i++) R.label("sl" + i, null, "");
+  });
   let seq = 0;
   function action(a, phase) {
     a.seq = ++seq;
-    ch.send({ action: a });
+    a.phase = phase;
+    ch.send({ action: a }, phase === "end");
     if (phase === "end") dragEnded = true;
   }
-  function onKnot(i, xy, phase) { action({ op: "radius", index: i, value: xy[1] }, phase); }
-  function onBound(i, xy, phase) { action({ op: "boundary", index: i + 1, value: xy[0] }, phase); }
-  function onEvolute(i, xy, phase) { action({ op: "evolute", index: i, value: xy }, phase); }
-  model.on("change:scene", () => { stats().lastAnswer = performance.now(); draw(); });
+  C.drags.pts = (i, xy, phase) => { local[i] = xy; action({ op: "move", index: i, value: xy }, phase); };
+  R.drags.knots = (i, xy, phase) => action({ op: "radius", index: i, value: xy[1] }, phase);
+  R.drags.bounds = (i, xy, phase) => action({ op: "boundary", index: i + 1, value: xy[0] }, phase);
+  const onEvolute = (i, xy, phase) => action({ op: "evolute", index: i, value: xy }, phase);
+  dragging(el, [C, E, R]);
+  model.on("change:scene", () => { stats().lastAnswer = performance.now(); rd.soon(); });
   model.on("change:revision", () => {
     if (!ch.busy) {
       local = model.get("points").map(p => p.slice());
       if (dragEnded) { dragEnded = false; refit(); }
-      draw();
+      rd.soon();
     }
   });
   refit();
-  draw();
+  rd.now();
 }
 
 // ------------------------------------------------------------------------------- PH quintic
@@ -308,41 +375,43 @@ function phQuintic(el, model) {
   const ch = channel(model);
   let local = model.get("handles").map(p => p.slice());
   let dragEnded = false;
-  const refit = () => { const sc = model.get("scene"); P.fit([...local, ...[].concat(...(sc.curves || []).map(XY))], 0.06); };
-  const draw = () => {
+  const refit = () => { const sc = model.get("scene"); P.fit([F(local), ...(sc.curves || []).map(F)], 0.06); };
+  const rd = redrawer(() => {
     const sc = model.get("scene");
-    (sc.curves || []).forEach((c, k) => P.line("c" + k, XY(c), k === sc.best ? "ss-curve" : "ss-ghost"));
-    P.line("comb", XY(sc.comb), "ss-comb");
-    P.line("arms", [local[0], local[1], null, local[2], local[3]], "ss-tri");
-    P.handles("h", local, "ss-handle", onDrag, 7);
+    (sc.curves || []).forEach((c, k) => P.line("c" + k, F(c), k === sc.best ? "ss-curve" : "ss-ghost"));
+    P.line("comb", F(sc.comb), "ss-comb");
+    P.line("arms", F([local[0], local[1], null, local[2], local[3]]), "ss-tri");
+    P.handles("h", local, "ss-handle", 7);
     ["P0", "H0", "H1", "P1"].forEach((n, i) => P.label("lab" + i, local[i], n));
-    L.fit(XY(sc.lcg));
-    L.line("lcg", XY(sc.lcg), "ss-curve");
+    const lcgPts = F(sc.lcg);
+    L.fit([lcgPts]);
+    L.line("lcg", lcgPts, "ss-curve");
     L.title.textContent = sc.slope_text || "LCG";
-    stats().frames.push(performance.now());
-  };
-  function onDrag(i, xy, phase) {
+  });
+  P.drags.h = (i, xy, phase) => {
+    // an end point carries its tangent handle
     if (i === 0 || i === 3) { const j = i === 0 ? 1 : 2; local[j] = [local[j][0] + xy[0] - local[i][0], local[j][1] + xy[1] - local[i][1]]; }
     local[i] = xy;
-    P.handles("h", local, "ss-handle", onDrag, 7);
+    P.handles("h", local, "ss-handle", 7);
     const h = local.map(p => p.slice());
     if (phase === "end") {
       dragEnded = true;
-      ch.send({ handles: h, released: (model.get("released") || 0) + 1 });
+      ch.send({ handles: h, released: (model.get("released") || 0) + 1 }, true);
     } else {
       ch.send({ handles: h });
     }
-  }
-  model.on("change:scene", () => { stats().lastAnswer = performance.now(); draw(); });
+  };
+  dragging(el, [P, L]);
+  model.on("change:scene", () => { stats().lastAnswer = performance.now(); rd.soon(); });
   model.on("change:revision", () => {
     if (!ch.busy) {
       local = model.get("handles").map(p => p.slice());
       if (dragEnded) { dragEnded = false; refit(); }
-      draw();
+      rd.soon();
     }
   });
   refit();
-  draw();
+  rd.now();
 }
 
 const EDITORS = { ph_cubic: phCubic, spline: spline, ph_quintic: phQuintic };
