@@ -101,8 +101,32 @@ class _Editor(anywidget.AnyWidget):
     status = t.Unicode("").tag(sync=True)
     error = t.Unicode("").tag(sync=True)
     revision = t.Int(0).tag(sync=True)
+    answered = t.Int(0).tag(sync=True)
 
     _quiet = False  # set while the model itself writes an input trait (no edit)
+    _inputs = ()  # the input traits a view may edit
+
+    def __init__(self, **kw) -> None:
+        super().__init__(**kw)
+        self.on_msg(self._on_message)
+
+    def _on_message(self, _widget, content, _buffers) -> None:
+        """An edit from the view: ``{"type": "edit", "seq": n, "values": {trait: value}}``.  The traits
+        are set as a script would set them (their observers solve) and the answer, with ``answered = n``,
+        goes in one message; an edit that changes nothing is answered too."""
+        if not isinstance(content, dict) or content.get("type") != "edit":
+            return
+        seq, values = content.get("seq"), content.get("values")
+        if not isinstance(seq, int) or isinstance(seq, bool) or not isinstance(values, dict):
+            return
+        rev = self.revision
+        with self.hold_sync():
+            for k, v in values.items():
+                if k in self._inputs:
+                    setattr(self, k, v)
+            self.answered = seq
+            if self.revision == rev:
+                self._answer()
 
     def _set_inputs(self, **values) -> None:
         self._quiet = True
@@ -158,6 +182,7 @@ class PHCubicWidget(_Editor):
 
     _editor = t.Unicode("ph_cubic").tag(sync=True)
     points = t.List().tag(sync=True)
+    _inputs = ("points",)
 
     def __init__(self, P0: Sequence[float] = (0.0, 0.0), V: Sequence[float] = (0.4, -0.5),
                  P3: Sequence[float] = (1.0, 0.0), *, offset: float = 0.08, lcg_samples: int = 128, **kw) -> None:
@@ -238,8 +263,9 @@ class SplineWidget(_Editor):
         The data points (trait); after a radius-graph or evolute edit, the new curve's points.
     action : dict
         ``{"op": "move" | "radius" | "boundary" | "evolute", "index": int, "value": number or [x, y],
-        "seq": int, "phase": "move" | "end"}`` (``"move"``: a data point; ``phase`` "move" while the mouse
-        is down, which draws a lighter scene, "end" or absent on mouse-up).
+        "seq": int, "phase": "move" | "end", "drag": int}`` (``"move"``: a data point; ``phase`` "move"
+        while the mouse is down, which draws a lighter scene, "end" or absent on mouse-up; the moves
+        of one ``drag`` all edit the spline it started from).
     spline : Spline
         The last good spline.
     """
@@ -248,6 +274,8 @@ class SplineWidget(_Editor):
     points = t.List().tag(sync=True)
     action = t.Dict().tag(sync=True)
     kind = t.Unicode("auto").tag(sync=True)
+    _inputs = ("points", "action")
+    _drag = (None, None)  # (drag number, the spline it started from)
 
     def __init__(self, points, *, kind: str = "auto", samples: int = 24, **kw) -> None:
         pts = _points_arg(points, None, "points")
@@ -356,7 +384,12 @@ class SplineWidget(_Editor):
                 raise InputError(f"point {i} does not exist (points 0..{len(pts) - 1})")
             pts[i] = _points_arg([a.get("value")], 1, f"point {i}")[0]
             return self._interpolate(pts, self.kind), pts
-        sp2 = self._act_graph(sp, op, i, a)
+        # every move of one drag edits the spline the drag started from: the drop does not depend on the
+        # path the mouse took (a drag from a script, without "drag", starts from the current spline)
+        drag = a.get("drag")
+        if drag is None or self._drag[0] != drag:
+            self._drag = (drag, sp)
+        sp2 = self._act_graph(self._drag[1], op, i, a)
         return sp2, sp2.points
 
     def _act_graph(self, sp, op, i, a: dict):
@@ -430,6 +463,7 @@ class PHQuinticWidget(_Editor):
     _editor = t.Unicode("ph_quintic").tag(sync=True)
     handles = t.List().tag(sync=True)
     released = t.Int(0).tag(sync=True)
+    _inputs = ("handles", "released")
 
     def __init__(self, P0: Sequence[float] = (0.0, 0.0), P1: Sequence[float] = (1.0, 0.0),
                  d0: Sequence[float] = (1.0, 1.0), d1: Sequence[float] = (1.0, -1.0), *,

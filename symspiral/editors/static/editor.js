@@ -197,34 +197,39 @@ function dragging(el, panels) {
   el.addEventListener("pointercancel", up);
 }
 
-// Edit coalescing: `send({trait: value, ...})` sets the traits and saves, unless MAX_INFLIGHT edits are
-// being solved; then only the latest edit waits, and goes when the model answers one (its `revision`
-// changes).  Several in flight overlap one edit's trip through the server with the next one's solve, so
-// a drag is not held to one frame per round trip, and the kernel never queues more than MAX_INFLIGHT.
-// The edit of a mouse-up (`final`) goes at once: waiting for an answer would add a round trip to the
-// time until the final curve.  An edit that changes nothing is dropped (the model would not answer it).
+// Edits go to the model as custom messages `{type: "edit", seq, values: {trait: value, ...}}`, not as
+// trait syncs: ipywidgets holds a trait sync back until the kernel has finished the previous one (and
+// merges what waits), which allows one edit per round trip.  Here up to MAX_INFLIGHT edits are in the
+// kernel at once, so one edit's trip through the server overlaps the next one's solve; beyond that only
+// the latest edit waits (latest wins), and goes when the model answers one (its `answered` trait is the
+// `seq` of the last edit handled).  The edit of a mouse-up (`final`) goes at once: waiting would add a
+// round trip to the time until the final curve.
 const MAX_INFLIGHT = 2;
 function channel(model) {
-  let inflight = 0, pending = null;
-  const sent = [];
+  let seq = model.get("answered") || 0, done = seq, pending = null;
+  const sentAt = new Map();
   const st = stats();
+  const count = () => { const n = seq - done + (pending ? 1 : 0); st.inflight += n - ch.n; ch.n = n; };
   const ch = {
+    n: 0,
     send(values, final = false) {
-      if (inflight >= MAX_INFLIGHT && !final) { pending = values; return; }
+      if (seq - done >= MAX_INFLIGHT && !final) { pending = values; count(); return; }
       pending = null;
-      const same = Object.entries(values).every(([k, v]) => JSON.stringify(model.get(k)) === JSON.stringify(v));
-      if (same) return;
-      inflight += 1; st.inflight += 1; sent.push(performance.now());
-      for (const [k, v] of Object.entries(values)) model.set(k, v);
-      model.save_changes();
+      seq += 1;
+      sentAt.set(seq, performance.now());
+      count();
+      model.send({ type: "edit", seq, values });
     },
-    answered() {
-      if (inflight > 0) { keep(st.rtts, performance.now() - sent.shift()); inflight -= 1; st.inflight -= 1; }
-      if (pending && inflight < MAX_INFLIGHT) { const p = pending; pending = null; ch.send(p); }
-    },
-    get busy() { return inflight > 0 || pending !== null; },
+    get busy() { return seq > done || pending !== null; },
   };
-  model.on("change:revision", () => ch.answered());
+  model.on("change:answered", () => {
+    const a = model.get("answered") || 0;
+    for (const [k, t0] of sentAt) if (k <= a) { keep(st.rtts, performance.now() - t0); sentAt.delete(k); }
+    done = Math.max(done, a);
+    if (done > seq) seq = done; // answered for another view of the same model
+    count();
+    if (pending && seq - done < MAX_INFLIGHT) { const p = pending; pending = null; ch.send(p); }
+  });
   return ch;
 }
 
@@ -296,7 +301,7 @@ function phCubic(el, model) {
   };
   dragging(el, [P, L]);
   model.on("change:scene", () => { stats().lastAnswer = performance.now(); rd.soon(); });
-  model.on("change:revision", () => {
+  model.on("change:answered", () => {
     if (!ch.busy) {
       local = model.get("points").map(p => p.slice());
       if (dragEnded) { dragEnded = false; refit(); }
@@ -342,10 +347,14 @@ function spline(el, model) {
     mids.forEach((p, i) => R.label("sl" + i, p, slopes[i], "ss-slope"));
     for (let i = mids.length; R.paths["sl" + i]; i++) R.label("sl" + i, null, "");
   });
-  let seq = 0;
+  let seq = 0, drag = 0, between = true;
   function action(a, phase) {
+    // `drag` numbers the drags: every move of one drag edits the curve the drag started from
+    if (between) { drag += 1; between = false; }
+    if (phase === "end") between = true;
     a.seq = ++seq;
     a.phase = phase;
+    a.drag = drag;
     ch.send({ action: a }, phase === "end");
     if (phase === "end") dragEnded = true;
   }
@@ -355,7 +364,7 @@ function spline(el, model) {
   const onEvolute = (i, xy, phase) => action({ op: "evolute", index: i, value: xy }, phase);
   dragging(el, [C, E, R]);
   model.on("change:scene", () => { stats().lastAnswer = performance.now(); rd.soon(); });
-  model.on("change:revision", () => {
+  model.on("change:answered", () => {
     if (!ch.busy) {
       local = model.get("points").map(p => p.slice());
       if (dragEnded) { dragEnded = false; refit(); }
@@ -403,7 +412,7 @@ function phQuintic(el, model) {
   };
   dragging(el, [P, L]);
   model.on("change:scene", () => { stats().lastAnswer = performance.now(); rd.soon(); });
-  model.on("change:revision", () => {
+  model.on("change:answered", () => {
     if (!ch.busy) {
       local = model.get("handles").map(p => p.slice());
       if (dragEnded) { dragEnded = false; refit(); }
