@@ -312,3 +312,93 @@ def test_from_evolute_bad_input():
         ss.from_evolute(ss.interpolate(WAVE, kind="clothoid"), 1.0)
     with pytest.raises(InputError, match="spline for E"):
         ss.from_evolute(E.points, 1.0)
+
+
+def _arc_between_spirals():
+    """Two log spirals (radius 2 → 3), a circular arc (radius 3), two log spirals (3 → 2.5): the radius
+    has an extremum over the arc, so the evolute reverses at its corner."""
+    g = RadiusGraph(start=np.zeros(2), theta0=0.1, ds=np.array([1.0, 1.0, 1.2, 0.9, 0.8]),
+                    values=np.array([2.0, 2.5, 3.0, 3.0, 2.7, 2.5]), kinds=("rho",) * 6, multiplicity=(1,) * 6,
+                    families=("logspiral",) * 5)
+    return from_radius_graph(g)
+
+
+def test_from_evolute_through_a_corner_recovers_the_arc():
+    sp = _arc_between_spirals()
+    E = sp.evolute()
+    assert [x.kind for x in E.singularities] == ["corner"] and E.n_spans == 4
+    corner = np.asarray(E.singularities[0].point)
+    # the arc's centre of curvature is the corner point
+    assert np.abs(sp.centres_of_curvature()[2] - corner).max() <= 1e-12 * size(sp)
+    _same_spline(ss.from_evolute(E, sp.rho[0]), sp, 1e-10 * size(sp))
+    # E as a plain spline (a G0 double knot, no records): the corner found from its headings
+    plain = ss.Spline(points=E.points, rho=E.rho, ds=E.ds, theta=E.theta, multiplicity=E.multiplicity,
+                      families=E.families)
+    _same_spline(ss.from_evolute(plain, sp.rho[0]), sp, 1e-10 * size(sp))
+    # σ → s runs over each evolute span's own original span (the arc is not stretched in)
+    assert np.allclose(E.s_of_sigma(E.s), [sp.s[0], sp.s[1], sp.s[2], sp.s[4], sp.s[5]], rtol=0, atol=1e-14)
+    assert E.s_of_sigma(0.5 * (E.s[1] + E.s[2])) == pytest.approx(0.5 * (sp.s[1] + sp.s[2]), abs=1e-14)
+
+
+def test_longer_string_through_a_corner_is_the_offset():
+    """The involute with the string longer by w, through E's corner, is the exact offset at −w: on E's
+    smooth parts σ ↔ s as E records it, on the arc (radius ρ + w about the corner) s advances ρ/(ρ + w)
+    per unit of the involute's arclength."""
+    from symspiral.curves.design import CorneredInvolute
+
+    sp = _arc_between_spirals()
+    E = sp.evolute()
+    w = 0.3
+    C = ss.from_evolute(E, sp.rho[0] + w)
+    assert isinstance(C, CorneredInvolute) and len(C.arcs) == 1
+    u = np.linspace(*C.domain, 2001)
+    on, k, t, sigma, _ = C._split(u)
+    s = np.where(on, sp.s[2] + t * abs(sp.rho[2] / C.arcs[0][2]), E.s_of_sigma(sigma))
+    assert on.any() and (~on).any()
+    off = sp.offset(-w)
+    assert np.abs(C.position(u) - off.position(s)).max() <= 1e-12 * size(sp)
+    p, th, r, speed = C.state(u)
+    centre = p + r[:, None] * np.c_[-np.sin(th), np.cos(th)]
+    assert np.abs(centre[on] - np.asarray(E.singularities[0].point)).max() <= 1e-12 * size(sp)
+    assert np.abs(r[on] - (sp.rho[2] + w)).max() <= 1e-12
+    # length: the arc's and the smooth parts', against the polygon of dense samples
+    dense = C.position(np.linspace(*C.domain, 20001))
+    assert C.length == pytest.approx(float(np.sum(np.hypot(*np.diff(dense, axis=0).T))), rel=1e-7)
+
+
+def test_edited_evolute_with_a_corner():
+    """An edited evolute with a corner gives a fair curve: its centres of curvature on E (on the arc, the
+    corner point), G2 across the arc's ends, regular; its log-spiral approximation within tol, verified."""
+    from symspiral.curves.design import CorneredInvolute, edit_evolute
+
+    sp = _arc_between_spirals()
+    E = sp.evolute()
+    E2 = edit_evolute(E, 1, E.points[1] + [0.03, -0.02])
+    assert np.abs(E2.points[[0, 2, 4]] - E.points[[0, 2, 4]]).max() <= 1e-12 * size(sp)  # ends, corner held
+    C = ss.from_evolute(E2, sp.rho[0], start=sp.points[0])
+    assert isinstance(C, CorneredInvolute)
+    assert np.abs(C.position(np.array([0.0]))[0] - sp.points[0]).max() <= 1e-12 * size(sp)
+    assert C.tangent_angle(np.array([0.0]))[0] == pytest.approx(sp.theta[0], abs=1e-12)
+    u = np.linspace(*C.domain, 1501)
+    on, _, _, sigma, _ = C._split(u)
+    p, th, r, speed = C.state(u)
+    centre = p + r[:, None] * np.c_[-np.sin(th), np.cos(th)]
+    assert np.abs(centre[~on] - E2.position(sigma[~on])).max() <= 1e-12 * size(sp)
+    assert np.abs(centre[on] - E2.points[2]).max() <= 1e-12 * size(sp)
+    assert np.all(speed > 0)
+    h = 1e-9 * C.domain[1]
+    ends = np.array([C._at[0], C._at[0] + C._len[0]])
+    for f in (C.position, C.tangent_angle, C.radius):
+        assert np.abs(f(ends + h) - f(ends - h)).max() <= 1e-6
+    ap = C.approximate(1e-6)
+    _, d = ap.project(C.position(np.linspace(*C.domain, 3001)))
+    assert np.max(d) <= 1e-6 and ss.verify(ap).verified
+    # the string side read from E's first span (its radius rate reversed by the edit) is the other
+    # involute: it does not start at the curve's start
+    other = ss.from_evolute(E2, sp.rho[0])
+    assert np.hypot(*(other.position(np.array([0.0]))[0] - sp.points[0])) > 0.1 * size(sp)
+    # a string too short for the edited E runs out: a clear message
+    with pytest.raises(InputError, match="runs out"):
+        ss.from_evolute(E2, 0.3)
+    with pytest.raises(InputError, match="start must be a point"):
+        ss.from_evolute(E2, sp.rho[0], start="here")

@@ -375,3 +375,63 @@ def test_ph_quintic_widget():
     good = list(w.handles)
     w.set_handles(H0=tuple(P0))  # zero end derivative: no interpolant
     assert "no PH quintic" in w.error and w.handles == good
+
+
+def test_widget_edits_by_message_and_drags_from_their_start():
+    """The view's edits come as custom messages numbered by ``seq``: each is answered (``answered``),
+    also one that changes nothing; the moves of one drag all edit the spline the drag started from."""
+    W = _widgets()
+    w = W.SplineWidget(FIG3)
+    P = np.array(FIG3, float)
+
+    def msg(seq, action):
+        w._on_message(w, {"type": "edit", "seq": seq, "values": {"action": action}}, [])
+
+    msg(5, {"op": "move", "index": 3, "value": [-0.6, 4.1], "phase": "move", "drag": 1, "seq": 1})
+    assert w.answered == 5 and not w.error and np.array_equal(w.spline.points[3], [-0.6, 4.1])
+    lighter = len(W.points_of(w.scene["curve"]))
+    msg(6, {"op": "move", "index": 3, "value": [-0.6, 4.1], "phase": "end", "drag": 1, "seq": 2})
+    assert w.answered == 6 and len(W.points_of(w.scene["curve"])) >= lighter
+    P[3] = [-0.6, 4.1]
+    assert np.abs(w.spline.points - ss_interpolate(P).points).max() <= 1e-12
+    rev = w.revision
+    msg(7, dict(w.action))  # the same edit again: no change, still answered
+    assert w.answered == 7 and w.revision == rev + 1
+    # a radius drag in three moves gives what one with_radius from the drag's start gives
+    sp0 = w.spline
+    for k, f in enumerate((1.05, 1.1, 1.08)):
+        msg(8 + k, {"op": "radius", "index": 3, "value": f * sp0.rho[3], "phase": "move" if k < 2 else "end",
+                    "drag": 2, "seq": 3 + k})
+    assert not w.error and np.abs(w.spline.points - sp0.with_radius(3, 1.08 * sp0.rho[3]).points).max() <= 1e-12
+    w._on_message(w, {"type": "other"}, [])  # not an edit: ignored
+    assert w.answered == 10
+
+
+def ss_interpolate(P):
+    import symspiral as ss
+
+    return ss.interpolate(P, kind="auto")
+
+
+def test_spline_widget_evolute_drag_through_a_corner():
+    """A spline with a circular arc between spirals: its evolute has a corner (held); dragging a knot
+    of a branch gives a new curve through the exact involute with an arc about the corner."""
+    W = _widgets()
+    from symspiral.curves.design import RadiusGraph, from_radius_graph
+
+    g = RadiusGraph(start=np.zeros(2), theta0=0.1, ds=np.array([1.0, 1.0, 1.2, 0.9, 0.8]),
+                    values=np.array([2.0, 2.5, 3.0, 3.0, 2.7, 2.5]), kinds=("rho",) * 6, multiplicity=(1,) * 6,
+                    families=("logspiral",) * 5)
+    sp = from_radius_graph(g)
+    E = sp.evolute()
+    w = W.SplineWidget.from_spline(sp)
+    assert w.scene["evolute_editable"]
+    assert np.allclose(W.points_of(w.scene["evolute_knots"]), E.points, rtol=0, atol=1e-15)  # E's knots, not 6
+    w.drag_evolute(2, E.points[2] + [0.1, 0.0])  # the corner: held
+    assert "corner" in w.error and "last good" in w.error and w.spline is sp
+    w.drag_evolute(1, E.points[1] + [0.03, -0.02])
+    assert not w.error, w.error
+    assert np.abs(w.spline.points[0] - sp.points[0]).max() <= 1e-12 and w.spline.theta[0] == pytest.approx(sp.theta[0])
+    assert not np.allclose(w.spline.points[1], sp.points[1])
+    with pytest.raises(InputError, match="needs a Spline"):
+        W.SplineWidget.from_spline(FIG3)

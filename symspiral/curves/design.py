@@ -34,9 +34,10 @@ from symspiral.core.spline import Spline
 from symspiral.errors import InputError
 
 from .approximation import _Associated
+from .queries import GeometryQueries
 
 __all__ = ["RadiusGraph", "radius_graph", "from_radius_graph", "with_radius", "with_length", "with_point", "from_evolute",
-           "edit_evolute", "EvoluteInvolute"]
+           "edit_evolute", "EvoluteInvolute", "CorneredInvolute"]
 
 _PIN_KINDS = {"tangent", "radius", "curvature", "radius_k", "curvature_k"}
 
@@ -629,7 +630,7 @@ def _evolute_spans(E: Spline):
     return ell, Ra, Rb, ta, tb, jump, kind
 
 
-def from_evolute(E: Spline, rho0: float, *, rtol: float = 1e-9):
+def from_evolute(E: Spline, rho0: float, *, rtol: float = 1e-9, start=None):
     r"""The curve whose evolute is ``E`` and whose signed radius at the start is ``rho0``.
 
     The involute of E unwound from E's start (eq. (15) read backwards): a string of length |ρ_0|
@@ -656,10 +657,17 @@ def from_evolute(E: Spline, rho0: float, *, rtol: float = 1e-9):
         Signed radius of curvature of the curve at its start (positive turning left).
     rtol : float
         Relative tolerance of the log-spiral test above.
+    start : (x, y), optional
+        The curve's start point, which picks the string's side at E(0): E(0) ± |ρ_0| T_E(0), the
+        nearer.  By default the side is read from E's first span (the string is unwound towards the
+        side the curve's radius changes to, as on a log-spiral spline's evolute); an edited E whose
+        first span's radius rate changed sign needs the original curve's start here.
 
     Returns
     -------
-    Spline or EvoluteInvolute
+    Spline, EvoluteInvolute or CorneredInvolute
+        The log-spiral spline when E is the evolute of one; otherwise the exact involute (with a
+        circular arc about each corner of E).
 
     Raises
     ------
@@ -679,6 +687,7 @@ def from_evolute(E: Spline, rho0: float, *, rtol: float = 1e-9):
     """
     if not isinstance(E, Spline):
         raise InputError(f"from_evolute needs a spline for E, not {type(E).__name__}")
+    side = start
     try:
         rho0 = float(rho0)
     except (TypeError, ValueError):
@@ -696,29 +705,36 @@ def from_evolute(E: Spline, rho0: float, *, rtol: float = 1e-9):
         raise InputError(f"from_evolute: rho0 = {rho0:.6g} has the wrong sign: E turns "
                          f"{'left' if Ra[0] > 0 else 'right'} at its start, and so does the curve "
                          f"(use {-rho0:.6g})")
-    # the string along E: radius of the curve at each E knot (continuous: a G2 curve)
+    # the string along E as the log-spiral reading has it: the curve's radius at each E knot
     rho_a = rho0 + np.concatenate([[0.0], np.cumsum(sg * ell)[:-1]])
     rho_b = rho_a + sg * ell
-    bad = np.flatnonzero((np.sign(rho_b) != np.sign(Ra)) | (rho_b == 0))
-    if bad.size:
-        j = int(bad[0])
-        sigma = float(np.sum(ell[:j]) + abs(rho_a[j]))
-        raise InputError(
-            f"from_evolute: with rho0 = {rho0:.6g} the unwound string runs out on E's span {j} (at E arclength "
-            f"{sigma:.6g}): the curve's radius would pass through zero, a cusp, so E is not the evolute of a "
-            f"regular curve starting with that radius; use a larger |rho0| (> {float(np.max(-np.cumsum(sg * ell) * np.sign(rho0))):.6g})")
     scale = float(max(np.max(np.abs(rho_a)), np.max(np.abs(rho_b)), 1e-300))
     exact = np.abs(np.abs(rho_a) - np.abs(Ra) / np.abs(k)) <= rtol * scale
     start_heading = float(ta[0] - sg[0] * 0.5 * np.pi)
     start = np.asarray(E.points[0], float) - rho0 * np.array([-np.sin(start_heading), np.cos(start_heading)])
+    g0 = float(-sg[0] * rho0)  # the string's signed length along T_E at E(0)
+    if side is not None:
+        try:
+            p0 = np.asarray(side, float).reshape(2)
+        except (TypeError, ValueError):
+            raise InputError(f"from_evolute: start must be a point (x, y), not {side!r}") from None
+        t0 = np.array([np.cos(ta[0]), np.sin(ta[0])])
+        e0 = np.asarray(E.points[0], float)
+        if np.hypot(*(e0 - g0 * t0 - p0)) < np.hypot(*(e0 + g0 * t0 - p0)):
+            g0, exact = -g0, np.zeros_like(exact)  # the other side: not the log-spiral reading
     if np.all(exact):
+        bad = np.flatnonzero((np.sign(rho_b) != np.sign(Ra)) | (rho_b == 0))
+        if bad.size:
+            _runs_out(rho0, int(bad[0]), float(np.sum(ell[:int(bad[0])]) + abs(rho_a[int(bad[0])])))
         return _exact_involute(E, rho0, start, start_heading, ell, k, sg, rho_a, rho_b, ta, tb, kind)
-    if np.any(kind == 2):
-        j = int(np.flatnonzero(kind == 2)[0]) + 1
-        raise InputError(f"from_evolute: E has a corner at point {j} and is not the evolute of a log-spiral "
-                         "spline with this rho0; the approximation of its involute through corners is not supported "
-                         "(give E without corners, or the exact evolute)")
-    return _general_involute(E, sg, rho_a, kind)
+    return _general_involute(E, rho0, g0, kind, jump, Ra, Rb, ta, tb)
+
+
+def _runs_out(rho0: float, j: int, sigma: float) -> None:
+    raise InputError(
+        f"from_evolute: with rho0 = {rho0:.6g} the unwound string runs out on E's span {j} (at E arclength "
+        f"{sigma:.6g}): the curve's radius would pass through zero, a cusp, so E is not the evolute of a "
+        f"regular curve starting with that radius; use a larger |rho0|, or move E's knots back")
 
 
 def _exact_involute(E, rho0, start, heading, ell, k, sg, rho_a, rho_b, ta, tb, kind) -> Spline:
@@ -744,13 +760,46 @@ def _exact_involute(E, rho0, start, heading, ell, k, sg, rho_a, rho_b, ta, tb, k
     return from_radius_graph(g)
 
 
-def _general_involute(E, sg, rho_a, kind) -> "EvoluteInvolute":
-    """The exact involute of E through its cusps (no log-spiral spline)."""
-    cut = np.flatnonzero(kind == 1) + 1
-    first = np.concatenate([[0], cut])
-    # r = E + (c_b − σ) T_E on branch b: c_b − σ_b = g at its start, g = −sgn(k) ρ
-    c = -sg[first] * rho_a[first] + E.s[first]
-    return EvoluteInvolute(E, tuple(map(float, c)), tuple(map(float, E.s[cut])))
+def _general_involute(E, rho0, g0, kind, jump, Ra, Rb, ta, tb):
+    """The exact involute of E: r = E + g T_E with g' = −1 along E (σ), g → −g where E's tangent
+    reverses (a cusp); an :class:`EvoluteInvolute`, and where E has corners a :class:`CorneredInvolute`
+    with a circular arc about each corner point.  No log-spiral spline.
+
+    At a corner (E's heading turns by δ, |δ| < π) the taut string turns about the corner point with
+    its length kept: the curve turns by δ.  Where δ turns against the curve (sgn δ ≠ sgn R: E turns
+    the way the curve does), the string is read reflected there (g → −g, the curve's radius has an
+    extremum over the arc, as over a circular span of a log-spiral spline) and the arc turns by δ ∓ π."""
+    n = E.n_spans
+    reflect = (kind == 1) | ((kind == 2) & (np.sign(jump) != np.sign(Ra[1:])))
+    cut = np.flatnonzero(reflect) + 1
+    first = np.concatenate([[0], cut]).astype(int)
+    ends = np.concatenate([cut, [n]]).astype(int)
+    # g at each branch start: g0 at E's start, then reflected at every cut
+    c = []
+    for a, b in zip(first, ends):
+        c.append(g0 + float(E.s[a]))  # g = c_b − σ on the branch
+        g_end = c[-1] - float(E.s[b])
+        if np.sign(g_end) != np.sign(g0) or g_end == 0:  # the string runs out on this branch
+            j = int(a + np.searchsorted(E.s[a + 1:b + 1], c[-1]))
+            _runs_out(rho0, min(j, n - 1), c[-1])
+        g0 = -g_end
+    inv = EvoluteInvolute(E, tuple(c), tuple(map(float, E.s[cut])))
+    corners = np.flatnonzero(kind == 2) + 1
+    if not corners.size:
+        return inv
+    arcs = []
+    for j in corners:
+        b = int(np.searchsorted(E.s[cut], E.s[j], side="left"))  # the branch arriving at the corner
+        g_in = c[b] - float(E.s[j])
+        g_out = -g_in if reflect[j - 1] else g_in
+        rho = float(np.sign(Ra[j]) * abs(g_in))
+        head_in = float(tb[j - 1] + (0.5 if g_in / Rb[j - 1] >= 0 else -0.5) * np.pi)
+        head_out = float(ta[j] + (0.5 if g_out / Ra[j] >= 0 else -0.5) * np.pi)
+        turn = float(_wrap(head_out - head_in))
+        if np.sign(turn) != np.sign(rho):  # the arc turns the way the curve does (its radius' sign)
+            turn += 2 * np.pi * np.sign(rho)
+        arcs.append((float(E.s[j]), tuple(map(float, E.points[j])), rho, head_in, turn))
+    return CorneredInvolute(inv, tuple(arcs))
 
 
 @dataclass(frozen=True, eq=False)
@@ -808,6 +857,159 @@ class EvoluteInvolute(_Associated):
 
     def _cusp_detail(self, s: float) -> str:
         return f"the involute has a cusp at E arclength {s:.6g}, where the unwound string runs out"
+
+
+class CorneredInvolute(GeometryQueries):
+    r"""The exact involute of an evolute E with corners: :class:`EvoluteInvolute` on E's smooth parts
+    and, at each corner point C of E, a circular arc about C.
+
+    At a corner E's tangent turns by δ with E's point fixed; the string unwinding from E stays taut
+    about C, so the curve turns by δ on a circle of centre C and radius the string's length |g| (its
+    centre of curvature stays at C: eq. (14) read at a point of E where E does not advance).
+
+    Parameter ``u``: E's arclength σ on the smooth parts, plus the arcs' lengths before; over an arc
+    it is the arc's own arclength (speed 1).
+
+    Attributes
+    ----------
+    involute : EvoluteInvolute
+        The smooth parts, by σ.
+    arcs : tuple of (sigma, centre, rho, heading_in, turn)
+        E's arclength at each corner, the corner point, the arc's signed radius, the curve's heading
+        arriving and the arc's turning (same sign as ``rho``).
+    """
+
+    __slots__ = ("involute", "arcs", "_at", "_len", "_shift")
+    what = "involute"
+
+    def __init__(self, involute: "EvoluteInvolute", arcs: tuple) -> None:
+        self.involute, self.arcs = involute, tuple(arcs)
+        self._len = np.array([abs(a[2] * a[4]) for a in self.arcs])
+        # u at each arc's start: σ there plus the arcs before
+        self._at = np.array([a[0] for a in self.arcs]) + np.concatenate([[0.0], np.cumsum(self._len)[:-1]])
+        # headings continuous: each arc starts at the heading arriving (a multiple of 2π added), the part
+        # after it continues the arc's end (multiples of 2π added to the involute's own)
+        shift, arcs = [0.0], []
+        scale = max(1.0, float(involute.spline.length))
+        for (sig, c, r, h_in, turn) in self.arcs:
+            left = float(self.involute.tangent_angle(np.array([sig - 1e-9 * scale]))[0]) + shift[-1]
+            h_in = h_in + 2 * np.pi * round((left - h_in) / (2 * np.pi))
+            arcs.append((sig, c, r, h_in, turn))
+            right = float(self.involute.tangent_angle(np.array([sig]))[0])
+            shift.append(2 * np.pi * round((h_in + turn - right) / (2 * np.pi)))
+        self.arcs, self._shift = tuple(arcs), np.asarray(shift)
+
+    # -- the pieces
+    def _split(self, u):
+        """For each u: the number of arcs fully before it, whether it is on an arc, σ (smooth parts)
+        or the arclength along its arc."""
+        u = np.asarray(u, float)
+        b = np.searchsorted(self._at, u, side="right")  # arcs starting at or before u
+        before = np.concatenate([[0.0], np.cumsum(self._len)])
+        on = np.zeros(u.shape, bool)
+        t = np.zeros(u.shape)
+        k = np.maximum(b - 1, 0)
+        if len(self._at):
+            t = u - self._at[k]
+            on = (b > 0) & (t < self._len[k])
+        done = np.where(on, k, b)  # arcs wholly before u
+        sigma = u - before[done]
+        sigma = np.where(on, np.asarray([a[0] for a in self.arcs])[k] if len(self.arcs) else sigma, sigma)
+        return on, k, t, sigma, done
+
+    def state(self, u):
+        """Position, tangent angle, signed radius and speed du → arclength, at ``u``."""
+        u = np.asarray(u, float)
+        on, k, t, sigma, done = self._split(u)
+        pos, head, rad, speed = self.involute.state(sigma)
+        head = head + self._shift[done]
+        if np.any(on):
+            c = np.array([a[1] for a in self.arcs])[k[on]]
+            r = np.array([a[2] for a in self.arcs])[k[on]]
+            th = np.array([a[3] for a in self.arcs])[k[on]] + t[on] / r
+            pos = np.array(pos, float)
+            pos[on] = c + r[:, None] * np.stack([np.sin(th), -np.cos(th)], axis=-1)
+            head, rad, speed = np.array(head, float), np.array(rad, float), np.array(speed, float)
+            head[on], rad[on], speed[on] = th, r, 1.0
+        return pos, head, rad, speed
+
+    def position(self, u) -> np.ndarray:
+        return self.state(u)[0]
+
+    def tangent_angle(self, u) -> np.ndarray:
+        return self.state(u)[1]
+
+    def radius(self, u) -> np.ndarray:
+        return self.state(u)[2]
+
+    def curvature(self, u) -> np.ndarray:
+        from symspiral.numeric.projection import safe_curvature
+
+        return safe_curvature(self.radius(u))
+
+    def speed(self, u) -> np.ndarray:
+        return self.state(u)[3]
+
+    def curve_state(self, u):
+        p, th, r, v = self.state(u)
+        from symspiral.numeric.projection import safe_curvature
+
+        return p, th, safe_curvature(r), v
+
+    @property
+    def knots(self) -> np.ndarray:
+        """E's knots in u, and both ends of every arc."""
+        sk = np.asarray(self.involute.spline.s, float)
+        before = np.searchsorted(np.array([a[0] for a in self.arcs]), sk, side="right")
+        cum = np.concatenate([[0.0], np.cumsum(self._len)])
+        u = sk + cum[before]
+        return np.unique(np.concatenate([u, self._at, self._at + self._len]))
+
+    @property
+    def domain(self) -> tuple:
+        return 0.0, float(self.involute.spline.length + np.sum(self._len))
+
+    @property
+    def length(self) -> float:
+        """Arclength: the smooth parts' (:attr:`EvoluteInvolute.length`) and the arcs'."""
+        return float(self.involute.length + np.sum(self._len))
+
+    @property
+    def singularities(self) -> tuple:
+        """The smooth parts' cusps and self-intersections (in σ; an arc has none of its own)."""
+        return self.involute.singularities
+
+    @property
+    def regular(self) -> bool:
+        return self.involute.regular
+
+    def check(self) -> None:
+        self.involute.check()
+
+    def approximate(self, tol: float = 1e-6, **options) -> Spline:
+        """A log-spiral spline within ``tol``: each smooth part approximated
+        (:meth:`EvoluteInvolute.approximate`), the arcs exact (circular spans), joined with double knots."""
+        from .pieces import sub_spline
+
+        E, inv = self.involute.spline, self.involute
+        cuts = [0] + [int(np.argmin(np.abs(E.s - a[0]))) for a in self.arcs] + [E.n_spans]
+        parts = []
+        for m, (a, b) in enumerate(zip(cuts[:-1], cuts[1:])):
+            if m:
+                sig, _c, r, h_in, turn = self.arcs[m - 1]
+                p, th = self.state(np.array([self._at[m - 1], self._at[m - 1] + self._len[m - 1]]))[:2]
+                parts.append(Spline(points=p, rho=np.array([r, r]), ds=np.array([abs(r * turn)]), theta=th,
+                                    multiplicity=(1, 1), families=("logspiral",)))
+            sub = sub_spline(E, a, b) if (a, b) != (0, E.n_spans) else E
+            s0 = float(E.s[a])
+            inside = [x for x in inv.cusps if E.s[a] < x < E.s[b]]
+            b_of = int(np.searchsorted(np.asarray(inv.cusps, float), s0, side="right"))
+            c = [float(x) - s0 for x in inv.c[b_of:b_of + len(inside) + 1]]
+            part = EvoluteInvolute(sub, tuple(c), tuple(x - s0 for x in inside))
+            parts.append(part.approximate(tol, **options))
+        from .pieces import join_splines
+
+        return join_splines(parts)
 
 
 def edit_evolute(E: Spline, j: int, xy) -> Spline:

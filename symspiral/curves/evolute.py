@@ -50,8 +50,18 @@ class Evolute(Spline):
         return np.interp(np.asarray(s, float), self.original_s, self.source_sigma)
 
     def s_of_sigma(self, sigma) -> np.ndarray:
-        """Original arclength at evolute arclength σ (the start of a circular span at a corner)."""
-        return np.interp(np.asarray(sigma, float), self.s, self.source_s)
+        """Original arclength at evolute arclength σ (the start of a circular span at a corner).
+
+        Linear on each evolute span (dσ = |dρ/ds| ds, constant on a log-spiral span), from the start
+        to the end of the original span it comes from: across a corner the original's circular spans
+        lie between two evolute spans, so one interpolation over the knots would stretch them in."""
+        sig = np.asarray(sigma, float)
+        s0 = np.asarray(self.source_s[:-1], float)  # start of the original span of each evolute span
+        orig = np.asarray(self.original_s, float)
+        s1 = orig[np.minimum(np.searchsorted(orig, s0) + 1, len(orig) - 1)]  # its end
+        m = np.clip(np.searchsorted(self.s, sig, side="left") - 1, 0, self.n_spans - 1)
+        frac = (sig - self.s[m]) / np.asarray(self.ds, float)[m]
+        return s0[m] + frac * (s1[m] - s0[m])
 
     @property
     def branches(self) -> tuple:

@@ -30,6 +30,7 @@ except ImportError as exc:  # pragma: no cover - depends on the environment
     raise ImportError("the browser editors need anywidget: pip install \"symspiral[notebooks]\" "
                       "(or pip install anywidget)") from exc
 
+from symspiral.core.spline import Spline
 from symspiral.errors import ConvergenceError, InputError
 
 __all__ = ["PHCubicWidget", "SplineWidget", "PHQuinticWidget"]
@@ -287,6 +288,22 @@ class SplineWidget(_Editor):
         self.observe(self._on_points, "points")
         self.observe(self._on_action, "action")
 
+    @classmethod
+    def from_spline(cls, spline, *, kind: str = "auto", samples: int = 24, **kw) -> "SplineWidget":
+        """An editor that starts from a given spline (its points are the data points; the first drag
+        of a point solves again through them with ``kind``)."""
+        if not isinstance(spline, Spline):
+            raise InputError(f"from_spline needs a Spline, not {type(spline).__name__}")
+        w = cls.__new__(cls)
+        w.samples = int(samples)
+        w.spline = spline
+        _Editor.__init__(w, points=np.asarray(spline.points, float).tolist(), kind=kind, **kw)
+        w._good = np.asarray(spline.points, float)
+        w.scene, w.status = w._scene(spline)
+        w.observe(w._on_points, "points")
+        w.observe(w._on_action, "action")
+        return w
+
     @staticmethod
     def _interpolate(pts, kind):
         from symspiral import interpolate
@@ -314,7 +331,12 @@ class SplineWidget(_Editor):
         ks = g.knot_s
         kr = np.where(np.isfinite(g.rho) & (np.abs(g.rho) <= cap), g.rho, np.nan)
         allspiral = set(sp.families) == {"logspiral"}
-        ek = sp.centres_of_curvature() if allspiral else np.zeros((0, 2))
+        ek = np.zeros((0, 2))  # the evolute's knots (the handles of an evolute drag)
+        if allspiral:
+            try:
+                ek = sp.evolute().points
+            except InputError:  # disconnected (a radius jump) or one point (all circular): not editable
+                allspiral = False
         slopes = []
         for f in sp.families:
             fam = get_family(f)
@@ -402,17 +424,22 @@ class SplineWidget(_Editor):
                 raise InputError(f"span boundary {i} does not exist (inner knots 1..{sp.n_spans - 1})")
             return sp.with_length(i - 1, float(a["value"]) - float(sp.s[i - 1]))
         if op == "evolute":
+            from symspiral.curves.design import CorneredInvolute
+
             E = sp.evolute()
             E2 = edit_evolute(E, i, a["value"])
-            C = from_evolute(E2, float(sp.rho[0]))
-            if hasattr(C, "points"):
+            C = from_evolute(E2, float(sp.rho[0]), start=sp.points[0])  # the string on the curve's side
+            if isinstance(C, Spline):
                 return C
             from symspiral import interpolate
 
-            sig = E2.s
-            pts = C.position(sig)
+            # the spline through the exact involute's points at its knots (and mid-arc, at E's corners)
+            u = np.asarray(C.knots, float)
+            if isinstance(C, CorneredInvolute):
+                u = np.union1d(u, C._at + 0.5 * C._len)
+            pts = C.position(u)
             pts[0], pts[-1] = sp.points[0], sp.points[-1]
-            head = C.tangent_angle(np.array([0.0, E2.length]))
+            head = C.tangent_angle(np.array(C.domain, float))
             return interpolate(pts, end_tangents=(float(head[0]), float(head[1])))
         raise InputError(f"unknown edit {op!r}: 'move', 'radius', 'boundary' or 'evolute'")
 
