@@ -1,7 +1,8 @@
 """The browser editors: kernel CPU time per edit (what crosses the kernel while dragging), interleaved,
 medians of ``--repeats``, ``time.process_time``; with ``--browser`` also the drag frame rate, the time
 from mouse-up to the final curve and the JS heap growth measured in Chromium (tests/test_editors_browser.py,
-whose timings are read back from its artifacts folder).
+whose timings are read back from its artifacts folder): with playwright's mouse (its own event rate bounds
+the frames) and with a 60 Hz mouse in the page, and edits in flight 1–4 side by side.
 
 Usage: python benchmarks/bench_editors.py [--repeats 21] [--browser] [--out DIR]
 """
@@ -34,8 +35,10 @@ def kernel_times(repeats):
     edits = {
         "PH cubic: move V (PH construction, LCG, comb, offset)":
             lambda k: ph.set_points(V=(0.4, -0.5 - 0.01 * (k % 2))),
-        "spline, 50 points: move a point (interpolate kind='auto', scene)":
-            lambda k: big.move_point(25, np.array(big.points[25]) + (0.01 if k % 2 else -0.01)),
+        "spline, 50 points: a drag's move (interpolate kind='auto', light scene)":
+            lambda k: big.drag_point(25, np.array(big.points[25]) + (0.01 if k % 2 else -0.01), "move"),
+        "spline, 50 points: mouse-up (interpolate kind='auto', full scene)":
+            lambda k: big.drag_point(25, np.array(big.points[25]) + (0.01 if k % 2 else -0.01), "end"),
         "spline, Fig. 3: radius-graph knot (with_radius, ends held)":
             lambda k: fig3.drag_radius(3, rho3 * (1.02 if k % 2 else 1.0)),
         "PH quintic: move a handle (four interpolants, best, LCG)":

@@ -79,6 +79,22 @@ ax.legend(fontsize=8)
 plt.show()
 
 # %% [markdown]
+# Through a corner: a circular arc of the curve is one point of its evolute, where the evolute's heading turns.
+# Unwinding turns the string about that point, so an edited evolute with a corner gives a curve with an arc
+# about it (a `CorneredInvolute`); `start=` keeps the string on the original curve's side.
+
+# %%
+from symspiral.curves.design import RadiusGraph, from_radius_graph
+
+arc = from_radius_graph(RadiusGraph(start=np.zeros(2), theta0=0.1, ds=np.array([1.0, 1.0, 1.2, 0.9, 0.8]),
+                                    values=np.array([2.0, 2.5, 3.0, 3.0, 2.7, 2.5]), kinds=("rho",) * 6,
+                                    multiplicity=(1,) * 6, families=("logspiral",) * 5))
+Ea = arc.evolute()
+print([x.kind for x in Ea.singularities], "back:", float(np.abs(ss.from_evolute(Ea, arc.rho[0]).points - arc.points).max()))
+Ca = ss.from_evolute(edit_evolute(Ea, 1, Ea.points[1] + [0.03, -0.02]), arc.rho[0], start=arc.points[0])
+print(type(Ca).__name__, "arc radius", round(Ca.arcs[0][2], 4), "about", np.round(Ca.arcs[0][1], 4))
+
+# %% [markdown]
 # ## The editors (browser widgets)
 #
 # In JupyterLab, Notebook 7 or VS Code the editors draw in the browser (SVG); the kernel only solves.  Drag the

@@ -326,6 +326,17 @@ def test_drag_rate_latency_and_memory(lab):
     page.evaluate("window.symspiralStats.frames = []; window.symspiralStats.rtts = []; window.symspiralStats.draws = []")
     t0, t1 = page.evaluate(SYNTHETIC_DRAG, {"sel": sel, "dx": -60, "dy": -40, "n": 60, "dt": 16})
     hz = _drag_figures(lab, page, t0, t1, 60)
+    # edits in flight: depths side by side, interleaved (two 1 s drags each)
+    depth = {}
+    for rep in range(2):
+        for cap in (1, 2, 3, 4):
+            page.evaluate(f"window.symspiralMaxInflight = {cap}; window.symspiralStats.frames = []; "
+                          "window.symspiralStats.rtts = []; window.symspiralStats.draws = []")
+            sign = 1 if (rep + cap) % 2 else -1
+            a, b = page.evaluate(SYNTHETIC_DRAG, {"sel": sel, "dx": 60 * sign, "dy": 40 * sign, "n": 60, "dt": 16})
+            r = _drag_figures(lab, page, a, b, 60)
+            depth.setdefault(cap, []).append((r["fps"], r["mouse_up_to_final_ms"]))
+    page.evaluate("window.symspiralMaxInflight = 0")
     log = kernel(lab, "big.edit_log")
     assert log, "the kernel saw no edits"
     got = kernel(lab, "[big.points[25], big.spline.points[25].tolist(), big.error]")
@@ -356,6 +367,9 @@ def test_drag_rate_latency_and_memory(lab):
                "kernel_median_cpu_ms_per_edit": med("cpu_ms", log), "kernel_median_wall_ms_per_edit": med("wall_ms", log),
                "kernel_edits": len(log), "median_scene_kb": med("scene_bytes", log) / 1024,
                "heap_growth_mb_50_drags": growth, "load_average_1min": os.getloadavg()[0]}
+    for cap, rows in depth.items():
+        timings[f"in_flight_{cap}_fps"] = sum(r[0] for r in rows) / len(rows)
+        timings[f"in_flight_{cap}_mouse_up_ms"] = sum(r[1] for r in rows) / len(rows)
     (lab["artifacts"] / "editor_timings.json").write_text(json.dumps(timings, indent=1))
     print("editor timings:", json.dumps(timings, indent=1))
     assert growth < 5.0, timings

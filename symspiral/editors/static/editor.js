@@ -205,6 +205,8 @@ function dragging(el, panels) {
 // `seq` of the last edit handled).  The edit of a mouse-up (`final`) goes at once: waiting would add a
 // round trip to the time until the final curve.
 const MAX_INFLIGHT = 2;
+// (`window.symspiralMaxInflight` overrides it: the benchmark compares depths side by side)
+const maxInflight = () => window.symspiralMaxInflight || MAX_INFLIGHT;
 function channel(model) {
   let seq = model.get("answered") || 0, done = seq, pending = null;
   const sentAt = new Map();
@@ -213,7 +215,7 @@ function channel(model) {
   const ch = {
     n: 0,
     send(values, final = false) {
-      if (seq - done >= MAX_INFLIGHT && !final) { pending = values; count(); return; }
+      if (seq - done >= maxInflight() && !final) { pending = values; count(); return; }
       pending = null;
       seq += 1;
       sentAt.set(seq, performance.now());
@@ -228,7 +230,7 @@ function channel(model) {
     done = Math.max(done, a);
     if (done > seq) seq = done; // answered for another view of the same model
     count();
-    if (pending && seq - done < MAX_INFLIGHT) { const p = pending; pending = null; ch.send(p); }
+    if (pending && seq - done < maxInflight()) { const p = pending; pending = null; ch.send(p); }
   });
   return ch;
 }
