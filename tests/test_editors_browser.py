@@ -121,7 +121,7 @@ def lab(tmp_path_factory):
     kc = _kernel_client(base, token, runtime)
     art = pathlib.Path(os.environ.get("SYMSPIRAL_ARTIFACTS", root / "artifacts"))
     art.mkdir(parents=True, exist_ok=True)
-    yield {"page": page, "kernel": kc, "errors": errors, "artifacts": art, "timings": {}}
+    yield {"page": page, "kernel": kc, "errors": errors, "artifacts": art, "timings": {}, "server_pid": proc.pid}
     kc.stop_channels()
     browser.close()
     pw.stop()
@@ -322,10 +322,26 @@ def test_drag_rate_latency_and_memory(lab):
     drag(page, loc, 60, 40, steps=60)
     t1 = page.evaluate("window.symspiralStats.lastUp")
     pw = _drag_figures(lab, page, t0, t1, 60)
-    # the page's own 60 Hz mouse (1 s of moves)
+    # the page's own 60 Hz mouse (1 s of moves), with the CPU each process spent on it: the kernel, the
+    # Jupyter server, the page's main thread (Chromium's TaskDuration)
     page.evaluate("window.symspiralStats.frames = []; window.symspiralStats.rtts = []; window.symspiralStats.draws = []")
+    cdp = page.context.new_cdp_session(page)
+    cdp.send("Performance.enable")
+
+    def cpu():
+        m = {x["name"]: x["value"] for x in cdp.send("Performance.getMetrics")["metrics"]}
+        with open(f"/proc/{lab['server_pid']}/stat") as f:
+            server = sum(int(v) for v in f.read().rsplit(")", 1)[1].split()[11:13]) / os.sysconf("SC_CLK_TCK")
+        return (kernel(lab, "time.process_time()"), server, m.get("TaskDuration", float("nan")),
+                m.get("ScriptDuration", float("nan")), m.get("LayoutDuration", float("nan")) + m.get("RecalcStyleDuration", float("nan")))
+
+    kernel(lab, "import time\nn_edits = len(big.edit_log)\n0")
+    c0 = cpu()
     t0, t1 = page.evaluate(SYNTHETIC_DRAG, {"sel": sel, "dx": -60, "dy": -40, "n": 60, "dt": 16})
     hz = _drag_figures(lab, page, t0, t1, 60)
+    c1 = cpu()
+    n_edits = max(kernel(lab, "len(big.edit_log) - n_edits"), 1)
+    per_edit = {k: 1e3 * (b - a) / n_edits for k, a, b in zip(("kernel", "server", "page", "script", "layout"), c0, c1)}
     # edits in flight: depths side by side, interleaved (two 1 s drags each)
     depth = {}
     for rep in range(2):
@@ -366,7 +382,10 @@ def test_drag_rate_latency_and_memory(lab):
                "median_draw_ms": hz["median_draw_ms"],
                "kernel_median_cpu_ms_per_edit": med("cpu_ms", log), "kernel_median_wall_ms_per_edit": med("wall_ms", log),
                "kernel_edits": len(log), "median_scene_kb": med("scene_bytes", log) / 1024,
-               "heap_growth_mb_50_drags": growth, "load_average_1min": os.getloadavg()[0]}
+               "heap_growth_mb_50_drags": growth, "load_average_1min": os.getloadavg()[0],
+               "cpu_ms_per_edit_kernel_process": per_edit["kernel"], "cpu_ms_per_edit_jupyter_server": per_edit["server"],
+               "cpu_ms_per_edit_page_main_thread": per_edit["page"], "of_which_script_ms": per_edit["script"],
+               "of_which_style_and_layout_ms": per_edit["layout"], "edits_in_60hz_drag": n_edits}
     for cap, rows in depth.items():
         timings[f"in_flight_{cap}_fps"] = sum(r[0] for r in rows) / len(rows)
         timings[f"in_flight_{cap}_mouse_up_ms"] = sum(r[1] for r in rows) / len(rows)
