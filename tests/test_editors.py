@@ -433,5 +433,8 @@ def test_spline_widget_evolute_drag_through_a_corner():
     assert not w.error, w.error
     assert np.abs(w.spline.points[0] - sp.points[0]).max() <= 1e-12 and w.spline.theta[0] == pytest.approx(sp.theta[0])
     assert not np.allclose(w.spline.points[1], sp.points[1])
+    good, scene = w.spline, dict(w.scene)
+    w.drag_evolute(1, np.asarray(E.points[1]) + [50.0, 50.0])  # far off: no curve holds both ends
+    assert "last good" in w.error and w.spline is good and w.scene == scene
     with pytest.raises(InputError, match="needs a Spline"):
         W.SplineWidget.from_spline(FIG3)
