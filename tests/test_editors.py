@@ -405,6 +405,9 @@ def test_widget_edits_by_message_and_drags_from_their_start():
     assert not w.error and np.abs(w.spline.points - sp0.with_radius(3, 1.08 * sp0.rho[3]).points).max() <= 1e-12
     w._on_message(w, {"type": "other"}, [])  # not an edit: ignored
     assert w.answered == 10
+    good = w.spline
+    w._on_message(w, {"type": "edit", "seq": 11, "values": {"points": "not a list"}}, [])  # wrong type: answered
+    assert w.answered == 11 and "refused" in w.error and w.spline is good
 
 
 def ss_interpolate(P):

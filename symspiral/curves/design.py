@@ -555,7 +555,8 @@ def _solve_ends(spline: Spline, g: RadiusGraph, edit, tol: float, maxiter: int, 
     sysm = System(spline.points, lay, spline.families, structural)
     lock = sysm.sign_locked()
     try:
-        res = newton(sysm.evaluate, start, tol=tol, maxiter=maxiter, col_scale=D, sign_locked=lock)
+        with np.errstate(over="ignore", invalid="ignore"):  # overflow on the way: the line search steps back
+            res = newton(sysm.evaluate, start, tol=tol, maxiter=maxiter, col_scale=D, sign_locked=lock)
         ok = bool(res.converged) and np.all(np.isfinite(res.x))
     except (SingularJacobian, FloatingPointError, ValueError, ArithmeticError):
         ok, res = False, None

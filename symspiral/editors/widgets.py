@@ -122,9 +122,12 @@ class _Editor(anywidget.AnyWidget):
             return
         rev = self.revision
         with self.hold_sync():
-            for k, v in values.items():
-                if k in self._inputs:
-                    setattr(self, k, v)
+            try:
+                for k, v in values.items():
+                    if k in self._inputs:
+                        setattr(self, k, v)
+            except t.TraitError as exc:  # a value of the wrong type: refused, the view still answered
+                self._answer(error=f"edit refused: {exc} (the last good curve stays)")
             self.answered = seq
             if self.revision == rev:
                 self._answer()
