@@ -406,8 +406,10 @@ def test_widget_edits_by_message_and_drags_from_their_start():
     w._on_message(w, {"type": "other"}, [])  # not an edit: ignored
     assert w.answered == 10
     good = w.spline
-    w._on_message(w, {"type": "edit", "seq": 11, "values": {"points": "not a list"}}, [])  # wrong type: answered
+    w._on_message(w, {"type": "edit", "seq": 11, "values": {"points": 5}}, [])  # not a list: refused, answered
     assert w.answered == 11 and "refused" in w.error and w.spline is good
+    w._on_message(w, {"type": "edit", "seq": 12, "values": {"points": "xy"}}, [])  # a list of no points
+    assert w.answered == 12 and "last good" in w.error and w.spline is good
 
 
 def ss_interpolate(P):
