@@ -61,7 +61,7 @@ def kernel_times(repeats):
 def browser_times():
     art = Path(tempfile.mkdtemp(prefix="symspiral-editors-"))
     env = dict(os.environ, SYMSPIRAL_ARTIFACTS=str(art), PYTHONPATH=str(ROOT))
-    subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+    subprocess.run([sys.executable, "-m", "pytest", "-q", "-n", "0", "-p", "no:cacheprovider",
                     str(ROOT / "tests" / "test_editors_browser.py"), "-k", "rate"], env=env, check=False)
     f = art / "editor_timings.json"
     return json.loads(f.read_text()) if f.exists() else None
@@ -88,6 +88,14 @@ def main():
             lines.append("not measured (Chromium, playwright or JupyterLab missing)")
         else:
             lines += ["| measure | value |", "| --- | --- |"] + [f"| {k} | {v:.3g} |" for k, v in b.items()]
+            lines += ["", "fps: scene redraws while the mouse is down per second; mouse_up_to_final: from pointer-up to the "
+                      "redraw of the mouse-up edit's answer.  The 60 Hz mouse dispatches pointer events in the page every "
+                      "16 ms; playwright's mouse waits for the page after each move, so its own rate (moves_per_s) bounds "
+                      "its frames.  cpu_ms_per_edit_*: CPU of the kernel process and of the Jupyter server "
+                      "(/proc), and the page's main-thread task time (Chromium's TaskDuration, wall clock of its "
+                      "tasks: under load it includes time the thread waited for a CPU), per edit of the 60 Hz drag.  "
+                      "in_flight_N: the same drag with N edits allowed in the kernel at once, interleaved (2 is the "
+                      "default)."]
         print("\n".join(lines[-len(b) - 2 if b else -1:]))
     Path(a.out).mkdir(parents=True, exist_ok=True)
     (Path(a.out) / "editors.md").write_text("\n".join(lines) + "\n")
