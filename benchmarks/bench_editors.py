@@ -1,7 +1,8 @@
 """The browser editors: kernel CPU time per edit (what crosses the kernel while dragging), interleaved,
 medians of ``--repeats``, ``time.process_time``; with ``--browser`` also the drag frame rate, the time
 from mouse-up to the final curve and the JS heap growth measured in Chromium (tests/test_editors_browser.py,
-whose timings are read back from its artifacts folder).
+whose timings are read back from its artifacts folder): with playwright's mouse (its own event rate bounds
+the frames) and with a 60 Hz mouse in the page, and edits in flight 1–4 side by side.
 
 Usage: python benchmarks/bench_editors.py [--repeats 21] [--browser] [--out DIR]
 """
@@ -34,8 +35,10 @@ def kernel_times(repeats):
     edits = {
         "PH cubic: move V (PH construction, LCG, comb, offset)":
             lambda k: ph.set_points(V=(0.4, -0.5 - 0.01 * (k % 2))),
-        "spline, 50 points: move a point (interpolate kind='auto', scene)":
-            lambda k: big.move_point(25, np.array(big.points[25]) + (0.01 if k % 2 else -0.01)),
+        "spline, 50 points: a drag's move (interpolate kind='auto', light scene)":
+            lambda k: big.drag_point(25, np.array(big.points[25]) + (0.01 if k % 2 else -0.01), "move"),
+        "spline, 50 points: mouse-up (interpolate kind='auto', full scene)":
+            lambda k: big.drag_point(25, np.array(big.points[25]) + (0.01 if k % 2 else -0.01), "end"),
         "spline, Fig. 3: radius-graph knot (with_radius, ends held)":
             lambda k: fig3.drag_radius(3, rho3 * (1.02 if k % 2 else 1.0)),
         "PH quintic: move a handle (four interpolants, best, LCG)":
@@ -58,7 +61,7 @@ def kernel_times(repeats):
 def browser_times():
     art = Path(tempfile.mkdtemp(prefix="symspiral-editors-"))
     env = dict(os.environ, SYMSPIRAL_ARTIFACTS=str(art), PYTHONPATH=str(ROOT))
-    subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+    subprocess.run([sys.executable, "-m", "pytest", "-q", "-n", "0", "-p", "no:cacheprovider",
                     str(ROOT / "tests" / "test_editors_browser.py"), "-k", "rate"], env=env, check=False)
     f = art / "editor_timings.json"
     return json.loads(f.read_text()) if f.exists() else None
@@ -85,6 +88,14 @@ def main():
             lines.append("not measured (Chromium, playwright or JupyterLab missing)")
         else:
             lines += ["| measure | value |", "| --- | --- |"] + [f"| {k} | {v:.3g} |" for k, v in b.items()]
+            lines += ["", "fps: scene redraws while the mouse is down per second; mouse_up_to_final: from pointer-up to the "
+                      "redraw of the mouse-up edit's answer.  The 60 Hz mouse dispatches pointer events in the page every "
+                      "16 ms; playwright's mouse waits for the page after each move, so its own rate (moves_per_s) bounds "
+                      "its frames.  cpu_ms_per_edit_*: CPU of the kernel process and of the Jupyter server "
+                      "(/proc), and the page's main-thread task time (Chromium's TaskDuration, wall clock of its "
+                      "tasks: under load it includes time the thread waited for a CPU), per edit of the 60 Hz drag.  "
+                      "in_flight_N: the same drag with N edits allowed in the kernel at once, interleaved (2 is the "
+                      "default)."]
         print("\n".join(lines[-len(b) - 2 if b else -1:]))
     Path(a.out).mkdir(parents=True, exist_ok=True)
     (Path(a.out) / "editors.md").write_text("\n".join(lines) + "\n")

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import pathlib
+import time
 from typing import Optional, Sequence
 
 import numpy as np
@@ -29,6 +30,7 @@ except ImportError as exc:  # pragma: no cover - depends on the environment
     raise ImportError("the browser editors need anywidget: pip install \"symspiral[notebooks]\" "
                       "(or pip install anywidget)") from exc
 
+from symspiral.core.spline import Spline
 from symspiral.errors import ConvergenceError, InputError
 
 __all__ = ["PHCubicWidget", "SplineWidget", "PHQuinticWidget"]
@@ -100,8 +102,35 @@ class _Editor(anywidget.AnyWidget):
     status = t.Unicode("").tag(sync=True)
     error = t.Unicode("").tag(sync=True)
     revision = t.Int(0).tag(sync=True)
+    answered = t.Int(0).tag(sync=True)
 
     _quiet = False  # set while the model itself writes an input trait (no edit)
+    _inputs = ()  # the input traits a view may edit
+
+    def __init__(self, **kw) -> None:
+        super().__init__(**kw)
+        self.on_msg(self._on_message)
+
+    def _on_message(self, _widget, content, _buffers) -> None:
+        """An edit from the view: ``{"type": "edit", "seq": n, "values": {trait: value}}``.  The traits
+        are set as a script would set them (their observers solve) and the answer, with ``answered = n``,
+        goes in one message; an edit that changes nothing is answered too."""
+        if not isinstance(content, dict) or content.get("type") != "edit":
+            return
+        seq, values = content.get("seq"), content.get("values")
+        if not isinstance(seq, int) or isinstance(seq, bool) or not isinstance(values, dict):
+            return
+        rev = self.revision
+        with self.hold_sync():
+            try:
+                for k, v in values.items():
+                    if k in self._inputs:
+                        setattr(self, k, v)
+            except t.TraitError as exc:  # a value of the wrong type: refused, the view still answered
+                self._answer(error=f"edit refused: {exc} (the last good curve stays)")
+            self.answered = seq
+            if self.revision == rev:
+                self._answer()
 
     def _set_inputs(self, **values) -> None:
         self._quiet = True
@@ -112,15 +141,29 @@ class _Editor(anywidget.AnyWidget):
         finally:
             self._quiet = False
 
-    def _answer(self, scene: Optional[dict] = None, status: str = "", error: str = "") -> None:
-        """Publish one edit's outcome in one message: scene (when it changed), status, error, revision."""
+    def _answer(self, scene: Optional[dict] = None, status: str = "", error: str = "",
+                inputs: Optional[dict] = None) -> None:
+        """Publish one edit's outcome in one message: the inputs the model set itself (``inputs``), the
+        scene (when it changed), status, error, revision."""
         with self.hold_sync():
+            if inputs:
+                self._set_inputs(**inputs)
             if scene is not None:
                 self.scene = scene
             if status:
                 self.status = status
             self.error = error
             self.revision = self.revision + 1
+
+    def _timed(self, t0: float, c0: float, scene: Optional[dict]) -> None:
+        """Record one edit's kernel wall and CPU time (ms) and its scene's binary size (bytes)."""
+        wall, cpu = 1e3 * (time.perf_counter() - t0), 1e3 * (time.process_time() - c0)
+        size = sum(len(v) for v in (scene or {}).values() if isinstance(v, (bytes, bytearray)))
+        self.last_edit_ms = wall
+        log = self.__dict__.setdefault("edit_log", [])
+        if len(log) >= 2000:
+            del log[:1000]
+        log.append({"wall_ms": wall, "cpu_ms": cpu, "scene_bytes": size})
 
 
 # ---------------------------------------------------------------------------------- PH cubic
@@ -143,6 +186,7 @@ class PHCubicWidget(_Editor):
 
     _editor = t.Unicode("ph_cubic").tag(sync=True)
     points = t.List().tag(sync=True)
+    _inputs = ("points",)
 
     def __init__(self, P0: Sequence[float] = (0.0, 0.0), V: Sequence[float] = (0.4, -0.5),
                  P3: Sequence[float] = (1.0, 0.0), *, offset: float = 0.08, lcg_samples: int = 128, **kw) -> None:
@@ -222,7 +266,10 @@ class SplineWidget(_Editor):
     points : list
         The data points (trait); after a radius-graph or evolute edit, the new curve's points.
     action : dict
-        ``{"op": "radius" | "boundary" | "evolute", "index": int, "value": number or [x, y], "seq": int}``.
+        ``{"op": "move" | "radius" | "boundary" | "evolute", "index": int, "value": number or [x, y],
+        "seq": int, "phase": "move" | "end", "drag": int}`` (``"move"``: a data point; ``phase`` "move"
+        while the mouse is down, which draws a lighter scene, "end" or absent on mouse-up; the moves
+        of one ``drag`` all edit the spline it started from).
     spline : Spline
         The last good spline.
     """
@@ -231,6 +278,8 @@ class SplineWidget(_Editor):
     points = t.List().tag(sync=True)
     action = t.Dict().tag(sync=True)
     kind = t.Unicode("auto").tag(sync=True)
+    _inputs = ("points", "action")
+    _drag = (None, None)  # (drag number, the spline it started from)
 
     def __init__(self, points, *, kind: str = "auto", samples: int = 24, **kw) -> None:
         pts = _points_arg(points, None, "points")
@@ -242,6 +291,22 @@ class SplineWidget(_Editor):
         self.observe(self._on_points, "points")
         self.observe(self._on_action, "action")
 
+    @classmethod
+    def from_spline(cls, spline, *, kind: str = "auto", samples: int = 24, **kw) -> "SplineWidget":
+        """An editor that starts from a given spline (its points are the data points; the first drag
+        of a point solves again through them with ``kind``)."""
+        if not isinstance(spline, Spline):
+            raise InputError(f"from_spline needs a Spline, not {type(spline).__name__}")
+        w = cls.__new__(cls)
+        w.samples = int(samples)
+        w.spline = spline
+        _Editor.__init__(w, points=np.asarray(spline.points, float).tolist(), kind=kind, **kw)
+        w._good = np.asarray(spline.points, float)
+        w.scene, w.status = w._scene(spline)
+        w.observe(w._on_points, "points")
+        w.observe(w._on_action, "action")
+        return w
+
     @staticmethod
     def _interpolate(pts, kind):
         from symspiral import interpolate
@@ -249,12 +314,14 @@ class SplineWidget(_Editor):
         return interpolate(pts, kind=kind)
 
     # -- the scene
-    def _scene(self, sp):
+    def _scene(self, sp, light: bool = False):
         from symspiral.families import get_family
 
-        s, q = sp.sample(max(4, min(self.samples, 960 // max(sp.n_spans, 1))))  # at most ~1000 points
+        most = 400 if light else 960  # points sampled: fewer while the mouse is down
+        s, q = sp.sample(max(4, min(self.samples, most // max(sp.n_spans, 1))))
         _, _, th, rho = sp._eval(s)
-        knots_rho = sp.radius_graph().rho
+        g = sp.radius_graph()
+        knots_rho = g.rho
         finite = np.abs(knots_rho[np.isfinite(knots_rho)])
         size = float(max(np.ptp(q[:, 0]), np.ptp(q[:, 1]), 1e-12))
         cap = 3.0 * max(float(np.max(finite)) if finite.size else size, 1e-12)
@@ -264,11 +331,15 @@ class SplineWidget(_Editor):
         rview = np.where(far, np.nan, rho)
         centre = 0.5 * (q.min(axis=0) + q.max(axis=0))
         near = np.all(np.abs(ev - centre) <= 1.5 * size, axis=1)  # the evolute's view: within 3 sizes
-        g = sp.radius_graph()
         ks = g.knot_s
         kr = np.where(np.isfinite(g.rho) & (np.abs(g.rho) <= cap), g.rho, np.nan)
         allspiral = set(sp.families) == {"logspiral"}
-        ek = sp.centres_of_curvature() if allspiral else np.zeros((0, 2))
+        ek = np.zeros((0, 2))  # the evolute's knots (the handles of an evolute drag)
+        if allspiral:
+            try:
+                ek = sp.evolute().points
+            except InputError:  # disconnected (a radius jump) or one point (all circular): not editable
+                allspiral = False
         slopes = []
         for f in sp.families:
             fam = get_family(f)
@@ -290,52 +361,65 @@ class SplineWidget(_Editor):
         status = f"{sp.n_spans} spans, length {sp.length:.4g}, {it}residual {sp.residual:.1e}"
         return sc, status
 
-    def _publish(self, sp, pts=None) -> None:
-        sc, status = self._scene(sp)
-        self.spline = sp
-        if pts is not None:
-            self._set_inputs(points=np.asarray(pts, float).tolist())
-            self._good = np.asarray(pts, float)
-        self._answer(sc, status)
-
     # -- edits
+    def _edit(self, make, failure: str) -> None:
+        """Apply one edit whole or not at all: ``make()`` gives ``(spline, points, final)``; the scene
+        is light (fewer samples) unless ``final`` (mouse-up, or an edit from a script)."""
+        t0, c0 = time.perf_counter(), time.process_time()
+        try:
+            sp, pts, final = make()
+            sc, status = self._scene(sp, light=not final)
+        except _FAILURES as exc:
+            self._timed(t0, c0, None)
+            self._answer(error=f"{failure}{exc} (the last good curve stays)", inputs={"points": self._good.tolist()})
+            return
+        self._timed(t0, c0, sc)
+        self.spline, self._good = sp, np.asarray(pts, float)
+        self._answer(sc, status, inputs={"points": self._good.tolist()})
+
     def _on_points(self, change) -> None:
         if self._quiet:
             return
-        import time
 
-        t0 = time.perf_counter()
-        try:
+        def make():
             pts = _points_arg(change["new"], None, "points")
-            sp = self._interpolate(pts, self.kind)
-            sc, status = self._scene(sp)
-            self.last_edit_ms = 1e3 * (time.perf_counter() - t0)  # solve and scene, for the benchmarks
-        except _FAILURES as exc:
-            self._set_inputs(points=self._good.tolist())
-            self._answer(error=f"no spline: {exc} (the last good curve stays)")
-            return
-        self.spline, self._good = sp, pts
-        self._answer(sc, status)
+            return self._interpolate(pts, self.kind), pts, True
+
+        self._edit(make, "no spline: ")
 
     def _on_action(self, change) -> None:
         a = change["new"]
         if not a:
             return
-        try:
-            sp = self._act(dict(a))
-        except _FAILURES as exc:
-            self._set_inputs(points=self._good.tolist())
-            self._answer(error=f"{exc} (the last good curve stays)")
-            return
-        self._publish(sp, sp.points)
+
+        def make():
+            sp, pts = self._act(dict(a))
+            return sp, pts, a.get("phase", "end") != "move"
+
+        self._edit(make, "no spline: " if a.get("op") == "move" else "")
 
     def _act(self, a: dict):
-        from symspiral.curves.design import edit_evolute, from_evolute
-
         sp = self.spline
         op, i = a.get("op"), a.get("index")
         if not isinstance(i, int) or isinstance(i, bool):
             raise InputError(f"the edit's index must be an integer, not {i!r}")
+        if op == "move":  # one data point dragged: the spline through the points with it moved
+            pts = np.array(self._good, float)
+            if not 0 <= i < len(pts):
+                raise InputError(f"point {i} does not exist (points 0..{len(pts) - 1})")
+            pts[i] = _points_arg([a.get("value")], 1, f"point {i}")[0]
+            return self._interpolate(pts, self.kind), pts
+        # every move of one drag edits the spline the drag started from: the drop does not depend on the
+        # path the mouse took (a drag from a script, without "drag", starts from the current spline)
+        drag = a.get("drag")
+        if drag is None or self._drag[0] != drag:
+            self._drag = (drag, sp)
+        sp2 = self._act_graph(self._drag[1], op, i, a)
+        return sp2, sp2.points
+
+    def _act_graph(self, sp, op, i, a: dict):
+        from symspiral.curves.design import edit_evolute, from_evolute
+
         if op == "radius":
             return sp.with_radius(i, float(a["value"]))
         if op == "boundary":  # knot i's arclength: the span before it changes length
@@ -343,25 +427,36 @@ class SplineWidget(_Editor):
                 raise InputError(f"span boundary {i} does not exist (inner knots 1..{sp.n_spans - 1})")
             return sp.with_length(i - 1, float(a["value"]) - float(sp.s[i - 1]))
         if op == "evolute":
+            from symspiral.curves.design import CorneredInvolute
+
             E = sp.evolute()
             E2 = edit_evolute(E, i, a["value"])
-            C = from_evolute(E2, float(sp.rho[0]))
-            if hasattr(C, "points"):
+            C = from_evolute(E2, float(sp.rho[0]), start=sp.points[0])  # the string on the curve's side
+            if isinstance(C, Spline):
                 return C
             from symspiral import interpolate
 
-            sig = E2.s
-            pts = C.position(sig)
+            # the spline through the exact involute's points at its knots (and mid-arc, at E's corners)
+            u = np.asarray(C.knots, float)
+            if isinstance(C, CorneredInvolute):
+                u = np.union1d(u, C._at + 0.5 * C._len)
+            pts = C.position(u)
             pts[0], pts[-1] = sp.points[0], sp.points[-1]
-            head = C.tangent_angle(np.array([0.0, E2.length]))
+            head = C.tangent_angle(np.array(C.domain, float))
             return interpolate(pts, end_tangents=(float(head[0]), float(head[1])))
-        raise InputError(f"unknown edit {op!r}: 'radius', 'boundary' or 'evolute'")
+        raise InputError(f"unknown edit {op!r}: 'move', 'radius', 'boundary' or 'evolute'")
 
     # -- the same edits from a script
     def move_point(self, i: int, xy) -> None:
         pts = np.array(self.points, float)
         pts[int(i)] = np.asarray(xy, float)
         self.points = pts.tolist()
+
+    def drag_point(self, i: int, xy, phase: str = "end") -> None:
+        """Move data point ``i`` as the mouse does: ``phase`` "move" while dragging (a lighter scene),
+        "end" on mouse-up."""
+        self.action = {"op": "move", "index": int(i), "value": [float(v) for v in xy], "phase": str(phase),
+                       "seq": self.revision + 1}
 
     def drag_radius(self, knot: int, rho: float) -> None:
         self.action = {"op": "radius", "index": int(knot), "value": float(rho), "seq": self.revision + 1}
@@ -398,6 +493,7 @@ class PHQuinticWidget(_Editor):
     _editor = t.Unicode("ph_quintic").tag(sync=True)
     handles = t.List().tag(sync=True)
     released = t.Int(0).tag(sync=True)
+    _inputs = ("handles", "released")
 
     def __init__(self, P0: Sequence[float] = (0.0, 0.0), P1: Sequence[float] = (1.0, 0.0),
                  d0: Sequence[float] = (1.0, 1.0), d1: Sequence[float] = (1.0, -1.0), *,
