@@ -16,8 +16,14 @@
 
 /* CPU time spent in each phase of the last solves (seconds, summed): checks and layout, cubic start, rows
    and band layout, Newton; read by _phase_times() */
-static double g_phase[4];
-static int64_t g_count[2]; /* evaluations, Newton steps (LU solves) */
+#if defined(_MSC_VER)
+#define WS_TLS __declspec(thread)
+#else
+#define WS_TLS __thread
+#endif
+/* per thread: solves on other threads (the GIL released) neither race on them nor add to them */
+static WS_TLS double g_phase[4];
+static WS_TLS int64_t g_count[2]; /* evaluations, Newton steps (LU solves) */
 static int g_timing = 0;
 static double ws_now(void) {
     if (!g_timing) return 0.0;
@@ -35,27 +41,43 @@ enum { END_CUBIC = 0, END_GIVEN = 1, END_FREE = 2, END_CLOSED = 3 };
 #define WS_TWO_PI 6.283185307179586
 #define WS_EPS 2.220446049250313e-16
 
-/* ------------------------------------------------------------------ work buffers, kept across calls */
-static double *g_dwork = NULL;
-static size_t g_dcap = 0;
-static int64_t *g_iwork = NULL;
-static size_t g_icap = 0;
-static double *g_band = NULL;
-static size_t g_bcap = 0;
+/* ------------------------------------------------------------------ work buffers
+   A solve's scratch memory lives in a Work, never in globals, so solves on two threads do not share it.
+   g_work is kept across the calls that hold the GIL (solve_one, and solve_many when it is free); a call
+   that finds it taken (another thread is inside solve_many with the GIL released) uses its own Work. */
+typedef struct {
+    double *d;
+    size_t dcap;
+    int64_t *i;
+    size_t icap;
+    double *band;
+    size_t bcap;
+} Work;
+static Work g_work = {NULL, 0, NULL, 0, NULL, 0};
+static int g_work_busy = 0; /* read and set only with the GIL held */
 
-static int ws_reserve(size_t nd, size_t ni)
+static void ws_work_free(Work *w)
 {
-    if (nd > g_dcap) {
-        double *p = (double *)realloc(g_dwork, nd * sizeof(double));
+    free(w->d);
+    free(w->i);
+    free(w->band);
+    w->d = NULL; w->i = NULL; w->band = NULL;
+    w->dcap = w->icap = w->bcap = 0;
+}
+
+static int ws_reserve(Work *w, size_t nd, size_t ni)
+{
+    if (nd > w->dcap) {
+        double *p = (double *)realloc(w->d, nd * sizeof(double));
         if (!p) return -1;
-        g_dwork = p;
-        g_dcap = nd;
+        w->d = p;
+        w->dcap = nd;
     }
-    if (ni > g_icap) {
-        int64_t *p = (int64_t *)realloc(g_iwork, ni * sizeof(int64_t));
+    if (ni > w->icap) {
+        int64_t *p = (int64_t *)realloc(w->i, ni * sizeof(int64_t));
         if (!p) return -1;
-        g_iwork = p;
-        g_icap = ni;
+        w->i = p;
+        w->icap = ni;
     }
     return 0;
 }
@@ -565,7 +587,7 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
    values; u_out in symspiral.constraints.Layout order (sum(mult) + 2 n + 1 entries). */
 static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, int64_t end_mode, double a0,
                          double a1, int64_t nuser, const int64_t *cint, const double *cval, double tol,
-                         int64_t maxiter, double *u_out, double *hist, double *rowpar, Outcome *res)
+                         int64_t maxiter, double *u_out, double *hist, double *rowpar, Outcome *res, Work *wk)
 {
     double t0 = ws_now();
     res->status = ST_NOT_HANDLED;
@@ -593,9 +615,9 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     const size_t cubic_d = (size_t)(18 * np1);
     size_t nd = (size_t)(2 * np1 + 5 * n + 2 * np1 + n + K1 + nc + 1 + N) + (newton_d > cubic_d ? newton_d : cubic_d) + 8;
     size_t ni = (size_t)(2 * n + K1 + 2 * np1 + n + (R + 1) + nnz_max + 2 * R + nc + 1 + N + 1 + 8);
-    if (ws_reserve(nd, ni)) { res->reason = NH_MEMORY; return; }
-    double *dw = g_dwork;
-    int64_t *iw = g_iwork;
+    if (ws_reserve(wk, nd, ni)) { res->reason = NH_MEMORY; return; }
+    double *dw = wk->d;
+    int64_t *iw = wk->i;
     double *px = dw; dw += np1;
     double *py = dw; dw += np1;
     double *dpx = dw; dw += n;
@@ -884,11 +906,11 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     }
     const int64_t ldab = 2 * kl + ku + 1;
     /* Newton work where the cubic's was: lock, X, out, rhs, f, ft, xt, step, v, vt; the band apart */
-    if ((size_t)(N * ldab) > g_bcap) {
-        double *pb = (double *)realloc(g_band, (size_t)(N * ldab) * sizeof(double));
+    if ((size_t)(N * ldab) > wk->bcap) {
+        double *pb = (double *)realloc(wk->band, (size_t)(N * ldab) * sizeof(double));
         if (!pb) { res->reason = NH_MEMORY; return; }
-        g_band = pb;
-        g_bcap = (size_t)(N * ldab);
+        wk->band = pb;
+        wk->bcap = (size_t)(N * ldab);
     }
     dw = cw;
     char *lock = (char *)dw; dw += N / 8 + 2;
@@ -901,7 +923,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     double *out = dw; dw += 18 * WS_CHUNK;
     double *rhs = dw; dw += N;
     double *nw = dw;
-    double *ab = g_band;
+    double *ab = wk->band;
     Prob P = {n, K, N, R, nc, nnz, kl, ku, ldab, dpx, dpy, inv, ka, kb, crho, cth, cds, rptr, rcol, rpos, ckind,
               cpar, lock, X, out, ab, rhs};
     double t3 = ws_now();
@@ -987,6 +1009,13 @@ static PyObject *ws_py_solve_many(PyObject *self, PyObject *const *args, Py_ssiz
         const int64_t *ci = (const int64_t *)bci.buf;
         double *u = (double *)bu.buf, *rs = (double *)br.buf, *hs = (double *)bh.buf, *rq = (double *)bq.buf;
         int64_t *info = (int64_t *)bi.buf;
+        /* the kept Work when no other thread holds it, else one of this call's own; then the solves
+           without the GIL: from here to Py_END_ALLOW_THREADS only C data (the buffers stay acquired) */
+        Work own = {NULL, 0, NULL, 0, NULL, 0};
+        const int kept = !g_work_busy;
+        Work *wk = kept ? &g_work : &own;
+        if (kept) g_work_busy = 1;
+        Py_BEGIN_ALLOW_THREADS
         for (Py_ssize_t s = 0; s < S; ++s) {
             Outcome o;
             int64_t np1 = po[s + 1] - po[s], N = uo[s + 1] - uo[s];
@@ -997,7 +1026,7 @@ static PyObject *ws_py_solve_many(PyObject *self, PyObject *const *args, Py_ssiz
             } else {
                 ws_solve_one(np1, pts + 2 * po[s], mu ? mu + po[s] : NULL, em[s], ev[2 * s], ev[2 * s + 1],
                              co[s + 1] - co[s], ci + 3 * co[s], cv + co[s], tol, maxiter, u + uo[s],
-                             hs + (maxiter + 1) * s, rq + 2 * s + co[s], &o);
+                             hs + (maxiter + 1) * s, rq + 2 * s + co[s], &o, wk);
             }
             info[4 * s] = o.status;
             info[4 * s + 1] = o.reason;
@@ -1005,6 +1034,9 @@ static PyObject *ws_py_solve_many(PyObject *self, PyObject *const *args, Py_ssiz
             info[4 * s + 3] = o.hlen;
             rs[s] = o.residual;
         }
+        Py_END_ALLOW_THREADS
+        if (kept) g_work_busy = 0;
+        else ws_work_free(&own);
     }
     ret = Py_None;
     Py_INCREF(ret);
@@ -1071,10 +1103,13 @@ static PyObject *ws_py_solve_one(PyObject *self, PyObject *const *args, Py_ssize
         Outcome o;
         if (np1 < 3 || bu.len != 8 * (K1 + 2 * (np1 - 1) + 1)) {
             o.status = ST_NOT_HANDLED; o.reason = NH_SIZE; o.iterations = 0; o.hlen = 0; o.residual = NAN;
-        } else {
+        } else {  /* with the GIL held: the kept Work, unless a solve_many without the GIL has it */
+            Work own = {NULL, 0, NULL, 0, NULL, 0};
+            Work *wk = g_work_busy ? &own : &g_work;
             ws_solve_one(np1, (const double *)bp.buf, mu, end_mode, a0, a1, nuser,
                          have_c ? (const int64_t *)bci.buf : NULL, have_c ? (const double *)bcv.buf : NULL, tol,
-                         maxiter, (double *)bu.buf, (double *)bh.buf, (double *)bq.buf, &o);
+                         maxiter, (double *)bu.buf, (double *)bh.buf, (double *)bq.buf, &o, wk);
+            if (wk == &own) ws_work_free(&own);
         }
         ret = Py_BuildValue("(LLLLd)", (long long)o.status, (long long)o.reason, (long long)o.iterations,
                             (long long)o.hlen, o.residual);

@@ -1,58 +1,97 @@
-"""``interpolate_many``: many independent splines solved together, one kernel call per Newton iteration.
+"""``interpolate_many``: many independent splines solved together.
 
-Each spline's :class:`~symspiral.core.problem.Problem` is built by the same ``build_problem`` as
-:func:`symspiral.interpolate` uses (its checks, end conditions, constraint rows and cubic starting
-values); :func:`symspiral.core.solver.solve_many` then stacks the systems into one block-diagonal
-system (:meth:`System.stacked <symspiral.core.system.System.stacked>`): the spans of all splines go through one vectorized kernel call per family and
-per evaluation, constraint rows of one kind through one call, and one sparse (banded) factorization
-gives every spline's Newton step (a block-diagonal matrix decouples, so the minimum-norm step of the
-whole is the minimum-norm step of each block).  Line search, stopping and the polish to round-off
-are per spline, with convergence masks: a spline that is done stops moving, and one whose Newton
-iteration fails (no descent, singular block, iteration cap) is solved again on its own by
+Where the options are ones the compiled whole solve covers (log spirals; end tangents, tangent pins,
+merges, double knots), the point sets of one length are stacked, framed and scaled together and go
+through one compiled call (``solve_many`` in ``codegen/whole_solve_engine.c``), which releases the
+GIL while it solves: ``executor="threads"`` runs chunks of the sets on several threads at once, with
+results bit-identical to the serial call (each set is solved on its own, whatever chunk it is in).
+The ``Spline`` objects are built from the packed outputs in bulk.
+
+The other point sets go the general way: each spline's :class:`~symspiral.core.problem.Problem` is
+built by the same ``build_problem`` as :func:`symspiral.interpolate` uses (its checks, end
+conditions, constraint rows and cubic starting values); :func:`symspiral.core.solver.solve_many`
+then stacks the systems into one block-diagonal system
+(:meth:`System.stacked <symspiral.core.system.System.stacked>`) with one Newton and per-spline
+convergence masks, and a spline whose stacked iteration fails is solved again on its own by
 :func:`~symspiral.interpolate`, with its Levenberg–Marquardt and minimum-norm fallbacks.  A spline
 whose input is invalid yields its :class:`~symspiral.errors.InputError` in the result list; none of
 this stops the others.
 
-``executor="dask"`` splits the point sets into chunks and solves each chunk this way on the workers
-of a ``dask.distributed`` client (a ``LocalCluster`` unless a client is given).
+``executor="dask"`` sends chunks to the workers of a ``dask.distributed`` client: one given
+(``client=``, any cluster), else a local cluster of threads in this process, or of worker processes
+with ``processes=True`` (which needs the calling script's ``if __name__ == "__main__":`` guard; its
+absence is detected before any process starts).  A chunk whose task fails (its worker died) is
+submitted once more; if it fails again each of its sets gets a :class:`BatchError` naming its index.
 """
 
 from __future__ import annotations
 
+import ast
+import gc
+import math
+import os
+import sys
+import threading
 import warnings
-from typing import Any, Iterable, Sequence
+from typing import Any, Iterable, Optional, Sequence
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, SymspiralError
 from symspiral.core.spline import Spline
 
-__all__ = ["interpolate_many"]
+__all__ = ["interpolate_many", "BatchError"]
 
+_EXECUTORS = (None, "serial", "threads", "dask")
+
+
+class BatchError(SymspiralError, RuntimeError):
+    """A point set of ``interpolate_many`` that was not solved because its chunk failed twice on the
+    executor (a Dask worker died while solving it, or the task raised); ``index`` is its position."""
+
+    exit_code = 1
+
+    def __init__(self, message: str, index: int):
+        super().__init__(message)
+        self.index = index
 
 
 def interpolate_many(
     point_sets: Iterable,
     *,
     executor: str | None = None,
+    workers: int | None = None,
     client: Any = None,
+    processes: bool = False,
     chunk_size: int | None = None,
+    progress: bool = False,
     errors: str = "return",
     **options,
 ) -> list:
-    """Solve many independent splines with one vectorized kernel call per Newton iteration.
+    """Solve many independent splines together: one compiled call per chunk of point sets.
 
     Parameters
     ----------
-    point_sets : iterable of array_like, each of shape (n_k + 1, 2)
+    point_sets : iterable of array_like, each of shape (n_k + 1, 2), or an array (S, n + 1, 2)
         The data points of each spline (sizes may differ).
-    executor : {None, "dask"}
-        ``None``: in this process.  ``"dask"``: chunks of ``chunk_size`` point sets are solved on the
-        workers of ``client`` (a ``dask.distributed.Client``; by default one on a new ``LocalCluster``,
-        closed afterwards).
+    executor : {None, "serial", "threads", "dask"}
+        ``None`` or ``"serial"``: in this thread.  ``"threads"``: chunks on ``workers`` threads of this
+        process (the compiled solve runs without the GIL).  ``"dask"``: chunks on the workers of
+        ``client``; without a client, on a local cluster of ``workers`` threads made for this call
+        (no ``__main__`` guard needed), or of ``workers`` processes with ``processes=True``.
+    workers : int, optional
+        Threads (or processes) for ``"threads"`` and a local Dask cluster (default: the CPU count).
     client : dask.distributed.Client, optional
+        A client of any cluster (``Client(scheduler_file=...)``, ``Client("tcp://...")``); it stays open.
+    processes : bool
+        ``executor="dask"`` without a client: a local cluster of worker processes instead of threads.
+        They re-import the calling script, so the call must sit under ``if __name__ == "__main__":``;
+        without that guard an :class:`~symspiral.errors.InputError` says so before anything starts.
     chunk_size : int, optional
-        Point sets per dask task (default: about four tasks per worker).
+        Point sets per chunk (default: about four chunks per worker; 2,000 for a serial progress bar).
+    progress : bool
+        Show a progress bar on stderr: tqdm where installed, else a plain one-line counter
+        (``executor="dask"``: ``dask.distributed.progress``).
     errors : {"return", "raise"}
         An invalid point set gives its :class:`~symspiral.errors.InputError` in the result list
         (``"return"``), or raises it (``"raise"``).
@@ -64,7 +103,8 @@ def interpolate_many(
     Returns
     -------
     list
-        One :class:`~symspiral.core.spline.Spline` per point set, in order (or an ``InputError``).
+        One :class:`~symspiral.core.spline.Spline` per point set, in order, or the ``InputError`` of an
+        invalid set, or a :class:`BatchError` for a set whose chunk failed twice on the executor.
 
     Examples
     --------
@@ -74,47 +114,232 @@ def interpolate_many(
     >>> tangents = (np.pi / 2, 3 * np.pi / 2)            # the circles' own end tangents
     >>> [round(float(s.rho[0]), 9) for s in interpolate_many(sets, end_tangents=tangents)]
     [1.0, 2.0, 3.0]
+    >>> [round(float(s.rho[0]), 9) for s in interpolate_many(sets, end_tangents=tangents, executor="threads")]
+    [1.0, 2.0, 3.0]
     """
-    point_sets = list(point_sets)
+    if not (isinstance(point_sets, np.ndarray) and point_sets.ndim == 3):
+        if isinstance(point_sets, (str, bytes, dict)) or not hasattr(point_sets, "__iter__"):
+            raise InputError(f"point_sets must be a list of point arrays, not {type(point_sets).__name__}")
+        point_sets = list(point_sets)
     if errors not in ("return", "raise"):
-        raise ValueError(f"errors must be 'return' or 'raise', not {errors!r}")
-    if executor is None:
-        return _solve_local(point_sets, errors=errors, **options)
+        raise InputError(f"errors must be 'return' or 'raise', not {errors!r:.40}")
+    if not isinstance(executor, (str, type(None))) or executor not in _EXECUTORS:
+        raise InputError(f"unknown executor {executor!r:.40}: use None, 'serial', 'threads' or 'dask'")
+    workers = _count(workers, "workers")
+    chunk_size = _count(chunk_size, "chunk_size")
+    if not isinstance(processes, (bool, np.bool_)):
+        raise InputError(f"processes must be True or False, not {processes!r:.40}")
+    if not isinstance(progress, (bool, np.bool_)):
+        raise InputError(f"progress must be True or False, not {progress!r:.40}")
+    if client is not None and executor != "dask":
+        raise InputError("client= is for executor='dask': add executor='dask' (or leave the client out)")
+    if processes and (executor != "dask" or client is not None):
+        raise InputError("processes=True is for executor='dask' without a client (a local cluster of processes)")
     if executor == "dask":
-        return _solve_dask(point_sets, client=client, chunk_size=chunk_size, errors=errors, **options)
-    raise ValueError(f"unknown executor {executor!r}: use None or 'dask'")
+        return _solve_dask(point_sets, client=client, processes=bool(processes), workers=workers,
+                           chunk_size=chunk_size, errors=errors, progress=bool(progress), **options)
+    S = len(point_sets)
+    if executor == "threads":
+        workers = workers or _cpus()
+        if workers > 1 and S > 1:
+            return _solve_threads(point_sets, workers, chunk_size, errors, bool(progress), options)
+    if not progress:
+        return _solve_local(point_sets, errors=errors, **options)
+    size = chunk_size or 2000
+    bar, out = _Bar(S), []
+    try:
+        for i in range(0, S, size):
+            part = _solve_local(point_sets[i:i + size], errors=errors, **options)
+            out += part
+            bar.update(len(part))
+    finally:
+        bar.close()
+    return out
+
+
+def _count(value, name: str) -> Optional[int]:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise InputError(f"{name} must be a positive integer (or None for the default), not {value!r:.40}")
+    return int(value)
+
+
+def _cpus() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+class _Bar:
+    """A progress bar on stderr: tqdm's where installed, else a line ``solved k of n`` rewritten in place."""
+
+    def __init__(self, total: int):
+        self.total, self.done, self._lock = total, 0, threading.Lock()
+        try:
+            from tqdm import tqdm
+        except ImportError:
+            self._tqdm = None
+            self._write()
+        else:
+            self._tqdm = tqdm(total=total, unit="splines", file=sys.stderr)
+
+    def _write(self):
+        sys.stderr.write(f"\rinterpolate_many: solved {self.done:,} of {self.total:,}")
+        sys.stderr.flush()
+
+    def update(self, k: int):
+        with self._lock:
+            self.done += k
+            if self._tqdm is not None:
+                self._tqdm.update(k)
+            else:
+                self._write()
+
+    def close(self):
+        if self._tqdm is not None:
+            self._tqdm.close()
+        else:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+
+
+# ----------------------------------------------------------------------------- threads
+def _solve_threads(point_sets, workers: int, chunk_size, errors: str, progress: bool, options: dict) -> list:
+    """Chunks of the sets solved on ``workers`` threads; each chunk exactly as the serial call solves it."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    S = len(point_sets)
+    size = chunk_size or max(1, -(-S // (4 * workers)))
+    starts = range(0, S, size)
+    bar = _Bar(S) if progress else None
+
+    def job(i):
+        part = _solve_local(point_sets[i:i + size], errors=errors, **options)
+        if bar is not None:
+            bar.update(len(part))
+        return part
+
+    out: list = []
+    try:
+        with ThreadPoolExecutor(max_workers=min(workers, len(starts))) as pool:
+            for part in pool.map(job, starts):  # in order; an error="raise" error surfaces here
+                out += part
+    finally:
+        if bar is not None:
+            bar.close()
+    return out
 
 
 # ----------------------------------------------------------------------------- dask
-def _chunk_job(chunk, errors, options):
-    """Worker task: solve a chunk locally; splines travel as JSON (plain data)."""
+def _chunk_job(chunk, options):
+    """Worker task: solve a chunk locally; splines travel as JSON (plain data), errors as their message."""
     out = []
     for s in _solve_local(chunk, errors="return", **options):
         out.append(("spline", s.to_json()) if isinstance(s, Spline) else ("error", str(s)))
     return out
 
 
-def _solve_dask(point_sets, *, client, chunk_size, errors, **options):
+def _unguarded_main_call() -> Optional[str]:
+    """Where the calling script runs this call at its top level, outside ``if __name__ == "__main__":``,
+    its file name; else None.
+
+    Worker processes started by spawn (or forkserver) import the main script again; a call at its top
+    level then runs once more in every worker, which cannot start (``Nanny failed to start``).  The
+    script's frame on the call stack says which line it is executing, and its source, parsed with
+    :mod:`ast` (nothing is run), says whether that line sits in such a guard."""
+    main = sys.modules.get("__main__")
+    path = getattr(main, "__file__", None)
+    if main is None or not path:
+        return None  # an interactive session, python -c, a notebook: nothing is imported again
+    frame = sys._getframe(1)
+    while frame is not None and not (frame.f_globals is main.__dict__ and frame.f_code.co_name == "<module>"):
+        frame = frame.f_back
+    if frame is None:
+        return None  # the script's top level has finished (a call from a callback, atexit, ...)
+    line = frame.f_lineno
+    try:
+        with open(path, "rb") as fh:
+            tree = ast.parse(fh.read(), filename=str(path))
+    except (OSError, SyntaxError, ValueError):
+        return path  # unreadable: assume the worst, the message says what to check
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and _is_main_test(node.test):
+            body_start, body_end = node.body[0].lineno, max(getattr(n, "end_lineno", n.lineno) for n in node.body)
+            if body_start <= line <= body_end:
+                return None
+    return path
+
+
+def _is_main_test(test: ast.expr) -> bool:
+    """``__name__ == "__main__"`` (either way round), alone or in an ``and``."""
+    if isinstance(test, ast.BoolOp) and isinstance(test.op, ast.And):
+        return any(_is_main_test(v) for v in test.values)
+    if not (isinstance(test, ast.Compare) and len(test.ops) == 1 and isinstance(test.ops[0], ast.Eq)):
+        return False
+    sides = [test.left, test.comparators[0]]
+    return any(isinstance(a, ast.Name) and a.id == "__name__" for a in sides) and \
+        any(isinstance(a, ast.Constant) and a.value == "__main__" for a in sides)
+
+
+def _spawns_processes() -> bool:
+    """Whether dask's worker processes start by spawn or forkserver (they import the main module again)."""
+    try:
+        import dask
+
+        method = dask.config.get("distributed.worker.multiprocessing-method", "spawn")
+    except Exception:  # noqa: BLE001
+        method = "spawn"
+    return method in ("spawn", "forkserver")
+
+
+def _solve_dask(point_sets, *, client, processes, workers, chunk_size, errors, progress, **options):
     try:
         from dask.distributed import Client, LocalCluster
     except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise ImportError("executor='dask' needs dask.distributed: pip install 'symspiral[dask]'") from exc
+        raise InputError("executor='dask' needs dask.distributed: pip install 'symspiral[dask]'") from exc
     own = client is None
+    cluster = None
     if own:
-        cluster = LocalCluster(processes=True, threads_per_worker=1, dashboard_address=None)
-        client = Client(cluster)
+        import dask
+
+        if processes and _spawns_processes():
+            script = _unguarded_main_call()
+            if script is not None:
+                raise InputError(f"processes=True starts worker processes that run {os.path.basename(script)} "
+                                 "again: put the call under 'if __name__ == \"__main__\":' (or leave processes "
+                                 "out: the default local cluster of threads needs no guard)")
+        n = workers or _cpus()
+        # a worker that dies fails its task at once (KilledWorker), so that the chunk's one retry below
+        # is the only one
+        with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+            if processes:
+                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+            else:
+                cluster = LocalCluster(n_workers=1, threads_per_worker=n, processes=False, dashboard_address=None)
+        client = Client(cluster, set_as_default=False)
     try:
-        workers = max(1, len(client.scheduler_info().get("workers", {})) or 1)
-        size = chunk_size or max(1, -(-len(point_sets) // (4 * workers)))
-        chunks = [[np.asarray(p, float) for p in point_sets[i : i + size]] for i in range(0, len(point_sets), size)]
-        futures = client.map(_chunk_job, chunks, errors=errors, options=options, pure=False)
-        results = client.gather(futures)
+        nworkers = sum(w.get("nthreads", 1) for w in client.scheduler_info().get("workers", {}).values()) or 1
+        S = len(point_sets)
+        size = chunk_size or max(1, -(-S // (4 * nworkers)))
+        starts = list(range(0, S, size))
+        chunks = [[np.asarray(p, float) for p in point_sets[i:i + size]] for i in starts]
+        results = _run_chunks(client, _chunk_job, chunks, options, progress)
     finally:
         if own:
             client.close()
             cluster.close()
     out = []
-    for part in results:
+    for start, chunk, part in zip(starts, chunks, results):
+        if isinstance(part, BaseException):
+            for k in range(len(chunk)):
+                out.append(BatchError(f"point set {start + k}: its chunk (point sets {start} to "
+                                      f"{start + len(chunk) - 1}) failed twice on the dask workers: "
+                                      f"{type(part).__name__}: {part}", start + k))
+            if errors == "raise":
+                raise out[-len(chunk)]
+            continue
         for kind, payload in part:
             if kind == "spline":
                 out.append(Spline.from_json(payload))
@@ -123,6 +348,36 @@ def _solve_dask(point_sets, *, client, chunk_size, errors, **options):
                 if errors == "raise":
                     raise exc
                 out.append(exc)
+    return out
+
+
+def _run_chunks(client, job, chunks: list, options: dict, progress: bool) -> list:
+    """``job(chunk, options)`` of every chunk on the client's workers: its result, or, where the task
+    failed twice (submitted once more after the first failure), the second exception."""
+    from dask.distributed import wait
+
+    futures = client.map(job, chunks, options=options, pure=False)
+    if progress:
+        from dask.distributed import progress as bar
+
+        bar(futures)  # blocks until all are done (or failed), drawing a bar on stderr
+    wait(futures)
+    failed = [i for i, f in enumerate(futures) if f.status != "finished"]
+    if failed:
+        again = client.map(job, [chunks[i] for i in failed], options=options, pure=False)
+        wait(again)
+        for i, f in zip(failed, again):
+            futures[i] = f
+    out = []
+    for f in futures:
+        if f.status == "finished":
+            out.append(f.result())
+        else:
+            try:
+                exc = f.exception()
+            except Exception as e:  # noqa: BLE001  (the future was lost with its worker)
+                exc = e
+            out.append(exc if isinstance(exc, BaseException) else RuntimeError(f"task {f.status}"))
     return out
 
 
@@ -141,22 +396,28 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
     _check_option_names(options)
     from .fast import ALONE
 
-    out: list = [None] * len(point_sets)
-    problems, where = [], []
-    if backend == "c" and callback is None:
-        from .fast import interpolate_many_compiled
+    S = len(point_sets)
+    out: list = [None] * S
+    compiled = 0  # entries the compiled batch built: which ones is `out[i] is not None and not ALONE`
+    if backend == "c" and callback is None and S:
         from .solver import _check_maxiter, _check_tol
 
         tol = _check_tol(solver_opts.get("tol", 1e-12))
         maxiter = _check_maxiter(solver_opts.get("maxiter", 50))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
-            fast = interpolate_many_compiled(point_sets, options, tol, maxiter)
+            fast = _compiled_batch(point_sets, options, tol, maxiter)
         if fast is not None:
             out = fast
-    for i, pts in enumerate(point_sets):
-        if out[i] is not None and out[i] is not ALONE:
-            continue
+            compiled = 1
+    if compiled:
+        todo = [i for i, o in enumerate(out) if o is None or o is ALONE]
+        done = [o is not None and o is not ALONE for o in out]
+    else:
+        todo, done = range(S), [False] * S
+    problems, where = [], []
+    for i in todo:
+        pts = point_sets[i]
         try:
             if callback is not None or out[i] is ALONE:  # per-iteration reports; or as interpolate goes on
                 out[i] = interpolate(pts, backend=backend, callback=callback, **solver_opts, **options,
@@ -179,4 +440,130 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
                 raise _failure(out[i], sol)
     from .solver import _polished  # interpolate's default finish (minimum-norm and quadrature sets), as there
 
-    return [_polished(s, None) if isinstance(s, Spline) and s.converged and s is not ALONE else s for s in out]
+    # The compiled batch's splines are log spirals of square systems (the engine declines any other:
+    # R == N), so the default finish, for wide systems and quadrature families only, leaves them as they are.
+    return [s if d else (_polished(s, None) if isinstance(s, Spline) and s.converged else s)
+            for s, d in zip(out, done)]
+
+
+# ----------------------------------------------------------------------------- the compiled batch
+_F8 = np.dtype(np.float64)
+
+
+def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Optional[list]:
+    """The compiled batch: one compiled call per length of point set.  Entries the compiled solve
+    declined, or left at the iteration cap, are None (the general path solves those); entries whose
+    Newton found no descent are :data:`~symspiral.core.fast.ALONE` (solved one by one, as
+    ``interpolate`` does); the others are the converged splines, exactly as ``interpolate`` builds
+    them.  Python work per set: reading its array (none for a 3-D array), building its ``Spline``."""
+    from ..codegen.whole_solve import _encode, _module_or_reason
+    from .fast import _points, fast_options
+
+    opts = fast_options(options)
+    if opts is None or opts.get("radii") or opts.get("curvatures") or opts.get("closed") or \
+            opts.get("family", "logspiral") != "logspiral":
+        return None  # radii and curvatures scale with each set's frame: not one set of options; closed
+        # contours and clothoid splines go to the general stacked Newton
+    mod = _module_or_reason("logspiral")[0]
+    if mod is None:
+        return None
+    enc = _encode(opts.get("end_tangents", "cubic"), opts.get("tangents"), None, None, opts.get("merge", ()))
+    if enc is None:
+        return None
+    S = len(point_sets)
+    out: list = [None] * S
+    mult = opts.get("multiplicity")
+    mt = tuple(int(m) for m in mult) if mult is not None else None
+    groups = []  # (indices, stacked points (G, n1, 2))
+    if isinstance(point_sets, np.ndarray):  # (S, n1, 2): one stack as it is
+        P = point_sets
+        if P.dtype.kind in "fiu" and P.shape[2] == 2 and P.shape[1] >= 3:
+            groups.append((np.arange(S), np.array(P, dtype=float)))
+    else:
+        by_len: dict = {}
+        for i, p in enumerate(point_sets):
+            if type(p) is not np.ndarray or p.dtype != _F8 or p.ndim != 2 or p.shape[1] != 2:
+                p = _points(p)  # a list, another dtype: read strictly (None: the general path says why)
+                if p is None:
+                    continue
+            elif len(p) < 3:
+                continue
+            g = by_len.setdefault(len(p), ([], []))
+            g[0].append(i)
+            g[1].append(p)
+        for n1, (idx, arrs) in by_len.items():
+            groups.append((np.array(idx, np.intp), np.stack(arrs)))
+    for idx, P in groups:
+        n1 = P.shape[1]
+        if mt is not None and len(mt) != n1:
+            continue  # the general path names the mismatch
+        if not _solve_group(mod, out, idx, P, enc, tol, maxiter, mult, mt, opts):
+            return None
+    return out
+
+
+def _solve_group(mod, out: list, idx: np.ndarray, P: np.ndarray, enc, tol: float, maxiter: int, mult, mt,
+                 opts: dict) -> bool:
+    """One stack of sets of one length: framed, solved in one compiled call, splines built."""
+    from ..codegen.whole_solve import solve_packed
+    from .fast import ALONE, _frames_stacked
+
+    centre, scale, good = _frames_stacked(P)
+    if not good.all():
+        if not good.any():
+            return True
+        idx, P, centre, scale = idx[good], P[good], centre[good], scale[good]
+    G, n1 = P.shape[0], P.shape[1]
+    Q = (P - centre[:, None, :]) / scale[:, None, None]
+    raw = solve_packed(mod, Q.reshape(-1, 2), np.full(G, n1, np.int64), np.ones(G, bool), enc, tol, maxiter, mult)
+    if raw is None:
+        return False
+    status = raw["info"][:, 0]
+    for s in np.flatnonzero(status == 2).tolist():
+        out[idx[s]] = ALONE  # no descent: interpolate goes on from the compiled iterate (Levenberg–Marquardt)
+    conv = np.flatnonzero(status == 0)
+    if len(conv):
+        _build(out, idx[conv].tolist(), P[conv], scale[conv], raw, conv, n1, opts, mt)
+    return True
+
+
+def _build(out: list, where: list, P: np.ndarray, scale: np.ndarray, raw: dict, conv: np.ndarray, n1: int,
+           opts: dict, mt):
+    """The ``Spline`` of each converged set from the packed outputs (every set of the stack has the same
+    unknowns, so each output is a 2-D array cut row by row): the same values, in the same floating-point
+    operations, as ``interpolate`` builds them."""
+    from .fast import _filler, _row_template, _spline_defaults
+
+    n = n1 - 1
+    K1 = int(raw["K1"][0])
+    N = K1 + 2 * n + 1
+    U = raw["u"].reshape(-1, N)[conv]  # (C, N): each converged set's unknowns
+    h = scale[:, None]
+    RHO, DS, TH = U[:, :K1] * h, U[:, K1:K1 + n] * h, U[:, K1 + n:]
+    info = raw["info"][conv]
+    its, hls = info[:, 2].tolist(), info[:, 3].tolist()
+    hist = raw["hist"][conv, :max(hls)].tolist()
+    resid = raw["resid"][conv].tolist()
+    stride = 2 + raw["nc"]
+    rp = raw["rowpar"].reshape(-1, stride)[conv, :raw["nrow"]].tolist()
+    cls, plain, made = _spline_defaults()
+    base = dict(plain)
+    base.update(multiplicity=mt or (1,) * n1, families=("logspiral",) * n, converged=True)
+    fill = _filler(_row_template(n1, opts, K1))
+    new = object.__new__
+    enabled = gc.isenabled()
+    gc.disable()  # only acyclic objects are made here: no cycle collections while thousands are
+    try:
+        for i, p, rho, ds, th, it, res, hl, hs, par in zip(where, P, RHO, DS, TH, its, resid, hls, hist, rp):
+            obj = new(cls)
+            d = obj.__dict__
+            d.update(base)
+            d.update(points=p, rho=rho, ds=ds, theta=th, iterations=it, residual=res,
+                     residual_history=tuple(hs[:hl]), constraints=fill(par))
+            if made:  # fields with a default factory (none today): a fresh value per spline
+                for name, factory in made:
+                    d[name] = factory()
+            out[i] = obj
+    finally:
+        if enabled:
+            gc.enable()
