@@ -132,3 +132,316 @@ def test_compiled_batch_builds_the_splines_interpolate_builds(options):
             else:
                 assert a == b, f
         assert s.warnings == ref.warnings
+
+
+# ----------------------------------------------------------------------------- threads, dask, bad input
+_FIELDS = ("points", "rho", "ds", "theta", "multiplicity", "families", "iterations", "residual", "converged",
+           "residual_history", "constraints", "kappa", "free_points", "closed")
+
+
+def _assert_same(a, b):
+    """Two result lists entry by entry, to the last bit (errors: same type and message)."""
+    assert len(a) == len(b)
+    for k, (s, t) in enumerate(zip(a, b)):
+        assert type(s) is type(t), k
+        if not isinstance(s, ss.Spline):
+            assert str(s) == str(t), k
+            continue
+        for f in _FIELDS:
+            x, y = getattr(s, f), getattr(t, f)
+            if isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
+                assert np.array_equal(x, y, equal_nan=True), (k, f)
+            else:
+                assert x == y, (k, f)
+
+
+def _mixed_sets(k=40, seed=5):
+    """Open spirals of several lengths, a straight run (the general path), invalid sets, a nested list."""
+    sets = _spirals(k, seed=seed)
+    sets[3] = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.0]])  # coincident points: an InputError
+    sets[11] = np.c_[np.arange(6.0), np.zeros(6)]  # collinear: kind="auto" makes it a line (general path)
+    sets[17] = sets[17].copy()
+    sets[17][1, 1] = np.nan  # an InputError
+    sets[23] = sets[23].tolist()
+    return sets
+
+
+def _compiled():
+    from symspiral.codegen.whole_solve import compiled_available
+
+    if not compiled_available()[0]:
+        pytest.skip("no compiled whole solve here")
+
+
+def test_threads_give_the_serial_results_bit_for_bit():
+    _compiled()
+    sets = _mixed_sets()
+    ref = interpolate_many(sets)
+    assert isinstance(ref[3], ss.InputError) and isinstance(ref[17], ss.InputError)
+    for workers, chunk in ((2, None), (2, 3), (3, 1)):
+        _assert_same(interpolate_many(sets, executor="threads", workers=workers, chunk_size=chunk), ref)
+    _assert_same(interpolate_many(sets, executor="threads", workers=2, end_tangents="free"),
+                 interpolate_many(sets, end_tangents="free"))
+    same = [sets[0]] * 5
+    _assert_same(interpolate_many(np.stack(same)), interpolate_many(same))  # a 3-D array: one stack
+    with pytest.raises(ss.InputError, match="coincide"):
+        interpolate_many(sets, executor="threads", workers=2, chunk_size=2, errors="raise")
+
+
+def _stack(count, seed=7):
+    """``count`` framed ten-point spirals packed for the compiled call, and the call itself."""
+    from symspiral.codegen.whole_solve import _encode, _module_or_reason, solve_packed
+    from symspiral.core.fast import _frames_stacked
+
+    rng = np.random.default_rng(seed)
+    a = np.linspace(0.0, 2 * np.pi, 10)
+    P = np.stack([np.c_[np.cos(a), np.sin(a)] * np.exp(rng.uniform(0.03, 0.3) * a)[:, None] for _ in range(count)])
+    centre, scale, _ = _frames_stacked(P)
+    Q = ((P - centre[:, None, :]) / scale[:, None, None]).reshape(-1, 2)
+    mod, enc = _module_or_reason("logspiral")[0], _encode("cubic", None, None, None, ())
+    return lambda: solve_packed(mod, Q, np.full(count, 10, np.int64), np.ones(count, bool), enc, 1e-12, 50)
+
+
+def _same_raw(a, b):
+    assert np.array_equal(a["u"], b["u"]) and np.array_equal(a["info"], b["info"])
+    assert np.array_equal(a["resid"], b["resid"])
+    for s in range(len(a["info"])):  # the history up to its length (the rest of the buffer is not written)
+        hl = a["info"][s, 3]
+        assert np.array_equal(a["hist"][s, :hl], b["hist"][s, :hl])
+
+
+def test_the_compiled_batch_releases_the_gil_and_solves_on_two_threads_at_once():
+    """While one thread is inside the compiled batch, Python runs on another (it could not if the call
+    held the GIL); two batches at once, and single solves meanwhile, give the serial results (each call
+    has its own work buffers)."""
+    import threading
+
+    _compiled()
+    call = _stack(30000)
+    ref = call()
+    box = {}
+    t = threading.Thread(target=lambda: box.setdefault("r", call()))
+    t.start()
+    spins = 0
+    while t.is_alive():  # a held GIL would stop this loop for the whole call
+        spins += 1
+    t.join()
+    _same_raw(box["r"], ref)
+    assert spins > 1000, spins
+    pts = _spirals(6, seed=9)
+    alone = [ss.interpolate(p) for p in pts]
+    outs = [None, None]
+    threads = [threading.Thread(target=lambda k=k: outs.__setitem__(k, call())) for k in range(2)]
+    for th in threads:
+        th.start()
+    during = [ss.interpolate(p) for p in pts]  # solve_one while the batches hold the kept buffers
+    for th in threads:
+        th.join()
+    for r in outs:
+        _same_raw(r, ref)
+    _assert_same(during, alone)
+
+
+def test_bad_executor_options_are_named():
+    sets = _spirals(2)
+    for kwargs, match in (({"executor": "process"}, "unknown executor"), ({"workers": 0}, "workers"),
+                          ({"chunk_size": 1.5}, "chunk_size"), ({"executor": "threads", "processes": True},
+                                                                "processes=True is for executor='dask'"),
+                          ({"client": object()}, "client= is for executor='dask'"),
+                          ({"progress": "yes"}, "progress"), ({"errors": "ignore"}, "errors")):
+        with pytest.raises(ss.InputError, match=match):
+            interpolate_many(sets, **kwargs)
+    with pytest.raises(ss.InputError, match="list of point arrays"):
+        interpolate_many("points.csv")
+
+
+def test_progress_bar_on_stderr(capsys):
+    sets = _spirals(5)
+    out = interpolate_many(sets, progress=True, chunk_size=2)
+    err = capsys.readouterr().err
+    assert "5" in err  # tqdm's bar or the plain counter, with the total
+    _assert_same(out, interpolate_many(sets))
+    interpolate_many(sets, executor="threads", workers=2, chunk_size=2, progress=True)
+    assert "5" in capsys.readouterr().err
+
+
+def _run_script(path, cwd, timeout=240):
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, MPLBACKEND="Agg")
+    return subprocess.run([sys.executable, str(path)], cwd=cwd, capture_output=True, text=True, timeout=timeout,
+                          env=env)
+
+
+_NO_GUARD = """
+import time, numpy as np, symspiral as ss
+a = np.linspace(0, 2, 8)
+sets = [np.c_[np.cos(a), np.sin(a)] * np.exp(0.2 * a)[:, None] * r for r in (1.0, 2.0, 3.0)] + [np.zeros((3, 2))]
+out = ss.interpolate_many(sets, executor="dask", workers=2)
+ref = ss.interpolate_many(sets)
+print("threads", [type(s).__name__ for s in out],
+      all(np.array_equal(s.rho, t.rho) for s, t in zip(out[:3], ref[:3])), flush=True)
+t = time.perf_counter()
+try:
+    ss.interpolate_many(sets, executor="dask", processes=True)
+finally:
+    print(f"seconds {time.perf_counter() - t:.3f}", flush=True)
+"""
+
+
+def test_dask_from_a_plain_script_threads_by_default_processes_need_the_guard(tmp_path):
+    pytest.importorskip("dask.distributed", reason="dask[distributed] is not installed")
+    script = tmp_path / "plain.py"
+    script.write_text(_NO_GUARD)
+    proc = _run_script(script, tmp_path)
+    assert "threads ['Spline', 'Spline', 'Spline', 'InputError'] True" in proc.stdout, proc.stdout + proc.stderr
+    assert proc.returncode == 1
+    last = proc.stderr.strip().splitlines()[-1]
+    assert last.startswith("symspiral.errors.InputError: processes=True starts worker processes that run "
+                           "plain.py again: put the call under 'if __name__ == \"__main__\":'"), proc.stderr
+    seconds = float(proc.stdout.split("seconds ")[1].split()[0])
+    assert seconds < 5.0  # detected before any process starts (it takes milliseconds)
+    # with the guard, processes=True works and gives the serial results
+    guarded = tmp_path / "guarded.py"
+    guarded.write_text(
+        "import numpy as np, symspiral as ss\n"
+        "def main():\n"
+        "    a = np.linspace(0, 2, 8)\n"
+        "    sets = [np.c_[np.cos(a), np.sin(a)] * np.exp(0.2 * a)[:, None] * r for r in (1.0, 2.0, 3.0)]\n"
+        "    out = ss.interpolate_many(sets, executor='dask', processes=True, workers=2)\n"
+        "    print('same', all(np.array_equal(s.rho, t.rho) for s, t in zip(out, ss.interpolate_many(sets))))\n"
+        "if __name__ == '__main__':\n"
+        "    main()\n")
+    proc = _run_script(guarded, tmp_path)
+    assert proc.returncode == 0 and "same True" in proc.stdout, proc.stdout + proc.stderr
+
+
+def test_the_guard_check_reads_the_script_without_running_it():
+    from symspiral.core.batch import _is_main_test
+    import ast
+
+    def test(src):
+        return _is_main_test(ast.parse(src).body[0].test)
+
+    assert test("if __name__ == '__main__':\n    pass")
+    assert test("if '__main__' == __name__:\n    pass")
+    assert test("if __name__ == '__main__' and fast:\n    pass")
+    assert not test("if __name__ != '__main__':\n    pass")
+    assert not test("if name == '__main__':\n    pass")
+    assert not test("if __name__ == main():\n    pass")
+
+
+def _doc_block(marker: str) -> str:
+    """The python block of docs/solving.md that holds ``marker``."""
+    from pathlib import Path
+
+    from _markdown_blocks import python_blocks
+
+    page = Path(__file__).resolve().parent.parent / "docs" / "solving.md"
+    (code,) = [p.values[1] for p in python_blocks(page) if marker in p.values[1]]
+    return code
+
+
+def test_the_manuals_dask_block_runs_as_a_plain_script(tmp_path):
+    pytest.importorskip("dask.distributed", reason="dask[distributed] is not installed")
+    script = tmp_path / "many.py"
+    script.write_text(_doc_block('executor="dask")'))
+    proc = _run_script(script, tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+
+
+@pytest.fixture(scope="module")
+def dask_cluster(tmp_path_factory):
+    """A scheduler and two single-thread workers as separate processes (``dask scheduler``, ``dask worker``,
+    a scheduler file), stopped afterwards.  The scheduler fails a task at once when its worker dies
+    (allowed-failures 0), so the batch's own retry is the one that runs."""
+    import os
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    distributed = pytest.importorskip("dask.distributed", reason="dask[distributed] is not installed")
+    folder = tmp_path_factory.mktemp("cluster")
+    sfile = folder / "scheduler.json"
+    here = str(Path(__file__).resolve().parent)
+    env = dict(os.environ, DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES="0", MPLBACKEND="Agg",
+               PYTHONPATH=os.pathsep.join(p for p in (os.environ.get("PYTHONPATH"), here) if p))
+    log = open(folder / "cluster.log", "w")
+    procs = [subprocess.Popen([sys.executable, "-m", "dask", "scheduler", "--scheduler-file", str(sfile),
+                               "--host", "127.0.0.1", "--port", "0", "--no-dashboard"],
+                              cwd=folder, env=env, stdout=log, stderr=subprocess.STDOUT)]
+    try:
+        deadline = time.monotonic() + 60
+        while not sfile.exists() and time.monotonic() < deadline:
+            time.sleep(0.2)
+        if not sfile.exists():
+            pytest.skip("the dask scheduler did not start: " + (folder / "cluster.log").read_text()[-500:])
+        procs.append(subprocess.Popen([sys.executable, "-m", "dask", "worker", "--scheduler-file", str(sfile),
+                                       "--nworkers", "2", "--nthreads", "1", "--no-dashboard"],
+                                      cwd=folder, env=env, stdout=log, stderr=subprocess.STDOUT))
+        with distributed.Client(scheduler_file=str(sfile), timeout=60) as client:
+            client.wait_for_workers(2, timeout=120)
+        yield folder, sfile, env
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in reversed(procs):
+            try:
+                p.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+        log.close()
+
+
+def test_a_cluster_of_separate_processes_gives_the_serial_results(dask_cluster):
+    import distributed
+
+    folder, sfile, env = dask_cluster
+    sets = _mixed_sets(30, seed=8)
+    with distributed.Client(scheduler_file=str(sfile), timeout=60) as client:
+        out = interpolate_many(sets, executor="dask", client=client, chunk_size=4)
+        assert client.status == "running"  # a given client stays open
+    _assert_same(out, interpolate_many(sets))
+    # the manual's cluster script, run as it is in the folder of the scheduler file
+    import subprocess
+    import sys
+
+    (folder / "batch.py").write_text(_doc_block("scheduler_file="))
+    proc = subprocess.run([sys.executable, "batch.py"], cwd=folder, capture_output=True, text=True, timeout=240,
+                          env=env)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "True" in proc.stdout and "False" not in proc.stdout, proc.stdout
+
+
+def test_a_worker_that_dies_mid_batch(dask_cluster, tmp_path):
+    """Its chunk is submitted once more (and then solved); a chunk that kills its worker again is
+    reported by index, one BatchError per set, and the other sets are solved."""
+    import distributed
+
+    _dask_jobs = pytest.importorskip("_dask_jobs")
+    from symspiral.core.batch import BatchError, _solve_dask
+
+    folder, sfile, env = dask_cluster
+    sets = _spirals(12, seed=4)
+    ref = interpolate_many(sets)
+    victim = sets[5].tolist()
+    marker = str(tmp_path / "died")
+    common = dict(processes=False, workers=None, chunk_size=3, errors="return", progress=False, victim=victim,
+                  marker=marker)
+    with distributed.Client(scheduler_file=str(sfile), timeout=60) as client:
+        once = _solve_dask(sets, client=client, job=_dask_jobs.dies_once, **common)
+        import os
+
+        assert os.path.exists(marker)  # a worker did die
+        _assert_same(once, ref)
+        client.wait_for_workers(2, timeout=120)
+        always = _solve_dask(sets, client=client, job=_dask_jobs.dies_always, **common)
+    assert [i for i, s in enumerate(always) if isinstance(s, BatchError)] == [3, 4, 5]
+    assert all(s.index == i and f"point set {i}:" in str(s) and "failed twice" in str(s)
+               for i, s in enumerate(always) if isinstance(s, BatchError))
+    _assert_same([s for i, s in enumerate(always) if i not in (3, 4, 5)],
+                 [s for i, s in enumerate(ref) if i not in (3, 4, 5)])

@@ -294,7 +294,8 @@ def _spawns_processes() -> bool:
     return method in ("spawn", "forkserver")
 
 
-def _solve_dask(point_sets, *, client, processes, workers, chunk_size, errors, progress, **options):
+def _solve_dask(point_sets, *, client, processes, workers, chunk_size, errors, progress, job=_chunk_job, **options):
+    """The dask executor; ``job(chunk, options)`` is the task (``_chunk_job``; the tests put one in that kills its worker)."""
     try:
         from dask.distributed import Client, LocalCluster
     except ImportError as exc:  # pragma: no cover - depends on the environment
@@ -325,7 +326,7 @@ def _solve_dask(point_sets, *, client, processes, workers, chunk_size, errors, p
         size = chunk_size or max(1, -(-S // (4 * nworkers)))
         starts = list(range(0, S, size))
         chunks = [[np.asarray(p, float) for p in point_sets[i:i + size]] for i in starts]
-        results = _run_chunks(client, _chunk_job, chunks, options, progress)
+        results = _run_chunks(client, job, chunks, options, progress)
     finally:
         if own:
             client.close()
@@ -354,20 +355,17 @@ def _solve_dask(point_sets, *, client, processes, workers, chunk_size, errors, p
 def _run_chunks(client, job, chunks: list, options: dict, progress: bool) -> list:
     """``job(chunk, options)`` of every chunk on the client's workers: its result, or, where the task
     failed twice (submitted once more after the first failure), the second exception."""
-    from dask.distributed import wait
+    from dask.distributed import progress as bar, wait
 
-    futures = client.map(job, chunks, options=options, pure=False)
-    if progress:
-        from dask.distributed import progress as bar
-
-        bar(futures)  # blocks until all are done (or failed), drawing a bar on stderr
-    wait(futures)
-    failed = [i for i, f in enumerate(futures) if f.status != "finished"]
-    if failed:
-        again = client.map(job, [chunks[i] for i in failed], options=options, pure=False)
-        wait(again)
-        for i, f in zip(failed, again):
-            futures[i] = f
+    with client.as_current():  # wait() and progress() find the client they work with this way
+        futures = client.map(job, chunks, options=options, pure=False)
+        if progress:
+            bar(futures)  # blocks until all are done (or failed), drawing a bar on stderr
+        wait(futures)
+        failed = [i for i, f in enumerate(futures) if f.status != "finished"]
+        for i in failed:  # once more, one at a time: a chunk that kills its worker again takes no other down
+            futures[i] = client.submit(job, chunks[i], options=options, pure=False)
+            wait([futures[i]])
     out = []
     for f in futures:
         if f.status == "finished":
