@@ -1,9 +1,11 @@
-"""``interpolate_many`` over many ten-point splines against a Python loop of ``interpolate``.
+"""``interpolate_many`` over many ten-point splines against a Python loop of ``interpolate``; 1 thread against 2.
 
-CPU time (``time.process_time``), medians over interleaved repetitions: each repetition times the
-batch, then the loop (on a subset, scaled to the whole), then ``compiled_solve_many`` alone (the
-compiled call without building ``Spline`` objects: the floor the batch can reach), in that order.
-Also counts the Python function calls of one batch (cProfile), per spline.  Writes
+Medians over interleaved repetitions; each repetition times, in this order: the batch (serial), the loop (on
+a subset, scaled to the whole), ``compiled_solve_many`` and the compiled call alone (the floors the batch can
+reach), all in CPU time (``time.process_time``); then ``executor="threads"`` with 1 and with 2 workers, and the
+compiled call alone on 1 and on 2 threads (the sets halved), in wall time (``time.perf_counter``) and CPU time.
+A 2-thread speed-up is the ratio of wall times: it needs the second core free, so the load average is written
+with the results.  Also counts the Python function calls of one batch (cProfile), per spline.  Writes
 ``benchmarks/results/batch.md`` (or ``--out``).
 
     python benchmarks/bench_batch.py [--count 10000] [--loop 1000] [--reps 5] [--out FILE]
@@ -13,11 +15,13 @@ from __future__ import annotations
 
 import argparse
 import cProfile
+import os
 import platform
 import pstats
 import statistics
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -44,6 +48,27 @@ def cpu(f) -> float:
     return dt
 
 
+def wall_cpu(f) -> tuple:
+    w, c = time.perf_counter(), time.process_time()
+    r = f()
+    out = time.perf_counter() - w, time.process_time() - c
+    del r
+    return out
+
+
+def machine() -> str:
+    name = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    name = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return f"{name}, {os.cpu_count()} logical CPUs"
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--count", type=int, default=10000)
@@ -58,20 +83,36 @@ def main():
     sets = [spiral(10, rng.uniform(0.03, 0.3), rng.uniform(0.5, 1.5)) * rng.uniform(0.5, 2) for _ in range(a.count)]
     sub = sets[: a.loop]
     ss.interpolate_many(sets[:50])  # warm: module built and loaded, buffers allocated
+    ss.interpolate_many(sets[:50], executor="threads", workers=2)
     [ss.interpolate(p) for p in sub[:20]]
     # the compiled call by itself: the framed points packed once, outside the timing
     mod, enc = _module_or_reason("logspiral")[0], _encode("cubic", None, None, None, ())
     P = np.stack(sets)
     centre, scale, _ = _frames_stacked(P)
-    Q = ((P - centre[:, None, :]) / scale[:, None, None]).reshape(-1, 2)
-    sizes, ok = np.full(len(sets), 10, np.int64), np.ones(len(sets), bool)
+    Q = (P - centre[:, None, :]) / scale[:, None, None]
+    half = a.count // 2
+
+    def raw(q):
+        return solve_packed(mod, q.reshape(-1, 2), np.full(len(q), 10, np.int64), np.ones(len(q), bool), enc,
+                            1e-12, 50)
+
+    pool = ThreadPoolExecutor(2)
+    load0 = os.getloadavg()
     tb, tl, tc, tr = [], [], [], []
+    w1, w2, c1, c2, r1, r2 = [], [], [], [], [], []
     for _ in range(a.reps):
         tb.append(cpu(lambda: ss.interpolate_many(sets)))
         tl.append(cpu(lambda: [ss.interpolate(p) for p in sub]) * a.count / len(sub))
         tc.append(cpu(lambda: compiled_solve_many(sets)))
-        tr.append(cpu(lambda: solve_packed(mod, Q, sizes, ok, enc, 1e-12, 50)))
-    tb, tl, tc, tr = (statistics.median(v) for v in (tb, tl, tc, tr))
+        tr.append(cpu(lambda: raw(Q)))
+        for workers, w, c in ((1, w1, c1), (2, w2, c2)):
+            dw, dc = wall_cpu(lambda: ss.interpolate_many(sets, executor="threads", workers=workers))
+            w.append(dw)
+            c.append(dc)
+        r1.append(wall_cpu(lambda: raw(Q))[0])
+        r2.append(wall_cpu(lambda: list(pool.map(raw, (Q[:half], Q[half:]))))[0])
+    load1 = os.getloadavg()
+    tb, tl, tc, tr, w1, w2, c1, c2, r1, r2 = (statistics.median(v) for v in (tb, tl, tc, tr, w1, w2, c1, c2, r1, r2))
     out = ss.interpolate_many(sets)
     conv = sum(isinstance(s, ss.Spline) and s.converged for s in out)
     prof = cProfile.Profile()
@@ -79,27 +120,40 @@ def main():
     ss.interpolate_many(sets)
     prof.disable()
     calls = pstats.Stats(prof).total_calls
-    rate, speed = a.count / tb, tl / tb
+    rate, speed, two = a.count / tb, tl / tb, w1 / w2
     lines = [
-        "# `interpolate_many`: batch against a loop", "",
-        f"Machine: {platform.processor() or platform.machine()}, Python {platform.python_version()}, "
-        f"numpy {np.__version__}. Run: `python benchmarks/bench_batch.py --count {a.count} --loop {a.loop} "
-        f"--reps {a.reps}`, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}. CPU time, medians of "
-        f"{a.reps} interleaved repetitions; the loop is timed on {len(sub):,} of the sets and scaled.", "",
+        "# `interpolate_many`: batch against a loop, 1 thread against 2", "",
+        f"Machine: {machine()}; Python {platform.python_version()}, numpy {np.__version__}. Load average "
+        f"{load0[0]:.1f} before, {load1[0]:.1f} after (1 minute). Run: `python benchmarks/bench_batch.py --count "
+        f"{a.count} --loop {a.loop} --reps {a.reps}`, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}. "
+        f"Medians of {a.reps} interleaved repetitions; the loop is timed on {len(sub):,} of the sets and scaled.", "",
+        "CPU time, one thread:", "",
         "| what | time for all | per spline | splines/s |", "|---|---:|---:|---:|",
         f"| `interpolate_many` of {a.count:,} ten-point splines | {tb * 1e3:.1f} ms | {tb / a.count * 1e6:.1f} µs | {rate:,.0f} |",
         f"| Python loop of `interpolate` (compiled route each) | {tl * 1e3:.0f} ms | {tl / a.count * 1e6:.1f} µs | {a.count / tl:,.0f} |",
         f"| `compiled_solve_many` (result objects, no `Spline`s) | {tc * 1e3:.1f} ms | {tc / a.count * 1e6:.1f} µs | {a.count / tc:,.0f} |",
         f"| the compiled call alone, on framed and packed points | {tr * 1e3:.1f} ms | {tr / a.count * 1e6:.1f} µs | {a.count / tr:,.0f} |",
-        "", f"{conv:,} of {a.count:,} converged. Python function calls in one batch: {calls:,} "
-        f"({calls / a.count:.1f} per spline).", "",
-        "## Targets (issue 11)", "",
-        f"- ≥ 20,000 splines/s: {'met' if rate >= 20000 else 'missed'} ({rate:,.0f}/s).",
-        f"- ≥ 10× a loop of `interpolate`: {'met' if speed >= 10 else 'missed'} ({speed:.1f}×).", "",
+        "", "Threads (`executor=\"threads\"`), wall time and the process's CPU time:", "",
+        "| what | wall | CPU | splines/s (wall) |", "|---|---:|---:|---:|",
+        f"| `interpolate_many`, 1 worker | {w1 * 1e3:.1f} ms | {c1 * 1e3:.1f} ms | {a.count / w1:,.0f} |",
+        f"| `interpolate_many`, 2 workers | {w2 * 1e3:.1f} ms | {c2 * 1e3:.1f} ms | {a.count / w2:,.0f} |",
+        f"| the compiled call alone, 1 thread | {r1 * 1e3:.1f} ms | | {a.count / r1:,.0f} |",
+        f"| the compiled call alone, 2 threads (half each) | {r2 * 1e3:.1f} ms | | {a.count / r2:,.0f} |",
+        "", f"{conv:,} of {a.count:,} converged; the 2-worker results are the serial ones to the last bit "
+        "(tests/test_batch.py). Python function calls in one batch: "
+        f"{calls:,} ({calls / a.count:.1f} per spline).", "",
+        "## Targets (issue 26)", "",
+        f"- ≥ 100,000 splines/s on one core: {'met' if rate >= 100000 else 'missed'} ({rate:,.0f}/s; the "
+        f"compiled call alone {a.count / tr:,.0f}/s).",
+        f"- ≥ 10× a loop of `interpolate`: {'met' if speed >= 10 else 'missed'} ({speed:.1f}×).",
+        f"- 2 threads ≥ 1.8× one (wall): {'met' if two >= 1.8 else 'missed'} ({two:.2f}×; the compiled call "
+        f"alone {r1 / r2:.2f}×).", "",
         "The loop of `interpolate` takes the compiled route itself, so the batch saves only the Python work "
-        "around each compiled solve: the compiled call alone (the last row: cubic start and Newton in C) "
+        "around each compiled solve: the compiled call alone (cubic start and Newton in C) "
         f"bounds the speed-up at {tl / tr:.1f}×, and the batch spends {(tb - tr) / a.count * 1e6:.1f} µs a spline "
-        "outside it (reading and framing the points, building the `Spline` and its constraint records).", ""]
+        "outside it (reading and framing the points, building the `Spline` and its constraint records). That "
+        "Python work holds the GIL; the compiled call does not, so two threads overlap one's Python with the "
+        "other's solve.", ""]
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text("\n".join(lines))
     print("\n".join(lines))

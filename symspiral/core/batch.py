@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import ast
 import gc
-import math
 import os
 import sys
 import threading
@@ -396,7 +395,7 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
 
     S = len(point_sets)
     out: list = [None] * S
-    compiled = 0  # entries the compiled batch built: which ones is `out[i] is not None and not ALONE`
+    compiled = 0
     if backend == "c" and callback is None and S:
         from .solver import _check_maxiter, _check_tol
 
@@ -408,11 +407,8 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
         if fast is not None:
             out = fast
             compiled = 1
-    if compiled:
-        todo = [i for i, o in enumerate(out) if o is None or o is ALONE]
-        done = [o is not None and o is not ALONE for o in out]
-    else:
-        todo, done = range(S), [False] * S
+    # the sets still to solve (all but the compiled batch's splines)
+    todo = [i for i, o in enumerate(out) if o is None or o is ALONE] if compiled else range(S)
     problems, where = [], []
     for i in todo:
         pts = point_sets[i]
@@ -438,10 +434,13 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
                 raise _failure(out[i], sol)
     from .solver import _polished  # interpolate's default finish (minimum-norm and quadrature sets), as there
 
-    # The compiled batch's splines are log spirals of square systems (the engine declines any other:
-    # R == N), so the default finish, for wide systems and quadrature families only, leaves them as they are.
-    return [s if d else (_polished(s, None) if isinstance(s, Spline) and s.converged else s)
-            for s, d in zip(out, done)]
+    # Not the compiled batch's splines: log spirals of square systems (the engine declines any other,
+    # R == N), which the default finish (for wide systems and quadrature families) leaves as they are.
+    for i in todo:
+        s = out[i]
+        if isinstance(s, Spline) and s.converged:
+            out[i] = _polished(s, None)
+    return out
 
 
 # ----------------------------------------------------------------------------- the compiled batch

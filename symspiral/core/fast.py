@@ -16,15 +16,14 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import gc
 import math
-from typing import Optional, Sequence
+from typing import Optional
 
 import numpy as np
 
-__all__ = ["fast_options", "interpolate_compiled", "interpolate_many_compiled", "ALONE"]
+__all__ = ["fast_options", "interpolate_compiled", "ALONE"]
 
-#: an entry of :func:`interpolate_many_compiled`: the compiled Newton found no descent, so the set is
+#: an entry of ``interpolate_many``'s compiled batch (:mod:`symspiral.core.batch`): the compiled Newton found no descent, so the set is
 #: to be solved as :func:`~symspiral.core.solver.interpolate` solves it (the general Newton, with its
 #: Levenberg–Marquardt steps, from the compiled iterate)
 ALONE = "alone"
@@ -303,95 +302,6 @@ def _new_spline(values: dict):
     d.update(values)
     obj.__dict__.update(d)
     return obj
-
-
-def interpolate_many_compiled(point_sets: Sequence, options: dict, tol: float, maxiter: int) -> Optional[list]:
-    """The compiled batch: one call for every point set; entries the compiled solve declined are None
-    or stopped at the iteration cap are None (the caller solves those by the general path), entries
-    whose Newton found no descent are :data:`ALONE` (the caller solves those one by one, as
-    ``interpolate`` does).
-
-    The point sets of one length are stacked, framed and scaled together, and the splines are built
-    from the compiled outputs in bulk (no per-set result objects): per set only the ``Spline`` itself
-    and its constraint records are made in Python."""
-    from ..codegen.whole_solve import _encode, _module_or_reason, solve_packed
-
-    opts = fast_options(options)
-    if opts is None or opts.get("radii") or opts.get("curvatures") or opts.get("closed") or \
-            opts.get("family", "logspiral") != "logspiral":
-        return None  # radii and curvatures scale with each set's frame: not one set of options; closed
-        # contours and clothoid splines go to the general stacked Newton
-    mod = _module_or_reason("logspiral")[0]
-    if mod is None:
-        return None
-    enc = _encode(opts.get("end_tangents", "cubic"), opts.get("tangents"), None, None, opts.get("merge", ()))
-    if enc is None:
-        return None
-    S = len(point_sets)
-    ps = [_points(pts) for pts in point_sets]
-    by_len: dict = {}
-    for i, p in enumerate(ps):
-        if p is not None:
-            by_len.setdefault(len(p), []).append(i)
-    out: list = [None] * S
-    mult = opts.get("multiplicity")
-    mt = tuple(int(m) for m in mult) if mult is not None else None
-    for n1, idx in by_len.items():
-        if mt is not None and len(mt) != n1:
-            continue  # the general path names the mismatch
-        P = np.stack([ps[i] for i in idx])
-        centre, scale, good = _frames_stacked(P)
-        if not good.any():
-            continue
-        idx = [i for i, g in zip(idx, good) if g]
-        P, centre, scale = P[good], centre[good], scale[good]
-        Q = (P - centre[:, None, :]) / scale[:, None, None]
-        G = len(idx)
-        raw = solve_packed(mod, Q.reshape(-1, 2), np.full(G, n1, np.int64), np.ones(G, bool), enc, tol, maxiter, mult)
-        if raw is None:
-            return None
-        _build(out, idx, P, scale, raw, n1, opts, mt, maxiter)
-    return out
-
-
-def _build(out: list, idx: list, P: np.ndarray, scale: np.ndarray, raw: dict, n1: int, opts: dict, mt, maxiter):
-    """Splines of the converged sets of one stack, from the packed outputs."""
-    info = raw["info"]
-    for s in np.flatnonzero(info[:, 0] == 2).tolist():
-        out[idx[s]] = ALONE  # no descent: interpolate goes on from the compiled iterate (Levenberg–Marquardt)
-    conv = np.flatnonzero(info[:, 0] == 0)
-    if not len(conv):
-        return
-    n = n1 - 1
-    K1 = int(raw["K1"][0])
-    N = K1 + 2 * n + 1
-    U = raw["u"][raw["u_off"][conv][:, None] + np.arange(N)]  # (C, N): each converged set's unknowns
-    h = scale[conv][:, None]
-    RHO, DS, TH = U[:, :K1] * h, U[:, K1:K1 + n] * h, U[:, K1 + n:]
-    its = info[conv, 2].tolist()
-    hls = info[conv, 3].tolist()
-    top = max(hls) if hls else 0
-    hist = raw["hist"][conv, :top].tolist()
-    resid = raw["resid"][conv].tolist()
-    nrow, nc = raw["nrow"], raw["nc"]
-    stride = 2 + nc
-    rp = raw["rowpar"].reshape(-1, stride)[conv, :nrow].tolist()
-    mult = mt or (1,) * n1
-    fams = ("logspiral",) * n
-    template = _row_template(n1, opts, K1)
-    fill = _filler(template)
-    Pc = P[conv]
-    enabled = gc.isenabled()
-    gc.disable()  # only acyclic objects are made here: no cycle collections while thousands are
-    try:
-        for s, p, rho, ds, th, it, res, hl, hs, par in zip(conv.tolist(), Pc, RHO, DS, TH, its, resid, hls, hist, rp):
-            out[idx[s]] = _new_spline({
-                "points": p, "rho": rho, "ds": ds, "theta": th, "multiplicity": mult, "families": fams,
-                "iterations": it, "residual": res, "converged": True, "residual_history": tuple(hs[:hl]),
-                "constraints": fill(par)})
-    finally:
-        if enabled:
-            gc.enable()
 
 
 def _row_template(n1: int, opts: dict, K1: int) -> tuple:
