@@ -219,15 +219,26 @@ def test_the_compiled_batch_releases_the_gil_and_solves_on_two_threads_at_once()
     _compiled()
     call = _stack(30000)
     ref = call()
+    import time
+
     box = {}
-    t = threading.Thread(target=lambda: box.setdefault("r", call()))
+
+    def timed():
+        box["t0"] = time.perf_counter()
+        box["r"] = call()
+        box["t1"] = time.perf_counter()
+
+    t = threading.Thread(target=timed)
+    stamps = []
     t.start()
-    spins = 0
-    while t.is_alive():  # a held GIL would stop this loop for the whole call
-        spins += 1
+    while t.is_alive():  # a held GIL would stop this loop for the whole compiled call
+        stamps.append(time.perf_counter())
     t.join()
     _same_raw(box["r"], ref)
-    assert spins > 1000, spins
+    t0, t1 = box["t0"], box["t1"]
+    inside = [t0] + [x for x in stamps if t0 < x < t1] + [t1]
+    gap = float(np.diff(inside).max())
+    assert gap < 0.5 * (t1 - t0), (gap, t1 - t0)  # the longest pause of this loop during the call: the OS's
     pts = _spirals(6, seed=9)
     alone = [ss.interpolate(p) for p in pts]
     outs = [None, None]

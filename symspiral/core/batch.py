@@ -298,7 +298,7 @@ def _solve_dask(point_sets, *, client, processes, workers, chunk_size, errors, p
     try:
         from dask.distributed import Client, LocalCluster
     except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise InputError("executor='dask' needs dask.distributed: pip install 'symspiral[dask]'") from exc
+        raise ImportError("executor='dask' needs dask.distributed: pip install 'symspiral[dask]'") from exc
     own = client is None
     cluster = None
     if own:
@@ -324,7 +324,8 @@ def _solve_dask(point_sets, *, client, processes, workers, chunk_size, errors, p
         S = len(point_sets)
         size = chunk_size or max(1, -(-S // (4 * nworkers)))
         starts = list(range(0, S, size))
-        chunks = [[np.asarray(p, float) for p in point_sets[i:i + size]] for i in starts]
+        # the sets as given (lists stay lists): the workers read them as the serial call does
+        chunks = [list(point_sets[i:i + size]) for i in starts]
         results = _run_chunks(client, job, chunks, options, progress)
     finally:
         if own:
