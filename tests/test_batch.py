@@ -274,6 +274,11 @@ def test_progress_bar_on_stderr(capsys):
     _assert_same(out, interpolate_many(sets))
     interpolate_many(sets, executor="threads", workers=2, chunk_size=2, progress=True)
     assert "5" in capsys.readouterr().err
+    distributed = pytest.importorskip("dask.distributed", reason="dask[distributed] is not installed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None) as c, \
+            distributed.Client(c) as client:
+        _assert_same(interpolate_many(sets, executor="dask", client=client, chunk_size=2, progress=True), out)
+    assert "5" in capsys.readouterr().err
 
 
 def _run_script(path, cwd, timeout=240):

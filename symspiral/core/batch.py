@@ -89,8 +89,8 @@ def interpolate_many(
     chunk_size : int, optional
         Point sets per chunk (default: about four chunks per worker; 2,000 for a serial progress bar).
     progress : bool
-        Show a progress bar on stderr: tqdm where installed, else a plain one-line counter
-        (``executor="dask"``: ``dask.distributed.progress``).
+        Show a progress bar on stderr: tqdm's where installed, else a one-line counter rewritten in place
+        (with ``executor="dask"``, advanced as the chunks come back).
     errors : {"return", "raise"}
         An invalid point set gives its :class:`~symspiral.errors.InputError` in the result list
         (``"return"``), or raises it (``"raise"``).
@@ -355,12 +355,17 @@ def _solve_dask(point_sets, *, client, processes, workers, chunk_size, errors, p
 def _run_chunks(client, job, chunks: list, options: dict, progress: bool) -> list:
     """``job(chunk, options)`` of every chunk on the client's workers: its result, or, where the task
     failed twice (submitted once more after the first failure), the second exception."""
-    from dask.distributed import progress as bar, wait
+    from dask.distributed import as_completed, wait
 
-    with client.as_current():  # wait() and progress() find the client they work with this way
+    with client.as_current():  # wait() and as_completed() find the client they work with this way
         futures = client.map(job, chunks, options=options, pure=False)
         if progress:
-            bar(futures)  # blocks until all are done (or failed), drawing a bar on stderr
+            bar, size = _Bar(sum(map(len, chunks))), {f.key: len(c) for f, c in zip(futures, chunks)}
+            try:
+                for f in as_completed(futures):  # done or failed
+                    bar.update(size[f.key])
+            finally:
+                bar.close()
         wait(futures)
         failed = [i for i, f in enumerate(futures) if f.status != "finished"]
         for i in failed:  # once more, one at a time: a chunk that kills its worker again takes no other down
