@@ -154,6 +154,13 @@ def main():
         "outside it (reading and framing the points, building the `Spline` and its constraint records). That "
         "Python work holds the GIL; the compiled call does not, so two threads overlap one's Python with the "
         "other's solve.", ""]
+    share = c1 / w1
+    if share < 0.9:  # the machine's other load: the wall times say nothing about two threads
+        lines += [f"The 1-worker run got {share:.0%} of a core (its wall time {w1 / c1:.1f}× its CPU time, "
+                        f"load average {load0[0]:.1f} on {os.cpu_count()} CPUs): other processes hold the cores, so "
+                        "these wall times cannot show a 2-thread speed-up. That the compiled call runs without the "
+                        "GIL is tested (tests/test_batch.py: Python runs on another thread throughout the call); "
+                        "rerun this script on an idle machine for the speed-up.", ""]
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text("\n".join(lines))
     print("\n".join(lines))
