@@ -1,4 +1,6 @@
-"""``interpolate_many``: same splines as one-by-one solving, per-spline status, the Dask executor."""
+"""``interpolate_many``: same splines as one-by-one solving, per-spline status; threads (the compiled batch
+without the GIL) and Dask (local threads, processes and the main guard, a cluster of separate processes, a
+worker that dies) with the serial results to the last bit."""
 
 from __future__ import annotations
 
@@ -413,6 +415,7 @@ def dask_cluster(tmp_path_factory):
         log.close()
 
 
+@pytest.mark.xdist_group("dask_cluster")  # one worker starts the cluster once for both tests
 def test_a_cluster_of_separate_processes_gives_the_serial_results(dask_cluster):
     import distributed
 
@@ -433,6 +436,7 @@ def test_a_cluster_of_separate_processes_gives_the_serial_results(dask_cluster):
     assert "True" in proc.stdout and "False" not in proc.stdout, proc.stdout
 
 
+@pytest.mark.xdist_group("dask_cluster")
 def test_a_worker_that_dies_mid_batch(dask_cluster, tmp_path):
     """Its chunk is submitted once more (and then solved); a chunk that kills its worker again is
     reported by index, one BatchError per set, and the other sets are solved."""
