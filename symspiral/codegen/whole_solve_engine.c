@@ -349,9 +349,96 @@ static int ws_cubic_start(int64_t n, const double *px, const double *py, const d
 /* ------------------------------------------------------------------ band LU (dgbsv storage) */
 #include "band_lu.h"
 
+/* ------------------------------------------------------------------ bordered band LU (closed contours)
+   A closed contour's matrix is banded except in its last nb columns (the unknowns of point n = point 0,
+   which the seam's rows tie to point 0's at the top): A = [band | border].  Gaussian elimination with
+   partial pivoting on all of A, in place: columns j < M = n - nb in dgbsv storage (ab, ldab = 2 kl + ku + 1,
+   as symspiral_band_solve; entries in columns >= M never stored there), the border columns dense,
+   bd[q * n + i] = A(i, M + q).  Nonzeros of a band column lie in rows <= j + kl, so the pivot search over
+   those rows is partial pivoting over the whole column: the LU of A itself (no low-rank update that a
+   singular band part could break), O(n (kl (kl + ku) + nb kl)).  The right-hand side b is eliminated
+   along.  Returns 0, or j + 1 when pivot j is zero or not finite. */
+#if defined(__GNUC__)
+#define WS_INLINE static inline __attribute__((always_inline))
+#else
+#define WS_INLINE static inline
+#endif
+#define BB(i, j) ab[kv + (i) - (j) + (j) * ldab]
+#define BD(i, q) bd[(q) * n + (i)]
+WS_INLINE int ws_bordered_lu(int64_t n, int64_t kl, int64_t ku, int64_t nb, double *restrict ab,
+                             double *restrict bd, double *restrict b)
+{
+    const int64_t kv = kl + ku, ldab = 2 * kl + ku + 1, M = n - nb;
+    for (int64_t j = 0; j < M; ++j) {
+        const int64_t km = kl < n - 1 - j ? kl : n - 1 - j;
+        const int64_t cmax = j + kv < M - 1 ? j + kv : M - 1; /* band columns the row operations span */
+        int64_t p = 0;
+        double amax = fabs(BB(j, j));
+        for (int64_t r = 1; r <= km; ++r)
+            if (fabs(BB(j + r, j)) > amax) { amax = fabs(BB(j + r, j)); p = r; }
+        if (amax == 0.0 || !isfinite(amax)) return (int)(j + 1);
+        if (p) {
+            for (int64_t c = j; c <= cmax; ++c) { double t = BB(j, c); BB(j, c) = BB(j + p, c); BB(j + p, c) = t; }
+            for (int64_t q = 0; q < nb; ++q) { double t = BD(j, q); BD(j, q) = BD(j + p, q); BD(j + p, q) = t; }
+            double t = b[j]; b[j] = b[j + p]; b[j + p] = t;
+        }
+        const double piv = BB(j, j);
+        /* over the whole width kv (entries beyond the fill so far are zeros, left unchanged) */
+        for (int64_t r = 1; r <= km; ++r) {
+            const double l = BB(j + r, j) / piv;
+            BB(j + r, j) = l;
+            for (int64_t c = j + 1; c <= cmax; ++c) BB(j + r, c) -= l * BB(j, c);
+            for (int64_t q = 0; q < nb; ++q) BD(j + r, q) -= l * BD(j, q);
+            b[j + r] -= l * b[j];
+        }
+    }
+    for (int64_t q = 0; q < nb; ++q) { /* the trailing nb x nb block, dense */
+        const int64_t j = M + q;
+        int64_t p = j;
+        double amax = fabs(BD(j, q));
+        for (int64_t r = j + 1; r < n; ++r)
+            if (fabs(BD(r, q)) > amax) { amax = fabs(BD(r, q)); p = r; }
+        if (amax == 0.0 || !isfinite(amax)) return (int)(j + 1);
+        if (p != j) {
+            for (int64_t c = q; c < nb; ++c) { double t = BD(j, c); BD(j, c) = BD(p, c); BD(p, c) = t; }
+            double t = b[j]; b[j] = b[p]; b[p] = t;
+        }
+        const double piv = BD(j, q);
+        for (int64_t r = j + 1; r < n; ++r) {
+            const double l = BD(r, q) / piv;
+            BD(r, q) = l;
+            for (int64_t c = q + 1; c < nb; ++c) BD(r, c) -= l * BD(j, c);
+            b[r] -= l * b[j];
+        }
+    }
+    for (int64_t j = n - 1; j >= M; --j) {
+        double s = b[j];
+        for (int64_t c = nb - 1; c > j - M; --c) s -= BD(j, c) * b[M + c];
+        b[j] = s / BD(j, j - M);
+    }
+    for (int64_t j = M - 1; j >= 0; --j) {
+        double s = b[j];
+        for (int64_t q = nb - 1; q >= 0; --q) s -= BD(j, q) * b[M + q];
+        const int64_t cmax = j + kv < M - 1 ? j + kv : M - 1;
+        for (int64_t c = cmax; c > j; --c) s -= BB(j, c) * b[c];
+        b[j] = s / BB(j, j);
+    }
+    return 0;
+}
+#undef BB
+#undef BD
+
+/* the closed contour's plain layout (kl 4, ku 3, the two columns of point n): constants the compiler
+   unrolls; any other shape the general loops */
+static int ws_bordered_solve(int64_t n, int64_t kl, int64_t ku, int64_t nb, double *ab, double *bd, double *b)
+{
+    if (kl == 4 && ku == 3 && nb == 2) return ws_bordered_lu(n, 4, 3, 2, ab, bd, b);
+    return ws_bordered_lu(n, kl, ku, nb, ab, bd, b);
+}
+
 /* ------------------------------------------------------------------ one problem */
 typedef struct {
-    int64_t n, K, N, R, nc, nnz, kl, ku, ldab;
+    int64_t n, K, N, R, nc, nnz, kl, ku, ldab, nb; /* nb: border columns (closed: point n's two), else 0 */
     const double *dpx, *dpy, *inv;
     const int64_t *ka, *kb, *crho, *cth, *cds;
     const int64_t *rptr, *rcol, *rpos, *ckind;  /* rows: entries; band position; constraint kinds */
@@ -359,6 +446,7 @@ typedef struct {
     const char *lock;
     double *X, *out;                              /* span kernel arguments (7, n), outputs (18, n) */
     double *ab, *rhs;
+    double *bd;                                   /* the border columns (N, nb), when nb > 0 */
 } Prob;
 
 #define WS_CHUNK 128 /* spans per kernel call: its arguments and outputs stay in the L1 cache */
@@ -465,15 +553,32 @@ static int ws_step(const Prob *P, const double *f, const double *v, double *step
     const int64_t N = P->N, ldab = P->ldab, kv = P->kl + P->ku;
     double *ab = P->ab, *b = P->rhs;
     memset(ab, 0, (size_t)(N * ldab) * sizeof(double));
-    for (int64_t r = 0; r < P->R; ++r) {
-        const int64_t i = P->rpos[r];
-        b[i] = -f[r];
-        for (int64_t e = P->rptr[r]; e < P->rptr[r + 1]; ++e) {
-            const int64_t j = P->rcol[e];
-            ab[kv + i - j + j * ldab] = v[e];
+    int info;
+    if (P->nb) {  /* a closed contour: the band and point n's border columns */
+        const int64_t M = N - P->nb;
+        double *bd = P->bd;
+        memset(bd, 0, (size_t)(N * P->nb) * sizeof(double));
+        for (int64_t r = 0; r < P->R; ++r) {
+            const int64_t i = P->rpos[r];
+            b[i] = -f[r];
+            for (int64_t e = P->rptr[r]; e < P->rptr[r + 1]; ++e) {
+                const int64_t j = P->rcol[e];
+                if (j < M) ab[kv + i - j + j * ldab] = v[e];
+                else bd[(j - M) * N + i] = v[e];
+            }
         }
+        info = ws_bordered_solve(N, P->kl, P->ku, P->nb, ab, bd, b);
+    } else {
+        for (int64_t r = 0; r < P->R; ++r) {
+            const int64_t i = P->rpos[r];
+            b[i] = -f[r];
+            for (int64_t e = P->rptr[r]; e < P->rptr[r + 1]; ++e) {
+                const int64_t j = P->rcol[e];
+                ab[kv + i - j + j * ldab] = v[e];
+            }
+        }
+        info = (P->kl == 3 && P->ku == 3) ? symspiral_band_solve33(N, ab, b) : symspiral_band_solve(N, P->kl, P->ku, ab, b);
     }
-    int info = (P->kl == 3 && P->ku == 3) ? symspiral_band_solve33(N, ab, b) : symspiral_band_solve(N, P->kl, P->ku, ab, b);
     if (info) return 1;
     for (int64_t j = 0; j < N; ++j) {
         if (!isfinite(b[j])) return 1;
@@ -669,26 +774,13 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     int64_t acc = -1;
     for (int64_t i = 0; i <= n; ++i) { acc += mult ? mult[i] : 1; kk[i] = acc; }
     for (int64_t i = 0; i < n; ++i) { ka[i] = kk[i]; kb[i] = kk[i] + 1; }
+    /* a closed contour keeps this order too: point n's two columns (rho_n, theta_n) come last, the seam's
+       rows tie them to point 0's, and the band solve takes them as border columns (ws_bordered_solve) */
     int64_t col = 0;
-    if (closed) {
-        /* the contour folded in two, points 0, n, 1, n-1, 2, ...: every span and the seam's rows
-           stay within a band (System._col_order); a span's length after its later point */
-        int64_t *placed = cnt; /* reset before the band's counting sort */
-        for (int64_t i = 0; i <= n; ++i) placed[i] = 0;
-        for (int64_t q = 0; q <= n; ++q) {
-            const int64_t i = q % 2 == 0 ? q / 2 : n - q / 2;
-            crho[i] = col++;  /* one knot per point: K = n */
-            cth[i] = col++;
-            placed[i] = 1;
-            if (i > 0 && placed[i - 1]) cds[i - 1] = col++;  /* a span once both its points are placed */
-            if (i < n && placed[i + 1]) cds[i] = col++;
-        }
-    } else {
-        for (int64_t i = 0; i <= n; ++i) {
-            for (int64_t j = i > 0 ? kk[i - 1] + 1 : 0; j <= kk[i]; ++j) crho[j] = col++;
-            cth[i] = col++;
-            if (i < n) cds[i] = col++;
-        }
+    for (int64_t i = 0; i <= n; ++i) {
+        for (int64_t j = i > 0 ? kk[i - 1] + 1 : 0; j <= kk[i]; ++j) crho[j] = col++;
+        cth[i] = col++;
+        if (i < n) cds[i] = col++;
     }
     double t1 = ws_now();
     g_phase[0] += t1 - t0;
@@ -857,7 +949,18 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     }
     /* band rows: stable order by first column (counting sort); the plain case in closed form */
     int64_t kl = 0, ku = 0;
-    if (nuser == 0 && !mult && end_mode != END_FREE && !closed) {
+    const int64_t nb = closed ? 2 : 0;  /* rho_n, theta_n: the border columns of a closed contour */
+    if (closed) {
+        /* the seam's knot row (rho_0 | rho_n) first, span 0's rows, the seam's tangent row (theta_0 |
+           theta_n), then span i's rows at 3 i + 2 ...: kl 4, ku 3 in the columns before point n's */
+        rpos[3 * n + 1] = 0;
+        for (int64_t q = 0; q < 3; ++q) rpos[q] = 1 + q;
+        rpos[3 * n] = 4;
+        for (int64_t i = 1; i < n; ++i)
+            for (int64_t q = 0; q < 3; ++q) rpos[3 * i + q] = 3 * i + 2 + q;
+        kl = 4;
+        ku = 3;
+    } else if (nuser == 0 && !mult && end_mode != END_FREE) {
         for (int64_t q = 0; q < 3; ++q) rpos[q] = q;
         for (int64_t i = 1; i < n; ++i)
             for (int64_t q = 0; q < 3; ++q) rpos[3 * i + q] = 3 * i + 1 + q;
@@ -884,11 +987,11 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     }
     const int64_t ldab = 2 * kl + ku + 1;
     /* Newton work where the cubic's was: lock, X, out, rhs, f, ft, xt, step, v, vt; the band apart */
-    if ((size_t)(N * ldab) > g_bcap) {
-        double *pb = (double *)realloc(g_band, (size_t)(N * ldab) * sizeof(double));
+    if ((size_t)(N * (ldab + nb)) > g_bcap) {  /* the band, then the border columns */
+        double *pb = (double *)realloc(g_band, (size_t)(N * (ldab + nb)) * sizeof(double));
         if (!pb) { res->reason = NH_MEMORY; return; }
         g_band = pb;
-        g_bcap = (size_t)(N * ldab);
+        g_bcap = (size_t)(N * (ldab + nb));
     }
     dw = cw;
     char *lock = (char *)dw; dw += N / 8 + 2;
@@ -902,8 +1005,8 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     double *rhs = dw; dw += N;
     double *nw = dw;
     double *ab = g_band;
-    Prob P = {n, K, N, R, nc, nnz, kl, ku, ldab, dpx, dpy, inv, ka, kb, crho, cth, cds, rptr, rcol, rpos, ckind,
-              cpar, lock, X, out, ab, rhs};
+    Prob P = {n, K, N, R, nc, nnz, kl, ku, ldab, nb, dpx, dpy, inv, ka, kb, crho, cth, cds, rptr, rcol, rpos, ckind,
+              cpar, lock, X, out, ab, rhs, ab + N * ldab};
     double t3 = ws_now();
     g_phase[2] += t3 - t2;
 #ifdef WS_CURVATURE_KNOTS
