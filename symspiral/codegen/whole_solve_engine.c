@@ -428,11 +428,11 @@ WS_INLINE int ws_bordered_lu(int64_t n, int64_t kl, int64_t ku, int64_t nb, doub
 #undef BB
 #undef BD
 
-/* the closed contour's plain layout (kl 4, ku 3, the two columns of point n): constants the compiler
+/* the closed contour's plain layout (kl 4, ku 2, the two columns of point n): constants the compiler
    unrolls; any other shape the general loops */
 static int ws_bordered_solve(int64_t n, int64_t kl, int64_t ku, int64_t nb, double *ab, double *bd, double *b)
 {
-    if (kl == 4 && ku == 3 && nb == 2) return ws_bordered_lu(n, 4, 3, 2, ab, bd, b);
+    if (kl == 4 && ku == 2 && nb == 2) return ws_bordered_lu(n, 4, 2, 2, ab, bd, b);
     return ws_bordered_lu(n, kl, ku, nb, ab, bd, b);
 }
 
@@ -951,15 +951,14 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     int64_t kl = 0, ku = 0;
     const int64_t nb = closed ? 2 : 0;  /* rho_n, theta_n: the border columns of a closed contour */
     if (closed) {
-        /* the seam's knot row (rho_0 | rho_n) first, span 0's rows, the seam's tangent row (theta_0 |
-           theta_n), then span i's rows at 3 i + 2 ...: kl 4, ku 3 in the columns before point n's */
+        /* the seam's knot row (rho_0 | rho_n) and tangent row (theta_0 | theta_n) first, then span i's
+           rows at 3 i + 2 ...: kl 4, ku 2 in the columns before point n's */
         rpos[3 * n + 1] = 0;
-        for (int64_t q = 0; q < 3; ++q) rpos[q] = 1 + q;
-        rpos[3 * n] = 4;
-        for (int64_t i = 1; i < n; ++i)
+        rpos[3 * n] = 1;
+        for (int64_t i = 0; i < n; ++i)
             for (int64_t q = 0; q < 3; ++q) rpos[3 * i + q] = 3 * i + 2 + q;
         kl = 4;
-        ku = 3;
+        ku = 2;
     } else if (nuser == 0 && !mult && end_mode != END_FREE) {
         for (int64_t q = 0; q < 3; ++q) rpos[q] = q;
         for (int64_t i = 1; i < n; ++i)

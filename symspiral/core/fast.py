@@ -181,16 +181,18 @@ def _rows(res, p_len: int, opts: dict) -> tuple:
     return tuple(out)
 
 
-def _seam_rows(res, p: np.ndarray, clothoid: bool) -> tuple:
+def _seam_rows(winding, p: np.ndarray, clothoid: bool) -> tuple:
     """The seam's rows as the general path records them (:class:`~symspiral.core.constraints.Seam`
-    on n + 1 knots: θ_0 and θ_n at 2n + 1 and 3n + 1; a curvature row with the data's mean chord)."""
+    on n + 1 knots: θ_0 and θ_n at 2n + 1 and 3n + 1, θ_n − θ_0 = ``winding``; a curvature row with
+    the data's mean chord)."""
     from symspiral.core.constraints import SEAM_LABELS
 
     n = len(p) - 1
-    knots = ({"kind": "seam_curvature", "cols": [0, n], "params": [float(np.mean(np.hypot(*np.diff(p, axis=0).T)))],
+    d = p[1:] - p[:-1]  # np.diff's operations, as the general path's mean chord
+    knots = ({"kind": "seam_curvature", "cols": [0, n], "params": [float(np.hypot(d[:, 0], d[:, 1]).mean())],
               "label": SEAM_LABELS[1]} if clothoid else
              {"kind": "seam_radius", "cols": [0, n], "params": [], "label": SEAM_LABELS[1]})
-    return ({"kind": "seam_tangent", "cols": [2 * n + 1, 3 * n + 1], "params": [float(res.row_params[0])],
+    return ({"kind": "seam_tangent", "cols": [2 * n + 1, 3 * n + 1], "params": [float(winding)],
              "label": SEAM_LABELS[0]}, knots)
 
 
@@ -206,7 +208,7 @@ def _spline(res, p: np.ndarray, h: float, opts: dict):
     common = dict(points=p, ds=res.ds * h, theta=res.theta.copy(), multiplicity=res.multiplicity or (1,) * (n + 1),
                   iterations=int(res.iterations), residual=float(res.residual), converged=True,
                   residual_history=tuple(res.history), closed=closed,
-                  constraints=_seam_rows(res, p, curvature) if closed else _rows(res, len(p), opts))
+                  constraints=_seam_rows(res.row_params[0], p, curvature) if closed else _rows(res, len(p), opts))
     if curvature:  # the knot unknowns are curvatures (frame units: κ·h)
         kappa = res.rho / h
         with np.errstate(divide="ignore"):
@@ -244,18 +246,11 @@ def interpolate_compiled(points, options: dict, tol: float, maxiter: int):
     p = _points(points)
     if p is None:
         return None, None
+    if opts.get("closed"):
+        return _closed_compiled(p, opts.get("family", "logspiral"), tol, maxiter)
     fr = _frame(p)
     if fr is None:
         return None, None
-    if opts.get("closed"):
-        if np.array_equal(p[0], p[-1]):
-            p = p[:-1]  # a repeated first point closes nothing more
-            if len(p) < 3:
-                return None, None
-            fr = _frame(p)
-            if fr is None:
-                return None, None
-        p = np.vstack([p, p[:1]])
     c, h = fr
     q = (p - c) / h
     res = compiled_solve(q, tol=tol, maxiter=maxiter, **_scaled(opts, h))
@@ -264,6 +259,50 @@ def interpolate_compiled(points, options: dict, tol: float, maxiter: int):
     if not res.converged:
         return None, res.u
     return _spline(res, p, h, opts), None
+
+
+def _closed_compiled(p: np.ndarray, family: str, tol: float, maxiter: int):
+    """:func:`interpolate_compiled` of a closed contour (``p`` its points, the first maybe repeated at
+    the end): the contour closed and framed once, one call of the compiled module, the spline built
+    from its arrays.  The same floating-point operations as :func:`compiled_solve` and :func:`_spline`
+    (a test checks the splines are equal to the bit), without their general checks and records."""
+    from ..codegen.whole_solve import _module_or_reason, curvature_knots
+
+    if p[0, 0] == p[-1, 0] and p[0, 1] == p[-1, 1]:
+        p = p[:-1]  # a repeated first point closes nothing more
+    n = len(p)  # spans
+    if n < 3:
+        return None, None
+    fr = _frame(p)
+    mod = _module_or_reason(family)[0] if fr is not None else None
+    if mod is None:
+        return None, None
+    c, h = fr
+    pc = np.empty((n + 1, 2))
+    pc[:n] = p
+    pc[n] = p[0]
+    q = (pc - c) / h
+    u = np.empty(3 * n + 2)
+    hist = np.empty(maxiter + 1)
+    rowpar = np.empty(2)
+    st, _, it, hl, res = mod.solve_one(q, None, 3, 0.0, 0.0, None, None, float(tol), maxiter, u, hist, rowpar)
+    if st == 5:  # not handled: the general path solves (and names what is wrong)
+        return None, None
+    if st != 0:
+        return None, u
+    curvature = curvature_knots(family)
+    k1 = n + 1
+    values = {"points": pc, "ds": u[k1:k1 + n] * h, "theta": u[k1 + n:].copy(), "multiplicity": (1,) * k1,
+              "families": (family,) * n, "iterations": int(it), "residual": float(res), "converged": True,
+              "residual_history": tuple(hist[:hl].tolist()), "closed": True,
+              "constraints": _seam_rows(rowpar[0], pc, curvature)}
+    if curvature:  # the knot unknowns are curvatures (frame units: κ·h)
+        kappa = u[:k1] / h
+        with np.errstate(divide="ignore"):
+            values.update(rho=1.0 / kappa, kappa=kappa)
+    else:
+        values["rho"] = u[:k1] * h
+    return _new_spline(values), None
 
 
 def _frames_stacked(P: np.ndarray):
