@@ -1,0 +1,106 @@
+"""The compiled solve of closed contours: the bordered band LU (no fold), its Newton step against a dense
+solve of the general system's Jacobian, the thin route against the general one, verification in mpmath."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import symspiral as ss
+from symspiral.codegen.whole_solve import compiled_available, compiled_solve
+from symspiral.core import fast
+from symspiral.core.problem import build_problem
+
+pytestmark = pytest.mark.skipif(not compiled_available()[0], reason="no C compiler: the compiled solve is not built")
+
+
+def _contour(n, seed, jitter=0.3, aspect=1.5, power=2.5):
+    """n points of a superellipse |x/a|^p + |y|^p = 1 at jittered angles, counter-clockwise."""
+    rng = np.random.default_rng(seed)
+    a = 2 * np.pi * (np.arange(n) + rng.uniform(-jitter, jitter, n)) / n
+    c, s = np.cos(a), np.sin(a)
+    e = 2 / power
+    return np.c_[aspect * np.sign(c) * np.abs(c) ** e, np.sign(s) * np.abs(s) ** e]
+
+
+def _module_run(q, kind, maxiter):
+    """The compiled closed solve on frame points q (closed: q[-1] == q[0]) stopped after maxiter steps."""
+    res = compiled_solve(q, family=kind, closed=True, maxiter=maxiter)
+    assert res.status in ("converged", "iteration cap"), res.message
+    return res
+
+
+@pytest.mark.parametrize("kind", ["logspiral", "clothoid"])
+@pytest.mark.parametrize("n, seed", [(3, 1), (4, 2), (5, 3), (7, 4), (12, 5), (33, 6)])
+def test_a_compiled_newton_step_is_the_dense_solve_of_the_general_jacobian(kind, n, seed):
+    # the general path's system (numpy kernels, its own row order and scaling) in the same frame: the
+    # step J^-1 f does not depend on the rows' order or scale, only the linear algebra is compared
+    p = _contour(n, seed)
+    c, h = fast._frame(p)
+    q = (p - c) / h
+    qc = np.vstack([q, q[:1]])
+    x0 = _module_run(qc, kind, 0).u
+    x1 = _module_run(qc, kind, 1).u
+    prob = build_problem(q, closed=True, kind=kind)
+    assert len(prob.u0) == len(x0)
+    f, J = prob.system("numpy").evaluate(x0)
+    dense = np.linalg.solve(J.toarray(), -f)
+    step = x1 - x0
+    # the line search takes a fraction alpha of the step (1, 1/2, ..., or less where a radius would
+    # change sign): the step's direction and size along it are compared
+    alpha = float(step @ dense / (dense @ dense))
+    assert 0 < alpha <= 1 + 1e-12
+    np.testing.assert_allclose(step, alpha * dense, rtol=0, atol=1e-11 * alpha * np.abs(dense).max())
+
+
+def _fields_equal(a, b):
+    for f in dataclasses.fields(a):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        if isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
+            assert x.dtype == y.dtype and x.shape == y.shape and np.array_equal(x, y, equal_nan=True), f.name
+        else:
+            assert type(x) is type(y) and x == y, f.name
+
+
+@pytest.mark.parametrize("kind", ["logspiral", "clothoid", "auto"])
+def test_the_thin_closed_route_gives_the_general_compiled_route_to_the_bit(kind):
+    # compiled_solve with its checks and result record, then the spline as the open route builds it
+    for n, seed, repeat in [(4, 1, False), (10, 2, True), (57, 3, False), (400, 4, True)]:
+        p = _contour(n, seed) * 3.7 + np.array([10.0, -4.0])
+        if repeat:
+            p = np.vstack([p, p[:1]])
+        thin, _ = fast.interpolate_compiled(p, {"closed": True, "kind": kind}, 1e-12, 50)
+        opts = fast.fast_options({"closed": True, "kind": kind})
+        pp = p[:-1] if repeat else p
+        c, h = fast._frame(pp)
+        pc = np.vstack([pp, pp[:1]])
+        res = compiled_solve((pc - c) / h, tol=1e-12, maxiter=50, **opts)
+        _fields_equal(thin, fast._spline(res, pc, h, opts))
+
+
+def test_closed_contours_declined_by_the_thin_route_go_on_in_the_general_path():
+    # two distinct points close nothing: declined, and the general path names the problem
+    two = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 0.0]])
+    assert fast.interpolate_compiled(two, {"closed": True}, 1e-12, 50) == (None, None)
+    with pytest.raises(ss.InputError, match="at least 3 distinct points"):
+        ss.interpolate(two, closed=True)
+    # a triangle of log spirals does not converge in the compiled Newton: its iterate goes on to the
+    # general path (which also fails here, saying why), in the layout of the general system
+    tri = np.array([[0.0, 0.0], [2.0, 0.1], [0.7, 1.5]])
+    spline, u = fast.interpolate_compiled(tri, {"closed": True, "kind": "logspiral"}, 1e-12, 50)
+    assert spline is None and len(u) == len(build_problem(tri, closed=True, kind="logspiral").u0)
+    with pytest.raises(ss.ConvergenceError):
+        ss.interpolate(tri, closed=True, kind="logspiral")
+
+
+@pytest.mark.parametrize("kind", ["logspiral", "clothoid"])
+def test_a_closed_compiled_spline_read_from_its_file_verifies_in_mpmath(kind, tmp_path):
+    # 300 points here (a 10,000-point contour takes about 90 s of CPU: benchmarks/bench_closed.py --verify)
+    p = _contour(300, 9) * 250.0
+    sp = ss.interpolate(p, closed=True, kind=kind)
+    path = tmp_path / "closed.json"
+    sp.to_json(path)
+    back = ss.Spline.from_json(path)
+    report = ss.verify(back)
+    assert report.verified, report.message
+    assert report.converged and report.digits > 8
