@@ -517,11 +517,16 @@ def _warn_loops(spline) -> None:
         # turning: |θ_b − θ_a| on spans that cannot inflect, at most Δs · max(|κ_a|, |κ_b|) on a clothoid
         chord = np.hypot(*np.diff(spline.points, axis=0).T)
         kap = np.abs(spline.kappa) if spline.kappa is not None else 1.0 / np.abs(spline.rho)
-        ia, ib = spline.layout.span_radii()
+        if len(kap) == len(ds) + 1:  # single knots: span i has knots i, i + 1 (no layout built)
+            ka, kb = kap[:-1], kap[1:]
+        else:
+            ia, ib = spline.layout.span_radii()
+            ka, kb = kap[ia], kap[ib]
         ta, tb = spline.span_thetas()
         from symspiral.families import curvature_mask
 
-        turn = np.where(curvature_mask(spline.families), ds * np.maximum(kap[ia], kap[ib]), np.abs(tb - ta))
+        curv = curvature_mask(tuple(fams))[0] if len(fams) == 1 else curvature_mask(spline.families)
+        turn = np.where(curv, ds * np.maximum(ka, kb), np.abs(tb - ta))
         flagged = bool(np.any(ds > _LENGTH_RATIO * chord) or np.any(turn > _MAX_TURNING))
     else:  # a declared family: the compiled heading's turning where its module is loaded, else measure
         flagged = _declared_turning_flag(spline)
@@ -695,7 +700,8 @@ def _polished(spline, polish, compiled: bool = False):
     finish evaluates the system once more in Python: about 4x the compiled solve of a declared
     polynomial family at 1,000 points (``polish=False`` skips it)."""
     if polish is None:
-        wide = spline.layout.size > 3 * len(spline.ds) + len(spline.constraints)
+        # the compiled solve takes square systems only (its status says "not handled" otherwise)
+        wide = not compiled and spline.layout.size > 3 * len(spline.ds) + len(spline.constraints)
         quad = bool(set(spline.families) - {"logspiral", "clothoid"})
         polish = "double" if wide or quad else False
     if polish is False:
