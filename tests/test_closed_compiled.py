@@ -78,6 +78,24 @@ def test_the_thin_closed_route_gives_the_general_compiled_route_to_the_bit(kind)
         _fields_equal(thin, fast._spline(res, pc, h, opts))
 
 
+def test_the_closed_routes_scale_is_the_frames():
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        p = rng.normal(size=(int(rng.integers(3, 9)), 2)) * 10.0 ** rng.uniform(-300, 300) + rng.normal(size=2)
+        fr = fast._frame(p)
+        assert (fr is None) == (fast._closed_scale(p) is None)
+        assert fr is None or (not fr[0].any() and fast._closed_scale(p) == fr[1])
+    for bad in ([[0.0, 1.0], [np.nan, 0.0], [1.0, 1.0]], [[0.0, 1.0], [np.inf, 0.0], [1.0, 1.0]],
+                [[1.0, 2.0]] * 3):
+        assert fast._closed_scale(np.array(bad)) is None and fast._frame(np.array(bad)) is None
+    # an extent without a power of two above it: declined, and the general path names the problem
+    huge = np.array([[-1e308, 0.0], [1e308, 0.0], [0.0, 1.0]])
+    assert fast._closed_scale(huge) is None
+    assert fast.interpolate_compiled(huge, {"closed": True}, 1e-12, 50) == (None, None)
+    with pytest.raises(ss.InputError):
+        ss.interpolate(huge, closed=True)
+
+
 def test_closed_contours_declined_by_the_thin_route_go_on_in_the_general_path():
     # two distinct points close nothing: declined, and the general path names the problem
     two = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 0.0]])

@@ -261,6 +261,20 @@ def interpolate_compiled(points, options: dict, tol: float, maxiter: int):
     return _spline(res, p, h, opts), None
 
 
+def _closed_scale(p: np.ndarray) -> Optional[float]:
+    """The scale of :meth:`Frame.of <symspiral.core.problem.Frame.of>` (its centre is 0 for finite points),
+    or None where :func:`_frame` is None: Frame.of's arithmetic on the two coordinates' plain floats, with
+    one min and one max over the points (a test checks it against :func:`_frame`)."""
+    lo, hi = p.min(axis=0).tolist(), p.max(axis=0).tolist()
+    if not (math.isfinite(lo[0] / 2 + hi[0] / 2) and math.isfinite(lo[1] / 2 + hi[1] / 2)) \
+            or not (hi[0] - lo[0] > 0 or hi[1] - lo[1] > 0):
+        return None  # a nan or inf, or all points one
+    extent = max(hi[0] / 2 - lo[0] / 2, hi[1] / 2 - lo[1] / 2)
+    if not extent < 2.0 ** 1022:
+        return None  # no power of two above the extent (Frame.of overflows): the general path says so
+    return math.ldexp(1.0, math.frexp(extent)[1] + 1)
+
+
 def _closed_compiled(p: np.ndarray, family: str, tol: float, maxiter: int):
     """:func:`interpolate_compiled` of a closed contour (``p`` its points, the first maybe repeated at
     the end): the contour closed and framed once, one call of the compiled module, the spline built
@@ -273,15 +287,14 @@ def _closed_compiled(p: np.ndarray, family: str, tol: float, maxiter: int):
     n = len(p)  # spans
     if n < 3:
         return None, None
-    fr = _frame(p)
-    mod = _module_or_reason(family)[0] if fr is not None else None
+    h = _closed_scale(p)
+    mod = _module_or_reason(family)[0] if h is not None else None
     if mod is None:
         return None, None
-    c, h = fr
     pc = np.empty((n + 1, 2))
     pc[:n] = p
     pc[n] = p[0]
-    q = (pc - c) / h
+    q = pc / h  # the frame's centre is 0 (Frame.of): (p - 0) / h, the same numbers
     u = np.empty(3 * n + 2)
     hist = np.empty(maxiter + 1)
     rowpar = np.empty(2)

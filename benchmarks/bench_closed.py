@@ -1,0 +1,185 @@
+"""Closed and open contours: symspiral's ``interpolate`` against libspiro's ``run_spiro``, side by side.
+
+Closed: n G2 points of a jittered superellipse (``bench_spiro.contour``) as ``interpolate(p, closed=True,
+kind=...)`` for clothoid and log-spiral spans, against the same points as a closed Spiro list of 'c' points
+(with clothoid spans, the same G2 spline: the span lengths are compared).  Open: the same points as an open
+curve, ``interpolate(p)`` and ``kind="clothoid"`` against '{', 'c' …, '}'.  Time per solve and per span, CPU
+time (``time.process_time``), medians of repetitions that run every solver once in a rotating order (calls
+batched to about 4 ms).  Then 10⁶ points, open and closed, each in its own process: CPU time of one
+``interpolate`` and the process's peak RSS (``resource.getrusage``).  ``--verify``: the 10,000-point closed
+splines written to JSON, read back and checked by ``symspiral.verify`` (about 30-90 s of CPU each).
+Writes ``benchmarks/results/closed.md`` (or ``--out``).
+
+    python benchmarks/bench_closed.py [--quick] [--verify] [--out FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(HERE))
+
+import symspiral as ss  # noqa: E402
+from bench_spiro import contour, fmt_t, interleaved  # noqa: E402
+from suite import _Spiro as Spiro, machine_info  # noqa: E402  (one libspiro binding for every benchmark)
+
+KINDS = ("clothoid", "logspiral")
+TARGET_CLOSED, TARGET_OPEN_10K = 1.0, 0.4
+
+
+def bench_closed(spiro, n: int, reps: int) -> dict:
+    p = contour(n)
+    arr = spiro.points(p, "c" * n)
+    fns = {k: (lambda k=k: ss.interpolate(p, closed=True, kind=k)) for k in KINDS}
+    fns["libspiro"] = lambda: spiro.solve(arr, n)
+    t = interleaved(fns, reps)
+    sps = {k: ss.interpolate(p, closed=True, kind=k) for k in KINDS}
+    L = Spiro.sample(spiro.run(arr, n), 2)[3]  # libspiro's segment lengths: the same G2 clothoid spline
+    return dict(n=n, spans=n, t=t, it={k: sps[k].iterations for k in KINDS},
+                ds_rel=float(np.abs(L / sps["clothoid"].ds - 1).max()))
+
+
+def bench_open(spiro, n: int, reps: int) -> dict:
+    p = contour(n)
+    arr = spiro.points(p)
+    fns = {"default": lambda: ss.interpolate(p), "clothoid": lambda: ss.interpolate(p, kind="clothoid"),
+           "libspiro": lambda: spiro.solve(arr, n)}
+    t = interleaved(fns, reps)
+    return dict(n=n, spans=n - 1, t=t, it={"default": ss.interpolate(p).iterations,
+                                           "clothoid": ss.interpolate(p, kind="clothoid").iterations},
+                fam=sorted(set(ss.interpolate(p).families)))
+
+
+_HUGE = """
+import resource, sys, time, warnings, numpy as np, symspiral as ss
+n, closed = int(sys.argv[1]), sys.argv[2] == "closed"
+if closed:  # an ellipse, evenly in angle
+    a = 2 * np.pi * np.arange(n) / n
+    p = np.c_[3 * np.cos(a), 2 * np.sin(a)]
+else:  # the log spiral of bench_general.bench_scaling, 20 turns
+    a = np.linspace(0.0, 40 * np.pi, n)
+    p = np.c_[np.cos(a), np.sin(a)] * np.exp(0.01 * a)[:, None]
+ss.interpolate(p[:100], closed=closed)
+t = time.process_time()
+sp = ss.interpolate(p, closed=closed)
+t = time.process_time() - t
+print(t, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, sp.iterations, sp.families[0])
+"""
+
+
+def bench_huge(n: int, closed: bool) -> dict:
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    r = subprocess.run([sys.executable, "-c", _HUGE, str(n), "closed" if closed else "open"], capture_output=True,
+                       text=True, env=env, check=True)
+    t, mem, its, fam = r.stdout.split()
+    return dict(n=n, closed=closed, cpu=float(t), rss=float(mem), it=int(its), fam=fam)
+
+
+def verify_10k() -> list:
+    out = []
+    p = contour(10000)
+    with tempfile.TemporaryDirectory() as tmp:
+        for kind in KINDS:
+            path = Path(tmp) / f"closed-{kind}.json"
+            ss.interpolate(p, closed=True, kind=kind).to_json(path)
+            t = time.process_time()
+            rep = ss.verify(ss.Spline.from_json(path))
+            out.append(dict(kind=kind, verified=rep.verified, cpu=time.process_time() - t,
+                            backward=rep.backward_error, worst=rep.worst_equation, digits=rep.digits))
+    return out
+
+
+def report(closed, opened, huge, verified, quick: bool) -> str:
+    L = ["# Closed and open contours: symspiral `interpolate` against libspiro `run_spiro`", "",
+         f"Machine: {machine_info()}; libspiro through ctypes (Debian `libspiro1`). "
+         f"{'Quick run (few repetitions). ' if quick else ''}"
+         "CPU time (`time.process_time`), medians of repetitions interleaved across the solvers (each repetition "
+         "runs every solver once, in a rotating order, calls batched to about 4 ms); the whole call (checks, "
+         "solve, `Spline`, loop check) against `run_spiro` + `free_spiro` on the same points.", "",
+         "## Closed contours (G2 points of a jittered superellipse)", "",
+         "symspiral: `interpolate(p, closed=True, kind=...)` (the compiled solve: a bordered band LU, the seam's "
+         "two unknowns as border columns); libspiro: the same points as a closed list of 'c' points. "
+         f"Target ≤ {TARGET_CLOSED:.1f}× libspiro for both kinds.", "",
+         "| points | clothoid | log spiral | libspiro 'c' | clothoid / libspiro | log spiral / libspiro "
+         "| iterations clothoid / log spiral | span lengths vs libspiro (clothoid) | target |",
+         "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
+    for r in closed:
+        t = r["t"]
+        rc, rl = t["clothoid"] / t["libspiro"], t["logspiral"] / t["libspiro"]
+        ok = "met" if max(rc, rl) <= TARGET_CLOSED else "missed"
+        L.append(f"| {r['n']:,} | {fmt_t(t['clothoid'])} | {fmt_t(t['logspiral'])} | {fmt_t(t['libspiro'])} | "
+                 f"{rc:.2f}× | {rl:.2f}× | {r['it']['clothoid']} / {r['it']['logspiral']} | {r['ds_rel']:.1e} | {ok} |")
+    L += ["", "## Open curves (the same points, open)", "",
+          "symspiral: `interpolate(p)` (default kind; on these convex points log spirals) and `kind=\"clothoid\"`; "
+          "libspiro: '{', 'c' …, '}'. Time per span = time per solve / spans. "
+          f"Target at 10,000 points ≤ {TARGET_OPEN_10K}× libspiro per span.", "",
+          "| points | default | clothoid | libspiro | default / libspiro | clothoid / libspiro | per span: default, libspiro "
+          "| iterations default / clothoid |",
+          "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    for r in opened:
+        t, m = r["t"], r["spans"]
+        L.append(f"| {r['n']:,} | {fmt_t(t['default'])} | {fmt_t(t['clothoid'])} | {fmt_t(t['libspiro'])} | "
+                 f"{t['default'] / t['libspiro']:.2f}× | {t['clothoid'] / t['libspiro']:.2f}× | "
+                 f"{fmt_t(t['default'] / m)}, {fmt_t(t['libspiro'] / m)} | {r['it']['default']} / {r['it']['clothoid']} |")
+    if huge:
+        L += ["", "## A million points (each in its own process)", "",
+              "One `interpolate` after a 100-point warm-up; CPU time and the process's peak RSS "
+              "(`resource.getrusage`). Targets: ≤ 1 s, ≤ 1 GB.", "",
+              "| points | curve | CPU | peak RSS | iterations | targets |", "| ---: | --- | ---: | ---: | ---: | --- |"]
+        for r in huge:
+            ok = "met" if r["cpu"] <= 1.0 and r["rss"] <= 1024 else "missed"
+            curve = "closed ellipse" if r["closed"] else "open log spiral, 20 turns"
+            L.append(f"| {r['n']:,} | {curve} ({r['fam']}) | {r['cpu']:.2f} s | {r['rss']:.0f} MB | {r['it']} | {ok} |")
+    if verified:
+        L += ["", "## The 10,000-point closed splines in mpmath (`symspiral.verify`, 50 digits)", "",
+              "| kind | verified | backward error (units of the rows' rounding bound) | worst equation | digits | CPU |",
+              "| --- | --- | ---: | --- | ---: | ---: |"]
+        for v in verified:
+            L.append(f"| {v['kind']} | {v['verified']} | {v['backward']:.2f} | {v['worst']} | {v['digits']:.1f} | "
+                     f"{v['cpu']:.0f} s |")
+    return "\n".join(L) + "\n"
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="few repetitions, 10 and 100 points, no million")
+    ap.add_argument("--verify", action="store_true", help="also verify the 10,000-point closed splines in mpmath")
+    ap.add_argument("--out", default=str(HERE / "results" / "closed.md"))
+    a = ap.parse_args(argv)
+    try:
+        spiro = Spiro()
+    except OSError as exc:
+        sys.exit(f"libspiro not loadable ({exc}); on Debian: apt-get install libspiro1")
+    warnings.simplefilter("ignore")
+    sizes = (10, 100) if a.quick else (10, 100, 10000)
+    reps = (lambda n: 3) if a.quick else (lambda n: 21 if n < 10000 else 7)
+    closed, opened = [], []
+    for n in sizes:  # closed and open of one size one after the other, under the same load
+        closed.append(bench_closed(spiro, n, reps(n)))
+        print(f"closed {n}: " + ", ".join(f"{k} {fmt_t(v)}" for k, v in closed[-1]["t"].items()), flush=True)
+        opened.append(bench_open(spiro, n, reps(n)))
+        print(f"open {n}: " + ", ".join(f"{k} {fmt_t(v)}" for k, v in opened[-1]["t"].items()), flush=True)
+    huge = [] if a.quick else [bench_huge(10**6, False), bench_huge(10**6, True)]
+    for r in huge:
+        print(f"10^6 {'closed' if r['closed'] else 'open'}: {r['cpu']:.2f} s, {r['rss']:.0f} MB", flush=True)
+    verified = verify_10k() if a.verify else []
+    text = report(closed, opened, huge, verified, a.quick)
+    Path(a.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(a.out).write_text(text)
+    print(f"wrote {a.out}")
+
+
+if __name__ == "__main__":
+    main()
