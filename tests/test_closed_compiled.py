@@ -78,22 +78,28 @@ def test_the_thin_closed_route_gives_the_general_compiled_route_to_the_bit(kind)
         _fields_equal(thin, fast._spline(res, pc, h, opts))
 
 
-def test_the_closed_routes_scale_is_the_frames():
+def test_the_compiled_routes_frame_is_frame_of():
+    from symspiral.core.problem import Frame
+
     rng = np.random.default_rng(3)
-    for _ in range(200):
+    for _ in range(300):
         p = rng.normal(size=(int(rng.integers(3, 9)), 2)) * 10.0 ** rng.uniform(-300, 300) + rng.normal(size=2)
-        fr = fast._frame(p)
-        assert (fr is None) == (fast._closed_scale(p) is None)
-        assert fr is None or (not fr[0].any() and fast._closed_scale(p) == fr[1])
+        if rng.random() < 0.2:
+            p[:, int(rng.integers(2))] = p[0, 0]  # a vertical or horizontal line of points
+        fr = Frame.of(p) if np.abs(p).max() < 1e307 else None
+        if fr is None or not np.ptp(p, axis=0).max() > 0:
+            continue
+        assert fast._frame_scale(p) == fr.scale and not fr.centre.any()
     for bad in ([[0.0, 1.0], [np.nan, 0.0], [1.0, 1.0]], [[0.0, 1.0], [np.inf, 0.0], [1.0, 1.0]],
                 [[1.0, 2.0]] * 3):
-        assert fast._closed_scale(np.array(bad)) is None and fast._frame(np.array(bad)) is None
-    # an extent without a power of two above it: declined, and the general path names the problem
+        assert fast._frame_scale(np.array(bad)) is None and fast._frame(np.array(bad)) is None
+    # an extent no power of two exceeds (Frame.of overflows): declined, the general path names the problem
     huge = np.array([[-1e308, 0.0], [1e308, 0.0], [0.0, 1.0]])
-    assert fast._closed_scale(huge) is None
-    assert fast.interpolate_compiled(huge, {"closed": True}, 1e-12, 50) == (None, None)
-    with pytest.raises(ss.InputError):
-        ss.interpolate(huge, closed=True)
+    assert fast._frame_scale(huge) is None
+    for closed in (True, False):
+        assert fast.interpolate_compiled(huge, {"closed": closed}, 1e-12, 50) == (None, None)
+        with pytest.raises(ss.InputError):
+            ss.interpolate(huge, closed=closed)
 
 
 def test_closed_contours_declined_by_the_thin_route_go_on_in_the_general_path():

@@ -126,12 +126,24 @@ def _declared(kind):
 def _frame(p: np.ndarray):
     """``(centre, scale)`` of :meth:`Frame.of <symspiral.core.problem.Frame.of>`, or None for points
     without a finite, positive extent (the general path names what is wrong with them)."""
-    from .problem import Frame
+    h = _frame_scale(p)
+    return None if h is None else (np.zeros(2), h)
 
-    f = Frame.of(p)
-    if not (np.isfinite(f.centre).all() and np.ptp(p, axis=0).max() > 0):  # a nan or inf reaches the centre
-        return None
-    return f.centre, f.scale
+
+def _frame_scale(p: np.ndarray) -> Optional[float]:
+    """The scale of :meth:`Frame.of <symspiral.core.problem.Frame.of>` (its centre is 0 for finite points),
+    or None for points without a finite, positive extent or with one no power of two exceeds: Frame.of's
+    arithmetic on plain floats, the extremes taken a column at a time (a reduction over axis 0 of an
+    (n, 2) array is about 12 times slower); a test checks it against Frame.of."""
+    x, y = p[:, 0], p[:, 1]
+    lo0, hi0, lo1, hi1 = float(x.min()), float(x.max()), float(y.min()), float(y.max())
+    if not (math.isfinite(lo0 / 2 + hi0 / 2) and math.isfinite(lo1 / 2 + hi1 / 2)) \
+            or not (hi0 - lo0 > 0 or hi1 - lo1 > 0):
+        return None  # a nan or inf, or all points one
+    extent = max(hi0 / 2 - lo0 / 2, hi1 / 2 - lo1 / 2)
+    if not extent < 2.0 ** 1022:
+        return None  # Frame.of would overflow: the general path names the problem
+    return math.ldexp(1.0, math.frexp(extent)[1] + 1)
 
 
 def _scaled(opts: dict, h: float) -> dict:
@@ -261,20 +273,6 @@ def interpolate_compiled(points, options: dict, tol: float, maxiter: int):
     return _spline(res, p, h, opts), None
 
 
-def _closed_scale(p: np.ndarray) -> Optional[float]:
-    """The scale of :meth:`Frame.of <symspiral.core.problem.Frame.of>` (its centre is 0 for finite points),
-    or None where :func:`_frame` is None: Frame.of's arithmetic on the two coordinates' plain floats, with
-    one min and one max over the points (a test checks it against :func:`_frame`)."""
-    lo, hi = p.min(axis=0).tolist(), p.max(axis=0).tolist()
-    if not (math.isfinite(lo[0] / 2 + hi[0] / 2) and math.isfinite(lo[1] / 2 + hi[1] / 2)) \
-            or not (hi[0] - lo[0] > 0 or hi[1] - lo[1] > 0):
-        return None  # a nan or inf, or all points one
-    extent = max(hi[0] / 2 - lo[0] / 2, hi[1] / 2 - lo[1] / 2)
-    if not extent < 2.0 ** 1022:
-        return None  # no power of two above the extent (Frame.of overflows): the general path says so
-    return math.ldexp(1.0, math.frexp(extent)[1] + 1)
-
-
 def _closed_compiled(p: np.ndarray, family: str, tol: float, maxiter: int):
     """:func:`interpolate_compiled` of a closed contour (``p`` its points, the first maybe repeated at
     the end): the contour closed and framed once, one call of the compiled module, the spline built
@@ -287,7 +285,7 @@ def _closed_compiled(p: np.ndarray, family: str, tol: float, maxiter: int):
     n = len(p)  # spans
     if n < 3:
         return None, None
-    h = _closed_scale(p)
+    h = _frame_scale(p)
     mod = _module_or_reason(family)[0] if h is not None else None
     if mod is None:
         return None, None
