@@ -32,6 +32,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(HERE))
 
 import symspiral as ss  # noqa: E402
+from bench_pipeline import spiral_points  # noqa: E402
 from bench_spiro import contour, fmt_t, interleaved  # noqa: E402
 from suite import _Spiro as Spiro, machine_info  # noqa: E402  (one libspiro binding for every benchmark)
 
@@ -51,13 +52,14 @@ def bench_closed(spiro, n: int, reps: int) -> dict:
                 ds_rel=float(np.abs(L / sps["clothoid"].ds - 1).max()))
 
 
-def bench_open(spiro, n: int, reps: int) -> dict:
-    p = contour(n)
+def bench_open(spiro, n: int, reps: int, spiral: bool = False) -> dict:
+    p = spiral_points(n) if spiral else contour(n)
     arr = spiro.points(p)
     fns = {"default": lambda: ss.interpolate(p), "clothoid": lambda: ss.interpolate(p, kind="clothoid"),
            "libspiro": lambda: spiro.solve(arr, n)}
     t = interleaved(fns, reps)
-    return dict(n=n, spans=n - 1, t=t, it={"default": ss.interpolate(p).iterations,
+    return dict(n=n, spans=n - 1, t=t, curve="log spiral" if spiral else "superellipse",
+                it={"default": ss.interpolate(p).iterations,
                                            "clothoid": ss.interpolate(p, kind="clothoid").iterations},
                 fam=sorted(set(ss.interpolate(p).families)))
 
@@ -65,13 +67,14 @@ def bench_open(spiro, n: int, reps: int) -> dict:
 _HUGE = """
 import resource, sys, time, warnings, numpy as np, symspiral as ss
 n, closed = int(sys.argv[1]), sys.argv[2] == "closed"
-if closed:  # an ellipse, evenly in angle
-    a = 2 * np.pi * np.arange(n) / n
-    p = np.c_[3 * np.cos(a), 2 * np.sin(a)]
-else:  # the log spiral of bench_general.bench_scaling, 20 turns
-    a = np.linspace(0.0, 40 * np.pi, n)
-    p = np.c_[np.cos(a), np.sin(a)] * np.exp(0.01 * a)[:, None]
-ss.interpolate(p[:100], closed=closed)
+def points(n):
+    if closed:  # an ellipse, evenly in angle
+        a = 2 * np.pi * np.arange(n) / n
+        return np.c_[3 * np.cos(a), 2 * np.sin(a)]
+    a = np.linspace(0.0, 40 * np.pi, n)  # the log spiral of bench_general.bench_scaling, 20 turns
+    return np.c_[np.cos(a), np.sin(a)] * np.exp(0.01 * a)[:, None]
+ss.interpolate(points(100), closed=closed)
+p = points(n)
 t = time.process_time()
 sp = ss.interpolate(p, closed=closed)
 t = time.process_time() - t
@@ -121,16 +124,17 @@ def report(closed, opened, huge, verified, quick: bool) -> str:
         ok = "met" if max(rc, rl) <= TARGET_CLOSED else "missed"
         L.append(f"| {r['n']:,} | {fmt_t(t['clothoid'])} | {fmt_t(t['logspiral'])} | {fmt_t(t['libspiro'])} | "
                  f"{rc:.2f}× | {rl:.2f}× | {r['it']['clothoid']} / {r['it']['logspiral']} | {r['ds_rel']:.1e} | {ok} |")
-    L += ["", "## Open curves (the same points, open)", "",
-          "symspiral: `interpolate(p)` (default kind; on these convex points log spirals) and `kind=\"clothoid\"`; "
+    L += ["", "## Open curves", "",
+          "The same superellipse points, open, and the log spiral r = e^{0.1λ} over two turns of `bench_pipeline.py`. "
+          "symspiral: `interpolate(p)` (default kind; on these points log spirals) and `kind=\"clothoid\"`; "
           "libspiro: '{', 'c' …, '}'. Time per span = time per solve / spans. "
           f"Target at 10,000 points ≤ {TARGET_OPEN_10K}× libspiro per span.", "",
-          "| points | default | clothoid | libspiro | default / libspiro | clothoid / libspiro | per span: default, libspiro "
-          "| iterations default / clothoid |",
-          "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+          "| points | curve | default | clothoid | libspiro | default / libspiro | clothoid / libspiro "
+          "| per span: default, libspiro | iterations default / clothoid |",
+          "| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
     for r in opened:
         t, m = r["t"], r["spans"]
-        L.append(f"| {r['n']:,} | {fmt_t(t['default'])} | {fmt_t(t['clothoid'])} | {fmt_t(t['libspiro'])} | "
+        L.append(f"| {r['n']:,} | {r['curve']} | {fmt_t(t['default'])} | {fmt_t(t['clothoid'])} | {fmt_t(t['libspiro'])} | "
                  f"{t['default'] / t['libspiro']:.2f}× | {t['clothoid'] / t['libspiro']:.2f}× | "
                  f"{fmt_t(t['default'] / m)}, {fmt_t(t['libspiro'] / m)} | {r['it']['default']} / {r['it']['clothoid']} |")
     if huge:
@@ -169,8 +173,10 @@ def main(argv=None):
     for n in sizes:  # closed and open of one size one after the other, under the same load
         closed.append(bench_closed(spiro, n, reps(n)))
         print(f"closed {n}: " + ", ".join(f"{k} {fmt_t(v)}" for k, v in closed[-1]["t"].items()), flush=True)
-        opened.append(bench_open(spiro, n, reps(n)))
-        print(f"open {n}: " + ", ".join(f"{k} {fmt_t(v)}" for k, v in opened[-1]["t"].items()), flush=True)
+        for spiral in (False, True):
+            opened.append(bench_open(spiro, n, reps(n), spiral))
+            print(f"open {opened[-1]['curve']} {n}: " + ", ".join(f"{k} {fmt_t(v)}" for k, v in opened[-1]["t"].items()),
+                  flush=True)
     huge = [] if a.quick else [bench_huge(10**6, False), bench_huge(10**6, True)]
     for r in huge:
         print(f"10^6 {'closed' if r['closed'] else 'open'}: {r['cpu']:.2f} s, {r['rss']:.0f} MB", flush=True)
