@@ -383,13 +383,24 @@ WS_INLINE int ws_bordered_lu(int64_t n, int64_t kl, int64_t ku, int64_t nb, doub
             double t = b[j]; b[j] = b[j + p]; b[j + p] = t;
         }
         const double piv = BB(j, j);
-        /* over the whole width kv (entries beyond the fill so far are zeros, left unchanged) */
-        for (int64_t r = 1; r <= km; ++r) {
-            const double l = BB(j + r, j) / piv;
-            BB(j + r, j) = l;
-            for (int64_t c = j + 1; c <= cmax; ++c) BB(j + r, c) -= l * BB(j, c);
-            for (int64_t q = 0; q < nb; ++q) BD(j + r, q) -= l * BD(j, q);
-            b[j + r] -= l * b[j];
+        /* over the whole width kv (entries beyond the fill so far are zeros, left unchanged); away from
+           the ends the trip counts are the constants kl and kv, which the compiler unrolls */
+        if (km == kl && cmax == j + kv) {
+            for (int64_t r = 1; r <= kl; ++r) {
+                const double l = BB(j + r, j) / piv;
+                BB(j + r, j) = l;
+                for (int64_t c = j + 1; c <= j + kv; ++c) BB(j + r, c) -= l * BB(j, c);
+                for (int64_t q = 0; q < nb; ++q) BD(j + r, q) -= l * BD(j, q);
+                b[j + r] -= l * b[j];
+            }
+        } else {
+            for (int64_t r = 1; r <= km; ++r) {
+                const double l = BB(j + r, j) / piv;
+                BB(j + r, j) = l;
+                for (int64_t c = j + 1; c <= cmax; ++c) BB(j + r, c) -= l * BB(j, c);
+                for (int64_t q = 0; q < nb; ++q) BD(j + r, q) -= l * BD(j, q);
+                b[j + r] -= l * b[j];
+            }
         }
     }
     for (int64_t q = 0; q < nb; ++q) { /* the trailing nb x nb block, dense */
