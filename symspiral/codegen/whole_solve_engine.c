@@ -8,7 +8,9 @@
    interpolate._cubic_start, numeric.cubic (scipy's CubicSpline, not-a-knot or clamped),
    System.evaluate's row scaling and numeric.newton.newton's stopping rule, line search and polish.
    Unknowns are interleaved per point: (radii of the point's knots, theta_i, ds_i), so a span's five
-   unknowns are adjacent columns and the band is 3/3 without constraints. */
+   unknowns are adjacent columns and the band is 3/3 without constraints.  A closed contour keeps that
+   order; its seam rows tie point n's two unknowns to point 0's, and they are border columns beside the
+   band (ws_bordered_solve). */
 
 #include <stdlib.h>
 #include <string.h>
