@@ -148,7 +148,7 @@ def report(closed, opened, huge, verified, quick: bool) -> str:
             L.append(f"| {r['n']:,} | {curve} ({r['fam']}) | {r['cpu']:.2f} s | {r['rss']:.0f} MB | {r['it']} | {ok} |")
     if verified:
         L += ["", "## The 10,000-point closed splines in mpmath (`symspiral.verify`, 50 digits)", "",
-              "| kind | verified | backward error (units of the rows' rounding bound) | worst equation | digits | CPU |",
+              "| kind | verified | worst residual (units of u·T; the bound is 4) | worst equation | digits | CPU |",
               "| --- | --- | ---: | --- | ---: | ---: |"]
         for v in verified:
             L.append(f"| {v['kind']} | {v['verified']} | {v['backward']:.2f} | {v['worst']} | {v['digits']:.1f} | "
