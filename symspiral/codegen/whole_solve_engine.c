@@ -487,6 +487,89 @@ typedef struct {
     double residual;
 } Outcome;
 
+#ifdef WS_FINISH
+/* ------------------------------------------------------------------ the rounding-level finish
+   Declared and quadrature families (the generated kernels define WS_FINISH; the held log spiral and
+   clothoid do not): Newton's global stopping rule, max_i |f_i| <= max(tol, 16 eps max_i sum_j |J_ij| |x_j|),
+   can leave single rows above their own rounding level, which symspiral.verify judges row by row:
+       |f_i| <= 4 u T_i,  T_i = sum_j |J_ij| |x_j| + M_i,  u = 2^-53,
+   M_i = |dx|/c + 1 and |dy|/c + 1 on a span's chord rows (the points' rounding, verdict._row_terms), and
+   on constraint rows T_i >= sum_j |J_ij| s_j with s_j the unknown's unit (the mean chord for lengths, its
+   inverse for curvatures, 1 for angles: System.column_scale).  ws_finish takes full Newton steps (the same
+   band LU) while max_i |f_i| / (u T_i) exceeds WS_FINISH_LEVEL and each step lowers it, at most
+   WS_FINISH_STEPS (symspiral.verify.polish.finish, done here: no second evaluation from Python).  The level
+   is 1, not the verdict's 4: the double-precision rows carry their own rounding error of about u T_i, which
+   the verdict's exact evaluation does not share.  O(n): one pass over the rows per evaluation. */
+#define WS_FINISH_LEVEL 1.0
+#define WS_FINISH_STEPS 3
+
+/* max_i |f_i| / (u T_i) at x (f, v its rows and Jacobian entries); unit: s_j per column */
+static double ws_rounding_ratio(const Prob *P, const double *x, const double *f, const double *v, const double *unit)
+{
+    const double U = 1.1102230246251565e-16; /* 2^-53 */
+    const int64_t span_rows = 3 * P->n;
+    double worst = 0.0;
+    for (int64_t r = 0; r < P->R; ++r) {
+        double T = 0.0, F = 0.0;
+        for (int64_t e = P->rptr[r]; e < P->rptr[r + 1]; ++e) {
+            const int64_t j = P->rcol[e];
+            T += fabs(v[e]) * fabs(x[j]);
+            F += fabs(v[e]) * unit[j];
+        }
+        if (r < span_rows) {
+            const int64_t i = r / 3, q = r - 3 * i;
+            if (q == 0) T += fabs(P->dpx[i]) * P->inv[i] + 1.0;
+            else if (q == 1) T += fabs(P->dpy[i]) * P->inv[i] + 1.0;
+        } else if (F > T) {
+            T = F;
+        }
+        const double a = fabs(f[r]);
+        const double ratio = a == 0.0 ? 0.0 : (T > 0.0 ? a / (U * T) : INFINITY);
+        if (!(ratio <= worst)) worst = isnan(ratio) ? INFINITY : ratio;
+    }
+    return worst;
+}
+
+/* the finish on Newton's converged iterate *x (rows *f, entries *v; *xt, *ft, *vt the spare buffers,
+   swapped with them on each accepted step).  Newton's figures (iterations, residual history) stay those
+   of its converged iterate, as after the finish in Python; the steps are counted in g_count. */
+static void ws_finish(const Prob *P, double **x, double **f, double **v, double **xt, double **ft, double **vt,
+                      double *step)
+{
+    const int64_t N = P->N, n = P->n;
+    double *unit = (double *)malloc((size_t)(N > 0 ? N : 1) * sizeof(double));
+    if (!unit) return; /* no finish rather than no solve */
+    double lc = 0.0;
+    for (int64_t i = 0; i < n; ++i) lc += hypot(P->dpx[i], P->dpy[i]);
+    lc /= (double)n;
+    for (int64_t j = 0; j < N; ++j) unit[j] = 1.0; /* angles */
+#ifdef WS_CURVATURE_KNOTS
+    for (int64_t j = 0; j <= P->K; ++j) unit[P->crho[j]] = 1.0 / lc;
+#else
+    for (int64_t j = 0; j <= P->K; ++j) unit[P->crho[j]] = lc;
+#endif
+    for (int64_t i = 0; i < n; ++i) unit[P->cds[i]] = lc;
+    double best = ws_rounding_ratio(P, *x, *f, *v, unit);
+    for (int k = 0; k < WS_FINISH_STEPS && best > WS_FINISH_LEVEL; ++k) {
+        if (ws_step(P, *f, *v, step)) break;
+        int moved = 0;
+        for (int64_t j = 0; j < N; ++j) {
+            (*xt)[j] = (*x)[j] + step[j];
+            moved |= (*xt)[j] != (*x)[j];
+        }
+        if (!moved) break; /* the step is below every unknown's half ulp: the doubles are final */
+        ws_evaluate(P, *xt, *ft, *vt);
+        const double q = ws_rounding_ratio(P, *xt, *ft, *vt, unit);
+        if (!(q < best)) break; /* no lower (or not finite): keep what there is */
+        double *t = *x; *x = *xt; *xt = t;
+        t = *f; *f = *ft; *ft = t;
+        t = *v; *v = *vt; *vt = t;
+        best = q;
+    }
+    free(unit);
+}
+#endif
+
 /* numeric.newton.newton on a square system; x holds the start and receives the last iterate */
 static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, double *hist, double *w, Outcome *res)
 {
@@ -517,6 +600,9 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
                 ++it;
                 hist[hl++] = r;  /* the floor stays the one at the first converged iterate, as in newton() */
             }
+#ifdef WS_FINISH
+            ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step);
+#endif
             if (x != x_out) memcpy(x_out, x, (size_t)N * sizeof(double));
             res->status = ST_CONVERGED;
             res->iterations = it;

@@ -625,7 +625,9 @@ def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str =
         (:func:`symspiral.polish`); "double": double-precision Newton steps on the data's own
         equations until every residual is at its rounding level; False: the solver's iterate as
         it is.  Default None: "double" where the solver's stopping rule can leave residuals above
-        their rows' rounding level (minimum-norm systems, quadrature families), else False.
+        their rows' rounding level (minimum-norm systems, quadrature families), else False.  The
+        compiled solve of a family other than the log spiral and the clothoid takes those steps
+        inside its engine (also with False), so None adds nothing there.
 
     Returns
     -------
@@ -663,13 +665,14 @@ def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str =
             from .fast import interpolate_compiled
 
             spline, start = interpolate_compiled(points, options, tol, maxiter)
+        engine = spline is not None  # the compiled engine solved it, its rounding-level finish included
         if spline is not None and spline.kappa is not None and _looping_spans(spline):
             # the compiled solve's own (cubic) start led to a looping clothoid spline: solve again from
             # the minimal G1 clothoids (core.start.clothoid_g1_start), keep the one that loops less
             sol = solve(build_problem(points, **options), backend=backend, tol=tol, maxiter=maxiter)
             again = spline_from_solution(sol) if sol.converged else None
             if again is not None and _looping_spans(again) < _looping_spans(spline):
-                spline = again
+                spline, engine = again, False
             sol = None
         if spline is None:
             problem = build_problem(points, **options)
@@ -682,7 +685,7 @@ def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str =
             raise _failure(spline, sol)
         return spline
     _warn_loops(spline)  # a loop never passes silently
-    return _polished(spline, polish, compiled=sol is None)
+    return _polished(spline, polish, compiled=engine)
 
 
 def _polished(spline, polish, compiled: bool = False):
@@ -690,14 +693,14 @@ def _polished(spline, polish, compiled: bool = False):
 
     By default the double-precision finish runs where the solver's global stopping rule can leave rows
     above their rounding level: wide systems, and families other than the log spiral and the clothoid
-    (quadrature chords, declared forms), on the compiled path too (its polishing steps use the same
-    global rule; a quadratic-radius or lac:0.5 spline was seen at 20x its rows' rounding level).  The
-    finish evaluates the system once more in Python: about 4x the compiled solve of a declared
-    polynomial family at 1,000 points (``polish=False`` skips it)."""
+    (quadrature chords, declared forms; a quadratic-radius or lac:0.5 spline was seen at 20x its rows'
+    rounding level).  A spline from the compiled engine (``compiled``: always square) has had that
+    finish inside the engine (``ws_finish`` in ``codegen/whole_solve_engine.c``, built into the kernels
+    of every family but the log spiral and the clothoid), so it is not repeated from Python here."""
     if polish is None:
         wide = spline.layout.size > 3 * len(spline.ds) + len(spline.constraints)
         quad = bool(set(spline.families) - {"logspiral", "clothoid"})
-        polish = "double" if wide or quad else False
+        polish = "double" if wide or (quad and not compiled) else False
     if polish is False:
         return spline
     if polish not in (True, "double"):
