@@ -177,6 +177,11 @@ def _span_evaluator(family: str, context: str) -> _SpanEvaluator:
     exprs = list(d.residuals) + list(d.jacobian)
     has_integral = any(e.has(sp.Integral) for e in exprs)
     if context == "mp":
+        from .nested_quad import nested_span_evaluator
+
+        nested = nested_span_evaluator(family, _QUAD, _deadline_check) if has_integral else None
+        if nested is not None:  # a heading without closed form: cumulative spectral quadrature
+            return _SpanEvaluator(nested, quadrature=True)
         if not has_integral:
             from ..codegen.kernels import family_kernels
 
@@ -342,8 +347,36 @@ class _ArbContext:
         return fn
 
 
+def _deadline_check() -> None:
+    from .deadline import check
+
+    check()
+
+
+class _Timed:
+    """A number context whose span evaluators check the active time limit (:mod:`symspiral.verify.deadline`)
+    before each span."""
+
+    def __init__(self, ctx):
+        self._ctx = ctx
+        self.number, self.sqrt = ctx.number, ctx.sqrt
+
+    def span(self, family):
+        func = self._ctx.span(family)
+        from .deadline import check
+
+        def timed(*args):
+            check()
+            return func(*args)
+
+        return timed
+
+    def constraint(self, kind):
+        return self._ctx.constraint(kind)
+
+
 def _context(name: str):
-    return {"mp": _MpContext, "mp-residual": _MpResidualContext, "iv": _IvContext, "arb": _ArbContext}[name]()
+    return _Timed({"mp": _MpContext, "mp-residual": _MpResidualContext, "iv": _IvContext, "arb": _ArbContext}[name]())
 
 
 

@@ -453,8 +453,9 @@ def verify(
         ``progress(text)`` at each stage: the evaluation of the system, every Newton step (its
         residual), the certificate.
     timeout : float, optional
-        Seconds (wall clock) after which verification stops at the next stage boundary or Newton
-        step; the report then says the stage reached (``report.stage``) and is not verified.
+        Seconds (wall clock) after which verification stops: checked at each stage, Newton step and
+        span evaluation (inside the quadrature of a nested chord integral, at each panel); the
+        report then says the stage reached (``report.stage``) and is not verified.
 
     Returns
     -------
@@ -489,7 +490,8 @@ def verify(
             raise InputError(f"timeout must be a positive number of seconds, not {timeout:g}")
     clock = _Clock(progress, timeout)
     try:
-        return _verify(spline, dps, certify, maxiter, min_digits, raise_on_failure, method, engine, clock)
+        with _active_clock(clock):  # the span evaluators check the limit too (verify.deadline)
+            return _verify(spline, dps, certify, maxiter, min_digits, raise_on_failure, method, engine, clock)
     except _Stopped as stop:
         report = VerifyReport(
             dps=dps, iterations=clock.steps, residual_history=tuple(clock.history),
@@ -502,8 +504,7 @@ def verify(
         return report
 
 
-class _Stopped(Exception):
-    """Verification stopped by its time limit."""
+from .deadline import Stopped as _Stopped, active as _active_clock  # noqa: E402
 
 
 class _Clock:
