@@ -168,7 +168,12 @@ def main(argv=None):
             cc = c[kind, n]
             lines.append(f"| {n:,} | {kind} | {it} | {fmt(t)} | {t / base:.2f}× | {fmt(cc['first'])} | "
                          f"{cc['first'] / t:.1f}× | {fmt(cc['process'])} | {'yes' if cc['derived'] else 'no'} |")
-    lines += ["", "The cold first solve includes the first-use imports of the solve's modules (spline, the "
+    lines += ["", "`interpolate` runs with its defaults. Each declared-family solve ends with the rounding-level "
+              "finish inside the compiled engine (Newton steps with the same band LU while some row is above "
+              "u T_i and each step lowers it, at most 3; the clothoid's solve has none), so no second evaluation "
+              "from Python and no scipy import. Before (the finish from Python, 2026-12-20 16:38, load 0.7): "
+              "bloss at 1,000 points 7.52 ms warm, 5.76× the clothoid, cold first solve 274.68 ms (36.5× warm).",
+              "", "The cold first solve includes the first-use imports of the solve's modules (spline, the "
               "compiled-solve driver) and loading the compiled module from the cache; the whole child adds "
               "the interpreter's start, `import numpy`, `import symspiral` and the declaration (`sine_transition`'s "
               "imports sympy for `sp.sin`).", "",
