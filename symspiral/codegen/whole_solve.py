@@ -137,7 +137,9 @@ def generate_kernels(family="logspiral") -> str:
     ``ws_c_seam_radius``, ``ws_c_seam_curvature``: value and gradient of the constraint kinds of
     :mod:`symspiral.symbolic.constraint_kinds`; ``WS_GL_X``/``WS_GL_W``: numpy's 10-point
     Gauss–Legendre rule of :mod:`symspiral.numeric.cubic`.  The special-function prelude is included
-    (``whole_solve_prelude.h``), not repeated.
+    (``whole_solve_prelude.h``), not repeated.  For every family but the held log spiral and clothoid
+    the kernels define ``WS_FINISH``: the engine then ends a converged Newton with its rounding-level
+    finish (``ws_finish``: steps while some row is above ``u T_i``, the verdict's rounding level).
 
     Raises
     ------
