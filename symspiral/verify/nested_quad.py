@@ -90,7 +90,7 @@ def _matmul(A, C, prec: int):
         import flint
     except ImportError:
         return [[mp.fdot(A[i], (row[j] for row in C)) for j in range(len(C[0]))] for i in range(len(A))]
-    from .interval import _arf_to_mpf, mpf_to_arb
+    from .balls import arf_to_mpf as _arf_to_mpf, mpf_to_arb
 
     old, flint.ctx.prec = flint.ctx.prec, prec
     try:
@@ -106,7 +106,7 @@ def _arb_rule(N: int, prec: int):
     """:func:`spectral_rule` as Arb objects: the points (arb) and S (arb_mat)."""
     import flint
 
-    from .interval import mpf_to_arb
+    from .balls import mpf_to_arb
 
     x, S = spectral_rule(N, prec)
     old, flint.ctx.prec = flint.ctx.prec, prec
@@ -332,7 +332,7 @@ def nested_span_evaluator(family, tracker, check: Callable[[], None] = lambda: N
         if plan.arb is not None:  # the same sums in Arb balls (C speed); the midpoints returned
             import flint
 
-            from .interval import _arf_to_mpf, mpf_to_arb
+            from .balls import arf_to_mpf as _arf_to_mpf, mpf_to_arb
 
             old, flint.ctx.prec = flint.ctx.prec, mp.prec
             try:
