@@ -865,6 +865,84 @@ def _check_tol(tol) -> float:
     return x
 
 
+def _check_resolution(tol: float, q: np.ndarray) -> None:
+    """tol far below what doubles resolve at the data's coordinates: no curve can be placed that finely."""
+    big = float(np.max(np.abs(q)))
+    extent = float(np.max(np.ptp(q, axis=0)))
+    floor = 1e-13 * max(big, extent)
+    if tol < floor:
+        raise InputError(f"tol = {tol:g} is far below what doubles resolve at these coordinates (about "
+                         f"{floor:.1g}): use a tol above {floor:.1g} (or move the data nearer the origin)")
+
+
+def _check_duplicates(p: np.ndarray, closed: bool) -> None:
+    """Runs of equal consecutive points, named with their length (the data must move along the curve)."""
+    same = np.all(p[1:] == p[:-1], axis=1)
+    if closed and len(p) > 2 and np.all(p[0] == p[-1]):
+        same[-1] = False  # a contour given with its first point repeated at the end
+    if same.any():
+        i = int(np.flatnonzero(same)[0])
+        j = i + 1
+        while j < len(same) and same[j]:
+            j += 1
+        raise InputError(f"points {i}..{j} are {j - i + 1} copies of the same point {p[i].tolist()}: the data "
+                         f"must move along the curve; remove the repeated points")
+
+
+def _progress_reporter(progress):
+    """``progress``: None, a callable (called with each pass's dict) or True (a bar on stderr)."""
+    if progress is None or progress is False:
+        return None
+    if progress is True:
+        return ProgressBar()
+    if not callable(progress):
+        raise InputError(f"progress must be True, False or a callable, not {progress!r}")
+    return progress
+
+
+class ProgressBar:
+    """A progress indication on stderr for fits of more than ``delay`` seconds: a tqdm bar when tqdm
+    is installed and the stream is a terminal, else one line a second (pass, spans, largest distance)."""
+
+    def __init__(self, stream=None, delay: float = 1.0, clock=None):
+        import sys
+        import time
+
+        self.stream = stream if stream is not None else sys.stderr
+        self.clock = clock or time.monotonic
+        self.start = self.clock()
+        self.delay = delay
+        self.bar, self.shown, self.last = None, False, None
+
+    def __call__(self, info: dict) -> None:
+        now = self.clock()
+        if now - self.start < self.delay:
+            return
+        if not self.shown:
+            self.shown = True
+            isatty = getattr(self.stream, "isatty", None)
+            if isatty and isatty():
+                try:
+                    from tqdm import tqdm
+
+                    self.bar = tqdm(desc="fit", unit="pass", file=self.stream, leave=False)
+                except ImportError:
+                    self.bar = None
+        text = (f"{info['spans']} spans, largest distance {info['max_distance']:.3g}"
+                f"{'' if info['within_tol'] else ' (over tol)'}")
+        if self.bar is not None:
+            self.bar.update(1)
+            self.bar.set_postfix_str(text, refresh=True)
+        elif self.last is None or now - self.last >= 1.0:
+            self.last = now
+            print(f"fit: pass {info['pass']}, {text}, {now - self.start:.1f} s", file=self.stream, flush=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+
 def _check_bounds(b, scale):
     if b is None:
         return None
@@ -978,6 +1056,15 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
                           curvature_bounds=curvature_bounds, end_tangents=end_tangents, alpha=alpha, maxiter=maxiter,
                           progress=progress, backend=backend, fairing=fairing)
     key = _check_kind(kind, alpha)
+    from ..validate import real_array
+
+    raw = real_array(points, "points")
+    if raw.ndim == 2 and raw.shape[1] == 2:
+        bad = np.flatnonzero(~np.all(np.isfinite(raw), axis=1))
+        if len(bad):
+            raise InputError(f"point {bad[0]} is not finite ({raw[bad[0]].tolist()}): remove it or fill it in; "
+                             f"{len(bad)} of the {len(raw)} points are NaN or infinite")
+        _check_duplicates(raw, closed)
     q = check_points(points)
     if closed and np.all(q[0] == q[-1]):
         q = q[:-1]  # a contour given with its first point repeated at the end
@@ -999,13 +1086,54 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
         end_tangents = (real(a0, "end_tangents[0]"), real(a1, "end_tangents[1]"))
     if not isinstance(fairing, (bool, np.bool_)):
         raise InputError(f"fairing must be True or False, not {fairing!r}")
-    if progress is not None and not callable(progress):
-        raise InputError(f"progress must be callable, not {progress!r}")
     frame = Frame.of(q)
     qf = frame.to_frame(q)
     tol_f = tol / frame.scale
+    _check_resolution(tol, q)
     bounds = _check_bounds(curvature_bounds, frame.scale)
+    bar = _progress_reporter(progress)
+    try:
+        if bounds is None:
+            return _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairing, _ends, bar)
+        return _fit_bounded(q, qf, frame, tol, tol_f, key, closed, end_tangents, cap, bounds, backend, maxiter,
+                            fairing, _ends, bar)
+    finally:
+        if bar is not None and hasattr(bar, "close"):
+            bar.close()
 
+
+def _move_knots(g, qf, frame, tol_f, closed, end_tangents, backend, ends, passes, progress, key, budget: int = 60):
+    """The grown fit with its knots moved (Levenberg–Marquardt on the distances, knots free, the
+    :class:`_Run` passes) and knots removed while within tol, within ``budget`` iterations; None when
+    moving does not keep the fit within tol or the family has no point kernel here (the grown fit
+    stands)."""
+    if g.failed or g.max_distance > tol_f:
+        return None
+    ends_f = None if ends is None else tuple(None if p is None else frame.to_frame(np.asarray(p, float)) for p in ends)
+    et = end_tangents
+    turns = float(g.state.theta()[-1] - g.state.theta()[0]) if closed else 0.0
+    run = _Run(qf, tol_f, frame, et, None, backend, 12, turns, progress, closed, ends_f)
+    run.passes = list(passes)
+    run.budget = budget
+    try:
+        state, ok = run.optimise(g.state, g.spans, g.t, "knots moved")
+        if not ok:
+            return None
+        state = run.remove(state)
+        if key == "auto":
+            state = run.to_logspirals(state)
+    except (ConvergenceError, InputError, np.linalg.LinAlgError):
+        return None
+    res = run.result(state)
+    if res.max_distance > tol_f * frame.scale or res.n_spans >= g.state.n and res.fairness["extrema"] >= g.extrema:
+        return None
+    return res
+
+
+def _fit_bounded(q, qf, frame, tol, tol_f, key, closed, end_tangents, cap, bounds, backend, maxiter, fairing, _ends,
+                 progress):
+    """The fit with curvature bounds: Levenberg–Marquardt passes from a coarse interpolant, the bounds
+    an active set (the module's docstring); no convergence guarantee (a bound may make tol unreachable)."""
     m = len(qf)
     n0 = 6 if closed else 4
     n0 = max(3 if closed else 1, min(n0, (m - 1) // 3, cap if cap is not None else n0))
@@ -1035,6 +1163,90 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
     if key == "auto":
         state = run.to_logspirals(state)
     return run.result(state)
+
+
+def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairing, ends, progress) -> "FitResult":
+    """The fit without curvature bounds: interpolants of growing subsets of the data (raw and smoothed),
+    knots then removed while within tol (:mod:`symspiral.core.fit_grow`); the fairer of the two."""
+    from ..curves.fairness import fairness
+    from . import fit_grow as G
+
+    m = len(qf)
+    tol_f = tol / frame.scale
+    passes: list = []
+
+    def report(g, action, source):
+        info = {"pass": len(passes) + 1, "spans": int(g.state.n), "max_distance": g.max_distance * frame.scale,
+                "rms_distance": float(np.sqrt(np.mean(g.d**2))) * frame.scale, "action": f"{action} ({source})",
+                "iterations": 1, "within_tol": bool(g.max_distance <= tol_f)}
+        passes.append(info)
+        if progress is not None:
+            progress(dict(info))
+
+    knot_cap = None if cap is None else (cap if closed else cap + 1)
+    gkey = "clothoid" if key == "auto" else key  # the growth's interpolants (auto: log spirals at the end)
+
+    def attempt(name, z, cap_):
+        rep = functools.partial(report, source=name)
+        try:
+            g = G.grow(qf, z, tol_f, gkey, closed, end_tangents, backend, n0=8 if cap_ is None else min(8, cap_ - 1),
+                       cap=cap_, report=rep)
+        except ConvergenceError:
+            return None
+        if g.max_distance <= tol_f:
+            g = G.prune(qf, z, g, tol_f, gkey, closed, end_tangents, backend, report=rep)
+        g.extrema = fairness(g.spline, closed=closed)["extrema"]
+        g.z = z
+        return g
+
+    def rank(g):
+        return (g.max_distance > tol_f, g.failed, g.loops, g.extrema, len(g.idx))
+
+    # clean data first: the data points themselves, with few knots; noisy data (more knots needed):
+    # smoothed data; the data points without a knot limit last (at worst every point a knot)
+    clean = max(16, m // 8)
+    cands = [attempt("data points", qf, clean if knot_cap is None else min(clean, knot_cap))]
+    if cands[0] is None or cands[0].max_distance > tol_f:
+        if fairing and m >= 8:
+            z = G.smooth(qf, 0.9 * tol_f, closed, rounds=8)
+            if ends is not None and not closed:  # a piece's ends stay at the corner points
+                z[0], z[-1] = qf[0], qf[-1]
+            cands.append(attempt("smoothed data", z, knot_cap))
+        if cands[-1] is None or cands[-1].max_distance > tol_f:
+            cands.append(attempt("data points", qf, knot_cap))
+    cands = [c for c in cands if c is not None]
+    if not cands:
+        raise ConvergenceError(f"no {gkey} spline interpolates the data or a subset of them: try kind='clothoid'")
+    g = min(cands, key=rank)
+    if g.state.n <= 24:
+        moved = _move_knots(g, qf, frame, tol_f, closed, end_tangents, backend, ends, passes, progress, key)
+        if moved is not None:
+            return moved
+    # the result in the data's units: the chosen knots interpolated there (with interpolate's own finish)
+    zd = frame.to_data(g.z)
+    for k in dict.fromkeys((key, gkey)):
+        try:
+            sp, state, loops = G._interpolant(zd, g.idx, k, closed, end_tangents, backend, polish=None)
+        except (ConvergenceError, InputError):
+            continue
+        spans, t, d = G.distances(state, q, g.idx, backend)
+        if d.max() <= tol and not (loops and not g.loops):
+            break
+    res = FitResult(spline=sp, max_distance=float(d.max()), rms_distance=float(np.sqrt(np.mean(d * d))),
+                    n_spans=sp.n_spans, iterations=int(sp.iterations or 0), distances=d, passes=tuple(passes),
+                    closed=closed, tol=tol)
+    if res.max_distance > tol:
+        why = (f"with at most {cap} spans" if cap is not None and len(g.idx) >= knot_cap else
+               f"with {sp.n_spans} spans for {m} points")
+        raise ConvergenceError(
+            f"cannot fit within tol = {tol:g} {why}: the best largest distance reached is {res.max_distance:.3g} "
+            f"(measured; allow more spans with max_spans, or a larger tol)", result=res)
+    if m >= 20 and len(g.idx) > m / 3 and g.extrema > len(g.idx) / 3:
+        raise ConvergenceError(
+            f"tol = {tol:g} is below the noise of the data: a spline within it interpolates {len(g.idx)} of the "
+            f"{m} points and follows the noise ({g.extrema} curvature extrema); its largest distance is "
+            f"{res.max_distance:.3g}: raise tol above the noise", result=res)
+    return res
 
 
 class _Run:
@@ -1124,7 +1336,7 @@ class _Run:
     def remove(self, state):
         lo = 3 if self.closed else 1
         batch = max(1, state.n // 3)
-        while batch >= 1 and state.n > lo:
+        while batch >= 1 and state.n > lo and self.iterations < getattr(self, "budget", math.inf):
             spans, t, d = state.fit
             per = np.zeros(state.n)
             np.maximum.at(per, spans, d)

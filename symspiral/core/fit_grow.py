@@ -1,0 +1,294 @@
+"""The constructive fit behind :func:`symspiral.fit`: interpolants of a growing subset of the data.
+
+A G2 spline through data points is a valid fit of the data within ``tol`` once the points it passes
+through are dense enough: each data point is then near the curve between its two neighbouring knots.
+:func:`grow` starts from a few points evenly spaced along the data and, while some interval between
+two knots holds a point farther than ``tol`` from the interpolant, adds the worst point of that
+interval (kept in its middle half) as a knot and interpolates again (:func:`symspiral.interpolate`,
+one compiled O(n) solve).  Every interval over ``tol`` is split in each round, so the rounds are
+logarithmic in the data count; an interval holding no inner point has a distance of zero on
+exact data, so the growth ends, at worst with every point a knot.  :func:`prune` then removes
+knots in batches (those whose neighbouring intervals fit best first, a batch halved when the fit
+without it leaves ``tol``) as long as the fit stays within ``tol``.
+
+On noisy data the interpolant of raw points follows the noise.  The knots are then taken from
+smoothed data (:func:`smooth`): the discrete smoother (Whittaker 1923, with third differences)
+
+.. math::  z = \\arg\\min_z \\sum_j w_j \\lVert z_j - q_j \\rVert^2 + \\lambda \\sum_j \\lVert \\Delta^3 z_j \\rVert^2,
+
+with the largest λ whose z stays within a fraction of ``tol`` of the data, the weights w_j raised
+(Lawson-like) at points that leave it.  The distances are always those of the raw data to the
+interpolant, so the fit is within ``tol`` by the same argument: z is within tol of every point.
+
+Distances are measured, never estimated: each data point's foot point by Newton on its span and
+the neighbouring spans (:func:`symspiral.core.fit._project`), its distance the length of
+q − c(t) (an upper bound of the distance to the curve, equal to it at the foot point).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from ..errors import ConvergenceError, InputError
+
+__all__ = ["grow", "prune", "smooth", "Grown"]
+
+
+@dataclass
+class Grown:
+    """One interpolant of a subset of the (possibly smoothed) data, and the raw data's distances to it."""
+
+    idx: np.ndarray  # indices of the knots in the data (increasing; a closed contour's first is 0)
+    state: object  # :class:`symspiral.core.fit._State` of the interpolant (fit frame)
+    spline: object  # the interpolant (fit frame)
+    spans: np.ndarray  # each data point's foot span and fraction on it
+    t: np.ndarray
+    d: np.ndarray  # each data point's distance to the curve
+    loops: bool = False
+    failed: bool = False  # the growth stopped: a denser subset had no interpolant
+
+    @property
+    def max_distance(self) -> float:
+        return float(self.d.max())
+
+
+def _intervals(idx, m: int, closed: bool):
+    """Knot indices with the closing one (m ≡ 0) and each data point's interval between knots."""
+    kn = np.append(idx, m) if closed else np.asarray(idx)
+    iv = np.clip(np.searchsorted(kn, np.arange(m), side="right") - 1, 0, len(kn) - 2)
+    return kn, iv
+
+
+def _interpolant(z, idx, key, closed, end_tangents, backend, polish=False):
+    """The interpolant of z[idx] (kind ``key``) and its fit state; LoopWarning recorded, not raised."""
+    from ..errors import LoopWarning
+    from .fit import _make_state
+    from .solver import interpolate
+
+    opts = dict(kind=key, backend=backend, polish=polish)
+    if closed:
+        opts["closed"] = True
+    elif isinstance(end_tangents, str):
+        opts["end_tangents"] = end_tangents
+    elif end_tangents is not None:
+        opts["end_tangents"] = tuple(end_tangents)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", LoopWarning)
+        sp = interpolate(z[idx], **opts)
+    loops = any(issubclass(w.category, LoopWarning) for w in caught)
+    kappa = sp.kappa if sp.kappa is not None else 1.0 / np.asarray(sp.rho, float)
+    state = _make_state(tuple(sp.families), np.asarray(kappa, float), np.asarray(sp.ds, float),
+                        np.asarray(sp.theta, float), np.asarray(sp.points, float), closed)
+    return sp, state, loops
+
+
+def distances(state, q, idx, backend, sweeps: int = 8):
+    """Foot points of every data point (starting on its knot interval) and their distances |q − c(t)|."""
+    from .fit import _evaluate, _project
+
+    m = len(q)
+    kn, iv = _intervals(idx, m, state.closed)
+    t = (np.arange(m) - kn[iv]) / np.diff(kn)[iv]
+    spans, t = _project(state, state.u, q, iv, t, backend, sweeps=sweeps)
+    p = _evaluate(state, state.u, spans, t, backend=backend)["p"]
+    return spans, t, np.hypot(*(q - p).T)
+
+
+def _measure(q, z, idx, key, closed, end_tangents, backend) -> Grown:
+    sp, state, loops = _interpolant(z, idx, key, closed, end_tangents, backend)
+    spans, t, d = distances(state, q, idx, backend)
+    return Grown(np.asarray(idx), state, sp, spans, t, d, loops)
+
+
+def _even(m: int, n: int, closed: bool) -> np.ndarray:
+    """n knot intervals' indices evenly spaced over the m data points (ends included when open)."""
+    if closed:
+        n = max(3, min(n, m))
+        return np.unique(np.round(np.linspace(0, m, n + 1)[:-1]).astype(int))
+    n = max(1, min(n, m - 1))
+    return np.unique(np.round(np.linspace(0, m - 1, n + 1)).astype(int))
+
+
+def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *, n0: int = 8,
+         cap: Optional[int] = None, report=None) -> Grown:
+    """Interpolants of z on a growing subset of its points until the data q are within ``tol``.
+
+    Parameters
+    ----------
+    q, z : ndarray, shape (m, 2)
+        The data and the points the knots are taken from (the data themselves, or smoothed data).
+    tol : float
+        Largest distance allowed (fit frame).
+    cap : int, optional
+        At most this many knots: the last interpolant is returned over tol when more would be needed.
+    report : callable, optional
+        ``report(grown, action)`` after every interpolant.
+
+    Returns
+    -------
+    Grown
+        Within ``tol`` unless ``cap`` was reached (its distances say so).
+    """
+    m = len(q)
+    idx = _even(m, n0, closed)
+    failures, last = 0, None
+    while True:
+        try:
+            g = _measure(q, z, idx, key, closed, end_tangents, backend)
+        except ConvergenceError:
+            g = None
+            if not closed and end_tangents is None:  # the cubic's end tangents may admit no spline
+                try:
+                    g = _measure(q, z, idx, key, closed, "free", backend)
+                except ConvergenceError:
+                    g = None
+        if g is None:
+            # a subset without an interpolant of this family (an eccentric shape, log spirals, noise):
+            # denser subsets interpolate more easily; after a few failures the last interpolant stands
+            failures += 1
+            kn, _ = _intervals(idx, m, closed)
+            mid = (kn[:-1] + kn[1:]) // 2
+            new = np.unique(np.concatenate([idx, mid[np.diff(kn) >= 2]]))
+            if len(new) == len(idx) or failures > 4 or (cap is not None and len(new) > cap):
+                if last is None:
+                    raise ConvergenceError(f"no {key} spline interpolates {len(idx)} of the points")
+                last.failed = True
+                return last
+            idx = new
+            continue
+        last = g
+        kn, iv = _intervals(idx, m, closed)
+        per = np.zeros(len(kn) - 1)
+        np.maximum.at(per, iv, g.d)
+        bad = np.flatnonzero((per > tol) & (np.diff(kn) >= 2))
+        if report is not None:
+            report(g, f"interpolated {len(idx)} points")
+        if not len(bad) or (cap is not None and len(idx) >= cap):
+            return g
+        # the worst point of each interval over tol, kept in the interval's middle half
+        lo, hi = kn[bad], kn[bad + 1]
+        order = np.lexsort((g.d, iv))  # points by interval, then distance: the last of each run is its worst
+        ends = np.flatnonzero(np.diff(np.append(iv[order], len(kn))) != 0)
+        worst_idx = np.zeros(len(kn) - 1, int)
+        worst_idx[iv[order][ends]] = order[ends]
+        pick = np.clip(worst_idx[bad], lo + (hi - lo) // 4, hi - (hi - lo) // 4)
+        pick = np.clip(pick, lo + 1, hi - 1)
+        if cap is not None:
+            pick = pick[np.argsort(-per[bad])][: max(cap - len(idx), 0)]
+        idx = np.unique(np.concatenate([idx, pick % m]))
+
+
+def prune(q, z, g: Grown, tol: float, key: str, closed: bool, end_tangents, backend: str, report=None) -> Grown:
+    """Remove knots of ``g`` while the fit stays within ``tol``: inner knots whose two intervals fit
+    best first, non-adjacent, in batches halved when the fit without them leaves tol."""
+    m = len(q)
+    lo = 3 if closed else 2  # knots kept at least (a closed contour's knot 0 and an open curve's ends stay)
+    batch = max(1, (len(g.idx) - lo) // 3)
+    while batch >= 1 and len(g.idx) > lo:
+        kn, iv = _intervals(g.idx, m, closed)
+        per = np.zeros(len(kn) - 1)
+        np.maximum.at(per, iv, g.d)
+        inner = np.arange(1, len(g.idx) if closed else len(g.idx) - 1)
+        score = np.maximum(per[inner - 1], per[inner])
+        inner = inner[np.argsort(score, kind="stable")]
+        taken = np.zeros(len(g.idx) + 1, bool)
+        picked = []
+        for j in inner.tolist():  # non-adjacent knots (a short Python loop over knots, not points)
+            if not (taken[j - 1] or taken[j + 1]):
+                taken[j] = True
+                picked.append(j)
+                if len(picked) >= min(batch, len(g.idx) - lo):
+                    break
+        if not picked:
+            break
+        keep = np.delete(g.idx, picked)
+        try:
+            trial = _measure(q, z, keep, key, closed, end_tangents, backend)
+        except (ConvergenceError, InputError):
+            trial = None
+        if trial is not None and trial.max_distance <= tol and not (trial.loops and not g.loops):
+            g = trial
+            if report is not None:
+                report(g, f"removed {len(picked)} knot(s)")
+        else:
+            batch //= 2
+    return g
+
+
+# ----------------------------------------------------------------------------- smoothing
+def _whittaker(q, w, lam: float, closed: bool) -> np.ndarray:
+    """argmin Σ w_j |z_j − q_j|² + λ Σ |Δ³ z|² (banded solve; a closed contour padded periodically)."""
+    from scipy.linalg import solveh_banded
+
+    m = len(q)
+    if closed:  # periodic: padded by half the contour on each side, the middle kept
+        pad = min(m, 64 + int(4 * lam ** (1 / 6)))
+        qq = np.vstack([q[-pad:], q, q[:pad]]) if pad <= m else np.vstack([q, q, q])
+        ww = np.concatenate([w[-pad:], w, w[:pad]])
+        z = _whittaker(qq, ww, lam, False)
+        return z[pad:pad + m]
+    # DᵀD of the third differences: a symmetric band of half-width 3
+    c = np.array([-1.0, 3.0, -3.0, 1.0])
+    n = m - 3
+    ab = np.zeros((4, m))  # upper form: ab[3 - k, j] = A[j - k, j]
+    for k in range(4):  # diagonal k of DᵀD: Σ_r D[r, i] D[r, i + k]
+        for a in range(4 - k):
+            # row r contributes c[a] c[a + k] at (r + a, r + a + k), r = 0..n-1
+            ab[3 - k, a + k:a + k + n] += c[a] * c[a + k]
+    ab *= lam
+    ab[3] += w
+    return solveh_banded(ab, q * w[:, None], check_finite=False)
+
+
+def _normal_offsets(z, q, closed: bool) -> np.ndarray:
+    """|(q − z) · N|, N the unit normal of the polyline z at each point (central differences): the
+    offset that moves a point off the curve (a slip along it does not)."""
+    if closed:
+        tan = np.roll(z, -1, axis=0) - np.roll(z, 1, axis=0)
+    else:
+        tan = np.gradient(z, axis=0)
+    tan = tan / np.maximum(np.hypot(*tan.T), 1e-300)[:, None]
+    d = q - z
+    return np.abs(d[:, 1] * tan[:, 0] - d[:, 0] * tan[:, 1])
+
+
+def smooth(q, target: float, closed: bool, rounds: int = 3) -> np.ndarray:
+    """Smoothed data within ``target`` of every point: the Whittaker smoother of the largest λ (by
+    bisection on log λ) whose result, after ``rounds`` of weights raised where a point is farther than
+    ``target``, stays within it."""
+    m = len(q)
+    if m < 8:
+        return q.copy()
+
+    def attempt(lam):
+        w = np.ones(m)
+        for _ in range(rounds + 1):
+            try:
+                z = _whittaker(q, w, lam, closed)
+            except np.linalg.LinAlgError:  # too ill-conditioned at this λ: as if too smooth
+                return None
+            e = _normal_offsets(z, q, closed)
+            if e.max() <= target:
+                return z
+            w = w * np.maximum(1.0, (e / (0.8 * target)) ** 2)
+        return None
+
+    lo, hi = -4.0, 11.0  # log10 λ (index steps; the fit frame's extent is about 1)
+    best = q.copy()
+    z = attempt(10**lo)
+    if z is None:
+        return best
+    best = z
+    for _ in range(12):
+        mid = 0.5 * (lo + hi)
+        z = attempt(10**mid)
+        if z is None:
+            hi = mid
+        else:
+            lo, best = mid, z
+    return best
