@@ -55,7 +55,7 @@ def register(sub) -> None:
     s.add_argument("--line", action="append", default=[], type=int, metavar="K",
                    help="piece K (between corners and ends, from 0) is straight (repeatable)")
     s.add_argument("--maxiter", type=int, default=40, help="Levenberg–Marquardt iterations per pass (default 40)")
-    s.add_argument("-q", "--quiet", action="store_true", help="no progress line per refinement pass")
+    s.add_argument("-q", "--quiet", action="store_true", help="no progress (a bar on a terminal, else a line per pass)")
     s.set_defaults(func=_fit)
 
 
@@ -68,8 +68,14 @@ def _fit(args) -> int:
     kind = profile_kind(args, args.kind)
     pts = read_points(args.points)
 
+    from symspiral.core.fit import ProgressBar
+
+    bar = ProgressBar() if not args.quiet and sys.stderr.isatty() else None  # a bar on a terminal
+
     def progress(info):
-        if not args.quiet:
+        if bar is not None:
+            bar(info)
+        elif not args.quiet:
             print(f"pass {info['pass']}: {info['spans']} spans, largest distance {info['max_distance']:.3g}, "
                   f"rms {info['rms_distance']:.3g}, {'within' if info['within_tol'] else 'over'} tol "
                   f"({info['action']})", file=sys.stderr, flush=True)
@@ -77,6 +83,8 @@ def _fit(args) -> int:
     res = fit(pts, args.tol, kind=kind, closed=args.closed, max_spans=args.max_spans,
               curvature_bounds=_bounds(args.curvature_bounds), end_tangents=_angles(args.end_tangents),
               maxiter=args.maxiter, progress=progress, corners=args.corner or None, lines=args.line)
+    if bar is not None:
+        bar.close()
     text = res.spline.to_json()
     if not args.quiet:
         print(f"fit: {res.n_spans} spans, largest distance {res.max_distance:.3g} (tol {args.tol:g}), "

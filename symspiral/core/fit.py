@@ -53,6 +53,7 @@ seam rows (:class:`~symspiral.core.constraints.Seam`) are those of an interpolat
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass, field
@@ -1125,6 +1126,21 @@ def _move_knots(g, qf, frame, tol_f, closed, end_tangents, backend, ends, passes
     except (ConvergenceError, InputError, np.linalg.LinAlgError):
         return None
     res = run.result(state)
+    try:  # the knots' equations to their rounding level (the LM restores them to 1e-12 of the frame)
+        from ..verify.polish import finish
+
+        sp = finish(res.spline)
+    except (ConvergenceError, InputError):  # the unpolished spline stands; verify reports its residuals
+        sp = res.spline
+    # the distances of the spline returned, measured on it (foot points from the fit's own)
+    kappa = sp.kappa if sp.kappa is not None else 1.0 / np.asarray(sp.rho, float)
+    st = _make_state(tuple(sp.families), np.asarray(kappa, float), np.asarray(sp.ds, float),
+                     np.asarray(sp.theta, float), np.asarray(sp.points, float), closed)
+    q = frame.to_data(qf)
+    spans, t = _project(st, st.u, q, *state.fit[:2], backend, sweeps=8)
+    d = np.hypot(*(q - _evaluate(st, st.u, spans, t, backend=backend)["p"]).T)
+    res = dataclasses.replace(res, spline=sp, distances=d, max_distance=float(d.max()),
+                              rms_distance=float(np.sqrt(np.mean(d * d))))
     if res.max_distance > tol_f * frame.scale or res.n_spans >= g.state.n and res.fairness["extrema"] >= g.extrema:
         return None
     return res
