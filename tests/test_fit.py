@@ -230,7 +230,9 @@ def test_corners_and_straight_pieces():
     res = ss.fit(v, 1e-3, corners=[100])
     ta, tb = res.spline.span_thetas()
     c = res.spline.corners[0]
-    assert res.max_distance <= 1e-3 and abs(ta[c] - tb[c - 1]) > 0.5  # the tangent jumps at the tip
+    # the tangent jumps at the tip: |x|^1.3 turns by about 0.6 rad within x = ±0.01 of it, so pieces
+    # fitted within 1e-3 meet at an angle of that order (0.3: what the data resolve, not the limit 0)
+    assert res.max_distance <= 1e-3 and abs(ta[c] - tb[c - 1]) > 0.3
     with pytest.raises(ss.InputError, match="open end"):
         ss.fit(v, 1e-3, corners=[0])
     with pytest.raises(ss.InputError, match="not straight within tol"):

@@ -1220,11 +1220,11 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
 
     # clean data first: the data points themselves, with few knots; noisy data (more knots needed):
     # smoothed data; the data points without a knot limit last (at worst every point a knot)
-    clean = max(16, m // 8)
+    clean = max(16, min(m // 8, 200))
     cands = [attempt("data points", qf, clean if knot_cap is None else min(clean, knot_cap))]
-    if cands[0] is None or cands[0].max_distance > tol_f:
+    if cands[0] is None or cands[0].max_distance > tol_f or cands[0].extrema > 2:
         if fairing and m >= 8:
-            z = G.smooth(qf, 0.9 * tol_f, closed, rounds=8)
+            z = G.smooth(qf, 0.9 * tol_f, closed)
             if ends is not None and not closed:  # a piece's ends stay at the corner points
                 z[0], z[-1] = qf[0], qf[-1]
             cands.append(attempt("smoothed data", z, knot_cap))

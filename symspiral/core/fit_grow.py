@@ -247,42 +247,74 @@ def _whittaker(q, w, lam: float, closed: bool) -> np.ndarray:
 
 def _normal_offsets(z, q, closed: bool) -> np.ndarray:
     """|(q − z) · N|, N the unit normal of the polyline z at each point (central differences): the
-    offset that moves a point off the curve (a slip along it does not)."""
+    offset that moves a point off the curve (a slip along it does not); |q − z| at an open curve's ends."""
     if closed:
         tan = np.roll(z, -1, axis=0) - np.roll(z, 1, axis=0)
     else:
         tan = np.gradient(z, axis=0)
     tan = tan / np.maximum(np.hypot(*tan.T), 1e-300)[:, None]
     d = q - z
-    return np.abs(d[:, 1] * tan[:, 0] - d[:, 0] * tan[:, 1])
+    e = np.abs(d[:, 1] * tan[:, 0] - d[:, 0] * tan[:, 1])
+    if not closed:  # an open curve ends at z's ends: the data's end points are that far from it
+        e[[0, -1]] = np.hypot(*d[[0, -1]].T)
+    return e
 
 
-def smooth(q, target: float, closed: bool, rounds: int = 3) -> np.ndarray:
-    """Smoothed data within ``target`` of every point: the Whittaker smoother of the largest λ (by
-    bisection on log λ) whose result, after ``rounds`` of weights raised where a point is farther than
-    ``target``, stays within it."""
+def _bins(m: int, size: int, closed: bool):
+    """Edges of bins of about ``size`` consecutive points (an open curve's end points alone in theirs)."""
+    if size <= 1:
+        return np.arange(m + 1)
+    if closed:
+        return np.unique(np.round(np.linspace(0, m, max(m // size, 8) + 1)).astype(int))
+    inner = np.round(np.linspace(1, m - 1, max((m - 2) // size, 8) + 1)).astype(int)
+    return np.unique(np.concatenate([[0], inner, [m]]))
+
+
+def smooth(q, target: float, closed: bool, rounds: int = 8, bins: int = 2000) -> np.ndarray:
+    """Smoothed data within ``target`` of every point (normal offsets): the Whittaker smoother of the
+    largest λ (bisection on log λ) whose result, after ``rounds`` of weights raised where a point is
+    farther than ``target``, stays within it.
+
+    Beyond ``bins`` points the smoother runs on the means of bins of consecutive points (weighted by
+    their counts; linear between the bins' centres), the offsets on every point: O(m) per trial."""
     m = len(q)
     if m < 8:
         return q.copy()
+    edges = _bins(m, -(-m // bins), closed)
+    cnt = np.diff(edges).astype(float)
+    qb = np.add.reduceat(q, edges[:-1], axis=0) / cnt[:, None]
+    centre = 0.5 * (edges[:-1] + edges[1:] - 1)
+    j = np.arange(m)
+
+    def expand(zb):  # the bins' smoothed means at every point: a cubic spline through them (C², not a polygon)
+        if len(zb) == m:
+            return zb
+        from scipy.interpolate import CubicSpline
+
+        if closed:
+            return CubicSpline(np.append(centre, centre[0] + m), np.vstack([zb, zb[:1]]), bc_type="periodic")(j)
+        return CubicSpline(centre, zb, bc_type="natural")(j)
 
     def attempt(lam):
-        w = np.ones(m)
+        w = cnt.copy()
         for _ in range(rounds + 1):
             try:
-                z = _whittaker(q, w, lam, closed)
+                z = expand(_whittaker(qb, w, lam, closed))
             except np.linalg.LinAlgError:  # too ill-conditioned at this λ: as if too smooth
                 return None
             e = _normal_offsets(z, q, closed)
             if e.max() <= target:
                 return z
-            w = w * np.maximum(1.0, (e / (0.8 * target)) ** 2)
+            eb = np.maximum.reduceat(e, edges[:-1])
+            w = w * np.maximum(1.0, (eb / (0.8 * target)) ** 2)
         return None
 
-    lo, hi = -4.0, 11.0  # log10 λ (index steps; the fit frame's extent is about 1)
-    best = q.copy()
+    lo, hi = -4.0, 11.0  # log10 λ (in bin steps; the fit frame's extent is about 1)
     z = attempt(10**lo)
     if z is None:
-        return best
+        if len(cnt) < m:  # the bins' means cannot come near every point: smooth every point
+            return smooth(q, target, closed, rounds, bins=m)
+        return q.copy()
     best = z
     for _ in range(12):
         mid = 0.5 * (lo + hi)
