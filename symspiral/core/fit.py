@@ -1103,7 +1103,7 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
             bar.close()
 
 
-def _move_knots(g, qf, frame, tol_f, closed, end_tangents, backend, ends, passes, progress, key, budget: int = 60):
+def _move_knots(g, qf, frame, tol_f, closed, end_tangents, backend, ends, passes, progress, key, budget: int = 30):
     """The grown fit with its knots moved (Levenberg–Marquardt on the distances, knots free, the
     :class:`_Run` passes) and knots removed while within tol, within ``budget`` iterations; None when
     moving does not keep the fit within tol or the family has no point kernel here (the grown fit
@@ -1224,7 +1224,7 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
     cands = [attempt("data points", qf, clean if knot_cap is None else min(clean, knot_cap))]
     if cands[0] is None or cands[0].max_distance > tol_f or cands[0].extrema > 2:
         if fairing and m >= 8:
-            z = G.smooth(qf, 0.9 * tol_f, closed)
+            z = G.smooth(qf, 0.95 * tol_f, closed)
             if ends is not None and not closed:  # a piece's ends stay at the corner points
                 z[0], z[-1] = qf[0], qf[-1]
             cands.append(attempt("smoothed data", z, knot_cap))
