@@ -149,3 +149,23 @@ def test_progress_true_is_accepted_and_callables_see_passes():
     ss.fit(np.c_[3 * np.cos(a), np.sin(a)], 1e-4, progress=True)
     with pytest.raises(InputError, match="progress must be"):
         ss.fit(np.c_[3 * np.cos(a), np.sin(a)], 1e-4, progress="yes")
+
+
+def test_straight_piece_joins_a_tangent_arc_g1_and_a_true_corner_stays_one():
+    """A line continued by a tangent arc (the data are G1 there): the join is G1, the tangent angle
+    continuous to round-off; a half circle closed by its diameter (true corners): corners kept."""
+    rng = np.random.default_rng(4)
+    line = np.c_[np.linspace(-2, 0, 80, endpoint=False), np.zeros(80)]
+    a = np.linspace(0, 1.2, 100)
+    q = np.vstack([line, np.c_[np.sin(a), 1 - np.cos(a)]]) + 1e-4 * rng.standard_normal((180, 2))
+    res = ss.fit(q, 1e-3, corners=[80], lines=[0])
+    assert res.joins == ((80, "g1"),) and res.max_distance <= 1e-3
+    sp = res.spline
+    ta, tb = sp.span_thetas()
+    c = sp.corners[0]
+    assert abs(ta[c] - tb[c - 1]) < 1e-9
+    assert ss.verify(sp).verified
+    t = np.linspace(-np.pi / 2, np.pi / 2, 120)
+    d = np.vstack([np.c_[np.cos(t), np.sin(t)], np.c_[np.zeros(38), np.linspace(1, -1, 40)[1:-1]]])
+    res = ss.fit(d + 1e-4 * rng.standard_normal(d.shape), 1e-3, closed=True, corners=[0, 119], lines=[1])
+    assert res.joins == ((0, "corner"), (119, "corner"))

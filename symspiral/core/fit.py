@@ -795,6 +795,10 @@ class FitResult:
     passes : tuple of dict
         Per refinement pass: ``{"pass", "spans", "max_distance", "rms_distance", "action"}``.
     closed : bool
+    joins : tuple of (int, str)
+        With ``lines=``: each data point where a fitted piece meets a straight one and how: ``"g2"``
+        (the line's direction and zero curvature), ``"g1"`` (its direction) or ``"corner"`` (the
+        first of these that keeps the piece within tol).
     """
 
     spline: object
@@ -806,6 +810,7 @@ class FitResult:
     passes: tuple = ()
     closed: bool = False
     tol: float = 0.0
+    joins: tuple = ()
 
     @functools.cached_property
     def fairness(self) -> dict:
@@ -981,7 +986,7 @@ def _check_kind(kind, alpha):
 def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spans: Optional[int] = None,
         curvature_bounds=None, end_tangents=None, alpha: Optional[float] = None, maxiter: int = 40,
         progress: Optional[Callable[[dict], None]] = None, backend: str = "auto", fairing: bool = True,
-        corners=None, lines=(), _ends=None) -> FitResult:
+        corners=None, lines=(), _ends=None, _joins=None) -> FitResult:
     """A fair G2 spline of declared-family spans within distance ``tol`` of ordered data points.
 
     Parameters
@@ -1087,6 +1092,8 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
         end_tangents = (real(a0, "end_tangents[0]"), real(a1, "end_tangents[1]"))
     if not isinstance(fairing, (bool, np.bool_)):
         raise InputError(f"fairing must be True or False, not {fairing!r}")
+    if _joins is not None and curvature_bounds is None:
+        end_tangents = _joins  # a piece's ends joined to straight pieces (fit_pieces)
     frame = Frame.of(q)
     qf = frame.to_frame(q)
     tol_f = tol / frame.scale
@@ -1108,8 +1115,10 @@ def _move_knots(g, qf, frame, tol_f, closed, end_tangents, backend, ends, passes
     :class:`_Run` passes) and knots removed while within tol, within ``budget`` iterations; None when
     moving does not keep the fit within tol or the family has no point kernel here (the grown fit
     stands)."""
-    if g.failed or g.max_distance > tol_f:
-        return None
+    from .fit_grow import EndConditions
+
+    if g.failed or g.max_distance > tol_f or isinstance(end_tangents, EndConditions):
+        return None  # (the Levenberg–Marquardt rows hold two end tangents, not a join's conditions)
     ends_f = None if ends is None else tuple(None if p is None else frame.to_frame(np.asarray(p, float)) for p in ends)
     et = end_tangents
     turns = float(g.state.theta()[-1] - g.state.theta()[0]) if closed else 0.0

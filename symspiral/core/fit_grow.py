@@ -36,7 +36,16 @@ import numpy as np
 
 from ..errors import ConvergenceError, InputError
 
-__all__ = ["grow", "prune", "smooth", "Grown"]
+__all__ = ["grow", "prune", "smooth", "Grown", "EndConditions"]
+
+
+@dataclass(frozen=True)
+class EndConditions:
+    """Conditions at an open curve's ends where it joins a straight piece: ``(angle, kappa)`` or None
+    at each end, ``kappa`` None for a tangent (G1) join, 0.0 for a G2 one; the other end free."""
+
+    start: Optional[tuple] = None
+    end: Optional[tuple] = None
 
 
 @dataclass
@@ -73,6 +82,16 @@ def _interpolant(z, idx, key, closed, end_tangents, backend, polish=False):
     opts = dict(kind=key, backend=backend, polish=polish)
     if closed:
         opts["closed"] = True
+    elif isinstance(end_tangents, EndConditions):
+        opts["end_tangents"] = "free"
+        last = len(idx) - 1
+        tangents, curvatures = {}, {}
+        for j, cond in ((0, end_tangents.start), (last, end_tangents.end)):
+            if cond is not None:
+                tangents[j] = float(cond[0])
+                if cond[1] is not None:
+                    curvatures[j] = float(cond[1])
+        opts["tangents"], opts["curvatures"] = tangents, curvatures
     elif isinstance(end_tangents, str):
         opts["end_tangents"] = end_tangents
     elif end_tangents is not None:

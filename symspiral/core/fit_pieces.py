@@ -38,12 +38,24 @@ def _chord_distances(q: np.ndarray) -> np.ndarray:
     return np.hypot(*(q - (a + t[:, None] * d)).T)
 
 
+def _no_sharper(smooth, plain) -> bool:
+    """A smooth join is taken when it costs the piece no sharper bend and no more curvature extrema
+    than its fit with a free corner (a piece bent hard near its end to meet a line's direction within
+    tol would be a hook, not a join)."""
+    sp, pl = smooth.spline, plain.spline
+    k1 = np.max(np.abs(sp.curvature(np.linspace(0, sp.length, 2000))))
+    k0 = np.max(np.abs(pl.curvature(np.linspace(0, pl.length, 2000))))
+    return bool(k1 <= 1.5 * k0 and smooth.fairness["extrema"] <= plain.fairness["extrema"] + 2)
+
+
 def fit_pieces(points, tol, *, corners, lines, kind, closed, max_spans, curvature_bounds, end_tangents, alpha,
                maxiter, progress, backend, fairing):
     """:func:`symspiral.fit` with corners and straight pieces (see the module's docstring)."""
     from ..families import get_family
     from .constraints import Layout, Tangent, resolve, row_to_dict
+    from ..errors import ConvergenceError
     from .fit import _MIN_POINTS, FitResult, fit
+    from .fit_grow import EndConditions
     from .problem import check_points
     from .spline import Spline
 
@@ -74,6 +86,7 @@ def fit_pieces(points, tol, *, corners, lines, kind, closed, max_spans, curvatur
     straight = set(_indices(lines, "lines", 0, n_pieces - 1))
     line_key = get_family("clothoid").key
     parts, dists, iterations, passes = [], [], 0, []
+    how_joined: dict = {}
     for k in range(n_pieces):
         a, b = breaks[k], breaks[k + 1]
         data = qq[a:b + 1]
@@ -92,8 +105,43 @@ def fit_pieces(points, tol, *, corners, lines, kind, closed, max_spans, curvatur
             raise InputError(f"piece {k} (points {(a + shift) % m}..{(b + shift) % m}) has {len(data)} points; a fitted "
                              f"piece needs at least {_MIN_POINTS}: name it in lines= or remove a corner")
         pinned = (data[0] if (k > 0 or closed) else None, data[-1] if (k < n_pieces - 1 or closed) else None)
-        res = fit(data, tol, kind=kind, max_spans=max_spans, curvature_bounds=curvature_bounds, alpha=alpha,
-                  maxiter=maxiter, progress=progress, backend=backend, fairing=fairing, _ends=pinned)
+        # a join with a straight piece: G2 (the line's direction and κ = 0) where the fit stays within
+        # tol so, else G1 (its direction), else a corner; the join reached is recorded per end
+        before = (k - 1) % n_pieces if (k > 0 or closed) else None
+        after = (k + 1) % n_pieces if (k < n_pieces - 1 or closed) else None
+        sides = {}
+        for side, j in (("start", before), ("end", after)):
+            if j is not None and j in straight and j != k:
+                la, lb = breaks[j], breaks[j + 1]
+                dv = qq[lb] - qq[la]
+                sides[side] = float(np.arctan2(dv[1], dv[0]))
+        plain = fit(data, tol, kind=kind, max_spans=max_spans, curvature_bounds=curvature_bounds, alpha=alpha,
+                    maxiter=maxiter, progress=progress, backend=backend, fairing=fairing, _ends=pinned)
+        res, how = None, "corner"
+        trials = []
+        if sides and curvature_bounds is None:  # G2 at both ends, at one (the other G1), G1 at both
+            names = list(sides)
+            trials = [dict.fromkeys(names, "g2")]
+            if len(names) == 2:
+                trials += [{names[0]: "g2", names[1]: "g1"}, {names[0]: "g1", names[1]: "g2"}]
+            trials.append(dict.fromkeys(names, "g1"))
+        for trial in trials:
+            cond = EndConditions(*(None if side not in sides else (sides[side], 0.0 if trial[side] == "g2" else None)
+                                   for side in ("start", "end")))
+            try:
+                res = fit(data, tol, kind="clothoid" if "g2" in trial.values() else kind, max_spans=max_spans,
+                          alpha=alpha, maxiter=maxiter, progress=progress, backend=backend, fairing=fairing,
+                          _ends=pinned, _joins=cond)
+            except (ConvergenceError, InputError):
+                continue
+            if _no_sharper(res, plain):
+                how = trial
+                break
+            res = None  # within tol only by a hook at the join (the data turn there): not a fair join
+        if res is None:
+            res = plain
+        for side in sides:
+            how_joined[(k, side)] = how[side] if isinstance(how, dict) else how
         sp = res.spline
         kap = sp.kappa if sp.kappa is not None else 1.0 / np.asarray(sp.rho, float)
         pts = np.array(sp.points, float)
@@ -144,5 +192,13 @@ def fit_pieces(points, tol, *, corners, lines, kind, closed, max_spans, curvatur
     d = np.concatenate([dists[0]] + [x[1:] for x in dists[1:]])
     if closed:
         d = np.roll(d[:-1], shift)
+    # each corner next to a straight piece: how the fitted piece joins it (both sides recorded at one corner)
+    line_joins = []
+    for k in range(n_pieces):
+        for side in ("start", "end"):
+            if (k, side) in how_joined:
+                c = breaks[k] if side == "start" else breaks[k + 1]
+                line_joins.append(((c + shift) % m if closed else c, how_joined[(k, side)]))
     return FitResult(spline=spline, max_distance=float(d.max()), rms_distance=float(np.sqrt(np.mean(d * d))),
-                     n_spans=len(ds), iterations=iterations, distances=d, passes=tuple(passes), closed=closed, tol=tol)
+                     n_spans=len(ds), iterations=iterations, distances=d, passes=tuple(passes), closed=closed, tol=tol,
+                     joins=tuple(sorted(line_joins)))
