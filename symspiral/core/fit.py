@@ -1110,23 +1110,19 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
             bar.close()
 
 
-def _move_knots(g, qf, frame, tol_f, closed, end_tangents, backend, ends, passes, progress, key, budget: int = 30):
-    """The grown fit with its knots moved (Levenberg–Marquardt on the distances, knots free, the
-    :class:`_Run` passes) and knots removed while within tol, within ``budget`` iterations; None when
-    moving does not keep the fit within tol or the family has no point kernel here (the grown fit
-    stands)."""
-    from .fit_grow import EndConditions
-
-    if g.failed or g.max_distance > tol_f or isinstance(end_tangents, EndConditions):
-        return None  # (the Levenberg–Marquardt rows hold two end tangents, not a join's conditions)
+def _lm_fit(start, qf, frame, tol_f, closed, end_tangents, backend, ends, passes, progress, key, budget, action):
+    """Levenberg–Marquardt passes (:class:`_Run`: the distances least squares, knots free) from
+    ``start`` = (state, spans, t), then knots removed while within tol, within ``budget`` iterations;
+    the spline finished to its rounding level and its distances measured on it.  None when the first
+    pass leaves tol or fails."""
     ends_f = None if ends is None else tuple(None if p is None else frame.to_frame(np.asarray(p, float)) for p in ends)
-    et = end_tangents
-    turns = float(g.state.theta()[-1] - g.state.theta()[0]) if closed else 0.0
-    run = _Run(qf, tol_f, frame, et, None, backend, 12, turns, progress, closed, ends_f)
+    state0, spans0, t0 = start
+    turns = float(state0.theta()[-1] - state0.theta()[0]) if closed else 0.0
+    run = _Run(qf, tol_f, frame, end_tangents, None, backend, 12, turns, progress, closed, ends_f)
     run.passes = list(passes)
     run.budget = budget
     try:
-        state, ok = run.optimise(g.state, g.spans, g.t, "knots moved")
+        state, ok = run.optimise(state0, spans0, t0, action)
         if not ok:
             return None
         state = run.remove(state)
@@ -1148,11 +1144,8 @@ def _move_knots(g, qf, frame, tol_f, closed, end_tangents, backend, ends, passes
     q = frame.to_data(qf)
     spans, t = _project(st, st.u, q, *state.fit[:2], backend, sweeps=8)
     d = np.hypot(*(q - _evaluate(st, st.u, spans, t, backend=backend)["p"]).T)
-    res = dataclasses.replace(res, spline=sp, distances=d, max_distance=float(d.max()),
-                              rms_distance=float(np.sqrt(np.mean(d * d))))
-    if res.max_distance > tol_f * frame.scale or res.n_spans >= g.state.n and res.fairness["extrema"] >= g.extrema:
-        return None
-    return res
+    return dataclasses.replace(res, spline=sp, distances=d, max_distance=float(d.max()),
+                               rms_distance=float(np.sqrt(np.mean(d * d))))
 
 
 def _fit_bounded(q, qf, frame, tol, tol_f, key, closed, end_tangents, cap, bounds, backend, maxiter, fairing, _ends,
@@ -1243,10 +1236,6 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
     if not cands:
         raise ConvergenceError(f"no {gkey} spline interpolates the data or a subset of them: try kind='clothoid'")
     g = min(cands, key=rank)
-    if g.state.n <= 24:
-        moved = _move_knots(g, qf, frame, tol_f, closed, end_tangents, backend, ends, passes, progress, key)
-        if moved is not None:
-            return moved
     # the result in the data's units: the chosen knots interpolated there (with interpolate's own finish)
     zd = frame.to_data(g.z)
     for k in dict.fromkeys((key, gkey)):
@@ -1260,6 +1249,31 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
     res = FitResult(spline=sp, max_distance=float(d.max()), rms_distance=float(np.sqrt(np.mean(d * d))),
                     n_spans=sp.n_spans, iterations=int(sp.iterations or 0), distances=d, passes=tuple(passes),
                     closed=closed, tol=tol)
+    # Levenberg–Marquardt (knots free) from the grown fit and from a coarse interpolant: kept when
+    # within tol and fairer or with fewer spans.  An iteration costs about O(m): the budget keeps the
+    # whole fit near a second at 2,000 points; beyond 20,000 points the grown fit stands.
+    lm_ok = cap is None and not isinstance(end_tangents, G.EndConditions) and m <= 20_000 and res.max_distance <= tol
+    if lm_ok:
+        budget = int(min(200, max(30, 60_000 / m)))
+        starts = []
+        if g.state.n <= 24 and not g.failed:
+            starts.append(((g.state, g.spans, g.t), "knots moved"))
+        if g.state.n >= 3 and m <= 1000:  # (a sampled arc is one arc: the grown fit's knots rarely say so)
+            try:
+                starts.append((_start(qf, gkey, closed, end_tangents, 6 if closed else 3), "coarse start"))
+            except (InputError, ConvergenceError):
+                pass
+        best, moved = (res.fairness["extrema"], res.n_spans), None
+        for start, action in starts:
+            trial = _lm_fit(start, qf, frame, tol_f, closed, end_tangents, backend, ends, passes, progress, key,
+                            budget, action)
+            if trial is None or trial.max_distance > tol or trial.spline.warnings:
+                continue
+            score = (trial.fairness["extrema"], trial.n_spans)
+            if score < best:
+                best, moved = score, trial
+        if moved is not None:
+            return moved
     if res.max_distance > tol:
         why = (f"with at most {cap} spans" if cap is not None and len(g.idx) >= knot_cap else
                f"with {sp.n_spans} spans for {m} points")
