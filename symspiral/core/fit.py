@@ -1254,7 +1254,7 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
     # whole fit near a second at 2,000 points; beyond 20,000 points the grown fit stands.
     lm_ok = cap is None and not isinstance(end_tangents, G.EndConditions) and m <= 20_000 and res.max_distance <= tol
     if lm_ok:
-        budget = int(min(200, max(30, 60_000 / m)))
+        budget = int(min(150, max(20, 30_000 / m)))
         starts = []
         if g.state.n <= 24 and not g.failed:
             starts.append(((g.state, g.spans, g.t), "knots moved"))
