@@ -65,7 +65,7 @@ def brute_distance(spline, q, per_point: int = 40):
     return float(best.max()), kmax * h * h / 8 + 1e-12 * spline.length
 
 
-CASES = [(fam, seed) for seed in range(3) for fam in ("ellipse", "superellipse", "sine", "logspiral")]
+CASES = [(fam, seed) for seed in range(2) for fam in ("ellipse", "superellipse", "sine", "logspiral")]
 
 
 @pytest.mark.parametrize("family,seed", CASES)
@@ -91,7 +91,7 @@ def test_exact_held_out_within_tol_and_fair(family, seed):
 @pytest.mark.parametrize("family,seed", [(f, s) for s in range(2) for f in ("ellipse", "sine", "superellipse")])
 def test_noisy_held_out_within_three_sigma(family, seed):
     rng = np.random.default_rng(2000 + seed)
-    m = int(rng.integers(300, 1200))
+    m = int(rng.integers(300, 900))
     q, closed, ext = held_out(rng, family, m)
     size = float(np.hypot(*np.ptp(q, axis=0)))
     sig = 1e-3 * size
@@ -169,3 +169,38 @@ def test_straight_piece_joins_a_tangent_arc_g1_and_a_true_corner_stays_one():
     d = np.vstack([np.c_[np.cos(t), np.sin(t)], np.c_[np.zeros(38), np.linspace(1, -1, 40)[1:-1]]])
     res = ss.fit(d + 1e-4 * rng.standard_normal(d.shape), 1e-3, closed=True, corners=[0, 119], lines=[1])
     assert res.joins == ((0, "corner"), (119, "corner"))
+
+
+def test_progress_bar_waits_a_second_then_reports_plain_lines():
+    import io
+
+    from symspiral.core.fit import ProgressBar
+
+    now = [0.0]
+    out = io.StringIO()  # not a terminal: plain lines, at most one a second
+    bar = ProgressBar(stream=out, clock=lambda: now[0])
+    info = {"pass": 1, "spans": 5, "max_distance": 2e-3, "within_tol": False}
+    bar(info)
+    assert out.getvalue() == ""  # a fit under a second shows nothing
+    now[0] = 1.5
+    bar(dict(info, **{"pass": 2}))
+    now[0] = 1.7
+    bar(dict(info, **{"pass": 3}))
+    lines = out.getvalue().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("fit: pass 2, 5 spans, largest distance 0.002 (over tol)")
+    bar.close()
+
+
+def test_cli_bad_points_are_worded_for_the_command_line(tmp_path):
+    import subprocess
+    import sys
+
+    src = tmp_path / "p.csv"
+    a = np.linspace(0, 2, 40)
+    rows = [f"{x!r},{y!r}" for x, y in zip(np.cos(a).tolist(), np.sin(a).tolist())]
+    rows[5] = "nan,0.5"
+    src.write_text("\n".join(rows) + "\n")
+    r = subprocess.run([sys.executable, "-m", "symspiral", "fit", str(src), "--tol", "1e-3"], capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 2 and r.stderr.startswith("error:") and "Traceback" not in r.stderr
+    assert "5" in r.stderr

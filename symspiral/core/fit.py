@@ -1,5 +1,11 @@
 """``fit``: a fair G2 spline of declared-family spans within a distance ``tol`` of dense or noisy data.
 
+The fit is grown from fits that are always valid (:mod:`symspiral.core.fit_grow`): interpolants of a
+growing subset of the data, or of smoothed data, until every point is within ``tol``, knots then removed
+while it stays so.  The Levenberg–Marquardt optimisation below then moves the knots of that fit (and, on
+up to 1,000 points, of a coarse interpolant) within an iteration budget; a moved fit is kept when it is
+within ``tol`` and fairer or shorter.  With curvature bounds the optimisation runs alone, as follows.
+
 The fit is the interpolation problem with other residuals.  Its unknowns are those of eq. (11) of
 Kuroda et al. (1998) — knot radii or curvatures, span arclengths, tangent angles — together with the
 positions of all knots.  The span rows come from :class:`~symspiral.core.system.System` built on the knots
@@ -1012,8 +1018,9 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
     maxiter : int
         Levenberg–Marquardt iterations per refinement pass.
     fairing : bool
-        After the fewest spans are found, raise the weight of a fairness term (∫κ'² ds) as long as the
-        fit stays within ``tol`` (default); False: the plain least-squares fit.
+        True (default): knots may also be taken from smoothed data (the fairer candidate wins), and with
+        curvature bounds a fairness term (∫κ'² ds) is raised as long as the fit stays within ``tol``;
+        False: knots on the data points only, the plain least-squares fit.
     corners : sequence of int, optional
         Data points where the tangent may jump (point type ``"corner"`` of
         :mod:`symspiral.core.topology`): the pieces between corners are fitted on their own, each
@@ -1022,10 +1029,11 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
     lines : sequence of int, optional
         Pieces (numbered from 0 between consecutive corners and ends) that are straight: the chord
         between their end points, which must lie within ``tol`` of the piece's data.
-    progress : callable, optional
-        Called after each refinement pass with ``{"pass", "spans", "max_distance", "rms_distance",
-        "action", "iterations", "within_tol"}`` (a trial pass over tol — a removal, a fairing weight — is
-        not kept).
+    progress : True or callable, optional
+        True: a progress bar on stderr once the fit has run a second (tqdm on a terminal when installed,
+        else a line a second).  A callable is called after each pass with ``{"pass", "spans",
+        "max_distance", "rms_distance", "action", "iterations", "within_tol"}`` (a trial over tol — a
+        removal — is not kept).
 
     Returns
     -------
@@ -1034,9 +1042,12 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
     Raises
     ------
     InputError
-        ``tol`` ≤ 0, too few points, bad options.
+        ``tol`` ≤ 0, not finite or far below what doubles resolve at the data's coordinates; fewer than
+        4 points; NaN or infinite points; runs of repeated points; bad options.
     ConvergenceError
-        ``tol`` not reached within ``max_spans`` spans (the message gives the best distance).
+        ``tol`` not reached within ``max_spans`` spans, or ``tol`` below the data's noise (a spline within
+        it would interpolate more than a third of the points and follow the noise).  The message gives the
+        best spline's measured largest distance; ``err.result`` is that fit (``err.result.spline``).
 
     Examples
     --------
