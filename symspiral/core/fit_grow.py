@@ -21,13 +21,12 @@ with the largest λ whose z stays within a fraction of ``tol`` of the data, the 
 interpolant, so the fit is within ``tol`` by the same argument: z is within tol of every point.
 
 Distances are measured, never estimated: each data point's foot point by Newton on its span and
-the neighbouring spans (:func:`symspiral.core.fit._project`), its distance the length of
+the neighbouring spans (:func:`symspiral.core.fit_points._project`), its distance the length of
 q − c(t) (an upper bound of the distance to the curve, equal to it at the foot point).
 """
 
 from __future__ import annotations
 
-import math
 import warnings
 from dataclasses import dataclass
 from typing import Optional
@@ -76,7 +75,7 @@ def _intervals(idx, m: int, closed: bool):
 def _interpolant(z, idx, key, closed, end_tangents, backend, polish=False):
     """The interpolant of z[idx] (kind ``key``) and its fit state; LoopWarning recorded, not raised."""
     from ..errors import LoopWarning
-    from .fit import _make_state
+    from .fit_points import _make_state
     from .solver import interpolate
 
     opts = dict(kind=key, backend=backend, polish=polish)
@@ -108,7 +107,7 @@ def _interpolant(z, idx, key, closed, end_tangents, backend, polish=False):
 
 def distances(state, q, idx, backend, sweeps: int = 8):
     """Foot points of every data point (starting on its knot interval) and their distances |q − c(t)|."""
-    from .fit import _evaluate, _project
+    from .fit_points import _evaluate, _project
 
     m = len(q)
     kn, iv = _intervals(idx, m, state.closed)

@@ -1,0 +1,248 @@
+"""Points of fitted spans and foot points of data on them (:func:`symspiral.fit`'s evaluation layer).
+
+A fit's structure is a :class:`_State`: the unknowns of the interpolation problem (eq. (11) of Kuroda
+et al. 1998: knot radii or curvatures, span arclengths, tangent angles) and every knot's position.
+:func:`span_points` evaluates spans of any family at fractions t (with ∂z/∂(a, b, L) derived by sympy
+from the family's chord), :func:`_evaluate` places them, :func:`_project` finds each data point's foot
+point by Newton on its span, moving to a neighbouring span where it leaves its own.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["span_points"]
+
+
+# ----------------------------------------------------------------------------- point kernels
+@functools.lru_cache(maxsize=None)
+def _closed_point_bundle(key: str, backend: str = "numpy"):
+    """Derived kernel of a closed-chord family: canonical point z(t), heading, curvature and
+    ∂z/∂(a, b, L) at fractions t of spans (a, b, L), by sympy from the family's chord."""
+    import sympy as sp
+
+    from ..codegen.bundle import make_bundle
+    from ..symbolic import derive
+
+    d = derive(key)
+    S = d.symbols
+    dz = sp.Matrix(d.chord).jacobian(sp.Matrix([S["a"], S["b"], S["L"]]))
+    if d.family.positive_only:
+        dz = dz.replace(sp.DiracDelta, lambda *args: sp.Integer(0))
+    outs = {"x": d.chord[0], "y": d.chord[1], "heading": d.heading, "curvature": d.curvature, "dz": dz}
+    name = "symspiral_fit_point_" + "".join(ch if ch.isalnum() else "_" for ch in key)
+    if backend == "c":
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # no compiler: numpy, as make_bundle says
+            return make_bundle((S["t"], S["a"], S["b"], S["L"]), outs, "c", name=name)
+    return make_bundle((S["t"], S["a"], S["b"], S["L"]), outs, "numpy", name=name)
+
+
+def span_points(key: str, t, a, b, L, derivatives: bool = False, backend: str = "numpy") -> dict:
+    """Canonical points of spans of family ``key`` at fractions ``t``: ``x, y, heading, curvature``
+    (arrays (m,)) and, with ``derivatives``, ``dz`` (2, 3, m) = ∂(x, y)/∂(a, b, L).
+
+    ``a, b`` are the spans' end values in the family's terms (radii, or curvatures for the clothoid).
+    """
+    from ..codegen.kernels import family_kernels
+
+    t, a, b, L = (np.ascontiguousarray(v, dtype=float) for v in np.broadcast_arrays(t, a, b, L))
+    fk = family_kernels(key, backend)
+    if fk.method == "closed":
+        if not derivatives:
+            out = fk.curve(t, a, b, L)
+            return {k: out[k] for k in ("x", "y", "heading", "curvature")}
+        out = _closed_point_bundle(fk.family.key, "c" if fk.backend == "c" else "numpy")(t, a, b, L)
+        return {k: out[k] for k in ("x", "y", "heading", "curvature", "dz")}
+    # quadrature families: panels from the whole spans (each distinct span once), then ∫_0^t
+    spans, inv = np.unique(np.stack([a, b, L]), axis=1, return_inverse=True)
+    _, _, P = fk._adaptive(spans[0], spans[1], spans[2], np.ones(spans.shape[1]), with_jacobian=False)
+    z, dz = fk._integrate(t, a, b, L, P[np.ravel(inv)], with_jacobian=derivatives)
+    with np.errstate(divide="ignore"):
+        raw = fk._curve_raw(t, a, b, L)
+    out = {"x": z[0], "y": z[1], "heading": raw["heading"], "curvature": raw["curvature"]}
+    if derivatives:
+        out["dz"] = dz
+    return out
+
+
+# ----------------------------------------------------------------------------- state
+@dataclass
+class _State:
+    """One spline structure and its unknowns, in the fit frame.
+
+    ``u`` follows :class:`~symspiral.core.constraints.Layout` with every knot a free point:
+    knot values (n+1), arclengths (n), angles (n+1), then x, y of each knot."""
+
+    families: tuple
+    u: np.ndarray
+    closed: bool = False
+
+    @functools.cached_property
+    def layout(self):
+        from .constraints import Layout
+
+        n = len(self.families)
+        return Layout.for_families((1,) * (n + 1), self.families, tuple(range(n + 1)))
+
+    @property
+    def n(self) -> int:
+        return len(self.families)
+
+    def kv(self, u=None):
+        return (self.u if u is None else u)[: self.n + 1]
+
+    def L(self, u=None):
+        n = self.n
+        return (self.u if u is None else u)[n + 1 : 2 * n + 1]
+
+    def theta(self, u=None):
+        n = self.n
+        return (self.u if u is None else u)[2 * n + 1 : 3 * n + 2]
+
+    def xy(self, u=None):
+        n = self.n
+        return (self.u if u is None else u)[3 * n + 2 :].reshape(n + 1, 2)
+
+    @functools.cached_property
+    def is_kappa(self) -> np.ndarray:
+        return self.layout.is_kappa
+
+    @functools.cached_property
+    def radius_span(self) -> np.ndarray:
+        from ..families import curvature_mask
+
+        return ~curvature_mask(self.families)
+
+    def curvature(self, u=None) -> np.ndarray:
+        """Signed curvature at each knot."""
+        kv = self.kv(u)
+        with np.errstate(divide="ignore"):
+            return np.where(self.is_kappa, kv, 1.0 / kv)
+
+    def end_values(self, u=None):
+        """(a, b) of each span in its family's terms, and whether each was inverted from a κ knot."""
+        kv = self.kv(u)
+        n = self.n
+        ka, kb = kv[:n], kv[1:]
+        inv_a = self.radius_span & self.is_kappa[:n]
+        inv_b = self.radius_span & self.is_kappa[1:]
+        with np.errstate(divide="ignore"):
+            a = np.where(inv_a, 1.0 / ka, ka)
+            b = np.where(inv_b, 1.0 / kb, kb)
+        return a, b, inv_a, inv_b
+
+    @functools.cached_property
+    def groups(self):
+        fam = np.asarray(self.families, dtype=object)
+        distinct = list(dict.fromkeys(self.families))
+        return [(f, fam == f) for f in distinct]
+
+    @functools.cached_property
+    def fam_index(self) -> np.ndarray:
+        keys = list(dict.fromkeys(self.families))
+        return np.array([keys.index(f) for f in self.families], int)
+
+    def columns(self, spans):
+        """Columns (x, y, θ_a, a, b, L) of each span in ``spans`` (6, m)."""
+        n = self.n
+        spans = np.asarray(spans)
+        return np.stack([3 * n + 2 + 2 * spans, 3 * n + 3 + 2 * spans, 2 * n + 1 + spans, spans, spans + 1,
+                         n + 1 + spans])
+
+
+def _evaluate(state: _State, u, spans, t, derivatives=False, backend="numpy"):
+    """Points (m, 2), tangent angle, curvature at (span, t) and optionally ∂c/∂(x, y, θ, a, b, L) (m, 2, 6)."""
+    a, b, inv_a, inv_b = state.end_values(u)
+    L = state.L(u)
+    th = state.theta(u)
+    P = state.xy(u)
+    m = len(spans)
+    zx, zy, head, curv = np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    dz = np.empty((2, 3, m)) if derivatives else None
+    groups = state.groups
+    for k, (fam, mask) in enumerate(groups):
+        sel = slice(None) if len(groups) == 1 else np.flatnonzero(state.fam_index[spans] == k)
+        j = spans[sel]
+        out = span_points(fam, t[sel], a[j], b[j], L[j], derivatives, backend)
+        zx[sel], zy[sel], head[sel], curv[sel] = out["x"], out["y"], out["heading"], out["curvature"]
+        if derivatives:
+            dz[:, :, sel] = out["dz"]
+    c, s = np.cos(th[spans]), np.sin(th[spans])
+    px = P[spans, 0] + c * zx - s * zy
+    py = P[spans, 1] + s * zx + c * zy
+    out = {"p": np.stack([px, py], axis=1), "phi": th[spans] + head, "kappa": curv}
+    if derivatives:
+        D = np.zeros((m, 2, 6))
+        D[:, 0, 0] = 1.0
+        D[:, 1, 1] = 1.0
+        D[:, 0, 2] = -(s * zx + c * zy)
+        D[:, 1, 2] = c * zx - s * zy
+        for q in range(3):
+            D[:, 0, 3 + q] = c * dz[0, q] - s * dz[1, q]
+            D[:, 1, 3 + q] = s * dz[0, q] + c * dz[1, q]
+        # a radius family next to a curvature knot: the unknown is κ = 1/a, ∂a/∂κ = −a²
+        ia, ib = inv_a[spans], inv_b[spans]
+        if ia.any():
+            D[ia, :, 3] *= -(a[spans][ia] ** 2)[:, None]
+        if ib.any():
+            D[ib, :, 4] *= -(b[spans][ib] ** 2)[:, None]
+        out["D"] = D
+    return out
+
+
+# ----------------------------------------------------------------------------- foot points
+def _project(state: _State, u, q, spans, t, backend, sweeps: int = 4):
+    """Foot points of the data ``q`` on their spans, moving to a neighbouring span where the foot
+    leaves its own; returns updated (spans, t).  Vectorised: a few Newton sweeps over all points."""
+    n = state.n
+    L = state.L(u)
+    spans, t = spans.copy(), t.copy()
+    for _ in range(sweeps):
+        ev = _evaluate(state, u, spans, t, backend=backend)
+        d = q - ev["p"]
+        c, s = np.cos(ev["phi"]), np.sin(ev["phi"])
+        dt = d[:, 0] * c + d[:, 1] * s
+        dn = -d[:, 0] * s + d[:, 1] * c
+        den = 1.0 - ev["kappa"] * dn
+        den = np.where(den < 0.2, 0.2, den)  # far on the concave side: a damped step
+        t = t + dt / den / L[spans]
+        # hop to the neighbouring span (one hop per sweep; data move little between iterations)
+        hi, lo = t > 1.0, t < 0.0
+        if state.closed:
+            nxt = (spans + 1) % n
+            prv = (spans - 1) % n
+            t = np.where(hi, (t - 1.0) * L[spans] / L[nxt], t)
+            spans = np.where(hi, nxt, spans)
+            t = np.where(lo, 1.0 + t * L[spans] / L[prv], t)
+            spans = np.where(lo, prv, spans)
+        else:
+            hi &= spans < n - 1
+            lo &= spans > 0
+            nxt = np.minimum(spans + 1, n - 1)
+            prv = np.maximum(spans - 1, 0)
+            t = np.where(hi, (t - 1.0) * L[spans] / L[nxt], t)
+            spans = np.where(hi, nxt, spans)
+            t = np.where(lo, 1.0 + t * L[spans] / L[prv], t)
+            spans = np.where(lo, prv, spans)
+        t = np.clip(t, 0.0, 1.0)
+        if not state.closed:  # the curve ends at the data's ends: their residuals are both components
+            spans[0], t[0], spans[-1], t[-1] = 0, 0.0, n - 1, 1.0
+        if np.max(np.abs(dt), initial=0.0) < 1e-13:  # the fit frame's extent is about 1
+            break
+    return spans, t
+
+
+def _make_state(families, kappa, L, theta, P, closed) -> _State:
+    from .constraints import Layout
+
+    lay = Layout.for_families((1,) * (len(families) + 1), families)
+    with np.errstate(divide="ignore"):
+        kv = np.where(lay.is_kappa, kappa, 1.0 / kappa)
+    u = np.concatenate([kv, L, theta, np.asarray(P, float).ravel()])
+    return _State(tuple(families), u, closed)
