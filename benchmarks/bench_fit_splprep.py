@@ -87,6 +87,17 @@ def time_table(sizes, factors, repeats, seed=0):
             q = clean + rng.normal(0, sigma, clean.shape)
             tol = f * sigma
             ts, tt, tp = [], [], []
+            try:
+                ss.fit(q, tol) if m > 20000 and f < 4 else None  # 100,000 draws reach 4.4σ: 3σ may be refused
+            except ss.SymspiralError as exc:
+                c = time.process_time()
+                try:
+                    ss.fit(q, tol)
+                except ss.SymspiralError:
+                    pass
+                rows.append(dict(m=m, factor=f, error=str(exc)[:160], fit_t=time.process_time() - c))
+                print(f"m={m} tol={f}σ: {exc}", file=sys.stderr, flush=True)
+                continue
             for _ in range(repeats):  # interleaved: fit, tuned splprep, plain splprep, again
                 res, t_fit, tuned, t_tuned = one_round(q, tol)
                 ts.append(t_fit)
@@ -156,6 +167,10 @@ def report(times, rows, load) -> str:
            "splprep plain: CPU s | d/tol | extrema | exact: extrema | ∫κ² |",
            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in times:
+        if "error" in r:
+            out.append(f"| {r['m']:,} | {r['factor']}σ | {r['fit_t']:.3f} | – | ConvergenceError: {r['error']} "
+                       "| | | | | | | | | | |")
+            continue
         out.append(f"| {r['m']:,} | {r['factor']}σ | {r['fit_t']:.3f} | {r['spans']} | {r['fit_d']:.2f} | {r['fit_ext']} | "
                    f"{r['fit_bend']:.3f} | {r['sp_t']:.3f} | {r['sp_ext']} | {r['sp_bend']:.3f} | {r['pl_t']:.3f} | "
                    f"{r['pl_d']:.2f} | {r['pl_ext']} | {r['ex_ext']} | {r['ex_bend']:.3f} |")
@@ -185,12 +200,16 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="2,000 points only, one repeat, 12 held-out cases")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "fit_splprep.md"))
+    ap.add_argument("--sizes", default=None, help="comma-separated point counts (default 2000,100000)")
+    ap.add_argument("--repeats", type=int, default=None, help="interleaved repeats (default 3)")
+    ap.add_argument("--cases", type=int, default=None, help="held-out cases (default 48)")
     a = ap.parse_args()
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
-    sizes = (2000,) if a.quick else (2000, 100000)
+    sizes = tuple(int(x) for x in a.sizes.split(",")) if a.sizes else ((2000,) if a.quick else (2000, 100000))
+    repeats = a.repeats or (1 if a.quick else 3)
     ss.fit(road(300, None)[0] + 1e-3 * np.sin(np.arange(300))[:, None], 0.05)  # kernels loaded before timing
-    times = time_table(sizes, (3, 6), 1 if a.quick else 3)
-    rows = sweep(12 if a.quick else 48)
+    times = time_table(sizes, (3, 6), repeats)
+    rows = sweep(a.cases or (12 if a.quick else 48))
     text = report(times, rows, load)
     pathlib.Path(a.out).write_text(text)
     print(text)

@@ -1042,7 +1042,7 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
     if lm_ok:
         budget = int(min(150, max(20, 30_000 / m)))
         starts = []
-        if g.state.n <= 24 and not g.failed:
+        if g.state.n <= 40 and not g.failed:
             starts.append(((g.state, g.spans, g.t), "knots moved"))
         if g.state.n >= 3 and m <= 1000:  # (a sampled arc is one arc: the grown fit's knots rarely say so)
             try:
@@ -1061,11 +1061,13 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
         if moved is not None:
             return moved
     if res.max_distance > tol:
-        why = (f"with at most {cap} spans" if cap is not None and len(g.idx) >= knot_cap else
-               f"with {sp.n_spans} spans for {m} points")
+        capped = cap is not None and len(g.idx) >= knot_cap
+        why = f"with at most {cap} spans" if capped else f"with {sp.n_spans} spans for {m} points"
+        hint = ("allow more spans with max_spans, or a larger tol" if capped else
+                "tol appears to be below the data's noise: raise it")
         raise ConvergenceError(
             f"cannot fit within tol = {tol:g} {why}: the best largest distance reached is {res.max_distance:.3g} "
-            f"(measured; allow more spans with max_spans, or a larger tol)", result=res)
+            f"(measured; {hint})", result=res)
     if m >= 20 and len(g.idx) > m / 3 and g.extrema > len(g.idx) / 3:
         raise ConvergenceError(
             f"tol = {tol:g} is below the noise of the data: a spline within it interpolates {len(g.idx)} of the "
