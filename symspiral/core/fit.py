@@ -1,5 +1,11 @@
 """``fit``: a fair G2 spline of declared-family spans within a distance ``tol`` of dense or noisy data.
 
+The fit is grown from fits that are always valid (:mod:`symspiral.core.fit_grow`): interpolants of a
+growing subset of the data, or of smoothed data, until every point is within ``tol``, knots then removed
+while it stays so.  The Levenberg–Marquardt optimisation below then moves the knots of that fit (and, on
+up to 1,000 points, of a coarse interpolant) within an iteration budget; a moved fit is kept when it is
+within ``tol`` and fairer or shorter.  With curvature bounds the optimisation runs alone, as follows.
+
 The fit is the interpolation problem with other residuals.  Its unknowns are those of eq. (11) of
 Kuroda et al. (1998) — knot radii or curvatures, span arclengths, tangent angles — together with the
 positions of all knots.  The span rows come from :class:`~symspiral.core.system.System` built on the knots
@@ -53,6 +59,7 @@ seam rows (:class:`~symspiral.core.constraints.Seam`) are those of an interpolat
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass, field
@@ -61,6 +68,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from ..errors import ConvergenceError, InputError
+from .fit_points import _State, _closed_point_bundle, _evaluate, _make_state, _project, span_points  # noqa: F401
 
 __all__ = ["fit", "FitResult"]
 
@@ -68,232 +76,12 @@ _MIN_POINTS = 4  # a fit needs more data than the few points a single span inter
 _SPAN_CAP = 100_000
 
 
-# ----------------------------------------------------------------------------- point kernels
-@functools.lru_cache(maxsize=None)
-def _closed_point_bundle(key: str, backend: str = "numpy"):
-    """Derived kernel of a closed-chord family: canonical point z(t), heading, curvature and
-    ∂z/∂(a, b, L) at fractions t of spans (a, b, L), by sympy from the family's chord."""
-    import sympy as sp
-
-    from ..codegen.bundle import make_bundle
-    from ..symbolic import derive
-
-    d = derive(key)
-    S = d.symbols
-    dz = sp.Matrix(d.chord).jacobian(sp.Matrix([S["a"], S["b"], S["L"]]))
-    if d.family.positive_only:
-        dz = dz.replace(sp.DiracDelta, lambda *args: sp.Integer(0))
-    outs = {"x": d.chord[0], "y": d.chord[1], "heading": d.heading, "curvature": d.curvature, "dz": dz}
-    name = "symspiral_fit_point_" + "".join(ch if ch.isalnum() else "_" for ch in key)
-    if backend == "c":
-        import warnings
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # no compiler: numpy, as make_bundle says
-            return make_bundle((S["t"], S["a"], S["b"], S["L"]), outs, "c", name=name)
-    return make_bundle((S["t"], S["a"], S["b"], S["L"]), outs, "numpy", name=name)
-
-
-def span_points(key: str, t, a, b, L, derivatives: bool = False, backend: str = "numpy") -> dict:
-    """Canonical points of spans of family ``key`` at fractions ``t``: ``x, y, heading, curvature``
-    (arrays (m,)) and, with ``derivatives``, ``dz`` (2, 3, m) = ∂(x, y)/∂(a, b, L).
-
-    ``a, b`` are the spans' end values in the family's terms (radii, or curvatures for the clothoid).
-    """
-    from ..codegen.kernels import family_kernels
-
-    t, a, b, L = (np.ascontiguousarray(v, dtype=float) for v in np.broadcast_arrays(t, a, b, L))
-    fk = family_kernels(key, backend)
-    if fk.method == "closed":
-        if not derivatives:
-            out = fk.curve(t, a, b, L)
-            return {k: out[k] for k in ("x", "y", "heading", "curvature")}
-        out = _closed_point_bundle(fk.family.key, "c" if fk.backend == "c" else "numpy")(t, a, b, L)
-        return {k: out[k] for k in ("x", "y", "heading", "curvature", "dz")}
-    # quadrature families: panels from the whole spans (each distinct span once), then ∫_0^t
-    spans, inv = np.unique(np.stack([a, b, L]), axis=1, return_inverse=True)
-    _, _, P = fk._adaptive(spans[0], spans[1], spans[2], np.ones(spans.shape[1]), with_jacobian=False)
-    z, dz = fk._integrate(t, a, b, L, P[np.ravel(inv)], with_jacobian=derivatives)
-    with np.errstate(divide="ignore"):
-        raw = fk._curve_raw(t, a, b, L)
-    out = {"x": z[0], "y": z[1], "heading": raw["heading"], "curvature": raw["curvature"]}
-    if derivatives:
-        out["dz"] = dz
-    return out
-
-
-# ----------------------------------------------------------------------------- state
-@dataclass
-class _State:
-    """One spline structure and its unknowns, in the fit frame.
-
-    ``u`` follows :class:`~symspiral.core.constraints.Layout` with every knot a free point:
-    knot values (n+1), arclengths (n), angles (n+1), then x, y of each knot."""
-
-    families: tuple
-    u: np.ndarray
-    closed: bool = False
-
-    @functools.cached_property
-    def layout(self):
-        from .constraints import Layout
-
-        n = len(self.families)
-        return Layout.for_families((1,) * (n + 1), self.families, tuple(range(n + 1)))
-
-    @property
-    def n(self) -> int:
-        return len(self.families)
-
-    def kv(self, u=None):
-        return (self.u if u is None else u)[: self.n + 1]
-
-    def L(self, u=None):
-        n = self.n
-        return (self.u if u is None else u)[n + 1 : 2 * n + 1]
-
-    def theta(self, u=None):
-        n = self.n
-        return (self.u if u is None else u)[2 * n + 1 : 3 * n + 2]
-
-    def xy(self, u=None):
-        n = self.n
-        return (self.u if u is None else u)[3 * n + 2 :].reshape(n + 1, 2)
-
-    @functools.cached_property
-    def is_kappa(self) -> np.ndarray:
-        return self.layout.is_kappa
-
-    @functools.cached_property
-    def radius_span(self) -> np.ndarray:
-        from ..families import curvature_mask
-
-        return ~curvature_mask(self.families)
-
-    def curvature(self, u=None) -> np.ndarray:
-        """Signed curvature at each knot."""
-        kv = self.kv(u)
-        with np.errstate(divide="ignore"):
-            return np.where(self.is_kappa, kv, 1.0 / kv)
-
-    def end_values(self, u=None):
-        """(a, b) of each span in its family's terms, and whether each was inverted from a κ knot."""
-        kv = self.kv(u)
-        n = self.n
-        ka, kb = kv[:n], kv[1:]
-        inv_a = self.radius_span & self.is_kappa[:n]
-        inv_b = self.radius_span & self.is_kappa[1:]
-        with np.errstate(divide="ignore"):
-            a = np.where(inv_a, 1.0 / ka, ka)
-            b = np.where(inv_b, 1.0 / kb, kb)
-        return a, b, inv_a, inv_b
-
-    @functools.cached_property
-    def groups(self):
-        fam = np.asarray(self.families, dtype=object)
-        distinct = list(dict.fromkeys(self.families))
-        return [(f, fam == f) for f in distinct]
-
-    @functools.cached_property
-    def fam_index(self) -> np.ndarray:
-        keys = list(dict.fromkeys(self.families))
-        return np.array([keys.index(f) for f in self.families], int)
-
-    def system(self, backend):
-        """The span rows: :class:`~symspiral.core.system.System` of the knots at their present
-        positions, with the knot positions' columns added by :class:`_SpanRows`."""
-        if getattr(self, "_system", None) is None:
-            self._system = _SpanRows(self, backend)
-        return self._system
-
-    def columns(self, spans):
-        """Columns (x, y, θ_a, a, b, L) of each span in ``spans`` (6, m)."""
-        n = self.n
-        spans = np.asarray(spans)
-        return np.stack([3 * n + 2 + 2 * spans, 3 * n + 3 + 2 * spans, 2 * n + 1 + spans, spans, spans + 1,
-                         n + 1 + spans])
-
-
-def _evaluate(state: _State, u, spans, t, derivatives=False, backend="numpy"):
-    """Points (m, 2), tangent angle, curvature at (span, t) and optionally ∂c/∂(x, y, θ, a, b, L) (m, 2, 6)."""
-    a, b, inv_a, inv_b = state.end_values(u)
-    L = state.L(u)
-    th = state.theta(u)
-    P = state.xy(u)
-    m = len(spans)
-    zx, zy, head, curv = np.empty(m), np.empty(m), np.empty(m), np.empty(m)
-    dz = np.empty((2, 3, m)) if derivatives else None
-    groups = state.groups
-    for k, (fam, mask) in enumerate(groups):
-        sel = slice(None) if len(groups) == 1 else np.flatnonzero(state.fam_index[spans] == k)
-        j = spans[sel]
-        out = span_points(fam, t[sel], a[j], b[j], L[j], derivatives, backend)
-        zx[sel], zy[sel], head[sel], curv[sel] = out["x"], out["y"], out["heading"], out["curvature"]
-        if derivatives:
-            dz[:, :, sel] = out["dz"]
-    c, s = np.cos(th[spans]), np.sin(th[spans])
-    px = P[spans, 0] + c * zx - s * zy
-    py = P[spans, 1] + s * zx + c * zy
-    out = {"p": np.stack([px, py], axis=1), "phi": th[spans] + head, "kappa": curv}
-    if derivatives:
-        D = np.zeros((m, 2, 6))
-        D[:, 0, 0] = 1.0
-        D[:, 1, 1] = 1.0
-        D[:, 0, 2] = -(s * zx + c * zy)
-        D[:, 1, 2] = c * zx - s * zy
-        for q in range(3):
-            D[:, 0, 3 + q] = c * dz[0, q] - s * dz[1, q]
-            D[:, 1, 3 + q] = s * dz[0, q] + c * dz[1, q]
-        # a radius family next to a curvature knot: the unknown is κ = 1/a, ∂a/∂κ = −a²
-        ia, ib = inv_a[spans], inv_b[spans]
-        if ia.any():
-            D[ia, :, 3] *= -(a[spans][ia] ** 2)[:, None]
-        if ib.any():
-            D[ib, :, 4] *= -(b[spans][ib] ** 2)[:, None]
-        out["D"] = D
-    return out
-
-
-# ----------------------------------------------------------------------------- foot points
-def _project(state: _State, u, q, spans, t, backend, sweeps: int = 4):
-    """Foot points of the data ``q`` on their spans, moving to a neighbouring span where the foot
-    leaves its own; returns updated (spans, t).  Vectorised: a few Newton sweeps over all points."""
-    n = state.n
-    L = state.L(u)
-    spans, t = spans.copy(), t.copy()
-    for _ in range(sweeps):
-        ev = _evaluate(state, u, spans, t, backend=backend)
-        d = q - ev["p"]
-        c, s = np.cos(ev["phi"]), np.sin(ev["phi"])
-        dt = d[:, 0] * c + d[:, 1] * s
-        dn = -d[:, 0] * s + d[:, 1] * c
-        den = 1.0 - ev["kappa"] * dn
-        den = np.where(den < 0.2, 0.2, den)  # far on the concave side: a damped step
-        t = t + dt / den / L[spans]
-        # hop to the neighbouring span (one hop per sweep; data move little between iterations)
-        hi, lo = t > 1.0, t < 0.0
-        if state.closed:
-            nxt = (spans + 1) % n
-            prv = (spans - 1) % n
-            t = np.where(hi, (t - 1.0) * L[spans] / L[nxt], t)
-            spans = np.where(hi, nxt, spans)
-            t = np.where(lo, 1.0 + t * L[spans] / L[prv], t)
-            spans = np.where(lo, prv, spans)
-        else:
-            hi &= spans < n - 1
-            lo &= spans > 0
-            nxt = np.minimum(spans + 1, n - 1)
-            prv = np.maximum(spans - 1, 0)
-            t = np.where(hi, (t - 1.0) * L[spans] / L[nxt], t)
-            spans = np.where(hi, nxt, spans)
-            t = np.where(lo, 1.0 + t * L[spans] / L[prv], t)
-            spans = np.where(lo, prv, spans)
-        t = np.clip(t, 0.0, 1.0)
-        if not state.closed:  # the curve ends at the data's ends: their residuals are both components
-            spans[0], t[0], spans[-1], t[-1] = 0, 0.0, n - 1, 1.0
-        if np.max(np.abs(dt), initial=0.0) < 1e-13:  # the fit frame's extent is about 1
-            break
-    return spans, t
+def _system(state, backend):
+    """The span rows of ``state``: :class:`~symspiral.core.system.System` of the knots at their present
+    positions, with the knot positions' columns added by :class:`_SpanRows` (built once per state)."""
+    if getattr(state, "_system", None) is None:
+        state._system = _SpanRows(state, backend)
+    return state._system
 
 
 def _residuals(state: _State, u, q, spans, t, jacobian: bool, backend):
@@ -445,7 +233,7 @@ class _Constraints:
     def __init__(self, state, lin, backend):
         self.state, self.backend = state, backend
         self.E, self.e = lin.matrix(state.u.size)
-        self.system = state.system(backend)
+        self.system = _system(state, backend)
 
     def __call__(self, u):
         import scipy.sparse as sps
@@ -690,16 +478,6 @@ def _merge(state: _State, knots) -> _State:
     return _make_state(tuple(fam), kap[keep], np.array(Ls), th[keep], P[keep], state.closed)
 
 
-def _make_state(families, kappa, L, theta, P, closed) -> _State:
-    from .constraints import Layout
-
-    lay = Layout.for_families((1,) * (len(families) + 1), families)
-    with np.errstate(divide="ignore"):
-        kv = np.where(lay.is_kappa, kappa, 1.0 / kappa)
-    u = np.concatenate([kv, L, theta, np.asarray(P, float).ravel()])
-    return _State(tuple(families), u, closed)
-
-
 def _reassign(old: _State, new: _State, spans, t):
     """Data (span, t) on ``old`` as (span, t) on ``new`` through arclength."""
     s_old = np.concatenate([[0.0], np.cumsum(old.L())])
@@ -794,6 +572,10 @@ class FitResult:
     passes : tuple of dict
         Per refinement pass: ``{"pass", "spans", "max_distance", "rms_distance", "action"}``.
     closed : bool
+    joins : tuple of (int, str)
+        With ``lines=``: each data point where a fitted piece meets a straight one and how: ``"g2"``
+        (the line's direction and zero curvature), ``"g1"`` (its direction) or ``"corner"`` (the
+        first of these that keeps the piece within tol).
     """
 
     spline: object
@@ -805,6 +587,7 @@ class FitResult:
     passes: tuple = ()
     closed: bool = False
     tol: float = 0.0
+    joins: tuple = ()
 
     @functools.cached_property
     def fairness(self) -> dict:
@@ -865,6 +648,84 @@ def _check_tol(tol) -> float:
     return x
 
 
+def _check_resolution(tol: float, q: np.ndarray) -> None:
+    """tol far below what doubles resolve at the data's coordinates: no curve can be placed that finely."""
+    big = float(np.max(np.abs(q)))
+    extent = float(np.max(np.ptp(q, axis=0)))
+    floor = 1e-13 * max(big, extent)
+    if tol < floor:
+        raise InputError(f"tol = {tol:g} is far below what doubles resolve at these coordinates (about "
+                         f"{floor:.1g}): use a tol above {floor:.1g} (or move the data nearer the origin)")
+
+
+def _check_duplicates(p: np.ndarray, closed: bool) -> None:
+    """Runs of equal consecutive points, named with their length (the data must move along the curve)."""
+    same = np.all(p[1:] == p[:-1], axis=1)
+    if closed and len(p) > 2 and np.all(p[0] == p[-1]):
+        same[-1] = False  # a contour given with its first point repeated at the end
+    if same.any():
+        i = int(np.flatnonzero(same)[0])
+        j = i + 1
+        while j < len(same) and same[j]:
+            j += 1
+        raise InputError(f"points {i}..{j} are {j - i + 1} copies of the same point {p[i].tolist()}: the data "
+                         f"must move along the curve; remove the repeated points")
+
+
+def _progress_reporter(progress):
+    """``progress``: None, a callable (called with each pass's dict) or True (a bar on stderr)."""
+    if progress is None or progress is False:
+        return None
+    if progress is True:
+        return ProgressBar()
+    if not callable(progress):
+        raise InputError(f"progress must be True, False or a callable, not {progress!r}")
+    return progress
+
+
+class ProgressBar:
+    """A progress indication on stderr for fits of more than ``delay`` seconds: a tqdm bar when tqdm
+    is installed and the stream is a terminal, else one line a second (pass, spans, largest distance)."""
+
+    def __init__(self, stream=None, delay: float = 1.0, clock=None):
+        import sys
+        import time
+
+        self.stream = stream if stream is not None else sys.stderr
+        self.clock = clock or time.monotonic
+        self.start = self.clock()
+        self.delay = delay
+        self.bar, self.shown, self.last = None, False, None
+
+    def __call__(self, info: dict) -> None:
+        now = self.clock()
+        if now - self.start < self.delay:
+            return
+        if not self.shown:
+            self.shown = True
+            isatty = getattr(self.stream, "isatty", None)
+            if isatty and isatty():
+                try:
+                    from tqdm import tqdm
+
+                    self.bar = tqdm(desc="fit", unit="pass", file=self.stream, leave=False)
+                except ImportError:
+                    self.bar = None
+        text = (f"{info['spans']} spans, largest distance {info['max_distance']:.3g}"
+                f"{'' if info['within_tol'] else ' (over tol)'}")
+        if self.bar is not None:
+            self.bar.update(1)
+            self.bar.set_postfix_str(text, refresh=True)
+        elif self.last is None or now - self.last >= 1.0:
+            self.last = now
+            print(f"fit: pass {info['pass']}, {text}, {now - self.start:.1f} s", file=self.stream, flush=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+
 def _check_bounds(b, scale):
     if b is None:
         return None
@@ -902,7 +763,7 @@ def _check_kind(kind, alpha):
 def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spans: Optional[int] = None,
         curvature_bounds=None, end_tangents=None, alpha: Optional[float] = None, maxiter: int = 40,
         progress: Optional[Callable[[dict], None]] = None, backend: str = "auto", fairing: bool = True,
-        corners=None, lines=(), _ends=None) -> FitResult:
+        corners=None, lines=(), _ends=None, _joins=None) -> FitResult:
     """A fair G2 spline of declared-family spans within distance ``tol`` of ordered data points.
 
     Parameters
@@ -928,8 +789,9 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
     maxiter : int
         Levenberg–Marquardt iterations per refinement pass.
     fairing : bool
-        After the fewest spans are found, raise the weight of a fairness term (∫κ'² ds) as long as the
-        fit stays within ``tol`` (default); False: the plain least-squares fit.
+        True (default): knots may also be taken from smoothed data (the fairer candidate wins), and with
+        curvature bounds a fairness term (∫κ'² ds) is raised as long as the fit stays within ``tol``;
+        False: knots on the data points only, the plain least-squares fit.
     corners : sequence of int, optional
         Data points where the tangent may jump (point type ``"corner"`` of
         :mod:`symspiral.core.topology`): the pieces between corners are fitted on their own, each
@@ -938,10 +800,11 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
     lines : sequence of int, optional
         Pieces (numbered from 0 between consecutive corners and ends) that are straight: the chord
         between their end points, which must lie within ``tol`` of the piece's data.
-    progress : callable, optional
-        Called after each refinement pass with ``{"pass", "spans", "max_distance", "rms_distance",
-        "action", "iterations", "within_tol"}`` (a trial pass over tol — a removal, a fairing weight — is
-        not kept).
+    progress : True or callable, optional
+        True: a progress bar on stderr once the fit has run a second (tqdm on a terminal when installed,
+        else a line a second).  A callable is called after each pass with ``{"pass", "spans",
+        "max_distance", "rms_distance", "action", "iterations", "within_tol"}`` (a trial over tol — a
+        removal — is not kept).
 
     Returns
     -------
@@ -950,9 +813,12 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
     Raises
     ------
     InputError
-        ``tol`` ≤ 0, too few points, bad options.
+        ``tol`` ≤ 0, not finite or far below what doubles resolve at the data's coordinates; fewer than
+        4 points; NaN or infinite points; runs of repeated points; bad options.
     ConvergenceError
-        ``tol`` not reached within ``max_spans`` spans (the message gives the best distance).
+        ``tol`` not reached within ``max_spans`` spans, or ``tol`` below the data's noise (a spline within
+        it would interpolate more than a third of the points and follow the noise).  The message gives the
+        best spline's measured largest distance; ``err.result`` is that fit (``err.result.spline``).
 
     Examples
     --------
@@ -978,6 +844,15 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
                           curvature_bounds=curvature_bounds, end_tangents=end_tangents, alpha=alpha, maxiter=maxiter,
                           progress=progress, backend=backend, fairing=fairing)
     key = _check_kind(kind, alpha)
+    from ..validate import real_array
+
+    raw = real_array(points, "points")
+    if raw.ndim == 2 and raw.shape[1] == 2:
+        bad = np.flatnonzero(~np.all(np.isfinite(raw), axis=1))
+        if len(bad):
+            raise InputError(f"point {bad[0]} is not finite ({raw[bad[0]].tolist()}): remove it or fill it in; "
+                             f"{len(bad)} of the {len(raw)} points are NaN or infinite")
+        _check_duplicates(raw, closed)
     q = check_points(points)
     if closed and np.all(q[0] == q[-1]):
         q = q[:-1]  # a contour given with its first point repeated at the end
@@ -999,13 +874,66 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
         end_tangents = (real(a0, "end_tangents[0]"), real(a1, "end_tangents[1]"))
     if not isinstance(fairing, (bool, np.bool_)):
         raise InputError(f"fairing must be True or False, not {fairing!r}")
-    if progress is not None and not callable(progress):
-        raise InputError(f"progress must be callable, not {progress!r}")
+    if _joins is not None and curvature_bounds is None:
+        end_tangents = _joins  # a piece's ends joined to straight pieces (fit_pieces)
     frame = Frame.of(q)
     qf = frame.to_frame(q)
     tol_f = tol / frame.scale
+    _check_resolution(tol, q)
     bounds = _check_bounds(curvature_bounds, frame.scale)
+    bar = _progress_reporter(progress)
+    try:
+        if bounds is None:
+            return _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairing, _ends, bar)
+        return _fit_bounded(q, qf, frame, tol, tol_f, key, closed, end_tangents, cap, bounds, backend, maxiter,
+                            fairing, _ends, bar)
+    finally:
+        if bar is not None and hasattr(bar, "close"):
+            bar.close()
 
+
+def _lm_fit(start, qf, frame, tol_f, closed, end_tangents, backend, ends, passes, progress, key, budget, action):
+    """Levenberg–Marquardt passes (:class:`_Run`: the distances least squares, knots free) from
+    ``start`` = (state, spans, t), then knots removed while within tol, within ``budget`` iterations;
+    the spline finished to its rounding level and its distances measured on it.  None when the first
+    pass leaves tol or fails."""
+    ends_f = None if ends is None else tuple(None if p is None else frame.to_frame(np.asarray(p, float)) for p in ends)
+    state0, spans0, t0 = start
+    turns = float(state0.theta()[-1] - state0.theta()[0]) if closed else 0.0
+    run = _Run(qf, tol_f, frame, end_tangents, None, backend, 12, turns, progress, closed, ends_f)
+    run.passes = list(passes)
+    run.budget = budget
+    try:
+        state, ok = run.optimise(state0, spans0, t0, action)
+        if not ok:
+            return None
+        state = run.remove(state)
+        if key == "auto":
+            state = run.to_logspirals(state)
+    except (ConvergenceError, InputError, np.linalg.LinAlgError):
+        return None
+    res = run.result(state)
+    try:  # the knots' equations to their rounding level (the LM restores them to 1e-12 of the frame)
+        from .solver import _polished  # interpolate's double-precision finish
+
+        sp = _polished(res.spline, "double")
+    except (ConvergenceError, InputError):  # the unpolished spline stands; verify reports its residuals
+        sp = res.spline
+    # the distances of the spline returned, measured on it (foot points from the fit's own)
+    kappa = sp.kappa if sp.kappa is not None else 1.0 / np.asarray(sp.rho, float)
+    st = _make_state(tuple(sp.families), np.asarray(kappa, float), np.asarray(sp.ds, float),
+                     np.asarray(sp.theta, float), np.asarray(sp.points, float), closed)
+    q = frame.to_data(qf)
+    spans, t = _project(st, st.u, q, *state.fit[:2], backend, sweeps=8)
+    d = np.hypot(*(q - _evaluate(st, st.u, spans, t, backend=backend)["p"]).T)
+    return dataclasses.replace(res, spline=sp, distances=d, max_distance=float(d.max()),
+                               rms_distance=float(np.sqrt(np.mean(d * d))))
+
+
+def _fit_bounded(q, qf, frame, tol, tol_f, key, closed, end_tangents, cap, bounds, backend, maxiter, fairing, _ends,
+                 progress):
+    """The fit with curvature bounds: Levenberg–Marquardt passes from a coarse interpolant, the bounds
+    an active set (the module's docstring); no convergence guarantee (a bound may make tol unreachable)."""
     m = len(qf)
     n0 = 6 if closed else 4
     n0 = max(3 if closed else 1, min(n0, (m - 1) // 3, cap if cap is not None else n0))
@@ -1035,6 +963,117 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
     if key == "auto":
         state = run.to_logspirals(state)
     return run.result(state)
+
+
+def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairing, ends, progress) -> "FitResult":
+    """The fit without curvature bounds: interpolants of growing subsets of the data (raw and smoothed),
+    knots then removed while within tol (:mod:`symspiral.core.fit_grow`); the fairer of the two."""
+    from ..curves.fairness import fairness
+    from . import fit_grow as G
+
+    m = len(qf)
+    tol_f = tol / frame.scale
+    passes: list = []
+
+    def report(g, action, source):
+        info = {"pass": len(passes) + 1, "spans": int(g.state.n), "max_distance": g.max_distance * frame.scale,
+                "rms_distance": float(np.sqrt(np.mean(g.d**2))) * frame.scale, "action": f"{action} ({source})",
+                "iterations": 1, "within_tol": bool(g.max_distance <= tol_f)}
+        passes.append(info)
+        if progress is not None:
+            progress(dict(info))
+
+    knot_cap = None if cap is None else (cap if closed else cap + 1)
+    gkey = "clothoid" if key == "auto" else key  # the growth's interpolants (auto: log spirals at the end)
+
+    def attempt(name, z, cap_):
+        rep = functools.partial(report, source=name)
+        try:
+            g = G.grow(qf, z, tol_f, gkey, closed, end_tangents, backend, n0=8 if cap_ is None else min(8, cap_ - 1),
+                       cap=cap_, report=rep)
+        except ConvergenceError:
+            return None
+        if g.max_distance <= tol_f:
+            g = G.prune(qf, z, g, tol_f, gkey, closed, end_tangents, backend, report=rep)
+        g.extrema = fairness(g.spline, closed=closed)["extrema"]
+        g.z = z
+        return g
+
+    def rank(g):
+        return (g.max_distance > tol_f, g.failed, g.loops, g.extrema, len(g.idx))
+
+    # clean data first: the data points themselves, with few knots; noisy data (more knots needed):
+    # smoothed data; the data points without a knot limit last (at worst every point a knot)
+    clean = max(16, min(m // 8, 200))
+    cands = [attempt("data points", qf, clean if knot_cap is None else min(clean, knot_cap))]
+    if cands[0] is None or cands[0].max_distance > tol_f or cands[0].extrema > 2:
+        if fairing and m >= 8:
+            z = G.smooth(qf, 0.95 * tol_f, closed)
+            if ends is not None and not closed:  # a piece's ends stay at the corner points
+                z[0], z[-1] = qf[0], qf[-1]
+            cands.append(attempt("smoothed data", z, knot_cap))
+        if cands[-1] is None or cands[-1].max_distance > tol_f:
+            cands.append(attempt("data points", qf, knot_cap))
+    cands = [c for c in cands if c is not None]
+    if not cands:
+        raise ConvergenceError(f"no {gkey} spline interpolates the data or a subset of them: try kind='clothoid'")
+    g = min(cands, key=rank)
+    # the result in the data's units: the chosen knots interpolated there (with interpolate's own finish)
+    zd = frame.to_data(g.z)
+    sp = None
+    for k in dict.fromkeys((key, gkey)):
+        try:
+            sp, state, loops = G._interpolant(zd, g.idx, k, closed, end_tangents, backend, polish=None)
+        except (ConvergenceError, InputError):
+            continue
+        spans, t, d = G.distances(state, q, g.idx, backend)
+        if d.max() <= tol and not (loops and not g.loops):
+            break
+    if sp is None:  # the data's units do not interpolate where the fit frame did: the frame's spline, scaled
+        sp = _to_spline(g.state, frame, 0, 0.0)
+        d = g.d * frame.scale
+    res = FitResult(spline=sp, max_distance=float(d.max()), rms_distance=float(np.sqrt(np.mean(d * d))),
+                    n_spans=sp.n_spans, iterations=int(sp.iterations or 0), distances=d, passes=tuple(passes),
+                    closed=closed, tol=tol)
+    # Levenberg–Marquardt (knots free) from the grown fit and from a coarse interpolant: kept when
+    # within tol and fairer or with fewer spans.  An iteration costs about O(m): the budget keeps the
+    # whole fit near a second at 2,000 points; beyond 20,000 points the grown fit stands.
+    lm_ok = cap is None and not isinstance(end_tangents, G.EndConditions) and m <= 20_000 and res.max_distance <= tol
+    if lm_ok:
+        budget = int(min(150, max(20, 30_000 / m)))
+        starts = []
+        if g.state.n <= 40 and not g.failed:
+            starts.append(((g.state, g.spans, g.t), "knots moved"))
+        if g.state.n >= 3 and m <= 1000:  # (a sampled arc is one arc: the grown fit's knots rarely say so)
+            try:
+                starts.append((_start(qf, gkey, closed, end_tangents, 6 if closed else 3), "coarse start"))
+            except (InputError, ConvergenceError):
+                pass
+        best, moved = (res.fairness["extrema"], res.n_spans), None
+        for start, action in starts:
+            trial = _lm_fit(start, qf, frame, tol_f, closed, end_tangents, backend, ends, passes, progress, key,
+                            budget, action)
+            if trial is None or trial.max_distance > tol or trial.spline.warnings:
+                continue
+            score = (trial.fairness["extrema"], trial.n_spans)
+            if score < best:
+                best, moved = score, trial
+        if moved is not None:
+            return moved
+    if res.max_distance > tol:
+        capped = cap is not None and len(g.idx) >= knot_cap
+        why = f"with at most {cap} spans" if capped else f"with {sp.n_spans} spans for {m} points"
+        hint = ("allow more spans with max_spans, or a larger tol" if capped else
+                "tol appears to be below the data's noise: raise it")
+        raise ConvergenceError(
+            f"cannot fit within tol = {tol:g} {why}: the best largest distance reached is {res.max_distance:.3g} "
+            f"(measured; {hint})", result=res)
+    if m >= 20 and len(g.idx) > m / 3 and g.extrema > len(g.idx) / 3:
+        raise ConvergenceError(
+            f"tol = {tol:g} is below the noise of the data: a spline within it interpolates {len(g.idx)} of the "
+            f"{m} points and follows the noise ({g.extrema} curvature extrema); its largest distance is "
+            f"{res.max_distance:.3g}: raise tol above the noise", result=res)
+    return res
 
 
 class _Run:
@@ -1124,7 +1163,7 @@ class _Run:
     def remove(self, state):
         lo = 3 if self.closed else 1
         batch = max(1, state.n // 3)
-        while batch >= 1 and state.n > lo:
+        while batch >= 1 and state.n > lo and self.iterations < getattr(self, "budget", math.inf):
             spans, t, d = state.fit
             per = np.zeros(state.n)
             np.maximum.at(per, spans, d)
@@ -1197,7 +1236,7 @@ class _Run:
 def _result(state, frame, qf, spans, t, iterations, passes, closed, tol, backend):
     spans, t = _project(state, state.u, qf, spans, t, backend)
     _, _, r = _residuals(state, state.u, qf, spans, t, False, backend)
-    cons_res = float(np.max(np.abs(state.system(backend).evaluate(state.u)[0])))
+    cons_res = float(np.max(np.abs(_system(state, backend).evaluate(state.u)[0])))
     spline = _to_spline(state, frame, iterations, cons_res)
     d = np.abs(r) * frame.scale
     return FitResult(spline=spline, max_distance=float(d.max()), rms_distance=float(np.sqrt(np.mean(d * d))),
