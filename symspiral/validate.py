@@ -22,7 +22,8 @@ import numpy as np
 from .errors import InputError
 
 __all__ = [
-    "real", "integer", "positive_tolerance", "real_array", "load_json", "check_interpolate_arguments",
+    "real", "integer", "positive_tolerance", "real_array", "load_json", "check_option_values",
+    "check_interpolate_arguments",
     "checked_interpolate", "MAX_SEGMENTS", "MAX_SEGMENTS_PER_SPAN", "MAX_ITER", "MAX_JSON_DEPTH",
 ]
 
@@ -35,6 +36,8 @@ MAX_ITER = 100_000
 #: deepest nesting of a JSON input ({"points": [[x, y], ...]} is 3; a spline file 4)
 MAX_JSON_DEPTH = 8
 _BIG = 10**9  # bound of indices checked for type only
+#: the kernel back ends :func:`symspiral.interpolate` takes (``"compiled"`` is ``"c"``)
+BACKENDS = ("auto", "numpy", "c", "symengine", "compiled")
 #: most digits of an integer in JSON
 MAX_JSON_INT_DIGITS = 30
 
@@ -244,13 +247,46 @@ def _constraint_object(c, n: int):
                 raise InputError(f"constraint of {len(c)} characters: at most {MAX_LENGTH}")
 
 
-def check_interpolate_arguments(args: Mapping[str, Any]) -> dict:
+def check_option_values(v: Mapping[str, Any]) -> None:
+    """The checks of :func:`symspiral.interpolate`'s option values that need no data (their forms and
+    types: :meth:`SplineOptions.parse <symspiral.core.options.SplineOptions.parse>` runs them once)."""
+    et = v.get("end_tangents", "cubic")
+    if isinstance(et, str):
+        if et not in ("cubic", "free"):
+            raise InputError(f"end_tangents must be 'cubic', 'free' or two angles, not {_show(et)}")
+    elif isinstance(et, Mapping) or not hasattr(et, "__len__") or len(et) != 2:
+        raise InputError(f"end_tangents must be 'cubic', 'free' or two angles, not {_show(et)}")
+    kind = v.get("kind", "auto")
+    if not isinstance(kind, str):
+        raise InputError(f"kind must be a family name (str), not {_show(kind)}")
+    if v.get("alpha") is not None:
+        real(v["alpha"], "alpha")
+    closed = v.get("closed", False)
+    if not isinstance(closed, (bool, np.bool_)):
+        raise InputError(f"closed must be True or False, not {closed!r}")
+    formulation = v.get("formulation", "full")
+    if not isinstance(formulation, str) or formulation not in ("full", "reduced"):
+        raise InputError(f"formulation must be 'full' or 'reduced', not {_show(formulation)}")
+    for name in ("tangents", "radii", "curvatures", "span_kinds"):
+        m = v.get(name)
+        if m is not None and not isinstance(m, Mapping):
+            raise InputError(f"{name} must be a dict {{point: value}}, not {type(m).__name__}")
+    k = v.get("segments_per_span", 1)
+    if not (type(k) is int and 1 <= k <= 1000):
+        integer(k, "segments_per_span", 1, MAX_SEGMENTS_PER_SPAN)
+
+
+def check_interpolate_arguments(args: Mapping[str, Any], parsed: bool = False) -> dict:
     """Check each argument of :func:`symspiral.interpolate` on its own; raise InputError naming the first
     bad one.  ``args`` maps the parameter names to the values given; returns the values to pass on in
-    plain form where they differ (the points as a float array, end tangents as two floats)."""
-    from .core.solver import _BACKENDS as BACKENDS
+    plain form where they differ (the points as a float array, end tangents as two floats).
 
+    ``parsed``: the options come from :meth:`SplineOptions.parse <symspiral.core.options.SplineOptions.parse>`,
+    which has checked what needs no data (their forms and types); only the checks against the points
+    run here then."""
     fixes: dict = {}
+    if not parsed:
+        check_option_values(args)
 
     p = real_array(args["points"], "points")
     if p.ndim != 2 or p.shape[1] != 2:
@@ -263,21 +299,11 @@ def check_interpolate_arguments(args: Mapping[str, Any]) -> dict:
         bad = int(np.flatnonzero(~np.all(np.isfinite(p), axis=1))[0])
         raise InputError(f"point {bad} is not finite: {p[bad].tolist()}")
 
-    et = args.get("end_tangents", "cubic")
-    if isinstance(et, str):
-        if et not in ("cubic", "free"):
-            raise InputError(f"end_tangents must be 'cubic', 'free' or two angles, not {_show(et)}")
-    else:
-        if isinstance(et, Mapping) or not hasattr(et, "__len__") or len(et) != 2:
-            raise InputError(f"end_tangents must be 'cubic', 'free' or two angles, not {_show(et)}")
+    et = args.get("end_tangents", "cubic")  # its form: SplineOptions.parse
+    if not isinstance(et, str):
         fixes["end_tangents"] = (real(et[0], "end tangent at point 0"), real(et[1], f"end tangent at point {n}"))
 
     kind = args.get("kind", "auto")
-    if not isinstance(kind, str):
-        raise InputError(f"kind must be a family name (str), not {_show(kind)}")
-    alpha = args.get("alpha")
-    if alpha is not None:
-        real(alpha, "alpha")
     span_kinds = _mapping(args.get("span_kinds"), "span_kinds")
     for i, f in span_kinds.items():
         integer(i, "span_kinds span", -_BIG, _BIG)  # the range: span_families' own message
@@ -316,9 +342,6 @@ def check_interpolate_arguments(args: Mapping[str, Any]) -> dict:
     for c in list(cons):
         _constraint_object(c, n)
 
-    formulation = args.get("formulation", "full")
-    if not isinstance(formulation, str) or formulation not in ("full", "reduced"):
-        raise InputError(f"formulation must be 'full' or 'reduced', not {_show(formulation)}")
     positive_tolerance(args.get("tol", 1e-12), "tol")
     integer(args.get("maxiter", 50), "maxiter", 0, MAX_ITER)  # 0: the start only (with raise_on_failure=False)
     backend = args.get("backend", "auto")

@@ -237,19 +237,20 @@ def _solve(args) -> int:
         release=args.release,
         **topology,
     )
-    from symspiral.core.fast import fast_options
+    from symspiral.core.options import SplineOptions
 
+    options = SplineOptions.parse(options, caller="solve")  # parsed once, passed on as it is
     # per-iteration reports when asked for, or progress on a solve of the general path; a solve the
     # compiled route covers is one call, far below the second after which progress is shown
-    callback = monitor if args.verbose or fast_options(options) is None else None
+    callback = monitor if args.verbose or options.fast is None else None
     import warnings
 
     from symspiral.errors import LoopWarning
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LoopWarning)
-        spline = interpolate(pts, tol=args.tol, maxiter=args.maxiter, callback=callback, backend=args.backend,
-                             polish=True if args.polish else None, **options)
+        spline = interpolate(pts, options, tol=args.tol, maxiter=args.maxiter, callback=callback,
+                             backend=args.backend, polish=True if args.polish else None)
     for w in caught:  # a converged spline that loops: said, one line each, not a Python warning
         if issubclass(w.category, LoopWarning):
             for msg in str(w.message).split("; "):

@@ -131,14 +131,14 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
     from .problem import build_problem
     from .solver import _auto_fallback, _failure, interpolate, resolve_backend, solve_many, spline_from_solution
 
-    from .solver import _check_option_names
+    from .options import SplineOptions
 
     options = dict(options)
     raise_on_failure = bool(options.pop("raise_on_failure", False))
     solver_opts = {k: options.pop(k) for k in ("tol", "maxiter") if k in options}
     backend = resolve_backend(options.pop("backend", "auto"))
     callback = options.pop("callback", None)
-    _check_option_names(options)
+    opts = SplineOptions.parse(options, caller="interpolate")  # parsed once for every set
     from .fast import ALONE
 
     out: list = [None] * len(point_sets)
@@ -151,7 +151,7 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
         maxiter = _check_maxiter(solver_opts.get("maxiter", 50))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
-            fast = interpolate_many_compiled(point_sets, options, tol, maxiter)
+            fast = interpolate_many_compiled(point_sets, opts, tol, maxiter)
         if fast is not None:
             out = fast
     for i, pts in enumerate(point_sets):
@@ -159,10 +159,10 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
             continue
         try:
             if callback is not None or out[i] is ALONE:  # per-iteration reports; or as interpolate goes on
-                out[i] = interpolate(pts, backend=backend, callback=callback, **solver_opts, **options,
+                out[i] = interpolate(pts, opts, backend=backend, callback=callback, **solver_opts,
                                      raise_on_failure=raise_on_failure and out[i] is ALONE)
                 continue
-            problems.append(build_problem(pts, **options))
+            problems.append(build_problem(pts, opts))
             where.append(i)
         except InputError as exc:
             if errors == "raise":
@@ -171,8 +171,8 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         for i, p, sol in zip(where, problems, solve_many(problems, backend=backend, **solver_opts)):
-            if not sol.converged and options.get("kind", "auto") == "auto" and not options.get("span_kinds"):
-                sol = _auto_fallback(point_sets[i], options, p, sol, backend, solver_opts.get("tol", 1e-12),
+            if not sol.converged and opts.auto:
+                sol = _auto_fallback(point_sets[i], opts, p, sol, backend, solver_opts.get("tol", 1e-12),
                                      solver_opts.get("maxiter", 50), None)  # as interpolate does
             out[i] = spline_from_solution(sol)
             if raise_on_failure and not sol.converged:

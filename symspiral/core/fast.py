@@ -22,106 +22,14 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-__all__ = ["fast_options", "interpolate_compiled", "interpolate_many_compiled", "ALONE"]
+from .options import SplineOptions, fast_options
+
+__all__ = ["fast_options", "interpolate_compiled", "interpolate_thin", "interpolate_many_compiled", "ALONE"]
 
 #: an entry of :func:`interpolate_many_compiled`: the compiled Newton found no descent, so the set is
 #: to be solved as :func:`~symspiral.core.solver.interpolate` solves it (the general Newton, with its
 #: Levenberg–Marquardt steps, from the compiled iterate)
 ALONE = "alone"
-
-_COVERED = {"end_tangents", "tangents", "radii", "curvatures", "merge", "multiplicity", "kind", "closed"}
-
-
-_DEFAULTS = {"constraints": (), "span_kinds": None, "segments_per_span": 1, "release": (), "formulation": "full",
-             "alpha": None, "closed": False, "point_types": None, "lines": ()}
-
-
-def _is_default(key, value) -> bool:
-    if key not in _DEFAULTS:
-        return False
-    d = _DEFAULTS[key]
-    if d is None or d == ():
-        return value is None or (isinstance(value, (list, tuple, dict)) and len(value) == 0)
-    return type(value) is type(d) and value == d
-
-
-def fast_options(options: dict) -> Optional[dict]:
-    """The compiled solve's options for these ``interpolate`` options, or None when not covered
-    (or odd in any way: the general path then checks them and names what is wrong)."""
-    try:
-        return _fast_options(options)
-    except (TypeError, ValueError, OverflowError, AttributeError):
-        return None
-
-
-def _fast_options(options: dict) -> Optional[dict]:
-    options = {k: v for k, v in options.items() if not _is_default(k, v)}
-    if not set(options) <= _COVERED:
-        return None
-    if "closed" in options:  # a closed contour of log spirals with nothing else given
-        if options["closed"] is not True or not set(options) <= {"closed", "kind"}:
-            return None
-    kind = options.get("kind", "auto")
-    curvature = kind == "clothoid"
-    if kind not in ("auto", "logspiral", "clothoid"):
-        fam = _declared(kind)
-        if fam is None:
-            return None
-        curvature = fam.end_values == "curvature"
-    end = options.get("end_tangents", "cubic")
-    if isinstance(end, str):
-        if end not in ("cubic", "free"):
-            return None
-    else:
-        try:
-            a0, a1 = end
-        except (TypeError, ValueError):
-            return None
-        if not all(isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
-                   and math.isfinite(v) for v in (a0, a1)):
-            return None
-    for name in ("tangents", "radii", "curvatures"):
-        m = options.get(name)
-        if m is None:
-            continue
-        if not isinstance(m, dict):
-            return None
-        for i, v in m.items():
-            val = v[0] if isinstance(v, (tuple, list)) and len(v) == 2 else v
-            if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or abs(int(i)) > 2**31 \
-                    or isinstance(val, bool) \
-                    or not isinstance(val, (int, float, np.integer, np.floating)) or not math.isfinite(val):
-                return None  # the general path names the bad value
-    merge = options.get("merge", ())
-    if isinstance(merge, (str, bytes)) or not all(isinstance(i, (int, np.integer)) and not isinstance(i, bool)
-                                                  and abs(int(i)) <= 2**31 for i in merge):
-        return None
-    mult = options.get("multiplicity")
-    if mult is not None and (isinstance(mult, (str, bytes, dict)) or not all(
-            isinstance(m, (int, np.integer)) and not isinstance(m, bool) and m in (1, 2) for m in mult)):
-        return None
-    out = {k: v for k, v in options.items() if k != "kind"}
-    if curvature:
-        if out.get("radii") or out.get("curvatures") or out.get("merge") or out.get("multiplicity"):
-            return None  # the compiled curvature-knot solve takes single knots and tangent pins only
-    elif kind not in ("auto", "logspiral") and out.get("merge"):
-        return None  # a merge row makes two spans one arc of radius linear in arclength: the log spiral's
-    if kind not in ("auto", "logspiral"):
-        out["family"] = str(kind)
-    return out
-
-
-def _declared(kind):
-    """The registered family ``kind`` names (not "auto"), or None (the general path names a bad kind)."""
-    if not isinstance(kind, str) or kind == "auto" or kind == "lac":
-        return None
-    from ..families import get_family
-
-    try:
-        return get_family(kind)
-    except Exception:  # noqa: BLE001
-        return None
-
 
 def _frame(p: np.ndarray):
     """``(centre, scale)`` of :meth:`Frame.of <symspiral.core.problem.Frame.of>`, or None for points
@@ -229,16 +137,18 @@ def _points(points) -> Optional[np.ndarray]:
     return np.asarray(arr, float)
 
 
-def interpolate_compiled(points, options: dict, tol: float, maxiter: int):
+def interpolate_compiled(points, options, tol: float, maxiter: int):
     """``(spline, None)`` when the compiled solve converged; ``(None, u)`` with its frame iterate when it
-    ran but did not converge; ``(None, None)`` when it declined (or is not available)."""
+    ran but did not converge; ``(None, None)`` when it declined (or is not available).  ``options``: a
+    :class:`~symspiral.core.options.SplineOptions` (or a dict of keyword options)."""
     from ..codegen.whole_solve import compiled_solve
 
-    pt = options.get("point_types")
+    options = SplineOptions.parse(options)
+    pt = options.point_types
     if isinstance(pt, (list, tuple)) and hasattr(points, "__len__") and len(pt) == len(points) and \
             all(isinstance(t, str) and t.lower() == "g2" for t in pt):
-        options = {**options, "point_types": None}  # one G2 point each: the plain system
-    opts = fast_options(options)
+        options = dataclasses.replace(options, point_types=None)  # one G2 point each: the plain system
+    opts = options.fast
     if opts is None:
         return None, None
     p = _points(points)
@@ -316,7 +226,7 @@ def interpolate_many_compiled(point_sets: Sequence, options: dict, tol: float, m
     and its constraint records are made in Python."""
     from ..codegen.whole_solve import _encode, _module_or_reason, solve_packed
 
-    opts = fast_options(options)
+    opts = SplineOptions.parse(options).fast
     if opts is None or opts.get("radii") or opts.get("curvatures") or opts.get("closed") or \
             opts.get("family", "logspiral") != "logspiral":
         return None  # radii and curvatures scale with each set's frame: not one set of options; closed
@@ -430,3 +340,112 @@ def _filler(template: tuple):
         return tuple(out)
 
     return fill_any
+
+
+# ----------------------------------------------------------------------------- the thin path
+#: the compiled log-spiral module once loaded (the thin path's one look-up)
+_THIN_MODULE: list = []
+
+
+def _thin_module():
+    if not _THIN_MODULE:
+        from ..codegen.whole_solve import _module_or_reason
+
+        mod = _module_or_reason("logspiral")[0]
+        if mod is None:
+            return None
+        _THIN_MODULE.append(mod)
+    return _THIN_MODULE[0]
+
+
+def interpolate_thin(points, backend, tol, maxiter):
+    """``interpolate(points)`` with no options, in as few Python calls as it can be: ``(spline,
+    flagged)``, or None where anything is out of the ordinary (the caller then takes its general
+    route, which gives the same spline: this is that route's compiled branch with its steps inlined).
+
+    The steps are those of :func:`interpolate_compiled` for the default options (log spirals, the
+    cubic's end tangents) and the same floating-point operations: the points read (a float64 array
+    as it is), the solve frame (:meth:`Frame.of <symspiral.core.problem.Frame.of>`: no shift, a
+    power-of-two scale, so ``q = p / h``), one call of the compiled module's ``solve_one``, and the
+    :class:`~symspiral.core.spline.Spline` made from its arrays by one dict update (what it derives
+    from them, it computes when asked).  ``flagged``: the loop screen of
+    ``core.solver._warn_loops`` (a span longer than 2.5 chords or turning by more than 2π, a
+    log-spiral span turning by |θ_b − θ_a|) says the spline is to be measured.  ``polish=None`` is
+    False here, as there: the system is square and the family the log spiral.
+
+    ``backend="auto"`` takes the compiled solve where its module is loaded (built or shipped), as
+    :func:`~symspiral.core.solver.resolve_backend` says; the compiler is looked up only to build it.
+    """
+    if type(backend) is not str or (backend != "auto" and backend != "c" and backend != "compiled"):
+        return None
+    if type(tol) is not float or not 0.0 < tol <= 0.1 or type(maxiter) is not int or not 0 <= maxiter <= 100_000:
+        return None
+    mod = _THIN_MODULE[0] if _THIN_MODULE else _thin_module()
+    if mod is None:
+        return None
+    if type(points) is np.ndarray and points.dtype == np.float64:
+        p = points
+        if p.ndim != 2 or p.shape[1] != 2 or len(p) < 3:
+            return None
+    else:
+        p = _points(points)
+        if p is None:
+            return None
+    n = len(p) - 1
+    lo, hi = _MIN(p, 0).tolist(), _MAX(p, 0).tolist()  # the ufuncs' reductions, as ndarray.min/max
+    if not (math.isfinite(lo[0] / 2 + hi[0] / 2) and math.isfinite(lo[1] / 2 + hi[1] / 2)):
+        return None  # a nan or inf: the general path names it
+    if not (hi[0] > lo[0] or hi[1] > lo[1]):
+        return None
+    h = math.ldexp(1.0, math.frexp(max(hi[0] / 2 - lo[0] / 2, hi[1] / 2 - lo[1] / 2))[1] + 1)
+    q = p / h  # (p - 0) / h: the centre of a finite frame is zero (Frame.of says why)
+    u = np.empty(3 * n + 2)
+    hist = np.empty(maxiter + 1)
+    rowpar = np.empty(2)
+    st, _reason, it, hl, res = mod.solve_one(q, None, 0, 0.0, 0.0, None, None, tol, maxiter, u, hist, rowpar)
+    if st != 0:
+        return None
+    uh = u * h
+    # the loop screen: a few spans in plain floats (fewer calls than numpy's), more in arrays
+    flagged = _loop_screen_few(p.tolist(), uh.tolist(), u.tolist(), n) if n < 16 else _loop_screen(p, uh, u, n)
+    a0, a1 = rowpar.tolist()
+    spline = object.__new__(_SPLINE[0] if _SPLINE else _spline_class())
+    d = spline.__dict__
+    d.update(_SPLINE[1])
+    d.update(points=p, rho=uh[:n + 1], ds=uh[n + 1:2 * n + 1], theta=u[2 * n + 1:], multiplicity=(1,) * (n + 1),
+             families=("logspiral",) * n, iterations=it, residual=res, residual_history=tuple(hist.tolist()[:hl]),
+             constraints=({"kind": "tangent", "cols": [2 * n + 1], "params": [a0], "label": "tangent at point 0",
+                           "target": "theta"},
+                          {"kind": "tangent", "cols": [3 * n + 1], "params": [a1], "label": f"tangent at point {n}",
+                           "target": "theta"}))
+    return spline, flagged
+
+
+_MIN, _MAX = np.minimum.reduce, np.maximum.reduce
+_SPLINE: list = []  # the Spline class and its fields' defaults (fields with a default factory: none)
+
+
+def _spline_class():
+    cls, plain, made = _spline_defaults()
+    if made:  # a field made by a factory would be shared between splines here: build them fully
+        raise RuntimeError("Spline fields with a default factory: interpolate_thin must make them")
+    _SPLINE.extend((cls, plain))
+    return cls
+
+
+def _loop_screen_few(pts: list, v: list, th: list, n: int) -> bool:
+    """:func:`_loop_screen` in plain floats (``v`` the unknowns in data units, ``th`` in the frame)."""
+    two_pi = 2 * math.pi
+    for (x0, y0), (x1, y1), L, ta, tb in zip(pts, pts[1:], v[n + 1:2 * n + 1], th[2 * n + 1:], th[2 * n + 2:]):
+        if L > 2.5 * math.hypot(x1 - x0, y1 - y0) or abs(tb - ta) > two_pi:
+            return True
+    return False
+
+
+def _loop_screen(p: np.ndarray, uh: np.ndarray, u: np.ndarray, n: int) -> bool:
+    """``core.solver._warn_loops``'s figures for a log-spiral spline of single knots: whether a span is
+    longer than 2.5 chords or turns by more than 2π (|θ_{i+1} − θ_i|: a log spiral's heading is
+    monotone on a span)."""
+    d = p[1:] - p[:-1]
+    return bool((uh[n + 1:2 * n + 1] > 2.5 * np.hypot(d[:, 0], d[:, 1])).any() or
+                (np.abs(u[2 * n + 2:] - u[2 * n + 1:-1]) > 2 * math.pi).any())

@@ -17,6 +17,7 @@ judges the data's own); ``Frame.centre`` stays (zero) for the free points' mappi
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass, field
@@ -268,12 +269,13 @@ def _has_straight_runs(p) -> bool:
     return bool(collinear_runs(sine, False, np.zeros(len(p), bool)))
 
 
-def _typed(data, frame, *, closed, point_types, lines, kind, alpha, span_kinds, end_tangents, multiplicity,
-           tangents, radii, curvatures, merge, constraints, segments_per_span, release, formulation):
+def _typed(data, frame, opts):
     """A closed contour, point types or straight spans: :func:`symspiral.core.topology.build_typed`."""
     from .topology import build_typed
 
-    k_seg = _positive_int(segments_per_span, "segments_per_span", _SEGMENTS_MAX)
+    closed, end_tangents = bool(opts.closed), opts.end_tangents
+    k_seg = _positive_int(opts.segments_per_span, "segments_per_span", _SEGMENTS_MAX)
+    release = opts.release
     if isinstance(release, (str, bytes)) or not hasattr(release, "__iter__"):
         raise InputError(f"release must be a list of span indices, not {release!r}")
     release = {_index(i, "release") for i in release}
@@ -290,7 +292,8 @@ def _typed(data, frame, *, closed, point_types, lines, kind, alpha, span_kinds, 
     elif end_tangents not in ("cubic", "free"):
         raise InputError(f"end_tangents must be 'cubic', 'free' or two angles, not {end_tangents!r}")
     N = len(data)
-    user = _user_constraints(tangents, radii, curvatures, merge, N if closed else N - 1)
+    user = _user_constraints(opts.tangents, opts.radii, opts.curvatures, opts.merge, N if closed else N - 1)
+    constraints = opts.constraints
     if isinstance(constraints, (str, bytes)) or not hasattr(constraints, "__iter__"):
         constraints = [constraints]
     extra = [as_constraint(c) for c in constraints]
@@ -317,9 +320,10 @@ def _typed(data, frame, *, closed, point_types, lines, kind, alpha, span_kinds, 
                 out.append(Merge(int(qpt[c.span])))
         return out + extra
 
-    return build_typed(data, frame, closed=closed, point_types=point_types, lines=lines, kind=kind, alpha=alpha,
-                       span_kinds=span_kinds, end_tangents=end_tangents, clamp=clamp, multiplicity=multiplicity,
-                       user_rows_of=user_rows_of, formulation=formulation, segments=k_seg, release=release)
+    return build_typed(data, frame, closed=closed, point_types=opts.point_types, lines=opts.lines, kind=opts.kind,
+                       alpha=opts.alpha, span_kinds=opts.span_kinds, end_tangents=end_tangents, clamp=clamp,
+                       multiplicity=opts.multiplicity, user_rows_of=user_rows_of, formulation=opts.formulation,
+                       segments=k_seg, release=release)
 
 
 # ----------------------------------------------------------------------------- frame and problem
@@ -524,54 +528,84 @@ def _user_constraints(tangents, radii, curvatures, merge, n):
     return user
 
 
-def build_problem(
-    points,
-    *,
-    end_tangents="cubic",
-    tangents: Mapping[int, float] | None = None,
-    radii: Mapping[int, float] | None = None,
-    curvatures: Mapping[int, float] | None = None,
-    merge: Sequence[int] = (),
-    multiplicity: Sequence[int] | None = None,
-    constraints: Sequence = (),
-    kind: str = "auto",
-    alpha: float | None = None,
-    span_kinds: Mapping[int, str] | None = None,
-    segments_per_span: int = 1,
-    release: Sequence[int] = (),
-    formulation: str = "full",
-    closed: bool = False,
-    point_types=None,
-    lines: Sequence[int] = (),
-) -> Problem:
+def build_problem(points, options: "SplineOptions | None" = None, /, **kw) -> Problem:
     """The :class:`Problem` of a spline through ``points`` with these options.
 
     The options are those of :func:`symspiral.interpolate` that describe the curve (not the
-    solver's ``tol``, ``maxiter``, ``backend``); see there.  Every option value is checked on its
+    solver's ``tol``, ``maxiter``, ``backend``), as keywords or as one parsed
+    :class:`~symspiral.core.options.SplineOptions`; see there.  Every option value is checked on its
     own and a bad one raises :class:`~symspiral.errors.InputError` naming it.
-    """
-    from ..validate import check_interpolate_arguments
 
-    fixes = check_interpolate_arguments(dict(
-        points=points, end_tangents=end_tangents, tangents=tangents, radii=radii, curvatures=curvatures, merge=merge,
-        multiplicity=multiplicity, constraints=constraints, kind=kind, alpha=alpha, span_kinds=span_kinds,
-        segments_per_span=segments_per_span, release=release, formulation=formulation))
-    points = fixes.get("points", points)
-    end_tangents = fixes.get("end_tangents", end_tangents)
-    if not isinstance(closed, (bool, np.bool_)):
-        raise InputError(f"closed must be True or False, not {closed!r}")
-    if closed:
-        point_types, multiplicity = _drop_repeated_entry(points, point_types, multiplicity)
-    data = check_points(points, closed=bool(closed))
-    frame = Frame.of(data)
+    The phases, each a function of its own: the checks against the data
+    (:func:`_checked_points`), the route (closed contours, point types and straight spans go to
+    :func:`symspiral.core.topology.build_typed`), the knots (:func:`_multiplicities`), the split
+    into segments (:func:`_segments`), the user's rows (:func:`_user_rows`), the start and the end
+    rows (:func:`_single_span_start`, :func:`_start_and_ends`), the signs (:func:`_knot_signs`), the
+    count of equations (:func:`_check_count`) and the pins set in the start (:func:`_pins_in_start`).
+    """
+    from .options import SplineOptions
+
+    if options is None:
+        opts = SplineOptions.parse(kw, caller="build_problem")
+    elif kw:
+        opts = SplineOptions.parse({**SplineOptions.parse(options).given(), **kw}, caller="build_problem")
+    else:
+        opts = SplineOptions.parse(options)
+    data, frame, opts = _checked_points(points, opts)
     p = frame.to_frame(data)
     n = len(p) - 1
-    if closed or not _all_g2(point_types, len(p)) or _nonempty(lines, "lines") or \
-            (kind == "auto" and point_types is None and _has_straight_runs(p)):
-        return _typed(data, frame, closed=bool(closed), point_types=point_types, lines=lines, kind=kind,
-                      alpha=alpha, span_kinds=span_kinds, end_tangents=end_tangents, multiplicity=multiplicity,
-                      tangents=tangents, radii=radii, curvatures=curvatures, merge=merge, constraints=constraints,
-                      segments_per_span=segments_per_span, release=release, formulation=formulation)
+    if opts.closed or not _all_g2(opts.point_types, len(p)) or _nonempty(opts.lines, "lines") or \
+            (opts.kind == "auto" and opts.point_types is None and _has_straight_runs(p)):
+        return _typed(data, frame, opts)
+    m = _multiplicities(opts.multiplicity, n)
+    families = span_families(p, opts.kind, alpha=opts.alpha, span_kinds=opts.span_kinds)
+    radius_span = ~curvature_mask(families)
+    clamp = _clamp(opts.end_tangents)
+    seg = _segments(p, m, families, radius_span, clamp, opts)
+    p, m, families, radius_span = seg.p, seg.m, seg.families, seg.radius_span
+    n = len(p) - 1
+    lay = Layout.for_families(m, families, seg.free)
+    units = _units(lay, frame.scale)
+    user = _user_rows(opts, n, seg)
+    if n == 1:
+        u0, rows, span_sign = _single_span_start(p, lay, user, clamp, radius_span, frame, opts.end_tangents)
+    else:
+        span_sign = seg.span_sign if seg.span_sign is not None else span_turning(p, radius_span)
+        u0, rows = _start_and_ends(p, lay, user, clamp, span_sign, seg, opts.end_tangents)
+    u0 = clothoid_g1_start(u0, p, lay, families)  # clothoid spans: the minimal G1 clothoid's values
+    knot_sign = _knot_signs(lay, span_sign)
+    _check_pin_signs(rows, knot_sign)
+    _check_count(n, rows, lay)
+    rows = _pins_in_start(rows, u0, lay, units)
+    data_pts = frame.to_data(p)
+    if seg.k > 1:
+        data_pts[::seg.k] = data
+    else:
+        data_pts = data
+    end_mode = "cubic" if opts.end_tangents == "cubic" else ("free" if opts.end_tangents == "free" else "given")
+    return Problem(p, data_pts, lay, families, rows, u0, frame, knot_sign, tuple(seg.free), end_mode,
+                   opts.formulation)
+
+
+def _checked_points(points, opts):
+    """Phase 1: the options checked against the points (once: :func:`symspiral.validate.
+    check_interpolate_arguments`), the points read, a repeated first point of a closed contour
+    dropped; returns the data, their solve frame and the options (with plain end tangents)."""
+    from ..validate import check_interpolate_arguments
+
+    fixes = check_interpolate_arguments(dict(points=points, **opts.as_kwargs()), parsed=True)
+    points = fixes.get("points", points)
+    if "end_tangents" in fixes:
+        opts = dataclasses.replace(opts, end_tangents=fixes["end_tangents"])
+    if opts.closed:
+        point_types, multiplicity = _drop_repeated_entry(points, opts.point_types, opts.multiplicity)
+        opts = dataclasses.replace(opts, point_types=point_types, multiplicity=multiplicity)
+    data = check_points(points, closed=bool(opts.closed))
+    return data, Frame.of(data), opts
+
+
+def _multiplicities(multiplicity, n: int) -> tuple:
+    """Phase 2: the knot multiplicities m_0 … m_n (eq. (4)), each 1 or 2, the ends 1."""
     if multiplicity is None:
         m = np.ones(n + 1, int)
     else:
@@ -588,97 +622,134 @@ def build_problem(
         raise InputError(f"multiplicities must be 1 or 2: point {bad[0]} has {m[bad[0]]}")
     if m[0] != 1 or m[-1] != 1:
         raise InputError("the end points have multiplicity 1 (eq. (4)): set m_0 = m_n = 1")
-    m = tuple(m.astype(int).tolist())
-    families = span_families(p, kind, alpha=alpha, span_kinds=span_kinds)
-    radius_span = ~curvature_mask(families)
-    # end conditions
-    clamp = None
+    return tuple(m.astype(int).tolist())
+
+
+def _clamp(end_tangents):
+    """The two given end tangents as floats, or None for a named end condition."""
     if isinstance(end_tangents, str):
         if end_tangents not in ("cubic", "free"):
             raise InputError(f"end_tangents must be 'cubic', 'free' or two angles, not {end_tangents!r}")
-    else:
-        try:
-            a0, a1 = end_tangents
-        except (TypeError, ValueError):
-            raise InputError(f"end_tangents must be 'cubic', 'free' or two angles, not {end_tangents!r}") from None
-        clamp = (_number(a0, "end_tangents[0]"), _number(a1, "end_tangents[1]"))
+        return None
+    try:
+        a0, a1 = end_tangents
+    except (TypeError, ValueError):
+        raise InputError(f"end_tangents must be 'cubic', 'free' or two angles, not {end_tangents!r}") from None
+    return (_number(a0, "end_tangents[0]"), _number(a1, "end_tangents[1]"))
 
-    k_seg = _positive_int(segments_per_span, "segments_per_span", _SEGMENTS_MAX)
+
+@dataclass
+class _Segments:
+    """The spans after phase 3 (split into ``k`` segments each, or as they were for ``k == 1``)."""
+
+    p: np.ndarray
+    m: tuple
+    families: tuple
+    radius_span: np.ndarray
+    k: int = 1
+    free: tuple = ()
+    rows: list = field(default_factory=list)
+    span_sign: np.ndarray | None = None
+    cubic: object = None
+    u_knots: np.ndarray | None = None
+
+
+def _segments(p, m, families, radius_span, clamp, opts) -> _Segments:
+    """Phase 3: every span split into ``segments_per_span`` segments of equal arclength (sec. 6.2),
+    merged unless released; the inserted knots are free unknowns started on the cubic."""
+    k_seg = _positive_int(opts.segments_per_span, "segments_per_span", _SEGMENTS_MAX)
+    release = opts.release
     if isinstance(release, (str, bytes)) or not hasattr(release, "__iter__"):
         raise InputError(f"release must be a list of span indices, not {release!r}")
     release = list(release)
     if release and k_seg == 1:
         raise InputError("release= frees the merge of a span's segments: it needs segments_per_span >= 2")
-    free, span_sign_fixed, default_rows, cub_data, u_knots = (), None, [], None, None
-    if k_seg > 1:
-        if n < 2:
-            raise InputError("segments_per_span needs at least three points")
-        span_sign_fixed = np.repeat(span_turning(p, radius_span), k_seg)
-        cub_data = cubic_interpolant(p, end_tangents=clamp)
-        p, m, families, free, default_rows, u_knots = _split_spans(p, m, families, k_seg, release, cub_data)
-        radius_span = np.repeat(radius_span, k_seg)
-        n = len(p) - 1
-    lay = Layout.for_families(m, families, free)
-    units = _units(lay, frame.scale)
+    if k_seg == 1:
+        return _Segments(p, m, families, radius_span)
+    if len(p) - 1 < 2:
+        raise InputError("segments_per_span needs at least three points")
+    span_sign = np.repeat(span_turning(p, radius_span), k_seg)
+    cub = cubic_interpolant(p, end_tangents=clamp)
+    p2, m2, fams2, free, rows, u_knots = _split_spans(p, m, families, k_seg, release, cub)
+    return _Segments(p2, m2, fams2, np.repeat(radius_span, k_seg), k_seg, free, rows, span_sign, cub, u_knots)
 
-    user = _user_constraints(tangents, radii, curvatures, merge, n)
-    if k_seg > 1:  # data point i is knot i·k; merging data spans i, i+1 joins their adjoining segments
-        user = [_remap(c, k_seg) for c in user]
+
+def _user_rows(opts, n: int, seg: _Segments) -> list:
+    """Phase 4: the user's constraints (pins, merges, equations) on the knots and segments, then the
+    segments' own rows."""
+    user = _user_constraints(opts.tangents, opts.radii, opts.curvatures, opts.merge, n)
+    if seg.k > 1:  # data point i is knot i·k; merging data spans i, i+1 joins their adjoining segments
+        user = [_remap(c, seg.k) for c in user]
+    constraints = opts.constraints
     if isinstance(constraints, (str, bytes)) or not hasattr(constraints, "__iter__"):
         constraints = [constraints]
     user.extend(as_constraint(c) for c in constraints)
-    user.extend(default_rows)
+    user.extend(seg.rows)
+    return user
 
-    end_mode = "cubic" if end_tangents == "cubic" else ("free" if end_tangents == "free" else "given")
-    if n == 1:
-        if end_tangents == "cubic":
-            raise InputError(
-                "a single span needs two of its end tangents and radii: pass end_tangents=(a0, a1) "
-                "or 'free' with tangents={...} / radii={...}"
-            )
-        ends = [Tangent(0, clamp[0]), Tangent(1, clamp[1])] if clamp else []
-        rows = resolve(ends + user, lay)
-        given = {r.cols[0]: r.params[0] for r in rows if r.kind.name == "tangent"}
-        th0, th1 = int(lay.theta(0)), int(lay.theta(1))
-        if th0 in given and th1 in given and not radius_span[0]:
-            span_sign = np.zeros(1)
-            u0, _ = cubic_start(p, lay, span_sign, (given[th0], given[th1]))
-        else:
-            u0, sigma = two_point_start(p, rows, lay, frame.scale)
-            span_sign = np.array([float(sigma) if radius_span[0] else 0.0])
-            if lay.kind(0) == "kappa":
-                u0[: lay.K + 1] = 1.0 / u0[: lay.K + 1]
+
+def _single_span_start(p, lay, user, clamp, radius_span, frame, end_tangents):
+    """Phase 5 for one span: its rows and start (two end tangents or other pins make it square)."""
+    if end_tangents == "cubic":
+        raise InputError(
+            "a single span needs two of its end tangents and radii: pass end_tangents=(a0, a1) "
+            "or 'free' with tangents={...} / radii={...}"
+        )
+    ends = [Tangent(0, clamp[0]), Tangent(1, clamp[1])] if clamp else []
+    rows = resolve(ends + user, lay)
+    given = {r.cols[0]: r.params[0] for r in rows if r.kind.name == "tangent"}
+    th0, th1 = int(lay.theta(0)), int(lay.theta(1))
+    if th0 in given and th1 in given and not radius_span[0]:
+        span_sign = np.zeros(1)
+        u0, _ = cubic_start(p, lay, span_sign, (given[th0], given[th1]))
     else:
-        span_sign = span_sign_fixed if span_sign_fixed is not None else span_turning(p, radius_span)
-        if clamp is not None:
-            end_tangent_side_check(p, span_sign, *clamp)
-        u0, cubic_inflects = cubic_start(p, lay, span_sign, clamp, cub_data, u_knots)
-        if end_tangents == "cubic":
-            a0, a1 = float(u0[lay.theta(0)]), float(u0[lay.theta(n)])
-            ok0, ok1 = end_sides_ok(p, span_sign, a0, a1)
-            ok0, ok1 = ok0 and not cubic_inflects[0], ok1 and not cubic_inflects[1]
-            if not (ok0 and ok1):
-                # the cubic's curvature has the wrong sign at an end: it inflects in that end span and
-                # its tangent there may admit no spiral; take the tangent of the circle through the
-                # three end points instead
-                c0, c1 = circle_end_tangents(p, span_sign[0] or 1.0, span_sign[-1] or 1.0)
-                a0 = a0 if ok0 else c0
-                a1 = a1 if ok1 else c1
-            ends = [Tangent(0, a0), Tangent(n, a1)]
-        elif clamp is not None:
-            ends = [Tangent(0, clamp[0]), Tangent(n, clamp[1])]
-        else:
-            ends = []
-        rows = resolve(ends + user, lay)
-    u0 = clothoid_g1_start(u0, p, lay, families)  # clothoid spans: the minimal G1 clothoid's values
+        u0, sigma = two_point_start(p, rows, lay, frame.scale)
+        span_sign = np.array([float(sigma) if radius_span[0] else 0.0])
+        if lay.kind(0) == "kappa":
+            u0[: lay.K + 1] = 1.0 / u0[: lay.K + 1]
+    return u0, rows, span_sign
 
-    # the sign each knot's radius or curvature must keep (0: free, e.g. between two clothoid spans)
+
+def _start_and_ends(p, lay, user, clamp, span_sign, seg: _Segments, end_tangents):
+    """Phase 5: the cubic C² interpolant's start (Kuroda et al. sec. 3.2) and the end rows: the
+    cubic's end tangents (the circle's through the three end points where the cubic inflects in an
+    end span), the given ones, or none."""
+    n = len(p) - 1
+    if clamp is not None:
+        end_tangent_side_check(p, span_sign, *clamp)
+    u0, cubic_inflects = cubic_start(p, lay, span_sign, clamp, seg.cubic, seg.u_knots)
+    if end_tangents == "cubic":
+        a0, a1 = float(u0[lay.theta(0)]), float(u0[lay.theta(n)])
+        ok0, ok1 = end_sides_ok(p, span_sign, a0, a1)
+        ok0, ok1 = ok0 and not cubic_inflects[0], ok1 and not cubic_inflects[1]
+        if not (ok0 and ok1):
+            # the cubic's curvature has the wrong sign at an end: it inflects in that end span and
+            # its tangent there may admit no spiral; take the tangent of the circle through the
+            # three end points instead
+            c0, c1 = circle_end_tangents(p, span_sign[0] or 1.0, span_sign[-1] or 1.0)
+            a0 = a0 if ok0 else c0
+            a1 = a1 if ok1 else c1
+        ends = [Tangent(0, a0), Tangent(n, a1)]
+    elif clamp is not None:
+        ends = [Tangent(0, clamp[0]), Tangent(n, clamp[1])]
+    else:
+        ends = []
+    return u0, resolve(ends + user, lay)
+
+
+def _knot_signs(lay, span_sign) -> np.ndarray:
+    """Phase 6: the sign each knot's radius or curvature must keep (0: free, e.g. between two
+    clothoid spans)."""
     ia, ib = lay.span_radii()
     knot_sign = np.zeros(lay.K + 1)
     knot_sign[ia] = np.where(span_sign != 0, span_sign, knot_sign[ia])
     knot_sign[ib] = np.where(span_sign != 0, span_sign, knot_sign[ib])
+    return knot_sign
 
-    for r in rows:  # a value of the wrong sign is named before any count of equations
+
+def _check_pin_signs(rows, knot_sign) -> None:
+    """A pinned radius or curvature of the wrong sign is named before any count of equations."""
+    for r in rows:
         if r.kind.name in ("radius", "curvature", "radius_k", "curvature_k"):
             j, value = r.cols[0], r.params[0]
             kap = 1.0 / value if r.kind.name.startswith("radius") else value
@@ -689,6 +760,9 @@ def build_problem(
                     f"radii and curvatures carry the turning's sign, use {-value:g}"
                 )
 
+
+def _check_count(n: int, rows, lay) -> None:
+    """Phase 7: no more equations than unknowns."""
     n_eq, n_unk = 3 * n + len(rows), lay.size
     if n_eq > n_unk:
         named = "; ".join(r.label for r in rows)
@@ -698,7 +772,10 @@ def build_problem(
             f"or add double knots (multiplicity 2)"
         )
 
-    # constraints that pin one unknown set it in the start, on the branch nearest the cubic
+
+def _pins_in_start(rows, u0, lay, units) -> list:
+    """Phase 8: constraints that pin one unknown set it in the start, on the branch nearest the cubic
+    (``u0`` is changed in place); returns the rows with the tangents on that branch."""
     fixed = []
     for r in rows:
         j = r.cols[0]
@@ -712,11 +789,4 @@ def build_problem(
             kap = 1.0 / value if r.kind.name.startswith("radius") else value
             u0[j] = (kap if lay.kind(j) == "kappa" else 1.0 / kap) / units[j]
         fixed.append(r)
-    rows = fixed
-
-    data_pts = frame.to_data(p)
-    if k_seg > 1:
-        data_pts[::k_seg] = data
-    else:
-        data_pts = data
-    return Problem(p, data_pts, lay, families, rows, u0, frame, knot_sign, tuple(free), end_mode, formulation)
+    return fixed

@@ -21,11 +21,10 @@ import numpy as np
 from symspiral.core.constraints import Tangent, resolve, row_to_dict
 from ..errors import ConvergenceError, InputError, LoopWarning
 from ..numeric.newton import NewtonResult, SingularJacobian, SparseStep, newton
+from ..validate import BACKENDS as _BACKENDS  # one list of back ends, read by the checks too
 from .problem import Problem, build_problem
 
 __all__ = ["Solution", "solve", "solve_many", "interpolate", "resolve_backend", "spline_from_solution"]
-
-_BACKENDS = ("auto", "numpy", "c", "symengine", "compiled")
 
 
 @dataclass
@@ -300,8 +299,10 @@ def _auto_fallback(points, options, problem, sol, backend, tol, maxiter, callbac
 
     if curvature_mask(problem.families).all() or str(sol.message).startswith("iteration cap"):
         return sol  # clothoids already, or the caller's cap on the work: no second solve
+    from .options import SplineOptions
+
     try:
-        alt = build_problem(points, **{**options, "kind": "clothoid"})
+        alt = build_problem(points, SplineOptions.parse(options).replace(kind="clothoid"))
         sol2 = solve(alt, backend=backend, tol=tol, maxiter=maxiter, callback=callback)
     except InputError:
         return sol
@@ -444,20 +445,6 @@ def spline_from_solution(sol: Solution):
 
 
 @functools.lru_cache(maxsize=1)
-def _option_names() -> tuple:
-    import inspect
-
-    return tuple(p for p in inspect.signature(build_problem).parameters if p != "points")
-
-
-def _check_option_names(options) -> None:
-    known = _option_names()
-    bad = sorted(set(options) - set(known))
-    if bad:
-        raise InputError(f"interpolate got unknown option(s) {', '.join(map(repr, bad))}: the options are "
-                         f"{', '.join(known)}, tol, maxiter, backend, raise_on_failure, callback")
-
-
 def _check_tol(tol) -> float:
     if type(tol) is float and 0 < tol <= 0.1:  # the common case, without loading the checks' module
         return tol
@@ -563,7 +550,7 @@ def _failure(spline, sol: Solution):
     )
 
 
-def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str = "auto",
+def interpolate(points, spline_options=None, /, *, tol: float = 1e-12, maxiter: int = 50, backend: str = "auto",
                 raise_on_failure: bool = True, callback=None, polish=None, **options):
     """Curvature-continuous spiral spline through ``points`` (Kuroda, Kuragano, Kubo 1998).
 
@@ -573,6 +560,9 @@ def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str =
     ----------
     points : array_like, shape (n+1, 2)
         Data points p_0 … p_n.
+    spline_options : SplineOptions, optional
+        The options below parsed once (:class:`~symspiral.core.options.SplineOptions`), for a caller
+        that solves many times with the same ones; keywords given beside it override its values.
     end_tangents : "cubic", "free" or (float, float)
         End conditions: the cubic C² interpolant's end tangents (Fig. 2(c)); none (minimum-norm
         Newton, Fig. 4); or two tangent angles in radians.
@@ -647,7 +637,21 @@ def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str =
     >>> bool(np.allclose(sp.rho, 2.0, atol=1e-10))   # points on a circle of radius 2, its end tangents
     True
     """
-    _check_option_names(options)
+    if spline_options is None and not options and callback is None and polish is None and raise_on_failure is True:
+        from .fast import interpolate_thin
+
+        thin = interpolate_thin(points, backend, tol, maxiter)  # the common small solve, see there
+        if thin is not None:
+            if thin[1]:
+                _warn_loops(thin[0])  # near a loop threshold: measured as below
+            return thin[0]
+    from .options import SplineOptions
+
+    if spline_options is not None and not isinstance(spline_options, SplineOptions):
+        raise InputError(f"interpolate takes the points and then the options as keywords (or one SplineOptions), "
+                         f"not {type(spline_options).__name__}")
+    opts = SplineOptions.parse(options) if spline_options is None else \
+        (spline_options.replace(**options) if options else spline_options)  # parsed once for every stage below
     if polish not in (None, True, False, "double"):
         raise InputError(f"polish must be True, False or 'double', not {polish!r}")
     backend = resolve_backend(backend)
@@ -662,20 +666,20 @@ def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str =
         if backend == "c" and callback is None:
             from .fast import interpolate_compiled
 
-            spline, start = interpolate_compiled(points, options, tol, maxiter)
+            spline, start = interpolate_compiled(points, opts, tol, maxiter)
         if spline is not None and spline.kappa is not None and _looping_spans(spline):
             # the compiled solve's own (cubic) start led to a looping clothoid spline: solve again from
             # the minimal G1 clothoids (core.start.clothoid_g1_start), keep the one that loops less
-            sol = solve(build_problem(points, **options), backend=backend, tol=tol, maxiter=maxiter)
+            sol = solve(build_problem(points, opts), backend=backend, tol=tol, maxiter=maxiter)
             again = spline_from_solution(sol) if sol.converged else None
             if again is not None and _looping_spans(again) < _looping_spans(spline):
                 spline = again
             sol = None
         if spline is None:
-            problem = build_problem(points, **options)
+            problem = build_problem(points, opts)
             sol = solve(problem, backend=backend, tol=tol, maxiter=maxiter, callback=callback, start=start)
-            if not sol.converged and options.get("kind", "auto") == "auto" and not options.get("span_kinds"):
-                sol = _auto_fallback(points, options, problem, sol, backend, tol, maxiter, callback)
+            if not sol.converged and opts.auto:
+                sol = _auto_fallback(points, opts, problem, sol, backend, tol, maxiter, callback)
             spline = spline_from_solution(sol)
     if sol is not None and not sol.converged:
         if raise_on_failure:

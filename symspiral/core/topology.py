@@ -214,20 +214,80 @@ def _end_tangent(p, j, direction, angle, span_sign, kappa, closed):
     return float(angle + wrap_angle(np.arctan2(t[1], t[0]) - angle))
 
 
+@dataclass
+class _Topology:
+    """The typed curve after the first phases of :func:`build_typed`: points (frame units, the first
+    repeated at the end of a closed contour), the flags over its n + 1 points and n data spans."""
+
+    p: np.ndarray  # (n + 1, 2)
+    N: int  # distinct data points
+    n: int  # data spans
+    closed: bool
+    tp: list  # point type of each of the n + 1 points
+    sine: np.ndarray  # sine of the turn at each point
+    line_span: np.ndarray  # straight spans
+    before: np.ndarray  # the span ending at point j is straight
+    after: np.ndarray  # the span starting at point j is straight
+    corner: np.ndarray
+    end: np.ndarray  # the open ends
+    brk: np.ndarray  # breaks: pieces end there
+    pieces: "Pieces"
+    sig: np.ndarray  # the sine where it says the turning, NaN at breaks
+
+
 def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_kinds, end_tangents, clamp,
                 multiplicity, user_rows_of, formulation, segments=1, release=frozenset()):
     """The :class:`~symspiral.core.problem.Problem` of a closed contour or of data with point types or
     straight spans (see the module's docstring).  ``user_rows_of(layout, knot_of_point)`` returns the
-    user's constraint objects mapped onto the knots."""
-    from ..families import curvature_mask, get_family
-    from .constraints import EqualLength, Layout, Merge, Seam, resolve
-    from .problem import Problem, span_families
-    from .start import circumradius
-    from .system import _units
+    user's constraint objects mapped onto the knots.
+
+    The phases, one function each: the point types and breaks (:func:`_topology`), the span families
+    (:func:`_typed_families`), the joins of straight spans (:func:`_joins`), the turning signs and their
+    checks (:func:`_span_signs`), the knots and start values from one cubic per piece
+    (:func:`_piece_starts`), the layout and start vector (:func:`_typed_start`), the rows
+    (:func:`_typed_rows`), the checks of signs and counts and the pins set in the start
+    (:func:`_typed_checks`).
+    """
+    from .problem import Problem
 
     if formulation != "full":
         raise InputError("formulation='reduced' is for open curves without corners or straight spans: use 'full'")
-    p0 = frame.to_frame(data)
+    t = _topology(frame.to_frame(data), closed, point_types, multiplicity, lines, kind)
+    fams, curv = _typed_families(t, kind, alpha, span_kinds, point_types)
+    split, merged, dbl, g1 = _joins(t, curv, segments, release)
+    span_sign, chord_dir = _span_signs(t, curv, fams)
+    k = _piece_starts(t, split, merged, fams, chord_dir)
+    lay, u0, knot_sign = _typed_start(t, k, dbl, span_sign, split, closed)
+    units = _units_of(lay, frame.scale)
+    rows = _typed_rows(t, k, lay, u0, dbl, span_sign, end_tangents, clamp, data, user_rows_of)
+    fixed = _typed_checks(t, k, lay, u0, rows, knot_sign, units)
+    P, qpt, Q, free, seg_fam, seg_line = k["P"], k["qpt"], k["Q"], k["free"], k["seg_fam"], k["seg_line"]
+    data_pts = frame.to_data(P)
+    data_pts[qpt[:t.N]] = data
+    if closed:
+        data_pts[Q] = data[0]
+    prob = Problem(P, data_pts, lay, tuple(seg_fam), fixed, u0, frame, knot_sign, tuple(free),
+                   "cubic" if end_tangents == "cubic" else ("free" if end_tangents == "free" else "given"), "full",
+                   lines=tuple(int(i) for i in np.flatnonzero(seg_line)))
+    if t.pieces.periodic and lay.is_kappa.any():
+        # curvature knots of a closed contour without breaks: a second start from the circles through
+        # each knot and its neighbours, for the periodic cubic's curvature overshoots at the tips of
+        # elongated contours; solve() takes the one with the smaller residual
+        from .solver import _circle_start
+
+        prob.alt_u0 = _circle_start(prob, prob.u0)
+    return prob
+
+
+def _units_of(lay, scale):
+    from .system import _units
+
+    return _units(lay, scale)
+
+
+def _topology(p0, closed, point_types, multiplicity, lines, kind) -> _Topology:
+    """Phase 1: the point types, the straight spans (given, or inferred from collinear runs with
+    ``kind="auto"``), corners, ends and breaks, and the curved pieces between breaks."""
     N = len(p0)  # distinct data points
     if closed and N < 3:
         raise InputError(f"a closed contour needs at least 3 points, got {N}")
@@ -276,10 +336,19 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
         after = np.r_[line_span, line_span[:1] if closed else [False]]
         corner |= before & after
         brk = corner | end | before | after
-    # the curved pieces between breaks (each gets its own cubic below)
+    # the curved pieces between breaks (each gets its own cubic in _piece_starts)
     pieces = curved_pieces(n, closed, brk, set(np.flatnonzero(line_span).tolist()))
-    # families: straight spans are clothoid spans; with kind="auto" their curved neighbours too
     sig = np.where(brk, np.nan, np.r_[sine, sine[:1]] if closed else sine)
+    return _Topology(p, N, n, closed, tp, sine, line_span, before, after, corner, end, brk, pieces, sig)
+
+
+def _typed_families(t: _Topology, kind, alpha, span_kinds, point_types):
+    """Phase 2: the family of each data span: straight spans are clothoid spans; with ``kind="auto"``
+    clothoids where the turning changes or vanishes and next to straight spans, log spirals elsewhere."""
+    from ..families import curvature_mask, get_family
+    from .problem import span_families
+
+    p, n, sig, before, after, corner = t.p, t.n, t.sig, t.before, t.after, t.corner
     if kind == "auto":
         lo, hi = sig[:-1], sig[1:]
         zero = (lo == 0) | (hi == 0) | (np.abs(np.nan_to_num(lo, nan=1)) <= _COLLINEAR) | \
@@ -287,33 +356,39 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
         differ = np.isfinite(lo) & np.isfinite(hi) & (np.sign(lo) != np.sign(hi))
         # a piece that meets a straight span G2 must reach κ = 0: all its spans are clothoids
         near_line = np.zeros(n, bool)
-        for run in pieces.runs:
+        for run in t.pieces.runs:
             j0, j1 = run[0], (run[-1] + 1)
             if (before[j0] and not corner[j0]) or (after[j1] and not corner[j1]):
                 near_line[run] = True
         clo = get_family("clothoid").key
-        fams = np.where(zero | differ | near_line | line_span, clo, get_family("logspiral").key).tolist()
+        fams = np.where(zero | differ | near_line | t.line_span, clo, get_family("logspiral").key).tolist()
         overrides = span_families(p, "logspiral", span_kinds=span_kinds)  # checks the indices and names
         for i in (span_kinds or {}):
             fams[int(i)] = overrides[int(i)]
     else:
         fams = list(span_families(p, kind, alpha=alpha, span_kinds=span_kinds))
-    for i in np.flatnonzero(line_span):
+    for i in np.flatnonzero(t.line_span):
         fams[i] = get_family("clothoid").key
-    curv = curvature_mask(fams)
-    # joins of straight spans with curved neighbours: G2 through κ = 0 where the neighbour's family is
-    # a curvature family (and the point is not a corner or G1), G1 (a double knot) otherwise
-    g1 = np.array([t == "g1" for t in tp])
+    return fams, curvature_mask(fams)
+
+
+def _joins(t: _Topology, curv, segments, release):
+    """Phase 3: segments per data span and their merges (sec. 6.2), and the double knots: a straight
+    span meets a curved neighbour G2 through κ = 0 where the neighbour's family is a curvature family
+    (and the point is not a corner or G1; that neighbour gets one segment more, unmerged: the freedom
+    the G2 join needs), G1 (a double knot) otherwise."""
+    n, N, closed, line_span, corner = t.n, t.N, t.closed, t.line_span, t.corner
+    g1 = np.array([x == "g1" for x in t.tp])
     dbl = corner | g1
     bad = sorted(i for i in release if not 0 <= i < n)
     if bad:
         raise InputError(f"release: span {bad[0]} does not exist (spans are 0..{n - 1})")
     split = np.where(line_span, 1, segments)  # sec. 6.2: segments of equal arclength, merged unless released
     merged = np.array([segments > 1 and i not in release for i in range(n)])
-    for j in np.flatnonzero((before | after)[: N if closed else n]).tolist():
+    for j in np.flatnonzero((t.before | t.after)[: N if closed else n]).tolist():
         if corner[j] or (not closed and j == 0):
             continue
-        c = (j - 1) % n if after[j] else j % n  # the curved span at point j
+        c = (j - 1) % n if t.after[j] else j % n  # the curved span at point j
         if line_span[c]:
             continue
         if curv[c] and not g1[j]:
@@ -323,7 +398,15 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
             dbl[j] = True
     if closed:
         dbl[n] = dbl[0]
-    # turning sign of every radius-family span (from the data where the points say it)
+    return split, merged, dbl, g1
+
+
+def _span_signs(t: _Topology, curv, fams):
+    """Phase 4: the turning sign of every radius-family span (from the data where the points say
+    it), with the checks that name a collinear triple, an inflection in a log-spiral span, or a log
+    spiral that cannot leave a straight span to the side its turning allows; and each chord's
+    direction."""
+    p, n, N, closed, sig, line_span, corner = t.p, t.n, t.N, t.closed, t.sig, t.line_span, t.corner
     rad = ~curv
     lo, hi = sig[:-1], sig[1:]
     flat = rad & ((np.isfinite(lo) & (np.abs(lo) <= _COLLINEAR)) | (np.isfinite(hi) & (np.abs(hi) <= _COLLINEAR)))
@@ -341,7 +424,7 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
     # a log spiral meeting a straight span leaves (or reaches) it in the line's direction: that must lie
     # on the side of its chord its turning allows, or the span would need an inflection
     chord_dir = np.arctan2(*np.diff(p, axis=0).T[::-1])
-    for j in np.flatnonzero((before | after)[: N if closed else n]).tolist():
+    for j in np.flatnonzero((t.before | t.after)[: N if closed else n]).tolist():
         if not closed and j == 0:
             continue
         for c, line, start in (((j % n), (j - 1) % n, True), ((j - 1) % n, j % n, False)):
@@ -355,8 +438,17 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
                     f"straight span {line} cannot be met by span {c} ({fams[c]}) at point {j % N}: from the line's "
                     f"direction the span would need an inflection; make span {c} a clothoid (kind='auto', or "
                     f"span_kinds={{{c}: 'clothoid'}}) or point {j % N} a corner")
-    runs = pieces.runs  # each with its own cubic (clamped at straight spans)
-    # knots: data spans split into segments; point j of the data is knot point q[j]
+    return span_sign, chord_dir
+
+
+def _piece_starts(t: _Topology, split, merged, fams, chord_dir) -> dict:
+    """Phase 5: the knots (data spans split into segments; data point j is knot point ``qpt[j]``) and
+    their start values from one cubic per curved piece (clamped at straight spans), the straight
+    spans' from their chords; tangent angles unwrapped along the whole curve (at a break the jump is
+    the smallest turn)."""
+    from .constraints import EqualLength, Merge
+
+    p, n, line_span, before, after, corner = t.p, t.n, t.line_span, t.before, t.after, t.corner
     qpt = np.concatenate([[0], np.cumsum(split)])
     Q = int(qpt[-1])
     P = np.empty((Q + 1, 2))
@@ -373,12 +465,12 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
     ds[qpt[li]] = np.hypot(*(p[li + 1] - p[li]).T)
     th_a[qpt[li]] = chord_dir[li]
     th_b[qpt[li] + 1] = chord_dir[li]
-    for run in runs:  # one cubic per piece, all its spans and segments at once
+    for run in t.pieces.runs:  # one cubic per piece, all its spans and segments at once
         run = np.asarray(run)
         pts_idx = np.r_[run[:1], run + 1]  # points along the run (on the n + 1 numbering)
         c0 = chord_dir[(run[0] - 1) % n] if before[run[0]] and not corner[run[0]] else None
         c1 = chord_dir[(run[-1] + 1) % n] if after[run[-1] + 1] and not corner[run[-1] + 1] else None
-        cub = _piece_cubic(p[pts_idx], c0, c1, pieces.periodic)
+        cub = _piece_cubic(p[pts_idx], c0, c1, t.pieces.periodic)
         k = split[run]
         ua = np.repeat(cub.u[:-1], k)
         frac = np.arange(int(k.sum())) - np.repeat(np.cumsum(k) - k, k)
@@ -398,14 +490,25 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
             if merged[i]:
                 rows_len += [Merge(int(qpt[i]) + j) for j in range(int(split[i]) - 1)]
     free.sort()
-    # tangent angles unwrapped along the whole curve: at a break the jump is the smallest turn
     jump = np.zeros(Q + 1)
     jump[1:] = th_a[1:] - th_b[1:]
     want = np.angle(np.exp(1j * jump))
     corr = np.cumsum(want - jump)
     th_a = th_a + corr
     th_b[1:] = th_b[1:] + corr[:-1]
-    # layout over the knot points
+    return dict(qpt=qpt, Q=Q, P=P, kappa_a=kappa_a, kappa_b=kappa_b, th_a=th_a, th_b=th_b, ds=ds, seg_fam=seg_fam,
+                seg_line=seg_line, free=free, rows_len=rows_len)
+
+
+def _typed_start(t: _Topology, k: dict, dbl, span_sign, split, closed):
+    """Phase 6: the layout over the knot points and the start vector (the pieces' cubics; a knot
+    whose cubic curvature has the wrong sign or is near zero takes its circle's; clothoid spans the
+    minimal G1 clothoid's values), and the sign each knot keeps."""
+    from .constraints import Layout
+    from .start import circumradius, clothoid_g1_start
+
+    corner = t.corner
+    qpt, Q, P, free, seg_fam, seg_line = k["qpt"], k["Q"], k["P"], k["free"], k["seg_fam"], k["seg_line"]
     m = np.ones(Q + 1, int)
     tm = np.ones(Q + 1, int)
     m[qpt] = np.where(dbl, 2, 1)
@@ -413,13 +516,11 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
     m[[0, Q]] = 1
     tm[[0, Q]] = 1
     lay = Layout.for_families(tuple(m.tolist()), tuple(seg_fam), tuple(free), tuple(tm.tolist()), closed)
-    units = _units(lay, frame.scale)
-    # start vector
     K = lay.K
     ka_idx, kb_idx = lay.span_radii()
     kap_knot = np.empty(K + 1)
-    kap_knot[ka_idx] = kappa_a[:-1]
-    kap_knot[kb_idx] = kappa_b[1:]
+    kap_knot[ka_idx] = k["kappa_a"][:-1]
+    kap_knot[kb_idx] = k["kappa_b"][1:]
     kap_knot[ka_idx[seg_line]] = 0.0
     kap_knot[kb_idx[seg_line]] = 0.0
     if closed and not corner[0] and (seg_line[0] or seg_line[-1]):
@@ -440,23 +541,33 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
     u0 = np.empty(lay.size)
     with np.errstate(divide="ignore"):
         u0[: K + 1] = np.where(lay.is_kappa, kap_knot, 1.0 / kap_knot)
-    u0[lay.ds(np.arange(Q))] = ds
+    u0[lay.ds(np.arange(Q))] = k["ds"]
     ta, tb = lay.span_thetas()
-    u0[ta] = th_a[:-1]
-    u0[tb] = th_b[1:]
+    u0[ta] = k["th_a"][:-1]
+    u0[tb] = k["th_b"][1:]
     if free:
         x, y = lay.point_xy(np.arange(len(free)))
         u0[x], u0[y] = P[free].T
-    from .start import clothoid_g1_start
-
     u0 = clothoid_g1_start(u0, P, lay, seg_fam, np.flatnonzero(seg_line))  # clothoid spans: minimal G1 fits
-    # rows: straight spans (κ = 0 at both ends), equal segment lengths, ends and corners, the seam, user's
-    rows = []
-    zero_k = sorted({int(j) for j in np.r_[ka_idx[seg_line], kb_idx[seg_line]]})
-    from .constraints import CURVATURE_K, TANGENT, ConstraintRow
+    knot_sign = np.zeros(K + 1)
+    knot_sign[ka_idx] = np.where(seg_sign != 0, seg_sign, knot_sign[ka_idx])
+    knot_sign[kb_idx] = np.where(seg_sign != 0, seg_sign, knot_sign[kb_idx])
+    return lay, u0, knot_sign
 
-    rows += [ConstraintRow(CURVATURE_K, (j,), (0.0,), f"zero curvature of a straight span at knot {j}", "rho")
-             for j in zero_k]
+
+def _typed_rows(t: _Topology, k: dict, lay, u0, dbl, span_sign, end_tangents, clamp, data, user_rows_of) -> list:
+    """Phase 7: the rows: straight spans (κ = 0 at both ends), the open ends and the sides of corners
+    not taken by a straight span (the piece cubic's tangent, or the given ones), the seam, the user's
+    and the segments' (equal lengths, merges)."""
+    from .constraints import CURVATURE_K, TANGENT, ConstraintRow, Seam, resolve
+
+    p, n, N, closed, corner, end, before, after = t.p, t.n, t.N, t.closed, t.corner, t.end, t.before, t.after
+    qpt, Q, th_a, th_b, seg_line = k["qpt"], k["Q"], k["th_a"], k["th_b"], k["seg_line"]
+    kappa_a, kappa_b = k["kappa_a"], k["kappa_b"]
+    ka_idx, kb_idx = lay.span_radii()
+    zero_k = sorted({int(j) for j in np.r_[ka_idx[seg_line], kb_idx[seg_line]]})
+    rows = [ConstraintRow(CURVATURE_K, (j,), (0.0,), f"zero curvature of a straight span at knot {j}", "rho")
+            for j in zero_k]
     ends = []
     if end_tangents != "free":
         # open ends and the sides of corners not taken by a straight span: the piece cubic's tangent
@@ -483,12 +594,14 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
         scale = float(np.mean(np.hypot(*np.diff(data if not closed else np.vstack([data, data[:1]]), axis=0).T)))
         seam = Seam("g1" if dbl[0] else "g2", W, scale).rows(lay)
     user = user_rows_of(lay, qpt)
-    rows = rows + ends + seam + resolve(list(user) + rows_len, lay)
-    # sign each knot keeps
-    knot_sign = np.zeros(K + 1)
-    knot_sign[ka_idx] = np.where(seg_sign != 0, seg_sign, knot_sign[ka_idx])
-    knot_sign[kb_idx] = np.where(seg_sign != 0, seg_sign, knot_sign[kb_idx])
-    for r in rows:  # a pinned radius or curvature of the wrong sign is named before any count of equations
+    return rows + ends + seam + resolve(list(user) + k["rows_len"], lay)
+
+
+def _typed_checks(t: _Topology, k: dict, lay, u0, rows, knot_sign, units) -> list:
+    """Phase 8: a pinned radius or curvature of the wrong sign is named before any count of equations;
+    then the count; then the pins set in the start (tangents on the branch nearest it; ``u0`` is
+    changed in place).  Returns the rows as solved."""
+    for r in rows:
         if r.kind.name in ("radius", "curvature", "radius_k", "curvature_k"):
             j, value = r.cols[0], r.params[0]
             kap = 1.0 / value if r.kind.name.startswith("radius") else value
@@ -496,10 +609,10 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
                 turn = "left (counter-clockwise)" if knot_sign[j] > 0 else "right (clockwise)"
                 raise InputError(f"{r.label} is {value:g}, but the curve turns {turn} there: radii and curvatures "
                                  f"carry the turning's sign, use {-value:g}")
-    n_eq, n_unk = 3 * Q + len(rows), lay.size
+    n_eq, n_unk = 3 * k["Q"] + len(rows), lay.size
     if n_eq > n_unk:
         named = "; ".join(r.label for r in rows)
-        hint = "make a point 'g1' or a corner" if closed else "use end_tangents='free', or make a point 'g1'"
+        hint = "make a point 'g1' or a corner" if t.closed else "use end_tangents='free', or make a point 'g1'"
         raise InputError(f"too many constraints: {n_eq} equations for {n_unk} unknowns ({named}); remove "
                          f"{n_eq - n_unk} constraint(s), or {hint}")
     fixed = []
@@ -518,19 +631,4 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
                 kap = 1.0 / value if r.kind.name.startswith("radius") else value
                 u0[j] = (kap if lay.kind(j) == "kappa" else 1.0 / kap) / units[j]
         fixed.append(r)
-    data_pts = frame.to_data(P)
-    data_pts[qpt[:N]] = data
-    if closed:
-        data_pts[Q] = data[0]
-    prob = Problem(P, data_pts, lay, tuple(seg_fam), fixed, u0, frame, knot_sign, tuple(free),
-                   "cubic" if end_tangents == "cubic" else ("free" if end_tangents == "free" else "given"), "full",
-                   lines=tuple(int(i) for i in np.flatnonzero(seg_line)))
-    if pieces.periodic and lay.is_kappa.any():
-        # curvature knots of a closed contour without breaks: a second start from the circles through
-        # each knot and its neighbours, for the periodic cubic's curvature overshoots at the tips of
-        # elongated contours; solve() takes the one with the smaller residual
-        from .solver import _circle_start
-
-        prob.alt_u0 = _circle_start(prob, prob.u0)
-    return prob
-
+    return fixed

@@ -1,0 +1,126 @@
+"""The thin path of ``interpolate(points)`` against libspiro's ``run_spiro`` on small open splines.
+
+Side by side, interleaved (the order alternates every repetition), CPU time (``time.thread_time``),
+medians: ``symspiral.interpolate(p)`` (the thin path: no options), the same call with an option that
+takes the general compiled route (``end_tangents="cubic"``, the default's own value: the route every
+call took before the thin path), the compiled solve alone (``compiled_solve``) and libspiro through
+ctypes on a prepared point array ('{' 'c' … '}'), on log-spiral samples of 10, 30 and 100 points.
+Python calls per solve are counted with ``sys.setprofile`` (Python and C calls).
+
+Usage: python benchmarks/bench_thin.py [--quick] [--out benchmarks/results/thin.md]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import symspiral  # noqa: E402
+from bench_pipeline import machine, spiral_points  # noqa: E402
+from suite import _Spiro as Spiro  # noqa: E402
+from symspiral.codegen.whole_solve import compiled_available, compiled_solve  # noqa: E402
+
+TARGET = 1.0  # interpolate(points) ≤ 1.0× libspiro at 10 points
+
+
+def calls(f) -> int:
+    """Python-level calls (functions and C functions) made by ``f()``."""
+    n = [0]
+
+    def prof(frame, event, arg):
+        if event in ("call", "c_call"):
+            n[0] += 1
+
+    sys.setprofile(prof)
+    try:
+        f()
+    finally:
+        sys.setprofile(None)
+    return n[0] - 1  # the setprofile(None) call itself
+
+
+def interleaved(fns: dict, reps: int, inner: int) -> dict:
+    """Median CPU time per call of each function, the order rotated every repetition."""
+    names = list(fns)
+    t = {k: [] for k in names}
+    for r in range(reps):
+        order = names[r % len(names):] + names[:r % len(names)]
+        for k in order:
+            f = fns[k]
+            t0 = time.thread_time()
+            for _ in range(inner):
+                f()
+            t[k].append((time.thread_time() - t0) / inner)
+    return {k: float(np.median(v)) for k, v in t.items()}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "thin.md"))
+    a = ap.parse_args(argv)
+    ok, why = compiled_available()
+    if not ok:
+        sys.exit(f"compiled whole solve unavailable: {why}")
+    try:
+        spiro = Spiro()
+    except OSError as exc:
+        sys.exit(f"libspiro not loadable ({exc}); on Debian: apt-get install libspiro1")
+    with open("/proc/loadavg") as fh:
+        load0 = fh.read().split()[:3]
+    rows = []
+    for npts in (10, 30, 100):
+        p = spiral_points(npts)
+        arr = spiro.points(p)
+        thin = symspiral.interpolate(p)
+        general = symspiral.interpolate(p, end_tangents="cubic")
+        same = all(np.array_equal(np.asarray(getattr(thin, k)), np.asarray(getattr(general, k)))
+                   for k in ("rho", "ds", "theta"))
+        fns = {"thin": lambda: symspiral.interpolate(p),
+               "general": lambda: symspiral.interpolate(p, end_tangents="cubic"),
+               "compiled": lambda: compiled_solve(p),
+               "libspiro": lambda: spiro.solve(arr, npts)}
+        for f in fns.values():  # warm
+            for _ in range(20):
+                f()
+        reps, inner = (31, 50) if a.quick else (101, 100)
+        t = interleaved(fns, reps if npts < 100 else reps // 2, inner if npts < 100 else inner // 4)
+        c = {k: calls(f) for k, f in fns.items() if k != "libspiro"}
+        rows.append(dict(n=npts, t=t, c=c, same=same, it=thin.iterations))
+        print(f"{npts:>4} points: thin {t['thin'] * 1e6:.1f} µs ({c['thin']} calls), general "
+              f"{t['general'] * 1e6:.1f} µs ({c['general']} calls), compiled_solve {t['compiled'] * 1e6:.1f} µs, "
+              f"libspiro {t['libspiro'] * 1e6:.1f} µs: thin/libspiro {t['thin'] / t['libspiro']:.2f}", flush=True)
+    with open("/proc/loadavg") as fh:
+        load1 = fh.read().split()[:3]
+    L = ["# The thin path of interpolate(points) against libspiro", "",
+         f"Machine: {machine()}. Load average (1, 5, 15 min) before {', '.join(load0)}, after "
+         f"{', '.join(load1)} (shared by other jobs: ratios side by side are what to read).", "",
+         "CPU time (`time.thread_time`), medians of interleaved repetitions (order rotated each time), each "
+         "repetition a loop of calls. Points: the log spiral r = e^{0.1λ} over two turns. *thin*: "
+         "`symspiral.interpolate(p)`; *general*: `interpolate(p, end_tangents=\"cubic\")` (the same spline "
+         "through the general compiled route, which every call took before); *compiled*: `compiled_solve(p)` "
+         "alone; *libspiro*: `run_spiro` + `free_spiro` through ctypes on a prepared array. Calls: Python "
+         "and C function calls per solve (`sys.setprofile`).", "",
+         "| points | thin | general | compiled_solve | libspiro | thin / libspiro | general / libspiro "
+         "| calls thin | calls general | bit-identical |",
+         "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
+    for r in rows:
+        t, c = r["t"], r["c"]
+        L.append(f"| {r['n']} | {t['thin'] * 1e6:.1f} µs | {t['general'] * 1e6:.1f} µs | {t['compiled'] * 1e6:.1f} µs "
+                 f"| {t['libspiro'] * 1e6:.1f} µs | {t['thin'] / t['libspiro']:.2f}× | "
+                 f"{t['general'] / t['libspiro']:.2f}× | {c['thin']} | {c['general']} | {'yes' if r['same'] else 'NO'} |")
+    r10 = rows[0]["t"]
+    verdict = "met" if r10["thin"] <= TARGET * r10["libspiro"] else "not met"
+    L += ["", f"Target: `interpolate` ≤ {TARGET:.1f}× libspiro at 10 points: **{verdict}** "
+          f"({r10['thin'] / r10['libspiro']:.2f}×).", ""]
+    Path(a.out).write_text("\n".join(L) + "\n", encoding="utf-8")
+    print(f"wrote {a.out}")
+
+
+if __name__ == "__main__":
+    main()

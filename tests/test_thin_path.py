@@ -1,0 +1,137 @@
+"""The thin path of ``interpolate(points)`` (``core.fast.interpolate_thin``) against the general compiled
+route (``core.fast.interpolate_compiled``, which any option takes): the same spline to the last bit, and
+the same loop warnings; and ``SplineOptions`` parsed once."""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+
+import numpy as np
+import pytest
+
+import symspiral
+from symspiral.codegen.whole_solve import compiled_available
+from symspiral.core import fast
+from symspiral.core.options import OPTION_NAMES, SplineOptions
+from symspiral.errors import InputError, LoopWarning
+
+needs_compiled = pytest.mark.skipif(not compiled_available()[0], reason="no compiled whole solve here")
+
+
+def _point_sets():
+    rng = np.random.default_rng(26)
+    out = []
+    for n in (3, 4, 5, 10, 17, 63, 64, 65, 200):  # both sides of the plain-float screen's bound (64 spans)
+        lam = np.linspace(0.0, rng.uniform(1.0, 9.0), n)
+        b = rng.uniform(0.05, 0.4)
+        r = np.exp(b * lam) * rng.uniform(0.01, 1e4)
+        out.append(np.c_[r * np.cos(lam), r * np.sin(lam)] + rng.uniform(-1e3, 1e3, 2))
+    a = np.linspace(0, np.pi, 6)
+    out.append(np.c_[2 * np.cos(a), 2 * np.sin(a)])  # a circle
+    out.append(symspiral.examples.points("spiral"))
+    out.append(np.array([[0.0, 0.0], [1.0, 0.3], [2.0, 1.5], [2.5, 3.0], [2.6, 5.0]]))
+    out.append(np.array([[0, 0], [3, 1], [5, 4], [6, 8]]))  # integers: read as floats
+    return out
+
+
+def _fields(sp):
+    return {f.name: getattr(sp, f.name) for f in dataclasses.fields(sp)}
+
+
+def _same(a, b):
+    fa, fb = _fields(a), _fields(b)
+    assert fa.keys() == fb.keys()
+    for k in fa:
+        x, y = fa[k], fb[k]
+        if isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
+            x, y = np.asarray(x), np.asarray(y)
+            assert x.shape == y.shape and x.dtype == y.dtype, k
+            assert np.array_equal(x.view(np.uint64) if x.dtype == float else x,
+                                  y.view(np.uint64) if y.dtype == float else y), k  # bit for bit
+        else:
+            assert x == y and type(x) is type(y), k
+
+
+@needs_compiled
+@pytest.mark.parametrize("i", range(len(_point_sets())))
+def test_thin_path_is_the_compiled_route_bit_for_bit(i):
+    p = _point_sets()[i]
+    thin = fast.interpolate_thin(p, "auto", 1e-12, 50)
+    assert thin is not None, "the thin path declined an ordinary point set"
+    general, _ = fast.interpolate_compiled(p, SplineOptions.parse({"end_tangents": "cubic"}), 1e-12, 50)
+    _same(thin[0], general)
+    _same(symspiral.interpolate(p), general)
+    assert symspiral.interpolate(p).to_dict() == general.to_dict()
+    # the spline works as any other: evaluation, its derived arrays
+    s = np.linspace(0, general.length, 7)
+    assert np.array_equal(thin[0].position(s), general.position(s))
+
+
+@needs_compiled
+def test_thin_path_list_input_and_declines():
+    p = _point_sets()[3]
+    _same(symspiral.interpolate(p.tolist()), symspiral.interpolate(p))
+    assert fast.interpolate_thin(p, "numpy", 1e-12, 50) is None  # another back end: the general path
+    assert fast.interpolate_thin(p, "auto", 1e-3 + 0j, 50) is None
+    bad = p.copy()
+    bad[4, 1] = np.nan
+    assert fast.interpolate_thin(bad, "auto", 1e-12, 50) is None
+    with pytest.raises(InputError, match="point 4 is not finite"):
+        symspiral.interpolate(bad)
+    assert fast.interpolate_thin(p[:2], "auto", 1e-12, 50) is None
+    inflecting = np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 0.0], [3.0, 1.0], [4.0, 0.0]])
+    assert fast.interpolate_thin(inflecting, "auto", 1e-12, 50) is None  # kind="auto" puts clothoids there
+    assert symspiral.interpolate(inflecting).families != ("logspiral",) * 4
+
+
+@needs_compiled
+def test_thin_path_warns_like_the_general_route():
+    # a span that turns by more than a full turn between close points
+    t = np.linspace(0, 1, 8)
+    p = np.c_[np.cos(12 * t) * np.exp(0.1 * t), np.sin(12 * t) * np.exp(0.1 * t)]
+    with warnings.catch_warnings(record=True) as w1:
+        warnings.simplefilter("always")
+        try:
+            a = symspiral.interpolate(p)
+        except symspiral.ConvergenceError:
+            pytest.skip("no spline on these points")
+    with warnings.catch_warnings(record=True) as w2:
+        warnings.simplefilter("always")
+        b = symspiral.interpolate(p, end_tangents="cubic")
+    _same(a, b)
+    assert [str(x.message) for x in w1 if x.category is LoopWarning] == \
+        [str(x.message) for x in w2 if x.category is LoopWarning]
+    assert fast._loop_screen(np.asarray(b.points), np.r_[b.rho, b.ds, b.theta], np.r_[b.rho, b.ds, b.theta], 7) == \
+        fast._loop_screen_few(b.points.tolist(), np.r_[b.rho, b.ds, b.theta].tolist(),
+                              np.r_[b.rho, b.ds, b.theta].tolist(), 7)
+
+
+def test_options_parsed_once():
+    opts = SplineOptions.parse({"kind": "clothoid", "merge": [1]})
+    assert SplineOptions.parse(opts) is opts
+    assert SplineOptions.parse({}) is SplineOptions.parse(None)
+    assert opts.given() == {"kind": "clothoid", "merge": [1]}
+    assert set(opts.as_kwargs()) == set(OPTION_NAMES)
+    assert opts.replace(kind="auto").given() == {"merge": [1]}
+    assert not opts.auto and SplineOptions.parse({}).auto
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        opts.kind = "auto"
+    with pytest.raises(InputError, match="unknown option.*'knd'"):
+        SplineOptions.parse({"knd": "clothoid"})
+    with pytest.raises(InputError, match="kind must be a family name"):
+        SplineOptions.parse({"kind": 3})
+    with pytest.raises(InputError, match="end_tangents must be"):
+        SplineOptions.parse({"end_tangents": "cubc"})
+    with pytest.raises(InputError, match="closed must be True or False"):
+        SplineOptions.parse({"closed": "yes"})
+    with pytest.raises(InputError, match="unknown option"):
+        symspiral.interpolate([[0, 0], [1, 1], [2, 0]], knd=1)
+
+
+def test_build_problem_takes_the_options_object():
+    p = np.array([[0.0, 0.0], [1.0, 0.3], [2.0, 1.5], [2.5, 3.0], [2.6, 5.0]])
+    a = symspiral.build_problem(p, SplineOptions.parse({"kind": "clothoid"}))
+    b = symspiral.build_problem(p, kind="clothoid")
+    assert a.families == b.families and np.array_equal(a.u0, b.u0)
+    assert [r.label for r in a.rows] == [r.label for r in b.rows]
