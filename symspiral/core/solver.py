@@ -444,7 +444,6 @@ def spline_from_solution(sol: Solution):
     return spline
 
 
-@functools.lru_cache(maxsize=1)
 def _check_tol(tol) -> float:
     if type(tol) is float and 0 < tol <= 0.1:  # the common case, without loading the checks' module
         return tol
@@ -550,7 +549,7 @@ def _failure(spline, sol: Solution):
     )
 
 
-def interpolate(points, spline_options=None, /, *, tol: float = 1e-12, maxiter: int = 50, backend: str = "auto",
+def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int = 50, backend: str = "auto",
                 raise_on_failure: bool = True, callback=None, polish=None, **options):
     """Curvature-continuous spiral spline through ``points`` (Kuroda, Kuragano, Kubo 1998).
 
