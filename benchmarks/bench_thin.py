@@ -2,9 +2,11 @@
 
 Side by side, interleaved (the order alternates every repetition), CPU time (``time.thread_time``),
 medians: ``symspiral.interpolate(p)`` (the thin path: no options), the same call with an option that
-takes the general compiled route (``end_tangents="cubic"``, the default's own value: the route every
-call took before the thin path), the compiled solve alone (``compiled_solve``) and libspiro through
+takes the general compiled route (``end_tangents="not-a-knot"``, the default's own value: the route
+every call took before the thin path), the compiled solve alone on the same rows and libspiro through
 ctypes on a prepared point array ('{' 'c' … '}'), on log-spiral samples of 10, 30 and 100 points.
+The default end condition is not-a-knot (spans 0, 1 and n − 2, n − 1 merged); libspiro's '{' … '}' ends
+are its own (free ends, constant curvature in the end spans).
 Python calls per solve are counted with ``sys.setprofile`` (Python and C calls).
 
 Usage: python benchmarks/bench_thin.py [--quick] [--out benchmarks/results/thin.md]
@@ -78,12 +80,13 @@ def main(argv=None):
         p = spiral_points(npts)
         arr = spiro.points(p)
         thin = symspiral.interpolate(p)
-        general = symspiral.interpolate(p, end_tangents="cubic")
+        general = symspiral.interpolate(p, end_tangents="not-a-knot")
         same = all(np.array_equal(np.asarray(getattr(thin, k)), np.asarray(getattr(general, k)))
                    for k in ("rho", "ds", "theta"))
+        n = npts - 1  # the default's rows in the compiled solve's terms: no end tangents, spans 0, 1 and n-2, n-1 merged
         fns = {"thin": lambda: symspiral.interpolate(p),
-               "general": lambda: symspiral.interpolate(p, end_tangents="cubic"),
-               "compiled": lambda: compiled_solve(p),
+               "general": lambda: symspiral.interpolate(p, end_tangents="not-a-knot"),
+               "compiled": lambda: compiled_solve(p, end_tangents="free", merge=[0, n - 2]),
                "libspiro": lambda: spiro.solve(arr, npts)}
         for f in fns.values():  # warm
             for _ in range(20):
@@ -102,9 +105,9 @@ def main(argv=None):
          f"{', '.join(load1)} (shared by other jobs: ratios side by side are what to read).", "",
          "CPU time (`time.thread_time`), medians of interleaved repetitions (order rotated each time), each "
          "repetition a loop of calls. Points: the log spiral r = e^{0.1λ} over two turns. *thin*: "
-         "`symspiral.interpolate(p)`; *general*: `interpolate(p, end_tangents=\"cubic\")` (the same spline "
-         "through the general compiled route, which every call took before); *compiled*: `compiled_solve(p)` "
-         "alone; *libspiro*: `run_spiro` + `free_spiro` through ctypes on a prepared array. Calls: Python "
+         "`symspiral.interpolate(p)` (not-a-knot ends); *general*: `interpolate(p, end_tangents=\"not-a-knot\")` "
+         "(the same spline through the general compiled route, which every call took before the thin path); "
+         "*compiled*: `compiled_solve(p, end_tangents=\"free\", merge=[0, n - 2])` alone (the same rows); *libspiro*: `run_spiro` + `free_spiro` through ctypes on a prepared array. Calls: Python "
          "and C function calls per solve (`sys.setprofile`).", "",
          "| points | thin | general | compiled_solve | libspiro | thin / libspiro | general / libspiro "
          "| calls thin | calls general | bit-identical |",

@@ -43,7 +43,7 @@ cub = ss.cubic_interpolant(p)
 th = cub.tangent_angles()
 b = ss.interpolate(p, end_tangents="free", tangents={i: float(th[i]) for i in range(n + 1)},
                    multiplicity=[1] + [2] * (n - 1) + [1])
-c = ss.interpolate(p)
+c = ss.interpolate(p, end_tangents="cubic")  # the paper's end condition (the default is not-a-knot)
 d = ss.interpolate(p, end_tangents="free", tangents={n: float(th[n])}, merge=[0])
 for name, sp in (("b", b), ("c", c), ("d", d)):
     print(f"({name}) {sp.iterations} Newton iterations, residual {sp.residual:.1e}, length {sp.length:.4f}")

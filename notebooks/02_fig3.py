@@ -29,7 +29,7 @@ print(ss.examples.note("kuroda_fig3"))
 # ## Solve, and build the evolute exactly
 
 # %%
-sp = ss.interpolate(p)  # G2, the cubic's end tangents
+sp = ss.interpolate(p, end_tangents="cubic")  # G2, the cubic's end tangents (the paper's)
 ev = sp.evolute()       # a log-spiral Spline, cusps listed in ev.singularities
 print(f"{sp.iterations} Newton iterations; knot radii {np.round(sp.rho, 3)}")
 for x in ev.cusps:

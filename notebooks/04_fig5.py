@@ -25,7 +25,7 @@ import symspiral as ss
 
 p = ss.examples.points("kuroda_fig5")
 print(ss.examples.note("kuroda_fig5"))
-sp = ss.interpolate(p, kind="auto")
+sp = ss.interpolate(p, kind="auto", end_tangents="cubic")  # the paper's end condition
 cub = ss.cubic_interpolant(p)
 print("span families:", sp.families)
 

@@ -40,12 +40,12 @@ def digits(iterates):
 rows = {}
 for form in ("full", "reduced"):
     its = []  # the Newton iterate after each step, through interpolate's callback
-    sp = ss.interpolate(p, formulation=form, callback=lambda k, u, r: its.append(np.array(u, float)))
+    sp = ss.interpolate(p, formulation=form, end_tangents="cubic", callback=lambda k, u, r: its.append(np.array(u, float)))
     dig = digits(its)
     times = []
     for _ in range(10):
         t0 = time.perf_counter()
-        ss.interpolate(p, formulation=form)
+        ss.interpolate(p, formulation=form, end_tangents="cubic")
         times.append(time.perf_counter() - t0)
     rows[form] = dict(unknowns=len(its[0]), digits=dig, seconds=float(np.median(times)),
                       to5=next(k for k, d in enumerate(dig) if d >= 5), to6=next(k for k, d in enumerate(dig) if d >= 6))
@@ -67,7 +67,8 @@ plt.show()
 # Both converge quadratically; the two systems have the same solution (θ eliminated is still there):
 
 # %%
-full, reduced = ss.interpolate(p), ss.interpolate(p, formulation="reduced")
+full = ss.interpolate(p, end_tangents="cubic")
+reduced = ss.interpolate(p, formulation="reduced", end_tangents="cubic")
 print("largest difference in the radii:", np.max(np.abs(full.rho - reduced.rho)))
 assert np.allclose(full.rho, reduced.rho, rtol=1e-9)
 assert rows["reduced"]["unknowns"] < rows["full"]["unknowns"]

@@ -369,7 +369,7 @@ def kuroda_fig2(out=None, *, keep: bool = False) -> FigureResult:
     cub = cubic_interpolant(p)
     th = cub.tangent_angles()
     b = g1_with_cubic_tangents(p)
-    c = interpolate(p)
+    c = interpolate(p, end_tangents="cubic")  # the paper's end condition
     d = interpolate(p, end_tangents="free", tangents={n: float(th[n])}, merge=[0])
 
     u, s_cub, knots_cub = _cubic_arclength(cub)
@@ -448,7 +448,7 @@ def kuroda_fig3(out=None, *, keep: bool = False) -> FigureResult:
     from symspiral.core.solver import interpolate
 
     p = points("kuroda_fig3")
-    sp = interpolate(p)
+    sp = interpolate(p, end_tangents="cubic")  # the paper's end condition
     ev = evolute(sp)
     cusps = ev.cusps
     data = {"rho": sp.rho.tolist(), "ds": sp.ds.tolist(), "length": sp.length, "iterations": sp.iterations,
@@ -583,7 +583,7 @@ def kuroda_fig5(out=None, *, keep: bool = False) -> FigureResult:
     from symspiral.numeric.cubic import cubic_interpolant
 
     p = points("kuroda_fig5")
-    sp = interpolate(p, kind="auto")
+    sp = interpolate(p, kind="auto", end_tangents="cubic")  # the paper's end condition
     cub = cubic_interpolant(p)
     u, s_cub, knots_cub = _cubic_arclength(cub)
     s, xy = sp.sample(64)
@@ -657,7 +657,7 @@ def timing(out=None, *, repeats: int = 20, keep: bool = False) -> FigureResult:
     rows, times = {}, {form: [] for form in forms}
     for form in forms:
         its = []
-        sp = interpolate(p, formulation=form, backend="numpy",
+        sp = interpolate(p, formulation=form, backend="numpy", end_tangents="cubic",
                          callback=lambda k, u, r: its.append(np.array(u, float)))
         digits = digits_per_iteration(its)
         rows[form] = {"iterations": int(sp.iterations), "unknowns": int(len(its[0])),
@@ -666,7 +666,7 @@ def timing(out=None, *, repeats: int = 20, keep: bool = False) -> FigureResult:
     for _ in range(repeats):
         for form in forms:
             t0 = time.process_time()
-            interpolate(p, formulation=form, backend="numpy")
+            interpolate(p, formulation=form, backend="numpy", end_tangents="cubic")
             times[form].append(time.process_time() - t0)
     for form in forms:
         rows[form]["seconds"] = float(np.median(times[form]))

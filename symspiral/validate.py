@@ -250,12 +250,12 @@ def _constraint_object(c, n: int):
 def check_option_values(v: Mapping[str, Any]) -> None:
     """The checks of :func:`symspiral.interpolate`'s option values that need no data (their forms and
     types: :meth:`SplineOptions.parse <symspiral.core.options.SplineOptions.parse>` runs them once)."""
-    et = v.get("end_tangents", "cubic")
+    et = v.get("end_tangents", "not-a-knot")
     if isinstance(et, str):
-        if et not in ("cubic", "free"):
-            raise InputError(f"end_tangents must be 'cubic', 'free' or two angles, not {_show(et)}")
+        if et not in ("not-a-knot", "cubic", "free"):
+            raise InputError(f"end_tangents must be 'not-a-knot', 'cubic', 'free' or two angles, not {_show(et)}")
     elif isinstance(et, Mapping) or not hasattr(et, "__len__") or len(et) != 2:
-        raise InputError(f"end_tangents must be 'cubic', 'free' or two angles, not {_show(et)}")
+        raise InputError(f"end_tangents must be 'not-a-knot', 'cubic', 'free' or two angles, not {_show(et)}")
     kind = v.get("kind", "auto")
     if not isinstance(kind, str):
         raise InputError(f"kind must be a family name (str), not {_show(kind)}")
@@ -299,7 +299,7 @@ def check_interpolate_arguments(args: Mapping[str, Any], parsed: bool = False) -
         bad = int(np.flatnonzero(~np.all(np.isfinite(p), axis=1))[0])
         raise InputError(f"point {bad} is not finite: {p[bad].tolist()}")
 
-    et = args.get("end_tangents", "cubic")  # its form: SplineOptions.parse
+    et = args.get("end_tangents", "not-a-knot")  # its form: SplineOptions.parse
     if not isinstance(et, str):
         fixes["end_tangents"] = (real(et[0], "end tangent at point 0"), real(et[1], f"end tangent at point {n}"))
 

@@ -31,7 +31,9 @@ EXAMPLE = np.array([
 
 @pytest.fixture(scope="module")
 def example():
-    return ss.interpolate(EXAMPLE)
+    # the paper's end condition: EXAMPLE samples a log spiral, which the default (not-a-knot) gives back
+    # exactly; the cubic's end tangents give the spline with a radius maximum these tests are about
+    return ss.interpolate(EXAMPLE, end_tangents="cubic")
 
 
 def dense(sp, num=20001):
@@ -46,7 +48,7 @@ def rates(sp):
 # ------------------------------------------------------------------ evolute
 @pytest.mark.parametrize("mirror", [False, True])
 def test_evolute_is_eq14_to_1e12(example, mirror):
-    sp = example if not mirror else ss.interpolate(EXAMPLE * [1, -1])
+    sp = example if not mirror else ss.interpolate(EXAMPLE * [1, -1], end_tangents="cubic")
     ev = sp.evolute()
     assert isinstance(ev, Evolute) and isinstance(ev, ss.Spline)
     s = dense(sp)

@@ -59,10 +59,12 @@ def test_one_failure_does_not_sink_the_batch():
     # test does not depend on which spline happens to be hard
     easy = np.c_[np.cos(np.linspace(0, 2, 6)), np.sin(np.linspace(0, 2, 6))] * 3.0  # a circle: few steps
     hard = np.c_[np.linspace(0, 4, 9), 0.05 * np.linspace(0, 4, 9) ** 3 + 0.3 * np.linspace(0, 4, 9) ** 2]
-    need_easy = ss.interpolate(easy).iterations
-    need_hard = ss.interpolate(hard).iterations
+    # the paper's end condition: with the default (not-a-knot) the circle takes one step more and the
+    # cap would let the other converge too
+    need_easy = ss.interpolate(easy, end_tangents="cubic").iterations
+    need_hard = ss.interpolate(hard, end_tangents="cubic").iterations
     assert need_hard > need_easy
-    res = interpolate_many([easy, hard], maxiter=need_easy)
+    res = interpolate_many([easy, hard], maxiter=need_easy, end_tangents="cubic")
     assert all(isinstance(s, ss.Spline) for s in res)
     assert res[0].converged and not res[1].converged
     assert res[1].iterations <= need_easy

@@ -59,7 +59,7 @@ def test_thin_path_is_the_compiled_route_bit_for_bit(i):
     p = _point_sets()[i]
     thin = fast.interpolate_thin(p, "auto", 1e-12, 50)
     assert thin is not None, "the thin path declined an ordinary point set"
-    general, _ = fast.interpolate_compiled(p, SplineOptions.parse({"end_tangents": "cubic"}), 1e-12, 50)
+    general, _ = fast.interpolate_compiled(p, SplineOptions.parse({"end_tangents": "not-a-knot"}), 1e-12, 50)
     _same(thin[0], general)
     _same(symspiral.interpolate(p), general)
     assert symspiral.interpolate(p).to_dict() == general.to_dict()
@@ -98,7 +98,7 @@ def test_thin_path_warns_like_the_general_route():
             pytest.skip("no spline on these points")
     with warnings.catch_warnings(record=True) as w2:
         warnings.simplefilter("always")
-        b = symspiral.interpolate(p, end_tangents="cubic")
+        b = symspiral.interpolate(p, end_tangents="not-a-knot")
     _same(a, b)
     assert [str(x.message) for x in w1 if x.category is LoopWarning] == \
         [str(x.message) for x in w2 if x.category is LoopWarning]

@@ -53,13 +53,13 @@ def _point_types(items) -> dict | None:
 
 
 def _angles(text: str):
-    if text in ("cubic", "free"):
+    if text in ("not-a-knot", "cubic", "free"):
         return text
     try:
         a, b = (float(x) for x in text.split(","))
         return (a, b)
     except ValueError:
-        raise InputError(f"--end-tangents takes cubic, free or A0,AN (radians), not {text!r}") from None
+        raise InputError(f"--end-tangents takes not-a-knot, cubic, free or A0,AN (radians), not {text!r}") from None
 
 
 def add_profile_options(s) -> None:
@@ -95,7 +95,9 @@ def register(sub) -> None:
     s = sub.add_parser("solve", help="interpolate points with a log-spiral spline; JSON out")
     s.add_argument("points", help="CSV (x,y per line, optional header) or JSON {\"points\": [...]}, - for stdin")
     s.add_argument("-o", "--output", help="write the spline JSON here (default: stdout)")
-    s.add_argument("--end-tangents", default="cubic", help="cubic | free | A0,AN in radians (default cubic)")
+    s.add_argument("--end-tangents", default="not-a-knot",
+                   help="not-a-knot | cubic | free | A0,AN in radians (default not-a-knot: the two first and the "
+                        "two last spans each one arc; cubic: the paper's cubic end tangents)")
     s.add_argument("--tangent", action="append", default=[], metavar="I=ANGLE", help="tangent angle at point I")
     s.add_argument("--radius", action="append", default=[], metavar="I=R", help="signed radius at point I")
     s.add_argument("--curvature", action="append", default=[], metavar="I=K", help="signed curvature at point I")

@@ -154,6 +154,9 @@ def interpolate_compiled(points, options, tol: float, maxiter: int):
     p = _points(points)
     if p is None:
         return None, None
+    opts = _ends_resolved(opts, len(p) - 1)
+    if opts is None:
+        return None, None
     fr = _frame(p)
     if fr is None:
         return None, None
@@ -174,6 +177,35 @@ def interpolate_compiled(points, options, tol: float, maxiter: int):
     if not res.converged:
         return None, res.u
     return _spline(res, p, h, opts), None
+
+
+def _ends_resolved(opts: dict, n: int) -> Optional[dict]:
+    """The compiled solve's options with ``end_tangents="not-a-knot"`` said in its terms for ``n``
+    spans: no end tangents and the merges of the two first and the two last spans (before the
+    user's merges; :func:`symspiral.core.problem._not_a_knot_ends`), the cubic's end tangents for
+    fewer than three spans or a family whose merge is not its arc; None where an end keeps the
+    cubic's tangent and the other does not (a user's merge there, a double knot at point 1 or
+    n − 1), or for clothoid ends (the general path)."""
+    if opts.get("closed") or opts.get("end_tangents", "not-a-knot") != "not-a-knot":
+        return opts
+    fam = opts.get("family")
+    key = "logspiral" if fam is None else _family_key(fam)
+    if n < 3 or key not in ("logspiral", "clothoid"):
+        return {**opts, "end_tangents": "cubic"}  # as the general path: no merge that is the family's arc
+    if key != "logspiral":
+        return None  # merged clothoid ends: the compiled curvature-knot solve takes no merges
+    merge = [int(i) for i in opts.get("merge", ())]
+    mult = opts.get("multiplicity")
+    if 0 in merge or n - 2 in merge or \
+            (mult is not None and (len(mult) != n + 1 or int(mult[1]) != 1 or int(mult[n - 1]) != 1)):
+        return None
+    return {**opts, "end_tangents": "free", "merge": [0, n - 2] + merge}
+
+
+def _family_key(name) -> str:
+    from ..families import get_family
+
+    return str(get_family(name).key)
 
 
 def _frames_stacked(P: np.ndarray):
@@ -234,9 +266,6 @@ def interpolate_many_compiled(point_sets: Sequence, options: dict, tol: float, m
     mod = _module_or_reason("logspiral")[0]
     if mod is None:
         return None
-    enc = _encode(opts.get("end_tangents", "cubic"), opts.get("tangents"), None, None, opts.get("merge", ()))
-    if enc is None:
-        return None
     S = len(point_sets)
     ps = [_points(pts) for pts in point_sets]
     by_len: dict = {}
@@ -246,9 +275,15 @@ def interpolate_many_compiled(point_sets: Sequence, options: dict, tol: float, m
     out: list = [None] * S
     mult = opts.get("multiplicity")
     mt = tuple(int(m) for m in mult) if mult is not None else None
+    given = opts
     for n1, idx in by_len.items():
         if mt is not None and len(mt) != n1:
             continue  # the general path names the mismatch
+        opts = _ends_resolved(given, n1 - 1)  # not-a-knot: the merges of this length's end spans
+        enc = None if opts is None else \
+            _encode(opts.get("end_tangents", "cubic"), opts.get("tangents"), None, None, opts.get("merge", ()))
+        if enc is None:
+            continue  # the general path
         P = np.stack([ps[i] for i in idx])
         centre, scale, good = _frames_stacked(P)
         if not good.any():
@@ -363,8 +398,9 @@ def interpolate_thin(points, backend, tol, maxiter):
     flagged)``, or None where anything is out of the ordinary (the caller then takes its general
     route, which gives the same spline: this is that route's compiled branch with its steps inlined).
 
-    The steps are those of :func:`interpolate_compiled` for the default options (log spirals, the
-    cubic's end tangents) and the same floating-point operations: the points read (a float64 array
+    The steps are those of :func:`interpolate_compiled` for the default options (log spirals,
+    not-a-knot ends: spans 0, 1 and n − 2, n − 1 merged; the cubic's end tangents for three points) and
+    the same floating-point operations: the points read (a float64 array
     as it is), the solve frame (:meth:`Frame.of <symspiral.core.problem.Frame.of>`: no shift, a
     power-of-two scale, so ``q = p / h``), one call of the compiled module's ``solve_one``, and the
     :class:`~symspiral.core.spline.Spline` made from its arrays by one dict update (what it derives
@@ -401,24 +437,56 @@ def interpolate_thin(points, backend, tol, maxiter):
     q = p / h  # (p - 0) / h: the centre of a finite frame is zero (Frame.of says why)
     u = np.empty(3 * n + 2)
     hist = np.empty(maxiter + 1)
-    rowpar = np.empty(2)
-    st, _reason, it, hl, res = mod.solve_one(q, None, 0, 0.0, 0.0, None, None, tol, maxiter, u, hist, rowpar)
+    if n >= 3:  # not-a-knot: no end tangents, spans 0, 1 and n - 2, n - 1 merged (_ends_resolved)
+        c_int, c_val, records = _thin_merges(n)
+        rowpar = np.empty(4)
+        st, _reason, it, hl, res = mod.solve_one(q, None, 2, 0.0, 0.0, c_int, c_val, tol, maxiter, u, hist, rowpar)
+    else:  # three points: the cubic's end tangents
+        records = None
+        rowpar = np.empty(2)
+        st, _reason, it, hl, res = mod.solve_one(q, None, 0, 0.0, 0.0, None, None, tol, maxiter, u, hist, rowpar)
     if st != 0:
         return None
     uh = u * h
     # the loop screen: a few spans in plain floats (fewer calls than numpy's), more in arrays
     flagged = _loop_screen_few(p.tolist(), uh.tolist(), u.tolist(), n) if n < 16 else _loop_screen(p, uh, u, n)
-    a0, a1 = rowpar.tolist()
+    if records is None:
+        a0, a1 = rowpar.tolist()
+        records = ({"kind": "tangent", "cols": [2 * n + 1], "params": [a0], "label": "tangent at point 0",
+                    "target": "theta"},
+                   {"kind": "tangent", "cols": [3 * n + 1], "params": [a1], "label": f"tangent at point {n}",
+                    "target": "theta"})
+    else:  # fresh records per spline (none shared): the merge rows have no parameters
+        a, b = records
+        records = ({**a, "cols": list(a["cols"]), "params": []}, {**b, "cols": list(b["cols"]), "params": []})
     spline = object.__new__(_SPLINE[0] if _SPLINE else _spline_class())
     d = spline.__dict__
     d.update(_SPLINE[1])
     d.update(points=p, rho=uh[:n + 1], ds=uh[n + 1:2 * n + 1], theta=u[2 * n + 1:], multiplicity=(1,) * (n + 1),
              families=("logspiral",) * n, iterations=it, residual=res, residual_history=tuple(hist.tolist()[:hl]),
-             constraints=({"kind": "tangent", "cols": [2 * n + 1], "params": [a0], "label": "tangent at point 0",
-                           "target": "theta"},
-                          {"kind": "tangent", "cols": [3 * n + 1], "params": [a1], "label": f"tangent at point {n}",
-                           "target": "theta"}))
+             constraints=records)
     return spline, flagged
+
+
+@functools.lru_cache(maxsize=256)
+def _thin_merges(n: int) -> tuple:
+    """The compiled rows of the default end condition for ``n`` spans (as ``_encode`` makes them for
+    ``merge=[0, n - 2]``, read-only) and the two merge records (as ``_rows`` records them)."""
+    from ..codegen.whole_solve import _encode
+
+    opts = _ends_resolved({}, n)
+    _, _, _, c_int, c_val = _encode(opts["end_tangents"], None, None, None, opts["merge"])
+    c_int.flags.writeable = False
+    c_val.flags.writeable = False
+
+    class _Res:  # what _rows reads of a result
+        rho = np.empty(n + 1)
+        multiplicity = ()
+        row_params = (float("nan"),) * 2
+
+    records = _rows(_Res, n + 1, opts)
+    assert len(records) == 2 and all(d["kind"] == "merge" and d["params"] == [] for d in records)
+    return c_int, c_val, records
 
 
 _MIN, _MAX = np.minimum.reduce, np.maximum.reduce

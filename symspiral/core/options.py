@@ -28,8 +28,9 @@ from ..validate import check_option_values
 
 __all__ = ["SplineOptions", "OPTION_NAMES", "END_CONDITIONS", "fast_options"]
 
-#: the named end conditions (besides two tangent angles)
-END_CONDITIONS = ("cubic", "free")
+#: the named end conditions (besides two tangent angles): not-a-knot (the default: the first two and
+#: the last two spans each one arc), the paper's cubic end tangents, none
+END_CONDITIONS = ("not-a-knot", "cubic", "free")
 
 #: the solver's own keywords of ``interpolate`` (not options of the curve)
 SOLVER_NAMES = ("tol", "maxiter", "backend", "raise_on_failure", "callback", "polish")
@@ -39,12 +40,11 @@ SOLVER_NAMES = ("tol", "maxiter", "backend", "raise_on_failure", "callback", "po
 class SplineOptions:
     """What a spline is asked to be, as :func:`symspiral.interpolate` takes it (see there for each field).
 
-    Values are kept as given (after :meth:`parse`'s checks), except ``end_tangents`` (two angles as a
-    tuple of floats) and ``merge``, ``release``, ``lines`` (tuples).  Build it with :meth:`parse`;
-    the plain constructor checks nothing.
+    Values are kept as given (after :meth:`parse`'s checks).  Build it with :meth:`parse`; the plain
+    constructor checks nothing.
     """
 
-    end_tangents: Any = "cubic"
+    end_tangents: Any = "not-a-knot"
     tangents: Optional[Mapping] = None
     radii: Optional[Mapping] = None
     curvatures: Optional[Mapping] = None
@@ -151,8 +151,10 @@ def _fast_options(options: dict) -> Optional[dict]:
     if not set(options) <= _COVERED:
         return None
     if "closed" in options:  # a closed contour of log spirals with nothing else given
-        if options["closed"] is not True or not set(options) <= {"closed", "kind"}:
+        if options["closed"] is not True or not set(options) <= {"closed", "kind", "end_tangents"} or \
+                options.get("end_tangents", "cubic") not in ("cubic", "not-a-knot"):
             return None
+        options.pop("end_tangents", None)  # a closed contour has no ends: both name the periodic cubic
     kind = options.get("kind", "auto")
     curvature = kind == "clothoid"
     if kind not in ("auto", "logspiral", "clothoid"):
@@ -160,9 +162,9 @@ def _fast_options(options: dict) -> Optional[dict]:
         if fam is None:
             return None
         curvature = fam.end_values == "curvature"
-    end = options.get("end_tangents", "cubic")
+    end = options.get("end_tangents", "not-a-knot")
     if isinstance(end, str):
-        if end not in ("cubic", "free"):
+        if end not in END_CONDITIONS:
             return None
     else:
         try:

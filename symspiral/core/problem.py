@@ -289,8 +289,10 @@ def _typed(data, frame, opts):
         a0, a1 = end_tangents
         clamp = (_number(a0, "end_tangents[0]"), _number(a1, "end_tangents[1]"))
         end_tangents = "given"
+    elif end_tangents == "not-a-knot":
+        end_tangents = "cubic"  # closed contours, point types, straight spans: each piece cubic's tangents
     elif end_tangents not in ("cubic", "free"):
-        raise InputError(f"end_tangents must be 'cubic', 'free' or two angles, not {end_tangents!r}")
+        raise InputError(f"end_tangents must be 'not-a-knot', 'cubic', 'free' or two angles, not {end_tangents!r}")
     N = len(data)
     user = _user_constraints(opts.tangents, opts.radii, opts.curvatures, opts.merge, N if closed else N - 1)
     constraints = opts.constraints
@@ -561,6 +563,9 @@ def build_problem(points, options: "SplineOptions | None" = None, /, **kw) -> Pr
     families = span_families(p, opts.kind, alpha=opts.alpha, span_kinds=opts.span_kinds)
     radius_span = ~curvature_mask(families)
     clamp = _clamp(opts.end_tangents)
+    end_tangents = opts.end_tangents
+    if end_tangents == "not-a-knot" and opts.formulation == "reduced":
+        end_tangents = "cubic"  # the paper's comparison system keeps the paper's end condition
     seg = _segments(p, m, families, radius_span, clamp, opts)
     p, m, families, radius_span = seg.p, seg.m, seg.families, seg.radius_span
     n = len(p) - 1
@@ -568,10 +573,10 @@ def build_problem(points, options: "SplineOptions | None" = None, /, **kw) -> Pr
     units = _units(lay, frame.scale)
     user = _user_rows(opts, n, seg)
     if n == 1:
-        u0, rows, span_sign = _single_span_start(p, lay, user, clamp, radius_span, frame, opts.end_tangents)
+        u0, rows, span_sign = _single_span_start(p, lay, user, clamp, radius_span, frame, end_tangents)
     else:
         span_sign = seg.span_sign if seg.span_sign is not None else span_turning(p, radius_span)
-        u0, rows = _start_and_ends(p, lay, user, clamp, span_sign, seg, opts.end_tangents)
+        u0, rows = _start_and_ends(p, lay, user, clamp, span_sign, seg, end_tangents)
     u0 = clothoid_g1_start(u0, p, lay, families)  # clothoid spans: the minimal G1 clothoid's values
     knot_sign = _knot_signs(lay, span_sign)
     _check_pin_signs(rows, knot_sign)
@@ -582,7 +587,7 @@ def build_problem(points, options: "SplineOptions | None" = None, /, **kw) -> Pr
         data_pts[::seg.k] = data
     else:
         data_pts = data
-    end_mode = "cubic" if opts.end_tangents == "cubic" else ("free" if opts.end_tangents == "free" else "given")
+    end_mode = end_tangents if isinstance(end_tangents, str) else "given"
     return Problem(p, data_pts, lay, families, rows, u0, frame, knot_sign, tuple(seg.free), end_mode,
                    opts.formulation)
 
@@ -628,13 +633,15 @@ def _multiplicities(multiplicity, n: int) -> tuple:
 def _clamp(end_tangents):
     """The two given end tangents as floats, or None for a named end condition."""
     if isinstance(end_tangents, str):
-        if end_tangents not in ("cubic", "free"):
-            raise InputError(f"end_tangents must be 'cubic', 'free' or two angles, not {end_tangents!r}")
+        if end_tangents not in ("not-a-knot", "cubic", "free"):
+            raise InputError(f"end_tangents must be 'not-a-knot', 'cubic', 'free' or two angles, "
+                             f"not {end_tangents!r}")
         return None
     try:
         a0, a1 = end_tangents
     except (TypeError, ValueError):
-        raise InputError(f"end_tangents must be 'cubic', 'free' or two angles, not {end_tangents!r}") from None
+        raise InputError(f"end_tangents must be 'not-a-knot', 'cubic', 'free' or two angles, "
+                         f"not {end_tangents!r}") from None
     return (_number(a0, "end_tangents[0]"), _number(a1, "end_tangents[1]"))
 
 
@@ -690,7 +697,7 @@ def _user_rows(opts, n: int, seg: _Segments) -> list:
 
 def _single_span_start(p, lay, user, clamp, radius_span, frame, end_tangents):
     """Phase 5 for one span: its rows and start (two end tangents or other pins make it square)."""
-    if end_tangents == "cubic":
+    if end_tangents in ("cubic", "not-a-knot"):
         raise InputError(
             "a single span needs two of its end tangents and radii: pass end_tangents=(a0, a1) "
             "or 'free' with tangents={...} / radii={...}"
@@ -718,7 +725,7 @@ def _start_and_ends(p, lay, user, clamp, span_sign, seg: _Segments, end_tangents
     if clamp is not None:
         end_tangent_side_check(p, span_sign, *clamp)
     u0, cubic_inflects = cubic_start(p, lay, span_sign, clamp, seg.cubic, seg.u_knots)
-    if end_tangents == "cubic":
+    if end_tangents in ("cubic", "not-a-knot"):
         a0, a1 = float(u0[lay.theta(0)]), float(u0[lay.theta(n)])
         ok0, ok1 = end_sides_ok(p, span_sign, a0, a1)
         ok0, ok1 = ok0 and not cubic_inflects[0], ok1 and not cubic_inflects[1]
@@ -730,11 +737,47 @@ def _start_and_ends(p, lay, user, clamp, span_sign, seg: _Segments, end_tangents
             a0 = a0 if ok0 else c0
             a1 = a1 if ok1 else c1
         ends = [Tangent(0, a0), Tangent(n, a1)]
+        if end_tangents == "not-a-knot":
+            ends = _not_a_knot_ends(lay, seg, user, ends)
     elif clamp is not None:
         ends = [Tangent(0, clamp[0]), Tangent(n, clamp[1])]
     else:
         ends = []
     return u0, resolve(ends + user, lay)
+
+
+#: families whose merge row (Δv_i/Δs_i = Δv_{i+1}/Δs_{i+1} on the knot values v) makes two spans one
+#: arc of the family: the log spiral (ρ linear in arclength) and the clothoid (κ linear in arclength)
+_MERGE_EXACT = ("logspiral", "clothoid")
+
+
+def _not_a_knot_ends(lay, seg: _Segments, user: list, cubic_ends: list) -> list:
+    """The end rows of ``end_tangents="not-a-knot"`` (the default): the first two data spans are one
+    arc, and so are the last two (Kuroda et al.'s merge, Fig. 2(d), as ``merge=[0, n - 2]``), so that
+    samples of one log spiral, or of one clothoid with ``kind="clothoid"``, give that curve back.
+
+    Each end gives one row, as the cubic's tangent does, so that the user's constraints need the same
+    freedoms as with ``end_tangents="cubic"``.  An end keeps the cubic's tangent (``cubic_ends``)
+    where its merge would not be well posed: fewer than four points (three points do not fix one
+    arc), a double knot at the second (second to last) point, end spans of two families or of one
+    whose merge row is not its own arc (a log-aesthetic or declared family), knots of two kinds (a
+    log-spiral span whose third knot touches a clothoid span), or a merge the user asked for there
+    already."""
+    k = seg.k
+    n = (len(seg.p) - 1) // k  # data spans
+    if n < 3:
+        return cubic_ends
+    asked = {c.span for c in user if isinstance(c, Merge)}
+    out = []
+    for end, (a, b) in enumerate(((0, 1), (n - 2, n - 1))):
+        span = a * k + k - 1  # the last segment of data span a and the first of data span b
+        fa, fb = seg.families[a * k], seg.families[b * k]
+        ok = fa == fb and str(fa) in _MERGE_EXACT and seg.m[b * k] == 1 and span not in asked
+        if ok:  # the three knots of one kind (a radius knot next to a clothoid span is a curvature)
+            ka = int(lay.k[span])
+            ok = len({lay.kind(j) for j in (ka, ka + 1, ka + 2)}) == 1
+        out.append(Merge(span) if ok else cubic_ends[end])
+    return out
 
 
 def _knot_signs(lay, span_sign) -> np.ndarray:

@@ -562,9 +562,16 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
     spline_options : SplineOptions, optional
         The options below parsed once (:class:`~symspiral.core.options.SplineOptions`), for a caller
         that solves many times with the same ones; keywords given beside it override its values.
-    end_tangents : "cubic", "free" or (float, float)
-        End conditions: the cubic C² interpolant's end tangents (Fig. 2(c)); none (minimum-norm
-        Newton, Fig. 4); or two tangent angles in radians.
+    end_tangents : "not-a-knot", "cubic", "free" or (float, float)
+        End conditions.  ``"not-a-knot"`` (default): the first two spans are one arc and so are the
+        last two (Kuroda's merge, Fig. 2(d), at both ends), so that samples of one log spiral (of one
+        clothoid with ``kind="clothoid"``) give that curve back; an end keeps the cubic's tangent
+        where its merge is not well posed (3 points, a double knot at point 1 or n − 1, end spans
+        of two families or of a family other than the log spiral and the clothoid; a merge asked
+        for there stands for that end), ``formulation="reduced"`` keeps the cubic's, and closed contours, point types and straight spans take each piece cubic's
+        tangents.  ``"cubic"``: the cubic C² interpolant's end tangents, the paper's (Fig. 2(c));
+        ``"free"``: none (minimum-norm Newton, Fig. 4); or two tangent angles in radians.  Other
+        constraints come on top of the end condition, as they always did.
     tangents : dict, optional
         ``{point: angle}`` tangent angle constraints (radians, taken modulo 2π on the branch nearest
         the cubic's tangent there).
