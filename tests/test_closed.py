@@ -73,8 +73,8 @@ def test_a_corner_splits_the_curve_into_independent_pieces():
     p = np.c_[x, np.abs(x - 1.5) ** 1.4 + 0.1 * x]
     sp = ss.interpolate(p, point_types={4: "corner"}, kind="logspiral")
     assert sp.corners == (4,) and len(sp.theta) == len(p) + 1
-    left = ss.interpolate(p[:5], kind="logspiral")
-    right = ss.interpolate(p[4:], kind="logspiral")
+    left = ss.interpolate(p[:5], kind="logspiral", end_tangents="cubic")  # a corner's sides: each piece cubic's
+    right = ss.interpolate(p[4:], kind="logspiral", end_tangents="cubic")
     np.testing.assert_allclose(sp.rho, np.r_[left.rho, right.rho], rtol=1e-10)
     np.testing.assert_allclose(sp.theta, np.r_[left.theta, right.theta], atol=1e-10)
     ta, tb = sp.span_thetas()
@@ -86,7 +86,7 @@ def test_a_closed_contour_with_a_corner_at_the_seam_is_the_open_loop():
     p = np.c_[2 * np.cos(a), np.sin(a)]
     sp = ss.interpolate(p, closed=True, point_types={0: "corner"}, kind="logspiral")
     assert 0 in sp.corners
-    loop = ss.interpolate(np.vstack([p, p[:1]]), kind="logspiral")
+    loop = ss.interpolate(np.vstack([p, p[:1]]), kind="logspiral", end_tangents="cubic")  # the piece cubic's ends
     np.testing.assert_allclose(sp.rho, loop.rho, rtol=1e-10)
     np.testing.assert_allclose(sp.ds, loop.ds, rtol=1e-10)
 

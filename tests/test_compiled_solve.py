@@ -26,6 +26,9 @@ def _agree(p, **kw):
     (``symspiral.core.problem.Frame``: centred, scaled by a power of two), compared in data units."""
     from symspiral.core.fast import _frame, _scaled
 
+    # compiled_solve's own default is the paper's cubic end tangents; interpolate's is not-a-knot
+    # (tests/test_not_a_knot.py): both sides asked for the same
+    kw = {"end_tangents": "cubic", **kw}
     g = symspiral.interpolate(p, backend="numpy", **kw)
     c, h = _frame(np.asarray(p, float))
     r = compiled_solve((np.asarray(p, float) - c) / h, **_scaled(kw, h))
@@ -218,7 +221,7 @@ def test_u_continues_in_the_general_newton():
     rows = resolve([Tangent(0, capped.theta[0]), Tangent(n, capped.theta[-1])], lay)
     system = System(p, lay, ("logspiral",) * n, rows)
     res = newton(system.evaluate, capped.u.copy(), tol=1e-12, maxiter=50, sign_locked=system.sign_locked())
-    g = symspiral.interpolate(p, backend="numpy")
+    g = symspiral.interpolate(p, backend="numpy", end_tangents="cubic")  # compiled_solve's ends
     assert res.converged
     np.testing.assert_allclose(res.x[: n + 1], g.rho, rtol=TOL)
 
@@ -228,7 +231,7 @@ def test_no_descent_is_reported_with_the_last_iterate():
     p, th, rho, s = log_spiral(0.1, np.linspace(0, 30, 10))  # 3.3 rad per span: Newton stalls
     r = compiled_solve(p)
     # kind="logspiral": with "auto" the clothoid fallback (from the minimal G1 clothoids) converges
-    g = symspiral.interpolate(p, backend="numpy", raise_on_failure=False, kind="logspiral")
+    g = symspiral.interpolate(p, backend="numpy", raise_on_failure=False, kind="logspiral", end_tangents="cubic")
     assert not g.converged
     assert r.status in ("no descent", "iteration cap") and not r.converged
     assert r.u.shape == (3 * 9 + 2,) and np.all(np.isfinite(r.u))
@@ -371,10 +374,13 @@ def _general(p, **kw):
 
 _X = np.linspace(0.0, 4 * np.pi, 40)
 CLOTHOID_CASES = {
-    "spiral, cubic ends": (log_spiral(0.2, np.linspace(0.3, 6.0, 30))[0], {}),
+    # the compiled clothoid solve has no merge rows: not-a-knot ends take the general path, so the
+    # cases ask for the cubic's (or other) ends
+    "spiral, cubic ends": (log_spiral(0.2, np.linspace(0.3, 6.0, 30))[0], {"end_tangents": "cubic"}),
     "spiral, given ends": (log_spiral(0.2, np.linspace(0.3, 6.0, 30))[0], {"end_tangents": (0.5, 2.0)}),
-    "sin(x): inflections": (np.c_[_X, np.sin(_X)], {}),
-    "straight run, then a bend": (np.array([[0, 0], [1, 0], [2, 0], [3, 0.5], [4, 1.5]], float), {}),
+    "sin(x): inflections": (np.c_[_X, np.sin(_X)], {"end_tangents": "cubic"}),
+    "straight run, then a bend": (np.array([[0, 0], [1, 0], [2, 0], [3, 0.5], [4, 1.5]], float),
+                                  {"end_tangents": "cubic"}),
     "free ends, tangent pins": (np.c_[_X[:8], np.sin(_X[:8])], {"end_tangents": "free", "tangents": {0: 0.9, 7: 0.4}}),
 }
 
@@ -494,8 +500,10 @@ def test_declared_family_compiled_equals_the_general_path(name, ends):
 def test_declared_radius_linear_is_the_log_spiral():
     """ρ linear in arclength declared without the package's stable forms: the log spiral's spline."""
     _declared("t_radius_linear")
-    a = symspiral.interpolate(_SPIRAL, kind="t_radius_linear")
-    b = symspiral.interpolate(_SPIRAL, kind="logspiral")
+    # the cubic's ends on both (a declared family's merge row is not known to be its arc: not-a-knot
+    # keeps the cubic's ends there, and would merge the log spiral's)
+    a = symspiral.interpolate(_SPIRAL, kind="t_radius_linear", end_tangents="cubic")
+    b = symspiral.interpolate(_SPIRAL, kind="logspiral", end_tangents="cubic")
     np.testing.assert_allclose(a.rho, b.rho, rtol=1e-12, atol=0)
     np.testing.assert_allclose(a.ds, b.ds, rtol=1e-12, atol=0)
     np.testing.assert_allclose(a.theta, b.theta, rtol=0, atol=1e-12)

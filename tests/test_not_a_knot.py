@@ -152,6 +152,7 @@ def test_compiled_and_general_paths_agree():
         g = symspiral.interpolate(p, backend="numpy")
         assert np.max(np.abs(c.rho - g.rho)) <= 1e-11 * np.max(np.abs(rho))
         assert [d["kind"] for d in c.constraints] == [d["kind"] for d in g.constraints] == ["merge", "merge"]
+        assert c.constraints == g.constraints  # the compiled route's records are the general path's
 
 
 def test_batch_default_is_not_a_knot():

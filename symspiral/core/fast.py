@@ -60,6 +60,10 @@ def _rows(res, p_len: int, opts: dict) -> tuple:
     n = p_len - 1
     K1 = len(res.rho)
     end = opts.get("end_tangents", "cubic")
+    if end == "free" and K1 == n + 1 and n >= 3 and not (opts.get("tangents") or opts.get("radii") or
+                                                         opts.get("curvatures")) and \
+            [int(i) for i in opts.get("merge", ())] == [0, n - 2]:  # the default's rows: their records made once
+        return tuple({**d, "cols": list(d["cols"]), "params": []} for d in _thin_merges(n)[2])
     params = list(res.row_params)
     simple = not (opts.get("tangents") or opts.get("radii") or opts.get("curvatures") or opts.get("merge"))
     if simple and K1 == n + 1:
@@ -479,12 +483,10 @@ def _thin_merges(n: int) -> tuple:
     c_int.flags.writeable = False
     c_val.flags.writeable = False
 
-    class _Res:  # what _rows reads of a result
-        rho = np.empty(n + 1)
-        multiplicity = ()
-        row_params = (float("nan"),) * 2
+    from symspiral.core.constraints import Layout, Merge, resolve, row_to_dict
 
-    records = _rows(_Res, n + 1, opts)
+    rows = resolve([Merge(0), Merge(n - 2)], Layout((1,) * (n + 1)))  # as _rows records merges
+    records = tuple(row_to_dict(r) for r in rows)
     assert len(records) == 2 and all(d["kind"] == "merge" and d["params"] == [] for d in records)
     return c_int, c_val, records
 

@@ -571,7 +571,10 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
         for there stands for that end), ``formulation="reduced"`` keeps the cubic's, and closed contours, point types and straight spans take each piece cubic's
         tangents.  ``"cubic"``: the cubic C² interpolant's end tangents, the paper's (Fig. 2(c));
         ``"free"``: none (minimum-norm Newton, Fig. 4); or two tangent angles in radians.  Other
-        constraints come on top of the end condition, as they always did.
+        constraints come on top of the end condition, as they always did.  Where the not-a-knot
+        system does not converge (merged end spans may admit no spline where the data bend sharply
+        near an end), the cubic's end tangents are solved instead (the spline's ``constraints``
+        record which).
     tangents : dict, optional
         ``{point: angle}`` tangent angle constraints (radians, taken modulo 2π on the branch nearest
         the cubic's tangent there).
@@ -688,6 +691,15 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
                 sol = _auto_fallback(points, opts, problem, sol, backend, tol, maxiter, callback)
             spline = spline_from_solution(sol)
     if sol is not None and not sol.converged:
+        if opts.end_tangents == "not-a-knot" and not str(sol.message).startswith("iteration cap"):
+            # merged end spans may admit no spline where the data bend sharply near an end (a
+            # curvature that grows without bound there): the paper's cubic end tangents, as the
+            # spline's records then say (not on the iteration cap: that bounds the work asked for)
+            try:
+                return interpolate(points, opts.replace(end_tangents="cubic"), tol=tol, maxiter=maxiter,
+                                   backend=backend, raise_on_failure=True, callback=callback, polish=polish)
+            except ConvergenceError:
+                pass
         if raise_on_failure:
             raise _failure(spline, sol)
         return spline
@@ -704,8 +716,8 @@ def _polished(spline, polish, compiled: bool = False):
     global rule; a quadratic-radius or lac:0.5 spline was seen at 20x its rows' rounding level).  The
     finish evaluates the system once more in Python: about 4x the compiled solve of a declared
     polynomial family at 1,000 points (``polish=False`` skips it)."""
-    if polish is None:
-        wide = spline.layout.size > 3 * len(spline.ds) + len(spline.constraints)
+    if polish is None:  # the compiled solve takes square systems only: no layout to build for it
+        wide = not compiled and spline.layout.size > 3 * len(spline.ds) + len(spline.constraints)
         quad = bool(set(spline.families) - {"logspiral", "clothoid"})
         polish = "double" if wide or quad else False
     if polish is False:
