@@ -137,8 +137,10 @@ def test_powers_and_exponentials_get_stable_closed_headings(kw):
 def test_log_spiral_declared_by_its_curvature_gives_the_log_spiral():
     fam = _family(PROFILES[6])
     pts = ss.examples.points("spiral")
-    s1 = ss.interpolate(pts, kind=fam.key)
-    s0 = ss.interpolate(pts, kind="logspiral")
+    # the cubic's ends on both: not-a-knot merges only families whose merge row is their own arc (the
+    # log spiral, the clothoid); a declared family keeps the cubic's end tangents
+    s1 = ss.interpolate(pts, kind=fam.key, end_tangents="cubic")
+    s0 = ss.interpolate(pts, kind="logspiral", end_tangents="cubic")
     assert s1.converged
     np.testing.assert_allclose(s1.ds, s0.ds, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(s1.rho, s0.rho, rtol=1e-11)
