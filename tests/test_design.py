@@ -26,9 +26,11 @@ def size(sp):
 
 
 # ---------------------------------------------------------------------------------- the graph
+# Kuroda's Fig. 3 with the paper's end condition (its evolute's two cusps); the edits below hold the end
+# tangents that the cubic's rows pin (with the default not-a-knot ends they are solved unknowns)
 CASES = {
-    "fig3": lambda: ss.interpolate(fig3_points()),
-    "auto": lambda: ss.interpolate(WAVE, kind="auto"),
+    "fig3": lambda: ss.interpolate(fig3_points(), end_tangents="cubic"),
+    "auto": lambda: ss.interpolate(WAVE, kind="auto", end_tangents="cubic"),
     "clothoid": lambda: ss.interpolate(WAVE, kind="clothoid"),
     "lac": lambda: ss.interpolate(fig3_points(), kind="lac", alpha=0.5),
     "double knot": lambda: ss.interpolate(fig3_points(), point_types={3: "g1"}),
@@ -91,7 +93,7 @@ def test_graph_against_quadrature():
 
 
 def test_graph_bad_input():
-    g = ss.interpolate(fig3_points()).radius_graph()
+    g = ss.interpolate(fig3_points(), end_tangents="cubic").radius_graph()
     from dataclasses import replace
 
     with pytest.raises(InputError, match="arclength"):
@@ -158,7 +160,7 @@ def test_with_radius_holds_the_ends(case):
 def test_minimum_norm_step():
     """A small edit changes the unknowns along the row space of the held system only: the component in
     the Jacobian's null space is second order in the edit (the Moore–Penrose step of eq. (13))."""
-    sp = ss.interpolate(fig3_points())
+    sp = ss.interpolate(fig3_points(), end_tangents="cubic")
     comps = []
     for eps in (1e-3, 1e-4):
         out = sp.with_radius(3, sp.rho[3] * (1 + eps))
@@ -170,7 +172,7 @@ def test_minimum_norm_step():
 
 
 def test_with_length():
-    sp = ss.interpolate(fig3_points())
+    sp = ss.interpolate(fig3_points(), end_tangents="cubic")
     out = sp.with_length(2, sp.ds[2] * 0.9)
     # held to rounding, not to the bit: the result is finished by double-precision Newton steps on its own
     # equations (the pin is one of them) so that every row is at its rounding level (the verdict)
@@ -197,7 +199,7 @@ def test_merge_kept():
 
 
 def test_large_edit_by_continuation():
-    sp = ss.interpolate(fig3_points())
+    sp = ss.interpolate(fig3_points(), end_tangents="cubic")
     out = sp.with_radius(3, sp.rho[3] * 1.6)
     # held to its row's rounding level (see test_with_length); the large edit takes a few more ulps
     assert out.rho[3] == pytest.approx(sp.rho[3] * 1.6, rel=2e-15, abs=0)
@@ -205,7 +207,7 @@ def test_large_edit_by_continuation():
 
 
 def test_edit_bad_input():
-    sp = ss.interpolate(fig3_points())
+    sp = ss.interpolate(fig3_points(), end_tangents="cubic")
     with pytest.raises(InputError, match="wrong sign"):
         sp.with_radius(3, -5.0)
     with pytest.raises(InputError, match="does not exist"):
@@ -231,7 +233,7 @@ def _same_spline(a, b, tol):
 
 def test_from_evolute_fig3():
     """Kuroda Fig. 3 (two cusps): the curve comes back from its evolute and its first radius."""
-    sp = ss.interpolate(fig3_points())
+    sp = ss.interpolate(fig3_points(), end_tangents="cubic")
     E = sp.evolute()
     assert [x.kind for x in E.singularities] == ["cusp", "cusp"]
     back = ss.from_evolute(E, sp.rho[0])
@@ -258,7 +260,7 @@ def test_from_evolute_corner():
 def test_longer_string_is_the_offset():
     """Unwinding with the string longer by w gives the offset of the curve at −w (eq. (16), the paper:
     involutes of one evolute are offsets of each other) — not a log-spiral spline, the exact curve."""
-    sp = ss.interpolate(fig3_points())
+    sp = ss.interpolate(fig3_points(), end_tangents="cubic")
     w = 0.4
     inv = ss.from_evolute(sp.evolute(), sp.rho[0] + w)
     assert isinstance(inv, ss.curves.design.EvoluteInvolute)
@@ -278,7 +280,7 @@ def test_longer_string_is_the_offset():
 def test_edit_evolute_gives_a_fair_curve():
     from symspiral.curves.design import edit_evolute
 
-    sp = ss.interpolate(fig3_points())
+    sp = ss.interpolate(fig3_points(), end_tangents="cubic")
     E = sp.evolute()
     E2 = edit_evolute(E, 4, E.points[4] + [0.05, 0.05])
     assert np.array_equal(E2.points[4], E.points[4] + [0.05, 0.05])
@@ -300,7 +302,7 @@ def test_edit_evolute_gives_a_fair_curve():
 
 
 def test_from_evolute_bad_input():
-    sp = ss.interpolate(fig3_points())
+    sp = ss.interpolate(fig3_points(), end_tangents="cubic")
     E = sp.evolute()
     with pytest.raises(InputError, match="wrong sign"):
         ss.from_evolute(E, -sp.rho[0])

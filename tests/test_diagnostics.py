@@ -34,7 +34,7 @@ def test_path3_with_the_cubic_end_tangents_is_fair():
     """libspiro's path3 with the cubic's end tangents: Newton from the cubic start loops (the iteration
     is ended by the watch) and the continuation from the free-ended solution finds a fair spline with
     the same end tangents, no longer than the free one by much and without loop warnings."""
-    s = ss.interpolate(PATH3, kind="clothoid")  # end tangents of the cubic (the default)
+    s = ss.interpolate(PATH3, kind="clothoid", end_tangents="cubic")  # end tangents of the cubic
     free = ss.interpolate(PATH3, kind="clothoid", end_tangents="free")
     assert s.converged and s.warnings == ()
     assert s.length < 1.1 * free.length
