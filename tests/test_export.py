@@ -78,7 +78,9 @@ def test_tighter_tolerance_more_pieces_smaller_error():
 
 
 def test_associated_curves_export(tmp_path):
-    sp = ss.interpolate(np.loadtxt("examples/spiral.csv", delimiter=",", skiprows=1))
+    # the cubic's end tangents: their spline has a radius maximum, so its evolute a cusp (the default,
+    # not-a-knot, gives these samples' log spiral back, whose evolute is a log spiral without one)
+    sp = ss.interpolate(np.loadtxt("examples/spiral.csv", delimiter=",", skiprows=1), end_tangents="cubic")
     ev = sp.evolute()
     a = rational_approximation(ev, 1e-7)
     assert a.max_deviation <= 1e-7 and a.joins.count("cusp") == 1  # the evolute's cusp is kept

@@ -162,7 +162,9 @@ def _ellipse(n=8):
 def test_lac_alpha_1_is_the_log_spiral_and_alpha_minus_1_the_clothoid():
     p = _ellipse()
     # determined end conditions: a minimum-norm solution depends on the unknowns' metric (ρ or κ)
-    for kw in ({}, {"end_tangents": (1.9, 4.0)}):
+    # (the cubic's, not the default not-a-knot: that merges the log spiral's and the clothoid's end
+    # spans, whose merge row is their own arc, and not those of another family such as lac:1)
+    for kw in ({"end_tangents": "cubic"}, {"end_tangents": (1.9, 4.0)}):
         ls, l1 = ss.interpolate(p, **kw), ss.interpolate(p, kind="lac", alpha=1, **kw)
         assert np.allclose(ls.rho, l1.rho, rtol=1e-9) and np.allclose(ls.ds, l1.ds, rtol=1e-9)
         cl, lm = ss.interpolate(p, kind="clothoid", **kw), ss.interpolate(p, kind="lac", alpha=-1, **kw)
@@ -254,7 +256,7 @@ def test_reduced_formulation_gives_the_same_spline(kw):
     p = _ellipse() if kw.get("kind") != "auto" else _wavy()[:8]
     if "tangents" in kw:
         kw = dict(kw, tangents={2: float(ss.cubic_interpolant(p).tangent_angles()[2])})
-    full = ss.interpolate(p, **kw)
+    full = ss.interpolate(p, end_tangents="cubic", **kw)  # the reduced system keeps the paper's end condition
     red = ss.interpolate(p, formulation="reduced", **kw)
     assert np.allclose(red.rho, full.rho, rtol=1e-9) and np.allclose(red.ds, full.ds, rtol=1e-9)
     assert np.allclose(red.theta, full.theta, atol=1e-9)

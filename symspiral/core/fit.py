@@ -733,7 +733,7 @@ def _start(q, kind, closed, end_tangents, n0):
         idx = np.unique(np.clip(np.searchsorted(s, np.linspace(0, total, n0 + 1)), 0, m - 1))
         idx[-1] = m - 1
         knots = q[idx]
-    options = dict(kind=kind)
+    options = dict(kind=kind, end_tangents="cubic")  # the start fit has always taken (not interpolate's default)
     if closed:
         d = knots[1] - knots[-2]
         a0 = math.atan2(d[1], d[0])
