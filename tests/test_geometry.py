@@ -390,8 +390,9 @@ def test_read_svg_path_errors(d, match):
 def test_derivatives_of_offsets_involutes_and_ph_cubics(splines):
     sp = splines["logspiral"]
     ph = PHCubic.from_points((0, 0), (0.4, -0.5), (1, 0))
+    ev = sp.evolute()  # its length depends on the end condition: sampled inside it
     for curve, u, h in ((sp.offset(-0.3), np.array([1.3, 7.7, 15.1]), 1e-4), (sp.involute("eq18"), np.array([1.3, 7.7, 15.1]), 1e-4),
-                        (sp.evolute(), np.array([0.4, 2.2, 5.1]), 1e-4), (ph, np.array([0.1, 0.5, 0.9]), 1e-5)):
+                        (ev, np.array([0.0713, 0.3917, 0.7231]) * ev.length, 1e-4), (ph, np.array([0.1, 0.5, 0.9]), 1e-5)):
         for order in (1, 2, 3):
             lower = curve.position if order == 1 else (lambda x, o=order, c=curve: c.derivative(x, o - 1))
             fd = (lower(u + h) - lower(u - h)) / (2 * h)
