@@ -116,7 +116,7 @@ def test_tangent_radius_curvature_constraints():
 
 def test_user_equation_constraint():
     p = _pts()
-    ref = ss.interpolate(p)
+    ref = ss.interpolate(p, end_tangents="cubic")  # its end tangent, pinned below, is the cubic's
     c = float(ref.rho[0] + 2 * ref.rho[1])
     sp = ss.interpolate(p, end_tangents="free", tangents={6: ref.theta[6]}, constraints=[f"rho_0 + 2*rho_1 - {c!r}"])
     assert _same(sp, ref)
@@ -299,7 +299,7 @@ def test_many_points_linear_structure():
         ([[0, 0], [1, 1], [2, 1], [3, 2], [4, 2]], {"kind": "logspiral"}, "span 1 needs an inflection"),
         ([[0, 0], [1, 0]], {}, "single span needs two"),
         (_pts(), {"tangents": {3: 1.0}}, "too many constraints"),
-        (_pts(), {"tangents": {0: 1.0}}, "fix the same unknown"),
+        (_pts(), {"tangents": {0: 1.0}, "end_tangents": "cubic"}, "fix the same unknown"),  # the cubic's pin there
         (_pts(), {"end_tangents": "free", "radii": {2: -1.0}}, "turns left"),
         (_pts(), {"multiplicity": [1, 3, 1, 1, 1, 1, 1]}, "1 or 2"),
         (_pts(), {"multiplicity": [2, 1, 1, 1, 1, 1, 1]}, "end points"),

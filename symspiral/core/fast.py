@@ -190,7 +190,8 @@ def _ends_resolved(opts: dict, n: int) -> Optional[dict]:
     fewer than three spans or a family whose merge is not its arc; None where an end keeps the
     cubic's tangent and the other does not (a user's merge there, a double knot at point 1 or
     n − 1), or for clothoid ends (the general path)."""
-    if opts.get("closed") or opts.get("end_tangents", "not-a-knot") != "not-a-knot":
+    end = opts.get("end_tangents", "not-a-knot")
+    if opts.get("closed") or not isinstance(end, str) or end != "not-a-knot":
         return opts
     fam = opts.get("family")
     key = "logspiral" if fam is None else _family_key(fam)

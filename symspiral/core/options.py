@@ -152,7 +152,8 @@ def _fast_options(options: dict) -> Optional[dict]:
         return None
     if "closed" in options:  # a closed contour of log spirals with nothing else given
         if options["closed"] is not True or not set(options) <= {"closed", "kind", "end_tangents"} or \
-                options.get("end_tangents", "cubic") not in ("cubic", "not-a-knot"):
+                options.get("end_tangents", "cubic") not in ("cubic", "not-a-knot") or \
+                not isinstance(options.get("end_tangents", "cubic"), str):
             return None
         options.pop("end_tangents", None)  # a closed contour has no ends: both name the periodic cubic
     kind = options.get("kind", "auto")

@@ -563,8 +563,8 @@ def build_problem(points, options: "SplineOptions | None" = None, /, **kw) -> Pr
     families = span_families(p, opts.kind, alpha=opts.alpha, span_kinds=opts.span_kinds)
     radius_span = ~curvature_mask(families)
     clamp = _clamp(opts.end_tangents)
-    end_tangents = opts.end_tangents
-    if end_tangents == "not-a-knot" and opts.formulation == "reduced":
+    end_tangents = opts.end_tangents  # a name, or two floats (check_interpolate_arguments)
+    if isinstance(end_tangents, str) and end_tangents == "not-a-knot" and opts.formulation == "reduced":
         end_tangents = "cubic"  # the paper's comparison system keeps the paper's end condition
     seg = _segments(p, m, families, radius_span, clamp, opts)
     p, m, families, radius_span = seg.p, seg.m, seg.families, seg.radius_span
@@ -697,7 +697,7 @@ def _user_rows(opts, n: int, seg: _Segments) -> list:
 
 def _single_span_start(p, lay, user, clamp, radius_span, frame, end_tangents):
     """Phase 5 for one span: its rows and start (two end tangents or other pins make it square)."""
-    if end_tangents in ("cubic", "not-a-knot"):
+    if isinstance(end_tangents, str) and end_tangents in ("cubic", "not-a-knot"):
         raise InputError(
             "a single span needs two of its end tangents and radii: pass end_tangents=(a0, a1) "
             "or 'free' with tangents={...} / radii={...}"
@@ -725,7 +725,7 @@ def _start_and_ends(p, lay, user, clamp, span_sign, seg: _Segments, end_tangents
     if clamp is not None:
         end_tangent_side_check(p, span_sign, *clamp)
     u0, cubic_inflects = cubic_start(p, lay, span_sign, clamp, seg.cubic, seg.u_knots)
-    if end_tangents in ("cubic", "not-a-knot"):
+    if isinstance(end_tangents, str) and end_tangents in ("cubic", "not-a-knot"):
         a0, a1 = float(u0[lay.theta(0)]), float(u0[lay.theta(n)])
         ok0, ok1 = end_sides_ok(p, span_sign, a0, a1)
         ok0, ok1 = ok0 and not cubic_inflects[0], ok1 and not cubic_inflects[1]
@@ -737,7 +737,7 @@ def _start_and_ends(p, lay, user, clamp, span_sign, seg: _Segments, end_tangents
             a0 = a0 if ok0 else c0
             a1 = a1 if ok1 else c1
         ends = [Tangent(0, a0), Tangent(n, a1)]
-        if end_tangents == "not-a-knot":
+        if isinstance(end_tangents, str) and end_tangents == "not-a-knot":
             ends = _not_a_knot_ends(lay, seg, user, ends)
     elif clamp is not None:
         ends = [Tangent(0, clamp[0]), Tangent(n, clamp[1])]

@@ -691,7 +691,7 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
                 sol = _auto_fallback(points, opts, problem, sol, backend, tol, maxiter, callback)
             spline = spline_from_solution(sol)
     if sol is not None and not sol.converged:
-        if opts.end_tangents == "not-a-knot" and not str(sol.message).startswith("iteration cap"):
+        if isinstance(opts.end_tangents, str) and opts.end_tangents == "not-a-knot" and not str(sol.message).startswith("iteration cap"):
             # merged end spans may admit no spline where the data bend sharply near an end (a
             # curvature that grows without bound there): the paper's cubic end tangents, as the
             # spline's records then say (not on the iteration cap: that bounds the work asked for)
@@ -713,13 +713,21 @@ def _polished(spline, polish, compiled: bool = False):
     By default the double-precision finish runs where the solver's global stopping rule can leave rows
     above their rounding level: wide systems, and families other than the log spiral and the clothoid
     (quadrature chords, declared forms), on the compiled path too (its polishing steps use the same
-    global rule; a quadratic-radius or lac:0.5 spline was seen at 20x its rows' rounding level).  The
+    global rule; a quadratic-radius or lac:0.5 spline was seen at 20x its rows' rounding level), and
+    general-path splines with merge rows (the default not-a-knot ends) and clothoid spans or free
+    points.  The
     finish evaluates the system once more in Python: about 4x the compiled solve of a declared
     polynomial family at 1,000 points (``polish=False`` skips it)."""
     if polish is None:  # the compiled solve takes square systems only: no layout to build for it
         wide = not compiled and spline.layout.size > 3 * len(spline.ds) + len(spline.constraints)
         quad = bool(set(spline.families) - {"logspiral", "clothoid"})
-        polish = "double" if wide or quad else False
+        # the general Newton's stopping rule on merged (not-a-knot) ends was seen to leave a tangent
+        # row at 1e4 times its rounding level (300 points, kind="auto" with clothoid spans; two
+        # segments per span: 41 times)
+        # (neither a clothoid span nor a free point is in a spline of the compiled solve, single or batched)
+        merged = not compiled and ("clothoid" in spline.families or bool(spline.free_points)) and \
+            any(c.get("kind") == "merge" for c in spline.constraints)
+        polish = "double" if wide or quad or merged else False
     if polish is False:
         return spline
     if polish not in (True, "double"):
