@@ -389,14 +389,14 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
     from .problem import build_problem
     from .solver import _auto_fallback, _failure, interpolate, resolve_backend, solve_many, spline_from_solution
 
-    from .solver import _check_option_names
+    from .options import SplineOptions
 
     options = dict(options)
     raise_on_failure = bool(options.pop("raise_on_failure", False))
     solver_opts = {k: options.pop(k) for k in ("tol", "maxiter") if k in options}
     backend = resolve_backend(options.pop("backend", "auto"))
     callback = options.pop("callback", None)
-    _check_option_names(options)
+    opts = SplineOptions.parse(options, caller="interpolate")  # parsed once for every set
     from .fast import ALONE
 
     S = len(point_sets)
@@ -409,7 +409,7 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
         maxiter = _check_maxiter(solver_opts.get("maxiter", 50))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
-            fast = _compiled_batch(point_sets, options, tol, maxiter)
+            fast = _compiled_batch(point_sets, opts, tol, maxiter)
         if fast is not None:
             out = fast
             compiled = 1
@@ -420,10 +420,10 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
         pts = point_sets[i]
         try:
             if callback is not None or out[i] is ALONE:  # per-iteration reports; or as interpolate goes on
-                out[i] = interpolate(pts, backend=backend, callback=callback, **solver_opts, **options,
+                out[i] = interpolate(pts, opts, backend=backend, callback=callback, **solver_opts,
                                      raise_on_failure=raise_on_failure and out[i] is ALONE)
                 continue
-            problems.append(build_problem(pts, **options))
+            problems.append(build_problem(pts, opts))
             where.append(i)
         except InputError as exc:
             if errors == "raise":
@@ -432,8 +432,8 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         for i, p, sol in zip(where, problems, solve_many(problems, backend=backend, **solver_opts)):
-            if not sol.converged and options.get("kind", "auto") == "auto" and not options.get("span_kinds"):
-                sol = _auto_fallback(point_sets[i], options, p, sol, backend, solver_opts.get("tol", 1e-12),
+            if not sol.converged and opts.auto:
+                sol = _auto_fallback(point_sets[i], opts, p, sol, backend, solver_opts.get("tol", 1e-12),
                                      solver_opts.get("maxiter", 50), None)  # as interpolate does
             out[i] = spline_from_solution(sol)
             if raise_on_failure and not sol.converged:
@@ -460,18 +460,16 @@ def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Opti
     ``interpolate`` does); the others are the converged splines, exactly as ``interpolate`` builds
     them.  Python work per set: reading its array (none for a 3-D array), building its ``Spline``."""
     from ..codegen.whole_solve import _encode, _module_or_reason
-    from .fast import _points, fast_options
+    from .fast import _ends_resolved, _points
+    from .options import SplineOptions
 
-    opts = fast_options(options)
+    opts = SplineOptions.parse(options).fast
     if opts is None or opts.get("radii") or opts.get("curvatures") or opts.get("closed") or \
             opts.get("family", "logspiral") != "logspiral":
         return None  # radii and curvatures scale with each set's frame: not one set of options; closed
         # contours and clothoid splines go to the general stacked Newton
     mod = _module_or_reason("logspiral")[0]
     if mod is None:
-        return None
-    enc = _encode(opts.get("end_tangents", "cubic"), opts.get("tangents"), None, None, opts.get("merge", ()))
-    if enc is None:
         return None
     S = len(point_sets)
     out: list = [None] * S
@@ -496,10 +494,16 @@ def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Opti
             g[1].append(p)
         for n1, (idx, arrs) in by_len.items():
             groups.append((np.array(idx, np.intp), np.stack(arrs)))
+    given = opts
     for idx, P in groups:
         n1 = P.shape[1]
         if mt is not None and len(mt) != n1:
             continue  # the general path names the mismatch
+        opts = _ends_resolved(given, n1 - 1)  # not-a-knot: the merges of this length's end spans
+        enc = None if opts is None else \
+            _encode(opts.get("end_tangents", "cubic"), opts.get("tangents"), None, None, opts.get("merge", ()))
+        if enc is None:
+            continue  # the general path
         if not _solve_group(mod, out, idx, P, enc, tol, maxiter, mult, mt, opts):
             return None
     return out

@@ -10,7 +10,6 @@ iterate it does not bring to convergence continues in the general Newton.
 
 from __future__ import annotations
 
-import functools
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -21,11 +20,10 @@ import numpy as np
 from symspiral.core.constraints import Tangent, resolve, row_to_dict
 from ..errors import ConvergenceError, InputError, LoopWarning
 from ..numeric.newton import NewtonResult, SingularJacobian, SparseStep, newton
+from ..validate import BACKENDS as _BACKENDS  # one list of back ends, read by the checks too
 from .problem import Problem, build_problem
 
 __all__ = ["Solution", "solve", "solve_many", "interpolate", "resolve_backend", "spline_from_solution"]
-
-_BACKENDS = ("auto", "numpy", "c", "symengine", "compiled")
 
 
 @dataclass
@@ -300,8 +298,10 @@ def _auto_fallback(points, options, problem, sol, backend, tol, maxiter, callbac
 
     if curvature_mask(problem.families).all() or str(sol.message).startswith("iteration cap"):
         return sol  # clothoids already, or the caller's cap on the work: no second solve
+    from .options import SplineOptions
+
     try:
-        alt = build_problem(points, **{**options, "kind": "clothoid"})
+        alt = build_problem(points, SplineOptions.parse(options).replace(kind="clothoid"))
         sol2 = solve(alt, backend=backend, tol=tol, maxiter=maxiter, callback=callback)
     except InputError:
         return sol
@@ -443,21 +443,6 @@ def spline_from_solution(sol: Solution):
     return spline
 
 
-@functools.lru_cache(maxsize=1)
-def _option_names() -> tuple:
-    import inspect
-
-    return tuple(p for p in inspect.signature(build_problem).parameters if p != "points")
-
-
-def _check_option_names(options) -> None:
-    known = _option_names()
-    bad = sorted(set(options) - set(known))
-    if bad:
-        raise InputError(f"interpolate got unknown option(s) {', '.join(map(repr, bad))}: the options are "
-                         f"{', '.join(known)}, tol, maxiter, backend, raise_on_failure, callback")
-
-
 def _check_tol(tol) -> float:
     if type(tol) is float and 0 < tol <= 0.1:  # the common case, without loading the checks' module
         return tol
@@ -568,7 +553,7 @@ def _failure(spline, sol: Solution):
     )
 
 
-def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str = "auto",
+def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int = 50, backend: str = "auto",
                 raise_on_failure: bool = True, callback=None, polish=None, **options):
     """Curvature-continuous spiral spline through ``points`` (Kuroda, Kuragano, Kubo 1998).
 
@@ -578,9 +563,22 @@ def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str =
     ----------
     points : array_like, shape (n+1, 2)
         Data points p_0 … p_n.
-    end_tangents : "cubic", "free" or (float, float)
-        End conditions: the cubic C² interpolant's end tangents (Fig. 2(c)); none (minimum-norm
-        Newton, Fig. 4); or two tangent angles in radians.
+    spline_options : SplineOptions, optional
+        The options below parsed once (:class:`~symspiral.core.options.SplineOptions`), for a caller
+        that solves many times with the same ones; keywords given beside it override its values.
+    end_tangents : "not-a-knot", "cubic", "free" or (float, float)
+        End conditions.  ``"not-a-knot"`` (default): the first two spans are one arc and so are the
+        last two (Kuroda's merge, Fig. 2(d), at both ends), so that samples of one log spiral (of one
+        clothoid with ``kind="clothoid"``) give that curve back; an end keeps the cubic's tangent
+        where its merge is not well posed (3 points, a double knot at point 1 or n − 1, end spans
+        of two families or of a family other than the log spiral and the clothoid; a merge asked
+        for there stands for that end), ``formulation="reduced"`` keeps the cubic's, and closed contours, point types and straight spans take each piece cubic's
+        tangents.  ``"cubic"``: the cubic C² interpolant's end tangents, the paper's (Fig. 2(c));
+        ``"free"``: none (minimum-norm Newton, Fig. 4); or two tangent angles in radians.  Other
+        constraints come on top of the end condition, as they always did.  Where the not-a-knot
+        system does not converge (merged end spans may admit no spline where the data bend sharply
+        near an end), the cubic's end tangents are solved instead (the spline's ``constraints``
+        record which).
     tangents : dict, optional
         ``{point: angle}`` tangent angle constraints (radians, taken modulo 2π on the branch nearest
         the cubic's tangent there).
@@ -654,7 +652,21 @@ def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str =
     >>> bool(np.allclose(sp.rho, 2.0, atol=1e-10))   # points on a circle of radius 2, its end tangents
     True
     """
-    _check_option_names(options)
+    if spline_options is None and not options and callback is None and polish is None and raise_on_failure is True:
+        from .fast import interpolate_thin
+
+        thin = interpolate_thin(points, backend, tol, maxiter)  # the common small solve, see there
+        if thin is not None:
+            if thin[1]:
+                _warn_loops(thin[0])  # near a loop threshold: measured as below
+            return thin[0]
+    from .options import SplineOptions
+
+    if spline_options is not None and not isinstance(spline_options, SplineOptions):
+        raise InputError(f"interpolate takes the points and then the options as keywords (or one SplineOptions), "
+                         f"not {type(spline_options).__name__}")
+    opts = SplineOptions.parse(options) if spline_options is None else \
+        (spline_options.replace(**options) if options else spline_options)  # parsed once for every stage below
     if polish not in (None, True, False, "double"):
         raise InputError(f"polish must be True, False or 'double', not {polish!r}")
     backend = resolve_backend(backend)
@@ -669,23 +681,32 @@ def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str =
         if backend == "c" and callback is None:
             from .fast import interpolate_compiled
 
-            spline, start = interpolate_compiled(points, options, tol, maxiter)
+            spline, start = interpolate_compiled(points, opts, tol, maxiter)
         engine = spline is not None  # the compiled engine solved it, its rounding-level finish included
         if spline is not None and spline.kappa is not None and _looping_spans(spline):
             # the compiled solve's own (cubic) start led to a looping clothoid spline: solve again from
             # the minimal G1 clothoids (core.start.clothoid_g1_start), keep the one that loops less
-            sol = solve(build_problem(points, **options), backend=backend, tol=tol, maxiter=maxiter)
+            sol = solve(build_problem(points, opts), backend=backend, tol=tol, maxiter=maxiter)
             again = spline_from_solution(sol) if sol.converged else None
             if again is not None and _looping_spans(again) < _looping_spans(spline):
                 spline, engine = again, False
             sol = None
         if spline is None:
-            problem = build_problem(points, **options)
+            problem = build_problem(points, opts)
             sol = solve(problem, backend=backend, tol=tol, maxiter=maxiter, callback=callback, start=start)
-            if not sol.converged and options.get("kind", "auto") == "auto" and not options.get("span_kinds"):
-                sol = _auto_fallback(points, options, problem, sol, backend, tol, maxiter, callback)
+            if not sol.converged and opts.auto:
+                sol = _auto_fallback(points, opts, problem, sol, backend, tol, maxiter, callback)
             spline = spline_from_solution(sol)
     if sol is not None and not sol.converged:
+        if isinstance(opts.end_tangents, str) and opts.end_tangents == "not-a-knot" and not str(sol.message).startswith("iteration cap"):
+            # merged end spans may admit no spline where the data bend sharply near an end (a
+            # curvature that grows without bound there): the paper's cubic end tangents, as the
+            # spline's records then say (not on the iteration cap: that bounds the work asked for)
+            try:
+                return interpolate(points, opts.replace(end_tangents="cubic"), tol=tol, maxiter=maxiter,
+                                   backend=backend, raise_on_failure=True, callback=callback, polish=polish)
+            except ConvergenceError:
+                pass
         if raise_on_failure:
             raise _failure(spline, sol)
         return spline
@@ -699,14 +720,21 @@ def _polished(spline, polish, compiled: bool = False):
     By default the double-precision finish runs where the solver's global stopping rule can leave rows
     above their rounding level: wide systems, and families other than the log spiral and the clothoid
     (quadrature chords, declared forms; a quadratic-radius or lac:0.5 spline was seen at 20x its rows'
-    rounding level).  A spline from the compiled engine (``compiled``: always square) has had that
-    finish inside the engine (``ws_finish`` in ``codegen/whole_solve_engine.c``, built into the kernels
-    of every family but the log spiral and the clothoid), so it is not repeated from Python here."""
-    if polish is None:
-        # the compiled solve takes square systems only (its status says "not handled" otherwise)
+    rounding level), and general-path splines with merge rows (the default not-a-knot ends) and
+    clothoid spans or free points.  A spline from the compiled engine (``compiled``: always square)
+    has had that finish inside the engine (``ws_finish`` in ``codegen/whole_solve_engine.c``, built
+    into the kernels of every family but the log spiral and the clothoid), so it is not repeated from
+    Python here."""
+    if polish is None:  # the compiled solve takes square systems only: no layout to build for it
         wide = not compiled and spline.layout.size > 3 * len(spline.ds) + len(spline.constraints)
         quad = bool(set(spline.families) - {"logspiral", "clothoid"})
-        polish = "double" if wide or (quad and not compiled) else False
+        # the general Newton's stopping rule on merged (not-a-knot) ends was seen to leave a tangent
+        # row at 1e4 times its rounding level (300 points, kind="auto" with clothoid spans; two
+        # segments per span: 41 times)
+        # (neither a clothoid span nor a free point is in a spline of the compiled solve, single or batched)
+        merged = not compiled and ("clothoid" in spline.families or bool(spline.free_points)) and \
+            any(c.get("kind") == "merge" for c in spline.constraints)
+        polish = "double" if wide or (quad and not compiled) or merged else False
     if polish is False:
         return spline
     if polish not in (True, "double"):
