@@ -1,54 +1,81 @@
 """Writing files atomically (standard library only): shared by :mod:`symspiral.io`, the command line and
-the code generator (:func:`symspiral.codegen.c_backend.write_standalone`), which sits below ``io``."""
+the code generator (:func:`symspiral.codegen.c_backend.write_standalone`), which sits below ``io``.
+
+Every file is first written to a temporary file in its own folder and renamed over the target once
+complete.  :class:`Outputs` does this for all the files of one run together: none is renamed until
+all are written, so a run that fails half-way leaves no file behind.  The temporary files pending
+are listed in :data:`_PENDING`; :func:`remove_on_sigterm` makes a SIGTERM remove them too.
+"""
 
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
 
 from .errors import InputError
 
-__all__ = ["write_atomic"]
+__all__ = ["write_atomic", "Outputs", "remove_on_sigterm", "printable"]
+
+#: temporary files written but not yet renamed into place (removed on failure and on SIGTERM)
+_PENDING: set = set()
 
 
-def write_atomic(path: str | os.PathLike, data: str | bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file in the same folder (no half-written file).
+def printable(name) -> str:
+    """A file name (or any text from outside) safe to print on a terminal: control characters,
+    escape sequences among them, appear escaped (``\\x1b``), never raw."""
+    text = os.fsdecode(name) if isinstance(name, bytes) else str(name)
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else repr(c)[1:-1] if c not in "'\"" else c for c in text)
 
-    A symbolic link is written through: the file it points to is replaced (atomically, in its own
-    folder) and the link stays.  An existing file keeps its permission bits; a new one gets the
-    usual mode (0666 less the umask).  A FIFO, device, socket or folder is refused with an
-    InputError, never replaced.
-    """
-    import stat
 
-    given = os.fspath(path)
-    if isinstance(given, bytes):
-        given = os.fsdecode(given)
+def _target(given: str):
+    """``(real path, stat or None)`` of a file to replace; InputError when it cannot be written."""
+    shown = printable(given)
     try:
         real = os.path.realpath(given)  # through every symbolic link, to the file to replace
     except (OSError, ValueError) as exc:
-        raise InputError(f"cannot write {given}: {exc}") from None
+        raise InputError(f"cannot write {shown}: {exc}") from None
     if os.path.islink(real):  # a link loop: realpath stopped on a link
-        raise InputError(f"cannot write {given}: its symbolic links form a loop")
+        raise InputError(f"cannot write {shown}: its symbolic links form a loop")
     try:
         st = os.stat(real)
     except FileNotFoundError:
         st = None
     except (OSError, ValueError) as exc:
-        raise InputError(f"cannot write {given}: {getattr(exc, 'strerror', None) or exc}") from None
+        raise InputError(f"cannot write {shown}: {getattr(exc, 'strerror', None) or exc}") from None
     if st is not None:
         if stat.S_ISDIR(st.st_mode):
-            raise InputError(f"cannot write {given}: it is a folder; give a file name")
+            raise InputError(f"cannot write {shown}: it is a folder; give a file name")
         if not stat.S_ISREG(st.st_mode):
             what = ("a FIFO" if stat.S_ISFIFO(st.st_mode) else "a device" if stat.S_ISCHR(st.st_mode)
                     or stat.S_ISBLK(st.st_mode) else "a socket" if stat.S_ISSOCK(st.st_mode) else "not a regular file")
-            raise InputError(f"cannot write {given}: it is {what}, not a regular file; give a file name")
-    folder = os.path.dirname(real)
+            raise InputError(f"cannot write {shown}: it is {what}, not a regular file; give a file name")
+    return real, st
+
+
+def _discard(tmp: str) -> None:
+    _PENDING.discard(tmp)
+    try:
+        os.unlink(tmp)
+    except OSError:
+        pass
+
+
+def _stage(path, data: str | bytes) -> tuple[str, str, str]:
+    """Write ``data`` to a new temporary file next to ``path``'s target; ``(tmp, real, shown)``."""
+    given = os.fspath(path)
+    if isinstance(given, bytes):
+        given = os.fsdecode(given)
+    real, st = _target(given)
+    shown = printable(given)
     mode = "wb" if isinstance(data, bytes) else "w"
     try:
-        fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=os.path.basename(real))
+        fd, tmp = tempfile.mkstemp(dir=os.path.dirname(real), prefix=".tmp-", suffix=os.path.basename(real))
     except OSError as exc:
-        raise InputError(f"cannot write {given}: {exc.strerror or exc} (does the folder exist?)") from None
+        raise InputError(f"cannot write {shown}: {exc.strerror or exc} (does the folder exist?)") from None
+    _PENDING.add(tmp)
     try:
         with os.fdopen(fd, mode, **({} if mode == "wb" else {"encoding": "utf-8"})) as fh:
             fh.write(data)
@@ -59,12 +86,95 @@ def write_atomic(path: str | os.PathLike, data: str | bytes) -> None:
             os.umask(umask)
             perm = 0o666 & ~umask  # mkstemp makes 0600; a new file gets the usual mode
         os.chmod(tmp, perm)
+    except OSError as exc:
+        _discard(tmp)
+        raise InputError(f"cannot write {shown}: {exc.strerror or exc}") from None
+    except BaseException:
+        _discard(tmp)
+        raise
+    return tmp, real, shown
+
+
+def _install(tmp: str, real: str, shown: str) -> None:
+    try:
         os.replace(tmp, real)
     except OSError as exc:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise InputError(f"cannot write {given}: {exc.strerror or exc}") from None
+        _discard(tmp)
+        raise InputError(f"cannot write {shown}: {exc.strerror or exc}") from None
     except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+        _discard(tmp)
         raise
+    _PENDING.discard(tmp)
+
+
+def write_atomic(path: str | os.PathLike, data: str | bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file in the same folder (no half-written file).
+
+    A symbolic link is written through: the file it points to is replaced (atomically, in its own
+    folder) and the link stays.  An existing file keeps its permission bits; a new one gets the
+    usual mode (0666 less the umask).  A FIFO, device, socket or folder is refused with an
+    InputError, never replaced.
+    """
+    _install(*_stage(path, data))
+
+
+class Outputs:
+    """The output files of one run, written all or none.
+
+    :meth:`add` writes each file's data to a temporary file in the target's folder; leaving the
+    ``with`` block normally renames them all into place, leaving it by an exception (or SIGTERM,
+    see :func:`remove_on_sigterm`) removes them, so that a failed run leaves no file behind.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> d = tempfile.mkdtemp()
+    >>> with Outputs() as out:
+    ...     out.add(os.path.join(d, "a.txt"), "one")
+    >>> open(os.path.join(d, "a.txt")).read()
+    'one'
+    """
+
+    def __init__(self) -> None:
+        self._staged: list[tuple[str, str, str]] = []
+
+    def add(self, path: str | os.PathLike, data: str | bytes) -> None:
+        """Write ``data`` for ``path`` (to a temporary file until the block ends)."""
+        self._staged.append(_stage(path, data))
+
+    def __enter__(self) -> "Outputs":
+        return self
+
+    def __exit__(self, kind, exc, tb) -> None:
+        staged, self._staged = self._staged, []
+        if kind is not None:
+            for tmp, _, _ in staged:
+                _discard(tmp)
+            return
+        for i, item in enumerate(staged):
+            try:
+                _install(*item)
+            except BaseException:
+                for tmp, _, _ in staged[i + 1:]:
+                    _discard(tmp)
+                raise
+
+
+def remove_on_sigterm() -> None:
+    """Make SIGTERM end the process as an exception (exit status 143), so that the temporary files of
+    writes in progress are removed on the way out; only from the main thread, where signals arrive."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return
+
+    def _terminate(signum, frame):
+        for tmp in list(_PENDING):
+            _discard(tmp)
+        raise SystemExit(128 + signum)
+
+    try:
+        signal.signal(signal.SIGTERM, _terminate)
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - no SIGTERM on this platform
+        pass

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["plot_spline", "radius_axis", "save_figure"]
+__all__ = ["plot_spline", "radius_axis", "save_figure", "figure_bytes"]
 
 
 def radius_axis(ax, spline, num: int = 64, label_knots: bool = True, **kw):
@@ -98,12 +98,17 @@ def plot_spline(spline, axes=None, *, evolute: bool = True, title=None, num: int
     return fig
 
 
-def save_figure(fig, path: str) -> None:
-    """Save a matplotlib figure atomically, the format from the file's extension."""
+def figure_bytes(fig, path: str) -> bytes:
+    """The image of a matplotlib figure in the format of ``path``'s extension (PNG without one)."""
     import io
-
-    from .io import write_atomic
 
     buf = io.BytesIO()
     fig.savefig(buf, format=path.rsplit(".", 1)[-1].lower() if "." in path else "png", dpi=150)
-    write_atomic(path, buf.getvalue())
+    return buf.getvalue()
+
+
+def save_figure(fig, path: str) -> None:
+    """Save a matplotlib figure atomically, the format from the file's extension."""
+    from .io import write_atomic
+
+    write_atomic(path, figure_bytes(fig, path))

@@ -42,6 +42,9 @@ def main(argv=None) -> int:
     """Entry point of the ``symspiral`` command; returns the exit code."""
     if sys.stdout is None:  # started with standard output closed
         sys.stdout = _Closed()
+    from symspiral.files import remove_on_sigterm
+
+    remove_on_sigterm()  # a SIGTERM removes the temporary files of writes in progress
     parser = _build_parser()
     args = parser.parse_args(argv)
     if args.command is None:

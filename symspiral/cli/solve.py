@@ -188,10 +188,9 @@ class SolveMonitor:
 
 
 def _solve(args) -> int:
-    from symspiral.plot import save_figure
     from symspiral.core.solver import interpolate
+    from symspiral.files import Outputs
     from symspiral.io import read_point_list
-    from symspiral.io import write_atomic
 
     if args.plot:
         import matplotlib
@@ -256,14 +255,17 @@ def _solve(args) -> int:
                 print(f"warning: {msg}", file=sys.stderr)
     monitor.close()
     text = spline.to_json()
-    if args.plot:
-        import matplotlib
+    with Outputs() as out:  # the plot and the JSON together, or neither
+        if args.plot:
+            import matplotlib
 
-        matplotlib.use("Agg")
-        save_figure(spline.plot(), args.plot)
-    if args.output:
-        write_atomic(args.output, text)
-    else:
+            matplotlib.use("Agg")
+            from symspiral.plot import figure_bytes
+
+            out.add(args.plot, figure_bytes(spline.plot(), args.plot))
+        if args.output:
+            out.add(args.output, text)
+    if not args.output:
         sys.stdout.write(text)
     return 0
 
