@@ -35,6 +35,7 @@ def _build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", parser_class=_Parser)
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(sub)
+    p.commands = sub.choices  # {name: subparser}: their flags, to say messages in
     return p
 
 
@@ -63,7 +64,9 @@ def main(argv=None) -> int:
                 sys.stdout.flush()  # a full or closed output fails here, inside the error handling
             return code
     except SymspiralError as exc:
-        print(f"error: {_one_line(exc)}", file=sys.stderr)
+        from symspiral.cli.terms import flag_names, in_flags
+
+        print(f"error: {in_flags(_one_line(exc), flag_names(parser.commands[args.command]))}", file=sys.stderr)
         return exc.exit_code
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
