@@ -9,11 +9,29 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["loop_warnings", "span_turning", "LENGTH_RATIO", "MAX_TURNING"]
+__all__ = ["loop_warnings", "reversals", "span_turning", "LENGTH_RATIO", "MAX_TURNING"]
 
 LENGTH_RATIO = 2.5  # a span longer than this times its chord is reported (a half circle is π/2 ≈ 1.57)
 MAX_TURNING = 2 * np.pi  # a span whose heading varies by more than this (radians) is reported
 _SAMPLES = 64  # heading samples per span for the turning
+
+
+def reversals(points, closed: bool = False, rel_tol: float = 1e-10) -> list[int]:
+    """Data points where the data turn back by 180°: the chords into and out of the point are
+    opposite (their cross product within ``rel_tol`` of zero relative to their lengths, their dot
+    product negative).  A G1 or G2 curve through such a point must double back in a hairpin, a
+    corner there is a cusp."""
+    p = np.asarray(points, float)
+    if closed:
+        p = np.vstack([p[-1:], p, p[:1]])
+    d = np.diff(p, axis=0)
+    a, b = d[:-1], d[1:]
+    cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    dot = np.einsum("ij,ij->i", a, b)
+    size = np.hypot(*a.T) * np.hypot(*b.T)
+    hit = np.flatnonzero((dot < 0) & (np.abs(cross) <= rel_tol * size))
+    idx = hit if closed else hit + 1
+    return [int(i) % len(points) for i in idx]
 
 
 def span_turning(spline, samples: int = _SAMPLES) -> np.ndarray:
@@ -48,11 +66,15 @@ def loop_warnings(spline, length_ratio: float = LENGTH_RATIO, max_turning: float
         measured and what to change.
     """
     pts = np.asarray(spline.points, float)
+    corners = set(spline.corners)
+    out = [f"the data turn back by 180 degrees at point {i} {tuple(pts[i].tolist())}: the chords into and out "
+           f"of it are opposite, so the curve " + ("has a cusp at the corner there" if i in corners else
+                                                  "must double back there in a hairpin")
+           + " - move the point if that is not meant" for i in reversals(pts, spline.closed)]
     chord = np.hypot(*np.diff(pts, axis=0).T)
     ds = np.asarray(spline.ds, float)
     ratio = np.divide(ds, chord, out=np.full(ds.shape, np.inf), where=chord > 0)
     turn = span_turning(spline)
-    out = []
     for i in np.flatnonzero((ratio > length_ratio) | (turn > max_turning)):
         what = []
         if ratio[i] > length_ratio:

@@ -1003,7 +1003,9 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
         raise InputError(f"progress must be callable, not {progress!r}")
     frame = Frame.of(q)
     qf = frame.to_frame(q)
-    tol_f = tol / frame.scale
+    # a tol above the data's diameter (under 4 in the frame) admits any curve near them: capped there,
+    # so that squares of it stay finite (tol = 1e300 is still a request met)
+    tol_f = min(tol / frame.scale, 4.0)
     bounds = _check_bounds(curvature_bounds, frame.scale)
 
     m = len(qf)
@@ -1083,7 +1085,8 @@ class _Run:
             if room <= 0 or 2 * state.n >= m:
                 res = self.result(state)
                 why = (f"with at most {cap} spans" if room <= 0 and cap is not None else
-                       f"with {state.n} spans for {m} points (the noise may exceed tol)")
+                       f"with {state.n} spans for {m} points: the points are too few or too noisy for this "
+                       f"tol; exact points are interpolated (symspiral.interpolate)")
                 raise ConvergenceError(
                     f"cannot fit within tol = {self.tol * self.frame.scale:g} {why}: the best largest distance "
                     f"reached is {res.max_distance:.3g} (allow more spans with max_spans, or a larger tol)", result=res)

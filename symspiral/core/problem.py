@@ -65,15 +65,35 @@ def check_points(points, closed: bool = False) -> np.ndarray:
             raise InputError(f"a closed contour needs at least 3 distinct points, got {len(p)}")
         q = check_points(np.vstack([p, p[:1]]))
         return q[:-1]
+    check_magnitude(p)
     lo, hi = p.min(axis=0), p.max(axis=0)
     extent = float(np.max(hi / 2 - lo / 2)) * 2
     d = np.hypot(*np.diff(p, axis=0).T)
     mag = np.maximum(np.abs(p[:-1]).max(axis=1), np.abs(p[1:]).max(axis=1))
-    dup = np.flatnonzero((d <= 1e-14 * extent) | (d <= 8 * np.finfo(float).eps * mag) | (d == 0))
+    same = (d <= 8 * np.finfo(float).eps * mag) | (d == 0)  # equal to the rounding of the coordinates
+    dup = np.flatnonzero(same | (d <= 1e-14 * extent))
     if len(dup):
         i = int(dup[0])
-        raise InputError(f"points {i} and {i + 1} coincide ({p[i].tolist()}): remove the duplicate")
+        if same[i]:
+            raise InputError(f"points {i} and {i + 1} coincide ({p[i].tolist()}): remove the duplicate")
+        far = int(np.argmax(np.abs(p - np.median(p, axis=0)).max(axis=1)))
+        raise InputError(f"points {i} and {i + 1} are {d[i]:.3g} apart, {d[i] / extent:.1e} of the data's extent "
+                         f"{extent:.3g}: too close to solve at that scale in double precision (is point {far}, "
+                         f"{p[far].tolist()}, mistyped?)")
     return p
+
+
+#: largest coordinate accepted: squared distances stay finite doubles (2**500 ≈ 3.3e150)
+MAX_COORDINATE = 2.0**500
+
+
+def check_magnitude(p: np.ndarray, what: str = "point") -> None:
+    """InputError naming the first point with a coordinate beyond :data:`MAX_COORDINATE` in size."""
+    big = np.flatnonzero(np.abs(p).max(axis=1) > MAX_COORDINATE)
+    if len(big):
+        i = int(big[0])
+        raise InputError(f"{what} {i} has a coordinate of {np.abs(p[i]).max():.3g}, beyond the {MAX_COORDINATE:.2g} "
+                         f"the solve handles: scale the data down")
 
 
 def _interior_sines(p):
@@ -340,6 +360,8 @@ class Frame:
         # solve the equations of other points (symspiral.verify judges the data's own equations);
         # the division by a power of two is exact, so the frame's equations are the data's
         centre = np.where(np.isfinite(centre), 0.0, centre)
+        if math.isfinite(extent) and extent > MAX_COORDINATE:
+            check_magnitude(np.asarray(p, float))
         return cls(centre, math.ldexp(1.0, math.frexp(extent)[1] + 1))
 
     @classmethod

@@ -525,6 +525,10 @@ def _warn_loops(spline) -> None:
         flagged = bool(np.any(ds > _LENGTH_RATIO * chord) or np.any(turn > _MAX_TURNING))
     else:  # a declared family: the compiled heading's turning where its module is loaded, else measure
         flagged = _declared_turning_flag(spline)
+    if not flagged:  # data turning back by 180° at a point: the curve doubles back there
+        from symspiral.diagnostics import reversals
+
+        flagged = bool(reversals(spline.points, spline.closed))
     if flagged and spline.warnings:
         warnings.warn("; ".join(spline.warnings), LoopWarning, stacklevel=3)
 
