@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from symspiral.core.constraints import Layout
+from symspiral.errors import InputError
 from symspiral.curves.queries import GeometryQueries
 
 __all__ = ["Spline", "FORMAT"]
@@ -232,7 +233,7 @@ class Spline(GeometryQueries):
 
     # ------------------------------------------------------------------ evaluation
     def _locate(self, s):
-        s = np.asarray(s, dtype=float)
+        s = _arclengths(s, float(self.s[-1]), self.closed)
         knots = self.s
         if self.closed:  # arclength wraps around a closed contour (of length knots[-1], the running sum)
             L = knots[-1]
@@ -272,7 +273,8 @@ class Spline(GeometryQueries):
         return x, y, head, rad
 
     def position(self, s) -> np.ndarray:
-        """Points at arclengths ``s`` (clipped to [0, length]), shape ``s.shape + (2,)``."""
+        """Points at arclengths ``s`` in [0, length] (wrapping round a closed contour), shape
+        ``s.shape + (2,)``; an arclength outside, NaN or not a number is an InputError."""
         x, y, _, _ = self._eval(s)
         return np.stack([x, y], axis=-1)
 
@@ -434,3 +436,24 @@ class Spline(GeometryQueries):
         from symspiral.curves.associated import offset
 
         return offset(self, w)
+
+
+#: arclengths this far (relative to the length) outside [0, length] are rounding, clamped to the ends
+_S_SLACK = 1e-9
+
+
+def _arclengths(s, length: float, closed: bool) -> np.ndarray:
+    """``s`` as a float array of arclengths on a curve of ``length``: numbers only (no strings or
+    booleans), finite, and in [0, length] up to rounding unless the curve is closed (then any finite
+    arclength wraps round)."""
+    if not (isinstance(s, np.ndarray) and s.dtype.kind == "f") and not type(s) is float:
+        from symspiral.validate import real_array
+
+        s = real_array(s, "arclength s")
+    s = np.asarray(s, dtype=float)
+    if s.size and not (np.isfinite(s).all() and (closed or (s.min() >= -_S_SLACK * length
+                                                             and s.max() <= length * (1 + _S_SLACK)))):
+        bad = s[~np.isfinite(s)] if not np.isfinite(s).all() else s[(s < 0) | (s > length)]
+        raise InputError(f"arclength s = {float(bad.flat[0]):.6g} is not on the curve: give s in [0, {length:.6g}] "
+                         f"(the curve's length)")
+    return s
