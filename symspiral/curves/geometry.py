@@ -147,6 +147,48 @@ def _sample_params(c: _Curve, samples: int, max_turn: float) -> np.ndarray:
 
 
 # ------------------------------------------------------------------------------------ projection
+_GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
+_GOLDEN_STEPS = 40  # shrinks a bracket by 0.618**40 ≈ 4e-9; Newton finishes from there
+
+
+def _bracketed_foot(evaluate, q: np.ndarray, lo: np.ndarray, hi: np.ndarray, iterations: int):
+    """Nearest point of the curve to each ``q`` (m, 2) over its bracket [lo, hi]: ``(u, distance)``.
+
+    Newton on the foot-point condition alone is not enough: where the point lies beyond the centre of
+    curvature (1 − κ·dn < 0) its step runs away from the minimum, and clipped to the bracket it stops
+    at an end.  Golden-section search on the squared distance first (no derivative, safe for any
+    unimodal distance over the bracket, the ends included), then Newton's steps from there, each kept
+    only where it brings the point nearer."""
+    a, b = np.asarray(lo, float).copy(), np.asarray(hi, float).copy()
+
+    def dist2(u):
+        p = evaluate(u)[0]
+        return np.einsum("ij,ij->i", q - p, q - p)
+
+    x1, x2 = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
+    f1, f2 = dist2(x1), dist2(x2)
+    for _ in range(_GOLDEN_STEPS):
+        left = f1 <= f2  # the minimum is in [a, x2]
+        b = np.where(left, x2, b)
+        a = np.where(left, a, x1)
+        new = np.where(left, b - _GOLDEN * (b - a), a + _GOLDEN * (b - a))
+        fn = dist2(new)
+        x2, f2, x1, f1 = (np.where(left, x1, new), np.where(left, f1, fn),
+                          np.where(left, new, x2), np.where(left, fn, f2))
+    ends = np.stack([lo, hi])
+    fe = np.stack([dist2(ends[0]), dist2(ends[1])])
+    u = np.where(f1 <= f2, x1, x2)
+    f = np.minimum(f1, f2)
+    e = np.argmin(fe, axis=0)  # an end of the bracket nearer than the search's point: the end
+    take = fe[e, np.arange(len(e))] < f
+    u = np.where(take, ends[e, np.arange(len(e))], u)
+    f = np.where(take, fe[e, np.arange(len(e))], f)
+    un, _ = _newton_project(evaluate, q, u, lo, hi, iterations=iterations)
+    fn = dist2(un)
+    better = fn < f
+    return np.where(better, un, u), np.sqrt(np.where(better, fn, f))
+
+
 def project(curve, q, *, samples: int = 16, max_turn: float = np.pi / 16, iterations: int = 12):
     """Nearest points of a curve to points ``q``: the global nearest, every span checked.
 
@@ -157,7 +199,8 @@ def project(curve, q, *, samples: int = 16, max_turn: float = np.pi / 16, iterat
     samples, max_turn : int, float
         Sampling of the candidate search (see the module's *Accuracy*).
     iterations : int
-        Newton steps on the foot-point condition (q − r(u))·r'(u) = 0 from each candidate.
+        Newton steps on the foot-point condition (q − r(u))·r'(u) = 0 after the golden-section search
+        of each candidate's bracket (between the samples either side of it; the curve's ends included).
 
     Returns
     -------
@@ -205,7 +248,7 @@ def project(curve, q, *, samples: int = 16, max_turn: float = np.pi / 16, iterat
         if c.period:  # the search brackets reach across the seam (the evaluation wraps)
             lo = np.where(j == 0, u[N - 2] - c.period, lo)
             hi = np.where(j == N - 1, c.period + u[1], hi)
-        uu, dd = _newton_project(c.evaluate, qb[qi], u[j], lo, hi, iterations=iterations)
+        uu, dd = _bracketed_foot(c.evaluate, qb[qi], lo, hi, iterations)
         worse = ~(dd <= D[qi, j])  # never worse than the sample it started from
         uu = np.where(worse, u[j], uu)
         dd = np.where(worse, D[qi, j], dd)
