@@ -185,7 +185,12 @@ def _bracketed_foot(evaluate, q: np.ndarray, lo: np.ndarray, hi: np.ndarray, ite
     f = np.where(take, fe[e, np.arange(len(e))], f)
     un, _ = _newton_project(evaluate, q, u, lo, hi, iterations=iterations)
     fn = dist2(un)
-    better = fn < f
+    # at the minimum the distance is flat to rounding: Newton's root, more accurate than the search's
+    # point, may be no nearer in doubles; kept when it stays by the search's final bracket
+    # (the search resolves u to about √ε of the bracket: Newton may move that far)
+    flat = f * (1 + 1e-10) + 4 * np.finfo(float).eps * np.einsum("ij,ij->i", q, q)
+    near = (np.abs(un - u) <= 1e-5 * (np.asarray(hi) - np.asarray(lo))) & (fn <= flat)
+    better = (fn < f) | near
     return np.where(better, un, u), np.sqrt(np.where(better, fn, f))
 
 
