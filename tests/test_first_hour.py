@@ -1,0 +1,152 @@
+"""A new user's first hour: every case gets a right answer or one clear line in the terms typed."""
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import warnings
+
+import numpy as np
+import pytest
+
+import symspiral as ss
+from symspiral.errors import InputError, LoopWarning
+
+
+def run(*args, stdin=None, cwd=None, timeout=300):
+    return subprocess.run([sys.executable, "-m", "symspiral", *args], input=stdin, capture_output=True, text=True,
+                          timeout=timeout, cwd=cwd)
+
+
+def write_csv(path, pts):
+    path.write_text("".join(f"{float(x)!r},{float(y)!r}\n" for x, y in pts))
+    return str(path)
+
+
+def circle_points(m=10):
+    t = np.linspace(0.0, 2.0, m)
+    return np.c_[np.cos(t), np.sin(t)]
+
+
+def ellipse_points(m=10):
+    t = np.linspace(0.0, 3.0, m)
+    return np.c_[6 * np.cos(t), np.sin(t)]
+
+
+# ---------------------------------------------------------------- the CLI speaks in flags
+def test_cli_messages_name_flags_not_keywords(tmp_path):
+    path = write_csv(tmp_path / "c.csv", circle_points())
+    r = run("fit", path, "--tol", "1e-3", "--max-spans", "1", "-q")
+    assert r.returncode == 2
+    assert "--end-tangents A0,A1" in r.stderr and "--max-spans" in r.stderr, r.stderr
+    assert "end_tangents" not in r.stderr and "max_spans" not in r.stderr
+    sparse = write_csv(tmp_path / "e.csv", ellipse_points())
+    r = run("fit", sparse, "--tol", "1e-6", "-q")
+    assert r.returncode == 3
+    assert "symspiral solve" in r.stderr and "symspiral.interpolate" not in r.stderr, r.stderr
+    assert "--tol" in r.stderr and "tol =" not in r.stderr
+
+
+def test_api_messages_keep_keywords():
+    with pytest.raises(InputError, match=r"end_tangents=\(a0, a1\)"):
+        ss.fit(circle_points(), 1e-3, max_spans=1)
+
+
+# ---------------------------------------------------------------- overflow and false messages
+def test_huge_coordinate_is_named_not_an_internal_error(tmp_path):
+    r = run("solve", write_csv(tmp_path / "big.csv", [(0, 0), (1e308, 1), (2, 0)]))
+    assert r.returncode == 2 and "internal error" not in r.stderr
+    assert "point 1" in r.stderr and "scale the data down" in r.stderr, r.stderr
+    for kind in ("auto", "clothoid"):
+        with pytest.raises(InputError, match="point 1 has a coordinate"):
+            ss.interpolate([(0, 0), (1e308, 1), (2, 0)], kind=kind)
+
+
+def test_fit_with_a_huge_tol_is_met(tmp_path):
+    pts = circle_points()
+    r = run("fit", write_csv(tmp_path / "c.csv", pts), "--tol", "1e300", "-q")
+    assert r.returncode == 0, r.stderr
+    sp = ss.Spline.from_json(r.stdout)
+    assert np.all(sp.project(pts)[1] <= 1e300)
+
+
+def test_distinct_points_far_from_the_rest_are_not_called_coincident():
+    with pytest.raises(InputError) as info:
+        ss.interpolate([(0, 0), (1, 0.5), (2, 0.2), (1e20, 0)])
+    msg = str(info.value)
+    assert "coincide" not in msg and "point 3" in msg and "mistyped" in msg, msg
+    with pytest.raises(InputError, match="coincide"):  # a true duplicate still is
+        ss.interpolate([(0, 0), (1, 0.5), (1, 0.5), (2, 0.2)])
+
+
+def test_turning_back_by_180_degrees_is_warned():
+    for kind in ("auto", "clothoid"):
+        with pytest.warns(LoopWarning, match="turn back by 180 degrees at point 1"):
+            ss.interpolate([(0, 0), (1, 0), (0, 0), (1, 0)], kind=kind)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", LoopWarning)
+        ss.interpolate([(0, 0), (1, 0.3), (2, 0.1), (3, 0.5)])  # no reversal, no warning
+
+
+def test_fit_on_few_exact_points_does_not_blame_noise():
+    with pytest.raises(ss.ConvergenceError) as info:
+        ss.fit(ellipse_points(), 1e-6)
+    assert "noise may exceed" not in str(info.value) and "interpolate" in str(info.value)
+
+
+# ---------------------------------------------------------------- no file left behind
+def test_failed_run_leaves_no_plot(tmp_path):
+    path = write_csv(tmp_path / "c.csv", circle_points())
+    r = run("solve", path, "--plot", "x.png", "-o", "missing_folder/out.json", cwd=tmp_path)
+    assert r.returncode == 2 and "missing_folder/out.json" in r.stderr
+    assert sorted(os.listdir(tmp_path)) == ["c.csv"]
+    r = run("solve", path, "--plot", "x.png", "-o", "out.json", cwd=tmp_path)
+    assert r.returncode == 0 and sorted(os.listdir(tmp_path)) == ["c.csv", "out.json", "x.png"]
+
+
+def test_sigterm_removes_temporary_files(tmp_path):
+    script = textwrap.dedent(f"""
+        import os, signal
+        from symspiral.files import Outputs, remove_on_sigterm
+        remove_on_sigterm()
+        with Outputs() as out:
+            out.add({str(tmp_path / 'a.json')!r}, "x" * 1000)
+            assert any(n.startswith(".tmp-") for n in os.listdir({str(tmp_path)!r}))
+            os.kill(os.getpid(), signal.SIGTERM)
+            raise AssertionError("not terminated")
+    """)
+    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 128 + signal.SIGTERM, r.stderr
+    assert os.listdir(tmp_path) == []
+
+
+# ---------------------------------------------------------------- arclength arguments
+@pytest.mark.parametrize("bad", ["1", True, float("nan"), 1e9, -5.0, [0.1, np.inf]])
+def test_arclength_arguments_are_validated(bad):
+    sp = ss.interpolate([(0, 0), (1, 0.3), (2, 0), (3, 0.4)])
+    with pytest.raises(InputError, match="arclength"):
+        sp.position(bad)
+
+
+def test_arclength_at_the_ends_and_within_rounding_is_accepted():
+    sp = ss.interpolate([(0, 0), (1, 0.3), (2, 0), (3, 0.4)])
+    assert np.allclose(sp.position([0.0, sp.length * (1 + 1e-12)]), [[0, 0], [3, 0.4]])
+
+
+# ---------------------------------------------------------------- project: the nearest point
+def test_project_returns_the_nearest_point_against_dense_brute_force():
+    # a fit of an ellipse arc whose first span bends tightly: points just outside its start lie beyond
+    # the centre of curvature, where Newton's step alone runs to the span's start
+    t = np.linspace(0, np.pi, 25)
+    sp = ss.fit(np.c_[6 * np.cos(t), np.sin(t)], 1e-3).spline
+    rng = np.random.default_rng(0)
+    q = np.vstack([sp.points + rng.normal(scale=0.05, size=sp.points.shape),
+                   sp.points[0] + rng.normal(scale=0.1, size=(200, 2)),
+                   sp.points[-1] + rng.normal(scale=0.1, size=(200, 2))])
+    s, d = sp.project(q)
+    s_dense = np.linspace(0, sp.length, 400_001)
+    P = sp.position(s_dense)
+    brute = np.array([np.hypot(*(P - x).T).min() for x in q])
+    assert np.all(d <= brute + 1e-12), np.max(d - brute)
+    assert np.allclose(np.hypot(*(sp.position(s) - q).T), d, rtol=0, atol=1e-12)
