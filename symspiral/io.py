@@ -25,7 +25,9 @@ def read_text(path: str, name: str | None = None) -> str:
     import os
     import stat
 
-    name = name or ("stdin" if path == "-" else path)
+    from .files import printable
+
+    name = printable(name or ("stdin" if path == "-" else path))
     try:
         if path == "-":
             data = sys.stdin.buffer.read(MAX_INPUT_BYTES + 1)
@@ -143,26 +145,54 @@ def _is_number(s: str) -> bool:
         return False
 
 
+def _shown(path: str) -> str:
+    from .files import printable
+
+    return "stdin" if path == "-" else printable(path)
+
+
 def read_points(path: str) -> np.ndarray:
     """Read points from a file path, or from standard input when ``path`` is ``-``."""
-    return parse_points(read_text(path), "stdin" if path == "-" else path)
+    return parse_points(read_text(path), _shown(path))
 
 
 def read_point_list(path: str):
     """:func:`parse_point_list` of a file path, or of standard input when ``path`` is ``-``."""
-    return parse_point_list(read_text(path), "stdin" if path == "-" else path)
+    return parse_point_list(read_text(path), _shown(path))
+
+
+#: the fields of a spline JSON (:meth:`symspiral.core.spline.Spline.to_dict`); any other is refused
+SPLINE_FIELDS = frozenset({"format", "points", "multiplicity", "rho", "kappa", "ds", "theta", "segments",
+                           "free_points", "closed", "tangent_multiplicity", "lines", "s", "length", "iterations",
+                           "residual", "converged", "residual_history", "constraints"})
 
 
 def read_spline(path: str):
-    """Read a spline JSON from a file path, or from standard input when ``path`` is ``-``; it must
-    describe a curve (:func:`symspiral.validate.check_spline`)."""
+    """Read a spline JSON from a file path, or from standard input when ``path`` is ``-``, strictly:
+    the one reader of every subcommand.  Unknown fields are refused, the arrays must describe a curve
+    (:func:`symspiral.validate.check_spline`) and every constraint record must be one the verifier
+    reads (:func:`symspiral.core.constraints.row_from_dict`)."""
+    from symspiral.core.constraints import row_from_dict
     from symspiral.core.spline import Spline
+    from .files import printable
     from .validate import check_spline, load_json
 
-    name = "stdin" if path == "-" else path
+    name = printable("stdin" if path == "-" else path)
     text = read_text(path)
-    spline = Spline.from_dict(load_json(text, name))
-    check_spline(spline)
+    data = load_json(text, name)
+    if isinstance(data, dict):
+        unknown = sorted(set(data) - SPLINE_FIELDS, key=str)
+        if unknown:
+            raise InputError(f"{name}: unknown field {printable(unknown[0])[:40]!r} in the spline JSON (its fields: "
+                             f"{', '.join(sorted(SPLINE_FIELDS))}): remove it")
+    try:
+        spline = Spline.from_dict(data)
+        check_spline(spline)
+        layout = spline.layout
+        for record in spline.constraints:
+            row_from_dict(dict(record), layout)
+    except InputError as exc:
+        raise InputError(f"{name}: {exc}") from None
     return spline
 
 
