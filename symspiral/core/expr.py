@@ -16,7 +16,10 @@ Everything else — attribute access, subscripts, strings, comparisons, lambdas,
 f-strings, starred or keyword arguments, walrus, any other name — is an
 :class:`~symspiral.errors.InputError` naming the offending token.  Texts longer than
 :data:`MAX_LENGTH` characters or nested deeper than :data:`MAX_DEPTH` are refused before sympy sees
-them, and numeric powers are bounded so that no literal can make sympy compute a huge integer.
+them.  Every number on the way, literal or computed, is bounded in magnitude by
+:data:`MAX_MAGNITUDE` before the next operation uses it, and a power of numbers is bounded before
+sympy computes it: the digits of its exact value and its magnitude (taken exactly near a base of 1,
+not from a float that rounds ``1 + 1e-20`` to 1.0).
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ import sympy as sp
 from symspiral.errors import InputError
 
 __all__ = ["parse_expression", "check_expression", "to_text", "FUNCTIONS", "CONSTANTS", "MAX_LENGTH", "MAX_DEPTH",
-           "MAX_DIGITS"]
+           "MAX_DIGITS", "MAX_MAGNITUDE"]
 
 #: longest accepted expression text (characters)
 MAX_LENGTH = 2000
@@ -83,6 +86,9 @@ def _number(value, node, text):
     if isinstance(value, int):
         if value.bit_length() > MAX_DIGITS * 3.33:
             raise _fail(f"the number {_token(node, text)!r} has more than {MAX_DIGITS} digits", text)
+        if abs(value) > MAX_MAGNITUDE:
+            raise _fail(f"the number {_token(node, text)!r} is beyond the range of doubles (|value| up to "
+                        f"{MAX_MAGNITUDE:g})", text)
         return sp.Integer(value)
     if not math.isfinite(value):
         raise _fail(f"the number {_token(node, text)!r} is not finite", text)
@@ -96,17 +102,65 @@ def to_text(expr: sp.Expr) -> str:
     return sp.sstr(expr.xreplace(floats) if floats else expr)
 
 
+#: largest magnitude of a number in an expression, computed or literal: constraints are evaluated
+#: in doubles, and a bound is what makes every exact computation on the way a small one
+MAX_MAGNITUDE = 1e300
+_LOG_MAX = math.log(MAX_MAGNITUDE)
+
+
+def _log_abs_bound(base: sp.Expr, node, text) -> float:
+    """An upper bound of |ln |base|| for a number ``base`` (bounded, non-zero), exact near 1.
+
+    A float of ``base`` rounds ``1 + 1e-20`` to 1.0, whose logarithm is 0: near 1 the bound is
+    taken from ``base ∓ 1`` instead, which sympy evaluates to relative precision (|ln(1 + x)| ≤
+    2|x| for |x| ≤ 1/2)."""
+    v = complex(sp.N(base, 15))
+    if not (math.isfinite(v.real) and math.isfinite(v.imag)):
+        raise _fail(f"the power {_token(node, text)!r} is not finite", text)
+    if abs(v.imag) > 1e-300 * max(1.0, abs(v.real)):
+        return abs(math.log(abs(v)))
+    near = 1.0 if v.real > 0 else -1.0
+    if abs(abs(v.real) - 1.0) > 0.5:
+        return abs(math.log(abs(v.real)))
+    x = complex(sp.N(base - near, 15))
+    if x == 0 and sp.simplify(base - near) != 0:
+        raise _fail(f"cannot bound the power {_token(node, text)!r}", text)
+    return 2.0 * abs(x)
+
+
+def _exact_digits(x: sp.Expr) -> float:
+    """Decimal digits of the larger of a rational number's numerator and denominator (0 otherwise)."""
+    if isinstance(x, sp.Rational):
+        return math.log10(max(abs(int(x.p)), int(x.q), 1))
+    return 0.0
+
+
 def _power(base: sp.Expr, expo: sp.Expr, node, text) -> sp.Expr:
-    """``base ** expo``, refusing powers of numbers whose value would be huge (or tiny) to compute."""
+    """``base ** expo``, refusing powers of numbers that would be huge (or tiny beyond a double) to compute.
+
+    Both the size of the exact result (a rational to an integer or rational power is computed
+    exactly: ``|exponent's numerator| × digits of the base``) and its magnitude (``|exponent| ×
+    |ln |base||``, bounded exactly near 1) are bounded before sympy sees the power."""
     if base.is_number and expo.is_number:
         try:
-            b, e = abs(complex(sp.N(base, 15))), abs(complex(sp.N(expo, 15)))
+            e = abs(complex(sp.N(expo, 15)))
         except (TypeError, ValueError):
             raise _fail(f"cannot evaluate the power {_token(node, text)!r}", text) from None
-        if not (math.isfinite(b) and math.isfinite(e)):
+        if not math.isfinite(e):
             raise _fail(f"the power {_token(node, text)!r} is not finite", text)
-        if b not in (0.0, 1.0) and e * abs(math.log10(b)) > MAX_DIGITS:
-            raise _fail(f"the power {_token(node, text)!r} is too large", text)
+        if base == 0 or base == 1 or base == -1 or expo == 0:
+            return sp.Pow(base, expo)
+        work = abs(int(expo.p)) * _exact_digits(base) if isinstance(expo, sp.Rational) else 0.0
+        if work > MAX_DIGITS:
+            raise _fail(f"the power {_token(node, text)!r} is too large to compute exactly (about {work:.3g} "
+                        f"digits)", text)
+        try:
+            growth = e * _log_abs_bound(base, node, text)
+        except (TypeError, ValueError):
+            raise _fail(f"cannot evaluate the power {_token(node, text)!r}", text) from None
+        if growth > _LOG_MAX * (1 + 1e-12):  # |result| may pass MAX_MAGNITUDE, or fall below its inverse
+            raise _fail(f"the power {_token(node, text)!r} is beyond the range of doubles (|value| up to "
+                        f"{MAX_MAGNITUDE:g})", text)
     elif expo.is_number:
         e = abs(complex(sp.N(expo, 15)))
         if not math.isfinite(e) or e > 1000:
@@ -114,7 +168,26 @@ def _power(base: sp.Expr, expo: sp.Expr, node, text) -> sp.Expr:
     return sp.Pow(base, expo)
 
 
+def _bounded(value: sp.Expr, node, text) -> sp.Expr:
+    """``value`` when it has a symbol or when, a number, its magnitude is at most MAX_MAGNITUDE."""
+    if not value.is_number:
+        return value
+    try:
+        v = complex(sp.N(value, 15))
+    except (TypeError, ValueError, OverflowError):
+        raise _fail(f"cannot evaluate {_token(node, text)!r}", text) from None
+    if not (math.isfinite(v.real) and math.isfinite(v.imag)) or abs(v) > MAX_MAGNITUDE:
+        raise _fail(f"{_token(node, text)!r} is beyond the range of doubles (|value| up to {MAX_MAGNITUDE:g})", text)
+    return value
+
+
 def _build(node: ast.AST, text: str, names: Mapping[str, sp.Symbol], depth: int) -> sp.Expr:
+    """The sympy expression of ``node``; every numeric value on the way bounded (:func:`_bounded`)."""
+    out = _build_node(node, text, names, depth)
+    return out if isinstance(node, (ast.Constant, ast.Name)) else _bounded(out, node, text)
+
+
+def _build_node(node: ast.AST, text: str, names: Mapping[str, sp.Symbol], depth: int) -> sp.Expr:
     if depth > MAX_DEPTH:
         raise _fail(f"nested deeper than {MAX_DEPTH} levels", text)
     if isinstance(node, ast.Constant):
@@ -162,7 +235,11 @@ def _build(node: ast.AST, text: str, names: Mapping[str, sp.Symbol], depth: int)
         if len(node.args) != arity:
             raise _fail(f"{node.func.id} takes {arity} argument(s), {_token(node, text)!r} has {len(node.args)}",
                         text)
-        return func(*(_build(a, text, names, depth + 1) for a in node.args))
+        args = [_build(a, text, names, depth + 1) for a in node.args]
+        if func is sp.exp and args[0].is_number and complex(sp.N(args[0], 15)).real > _LOG_MAX:
+            raise _fail(f"{_token(node, text)!r} is beyond the range of doubles (|value| up to "
+                        f"{MAX_MAGNITUDE:g})", text)
+        return func(*args)
     what = {
         ast.Attribute: "attribute access", ast.Subscript: "subscripts", ast.Lambda: "lambdas",
         ast.ListComp: "comprehensions", ast.SetComp: "comprehensions", ast.DictComp: "comprehensions",
