@@ -20,6 +20,19 @@ __all__ = ["read_points", "parse_points", "read_spline", "read_svg_path", "read_
 MAX_INPUT_BYTES = 1 << 28
 
 
+def _read_bounded(fh, block: int = 1 << 20) -> bytes:
+    """At most ``MAX_INPUT_BYTES + 1`` bytes of ``fh``, in blocks: memory about twice what is read
+    (``fh.read(limit)`` allocates the whole limit up front, 256 MiB for a small file)."""
+    parts, total = [], 0
+    while total <= MAX_INPUT_BYTES:
+        chunk = fh.read(min(block, MAX_INPUT_BYTES + 1 - total))
+        if not chunk:
+            break
+        parts.append(chunk)
+        total += len(chunk)
+    return b"".join(parts)
+
+
 def read_text(path: str, name: str | None = None) -> str:
     """The UTF-8 text of the file ``path`` (``-``: standard input), byte-order mark removed."""
     import os
@@ -30,12 +43,24 @@ def read_text(path: str, name: str | None = None) -> str:
     name = printable(name or ("stdin" if path == "-" else path))
     try:
         if path == "-":
-            data = sys.stdin.buffer.read(MAX_INPUT_BYTES + 1)
+            data = _read_bounded(sys.stdin.buffer)
         else:
+            try:
+                mode = os.stat(path).st_mode
+            except FileNotFoundError:
+                raise
+            except (OSError, ValueError):
+                mode = None
+            if mode is not None and (stat.S_ISFIFO(mode) or stat.S_ISSOCK(mode) or stat.S_ISCHR(mode)):
+                # reading one may block forever (no writer) or never end: refused before it is opened
+                what = "a FIFO (named pipe)" if stat.S_ISFIFO(mode) else "a socket" if stat.S_ISSOCK(mode) \
+                    else "a device"
+                raise InputError(f"{name}: is {what}, not a regular file; give a file, or send the data "
+                                 f"to standard input with -")
             with open(path, "rb") as fh:
                 if stat.S_ISDIR(os.fstat(fh.fileno()).st_mode):
                     raise InputError(f"{name}: is a folder, not a file")
-                data = fh.read(MAX_INPUT_BYTES + 1)
+                data = _read_bounded(fh)
     except FileNotFoundError:
         raise InputError(f"cannot read {name}: no such file") from None
     except IsADirectoryError:

@@ -137,8 +137,18 @@ _JSON_STRING = re.compile(r'"(?:[^"\\]|\\.)*"', re.S)
 def _max_depth(text: str) -> int:
     """Deepest bracket nesting of JSON text, strings left out (vectorized: no per-character loop)."""
     b = np.frombuffer(_JSON_STRING.sub("", text).encode("utf-8", "replace"), np.uint8)
-    step = (b == ord("[")).astype(np.int64) + (b == ord("{")) - (b == ord("]")) - (b == ord("}"))
-    return int(np.max(np.cumsum(step), initial=0))
+    # in blocks, one byte per step: memory a small constant times the text, not 8 bytes per byte
+    # for each of several whole-text temporaries
+    deepest, depth, block = 0, 0, 1 << 20
+    lut = np.zeros(256, np.int8)
+    lut[[ord("["), ord("{")]] = 1
+    lut[[ord("]"), ord("}")]] = -1
+    for i in range(0, len(b), block):
+        run = np.cumsum(lut[b[i:i + block]], dtype=np.int64)
+        if len(run):
+            deepest = max(deepest, depth + int(run.max()))
+            depth += int(run[-1])
+    return deepest
 
 
 def load_json(text: str | bytes, name: str = "input"):

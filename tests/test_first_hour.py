@@ -150,3 +150,112 @@ def test_project_returns_the_nearest_point_against_dense_brute_force():
     brute = np.array([np.hypot(*(P - x).T).min() for x in q])
     assert np.all(d <= brute + 1e-12), np.max(d - brute)
     assert np.allclose(np.hypot(*(sp.position(s) - q).T), d, rtol=0, atol=1e-12)
+
+
+# ---------------------------------------------------------------- files read strictly, alike
+@pytest.fixture
+def spline_file(tmp_path):
+    pts = circle_points()
+    sp = ss.interpolate(pts, end_tangents="free", tangents={0: 1.6, 9: 3.6})
+    path = tmp_path / "t.json"
+    path.write_text(sp.to_json())
+    return path
+
+
+@pytest.mark.parametrize("edit, what", [
+    (lambda d: d["constraints"][0].update(cols=[999]), "out of range"),
+    (lambda d: d["constraints"][0].update(kind="nonsense"), "unknown kind"),
+    (lambda d: d.update(colour="red"), "unknown field 'colour'"),
+])
+def test_export_and_verify_read_spline_files_alike(spline_file, tmp_path, edit, what):
+    import json
+
+    d = json.loads(spline_file.read_text())
+    edit(d)
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(d))
+    for cmd in (["export", str(bad)], ["verify", str(bad)]):
+        r = run(*cmd)
+        assert r.returncode == 2 and what in r.stderr, (cmd, r.stderr)
+    assert run("export", str(spline_file)).returncode == 0
+
+
+# ---------------------------------------------------------------- hostile input
+@pytest.mark.parametrize("text", ["(1+1/10**20)**(10**300) - 1 + rho_0", "10**400 + rho_0", "exp(10**300) + rho_0",
+                                  "(1+pi/10**20)**(10**30) + rho_0", "10**200*10**200 + rho_0"])
+def test_hostile_expressions_are_bounded_before_evaluation(text):
+    import time
+
+    import sympy as sp
+
+    from symspiral.core.expr import parse_expression
+
+    t0 = time.process_time()
+    with pytest.raises(InputError, match="too large|beyond the range"):
+        parse_expression(text, {"rho_0": sp.Symbol("rho_0")})
+    assert time.process_time() - t0 < 5.0  # refused from a bound, not after computing the number
+
+
+def test_bounded_expressions_keep_their_exact_value():
+    import sympy as sp
+
+    from symspiral.core.expr import parse_expression
+
+    r = sp.Symbol("rho_0")
+    assert parse_expression("(3/2)**30 + rho_0", {"rho_0": r}) == sp.Rational(3, 2) ** 30 + r
+    assert parse_expression("exp(2)*rho_0 - 10**300", {"rho_0": r}) == sp.exp(2) * r - sp.Integer(10) ** 300
+
+
+def test_hostile_constraint_on_the_command_line_is_one_line(tmp_path):
+    path = write_csv(tmp_path / "c.csv", circle_points())
+    for c in ("10**400 + rho_0", "exp(10**300) + rho_0"):
+        r = run("solve", path, "--end-tangents", "free", "--constraint", c)
+        assert r.returncode == 2 and "internal error" not in r.stderr and "beyond the range" in r.stderr, r.stderr
+
+
+def test_hostile_constraint_in_a_spline_file_is_refused_quickly(spline_file, tmp_path):
+    import json
+
+    d = json.loads(spline_file.read_text())
+    d["constraints"].append({"kind": "equation", "label": "x", "cols": [0], "params": [],
+                             "expr": "(1+1/10**20)**(10**300) - 1 + rho_0"})
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(d))
+    r = run("verify", str(bad), timeout=120)
+    assert r.returncode == 2 and "too large" in r.stderr, r.stderr
+
+
+def test_reading_a_file_costs_memory_linear_in_its_size(tmp_path):
+    import json
+    import tracemalloc
+
+    from symspiral.io import read_text
+    from symspiral.validate import load_json
+
+    path = tmp_path / "p.json"
+    path.write_text(json.dumps({"points": np.random.default_rng(0).normal(size=(100_000, 2)).tolist()}))
+    size = path.stat().st_size
+    tracemalloc.start()
+    try:
+        load_json(read_text(str(path)))
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    # the text (twice while decoded), its parse (Python lists of floats: about 3 bytes per byte of this
+    # text); a buffer of the size limit (256 MiB) or an int64 per byte in the nesting check is far above
+    assert peak < 12 * size, peak / size
+
+
+def test_input_fifo_is_refused_not_waited_on(tmp_path):
+    fifo = tmp_path / "pts.csv"
+    os.mkfifo(fifo)
+    r = run("solve", str(fifo), timeout=60)
+    assert r.returncode == 2 and "FIFO" in r.stderr, r.stderr
+
+
+def test_names_are_printed_escaped(tmp_path):
+    name = str(tmp_path / "a\x1b[31mred.csv")
+    r = run("solve", name)
+    assert r.returncode == 2 and "\x1b" not in r.stderr and "\\x1b" in r.stderr, repr(r.stderr)
+    r = run("solve", write_csv(tmp_path / "c.csv", circle_points()), "-o", str(tmp_path / "no\x1bdir" / "o.json"))
+    assert r.returncode == 2 and "\x1b" not in r.stderr, repr(r.stderr)

@@ -16,7 +16,9 @@ __all__ = ["main"]
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # usage errors: one line, exit 2
-        print(f"error: {message} (see {self.prog} --help)", file=sys.stderr)
+        from symspiral.files import printable
+
+        print(f"error: {printable(message)} (see {self.prog} --help)", file=sys.stderr)
         raise SystemExit(2)
 
 
@@ -66,7 +68,10 @@ def main(argv=None) -> int:
     except SymspiralError as exc:
         from symspiral.cli.terms import flag_names, in_flags
 
-        print(f"error: {in_flags(_one_line(exc), flag_names(parser.commands[args.command]))}", file=sys.stderr)
+        from symspiral.files import printable
+
+        line = in_flags(_one_line(exc), flag_names(parser.commands[args.command]))
+        print(f"error: {printable(line)}", file=sys.stderr)  # names from outside: escapes shown, not run
         return exc.exit_code
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
@@ -99,7 +104,9 @@ class _Closed:
 
 
 def _one_line(exc: BaseException) -> str:
-    return " ".join(str(exc).split())
+    from symspiral.files import printable
+
+    return printable(" ".join(str(exc).split()))
 
 
 if __name__ == "__main__":  # pragma: no cover
