@@ -80,17 +80,24 @@ def test_hermite_interpolate_is_g2libs_minimal_clothoid():
         assert abs(sp.kappa[0] - c.kappa(0.0)) <= 1e-9 and abs(sp.kappa[1] - c.kappa(c.length())) <= 1e-9
 
 
-def test_rough_random_walk_converges():
-    """A 60-point random walk with sharp reversals: the clothoid spline converges (it raised
-    ConvergenceError from the cubic start).  Its spans 44 and 51, between zig-zag points, are minimal
-    G1 clothoids of their solved tangents that still wind once; every start tried converged to a
-    solution with some looping span, so the test asserts convergence and that the looping spans are
-    those minimal ones."""
+def test_rough_random_walk_converges_without_loops():
+    """A 60-point random walk with zig-zags (turns of -177° and +155° at points 44 and 45): the
+    clothoid spline converges with no looping span (the cubic's tangents at the zig-zag points led
+    to spans 44 and 51 winding once; solved again from the circle tangents there and the minimal G1
+    clothoids), each span G2lib's minimal clothoid between its solved tangents."""
     P = np.cumsum(np.random.default_rng(5).normal(size=(60, 2)), 0)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", LoopWarning)
-        sp = ss.interpolate(P, kind="clothoid")
-    assert sp.converged and sp.residual <= 1e-10
-    assert np.abs(sp.position(sp.s) - P).max() <= 1e-9 * np.abs(P).max()
-    k0, k1, L, _ = g1_clothoid(P[:-1], sp.theta[:-1], P[1:], sp.theta[1:])
-    assert np.allclose(L, sp.ds, rtol=1e-8)  # every span is the minimal clothoid of its tangents
+    for end_tangents in ("cubic", "free"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", LoopWarning)
+            sp = ss.interpolate(P, kind="clothoid", end_tangents=end_tangents)
+        assert sp.converged and sp.residual <= 1e-10 and sp.warnings == ()
+        assert np.abs(sp.position(sp.s) - P).max() <= 1e-9 * np.abs(P).max()
+        chord = np.hypot(*np.diff(P, axis=0).T)
+        assert np.all(sp.ds <= 2.5 * chord)
+        k0, k1, L, _ = g1_clothoid(P[:-1], sp.theta[:-1], P[1:], sp.theta[1:])
+        assert np.allclose(L, sp.ds, rtol=1e-8)  # every span is the minimal clothoid of its tangents
+        Clothoids = pytest.importorskip("Clothoids")
+        for i in (43, 44, 45, 50, 51, 52):
+            c = Clothoids.ClothoidCurve("peer")
+            c.build_G1(*P[i], sp.theta[i], *P[i + 1], sp.theta[i + 1])
+            assert abs(c.length() - sp.ds[i]) <= 1e-9 * sp.ds[i]

@@ -478,6 +478,62 @@ _MONOTONE_CURVATURE = ("logspiral", "lac")  # radius families: |κ| between its 
 _LENGTH_RATIO, _MAX_TURNING = 2.5, 2 * math.pi  # as symspiral.diagnostics (a test checks they agree)
 
 
+def _looping(spline) -> np.ndarray:
+    """The spans that loop, measured (:func:`symspiral.diagnostics.loop_warnings`' test): longer than
+    2.5 chords or turning by more than 2π."""
+    from symspiral.diagnostics import span_turning
+
+    chord = np.hypot(*np.diff(spline.points, axis=0).T)
+    return np.flatnonzero((spline.ds > _LENGTH_RATIO * chord) | (span_turning(spline) > _MAX_TURNING))
+
+
+def _unlooped(points, options, spline, backend, tol, maxiter):
+    """A converged clothoid spline with looping spans, solved again where a start that does not loop
+    leads to one: or None.
+
+    The start: at the points of the looping spans, the tangent of the circle through each point and
+    its two neighbours (a hairpin at a zig-zag point, where the cubic's tangent sends the span round
+    a loop), then every clothoid span the minimal G1 clothoid between its tangents
+    (:func:`~symspiral.core.start.clothoid_g1_start`, Bertolazzi and Frego's branch).  That start may
+    wind by whole turns less than the first solution, so a tangent row (an end tangent) takes the
+    same direction in the start's winding: θ + 2πk is the same tangent.  Kept when it converges with
+    fewer looping spans.  Open curves only (a closed contour's winding is fixed)."""
+    import dataclasses
+
+    from .start import circle_tangents, clothoid_g1_start
+
+    if options.get("closed") or spline.kappa is None:
+        return None
+    bad = _looping(spline)
+    if not len(bad):
+        return None
+    try:
+        problem = build_problem(points, **options)
+    except InputError:
+        return None
+    lay, p, u = problem.layout, problem.points, problem.u0.copy()
+    tc = circle_tangents(p)
+    for j in sorted({j for i in bad.tolist() for j in (i, i + 1) if 0 < j < len(p) - 1}):
+        try:
+            col = lay.theta(j)
+        except (InputError, IndexError, ValueError):  # a corner: two tangents there
+            continue
+        u[col] = tc[j - 1] + 2 * math.pi * round((u[col] - tc[j - 1]) / (2 * math.pi))
+    u = clothoid_g1_start(u, p, lay, problem.families, problem.lines)
+    rows = []
+    for r in problem.rows:
+        if r.kind.name == "tangent" and r.target == "theta" and len(r.cols) == 1:
+            k = round((u[r.cols[0]] - r.params[0]) / (2 * math.pi))
+            r = dataclasses.replace(r, params=(r.params[0] + 2 * math.pi * k,) + tuple(r.params[1:]))
+        rows.append(r)
+    problem = dataclasses.replace(problem, rows=rows, _system={})
+    sol = solve(problem, backend=backend, tol=tol, maxiter=maxiter, start=u)
+    if not sol.converged:
+        return None
+    again = spline_from_solution(sol)
+    return again if len(_looping(again)) < len(bad) else None
+
+
 def _looping_spans(spline) -> int:
     """How many clothoid spans are longer than 2.5 chords or turn by more than 2π (bounds as in
     :func:`_warn_loops`: a clothoid span turns by at most Δs · max(|κ_a|, |κ_b|))."""
@@ -685,6 +741,13 @@ def interpolate(points, *, tol: float = 1e-12, maxiter: int = 50, backend: str =
         if raise_on_failure:
             raise _failure(spline, sol)
         return spline
+    if spline.kappa is not None and _looping_spans(spline):
+        # loops that a start through the data's hairpins may avoid: solved again from there
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore", RuntimeWarning)
+            again = _unlooped(points, options, spline, backend, tol, maxiter)
+        if again is not None:
+            spline = again
     _warn_loops(spline)  # a loop never passes silently
     return _polished(spline, polish, compiled=sol is None)
 

@@ -18,7 +18,7 @@ from ..errors import InputError
 from ..numeric.cubic import cubic_interpolant
 
 __all__ = ["cubic_start", "two_point_start", "end_sides_ok", "circle_end_tangents", "end_tangent_side_check",
-           "circumradius", "wrap_angle", "clothoid_g1_start"]
+           "circumradius", "wrap_angle", "clothoid_g1_start", "circle_tangents"]
 
 TWO_PI = 2.0 * np.pi
 
@@ -178,6 +178,19 @@ def cubic_start(p, lay, span_sign, clamp, cub=None, u_knots=None):
     return u, (bool(bad[0]), bool(bad[-1]))
 
 
+
+
+def circle_tangents(p: np.ndarray) -> np.ndarray:
+    """Tangent angles at the interior points p_i (shape (n − 1,)), near those of the circles through
+    p_{i−1}, p_i, p_{i+1}: on a circle the tangent at p_i is h_{i−1} + τ_i φ_{i−1} / (φ_{i−1} + φ_i),
+    h the chords' headings, τ the turn between them and φ the arcs' central angles; the chord lengths
+    stand for the arcs here (exact for equal chords).  At a near-reversal this is a hairpin's tangent,
+    across the chords, where a cubic's tangent can send the next span round a loop."""
+    d1, d2 = p[1:-1] - p[:-2], p[2:] - p[1:-1]
+    h1 = np.arctan2(d1[:, 1], d1[:, 0])
+    turn = wrap_angle(np.arctan2(d2[:, 1], d2[:, 0]) - h1)
+    l1, l2 = np.hypot(*d1.T), np.hypot(*d2.T)
+    return h1 + turn * l1 / (l1 + l2)
 
 
 def clothoid_g1_start(u: np.ndarray, p: np.ndarray, lay, families, lines=()) -> np.ndarray:
