@@ -185,7 +185,7 @@ def test_cli_fit_exit_codes(tmp_path):
     src.write_text("".join(f"{a!r},{b!r}\n" for a, b in zip(x.tolist(), np.sin(x).tolist())))
     out = tmp_path / "o.json"
     r = run("fit", str(src), "--tol", "0", "-o", str(out))
-    assert r.returncode == 2 and r.stderr.startswith("error: tol must be a positive") and not out.exists()
+    assert r.returncode == 2 and r.stderr.startswith("error: --tol must be a positive") and not out.exists()
     r = run("fit", str(src), "--tol", "1e-5", "--kind", "clothoid", "--max-spans", "2", "-o", str(out))
     assert r.returncode == 3 and "best largest distance" in r.stderr and not out.exists()
 
