@@ -25,11 +25,15 @@ def flag_names(parser: argparse.ArgumentParser) -> dict:
     for action in parser._actions:
         longs = [o for o in action.option_strings if o.startswith("--")]
         if longs and action.dest not in ("help", "version"):
-            out[action.dest] = longs[0]
+            out[action.dest] = _Flag(longs[0]) if isinstance(action, argparse._AppendAction) else longs[0]
     for kw, dest in _ALIASES.items():
         if dest in out:
             out[kw] = out[dest]
     return out
+
+
+class _Flag(str):
+    """A repeatable flag (``--line 2 --line 3``)."""
 
 
 _VALUE = r"""('[^']*'|"[^"]*"|\([^()]*\)|\{[^{}]*\}|\[[^\[\]]*\]|[-+\w.]+)"""
@@ -60,7 +64,13 @@ def in_flags(message: str, flags: dict, command: str | None = None) -> str:
     words = "|".join(sorted(map(re.escape, flags), key=len, reverse=True))
 
     def assign(m):
-        return f"{flags[m.group(1)]} {_value(m.group(2))}"
+        value = _value(m.group(2))
+        if value in ("True", "False"):  # a switch: given or left out
+            return flags[m.group(1)] if value == "True" else f"no {flags[m.group(1)]}"
+        flag = flags[m.group(1)]
+        if isinstance(flag, _Flag) and m.group(2)[:1] in "([{":  # a list or dict: the flag once per entry
+            return " ".join(f"{flag} {v}" for v in value.split(","))
+        return f"{flag} {value}"
 
     msg = re.sub(rf"(?<![-\w.])({words})\s?=\s?{_VALUE}", assign, msg)
 
