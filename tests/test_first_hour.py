@@ -259,3 +259,19 @@ def test_names_are_printed_escaped(tmp_path):
     assert r.returncode == 2 and "\x1b" not in r.stderr and "\\x1b" in r.stderr, repr(r.stderr)
     r = run("solve", write_csv(tmp_path / "c.csv", circle_points()), "-o", str(tmp_path / "no\x1bdir" / "o.json"))
     assert r.returncode == 2 and "\x1b" not in r.stderr, repr(r.stderr)
+
+
+def test_keyword_phrases_become_flags():
+    from symspiral.cli import _build_parser
+    from symspiral.cli.terms import flag_names, in_flags
+
+    flags = flag_names(_build_parser().commands["solve"])
+    cases = {
+        "pass end_tangents=(a0, a1) or use end_tangents='free'": "pass --end-tangents A0,A1 or use --end-tangents free",
+        "make it point_types={1: 'corner', 2: 'g1'}": "make it --point-type 1=corner --point-type 2=g1",
+        "with closed=True, lines=[2, 3]": "with --closed, --line 2 --line 3",
+        "see symspiral.interpolate; tol must be positive": "see symspiral solve; --tol must be positive",
+        "a span of this kind": "a span of this kind",  # plain English words stay
+    }
+    for message, said in cases.items():
+        assert in_flags(message, flags) == said
