@@ -548,6 +548,23 @@ def _looping_spans(spline) -> int:
     return int(np.count_nonzero(bad))
 
 
+def _any_reversal(points: np.ndarray, closed: bool) -> bool:
+    """Whether the chords into and out of some data point are opposite (the test of
+    :func:`symspiral.diagnostics.reversals`: cross product within 1e-10 of the lengths' product, dot
+    product negative); plain floats for a few points, where numpy's calls cost more than the loop."""
+    if closed or len(points) >= 32:
+        from symspiral.diagnostics import reversals
+
+        return bool(reversals(points, closed))
+    pts = points.tolist()
+    for (x0, y0), (x1, y1), (x2, y2) in zip(pts, pts[1:], pts[2:]):
+        ax, ay, bx, by = x1 - x0, y1 - y0, x2 - x1, y2 - y1
+        cross, dot = ax * by - ay * bx, ax * bx + ay * by
+        if dot < 0 and cross * cross <= 1e-20 * (ax * ax + ay * ay) * (bx * bx + by * by):
+            return True
+    return False
+
+
 def _warn_loops(spline) -> None:
     """Warn (:class:`~symspiral.errors.LoopWarning`) when a converged spline has a span that loops.
 
@@ -582,9 +599,7 @@ def _warn_loops(spline) -> None:
     else:  # a declared family: the compiled heading's turning where its module is loaded, else measure
         flagged = _declared_turning_flag(spline)
     if not flagged:  # data turning back by 180° at a point: the curve doubles back there
-        from symspiral.diagnostics import reversals
-
-        flagged = bool(reversals(spline.points, spline.closed))
+        flagged = _any_reversal(spline.points, spline.closed)
     if flagged and spline.warnings:
         warnings.warn("; ".join(spline.warnings), LoopWarning, stacklevel=3)
 

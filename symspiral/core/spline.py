@@ -440,12 +440,15 @@ class Spline(GeometryQueries):
 
 #: arclengths this far (relative to the length) outside [0, length] are rounding, clamped to the ends
 _S_SLACK = 1e-9
+_INF = float("inf")
 
 
 def _arclengths(s, length: float, closed: bool) -> np.ndarray:
     """``s`` as a float array of arclengths on a curve of ``length``: numbers only (no strings or
     booleans), finite, and in [0, length] up to rounding unless the curve is closed (then any finite
     arclength wraps round)."""
+    if type(s) is float and ((closed and abs(s) < _INF) or -_S_SLACK * length <= s <= length * (1 + _S_SLACK)):
+        return np.asarray(s)  # one plain float on the curve (NaN fails the comparison)
     if not (isinstance(s, np.ndarray) and s.dtype.kind == "f") and not type(s) is float:
         from symspiral.validate import real_array
 

@@ -151,6 +151,21 @@ _GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
 _GOLDEN_STEPS = 40  # shrinks a bracket by 0.618**40 ≈ 4e-9; Newton finishes from there
 
 
+def _is_local_minimum(evaluate, q: np.ndarray, u: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Whether each ``u`` is a minimum of the distance to ``q`` over [lo, hi] to first and second
+    order: inside, the foot-point condition met to rounding and the distance convex there
+    (1 − κ·dn > 0); at an end, the distance growing into the bracket."""
+    p, th, k, v = evaluate(u)
+    d = q - p
+    c, s = np.cos(th), np.sin(th)
+    dt = d[:, 0] * c + d[:, 1] * s  # (q − c)·T: the distance falls along +u where positive
+    dn = -d[:, 0] * s + d[:, 1] * c
+    scale = np.hypot(*d.T) + 1e-300
+    at_lo, at_hi = u <= lo, u >= hi
+    inside = ~at_lo & ~at_hi & (np.abs(dt) <= 1e-8 * scale + 1e-14 * np.abs(q).max(axis=1)) & (1.0 - k * dn > 0)
+    return inside | (at_lo & (dt <= 0)) | (at_hi & (dt >= 0))
+
+
 def _bracketed_foot(evaluate, q: np.ndarray, lo: np.ndarray, hi: np.ndarray, iterations: int):
     """Nearest point of the curve to each ``q`` (m, 2) over its bracket [lo, hi]: ``(u, distance)``.
 
@@ -253,7 +268,10 @@ def project(curve, q, *, samples: int = 16, max_turn: float = np.pi / 16, iterat
         if c.period:  # the search brackets reach across the seam (the evaluation wraps)
             lo = np.where(j == 0, u[N - 2] - c.period, lo)
             hi = np.where(j == N - 1, c.period + u[1], hi)
-        uu, dd = _bracketed_foot(c.evaluate, qb[qi], lo, hi, iterations)
+        uu, dd = _newton_project(c.evaluate, qb[qi], u[j], lo, hi, iterations=iterations)
+        odd = ~_is_local_minimum(c.evaluate, qb[qi], uu, lo, hi)
+        if odd.any():  # Newton ran off (beyond a centre of curvature, or to a bracket end): search instead
+            uu[odd], dd[odd] = _bracketed_foot(c.evaluate, qb[qi][odd], lo[odd], hi[odd], iterations)
         worse = ~(dd <= D[qi, j])  # never worse than the sample it started from
         uu = np.where(worse, u[j], uu)
         dd = np.where(worse, D[qi, j], dd)
