@@ -160,14 +160,15 @@ class Outputs:
                 raise
 
 
-def remove_on_sigterm() -> None:
+def remove_on_sigterm():
     """Make SIGTERM end the process as an exception (exit status 143), so that the temporary files of
-    writes in progress are removed on the way out; only from the main thread, where signals arrive."""
+    writes in progress are removed on the way out; only from the main thread, where signals arrive.
+    Returns the handler it replaced (None when none was installed)."""
     import signal
     import threading
 
     if threading.current_thread() is not threading.main_thread():
-        return
+        return None
 
     def _terminate(signum, frame):
         for tmp in list(_PENDING):
@@ -175,6 +176,6 @@ def remove_on_sigterm() -> None:
         raise SystemExit(128 + signum)
 
     try:
-        signal.signal(signal.SIGTERM, _terminate)
+        return signal.signal(signal.SIGTERM, _terminate)
     except (ValueError, OSError, AttributeError):  # pragma: no cover - no SIGTERM on this platform
-        pass
+        return None

@@ -47,7 +47,17 @@ def main(argv=None) -> int:
         sys.stdout = _Closed()
     from symspiral.files import remove_on_sigterm
 
-    remove_on_sigterm()  # a SIGTERM removes the temporary files of writes in progress
+    previous = remove_on_sigterm()  # a SIGTERM removes the temporary files of writes in progress
+    try:
+        return _main(argv)
+    finally:
+        if previous is not None:  # main() called in a process of its own: its handler back
+            import signal
+
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _main(argv) -> int:
     parser = _build_parser()
     args = parser.parse_args(argv)
     if args.command is None:
