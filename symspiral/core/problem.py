@@ -83,8 +83,9 @@ def check_points(points, closed: bool = False) -> np.ndarray:
     return p
 
 
-#: largest coordinate accepted: squared distances stay finite doubles (2**500 ≈ 3.3e150)
-MAX_COORDINATE = 2.0**500
+#: largest coordinate accepted (2**1000 ≈ 1.07e301): the solve runs in a frame scaled to the data, and
+#: lengths and radii mapped back from it, several times the data's extent, stay finite doubles
+MAX_COORDINATE = 2.0**1000
 
 
 def check_magnitude(p: np.ndarray, what: str = "point") -> None:
