@@ -16,7 +16,9 @@ __all__ = ["main"]
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # usage errors: one line, exit 2
-        print(f"error: {message} (see {self.prog} --help)", file=sys.stderr)
+        from symspiral.files import printable
+
+        print(f"error: {printable(message)} (see {self.prog} --help)", file=sys.stderr)
         raise SystemExit(2)
 
 
@@ -35,6 +37,7 @@ def _build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", parser_class=_Parser)
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(sub)
+    p.commands = sub.choices  # {name: subparser}: their flags, to say messages in
     return p
 
 
@@ -42,6 +45,19 @@ def main(argv=None) -> int:
     """Entry point of the ``symspiral`` command; returns the exit code."""
     if sys.stdout is None:  # started with standard output closed
         sys.stdout = _Closed()
+    from symspiral.files import remove_on_sigterm
+
+    previous = remove_on_sigterm()  # a SIGTERM removes the temporary files of writes in progress
+    try:
+        return _main(argv)
+    finally:
+        if previous is not None:  # main() called in a process of its own: its handler back
+            import signal
+
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _main(argv) -> int:
     parser = _build_parser()
     args = parser.parse_args(argv)
     if args.command is None:
@@ -60,7 +76,12 @@ def main(argv=None) -> int:
                 sys.stdout.flush()  # a full or closed output fails here, inside the error handling
             return code
     except SymspiralError as exc:
-        print(f"error: {_one_line(exc)}", file=sys.stderr)
+        from symspiral.cli.terms import flag_names, in_flags
+
+        from symspiral.files import printable
+
+        line = in_flags(_one_line(exc), flag_names(parser.commands[args.command]))
+        print(f"error: {printable(line)}", file=sys.stderr)  # names from outside: escapes shown, not run
         return exc.exit_code
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
@@ -93,7 +114,9 @@ class _Closed:
 
 
 def _one_line(exc: BaseException) -> str:
-    return " ".join(str(exc).split())
+    from symspiral.files import printable
+
+    return printable(" ".join(str(exc).split()))
 
 
 if __name__ == "__main__":  # pragma: no cover
