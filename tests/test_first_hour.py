@@ -41,11 +41,9 @@ def test_cli_messages_name_flags_not_keywords(tmp_path):
     assert r.returncode == 2
     assert "--end-tangents A0,A1" in r.stderr and "--max-spans" in r.stderr, r.stderr
     assert "end_tangents" not in r.stderr and "max_spans" not in r.stderr
-    sparse = write_csv(tmp_path / "e.csv", ellipse_points())
-    r = run("fit", sparse, "--tol", "1e-6", "-q")
-    assert r.returncode == 3
-    assert "symspiral solve" in r.stderr and "symspiral.interpolate" not in r.stderr, r.stderr
-    assert "--tol" in r.stderr and "tol =" not in r.stderr
+    r = run("fit", path, "--tol", "0", "-q")
+    assert r.returncode == 2
+    assert "--tol" in r.stderr and "tol =" not in r.stderr and "tol=" not in r.stderr, r.stderr
 
 
 def test_api_messages_keep_keywords():
@@ -89,10 +87,14 @@ def test_turning_back_by_180_degrees_is_warned():
         ss.interpolate([(0, 0), (1, 0.3), (2, 0.1), (3, 0.5)])  # no reversal, no warning
 
 
-def test_fit_on_few_exact_points_does_not_blame_noise():
-    with pytest.raises(ss.ConvergenceError) as info:
-        ss.fit(ellipse_points(), 1e-6)
-    assert "noise may exceed" not in str(info.value) and "interpolate" in str(info.value)
+def test_fit_on_few_exact_points_interpolates_them():
+    # sparse exact points with a tol finer than any fewer-span curve meets: the interpolant (issue 29),
+    # not a complaint about noise
+    pts = ellipse_points()
+    res = ss.fit(pts, 1e-6)
+    assert res.max_distance <= 1e-6
+    sp = ss.interpolate(pts)
+    assert len(res.spline.ds) <= len(sp.ds)
 
 
 # ---------------------------------------------------------------- no file left behind

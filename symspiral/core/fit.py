@@ -884,6 +884,8 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
     tol_f = min(tol / frame.scale, 4.0)
     tol = min(tol, 4.0 * frame.scale)
     bounds = _check_bounds(curvature_bounds, frame.scale)
+    if cap == 1 and end_tangents is None and not closed:  # one span: its end tangents are not the data's to give
+        raise InputError("a fit with a single span needs end_tangents=(a0, a1), or allow max_spans >= 2")
     bar = _progress_reporter(progress)
     try:
         if bounds is None:
