@@ -56,10 +56,10 @@ def test_honest_files_verify_and_certify(name):
 
 
 def test_honest_1000_point_spiral_verifies_although_it_agrees_to_few_digits():
-    # the cubic's end tangents, as this case was made: with the default not-a-knot ends the compiled
-    # solve's stopping rule leaves the tangent row of span 0 at 38 times its rounding level at 1,000
-    # points (polish="double" finishes it, 5x the solve's time; a known gap, not a verdict's fault)
-    sp = ss.interpolate(_spiral(1000), end_tangents="cubic")
+    # the default not-a-knot ends: Newton's global stopping rule left a merged span's tangent row at 38
+    # times its rounding level at 1,000 points until the engine finished merged ends (ws_finish)
+    sp = ss.interpolate(_spiral(1000))
+    assert any(c["kind"] == "merge" for c in sp.constraints)
     rep = ss.verify(sp)
     assert rep.verified, rep.message
     assert rep.digits is not None and rep.condition is not None  # information beside the verdict

@@ -627,10 +627,9 @@ typedef struct {
     double residual;
 } Outcome;
 
-#ifdef WS_FINISH
 /* ------------------------------------------------------------------ the rounding-level finish
-   Declared and quadrature families (the generated kernels define WS_FINISH; the held log spiral and
-   clothoid do not): Newton's global stopping rule, max_i |f_i| <= max(tol, 16 eps max_i sum_j |J_ij| |x_j|),
+   Declared and quadrature families (the generated kernels define WS_FINISH), and the held log spiral
+   and clothoid where merge rows are (not-a-knot ends): Newton's global stopping rule, max_i |f_i| <= max(tol, 16 eps max_i sum_j |J_ij| |x_j|),
    can leave single rows above their own rounding level, which symspiral.verify judges row by row:
        |f_i| <= 4 u T_i,  T_i = sum_j |J_ij| |x_j| + M_i,  u = 2^-53,
    M_i = |dx|/c + 1 and |dy|/c + 1 on a span's chord rows (the points' rounding, verdict._row_terms), and
@@ -708,7 +707,6 @@ static void ws_finish(const Prob *P, double **x, double **f, double **v, double 
     }
     free(unit);
 }
-#endif
 
 /* numeric.newton.newton on a square system; x holds the start and receives the last iterate */
 static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, double *hist, double *w, Outcome *res)
@@ -742,6 +740,12 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
             }
 #ifdef WS_FINISH
             ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step);
+#else
+            /* the held log spiral and clothoid: only where merged spans' rows are (the default
+               not-a-knot ends), whose merge rows Newton's global rule was seen to leave at 38 times
+               their rounding level (1,000 points); without merges their results stay as they were */
+            for (int64_t c = 0; c < P->nc; ++c)
+                if (P->ckind[c] == C_MERGE) { ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step); break; }
 #endif
             if (x != x_out) memcpy(x_out, x, (size_t)N * sizeof(double));
             res->status = ST_CONVERGED;
