@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 import warnings
@@ -216,14 +217,20 @@ def test_warm_solve_needs_no_sympy(tmp_path):
     assert second.stdout.split() == ["True", "False"]  # warm: loaded from the manifest, no sympy
 
 
-def test_no_compiler_falls_back_to_numpy_with_a_warning():
+def test_no_compiler_falls_back_to_numpy_with_a_warning(tmp_path):
     code = ("import warnings, numpy as np, symspiral as ss\n"
             "warnings.simplefilter('always')\n"
             "with warnings.catch_warnings(record=True) as w:\n"
             "    a = np.linspace(0, 2, 6)\n"
             "    sp = ss.interpolate(np.c_[np.cos(a), np.sin(a)] * np.exp(0.3 * a)[:, None])\n"
             "print(sp.converged, len(w), 'C compiler' in str(w[0].message) if w else '')")
-    out = _run(code, CC="/nonexistent/cc")
+    # a copy of the package without the modules built at install time (setup.py): no compiled solve to
+    # be had without a compiler (an install that built them needs none: the thin path uses them)
+    shutil.copytree(ROOT / "symspiral", tmp_path / "symspiral",
+                    ignore=shutil.ignore_patterns("*.so", "*.pyd", "__pycache__"))
+    e = dict(os.environ, CC="/nonexistent/cc", PYTHONPATH=str(tmp_path), SYMSPIRAL_CACHE=str(tmp_path / "cache"))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=e, timeout=600,
+                         cwd=tmp_path)
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["True", "1", "True"]
 
