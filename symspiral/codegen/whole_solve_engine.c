@@ -640,6 +640,7 @@ typedef struct {
    is 1, not the verdict's 4: the double-precision rows carry their own rounding error of about u T_i, which
    the verdict's exact evaluation does not share.  O(n): one pass over the rows per evaluation. */
 #define WS_FINISH_LEVEL 1.0
+#define WS_FINISH_MERGE_LEVEL 2.0 /* held families' merged ends: half the verdict's 4 */
 #define WS_FINISH_STEPS 3
 
 /* max_i |f_i| / (u T_i) at x (f, v its rows and Jacobian entries); unit: s_j per column */
@@ -673,7 +674,7 @@ static double ws_rounding_ratio(const Prob *P, const double *x, const double *f,
    swapped with them on each accepted step).  Newton's figures (iterations, residual history) stay those
    of its converged iterate, as after the finish in Python; the steps are counted in g_count. */
 static void ws_finish(const Prob *P, double **x, double **f, double **v, double **xt, double **ft, double **vt,
-                      double *step)
+                      double *step, double level)
 {
     const int64_t N = P->N, n = P->n;
     double *unit = (double *)malloc((size_t)(N > 0 ? N : 1) * sizeof(double));
@@ -689,7 +690,7 @@ static void ws_finish(const Prob *P, double **x, double **f, double **v, double 
 #endif
     for (int64_t i = 0; i < n; ++i) unit[P->cds[i]] = lc;
     double best = ws_rounding_ratio(P, *x, *f, *v, unit);
-    for (int k = 0; k < WS_FINISH_STEPS && best > WS_FINISH_LEVEL; ++k) {
+    for (int k = 0; k < WS_FINISH_STEPS && best > level; ++k) {
         if (ws_step(P, *f, *v, step)) break;
         int moved = 0;
         for (int64_t j = 0; j < N; ++j) {
@@ -739,13 +740,13 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
                 hist[hl++] = r;  /* the floor stays the one at the first converged iterate, as in newton() */
             }
 #ifdef WS_FINISH
-            ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step);
+            ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_LEVEL);
 #else
             /* the held log spiral and clothoid: only where merged spans' rows are (the default
                not-a-knot ends), whose merge rows Newton's global rule was seen to leave at 38 times
                their rounding level (1,000 points); without merges their results stay as they were */
             for (int64_t c = 0; c < P->nc; ++c)
-                if (P->ckind[c] == C_MERGE) { ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step); break; }
+                if (P->ckind[c] == C_MERGE) { ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_MERGE_LEVEL); break; }
 #endif
             if (x != x_out) memcpy(x_out, x, (size_t)N * sizeof(double));
             res->status = ST_CONVERGED;
