@@ -56,9 +56,9 @@ kind, n = sys.argv[1], int(sys.argv[2])
 x = np.linspace(0.0, 4 * np.pi, n)
 pts = np.c_[x, np.sin(x)]
 t0 = time.process_time()
-s = interpolate(pts, kind=kind)
+s = interpolate(pts, kind=kind, end_tangents="cubic")
 t1 = time.process_time()
-interpolate(pts, kind=kind)
+interpolate(pts, kind=kind, end_tangents="cubic")
 t2 = time.process_time()
 print(json.dumps({"first": t1 - t0, "second": t2 - t1, "iterations": int(s.iterations),
                   "derived": "symspiral.symbolic.derive" in sys.modules}))
@@ -95,7 +95,7 @@ def warm(sizes, repeats: int) -> dict:
     info = {}
     for kind in KINDS:
         for n in sizes:
-            s = ss.interpolate(data[n], kind=kind)  # kernels built or loaded, caches warm
+            s = ss.interpolate(data[n], kind=kind, end_tangents="cubic")  # kernels built or loaded, caches warm
             info[kind, n] = int(s.iterations)
     times = {(k, n): [] for k in KINDS for n in sizes}
     for r in range(repeats):
@@ -103,7 +103,7 @@ def warm(sizes, repeats: int) -> dict:
         for n in sizes:
             for kind in order:
                 t = time.process_time()
-                ss.interpolate(data[n], kind=kind)
+                ss.interpolate(data[n], kind=kind, end_tangents="cubic")
                 times[kind, n].append(time.process_time() - t)
     return {key: (statistics.median(v), info[key]) for key, v in times.items()}
 
@@ -168,7 +168,7 @@ def main(argv=None):
             cc = c[kind, n]
             lines.append(f"| {n:,} | {kind} | {it} | {fmt(t)} | {t / base:.2f}× | {fmt(cc['first'])} | "
                          f"{cc['first'] / t:.1f}× | {fmt(cc['process'])} | {'yes' if cc['derived'] else 'no'} |")
-    lines += ["", "`interpolate` runs with its defaults. Each declared-family solve ends with the rounding-level "
+    lines += ["", "`interpolate` runs with its defaults but the paper's cubic end tangents (`end_tangents=\"cubic\"`), the same for every kind: a declared family's not-a-knot ends fall back to them, and the clothoid's compiled solve has no merged ends. Each declared-family solve ends with the rounding-level "
               "finish inside the compiled engine (Newton steps with the same band LU while some row is above "
               "u T_i and each step lowers it, at most 3; the clothoid's solve has none), so no second evaluation "
               "from Python and no scipy import. Before (the finish from Python, 2026-12-20 16:38, load 0.7): "
