@@ -34,6 +34,8 @@ import functools
 import math
 from typing import Callable, Optional
 
+from .certify_quad import _top_integrals  # the Integral nodes not inside another
+
 __all__ = ["nested_span_evaluator", "spectral_rule"]
 
 #: (panels, intervals per panel) of the successive levels
@@ -117,24 +119,6 @@ def _arb_rule(N: int, prec: int):
         flint.ctx.prec = old
 
 
-def _nodes(var, expr):
-    """Integral nodes of ``expr`` not inside another integral."""
-    import sympy as sp
-
-    out = []
-
-    def walk(e):
-        if isinstance(e, sp.Integral):
-            if e not in out:
-                out.append(e)
-            return
-        for a in e.args:
-            walk(a)
-
-    walk(expr)
-    return out
-
-
 class _Plan:
     """The integrals of a family's span expressions: cumulative inner integrands ``g_k(s)``, outer
     integrands ``F_m(t, q)`` (q: the inner integrals from 0 to t), and the lambdified outputs."""
@@ -161,19 +145,19 @@ class _Plan:
             return inner.index(g)
 
         for e in exprs:
-            for node in _nodes(t, e):
+            for node in _top_integrals(e):
                 (v, lo, hi), *more = node.limits
                 if more or lo != 0 or hi != 1:
                     raise ValueError(f"an integral over {node.limits}")
                 body = node.function
-                inside = _nodes(v, body)
+                inside = _top_integrals(body)
                 if not inside:  # a plain integral over [0, 1] (the heading's end): a cumulative one at 1
                     full[node] = inner_index(body.subs(v, s))
                     continue
                 rep = {}
                 for sub in inside:
                     (w, lo2, hi2), *more2 = sub.limits
-                    if more2 or lo2 != 0 or hi2 != v or _nodes(w, sub.function):
+                    if more2 or lo2 != 0 or hi2 != v or _top_integrals(sub.function):
                         raise ValueError("an inner integral other than ∫_0^t g(τ) dτ")
                     rep[sub] = q[inner_index(sub.function.subs(w, s))]
                 if node not in outer_of:
@@ -304,7 +288,7 @@ def nested_span_evaluator(family, tracker, check: Callable[[], None] = lambda: N
     d = derive(family)
     exprs = list(d.residuals) + list(d.jacobian)
     t = d.symbols["t"]
-    nested = any(_nodes(v, node.function) for e in exprs for node in _nodes(t, e)
+    nested = any(_top_integrals(node.function) for e in exprs for node in _top_integrals(e)
                  for (v, *_l) in node.limits)
     if not nested:
         return None
