@@ -46,6 +46,7 @@ import numpy as np
 
 from symspiral.errors import InputError
 from symspiral.curves.bernstein import bernstein_coefficients, bernstein_eval as _bernstein_eval
+from symspiral.curves.ph_common import PHOffset, as_point as _point, exact_rational as _exact, is_zero as _is_zero
 from symspiral.curves.queries import GeometryQueries
 
 __all__ = [
@@ -57,15 +58,6 @@ __all__ = [
 # --------------------------------------------------------------------------------------------------------------
 # Symbolic derivation (sympy, imported lazily)
 # --------------------------------------------------------------------------------------------------------------
-
-
-def _is_zero(expr) -> bool:
-    """Exact zero test of a rational expression: expand the numerator of its normal form."""
-    import sympy as sp
-
-    num, _ = sp.fraction(sp.together(expr))
-    syms = sorted(num.free_symbols, key=str)
-    return sp.Poly(num, *syms).is_zero if syms else sp.simplify(num) == 0
 
 
 @functools.lru_cache(maxsize=None)
@@ -252,13 +244,6 @@ def _kernels() -> SimpleNamespace:
 # --------------------------------------------------------------------------------------------------------------
 # Small numeric helpers
 # --------------------------------------------------------------------------------------------------------------
-
-
-def _point(p, name: str) -> np.ndarray:
-    a = np.asarray(p, dtype=float)
-    if a.shape != (2,) or not np.all(np.isfinite(a)):
-        raise InputError(f"{name} must be a finite 2-vector, got {p!r}")
-    return a
 
 
 def _rot(angle: float) -> np.ndarray:
@@ -626,43 +611,18 @@ class PHCubic(GeometryQueries):
         """``n`` points at uniform parameter values, shape (n, 2)."""
         return self.position(np.linspace(0.0, 1.0, n))
 
+    def monotone_numerator(self) -> list:
+        r"""Exact rational Bernstein coefficients on [0, 1] of the numerator :math:`M = N'\sigma - 2N\sigma'` of
+        :math:`d\kappa/dt = 2M/\sigma^3` (degree 1 here; ``certify_monotone`` decides its sign)."""
+        import sympy as sp
 
-@dataclass(frozen=True, eq=False)
-class PHOffset:
-    r"""The offset of a :class:`PHCubic`, a rational Bezier curve of degree 5.
-
-    .. math::  Q_d(t) = \frac{\sum_i w_i P_i B_i^5(t)}{\sum_i w_i B_i^5(t)}
-
-    Attributes
-    ----------
-    base : PHCubic
-    distance : float
-        Signed offset distance ``d``; positive to the left.
-    weights : ndarray, shape (6,)
-        :math:`w_i`, the degree-5 Bernstein coefficients of :math:`\sigma`.
-    weighted_points : ndarray, shape (6, 2)
-        :math:`w_i P_i` (homogeneous coordinates; finite even where a weight vanishes).
-    """
-
-    base: PHCubic
-    distance: float
-    weights: np.ndarray
-    weighted_points: np.ndarray
-
-    @property
-    def control_points(self) -> np.ndarray:
-        """:math:`P_i`, shape (6, 2); ``inf``/``nan`` where a weight is zero."""
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return self.weighted_points / self.weights[:, None]
-
-    def position(self, t) -> np.ndarray:
-        """Points of the offset, shape ``t.shape + (2,)``."""
-        num = _bernstein_eval(self.weighted_points, t)
-        den = _bernstein_eval(self.weights, t)
-        return num / np.asarray(den)[..., None]
-
-    def sample(self, n: int = 101) -> np.ndarray:
-        return self.position(np.linspace(0.0, 1.0, n))
+        D = derivation()
+        sub = {D.u0: _exact(self.u0), D.u1: _exact(self.u1), D.v0: 0, D.v1: _exact(self.v1)}
+        sigma = D.sigma.subs(sub)
+        num = sp.expand(2 * (D.u * sp.diff(D.v, D.t) - sp.diff(D.u, D.t) * D.v).subs(sub))
+        M = sp.expand(sp.diff(num, D.t) * sigma - 2 * num * sp.diff(sigma, D.t))
+        deg = max(sp.Poly(M, D.t).degree(), 0)
+        return bernstein_coefficients(M, D.t, deg)
 
 
 # --------------------------------------------------------------------------------------------------------------

@@ -53,7 +53,7 @@ import numpy as np
 
 from symspiral.errors import ConvergenceError, InputError
 from symspiral.curves.bernstein import bernstein_coefficients, bernstein_eval as _bernstein_eval
-from symspiral.curves.ph import PHOffset, _is_zero, _point
+from symspiral.curves.ph_common import PHOffset, as_point as _point, exact_rational as _exact, is_zero as _is_zero
 from symspiral.curves.queries import GeometryQueries
 
 __all__ = [
@@ -944,12 +944,6 @@ def _cyclic_solve(fm, f0, fp, s, rhs):
 # --------------------------------------------------------------------------------------------------------------
 
 
-def _exact(q: float):
-    import sympy as sp
-
-    return sp.Rational(Fraction(float(q)).numerator, Fraction(float(q)).denominator)
-
-
 def monotone_numerator(curve) -> list:
     r"""Exact rational Bernstein coefficients on [0, 1] of the numerator :math:`M` of :math:`d\kappa/dt`.
 
@@ -964,22 +958,13 @@ def monotone_numerator(curve) -> list:
     """
     import sympy as sp
 
-    from symspiral.curves.ph import PHCubic
-
     if isinstance(curve, PHQuintic):
         D = quintic_derivation()
         sub = dict(zip((*D.U, *D.V), (_exact(q) for q in curve._uv)))
         return [sp.expand(b.subs(sub)) for b in D.M_b]
-    if isinstance(curve, PHCubic):
-        from symspiral.curves import ph
-
-        D = ph.derivation()
-        sub = {D.u0: _exact(curve.u0), D.u1: _exact(curve.u1), D.v0: 0, D.v1: _exact(curve.v1)}
-        sigma = D.sigma.subs(sub)
-        num = sp.expand(2 * (D.u * sp.diff(D.v, D.t) - sp.diff(D.u, D.t) * D.v).subs(sub))
-        M = sp.expand(sp.diff(num, D.t) * sigma - 2 * num * sp.diff(sigma, D.t))
-        deg = max(sp.Poly(M, D.t).degree(), 0)
-        return bernstein_coefficients(M, D.t, deg)
+    own = getattr(curve, "monotone_numerator", None)  # a PHCubic derives its own (ph.py; degree 1)
+    if callable(own):
+        return own()
     raise InputError(f"certify_monotone takes a PHQuintic or PHCubic, got {type(curve).__name__}")
 
 
