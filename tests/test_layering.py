@@ -33,7 +33,6 @@ PKG = ROOT / "symspiral"
 KNOWN_VIOLATIONS: dict[tuple[str, str], str] = {
     # layer rules: core reaches up into curves (the geometry queries and associated curves of Spline)
     ("symspiral.core.spline", "symspiral.curves"): "Spline's geometry queries and associated-curve methods",
-    ("symspiral.core.fit", "symspiral.curves.fairness"): "the fit's fairness report",
     # layer rules: core and curves reach verify's polish, curves reach export's pens
     ("symspiral.core.solver", "symspiral.verify.polish"): "interpolate's high-precision finish",
     ("symspiral.curves.design", "symspiral.verify.polish"): "radius-graph edits finished by the polish",
@@ -243,6 +242,7 @@ def test_notebooks_import_only_the_installed_package():
     ("symspiral.verify.interval", "symspiral.verify.balls"),
     ("symspiral.curves.ph", "symspiral.curves.bernstein"),
     ("symspiral.curves.ph", "symspiral.curves.ph_common"),
+    ("symspiral.curves.fairness", "symspiral.core.fairness"),
 ])
 def test_moved_names_keep_their_former_paths(old, new):
     """Code moved to break a cycle is still importable where users found it (the names the old module lists)."""

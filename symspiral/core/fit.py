@@ -591,8 +591,8 @@ class FitResult:
 
     @functools.cached_property
     def fairness(self) -> dict:
-        """:func:`symspiral.curves.fairness.fairness` of the fitted spline."""
-        from ..curves.fairness import fairness
+        """:func:`symspiral.core.fairness.fairness` of the fitted spline."""
+        from .fairness import fairness
 
         return fairness(self.spline, closed=self.closed)
 
@@ -973,7 +973,7 @@ def _fit_bounded(q, qf, frame, tol, tol_f, key, closed, end_tangents, cap, bound
 def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairing, ends, progress) -> "FitResult":
     """The fit without curvature bounds: interpolants of growing subsets of the data (raw and smoothed),
     knots then removed while within tol (:mod:`symspiral.core.fit_grow`); the fairer of the two."""
-    from ..curves.fairness import fairness
+    from .fairness import fairness
     from . import fit_grow as G
 
     m = len(qf)
