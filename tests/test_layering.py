@@ -50,7 +50,6 @@ KNOWN_VIOLATIONS: dict[tuple[str, str], str] = {
     ("symspiral.core.solver", "symspiral.core.fast"): "fast <-> solver",
     ("symspiral.core.topology", "symspiral.core.problem"): "topology <-> problem",
     ("symspiral.core.topology", "symspiral.core.solver"): "topology <-> solver",
-    ("symspiral.core.fit_pieces", "symspiral.core.fit"): "fit <-> fit_pieces",
 }
 
 #: layer -> the layers it must not import
@@ -243,6 +242,7 @@ def test_notebooks_import_only_the_installed_package():
     ("symspiral.curves.ph", "symspiral.curves.bernstein"),
     ("symspiral.curves.ph", "symspiral.curves.ph_common"),
     ("symspiral.curves.fairness", "symspiral.core.fairness"),
+    ("symspiral.core.fit", "symspiral.core.fit_result"),
 ])
 def test_moved_names_keep_their_former_paths(old, new):
     """Code moved to break a cycle is still importable where users found it (the names the old module lists)."""

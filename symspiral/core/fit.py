@@ -68,11 +68,11 @@ from typing import Callable, Optional
 import numpy as np
 
 from ..errors import ConvergenceError, InputError
+from .fit_result import MIN_POINTS as _MIN_POINTS, FitResult
 from .fit_points import _State, _closed_point_bundle, _evaluate, _make_state, _project, span_points  # noqa: F401
 
 __all__ = ["fit", "FitResult"]
 
-_MIN_POINTS = 4  # a fit needs more data than the few points a single span interpolates
 _SPAN_CAP = 100_000
 
 
@@ -552,51 +552,6 @@ def _winding(q) -> int:
     return 1 if area >= 0 else -1
 
 
-# ----------------------------------------------------------------------------- result
-@dataclass(frozen=True, eq=False)
-class FitResult:
-    """The outcome of :func:`fit`.
-
-    Attributes
-    ----------
-    spline : Spline
-        An ordinary :class:`~symspiral.core.spline.Spline` through its knots (a closed contour is
-        the open spline whose last knot is its first, with the same tangent and curvature there).
-    max_distance, rms_distance : float
-        Largest and root-mean-square distance of the data points to the curve (data units).
-    n_spans : int
-    iterations : int
-        Levenberg–Marquardt iterations over all refinement passes.
-    distances : ndarray, shape (m,)
-        Distance of each data point to its foot point.
-    passes : tuple of dict
-        Per refinement pass: ``{"pass", "spans", "max_distance", "rms_distance", "action"}``.
-    closed : bool
-    joins : tuple of (int, str)
-        With ``lines=``: each data point where a fitted piece meets a straight one and how: ``"g2"``
-        (the line's direction and zero curvature), ``"g1"`` (its direction) or ``"corner"`` (the
-        first of these that keeps the piece within tol).
-    """
-
-    spline: object
-    max_distance: float
-    rms_distance: float
-    n_spans: int
-    iterations: int
-    distances: np.ndarray
-    passes: tuple = ()
-    closed: bool = False
-    tol: float = 0.0
-    joins: tuple = ()
-
-    @functools.cached_property
-    def fairness(self) -> dict:
-        """:func:`symspiral.core.fairness.fairness` of the fitted spline."""
-        from .fairness import fairness
-
-        return fairness(self.spline, closed=self.closed)
-
-
 def _closed_spline(points, rho, kappa, ds, theta, families, **kw):
     """The closed :class:`Spline` of a closed fit: the last knot is the first, and the seam's rows
     (:class:`~symspiral.core.constraints.Seam`: tangent turning 2π·w, equal curvature) are its
@@ -842,7 +797,7 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
 
         return fit_pieces(points, tol, corners=corners, lines=lines, kind=kind, closed=closed, max_spans=max_spans,
                           curvature_bounds=curvature_bounds, end_tangents=end_tangents, alpha=alpha, maxiter=maxiter,
-                          progress=progress, backend=backend, fairing=fairing)
+                          progress=progress, backend=backend, fairing=fairing, fit_piece=fit)
     key = _check_kind(kind, alpha)
     from ..validate import real_array
 

@@ -49,12 +49,13 @@ def _no_sharper(smooth, plain) -> bool:
 
 
 def fit_pieces(points, tol, *, corners, lines, kind, closed, max_spans, curvature_bounds, end_tangents, alpha,
-               maxiter, progress, backend, fairing):
-    """:func:`symspiral.fit` with corners and straight pieces (see the module's docstring)."""
+               maxiter, progress, backend, fairing, fit_piece):
+    """:func:`symspiral.fit` with corners and straight pieces (see the module's docstring); ``fit_piece`` is
+    the fit each piece is fitted by (:func:`symspiral.core.fit.fit`, which calls this)."""
     from ..families import get_family
     from .constraints import Layout, Tangent, resolve, row_to_dict
     from ..errors import ConvergenceError
-    from .fit import _MIN_POINTS, FitResult, fit
+    from .fit_result import MIN_POINTS as _MIN_POINTS, FitResult
     from .fit_grow import EndConditions
     from .problem import check_points
     from .spline import Spline
@@ -115,8 +116,8 @@ def fit_pieces(points, tol, *, corners, lines, kind, closed, max_spans, curvatur
                 la, lb = breaks[j], breaks[j + 1]
                 dv = qq[lb] - qq[la]
                 sides[side] = float(np.arctan2(dv[1], dv[0]))
-        plain = fit(data, tol, kind=kind, max_spans=max_spans, curvature_bounds=curvature_bounds, alpha=alpha,
-                    maxiter=maxiter, progress=progress, backend=backend, fairing=fairing, _ends=pinned)
+        plain = fit_piece(data, tol, kind=kind, max_spans=max_spans, curvature_bounds=curvature_bounds, alpha=alpha,
+                          maxiter=maxiter, progress=progress, backend=backend, fairing=fairing, _ends=pinned)
         res, how = None, "corner"
         trials = []
         if sides and curvature_bounds is None:  # G2 at both ends, at one (the other G1), G1 at both
@@ -129,9 +130,9 @@ def fit_pieces(points, tol, *, corners, lines, kind, closed, max_spans, curvatur
             cond = EndConditions(*(None if side not in sides else (sides[side], 0.0 if trial[side] == "g2" else None)
                                    for side in ("start", "end")))
             try:
-                res = fit(data, tol, kind="clothoid" if "g2" in trial.values() else kind, max_spans=max_spans,
-                          alpha=alpha, maxiter=maxiter, progress=progress, backend=backend, fairing=fairing,
-                          _ends=pinned, _joins=cond)
+                res = fit_piece(data, tol, kind="clothoid" if "g2" in trial.values() else kind, max_spans=max_spans,
+                                alpha=alpha, maxiter=maxiter, progress=progress, backend=backend, fairing=fairing,
+                                _ends=pinned, _joins=cond)
             except (ConvergenceError, InputError):
                 continue
             if _no_sharper(res, plain):
