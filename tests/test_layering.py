@@ -39,8 +39,6 @@ KNOWN_VIOLATIONS: dict[tuple[str, str], str] = {
     # cycles closed by function-level imports (each entry breaks one or more cycles)
     ("symspiral.families.declared", "symspiral.symbolic.poles"):
         "check_span_poles' former path, on which core/solver.py imports it (goes when it imports symbolic.poles)",
-    ("symspiral.special.fresnel", "symspiral.symbolic.functions"): "special records <-> their sympy side",
-    ("symspiral.special.record", "symspiral.symbolic.functions"): "special records <-> their sympy side",
     ("symspiral.core.constraints", "symspiral.validate"): "validate <-> core",
     ("symspiral.core.problem", "symspiral.validate"): "validate <-> core",
     ("symspiral.core.solver", "symspiral.validate"): "validate <-> core",
@@ -243,6 +241,7 @@ def test_notebooks_import_only_the_installed_package():
     ("symspiral.curves.ph", "symspiral.curves.ph_common"),
     ("symspiral.curves.fairness", "symspiral.core.fairness"),
     ("symspiral.core.fit", "symspiral.core.fit_result"),
+    ("symspiral.symbolic.functions", "symspiral.special._sympy_classes"),
 ])
 def test_moved_names_keep_their_former_paths(old, new):
     """Code moved to break a cycle is still importable where users found it (the names the old module lists)."""

@@ -13,6 +13,15 @@ import numpy as np
 SERIES_TERMS = 64
 
 
+# ---------------------------------------------------------------- sympy
+def sympy_function(name: str):
+    """The sympy class of the registered function ``name`` (imports sympy): a record's derivatives and limits
+    name other records' classes through it."""
+    from ._sympy_classes import function_named
+
+    return function_named(name)
+
+
 # ---------------------------------------------------------------- numpy
 def series_or_formula(x, cut: float, series: Callable, formula: Callable):
     """``series(x)`` where ``|x| < cut``, else ``formula(x)`` (each evaluated where it is safe)."""

@@ -20,8 +20,8 @@ from __future__ import annotations
 import numpy as np
 
 from ._forms import (SERIES_TERMS, acb_nan, acb_near_zero, acb_series, acb_terms, arb_monotone, guarded_dps,
-                     log_samples, series_or_formula)
-from .record import SpecialFunction, c_array, sympy_function
+                     log_samples, series_or_formula, sympy_function)
+from .record import SpecialFunction, c_array
 
 __all__ = ["atan_sqrt_x", "datan_sqrt_x", "mp_atan_sqrt_x", "mp_datan_sqrt_x", "ATAN_SQRT_X", "DATAN_SQRT_X"]
 

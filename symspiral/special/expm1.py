@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 
-from ._forms import SERIES_TERMS, guarded_dps, log_samples, se_horner, se_switch, series_or_formula
-from .record import SpecialFunction, c_array, sympy_function
+from ._forms import SERIES_TERMS, guarded_dps, log_samples, se_horner, se_switch, series_or_formula, sympy_function
+from .record import SpecialFunction, c_array
 
 __all__ = ["expm1_x", "dexpm1_x", "mp_expm1_x", "mp_dexpm1_x", "expm1_coefficients", "dexpm1_coefficients"]
 

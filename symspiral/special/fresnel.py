@@ -510,7 +510,7 @@ def _records():
 
     def sympy_class(n, part):
         def make():
-            from ..symbolic.functions import clothoid_moment
+            from ._sympy_classes import clothoid_moment
 
             return clothoid_moment(n, part)
 

@@ -17,8 +17,8 @@ from __future__ import annotations
 import numpy as np
 
 from ._forms import (SERIES_TERMS, arb_monotone, arb_series_terms, guarded_dps, iv_monotone, iv_point,
-                     iv_series_terms, log_samples, se_horner, se_switch)
-from .record import SpecialFunction, c_array, sympy_function
+                     iv_series_terms, log_samples, se_horner, se_switch, sympy_function)
+from .record import SpecialFunction, c_array
 
 __all__ = ["log1p_x", "dlog1p_x", "mp_log1p_x", "mp_dlog1p_x", "iv_log1p_x", "iv_dlog1p_x", "arb_log1p_x",
            "arb_dlog1p_x", "log1p_coefficients", "dlog1p_coefficients", "LOG1P_X", "DLOG1P_X"]

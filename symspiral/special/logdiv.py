@@ -14,10 +14,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._forms import guarded_dps, log_samples
+from ._forms import guarded_dps, log_samples, sympy_function
 from .log1p import (arb_dlog1p_x, arb_log1p_x, dlog1p_x, iv_dlog1p_x, iv_log1p_x, log1p_x, se_dlog1p_x,
                     se_log1p_x)
-from .record import FusedGroup, SpecialFunction, sympy_function
+from .record import FusedGroup, SpecialFunction
 
 __all__ = ["logdiv", "dlogdiv_a", "dlogdiv_b", "mp_logdiv", "mp_dlogdiv_a", "mp_dlogdiv_b"]
 

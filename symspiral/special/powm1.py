@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._forms import SERIES_TERMS, guarded_dps, se_horner, se_switch, series_or_formula
+from ._forms import SERIES_TERMS, guarded_dps, se_horner, se_switch, series_or_formula, sympy_function
 from .log1p import dlog1p_x, log1p_x, mp_dlog1p_x, mp_log1p_x, se_dlog1p_x, se_log1p_x
-from .record import SpecialFunction, c_array, sympy_function
+from .record import SpecialFunction, c_array
 
 __all__ = ["powm1_x", "dpowm1_x", "mp_powm1_x", "mp_dpowm1_x", "pow_coefficients"]
 

@@ -17,7 +17,7 @@ from typing import Any, Callable, Optional
 
 import numpy as np
 
-__all__ = ["SpecialFunction", "FusedGroup", "c_array", "c_code", "sympy_function"]
+__all__ = ["SpecialFunction", "FusedGroup", "c_array", "c_code"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -122,13 +122,6 @@ def c_array(name: str, values) -> str:
     values = np.asarray(values, dtype=float)
     body = ",\n    ".join(", ".join(repr(float(v)) for v in values[i : i + 4]) for i in range(0, len(values), 4))
     return f"static const double {name}[{len(values)}] = {{\n    {body}\n}};\n"
-
-
-def sympy_function(name: str):
-    """The sympy class of the registered function ``name`` (imports sympy)."""
-    from ..symbolic.functions import function_named
-
-    return function_named(name)
 
 
 def c_code(obj) -> str:
