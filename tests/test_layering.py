@@ -37,8 +37,6 @@ KNOWN_VIOLATIONS: dict[tuple[str, str], str] = {
     ("symspiral.core.solver", "symspiral.verify.polish"): "interpolate's high-precision finish",
     ("symspiral.curves.design", "symspiral.verify.polish"): "radius-graph edits finished by the polish",
     # cycles closed by function-level imports (each entry breaks one or more cycles)
-    ("symspiral.families.declared", "symspiral.symbolic.poles"):
-        "check_span_poles' former path, on which core/solver.py imports it (goes when it imports symbolic.poles)",
     ("symspiral.core.constraints", "symspiral.validate"): "validate <-> core",
     ("symspiral.core.problem", "symspiral.validate"): "validate <-> core",
     ("symspiral.core.solver", "symspiral.validate"): "validate <-> core",
@@ -253,17 +251,16 @@ def test_moved_names_keep_their_former_paths(old, new):
     assert all(getattr(was, n) is getattr(now, n) for n in moved)
 
 
-def test_check_span_poles_keeps_its_former_path():
-    """Also in a fresh process: taking it loads no sympy, and leaves ``symspiral.symbolic.derive`` the
-    function (a submodule imported by its own path first would have replaced the package's lazy name)."""
+def test_check_span_poles_loads_no_derivation():
+    """In a fresh process: taking check_span_poles (the solver does, on every solve) loads no sympy, and leaves
+    ``symspiral.symbolic.derive`` the function (a submodule imported by its own path first would have replaced
+    the package's lazy name).  Its former path ``symspiral.families.declared`` is gone: a declaration reaching
+    up into the derivation closed a cycle (families -> symbolic.poles -> symbolic.derive -> families)."""
     import subprocess
     import sys
 
-    from symspiral.families.declared import check_span_poles
-    from symspiral.symbolic.poles import check_span_poles as now
-
-    assert check_span_poles is now
-    code = ("import sys\nfrom symspiral.families.declared import check_span_poles\n"
-            "print('sympy' in sys.modules)\nfrom symspiral.symbolic import derive\nprint(callable(derive))")
+    code = ("import sys\nfrom symspiral.symbolic.poles import check_span_poles\n"
+            "print('sympy' in sys.modules)\nfrom symspiral.symbolic import derive\nprint(callable(derive))\n"
+            "import symspiral.families.declared as d\nprint(hasattr(d, 'check_span_poles'))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0 and r.stdout.split() == ["False", "True"], r.stdout + r.stderr
+    assert r.returncode == 0 and r.stdout.split() == ["False", "True", "False"], r.stdout + r.stderr

@@ -437,7 +437,7 @@ def spline_from_solution(sol: Solution):
         closed=lay.closed,
         lines=tuple(prob.lines),
     )
-    from symspiral.families.declared import check_span_poles
+    from symspiral.symbolic.poles import check_span_poles
 
     check_span_poles(spline)  # a declared profile with a pole inside a span: named, not returned
     return spline

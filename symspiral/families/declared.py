@@ -122,14 +122,3 @@ def declare_family(*, curvature: str | None = None, radius: str | None = None, n
     fam = Family(name=fam_name, **{kind: profile}, positive_only=positive_only, profile=canonical,
                  description=f"declared {kind} profile {canonical}")
     return register_family(fam) if register else fam
-
-
-
-def __getattr__(name):
-    # the former home of check_span_poles, which derives families and so lives with the derivation
-    # (symspiral.symbolic.poles); loaded on use, so that declaring a family loads no derivation
-    if name == "check_span_poles":
-        from ..symbolic.poles import check_span_poles
-
-        return check_span_poles
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
