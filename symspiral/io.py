@@ -6,78 +6,14 @@ at most :data:`MAX_INPUT_BYTES` bytes; anything else is an :class:`~symspiral.er
 
 from __future__ import annotations
 
-import os
 import re
-import sys
 
 import numpy as np
 
 from .errors import InputError
+from .files import MAX_INPUT_BYTES, read_text  # noqa: F401  (re-exported: they live in symspiral.files)
 
 __all__ = ["read_points", "parse_points", "read_spline", "read_svg_path", "read_text", "write_atomic", "MAX_INPUT_BYTES"]
-
-#: largest input file read (bytes)
-MAX_INPUT_BYTES = 1 << 28
-
-
-def _read_bounded(fh, block: int = 1 << 20) -> bytes:
-    """At most ``MAX_INPUT_BYTES + 1`` bytes of ``fh``, in blocks: memory about twice what is read
-    (``fh.read(limit)`` allocates the whole limit up front, 256 MiB for a small file)."""
-    parts, total = [], 0
-    while total <= MAX_INPUT_BYTES:
-        chunk = fh.read(min(block, MAX_INPUT_BYTES + 1 - total))
-        if not chunk:
-            break
-        parts.append(chunk)
-        total += len(chunk)
-    return b"".join(parts)
-
-
-def read_text(path: str, name: str | None = None) -> str:
-    """The UTF-8 text of the file ``path`` (``-``: standard input), byte-order mark removed."""
-    import os
-    import stat
-
-    from .files import printable
-
-    name = printable(name or ("stdin" if path == "-" else path))
-    try:
-        if path == "-":
-            data = _read_bounded(sys.stdin.buffer)
-        else:
-            try:
-                mode = os.stat(path).st_mode
-            except FileNotFoundError:
-                raise
-            except (OSError, ValueError):
-                mode = None
-            if mode is not None and (stat.S_ISFIFO(mode) or stat.S_ISSOCK(mode) or stat.S_ISCHR(mode)):
-                # reading one may block forever (no writer) or never end: refused before it is opened
-                what = "a FIFO (named pipe)" if stat.S_ISFIFO(mode) else "a socket" if stat.S_ISSOCK(mode) \
-                    else "a device"
-                raise InputError(f"{name}: is {what}, not a regular file; give a file, or send the data "
-                                 f"to standard input with -")
-            with open(path, "rb") as fh:
-                if stat.S_ISDIR(os.fstat(fh.fileno()).st_mode):
-                    raise InputError(f"{name}: is a folder, not a file")
-                data = _read_bounded(fh)
-    except FileNotFoundError:
-        raise InputError(f"cannot read {name}: no such file") from None
-    except IsADirectoryError:
-        raise InputError(f"{name}: is a folder, not a file") from None
-    except (OSError, ValueError) as exc:
-        raise InputError(f"cannot read {name}: {getattr(exc, 'strerror', None) or exc}") from None
-    if len(data) > MAX_INPUT_BYTES:
-        raise InputError(f"{name}: larger than {MAX_INPUT_BYTES >> 20} MiB")
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise InputError(f"{name}: not UTF-8 text (undecodable byte at offset {exc.start}); "
-                         f"is it a binary file?") from None
-    if "\x00" in text:
-        raise InputError(f"{name}: holds NUL bytes; is it a binary file?")
-    return text.lstrip("\ufeff")
-
 
 def parse_points(text: str, name: str = "input") -> np.ndarray:
     """Parse CSV or JSON text into an (n+1, 2) array; errors name the file and line."""

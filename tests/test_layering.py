@@ -41,7 +41,6 @@ KNOWN_VIOLATIONS: dict[tuple[str, str], str] = {
     ("symspiral.core.problem", "symspiral.validate"): "validate <-> core",
     ("symspiral.core.solver", "symspiral.validate"): "validate <-> core",
     ("symspiral.core.spline", "symspiral.validate"): "validate <-> core",
-    ("symspiral.core.spline", "symspiral.io"): "io <-> core.spline",
     ("symspiral.core.spline", "symspiral.plot"): "plot -> io -> core.spline",
     ("symspiral.core.solver", "symspiral.core.fast"): "fast <-> solver",
     ("symspiral.core.topology", "symspiral.core.problem"): "topology <-> problem",
@@ -239,6 +238,7 @@ def test_notebooks_import_only_the_installed_package():
     ("symspiral.curves.ph", "symspiral.curves.ph_common"),
     ("symspiral.curves.fairness", "symspiral.core.fairness"),
     ("symspiral.core.fit", "symspiral.core.fit_result"),
+    ("symspiral.io", "symspiral.files"),
     ("symspiral.symbolic.functions", "symspiral.special._sympy_classes"),
 ])
 def test_moved_names_keep_their_former_paths(old, new):

@@ -383,7 +383,7 @@ class Spline(GeometryQueries):
         """JSON text; written atomically to ``path`` when given.  Floats round-trip exactly."""
         text = json.dumps(self.to_dict(), indent=indent) + "\n"
         if path is not None:
-            from symspiral.io import write_atomic
+            from symspiral.files import write_atomic
 
             write_atomic(path, text)
         return text
@@ -398,7 +398,7 @@ class Spline(GeometryQueries):
     @classmethod
     def from_json(cls, source: str | os.PathLike) -> "Spline":
         """Read a spline from JSON text or from a file path (UTF-8, strict JSON)."""
-        from symspiral.io import read_text
+        from symspiral.files import read_text
         from symspiral.validate import load_json
 
         text = source if isinstance(source, str) and source.lstrip("\ufeff").lstrip().startswith("{") else None
