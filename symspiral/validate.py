@@ -15,7 +15,7 @@ import math
 import numbers
 import re
 import warnings
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
@@ -224,39 +224,6 @@ def _signed_value(i, v, what: str, sign: int, recip: bool):
     return f, side
 
 
-def _constraint_object(c, n: int):
-    from symspiral.core.constraints import Curvature, EqualLength, Equation, Merge, Radius, Tangent
-
-    if isinstance(c, Tangent):
-        integer(c.point, "Tangent point", -(n + 1), n)
-        real(c.angle, f"Tangent angle at point {c.point}")
-    elif isinstance(c, (Radius, Curvature)):
-        what = "Radius" if isinstance(c, Radius) else "Curvature"
-        integer(c.point, f"{what} point", -(n + 1), n)
-        real(c.radius if isinstance(c, Radius) else c.curvature, f"{what} at point {c.point}",
-             nonzero=isinstance(c, Radius))
-        if c.side not in (None, "before", "after"):
-            raise InputError(f"{what} at point {c.point}: side is 'before', 'after' or None, not {_show(c.side)}")
-    elif isinstance(c, (Merge, EqualLength)):
-        integer(c.span, f"{type(c).__name__} span", 0, None)
-    elif isinstance(c, Equation):
-        import sympy as sp
-
-        if not isinstance(c.expr, (str, sp.Basic)):
-            raise InputError(f"Equation takes a string or a sympy expression, not {_show(c.expr)}")
-    else:
-        import sympy as sp
-
-        if not isinstance(c, (str, sp.Basic)):
-            raise InputError(f"not a constraint: {_show(c)} (use Tangent, Radius, Curvature, Merge, Equation "
-                             f"or an expression string)")
-        if isinstance(c, str):
-            from symspiral.core.expr import MAX_LENGTH
-
-            if len(c) > MAX_LENGTH:
-                raise InputError(f"constraint of {len(c)} characters: at most {MAX_LENGTH}")
-
-
 def check_option_values(v: Mapping[str, Any]) -> None:
     """The checks of :func:`symspiral.interpolate`'s option values that need no data (their forms and
     types: :meth:`SplineOptions.parse <symspiral.core.options.SplineOptions.parse>` runs them once)."""
@@ -286,14 +253,17 @@ def check_option_values(v: Mapping[str, Any]) -> None:
         integer(k, "segments_per_span", 1, MAX_SEGMENTS_PER_SPAN)
 
 
-def check_interpolate_arguments(args: Mapping[str, Any], parsed: bool = False) -> dict:
+def check_interpolate_arguments(args: Mapping[str, Any], parsed: bool = False,
+                                check_constraint: Callable[[Any, int], None] | None = None) -> dict:
     """Check each argument of :func:`symspiral.interpolate` on its own; raise InputError naming the first
     bad one.  ``args`` maps the parameter names to the values given; returns the values to pass on in
     plain form where they differ (the points as a float array, end tangents as two floats).
 
     ``parsed``: the options come from :meth:`SplineOptions.parse <symspiral.core.options.SplineOptions.parse>`,
     which has checked what needs no data (their forms and types); only the checks against the points
-    run here then."""
+    run here then.  ``check_constraint(c, n)`` checks one entry of ``constraints`` for ``n`` spans (the
+    constraint classes live in ``core``, which these checks sit below: the solver passes
+    ``symspiral.core.problem.check_constraint``); without it only the list itself is checked."""
     fixes: dict = {}
     if not parsed:
         check_option_values(args)
@@ -349,8 +319,9 @@ def check_interpolate_arguments(args: Mapping[str, Any], parsed: bool = False) -
     if isinstance(cons, (str, bytes, Mapping)) or (sp is not None and isinstance(cons, sp.Basic)) \
             or not hasattr(cons, "__iter__"):
         raise InputError(f"constraints must be a list (of expressions or constraint objects), not {_show(cons)}")
-    for c in list(cons):
-        _constraint_object(c, n)
+    if check_constraint is not None:
+        for c in list(cons):
+            check_constraint(c, n)
 
     positive_tolerance(args.get("tol", 1e-12), "tol")
     integer(args.get("maxiter", 50), "maxiter", 0, MAX_ITER)  # 0: the start only (with raise_on_failure=False)
@@ -365,9 +336,10 @@ def check_interpolate_arguments(args: Mapping[str, Any], parsed: bool = False) -
     return fixes
 
 
-def checked_interpolate(func):
-    """Decorate :func:`symspiral.interpolate`: check its arguments (:func:`check_interpolate_arguments`)
-    and keep numpy's floating-point warnings (overflow, invalid value …) of the solve off the console."""
+def checked_interpolate(func, check_constraint: Callable[[Any, int], None] | None = None):
+    """Decorate :func:`symspiral.interpolate`: check its arguments (:func:`check_interpolate_arguments`, each
+    constraint by ``check_constraint``) and keep numpy's floating-point warnings (overflow, invalid value …)
+    of the solve off the console."""
     import inspect
 
     sig = inspect.signature(func)
@@ -379,7 +351,7 @@ def checked_interpolate(func):
         except TypeError as exc:
             raise InputError(f"interpolate: {exc}") from None
         bound.apply_defaults()
-        bound.arguments.update(check_interpolate_arguments(bound.arguments))
+        bound.arguments.update(check_interpolate_arguments(bound.arguments, check_constraint=check_constraint))
         with np.errstate(all="ignore"), warnings.catch_warnings():
             warnings.filterwarnings("ignore", message=r".*encountered in", category=RuntimeWarning)
             try:
@@ -391,6 +363,25 @@ def checked_interpolate(func):
 
 
 # ---------------------------------------------------------------- spline files
+#: the ``format`` field of a spline JSON (:meth:`symspiral.core.spline.Spline.to_dict`)
+SPLINE_FORMAT = "symspiral.spline/1"
+
+
+def _family_key(seg: dict) -> str:
+    """The family key of a spline JSON segment record (a declared profile is declared again from its text)."""
+    from .families import declare_family, get_family
+
+    if "profile" in seg:  # a family declared from text: rebuilt from it (through the expression whitelist)
+        kind, text = seg.get("end_values"), seg["profile"]
+        if kind not in ("radius", "curvature") or not isinstance(text, str):
+            raise InputError("spline JSON: a segment with a \"profile\" needs \"end_values\": \"radius\" or "
+                             "\"curvature\" and the profile as a string")
+        return declare_family(name=seg["family"], positive_only=bool(seg.get("positive_only", False)),
+                              **{kind: text}).key
+    params = {k: v for k, v in seg.items() if k not in ("span", "family")}
+    return get_family(seg["family"], **params).key if params else get_family(seg["family"]).key
+
+
 def _list(v, what: str) -> list:
     if not isinstance(v, list):
         raise InputError(f"spline JSON: \"{what}\" must be a list, not {type(v).__name__}")
@@ -415,12 +406,11 @@ def spline_fields(d: Any) -> dict:
     multiplicities, and the redundant fields must agree with what they repeat: ``s`` with the
     running sum of ``ds``, ``length`` with its total, ``rho`` with ``kappa`` (ρ κ = 1, κ = 0 where ρ is
     null); a file whose arrays disagree is refused rather than one of them silently preferred."""
-    from symspiral.core.spline import FORMAT, _family_key
-
     if not isinstance(d, dict):
-        raise InputError(f"a spline JSON is an object {{\"format\": \"{FORMAT}\", ...}}, not a {type(d).__name__}")
-    if d.get("format") != FORMAT:
-        raise InputError(f"not a symspiral spline: the JSON needs \"format\": \"{FORMAT}\"")
+        raise InputError(f"a spline JSON is an object {{\"format\": \"{SPLINE_FORMAT}\", ...}}, "
+                         f"not a {type(d).__name__}")
+    if d.get("format") != SPLINE_FORMAT:
+        raise InputError(f"not a symspiral spline: the JSON needs \"format\": \"{SPLINE_FORMAT}\"")
     for key in ("points", "multiplicity", "rho", "ds", "theta"):
         if key not in d:
             raise InputError(f"spline JSON: the field \"{key}\" is missing")

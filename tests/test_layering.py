@@ -37,10 +37,6 @@ KNOWN_VIOLATIONS: dict[tuple[str, str], str] = {
     ("symspiral.core.solver", "symspiral.verify.polish"): "interpolate's high-precision finish",
     ("symspiral.curves.design", "symspiral.verify.polish"): "radius-graph edits finished by the polish",
     # cycles closed by function-level imports (each entry breaks one or more cycles)
-    ("symspiral.core.constraints", "symspiral.validate"): "validate <-> core",
-    ("symspiral.core.problem", "symspiral.validate"): "validate <-> core",
-    ("symspiral.core.solver", "symspiral.validate"): "validate <-> core",
-    ("symspiral.core.spline", "symspiral.validate"): "validate <-> core",
     ("symspiral.core.spline", "symspiral.plot"): "plot -> io -> core.spline",
     ("symspiral.core.solver", "symspiral.core.fast"): "fast <-> solver",
     ("symspiral.core.topology", "symspiral.core.problem"): "topology <-> problem",

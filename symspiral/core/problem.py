@@ -25,7 +25,8 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from symspiral.core.constraints import Curvature, EqualLength, Layout, Merge, Radius, Tangent, as_constraint, resolve
+from symspiral.core.constraints import (Curvature, EqualLength, Equation, Layout, Merge, Radius, Tangent, as_constraint,
+                                        resolve)
 from ..errors import InputError
 from ..families import curvature_mask, get_family
 from ..numeric.cubic import cubic_interpolant
@@ -615,13 +616,50 @@ def build_problem(points, options: "SplineOptions | None" = None, /, **kw) -> Pr
                    opts.formulation)
 
 
+def check_constraint(c, n: int) -> None:
+    """Check one entry of ``constraints`` for ``n`` spans on its own (a constraint object's fields, or an
+    expression's type and length): InputError naming it (:func:`symspiral.validate.check_interpolate_arguments`
+    calls it in turn)."""
+    from symspiral.validate import _show, integer, real
+
+    if isinstance(c, Tangent):
+        integer(c.point, "Tangent point", -(n + 1), n)
+        real(c.angle, f"Tangent angle at point {c.point}")
+    elif isinstance(c, (Radius, Curvature)):
+        what = "Radius" if isinstance(c, Radius) else "Curvature"
+        integer(c.point, f"{what} point", -(n + 1), n)
+        real(c.radius if isinstance(c, Radius) else c.curvature, f"{what} at point {c.point}",
+             nonzero=isinstance(c, Radius))
+        if c.side not in (None, "before", "after"):
+            raise InputError(f"{what} at point {c.point}: side is 'before', 'after' or None, not {_show(c.side)}")
+    elif isinstance(c, (Merge, EqualLength)):
+        integer(c.span, f"{type(c).__name__} span", 0, None)
+    elif isinstance(c, Equation):
+        import sympy as sp
+
+        if not isinstance(c.expr, (str, sp.Basic)):
+            raise InputError(f"Equation takes a string or a sympy expression, not {_show(c.expr)}")
+    else:
+        import sympy as sp
+
+        if not isinstance(c, (str, sp.Basic)):
+            raise InputError(f"not a constraint: {_show(c)} (use Tangent, Radius, Curvature, Merge, Equation "
+                             f"or an expression string)")
+        if isinstance(c, str):
+            from symspiral.core.expr import MAX_LENGTH
+
+            if len(c) > MAX_LENGTH:
+                raise InputError(f"constraint of {len(c)} characters: at most {MAX_LENGTH}")
+
+
 def _checked_points(points, opts):
     """Phase 1: the options checked against the points (once: :func:`symspiral.validate.
     check_interpolate_arguments`), the points read, a repeated first point of a closed contour
     dropped; returns the data, their solve frame and the options (with plain end tangents)."""
     from ..validate import check_interpolate_arguments
 
-    fixes = check_interpolate_arguments(dict(points=points, **opts.as_kwargs()), parsed=True)
+    fixes = check_interpolate_arguments(dict(points=points, **opts.as_kwargs()), parsed=True,
+                                        check_constraint=check_constraint)
     points = fixes.get("points", points)
     if "end_tangents" in fixes:
         opts = dataclasses.replace(opts, end_tangents=fixes["end_tangents"])

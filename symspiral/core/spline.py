@@ -18,26 +18,9 @@ import numpy as np
 from symspiral.core.constraints import Layout
 from symspiral.errors import InputError
 from symspiral.curves.queries import GeometryQueries
+from symspiral.validate import SPLINE_FORMAT as FORMAT
 
 __all__ = ["Spline", "FORMAT"]
-
-FORMAT = "symspiral.spline/1"
-
-
-def _family_key(seg: dict) -> str:
-    from symspiral.families import declare_family, get_family
-
-    if "profile" in seg:  # a family declared from text: rebuilt from it (through the expression whitelist)
-        from symspiral.errors import InputError
-
-        kind, text = seg.get("end_values"), seg["profile"]
-        if kind not in ("radius", "curvature") or not isinstance(text, str):
-            raise InputError("spline JSON: a segment with a \"profile\" needs \"end_values\": \"radius\" or "
-                             "\"curvature\" and the profile as a string")
-        return declare_family(name=seg["family"], positive_only=bool(seg.get("positive_only", False)),
-                              **{kind: text}).key
-    params = {k: v for k, v in seg.items() if k not in ("span", "family")}
-    return get_family(seg["family"], **params).key if params else get_family(seg["family"]).key
 
 
 @dataclass(frozen=True, eq=False)
