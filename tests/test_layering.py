@@ -39,8 +39,6 @@ KNOWN_VIOLATIONS: dict[tuple[str, str], str] = {
     # cycles closed by function-level imports (each entry breaks one or more cycles)
     ("symspiral.core.spline", "symspiral.plot"): "plot -> io -> core.spline",
     ("symspiral.core.solver", "symspiral.core.fast"): "fast <-> solver",
-    ("symspiral.core.topology", "symspiral.core.problem"): "topology <-> problem",
-    ("symspiral.core.topology", "symspiral.core.solver"): "topology <-> solver",
 }
 
 #: layer -> the layers it must not import

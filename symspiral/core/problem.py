@@ -347,6 +347,7 @@ def _typed(data, frame, opts):
     return build_typed(data, frame, closed=closed, point_types=opts.point_types, lines=opts.lines, kind=opts.kind,
                        alpha=opts.alpha, span_kinds=opts.span_kinds, end_tangents=end_tangents, clamp=clamp,
                        multiplicity=opts.multiplicity, user_rows_of=user_rows_of, formulation=opts.formulation,
+                       make_problem=Problem, span_families=span_families,
                        segments=k_seg, release=release)
 
 

@@ -22,6 +22,7 @@ from ..errors import ConvergenceError, InputError, LoopWarning
 from ..numeric.newton import NewtonResult, SingularJacobian, SparseStep, newton
 from ..validate import BACKENDS as _BACKENDS  # one list of back ends, read by the checks too
 from .problem import Problem, build_problem
+from .start import circle_start as _circle_start  # also the typed problems' second start (topology.py)
 
 __all__ = ["Solution", "solve", "solve_many", "interpolate", "resolve_backend", "spline_from_solution"]
 
@@ -246,47 +247,6 @@ def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxite
             return cont
     return Solution(problem, res.x, bool(res.converged), int(res.iterations), float(res.residual),
                     [float(h) for h in res.history], res.message, rows)
-
-
-def _circle_start(problem: Problem, u0: np.ndarray) -> np.ndarray:
-    """``u0`` with every curvature knot's value replaced by the signed curvature of the circle through
-    its point and the two next to it (one-sided at open ends and at corners), pins kept."""
-    from .start import circumradius
-
-    lay = problem.layout
-    P = problem.points
-    Q = len(P) - 1
-    ia, ib = lay.span_radii()
-    pt = np.empty(lay.K + 1, int)
-    pt[ia], pt[ib] = np.arange(Q), np.arange(1, Q + 1)
-    side = np.zeros(lay.K + 1, int)  # -1: the knot ends a span (before its point), +1: starts one
-    side[ib], side[ia] = -1, 1
-    corner = np.zeros(Q + 1, bool)
-    corner[list(lay.corners)] = True
-    if lay.closed and not any(r.kind.name == "seam_tangent" for r in problem.rows):
-        corner[[0, Q]] = True  # a corner at the seam
-    one_sided = corner[pt] | (~lay.closed & ((pt == 0) | (pt == Q)))
-    step = np.where(one_sided, side, 0)  # one-sided: the knot's own span's points j, j±1, j±2
-    if lay.closed:
-        a = np.where(one_sided, pt + 2 * np.minimum(step, 0), pt - 1) % Q
-        b = np.where(one_sided, pt + step, pt) % Q
-        c = np.where(one_sided, pt + 2 * np.maximum(step, 0), pt + 1) % Q
-    else:
-        mid = np.clip(pt, 1, Q - 1)
-        a = np.clip(np.where(one_sided, pt + 2 * np.minimum(step, 0), mid - 1), 0, Q)
-        b = np.clip(np.where(one_sided, pt + step, mid), 0, Q)
-        c = np.clip(np.where(one_sided, pt + 2 * np.maximum(step, 0), mid + 1), 0, Q)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        kap = 1.0 / circumradius(P[a], P[b], P[c])
-    kap = np.where(np.isfinite(kap), kap, 0.0)
-    u = np.array(u0, float)
-    k = lay.is_kappa
-    u[: lay.K + 1][k] = kap[k]
-    units = problem.units
-    for r in problem.rows:  # pinned curvatures keep their values
-        if r.kind.name == "curvature_k":
-            u[r.cols[0]] = r.params[0] / units[r.cols[0]]
-    return u
 
 
 def _auto_fallback(points, options, problem, sol, backend, tol, maxiter, callback):

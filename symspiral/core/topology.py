@@ -236,10 +236,13 @@ class _Topology:
 
 
 def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_kinds, end_tangents, clamp,
-                multiplicity, user_rows_of, formulation, segments=1, release=frozenset()):
+                multiplicity, user_rows_of, formulation, make_problem, span_families, segments=1,
+                release=frozenset()):
     """The :class:`~symspiral.core.problem.Problem` of a closed contour or of data with point types or
     straight spans (see the module's docstring).  ``user_rows_of(layout, knot_of_point)`` returns the
-    user's constraint objects mapped onto the knots.
+    user's constraint objects mapped onto the knots.  ``make_problem`` is the
+    :class:`~symspiral.core.problem.Problem` class and ``span_families`` :func:`symspiral.core.problem.span_families`
+    (handed in by ``build_problem``, which calls this: this module sits below ``problem.py``).
 
     The phases, one function each: the point types and breaks (:func:`_topology`), the span families
     (:func:`_typed_families`), the joins of straight spans (:func:`_joins`), the turning signs and their
@@ -248,12 +251,10 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
     (:func:`_typed_rows`), the checks of signs and counts and the pins set in the start
     (:func:`_typed_checks`).
     """
-    from .problem import Problem
-
     if formulation != "full":
         raise InputError("formulation='reduced' is for open curves without corners or straight spans: use 'full'")
     t = _topology(frame.to_frame(data), closed, point_types, multiplicity, lines, kind)
-    fams, curv = _typed_families(t, kind, alpha, span_kinds, point_types)
+    fams, curv = _typed_families(t, kind, alpha, span_kinds, point_types, span_families)
     split, merged, dbl, g1 = _joins(t, curv, segments, release)
     span_sign, chord_dir = _span_signs(t, curv, fams)
     k = _piece_starts(t, split, merged, fams, chord_dir)
@@ -266,16 +267,16 @@ def build_typed(data, frame, *, closed, point_types, lines, kind, alpha, span_ki
     data_pts[qpt[:t.N]] = data
     if closed:
         data_pts[Q] = data[0]
-    prob = Problem(P, data_pts, lay, tuple(seg_fam), fixed, u0, frame, knot_sign, tuple(free),
+    prob = make_problem(P, data_pts, lay, tuple(seg_fam), fixed, u0, frame, knot_sign, tuple(free),
                    "cubic" if end_tangents == "cubic" else ("free" if end_tangents == "free" else "given"), "full",
                    lines=tuple(int(i) for i in np.flatnonzero(seg_line)))
     if t.pieces.periodic and lay.is_kappa.any():
         # curvature knots of a closed contour without breaks: a second start from the circles through
         # each knot and its neighbours, for the periodic cubic's curvature overshoots at the tips of
         # elongated contours; solve() takes the one with the smaller residual
-        from .solver import _circle_start
+        from .start import circle_start
 
-        prob.alt_u0 = _circle_start(prob, prob.u0)
+        prob.alt_u0 = circle_start(prob, prob.u0)
     return prob
 
 
@@ -342,11 +343,10 @@ def _topology(p0, closed, point_types, multiplicity, lines, kind) -> _Topology:
     return _Topology(p, N, n, closed, tp, sine, line_span, before, after, corner, end, brk, pieces, sig)
 
 
-def _typed_families(t: _Topology, kind, alpha, span_kinds, point_types):
+def _typed_families(t: _Topology, kind, alpha, span_kinds, point_types, span_families):
     """Phase 2: the family of each data span: straight spans are clothoid spans; with ``kind="auto"``
     clothoids where the turning changes or vanishes and next to straight spans, log spirals elsewhere."""
     from ..families import curvature_mask, get_family
-    from .problem import span_families
 
     p, n, sig, before, after, corner = t.p, t.n, t.sig, t.before, t.after, t.corner
     if kind == "auto":
