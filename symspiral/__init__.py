@@ -12,6 +12,8 @@ from __future__ import annotations
 import importlib
 
 from .verify import VerifyReport, verify  # a function named like its module: bound here, not lazily
+from . import plot as _plot  # noqa: F401  (these three register what the lower layers call: symspiral.hooks)
+from .curves import provided as _provided  # noqa: F401
 
 __version__ = "0.1.0"
 

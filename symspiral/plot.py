@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .hooks import provide
+
 __all__ = ["plot_spline", "radius_axis", "save_figure", "figure_bytes"]
 
 
@@ -112,3 +114,6 @@ def save_figure(fig, path: str) -> None:
     from .io import write_atomic
 
     write_atomic(path, figure_bytes(fig, path))
+
+
+provide("plot_spline", plot_spline)  # Spline.plot (core/spline.py sits below this module)

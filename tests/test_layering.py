@@ -30,16 +30,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 PKG = ROOT / "symspiral"
 
 #: (importer prefix, imported prefix) -> why it is tolerated for now.  Emptied as the code is fixed.
-KNOWN_VIOLATIONS: dict[tuple[str, str], str] = {
-    # layer rules: core reaches up into curves (the geometry queries and associated curves of Spline)
-    ("symspiral.core.spline", "symspiral.curves"): "Spline's geometry queries and associated-curve methods",
-    # layer rules: core and curves reach verify's polish, curves reach export's pens
-    ("symspiral.core.solver", "symspiral.verify.polish"): "interpolate's high-precision finish",
-    ("symspiral.curves.design", "symspiral.verify.polish"): "radius-graph edits finished by the polish",
-    # cycles closed by function-level imports (each entry breaks one or more cycles)
-    ("symspiral.core.spline", "symspiral.plot"): "plot -> io -> core.spline",
-    ("symspiral.core.solver", "symspiral.core.fast"): "fast <-> solver",
-}
+KNOWN_VIOLATIONS: dict[tuple[str, str], str] = {}
 
 #: layer -> the layers it must not import
 FORBIDDEN = {
@@ -233,6 +224,7 @@ def test_notebooks_import_only_the_installed_package():
     ("symspiral.curves.fairness", "symspiral.core.fairness"),
     ("symspiral.core.fit", "symspiral.core.fit_result"),
     ("symspiral.io", "symspiral.files"),
+    ("symspiral.curves.queries", "symspiral.queries"),
     ("symspiral.symbolic.functions", "symspiral.special._sympy_classes"),
 ])
 def test_moved_names_keep_their_former_paths(old, new):

@@ -781,6 +781,6 @@ def _polished(spline, polish, compiled: bool = False):
         return spline
     if polish not in (True, "double"):
         raise InputError(f"polish must be True, False or 'double', not {polish!r}")
-    from symspiral.verify.polish import finish, polish as refine
+    from symspiral.hooks import provided  # verify/polish.py's, registered by verify (which sits above core)
 
-    return finish(spline) if polish == "double" else refine(spline)
+    return provided("finish")(spline) if polish == "double" else provided("polish")(spline)

@@ -17,7 +17,8 @@ import numpy as np
 
 from symspiral.core.constraints import Layout
 from symspiral.errors import InputError
-from symspiral.curves.queries import GeometryQueries
+from symspiral.hooks import provided
+from symspiral.queries import GeometryQueries
 from symspiral.validate import SPLINE_FORMAT as FORMAT
 
 __all__ = ["Spline", "FORMAT"]
@@ -296,45 +297,35 @@ class Spline(GeometryQueries):
         return np.stack([x - r * np.sin(th), y + r * np.cos(th)], axis=-1)
 
     # ------------------------------------------------------------------ geometry (symspiral.curves.geometry;
-    # derivative, project, bounding_box and intersections come from GeometryQueries)
+    # derivative, project, bounding_box and intersections come from GeometryQueries).  These methods, the
+    # design edits, the plot and the associated curves live in the layers above core: they are called
+    # through symspiral.hooks, where curves/provided.py and plot.py register them
     def split(self, s: float):
         """Two splines cut exactly at arclength ``s`` (a closed spline: one open spline starting at
         ``s``): :func:`symspiral.curves.geometry.split`."""
-        from symspiral.curves.geometry import split
-
-        return split(self, s)
+        return provided("split")(self, s)
 
     def reverse(self) -> "Spline":
         """The same curve run backwards (exact): :func:`symspiral.curves.geometry.reverse`."""
-        from symspiral.curves.geometry import reverse
-
-        return reverse(self)
+        return provided("reverse")(self)
 
     def transformed(self, matrix) -> "Spline":
         """The spline under a similarity (2×3 or 3×3 matrix), exact: :func:`symspiral.curves.geometry.transformed`."""
-        from symspiral.curves.geometry import transformed
-
-        return transformed(self, matrix)
+        return provided("transformed")(self, matrix)
 
     # ------------------------------------------------------------------ design (symspiral.curves.design)
     def radius_graph(self):
         """The radius-of-curvature graph with its start point and tangent: :func:`symspiral.curves.design.radius_graph`."""
-        from symspiral.curves.design import radius_graph
-
-        return radius_graph(self)
+        return provided("radius_graph")(self)
 
     def with_radius(self, i: int, rho: float, hold: str = "ends") -> "Spline":
         """Knot ``i`` of the radius graph at radius ``rho``, the ends held (minimum-norm Newton) or
         integrated forward (``hold="start"``): :func:`symspiral.curves.design.with_radius`."""
-        from symspiral.curves.design import with_radius
-
-        return with_radius(self, i, rho, hold)
+        return provided("with_radius")(self, i, rho, hold)
 
     def with_length(self, i: int, ds: float, hold: str = "ends") -> "Spline":
         """Span ``i`` of arclength ``ds``: :func:`symspiral.curves.design.with_length`."""
-        from symspiral.curves.design import with_length
-
-        return with_length(self, i, ds, hold)
+        return provided("with_length")(self, i, ds, hold)
 
     # ------------------------------------------------------------------ JSON
     def to_dict(self) -> dict:
@@ -397,28 +388,20 @@ class Spline(GeometryQueries):
         ticked on the arclength axis and labelled to two decimals (Kuroda et al. 1998, sec. 4).
         Returns the figure.
         """
-        from symspiral.plot import plot_spline
-
-        return plot_spline(self, axes=axes, evolute=evolute, title=title, num=num)
+        return provided("plot_spline")(self, axes=axes, evolute=evolute, title=title, num=num)
 
     # ------------------------------------------------------------------ associated curves (sec. 5)
     def evolute(self):
         """The exact evolute, a log-spiral spline (eq. (14)): :func:`symspiral.curves.associated.evolute`."""
-        from symspiral.curves.associated import evolute
-
-        return evolute(self)
+        return provided("evolute")(self)
 
     def involute(self, c="eq18"):
         """The exact involute of eq. (15): :func:`symspiral.curves.associated.involute`."""
-        from symspiral.curves.associated import involute
-
-        return involute(self, c)
+        return provided("involute")(self, c)
 
     def offset(self, w: float):
         """The exact offset of eq. (16) at signed distance w: :func:`symspiral.curves.associated.offset`."""
-        from symspiral.curves.associated import offset
-
-        return offset(self, w)
+        return provided("offset")(self, w)
 
 
 #: arclengths this far (relative to the length) outside [0, length] are rounding, clamped to the ends

@@ -591,9 +591,9 @@ def _solve_ends(spline: Spline, g: RadiusGraph, edit, tol: float, maxiter: int, 
                   residual=float(res.residual), converged=True, residual_history=tuple(res.history))
     # the moved points are data now: double-precision Newton steps on the spline's own equations bring
     # every row to its rounding level, the verdict of symspiral.verify (the edit's rows released the points)
-    from symspiral.verify.polish import finish
+    from symspiral.hooks import provided  # verify/polish.py's finish, registered by verify (above curves)
 
-    return finish(out)
+    return provided("finish")(out)
 
 
 # ---------------------------------------------------------------------------------- the evolute
