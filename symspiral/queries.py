@@ -11,8 +11,8 @@ The mixin below gives the parts every curve shares: unit speed and one ``curve_s
 single queries (a class with a faster combined evaluation overrides it), ``draw`` and the geometry
 queries, each handed to :mod:`symspiral.curves.geometry` or :mod:`symspiral.curves.outline`.  It sits below
 ``core`` (``Spline`` is one of these curves), so it reaches them through :mod:`symspiral.hooks`, where
-``curves/provided.py`` registers them (and the classes' modules stay light).  The curve's own parameter is ``s`` (arclength of a
-spline, of the original for an associated curve, t ∈ [0, 1] of a PH cubic).
+``curves/provided.py`` registers them (and the classes' modules stay light). The curve's own parameter is
+``s`` (arclength of a spline, of the original for an associated curve, t ∈ [0, 1] of a PH cubic).
 """
 
 from __future__ import annotations

@@ -11,10 +11,13 @@ Layout section and of the architecture notes:
   and ``codegen`` imports nothing from ``core`` or ``io``;
 * no module imports itself back through others: the module graph has no cycle.
 
-``KNOWN_VIOLATIONS`` lists, edge by edge, what the code did not yet satisfy when this test was written;
-each entry is a (importer, imported) pair of module-name prefixes.  It is meant to shrink to empty: an entry
-that no longer matches any import is reported (a warning, not a failure) by ``test_known_violations_still_exist``
-so that it is removed.
+``KNOWN_VIOLATIONS`` lists, edge by edge, what the code may not yet satisfy: (importer, imported) pairs of
+module-name prefixes.  It is empty, and should stay so; an entry that no longer matches any import is reported
+(a warning, not a failure) by ``test_known_violations_still_exist`` so that it is removed.
+
+The few calls that go up a layer go through :mod:`symspiral.hooks` (looked up by name, registered by the higher
+layer when the package is imported): ``test_every_hook_called_is_provided`` checks that each name the package
+looks up is registered after ``import symspiral``, and by the layer that owns it.
 """
 
 from __future__ import annotations
@@ -250,3 +253,59 @@ def test_check_span_poles_loads_no_derivation():
             "import symspiral.families.declared as d\nprint(hasattr(d, 'check_span_poles'))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0 and r.stdout.split() == ["False", "True", "False"], r.stdout + r.stderr
+
+
+def _hook_calls() -> dict[str, list[str]]:
+    """Every ``provided("name")`` of the package: name -> where."""
+    out: dict[str, list[str]] = defaultdict(list)
+    for m, (path, _) in MODULES.items():
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
+            if isinstance(node, ast.Call) and getattr(node.func, "id", None) == "provided" and node.args:
+                arg = node.args[0]
+                assert isinstance(arg, ast.Constant) and isinstance(arg.value, str), \
+                    f"{path.relative_to(ROOT)}:{node.lineno}: provided() takes a literal name"
+                out[arg.value].append(f"{path.relative_to(ROOT)}:{node.lineno}")
+    return out
+
+
+def test_every_hook_called_is_provided():
+    """In a fresh process, ``import symspiral`` alone registers every name the package looks up in
+    :mod:`symspiral.hooks`, each by a module of a higher layer than the callers (curves for the curves'
+    operations, verify for the polish, plot for the plot), and the registered functions are the real ones."""
+    import json
+    import subprocess
+    import sys
+
+    calls = _hook_calls()
+    assert {"split", "evolute", "project", "polish", "finish", "plot_spline"} <= set(calls)  # the parser sees them
+    code = ("import json, symspiral\nfrom symspiral import hooks\n"
+            "print(json.dumps({k: f.__module__ for k, f in hooks._TABLE.items()}))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    owners = json.loads(r.stdout)
+    missing = sorted(set(calls) - set(owners))
+    assert not missing, "looked up but never provided: " + ", ".join(f"{k} ({calls[k][0]})" for k in missing)
+    expected = {"polish": "symspiral.verify.polish", "finish": "symspiral.verify.polish",
+                "plot_spline": "symspiral.plot"}
+    for name in calls:
+        assert owners[name] == expected.get(name, "symspiral.curves.provided"), (name, owners[name])
+
+
+def test_the_hooks_reach_the_real_functions():
+    """A Spline's methods and a PH curve's queries give what the higher layers' functions give."""
+    import numpy as np
+
+    import symspiral as ss
+    from symspiral.curves import associated, design, geometry
+    from symspiral.curves.ph import PHCubic
+    from symspiral.verify import polish as vp
+
+    sp = ss.interpolate(np.array([[0.0, 0.0], [1.0, 0.8], [2.2, 0.9], [3.0, 0.2]]))
+    assert np.array_equal(sp.reverse().theta, geometry.reverse(sp).theta)
+    assert sp.bounding_box() == geometry.bounding_box(sp)
+    assert np.array_equal(sp.evolute().sample(8)[1], associated.evolute(sp).sample(8)[1])
+    assert np.array_equal(sp.radius_graph().values, design.radius_graph(sp).values)
+    assert np.array_equal(sp.with_length(0, 1.2 * sp.ds[0]).ds, design.with_length(sp, 0, 1.2 * sp.ds[0]).ds)
+    assert np.array_equal(ss.interpolate(sp.points, polish=True).rho, vp.polish(sp).rho)
+    c = PHCubic.from_points((0, 0), (1, 1), (2, 0))
+    assert c.bounding_box() == geometry.bounding_box(c)

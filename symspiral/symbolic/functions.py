@@ -3,8 +3,8 @@
 Each function is declared once, as a record in :mod:`symspiral.special` (its defining formula, the
 value at the removable singularity, its derivatives and every numeric and interval form); its sympy
 class is made from that record (:func:`function_of`, in ``special/_sympy_classes.py``) and named here,
-so ``log1p_x(x)`` evaluates to 1 at x = 0, differentiates to ``dlog1p_x(x)``, and ``rewrite(sp.log)`` (or :func:`plain`) gives the
-defining formula.  ``log1p_x(x) = log(1 + x)/x`` turns the log-spiral heading
+so ``log1p_x(x)`` evaluates to 1 at x = 0, differentiates to ``dlog1p_x(x)``, and ``rewrite(sp.log)``
+(or :func:`plain`) gives the defining formula.  ``log1p_x(x) = log(1 + x)/x`` turns the log-spiral heading
 ``(L / Δρ) log(ρ_b / ρ_a)`` into a form finite on the circle (Kuroda et al. 1998, eqs. (6), (10)).
 """
 
