@@ -116,4 +116,5 @@ def save_figure(fig, path: str) -> None:
     write_atomic(path, figure_bytes(fig, path))
 
 
-provide("plot_spline", plot_spline)  # Spline.plot (core/spline.py sits below this module)
+# Spline.plot (core/spline.py sits below this module); the name looked up at each call
+provide("plot_spline", lambda spline, **kw: plot_spline(spline, **kw))

@@ -12,12 +12,7 @@ import sys as _sys
 from . import verdict as _verdict
 from .verdict import *  # noqa: F401,F403
 from .verdict import VerifyReport, verify  # noqa: F401
-from ..hooks import provide as _provide
-from .polish import finish as _finish, polish as _polish
-
-# interpolate's polish and the radius-graph edits' double finish (core and curves sit below verify)
-_provide("polish", _polish)
-_provide("finish", _finish)
+from . import polish as _polish  # noqa: F401  (registers interpolate's polish and the edits' finish: symspiral.hooks)
 
 __all__ = ["VerifyReport", "verify"]
 

@@ -29,6 +29,7 @@ import dataclasses
 import numpy as np
 
 from ..errors import InputError
+from ..hooks import provide
 
 __all__ = ["polish"]
 
@@ -170,3 +171,9 @@ def polish(spline, *, precision: str = "high", dps: int = 40, maxiter: int = 8):
                              "condition times 2^-53 is not below 1: use verify(..., dps=...) for this spline)")
         out = np.array([float(v) for v in u])  # mpf -> float rounds to nearest
     return _with_unknowns(spline, system, out)
+
+
+# interpolate's polish and the radius-graph edits' double finish, which core and curves (below verify) call
+# through symspiral.hooks; the names are looked up at each call, so they are this module's functions as they are
+provide("polish", lambda spline, **kw: polish(spline, **kw))
+provide("finish", lambda spline, **kw: finish(spline, **kw))
