@@ -8,7 +8,9 @@ Layout section and of the architecture notes:
 * the families (declarations) never import kernels (``codegen``, ``numeric``);
 * the package imports neither ``benchmarks/`` nor ``paper_figures/``;
 * the layers ``codegen`` < ``core`` < ``curves`` < ``export`` / ``verify`` < ``cli`` import only downward,
-  and ``codegen`` imports nothing from ``core`` or ``io``;
+  ``codegen`` imports nothing from ``core`` or ``io``, ``core`` nothing from ``io``, ``plot``, ``spiro`` or the
+  editors, and the root's shared pieces (``validate``, ``files``, ``errors``, ``hooks``, ``queries``) nothing
+  from ``core`` or above;
 * no module imports itself back through others: the module graph has no cycle.
 
 ``KNOWN_VIOLATIONS`` lists, edge by edge, what the code may not yet satisfy: (importer, imported) pairs of
@@ -38,12 +40,15 @@ KNOWN_VIOLATIONS: dict[tuple[str, str], str] = {}
 #: layer -> the layers it must not import
 FORBIDDEN = {
     "codegen": {"core", "io", "curves", "export", "verify", "cli"},
-    "core": {"curves", "export", "verify", "cli"},
+    "core": {"curves", "export", "verify", "cli", "io", "plot", "spiro", "editors"},
     "curves": {"export", "verify", "cli"},
     "export": {"verify", "cli"},
     "verify": {"export", "cli"},
     "families": {"codegen", "numeric"},
 }
+# the root's shared pieces (checks, files, errors, the hooks and the curve protocol's mixin) sit below core
+_ABOVE_CORE = {"core", "curves", "export", "verify", "cli", "io", "plot", "spiro", "editors"}
+FORBIDDEN.update({name: _ABOVE_CORE for name in ("validate", "files", "errors", "hooks", "queries")})
 
 
 def _modules() -> dict[str, tuple[pathlib.Path, bool]]:
