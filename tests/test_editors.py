@@ -443,3 +443,33 @@ def test_spline_widget_evolute_drag_through_a_corner():
     assert "last good" in w.error and w.spline is good and w.scene == scene
     with pytest.raises(InputError, match="needs a Spline"):
         W.SplineWidget.from_spline(FIG3)
+
+
+def test_dragged_corner_evolute_verifies():
+    """Drags of an evolute with a corner (the CorneredInvolute path): every spline the editor keeps
+    satisfies ss.verify (6 of these 10 once failed it: the solve with end tangents left a tangent row
+    at 30 times its rounding level); its ends are the exact involute's."""
+    import symspiral as ss
+    from symspiral.curves.design import RadiusGraph, edit_evolute, from_evolute, from_radius_graph
+
+    W = _widgets()
+    g = RadiusGraph(start=np.zeros(2), theta0=0.1, ds=np.array([1.0, 1.0, 1.2, 0.9, 0.8]),
+                    values=np.array([2.0, 2.5, 3.0, 3.0, 2.7, 2.5]), kinds=("rho",) * 6, multiplicity=(1,) * 6,
+                    families=("logspiral",) * 5)
+    sp = from_radius_graph(g)
+    E = sp.evolute()
+    kept = 0
+    for j in (1, 3):
+        for d in ([0.03, -0.02], [-0.02, 0.03], [0.02, 0.02], [-0.03, -0.01], [0.01, -0.03], [0.04, 0.0]):
+            w = W.SplineWidget.from_spline(sp)
+            w.drag_evolute(j, E.points[j] + d)
+            if w.error:  # no curve keeps both ends: refused, the curve as it was
+                assert "last good" in w.error and w.spline is sp
+                continue
+            kept += 1
+            rep = ss.verify(w.spline)
+            assert rep.verified, (j, d, rep.message)
+            C = from_evolute(edit_evolute(E, j, E.points[j] + d), float(sp.rho[0]), start=sp.points[0])
+            head = C.tangent_angle(np.array(C.domain, float))
+            assert np.allclose(w.spline.theta[[0, -1]], head, rtol=0, atol=1e-12)
+    assert kept >= 8

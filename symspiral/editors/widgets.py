@@ -443,7 +443,11 @@ class SplineWidget(_Editor):
             pts = C.position(u)
             pts[0], pts[-1] = sp.points[0], sp.points[-1]
             head = C.tangent_angle(np.array(C.domain, float))
-            return interpolate(pts, end_tangents=(float(head[0]), float(head[1])))
+            # polish="double": the log-spiral solve with given end tangents stops on its global residual
+            # rule, which was seen to leave a tangent row at 30x its rounding level, so the spline failed
+            # ss.verify (6 of 10 drags of a corner evolute, 3 of 18 of Fig. 3's); Newton steps in double
+            # precision until every row is at its rounding level (about 2.5 ms)
+            return interpolate(pts, end_tangents=(float(head[0]), float(head[1])), polish="double")
         raise InputError(f"unknown edit {op!r}: 'move', 'radius', 'boundary' or 'evolute'")
 
     # -- the same edits from a script
