@@ -404,3 +404,92 @@ def test_edited_evolute_with_a_corner():
         ss.from_evolute(E2, 0.3)
     with pytest.raises(InputError, match="start must be a point"):
         ss.from_evolute(E2, sp.rho[0], start="here")
+
+
+# ---------------------------------------------------------------------------------- crossings
+def _brute_crossings(P):
+    """Every pair of non-neighbouring segments whose end points lie strictly on opposite sides of the
+    other's line (a double loop, exact on integer points)."""
+    out = []
+    for i in range(len(P) - 1):
+        for j in range(i + 2, len(P) - 1):
+            p0, p1, q0, q1 = P[i], P[i + 1], P[j], P[j + 1]
+
+            def cr(e, w):
+                return e[0] * w[1] - e[1] * w[0]
+
+            if cr(p1 - p0, q0 - p0) * cr(p1 - p0, q1 - p0) < 0 and cr(q1 - q0, p0 - q0) * cr(q1 - q0, p1 - q0) < 0:
+                out.append((i, j))
+    return out
+
+
+def test_polyline_crossings_against_a_double_loop():
+    from symspiral.curves.evolute import polyline_crossings
+
+    rng = np.random.default_rng(7)
+    for trial in range(120):
+        n = int(rng.integers(4, 50))
+        if trial % 3 == 0:  # integer points: collinear overlaps, touches and shared vertices, exactly
+            P = rng.integers(0, 5, size=(n, 2)).astype(float)
+        elif trial % 3 == 1:
+            P = np.cumsum(rng.normal(size=(n, 2)), axis=0)
+        else:
+            P = rng.uniform(size=(n, 2)) * [1.0, 1e-3]  # thin: many segments per cell row
+        i, j, u, v = polyline_crossings(P)
+        assert list(zip(i.tolist(), j.tolist())) == _brute_crossings(P), trial
+        assert np.allclose(P[i] + u[:, None] * (P[i + 1] - P[i]), P[j] + v[:, None] * (P[j + 1] - P[j]),
+                           rtol=0, atol=1e-12 * max(1.0, np.abs(P).max()))
+    # a closed polygon's last segment meets its first at a vertex only; a break (NaN) is no segment
+    sq = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0, 0]], float)
+    assert len(polyline_crossings(sq)[0]) == 0
+    bow = np.array([[0, 0], [1, 1], [1, 0], [0, 1]], float)
+    assert polyline_crossings(bow)[0].tolist() == [0]
+    i, j, _, _ = polyline_crossings(np.insert(bow, 2, np.nan, axis=0))  # two pieces, crossing each other
+    assert i.tolist() == [0] and j.tolist() == [3]
+
+
+def test_polyline_crossings_of_a_limacon():
+    """r = 1/2 + cos t has one crossing, at the pole (t = 2π/3 and 4π/3), found among 100,000 segments."""
+    from symspiral.curves.evolute import polyline_crossings
+
+    t = np.linspace(0.0, 2 * np.pi, 100_001)[:-1] + 0.1  # open, no sample at the pole
+    r = 0.5 + np.cos(t)
+    i, j, u, v = polyline_crossings(np.c_[r * np.cos(t), r * np.sin(t)])
+    assert len(i) == 1
+    tt = t[i[0]] + u[0] * (t[1] - t[0])
+    assert tt == pytest.approx(2 * np.pi / 3, abs=1e-4)
+    assert t[j[0]] + v[0] * (t[1] - t[0]) == pytest.approx(4 * np.pi / 3, abs=1e-4)
+
+
+def _spiral_with_a_spiral_evolute():
+    """Radii falling geometrically 3 → 0.8 over 12 log-spiral spans (the curve turns 10 rad): the evolute
+    is a spiral whose turns nest, without crossings."""
+    n = 12
+    g = RadiusGraph(start=np.zeros(2), theta0=0.0, ds=np.full(n, 1.2), values=np.geomspace(3.0, 0.8, n + 1),
+                    kinds=("rho",) * (n + 1), multiplicity=(1,) * (n + 1), families=("logspiral",) * n)
+    return from_radius_graph(g)
+
+
+def test_an_edit_that_makes_the_evolute_cross_itself_is_refused():
+    from symspiral.curves.design import edit_evolute
+    from symspiral.curves.evolute import self_crossings
+    from symspiral.curves.geometry import intersections, split
+
+    sp = _spiral_with_a_spiral_evolute()
+    E = sp.evolute()
+    assert self_crossings(E) == () and self_crossings(ss.interpolate(fig3_points()).evolute()) == ()
+    edit_evolute(E, 1, E.points[1] + [0.05, 0.0])  # a small edit: no crossing
+    with pytest.raises(InputError, match=r"knot 1 at .* crosses itself at .* move the knot back"):
+        edit_evolute(E, 1, E.points[1] + [0.3, 0.0])
+    E2 = edit_evolute(E, 1, E.points[1] + [0.3, 0.0], allow_crossing=True)
+    found = self_crossings(E2)
+    assert found
+    # each crossing, independently: E2 cut between its two arclengths, the pieces' meeting point polished
+    # by Newton (symspiral.curves.geometry.intersections)
+    for s1, s2, xy in found:
+        a, b = split(E2, 0.5 * (s1 + s2))
+        hits = intersections(a, b)
+        cut = a.points[-1]
+        pts = hits.points[np.hypot(*(hits.points - cut).T) > 1e-9]
+        assert len(pts) and np.hypot(*(pts - xy).T).min() <= 1e-3 * E.length  # sampled chords: sag 1e-4
+        assert np.hypot(*(E2.position(np.array([s1]))[0] - E2.position(np.array([s2]))[0])) <= 1e-3 * E.length

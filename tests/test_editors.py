@@ -473,3 +473,33 @@ def test_dragged_corner_evolute_verifies():
             head = C.tangent_angle(np.array(C.domain, float))
             assert np.allclose(w.spline.theta[[0, -1]], head, rtol=0, atol=1e-12)
     assert kept >= 8
+
+
+def test_evolute_drag_that_makes_it_cross_itself_is_refused():
+    """An evolute knot dragged across the next turn of a spiral evolute: the message, and the curve, the
+    points and the scene as they were; a smaller move is taken."""
+    from symspiral.curves.design import RadiusGraph, edit_evolute, from_radius_graph
+    from symspiral.curves.evolute import self_crossings
+
+    W = _widgets()
+    n = 12
+    g = RadiusGraph(start=np.zeros(2), theta0=0.0, ds=np.full(n, 1.2), values=np.geomspace(3.0, 0.8, n + 1),
+                    kinds=("rho",) * (n + 1), multiplicity=(1,) * (n + 1), families=("logspiral",) * n)
+    sp = from_radius_graph(g)
+    E = sp.evolute()
+    w = W.SplineWidget.from_spline(sp)
+    pts, scene, rev = list(w.points), dict(w.scene), w.revision
+    w.drag_evolute(1, E.points[1] + [0.3, 0.0])  # the edited evolute itself crosses (edit_evolute refuses)
+    assert "crosses itself" in w.error and "last good" in w.error, w.error
+    assert w.spline is sp and w.points == pts and w.scene == scene and w.revision == rev + 1
+    # mouse moves of one drag: a good move is kept, the folding one refused, the good curve stays
+    for k, dx in enumerate((0.01, 0.3)):
+        w.action = {"op": "evolute", "index": 1, "value": list(E.points[1] + [dx, 0.0]), "phase": "move",
+                    "drag": 7, "seq": 50 + k}
+    assert "crosses itself" in w.error
+    kept = w.spline
+    assert kept is not sp and self_crossings(edit_evolute(E, 1, E.points[1] + [0.01, 0.0])) == ()
+    assert np.abs(kept.points[[0, -1]] - sp.points[[0, -1]]).max() <= 1e-12
+    assert np.allclose(w.points, kept.points, rtol=0, atol=0)
+    w.drag_evolute(1, E.points[1] + [0.01, 0.0])
+    assert not w.error

@@ -1013,16 +1013,20 @@ class CorneredInvolute(GeometryQueries):
         return join_splines(parts)
 
 
-def edit_evolute(E: Spline, j: int, xy) -> Spline:
+def edit_evolute(E: Spline, j: int, xy, *, allow_crossing: bool = False) -> Spline:
     """``E`` with its knot ``j`` moved to ``xy`` (:func:`with_point` on the branch of E between cusps
     or corners that holds it: the branch's ends and end tangents held, its double knots kept, the
     rest moved as little as the drag allows).  :func:`from_evolute` of the result is the new curve.
+
+    An edit that makes the evolute cross itself (more crossings than ``E`` has, found by
+    :func:`~symspiral.curves.evolute.self_crossings` on the sampled evolute) is refused: the drag went
+    too far, folding the evolute over itself.  ``allow_crossing=True`` skips that test.
 
     Raises
     ------
     InputError
         A knot that does not exist, a cusp, corner or end of E (held), a point that is not finite,
-        or no branch through the moved point.
+        no branch through the moved point, or the edited evolute crosses itself.
     """
     from .pieces import sub_spline
 
@@ -1045,7 +1049,19 @@ def edit_evolute(E: Spline, j: int, xy) -> Spline:
         if a < j < b:
             branch = with_point(branch, j - a, xy)
         parts.append(branch)
-    return _join_branches(parts)
+    out = _join_branches(parts)
+    if not allow_crossing:
+        from .evolute import self_crossings
+
+        now = self_crossings(out)
+        if now and len(now) > len(self_crossings(E)):
+            s1, s2, (x, y) = now[0]
+            p = np.asarray(out.points[j], float)
+            raise InputError(
+                f"edit_evolute: with knot {j} at ({p[0]:.6g}, {p[1]:.6g}) the evolute crosses itself at "
+                f"({x:.6g}, {y:.6g}) (its arclengths {s1:.6g} and {s2:.6g}): the edit folds it over itself; "
+                f"move the knot back")
+    return out
 
 
 def _join_branches(parts) -> Spline:

@@ -258,3 +258,137 @@ def _evolute_connected(spline: Spline, rtol: float, knot_offset: int, s_offset: 
         source_sigma=sigma_knots,
         original_s=orig_s.copy(),
     )
+
+
+# ---------------------------------------------------------------------------------- crossings
+_U = np.finfo(float).eps
+
+
+def polyline_crossings(points) -> tuple:
+    """Where a polyline crosses itself: the pairs of its segments that cross properly.
+
+    Segments are binned on a uniform grid whose cell is the largest segment's bounding-box side, so
+    each segment falls in at most 2 x 2 cells; only segments that share a cell are tested, after one
+    sort of the cell keys, with no Python loop over segments.  That is O(m log m) for m segments of
+    comparable length (a polyline sampled evenly in arclength); a few long segments among many short
+    ones make the cells coarse and cost more.
+
+    The test is the orientation one: segments ``p0 p1`` and ``q0 q1`` cross when q0, q1 lie strictly
+    on opposite sides of the line ``p0 p1`` and p0, p1 strictly on opposite sides of ``q0 q1``.  An
+    orientation within its rounding bound (8 eps |p1 − p0| |q − p0|) counts as zero, so segments that
+    meet at an end point, touch or overlap collinearly, to rounding, do not cross; segments next to
+    each other in the polyline (which share a point) are not tested.  Non-finite points break the
+    polyline.
+
+    Parameters
+    ----------
+    points : (m + 1, 2) array_like
+
+    Returns
+    -------
+    i, j : ndarray of int
+        Segment indices (segment k runs from point k to point k + 1), i < j, sorted.
+    u, v : ndarray
+        Where on them the crossing is: the point is ``P[i] + u (P[i+1] − P[i])`` = ``P[j] + v (P[j+1] − P[j])``.
+    """
+    P = np.asarray(points, float).reshape(-1, 2)
+    empty = (np.zeros(0, int), np.zeros(0, int), np.zeros(0), np.zeros(0))
+    if len(P) < 4:
+        return empty
+    a, b = P[:-1], P[1:]
+    seg = np.flatnonzero(np.all(np.isfinite(a), axis=1) & np.all(np.isfinite(b), axis=1))
+    if len(seg) < 2:
+        return empty
+    a, b = a[seg], b[seg]
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    h = float(np.max(hi - lo))
+    if not h > 0:
+        return empty
+    origin = lo.min(axis=0)
+    c0 = np.floor((lo - origin) / h).astype(np.int64)
+    c1 = np.floor((hi - origin) / h).astype(np.int64)
+    c1 = np.minimum(c1, c0 + 1)  # a side of exactly h, rounded up: its box still spans two cells
+    ny = int(c1[:, 1].max()) + 2
+    # every (segment, cell) entry: the 2 x 2 block at c0, less the cells beyond c1
+    dx, dy = np.array([0, 1, 0, 1]), np.array([0, 0, 1, 1])
+    cx, cy = c0[:, 0, None] + dx, c0[:, 1, None] + dy
+    inside = (cx <= c1[:, 0, None]) & (cy <= c1[:, 1, None])
+    owner = np.broadcast_to(np.arange(len(seg))[:, None], inside.shape)[inside]
+    key = (cx * ny + cy)[inside]
+    order = np.lexsort((owner, key))
+    key, owner = key[order], owner[order]
+    # the pairs within each cell: entry p with each later entry of its cell
+    starts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+    ends = np.r_[starts[1:], len(key)]
+    size = ends - starts
+    after = np.repeat(ends, size) - np.arange(len(key)) - 1  # entries after p in its cell
+    total = int(after.sum())
+    if total == 0:
+        return empty
+    first = np.repeat(np.arange(len(key)), after)
+    step = np.arange(total) - np.repeat(np.cumsum(after) - after, after) + 1
+    I, J = owner[first], owner[first + step]
+    I, J = np.minimum(I, J), np.maximum(I, J)
+    pair = np.unique(I.astype(np.int64) * len(seg) + J)  # a pair sharing two cells, tested once
+    I, J = pair // len(seg), pair % len(seg)
+    keep = seg[J] > seg[I] + 1  # neighbours in the polyline share a point
+    I, J = I[keep], J[keep]
+    # the orientation test
+    p0, p1, q0, q1 = a[I], b[I], a[J], b[J]
+    ep, eq = p1 - p0, q1 - q0
+
+    def orient(e, base, x):
+        w = x - base
+        d = e[:, 0] * w[:, 1] - e[:, 1] * w[:, 0]
+        bound = 8 * _U * np.hypot(e[:, 0], e[:, 1]) * np.hypot(w[:, 0], w[:, 1])
+        return np.where(np.abs(d) > bound, d, 0.0)
+
+    d1, d2 = orient(ep, p0, q0), orient(ep, p0, q1)
+    d3, d4 = orient(eq, q0, p0), orient(eq, q0, p1)
+    hit = (d1 * d2 < 0) & (d3 * d4 < 0)
+    I, J = I[hit], J[hit]
+    u, v = d3[hit] / (d3[hit] - d4[hit]), d1[hit] / (d1[hit] - d2[hit])
+    o = np.lexsort((seg[J], seg[I]))
+    return seg[I][o], seg[J][o], u[o], v[o]
+
+
+def self_crossings(E: Spline, *, samples: int = 0) -> tuple:
+    """Where the curve ``E`` (a spline, e.g. an evolute) crosses itself, from its sampled polyline.
+
+    ``samples`` points evenly in arclength, and every knot, are joined by chords
+    (:func:`polyline_crossings`); by default 32 per span, at least 256.  A crossing of the curve
+    nearer a tangency than the chords' sag (1/8 of a chord squared over the radius) may be missed
+    or, near a cusp whose branches leave on the same side, seen where the chords cut each other:
+    crossings within two chords of one cusp of ``E`` (a knot where its heading reverses) are
+    therefore not reported.
+
+    Returns
+    -------
+    tuple of (sigma_1, sigma_2, (x, y))
+        The arclengths along ``E`` (σ_1 < σ_2) and the point of each crossing, in order of σ_1.
+    """
+    if not isinstance(E, Spline):
+        raise InputError(f"self_crossings needs a Spline, not {type(E).__name__}")
+    m = int(samples) if samples else max(256, 32 * E.n_spans)
+    if m < 4:
+        raise InputError(f"self_crossings: samples must be at least 4, not {samples!r}")
+    sk = np.asarray(E.s, float)
+    s = np.union1d(np.linspace(0.0, float(E.length), m), sk)
+    P = E.position(s)
+    i, j, u, v = polyline_crossings(P)
+    s1 = s[i] + u * (s[i + 1] - s[i])
+    s2 = s[j] + v * (s[j + 1] - s[j])
+    # E's cusps: inner knots where the heading reverses (read just before and just after the knot)
+    inner = sk[1:-1]
+    eps = 1e-9 * float(E.length)
+    th = E.tangent_angle(np.concatenate([inner - eps, inner + eps])) if inner.size else np.zeros(0)
+    turn = np.angle(np.exp(1j * (th[inner.size:] - th[:inner.size])))
+    cusp = inner[np.abs(np.abs(turn) - np.pi) <= 1e-6]
+    if cusp.size:
+        near = 2.0 * float(E.length) / (m - 1)
+        d1 = np.abs(s1[:, None] - cusp[None, :])
+        d2 = np.abs(s2[:, None] - cusp[None, :])
+        ok = ~np.any((d1 <= near) & (d2 <= near), axis=1)
+        s1, s2, i, u = s1[ok], s2[ok], i[ok], u[ok]
+    pts = P[i] + u[:, None] * (P[i + 1] - P[i])
+    return tuple((float(x), float(y), (float(p[0]), float(p[1]))) for x, y, p in zip(s1, s2, pts))
