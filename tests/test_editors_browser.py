@@ -63,6 +63,10 @@ NOTEBOOK_CELLS = [
     "spl = SplineWidget(fig3)\nspl",
     "a = np.linspace(0, 3, 50)\nbig = SplineWidget(np.c_[4 * a, np.sin(a) + 0.15 * a ** 2])\nbig",
     "pq = PHQuinticWidget()\npq",
+    # radii falling 3 -> 0.8 over 12 log-spiral spans: the evolute is a spiral whose turns nest
+    "spiral = ss.from_radius_graph(ss.RadiusGraph(start=np.zeros(2), theta0=0.0, ds=np.full(12, 1.2), "
+    "values=np.geomspace(3.0, 0.8, 13), kinds=('rho',) * 13, multiplicity=(1,) * 13, families=('logspiral',) * 12))\n"
+    "spi = SplineWidget.from_spline(spiral)\nspi",
 ]
 
 
@@ -117,7 +121,7 @@ def lab(tmp_path_factory):
                   "await w.sessionContext.ready; await w.sessionContext.session.kernel.info; }")
     # not awaited: the command's promise settles only when every cell has run
     page.evaluate("() => { window.jupyterapp.commands.execute('notebook:run-all-cells'); }")
-    until(page, "document.querySelectorAll('.ss-editor').length === 4", 180, "the editors did not render")
+    until(page, "document.querySelectorAll('.ss-editor').length === 5", 180, "the editors did not render")
     kc = _kernel_client(base, token, runtime)
     art = pathlib.Path(os.environ.get("SYMSPIRAL_ARTIFACTS", root / "artifacts"))
     art.mkdir(parents=True, exist_ok=True)
@@ -262,6 +266,28 @@ def test_bad_drag_keeps_the_last_curve(lab):
     drag(page, handle(page, "spline", "pts", 2), 3, 3)  # a good edit clears it
     wait_idle(page, "spline")
     assert not kernel(lab, "spl.error")
+
+
+def test_evolute_that_would_cross_itself_is_refused(lab):
+    """An evolute knot of the spiral dragged across the evolute's next turn (one move, then mouse-up):
+    the widget says why, the kernel's curve is the one before, the handle goes back."""
+    page = lab["page"]
+    ed = page.locator("[data-editor=spline]").nth(2)  # spl, big, spi
+    ed.scroll_into_view_if_needed()
+    world = kernel(lab, "spi_before = spi.spline\nspi.spline.evolute().points[[0, 1, 4]].tolist()")
+    k0, k1, k4 = (ed.locator(f"circle[data-handle='ek:{i}']").first for i in (0, 1, 4))
+    (x0, y0), (x4, y4) = centre(k0), centre(k4)
+    px_per_unit = ((x4 - x0) ** 2 + (y4 - y0) ** 2) ** 0.5 / (
+        (world[2][0] - world[0][0]) ** 2 + (world[2][1] - world[0][1]) ** 2) ** 0.5
+    start = centre(k1)
+    drag(page, k1, 0.3 * px_per_unit, 0, steps=1)  # world +x is screen +x (the panel's y is flipped)
+    wait_idle(page, "spline")
+    res = kernel(lab, "[spi.error, spi.spline is spi_before, bool(np.array_equal(np.array(spi.points), spi_before.points))]")
+    assert "crosses itself" in res[0] and "last good" in res[0] and res[1] and res[2], res
+    assert "crosses itself" in ed.locator(".ss-status").first.inner_text()
+    back = centre(k1)
+    assert abs(back[0] - start[0]) <= 1.0 and abs(back[1] - start[1]) <= 1.0, (start, back)
+    ed.screenshot(path=str(lab["artifacts"] / "evolute_refused.png"))
 
 
 def test_ph_quintic_best_marked(lab):
