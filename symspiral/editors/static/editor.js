@@ -268,6 +268,25 @@ function statusLine(el, model) {
   return s;
 }
 
+// The view follows the model: a scene that arrives is drawn on the next frame; once the model has
+// answered every edit in flight, `reset()` takes the model's inputs as the view's, the view refits
+// if a drag ended since (`view.dragEnded()`), and redraws.  Also fits and draws the first scene.
+function follow(model, ch, rd, { reset, refit }) {
+  let ended = false;
+  model.on("change:scene", () => { stats().lastAnswer = performance.now(); rd.soon(); });
+  model.on("change:answered", () => {
+    if (ch.busy) return;
+    reset();
+    if (ended) { ended = false; refit(); }
+    rd.soon();
+  });
+  refit();
+  rd.now();
+  return { dragEnded() { ended = true; } };
+}
+
+const copy = pts => pts.map(p => p.slice());
+
 // ------------------------------------------------------------------------------- PH cubic
 function phCubic(el, model) {
   const row = document.createElement("div"); row.className = "ss-row"; el.appendChild(row);
@@ -275,8 +294,7 @@ function phCubic(el, model) {
   const L = new Panel(row, { width: 360, height: 420, title: "LCG", equal: false, xlabel: "log|ρ|", ylabel: "log|ρ ds/dρ|" });
   statusLine(el, model);
   const ch = channel(model);
-  let local = model.get("points").map(p => p.slice());
-  let dragEnded = false;
+  let local = copy(model.get("points")), view = null;
   const refit = () => { const sc = model.get("scene"); P.fit([F(local), F(sc.control), F(sc.offset)], 0.12); };
   const rd = redrawer(() => {
     const sc = model.get("scene");
@@ -298,20 +316,11 @@ function phCubic(el, model) {
   P.drags.h = (i, xy, phase) => {
     local[i] = xy;
     P.line("tri", F(local), "ss-tri");
-    ch.send({ points: local.map(p => p.slice()) }, phase === "end");
-    if (phase === "end") dragEnded = true;
+    ch.send({ points: copy(local) }, phase === "end");
+    if (phase === "end") view.dragEnded();
   };
   dragging(el, [P, L]);
-  model.on("change:scene", () => { stats().lastAnswer = performance.now(); rd.soon(); });
-  model.on("change:answered", () => {
-    if (!ch.busy) {
-      local = model.get("points").map(p => p.slice());
-      if (dragEnded) { dragEnded = false; refit(); }
-      rd.soon();
-    }
-  });
-  refit();
-  rd.now();
+  view = follow(model, ch, rd, { reset: () => { local = copy(model.get("points")); }, refit });
 }
 
 // ------------------------------------------------------------------------------- spline
@@ -322,8 +331,7 @@ function spline(el, model) {
   const R = new Panel(el, { width: 824, height: 230, title: "radius of curvature: drag a knot up/down, a span end sideways", equal: false, xlabel: "s", ylabel: "ρ" });
   statusLine(el, model);
   const ch = channel(model);
-  let local = model.get("points").map(p => p.slice());
-  let dragEnded = false;
+  let local = copy(model.get("points")), view = null;
   const refit = () => {
     const sc = model.get("scene");
     C.fit([F(local), F(sc.curve)], 0.06);
@@ -358,23 +366,14 @@ function spline(el, model) {
     a.phase = phase;
     a.drag = drag;
     ch.send({ action: a }, phase === "end");
-    if (phase === "end") dragEnded = true;
+    if (phase === "end") view.dragEnded();
   }
   C.drags.pts = (i, xy, phase) => { local[i] = xy; action({ op: "move", index: i, value: xy }, phase); };
   R.drags.knots = (i, xy, phase) => action({ op: "radius", index: i, value: xy[1] }, phase);
   R.drags.bounds = (i, xy, phase) => action({ op: "boundary", index: i + 1, value: xy[0] }, phase);
   const onEvolute = (i, xy, phase) => action({ op: "evolute", index: i, value: xy }, phase);
   dragging(el, [C, E, R]);
-  model.on("change:scene", () => { stats().lastAnswer = performance.now(); rd.soon(); });
-  model.on("change:answered", () => {
-    if (!ch.busy) {
-      local = model.get("points").map(p => p.slice());
-      if (dragEnded) { dragEnded = false; refit(); }
-      rd.soon();
-    }
-  });
-  refit();
-  rd.now();
+  view = follow(model, ch, rd, { reset: () => { local = copy(model.get("points")); }, refit });
 }
 
 // ------------------------------------------------------------------------------- PH quintic
@@ -384,8 +383,7 @@ function phQuintic(el, model) {
   const L = new Panel(row, { width: 360, height: 420, title: "LCG of the best", equal: false, xlabel: "log|ρ|", ylabel: "log|ρ ds/dρ|" });
   statusLine(el, model);
   const ch = channel(model);
-  let local = model.get("handles").map(p => p.slice());
-  let dragEnded = false;
+  let local = copy(model.get("handles")), view = null;
   const refit = () => { const sc = model.get("scene"); P.fit([F(local), ...(sc.curves || []).map(F)], 0.06); };
   const rd = redrawer(() => {
     const sc = model.get("scene");
@@ -404,25 +402,16 @@ function phQuintic(el, model) {
     if (i === 0 || i === 3) { const j = i === 0 ? 1 : 2; local[j] = [local[j][0] + xy[0] - local[i][0], local[j][1] + xy[1] - local[i][1]]; }
     local[i] = xy;
     P.handles("h", local, "ss-handle", 7);
-    const h = local.map(p => p.slice());
+    const h = copy(local);
     if (phase === "end") {
-      dragEnded = true;
+      view.dragEnded();
       ch.send({ handles: h, released: (model.get("released") || 0) + 1 }, true);
     } else {
       ch.send({ handles: h });
     }
   };
   dragging(el, [P, L]);
-  model.on("change:scene", () => { stats().lastAnswer = performance.now(); rd.soon(); });
-  model.on("change:answered", () => {
-    if (!ch.busy) {
-      local = model.get("handles").map(p => p.slice());
-      if (dragEnded) { dragEnded = false; refit(); }
-      rd.soon();
-    }
-  });
-  refit();
-  rd.now();
+  view = follow(model, ch, rd, { reset: () => { local = copy(model.get("handles")); }, refit });
 }
 
 const EDITORS = { ph_cubic: phCubic, spline: spline, ph_quintic: phQuintic };
