@@ -1,4 +1,5 @@
-"""The evolute of a log-spiral spline, exact (Kuroda et al. 1998, eq. (14)); see :mod:`.associated`."""
+"""The evolute of a log-spiral spline, exact (Kuroda et al. 1998, eq. (14)), see :mod:`.associated`;
+where a curve crosses itself (:func:`self_crossings`, on a sampled polyline: :func:`polyline_crossings`)."""
 
 from __future__ import annotations
 

@@ -256,7 +256,8 @@ class SplineWidget(_Editor):
     * drag a span boundary of the radius graph sideways: :meth:`Spline.with_length` of the span before it;
     * drag a knot of the evolute (all spans log spirals): :func:`symspiral.curves.design.edit_evolute`,
       then :func:`symspiral.from_evolute` with the curve's first radius, and the spline through the
-      involute's points at the knots (its end tangents kept).
+      involute's points at the knots (its end tangents kept); a drag that makes the evolute cross
+      itself is refused.
 
     Each span's LCG slope (the family's: 1 for a log spiral, −1 for a clothoid, α for a log-aesthetic
     span) is written on the radius graph.
