@@ -493,3 +493,31 @@ def test_an_edit_that_makes_the_evolute_cross_itself_is_refused():
         pts = hits.points[np.hypot(*(hits.points - cut).T) > 1e-9]
         assert len(pts) and np.hypot(*(pts - xy).T).min() <= 1e-3 * E.length  # sampled chords: sag 1e-4
         assert np.hypot(*(E2.position(np.array([s1]))[0] - E2.position(np.array([s2]))[0])) <= 1e-3 * E.length
+
+
+def test_self_crossings_of_evolutes_with_cusps_and_swallowtails():
+    """Evolutes of perturbed Fig. 3 data (cusps, swallowtails, radii near inflections): each crossing
+    reported is a meeting of E's two halves cut between its arclengths, polished by Newton
+    (geometry.intersections); the count is the same from 20 times as many samples."""
+    from symspiral.curves.evolute import self_crossings
+    from symspiral.curves.geometry import intersections, split
+
+    rng = np.random.default_rng(5)
+    base = np.array([[7.52, 1.37], [5.66, 2.83], [2.74, 3.76], [-0.7, 3.98], [-4.0, 3.46], [-6.55, 2.29],
+                     [-7.88, 0.69], [-7.73, -1.04]])
+    seen = 0
+    for k in range(16):
+        P = base + rng.normal(0, 0.3, base.shape)
+        try:
+            E = ss.interpolate(P, kind="logspiral").evolute()
+        except (InputError, ss.errors.ConvergenceError):
+            continue
+        found = self_crossings(E)
+        assert len(found) == len(self_crossings(E, samples=20 * max(256, 16 * E.n_spans), per_span=160)), k
+        for s1, s2, xy in found:
+            a, b = split(E, 0.5 * (s1 + s2))
+            pts = intersections(a, b).points
+            pts = pts[np.hypot(*(pts - a.points[-1]).T) > 1e-9]  # not the cut itself
+            assert len(pts) and np.hypot(*(pts - xy).T).min() <= 1e-3 * E.length, (k, s1, s2)
+            seen += 1
+    assert seen >= 5  # the data do cross: the test tested something

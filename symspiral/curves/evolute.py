@@ -353,15 +353,16 @@ def polyline_crossings(points) -> tuple:
     return seg[I][o], seg[J][o], u[o], v[o]
 
 
-def self_crossings(E: Spline, *, samples: int = 0) -> tuple:
+def self_crossings(E: Spline, *, samples: int = 0, per_span: int = 8) -> tuple:
     """Where the curve ``E`` (a spline, e.g. an evolute) crosses itself, from its sampled polyline.
 
-    ``samples`` points evenly in arclength, and every knot, are joined by chords
-    (:func:`polyline_crossings`); by default 32 per span, at least 256.  A crossing of the curve
-    nearer a tangency than the chords' sag (1/8 of a chord squared over the radius) may be missed
-    or, near a cusp whose branches leave on the same side, seen where the chords cut each other:
-    crossings within two chords of one cusp of ``E`` (a knot where its heading reverses) are
-    therefore not reported.
+    ``samples`` points evenly in arclength (by default 16 per span, at least 256), with ``per_span``
+    more on every span (a short span between cusps, a swallowtail, is resolved too) and every knot,
+    are joined by chords (:func:`polyline_crossings`).  A crossing of the curve nearer a tangency
+    than the chords' sag (1/8 of a chord squared over the radius) may be missed or, at a cusp whose
+    branches leave on the same side, seen where the chords cut each other: a crossing of two of the
+    four chords next to one cusp of ``E`` (a knot where its heading reverses) is therefore not
+    reported.
 
     Returns
     -------
@@ -370,26 +371,28 @@ def self_crossings(E: Spline, *, samples: int = 0) -> tuple:
     """
     if not isinstance(E, Spline):
         raise InputError(f"self_crossings needs a Spline, not {type(E).__name__}")
-    m = int(samples) if samples else max(256, 32 * E.n_spans)
-    if m < 4:
-        raise InputError(f"self_crossings: samples must be at least 4, not {samples!r}")
+    m = int(samples) if samples else max(256, 16 * E.n_spans)
+    if m < 4 or int(per_span) < 1:
+        raise InputError(f"self_crossings: samples must be at least 4 and per_span at least 1, not "
+                         f"{samples!r} and {per_span!r}")
     sk = np.asarray(E.s, float)
-    s = np.union1d(np.linspace(0.0, float(E.length), m), sk)
+    frac = np.arange(int(per_span)) / int(per_span)
+    own = (sk[:-1, None] + frac * np.asarray(E.ds, float)[:, None]).ravel()
+    s = np.union1d(np.union1d(np.linspace(0.0, float(E.length), m), own), sk)
     P = E.position(s)
     i, j, u, v = polyline_crossings(P)
-    s1 = s[i] + u * (s[i + 1] - s[i])
-    s2 = s[j] + v * (s[j + 1] - s[j])
     # E's cusps: inner knots where the heading reverses (read just before and just after the knot)
     inner = sk[1:-1]
     eps = 1e-9 * float(E.length)
     th = E.tangent_angle(np.concatenate([inner - eps, inner + eps])) if inner.size else np.zeros(0)
     turn = np.angle(np.exp(1j * (th[inner.size:] - th[:inner.size])))
-    cusp = inner[np.abs(np.abs(turn) - np.pi) <= 1e-6]
-    if cusp.size:
-        near = 2.0 * float(E.length) / (m - 1)
-        d1 = np.abs(s1[:, None] - cusp[None, :])
-        d2 = np.abs(s2[:, None] - cusp[None, :])
-        ok = ~np.any((d1 <= near) & (d2 <= near), axis=1)
-        s1, s2, i, u = s1[ok], s2[ok], i[ok], u[ok]
+    cusp = np.searchsorted(s, inner[np.abs(np.abs(turn) - np.pi) <= 1e-6])  # their sample indices
+    if cusp.size:  # segment k runs from sample k to k + 1: the four next to a cusp at c are c-2 … c+1
+        near_i = (i[:, None] >= cusp - 2) & (i[:, None] <= cusp + 1)
+        near_j = (j[:, None] >= cusp - 2) & (j[:, None] <= cusp + 1)
+        ok = ~np.any(near_i & near_j, axis=1)
+        i, j, u, v = i[ok], j[ok], u[ok], v[ok]
+    s1 = s[i] + u * (s[i + 1] - s[i])
+    s2 = s[j] + v * (s[j + 1] - s[j])
     pts = P[i] + u[:, None] * (P[i + 1] - P[i])
     return tuple((float(x), float(y), (float(p[0]), float(p[1]))) for x, y, p in zip(s1, s2, pts))
