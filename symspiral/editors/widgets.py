@@ -256,7 +256,8 @@ class SplineWidget(_Editor):
     * drag a span boundary of the radius graph sideways: :meth:`Spline.with_length` of the span before it;
     * drag a knot of the evolute (all spans log spirals): :func:`symspiral.curves.design.edit_evolute`,
       then :func:`symspiral.from_evolute` with the curve's first radius, and the spline through the
-      involute's points at the knots (its end tangents kept).
+      involute's points at the knots (its end tangents kept); a drag that makes the evolute cross
+      itself is refused.
 
     Each span's LCG slope (the family's: 1 for a log spiral, −1 for a clothoid, α for a log-aesthetic
     span) is written on the radius graph.
@@ -443,7 +444,11 @@ class SplineWidget(_Editor):
             pts = C.position(u)
             pts[0], pts[-1] = sp.points[0], sp.points[-1]
             head = C.tangent_angle(np.array(C.domain, float))
-            return interpolate(pts, end_tangents=(float(head[0]), float(head[1])))
+            # polish="double": the log-spiral solve with given end tangents stops on its global residual
+            # rule, which was seen to leave a tangent row at 30x its rounding level, so the spline failed
+            # ss.verify (6 of 10 drags of a corner evolute, 3 of 18 of Fig. 3's); Newton steps in double
+            # precision until every row is at its rounding level (about 2.5 ms)
+            return interpolate(pts, end_tangents=(float(head[0]), float(head[1])), polish="double")
         raise InputError(f"unknown edit {op!r}: 'move', 'radius', 'boundary' or 'evolute'")
 
     # -- the same edits from a script
