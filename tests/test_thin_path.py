@@ -102,9 +102,7 @@ def test_thin_path_warns_like_the_general_route():
     _same(a, b)
     assert [str(x.message) for x in w1 if x.category is LoopWarning] == \
         [str(x.message) for x in w2 if x.category is LoopWarning]
-    assert fast._loop_screen(np.asarray(b.points), np.r_[b.rho, b.ds, b.theta], np.r_[b.rho, b.ds, b.theta], 7) == \
-        fast._loop_screen_few(b.points.tolist(), np.r_[b.rho, b.ds, b.theta].tolist(),
-                              np.r_[b.rho, b.ds, b.theta].tolist(), 7)
+    assert fast.interpolate_thin(p, "auto", 1e-12, 50)[1] is True  # the compiled screen sends it to be measured
 
 
 def test_options_parsed_once():

@@ -1331,6 +1331,203 @@ done:
     return ret;
 }
 
+/* ------------------------------------------------------------------ the thin entry
+   thin(points, closed, tol, maxiter, out) -> status or (n, iterations, residual, history, flag, par0, par1)
+   interpolate(points) (closed = 0: log spirals, not-a-knot ends) or interpolate(points, closed=True)
+   (closed = 1, this module's family) in one call: the points read (float64, (n1, 2), any strides), the
+   solve frame of core.problem.Frame.of (no shift, the power of two above the half extent: q = p / h), the
+   solve, the unknowns in data units and the loop screens.  The same floating-point operations as
+   core.fast's Python steps (tests/test_thin.py checks the splines are equal to the bit).
+   out (doubles): open, 3 n + 2: rho | ds | theta (n spans); closed, 6 (n + 1): the closed points
+   (n + 1, 2) | rho or kappa (n + 1) | ds (n) | theta (n + 1) | rho (n + 1, curvature knots).
+   Returns an int where the Python steps decline: -1 points not a float64 (n1, 2) array or out too
+   small, 5 not handled (too few points, not finite, no extent, or the solve's own checks), 6 a span
+   near a loop on a closed curvature-knot contour (interpolate solves it again: the general path), and
+   the solve's status where it did not converge.  flag: 1 where a span may loop or the data turn back
+   at a point (interpolate's _warn_loops then measures), else 0.  par0, par1: the end tangents (open,
+   3 points), the seam's winding and the data's mean chord (closed). */
+static double *g_thin = NULL; /* the thin entry's scratch, used with the GIL held */
+static size_t g_thin_cap = 0;
+
+/* numpy's pairwise summation of a contiguous double array (add.reduce: the first element, then the
+   pairwise sum of the rest), so that a mean here is numpy's mean to the bit */
+static double ws_pairwise(const double *a, int64_t n)
+{
+    if (n < 8) {
+        double r = 0.0;
+        for (int64_t i = 0; i < n; ++i) r += a[i];
+        return r;
+    }
+    if (n <= 128) {
+        double r[8];
+        for (int j = 0; j < 8; ++j) r[j] = a[j];
+        int64_t i = 8;
+        for (; i < n - (n % 8); i += 8)
+            for (int j = 0; j < 8; ++j) r[j] += a[i + j];
+        double s = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
+        for (; i < n; ++i) s += a[i];
+        return s;
+    }
+    int64_t n2 = n / 2;
+    n2 -= n2 % 8;
+    return ws_pairwise(a, n2) + ws_pairwise(a + n2, n - n2);
+}
+
+static double ws_np_sum(const double *a, int64_t n) { return n ? a[0] + ws_pairwise(a + 1, n - 1) : 0.0; }
+
+static PyObject *ws_py_thin(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 5) {
+        PyErr_SetString(PyExc_TypeError, "thin takes 5 arguments");
+        return NULL;
+    }
+    const long closed = PyLong_AsLong(args[1]);
+    const double tol = PyFloat_AsDouble(args[2]);
+    const Py_ssize_t maxiter = PyLong_AsSsize_t(args[3]);
+    if (PyErr_Occurred()) return NULL;
+    if (maxiter < 0) { PyErr_SetString(PyExc_ValueError, "maxiter must be >= 0"); return NULL; }
+#ifdef WS_CURVATURE_KNOTS
+    if (!closed) return PyLong_FromLong(ST_NOT_HANDLED); /* the open thin path is the log spiral's */
+#endif
+    Py_buffer bp, bo;
+    if (PyObject_GetBuffer(args[0], &bp, PyBUF_STRIDES | PyBUF_FORMAT) < 0) {
+        PyErr_Clear();
+        return PyLong_FromLong(-1);
+    }
+    const char *fmt = bp.format ? bp.format : "B";
+    if (bp.ndim != 2 || bp.shape[1] != 2 || bp.itemsize != 8 || !(strcmp(fmt, "d") == 0 || strcmp(fmt, "=d") == 0)) {
+        PyBuffer_Release(&bp);
+        return PyLong_FromLong(-1);
+    }
+    if (PyObject_GetBuffer(args[4], &bo, PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS) < 0) {
+        PyBuffer_Release(&bp);
+        return NULL;
+    }
+    PyObject *ret = NULL;
+    const int64_t n1 = bp.shape[0];
+    const Py_ssize_t s0 = bp.strides[0], s1 = bp.strides[1];
+    double *out = (double *)bo.buf;
+    const int64_t cap = bo.len / 8;
+    if (cap < (closed ? 6 * (n1 + 1) : 3 * n1 - 1)) { ret = PyLong_FromLong(-1); goto done; }
+    if (n1 < 3) { ret = PyLong_FromLong(ST_NOT_HANDLED); goto done; }
+    {
+        /* scratch: the framed points (n1 + 1, 2), the history, the chords' lengths (n1) */
+        const size_t need = (size_t)(2 * (n1 + 1) + (maxiter + 1) + n1 + 8);
+        if (need > g_thin_cap) {
+            double *q = (double *)realloc(g_thin, need * sizeof(double));
+            if (!q) { ret = PyErr_NoMemory(); goto done; }
+            g_thin = q;
+            g_thin_cap = need;
+        }
+        double *q = g_thin, *hist = g_thin + 2 * (n1 + 1), *chl = hist + maxiter + 1;
+        const char *base = (const char *)bp.buf;
+#define PX(i) (*(const double *)(base + (i) * s0))
+#define PY(i) (*(const double *)(base + (i) * s0 + s1))
+        for (int64_t i = 0; i < n1; ++i)
+            if (!isfinite(PX(i)) || !isfinite(PY(i))) { ret = PyLong_FromLong(ST_NOT_HANDLED); goto done; }
+        /* closed: a repeated first point closes nothing more */
+        const int64_t m = closed && PX(0) == PX(n1 - 1) && PY(0) == PY(n1 - 1) ? n1 - 1 : n1;
+        const int64_t n = closed ? m : n1 - 1; /* spans */
+        if (n < (closed ? 3 : 2)) { ret = PyLong_FromLong(ST_NOT_HANDLED); goto done; }
+        /* Frame.of: the extremes of the points (closed: without the repeated one) */
+        double lo0 = PX(0), hi0 = PX(0), lo1 = PY(0), hi1 = PY(0);
+        for (int64_t i = 1; i < m; ++i) {
+            const double x = PX(i), y = PY(i);
+            if (x < lo0) lo0 = x;
+            if (x > hi0) hi0 = x;
+            if (y < lo1) lo1 = y;
+            if (y > hi1) hi1 = y;
+        }
+        if (!(hi0 - lo0 > 0 || hi1 - lo1 > 0)) { ret = PyLong_FromLong(ST_NOT_HANDLED); goto done; }
+        const double e0 = hi0 / 2 - lo0 / 2, e1 = hi1 / 2 - lo1 / 2;
+        const double extent = e1 > e0 ? e1 : e0; /* Python's max(e0, e1) */
+        if (!(extent < 0x1p1022)) { ret = PyLong_FromLong(ST_NOT_HANDLED); goto done; }
+        int ex;
+        frexp(extent, &ex);
+        const double h = ldexp(1.0, ex + 1);
+        for (int64_t i = 0; i < m; ++i) { q[2 * i] = PX(i) / h; q[2 * i + 1] = PY(i) / h; }
+        if (closed) { q[2 * n] = PX(0) / h; q[2 * n + 1] = PY(0) / h; }
+        /* the data points of the spline: the given ones (open), closed by point 0 (closed) */
+        double *pc = out;
+        double *u = closed ? out + 2 * (n + 1) : out;
+        if (closed) {
+            for (int64_t i = 0; i < n; ++i) { pc[2 * i] = PX(i); pc[2 * i + 1] = PY(i); }
+            pc[2 * n] = PX(0);
+            pc[2 * n + 1] = PY(0);
+        }
+        double rowpar[4];
+        Outcome o;
+        Work own = {NULL, 0, NULL, 0, NULL, 0};
+        Work *wk = g_work_busy ? &own : &g_work;
+        if (closed)
+            ws_solve_one(n + 1, q, NULL, END_CLOSED, 0.0, 0.0, 0, NULL, NULL, tol, maxiter, u, hist, rowpar, &o, wk);
+        else if (n >= 3) { /* not-a-knot: no end tangents, spans 0, 1 and n - 2, n - 1 merged (core.fast._ends_resolved) */
+            const int64_t ci[6] = {C_MERGE, 0, 0, C_MERGE, n - 2, 0};
+            const double cv[2] = {0.0, 0.0};
+            ws_solve_one(n + 1, q, NULL, END_FREE, 0.0, 0.0, 2, ci, cv, tol, maxiter, u, hist, rowpar, &o, wk);
+        } else /* three points: the cubic's end tangents */
+            ws_solve_one(n + 1, q, NULL, END_CUBIC, 0.0, 0.0, 0, NULL, NULL, tol, maxiter, u, hist, rowpar, &o, wk);
+        if (wk == &own) ws_work_free(&own);
+        if (o.status != ST_CONVERGED) { ret = PyLong_FromLong((long)o.status); goto done; }
+        /* data units: lengths * h; curvature knots kappa / h and rho = 1 / kappa */
+        double *A = u, *ds = u + n + 1, *th = u + 2 * n + 1;
+        for (int64_t i = 0; i < n; ++i) ds[i] *= h;
+#ifdef WS_CURVATURE_KNOTS
+        double *B = th + n + 1;
+        for (int64_t i = 0; i <= n; ++i) { A[i] /= h; B[i] = 1.0 / A[i]; }
+#else
+        for (int64_t i = 0; i <= n; ++i) A[i] *= h;
+#endif
+        /* the screens, on the data (a margin of 1e-12 so that no span _warn_loops would flag passes here
+           on a last-bit difference of hypot) */
+        const double ratio = 2.5 * (1 - 1e-12), turn = WS_TWO_PI * (1 - 1e-12);
+        int flag = 0, loop = 0;
+        for (int64_t i = 0; i < n; ++i) {
+            const double dx = closed ? pc[2 * i + 2] - pc[2 * i] : PX(i + 1) - PX(i);
+            const double dy = closed ? pc[2 * i + 3] - pc[2 * i + 1] : PY(i + 1) - PY(i);
+            chl[i] = hypot(dx, dy);
+#ifdef WS_CURVATURE_KNOTS
+            const double ka = fabs(A[i]), kb = fabs(A[i + 1]);
+            if (ds[i] > ratio * chl[i] || ds[i] * (ka > kb ? ka : kb) > turn) loop = 1;
+#else
+            if (ds[i] > ratio * chl[i] || fabs(th[i + 1] - th[i]) > turn) flag = 1;
+#endif
+        }
+        if (loop) { ret = PyLong_FromLong(6); goto done; }
+        if (closed && !flag) /* data turning back at a point (diagnostics.reversals, closed) */
+            for (int64_t i = 0; i < n; ++i) {
+                const int64_t a = i ? i - 1 : n - 1;
+                const double ax = pc[2 * i] - pc[2 * a], ay = pc[2 * i + 1] - pc[2 * a + 1];
+                const double bx = pc[2 * i + 2] - pc[2 * i], by = pc[2 * i + 3] - pc[2 * i + 1];
+                const double cross = ax * by - ay * bx, dot = ax * bx + ay * by;
+                if (dot < 0 && fabs(cross) <= 1e-10 * (1 + 1e-9) * hypot(ax, ay) * hypot(bx, by)) { flag = 1; break; }
+            }
+        PyObject *ht = PyTuple_New(o.hlen);
+        if (!ht) goto done;
+        for (int64_t k = 0; k < o.hlen; ++k) {
+            PyObject *v = PyFloat_FromDouble(hist[k]);
+            if (!v) { Py_DECREF(ht); goto done; }
+            PyTuple_SET_ITEM(ht, k, v);
+        }
+        double par0 = 0.0, par1 = 0.0;
+        if (closed) {
+            par0 = rowpar[0];
+            par1 = ws_np_sum(chl, n) / (double)n; /* the seam row's mean chord, as numpy's mean */
+        } else if (n < 3) {
+            par0 = rowpar[0];
+            par1 = rowpar[1];
+        }
+        ret = Py_BuildValue("(nLdNidd)", (Py_ssize_t)n, (long long)o.iterations, o.residual, ht, flag, par0, par1);
+#undef PX
+#undef PY
+    }
+done:
+    PyBuffer_Release(&bo);
+    PyBuffer_Release(&bp);
+    return ret;
+}
+
 static PyObject *ws_py_phase_times(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
@@ -1413,6 +1610,8 @@ static PyMethodDef ws_methods[] = {
      "_phase_times([on]): CPU seconds per phase (checks, cubic start, rows, Newton), evaluations and Newton steps since the last call, then reset; on: whether to time."},
     {"solve_many", (PyCFunction)(void (*)(void))ws_py_solve_many, METH_FASTCALL, "Solve many splines."},
     {"solve_one", (PyCFunction)(void (*)(void))ws_py_solve_one, METH_FASTCALL, "Solve one spline."},
+    {"thin", (PyCFunction)(void (*)(void))ws_py_thin, METH_FASTCALL,
+     "thin(points, closed, tol, maxiter, out): interpolate(points) or a closed contour in one call (see the source)."},
     {"span", (PyCFunction)(void (*)(void))ws_py_span, METH_FASTCALL,
      "span(X, out): the span kernel on rows X (7, m): residuals and Jacobian (18, m)."},
     {"span_turning", (PyCFunction)(void (*)(void))ws_py_span_turning, METH_FASTCALL,

@@ -74,7 +74,7 @@ def _rows(res, p_len: int, opts: dict) -> tuple:
     if end == "free" and K1 == n + 1 and n >= 3 and not (opts.get("tangents") or opts.get("radii") or
                                                          opts.get("curvatures")) and \
             [int(i) for i in opts.get("merge", ())] == [0, n - 2]:  # the default's rows: their records made once
-        return tuple({**d, "cols": list(d["cols"]), "params": []} for d in _thin_merges(n)[2])
+        return tuple({**d, "cols": list(d["cols"]), "params": []} for d in _merge_records(n))
     params = list(res.row_params)
     simple = not (opts.get("tangents") or opts.get("radii") or opts.get("curvatures") or opts.get("merge"))
     if simple and K1 == n + 1:
@@ -340,19 +340,23 @@ def _filler(template: tuple):
 
 
 # ----------------------------------------------------------------------------- the thin path
-#: the compiled log-spiral module once loaded (the thin path's one look-up)
-_THIN_MODULE: list = []
+#: the compiled modules of the thin path once loaded, by family (its one look-up per call)
+_THIN_MODULES: dict = {}
 
 
-def _thin_module():
-    if not _THIN_MODULE:
+def _thin_module(family: str = "logspiral"):
+    mod = _THIN_MODULES.get(family)
+    if mod is None:
         from ..codegen.whole_solve import _module_or_reason
 
-        mod = _module_or_reason("logspiral")[0]
-        if mod is None:
+        mod = _module_or_reason(family)[0]
+        if mod is None or not hasattr(mod, "thin"):
             return None
-        _THIN_MODULE.append(mod)
-    return _THIN_MODULE[0]
+        _THIN_MODULES[family] = mod
+    return mod
+
+
+_NDARRAY = np.ndarray
 
 
 def interpolate_thin(points, backend, tol, maxiter):
@@ -362,10 +366,11 @@ def interpolate_thin(points, backend, tol, maxiter):
 
     The steps are those of :func:`interpolate_compiled` for the default options (log spirals,
     not-a-knot ends: spans 0, 1 and n − 2, n − 1 merged; the cubic's end tangents for three points) and
-    the same floating-point operations: the points read (a float64 array
-    as it is), the solve frame (:meth:`Frame.of <symspiral.core.problem.Frame.of>`: no shift, a
-    power-of-two scale, so ``q = p / h``), one call of the compiled module's ``solve_one``, and the
-    :class:`~symspiral.core.spline.Spline` made from its arrays by one dict update (what it derives
+    the same floating-point operations, all in one call of the compiled module's ``thin`` (see
+    ``whole_solve_engine.c``): the points read (a float64 array as it is), the solve frame
+    (:meth:`Frame.of <symspiral.core.problem.Frame.of>`: no shift, a power-of-two scale, so ``q = p / h``),
+    the solve, the unknowns in data units and the loop screen; then the
+    :class:`~symspiral.core.spline.Spline` is made from one array by one dict (what it derives
     from them, it computes when asked).  ``flagged``: the loop screen of
     ``core.solver._warn_loops`` (a span longer than 2.5 chords or turning by more than 2π, a
     log-spiral span turning by |θ_b − θ_a|) says the spline is to be measured.  ``polish=None`` is
@@ -378,79 +383,123 @@ def interpolate_thin(points, backend, tol, maxiter):
         return None
     if type(tol) is not float or not 0.0 < tol <= 0.1 or type(maxiter) is not int or not 0 <= maxiter <= 100_000:
         return None
-    mod = _THIN_MODULE[0] if _THIN_MODULE else _thin_module()
+    mod = _THIN_MODULES.get("logspiral") or _thin_module()
     if mod is None:
         return None
-    if type(points) is np.ndarray and points.dtype == np.float64:
-        p = points
-        if p.ndim != 2 or p.shape[1] != 2 or len(p) < 3:
+    p = points if type(points) is _NDARRAY else _points(points)
+    if p is None:
+        return None
+    out = np.empty(3 * (p.size >> 1) + 2)  # (n1, 2) points: 3 n1 - 1 unknowns (a wrong shape: declined)
+    r = mod.thin(p, 0, tol, maxiter, out)
+    if r.__class__ is int:
+        if r != -1 or p is not points:
             return None
+        p = _points(points)  # another dtype or byte order: read as floats, as the general path reads it
+        if p is None:
+            return None
+        out = np.empty(3 * (p.size >> 1) + 2)
+        r = mod.thin(p, 0, tol, maxiter, out)
+        if r.__class__ is int:
+            return None
+    n, it, res, hist, flagged, a0, a1 = r
+    if n >= 3:  # not-a-knot: fresh records per spline (none shared); the merge rows have no parameters
+        a, b = _MERGE_RECORDS.get(n) or _merge_records(n)
+        records = ({"kind": "merge", "cols": [*a["cols"]], "params": [], "label": a["label"]},
+                   {"kind": "merge", "cols": [*b["cols"]], "params": [], "label": b["label"]})
+    else:  # three points: the cubic's end tangents
+        records = ({"kind": "tangent", "cols": [5], "params": [a0], "label": "tangent at point 0", "target": "theta"},
+                   {"kind": "tangent", "cols": [7], "params": [a1], "label": "tangent at point 2", "target": "theta"})
+    cls, plain = _SPLINE or _spline_class()
+    spline = object.__new__(cls)
+    spline.__dict__.update({**plain, "points": p, "rho": out[:n + 1], "ds": out[n + 1:2 * n + 1], "theta": out[2 * n + 1:3 * n + 2],
+                       "multiplicity": (1,) * (n + 1), "families": ("logspiral",) * n, "iterations": it,
+                       "residual": res, "residual_history": hist, "constraints": records})
+    return spline, bool(flagged)
+
+
+def interpolate_thin_closed(points, kind, backend, tol, maxiter):
+    """``interpolate(points, closed=True, kind=kind)`` (``kind`` "auto", "logspiral" or "clothoid") in
+    as few Python calls as it can be, as :func:`interpolate_thin`: ``(spline, flagged)`` or None.
+
+    The steps of :func:`interpolate_compiled` for a closed contour (:func:`_closed_compiled`: a
+    repeated first point dropped, the contour closed and framed, the bordered band solve) and the
+    screens of ``core.solver.interpolate`` after it, in one call of the compiled module's ``thin``:
+    a clothoid contour with a span near a loop (``_looping_spans``), which ``interpolate`` solves
+    again from another start, is declined here; ``flagged``: ``_warn_loops``'s figures or a point where
+    the data turn back say the spline is to be measured.
+    """
+    if type(backend) is not str or (backend != "auto" and backend != "c" and backend != "compiled"):
+        return None
+    if type(tol) is not float or not 0.0 < tol <= 0.1 or type(maxiter) is not int or not 0 <= maxiter <= 100_000:
+        return None
+    if type(kind) is not str:
+        return None
+    if kind == "clothoid":
+        family = "clothoid"
+    elif kind == "auto" or kind == "logspiral":
+        family = "logspiral"
     else:
+        return None
+    mod = _THIN_MODULES.get(family) or _thin_module(family)
+    if mod is None:
+        return None
+    p = points if type(points) is _NDARRAY else _points(points)
+    if p is None:
+        return None
+    out = np.empty(6 * (p.size >> 1) + 6)
+    r = mod.thin(p, 1, tol, maxiter, out)
+    if r.__class__ is int:
+        if r != -1 or p is not points:
+            return None
         p = _points(points)
         if p is None:
             return None
-    n = len(p) - 1
-    lo, hi = _MIN(p, 0).tolist(), _MAX(p, 0).tolist()  # the ufuncs' reductions, as ndarray.min/max
-    if not (math.isfinite(lo[0] / 2 + hi[0] / 2) and math.isfinite(lo[1] / 2 + hi[1] / 2)):
-        return None  # a nan or inf: the general path names it
-    if not (hi[0] > lo[0] or hi[1] > lo[1]):
-        return None
-    h = math.ldexp(1.0, math.frexp(max(hi[0] / 2 - lo[0] / 2, hi[1] / 2 - lo[1] / 2))[1] + 1)
-    q = p / h  # (p - 0) / h: the centre of a finite frame is zero (Frame.of says why)
-    u = np.empty(3 * n + 2)
-    hist = np.empty(maxiter + 1)
-    if n >= 3:  # not-a-knot: no end tangents, spans 0, 1 and n - 2, n - 1 merged (_ends_resolved)
-        c_int, c_val, records = _thin_merges(n)
-        rowpar = np.empty(4)
-        st, _reason, it, hl, res = mod.solve_one(q, None, 2, 0.0, 0.0, c_int, c_val, tol, maxiter, u, hist, rowpar)
-    else:  # three points: the cubic's end tangents
-        records = None
-        rowpar = np.empty(2)
-        st, _reason, it, hl, res = mod.solve_one(q, None, 0, 0.0, 0.0, None, None, tol, maxiter, u, hist, rowpar)
-    if st != 0:
-        return None
-    uh = u * h
-    # the loop screen: a few spans in plain floats (fewer calls than numpy's), more in arrays
-    flagged = _loop_screen_few(p.tolist(), uh.tolist(), u.tolist(), n) if n < 16 else _loop_screen(p, uh, u, n)
-    if records is None:
-        a0, a1 = rowpar.tolist()
-        records = ({"kind": "tangent", "cols": [2 * n + 1], "params": [a0], "label": "tangent at point 0",
-                    "target": "theta"},
-                   {"kind": "tangent", "cols": [3 * n + 1], "params": [a1], "label": f"tangent at point {n}",
-                    "target": "theta"})
-    else:  # fresh records per spline (none shared): the merge rows have no parameters
-        a, b = records
-        records = ({**a, "cols": list(a["cols"]), "params": []}, {**b, "cols": list(b["cols"]), "params": []})
-    spline = object.__new__(_SPLINE[0] if _SPLINE else _spline_class())
-    d = spline.__dict__
-    d.update(_SPLINE[1])
-    d.update(points=p, rho=uh[:n + 1], ds=uh[n + 1:2 * n + 1], theta=u[2 * n + 1:], multiplicity=(1,) * (n + 1),
-             families=("logspiral",) * n, iterations=it, residual=res, residual_history=tuple(hist.tolist()[:hl]),
-             constraints=records)
-    return spline, flagged
+        out = np.empty(6 * (p.size >> 1) + 6)
+        r = mod.thin(p, 1, tol, maxiter, out)
+        if r.__class__ is int:
+            return None
+    n, it, res, hist, flagged, winding, chord = r
+    k1, m = n + 1, 2 * n + 2
+    tangent, knots = _SEAM_LABELS or _seam_labels()
+    cls, plain = _SPLINE or _spline_class()
+    spline = object.__new__(cls)
+    d = {**plain, "points": out[:m].reshape(k1, 2), "ds": out[m + k1:m + k1 + n], "theta": out[m + k1 + n:m + 3 * n + 2],
+         "multiplicity": (1,) * k1, "families": (family,) * n, "iterations": it, "residual": res,
+         "residual_history": hist, "closed": True}
+    if family == "clothoid":
+        d["kappa"] = out[m:m + k1]
+        d["rho"] = out[m + 3 * n + 2:m + 4 * n + 3]
+        d["constraints"] = ({"kind": "seam_tangent", "cols": [2 * n + 1, 3 * n + 1], "params": [winding],
+                             "label": tangent},
+                            {"kind": "seam_curvature", "cols": [0, n], "params": [chord], "label": knots})
+    else:
+        d["rho"] = out[m:m + k1]
+        d["constraints"] = ({"kind": "seam_tangent", "cols": [2 * n + 1, 3 * n + 1], "params": [winding],
+                             "label": tangent},
+                            {"kind": "seam_radius", "cols": [0, n], "params": [], "label": knots})
+    spline.__dict__.update(d)
+    return spline, bool(flagged)
 
 
-@functools.lru_cache(maxsize=256)
-def _thin_merges(n: int) -> tuple:
-    """The compiled rows of the default end condition for ``n`` spans (as ``_encode`` makes them for
-    ``merge=[0, n - 2]``, read-only) and the two merge records (as ``_rows`` records them)."""
-    from ..codegen.whole_solve import _encode
+_MERGE_RECORDS: dict = {}
 
-    opts = _ends_resolved({}, n)
-    _, _, _, c_int, c_val = _encode(opts["end_tangents"], None, None, None, opts["merge"])
-    c_int.flags.writeable = False
-    c_val.flags.writeable = False
 
+def _merge_records(n: int) -> tuple:
+    """The two merge records of the default end condition for ``n`` spans (as ``_rows`` records
+    ``merge=[0, n - 2]``), kept per ``n``."""
     from symspiral.core.constraints import Layout, Merge, resolve, row_to_dict
 
-    rows = resolve([Merge(0), Merge(n - 2)], Layout((1,) * (n + 1)))  # as _rows records merges
+    rows = resolve([Merge(0), Merge(n - 2)], Layout((1,) * (n + 1)))
     records = tuple(row_to_dict(r) for r in rows)
-    assert len(records) == 2 and all(d["kind"] == "merge" and d["params"] == [] for d in records)
-    return c_int, c_val, records
+    assert len(records) == 2 and all(tuple(d) == ("kind", "cols", "params", "label") and d["kind"] == "merge"
+                                     and d["params"] == [] for d in records)
+    if len(_MERGE_RECORDS) < 1024:
+        _MERGE_RECORDS[n] = records
+    return records
 
 
-_MIN, _MAX = np.minimum.reduce, np.maximum.reduce
 _SPLINE: list = []  # the Spline class and its fields' defaults (fields with a default factory: none)
+_SEAM_LABELS: tuple = ()
 
 
 def _spline_class():
@@ -458,22 +507,12 @@ def _spline_class():
     if made:  # a field made by a factory would be shared between splines here: build them fully
         raise RuntimeError("Spline fields with a default factory: interpolate_thin must make them")
     _SPLINE.extend((cls, plain))
-    return cls
+    return cls, plain
 
 
-def _loop_screen_few(pts: list, v: list, th: list, n: int) -> bool:
-    """:func:`_loop_screen` in plain floats (``v`` the unknowns in data units, ``th`` in the frame)."""
-    two_pi = 2 * math.pi
-    for (x0, y0), (x1, y1), L, ta, tb in zip(pts, pts[1:], v[n + 1:2 * n + 1], th[2 * n + 1:], th[2 * n + 2:]):
-        if L > 2.5 * math.hypot(x1 - x0, y1 - y0) or abs(tb - ta) > two_pi:
-            return True
-    return False
+def _seam_labels() -> tuple:
+    global _SEAM_LABELS
+    from symspiral.core.constraints import SEAM_LABELS
 
-
-def _loop_screen(p: np.ndarray, uh: np.ndarray, u: np.ndarray, n: int) -> bool:
-    """``core.solver._warn_loops``'s figures for a log-spiral spline of single knots: whether a span is
-    longer than 2.5 chords or turns by more than 2π (|θ_{i+1} − θ_i|: a log spiral's heading is
-    monotone on a span)."""
-    d = p[1:] - p[:-1]
-    return bool((uh[n + 1:2 * n + 1] > 2.5 * np.hypot(d[:, 0], d[:, 1])).any() or
-                (np.abs(u[2 * n + 2:] - u[2 * n + 1:-1]) > 2 * math.pi).any())
+    _SEAM_LABELS = tuple(SEAM_LABELS)
+    return _SEAM_LABELS

@@ -21,6 +21,7 @@ from symspiral.core.constraints import Tangent, resolve, row_to_dict
 from ..errors import ConvergenceError, InputError, LoopWarning
 from ..numeric.newton import NewtonResult, SingularJacobian, SparseStep, newton
 from ..validate import BACKENDS as _BACKENDS  # one list of back ends, read by the checks too
+from . import fast as _fast  # the thin paths of interpolate
 from .problem import Problem, build_problem
 
 __all__ = ["Solution", "solve", "solve_many", "interpolate", "resolve_backend", "spline_from_solution"]
@@ -727,10 +728,14 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
     >>> bool(np.allclose(sp.rho, 2.0, atol=1e-10))   # points on a circle of radius 2, its end tangents
     True
     """
-    if spline_options is None and not options and callback is None and polish is None and raise_on_failure is True:
-        from .fast import interpolate_thin
-
-        thin = interpolate_thin(points, backend, tol, maxiter)  # the common small solve, see there
+    if spline_options is None and callback is None and polish is None and raise_on_failure is True:
+        thin = None
+        if not options:
+            thin = _fast.interpolate_thin(points, backend, tol, maxiter)  # the common small solve, see there
+        elif len(options) <= 2 and options.get("closed") is True:  # closed=True, maybe a kind: the same
+            kind = "auto" if len(options) == 1 else options.get("kind")
+            if kind is not None:
+                thin = _fast.interpolate_thin_closed(points, kind, backend, tol, maxiter)
         if thin is not None:
             if thin[1]:
                 _warn_loops(thin[0])  # near a loop threshold: measured as below
