@@ -128,3 +128,87 @@ def test_a_closed_compiled_spline_read_from_its_file_verifies_in_mpmath(kind, tm
     report = ss.verify(back)
     assert report.verified, report.message
     assert report.converged and report.digits > 8
+
+
+def _bits_equal(a, b):
+    """Every field of two splines equal to the bit (arrays: dtype, shape and bits; the rest: type and value)."""
+    for f in dataclasses.fields(a):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        if isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
+            x, y = np.asarray(x), np.asarray(y)
+            assert x.dtype == y.dtype and x.shape == y.shape, f.name
+            assert np.array_equal(x.view(np.uint64) if x.dtype == float else x,
+                                  y.view(np.uint64) if y.dtype == float else y), f.name
+        else:
+            assert type(x) is type(y) and x == y, f.name
+
+
+def _closed_sets():
+    out = []
+    for i, n in enumerate((3, 4, 5, 9, 10, 17, 64, 129, 136, 300, 1000)):  # both sides of numpy's pairwise blocks
+        p = _contour(n, 40 + i) * 10.0 ** (i % 5 - 2) + np.array([3.0, -7.0]) * (i % 3)
+        out.append(np.vstack([p, p[:1]]) if i % 2 else p)  # the first point repeated at the end, or not
+    return out
+
+
+@pytest.mark.parametrize("kind", ["logspiral", "clothoid", "auto"])
+def test_the_one_call_closed_path_is_the_compiled_route_to_the_bit(kind):
+    # interpolate(p, closed=True, kind=...) (one call of the engine's thin entry) against the route it
+    # replaces (interpolate_compiled: _closed_compiled, then interpolate's loop screens), and against
+    # the general compiled route that an option no thin path takes leads to (end_tangents="cubic")
+    import warnings
+
+    solved = 0
+    for p in _closed_sets():
+        thin = fast.interpolate_thin_closed(p, kind, "auto", 1e-12, 50)
+        ref, _ = fast.interpolate_compiled(p, {"closed": True, "kind": kind}, 1e-12, 50)
+        if thin is None:  # the triangle of log spirals: no convergence in the compiled Newton on either route
+            assert ref is None and len(p) == 3, len(p)
+            continue
+        solved += 1
+        _bits_equal(thin[0], ref)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # these contours do not loop: no warning on either route
+            a = ss.interpolate(p, closed=True, kind=kind)
+            b = ss.interpolate(p, closed=True, kind=kind, end_tangents="cubic")
+        _bits_equal(a, b)
+        assert a.to_dict() == b.to_dict()
+        assert thin[1] is False
+    assert solved >= len(_closed_sets()) - 1
+    p = _closed_sets()[4]
+    ref = ss.interpolate(p, closed=True, kind=kind, end_tangents="cubic")
+    for q in (p.tolist(), np.asfortranarray(p), p.astype(">f8"), p[::1, ::-1][:, ::-1]):  # lists, strides, byte order
+        _bits_equal(ss.interpolate(q, closed=True, kind=kind), ref)
+
+
+def test_the_one_call_closed_path_declines_and_screens():
+    # a contour whose data turn back at a point (a spike): the clothoid spline doubles back there, so
+    # the thin path declines (a span near a loop) or flags it; either way interpolate gives what the
+    # general compiled route gives, warnings included
+    import warnings
+
+    spike = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [1.0, 2.0], [1.6, 2.0], [0.0, 2.0]])
+    thin = fast.interpolate_thin_closed(spike, "clothoid", "auto", 1e-12, 50)
+    assert thin is None or thin[1] is True
+    with warnings.catch_warnings(record=True) as w1:
+        warnings.simplefilter("always")
+        a = ss.interpolate(spike, closed=True, kind="clothoid")
+    with warnings.catch_warnings(record=True) as w2:
+        warnings.simplefilter("always")
+        b = ss.interpolate(spike, closed=True, kind="clothoid", end_tangents="cubic")
+    _bits_equal(a, b)
+    assert [str(x.message) for x in w1] == [str(x.message) for x in w2] and w1
+    # bad input and options the thin path does not take: the general path, which names the problem
+    for bad in ([[0.0, 0.0], [1.0, np.nan], [1.0, 1.0], [0.0, 1.0]], [[0.0, 0.0], [1.0, 0.0], [0.0, 0.0]]):
+        assert fast.interpolate_thin_closed(np.array(bad), "logspiral", "auto", 1e-12, 50) is None
+        with pytest.raises(ss.InputError):
+            ss.interpolate(bad, closed=True)
+    sq = _contour(8, 1)
+    assert fast.interpolate_thin_closed(sq, "lac", "auto", 1e-12, 50) is None
+    assert fast.interpolate_thin_closed(sq, np.array(["clothoid"]), "auto", 1e-12, 50) is None
+    assert fast.interpolate_thin_closed(sq, "clothoid", "numpy", 1e-12, 50) is None
+    assert fast.interpolate_thin_closed(sq.ravel(), "clothoid", "auto", 1e-12, 50) is None
+    with pytest.raises(ss.InputError, match="closed must be True or False"):
+        ss.interpolate(sq, closed="yes")
+    _bits_equal(ss.interpolate(sq, closed=True, kind="clothoid", tol=1e-10),
+                ss.interpolate(sq, closed=True, kind="clothoid", tol=1e-10, end_tangents="cubic"))

@@ -87,9 +87,9 @@ def test_thin_path_list_input_and_declines():
 
 @needs_compiled
 def test_thin_path_warns_like_the_general_route():
-    # a span that turns by more than a full turn between close points
-    t = np.linspace(0, 1, 8)
-    p = np.c_[np.cos(12 * t) * np.exp(0.1 * t), np.sin(12 * t) * np.exp(0.1 * t)]
+    # four samples of a log spiral whose spline has a span longer than 2.5 chords
+    lam = np.array([2.0990385, 5.07564316, 5.62752687, 7.07998753])
+    p = np.c_[np.cos(lam), np.sin(lam)] * np.exp(0.36578440543167284 * lam)[:, None]
     with warnings.catch_warnings(record=True) as w1:
         warnings.simplefilter("always")
         try:
@@ -103,6 +103,7 @@ def test_thin_path_warns_like_the_general_route():
     assert [str(x.message) for x in w1 if x.category is LoopWarning] == \
         [str(x.message) for x in w2 if x.category is LoopWarning]
     assert fast.interpolate_thin(p, "auto", 1e-12, 50)[1] is True  # the compiled screen sends it to be measured
+    assert any(x.category is LoopWarning for x in w1)
 
 
 def test_options_parsed_once():
@@ -133,3 +134,25 @@ def test_build_problem_takes_the_options_object():
     b = symspiral.build_problem(p, kind="clothoid")
     assert a.families == b.families and np.array_equal(a.u0, b.u0)
     assert [r.label for r in a.rows] == [r.label for r in b.rows]
+
+
+@needs_compiled
+def test_the_compiled_loop_screen_flags_what_warn_loops_would():
+    # the screen (in the engine's thin entry) against its figures in numpy: a span longer than 2.5 chords
+    # or turning by more than 2 pi; it may flag a spline within 1e-12 of a threshold (measured then)
+    rng = np.random.default_rng(7)
+    flagged = 0
+    for _ in range(400):
+        lam = np.cumsum(rng.uniform(0.05, 3.5, int(rng.integers(4, 9))))
+        p = np.c_[np.cos(lam), np.sin(lam)] * np.exp(rng.uniform(0.02, 0.4) * lam)[:, None]
+        r = fast.interpolate_thin(p, "auto", 1e-12, 50)
+        if r is None:
+            continue
+        sp = r[0]
+        length = sp.ds / (2.5 * np.hypot(*np.diff(p, axis=0).T))
+        turn = np.abs(np.diff(sp.theta)) / (2 * np.pi)
+        exact = bool((length > 1).any() or (turn > 1).any())
+        near = bool((np.abs(length - 1) < 1e-11).any() or (np.abs(turn - 1) < 1e-11).any())
+        assert r[1] == exact or (near and r[1]), (lam, r[1], exact)
+        flagged += exact
+    assert flagged >= 5  # the sets do reach the thresholds

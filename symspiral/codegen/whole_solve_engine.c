@@ -1349,8 +1349,8 @@ done:
 static double *g_thin = NULL; /* the thin entry's scratch, used with the GIL held */
 static size_t g_thin_cap = 0;
 
-/* numpy's pairwise summation of a contiguous double array (add.reduce: the first element, then the
-   pairwise sum of the rest), so that a mean here is numpy's mean to the bit */
+/* numpy's pairwise summation of a contiguous double array (add.reduce: its identity 0 plus the pairwise
+   sum of the whole), so that a mean here is numpy's mean to the bit (a test compares them) */
 static double ws_pairwise(const double *a, int64_t n)
 {
     if (n < 8) {
@@ -1373,7 +1373,7 @@ static double ws_pairwise(const double *a, int64_t n)
     return ws_pairwise(a, n2) + ws_pairwise(a + n2, n - n2);
 }
 
-static double ws_np_sum(const double *a, int64_t n) { return n ? a[0] + ws_pairwise(a + 1, n - 1) : 0.0; }
+static double ws_np_sum(const double *a, int64_t n) { return 0.0 + ws_pairwise(a, n); }
 
 static PyObject *ws_py_thin(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
