@@ -481,6 +481,15 @@ def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Opti
         if P.dtype.kind in "fiu" and P.shape[2] == 2 and P.shape[1] >= 3:
             groups.append((np.arange(S), np.array(P, dtype=float)))
     else:
+        try:  # every set a float64 array of one shape (the common batch): one stack, no per-set steps
+            kinds = {(p.__class__, p.dtype, p.shape) for p in point_sets}
+        except (AttributeError, TypeError):  # a list among them, or anything else: read one by one
+            kinds = ()
+        if len(kinds) == 1:
+            cls_, dt, shape = next(iter(kinds))
+            if cls_ is np.ndarray and dt == _F8 and len(shape) == 2 and shape[1] == 2 and shape[0] >= 3:
+                groups.append((np.arange(S), np.stack(point_sets)))
+    if not groups and not isinstance(point_sets, np.ndarray):
         by_len: dict = {}
         for i, p in enumerate(point_sets):
             if type(p) is not np.ndarray or p.dtype != _F8 or p.ndim != 2 or p.shape[1] != 2:
@@ -563,11 +572,10 @@ def _build(out: list, where: list, P: np.ndarray, scale: np.ndarray, raw: dict, 
     try:
         for i, p, rho, ds, th, it, res, hl, hs, par in zip(where, P, RHO, DS, TH, its, resid, hls, hist, rp):
             obj = new(cls)
-            d = obj.__dict__
-            d.update(base)
-            d.update(points=p, rho=rho, ds=ds, theta=th, iterations=it, residual=res,
-                     residual_history=tuple(hs[:hl]), constraints=fill(par))
+            obj.__dict__.update({**base, "points": p, "rho": rho, "ds": ds, "theta": th, "iterations": it,
+                                 "residual": res, "residual_history": tuple(hs[:hl]), "constraints": fill(par)})
             if made:  # fields with a default factory (none today): a fresh value per spline
+                d = obj.__dict__
                 for name, factory in made:
                     d[name] = factory()
             out[i] = obj

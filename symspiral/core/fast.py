@@ -327,6 +327,17 @@ def _filler(template: tuple):
                and len(d["cols"]) == 1 for d, _ in template):
             return fill
 
+    if len(template) == 2 and all(not t and tuple(d) == ("kind", "cols", "params", "label") and d["params"] == []
+                                  for d, t in template):  # the default not-a-knot ends: two merge rows
+        (a, _), (b, _) = template
+        ka, ca, la, kb, cb, lb = a["kind"], a["cols"], a["label"], b["kind"], b["cols"], b["label"]
+
+        def fill_merges(par):
+            return ({"kind": ka, "cols": [*ca], "params": [], "label": la},
+                    {"kind": kb, "cols": [*cb], "params": [], "label": lb})
+
+        return fill_merges
+
     def fill_any(par):
         out = []
         for (d, tangent), v in zip(template, par):
