@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import cProfile
 import os
-import platform
 import pstats
 import statistics
 import sys
@@ -28,11 +27,13 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
+sys.path.insert(0, str(HERE))
 
 import symspiral as ss  # noqa: E402
 from symspiral.codegen.whole_solve import (_encode, _module_or_reason, compiled_available,  # noqa: E402
                                            compiled_solve_many, solve_packed)
 from symspiral.core.fast import _frames_stacked  # noqa: E402
+from suite import load_average, machine_line  # noqa: E402
 
 
 def spiral(n, b, turns):
@@ -56,17 +57,16 @@ def wall_cpu(f) -> tuple:
     return out
 
 
-def machine() -> str:
-    name = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    name = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    return f"{name}, {os.cpu_count()} logical CPUs"
+def per_thread(f, parts, pool) -> tuple:
+    """``f(part)`` for each part on its own thread of ``pool`` at once: (wall time, each thread's CPU time)."""
+    def job(part):
+        t = time.thread_time()
+        f(part)
+        return time.thread_time() - t
+
+    w = time.perf_counter()
+    cpus = list(pool.map(job, parts))
+    return time.perf_counter() - w, cpus
 
 
 def main():
@@ -86,7 +86,8 @@ def main():
     ss.interpolate_many(sets[:50], executor="threads", workers=2)
     [ss.interpolate(p) for p in sub[:20]]
     # the compiled call by itself: the framed points packed once, outside the timing
-    mod, enc = _module_or_reason("logspiral")[0], _encode("cubic", None, None, None, ())
+    # the rows interpolate_many solves by default (not-a-knot: free ends, spans 0, 1 and n-2, n-1 merged)
+    mod, enc = _module_or_reason("logspiral")[0], _encode("free", None, None, None, [0, 7])
     P = np.stack(sets)
     centre, scale, _ = _frames_stacked(P)
     Q = (P - centre[:, None, :]) / scale[:, None, None]
@@ -97,9 +98,10 @@ def main():
                             1e-12, 50)
 
     pool = ThreadPoolExecutor(2)
-    load0 = os.getloadavg()
+    load0, load0s = os.getloadavg(), load_average()
     tb, tl, tc, tr = [], [], [], []
     w1, w2, c1, c2, r1, r2 = [], [], [], [], [], []
+    pw, pc1, pc2 = [], [], []  # interpolate_many on each half, on two threads at once: wall, CPU of each thread
     for _ in range(a.reps):
         tb.append(cpu(lambda: ss.interpolate_many(sets)))
         tl.append(cpu(lambda: [ss.interpolate(p) for p in sub]) * a.count / len(sub))
@@ -111,8 +113,13 @@ def main():
             c.append(dc)
         r1.append(wall_cpu(lambda: raw(Q))[0])
         r2.append(wall_cpu(lambda: list(pool.map(raw, (Q[:half], Q[half:]))))[0])
+        dw, (ca, cb) = per_thread(ss.interpolate_many, (sets[:half], sets[half:]), pool)
+        pw.append(dw)
+        pc1.append(ca)
+        pc2.append(cb)
     load1 = os.getloadavg()
-    tb, tl, tc, tr, w1, w2, c1, c2, r1, r2 = (statistics.median(v) for v in (tb, tl, tc, tr, w1, w2, c1, c2, r1, r2))
+    tb, tl, tc, tr, w1, w2, c1, c2, r1, r2, pw, pc1, pc2 = (statistics.median(v) for v in
+                                                          (tb, tl, tc, tr, w1, w2, c1, c2, r1, r2, pw, pc1, pc2))
     out = ss.interpolate_many(sets)
     conv = sum(isinstance(s, ss.Spline) and s.converged for s in out)
     prof = cProfile.Profile()
@@ -123,8 +130,7 @@ def main():
     rate, speed, two = a.count / tb, tl / tb, w1 / w2
     lines = [
         "# `interpolate_many`: batch against a loop, 1 thread against 2", "",
-        f"Machine: {machine()}; Python {platform.python_version()}, numpy {np.__version__}. Load average "
-        f"{load0[0]:.1f} before, {load1[0]:.1f} after (1 minute). Run: `python benchmarks/bench_batch.py --count "
+        f"Machine: {machine_line(load0s)}. Run: `python benchmarks/bench_batch.py --count "
         f"{a.count} --loop {a.loop} --reps {a.reps}`, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}. "
         f"Medians of {a.reps} interleaved repetitions; the loop is timed on {len(sub):,} of the sets and scaled.", "",
         "CPU time, one thread:", "",
@@ -132,13 +138,19 @@ def main():
         f"| `interpolate_many` of {a.count:,} ten-point splines | {tb * 1e3:.1f} ms | {tb / a.count * 1e6:.1f} µs | {rate:,.0f} |",
         f"| Python loop of `interpolate` (compiled route each) | {tl * 1e3:.0f} ms | {tl / a.count * 1e6:.1f} µs | {a.count / tl:,.0f} |",
         f"| `compiled_solve_many` (result objects, no `Spline`s) | {tc * 1e3:.1f} ms | {tc / a.count * 1e6:.1f} µs | {a.count / tc:,.0f} |",
-        f"| the compiled call alone, on framed and packed points | {tr * 1e3:.1f} ms | {tr / a.count * 1e6:.1f} µs | {a.count / tr:,.0f} |",
+        f"| the compiled call alone (the same rows), on framed and packed points | {tr * 1e3:.1f} ms | {tr / a.count * 1e6:.1f} µs | {a.count / tr:,.0f} |",
         "", "Threads (`executor=\"threads\"`), wall time and the process's CPU time:", "",
         "| what | wall | CPU | splines/s (wall) |", "|---|---:|---:|---:|",
         f"| `interpolate_many`, 1 worker | {w1 * 1e3:.1f} ms | {c1 * 1e3:.1f} ms | {a.count / w1:,.0f} |",
         f"| `interpolate_many`, 2 workers | {w2 * 1e3:.1f} ms | {c2 * 1e3:.1f} ms | {a.count / w2:,.0f} |",
         f"| the compiled call alone, 1 thread | {r1 * 1e3:.1f} ms | | {a.count / r1:,.0f} |",
         f"| the compiled call alone, 2 threads (half each) | {r2 * 1e3:.1f} ms | | {a.count / r2:,.0f} |",
+        "", "Each half of the sets by a serial `interpolate_many` on its own thread, both at once: the CPU time "
+        "each thread used (its own clock, `time.thread_time`) against the one-thread run's. Equal sums mean the "
+        "two threads do not slow each other's work (no shared buffers, no allocation contention); the wall time "
+        "then depends on the second core being free and on the Python part, which holds the GIL.", "",
+        "| what | wall | CPU thread 1 | CPU thread 2 | sum / one thread's CPU |", "|---|---:|---:|---:|---:|",
+        f"| halves on 2 threads | {pw * 1e3:.1f} ms | {pc1 * 1e3:.1f} ms | {pc2 * 1e3:.1f} ms | {(pc1 + pc2) / tb:.2f} |",
         "", f"{conv:,} of {a.count:,} converged; the 2-worker results are the serial ones to the last bit "
         "(tests/test_batch.py). Python function calls in one batch: "
         f"{calls:,} ({calls / a.count:.1f} per spline).", "",
@@ -151,7 +163,8 @@ def main():
         "The loop of `interpolate` takes the compiled route itself, so the batch saves only the Python work "
         "around each compiled solve: the compiled call alone (cubic start and Newton in C) "
         f"bounds the speed-up at {tl / tr:.1f}×, and the batch spends {(tb - tr) / a.count * 1e6:.1f} µs a spline "
-        "outside it (reading and framing the points, building the `Spline` and its constraint records). That "
+        "outside it (reading and framing the points, building the `Spline` and its constraint records; "
+        f"{(tb - tr) / tb:.0%} of the batch). That "
         "Python work holds the GIL; the compiled call does not, so two threads overlap one's Python with the "
         "other's solve.", ""]
     share = c1 / w1

@@ -33,8 +33,8 @@ sys.path.insert(0, str(HERE))
 
 import symspiral as ss  # noqa: E402
 from bench_pipeline import spiral_points  # noqa: E402
-from bench_spiro import contour, fmt_t, interleaved  # noqa: E402
-from suite import _Spiro as Spiro, machine_info  # noqa: E402  (one libspiro binding for every benchmark)
+from bench_spiro import contour  # noqa: E402
+from suite import Spiro, fmt_t, interleaved, load_average, machine_line, python_calls  # noqa: E402  (one binding, one loop)
 
 KINDS = ("clothoid", "logspiral")
 TARGET_CLOSED, TARGET_OPEN_10K = 1.0, 0.4
@@ -47,8 +47,12 @@ def bench_closed(spiro, n: int, reps: int) -> dict:
     fns["libspiro"] = lambda: spiro.solve(arr, n)
     t = interleaved(fns, reps)
     sps = {k: ss.interpolate(p, closed=True, kind=k) for k in KINDS}
+    # Python calls per solve: the one-call path, and the compiled route it replaced (which an option the
+    # thin path does not take still goes: end_tangents="cubic", the same spline)
+    calls = {k: (python_calls(lambda k=k: ss.interpolate(p, closed=True, kind=k)),
+                 python_calls(lambda k=k: ss.interpolate(p, closed=True, kind=k, end_tangents="cubic"))) for k in KINDS}
     L = Spiro.sample(spiro.run(arr, n), 2)[3]  # libspiro's segment lengths: the same G2 clothoid spline
-    return dict(n=n, spans=n, t=t, it={k: sps[k].iterations for k in KINDS},
+    return dict(n=n, spans=n, t=t, it={k: sps[k].iterations for k in KINDS}, calls=calls,
                 ds_rel=float(np.abs(L / sps["clothoid"].ds - 1).max()))
 
 
@@ -104,26 +108,31 @@ def verify_10k() -> list:
     return out
 
 
-def report(closed, opened, huge, verified, quick: bool) -> str:
+def report(closed, opened, huge, verified, quick: bool, load0: str) -> str:
     L = ["# Closed and open contours: symspiral `interpolate` against libspiro `run_spiro`", "",
-         f"Machine: {machine_info()}; libspiro through ctypes (Debian `libspiro1`). "
+         f"Machine: {machine_line(load0)}; libspiro through ctypes (Debian `libspiro1`). "
          f"{'Quick run (few repetitions). ' if quick else ''}"
          "CPU time (`time.process_time`), medians of repetitions interleaved across the solvers (each repetition "
          "runs every solver once, in a rotating order, calls batched to about 4 ms); the whole call (checks, "
          "solve, `Spline`, loop check) against `run_spiro` + `free_spiro` on the same points.", "",
          "## Closed contours (G2 points of a jittered superellipse)", "",
-         "symspiral: `interpolate(p, closed=True, kind=...)` (the compiled solve: a bordered band LU, the seam's "
-         "two unknowns as border columns); libspiro: the same points as a closed list of 'c' points. "
+         "symspiral: `interpolate(p, closed=True, kind=...)` (one call of the compiled engine's `thin` entry: the "
+         "contour framed, solved by a bordered band LU with the seam's two unknowns as border columns, scaled and "
+         "screened for loops in C); Python calls per solve counted with `sys.setprofile`, in brackets those of the "
+         "compiled route that call took before (still taken with `end_tangents=\"cubic\"`, the same spline); libspiro: the same points as a closed list of 'c' points. "
          f"Target ≤ {TARGET_CLOSED:.1f}× libspiro for both kinds.", "",
          "| points | clothoid | log spiral | libspiro 'c' | clothoid / libspiro | log spiral / libspiro "
-         "| iterations clothoid / log spiral | span lengths vs libspiro (clothoid) | target |",
-         "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
+         "| iterations clothoid / log spiral | Python calls clothoid / log spiral (the route before) "
+         "| span lengths vs libspiro (clothoid) | target |",
+         "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
     for r in closed:
-        t = r["t"]
+        t, c = r["t"], r["calls"]
         rc, rl = t["clothoid"] / t["libspiro"], t["logspiral"] / t["libspiro"]
         ok = "met" if max(rc, rl) <= TARGET_CLOSED else "missed"
         L.append(f"| {r['n']:,} | {fmt_t(t['clothoid'])} | {fmt_t(t['logspiral'])} | {fmt_t(t['libspiro'])} | "
-                 f"{rc:.2f}× | {rl:.2f}× | {r['it']['clothoid']} / {r['it']['logspiral']} | {r['ds_rel']:.1e} | {ok} |")
+                 f"{rc:.2f}× | {rl:.2f}× | {r['it']['clothoid']} / {r['it']['logspiral']} | "
+                 f"{c['clothoid'][0]} / {c['logspiral'][0]} ({c['clothoid'][1]} / {c['logspiral'][1]}) | "
+                 f"{r['ds_rel']:.1e} | {ok} |")
     L += ["", "## Open curves", "",
           "The same superellipse points, open, and the log spiral r = e^{0.1λ} over two turns of `bench_pipeline.py`. "
           "symspiral: `interpolate(p)` (default kind; on these points log spirals) and `kind=\"clothoid\"`; "
@@ -167,6 +176,7 @@ def main(argv=None):
     except OSError as exc:
         sys.exit(f"libspiro not loadable ({exc}); on Debian: apt-get install libspiro1")
     warnings.simplefilter("ignore")
+    load0 = load_average()
     sizes = (10, 100) if a.quick else (10, 100, 10000)
     reps = (lambda n: 3) if a.quick else (lambda n: 21 if n < 10000 else 7)
     closed, opened = [], []
@@ -181,7 +191,7 @@ def main(argv=None):
     for r in huge:
         print(f"10^6 {'closed' if r['closed'] else 'open'}: {r['cpu']:.2f} s, {r['rss']:.0f} MB", flush=True)
     verified = verify_10k() if a.verify else []
-    text = report(closed, opened, huge, verified, a.quick)
+    text = report(closed, opened, huge, verified, a.quick, load0)
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text(text)
     print(f"wrote {a.out}")

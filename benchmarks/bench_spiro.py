@@ -22,7 +22,6 @@ import argparse
 import cProfile
 import io
 import pstats
-import statistics
 import sys
 import time
 import warnings
@@ -36,7 +35,7 @@ sys.path.insert(0, str(HERE))
 
 import symspiral as ss  # noqa: E402
 from symspiral.examples import spiro_note, spiro_path  # noqa: E402
-from suite import _Spiro as Spiro  # noqa: E402  (one libspiro binding for every benchmark)
+from suite import Spiro, fmt_t, interleaved, machine_line  # noqa: E402  (one libspiro binding, one timing loop)
 
 # libspiro's tests/call-test.c, path0 … path5 (packaged data: symspiral.examples.spiro_path)
 PATHS = {k: spiro_path(k) for k in range(6)}
@@ -48,38 +47,8 @@ KINDS = ("auto", "clothoid")
 
 
 # ----------------------------------------------------------------------------- helpers
-def machine() -> str:
-    from suite import machine_info
-
-    return machine_info()
-
-
-def fmt_t(t: float) -> str:
-    if not np.isfinite(t):
-        return "—"
-    return f"{t * 1e3:.2f} ms" if t >= 1e-3 else f"{t * 1e6:.1f} µs"
-
-
-def interleaved(fns: dict, reps: int, target: float = 0.004) -> dict:
-    """Median CPU time per call of each ``fns[name]()``; each repetition runs every function once in a
-    rotating order, in batches of about ``target`` seconds (batch size calibrated per function)."""
-    batch = {}
-    for name, f in fns.items():
-        f()
-        t = time.process_time()
-        f()
-        dt = max(time.process_time() - t, 1e-7)
-        batch[name] = max(1, int(target / dt))
-    times = {name: [] for name in fns}
-    names = list(fns)
-    for r in range(reps):
-        for name in names[r % len(names):] + names[: r % len(names)]:
-            f, k = fns[name], batch[name]
-            t = time.process_time()
-            for _ in range(k):
-                f()
-            times[name].append((time.process_time() - t) / k)
-    return {name: statistics.median(v) for name, v in times.items()}
+# the machine line, the time format and the side-by-side timing loop: one copy, in suite.py
+machine, fmt_t, interleaved = machine_line, fmt_t, interleaved
 
 
 def polyline_distance(q: np.ndarray, P: np.ndarray, closed: bool = False) -> np.ndarray:
@@ -211,12 +180,7 @@ def bench_paths(spiro, reps: int) -> list:
             row["sym"][kind] = dict(sp=sp, m=symspiral_measures(sp))
             fns[kind] = (lambda kind=kind: ss.from_spiro(cps, kind=kind, raise_on_failure=False))
 
-        def lib_call():
-            p = spiro.lib.run_spiro(arr, n)
-            if p:
-                spiro.lib.free_spiro(p)
-
-        fns["libspiro"] = lib_call
+        fns["libspiro"] = lambda arr=arr, n=n: spiro.solve(arr, n, strict=False)  # timed to fail where it fails
         row["t"] = interleaved(fns, reps)
         if segs is not None:
             lm = libspiro_measures(segs, closed)

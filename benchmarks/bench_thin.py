@@ -23,42 +23,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import symspiral  # noqa: E402
-from bench_pipeline import machine, spiral_points  # noqa: E402
-from suite import _Spiro as Spiro  # noqa: E402
+from bench_pipeline import spiral_points  # noqa: E402
+from suite import Spiro, interleaved, load_average, machine_line, python_calls as calls  # noqa: E402
 from symspiral.codegen.whole_solve import compiled_available, compiled_solve  # noqa: E402
 
 TARGET = 1.0  # interpolate(points) ≤ 1.0× libspiro at 10 points
-
-
-def calls(f) -> int:
-    """Python-level calls (functions and C functions) made by ``f()``."""
-    n = [0]
-
-    def prof(frame, event, arg):
-        if event in ("call", "c_call"):
-            n[0] += 1
-
-    sys.setprofile(prof)
-    try:
-        f()
-    finally:
-        sys.setprofile(None)
-    return n[0] - 1  # the setprofile(None) call itself
-
-
-def interleaved(fns: dict, reps: int, inner: int) -> dict:
-    """Median CPU time per call of each function, the order rotated every repetition."""
-    names = list(fns)
-    t = {k: [] for k in names}
-    for r in range(reps):
-        order = names[r % len(names):] + names[:r % len(names)]
-        for k in order:
-            f = fns[k]
-            t0 = time.thread_time()
-            for _ in range(inner):
-                f()
-            t[k].append((time.thread_time() - t0) / inner)
-    return {k: float(np.median(v)) for k, v in t.items()}
 
 
 def main(argv=None):
@@ -73,8 +42,7 @@ def main(argv=None):
         spiro = Spiro()
     except OSError as exc:
         sys.exit(f"libspiro not loadable ({exc}); on Debian: apt-get install libspiro1")
-    with open("/proc/loadavg") as fh:
-        load0 = fh.read().split()[:3]
+    load0 = load_average()
     rows = []
     for npts in (10, 30, 100):
         p = spiral_points(npts)
@@ -91,20 +59,16 @@ def main(argv=None):
         for f in fns.values():  # warm
             for _ in range(20):
                 f()
-        reps, inner = (31, 50) if a.quick else (101, 100)
-        t = interleaved(fns, reps if npts < 100 else reps // 2, inner if npts < 100 else inner // 4)
+        t = interleaved(fns, 11 if a.quick else 41, clock=time.thread_time)
         c = {k: calls(f) for k, f in fns.items() if k != "libspiro"}
         rows.append(dict(n=npts, t=t, c=c, same=same, it=thin.iterations))
         print(f"{npts:>4} points: thin {t['thin'] * 1e6:.1f} µs ({c['thin']} calls), general "
               f"{t['general'] * 1e6:.1f} µs ({c['general']} calls), compiled_solve {t['compiled'] * 1e6:.1f} µs, "
               f"libspiro {t['libspiro'] * 1e6:.1f} µs: thin/libspiro {t['thin'] / t['libspiro']:.2f}", flush=True)
-    with open("/proc/loadavg") as fh:
-        load1 = fh.read().split()[:3]
     L = ["# The thin path of interpolate(points) against libspiro", "",
-         f"Machine: {machine()}. Load average (1, 5, 15 min) before {', '.join(load0)}, after "
-         f"{', '.join(load1)} (shared by other jobs: ratios side by side are what to read).", "",
+         f"Machine: {machine_line(load0)} (shared by other jobs: ratios side by side are what to read).", "",
          "CPU time (`time.thread_time`), medians of interleaved repetitions (order rotated each time), each "
-         "repetition a loop of calls. Points: the log spiral r = e^{0.1λ} over two turns. *thin*: "
+         "repetition a loop of calls (about 4 ms). Points: the log spiral r = e^{0.1λ} over two turns. *thin*: "
          "`symspiral.interpolate(p)` (not-a-knot ends); *general*: `interpolate(p, end_tangents=\"not-a-knot\")` "
          "(the same spline through the general compiled route, which every call took before the thin path); "
          "*compiled*: `compiled_solve(p, end_tangents=\"free\", merge=[0, n - 2])` alone (the same rows); *libspiro*: `run_spiro` + `free_spiro` through ctypes on a prepared array. Calls: Python "

@@ -34,7 +34,8 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["run_benchmarks", "bench_solves", "bench_scaling", "bench_kernels", "bench_verify",
-           "spiral_points", "machine_info"]
+           "spiral_points", "machine_info", "machine_line", "load_average", "fmt_t", "interleaved", "python_calls",
+           "Spiro"]
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -65,7 +66,7 @@ def best_time(fn, *, budget: float = 0.5, max_repeats: int = 200, min_repeats: i
     return best
 
 
-def machine_info() -> str:
+def machine_info(load: bool = True) -> str:
     cpu = platform.processor() or platform.machine()
     try:
         with open("/proc/cpuinfo") as fh:
@@ -78,11 +79,82 @@ def machine_info() -> str:
     import scipy
 
     try:
-        load = ", load average %.1f" % os.getloadavg()[0]
+        load = ", load average %.1f" % os.getloadavg()[0] if load else ""
     except OSError:
         load = ""
     return (f"{cpu}, {os.cpu_count()} cores{load}; {platform.system()} {platform.release()}; "
             f"Python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}")
+
+
+def load_average() -> str:
+    """The load average (1, 5, 15 minutes) as "a, b, c", or "unknown"."""
+    try:
+        return ", ".join(f"{v:.2f}" for v in os.getloadavg())
+    except OSError:
+        return "unknown"
+
+
+def machine_line(load_before: str | None = None) -> str:
+    """The machine line of a results file: :func:`machine_info` and the C compiler, with the load
+    average (1, 5, 15 min) before the run (``load_before``, from :func:`load_average`) and now."""
+    import subprocess
+
+    cc = os.environ.get("CC", "cc")
+    try:
+        ccv = subprocess.run([cc, "--version"], capture_output=True, text=True, timeout=30).stdout.splitlines()[0]
+    except (OSError, IndexError, subprocess.SubprocessError):
+        ccv = cc
+    load = f"load average (1, 5, 15 min) before {load_before}, after {load_average()}" if load_before else \
+        f"load average (1, 5, 15 min) {load_average()}"
+    return f"{machine_info(load=False)}; {ccv}; {load}"
+
+
+def fmt_t(t: float) -> str:
+    """A time in µs or ms (— where not finite)."""
+    if not np.isfinite(t):
+        return "—"
+    return f"{t * 1e3:.2f} ms" if t >= 1e-3 else f"{t * 1e6:.1f} µs"
+
+
+def interleaved(fns: dict, reps: int, target: float = 0.004, clock=time.process_time) -> dict:
+    """Median CPU time per call of each ``fns[name]()``, side by side: each repetition runs every
+    function once in a rotating order, in batches of about ``target`` seconds (the batch size calibrated
+    per function); ``clock`` the CPU clock (``time.process_time``, or ``time.thread_time``)."""
+    import statistics
+
+    batch = {}
+    for name, f in fns.items():
+        f()
+        t = clock()
+        f()
+        batch[name] = max(1, int(target / max(clock() - t, 1e-7)))
+    times = {name: [] for name in fns}
+    names = list(fns)
+    for r in range(reps):
+        for name in names[r % len(names):] + names[: r % len(names)]:
+            f, k = fns[name], batch[name]
+            t = clock()
+            for _ in range(k):
+                f()
+            times[name].append((clock() - t) / k)
+    return {name: statistics.median(v) for name, v in times.items()}
+
+
+def python_calls(f) -> int:
+    """Python-level calls (Python functions and C functions called from Python) that ``f()`` makes,
+    counted with ``sys.setprofile``."""
+    n = [0]
+
+    def prof(frame, event, arg):
+        if event in ("call", "c_call"):
+            n[0] += 1
+
+    sys.setprofile(prof)
+    try:
+        f()
+    finally:
+        sys.setprofile(None)
+    return n[0] - 1  # the setprofile(None) call itself
 
 
 def available_backends() -> list[str]:
@@ -154,12 +226,16 @@ class _Spiro:
             arr[i].x, arr[i].y, arr[i].ty = float(x), float(y), types[i].encode("ascii")
         return arr
 
-    def solve(self, arr, n):
-        """``run_spiro`` + ``free_spiro`` (what the timings call); raises when libspiro fails."""
+    def solve(self, arr, n, strict: bool = True):
+        """``run_spiro`` + ``free_spiro`` (what the timings call); raises when libspiro fails (or,
+        with ``strict=False``, returns False: the time to fail is timed too)."""
         s = self.lib.run_spiro(arr, n)
         if not s:
-            raise RuntimeError("run_spiro failed")
+            if strict:
+                raise RuntimeError("run_spiro failed")
+            return False
         self.lib.free_spiro(s)
+        return True
 
     @staticmethod
     def n_segments(arr, n) -> int:
@@ -256,6 +332,9 @@ class _Spiro:
         kappa = dth / L[:, None]
         s = L[:, None] * (u + 0.5)
         return s, np.stack([zz.real, zz.imag], axis=-1), kappa, L
+
+
+Spiro = _Spiro  # the public name (one libspiro binding for every benchmark)
 
 
 def _spiro():
