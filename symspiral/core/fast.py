@@ -422,9 +422,10 @@ def interpolate_thin(points, backend, tol, maxiter):
                    {"kind": "tangent", "cols": [7], "params": [a1], "label": "tangent at point 2", "target": "theta"})
     cls, plain = _SPLINE or _spline_class()
     spline = object.__new__(cls)
-    spline.__dict__.update({**plain, "points": p, "rho": out[:n + 1], "ds": out[n + 1:2 * n + 1], "theta": out[2 * n + 1:3 * n + 2],
-                       "multiplicity": (1,) * (n + 1), "families": ("logspiral",) * n, "iterations": it,
-                       "residual": res, "residual_history": hist, "constraints": records})
+    spline.__dict__.update({**plain, "points": p, "rho": out[:n + 1], "ds": out[n + 1:2 * n + 1],
+                            "theta": out[2 * n + 1:3 * n + 2], "multiplicity": (1,) * (n + 1),
+                            "families": ("logspiral",) * n, "iterations": it, "residual": res,
+                            "residual_history": hist, "constraints": records})
     return spline, bool(flagged)
 
 
@@ -474,9 +475,10 @@ def interpolate_thin_closed(points, kind, backend, tol, maxiter):
     tangent, knots = _SEAM_LABELS or _seam_labels()
     cls, plain = _SPLINE or _spline_class()
     spline = object.__new__(cls)
-    d = {**plain, "points": out[:m].reshape(k1, 2), "ds": out[m + k1:m + k1 + n], "theta": out[m + k1 + n:m + 3 * n + 2],
-         "multiplicity": (1,) * k1, "families": (family,) * n, "iterations": it, "residual": res,
-         "residual_history": hist, "closed": True}
+    # out: the closed points (k1, 2) | rho or kappa (k1) | ds (n) | theta (k1) | rho (k1, clothoid)
+    d = {**plain, "points": out[:m].reshape(k1, 2), "ds": out[m + k1:m + k1 + n],
+         "theta": out[m + k1 + n:m + 3 * n + 2], "multiplicity": (1,) * k1, "families": (family,) * n,
+         "iterations": it, "residual": res, "residual_history": hist, "closed": True}
     if family == "clothoid":
         d["kappa"] = out[m:m + k1]
         d["rho"] = out[m + 3 * n + 2:m + 4 * n + 3]
@@ -498,6 +500,9 @@ _MERGE_RECORDS: dict = {}
 def _merge_records(n: int) -> tuple:
     """The two merge records of the default end condition for ``n`` spans (as ``_rows`` records
     ``merge=[0, n - 2]``), kept per ``n``."""
+    records = _MERGE_RECORDS.get(n)
+    if records is not None:
+        return records
     from symspiral.core.constraints import Layout, Merge, resolve, row_to_dict
 
     rows = resolve([Merge(0), Merge(n - 2)], Layout((1,) * (n + 1)))
