@@ -467,3 +467,32 @@ def test_a_worker_that_dies_mid_batch(dask_cluster, tmp_path):
                for i, s in enumerate(always) if isinstance(s, BatchError))
     _assert_same([s for i, s in enumerate(always) if i not in (3, 4, 5)],
                  [s for i, s in enumerate(ref) if i not in (3, 4, 5)])
+
+
+def test_a_list_of_one_shape_is_one_stack_with_interpolates_splines_to_the_bit():
+    # a list of float64 arrays of one shape is stacked at once (no per-set steps); the same sets with
+    # one of them given another way (an int array, a nested list) take the per-set reading: both give,
+    # set by set, the spline interpolate gives, to the last bit
+    _compiled()
+    rng = np.random.default_rng(26)
+    sets = []
+    for _ in range(30):
+        a = np.linspace(0, rng.uniform(0.5, 2.5) * np.pi, 10)
+        r = np.exp(rng.uniform(0.03, 0.3) * a)
+        sets.append(np.c_[r * np.cos(a), r * np.sin(a)] * rng.uniform(1e-2, 1e2) + rng.uniform(-9, 9, 2))
+    ref = [ss.interpolate(p, raise_on_failure=False) for p in sets]
+    one = interpolate_many(sets)
+    assert all(isinstance(s, ss.Spline) for s in one)
+    for s, t in zip(one, ref):
+        for f in _FIELDS:
+            x, y = getattr(s, f), getattr(t, f)
+            if isinstance(x, np.ndarray):
+                assert x.dtype == y.dtype and np.array_equal(x.view(np.uint64), y.view(np.uint64)), f
+            else:
+                assert x == y and type(x) is type(y), f
+    other = list(sets)
+    other[5] = np.round(other[5] * 1000).astype(np.int64)  # integers: read as floats, set by set
+    other[9] = other[9].tolist()
+    many = interpolate_many(other)
+    _assert_same([s for i, s in enumerate(many) if i not in (5, 9)], [s for i, s in enumerate(one) if i not in (5, 9)])
+    _assert_same([many[5], many[9]], [ss.interpolate(other[5]), ss.interpolate(other[9])])
