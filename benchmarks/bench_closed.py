@@ -135,17 +135,19 @@ def report(closed, opened, huge, verified, quick: bool, load0: str) -> str:
                  f"{r['ds_rel']:.1e} | {ok} |")
     L += ["", "## Open curves", "",
           "The same superellipse points, open, and the log spiral r = e^{0.1λ} over two turns of `bench_pipeline.py`. "
-          "symspiral: `interpolate(p)` (default kind; on these points log spirals) and `kind=\"clothoid\"`; "
+          "symspiral: `interpolate(p)` (the default kind, `auto`: its families in the table; not-a-knot ends) and "
+          "`kind=\"clothoid\"`; "
           "libspiro: '{', 'c' …, '}'. Time per span = time per solve / spans. "
           f"Target at 10,000 points ≤ {TARGET_OPEN_10K}× libspiro per span.", "",
           "| points | curve | default | clothoid | libspiro | default / libspiro | clothoid / libspiro "
-          "| per span: default, libspiro | iterations default / clothoid |",
-          "| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+          "| per span: default, libspiro | iterations default / clothoid | default's families |",
+          "| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
     for r in opened:
         t, m = r["t"], r["spans"]
         L.append(f"| {r['n']:,} | {r['curve']} | {fmt_t(t['default'])} | {fmt_t(t['clothoid'])} | {fmt_t(t['libspiro'])} | "
                  f"{t['default'] / t['libspiro']:.2f}× | {t['clothoid'] / t['libspiro']:.2f}× | "
-                 f"{fmt_t(t['default'] / m)}, {fmt_t(t['libspiro'] / m)} | {r['it']['default']} / {r['it']['clothoid']} |")
+                 f"{fmt_t(t['default'] / m)}, {fmt_t(t['libspiro'] / m)} | {r['it']['default']} / {r['it']['clothoid']} | "
+                 f"{', '.join(r['fam'])} |")
     if huge:
         L += ["", "## A million points (each in its own process)", "",
               "One `interpolate` after a 100-point warm-up; CPU time and the process's peak RSS "
