@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import cProfile
+import gc
 import os
 import pstats
 import statistics
@@ -127,6 +128,20 @@ def main():
     ss.interpolate_many(sets)
     prof.disable()
     calls = pstats.Stats(prof).total_calls
+    # where the compiled call's time goes (CPU per phase, summed over the sets; the engine's own clock)
+    mod._phase_times(True)
+    ss.interpolate_many(sets)
+    ph = mod._phase_times(False)
+    # the cyclic garbage collector's share: the same batch with it off, then one collection of what it made
+    gc.collect()
+    gc.disable()
+    try:
+        t0 = time.process_time()
+        kept = ss.interpolate_many(sets)
+        t_nogc = time.process_time() - t0
+    finally:
+        gc.enable()
+    del kept
     rate, speed, two = a.count / tb, tl / tb, w1 / w2
     lines = [
         "# `interpolate_many`: batch against a loop, 1 thread against 2", "",
@@ -158,15 +173,26 @@ def main():
         f"- ≥ 100,000 splines/s on one core: {'met' if rate >= 100000 else 'missed'} ({rate:,.0f}/s; the "
         f"compiled call alone {a.count / tr:,.0f}/s).",
         f"- ≥ 10× a loop of `interpolate`: {'met' if speed >= 10 else 'missed'} ({speed:.1f}×).",
-        f"- 2 threads ≥ 1.8× one (wall): {'met' if two >= 1.8 else 'missed'} ({two:.2f}×; the compiled call "
-        f"alone {r1 / r2:.2f}×).", "",
-        "The loop of `interpolate` takes the compiled route itself, so the batch saves only the Python work "
-        "around each compiled solve: the compiled call alone (cubic start and Newton in C) "
-        f"bounds the speed-up at {tl / tr:.1f}×, and the batch spends {(tb - tr) / a.count * 1e6:.1f} µs a spline "
-        "outside it (reading and framing the points, building the `Spline` and its constraint records; "
-        f"{(tb - tr) / tb:.0%} of the batch). That "
-        "Python work holds the GIL; the compiled call does not, so two threads overlap one's Python with the "
-        "other's solve.", ""]
+        (f"- 2 threads ≥ 1.8× one (wall): {'met' if two >= 1.8 else 'missed'} ({two:.2f}×; the compiled call "
+         f"alone {r1 / r2:.2f}×)." if c1 / w1 >= 0.9 else
+         f"- 2 threads ≥ 1.8× one (wall): not measured here (the 1-worker run got {c1 / w1:.0%} of a core: the "
+         f"wall times read {two:.2f}×, the compiled call alone {r1 / r2:.2f}×); the threads' own CPU times "
+         f"sum to {(pc1 + pc2) / tb:.2f}× one thread's."), "",
+        "Why: the compiled call is most of the time. Per spline, by the engine's own CPU clock: checks and layout "
+        f"{ph[0] / a.count * 1e6:.2f} µs, cubic start {ph[1] / a.count * 1e6:.2f} µs, rows and band "
+        f"{ph[2] / a.count * 1e6:.2f} µs, Newton (with the rounding-level finish of the merged ends) "
+        f"{ph[3] / a.count * 1e6:.2f} µs, in {ph[4] / a.count:.1f} evaluations and {ph[5] / a.count:.1f} band "
+        "LU solves. So 100,000 splines/s on one core needs a faster solve, not less Python: the compiled call "
+        f"alone runs {a.count / tr:,.0f}/s. The loop of `interpolate` takes the thin path (one compiled call and "
+        "the `Spline`, 9 Python calls a spline), so the batch saves only that Python work: the compiled call "
+        f"alone bounds the batch's speed-up over the loop at {tl / tr:.1f}×; ten times a loop is out of reach "
+        f"by construction. The batch spends {(tb - tr) / a.count * 1e6:.1f} µs a spline outside the compiled "
+        f"call ({(tb - tr) / tb:.0%} of the batch: framing the stack, building each `Spline` and its records; "
+        f"the garbage collector's passes over the new objects {max(tb - t_nogc, 0.0) / a.count * 1e6:.1f} µs "
+        "of it, measured with it off). That Python work holds the GIL; the compiled call does not (each "
+        "thread's own buffers, no lock), so two threads overlap one's Python with the other's solve: with "
+        f"{(tb - tr) / tb:.0%} of the work serial, two threads can reach at best "
+        f"{1 / max((tb - tr) / tb, 0.5):.2f}× one, if the second core is free.", ""]
     share = c1 / w1
     if share < 0.9:  # the machine's other load: the wall times say nothing about two threads
         lines += [f"The 1-worker run got {share:.0%} of a core (its wall time {w1 / c1:.1f}× its CPU time, "

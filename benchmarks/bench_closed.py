@@ -49,8 +49,12 @@ def bench_closed(spiro, n: int, reps: int) -> dict:
     sps = {k: ss.interpolate(p, closed=True, kind=k) for k in KINDS}
     # Python calls per solve: the one-call path, and the compiled route it replaced (which an option the
     # thin path does not take still goes: end_tangents="cubic", the same spline)
-    calls = {k: (python_calls(lambda k=k: ss.interpolate(p, closed=True, kind=k)),
-                 python_calls(lambda k=k: ss.interpolate(p, closed=True, kind=k, end_tangents="cubic"))) for k in KINDS}
+    thin = {k: (lambda k=k: ss.interpolate(p, closed=True, kind=k)) for k in KINDS}
+    before = {k: (lambda k=k: ss.interpolate(p, closed=True, kind=k, end_tangents="cubic")) for k in KINDS}
+    for f in (*thin.values(), *before.values()):  # warm: first-call look-ups are not counted
+        f()
+        f()
+    calls = {k: (python_calls(thin[k]), python_calls(before[k])) for k in KINDS}
     L = Spiro.sample(spiro.run(arr, n), 2)[3]  # libspiro's segment lengths: the same G2 clothoid spline
     return dict(n=n, spans=n, t=t, it={k: sps[k].iterations for k in KINDS}, calls=calls,
                 ds_rel=float(np.abs(L / sps["clothoid"].ds - 1).max()))
