@@ -151,7 +151,7 @@ def main():
         "CPU time, one thread:", "",
         "| what | time for all | per spline | splines/s |", "|---|---:|---:|---:|",
         f"| `interpolate_many` of {a.count:,} ten-point splines | {tb * 1e3:.1f} ms | {tb / a.count * 1e6:.1f} µs | {rate:,.0f} |",
-        f"| Python loop of `interpolate` (compiled route each) | {tl * 1e3:.0f} ms | {tl / a.count * 1e6:.1f} µs | {a.count / tl:,.0f} |",
+        f"| Python loop of `interpolate` (the thin path each) | {tl * 1e3:.0f} ms | {tl / a.count * 1e6:.1f} µs | {a.count / tl:,.0f} |",
         f"| `compiled_solve_many` (result objects, no `Spline`s) | {tc * 1e3:.1f} ms | {tc / a.count * 1e6:.1f} µs | {a.count / tc:,.0f} |",
         f"| the compiled call alone (the same rows), on framed and packed points | {tr * 1e3:.1f} ms | {tr / a.count * 1e6:.1f} µs | {a.count / tr:,.0f} |",
         "", "Threads (`executor=\"threads\"`), wall time and the process's CPU time:", "",
