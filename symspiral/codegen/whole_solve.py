@@ -176,6 +176,9 @@ def generate_kernels(family="logspiral") -> str:
         end, _ = flatten_outputs({"phi": phi1, "dphi": sp.Matrix([phi1]).jacobian(abL).T})
         scalar += [("ws_node", (t, a, b, L), node), ("ws_node_g", (t, a, b, L), flatten_outputs({"g": g})[0]),
                    ("ws_end", (a, b, L), end)]
+        coeffs = _heading_coefficients(heading, t)
+        if coeffs is not None:  # one rule per span, its order from an a priori bound (whole_solve_quadrature.h)
+            scalar.append(("ws_hcoef", (a, b, L), flatten_outputs({"c": sp.Matrix(coeffs)})[0]))
     for name, kind in _CONSTRAINT_KERNELS:
         expr, unknowns, params = expression(kind)
         f, _ = flatten_outputs({"value": expr, "grad": sp.Matrix([sp.diff(expr, v) for v in unknowns])})
@@ -192,8 +195,50 @@ def generate_kernels(family="logspiral") -> str:
         for n in (16, 8):
             x, w = np.polynomial.legendre.leggauss(n)
             out += [_table(f"WS_Q{n}_X", 0.5 * (x + 1.0)), _table(f"WS_Q{n}_W", 0.5 * w)]
+        if coeffs is not None:
+            out.append(_order_tables(len(coeffs) - 1))
         out.append(QUADRATURE_INCLUDE)
     return "".join(out)
+
+
+#: radii of the Bernstein ellipses the a priori quadrature bound tries (whole_solve_quadrature.h)
+_BOUND_RHO = (1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0, 24.0, 32.0, 64.0, 128.0, 256.0, 1024.0, 4096.0)
+#: the bound's target: the chord's quadrature error below this fraction of the span length (2^-63,
+#: a thousandth of the rows' rounding unit)
+_BOUND_EPS = 2.0 ** -63
+#: the largest one-rule order; a span whose bound asks for more takes the adaptive panels
+_BOUND_MAX_NODES = 16
+
+
+def _heading_coefficients(heading, t):
+    """The coefficients c_0 .. c_m of a heading polynomial in ``t``, in the variable s = 2t − 1
+    (``heading = sum_k c_k s^k``, c_k expressions in a, b, L), or None when it is not a polynomial."""
+    import sympy as sp
+
+    if not heading.is_polynomial(t):
+        return None
+    s = sp.Symbol("s_ws", real=True)
+    poly = sp.Poly(sp.expand(heading.subs(t, (s + 1) / 2)), s)
+    if poly.degree() < 1:
+        return None  # a constant heading (the straight segment): the panels' one 16-node rule is exact
+    return [sp.factor_terms(c) for c in reversed(poly.all_coeffs())]
+
+
+def _order_tables(degree: int) -> str:
+    """The C tables of the one-rule path for a heading polynomial of ``degree``: the Gauss–Legendre rules
+    of 1 .. _BOUND_MAX_NODES nodes on [0, 1] (rule n at n(n − 1)/2) and the ellipses' constants."""
+    xs, ws = [], []
+    for n in range(1, _BOUND_MAX_NODES + 1):
+        x, w = np.polynomial.legendre.leggauss(n)
+        xs += list(0.5 * (x + 1.0))
+        ws += list(0.5 * w)
+    rho = np.array(_BOUND_RHO)
+    R = 0.5 * (rho + 1.0 / rho)
+    C = np.log(32.0 / 15.0) - np.log(rho ** 2 - 1.0) - np.log(_BOUND_EPS)
+    D = 2.0 * np.log(rho)
+    return (f"#define WS_HEADING_POLY {degree}\n#define WS_QN_MAX {_BOUND_MAX_NODES}\n"
+            f"#define WS_QB_COUNT {len(rho)}\n" + _table("WS_QN_X", xs) + _table("WS_QN_W", ws)
+            + _table("WS_QB_R", R) + _table("WS_QB_C", C) + _table("WS_QB_D", D))
 
 
 def kernels_path(family: str = "logspiral") -> Path:

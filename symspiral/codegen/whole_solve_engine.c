@@ -709,6 +709,24 @@ static void ws_finish(const Prob *P, double **x, double **f, double **v, double 
     free(unit);
 }
 
+#ifdef WS_FINISH
+/* Whether the finish can change the converged iterate's exact rows (0: skip it).  Newton's last step,
+   taken from residual r1 = hist[hl - 2] after r0 = hist[hl - 3], contracts quadratically: the rows at
+   the new iterate are about C r1^2 with C <= r1 / r0^2 (a damped step reduces less, so C is not
+   underestimated); when r1^3 / r0^2 is below WS_FINISH_FINAL (a thousandth of u, rows scaled to order
+   1), the iterate is the solution rounded to doubles and its double rows show only their own rounding,
+   which the finish's steps would chase (seen: 1 to 3 steps at ratios 1.0 to 1.5 that no step lowers
+   for long, 1,000 points).  Fewer than three residuals: no estimate, the finish decides. */
+#define WS_FINISH_FINAL 1e-19
+static int ws_finish_needed(const double *hist, int64_t hl)
+{
+    if (hl < 3) return 1;
+    const double r0 = hist[hl - 3], r1 = hist[hl - 2];
+    if (!(r0 > 0.0) || !(r1 < r0)) return 1;
+    return !((r1 / r0) * (r1 / r0) * r1 <= WS_FINISH_FINAL);
+}
+#endif
+
 /* numeric.newton.newton on a square system; x holds the start and receives the last iterate */
 static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, double *hist, double *w, Outcome *res)
 {
@@ -740,7 +758,7 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
                 hist[hl++] = r;  /* the floor stays the one at the first converged iterate, as in newton() */
             }
 #ifdef WS_FINISH
-            ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_LEVEL);
+            if (ws_finish_needed(hist, hl)) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_LEVEL);
 #else
             /* the held log spiral and clothoid: only where merged spans' rows are (the default
                not-a-knot ends), whose merge rows Newton's global rule was seen to leave at 38 times

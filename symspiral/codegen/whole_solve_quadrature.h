@@ -13,16 +13,69 @@
    rules cannot agree by accident on an unresolved integrand); otherwise the panels are doubled, up
    to WS_MAX_PANELS.  A span past that, or with a non-finite chord, gets NaN residuals: the line
    search rejects such a trial step, and at the start the caller takes the general path, which names
-   the span (symspiral.codegen.kernels.MAX_PANELS). */
+   the span (symspiral.codegen.kernels.MAX_PANELS).
+
+   A polynomial heading (the kernels define WS_HEADING_POLY, its degree m in t, and
+       ws_hcoef(a, b, L, out[m + 1])  th(t) - th(0) = sum_k c_k s^k,  s = 2t - 1,
+   the tables WS_QN_X/W: the n-node rules mapped to [0, 1] for n = 1 .. WS_QN_MAX, rule n at n(n-1)/2,
+   and WS_QB_R/C/D: for each radius rho_j of a few Bernstein ellipses, R_j = (rho_j + 1/rho_j)/2,
+   C_j = ln(32/15) - ln(rho_j^2 - 1) - ln(WS_QB_EPS), D_j = 2 ln rho_j) takes one n-node rule whose error
+   is bounded a priori, before any node is evaluated: on the ellipse E_rho around [0, 1] (in s, foci -1
+   and 1) |s| <= R, so |th(z) - th(t_mid)| <= S = sum_{k>=1} |c_k| R^k, and |L exp(i th)| <= L e^S since
+   th is real on the real axis; the n-node Gauss-Legendre error of a function analytic in E_rho and
+   bounded there by M is at most (64/15) M rho^(-2n) / (rho^2 - 1) on [-1, 1] (Trefethen, Approximation
+   Theory and Approximation Practice, Theorem 19.3), half that on [0, 1].  So n >= (S + C_j) / D_j for
+   some j gives an error below WS_QB_EPS L, far below the rows' rounding (u = 2^-53 of L).  Spans
+   whose bound asks for more than WS_QN_MAX nodes take the panels above. */
 
 #define WS_MAX_PANELS 4096
 #define WS_AGREE 1e-9
 #define WS_PANEL_TURN 4.0
 
+#ifdef WS_HEADING_POLY
+/* the fewest nodes n <= WS_QN_MAX of one rule with the a priori bound below WS_QB_EPS L; 0 when none */
+static int ws_poly_order(double a, double b, double L)
+{
+    double c[WS_HEADING_POLY + 1];
+    ws_hcoef(a, b, L, c);
+    double best = INFINITY;
+    for (int j = 0; j < WS_QB_COUNT; ++j) {
+        double S = 0.0, Rk = 1.0;
+        for (int k = 1; k <= WS_HEADING_POLY; ++k) {
+            Rk *= WS_QB_R[j];
+            S += fabs(c[k]) * Rk;
+        }
+        const double n = (S + WS_QB_C[j]) / WS_QB_D[j];
+        if (n < best) best = n;
+    }
+    if (!(best <= (double)WS_QN_MAX)) return 0; /* also a NaN coefficient */
+    const int n = (int)ceil(best);
+    return n < 1 ? 1 : n;
+}
+#endif
+
 /* chord z (2) and dz (2 x 3: d/d(a, b, L), row-major) of the canonical span; 0, or -1 when not resolved */
 static int ws_chord(double a, double b, double L, double phi1, double *z, double *dz)
 {
     double o[9], g[2];
+#ifdef WS_HEADING_POLY
+    const int nq = ws_poly_order(a, b, L);
+    if (nq) {
+        const double *X = WS_QN_X + nq * (nq - 1) / 2, *W = WS_QN_W + nq * (nq - 1) / 2;
+        double zx = 0.0, zy = 0.0, d[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+        for (int k = 0; k < nq; ++k) {
+            ws_node(X[k], a, b, L, o);
+            zx += W[k] * o[0];
+            zy += W[k] * o[1];
+            for (int c = 0; c < 6; ++c) d[c] += W[k] * o[2 + c];
+        }
+        if (!isfinite(zx + zy)) return -1;
+        z[0] = zx;
+        z[1] = zy;
+        for (int c = 0; c < 6; ++c) dz[c] = d[c];
+        return 0;
+    }
+#endif
     for (int64_t P = 1; P <= WS_MAX_PANELS; P *= 2) {
         const double h = 1.0 / (double)P;
         double zx = 0.0, zy = 0.0, d[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}, ex = 0.0, ey = 0.0;
