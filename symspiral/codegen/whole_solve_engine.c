@@ -1386,6 +1386,13 @@ static PyObject *ws_py_span_turning(PyObject *self, PyObject *const *args, Py_ss
         double *o = (double *)bo.buf;
         for (Py_ssize_t i = 0; i < m; ++i) {
             double prev = 0.0, var = 0.0, h;
+#ifdef WS_HEADING_POLY
+            if (ws_heading_monotone(a[i], b[i], L[i])) { /* the samples' sum telescopes */
+                ws_heading(1.0, a[i], b[i], L[i], &h);
+                o[i] = fabs(h);
+                continue;
+            }
+#endif
             for (Py_ssize_t k = 1; k <= samples; ++k) {
                 ws_heading((double)k / (double)samples, a[i], b[i], L[i], &h);
                 var += fabs(h - prev);

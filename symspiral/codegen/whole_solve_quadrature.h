@@ -52,6 +52,18 @@ static int ws_poly_order(double a, double b, double L)
     const int n = (int)ceil(best);
     return n < 1 ? 1 : n;
 }
+
+/* whether th is monotone on the span: th'(s) = sum_k k c_k s^(k-1) keeps the sign of c_1 on [-1, 1]
+   when |c_1| exceeds sum_{k>=2} k |c_k| (with a margin for the coefficients' rounding); then the
+   sampled total variation of span_turning is |th(1) - th(0)| */
+static int ws_heading_monotone(double a, double b, double L)
+{
+    double c[WS_HEADING_POLY + 1];
+    ws_hcoef(a, b, L, c);
+    double rest = 0.0;
+    for (int k = 2; k <= WS_HEADING_POLY; ++k) rest += (double)k * fabs(c[k]);
+    return fabs(c[1]) > (1.0 + 1e-12) * rest;
+}
 #endif
 
 /* chord z (2) and dz (2 x 3: d/d(a, b, L), row-major) of the canonical span; 0, or -1 when not resolved */

@@ -80,7 +80,7 @@ def curvature_mask(families) -> "np.ndarray":
     import numpy as np
 
     fams = families if isinstance(families, (tuple, list)) else None
-    if fams is not None and fams and all(f == fams[0] for f in fams):  # one family (the common case)
+    if fams is not None and fams and fams.count(fams[0]) == len(fams):  # one family (the common case)
         return np.full(len(fams), get_family(fams[0]).end_values == "curvature", bool)
     keys, inverse = np.unique(np.asarray(families, dtype=object).astype(str), return_inverse=True)
     flags = np.array([get_family(k).end_values == "curvature" for k in keys], bool)
