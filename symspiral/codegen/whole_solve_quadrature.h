@@ -22,10 +22,11 @@
    C_j = ln(32/15) - ln(rho_j^2 - 1) - ln(WS_QB_EPS), D_j = 2 ln rho_j) takes one n-node rule whose error
    is bounded a priori, before any node is evaluated: on the ellipse E_rho around [0, 1] (in s, foci -1
    and 1) |s| <= R, so |th(z) - th(t_mid)| <= S = sum_{k>=1} |c_k| R^k, and |L exp(i th)| <= L e^S since
-   th is real on the real axis; the n-node Gauss-Legendre error of a function analytic in E_rho and
-   bounded there by M is at most (64/15) M rho^(-2n) / (rho^2 - 1) on [-1, 1] (Trefethen, Approximation
-   Theory and Approximation Practice, Theorem 19.3), half that on [0, 1].  So n >= (S + C_j) / D_j for
-   some j gives an error below WS_QB_EPS L, far below the rows' rounding (u = 2^-53 of L).  Spans
+   th is real on the real axis; the (n + 1)-node Gauss-Legendre error of a function analytic in E_rho
+   and bounded there by M is at most (64/15) M rho^(-2n) / (rho^2 - 1) on [-1, 1] (Trefethen,
+   Approximation Theory and Approximation Practice, Theorem 19.3), half that on [0, 1].  So n + 1 nodes
+   with n >= (S + C_j) / D_j for some j give an error below WS_QB_EPS L, far below the rows' rounding
+   (u = 2^-53 of L).  Spans
    whose bound asks for more than WS_QN_MAX nodes take the panels above. */
 
 #define WS_MAX_PANELS 4096
@@ -33,7 +34,7 @@
 #define WS_PANEL_TURN 4.0
 
 #ifdef WS_HEADING_POLY
-/* the fewest nodes n <= WS_QN_MAX of one rule with the a priori bound below WS_QB_EPS L; 0 when none */
+/* the fewest nodes (at most WS_QN_MAX) of one rule with the a priori bound below WS_QB_EPS L; 0 when none */
 static int ws_poly_order(double a, double b, double L)
 {
     double c[WS_HEADING_POLY + 1];
@@ -48,9 +49,9 @@ static int ws_poly_order(double a, double b, double L)
         const double n = (S + WS_QB_C[j]) / WS_QB_D[j];
         if (n < best) best = n;
     }
-    if (!(best <= (double)WS_QN_MAX)) return 0; /* also a NaN coefficient */
+    if (!(best <= (double)(WS_QN_MAX - 1))) return 0; /* also a NaN coefficient */
     const int n = (int)ceil(best);
-    return n < 1 ? 1 : n;
+    return n < 0 ? 1 : n + 1; /* nodes: one more than the theorem's n */
 }
 
 /* whether th is monotone on the span: th'(s) = sum_k k c_k s^(k-1) keeps the sign of c_1 on [-1, 1]
