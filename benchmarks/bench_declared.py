@@ -1,10 +1,13 @@
 """Declared segment families against the built-in clothoid: CPU time, warm and cold, side by side.
 
-Two families the package does not ship, declared in a few lines (``FAMILIES`` below): the Bloss
-transition κ(t) = a + (b − a)(3t² − 2t³) and the sinusoidal railway transition
-κ(t) = a + (b − a)(t − sin(2πt)/(2π)) (both curvature-valued, chords by Gauss–Legendre quadrature
-inside the compiled whole solve), against ``kind="clothoid"`` (closed-form chord) on the same points
-(y = sin(x), x in [0, 4π]) at 10, 1,000 and 10,000 points.
+Four families the package does not ship, declared in a few lines (``DECLARATIONS`` below): the
+Bloss transition κ(t) = a + (b − a)(3t² − 2t³), a quintic one κ(t) = a + (b − a)(10t³ − 15t⁴ + 6t⁵)
+(polynomial headings: one Gauss–Legendre rule per span, its order from an a priori bound), the
+sinusoidal railway transition κ(t) = a + (b − a)(t − sin(2πt)/(2π)) and a rational one
+κ(t) = a + (b − a) t/(2 − t) (headings with sin and log: the adaptive 8/16-node panels), all
+curvature-valued with chords by quadrature inside the compiled whole solve, against
+``kind="clothoid"`` (closed-form chord) on the same points (y = sin(x), x in [0, 4π]) at 10, 1,000
+and 10,000 points.
 
 * warm: one process, every kind solved once first (kernels compiled or loaded), then repeats
   interleaved (kinds and sizes in turn), CPU time (``time.process_time``) per ``interpolate``, medians;
@@ -39,9 +42,14 @@ DECLARATIONS = {
     "clothoid": "",
     "bloss": "from symspiral.families import Family, register_family\n"
              "register_family(Family(name='bloss', curvature=lambda t, a, b: a + (b - a) * (3 * t**2 - 2 * t**3)))\n",
+    "quintic": "from symspiral.families import Family, register_family\n"
+               "register_family(Family(name='quintic', curvature=lambda t, a, b: "
+               "a + (b - a) * (10 * t**3 - 15 * t**4 + 6 * t**5)))\n",
     "sine_transition": "import sympy as sp\nfrom symspiral.families import Family, register_family\n"
                        "register_family(Family(name='sine_transition', curvature=lambda t, a, b: "
                        "a + (b - a) * (t - sp.sin(2 * sp.pi * t) / (2 * sp.pi))))\n",
+    "rational": "from symspiral.families import Family, register_family\n"
+                "register_family(Family(name='rational', curvature=lambda t, a, b: a + (b - a) * t / (2 - t)))\n",
 }
 KINDS = tuple(DECLARATIONS)
 
@@ -92,11 +100,17 @@ def warm(sizes, repeats: int) -> dict:
     for code in DECLARATIONS.values():
         exec(code, {})  # noqa: S102  (the script's own declarations)
     data = {n: points(n) for n in sizes}
+    from symspiral.codegen.whole_solve import _module_or_reason
+
     info = {}
     for kind in KINDS:
+        mod = _module_or_reason(kind)[0]  # the loaded module: its counters of span evaluations and LU solves
         for n in sizes:
-            s = ss.interpolate(data[n], kind=kind, end_tangents="cubic")  # kernels built or loaded, caches warm
-            info[kind, n] = int(s.iterations)
+            ss.interpolate(data[n], kind=kind, end_tangents="cubic")  # kernels built or loaded, caches warm
+            mod._phase_times(True)
+            s = ss.interpolate(data[n], kind=kind, end_tangents="cubic")
+            counts = mod._phase_times(False)[4:]
+            info[kind, n] = (int(s.iterations), int(counts[0]), int(counts[1]))
     times = {(k, n): [] for k in KINDS for n in sizes}
     for r in range(repeats):
         order = KINDS if r % 2 == 0 else KINDS[::-1]
@@ -157,16 +171,17 @@ def main(argv=None):
              f"{reps} interleaved repeats in one process; cold: medians of {rounds} fresh processes per cell, "
              "interleaved, disk cache warm (the kernels loaded as recorded: no derivation, no compiler run).", "",
              "Families (declared in the script, not shipped): `bloss` κ = a + (b − a)(3t² − 2t³); "
-             "`sine_transition` κ = a + (b − a)(t − sin(2πt)/(2π)). Points: y = sin(x), x ∈ [0, 4π].", "",
-             "| points | kind | Newton steps | warm solve | × clothoid | cold first solve | cold / warm "
-             "| cold process (whole child) | derived in the child |",
-             "| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
+             "`quintic` κ = a + (b − a)(10t³ − 15t⁴ + 6t⁵); `sine_transition` κ = a + (b − a)(t − sin(2πt)/(2π)); "
+             "`rational` κ = a + (b − a) t/(2 − t). Points: y = sin(x), x ∈ [0, 4π].", "",
+             "| points | kind | Newton steps | evaluations / LU solves | warm solve | × clothoid | cold first solve "
+             "| cold / warm | cold process (whole child) | derived in the child |",
+             "| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
     for n in sizes:
         base = w["clothoid", n][0]
         for kind in KINDS:
-            t, it = w[kind, n]
+            t, (it, ev, lu) = w[kind, n]
             cc = c[kind, n]
-            lines.append(f"| {n:,} | {kind} | {it} | {fmt(t)} | {t / base:.2f}× | {fmt(cc['first'])} | "
+            lines.append(f"| {n:,} | {kind} | {it} | {ev} / {lu} | {fmt(t)} | {t / base:.2f}× | {fmt(cc['first'])} | "
                          f"{cc['first'] / t:.1f}× | {fmt(cc['process'])} | {'yes' if cc['derived'] else 'no'} |")
     lines += ["", "`interpolate` runs with its defaults but the paper's cubic end tangents (`end_tangents=\"cubic\"`), the same for every kind: a declared family's not-a-knot ends fall back to them, and the clothoid's compiled solve has no merged ends. Each declared-family solve ends with the rounding-level "
               "finish inside the compiled engine (Newton steps with the same band LU while some row is above "

@@ -149,15 +149,18 @@ def test_solves_end_at_the_rows_rounding_level(name):
     chasing it moves the iterate by as much), inside the verdict's 4; where Newton's last step
     contracted below the rounding (a wave of 400 points), no finish step is taken."""
     mod = _module(name)
+    skipped = 0
     for pts in _sets(400):
         mod._phase_times(True)
         s = ss.interpolate(pts, kind=name, polish=False)
         evals, steps = mod._phase_times(False)[4:]
         rep = ss.verify(s, dps=30)
         assert rep.verified and rep.backward_error <= 1.5, rep.message
+        skipped += evals == len(h)
         h = s.residual_history
-        if len(h) >= 3 and (h[-2] / h[-3]) ** 2 * h[-2] <= 1e-19:
+        if len(h) >= 3 and (h[-2] / h[-3]) ** 2 * h[-2] <= 1e-19 and h[-1] <= 1e-3 * h[-2]:
             assert evals == len(h) and steps == len(h) - 1, (evals, steps, h)
+    assert skipped, "no solve here left the finish out"
 
 
 @pytest.mark.parametrize("name", sorted(FAMILIES))

@@ -716,13 +716,15 @@ static void ws_finish(const Prob *P, double **x, double **f, double **v, double 
    underestimated); when r1^3 / r0^2 is below WS_FINISH_FINAL (a thousandth of u, rows scaled to order
    1), the iterate is the solution rounded to doubles and its double rows show only their own rounding,
    which the finish's steps would chase (seen: 1 to 3 steps at ratios 1.0 to 1.5 that no step lowers
-   for long, 1,000 points).  Fewer than three residuals: no estimate, the finish decides. */
+   for long, 1,000 points).  The last step must have cut the residual a thousandfold (a full step, not
+   a damped one, which contracts only linearly).  Fewer than three residuals: no estimate, the finish
+   decides. */
 #define WS_FINISH_FINAL 1e-19
 static int ws_finish_needed(const double *hist, int64_t hl)
 {
     if (hl < 3) return 1;
-    const double r0 = hist[hl - 3], r1 = hist[hl - 2];
-    if (!(r0 > 0.0) || !(r1 < r0)) return 1;
+    const double r0 = hist[hl - 3], r1 = hist[hl - 2], r2 = hist[hl - 1];
+    if (!(r0 > 0.0) || !(r1 < r0) || !(r2 <= 1e-3 * r1)) return 1;
     return !((r1 / r0) * (r1 / r0) * r1 <= WS_FINISH_FINAL);
 }
 #endif
