@@ -156,8 +156,8 @@ def test_solves_end_at_the_rows_rounding_level(name):
         evals, steps = mod._phase_times(False)[4:]
         rep = ss.verify(s, dps=30)
         assert rep.verified and rep.backward_error <= 1.5, rep.message
-        skipped += evals == len(h)
         h = s.residual_history
+        skipped += evals == len(h)
         if len(h) >= 3 and (h[-2] / h[-3]) ** 2 * h[-2] <= 1e-19 and h[-1] <= 1e-3 * h[-2]:
             assert evals == len(h) and steps == len(h) - 1, (evals, steps, h)
     assert skipped, "no solve here left the finish out"
