@@ -10,8 +10,9 @@ columns and the Jacobian's band is fixed (3 below, 3 above the diagonal without 
 
 The span kernel and the constraint kernels are generated from the derived sympy expressions
 (:func:`generate_kernels`): from the closed-form chord where the family has one, else the held
-Gauss–Legendre span kernel (``whole_solve_quadrature.h``: panels per span until the 8- and 16-node
-rules agree) over generated functions of the integrand and its derivatives.  For the built-in log
+Gauss–Legendre span kernel (``whole_solve_quadrature.h``: for a heading polynomial in t, one rule per
+span whose node count an a priori bound from the heading's coefficients picks; else panels per span
+until the 8- and 16-node rules agree) over generated functions of the integrand and its derivatives.  For the built-in log
 spiral and clothoid they are held, as generated, in ``whole_solve_kernels_<family>.c`` with the
 special-function prelude in ``whole_solve_prelude.h`` (:func:`write_kernels` writes them; a test
 checks they equal a fresh generation), so solving needs no sympy.  The engine
@@ -131,7 +132,9 @@ def generate_kernels(family="logspiral") -> str:
     :func:`symspiral.symbolic.derive` — generated from the closed-form chord, or, for a family whose
     chord is a quadrature, the held Gauss–Legendre span kernel (``whole_solve_quadrature.h``) over
     the generated node functions ``ws_node`` (the integrand L (cos θ, sin θ) and its derivatives
-    with respect to (a, b, L), and θ), ``ws_node_g`` and ``ws_end`` (θ(1) and its derivatives);
+    with respect to (a, b, L), and θ), ``ws_node_g`` and ``ws_end`` (θ(1) and its derivatives), and
+    for a heading polynomial in t ``ws_hcoef`` (its coefficients in s = 2t − 1, for the bound that
+    picks one rule's node count per span, :func:`_order_tables`);
     ``ws_heading``: θ(t) − θ_a (the loop check's turning);
     ``ws_c_tangent``, ``ws_c_radius``, ``ws_c_curvature``, ``ws_c_merge``, ``ws_c_seam_tangent``,
     ``ws_c_seam_radius``, ``ws_c_seam_curvature``: value and gradient of the constraint kinds of
