@@ -183,27 +183,43 @@ def main(argv=None):
             cc = c[kind, n]
             lines.append(f"| {n:,} | {kind} | {it} | {ev} / {lu} | {fmt(t)} | {t / base:.2f}× | {fmt(cc['first'])} | "
                          f"{cc['first'] / t:.1f}× | {fmt(cc['process'])} | {'yes' if cc['derived'] else 'no'} |")
-    lines += ["", "`interpolate` runs with its defaults but the paper's cubic end tangents (`end_tangents=\"cubic\"`), the same for every kind: a declared family's not-a-knot ends fall back to them, and the clothoid's compiled solve has no merged ends. Each declared-family solve ends with the rounding-level "
-              "finish inside the compiled engine (Newton steps with the same band LU while some row is above "
-              "u T_i and each step lowers it, at most 3; the clothoid's solve has none), so no second evaluation "
-              "from Python and no scipy import. Before (the finish from Python, 2026-12-20 16:38, load 0.7): "
-              "bloss at 1,000 points 7.52 ms warm, 5.76× the clothoid, cold first solve 274.68 ms (36.5× warm).",
-              "", "The cold first solve includes the first-use imports of the solve's modules (spline, the "
-              "compiled-solve driver) and loading the compiled module from the cache; the whole child adds "
-              "the interpreter's start, `import numpy`, `import symspiral` and the declaration (`sine_transition`'s "
-              "imports sympy for `sp.sin`).", "",
-              "Where the cold cost went (cProfile and `-X importtime` of a fresh process's first solve of `bloss` "
-              "at 1,000 points, while this was built): before, the first solve imported sympy and derived, "
-              "generated and loaded the numpy kernels (~0.9 s) and the warm solve took the general path (98 ms, "
-              "65× the clothoid; 88 % of it the loop check sampling the heading through the chord quadrature). "
-              "With the compiled module found from its manifest, the first call still spent ~15 ms on: importing "
-              "subprocess, tempfile and sysconfig for the compiler (3.4 ms; now imported only to compile), "
-              "hashlib's OpenSSL binding (2.5 ms; the interpreter's built-in SHA-256 now), a `cc --version` run "
-              "for the compiler's identity (now kept on disk under the executable's size and time), pathlib's glob "
-              "and the hashing of the package's generating sources for the store's fingerprint (~3 ms; now "
-              "`os.listdir` and a digest kept under the files' stat signature), the tolerance checks' module "
-              "(1.5 ms; plain floats and ints are checked inline). What is left: the first-use imports of the "
-              "solve's own modules (~4 ms), loading the module, and the first call's page faults.", ""]
+    lines += ["", "`interpolate` runs with its defaults but the paper's cubic end tangents (`end_tangents=\"cubic\"`), "
+              "the same for every kind: a declared family's not-a-knot ends fall back to them, and the clothoid's "
+              "compiled solve has no merged ends. Evaluations / LU solves: the span rows and Jacobian evaluated, and "
+              "band LU solves, in one solve (Newton, its polish and the finish), from the module's counters.", "",
+              "What the declared families' compiled solve does now (measured with the engine's phase timers and "
+              "counters, `perf` and cProfile while it was built, 1,000 points): (1) a heading polynomial in t "
+              "(`bloss`, `quintic`) takes one Gauss–Legendre rule per span, with the fewest nodes that the bound "
+              "of Trefethen's Theorem 19.3 on Bernstein ellipses, evaluated from the heading's coefficients in "
+              "2t − 1, proves accurate to 2^-63 of the span (5–7 nodes for `bloss`, 7–9 for `quintic` here) instead "
+              "of the adaptive panels' 16 + 8 node evaluations (kept for `sine_transition` and `rational`); the span "
+              "kernel over 999 spans of a 1,000-point solution: clothoid 0.08 ms, bloss 0.36 → 0.17 ms, quintic "
+              "0.79 → 0.36 ms, sine_transition 0.58–0.60 ms, rational 1.0–1.1 ms. (2) The rounding-level finish is left out when "
+              "Newton's last step was a full one (it cut the residual a thousandfold) from r1 with r1³/r0² ≤ 1e-19, "
+              "and stops after a step that does not halve the rounding ratio and ends at most 2: before, it took "
+              "1–3 steps at every size chasing the double rows' own rounding (ratios 1.24, 1.11, 1.01, 1.52 for "
+              "bloss at 1,000 points; 2.5, 1.53, 1.53 at 10,000), each an evaluation and an LU solve. (3) The loop "
+              "check's turning (65 heading samples per span, 0.58 ms of a 1,000-point bloss solve) is |θ(1)| where "
+              "the coefficients show the heading monotone. Backward errors (`ss.verify`, 30 digits) of bloss and "
+              "quintic solves of 10 to 1,000 points on four point sets stay 0.1–1.4 u T_i, as before (0.1–1.6).", "",
+              "Before (2026-12-20 19:42, load 0.4–1.5, the same interleaved CPU-time medians over 11 repeats, "
+              "1,000 points): bloss 3.12×, quintic 7.70×, sine_transition 5.59×, rational 8.99× the clothoid; "
+              "bloss 4 evaluations / 3 LU solves, quintic 6 / 5. The script's own run at 19:14 (load 1.6): bloss "
+              "3.08 ms warm, 3.33×, cold first solve 16.41 ms (5.3× warm).", "",
+              "Measured and not taken: the clothoid's solution as the start of a declared family's Newton (the linear "
+              "member with the same end curvatures) saves a Newton step in 1 of 24 cases (bloss, quintic, "
+              "sine_transition on a sine wave, a spiral, a random walk and an ellipse arc of 100 and 1,000 points: "
+              "only bloss on the 100-point random walk) and costs a clothoid solve every time. The Jacobian shares "
+              "each node's cos/sin with the rows already (one generated function per node).", "",
+              "The cold first solve includes the first-use imports of the solve's modules and loading the compiled "
+              "module from the cache; the whole child adds the interpreter's start, `import numpy`, `import "
+              "symspiral` and the declaration (`sine_transition`'s imports sympy for `sp.sin`). Where a 1,000-point "
+              "bloss first solve's ~10–12 ms went (CPU time, load ~7): the imports ~6 ms (core.options 1.3, "
+              "core.spline with curves.queries 1.1–1.4, codegen.whole_solve 1.2–1.5, numeric.cbuild 0.5–0.9, the "
+              "rest below 0.3 each), the manifest's look-up 1.2–1.6 ms (the source fingerprint's 46 stats and "
+              "digest memo, the compiler's identity, the module file's SHA-256), loading the module 0.2 ms, and the "
+              "first call ~0.6 ms above a warm one (work buffers' page faults, first-use caches). The warm solve "
+              "got faster, so the same cold costs are a larger multiple of it.", ""]
     text = "\n".join(lines)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(text)
