@@ -19,22 +19,21 @@
        ws_hcoef(a, b, L, out[m + 1])  th(t) - th(0) = sum_k c_k s^k,  s = 2t - 1,
    the tables WS_QN_X/W: the n-node rules mapped to [0, 1] for n = 1 .. WS_QN_MAX, rule n at n(n-1)/2,
    and WS_QB_R/C/D: for each radius rho_j of a few Bernstein ellipses, R_j = (rho_j + 1/rho_j)/2,
-   C_j = ln(32/15) - ln(rho_j^2 - 1) - ln(WS_QB_EPS), D_j = 2 ln rho_j) takes one n-node rule whose error
-   is bounded a priori, before any node is evaluated: on the ellipse E_rho around [0, 1] (in s, foci -1
+   C_j = ln(32/15) - ln(rho_j^2 - 1) - ln(eps), D_j = 2 ln rho_j, eps = 2^-63: whole_solve._BOUND_EPS)
+   takes one rule whose error is bounded a priori, before any node is evaluated: on the ellipse E_rho around [0, 1] (in s, foci -1
    and 1) |s| <= R, so |th(z) - th(t_mid)| <= S = sum_{k>=1} |c_k| R^k, and |L exp(i th)| <= L e^S since
    th is real on the real axis; the (n + 1)-node Gauss-Legendre error of a function analytic in E_rho
    and bounded there by M is at most (64/15) M rho^(-2n) / (rho^2 - 1) on [-1, 1] (Trefethen,
    Approximation Theory and Approximation Practice, Theorem 19.3), half that on [0, 1].  So n + 1 nodes
-   with n >= (S + C_j) / D_j for some j give an error below WS_QB_EPS L, far below the rows' rounding
-   (u = 2^-53 of L).  Spans
-   whose bound asks for more than WS_QN_MAX nodes take the panels above. */
+   with n >= (S + C_j) / D_j for some j give an error below eps L, far below the rows' rounding
+   (u = 2^-53 of L).  Spans whose bound asks for more than WS_QN_MAX nodes take the panels above. */
 
 #define WS_MAX_PANELS 4096
 #define WS_AGREE 1e-9
 #define WS_PANEL_TURN 4.0
 
 #ifdef WS_HEADING_POLY
-/* the fewest nodes (at most WS_QN_MAX) of one rule with the a priori bound below WS_QB_EPS L; 0 when none */
+/* the fewest nodes (at most WS_QN_MAX) of one rule with the a priori bound below eps L; 0 when none */
 static int ws_poly_order(double a, double b, double L)
 {
     double c[WS_HEADING_POLY + 1];
@@ -51,7 +50,7 @@ static int ws_poly_order(double a, double b, double L)
     }
     if (!(best <= (double)(WS_QN_MAX - 1))) return 0; /* also a NaN coefficient */
     const int n = (int)ceil(best);
-    return n < 0 ? 1 : n + 1; /* nodes: one more than the theorem's n */
+    return (n < 0 ? 0 : n) + 1; /* nodes: one more than the theorem's n */
 }
 
 /* whether th is monotone on the span: th'(s) = sum_k k c_k s^(k-1) keeps the sign of c_1 on [-1, 1]
