@@ -642,6 +642,7 @@ typedef struct {
 #define WS_FINISH_LEVEL 1.0
 #define WS_FINISH_MERGE_LEVEL 2.0 /* held families' merged ends: half the verdict's 4 */
 #define WS_FINISH_STEPS 3
+#define WS_FINISH_NOISE 2.0 /* half the verdict's 4 */
 
 /* max_i |f_i| / (u T_i) at x (f, v its rows and Jacobian entries); unit: s_j per column */
 static double ws_rounding_ratio(const Prob *P, const double *x, const double *f, const double *v, const double *unit)
@@ -704,10 +705,36 @@ static void ws_finish(const Prob *P, double **x, double **f, double **v, double 
         double *t = *x; *x = *xt; *xt = t;
         t = *f; *f = *ft; *ft = t;
         t = *v; *v = *vt; *vt = t;
+#ifdef WS_FINISH
+        /* declared families: a step that does not halve the ratio, ending at most WS_FINISH_NOISE, met the
+           double rows' own rounding (a Newton step from a converged iterate contracts far more); more
+           steps would chase it (seen: ratios 1.24, 1.11, 1.01 at 1,000 points; 2.5, 1.53, 1.53 at 10,000) */
+        if (q > 0.5 * best && q <= WS_FINISH_NOISE) break;
+#endif
         best = q;
     }
     free(unit);
 }
+
+#ifdef WS_FINISH
+/* Whether the finish can change the converged iterate's exact rows (0: skip it).  Newton's last step,
+   taken from residual r1 = hist[hl - 2] after r0 = hist[hl - 3], contracts quadratically: the rows at
+   the new iterate are about C r1^2 with C <= r1 / r0^2 (a damped step reduces less, so C is not
+   underestimated); when r1^3 / r0^2 is below WS_FINISH_FINAL (a thousandth of u, rows scaled to order
+   1), the iterate is the solution rounded to doubles and its double rows show only their own rounding,
+   which the finish's steps would chase (seen: 1 to 3 steps at ratios 1.0 to 1.5 that no step lowers
+   for long, 1,000 points).  The last step must have cut the residual a thousandfold (a full step, not
+   a damped one, which contracts only linearly).  Fewer than three residuals: no estimate, the finish
+   decides. */
+#define WS_FINISH_FINAL 1e-19
+static int ws_finish_needed(const double *hist, int64_t hl)
+{
+    if (hl < 3) return 1;
+    const double r0 = hist[hl - 3], r1 = hist[hl - 2], r2 = hist[hl - 1];
+    if (!(r0 > 0.0) || !(r1 < r0) || !(r2 <= 1e-3 * r1)) return 1;
+    return !((r1 / r0) * (r1 / r0) * r1 <= WS_FINISH_FINAL);
+}
+#endif
 
 /* numeric.newton.newton on a square system; x holds the start and receives the last iterate */
 static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, double *hist, double *w, Outcome *res)
@@ -740,7 +767,7 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
                 hist[hl++] = r;  /* the floor stays the one at the first converged iterate, as in newton() */
             }
 #ifdef WS_FINISH
-            ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_LEVEL);
+            if (ws_finish_needed(hist, hl)) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_LEVEL);
 #else
             /* the held log spiral and clothoid: only where merged spans' rows are (the default
                not-a-knot ends), whose merge rows Newton's global rule was seen to leave at 38 times
@@ -1565,6 +1592,13 @@ static PyObject *ws_py_span_turning(PyObject *self, PyObject *const *args, Py_ss
         double *o = (double *)bo.buf;
         for (Py_ssize_t i = 0; i < m; ++i) {
             double prev = 0.0, var = 0.0, h;
+#ifdef WS_HEADING_POLY
+            if (ws_heading_monotone(a[i], b[i], L[i])) { /* the samples' sum telescopes */
+                ws_heading(1.0, a[i], b[i], L[i], &h);
+                o[i] = fabs(h);
+                continue;
+            }
+#endif
             for (Py_ssize_t k = 1; k <= samples; ++k) {
                 ws_heading((double)k / (double)samples, a[i], b[i], L[i], &h);
                 var += fabs(h - prev);
