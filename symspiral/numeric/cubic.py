@@ -14,12 +14,19 @@ arclengths of the conventional cubic C² interpolant (their Fig. 2(a)).  End con
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
 __all__ = ["CubicInterpolant", "cubic_interpolant"]
 
-_GL_X, _GL_W = np.polynomial.legendre.leggauss(10)
+
+
+@lru_cache(maxsize=1)
+def _gauss_legendre_10() -> tuple:
+    """numpy's 10-point Gauss–Legendre rule, made at first use (``np.polynomial`` costs ~4 ms to import,
+    which every fresh process's first solve paid although the compiled solve never calls this)."""
+    return np.polynomial.legendre.leggauss(10)
 
 
 @dataclass(frozen=True)
@@ -56,9 +63,10 @@ class CubicInterpolant:
         """Arclength between consecutive parameters ``u`` (default: the knots), 10-point Gauss–Legendre."""
         u = self.u if u is None else np.asarray(u, float)
         a, b = u[:-1, None], u[1:, None]
-        q = 0.5 * (b - a) * _GL_X + 0.5 * (a + b)
+        gl_x, gl_w = _gauss_legendre_10()
+        q = 0.5 * (b - a) * gl_x + 0.5 * (a + b)
         d1 = self.spline(q, 1)
-        return 0.5 * (b[:, 0] - a[:, 0]) * (np.hypot(d1[..., 0], d1[..., 1]) @ _GL_W)
+        return 0.5 * (b[:, 0] - a[:, 0]) * (np.hypot(d1[..., 0], d1[..., 1]) @ gl_w)
 
     def tangent_angles(self, u=None, samples_per_span: int = 16):
         """Tangent angle at parameters ``u`` (default: the knots), unwrapped by dense sampling."""
