@@ -1023,6 +1023,9 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
     if not cands:
         raise ConvergenceError(f"no {gkey} spline interpolates the data or a subset of them: try kind='clothoid'")
     g = min(cands, key=rank)
+    fair = _fair_step(g, q, qf, frame, tol, tol_f, gkey, closed, end_tangents, backend, passes, progress)
+    if fair is not None:
+        return fair
     # the result in the data's units: the chosen knots interpolated there (with interpolate's own finish)
     zd = frame.to_data(g.z)
     sp = None
@@ -1079,6 +1082,42 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
             f"{m} points and follows the noise ({g.extrema} curvature extrema); its largest distance is "
             f"{res.max_distance:.3g}: raise tol above the noise", result=res)
     return res
+
+
+def _fair_step(g, q, qf, frame, tol, tol_f, gkey, closed, end_tangents, backend, passes, progress):
+    """The grown clothoid fit with fewer curvature extrema, still within tol (:mod:`symspiral.core.fit_fair`),
+    as a FitResult; None when the fit is not a clothoid one, already as fair as the patterns allow, or
+    when no simpler pattern stays within tol."""
+    from .fit_fair import fair_extrema
+
+    floor = 4 if closed else 0
+    if (gkey != "clothoid" or end_tangents is not None or g.max_distance > tol_f or g.failed
+            or g.extrema <= floor or g.state.n < 2):
+        return None
+    try:
+        out = fair_extrema(g.state, g.spans, g.t, qf, tol_f, backend)
+    except (ConvergenceError, InputError, np.linalg.LinAlgError, ValueError):
+        return None
+    if out is None:
+        return None
+    state, spans, t, _ = out
+    sp = _to_spline(state, frame, 0, 0.0)
+    kappa = sp.kappa if sp.kappa is not None else 1.0 / np.asarray(sp.rho, float)
+    st = _make_state(tuple(sp.families), np.asarray(kappa, float), np.asarray(sp.ds, float),
+                     np.asarray(sp.theta, float), np.asarray(sp.points, float), closed)
+    spans, t = _project(st, st.u, q, spans, t, backend, sweeps=8)
+    d = np.hypot(*(q - _evaluate(st, st.u, spans, t, backend=backend)["p"]).T)
+    if d.max() > tol:
+        return None
+    info = {"pass": len(passes) + 1, "spans": int(st.n), "max_distance": float(d.max()),
+            "rms_distance": float(np.sqrt(np.mean(d * d))), "action": "curvature extrema removed",
+            "iterations": 0, "within_tol": True}
+    passes.append(info)
+    if progress is not None:
+        progress(dict(info))
+    res = FitResult(spline=sp, max_distance=float(d.max()), rms_distance=float(np.sqrt(np.mean(d * d))),
+                    n_spans=sp.n_spans, iterations=0, distances=d, passes=tuple(passes), closed=closed, tol=tol)
+    return res if res.fairness["extrema"] < g.extrema else None
 
 
 class _Run:

@@ -1,0 +1,392 @@
+"""Curvature extrema removed from a clothoid fit while it stays within ``tol`` (:func:`fair_extrema`).
+
+A clothoid spline's curvature is linear along each span, so its curvature extrema are the knots where
+the differences Δκ_i = κ_{i+1} − κ_i change sign.  Fixing a sign σ_i for every span and asking
+σ_i (Δκ_i + Δδκ_i) ≥ 0 is a set of linear inequalities on the knot curvatures: the extrema of any
+curve meeting them are at most the sign changes of σ.  The patterns tried are those of the fit's own
+Δκ simplified by persistence: the monotone run of least net curvature change is merged into its
+neighbours (two extrema fewer, one at an open end), again and again; the simplest pattern whose curve
+can be brought within ``tol`` is kept (bisection over the simplifications).
+
+For one pattern the curve is moved by sequential linear programming: the knot curvatures κ_i, a
+rigid motion (δp_0, δθ_0) and a uniform scale ε (lengths L_i(1+ε), curvatures κ_i/(1+ε)) are the
+unknowns, the span lengths otherwise fixed.  To first order a data point's distance is
+r_j − e_j · δc(s_j), e_j the unit normal at its foot point (the unit vector to the point where the
+foot is an open curve's end), and
+
+.. math::  δc(s) = δp_0 + δθ_0\\,R(c(s) − p_0) + ε\\,(c(s) − p_0) + \\sum_i δκ_i \\int_0^s H_i(σ)\\,R\\,T(σ)\\,dσ,
+
+R the quarter turn, T the unit tangent, H_i(σ) = ∫_0^σ h_i the integral of knot i's hat function h_i
+(κ is linear between knots).  Beyond the hat's support H_i is its area A_i = (L_{i−1} + L_i)/2, so
+the integral there is its value at s_{i+1} plus A_i R (c(s) − c(s_{i+1})): only the two spans next to
+a knot need quadrature (Gauss–Legendre; the clothoid's heading is the quadratic
+θ_k + κ_k τ + Δκ_k τ²/(2 L_k)).  Each linear program minimises the largest linearised distance
+(scipy's HiGHS) within a trust region on δκ; the step is kept when the measured largest distance
+(foot points by Newton, :func:`symspiral.core.fit_points._project`) decreases.  A closed contour
+keeps its closure as linear equalities (end point, turning, curvature), restored to round-off by
+minimum-norm Newton steps after every step.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+import numpy as np
+
+__all__ = ["fair_extrema", "chain", "sensitivity_rows", "patterns"]
+
+_DEBUG = False
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(10)
+
+
+def chain(kappa, L, theta0: float, p0):
+    """Knot angles and positions of the clothoid spline with knot curvatures ``kappa`` and span lengths
+    ``L`` from angle ``theta0`` at point ``p0`` (the heading is exact; the chords by the clothoid kernel)."""
+    from .fit_points import span_points
+
+    kappa, L = np.asarray(kappa, float), np.asarray(L, float)
+    out = span_points("clothoid", np.ones(len(L)), kappa[:-1], kappa[1:], L)
+    theta = theta0 + np.concatenate([[0.0], np.cumsum(L * 0.5 * (kappa[:-1] + kappa[1:]))])
+    c, s = np.cos(theta[:-1]), np.sin(theta[:-1])
+    steps = np.stack([c * out["x"] - s * out["y"], s * out["x"] + c * out["y"]], axis=1)
+    P = np.asarray(p0, float) + np.vstack([np.zeros(2), np.cumsum(steps, axis=0)])
+    return theta, P
+
+
+def _local_integrals(kappa, L, theta, k, x):
+    """a_k(x) = ∫_0^x τ²/(2L_k) R T dτ and b_k(x) = ∫_0^x (A_k − (L_k − τ)²/(2L_k)) R T dτ on span k, each (m, 2)."""
+    Lk = L[k]
+    A = 0.5 * (np.concatenate([[0.0], L]) + np.concatenate([L, [0.0]]))  # hat areas, knots 0..n
+    tau = 0.5 * x[:, None] * (1.0 + _GL_X[None, :])  # (m, g)
+    w = 0.5 * x[:, None] * _GL_W[None, :]
+    phi = theta[k][:, None] + kappa[k][:, None] * tau + (kappa[k + 1] - kappa[k])[:, None] * tau**2 / (2 * Lk[:, None])
+    rt = np.stack([-np.sin(phi), np.cos(phi)], axis=-1)  # R T, (m, g, 2)
+    ha = tau**2 / (2 * Lk[:, None])
+    hb = A[k][:, None] - (Lk[:, None] - tau) ** 2 / (2 * Lk[:, None])
+    a = np.einsum("mg,mgc->mc", w * ha, rt)
+    b = np.einsum("mg,mgc->mc", w * hb, rt)
+    return a, b
+
+
+def sensitivity_rows(kappa, L, theta, P, k, x, c, e):
+    """Rows e_j · ∂c(s_j)/∂(δp_0x, δp_0y, δθ_0, ε, δκ_0 … δκ_n) of points c_j on spans k_j at arclength x_j
+    into their span, projected on the unit vectors e_j: an (m, n + 5) array."""
+    kappa, L, theta, P = (np.asarray(v, float) for v in (kappa, L, theta, P))
+    n = len(L)
+    m = len(k)
+    A = 0.5 * (np.concatenate([[0.0], L]) + np.concatenate([L, [0.0]]))
+    span = np.arange(n)
+    aL, bL = _local_integrals(kappa, L, theta, span, L.copy())  # whole spans
+    a, b = _local_integrals(kappa, L, theta, k, x)
+    # G_i(s_{i+1}) = a_{i-1}(L_{i-1}) + b_i(L_i) for knots i = 0..n-1
+    Gend = bL + np.vstack([np.zeros(2), aL[:-1]])
+    rot = lambda v: np.stack([-v[..., 1], v[..., 0]], axis=-1)  # noqa: E731 (quarter turn R)
+    W = Gend - A[:n, None] * rot(P[1:])  # (n, 2): G_i(s) = W_i + A_i R c(s) beyond the hat
+    rows = np.zeros((m, n + 5))
+    p0 = P[0]
+    rows[:, 0:2] = e
+    rows[:, 2] = np.einsum("mc,mc->m", e, rot(c - p0))
+    rows[:, 3] = np.einsum("mc,mc->m", e, c - p0)
+    far = e @ W.T + np.einsum("mc,mc->m", e, rot(c))[:, None] * A[None, :n]  # (m, n)
+    far = np.where(np.arange(n)[None, :] < k[:, None], far, 0.0)
+    rows[:, 4:4 + n] = far
+    jj = np.arange(m)
+    g_k = b + np.where((k > 0)[:, None], aL[np.maximum(k - 1, 0)], 0.0)
+    rows[jj, 4 + k] = np.einsum("mc,mc->m", e, g_k)
+    rows[jj, 5 + k] = np.einsum("mc,mc->m", e, a)
+    return rows
+
+
+def patterns(dk, closed: bool, floor: int):
+    """Sign patterns σ (one per span) from the fit's Δκ, simplified by persistence: each the previous one
+    with its monotone run of least |net Δκ| merged into its neighbours, until ``floor`` extrema remain.
+
+    Returns a list of (σ, extrema), the fit's own pattern first."""
+    sig = np.sign(dk)
+    if not np.any(sig):
+        return [(np.ones(len(dk)), 0)]
+    nz = np.flatnonzero(sig)
+    # a span with Δκ = 0 takes the sign of the span before it (an arc inside a monotone run)
+    idx = np.maximum.accumulate(np.where(sig != 0, np.arange(len(sig)), -1))
+    if closed:
+        idx = np.where(idx < 0, nz[-1], idx)
+    else:
+        idx = np.where(idx < 0, nz[0], idx)
+    sig = sig[idx]
+    # runs: (sign, net Δκ, spans)
+    runs = []
+    for i, s in enumerate(sig.tolist()):  # n spans: a short loop over spans, not data points
+        if runs and runs[-1][0] == s:
+            runs[-1][1] += dk[i]
+            runs[-1][2].append(i)
+        else:
+            runs.append([s, dk[i], [i]])
+    if closed and len(runs) > 1 and runs[0][0] == runs[-1][0]:
+        last = runs.pop()
+        runs[0][1] += last[1]
+        runs[0][2] = last[2] + runs[0][2]
+
+    def count(rr):
+        return len(rr) if closed else len(rr) - 1
+
+    def sigma(rr):
+        out = np.empty(len(dk))
+        for s, _, spans in rr:
+            out[spans] = s
+        return out
+
+    result = [(sigma(runs), count(runs))]
+    while count(runs) > floor and len(runs) > 1:
+        j = min(range(len(runs)), key=lambda i: abs(runs[i][1]))
+        r = len(runs)
+        if closed:
+            if r <= 2:
+                break
+            rr = runs[(j - 1) % r:] + runs[:(j - 1) % r]  # run j second: its neighbours first and third
+            merged = [rr[0][0], rr[0][1] + rr[1][1] + rr[2][1], rr[0][2] + rr[1][2] + rr[2][2]]
+            runs = [merged] + rr[3:]  # the cyclic order of the runs kept
+        else:
+            nb = [i for i in (j - 1, j + 1) if 0 <= i < r]
+            lo, hi = min(nb + [j]), max(nb + [j])
+            merged = [runs[nb[0]][0], sum(runs[i][1] for i in range(lo, hi + 1)),
+                      [sp for i in range(lo, hi + 1) for sp in runs[i][2]]]
+            runs = runs[:lo] + [merged] + runs[hi + 1:]
+        result.append((sigma(runs), count(runs)))
+    return result
+
+
+class _Curve:
+    """A clothoid spline by (κ, L, θ_0, p_0), its state and its data points' foot points and distances."""
+
+    def __init__(self, kappa, L, theta0, p0, closed, q, spans, t, backend, turns=0.0):
+        from .fit_points import _evaluate, _make_state, _project
+
+        self.kappa, self.L = np.asarray(kappa, float), np.asarray(L, float)
+        self.closed = closed
+        self.theta, self.P = chain(self.kappa, self.L, theta0, p0)
+        if closed:
+            self.P[-1] = self.P[0]
+        n = len(self.L)
+        self.state = _make_state(("clothoid",) * n, self.kappa, self.L, self.theta, self.P, closed)
+        self.spans, self.t = _project(self.state, self.state.u, q, spans, t, backend, sweeps=8)
+        ev = _evaluate(self.state, self.state.u, self.spans, self.t, backend=backend)
+        self.c = ev["p"]
+        dv = q - self.c
+        self.d = np.hypot(*dv.T)
+        e = np.stack([-np.sin(ev["phi"]), np.cos(ev["phi"])], axis=1)
+        if not closed:  # the data's end points are measured to the curve's end points
+            for j in (0, len(q) - 1):
+                if self.d[j] > 0:
+                    e[j] = dv[j] / self.d[j]
+        self.e = e
+        self.r = np.einsum("mc,mc->m", e, dv)
+
+    @property
+    def dmax(self) -> float:
+        return float(self.d.max())
+
+    def closure(self):
+        """Closure residuals (x, y, turning − 2πw, κ_n − κ_0) of a closed contour (its chain unclosed)."""
+        theta, P = chain(self.kappa, self.L, self.theta[0], self.P[0])
+        w = 2 * math.pi * round((theta[-1] - theta[0]) / (2 * math.pi))
+        return np.array([P[-1, 0] - P[0, 0], P[-1, 1] - P[0, 1], theta[-1] - theta[0] - w,
+                         self.kappa[-1] - self.kappa[0]]), P
+
+
+def _closure_rows(cur: _Curve) -> np.ndarray:
+    """∂(closure residuals)/∂x, (4, n + 5) (x as in :func:`sensitivity_rows`)."""
+    n = len(cur.L)
+    _, P = cur.closure()
+    end = P[-1:].copy()
+    k = np.array([n - 1, n - 1])
+    x = np.array([cur.L[-1], cur.L[-1]])
+    rows = sensitivity_rows(cur.kappa, cur.L, cur.theta, P, k, x, np.vstack([end, end]), np.eye(2))
+    rows[:, 0:2] -= np.eye(2)  # the residual is c(L) − p_0
+    A = 0.5 * (np.concatenate([[0.0], cur.L]) + np.concatenate([cur.L, [0.0]]))
+    turn = np.zeros(n + 5)
+    turn[4:] = A
+    kap = np.zeros(n + 5)
+    kap[4 + n], kap[4] = 1.0, -1.0
+    return np.vstack([rows, turn, kap])
+
+
+def _apply(cur: _Curve, x, q, backend) -> _Curve:
+    eps = float(x[3])
+    kappa = (cur.kappa + x[4:]) / (1.0 + eps)
+    L = cur.L * (1.0 + eps)
+    new = _Curve(kappa, L, cur.theta[0] + x[2], cur.P[0] + x[0:2], cur.closed, q, cur.spans, cur.t, backend)
+    if cur.closed:
+        new = _close(new, q, backend)
+    return new
+
+
+def _close(cur: _Curve, q, backend, iters: int = 6) -> _Curve:
+    """Minimum-norm Newton on the closure residuals (in δκ and the scale only): the contour closed to round-off."""
+    for _ in range(iters):
+        res, _ = cur.closure()
+        if np.max(np.abs(res)) < 1e-14:
+            break
+        C = _closure_rows(cur)[:, 3:]
+        dx = -np.linalg.lstsq(C, res, rcond=None)[0]
+        eps = float(dx[0])
+        cur = _Curve((cur.kappa + dx[1:]) / (1.0 + eps), cur.L * (1.0 + eps), cur.theta[0], cur.P[0], True, q,
+                     cur.spans, cur.t, backend)
+    return cur
+
+
+def _lp(cur: _Curve, rows_idx, sigma, centre, radius, scale: float):
+    """One linear program: min t over x = (δp, δθ, ε, δκ) with |r_j − J_j x| ≤ t on the chosen rows, the
+    pattern σ_i (Δκ_i + Δδκ_i) ≥ 0, |δκ − centre| ≤ radius, the closure linearised; None when infeasible."""
+    from scipy.optimize import linprog
+
+    n = len(cur.L)
+    J = sensitivity_rows(cur.kappa, cur.L, cur.theta, cur.P, cur.spans[rows_idx], cur.t[rows_idx] * cur.L[cur.spans[rows_idx]],
+                         cur.c[rows_idx], cur.e[rows_idx])
+    r = cur.r[rows_idx]
+    N = n + 6  # x and t
+    one = np.ones((len(r), 1))
+    A_ub = [np.hstack([-J, -one]), np.hstack([J, -one])]  # r − Jx ≤ t, −(r − Jx) ≤ t
+    b_ub = [-r, r]
+    D = np.zeros((n, N))
+    D[np.arange(n), 4 + np.arange(n) + 1] = -sigma
+    D[np.arange(n), 4 + np.arange(n)] = sigma
+    dk = np.diff(cur.kappa)
+    A_ub.append(D)
+    b_ub.append(sigma * dk)  # −σ(Δκ + Δδκ) ≤ 0
+    A_eq = b_eq = None
+    if cur.closed:
+        C = _closure_rows(cur)
+        res, _ = cur.closure()
+        A_eq = np.hstack([C, np.zeros((4, 1))])
+        b_eq = -res
+    bounds = [(-0.05, 0.05)] * 4  # rigid motion and scale: small in the fit frame (extent about 1)
+    bounds += [(float(c_ - radius * scale), float(c_ + radius * scale)) for c_ in centre]
+    bounds += [(0.0, None)]
+    cost = np.zeros(N)
+    cost[-1] = 1.0
+    out = linprog(cost, A_ub=np.vstack(A_ub), b_ub=np.concatenate(b_ub), A_eq=A_eq, b_eq=b_eq, bounds=bounds,
+                  method="highs")
+    if out.status != 0:
+        return None
+    return out.x[:-1], float(out.x[-1])
+
+
+def _projection(cur: _Curve, sigma):
+    """The least change Σ|δκ_i| that gives the knot curvatures the pattern σ (an LP; closure of κ kept)."""
+    from scipy.optimize import linprog
+
+    n = len(cur.L)
+    kap = cur.kappa
+    # unknowns δκ (n+1) and u (n+1) ≥ |δκ|
+    N = 2 * (n + 1)
+    rows, b = [], []
+    I = np.eye(n + 1)
+    rows.append(np.hstack([I, -I]))
+    b.append(np.zeros(n + 1))
+    rows.append(np.hstack([-I, -I]))
+    b.append(np.zeros(n + 1))
+    D = np.zeros((n, N))
+    D[np.arange(n), np.arange(n) + 1] = -sigma
+    D[np.arange(n), np.arange(n)] = sigma
+    rows.append(D)
+    b.append(sigma * np.diff(kap))
+    A_eq = b_eq = None
+    if cur.closed:
+        A_eq = np.zeros((1, N))
+        A_eq[0, n], A_eq[0, 0] = 1.0, -1.0
+        b_eq = np.array([kap[0] - kap[-1]])
+    cost = np.concatenate([np.zeros(n + 1), np.ones(n + 1)])
+    out = linprog(cost, A_ub=np.vstack(rows), b_ub=np.concatenate(b), A_eq=A_eq, b_eq=b_eq,
+                  bounds=[(None, None)] * (n + 1) + [(0, None)] * (n + 1), method="highs")
+    return None if out.status != 0 else out.x[: n + 1]
+
+
+def _rows_for(cur: _Curve, tol: float, forced=None):
+    """The data rows the linear program holds: points farther than 0.4 tol, and any forced ones."""
+    sel = cur.d > 0.4 * tol
+    if forced is not None:
+        sel[forced] = True
+    if not cur.closed:
+        sel[[0, -1]] = True
+    return np.flatnonzero(sel)
+
+
+def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 14) -> Optional[_Curve]:
+    """The curve of pattern σ nearest the data in its largest distance, by sequential LPs from ``base``
+    (a trust region on δκ, doubled when the linear model predicted the step well, quartered when the
+    measured distance did not decrease); returned when it is within ``tol`` (measured), else None."""
+    p = _projection(base, sigma)
+    if p is None:
+        return None
+    scale = max(float(np.ptp(base.kappa)), 1.0 / max(float(base.L.sum()), 1e-300))
+    cur, first = base, True
+    radius = max(2.0 * float(np.max(np.abs(p))) / scale, 1e-3)
+    forced = np.zeros(len(q), bool)
+    for _ in range(steps):
+        rows = _rows_for(cur, tol, forced)
+        sol = _lp(cur, rows, sigma, p if first else np.zeros(len(cur.kappa)), radius, scale)
+        if sol is None:
+            if not first:
+                return None
+            radius *= 2.0
+            if radius > 4:
+                return None
+            continue
+        x, t_lin = sol
+        new = _apply(cur, x, q, backend)
+        if _DEBUG:
+            print(f"      step: rows {len(rows)} radius {radius:g} lin {t_lin / tol:.3f} true {new.dmax / tol:.3f} "
+                  f"(was {cur.dmax / tol:.3f})")
+        missing = (new.d > tol) & ~np.isin(np.arange(len(q)), rows)
+        forced |= missing
+        if first or new.dmax < cur.dmax:
+            good = new.dmax <= 1.2 * t_lin + 0.05 * tol
+            cur, first = new, False
+            if cur.dmax <= tol and (t_lin >= 0.98 * cur.dmax or cur.dmax <= 0.9 * tol):
+                return cur
+            radius = radius * 2.0 if good else radius
+        else:
+            radius *= 0.25
+        if radius < 1e-7:
+            break
+    return cur if (not first and cur.dmax <= tol) else None
+
+
+def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floor: Optional[int] = None):
+    """The clothoid fit ``state`` (within ``tol`` of q) with as few curvature extrema as the bisection over
+    simplified patterns finds within ``tol``; (state, spans, t, distances) or None when none is fairer.
+
+    Parameters
+    ----------
+    state : _State
+        A clothoid spline in the fit frame (every span ``"clothoid"``).
+    spans, t : ndarray
+        The data's foot points on it.
+    floor : int, optional
+        Fewest extrema tried (4 on a closed contour: the four-vertex theorem; 0 on an open curve).
+    """
+    closed = state.closed
+    kappa = state.curvature().copy()
+    L = state.L().copy()
+    th, P = state.theta(), state.xy()
+    base = _Curve(kappa, L, float(th[0]), P[0], closed, q, spans, t, backend)
+    if base.dmax > tol:
+        return None
+    pats = patterns(np.diff(kappa), closed, 4 if closed and floor is None else (floor or 0))
+    if len(pats) < 2:
+        return None
+    lo, hi = 0, len(pats) - 1  # pats[lo] is within tol (the fit itself)
+    best = None
+    while lo < hi:
+        mid = (lo + hi + 1) // 2
+        cur = _try(base, pats[mid][0], q, tol, backend)
+        if report is not None:
+            report(mid, pats[mid][1], cur)
+        if cur is not None:
+            lo, best = mid, cur
+        else:
+            hi = mid - 1
+    if best is None:
+        return None
+    return best.state, best.spans, best.t, best.d
