@@ -174,13 +174,14 @@ class _Curve:
         self.c = ev["p"]
         dv = q - self.c
         self.d = np.hypot(*dv.T)
-        e = np.stack([-np.sin(ev["phi"]), np.cos(ev["phi"])], axis=1)
-        if not closed:  # the data's end points are measured to the curve's end points
-            for j in (0, len(q) - 1):
-                if self.d[j] > 0:
-                    e[j] = dv[j] / self.d[j]
-        self.e = e
-        self.r = np.einsum("mc,mc->m", e, dv)
+        # residual directions: the unit normal at each foot point; an open curve's end points (measured
+        # to the curve's end points) also along the tangent, their distance the length of both
+        nrm = np.stack([-np.sin(ev["phi"]), np.cos(ev["phi"])], axis=1)
+        self.ends = np.zeros(0, int) if closed else np.array([0, len(q) - 1])
+        tng = np.stack([np.cos(ev["phi"][self.ends]), np.sin(ev["phi"][self.ends])], axis=1)
+        self.rows = np.concatenate([np.arange(len(q)), self.ends])  # the data point of each residual
+        self.e = np.vstack([nrm, tng])
+        self.r = np.einsum("mc,mc->m", self.e, dv[self.rows])
 
     @property
     def dmax(self) -> float:
@@ -235,41 +236,80 @@ def _close(cur: _Curve, q, backend, iters: int = 6) -> _Curve:
     return cur
 
 
-def _lp(cur: _Curve, rows_idx, sigma, centre, radius, scale: float):
-    """One linear program: min t over x = (δp, δθ, ε, δκ) with |r_j − J_j x| ≤ t on the chosen rows, the
-    pattern σ_i (Δκ_i + Δδκ_i) ≥ 0, |δκ − centre| ≤ radius, the closure linearised; None when infeasible."""
+def _to_d(M):
+    """Columns (δp, δθ, ε, δκ_0 … δκ_n) of M as (δp, δθ, ε, δκ_0, δd_0 … δd_{n−1}), δκ_i = δκ_0 + Σ_{l<i} δd_l:
+    the column of δd_l sums the δκ columns beyond l."""
+    tail = np.cumsum(M[:, :3:-1], axis=1)[:, ::-1]  # tail[:, i] = Σ_{i' ≥ i} M[:, 4 + i']
+    return np.hstack([M[:, :4], tail])
+
+
+def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float):
+    """One linearised step: a linear program, min t over x = (δp, δθ, ε, δκ) with |r_k − J_k x| ≤ t on
+    the residuals ``sel``, the pattern σ_i (Δκ_i + Δδκ_i) ≥ 0, a trust region, the closure of a closed
+    contour linearised.
+
+    The knot curvatures are written as δκ_0 and the changes δd_i of their differences, so that the
+    pattern is a bound on each δd_i; the trust region is the box |δd − centre| ≤ radius · scale
+    (centre: a change that has the pattern), the rotation and scale within the heading change that
+    allows over the curve's length ℓ (and 0.05), the shift within ℓ times it.  Returns (x, predicted
+    largest distance on ``sel``), None when the bounds leave no room or the program fails."""
     from scipy.optimize import linprog
 
     n = len(cur.L)
-    J = sensitivity_rows(cur.kappa, cur.L, cur.theta, cur.P, cur.spans[rows_idx], cur.t[rows_idx] * cur.L[cur.spans[rows_idx]],
-                         cur.c[rows_idx], cur.e[rows_idx])
-    r = cur.r[rows_idx]
-    N = n + 6  # x and t
-    one = np.ones((len(r), 1))
-    A_ub = [np.hstack([-J, -one]), np.hstack([J, -one])]  # r − Jx ≤ t, −(r − Jx) ≤ t
-    b_ub = [-r, r]
-    D = np.zeros((n, N))
-    D[np.arange(n), 4 + np.arange(n) + 1] = -sigma
-    D[np.arange(n), 4 + np.arange(n)] = sigma
+    j = cur.rows[sel]
+    J = sensitivity_rows(cur.kappa, cur.L, cur.theta, cur.P, cur.spans[j], cur.t[j] * cur.L[cur.spans[j]], cur.c[j],
+                         cur.e[sel])
+    r = cur.r[sel]
+    Jd = _to_d(J)
     dk = np.diff(cur.kappa)
-    A_ub.append(D)
-    b_ub.append(sigma * dk)  # −σ(Δκ + Δδκ) ≤ 0
+    c_d = np.concatenate([[centre[0]], np.diff(centre)])
+    Lt = float(cur.L.sum())
+    turn = min(0.05, radius * scale * Lt)
+    rigid = np.array([min(0.05, turn * Lt)] * 2 + [turn, turn])
+    lo = np.concatenate([-rigid, c_d - radius * scale])
+    hi = np.concatenate([rigid, c_d + radius * scale])
+    lo[5:] = np.maximum(lo[5:], np.where(sigma > 0, -dk, -np.inf))  # the pattern: σ (dk + δd) ≥ 0
+    hi[5:] = np.minimum(hi[5:], np.where(sigma < 0, -dk, np.inf))
+    if np.any(lo > hi):
+        return None
+    cn = np.maximum(np.max(np.abs(Jd), axis=0), 1e-300)  # columns scaled (their units differ)
+    A = Jd / cn
+    one = np.ones((len(r), 1))
+    A_ub = np.vstack([np.hstack([-A, -one]), np.hstack([A, -one])])  # r − Jx ≤ t and −(r − Jx) ≤ t
+    b_ub = np.concatenate([-r, r])
     A_eq = b_eq = None
     if cur.closed:
-        C = _closure_rows(cur)
+        C = _to_d(_closure_rows(cur)) / cn
         res, _ = cur.closure()
-        A_eq = np.hstack([C, np.zeros((4, 1))])
-        b_eq = -res
-    bounds = [(-0.05, 0.05)] * 4  # rigid motion and scale: small in the fit frame (extent about 1)
-    bounds += [(float(c_ - radius * scale), float(c_ + radius * scale)) for c_ in centre]
-    bounds += [(0.0, None)]
-    cost = np.zeros(N)
+        A_eq, b_eq = np.hstack([C, np.zeros((4, 1))]), -res
+    cost = np.zeros(n + 6)
     cost[-1] = 1.0
-    out = linprog(cost, A_ub=np.vstack(A_ub), b_ub=np.concatenate(b_ub), A_eq=A_eq, b_eq=b_eq, bounds=bounds,
-                  method="highs")
+    bounds = np.column_stack([np.append(lo * cn, 0.0), np.append(hi * cn, np.inf)])
+    out = linprog(cost, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs")
     if out.status != 0:
         return None
-    return out.x[:-1], float(out.x[-1])
+    xd = out.x[:-1] / cn
+    x = np.empty(n + 5)
+    x[:4] = xd[:4]
+    x[4:] = xd[4] + np.concatenate([[0.0], np.cumsum(xd[5:])])
+    return x, float(out.x[-1])
+
+
+def _select(cur: _Curve, tol: float, forced, per_span: int = 3):
+    """Residuals the linear program holds: on each span the ``per_span`` largest of each sign, those over
+    0.7 tol, the open ends' and the forced ones (crossed tol outside the program); the minimax is fixed by
+    a few active points, the rest are checked on the curve measured after each step."""
+    k = len(cur.r)
+    span = cur.spans[cur.rows]
+    keep = (np.abs(cur.r) > 0.7 * tol) | forced[cur.rows]
+    keep[len(cur.d):] = True
+    for sgn in (1.0, -1.0):
+        v = sgn * cur.r
+        order = np.lexsort((-v, span))  # by span, largest first
+        first = np.searchsorted(span[order], np.arange(len(cur.L)))
+        rank = np.arange(k) - first[span[order]]
+        keep[order[rank < per_span]] = True
+    return np.flatnonzero(keep)
 
 
 def _projection(cur: _Curve, sigma):
@@ -302,30 +342,21 @@ def _projection(cur: _Curve, sigma):
     return None if out.status != 0 else out.x[: n + 1]
 
 
-def _rows_for(cur: _Curve, tol: float, forced=None):
-    """The data rows the linear program holds: points farther than 0.4 tol, and any forced ones."""
-    sel = cur.d > 0.4 * tol
-    if forced is not None:
-        sel[forced] = True
-    if not cur.closed:
-        sel[[0, -1]] = True
-    return np.flatnonzero(sel)
-
-
-def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 14) -> Optional[_Curve]:
-    """The curve of pattern σ nearest the data in its largest distance, by sequential LPs from ``base``
-    (a trust region on δκ, doubled when the linear model predicted the step well, quartered when the
-    measured distance did not decrease); returned when it is within ``tol`` (measured), else None."""
+def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12) -> Optional[_Curve]:
+    """A curve of pattern σ within ``tol``, by linearised steps from ``base`` (:func:`_step`), each kept
+    when the measured largest distance decreased; the trust region doubled after a step the linear model
+    predicted well, quartered after a refused one.  None when no step brings it within ``tol``."""
     p = _projection(base, sigma)
     if p is None:
         return None
     scale = max(float(np.ptp(base.kappa)), 1.0 / max(float(base.L.sum()), 1e-300))
     cur, first = base, True
-    radius = max(2.0 * float(np.max(np.abs(p))) / scale, 1e-3)
+    radius = max(2.0 * float(np.max(np.abs(np.diff(p)), initial=0.0)) / scale, 1e-3)
     forced = np.zeros(len(q), bool)
+    history: list = []
     for _ in range(steps):
-        rows = _rows_for(cur, tol, forced)
-        sol = _lp(cur, rows, sigma, p if first else np.zeros(len(cur.kappa)), radius, scale)
+        sel = _select(cur, tol, forced)
+        sol = _step(cur, sel, sigma, p if first else np.zeros(len(cur.kappa)), radius, scale)
         if sol is None:
             if not first:
                 return None
@@ -334,23 +365,26 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 14) -> Option
                 return None
             continue
         x, t_lin = sol
+        history.append(t_lin)
+        if len(history) >= 3 and min(history[-2:]) > max(2.0 * tol, 0.9 * history[-3]):
+            return None  # the linear model itself stays far over tol: the pattern does not fit the data
         new = _apply(cur, x, q, backend)
         if _DEBUG:
-            print(f"      step: rows {len(rows)} radius {radius:g} lin {t_lin / tol:.3f} true {new.dmax / tol:.3f} "
+            print(f"      step: rows {len(sel)} radius {radius:g} lin {t_lin / tol:.3f} true {new.dmax / tol:.3f} "
                   f"(was {cur.dmax / tol:.3f})")
-        missing = (new.d > tol) & ~np.isin(np.arange(len(q)), rows)
-        forced |= missing
         if first or new.dmax < cur.dmax:
-            good = new.dmax <= 1.2 * t_lin + 0.05 * tol
+            good = new.dmax <= 1.1 * t_lin + 0.02 * tol
+            forced |= new.d > max(t_lin, 0.7 * tol)  # points the program did not see that came up
             cur, first = new, False
-            if cur.dmax <= tol and (t_lin >= 0.98 * cur.dmax or cur.dmax <= 0.9 * tol):
+            if cur.dmax <= tol:
                 return cur
             radius = radius * 2.0 if good else radius
         else:
+            forced |= new.d > max(t_lin, 0.7 * tol)
             radius *= 0.25
         if radius < 1e-7:
             break
-    return cur if (not first and cur.dmax <= tol) else None
+    return None
 
 
 def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floor: Optional[int] = None):
