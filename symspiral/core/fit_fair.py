@@ -98,30 +98,24 @@ def sensitivity_rows(kappa, L, theta, P, k, x, c, e):
     return rows
 
 
-def patterns(dk, closed: bool, floor: int):
-    """Sign patterns σ (one per span) from the fit's Δκ, simplified by persistence: each the previous one
-    with its monotone run of least |net Δκ| merged into its neighbours, until ``floor`` extrema remain.
-
-    Returns a list of (σ, extrema), the fit's own pattern first."""
+def persistence_patterns(dk, closed: bool, floor: int):
+    """Sign patterns from the fit's Δκ simplified by persistence: each the previous one with its monotone
+    run of least |net Δκ| merged into its neighbours (two extrema fewer, one at an open end), down to
+    ``floor`` extrema.  Returns a list of (σ, extrema), the fit's own pattern first."""
     sig = np.sign(dk)
     if not np.any(sig):
         return [(np.ones(len(dk)), 0)]
     nz = np.flatnonzero(sig)
-    # a span with Δκ = 0 takes the sign of the span before it (an arc inside a monotone run)
     idx = np.maximum.accumulate(np.where(sig != 0, np.arange(len(sig)), -1))
-    if closed:
-        idx = np.where(idx < 0, nz[-1], idx)
-    else:
-        idx = np.where(idx < 0, nz[0], idx)
+    idx = np.where(idx < 0, nz[-1] if closed else nz[0], idx)
     sig = sig[idx]
-    # runs: (sign, net Δκ, spans)
-    runs = []
-    for i, s in enumerate(sig.tolist()):  # n spans: a short loop over spans, not data points
-        if runs and runs[-1][0] == s:
+    runs = []  # [sign, net Δκ, spans]
+    for i, sg in enumerate(sig.tolist()):  # a short loop over spans, not data points
+        if runs and runs[-1][0] == sg:
             runs[-1][1] += dk[i]
             runs[-1][2].append(i)
         else:
-            runs.append([s, dk[i], [i]])
+            runs.append([sg, dk[i], [i]])
     if closed and len(runs) > 1 and runs[0][0] == runs[-1][0]:
         last = runs.pop()
         runs[0][1] += last[1]
@@ -132,28 +126,70 @@ def patterns(dk, closed: bool, floor: int):
 
     def sigma(rr):
         out = np.empty(len(dk))
-        for s, _, spans in rr:
-            out[spans] = s
+        for sg, _, spans in rr:
+            out[spans] = sg
         return out
 
     result = [(sigma(runs), count(runs))]
-    while count(runs) > floor and len(runs) > 1:
+    while count(runs) > floor and len(runs) > (2 if closed else 1):
         j = min(range(len(runs)), key=lambda i: abs(runs[i][1]))
         r = len(runs)
         if closed:
-            if r <= 2:
-                break
             rr = runs[(j - 1) % r:] + runs[:(j - 1) % r]  # run j second: its neighbours first and third
-            merged = [rr[0][0], rr[0][1] + rr[1][1] + rr[2][1], rr[0][2] + rr[1][2] + rr[2][2]]
-            runs = [merged] + rr[3:]  # the cyclic order of the runs kept
+            runs = [[rr[0][0], rr[0][1] + rr[1][1] + rr[2][1], rr[0][2] + rr[1][2] + rr[2][2]]] + rr[3:]
         else:
             nb = [i for i in (j - 1, j + 1) if 0 <= i < r]
             lo, hi = min(nb + [j]), max(nb + [j])
             merged = [runs[nb[0]][0], sum(runs[i][1] for i in range(lo, hi + 1)),
                       [sp for i in range(lo, hi + 1) for sp in runs[i][2]]]
             runs = runs[:lo] + [merged] + runs[hi + 1:]
-        result.append((sigma(runs), count(runs)))
+        if count(runs) >= floor:
+            result.append((sigma(runs), count(runs)))
     return result
+
+
+def patterns(kappa, L, closed: bool, floor: int, levels: int = 28):
+    """Sign patterns σ (one per span) with fewer and fewer extrema: the signs of the differences of the
+    knot curvatures smoothed by a Gaussian in arclength (a kernel average over the knots, periodic on
+    a closed contour) of widths from the shortest span to the curve's length; the fit's own pattern
+    first, then one pattern per extrema count (decreasing) down to ``floor``.
+
+    Returns a list of (σ, extrema)."""
+    kappa, L = np.asarray(kappa, float), np.asarray(L, float)
+    s = np.concatenate([[0.0], np.cumsum(L)])
+    total = s[-1]
+
+    def pattern(k):
+        dk = np.diff(k)
+        sig = np.sign(dk)
+        if not np.any(sig):
+            return np.ones(len(dk)), 0
+        nz = np.flatnonzero(sig)
+        # a span with Δκ = 0 (an arc) takes the sign of the span before it
+        idx = np.maximum.accumulate(np.where(sig != 0, np.arange(len(sig)), -1))
+        idx = np.where(idx < 0, nz[-1] if closed else nz[0], idx)
+        sig = sig[idx]
+        ext = int(np.count_nonzero(sig[1:] != sig[:-1]))
+        if closed and sig[0] != sig[-1]:
+            ext += 1
+        return sig, ext
+
+    out = [pattern(kappa)]
+    ds = s[:, None] - s[None, :]
+    if closed:
+        ds = (ds + 0.5 * total) % total - 0.5 * total
+    w_knot = 0.5 * (np.concatenate([[0.0], L]) + np.concatenate([L, [0.0]]))  # arclength each knot stands for
+    if closed:
+        w_knot[0] = w_knot[-1] = 0.5 * (L[0] + L[-1])
+    for h in np.geomspace(max(float(L.min()), 1e-3 * total), total, levels):
+        W = np.exp(-0.5 * (ds / h) ** 2) * w_knot[None, :]
+        if closed:
+            W[:, -1] = 0.0  # knot n is knot 0
+        k = (W @ kappa) / W.sum(axis=1)
+        sig, ext = pattern(k)
+        if ext < out[-1][1] and ext >= floor:
+            out.append((sig, ext))
+    return out
 
 
 class _Curve:
@@ -174,10 +210,14 @@ class _Curve:
         self.c = ev["p"]
         dv = q - self.c
         self.d = np.hypot(*dv.T)
-        # residual directions: the unit normal at each foot point; an open curve's end points (measured
-        # to the curve's end points) also along the tangent, their distance the length of both
+        # residual directions: the unit normal at each foot point; a point whose foot is an open curve's
+        # end (the data's end points, and any beyond the ends) also along the tangent, its distance the
+        # length of both
         nrm = np.stack([-np.sin(ev["phi"]), np.cos(ev["phi"])], axis=1)
-        self.ends = np.zeros(0, int) if closed else np.array([0, len(q) - 1])
+        if closed:
+            self.ends = np.zeros(0, int)
+        else:  # every point whose foot is an end of the curve (the data's end points among them)
+            self.ends = np.flatnonzero(((self.spans == 0) & (self.t <= 0.0)) | ((self.spans == n - 1) & (self.t >= 1.0)))
         tng = np.stack([np.cos(ev["phi"][self.ends]), np.sin(ev["phi"][self.ends])], axis=1)
         self.rows = np.concatenate([np.arange(len(q)), self.ends])  # the data point of each residual
         self.e = np.vstack([nrm, tng])
@@ -236,23 +276,13 @@ def _close(cur: _Curve, q, backend, iters: int = 6) -> _Curve:
     return cur
 
 
-def _to_d(M):
-    """Columns (δp, δθ, ε, δκ_0 … δκ_n) of M as (δp, δθ, ε, δκ_0, δd_0 … δd_{n−1}), δκ_i = δκ_0 + Σ_{l<i} δd_l:
-    the column of δd_l sums the δκ columns beyond l."""
-    tail = np.cumsum(M[:, :3:-1], axis=1)[:, ::-1]  # tail[:, i] = Σ_{i' ≥ i} M[:, 4 + i']
-    return np.hstack([M[:, :4], tail])
-
-
 def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float):
     """One linearised step: a linear program, min t over x = (δp, δθ, ε, δκ) with |r_k − J_k x| ≤ t on
-    the residuals ``sel``, the pattern σ_i (Δκ_i + Δδκ_i) ≥ 0, a trust region, the closure of a closed
-    contour linearised.
-
-    The knot curvatures are written as δκ_0 and the changes δd_i of their differences, so that the
-    pattern is a bound on each δd_i; the trust region is the box |δd − centre| ≤ radius · scale
-    (centre: a change that has the pattern), the rotation and scale within the heading change that
-    allows over the curve's length ℓ (and 0.05), the shift within ℓ times it.  Returns (x, predicted
-    largest distance on ``sel``), None when the bounds leave no room or the program fails."""
+    the residuals ``sel``, the pattern σ_i (Δκ_i + Δδκ_i) ≥ 0, the closure of a closed contour
+    linearised, and a trust region: |δκ − centre| ≤ radius · scale (centre: a change that has the
+    pattern), the rotation and scale within 0.05 · min(radius, 1), the shift within the curve's length
+    times that.  Returns (x, predicted largest distance on ``sel``), None
+    when the program is infeasible."""
     from scipy.optimize import linprog
 
     n = len(cur.L)
@@ -260,39 +290,43 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float):
     J = sensitivity_rows(cur.kappa, cur.L, cur.theta, cur.P, cur.spans[j], cur.t[j] * cur.L[cur.spans[j]], cur.c[j],
                          cur.e[sel])
     r = cur.r[sel]
-    Jd = _to_d(J)
-    dk = np.diff(cur.kappa)
-    c_d = np.concatenate([[centre[0]], np.diff(centre)])
+    if len(cur.ends):  # a point measured to an end: its distance, the length of both components, bounded
+        # by its components along eight directions (an octagon round the circle, within 2 %)
+        pos = {int(k): i for i, k in enumerate(sel)}
+        m = len(cur.d)
+        pairs = [(pos[int(e)], pos[m + i]) for i, e in enumerate(cur.ends) if int(e) in pos and m + i in pos]
+        if pairs:
+            a, b = np.array(pairs).T
+            ang = np.arange(1, 8) * np.pi / 8
+            ang = ang[ang != np.pi / 2]
+            ca, sa = np.cos(ang)[:, None], np.sin(ang)[:, None]
+            J = np.vstack([J] + [c_ * J[a] + s_ * J[b] for c_, s_ in zip(ca[:, 0], sa[:, 0])])
+            r = np.concatenate([r] + [c_ * r[a] + s_ * r[b] for c_, s_ in zip(ca[:, 0], sa[:, 0])])
     Lt = float(cur.L.sum())
-    turn = min(0.05, radius * scale * Lt)
+    turn = 0.05 * min(1.0, radius)  # radians: 0.05 at radius 1, shrinking with it
     rigid = np.array([min(0.05, turn * Lt)] * 2 + [turn, turn])
-    lo = np.concatenate([-rigid, c_d - radius * scale])
-    hi = np.concatenate([rigid, c_d + radius * scale])
-    lo[5:] = np.maximum(lo[5:], np.where(sigma > 0, -dk, -np.inf))  # the pattern: σ (dk + δd) ≥ 0
-    hi[5:] = np.minimum(hi[5:], np.where(sigma < 0, -dk, np.inf))
-    if np.any(lo > hi):
-        return None
-    cn = np.maximum(np.max(np.abs(Jd), axis=0), 1e-300)  # columns scaled (their units differ)
-    A = Jd / cn
+    lo = np.concatenate([-rigid, centre - radius * scale])
+    hi = np.concatenate([rigid, centre + radius * scale])
+    cn = np.maximum(np.max(np.abs(J), axis=0), 1e-300)  # columns scaled (their units differ)
+    A = J / cn
     one = np.ones((len(r), 1))
-    A_ub = np.vstack([np.hstack([-A, -one]), np.hstack([A, -one])])  # r − Jx ≤ t and −(r − Jx) ≤ t
-    b_ub = np.concatenate([-r, r])
+    D = np.zeros((n, n + 6))  # −σ_i (δκ_{i+1} − δκ_i) ≤ σ_i Δκ_i
+    i = np.arange(n)
+    D[i, 5 + i] = -sigma / cn[5 + i]
+    D[i, 4 + i] = sigma / cn[4 + i]
+    A_ub = np.vstack([np.hstack([-A, -one]), np.hstack([A, -one]), D])  # r − Jx ≤ t and −(r − Jx) ≤ t
+    b_ub = np.concatenate([-r, r, sigma * np.diff(cur.kappa)])
     A_eq = b_eq = None
     if cur.closed:
-        C = _to_d(_closure_rows(cur)) / cn
         res, _ = cur.closure()
-        A_eq, b_eq = np.hstack([C, np.zeros((4, 1))]), -res
+        A_eq, b_eq = np.hstack([_closure_rows(cur) / cn, np.zeros((4, 1))]), -res
     cost = np.zeros(n + 6)
     cost[-1] = 1.0
     bounds = np.column_stack([np.append(lo * cn, 0.0), np.append(hi * cn, np.inf)])
     out = linprog(cost, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs")
     if out.status != 0:
         return None
-    xd = out.x[:-1] / cn
-    x = np.empty(n + 5)
-    x[:4] = xd[:4]
-    x[4:] = xd[4] + np.concatenate([[0.0], np.cumsum(xd[5:])])
-    return x, float(out.x[-1])
+    return out.x[:-1] / cn, float(out.x[-1])
 
 
 def _select(cur: _Curve, tol: float, forced, per_span: int = 3):
@@ -302,7 +336,8 @@ def _select(cur: _Curve, tol: float, forced, per_span: int = 3):
     k = len(cur.r)
     span = cur.spans[cur.rows]
     keep = (np.abs(cur.r) > 0.7 * tol) | forced[cur.rows]
-    keep[len(cur.d):] = True
+    keep[len(cur.d):] = True  # both components of the points measured to an end
+    keep[cur.ends] = True
     for sgn in (1.0, -1.0):
         v = sgn * cur.r
         order = np.lexsort((-v, span))  # by span, largest first
@@ -370,8 +405,10 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12) -> Option
             return None  # the linear model itself stays far over tol: the pattern does not fit the data
         new = _apply(cur, x, q, backend)
         if _DEBUG:
+            jw = int(np.argmax(cur.d))
             print(f"      step: rows {len(sel)} radius {radius:g} lin {t_lin / tol:.3f} true {new.dmax / tol:.3f} "
-                  f"(was {cur.dmax / tol:.3f})")
+                  f"(was {cur.dmax / tol:.3f}; worst {jw} span {cur.spans[jw]} t {cur.t[jw]:.4f} "
+                  f"r {np.abs(cur.r[cur.rows == jw]) / tol} in {np.isin(np.flatnonzero(cur.rows == jw), sel)})")
         if first or new.dmax < cur.dmax:
             good = new.dmax <= 1.1 * t_lin + 0.02 * tol
             forced |= new.d > max(t_lin, 0.7 * tol)  # points the program did not see that came up
@@ -388,8 +425,10 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12) -> Option
 
 
 def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floor: Optional[int] = None):
-    """The clothoid fit ``state`` (within ``tol`` of q) with as few curvature extrema as the bisection over
-    simplified patterns finds within ``tol``; (state, spans, t, distances) or None when none is fairer.
+    """The clothoid fit ``state`` (within ``tol`` of q) with as few curvature extrema as the bisections over
+    two hierarchies of simpler patterns find within ``tol`` (:func:`patterns`, then
+    :func:`persistence_patterns` below the best so far); (state, spans, t, distances), or None when none
+    is fairer.
 
     Parameters
     ----------
@@ -407,20 +446,22 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
     base = _Curve(kappa, L, float(th[0]), P[0], closed, q, spans, t, backend)
     if base.dmax > tol:
         return None
-    pats = patterns(np.diff(kappa), closed, 4 if closed and floor is None else (floor or 0))
-    if len(pats) < 2:
-        return None
-    lo, hi = 0, len(pats) - 1  # pats[lo] is within tol (the fit itself)
-    best = None
-    while lo < hi:
-        mid = (lo + hi + 1) // 2
-        cur = _try(base, pats[mid][0], q, tol, backend)
-        if report is not None:
-            report(mid, pats[mid][1], cur)
-        if cur is not None:
-            lo, best = mid, cur
-        else:
-            hi = mid - 1
+    floor = 4 if closed and floor is None else (floor or 0)
+    best, best_ext = None, patterns(kappa, L, closed, floor)[0][1]
+    # two hierarchies of simpler patterns (curvature smoothed in arclength; persistence of Δκ), each
+    # searched by bisection below the fewest extrema found so far
+    for pats in (patterns(kappa, L, closed, floor), persistence_patterns(np.diff(kappa), closed, floor)):
+        pats = [pt for pt in pats[1:] if pt[1] < best_ext]
+        lo, hi = -1, len(pats) - 1  # pats[lo] within tol (lo = −1: the fit itself), the rest untried
+        while lo < hi:
+            mid = (lo + hi + 1) // 2
+            cur = _try(base, pats[mid][0], q, tol, backend)
+            if report is not None:
+                report(mid, pats[mid][1], cur)
+            if cur is not None:
+                lo, best, best_ext = mid, cur, pats[mid][1]
+            else:
+                hi = mid - 1
     if best is None:
         return None
     return best.state, best.spans, best.t, best.d
