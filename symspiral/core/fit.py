@@ -1091,9 +1091,10 @@ def _fair_step(g, q, qf, frame, tol, tol_f, gkey, closed, end_tangents, backend,
     from .fit_fair import fair_extrema
 
     floor = 4 if closed else 0
+    m = len(qf)
     if (gkey != "clothoid" or end_tangents is not None or g.max_distance > tol_f or g.failed
-            or g.extrema <= floor or g.state.n < 2):
-        return None
+            or g.extrema <= floor or g.state.n < 2 or g.state.n > 400 or (m >= 20 and len(g.idx) > m / 3)):
+        return None  # (a fit through a third of the points follows the noise: refused below)
     try:
         out = fair_extrema(g.state, g.spans, g.t, qf, tol_f, backend)
     except (ConvergenceError, InputError, np.linalg.LinAlgError, ValueError):

@@ -1,0 +1,128 @@
+"""Curvature extrema removed within tol (symspiral.core.fit_fair): the linearised distances against
+finite differences of the exact clothoid chain, the pattern hierarchies, noisy held-out fits at 3σ with
+no more extrema than the exact curve (distances checked by brute force), and the error for tol below
+the noise."""
+
+import numpy as np
+import pytest
+
+import symspiral as ss
+from symspiral.core import fit_fair as F
+from symspiral.core.fit_points import _evaluate, _make_state
+from test_fit_heldout import brute_distance, held_out
+
+
+def _points(kap, L, th0, p0, k, x):
+    th, P = F.chain(kap, L, th0, p0)
+    st = _make_state(("clothoid",) * len(L), kap, L, th, P, False)
+    return _evaluate(st, st.u, k, x / L[k])["p"], th, P
+
+
+def test_sensitivity_rows_match_finite_differences():
+    rng = np.random.default_rng(5)
+    n = 7
+    kap, L = rng.uniform(-1.5, 2.0, n + 1), rng.uniform(0.2, 1.0, n)
+    th0, p0 = 0.4, np.array([0.3, -0.2])
+    k = rng.integers(0, n, 60)
+    x = rng.uniform(0, 1, 60) * L[k]
+    c, th, P = _points(kap, L, th0, p0, k, x)
+    e = rng.normal(size=(60, 2))
+    e /= np.hypot(*e.T)[:, None]
+    J = F.sensitivity_rows(kap, L, th, P, k, x, c, e)
+    h = 1e-6
+    for col in range(n + 5):
+        dx = np.zeros(n + 5)
+        dx[col] = h
+        eps = dx[3]  # the scale: lengths times 1 + ε, curvatures over it (the points' arclengths too)
+        c2, _, _ = _points((kap + dx[4:]) / (1 + eps), L * (1 + eps), th0 + dx[2], p0 + dx[:2], k, x * (1 + eps))
+        fd = np.einsum("mc,mc->m", e, c2 - c) / h
+        assert np.allclose(J[:, col], fd, atol=2e-5 * max(1.0, np.abs(fd).max())), col
+
+
+def test_chain_heading_is_the_integral_of_the_curvature():
+    kap, L = np.array([0.0, 1.0, -0.5, 0.25]), np.array([1.0, 0.5, 2.0])
+    th, P = F.chain(kap, L, 0.1, [0.0, 0.0])
+    assert np.allclose(np.diff(th), L * 0.5 * (kap[:-1] + kap[1:]))
+    # an arc of curvature 2 and length π/4: a quarter of the circle of radius 1/2 about (0, 1/2)
+    th, P = F.chain(np.array([2.0, 2.0]), np.array([np.pi / 4]), 0.0, [0.0, 0.0])
+    assert np.allclose(P[-1], [0.5, 0.5]) and np.isclose(th[-1], np.pi / 2)
+
+
+@pytest.mark.parametrize("closed", [False, True])
+def test_pattern_hierarchies_have_fewer_extrema_each(closed):
+    rng = np.random.default_rng(9)
+    n = 40
+    s = np.linspace(0, 2 * np.pi, n + 1)
+    kap = np.cos(2 * s) + 0.05 * rng.normal(size=n + 1)
+    if closed:
+        kap[-1] = kap[0]
+    L = np.full(n, 2 * np.pi / n)
+    floor = 4 if closed else 0
+    for pats in (F.patterns(kap, L, closed, floor), F.persistence_patterns(np.diff(kap), closed, floor)):
+        counts = [c for _, c in pats]
+        assert counts == sorted(counts, reverse=True) and len(set(counts)) == len(counts)
+        assert counts[-1] >= floor
+        for sig, c in pats:  # each count is the sign changes of its pattern
+            ch = int(np.count_nonzero(sig[1:] != sig[:-1])) + (int(sig[0] != sig[-1]) if closed else 0)
+            assert ch == c
+        own = np.sign(np.diff(kap))
+        assert np.array_equal(pats[0][0], own)
+    # the smoothed hierarchy reaches the extrema of cos 2s itself: 3 inside (0, 2π), 4 round the circle
+    assert (4 if closed else 3) in [c for _, c in F.patterns(kap, L, closed, floor)]
+
+
+def _noisy(seed, family, m, rel):
+    rng = np.random.default_rng(seed)
+    q, closed, ext = held_out(rng, family, m)
+    size = float(np.hypot(*np.ptp(q, axis=0)))
+    sig = rel * size
+    return q + rng.normal(0, sig, q.shape), closed, ext, 3 * sig
+
+
+@pytest.mark.parametrize("seed,family,m,rel", [(38, "logspiral", 600, 1e-3), (32, "superellipse", 450, 1e-4),
+                                               (33, "sine", 600, 1e-3), (34, "ellipse", 700, 1e-3)])
+def test_noisy_fit_at_three_sigma_has_no_more_extrema_than_the_exact_curve(seed, family, m, rel):
+    q, closed, ext, tol = _noisy(seed, family, m, rel)
+    res = ss.fit(q, tol, closed=closed)
+    d, sag = brute_distance(res.spline, q)
+    assert res.max_distance <= tol and d <= tol + sag
+    assert res.fairness["extrema"] <= ext, (res.fairness["extrema"], ext)
+    assert res.fairness["max_jump"] < 1e-6 * max(1.0, float(np.max(np.abs(res.spline.curvature(res.spline.s)))))
+    assert not res.spline.warnings
+
+
+def test_fair_step_keeps_the_data_within_tol_and_lowers_the_extrema():
+    # the step on its own: from the grown clothoid fit (more extrema) to a fairer one, distances measured
+    from symspiral.core import fit_grow as G
+    from symspiral.core.problem import Frame
+
+    q, closed, ext, tol = _noisy(41, "logspiral", 600, 1e-3)
+    frame = Frame.of(q)
+    qf = frame.to_frame(q)
+    tol_f = tol / frame.scale
+    z = G.smooth(qf, 0.95 * tol_f, closed)
+    g = G.grow(qf, z, tol_f, "clothoid", closed, None, "numpy")
+    g = G.prune(qf, z, g, tol_f, "clothoid", closed, None, "numpy")
+    before = F.patterns(g.state.curvature(), g.state.L(), closed, 0)[0][1]
+    out = F.fair_extrema(g.state, g.spans, g.t, qf, tol_f, "numpy")
+    if before == 0:
+        assert out is None
+        return
+    assert out is not None
+    state, spans, t, d = out
+    assert d.max() <= tol_f
+    after = F.patterns(state.curvature(), state.L(), closed, 0)[0][1]
+    assert after < before
+    # the state is a G2 clothoid chain: its knots are where the chain of its curvatures puts them
+    th, P = F.chain(state.curvature(), state.L(), state.theta()[0], state.xy()[0])
+    assert np.allclose(P, state.xy(), atol=1e-12) and np.allclose(th, state.theta(), atol=1e-12)
+
+
+def test_tol_below_the_noise_reports_the_best_splines_measured_distance():
+    q, closed, ext, tol = _noisy(35, "sine", 300, 1e-3)
+    with pytest.raises(ss.ConvergenceError) as e:
+        ss.fit(q, tol / 6, closed=closed)  # tol = σ / 2
+    res = e.value.result
+    d, sag = brute_distance(res.spline, q)
+    assert abs(d - res.max_distance) <= sag + 1e-9
+    assert f"{res.max_distance:.3g}" in str(e.value)
