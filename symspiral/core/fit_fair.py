@@ -323,13 +323,14 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float):
     cost = np.zeros(n + 6)
     cost[-1] = 1.0
     bounds = np.column_stack([np.append(lo * cn, 0.0), np.append(hi * cn, np.inf)])
-    out = linprog(cost, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs")
+    out = linprog(cost, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs-ds",
+                  options={"presolve": False})  # (dense and small: presolve costs more than it saves)
     if out.status != 0:
         return None
     return out.x[:-1] / cn, float(out.x[-1])
 
 
-def _select(cur: _Curve, tol: float, forced, per_span: int = 3):
+def _select(cur: _Curve, tol: float, forced, per_span: int = 2):
     """Residuals the linear program holds: on each span the ``per_span`` largest of each sign, those over
     0.7 tol, the open ends' and the forced ones (crossed tol outside the program); the minimax is fixed by
     a few active points, the rest are checked on the curve measured after each step."""
@@ -401,6 +402,8 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12) -> Option
             continue
         x, t_lin = sol
         history.append(t_lin)
+        if len(history) == 1 and t_lin > 1.5 * tol:
+            return None  # the linear model of the first step, centred on the pattern, is far over tol
         if len(history) >= 3 and min(history[-2:]) > max(2.0 * tol, 0.9 * history[-3]):
             return None  # the linear model itself stays far over tol: the pattern does not fit the data
         new = _apply(cur, x, q, backend)
