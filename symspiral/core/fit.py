@@ -74,6 +74,7 @@ __all__ = ["fit", "FitResult"]
 
 _MIN_POINTS = 4  # a fit needs more data than the few points a single span interpolates
 _SPAN_CAP = 100_000
+_FAIR_STEP = True  # curvature extrema removed within tol (core/fit_fair.py); off only to measure it side by side
 
 
 def _system(state, backend):
@@ -1090,6 +1091,8 @@ def _fair_step(g, q, qf, frame, tol, tol_f, gkey, closed, end_tangents, backend,
     when no simpler pattern stays within tol."""
     from .fit_fair import fair_extrema
 
+    if not _FAIR_STEP:
+        return None
     floor = 4 if closed else 0
     m = len(qf)
     if (gkey != "clothoid" or end_tangents is not None or g.max_distance > tol_f or g.failed
