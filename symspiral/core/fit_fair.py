@@ -36,7 +36,6 @@ import numpy as np
 
 __all__ = ["fair_extrema", "chain", "sensitivity_rows", "patterns"]
 
-_DEBUG = False
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(10)
 
 
@@ -407,11 +406,6 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12) -> Option
         if len(history) >= 3 and min(history[-2:]) > max(2.0 * tol, 0.9 * history[-3]):
             return None  # the linear model itself stays far over tol: the pattern does not fit the data
         new = _apply(cur, x, q, backend)
-        if _DEBUG:
-            jw = int(np.argmax(cur.d))
-            print(f"      step: rows {len(sel)} radius {radius:g} lin {t_lin / tol:.3f} true {new.dmax / tol:.3f} "
-                  f"(was {cur.dmax / tol:.3f}; worst {jw} span {cur.spans[jw]} t {cur.t[jw]:.4f} "
-                  f"r {np.abs(cur.r[cur.rows == jw]) / tol} in {np.isin(np.flatnonzero(cur.rows == jw), sel)})")
         if first or new.dmax < cur.dmax:
             good = new.dmax <= 1.1 * t_lin + 0.02 * tol
             forced |= new.d > max(t_lin, 0.7 * tol)  # points the program did not see that came up
