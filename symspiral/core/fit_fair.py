@@ -3,16 +3,20 @@
 A clothoid spline's curvature is linear along each span, so its curvature extrema are the knots where
 the differences Δκ_i = κ_{i+1} − κ_i change sign.  Fixing a sign σ_i for every span and asking
 σ_i (Δκ_i + Δδκ_i) ≥ 0 is a set of linear inequalities on the knot curvatures: the extrema of any
-curve meeting them are at most the sign changes of σ.  The patterns tried are those of the fit's own
-Δκ simplified by persistence: the monotone run of least net curvature change is merged into its
-neighbours (two extrema fewer, one at an open end), again and again; the simplest pattern whose curve
-can be brought within ``tol`` is kept (bisection over the simplifications).
+curve meeting them are at most the sign changes of σ.  Two hierarchies of simpler patterns are tried
+(:func:`patterns`): the signs of the differences of the knot curvatures smoothed by Gaussians of growing
+width in arclength (scale space: fewer extrema at each width), then, below the fewest found, the fit's
+own Δκ simplified by persistence (:func:`persistence_patterns`: the monotone run of least net curvature
+change merged into its neighbours).  Along each the simplest pattern whose curve can be brought within
+``tol`` is looked for by bisection (feasibility is not monotone along a hierarchy, so this finds a
+simple pattern, not always the simplest).
 
 For one pattern the curve is moved by sequential linear programming: the knot curvatures κ_i, a
 rigid motion (δp_0, δθ_0) and a uniform scale ε (lengths L_i(1+ε), curvatures κ_i/(1+ε)) are the
 unknowns, the span lengths otherwise fixed.  To first order a data point's distance is
-r_j − e_j · δc(s_j), e_j the unit normal at its foot point (the unit vector to the point where the
-foot is an open curve's end), and
+r_j − e_j · δc(s_j), e_j the unit normal at its foot point (where the foot is an open curve's end,
+also the tangent: the distance is the length of both components, bounded in the program along eight
+directions), and
 
 .. math::  δc(s) = δp_0 + δθ_0\\,R(c(s) − p_0) + ε\\,(c(s) − p_0) + \\sum_i δκ_i \\int_0^s H_i(σ)\\,R\\,T(σ)\\,dσ,
 
@@ -20,8 +24,10 @@ R the quarter turn, T the unit tangent, H_i(σ) = ∫_0^σ h_i the integral of k
 (κ is linear between knots).  Beyond the hat's support H_i is its area A_i = (L_{i−1} + L_i)/2, so
 the integral there is its value at s_{i+1} plus A_i R (c(s) − c(s_{i+1})): only the two spans next to
 a knot need quadrature (Gauss–Legendre; the clothoid's heading is the quadratic
-θ_k + κ_k τ + Δκ_k τ²/(2 L_k)).  Each linear program minimises the largest linearised distance
-(scipy's HiGHS) within a trust region on δκ; the step is kept when the measured largest distance
+θ_k + κ_k τ + Δκ_k τ²/(2 L_k)); the rows are checked against finite differences of the chain in
+tests/test_fit_fair.py.  Each linear program minimises the largest linearised distance (scipy's
+HiGHS) over a few residuals per span (the largest of each sign, those near tol) within a trust region
+on δκ and the rigid motion; the step is kept when the measured largest distance
 (foot points by Newton, :func:`symspiral.core.fit_points._project`) decreases.  A closed contour
 keeps its closure as linear equalities (end point, turning, curvature), restored to round-off by
 minimum-norm Newton steps after every step.
