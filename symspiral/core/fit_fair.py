@@ -60,7 +60,8 @@ def chain(kappa, L, theta0: float, p0):
 
 
 def _local_integrals(kappa, L, theta, k, x):
-    """a_k(x) = ∫_0^x τ²/(2L_k) R T dτ and b_k(x) = ∫_0^x (A_k − (L_k − τ)²/(2L_k)) R T dτ on span k, each (m, 2)."""
+    """a_k(x) = ∫_0^x τ²/(2L_k) R T dτ and b_k(x) = ∫_0^x (A_k − (L_k − τ)²/(2L_k)) R T dτ on span k
+    (the knots' hat integrals on their two spans), each (m, 2), by Gauss–Legendre."""
     Lk = L[k]
     A = 0.5 * (np.concatenate([[0.0], L]) + np.concatenate([L, [0.0]]))  # hat areas, knots 0..n
     tau = 0.5 * x[:, None] * (1.0 + _GL_X[None, :])  # (m, g)
@@ -75,8 +76,8 @@ def _local_integrals(kappa, L, theta, k, x):
 
 
 def sensitivity_rows(kappa, L, theta, P, k, x, c, e):
-    """Rows e_j · ∂c(s_j)/∂(δp_0x, δp_0y, δθ_0, ε, δκ_0 … δκ_n) of points c_j on spans k_j at arclength x_j
-    into their span, projected on the unit vectors e_j: an (m, n + 5) array."""
+    """Rows e_j · ∂c(s_j)/∂(δp_0x, δp_0y, δθ_0, ε, δκ_0 … δκ_n) of points c_j on spans k_j at
+    arclength x_j into their span, projected on the unit vectors e_j: an (m, n + 5) array."""
     kappa, L, theta, P = (np.asarray(v, float) for v in (kappa, L, theta, P))
     n = len(L)
     m = len(k)
@@ -200,7 +201,7 @@ def patterns(kappa, L, closed: bool, floor: int, levels: int = 28):
 class _Curve:
     """A clothoid spline by (κ, L, θ_0, p_0), its state and its data points' foot points and distances."""
 
-    def __init__(self, kappa, L, theta0, p0, closed, q, spans, t, backend, turns=0.0):
+    def __init__(self, kappa, L, theta0, p0, closed, q, spans, t, backend):
         from .fit_points import _evaluate, _make_state, _project
 
         self.kappa, self.L = np.asarray(kappa, float), np.asarray(L, float)
@@ -222,7 +223,8 @@ class _Curve:
         if closed:
             self.ends = np.zeros(0, int)
         else:  # every point whose foot is an end of the curve (the data's end points among them)
-            self.ends = np.flatnonzero(((self.spans == 0) & (self.t <= 0.0)) | ((self.spans == n - 1) & (self.t >= 1.0)))
+            at_end = ((self.spans == 0) & (self.t <= 0.0)) | ((self.spans == n - 1) & (self.t >= 1.0))
+            self.ends = np.flatnonzero(at_end)
         tng = np.stack([np.cos(ev["phi"][self.ends]), np.sin(ev["phi"][self.ends])], axis=1)
         self.rows = np.concatenate([np.arange(len(q)), self.ends])  # the data point of each residual
         self.e = np.vstack([nrm, tng])
