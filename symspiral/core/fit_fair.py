@@ -1,0 +1,472 @@
+"""Curvature extrema removed from a clothoid fit while it stays within ``tol`` (:func:`fair_extrema`).
+
+A clothoid spline's curvature is linear along each span, so its curvature extrema are the knots where
+the differences Δκ_i = κ_{i+1} − κ_i change sign.  Fixing a sign σ_i for every span and asking
+σ_i (Δκ_i + Δδκ_i) ≥ 0 is a set of linear inequalities on the knot curvatures: the extrema of any
+curve meeting them are at most the sign changes of σ.  Two hierarchies of simpler patterns are tried
+(:func:`patterns`): the signs of the differences of the knot curvatures smoothed by Gaussians of growing
+width in arclength (scale space: fewer extrema at each width), then, below the fewest found, the fit's
+own Δκ simplified by persistence (:func:`persistence_patterns`: the monotone run of least net curvature
+change merged into its neighbours).  Along each the simplest pattern whose curve can be brought within
+``tol`` is looked for by bisection (feasibility is not monotone along a hierarchy, so this finds a
+simple pattern, not always the simplest).
+
+For one pattern the curve is moved by sequential linear programming: the knot curvatures κ_i, a
+rigid motion (δp_0, δθ_0) and a uniform scale ε (lengths L_i(1+ε), curvatures κ_i/(1+ε)) are the
+unknowns, the span lengths otherwise fixed.  To first order a data point's distance is
+r_j − e_j · δc(s_j), e_j the unit normal at its foot point (where the foot is an open curve's end,
+also the tangent: the distance is the length of both components, bounded in the program along eight
+directions), and
+
+.. math::  δc(s) = δp_0 + δθ_0\\,R(c(s) − p_0) + ε\\,(c(s) − p_0) + \\sum_i δκ_i \\int_0^s H_i(σ)\\,R\\,T(σ)\\,dσ,
+
+R the quarter turn, T the unit tangent, H_i(σ) = ∫_0^σ h_i the integral of knot i's hat function h_i
+(κ is linear between knots).  Beyond the hat's support H_i is its area A_i = (L_{i−1} + L_i)/2, so
+the integral there is its value at s_{i+1} plus A_i R (c(s) − c(s_{i+1})): only the two spans next to
+a knot need quadrature (Gauss–Legendre; the clothoid's heading is the quadratic
+θ_k + κ_k τ + Δκ_k τ²/(2 L_k)); the rows are checked against finite differences of the chain in
+tests/test_fit_fair.py.  Each linear program minimises the largest linearised distance (scipy's
+HiGHS) over a few residuals per span (the largest of each sign, those near tol) within a trust region
+on δκ and the rigid motion; the step is kept when the measured largest distance
+(foot points by Newton, :func:`symspiral.core.fit_points._project`) decreases.  A closed contour
+keeps its closure as linear equalities (end point, turning, curvature), restored to round-off by
+minimum-norm Newton steps after every step.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+import numpy as np
+
+__all__ = ["fair_extrema", "chain", "sensitivity_rows", "patterns"]
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(10)
+
+
+def chain(kappa, L, theta0: float, p0):
+    """Knot angles and positions of the clothoid spline with knot curvatures ``kappa`` and span lengths
+    ``L`` from angle ``theta0`` at point ``p0`` (the heading is exact; the chords by the clothoid kernel)."""
+    from .fit_points import span_points
+
+    kappa, L = np.asarray(kappa, float), np.asarray(L, float)
+    out = span_points("clothoid", np.ones(len(L)), kappa[:-1], kappa[1:], L)
+    theta = theta0 + np.concatenate([[0.0], np.cumsum(L * 0.5 * (kappa[:-1] + kappa[1:]))])
+    c, s = np.cos(theta[:-1]), np.sin(theta[:-1])
+    steps = np.stack([c * out["x"] - s * out["y"], s * out["x"] + c * out["y"]], axis=1)
+    P = np.asarray(p0, float) + np.vstack([np.zeros(2), np.cumsum(steps, axis=0)])
+    return theta, P
+
+
+def _local_integrals(kappa, L, theta, k, x):
+    """a_k(x) = ∫_0^x τ²/(2L_k) R T dτ and b_k(x) = ∫_0^x (A_k − (L_k − τ)²/(2L_k)) R T dτ on span k
+    (the knots' hat integrals on their two spans), each (m, 2), by Gauss–Legendre."""
+    Lk = L[k]
+    A = 0.5 * (np.concatenate([[0.0], L]) + np.concatenate([L, [0.0]]))  # hat areas, knots 0..n
+    tau = 0.5 * x[:, None] * (1.0 + _GL_X[None, :])  # (m, g)
+    w = 0.5 * x[:, None] * _GL_W[None, :]
+    phi = theta[k][:, None] + kappa[k][:, None] * tau + (kappa[k + 1] - kappa[k])[:, None] * tau**2 / (2 * Lk[:, None])
+    rt = np.stack([-np.sin(phi), np.cos(phi)], axis=-1)  # R T, (m, g, 2)
+    ha = tau**2 / (2 * Lk[:, None])
+    hb = A[k][:, None] - (Lk[:, None] - tau) ** 2 / (2 * Lk[:, None])
+    a = np.einsum("mg,mgc->mc", w * ha, rt)
+    b = np.einsum("mg,mgc->mc", w * hb, rt)
+    return a, b
+
+
+def sensitivity_rows(kappa, L, theta, P, k, x, c, e):
+    """Rows e_j · ∂c(s_j)/∂(δp_0x, δp_0y, δθ_0, ε, δκ_0 … δκ_n) of points c_j on spans k_j at
+    arclength x_j into their span, projected on the unit vectors e_j: an (m, n + 5) array."""
+    kappa, L, theta, P = (np.asarray(v, float) for v in (kappa, L, theta, P))
+    n = len(L)
+    m = len(k)
+    A = 0.5 * (np.concatenate([[0.0], L]) + np.concatenate([L, [0.0]]))
+    span = np.arange(n)
+    aL, bL = _local_integrals(kappa, L, theta, span, L.copy())  # whole spans
+    a, b = _local_integrals(kappa, L, theta, k, x)
+    # G_i(s_{i+1}) = a_{i-1}(L_{i-1}) + b_i(L_i) for knots i = 0..n-1
+    Gend = bL + np.vstack([np.zeros(2), aL[:-1]])
+    rot = lambda v: np.stack([-v[..., 1], v[..., 0]], axis=-1)  # noqa: E731 (quarter turn R)
+    W = Gend - A[:n, None] * rot(P[1:])  # (n, 2): G_i(s) = W_i + A_i R c(s) beyond the hat
+    rows = np.zeros((m, n + 5))
+    p0 = P[0]
+    rows[:, 0:2] = e
+    rows[:, 2] = np.einsum("mc,mc->m", e, rot(c - p0))
+    rows[:, 3] = np.einsum("mc,mc->m", e, c - p0)
+    far = e @ W.T + np.einsum("mc,mc->m", e, rot(c))[:, None] * A[None, :n]  # (m, n)
+    far = np.where(np.arange(n)[None, :] < k[:, None], far, 0.0)
+    rows[:, 4:4 + n] = far
+    jj = np.arange(m)
+    g_k = b + np.where((k > 0)[:, None], aL[np.maximum(k - 1, 0)], 0.0)
+    rows[jj, 4 + k] = np.einsum("mc,mc->m", e, g_k)
+    rows[jj, 5 + k] = np.einsum("mc,mc->m", e, a)
+    return rows
+
+
+def persistence_patterns(dk, closed: bool, floor: int):
+    """Sign patterns from the fit's Δκ simplified by persistence: each the previous one with its monotone
+    run of least |net Δκ| merged into its neighbours (two extrema fewer, one at an open end), down to
+    ``floor`` extrema.  Returns a list of (σ, extrema), the fit's own pattern first."""
+    sig = np.sign(dk)
+    if not np.any(sig):
+        return [(np.ones(len(dk)), 0)]
+    nz = np.flatnonzero(sig)
+    idx = np.maximum.accumulate(np.where(sig != 0, np.arange(len(sig)), -1))
+    idx = np.where(idx < 0, nz[-1] if closed else nz[0], idx)
+    sig = sig[idx]
+    runs = []  # [sign, net Δκ, spans]
+    for i, sg in enumerate(sig.tolist()):  # a short loop over spans, not data points
+        if runs and runs[-1][0] == sg:
+            runs[-1][1] += dk[i]
+            runs[-1][2].append(i)
+        else:
+            runs.append([sg, dk[i], [i]])
+    if closed and len(runs) > 1 and runs[0][0] == runs[-1][0]:
+        last = runs.pop()
+        runs[0][1] += last[1]
+        runs[0][2] = last[2] + runs[0][2]
+
+    def count(rr):
+        return len(rr) if closed else len(rr) - 1
+
+    def sigma(rr):
+        out = np.empty(len(dk))
+        for sg, _, spans in rr:
+            out[spans] = sg
+        return out
+
+    result = [(sigma(runs), count(runs))]
+    while count(runs) > floor and len(runs) > (2 if closed else 1):
+        j = min(range(len(runs)), key=lambda i: abs(runs[i][1]))
+        r = len(runs)
+        if closed:
+            rr = runs[(j - 1) % r:] + runs[:(j - 1) % r]  # run j second: its neighbours first and third
+            runs = [[rr[0][0], rr[0][1] + rr[1][1] + rr[2][1], rr[0][2] + rr[1][2] + rr[2][2]]] + rr[3:]
+        else:
+            nb = [i for i in (j - 1, j + 1) if 0 <= i < r]
+            lo, hi = min(nb + [j]), max(nb + [j])
+            merged = [runs[nb[0]][0], sum(runs[i][1] for i in range(lo, hi + 1)),
+                      [sp for i in range(lo, hi + 1) for sp in runs[i][2]]]
+            runs = runs[:lo] + [merged] + runs[hi + 1:]
+        if count(runs) >= floor:
+            result.append((sigma(runs), count(runs)))
+    return result
+
+
+def patterns(kappa, L, closed: bool, floor: int, levels: int = 28):
+    """Sign patterns σ (one per span) with fewer and fewer extrema: the signs of the differences of the
+    knot curvatures smoothed by a Gaussian in arclength (a kernel average over the knots, periodic on
+    a closed contour) of widths from the shortest span to the curve's length; the fit's own pattern
+    first, then one pattern per extrema count (decreasing) down to ``floor``.
+
+    Returns a list of (σ, extrema)."""
+    kappa, L = np.asarray(kappa, float), np.asarray(L, float)
+    s = np.concatenate([[0.0], np.cumsum(L)])
+    total = s[-1]
+
+    def pattern(k):
+        dk = np.diff(k)
+        sig = np.sign(dk)
+        if not np.any(sig):
+            return np.ones(len(dk)), 0
+        nz = np.flatnonzero(sig)
+        # a span with Δκ = 0 (an arc) takes the sign of the span before it
+        idx = np.maximum.accumulate(np.where(sig != 0, np.arange(len(sig)), -1))
+        idx = np.where(idx < 0, nz[-1] if closed else nz[0], idx)
+        sig = sig[idx]
+        ext = int(np.count_nonzero(sig[1:] != sig[:-1]))
+        if closed and sig[0] != sig[-1]:
+            ext += 1
+        return sig, ext
+
+    out = [pattern(kappa)]
+    ds = s[:, None] - s[None, :]
+    if closed:
+        ds = (ds + 0.5 * total) % total - 0.5 * total
+    w_knot = 0.5 * (np.concatenate([[0.0], L]) + np.concatenate([L, [0.0]]))  # arclength each knot stands for
+    if closed:
+        w_knot[0] = w_knot[-1] = 0.5 * (L[0] + L[-1])
+    for h in np.geomspace(max(float(L.min()), 1e-3 * total), total, levels):
+        W = np.exp(-0.5 * (ds / h) ** 2) * w_knot[None, :]
+        if closed:
+            W[:, -1] = 0.0  # knot n is knot 0
+        k = (W @ kappa) / W.sum(axis=1)
+        sig, ext = pattern(k)
+        if ext < out[-1][1] and ext >= floor:
+            out.append((sig, ext))
+    return out
+
+
+class _Curve:
+    """A clothoid spline by (κ, L, θ_0, p_0), its state and its data points' foot points and distances."""
+
+    def __init__(self, kappa, L, theta0, p0, closed, q, spans, t, backend):
+        from .fit_points import _evaluate, _make_state, _project
+
+        self.kappa, self.L = np.asarray(kappa, float), np.asarray(L, float)
+        self.closed = closed
+        self.theta, self.P = chain(self.kappa, self.L, theta0, p0)
+        if closed:
+            self.P[-1] = self.P[0]
+        n = len(self.L)
+        self.state = _make_state(("clothoid",) * n, self.kappa, self.L, self.theta, self.P, closed)
+        self.spans, self.t = _project(self.state, self.state.u, q, spans, t, backend, sweeps=8)
+        ev = _evaluate(self.state, self.state.u, self.spans, self.t, backend=backend)
+        self.c = ev["p"]
+        dv = q - self.c
+        self.d = np.hypot(*dv.T)
+        # residual directions: the unit normal at each foot point; a point whose foot is an open curve's
+        # end (the data's end points, and any beyond the ends) also along the tangent, its distance the
+        # length of both
+        nrm = np.stack([-np.sin(ev["phi"]), np.cos(ev["phi"])], axis=1)
+        if closed:
+            self.ends = np.zeros(0, int)
+        else:  # every point whose foot is an end of the curve (the data's end points among them)
+            at_end = ((self.spans == 0) & (self.t <= 0.0)) | ((self.spans == n - 1) & (self.t >= 1.0))
+            self.ends = np.flatnonzero(at_end)
+        tng = np.stack([np.cos(ev["phi"][self.ends]), np.sin(ev["phi"][self.ends])], axis=1)
+        self.rows = np.concatenate([np.arange(len(q)), self.ends])  # the data point of each residual
+        self.e = np.vstack([nrm, tng])
+        self.r = np.einsum("mc,mc->m", self.e, dv[self.rows])
+
+    @property
+    def dmax(self) -> float:
+        return float(self.d.max())
+
+    def closure(self):
+        """Closure residuals (x, y, turning − 2πw, κ_n − κ_0) of a closed contour (its chain unclosed)."""
+        theta, P = chain(self.kappa, self.L, self.theta[0], self.P[0])
+        w = 2 * math.pi * round((theta[-1] - theta[0]) / (2 * math.pi))
+        return np.array([P[-1, 0] - P[0, 0], P[-1, 1] - P[0, 1], theta[-1] - theta[0] - w,
+                         self.kappa[-1] - self.kappa[0]]), P
+
+
+def _closure_rows(cur: _Curve) -> np.ndarray:
+    """∂(closure residuals)/∂x, (4, n + 5) (x as in :func:`sensitivity_rows`)."""
+    n = len(cur.L)
+    _, P = cur.closure()
+    end = P[-1:].copy()
+    k = np.array([n - 1, n - 1])
+    x = np.array([cur.L[-1], cur.L[-1]])
+    rows = sensitivity_rows(cur.kappa, cur.L, cur.theta, P, k, x, np.vstack([end, end]), np.eye(2))
+    rows[:, 0:2] -= np.eye(2)  # the residual is c(L) − p_0
+    A = 0.5 * (np.concatenate([[0.0], cur.L]) + np.concatenate([cur.L, [0.0]]))
+    turn = np.zeros(n + 5)
+    turn[4:] = A
+    kap = np.zeros(n + 5)
+    kap[4 + n], kap[4] = 1.0, -1.0
+    return np.vstack([rows, turn, kap])
+
+
+def _apply(cur: _Curve, x, q, backend) -> _Curve:
+    eps = float(x[3])
+    kappa = (cur.kappa + x[4:]) / (1.0 + eps)
+    L = cur.L * (1.0 + eps)
+    new = _Curve(kappa, L, cur.theta[0] + x[2], cur.P[0] + x[0:2], cur.closed, q, cur.spans, cur.t, backend)
+    if cur.closed:
+        new = _close(new, q, backend)
+    return new
+
+
+def _close(cur: _Curve, q, backend, iters: int = 6) -> _Curve:
+    """Minimum-norm Newton on the closure residuals (in δκ and the scale only): the contour closed to round-off."""
+    for _ in range(iters):
+        res, _ = cur.closure()
+        if np.max(np.abs(res)) < 1e-14:
+            break
+        C = _closure_rows(cur)[:, 3:]
+        dx = -np.linalg.lstsq(C, res, rcond=None)[0]
+        eps = float(dx[0])
+        cur = _Curve((cur.kappa + dx[1:]) / (1.0 + eps), cur.L * (1.0 + eps), cur.theta[0], cur.P[0], True, q,
+                     cur.spans, cur.t, backend)
+    return cur
+
+
+def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float):
+    """One linearised step: a linear program, min t over x = (δp, δθ, ε, δκ) with |r_k − J_k x| ≤ t on
+    the residuals ``sel``, the pattern σ_i (Δκ_i + Δδκ_i) ≥ 0, the closure of a closed contour
+    linearised, and a trust region: |δκ − centre| ≤ radius · scale (centre: a change that has the
+    pattern), the rotation and scale within 0.05 · min(radius, 1), the shift within the curve's length
+    times that.  Returns (x, predicted largest distance on ``sel``), None
+    when the program is infeasible."""
+    from scipy.optimize import linprog
+
+    n = len(cur.L)
+    j = cur.rows[sel]
+    J = sensitivity_rows(cur.kappa, cur.L, cur.theta, cur.P, cur.spans[j], cur.t[j] * cur.L[cur.spans[j]], cur.c[j],
+                         cur.e[sel])
+    r = cur.r[sel]
+    if len(cur.ends):  # a point measured to an end: its distance, the length of both components, bounded
+        # by its components along eight directions (an octagon round the circle, within 2 %)
+        pos = {int(k): i for i, k in enumerate(sel)}
+        m = len(cur.d)
+        pairs = [(pos[int(e)], pos[m + i]) for i, e in enumerate(cur.ends) if int(e) in pos and m + i in pos]
+        if pairs:
+            a, b = np.array(pairs).T
+            ang = np.arange(1, 8) * np.pi / 8
+            ang = ang[ang != np.pi / 2]
+            ca, sa = np.cos(ang)[:, None], np.sin(ang)[:, None]
+            J = np.vstack([J] + [c_ * J[a] + s_ * J[b] for c_, s_ in zip(ca[:, 0], sa[:, 0])])
+            r = np.concatenate([r] + [c_ * r[a] + s_ * r[b] for c_, s_ in zip(ca[:, 0], sa[:, 0])])
+    Lt = float(cur.L.sum())
+    turn = 0.05 * min(1.0, radius)  # radians: 0.05 at radius 1, shrinking with it
+    rigid = np.array([min(0.05, turn * Lt)] * 2 + [turn, turn])
+    lo = np.concatenate([-rigid, centre - radius * scale])
+    hi = np.concatenate([rigid, centre + radius * scale])
+    cn = np.maximum(np.max(np.abs(J), axis=0), 1e-300)  # columns scaled (their units differ)
+    A = J / cn
+    one = np.ones((len(r), 1))
+    D = np.zeros((n, n + 6))  # −σ_i (δκ_{i+1} − δκ_i) ≤ σ_i Δκ_i
+    i = np.arange(n)
+    D[i, 5 + i] = -sigma / cn[5 + i]
+    D[i, 4 + i] = sigma / cn[4 + i]
+    A_ub = np.vstack([np.hstack([-A, -one]), np.hstack([A, -one]), D])  # r − Jx ≤ t and −(r − Jx) ≤ t
+    b_ub = np.concatenate([-r, r, sigma * np.diff(cur.kappa)])
+    A_eq = b_eq = None
+    if cur.closed:
+        res, _ = cur.closure()
+        A_eq, b_eq = np.hstack([_closure_rows(cur) / cn, np.zeros((4, 1))]), -res
+    cost = np.zeros(n + 6)
+    cost[-1] = 1.0
+    bounds = np.column_stack([np.append(lo * cn, 0.0), np.append(hi * cn, np.inf)])
+    out = linprog(cost, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs-ds",
+                  options={"presolve": False})  # (dense and small: presolve costs more than it saves)
+    if out.status != 0:
+        return None
+    return out.x[:-1] / cn, float(out.x[-1])
+
+
+def _select(cur: _Curve, tol: float, forced, per_span: int = 2):
+    """Residuals the linear program holds: on each span the ``per_span`` largest of each sign, those over
+    0.7 tol, the open ends' and the forced ones (crossed tol outside the program); the minimax is fixed by
+    a few active points, the rest are checked on the curve measured after each step."""
+    k = len(cur.r)
+    span = cur.spans[cur.rows]
+    keep = (np.abs(cur.r) > 0.7 * tol) | forced[cur.rows]
+    keep[len(cur.d):] = True  # both components of the points measured to an end
+    keep[cur.ends] = True
+    for sgn in (1.0, -1.0):
+        v = sgn * cur.r
+        order = np.lexsort((-v, span))  # by span, largest first
+        first = np.searchsorted(span[order], np.arange(len(cur.L)))
+        rank = np.arange(k) - first[span[order]]
+        keep[order[rank < per_span]] = True
+    return np.flatnonzero(keep)
+
+
+def _projection(cur: _Curve, sigma):
+    """The least change Σ|δκ_i| that gives the knot curvatures the pattern σ (an LP; closure of κ kept)."""
+    from scipy.optimize import linprog
+
+    n = len(cur.L)
+    kap = cur.kappa
+    # unknowns δκ (n+1) and u (n+1) ≥ |δκ|
+    N = 2 * (n + 1)
+    rows, b = [], []
+    I = np.eye(n + 1)
+    rows.append(np.hstack([I, -I]))
+    b.append(np.zeros(n + 1))
+    rows.append(np.hstack([-I, -I]))
+    b.append(np.zeros(n + 1))
+    D = np.zeros((n, N))
+    D[np.arange(n), np.arange(n) + 1] = -sigma
+    D[np.arange(n), np.arange(n)] = sigma
+    rows.append(D)
+    b.append(sigma * np.diff(kap))
+    A_eq = b_eq = None
+    if cur.closed:
+        A_eq = np.zeros((1, N))
+        A_eq[0, n], A_eq[0, 0] = 1.0, -1.0
+        b_eq = np.array([kap[0] - kap[-1]])
+    cost = np.concatenate([np.zeros(n + 1), np.ones(n + 1)])
+    out = linprog(cost, A_ub=np.vstack(rows), b_ub=np.concatenate(b), A_eq=A_eq, b_eq=b_eq,
+                  bounds=[(None, None)] * (n + 1) + [(0, None)] * (n + 1), method="highs")
+    return None if out.status != 0 else out.x[: n + 1]
+
+
+def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12) -> Optional[_Curve]:
+    """A curve of pattern σ within ``tol``, by linearised steps from ``base`` (:func:`_step`), each kept
+    when the measured largest distance decreased; the trust region doubled after a step the linear model
+    predicted well, quartered after a refused one.  None when no step brings it within ``tol``."""
+    p = _projection(base, sigma)
+    if p is None:
+        return None
+    scale = max(float(np.ptp(base.kappa)), 1.0 / max(float(base.L.sum()), 1e-300))
+    cur, first = base, True
+    radius = max(2.0 * float(np.max(np.abs(np.diff(p)), initial=0.0)) / scale, 1e-3)
+    forced = np.zeros(len(q), bool)
+    history: list = []
+    for _ in range(steps):
+        sel = _select(cur, tol, forced)
+        sol = _step(cur, sel, sigma, p if first else np.zeros(len(cur.kappa)), radius, scale)
+        if sol is None:
+            if not first:
+                return None
+            radius *= 2.0
+            if radius > 4:
+                return None
+            continue
+        x, t_lin = sol
+        history.append(t_lin)
+        if len(history) == 1 and t_lin > 1.5 * tol:
+            return None  # the linear model of the first step, centred on the pattern, is far over tol
+        if len(history) >= 3 and min(history[-2:]) > max(2.0 * tol, 0.9 * history[-3]):
+            return None  # the linear model itself stays far over tol: the pattern does not fit the data
+        new = _apply(cur, x, q, backend)
+        if first or new.dmax < cur.dmax:
+            good = new.dmax <= 1.1 * t_lin + 0.02 * tol
+            forced |= new.d > max(t_lin, 0.7 * tol)  # points the program did not see that came up
+            cur, first = new, False
+            if cur.dmax <= tol:
+                return cur
+            radius = radius * 2.0 if good else radius
+        else:
+            forced |= new.d > max(t_lin, 0.7 * tol)
+            radius *= 0.25
+        if radius < 1e-7:
+            break
+    return None
+
+
+def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floor: Optional[int] = None):
+    """The clothoid fit ``state`` (within ``tol`` of q) with as few curvature extrema as the bisections over
+    two hierarchies of simpler patterns find within ``tol`` (:func:`patterns`, then
+    :func:`persistence_patterns` below the best so far); (state, spans, t, distances), or None when none
+    is fairer.
+
+    Parameters
+    ----------
+    state : _State
+        A clothoid spline in the fit frame (every span ``"clothoid"``).
+    spans, t : ndarray
+        The data's foot points on it.
+    floor : int, optional
+        Fewest extrema tried (4 on a closed contour: the four-vertex theorem; 0 on an open curve).
+    """
+    closed = state.closed
+    kappa = state.curvature().copy()
+    L = state.L().copy()
+    th, P = state.theta(), state.xy()
+    base = _Curve(kappa, L, float(th[0]), P[0], closed, q, spans, t, backend)
+    if base.dmax > tol:
+        return None
+    floor = 4 if closed and floor is None else (floor or 0)
+    best, best_ext = None, patterns(kappa, L, closed, floor)[0][1]
+    # two hierarchies of simpler patterns (curvature smoothed in arclength; persistence of Δκ), each
+    # searched by bisection below the fewest extrema found so far
+    for pats in (patterns(kappa, L, closed, floor), persistence_patterns(np.diff(kappa), closed, floor)):
+        pats = [pt for pt in pats[1:] if pt[1] < best_ext]
+        lo, hi = -1, len(pats) - 1  # pats[lo] within tol (lo = −1: the fit itself), the rest untried
+        while lo < hi:
+            mid = (lo + hi + 1) // 2
+            cur = _try(base, pats[mid][0], q, tol, backend)
+            if report is not None:
+                report(mid, pats[mid][1], cur)
+            if cur is not None:
+                lo, best, best_ext = mid, cur, pats[mid][1]
+            else:
+                hi = mid - 1
+    if best is None:
+        return None
+    return best.state, best.spans, best.t, best.d
