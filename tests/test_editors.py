@@ -332,14 +332,18 @@ def test_spline_widget_edits():
     w.drag_boundary(2, sp2.s[2] + 0.2)
     assert w.spline.ds[1] == pytest.approx(sp2.s[2] + 0.2 - sp2.s[1], rel=1e-14)
     assert np.allclose(w.spline.points, sp2.with_length(1, sp2.s[2] + 0.2 - sp2.s[1]).points, atol=1e-12)
-    # an evolute knot dragged: a new fair curve, the ends kept
+    # an evolute knot dragged: a new fair curve, the start kept, the end where the involute of the edited
+    # evolute ends (from_evolute's curve, through its points at the knots)
     sp3 = w.spline
     E = sp3.evolute()
     held = {x.knot for x in E.singularities}
     j = next(k for k in (4, 5, 2, 1) if k not in held)
     w.drag_evolute(j, E.points[j] + [0.05, 0.05])
     assert not w.error, w.error
-    assert np.allclose(w.spline.points[[0, -1]], sp3.points[[0, -1]], atol=1e-12)
+    from symspiral.curves.design import edit_evolute, from_evolute
+    C = from_evolute(edit_evolute(E, j, E.points[j] + [0.05, 0.05]), float(sp3.rho[0]), start=sp3.points[0])
+    assert np.allclose(w.spline.points[0], sp3.points[0], atol=1e-12)
+    assert np.allclose(w.spline.points[-1], C.position(np.array([C.domain[1]], float))[0], atol=1e-12)
     assert not np.allclose(w.spline.points, sp3.points) and ss.verify(w.spline).verified
     del sp0
 
@@ -499,7 +503,39 @@ def test_evolute_drag_that_makes_it_cross_itself_is_refused():
     assert "crosses itself" in w.error
     kept = w.spline
     assert kept is not sp and self_crossings(edit_evolute(E, 1, E.points[1] + [0.01, 0.0])) == ()
-    assert np.abs(kept.points[[0, -1]] - sp.points[[0, -1]]).max() <= 1e-12
+    assert np.abs(kept.points[0] - sp.points[0]).max() <= 1e-12  # the start kept (the end is the involute's)
     assert np.allclose(w.points, kept.points, rtol=0, atol=0)
     w.drag_evolute(1, E.points[1] + [0.01, 0.0])
     assert not w.error
+
+
+def test_evolute_drag_keeps_the_curve_of_the_edited_evolute():
+    """The spline an evolute drag keeps follows the exact involute of the edited evolute (from_evolute)
+    closely, and its own evolute does not cross itself where the edited one does not.  With the old end
+    held instead, the kept curve was 1e-2 .. 1e-1 off for drags of 0.01 .. 0.1, and its evolute folded."""
+    W = _widgets()
+    from symspiral.curves.design import RadiusGraph, edit_evolute, from_evolute, from_radius_graph
+    from symspiral.curves.evolute import self_crossings
+    from symspiral import verify
+
+    g = RadiusGraph(start=np.zeros(2), theta0=0.1, ds=np.array([1.0, 1.0, 1.2, 0.9, 0.8]),
+                    values=np.array([2.0, 2.5, 3.0, 3.4, 3.9, 4.5]), kinds=("rho",) * 6, multiplicity=(1,) * 6,
+                    families=("logspiral",) * 5)
+    sp = from_radius_graph(g)
+    E = sp.evolute()
+    for d in (0.01, 0.05, 0.1):
+        w = W.SplineWidget.from_spline(sp)
+        w.drag_evolute(2, E.points[2] + [d, d])
+        assert not w.error, w.error
+        E2 = edit_evolute(E, 2, E.points[2] + [d, d])
+        assert self_crossings(E2) == ()
+        C = from_evolute(E2, float(sp.rho[0]), start=sp.points[0])
+        P = C.position(np.linspace(*C.domain, 400))
+        Q = w.spline.position(np.linspace(0.0, w.spline.length, 3000))
+        gap = np.min(np.linalg.norm(P[:, None, :] - Q[None, :, :], axis=2), axis=1).max()
+        # the log-spiral spline through the involute's knot points is not the involute (whose radius is
+        # linear in E's arclength, not its own): 8e-4 .. 1e-3 here; the bound is a third of the smallest
+        # drag's displacement of the curve, which the held end exceeded tenfold
+        assert gap < 3e-3, (d, gap)
+        assert self_crossings(w.spline.evolute()) == ()
+        assert verify(w.spline).verified

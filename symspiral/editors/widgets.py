@@ -441,8 +441,9 @@ class SplineWidget(_Editor):
             u = np.asarray(C.knots, float)
             if isinstance(C, CorneredInvolute):
                 u = np.union1d(u, C._at + 0.5 * C._len)
-            pts = C.position(u)
-            pts[0], pts[-1] = sp.points[0], sp.points[-1]
+            pts = C.position(u)  # the involute's own end: its length follows E's (an end held would move
+            # the curve off the edited evolute: 0.03 for a 0.01 drag of a spiral's, enough to fold its evolute)
+            pts[0] = sp.points[0]
             head = C.tangent_angle(np.array(C.domain, float))
             # polish="double": the log-spiral solve with given end tangents stops on its global residual
             # rule, which was seen to leave a tangent row at 30x its rounding level, so the spline failed
