@@ -1,0 +1,306 @@
+"""libspiro's equations for a Spiro point list, solved by one sparse Newton (numpy and scipy only).
+
+Span model (Levien 2009, *From Spiral to Spline*, ch. 8: "the Spiro spline"): on the unit-length
+parameter u ∈ [−½, ½] a span's tangent angle, relative to its value at the middle, is the quartic
+
+    θ(u) = k₀u + k₁u²/2 + k₂u³/6 + k₃u⁴/24,
+
+so its curvature θ'(u)/L is cubic in arclength (L the span's arclength).  The unit curve's chord is
+z = ∫_{−½}^{½} e^{iθ(u)} du; the span is that curve scaled by |p_b − p_a| / |z| and rotated so that its
+chord is the data chord.  A span has 0, 1, 2 or 4 free coefficients (the others are zero) by the
+types of its two end points:
+
+* 4 (curvature cubic) when either end is ``o``, or it starts at ``]`` or ends at ``[``;
+* 2 (a clothoid) between two ``c``;
+* 1 (a circular arc) from ``{`` / ``v`` to ``c`` and from ``c`` to ``v`` / ``}``;
+* 0 (a straight line) otherwise (between ``[`` and ``]``, and between two of ``{ v }``).
+
+The equations, one set a point and one set at each end of a 4-coefficient span:
+
+* continuity of θ at ``c o [ ]``, of the curvature κ at ``c o``, of κ' and κ'' at ``o`` (G4);
+* at a ``[`` or ``]`` end of a 4-coefficient span κ = 0: the curve meets the straight line G2;
+* at a ``c`` end of a 4-coefficient span κ'' = 0; at a ``{``, ``}`` or ``v`` end κ' = κ'' = 0.
+
+With these, every list has as many equations as unknowns.  The curvature rows are in physical units
+(κ, κ', κ'' with respect to arclength, times a constant reference length to the matching power), the
+tangent rows are angles taken modulo 2π; the start is every coefficient zero (the polygon) and the
+steps are full Newton steps, after each of which a span's turn k₀ is reduced into (−2π, 2π]: libspiro's
+iteration, so that among several solutions the one libspiro reaches is found (on its test path2, which
+has several, plain Newton from the same start diverges; with the reduction it reaches libspiro's).
+
+Chord integrals: composite Gauss–Legendre, 16 nodes a piece, enough pieces that each spans at most
+3 radians of turning (the error bound (3/2)^32/32! · … is below 1e-16 of the chord); checked against
+mpmath's quadrature at 30 digits in tests/test_spiro_g4.py.  The Jacobian is exact:
+∂z/∂k_j = i ∫ u^{j+1}/(j+1)! e^{iθ} du over the same nodes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from math import factorial
+
+import numpy as np
+
+from ..errors import ConvergenceError, InputError
+
+__all__ = ["SpiroSystem", "spiro_system", "solve_spiro", "span_dofs", "unit_chord"]
+
+_GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(16)
+_TURN_PER_PIECE = 3.0
+_MAX_PIECES = 4096
+
+#: 1/j! and the coefficient tables of θ^{(m)}(u) = Σ_j k_j u^{j-m+1}/(j-m+1)!, m = 0..3
+_FACT = np.array([factorial(j) for j in range(6)], float)
+
+
+def span_dofs(ty0: str, ty1: str) -> int:
+    """Free coefficients of a span from a point of type ``ty0`` to one of type ``ty1`` (module docstring)."""
+    if "o" in (ty0, ty1) or ty0 == "]" or ty1 == "[":
+        return 4
+    if ty0 == "c" and ty1 == "c":
+        return 2
+    if (ty0 in "{v[" and ty1 == "c") or (ty0 == "c" and ty1 in "}v]"):
+        return 1
+    return 0
+
+
+def unit_chord(ks: np.ndarray):
+    """Chord z = ∫_{−½}^{½} e^{iθ(u)} du of the unit spans with coefficients ``ks`` (n, 4), and its
+    derivatives ∂z/∂k_j, shapes (n,) and (n, 4), complex."""
+    ks = np.asarray(ks, float)
+    bound = np.abs(ks) @ np.array([1.0, 0.5, 0.125, 1 / 48])  # max |θ'(u)| on [−½, ½]
+    worst = float(bound.max(initial=0.0))
+    if not np.isfinite(worst):
+        raise ConvergenceError("a Spiro span's coefficients overflowed (the Newton iteration diverged)")
+    pieces = int(min(_MAX_PIECES, max(1, np.ceil(worst / _TURN_PER_PIECE))))
+    h = 1.0 / pieces
+    u = (-0.5 + h * (np.arange(pieces)[:, None] + 0.5 * (_GL_NODES[None, :] + 1))).ravel()
+    w = np.tile(0.5 * h * _GL_WEIGHTS, pieces)
+    pw = np.stack([u ** (j + 1) / _FACT[j + 1] for j in range(4)])  # (4, m): ∂θ/∂k_j at the nodes
+    th = ks @ pw  # (n, m)
+    e = np.exp(1j * th) * w
+    z = e.sum(axis=1)
+    dz = 1j * (e @ pw.T)
+    return z, dz
+
+
+def _theta_derivs(ks: np.ndarray, u: float):
+    """θ^{(m)}(u), m = 0..3, shape (n, 4), and their (constant) gradients in k, shape (4, 4) [m, j]."""
+    G = np.zeros((4, 4))
+    for m in range(4):
+        for j in range(4):
+            p = j + 1 - m
+            if p >= 0:
+                G[m, j] = u**p / _FACT[p]
+    return ks @ G.T, G
+
+
+@dataclass(frozen=True)
+class SpiroSystem:
+    """The equations of one Spiro list: spans, their free coefficients and the rows.
+
+    Attributes
+    ----------
+    letters : str
+        One type letter a point (no ``z``, no repeated closing point).
+    closed : bool
+    dofs : ndarray (n,)
+        Free coefficients of each span (0, 1, 2 or 4).
+    col0 : ndarray (n,)
+        Column of each span's first coefficient.
+    rows : ndarray (r, 6)
+        One row an equation: span a, end a (0 start, 1 end), order (0 θ, 1 κ, 2 κ', 3 κ''), span b,
+        end b, weight of b (1 for a continuity row, 0 for a condition on span a alone); a tangent row
+        also subtracts the data chords' turn at the point.
+    node : ndarray (r,)
+        The point each row belongs to (for messages and the tangent rows' chord turns).
+    """
+
+    letters: str
+    closed: bool
+    dofs: np.ndarray
+    col0: np.ndarray
+    rows: np.ndarray
+    node: np.ndarray
+
+    @property
+    def n_spans(self) -> int:
+        return len(self.dofs)
+
+    @property
+    def n_unknowns(self) -> int:
+        return int(self.dofs.sum())
+
+
+def spiro_system(letters: str, closed: bool) -> SpiroSystem:
+    """The span coefficients and equations of a checked Spiro list (:func:`symspiral.spiro.spiro_arguments`).
+
+    Raises
+    ------
+    InputError
+        The list has more or fewer equations than unknowns (cannot happen for a checked list; kept as
+        a guard with the counts named).
+    """
+    N = len(letters)
+    n = N if closed else N - 1
+    nxt = [(i + 1) % N for i in range(n)]
+    dofs = np.array([span_dofs(letters[i], letters[j]) for i, j in zip(range(n), nxt)], int)
+    col0 = np.concatenate([[0], np.cumsum(dofs)[:-1]]).astype(int)
+    rows, node = [], []
+    # conditions at the points: span a = the span ending there, span b = the one starting there
+    pts = range(N) if closed else range(1, N - 1)
+    for p in pts:
+        a, b = (p - 1) % n, p % n
+        t = letters[p]
+        orders = {"c": (0, 1), "o": (0, 1, 2, 3), "[": (0,), "]": (0,)}.get(t, ())
+        for o in orders:
+            rows.append((a, 1, o, b, 0, 1))
+            node.append(p)
+    # conditions at the ends of the cubic-curvature spans
+    for s in range(n):
+        if dofs[s] != 4:
+            continue
+        for end, p in ((0, s), (1, nxt[s])):
+            t = letters[p]
+            one = {"c": (3,), "[": (1,), "]": (1,), "{": (2, 3), "}": (2, 3), "v": (2, 3)}.get(t, ())
+            for o in one:
+                rows.append((s, end, o, s, end, 0))
+                node.append(p)
+    rows_a = np.array(rows, int).reshape(-1, 6)
+    if len(rows_a) != dofs.sum():
+        raise InputError(f"this Spiro list gives {len(rows_a)} conditions for {int(dofs.sum())} span coefficients "
+                         f"(types {letters!r}): it cannot be solved as libspiro does")
+    return SpiroSystem(letters, bool(closed), dofs, col0, rows_a, np.array(node, int))
+
+
+@dataclass(frozen=True)
+class SpiroSolution:
+    """A solved list: span coefficients ``ks`` (n, 4), data chords (lengths ``chord`` and angles
+    ``chord_angle``), and how the solve went."""
+
+    system: SpiroSystem
+    ks: np.ndarray
+    chord: np.ndarray
+    chord_angle: np.ndarray
+    iterations: int
+    residual: float
+    residual_history: tuple
+
+    def span_geometry(self):
+        """Per span: arclength L, start heading (absolute, not unwrapped) and the curvature's values
+        κ(t) at t = 0, 1/3, 2/3, 1 of the span (t = u + ½), arrays (n,), (n,), (n, 4)."""
+        z, _ = unit_chord(self.ks)
+        L = self.chord / np.abs(z)
+        th0, _ = _theta_derivs(self.ks, -0.5)
+        head = self.chord_angle + th0[:, 0] - np.angle(z)
+        tt = np.array([0.0, 1 / 3, 2 / 3, 1.0]) - 0.5
+        d1 = np.stack([_theta_derivs(self.ks, u)[0][:, 1] for u in tt], axis=1)
+        return L, head, d1 / L[:, None]
+
+
+def _wrap(a):
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+def _evaluate(sysm: SpiroSystem, ks: np.ndarray, chord: np.ndarray, bend: np.ndarray, lref: float,
+              jac: bool = True):
+    """Residuals (r,) and, when ``jac``, the Jacobian's COO triplets."""
+    z, dz = unit_chord(ks)
+    c = np.abs(z)
+    dc = (np.conj(z)[:, None] * dz).real / c[:, None]  # (n, 4)
+    dpsi = (np.conj(z)[:, None] * dz).imag / (c * c)[:, None]
+    psi = np.angle(z)
+    r = c * lref / chord  # lref / L
+    dr = dc * (lref / chord)[:, None]
+    # Q[s, end, order] and dQ[s, end, order, j]
+    Q = np.empty((len(ks), 2, 4))
+    dQ = np.empty((len(ks), 2, 4, 4))
+    for e, u in enumerate((-0.5, 0.5)):
+        D, G = _theta_derivs(ks, u)  # (n, 4) θ^{(m)}(u), (4, 4) gradients
+        Q[:, e, 0] = D[:, 0] - psi
+        dQ[:, e, 0, :] = G[0][None, :] - dpsi
+        for m in (1, 2, 3):
+            Q[:, e, m] = D[:, m] * r**m
+            dQ[:, e, m, :] = G[m][None, :] * (r**m)[:, None] + (D[:, m] * m * r ** (m - 1))[:, None] * dr
+    R = sysm.rows
+    sa, ea, o, sb, eb, wb = R.T
+    f = Q[sa, ea, o] - wb * Q[sb, eb, o] - np.where(o == 0, bend[sysm.node] * wb, 0.0)
+    f = np.where(o == 0, _wrap(f), f)  # a tangent condition holds modulo 2π
+    if not jac:
+        return f, None
+    # two sides, four coefficient slots each; slots beyond a span's dofs are dropped
+    rows_i, cols_j, vals = [], [], []
+    nr = len(R)
+    for side, (s, e, w) in enumerate(((sa, ea, np.ones(nr)), (sb, eb, -wb))):
+        for j in range(4):
+            keep = (j < sysm.dofs[s]) & (w != 0)
+            rows_i.append(np.flatnonzero(keep))
+            cols_j.append(sysm.col0[s[keep]] + j)
+            vals.append(w[keep] * dQ[s[keep], e[keep], o[keep], j])
+    return f, (np.concatenate(vals), np.concatenate(rows_i), np.concatenate(cols_j))
+
+
+def solve_spiro(sysm: SpiroSystem, xy: np.ndarray, tol: float = 1e-13, max_iter: int = 100) -> SpiroSolution:
+    """Solve the list's equations for the span coefficients (full Newton steps from the polygon, each
+    span's k₀ reduced into (−2π, 2π] after every step; see the module docstring).
+
+    Parameters
+    ----------
+    sysm : SpiroSystem
+    xy : ndarray (N, 2)
+        The points (no repeated closing point).
+    tol : float
+        Stop when the largest residual (radians, or curvature times the mean chord) is below ``tol``.
+
+    Raises
+    ------
+    ConvergenceError
+        No solution found within ``max_iter`` steps (libspiro too gives up on such lists).
+    """
+    from scipy.sparse import csc_matrix
+    from scipy.sparse.linalg import splu
+
+    N = len(xy)
+    n = sysm.n_spans
+    d = np.roll(xy, -1, axis=0)[:n] - xy[:n]
+    chord = np.hypot(d[:, 0], d[:, 1])
+    if np.any(chord == 0):
+        i = int(np.flatnonzero(chord == 0)[0])
+        raise InputError(f"control points {i} and {(i + 1) % N} coincide: remove one of them")
+    ang = np.arctan2(d[:, 1], d[:, 0])
+    bend = np.zeros(N)
+    idx = np.arange(N)
+    prev = (idx - 1) % n
+    cur = idx % n
+    bend[:] = _wrap(ang[cur] - ang[prev])  # chord turn at each point (used at inner points only)
+    lref = float(chord.mean())
+    m = sysm.n_unknowns
+    ks = np.zeros((n, 4))
+    hist = []
+    if m == 0:
+        return SpiroSolution(sysm, ks, chord, ang, 0, 0.0, ())
+    span_of = np.repeat(np.arange(n), sysm.dofs)
+    slot_of = np.arange(m) - sysm.col0[span_of]
+    first = slot_of == 0
+    x = np.zeros(m)
+    for it in range(max_iter):
+        ks[span_of, slot_of] = x
+        f, (v, ri, cj) = _evaluate(sysm, ks, chord, bend, lref)
+        fn = float(np.abs(f).max())
+        hist.append(fn)
+        if not np.isfinite(fn) or fn <= tol or (fn < 1e-9 and fn >= 0.5 * hist[-2]):
+            break  # converged, at rounding (the last step no longer helps), or diverged
+        J = csc_matrix((v, (ri, cj)), shape=(m, m))
+        try:
+            step = splu(J).solve(-f)
+        except RuntimeError:
+            raise ConvergenceError(f"the Spiro equations are singular at Newton step {it} (types "
+                                   f"{sysm.letters!r}): move a point or change a type") from None
+        x = x + step
+        x[first] = 2.0 * _wrap(0.5 * x[first])  # a span's turn k₀ is kept in (−2π, 2π], as libspiro does
+    ks[span_of, slot_of] = x
+    res = hist[-1]
+    if not (res <= max(tol, 1e-10)):
+        raise ConvergenceError(f"the Spiro equations did not converge in {len(hist)} Newton steps (residual "
+                               f"{res:.2g}); libspiro also fails on such lists: move a point or change a type")
+    return SpiroSolution(sysm, ks.copy(), chord, ang, len(hist) - 1, res, tuple(hist))
