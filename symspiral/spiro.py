@@ -233,7 +233,12 @@ def from_spiro(control_points: Sequence, **options):
     if clash:
         raise InputError(f"from_spiro takes {', '.join(clash)} from the point list; do not pass it too")
     if "kind" not in options:
-        letters = "".join("c" if t == "o" else t for t in _letters(control_points, len(pts), opts["closed"]))
+        letters = _letters(control_points, len(pts), opts["closed"])
+        if set(letters) & set("o[]"):  # cubic-curvature spans: libspiro's equations, solved on their own
+            if options:
+                raise InputError(f"from_spiro with libspiro's semantics takes no options ({', '.join(sorted(options))}) "
+                                 f"for a list with 'o', '[' or ']' points; pass kind='clothoid' (or 'auto') to give them")
+            return _libspiro_spline(pts, letters, opts["closed"])
         opts = _libspiro_options(pts, opts, letters)
         clash = sorted(set(opts) & set(options))
         if clash:
@@ -246,3 +251,58 @@ def _letters(control_points, N: int, closed: bool) -> str:
     """The type letters of the points :func:`spiro_arguments` kept (no ``z``, no repeated closing point)."""
     ty = [cp[2] for cp in control_points if cp[2] != "z"]
     return "".join(ty[:N])
+
+
+def _libspiro_spline(pts: np.ndarray, letters: str, closed: bool):
+    """libspiro's curve for a list with ``o``, ``[`` or ``]`` points (:mod:`symspiral.core.spiro_solve`) as a
+    :class:`~symspiral.core.spline.Spline`: its spans of 0 to 2 coefficients are clothoids (straight
+    spans in ``lines``), its four-coefficient spans members of the cubic-curvature family
+    (:mod:`symspiral.families.spiro`)."""
+    from .core.constraints import Layout
+    from .core.spline import Spline
+    from .core.spiro_solve import _wrap, solve_spiro, spiro_system
+    from .families.spiro import spiro_key
+
+    sysm = spiro_system(letters, closed)
+    sol = solve_spiro(sysm, pts)
+    L, head0, kap = sol.span_geometry()
+    n = len(L)
+    N = len(letters)
+    # the cubic's p, q from its curvature at t = 1/3, 2/3: g(t) = κ(t) − a(1 − t) − bt = t(1 − t)(p + qt)
+    a, b = kap[:, 0], kap[:, 3]
+    g1 = kap[:, 1] - (2 * a + b) / 3
+    g2 = kap[:, 2] - (a + 2 * b) / 3
+    q = 13.5 * (g2 - g1)
+    pp = 4.5 * g1 - q / 3
+    cubic = sysm.dofs == 4
+    families = tuple(spiro_key(float(pp[i]), float(q[i])) if cubic[i] else "clothoid" for i in range(n))
+    lines = tuple(int(i) for i in np.flatnonzero(sysm.dofs == 0))
+    corner = np.array([c == "v" for c in letters] + ([letters[0] == "v"] if closed else []), bool)
+    inner = np.zeros(len(corner), bool)
+    inner[1:-1] = True
+    two = corner & inner
+    mult = tuple(int(m) for m in np.where(two, 2, 1))
+    tm = mult if two.any() else ()
+    lay = Layout.for_families(mult, families, (), tm, closed)
+    # unwrapped headings: each span's turn k₀ + k₂/24, and the (wrapped) jump at a corner between spans
+    turn = sol.ks[:, 0] + sol.ks[:, 2] / 24
+    jump = _wrap(np.roll(head0, -1) - (head0 + turn))[: n - 1]
+    tha = head0[0] + np.concatenate([[0.0], np.cumsum(turn[:-1] + jump)])
+    thb = tha + turn
+    ia, ib = lay.span_radii()
+    ta, tb = lay.span_thetas()
+    off = lay.K + 1 + n
+    theta = np.empty(lay.T + 1)
+    theta[tb - off] = thb
+    theta[ta - off] = tha
+    kappa = np.empty(lay.K + 1)
+    kappa[ib] = b
+    kappa[ia] = a
+    kappa[ia[list(lines)]] = kappa[ib[list(lines)]] = 0.0
+    with np.errstate(divide="ignore"):
+        rho = np.where(kappa == 0, np.inf, 1.0 / np.where(kappa == 0, 1.0, kappa))
+    points = np.vstack([pts, pts[:1]]) if closed else pts
+    return Spline(points=points, rho=rho, ds=L, theta=theta, multiplicity=mult, families=families,
+                  iterations=sol.iterations, residual=sol.residual, converged=True,
+                  residual_history=sol.residual_history, kappa=kappa, tangent_multiplicity=tm, closed=closed,
+                  lines=lines)
