@@ -1,16 +1,13 @@
 """Spiro's point lists (libspiro, FontForge, Inkscape) as symspiral splines.
 
-A Spiro control point is ``(x, y, type)``; the types map onto symspiral's point types
-(:mod:`symspiral.core.topology`):
+A Spiro control point is ``(x, y, type)``:
 
 =======  ====================================================================================
-``v``    corner: the tangent may jump (``"corner"``)
-``c``    G2 point (``"g2"``)
-``o``    G4 in Spiro (continuous up to the fourth derivative); here G2: a spline of spiral spans
-         interpolating points is curvature-continuous, the curvature's derivatives are not
-         unknowns of eq. (11) — the spline is the same as with ``c``
-``[``    start of a straight segment: the curve comes in curved and leaves straight
-``]``    end of a straight segment: the span from the ``[`` before it is a straight line
+``v``    corner: the tangent may jump
+``c``    G2 point: tangent and curvature continuous
+``o``    G4 point: tangent, curvature and its first two derivatives continuous
+``[``    the curve arrives and a straight segment leaves (its ``]`` is the next point)
+``]``    a straight segment (from the ``[`` before) arrives and the curve leaves
 ``{``    open start (first point only)
 ``}``    open end (last point only)
 ``z``    end of the list (an optional last entry, its coordinates ignored)
@@ -19,16 +16,17 @@ A Spiro control point is ``(x, y, type)``; the types map onto symspiral's point 
 As in libspiro, the contour is open when the list starts with ``{`` and ends with ``}``, and closed
 otherwise.  Nothing in a list is evaluated: type letters are compared with the table above.
 
-:func:`from_spiro` without a ``kind`` gives libspiro's curve (its ``run_spiro``, spiro.c): every curved
-span a clothoid (Spiro's Euler spiral: two curvature coefficients a segment between two ``c`` points);
-end tangents free, and the spans libspiro gives a single coefficient constant curvature — those from
-``{`` or a corner ``v`` to a ``c`` and from a ``c`` to a ``v`` or ``}`` (so κ_0 = κ_1 and
-κ_{n−1} = κ_n on an open list); the spans libspiro gives none straight — between two of ``{ v }``.
-Two kinds of span stay G2 clothoids where libspiro's differ: those touching an ``o`` point, which
-libspiro makes cubic-curvature spirals continuous to the fourth derivative, and those from a ``c`` to a
-``[`` or from a ``]`` to a ``c``, which libspiro also makes cubic-curvature (symspiral's families have two
-shape values a span, not four).  With an explicit ``kind`` (``"auto"``, ``"clothoid"``, …) the list's
-point types alone are used, with :func:`symspiral.interpolate`'s own defaults (the cubic's end tangents).
+:func:`from_spiro` without a ``kind`` gives libspiro's curve (its ``run_spiro``).  A span has 0 to 4
+curvature coefficients by its end points' types: curvature cubic in arclength when an end is ``o``, or
+the span starts at ``]`` or ends at ``[``; a clothoid between two ``c``; constant curvature from ``{``/``v``
+to ``c`` and from ``c`` to ``v``/``}``; straight otherwise.  Beside the continuity at each point, a cubic span
+has κ = 0 where it meets a straight segment (``[``, ``]``), κ'' = 0 at a ``c`` end and κ' = κ'' = 0 at a
+``{``, ``}`` or ``v`` end (the equations: :mod:`symspiral.core.spiro_solve`).  Lists of ``c``, ``v``, ``{``
+and ``}`` only are solved by :func:`symspiral.interpolate` with clothoid spans and those conditions as
+constraints; lists with ``o``, ``[`` or ``]`` by libspiro's own iteration, their cubic spans members of the
+family ``spiro`` (:mod:`symspiral.families.spiro`).  With an explicit ``kind`` (``"auto"``,
+``"clothoid"``, …) the list's point types alone are used, with :func:`symspiral.interpolate`'s own
+defaults: ``o`` is then a G2 point like ``c``.
 """
 
 from __future__ import annotations
@@ -205,14 +203,21 @@ def from_spiro(control_points: Sequence, **options):
     ``kind``, :func:`symspiral.interpolate` with the list's closed flag, point types and straight
     segments (see the module's docstring for the difference).
 
+    A list with ``o``, ``[`` or ``]`` points has cubic-curvature spans; its solve follows libspiro's
+    iteration (full Newton steps from the polygon), so where a list has several solutions the one
+    libspiro gives is returned, and where libspiro does not converge (its test path3) a
+    :class:`~symspiral.errors.ConvergenceError` is raised.  Each cubic span is its own member of the
+    family ``spiro``, whose kernels are generated on first evaluation (about a second each): reversal,
+    splitting and scaling of such a spline are refused, as for any family they do not map onto itself.
+
     Parameters
     ----------
     control_points : sequence of (x, y, type)
         Spiro control points; type letters ``v c o [ ] { } z``.
     **options
-        Further options of :func:`symspiral.interpolate`.  Without ``kind``: clothoid spans and
-        libspiro's end and corner conditions (then ``end_tangents`` and ``constraints`` are set from
-        the list and may not be passed).  ``kind="auto"`` (log spirals where the data do not inflect)
+        Further options of :func:`symspiral.interpolate`.  Without ``kind``: libspiro's spans and
+        conditions (then ``end_tangents`` and ``constraints`` are set from the list and may not be
+        passed; a list with ``o``, ``[`` or ``]`` takes no options).  ``kind="auto"`` (log spirals where the data do not inflect)
         or any other kind: the point types only, with ``interpolate``'s defaults.
 
     Returns
@@ -225,6 +230,8 @@ def from_spiro(control_points: Sequence, **options):
     >>> sp = symspiral.from_spiro([(-100, 0, "o"), (0, 100, "o"), (100, 0, "o"), (0, -100, "o")])
     >>> sp.closed, round(float(sp.length), 6)   # libspiro's cyclic test path: a circle
     (True, 628.318531)
+    >>> sp.families[0].split(":")[0]            # G4 'o' points: cubic-curvature spans
+    'spiro'
     """
     from .core.solver import interpolate
 

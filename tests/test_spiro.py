@@ -292,10 +292,13 @@ def test_default_rejects_options_it_sets():
 
 
 @pytest.mark.parametrize("k", [1, 2, 5])
-def test_default_differs_where_libspiro_uses_cubic_curvature(k):
-    """Documented difference: spans touching 'o' (G4 in libspiro) and spans from 'c' to '[' or from ']' to 'c'
-    are cubic-curvature spirals in libspiro, G2 clothoids here; the default still converges through the points."""
-    sp = ss.from_spiro(PATHS[k])
+def test_explicit_kind_keeps_the_point_types_only(k):
+    """By name, kind="clothoid" still reads 'o' as a G2 point and gives clothoid spans (the default has
+    cubic-curvature spans there: tests/test_spiro_g4.py); both go through the points."""
+    sp = ss.from_spiro(PATHS[k], kind="clothoid")
     assert sp.converged and set(sp.families) == {"clothoid"}
     P = _xy(PATHS[k])
     assert np.abs(_data_positions(sp)[: len(P)] - P).max() <= 1e-9 * np.abs(P).max()
+    default = ss.from_spiro(PATHS[k])
+    assert {f.split(":")[0] for f in default.families} >= {"spiro"}
+    assert np.abs(_data_positions(default)[: len(P)] - P).max() <= 1e-9 * np.abs(P).max()

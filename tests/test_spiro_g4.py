@@ -193,22 +193,55 @@ def test_path3_fails_as_in_libspiro():
         ss.from_spiro(spiro_path(3))
 
 
+def _polished(sysm, pts, ks, steps=4):
+    """Newton steps on our equations from the coefficients ``ks`` (libspiro's), to rounding."""
+    from scipy.sparse import csc_matrix
+    from scipy.sparse.linalg import spsolve
+
+    n = sysm.n_spans
+    d = np.roll(pts, -1, axis=0)[:n] - pts[:n]
+    chord, ang = np.hypot(*d.T), np.arctan2(d[:, 1], d[:, 0])
+    idx = np.arange(len(pts))
+    bend = (ang[idx % n] - ang[(idx - 1) % n] + np.pi) % (2 * np.pi) - np.pi
+    span_of = np.repeat(np.arange(n), sysm.dofs)
+    slot = np.arange(sysm.n_unknowns) - sysm.col0[span_of]
+    ks = ks.copy()
+    for _ in range(steps):
+        f, (v, ri, cj) = _evaluate(sysm, ks, chord, bend, float(chord.mean()))
+        J = csc_matrix((v, (ri, cj)), shape=(sysm.n_unknowns,) * 2)
+        ks[span_of, slot] += spsolve(J, -f)
+    return ks
+
+
 @needs_lib
 def test_random_lists_solver_is_libspiros():
-    """60 seeded random lists (open and closed, 4 to 15 points of every type): the span coefficients' curves
-    agree with libspiro's to 1e-9 of the size (measured: below 2e-10), integrated the same way."""
+    """60 seeded random lists (open and closed, 4 to 15 points of every type).  (1) The same solution:
+    libspiro's coefficients, polished by Newton on our equations, are ours to 1e-9 (so where a list has
+    several solutions, libspiro's is the one found).  (2) The curves agree to 1e-9 of the size (measured:
+    58 of 60 below 2e-10), except where libspiro stops with its own equations solved to worse than 1e-9
+    (measured: 2 lists, 'cc[]' and 'oc[]', libspiro's residual 6e-9 and 7e-9, distance 3e-9 and 5e-9): there
+    the bound is 10 times libspiro's residual, the part of the difference that is libspiro's."""
+    checked = 0
     for cps in _random_lists(60):
         segs = _lib_segs(cps)
         sysm, pts = _system(cps)
+        name = "".join(c[2] for c in cps)
         if segs is None:  # libspiro does not converge: neither may we claim its curve
             continue
         sol = solve_spiro(sysm, pts)
+        assert np.abs(_polished(sysm, pts, segs["ks"]) - sol.ks).max() <= 1e-9 * max(1.0, np.abs(sol.ks).max()), name
         mine = dict(segs, ks=sol.ks)
         _, xy1, _, L1 = LIB.sample(segs, 32, gauss=16)
         _, xy2, _, L2 = LIB.sample(mine, 32, gauss=16)
         size = np.ptp(pts, axis=0).max()
-        assert np.abs(xy1 - xy2).max() <= 1e-9 * size, "".join(c[2] for c in cps)
-        assert np.abs(L1 - L2).max() <= 1e-9 * size
+        bound = 1e-9 * size
+        own = _libspiro_own_residual(cps)
+        if own > 1e-9:
+            bound = max(bound, 10 * own * size)
+        assert np.abs(xy1 - xy2).max() <= bound, name
+        assert np.abs(L1 - L2).max() <= bound, name
+        checked += 1
+    assert checked >= 55
 
 
 @needs_lib
