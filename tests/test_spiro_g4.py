@@ -189,7 +189,7 @@ def test_path2_is_libspiros_to_its_accuracy():
 def test_path3_fails_as_in_libspiro():
     """path3: libspiro gives up on it by design; libspiro's semantics give up too, with a clear error."""
     assert _lib_segs(spiro_path(3)) is None
-    with pytest.raises(ConvergenceError, match="did not converge"):
+    with pytest.raises(ConvergenceError, match="did not converge"):  # libspiro: NULL
         ss.from_spiro(spiro_path(3))
 
 

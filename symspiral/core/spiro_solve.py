@@ -36,6 +36,7 @@ mpmath's quadrature at 30 digits in tests/test_spiro_g4.py.  The Jacobian is exa
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from math import factorial
 
@@ -48,6 +49,7 @@ __all__ = ["SpiroSystem", "spiro_system", "solve_spiro", "span_dofs", "unit_chor
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(16)
 _TURN_PER_PIECE = 3.0
 _MAX_PIECES = 4096
+_DENSE_UP_TO = 60
 
 #: 1/j! and the coefficient tables of θ^{(m)}(u) = Σ_j k_j u^{j-m+1}/(j-m+1)!, m = 0..3
 _FACT = np.array([factorial(j) for j in range(6)], float)
@@ -64,6 +66,17 @@ def span_dofs(ty0: str, ty1: str) -> int:
     return 0
 
 
+@functools.lru_cache(maxsize=64)
+def _nodes(pieces: int):
+    """Composite Gauss–Legendre weights on [−½, ½] and ∂θ/∂k_j = u^{j+1}/(j+1)! at the nodes, (m,), (4, m)."""
+    h = 1.0 / pieces
+    u = (-0.5 + h * (np.arange(pieces)[:, None] + 0.5 * (_GL_NODES[None, :] + 1))).ravel()
+    w = np.tile(0.5 * h * _GL_WEIGHTS, pieces)
+    pw = np.stack([u ** (j + 1) / _FACT[j + 1] for j in range(4)])
+    w.flags.writeable = pw.flags.writeable = False
+    return w, pw
+
+
 def unit_chord(ks: np.ndarray):
     """Chord z = ∫_{−½}^{½} e^{iθ(u)} du of the unit spans with coefficients ``ks`` (n, 4), and its
     derivatives ∂z/∂k_j, shapes (n,) and (n, 4), complex."""
@@ -73,10 +86,7 @@ def unit_chord(ks: np.ndarray):
     if not np.isfinite(worst):
         raise ConvergenceError("a Spiro span's coefficients overflowed (the Newton iteration diverged)")
     pieces = int(min(_MAX_PIECES, max(1, np.ceil(worst / _TURN_PER_PIECE))))
-    h = 1.0 / pieces
-    u = (-0.5 + h * (np.arange(pieces)[:, None] + 0.5 * (_GL_NODES[None, :] + 1))).ravel()
-    w = np.tile(0.5 * h * _GL_WEIGHTS, pieces)
-    pw = np.stack([u ** (j + 1) / _FACT[j + 1] for j in range(4)])  # (4, m): ∂θ/∂k_j at the nodes
+    w, pw = _nodes(pieces)
     th = ks @ pw  # (n, m)
     e = np.exp(1j * th) * w
     z = e.sum(axis=1)
@@ -84,18 +94,27 @@ def unit_chord(ks: np.ndarray):
     return z, dz
 
 
-def _theta_derivs(ks: np.ndarray, u: float):
-    """θ^{(m)}(u), m = 0..3, shape (n, 4), and their (constant) gradients in k, shape (4, 4) [m, j]."""
+def _theta_gradients(u: float) -> np.ndarray:
+    """∂θ^{(m)}(u)/∂k_j = u^{j+1-m}/(j+1-m)! (zero for j + 1 < m), shape (4, 4) [m, j]."""
     G = np.zeros((4, 4))
     for m in range(4):
-        for j in range(4):
-            p = j + 1 - m
-            if p >= 0:
-                G[m, j] = u**p / _FACT[p]
+        for j in range(m - 1 if m else 0, 4):
+            G[m, j] = u ** (j + 1 - m) / _FACT[j + 1 - m]
+    return G
+
+
+_G_ENDS = {-0.5: _theta_gradients(-0.5), 0.5: _theta_gradients(0.5)}
+
+
+def _theta_derivs(ks: np.ndarray, u: float):
+    """θ^{(m)}(u), m = 0..3, shape (n, 4), and their (constant) gradients in k, shape (4, 4) [m, j]."""
+    G = _G_ENDS.get(u)
+    if G is None:
+        G = _theta_gradients(u)
     return ks @ G.T, G
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class SpiroSystem:
     """The equations of one Spiro list: spans, their free coefficients and the rows.
 
@@ -126,6 +145,11 @@ class SpiroSystem:
     @property
     def n_spans(self) -> int:
         return len(self.dofs)
+
+    @functools.cached_property
+    def jacobian_pattern(self):
+        """Row, column, index into dQ and sign of each Jacobian entry (fixed for the list)."""
+        return _jacobian_pattern(self)
 
     @property
     def n_unknowns(self) -> int:
@@ -228,16 +252,24 @@ def _evaluate(sysm: SpiroSystem, ks: np.ndarray, chord: np.ndarray, bend: np.nda
     f = np.where(o == 0, _wrap(f), f)  # a tangent condition holds modulo 2π
     if not jac:
         return f, None
-    # two sides, four coefficient slots each; slots beyond a span's dofs are dropped
-    rows_i, cols_j, vals = [], [], []
-    nr = len(R)
-    for side, (s, e, w) in enumerate(((sa, ea, np.ones(nr)), (sb, eb, -wb))):
+    ri, cj, sel, sign = sysm.jacobian_pattern
+    return f, (sign * dQ.reshape(-1)[sel], ri, cj)
+
+
+def _jacobian_pattern(sysm: "SpiroSystem"):
+    """The Jacobian's fixed structure: row, column, index into dQ (n, 2, 4, 4) flattened, and sign of
+    each entry (two sides a row, four coefficient slots a side; slots beyond a span's dofs dropped)."""
+    R = sysm.rows
+    sa, ea, o, sb, eb, wb = R.T
+    rows_i, cols_j, sel, sign = [], [], [], []
+    for s, e, w in ((sa, ea, np.ones(len(R), int)), (sb, eb, -wb)):
         for j in range(4):
             keep = (j < sysm.dofs[s]) & (w != 0)
             rows_i.append(np.flatnonzero(keep))
             cols_j.append(sysm.col0[s[keep]] + j)
-            vals.append(w[keep] * dQ[s[keep], e[keep], o[keep], j])
-    return f, (np.concatenate(vals), np.concatenate(rows_i), np.concatenate(cols_j))
+            sel.append(((s[keep] * 2 + e[keep]) * 4 + o[keep]) * 4 + j)
+            sign.append(w[keep].astype(float))
+    return tuple(np.concatenate(x) for x in (rows_i, cols_j, sel, sign))
 
 
 def solve_spiro(sysm: SpiroSystem, xy: np.ndarray, tol: float = 1e-13, max_iter: int = 100) -> SpiroSolution:
@@ -290,12 +322,19 @@ def solve_spiro(sysm: SpiroSystem, xy: np.ndarray, tol: float = 1e-13, max_iter:
         hist.append(fn)
         if not np.isfinite(fn) or fn <= tol or (fn < 1e-9 and fn >= 0.5 * hist[-2]):
             break  # converged, at rounding (the last step no longer helps), or diverged
-        J = csc_matrix((v, (ri, cj)), shape=(m, m))
         try:
-            step = splu(J).solve(-f)
-        except RuntimeError:
-            raise ConvergenceError(f"the Spiro equations are singular at Newton step {it} (types "
-                                   f"{sysm.letters!r}): move a point or change a type") from None
+            if m <= _DENSE_UP_TO:  # small systems: a dense solve costs less than building the sparse LU
+                J = np.zeros((m, m))
+                np.add.at(J, (ri, cj), v)
+                step = np.linalg.solve(J, -f)
+            else:  # the band of a list (cyclic for a closed one): sparse LU, O(n)
+                step = splu(csc_matrix((v, (ri, cj)), shape=(m, m))).solve(-f)
+            if not np.all(np.isfinite(step)):
+                raise RuntimeError
+        except (RuntimeError, np.linalg.LinAlgError):
+            raise ConvergenceError(f"the Spiro equations did not converge: singular at Newton step {it} (types "
+                                   f"{sysm.letters!r}); libspiro also fails on such lists: move a point or change "
+                                   f"a type") from None
         x = x + step
         x[first] = 2.0 * _wrap(0.5 * x[first])  # a span's turn k₀ is kept in (−2π, 2π], as libspiro does
     ks[span_of, slot_of] = x
