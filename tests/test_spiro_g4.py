@@ -296,3 +296,24 @@ def test_options_with_cubic_spans_are_refused():
         ss.from_spiro(spiro_path(1), backend="numpy")
     with pytest.raises(InputError, match="coincide"):
         ss.from_spiro([(0, 0, "{"), (1, 0, "o"), (1, 0, "o"), (2, 1, "}")])
+
+
+@pytest.mark.parametrize("k", [1, 5])
+def test_reversed_and_mirrored_lists_give_the_same_curve(k):
+    """Without libspiro: the list run backwards ('{' ↔ '}', '[' ↔ ']') is the same curve run backwards, and
+    the mirrored list (x → −x) the mirrored curve — conditions written once per end must agree at both."""
+    cps = spiro_path(k)
+    swap = {"{": "}", "}": "{", "[": "]", "]": "["}
+    back = [(x, y, swap.get(t, t)) for x, y, t in cps[::-1]]
+    sysm, pts = _system(cps)
+    a = solve_spiro(sysm, pts)
+    sysb, ptsb = _system(back)
+    b = solve_spiro(sysb, ptsb)
+    La, Lb = a.span_geometry()[0], b.span_geometry()[0]
+    assert np.allclose(La, Lb[::-1], rtol=1e-12, atol=0)
+    # a span run backwards, v = −u: θ_r(v) − θ_r(0) = θ(−v) − θ(0), so k₀, k₂ change sign and k₁, k₃ keep it
+    assert np.allclose(a.ks, b.ks[::-1] * np.array([-1, 1, -1, 1]), rtol=0, atol=1e-9 * np.abs(a.ks).max())
+    mirrored = [(-x, y, t) for x, y, t in cps]
+    sysm_m, ptsm = _system(mirrored)
+    m = solve_spiro(sysm_m, ptsm)
+    assert np.allclose(m.ks, -a.ks, rtol=0, atol=1e-9 * np.abs(a.ks).max())
