@@ -102,8 +102,9 @@ def main(argv=None):
         "# libspiro's 'o', '[', ']' semantics: symspiral's solve against libspiro", "",
         f"CPU time, best of 3 interleaved rounds; load average {load:.1f} on {os.cpu_count()} cores.", "",
         *lines, "",
-        f"from_spiro(path1 moved, a list not seen before) and a first evaluation (5 cubic spans, each its own `spiro` family member, kernels "
-        f"made on first use): {first[0]:.1f} s wall, {first[1]:.1f} s CPU; a second evaluation {1e3 * again:.1f} ms.",
+        f"from_spiro(path1 moved, a list not seen before) and a first evaluation (5 cubic spans, each its own "
+        f"`spiro` family member, kernels made on first use): {first[0]:.1f} s wall, {first[1]:.1f} s CPU; "
+        f"a second evaluation {1e3 * again:.1f} ms.",
         ""])
     pathlib.Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     pathlib.Path(args.out).write_text(text)

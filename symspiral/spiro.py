@@ -217,8 +217,8 @@ def from_spiro(control_points: Sequence, **options):
     **options
         Further options of :func:`symspiral.interpolate`.  Without ``kind``: libspiro's spans and
         conditions (then ``end_tangents`` and ``constraints`` are set from the list and may not be
-        passed; a list with ``o``, ``[`` or ``]`` takes no options).  ``kind="auto"`` (log spirals where the data do not inflect)
-        or any other kind: the point types only, with ``interpolate``'s defaults.
+        passed; a list with ``o``, ``[`` or ``]`` takes no options).  ``kind="auto"`` (log spirals
+        where the data do not inflect) or any other kind: the point types only, with ``interpolate``'s defaults.
 
     Returns
     -------
@@ -243,8 +243,9 @@ def from_spiro(control_points: Sequence, **options):
         letters = _letters(control_points, len(pts), opts["closed"])
         if set(letters) & set("o[]"):  # cubic-curvature spans: libspiro's equations, solved on their own
             if options:
-                raise InputError(f"from_spiro with libspiro's semantics takes no options ({', '.join(sorted(options))}) "
-                                 f"for a list with 'o', '[' or ']' points; pass kind='clothoid' (or 'auto') to give them")
+                raise InputError(f"from_spiro with libspiro's semantics takes no options "
+                                 f"({', '.join(sorted(options))}) for a list with 'o', '[' or ']' points; pass "
+                                 f"kind='clothoid' (or 'auto') to give them")
             return _libspiro_spline(pts, letters, opts["closed"])
         opts = _libspiro_options(pts, opts, letters)
         clash = sorted(set(opts) & set(options))

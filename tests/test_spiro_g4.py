@@ -74,7 +74,8 @@ def _random_lists(count, seed=24):
 @pytest.mark.parametrize("ks", [(0.3, -0.2, 0.5, 1.0), (-2.2, -2.8, 21.4, 42.9), (5.7, 2.3, -9.3, 18.5),
                                 (12.0, -30.0, 60.0, -90.0), (0.0, 0.0, 0.0, 1e-7)])
 def test_unit_chord_against_mpmath(ks):
-    """z = ∫_{−½}^{½} e^{iθ(u)} du and ∂z/∂k_j = i ∫ u^{j+1}/(j+1)! e^{iθ} du, against mpmath's quad at 30 digits."""
+    """z = ∫_{−½}^{½} e^{iθ(u)} du and ∂z/∂k_j = i ∫ u^{j+1}/(j+1)! e^{iθ} du, against mpmath's quad at
+    30 digits."""
     mpmath = pytest.importorskip("mpmath")
     mpmath.mp.dps = 30
     k = [mpmath.mpf(v) for v in ks]
@@ -112,7 +113,9 @@ def test_jacobian_against_finite_differences():
         kp, km = ks.copy(), ks.copy()
         kp[span_of[j], slot[j]] += h
         km[span_of[j], slot[j]] -= h
-        fd = (_evaluate(sysm, kp, chord, bend, 50.0, jac=False)[0] - _evaluate(sysm, km, chord, bend, 50.0, jac=False)[0]) / (2 * h)
+        fp = _evaluate(sysm, kp, chord, bend, 50.0, jac=False)[0]
+        fm = _evaluate(sysm, km, chord, bend, 50.0, jac=False)[0]
+        fd = (fp - fm) / (2 * h)
         assert np.allclose(J[:, j], fd, rtol=1e-6, atol=1e-7)
 
 
@@ -311,7 +314,7 @@ def test_reversed_and_mirrored_lists_give_the_same_curve(k):
     b = solve_spiro(sysb, ptsb)
     La, Lb = a.span_geometry()[0], b.span_geometry()[0]
     assert np.allclose(La, Lb[::-1], rtol=1e-12, atol=0)
-    # a span run backwards, v = −u: θ_r(v) − θ_r(0) = θ(−v) − θ(0), so k₀, k₂ change sign and k₁, k₃ keep it
+    # a span run backwards, v = −u: θ_r(v) − θ_r(0) = θ(−v) − θ(0): k₀, k₂ change sign, k₁, k₃ keep it
     assert np.allclose(a.ks, b.ks[::-1] * np.array([-1, 1, -1, 1]), rtol=0, atol=1e-9 * np.abs(a.ks).max())
     mirrored = [(-x, y, t) for x, y, t in cps]
     sysm_m, ptsm = _system(mirrored)

@@ -68,7 +68,8 @@ def span_dofs(ty0: str, ty1: str) -> int:
 
 @functools.lru_cache(maxsize=64)
 def _nodes(pieces: int):
-    """Composite Gauss–Legendre weights on [−½, ½] and ∂θ/∂k_j = u^{j+1}/(j+1)! at the nodes, (m,), (4, m)."""
+    """Composite Gauss–Legendre weights on [−½, ½] and ∂θ/∂k_j = u^{j+1}/(j+1)! at the nodes, shapes
+    (m,) and (4, m)."""
     h = 1.0 / pieces
     u = (-0.5 + h * (np.arange(pieces)[:, None] + 0.5 * (_GL_NODES[None, :] + 1))).ravel()
     w = np.tile(0.5 * h * _GL_WEIGHTS, pieces)
