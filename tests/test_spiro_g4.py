@@ -320,3 +320,17 @@ def test_reversed_and_mirrored_lists_give_the_same_curve(k):
     sysm_m, ptsm = _system(mirrored)
     m = solve_spiro(sysm_m, ptsm)
     assert np.allclose(m.ks, -a.ks, rtol=0, atol=1e-9 * np.abs(a.ks).max())
+
+
+@pytest.mark.parametrize("cps, words", [
+    ([(0, 0, "{"), (1, 1, "o"), (2, 1, "["), (3, 0, "o"), (4, 0, "}")], ["control point 2", "'['", "']'"]),
+    ([(0, 0, "{"), (1, 1, "o"), (2, 1, "]"), (3, 0, "}")], ["control point 2", "']'", "'['"]),
+    ([(0, 0, "o"), (1, 1, "o")], ["closed", "at least 3 points", "got 2"]),
+    ([(0, 0, "o"), (1, 1, "o"), (0, 0, "z")], ["closed", "at least 3 points", "got 2"]),
+    ([(0, 0, "{"), (1, 1, "o"), (2, 1, "v"), (3, 0, "o")], ["control point 0", "'}'"]),
+])
+def test_bad_lists_with_cubic_spans_name_the_point(cps, words):
+    with pytest.raises(InputError) as exc:
+        ss.from_spiro(cps)
+    for w in words:
+        assert w in str(exc.value), str(exc.value)
