@@ -1,16 +1,13 @@
 """Spiro's point lists (libspiro, FontForge, Inkscape) as symspiral splines.
 
-A Spiro control point is ``(x, y, type)``; the types map onto symspiral's point types
-(:mod:`symspiral.core.topology`):
+A Spiro control point is ``(x, y, type)``:
 
 =======  ====================================================================================
-``v``    corner: the tangent may jump (``"corner"``)
-``c``    G2 point (``"g2"``)
-``o``    G4 in Spiro (continuous up to the fourth derivative); here G2: a spline of spiral spans
-         interpolating points is curvature-continuous, the curvature's derivatives are not
-         unknowns of eq. (11) — the spline is the same as with ``c``
-``[``    start of a straight segment: the curve comes in curved and leaves straight
-``]``    end of a straight segment: the span from the ``[`` before it is a straight line
+``v``    corner: the tangent may jump
+``c``    G2 point: tangent and curvature continuous
+``o``    G4 point: tangent, curvature and its first two derivatives continuous
+``[``    the curve arrives and a straight segment leaves (its ``]`` is the next point)
+``]``    a straight segment (from the ``[`` before) arrives and the curve leaves
 ``{``    open start (first point only)
 ``}``    open end (last point only)
 ``z``    end of the list (an optional last entry, its coordinates ignored)
@@ -19,16 +16,17 @@ A Spiro control point is ``(x, y, type)``; the types map onto symspiral's point 
 As in libspiro, the contour is open when the list starts with ``{`` and ends with ``}``, and closed
 otherwise.  Nothing in a list is evaluated: type letters are compared with the table above.
 
-:func:`from_spiro` without a ``kind`` gives libspiro's curve (its ``run_spiro``, spiro.c): every curved
-span a clothoid (Spiro's Euler spiral: two curvature coefficients a segment between two ``c`` points);
-end tangents free, and the spans libspiro gives a single coefficient constant curvature — those from
-``{`` or a corner ``v`` to a ``c`` and from a ``c`` to a ``v`` or ``}`` (so κ_0 = κ_1 and
-κ_{n−1} = κ_n on an open list); the spans libspiro gives none straight — between two of ``{ v }``.
-Two kinds of span stay G2 clothoids where libspiro's differ: those touching an ``o`` point, which
-libspiro makes cubic-curvature spirals continuous to the fourth derivative, and those from a ``c`` to a
-``[`` or from a ``]`` to a ``c``, which libspiro also makes cubic-curvature (symspiral's families have two
-shape values a span, not four).  With an explicit ``kind`` (``"auto"``, ``"clothoid"``, …) the list's
-point types alone are used, with :func:`symspiral.interpolate`'s own defaults (the cubic's end tangents).
+:func:`from_spiro` without a ``kind`` gives libspiro's curve (its ``run_spiro``).  A span has 0 to 4
+curvature coefficients by its end points' types: curvature cubic in arclength when an end is ``o``, or
+the span starts at ``]`` or ends at ``[``; a clothoid between two ``c``; constant curvature from ``{``/``v``
+to ``c`` and from ``c`` to ``v``/``}``; straight otherwise.  Beside the continuity at each point, a cubic span
+has κ = 0 where it meets a straight segment (``[``, ``]``), κ'' = 0 at a ``c`` end and κ' = κ'' = 0 at a
+``{``, ``}`` or ``v`` end (the equations: :mod:`symspiral.core.spiro_solve`).  Lists of ``c``, ``v``, ``{``
+and ``}`` only are solved by :func:`symspiral.interpolate` with clothoid spans and those conditions as
+constraints; lists with ``o``, ``[`` or ``]`` by libspiro's own iteration, their cubic spans members of the
+family ``spiro`` (:mod:`symspiral.families.spiro`).  With an explicit ``kind`` (``"auto"``,
+``"clothoid"``, …) the list's point types alone are used, with :func:`symspiral.interpolate`'s own
+defaults: ``o`` is then a G2 point like ``c``.
 """
 
 from __future__ import annotations
@@ -205,15 +203,22 @@ def from_spiro(control_points: Sequence, **options):
     ``kind``, :func:`symspiral.interpolate` with the list's closed flag, point types and straight
     segments (see the module's docstring for the difference).
 
+    A list with ``o``, ``[`` or ``]`` points has cubic-curvature spans; its solve follows libspiro's
+    iteration (full Newton steps from the polygon), so where a list has several solutions the one
+    libspiro gives is returned, and where the iteration does not converge (libspiro's test path3, on
+    which libspiro gives up too) a :class:`~symspiral.errors.ConvergenceError` is raised.  Each cubic span is its own member of the
+    family ``spiro``, whose kernels are generated on first evaluation (about a second each): reversal,
+    splitting and scaling of such a spline are refused, as for any family they do not map onto itself.
+
     Parameters
     ----------
     control_points : sequence of (x, y, type)
         Spiro control points; type letters ``v c o [ ] { } z``.
     **options
-        Further options of :func:`symspiral.interpolate`.  Without ``kind``: clothoid spans and
-        libspiro's end and corner conditions (then ``end_tangents`` and ``constraints`` are set from
-        the list and may not be passed).  ``kind="auto"`` (log spirals where the data do not inflect)
-        or any other kind: the point types only, with ``interpolate``'s defaults.
+        Further options of :func:`symspiral.interpolate`.  Without ``kind``: libspiro's spans and
+        conditions (then ``end_tangents`` and ``constraints`` are set from the list and may not be
+        passed; a list with ``o``, ``[`` or ``]`` takes no options).  ``kind="auto"`` (log spirals
+        where the data do not inflect) or any other kind: the point types only, with ``interpolate``'s defaults.
 
     Returns
     -------
@@ -225,6 +230,8 @@ def from_spiro(control_points: Sequence, **options):
     >>> sp = symspiral.from_spiro([(-100, 0, "o"), (0, 100, "o"), (100, 0, "o"), (0, -100, "o")])
     >>> sp.closed, round(float(sp.length), 6)   # libspiro's cyclic test path: a circle
     (True, 628.318531)
+    >>> sp.families[0].split(":")[0]            # G4 'o' points: cubic-curvature spans
+    'spiro'
     """
     from .core.solver import interpolate
 
@@ -233,7 +240,13 @@ def from_spiro(control_points: Sequence, **options):
     if clash:
         raise InputError(f"from_spiro takes {', '.join(clash)} from the point list; do not pass it too")
     if "kind" not in options:
-        letters = "".join("c" if t == "o" else t for t in _letters(control_points, len(pts), opts["closed"]))
+        letters = _letters(control_points, len(pts), opts["closed"])
+        if set(letters) & set("o[]"):  # cubic-curvature spans: libspiro's equations, solved on their own
+            if options:
+                raise InputError(f"from_spiro with libspiro's semantics takes no options "
+                                 f"({', '.join(sorted(options))}) for a list with 'o', '[' or ']' points; pass "
+                                 f"kind='clothoid' (or 'auto') to give them")
+            return _libspiro_spline(pts, letters, opts["closed"])
         opts = _libspiro_options(pts, opts, letters)
         clash = sorted(set(opts) & set(options))
         if clash:
@@ -246,3 +259,58 @@ def _letters(control_points, N: int, closed: bool) -> str:
     """The type letters of the points :func:`spiro_arguments` kept (no ``z``, no repeated closing point)."""
     ty = [cp[2] for cp in control_points if cp[2] != "z"]
     return "".join(ty[:N])
+
+
+def _libspiro_spline(pts: np.ndarray, letters: str, closed: bool):
+    """libspiro's curve for a list with ``o``, ``[`` or ``]`` points (:mod:`symspiral.core.spiro_solve`) as a
+    :class:`~symspiral.core.spline.Spline`: its spans of 0 to 2 coefficients are clothoids (straight
+    spans in ``lines``), its four-coefficient spans members of the cubic-curvature family
+    (:mod:`symspiral.families.spiro`)."""
+    from .core.constraints import Layout
+    from .core.spline import Spline
+    from .core.spiro_solve import _wrap, solve_spiro, spiro_system
+    from .families.spiro import spiro_key
+
+    sysm = spiro_system(letters, closed)
+    sol = solve_spiro(sysm, pts)
+    L, head0, kap = sol.span_geometry()
+    n = len(L)
+    N = len(letters)
+    # the cubic's p, q from its curvature at t = 1/3, 2/3: g(t) = κ(t) − a(1 − t) − bt = t(1 − t)(p + qt)
+    a, b = kap[:, 0], kap[:, 3]
+    g1 = kap[:, 1] - (2 * a + b) / 3
+    g2 = kap[:, 2] - (a + 2 * b) / 3
+    q = 13.5 * (g2 - g1)
+    pp = 4.5 * g1 - q / 3
+    cubic = sysm.dofs == 4
+    families = tuple(spiro_key(float(pp[i]), float(q[i])) if cubic[i] else "clothoid" for i in range(n))
+    lines = tuple(int(i) for i in np.flatnonzero(sysm.dofs == 0))
+    corner = np.array([c == "v" for c in letters] + ([letters[0] == "v"] if closed else []), bool)
+    inner = np.zeros(len(corner), bool)
+    inner[1:-1] = True
+    two = corner & inner
+    mult = tuple(int(m) for m in np.where(two, 2, 1))
+    tm = mult if two.any() else ()
+    lay = Layout.for_families(mult, families, (), tm, closed)
+    # unwrapped headings: each span's turn k₀ + k₂/24, and the (wrapped) jump at a corner between spans
+    turn = sol.ks[:, 0] + sol.ks[:, 2] / 24
+    jump = _wrap(np.roll(head0, -1) - (head0 + turn))[: n - 1]
+    tha = head0[0] + np.concatenate([[0.0], np.cumsum(turn[:-1] + jump)])
+    thb = tha + turn
+    ia, ib = lay.span_radii()
+    ta, tb = lay.span_thetas()
+    off = lay.K + 1 + n
+    theta = np.empty(lay.T + 1)
+    theta[tb - off] = thb
+    theta[ta - off] = tha
+    kappa = np.empty(lay.K + 1)
+    kappa[ib] = b
+    kappa[ia] = a
+    kappa[ia[list(lines)]] = kappa[ib[list(lines)]] = 0.0
+    with np.errstate(divide="ignore"):
+        rho = np.where(kappa == 0, np.inf, 1.0 / np.where(kappa == 0, 1.0, kappa))
+    points = np.vstack([pts, pts[:1]]) if closed else pts
+    return Spline(points=points, rho=rho, ds=L, theta=theta, multiplicity=mult, families=families,
+                  iterations=sol.iterations, residual=sol.residual, converged=True,
+                  residual_history=sol.residual_history, kappa=kappa, tangent_multiplicity=tm, closed=closed,
+                  lines=lines)
