@@ -368,7 +368,9 @@ def _run_chunks(client, job, chunks: list, options: dict, progress: bool) -> lis
                 bar.close()
         wait(futures)
         failed = [i for i, f in enumerate(futures) if f.status != "finished"]
+        workers = _worker_count(client) if failed else 0
         for i in failed:  # once more, one at a time: a chunk that kills its worker again takes no other down
+            _await_workers(client, workers)  # not onto a worker the last retry killed (seen: its neighbour lost)
             futures[i] = client.submit(job, chunks[i], options=options, pure=False)
             wait([futures[i]])
     out = []
@@ -382,6 +384,23 @@ def _run_chunks(client, job, chunks: list, options: dict, progress: bool) -> lis
                 exc = e
             out.append(exc if isinstance(exc, BaseException) else RuntimeError(f"task {f.status}"))
     return out
+
+
+def _worker_count(client) -> int:
+    try:
+        return len(client.scheduler_info().get("workers", {}))
+    except Exception:  # noqa: BLE001  (no count: the retries do not wait)
+        return 0
+
+
+def _await_workers(client, n: int, timeout: float = 60.0) -> None:
+    """Until the cluster has ``n`` workers again (a killed worker's nanny restarts it), at most ``timeout``
+    seconds; a cluster that stays smaller is used as it is."""
+    if n > 0:
+        try:
+            client.wait_for_workers(n, timeout=timeout)
+        except Exception:  # noqa: BLE001  (timed out: the retry runs on the workers there are)
+            pass
 
 
 # ----------------------------------------------------------------------------- local
