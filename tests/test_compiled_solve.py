@@ -387,8 +387,11 @@ def _general(p, **kw):
 
 _X = np.linspace(0.0, 4 * np.pi, 40)
 CLOTHOID_CASES = {
-    # the compiled clothoid solve has no merge rows: not-a-knot ends take the general path, so the
-    # cases ask for the cubic's (or other) ends
+    # the compiled clothoid solve takes merge rows: the default not-a-knot ends, the cubic's, given ones
+    "spiral, not-a-knot ends": (log_spiral(0.2, np.linspace(0.3, 6.0, 30))[0], {}),
+    "sin(x), not-a-knot ends": (np.c_[_X, np.sin(_X)], {}),
+    "sin(x), a merge at one end, a tangent at the other": (np.c_[_X, np.sin(_X)], {"end_tangents": "free",
+                                                                "tangents": {39: 0.5}, "merge": [0]}),
     "spiral, cubic ends": (log_spiral(0.2, np.linspace(0.3, 6.0, 30))[0], {"end_tangents": "cubic"}),
     "spiral, given ends": (log_spiral(0.2, np.linspace(0.3, 6.0, 30))[0], {"end_tangents": (0.5, 2.0)}),
     "sin(x): inflections": (np.c_[_X, np.sin(_X)], {"end_tangents": "cubic"}),
@@ -423,7 +426,7 @@ def test_compiled_clothoid_equals_the_general_path(case):
 
 
 @needs_compiler
-@pytest.mark.parametrize("kw", [{"radii": {1: 2.0}}, {"curvatures": {1: 0.5}}, {"merge": [0]},
+@pytest.mark.parametrize("kw", [{"radii": {1: 2.0}}, {"curvatures": {1: 0.5}},
                                 {"multiplicity": [1, 2, 1, 1, 1]}])
 def test_compiled_clothoid_declines_what_it_does_not_cover(kw):
     from symspiral.core.fast import interpolate_compiled

@@ -171,3 +171,135 @@ def test_cli_default_and_bad_value():
     check_option_values({"end_tangents": "not-a-knot"})
     with pytest.raises(InputError, match="'not-a-knot', 'cubic', 'free' or two angles"):
         symspiral.interpolate([[0, 0], [1, 1], [2, 1.5], [3, 1.6]], end_tangents="notaknot")
+
+
+# ---------------------------------------------------------------- merged clothoid ends, compiled
+def _general_path(p, **kw):
+    """``interpolate`` with the compiled route switched off (the general Newton from its own start)."""
+    import symspiral.core.fast as F
+
+    orig = F.interpolate_compiled
+    F.interpolate_compiled = lambda *a, **k: (None, None)
+    try:
+        return symspiral.interpolate(p, **kw)
+    finally:
+        F.interpolate_compiled = orig
+
+
+def test_the_clothoid_merge_row_is_one_clothoid():
+    """The merge row on knot curvatures, (κ_m − κ_a)/L_1 − (κ_b − κ_m)/L_2, vanishes identically on the
+    knots of one clothoid κ(s) = k_0 + c s, and only there: with G2 at the middle knot, a zero row
+    makes the slopes of the two spans' linear curvatures equal, so they are one linear κ(s)."""
+    import sympy as sp
+
+    from symspiral.symbolic.constraint_kinds import expression
+
+    expr, (ka, km, kb, L1, L2), _ = expression("merge")
+    k0, c, c2 = sp.symbols("k0 c c2", real=True)
+    one = expr.subs({ka: k0, km: k0 + c * L1, kb: k0 + c * (L1 + L2)})
+    assert sp.simplify(one) == 0
+    # a second slope c2 on the second span: the row is (c - c2), zero only when the slopes agree
+    two = expr.subs({ka: k0, km: k0 + c * L1, kb: k0 + c * L1 + c2 * L2})
+    assert sp.simplify(two - (c - c2)) == 0
+
+
+def _even_clothoid_samples(rng, npts):
+    """Points of one clothoid at nearly even arclengths (mpmath at 30 digits; the curvature's recovery
+    from the points is then conditioned like the spans, about 1e-13 here)."""
+    mp.mp.dps = 30
+    k0, c, th0 = rng.uniform(-1.5, 1.5), rng.uniform(-0.8, 0.8), rng.uniform(-3, 3)
+    L = rng.uniform(2.0, 5.0)
+    s = np.linspace(0.0, L, npts) + np.r_[0.0, rng.uniform(-0.2, 0.2, npts - 2), 0.0] * L / npts
+
+    def theta(t):
+        return th0 + k0 * t + c * t * t / 2
+
+    pts = [(0.0, 0.0)]
+    x = y = mp.mpf(0)
+    for a, b in zip(s[:-1], s[1:]):
+        x += mp.quad(lambda t: mp.cos(theta(t)), [a, b])
+        y += mp.quad(lambda t: mp.sin(theta(t)), [a, b])
+        pts.append((float(x), float(y)))  # summed at 30 digits, rounded once
+    return np.array(pts), k0 + c * s, s
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_compiled_clothoid_solve_recovers_one_clothoid(seed):
+    from symspiral.core.fast import interpolate_compiled
+
+    rng = np.random.default_rng(300 + seed)
+    p, kappa, s = _even_clothoid_samples(rng, int(rng.integers(5, 40)))
+    fast, _ = interpolate_compiled(p, {"kind": "clothoid"}, 1e-12, 50)
+    assert fast is not None, "the default clothoid solve did not take the compiled route"
+    assert [c["kind"] for c in fast.constraints] == ["merge", "merge"]
+    scale = max(np.max(np.abs(kappa)), 1.0 / s[-1])
+    assert np.max(np.abs(fast.kappa - kappa)) <= 1e-12 * scale, np.max(np.abs(fast.kappa - kappa)) / scale
+    assert np.max(np.abs(fast.s - s)) <= 1e-13 * s[-1]
+    g = _general_path(p, kind="clothoid")
+    assert np.max(np.abs(fast.kappa - g.kappa)) <= 1e-13 * scale
+    assert fast.constraints == g.constraints
+
+
+def _rough_sets():
+    """Seeded sets: noisy sine samples at uneven x, a spiral's samples, random walks (rough data on which
+    the merged clothoid ends may not converge at all)."""
+    for seed in range(18):
+        rng = np.random.default_rng(seed)
+        n = int(rng.integers(4, 50))
+        kind = seed % 3
+        if kind == 0:
+            yield np.cumsum(rng.normal(size=(n, 2)), 0)
+        elif kind == 1:
+            x = np.sort(rng.uniform(0, 10, n))
+            yield np.c_[x, np.sin(x) + 0.05 * rng.normal(size=n)]
+        else:
+            t = np.sort(rng.uniform(0, 5, n))
+            yield np.c_[t * np.cos(t), t * np.sin(t)]
+
+
+def test_the_default_clothoid_equals_the_general_path_on_random_sets():
+    """Where the compiled solve converges its spline is the general path's to rounding; where it does
+    not, the general path solves from its own start, so the spline (or the error) is the general
+    path's to the bit."""
+    import warnings
+
+    from symspiral.core.fast import interpolate_compiled
+    from symspiral.core.solver import _looping_spans
+    from symspiral.errors import ConvergenceError
+
+    compiled = 0
+    for p in _rough_sets():
+        fast, u = interpolate_compiled(p, {"kind": "clothoid"}, 1e-12, 50)
+        assert u is None  # merged clothoid ends never hand the compiled iterate on
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                g = _general_path(p, kind="clothoid")
+            except ConvergenceError:
+                g = None
+            try:
+                s = symspiral.interpolate(p, kind="clothoid")
+            except ConvergenceError:
+                s = None
+        if fast is None:
+            if s is not None and s.constraints[0]["kind"] == "tangent":
+                # the general not-a-knot solve failed: the cubic's end tangents, as interpolate says
+                g = symspiral.interpolate(p, kind="clothoid", end_tangents="cubic")
+            assert (s is None) == (g is None)
+            if s is not None:
+                assert np.array_equal(s.kappa, g.kappa) and np.array_equal(s.theta, g.theta)
+                assert s.constraints == g.constraints
+            continue
+        assert g is not None
+        if _looping_spans(fast):  # interpolate solves a looping clothoid spline again from the G1 start
+            ref, fast = fast, s
+            assert _looping_spans(s) <= _looping_spans(ref)
+        else:
+            compiled += 1
+            assert np.array_equal(s.kappa, fast.kappa)
+        scale = float(np.mean(g.ds))
+        assert np.max(np.abs(fast.kappa - g.kappa)) * scale <= 1e-13
+        assert np.max(np.abs(fast.theta - g.theta)) <= 1e-13
+        assert np.max(np.abs(fast.ds - g.ds)) <= 1e-13 * scale
+        assert fast.constraints == g.constraints
+    assert compiled >= 6  # the smooth sets (the spiral's samples, short sines)

@@ -33,7 +33,9 @@ derivation or a compiler.  A family whose heading has no closed form is not comp
 Curvature-valued families (the clothoid, declared ones) use the engine compiled with
 ``WS_CURVATURE_KNOTS``: their knot unknowns are curvatures (started at the cubic's curvature, no
 circle repair, no sign kept — a span may inflect or be straight, as in the general path), and they
-take single knots and tangent pins only.  Radius-valued families take the log spiral's engine: one
+take single knots, tangent pins and merges (the merge row on the knot curvatures: for the clothoid,
+whose curvature is linear in arclength, two merged spans are one clothoid, so the default not-a-knot
+ends are solved here too).  Radius-valued families take the log spiral's engine: one
 turning direction, the circle repair of the start, radius pins, double knots (merges only for the
 log spiral).
 
@@ -631,8 +633,8 @@ def compiled_covers(*, family="logspiral", kind=None, end_tangents="cubic", cons
     at the data: a covered call can still come back ``"not handled"``, e.g. for a non-square system).
 
     Covered: the log spiral everywhere, and ``kind="clothoid"`` or any other family (a declared one:
-    its kernels generated at first use; a curvature-valued family takes single knots and tangent
-    pins, other pins come back "not handled"), ``end_tangents`` ``"cubic"``, two angles, or ``"free"`` with
+    its kernels generated at first use; a curvature-valued family takes single knots, tangent
+    pins and merges, other pins come back "not handled"), ``end_tangents`` ``"cubic"``, two angles, or ``"free"`` with
     pins that make the system square; ``tangents``, ``radii``, ``curvatures`` pins, ``merge``,
     ``multiplicity``; not ``constraints=`` (equations), ``span_kinds``, ``segments_per_span > 1``, the
     reduced formulation or a callback.

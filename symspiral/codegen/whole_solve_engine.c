@@ -642,6 +642,7 @@ typedef struct {
 #define WS_FINISH_LEVEL 1.0
 #define WS_FINISH_MERGE_LEVEL 2.0 /* held families' merged ends: half the verdict's 4 */
 #define WS_FINISH_STEPS 3
+#define WS_STALL_STEPS 12 /* core.solver.STALL_STEPS */
 
 /* max_i |f_i| / (u T_i) at x (f, v its rows and Jacobian entries); unit: s_j per column */
 static double ws_rounding_ratio(const Prob *P, const double *x, const double *f, const double *v, const double *unit)
@@ -717,6 +718,10 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
     double *const x_out = x;  /* iterates alternate between x and xt by pointer swaps */
     double fl = ws_evaluate(P, x, f, v), flt;
     int64_t it = 0, hl = 0;
+#ifdef WS_CURVATURE_KNOTS
+    int merged = 0; /* merge rows (the not-a-knot ends): a stall ends the iteration (below) */
+    for (int64_t c = 0; c < P->nc; ++c) merged |= P->ckind[c] == C_MERGE;
+#endif
     double r;
     int status;
     while (1) {
@@ -756,6 +761,15 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
             return;
         }
         if (it >= maxiter) { status = ST_CAP; break; }
+#ifdef WS_CURVATURE_KNOTS
+        /* merged clothoid ends (not-a-knot): a stalled Newton ends here, as the general path's watch
+           (core.solver._watch: the residual not 10 % lower over 12 steps) would end it; the caller then
+           solves from its own start, not from this iterate, so nothing is lost by stopping early */
+        if (merged && hl > WS_STALL_STEPS && r > 1e-8 && r > 0.9 * hist[hl - 1 - WS_STALL_STEPS]) {
+            status = ST_CAP;
+            break;
+        }
+#endif
         if (ws_step(P, f, v, step)) {
             status = it == 0 ? ST_NOT_HANDLED : ST_SINGULAR;
             res->reason = it == 0 ? NH_SINGULAR_START : NH_NONE;
@@ -876,10 +890,14 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     double sgn = 0.0;
 #ifdef WS_CURVATURE_KNOTS
     /* clothoid spans: curvature knot unknowns; inflections and straight runs allowed, no sign kept
-       (interpolate's span_sign is 0, so no turning or end-side check); single knots and tangent pins;
-       closed contours too (the seam's curvature row instead of its radius row) */
+       (interpolate's span_sign is 0, so no turning or end-side check); single knots, tangent pins and
+       merges; closed contours too (the seam's curvature row instead of its radius row).  A merge of
+       spans i, i + 1 is the log spiral's row on the knot curvatures, (k_m - k_a) / L_1 - (k_b - k_m) / L_2:
+       the curvature's slope in arclength equal on both spans, so with G2 at the middle knot the two are
+       one clothoid (kappa linear in s across it); the not-a-knot ends are merge = [0, n - 2] */
     if (mult) for (int64_t i = 0; i <= n; ++i) if (mult[i] != 1) { res->reason = NH_MULTIPLICITY; return; }
-    for (int64_t q = 0; q < nuser; ++q) if (cint[3 * q] != C_TANGENT) { res->reason = NH_CONSTRAINT; return; }
+    for (int64_t q = 0; q < nuser; ++q)
+        if (cint[3 * q] != C_TANGENT && cint[3 * q] != C_MERGE) { res->reason = NH_CONSTRAINT; return; }
 #else
     for (int64_t i = 0; i + 1 < n + closed; ++i) {  /* closed: the turn at point 0 = n as well */
         const int64_t i1 = i + 1 < n ? i + 1 : 0;

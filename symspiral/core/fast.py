@@ -158,7 +158,7 @@ def interpolate_compiled(points, options, tol: float, maxiter: int):
     """``(spline, None)`` when the compiled solve converged; ``(None, u)`` with its frame iterate when it
     ran but did not converge; ``(None, None)`` when it declined (or is not available).  ``options``: a
     :class:`~symspiral.core.options.SplineOptions` (or a dict of keyword options)."""
-    from ..codegen.whole_solve import compiled_solve
+    from ..codegen.whole_solve import compiled_solve, curvature_knots
 
     options = SplineOptions.parse(options)
     pt = options.point_types
@@ -176,6 +176,9 @@ def interpolate_compiled(points, options, tol: float, maxiter: int):
     opts = _ends_resolved(opts, len(p) - 1)
     if opts is None:
         return None, None
+    merged = bool(opts.get("merge")) and curvature_knots(opts.get("family", "logspiral"))
+    if merged and _family_key(opts["family"]) != "clothoid":
+        return None, None  # a declared curvature family's merge is not its arc: the general path, as before
     fr = _frame(p)
     if fr is None:
         return None, None
@@ -185,6 +188,12 @@ def interpolate_compiled(points, options, tol: float, maxiter: int):
     if res is None or res.status == "not handled":
         return None, None
     if not res.converged:
+        if merged:
+            # merged clothoid spans (the not-a-knot ends): the general path from its own start (the
+            # minimal G1 clothoids, core.start.clothoid_g1_start), as it solved them before the compiled
+            # solve took merges; from this iterate it took more steps on the rough sets measured (random
+            # walks, noisy samples), and the engine stops a stalled Newton early for this reason
+            return None, None
         return None, res.u
     return _spline(res, p, h, opts), None
 
@@ -238,7 +247,8 @@ def _ends_resolved(opts: dict, n: int) -> Optional[dict]:
     user's merges; :func:`symspiral.core.problem._not_a_knot_ends`), the cubic's end tangents for
     fewer than three spans or a family whose merge is not its arc; None where an end keeps the
     cubic's tangent and the other does not (a user's merge there, a double knot at point 1 or
-    n − 1), or for clothoid ends (the general path)."""
+    n − 1).  The log spiral's merge row is on the knot radii, the clothoid's on the knot curvatures
+    (the compiled curvature-knot solve takes merges as the general path does)."""
     end = opts.get("end_tangents", "not-a-knot")
     if opts.get("closed") or not isinstance(end, str) or end != "not-a-knot":
         return opts
@@ -246,8 +256,6 @@ def _ends_resolved(opts: dict, n: int) -> Optional[dict]:
     key = "logspiral" if fam is None else _family_key(fam)
     if n < 3 or key not in ("logspiral", "clothoid"):
         return {**opts, "end_tangents": "cubic"}  # as the general path: no merge that is the family's arc
-    if key != "logspiral":
-        return None  # merged clothoid ends: the compiled curvature-knot solve takes no merges
     merge = [int(i) for i in opts.get("merge", ())]
     mult = opts.get("multiplicity")
     if 0 in merge or n - 2 in merge or \

@@ -197,8 +197,9 @@ def _fast_options(options: dict) -> Optional[dict]:
         return None
     out = {k: v for k, v in options.items() if k != "kind"}
     if curvature:
-        if out.get("radii") or out.get("curvatures") or out.get("merge") or out.get("multiplicity"):
-            return None  # the compiled curvature-knot solve takes single knots and tangent pins only
+        if out.get("radii") or out.get("curvatures") or out.get("multiplicity") or \
+                (out.get("merge") and kind != "clothoid"):
+            return None  # the compiled curvature-knot solve takes single knots, tangent pins, the clothoid's merges
     elif kind not in ("auto", "logspiral") and out.get("merge"):
         return None  # a merge row makes two spans one arc of radius linear in arclength: the log spiral's
     if kind not in ("auto", "logspiral"):

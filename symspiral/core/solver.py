@@ -813,7 +813,8 @@ def _polished(spline, polish, compiled: bool = False):
         # the general Newton's stopping rule on merged (not-a-knot) ends was seen to leave a tangent
         # row at 1e4 times its rounding level (300 points, kind="auto" with clothoid spans; two
         # segments per span: 41 times)
-        # (neither a clothoid span nor a free point is in a spline of the compiled solve, single or batched)
+        # (the compiled solve's merged clothoid ends had that finish in its engine; no free point is in
+        # a spline of the compiled solve, single or batched)
         merged = not compiled and ("clothoid" in spline.families or bool(spline.free_points)) and \
             any(c.get("kind") == "merge" for c in spline.constraints)
         polish = "double" if wide or (quad and not compiled) or merged else False
