@@ -93,6 +93,10 @@ class _Lost(Exception):
 STALL_STEPS, STALL_RATIO = 12, 0.9
 COLLAPSE = 1e-9  # a radius below this times the mean chord
 LOOP_RATIO = 100.0  # a span longer than this many chords
+#: a merged end arc's outer radius below this times the mean chord over POLE_STEPS steps in which the
+#: residual did not halve: the arc's log spiral is heading for its pole at the end point
+POLE_RADIUS, POLE_STEPS = 1e-2, 4
+_POLE = "of the merged end spans collapses towards zero"
 
 
 def _watch(problem: Problem, system):
@@ -105,6 +109,10 @@ def _watch(problem: Problem, system):
     chord = system.chord
     mean = float(np.mean(chord)) if len(chord) else 1.0
     ds_cols = lay.ds(np.arange(lay.n))
+    # the outer radius knots of merged spans at the curve's ends (the not-a-knot ends: knot 0, knot K)
+    ends = sorted({int(c) for r in problem.rows if r.kind.name == "merge" for c in (r.cols[0], r.cols[2])
+                   if int(c) in (0, lay.K) and locked[int(c)]})
+    pole: list = []  # the smallest such radius after each step
 
     def watch(it, x, r):
         hist.append(float(r))
@@ -115,6 +123,17 @@ def _watch(problem: Problem, system):
         small = np.flatnonzero(locked & (knots < COLLAPSE * mean))
         if len(small):
             raise _Lost(f"the radius at knot {int(small[0])} collapses to zero", x, r, hist)
+        if ends:
+            # a merged end arc (one log spiral over two spans, its radius linear in arclength) whose radius
+            # at the end point shrinks while Newton makes no progress: the arc's spiral is heading for its
+            # pole there, a limit that is no spline (the tangent at the pole is undefined), and the stall
+            # rule above would take STALL_STEPS steps to say so
+            pole.append(min(float(knots[j]) for j in ends))
+            if len(hist) > POLE_STEPS and max(pole[-POLE_STEPS:]) < POLE_RADIUS * mean and \
+                    hist[-1] > 0.5 * hist[-1 - POLE_STEPS] and hist[-1] > 1e-8:
+                j = min(ends, key=lambda j: knots[j])
+                raise _Lost(f"the radius at knot {j} {_POLE} (the end arc's log spiral has its pole at the end "
+                            f"point)", x, r, hist)
         long = np.flatnonzero(x[ds_cols] > LOOP_RATIO * chord)
         if len(long):
             i = int(long[0])
@@ -235,7 +254,9 @@ def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxite
             res2.iterations += res.iterations
             res2.history = res.history + res2.history
             res, rows = res2, rows + extra
-    if not res.converged and any(r.target for r in problem.rows):
+    if not res.converged and any(r.target for r in problem.rows) and _POLE not in str(res.message):
+        # (not where a merged end arc heads for its pole: that is no pin's doing, and without the pins
+        # the system has the same merged end; the caller's fallback, the cubic's ends, is what helps)
         try:
             cont = _continuation(problem, backend, tol, maxiter)
         except InputError:  # the problem without its pins is singular: no continuation from there
