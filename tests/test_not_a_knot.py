@@ -303,3 +303,74 @@ def test_the_default_clothoid_equals_the_general_path_on_random_sets():
         assert np.max(np.abs(fast.ds - g.ds)) <= 1e-13 * scale
         assert fast.constraints == g.constraints
     assert compiled >= 6  # the smooth sets (the spiral's samples, short sines)
+
+
+# ---------------------------------------------------------------- kind="auto": a merged end at a pole
+def _noisy_ellipse(seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(5, 40))
+    t = np.sort(rng.uniform(0, 2 * np.pi * 0.8, n))
+    a = rng.uniform(1.5, 8)
+    return np.c_[a * np.cos(t), np.sin(t)] + 0.003 * rng.normal(size=(n, 2))
+
+
+def _noisy_sine(seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(8, 60))
+    x = np.linspace(0, 4 * np.pi, n)
+    return np.c_[x, np.sin(x) + 0.01 * rng.standard_normal(n)]
+
+
+@pytest.mark.parametrize("seed", [548, 551])
+def test_a_merged_end_at_its_pole_goes_to_the_fallback_at_once(seed):
+    """Convex noisy samples whose merged log-spiral end arc heads for its spiral's pole (its radius at
+    the end point shrinking towards zero while Newton makes no progress): the compiled solve says so
+    (a Pole, no general Newton from there), and the spline is kind="auto"'s fallback, the clothoid
+    spline with the same not-a-knot ends, as the general path alone finds it."""
+    from symspiral.core.fast import Pole, interpolate_compiled
+    from symspiral.core.solver import POLE_RADIUS, STALL_STEPS, solve
+
+    p = _noisy_ellipse(seed)
+    _, start = interpolate_compiled(p, {}, 1e-12, 50)
+    assert isinstance(start, Pole)
+    n = len(p) - 1
+    mean = float(np.mean(np.hypot(*np.diff(p, axis=0).T)))
+    scale = symspiral.build_problem(p).frame.scale
+    assert abs(start.u[start.knot]) * scale < POLE_RADIUS * mean and start.knot in (0, n)
+    # the general path's watch ends the same solve early with that message
+    sol = solve(symspiral.build_problem(p), backend="c")
+    assert not sol.converged and "pole" in sol.message and sol.iterations < STALL_STEPS
+    sp = symspiral.interpolate(p)
+    assert set(sp.families) == {"clothoid"} and [c["kind"] for c in sp.constraints] == ["merge", "merge"]
+    ref = _general_path(p)
+    assert ref.families == sp.families and ref.constraints == sp.constraints
+    c = symspiral.interpolate(p, kind="clothoid")
+    for other in (ref, c):
+        assert np.max(np.abs(sp.theta - other.theta)) <= 1e-12
+        assert np.max(np.abs(sp.ds - other.ds)) <= 1e-12 * mean
+
+
+@pytest.mark.parametrize("seed", [3, 124])
+def test_mixed_auto_ends_at_a_pole_take_no_continuation(seed):
+    """Noisy sine samples (kind="auto": log spirals and clothoid spans): the merged log-spiral end heads
+    for its pole; the watch ends that solve within a few steps and no pin continuation follows; the
+    spline is the clothoid fallback's."""
+    import symspiral.core.solver as S
+
+    p = _noisy_sine(seed)
+    calls = []
+    orig = S._continuation
+    S._continuation = lambda *a, **k: calls.append(1) or orig(*a, **k)
+    newton_on, runs = S._newton_on, []
+    S._newton_on = lambda *a, **k: runs.append(newton_on(*a, **k)) or runs[-1]
+    try:
+        S.solve(symspiral.build_problem(p), backend="c")
+        sp = symspiral.interpolate(p)
+    finally:
+        S._continuation, S._newton_on = orig, newton_on
+    # the log-spiral spans' Newton (from the problem's start, or the circles' where that one is not finite)
+    assert any(not r.converged and "pole" in r.message and r.iterations < S.STALL_STEPS for r in runs)
+    assert not calls
+    assert set(sp.families) == {"clothoid"}
+    c = symspiral.interpolate(p, kind="clothoid")
+    assert np.max(np.abs(sp.theta - c.theta)) <= 1e-12 and sp.constraints == c.constraints

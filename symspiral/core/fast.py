@@ -23,7 +23,7 @@ import numpy as np
 
 from .options import SplineOptions, fast_options
 
-__all__ = ["fast_options", "interpolate_compiled", "interpolate_thin", "ALONE"]
+__all__ = ["fast_options", "interpolate_compiled", "interpolate_thin", "ALONE", "Pole"]
 
 #: an entry of ``interpolate_many``'s compiled batch (:mod:`symspiral.core.batch`): the compiled Newton found no descent, so the set is
 #: to be solved as :func:`~symspiral.core.solver.interpolate` solves it (the general Newton, with its
@@ -156,7 +156,8 @@ def _points(points) -> Optional[np.ndarray]:
 
 def interpolate_compiled(points, options, tol: float, maxiter: int):
     """``(spline, None)`` when the compiled solve converged; ``(None, u)`` with its frame iterate when it
-    ran but did not converge; ``(None, None)`` when it declined (or is not available).  ``options``: a
+    ran but did not converge (a :class:`Pole` when merged log-spiral ends head for a pole, none for
+    merged clothoid ends); ``(None, None)`` when it declined (or is not available).  ``options``: a
     :class:`~symspiral.core.options.SplineOptions` (or a dict of keyword options)."""
     from ..codegen.whole_solve import compiled_solve, curvature_knots
 
@@ -188,6 +189,9 @@ def interpolate_compiled(points, options, tol: float, maxiter: int):
     if res is None or res.status == "not handled":
         return None, None
     if not res.converged:
+        pole = _pole(res, q, opts)
+        if pole is not None:
+            return None, pole
         if merged:
             # merged clothoid spans (the not-a-knot ends): the general path from its own start (the
             # minimal G1 clothoids, core.start.clothoid_g1_start), as it solved them before the compiled
@@ -196,6 +200,54 @@ def interpolate_compiled(points, options, tol: float, maxiter: int):
             return None, None
         return None, res.u
     return _spline(res, p, h, opts), None
+
+
+@dataclasses.dataclass(frozen=True)
+class Pole:
+    """What :func:`interpolate_compiled` returns in place of its iterate when the compiled log-spiral
+    solve with merged (not-a-knot) ends did not converge because a merged end arc heads for the pole of
+    its log spiral (``core.solver._watch``'s rule: the arc's radius at the end point below
+    ``POLE_RADIUS`` mean chords over the last ``POLE_STEPS`` steps, the residual not halved over them).
+    That limit is no spline, so the general Newton is not run from there: the caller takes its
+    fallbacks (``kind="auto"``: clothoid spans; then the cubic's end tangents) at once."""
+
+    u: np.ndarray
+    iterations: int
+    residual: float
+    history: tuple
+    knot: int
+
+    @property
+    def message(self) -> str:
+        from .solver import _POLE
+
+        return f"the radius at knot {self.knot} {_POLE} (the end arc's log spiral has its pole at the end point)"
+
+
+def _pole(res, q: np.ndarray, opts: dict) -> Optional[Pole]:
+    """A :class:`Pole` when the compiled result ``res`` (solve frame points ``q``) is a merged log-spiral
+    end heading for its pole, else None."""
+    from .solver import POLE_RADIUS, POLE_STEPS
+
+    merge = [int(i) for i in opts.get("merge") or ()]
+    n = len(q) - 1
+    ends = ([0] if 0 in merge else []) + ([len(res.rho) - 1] if n - 2 in merge else [])
+    h = res.history
+    if not ends or _curvature_knots_of(opts) or len(h) <= POLE_STEPS or not h[-1] > 0.5 * h[-1 - POLE_STEPS] \
+            or not h[-1] > 1e-8:
+        return None
+    d = q[1:] - q[:-1]
+    mean = float(np.mean(np.hypot(d[:, 0], d[:, 1])))
+    j = min(ends, key=lambda k: abs(float(res.rho[k])))
+    if not abs(float(res.rho[j])) < POLE_RADIUS * mean:
+        return None
+    return Pole(res.u, int(res.iterations), float(res.residual), tuple(res.history), j)
+
+
+def _curvature_knots_of(opts: dict) -> bool:
+    from ..codegen.whole_solve import curvature_knots
+
+    return curvature_knots(opts.get("family", "logspiral"))
 
 
 def _closed_compiled(p: np.ndarray, family: str, tol: float, maxiter: int):

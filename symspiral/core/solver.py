@@ -310,6 +310,27 @@ def _circle_start(problem: Problem, u0: np.ndarray) -> np.ndarray:
     return u
 
 
+def _auto_compiled(points, options, problem, sol, backend, tol, maxiter, callback):
+    """:func:`_auto_fallback`'s clothoid spline from the compiled solve, where it converges to a spline
+    that does not loop (the spline the general clothoid solve finds, to rounding: its merged ends are
+    compiled too), or None: :func:`_auto_fallback` then solves.  Its figures count the failed solve's
+    Newton steps too, as :func:`_auto_fallback`'s do."""
+    from ..families import curvature_mask
+
+    if backend != "c" or callback is not None or curvature_mask(problem.families).all() or \
+            str(sol.message).startswith("iteration cap"):
+        return None
+    from .fast import interpolate_compiled
+
+    spline, _ = interpolate_compiled(points, options.replace(kind="clothoid"), tol, maxiter)
+    if spline is None or _looping_spans(spline):
+        return None
+    d = spline.__dict__  # a frozen dataclass: its two figures set as _auto_fallback sets the solution's
+    d["iterations"] = spline.iterations + sol.iterations
+    d["residual_history"] = tuple(float(h) for h in sol.history) + tuple(spline.residual_history)
+    return spline
+
+
 def _auto_fallback(points, options, problem, sol, backend, tol, maxiter, callback):
     """``kind="auto"`` whose log-spiral spans did not converge: a G2 log-spiral spline may not exist
     there (sparse samples of an eccentric curve; Kuroda et al.'s radii must stay positive), so the
@@ -789,10 +810,21 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
             sol = None
         if spline is None:
             problem = build_problem(points, opts)
-            sol = solve(problem, backend=backend, tol=tol, maxiter=maxiter, callback=callback, start=start)
+            if start is not None and not isinstance(start, np.ndarray):
+                # (a core.fast.Pole) the compiled solve's merged end arc heads for its spiral's pole, which
+                # no Newton from there leaves: its iterate as the failed solve, the fallbacks at once
+                sol = Solution(problem, np.array(start.u, float), False, start.iterations, start.residual,
+                               list(start.history), start.message, list(problem.rows), "compiled")
+            else:
+                sol = solve(problem, backend=backend, tol=tol, maxiter=maxiter, callback=callback, start=start)
             if not sol.converged and opts.auto:
-                sol = _auto_fallback(points, opts, problem, sol, backend, tol, maxiter, callback)
-            spline = spline_from_solution(sol)
+                again = _auto_compiled(points, opts, problem, sol, backend, tol, maxiter, callback)
+                if again is not None:
+                    spline, engine, sol = again, True, None
+                else:
+                    sol = _auto_fallback(points, opts, problem, sol, backend, tol, maxiter, callback)
+            if sol is not None:
+                spline = spline_from_solution(sol)
     if sol is not None and not sol.converged:
         if isinstance(opts.end_tangents, str) and opts.end_tangents == "not-a-knot" and not str(sol.message).startswith("iteration cap"):
             # merged end spans may admit no spline where the data bend sharply near an end (a
