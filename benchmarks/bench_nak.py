@@ -5,8 +5,9 @@
    ``end_tangents="cubic"`` and libspiro's ``run_spiro`` ('{' 'c' … '}', its own ends) on the same points
    (y = sin(x) over two periods) at 10, 100, 1,000 points: CPU time (``time.thread_time``), medians of
    interleaved repetitions (the order rotated every repetition).
-2. ``kind="auto"`` on 36 seeded point sets (sines with 1 % noise, unevenly sampled sines, ellipse arcs,
-   random walks, cubic polynomials, and noisier sines): the default ends against ``end_tangents="cubic"``,
+2. ``kind="auto"`` on 96 seeded point sets (sines with 1 % noise, unevenly sampled sines, ellipse arcs,
+   random walks, cubic polynomials; 60 convex sets: noisy ellipse arcs, unevenly sampled log spirals, a
+   convex bump): the default ends against ``end_tangents="cubic"``,
    each pair timed side by side (medians of 3, interleaved); the sets where the default costs more than
    3× the cubic's ends are listed with the route they took.
 
@@ -46,7 +47,7 @@ def interleaved(fns: dict, reps: int, inner: int) -> dict:
 
 
 def auto_sets() -> list:
-    """(name, points) of the 36 seeded sets of part 2."""
+    """(name, points) of the 96 seeded sets of part 2."""
     out = []
     for seed in range(6):
         rng = np.random.default_rng(seed)
@@ -73,6 +74,21 @@ def auto_sets() -> list:
         n = int(rng.integers(6, 40))
         x = np.linspace(-2, 2, n)
         out.append((f"cubic polynomial, seed {40 + seed}, {n} points", np.c_[x, np.polyval(rng.normal(size=4), x)]))
+    for seed in range(60):  # convex data (the compiled log-spiral route): noisy ellipse arcs, spiral samples, a bump
+        rng = np.random.default_rng(500 + seed)
+        n = int(rng.integers(5, 40))
+        if seed % 3 == 0:
+            t = np.sort(rng.uniform(0, 2 * np.pi * 0.8, n))
+            a = rng.uniform(1.5, 8)
+            out.append((f"ellipse arc {a:.1f}:1, 0.3 % noise, seed {500 + seed}, {n} points",
+                        np.c_[a * np.cos(t), np.sin(t)] + 0.003 * rng.normal(size=(n, 2))))
+        elif seed % 3 == 1:
+            lam = np.sort(rng.uniform(0, 4 * np.pi, n))
+            r = np.exp(0.15 * lam)
+            out.append((f"log spiral, uneven, seed {500 + seed}, {n} points", np.c_[r * np.cos(lam), r * np.sin(lam)]))
+        else:
+            t = np.sort(rng.uniform(0, np.pi, n))
+            out.append((f"convex bump, seed {500 + seed}, {n} points", np.c_[np.cos(t), np.sin(t) ** 3 + 0.2 * np.sin(t)]))
     for seed in (103, 124, 100, 101, 102, 104):
         rng = np.random.default_rng(seed)
         n = int(rng.integers(8, 60))
@@ -139,7 +155,7 @@ def main(argv=None):
     with open("/proc/loadavg") as fh:
         load1 = fh.read().split()[:3]
     L = ["# The not-a-knot default's cost: kind='clothoid' compiled, kind='auto' outliers", "",
-         f"Checkout: `{Path(symspiral.__file__).resolve().parent.parent}`. Machine: {machine()}. Load average "
+         f"Machine: {machine()}. Load average "
          f"(1, 5, 15 min) before {', '.join(load0)}, after {', '.join(load1)} (shared: read the ratios).", "",
          "CPU time (`time.thread_time`), medians of interleaved repetitions. Points: y = sin(x) over two "
          "periods. *not-a-knot*: `interpolate(p, kind=\"clothoid\")` (the default ends); *cubic*: "
@@ -154,7 +170,7 @@ def main(argv=None):
                  f"{rel} | {it} | {ends[0] if ends else '—'} |")
     L += ["", f"`kind=\"auto\"` on {len(sets)} seeded sets (default ends against `end_tangents=\"cubic\"`, each pair "
           f"interleaved, medians of 3): ratio median {np.median(ratios):.2f}×, largest {max(ratios):.1f}×; "
-          f"{len(outliers)} set(s) above 3×:", ""]
+          f"{len(outliers)} set(s) above 3×" + (":" if outliers else "."), ""]
     if outliers:
         L += ["| set | default | cubic | ratio | default's route | cubic's route |", "|---|---:|---:|---:|---|---|"]
         for name, t, r, ra, rb in outliers:
