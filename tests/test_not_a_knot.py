@@ -374,3 +374,15 @@ def test_mixed_auto_ends_at_a_pole_take_no_continuation(seed):
     assert set(sp.families) == {"clothoid"}
     c = symspiral.interpolate(p, kind="clothoid")
     assert np.max(np.abs(sp.theta - c.theta)) <= 1e-12 and sp.constraints == c.constraints
+
+
+@pytest.mark.parametrize("kind", ["clothoid", "logspiral"])
+def test_two_end_angles_as_an_array_are_two_angles(kind):
+    """``end_tangents`` as a numpy array of two angles records its rows as the tuple does (the compiled
+    route once compared the array with "free" and raised)."""
+    a = np.linspace(0.0, 1.2, 9)
+    p = np.c_[3 * np.cos(a), 2 * np.sin(a)]
+    ends = (float(np.arctan2(2.0, 0.0)), float(np.arctan2(2 * np.cos(1.2), -3 * np.sin(1.2))))
+    s = symspiral.interpolate(p, kind=kind, end_tangents=np.array(ends))
+    t = symspiral.interpolate(p, kind=kind, end_tangents=ends)
+    assert np.array_equal(s.theta, t.theta) and s.constraints == t.constraints

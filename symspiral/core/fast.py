@@ -71,14 +71,15 @@ def _rows(res, p_len: int, opts: dict) -> tuple:
     n = p_len - 1
     K1 = len(res.rho)
     end = opts.get("end_tangents", "cubic")
-    if end == "free" and K1 == n + 1 and n >= 3 and not (opts.get("tangents") or opts.get("radii") or
+    free = isinstance(end, str) and end == "free"  # (two angles may come as an array)
+    if free and K1 == n + 1 and n >= 3 and not (opts.get("tangents") or opts.get("radii") or
                                                          opts.get("curvatures")) and \
             [int(i) for i in opts.get("merge", ())] == [0, n - 2]:  # the default's rows: their records made once
         return tuple({**d, "cols": list(d["cols"]), "params": []} for d in _thin_merges(n)[2])
     params = list(res.row_params)
     simple = not (opts.get("tangents") or opts.get("radii") or opts.get("curvatures") or opts.get("merge"))
     if simple and K1 == n + 1:
-        if end == "free":
+        if free:
             return ()
         th0, thn = K1 + n, K1 + 2 * n
         return ({"kind": "tangent", "cols": [th0], "params": [params[0]], "label": "tangent at point 0",
@@ -87,7 +88,7 @@ def _rows(res, p_len: int, opts: dict) -> tuple:
                  "target": "theta"})
     m = res.multiplicity or (1,) * p_len
     lay = Layout(tuple(m))
-    cons = [] if end == "free" else [Tangent(0, 0.0), Tangent(n, 0.0)]
+    cons = [] if free else [Tangent(0, 0.0), Tangent(n, 0.0)]
     cons += [Tangent(int(i), 0.0) for i in (opts.get("tangents") or {})]
     for cls, name in ((Radius, "radii"), (Curvature, "curvatures")):
         for i, v in (opts.get(name) or {}).items():
