@@ -171,3 +171,218 @@ def test_cli_default_and_bad_value():
     check_option_values({"end_tangents": "not-a-knot"})
     with pytest.raises(InputError, match="'not-a-knot', 'cubic', 'free' or two angles"):
         symspiral.interpolate([[0, 0], [1, 1], [2, 1.5], [3, 1.6]], end_tangents="notaknot")
+
+
+# ---------------------------------------------------------------- merged clothoid ends, compiled
+def _general_path(p, **kw):
+    """``interpolate`` with the compiled route switched off (the general Newton from its own start)."""
+    import symspiral.core.fast as F
+
+    orig = F.interpolate_compiled
+    F.interpolate_compiled = lambda *a, **k: (None, None)
+    try:
+        return symspiral.interpolate(p, **kw)
+    finally:
+        F.interpolate_compiled = orig
+
+
+def test_the_clothoid_merge_row_is_one_clothoid():
+    """The merge row on knot curvatures, (κ_m − κ_a)/L_1 − (κ_b − κ_m)/L_2, vanishes identically on the
+    knots of one clothoid κ(s) = k_0 + c s, and only there: with G2 at the middle knot, a zero row
+    makes the slopes of the two spans' linear curvatures equal, so they are one linear κ(s)."""
+    import sympy as sp
+
+    from symspiral.symbolic.constraint_kinds import expression
+
+    expr, (ka, km, kb, L1, L2), _ = expression("merge")
+    k0, c, c2 = sp.symbols("k0 c c2", real=True)
+    one = expr.subs({ka: k0, km: k0 + c * L1, kb: k0 + c * (L1 + L2)})
+    assert sp.simplify(one) == 0
+    # a second slope c2 on the second span: the row is (c - c2), zero only when the slopes agree
+    two = expr.subs({ka: k0, km: k0 + c * L1, kb: k0 + c * L1 + c2 * L2})
+    assert sp.simplify(two - (c - c2)) == 0
+
+
+def _even_clothoid_samples(rng, npts):
+    """Points of one clothoid at nearly even arclengths (mpmath at 30 digits; the curvature's recovery
+    from the points is then conditioned like the spans, about 1e-13 here)."""
+    mp.mp.dps = 30
+    k0, c, th0 = rng.uniform(-1.5, 1.5), rng.uniform(-0.8, 0.8), rng.uniform(-3, 3)
+    L = rng.uniform(2.0, 5.0)
+    s = np.linspace(0.0, L, npts) + np.r_[0.0, rng.uniform(-0.2, 0.2, npts - 2), 0.0] * L / npts
+
+    def theta(t):
+        return th0 + k0 * t + c * t * t / 2
+
+    pts = [(0.0, 0.0)]
+    x = y = mp.mpf(0)
+    for a, b in zip(s[:-1], s[1:]):
+        x += mp.quad(lambda t: mp.cos(theta(t)), [a, b])
+        y += mp.quad(lambda t: mp.sin(theta(t)), [a, b])
+        pts.append((float(x), float(y)))  # summed at 30 digits, rounded once
+    return np.array(pts), k0 + c * s, s
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_compiled_clothoid_solve_recovers_one_clothoid(seed):
+    from symspiral.core.fast import interpolate_compiled
+
+    rng = np.random.default_rng(300 + seed)
+    p, kappa, s = _even_clothoid_samples(rng, int(rng.integers(5, 40)))
+    fast, _ = interpolate_compiled(p, {"kind": "clothoid"}, 1e-12, 50)
+    assert fast is not None, "the default clothoid solve did not take the compiled route"
+    assert [c["kind"] for c in fast.constraints] == ["merge", "merge"]
+    scale = max(np.max(np.abs(kappa)), 1.0 / s[-1])
+    assert np.max(np.abs(fast.kappa - kappa)) <= 1e-12 * scale, np.max(np.abs(fast.kappa - kappa)) / scale
+    assert np.max(np.abs(fast.s - s)) <= 1e-13 * s[-1]
+    g = _general_path(p, kind="clothoid")
+    assert np.max(np.abs(fast.kappa - g.kappa)) <= 1e-13 * scale
+    assert fast.constraints == g.constraints
+
+
+def _rough_sets():
+    """Seeded sets: noisy sine samples at uneven x, a spiral's samples, random walks (rough data on which
+    the merged clothoid ends may not converge at all)."""
+    for seed in range(18):
+        rng = np.random.default_rng(seed)
+        n = int(rng.integers(4, 50))
+        kind = seed % 3
+        if kind == 0:
+            yield np.cumsum(rng.normal(size=(n, 2)), 0)
+        elif kind == 1:
+            x = np.sort(rng.uniform(0, 10, n))
+            yield np.c_[x, np.sin(x) + 0.05 * rng.normal(size=n)]
+        else:
+            t = np.sort(rng.uniform(0, 5, n))
+            yield np.c_[t * np.cos(t), t * np.sin(t)]
+
+
+def test_the_default_clothoid_equals_the_general_path_on_random_sets():
+    """Where the compiled solve converges its spline is the general path's to rounding; where it does
+    not, the general path solves from its own start, so the spline (or the error) is the general
+    path's to the bit."""
+    import warnings
+
+    from symspiral.core.fast import interpolate_compiled
+    from symspiral.core.solver import _looping_spans
+    from symspiral.errors import ConvergenceError
+
+    compiled = 0
+    for p in _rough_sets():
+        fast, u = interpolate_compiled(p, {"kind": "clothoid"}, 1e-12, 50)
+        assert u is None  # merged clothoid ends never hand the compiled iterate on
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                g = _general_path(p, kind="clothoid")
+            except ConvergenceError:
+                g = None
+            try:
+                s = symspiral.interpolate(p, kind="clothoid")
+            except ConvergenceError:
+                s = None
+        if fast is None:
+            if s is not None and s.constraints[0]["kind"] == "tangent":
+                # the general not-a-knot solve failed: the cubic's end tangents, as interpolate says
+                g = symspiral.interpolate(p, kind="clothoid", end_tangents="cubic")
+            assert (s is None) == (g is None)
+            if s is not None:
+                assert np.array_equal(s.kappa, g.kappa) and np.array_equal(s.theta, g.theta)
+                assert s.constraints == g.constraints
+            continue
+        assert g is not None
+        if _looping_spans(fast):  # interpolate solves a looping clothoid spline again from the G1 start
+            ref, fast = fast, s
+            assert _looping_spans(s) <= _looping_spans(ref)
+        else:
+            compiled += 1
+            assert np.array_equal(s.kappa, fast.kappa)
+        scale = float(np.mean(g.ds))
+        assert np.max(np.abs(fast.kappa - g.kappa)) * scale <= 1e-13
+        assert np.max(np.abs(fast.theta - g.theta)) <= 1e-13
+        assert np.max(np.abs(fast.ds - g.ds)) <= 1e-13 * scale
+        assert fast.constraints == g.constraints
+    assert compiled >= 6  # the smooth sets (the spiral's samples, short sines)
+
+
+# ---------------------------------------------------------------- kind="auto": a merged end at a pole
+def _noisy_ellipse(seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(5, 40))
+    t = np.sort(rng.uniform(0, 2 * np.pi * 0.8, n))
+    a = rng.uniform(1.5, 8)
+    return np.c_[a * np.cos(t), np.sin(t)] + 0.003 * rng.normal(size=(n, 2))
+
+
+def _noisy_sine(seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(8, 60))
+    x = np.linspace(0, 4 * np.pi, n)
+    return np.c_[x, np.sin(x) + 0.01 * rng.standard_normal(n)]
+
+
+@pytest.mark.parametrize("seed", [548, 551])
+def test_a_merged_end_at_its_pole_goes_to_the_fallback_at_once(seed):
+    """Convex noisy samples whose merged log-spiral end arc heads for its spiral's pole (its radius at
+    the end point shrinking towards zero while Newton makes no progress): the compiled solve says so
+    (a Pole, no general Newton from there), and the spline is kind="auto"'s fallback, the clothoid
+    spline with the same not-a-knot ends, as the general path alone finds it."""
+    from symspiral.core.fast import Pole, interpolate_compiled
+    from symspiral.core.solver import POLE_RADIUS, STALL_STEPS, solve
+
+    p = _noisy_ellipse(seed)
+    _, start = interpolate_compiled(p, {}, 1e-12, 50)
+    assert isinstance(start, Pole)
+    n = len(p) - 1
+    mean = float(np.mean(np.hypot(*np.diff(p, axis=0).T)))
+    scale = symspiral.build_problem(p).frame.scale
+    assert abs(start.u[start.knot]) * scale < POLE_RADIUS * mean and start.knot in (0, n)
+    # the general path's watch ends the same solve early with that message
+    sol = solve(symspiral.build_problem(p), backend="c")
+    assert not sol.converged and "pole" in sol.message and sol.iterations < STALL_STEPS
+    sp = symspiral.interpolate(p)
+    assert set(sp.families) == {"clothoid"} and [c["kind"] for c in sp.constraints] == ["merge", "merge"]
+    ref = _general_path(p)
+    assert ref.families == sp.families and ref.constraints == sp.constraints
+    c = symspiral.interpolate(p, kind="clothoid")
+    for other in (ref, c):
+        assert np.max(np.abs(sp.theta - other.theta)) <= 1e-12
+        assert np.max(np.abs(sp.ds - other.ds)) <= 1e-12 * mean
+
+
+@pytest.mark.parametrize("seed", [3, 124])
+def test_mixed_auto_ends_at_a_pole_take_no_continuation(seed):
+    """Noisy sine samples (kind="auto": log spirals and clothoid spans): the merged log-spiral end heads
+    for its pole; the watch ends that solve within a few steps and no pin continuation follows; the
+    spline is the clothoid fallback's."""
+    import symspiral.core.solver as S
+
+    p = _noisy_sine(seed)
+    calls = []
+    orig = S._continuation
+    S._continuation = lambda *a, **k: calls.append(1) or orig(*a, **k)
+    newton_on, runs = S._newton_on, []
+    S._newton_on = lambda *a, **k: runs.append(newton_on(*a, **k)) or runs[-1]
+    try:
+        S.solve(symspiral.build_problem(p), backend="c")
+        sp = symspiral.interpolate(p)
+    finally:
+        S._continuation, S._newton_on = orig, newton_on
+    # the log-spiral spans' Newton (from the problem's start, or the circles' where that one is not finite)
+    assert any(not r.converged and "pole" in r.message and r.iterations < S.STALL_STEPS for r in runs)
+    assert not calls
+    assert set(sp.families) == {"clothoid"}
+    c = symspiral.interpolate(p, kind="clothoid")
+    assert np.max(np.abs(sp.theta - c.theta)) <= 1e-12 and sp.constraints == c.constraints
+
+
+@pytest.mark.parametrize("kind", ["clothoid", "logspiral"])
+def test_two_end_angles_as_an_array_are_two_angles(kind):
+    """``end_tangents`` as a numpy array of two angles records its rows as the tuple does (the compiled
+    route once compared the array with "free" and raised)."""
+    a = np.linspace(0.0, 1.2, 9)
+    p = np.c_[3 * np.cos(a), 2 * np.sin(a)]
+    ends = (float(np.arctan2(2.0, 0.0)), float(np.arctan2(2 * np.cos(1.2), -3 * np.sin(1.2))))
+    s = symspiral.interpolate(p, kind=kind, end_tangents=np.array(ends))
+    t = symspiral.interpolate(p, kind=kind, end_tangents=ends)
+    assert np.array_equal(s.theta, t.theta) and s.constraints == t.constraints

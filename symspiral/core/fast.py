@@ -21,9 +21,9 @@ from typing import Optional
 
 import numpy as np
 
-from .options import SplineOptions, fast_options
+from .options import _POLE, POLE_RADIUS, POLE_STEPS, SplineOptions, fast_options
 
-__all__ = ["fast_options", "interpolate_compiled", "interpolate_thin", "ALONE"]
+__all__ = ["fast_options", "interpolate_compiled", "interpolate_thin", "ALONE", "Pole"]
 
 #: an entry of ``interpolate_many``'s compiled batch (:mod:`symspiral.core.batch`): the compiled Newton found no descent, so the set is
 #: to be solved as :func:`~symspiral.core.solver.interpolate` solves it (the general Newton, with its
@@ -71,14 +71,15 @@ def _rows(res, p_len: int, opts: dict) -> tuple:
     n = p_len - 1
     K1 = len(res.rho)
     end = opts.get("end_tangents", "cubic")
-    if end == "free" and K1 == n + 1 and n >= 3 and not (opts.get("tangents") or opts.get("radii") or
+    free = isinstance(end, str) and end == "free"  # (two angles may come as an array)
+    if free and K1 == n + 1 and n >= 3 and not (opts.get("tangents") or opts.get("radii") or
                                                          opts.get("curvatures")) and \
             [int(i) for i in opts.get("merge", ())] == [0, n - 2]:  # the default's rows: their records made once
         return tuple({**d, "cols": list(d["cols"]), "params": []} for d in _merge_records(n))
     params = list(res.row_params)
     simple = not (opts.get("tangents") or opts.get("radii") or opts.get("curvatures") or opts.get("merge"))
     if simple and K1 == n + 1:
-        if end == "free":
+        if free:
             return ()
         th0, thn = K1 + n, K1 + 2 * n
         return ({"kind": "tangent", "cols": [th0], "params": [params[0]], "label": "tangent at point 0",
@@ -87,7 +88,7 @@ def _rows(res, p_len: int, opts: dict) -> tuple:
                  "target": "theta"})
     m = res.multiplicity or (1,) * p_len
     lay = Layout(tuple(m))
-    cons = [] if end == "free" else [Tangent(0, 0.0), Tangent(n, 0.0)]
+    cons = [] if free else [Tangent(0, 0.0), Tangent(n, 0.0)]
     cons += [Tangent(int(i), 0.0) for i in (opts.get("tangents") or {})]
     for cls, name in ((Radius, "radii"), (Curvature, "curvatures")):
         for i, v in (opts.get(name) or {}).items():
@@ -156,9 +157,10 @@ def _points(points) -> Optional[np.ndarray]:
 
 def interpolate_compiled(points, options, tol: float, maxiter: int):
     """``(spline, None)`` when the compiled solve converged; ``(None, u)`` with its frame iterate when it
-    ran but did not converge; ``(None, None)`` when it declined (or is not available).  ``options``: a
+    ran but did not converge (a :class:`Pole` when merged log-spiral ends head for a pole, none for
+    merged clothoid ends); ``(None, None)`` when it declined (or is not available).  ``options``: a
     :class:`~symspiral.core.options.SplineOptions` (or a dict of keyword options)."""
-    from ..codegen.whole_solve import compiled_solve
+    from ..codegen.whole_solve import compiled_solve, curvature_knots
 
     options = SplineOptions.parse(options)
     pt = options.point_types
@@ -176,6 +178,9 @@ def interpolate_compiled(points, options, tol: float, maxiter: int):
     opts = _ends_resolved(opts, len(p) - 1)
     if opts is None:
         return None, None
+    merged = bool(opts.get("merge")) and curvature_knots(opts.get("family", "logspiral"))
+    if merged and _family_key(opts["family"]) != "clothoid":
+        return None, None  # a declared curvature family's merge is not its arc: the general path, as before
     fr = _frame(p)
     if fr is None:
         return None, None
@@ -185,8 +190,61 @@ def interpolate_compiled(points, options, tol: float, maxiter: int):
     if res is None or res.status == "not handled":
         return None, None
     if not res.converged:
+        pole = _pole(res, q, opts)
+        if pole is not None:
+            return None, pole
+        if merged:
+            # merged clothoid spans (the not-a-knot ends): the general path from its own start (the
+            # minimal G1 clothoids, core.start.clothoid_g1_start), as it solved them before the compiled
+            # solve took merges; from this iterate it took more steps on the rough sets measured (random
+            # walks, noisy samples), and the engine stops a stalled Newton early for this reason
+            return None, None
         return None, res.u
     return _spline(res, p, h, opts), None
+
+
+@dataclasses.dataclass(frozen=True)
+class Pole:
+    """What :func:`interpolate_compiled` returns in place of its iterate when the compiled log-spiral
+    solve with merged (not-a-knot) ends did not converge because a merged end arc heads for the pole of
+    its log spiral (``core.solver._watch``'s rule: the arc's radius at the end point below
+    ``POLE_RADIUS`` mean chords over the last ``POLE_STEPS`` steps, the residual not halved over them).
+    That limit is no spline, so the general Newton is not run from there: the caller takes its
+    fallbacks (``kind="auto"``: clothoid spans; then the cubic's end tangents) at once."""
+
+    u: np.ndarray
+    iterations: int
+    residual: float
+    history: tuple
+    knot: int
+
+    @property
+    def message(self) -> str:
+        return f"the radius at knot {self.knot} {_POLE} (the end arc's log spiral has its pole at the end point)"
+
+
+def _pole(res, q: np.ndarray, opts: dict) -> Optional[Pole]:
+    """A :class:`Pole` when the compiled result ``res`` (solve frame points ``q``) is a merged log-spiral
+    end heading for its pole, else None."""
+    merge = [int(i) for i in opts.get("merge") or ()]
+    n = len(q) - 1
+    ends = ([0] if 0 in merge else []) + ([len(res.rho) - 1] if n - 2 in merge else [])
+    h = res.history
+    if not ends or _curvature_knots_of(opts) or len(h) <= POLE_STEPS or not h[-1] > 0.5 * h[-1 - POLE_STEPS] \
+            or not h[-1] > 1e-8:
+        return None
+    d = q[1:] - q[:-1]
+    mean = float(np.mean(np.hypot(d[:, 0], d[:, 1])))
+    j = min(ends, key=lambda k: abs(float(res.rho[k])))
+    if not abs(float(res.rho[j])) < POLE_RADIUS * mean:
+        return None
+    return Pole(res.u, int(res.iterations), float(res.residual), tuple(res.history), j)
+
+
+def _curvature_knots_of(opts: dict) -> bool:
+    from ..codegen.whole_solve import curvature_knots
+
+    return curvature_knots(opts.get("family", "logspiral"))
 
 
 def _closed_compiled(p: np.ndarray, family: str, tol: float, maxiter: int):
@@ -238,7 +296,8 @@ def _ends_resolved(opts: dict, n: int) -> Optional[dict]:
     user's merges; :func:`symspiral.core.problem._not_a_knot_ends`), the cubic's end tangents for
     fewer than three spans or a family whose merge is not its arc; None where an end keeps the
     cubic's tangent and the other does not (a user's merge there, a double knot at point 1 or
-    n − 1), or for clothoid ends (the general path)."""
+    n − 1).  The log spiral's merge row is on the knot radii, the clothoid's on the knot curvatures
+    (the compiled curvature-knot solve takes merges as the general path does)."""
     end = opts.get("end_tangents", "not-a-knot")
     if opts.get("closed") or not isinstance(end, str) or end != "not-a-knot":
         return opts
@@ -246,8 +305,6 @@ def _ends_resolved(opts: dict, n: int) -> Optional[dict]:
     key = "logspiral" if fam is None else _family_key(fam)
     if n < 3 or key not in ("logspiral", "clothoid"):
         return {**opts, "end_tangents": "cubic"}  # as the general path: no merge that is the family's arc
-    if key != "logspiral":
-        return None  # merged clothoid ends: the compiled curvature-knot solve takes no merges
     merge = [int(i) for i in opts.get("merge", ())]
     mult = opts.get("multiplicity")
     if 0 in merge or n - 2 in merge or \

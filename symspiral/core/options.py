@@ -31,6 +31,11 @@ __all__ = ["SplineOptions", "OPTION_NAMES", "END_CONDITIONS", "fast_options"]
 #: the named end conditions (besides two tangent angles): not-a-knot (the default: the first two and
 #: the last two spans each one arc), the paper's cubic end tangents, none
 END_CONDITIONS = ("not-a-knot", "cubic", "free")
+#: a merged end arc's outer radius below this times the mean chord over POLE_STEPS steps in which the
+#: residual did not halve: the arc's log spiral is heading for its pole at the end point (the general
+#: Newton's watch in core.solver and the compiled route in core.fast)
+POLE_RADIUS, POLE_STEPS = 1e-2, 4
+_POLE = "of the merged end spans collapses towards zero"
 
 #: the solver's own keywords of ``interpolate`` (not options of the curve)
 SOLVER_NAMES = ("tol", "maxiter", "backend", "raise_on_failure", "callback", "polish")
@@ -197,8 +202,9 @@ def _fast_options(options: dict) -> Optional[dict]:
         return None
     out = {k: v for k, v in options.items() if k != "kind"}
     if curvature:
-        if out.get("radii") or out.get("curvatures") or out.get("merge") or out.get("multiplicity"):
-            return None  # the compiled curvature-knot solve takes single knots and tangent pins only
+        if out.get("radii") or out.get("curvatures") or out.get("multiplicity") or \
+                (out.get("merge") and kind != "clothoid"):
+            return None  # the compiled curvature-knot solve takes single knots, tangent pins, the clothoid's merges
     elif kind not in ("auto", "logspiral") and out.get("merge"):
         return None  # a merge row makes two spans one arc of radius linear in arclength: the log spiral's
     if kind not in ("auto", "logspiral"):

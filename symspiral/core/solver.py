@@ -95,6 +95,7 @@ class _Lost(Exception):
 STALL_STEPS, STALL_RATIO = 12, 0.9
 COLLAPSE = 1e-9  # a radius below this times the mean chord
 LOOP_RATIO = 100.0  # a span longer than this many chords
+from .options import _POLE, POLE_RADIUS, POLE_STEPS  # noqa: E402  (the compiled route reads them too)
 
 
 def _watch(problem: Problem, system):
@@ -107,6 +108,10 @@ def _watch(problem: Problem, system):
     chord = system.chord
     mean = float(np.mean(chord)) if len(chord) else 1.0
     ds_cols = lay.ds(np.arange(lay.n))
+    # the outer radius knots of merged spans at the curve's ends (the not-a-knot ends: knot 0, knot K)
+    ends = sorted({int(c) for r in problem.rows if r.kind.name == "merge" for c in (r.cols[0], r.cols[2])
+                   if int(c) in (0, lay.K) and locked[int(c)]})
+    pole: list = []  # the smallest such radius after each step
 
     def watch(it, x, r):
         hist.append(float(r))
@@ -117,6 +122,17 @@ def _watch(problem: Problem, system):
         small = np.flatnonzero(locked & (knots < COLLAPSE * mean))
         if len(small):
             raise _Lost(f"the radius at knot {int(small[0])} collapses to zero", x, r, hist)
+        if ends:
+            # a merged end arc (one log spiral over two spans, its radius linear in arclength) whose radius
+            # at the end point shrinks while Newton makes no progress: the arc's spiral is heading for its
+            # pole there, a limit that is no spline (the tangent at the pole is undefined), and the stall
+            # rule above would take STALL_STEPS steps to say so
+            pole.append(min(float(knots[j]) for j in ends))
+            if len(hist) > POLE_STEPS and max(pole[-POLE_STEPS:]) < POLE_RADIUS * mean and \
+                    hist[-1] > 0.5 * hist[-1 - POLE_STEPS] and hist[-1] > 1e-8:
+                j = min(ends, key=lambda j: knots[j])
+                raise _Lost(f"the radius at knot {j} {_POLE} (the end arc's log spiral has its pole at the end "
+                            f"point)", x, r, hist)
         long = np.flatnonzero(x[ds_cols] > LOOP_RATIO * chord)
         if len(long):
             i = int(long[0])
@@ -237,7 +253,9 @@ def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxite
             res2.iterations += res.iterations
             res2.history = res.history + res2.history
             res, rows = res2, rows + extra
-    if not res.converged and any(r.target for r in problem.rows):
+    if not res.converged and any(r.target for r in problem.rows) and _POLE not in str(res.message):
+        # (not where a merged end arc heads for its pole: that is no pin's doing, and without the pins
+        # the system has the same merged end; the caller's fallback, the cubic's ends, is what helps)
         try:
             cont = _continuation(problem, backend, tol, maxiter)
         except InputError:  # the problem without its pins is singular: no continuation from there
@@ -248,6 +266,27 @@ def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxite
             return cont
     return Solution(problem, res.x, bool(res.converged), int(res.iterations), float(res.residual),
                     [float(h) for h in res.history], res.message, rows)
+
+
+def _auto_compiled(points, options, problem, sol, backend, tol, maxiter, callback):
+    """:func:`_auto_fallback`'s clothoid spline from the compiled solve, where it converges to a spline
+    that does not loop (the spline the general clothoid solve finds, to rounding: its merged ends are
+    compiled too), or None: :func:`_auto_fallback` then solves.  Its figures count the failed solve's
+    Newton steps too, as :func:`_auto_fallback`'s do."""
+    from ..families import curvature_mask
+
+    if backend != "c" or callback is not None or curvature_mask(problem.families).all() or \
+            str(sol.message).startswith("iteration cap"):
+        return None
+    from .fast import interpolate_compiled
+
+    spline, _ = interpolate_compiled(points, options.replace(kind="clothoid"), tol, maxiter)
+    if spline is None or _looping_spans(spline):
+        return None
+    d = spline.__dict__  # a frozen dataclass: its two figures set as _auto_fallback sets the solution's
+    d["iterations"] = spline.iterations + sol.iterations
+    d["residual_history"] = tuple(float(h) for h in sol.history) + tuple(spline.residual_history)
+    return spline
 
 
 def _auto_fallback(points, options, problem, sol, backend, tol, maxiter, callback):
@@ -733,10 +772,21 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
             sol = None
         if spline is None:
             problem = build_problem(points, opts)
-            sol = solve(problem, backend=backend, tol=tol, maxiter=maxiter, callback=callback, start=start)
+            if start is not None and not isinstance(start, np.ndarray):
+                # (a core.fast.Pole) the compiled solve's merged end arc heads for its spiral's pole, which
+                # no Newton from there leaves: its iterate as the failed solve, the fallbacks at once
+                sol = Solution(problem, np.array(start.u, float), False, start.iterations, start.residual,
+                               list(start.history), start.message, list(problem.rows), "compiled")
+            else:
+                sol = solve(problem, backend=backend, tol=tol, maxiter=maxiter, callback=callback, start=start)
             if not sol.converged and opts.auto:
-                sol = _auto_fallback(points, opts, problem, sol, backend, tol, maxiter, callback)
-            spline = spline_from_solution(sol)
+                again = _auto_compiled(points, opts, problem, sol, backend, tol, maxiter, callback)
+                if again is not None:
+                    spline, engine, sol = again, True, None
+                else:
+                    sol = _auto_fallback(points, opts, problem, sol, backend, tol, maxiter, callback)
+            if sol is not None:
+                spline = spline_from_solution(sol)
     if sol is not None and not sol.converged:
         if isinstance(opts.end_tangents, str) and opts.end_tangents == "not-a-knot" and not str(sol.message).startswith("iteration cap"):
             # merged end spans may admit no spline where the data bend sharply near an end (a
@@ -778,7 +828,8 @@ def _polished(spline, polish, compiled: bool = False):
         # the general Newton's stopping rule on merged (not-a-knot) ends was seen to leave a tangent
         # row at 1e4 times its rounding level (300 points, kind="auto" with clothoid spans; two
         # segments per span: 41 times)
-        # (neither a clothoid span nor a free point is in a spline of the compiled solve, single or batched)
+        # (the compiled solve's merged clothoid ends had that finish in its engine; no free point is in
+        # a spline of the compiled solve, single or batched)
         merged = not compiled and ("clothoid" in spline.families or bool(spline.free_points)) and \
             any(c.get("kind") == "merge" for c in spline.constraints)
         polish = "double" if wide or (quad and not compiled) or merged else False
