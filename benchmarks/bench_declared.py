@@ -211,15 +211,14 @@ def main(argv=None):
               "sine_transition on a sine wave, a spiral, a random walk and an ellipse arc of 100 and 1,000 points: "
               "only bloss on the 100-point random walk) and costs a clothoid solve every time. The Jacobian shares "
               "each node's cos/sin with the rows already (one generated function per node).", "",
-              "The cold first solve includes the first-use imports of the solve's modules and loading the compiled "
-              "module from the cache; the whole child adds the interpreter's start, `import numpy`, `import "
-              "symspiral` and the declaration (`sine_transition`'s imports sympy for `sp.sin`). Where a 1,000-point "
-              "bloss first solve's ~10–12 ms went (CPU time, load ~7): the imports ~6 ms (core.options 1.3, "
-              "core.spline with curves.queries 1.1–1.4, codegen.whole_solve 1.2–1.5, numeric.cbuild 0.5–0.9, the "
-              "rest below 0.3 each), the manifest's look-up 1.2–1.6 ms (the source fingerprint's 46 stats and "
-              "digest memo, the compiler's identity, the module file's SHA-256), loading the module 0.2 ms, and the "
-              "first call ~0.6 ms above a warm one (work buffers' page faults, first-use caches). The warm solve "
-              "got faster, so the same cold costs are a larger multiple of it.", ""]
+              "The cold first solve is timed after `from symspiral import interpolate`, which loads the solve's "
+              "modules (the Spline, the compiled-solve driver, diagnostics: ~3 ms, moved there from the first "
+              "solve; numpy's Gauss–Legendre rule of the cubic, whose `np.polynomial` import cost ~4 ms, is made "
+              "at first use); what is left in it is the manifest's look-up (the source fingerprint's stats and "
+              "digest memo, the compiler's identity, the module file's SHA-256), loading the compiled module from "
+              "the cache and the first call's page faults and first-use caches. The whole child adds the "
+              "interpreter's start, `import numpy`, `import symspiral`, that import and the declaration "
+              "(`sine_transition`'s imports sympy for `sp.sin`).", ""]
     text = "\n".join(lines)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(text)
