@@ -642,7 +642,6 @@ typedef struct {
 #define WS_FINISH_LEVEL 1.0
 #define WS_FINISH_MERGE_LEVEL 2.0 /* held families' merged ends: half the verdict's 4 */
 #define WS_FINISH_STEPS 3
-#define WS_FINISH_NOISE 2.0 /* half the verdict's 4 */
 #define WS_STALL_STEPS 12 /* core.solver.STALL_STEPS */
 
 /* max_i |f_i| / (u T_i) at x (f, v its rows and Jacobian entries); unit: s_j per column */
@@ -706,12 +705,12 @@ static void ws_finish(const Prob *P, double **x, double **f, double **v, double 
         double *t = *x; *x = *xt; *xt = t;
         t = *f; *f = *ft; *ft = t;
         t = *v; *v = *vt; *vt = t;
-#ifdef WS_FINISH
-        /* declared families: a step that does not halve the ratio, ending at most WS_FINISH_NOISE, met the
-           double rows' own rounding (a Newton step from a converged iterate contracts far more); more
-           steps would chase it (seen: ratios 1.24, 1.11, 1.01 at 1,000 points; 2.5, 1.53, 1.53 at 10,000) */
-        if (q > 0.5 * best && q <= WS_FINISH_NOISE) break;
-#endif
+        /* a step that does not halve the ratio met the double rows' own rounding (a Newton step from a
+           converged iterate contracts far more); more steps would chase it (declared families, seen: ratios
+           1.24, 1.11, 1.01 at 1,000 points; 2.5, 1.53, 1.53 at 10,000; the log spiral's merged ends at
+           1,000,000 points: 3.02, 2.97, 2.89, 2.88, the floor of the rows' own rounding there above the level,
+           three LU solves for nothing).  The step is kept: it lowered the ratio. */
+        if (q > 0.5 * best) break;
         best = q;
     }
     free(unit);
