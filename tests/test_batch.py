@@ -409,8 +409,8 @@ def dask_cluster(tmp_path_factory):
         for p in reversed(procs):
             p.terminate()
         for p in reversed(procs):
-            try:
-                p.wait(timeout=30)
+            try:  # the nanny's graceful close waited out a 30 s limit here (the test run's longest teardown)
+                p.wait(timeout=5)
             except subprocess.TimeoutExpired:
                 p.kill()
                 p.wait()
