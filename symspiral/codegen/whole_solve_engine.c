@@ -482,6 +482,7 @@ typedef struct {
     double *X, *out;                              /* span kernel arguments (7, n), outputs (18, n) */
     double *ab, *rhs;
     double *bd;                                   /* the border columns (N, nb), when nb > 0 */
+    int fixed_spans; /* single knots, span i's rows adjacent, a fixed-width band: ws_span_entries */
 } Prob;
 
 #define WS_CHUNK 128 /* spans per kernel call: its arguments and outputs stay in the L1 cache */
@@ -581,12 +582,36 @@ static double ws_norm2(const double *f, int64_t m)
     return sqrt(s);
 }
 
+/* The span rows' entries into the band (kl, ku constants) and their right-hand sides, where the knots are
+   single and span i's three rows are adjacent band rows (P->fixed_spans): span i's unknowns are then the
+   columns rho_i = 3 i, theta_i = 3 i + 1, ds_i = 3 i + 2, rho_i+1, theta_i+1, and its entries v[15 i ..] are in
+   the row order (rho_a, rho_b, ds, theta_a, theta_b) of ws_solve_one's rows. */
+WS_INLINE void ws_span_entries(int64_t n, const int64_t kl, const int64_t ku, const int64_t *restrict rpos,
+                               const double *restrict f, const double *restrict v, double *restrict ab,
+                               double *restrict b)
+{
+    const int64_t kv = kl + ku, ldab = 2 * kl + ku + 1;
+    for (int64_t i = 0; i < n; ++i) {
+        const int64_t r = rpos[3 * i], c = 3 * i;
+        const double *vi = v + 15 * i;
+        for (int q = 0; q < 3; ++q) {
+            double *a = ab + kv + r + q; /* A(r + q, j) at a[j (ldab - 1)] */
+            b[r + q] = -f[3 * i + q];
+            a[c * (ldab - 1)] = vi[5 * q];
+            a[(c + 3) * (ldab - 1)] = vi[5 * q + 1];
+            a[(c + 2) * (ldab - 1)] = vi[5 * q + 2];
+            a[(c + 1) * (ldab - 1)] = vi[5 * q + 3];
+            a[(c + 4) * (ldab - 1)] = vi[5 * q + 4];
+        }
+    }
+}
+
 /* Newton step J step = -f; 0, or 1 when singular (or not finite) */
 static int ws_step(const Prob *P, const double *f, const double *v, double *step)
 {
     g_count[1]++;
     const int64_t N = P->N, ldab = P->ldab, kv = P->kl + P->ku;
-    double *ab = P->ab, *b = P->rhs;
+    double *ab = P->ab, *b = step; /* solved in place */
     memset(ab, 0, (size_t)(N * ldab) * sizeof(double));
     int info;
     if (P->nb) {  /* a closed contour: the band and point n's border columns */
@@ -604,7 +629,13 @@ static int ws_step(const Prob *P, const double *f, const double *v, double *step
         }
         info = ws_bordered_solve(N, P->kl, P->ku, P->nb, ab, bd, b);
     } else {
-        for (int64_t r = 0; r < P->R; ++r) {
+        int64_t r0 = 0;
+        if (P->fixed_spans) { /* the span rows by their fixed columns (the same entries as the loop below) */
+            if (P->kl == 3) ws_span_entries(P->n, 3, 3, P->rpos, f, v, ab, b);
+            else ws_span_entries(P->n, 4, 3, P->rpos, f, v, ab, b);
+            r0 = 3 * P->n;
+        }
+        for (int64_t r = r0; r < P->R; ++r) {
             const int64_t i = P->rpos[r];
             b[i] = -f[r];
             for (int64_t e = P->rptr[r]; e < P->rptr[r + 1]; ++e) {
@@ -612,13 +643,12 @@ static int ws_step(const Prob *P, const double *f, const double *v, double *step
                 ab[kv + i - j + j * ldab] = v[e];
             }
         }
-        info = (P->kl == 3 && P->ku == 3) ? symspiral_band_solve33(N, ab, b) : symspiral_band_solve(N, P->kl, P->ku, ab, b);
+        info = P->ku != 3 || P->kl < 3 || P->kl > 4 ? symspiral_band_solve(N, P->kl, P->ku, ab, b)
+               : P->kl == 3 ? symspiral_band_solve33(N, ab, b) : symspiral_band_solve43(N, ab, b);
     }
     if (info) return 1;
-    for (int64_t j = 0; j < N; ++j) {
+    for (int64_t j = 0; j < N; ++j)
         if (!isfinite(b[j])) return 1;
-        step[j] = b[j];
-    }
     return 0;
 }
 
@@ -829,6 +859,22 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
     res->iterations = it;
     res->hlen = hl;
     res->residual = hist[hl - 1];
+}
+
+/* whether span i's three rows are adjacent band rows, for every span */
+static int ws_spans_adjacent(int64_t n, const int64_t *rpos)
+{
+    for (int64_t i = 0; i < n; ++i)
+        if (rpos[3 * i + 1] != rpos[3 * i] + 1 || rpos[3 * i + 2] != rpos[3 * i] + 2) return 0;
+    return 1;
+}
+
+/* whether the constraints are exactly the not-a-knot ends of core.fast._ends_resolved (free ends, merges of
+   spans 0, 1 and n - 2, n - 1, single knots): their band rows are placed in closed form */
+static int ws_nak_ends(int64_t n, int64_t end_mode, const int64_t *mult, int64_t nuser, const int64_t *cint)
+{
+    return end_mode == END_FREE && !mult && nuser == 2 && n >= 3 && cint[0] == C_MERGE && cint[1] == 0 &&
+           cint[3] == C_MERGE && cint[4] == n - 2;
 }
 
 /* ------------------------------------------------------------------ the whole solve of one spline */
@@ -1119,6 +1165,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     }
     /* band rows: stable order by first column (counting sort); the plain case in closed form */
     int64_t kl = 0, ku = 0;
+    int fixed_layout = 0; /* the rows placed in closed form below */
     const int64_t nb = closed ? 2 : 0;  /* rho_n, theta_n: the border columns of a closed contour */
     if (closed) {
         /* the seam's knot row (rho_0 | rho_n) and tangent row (theta_0 | theta_n) first, then span i's
@@ -1137,6 +1184,19 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
         rpos[3 * n + 1] = R - 1;
         kl = 3;
         ku = 3;
+        fixed_layout = 1;
+    } else if (ws_nak_ends(n, end_mode, mult, nuser, cint)) {
+        /* the not-a-knot ends (core.fast._ends_resolved): the counting sort's order in closed form, span 0's
+           rows, the first merge, span i's rows at 3 i + 1 .. 3 i + 3, the last merge, span n - 1's rows */
+        for (int64_t q = 0; q < 3; ++q) rpos[q] = q;
+        rpos[3 * n] = 3;
+        for (int64_t i = 1; i < n - 1; ++i)
+            for (int64_t q = 0; q < 3; ++q) rpos[3 * i + q] = 3 * i + 1 + q;
+        rpos[3 * n + 1] = 3 * n - 2;
+        for (int64_t q = 0; q < 3; ++q) rpos[3 * (n - 1) + q] = 3 * n - 1 + q;
+        kl = 4;
+        ku = 3; /* span 0's first row reaches column 4, within symspiral_band_solve43's rule */
+        fixed_layout = 1;
     } else {
         for (int64_t j = 0; j <= N; ++j) cnt[j] = 0;
         for (int64_t r = 0; r < R; ++r) {
@@ -1153,6 +1213,18 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
                 if (d > kl) kl = d;
                 if (-d > ku) ku = -d;
             }
+        /* a fixed-width solve (symspiral_band_fixed) where its rule holds: every row's last column
+           <= max(row, kl) + 3, for kl 3 or 4 (the same results as the general solve, unrolled) */
+        if (kl <= 4) {
+            const int64_t klf = kl <= 3 ? 3 : 4;
+            int fits = 1;
+            for (int64_t r = 0; r < R && fits; ++r) {
+                const int64_t lim = (rpos[r] > klf ? rpos[r] : klf) + 3;
+                for (int64_t q = rptr[r]; q < rptr[r + 1]; ++q)
+                    if (rcol[q] > lim) { fits = 0; break; }
+            }
+            if (fits) { kl = klf; ku = 3; }
+        }
     }
     const int64_t ldab = 2 * kl + ku + 1;
     /* Newton work where the cubic's was: lock, X, out, rhs, f, ft, xt, step, v, vt; the band apart */
@@ -1175,7 +1247,10 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     double *nw = dw;
     double *ab = wk->band;
     Prob P = {n, K, N, R, nc, nnz, kl, ku, ldab, nb, dpx, dpy, inv, ka, kb, crho, cth, cds, rptr, rcol, rpos, ckind,
-              cpar, lock, X, out, ab, rhs, ab + N * ldab};
+              cpar, lock, X, out, ab, rhs, ab + N * ldab, 0};
+    /* the plain and the not-a-knot layouts: span i's rows at rpos[3 i] .. + 2 (checked), single knots */
+    if (!closed && K1 == np1 && ku == 3 && (kl == 3 || kl == 4) && (fixed_layout || ws_spans_adjacent(n, rpos)))
+        P.fixed_spans = 1;
     double t3 = ws_now();
     g_phase[2] += t3 - t2;
 #ifdef WS_CURVATURE_KNOTS

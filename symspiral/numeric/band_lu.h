@@ -49,47 +49,77 @@ SYMSPIRAL_BAND_API int symspiral_band_solve(int64_t n, int64_t kl, int64_t ku, d
 }
 #undef BA
 
-/* The same elimination for kl = ku = 3 with the row operations over the whole band width kl + ku
-   (entries beyond the fill so far are zeros, which the operations leave unchanged): fixed trip
-   counts the compiler unrolls. */
-#define BA3(i, j) ab[6 + (i) - (j) + (j) * 10]
-SYMSPIRAL_BAND_API int symspiral_band_solve33(int64_t n, double *restrict ab, double *restrict b)
+/* The same elimination for fixed small kl, ku (the compiler unrolls the constant trip counts), with the
+   row operations over the whole width kv = kl + ku: entries beyond the fill so far are zeros, which the
+   operations leave unchanged, so the results are those of symspiral_band_solve to the bit.  Because of
+   that, the input's upper band may be wider than ku in its first kl rows: the solve is exact when every
+   row i's last nonzero column is <= max(i, kl) + ku (the fill of a pivot row never passes j + kv). */
+#if defined(__GNUC__)
+#define SYMSPIRAL_BAND_INLINE static inline __attribute__((always_inline))
+#else
+#define SYMSPIRAL_BAND_INLINE static inline
+#endif
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 8
+#define SYMSPIRAL_UNROLL _Pragma("GCC unroll 8")
+#elif defined(__clang__)
+#define SYMSPIRAL_UNROLL _Pragma("unroll 8")
+#else
+#define SYMSPIRAL_UNROLL
+#endif
+#define BAF(i, j) ab[kv + (i) - (j) + (j) * ldab]
+SYMSPIRAL_BAND_INLINE int symspiral_band_fixed(int64_t n, const int64_t kl, const int64_t ku, double *restrict ab,
+                                               double *restrict b)
 {
+    const int64_t kv = kl + ku, ldab = 2 * kl + ku + 1;
     for (int64_t j = 0; j < n; ++j) {
-        const int64_t km = 3 < n - 1 - j ? 3 : n - 1 - j, cmax = j + 6 < n - 1 ? j + 6 : n - 1;
+        const int64_t km = kl < n - 1 - j ? kl : n - 1 - j, cmax = j + kv < n - 1 ? j + kv : n - 1;
         int64_t p = 0;
-        double amax = fabs(BA3(j, j));
+        double amax = fabs(BAF(j, j));
         for (int64_t r = 1; r <= km; ++r)
-            if (fabs(BA3(j + r, j)) > amax) { amax = fabs(BA3(j + r, j)); p = r; }
+            if (fabs(BAF(j + r, j)) > amax) { amax = fabs(BAF(j + r, j)); p = r; }
         if (amax == 0.0 || !isfinite(amax)) return (int)(j + 1);
         if (p) {
-            for (int64_t c = j; c <= cmax; ++c) { double t = BA3(j, c); BA3(j, c) = BA3(j + p, c); BA3(j + p, c) = t; }
+            for (int64_t c = j; c <= cmax; ++c) { double t = BAF(j, c); BAF(j, c) = BAF(j + p, c); BAF(j + p, c) = t; }
             double t = b[j]; b[j] = b[j + p]; b[j + p] = t;
         }
-        const double piv = BA3(j, j);
-        if (km == 3 && cmax == j + 6) {
-            for (int64_t r = 1; r <= 3; ++r) {
-                const double l = BA3(j + r, j) / piv;
-                BA3(j + r, j) = l;
-                for (int64_t c = j + 1; c <= j + 6; ++c) BA3(j + r, c) -= l * BA3(j, c);
+        const double piv = BAF(j, j);
+        if (km == kl && cmax == j + kv) {
+            for (int64_t r = 1; r <= kl; ++r) {
+                const double l = BAF(j + r, j) / piv;
+                BAF(j + r, j) = l;
+                SYMSPIRAL_UNROLL
+                for (int64_t c = j + 1; c <= j + kv; ++c) BAF(j + r, c) -= l * BAF(j, c);
                 b[j + r] -= l * b[j];
             }
         } else {
             for (int64_t r = 1; r <= km; ++r) {
-                const double l = BA3(j + r, j) / piv;
-                BA3(j + r, j) = l;
-                for (int64_t c = j + 1; c <= cmax; ++c) BA3(j + r, c) -= l * BA3(j, c);
+                const double l = BAF(j + r, j) / piv;
+                BAF(j + r, j) = l;
+                for (int64_t c = j + 1; c <= cmax; ++c) BAF(j + r, c) -= l * BAF(j, c);
                 b[j + r] -= l * b[j];
             }
         }
     }
     for (int64_t j = n - 1; j >= 0; --j) {
         double s = b[j];
-        const int64_t cmax = j + 6 < n - 1 ? j + 6 : n - 1;
-        for (int64_t c = cmax; c > j; --c) s -= BA3(j, c) * b[c];
-        b[j] = s / BA3(j, j);
+        const int64_t cmax = j + kv < n - 1 ? j + kv : n - 1;
+        for (int64_t c = cmax; c > j; --c) s -= BAF(j, c) * b[c];
+        b[j] = s / BAF(j, j);
     }
     return 0;
 }
-#undef BA3
+#undef BAF
+
+/* kl = ku = 3 (ldab 10): the interleaved square layout with end tangents */
+SYMSPIRAL_BAND_API int symspiral_band_solve33(int64_t n, double *restrict ab, double *restrict b)
+{
+    return symspiral_band_fixed(n, 3, 3, ab, b);
+}
+
+/* kl = 4, ku = 3 (ldab 12): the not-a-knot ends (a merge row in place of each end tangent; at the right end
+   the merge row sits four rows below its first column) */
+SYMSPIRAL_BAND_API int symspiral_band_solve43(int64_t n, double *restrict ab, double *restrict b)
+{
+    return symspiral_band_fixed(n, 4, 3, ab, b);
+}
 #endif
