@@ -476,11 +476,13 @@ typedef struct {
     int64_t n, K, N, R, nc, nnz, kl, ku, ldab, nb; /* nb: border columns (closed: point n's two), else 0 */
     const double *dpx, *dpy, *inv;
     const int64_t *ka, *kb, *crho, *cth, *cds;
-    const int64_t *rptr, *rcol, *rpos, *ckind;  /* rows: entries; band position; constraint kinds */
+    const int64_t *rptr;                          /* rows: their entries */
+    const int32_t *rcol;                          /* the entries' columns (int32, N < 2^31: half the memory) */
+    const int64_t *rpos, *ckind;                  /* band position; constraint kinds */
     const double *cpar;                           /* constraint parameters */
     const char *lock;
     double *X, *out;                              /* span kernel arguments (7, n), outputs (18, n) */
-    double *ab, *rhs;
+    double *ab;
     double *bd;                                   /* the border columns (N, nb), when nb > 0 */
     int fixed_spans; /* single knots, span i's rows adjacent, a fixed-width band: ws_span_entries */
 } Prob;
@@ -529,7 +531,7 @@ static double ws_evaluate(const Prob *P, const double *restrict x, double *restr
     double co[6];
     for (int64_t c = 0; c < P->nc; ++c) {
         const int64_t r = 3 * n + c, e = P->rptr[r];
-        const int64_t *cols = P->rcol + e;
+        const int32_t *cols = P->rcol + e;
         const double prm = P->cpar[c];
         switch (P->ckind[c]) {
         case C_TANGENT:
@@ -906,10 +908,11 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     const int64_t R = 3 * n + nc, nnz_max = 15 * n + 5 * nc;
     if (R != N) { res->reason = NH_COUNT; return; }
     /* memory: doubles (the cubic's work and then Newton's share one region) and ints; the band apart */
-    const size_t newton_d = (size_t)(N / 8 + 2 + 25 * WS_CHUNK + N + 2 * R + 2 * N + 2 * nnz_max);
+    const size_t newton_d = (size_t)(N / 8 + 2 + 25 * WS_CHUNK + 2 * R + 2 * N + 2 * nnz_max);
     const size_t cubic_d = (size_t)(18 * np1);
     size_t nd = (size_t)(2 * np1 + 5 * n + 2 * np1 + n + K1 + nc + 1 + N) + (newton_d > cubic_d ? newton_d : cubic_d) + 8;
-    size_t ni = (size_t)(2 * n + K1 + 2 * np1 + n + (R + 1) + nnz_max + 2 * R + nc + 1 + N + 1 + 8);
+    if (N > INT32_MAX) { res->reason = NH_SIZE; return; } /* the columns are int32 */
+    size_t ni = (size_t)(n + K1 + 2 * np1 + n + (R + 1) + (nnz_max + 1) / 2 + 2 * R + nc + 1 + N + 1 + 8);
     if (ws_reserve(wk, nd, ni)) { res->reason = NH_MEMORY; return; }
     double *dw = wk->d;
     int64_t *iw = wk->i;
@@ -927,14 +930,14 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     double *cpar = dw; dw += nc + 1;
     double *x = dw; dw += N;
     double *cw = dw; /* cubic work, reused afterwards as Newton work */
-    int64_t *ka = iw; iw += n;
     int64_t *kb = iw; iw += n;
     int64_t *crho = iw; iw += K1;
     int64_t *cth = iw; iw += np1;
     int64_t *cds = iw; iw += n;
     int64_t *kk = iw; iw += np1;
+    int64_t *const ka = kk; /* span i's first knot is point i's last: k_i */
     int64_t *rptr = iw; iw += R + 1;
-    int64_t *rcol = iw; iw += nnz_max;
+    int32_t *rcol = (int32_t *)iw; iw += (nnz_max + 1) / 2;
     int64_t *rpos = iw; iw += R;
     int64_t *rmin = iw; iw += R;
     int64_t *ckind = iw; iw += nc + 1;
@@ -989,7 +992,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     /* layout: knots k_i = cumsum(m) - 1; interleaved columns per point */
     int64_t acc = -1;
     for (int64_t i = 0; i <= n; ++i) { acc += mult ? mult[i] : 1; kk[i] = acc; }
-    for (int64_t i = 0; i < n; ++i) { ka[i] = kk[i]; kb[i] = kk[i] + 1; }
+    for (int64_t i = 0; i < n; ++i) kb[i] = kk[i] + 1;
     /* a closed contour keeps this order too: point n's two columns (rho_n, theta_n) come last, the seam's
        rows tie them to point 0's, and the band solve takes them as border columns (ws_bordered_solve) */
     int64_t col = 0;
@@ -1227,7 +1230,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
         }
     }
     const int64_t ldab = 2 * kl + ku + 1;
-    /* Newton work where the cubic's was: lock, X, out, rhs, f, ft, xt, step, v, vt; the band apart */
+    /* Newton work where the cubic's was: lock, X, out, f, ft, xt, step, v, vt; the band apart */
     if ((size_t)(N * (ldab + nb)) > wk->bcap) {  /* the band, then the border columns */
         double *pb = (double *)realloc(wk->band, (size_t)(N * (ldab + nb)) * sizeof(double));
         if (!pb) { res->reason = NH_MEMORY; return; }
@@ -1243,11 +1246,10 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     for (int64_t i = 0; i < n; ++i) lock[cds[i]] = 1;
     double *X = dw; dw += 7 * WS_CHUNK;
     double *out = dw; dw += 18 * WS_CHUNK;
-    double *rhs = dw; dw += N;
     double *nw = dw;
     double *ab = wk->band;
     Prob P = {n, K, N, R, nc, nnz, kl, ku, ldab, nb, dpx, dpy, inv, ka, kb, crho, cth, cds, rptr, rcol, rpos, ckind,
-              cpar, lock, X, out, ab, rhs, ab + N * ldab, 0};
+              cpar, lock, X, out, ab, ab + N * ldab, 0};
     /* the plain and the not-a-knot layouts: span i's rows at rpos[3 i] .. + 2 (checked), single knots */
     if (!closed && K1 == np1 && ku == 3 && (kl == 3 || kl == 4) && (fixed_layout || ws_spans_adjacent(n, rpos)))
         P.fixed_spans = 1;
