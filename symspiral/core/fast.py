@@ -459,15 +459,11 @@ def interpolate_thin(points, backend, tol, maxiter):
         return None
     out = np.empty(3 * (p.size >> 1) + 2)  # (n1, 2) points: 3 n1 - 1 unknowns (a wrong shape: declined)
     r = mod.thin(p, 0, tol, maxiter, out)
-    if r.__class__ is int:
+    if r.__class__ is int:  # declined, or an array of another dtype: _thin_again (the rare case only)
         if r != -1 or p is not points:
             return None
-        p = _points(points)  # another dtype or byte order: read as floats, as the general path reads it
+        p, out, r = _thin_again(mod, points, 0, tol, maxiter)
         if p is None:
-            return None
-        out = np.empty(3 * (p.size >> 1) + 2)
-        r = mod.thin(p, 0, tol, maxiter, out)
-        if r.__class__ is int:
             return None
     n, it, res, hist, flagged, a0, a1 = r
     if n >= 3:  # not-a-knot: fresh records per spline (none shared); the merge rows have no parameters
@@ -515,17 +511,13 @@ def interpolate_thin_closed(points, kind, backend, tol, maxiter):
     p = points if type(points) is _NDARRAY else _points(points)
     if p is None:
         return None
-    out = np.empty(6 * (p.size >> 1) + 6)
+    out = np.empty(6 * (p.size >> 1) + 6)  # the closed points and unknowns (_thin_size)
     r = mod.thin(p, 1, tol, maxiter, out)
     if r.__class__ is int:
         if r != -1 or p is not points:
             return None
-        p = _points(points)
+        p, out, r = _thin_again(mod, points, 1, tol, maxiter)
         if p is None:
-            return None
-        out = np.empty(6 * (p.size >> 1) + 6)
-        r = mod.thin(p, 1, tol, maxiter, out)
-        if r.__class__ is int:
             return None
     n, it, res, hist, flagged, winding, chord = r
     k1, m = n + 1, 2 * n + 2
@@ -549,6 +541,28 @@ def interpolate_thin_closed(points, kind, backend, tol, maxiter):
                             {"kind": "seam_radius", "cols": [0, n], "params": [], "label": knots})
     spline.__dict__.update(d)
     return spline, bool(flagged)
+
+
+def _thin_size(n1: int, closed: int) -> int:
+    """The length of the compiled ``thin`` entry's output for ``n1`` points: open, 3 n1 − 1 unknowns (and 3
+    spare); closed, the closed points (n1 + 1, 2) and their unknowns, 6 (n1 + 1)."""
+    return 6 * n1 + 6 if closed else 3 * n1 + 2
+
+
+def _thin_again(mod, points, closed: int, tol: float, maxiter: int) -> tuple:
+    """The compiled ``thin`` call once more for an array it could not read as it is (another dtype or
+    byte order: read as floats, as the general path reads it): ``(p, out, result)``, or three Nones.
+
+    Both thin paths call ``thin`` themselves first and come here only for that case, so the common call
+    costs no Python call beyond the compiled one; the retry, which both took, is written once here."""
+    p = _points(points)
+    if p is None:
+        return None, None, None
+    out = np.empty(_thin_size(len(p), closed))
+    r = mod.thin(p, closed, tol, maxiter, out)
+    if r.__class__ is int:
+        return None, None, None
+    return p, out, r
 
 
 _MERGE_RECORDS: dict = {}
