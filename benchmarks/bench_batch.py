@@ -131,6 +131,7 @@ def main():
     # where the compiled call's time goes (CPU per phase, summed over the sets; the engine's own clock)
     mod._phase_times(True)
     ss.interpolate_many(sets)
+    resolves = mod._resolves() if hasattr(mod, "_resolves") else 0  # steps with kept band factors (no LU)
     ph = mod._phase_times(False)
     # the cyclic garbage collector's share: the same batch with it off, then one collection of what it made
     gc.collect()
@@ -181,8 +182,8 @@ def main():
         "Why: the compiled call is most of the time. Per spline, by the engine's own CPU clock: checks and layout "
         f"{ph[0] / a.count * 1e6:.2f} µs, cubic start {ph[1] / a.count * 1e6:.2f} µs, rows and band "
         f"{ph[2] / a.count * 1e6:.2f} µs, Newton (with the rounding-level finish of the merged ends) "
-        f"{ph[3] / a.count * 1e6:.2f} µs, in {ph[4] / a.count:.1f} evaluations and {ph[5] / a.count:.1f} band "
-        "LU solves. So 100,000 splines/s on one core needs a faster solve, not less Python: the compiled call "
+        f"{ph[3] / a.count * 1e6:.2f} µs, in {ph[4] / a.count:.1f} evaluations and {ph[5] / a.count:.1f} Newton "
+        f"steps ({(ph[5] - resolves) / a.count:.2f} band LU solves, the others with the last step's factors). So 100,000 splines/s on one core needs a faster solve, not less Python: the compiled call "
         f"alone runs {a.count / tr:,.0f}/s. The loop of `interpolate` takes the thin path (one compiled call and "
         "the `Spline`, 9 Python calls a spline), so the batch saves only that Python work: the compiled call "
         f"alone bounds the batch's speed-up over the loop at {tl / tr:.1f}×; ten times a loop is out of reach "

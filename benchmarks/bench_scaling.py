@@ -1,19 +1,141 @@
-"""Benchmark part b (scaling); see ``suite.py``.  Usage: python benchmarks/bench_scaling.py [--quick]"""
+"""Benchmark part b (scaling); see ``suite.py``.  Usage: python benchmarks/bench_scaling.py [--quick]
+
+``--large`` instead measures the large-n targets of issue 26 and writes ``results/scaling.md``: the open
+log spiral of ``bench_closed.py`` (20 turns) with the default not-a-knot ends at 10,000 points against
+libspiro's ``run_spiro`` ('{' 'c' … '}') per span, CPU time (``time.process_time``), medians of interleaved
+repetitions; and at 10⁶ points one ``interpolate`` per process (after a 100-point warm-up: CPU time and
+the process's peak RSS), not-a-knot and ``end_tangents="cubic"``, the processes of this checkout and of
+``--base`` (another checkout, e.g. the parent commit's worktree) alternating.
+
+    python benchmarks/bench_scaling.py --large [--base /path/to/other/checkout] [--reps 3]
+"""
 
 import argparse
+import os
+import pathlib
+import statistics
+import subprocess
+import sys
 from pathlib import Path
 
-import pathlib
-import sys
-
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))  # suite.py beside this script
-sys.path.insert(1, str(pathlib.Path(__file__).resolve().parents[1]))  # a checkout used without installing
+HERE = pathlib.Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path.insert(0, str(HERE))  # suite.py beside this script
+sys.path.insert(1, str(ROOT))  # a checkout used without installing
 
 from suite import run_benchmarks  # noqa: E402
 
+TARGET_10K, TARGET_CPU, TARGET_MB = 0.4, 1.0, 1024.0
+
+# one interpolate of n points of the 20-turn log spiral, in a fresh process: CPU s, peak RSS MB, iterations,
+# the engine's Newton steps (band LU solves) and evaluations
+_HUGE = """
+import resource, sys, time, numpy as np, symspiral as ss
+from symspiral.codegen.whole_solve import _module_or_reason
+n, ends = int(sys.argv[1]), sys.argv[2]
+a = np.linspace(0.0, 40 * np.pi, n)
+p = np.c_[np.cos(a), np.sin(a)] * np.exp(0.01 * a)[:, None]
+kw = {} if ends == "not-a-knot" else {"end_tangents": ends}
+ss.interpolate(p[:100], **kw)
+mod = _module_or_reason("logspiral")[0]
+mod._phase_times(False)
+t = time.process_time()
+sp = ss.interpolate(p, **kw)
+t = time.process_time() - t
+ph = mod._phase_times(False)
+print(t, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, sp.iterations, ph[5], ph[4])
+"""
+
+
+def huge(root: Path, n: int, ends: str) -> dict:
+    env = dict(os.environ, PYTHONPATH=str(root))
+    # run in the checkout's folder: `python -c` puts the working folder first on sys.path
+    r = subprocess.run([sys.executable, "-c", _HUGE, str(n), ends], capture_output=True, text=True, env=env,
+                       cwd=str(root), check=True)
+    t, mem, its, lu, ev = r.stdout.split()
+    return dict(cpu=float(t), rss=float(mem), it=int(its), lu=int(lu), ev=int(ev))
+
+
+def open_10k(reps: int) -> dict:
+    import time
+
+    import numpy as np
+
+    import symspiral as ss
+    from suite import Spiro, interleaved
+
+    spiro = Spiro()
+    out = {}
+    for n in (1000, 10_000):
+        a = np.linspace(0.0, 40 * np.pi, n)
+        p = np.c_[np.cos(a), np.sin(a)] * np.exp(0.01 * a)[:, None]
+        arr = spiro.points(p)
+        fns = {"symspiral": lambda: ss.interpolate(p), "libspiro": lambda: spiro.solve(arr, n)}
+        out[n] = interleaved(fns, reps, clock=time.process_time)
+        out[n]["it"] = ss.interpolate(p).iterations
+    return out
+
+
+def large(args) -> None:
+    from suite import load_average, machine_line
+
+    load0 = load_average()
+    small = open_10k(args.reps_small)
+    roots = [("this checkout", ROOT)] + ([("base", Path(args.base).resolve())] if args.base else [])
+    runs = {(k, e): [] for k, _ in roots for e in ("not-a-knot", "cubic")}
+    for rep in range(args.reps):  # alternating: this checkout's processes and the base's under the same load
+        order = roots if rep % 2 == 0 else roots[::-1]
+        for name, root in order:
+            for ends in ("not-a-knot", "cubic"):
+                runs[name, ends].append(huge(root, 10**6, ends))
+                r = runs[name, ends][-1]
+                print(f"{name} {ends}: {r['cpu']:.2f} s, {r['rss']:.0f} MB", flush=True)
+    L = ["# Large n: the open log spiral against libspiro, and 10⁶ points", "",
+         f"Machine: {machine_line(load0)} (shared: read the ratios, measured side by side).", "",
+         "Points: the 20-turn log spiral r = e^{0.01λ} of `bench_closed.py`, open; `interpolate(p)` (the default "
+         "not-a-knot ends). CPU time (`time.process_time`).", "",
+         "## Per span against libspiro", "",
+         f"Medians of {args.reps_small} interleaved repetitions (calls batched to about 4 ms); libspiro: "
+         f"`run_spiro` + `free_spiro` through ctypes ('{{' 'c' … '}}'). Target at 10,000 points ≤ {TARGET_10K}× "
+         "libspiro per span.", "",
+         "| points | symspiral | libspiro | per span: symspiral, libspiro | ratio | iterations |",
+         "| ---: | ---: | ---: | ---: | ---: | ---: |"]
+    for n, t in small.items():
+        s, lib = t["symspiral"], t["libspiro"]
+        L.append(f"| {n:,} | {s * 1e3:.2f} ms | {lib * 1e3:.2f} ms | {s / (n - 1) * 1e6:.2f} µs, "
+                 f"{lib / (n - 1) * 1e6:.2f} µs | {s / lib:.2f}× | {t['it']} |")
+    L += ["", "## 10⁶ points, one solve per process", "",
+          f"Medians of {args.reps} processes per row (after a 100-point warm-up in the same process); peak RSS "
+          "from `resource.getrusage`; band LU solves and evaluations by the engine's own counters. "
+          + (f"*base*: the checkout at `{args.base}`, its processes alternating with this checkout's. "
+             if args.base else "")
+          + f"Targets (not-a-knot): ≤ {TARGET_CPU:.0f} s, ≤ 1 GB.", "",
+          "| code | ends | CPU | peak RSS | iterations | LU solves | evaluations | targets |",
+          "| --- | --- | ---: | ---: | ---: | ---: | ---: | --- |"]
+    for (name, ends), rs in runs.items():
+        cpu = statistics.median(r["cpu"] for r in rs)
+        rss = statistics.median(r["rss"] for r in rs)
+        r0 = rs[0]
+        ok = "" if ends != "not-a-knot" else \
+            f"time {'met' if cpu <= TARGET_CPU else 'missed'}, memory {'met' if rss <= TARGET_MB else 'missed'}"
+        L.append(f"| {name} | {ends} | {cpu:.2f} s ({min(r['cpu'] for r in rs):.2f}–{max(r['cpu'] for r in rs):.2f}) "
+                 f"| {rss:.0f} MB | {r0['it']} | {r0['lu']} | {r0['ev']} | {ok} |")
+    out = Path(args.out)
+    out.write_text("\n".join(L) + "\n", encoding="utf-8")
+    print("\n".join(L))
+
+
 if __name__ == "__main__":
-    ap = argparse.ArgumentParser(description=__doc__)
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="shorter run (scaling stops at 10,000 points)")
-    ap.add_argument("--out", default=str(Path(__file__).parent / "results"))
+    ap.add_argument("--large", action="store_true", help="the large-n targets (results/scaling.md)")
+    ap.add_argument("--base", default=None, help="--large: another checkout to run side by side")
+    ap.add_argument("--reps", type=int, default=3, help="--large: processes per 10^6 row")
+    ap.add_argument("--reps-small", type=int, default=9, help="--large: repetitions at 1,000 and 10,000 points")
+    ap.add_argument("--out", default=None)
     a = ap.parse_args()
-    run_benchmarks("quick" if a.quick else "full", out=a.out, parts=("b",))
+    if a.large:
+        a.out = a.out or str(HERE / "results" / "scaling.md")
+        large(a)
+    else:
+        run_benchmarks("quick" if a.quick else "full", out=a.out or str(HERE / "results"), parts=("b",))

@@ -74,6 +74,48 @@ def test_fixed_band_solve_is_the_general_one_to_the_bit(lib, kl, fixed, n):
     np.testing.assert_allclose(y, x, rtol=0, atol=1e-12 * np.linalg.cond(A) * np.abs(x).max())
 
 
+@pytest.mark.parametrize("n", [6, 40, 301])
+def test_kept_factors_solve_another_right_hand_side_to_the_bit(lib, n):
+    rng = np.random.default_rng(n)
+    A = _nak_like(rng, n, 4)
+    r1, r2 = rng.normal(size=n), rng.normal(size=n)
+    ab, piv, y1 = _stored(A, 4, 3), np.zeros(n, np.uint8), r1.copy()
+    f = lib.symspiral_band_factor43
+    f.restype, f.argtypes = ctypes.c_int, [ctypes.c_int64] + [ctypes.c_void_p] * 3
+    assert f(n, ab.ctypes.data, y1.ctypes.data, piv.ctypes.data) == 0
+    assert piv.max() <= 4 and piv.any()  # rows were swapped
+    y2 = r2.copy()
+    g = lib.symspiral_band_resolve43
+    g.restype, g.argtypes = None, [ctypes.c_int64] + [ctypes.c_void_p] * 3
+    g(n, ab.ctypes.data, piv.ctypes.data, y2.ctypes.data)
+    fresh = r2.copy()
+    assert _call(lib, "symspiral_band_solve43", (n,), _stored(A, 4, 3), fresh) == 0
+    assert np.array_equal(y2.view(np.uint64), fresh.view(np.uint64))
+    assert np.array_equal(y1.view(np.uint64), _solved(lib, A, r1).view(np.uint64))
+
+
+def _solved(lib, A, rhs):
+    y = rhs.copy()
+    assert _call(lib, "symspiral_band_solve43", (len(A),), _stored(A, 4, 3), y) == 0
+    return y
+
+
+@needs_compiled
+def test_chord_steps_of_the_finish():
+    """The rounding-level finish of a not-a-knot log-spiral spline solves its step with the last Newton
+    step's band factors (rows below 1e-10, factors taken below 1e-2): no LU; and the spline verifies
+    (symspiral.verify at 50 digits: every row at its rounding level)."""
+    from symspiral.codegen.whole_solve import _module_or_reason
+
+    a = np.linspace(0.0, 40 * np.pi, 300)
+    p = np.c_[np.cos(a), np.sin(a)] * np.exp(0.01 * a)[:, None]
+    mod = _module_or_reason("logspiral")[0]
+    mod._phase_times(False)
+    sp = symspiral.interpolate(p)
+    assert mod._resolves() >= 1
+    assert sp.converged and symspiral.verify(sp).verified
+
+
 def test_fixed_band_solve_reports_a_zero_pivot(lib):
     n = 12
     A = _nak_like(np.random.default_rng(1), n, 4)

@@ -25,7 +25,7 @@
 #endif
 /* per thread: solves on other threads (the GIL released) neither race on them nor add to them */
 static WS_TLS double g_phase[4];
-static WS_TLS int64_t g_count[2]; /* evaluations, Newton steps (LU solves) */
+static WS_TLS int64_t g_count[3]; /* evaluations, Newton steps (LU solves), of those re-solves (ws_step) */
 static int g_timing = 0;
 static double ws_now(void) {
     if (!g_timing) return 0.0;
@@ -485,7 +485,15 @@ typedef struct {
     double *ab;
     double *bd;                                   /* the border columns (N, nb), when nb > 0 */
     int fixed_spans; /* single knots, span i's rows adjacent, a fixed-width band: ws_span_entries */
+    struct WsFactors *lu; /* the last band factorization (ws_step), per solve */
 } Prob;
+
+/* The band factors ws_step left in Prob.ab: their row swaps, and max_i |f_i| where the Jacobian was taken */
+typedef struct WsFactors {
+    unsigned char *piv;
+    double r;
+    int valid;
+} WsFactors;
 
 #define WS_CHUNK 128 /* spans per kernel call: its arguments and outputs stay in the L1 cache */
 /* f(x) and the Jacobian's entries v; returns the round-off floor 16 eps max_i sum_j |J_ij| |x_j| */
@@ -608,12 +616,35 @@ WS_INLINE void ws_span_entries(int64_t n, const int64_t kl, const int64_t ku, co
     }
 }
 
+/* A step from an iterate whose rows are all below WS_REUSE_BELOW (max_i |f_i|, the rows scaled as Newton's
+   tolerance: the polish and the rounding-level finish) reuses the band factors of the last step when these
+   were taken at rows below WS_REUSE_FACTORS_BELOW: a chord step, the iterative refinement of a linear solve
+   with its factors kept.  Its residual is about |J_old - J_new| |step|, the last step's relative change of
+   the Jacobian (the iterate moved from rows <= 1e-2 to rows <= 1e-10 in that step, so the linear model held
+   to far better than that) times rows of 1e-10 or less: rounding level, as a Newton step's, and a finish
+   that sees no lower rows stops (ws_finish keeps the better iterate).  Seen: at 10^6 points with not-a-knot
+   ends the finish's step (after one Newton step from 1.3e-4 to 1.1e-12) changed no unknown by more than one
+   ulp against a fresh factorization, and cost two triangular sweeps instead of a memset, a scatter and an
+   LU of 3 * 10^6 unknowns (0.79x the solve); at 10,000 points the same doubles. */
+#define WS_REUSE_BELOW 1e-10
+#define WS_REUSE_FACTORS_BELOW 1e-2
+
 /* Newton step J step = -f; 0, or 1 when singular (or not finite) */
 static int ws_step(const Prob *P, const double *f, const double *v, double *step)
 {
     g_count[1]++;
     const int64_t N = P->N, ldab = P->ldab, kv = P->kl + P->ku;
     double *ab = P->ab, *b = step; /* solved in place */
+    WsFactors *lu = P->lu;
+    const double rnow = lu ? ws_maxabs(f, P->R) : 0.0;
+    if (lu && lu->valid && rnow <= WS_REUSE_BELOW && lu->r <= WS_REUSE_FACTORS_BELOW) {
+        g_count[2]++;
+        for (int64_t r = 0; r < P->R; ++r) b[P->rpos[r]] = -f[r];
+        symspiral_band_fixed_resolve(N, P->kl, 3, ab, lu->piv, b);
+        for (int64_t j = 0; j < N; ++j)
+            if (!isfinite(b[j])) return 1;
+        return 0;
+    }
     memset(ab, 0, (size_t)(N * ldab) * sizeof(double));
     int info;
     if (P->nb) {  /* a closed contour: the band and point n's border columns */
@@ -645,8 +676,14 @@ static int ws_step(const Prob *P, const double *f, const double *v, double *step
                 ab[kv + i - j + j * ldab] = v[e];
             }
         }
-        info = P->ku != 3 || P->kl < 3 || P->kl > 4 ? symspiral_band_solve(N, P->kl, P->ku, ab, b)
-               : P->kl == 3 ? symspiral_band_solve33(N, ab, b) : symspiral_band_solve43(N, ab, b);
+        if (lu) { /* a fixed-width band (kl 3 or 4, ku 3): its factors kept */
+            info = P->kl == 3 ? symspiral_band_fixed(N, 3, 3, ab, b, lu->piv) : symspiral_band_fixed(N, 4, 3, ab, b, lu->piv);
+            lu->valid = info == 0;
+            lu->r = rnow;
+        } else {
+            info = P->ku != 3 || P->kl < 3 || P->kl > 4 ? symspiral_band_solve(N, P->kl, P->ku, ab, b)
+                   : P->kl == 3 ? symspiral_band_solve33(N, ab, b) : symspiral_band_solve43(N, ab, b);
+        }
     }
     if (info) return 1;
     for (int64_t j = 0; j < N; ++j)
@@ -908,7 +945,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     const int64_t R = 3 * n + nc, nnz_max = 15 * n + 5 * nc;
     if (R != N) { res->reason = NH_COUNT; return; }
     /* memory: doubles (the cubic's work and then Newton's share one region) and ints; the band apart */
-    const size_t newton_d = (size_t)(N / 8 + 2 + 25 * WS_CHUNK + 2 * R + 2 * N + 2 * nnz_max);
+    const size_t newton_d = (size_t)(2 * (N / 8 + 2) + 25 * WS_CHUNK + 2 * R + 2 * N + 2 * nnz_max);
     const size_t cubic_d = (size_t)(18 * np1);
     size_t nd = (size_t)(2 * np1 + 5 * n + 2 * np1 + n + K1 + nc + 1 + N) + (newton_d > cubic_d ? newton_d : cubic_d) + 8;
     if (N > INT32_MAX) { res->reason = NH_SIZE; return; } /* the columns are int32 */
@@ -1230,7 +1267,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
         }
     }
     const int64_t ldab = 2 * kl + ku + 1;
-    /* Newton work where the cubic's was: lock, X, out, f, ft, xt, step, v, vt; the band apart */
+    /* Newton work where the cubic's was: lock, piv, X, out, f, ft, xt, step, v, vt; the band apart */
     if ((size_t)(N * (ldab + nb)) > wk->bcap) {  /* the band, then the border columns */
         double *pb = (double *)realloc(wk->band, (size_t)(N * (ldab + nb)) * sizeof(double));
         if (!pb) { res->reason = NH_MEMORY; return; }
@@ -1244,6 +1281,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     for (int64_t j = 0; j <= K; ++j) lock[crho[j]] = 1;
 #endif
     for (int64_t i = 0; i < n; ++i) lock[cds[i]] = 1;
+    unsigned char *piv = (unsigned char *)dw; dw += N / 8 + 2; /* the band factors' row swaps (ws_step) */
     double *X = dw; dw += 7 * WS_CHUNK;
     double *out = dw; dw += 18 * WS_CHUNK;
     double *nw = dw;
@@ -1253,6 +1291,15 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     /* the plain and the not-a-knot layouts: span i's rows at rpos[3 i] .. + 2 (checked), single knots */
     if (!closed && K1 == np1 && ku == 3 && (kl == 3 || kl == 4) && (fixed_layout || ws_spans_adjacent(n, rpos)))
         P.fixed_spans = 1;
+    WsFactors factors = {piv, INFINITY, 0};
+#ifndef WS_FINISH
+    /* the fixed-width solves keep their factors (ws_step), for the held log spiral and clothoid: a declared
+       family's finish chases the rows' own rounding to within 1.5 u T_i, which chord steps were seen to
+       end just above (1.51, a quintic at 400 points), so its steps stay full Newton steps */
+    if (!closed && ku == 3 && (kl == 3 || kl == 4)) P.lu = &factors;
+#else
+    (void)factors;
+#endif
     double t3 = ws_now();
     g_phase[2] += t3 - t2;
 #ifdef WS_CURVATURE_KNOTS
@@ -1656,8 +1703,15 @@ static PyObject *ws_py_phase_times(PyObject *self, PyObject *const *args, Py_ssi
     PyObject *r = Py_BuildValue("(ddddLL)", g_phase[0], g_phase[1], g_phase[2], g_phase[3], (long long)g_count[0],
                                 (long long)g_count[1]);
     g_phase[0] = g_phase[1] = g_phase[2] = g_phase[3] = 0.0;
-    g_count[0] = g_count[1] = 0;
+    g_count[0] = g_count[1] = g_count[2] = 0;
     return r;
+}
+
+/* _resolves(): of the Newton steps since the last _phase_times(), those solved with kept band factors */
+static PyObject *ws_py_resolves(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self; (void)args; (void)nargs;
+    return PyLong_FromLongLong((long long)g_count[2]);
 }
 
 /* span_turning(a, b, L, samples, out): the heading's total variation over each span (radians), from
@@ -1736,6 +1790,8 @@ static PyObject *ws_py_span(PyObject *self, PyObject *const *args, Py_ssize_t na
 static PyMethodDef ws_methods[] = {
     {"_phase_times", (PyCFunction)(void (*)(void))ws_py_phase_times, METH_FASTCALL,
      "_phase_times([on]): CPU seconds per phase (checks, cubic start, rows, Newton), evaluations and Newton steps since the last call, then reset; on: whether to time."},
+    {"_resolves", (PyCFunction)(void (*)(void))ws_py_resolves, METH_FASTCALL,
+     "_resolves(): the Newton steps since the last _phase_times() solved with kept band factors (no LU)."},
     {"solve_many", (PyCFunction)(void (*)(void))ws_py_solve_many, METH_FASTCALL, "Solve many splines."},
     {"solve_one", (PyCFunction)(void (*)(void))ws_py_solve_one, METH_FASTCALL, "Solve one spline."},
     {"thin", (PyCFunction)(void (*)(void))ws_py_thin, METH_FASTCALL,

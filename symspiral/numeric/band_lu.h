@@ -68,7 +68,7 @@ SYMSPIRAL_BAND_API int symspiral_band_solve(int64_t n, int64_t kl, int64_t ku, d
 #endif
 #define BAF(i, j) ab[kv + (i) - (j) + (j) * ldab]
 SYMSPIRAL_BAND_INLINE int symspiral_band_fixed(int64_t n, const int64_t kl, const int64_t ku, double *restrict ab,
-                                               double *restrict b)
+                                               double *restrict b, unsigned char *restrict piv)
 {
     const int64_t kv = kl + ku, ldab = 2 * kl + ku + 1;
     for (int64_t j = 0; j < n; ++j) {
@@ -78,6 +78,7 @@ SYMSPIRAL_BAND_INLINE int symspiral_band_fixed(int64_t n, const int64_t kl, cons
         for (int64_t r = 1; r <= km; ++r)
             if (fabs(BAF(j + r, j)) > amax) { amax = fabs(BAF(j + r, j)); p = r; }
         if (amax == 0.0 || !isfinite(amax)) return (int)(j + 1);
+        if (piv) piv[j] = (unsigned char)p; /* the row swaps, for symspiral_band_fixed_resolve */
         if (p) {
             for (int64_t c = j; c <= cmax; ++c) { double t = BAF(j, c); BAF(j, c) = BAF(j + p, c); BAF(j + p, c) = t; }
             double t = b[j]; b[j] = b[j + p]; b[j + p] = t;
@@ -108,18 +109,52 @@ SYMSPIRAL_BAND_INLINE int symspiral_band_fixed(int64_t n, const int64_t kl, cons
     }
     return 0;
 }
+
+/* Another right-hand side b with the factors symspiral_band_fixed left in ab and its row swaps piv: the
+   same operations on b as in the factorization, then the same back substitution. */
+SYMSPIRAL_BAND_INLINE void symspiral_band_fixed_resolve(int64_t n, const int64_t kl, const int64_t ku,
+                                                        const double *restrict ab, const unsigned char *restrict piv,
+                                                        double *restrict b)
+{
+    const int64_t kv = kl + ku, ldab = 2 * kl + ku + 1;
+    for (int64_t j = 0; j < n; ++j) {
+        const int64_t km = kl < n - 1 - j ? kl : n - 1 - j, p = piv[j];
+        if (p) { double t = b[j]; b[j] = b[j + p]; b[j + p] = t; }
+        for (int64_t r = 1; r <= km; ++r) b[j + r] -= BAF(j + r, j) * b[j];
+    }
+    for (int64_t j = n - 1; j >= 0; --j) {
+        double s = b[j];
+        const int64_t cmax = j + kv < n - 1 ? j + kv : n - 1;
+        for (int64_t c = cmax; c > j; --c) s -= BAF(j, c) * b[c];
+        b[j] = s / BAF(j, j);
+    }
+}
 #undef BAF
 
 /* kl = ku = 3 (ldab 10): the interleaved square layout with end tangents */
 SYMSPIRAL_BAND_API int symspiral_band_solve33(int64_t n, double *restrict ab, double *restrict b)
 {
-    return symspiral_band_fixed(n, 3, 3, ab, b);
+    return symspiral_band_fixed(n, 3, 3, ab, b, 0);
 }
 
 /* kl = 4, ku = 3 (ldab 12): the not-a-knot ends (a merge row in place of each end tangent; at the right end
    the merge row sits four rows below its first column) */
 SYMSPIRAL_BAND_API int symspiral_band_solve43(int64_t n, double *restrict ab, double *restrict b)
 {
-    return symspiral_band_fixed(n, 4, 3, ab, b);
+    return symspiral_band_fixed(n, 4, 3, ab, b, 0);
+}
+
+/* symspiral_band_solve43 keeping its row swaps in piv (n bytes), and another right-hand side solved with
+   the factors it left (the engine's chord steps, ws_step) */
+SYMSPIRAL_BAND_API int symspiral_band_factor43(int64_t n, double *restrict ab, double *restrict b,
+                                               unsigned char *restrict piv)
+{
+    return symspiral_band_fixed(n, 4, 3, ab, b, piv);
+}
+
+SYMSPIRAL_BAND_API void symspiral_band_resolve43(int64_t n, const double *restrict ab,
+                                                 const unsigned char *restrict piv, double *restrict b)
+{
+    symspiral_band_fixed_resolve(n, 4, 3, ab, piv, b);
 }
 #endif
