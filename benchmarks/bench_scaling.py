@@ -38,12 +38,14 @@ p = np.c_[np.cos(a), np.sin(a)] * np.exp(0.01 * a)[:, None]
 kw = {} if ends == "not-a-knot" else {"end_tangents": ends}
 ss.interpolate(p[:100], **kw)
 mod = _module_or_reason("logspiral")[0]
-mod._phase_times(False)
+mod._phase_times(True)
 t = time.process_time()
 sp = ss.interpolate(p, **kw)
 t = time.process_time() - t
+chord = mod._resolves() if hasattr(mod, "_resolves") else 0
 ph = mod._phase_times(False)
-print(t, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, sp.iterations, ph[5], ph[4])
+print(t, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, sp.iterations, ph[5] - chord, ph[4], chord,
+      *ph[:4])
 """
 
 
@@ -52,8 +54,9 @@ def huge(root: Path, n: int, ends: str) -> dict:
     # run in the checkout's folder: `python -c` puts the working folder first on sys.path
     r = subprocess.run([sys.executable, "-c", _HUGE, str(n), ends], capture_output=True, text=True, env=env,
                        cwd=str(root), check=True)
-    t, mem, its, lu, ev = r.stdout.split()
-    return dict(cpu=float(t), rss=float(mem), it=int(its), lu=int(lu), ev=int(ev))
+    t, mem, its, lu, ev, chord, *ph = r.stdout.split()
+    return dict(cpu=float(t), rss=float(mem), it=int(its), lu=int(lu), ev=int(ev), chord=int(chord),
+                ph=[float(v) for v in ph])
 
 
 def open_10k(reps: int) -> dict:
@@ -106,12 +109,15 @@ def large(args) -> None:
                  f"{lib / (n - 1) * 1e6:.2f} µs | {s / lib:.2f}× | {t['it']} |")
     L += ["", "## 10⁶ points, one solve per process", "",
           f"Medians of {args.reps} processes per row (after a 100-point warm-up in the same process); peak RSS "
-          "from `resource.getrusage`; band LU solves and evaluations by the engine's own counters. "
-          + (f"*base*: the checkout at `{args.base}`, its processes alternating with this checkout's. "
-             if args.base else "")
+          "from `resource.getrusage`; band LU solves, steps with the last step's factors (chord steps, no LU) and "
+          "evaluations by the engine's own counters; the engine's CPU time per phase (its own clock: checks and "
+          "layout, cubic start, rows and band layout, Newton with the finish), the rest is Python. "
+          + (f"*base*: {args.base_label or 'the checkout at `' + args.base + '`'}, its processes alternating with "
+             "this checkout's. " if args.base else "")
           + f"Targets (not-a-knot): ≤ {TARGET_CPU:.0f} s, ≤ 1 GB.", "",
-          "| code | ends | CPU | peak RSS | iterations | LU solves | evaluations | targets |",
-          "| --- | --- | ---: | ---: | ---: | ---: | ---: | --- |"]
+          "| code | ends | CPU | peak RSS | iterations | LU solves | chord steps | evaluations "
+          "| checks, cubic, rows, Newton | targets |",
+          "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | --- | --- |"]
     for (name, ends), rs in runs.items():
         cpu = statistics.median(r["cpu"] for r in rs)
         rss = statistics.median(r["rss"] for r in rs)
@@ -119,7 +125,8 @@ def large(args) -> None:
         ok = "" if ends != "not-a-knot" else \
             f"time {'met' if cpu <= TARGET_CPU else 'missed'}, memory {'met' if rss <= TARGET_MB else 'missed'}"
         L.append(f"| {name} | {ends} | {cpu:.2f} s ({min(r['cpu'] for r in rs):.2f}–{max(r['cpu'] for r in rs):.2f}) "
-                 f"| {rss:.0f} MB | {r0['it']} | {r0['lu']} | {r0['ev']} | {ok} |")
+                 f"| {rss:.0f} MB | {r0['it']} | {r0['lu']} | {r0['chord']} | {r0['ev']} | "
+                 + ", ".join(f"{statistics.median(r['ph'][k] for r in rs):.2f}" for k in range(4)) + f" s | {ok} |")
     out = Path(args.out)
     out.write_text("\n".join(L) + "\n", encoding="utf-8")
     print("\n".join(L))
@@ -130,6 +137,7 @@ if __name__ == "__main__":
     ap.add_argument("--quick", action="store_true", help="shorter run (scaling stops at 10,000 points)")
     ap.add_argument("--large", action="store_true", help="the large-n targets (results/scaling.md)")
     ap.add_argument("--base", default=None, help="--large: another checkout to run side by side")
+    ap.add_argument("--base-label", default=None, help="--large: what --base is, for the results file")
     ap.add_argument("--reps", type=int, default=3, help="--large: processes per 10^6 row")
     ap.add_argument("--reps-small", type=int, default=9, help="--large: repetitions at 1,000 and 10,000 points")
     ap.add_argument("--out", default=None)
