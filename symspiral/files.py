@@ -10,10 +10,12 @@ are listed in :data:`_PENDING`; :func:`remove_on_sigterm` makes a SIGTERM remove
 
 from __future__ import annotations
 
+import contextlib
 import os
 import stat
 import sys
 import tempfile
+from collections.abc import Iterator
 
 from .errors import InputError
 
@@ -58,11 +60,26 @@ def _target(given: str):
 
 
 def _discard(tmp: str) -> None:
+    """Remove the temporary file ``tmp`` (if it is still there) and forget it."""
     _PENDING.discard(tmp)
     try:
         os.unlink(tmp)
     except OSError:
         pass
+
+
+@contextlib.contextmanager
+def _discarded_on_failure(tmp: str, shown: str) -> Iterator[None]:
+    """Remove the temporary file ``tmp`` when the block fails (any exception, KeyboardInterrupt too);
+    an OSError becomes an InputError naming the file the user gave (``shown``)."""
+    try:
+        yield
+    except OSError as exc:
+        _discard(tmp)
+        raise InputError(f"cannot write {shown}: {exc.strerror or exc}") from None
+    except BaseException:
+        _discard(tmp)
+        raise
 
 
 def _stage(path, data: str | bytes) -> tuple[str, str, str]:
@@ -78,7 +95,7 @@ def _stage(path, data: str | bytes) -> tuple[str, str, str]:
     except OSError as exc:
         raise InputError(f"cannot write {shown}: {exc.strerror or exc} (does the folder exist?)") from None
     _PENDING.add(tmp)
-    try:
+    with _discarded_on_failure(tmp, shown):
         with os.fdopen(fd, mode, **({} if mode == "wb" else {"encoding": "utf-8"})) as fh:
             fh.write(data)
         if st is not None:
@@ -88,24 +105,13 @@ def _stage(path, data: str | bytes) -> tuple[str, str, str]:
             os.umask(umask)
             perm = 0o666 & ~umask  # mkstemp makes 0600; a new file gets the usual mode
         os.chmod(tmp, perm)
-    except OSError as exc:
-        _discard(tmp)
-        raise InputError(f"cannot write {shown}: {exc.strerror or exc}") from None
-    except BaseException:
-        _discard(tmp)
-        raise
     return tmp, real, shown
 
 
 def _install(tmp: str, real: str, shown: str) -> None:
-    try:
+    """Rename the temporary file ``tmp`` over ``real``."""
+    with _discarded_on_failure(tmp, shown):
         os.replace(tmp, real)
-    except OSError as exc:
-        _discard(tmp)
-        raise InputError(f"cannot write {shown}: {exc.strerror or exc}") from None
-    except BaseException:
-        _discard(tmp)
-        raise
     _PENDING.discard(tmp)
 
 
@@ -202,9 +208,6 @@ def _read_bounded(fh, block: int = 1 << 20) -> bytes:
 
 def read_text(path: str, name: str | None = None) -> str:
     """The UTF-8 text of the file ``path`` (``-``: standard input), byte-order mark removed."""
-    import os
-    import stat
-
     name = printable(name or ("stdin" if path == "-" else path))
     try:
         if path == "-":

@@ -468,6 +468,55 @@ def test_non_regular_targets_are_refused(tmp_path, make):
     assert not [n for n in os.listdir(tmp_path) if n.startswith(".tmp-")]
 
 
+def test_a_failed_write_or_rename_leaves_no_temporary_file(tmp_path, monkeypatch):
+    """Writing the data, or renaming the finished file into place, fails: an OSError becomes an InputError
+    naming the file, any other exception (KeyboardInterrupt too) passes unchanged; either way the
+    temporary file is gone and an existing target keeps its content."""
+    from symspiral.files import Outputs
+
+    def tmp_files():
+        return [n for n in os.listdir(tmp_path) if n.startswith(".tmp-")]
+
+    target = tmp_path / "kept.json"
+    target.write_text("old")
+    with pytest.raises(UnicodeEncodeError):  # a lone surrogate cannot be written as UTF-8
+        write_atomic(target, "\udc80")
+    assert not tmp_files() and target.read_text() == "old"
+
+    def refuse(*args):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(os, "replace", refuse)
+    with pytest.raises(InputError, match="cannot write .*kept.json: Permission denied"):
+        write_atomic(target, "new")
+    assert not tmp_files() and target.read_text() == "old"
+
+    def interrupt(*args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(os, "replace", interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        write_atomic(target, "new")
+    assert not tmp_files() and target.read_text() == "old"
+    monkeypatch.undo()
+    # several files of one run: the second rename fails, the first stays installed, none is left pending
+    real_replace, calls = os.replace, []
+
+    def second_fails(src, dst):
+        calls.append(dst)
+        if len(calls) == 2:
+            raise OSError(28, "No space left on device")
+        real_replace(src, dst)
+
+    monkeypatch.setattr(os, "replace", second_fails)
+    with pytest.raises(InputError, match="b.txt: No space left"):
+        with Outputs() as out:
+            for name in ("a.txt", "b.txt", "c.txt"):
+                out.add(tmp_path / name, name)
+            assert len(tmp_files()) == 3
+    assert not tmp_files() and sorted(n for n in os.listdir(tmp_path) if n.endswith(".txt")) == ["a.txt"]
+
+
 def test_symlink_loop_is_refused(tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
     a.symlink_to(b)
