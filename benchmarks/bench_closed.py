@@ -15,7 +15,6 @@ Writes ``benchmarks/results/closed.md`` (or ``--out``).
 
 from __future__ import annotations
 
-import argparse
 import os
 import subprocess
 import sys
@@ -34,7 +33,8 @@ sys.path.insert(0, str(HERE))
 import symspiral as ss  # noqa: E402
 from bench_pipeline import spiral_points  # noqa: E402
 from bench_spiro import contour  # noqa: E402
-from suite import Spiro, fmt_t, interleaved, load_average, machine_line, python_calls  # noqa: E402  (one binding, one loop)
+from suite import (Spiro, fmt_t, interleaved, libspiro, load_average, machine_line, python_calls,  # noqa: E402
+                   script_arguments, table_head, table_row, write_results)  # (one binding, one loop, one table)
 
 KINDS = ("clothoid", "logspiral")
 TARGET_CLOSED, TARGET_OPEN_10K = 1.0, 0.4
@@ -125,62 +125,56 @@ def report(closed, opened, huge, verified, quick: bool, load0: str) -> str:
          "screened for loops in C); Python calls per solve counted with `sys.setprofile`, in brackets those of the "
          "compiled route that call took before (still taken with `end_tangents=\"cubic\"`, the same spline); libspiro: the same points as a closed list of 'c' points. "
          f"Target ≤ {TARGET_CLOSED:.1f}× libspiro for both kinds.", "",
-         "| points | clothoid | log spiral | libspiro 'c' | clothoid / libspiro | log spiral / libspiro "
-         "| iterations clothoid / log spiral | Python calls clothoid / log spiral (the route before) "
-         "| span lengths vs libspiro (clothoid) | target |",
-         "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
+         *table_head(["points", "clothoid", "log spiral", "libspiro 'c'", "clothoid / libspiro", "log spiral / libspiro",
+                      "iterations clothoid / log spiral", "Python calls clothoid / log spiral (the route before)",
+                      "span lengths vs libspiro (clothoid)", "target"], "rrrrrrrrrl")]
     for r in closed:
         t, c = r["t"], r["calls"]
         rc, rl = t["clothoid"] / t["libspiro"], t["logspiral"] / t["libspiro"]
         ok = "met" if max(rc, rl) <= TARGET_CLOSED else "missed"
-        L.append(f"| {r['n']:,} | {fmt_t(t['clothoid'])} | {fmt_t(t['logspiral'])} | {fmt_t(t['libspiro'])} | "
-                 f"{rc:.2f}× | {rl:.2f}× | {r['it']['clothoid']} / {r['it']['logspiral']} | "
-                 f"{c['clothoid'][0]} / {c['logspiral'][0]} ({c['clothoid'][1]} / {c['logspiral'][1]}) | "
-                 f"{r['ds_rel']:.1e} | {ok} |")
+        L.append(table_row(f"{r['n']:,}", fmt_t(t["clothoid"]), fmt_t(t["logspiral"]), fmt_t(t["libspiro"]),
+                           f"{rc:.2f}×", f"{rl:.2f}×", f"{r['it']['clothoid']} / {r['it']['logspiral']}",
+                           f"{c['clothoid'][0]} / {c['logspiral'][0]} ({c['clothoid'][1]} / {c['logspiral'][1]})",
+                           f"{r['ds_rel']:.1e}", ok))
     L += ["", "## Open curves", "",
           "The same superellipse points, open, and the log spiral r = e^{0.1λ} over two turns of `bench_pipeline.py`. "
           "symspiral: `interpolate(p)` (the default kind, `auto`: its families in the table; not-a-knot ends) and "
           "`kind=\"clothoid\"`; "
           "libspiro: '{', 'c' …, '}'. Time per span = time per solve / spans. "
           f"Target at 10,000 points ≤ {TARGET_OPEN_10K}× libspiro per span.", "",
-          "| points | curve | default | clothoid | libspiro | default / libspiro | clothoid / libspiro "
-          "| per span: default, libspiro | iterations default / clothoid | default's families |",
-          "| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
+          *table_head(["points", "curve", "default", "clothoid", "libspiro", "default / libspiro", "clothoid / libspiro",
+                       "per span: default, libspiro", "iterations default / clothoid", "default's families"],
+                      "rlrrrrrrrl")]
     for r in opened:
         t, m = r["t"], r["spans"]
-        L.append(f"| {r['n']:,} | {r['curve']} | {fmt_t(t['default'])} | {fmt_t(t['clothoid'])} | {fmt_t(t['libspiro'])} | "
-                 f"{t['default'] / t['libspiro']:.2f}× | {t['clothoid'] / t['libspiro']:.2f}× | "
-                 f"{fmt_t(t['default'] / m)}, {fmt_t(t['libspiro'] / m)} | {r['it']['default']} / {r['it']['clothoid']} | "
-                 f"{', '.join(r['fam'])} |")
+        L.append(table_row(f"{r['n']:,}", r["curve"], fmt_t(t["default"]), fmt_t(t["clothoid"]), fmt_t(t["libspiro"]),
+                           f"{t['default'] / t['libspiro']:.2f}×", f"{t['clothoid'] / t['libspiro']:.2f}×",
+                           f"{fmt_t(t['default'] / m)}, {fmt_t(t['libspiro'] / m)}",
+                           f"{r['it']['default']} / {r['it']['clothoid']}", ", ".join(r["fam"])))
     if huge:
         L += ["", "## A million points (each in its own process)", "",
               "One `interpolate` after a 100-point warm-up; CPU time and the process's peak RSS "
               "(`resource.getrusage`). Targets: ≤ 1 s, ≤ 1 GB.", "",
-              "| points | curve | CPU | peak RSS | iterations | targets |", "| ---: | --- | ---: | ---: | ---: | --- |"]
+              *table_head(["points", "curve", "CPU", "peak RSS", "iterations", "targets"], "rlrrrl")]
         for r in huge:
             ok = "met" if r["cpu"] <= 1.0 and r["rss"] <= 1024 else "missed"
             curve = "closed ellipse" if r["closed"] else "open log spiral, 20 turns"
-            L.append(f"| {r['n']:,} | {curve} ({r['fam']}) | {r['cpu']:.2f} s | {r['rss']:.0f} MB | {r['it']} | {ok} |")
+            L.append(table_row(f"{r['n']:,}", f"{curve} ({r['fam']})", f"{r['cpu']:.2f} s", f"{r['rss']:.0f} MB",
+                               r["it"], ok))
     if verified:
         L += ["", "## The 10,000-point closed splines in mpmath (`symspiral.verify`, 50 digits)", "",
-              "| kind | verified | worst residual (units of u·T; the bound is 4) | worst equation | digits | CPU |",
-              "| --- | --- | ---: | --- | ---: | ---: |"]
+              *table_head(["kind", "verified", "worst residual (units of u·T; the bound is 4)", "worst equation",
+                           "digits", "CPU"], "llrlrr")]
         for v in verified:
-            L.append(f"| {v['kind']} | {v['verified']} | {v['backward']:.2f} | {v['worst']} | {v['digits']:.1f} | "
-                     f"{v['cpu']:.0f} s |")
+            L.append(table_row(v["kind"], v["verified"], f"{v['backward']:.2f}", v["worst"], f"{v['digits']:.1f}",
+                               f"{v['cpu']:.0f} s"))
     return "\n".join(L) + "\n"
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="few repetitions, 10 and 100 points, no million")
-    ap.add_argument("--verify", action="store_true", help="also verify the 10,000-point closed splines in mpmath")
-    ap.add_argument("--out", default=str(HERE / "results" / "closed.md"))
-    a = ap.parse_args(argv)
-    try:
-        spiro = Spiro()
-    except OSError as exc:
-        sys.exit(f"libspiro not loadable ({exc}); on Debian: apt-get install libspiro1")
+    a = script_arguments(__doc__, "closed.md", argv, quick="few repetitions, 10 and 100 points, no million",
+                         flags={"--verify": "also verify the 10,000-point closed splines in mpmath"})
+    spiro = libspiro()
     warnings.simplefilter("ignore")
     load0 = load_average()
     sizes = (10, 100) if a.quick else (10, 100, 10000)
@@ -197,10 +191,7 @@ def main(argv=None):
     for r in huge:
         print(f"10^6 {'closed' if r['closed'] else 'open'}: {r['cpu']:.2f} s, {r['rss']:.0f} MB", flush=True)
     verified = verify_10k() if a.verify else []
-    text = report(closed, opened, huge, verified, a.quick, load0)
-    Path(a.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(a.out).write_text(text)
-    print(f"wrote {a.out}")
+    write_results(a.out, report(closed, opened, huge, verified, a.quick, load0))
 
 
 if __name__ == "__main__":

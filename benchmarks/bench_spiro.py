@@ -18,7 +18,6 @@ Writes ``benchmarks/results/spiro.md`` (or ``--out``).
 
 from __future__ import annotations
 
-import argparse
 import cProfile
 import io
 import pstats
@@ -35,7 +34,8 @@ sys.path.insert(0, str(HERE))
 
 import symspiral as ss  # noqa: E402
 from symspiral.examples import spiro_note, spiro_path  # noqa: E402
-from suite import Spiro, fmt_t, interleaved, machine_line  # noqa: E402  (one libspiro binding, one timing loop)
+from suite import (Spiro, fmt_t, interleaved, libspiro, machine_line, script_arguments, table_head,  # noqa: E402
+                   write_results)  # (one libspiro binding, one timing loop, one table layout)
 
 # libspiro's tests/call-test.c, path0 … path5 (packaged data: symspiral.examples.spiro_path)
 PATHS = {k: spiro_path(k) for k in range(6)}
@@ -317,8 +317,8 @@ def report(rows, closed_rows, open_row, profiles, quick: bool) -> str:
          "contour's seam), and the largest distance from symspiral's curve (256 samples a span) to libspiro's "
          "(2,048 samples a segment of its exact spiro curve), with the other direction in brackets. libspiro does not "
          "return its iteration count; the counts its `call-test.c` notes for its solutions are given in brackets.", "",
-         "| path | solver | time per solve | iterations | length | ∫κ² ds | κ extrema | max Δκ at G2 | max distance to libspiro |",
-         "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+         *table_head(["path", "solver", "time per solve", "iterations", "length", "∫κ² ds", "κ extrema", "max Δκ at G2",
+                      "max distance to libspiro"], "llrrrrrrr")]
     for row in rows:
         if row["path"] == "3c":
             continue
@@ -378,8 +378,8 @@ def report(rows, closed_rows, open_row, profiles, quick: bool) -> str:
           "The same n points as a closed Spiro list of 'c' points (libspiro also with 'o'); time per span = time per "
           "solve / n. Target: symspiral ≤ 1.0× libspiro's closed solve per span (against the 'c' contour, the same "
           "G2 clothoid spline as symspiral's `clothoid`).", "",
-          "| points | symspiral `auto` | symspiral `clothoid` | libspiro 'c' | libspiro 'o' | ratio auto / clothoid to 'c' | iterations auto / clothoid | target |",
-          "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
+          *table_head(["points", "symspiral `auto`", "symspiral `clothoid`", "libspiro 'c'", "libspiro 'o'",
+                       "ratio auto / clothoid to 'c'", "iterations auto / clothoid", "target"], "rrrrrrrl")]
     for r in closed_rows:
         n, t = r["n"], r["t"]
         ra, rc = t["auto"] / t["libspiro c"], t["clothoid"] / t["libspiro c"]
@@ -438,14 +438,8 @@ def _lib_version() -> str:
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="few repetitions, contours of 10 and 100 points only")
-    ap.add_argument("--out", default=str(HERE / "results" / "spiro.md"))
-    a = ap.parse_args(argv)
-    try:
-        spiro = Spiro()
-    except OSError as exc:
-        sys.exit(f"libspiro not loadable ({exc}); on Debian: apt-get install libspiro1")
+    a = script_arguments(__doc__, "spiro.md", argv, quick="few repetitions, contours of 10 and 100 points only")
+    spiro = libspiro()
     warnings.simplefilter("ignore")
     rows = bench_paths(spiro, 5 if a.quick else 21)
     sizes = (10, 100) if a.quick else (10, 100, 10000)
@@ -457,13 +451,11 @@ def main(argv=None):
                 for n, kind in ((10, "clothoid"), (max(sizes), "clothoid"))]
     text = report(rows, closed_rows, open_row, profiles, a.quick)
     text += "\n## Closed contours without jitter (evenly spaced points of the superellipse)\n\n" + \
-        "| points | symspiral default kind, per span | libspiro 'c', per span | ratio | iterations |\n" + \
-        "| ---: | ---: | ---: | ---: | ---: |\n" + "".join(
+        "\n".join(table_head(["points", "symspiral default kind, per span", "libspiro 'c', per span", "ratio",
+                              "iterations"], "rrrrr")) + "\n" + "".join(
             f"| {r['n']:,} | {fmt_t(r['t']['auto'] / r['n'])} | {fmt_t(r['t']['libspiro c'] / r['n'])} | "
             f"{r['t']['auto'] / r['t']['libspiro c']:.2f}× | {r['it']} |\n" for r in smooth)
-    Path(a.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(a.out).write_text(text)
-    print(f"wrote {a.out}")
+    write_results(a.out, text)
 
 
 if __name__ == "__main__":

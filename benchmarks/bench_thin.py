@@ -14,7 +14,6 @@ Usage: python benchmarks/bench_thin.py [--quick] [--out benchmarks/results/thin.
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from pathlib import Path
@@ -24,24 +23,19 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import symspiral  # noqa: E402
 from bench_pipeline import spiral_points  # noqa: E402
-from suite import Spiro, interleaved, load_average, machine_line, python_calls as calls  # noqa: E402
+from suite import (interleaved, libspiro, load_average, machine_line, python_calls as calls,  # noqa: E402
+                   script_arguments, table_head, write_results)
 from symspiral.codegen.whole_solve import compiled_available, compiled_solve  # noqa: E402
 
 TARGET = 1.0  # interpolate(points) ≤ 1.0× libspiro at 10 points
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "thin.md"))
-    a = ap.parse_args(argv)
+    a = script_arguments(__doc__, "thin.md", argv, quick="fewer repetitions")
     ok, why = compiled_available()
     if not ok:
         sys.exit(f"compiled whole solve unavailable: {why}")
-    try:
-        spiro = Spiro()
-    except OSError as exc:
-        sys.exit(f"libspiro not loadable ({exc}); on Debian: apt-get install libspiro1")
+    spiro = libspiro()
     load0 = load_average()
     rows = []
     for npts in (10, 30, 100):
@@ -73,9 +67,8 @@ def main(argv=None):
          "(the same spline through the general compiled route, which every call took before the thin path); "
          "*compiled*: `compiled_solve(p, end_tangents=\"free\", merge=[0, n - 2])` alone (the same rows); *libspiro*: `run_spiro` + `free_spiro` through ctypes on a prepared array. Calls: Python "
          "and C function calls per solve (`sys.setprofile`).", "",
-         "| points | thin | general | compiled_solve | libspiro | thin / libspiro | general / libspiro "
-         "| calls thin | calls general | bit-identical |",
-         "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
+         *table_head(["points", "thin", "general", "compiled_solve", "libspiro", "thin / libspiro", "general / libspiro",
+                      "calls thin", "calls general", "bit-identical"], "rrrrrrrrrl")]
     for r in rows:
         t, c = r["t"], r["c"]
         L.append(f"| {r['n']} | {t['thin'] * 1e6:.1f} µs | {t['general'] * 1e6:.1f} µs | {t['compiled'] * 1e6:.1f} µs "
@@ -85,8 +78,7 @@ def main(argv=None):
     verdict = "met" if r10["thin"] <= TARGET * r10["libspiro"] else "not met"
     L += ["", f"Target: `interpolate` ≤ {TARGET:.1f}× libspiro at 10 points: **{verdict}** "
           f"({r10['thin'] / r10['libspiro']:.2f}×).", ""]
-    Path(a.out).write_text("\n".join(L) + "\n", encoding="utf-8")
-    print(f"wrote {a.out}")
+    write_results(a.out, "\n".join(L) + "\n")
 
 
 if __name__ == "__main__":

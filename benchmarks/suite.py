@@ -35,7 +35,7 @@ import numpy as np
 
 __all__ = ["run_benchmarks", "bench_solves", "bench_scaling", "bench_kernels", "bench_verify",
            "spiral_points", "machine_info", "machine_line", "load_average", "fmt_t", "interleaved", "python_calls",
-           "Spiro"]
+           "Spiro", "libspiro", "script_arguments", "table_head", "table_row", "write_results"]
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -155,6 +155,49 @@ def python_calls(f) -> int:
     finally:
         sys.setprofile(None)
     return n[0] - 1  # the setprofile(None) call itself
+
+
+# ----------------------------------------------------------------------------- the scripts' command line and tables
+def script_arguments(doc: str, results: str, argv=None, quick: str | None = None, flags: dict | None = None):
+    """The options every ``bench_*.py`` script takes: ``--quick`` (``quick``: what it leaves out), the
+    store-true ``flags`` (``{"--verify": "its help"}``) and ``--out FILE`` (default ``benchmarks/results/<results>``);
+    the description is the first line of the script's docstring ``doc``."""
+    import argparse
+
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help=quick)
+    for flag, text in (flags or {}).items():
+        ap.add_argument(flag, action="store_true", help=text)
+    ap.add_argument("--out", default=str(Path(__file__).resolve().parent / "results" / results))
+    return ap.parse_args(argv)
+
+
+def libspiro() -> "Spiro":
+    """libspiro loaded through ctypes, or the script ends with one line saying what to install."""
+    lib, why = _spiro()
+    if lib is None:
+        sys.exit(why)
+    return lib
+
+
+def table_head(columns, align: str) -> list[str]:
+    """A Markdown table's header and alignment lines; ``align`` holds one ``l`` (left) or ``r`` (right) per column."""
+    if len(align) != len(columns) or set(align) - {"l", "r"}:
+        raise ValueError(f"align {align!r}: one 'l' or 'r' for each of the {len(columns)} columns")
+    return [table_row(*columns), table_row(*("---:" if a == "r" else "---" for a in align))]
+
+
+def table_row(*cells) -> str:
+    """One Markdown table row of ``cells`` (each as ``str`` gives it)."""
+    return "| " + " | ".join(str(c) for c in cells) + " |"
+
+
+def write_results(path, text: str) -> None:
+    """Write a results file (its folder made if missing) and say where."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text, encoding="utf-8")
+    print(f"wrote {path}")
 
 
 def available_backends() -> list[str]:
