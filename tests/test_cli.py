@@ -1,17 +1,56 @@
-"""The command line end to end, bad inputs included (exit codes 0, 2, 3; no traceback; no half file)."""
+"""The command line end to end, bad inputs included (exit codes 0, 2, 3; no traceback; no half file).
 
+The tests about the process (``python -m symspiral``: its exit status, a usage error, standard output)
+start one; the others call the command's ``main`` in this process (:func:`cli`), which gives the same
+exit code and outputs without a cold start of Python, numpy and sympy per invocation.
+"""
+
+import io
 import json
 import subprocess
 import sys
+import warnings
 
 import numpy as np
 import pytest
 
 from conftest import log_spiral
+from symspiral.cli import main
 
 
 def run(*args, stdin=None):
+    """``python -m symspiral ARGS`` in a process of its own."""
     return subprocess.run([sys.executable, "-m", "symspiral", *args], input=stdin, capture_output=True, text=True, timeout=300)
+
+
+#: warnings a fresh ``python -m symspiral`` does not show (Python's default filters)
+_NOT_SHOWN = (DeprecationWarning, PendingDeprecationWarning, ImportWarning, ResourceWarning)
+
+
+@pytest.fixture
+def cli(capsys, monkeypatch):
+    """``main(ARGS)`` in this process, as :func:`run` reports it: exit code, standard output and error.
+
+    Warnings that the process would print are part of its standard error here too, so that the
+    checks of one-line errors see them; an exception out of ``main`` (a traceback in the process)
+    fails the test."""
+
+    def call(*args, stdin=None):
+        capsys.readouterr()
+        if stdin is not None:
+            monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO(stdin.encode()), encoding="utf-8"))
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                code = main(list(args))
+            except SystemExit as exc:  # argparse's usage errors
+                code = exc.code
+        out, err = capsys.readouterr()
+        err += "".join(warnings.formatwarning(w.message, w.category, w.filename, w.lineno)
+                       for w in caught if not issubclass(w.category, _NOT_SHOWN))
+        return subprocess.CompletedProcess(["symspiral", *args], code, out, err)
+
+    return call
 
 
 @pytest.fixture
@@ -34,11 +73,11 @@ def test_solve_csv_to_stdout(csv_file):
     assert [s["family"] for s in d["segments"]] == ["logspiral"] * 9
 
 
-def test_solve_json_stdin_options_and_outputs(tmp_path):
+def test_solve_json_stdin_options_and_outputs(tmp_path, cli):
     pts, theta, rho, s = log_spiral(0.3, np.linspace(0.2, 4.0, 7))
     out, png = tmp_path / "o.json", tmp_path / "o.png"
     src = json.dumps({"points": pts.tolist(), "comment": "ignored"})
-    r = run("solve", "-", "-o", str(out), "--end-tangents", f"{float(theta[0])!r},{float(theta[-1])!r}", "--plot", str(png), stdin=src)
+    r = cli("solve", "-", "-o", str(out), "--end-tangents", f"{float(theta[0])!r},{float(theta[-1])!r}", "--plot", str(png), stdin=src)
     assert r.returncode == 0, r.stderr
     assert r.stdout == ""
     d = json.loads(out.read_text())
@@ -46,9 +85,9 @@ def test_solve_json_stdin_options_and_outputs(tmp_path):
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_solve_constraint_flags(csv_file):
+def test_solve_constraint_flags(csv_file, cli):
     path, _ = csv_file
-    r = run("solve", str(path), "--end-tangents", "free", "--tangent", "0=1.7", "--merge", "2", "--multiplicity", "1,1,1,1,1,2,1,1,1,1")
+    r = cli("solve", str(path), "--end-tangents", "free", "--tangent", "0=1.7", "--merge", "2", "--multiplicity", "1,1,1,1,1,2,1,1,1,1")
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     assert abs(d["theta"][0] - 1.7) < 1e-12 and d["multiplicity"][5] == 2
@@ -73,11 +112,11 @@ def test_solve_constraint_flags(csv_file):
         ("0,0\n1,1\n2,1.5\n3,1.6\n", ("--kind", "spline"), "unknown segment family"),
     ],
 )
-def test_bad_input_exit_2(tmp_path, content, args, message):
+def test_bad_input_exit_2(tmp_path, content, args, message, cli):
     src = tmp_path / "in.csv"
     src.write_text(content)
     out = tmp_path / "out.json"
-    r = run("solve", str(src), "-o", str(out), *args)
+    r = cli("solve", str(src), "-o", str(out), *args)
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ") and message in lines[0], r.stderr
@@ -104,29 +143,29 @@ def test_usage_error_is_one_line():
     assert r.returncode == 2 and r.stderr.startswith("error: ") and len(r.stderr.strip().splitlines()) == 1
 
 
-def test_solve_verbose_prints_every_newton_residual(csv_file):
+def test_solve_verbose_prints_every_newton_residual(csv_file, cli):
     path, _ = csv_file
-    r = run("solve", str(path), "--verbose")
+    r = cli("solve", str(path), "--verbose")
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     lines = [ln for ln in r.stderr.splitlines() if ln.startswith("iteration ")]
     printed = [float(ln.rsplit(" ", 1)[1]) for ln in lines]
     assert len(printed) == len(d["residual_history"])
     assert np.allclose(printed, d["residual_history"], rtol=1e-3)  # printed to 4 digits
-    assert run("solve", str(path)).stderr == ""  # quiet without it (a fast solve shows no progress)
+    assert cli("solve", str(path)).stderr == ""  # quiet without it (a fast solve shows no progress)
 
 
-def test_solve_backends_agree(csv_file):
+def test_solve_backends_agree(csv_file, cli):
     path, _ = csv_file
     out = {}
     for b in ("auto", "numpy", "c"):
-        r = run("solve", str(path), "--backend", b)
+        r = cli("solve", str(path), "--backend", b)
         assert r.returncode == 0, r.stderr
         out[b] = json.loads(r.stdout)
     for b in ("numpy", "c"):
         assert np.allclose(out[b]["rho"], out["auto"]["rho"], rtol=1e-11)
         assert np.allclose(out[b]["theta"], out["auto"]["theta"], rtol=0, atol=1e-11)
-    r = run("solve", str(path), "--backend", "fortran")
+    r = cli("solve", str(path), "--backend", "fortran")
     assert r.returncode == 2 and "invalid choice" in r.stderr and "Traceback" not in r.stderr
 
 
@@ -150,24 +189,24 @@ def test_solve_monitor_shows_progress_only_after_a_second():
     mon.close()
 
 
-def test_declared_family_on_the_command_line(csv_file, tmp_path):
+def test_declared_family_on_the_command_line(csv_file, tmp_path, cli):
     """--radius-profile solves with a declared family; the file records it, verify and export rebuild it."""
     path, pts = csv_file
     out = tmp_path / "q.json"
-    r = run("solve", str(path), "--radius-profile", "a + (b - a)*t**2", "-o", str(out))
+    r = cli("solve", str(path), "--radius-profile", "a + (b - a)*t**2", "-o", str(out))
     assert r.returncode == 0, r.stderr
     d = json.loads(out.read_text())
     assert d["converged"] and d["segments"][0]["profile"] == "a + t**2*(-a + b)"
     assert d["segments"][0]["family"].startswith("profile-") and d["segments"][0]["end_values"] == "radius"
-    r = run("verify", str(out))
+    r = cli("verify", str(out))
     assert r.returncode == 0, r.stdout + r.stderr
-    r = run("export", str(out), "-o", str(tmp_path / "q.svg"))
+    r = cli("export", str(out), "-o", str(tmp_path / "q.svg"))
     assert r.returncode == 0, r.stderr
     # the log spiral declared by its curvature, fitting points sampled from a log spiral
-    r = run("fit", str(path), "--tol", "1e-4", "--curvature-profile", "a*b/(b + (a - b)*t)", "-q")
+    r = cli("fit", str(path), "--tol", "1e-4", "--curvature-profile", "a*b/(b + (a - b)*t)", "-q")
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout)["segments"][0]["end_values"] == "curvature"
-    r = run("codegen", "--radius-profile", "a + (b - a)*t**2", "-o", str(tmp_path / "c"))
+    r = cli("codegen", "--radius-profile", "a + (b - a)*t**2", "-o", str(tmp_path / "c"))
     assert r.returncode == 0, r.stderr
     assert sorted(p.rsplit(".", 1)[-1] for p in r.stdout.split()) == ["c", "h"]
 
@@ -177,13 +216,13 @@ def test_declared_family_on_the_command_line(csv_file, tmp_path):
     (("--radius-profile", "a + c*t"), "names 'c'"),
     (("--radius-profile", "a + t", "--kind", "clothoid"), "keep one"),
 ])
-def test_refused_command_line_profiles(csv_file, args, message):
+def test_refused_command_line_profiles(csv_file, args, message, cli):
     import re
 
     path, _ = csv_file
-    r = run("solve", str(path), *args)
+    r = cli("solve", str(path), *args)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert re.search(message, r.stderr), r.stderr
-    r = run("codegen", *args[:2], "-o", str(path.parent))
+    r = cli("codegen", *args[:2], "-o", str(path.parent))
     if "--kind" not in args:
         assert r.returncode == 2 and "Traceback" not in r.stderr and re.search(message, r.stderr)
