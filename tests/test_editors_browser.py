@@ -173,23 +173,25 @@ def kernel(lab, code: str):
     return json.loads(text.split("@@", 1)[1])
 
 
-def until(page, js: str, seconds: float, what: str):
-    """Poll the page until ``js`` is true (a Python loop: no reliance on the page's animation frames)."""
+def until(page, js: str, seconds: float, what: str, poll: float = 100):
+    """Poll the page every ``poll`` ms until ``js`` is true (a Python loop: no reliance on the page's
+    animation frames)."""
     deadline = time.monotonic() + seconds
     while time.monotonic() < deadline:
         if page.evaluate(js):
             return
-        page.wait_for_timeout(100)
+        page.wait_for_timeout(poll)
     page.screenshot(path=str(pathlib.Path(os.environ.get("SYMSPIRAL_ARTIFACTS", "/tmp")) / "timeout.png"))
     raise AssertionError(f"{what} (waited {seconds} s for {js})")
 
 
-def wait_idle(page, editor, seconds=20):
-    """Until every edit is answered and the last answer is older than 150 ms."""
+def wait_idle(page, editor, seconds=20, quiet=150, poll=100):
+    """Until every edit is answered, the last scene that came is drawn, and nothing came or was drawn
+    for ``quiet`` ms (polled every ``poll`` ms)."""
     page.wait_for_timeout(50)
-    until(page, "(() => { const s = window.symspiralStats; return !!s && !s.inflight && "
-                "performance.now() - Math.max(s.lastAnswer, s.lastDraw) > 150; })()",
-          seconds, f"the {editor} editor did not settle")
+    until(page, "(() => { const s = window.symspiralStats; return !!s && !s.inflight && s.lastDraw >= s.lastAnswer && "
+                f"performance.now() - Math.max(s.lastAnswer, s.lastDraw) > {quiet}; }})()",
+          seconds, f"the {editor} editor did not settle", poll)
 
 
 def handle(page, editor, name, i):
@@ -320,9 +322,9 @@ SYNTHETIC_DRAG = """async ({sel, dx, dy, n, dt}) => {
 }"""
 
 
-def _drag_figures(lab, page, t0, t1, moves):
+def _drag_figures(lab, page, t0, t1, moves, quiet=150):
     """Frames drawn while the mouse was down, per second; mouse-up to the final curve drawn; round trips."""
-    wait_idle(page, "spline")
+    wait_idle(page, "spline", quiet=quiet, poll=min(100, quiet))
     st = page.evaluate("window.symspiralStats")
     frames = [f for f in st["frames"] if t0 <= f <= t1]
     secs = max((t1 - t0) / 1000.0, 1e-9)
@@ -335,7 +337,10 @@ def _drag_figures(lab, page, t0, t1, moves):
 def test_drag_rate_latency_and_memory(lab):
     """A continuous drag of a point of a 50-point spline: frames per second while dragging, time from
     mouse-up to the final curve, both with playwright's mouse and with a 60 Hz mouse in the page; the
-    kernel's time per edit; JS heap growth over 50 drags (asserted: < 5 MB); console errors."""
+    kernel's time per edit; JS heap growth over 50 drags (asserted: < 5 MB); console errors.
+
+    The depths of edits in flight are compared with drags of half a second (30 moves at 60 Hz: about
+    30 frames each, four depths twice over), the headline rates with drags of a second."""
     page = lab["page"]
     ed_sel = "[data-editor=spline]"
     sel = f"{ed_sel} circle[data-handle='pts:25']"  # only `big` has 50 points
@@ -368,27 +373,31 @@ def test_drag_rate_latency_and_memory(lab):
     c1 = cpu()
     n_edits = max(kernel(lab, "len(big.edit_log) - n_edits"), 1)
     per_edit = {k: 1e3 * (b - a) / n_edits for k, a, b in zip(("kernel", "server", "page", "script", "layout"), c0, c1)}
-    # edits in flight: depths side by side, interleaved (two 1 s drags each)
+    # edits in flight: depths side by side, interleaved (two 0.5 s drags each: 30 moves at 60 Hz, about 30
+    # frames, enough to tell depths that differ by a frame in ten; settled when the last scene is drawn and
+    # 50 ms passed, which is all that mouse-up-to-final needs)
     depth = {}
     for rep in range(2):
         for cap in (1, 2, 3, 4):
             page.evaluate(f"window.symspiralMaxInflight = {cap}; window.symspiralStats.frames = []; "
                           "window.symspiralStats.rtts = []; window.symspiralStats.draws = []")
             sign = 1 if (rep + cap) % 2 else -1
-            a, b = page.evaluate(SYNTHETIC_DRAG, {"sel": sel, "dx": 60 * sign, "dy": 40 * sign, "n": 60, "dt": 16})
-            r = _drag_figures(lab, page, a, b, 60)
+            a, b = page.evaluate(SYNTHETIC_DRAG, {"sel": sel, "dx": 30 * sign, "dy": 20 * sign, "n": 30, "dt": 16})
+            r = _drag_figures(lab, page, a, b, 30, quiet=50)
             depth.setdefault(cap, []).append((r["fps"], r["mouse_up_to_final_ms"]))
     page.evaluate("window.symspiralMaxInflight = 0")
     log = kernel(lab, "big.edit_log")
     assert log, "the kernel saw no edits"
     got = kernel(lab, "[big.points[25], big.spline.points[25].tolist(), big.error]")
     assert max(abs(a - b) for a, b in zip(got[0], got[1])) <= 1e-9 and not got[2], got
-    # memory: 50 drags, heap measured after a full garbage collection
+    # memory: 50 drags, heap measured after a full garbage collection; each drag's edits answered and its
+    # last scene drawn before the next (a shorter quiet time than the timed drags: nothing is timed here)
     page.evaluate("window.gc && window.gc()")
     heap0 = page.evaluate("performance.memory.usedJSHeapSize")
     for k in range(50):
         drag(page, loc, 4 if k % 2 else -4, 3 if k % 2 else -3, steps=3)
-        wait_idle(page, "spline")
+        wait_idle(page, "spline", quiet=30, poll=20)
+    wait_idle(page, "spline")
     page.evaluate("window.gc && window.gc()")
     page.wait_for_timeout(200)
     page.evaluate("window.gc && window.gc()")
