@@ -733,9 +733,9 @@ def test_compiled_quadrature_span_kernel_against_mpmath(name):
         for j in range(m):
             aj, bj, Lj, ta = (mp.mpf(float(v)) for v in X[:4, j])
             theta = lambda t: ta + head(t, aj, bj, Lj)  # noqa: E731
-            zx = Lj * mp.quad(lambda t: mp.cos(theta(t)), mp.linspace(0, 1, 17))
-            zy = Lj * mp.quad(lambda t: mp.sin(theta(t)), mp.linspace(0, 1, 17))
-            ref = [float(zx - X[5, j]), float(zy - X[6, j]), float(theta(1) - X[4, j])]
+            # x + iy in one quadrature of e^{iθ} (each heading evaluated once for both coordinates)
+            z = Lj * mp.quad(lambda t: mp.expj(theta(t)), mp.linspace(0, 1, 17))
+            ref = [float(z.real - X[5, j]), float(z.imag - X[6, j]), float(theta(1) - X[4, j])]
             # the chord to a few ulps of the span length (the sums of 16 L-sized terms per panel)
             np.testing.assert_allclose(out[:3, j], ref, rtol=0, atol=8e-16 * max(1.0, float(Lj)) * 8)
     h = 1e-6

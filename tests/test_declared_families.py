@@ -183,8 +183,9 @@ def test_quadrature_heading_span_against_nested_mpmath_and_finite_differences():
         with mp.workdps(30):
             rho = lambda q: a[i] + (b[i] - a[i]) * (3 * q**2 - 2 * q**3)  # noqa: E731
             th = lambda q: L[i] * mp.quad(lambda r: 1 / rho(r), [0, q])  # noqa: E731
-            X = L[i] * mp.quad(lambda q: mp.cos(th(q)), [0, 1])
-            Y = L[i] * mp.quad(lambda q: mp.sin(th(q)), [0, 1])
+            # X + iY in one quadrature of e^{iθ}: each nested heading integral evaluated once for both
+            Z = L[i] * mp.quad(lambda q: mp.expj(th(q)), [0, 1])
+            X, Y = Z.real, Z.imag
             c, s = mp.cos(args[3][i]), mp.sin(args[3][i])
             ref = [c * X - s * Y - args[5][i], s * X + c * Y - args[6][i], args[3][i] + th(1) - args[4][i]]
         assert np.allclose(out["residual"][:, i], [float(v) for v in ref], rtol=0, atol=1e-14)

@@ -147,7 +147,9 @@ def _lac_points(alpha, r0, r1, length, s):
         else:
             rho = lambda q: (r0**alpha + (r1**alpha - r0**alpha) * q / length) ** (1 / mp.mpf(alpha))  # noqa: E731
         th = lambda q: mp.quad(lambda v: 1 / rho(v), [0, q])  # noqa: E731
-        pts = [[float(mp.quad(lambda q: mp.cos(th(q)), [0, si])), float(mp.quad(lambda q: mp.sin(th(q)), [0, si]))] for si in s]
+        # x + iy in one quadrature of e^{iθ}: each nested heading integral evaluated once for both
+        z = [mp.quad(lambda q: mp.expj(th(q)), [0, si]) for si in s]
+        pts = [[float(zi.real), float(zi.imag)] for zi in z]
         theta = [float(th(si)) for si in s]
         rhos = [float(rho(si)) for si in s]
     return np.array(pts), np.array(theta), np.array(rhos)

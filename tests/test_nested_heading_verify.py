@@ -64,8 +64,8 @@ def _reference(args):
     a, b, L, ta, tb, dx, dy = args
     rho = lambda s: a + (b - a) * (3 * s**2 - 2 * s**3)  # noqa: E731
     th = lambda s: L * mp.quad(lambda u: 1 / rho(u), [0, s])  # noqa: E731
-    zx = mp.quad(lambda s: L * mp.cos(th(s)), [0, 1])
-    zy = mp.quad(lambda s: L * mp.sin(th(s)), [0, 1])
+    z = mp.quad(lambda s: L * mp.expj(th(s)), [0, 1])  # x + iy: each nested heading integral once for both
+    zx, zy = z.real, z.imag
     return [mp.cos(ta) * zx - mp.sin(ta) * zy - dx, mp.sin(ta) * zx + mp.cos(ta) * zy - dy, th(1) + ta - tb]
 
 
