@@ -149,7 +149,11 @@ def test_project_returns_the_nearest_point_against_dense_brute_force():
     s, d = sp.project(q)
     s_dense = np.linspace(0, sp.length, 400_001)
     P = sp.position(s_dense)
-    brute = np.array([np.hypot(*(P - x).T).min() for x in q])
+    # the nearest of the dense points to each query: a k-d tree's exact nearest neighbour, the same minimum
+    # as the distances to all 400,001 points (without forming the 425 x 400,001 distances)
+    from scipy.spatial import cKDTree
+
+    brute = cKDTree(P).query(q)[0]
     assert np.all(d <= brute + 1e-12), np.max(d - brute)
     assert np.allclose(np.hypot(*(sp.position(s) - q).T), d, rtol=0, atol=1e-12)
 
