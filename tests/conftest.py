@@ -34,7 +34,8 @@ def spiral():
 #: hands tests out in collection order, so the longest go out while the short ones can still fill the
 #: gaps, instead of one worker ending the run alone on a long one
 LONGEST_FIRST = ("test_editors_browser.py", "test_figures.py", "test_notebooks.py", "test_certify_declared.py",
-                 "test_cli.py", "test_docs.py", "test_compiled_solve.py", "test_certify_quad.py")
+                 "test_docs.py", "test_compiled_solve.py", "test_nested_heading_verify.py", "test_quadrature_order.py",
+                 "test_batch.py", "test_verdict.py", "test_certify_quad.py", "test_cli.py")
 
 
 def pytest_collection_modifyitems(config, items):
