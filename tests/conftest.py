@@ -29,6 +29,18 @@ def spiral():
     return log_spiral
 
 
+@pytest.fixture(autouse=True)
+def _mpmath_precision_kept():
+    """mpmath's working precision back to what it was after each test: a test that sets ``mp.dps``
+    (rather than ``mp.workdps``) leaves the later tests of its process at its precision otherwise,
+    slower and dependent on the order they run in."""
+    from mpmath import mp
+
+    dps = mp.dps
+    yield
+    mp.dps = dps
+
+
 #: test files whose tests take longest (``--durations``: the browser and figure groups, the high-precision
 #: certificates, the command-line and notebook runs in fresh processes), dispatched first: pytest-xdist
 #: hands tests out in collection order, so the longest go out while the short ones can still fill the
