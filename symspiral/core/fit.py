@@ -163,13 +163,28 @@ def _linear_rows(state: _State, end_tangents, active: dict, turns: float, end_po
 
 
 # ----------------------------------------------------------------------------- linear algebra
+_DENSE = 400  # unknowns up to which the constraint rows and the KKT system are dense arrays
+
+
 def _kkt_solve(H, A, g, c):
-    """Solve [[H, Aᵀ], [A, 0]] [x; λ] = −[g; c] (sparse LU); None when singular."""
+    """Solve [[H, Aᵀ], [A, 0]] [x; λ] = −[g; c] (sparse LU, SuperLU); None when singular.
+
+    H and A may be arrays (small structures): the system is then assembled densely and factorised
+    sparse, which costs less than a sparse assembly, and unlike a dense LAPACK solve it does not
+    start BLAS threads for a matrix of a few hundred rows."""
     import scipy.sparse as sps
     from scipy.sparse.linalg import splu
 
     N = H.shape[0]
-    K = sps.bmat([[H, A.T], [A, None]], format="csc")
+    if isinstance(H, np.ndarray):
+        k = A.shape[0]
+        K = np.zeros((N + k, N + k))
+        K[:N, :N] = H
+        K[:N, N:] = A.T
+        K[N:, :N] = A
+        K = sps.csc_matrix(K)
+    else:
+        K = sps.bmat([[H, A.T], [A, None]], format="csc")
     try:
         lu = splu(K, permc_spec="COLAMD")
         x = lu.solve(-np.concatenate([g, c]))
@@ -209,6 +224,9 @@ class _SpanRows:
         cols = np.concatenate([2 * i, 2 * i + 2, 2 * i + 1, 2 * i + 3])
         vals = np.concatenate([self.inv_chord, -self.inv_chord, self.inv_chord, -self.inv_chord])
         self.Cp = sps.csr_matrix((vals, (rows, cols)), shape=(3 * n, 2 * (n + 1)))
+        self.dense = 5 * n + 4 <= _DENSE  # a small structure: its Jacobian as one array
+        if self.dense:
+            self.Cp_w = self.Cp.toarray() * self.w[:, None]
 
     def column_scale(self, length):
         cs = self.system.column_scale(length)
@@ -224,6 +242,8 @@ class _SpanRows:
         f = f.copy()
         f[0::3] -= shift[:, 0]
         f[1::3] -= shift[:, 1]
+        if self.dense:
+            return f * self.w, np.hstack([C.toarray() * self.w[:, None], self.Cp_w])
         W = sps.diags(self.w)
         return f * self.w, W @ sps.hstack([C, self.Cp], format="csr")
 
@@ -235,12 +255,17 @@ class _Constraints:
         self.state, self.backend = state, backend
         self.E, self.e = lin.matrix(state.u.size)
         self.system = _system(state, backend)
+        self.dense = self.system.dense
+        if self.dense:
+            self.E = self.E.toarray()
 
     def __call__(self, u):
         import scipy.sparse as sps
 
         f, C = self.system.evaluate(u)
         val = np.concatenate([f, self.E @ u - self.e])
+        if self.dense:
+            return val, np.vstack([C, self.E])
         return val, sps.vstack([C, self.E], format="csr")
 
 
@@ -248,7 +273,7 @@ def _restore(cons: _Constraints, u, D, iters: int = 12, target: float = 1e-12):
     """Minimum-norm (weights D) Newton on the constraints from u; (u, max |c|) or (None, inf)."""
     import scipy.sparse as sps
 
-    H = sps.diags(D)
+    H = np.diag(D) if cons.dense else sps.diags(D)
     c, A = cons(u)
     best = np.max(np.abs(c)) if np.all(np.isfinite(c)) else np.inf
     for _ in range(iters):
@@ -368,7 +393,7 @@ def _optimise(state: _State, q, spans, t, *, tol, end_tangents, bounds, backend,
     for it in range(1, maxiter + 1):
         if cost <= floor_cost:
             break
-        H = (J.T @ J).tocsc()
+        H = (J.T @ J).toarray() if cons.dense else (J.T @ J).tocsc()
         g = J.T @ r
         # Marquardt's diag(H) plus a Levenberg term in the unknowns' own scales: directions the data
         # do not see (a knot sliding along the curve) are damped too
@@ -377,7 +402,7 @@ def _optimise(state: _State, q, spans, t, *, tol, end_tangents, bounds, backend,
         c, A = cons(u)
         improved = False
         for _ in range(12):
-            Hm = H + sps.diags(mu * (dH + lev))
+            Hm = H + (np.diag if cons.dense else sps.diags)(mu * (dH + lev))
             du = _kkt_solve(Hm, A, g, c)
             if du is None:
                 mu *= 10
@@ -400,7 +425,7 @@ def _optimise(state: _State, q, spans, t, *, tol, end_tangents, bounds, backend,
                     spans, t = _project(state, u, q, spans, t, backend)
                     r, J = residuals(u, spans, t, True)
                     cost = float(r @ r)
-                    H = (J.T @ J).tocsc()
+                    H = (J.T @ J).toarray() if cons.dense else (J.T @ J).tocsc()
                     g = J.T @ r
                     dH = H.diagonal()
                     lev = float(np.mean(dH / D)) * D
