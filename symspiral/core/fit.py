@@ -985,8 +985,10 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
         g.z = z
         return g
 
-    def rank(g):
-        return (g.max_distance > tol_f, g.failed, g.loops, g.extrema, len(g.idx))
+    def rank(g):  # within tol: the fairest; over it: the nearest (the best spline an error returns)
+        if g.max_distance > tol_f:
+            return (True, g.max_distance)
+        return (False, g.failed, g.loops, g.extrema, len(g.idx))
 
     # clean data first: the data points themselves, with few knots; noisy data (more knots needed):
     # smoothed data; the data points without a knot limit last (at worst every point a knot)
@@ -998,7 +1000,8 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
             if ends is not None and not closed:  # a piece's ends stay at the corner points
                 z[0], z[-1] = qf[0], qf[-1]
             cands.append(attempt("smoothed data", z, knot_cap))
-        if cands[-1] is None or cands[-1].max_distance > tol_f:
+        # (large noisy data: interpolants of raw points follow the noise and only cost time)
+        if (cands[-1] is None or cands[-1].max_distance > tol_f) and (m <= G._LARGE or len(cands) == 1):
             cands.append(attempt("data points", qf, knot_cap))
     cands = [c for c in cands if c is not None]
     if not cands:
@@ -1027,7 +1030,7 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
     # Levenberg–Marquardt (knots free) from the grown fit and from a coarse interpolant: kept when
     # within tol and fairer or with fewer spans.  An iteration costs about O(m): the budget keeps the
     # whole fit near a second at 2,000 points; beyond 20,000 points the grown fit stands.
-    lm_ok = cap is None and not isinstance(end_tangents, G.EndConditions) and m <= 20_000 and res.max_distance <= tol
+    lm_ok = cap is None and not isinstance(end_tangents, G.EndConditions) and m <= G._LARGE and res.max_distance <= tol
     if lm_ok:
         budget = int(min(150, max(20, 30_000 / m)))
         starts = []

@@ -37,6 +37,8 @@ from ..errors import ConvergenceError, InputError
 
 __all__ = ["grow", "prune", "smooth", "Grown", "EndConditions"]
 
+_LARGE = 20_000  # data counts above which a fit takes the cheaper paths (no knot moving, no retries of large subsets)
+
 
 @dataclass(frozen=True)
 class EndConditions:
@@ -172,7 +174,10 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
             kn, _ = _intervals(idx, m, closed)
             mid = (kn[:-1] + kn[1:]) // 2
             new = np.unique(np.concatenate([idx, mid[np.diff(kn) >= 2]]))
-            if len(new) == len(idx) or failures > 4 or (cap is not None and len(new) > cap):
+            # (on large data a failing subset of over 1,000 knots is not retried denser: each retry doubles
+            # the knots and costs more than every earlier interpolant together, and the noise it fails on stays)
+            big = m > _LARGE and len(idx) > 1000
+            if len(new) == len(idx) or failures > 4 or big or (cap is not None and len(new) > cap):
                 if last is None:
                     raise ConvergenceError(f"no {key} spline interpolates {len(idx)} of the points")
                 last.failed = True
