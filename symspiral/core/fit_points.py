@@ -199,41 +199,45 @@ def _evaluate(state: _State, u, spans, t, derivatives=False, backend="numpy"):
 # ----------------------------------------------------------------------------- foot points
 def _project(state: _State, u, q, spans, t, backend, sweeps: int = 4):
     """Foot points of the data ``q`` on their spans, moving to a neighbouring span where the foot
-    leaves its own; returns updated (spans, t).  Vectorised: a few Newton sweeps over all points."""
+    leaves its own; returns updated (spans, t).  Vectorised: a few Newton sweeps, each over the points
+    not yet at their foot (a point whose step fell below 1e-13 of the fit frame, whose extent is about
+    1, takes that last step and stops; from the previous foot points most stop after one sweep)."""
     n = state.n
     L = state.L(u)
     spans, t = spans.copy(), t.copy()
+    m = len(spans)
+    act = np.arange(m)
+    if not state.closed and m:  # the curve ends at the data's ends: their residuals are both components
+        spans[0], t[0], spans[-1], t[-1] = 0, 0.0, n - 1, 1.0
     for _ in range(sweeps):
-        ev = _evaluate(state, u, spans, t, backend=backend)
-        d = q - ev["p"]
+        sp, tt = spans[act], t[act]
+        ev = _evaluate(state, u, sp, tt, backend=backend)
+        d = q[act] - ev["p"]
         c, s = np.cos(ev["phi"]), np.sin(ev["phi"])
         dt = d[:, 0] * c + d[:, 1] * s
         dn = -d[:, 0] * s + d[:, 1] * c
         den = 1.0 - ev["kappa"] * dn
         den = np.where(den < 0.2, 0.2, den)  # far on the concave side: a damped step
-        t = t + dt / den / L[spans]
+        tt = tt + dt / den / L[sp]
         # hop to the neighbouring span (one hop per sweep; data move little between iterations)
-        hi, lo = t > 1.0, t < 0.0
+        hi, lo = tt > 1.0, tt < 0.0
         if state.closed:
-            nxt = (spans + 1) % n
-            prv = (spans - 1) % n
-            t = np.where(hi, (t - 1.0) * L[spans] / L[nxt], t)
-            spans = np.where(hi, nxt, spans)
-            t = np.where(lo, 1.0 + t * L[spans] / L[prv], t)
-            spans = np.where(lo, prv, spans)
+            nxt = (sp + 1) % n
+            prv = (sp - 1) % n
         else:
-            hi &= spans < n - 1
-            lo &= spans > 0
-            nxt = np.minimum(spans + 1, n - 1)
-            prv = np.maximum(spans - 1, 0)
-            t = np.where(hi, (t - 1.0) * L[spans] / L[nxt], t)
-            spans = np.where(hi, nxt, spans)
-            t = np.where(lo, 1.0 + t * L[spans] / L[prv], t)
-            spans = np.where(lo, prv, spans)
-        t = np.clip(t, 0.0, 1.0)
-        if not state.closed:  # the curve ends at the data's ends: their residuals are both components
+            hi &= sp < n - 1
+            lo &= sp > 0
+            nxt = np.minimum(sp + 1, n - 1)
+            prv = np.maximum(sp - 1, 0)
+        tt = np.where(hi, (tt - 1.0) * L[sp] / L[nxt], tt)
+        sp = np.where(hi, nxt, sp)
+        tt = np.where(lo, 1.0 + tt * L[sp] / L[prv], tt)
+        sp = np.where(lo, prv, sp)
+        spans[act], t[act] = sp, np.clip(tt, 0.0, 1.0)
+        if not state.closed:
             spans[0], t[0], spans[-1], t[-1] = 0, 0.0, n - 1, 1.0
-        if np.max(np.abs(dt), initial=0.0) < 1e-13:  # the fit frame's extent is about 1
+        act = act[(np.abs(dt) >= 1e-13) | hi | lo]
+        if not len(act):
             break
     return spans, t
 
