@@ -974,12 +974,23 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
 
     def attempt(name, z, cap_):
         rep = functools.partial(report, source=name)
+        n0 = 8 if cap_ is None else min(8, cap_ - 1)
+        start = None
         try:
-            g = G.grow(qf, z, tol_f, gkey, closed, end_tangents, backend, n0=8 if cap_ is None else min(8, cap_ - 1),
-                       cap=cap_, report=rep)
+            if m > G._LARGE:
+                # large data: knots grown and removed on a reduced set (every k-th point, about 10,000),
+                # then the full set only adds knots where its distances exceed tol (each measure is O(m))
+                sub = G.reduced(m, closed)
+                gs = G.grow(qf[sub], z[sub], tol_f, gkey, closed, end_tangents, backend, n0=n0, cap=cap_,
+                            report=functools.partial(report, source=f"{name}, {len(sub)} of the points"))
+                if gs.max_distance <= tol_f:
+                    gs = G.prune(qf[sub], z[sub], gs, tol_f, gkey, closed, end_tangents, backend,
+                                 report=functools.partial(report, source=f"{name}, {len(sub)} of the points"))
+                start = sub[gs.idx]
+            g = G.grow(qf, z, tol_f, gkey, closed, end_tangents, backend, n0=n0, cap=cap_, report=rep, start=start)
         except ConvergenceError:
             return None
-        if g.max_distance <= tol_f:
+        if g.max_distance <= tol_f and start is None:
             g = G.prune(qf, z, g, tol_f, gkey, closed, end_tangents, backend, report=rep)
         g.extrema = fairness(g.spline, closed=closed)["extrema"]
         g.z = z

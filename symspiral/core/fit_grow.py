@@ -134,8 +134,18 @@ def _even(m: int, n: int, closed: bool) -> np.ndarray:
     return np.unique(np.round(np.linspace(0, m - 1, n + 1)).astype(int))
 
 
+def reduced(m: int, closed: bool, size: int = 10_000) -> np.ndarray:
+    """Indices of about ``size`` of m data points, every k-th (an open curve's last point included):
+    the reduced set a large fit grows on before its full set only adds knots where needed."""
+    k = max(1, -(-m // size))
+    sub = np.arange(0, m, k)
+    if not closed and sub[-1] != m - 1:
+        sub = np.append(sub, m - 1)
+    return sub
+
+
 def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *, n0: int = 8,
-         cap: Optional[int] = None, report=None) -> Grown:
+         cap: Optional[int] = None, report=None, start=None) -> Grown:
     """Interpolants of z on a growing subset of its points until the data q are within ``tol``.
 
     Parameters
@@ -148,6 +158,9 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
         At most this many knots: the last interpolant is returned over tol when more would be needed.
     report : callable, optional
         ``report(grown, action)`` after every interpolant.
+    start : ndarray, optional
+        The first subset's indices (increasing; an open curve's ends and a closed one's 0 included),
+        else ``n0`` intervals evenly spaced.
 
     Returns
     -------
@@ -155,7 +168,7 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
         Within ``tol`` unless ``cap`` was reached (its distances say so).
     """
     m = len(q)
-    idx = _even(m, n0, closed)
+    idx = _even(m, n0, closed) if start is None else np.asarray(start, int)
     failures, last = 0, None
     while True:
         try:
