@@ -1035,6 +1035,9 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
     if sp is None:  # the data's units do not interpolate where the fit frame did: the frame's spline, scaled
         sp = _to_spline(g.state, frame, 0, 0.0)
         d = g.d * frame.scale
+        spans, t, state = g.spans, g.t, None
+    if d.max() > tol and state is not None:  # the distances an error reports: from more starts, the least
+        d = G.nearest(state, q, spans, t, d, np.flatnonzero(d > tol), backend)
     res = FitResult(spline=sp, max_distance=float(d.max()), rms_distance=float(np.sqrt(np.mean(d * d))),
                     n_spans=sp.n_spans, iterations=int(sp.iterations or 0), distances=d, passes=tuple(passes),
                     closed=closed, tol=tol)

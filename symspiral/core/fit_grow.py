@@ -119,6 +119,35 @@ def distances(state, q, idx, backend, sweeps: int = 8):
     return spans, t, np.hypot(*(q - p).T)
 
 
+def nearest(state, q, spans, t, d, which, backend, reach: int = 3):
+    """Distances of the points ``which`` (indices) measured again from more starts: Newton from the
+    fractions 0.1, 0.5, 0.9 of their foot span and of the ``reach`` spans on either side; the least
+    distance is kept (every one is |q − c(t)| at a point c(t) of the curve, so still an upper bound;
+    the foot point from one start may be a local minimum where the curve bends back on itself)."""
+    from .fit_points import _evaluate, _project
+
+    which = np.asarray(which, int)
+    n = state.n
+    d = d.copy()
+    if not len(which):
+        return d
+    off = np.arange(-reach, reach + 1)
+    frac = np.array([0.1, 0.5, 0.9])
+    sp = np.repeat(spans[which][:, None] + off[None, :], len(frac), axis=1)  # (points, starts)
+    sp = sp % n if state.closed else np.clip(sp, 0, n - 1)
+    tt = np.tile(frac, (len(which), len(off)))
+    k = sp.shape[1]
+    qq = np.repeat(q[which], k, axis=0)
+    # the data's end points first and last: an open curve's projection holds those two at its ends
+    qq = np.vstack([q[:1], qq, q[-1:]])
+    sp = np.concatenate([[0], sp.ravel(), [n - 1]])
+    tt = np.concatenate([[0.0], tt.ravel(), [1.0]])
+    sp, tt = _project(state, state.u, qq, sp, tt, backend, sweeps=8)
+    e = np.hypot(*(qq - _evaluate(state, state.u, sp, tt, backend=backend)["p"]).T)[1:-1]
+    d[which] = np.minimum(d[which], e.reshape(len(which), k).min(axis=1))
+    return d
+
+
 def _measure(q, z, idx, key, closed, end_tangents, backend) -> Grown:
     sp, state, loops = _interpolant(z, idx, key, closed, end_tangents, backend)
     spans, t, d = distances(state, q, idx, backend)

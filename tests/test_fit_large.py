@@ -1,0 +1,142 @@
+"""fit's cheaper paths: the knot-moving pass's KKT solves on small structures, foot points by sweeps
+over the points not yet at their foot, large data grown on a reduced set, and the progress shown on a
+terminal for a fit of several seconds."""
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import symspiral as ss
+from symspiral.core import fit as F
+from symspiral.core.fit_points import _evaluate, _project
+from symspiral.errors import ConvergenceError
+
+from test_fit_heldout import brute_distance
+
+
+def _road(m, seed, noise=1e-3):
+    """m points of y = sin x + 0.3 sin 2.3x on [0, 10] with Gaussian noise of ``noise`` of the size, and σ."""
+    rng = np.random.default_rng(seed)
+    x = np.linspace(0, 10, m)
+    q = np.c_[x, np.sin(x) + 0.3 * np.sin(2.3 * x)]
+    sigma = noise * float(np.hypot(*np.ptp(q, axis=0)))
+    return q + rng.normal(0, sigma, q.shape), sigma
+
+
+def test_kkt_solve_with_arrays_and_sparse_matrices_matches_a_dense_solve():
+    import scipy.sparse as sps
+
+    rng = np.random.default_rng(3)
+    N, k = 30, 11
+    B = rng.normal(size=(N, N))
+    H = B @ B.T + N * np.eye(N)
+    A = rng.normal(size=(k, N))
+    g, c = rng.normal(size=N), rng.normal(size=k)
+    K = np.block([[H, A.T], [A, np.zeros((k, k))]])
+    want = np.linalg.solve(K, -np.concatenate([g, c]))[:N]  # the same system by LAPACK, independently
+    for HH, AA in ((H, A), (sps.csr_matrix(H), sps.csr_matrix(A))):
+        x = F._kkt_solve(HH, AA, g, c)
+        assert np.max(np.abs(x - want)) <= 1e-12 * np.max(np.abs(want))
+        assert np.max(np.abs(A @ x + c)) <= 1e-12 * np.max(np.abs(c))  # the constraint rows hold
+    A[3] = A[1]  # dependent constraint rows: singular, reported as None
+    assert F._kkt_solve(H, A, g, c) is None
+
+
+def test_constraint_rows_as_arrays_equal_the_sparse_ones():
+    a = np.linspace(0.2, 2 * np.pi - 0.2, 400)
+    q = np.c_[3 * np.cos(a), np.sin(a)] / 3
+    state, _, _ = F._start(q, "clothoid", False, None, 12)
+    rows = F._SpanRows(state, "numpy")
+    assert rows.dense
+    u = state.u + 1e-4 * np.random.default_rng(0).normal(size=state.u.size)
+    f, C = rows.evaluate(u)
+    rows.dense = False
+    f2, C2 = rows.evaluate(u)
+    assert np.array_equal(f, f2)
+    assert np.max(np.abs(C - C2.toarray())) == 0.0
+
+
+def test_foot_points_of_offset_samples_are_the_samples():
+    """Points offset by h along the normal of a fitted spline at known (span, t): the foot point of
+    each is its sample, its distance |h| (|h| below the radius of curvature); started from a fraction
+    off, the sweeps over the points not yet at their foot reach them."""
+    a = np.linspace(0.2, 2 * np.pi - 0.2, 500)
+    q = np.c_[3 * np.cos(a), np.sin(a)] / 3
+    state, _, _ = F._start(q, "clothoid", False, None, 10)
+    rng = np.random.default_rng(5)
+    m = 3000
+    spans = np.sort(rng.integers(0, state.n, m))
+    t = rng.uniform(0.05, 0.95, m)
+    spans[0], t[0], spans[-1], t[-1] = 0, 0.0, state.n - 1, 1.0
+    ev = _evaluate(state, state.u, spans, t)
+    k = np.abs(ev["kappa"])
+    h = rng.uniform(-0.3, 0.3, m) / np.maximum(k, 1.0)
+    h[[0, -1]] = 0.0
+    normal = np.c_[-np.sin(ev["phi"]), np.cos(ev["phi"])]
+    pts = ev["p"] + h[:, None] * normal
+    sp, tt = _project(state, state.u, pts, spans, np.clip(t + rng.uniform(-0.04, 0.04, m), 0, 1), "numpy",
+                      sweeps=12)
+    assert np.array_equal(sp, spans)
+    assert np.max(np.abs(tt - t)) < 1e-10
+    d = np.hypot(*(pts - _evaluate(state, state.u, sp, tt)["p"]).T)
+    assert np.max(np.abs(d - np.abs(h))) < 1e-12
+
+
+def test_large_noisy_data_fit_within_tol_through_a_reduced_set():
+    q, sigma = _road(25_000, 1)
+    tol = 6 * sigma  # the largest of 25,000 normal draws is about 4.2 σ
+    res = ss.fit(q, tol)
+    assert any("of the points" in p["action"] for p in res.passes)  # grown on the reduced set first
+    assert res.max_distance <= tol
+    d, sag = brute_distance(res.spline, q, per_point=10)
+    assert d <= tol + sag
+    assert abs(d - res.max_distance) <= sag + 1e-9 * tol  # the reported distance is the measured one
+
+
+def test_large_data_below_their_noise_are_refused_with_the_best_splines_true_distance():
+    q, sigma = _road(25_000, 2)
+    tol = 3 * sigma  # about 70 of the points lie farther than 3 σ from the curve
+    with pytest.raises(ConvergenceError, match="below the data's noise") as err:
+        ss.fit(q, tol)
+    res = err.value.result
+    assert res is not None and res.max_distance > tol
+    assert f"{res.max_distance:.3g}" in str(err.value)
+    d, sag = brute_distance(res.spline, q, per_point=10)
+    assert d <= res.max_distance + sag  # the message's distance bounds the true one from above ...
+    assert d >= res.max_distance - sag - 1e-9 * tol  # ... and is it (foot points, not estimates)
+
+
+@pytest.mark.skipif(not hasattr(os, "openpty"), reason="needs a pseudo-terminal")
+def test_cli_shows_progress_on_a_terminal_for_a_long_fit(tmp_path):
+    import select
+
+    q, sigma = _road(40_000, 1)
+    src = tmp_path / "p.csv"
+    np.savetxt(src, q, delimiter=",")
+    master, slave = os.openpty()
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
+    p = subprocess.Popen([sys.executable, "-m", "symspiral", "fit", str(src), "--tol", repr(6 * sigma), "-o",
+                          str(tmp_path / "s.json")], stderr=slave, stdout=subprocess.DEVNULL, env=env)
+    os.close(slave)
+    out = b""
+    while True:
+        r, _, _ = select.select([master], [], [], 1.0)
+        if r:
+            try:
+                chunk = os.read(master, 4096)
+            except OSError:  # the child closed the terminal
+                break
+            if not chunk:
+                break
+            out += chunk
+        elif p.poll() is not None:
+            break
+    os.close(master)
+    assert p.wait() == 0
+    text = out.decode()
+    # a fit of several seconds (read, fit, write): the bar (or, without tqdm, a line a second) shows
+    assert "fit: pass" in text or "it/s" in text or "pass/s" in text, text
+    assert "largest distance" in text
