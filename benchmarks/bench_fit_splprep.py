@@ -53,11 +53,17 @@ def road_exact_fairness():
     return fairness_of_samples(s, k)
 
 
+TUNED_UP_TO = 20_000  # the bisection on s runs splprep 20 times: beyond this, plain splprep only
+
+
 def one_round(q, tol):
-    """fit, splprep at the fit's distance, splprep at s = m σ² (σ = tol / factor given by the caller)."""
+    """fit, splprep at the fit's distance (up to TUNED_UP_TO points), splprep at s = m σ² (σ = tol / factor
+    given by the caller)."""
     c = time.process_time()
     res = ss.fit(q, tol)
     t_fit = time.process_time() - c
+    if len(q) > TUNED_UP_TO:
+        return res, t_fit, None, float("nan")
     c = time.process_time()
     tck, u, d_sp, _ = splprep_at_distance(q, res.max_distance, iterations=20)
     t_tuned = time.process_time() - c
@@ -105,8 +111,11 @@ def time_table(sizes, factors, repeats, seed=0):
                 tck_p, d_p, t_p = plain_splprep(q, sigma)
                 tp.append(t_p)
             fr = fairness(res.spline)
-            s, k = bspline_samples(tuned[0])
-            fs = fairness_of_samples(s, k)
+            if tuned is not None:
+                s, k = bspline_samples(tuned[0])
+                fs = fairness_of_samples(s, k)
+            else:
+                fs, tuned = {"extrema": float("nan"), "bending": float("nan")}, (None, None, float("nan"))
             s, k = bspline_samples(tck_p)
             fp = fairness_of_samples(s, k)
             rows.append(dict(m=m, factor=f, spans=res.n_spans, fit_d=res.max_distance / tol, fit_t=statistics.median(ts),
@@ -166,6 +175,10 @@ def report(times, rows, load) -> str:
            "| points | tol | fit: CPU s | spans | d/tol | extrema | ∫κ² | splprep tuned: CPU s | extrema | ∫κ² | "
            "splprep plain: CPU s | d/tol | extrema | exact: extrema | ∫κ² |",
            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    if any(r["m"] > TUNED_UP_TO for r in times):
+        out.insert(3, f"Above {TUNED_UP_TO:,} points splprep is not tuned (its bisection on `s` runs it 20 times): "
+                      "nan there.")
+        out.insert(4, "")
     for r in times:
         if "error" in r:
             out.append(f"| {r['m']:,} | {r['factor']}σ | {r['fit_t']:.3f} | – | ConvergenceError: {r['error']} "
