@@ -2,7 +2,8 @@
 
 The fit is grown from fits that are always valid (:mod:`symspiral.core.fit_grow`): interpolants of a
 growing subset of the data, or of smoothed data, until every point is within ``tol``, knots then removed
-while it stays so.  The Levenberg–Marquardt optimisation below then moves the knots of that fit (and, on
+while it stays so (beyond 20,000 points on every k-th point first, about 10,000, the full set then only
+adding knots where its distances exceed ``tol``).  The Levenberg–Marquardt optimisation below then moves the knots of that fit (and, on
 up to 1,000 points, of a coarse interpolant) within an iteration budget; a moved fit is kept when it is
 within ``tol`` and fairer or shorter.  With curvature bounds the optimisation runs alone, as follows.
 
