@@ -2,7 +2,8 @@
 
 The fit is grown from fits that are always valid (:mod:`symspiral.core.fit_grow`): interpolants of a
 growing subset of the data, or of smoothed data, until every point is within ``tol``, knots then removed
-while it stays so.  The Levenberg–Marquardt optimisation below then moves the knots of that fit (and, on
+while it stays so (beyond 20,000 points on every k-th point first, about 10,000, the full set then only
+adding knots where its distances exceed ``tol``).  The Levenberg–Marquardt optimisation below then moves the knots of that fit (and, on
 up to 1,000 points, of a coarse interpolant) within an iteration budget; a moved fit is kept when it is
 within ``tol`` and fairer or shorter.  With curvature bounds the optimisation runs alone, as follows.
 
@@ -163,13 +164,28 @@ def _linear_rows(state: _State, end_tangents, active: dict, turns: float, end_po
 
 
 # ----------------------------------------------------------------------------- linear algebra
+_DENSE = 400  # unknowns up to which the constraint rows and the KKT system are dense arrays
+
+
 def _kkt_solve(H, A, g, c):
-    """Solve [[H, Aᵀ], [A, 0]] [x; λ] = −[g; c] (sparse LU); None when singular."""
+    """Solve [[H, Aᵀ], [A, 0]] [x; λ] = −[g; c] (sparse LU, SuperLU); None when singular.
+
+    H and A may be arrays (small structures): the system is then assembled densely and factorised
+    sparse, which costs less than a sparse assembly, and unlike a dense LAPACK solve it does not
+    start BLAS threads for a matrix of a few hundred rows."""
     import scipy.sparse as sps
     from scipy.sparse.linalg import splu
 
     N = H.shape[0]
-    K = sps.bmat([[H, A.T], [A, None]], format="csc")
+    if isinstance(H, np.ndarray):
+        k = A.shape[0]
+        K = np.zeros((N + k, N + k))
+        K[:N, :N] = H
+        K[:N, N:] = A.T
+        K[N:, :N] = A
+        K = sps.csc_matrix(K)
+    else:
+        K = sps.bmat([[H, A.T], [A, None]], format="csc")
     try:
         lu = splu(K, permc_spec="COLAMD")
         x = lu.solve(-np.concatenate([g, c]))
@@ -209,6 +225,9 @@ class _SpanRows:
         cols = np.concatenate([2 * i, 2 * i + 2, 2 * i + 1, 2 * i + 3])
         vals = np.concatenate([self.inv_chord, -self.inv_chord, self.inv_chord, -self.inv_chord])
         self.Cp = sps.csr_matrix((vals, (rows, cols)), shape=(3 * n, 2 * (n + 1)))
+        self.dense = 5 * n + 4 <= _DENSE  # a small structure: its Jacobian as one array
+        if self.dense:
+            self.Cp_w = self.Cp.toarray() * self.w[:, None]
 
     def column_scale(self, length):
         cs = self.system.column_scale(length)
@@ -224,6 +243,8 @@ class _SpanRows:
         f = f.copy()
         f[0::3] -= shift[:, 0]
         f[1::3] -= shift[:, 1]
+        if self.dense:
+            return f * self.w, np.hstack([C.toarray() * self.w[:, None], self.Cp_w])
         W = sps.diags(self.w)
         return f * self.w, W @ sps.hstack([C, self.Cp], format="csr")
 
@@ -235,12 +256,17 @@ class _Constraints:
         self.state, self.backend = state, backend
         self.E, self.e = lin.matrix(state.u.size)
         self.system = _system(state, backend)
+        self.dense = self.system.dense
+        if self.dense:
+            self.E = self.E.toarray()
 
     def __call__(self, u):
         import scipy.sparse as sps
 
         f, C = self.system.evaluate(u)
         val = np.concatenate([f, self.E @ u - self.e])
+        if self.dense:
+            return val, np.vstack([C, self.E])
         return val, sps.vstack([C, self.E], format="csr")
 
 
@@ -248,7 +274,7 @@ def _restore(cons: _Constraints, u, D, iters: int = 12, target: float = 1e-12):
     """Minimum-norm (weights D) Newton on the constraints from u; (u, max |c|) or (None, inf)."""
     import scipy.sparse as sps
 
-    H = sps.diags(D)
+    H = np.diag(D) if cons.dense else sps.diags(D)
     c, A = cons(u)
     best = np.max(np.abs(c)) if np.all(np.isfinite(c)) else np.inf
     for _ in range(iters):
@@ -368,7 +394,7 @@ def _optimise(state: _State, q, spans, t, *, tol, end_tangents, bounds, backend,
     for it in range(1, maxiter + 1):
         if cost <= floor_cost:
             break
-        H = (J.T @ J).tocsc()
+        H = (J.T @ J).toarray() if cons.dense else (J.T @ J).tocsc()
         g = J.T @ r
         # Marquardt's diag(H) plus a Levenberg term in the unknowns' own scales: directions the data
         # do not see (a knot sliding along the curve) are damped too
@@ -377,7 +403,7 @@ def _optimise(state: _State, q, spans, t, *, tol, end_tangents, bounds, backend,
         c, A = cons(u)
         improved = False
         for _ in range(12):
-            Hm = H + sps.diags(mu * (dH + lev))
+            Hm = H + (np.diag if cons.dense else sps.diags)(mu * (dH + lev))
             du = _kkt_solve(Hm, A, g, c)
             if du is None:
                 mu *= 10
@@ -400,7 +426,7 @@ def _optimise(state: _State, q, spans, t, *, tol, end_tangents, bounds, backend,
                     spans, t = _project(state, u, q, spans, t, backend)
                     r, J = residuals(u, spans, t, True)
                     cost = float(r @ r)
-                    H = (J.T @ J).tocsc()
+                    H = (J.T @ J).toarray() if cons.dense else (J.T @ J).tocsc()
                     g = J.T @ r
                     dH = H.diagonal()
                     lev = float(np.mean(dH / D)) * D
@@ -949,19 +975,32 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
 
     def attempt(name, z, cap_):
         rep = functools.partial(report, source=name)
+        n0 = 8 if cap_ is None else min(8, cap_ - 1)
+        start = None
         try:
-            g = G.grow(qf, z, tol_f, gkey, closed, end_tangents, backend, n0=8 if cap_ is None else min(8, cap_ - 1),
-                       cap=cap_, report=rep)
+            if m > G._LARGE:
+                # large data: knots grown and removed on a reduced set (every k-th point, about 10,000),
+                # then the full set only adds knots where its distances exceed tol (each measure is O(m))
+                sub = G.reduced(m, closed)
+                gs = G.grow(qf[sub], z[sub], tol_f, gkey, closed, end_tangents, backend, n0=n0, cap=cap_,
+                            report=functools.partial(report, source=f"{name}, {len(sub)} of the points"))
+                if gs.max_distance <= tol_f:
+                    gs = G.prune(qf[sub], z[sub], gs, tol_f, gkey, closed, end_tangents, backend,
+                                 report=functools.partial(report, source=f"{name}, {len(sub)} of the points"))
+                start = sub[gs.idx]
+            g = G.grow(qf, z, tol_f, gkey, closed, end_tangents, backend, n0=n0, cap=cap_, report=rep, start=start)
         except ConvergenceError:
             return None
-        if g.max_distance <= tol_f:
+        if g.max_distance <= tol_f and start is None:
             g = G.prune(qf, z, g, tol_f, gkey, closed, end_tangents, backend, report=rep)
         g.extrema = fairness(g.spline, closed=closed)["extrema"]
         g.z = z
         return g
 
-    def rank(g):
-        return (g.max_distance > tol_f, g.failed, g.loops, g.extrema, len(g.idx))
+    def rank(g):  # within tol: the fairest; over it: the nearest (the best spline an error returns)
+        if g.max_distance > tol_f:
+            return (True, g.max_distance)
+        return (False, g.failed, g.loops, g.extrema, len(g.idx))
 
     # clean data first: the data points themselves, with few knots; noisy data (more knots needed):
     # smoothed data; the data points without a knot limit last (at worst every point a knot)
@@ -973,7 +1012,8 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
             if ends is not None and not closed:  # a piece's ends stay at the corner points
                 z[0], z[-1] = qf[0], qf[-1]
             cands.append(attempt("smoothed data", z, knot_cap))
-        if cands[-1] is None or cands[-1].max_distance > tol_f:
+        # (large noisy data: interpolants of raw points follow the noise and only cost time)
+        if (cands[-1] is None or cands[-1].max_distance > tol_f) and (m <= G._LARGE or len(cands) == 1):
             cands.append(attempt("data points", qf, knot_cap))
     cands = [c for c in cands if c is not None]
     if not cands:
@@ -996,13 +1036,16 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
     if sp is None:  # the data's units do not interpolate where the fit frame did: the frame's spline, scaled
         sp = _to_spline(g.state, frame, 0, 0.0)
         d = g.d * frame.scale
+        spans, t, state = g.spans, g.t, None
+    if d.max() > tol and state is not None:  # the distances an error reports: from more starts, the least
+        d = G.nearest(state, q, spans, t, d, np.flatnonzero(d > tol), backend)
     res = FitResult(spline=sp, max_distance=float(d.max()), rms_distance=float(np.sqrt(np.mean(d * d))),
                     n_spans=sp.n_spans, iterations=int(sp.iterations or 0), distances=d, passes=tuple(passes),
                     closed=closed, tol=tol)
     # Levenberg–Marquardt (knots free) from the grown fit and from a coarse interpolant: kept when
     # within tol and fairer or with fewer spans.  An iteration costs about O(m): the budget keeps the
     # whole fit near a second at 2,000 points; beyond 20,000 points the grown fit stands.
-    lm_ok = cap is None and not isinstance(end_tangents, G.EndConditions) and m <= 20_000 and res.max_distance <= tol
+    lm_ok = cap is None and not isinstance(end_tangents, G.EndConditions) and m <= G._LARGE and res.max_distance <= tol
     if lm_ok:
         budget = int(min(150, max(20, 30_000 / m)))
         starts = []

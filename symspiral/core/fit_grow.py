@@ -37,6 +37,8 @@ from ..errors import ConvergenceError, InputError
 
 __all__ = ["grow", "prune", "smooth", "Grown", "EndConditions"]
 
+_LARGE = 20_000  # data counts above which a fit takes the cheaper paths (no knot moving, no retries of large subsets)
+
 
 @dataclass(frozen=True)
 class EndConditions:
@@ -117,6 +119,35 @@ def distances(state, q, idx, backend, sweeps: int = 8):
     return spans, t, np.hypot(*(q - p).T)
 
 
+def nearest(state, q, spans, t, d, which, backend, reach: int = 3):
+    """Distances of the points ``which`` (indices) measured again from more starts: Newton from the
+    fractions 0.1, 0.5, 0.9 of their foot span and of the ``reach`` spans on either side; the least
+    distance is kept (every one is |q − c(t)| at a point c(t) of the curve, so still an upper bound;
+    the foot point from one start may be a local minimum where the curve bends back on itself)."""
+    from .fit_points import _evaluate, _project
+
+    which = np.asarray(which, int)
+    n = state.n
+    d = d.copy()
+    if not len(which):
+        return d
+    off = np.arange(-reach, reach + 1)
+    frac = np.array([0.1, 0.5, 0.9])
+    sp = np.repeat(spans[which][:, None] + off[None, :], len(frac), axis=1)  # (points, starts)
+    sp = sp % n if state.closed else np.clip(sp, 0, n - 1)
+    tt = np.tile(frac, (len(which), len(off)))
+    k = sp.shape[1]
+    qq = np.repeat(q[which], k, axis=0)
+    # the data's end points first and last: an open curve's projection holds those two at its ends
+    qq = np.vstack([q[:1], qq, q[-1:]])
+    sp = np.concatenate([[0], sp.ravel(), [n - 1]])
+    tt = np.concatenate([[0.0], tt.ravel(), [1.0]])
+    sp, tt = _project(state, state.u, qq, sp, tt, backend, sweeps=8)
+    e = np.hypot(*(qq - _evaluate(state, state.u, sp, tt, backend=backend)["p"]).T)[1:-1]
+    d[which] = np.minimum(d[which], e.reshape(len(which), k).min(axis=1))
+    return d
+
+
 def _measure(q, z, idx, key, closed, end_tangents, backend) -> Grown:
     sp, state, loops = _interpolant(z, idx, key, closed, end_tangents, backend)
     spans, t, d = distances(state, q, idx, backend)
@@ -132,8 +163,18 @@ def _even(m: int, n: int, closed: bool) -> np.ndarray:
     return np.unique(np.round(np.linspace(0, m - 1, n + 1)).astype(int))
 
 
+def reduced(m: int, closed: bool, size: int = 10_000) -> np.ndarray:
+    """Indices of about ``size`` of m data points, every k-th (an open curve's last point included):
+    the reduced set a large fit grows on before its full set only adds knots where needed."""
+    k = max(1, -(-m // size))
+    sub = np.arange(0, m, k)
+    if not closed and sub[-1] != m - 1:
+        sub = np.append(sub, m - 1)
+    return sub
+
+
 def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *, n0: int = 8,
-         cap: Optional[int] = None, report=None) -> Grown:
+         cap: Optional[int] = None, report=None, start=None) -> Grown:
     """Interpolants of z on a growing subset of its points until the data q are within ``tol``.
 
     Parameters
@@ -146,6 +187,9 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
         At most this many knots: the last interpolant is returned over tol when more would be needed.
     report : callable, optional
         ``report(grown, action)`` after every interpolant.
+    start : ndarray, optional
+        The first subset's indices (increasing; an open curve's ends and a closed one's 0 included),
+        else ``n0`` intervals evenly spaced.
 
     Returns
     -------
@@ -153,7 +197,7 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
         Within ``tol`` unless ``cap`` was reached (its distances say so).
     """
     m = len(q)
-    idx = _even(m, n0, closed)
+    idx = _even(m, n0, closed) if start is None else np.asarray(start, int)
     failures, last = 0, None
     while True:
         try:
@@ -172,7 +216,10 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
             kn, _ = _intervals(idx, m, closed)
             mid = (kn[:-1] + kn[1:]) // 2
             new = np.unique(np.concatenate([idx, mid[np.diff(kn) >= 2]]))
-            if len(new) == len(idx) or failures > 4 or (cap is not None and len(new) > cap):
+            # (on large data a failing subset of over 1,000 knots is not retried denser: each retry doubles
+            # the knots and costs more than every earlier interpolant together, and the noise it fails on stays)
+            big = m > _LARGE and len(idx) > 1000
+            if len(new) == len(idx) or failures > 4 or big or (cap is not None and len(new) > cap):
                 if last is None:
                     raise ConvergenceError(f"no {key} spline interpolates {len(idx)} of the points")
                 last.failed = True
