@@ -87,6 +87,10 @@ class FamilyKernels:
     ``span(a, b, L, theta_a, theta_b, dx, dy)`` -> ``{"residual": (3, m), "jacobian": (3, 5, m)}``;
     ``curve(t, a, b, L)`` -> ``{"x", "y", "heading", "radius", "curvature"}`` on the canonical span (start at the
     origin, heading 0), ``t`` in [0, 1].
+
+    A family with span parameters (:attr:`~symspiral.families.base.Family.span_params`) takes their
+    values as further arguments, one array (or number) each, of ``span`` and ``curve``: one set of
+    kernels for all its members.  The kernels of a member (:meth:`bind`) use its values by default.
     """
 
     family: Family
@@ -95,71 +99,102 @@ class FamilyKernels:
     _span: object
     _curve: object
     _quad: object = None  # compiled weighted sums (C back end, quadrature families)
+    n_span: int = 0  # span parameters: further kernel arguments
+    bound: tuple | None = None  # a member's values of them, used when none are given
+
+    def bind(self, member: Family) -> "FamilyKernels":
+        """These kernels, of a family with span parameters, for its ``member``: its values by default."""
+        import dataclasses
+
+        return dataclasses.replace(self, family=member, bound=member.span_values)
+
+    def _span_args(self, span, shape) -> tuple:
+        """The span parameter values as float arrays of ``shape`` (the bound ones when ``span`` is empty)."""
+        if not span:
+            if not self.n_span:
+                return ()
+            if self.bound is None:
+                raise ValueError(f"family {self.family.key!r}: its span parameters "
+                                 f"({', '.join(self.family.span_params)}) need values")
+            span = self.bound
+        if len(span) != self.n_span:
+            raise ValueError(f"family {self.family.key!r}: {self.n_span} span parameter values expected, got {len(span)}")
+        return tuple(np.ascontiguousarray(np.broadcast_to(np.asarray(v, float), shape)) for v in span)
 
     # ------------------------------------------------------------------ spans
     def span_stacked(self, X: np.ndarray):
         """:meth:`span` on a C-contiguous (7, m) array of the rows (a, b, L, θ_a, θ_b, dx, dy)."""
         if self.method == "closed" and hasattr(self._span, "stacked"):
+            if self.n_span:
+                X = np.ascontiguousarray(np.vstack([X, np.stack(self._span_args((), X.shape[1:]))]))
             return self._span.stacked(X)
         return self.span(*X)
 
-    def span(self, a, b, L, theta_a, theta_b, dx, dy):
+    def span(self, a, b, L, theta_a, theta_b, dx, dy, *span):
         if self.method == "closed":
-            return self._span(a, b, L, theta_a, theta_b, dx, dy)
+            if self.n_span:
+                span = self._span_args(span, np.broadcast(a, b, L, theta_a, theta_b, dx, dy).shape)
+            return self._span(a, b, L, theta_a, theta_b, dx, dy, *span)
         if self.backend == "mpmath":
-            return self._span_mpmath(a, b, L, theta_a, theta_b, dx, dy)
+            return self._span_mpmath(a, b, L, theta_a, theta_b, dx, dy, *(span or self.bound or ()))
         a, b, L, theta_a, theta_b, dx, dy = np.broadcast_arrays(
             *(np.asarray(v, float) for v in (a, b, L, theta_a, theta_b, dx, dy))
         )
-        z, dz = self._chord_quadrature(a, b, L)
-        end = self._span(np.ones(1)[:, None], a[None], b[None], L[None])
+        span = self._span_args(span, a.shape)
+        z, dz = self._chord_quadrature(a, b, L, span)
+        end = self._span(np.ones(1)[:, None], a[None], b[None], L[None], *(v[None] for v in span))
         phi1, dphi1 = end["phi"][0], end["dphi"][:, 0]  # (m,), (3, m)
         return place_span(z, dz, phi1, dphi1, theta_a, theta_b, dx, dy)
 
-    def _chord_quadrature(self, a, b, L):
+    def _chord_quadrature(self, a, b, L, span=()):
         """Chord (2, m) and its (a, b, L)-derivatives (2, 3, m) by composite Gauss–Legendre, panels per span."""
         shape = np.shape(a)
-        z, dz, _ = self._adaptive(a, b, L, np.ones(shape), with_jacobian=True)
+        z, dz, _ = self._adaptive(a, b, L, np.ones(shape), with_jacobian=True, span=span)
         return z.reshape((2,) + shape), dz.reshape((2, 3) + shape)
 
-    def _integrate(self, u, a, b, L, P, with_jacobian):
-        """∫_0^u g dt (2, m) and optionally ∫_0^u ∂g/∂(a, b, L) dt (2, 3, m), span k on ``P[k]`` panels."""
+    def _integrate(self, u, a, b, L, P, with_jacobian, span=()):
+        """∫_0^u g dt (2, m) and optionally ∫_0^u ∂g/∂(a, b, L) dt (2, 3, m), span k on ``P[k]`` panels
+        (``span``: the span parameters' values, arrays (m,))."""
         m = a.shape[0]
         z = np.empty((2, m))
         dz = np.empty((2, 3, m)) if with_jacobian else None
         for p in np.unique(P):
-            idx = np.flatnonzero(P == p)
+            idx = np.flatnonzero(P == p) if len(P) > 1 else slice(None)
             nodes, w = gauss_nodes(int(p))
             if self._quad is not None:
-                out = self._quad(nodes, w, u[idx], a[idx], b[idx], L[idx])
+                out = self._quad(nodes, w, u[idx], a[idx], b[idx], L[idx], *(v[idx] for v in span))
                 z[:, idx] = out["g"]
                 if with_jacobian:
                     dz[:, :, idx] = out["dg"]
                 continue
+            idx = np.arange(m)[idx]
             step = max(1, NODE_BUDGET // len(nodes))
             for lo in range(0, len(idx), step):
                 j = idx[lo : lo + step]
                 uu = u[j]
-                q = self._span(nodes[:, None] * uu[None], a[None, j], b[None, j], L[None, j])
+                q = self._span(nodes[:, None] * uu[None], a[None, j], b[None, j], L[None, j],
+                               *(v[None, j] for v in span))
                 z[:, j] = np.einsum("q,kqm->km", w, q["g"]) * uu
                 if with_jacobian:
                     dz[:, :, j] = np.einsum("q,kjqm->kjm", w, q["dg"]) * uu
         return z, dz
 
-    def _adaptive(self, a, b, L, u, with_jacobian):
+    def _adaptive(self, a, b, L, u, with_jacobian, span=()):
         """Per-span panel doubling to convergence; returns (z, dz, panels per span)."""
-        a, b, L, u = (np.ascontiguousarray(np.ravel(v), dtype=float) for v in np.broadcast_arrays(a, b, L, u))
-        P = self.panels_per_span(a, b, L)
+        a, b, L, u, *span = (np.ascontiguousarray(np.ravel(v), dtype=float)
+                             for v in np.broadcast_arrays(a, b, L, u, *span))
+        P = self.panels_per_span(a, b, L, *span)
         over = self._check_cap(P, a, b, L, "its heading varies by more than {} radians".format(MAX_PANELS))
         P[over] = 1  # NaN policy: not integrated
-        z, dz = self._integrate(u, a, b, L, P, with_jacobian)
+        z, dz = self._integrate(u, a, b, L, P, with_jacobian, span)
         z[:, over] = np.nan
         if with_jacobian:
             dz[:, :, over] = np.nan
         todo = np.flatnonzero(~over)
         while todo.size:
             P2 = 2 * P[todo]
-            z2, dz2 = self._integrate(u[todo], a[todo], b[todo], L[todo], P2, with_jacobian)
+            z2, dz2 = self._integrate(u[todo], a[todo], b[todo], L[todo], P2, with_jacobian,
+                                      [v[todo] for v in span])
             scale = np.maximum(np.abs(z2).max(axis=0), 1e-300)
             change = np.abs(z2 - z[:, todo]).max(axis=0) / scale
             z[:, todo] = z2
@@ -194,11 +229,12 @@ class FamilyKernels:
             f"the chord quadrature would need more than {MAX_PANELS} panels of {_GL_ORDER} nodes because {why}; "
             "such a span is far from a fair curve — use more points there, another family, or a better start")
 
-    def panels_per_span(self, a, b, L) -> np.ndarray:
+    def panels_per_span(self, a, b, L, *span) -> np.ndarray:
         """Starting panels of 16 nodes per span: one per radian of its heading variation, rounded
         up to a power of two (int array; above ``MAX_PANELS`` where the span turns that much)."""
         probe = np.linspace(0.0, 1.0, 9)[:, None]
-        phi = self._curve_raw(probe, a[None], b[None], L[None])["heading"]
+        span = self._span_args(span, np.shape(a))
+        phi = self._curve_raw(probe, a[None], b[None], L[None], *(v[None] for v in span))["heading"]
         var = np.abs(np.diff(phi, axis=0)).sum(axis=0)
         var = np.where(np.isfinite(var), var, 0.0)
         need = np.maximum(1.0, np.ceil(var / _PANEL_TURN))
@@ -207,19 +243,21 @@ class FamilyKernels:
         out[big] = 2 ** np.ceil(np.log2(np.minimum(need[big], 2.0 * MAX_PANELS))).astype(np.int64)
         return out
 
-    def panels(self, a, b, L) -> int:
+    def panels(self, a, b, L, *span) -> int:
         """Largest starting panel count over these spans (see :meth:`panels_per_span`)."""
-        P = self.panels_per_span(np.ravel(a), np.ravel(b), np.ravel(L))
+        a, b, L, *span = np.broadcast_arrays(np.ravel(a), np.ravel(b), np.ravel(L), *(np.ravel(v) for v in span))
+        P = self.panels_per_span(a, b, L, *span)
         return int(P.max()) if P.size else 1
 
-    def _span_mpmath(self, a, b, L, theta_a, theta_b, dx, dy):
+    def _span_mpmath(self, a, b, L, theta_a, theta_b, dx, dy, *span):
         import mpmath as mp
 
-        g = lambda k, tt: self._span(tt, a, b, L)["g"][k]  # noqa: E731
+        g = lambda k, tt: self._span(tt, a, b, L, *span)["g"][k]  # noqa: E731
         X = mp.quad(lambda tt: g(0, tt), [0, 1])
         Y = mp.quad(lambda tt: g(1, tt), [0, 1])
-        dZ = [[mp.quad(lambda tt: self._span(tt, a, b, L)["dg"][k, j], [0, 1]) for j in range(3)] for k in range(2)]
-        end = self._span(mp.mpf(1), a, b, L)
+        dZ = [[mp.quad(lambda tt: self._span(tt, a, b, L, *span)["dg"][k, j], [0, 1]) for j in range(3)]
+              for k in range(2)]
+        end = self._span(mp.mpf(1), a, b, L, *span)
         c, s = mp.cos(theta_a), mp.sin(theta_a)
         res = np.array([c * X - s * Y - dx, s * X + c * Y - dy, theta_a + end["phi"] - theta_b], dtype=object)
         jac = np.zeros((3, 5), dtype=object)
@@ -233,23 +271,29 @@ class FamilyKernels:
         return {"residual": res, "jacobian": jac}
 
     # ------------------------------------------------------------------ evaluation on a span
-    def _curve_raw(self, t, a, b, L):
+    def _curve_raw(self, t, a, b, L, *span):
         with np.errstate(divide="ignore"):  # radius 1/κ is infinite at an inflection
-            return self._curve(t, a, b, L)
+            return self._curve(t, a, b, L, *span)
 
-    def curve(self, t, a, b, L):
-        """Canonical position, heading and radius at fractions ``t`` of spans (a, b, L)."""
-        out = self._curve_raw(t, a, b, L)
+    def curve(self, t, a, b, L, *span):
+        """Canonical position, heading and radius at fractions ``t`` of spans (a, b, L) (and the span
+        parameters' values, for a family that has them)."""
+        if self.n_span:
+            span = self._span_args(span, np.broadcast(t, a, b, L, *span).shape)
+        out = self._curve_raw(t, a, b, L, *span)
         if self.method == "closed":
             return out
-        t, a, b, L = np.broadcast_arrays(*(np.asarray(v, float) for v in (t, a, b, L)))
+        t, a, b, L, *span = np.broadcast_arrays(*(np.asarray(v, float) for v in (t, a, b, L, *span)))
         shape = t.shape
         # panels from the full spans' convergence (each distinct span once), then the partial chords
-        spans, inv = np.unique(np.stack([a.ravel(), b.ravel(), L.ravel()]), axis=1, return_inverse=True)
-        _, _, P = self._adaptive(spans[0], spans[1], spans[2], np.ones(spans.shape[1]), with_jacobian=False)
+        spans, inv = np.unique(np.stack([a.ravel(), b.ravel(), L.ravel(), *(v.ravel() for v in span)]), axis=1,
+                               return_inverse=True)
+        _, _, P = self._adaptive(spans[0], spans[1], spans[2], np.ones(spans.shape[1]), with_jacobian=False,
+                                 span=tuple(spans[3:]))
         z, _ = self._integrate(np.ascontiguousarray(t.ravel()), np.ascontiguousarray(a.ravel()),
                                np.ascontiguousarray(b.ravel()), np.ascontiguousarray(L.ravel()),
-                               P[np.ravel(inv)], with_jacobian=False)
+                               P[np.ravel(inv)], with_jacobian=False,
+                               span=tuple(np.ascontiguousarray(v.ravel()) for v in span))
         out = dict(out)
         out["x"] = z[0].reshape(shape)
         out["y"] = z[1].reshape(shape)

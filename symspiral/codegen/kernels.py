@@ -16,8 +16,8 @@ from ..families import Family, get_family
 from .evaluation import MAX_PANELS, NODE_BUDGET, FamilyKernels, gauss_nodes, panel_cap_policy
 from .outputs import flatten_outputs, kernel_name, span_outputs
 
-__all__ = ["FamilyKernels", "family_kernels", "gauss_nodes", "span_outputs", "MAX_PANELS", "NODE_BUDGET",
-           "panel_cap_policy"]
+__all__ = ["FamilyKernels", "family_kernels", "kernel_groups", "gauss_nodes", "span_outputs", "MAX_PANELS",
+           "NODE_BUDGET", "panel_cap_policy"]
 
 
 def family_kernels(family: Family | str, backend: str = "numpy") -> FamilyKernels:
@@ -34,7 +34,72 @@ def family_kernels(family: Family | str, backend: str = "numpy") -> FamilyKernel
 
         backend = "c" if find_compiler() is not None else "numpy"
     fam = get_family(family)
+    if fam.span_values is not None:  # a member: its declaration's kernels, its span values as their default
+        base = fam.base
+        try:
+            reg = get_family(base.key)
+        except Exception:  # noqa: BLE001  (an unregistered declaration: keyed by the object itself)
+            reg = None
+        base = reg if reg == base else base
+        return _family_kernels(base.key if _registered(base) else base, backend).bind(fam)
     return _family_kernels(fam.key if _registered(fam) else fam, backend)
+
+
+def kernel_groups(families, backend: str = "auto"):
+    """The spans of a spline grouped by the kernels that evaluate them.
+
+    Members of a family with span parameters (:attr:`~symspiral.families.base.Family.span_params`)
+    share their declaration's kernels, so a spline of n such spans is one group, not n.
+
+    Parameters
+    ----------
+    families : sequence of str
+        One family key per span.
+
+    Returns
+    -------
+    groups : list of (FamilyKernels, ndarray or None)
+        Per group its kernels and, for a family with span parameters, their values per span, shape
+        (k, n) (meaningful on the group's spans only).
+    group : ndarray (n,) of int
+        The group of each span.
+    """
+    fams = tuple(families)
+    return _kernel_groups(fams, backend)
+
+
+@functools.lru_cache(maxsize=32)
+def _kernel_groups(fams: tuple, backend: str):
+    import numpy as np
+
+    keys, inv = np.unique(np.asarray(fams, dtype=object).astype(str), return_inverse=True)
+    where: dict = {}
+    gid = np.empty(len(keys), int)
+    rows: list = []
+    for k, key in enumerate(keys.tolist()):  # one pass over the distinct keys (a registry look-up each)
+        fam = get_family(key)
+        gk = fam.kernel_key if fam.span_values is not None else key
+        if gk not in where:
+            where[gk] = len(rows)
+            rows.append([family_kernels(fam, backend), {}])  # a member's: its declaration's, values passed
+        g = where[gk]
+        gid[k] = g
+        if fam.span_values is not None:
+            rows[g][1][k] = fam.span_values
+    groups = []
+    for kern, vals in rows:
+        if not vals:
+            groups.append((kern, None))
+            continue
+        table = np.full((len(next(iter(vals.values()))), len(keys)), np.nan)
+        cols = np.fromiter(vals, int, len(vals))
+        table[:, cols] = np.array(list(vals.values()), float).T
+        table = table[:, inv]
+        table.flags.writeable = False
+        groups.append((kern, table))
+    group = gid[inv].reshape(-1)
+    group.flags.writeable = False
+    return groups, group
 
 
 def _registered(fam: Family) -> bool:
@@ -83,7 +148,7 @@ def _family_kernels(family, backend: str) -> FamilyKernels:
                     q = man["quad"]
                     quad = load_c_quadrature(q["path"], q["name"], q["args"], q["outputs"])
                 return FamilyKernels(family=fam, method=man["method"], backend="c", _span=span, _curve=curve,
-                                     _quad=quad)
+                                     _quad=quad, n_span=len(fam.span_params))
             except (OSError, KeyError, TypeError, AttributeError):
                 pass  # a manifest that does not load: derive again
     from ..symbolic import derive
@@ -95,7 +160,7 @@ def _family_kernels(family, backend: str) -> FamilyKernels:
 
         return nested_kernels(fam, d, backend)
     S = d.symbols
-    cargs = (S["t"], S["a"], S["b"], S["L"])
+    cargs = (S["t"], S["a"], S["b"], S["L"]) + tuple(S.get("span", ()))
     sargs, souts = span_outputs(d)
     span = make_bundle(sargs, souts, backend, name=kernel_name(fam.key, "span"))
     if d.method == "closed":
@@ -120,7 +185,8 @@ def _family_kernels(family, backend: str) -> FamilyKernels:
             man["quad"] = entry(quad, _c_ident(kernel_name(fam.key, "quad")))
             libs.append(quad.library)
         store.record(name, man, libs)
-    return FamilyKernels(family=fam, method=d.method, backend=span.backend, _span=span, _curve=curve, _quad=quad)
+    return FamilyKernels(family=fam, method=d.method, backend=span.backend, _span=span, _curve=curve, _quad=quad,
+                         n_span=len(fam.span_params))
 
 
 def _c_ident(name: str) -> str:
@@ -141,6 +207,6 @@ def _quadrature_bundle(d, name):
     sub = {S["t"]: s_ * u_}
     flat, shapes = flatten_outputs({"g": u_ * outs["g"].subs(sub), "dg": u_ * outs["dg"].subs(sub)})
     try:
-        return make_c_quadrature((s_, u_, S["a"], S["b"], S["L"]), flat, shapes, name=name)
+        return make_c_quadrature((s_, u_, S["a"], S["b"], S["L"]) + tuple(S.get("span", ())), flat, shapes, name=name)
     except CompilerNotFound:
         return None

@@ -35,19 +35,21 @@ def span_outputs(d) -> tuple[tuple, dict]:
     Quadrature: ``(t, a, b, L) -> g (2,), dg (2, 3), phi, dphi (3,)``: the integrand L (cos θ, sin θ),
     its derivatives with respect to (a, b, L), the heading θ(t) − θ_a and its derivatives.
     Quadrature heading: ``(t, a, b) -> k, dk (2,)``: the curvature and its (a, b)-derivatives.
+    A family's span parameters follow as further arguments (closed form and quadrature).
     """
     import sympy as sp
 
     S = d.symbols
+    P = tuple(S.get("span", ()))  # a family's span parameters: further arguments of every kernel
     if d.method == "closed":
-        return tuple(d.args), {"residual": d.residuals, "jacobian": d.jacobian}
+        return tuple(d.args) + P, {"residual": d.residuals, "jacobian": d.jacobian}
     if d.method == "quadrature-heading":  # the heading is an integral too: κ and ∂κ/∂(a, b) (codegen.nested)
         k = sp.Matrix([d.curvature])
         dk = k.jacobian(sp.Matrix([S["a"], S["b"]])).T.replace(sp.DiracDelta, lambda *args: sp.Integer(0))
         return (S["t"], S["a"], S["b"]), {"k": d.curvature, "dk": dk}
     abL = sp.Matrix([S["a"], S["b"], S["L"]])
     g = d.integrand
-    return (S["t"], S["a"], S["b"], S["L"]), {
+    return (S["t"], S["a"], S["b"], S["L"]) + P, {
         "g": g, "dg": g.jacobian(abL), "phi": d.heading, "dphi": sp.Matrix([d.heading]).jacobian(abL).T,
     }
 

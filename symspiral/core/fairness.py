@@ -63,7 +63,7 @@ def fairness(spline, num: int = 20000, closed: bool = False) -> dict:
     The jump at each inner knot is measured between the curvature at the end of the span before it
     and at the start of the span after it, each evaluated by its own span's kernel.
     """
-    from ..codegen.kernels import family_kernels
+    from ..codegen.kernels import kernel_groups
 
     L = spline.length
     s = np.linspace(0.0, L, int(num))
@@ -71,11 +71,12 @@ def fairness(spline, num: int = 20000, closed: bool = False) -> dict:
     k = spline.curvature(s)
     a, b = spline.span_end_values()
     ends = np.empty((2, spline.n_spans))
-    for name in dict.fromkeys(spline.families):
-        sel = np.flatnonzero(np.asarray(spline.families) == name)
-        kern = family_kernels(name, "auto")
-        ends[0, sel] = kern.curve(np.zeros(len(sel)), a[sel], b[sel], spline.ds[sel])["curvature"]
-        ends[1, sel] = kern.curve(np.ones(len(sel)), a[sel], b[sel], spline.ds[sel])["curvature"]
+    groups, group = kernel_groups(spline.families)
+    for g, (kern, values) in enumerate(groups):
+        sel = np.flatnonzero(group == g)
+        sv = () if values is None else values[:, sel]
+        ends[0, sel] = kern.curve(np.zeros(len(sel)), a[sel], b[sel], spline.ds[sel], *sv)["curvature"]
+        ends[1, sel] = kern.curve(np.ones(len(sel)), a[sel], b[sel], spline.ds[sel], *sv)["curvature"]
     jumps = ends[0, 1:] - ends[1, :-1]
     if closed:
         jumps = np.append(jumps, ends[0, 0] - ends[1, -1])

@@ -228,23 +228,24 @@ class Spline(GeometryQueries):
 
     def _eval(self, s, with_curvature: bool = False):
         """x, y, heading, radius at arclengths ``s`` (and curvature, finite through an inflection)."""
-        from symspiral.codegen.kernels import family_kernels
+        from symspiral.codegen.kernels import kernel_groups
 
         i, t = self._locate(s)
         ra, rb = self.span_end_values()
         theta_a = self.span_thetas()[0]
-        fam = np.asarray(self.families)[i]
+        groups, group = kernel_groups(self.families)  # members of a family with span parameters: one group
+        gi = group[i]
         x = np.empty(i.shape)
         y = np.empty(i.shape)
         head = np.empty(i.shape)
         rad = np.empty(i.shape)
         curv = np.empty(i.shape)
-        for name in dict.fromkeys(self.families):
-            sel = fam == name
+        for g, (kern, values) in enumerate(groups):
+            sel = gi == g if len(groups) > 1 else np.ones(i.shape, bool)
             if not np.any(sel):
                 continue
             j = i[sel]
-            out = family_kernels(name, "auto").curve(t[sel], ra[j], rb[j], self.ds[j])
+            out = kern.curve(t[sel], ra[j], rb[j], self.ds[j], *(() if values is None else values[:, j]))
             th = theta_a[j]
             c, sn = np.cos(th), np.sin(th)
             x[sel] = self.points[j, 0] + c * out["x"] - sn * out["y"]

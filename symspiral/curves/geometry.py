@@ -358,17 +358,20 @@ def _require_spline(curve, what: str):
 
 def _span_states(sp, i, t):
     """Canonical kernel outputs of spans ``i`` at fractions ``t`` (arrays), grouped per family."""
-    from symspiral.codegen.kernels import family_kernels
+    from symspiral.codegen.kernels import kernel_groups
 
     i = np.asarray(i, int)
     t = np.broadcast_to(np.asarray(t, float), i.shape)
     a, b = sp.span_end_values()
-    fams = np.asarray(sp.families, dtype=object)[i]
+    groups, group = kernel_groups(sp.families, "numpy")
+    gi = group[i]
     out = {k: np.empty(i.shape) for k in ("x", "y", "heading", "radius", "curvature")}
-    for name in dict.fromkeys(fams.tolist()):
-        sel = fams == name
+    for g, (kern, values) in enumerate(groups):
+        sel = gi == g
+        if not np.any(sel):
+            continue
         j = i[sel]
-        res = family_kernels(name).curve(t[sel], a[j], b[j], sp.ds[j])
+        res = kern.curve(t[sel], a[j], b[j], sp.ds[j], *(() if values is None else values[:, j]))
         for k in out:
             out[k][sel] = res[k]
     return out

@@ -16,12 +16,14 @@ __all__ = ["Family", "get_family", "register_family", "register_factory", "famil
 from .clothoid import FAMILY as _CLOTHOID  # noqa: E402
 from .lac import lac_family  # noqa: E402
 from .logspiral import FAMILY as _LOGSPIRAL  # noqa: E402
+from .spiro import FAMILY as _SPIRO  # noqa: E402
 from .spiro import spiro_family  # noqa: E402
 
 register_family(_LOGSPIRAL)
 register_family(_CLOTHOID)
 register_factory("lac", lac_family)
-register_factory("spiro", spiro_family)
+register_family(_SPIRO)
+register_factory("spiro", spiro_family)  # keys of the earlier form spiro:P,Q,lam
 _BUILTIN.update(logspiral=_LOGSPIRAL, clothoid=_CLOTHOID)
 _BUILTIN_LOADING[0] = False
 

@@ -13,7 +13,7 @@ trusted (:meth:`symspiral.symbolic.SegmentDerivation.verify`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Callable, Optional
 
 __all__ = ["Family"]
@@ -55,6 +55,13 @@ class Family:
     profile : str
         The profile as text in t, a, b, when the family was declared from text
         (:func:`symspiral.families.declare_family`): what a spline file records to rebuild it.
+    span_params : tuple of str
+        Names of shape parameters that vary from span to span.  The declared callables take their
+        values as further positional arguments (``curvature(t, a, b, p, q)``, ``heading(t, a, b, L,
+        p, q)``); the family is derived and its kernels generated once, with these parameters as
+        kernel arguments, and every member (``"name:p,q"``, :meth:`member`) evaluates through them.
+    span_values : tuple of float, optional
+        A member's values of ``span_params`` (None: the declaration itself).
     """
 
     name: str
@@ -68,6 +75,8 @@ class Family:
     citation: str = ""
     description: str = ""
     profile: str = ""
+    span_params: tuple = ()
+    span_values: Optional[tuple] = None
 
     def __post_init__(self):
         if (self.radius is None) == (self.curvature is None):
@@ -81,11 +90,32 @@ class Family:
         return "radius" if self.radius is not None else "curvature"
 
     @property
-    def key(self) -> str:
-        """Registry key: the name, with parameter values (``"lac:2"``)."""
+    def kernel_key(self) -> str:
+        """Key of the declaration whose kernels evaluate this family: the name with the (fixed)
+        parameter values (``"lac:2"``); for a member of a family with span parameters, its family's."""
         if not self.params:
             return self.name
         return self.name + ":" + ",".join(_fmt(v) for _, v in self.params)
+
+    @property
+    def key(self) -> str:
+        """Registry key: the name, with parameter values (``"lac:2"``); a member of a family with
+        span parameters adds their values (``"spiro:0.5,-1.25"``)."""
+        if self.span_values is None:
+            return self.kernel_key
+        return self.kernel_key + ":" + ",".join(repr(float(v)) for v in self.span_values)
+
+    @property
+    def base(self) -> "Family":
+        """The declaration a member belongs to (itself for a family without span values)."""
+        return self if self.span_values is None else replace(self, span_values=None)
+
+    def member(self, *values) -> "Family":
+        """The member with span parameter values ``values`` (one per name in ``span_params``)."""
+        if len(values) != len(self.span_params):
+            raise ValueError(f"family {self.name!r}: {len(self.span_params)} span parameter values "
+                             f"({', '.join(self.span_params)}) expected, got {len(values)}")
+        return replace(self, span_values=tuple(float(v) for v in values))
 
     @property
     def param_dict(self) -> dict:
@@ -95,6 +125,8 @@ class Family:
                 out[k] = float(v)
             except (TypeError, ValueError):
                 out[k] = v
+        if self.span_values is not None:
+            out.update(zip(self.span_params, self.span_values))
         return out
 
 

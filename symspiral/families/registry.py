@@ -33,6 +33,7 @@ def register_family(family: Family) -> Family:
     if family.name in BUILTIN_NAMES and not _BUILTIN_LOADING[0] and family is not builtin:
         raise InputError(f"family name {family.name!r} is a built-in family's: give your family another name")
     _REGISTRY[family.key] = family
+    _member.cache_clear()
     return family
 
 
@@ -50,6 +51,11 @@ def _from_factory(name: str, params: tuple) -> Family:
     return _FACTORIES[name](*params)
 
 
+@functools.lru_cache(maxsize=4096)
+def _member(base: str, values: tuple) -> Family:
+    return _REGISTRY[base].member(*values)
+
+
 def get_family(name: str | Family, **params) -> Family:
     """The family with key ``name`` (``"lac:2"``, or ``get_family("lac", alpha=2)``)."""
     from ..errors import InputError
@@ -59,6 +65,22 @@ def get_family(name: str | Family, **params) -> Family:
     if name in _REGISTRY and not params:
         return _REGISTRY[name]
     base, _, rest = str(name).partition(":")
+    decl = _REGISTRY.get(base)
+    if decl is not None and decl.span_params:  # a member: the declaration with its span values
+        try:
+            values = tuple(float(v) for v in rest.split(",")) if rest else tuple(float(v) for v in params.values())
+        except (TypeError, ValueError):
+            raise InputError(f"family {name!r}: span parameters must be numbers "
+                             f"({', '.join(decl.span_params)})") from None
+        if len(values) == len(decl.span_params):
+            import math
+
+            if not all(math.isfinite(v) for v in values):
+                raise InputError(f"family {name!r}: span parameters must be finite numbers")
+            return _member(base, values)
+        if base not in _FACTORIES:
+            raise InputError(f"family {base!r} takes {len(decl.span_params)} span parameters "
+                             f"({', '.join(decl.span_params)}), got {len(values)}")
     if base in _FACTORIES:
         try:
             values = tuple(float(v) for v in rest.split(",")) if rest else tuple(float(v) for v in params.values())

@@ -205,20 +205,21 @@ class SegmentDerivation:
     @functools.cached_property
     def _pole_functions(self):
         S = self.symbols
-        args = (t, S["a"], S["b"])
+        args = (t, S["a"], S["b"], *S.get("span", ()))
         kappa = _numeric(args, self.curvature, "numpy")
         den = sp.denom(sp.together(self.curvature)) if self.family.curvature is not None else self.radius
         den = _numeric(args, den, "numpy") if den.has(t) else None
         return kappa, den
 
-    def pole_mask(self, a, b) -> np.ndarray:
+    def pole_mask(self, a, b, *span) -> np.ndarray:
         """Which spans (end values ``a``, ``b``, arrays) have a pole of κ, a zero radius or a complex
         profile inside [0, 1] (a radius family or one declared for positive values also where a, b
         differ in sign or vanish); vectorized over
         spans on a grid of 129 values of t, so a pole between two grid values that the profile's
         denominator does not change sign across (a double zero) is found only when the denominator
-        comes within 1e-12 of zero relative to its largest value there."""
-        return ~_admissible(self, np.asarray(a, float), np.asarray(b, float), margin=1e-12)
+        comes within 1e-12 of zero relative to its largest value there.  ``span``: the spans' span
+        parameter values (one array each) for a family that has them."""
+        return ~_admissible(self, np.asarray(a, float), np.asarray(b, float), margin=1e-12, span=span)
 
 
 # ---------------------------------------------------------------------------------- numeric forms
@@ -253,18 +254,22 @@ def _numeric(args, expr, backend: str):
     return f
 
 
-def _admissible(d: SegmentDerivation, a: np.ndarray, b: np.ndarray, margin: float) -> np.ndarray:
+def _admissible(d: SegmentDerivation, a: np.ndarray, b: np.ndarray, margin: float, span=()) -> np.ndarray:
     """Spans whose profile is finite and real on [0, 1], its denominator bounded away from zero by
     ``margin`` times its largest value (radius families: the radius itself; radius families and those
-    declared for positive end values: a·b > 0)."""
+    declared for positive end values: a·b > 0); ``span``: the spans' span parameter values, one array each."""
     kappa, den = d._pole_functions
-    a, b = np.broadcast_arrays(np.ravel(a), np.ravel(b))
+    n_span = len(d.symbols.get("span", ()))
+    if len(span) != n_span:
+        raise ValueError(f"family {d.family.key!r}: {n_span} span parameter arrays expected, got {len(span)}")
+    a, b, *span = np.broadcast_arrays(np.ravel(a), np.ravel(b), *(np.ravel(v) for v in span))
+    extra = [v[None] for v in span]
     tg = _GRID[:, None]
     with np.errstate(all="ignore"):
-        k = np.broadcast_to(np.asarray(kappa(tg, a[None], b[None]), dtype=complex), (len(_GRID), len(a)))
+        k = np.broadcast_to(np.asarray(kappa(tg, a[None], b[None], *extra), dtype=complex), (len(_GRID), len(a)))
         ok = np.isfinite(k).all(axis=0) & (np.abs(k.imag) <= 1e-12 * np.maximum(np.abs(k.real), 1e-300)).all(axis=0)
         if den is not None:
-            q = np.broadcast_to(np.real(np.asarray(den(tg, a[None], b[None]), dtype=complex)), k.shape)
+            q = np.broadcast_to(np.real(np.asarray(den(tg, a[None], b[None], *extra), dtype=complex)), k.shape)
             big = np.abs(q).max(axis=0)
             ok &= np.isfinite(q).all(axis=0) & ((q.min(axis=0) > 0) | (q.max(axis=0) < 0))
             ok &= np.abs(q).min(axis=0) > margin * big
@@ -319,7 +324,8 @@ def profile_text(fam: Family) -> str:
     try:
         A, B = _END_SYMBOLS[fam.end_values]
         f = fam.radius or fam.curvature
-        return f"{fam.end_values} {sp.sstr(sp.sympify(f(sp.Symbol('t'), sp.Symbol('a'), sp.Symbol('b'))))}"
+        extra = [sp.Symbol(n) for n in fam.span_params]
+        return f"{fam.end_values} {sp.sstr(sp.sympify(f(sp.Symbol('t'), sp.Symbol('a'), sp.Symbol('b'), *extra)))}"
     except Exception:  # noqa: BLE001  (only for a message)
         return f"{fam.end_values} profile"
 
@@ -516,16 +522,19 @@ def derive(family: Family | str) -> SegmentDerivation:
     from ..codegen.store import package_declared
 
     fam = get_family(family)
+    if fam.span_values is not None:  # a member: its declaration's derivation, the span values are arguments
+        return derive(fam.base)
     A, B = _END_SYMBOLS[fam.end_values]
-    S = dict(t=t, a=A, b=B, L=L, theta_a=theta_a, theta_b=theta_b, dx=dx, dy=dy)
+    P = tuple(sp.Symbol(name, real=True) for name in fam.span_params)
+    S = dict(t=t, a=A, b=B, L=L, theta_a=theta_a, theta_b=theta_b, dx=dx, dy=dy, span=P)
     sa, sb = (_ap, _bp) if fam.positive_only else (A, B)
     if fam.radius is not None:
-        radius = sp.sympify(fam.radius(t, sa, sb), strict=True)
+        radius = sp.sympify(fam.radius(t, sa, sb, *P), strict=True)
         curvature = 1 / radius
     else:
-        curvature = sp.sympify(fam.curvature(t, sa, sb), strict=True)
+        curvature = sp.sympify(fam.curvature(t, sa, sb, *P), strict=True)
         radius = 1 / curvature
-    extra = (radius if fam.radius is not None else curvature).free_symbols - {t, sa, sb}
+    extra = (radius if fam.radius is not None else curvature).free_symbols - {t, sa, sb, *P}
     if extra:
         raise InputError(f"family {fam.key!r} ({profile_text(fam)}): the profile uses "
                          f"{', '.join(sorted(map(str, extra)))}; a profile may use t, a, b only (give parameters "
@@ -533,10 +542,15 @@ def derive(family: Family | str) -> SegmentDerivation:
     mirror, mirror_chord = _mirror(fam, A, B, sa, sb)
     radius_m, curvature_m = mirror(radius), mirror(curvature)
     trusted = not getattr(fam, "profile", "") and package_declared(fam.radius or fam.curvature)
+    # span parameters: the forms are checked with sample values substituted (two signs, two sizes)
+    sub = {v: sp.Float((-1) ** k * (0.37 + 0.29 * k)) for k, v in enumerate(P)}
+
+    def fixed(e):
+        return e.xreplace(sub) if sub else e
 
     # a provisional derivation: the checks need its symbols, profile and pole test
-    probe = SegmentDerivation(fam, S, radius_m, curvature_m, sp.Integer(0), None, sp.Matrix([0, 0]),
-                              sp.Matrix([0, 0, 0]), sp.zeros(3, 5), QUADRATURE_HEADING)
+    probe = SegmentDerivation(fam, {**S, "span": ()}, fixed(radius_m), fixed(curvature_m), sp.Integer(0), None,
+                              sp.Matrix([0, 0]), sp.Matrix([0, 0, 0]), sp.zeros(3, 5), QUADRATURE_HEADING)
     checks: dict = {}
     points = None if trusted else check_points(probe)
 
@@ -544,7 +558,7 @@ def derive(family: Family | str) -> SegmentDerivation:
         nonlocal checks
         if trusted:
             return True
-        c = check_heading(probe, mirror(h), points)
+        c = check_heading(probe, fixed(mirror(h)), points)
         if c["heading"] <= _TOL_50 and c["heading_double"] <= _TOL_DOUBLE:
             checks = dict(c)
             return True
@@ -552,9 +566,9 @@ def derive(family: Family | str) -> SegmentDerivation:
 
     heading, how = None, None
     if fam.heading is not None:
-        h = sp.sympify(fam.heading(t, sa, sb, L), strict=True)
+        h = sp.sympify(fam.heading(t, sa, sb, L, *P), strict=True)
         if not accept(h):
-            c = check_heading(probe, mirror(h), points)
+            c = check_heading(probe, fixed(mirror(h)), points)
             raise InputError(f"family {fam.key!r} ({profile_text(fam)}): the declared heading disagrees with "
                              f"L ∫κ dt (worst relative error {c['heading']:.3g} at 50 digits, "
                              f"{c['heading_double']:.3g} in double precision): correct or drop heading=")
@@ -583,14 +597,18 @@ def derive(family: Family | str) -> SegmentDerivation:
                 if accept(h):
                     heading, how = h, "sympy"
     if heading is None:
+        if P:
+            raise InputError(f"family {fam.key!r} ({profile_text(fam)}): no closed-form heading was found, and "
+                             f"a family with span parameters ({', '.join(fam.span_params)}) needs one: declare "
+                             "the heading, or make them fixed parameters")
         heading, how = _quadrature_heading(curvature), "quadrature"
 
     chord = None
     if how != "quadrature":
         if fam.chord is not None:
-            chord = tuple(sp.sympify(c) for c in fam.chord(t, sa, sb, L))
+            chord = tuple(sp.sympify(c) for c in fam.chord(t, sa, sb, L, *P))
             if not trusted:
-                c = check_chord(probe, mirror(heading), mirror_chord(chord), points[:20])
+                c = check_chord(probe, fixed(mirror(heading)), tuple(map(fixed, mirror_chord(chord))), points[:20])
                 if not (c["chord_quadrature"] <= _TOL_50 and c["chord_double"] <= _TOL_DOUBLE):
                     raise InputError(f"family {fam.key!r} ({profile_text(fam)}): the declared chord disagrees "
                                      f"with L ∫(cos θ, sin θ) dt (worst error {c['chord_quadrature']:.3g} at 50 "
@@ -599,7 +617,7 @@ def derive(family: Family | str) -> SegmentDerivation:
         elif fam.chord_method == "auto":
             chord = _chord_by_substitution(heading, radius)
             if chord is not None and not trusted:
-                c = check_chord(probe, mirror(heading), mirror_chord(chord), points[:20])
+                c = check_chord(probe, fixed(mirror(heading)), tuple(map(fixed, mirror_chord(chord))), points[:20])
                 if c["chord_quadrature"] <= _TOL_50 and c["chord_double"] <= _TOL_DOUBLE:
                     checks.update(c)
                 else:

@@ -32,9 +32,21 @@ def check_span_poles(spline) -> None:
     from .derive import derive, profile_text
 
     a, b = spline.span_end_values()
+    groups: dict = {}  # members of a family with span parameters: one test for all, their values as arrays
     for key in keys:
-        idx = np.flatnonzero(fams == key)
-        bad = idx[derive(get_family(key)).pole_mask(a[idx], b[idx])]
+        fam = get_family(key)
+        groups.setdefault(fam.kernel_key, []).append((key, fam))
+    for members in groups.values():
+        fam = members[0][1]
+        sel = [np.flatnonzero(fams == key) for key, _ in members]
+        idx = np.concatenate(sel)
+        span = ()
+        if fam.span_params:
+            vals = np.concatenate([np.broadcast_to(np.asarray(f.span_values, float)[:, None], (len(f.span_params), len(j)))
+                                   for (_, f), j in zip(members, sel)], axis=1)
+            span = tuple(vals)
+        bad = np.sort(idx[derive(fam.base).pole_mask(a[idx], b[idx], *span)])
+        key = fams[bad[0]] if bad.size else None
         if bad.size:
             i = int(bad[0])
             more = ""
