@@ -367,6 +367,26 @@ def checked_interpolate(func, check_constraint: Callable[[Any, int], None] | Non
 SPLINE_FORMAT = "symspiral.spline/1"
 
 
+def _declared(name, kind: str, text: str, positive_only: bool, span_params: tuple):
+    """:func:`~symspiral.families.declare_family` once per distinct record (a file's spans share one)."""
+    from .families import declare_family, get_family
+
+    key = (name, kind, text, positive_only, span_params)
+    fam = _DECLARED.get(key)
+    if fam is not None:
+        try:
+            if get_family(fam.key) is fam:  # still the registered one
+                return fam
+        except InputError:
+            pass
+    fam = declare_family(name=name, positive_only=positive_only, span_params=span_params, **{kind: text})
+    _DECLARED[key] = fam
+    return fam
+
+
+_DECLARED: dict = {}
+
+
 def _family_key(seg: dict) -> str:
     """The family key of a spline JSON segment record (a declared profile is declared again from its text)."""
     from .families import declare_family, get_family
@@ -376,8 +396,12 @@ def _family_key(seg: dict) -> str:
         if kind not in ("radius", "curvature") or not isinstance(text, str):
             raise InputError("spline JSON: a segment with a \"profile\" needs \"end_values\": \"radius\" or "
                              "\"curvature\" and the profile as a string")
-        return declare_family(name=seg["family"], positive_only=bool(seg.get("positive_only", False)),
-                              **{kind: text}).key
+        names = seg.get("span_params", [])
+        if not isinstance(names, list) or not all(isinstance(k, str) and k in seg for k in names):
+            raise InputError("spline JSON: a segment's \"span_params\" must list the names of its span "
+                             "parameters, each with its value in the record")
+        fam = _declared(seg["family"], kind, text, bool(seg.get("positive_only", False)), tuple(names))
+        return get_family(fam.key, **{k: seg[k] for k in names}).key if names else fam.key
     params = {k: v for k, v in seg.items() if k not in ("span", "family")}
     return get_family(seg["family"], **params).key if params else get_family(seg["family"]).key
 
@@ -455,7 +479,7 @@ def spline_fields(d: Any) -> dict:
         if "span" in seg and integer(seg["span"], f"spline JSON: segment {i} \"span\"") != i:
             raise InputError(f"spline JSON: segment {i} says it is span {seg['span']}")
         for k, v in seg.items():
-            if k not in ("span", "family", "profile", "end_values", "positive_only"):  # a profile: _family_key
+            if k not in ("span", "family", "profile", "end_values", "positive_only", "span_params"):  # _family_key
                 real(v, f"spline JSON: segment {i} parameter {k!r}")
         fams.append(_family_key(seg))
     free = tuple(integer(i, "spline JSON: a free point", 1, n - 1) for i in _list(d.get("free_points", []), "free_points"))

@@ -186,15 +186,17 @@ class FamilyKernels:
         P = self.panels_per_span(a, b, L, *span)
         over = self._check_cap(P, a, b, L, "its heading varies by more than {} radians".format(MAX_PANELS))
         P[over] = 1  # NaN policy: not integrated
-        z, dz = self._integrate(u, a, b, L, P, with_jacobian, span)
+        kw = {"span": span} if span else {}  # (the nested-heading kernels take no span parameters)
+        z, dz = self._integrate(u, a, b, L, P, with_jacobian, **kw)
         z[:, over] = np.nan
         if with_jacobian:
             dz[:, :, over] = np.nan
         todo = np.flatnonzero(~over)
         while todo.size:
             P2 = 2 * P[todo]
-            z2, dz2 = self._integrate(u[todo], a[todo], b[todo], L[todo], P2, with_jacobian,
-                                      [v[todo] for v in span])
+            if span:
+                kw = {"span": [v[todo] for v in span]}
+            z2, dz2 = self._integrate(u[todo], a[todo], b[todo], L[todo], P2, with_jacobian, **kw)
             scale = np.maximum(np.abs(z2).max(axis=0), 1e-300)
             change = np.abs(z2 - z[:, todo]).max(axis=0) / scale
             z[:, todo] = z2

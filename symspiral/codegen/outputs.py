@@ -42,7 +42,7 @@ def span_outputs(d) -> tuple[tuple, dict]:
     S = d.symbols
     P = tuple(S.get("span", ()))  # a family's span parameters: further arguments of every kernel
     if d.method == "closed":
-        return tuple(d.args) + P, {"residual": d.residuals, "jacobian": d.jacobian}
+        return tuple(d.args), {"residual": d.residuals, "jacobian": d.jacobian}  # (d.args ends with P)
     if d.method == "quadrature-heading":  # the heading is an integral too: κ and ∂κ/∂(a, b) (codegen.nested)
         k = sp.Matrix([d.curvature])
         dk = k.jacobian(sp.Matrix([S["a"], S["b"]])).T.replace(sp.DiracDelta, lambda *args: sp.Integer(0))

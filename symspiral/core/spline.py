@@ -195,7 +195,8 @@ class Spline(GeometryQueries):
             rec = {"span": i, "family": fam.name, **fam.param_dict}
             if fam.profile:  # declared from text: the text rebuilds it
                 rec.update(end_values=fam.end_values, profile=fam.profile,
-                           **({"positive_only": True} if fam.positive_only else {}))
+                           **({"positive_only": True} if fam.positive_only else {}),
+                           **({"span_params": list(fam.span_params)} if fam.span_params else {}))
             out.append(rec)
         return out
 

@@ -20,26 +20,30 @@ __all__ = ["declare_family", "profile_key"]
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_.\-]{0,63}\Z")
 
 
-def _parse(text: str, what: str, params: dict):
+def _parse(text: str, what: str, params: dict, span_params: tuple = ()):
     import sympy as sp
 
     from ..core.expr import FUNCTIONS, parse_expression
     from ..errors import InputError
 
     names = {"t": sp.Symbol("t"), "a": sp.Symbol("a"), "b": sp.Symbol("b")}
-    for k in params:
-        if k in names or k in FUNCTIONS or k in ("pi", "E"):
-            raise InputError(f"family parameter {k!r}: the name is taken (t, a, b, pi, E and the functions are)")
+    for k in (*params, *span_params):
+        if k in names or k in FUNCTIONS or k in ("pi", "E", "L"):
+            raise InputError(f"family parameter {k!r}: the name is taken (t, a, b, L, pi, E and the functions are)")
+    both = set(params) & set(span_params)
+    if both:
+        raise InputError(f"family parameter {sorted(both)[0]!r} is given both a value (params=) and as a span parameter")
+    spans = {k: sp.Symbol(k, real=True) for k in span_params}
     try:
-        expr = parse_expression(text, {**names, **{k: sp.Symbol(k) for k in params}})
+        expr = parse_expression(text, {**names, **{k: sp.Symbol(k) for k in params}, **spans})
     except InputError as exc:
-        extra = ", ".join(params)
+        extra = ", ".join((*params, *span_params))
         raise InputError(f"{what} profile {text!r} is refused: {str(exc).split(': ', 1)[-1].split(';')[0]}; a "
                          f"profile may use t, a, b{', ' + extra if extra else ''}, numbers, pi, E, + - * / ** "
                          f"and the functions {', '.join(f for f in FUNCTIONS if f != 'Abs')}") from None
     values = {sp.Symbol(k): sp.nsimplify(v) if float(v) == round(float(v) * 8) / 8 else sp.Float(v)
               for k, v in params.items()}
-    return expr.xreplace(values), names
+    return expr.xreplace(values), {**names, **spans}
 
 
 def profile_key(end_values: str, canonical: str) -> str:
@@ -48,7 +52,8 @@ def profile_key(end_values: str, canonical: str) -> str:
 
 
 def declare_family(*, curvature: str | None = None, radius: str | None = None, name: str | None = None,
-                   params: dict | None = None, positive_only: bool = False, register: bool = True) -> Family:
+                   params: dict | None = None, span_params=(), positive_only: bool = False,
+                   register: bool = True) -> Family:
     """Declare (and register) a family from its profile as text.
 
     Parameters
@@ -61,6 +66,11 @@ def declare_family(*, curvature: str | None = None, radius: str | None = None, n
         (``logspiral``, ``clothoid``, ``lac``, ``auto``) are refused.
     params : dict, optional
         Numbers substituted for further names in the text (``{"k": 2}``).
+    span_params : sequence of str, optional
+        Further names in the text whose values vary from span to span (``("p", "q")``): the family
+        is derived and compiled once with them as kernel arguments, and its members
+        ``"<key>:<p>,<q>"`` (``get_family(key, p=..., q=...)``) are evaluated through those kernels.
+        Its heading must come out in closed form.
     positive_only : bool
         The profile holds for positive end values; spans turning right are mirror images.
     register : bool
@@ -93,6 +103,14 @@ def declare_family(*, curvature: str | None = None, radius: str | None = None, n
     kind = "radius" if radius is not None else "curvature"
     text = radius if radius is not None else curvature
     params = dict(params or {})
+    if isinstance(span_params, str):
+        span_params = (span_params,)
+    span_params = tuple(span_params or ())
+    for k in span_params:
+        if not isinstance(k, str) or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", k):
+            raise InputError(f"span parameter name {k!r} must be an identifier")
+    if len(set(span_params)) != len(span_params):
+        raise InputError(f"span parameters {span_params}: each name once")
     for k, v in params.items():
         if not isinstance(k, str) or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", k):
             raise InputError(f"family parameter name {k!r} must be an identifier")
@@ -101,24 +119,30 @@ def declare_family(*, curvature: str | None = None, radius: str | None = None, n
                 raise ValueError
         except (TypeError, ValueError):
             raise InputError(f"family parameter {k}={v!r} must be a finite number") from None
-    expr, names = _parse(text, kind, params)
+    expr, names = _parse(text, kind, params, span_params)
     canonical = to_text(expr)
-    fam_name = name if name is not None else profile_key(kind, canonical)
+    fam_name = name if name is not None else profile_key(kind, canonical + (f" | {','.join(span_params)}"
+                                                                           if span_params else ""))
     if not isinstance(fam_name, str) or not _NAME.match(fam_name):
         raise InputError(f"family name {fam_name!r}: use letters, digits, '_', '.', '-' (at most 64, a letter first)")
     if fam_name in BUILTIN_NAMES:
         raise InputError(f"family name {fam_name!r} is a built-in family's: give your family another name")
     old = _REGISTRY.get(fam_name)
     if old is not None:
-        if old.profile == canonical and old.end_values == kind and old.positive_only == positive_only:
+        if (old.profile == canonical and old.end_values == kind and old.positive_only == positive_only
+                and old.span_params == span_params):
             return old
         raise InputError(f"family name {fam_name!r} is registered with another profile "
                          f"({old.profile or 'declared in Python'}): give this one another name")
     T, A, B = names["t"], names["a"], names["b"]
+    SP = tuple(names[k] for k in span_params)
 
-    def profile(t, a, b, _e=expr):
-        return _e.xreplace({T: sp.sympify(t), A: sp.sympify(a), B: sp.sympify(b)})
+    def profile(t, a, b, *span, _e=expr):
+        if len(span) != len(SP):
+            raise TypeError(f"the profile takes {len(SP)} span parameter values, got {len(span)}")
+        return _e.xreplace({T: sp.sympify(t), A: sp.sympify(a), B: sp.sympify(b),
+                            **{s: sp.sympify(v) for s, v in zip(SP, span)}})
 
     fam = Family(name=fam_name, **{kind: profile}, positive_only=positive_only, profile=canonical,
-                 description=f"declared {kind} profile {canonical}")
+                 description=f"declared {kind} profile {canonical}", span_params=span_params)
     return register_family(fam) if register else fam

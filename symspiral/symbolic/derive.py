@@ -130,8 +130,9 @@ class SegmentDerivation:
 
     @property
     def args(self) -> tuple:
+        """The span kernel's arguments: the unknowns, dx, dy and the family's span parameters."""
         S = self.symbols
-        return self.unknowns + (S["dx"], S["dy"])
+        return self.unknowns + (S["dx"], S["dy"]) + tuple(S.get("span", ()))
 
     @property
     def heading_is_quadrature(self) -> bool:
@@ -543,7 +544,7 @@ def derive(family: Family | str) -> SegmentDerivation:
     radius_m, curvature_m = mirror(radius), mirror(curvature)
     trusted = not getattr(fam, "profile", "") and package_declared(fam.radius or fam.curvature)
     # span parameters: the forms are checked with sample values substituted (two signs, two sizes)
-    sub = {v: sp.Float((-1) ** k * (0.37 + 0.29 * k)) for k, v in enumerate(P)}
+    sub = {v: sp.Rational((-1) ** k * (37 + 29 * k), 100) for k, v in enumerate(P)}  # exact: 50-digit checks
 
     def fixed(e):
         return e.xreplace(sub) if sub else e

@@ -362,8 +362,18 @@ class _Timed:
         self.number, self.sqrt = ctx.number, ctx.sqrt
 
     def span(self, family):
-        func = self._ctx.span(family)
+        from ..families import get_family
         from .deadline import check
+
+        fam = get_family(family)
+        if fam.span_values is not None:  # a member: its declaration's evaluator (made once), its values appended
+            base = self._ctx.span(fam.base.key)
+            extra = tuple(self.number(v) for v in fam.span_values)
+
+            def func(*args):
+                return base(*args, *extra)
+        else:
+            func = self._ctx.span(family)
 
         def timed(*args):
             check()
