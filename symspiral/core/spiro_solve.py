@@ -105,6 +105,9 @@ def _theta_gradients(u: float) -> np.ndarray:
 
 
 _G_ENDS = {-0.5: _theta_gradients(-0.5), 0.5: _theta_gradients(0.5)}
+_G_ENDS_ARR = np.stack([_G_ENDS[-0.5], _G_ENDS[0.5]])  # (2, 4, 4) [end, m, j]
+_G_FLAT = np.ascontiguousarray(_G_ENDS_ARR.reshape(8, 4).T)  # ks @ _G_FLAT: θ^{(m)} at both ends, (n, 8)
+_ORDERS = np.arange(4.0)
 
 
 def _theta_derivs(ks: np.ndarray, u: float):
@@ -156,9 +159,21 @@ class SpiroSystem:
     def n_unknowns(self) -> int:
         return int(self.dofs.sum())
 
+    @functools.cached_property
+    def gather(self):
+        """The residual rows' index arrays into the span end quantities (fixed for the list)."""
+        return _gather(self)
 
+    @functools.cached_property
+    def band(self):
+        """Row and column orders that make the Jacobian a narrow band, and its storage indices."""
+        return _band(self)
+
+
+@functools.lru_cache(maxsize=32)
 def spiro_system(letters: str, closed: bool) -> SpiroSystem:
-    """The span coefficients and equations of a checked Spiro list (:func:`symspiral.spiro.spiro_arguments`).
+    """The span coefficients and equations of a checked Spiro list (:func:`symspiral.spiro.spiro_arguments`);
+    built with array operations (no loop over the points) and cached by the type letters.
 
     Raises
     ------
@@ -168,34 +183,46 @@ def spiro_system(letters: str, closed: bool) -> SpiroSystem:
     """
     N = len(letters)
     n = N if closed else N - 1
-    nxt = [(i + 1) % N for i in range(n)]
-    dofs = np.array([span_dofs(letters[i], letters[j]) for i, j in zip(range(n), nxt)], int)
+    ty = np.frombuffer(letters.encode("ascii"), np.uint8)
+    t0, t1 = ty[:n], ty[(np.arange(n) + 1) % N]
+    is_ = {c: ord(c) for c in "ocv[]{}"}
+    o0, o1 = t0 == is_["o"], t1 == is_["o"]
+    cubic = o0 | o1 | (t0 == is_["]"]) | (t1 == is_["["])
+    c0, c1 = t0 == ord("c"), t1 == ord("c")
+    start_ = np.isin(t0, np.frombuffer(b"{v[", np.uint8))
+    end_ = np.isin(t1, np.frombuffer(b"}v]", np.uint8))
+    dofs = np.where(cubic, 4, np.where(c0 & c1, 2, np.where((start_ & c1) | (c0 & end_), 1, 0))).astype(int)
     col0 = np.concatenate([[0], np.cumsum(dofs)[:-1]]).astype(int)
-    rows, node = [], []
-    # conditions at the points: span a = the span ending there, span b = the one starting there
-    pts = range(N) if closed else range(1, N - 1)
-    for p in pts:
-        a, b = (p - 1) % n, p % n
-        t = letters[p]
-        orders = {"c": (0, 1), "o": (0, 1, 2, 3), "[": (0,), "]": (0,)}.get(t, ())
-        for o in orders:
-            rows.append((a, 1, o, b, 0, 1))
-            node.append(p)
-    # conditions at the ends of the cubic-curvature spans
-    for s in range(n):
-        if dofs[s] != 4:
-            continue
-        for end, p in ((0, s), (1, nxt[s])):
-            t = letters[p]
-            one = {"c": (3,), "[": (1,), "]": (1,), "{": (2, 3), "}": (2, 3), "v": (2, 3)}.get(t, ())
-            for o in one:
-                rows.append((s, end, o, s, end, 0))
-                node.append(p)
-    rows_a = np.array(rows, int).reshape(-1, 6)
+    # conditions at the points (span a = the span ending there, b = the one starting there), by order:
+    # θ at c o [ ]; κ at c o; κ', κ'' at o
+    pts = np.arange(N) if closed else np.arange(1, N - 1)
+    tp = ty[pts]
+    g2 = (tp == ord("c")) | (tp == ord("o"))
+    has = [g2 | (tp == ord("[")) | (tp == ord("]")), g2, tp == ord("o"), tp == ord("o")]
+    pp = np.concatenate([pts[h] for h in has])
+    po = np.concatenate([np.full(int(h.sum()), o) for o, h in enumerate(has)])
+    k = np.lexsort((po, pp))
+    pp, po = pp[k], po[k]
+    prow = np.stack([(pp - 1) % n, np.ones_like(pp), po, pp % n, np.zeros_like(pp), np.ones_like(pp)], axis=1)
+    # conditions at the ends of the cubic spans: κ'' = 0 at c; κ = 0 at [ ]; κ' = κ'' = 0 at { } v
+    ends = []
+    for e, te in ((0, t0), (1, t1)):
+        line = (te == ord("[")) | (te == ord("]"))
+        free = np.isin(te, np.frombuffer(b"{}v", np.uint8))
+        for o, h in ((1, line), (2, free), (3, free | (te == ord("c")))):
+            sp_ = np.flatnonzero(cubic & h)
+            ends.append(np.stack([sp_, np.full_like(sp_, e), np.full_like(sp_, o)], axis=1))
+    er = np.concatenate(ends)
+    er = er[np.lexsort((er[:, 2], er[:, 1], er[:, 0]))]
+    erow = np.stack([er[:, 0], er[:, 1], er[:, 2], er[:, 0], er[:, 1], np.zeros(len(er), int)], axis=1)
+    rows_a = np.concatenate([prow, erow]).astype(int).reshape(-1, 6)
+    node = np.concatenate([pp, np.where(er[:, 1] == 0, er[:, 0], (er[:, 0] + 1) % N)]).astype(int)
     if len(rows_a) != dofs.sum():
         raise InputError(f"this Spiro list gives {len(rows_a)} conditions for {int(dofs.sum())} span coefficients "
                          f"(types {letters!r}): it cannot be solved as libspiro does")
-    return SpiroSystem(letters, bool(closed), dofs, col0, rows_a, np.array(node, int))
+    for a in (dofs, col0, rows_a, node):
+        a.flags.writeable = False
+    return SpiroSystem(letters, bool(closed), dofs, col0, rows_a, node)
 
 
 @dataclass(frozen=True)
@@ -229,32 +256,88 @@ def _wrap(a):
 
 def _evaluate(sysm: SpiroSystem, ks: np.ndarray, chord: np.ndarray, bend: np.ndarray, lref: float,
               jac: bool = True):
-    """Residuals (r,) and, when ``jac``, the Jacobian's COO triplets."""
+    """Residuals (r,) and, when ``jac``, the Jacobian's COO triplets (values, rows, columns).
+
+    Every end quantity of every span at once: Q[s, end, order] = θ^{(m)}(±½) (order 0: minus the unit
+    chord's angle ψ; orders 1-3: times (lref/L)^m, L = chord/|z|) and its k-gradient dQ; the rows
+    gather them through the system's fixed index arrays (:attr:`SpiroSystem.gather`)."""
     z, dz = unit_chord(ks)
+    n = len(ks)
     c = np.abs(z)
-    dc = (np.conj(z)[:, None] * dz).real / c[:, None]  # (n, 4)
-    dpsi = (np.conj(z)[:, None] * dz).imag / (c * c)[:, None]
-    psi = np.angle(z)
-    r = c * lref / chord  # lref / L
-    dr = dc * (lref / chord)[:, None]
-    # Q[s, end, order] and dQ[s, end, order, j]
-    Q = np.empty((len(ks), 2, 4))
-    dQ = np.empty((len(ks), 2, 4, 4))
-    for e, u in enumerate((-0.5, 0.5)):
-        D, G = _theta_derivs(ks, u)  # (n, 4) θ^{(m)}(u), (4, 4) gradients
-        Q[:, e, 0] = D[:, 0] - psi
-        dQ[:, e, 0, :] = G[0][None, :] - dpsi
-        for m in (1, 2, 3):
-            Q[:, e, m] = D[:, m] * r**m
-            dQ[:, e, m, :] = G[m][None, :] * (r**m)[:, None] + (D[:, m] * m * r ** (m - 1))[:, None] * dr
-    R = sysm.rows
-    sa, ea, o, sb, eb, wb = R.T
-    f = Q[sa, ea, o] - wb * Q[sb, eb, o] - np.where(o == 0, bend[sysm.node] * wb, 0.0)
-    f = np.where(o == 0, _wrap(f), f)  # a tangent condition holds modulo 2π
+    zc = np.conj(z)[:, None] * dz
+    dpsi = zc.imag / (c * c)[:, None]  # (n, 4)
+    r = c * (lref / chord)  # lref / L
+    dr = zc.real * (lref / (chord * c))[:, None]
+    rp = r[:, None] ** _ORDERS  # (n, 4): r^m
+    D = (ks @ _G_FLAT).reshape(n, 2, 4)  # θ^{(m)} at both ends
+    Q = D * rp[:, None, :]
+    Q[:, :, 0] -= np.angle(z)[:, None]
+    g = sysm.gather
+    Qf = Q.reshape(-1)
+    f = Qf[g.ia] - g.wb * Qf[g.ib] - g.bend_w * bend[g.node]
+    f[g.theta] = _wrap(f[g.theta])  # a tangent condition holds modulo 2π
     if not jac:
         return f, None
+    drp = (_ORDERS * np.concatenate([np.ones((n, 1)), rp[:, :3]], axis=1))[:, :, None] * dr[:, None, :]  # (n, 4, 4)
+    dQ = _G_ENDS_ARR[None] * rp[:, None, :, None] + D[:, :, :, None] * drp[:, None, :, :]
+    dQ[:, :, 0, :] -= dpsi[:, None, :]
     ri, cj, sel, sign = sysm.jacobian_pattern
     return f, (sign * dQ.reshape(-1)[sel], ri, cj)
+
+
+@dataclass(frozen=True)
+class _Gather:
+    """Index arrays of the residual rows into Q (n, 2, 4) flattened: side a, side b and its weight, the
+    chord turn's weight and point, which rows are tangent rows."""
+
+    ia: np.ndarray
+    ib: np.ndarray
+    wb: np.ndarray
+    bend_w: np.ndarray
+    node: np.ndarray
+    theta: np.ndarray
+
+
+def _gather(sysm: "SpiroSystem") -> _Gather:
+    sa, ea, o, sb, eb, wb = sysm.rows.T
+    th = o == 0
+    return _Gather((sa * 2 + ea) * 4 + o, (sb * 2 + eb) * 4 + o, wb.astype(float), (th * wb).astype(float),
+                   sysm.node, np.flatnonzero(th))
+
+
+def _band(sysm: "SpiroSystem"):
+    """The Jacobian as a band matrix: row and column orders, the band's lower and upper widths, and each
+    pattern entry's place in LAPACK's band storage (2l + u + 1, m); None when the band is wide.
+
+    Columns go span by span; a closed list's spans are folded (0, n−1, 1, n−2, …), so that its last span,
+    which meets the first, is near it and the band stays narrow (twice the open list's width)."""
+    ri, cj = sysm.jacobian_pattern[:2]
+    m = sysm.n_unknowns
+    n = sysm.n_spans
+    if sysm.closed:
+        fold = np.empty(n, int)
+        fold[0::2] = np.arange((n + 1) // 2)
+        fold[1::2] = n - 1 - np.arange(n // 2)
+        pos = np.empty(n, int)
+        pos[fold] = np.arange(n)  # position of each span in the folded order
+        span_of = np.repeat(np.arange(n), sysm.dofs)
+        slot = np.arange(m) - sysm.col0[span_of]
+        newcol = np.lexsort((slot, pos[span_of]))  # old column of each new column
+    else:
+        newcol = np.arange(m)
+    cpos = np.empty(m, int)
+    cpos[newcol] = np.arange(m)
+    cc = cpos[cj]
+    key = np.bincount(ri, cc, minlength=m) / np.maximum(np.bincount(ri, minlength=m), 1)  # mean column
+    newrow = np.argsort(key, kind="stable")
+    rpos = np.empty(m, int)
+    rpos[newrow] = np.arange(m)
+    rr = rpos[ri]
+    lo, up = int(max(0, (rr - cc).max(initial=0))), int(max(0, (cc - rr).max(initial=0)))
+    if lo + up > 48:
+        return None
+    flat = (lo + up + rr - cc) * m + cc
+    return newrow, newcol, lo, up, flat
 
 
 def _jacobian_pattern(sysm: "SpiroSystem"):
@@ -290,9 +373,6 @@ def solve_spiro(sysm: SpiroSystem, xy: np.ndarray, tol: float = 1e-13, max_iter:
     ConvergenceError
         No solution found within ``max_iter`` steps (libspiro too gives up on such lists).
     """
-    from scipy.sparse import csc_matrix
-    from scipy.sparse.linalg import splu
-
     N = len(xy)
     n = sysm.n_spans
     d = np.roll(xy, -1, axis=0)[:n] - xy[:n]
@@ -301,11 +381,8 @@ def solve_spiro(sysm: SpiroSystem, xy: np.ndarray, tol: float = 1e-13, max_iter:
         i = int(np.flatnonzero(chord == 0)[0])
         raise InputError(f"control points {i} and {(i + 1) % N} coincide: remove one of them")
     ang = np.arctan2(d[:, 1], d[:, 0])
-    bend = np.zeros(N)
     idx = np.arange(N)
-    prev = (idx - 1) % n
-    cur = idx % n
-    bend[:] = _wrap(ang[cur] - ang[prev])  # chord turn at each point (used at inner points only)
+    bend = _wrap(ang[idx % n] - ang[(idx - 1) % n])  # chord turn at each point (used at inner points only)
     lref = float(chord.mean())
     m = sysm.n_unknowns
     ks = np.zeros((n, 4))
@@ -315,20 +392,41 @@ def solve_spiro(sysm: SpiroSystem, xy: np.ndarray, tol: float = 1e-13, max_iter:
     span_of = np.repeat(np.arange(n), sysm.dofs)
     slot_of = np.arange(m) - sysm.col0[span_of]
     first = slot_of == 0
+    where = span_of * 4 + slot_of  # each unknown's place in ks (n, 4) flattened
+    ksf = ks.reshape(-1)
+    dense = m <= _DENSE_UP_TO  # small systems: one dense LU costs less than the band's set-up
+    band = None if dense else sysm.band
+    if band is not None:
+        from scipy.linalg.lapack import dgbsv
+
+        newrow, newcol, lo, up, flat = band
+        shape = (2 * lo + up + 1, m)
+    elif not dense:
+        from scipy.sparse import csc_matrix
+        from scipy.sparse.linalg import splu
+    if dense:
+        ri, cj = sysm.jacobian_pattern[:2]
+        flat_dense = ri * m + cj
     x = np.zeros(m)
     for it in range(max_iter):
-        ks[span_of, slot_of] = x
+        ksf[where] = x
         f, (v, ri, cj) = _evaluate(sysm, ks, chord, bend, lref)
         fn = float(np.abs(f).max())
         hist.append(fn)
-        if not np.isfinite(fn) or fn <= tol or (fn < 1e-9 and fn >= 0.5 * hist[-2]):
+        if not np.isfinite(fn) or fn <= tol or (len(hist) > 1 and fn < 1e-9 and fn >= 0.5 * hist[-2]):
             break  # converged, at rounding (the last step no longer helps), or diverged
         try:
-            if m <= _DENSE_UP_TO:  # small systems: a dense solve costs less than building the sparse LU
-                J = np.zeros((m, m))
-                np.add.at(J, (ri, cj), v)
+            if dense:
+                J = np.bincount(flat_dense, v, minlength=m * m).reshape(m, m)
                 step = np.linalg.solve(J, -f)
-            else:  # the band of a list (cyclic for a closed one): sparse LU, O(n)
+            elif band is not None:  # LAPACK's band LU on the reordered rows and columns: O(n)
+                ab = np.bincount(flat, v, minlength=shape[0] * m).reshape(shape)
+                _, _, y, info = dgbsv(lo, up, ab, -f[newrow], overwrite_ab=True, overwrite_b=True)
+                if info != 0:
+                    raise RuntimeError
+                step = np.empty(m)
+                step[newcol] = y
+            else:  # a wide band (not met for checked lists): sparse LU
                 step = splu(csc_matrix((v, (ri, cj)), shape=(m, m))).solve(-f)
             if not np.all(np.isfinite(step)):
                 raise RuntimeError
