@@ -37,6 +37,7 @@ mpmath's quadrature at 30 digits in tests/test_spiro_g4.py.  The Jacobian is exa
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 from math import factorial
 
@@ -68,31 +69,30 @@ def span_dofs(ty0: str, ty1: str) -> int:
 
 @functools.lru_cache(maxsize=64)
 def _nodes(pieces: int):
-    """Composite Gauss–Legendre weights on [−½, ½] and ∂θ/∂k_j = u^{j+1}/(j+1)! at the nodes, shapes
-    (m,) and (4, m)."""
+    """Composite Gauss–Legendre weights on [−½, ½], ∂θ/∂k_j = u^{j+1}/(j+1)! at the nodes and the two
+    stacked as weights, shapes (m,), (4, m) and (m, 5)."""
     h = 1.0 / pieces
     u = (-0.5 + h * (np.arange(pieces)[:, None] + 0.5 * (_GL_NODES[None, :] + 1))).ravel()
     w = np.tile(0.5 * h * _GL_WEIGHTS, pieces)
     pw = np.stack([u ** (j + 1) / _FACT[j + 1] for j in range(4)])
-    w.flags.writeable = pw.flags.writeable = False
-    return w, pw
+    wpw = np.ascontiguousarray(np.vstack([w, w * pw]).T)  # (m, 5): the weights of z and of ∂z/∂k_j
+    w.flags.writeable = pw.flags.writeable = wpw.flags.writeable = False
+    return w, pw, wpw
 
 
 def unit_chord(ks: np.ndarray):
     """Chord z = ∫_{−½}^{½} e^{iθ(u)} du of the unit spans with coefficients ``ks`` (n, 4), and its
     derivatives ∂z/∂k_j, shapes (n,) and (n, 4), complex."""
     ks = np.asarray(ks, float)
-    bound = np.abs(ks) @ np.array([1.0, 0.5, 0.125, 1 / 48])  # max |θ'(u)| on [−½, ½]
-    worst = float(bound.max(initial=0.0))
-    if not np.isfinite(worst):
+    worst = float((np.abs(ks) @ _BOUND).max(initial=0.0))  # max |θ'(u)| on [−½, ½]
+    if not math.isfinite(worst):
         raise ConvergenceError("a Spiro span's coefficients overflowed (the Newton iteration diverged)")
-    pieces = int(min(_MAX_PIECES, max(1, np.ceil(worst / _TURN_PER_PIECE))))
-    w, pw = _nodes(pieces)
-    th = ks @ pw  # (n, m)
-    e = np.exp(1j * th) * w
-    z = e.sum(axis=1)
-    dz = 1j * (e @ pw.T)
-    return z, dz
+    pieces = int(min(_MAX_PIECES, max(1, math.ceil(worst / _TURN_PER_PIECE))))
+    w, pw, wpw = _nodes(pieces)
+    th = ks @ pw
+    # (n, 5) real and imaginary parts of ∫ e^{iθ} du and ∫ u^{j+1}/(j+1)! e^{iθ} du (real products: BLAS)
+    zr, zi = np.cos(th) @ wpw, np.sin(th) @ wpw
+    return zr[:, 0] + 1j * zi[:, 0], zr[:, 1:] * 1j - zi[:, 1:]
 
 
 def _theta_gradients(u: float) -> np.ndarray:
@@ -108,6 +108,7 @@ _G_ENDS = {-0.5: _theta_gradients(-0.5), 0.5: _theta_gradients(0.5)}
 _G_ENDS_ARR = np.stack([_G_ENDS[-0.5], _G_ENDS[0.5]])  # (2, 4, 4) [end, m, j]
 _G_FLAT = np.ascontiguousarray(_G_ENDS_ARR.reshape(8, 4).T)  # ks @ _G_FLAT: θ^{(m)} at both ends, (n, 8)
 _ORDERS = np.arange(4.0)
+_BOUND = np.array([1.0, 0.5, 0.125, 1 / 48])  # |θ'(u)| ≤ Σ_j |k_j| |u|^j / j! on [−½, ½]
 
 
 def _theta_derivs(ks: np.ndarray, u: float):
@@ -396,7 +397,9 @@ def solve_spiro(sysm: SpiroSystem, xy: np.ndarray, tol: float = 1e-13, max_iter:
     ksf = ks.reshape(-1)
     dense = m <= _DENSE_UP_TO  # small systems: one dense LU costs less than the band's set-up
     band = None if dense else sysm.band
-    if band is not None:
+    if dense:
+        from scipy.linalg.lapack import dgesv
+    elif band is not None:
         from scipy.linalg.lapack import dgbsv
 
         newrow, newcol, lo, up, flat = band
@@ -418,7 +421,9 @@ def solve_spiro(sysm: SpiroSystem, xy: np.ndarray, tol: float = 1e-13, max_iter:
         try:
             if dense:
                 J = np.bincount(flat_dense, v, minlength=m * m).reshape(m, m)
-                step = np.linalg.solve(J, -f)
+                _, _, step, info = dgesv(J, -f, overwrite_a=True, overwrite_b=True)
+                if info != 0:
+                    raise RuntimeError
             elif band is not None:  # LAPACK's band LU on the reordered rows and columns: O(n)
                 ab = np.bincount(flat, v, minlength=shape[0] * m).reshape(shape)
                 _, _, y, info = dgbsv(lo, up, ab, -f[newrow], overwrite_ab=True, overwrite_b=True)
