@@ -85,8 +85,10 @@ def unit_chord(ks: np.ndarray):
     derivatives ∂z/∂k_j, shapes (n,) and (n, 4), complex."""
     ks = np.asarray(ks, float)
     worst = float((np.abs(ks) @ _BOUND).max(initial=0.0))  # max |θ'(u)| on [−½, ½]
-    if not math.isfinite(worst):
-        raise ConvergenceError("a Spiro span's coefficients overflowed (the Newton iteration diverged)")
+    if not worst <= _MAX_PIECES * _TURN_PER_PIECE:  # past the quadrature's reach (or NaN): diverged
+        raise ConvergenceError(f"the Spiro equations did not converge: a span's tangent would turn by up to "
+                               f"{worst:.3g} radians (the Newton iteration diverged); libspiro also fails on such "
+                               f"lists: move a point or change a type")
     pieces = int(min(_MAX_PIECES, max(1, math.ceil(worst / _TURN_PER_PIECE))))
     w, pw, wpw = _nodes(pieces)
     th = ks @ pw
