@@ -206,9 +206,10 @@ def from_spiro(control_points: Sequence, **options):
     A list with ``o``, ``[`` or ``]`` points has cubic-curvature spans; its solve follows libspiro's
     iteration (full Newton steps from the polygon), so where a list has several solutions the one
     libspiro gives is returned, and where the iteration does not converge (libspiro's test path3, on
-    which libspiro gives up too) a :class:`~symspiral.errors.ConvergenceError` is raised.  Each cubic span is its own member of the
-    family ``spiro``, whose kernels are generated on first evaluation (about a second each): reversal,
-    splitting and scaling of such a spline are refused, as for any family they do not map onto itself.
+    which libspiro gives up too) a :class:`~symspiral.errors.ConvergenceError` is raised.  Each cubic span is
+    the member ``"spiro:p,q"`` of the family ``spiro``, whose span parameters p, q are arguments of its one
+    set of kernels (no derivation or compile for a new list): reversal, splitting and scaling of such a
+    spline are refused, as for any family they do not map onto itself.
 
     Parameters
     ----------
