@@ -110,7 +110,9 @@ _G_ENDS = {-0.5: _theta_gradients(-0.5), 0.5: _theta_gradients(0.5)}
 _G_ENDS_ARR = np.stack([_G_ENDS[-0.5], _G_ENDS[0.5]])  # (2, 4, 4) [end, m, j]
 _G_FLAT = np.ascontiguousarray(_G_ENDS_ARR.reshape(8, 4).T)  # ks @ _G_FLAT: θ^{(m)} at both ends, (n, 8)
 _ORDERS = np.arange(4.0)
-_BOUND = np.array([1.0, 0.5, 0.125, 1 / 48])  # |θ'(u)| ≤ Σ_j |k_j| |u|^j / j! on [−½, ½]
+_BOUND = np.array([1.0, 0.5, 0.125, 1 / 48])
+_GX, _GW = np.ascontiguousarray(_GL_NODES), np.ascontiguousarray(_GL_WEIGHTS)
+_G_C = np.ascontiguousarray(_G_ENDS_ARR).ravel()  # [end, m, j] for the compiled evaluator  # |θ'(u)| ≤ Σ_j |k_j| |u|^j / j! on [−½, ½]
 
 
 def _theta_derivs(ks: np.ndarray, u: float):
@@ -258,8 +260,60 @@ def _wrap(a):
 
 
 def _evaluate(sysm: SpiroSystem, ks: np.ndarray, chord: np.ndarray, bend: np.ndarray, lref: float,
-              jac: bool = True):
-    """Residuals (r,) and, when ``jac``, the Jacobian's COO triplets (values, rows, columns).
+              jac: bool = True, backend: str = "auto"):
+    """Residuals (r,) and, when ``jac``, the Jacobian's COO triplets (values, rows, columns): compiled
+    (:mod:`symspiral.core.spiro_c`) where a C compiler is found, else (or with ``backend="numpy"``)
+    :func:`_evaluate_numpy`."""
+    ev = _Evaluator(sysm, chord, bend, lref, backend)
+    f, v = ev(np.asarray(ks, float))
+    if not jac:
+        return f, None
+    ri, cj = sysm.jacobian_pattern[:2]
+    return f, (v, ri, cj)
+
+
+class _Evaluator:
+    """Residuals and Jacobian values of one list's equations for its chords: ``ev(ks) -> (f, v)``, the
+    buffers and the compiled call's arguments made once (a Newton step then costs one C call)."""
+
+    def __init__(self, sysm: SpiroSystem, chord, bend, lref: float, backend: str = "auto"):
+        from .spiro_c import spiro_eval
+
+        self.sysm, self.chord, self.bend, self.lref = sysm, np.ascontiguousarray(chord, float), bend, float(lref)
+        self.fn = spiro_eval() if backend == "auto" else None
+        if self.fn is None:
+            return
+        g = sysm.gather
+        n, r = sysm.n_spans, len(sysm.rows)
+        sel, sign = sysm.jacobian_pattern[2:]
+        self.keep = [np.ascontiguousarray(a, t) for a, t in (
+            (g.ia, np.int64), (g.ib, np.int64), (g.wb, float), (g.bend_w * bend[g.node], float),
+            (np.isin(np.arange(r), g.theta), np.int64), (sel, np.int64), (sign, float))]
+        self.f, self.v = np.empty(r), np.empty(len(sel))
+        self.Q, self.dQ = np.empty(n * 8), np.empty(n * 32)
+        self.ks = np.zeros((n, 4))
+        a = [x.ctypes.data for x in self.keep]
+        self.args = (n, self.ks.ctypes.data, self.chord.ctypes.data, self.lref, _GX.ctypes.data, _GW.ctypes.data,
+                     _G_C.ctypes.data, _TURN_PER_PIECE, _MAX_PIECES, r, a[0], a[1], a[2], a[3], a[4], len(sel),
+                     a[5], a[6], self.f.ctypes.data, self.v.ctypes.data, self.Q.ctypes.data, self.dQ.ctypes.data)
+
+    def __call__(self, ks: np.ndarray):
+        if self.fn is None:
+            f, (v, _, _) = _evaluate_numpy(self.sysm, ks, self.chord, self.bend, self.lref)
+            return f, v
+        if ks is not self.ks:
+            self.ks[...] = ks
+        bad = self.fn(*self.args)
+        if bad:
+            raise ConvergenceError(f"the Spiro equations did not converge: span {bad - 1}'s tangent would turn by "
+                                   f"more than {_MAX_PIECES * _TURN_PER_PIECE:.0f} radians (the Newton iteration "
+                                   f"diverged); libspiro also fails on such lists: move a point or change a type")
+        return self.f.copy(), self.v
+
+
+def _evaluate_numpy(sysm: SpiroSystem, ks: np.ndarray, chord: np.ndarray, bend: np.ndarray, lref: float,
+                    jac: bool = True):
+    """Residuals (r,) and, when ``jac``, the Jacobian's COO triplets (values, rows, columns), in numpy.
 
     Every end quantity of every span at once: Q[s, end, order] = θ^{(m)}(±½) (order 0: minus the unit
     chord's angle ψ; orders 1-3: times (lref/L)^m, L = chord/|z|) and its k-gradient dQ; the rows
@@ -412,10 +466,15 @@ def solve_spiro(sysm: SpiroSystem, xy: np.ndarray, tol: float = 1e-13, max_iter:
     if dense:
         ri, cj = sysm.jacobian_pattern[:2]
         flat_dense = ri * m + cj
+    ev = _Evaluator(sysm, chord, bend, lref)
+    if ev.fn is not None:
+        ks = ev.ks  # the compiled call reads the coefficients in place
+        ksf = ks.reshape(-1)
+    ri, cj = sysm.jacobian_pattern[:2]
     x = np.zeros(m)
     for it in range(max_iter):
         ksf[where] = x
-        f, (v, ri, cj) = _evaluate(sysm, ks, chord, bend, lref)
+        f, v = ev(ks)
         fn = float(np.abs(f).max())
         hist.append(fn)
         if not np.isfinite(fn) or fn <= tol or (len(hist) > 1 and fn < 1e-9 and fn >= 0.5 * hist[-2]):
