@@ -119,6 +119,42 @@ def test_jacobian_against_finite_differences():
         assert np.allclose(J[:, j], fd, rtol=1e-6, atol=1e-7)
 
 
+@pytest.mark.parametrize("k, closed_n", [(5, 0), (1, 0), (0, 40), (0, 400)])
+def test_compiled_evaluation_is_the_numpy_one(k, closed_n):
+    """The compiled residuals and Jacobian entries (core/spiro_c.py) equal the numpy reference to rounding, at
+    random coefficients (turns up to ~10 radians a span, so several quadrature pieces), and a solve on the
+    numpy path alone gives the same coefficients."""
+    from symspiral.core import spiro_c, spiro_solve
+
+    if spiro_c.spiro_eval() is None:
+        pytest.skip("no C compiler: only the numpy path exists")
+    rng = np.random.default_rng(k + closed_n)
+    if closed_n:
+        a = 2 * np.pi * (np.arange(closed_n) + rng.uniform(-0.3, 0.3, closed_n)) / closed_n
+        cps = [(300 * np.cos(t), 200 * np.sin(t), "oc[]"[i % 4] if i % 4 < 2 else ("[" if i % 4 == 2 else "]"))
+               for i, t in enumerate(a)]
+    else:
+        cps = spiro_path(k)
+    sysm, pts = _system(cps)
+    n = sysm.n_spans
+    d = np.roll(pts, -1, axis=0)[:n] - pts[:n]
+    chord = np.hypot(*d.T)
+    bend = rng.uniform(-3, 3, len(pts))
+    ks = rng.normal(0, 3, (n, 4)) * (sysm.dofs[:, None] > np.arange(4))
+    fc, (vc, _, _) = spiro_solve._evaluate(sysm, ks, chord, bend, 50.0)
+    fn, (vn, _, _) = spiro_solve._evaluate_numpy(sysm, ks, chord, bend, 50.0)
+    assert np.allclose(fc, fn, rtol=0, atol=1e-13 * max(1.0, np.abs(fn).max()))
+    assert np.allclose(vc, vn, rtol=0, atol=1e-13 * np.abs(vn).max())
+    solved = solve_spiro(sysm, pts)
+    real = spiro_c.spiro_eval
+    try:
+        spiro_c.spiro_eval = lambda: None
+        ref = solve_spiro(sysm, pts)
+    finally:
+        spiro_c.spiro_eval = real
+    assert np.allclose(solved.ks, ref.ks, rtol=0, atol=1e-9 * np.abs(ref.ks).max())
+
+
 # ----------------------------------------------------------------------------- the equations
 def test_span_coefficients_by_end_types():
     assert [span_dofs(*p) for p in ("cc", "co", "oc", "{o", "o}", "c[", "]c", "[]", "{c", "c}", "vc", "cv",

@@ -160,7 +160,7 @@ class SpiroSystem:
         """Row, column, index into dQ and sign of each Jacobian entry (fixed for the list)."""
         return _jacobian_pattern(self)
 
-    @property
+    @functools.cached_property
     def n_unknowns(self) -> int:
         return int(self.dofs.sum())
 
@@ -168,6 +168,38 @@ class SpiroSystem:
     def gather(self):
         """The residual rows' index arrays into the span end quantities (fixed for the list)."""
         return _gather(self)
+
+    @functools.cached_property
+    def c_static(self):
+        """The compiled evaluator's fixed arrays (row gathers, tangent-row flags, Jacobian selection and
+        signs) and their addresses."""
+        g = self.gather
+        sel, sign = self.jacobian_pattern[2:]
+        theta = np.zeros(len(self.rows), np.int64)
+        theta[g.theta] = 1
+        keep = tuple(np.ascontiguousarray(a, t) for a, t in (
+            (g.ia, np.int64), (g.ib, np.int64), (g.wb, float), (theta, np.int64), (sel, np.int64), (sign, float)))
+        return keep, tuple(x.ctypes.data for x in keep)
+
+    @functools.cached_property
+    def neighbours(self):
+        """Index arrays: each span's end point, and at each point the span leaving and the one arriving."""
+        N, n = len(self.letters), self.n_spans
+        idx = np.arange(N)
+        return (idx[:n] + 1) % N, idx % n, (idx - 1) % n
+
+    @functools.cached_property
+    def unknown_slots(self):
+        """Each unknown's place in ks (n, 4) flattened, and which unknowns are a span's turn k₀."""
+        span_of = np.repeat(np.arange(self.n_spans), self.dofs)
+        slot_of = np.arange(self.n_unknowns) - self.col0[span_of]
+        return span_of * 4 + slot_of, slot_of == 0
+
+    @functools.cached_property
+    def dense_index(self):
+        """Flat index of each Jacobian entry in the dense (m, m) matrix."""
+        ri, cj = self.jacobian_pattern[:2]
+        return ri * self.n_unknowns + cj
 
     @functools.cached_property
     def band(self):
@@ -283,19 +315,15 @@ class _Evaluator:
         self.fn = spiro_eval() if backend == "auto" else None
         if self.fn is None:
             return
-        g = sysm.gather
-        n, r = sysm.n_spans, len(sysm.rows)
-        sel, sign = sysm.jacobian_pattern[2:]
-        self.keep = [np.ascontiguousarray(a, t) for a, t in (
-            (g.ia, np.int64), (g.ib, np.int64), (g.wb, float), (g.bend_w * bend[g.node], float),
-            (np.isin(np.arange(r), g.theta), np.int64), (sel, np.int64), (sign, float))]
-        self.f, self.v = np.empty(r), np.empty(len(sel))
-        self.Q, self.dQ = np.empty(n * 8), np.empty(n * 32)
+        g, a = sysm.c_static
+        n, r, nnz = sysm.n_spans, len(sysm.rows), len(g[-1])
+        self.bendrow = bendrow = sysm.gather.bend_w * bend[sysm.gather.node]
+        self.f, self.v, self.Q, self.dQ = np.empty(r), np.empty(nnz), np.empty(n * 8), np.empty(n * 32)
         self.ks = np.zeros((n, 4))
-        a = [x.ctypes.data for x in self.keep]
         self.args = (n, self.ks.ctypes.data, self.chord.ctypes.data, self.lref, _GX.ctypes.data, _GW.ctypes.data,
-                     _G_C.ctypes.data, _TURN_PER_PIECE, _MAX_PIECES, r, a[0], a[1], a[2], a[3], a[4], len(sel),
-                     a[5], a[6], self.f.ctypes.data, self.v.ctypes.data, self.Q.ctypes.data, self.dQ.ctypes.data)
+                     _G_C.ctypes.data, _TURN_PER_PIECE, _MAX_PIECES, r, a[0], a[1], a[2], bendrow.ctypes.data, a[3],
+                     nnz, a[4], a[5], self.f.ctypes.data, self.v.ctypes.data, self.Q.ctypes.data,
+                     self.dQ.ctypes.data)
 
     def __call__(self, ks: np.ndarray):
         if self.fn is None:
@@ -432,24 +460,22 @@ def solve_spiro(sysm: SpiroSystem, xy: np.ndarray, tol: float = 1e-13, max_iter:
     """
     N = len(xy)
     n = sysm.n_spans
-    d = np.roll(xy, -1, axis=0)[:n] - xy[:n]
-    chord = np.hypot(d[:, 0], d[:, 1])
-    if np.any(chord == 0):
+    nxt, cur, prev = sysm.neighbours
+    d = xy[nxt] - xy[:n]
+    dx, dy = d[:, 0], d[:, 1]
+    chord = np.hypot(dx, dy)
+    if not chord.all():
         i = int(np.flatnonzero(chord == 0)[0])
         raise InputError(f"control points {i} and {(i + 1) % N} coincide: remove one of them")
-    ang = np.arctan2(d[:, 1], d[:, 0])
-    idx = np.arange(N)
-    bend = _wrap(ang[idx % n] - ang[(idx - 1) % n])  # chord turn at each point (used at inner points only)
-    lref = float(chord.mean())
+    ang = np.arctan2(dy, dx)
+    bend = _wrap(ang[cur] - ang[prev])  # chord turn at each point (used at inner points only)
+    lref = float(chord.sum()) / n
     m = sysm.n_unknowns
     ks = np.zeros((n, 4))
     hist = []
     if m == 0:
         return SpiroSolution(sysm, ks, chord, ang, 0, 0.0, ())
-    span_of = np.repeat(np.arange(n), sysm.dofs)
-    slot_of = np.arange(m) - sysm.col0[span_of]
-    first = slot_of == 0
-    where = span_of * 4 + slot_of  # each unknown's place in ks (n, 4) flattened
+    where, first = sysm.unknown_slots  # each unknown's place in ks (n, 4) flattened; the turns k₀
     ksf = ks.reshape(-1)
     dense = m <= _DENSE_UP_TO  # small systems: one dense LU costs less than the band's set-up
     band = None if dense else sysm.band
@@ -464,8 +490,7 @@ def solve_spiro(sysm: SpiroSystem, xy: np.ndarray, tol: float = 1e-13, max_iter:
         from scipy.sparse import csc_matrix
         from scipy.sparse.linalg import splu
     if dense:
-        ri, cj = sysm.jacobian_pattern[:2]
-        flat_dense = ri * m + cj
+        flat_dense = sysm.dense_index
     ev = _Evaluator(sysm, chord, bend, lref)
     if ev.fn is not None:
         ks = ev.ks  # the compiled call reads the coefficients in place
@@ -502,7 +527,7 @@ def solve_spiro(sysm: SpiroSystem, xy: np.ndarray, tol: float = 1e-13, max_iter:
                                    f"a type") from None
         x = x + step
         x[first] = 2.0 * _wrap(0.5 * x[first])  # a span's turn k₀ is kept in (−2π, 2π], as libspiro does
-    ks[span_of, slot_of] = x
+    ksf[where] = x
     res = hist[-1]
     if not (res <= max(tol, 1e-10)):
         raise ConvergenceError(f"the Spiro equations did not converge in {len(hist)} Newton steps (residual "
