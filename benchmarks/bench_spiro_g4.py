@@ -3,8 +3,10 @@
 Per list: CPU time (``time.process_time``) of symspiral's solve of libspiro's equations (``spiro_system`` +
 ``solve_spiro``: the span coefficients) and of libspiro's ``run_spiro`` + ``free_spiro``, interleaved in one
 run, best of rounds; Newton steps; the largest distance between the two curves over the list's size (both
-integrated exactly from their coefficients).  Then the one-off cost of the default ``from_spiro`` Spline's
-first evaluation, whose cubic spans are members of the ``spiro`` family with kernels made on first use.
+integrated exactly from their coefficients).  Then the first evaluation of a new list: a fresh process
+(the kernel cache warm from an earlier process with a different list) solves a 20-point open 'o' list
+with ``from_spiro`` and evaluates it at 200 points; its cubic spans are members ``spiro:p,q`` of one family
+whose kernels take p, q as arguments, so nothing is derived or compiled.
 
     python benchmarks/bench_spiro_g4.py [--quick] [--out FILE]
 """
@@ -12,9 +14,12 @@ first evaluation, whose cubic spans are members of the ``spiro`` family with ker
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import pathlib
+import subprocess
 import sys
+import textwrap
 import time
 
 import numpy as np
@@ -59,6 +64,33 @@ def _best(fns, rounds, budget):
     return best
 
 
+_FIRST = textwrap.dedent("""
+    import json, sys, time
+    c0 = time.process_time()
+    import numpy as np
+    import symspiral as ss
+    c1 = time.process_time()
+    rng = np.random.default_rng(int(sys.argv[1]))
+    a = np.linspace(0, 1.6 * np.pi, 20)
+    P = np.c_[300 * np.cos(a) + rng.uniform(-5, 5, 20), 200 * np.sin(a) + rng.uniform(-5, 5, 20)]
+    cps = [(x, y, t) for (x, y), t in zip(P, ["{"] + ["o"] * 18 + ["}"])]
+    t0, c2 = time.time(), time.process_time()
+    sp = ss.from_spiro(cps)
+    sp.position(np.linspace(0, sp.length, 200))
+    print(json.dumps({"import_cpu": c1 - c0, "wall": time.time() - t0, "cpu": time.process_time() - c2,
+                      "sympy": "sympy" in sys.modules}))
+""")
+
+
+def _first_evaluation(seed: int) -> dict:
+    """One fresh process: a new 20-point 'o' list solved and evaluated (after a warm-up process on another list)."""
+    env = dict(os.environ, PYTHONPATH=str(HERE.parent) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    for s in (seed + 10_000, seed):  # the first warms the kernel cache with a different list
+        out = subprocess.run([sys.executable, "-c", _FIRST, str(s)], capture_output=True, text=True, env=env,
+                             check=True, timeout=900)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
@@ -87,24 +119,22 @@ def main(argv=None):
         d = np.abs(xy1 - xy2).max() / np.ptp(pts, axis=0).max()
         lines.append(f"| {name} | {1e3 * t['ours']:.3f} | {1e3 * t['lib']:.3f} | {t['ours'] / t['lib']:.2f} | "
                      f"{sol.iterations} | {d:.1e} |")
-    # a list not seen before (each point of path1 moved by a fraction of a unit): its cubic spans' kernels are made now
-    shift = np.random.default_rng(os.getpid()).uniform(0, 0.5, 6)
-    cold = [(x + d, y, t) for (x, y, t), d in zip(spiro_path(1), shift)]
-    t0, c0 = time.time(), time.process_time()
-    sp = ss.from_spiro(cold)
-    sp.position(np.linspace(0, sp.length, 100))
-    first = (time.time() - t0, time.process_time() - c0)
-    t0 = time.process_time()
-    sp.position(np.linspace(0, sp.length, 100))
-    again = time.process_time() - t0
+    firsts = [_first_evaluation(seed) for seed in (os.getpid(), os.getpid() + 1, os.getpid() + 2)]
     load = os.getloadavg()[0]
     text = "\n".join([
         "# libspiro's 'o', '[', ']' semantics: symspiral's solve against libspiro", "",
         f"CPU time, best of 3 interleaved rounds; load average {load:.1f} on {os.cpu_count()} cores.", "",
         *lines, "",
-        f"from_spiro(path1 moved, a list not seen before) and a first evaluation (5 cubic spans, each its own "
-        f"`spiro` family member, kernels made on first use): {first[0]:.1f} s wall, {first[1]:.1f} s CPU; "
-        f"a second evaluation {1e3 * again:.1f} ms.",
+        "A new 20-point open 'o' list (19 cubic spans) in a fresh process, kernel cache warm from an earlier "
+        "process with a different list: `import symspiral`, `from_spiro`, and 200 positions, three runs:",
+        "",
+        "| run | import (s CPU) | from_spiro + first evaluation (s wall / s CPU) | sympy imported |",
+        "|---|---:|---:|---|",
+        *[f"| {i + 1} | {r['import_cpu']:.2f} | {r['wall']:.3f} / {r['cpu']:.3f} | {r['sympy']} |"
+          for i, r in enumerate(firsts)],
+        "",
+        "Before the family took p, q as kernel arguments (each cubic span its own member with its own kernels), the "
+        "same measurement gave 20.4 s and 30.5 s wall, 8.3 s CPU (the compiler's own time not counted in CPU).",
         ""])
     pathlib.Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     pathlib.Path(args.out).write_text(text)

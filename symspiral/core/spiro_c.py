@@ -14,7 +14,7 @@ from __future__ import annotations
 import ctypes
 import functools
 
-__all__ = ["spiro_eval"]
+__all__ = ["spiro_eval", "spiro_dense_step", "spiro_band_step"]
 
 _SOURCE = r"""
 #include <math.h>
@@ -91,13 +91,95 @@ int symspiral_spiro_eval(int n, const double *ks, const double *chord, double lr
         v[i] = sign[i] * dQ[sel[i]];
     return 0;
 }
+
+/* the Newton step of a small list: A (m x m, row-major) = the entries v at their flat places, then
+   A step = -f by Gaussian elimination with partial pivoting; return 0, or 1 if A is singular */
+int symspiral_spiro_dense_step(int m, int nnz, const long long *flat, const double *v, const double *f,
+                               double *A, double *step)
+{
+    for (int i = 0; i < m * m; ++i) A[i] = 0.0;
+    for (int i = 0; i < nnz; ++i) A[flat[i]] += v[i];
+    for (int i = 0; i < m; ++i) step[i] = -f[i];
+    for (int k = 0; k < m; ++k) {
+        int p = k;
+        double best = fabs(A[k * m + k]);
+        for (int i = k + 1; i < m; ++i) {
+            double a = fabs(A[i * m + k]);
+            if (a > best) { best = a; p = i; }
+        }
+        if (!(best > 0.0)) return 1;
+        if (p != k) {
+            for (int j = k; j < m; ++j) { double t = A[k * m + j]; A[k * m + j] = A[p * m + j]; A[p * m + j] = t; }
+            double t = step[k]; step[k] = step[p]; step[p] = t;
+        }
+        double inv = 1.0 / A[k * m + k];
+        for (int i = k + 1; i < m; ++i) {
+            double l = A[i * m + k] * inv;
+            if (l != 0.0) {
+                for (int j = k + 1; j < m; ++j) A[i * m + j] -= l * A[k * m + j];
+                step[i] -= l * step[k];
+            }
+        }
+    }
+    for (int k = m - 1; k >= 0; --k) {
+        double acc = step[k];
+        for (int j = k + 1; j < m; ++j) acc -= A[k * m + j] * step[j];
+        step[k] = acc / A[k * m + k];
+    }
+    return 0;
+}
+
+/* the Newton step of a long list on its band: rows and columns reordered (row i of the band is equation
+   rowof[i], band column q is unknown colof[q]; kl, ku the widths), band row i holding columns i - kl ..
+   i + ku + kl (W = 2 kl + ku + 1 entries: room for the fill of row exchanges), the entries v at their places
+   bflat; Gaussian elimination with partial pivoting inside the band (LAPACK's gbtrf scheme); return 0, or 1
+   if the matrix is singular */
+int symspiral_spiro_band_step(int m, int kl, int ku, int nnz, const long long *bflat, const double *v,
+                              const double *f, const long long *rowof, const long long *colof, double *B,
+                              double *y, double *step)
+{
+    const int W = 2 * kl + ku + 1;
+#define R(i, j) B[(long long)(i) * W + (j) - (i) + kl]
+    for (long long i = 0; i < (long long)m * W; ++i) B[i] = 0.0;
+    for (int i = 0; i < nnz; ++i) B[bflat[i]] += v[i];
+    for (int i = 0; i < m; ++i) y[i] = -f[rowof[i]];
+    for (int k = 0; k < m; ++k) {
+        int last = k + kl < m - 1 ? k + kl : m - 1, right = k + ku + kl < m - 1 ? k + ku + kl : m - 1;
+        int p = k;
+        double best = fabs(R(k, k));
+        for (int i = k + 1; i <= last; ++i) {
+            double a = fabs(R(i, k));
+            if (a > best) { best = a; p = i; }
+        }
+        if (!(best > 0.0)) return 1;
+        if (p != k) {
+            for (int j = k; j <= right; ++j) { double t = R(k, j); R(k, j) = R(p, j); R(p, j) = t; }
+            double t = y[k]; y[k] = y[p]; y[p] = t;
+        }
+        double inv = 1.0 / R(k, k);
+        for (int i = k + 1; i <= last; ++i) {
+            double l = R(i, k) * inv;
+            if (l != 0.0) {
+                for (int j = k + 1; j <= right; ++j) R(i, j) -= l * R(k, j);
+                y[i] -= l * y[k];
+            }
+        }
+    }
+    for (int k = m - 1; k >= 0; --k) {
+        int right = k + ku + kl < m - 1 ? k + ku + kl : m - 1;
+        double acc = y[k];
+        for (int j = k + 1; j <= right; ++j) acc -= R(k, j) * y[j];
+        y[k] = acc / R(k, k);
+    }
+    for (int q = 0; q < m; ++q) step[colof[q]] = y[q];
+#undef R
+    return 0;
+}
 """
 
 
 @functools.lru_cache(maxsize=1)
-def spiro_eval():
-    """The compiled evaluator (a ctypes function; arguments as in ``_SOURCE``), or None where no C
-    compiler builds it."""
+def _library():
     from ..numeric.cbuild import CompilerNotFound, compile_library
 
     try:
@@ -105,8 +187,30 @@ def spiro_eval():
         lib = ctypes.CDLL(str(path))
     except (CompilerNotFound, OSError):
         return None
-    fn = lib.symspiral_spiro_eval
     P, I, D = ctypes.c_void_p, ctypes.c_int, ctypes.c_double
-    fn.argtypes = [I, P, P, D, P, P, P, D, I, I, P, P, P, P, P, I, P, P, P, P, P, P]
-    fn.restype = I
-    return fn
+    lib.symspiral_spiro_eval.argtypes = [I, P, P, D, P, P, P, D, I, I, P, P, P, P, P, I, P, P, P, P, P, P]
+    lib.symspiral_spiro_eval.restype = I
+    lib.symspiral_spiro_dense_step.argtypes = [I, I, P, P, P, P, P]
+    lib.symspiral_spiro_dense_step.restype = I
+    lib.symspiral_spiro_band_step.argtypes = [I, I, I, I, P, P, P, P, P, P, P, P]
+    lib.symspiral_spiro_band_step.restype = I
+    return lib
+
+
+def spiro_eval():
+    """The compiled evaluator (a ctypes function; arguments as in ``_SOURCE``), or None where no C
+    compiler builds it."""
+    lib = _library()
+    return None if lib is None else lib.symspiral_spiro_eval
+
+
+def spiro_dense_step():
+    """The compiled dense Newton step (assembly and LU with partial pivoting), or None."""
+    lib = _library()
+    return None if lib is None else lib.symspiral_spiro_dense_step
+
+
+def spiro_band_step():
+    """The compiled band Newton step (assembly, band LU with partial pivoting, reordering), or None."""
+    lib = _library()
+    return None if lib is None else lib.symspiral_spiro_band_step

@@ -421,8 +421,9 @@ def _band(sysm: "SpiroSystem"):
     lo, up = int(max(0, (rr - cc).max(initial=0))), int(max(0, (cc - rr).max(initial=0)))
     if lo + up > 48:
         return None
-    flat = (lo + up + rr - cc) * m + cc
-    return newrow, newcol, lo, up, flat
+    flat = (lo + up + rr - cc) * m + cc  # LAPACK's band storage (2l + u + 1, m), row-major
+    row_flat = rr * (2 * lo + up + 1) + (cc - rr + lo)  # band row i holds columns i − l … i + u + l
+    return newrow, newcol, lo, up, flat, row_flat
 
 
 def _jacobian_pattern(sysm: "SpiroSystem"):
@@ -479,19 +480,35 @@ def solve_spiro(sysm: SpiroSystem, xy: np.ndarray, tol: float = 1e-13, max_iter:
     ksf = ks.reshape(-1)
     dense = m <= _DENSE_UP_TO  # small systems: one dense LU costs less than the band's set-up
     band = None if dense else sysm.band
-    if dense:
-        from scipy.linalg.lapack import dgesv
-    elif band is not None:
-        from scipy.linalg.lapack import dgbsv
-
-        newrow, newcol, lo, up, flat = band
+    ev = _Evaluator(sysm, chord, bend, lref)
+    compiled = ev.fn is not None
+    cstep = None  # the compiled step (assembly and LU in one call; no scipy import), else LAPACK or SuperLU
+    if band is not None:
+        newrow, newcol, lo, up, flat, row_flat = band
         shape = (2 * lo + up + 1, m)
-    elif not dense:
-        from scipy.sparse import csc_matrix
-        from scipy.sparse.linalg import splu
     if dense:
         flat_dense = sysm.dense_index
-    ev = _Evaluator(sysm, chord, bend, lref)
+        if compiled:
+            from .spiro_c import spiro_dense_step
+
+            cstep = spiro_dense_step()
+            keep = [np.ascontiguousarray(flat_dense, np.int64)]
+            A, step_c = np.empty(m * m), np.empty(m)
+            step_args = (m, len(keep[0]), keep[0].ctypes.data, ev.v.ctypes.data, ev.f.ctypes.data, A.ctypes.data,
+                         step_c.ctypes.data)
+    elif band is not None and compiled:
+        from .spiro_c import spiro_band_step
+
+        cstep = spiro_band_step()
+        keep = [np.ascontiguousarray(a, np.int64) for a in (row_flat, newrow, newcol)]
+        B, y, step_c = np.empty(m * shape[0]), np.empty(m), np.empty(m)
+        step_args = (m, lo, up, len(row_flat), keep[0].ctypes.data, ev.v.ctypes.data, ev.f.ctypes.data,
+                     keep[1].ctypes.data, keep[2].ctypes.data, B.ctypes.data, y.ctypes.data, step_c.ctypes.data)
+    elif band is not None:
+        from scipy.linalg.lapack import dgbsv
+    else:
+        from scipy.sparse import csc_matrix
+        from scipy.sparse.linalg import splu
     if ev.fn is not None:
         ks = ev.ks  # the compiled call reads the coefficients in place
         ksf = ks.reshape(-1)
@@ -505,11 +522,13 @@ def solve_spiro(sysm: SpiroSystem, xy: np.ndarray, tol: float = 1e-13, max_iter:
         if not np.isfinite(fn) or fn <= tol or (len(hist) > 1 and fn < 1e-9 and fn >= 0.5 * hist[-2]):
             break  # converged, at rounding (the last step no longer helps), or diverged
         try:
-            if dense:
-                J = np.bincount(flat_dense, v, minlength=m * m).reshape(m, m)
-                _, _, step, info = dgesv(J, -f, overwrite_a=True, overwrite_b=True)
-                if info != 0:
+            if cstep is not None:  # assembled and solved in one call (ev.f, ev.v hold f, v)
+                if cstep(*step_args):
                     raise RuntimeError
+                step = step_c
+            elif dense:
+                J = np.bincount(flat_dense, v, minlength=m * m).reshape(m, m)
+                step = np.linalg.solve(J, -f)
             elif band is not None:  # LAPACK's band LU on the reordered rows and columns: O(n)
                 ab = np.bincount(flat, v, minlength=shape[0] * m).reshape(shape)
                 _, _, y, info = dgbsv(lo, up, ab, -f[newrow], overwrite_ab=True, overwrite_b=True)
