@@ -14,7 +14,7 @@ from __future__ import annotations
 import ctypes
 import functools
 
-__all__ = ["spiro_eval", "spiro_dense_step", "spiro_band_step"]
+__all__ = ["spiro_eval", "spiro_dense_step", "spiro_band_step", "spiro_newton"]
 
 _SOURCE = r"""
 #include <math.h>
@@ -175,6 +175,53 @@ int symspiral_spiro_band_step(int m, int kl, int ku, int nnz, const long long *b
 #undef R
     return 0;
 }
+
+/* libspiro's whole iteration (spiro_solve.solve_spiro, whose Python loop this is): from the unknowns x (m),
+   full Newton steps, each span's turn k0 (flags first) reduced into (-2pi, 2pi] after each; the largest
+   residual of every evaluation in hist (n_hist of them).  Stops when converged (<= tol), at rounding
+   (below 1e-9 and not halved by the last step), on a non-finite residual, or after max_iter steps.
+   Returns 0 (the caller judges hist), 1 singular step, 2 diverged (a span's turn past the quadrature's reach). */
+int symspiral_spiro_newton(int n, double *ks, const double *chord, double lref, const double *gx, const double *gw,
+                           const double *G, double turn_per_piece, int max_pieces, int r, const long long *ia,
+                           const long long *ib, const double *wb, const double *bendrow, const long long *theta,
+                           int nnz, const long long *sel, const double *sign, double *f, double *v, double *Q,
+                           double *dQ, int m, const long long *where, const long long *first, double *x, int band,
+                           int kl, int ku, const long long *flat, const long long *rowof, const long long *colof,
+                           double *work, double *y, double *step, double tol, int max_iter, double *hist,
+                           int *n_hist)
+{
+    const double two_pi = 6.283185307179586476925286766559;
+    const double pi = 3.141592653589793238462643383280;
+    int count = 0, status = 0;
+    for (int it = 0; it < max_iter; ++it) {
+        for (int i = 0; i < m; ++i) ks[where[i]] = x[i];
+        if (symspiral_spiro_eval(n, ks, chord, lref, gx, gw, G, turn_per_piece, max_pieces, r, ia, ib, wb, bendrow,
+                                 theta, nnz, sel, sign, f, v, Q, dQ)) { status = 2; break; }
+        double fn = 0.0;
+        for (int i = 0; i < r; ++i) {
+            double a = fabs(f[i]);
+            if (a != a) { fn = a; break; }
+            if (a > fn) fn = a;
+        }
+        hist[count++] = fn;
+        if (!isfinite(fn) || fn <= tol || (count > 1 && fn < 1e-9 && fn >= 0.5 * hist[count - 2])) break;
+        int bad = band ? symspiral_spiro_band_step(m, kl, ku, nnz, flat, v, f, rowof, colof, work, y, step)
+                       : symspiral_spiro_dense_step(m, nnz, flat, v, f, work, step);
+        for (int i = 0; i < m && !bad; ++i)
+            if (!isfinite(step[i])) bad = 1;
+        if (bad) { status = 1; break; }
+        for (int i = 0; i < m; ++i) {
+            x[i] += step[i];
+            if (first[i]) {
+                double h = 0.5 * x[i] + pi;
+                x[i] = 2.0 * (h - two_pi * floor(h / two_pi) - pi);
+            }
+        }
+    }
+    for (int i = 0; i < m; ++i) ks[where[i]] = x[i];
+    *n_hist = count;
+    return status;
+}
 """
 
 
@@ -194,6 +241,9 @@ def _library():
     lib.symspiral_spiro_dense_step.restype = I
     lib.symspiral_spiro_band_step.argtypes = [I, I, I, I, P, P, P, P, P, P, P, P]
     lib.symspiral_spiro_band_step.restype = I
+    lib.symspiral_spiro_newton.argtypes = lib.symspiral_spiro_eval.argtypes + [
+        I, P, P, P, I, I, I, P, P, P, P, P, P, D, I, P, P]
+    lib.symspiral_spiro_newton.restype = I
     return lib
 
 
@@ -208,6 +258,12 @@ def spiro_dense_step():
     """The compiled dense Newton step (assembly and LU with partial pivoting), or None."""
     lib = _library()
     return None if lib is None else lib.symspiral_spiro_dense_step
+
+
+def spiro_newton():
+    """The compiled whole iteration (``symspiral_spiro_newton`` in ``_SOURCE``), or None."""
+    lib = _library()
+    return None if lib is None else lib.symspiral_spiro_newton
 
 
 def spiro_band_step():

@@ -196,6 +196,12 @@ class SpiroSystem:
         return span_of * 4 + slot_of, slot_of == 0
 
     @functools.cached_property
+    def unknown_slots_c(self):
+        """:attr:`unknown_slots` as int64 arrays for the compiled iteration."""
+        where, first = self.unknown_slots
+        return np.ascontiguousarray(where, np.int64), np.ascontiguousarray(first, np.int64)
+
+    @functools.cached_property
     def dense_index(self):
         """Flat index of each Jacobian entry in the dense (m, m) matrix."""
         ri, cj = self.jacobian_pattern[:2]
@@ -442,6 +448,41 @@ def _jacobian_pattern(sysm: "SpiroSystem"):
     return tuple(np.concatenate(x) for x in (rows_i, cols_j, sel, sign))
 
 
+def _solve_compiled(sysm: SpiroSystem, ev: "_Evaluator", m: int, x, dense: bool, keep, step_args, tol: float,
+                    max_iter: int, chord, ang) -> "SpiroSolution":
+    """:func:`solve_spiro`'s loop as one call of ``symspiral_spiro_newton`` (core/spiro_c.py)."""
+    import ctypes
+
+    from .spiro_c import spiro_newton
+
+    where, first = sysm.unknown_slots_c
+    hist = np.empty(max(max_iter, 1))
+    nh = ctypes.c_int(0)
+    if dense:
+        flat, rowof, colof, work, y, step = keep[0], keep[0], keep[0], step_args[5], step_args[6], step_args[6]
+        flat, rowof, colof = flat.ctypes.data, flat.ctypes.data, flat.ctypes.data
+        band, kl, ku = 0, 0, 0
+    else:
+        flat, rowof, colof = (a.ctypes.data for a in keep)
+        band, kl, ku = 1, step_args[1], step_args[2]
+        work, y, step = step_args[9], step_args[10], step_args[11]
+    status = spiro_newton()(*ev.args, m, where.ctypes.data, first.ctypes.data, x.ctypes.data, band, kl, ku, flat,
+                            rowof, colof, work, y, step, float(tol), int(max_iter), hist.ctypes.data, ctypes.byref(nh))
+    hist = tuple(float(h) for h in hist[: nh.value])
+    if status == 1:
+        raise ConvergenceError(f"the Spiro equations did not converge: singular at Newton step {len(hist) - 1} (types "
+                               f"{sysm.letters!r}); libspiro also fails on such lists: move a point or change a type")
+    if status == 2:
+        raise ConvergenceError(f"the Spiro equations did not converge: a span's tangent would turn by more than "
+                               f"{_MAX_PIECES * _TURN_PER_PIECE:.0f} radians (the Newton iteration diverged); libspiro "
+                               f"also fails on such lists: move a point or change a type")
+    res = hist[-1]
+    if not (res <= max(tol, 1e-10)):
+        raise ConvergenceError(f"the Spiro equations did not converge in {len(hist)} Newton steps (residual "
+                               f"{res:.2g}); libspiro also fails on such lists: move a point or change a type")
+    return SpiroSolution(sysm, ev.ks.copy(), chord, ang, len(hist) - 1, res, hist)
+
+
 def solve_spiro(sysm: SpiroSystem, xy: np.ndarray, tol: float = 1e-13, max_iter: int = 100) -> SpiroSolution:
     """Solve the list's equations for the span coefficients (full Newton steps from the polygon, each
     span's k₀ reduced into (−2π, 2π] after every step; see the module docstring).
@@ -514,6 +555,8 @@ def solve_spiro(sysm: SpiroSystem, xy: np.ndarray, tol: float = 1e-13, max_iter:
         ksf = ks.reshape(-1)
     ri, cj = sysm.jacobian_pattern[:2]
     x = np.zeros(m)
+    if cstep is not None:  # the whole iteration in one compiled call
+        return _solve_compiled(sysm, ev, m, x, dense, keep, step_args, tol, max_iter, chord, ang)
     for it in range(max_iter):
         ksf[where] = x
         f, v = ev(ks)
