@@ -112,7 +112,8 @@ _G_FLAT = np.ascontiguousarray(_G_ENDS_ARR.reshape(8, 4).T)  # ks @ _G_FLAT: θ^
 _ORDERS = np.arange(4.0)
 _BOUND = np.array([1.0, 0.5, 0.125, 1 / 48])
 _GX, _GW = np.ascontiguousarray(_GL_NODES), np.ascontiguousarray(_GL_WEIGHTS)
-_G_C = np.ascontiguousarray(_G_ENDS_ARR).ravel()  # [end, m, j] for the compiled evaluator  # |θ'(u)| ≤ Σ_j |k_j| |u|^j / j! on [−½, ½]
+_G_C = np.ascontiguousarray(_G_ENDS_ARR).ravel()  # [end, m, j] for the compiled evaluator
+_GL_ADDR = (_GX.ctypes.data, _GW.ctypes.data, _G_C.ctypes.data)  # |θ'(u)| ≤ Σ_j |k_j| |u|^j / j! on [−½, ½]
 
 
 def _theta_derivs(ks: np.ndarray, u: float):
@@ -200,6 +201,25 @@ class SpiroSystem:
         """:attr:`unknown_slots` as int64 arrays for the compiled iteration."""
         where, first = self.unknown_slots
         return np.ascontiguousarray(where, np.int64), np.ascontiguousarray(first, np.int64)
+
+    @functools.cached_property
+    def step_static(self) -> dict:
+        """The compiled iteration's fixed int64 arrays and their addresses: unknown slots, the dense
+        matrix's flat index, the band's storage index and row and column orders."""
+        where, first = self.unknown_slots_c
+        keep = [where, first]
+        out = {"where": where.ctypes.data, "first": first.ctypes.data}
+        if self.n_unknowns <= _DENSE_UP_TO:
+            d = np.ascontiguousarray(self.dense_index, np.int64)
+            keep.append(d)
+            out["dense"] = (d, d.ctypes.data)
+        elif self.band is not None:
+            newrow, newcol, lo, up, _, row_flat = self.band
+            arrs = tuple(np.ascontiguousarray(a, np.int64) for a in (row_flat, newrow, newcol))
+            keep += arrs
+            out["band"] = (arrs, tuple(a.ctypes.data for a in arrs), lo, up)
+        out["keep"] = keep
+        return out
 
     @functools.cached_property
     def dense_index(self):
@@ -314,7 +334,7 @@ class _Evaluator:
     """Residuals and Jacobian values of one list's equations for its chords: ``ev(ks) -> (f, v)``, the
     buffers and the compiled call's arguments made once (a Newton step then costs one C call)."""
 
-    def __init__(self, sysm: SpiroSystem, chord, bend, lref: float, backend: str = "auto"):
+    def __init__(self, sysm: SpiroSystem, chord, bend, lref: float, backend: str = "auto", extra: int = 0):
         from .spiro_c import spiro_eval
 
         self.sysm, self.chord, self.bend, self.lref = sysm, np.ascontiguousarray(chord, float), bend, float(lref)
@@ -323,13 +343,19 @@ class _Evaluator:
             return
         g, a = sysm.c_static
         n, r, nnz = sysm.n_spans, len(sysm.rows), len(g[-1])
-        self.bendrow = bendrow = sysm.gather.bend_w * bend[sysm.gather.node]
-        self.f, self.v, self.Q, self.dQ = np.empty(r), np.empty(nnz), np.empty(n * 8), np.empty(n * 32)
-        self.ks = np.zeros((n, 4))
-        self.args = (n, self.ks.ctypes.data, self.chord.ctypes.data, self.lref, _GX.ctypes.data, _GW.ctypes.data,
-                     _G_C.ctypes.data, _TURN_PER_PIECE, _MAX_PIECES, r, a[0], a[1], a[2], bendrow.ctypes.data, a[3],
-                     nnz, a[4], a[5], self.f.ctypes.data, self.v.ctypes.data, self.Q.ctypes.data,
-                     self.dQ.ctypes.data)
+        # one buffer for every per-solve array (one address taken, the others by offset), ``extra`` more at its end
+        sizes = (4 * n, n, r, r, nnz, 8 * n, 32 * n)
+        offs = np.concatenate([[0], np.cumsum(sizes)]).tolist()
+        self.buffer = buf = np.zeros(offs[-1] + extra)
+        self.address = base = buf.ctypes.data
+        self.extra_offset = offs[-1]
+        ks, ch, br, self.f, self.v, self.Q, self.dQ = (buf[offs[i]: offs[i + 1]] for i in range(7))
+        self.ks = ks.reshape(n, 4)
+        ch[:] = self.chord
+        np.multiply(sysm.gather.bend_w, bend[sysm.gather.node], out=br)
+        ad = [base + 8 * o for o in offs[:7]]
+        self.args = (n, ad[0], ad[1], self.lref, _GL_ADDR[0], _GL_ADDR[1], _GL_ADDR[2], _TURN_PER_PIECE, _MAX_PIECES,
+                     r, a[0], a[1], a[2], ad[2], a[3], nnz, a[4], a[5], ad[3], ad[4], ad[5], ad[6])
 
     def __call__(self, ks: np.ndarray):
         if self.fn is None:
@@ -448,27 +474,38 @@ def _jacobian_pattern(sysm: "SpiroSystem"):
     return tuple(np.concatenate(x) for x in (rows_i, cols_j, sel, sign))
 
 
-def _solve_compiled(sysm: SpiroSystem, ev: "_Evaluator", m: int, x, dense: bool, keep, step_args, tol: float,
-                    max_iter: int, chord, ang) -> "SpiroSolution":
-    """:func:`solve_spiro`'s loop as one call of ``symspiral_spiro_newton`` (core/spiro_c.py)."""
+def _work_size(sysm: SpiroSystem, dense: bool) -> int:
+    """Length of the compiled step's work array: the dense matrix, or the band rows (and zero without a band)."""
+    m = sysm.n_unknowns
+    if dense:
+        return m * m
+    band = sysm.band
+    return 0 if band is None else m * (2 * band[2] + band[3] + 1)
+
+
+def _solve_compiled(sysm: SpiroSystem, ev: "_Evaluator", dense: bool, tol: float, max_iter: int, chord, ang):
+    """:func:`solve_spiro`'s loop as one call of ``symspiral_spiro_newton`` (core/spiro_c.py); the work arrays
+    are the tail of the evaluator's buffer, the fixed index arrays the system's (their addresses cached)."""
     import ctypes
 
     from .spiro_c import spiro_newton
 
-    where, first = sysm.unknown_slots_c
-    hist = np.empty(max(max_iter, 1))
+    m = sysm.n_unknowns
+    st = sysm.step_static
+    work = _work_size(sysm, dense)
+    o = ev.extra_offset
+    base = ev.address + 8 * o
+    x, hist = ev.buffer[o + work + 2 * m: o + work + 3 * m], ev.buffer[o + work + 3 * m:]
     nh = ctypes.c_int(0)
     if dense:
-        flat, rowof, colof, work, y, step = keep[0], keep[0], keep[0], step_args[5], step_args[6], step_args[6]
-        flat, rowof, colof = flat.ctypes.data, flat.ctypes.data, flat.ctypes.data
-        band, kl, ku = 0, 0, 0
+        band, kl, ku, flat, rowof, colof = 0, 0, 0, st["dense"][1], st["dense"][1], st["dense"][1]
     else:
-        flat, rowof, colof = (a.ctypes.data for a in keep)
-        band, kl, ku = 1, step_args[1], step_args[2]
-        work, y, step = step_args[9], step_args[10], step_args[11]
-    status = spiro_newton()(*ev.args, m, where.ctypes.data, first.ctypes.data, x.ctypes.data, band, kl, ku, flat,
-                            rowof, colof, work, y, step, float(tol), int(max_iter), hist.ctypes.data, ctypes.byref(nh))
-    hist = tuple(float(h) for h in hist[: nh.value])
+        _, (flat, rowof, colof), kl, ku = st["band"]
+        band = 1
+    status = spiro_newton()(*ev.args, m, st["where"], st["first"], base + 8 * (work + 2 * m), band, kl, ku, flat,
+                            rowof, colof, base, base + 8 * work, base + 8 * (work + m), float(tol), int(max_iter),
+                            base + 8 * (work + 3 * m), ctypes.byref(nh))
+    hist = tuple(hist[: nh.value].tolist())
     if status == 1:
         raise ConvergenceError(f"the Spiro equations did not converge: singular at Newton step {len(hist) - 1} (types "
                                f"{sysm.letters!r}); libspiro also fails on such lists: move a point or change a type")
@@ -521,32 +558,16 @@ def solve_spiro(sysm: SpiroSystem, xy: np.ndarray, tol: float = 1e-13, max_iter:
     ksf = ks.reshape(-1)
     dense = m <= _DENSE_UP_TO  # small systems: one dense LU costs less than the band's set-up
     band = None if dense else sysm.band
-    ev = _Evaluator(sysm, chord, bend, lref)
+    ev = _Evaluator(sysm, chord, bend, lref, extra=_work_size(sysm, dense) + 3 * m + max(max_iter, 1))
     compiled = ev.fn is not None
-    cstep = None  # the compiled step (assembly and LU in one call; no scipy import), else LAPACK or SuperLU
+    if compiled and (dense or band is not None):  # the whole iteration in one compiled call
+        return _solve_compiled(sysm, ev, dense, tol, max_iter, chord, ang)
     if band is not None:
         newrow, newcol, lo, up, flat, row_flat = band
         shape = (2 * lo + up + 1, m)
-    if dense:
-        flat_dense = sysm.dense_index
-        if compiled:
-            from .spiro_c import spiro_dense_step
-
-            cstep = spiro_dense_step()
-            keep = [np.ascontiguousarray(flat_dense, np.int64)]
-            A, step_c = np.empty(m * m), np.empty(m)
-            step_args = (m, len(keep[0]), keep[0].ctypes.data, ev.v.ctypes.data, ev.f.ctypes.data, A.ctypes.data,
-                         step_c.ctypes.data)
-    elif band is not None and compiled:
-        from .spiro_c import spiro_band_step
-
-        cstep = spiro_band_step()
-        keep = [np.ascontiguousarray(a, np.int64) for a in (row_flat, newrow, newcol)]
-        B, y, step_c = np.empty(m * shape[0]), np.empty(m), np.empty(m)
-        step_args = (m, lo, up, len(row_flat), keep[0].ctypes.data, ev.v.ctypes.data, ev.f.ctypes.data,
-                     keep[1].ctypes.data, keep[2].ctypes.data, B.ctypes.data, y.ctypes.data, step_c.ctypes.data)
-    elif band is not None:
         from scipy.linalg.lapack import dgbsv
+    elif dense:
+        flat_dense = sysm.dense_index
     else:
         from scipy.sparse import csc_matrix
         from scipy.sparse.linalg import splu
@@ -555,8 +576,6 @@ def solve_spiro(sysm: SpiroSystem, xy: np.ndarray, tol: float = 1e-13, max_iter:
         ksf = ks.reshape(-1)
     ri, cj = sysm.jacobian_pattern[:2]
     x = np.zeros(m)
-    if cstep is not None:  # the whole iteration in one compiled call
-        return _solve_compiled(sysm, ev, m, x, dense, keep, step_args, tol, max_iter, chord, ang)
     for it in range(max_iter):
         ksf[where] = x
         f, v = ev(ks)
@@ -565,11 +584,7 @@ def solve_spiro(sysm: SpiroSystem, xy: np.ndarray, tol: float = 1e-13, max_iter:
         if not np.isfinite(fn) or fn <= tol or (len(hist) > 1 and fn < 1e-9 and fn >= 0.5 * hist[-2]):
             break  # converged, at rounding (the last step no longer helps), or diverged
         try:
-            if cstep is not None:  # assembled and solved in one call (ev.f, ev.v hold f, v)
-                if cstep(*step_args):
-                    raise RuntimeError
-                step = step_c
-            elif dense:
+            if dense:
                 J = np.bincount(flat_dense, v, minlength=m * m).reshape(m, m)
                 step = np.linalg.solve(J, -f)
             elif band is not None:  # LAPACK's band LU on the reordered rows and columns: O(n)
