@@ -165,7 +165,7 @@ def _fast_options(options: dict) -> Optional[dict]:
     curvature = kind == "clothoid"
     if kind not in ("auto", "logspiral", "clothoid"):
         fam = _declared(kind)
-        if fam is None:
+        if fam is None or fam.span_params:  # span parameters: the general path (the compiled solve has none)
             return None
         curvature = fam.end_values == "curvature"
     end = options.get("end_tangents", "not-a-knot")
