@@ -31,7 +31,15 @@ has several, plain Newton from the same start diverges; with the reduction it re
 Chord integrals: composite Gauss–Legendre, 16 nodes a piece, enough pieces that each spans at most
 3 radians of turning (the error bound (3/2)^32/32! · … is below 1e-16 of the chord); checked against
 mpmath's quadrature at 30 digits in tests/test_spiro_g4.py.  The Jacobian is exact:
-∂z/∂k_j = i ∫ u^{j+1}/(j+1)! e^{iθ} du over the same nodes.
+∂z/∂k_j = i ∫ u^{j+1}/(j+1)! e^{iθ} du over the same nodes.  A span that would turn by more than
+4096 pieces' worth (12,288 radians) ends the solve as diverged (libspiro's path3 gets there).
+
+Where a C compiler is found, the whole iteration is one compiled call (:mod:`symspiral.core.spiro_c`:
+the evaluation, the step by Gaussian elimination with partial pivoting, dense up to 60 unknowns, else on
+the Jacobian's band, and the stopping rules); otherwise the same loop runs here in numpy
+(:func:`_evaluate_numpy`; LAPACK's band solver through scipy).  The band: columns span by span, a closed
+list's spans folded (0, n−1, 1, n−2, …) so that its last span sits next to its first, rows in the order
+of their mean column; the widths stay at about twice the open list's (7 and 7 for 'o' points).
 """
 
 from __future__ import annotations
