@@ -125,6 +125,10 @@ def main(argv=None):
         "# libspiro's 'o', '[', ']' semantics: symspiral's solve against libspiro", "",
         f"CPU time, best of 3 interleaved rounds; load average {load:.1f} on {os.cpu_count()} cores.", "",
         *lines, "",
+        "symspiral's solve is one compiled call where a C compiler is found (`symspiral.core.spiro_c`: evaluation, "
+        "dense or band LU step, libspiro's stopping rules). With the numpy evaluation, per-list index arrays "
+        "rebuilt and SuperLU per step, the same table read 19-51x libspiro at up to 10 points, 9.3-9.5x at 100 and "
+        "3.8-4.7x at 1,000 (load 13.6).", "",
         "A new 20-point open 'o' list (19 cubic spans) in a fresh process, kernel cache warm from an earlier "
         "process with a different list: `import symspiral`, `from_spiro`, and 200 positions, three runs:",
         "",
