@@ -641,6 +641,7 @@ typedef struct {
    the verdict's exact evaluation does not share.  O(n): one pass over the rows per evaluation. */
 #define WS_FINISH_LEVEL 1.0
 #define WS_FINISH_MERGE_LEVEL 2.0 /* held families' merged ends: half the verdict's 4 */
+#define WS_FINISH_HELD_LEVEL 2.0  /* held families without merges (given, cubic or closed ends): the same */
 #define WS_FINISH_STEPS 3
 #define WS_STALL_STEPS 12 /* core.solver.STALL_STEPS */
 
@@ -674,8 +675,13 @@ static double ws_rounding_ratio(const Prob *P, const double *x, const double *f,
 /* the finish on Newton's converged iterate *x (rows *f, entries *v; *xt, *ft, *vt the spare buffers,
    swapped with them on each accepted step).  Newton's figures (iterations, residual history) stay those
    of its converged iterate, as after the finish in Python; the steps are counted in g_count. */
+/* predict (the held families without merges): also stop after an accepted step when quadratic
+   contraction says the next would not take the ratio below the level -- the step cut the largest residual
+   from r to r', so the next leaves about (r'/r)^2 of the rows' remaining truncation: q' (r'/r)^2 <= level.
+   A step from an iterate already at the global floor (a converged start, 10^6 points: ratio 15, from the
+   cubic's truncation, to 2.7, the double rows' own rounding) is then the only one. */
 static void ws_finish(const Prob *P, double **x, double **f, double **v, double **xt, double **ft, double **vt,
-                      double *step, double level)
+                      double *step, double level, int predict)
 {
     const int64_t N = P->N, n = P->n;
     double *unit = (double *)malloc((size_t)(N > 0 ? N : 1) * sizeof(double));
@@ -691,6 +697,7 @@ static void ws_finish(const Prob *P, double **x, double **f, double **v, double 
 #endif
     for (int64_t i = 0; i < n; ++i) unit[P->cds[i]] = lc;
     double best = ws_rounding_ratio(P, *x, *f, *v, unit);
+    double rmax = ws_maxabs(*f, P->R);
     for (int k = 0; k < WS_FINISH_STEPS && best > level; ++k) {
         if (ws_step(P, *f, *v, step)) break;
         int moved = 0;
@@ -711,12 +718,14 @@ static void ws_finish(const Prob *P, double **x, double **f, double **v, double 
            1,000,000 points: 3.02, 2.97, 2.89, 2.88, the floor of the rows' own rounding there above the level,
            three LU solves for nothing).  The step is kept: it lowered the ratio. */
         if (q > 0.5 * best) break;
+        const double rnew = ws_maxabs(*f, P->R);
+        if (predict && rmax > 0.0 && q * (rnew / rmax) * (rnew / rmax) <= level) break;
         best = q;
+        rmax = rnew;
     }
     free(unit);
 }
 
-#ifdef WS_FINISH
 /* Whether the finish can change the converged iterate's exact rows (0: skip it).  Newton's last step,
    taken from residual r1 = hist[hl - 2] after r0 = hist[hl - 3], contracts quadratically: the rows at
    the new iterate are about C r1^2 with C <= r1 / r0^2 (a damped step reduces less, so C is not
@@ -734,7 +743,6 @@ static int ws_finish_needed(const double *hist, int64_t hl)
     if (!(r0 > 0.0) || !(r1 < r0) || !(r2 <= 1e-3 * r1)) return 1;
     return !((r1 / r0) * (r1 / r0) * r1 <= WS_FINISH_FINAL);
 }
-#endif
 
 /* numeric.newton.newton on a square system; x holds the start and receives the last iterate */
 static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, double *hist, double *w, Outcome *res)
@@ -771,13 +779,22 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
                 hist[hl++] = r;  /* the floor stays the one at the first converged iterate, as in newton() */
             }
 #ifdef WS_FINISH
-            if (ws_finish_needed(hist, hl)) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_LEVEL);
+            if (ws_finish_needed(hist, hl)) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_LEVEL, 0);
 #else
-            /* the held log spiral and clothoid: only where merged spans' rows are (the default
-               not-a-knot ends), whose merge rows Newton's global rule was seen to leave at 38 times
-               their rounding level (1,000 points); without merges their results stay as they were */
-            for (int64_t c = 0; c < P->nc; ++c)
-                if (P->ckind[c] == C_MERGE) { ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_MERGE_LEVEL); break; }
+            /* the held log spiral and clothoid.  Newton's global rule, max_i |f_i| <= 16 eps max_i T_i
+               (32 u times the largest row's T), is 8 times the verdict's 4 u T_i on the rows of the largest
+               T and more on rows of small T: the tangent row of a span near theta = 0 of a 20-turn spiral
+               (theta up to 126) was left at 886 u T_i (1,000 points, cubic ends), a converged start at
+               15 u T_i (the 10^6-point closed ellipse, no Newton step), and the last quadratic step of
+               small solves (2.9e-8 -> 5.2e-15) at 6 to 9 u T_i (perturbed Kuroda Fig. 3 data).  Merged
+               ends (not-a-knot): the finish as it was (merge rows seen at 38 u T_i, 1,000 points).
+               Otherwise: skipped where the history shows Newton's last step already final
+               (ws_finish_needed, O(1)); then one pass over the rows (ws_rounding_ratio, O(n), no LU)
+               and an LU step only where a row is above the level. */
+            int merge_rows = 0;
+            for (int64_t c = 0; c < P->nc; ++c) merge_rows |= P->ckind[c] == C_MERGE;
+            if (merge_rows) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_MERGE_LEVEL, 0);
+            else if (ws_finish_needed(hist, hl)) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_HELD_LEVEL, 1);
 #endif
             if (x != x_out) memcpy(x_out, x, (size_t)N * sizeof(double));
             res->status = ST_CONVERGED;

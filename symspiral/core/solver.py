@@ -177,6 +177,85 @@ def _newton_on(problem: Problem, system, start, *, tol, maxiter, callback) -> Ne
         return NewtonResult(exc.x, False, maxiter, r, [r], "the Jacobian became singular on the way")
 
 
+#: the finish's level: max_i |f_i| / (u T_i) of the double rows, half the verdict's bound 4 (the rows'
+#: own rounding, about u T_i, comes on top of what the exact evaluation sees)
+FINISH_LEVEL = 2.0
+#: Newton's last step final: the next would change the rows by about r1^3 / r0^2 (quadratic contraction
+#: estimated from the step before), below a thousandth of u on rows of order 1
+_FINAL = 1e-19
+_U = 2.0 ** -53
+
+
+def finish_needed(history: Sequence[float]) -> bool:
+    """Whether the finish can change a converged iterate whose residual history (max |f|) is ``history``:
+    False where the last step, a full one (it cut the residual a thousandfold), contracted so that the
+    next would move the rows by r1³/r0² ≤ 1e-19 (r0, r1 the two residuals before the last), i.e. the
+    iterate is the solution rounded to doubles; True with fewer than three residuals (no estimate).
+    The engine's ``ws_finish_needed`` (``codegen/whole_solve_engine.c``) is the same rule."""
+    if len(history) < 3:
+        return True
+    r0, r1, r2 = (float(v) for v in history[-3:])
+    if not (r0 > 0.0 and r1 < r0 and r2 <= 1e-3 * r1):
+        return True
+    return not ((r1 / r0) ** 2 * r1 <= _FINAL)
+
+
+def rounding_ratio(system, f: np.ndarray, J, u: np.ndarray) -> float:
+    """max_i |f_i| / (u T_i) of the double rows ``f`` at ``u`` (J their Jacobian), ``T_i`` the verdict's
+    (:func:`symspiral.verify`): Σ_j |J_ij| |u_j| plus, on a span's chord rows, |Δx|/c + 1 (the points'
+    rounding), and on constraint rows at least Σ_j |J_ij| s_j (s_j the unknown's unit, System.column_scale)."""
+    T = abs(J) @ np.abs(u)
+    n = len(system.chord)
+    if len(T) > 3 * n:
+        T[3 * n:] = np.maximum(T[3 * n:], (abs(J) @ system.column_scale(float(np.mean(system.chord))))[3 * n:])
+    T[0:3 * n:3] += np.abs(system.dp[:, 0]) / system.chord + 1
+    T[1:3 * n:3] += np.abs(system.dp[:, 1]) / system.chord + 1
+    with np.errstate(divide="ignore", invalid="ignore"):
+        q = np.abs(f) / (_U * T)
+    q[(T == 0) & (f == 0)] = 0.0
+    q[np.isnan(q)] = np.inf
+    return float(np.max(q, initial=0.0))
+
+
+def _finished(system, x: np.ndarray, history: Sequence[float], steps: int = 3) -> np.ndarray:
+    """A converged square solve's iterate ``x`` finished to its rows' rounding level.
+
+    Newton's stopping rule (:func:`symspiral.numeric.newton.newton`), max_i |f_i| ≤ max(tol, 16 eps
+    max_i T_i), is global: rows whose T_i is small are accepted far above their own rounding level u T_i,
+    which the verdict judges row by row (|f_i| ≤ 4 u T_i): a tangent row of perturbed Kuroda Fig. 3 data
+    was left at 6 to 9 u T_i by the last quadratic step.  Here: nothing where the history shows the last
+    step final (:func:`finish_needed`); else one evaluation and the ratio (O(n), no factorization), and
+    full Newton steps only while some row is above :data:`FINISH_LEVEL`, each lowering the ratio by half,
+    at most ``steps``, and none after a step whose quadratic contraction says the next would not reach the
+    level (as the engine's ``ws_finish``)."""
+    if not finish_needed(history):
+        return x
+    from ..numeric.newton import newton_step
+
+    with np.errstate(all="ignore"):
+        f, J = system.evaluate(x)
+        best = rounding_ratio(system, f, J, x)
+        r = float(np.max(np.abs(f), initial=0.0))
+        cs = system.column_scale()
+        for _ in range(steps):
+            if not best > FINISH_LEVEL:
+                break
+            try:
+                y = x + newton_step(J, f, col_scale=cs)
+            except (SingularJacobian, ValueError, RuntimeError):
+                break
+            f2, J2 = system.evaluate(y)
+            q = rounding_ratio(system, f2, J2, y)
+            if not (np.all(np.isfinite(f2)) and q < best):
+                break  # no lower: keep what there is
+            r2 = float(np.max(np.abs(f2), initial=0.0))
+            x, f, J = y, f2, J2
+            if q > 0.5 * best or (r > 0.0 and q * (r2 / r) ** 2 <= FINISH_LEVEL):
+                break  # the rows' own rounding met, or the next step would not reach the level
+            best, r = q, r2
+    return x
+
+
 def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxiter: int = 50,
           callback: Optional[Callable] = None, start: Optional[np.ndarray] = None) -> Solution:
     """Solve a problem by damped Newton (Kuroda et al. 1998, eq. (13)).
@@ -264,7 +343,10 @@ def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxite
             cont.iterations += res.iterations
             cont.history = [float(h) for h in res.history] + cont.history
             return cont
-    return Solution(problem, res.x, bool(res.converged), int(res.iterations), float(res.residual),
+    x = res.x
+    if res.converged and problem.formulation == "full" and n_eq == n_unk and len(rows) == len(problem.rows):
+        x = _finished(system, x, res.history)  # rows at their own rounding level (the verdict's)
+    return Solution(problem, x, bool(res.converged), int(res.iterations), float(res.residual),
                     [float(h) for h in res.history], res.message, rows)
 
 
