@@ -744,6 +744,121 @@ static int ws_finish_needed(const double *hist, int64_t hl)
     return !((r1 / r0) * (r1 / r0) * r1 <= WS_FINISH_FINAL);
 }
 
+#if defined(WS_CURVATURE_KNOTS) && !defined(WS_FINISH)
+/* ------------------------------------------------------------------ the minimal G1 clothoids (the held clothoid)
+   The general path's start on clothoid spans (core.start.clothoid_g1_start over
+   numeric.g1_clothoid.g1_clothoid, Bertolazzi and Frego 2015; the derivation is in that module's
+   docstring): per span, the chord on the x-axis (length r, direction phi), the end tangents relative to
+   it phi_0, phi_1 in (-pi, pi], delta = phi_1 - phi_0, sigma = phi_1 + phi_0; the heading
+   phi_0 + delta t - A t (1 - t) on t in [0, 1]; A the root of g(A) = int_0^1 sin(heading) dt of least
+   |A|, bracketed by 0 and 3 sigma (the guess) and found by Newton safeguarded by bisection; then
+   L = r / int_0^1 cos(heading) dt, kappa_0 = (delta - A) / L, kappa_1 = (delta + A) / L.  The same
+   40-node Gauss-Legendre rule, iteration cap and stopping test; sums in another order (not the bit). */
+#define WS_G1_NODES 40
+
+/* Gauss-Legendre nodes t and weights w of m points on [0, 1] (weights sum to 1): Newton on the Legendre
+   polynomial P_m from Tricomi's estimate cos(pi (k + 3/4) / (m + 1/2)) of its k-th largest root, P_m and
+   P_m' by the three-term recurrence; the roots' symmetry fills the other half. */
+static void ws_legendre(int m, double *t, double *w)
+{
+    for (int k = 0; k < (m + 1) / 2; ++k) {
+        double z = cos(WS_PI * (k + 0.75) / (m + 0.5)), dp = 1.0;
+        for (int it = 0; it < 100; ++it) {
+            double p0 = 1.0, p1 = z; /* P_0, P_1 */
+            for (int j = 2; j <= m; ++j) {
+                const double p2 = ((2.0 * j - 1.0) * z * p1 - (j - 1.0) * p0) / j;
+                p0 = p1;
+                p1 = p2;
+            }
+            dp = m * (z * p1 - p0) / (z * z - 1.0); /* P_m'(z) from P_m, P_(m-1) */
+            const double dz = p1 / dp;
+            z -= dz;
+            if (fabs(dz) <= 1e-17) break;
+        }
+        const double wk = 1.0 / ((1.0 - z * z) * dp * dp); /* half of 2 / ((1 - z^2) P_m'(z)^2) */
+        t[k] = 0.5 * (1.0 - z);
+        t[m - 1 - k] = 0.5 * (1.0 + z);
+        w[k] = w[m - 1 - k] = wk;
+    }
+}
+
+static double ws_wrap_pi(double a) { return WS_PI - ws_mod(WS_PI - a, WS_TWO_PI); } /* to (-pi, pi] */
+
+/* One span's minimal G1 clothoid: chord (dx, dy), tangent angles ta, tb.  Returns 1 and k0, k1, L, turn
+   (theta_b - theta_a of the clothoid, in (-2 pi, 2 pi)) where the fit is finite with L > 0, else 0. */
+static int ws_g1_fit(double dx, double dy, double ta, double tb, const double *T, const double *W,
+                     double *k0, double *k1, double *L, double *turn)
+{
+    const double r = hypot(dx, dy), phi = atan2(dy, dx);
+    const double f0 = ws_wrap_pi(ta - phi), f1 = ws_wrap_pi(tb - phi);
+    const double d = f1 - f0, sig = f1 + f0;
+    double A = 0.0;
+    if (sig != 0.0) { /* sigma = 0: the circular arc, A = 0 */
+        double lo = 0.0, hi = 3.0 * sig;
+        const double glo = sig > 0 ? 1.0 : -1.0; /* the sign of g(0) */
+        A = hi;
+        for (int it = 0; it < 64; ++it) {
+            double y = 0.0, yp = 0.0;
+            for (int k = 0; k < WS_G1_NODES; ++k) {
+                const double q = T[k] * (T[k] - 1.0), h = f0 + d * T[k] + A * q;
+                y += W[k] * sin(h);
+                yp += W[k] * q * cos(h);
+            }
+            const double sy = y > 0 ? 1.0 : (y < 0 ? -1.0 : 0.0);
+            double l = lo, hh = A; /* keep g(lo) g(hi) <= 0 */
+            if (sy == glo) { l = A; hh = hi; }
+            double an = A - y / yp;
+            if (!(isfinite(an) && (an - l) * (an - hh) <= 0)) an = 0.5 * (l + hh);
+            lo = l;
+            hi = hh;
+            const int done = fabs(an - A) <= 1e-14 * (fabs(A) > 1.0 ? fabs(A) : 1.0) || y == 0.0;
+            A = an;
+            if (done) break;
+        }
+    }
+    double X = 0.0;
+    for (int k = 0; k < WS_G1_NODES; ++k) X += W[k] * cos(f0 + d * T[k] + A * T[k] * (T[k] - 1.0));
+    *L = r / X;
+    *k0 = (d - A) / *L;
+    *k1 = (d + A) / *L;
+    *turn = d;
+    return isfinite(*k0) && isfinite(*k1) && isfinite(*L) && *L > 0;
+}
+
+/* x's arclengths and knot curvatures from every span's minimal G1 clothoid between its points with x's
+   tangent angles there (an open spline of single knots: knot i at point i); a knot between two spans
+   takes the mean of their two fits.  Where x's turning over a span differs from the fit's by whole
+   turns, the angles from that span's end on move by those turns (core.start.clothoid_g1_start).
+   acc: 2 (n + 1) doubles of scratch. */
+static void ws_g1_start(int64_t n, const double *dpx, const double *dpy, const int64_t *crho, const int64_t *cth,
+                        const int64_t *cds, double *x, double *acc)
+{
+    double T[WS_G1_NODES], W[WS_G1_NODES];
+    ws_legendre(WS_G1_NODES, T, W);
+    double *ksum = acc, *kcnt = acc + n + 1;
+    for (int64_t j = 0; j <= n; ++j) ksum[j] = kcnt[j] = 0.0;
+    double ta = x[cth[0]], turns = 0.0; /* the unshifted angle at the span's start; whole turns so far */
+    for (int64_t i = 0; i < n; ++i) {
+        const double tb = x[cth[i + 1]];
+        double k0, k1, L, turn;
+        const int ok = ws_g1_fit(dpx[i], dpy[i], ta, tb, T, W, &k0, &k1, &L, &turn);
+        if (ok) {
+            turns += nearbyint((turn - (tb - ta)) / WS_TWO_PI);
+            x[cds[i]] = L;
+            ksum[i] += k0;
+            ksum[i + 1] += k1;
+            kcnt[i] += 1.0;
+            kcnt[i + 1] += 1.0;
+        }
+        x[cth[i + 1]] = tb + WS_TWO_PI * turns;
+        ta = tb;
+    }
+    for (int64_t j = 0; j <= n; ++j)
+        if (kcnt[j] > 0) x[crho[j]] = ksum[j] / kcnt[j];
+}
+#define WS_G1_RETRY 1
+#endif
+
 /* numeric.newton.newton on a square system; x holds the start and receives the last iterate */
 static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, double *hist, double *w, Outcome *res)
 {
@@ -1208,6 +1323,45 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     }
 #endif
     ws_newton(&P, x, tol, maxiter, hist, nw, res);
+#ifdef WS_G1_RETRY
+    if (!closed && res->status != ST_CONVERGED && res->status != ST_NOT_HANDLED) {
+        /* the cubic's start did not converge (rough data: random walks, near reversals): again from the
+           general path's start, the minimal G1 clothoids with the cubic's tangents (ws_g1_start), the
+           tangent pins put back on the branch nearest it.  Its outcome stands where it converges; else the
+           first attempt's (the caller continues from that iterate, or solves from its own start).  The
+           iterations and history reported are those of the solve that stands. */
+        double *x1 = (double *)malloc((size_t)N * sizeof(double));
+        double *h1 = (double *)malloc((size_t)(maxiter + 1) * sizeof(double));
+        double *acc = (double *)malloc((size_t)(2 * (n + 1) + nc + 1) * sizeof(double));
+        if (x1 && h1 && acc) {
+            Outcome first = *res;
+            double *cp1 = acc + 2 * (n + 1); /* the pins' parameters on the first attempt's branch */
+            memcpy(cp1, cpar, (size_t)nc * sizeof(double));
+            memcpy(x1, x, (size_t)N * sizeof(double));
+            memcpy(h1, hist, (size_t)(maxiter + 1) * sizeof(double));
+            for (int64_t j = 0; j <= K; ++j) x[crho[j]] = kap[j];
+            for (int64_t i = 0; i < n; ++i) x[cds[i]] = dsc[i];
+            for (int64_t i = 0; i <= n; ++i) x[cth[i]] = theta[i];
+            ws_g1_start(n, dpx, dpy, crho, cth, cds, x, acc);
+            for (c = 0; c < nc; ++c)
+                if (ckind[c] == C_TANGENT) {
+                    const int64_t jc = rcol[rptr[3 * n + c]];
+                    cpar[c] += WS_TWO_PI * nearbyint((x[jc] - cpar[c]) / WS_TWO_PI);
+                    x[jc] = cpar[c];
+                }
+            ws_newton(&P, x, tol, maxiter, hist, nw, res);
+            if (res->status != ST_CONVERGED) { /* the first attempt's outcome and iterate */
+                *res = first;
+                memcpy(x, x1, (size_t)N * sizeof(double));
+                memcpy(hist, h1, (size_t)(maxiter + 1) * sizeof(double));
+                memcpy(cpar, cp1, (size_t)nc * sizeof(double));
+            }
+        }
+        free(x1);
+        free(h1);
+        free(acc);
+    }
+#endif
     g_phase[3] += ws_now() - t3;
     for (int64_t j = 0; j <= K; ++j) u_out[j] = x[crho[j]];
     for (int64_t i = 0; i < n; ++i) u_out[K1 + i] = x[cds[i]];

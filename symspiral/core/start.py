@@ -244,8 +244,21 @@ def clothoid_g1_start(u: np.ndarray, p: np.ndarray, lay, families, lines=()) -> 
         keep[ia[li]] = keep[ib[li]] = True
         if lay.closed and (keep[0] or keep[-1]):
             keep[0] = keep[-1] = True
+    # a curvature knot shared with a radius-family span (a log spiral beside a clothoid span, kind="auto")
+    # keeps the start's value where the fit has the other sign: that span's radius cannot pass through
+    # zero (its rows are not finite there; seen on a 10,000-point random walk)
+    from ..families import get_family
+
+    radial = {f for f in set(fam.tolist()) if f != "clothoid" and get_family(f).end_values == "radius"}
+    radius_span = np.isin(fam, list(radial)) if radial else np.zeros(len(fam), bool)
+    if len(lines):
+        radius_span[np.asarray(list(lines), int)] = False
+    near = np.zeros(lay.K + 1, bool)
+    near[ia[radius_span]] = near[ib[radius_span]] = True
+    fit = np.divide(kap, cnt, out=np.zeros_like(kap), where=cnt > 0)
+    keep |= near & (np.sign(fit) != np.sign(u[: lay.K + 1]))
     j = np.flatnonzero((cnt > 0) & lay.is_kappa & ~keep)
-    u[j] = kap[j] / cnt[j]
+    u[j] = fit[j]
     return u
 
 
