@@ -128,3 +128,19 @@ def test_auto_random_walk_start_is_finite():
             assert "nan" not in str(exc)
         else:
             assert ss.verify(sp).verified
+
+
+def test_a_walk_that_does_not_converge_names_its_hairpins():
+    """A 60-point random walk (seed 1: turns of 176° to 179° at six points) with kind="clothoid" has no
+    converging solve on any route; the error says where the data turn back (the turns measured here
+    independently, from the chords' headings)."""
+    p = np.cumsum(np.random.default_rng(1).normal(size=(60, 2)), 0)
+    h = np.unwrap(np.arctan2(*np.diff(p, axis=0)[:, ::-1].T))
+    turn = np.degrees(np.abs(np.diff(h)))
+    turn = np.minimum(turn % 360, 360 - turn % 360)
+    first = int(np.flatnonzero(turn > 170)[0]) + 1
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with pytest.raises(ConvergenceError, match=rf"turn back by more than 170° at {int((turn > 170).sum())} "
+                                                   rf"point\(s\) \(the first: point {first}\)"):
+            ss.interpolate(p, kind="clothoid")

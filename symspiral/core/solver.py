@@ -694,6 +694,30 @@ def _declared_turning_flag(spline) -> bool:
     return bool(np.any(spline.ds > _LENGTH_RATIO * chord) or not np.all(turn <= 0.9 * _MAX_TURNING))
 
 
+#: a turn at a data point above this (radians, 170°) is a hairpin for the failure message
+_HAIRPIN = math.radians(170.0)
+
+
+def _hairpin_hint(p: np.ndarray, closed: bool) -> str:
+    """The failure message's note on hairpins: data points where the chords turn by more than 170°
+    (a random walk of 10,000 steps has hundreds), through which a G2 spline of spiral spans must
+    double back and may not exist; "" where there are none."""
+    q = np.vstack([p[-2:-1], p]) if closed and len(p) > 2 else p
+    d = np.diff(q, axis=0)
+    if len(d) < 2:
+        return ""
+    a, b = d[:-1], d[1:]
+    with np.errstate(all="ignore"):
+        turn = np.abs(np.arctan2(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0], np.einsum("ij,ij->i", a, b)))
+    hit = np.flatnonzero(turn > _HAIRPIN)
+    if not len(hit):
+        return ""
+    first = int(hit[0]) + (0 if closed else 1)
+    return (f"; the data turn back by more than 170° at {len(hit)} point(s) (the first: point {first}), "
+            f"where the curve must double back in a hairpin: fit the data instead of interpolating them, or "
+            f"thin them there")
+
+
 def _failure(spline, sol: Solution):
     hint = ""
     rho = spline.rho
@@ -703,6 +727,7 @@ def _failure(spline, sol: Solution):
         hint = (f"; the radius at knot {int(small[0])} shrinks to zero: these data may admit no spline "
                 f"of this kind with these end conditions (try end_tangents='free', other end "
                 f"tangents, a clothoid span, or more points)")
+    hint += _hairpin_hint(np.asarray(sol.problem.data_points, float), bool(sol.problem.layout.closed))
     return ConvergenceError(
         f"Newton did not converge after {sol.iterations} iterations: residual {sol.residual:.3e} "
         f"({sol.message}){hint}",
