@@ -646,28 +646,44 @@ typedef struct {
 #define WS_STALL_STEPS 12 /* core.solver.STALL_STEPS */
 
 /* max_i |f_i| / (u T_i) at x (f, v its rows and Jacobian entries); unit: s_j per column */
-static double ws_rounding_ratio(const Prob *P, const double *x, const double *f, const double *v, const double *unit)
+/* the running maximum of |f_i| / (u T_i) with row i's a = |f_i| and T (the division only where the row
+   can raise it; a zero row counts 0, a row with T = 0 or not finite infinity) */
+static inline void ws_ratio_row(double a, double T, double *worst)
 {
     const double U = 1.1102230246251565e-16; /* 2^-53 */
-    const int64_t span_rows = 3 * P->n;
+    if (a == 0.0 || a <= *worst * U * T) return;
+    const double ratio = T > 0.0 ? a / (U * T) : INFINITY;
+    if (!(ratio <= *worst)) *worst = isnan(ratio) ? INFINITY : ratio;
+}
+
+/* a span's three rows share its five columns (ws_solve_one's row layout: rows 3 i .. 3 i + 2, entries
+   15 i + 5 q + c): |x| of them is read once per span, and the units only on constraint rows */
+static double ws_rounding_ratio(const Prob *P, const double *x, const double *f, const double *v, const double *unit)
+{
     double worst = 0.0;
-    for (int64_t r = 0; r < P->R; ++r) {
+    for (int64_t i = 0; i < P->n; ++i) {
+        const int64_t *cols = P->rcol + P->rptr[3 * i];
+        const double *vi = v + P->rptr[3 * i];
+        double ax[5];
+        for (int c = 0; c < 5; ++c) ax[c] = fabs(x[cols[c]]);
+        double T[3];
+        for (int q = 0; q < 3; ++q) {
+            double t = 0.0;
+            for (int c = 0; c < 5; ++c) t += fabs(vi[5 * q + c]) * ax[c];
+            T[q] = t;
+        }
+        T[0] += fabs(P->dpx[i]) * P->inv[i] + 1.0; /* the points' rounding on the chord rows */
+        T[1] += fabs(P->dpy[i]) * P->inv[i] + 1.0;
+        for (int q = 0; q < 3; ++q) ws_ratio_row(fabs(f[3 * i + q]), T[q], &worst);
+    }
+    for (int64_t r = 3 * P->n; r < P->R; ++r) {
         double T = 0.0, F = 0.0;
         for (int64_t e = P->rptr[r]; e < P->rptr[r + 1]; ++e) {
             const int64_t j = P->rcol[e];
             T += fabs(v[e]) * fabs(x[j]);
             F += fabs(v[e]) * unit[j];
         }
-        if (r < span_rows) {
-            const int64_t i = r / 3, q = r - 3 * i;
-            if (q == 0) T += fabs(P->dpx[i]) * P->inv[i] + 1.0;
-            else if (q == 1) T += fabs(P->dpy[i]) * P->inv[i] + 1.0;
-        } else if (F > T) {
-            T = F;
-        }
-        const double a = fabs(f[r]);
-        const double ratio = a == 0.0 ? 0.0 : (T > 0.0 ? a / (U * T) : INFINITY);
-        if (!(ratio <= worst)) worst = isnan(ratio) ? INFINITY : ratio;
+        ws_ratio_row(fabs(f[r]), F > T ? F : T, &worst);
     }
     return worst;
 }
@@ -687,7 +703,7 @@ static void ws_finish(const Prob *P, double **x, double **f, double **v, double 
     double *unit = (double *)malloc((size_t)(N > 0 ? N : 1) * sizeof(double));
     if (!unit) return; /* no finish rather than no solve */
     double lc = 0.0;
-    for (int64_t i = 0; i < n; ++i) lc += hypot(P->dpx[i], P->dpy[i]);
+    for (int64_t i = 0; i < n; ++i) lc += 1.0 / P->inv[i]; /* the chords' lengths */
     lc /= (double)n;
     for (int64_t j = 0; j < N; ++j) unit[j] = 1.0; /* angles */
 #ifdef WS_CURVATURE_KNOTS
