@@ -86,8 +86,9 @@ CASES = {"closed": "closed ellipse", "open": "open 20-turn log spiral, not-a-kno
 
 def run(code: str, root: str, *args) -> list:
     env = dict(os.environ, PYTHONPATH=root, MPLBACKEND="Agg")
+    # run in the checkout's folder: ``python -c`` puts the working folder first on sys.path
     out = subprocess.run([sys.executable, "-c", code, *map(str, args)], env=env, capture_output=True, text=True,
-                         check=True)
+                         check=True, cwd=root)
     return out.stdout.split()
 
 

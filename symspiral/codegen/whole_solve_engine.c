@@ -629,7 +629,8 @@ typedef struct {
 
 /* ------------------------------------------------------------------ the rounding-level finish
    Declared and quadrature families (the generated kernels define WS_FINISH), and the held log spiral
-   and clothoid where merge rows are (not-a-knot ends): Newton's global stopping rule, max_i |f_i| <= max(tol, 16 eps max_i sum_j |J_ij| |x_j|),
+   and clothoid (merged not-a-knot ends; given, cubic or closed ends where the history does not show
+   Newton's last step final, ws_finish_needed): Newton's global stopping rule, max_i |f_i| <= max(tol, 16 eps max_i sum_j |J_ij| |x_j|),
    can leave single rows above their own rounding level, which symspiral.verify judges row by row:
        |f_i| <= 4 u T_i,  T_i = sum_j |J_ij| |x_j| + M_i,  u = 2^-53,
    M_i = |dx|/c + 1 and |dy|/c + 1 on a span's chord rows (the points' rounding, verdict._row_terms), and
