@@ -698,7 +698,8 @@ typedef struct {
 
 /* ------------------------------------------------------------------ the rounding-level finish
    Declared and quadrature families (the generated kernels define WS_FINISH), and the held log spiral
-   and clothoid where merge rows are (not-a-knot ends): Newton's global stopping rule, max_i |f_i| <= max(tol, 16 eps max_i sum_j |J_ij| |x_j|),
+   and clothoid (merged not-a-knot ends; given, cubic or closed ends where the history does not show
+   Newton's last step final, ws_finish_needed): Newton's global stopping rule, max_i |f_i| <= max(tol, 16 eps max_i sum_j |J_ij| |x_j|),
    can leave single rows above their own rounding level, which symspiral.verify judges row by row:
        |f_i| <= 4 u T_i,  T_i = sum_j |J_ij| |x_j| + M_i,  u = 2^-53,
    M_i = |dx|/c + 1 and |dy|/c + 1 on a span's chord rows (the points' rounding, verdict._row_terms), and
@@ -710,32 +711,49 @@ typedef struct {
    the verdict's exact evaluation does not share.  O(n): one pass over the rows per evaluation. */
 #define WS_FINISH_LEVEL 1.0
 #define WS_FINISH_MERGE_LEVEL 2.0 /* held families' merged ends: half the verdict's 4 */
+#define WS_FINISH_HELD_LEVEL 2.0  /* held families without merges (given, cubic or closed ends): the same */
 #define WS_FINISH_STEPS 3
 #define WS_STALL_STEPS 12 /* core.solver.STALL_STEPS */
 
 /* max_i |f_i| / (u T_i) at x (f, v its rows and Jacobian entries); unit: s_j per column */
-static double ws_rounding_ratio(const Prob *P, const double *x, const double *f, const double *v, const double *unit)
+/* the running maximum of |f_i| / (u T_i) with row i's a = |f_i| and T (the division only where the row
+   can raise it; a zero row counts 0, a row with T = 0 or not finite infinity) */
+static inline void ws_ratio_row(double a, double T, double *worst)
 {
     const double U = 1.1102230246251565e-16; /* 2^-53 */
-    const int64_t span_rows = 3 * P->n;
+    if (a == 0.0 || a <= *worst * U * T) return;
+    const double ratio = T > 0.0 ? a / (U * T) : INFINITY;
+    if (!(ratio <= *worst)) *worst = isnan(ratio) ? INFINITY : ratio;
+}
+
+/* a span's three rows share its five columns (ws_solve_one's row layout: rows 3 i .. 3 i + 2, entries
+   15 i + 5 q + c): |x| of them is read once per span, and the units only on constraint rows */
+static double ws_rounding_ratio(const Prob *P, const double *x, const double *f, const double *v, const double *unit)
+{
     double worst = 0.0;
-    for (int64_t r = 0; r < P->R; ++r) {
+    for (int64_t i = 0; i < P->n; ++i) {
+        const int64_t *cols = P->rcol + P->rptr[3 * i];
+        const double *vi = v + P->rptr[3 * i];
+        double ax[5];
+        for (int c = 0; c < 5; ++c) ax[c] = fabs(x[cols[c]]);
+        double T[3];
+        for (int q = 0; q < 3; ++q) {
+            double t = 0.0;
+            for (int c = 0; c < 5; ++c) t += fabs(vi[5 * q + c]) * ax[c];
+            T[q] = t;
+        }
+        T[0] += fabs(P->dpx[i]) * P->inv[i] + 1.0; /* the points' rounding on the chord rows */
+        T[1] += fabs(P->dpy[i]) * P->inv[i] + 1.0;
+        for (int q = 0; q < 3; ++q) ws_ratio_row(fabs(f[3 * i + q]), T[q], &worst);
+    }
+    for (int64_t r = 3 * P->n; r < P->R; ++r) {
         double T = 0.0, F = 0.0;
         for (int64_t e = P->rptr[r]; e < P->rptr[r + 1]; ++e) {
             const int64_t j = P->rcol[e];
             T += fabs(v[e]) * fabs(x[j]);
             F += fabs(v[e]) * unit[j];
         }
-        if (r < span_rows) {
-            const int64_t i = r / 3, q = r - 3 * i;
-            if (q == 0) T += fabs(P->dpx[i]) * P->inv[i] + 1.0;
-            else if (q == 1) T += fabs(P->dpy[i]) * P->inv[i] + 1.0;
-        } else if (F > T) {
-            T = F;
-        }
-        const double a = fabs(f[r]);
-        const double ratio = a == 0.0 ? 0.0 : (T > 0.0 ? a / (U * T) : INFINITY);
-        if (!(ratio <= worst)) worst = isnan(ratio) ? INFINITY : ratio;
+        ws_ratio_row(fabs(f[r]), F > T ? F : T, &worst);
     }
     return worst;
 }
@@ -743,14 +761,19 @@ static double ws_rounding_ratio(const Prob *P, const double *x, const double *f,
 /* the finish on Newton's converged iterate *x (rows *f, entries *v; *xt, *ft, *vt the spare buffers,
    swapped with them on each accepted step).  Newton's figures (iterations, residual history) stay those
    of its converged iterate, as after the finish in Python; the steps are counted in g_count. */
+/* predict (the held families without merges): also stop after an accepted step when quadratic
+   contraction says the next would not take the ratio below the level -- the step cut the largest residual
+   from r to r', so the next leaves about (r'/r)^2 of the rows' remaining truncation: q' (r'/r)^2 <= level.
+   A step from an iterate already at the global floor (a converged start, 10^6 points: ratio 15, from the
+   cubic's truncation, to 2.7, the double rows' own rounding) is then the only one. */
 static void ws_finish(const Prob *P, double **x, double **f, double **v, double **xt, double **ft, double **vt,
-                      double *step, double level)
+                      double *step, double level, int predict)
 {
     const int64_t N = P->N, n = P->n;
     double *unit = (double *)malloc((size_t)(N > 0 ? N : 1) * sizeof(double));
     if (!unit) return; /* no finish rather than no solve */
     double lc = 0.0;
-    for (int64_t i = 0; i < n; ++i) lc += hypot(P->dpx[i], P->dpy[i]);
+    for (int64_t i = 0; i < n; ++i) lc += 1.0 / P->inv[i]; /* the chords' lengths */
     lc /= (double)n;
     for (int64_t j = 0; j < N; ++j) unit[j] = 1.0; /* angles */
 #ifdef WS_CURVATURE_KNOTS
@@ -760,6 +783,7 @@ static void ws_finish(const Prob *P, double **x, double **f, double **v, double 
 #endif
     for (int64_t i = 0; i < n; ++i) unit[P->cds[i]] = lc;
     double best = ws_rounding_ratio(P, *x, *f, *v, unit);
+    double rmax = ws_maxabs(*f, P->R);
     for (int k = 0; k < WS_FINISH_STEPS && best > level; ++k) {
         if (ws_step(P, *f, *v, step)) break;
         int moved = 0;
@@ -780,12 +804,14 @@ static void ws_finish(const Prob *P, double **x, double **f, double **v, double 
            1,000,000 points: 3.02, 2.97, 2.89, 2.88, the floor of the rows' own rounding there above the level,
            three LU solves for nothing).  The step is kept: it lowered the ratio. */
         if (q > 0.5 * best) break;
+        const double rnew = ws_maxabs(*f, P->R);
+        if (predict && rmax > 0.0 && q * (rnew / rmax) * (rnew / rmax) <= level) break;
         best = q;
+        rmax = rnew;
     }
     free(unit);
 }
 
-#ifdef WS_FINISH
 /* Whether the finish can change the converged iterate's exact rows (0: skip it).  Newton's last step,
    taken from residual r1 = hist[hl - 2] after r0 = hist[hl - 3], contracts quadratically: the rows at
    the new iterate are about C r1^2 with C <= r1 / r0^2 (a damped step reduces less, so C is not
@@ -803,6 +829,120 @@ static int ws_finish_needed(const double *hist, int64_t hl)
     if (!(r0 > 0.0) || !(r1 < r0) || !(r2 <= 1e-3 * r1)) return 1;
     return !((r1 / r0) * (r1 / r0) * r1 <= WS_FINISH_FINAL);
 }
+
+#if defined(WS_CURVATURE_KNOTS) && !defined(WS_FINISH)
+/* ------------------------------------------------------------------ the minimal G1 clothoids (the held clothoid)
+   The general path's start on clothoid spans (core.start.clothoid_g1_start over
+   numeric.g1_clothoid.g1_clothoid, Bertolazzi and Frego 2015; the derivation is in that module's
+   docstring): per span, the chord on the x-axis (length r, direction phi), the end tangents relative to
+   it phi_0, phi_1 in (-pi, pi], delta = phi_1 - phi_0, sigma = phi_1 + phi_0; the heading
+   phi_0 + delta t - A t (1 - t) on t in [0, 1]; A the root of g(A) = int_0^1 sin(heading) dt of least
+   |A|, bracketed by 0 and 3 sigma (the guess) and found by Newton safeguarded by bisection; then
+   L = r / int_0^1 cos(heading) dt, kappa_0 = (delta - A) / L, kappa_1 = (delta + A) / L.  The same
+   40-node Gauss-Legendre rule, iteration cap and stopping test; sums in another order (not the bit). */
+#define WS_G1_NODES 40
+
+/* Gauss-Legendre nodes t and weights w of m points on [0, 1] (weights sum to 1): Newton on the Legendre
+   polynomial P_m from Tricomi's estimate cos(pi (k + 3/4) / (m + 1/2)) of its k-th largest root, P_m and
+   P_m' by the three-term recurrence; the roots' symmetry fills the other half. */
+static void ws_legendre(int m, double *t, double *w)
+{
+    for (int k = 0; k < (m + 1) / 2; ++k) {
+        double z = cos(WS_PI * (k + 0.75) / (m + 0.5)), dp = 1.0;
+        for (int it = 0; it < 100; ++it) {
+            double p0 = 1.0, p1 = z; /* P_0, P_1 */
+            for (int j = 2; j <= m; ++j) {
+                const double p2 = ((2.0 * j - 1.0) * z * p1 - (j - 1.0) * p0) / j;
+                p0 = p1;
+                p1 = p2;
+            }
+            dp = m * (z * p1 - p0) / (z * z - 1.0); /* P_m'(z) from P_m, P_(m-1) */
+            const double dz = p1 / dp;
+            z -= dz;
+            if (fabs(dz) <= 1e-17) break;
+        }
+        const double wk = 1.0 / ((1.0 - z * z) * dp * dp); /* half of 2 / ((1 - z^2) P_m'(z)^2) */
+        t[k] = 0.5 * (1.0 - z);
+        t[m - 1 - k] = 0.5 * (1.0 + z);
+        w[k] = w[m - 1 - k] = wk;
+    }
+}
+
+static double ws_wrap_pi(double a) { return WS_PI - ws_mod(WS_PI - a, WS_TWO_PI); } /* to (-pi, pi] */
+
+/* One span's minimal G1 clothoid: chord (dx, dy), tangent angles ta, tb.  Returns 1 and k0, k1, L, turn
+   (theta_b - theta_a of the clothoid, in (-2 pi, 2 pi)) where the fit is finite with L > 0, else 0. */
+static int ws_g1_fit(double dx, double dy, double ta, double tb, const double *T, const double *W,
+                     double *k0, double *k1, double *L, double *turn)
+{
+    const double r = hypot(dx, dy), phi = atan2(dy, dx);
+    const double f0 = ws_wrap_pi(ta - phi), f1 = ws_wrap_pi(tb - phi);
+    const double d = f1 - f0, sig = f1 + f0;
+    double A = 0.0;
+    if (sig != 0.0) { /* sigma = 0: the circular arc, A = 0 */
+        double lo = 0.0, hi = 3.0 * sig;
+        const double glo = sig > 0 ? 1.0 : -1.0; /* the sign of g(0) */
+        A = hi;
+        for (int it = 0; it < 64; ++it) {
+            double y = 0.0, yp = 0.0;
+            for (int k = 0; k < WS_G1_NODES; ++k) {
+                const double q = T[k] * (T[k] - 1.0), h = f0 + d * T[k] + A * q;
+                y += W[k] * sin(h);
+                yp += W[k] * q * cos(h);
+            }
+            const double sy = y > 0 ? 1.0 : (y < 0 ? -1.0 : 0.0);
+            double l = lo, hh = A; /* keep g(lo) g(hi) <= 0 */
+            if (sy == glo) { l = A; hh = hi; }
+            double an = A - y / yp;
+            if (!(isfinite(an) && (an - l) * (an - hh) <= 0)) an = 0.5 * (l + hh);
+            lo = l;
+            hi = hh;
+            const int done = fabs(an - A) <= 1e-14 * (fabs(A) > 1.0 ? fabs(A) : 1.0) || y == 0.0;
+            A = an;
+            if (done) break;
+        }
+    }
+    double X = 0.0;
+    for (int k = 0; k < WS_G1_NODES; ++k) X += W[k] * cos(f0 + d * T[k] + A * T[k] * (T[k] - 1.0));
+    *L = r / X;
+    *k0 = (d - A) / *L;
+    *k1 = (d + A) / *L;
+    *turn = d;
+    return isfinite(*k0) && isfinite(*k1) && isfinite(*L) && *L > 0;
+}
+
+/* x's arclengths and knot curvatures from every span's minimal G1 clothoid between its points with x's
+   tangent angles there (an open spline of single knots: knot i at point i); a knot between two spans
+   takes the mean of their two fits.  Where x's turning over a span differs from the fit's by whole
+   turns, the angles from that span's end on move by those turns (core.start.clothoid_g1_start).
+   acc: 2 (n + 1) doubles of scratch. */
+static void ws_g1_start(int64_t n, const double *dpx, const double *dpy, const int64_t *crho, const int64_t *cth,
+                        const int64_t *cds, double *x, double *acc)
+{
+    double T[WS_G1_NODES], W[WS_G1_NODES];
+    ws_legendre(WS_G1_NODES, T, W);
+    double *ksum = acc, *kcnt = acc + n + 1;
+    for (int64_t j = 0; j <= n; ++j) ksum[j] = kcnt[j] = 0.0;
+    double ta = x[cth[0]], turns = 0.0; /* the unshifted angle at the span's start; whole turns so far */
+    for (int64_t i = 0; i < n; ++i) {
+        const double tb = x[cth[i + 1]];
+        double k0, k1, L, turn;
+        const int ok = ws_g1_fit(dpx[i], dpy[i], ta, tb, T, W, &k0, &k1, &L, &turn);
+        if (ok) {
+            turns += nearbyint((turn - (tb - ta)) / WS_TWO_PI);
+            x[cds[i]] = L;
+            ksum[i] += k0;
+            ksum[i + 1] += k1;
+            kcnt[i] += 1.0;
+            kcnt[i + 1] += 1.0;
+        }
+        x[cth[i + 1]] = tb + WS_TWO_PI * turns;
+        ta = tb;
+    }
+    for (int64_t j = 0; j <= n; ++j)
+        if (kcnt[j] > 0) x[crho[j]] = ksum[j] / kcnt[j];
+}
+#define WS_G1_RETRY 1
 #endif
 
 /* numeric.newton.newton on a square system; x holds the start and receives the last iterate */
@@ -840,13 +980,22 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
                 hist[hl++] = r;  /* the floor stays the one at the first converged iterate, as in newton() */
             }
 #ifdef WS_FINISH
-            if (ws_finish_needed(hist, hl)) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_LEVEL);
+            if (ws_finish_needed(hist, hl)) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_LEVEL, 0);
 #else
-            /* the held log spiral and clothoid: only where merged spans' rows are (the default
-               not-a-knot ends), whose merge rows Newton's global rule was seen to leave at 38 times
-               their rounding level (1,000 points); without merges their results stay as they were */
-            for (int64_t c = 0; c < P->nc; ++c)
-                if (P->ckind[c] == C_MERGE) { ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_MERGE_LEVEL); break; }
+            /* the held log spiral and clothoid.  Newton's global rule, max_i |f_i| <= 16 eps max_i T_i
+               (32 u times the largest row's T), is 8 times the verdict's 4 u T_i on the rows of the largest
+               T and more on rows of small T: the tangent row of a span near theta = 0 of a 20-turn spiral
+               (theta up to 126) was left at 886 u T_i (1,000 points, cubic ends), a converged start at
+               15 u T_i (the 10^6-point closed ellipse, no Newton step), and the last quadratic step of
+               small solves (2.9e-8 -> 5.2e-15) at 6 to 9 u T_i (perturbed Kuroda Fig. 3 data).  Merged
+               ends (not-a-knot): the finish as it was (merge rows seen at 38 u T_i, 1,000 points).
+               Otherwise: skipped where the history shows Newton's last step already final
+               (ws_finish_needed, O(1)); then one pass over the rows (ws_rounding_ratio, O(n), no LU)
+               and an LU step only where a row is above the level. */
+            int merge_rows = 0;
+            for (int64_t c = 0; c < P->nc; ++c) merge_rows |= P->ckind[c] == C_MERGE;
+            if (merge_rows) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_MERGE_LEVEL, 0);
+            else if (ws_finish_needed(hist, hl)) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_HELD_LEVEL, 1);
 #endif
             if (x != x_out) memcpy(x_out, x, (size_t)N * sizeof(double));
             res->status = ST_CONVERGED;
@@ -1315,6 +1464,45 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     }
 #endif
     ws_newton(&P, x, tol, maxiter, hist, nw, res);
+#ifdef WS_G1_RETRY
+    if (!closed && res->status != ST_CONVERGED && res->status != ST_NOT_HANDLED) {
+        /* the cubic's start did not converge (rough data: random walks, near reversals): again from the
+           general path's start, the minimal G1 clothoids with the cubic's tangents (ws_g1_start), the
+           tangent pins put back on the branch nearest it.  Its outcome stands where it converges; else the
+           first attempt's (the caller continues from that iterate, or solves from its own start).  The
+           iterations and history reported are those of the solve that stands. */
+        double *x1 = (double *)malloc((size_t)N * sizeof(double));
+        double *h1 = (double *)malloc((size_t)(maxiter + 1) * sizeof(double));
+        double *acc = (double *)malloc((size_t)(2 * (n + 1) + nc + 1) * sizeof(double));
+        if (x1 && h1 && acc) {
+            Outcome first = *res;
+            double *cp1 = acc + 2 * (n + 1); /* the pins' parameters on the first attempt's branch */
+            memcpy(cp1, cpar, (size_t)nc * sizeof(double));
+            memcpy(x1, x, (size_t)N * sizeof(double));
+            memcpy(h1, hist, (size_t)(maxiter + 1) * sizeof(double));
+            for (int64_t j = 0; j <= K; ++j) x[crho[j]] = kap[j];
+            for (int64_t i = 0; i < n; ++i) x[cds[i]] = dsc[i];
+            for (int64_t i = 0; i <= n; ++i) x[cth[i]] = theta[i];
+            ws_g1_start(n, dpx, dpy, crho, cth, cds, x, acc);
+            for (c = 0; c < nc; ++c)
+                if (ckind[c] == C_TANGENT) {
+                    const int64_t jc = rcol[rptr[3 * n + c]];
+                    cpar[c] += WS_TWO_PI * nearbyint((x[jc] - cpar[c]) / WS_TWO_PI);
+                    x[jc] = cpar[c];
+                }
+            ws_newton(&P, x, tol, maxiter, hist, nw, res);
+            if (res->status != ST_CONVERGED) { /* the first attempt's outcome and iterate */
+                *res = first;
+                memcpy(x, x1, (size_t)N * sizeof(double));
+                memcpy(hist, h1, (size_t)(maxiter + 1) * sizeof(double));
+                memcpy(cpar, cp1, (size_t)nc * sizeof(double));
+            }
+        }
+        free(x1);
+        free(h1);
+        free(acc);
+    }
+#endif
     g_phase[3] += ws_now() - t3;
     for (int64_t j = 0; j <= K; ++j) u_out[j] = x[crho[j]];
     for (int64_t i = 0; i < n; ++i) u_out[K1 + i] = x[cds[i]];
