@@ -732,7 +732,7 @@ static double ws_rounding_ratio(const Prob *P, const double *x, const double *f,
 {
     double worst = 0.0;
     for (int64_t i = 0; i < P->n; ++i) {
-        const int64_t *cols = P->rcol + P->rptr[3 * i];
+        const int32_t *cols = P->rcol + P->rptr[3 * i];
         const double *vi = v + P->rptr[3 * i];
         double ax[5];
         for (int c = 0; c < 5; ++c) ax[c] = fabs(x[cols[c]]);
