@@ -947,12 +947,17 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
     knot_cap = None if cap is None else (cap if closed else cap + 1)
     gkey = "clothoid" if key == "auto" else key  # the growth's interpolants (auto: log spirals at the end)
 
+    refused: list = []
+
     def attempt(name, z, cap_):
         rep = functools.partial(report, source=name)
         try:
             g = G.grow(qf, z, tol_f, gkey, closed, end_tangents, backend, n0=8 if cap_ is None else min(8, cap_ - 1),
                        cap=cap_, report=rep)
         except ConvergenceError:
+            return None
+        except (InputError, np.linalg.LinAlgError) as exc:  # noisy data a family cannot follow (a log spiral
+            refused.append(exc)  # across the noise's inflections): the smoothed data may; raised if none does
             return None
         if g.max_distance <= tol_f:
             g = G.prune(qf, z, g, tol_f, gkey, closed, end_tangents, backend, report=rep)
@@ -976,10 +981,12 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
         if cands[-1] is None or cands[-1].max_distance > tol_f:
             cands.append(attempt("data points", qf, knot_cap))
     cands = [c for c in cands if c is not None]
+    if not cands and refused and isinstance(refused[0], InputError):
+        raise refused[0]
     if not cands:
         raise ConvergenceError(f"no {gkey} spline interpolates the data or a subset of them: try kind='clothoid'")
     g = min(cands, key=rank)
-    fair = _fair_step(g, q, qf, frame, tol, tol_f, gkey, closed, end_tangents, backend, passes, progress)
+    fair = _fair_step(g, q, qf, frame, tol, tol_f, key, gkey, closed, end_tangents, backend, passes, progress, ends)
     if fair is not None:
         return fair
     # the result in the data's units: the chosen knots interpolated there (with interpolate's own finish)
@@ -1040,21 +1047,21 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
     return res
 
 
-def _fair_step(g, q, qf, frame, tol, tol_f, gkey, closed, end_tangents, backend, passes, progress):
-    """The grown clothoid fit with fewer curvature extrema, still within tol (:mod:`symspiral.core.fit_fair`),
-    as a FitResult; None when the fit is not a clothoid one, already as fair as the patterns allow, or
-    when no simpler pattern stays within tol."""
-    from .fit_fair import fair_extrema
+def _fair_step(g, q, qf, frame, tol, tol_f, key, gkey, closed, end_tangents, backend, passes, progress, ends=None):
+    """The grown fit with fewer curvature extrema, still within tol, in the requested family
+    (:func:`symspiral.core.fit_fair.fair_fit`), as a FitResult; None when it is already as fair as the
+    patterns allow, or when no simpler pattern stays within tol."""
+    from .fit_fair import fair_fit
 
     if not _FAIR_STEP:
         return None
     floor = 4 if closed else 0
     m = len(qf)
-    if (gkey != "clothoid" or end_tangents is not None or g.max_distance > tol_f or g.failed
+    if (g.max_distance > tol_f or g.failed
             or g.extrema <= floor or g.state.n < 2 or g.state.n > 400 or (m >= 20 and len(g.idx) > m / 3)):
         return None  # (a fit through a third of the points follows the noise: refused below)
     try:
-        out = fair_extrema(g.state, g.spans, g.t, qf, tol_f, backend)
+        out = fair_fit(g, qf, tol_f, key, gkey, closed, end_tangents, backend, ends)
     except (ConvergenceError, InputError, np.linalg.LinAlgError, ValueError):
         return None
     if out is None:

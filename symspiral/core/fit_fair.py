@@ -36,13 +36,31 @@ minimum-norm Newton steps after every step.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
 
-__all__ = ["fair_extrema", "chain", "sensitivity_rows", "patterns"]
+__all__ = ["fair_extrema", "fair_fit", "chain", "sensitivity_rows", "patterns", "Hold"]
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(10)
+
+
+@dataclass(frozen=True)
+class Hold:
+    """End conditions an open curve keeps while it is faired (None: free): the start and end tangent
+    angles, curvatures and points, in the fit frame."""
+
+    start_angle: Optional[float] = None
+    end_angle: Optional[float] = None
+    start_kappa: Optional[float] = None
+    end_kappa: Optional[float] = None
+    start_point: Optional[np.ndarray] = None
+    end_point: Optional[np.ndarray] = None
+
+    @property
+    def any(self) -> bool:
+        return any(v is not None for v in (self.end_angle, self.start_kappa, self.end_kappa, self.end_point))
 
 
 def chain(kappa, L, theta0: float, p0):
@@ -201,11 +219,12 @@ def patterns(kappa, L, closed: bool, floor: int, levels: int = 28):
 class _Curve:
     """A clothoid spline by (κ, L, θ_0, p_0), its state and its data points' foot points and distances."""
 
-    def __init__(self, kappa, L, theta0, p0, closed, q, spans, t, backend):
+    def __init__(self, kappa, L, theta0, p0, closed, q, spans, t, backend, hold: Optional["Hold"] = None):
         from .fit_points import _evaluate, _make_state, _project
 
         self.kappa, self.L = np.asarray(kappa, float), np.asarray(L, float)
         self.closed = closed
+        self.hold = hold if hold is not None else Hold()
         self.theta, self.P = chain(self.kappa, self.L, theta0, p0)
         if closed:
             self.P[-1] = self.P[0]
@@ -259,27 +278,61 @@ def _closure_rows(cur: _Curve) -> np.ndarray:
     return np.vstack([rows, turn, kap])
 
 
+def _held(cur: _Curve):
+    """The equality constraints of ``cur`` (its closure, the held end angle, end curvatures and end
+    point): residuals g (k,) and their rows ∂g/∂x (k, n + 5).  The turning θ_n − θ_0 = Σ A_i κ_i is
+    linear in δκ and unchanged by the scale; a held end curvature κ/(1 + ε) is linearised as
+    δκ − κ ε; the end point's rows are those of :func:`sensitivity_rows` along the axes."""
+    n = len(cur.L)
+    h = cur.hold
+    res, rows = [], []
+    if cur.closed:
+        r, _ = cur.closure()
+        res.append(r)
+        rows.append(_closure_rows(cur))
+    A = 0.5 * (np.concatenate([[0.0], cur.L]) + np.concatenate([cur.L, [0.0]]))
+    if h.end_angle is not None:
+        row = np.zeros(n + 5)
+        row[2], row[4:] = 1.0, A
+        res.append([cur.theta[-1] - h.end_angle])
+        rows.append(row[None])
+    for j, target in ((0, h.start_kappa), (n, h.end_kappa)):
+        if target is not None:
+            row = np.zeros(n + 5)
+            row[3], row[4 + j] = -cur.kappa[j], 1.0
+            res.append([cur.kappa[j] - target])
+            rows.append(row[None])
+    if h.end_point is not None:
+        end = np.vstack([cur.P[-1], cur.P[-1]])
+        rows.append(sensitivity_rows(cur.kappa, cur.L, cur.theta, cur.P, np.array([n - 1, n - 1]),
+                                     np.array([cur.L[-1]] * 2), end, np.eye(2)))
+        res.append(cur.P[-1] - h.end_point)
+    if not res:
+        return np.zeros(0), np.zeros((0, n + 5))
+    return np.concatenate(res), np.vstack(rows)
+
+
 def _apply(cur: _Curve, x, q, backend) -> _Curve:
     eps = float(x[3])
     kappa = (cur.kappa + x[4:]) / (1.0 + eps)
     L = cur.L * (1.0 + eps)
-    new = _Curve(kappa, L, cur.theta[0] + x[2], cur.P[0] + x[0:2], cur.closed, q, cur.spans, cur.t, backend)
-    if cur.closed:
+    new = _Curve(kappa, L, cur.theta[0] + x[2], cur.P[0] + x[0:2], cur.closed, q, cur.spans, cur.t, backend, cur.hold)
+    if cur.closed or cur.hold.any:
         new = _close(new, q, backend)
     return new
 
 
 def _close(cur: _Curve, q, backend, iters: int = 6) -> _Curve:
-    """Minimum-norm Newton on the closure residuals (in δκ and the scale only): the contour closed to round-off."""
+    """Minimum-norm Newton on the equality constraints (:func:`_held`: a closed contour's closure, held
+    end conditions; in δκ and the scale only): restored to round-off."""
     for _ in range(iters):
-        res, _ = cur.closure()
-        if np.max(np.abs(res)) < 1e-14:
+        res, C = _held(cur)
+        if not len(res) or np.max(np.abs(res)) < 1e-14:
             break
-        C = _closure_rows(cur)[:, 3:]
-        dx = -np.linalg.lstsq(C, res, rcond=None)[0]
+        dx = -np.linalg.lstsq(C[:, 3:], res, rcond=None)[0]
         eps = float(dx[0])
-        cur = _Curve((cur.kappa + dx[1:]) / (1.0 + eps), cur.L * (1.0 + eps), cur.theta[0], cur.P[0], True, q,
-                     cur.spans, cur.t, backend)
+        cur = _Curve((cur.kappa + dx[1:]) / (1.0 + eps), cur.L * (1.0 + eps), cur.theta[0], cur.P[0], cur.closed, q,
+                     cur.spans, cur.t, backend, cur.hold)
     return cur
 
 
@@ -312,6 +365,10 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float):
     Lt = float(cur.L.sum())
     turn = 0.05 * min(1.0, radius)  # radians: 0.05 at radius 1, shrinking with it
     rigid = np.array([min(0.05, turn * Lt)] * 2 + [turn, turn])
+    if cur.hold.start_point is not None:
+        rigid[0:2] = 0.0  # the start point held: no shift
+    if cur.hold.start_angle is not None:
+        rigid[2] = 0.0  # the start angle held: no rotation
     lo = np.concatenate([-rigid, centre - radius * scale])
     hi = np.concatenate([rigid, centre + radius * scale])
     cn = np.maximum(np.max(np.abs(J), axis=0), 1e-300)  # columns scaled (their units differ)
@@ -324,9 +381,9 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float):
     A_ub = np.vstack([np.hstack([-A, -one]), np.hstack([A, -one]), D])  # r − Jx ≤ t and −(r − Jx) ≤ t
     b_ub = np.concatenate([-r, r, sigma * np.diff(cur.kappa)])
     A_eq = b_eq = None
-    if cur.closed:
-        res, _ = cur.closure()
-        A_eq, b_eq = np.hstack([_closure_rows(cur) / cn, np.zeros((4, 1))]), -res
+    res, C = _held(cur)
+    if len(res):
+        A_eq, b_eq = np.hstack([C / cn, np.zeros((len(res), 1))]), -res
     cost = np.zeros(n + 6)
     cost[-1] = 1.0
     bounds = np.column_stack([np.append(lo * cn, 0.0), np.append(hi * cn, np.inf)])
@@ -380,8 +437,13 @@ def _projection(cur: _Curve, sigma):
         A_eq[0, n], A_eq[0, 0] = 1.0, -1.0
         b_eq = np.array([kap[0] - kap[-1]])
     cost = np.concatenate([np.zeros(n + 1), np.ones(n + 1)])
+    bounds = [(None, None)] * (n + 1) + [(0, None)] * (n + 1)
+    if cur.hold.start_kappa is not None:
+        bounds[0] = (0.0, 0.0)  # a held end curvature: unchanged
+    if cur.hold.end_kappa is not None:
+        bounds[n] = (0.0, 0.0)
     out = linprog(cost, A_ub=np.vstack(rows), b_ub=np.concatenate(b), A_eq=A_eq, b_eq=b_eq,
-                  bounds=[(None, None)] * (n + 1) + [(0, None)] * (n + 1), method="highs")
+                  bounds=bounds, method="highs")
     return None if out.status != 0 else out.x[: n + 1]
 
 
@@ -429,7 +491,8 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12) -> Option
     return None
 
 
-def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floor: Optional[int] = None):
+def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floor: Optional[int] = None,
+                 hold: Optional[Hold] = None):
     """The clothoid fit ``state`` (within ``tol`` of q) with as few curvature extrema as the bisections over
     two hierarchies of simpler patterns find within ``tol`` (:func:`patterns`, then
     :func:`persistence_patterns` below the best so far); (state, spans, t, distances), or None when none
@@ -443,12 +506,14 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
         The data's foot points on it.
     floor : int, optional
         Fewest extrema tried (4 on a closed contour: the four-vertex theorem; 0 on an open curve).
+    hold : Hold, optional
+        End conditions kept (an open curve's end tangents, end curvatures, end points).
     """
     closed = state.closed
     kappa = state.curvature().copy()
     L = state.L().copy()
     th, P = state.theta(), state.xy()
-    base = _Curve(kappa, L, float(th[0]), P[0], closed, q, spans, t, backend)
+    base = _Curve(kappa, L, float(th[0]), P[0], closed, q, spans, t, backend, hold)
     if base.dmax > tol:
         return None
     floor = 4 if closed and floor is None else (floor or 0)
@@ -470,3 +535,88 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
     if best is None:
         return None
     return best.state, best.spans, best.t, best.d
+
+
+def hold_of(state, end_tangents, ends) -> Hold:
+    """The end conditions a fit keeps (:class:`Hold`), their values the fit ``state``'s own: the end
+    angles when ``end_tangents`` are given (two angles, or :class:`~symspiral.core.fit_grow.EndConditions`
+    with their curvatures), the end points where ``ends`` pins them."""
+    from .fit_grow import EndConditions
+
+    if state.closed:
+        return Hold()
+    th, P, kap = state.theta(), state.xy(), state.curvature()
+    kw = {}
+    if isinstance(end_tangents, EndConditions):
+        for side, cond, j in (("start", end_tangents.start, 0), ("end", end_tangents.end, -1)):
+            if cond is not None:
+                kw[f"{side}_angle"] = float(th[j])
+                if cond[1] is not None:
+                    kw[f"{side}_kappa"] = float(kap[j])
+    elif end_tangents is not None and not isinstance(end_tangents, str):
+        kw["start_angle"], kw["end_angle"] = float(th[0]), float(th[-1])
+    if ends is not None:
+        if ends[0] is not None:
+            kw["start_point"] = P[0].copy()
+        if ends[1] is not None:
+            kw["end_point"] = P[-1].copy()
+    return Hold(**kw)
+
+
+def fair_fit(g, q, tol: float, key: str, gkey: str, closed: bool, end_tangents, backend: str, ends=None):
+    """The grown fit ``g`` (:class:`~symspiral.core.fit_grow.Grown`, spans of family ``gkey``) with fewer
+    curvature extrema, within ``tol``, its spans of the requested family ``key`` (``"auto"``: the
+    declared families interpolate as :func:`symspiral.interpolate` chooses, else clothoids).
+
+    Every family alike: the clothoid spline through the grown fit's knots is faired
+    (:func:`fair_extrema`, its end conditions held), then the spline of family ``key`` through the
+    faired knots (with the faired end tangents, or the ones asked for) is solved and its distances
+    measured; when it leaves ``tol`` the clothoid is faired once more with a ``tol`` lowered by the
+    family's excess.  Returns (state, spans, t, distances) in the fit frame, or None.
+    """
+    from ..errors import ConvergenceError, InputError
+    from .fit_grow import _interpolant, distances
+    from .fit_points import _evaluate, _project
+
+    if gkey == "clothoid":
+        cstate, spans, t, d = g.state, g.spans, g.t, g.d
+    else:
+        try:
+            _, cstate, loops = _interpolant(g.z, g.idx, "clothoid", closed, end_tangents, backend)
+        except (ConvergenceError, InputError):
+            return None
+        if loops:
+            return None
+        spans, t, d = distances(cstate, q, g.idx, backend)
+    if d.max() > tol:
+        return None
+    hold = hold_of(cstate, end_tangents, ends)
+    tol_c = tol
+    for _ in range(2):
+        out = fair_extrema(cstate, spans, t, q, tol_c, backend, hold=hold)
+        if out is None or key == "clothoid":
+            return out
+        fstate, fspans, ft, fd = out
+        P = fstate.xy()
+        pts = P[:-1] if closed else P
+        ends_ = end_tangents
+        if end_tangents is None and not closed:  # the faired curve's end tangents
+            ends_ = (float(fstate.theta()[0]), float(fstate.theta()[-1]))
+        try:
+            _, state, loops = _interpolant(pts, np.arange(len(pts)), key, closed, ends_, backend)
+        except (ConvergenceError, InputError):
+            state = None
+        if state is not None and not loops and state.n == fstate.n:
+            sp2, t2 = _project(state, state.u, q, fspans, ft, backend, sweeps=8)
+            d2 = np.hypot(*(q - _evaluate(state, state.u, sp2, t2, backend=backend)["p"]).T)
+            if d2.max() <= tol:
+                return state, sp2, t2, d2
+            excess = float(d2.max() - fd.max())
+        else:
+            excess = 0.1 * tol
+        if key == "auto":  # clothoid spans are auto's own where its log spirals do not fit
+            return out
+        tol_c = tol_c - 1.2 * max(excess, 0.02 * tol)
+        if tol_c < 0.5 * tol:
+            return None
+    return None
