@@ -575,6 +575,7 @@ def fair_fit(g, q, tol: float, key: str, gkey: str, closed: bool, end_tangents, 
     family's excess.  Returns (state, spans, t, distances) in the fit frame, or None.
     """
     from ..errors import ConvergenceError, InputError
+    from .fairness import fairness
     from .fit_grow import _interpolant, distances
     from .fit_points import _evaluate, _project
 
@@ -603,10 +604,12 @@ def fair_fit(g, q, tol: float, key: str, gkey: str, closed: bool, end_tangents, 
         if end_tangents is None and not closed:  # the faired curve's end tangents
             ends_ = (float(fstate.theta()[0]), float(fstate.theta()[-1]))
         try:
-            _, state, loops = _interpolant(pts, np.arange(len(pts)), key, closed, ends_, backend)
+            spl, state, loops = _interpolant(pts, np.arange(len(pts)), key, closed, ends_, backend)
         except (ConvergenceError, InputError):
             state = None
         if state is not None and not loops and state.n == fstate.n:
+            if fairness(spl, closed=closed)["extrema"] > patterns(fstate.curvature(), fstate.L(), closed, 0)[0][1]:
+                return out if key == "auto" else None  # the family's spans bring extrema back
             sp2, t2 = _project(state, state.u, q, fspans, ft, backend, sweeps=8)
             d2 = np.hypot(*(q - _evaluate(state, state.u, sp2, t2, backend=backend)["p"]).T)
             if d2.max() <= tol:
