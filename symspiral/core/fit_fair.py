@@ -44,6 +44,9 @@ import numpy as np
 __all__ = ["fair_extrema", "fair_fit", "chain", "sensitivity_rows", "patterns", "Hold"]
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(10)
+# a knot curvature difference this small relative to the largest is no sign (the linear programs meet
+# σ Δκ ≥ 0 to HiGHS's feasibility tolerance, 1e-7 of the scaled columns; fairness() ignores far more)
+_ZERO = 1e-7
 
 
 @dataclass(frozen=True)
@@ -126,7 +129,7 @@ def persistence_patterns(dk, closed: bool, floor: int):
     """Sign patterns from the fit's Δκ simplified by persistence: each the previous one with its monotone
     run of least |net Δκ| merged into its neighbours (two extrema fewer, one at an open end), down to
     ``floor`` extrema.  Returns a list of (σ, extrema), the fit's own pattern first."""
-    sig = np.sign(dk)
+    sig = np.sign(np.where(np.abs(dk) <= _ZERO * np.max(np.abs(dk), initial=0.0), 0.0, dk))
     if not np.any(sig):
         return [(np.ones(len(dk)), 0)]
     nz = np.flatnonzero(sig)
@@ -185,7 +188,7 @@ def patterns(kappa, L, closed: bool, floor: int, levels: int = 28):
 
     def pattern(k):
         dk = np.diff(k)
-        sig = np.sign(dk)
+        sig = np.sign(np.where(np.abs(dk) <= _ZERO * np.max(np.abs(dk), initial=0.0), 0.0, dk))
         if not np.any(sig):
             return np.ones(len(dk)), 0
         nz = np.flatnonzero(sig)
@@ -216,18 +219,32 @@ def patterns(kappa, L, closed: bool, floor: int, levels: int = 28):
     return out
 
 
-class _Curve:
-    """A clothoid spline by (κ, L, θ_0, p_0), its state and its data points' foot points and distances."""
+class _Geom:
+    """A clothoid spline by (κ, L, θ_0, p_0): its knots' angles and points, and the end conditions held."""
 
-    def __init__(self, kappa, L, theta0, p0, closed, q, spans, t, backend, hold: Optional["Hold"] = None):
-        from .fit_points import _evaluate, _make_state, _project
-
+    def __init__(self, kappa, L, theta0, p0, closed, hold: Optional["Hold"] = None):
         self.kappa, self.L = np.asarray(kappa, float), np.asarray(L, float)
         self.closed = closed
         self.hold = hold if hold is not None else Hold()
         self.theta, self.P = chain(self.kappa, self.L, theta0, p0)
         if closed:
             self.P[-1] = self.P[0]
+
+    def closure(self):
+        """Closure residuals (x, y, turning − 2πw, κ_n − κ_0) of a closed contour (its chain unclosed)."""
+        theta, P = chain(self.kappa, self.L, self.theta[0], self.P[0])
+        w = 2 * math.pi * round((theta[-1] - theta[0]) / (2 * math.pi))
+        return np.array([P[-1, 0] - P[0, 0], P[-1, 1] - P[0, 1], theta[-1] - theta[0] - w,
+                         self.kappa[-1] - self.kappa[0]]), P
+
+
+class _Curve(_Geom):
+    """A :class:`_Geom`, its state and its data points' foot points and distances."""
+
+    def __init__(self, kappa, L, theta0, p0, closed, q, spans, t, backend, hold: Optional["Hold"] = None):
+        from .fit_points import _evaluate, _make_state, _project
+
+        super().__init__(kappa, L, theta0, p0, closed, hold)
         n = len(self.L)
         self.state = _make_state(("clothoid",) * n, self.kappa, self.L, self.theta, self.P, closed)
         self.spans, self.t = _project(self.state, self.state.u, q, spans, t, backend, sweeps=8)
@@ -253,15 +270,8 @@ class _Curve:
     def dmax(self) -> float:
         return float(self.d.max())
 
-    def closure(self):
-        """Closure residuals (x, y, turning − 2πw, κ_n − κ_0) of a closed contour (its chain unclosed)."""
-        theta, P = chain(self.kappa, self.L, self.theta[0], self.P[0])
-        w = 2 * math.pi * round((theta[-1] - theta[0]) / (2 * math.pi))
-        return np.array([P[-1, 0] - P[0, 0], P[-1, 1] - P[0, 1], theta[-1] - theta[0] - w,
-                         self.kappa[-1] - self.kappa[0]]), P
 
-
-def _closure_rows(cur: _Curve) -> np.ndarray:
+def _closure_rows(cur: _Geom) -> np.ndarray:
     """∂(closure residuals)/∂x, (4, n + 5) (x as in :func:`sensitivity_rows`)."""
     n = len(cur.L)
     _, P = cur.closure()
@@ -278,7 +288,7 @@ def _closure_rows(cur: _Curve) -> np.ndarray:
     return np.vstack([rows, turn, kap])
 
 
-def _held(cur: _Curve):
+def _held(cur: _Geom):
     """The equality constraints of ``cur`` (its closure, the held end angle, end curvatures and end
     point): residuals g (k,) and their rows ∂g/∂x (k, n + 5).  The turning θ_n − θ_0 = Σ A_i κ_i is
     linear in δκ and unchanged by the scale; a held end curvature κ/(1 + ε) is linearised as
@@ -314,26 +324,26 @@ def _held(cur: _Curve):
 
 def _apply(cur: _Curve, x, q, backend) -> _Curve:
     eps = float(x[3])
-    kappa = (cur.kappa + x[4:]) / (1.0 + eps)
-    L = cur.L * (1.0 + eps)
-    new = _Curve(kappa, L, cur.theta[0] + x[2], cur.P[0] + x[0:2], cur.closed, q, cur.spans, cur.t, backend, cur.hold)
+    geom = _Geom((cur.kappa + x[4:]) / (1.0 + eps), cur.L * (1.0 + eps), cur.theta[0] + x[2], cur.P[0] + x[0:2],
+                 cur.closed, cur.hold)
     if cur.closed or cur.hold.any:
-        new = _close(new, q, backend)
-    return new
+        geom = _close(geom)
+    return _Curve(geom.kappa, geom.L, geom.theta[0], geom.P[0], cur.closed, q, cur.spans, cur.t, backend, cur.hold)
 
 
-def _close(cur: _Curve, q, backend, iters: int = 6) -> _Curve:
+def _close(geom: _Geom, iters: int = 6) -> _Geom:
     """Minimum-norm Newton on the equality constraints (:func:`_held`: a closed contour's closure, held
-    end conditions; in δκ and the scale only): restored to round-off."""
+    end conditions; in δκ and the scale only): restored to round-off, on the chain alone (the data's foot
+    points are found once, after)."""
     for _ in range(iters):
-        res, C = _held(cur)
+        res, C = _held(geom)
         if not len(res) or np.max(np.abs(res)) < 1e-14:
             break
         dx = -np.linalg.lstsq(C[:, 3:], res, rcond=None)[0]
         eps = float(dx[0])
-        cur = _Curve((cur.kappa + dx[1:]) / (1.0 + eps), cur.L * (1.0 + eps), cur.theta[0], cur.P[0], cur.closed, q,
-                     cur.spans, cur.t, backend, cur.hold)
-    return cur
+        geom = _Geom((geom.kappa + dx[1:]) / (1.0 + eps), geom.L * (1.0 + eps), geom.theta[0], geom.P[0],
+                     geom.closed, geom.hold)
+    return geom
 
 
 def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float):
@@ -492,7 +502,7 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12) -> Option
 
 
 def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floor: Optional[int] = None,
-                 hold: Optional[Hold] = None):
+                 hold: Optional[Hold] = None, descent: int = 2):
     """The clothoid fit ``state`` (within ``tol`` of q) with as few curvature extrema as the bisections over
     two hierarchies of simpler patterns find within ``tol`` (:func:`patterns`, then
     :func:`persistence_patterns` below the best so far); (state, spans, t, distances), or None when none
@@ -532,6 +542,21 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
                 lo, best, best_ext = mid, cur, pats[mid][1]
             else:
                 hi = mid - 1
+    # then from the fairest curve found, its own least persistent extrema removed while within tol
+    # (each a small change from a curve within tol, where the linear model holds)
+    cur = best if best is not None else base
+    for _ in range(descent):
+        pats = [pt for pt in persistence_patterns(np.diff(cur.kappa), closed, floor)[1:3] if pt[1] < best_ext]
+        nxt = None
+        for sig, ext in pats:
+            nxt = _try(cur, sig, q, tol, backend)
+            if report is not None:
+                report(-1, ext, nxt)
+            if nxt is not None:
+                break
+        if nxt is None:
+            break
+        cur, best, best_ext = nxt, nxt, patterns(nxt.kappa, nxt.L, closed, 0)[0][1]
     if best is None:
         return None
     return best.state, best.spans, best.t, best.d
