@@ -66,14 +66,28 @@ class Hold:
         return any(v is not None for v in (self.end_angle, self.start_kappa, self.end_kappa, self.end_point))
 
 
-def chain(kappa, L, theta0: float, p0):
-    """Knot angles and positions of the clothoid spline with knot curvatures ``kappa`` and span lengths
-    ``L`` from angle ``theta0`` at point ``p0`` (the heading is exact; the chords by the clothoid kernel)."""
-    from .fit_points import span_points
+def chain(kappa, L, theta0: float, p0, families=None):
+    """Knot angles and positions of the spline with knot curvatures ``kappa`` and span lengths ``L``
+    from angle ``theta0`` at point ``p0``: clothoid spans (``families`` None; the heading exact, the
+    chords by the clothoid kernel) or spans of the given families (each span's heading change and chord
+    by its family's kernel, its end values in the family's terms: radii for the log spiral)."""
+    from .fit_points import _make_state, span_points
 
     kappa, L = np.asarray(kappa, float), np.asarray(L, float)
-    out = span_points("clothoid", np.ones(len(L)), kappa[:-1], kappa[1:], L)
-    theta = theta0 + np.concatenate([[0.0], np.cumsum(L * 0.5 * (kappa[:-1] + kappa[1:]))])
+    n = len(L)
+    if families is None or all(f == "clothoid" for f in families):
+        out = span_points("clothoid", np.ones(n), kappa[:-1], kappa[1:], L)
+        turn = L * 0.5 * (kappa[:-1] + kappa[1:])
+    else:
+        st = _make_state(tuple(families), kappa, L, np.zeros(n + 1), np.zeros((n + 1, 2)), False)
+        a, b, _, _ = st.end_values()
+        out = {k: np.empty(n) for k in ("x", "y", "heading")}
+        for fam, mask in st.groups:
+            o = span_points(fam, np.ones(int(mask.sum())), a[mask], b[mask], L[mask])
+            for k in out:
+                out[k][mask] = o[k]
+        turn = out["heading"]
+    theta = theta0 + np.concatenate([[0.0], np.cumsum(turn)])
     c, s = np.cos(theta[:-1]), np.sin(theta[:-1])
     steps = np.stack([c * out["x"] - s * out["y"], s * out["x"] + c * out["y"]], axis=1)
     P = np.asarray(p0, float) + np.vstack([np.zeros(2), np.cumsum(steps, axis=0)])
@@ -222,17 +236,20 @@ def patterns(kappa, L, closed: bool, floor: int, levels: int = 28):
 class _Geom:
     """A clothoid spline by (κ, L, θ_0, p_0): its knots' angles and points, and the end conditions held."""
 
-    def __init__(self, kappa, L, theta0, p0, closed, hold: Optional["Hold"] = None):
+    def __init__(self, kappa, L, theta0, p0, closed, hold: Optional["Hold"] = None, families=None):
         self.kappa, self.L = np.asarray(kappa, float), np.asarray(L, float)
         self.closed = closed
         self.hold = hold if hold is not None else Hold()
-        self.theta, self.P = chain(self.kappa, self.L, theta0, p0)
+        self.families = tuple(families) if families is not None else ("clothoid",) * len(self.L)
+        self.theta, self.P = chain(self.kappa, self.L, theta0, p0, self.families)
+        if not (np.all(np.isfinite(self.theta)) and np.all(np.isfinite(self.P))):
+            raise ValueError("the spans' end values leave their family (a log spiral's curvature through zero)")
         if closed:
             self.P[-1] = self.P[0]
 
     def closure(self):
         """Closure residuals (x, y, turning − 2πw, κ_n − κ_0) of a closed contour (its chain unclosed)."""
-        theta, P = chain(self.kappa, self.L, self.theta[0], self.P[0])
+        theta, P = chain(self.kappa, self.L, self.theta[0], self.P[0], self.families)
         w = 2 * math.pi * round((theta[-1] - theta[0]) / (2 * math.pi))
         return np.array([P[-1, 0] - P[0, 0], P[-1, 1] - P[0, 1], theta[-1] - theta[0] - w,
                          self.kappa[-1] - self.kappa[0]]), P
@@ -241,12 +258,13 @@ class _Geom:
 class _Curve(_Geom):
     """A :class:`_Geom`, its state and its data points' foot points and distances."""
 
-    def __init__(self, kappa, L, theta0, p0, closed, q, spans, t, backend, hold: Optional["Hold"] = None):
+    def __init__(self, kappa, L, theta0, p0, closed, q, spans, t, backend, hold: Optional["Hold"] = None,
+                 families=None):
         from .fit_points import _evaluate, _make_state, _project
 
-        super().__init__(kappa, L, theta0, p0, closed, hold)
+        super().__init__(kappa, L, theta0, p0, closed, hold, families)
         n = len(self.L)
-        self.state = _make_state(("clothoid",) * n, self.kappa, self.L, self.theta, self.P, closed)
+        self.state = _make_state(self.families, self.kappa, self.L, self.theta, self.P, closed)
         self.spans, self.t = _project(self.state, self.state.u, q, spans, t, backend, sweeps=8)
         ev = _evaluate(self.state, self.state.u, self.spans, self.t, backend=backend)
         self.c = ev["p"]
@@ -325,16 +343,23 @@ def _held(cur: _Geom):
 def _apply(cur: _Curve, x, q, backend) -> _Curve:
     eps = float(x[3])
     geom = _Geom((cur.kappa + x[4:]) / (1.0 + eps), cur.L * (1.0 + eps), cur.theta[0] + x[2], cur.P[0] + x[0:2],
-                 cur.closed, cur.hold)
+                 cur.closed, cur.hold, cur.families)
     if cur.closed or cur.hold.any:
         geom = _close(geom)
-    return _Curve(geom.kappa, geom.L, geom.theta[0], geom.P[0], cur.closed, q, cur.spans, cur.t, backend, cur.hold)
+        res, _ = _held(geom)
+        if len(res) and not np.max(np.abs(res)) < 1e-12:
+            raise ValueError("the closure or the held end conditions were not restored")
+    return _Curve(geom.kappa, geom.L, geom.theta[0], geom.P[0], cur.closed, q, cur.spans, cur.t, backend, cur.hold,
+                  cur.families)
 
 
 def _close(geom: _Geom, iters: int = 6) -> _Geom:
     """Minimum-norm Newton on the equality constraints (:func:`_held`: a closed contour's closure, held
     end conditions; in δκ and the scale only): restored to round-off, on the chain alone (the data's foot
-    points are found once, after)."""
+    points are found once, after).  The rows are the clothoid's: for other families a chord method
+    (linear convergence, as fast as the families are near), given more iterations."""
+    if any(f != "clothoid" for f in geom.families):
+        iters = 4 * iters
     for _ in range(iters):
         res, C = _held(geom)
         if not len(res) or np.max(np.abs(res)) < 1e-14:
@@ -342,7 +367,7 @@ def _close(geom: _Geom, iters: int = 6) -> _Geom:
         dx = -np.linalg.lstsq(C[:, 3:], res, rcond=None)[0]
         eps = float(dx[0])
         geom = _Geom((geom.kappa + dx[1:]) / (1.0 + eps), geom.L * (1.0 + eps), geom.theta[0], geom.P[0],
-                     geom.closed, geom.hold)
+                     geom.closed, geom.hold, geom.families)
     return geom
 
 
@@ -485,7 +510,12 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12) -> Option
             return None  # the linear model of the first step, centred on the pattern, is far over tol
         if len(history) >= 3 and min(history[-2:]) > max(2.0 * tol, 0.9 * history[-3]):
             return None  # the linear model itself stays far over tol: the pattern does not fit the data
-        new = _apply(cur, x, q, backend)
+        try:
+            new = _apply(cur, x, q, backend)
+        except ValueError:  # the closure not restored, or a span leaving its family: a refused step
+            radius *= 0.25
+            first = False
+            continue
         if first or new.dmax < cur.dmax:
             good = new.dmax <= 1.1 * t_lin + 0.02 * tol
             forced |= new.d > max(t_lin, 0.7 * tol)  # points the program did not see that came up
@@ -523,7 +553,7 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
     kappa = state.curvature().copy()
     L = state.L().copy()
     th, P = state.theta(), state.xy()
-    base = _Curve(kappa, L, float(th[0]), P[0], closed, q, spans, t, backend, hold)
+    base = _Curve(kappa, L, float(th[0]), P[0], closed, q, spans, t, backend, hold, state.families)
     if base.dmax > tol:
         return None
     floor = 4 if closed and floor is None else (floor or 0)
@@ -589,62 +619,19 @@ def hold_of(state, end_tangents, ends) -> Hold:
 
 
 def fair_fit(g, q, tol: float, key: str, gkey: str, closed: bool, end_tangents, backend: str, ends=None):
-    """The grown fit ``g`` (:class:`~symspiral.core.fit_grow.Grown`, spans of family ``gkey``) with fewer
-    curvature extrema, within ``tol``, its spans of the requested family ``key`` (``"auto"``: the
-    declared families interpolate as :func:`symspiral.interpolate` chooses, else clothoids).
+    """The grown fit ``g`` (:class:`~symspiral.core.fit_grow.Grown`, spans of family ``gkey``: the
+    requested one, or clothoids for ``kind="auto"``) with fewer curvature extrema, within ``tol``, its
+    end conditions held (:func:`hold_of`): (state, spans, t, distances) in the fit frame, or None.
 
-    Every family alike: the clothoid spline through the grown fit's knots is faired
-    (:func:`fair_extrema`, its end conditions held), then the spline of family ``key`` through the
-    faired knots (with the faired end tangents, or the ones asked for) is solved and its distances
-    measured; when it leaves ``tol`` the clothoid is faired once more with a ``tol`` lowered by the
-    family's excess.  Returns (state, spans, t, distances) in the fit frame, or None.
+    Every family alike: the knot curvatures, rigid motion and scale are the unknowns whatever the
+    spans' family (the spline is chained span by span with its family's kernels, :func:`chain`, and its
+    distances measured on it); the linear programs' rows are the clothoid's (:func:`sensitivity_rows`),
+    for another family an approximation of its own that the measured steps correct.  The sign pattern
+    bounds the extrema of every family whose curvature is monotone on a span (clothoid, log spiral,
+    log-aesthetic; a declared profile such as a cubic blend of the end values), and the fit keeps the
+    result only when its measured extrema are fewer.
     """
-    from ..errors import ConvergenceError, InputError
-    from .fairness import fairness
-    from .fit_grow import _interpolant, distances
-    from .fit_points import _evaluate, _project
-
-    if gkey == "clothoid":
-        cstate, spans, t, d = g.state, g.spans, g.t, g.d
-    else:
-        try:
-            _, cstate, loops = _interpolant(g.z, g.idx, "clothoid", closed, end_tangents, backend)
-        except (ConvergenceError, InputError):
-            return None
-        if loops:
-            return None
-        spans, t, d = distances(cstate, q, g.idx, backend)
-    if d.max() > tol:
+    if g.d.max() > tol:
         return None
-    hold = hold_of(cstate, end_tangents, ends)
-    tol_c = tol
-    for _ in range(2):
-        out = fair_extrema(cstate, spans, t, q, tol_c, backend, hold=hold)
-        if out is None or key == "clothoid":
-            return out
-        fstate, fspans, ft, fd = out
-        P = fstate.xy()
-        pts = P[:-1] if closed else P
-        ends_ = end_tangents
-        if end_tangents is None and not closed:  # the faired curve's end tangents
-            ends_ = (float(fstate.theta()[0]), float(fstate.theta()[-1]))
-        try:
-            spl, state, loops = _interpolant(pts, np.arange(len(pts)), key, closed, ends_, backend)
-        except (ConvergenceError, InputError):
-            state = None
-        if state is not None and not loops and state.n == fstate.n:
-            if fairness(spl, closed=closed)["extrema"] > patterns(fstate.curvature(), fstate.L(), closed, 0)[0][1]:
-                return out if key == "auto" else None  # the family's spans bring extrema back
-            sp2, t2 = _project(state, state.u, q, fspans, ft, backend, sweeps=8)
-            d2 = np.hypot(*(q - _evaluate(state, state.u, sp2, t2, backend=backend)["p"]).T)
-            if d2.max() <= tol:
-                return state, sp2, t2, d2
-            excess = float(d2.max() - fd.max())
-        else:
-            excess = 0.1 * tol
-        if key == "auto":  # clothoid spans are auto's own where its log spirals do not fit
-            return out
-        tol_c = tol_c - 1.2 * max(excess, 0.02 * tol)
-        if tol_c < 0.5 * tol:
-            return None
-    return None
+    hold = hold_of(g.state, end_tangents, ends)
+    return fair_extrema(g.state, g.spans, g.t, q, tol, backend, hold=hold)
