@@ -139,6 +139,78 @@ def sensitivity_rows(kappa, L, theta, P, k, x, c, e):
     return rows
 
 
+def _is_clothoid(families) -> bool:
+    return all(f == "clothoid" for f in families)
+
+
+def family_rows(families, kappa, L, theta, P, k, t, c, e):
+    """:func:`sensitivity_rows` for spans of any family (points at fractions ``t`` of spans ``k``), and
+    the turning's derivatives ∂(θ_n − θ_0)/∂κ_i: ((m, n + 5), (n + 1,)).
+
+    A knot curvature κ_i is an end value of its two spans (in the family's terms: ρ = 1/κ for the log
+    spiral, ∂ρ/∂κ = −ρ²).  On those spans a point moves by the kernel's own ∂c/∂(a, b)
+    (:func:`symspiral.core.fit_points._evaluate`); the ends of the spans move by the same at t = 1, and
+    their heading changes dT by central differences of the kernel's heading; beyond them the curve moves
+    rigidly: δc = δP_end + dT R (c − P_end), span i − 1's end first, then span i's.  For the clothoid
+    this is :func:`sensitivity_rows` (dT = (L_{i−1} + L_i)/2, tested)."""
+    from .fit_points import _evaluate, _make_state, span_points
+
+    kappa, L, theta, P = (np.asarray(v, float) for v in (kappa, L, theta, P))
+    n = len(L)
+    st = _make_state(tuple(families), kappa, L, theta, P, False)
+    a, b, inv_a, inv_b = st.end_values()
+    dadk = np.where(st.radius_span & ~inv_a, -a * a, 1.0)  # ∂(end value)/∂κ of each span's two knots
+    dbdk = np.where(st.radius_span & ~inv_b, -b * b, 1.0)
+    span = np.arange(n)
+    De = _evaluate(st, st.u, span, np.ones(n), derivatives=True)["D"]
+    dPa, dPb = De[:, :, 3] * dadk[:, None], De[:, :, 4] * dbdk[:, None]  # ∂P_{k+1}/∂κ_k, ∂κ_{k+1}
+    dTa, dTb = np.empty(n), np.empty(n)
+    for fam, mask in st.groups:  # heading at the span's end: central differences in a and b
+        aa, bb, LL = a[mask], b[mask], L[mask]
+        one = np.ones(len(LL))
+        for out, lo, hi, h, dv in ((dTa, (aa, bb), (aa, bb), 1e-6 * np.maximum(np.abs(aa), 1e-8), dadk[mask]),
+                                   (dTb, (aa, bb), (aa, bb), 1e-6 * np.maximum(np.abs(bb), 1e-8), dbdk[mask])):
+            which = 0 if out is dTa else 1
+            lo = list(lo)
+            hi = list(hi)
+            lo[which], hi[which] = lo[which] - h, hi[which] + h
+            up = span_points(fam, one, hi[0], hi[1], LL)["heading"]
+            dn = span_points(fam, one, lo[0], lo[1], LL)["heading"]
+            out[mask] = (up - dn) / (2 * h) * dv
+    rot = lambda v: np.stack([-v[..., 1], v[..., 0]], axis=-1)  # noqa: E731 (quarter turn R)
+    zero = np.zeros((1, 2))
+    dPb_up = np.vstack([zero, dPb])  # knot i: span i − 1's end (as its b), none before knot 0
+    dTb_up = np.concatenate([[0.0], dTb])
+    dPa_own = np.vstack([dPa, zero])  # knot i: span i's end (as its a), none after knot n
+    dTa_own = np.concatenate([dTa, [0.0]])
+    V = dTb_up + dTa_own  # the turning's derivatives
+    Pn = np.vstack([P, P[-1:]])
+    U = dPb_up - dTb_up[:, None] * rot(P) + dPa_own - dTa_own[:, None] * rot(Pn[1:])
+    m = len(k)
+    rows = np.zeros((m, n + 5))
+    p0 = P[0]
+    rows[:, 0:2] = e
+    rows[:, 2] = np.einsum("mc,mc->m", e, rot(c - p0))
+    rows[:, 3] = np.einsum("mc,mc->m", e, c - p0)
+    far = e @ U.T + np.einsum("mc,mc->m", e, rot(c))[:, None] * V[None, :]  # (m, n + 1)
+    rows[:, 4:] = np.where(np.arange(n + 1)[None, :] < k[:, None], far, 0.0)
+    Dp = _evaluate(st, st.u, k, t, derivatives=True)["D"]
+    jj = np.arange(m)
+    own = Dp[:, :, 3] * dadk[k][:, None] + dPb_up[k] + dTb_up[k][:, None] * rot(c - P[k])
+    rows[jj, 4 + k] = np.einsum("mc,mc->m", e, own)
+    rows[jj, 5 + k] = np.einsum("mc,mc->m", e, Dp[:, :, 4] * dbdk[k][:, None])
+    return rows, V
+
+
+def _rows(g, P, k, t, c, e):
+    """Rows of points at fractions t of spans k of the spline ``g`` (knots P): the clothoid's
+    closed forms, or :func:`family_rows`; and the turning's derivatives."""
+    if _is_clothoid(g.families):
+        A = 0.5 * (np.concatenate([[0.0], g.L]) + np.concatenate([g.L, [0.0]]))
+        return sensitivity_rows(g.kappa, g.L, g.theta, P, k, t * g.L[k], c, e), A
+    return family_rows(g.families, g.kappa, g.L, g.theta, P, k, t, c, e)
+
+
 def persistence_patterns(dk, closed: bool, floor: int):
     """Sign patterns from the fit's Δκ simplified by persistence: each the previous one with its monotone
     run of least |net Δκ| merged into its neighbours (two extrema fewer, one at an open end), down to
@@ -265,7 +337,9 @@ class _Curve(_Geom):
         super().__init__(kappa, L, theta0, p0, closed, hold, families)
         n = len(self.L)
         self.state = _make_state(self.families, self.kappa, self.L, self.theta, self.P, closed)
-        self.spans, self.t = _project(self.state, self.state.u, q, spans, t, backend, sweeps=8)
+        # (a foot point short of converged gives |q − c(t)| above the distance: a bound, and the fit
+        # measures its result again with more sweeps)
+        self.spans, self.t = _project(self.state, self.state.u, q, spans, t, backend, sweeps=4)
         ev = _evaluate(self.state, self.state.u, self.spans, self.t, backend=backend)
         self.c = ev["p"]
         dv = q - self.c
@@ -295,10 +369,8 @@ def _closure_rows(cur: _Geom) -> np.ndarray:
     _, P = cur.closure()
     end = P[-1:].copy()
     k = np.array([n - 1, n - 1])
-    x = np.array([cur.L[-1], cur.L[-1]])
-    rows = sensitivity_rows(cur.kappa, cur.L, cur.theta, P, k, x, np.vstack([end, end]), np.eye(2))
+    rows, A = _rows(cur, P, k, np.ones(2), np.vstack([end, end]), np.eye(2))
     rows[:, 0:2] -= np.eye(2)  # the residual is c(L) − p_0
-    A = 0.5 * (np.concatenate([[0.0], cur.L]) + np.concatenate([cur.L, [0.0]]))
     turn = np.zeros(n + 5)
     turn[4:] = A
     kap = np.zeros(n + 5)
@@ -318,7 +390,10 @@ def _held(cur: _Geom):
         r, _ = cur.closure()
         res.append(r)
         rows.append(_closure_rows(cur))
-    A = 0.5 * (np.concatenate([[0.0], cur.L]) + np.concatenate([cur.L, [0.0]]))
+    A = None
+    if h.end_angle is not None or h.end_point is not None:
+        end = np.vstack([cur.P[-1], cur.P[-1]])
+        end_rows, A = _rows(cur, cur.P, np.array([n - 1, n - 1]), np.ones(2), end, np.eye(2))
     if h.end_angle is not None:
         row = np.zeros(n + 5)
         row[2], row[4:] = 1.0, A
@@ -331,9 +406,7 @@ def _held(cur: _Geom):
             res.append([cur.kappa[j] - target])
             rows.append(row[None])
     if h.end_point is not None:
-        end = np.vstack([cur.P[-1], cur.P[-1]])
-        rows.append(sensitivity_rows(cur.kappa, cur.L, cur.theta, cur.P, np.array([n - 1, n - 1]),
-                                     np.array([cur.L[-1]] * 2), end, np.eye(2)))
+        rows.append(end_rows)
         res.append(cur.P[-1] - h.end_point)
     if not res:
         return np.zeros(0), np.zeros((0, n + 5))
@@ -382,8 +455,7 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float):
 
     n = len(cur.L)
     j = cur.rows[sel]
-    J = sensitivity_rows(cur.kappa, cur.L, cur.theta, cur.P, cur.spans[j], cur.t[j] * cur.L[cur.spans[j]], cur.c[j],
-                         cur.e[sel])
+    J = _rows(cur, cur.P, cur.spans[j], cur.t[j], cur.c[j], cur.e[sel])[0]
     r = cur.r[sel]
     if len(cur.ends):  # a point measured to an end: its distance, the length of both components, bounded
         # by its components along eight directions (an octagon round the circle, within 2 %)
@@ -482,10 +554,13 @@ def _projection(cur: _Curve, sigma):
     return None if out.status != 0 else out.x[: n + 1]
 
 
-def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12) -> Optional[_Curve]:
+def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12, budget=None) -> Optional[_Curve]:
     """A curve of pattern σ within ``tol``, by linearised steps from ``base`` (:func:`_step`), each kept
     when the measured largest distance decreased; the trust region doubled after a step the linear model
-    predicted well, quartered after a refused one.  None when no step brings it within ``tol``."""
+    predicted well, quartered after a refused one.  None when no step brings it within ``tol``, or when
+    ``budget`` (a one-element list: linear programs left to the whole fair step) runs out."""
+    if budget is not None and budget[0] <= 0:
+        return None
     p = _projection(base, sigma)
     if p is None:
         return None
@@ -495,6 +570,10 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12) -> Option
     forced = np.zeros(len(q), bool)
     history: list = []
     for _ in range(steps):
+        if budget is not None:
+            if budget[0] <= 0:
+                return None
+            budget[0] -= 1
         sel = _select(cur, tol, forced)
         sol = _step(cur, sel, sigma, p if first else np.zeros(len(cur.kappa)), radius, scale)
         if sol is None:
@@ -532,7 +611,7 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12) -> Option
 
 
 def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floor: Optional[int] = None,
-                 hold: Optional[Hold] = None, descent: int = 2):
+                 hold: Optional[Hold] = None, descent: int = 2, max_programs: int = 48):
     """The clothoid fit ``state`` (within ``tol`` of q) with as few curvature extrema as the bisections over
     two hierarchies of simpler patterns find within ``tol`` (:func:`patterns`, then
     :func:`persistence_patterns` below the best so far); (state, spans, t, distances), or None when none
@@ -548,6 +627,11 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
         Fewest extrema tried (4 on a closed contour: the four-vertex theorem; 0 on an open curve).
     hold : Hold, optional
         End conditions kept (an open curve's end tangents, end curvatures, end points).
+    descent : int
+        Rounds of the descent from the fairest curve found (its own least persistent extrema removed).
+    max_programs : int
+        Linear programs the whole step may solve (a bound on its cost; the search stops with the
+        fairest curve found by then).
     """
     closed = state.closed
     kappa = state.curvature().copy()
@@ -557,6 +641,7 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
     if base.dmax > tol:
         return None
     floor = 4 if closed and floor is None else (floor or 0)
+    budget = [int(max_programs)]
     best, best_ext = None, patterns(kappa, L, closed, floor)[0][1]
     # two hierarchies of simpler patterns (curvature smoothed in arclength; persistence of Δκ), each
     # searched by bisection below the fewest extrema found so far
@@ -565,7 +650,7 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
         lo, hi = -1, len(pats) - 1  # pats[lo] within tol (lo = −1: the fit itself), the rest untried
         while lo < hi:
             mid = (lo + hi + 1) // 2
-            cur = _try(base, pats[mid][0], q, tol, backend)
+            cur = _try(base, pats[mid][0], q, tol, backend, budget=budget)
             if report is not None:
                 report(mid, pats[mid][1], cur)
             if cur is not None:
@@ -579,7 +664,7 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
         pats = [pt for pt in persistence_patterns(np.diff(cur.kappa), closed, floor)[1:3] if pt[1] < best_ext]
         nxt = None
         for sig, ext in pats:
-            nxt = _try(cur, sig, q, tol, backend)
+            nxt = _try(cur, sig, q, tol, backend, budget=budget)
             if report is not None:
                 report(-1, ext, nxt)
             if nxt is not None:
@@ -633,5 +718,10 @@ def fair_fit(g, q, tol: float, key: str, gkey: str, closed: bool, end_tangents, 
     """
     if g.d.max() > tol:
         return None
+    from ..codegen.kernels import family_kernels
+
     hold = hold_of(g.state, end_tangents, ends)
-    return fair_extrema(g.state, g.spans, g.t, q, tol, backend, hold=hold)
+    # families whose chord is a quadrature (log-aesthetic, most declared ones) evaluate some ten times
+    # slower than the closed forms: fewer linear programs keep the step's cost near theirs
+    quad = any(family_kernels(f, backend).method != "closed" for f in dict.fromkeys(g.state.families))
+    return fair_extrema(g.state, g.spans, g.t, q, tol, backend, hold=hold, max_programs=8 if quad else 48)
