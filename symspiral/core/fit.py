@@ -998,7 +998,8 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
         except (ConvergenceError, InputError):
             continue
         spans, t, d = G.distances(state, q, g.idx, backend)
-        if d.max() <= tol and not (loops and not g.loops):
+        if d.max() <= tol and not (loops and not g.loops) and (k == gkey or  # auto's log spirals: as fair
+                                                               fairness(sp, closed=closed)["extrema"] <= g.extrema):
             break
     if sp is None:  # the data's units do not interpolate where the fit frame did: the frame's spline, scaled
         sp = _to_spline(g.state, frame, 0, 0.0)
