@@ -1,6 +1,6 @@
 """Curvature extrema of noisy fits at tol = 3σ, with and without the fair step (core/fit_fair.py).
 
-Usage: python benchmarks/bench_fit_fair.py [--seeds 7,11,23] [--cases 16] [--out benchmarks/results/fit_fair.md]
+Usage: python benchmarks/bench_fit_fair.py [--seeds 7,11,23] [--cases 16] [--no-own] [--out benchmarks/results/fit_fair.md]
 
 Held-out noisy curves (tests/test_fit_heldout.py's generator: open ellipse arcs of axis ratio 1.5–6,
 closed superellipses, sines, log spirals; 150–2,000 points; Gaussian noise of 1e-4 and 1e-3 of the size),
@@ -10,7 +10,9 @@ one process: ``symspiral.fit(points, 3σ)`` as it is, and with the fair step swi
 (``symspiral.core.fit._FAIR_STEP = False``: the grown fit and its Levenberg–Marquardt moves only).
 Reported: within tol (the reported distance and a brute-force one against dense samples), curvature
 extrema against the exact curve's (one measure, :func:`symspiral.curves.fairness.fairness_of_samples`),
-CPU time (``time.process_time``) of each.
+CPU time (``time.process_time``) of each and the fair step's own share; for every fit with more extrema
+than the exact curve, how far the exact curve and the best curve of its curvature pattern are from the
+noisy data (:func:`exact_bound`).
 """
 
 from __future__ import annotations
@@ -48,7 +50,7 @@ def held_out_cases(seed: int, n: int):
         rel = (1e-4, 1e-3)[(k // 4) % 2]
         sigma = rel * size
         yield dict(set=f"held-out seed {seed}", family=fam, m=m, noise=rel, closed=closed, exact=ext), \
-            q + rng.normal(0, sigma, q.shape), 3 * sigma
+            q + rng.normal(0, sigma, q.shape), 3 * sigma, q
 
 
 def own_cases(seed: int = 1, m: int = 1000):
@@ -62,33 +64,104 @@ def own_cases(seed: int = 1, m: int = 1000):
         for rel in (1e-4, 1e-3):
             sigma = rel * size
             yield dict(set="project's own", family=name, m=m, noise=rel, closed=closed, exact=ext), \
-                clean + rng.normal(0, sigma, clean.shape), 3 * sigma
+                clean + rng.normal(0, sigma, clean.shape), 3 * sigma, clean
 
 
 def one(q, tol, closed, fair: bool) -> dict:
     from test_fit_heldout import brute_distance
+    import symspiral.core.fit_fair as fit_fair
 
     fit_module._FAIR_STEP = fair
+    spent = [0.0]
+    inner = fit_fair.fair_fit
+
+    def timed(*a, **k):  # the fair step's own CPU time
+        t0 = time.process_time()
+        try:
+            return inner(*a, **k)
+        finally:
+            spent[0] += time.process_time() - t0
+
+    fit_fair.fair_fit = timed
     c = time.process_time()
     try:
         res = ss.fit(q, tol, closed=closed)
     except ss.SymspiralError as exc:
-        return dict(ok=False, error=str(exc)[:120], cpu=time.process_time() - c)
+        return dict(ok=False, error=str(exc)[:120], cpu=time.process_time() - c, fair_cpu=spent[0])
     finally:
         fit_module._FAIR_STEP = True
+        fit_fair.fair_fit = inner
     cpu = time.process_time() - c
     d, sag = brute_distance(res.spline, q)
     return dict(ok=bool(res.max_distance <= tol and d <= tol + sag), d=res.max_distance / tol, spans=res.n_spans,
-                ext=res.fairness["extrema"], loops=len(res.spline.warnings), cpu=cpu)
+                ext=res.fairness["extrema"], loops=len(res.spline.warnings), cpu=cpu, fair_cpu=spent[0])
 
 
-def run(seeds, n):
+def exact_bound(clean, q, tol, closed, iterations: int = 25) -> dict:
+    """Why a fit has more extrema than the exact curve: the exact curve's own largest distance to the
+    noisy data (against 40 samples per point of a cubic spline through the clean points), and the least
+    largest distance reached by clothoid splines with the exact curve's curvature pattern: the clean data
+    fitted within tol/100, each span divided in 4 (the curve unchanged), then linearised minimax steps
+    with that pattern held (symspiral.core.fit_fair's linear programs, no early stop)."""
+    from scipy.interpolate import CubicSpline
+    from scipy.spatial import cKDTree
+
+    from symspiral.core import fit_fair as F
+    from symspiral.core import fit_grow as G
+    from symspiral.core.problem import Frame
+
+    u = np.arange(len(clean) + int(closed))
+    pts = np.vstack([clean, clean[:1]]) if closed else clean
+    dense = CubicSpline(u, pts, bc_type="periodic" if closed else "not-a-knot")(np.linspace(0, u[-1], 40 * len(u)))
+    _, k = cKDTree(dense).query(q)
+    best = np.full(len(q), np.inf)
+    for a in (k - 1, k):
+        a = np.clip(a, 0, len(dense) - 2)
+        p0, e = dense[a], dense[a + 1] - dense[a]
+        t = np.clip(np.einsum("ij,ij->i", q - p0, e) / np.einsum("ij,ij->i", e, e), 0, 1)
+        best = np.minimum(best, np.hypot(*(q - p0 - t[:, None] * e).T))
+    frame = Frame.of(q)
+    qf, cf, tf = frame.to_frame(q), frame.to_frame(clean), tol / frame.scale
+    g = G.prune(cf, cf, G.grow(cf, cf, 0.01 * tf, "clothoid", closed, None, "numpy"), 0.01 * tf, "clothoid", closed,
+                None, "numpy")
+    st, sub = g.state, 4
+    f = np.arange(sub) / sub
+    kap = np.append((st.curvature()[:-1, None] * (1 - f) + st.curvature()[1:, None] * f).ravel(), st.curvature()[-1])
+    L = np.repeat(st.L() / sub, sub)
+    j = np.minimum((g.t * sub).astype(int), sub - 1)
+    cur = F._Curve(kap, L, float(st.theta()[0]), st.xy()[0], closed, qf, g.spans * sub + j, g.t * sub - j, "numpy")
+    sig = F.patterns(kap, L, closed, 0)[0][0]
+    scale = max(float(np.ptp(kap)), 1.0 / float(L.sum()))
+    radius, forced = 0.05, np.zeros(len(q), bool)
+    for _ in range(iterations):
+        sol = F._step(cur, F._select(cur, tf, forced), sig, np.zeros(len(kap)), radius, scale)
+        if sol is None:
+            radius *= 2
+            continue
+        try:
+            new = F._apply(cur, sol[0], qf, "numpy")
+        except ValueError:
+            radius *= 0.25
+            continue
+        forced |= new.d > max(sol[1], 0.7 * tf)
+        if new.dmax < cur.dmax:
+            cur, radius = new, radius * 2
+        else:
+            radius *= 0.25
+    return dict(exact_d=float(best.max() / tol), exact_over=int(np.sum(best > tol)), pattern_d=cur.dmax / tf,
+                spans=len(L))
+
+
+def run(seeds, n, bound: bool = True, own: bool = True):
     rows = []
-    cases = [c for s in seeds for c in held_out_cases(s, n)] + list(own_cases())
-    for info, q, tol in cases:
+    cases = [c for s in seeds for c in held_out_cases(s, n)] + (list(own_cases()) if own else [])
+    for info, q, tol, clean in cases:
         a = one(q, tol, info["closed"], True)  # interleaved: with, then without, the fair step
         b = one(q, tol, info["closed"], False)
-        rows.append(dict(info, new=a, old=b))
+        row = dict(info, new=a, old=b)
+        if bound and a["ok"] and a["ext"] > info["exact"]:
+            row["bound"] = exact_bound(clean, q, tol, info["closed"])
+        rows.append(row)
         print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
     return rows
 
@@ -98,7 +171,7 @@ def report(rows, load) -> str:
         return r[k]["ok"] and r[k]["ext"] <= r["exact"]
 
     out = ["# Noisy fits at tol = 3σ: curvature extrema with and without the fair step (benchmarks/bench_fit_fair.py)", "",
-           f"Machine load average at the start: {load} (2 cores shared). CPU time (`time.process_time`), the two fits "
+           f"Machine load average: {load} (2 cores shared). CPU time (`time.process_time`), the two fits "
            "of a case interleaved in one process. *fair step*: `symspiral.fit(points, 3σ)`; *without*: the same with "
            "`symspiral.core.fit._FAIR_STEP = False` (the grown fit, its knots moved by Levenberg–Marquardt).", ""]
     out += ["| set | family | noise / size | cases | within tol (with / without) | no more extrema than exact "
@@ -119,9 +192,27 @@ def report(rows, load) -> str:
         for k, v in zip(("n", "okn", "oko", "fn", "fo", "xn", "xo"), (len(g), okn, oko, fn, fo, xn, xo)):
             tot[k] += v
     cn, co = [r["new"]["cpu"] for r in rows], [r["old"]["cpu"] for r in rows]
+    share = sum(r["new"].get("fair_cpu", 0.0) for r in rows) / max(sum(cn), 1e-300)
+    shares = sorted(r["new"].get("fair_cpu", 0.0) / max(r["new"]["cpu"], 1e-300) for r in rows)
     out.append(f"| **all** | | | {tot['n']} | {tot['okn']} / {tot['oko']} | {tot['fn']} / {tot['fo']} | "
                f"{tot['xn']} / {tot['xo']} | {statistics.median(cn):.2f} / {statistics.median(co):.2f} | "
                f"{max(cn):.2f} / {max(co):.2f} |")
+    out += ["", f"The fair step's own CPU time (`symspiral.core.fit_fair.fair_fit`, timed inside the fits above): "
+            f"{100 * share:.0f} % of the fits' CPU time summed over all cases; per case median "
+            f"{100 * statistics.median(shares):.0f} %, largest {100 * shares[-1]:.0f} %.", ""]
+    over = [r for r in rows if "bound" in r]
+    if over:
+        out += ["Cases with more extrema than the exact curve: the exact curve's own distance to the noisy data "
+                "(`exact_bound`: largest distance / tol, points beyond tol), and the least largest distance a clothoid "
+                "spline with the exact curve's curvature pattern reached (the clean data's fit, each span divided in "
+                "4, 25 linearised minimax steps with the pattern held). Above 1, no curve of that pattern near the "
+                "exact one is within tol: the data's noise itself asks for the extra extrema.", "",
+                "| set | family | points | noise | exact extrema | with the fair step | exact curve: d/tol, points over "
+                "| exact pattern: least d/tol (spans) |", "|---|---|---|---|---|---|---|---|"]
+        for r in over:
+            b = r["bound"]
+            out.append(f"| {r['set']} | {r['family']} | {r['m']} | {r['noise']:g} | {r['exact']} | {r['new']['ext']} | "
+                       f"{b['exact_d']:.3f}, {b['exact_over']} | {b['pattern_d']:.3f} ({b['spans']}) |")
     out += ["", "Every case:", "", "| set | family | points | noise | exact extrema | with: extrema, spans, d/tol, CPU s | "
             "without: extrema, spans, d/tol, CPU s |", "|---|---|---|---|---|---|---|"]
 
@@ -141,10 +232,12 @@ def main():
     ap.add_argument("--seeds", default="7,11,23", help="held-out seeds (7 is bench_fit_splprep.py's)")
     ap.add_argument("--cases", type=int, default=16, help="held-out cases per seed")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "fit_fair.md"))
+    ap.add_argument("--no-own", action="store_true", help="the held-out cases only")
     a = ap.parse_args()
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
     ss.fit(np.c_[np.linspace(0, 3, 200), np.sin(np.linspace(0, 3, 200))], 1e-3)  # kernels loaded before timing
-    rows = run([int(s) for s in a.seeds.split(",")], a.cases)
+    rows = run([int(s) for s in a.seeds.split(",")], a.cases, own=not a.no_own)
+    load += " at the start; " + ", ".join(f"{x:.2f}" for x in os.getloadavg()) + " at the end"
     text = report(rows, load)
     pathlib.Path(a.out).write_text(text)
     print(text)
