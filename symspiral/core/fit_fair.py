@@ -1,7 +1,9 @@
-"""Curvature extrema removed from a clothoid fit while it stays within ``tol`` (:func:`fair_extrema`).
+"""Curvature extrema removed from a fit while it stays within ``tol`` (:func:`fair_extrema`, :func:`fair_fit`).
 
 A clothoid spline's curvature is linear along each span, so its curvature extrema are the knots where
-the differences Δκ_i = κ_{i+1} − κ_i change sign.  Fixing a sign σ_i for every span and asking
+the differences Δκ_i = κ_{i+1} − κ_i change sign (so are those of every family whose curvature is
+monotone on a span: the log spiral, ρ linear; the log-aesthetic curves, ρ^α linear; a declared blend
+of the end values).  Fixing a sign σ_i for every span and asking
 σ_i (Δκ_i + Δδκ_i) ≥ 0 is a set of linear inequalities on the knot curvatures: the extrema of any
 curve meeting them are at most the sign changes of σ.  Two hierarchies of simpler patterns are tried
 (:func:`patterns`): the signs of the differences of the knot curvatures smoothed by Gaussians of growing
@@ -30,7 +32,13 @@ HiGHS) over a few residuals per span (the largest of each sign, those near tol) 
 on δκ and the rigid motion; the step is kept when the measured largest distance
 (foot points by Newton, :func:`symspiral.core.fit_points._project`) decreases.  A closed contour
 keeps its closure as linear equalities (end point, turning, curvature), restored to round-off by
-minimum-norm Newton steps after every step.
+minimum-norm Newton steps after every step; so does an open curve its held end conditions
+(:class:`Hold`: given end tangents, end curvatures of a G2 join, end points pinned at corners).
+
+Spans of another family are chained with their own kernels (:func:`chain`) and linearised by
+:func:`family_rows` (the kernel's derivatives on a knot's two spans, the rest of the curve moved
+rigidly; the clothoid's closed forms above are its special case, and both are checked against finite
+differences in the tests).
 """
 
 from __future__ import annotations
@@ -168,15 +176,13 @@ def family_rows(families, kappa, L, theta, P, k, t, c, e):
     for fam, mask in st.groups:  # heading at the span's end: central differences in a and b
         aa, bb, LL = a[mask], b[mask], L[mask]
         one = np.ones(len(LL))
-        for out, lo, hi, h, dv in ((dTa, (aa, bb), (aa, bb), 1e-6 * np.maximum(np.abs(aa), 1e-8), dadk[mask]),
-                                   (dTb, (aa, bb), (aa, bb), 1e-6 * np.maximum(np.abs(bb), 1e-8), dbdk[mask])):
-            which = 0 if out is dTa else 1
-            lo = list(lo)
-            hi = list(hi)
-            lo[which], hi[which] = lo[which] - h, hi[which] + h
-            up = span_points(fam, one, hi[0], hi[1], LL)["heading"]
-            dn = span_points(fam, one, lo[0], lo[1], LL)["heading"]
-            out[mask] = (up - dn) / (2 * h) * dv
+        ha, hb = 1e-6 * np.maximum(np.abs(aa), 1e-8), 1e-6 * np.maximum(np.abs(bb), 1e-8)
+
+        def head(x, y):
+            return span_points(fam, one, x, y, LL)["heading"]
+
+        dTa[mask] = (head(aa + ha, bb) - head(aa - ha, bb)) / (2 * ha) * dadk[mask]
+        dTb[mask] = (head(aa, bb + hb) - head(aa, bb - hb)) / (2 * hb) * dbdk[mask]
     rot = lambda v: np.stack([-v[..., 1], v[..., 0]], axis=-1)  # noqa: E731 (quarter turn R)
     zero = np.zeros((1, 2))
     dPb_up = np.vstack([zero, dPb])  # knot i: span i − 1's end (as its b), none before knot 0
