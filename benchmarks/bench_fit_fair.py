@@ -101,7 +101,7 @@ def exact_bound(clean, q, tol, closed, iterations: int = 25) -> dict:
     """Why a fit has more extrema than the exact curve: the exact curve's own largest distance to the
     noisy data (against 40 samples per point of a cubic spline through the clean points), and the least
     largest distance reached by clothoid splines with the exact curve's curvature pattern: the clean data
-    fitted within tol/100, each span divided in 4 (the curve unchanged), then linearised minimax steps
+    fitted within tol/100, each span divided in up to 4 (the curve unchanged; to some 240 spans), then linearised minimax steps
     with that pattern held (symspiral.core.fit_fair's linear programs, no early stop)."""
     from scipy.interpolate import CubicSpline
     from scipy.spatial import cKDTree
@@ -124,7 +124,8 @@ def exact_bound(clean, q, tol, closed, iterations: int = 25) -> dict:
     qf, cf, tf = frame.to_frame(q), frame.to_frame(clean), tol / frame.scale
     g = G.prune(cf, cf, G.grow(cf, cf, 0.01 * tf, "clothoid", closed, None, "numpy"), 0.01 * tf, "clothoid", closed,
                 None, "numpy")
-    st, sub = g.state, 4
+    st = g.state
+    sub = max(1, min(4, 240 // st.n))  # spans divided in up to 4, to some 240 (the programs are dense)
     f = np.arange(sub) / sub
     kap = np.append((st.curvature()[:-1, None] * (1 - f) + st.curvature()[1:, None] * f).ravel(), st.curvature()[-1])
     L = np.repeat(st.L() / sub, sub)
@@ -205,7 +206,7 @@ def report(rows, load) -> str:
         out += ["Cases with more extrema than the exact curve: the exact curve's own distance to the noisy data "
                 "(`exact_bound`: largest distance / tol, points beyond tol), and the least largest distance a clothoid "
                 "spline with the exact curve's curvature pattern reached (the clean data's fit, each span divided in "
-                "4, 25 linearised minimax steps with the pattern held). Above 1, no curve of that pattern near the "
+                "up to 4, 25 linearised minimax steps with the pattern held). Above 1, no curve of that pattern near the "
                 "exact one is within tol: the data's noise itself asks for the extra extrema.", "",
                 "| set | family | points | noise | exact extrema | with the fair step | exact curve: d/tol, points over "
                 "| exact pattern: least d/tol (spans) |", "|---|---|---|---|---|---|---|---|"]
