@@ -1,7 +1,9 @@
-"""Curvature extrema removed from a clothoid fit while it stays within ``tol`` (:func:`fair_extrema`).
+"""Curvature extrema removed from a fit while it stays within ``tol`` (:func:`fair_extrema`, :func:`fair_fit`).
 
 A clothoid spline's curvature is linear along each span, so its curvature extrema are the knots where
-the differences Δκ_i = κ_{i+1} − κ_i change sign.  Fixing a sign σ_i for every span and asking
+the differences Δκ_i = κ_{i+1} − κ_i change sign (so are those of every family whose curvature is
+monotone on a span: the log spiral, ρ linear; the log-aesthetic curves, ρ^α linear; a declared blend
+of the end values).  Fixing a sign σ_i for every span and asking
 σ_i (Δκ_i + Δδκ_i) ≥ 0 is a set of linear inequalities on the knot curvatures: the extrema of any
 curve meeting them are at most the sign changes of σ.  Two hierarchies of simpler patterns are tried
 (:func:`patterns`): the signs of the differences of the knot curvatures smoothed by Gaussians of growing
@@ -30,29 +32,70 @@ HiGHS) over a few residuals per span (the largest of each sign, those near tol) 
 on δκ and the rigid motion; the step is kept when the measured largest distance
 (foot points by Newton, :func:`symspiral.core.fit_points._project`) decreases.  A closed contour
 keeps its closure as linear equalities (end point, turning, curvature), restored to round-off by
-minimum-norm Newton steps after every step.
+minimum-norm Newton steps after every step; so does an open curve its held end conditions
+(:class:`Hold`: given end tangents, end curvatures of a G2 join, end points pinned at corners).
+
+Spans of another family are chained with their own kernels (:func:`chain`) and linearised by
+:func:`family_rows` (the kernel's derivatives on a knot's two spans, the rest of the curve moved
+rigidly; the clothoid's closed forms above are its special case, and both are checked against finite
+differences in the tests).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
 
-__all__ = ["fair_extrema", "chain", "sensitivity_rows", "patterns"]
+__all__ = ["fair_extrema", "fair_fit", "chain", "sensitivity_rows", "patterns", "Hold"]
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(10)
+# a knot curvature difference this small relative to the largest is no sign (the linear programs meet
+# σ Δκ ≥ 0 to HiGHS's feasibility tolerance, 1e-7 of the scaled columns; fairness() ignores far more)
+_ZERO = 1e-7
 
 
-def chain(kappa, L, theta0: float, p0):
-    """Knot angles and positions of the clothoid spline with knot curvatures ``kappa`` and span lengths
-    ``L`` from angle ``theta0`` at point ``p0`` (the heading is exact; the chords by the clothoid kernel)."""
-    from .fit_points import span_points
+@dataclass(frozen=True)
+class Hold:
+    """End conditions an open curve keeps while it is faired (None: free): the start and end tangent
+    angles, curvatures and points, in the fit frame."""
+
+    start_angle: Optional[float] = None
+    end_angle: Optional[float] = None
+    start_kappa: Optional[float] = None
+    end_kappa: Optional[float] = None
+    start_point: Optional[np.ndarray] = None
+    end_point: Optional[np.ndarray] = None
+
+    @property
+    def any(self) -> bool:
+        return any(v is not None for v in (self.end_angle, self.start_kappa, self.end_kappa, self.end_point))
+
+
+def chain(kappa, L, theta0: float, p0, families=None):
+    """Knot angles and positions of the spline with knot curvatures ``kappa`` and span lengths ``L``
+    from angle ``theta0`` at point ``p0``: clothoid spans (``families`` None; the heading exact, the
+    chords by the clothoid kernel) or spans of the given families (each span's heading change and chord
+    by its family's kernel, its end values in the family's terms: radii for the log spiral)."""
+    from .fit_points import _make_state, span_points
 
     kappa, L = np.asarray(kappa, float), np.asarray(L, float)
-    out = span_points("clothoid", np.ones(len(L)), kappa[:-1], kappa[1:], L)
-    theta = theta0 + np.concatenate([[0.0], np.cumsum(L * 0.5 * (kappa[:-1] + kappa[1:]))])
+    n = len(L)
+    if families is None or all(f == "clothoid" for f in families):
+        out = span_points("clothoid", np.ones(n), kappa[:-1], kappa[1:], L)
+        turn = L * 0.5 * (kappa[:-1] + kappa[1:])
+    else:
+        st = _make_state(tuple(families), kappa, L, np.zeros(n + 1), np.zeros((n + 1, 2)), False)
+        a, b, _, _ = st.end_values()
+        out = {k: np.empty(n) for k in ("x", "y", "heading")}
+        for fam, mask in st.groups:
+            o = span_points(fam, np.ones(int(mask.sum())), a[mask], b[mask], L[mask])
+            for k in out:
+                out[k][mask] = o[k]
+        turn = out["heading"]
+    theta = theta0 + np.concatenate([[0.0], np.cumsum(turn)])
     c, s = np.cos(theta[:-1]), np.sin(theta[:-1])
     steps = np.stack([c * out["x"] - s * out["y"], s * out["x"] + c * out["y"]], axis=1)
     P = np.asarray(p0, float) + np.vstack([np.zeros(2), np.cumsum(steps, axis=0)])
@@ -104,11 +147,81 @@ def sensitivity_rows(kappa, L, theta, P, k, x, c, e):
     return rows
 
 
+def _is_clothoid(families) -> bool:
+    return all(f == "clothoid" for f in families)
+
+
+def family_rows(families, kappa, L, theta, P, k, t, c, e):
+    """:func:`sensitivity_rows` for spans of any family (points at fractions ``t`` of spans ``k``), and
+    the turning's derivatives ∂(θ_n − θ_0)/∂κ_i: ((m, n + 5), (n + 1,)).
+
+    A knot curvature κ_i is an end value of its two spans (in the family's terms: ρ = 1/κ for the log
+    spiral, ∂ρ/∂κ = −ρ²).  On those spans a point moves by the kernel's own ∂c/∂(a, b)
+    (:func:`symspiral.core.fit_points._evaluate`); the ends of the spans move by the same at t = 1, and
+    their heading changes dT by central differences of the kernel's heading; beyond them the curve moves
+    rigidly: δc = δP_end + dT R (c − P_end), span i − 1's end first, then span i's.  For the clothoid
+    this is :func:`sensitivity_rows` (dT = (L_{i−1} + L_i)/2, tested)."""
+    from .fit_points import _evaluate, _make_state, span_points
+
+    kappa, L, theta, P = (np.asarray(v, float) for v in (kappa, L, theta, P))
+    n = len(L)
+    st = _make_state(tuple(families), kappa, L, theta, P, False)
+    a, b, inv_a, inv_b = st.end_values()
+    dadk = np.where(st.radius_span & ~inv_a, -a * a, 1.0)  # ∂(end value)/∂κ of each span's two knots
+    dbdk = np.where(st.radius_span & ~inv_b, -b * b, 1.0)
+    span = np.arange(n)
+    De = _evaluate(st, st.u, span, np.ones(n), derivatives=True)["D"]
+    dPa, dPb = De[:, :, 3] * dadk[:, None], De[:, :, 4] * dbdk[:, None]  # ∂P_{k+1}/∂κ_k, ∂κ_{k+1}
+    dTa, dTb = np.empty(n), np.empty(n)
+    for fam, mask in st.groups:  # heading at the span's end: central differences in a and b
+        aa, bb, LL = a[mask], b[mask], L[mask]
+        one = np.ones(len(LL))
+        ha, hb = 1e-6 * np.maximum(np.abs(aa), 1e-8), 1e-6 * np.maximum(np.abs(bb), 1e-8)
+
+        def head(x, y):
+            return span_points(fam, one, x, y, LL)["heading"]
+
+        dTa[mask] = (head(aa + ha, bb) - head(aa - ha, bb)) / (2 * ha) * dadk[mask]
+        dTb[mask] = (head(aa, bb + hb) - head(aa, bb - hb)) / (2 * hb) * dbdk[mask]
+    rot = lambda v: np.stack([-v[..., 1], v[..., 0]], axis=-1)  # noqa: E731 (quarter turn R)
+    zero = np.zeros((1, 2))
+    dPb_up = np.vstack([zero, dPb])  # knot i: span i − 1's end (as its b), none before knot 0
+    dTb_up = np.concatenate([[0.0], dTb])
+    dPa_own = np.vstack([dPa, zero])  # knot i: span i's end (as its a), none after knot n
+    dTa_own = np.concatenate([dTa, [0.0]])
+    V = dTb_up + dTa_own  # the turning's derivatives
+    Pn = np.vstack([P, P[-1:]])
+    U = dPb_up - dTb_up[:, None] * rot(P) + dPa_own - dTa_own[:, None] * rot(Pn[1:])
+    m = len(k)
+    rows = np.zeros((m, n + 5))
+    p0 = P[0]
+    rows[:, 0:2] = e
+    rows[:, 2] = np.einsum("mc,mc->m", e, rot(c - p0))
+    rows[:, 3] = np.einsum("mc,mc->m", e, c - p0)
+    far = e @ U.T + np.einsum("mc,mc->m", e, rot(c))[:, None] * V[None, :]  # (m, n + 1)
+    rows[:, 4:] = np.where(np.arange(n + 1)[None, :] < k[:, None], far, 0.0)
+    Dp = _evaluate(st, st.u, k, t, derivatives=True)["D"]
+    jj = np.arange(m)
+    own = Dp[:, :, 3] * dadk[k][:, None] + dPb_up[k] + dTb_up[k][:, None] * rot(c - P[k])
+    rows[jj, 4 + k] = np.einsum("mc,mc->m", e, own)
+    rows[jj, 5 + k] = np.einsum("mc,mc->m", e, Dp[:, :, 4] * dbdk[k][:, None])
+    return rows, V
+
+
+def _rows(g, P, k, t, c, e):
+    """Rows of points at fractions t of spans k of the spline ``g`` (knots P): the clothoid's
+    closed forms, or :func:`family_rows`; and the turning's derivatives."""
+    if _is_clothoid(g.families):
+        A = 0.5 * (np.concatenate([[0.0], g.L]) + np.concatenate([g.L, [0.0]]))
+        return sensitivity_rows(g.kappa, g.L, g.theta, P, k, t * g.L[k], c, e), A
+    return family_rows(g.families, g.kappa, g.L, g.theta, P, k, t, c, e)
+
+
 def persistence_patterns(dk, closed: bool, floor: int):
     """Sign patterns from the fit's Δκ simplified by persistence: each the previous one with its monotone
     run of least |net Δκ| merged into its neighbours (two extrema fewer, one at an open end), down to
     ``floor`` extrema.  Returns a list of (σ, extrema), the fit's own pattern first."""
-    sig = np.sign(dk)
+    sig = np.sign(np.where(np.abs(dk) <= _ZERO * np.max(np.abs(dk), initial=0.0), 0.0, dk))
     if not np.any(sig):
         return [(np.ones(len(dk)), 0)]
     nz = np.flatnonzero(sig)
@@ -167,7 +280,7 @@ def patterns(kappa, L, closed: bool, floor: int, levels: int = 28):
 
     def pattern(k):
         dk = np.diff(k)
-        sig = np.sign(dk)
+        sig = np.sign(np.where(np.abs(dk) <= _ZERO * np.max(np.abs(dk), initial=0.0), 0.0, dk))
         if not np.any(sig):
             return np.ones(len(dk)), 0
         nz = np.flatnonzero(sig)
@@ -198,20 +311,41 @@ def patterns(kappa, L, closed: bool, floor: int, levels: int = 28):
     return out
 
 
-class _Curve:
-    """A clothoid spline by (κ, L, θ_0, p_0), its state and its data points' foot points and distances."""
+class _Geom:
+    """A clothoid spline by (κ, L, θ_0, p_0): its knots' angles and points, and the end conditions held."""
 
-    def __init__(self, kappa, L, theta0, p0, closed, q, spans, t, backend):
-        from .fit_points import _evaluate, _make_state, _project
-
+    def __init__(self, kappa, L, theta0, p0, closed, hold: Optional["Hold"] = None, families=None):
         self.kappa, self.L = np.asarray(kappa, float), np.asarray(L, float)
         self.closed = closed
-        self.theta, self.P = chain(self.kappa, self.L, theta0, p0)
+        self.hold = hold if hold is not None else Hold()
+        self.families = tuple(families) if families is not None else ("clothoid",) * len(self.L)
+        self.theta, self.P = chain(self.kappa, self.L, theta0, p0, self.families)
+        if not (np.all(np.isfinite(self.theta)) and np.all(np.isfinite(self.P))):
+            raise ValueError("the spans' end values leave their family (a log spiral's curvature through zero)")
         if closed:
             self.P[-1] = self.P[0]
+
+    def closure(self):
+        """Closure residuals (x, y, turning − 2πw, κ_n − κ_0) of a closed contour (its chain unclosed)."""
+        theta, P = chain(self.kappa, self.L, self.theta[0], self.P[0], self.families)
+        w = 2 * math.pi * round((theta[-1] - theta[0]) / (2 * math.pi))
+        return np.array([P[-1, 0] - P[0, 0], P[-1, 1] - P[0, 1], theta[-1] - theta[0] - w,
+                         self.kappa[-1] - self.kappa[0]]), P
+
+
+class _Curve(_Geom):
+    """A :class:`_Geom`, its state and its data points' foot points and distances."""
+
+    def __init__(self, kappa, L, theta0, p0, closed, q, spans, t, backend, hold: Optional["Hold"] = None,
+                 families=None):
+        from .fit_points import _evaluate, _make_state, _project
+
+        super().__init__(kappa, L, theta0, p0, closed, hold, families)
         n = len(self.L)
-        self.state = _make_state(("clothoid",) * n, self.kappa, self.L, self.theta, self.P, closed)
-        self.spans, self.t = _project(self.state, self.state.u, q, spans, t, backend, sweeps=8)
+        self.state = _make_state(self.families, self.kappa, self.L, self.theta, self.P, closed)
+        # (a foot point short of converged gives |q − c(t)| above the distance: a bound, and the fit
+        # measures its result again with more sweeps)
+        self.spans, self.t = _project(self.state, self.state.u, q, spans, t, backend, sweeps=4)
         ev = _evaluate(self.state, self.state.u, self.spans, self.t, backend=backend)
         self.c = ev["p"]
         dv = q - self.c
@@ -234,24 +368,15 @@ class _Curve:
     def dmax(self) -> float:
         return float(self.d.max())
 
-    def closure(self):
-        """Closure residuals (x, y, turning − 2πw, κ_n − κ_0) of a closed contour (its chain unclosed)."""
-        theta, P = chain(self.kappa, self.L, self.theta[0], self.P[0])
-        w = 2 * math.pi * round((theta[-1] - theta[0]) / (2 * math.pi))
-        return np.array([P[-1, 0] - P[0, 0], P[-1, 1] - P[0, 1], theta[-1] - theta[0] - w,
-                         self.kappa[-1] - self.kappa[0]]), P
 
-
-def _closure_rows(cur: _Curve) -> np.ndarray:
+def _closure_rows(cur: _Geom) -> np.ndarray:
     """∂(closure residuals)/∂x, (4, n + 5) (x as in :func:`sensitivity_rows`)."""
     n = len(cur.L)
     _, P = cur.closure()
     end = P[-1:].copy()
     k = np.array([n - 1, n - 1])
-    x = np.array([cur.L[-1], cur.L[-1]])
-    rows = sensitivity_rows(cur.kappa, cur.L, cur.theta, P, k, x, np.vstack([end, end]), np.eye(2))
+    rows, A = _rows(cur, P, k, np.ones(2), np.vstack([end, end]), np.eye(2))
     rows[:, 0:2] -= np.eye(2)  # the residual is c(L) − p_0
-    A = 0.5 * (np.concatenate([[0.0], cur.L]) + np.concatenate([cur.L, [0.0]]))
     turn = np.zeros(n + 5)
     turn[4:] = A
     kap = np.zeros(n + 5)
@@ -259,28 +384,70 @@ def _closure_rows(cur: _Curve) -> np.ndarray:
     return np.vstack([rows, turn, kap])
 
 
+def _held(cur: _Geom):
+    """The equality constraints of ``cur`` (its closure, the held end angle, end curvatures and end
+    point): residuals g (k,) and their rows ∂g/∂x (k, n + 5).  The turning θ_n − θ_0 = Σ A_i κ_i is
+    linear in δκ and unchanged by the scale; a held end curvature κ/(1 + ε) is linearised as
+    δκ − κ ε; the end point's rows are those of :func:`sensitivity_rows` along the axes."""
+    n = len(cur.L)
+    h = cur.hold
+    res, rows = [], []
+    if cur.closed:
+        r, _ = cur.closure()
+        res.append(r)
+        rows.append(_closure_rows(cur))
+    A = None
+    if h.end_angle is not None or h.end_point is not None:
+        end = np.vstack([cur.P[-1], cur.P[-1]])
+        end_rows, A = _rows(cur, cur.P, np.array([n - 1, n - 1]), np.ones(2), end, np.eye(2))
+    if h.end_angle is not None:
+        row = np.zeros(n + 5)
+        row[2], row[4:] = 1.0, A
+        res.append([cur.theta[-1] - h.end_angle])
+        rows.append(row[None])
+    for j, target in ((0, h.start_kappa), (n, h.end_kappa)):
+        if target is not None:
+            row = np.zeros(n + 5)
+            row[3], row[4 + j] = -cur.kappa[j], 1.0
+            res.append([cur.kappa[j] - target])
+            rows.append(row[None])
+    if h.end_point is not None:
+        rows.append(end_rows)
+        res.append(cur.P[-1] - h.end_point)
+    if not res:
+        return np.zeros(0), np.zeros((0, n + 5))
+    return np.concatenate(res), np.vstack(rows)
+
+
 def _apply(cur: _Curve, x, q, backend) -> _Curve:
     eps = float(x[3])
-    kappa = (cur.kappa + x[4:]) / (1.0 + eps)
-    L = cur.L * (1.0 + eps)
-    new = _Curve(kappa, L, cur.theta[0] + x[2], cur.P[0] + x[0:2], cur.closed, q, cur.spans, cur.t, backend)
-    if cur.closed:
-        new = _close(new, q, backend)
-    return new
+    geom = _Geom((cur.kappa + x[4:]) / (1.0 + eps), cur.L * (1.0 + eps), cur.theta[0] + x[2], cur.P[0] + x[0:2],
+                 cur.closed, cur.hold, cur.families)
+    if cur.closed or cur.hold.any:
+        geom = _close(geom)
+        res, _ = _held(geom)
+        if len(res) and not np.max(np.abs(res)) < 1e-12:
+            raise ValueError("the closure or the held end conditions were not restored")
+    return _Curve(geom.kappa, geom.L, geom.theta[0], geom.P[0], cur.closed, q, cur.spans, cur.t, backend, cur.hold,
+                  cur.families)
 
 
-def _close(cur: _Curve, q, backend, iters: int = 6) -> _Curve:
-    """Minimum-norm Newton on the closure residuals (in δκ and the scale only): the contour closed to round-off."""
+def _close(geom: _Geom, iters: int = 6) -> _Geom:
+    """Minimum-norm Newton on the equality constraints (:func:`_held`: a closed contour's closure, held
+    end conditions; in δκ and the scale only): restored to round-off, on the chain alone (the data's foot
+    points are found once, after).  The rows are the clothoid's: for other families a chord method
+    (linear convergence, as fast as the families are near), given more iterations."""
+    if any(f != "clothoid" for f in geom.families):
+        iters = 4 * iters
     for _ in range(iters):
-        res, _ = cur.closure()
-        if np.max(np.abs(res)) < 1e-14:
+        res, C = _held(geom)
+        if not len(res) or np.max(np.abs(res)) < 1e-14:
             break
-        C = _closure_rows(cur)[:, 3:]
-        dx = -np.linalg.lstsq(C, res, rcond=None)[0]
+        dx = -np.linalg.lstsq(C[:, 3:], res, rcond=None)[0]
         eps = float(dx[0])
-        cur = _Curve((cur.kappa + dx[1:]) / (1.0 + eps), cur.L * (1.0 + eps), cur.theta[0], cur.P[0], True, q,
-                     cur.spans, cur.t, backend)
-    return cur
+        geom = _Geom((geom.kappa + dx[1:]) / (1.0 + eps), geom.L * (1.0 + eps), geom.theta[0], geom.P[0],
+                     geom.closed, geom.hold, geom.families)
+    return geom
 
 
 def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float):
@@ -294,8 +461,7 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float):
 
     n = len(cur.L)
     j = cur.rows[sel]
-    J = sensitivity_rows(cur.kappa, cur.L, cur.theta, cur.P, cur.spans[j], cur.t[j] * cur.L[cur.spans[j]], cur.c[j],
-                         cur.e[sel])
+    J = _rows(cur, cur.P, cur.spans[j], cur.t[j], cur.c[j], cur.e[sel])[0]
     r = cur.r[sel]
     if len(cur.ends):  # a point measured to an end: its distance, the length of both components, bounded
         # by its components along eight directions (an octagon round the circle, within 2 %)
@@ -312,6 +478,10 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float):
     Lt = float(cur.L.sum())
     turn = 0.05 * min(1.0, radius)  # radians: 0.05 at radius 1, shrinking with it
     rigid = np.array([min(0.05, turn * Lt)] * 2 + [turn, turn])
+    if cur.hold.start_point is not None:
+        rigid[0:2] = 0.0  # the start point held: no shift
+    if cur.hold.start_angle is not None:
+        rigid[2] = 0.0  # the start angle held: no rotation
     lo = np.concatenate([-rigid, centre - radius * scale])
     hi = np.concatenate([rigid, centre + radius * scale])
     cn = np.maximum(np.max(np.abs(J), axis=0), 1e-300)  # columns scaled (their units differ)
@@ -324,9 +494,9 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float):
     A_ub = np.vstack([np.hstack([-A, -one]), np.hstack([A, -one]), D])  # r − Jx ≤ t and −(r − Jx) ≤ t
     b_ub = np.concatenate([-r, r, sigma * np.diff(cur.kappa)])
     A_eq = b_eq = None
-    if cur.closed:
-        res, _ = cur.closure()
-        A_eq, b_eq = np.hstack([_closure_rows(cur) / cn, np.zeros((4, 1))]), -res
+    res, C = _held(cur)
+    if len(res):
+        A_eq, b_eq = np.hstack([C / cn, np.zeros((len(res), 1))]), -res
     cost = np.zeros(n + 6)
     cost[-1] = 1.0
     bounds = np.column_stack([np.append(lo * cn, 0.0), np.append(hi * cn, np.inf)])
@@ -380,15 +550,23 @@ def _projection(cur: _Curve, sigma):
         A_eq[0, n], A_eq[0, 0] = 1.0, -1.0
         b_eq = np.array([kap[0] - kap[-1]])
     cost = np.concatenate([np.zeros(n + 1), np.ones(n + 1)])
+    bounds = [(None, None)] * (n + 1) + [(0, None)] * (n + 1)
+    if cur.hold.start_kappa is not None:
+        bounds[0] = (0.0, 0.0)  # a held end curvature: unchanged
+    if cur.hold.end_kappa is not None:
+        bounds[n] = (0.0, 0.0)
     out = linprog(cost, A_ub=np.vstack(rows), b_ub=np.concatenate(b), A_eq=A_eq, b_eq=b_eq,
-                  bounds=[(None, None)] * (n + 1) + [(0, None)] * (n + 1), method="highs")
+                  bounds=bounds, method="highs")
     return None if out.status != 0 else out.x[: n + 1]
 
 
-def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12) -> Optional[_Curve]:
+def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12, budget=None) -> Optional[_Curve]:
     """A curve of pattern σ within ``tol``, by linearised steps from ``base`` (:func:`_step`), each kept
     when the measured largest distance decreased; the trust region doubled after a step the linear model
-    predicted well, quartered after a refused one.  None when no step brings it within ``tol``."""
+    predicted well, quartered after a refused one.  None when no step brings it within ``tol``, or when
+    ``budget`` (a one-element list: linear programs left to the whole fair step) runs out."""
+    if budget is not None and budget[0] <= 0:
+        return None
     p = _projection(base, sigma)
     if p is None:
         return None
@@ -398,6 +576,10 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12) -> Option
     forced = np.zeros(len(q), bool)
     history: list = []
     for _ in range(steps):
+        if budget is not None:
+            if budget[0] <= 0:
+                return None
+            budget[0] -= 1
         sel = _select(cur, tol, forced)
         sol = _step(cur, sel, sigma, p if first else np.zeros(len(cur.kappa)), radius, scale)
         if sol is None:
@@ -413,7 +595,12 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12) -> Option
             return None  # the linear model of the first step, centred on the pattern, is far over tol
         if len(history) >= 3 and min(history[-2:]) > max(2.0 * tol, 0.9 * history[-3]):
             return None  # the linear model itself stays far over tol: the pattern does not fit the data
-        new = _apply(cur, x, q, backend)
+        try:
+            new = _apply(cur, x, q, backend)
+        except ValueError:  # the closure not restored, or a span leaving its family: a refused step
+            radius *= 0.25
+            first = False
+            continue
         if first or new.dmax < cur.dmax:
             good = new.dmax <= 1.1 * t_lin + 0.02 * tol
             forced |= new.d > max(t_lin, 0.7 * tol)  # points the program did not see that came up
@@ -429,7 +616,8 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12) -> Option
     return None
 
 
-def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floor: Optional[int] = None):
+def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floor: Optional[int] = None,
+                 hold: Optional[Hold] = None, descent: int = 2, max_programs: int = 48):
     """The clothoid fit ``state`` (within ``tol`` of q) with as few curvature extrema as the bisections over
     two hierarchies of simpler patterns find within ``tol`` (:func:`patterns`, then
     :func:`persistence_patterns` below the best so far); (state, spans, t, distances), or None when none
@@ -443,15 +631,23 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
         The data's foot points on it.
     floor : int, optional
         Fewest extrema tried (4 on a closed contour: the four-vertex theorem; 0 on an open curve).
+    hold : Hold, optional
+        End conditions kept (an open curve's end tangents, end curvatures, end points).
+    descent : int
+        Rounds of the descent from the fairest curve found (its own least persistent extrema removed).
+    max_programs : int
+        Linear programs the whole step may solve (a bound on its cost; the search stops with the
+        fairest curve found by then).
     """
     closed = state.closed
     kappa = state.curvature().copy()
     L = state.L().copy()
     th, P = state.theta(), state.xy()
-    base = _Curve(kappa, L, float(th[0]), P[0], closed, q, spans, t, backend)
+    base = _Curve(kappa, L, float(th[0]), P[0], closed, q, spans, t, backend, hold, state.families)
     if base.dmax > tol:
         return None
     floor = 4 if closed and floor is None else (floor or 0)
+    budget = [int(max_programs)]
     best, best_ext = None, patterns(kappa, L, closed, floor)[0][1]
     # two hierarchies of simpler patterns (curvature smoothed in arclength; persistence of Δκ), each
     # searched by bisection below the fewest extrema found so far
@@ -460,13 +656,78 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
         lo, hi = -1, len(pats) - 1  # pats[lo] within tol (lo = −1: the fit itself), the rest untried
         while lo < hi:
             mid = (lo + hi + 1) // 2
-            cur = _try(base, pats[mid][0], q, tol, backend)
+            cur = _try(base, pats[mid][0], q, tol, backend, budget=budget)
             if report is not None:
                 report(mid, pats[mid][1], cur)
             if cur is not None:
                 lo, best, best_ext = mid, cur, pats[mid][1]
             else:
                 hi = mid - 1
+    # then from the fairest curve found, its own least persistent extrema removed while within tol
+    # (each a small change from a curve within tol, where the linear model holds)
+    cur = best if best is not None else base
+    for _ in range(descent):
+        pats = [pt for pt in persistence_patterns(np.diff(cur.kappa), closed, floor)[1:3] if pt[1] < best_ext]
+        nxt = None
+        for sig, ext in pats:
+            nxt = _try(cur, sig, q, tol, backend, budget=budget)
+            if report is not None:
+                report(-1, ext, nxt)
+            if nxt is not None:
+                break
+        if nxt is None:
+            break
+        cur, best, best_ext = nxt, nxt, patterns(nxt.kappa, nxt.L, closed, 0)[0][1]
     if best is None:
         return None
     return best.state, best.spans, best.t, best.d
+
+
+def hold_of(state, end_tangents, ends) -> Hold:
+    """The end conditions a fit keeps (:class:`Hold`), their values the fit ``state``'s own: the end
+    angles when ``end_tangents`` are given (two angles, or :class:`~symspiral.core.fit_grow.EndConditions`
+    with their curvatures), the end points where ``ends`` pins them."""
+    from .fit_grow import EndConditions
+
+    if state.closed:
+        return Hold()
+    th, P, kap = state.theta(), state.xy(), state.curvature()
+    kw = {}
+    if isinstance(end_tangents, EndConditions):
+        for side, cond, j in (("start", end_tangents.start, 0), ("end", end_tangents.end, -1)):
+            if cond is not None:
+                kw[f"{side}_angle"] = float(th[j])
+                if cond[1] is not None:
+                    kw[f"{side}_kappa"] = float(kap[j])
+    elif end_tangents is not None and not isinstance(end_tangents, str):
+        kw["start_angle"], kw["end_angle"] = float(th[0]), float(th[-1])
+    if ends is not None:
+        if ends[0] is not None:
+            kw["start_point"] = P[0].copy()
+        if ends[1] is not None:
+            kw["end_point"] = P[-1].copy()
+    return Hold(**kw)
+
+
+def fair_fit(g, q, tol: float, key: str, gkey: str, closed: bool, end_tangents, backend: str, ends=None):
+    """The grown fit ``g`` (:class:`~symspiral.core.fit_grow.Grown`, spans of family ``gkey``: the
+    requested one, or clothoids for ``kind="auto"``) with fewer curvature extrema, within ``tol``, its
+    end conditions held (:func:`hold_of`): (state, spans, t, distances) in the fit frame, or None.
+
+    Every family alike: the knot curvatures, rigid motion and scale are the unknowns whatever the
+    spans' family (the spline is chained span by span with its family's kernels, :func:`chain`, and its
+    distances measured on it); the linear programs' rows are the clothoid's (:func:`sensitivity_rows`),
+    for another family an approximation of its own that the measured steps correct.  The sign pattern
+    bounds the extrema of every family whose curvature is monotone on a span (clothoid, log spiral,
+    log-aesthetic; a declared profile such as a cubic blend of the end values), and the fit keeps the
+    result only when its measured extrema are fewer.
+    """
+    if g.d.max() > tol:
+        return None
+    from ..codegen.kernels import family_kernels
+
+    hold = hold_of(g.state, end_tangents, ends)
+    # families whose chord is a quadrature (log-aesthetic, most declared ones) evaluate some ten times
+    # slower than the closed forms: fewer linear programs keep the step's cost near theirs
+    quad = any(family_kernels(f, backend).method != "closed" for f in dict.fromkeys(g.state.families))
+    return fair_extrema(g.state, g.spans, g.t, q, tol, backend, hold=hold, max_programs=8 if quad else 48)
