@@ -320,3 +320,20 @@ def test_non_convergence_is_reported():
     assert exc.value.result is not None and not exc.value.result.converged
     sp = ss.interpolate(_pts(), maxiter=1, raise_on_failure=False)
     assert not sp.converged and sp.iterations == 1
+
+
+def test_singular_jacobian_explained_or_named_generically():
+    """A singular Jacobian names the dependent rows from its null space; one with a non-finite entry (where
+    LAPACK's SVD may not converge) gets the generic message instead of numpy's LinAlgError."""
+    from symspiral.core.solver import _explain_singular
+
+    class _Sys:
+        def labels(self):
+            return ["interpolation x 0", "pin rho_1", "pin rho_1 again"]
+
+    dependent = sps.csr_matrix(np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 2.0], [0.0, 2.0, 4.0]]))
+    msg = _explain_singular(_Sys(), dependent)
+    assert "pin rho_1" in msg and "pin rho_1 again" in msg and "interpolation" not in msg
+    bad = sps.csr_matrix(np.array([[1.0, 0.0, 0.0], [0.0, np.nan, 2.0], [0.0, 2.0, np.inf]]))
+    msg = _explain_singular(_Sys(), bad)
+    assert "non-finite" in msg and "pin" not in msg

@@ -72,7 +72,13 @@ def _explain_singular(system, J) -> str:
     if m * N > 4e6:
         return "the Jacobian is singular: some constraints are dependent or inconsistent"
     A = J.toarray()
-    U, s, Vt = np.linalg.svd(A if m <= N else A.T)
+    generic = "the Jacobian is singular: some constraints are dependent or inconsistent"
+    if not np.all(np.isfinite(A)):  # no null space to name (LAPACK's SVD does not converge on such entries)
+        return generic + ", or the start left the families' range (a non-finite Jacobian entry)"
+    try:
+        U, s, Vt = np.linalg.svd(A if m <= N else A.T)
+    except np.linalg.LinAlgError:
+        return generic
     null = U[:, -1] if m <= N else Vt[-1]
     w = np.abs(null)
     involved = [labels[i] for i in np.flatnonzero(w > 0.1 * w.max())]
