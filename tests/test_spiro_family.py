@@ -181,3 +181,32 @@ def test_member_of_wrong_arity_is_refused():
     declare_family(curvature="a + (b - a)*t + c*t*(1 - t)", span_params=("c",), name="arity-test")
     with pytest.raises(InputError, match="1 span parameters"):
         get_family("arity-test:1,2")
+
+
+def test_span_parameters_by_keyword_are_taken_by_name():
+    """Keywords give a member's span values by name, in any order; unknown or missing names are refused."""
+    fam = get_family("spiro")
+    names = fam.span_params
+    vals = {n: float(i + 2) for i, n in enumerate(names)}
+    shuffled = dict(reversed(list(vals.items())))
+    assert get_family("spiro", **shuffled).key == get_family("spiro", **vals).key
+    assert get_family("spiro", **vals).span_values == tuple(vals[n] for n in names)
+    with pytest.raises(InputError, match="unknown: zz"):
+        get_family("spiro", zz=1.0, **vals)
+    with pytest.raises(InputError, match="missing"):
+        get_family("spiro", **{names[0]: 1.0})
+
+
+def test_spiro_solve_needs_a_step():
+    from symspiral.core.spiro_solve import solve_spiro, spiro_system
+
+    with pytest.raises(InputError, match="max_iter"):
+        solve_spiro(spiro_system("oooo", True), np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]), max_iter=0)
+
+
+@pytest.mark.parametrize("name", ["out", "NAN", "sin", "w0", "p_x", "double"])
+def test_span_parameter_names_that_c_reserves_are_refused(name):
+    """A span parameter becomes an argument of the generated C kernels: a name C or the kernels reserve is
+    refused with a clear message (it had made the compile fail and the kernels fall back to numpy)."""
+    with pytest.raises(InputError, match="reserved"):
+        declare_family(curvature="a + (b - a)*t", span_params=(name,), name=f"reserved-{name.lower()}-test")

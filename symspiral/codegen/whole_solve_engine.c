@@ -687,7 +687,10 @@ static int ws_step(const Prob *P, const double *f, const double *v, double *step
     }
     if (info) return 1;
     for (int64_t j = 0; j < N; ++j)
-        if (!isfinite(b[j])) return 1;
+        if (!isfinite(b[j])) {
+            if (lu) lu->valid = 0; /* factors of a Jacobian whose step is not finite: not reused */
+            return 1;
+        }
     return 0;
 }
 
@@ -1484,6 +1487,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
             for (int64_t i = 0; i < n; ++i) x[cds[i]] = dsc[i];
             for (int64_t i = 0; i <= n; ++i) x[cth[i]] = theta[i];
             ws_g1_start(n, dpx, dpy, crho, cth, cds, x, acc);
+            factors.valid = 0; /* the first attempt's factors belong to another iterate */
             for (c = 0; c < nc; ++c)
                 if (ckind[c] == C_TANGENT) {
                     const int64_t jc = rcol[rptr[3 * n + c]];

@@ -545,6 +545,8 @@ def solve_spiro(sysm: SpiroSystem, xy: np.ndarray, tol: float = 1e-13, max_iter:
     ConvergenceError
         No solution found within ``max_iter`` steps (libspiro too gives up on such lists).
     """
+    if not (isinstance(max_iter, (int, np.integer)) and max_iter >= 1):
+        raise InputError(f"max_iter must be a whole number >= 1 (got {max_iter!r})")
     N = len(xy)
     n = sysm.n_spans
     nxt, cur, prev = sysm.neighbours

@@ -51,6 +51,13 @@ def profile_key(end_values: str, canonical: str) -> str:
     return "profile-" + hashlib.sha256(f"{end_values}:{canonical}".encode()).hexdigest()[:10]
 
 
+#: names a span parameter cannot take: C keywords and math functions, and the generated kernels' locals
+_RESERVED_C = frozenset("""auto break case char const continue default do double else enum extern float for goto if
+inline int long register restrict return short signed sizeof static struct switch typedef union unsigned void
+volatile while sin cos tan asin acos atan atan2 sinh cosh tanh exp expm1 log log1p log2 log10 sqrt cbrt pow hypot
+fabs floor ceil fmin fmax fmod erf erfc tgamma lgamma isnan isfinite i j o q out rows cols meta wts wt""".split())
+
+
 def declare_family(*, curvature: str | None = None, radius: str | None = None, name: str | None = None,
                    params: dict | None = None, span_params=(), positive_only: bool = False,
                    register: bool = True) -> Family:
@@ -109,6 +116,11 @@ def declare_family(*, curvature: str | None = None, radius: str | None = None, n
     for k in span_params:
         if not isinstance(k, str) or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", k):
             raise InputError(f"span parameter name {k!r} must be an identifier")
+        if k in _RESERVED_C or k.isupper() or re.fullmatch(r"w\d+|[prc]_.*|_.*", k):
+            # the name becomes a C argument of the generated kernels: it must not be a C keyword, a math
+            # function, a macro (upper case) or one of the kernels' own local names
+            raise InputError(f"span parameter name {k!r} is reserved in the generated C kernels: choose another "
+                             "name (lower case, e.g. 'c' or 'bump')")
     if len(set(span_params)) != len(span_params):
         raise InputError(f"span parameters {span_params}: each name once")
     for k, v in params.items():

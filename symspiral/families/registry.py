@@ -56,6 +56,19 @@ def _member(base: str, values: tuple) -> Family:
     return _REGISTRY[base].member(*values)
 
 
+def _span_values(decl, name, params) -> tuple:
+    """A member's span values from keywords, in the declaration's order (unknown or missing names refused)."""
+    from ..errors import InputError
+
+    extra = sorted(set(params) - set(decl.span_params))
+    missing = [p for p in decl.span_params if p not in params]
+    if extra or missing:
+        raise InputError(f"family {name!r} takes the span parameters {', '.join(decl.span_params)}"
+                         + (f"; unknown: {', '.join(extra)}" if extra else "")
+                         + (f"; missing: {', '.join(missing)}" if missing else ""))
+    return tuple(float(params[p]) for p in decl.span_params)
+
+
 def get_family(name: str | Family, **params) -> Family:
     """The family with key ``name`` (``"lac:2"``, or ``get_family("lac", alpha=2)``)."""
     from ..errors import InputError
@@ -68,7 +81,9 @@ def get_family(name: str | Family, **params) -> Family:
     decl = _REGISTRY.get(base)
     if decl is not None and decl.span_params:  # a member: the declaration with its span values
         try:
-            values = tuple(float(v) for v in rest.split(",")) if rest else tuple(float(v) for v in params.values())
+            values = tuple(float(v) for v in rest.split(",")) if rest else _span_values(decl, name, params)
+        except InputError:
+            raise
         except (TypeError, ValueError):
             raise InputError(f"family {name!r}: span parameters must be numbers "
                              f"({', '.join(decl.span_params)})") from None
@@ -83,7 +98,7 @@ def get_family(name: str | Family, **params) -> Family:
                              f"({', '.join(decl.span_params)}), got {len(values)}")
     if base in _FACTORIES:
         try:
-            values = tuple(float(v) for v in rest.split(",")) if rest else tuple(float(v) for v in params.values())
+            values = tuple(float(v) for v in rest.split(",")) if rest else _span_values(decl, name, params)
         except ValueError:
             raise InputError(f"family {name!r}: parameters must be numbers (e.g. 'lac:2')") from None
         if not values:

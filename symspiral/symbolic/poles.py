@@ -33,12 +33,15 @@ def check_span_poles(spline) -> None:
 
     a, b = spline.span_end_values()
     groups: dict = {}  # members of a family with span parameters: one test for all, their values as arrays
+    uniq, inv = np.unique(fams, return_inverse=True)  # every key's spans in one pass (not one scan per key)
+    order = np.argsort(inv, kind="stable")
+    where = dict(zip(uniq.tolist(), np.split(order, np.cumsum(np.bincount(inv, minlength=len(uniq)))[:-1])))
     for key in keys:
         fam = get_family(key)
         groups.setdefault(fam.kernel_key, []).append((key, fam))
     for members in groups.values():
         fam = members[0][1]
-        sel = [np.flatnonzero(fams == key) for key, _ in members]
+        sel = [where[key] for key, _ in members]
         idx = np.concatenate(sel)
         span = ()
         if fam.span_params:
