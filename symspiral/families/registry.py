@@ -98,7 +98,7 @@ def get_family(name: str | Family, **params) -> Family:
                              f"({', '.join(decl.span_params)}), got {len(values)}")
     if base in _FACTORIES:
         try:
-            values = tuple(float(v) for v in rest.split(",")) if rest else _span_values(decl, name, params)
+            values = tuple(float(v) for v in rest.split(",")) if rest else tuple(float(v) for v in params.values())
         except ValueError:
             raise InputError(f"family {name!r}: parameters must be numbers (e.g. 'lac:2')") from None
         if not values:
