@@ -210,3 +210,23 @@ def test_span_parameter_names_that_c_reserves_are_refused(name):
     refused with a clear message (it had made the compile fail and the kernels fall back to numpy)."""
     with pytest.raises(InputError, match="reserved"):
         declare_family(curvature="a + (b - a)*t", span_params=(name,), name=f"reserved-{name.lower()}-test")
+
+
+def test_kernel_groups_parse_many_members_in_one_pass(monkeypatch):
+    """A spline with thousands of distinct members (a Spiro spline's cubic spans) is grouped with one parse of
+    the values, not a registry look-up per span; the table equals the members' own values."""
+    import symspiral.codegen.kernels as K
+
+    rng = np.random.default_rng(4)
+    vals = rng.normal(size=(3000, 2))
+    fams = [get_family("spiro", p=float(a), q=float(b)).key for a, b in vals] + ["clothoid"]
+    calls = []
+    real = K.get_family
+    monkeypatch.setattr(K, "get_family", lambda key, **kw: calls.append(key) or real(key, **kw))
+    K._kernel_groups.cache_clear()
+    groups, group = kernel_groups(fams)
+    assert len(calls) < 100  # a few look-ups in all (the kernels' own), against one per member (3,000) before
+    g = group[0]
+    assert np.all(group[:-1] == g) and group[-1] != g
+    assert np.array_equal(groups[g][1][:, :-1], vals.T)
+    assert groups[group[-1]][1] is None

@@ -76,7 +76,10 @@ def _kernel_groups(fams: tuple, backend: str):
     where: dict = {}
     gid = np.empty(len(keys), int)
     rows: list = []
-    for k, key in enumerate(keys.tolist()):  # one pass over the distinct keys (a registry look-up each)
+    keys_l = keys.tolist()
+    slow = _members_by_table(keys_l, backend, where, gid, rows)
+    for k in slow:  # the other distinct keys (a registry look-up each)
+        key = keys_l[k]
         fam = get_family(key)
         gk = fam.kernel_key if fam.span_values is not None else key
         if gk not in where:
@@ -91,15 +94,58 @@ def _kernel_groups(fams: tuple, backend: str):
         if not vals:
             groups.append((kern, None))
             continue
-        table = np.full((len(next(iter(vals.values()))), len(keys)), np.nan)
-        cols = np.fromiter(vals, int, len(vals))
-        table[:, cols] = np.array(list(vals.values()), float).T
+        if isinstance(vals, tuple):  # (columns, values (k, m)) from _members_by_table
+            cols, v = vals
+            table = np.full((v.shape[0], len(keys)), np.nan)
+            table[:, cols] = v
+        else:
+            table = np.full((len(next(iter(vals.values()))), len(keys)), np.nan)
+            cols = np.fromiter(vals, int, len(vals))
+            table[:, cols] = np.array(list(vals.values()), float).T
         table = table[:, inv]
         table.flags.writeable = False
         groups.append((kern, table))
     group = gid[inv].reshape(-1)
     group.flags.writeable = False
     return groups, group
+
+
+def _members_by_table(keys: list, backend: str, where: dict, gid, rows: list) -> list:
+    """Group the members ``"name:v1,..."`` of each family with span parameters in one parse of their values
+    (a Spiro spline's cubic spans are one member each: no registry look-up per span); fills ``where``,
+    ``gid``, ``rows`` for them and returns the indices of the other keys, left to the registry."""
+    import numpy as np
+
+    parts = [k.partition(":") for k in keys]
+    by_base: dict = {}
+    for k, (base, colon, _) in enumerate(parts):
+        if colon:
+            by_base.setdefault(base, []).append(k)
+    slow = set(range(len(keys)))
+    for base, ks in by_base.items():
+        try:
+            decl = get_family(base)
+        except Exception:  # noqa: BLE001  (not a registered declaration, e.g. "lac:2": the registry's path)
+            continue
+        if not decl.span_params or decl.span_values is not None or len(ks) < 2:
+            continue
+        m = len(decl.span_params)
+        try:
+            v = np.array(",".join(parts[k][2] for k in ks).split(","), float)
+        except ValueError:
+            continue  # the registry names the bad key
+        if v.size != m * len(ks) or not np.all(np.isfinite(v)):
+            continue
+        first = get_family(keys[ks[0]])  # checks the member as the registry does
+        gk = first.kernel_key
+        if gk in where:
+            continue
+        where[gk] = len(rows)
+        cols = np.asarray(ks)
+        rows.append([family_kernels(first, backend), (cols, v.reshape(len(ks), m).T)])
+        gid[cols] = where[gk]
+        slow.difference_update(ks)
+    return sorted(slow)
 
 
 def _registered(fam: Family) -> bool:
