@@ -8,6 +8,20 @@ matplotlib.use("Agg")
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 
+def libspiro():
+    """libspiro through ctypes (benchmarks/suite.py's binding), or None where it cannot be loaded."""
+    import pathlib
+    import sys
+
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "benchmarks"))
+    try:
+        from suite import _Spiro
+
+        return _Spiro()
+    except OSError:
+        return None
+
+
 def log_spiral(b, lam, scale=1.0, rotate=0.0, shift=(0.0, 0.0)):
     """Exact log spiral r = scale·e^{bλ}: points, tangent angles, radii, arclength from λ[0].
 

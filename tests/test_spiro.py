@@ -1,13 +1,12 @@
 """Spiro point lists (``symspiral.from_spiro``) on libspiro's six test paths, the exact circle of its
 cyclic path, symmetry, bad lists, and — where libspiro loads — the curves against libspiro's own."""
 
-import pathlib
-import sys
 
 import numpy as np
 import pytest
 
 import symspiral as ss
+from conftest import libspiro
 from symspiral.examples import spiro_path
 from symspiral import InputError
 
@@ -123,16 +122,6 @@ def test_bad_spiro_lists_name_the_point(cps, words):
 
 
 # ----------------------------------------------------------------------------- against libspiro
-def _libspiro():
-    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "benchmarks"))
-    try:
-        from suite import _Spiro
-
-        return _Spiro()
-    except OSError:
-        return None
-
-
 def _polyline_distance(q, P):
     """Distance from each point of q to the polyline P (dense), brute force in chunks."""
     A, B = P[:-1], P[1:]
@@ -172,7 +161,7 @@ LIB_BOUNDS = {4: 1e-6, 1: 300.0, 2: 55.0}
 
 @pytest.mark.parametrize("k", sorted(LIB_BOUNDS))
 def test_clothoid_curve_near_libspiro(k):
-    spiro = _libspiro()
+    spiro = libspiro()
     if spiro is None:
         pytest.skip("libspiro not loadable")
     segs, xy, kap, L = _lib_curve(spiro, PATHS[k], 4096)
@@ -193,7 +182,7 @@ def test_closed_g2_contour_is_libspiros():
     """On a closed contour of G2 'c' points libspiro solves the same equations as kind="clothoid"
     (two curvature coefficients per segment: a clothoid; θ and κ continuous at every point): span
     lengths and positions agree at equal arclength to libspiro's integration accuracy."""
-    spiro = _libspiro()
+    spiro = libspiro()
     if spiro is None:
         pytest.skip("libspiro not loadable")
     a = 2 * np.pi * (np.arange(12) + 0.25 * np.sin(np.arange(12))) / 12
@@ -220,7 +209,7 @@ def test_large_closed_contour_no_spurious_loop_warning():
     sp = ss.from_spiro([(x, y, "c") for x, y in P], kind="clothoid")
     assert sp.warnings == ()
     assert abs(sp.theta[-1] - sp.theta[0] - 2 * np.pi) <= 1e-9
-    spiro = _libspiro()
+    spiro = libspiro()
     if spiro is not None:
         segs = spiro.run(spiro.points(P, "c" * n), n)
         L = spiro.sample(segs, 2)[3]
@@ -269,7 +258,7 @@ def test_default_is_libspiros_curve(name):
     """Without a kind, from_spiro is libspiro's run_spiro: clothoid spans, free end tangents, constant curvature
     on the spans libspiro gives one coefficient ('{'/'v' to 'c', 'c' to 'v'/'}'), straight spans between two of
     '{ v }'.  Agreement to 1e-9 of the contour's size (measured: 6e-14 and below; path4's circle 7e-11)."""
-    spiro = _libspiro()
+    spiro = libspiro()
     if spiro is None:
         pytest.skip("libspiro not loadable (install libspiro-dev)")
     d, dl = _default_vs_libspiro(spiro, CONTOURS[name])

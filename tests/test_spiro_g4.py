@@ -3,30 +3,19 @@ mpmath at 30 digits, the Jacobian against finite differences, the equation count
 ``from_spiro`` curve against libspiro's own (through ctypes, skipped where libspiro does not load) on its
 test paths and on seeded random lists mixing every point type, open and closed."""
 
-import pathlib
-import sys
 
 import numpy as np
 import pytest
 
 import symspiral as ss
+from conftest import libspiro
 from symspiral import ConvergenceError, InputError
 from symspiral.core.spiro_solve import _evaluate, solve_spiro, span_dofs, spiro_system, unit_chord
 from symspiral.examples import spiro_path
 from symspiral.spiro import spiro_arguments
 
 
-def _libspiro():
-    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "benchmarks"))
-    try:
-        from suite import _Spiro
-
-        return _Spiro()
-    except OSError:
-        return None
-
-
-LIB = _libspiro()
+LIB = libspiro()
 needs_lib = pytest.mark.skipif(LIB is None, reason="libspiro not loadable (install libspiro-dev)")
 
 
@@ -225,7 +214,7 @@ def test_path2_is_libspiros_to_its_accuracy():
 
 
 @needs_lib
-def test_path3_fails_as_in_libspiro():
+def test_path3_fails_as_inlibspiro():
     """path3: libspiro gives up on it by design; libspiro's semantics give up too, with a clear error."""
     assert _lib_segs(spiro_path(3)) is None
     with pytest.raises(ConvergenceError, match="did not converge"):  # libspiro: NULL
