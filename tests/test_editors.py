@@ -422,16 +422,21 @@ def ss_interpolate(P):
     return ss.interpolate(P, kind="auto")
 
 
+def _five_span_spline(radii):
+    """Five log-spiral spans of lengths 1, 1, 1.2, 0.9, 0.8 from the origin at heading 0.1, knot radii ``radii``
+    (the radius graph the evolute-drag tests edit)."""
+    from symspiral.curves.design import RadiusGraph, from_radius_graph
+
+    g = RadiusGraph(start=np.zeros(2), theta0=0.1, ds=np.array([1.0, 1.0, 1.2, 0.9, 0.8]), values=np.array(radii),
+                    kinds=("rho",) * 6, multiplicity=(1,) * 6, families=("logspiral",) * 5)
+    return from_radius_graph(g)
+
+
 def test_spline_widget_evolute_drag_through_a_corner():
     """A spline with a circular arc between spirals: its evolute has a corner (held); dragging a knot
     of a branch gives a new curve through the exact involute with an arc about the corner."""
     W = _widgets()
-    from symspiral.curves.design import RadiusGraph, from_radius_graph
-
-    g = RadiusGraph(start=np.zeros(2), theta0=0.1, ds=np.array([1.0, 1.0, 1.2, 0.9, 0.8]),
-                    values=np.array([2.0, 2.5, 3.0, 3.0, 2.7, 2.5]), kinds=("rho",) * 6, multiplicity=(1,) * 6,
-                    families=("logspiral",) * 5)
-    sp = from_radius_graph(g)
+    sp = _five_span_spline([2.0, 2.5, 3.0, 3.0, 2.7, 2.5])
     E = sp.evolute()
     w = W.SplineWidget.from_spline(sp)
     assert w.scene["evolute_editable"]
@@ -454,13 +459,10 @@ def test_dragged_corner_evolute_verifies():
     satisfies ss.verify (6 of these 10 once failed it: the solve with end tangents left a tangent row
     at 30 times its rounding level); its ends are the exact involute's."""
     import symspiral as ss
-    from symspiral.curves.design import RadiusGraph, edit_evolute, from_evolute, from_radius_graph
+    from symspiral.curves.design import edit_evolute, from_evolute
 
     W = _widgets()
-    g = RadiusGraph(start=np.zeros(2), theta0=0.1, ds=np.array([1.0, 1.0, 1.2, 0.9, 0.8]),
-                    values=np.array([2.0, 2.5, 3.0, 3.0, 2.7, 2.5]), kinds=("rho",) * 6, multiplicity=(1,) * 6,
-                    families=("logspiral",) * 5)
-    sp = from_radius_graph(g)
+    sp = _five_span_spline([2.0, 2.5, 3.0, 3.0, 2.7, 2.5])
     E = sp.evolute()
     kept = 0
     for j in (1, 3):
@@ -514,14 +516,11 @@ def test_evolute_drag_keeps_the_curve_of_the_edited_evolute():
     closely, and its own evolute does not cross itself where the edited one does not.  With the old end
     held instead, the kept curve was 1e-2 .. 1e-1 off for drags of 0.01 .. 0.1, and its evolute folded."""
     W = _widgets()
-    from symspiral.curves.design import RadiusGraph, edit_evolute, from_evolute, from_radius_graph
+    from symspiral.curves.design import edit_evolute, from_evolute
     from symspiral.curves.evolute import self_crossings
     from symspiral import verify
 
-    g = RadiusGraph(start=np.zeros(2), theta0=0.1, ds=np.array([1.0, 1.0, 1.2, 0.9, 0.8]),
-                    values=np.array([2.0, 2.5, 3.0, 3.4, 3.9, 4.5]), kinds=("rho",) * 6, multiplicity=(1,) * 6,
-                    families=("logspiral",) * 5)
-    sp = from_radius_graph(g)
+    sp = _five_span_spline([2.0, 2.5, 3.0, 3.4, 3.9, 4.5])
     E = sp.evolute()
     for d in (0.01, 0.05, 0.1):
         w = W.SplineWidget.from_spline(sp)
