@@ -20,6 +20,7 @@ import os
 import pstats
 import statistics
 import sys
+import tempfile
 import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -70,6 +71,89 @@ def per_thread(f, parts, pool) -> tuple:
     return time.perf_counter() - w, cpus
 
 
+# A busy loop (an integer recurrence in registers, no memory traffic) timed on 1 pthread and on 2 at
+# once: what two threads of any code can gain here, the machine's own limit for the 2-thread target.
+_BUSY_C = r"""
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+static long iters;
+static double now(clockid_t c) { struct timespec t; clock_gettime(c, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }
+static void *work(void *out) {
+    double t = now(CLOCK_THREAD_CPUTIME_ID);
+    unsigned long x = 1;
+    for (long i = 0; i < iters; ++i) { x = x * 6364136223846793005UL + 1442695040888963407UL; __asm__ volatile("" : "+r"(x)); }
+    ((double *)out)[0] = now(CLOCK_THREAD_CPUTIME_ID) - t;
+    ((double *)out)[1] = (double)(x & 1);
+    return NULL;
+}
+int main(int argc, char **argv) {
+    int k = atoi(argv[1]);
+    iters = atol(argv[2]);
+    pthread_t th[2];
+    double r[2][2];
+    double w = now(CLOCK_MONOTONIC);
+    for (int i = 0; i < k; ++i) pthread_create(&th[i], 0, work, r[i]);
+    for (int i = 0; i < k; ++i) pthread_join(th[i], 0);
+    printf("%.6f %.6f %.6f\n", now(CLOCK_MONOTONIC) - w, r[0][0], k > 1 ? r[1][0] : 0.0);
+    return 0;
+}
+"""
+
+
+def busy_program(folder: str):
+    """The busy loop compiled into ``folder``: its path, or None without a C compiler."""
+    import subprocess
+
+    from symspiral.numeric.cbuild import find_compiler
+
+    cc = find_compiler()
+    if cc is None:
+        return None
+    src, exe = Path(folder) / "busy.c", Path(folder) / "busy"
+    src.write_text(_BUSY_C)
+    if subprocess.run([cc, "-O2", "-pthread", str(src), "-o", str(exe)], capture_output=True).returncode:
+        return None
+    return exe
+
+
+def busy_pair(exe, iters: int = 200_000_000) -> tuple:
+    """The busy loop on 1 thread, then on 2 at once (each ``iters`` steps, about 0.25 s here): (wall on 1,
+    wall on 2, CPU of each of the 2)."""
+    import subprocess
+
+    w1 = float(subprocess.run([str(exe), "1", str(iters)], capture_output=True, text=True).stdout.split()[0])
+    w2, a, b = map(float, subprocess.run([str(exe), "2", str(iters)], capture_output=True, text=True).stdout.split())
+    return w1, w2, a, b
+
+
+def busy_lines(busy) -> list:
+    """The results file's paragraph on the busy loop (what two threads can gain on this machine now)."""
+    if busy is None:
+        return ["The machine's own 2-thread limit was not measured (no C compiler for the busy loop)."]
+    b1, b2, ba, bb = busy
+    return [f"What the machine gives two threads now: a C busy loop (an integer recurrence in registers, no "
+            f"memory traffic), the same work on each of 2 pthreads at once against 1 thread: wall "
+            f"{b1 * 1e3:.0f} ms on 1, {b2 * 1e3:.0f} ms on 2 for twice the work, so 2 threads do "
+            f"{2 * b1 / b2:.2f}× the work of 1 per second (each thread's CPU {ba * 1e3:.0f} and {bb * 1e3:.0f} ms). "
+            "Where that is below 2, the second core is busy with other processes and no code reaches 1.8× here."]
+
+
+def two_threads_line(two: float, raw2: float, raw_cpu: float, halves_cpu: float, share: float, busy) -> str:
+    """The 2-thread target's line: the wall ratios, the threads' own CPU sums, and the machine's limit."""
+    limit = 2 * busy[0] / busy[1] if busy else None
+    head = f"- 2 threads ≥ 1.8× one (wall): {'met' if two >= 1.8 else 'missed'} ({two:.2f}×; the compiled call alone " \
+        f"{raw2:.2f}×)" if share >= 0.9 else f"- 2 threads ≥ 1.8× one (wall): not measured here (the 1-worker run " \
+        f"got {share:.0%} of a core: the wall times read {two:.2f}×, the compiled call alone {raw2:.2f}×)"
+    tail = f". The threads' own CPU clocks: the compiled call's two halves sum to {raw_cpu:.2f}× the one thread's " \
+        f"CPU, the two halves of `interpolate_many` to {halves_cpu:.2f}× (1.00: the threads do not slow each other)"
+    if limit is not None:
+        tail += f"; the busy loop on 2 threads does {limit:.2f}× the work of 1 in the same run" + \
+            (" — the machine's limit now, below the target: the second core was not free." if limit < 1.8 else ".")
+    return head + tail
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--count", type=int, default=10000)
@@ -103,6 +187,10 @@ def main():
     tb, tl, tc, tr = [], [], [], []
     w1, w2, c1, c2, r1, r2 = [], [], [], [], [], []
     pw, pc1, pc2 = [], [], []  # interpolate_many on each half, on two threads at once: wall, CPU of each thread
+    rt1, rta, rtb = [], [], []  # the compiled call's thread CPU: on 1 thread; each half's on 2 at once
+    busy = ([], [], [], [])  # the busy loop: wall on 1 thread, on 2; CPU of each of the 2
+    tmp = tempfile.TemporaryDirectory()
+    exe = busy_program(tmp.name)
     for _ in range(a.reps):
         tb.append(cpu(lambda: ss.interpolate_many(sets)))
         tl.append(cpu(lambda: [ss.interpolate(p) for p in sub]) * a.count / len(sub))
@@ -112,15 +200,25 @@ def main():
             dw, dc = wall_cpu(lambda: ss.interpolate_many(sets, executor="threads", workers=workers))
             w.append(dw)
             c.append(dc)
-        r1.append(wall_cpu(lambda: raw(Q))[0])
-        r2.append(wall_cpu(lambda: list(pool.map(raw, (Q[:half], Q[half:]))))[0])
+        dw, (rc,) = per_thread(raw, (Q,), pool)
+        r1.append(dw)
+        rt1.append(rc)
+        dw, (ra, rb) = per_thread(raw, (Q[:half], Q[half:]), pool)
+        r2.append(dw)
+        rta.append(ra)
+        rtb.append(rb)
+        if exe is not None:
+            for v, x in zip(busy, busy_pair(exe)):
+                v.append(x)
         dw, (ca, cb) = per_thread(ss.interpolate_many, (sets[:half], sets[half:]), pool)
         pw.append(dw)
         pc1.append(ca)
         pc2.append(cb)
     load1 = os.getloadavg()
-    tb, tl, tc, tr, w1, w2, c1, c2, r1, r2, pw, pc1, pc2 = (statistics.median(v) for v in
-                                                          (tb, tl, tc, tr, w1, w2, c1, c2, r1, r2, pw, pc1, pc2))
+    tb, tl, tc, tr, w1, w2, c1, c2, r1, r2, pw, pc1, pc2, rt1, rta, rtb = (
+        statistics.median(v) for v in (tb, tl, tc, tr, w1, w2, c1, c2, r1, r2, pw, pc1, pc2, rt1, rta, rtb))
+    busy = tuple(statistics.median(v) for v in busy) if busy[0] else None
+    tmp.cleanup()
     out = ss.interpolate_many(sets)
     conv = sum(isinstance(s, ss.Spline) and s.converged for s in out)
     prof = cProfile.Profile()
@@ -159,8 +257,9 @@ def main():
         "| what | wall | CPU | splines/s (wall) |", "|---|---:|---:|---:|",
         f"| `interpolate_many`, 1 worker | {w1 * 1e3:.1f} ms | {c1 * 1e3:.1f} ms | {a.count / w1:,.0f} |",
         f"| `interpolate_many`, 2 workers | {w2 * 1e3:.1f} ms | {c2 * 1e3:.1f} ms | {a.count / w2:,.0f} |",
-        f"| the compiled call alone, 1 thread | {r1 * 1e3:.1f} ms | | {a.count / r1:,.0f} |",
-        f"| the compiled call alone, 2 threads (half each) | {r2 * 1e3:.1f} ms | | {a.count / r2:,.0f} |",
+        f"| the compiled call alone, 1 thread | {r1 * 1e3:.1f} ms | {rt1 * 1e3:.1f} ms (its thread) | {a.count / r1:,.0f} |",
+        f"| the compiled call alone, 2 threads (half each) | {r2 * 1e3:.1f} ms | {rta * 1e3:.1f} + {rtb * 1e3:.1f} ms (each thread) | {a.count / r2:,.0f} |",
+        "", *busy_lines(busy),
         "", "Each half of the sets by a serial `interpolate_many` on its own thread, both at once: the CPU time "
         "each thread used (its own clock, `time.thread_time`) against the one-thread run's. Equal sums mean the "
         "two threads do not slow each other's work (no shared buffers, no allocation contention); the wall time "
@@ -174,11 +273,7 @@ def main():
         f"- ≥ 100,000 splines/s on one core: {'met' if rate >= 100000 else 'missed'} ({rate:,.0f}/s; the "
         f"compiled call alone {a.count / tr:,.0f}/s).",
         f"- ≥ 10× a loop of `interpolate`: {'met' if speed >= 10 else 'missed'} ({speed:.1f}×).",
-        (f"- 2 threads ≥ 1.8× one (wall): {'met' if two >= 1.8 else 'missed'} ({two:.2f}×; the compiled call "
-         f"alone {r1 / r2:.2f}×)." if c1 / w1 >= 0.9 else
-         f"- 2 threads ≥ 1.8× one (wall): not measured here (the 1-worker run got {c1 / w1:.0%} of a core: the "
-         f"wall times read {two:.2f}×, the compiled call alone {r1 / r2:.2f}×); the threads' own CPU times "
-         f"sum to {(pc1 + pc2) / tb:.2f}× one thread's."), "",
+        two_threads_line(two, r1 / r2, (rta + rtb) / rt1, (pc1 + pc2) / tb, c1 / w1, busy), "",
         "Why: the compiled call is most of the time. Per spline, by the engine's own CPU clock: checks and layout "
         f"{ph[0] / a.count * 1e6:.2f} µs, cubic start {ph[1] / a.count * 1e6:.2f} µs, rows and band "
         f"{ph[2] / a.count * 1e6:.2f} µs, Newton (with the rounding-level finish of the merged ends) "
