@@ -566,37 +566,55 @@ def _build(out: list, where: list, P: np.ndarray, scale: np.ndarray, raw: dict, 
            opts: dict, mt):
     """The ``Spline`` of each converged set from the packed outputs (every set of the stack has the same
     unknowns, so each output is a 2-D array cut row by row): the same values, in the same floating-point
-    operations, as ``interpolate`` builds them."""
+    operations, as ``interpolate`` builds them.
+
+    Per spline only what must be its own: the object, its field dict (the shared defaults copied in, then
+    its eight own fields set one by one: no merged dict built first), its constraint records (fresh dicts
+    and lists, :func:`~symspiral.core.fast._filler`) and its residual history; the arrays are row views of
+    one array per field for the whole stack.  The cyclic garbage collector is off from the first list made
+    here to the last spline: the objects are acyclic, and collections while thousands of them are made
+    would each traverse the ones made so far."""
     from .fast import _filler, _row_template, _spline_defaults
 
     n = n1 - 1
     K1 = int(raw["K1"][0])
     N = K1 + 2 * n + 1
-    U = raw["u"].reshape(-1, N)[conv]  # (C, N): each converged set's unknowns
-    h = scale[:, None]
-    RHO, DS, TH = U[:, :K1] * h, U[:, K1:K1 + n] * h, U[:, K1 + n:]
-    info = raw["info"][conv]
-    its, hls = info[:, 2].tolist(), info[:, 3].tolist()
-    hist = raw["hist"][conv, :max(hls)].tolist()
-    resid = raw["resid"][conv].tolist()
-    stride = 2 + raw["nc"]
-    rp = raw["rowpar"].reshape(-1, stride)[conv, :raw["nrow"]].tolist()
-    cls, plain, made = _spline_defaults()
-    base = dict(plain)
-    base.update(multiplicity=mt or (1,) * n1, families=("logspiral",) * n, converged=True)
-    fill = _filler(_row_template(n1, opts, K1))
-    new = object.__new__
     enabled = gc.isenabled()
-    gc.disable()  # only acyclic objects are made here: no cycle collections while thousands are
+    gc.disable()
     try:
-        for i, p, rho, ds, th, it, res, hl, hs, par in zip(where, P, RHO, DS, TH, its, resid, hls, hist, rp):
+        U = raw["u"].reshape(-1, N)[conv]  # (C, N): each converged set's unknowns
+        h = scale[:, None]
+        RHO, DS, TH = U[:, :K1] * h, U[:, K1:K1 + n] * h, U[:, K1 + n:]
+        info = raw["info"][conv]
+        its, hls = info[:, 2].tolist(), info[:, 3].tolist()
+        top = max(hls)
+        H = raw["hist"][conv, :top].tolist()
+        if min(hls) == top:  # the common case: every history of one length
+            hist = list(map(tuple, H))
+        else:
+            hist = [tuple(hs[:hl]) for hs, hl in zip(H, hls)]
+        resid = raw["resid"][conv].tolist()
+        stride = 2 + raw["nc"]
+        rp = raw["rowpar"].reshape(-1, stride)[conv, :raw["nrow"]].tolist()
+        cls, plain, made = _spline_defaults()
+        base = dict(plain)
+        base.update(multiplicity=mt or (1,) * n1, families=("logspiral",) * n, converged=True)
+        fill = _filler(_row_template(n1, opts, K1))
+        new = object.__new__
+        for i, p, rho, ds, th, it, res, hs, par in zip(where, P, RHO, DS, TH, its, resid, hist, rp):
             obj = new(cls)
-            obj.__dict__.update({**base, "points": p, "rho": rho, "ds": ds, "theta": th, "iterations": it,
-                                 "residual": res, "residual_history": tuple(hs[:hl]), "constraints": fill(par)})
-            if made:  # fields with a default factory (none today): a fresh value per spline
-                d = obj.__dict__
-                for name, factory in made:
-                    d[name] = factory()
+            d = obj.__dict__
+            d.update(base)
+            d["points"] = p
+            d["rho"] = rho
+            d["ds"] = ds
+            d["theta"] = th
+            d["iterations"] = it
+            d["residual"] = res
+            d["residual_history"] = hs
+            d["constraints"] = fill(par)
+            for name, factory in made:  # fields with a default factory (none today): a fresh value each
+                d[name] = factory()
             out[i] = obj
     finally:
         if enabled:
