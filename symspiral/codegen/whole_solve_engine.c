@@ -486,6 +486,7 @@ typedef struct {
     double *bd;                                   /* the border columns (N, nb), when nb > 0 */
     int fixed_spans; /* single knots, span i's rows adjacent, a fixed-width band: ws_span_entries */
     struct WsFactors *lu; /* the last band factorization (ws_step), per solve */
+    double *unit;         /* N doubles of the solve's Work for ws_finish's column units (NULL: it allocates) */
 } Prob;
 
 /* The band factors ws_step left in Prob.ab: their row swaps, and max_i |f_i| where the Jacobian was taken */
@@ -773,7 +774,7 @@ static void ws_finish(const Prob *P, double **x, double **f, double **v, double 
                       double *step, double level, int predict)
 {
     const int64_t N = P->N, n = P->n;
-    double *unit = (double *)malloc((size_t)(N > 0 ? N : 1) * sizeof(double));
+    double *unit = P->unit ? P->unit : (double *)malloc((size_t)(N > 0 ? N : 1) * sizeof(double));
     if (!unit) return; /* no finish rather than no solve */
     double lc = 0.0;
     for (int64_t i = 0; i < n; ++i) lc += 1.0 / P->inv[i]; /* the chords' lengths */
@@ -812,7 +813,7 @@ static void ws_finish(const Prob *P, double **x, double **f, double **v, double 
         best = q;
         rmax = rnew;
     }
-    free(unit);
+    if (unit != P->unit) free(unit);
 }
 
 /* Whether the finish can change the converged iterate's exact rows (0: skip it).  Newton's last step,
@@ -1097,7 +1098,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     const int64_t R = 3 * n + nc, nnz_max = 15 * n + 5 * nc;
     if (R != N) { res->reason = NH_COUNT; return; }
     /* memory: doubles (the cubic's work and then Newton's share one region) and ints; the band apart */
-    const size_t newton_d = (size_t)(2 * (N / 8 + 2) + 25 * WS_CHUNK + 2 * R + 2 * N + 2 * nnz_max);
+    const size_t newton_d = (size_t)(2 * (N / 8 + 2) + 25 * WS_CHUNK + 2 * R + 3 * N + 2 * nnz_max); /* + unit */
     const size_t cubic_d = (size_t)(18 * np1);
     size_t nd = (size_t)(2 * np1 + 5 * n + 2 * np1 + n + K1 + nc + 1 + N) + (newton_d > cubic_d ? newton_d : cubic_d) + 8;
     if (N > INT32_MAX) { res->reason = NH_SIZE; return; } /* the columns are int32 */
@@ -1440,6 +1441,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     double *ab = wk->band;
     Prob P = {n, K, N, R, nc, nnz, kl, ku, ldab, nb, dpx, dpy, inv, ka, kb, crho, cth, cds, rptr, rcol, rpos, ckind,
               cpar, lock, X, out, ab, ab + N * ldab, 0};
+    P.unit = nw + 2 * R + 2 * N + 2 * nnz_max; /* after ws_newton's f, ft, xt, step, v, vt: no malloc per solve */
     /* the plain and the not-a-knot layouts: span i's rows at rpos[3 i] .. + 2 (checked), single knots */
     if (!closed && K1 == np1 && ku == 3 && (kl == 3 || kl == 4) && (fixed_layout || ws_spans_adjacent(n, rpos)))
         P.fixed_spans = 1;
