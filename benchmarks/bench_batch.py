@@ -8,7 +8,11 @@ A 2-thread speed-up is the ratio of wall times: it needs the second core free, s
 with the results.  Also counts the Python function calls of one batch (cProfile), per spline.  Writes
 ``benchmarks/results/batch.md`` (or ``--out``).
 
-    python benchmarks/bench_batch.py [--count 10000] [--loop 1000] [--reps 5] [--out FILE]
+    python benchmarks/bench_batch.py [--count 10000] [--loop 1000] [--reps 5] [--out FILE] [--against DIR]
+
+``--against DIR`` also times another checkout (its symspiral package in DIR) side by side: two processes, one
+per checkout, each building the same sets, take turns repetition by repetition (``interpolate_many`` and the
+compiled call alone, CPU time), so that both see the same load.
 """
 
 from __future__ import annotations
@@ -28,8 +32,10 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent))
+# --root DIR: time the symspiral of another checkout (the side-by-side servers of --against)
+ROOT = sys.argv[sys.argv.index("--root") + 1] if "--root" in sys.argv[:-1] else str(HERE.parent)
 sys.path.insert(0, str(HERE))
+sys.path.insert(0, ROOT)
 
 import symspiral as ss  # noqa: E402
 from symspiral.codegen.whole_solve import (_encode, _module_or_reason, compiled_available,  # noqa: E402
@@ -154,18 +160,92 @@ def two_threads_line(two: float, raw2: float, raw_cpu: float, halves_cpu: float,
     return head + tail
 
 
+def make_sets(count: int) -> list:
+    """The benchmark's ten-point sets (log spirals of random growth, turn and size; seeded)."""
+    rng = np.random.default_rng(1)
+    return [spiral(10, rng.uniform(0.03, 0.3), rng.uniform(0.5, 1.5)) * rng.uniform(0.5, 2) for _ in range(count)]
+
+
+def serve(count: int) -> None:
+    """One side of --against: per line ``go`` on stdin, one repetition (``interpolate_many``, the compiled call
+    alone; CPU seconds) on stdout."""
+    sets = make_sets(count)
+    mod, enc = _module_or_reason("logspiral")[0], _encode("free", None, None, None, [0, 7])
+    P = np.stack(sets)
+    centre, scale, _ = _frames_stacked(P)
+    Q = (P - centre[:, None, :]) / scale[:, None, None]
+    def raw():
+        return solve_packed(mod, Q.reshape(-1, 2), np.full(len(Q), 10, np.int64), np.ones(len(Q), bool), enc,
+                            1e-12, 50)
+    ss.interpolate_many(sets[:50])
+    raw()
+    print("ready", flush=True)
+    for line in sys.stdin:
+        if line.strip() != "go":
+            break
+        print(cpu(lambda: ss.interpolate_many(sets)), cpu(raw), flush=True)
+
+
+def side_by_side(other: str, count: int, reps: int) -> tuple:
+    """Medians of (this checkout's batch, its compiled call, the other's batch, its compiled call), CPU seconds,
+    the two processes taking turns."""
+    import subprocess
+
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    procs = [subprocess.Popen([sys.executable, str(Path(__file__).resolve()), "--serve", "--count", str(count),
+                               "--root", root], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env)
+             for root in (ROOT, other)]
+    try:
+        for p in procs:
+            if p.stdout.readline().strip() != "ready":
+                raise RuntimeError("a side-by-side process did not start")
+        times = [[], [], [], []]
+        for _ in range(reps):
+            for k, p in enumerate(procs):
+                p.stdin.write("go\n")
+                p.stdin.flush()
+                b, r = map(float, p.stdout.readline().split())
+                times[2 * k].append(b)
+                times[2 * k + 1].append(r)
+    finally:
+        for p in procs:
+            p.stdin.close()
+            p.wait()
+    return tuple(statistics.median(t) for t in times)
+
+
+def pair_lines(pair, label: str, count: int, reps: int) -> list:
+    """The side-by-side table (--against), or nothing."""
+    if pair is None:
+        return []
+    b, r, ob, orr = pair
+    return ["", f"Side by side with {label} (two processes taking turns, {reps} repetitions each, CPU time, medians):",
+            "", "| what | this checkout | per spline | splines/s | the other | per spline | splines/s | ratio |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|",
+            f"| `interpolate_many` | {b * 1e3:.1f} ms | {b / count * 1e6:.2f} µs | {count / b:,.0f} | {ob * 1e3:.1f} ms | "
+            f"{ob / count * 1e6:.2f} µs | {count / ob:,.0f} | {b / ob:.2f}× |",
+            f"| the compiled call alone | {r * 1e3:.1f} ms | {r / count * 1e6:.2f} µs | {count / r:,.0f} | {orr * 1e3:.1f} ms | "
+            f"{orr / count * 1e6:.2f} µs | {count / orr:,.0f} | {r / orr:.2f}× |"]
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--count", type=int, default=10000)
     ap.add_argument("--loop", type=int, default=1000, help="splines in the timed loop (scaled to --count)")
     ap.add_argument("--reps", type=int, default=5)
     ap.add_argument("--out", default=str(HERE / "results" / "batch.md"))
+    ap.add_argument("--against", help="another checkout's root, timed side by side")
+    ap.add_argument("--label", help="how the results name the other checkout (default: its path)")
+    ap.add_argument("--serve", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--root", help=argparse.SUPPRESS)
     a = ap.parse_args()
+    if a.serve:
+        serve(a.count)
+        return
     ok, why = compiled_available()
     if not ok:
         sys.exit(f"the compiled whole solve is not available here: {why}")
-    rng = np.random.default_rng(1)
-    sets = [spiral(10, rng.uniform(0.03, 0.3), rng.uniform(0.5, 1.5)) * rng.uniform(0.5, 2) for _ in range(a.count)]
+    sets = make_sets(a.count)
     sub = sets[: a.loop]
     ss.interpolate_many(sets[:50])  # warm: module built and loaded, buffers allocated
     ss.interpolate_many(sets[:50], executor="threads", workers=2)
@@ -214,6 +294,7 @@ def main():
         pw.append(dw)
         pc1.append(ca)
         pc2.append(cb)
+    pair = side_by_side(a.against, a.count, a.reps) if a.against else None
     load1 = os.getloadavg()
     tb, tl, tc, tr, w1, w2, c1, c2, r1, r2, pw, pc1, pc2, rt1, rta, rtb = (
         statistics.median(v) for v in (tb, tl, tc, tr, w1, w2, c1, c2, r1, r2, pw, pc1, pc2, rt1, rta, rtb))
@@ -253,6 +334,7 @@ def main():
         f"| Python loop of `interpolate` (the thin path each) | {tl * 1e3:.0f} ms | {tl / a.count * 1e6:.1f} µs | {a.count / tl:,.0f} |",
         f"| `compiled_solve_many` (result objects, no `Spline`s) | {tc * 1e3:.1f} ms | {tc / a.count * 1e6:.1f} µs | {a.count / tc:,.0f} |",
         f"| the compiled call alone (the same rows), on framed and packed points | {tr * 1e3:.1f} ms | {tr / a.count * 1e6:.1f} µs | {a.count / tr:,.0f} |",
+        *pair_lines(pair, a.label or a.against, a.count, a.reps),
         "", "Threads (`executor=\"threads\"`), wall time and the process's CPU time:", "",
         "| what | wall | CPU | splines/s (wall) |", "|---|---:|---:|---:|",
         f"| `interpolate_many`, 1 worker | {w1 * 1e3:.1f} ms | {c1 * 1e3:.1f} ms | {a.count / w1:,.0f} |",
