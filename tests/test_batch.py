@@ -496,3 +496,27 @@ def test_a_list_of_one_shape_is_one_stack_with_interpolates_splines_to_the_bit()
     many = interpolate_many(other)
     _assert_same([s for i, s in enumerate(many) if i not in (5, 9)], [s for i, s in enumerate(one) if i not in (5, 9)])
     _assert_same([many[5], many[9]], [ss.interpolate(other[5]), ss.interpolate(other[9])])
+
+
+def test_the_stack_frames_are_the_thin_paths_frames():
+    # the batch's frames (an elementwise minimum and maximum per point over the stack) against
+    # fast._frames_stacked (reductions over the middle axis), which tests/test_thin.py ties to Frame.of:
+    # the same centres, scales and verdicts on stacks with NaN, infinity, no extent and signed zeros
+    from symspiral.core.batch import _frames_of_stack
+    from symspiral.core.fast import _frames_stacked
+
+    rng = np.random.default_rng(3)
+    P = rng.normal(size=(60, 7, 2)) * 10.0 ** rng.integers(-300, 300, (60, 1, 1))
+    P[3, 2, 0] = np.nan
+    P[4, 1, 1] = np.inf
+    P[5, 6, 0] = -np.inf
+    P[6] = 0.0
+    P[7, :, 0] = 1.0
+    P[8, :, 1] = -0.0
+    P[9] = [[0.0, -0.0], [-0.0, 0.0]] * 3 + [[0.0, 0.0]]
+    P[10, :, 0] = np.nan
+    P[11] = 1e308 * np.sign(P[11])  # the half extent stays finite, the sum of the halves too
+    for got, ref in zip(_frames_of_stack(P), _frames_stacked(P)):
+        assert got.dtype == ref.dtype and got.shape == ref.shape
+        assert np.array_equal(got.view(np.uint64), ref.view(np.uint64)) if got.dtype == np.float64 else \
+            np.array_equal(got, ref)
