@@ -26,6 +26,7 @@ import statistics
 import sys
 import tempfile
 import time
+from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -264,7 +265,7 @@ def main():
 
     pool = ThreadPoolExecutor(2)
     load0, load0s = os.getloadavg(), load_average()
-    tb, tl, tc, tr = [], [], [], []
+    tb, tl, tc, tr, tg = [], [], [], [], []
     w1, w2, c1, c2, r1, r2 = [], [], [], [], [], []
     pw, pc1, pc2 = [], [], []  # interpolate_many on each half, on two threads at once: wall, CPU of each thread
     rt1, rta, rtb = [], [], []  # the compiled call's thread CPU: on 1 thread; each half's on 2 at once
@@ -276,6 +277,12 @@ def main():
         tl.append(cpu(lambda: [ss.interpolate(p) for p in sub]) * a.count / len(sub))
         tc.append(cpu(lambda: compiled_solve_many(sets)))
         tr.append(cpu(lambda: raw(Q)))
+        gc.disable()  # the same batch with the cyclic garbage collector off: its share
+        try:
+            tg.append(cpu(lambda: ss.interpolate_many(sets)))
+        finally:
+            gc.enable()
+        gc.collect()  # the collection owed for those objects, outside every timing
         for workers, w, c in ((1, w1, c1), (2, w2, c2)):
             dw, dc = wall_cpu(lambda: ss.interpolate_many(sets, executor="threads", workers=workers))
             w.append(dw)
@@ -296,12 +303,14 @@ def main():
         pc2.append(cb)
     pair = side_by_side(a.against, a.count, a.reps) if a.against else None
     load1 = os.getloadavg()
-    tb, tl, tc, tr, w1, w2, c1, c2, r1, r2, pw, pc1, pc2, rt1, rta, rtb = (
-        statistics.median(v) for v in (tb, tl, tc, tr, w1, w2, c1, c2, r1, r2, pw, pc1, pc2, rt1, rta, rtb))
+    tb, tl, tc, tr, tg, w1, w2, c1, c2, r1, r2, pw, pc1, pc2, rt1, rta, rtb = (
+        statistics.median(v) for v in (tb, tl, tc, tr, tg, w1, w2, c1, c2, r1, r2, pw, pc1, pc2, rt1, rta, rtb))
     busy = tuple(statistics.median(v) for v in busy) if busy[0] else None
     tmp.cleanup()
     out = ss.interpolate_many(sets)
     conv = sum(isinstance(s, ss.Spline) and s.converged for s in out)
+    its = Counter(s.iterations for s in out if isinstance(s, ss.Spline))
+    its_text = ", ".join(f"{k} on {v / a.count:.1%}" for k, v in sorted(its.items()))
     prof = cProfile.Profile()
     prof.enable()
     ss.interpolate_many(sets)
@@ -312,16 +321,6 @@ def main():
     ss.interpolate_many(sets)
     resolves = mod._resolves() if hasattr(mod, "_resolves") else 0  # steps with kept band factors (no LU)
     ph = mod._phase_times(False)
-    # the cyclic garbage collector's share: the same batch with it off, then one collection of what it made
-    gc.collect()
-    gc.disable()
-    try:
-        t0 = time.process_time()
-        kept = ss.interpolate_many(sets)
-        t_nogc = time.process_time() - t0
-    finally:
-        gc.enable()
-    del kept
     rate, speed, two = a.count / tb, tl / tb, w1 / w2
     lines = [
         "# `interpolate_many`: batch against a loop, 1 thread against 2", "",
@@ -359,15 +358,29 @@ def main():
         "Why: the compiled call is most of the time. Per spline, by the engine's own CPU clock: checks and layout "
         f"{ph[0] / a.count * 1e6:.2f} µs, cubic start {ph[1] / a.count * 1e6:.2f} µs, rows and band "
         f"{ph[2] / a.count * 1e6:.2f} µs, Newton (with the rounding-level finish of the merged ends) "
-        f"{ph[3] / a.count * 1e6:.2f} µs, in {ph[4] / a.count:.1f} evaluations and {ph[5] / a.count:.1f} Newton "
-        f"steps ({(ph[5] - resolves) / a.count:.2f} band LU solves, the others with the last step's factors). So 100,000 splines/s on one core needs a faster solve, not less Python: the compiled call "
-        f"alone runs {a.count / tr:,.0f}/s. The loop of `interpolate` takes the thin path (one compiled call and "
-        "the `Spline`, 9 Python calls a spline), so the batch saves only that Python work: the compiled call "
-        f"alone bounds the batch's speed-up over the loop at {tl / tr:.1f}×; ten times a loop is out of reach "
-        f"by construction. The batch spends {(tb - tr) / a.count * 1e6:.1f} µs a spline outside the compiled "
-        f"call ({(tb - tr) / tb:.0%} of the batch: framing the stack, building each `Spline` and its records; "
-        f"the garbage collector's passes over the new objects {max(tb - t_nogc, 0.0) / a.count * 1e6:.1f} µs "
-        "of it, measured with it off). That Python work holds the GIL; the compiled call does not (each "
+        f"{ph[3] / a.count * 1e6:.2f} µs, in {ph[4] / a.count:.2f} evaluations and {ph[5] / a.count:.2f} steps "
+        f"({(ph[5] - resolves) / a.count:.2f} band LU solves, the others with the last step's factors); Newton "
+        f"iterations: {its_text}. None of them is spare: from the cubic start (largest row about 0.6, the right "
+        "end's not-a-knot merge) Newton contracts quadratically, e.g. 0.68, 2.9e-2, 1.2e-4, 1.9e-8, 4.4e-16, and the "
+        "fourth step is the one that meets the tolerance (1e-12); the steps past the iterations are the "
+        "rounding-level finish, taken only where a row is above 2 u T_i (the verdict's rule). The splines must "
+        "stay those `interpolate` returns, to the bit, so the iterates cannot change. Tried (separate "
+        "measurements on this machine, 2026-12-21): the end radii extrapolated linearly in arclength (both "
+        "merges then hold at the start) lower the start's largest row from 0.58 to 0.14 (medians of 200 sets) "
+        "but Newton still takes 4 iterations on 87% of them (3 on 5.5%, 5 on 7.5%), so a better start must be "
+        "far better (below about 1e-3) to save a step; a chord step for the fourth (factors of the third "
+        "iterate) leaves about 1e-4 x 1.9e-8, above the tolerance, so it costs another evaluation (0.75 µs) to "
+        "save one LU (0.8 µs); the band LU of the 29 unknowns (kl 4, ku 3) takes 0.77 µs alone and 0.87 µs "
+        "per solve with four solves interleaved in lockstep (the same operations each): it is bound by its "
+        "instruction count, not by latency, and a dense LU does more work. So the compiled call, "
+        f"{a.count / tr:,.0f}/s here, bounds the batch below 100,000 splines/s on this machine. The loop of "
+        "`interpolate` takes the thin path (one compiled call and the `Spline`, 9 Python calls a spline), so "
+        "the batch saves only that Python work: the compiled call alone bounds the batch's speed-up over the "
+        f"loop at {tl / tr:.1f}×; ten times a loop is out of reach by construction. The batch spends "
+        f"{(tb - tr) / a.count * 1e6:.1f} µs a spline outside the compiled call ({(tb - tr) / tb:.0%} of the "
+        "batch: stacking and framing the sets, building each `Spline` and its constraint records; the garbage "
+        f"collector's pass over the new objects {max(tb - tg, 0.0) / a.count * 1e6:.1f} µs of it, the same "
+        "batch timed with the collector off). That Python work holds the GIL; the compiled call does not (each "
         "thread's own buffers, no lock), so two threads overlap one's Python with the other's solve: with "
         f"{(tb - tr) / tb:.0%} of the work serial, two threads can reach at best "
         f"{1 / max((tb - tr) / tb, 0.5):.2f}× one, if the second core is free.", ""]
