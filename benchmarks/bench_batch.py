@@ -310,7 +310,7 @@ def main():
     out = ss.interpolate_many(sets)
     conv = sum(isinstance(s, ss.Spline) and s.converged for s in out)
     its = Counter(s.iterations for s in out if isinstance(s, ss.Spline))
-    its_text = ", ".join(f"{k} on {v / a.count:.1%}" for k, v in sorted(its.items()))
+    its_text = ", ".join(f"{k} on {v:,} sets ({v / a.count:.1%})" for k, v in sorted(its.items()))
     prof = cProfile.Profile()
     prof.enable()
     ss.interpolate_many(sets)
@@ -363,7 +363,7 @@ def main():
         f"iterations: {its_text}. None of them is spare: from the cubic start (largest row about 0.6, the right "
         "end's not-a-knot merge) Newton contracts quadratically, e.g. 0.68, 2.9e-2, 1.2e-4, 1.9e-8, 4.4e-16, and the "
         "fourth step is the one that meets the tolerance (1e-12); the steps past the iterations are the "
-        "rounding-level finish, taken only where a row is above 2 u T_i (the verdict's rule). The splines must "
+        "rounding-level finish, taken only where a row is above 2 u T_i (half the verdict's 4 u T_i). The splines must "
         "stay those `interpolate` returns, to the bit, so the iterates cannot change. Tried (separate "
         "measurements on this machine, 2026-12-21): the end radii extrapolated linearly in arclength (both "
         "merges then hold at the start) lower the start's largest row from 0.58 to 0.14 (medians of 200 sets) "
