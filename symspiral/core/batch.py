@@ -369,10 +369,13 @@ def _run_chunks(client, job, chunks: list, options: dict, progress: bool) -> lis
         wait(futures)
         failed = [i for i, f in enumerate(futures) if f.status != "finished"]
         workers = _worker_count(client) if failed else 0
-        for i in failed:  # once more, one at a time: a chunk that kills its worker again takes no other down
-            _await_workers(client, workers)  # not onto a worker the last retry killed (seen: its neighbour lost)
+        for k, i in enumerate(failed):  # once more, one at a time: a chunk that kills its worker again takes
+            _await_workers(client, workers)  # no other down; not onto a worker the last retry killed
+            before = _worker_addresses(client)
             futures[i] = client.submit(job, chunks[i], options=options, pure=False)
             wait([futures[i]])
+            if k + 1 < len(failed) and _worker_lost(futures[i]):  # the scheduler must see the dead worker
+                _await_departure(client, before)  # gone before the count above can tell it was restarted
     out = []
     for f in futures:
         if f.status == "finished":
@@ -391,6 +394,42 @@ def _worker_count(client) -> int:
         return len(client.scheduler_info().get("workers", {}))
     except Exception:  # noqa: BLE001  (no count: the retries do not wait)
         return 0
+
+
+def _worker_lost(future) -> bool:
+    """Whether a task failed because its worker died (not because the job raised)."""
+    if future.status == "finished":
+        return False
+    if future.status != "error":
+        return True
+    try:
+        from distributed.scheduler import KilledWorker
+    except ImportError:  # pragma: no cover
+        return False
+    try:
+        return isinstance(future.exception(), KilledWorker)
+    except Exception:  # noqa: BLE001  (the exception itself was lost with the worker)
+        return True
+
+
+def _worker_addresses(client) -> set:
+    try:
+        return set(client.scheduler_info().get("workers", {}))
+    except Exception:  # noqa: BLE001  (no list: the retries do not wait)
+        return set()
+
+
+def _await_departure(client, before: set, timeout: float = 30.0) -> None:
+    """Until one of the workers in ``before`` has left the scheduler's list (a task's failure reaches the
+    client before the scheduler has removed the worker that died running it), at most ``timeout``
+    seconds; a task that failed without killing its worker waits the whole limit, once."""
+    import time
+
+    deadline = time.monotonic() + timeout
+    while before and time.monotonic() < deadline:
+        if not before <= _worker_addresses(client):
+            return
+        time.sleep(0.05)
 
 
 def _await_workers(client, n: int, timeout: float = 60.0) -> None:
