@@ -192,6 +192,33 @@ static inline void ws_d1(Coef k, double s, double *dx, double *dy)
     *dy = ((0.0 + k.c2y * 1.0 * 1.0) + k.c1y * s * 2.0) + k.c0y * z * 3.0;
 }
 
+/* Whether the quadratic q(s) = c + 2 b s + 3 a s^2 is above m on all of [0, h] (exactly: its ends and,
+   when inside, its vertex) */
+static inline int ws_quad_above(double a, double b, double c, double h, double m)
+{
+    if (!(c > m) || !(c + 2.0 * b * h + 3.0 * a * h * h > m)) return 0;
+    if (a > 0.0) {
+        const double v = -b / (3.0 * a); /* the vertex, a minimum */
+        if (v > 0.0 && v < h && !(c + 2.0 * b * v + 3.0 * a * v * v > m)) return 0;
+    }
+    return 1;
+}
+
+/* Whether every sample ws_d1(k, s) of a span from u_i of length du (the unwrap's s = (u_i + (j / 16) du)
+   - u_i, j < 16) has dx > 0, every one dy > 0, or every one dy < 0: the exact derivative kept beyond a
+   margin (1e-12 of the sum of its terms' sizes, a few thousand times the rounding of ws_d1 and of these
+   tests) on all of [0, h], h = du + 4 u (|u_i| + du), which holds the samples (s >= 0; u_i + t rounded
+   moves s by at most u |u_i + t|).  Not finite: 0. */
+static inline int ws_span_side(Coef k, double ui, double du)
+{
+    const double h = du + 4.440892098500626e-16 * (fabs(ui) + du);
+    const double mx = 1e-12 * (fabs(k.c2x) + 2.0 * fabs(k.c1x) * h + 3.0 * fabs(k.c0x) * h * h);
+    const double my = 1e-12 * (fabs(k.c2y) + 2.0 * fabs(k.c1y) * h + 3.0 * fabs(k.c0y) * h * h);
+    if (!(h > 0.0) || !isfinite(mx) || !isfinite(my)) return 0;
+    return ws_quad_above(k.c0x, k.c1x, k.c2x, h, mx) || ws_quad_above(k.c0y, k.c1y, k.c2y, h, my) ||
+           ws_quad_above(-k.c0y, -k.c1y, -k.c2y, h, my);
+}
+
 static inline void ws_d2(Coef k, double s, double *dx, double *dy)
 {
     *dx = (0.0 + k.c1x * 1.0 * 2.0) + k.c0x * s * 6.0;
@@ -311,6 +338,13 @@ static int ws_cubic_start(int64_t n, const double *px, const double *py, const d
         int64_t nsamp = i < n ? 16 : 1;
         const Coef cf = ws_coef(&C, i < n ? i : n - 1);
         const double ui = u[i], du = i < n ? u[i + 1] - u[i] : 0.0;
+        /* a span whose 16 samples all lie in one of those half-planes (ws_span_side): its 15 pairs after
+           the first all skip, leaving have_prev 0 and the last sample as the previous one; only sample 0
+           (its pair with the previous span's last) goes through the loop.  The same operations on the
+           samples that matter, so the same angles to the bit; at 10^6 points the sampling had been 0.14 s
+           of the start's 0.23 s. */
+        int fast = i < n && ws_span_side(cf, ui, du);
+        if (fast) nsamp = 1;
         for (int64_t j = 0; j < nsamp; ++j) {
             double gx, gy;
             if (i < n) {
@@ -344,6 +378,10 @@ static int ws_cubic_start(int64_t n, const double *px, const double *py, const d
             }
             pgx = gx;
             pgy = gy;
+        }
+        if (fast) { /* the skipped pairs' end state: sample 15, no atan2 held */
+            ws_d1(cf, (ui + (15.0 / 16.0) * du) - ui, &pgx, &pgy);
+            have_prev = 0;
         }
     }
     /* curvature at the knots */
@@ -592,16 +630,16 @@ static double ws_norm2(const double *f, int64_t m)
     return sqrt(s);
 }
 
-/* The span rows' entries into the band (kl, ku constants) and their right-hand sides, where the knots are
-   single and span i's three rows are adjacent band rows (P->fixed_spans): span i's unknowns are then the
-   columns rho_i = 3 i, theta_i = 3 i + 1, ds_i = 3 i + 2, rho_i+1, theta_i+1, and its entries v[15 i ..] are in
-   the row order (rho_a, rho_b, ds, theta_a, theta_b) of ws_solve_one's rows. */
-WS_INLINE void ws_span_entries(int64_t n, const int64_t kl, const int64_t ku, const int64_t *restrict rpos,
-                               const double *restrict f, const double *restrict v, double *restrict ab,
-                               double *restrict b)
+/* The span rows' entries (spans i0 .. i1 - 1) into the band (kl, ku constants) and their right-hand sides,
+   where the knots are single and span i's three rows are adjacent band rows (P->fixed_spans): span i's
+   unknowns are then the columns rho_i = 3 i, theta_i = 3 i + 1, ds_i = 3 i + 2, rho_i+1, theta_i+1, and its
+   entries v[15 i ..] are in the row order (rho_a, rho_b, ds, theta_a, theta_b) of ws_solve_one's rows. */
+WS_INLINE void ws_span_entries(int64_t i0, int64_t i1, const int64_t kl, const int64_t ku,
+                               const int64_t *restrict rpos, const double *restrict f, const double *restrict v,
+                               double *restrict ab, double *restrict b)
 {
     const int64_t kv = kl + ku, ldab = 2 * kl + ku + 1;
-    for (int64_t i = 0; i < n; ++i) {
+    for (int64_t i = i0; i < i1; ++i) {
         const int64_t r = rpos[3 * i], c = 3 * i;
         const double *vi = v + 15 * i;
         for (int q = 0; q < 3; ++q) {
@@ -614,6 +652,28 @@ WS_INLINE void ws_span_entries(int64_t n, const int64_t kl, const int64_t ku, co
             a[(c + 4) * (ldab - 1)] = vi[5 * q + 4];
         }
     }
+}
+
+/* ws_span_entries into a band not yet zeroed (N columns): each run of WS_ZERO_SPANS spans first clears the
+   band columns its entries reach (span i's reach column 3 i + 4), so the band is written once while in the
+   cache instead of a memset of all of it and a second pass (at 10^6 points 288 MB; the memset alone had
+   cost 0.13 s).  The same band as memset and ws_span_entries. */
+#define WS_ZERO_SPANS 256
+WS_INLINE void ws_span_entries_zeroed(int64_t n, int64_t N, const int64_t kl, const int64_t ku,
+                                      const int64_t *restrict rpos, const double *restrict f,
+                                      const double *restrict v, double *restrict ab, double *restrict b)
+{
+    const int64_t ldab = 2 * kl + ku + 1;
+    int64_t z = 0; /* columns [0, z) cleared */
+    for (int64_t i0 = 0; i0 < n; i0 += WS_ZERO_SPANS) {
+        const int64_t m = n - i0 < WS_ZERO_SPANS ? n - i0 : WS_ZERO_SPANS;
+        int64_t z1 = 3 * (i0 + m) + 2;
+        if (z1 > N) z1 = N;
+        memset(ab + z * ldab, 0, (size_t)((z1 - z) * ldab) * sizeof(double));
+        z = z1;
+        ws_span_entries(i0, i0 + m, kl, ku, rpos, f, v, ab, b);
+    }
+    if (N > z) memset(ab + z * ldab, 0, (size_t)((N - z) * ldab) * sizeof(double));
 }
 
 /* A step from an iterate whose rows are all below WS_REUSE_BELOW (max_i |f_i|, the rows scaled as Newton's
@@ -645,13 +705,23 @@ static int ws_step(const Prob *P, const double *f, const double *v, double *step
             if (!isfinite(b[j])) return 1;
         return 0;
     }
-    memset(ab, 0, (size_t)(N * ldab) * sizeof(double));
+    if (!P->fixed_spans && !P->nb) memset(ab, 0, (size_t)(N * ldab) * sizeof(double));
     int info;
     if (P->nb) {  /* a closed contour: the band and point n's border columns */
         const int64_t M = N - P->nb;
         double *bd = P->bd;
         memset(bd, 0, (size_t)(N * P->nb) * sizeof(double));
-        for (int64_t r = 0; r < P->R; ++r) {
+        int64_t r0 = 0;
+        if (P->nb == 2 && P->kl == 4 && P->ku == 2 && P->K == P->n) {
+            /* single knots (ws_solve_one's closed layout): spans 0 .. n - 2 reach only band columns, at the
+               open layout's fixed columns, rows 3 i + 2 ..; span n - 1 (point n's columns) and the seam's
+               rows by the loop below */
+            ws_span_entries_zeroed(P->n - 1, M, 4, 2, P->rpos, f, v, ab, b);
+            r0 = 3 * (P->n - 1);
+        } else {
+            memset(ab, 0, (size_t)(N * ldab) * sizeof(double));
+        }
+        for (int64_t r = r0; r < P->R; ++r) {
             const int64_t i = P->rpos[r];
             b[i] = -f[r];
             for (int64_t e = P->rptr[r]; e < P->rptr[r + 1]; ++e) {
@@ -664,8 +734,8 @@ static int ws_step(const Prob *P, const double *f, const double *v, double *step
     } else {
         int64_t r0 = 0;
         if (P->fixed_spans) { /* the span rows by their fixed columns (the same entries as the loop below) */
-            if (P->kl == 3) ws_span_entries(P->n, 3, 3, P->rpos, f, v, ab, b);
-            else ws_span_entries(P->n, 4, 3, P->rpos, f, v, ab, b);
+            if (P->kl == 3) ws_span_entries_zeroed(P->n, N, 3, 3, P->rpos, f, v, ab, b);
+            else ws_span_entries_zeroed(P->n, N, 4, 3, P->rpos, f, v, ab, b);
             r0 = 3 * P->n;
         }
         for (int64_t r = r0; r < P->R; ++r) {
