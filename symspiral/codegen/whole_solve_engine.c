@@ -524,6 +524,10 @@ typedef struct {
     double *bd;                                   /* the border columns (N, nb), when nb > 0 */
     int fixed_spans; /* single knots, span i's rows adjacent, a fixed-width band: ws_span_entries */
     struct WsFactors *lu; /* the last band factorization (ws_step), per solve */
+    /* single knots in ws_solve_one's closed-form layouts (open plain or not-a-knot, closed): the span rows'
+       entries are not stored in rptr / rcol (span i's columns are 3 i .. 3 i + 4, its entries v[15 i ..]),
+       except the closed contour's last span's, which the loop of ws_step reads */
+    int lean_rows;
 } Prob;
 
 /* The band factors ws_step left in Prob.ab: their row swaps, and max_i |f_i| where the Jacobian was taken */
@@ -534,25 +538,42 @@ typedef struct WsFactors {
 } WsFactors;
 
 #define WS_CHUNK 128 /* spans per kernel call: its arguments and outputs stay in the L1 cache */
-/* f(x) and the Jacobian's entries v; returns the round-off floor 16 eps max_i sum_j |J_ij| |x_j| */
-static double ws_evaluate(const Prob *P, const double *restrict x, double *restrict f, double *restrict v)
+static inline void ws_ratio_row(double a, double T, double *worst);
+/* f(x) and the Jacobian's entries v; returns the round-off floor 16 eps max_i sum_j |J_ij| |x_j|.  With
+   ratio (ws_evaluate_ratio): also *ratio = ws_rounding_ratio(P, x, f, v, unit), from the same sums while
+   the entries are in the cache (the same operations in the same order, so the same value) */
+WS_INLINE double ws_evaluate_impl(const Prob *P, const double *restrict x, double *restrict f,
+                                  double *restrict v, const double *unit, double *ratio)
 {
+    double worst = 0.0;
     g_count[0]++;
     const int64_t n = P->n;
     double mx = 0.0;
     double *X = P->X, *o = P->out;
     for (int64_t i0 = 0; i0 < n; i0 += WS_CHUNK) {
         const int64_t m = n - i0 < WS_CHUNK ? n - i0 : WS_CHUNK;
-        for (int64_t q = 0; q < m; ++q) {
-            const int64_t i = i0 + q;
-            X[q] = x[P->crho[P->ka[i]]];
-            X[m + q] = x[P->crho[P->kb[i]]];
-            X[2 * m + q] = x[P->cds[i]];
-            X[3 * m + q] = x[P->cth[i]];
-            X[4 * m + q] = x[P->cth[i + 1]];
-            X[5 * m + q] = P->dpx[i];
-            X[6 * m + q] = P->dpy[i];
-        }
+        if (P->lean_rows) /* single knots, interleaved: span i's columns 3 i .. 3 i + 4 (no index reads) */
+            for (int64_t q = 0; q < m; ++q) {
+                const double *xi = x + 3 * (i0 + q);
+                X[q] = xi[0];
+                X[m + q] = xi[3];
+                X[2 * m + q] = xi[2];
+                X[3 * m + q] = xi[1];
+                X[4 * m + q] = xi[4];
+                X[5 * m + q] = P->dpx[i0 + q];
+                X[6 * m + q] = P->dpy[i0 + q];
+            }
+        else
+            for (int64_t q = 0; q < m; ++q) {
+                const int64_t i = i0 + q;
+                X[q] = x[P->crho[P->ka[i]]];
+                X[m + q] = x[P->crho[P->kb[i]]];
+                X[2 * m + q] = x[P->cds[i]];
+                X[3 * m + q] = x[P->cth[i]];
+                X[4 * m + q] = x[P->cth[i + 1]];
+                X[5 * m + q] = P->dpx[i];
+                X[6 * m + q] = P->dpy[i];
+            }
         ws_span(1, m, X, 0, 1, X + m, 0, 1, X + 2 * m, 0, 1, X + 3 * m, 0, 1, X + 4 * m, 0, 1, X + 5 * m, 0, 1,
                 X + 6 * m, 0, 1, o);
         for (int64_t q = 0; q < m; ++q) {
@@ -571,6 +592,11 @@ static double ws_evaluate(const Prob *P, const double *restrict x, double *restr
                 double sum = 0.0;
                 for (int c = 0; c < 5; ++c) sum += fabs(vi[5 * e + c]) * fabs(X[c * m + q]);
                 if (sum > mx) mx = sum;
+                if (ratio) { /* ws_rounding_ratio's T, with the points' rounding on the chord rows */
+                    if (e == 0) sum += fabs(P->dpx[i]) * inv + 1.0;
+                    if (e == 1) sum += fabs(P->dpy[i]) * inv + 1.0;
+                    ws_ratio_row(fabs(f[3 * i + e]), sum, &worst);
+                }
             }
         }
     }
@@ -609,8 +635,25 @@ static double ws_evaluate(const Prob *P, const double *restrict x, double *restr
             sum += fabs(co[1 + k]) * fabs(x[cols[k]]);
         }
         if (sum > mx) mx = sum;
+        if (ratio) {
+            double F = 0.0;
+            for (int64_t k = 0; k < P->rptr[r + 1] - e; ++k) F += fabs(co[1 + k]) * unit[e + k - P->rptr[3 * n]];
+            ws_ratio_row(fabs(f[r]), F > sum ? F : sum, &worst);
+        }
     }
+    if (ratio) *ratio = worst;
     return 16.0 * WS_EPS * mx;
+}
+
+static double ws_evaluate(const Prob *P, const double *restrict x, double *restrict f, double *restrict v)
+{
+    return ws_evaluate_impl(P, x, f, v, NULL, NULL);
+}
+
+static double ws_evaluate_ratio(const Prob *P, const double *restrict x, double *restrict f, double *restrict v,
+                                const double *unit, double *ratio)
+{
+    return ws_evaluate_impl(P, x, f, v, unit, ratio);
 }
 
 static double ws_maxabs(const double *f, int64_t m)
@@ -712,7 +755,7 @@ static int ws_step(const Prob *P, const double *f, const double *v, double *step
         double *bd = P->bd;
         memset(bd, 0, (size_t)(N * P->nb) * sizeof(double));
         int64_t r0 = 0;
-        if (P->nb == 2 && P->kl == 4 && P->ku == 2 && P->K == P->n) {
+        if (P->lean_rows) { /* kl 4, ku 2, nb 2 */
             /* single knots (ws_solve_one's closed layout): spans 0 .. n - 2 reach only band columns, at the
                open layout's fixed columns, rows 3 i + 2 ..; span n - 1 (point n's columns) and the seam's
                rows by the loop below */
@@ -788,7 +831,8 @@ typedef struct {
 #define WS_FINISH_STEPS 3
 #define WS_STALL_STEPS 12 /* core.solver.STALL_STEPS */
 
-/* max_i |f_i| / (u T_i) at x (f, v its rows and Jacobian entries); unit: s_j per column */
+/* max_i |f_i| / (u T_i) at x (f, v its rows and Jacobian entries); unit: s_j of the constraint rows'
+   entries, in their order (from rptr[3 n]) */
 /* the running maximum of |f_i| / (u T_i) with row i's a = |f_i| and T (the division only where the row
    can raise it; a zero row counts 0, a row with T = 0 or not finite infinity) */
 static inline void ws_ratio_row(double a, double T, double *worst)
@@ -805,10 +849,18 @@ static double ws_rounding_ratio(const Prob *P, const double *x, const double *f,
 {
     double worst = 0.0;
     for (int64_t i = 0; i < P->n; ++i) {
-        const int32_t *cols = P->rcol + P->rptr[3 * i];
-        const double *vi = v + P->rptr[3 * i];
+        const double *vi = v + 15 * i; /* = v + rptr[3 i] */
         double ax[5];
-        for (int c = 0; c < 5; ++c) ax[c] = fabs(x[cols[c]]);
+        if (P->lean_rows) { /* columns rho_i, rho_i+1, ds_i, theta_i, theta_i+1 */
+            ax[0] = fabs(x[3 * i]);
+            ax[1] = fabs(x[3 * i + 3]);
+            ax[2] = fabs(x[3 * i + 2]);
+            ax[3] = fabs(x[3 * i + 1]);
+            ax[4] = fabs(x[3 * i + 4]);
+        } else {
+            const int32_t *cols = P->rcol + P->rptr[3 * i];
+            for (int c = 0; c < 5; ++c) ax[c] = fabs(x[cols[c]]);
+        }
         double T[3];
         for (int q = 0; q < 3; ++q) {
             double t = 0.0;
@@ -824,7 +876,7 @@ static double ws_rounding_ratio(const Prob *P, const double *x, const double *f,
         for (int64_t e = P->rptr[r]; e < P->rptr[r + 1]; ++e) {
             const int64_t j = P->rcol[e];
             T += fabs(v[e]) * fabs(x[j]);
-            F += fabs(v[e]) * unit[j];
+            F += fabs(v[e]) * unit[e - P->rptr[3 * P->n]];
         }
         ws_ratio_row(fabs(f[r]), F > T ? F : T, &worst);
     }
@@ -842,19 +894,24 @@ static double ws_rounding_ratio(const Prob *P, const double *x, const double *f,
 static void ws_finish(const Prob *P, double **x, double **f, double **v, double **xt, double **ft, double **vt,
                       double *step, double level, int predict)
 {
-    const int64_t N = P->N, n = P->n;
-    double *unit = (double *)malloc((size_t)(N > 0 ? N : 1) * sizeof(double));
+    const int64_t N = P->N, n = P->n, e0 = P->rptr[3 * n], ne = P->rptr[P->R] - e0;
+    /* the units of the constraint rows' entries only (a few; an array of N had been 24 MB at 10^6 points),
+       by each row's kind: its columns are knot values, lengths (a merge's last two) or angles */
+    double *unit = (double *)malloc((size_t)(ne > 0 ? ne : 1) * sizeof(double));
     if (!unit) return; /* no finish rather than no solve */
     double lc = 0.0;
     for (int64_t i = 0; i < n; ++i) lc += 1.0 / P->inv[i]; /* the chords' lengths */
     lc /= (double)n;
-    for (int64_t j = 0; j < N; ++j) unit[j] = 1.0; /* angles */
 #ifdef WS_CURVATURE_KNOTS
-    for (int64_t j = 0; j <= P->K; ++j) unit[P->crho[j]] = 1.0 / lc;
+    const double uk = 1.0 / lc;
 #else
-    for (int64_t j = 0; j <= P->K; ++j) unit[P->crho[j]] = lc;
+    const double uk = lc;
 #endif
-    for (int64_t i = 0; i < n; ++i) unit[P->cds[i]] = lc;
+    for (int64_t c = 0; c < P->nc; ++c) {
+        const int64_t k = P->ckind[c], a = P->rptr[3 * n + c] - e0, b = P->rptr[3 * n + c + 1] - e0;
+        for (int64_t e = a; e < b; ++e)
+            unit[e] = k == C_TANGENT || k == C_SEAM_TANGENT ? 1.0 : (k == C_MERGE && e - a >= 3 ? lc : uk);
+    }
     double best = ws_rounding_ratio(P, *x, *f, *v, unit);
     double rmax = ws_maxabs(*f, P->R);
     for (int k = 0; k < WS_FINISH_STEPS && best > level; ++k) {
@@ -865,8 +922,8 @@ static void ws_finish(const Prob *P, double **x, double **f, double **v, double 
             moved |= (*xt)[j] != (*x)[j];
         }
         if (!moved) break; /* the step is below every unknown's half ulp: the doubles are final */
-        ws_evaluate(P, *xt, *ft, *vt);
-        const double q = ws_rounding_ratio(P, *xt, *ft, *vt, unit);
+        double q;
+        ws_evaluate_ratio(P, *xt, *ft, *vt, unit, &q);
         if (!(q < best)) break; /* no lower (or not finite): keep what there is */
         double *t = *x; *x = *xt; *xt = t;
         t = *f; *f = *ft; *ft = t;
@@ -1313,9 +1370,14 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     for (int64_t i = 0; i <= n; ++i) x[cth[i]] = theta[i];
     double t2 = ws_now();
     g_phase[1] += t2 - t1;
-    /* rows: 3 per span, then the end tangents, then the user's constraints */
-    int64_t e = 0;
-    for (int64_t i = 0; i < n; ++i)
+    /* rows: 3 per span, then the end tangents, then the user's constraints.  The closed-form layouts keep
+       only the constraint rows' entries (and a closed contour's last span's): Prob.lean_rows; at 10^6 points
+       the span rows' columns and offsets had been 84 MB of first-touched memory */
+    const int lean = K1 == np1 && (closed || (nuser == 0 && !mult && end_mode != END_FREE) ||
+                                   ws_nak_ends(n, end_mode, mult, nuser, cint));
+    const int64_t i_first = lean ? (closed ? n - 1 : n) : 0;
+    int64_t e = 15 * i_first;
+    for (int64_t i = i_first; i < n; ++i)
         for (int q = 0; q < 3; ++q) {
             rptr[3 * i + q] = e;
             rcol[e++] = crho[ka[i]];
@@ -1510,6 +1572,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     double *ab = wk->band;
     Prob P = {n, K, N, R, nc, nnz, kl, ku, ldab, nb, dpx, dpy, inv, ka, kb, crho, cth, cds, rptr, rcol, rpos, ckind,
               cpar, lock, X, out, ab, ab + N * ldab, 0};
+    P.lean_rows = lean;
     /* the plain and the not-a-knot layouts: span i's rows at rpos[3 i] .. + 2 (checked), single knots */
     if (!closed && K1 == np1 && ku == 3 && (kl == 3 || kl == 4) && (fixed_layout || ws_spans_adjacent(n, rpos)))
         P.fixed_spans = 1;
