@@ -883,8 +883,9 @@ static double ws_rounding_ratio(const Prob *P, const double *x, const double *f,
     return worst;
 }
 
-/* the finish on Newton's converged iterate *x (rows *f, entries *v; *xt, *ft, *vt the spare buffers,
-   swapped with them on each accepted step).  Newton's figures (iterations, residual history) stay those
+/* the finish on Newton's converged iterate *x (rows *f, entries *v; *xt the spare iterate, swapped with it
+   on each accepted step; a trial's rows and entries are evaluated into *f, *v, which a refused trial leaves
+   holding its values: the finish's caller reads only *x after it; *ft, *vt are not used).  Newton's figures (iterations, residual history) stay those
    of its converged iterate, as after the finish in Python; the steps are counted in g_count. */
 /* predict (the held families without merges): also stop after an accepted step when quadratic
    contraction says the next would not take the ratio below the level -- the step cut the largest residual
@@ -894,6 +895,8 @@ static double ws_rounding_ratio(const Prob *P, const double *x, const double *f,
 static void ws_finish(const Prob *P, double **x, double **f, double **v, double **xt, double **ft, double **vt,
                       double *step, double level, int predict)
 {
+    (void)ft;
+    (void)vt;
     const int64_t N = P->N, n = P->n, e0 = P->rptr[3 * n], ne = P->rptr[P->R] - e0;
     /* the units of the constraint rows' entries only (a few; an array of N had been 24 MB at 10^6 points),
        by each row's kind: its columns are knot values, lengths (a merge's last two) or angles */
@@ -922,12 +925,10 @@ static void ws_finish(const Prob *P, double **x, double **f, double **v, double 
             moved |= (*xt)[j] != (*x)[j];
         }
         if (!moved) break; /* the step is below every unknown's half ulp: the doubles are final */
-        double q;
-        ws_evaluate_ratio(P, *xt, *ft, *vt, unit, &q);
+        double q; /* the trial's rows in *f, *v: a refused one ends the finish, which reads them no more */
+        ws_evaluate_ratio(P, *xt, *f, *v, unit, &q);
         if (!(q < best)) break; /* no lower (or not finite): keep what there is */
         double *t = *x; *x = *xt; *xt = t;
-        t = *f; *f = *ft; *ft = t;
-        t = *v; *v = *vt; *vt = t;
         /* a step that does not halve the ratio met the double rows' own rounding (a Newton step from a
            converged iterate contracts far more); more steps would chase it (declared families, seen: ratios
            1.24, 1.11, 1.01 at 1,000 points; 2.5, 1.53, 1.53 at 10,000; the log spiral's merged ends at
@@ -1156,11 +1157,14 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
                 double a = 0.9 * fabs(x[j]) / fabs(step[j]);
                 if (a < alpha) alpha = a;
             }
+        /* the trials' rows and entries overwrite x's (in f, v): after the step nothing reads x's again (a
+           refused trial is followed by another, no descent ends the solve), and the spare buffers ft, vt are
+           then touched only by the polish (at 10^6 points 144 MB of memory not touched) */
         int accepted = 0;
         while (1) {
             for (int64_t j = 0; j < N; ++j) xt[j] = x[j] + alpha * step[j];
-            flt = ws_evaluate(P, xt, ft, vt);
-            double nt = ws_norm2(ft, R);
+            flt = ws_evaluate(P, xt, f, v);
+            double nt = ws_norm2(f, R);
             if (isfinite(nt) && nt <= (1.0 - 1e-4 * alpha) * norm0) { accepted = 1; break; }
             alpha *= 0.5;
             if (alpha < 0.000244140625 * 0.999 || alpha < 1e-12) break;
@@ -1168,8 +1172,6 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
         if (!accepted) { status = ST_NO_DESCENT; break; }
         ++it;
         double *t = x; x = xt; xt = t;
-        t = f; f = ft; ft = t;
-        t = v; v = vt; vt = t;
         fl = flt;
     }
     if (x != x_out) memcpy(x_out, x, (size_t)N * sizeof(double));
