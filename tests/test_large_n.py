@@ -62,3 +62,14 @@ def test_closed_solve_against_the_general_path(kind):
     np.testing.assert_allclose(knots[0], knots[1], rtol=1e-9)
     np.testing.assert_allclose(fast.theta, general.theta, rtol=0, atol=1e-10)
     np.testing.assert_allclose(fast.ds, general.ds, rtol=1e-10)
+
+
+@pytest.mark.parametrize("n", [3, 4, 7, 300])
+def test_default_end_merge_records_are_the_resolved_rows(n):
+    """The thin path's merge records (single knots' Layout.k given to its cache) as the constraint
+    module resolves them on a plain Layout."""
+    from symspiral.core.constraints import Layout, Merge, resolve, row_to_dict
+    from symspiral.core.fast import _merge_records
+
+    ref = tuple(row_to_dict(r) for r in resolve([Merge(0), Merge(n - 2)], Layout((1,) * (n + 1))))
+    assert _merge_records(n) == ref

@@ -576,7 +576,11 @@ def _merge_records(n: int) -> tuple:
         return records
     from symspiral.core.constraints import Layout, Merge, resolve, row_to_dict
 
-    rows = resolve([Merge(0), Merge(n - 2)], Layout((1,) * (n + 1)))
+    layout = Layout((1,) * (n + 1))
+    # single knots: Layout.k = cumsum(ones) - 1 is 0 .. n; given to its cache, as the cumsum of the tuple
+    # (its conversion to an array) had cost 0.09 s at 10^6 points
+    layout.__dict__["k"] = np.arange(n + 1)
+    rows = resolve([Merge(0), Merge(n - 2)], layout)
     records = tuple(row_to_dict(r) for r in rows)
     assert len(records) == 2 and all(tuple(d) == ("kind", "cols", "params", "label") and d["kind"] == "merge"
                                      and d["params"] == [] for d in records)
