@@ -127,6 +127,10 @@ def large(args) -> None:
         L.append(f"| {name} | {ends} | {cpu:.2f} s ({min(r['cpu'] for r in rs):.2f}–{max(r['cpu'] for r in rs):.2f}) "
                  f"| {rss:.0f} MB | {r0['it']} | {r0['lu']} | {r0['chord']} | {r0['ev']} | "
                  + ", ".join(f"{statistics.median(r['ph'][k] for r in rs):.2f}" for k in range(4)) + f" s | {ok} |")
+    if args.base:  # the side-by-side ratio, which the machine's load affects less than the times
+        med = {k: statistics.median(r["cpu"] for r in rs) for k, rs in runs.items()}
+        L += ["", "CPU time, this checkout / base (medians above): " + ", ".join(
+            f"{e} {med['this checkout', e] / med['base', e]:.2f}×" for e in ("not-a-knot", "cubic")) + "."]
     out = Path(args.out)
     out.write_text("\n".join(L) + "\n", encoding="utf-8")
     print("\n".join(L))
