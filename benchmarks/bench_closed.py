@@ -10,7 +10,11 @@ batched to about 4 ms).  Then 10⁶ points, open and closed, each in its own pro
 splines written to JSON, read back and checked by ``symspiral.verify`` (about 30-90 s of CPU each).
 Writes ``benchmarks/results/closed.md`` (or ``--out``).
 
-    python benchmarks/bench_closed.py [--quick] [--verify] [--out FILE]
+    python benchmarks/bench_closed.py [--quick] [--verify] [--out FILE] [--base CHECKOUT [--base-label TEXT]]
+        [--huge-reps N]
+
+``--base``: the million-point processes of another checkout (e.g. main's) alternating with this one's,
+``--huge-reps`` of each (default 1), and their ratio.
 """
 
 from __future__ import annotations
@@ -90,12 +94,33 @@ print(t, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, sp.iteration
 """
 
 
-def bench_huge(n: int, closed: bool) -> dict:
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
+def bench_huge(n: int, closed: bool, root: Path = ROOT) -> dict:
+    env = dict(os.environ, PYTHONPATH=str(root))
+    # run in the checkout's folder: `python -c` puts the working folder first on sys.path
     r = subprocess.run([sys.executable, "-c", _HUGE, str(n), "closed" if closed else "open"], capture_output=True,
-                       text=True, env=env, check=True)
+                       text=True, env=env, cwd=str(root), check=True)
     t, mem, its, fam = r.stdout.split()
     return dict(n=n, closed=closed, cpu=float(t), rss=float(mem), it=int(its), fam=fam)
+
+
+def bench_huge_sides(n: int, base: str | None, reps: int) -> list:
+    """10^6 points, open and closed, one process per solve: this checkout's processes and (``base``, another
+    checkout) the base's alternating, ``reps`` of each; the medians (CPU, peak RSS) per code and curve."""
+    import statistics
+
+    roots = [("this checkout", ROOT)] + ([("base", Path(base).resolve())] if base else [])
+    runs = {(name, closed): [] for name, _ in roots for closed in (False, True)}
+    for rep in range(reps):
+        for name, root in roots if rep % 2 == 0 else roots[::-1]:
+            for closed in (False, True):
+                runs[name, closed].append(bench_huge(n, closed, root))
+    out = []
+    for (name, closed), rs in runs.items():
+        r = dict(rs[0], code=name, cpu=statistics.median(x["cpu"] for x in rs),
+                 rss=statistics.median(x["rss"] for x in rs), lo=min(x["cpu"] for x in rs),
+                 hi=max(x["cpu"] for x in rs), reps=len(rs))
+        out.append(r)
+    return out
 
 
 def verify_10k() -> list:
@@ -112,7 +137,7 @@ def verify_10k() -> list:
     return out
 
 
-def report(closed, opened, huge, verified, quick: bool, load0: str) -> str:
+def report(closed, opened, huge, verified, quick: bool, load0: str, huge_base: str | None = None) -> str:
     L = ["# Closed and open contours: symspiral `interpolate` against libspiro `run_spiro`", "",
          f"Machine: {machine_line(load0)}; libspiro through ctypes (Debian `libspiro1`). "
          f"{'Quick run (few repetitions). ' if quick else ''}"
@@ -153,14 +178,21 @@ def report(closed, opened, huge, verified, quick: bool, load0: str) -> str:
                            f"{r['it']['default']} / {r['it']['clothoid']}", ", ".join(r["fam"])))
     if huge:
         L += ["", "## A million points (each in its own process)", "",
-              "One `interpolate` after a 100-point warm-up; CPU time and the process's peak RSS "
-              "(`resource.getrusage`). Targets: ≤ 1 s, ≤ 1 GB.", "",
-              *table_head(["points", "curve", "CPU", "peak RSS", "iterations", "targets"], "rlrrrl")]
+              f"One `interpolate` after a 100-point warm-up; CPU time and the process's peak RSS "
+              f"(`resource.getrusage`), medians of {huge[0]['reps']} processes (range in brackets)"
+              + (f"; *base*: {huge_base}, its processes alternating with this checkout's" if huge_base else "")
+              + ". Targets: ≤ 1 s, ≤ 1 GB.", "",
+              *table_head(["code", "points", "curve", "CPU", "peak RSS", "iterations", "targets"], "lrlrrrl")]
         for r in huge:
             ok = "met" if r["cpu"] <= 1.0 and r["rss"] <= 1024 else "missed"
             curve = "closed ellipse" if r["closed"] else "open log spiral, 20 turns"
-            L.append(table_row(f"{r['n']:,}", f"{curve} ({r['fam']})", f"{r['cpu']:.2f} s", f"{r['rss']:.0f} MB",
-                               r["it"], ok))
+            L.append(table_row(r["code"], f"{r['n']:,}", f"{curve} ({r['fam']})",
+                               f"{r['cpu']:.2f} s ({r['lo']:.2f}–{r['hi']:.2f})", f"{r['rss']:.0f} MB", r["it"], ok))
+        if huge_base:
+            med = {(r["code"], r["closed"]): r["cpu"] for r in huge}
+            L += ["", "CPU time, this checkout / base: " + ", ".join(
+                f"{c} {med['this checkout', k] / med['base', k]:.2f}×" for c, k in (("open", False), ("closed", True)))
+                + "."]
     if verified:
         L += ["", "## The 10,000-point closed splines in mpmath (`symspiral.verify`, 50 digits)", "",
               *table_head(["kind", "verified", "worst residual (units of u·T; the bound is 4)", "worst equation",
@@ -172,6 +204,13 @@ def report(closed, opened, huge, verified, quick: bool, load0: str) -> str:
 
 
 def main(argv=None):
+    argv = list(sys.argv[1:] if argv is None else argv)
+    opts = {}
+    for key in ("--base", "--base-label", "--huge-reps"):  # valued options of this script alone
+        if key in argv:
+            i = argv.index(key)
+            opts[key] = argv[i + 1]
+            del argv[i:i + 2]
     a = script_arguments(__doc__, "closed.md", argv, quick="few repetitions, 10 and 100 points, no million",
                          flags={"--verify": "also verify the 10,000-point closed splines in mpmath"})
     spiro = libspiro()
@@ -187,11 +226,12 @@ def main(argv=None):
             opened.append(bench_open(spiro, n, reps(n), spiral))
             print(f"open {opened[-1]['curve']} {n}: " + ", ".join(f"{k} {fmt_t(v)}" for k, v in opened[-1]["t"].items()),
                   flush=True)
-    huge = [] if a.quick else [bench_huge(10**6, False), bench_huge(10**6, True)]
+    huge = [] if a.quick else bench_huge_sides(10**6, opts.get("--base"), int(opts.get("--huge-reps", 1)))
     for r in huge:
-        print(f"10^6 {'closed' if r['closed'] else 'open'}: {r['cpu']:.2f} s, {r['rss']:.0f} MB", flush=True)
+        print(f"10^6 {r['code']} {'closed' if r['closed'] else 'open'}: {r['cpu']:.2f} s, {r['rss']:.0f} MB", flush=True)
     verified = verify_10k() if a.verify else []
-    write_results(a.out, report(closed, opened, huge, verified, a.quick, load0))
+    label = opts.get("--base-label") or (f"the checkout at `{opts['--base']}`" if "--base" in opts else None)
+    write_results(a.out, report(closed, opened, huge, verified, a.quick, load0, label))
 
 
 if __name__ == "__main__":
