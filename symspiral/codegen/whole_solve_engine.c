@@ -192,6 +192,33 @@ static inline void ws_d1(Coef k, double s, double *dx, double *dy)
     *dy = ((0.0 + k.c2y * 1.0 * 1.0) + k.c1y * s * 2.0) + k.c0y * z * 3.0;
 }
 
+/* Whether the quadratic q(s) = c + 2 b s + 3 a s^2 is above m on all of [0, h] (exactly: its ends and,
+   when inside, its vertex) */
+static inline int ws_quad_above(double a, double b, double c, double h, double m)
+{
+    if (!(c > m) || !(c + 2.0 * b * h + 3.0 * a * h * h > m)) return 0;
+    if (a > 0.0) {
+        const double v = -b / (3.0 * a); /* the vertex, a minimum */
+        if (v > 0.0 && v < h && !(c + 2.0 * b * v + 3.0 * a * v * v > m)) return 0;
+    }
+    return 1;
+}
+
+/* Whether every sample ws_d1(k, s) of a span from u_i of length du (the unwrap's s = (u_i + (j / 16) du)
+   - u_i, j < 16) has dx > 0, every one dy > 0, or every one dy < 0: the exact derivative kept beyond a
+   margin (1e-12 of the sum of its terms' sizes, a few thousand times the rounding of ws_d1 and of these
+   tests) on all of [0, h], h = du + 4 u (|u_i| + du), which holds the samples (s >= 0; u_i + t rounded
+   moves s by at most u |u_i + t|).  Not finite: 0. */
+static inline int ws_span_side(Coef k, double ui, double du)
+{
+    const double h = du + 4.440892098500626e-16 * (fabs(ui) + du);
+    const double mx = 1e-12 * (fabs(k.c2x) + 2.0 * fabs(k.c1x) * h + 3.0 * fabs(k.c0x) * h * h);
+    const double my = 1e-12 * (fabs(k.c2y) + 2.0 * fabs(k.c1y) * h + 3.0 * fabs(k.c0y) * h * h);
+    if (!(h > 0.0) || !isfinite(mx) || !isfinite(my)) return 0;
+    return ws_quad_above(k.c0x, k.c1x, k.c2x, h, mx) || ws_quad_above(k.c0y, k.c1y, k.c2y, h, my) ||
+           ws_quad_above(-k.c0y, -k.c1y, -k.c2y, h, my);
+}
+
 static inline void ws_d2(Coef k, double s, double *dx, double *dy)
 {
     *dx = (0.0 + k.c1x * 1.0 * 2.0) + k.c0x * s * 6.0;
@@ -311,6 +338,13 @@ static int ws_cubic_start(int64_t n, const double *px, const double *py, const d
         int64_t nsamp = i < n ? 16 : 1;
         const Coef cf = ws_coef(&C, i < n ? i : n - 1);
         const double ui = u[i], du = i < n ? u[i + 1] - u[i] : 0.0;
+        /* a span whose 16 samples all lie in one of those half-planes (ws_span_side): its 15 pairs after
+           the first all skip, leaving have_prev 0 and the last sample as the previous one; only sample 0
+           (its pair with the previous span's last) goes through the loop.  The same operations on the
+           samples that matter, so the same angles to the bit; at 10^6 points the sampling had been 0.14 s
+           of the start's 0.23 s. */
+        int fast = i < n && ws_span_side(cf, ui, du);
+        if (fast) nsamp = 1;
         for (int64_t j = 0; j < nsamp; ++j) {
             double gx, gy;
             if (i < n) {
@@ -344,6 +378,10 @@ static int ws_cubic_start(int64_t n, const double *px, const double *py, const d
             }
             pgx = gx;
             pgy = gy;
+        }
+        if (fast) { /* the skipped pairs' end state: sample 15, no atan2 held */
+            ws_d1(cf, (ui + (15.0 / 16.0) * du) - ui, &pgx, &pgy);
+            have_prev = 0;
         }
     }
     /* curvature at the knots */
@@ -486,7 +524,10 @@ typedef struct {
     double *bd;                                   /* the border columns (N, nb), when nb > 0 */
     int fixed_spans; /* single knots, span i's rows adjacent, a fixed-width band: ws_span_entries */
     struct WsFactors *lu; /* the last band factorization (ws_step), per solve */
-    double *unit;         /* N doubles of the solve's Work for ws_finish's column units (NULL: it allocates) */
+    /* single knots in ws_solve_one's closed-form layouts (open plain or not-a-knot, closed): the span rows'
+       entries are not stored in rptr / rcol (span i's columns are 3 i .. 3 i + 4, its entries v[15 i ..]),
+       except the closed contour's last span's, which the loop of ws_step reads */
+    int lean_rows;
 } Prob;
 
 /* The band factors ws_step left in Prob.ab: their row swaps, and max_i |f_i| where the Jacobian was taken */
@@ -497,25 +538,42 @@ typedef struct WsFactors {
 } WsFactors;
 
 #define WS_CHUNK 128 /* spans per kernel call: its arguments and outputs stay in the L1 cache */
-/* f(x) and the Jacobian's entries v; returns the round-off floor 16 eps max_i sum_j |J_ij| |x_j| */
-static double ws_evaluate(const Prob *P, const double *restrict x, double *restrict f, double *restrict v)
+static inline void ws_ratio_row(double a, double T, double *worst);
+/* f(x) and the Jacobian's entries v; returns the round-off floor 16 eps max_i sum_j |J_ij| |x_j|.  With
+   ratio (ws_evaluate_ratio): also *ratio = ws_rounding_ratio(P, x, f, v, unit), from the same sums while
+   the entries are in the cache (the same operations in the same order, so the same value) */
+WS_INLINE double ws_evaluate_impl(const Prob *P, const double *restrict x, double *restrict f,
+                                  double *restrict v, const double *unit, double *ratio)
 {
+    double worst = 0.0;
     g_count[0]++;
     const int64_t n = P->n;
     double mx = 0.0;
     double *X = P->X, *o = P->out;
     for (int64_t i0 = 0; i0 < n; i0 += WS_CHUNK) {
         const int64_t m = n - i0 < WS_CHUNK ? n - i0 : WS_CHUNK;
-        for (int64_t q = 0; q < m; ++q) {
-            const int64_t i = i0 + q;
-            X[q] = x[P->crho[P->ka[i]]];
-            X[m + q] = x[P->crho[P->kb[i]]];
-            X[2 * m + q] = x[P->cds[i]];
-            X[3 * m + q] = x[P->cth[i]];
-            X[4 * m + q] = x[P->cth[i + 1]];
-            X[5 * m + q] = P->dpx[i];
-            X[6 * m + q] = P->dpy[i];
-        }
+        if (P->lean_rows) /* single knots, interleaved: span i's columns 3 i .. 3 i + 4 (no index reads) */
+            for (int64_t q = 0; q < m; ++q) {
+                const double *xi = x + 3 * (i0 + q);
+                X[q] = xi[0];
+                X[m + q] = xi[3];
+                X[2 * m + q] = xi[2];
+                X[3 * m + q] = xi[1];
+                X[4 * m + q] = xi[4];
+                X[5 * m + q] = P->dpx[i0 + q];
+                X[6 * m + q] = P->dpy[i0 + q];
+            }
+        else
+            for (int64_t q = 0; q < m; ++q) {
+                const int64_t i = i0 + q;
+                X[q] = x[P->crho[P->ka[i]]];
+                X[m + q] = x[P->crho[P->kb[i]]];
+                X[2 * m + q] = x[P->cds[i]];
+                X[3 * m + q] = x[P->cth[i]];
+                X[4 * m + q] = x[P->cth[i + 1]];
+                X[5 * m + q] = P->dpx[i];
+                X[6 * m + q] = P->dpy[i];
+            }
         ws_span(1, m, X, 0, 1, X + m, 0, 1, X + 2 * m, 0, 1, X + 3 * m, 0, 1, X + 4 * m, 0, 1, X + 5 * m, 0, 1,
                 X + 6 * m, 0, 1, o);
         for (int64_t q = 0; q < m; ++q) {
@@ -534,6 +592,11 @@ static double ws_evaluate(const Prob *P, const double *restrict x, double *restr
                 double sum = 0.0;
                 for (int c = 0; c < 5; ++c) sum += fabs(vi[5 * e + c]) * fabs(X[c * m + q]);
                 if (sum > mx) mx = sum;
+                if (ratio) { /* ws_rounding_ratio's T, with the points' rounding on the chord rows */
+                    if (e == 0) sum += fabs(P->dpx[i]) * inv + 1.0;
+                    if (e == 1) sum += fabs(P->dpy[i]) * inv + 1.0;
+                    ws_ratio_row(fabs(f[3 * i + e]), sum, &worst);
+                }
             }
         }
     }
@@ -572,8 +635,25 @@ static double ws_evaluate(const Prob *P, const double *restrict x, double *restr
             sum += fabs(co[1 + k]) * fabs(x[cols[k]]);
         }
         if (sum > mx) mx = sum;
+        if (ratio) {
+            double F = 0.0;
+            for (int64_t k = 0; k < P->rptr[r + 1] - e; ++k) F += fabs(co[1 + k]) * unit[e + k - P->rptr[3 * n]];
+            ws_ratio_row(fabs(f[r]), F > sum ? F : sum, &worst);
+        }
     }
+    if (ratio) *ratio = worst;
     return 16.0 * WS_EPS * mx;
+}
+
+static double ws_evaluate(const Prob *P, const double *restrict x, double *restrict f, double *restrict v)
+{
+    return ws_evaluate_impl(P, x, f, v, NULL, NULL);
+}
+
+static double ws_evaluate_ratio(const Prob *P, const double *restrict x, double *restrict f, double *restrict v,
+                                const double *unit, double *ratio)
+{
+    return ws_evaluate_impl(P, x, f, v, unit, ratio);
 }
 
 static double ws_maxabs(const double *f, int64_t m)
@@ -593,16 +673,16 @@ static double ws_norm2(const double *f, int64_t m)
     return sqrt(s);
 }
 
-/* The span rows' entries into the band (kl, ku constants) and their right-hand sides, where the knots are
-   single and span i's three rows are adjacent band rows (P->fixed_spans): span i's unknowns are then the
-   columns rho_i = 3 i, theta_i = 3 i + 1, ds_i = 3 i + 2, rho_i+1, theta_i+1, and its entries v[15 i ..] are in
-   the row order (rho_a, rho_b, ds, theta_a, theta_b) of ws_solve_one's rows. */
-WS_INLINE void ws_span_entries(int64_t n, const int64_t kl, const int64_t ku, const int64_t *restrict rpos,
-                               const double *restrict f, const double *restrict v, double *restrict ab,
-                               double *restrict b)
+/* The span rows' entries (spans i0 .. i1 - 1) into the band (kl, ku constants) and their right-hand sides,
+   where the knots are single and span i's three rows are adjacent band rows (P->fixed_spans): span i's
+   unknowns are then the columns rho_i = 3 i, theta_i = 3 i + 1, ds_i = 3 i + 2, rho_i+1, theta_i+1, and its
+   entries v[15 i ..] are in the row order (rho_a, rho_b, ds, theta_a, theta_b) of ws_solve_one's rows. */
+WS_INLINE void ws_span_entries(int64_t i0, int64_t i1, const int64_t kl, const int64_t ku,
+                               const int64_t *restrict rpos, const double *restrict f, const double *restrict v,
+                               double *restrict ab, double *restrict b)
 {
     const int64_t kv = kl + ku, ldab = 2 * kl + ku + 1;
-    for (int64_t i = 0; i < n; ++i) {
+    for (int64_t i = i0; i < i1; ++i) {
         const int64_t r = rpos[3 * i], c = 3 * i;
         const double *vi = v + 15 * i;
         for (int q = 0; q < 3; ++q) {
@@ -615,6 +695,28 @@ WS_INLINE void ws_span_entries(int64_t n, const int64_t kl, const int64_t ku, co
             a[(c + 4) * (ldab - 1)] = vi[5 * q + 4];
         }
     }
+}
+
+/* ws_span_entries into a band not yet zeroed (N columns): each run of WS_ZERO_SPANS spans first clears the
+   band columns its entries reach (span i's reach column 3 i + 4), so the band is written once while in the
+   cache instead of a memset of all of it and a second pass (at 10^6 points 288 MB; the memset alone had
+   cost 0.13 s).  The same band as memset and ws_span_entries. */
+#define WS_ZERO_SPANS 256
+WS_INLINE void ws_span_entries_zeroed(int64_t n, int64_t N, const int64_t kl, const int64_t ku,
+                                      const int64_t *restrict rpos, const double *restrict f,
+                                      const double *restrict v, double *restrict ab, double *restrict b)
+{
+    const int64_t ldab = 2 * kl + ku + 1;
+    int64_t z = 0; /* columns [0, z) cleared */
+    for (int64_t i0 = 0; i0 < n; i0 += WS_ZERO_SPANS) {
+        const int64_t m = n - i0 < WS_ZERO_SPANS ? n - i0 : WS_ZERO_SPANS;
+        int64_t z1 = 3 * (i0 + m) + 2;
+        if (z1 > N) z1 = N;
+        memset(ab + z * ldab, 0, (size_t)((z1 - z) * ldab) * sizeof(double));
+        z = z1;
+        ws_span_entries(i0, i0 + m, kl, ku, rpos, f, v, ab, b);
+    }
+    if (N > z) memset(ab + z * ldab, 0, (size_t)((N - z) * ldab) * sizeof(double));
 }
 
 /* A step from an iterate whose rows are all below WS_REUSE_BELOW (max_i |f_i|, the rows scaled as Newton's
@@ -646,13 +748,23 @@ static int ws_step(const Prob *P, const double *f, const double *v, double *step
             if (!isfinite(b[j])) return 1;
         return 0;
     }
-    memset(ab, 0, (size_t)(N * ldab) * sizeof(double));
+    if (!P->fixed_spans && !P->nb) memset(ab, 0, (size_t)(N * ldab) * sizeof(double));
     int info;
     if (P->nb) {  /* a closed contour: the band and point n's border columns */
         const int64_t M = N - P->nb;
         double *bd = P->bd;
         memset(bd, 0, (size_t)(N * P->nb) * sizeof(double));
-        for (int64_t r = 0; r < P->R; ++r) {
+        int64_t r0 = 0;
+        if (P->lean_rows) { /* kl 4, ku 2, nb 2 */
+            /* single knots (ws_solve_one's closed layout): spans 0 .. n - 2 reach only band columns, at the
+               open layout's fixed columns, rows 3 i + 2 ..; span n - 1 (point n's columns) and the seam's
+               rows by the loop below */
+            ws_span_entries_zeroed(P->n - 1, M, 4, 2, P->rpos, f, v, ab, b);
+            r0 = 3 * (P->n - 1);
+        } else {
+            memset(ab, 0, (size_t)(N * ldab) * sizeof(double));
+        }
+        for (int64_t r = r0; r < P->R; ++r) {
             const int64_t i = P->rpos[r];
             b[i] = -f[r];
             for (int64_t e = P->rptr[r]; e < P->rptr[r + 1]; ++e) {
@@ -665,8 +777,8 @@ static int ws_step(const Prob *P, const double *f, const double *v, double *step
     } else {
         int64_t r0 = 0;
         if (P->fixed_spans) { /* the span rows by their fixed columns (the same entries as the loop below) */
-            if (P->kl == 3) ws_span_entries(P->n, 3, 3, P->rpos, f, v, ab, b);
-            else ws_span_entries(P->n, 4, 3, P->rpos, f, v, ab, b);
+            if (P->kl == 3) ws_span_entries_zeroed(P->n, N, 3, 3, P->rpos, f, v, ab, b);
+            else ws_span_entries_zeroed(P->n, N, 4, 3, P->rpos, f, v, ab, b);
             r0 = 3 * P->n;
         }
         for (int64_t r = r0; r < P->R; ++r) {
@@ -719,7 +831,8 @@ typedef struct {
 #define WS_FINISH_STEPS 3
 #define WS_STALL_STEPS 12 /* core.solver.STALL_STEPS */
 
-/* max_i |f_i| / (u T_i) at x (f, v its rows and Jacobian entries); unit: s_j per column */
+/* max_i |f_i| / (u T_i) at x (f, v its rows and Jacobian entries); unit: s_j of the constraint rows'
+   entries, in their order (from rptr[3 n]) */
 /* the running maximum of |f_i| / (u T_i) with row i's a = |f_i| and T (the division only where the row
    can raise it; a zero row counts 0, a row with T = 0 or not finite infinity) */
 static inline void ws_ratio_row(double a, double T, double *worst)
@@ -736,10 +849,18 @@ static double ws_rounding_ratio(const Prob *P, const double *x, const double *f,
 {
     double worst = 0.0;
     for (int64_t i = 0; i < P->n; ++i) {
-        const int32_t *cols = P->rcol + P->rptr[3 * i];
-        const double *vi = v + P->rptr[3 * i];
+        const double *vi = v + 15 * i; /* = v + rptr[3 i] */
         double ax[5];
-        for (int c = 0; c < 5; ++c) ax[c] = fabs(x[cols[c]]);
+        if (P->lean_rows) { /* columns rho_i, rho_i+1, ds_i, theta_i, theta_i+1 */
+            ax[0] = fabs(x[3 * i]);
+            ax[1] = fabs(x[3 * i + 3]);
+            ax[2] = fabs(x[3 * i + 2]);
+            ax[3] = fabs(x[3 * i + 1]);
+            ax[4] = fabs(x[3 * i + 4]);
+        } else {
+            const int32_t *cols = P->rcol + P->rptr[3 * i];
+            for (int c = 0; c < 5; ++c) ax[c] = fabs(x[cols[c]]);
+        }
         double T[3];
         for (int q = 0; q < 3; ++q) {
             double t = 0.0;
@@ -755,15 +876,16 @@ static double ws_rounding_ratio(const Prob *P, const double *x, const double *f,
         for (int64_t e = P->rptr[r]; e < P->rptr[r + 1]; ++e) {
             const int64_t j = P->rcol[e];
             T += fabs(v[e]) * fabs(x[j]);
-            F += fabs(v[e]) * unit[j];
+            F += fabs(v[e]) * unit[e - P->rptr[3 * P->n]];
         }
         ws_ratio_row(fabs(f[r]), F > T ? F : T, &worst);
     }
     return worst;
 }
 
-/* the finish on Newton's converged iterate *x (rows *f, entries *v; *xt, *ft, *vt the spare buffers,
-   swapped with them on each accepted step).  Newton's figures (iterations, residual history) stay those
+/* the finish on Newton's converged iterate *x (rows *f, entries *v; *xt the spare iterate, swapped with it
+   on each accepted step; a trial's rows and entries are evaluated into *f, *v, which a refused trial leaves
+   holding its values: the finish's caller reads only *x after it; *ft, *vt are not used).  Newton's figures (iterations, residual history) stay those
    of its converged iterate, as after the finish in Python; the steps are counted in g_count. */
 /* predict (the held families without merges): also stop after an accepted step when quadratic
    contraction says the next would not take the ratio below the level -- the step cut the largest residual
@@ -773,19 +895,26 @@ static double ws_rounding_ratio(const Prob *P, const double *x, const double *f,
 static void ws_finish(const Prob *P, double **x, double **f, double **v, double **xt, double **ft, double **vt,
                       double *step, double level, int predict)
 {
-    const int64_t N = P->N, n = P->n;
-    double *unit = P->unit ? P->unit : (double *)malloc((size_t)(N > 0 ? N : 1) * sizeof(double));
+    (void)ft;
+    (void)vt;
+    const int64_t N = P->N, n = P->n, e0 = P->rptr[3 * n], ne = P->rptr[P->R] - e0;
+    /* the units of the constraint rows' entries only (a few; an array of N had been 24 MB at 10^6 points),
+       by each row's kind: its columns are knot values, lengths (a merge's last two) or angles */
+    double *unit = (double *)malloc((size_t)(ne > 0 ? ne : 1) * sizeof(double));
     if (!unit) return; /* no finish rather than no solve */
     double lc = 0.0;
     for (int64_t i = 0; i < n; ++i) lc += 1.0 / P->inv[i]; /* the chords' lengths */
     lc /= (double)n;
-    for (int64_t j = 0; j < N; ++j) unit[j] = 1.0; /* angles */
 #ifdef WS_CURVATURE_KNOTS
-    for (int64_t j = 0; j <= P->K; ++j) unit[P->crho[j]] = 1.0 / lc;
+    const double uk = 1.0 / lc;
 #else
-    for (int64_t j = 0; j <= P->K; ++j) unit[P->crho[j]] = lc;
+    const double uk = lc;
 #endif
-    for (int64_t i = 0; i < n; ++i) unit[P->cds[i]] = lc;
+    for (int64_t c = 0; c < P->nc; ++c) {
+        const int64_t k = P->ckind[c], a = P->rptr[3 * n + c] - e0, b = P->rptr[3 * n + c + 1] - e0;
+        for (int64_t e = a; e < b; ++e)
+            unit[e] = k == C_TANGENT || k == C_SEAM_TANGENT ? 1.0 : (k == C_MERGE && e - a >= 3 ? lc : uk);
+    }
     double best = ws_rounding_ratio(P, *x, *f, *v, unit);
     double rmax = ws_maxabs(*f, P->R);
     for (int k = 0; k < WS_FINISH_STEPS && best > level; ++k) {
@@ -796,12 +925,10 @@ static void ws_finish(const Prob *P, double **x, double **f, double **v, double 
             moved |= (*xt)[j] != (*x)[j];
         }
         if (!moved) break; /* the step is below every unknown's half ulp: the doubles are final */
-        ws_evaluate(P, *xt, *ft, *vt);
-        const double q = ws_rounding_ratio(P, *xt, *ft, *vt, unit);
+        double q; /* the trial's rows in *f, *v: a refused one ends the finish, which reads them no more */
+        ws_evaluate_ratio(P, *xt, *f, *v, unit, &q);
         if (!(q < best)) break; /* no lower (or not finite): keep what there is */
         double *t = *x; *x = *xt; *xt = t;
-        t = *f; *f = *ft; *ft = t;
-        t = *v; *v = *vt; *vt = t;
         /* a step that does not halve the ratio met the double rows' own rounding (a Newton step from a
            converged iterate contracts far more); more steps would chase it (declared families, seen: ratios
            1.24, 1.11, 1.01 at 1,000 points; 2.5, 1.53, 1.53 at 10,000; the log spiral's merged ends at
@@ -813,7 +940,7 @@ static void ws_finish(const Prob *P, double **x, double **f, double **v, double 
         best = q;
         rmax = rnew;
     }
-    if (unit != P->unit) free(unit);
+    free(unit);
 }
 
 /* Whether the finish can change the converged iterate's exact rows (0: skip it).  Newton's last step,
@@ -1030,11 +1157,14 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
                 double a = 0.9 * fabs(x[j]) / fabs(step[j]);
                 if (a < alpha) alpha = a;
             }
+        /* the trials' rows and entries overwrite x's (in f, v): after the step nothing reads x's again (a
+           refused trial is followed by another, no descent ends the solve), and the spare buffers ft, vt are
+           then touched only by the polish (at 10^6 points 144 MB of memory not touched) */
         int accepted = 0;
         while (1) {
             for (int64_t j = 0; j < N; ++j) xt[j] = x[j] + alpha * step[j];
-            flt = ws_evaluate(P, xt, ft, vt);
-            double nt = ws_norm2(ft, R);
+            flt = ws_evaluate(P, xt, f, v);
+            double nt = ws_norm2(f, R);
             if (isfinite(nt) && nt <= (1.0 - 1e-4 * alpha) * norm0) { accepted = 1; break; }
             alpha *= 0.5;
             if (alpha < 0.000244140625 * 0.999 || alpha < 1e-12) break;
@@ -1042,8 +1172,6 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
         if (!accepted) { status = ST_NO_DESCENT; break; }
         ++it;
         double *t = x; x = xt; xt = t;
-        t = f; f = ft; ft = t;
-        t = v; v = vt; vt = t;
         fl = flt;
     }
     if (x != x_out) memcpy(x_out, x, (size_t)N * sizeof(double));
@@ -1098,7 +1226,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     const int64_t R = 3 * n + nc, nnz_max = 15 * n + 5 * nc;
     if (R != N) { res->reason = NH_COUNT; return; }
     /* memory: doubles (the cubic's work and then Newton's share one region) and ints; the band apart */
-    const size_t newton_d = (size_t)(2 * (N / 8 + 2) + 25 * WS_CHUNK + 2 * R + 3 * N + 2 * nnz_max); /* + unit */
+    const size_t newton_d = (size_t)(2 * (N / 8 + 2) + 25 * WS_CHUNK + 2 * R + 2 * N + 2 * nnz_max);
     const size_t cubic_d = (size_t)(18 * np1);
     size_t nd = (size_t)(2 * np1 + 5 * n + 2 * np1 + n + K1 + nc + 1 + N) + (newton_d > cubic_d ? newton_d : cubic_d) + 8;
     if (N > INT32_MAX) { res->reason = NH_SIZE; return; } /* the columns are int32 */
@@ -1244,9 +1372,14 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     for (int64_t i = 0; i <= n; ++i) x[cth[i]] = theta[i];
     double t2 = ws_now();
     g_phase[1] += t2 - t1;
-    /* rows: 3 per span, then the end tangents, then the user's constraints */
-    int64_t e = 0;
-    for (int64_t i = 0; i < n; ++i)
+    /* rows: 3 per span, then the end tangents, then the user's constraints.  The closed-form layouts keep
+       only the constraint rows' entries (and a closed contour's last span's): Prob.lean_rows; at 10^6 points
+       the span rows' columns and offsets had been 84 MB of first-touched memory */
+    const int lean = K1 == np1 && (closed || (nuser == 0 && !mult && end_mode != END_FREE) ||
+                                   ws_nak_ends(n, end_mode, mult, nuser, cint));
+    const int64_t i_first = lean ? (closed ? n - 1 : n) : 0;
+    int64_t e = 15 * i_first;
+    for (int64_t i = i_first; i < n; ++i)
         for (int q = 0; q < 3; ++q) {
             rptr[3 * i + q] = e;
             rcol[e++] = crho[ka[i]];
@@ -1441,7 +1574,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     double *ab = wk->band;
     Prob P = {n, K, N, R, nc, nnz, kl, ku, ldab, nb, dpx, dpy, inv, ka, kb, crho, cth, cds, rptr, rcol, rpos, ckind,
               cpar, lock, X, out, ab, ab + N * ldab, 0};
-    P.unit = nw + 2 * R + 2 * N + 2 * nnz_max; /* after ws_newton's f, ft, xt, step, v, vt: no malloc per solve */
+    P.lean_rows = lean;
     /* the plain and the not-a-knot layouts: span i's rows at rpos[3 i] .. + 2 (checked), single knots */
     if (!closed && K1 == np1 && ku == 3 && (kl == 3 || kl == 4) && (fixed_layout || ws_spans_adjacent(n, rpos)))
         P.fixed_spans = 1;
