@@ -272,6 +272,89 @@ class FamilyKernels:
         jac[2, 3], jac[2, 4] = 1, -1
         return {"residual": res, "jacobian": jac}
 
+    # ------------------------------------------------------------------ points on spans (tables)
+    def _tables_apply(self) -> bool:
+        """Whether points on these spans come from per-span tables (:meth:`chord_points`): a quadrature
+        chord with a closed heading, evaluated in floats."""
+        return (self.method == "quadrature" and self.backend != "mpmath"
+                and type(self)._integrate is FamilyKernels._integrate)
+
+    def chord_points(self, t, a, b, L, span=(), index=None, derivatives: bool = False):
+        r"""Canonical chords ∫_0^t g dτ (2, m) at fractions ``t`` (m,) of spans, and with ``derivatives``
+        their (a, b, L)-derivatives (2, 3, m) (else None).
+
+        ``index`` (m,) gives each point's span in the per-span arrays ``a, b, L`` (and ``span``, the span
+        parameters' values); without it ``a, b, L`` are per point (the distinct spans found here).
+        Each distinct span is tabulated once (:func:`_point_table`): its integrand on composite
+        Gauss–Legendre panels and the integrals of the panels before each.  A point t in panel k of P
+        (width h) is those panels plus its partial panel [kh, t]: where the span's integrand is resolved
+        as Legendre series :math:`\sum_n c_n P_n(\tau)` on its panels,
+        :math:`\tfrac{h}{2}\sum_n c_n \int_{-1}^{\tau} P_n` with
+        :math:`\int_{-1}^{\tau} P_n = (P_{n+1}(\tau) - P_{n-1}(\tau))/(2n+1)` (n ≥ 1), τ + 1 (n = 0), no
+        kernel evaluation; elsewhere (an end value near a pole, where the series converge slowly) the
+        16-node Gauss rule on [kh, t], on the panels of the span's converged chord (:meth:`_adaptive`).
+        Fractions outside [0, 1] take the per-point rule (:meth:`_integrate` on [0, t])."""
+        t = np.ascontiguousarray(np.ravel(t), dtype=float)
+        if index is None:
+            a, b, L, *span = (np.ravel(v) for v in np.broadcast_arrays(t, a, b, L, *span)[1:])
+            spans, inv = np.unique(np.stack([a, b, L, *span]), axis=1, return_inverse=True)
+            a, b, L, *span = (np.ascontiguousarray(v) for v in spans)
+            index = np.ravel(inv)
+        else:
+            a, b, L = (np.ascontiguousarray(np.ravel(v), dtype=float) for v in (a, b, L))
+            span = [np.ascontiguousarray(np.broadcast_to(np.asarray(v, float), a.shape)) for v in span]
+            index = np.ravel(np.asarray(index, np.int64))
+        span = tuple(span) if span or not self.n_span else self._span_args((), a.shape)
+        if not self._tables_apply() or not len(t):
+            return self._per_point(t, index, a, b, L, span, derivatives)
+        o = 8 if derivatives else 2
+        out = np.empty((o, len(t)))
+        table = _point_table(self, a, b, L, span)
+        inside = (t >= 0.0) & (t <= 1.0)
+        g = np.where(inside, table.group[index], -1)
+        whole = len(table.groups) == 1 and inside.all()
+        for k, (p, C, cum) in enumerate(table.groups):
+            sel = np.arange(len(t)) if whole else np.flatnonzero(g == k)
+            loc = table.local[index[sel]]
+            for lo in range(0, len(sel), _POINT_CHUNK):
+                j, li = sel[lo : lo + _POINT_CHUNK], loc[lo : lo + _POINT_CHUNK]
+                x = t[j] * p
+                kp = np.minimum(x.astype(np.int64), p - 1)
+                if C is not None:  # the series' integrals on the partial panel
+                    basis = _integrated_legendre(2.0 * (x - kp) - 1.0)  # (order, m)
+                    out[:, j] = cum[:o, li, kp] + (0.5 / p) * np.einsum("omn,nm->om", C[:o, li, kp], basis)
+                    continue
+                # Gauss on [kh, t]: the span's own panel rule on a part of one panel
+                s = index[j]
+                t0 = kp / p
+                frac, wt = _unit_gauss()
+                h = t[j] - t0
+                q = self._span(t0[None] + h[None] * frac[:, None], a[None, s], b[None, s], L[None, s],
+                               *(v[None, s] for v in span))
+                part = np.einsum("q,kqm->km", wt, np.broadcast_to(q["g"], (2, len(frac), len(j)))) * h
+                out[:2, j] = cum[:2, li, kp] + part
+                if derivatives:
+                    dpart = np.einsum("q,kqm->km", wt, np.broadcast_to(q["dg"], (2, 3, len(frac), len(j))
+                                                                       ).reshape(6, len(frac), len(j))) * h
+                    out[2:, j] = cum[2:, li, kp] + dpart
+        rest = np.flatnonzero(g < 0)
+        if len(rest):  # the per-point rule: fractions outside [0, 1]; NaN past the panel cap
+            z, dz = self._per_point(t[rest], index[rest], a, b, L, span, derivatives)
+            out[:2, rest] = z
+            if derivatives:
+                out[2:, rest] = dz.reshape(6, -1)
+        return out[:2], (out[2:].reshape(2, 3, -1) if derivatives else None)
+
+    def _per_point(self, t, index, a, b, L, span, derivatives):
+        """The per-point rule: ∫_0^t g on the panels of its span's converged chord (:meth:`_adaptive`)."""
+        used, inv = np.unique(index, return_inverse=True)
+        sp = tuple(v[used] for v in span)
+        kw = {"span": sp} if sp else {}  # (the nested-heading kernels take no span parameters)
+        P = self._adaptive(a[used], b[used], L[used], np.ones(len(used)), with_jacobian=False, **kw)[2]
+        if span:
+            kw = {"span": tuple(v[index] for v in span)}
+        return self._integrate(t, a[index], b[index], L[index], P[np.ravel(inv)], derivatives, **kw)
+
     # ------------------------------------------------------------------ evaluation on a span
     def _curve_raw(self, t, a, b, L, *span):
         with np.errstate(divide="ignore"):  # radius 1/κ is infinite at an inflection
@@ -287,6 +370,12 @@ class FamilyKernels:
             return out
         t, a, b, L, *span = np.broadcast_arrays(*(np.asarray(v, float) for v in (t, a, b, L, *span)))
         shape = t.shape
+        if self._tables_apply():
+            z, _ = self.chord_points(t, a, b, L, span=span)
+            out = dict(out)
+            out["x"] = z[0].reshape(shape)
+            out["y"] = z[1].reshape(shape)
+            return out
         # panels from the full spans' convergence (each distinct span once), then the partial chords
         spans, inv = np.unique(np.stack([a.ravel(), b.ravel(), L.ravel(), *(v.ravel() for v in span)]), axis=1,
                                return_inverse=True)
@@ -300,3 +389,150 @@ class FamilyKernels:
         out["x"] = z[0].reshape(shape)
         out["y"] = z[1].reshape(shape)
         return out
+
+
+# ----------------------------------------------------------------------------- point tables
+_POINT_CHUNK = 1 << 14  # points per einsum chunk (outputs × order × chunk doubles: at most 16 MB)
+_TAIL_RTOL = 2e-16  # a panel's series is resolved when its last two coefficients say so (relative to L)
+_SERIES_TRIES = 3  # panel doublings tried for the series before the span takes the chord's own panels
+_TABLES: dict = {}  # recent tables: the foot-point sweeps and the Jacobian of one iterate share one
+_TABLES_KEPT = 8
+
+
+@functools.lru_cache(maxsize=4)
+def _legendre_transform(order: int = _GL_ORDER) -> np.ndarray:
+    """(order, order) matrix T: the Legendre coefficients c = T f of the degree order − 1 interpolant of
+    values f at the Gauss–Legendre nodes, c_n = (2n + 1)/2 Σ_j w_j P_n(x_j) f_j (exact for degree ≤ order − 1)."""
+    x, w = np.polynomial.legendre.leggauss(order)
+    V = np.polynomial.legendre.legvander(x, order - 1)  # (j, n) = P_n(x_j)
+    n = np.arange(order)
+    T = ((2 * n + 1) / 2)[:, None] * (V * w[:, None]).T
+    T.flags.writeable = False
+    return T
+
+
+@functools.lru_cache(maxsize=4)
+def _unit_gauss(order: int = _GL_ORDER):
+    """Gauss–Legendre nodes and weights on [0, 1] (one panel)."""
+    x, w = np.polynomial.legendre.leggauss(order)
+    out = (0.5 * (x + 1.0), 0.5 * w)
+    for v in out:
+        v.flags.writeable = False
+    return out
+
+
+def _integrated_legendre(tau: np.ndarray, order: int = _GL_ORDER) -> np.ndarray:
+    """∫_{-1}^τ P_n(x) dx for n < order at points ``tau`` (m,): shape (order, m), by the three-term recurrence
+    (n + 1) P_{n+1} = (2n + 1) τ P_n − n P_{n−1} and ∫_{-1}^τ P_n = (P_{n+1} − P_{n−1})/(2n + 1)."""
+    P = np.empty((order + 1,) + tau.shape)
+    P[0] = 1.0
+    P[1] = tau
+    for n in range(1, order):
+        P[n + 1] = ((2 * n + 1) * tau * P[n] - n * P[n - 1]) / (n + 1)
+    out = np.empty((order,) + tau.shape)
+    out[0] = tau + 1.0
+    n = np.arange(1, order)[:, None]
+    out[1:] = (P[2:] - P[:-2]) / (2 * n + 1)
+    return out
+
+
+@dataclass(frozen=True)
+class _PointTable:
+    """Per-span integrals of the integrand g and ∂g/∂(a, b, L) on composite Gauss–Legendre panels.
+
+    ``groups``: per panel count p, ``(p, C, cum)``: cum (8, k, p) the integrals of the rows (g_x, g_y,
+    ∂g_x/∂(a, b, L), ∂g_y/∂(a, b, L)) over the panels before each of the group's k spans' panels, and
+    C (8, k, p, order) their Legendre coefficients on each panel, or None where the series are not
+    resolved (partial panels by Gauss, :meth:`FamilyKernels.chord_points`); ``group``, ``local`` (n,):
+    each span's group (−1: past the panel cap) and place in it."""
+
+    groups: tuple
+    group: np.ndarray
+    local: np.ndarray
+
+
+def _node_values(fk: FamilyKernels, ids, P, a, b, L, span):
+    """g and ∂g/∂(a, b, L) (8, Σ 16 P) at the composite Gauss nodes of spans ``ids`` on P[ids] panels, one
+    kernel call for all; the spans in the order given, each panel's 16 nodes contiguous."""
+    cnt = _GL_ORDER * P[ids]
+    rep = np.repeat(ids, cnt)
+    r = np.arange(rep.size) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+    frac, _ = _unit_gauss()
+    tn = (r // _GL_ORDER + frac[r % _GL_ORDER]) / P[rep]
+    q = fk._span(tn, a[rep], b[rep], L[rep], *(v[rep] for v in span))
+    return np.concatenate([np.broadcast_to(q["g"], (2, rep.size)),
+                           np.broadcast_to(q["dg"], (2, 3, rep.size)).reshape(6, rep.size)])
+
+
+def _point_table(fk: FamilyKernels, a, b, L, span) -> _PointTable:
+    """The :class:`_PointTable` of spans (a, b, L) (recent ones kept: equal spans are tabulated once).
+
+    Panels start as for the chord (:meth:`FamilyKernels.panels_per_span`) and are doubled, per span, until
+    on every panel the last two coefficients of g bound the interpolant's error on a partial panel,
+    (|c_14| + |c_15|) h / 16, below 2e-16 L.  A span not resolved after ``_SERIES_TRIES`` doublings (an end
+    value near a pole, where the integrand has an end singularity) takes the panels of its converged chord
+    (:meth:`FamilyKernels._adaptive`, which also reports or NaNs a span past the panel cap) and Gauss on
+    the partial panel."""
+    # (the kernels by their bundle, kept alive with the entry, and the member's values; the spans by value)
+    key = (id(fk._span), fk.family.key, fk.bound, _CAP_POLICY[0], len(a),
+           np.concatenate([a, b, L, *span]).tobytes())
+    hit = _TABLES.get(key)
+    if hit is not None:
+        return hit[0]
+    n = len(a)
+    P = fk.panels_per_span(a, b, L, *span)
+    over = fk._check_cap(P, a, b, L, "its heading varies by more than {} radians".format(MAX_PANELS))
+    group = np.full(n, -1, np.int64)
+    local = np.zeros(n, np.int64)
+    groups: list = []
+    T = _legendre_transform()
+
+    def add(ids, p, C, full, series: bool):
+        """A group: spans ``ids`` on p panels, each panel's integral ``full`` (8, k, p) = h c_0."""
+        group[ids] = len(groups)
+        local[ids] = np.arange(len(ids))
+        groups.append((p, C if series else None, np.cumsum(full, axis=2) - full))
+
+    todo = np.flatnonzero(~over)
+    tries = 0
+    with np.errstate(all="ignore"):  # a trial step out of the domain: NaN spans, not refined
+        while todo.size:
+            todo = todo[np.argsort(P[todo], kind="stable")]  # equal panel counts contiguous
+            F = _node_values(fk, todo, P, a, b, L, span)
+            again, start = [], 0
+            for p in np.unique(P[todo]).tolist():
+                ids = todo[P[todo] == p]
+                size = len(ids) * p * _GL_ORDER
+                block = F[:, start : start + size].reshape(8, len(ids), p, _GL_ORDER)
+                start += size
+                C = np.einsum("nj,okpj->okpn", T, block)
+                err = (np.abs(C[:2, :, :, -2]) + np.abs(C[:2, :, :, -1])).max(axis=(0, 2)) / (16.0 * p)
+                ok = ~(err > _TAIL_RTOL * np.abs(L[ids]))  # NaN: done (as the chord quadrature leaves it)
+                if ok.any():
+                    Ck = np.ascontiguousarray(C[:, ok])
+                    add(ids[ok], p, Ck, Ck[..., 0] / p, True)
+                again.append(ids[~ok])
+            todo = np.concatenate(again)
+            tries += 1
+            if tries > _SERIES_TRIES and todo.size:
+                break
+            P[todo] *= 2
+        if todo.size:  # the chord's own panels (its convergence rule), Gauss on the partial panel
+            todo = np.sort(todo)
+            kw = {"span": tuple(v[todo] for v in span)} if span else {}
+            Pc = fk._adaptive(a[todo], b[todo], L[todo], np.ones(todo.size), with_jacobian=False, **kw)[2]
+            P[todo] = Pc
+            todo = todo[np.argsort(Pc, kind="stable")]
+            F = _node_values(fk, todo, P, a, b, L, span)
+            start = 0
+            for p in np.unique(P[todo]).tolist():
+                ids = todo[P[todo] == p]
+                size = len(ids) * p * _GL_ORDER
+                block = F[:, start : start + size].reshape(8, len(ids), p, _GL_ORDER)
+                start += size
+                add(ids, p, None, np.einsum("j,okpj->okp", T[0], block) / p, False)
+    table = _PointTable(tuple(groups), group, local)
+    if len(_TABLES) >= _TABLES_KEPT:
+        _TABLES.pop(next(iter(_TABLES)))
+    _TABLES[key] = (table, fk._span)
+    return table

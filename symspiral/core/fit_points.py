@@ -43,26 +43,38 @@ def _closed_point_bundle(key: str, backend: str = "numpy"):
     return make_bundle((S["t"], S["a"], S["b"], S["L"]), outs, "numpy", name=name)
 
 
-def span_points(key: str, t, a, b, L, derivatives: bool = False, backend: str = "numpy") -> dict:
+def span_points(key: str, t, a, b, L, derivatives: bool = False, backend: str = "numpy", index=None) -> dict:
     """Canonical points of spans of family ``key`` at fractions ``t``: ``x, y, heading, curvature``
     (arrays (m,)) and, with ``derivatives``, ``dz`` (2, 3, m) = ∂(x, y)/∂(a, b, L).
 
-    ``a, b`` are the spans' end values in the family's terms (radii, or curvatures for the clothoid).
+    ``a, b`` are the spans' end values in the family's terms (radii, or curvatures for the clothoid);
+    with ``index`` (m,), ``a, b, L`` are per span and ``index`` names each point's span.
     """
     from ..codegen.kernels import family_kernels
 
-    t, a, b, L = (np.ascontiguousarray(v, dtype=float) for v in np.broadcast_arrays(t, a, b, L))
     fk = family_kernels(key, backend)
+    if index is not None and fk.method == "quadrature" and np.ndim(t) == 1:
+        # quadrature families: each span tabulated once (FamilyKernels.chord_points), then ∫_0^t per point
+        a, b, L = (np.ascontiguousarray(v, dtype=float) for v in (a, b, L))
+        t = np.ascontiguousarray(t, dtype=float)
+        z, dz = fk.chord_points(t, a, b, L, index=index, derivatives=derivatives)
+        with np.errstate(divide="ignore"):
+            raw = fk._curve_raw(t, a[index], b[index], L[index])
+        out = {"x": z[0], "y": z[1], "heading": raw["heading"], "curvature": raw["curvature"]}
+        if derivatives:
+            out["dz"] = dz
+        return out
+    if index is not None:
+        a, b, L = (np.asarray(v, float)[index] for v in (a, b, L))
+    t, a, b, L = (np.ascontiguousarray(v, dtype=float) for v in np.broadcast_arrays(t, a, b, L))
     if fk.method == "closed":
         if not derivatives:
             out = fk.curve(t, a, b, L)
             return {k: out[k] for k in ("x", "y", "heading", "curvature")}
         out = _closed_point_bundle(fk.family.key, "c" if fk.backend == "c" else "numpy")(t, a, b, L)
         return {k: out[k] for k in ("x", "y", "heading", "curvature", "dz")}
-    # quadrature families: panels from the whole spans (each distinct span once), then ∫_0^t
-    spans, inv = np.unique(np.stack([a, b, L]), axis=1, return_inverse=True)
-    _, _, P = fk._adaptive(spans[0], spans[1], spans[2], np.ones(spans.shape[1]), with_jacobian=False)
-    z, dz = fk._integrate(t, a, b, L, P[np.ravel(inv)], with_jacobian=derivatives)
+    # quadrature families: each distinct span tabulated once, then ∫_0^t (FamilyKernels.chord_points)
+    z, dz = fk.chord_points(t, a, b, L, derivatives=derivatives)
     with np.errstate(divide="ignore"):
         raw = fk._curve_raw(t, a, b, L)
     out = {"x": z[0], "y": z[1], "heading": raw["heading"], "curvature": raw["curvature"]}
@@ -169,7 +181,12 @@ def _evaluate(state: _State, u, spans, t, derivatives=False, backend="numpy"):
     for k, (fam, mask) in enumerate(groups):
         sel = slice(None) if len(groups) == 1 else np.flatnonzero(state.fam_index[spans] == k)
         j = spans[sel]
-        out = span_points(fam, t[sel], a[j], b[j], L[j], derivatives, backend)
+        if len(groups) == 1:
+            out = span_points(fam, t[sel], a, b, L, derivatives, backend, index=j)
+        else:  # this family's spans only, each point's span numbered among them
+            ids = np.flatnonzero(mask)
+            out = span_points(fam, t[sel], a[ids], b[ids], L[ids], derivatives, backend,
+                              index=np.cumsum(mask)[j] - 1)
         zx[sel], zy[sel], head[sel], curv[sel] = out["x"], out["y"], out["heading"], out["curvature"]
         if derivatives:
             dz[:, :, sel] = out["dz"]
