@@ -161,7 +161,7 @@ def family_rows(families, kappa, L, theta, P, k, t, c, e):
     their heading changes dT by central differences of the kernel's heading; beyond them the curve moves
     rigidly: δc = δP_end + dT R (c − P_end), span i − 1's end first, then span i's.  For the clothoid
     this is :func:`sensitivity_rows` (dT = (L_{i−1} + L_i)/2, tested)."""
-    from .fit_points import _evaluate, _make_state, span_points
+    from .fit_points import _evaluate, _make_state, span_headings
 
     kappa, L, theta, P = (np.asarray(v, float) for v in (kappa, L, theta, P))
     n = len(L)
@@ -179,7 +179,7 @@ def family_rows(families, kappa, L, theta, P, k, t, c, e):
         ha, hb = 1e-6 * np.maximum(np.abs(aa), 1e-8), 1e-6 * np.maximum(np.abs(bb), 1e-8)
 
         def head(x, y):
-            return span_points(fam, one, x, y, LL)["heading"]
+            return span_headings(fam, one, x, y, LL)  # (the heading alone: no chord quadrature)
 
         dTa[mask] = (head(aa + ha, bb) - head(aa - ha, bb)) / (2 * ha) * dadk[mask]
         dTb[mask] = (head(aa, bb + hb) - head(aa, bb - hb)) / (2 * hb) * dbdk[mask]

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["span_points"]
+__all__ = ["span_points", "span_headings"]
 
 
 # ----------------------------------------------------------------------------- point kernels
@@ -43,12 +43,13 @@ def _closed_point_bundle(key: str, backend: str = "numpy"):
     return make_bundle((S["t"], S["a"], S["b"], S["L"]), outs, "numpy", name=name)
 
 
-def span_points(key: str, t, a, b, L, derivatives: bool = False, backend: str = "numpy", index=None) -> dict:
+def span_points(key: str, t, a, b, L, derivatives: bool = False, backend: str = "auto", index=None) -> dict:
     """Canonical points of spans of family ``key`` at fractions ``t``: ``x, y, heading, curvature``
     (arrays (m,)) and, with ``derivatives``, ``dz`` (2, 3, m) = ∂(x, y)/∂(a, b, L).
 
     ``a, b`` are the spans' end values in the family's terms (radii, or curvatures for the clothoid);
-    with ``index`` (m,), ``a, b, L`` are per span and ``index`` names each point's span.
+    with ``index`` (m,), ``a, b, L`` are per span and ``index`` names each point's span.  ``backend``
+    ``"auto"``: the compiled kernels where a C compiler exists (the fit's own default), else numpy.
     """
     from ..codegen.kernels import family_kernels
 
@@ -81,6 +82,19 @@ def span_points(key: str, t, a, b, L, derivatives: bool = False, backend: str = 
     if derivatives:
         out["dz"] = dz
     return out
+
+
+def span_headings(key: str, t, a, b, L, backend: str = "auto") -> np.ndarray:
+    """Canonical heading θ(t) − θ_a of spans of family ``key`` at fractions ``t`` (no chord: for a quadrature
+    family, a closed form, none of :func:`span_points`' integration)."""
+    from ..codegen.kernels import family_kernels
+
+    t, a, b, L = (np.ascontiguousarray(v, dtype=float) for v in np.broadcast_arrays(t, a, b, L))
+    fk = family_kernels(key, backend)
+    if fk.method != "quadrature":
+        return span_points(key, t, a, b, L, backend=backend)["heading"]
+    with np.errstate(divide="ignore"):
+        return fk._curve_raw(t, a, b, L)["heading"]
 
 
 # ----------------------------------------------------------------------------- state
@@ -168,7 +182,7 @@ class _State:
                          n + 1 + spans])
 
 
-def _evaluate(state: _State, u, spans, t, derivatives=False, backend="numpy"):
+def _evaluate(state: _State, u, spans, t, derivatives=False, backend="auto"):
     """Points (m, 2), tangent angle, curvature at (span, t) and optionally ∂c/∂(x, y, θ, a, b, L) (m, 2, 6)."""
     a, b, inv_a, inv_b = state.end_values(u)
     L = state.L(u)
