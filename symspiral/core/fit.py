@@ -1065,9 +1065,11 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
             except (InputError, ConvergenceError):
                 pass
         best, moved = (res.fairness["extrema"], res.n_spans), None
+        from .fit_families import knot_moving  # (the family hook: quadrature families move knots as clothoids)
+
         for start, action in starts:
-            trial = _lm_fit(start, qf, frame, tol_f, closed, end_tangents, backend, ends, passes, progress, key,
-                            budget, action)
+            trial = knot_moving(_lm_fit, start, qf, frame, tol_f, closed, end_tangents, backend, ends, passes,
+                                progress, key, budget, action)
             if trial is None or trial.max_distance > tol or trial.spline.warnings:
                 continue
             score = (trial.fairness["extrema"], trial.n_spans)
