@@ -95,3 +95,38 @@ def knot_moving(lm_fit, start, qf, frame, tol_f, closed, end_tangents, backend, 
     if res is None or not res.max_distance <= tol_f * frame.scale:
         return None
     return res
+
+
+def inflection_spans(key: str, points, closed: bool) -> dict:
+    """Interpolation options for a fit of family ``key`` through ``points`` (its knots): for a family whose
+    end values are radii (the log spiral, declared radius families; not ``lac:ALPHA``), which cannot inflect,
+    ``{"span_kinds": {i: "clothoid"}}`` on each span i whose ends turn in opposite
+    directions (or where three knots are collinear), the rule of ``kind="auto"``
+    (:func:`symspiral.core.problem.span_families`; Kuroda et al. 1998, sec. 6.1: a clothoid span at an
+    inflection); else ``{}`` (the spline is the family's alone)."""
+    from ..families import get_family
+
+    if key == "auto":
+        return {}
+    fam = get_family(key)
+    # (not yet the log-aesthetic curves: a lac span beside an inflection's clothoid span has an end radius
+    # growing without bound, and such fits were measured at up to 30 s; they are refused at an inflection)
+    if fam.end_values == "curvature" or fam.name == "lac":
+        return {}
+    p = np.asarray(points, float)
+    if len(p) < 3:
+        return {}
+    if closed:  # the turning at every knot, the first between the last and the second
+        d = np.diff(np.vstack([p[-1:], p, p[:1]]), axis=0)
+    else:
+        d = np.diff(p, axis=0)
+    cross = d[:-1, 0] * d[1:, 1] - d[:-1, 1] * d[1:, 0]
+    sine = cross / np.maximum(np.hypot(*d[:-1].T) * np.hypot(*d[1:].T), 1e-300)
+    sg = np.sign(np.where(np.abs(sine) <= 1e-10, 0.0, sine))  # at knots 1..n-1 (open), 0..n-1 (closed)
+    if closed:
+        a, b = sg, np.roll(sg, -1)  # span i from knot i to knot i + 1 (mod n)
+    else:
+        a = np.concatenate([[np.nan], sg])
+        b = np.concatenate([sg, [np.nan]])
+    bad = (a == 0) | (b == 0) | (np.isfinite(a) & np.isfinite(b) & (a != b))
+    return {"span_kinds": {int(i): "clothoid" for i in np.flatnonzero(bad)}} if bad.any() else {}

@@ -97,6 +97,9 @@ def _interpolant(z, idx, key, closed, end_tangents, backend, polish=False):
         opts["end_tangents"] = end_tangents
     elif end_tangents is not None:
         opts["end_tangents"] = tuple(end_tangents)
+    from .fit_families import inflection_spans  # (the family hook: a log spiral's inflections in clothoid spans)
+
+    opts.update(inflection_spans(key, z[idx], closed))
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LoopWarning)
         sp = interpolate(z[idx], **opts)
