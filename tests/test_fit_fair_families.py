@@ -89,7 +89,7 @@ def test_noisy_sine_each_kind(kind):
     _check(res, q, tol, ext, None if kind == "auto" else kind)
 
 
-@pytest.mark.parametrize("kind", ["logspiral", "lac:2"])
+@pytest.mark.parametrize("kind", ["lac:2"])  # (a log spiral fit takes clothoid spans at inflections now)
 def test_noisy_sine_in_a_family_that_cannot_inflect_is_refused_clearly(kind):
     q, closed, ext, tol = _noisy(4, "sine", 400)
     with pytest.raises(ss.InputError, match="inflection"):

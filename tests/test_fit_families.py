@@ -1,0 +1,96 @@
+"""Fits in every family: the per-span tables of quadrature-chord points (FamilyKernels.chord_points)
+against mpmath at 30 digits, finite differences and the per-point rule; a log-aesthetic fit of an exact
+ellipse arc and log-spiral fits of a noisy held-out arc and sine (inflecting knots: clothoid spans at the
+inflections), each within tol by a brute-force distance."""
+
+import mpmath as mp
+import numpy as np
+import pytest
+
+import symspiral as ss
+from symspiral.codegen.kernels import family_kernels
+from test_fit_heldout import brute_distance, held_out
+
+# the declared radius family of docs/families.md
+PROFILE = ss.declare_family(radius="a + (b - a)*t**2")
+
+
+def _spans(rng, n=6):
+    a = rng.uniform(0.5, 3.0, n)
+    b = a * rng.uniform(0.3, 3.0, n)
+    L = rng.uniform(0.2, 3.0, n)
+    b[0], L[0] = 2e-3 * a[0], 0.3  # an end radius near the pole: the partial panel by Gauss
+    return a, b, L
+
+
+def test_chord_points_match_mpmath():
+    rng = np.random.default_rng(3)
+    a, b, L = _spans(rng)
+    fk, fm = family_kernels("lac:2", "auto"), family_kernels("lac:2", "mpmath")
+    idx = np.array([0, 1, 2, 3, 4])
+    t = np.r_[0.97, rng.uniform(0, 1, 4)]
+    z, _ = fk.chord_points(t, a, b, L, index=idx)
+    with mp.workdps(20):
+        for i in range(len(t)):
+            s = idx[i]
+            A, B, LL = (mp.mpf(float(v)) for v in (a[s], b[s], L[s]))
+            ex = [mp.quad(lambda x: fm._span(x, A, B, LL)["g"][c], [0, t[i]]) for c in (0, 1)]
+            err = max(abs(float(ex[c]) - z[c, i]) for c in (0, 1)) / L[s]
+            # the near-pole span: as accurate as its chord's panels (accepted there at 1e-10 of a change)
+            assert err < (1e-10 if s == 0 else 4e-15), (i, s, err)
+
+
+@pytest.mark.parametrize("key", ["lac:2", PROFILE.key])
+def test_chord_points_derivatives_and_the_per_point_rule(key):
+    rng = np.random.default_rng(4)
+    a, b, L = _spans(rng)
+    fk = family_kernels(key, "auto")
+    idx = rng.integers(1, 6, 30)
+    t = rng.uniform(0, 1, 30)
+    z, dz = fk.chord_points(t, a, b, L, index=idx, derivatives=True)
+    z2, dz2 = fk.chord_points(t, a, b, L, index=idx, derivatives=True)  # a kept table: the same numbers
+    assert np.array_equal(z, z2) and np.array_equal(dz, dz2)
+    zr, dzr = fk._per_point(t, idx, a, b, L, (), True)  # a quadrature per point, as before the tables
+    assert np.abs(z - zr).max() < 4e-15 * L.max()
+    assert np.abs(dz - dzr).max() < 1e-13 * np.abs(dzr).max()
+    for j, base in enumerate((a, b, L)):
+        h = 1e-6 * base
+        up, dn = base.copy(), base.copy()
+        up[idx], dn[idx] = base[idx] + h[idx], base[idx] - h[idx]
+        args_up = [up if k == j else v for k, v in enumerate((a, b, L))]
+        args_dn = [dn if k == j else v for k, v in enumerate((a, b, L))]
+        fd = (fk.chord_points(t, *args_up, index=idx)[0] - fk.chord_points(t, *args_dn, index=idx)[0]) / (2 * h[idx])
+        assert np.allclose(dz[:, j], fd, rtol=1e-6, atol=1e-7), j
+    if fk.backend == "c" and key == "lac:2":  # back-end parity
+        zn, _ = family_kernels(key, "numpy").chord_points(t, a, b, L, index=idx)
+        assert np.abs(z - zn).max() < 4e-15 * L.max()
+
+
+def test_lac_fit_of_an_exact_ellipse_arc_within_tol():
+    u = np.linspace(0.2, 1.4, 120)  # (the 600-point arc of the issue: benchmarks/bench_fit_families.py)
+    q = np.c_[3 * np.cos(u), np.sin(u)]
+    tol = 1e-3 * float(np.hypot(*np.ptp(q, axis=0)))
+    res = ss.fit(q, tol, kind="lac", alpha=2.0)
+    d, sag = brute_distance(res.spline, q)
+    assert res.max_distance <= tol and d <= tol + sag
+    assert set(res.spline.families) == {"lac:2"} and not res.spline.warnings
+
+
+def _noisy(seed, family, m):
+    rng = np.random.default_rng(seed)
+    q, closed, _ = held_out(rng, family, m)
+    sig = 1e-3 * float(np.hypot(*np.ptp(q, axis=0)))
+    return q + rng.normal(0, sig, q.shape), closed, 3 * sig
+
+
+@pytest.mark.parametrize("kind,family,seed", [("logspiral", "ellipse", 23), ("logspiral", "sine", 12)])
+def test_radius_family_fit_with_clothoid_spans_at_inflections(kind, family, seed):
+    q, closed, tol = _noisy(seed, family, 150)  # (seed 23: noise that inflects near the arc's start)
+    res = ss.fit(q, tol, kind=kind, closed=closed)
+    d, sag = brute_distance(res.spline, q)
+    assert res.max_distance <= tol and d <= tol + sag
+    fams = np.asarray(res.spline.families)
+    assert set(fams) == {kind, "clothoid"}  # the family's spans, clothoid spans where the knots inflect
+    rho = np.asarray(res.spline.rho, float)
+    own = np.flatnonzero(fams == kind)
+    assert np.all(np.sign(rho[own]) == np.sign(rho[own + 1]))  # its own spans never inflect
