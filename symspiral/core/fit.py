@@ -756,7 +756,8 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
         Largest distance allowed from any data point to the curve, in the data's units.
     kind : str
         Span family: ``"auto"`` (log spirals, clothoid spans where the curve inflects or runs
-        straight), ``"logspiral"``, ``"clothoid"``, ``"lac"`` with ``alpha`` (or ``"lac:ALPHA"``).
+        straight), ``"logspiral"`` (clothoid spans where its knots inflect; so for declared radius
+        families), ``"clothoid"``, ``"lac"`` with ``alpha`` (or ``"lac:ALPHA"``).
     closed : bool
         The data are a closed contour (the last point is followed by the first).
     max_spans : int, optional

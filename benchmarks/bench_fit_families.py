@@ -1,0 +1,109 @@
+"""Fits in every family, side by side with another checkout of the package (CPU time, interleaved).
+
+Each case runs in its own subprocess per checkout (``PYTHONPATH`` set to it), after a small warm-up fit
+of the same family (kernels loaded), so the two are timed alike; the checkouts alternate case by case.
+Reported: CPU time of the fit (``time.process_time``), spans, largest distance over tol (measured and
+brute force: dense samples of the curve, no foot-point Newton), the families of the result, or the
+error a checkout ends in.
+
+    python benchmarks/bench_fit_families.py --other /path/to/other/checkout [--out results/fit_families.md]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+
+CASES = [
+    # name, kind, data, m, seed (exact: tol 1e-3 of the diagonal; noisy: σ = 1e-3 of it, tol = 3σ)
+    ("exact ellipse arc (3 cos t, sin t), t in [0.2, 2π − 0.2]", "lac:2", "issue-ellipse", 600, 0),
+    ("noisy closed superellipse", "lac:2", "superellipse", 600, 1),
+    ("noisy ellipse arc (inflecting noise)", "logspiral", "ellipse", 400, 23),
+    ("noisy ellipse arc (inflecting noise)", "logspiral", "ellipse", 400, 31),
+    ("noisy sine", "logspiral", "sine", 300, 12),
+    ("noisy ellipse arc", "auto", "ellipse", 400, 5),
+    ("noisy sine", "auto", "sine", 400, 4),
+    ("noisy ellipse arc", "profile", "ellipse", 300, 5),
+    ("noisy sine", "profile", "sine", 300, 12),
+]
+
+CHILD = r"""
+import json, sys, time
+import numpy as np
+sys.path.insert(0, {tests!r})
+import symspiral as ss
+from test_fit_heldout import brute_distance, held_out
+kind, data, m, seed = {kind!r}, {data!r}, {m}, {seed}
+if kind == "profile":  # the declared radius family of docs/families.md
+    kind = ss.declare_family(radius="a + (b - a)*t**2").key
+if data == "issue-ellipse":
+    u = np.linspace(0.2, 2 * np.pi - 0.2, m)
+    q, closed = np.c_[3 * np.cos(u), np.sin(u)], False
+    tol = 1e-3 * float(np.hypot(*np.ptp(q, axis=0)))
+else:
+    rng = np.random.default_rng(seed)
+    q, closed, _ = held_out(rng, data, m)
+    sig = 1e-3 * float(np.hypot(*np.ptp(q, axis=0)))
+    q = q + rng.normal(0, sig, q.shape)
+    tol = 3 * sig
+try:  # warm-up: kernels of the family loaded
+    a = np.linspace(0.2, 1.2, 40)
+    ss.fit(np.c_[3 * np.cos(a), np.sin(a)], 1e-3, kind=kind)
+except Exception:
+    pass
+t0 = time.process_time()
+try:
+    res = ss.fit(q, tol, kind=kind, closed=closed)
+except Exception as exc:
+    print(json.dumps({{"cpu": time.process_time() - t0, "error": f"{{type(exc).__name__}}: {{str(exc)[:90]}}"}}))
+    raise SystemExit
+cpu = time.process_time() - t0
+d, sag = brute_distance(res.spline, q)
+print(json.dumps({{"cpu": cpu, "spans": res.n_spans, "max": res.max_distance / tol, "brute": d / tol,
+                  "families": sorted(set(res.spline.families)), "extrema": res.fairness["extrema"]}}))
+"""
+
+
+def run(checkout: Path, case) -> dict:
+    _, kind, data, m, seed = case
+    code = CHILD.format(tests=str(ROOT / "tests"), kind=kind, data=data, m=m, seed=seed)
+    env = dict(os.environ, PYTHONPATH=str(checkout), MPLBACKEND="Agg")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=1800)
+    lines = [ln for ln in out.stdout.splitlines() if ln.startswith("{")]
+    return json.loads(lines[-1]) if lines else {"cpu": float("nan"), "error": out.stderr.strip()[-90:]}
+
+
+def cell(r: dict) -> str:
+    if "error" in r:
+        return f"{r['cpu']:.2f} s: {r['error']}"
+    fams = "+".join(f if len(f) < 12 else "profile" for f in r["families"])
+    return f"{r['cpu']:.2f} s, {r['spans']} spans, {r['max']:.3f} / {r['brute']:.3f} tol, {fams}, {r['extrema']} ext."
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--other", required=True, help="the checkout to compare with (its root folder)")
+    ap.add_argument("--label", default="other")
+    ap.add_argument("--out", default=None)
+    args = ap.parse_args()
+    rows = []
+    for case in CASES:
+        mine, other = run(ROOT, case), run(Path(args.other), case)  # interleaved, case by case
+        rows.append(f"| {case[0]} | {case[3]} | `{case[1]}` | {cell(other)} | {cell(mine)} |")
+        print(rows[-1], flush=True)
+    head = (f"| case | points | kind | {args.label} | this checkout |\n|---|---|---|---|---|")
+    text = head + "\n" + "\n".join(rows) + "\n"
+    if args.out:
+        Path(args.out).write_text(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
