@@ -66,6 +66,7 @@ except Exception as exc:
     raise SystemExit
 cpu = time.process_time() - t0
 d, sag = brute_distance(res.spline, q)
+assert ss.__file__.startswith({checkout!r}), ss.__file__
 print(json.dumps({{"cpu": cpu, "spans": res.n_spans, "max": res.max_distance / tol, "brute": d / tol,
                   "families": sorted(set(res.spline.families)), "extrema": res.fairness["extrema"]}}))
 """
@@ -73,9 +74,11 @@ print(json.dumps({{"cpu": cpu, "spans": res.n_spans, "max": res.max_distance / t
 
 def run(checkout: Path, case) -> dict:
     _, kind, data, m, seed = case
-    code = CHILD.format(tests=str(ROOT / "tests"), kind=kind, data=data, m=m, seed=seed)
+    code = CHILD.format(tests=str(ROOT / "tests"), kind=kind, data=data, m=m, seed=seed, checkout=str(checkout))
     env = dict(os.environ, PYTHONPATH=str(checkout), MPLBACKEND="Agg")
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=1800)
+    # (run from the checkout: ``python -c`` puts the working folder first on sys.path)
+    out = subprocess.run([sys.executable, "-c", code], env=env, cwd=str(checkout), capture_output=True, text=True,
+                         timeout=1800)
     lines = [ln for ln in out.stdout.splitlines() if ln.startswith("{")]
     return json.loads(lines[-1]) if lines else {"cpu": float("nan"), "error": out.stderr.strip()[-90:]}
 

@@ -10,16 +10,24 @@ converted to clothoids (the same knots, curvatures, lengths and angles; the cons
 the start of a pass makes it curvature-continuous).  The knots found are then given the requested
 family: its interpolant of the moved knots (with the clothoid fit's end tangents) starts one
 Levenberg–Marquardt pass in that family (no removal), the local correction of the difference between
-the two families on the same knots.  The result is
+the two families on the same knots, when that interpolant is within 2 ``tol`` of the data (farther, one
+local pass rarely reaches ``tol`` and its trial steps head for the family's poles).  The result is
 measured on the spline returned, so it is kept only when within ``tol`` (the caller's check, as for
 any moved fit); otherwise the fit without moved knots stands.
+
+**Inflections** (:func:`inflection_spans`).  A log spiral (and a declared radius family) cannot pass an
+inflection: where the knots of a fit's interpolant turn in opposite directions the span between them is
+made a clothoid span, the rule of ``kind="auto"`` (Kuroda et al. 1998, sec. 6.1), instead of the
+interpolation refusing the knots; ``spline.families`` says which spans are clothoids.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["knot_moving", "quadrature_family"]
+__all__ = ["knot_moving", "quadrature_family", "inflection_spans"]
+
+_REACH = 2.0  # the family's interpolant of the moved knots gets its local pass when within this many tol
 
 
 def quadrature_family(families, backend: str = "auto") -> bool:
@@ -57,7 +65,7 @@ def knot_moving(lm_fit, start, qf, frame, tol_f, closed, end_tangents, backend, 
     Returns the :class:`~symspiral.core.fit_result.FitResult` of the moved fit, or None when a pass
     failed or left ``tol``."""
     from ..errors import ConvergenceError, InputError
-    from .fit_points import _project
+    from .fit_points import _evaluate, _project
 
     state0 = start[0]
     if not quadrature_family(state0.families, backend):
@@ -87,7 +95,10 @@ def knot_moving(lm_fit, start, qf, frame, tol_f, closed, end_tangents, backend, 
         if loops:
             return None
         spans, t = _project(st, st.u, qf, *_foot_guess(st, qf), backend, sweeps=8)
+        far = np.hypot(*(qf - _evaluate(st, st.u, spans, t, backend=backend)["p"]).T).max()
     except (ConvergenceError, InputError, ValueError, np.linalg.LinAlgError):
+        return None
+    if not far <= _REACH * tol_f:  # the family differs too much on these knots for one local pass
         return None
     # one pass in the family from there (budget 1: no knot removal in it)
     res = lm_fit((st, spans, t), qf, frame, tol_f, closed, end_tangents, backend, ends, list(moved.passes),
