@@ -57,6 +57,27 @@ def _foot_guess(state, q):
     return spans, t
 
 
+def _interpolant(z, family, closed, end_tangents, backend):
+    """The fit state of the ``family`` interpolant of the knots ``z`` (None when it loops)."""
+    import warnings
+
+    from ..errors import LoopWarning
+    from .fit_points import _make_state
+    from .solver import interpolate
+
+    opts = dict(kind=family, backend=backend, polish=False, closed=True) if closed else \
+        dict(kind=family, backend=backend, polish=False, end_tangents=tuple(end_tangents))
+    opts.update(inflection_spans(family, z, closed))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", LoopWarning)
+        sp = interpolate(z, **opts)
+    if any(issubclass(w.category, LoopWarning) for w in caught):
+        return None
+    kappa = sp.kappa if sp.kappa is not None else 1.0 / np.asarray(sp.rho, float)
+    return _make_state(tuple(sp.families), np.asarray(kappa, float), np.asarray(sp.ds, float),
+                       np.asarray(sp.theta, float), np.asarray(sp.points, float), closed)
+
+
 def knot_moving(lm_fit, start, qf, frame, tol_f, closed, end_tangents, backend, ends, passes, progress, key,
                 budget, action):
     """``lm_fit(start, ...)`` (:func:`symspiral.core.fit._lm_fit`, same arguments), for a quadrature family
@@ -81,8 +102,6 @@ def knot_moving(lm_fit, start, qf, frame, tol_f, closed, end_tangents, backend, 
     family = fams[0] if len(set(fams)) == 1 else None
     if family is None:  # (mixed families: not from a grown fit of one kind) the clothoid fit stands
         return None
-    from . import fit_grow as G
-
     # the family's interpolant of the moved knots, with the clothoid fit's end tangents (open curves)
     z = frame.to_frame(np.asarray(sp.points, float))
     th = np.asarray(sp.theta, float)
@@ -91,8 +110,8 @@ def knot_moving(lm_fit, start, qf, frame, tol_f, closed, end_tangents, backend, 
     else:
         ends_t = end_tangents if end_tangents is not None else (float(th[0]), float(th[-1]))
     try:
-        _, st, loops = G._interpolant(z, np.arange(len(z)), family, closed, ends_t, backend)
-        if loops:
+        st = _interpolant(z, family, closed, ends_t, backend)
+        if st is None:
             return None
         spans, t = _project(st, st.u, qf, *_foot_guess(st, qf), backend, sweeps=8)
         far = np.hypot(*(qf - _evaluate(st, st.u, spans, t, backend=backend)["p"]).T).max()
