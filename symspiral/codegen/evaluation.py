@@ -396,7 +396,8 @@ _POINT_CHUNK = 1 << 14  # points per einsum chunk (outputs × order × chunk dou
 _TAIL_RTOL = 2e-16  # a panel's series is resolved when its last two coefficients say so (relative to L)
 _SERIES_TRIES = 3  # panel doublings tried for the series before the span takes the chord's own panels
 _TABLES: dict = {}  # recent tables: the foot-point sweeps and the Jacobian of one iterate share one
-_TABLES_KEPT = 8
+_TABLES_KEPT = 4
+_TABLE_DOUBLES = 1 << 21  # a larger table (16 MB) is not kept
 
 
 @functools.lru_cache(maxsize=4)
@@ -532,7 +533,8 @@ def _point_table(fk: FamilyKernels, a, b, L, span) -> _PointTable:
                 start += size
                 add(ids, p, None, np.einsum("j,okpj->okp", T[0], block) / p, False)
     table = _PointTable(tuple(groups), group, local)
-    if len(_TABLES) >= _TABLES_KEPT:
-        _TABLES.pop(next(iter(_TABLES)))
-    _TABLES[key] = (table, fk._span)
+    if sum(cum.size * (1 + _GL_ORDER * (C is not None)) for _, C, cum in groups) <= _TABLE_DOUBLES:
+        if len(_TABLES) >= _TABLES_KEPT:
+            _TABLES.pop(next(iter(_TABLES)))
+        _TABLES[key] = (table, fk._span)
     return table
