@@ -756,7 +756,8 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
         Largest distance allowed from any data point to the curve, in the data's units.
     kind : str
         Span family: ``"auto"`` (log spirals, clothoid spans where the curve inflects or runs
-        straight), ``"logspiral"``, ``"clothoid"``, ``"lac"`` with ``alpha`` (or ``"lac:ALPHA"``).
+        straight), ``"logspiral"`` (clothoid spans where its knots inflect; so for declared radius
+        families), ``"clothoid"``, ``"lac"`` with ``alpha`` (or ``"lac:ALPHA"``).
     closed : bool
         The data are a closed contour (the last point is followed by the first).
     max_spans : int, optional
@@ -1065,9 +1066,11 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
             except (InputError, ConvergenceError):
                 pass
         best, moved = (res.fairness["extrema"], res.n_spans), None
+        from .fit_families import knot_moving  # (the family hook: quadrature families move knots as clothoids)
+
         for start, action in starts:
-            trial = _lm_fit(start, qf, frame, tol_f, closed, end_tangents, backend, ends, passes, progress, key,
-                            budget, action)
+            trial = knot_moving(_lm_fit, start, qf, frame, tol_f, closed, end_tangents, backend, ends, passes,
+                                progress, key, budget, action)
             if trial is None or trial.max_distance > tol or trial.spline.warnings:
                 continue
             score = (trial.fairness["extrema"], trial.n_spans)

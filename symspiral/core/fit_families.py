@@ -1,0 +1,162 @@
+"""How :func:`symspiral.fit` treats span families other than the clothoid and the log spiral.
+
+**Knot moving in clothoid spans** (:func:`knot_moving`).  The Levenberg–Marquardt passes that move a
+fit's knots (:func:`symspiral.core.fit._lm_fit`) evaluate every span row and every foot point at
+each trial step.  For a family whose chord is a quadrature (the log-aesthetic curves ``lac:ALPHA``,
+declared families without a closed chord) a trial step that brings an end radius near zero (a pole of
+the family) needs thousands of quadrature panels, and the removal passes try many such steps.  The
+knots are therefore moved and removed with clothoid spans (closed-form kernels), from the family's start
+converted to clothoids (the same knots, curvatures, lengths and angles; the constraint restoration at
+the start of a pass makes it curvature-continuous).  The knots found are then given the requested
+family: its interpolant of the moved knots (with the clothoid fit's end tangents) starts one
+Levenberg–Marquardt pass in that family (no removal), the local correction of the difference between
+the two families on the same knots, when that interpolant is within 2 ``tol`` of the data (farther, one
+local pass rarely reaches ``tol`` and its trial steps head for the family's poles).  The result is
+measured on the spline returned, so it is kept only when within ``tol`` (the caller's check, as for
+any moved fit); otherwise the fit without moved knots stands.
+
+**Inflections** (:func:`inflection_spans`).  A log spiral (and a declared radius family) cannot pass an
+inflection: where the knots of a fit's interpolant turn in opposite directions the span between them is
+made a clothoid span, the rule of ``kind="auto"`` (Kuroda et al. 1998, sec. 6.1), instead of the
+interpolation refusing the knots; ``spline.families`` says which spans are clothoids.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["knot_moving", "quadrature_family", "inflection_spans"]
+
+_REACH = 2.0  # the family's interpolant of the moved knots gets its local pass when within this many tol
+
+
+def quadrature_family(families, backend: str = "auto") -> bool:
+    """Whether any of ``families`` has a quadrature chord (no closed-form span kernels)."""
+    from ..codegen.kernels import family_kernels
+
+    return any(family_kernels(f, backend).method != "closed" for f in dict.fromkeys(families))
+
+
+def _as_family(state, families):
+    """``state``'s knots, curvatures, lengths and angles with ``families`` on its spans."""
+    from .fit_points import _make_state
+
+    return _make_state(tuple(families), state.curvature().copy(), state.L().copy(), state.theta().copy(),
+                       state.xy().copy(), state.closed)
+
+
+def _foot_guess(state, q):
+    """Each data point's span and fraction by arclength: the data's chord-length parameter scaled to the
+    spline's length (a start the foot-point Newton refines, hopping to neighbouring spans)."""
+    d = np.hypot(*np.diff(np.vstack([q, q[:1]]) if state.closed else q, axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(d)])
+    s = s[: len(q)] * (float(np.sum(state.L())) / s[-1])
+    knots = np.concatenate([[0.0], np.cumsum(state.L())])
+    spans = np.clip(np.searchsorted(knots, s, side="right") - 1, 0, state.n - 1)
+    t = np.clip((s - knots[spans]) / state.L()[spans], 0.0, 1.0)
+    return spans, t
+
+
+def _interpolant(z, family, closed, end_tangents, backend):
+    """The fit state of the ``family`` interpolant of the knots ``z`` (None when it loops)."""
+    import warnings
+
+    from ..errors import LoopWarning
+    from .fit_points import _make_state
+    from .solver import interpolate
+
+    opts = dict(kind=family, backend=backend, polish=False, closed=True) if closed else \
+        dict(kind=family, backend=backend, polish=False, end_tangents=tuple(end_tangents))
+    opts.update(inflection_spans(family, z, closed))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", LoopWarning)
+        sp = interpolate(z, **opts)
+    if any(issubclass(w.category, LoopWarning) for w in caught):
+        return None
+    kappa = sp.kappa if sp.kappa is not None else 1.0 / np.asarray(sp.rho, float)
+    return _make_state(tuple(sp.families), np.asarray(kappa, float), np.asarray(sp.ds, float),
+                       np.asarray(sp.theta, float), np.asarray(sp.points, float), closed)
+
+
+def knot_moving(lm_fit, start, qf, frame, tol_f, closed, end_tangents, backend, ends, passes, progress, key,
+                budget, action):
+    """``lm_fit(start, ...)`` (:func:`symspiral.core.fit._lm_fit`, same arguments), for a quadrature family
+    with the knots moved in clothoid spans and one pass in the family at the end (the module's docstring).
+
+    Returns the :class:`~symspiral.core.fit_result.FitResult` of the moved fit, or None when a pass
+    failed or left ``tol``."""
+    from ..errors import ConvergenceError, InputError
+    from .fit_points import _evaluate, _project
+
+    state0 = start[0]
+    if not quadrature_family(state0.families, backend):
+        return lm_fit(start, qf, frame, tol_f, closed, end_tangents, backend, ends, passes, progress, key,
+                      budget, action)
+    fams = state0.families
+    clo = _as_family(state0, ("clothoid",) * state0.n)
+    moved = lm_fit((clo, start[1], start[2]), qf, frame, tol_f, closed, end_tangents, backend, ends, passes,
+                   progress, "clothoid", budget, f"{action} (clothoid spans)")
+    if moved is None:
+        return None
+    sp = moved.spline
+    family = fams[0] if len(set(fams)) == 1 else None
+    if family is None:  # (mixed families: not from a grown fit of one kind) the clothoid fit stands
+        return None
+    # the family's interpolant of the moved knots, with the clothoid fit's end tangents (open curves)
+    z = frame.to_frame(np.asarray(sp.points, float))
+    th = np.asarray(sp.theta, float)
+    if closed:
+        z, ends_t = z[:-1], None
+    else:
+        ends_t = end_tangents if end_tangents is not None else (float(th[0]), float(th[-1]))
+    try:
+        st = _interpolant(z, family, closed, ends_t, backend)
+        if st is None:
+            return None
+        spans, t = _project(st, st.u, qf, *_foot_guess(st, qf), backend, sweeps=8)
+        far = np.hypot(*(qf - _evaluate(st, st.u, spans, t, backend=backend)["p"]).T).max()
+    except (ConvergenceError, InputError, ValueError, np.linalg.LinAlgError):
+        return None
+    if not far <= _REACH * tol_f:  # the family differs too much on these knots for one local pass
+        return None
+    # one pass in the family from there (budget 1: no knot removal in it)
+    res = lm_fit((st, spans, t), qf, frame, tol_f, closed, end_tangents, backend, ends, list(moved.passes),
+                 progress, key, 1, f"{family} spans on the moved knots")
+    if res is None or not res.max_distance <= tol_f * frame.scale:
+        return None
+    return res
+
+
+def inflection_spans(key: str, points, closed: bool) -> dict:
+    """Interpolation options for a fit of family ``key`` through ``points`` (its knots): for a family whose
+    end values are radii (the log spiral, declared radius families; not ``lac:ALPHA``), which cannot inflect,
+    ``{"span_kinds": {i: "clothoid"}}`` on each span i whose ends turn in opposite
+    directions (or where three knots are collinear), the rule of ``kind="auto"``
+    (:func:`symspiral.core.problem.span_families`; Kuroda et al. 1998, sec. 6.1: a clothoid span at an
+    inflection); else ``{}`` (the spline is the family's alone)."""
+    from ..families import get_family
+
+    if key == "auto":
+        return {}
+    fam = get_family(key)
+    # (not yet the log-aesthetic curves: a lac span beside an inflection's clothoid span has an end radius
+    # growing without bound, and such fits were measured at up to 30 s; they are refused at an inflection)
+    if fam.end_values == "curvature" or fam.name == "lac":
+        return {}
+    p = np.asarray(points, float)
+    if len(p) < 3:
+        return {}
+    if closed:  # the turning at every knot, the first between the last and the second
+        d = np.diff(np.vstack([p[-1:], p, p[:1]]), axis=0)
+    else:
+        d = np.diff(p, axis=0)
+    cross = d[:-1, 0] * d[1:, 1] - d[:-1, 1] * d[1:, 0]
+    sine = cross / np.maximum(np.hypot(*d[:-1].T) * np.hypot(*d[1:].T), 1e-300)
+    sg = np.sign(np.where(np.abs(sine) <= 1e-10, 0.0, sine))  # at knots 1..n-1 (open), 0..n-1 (closed)
+    if closed:
+        a, b = sg, np.roll(sg, -1)  # span i from knot i to knot i + 1 (mod n)
+    else:
+        a = np.concatenate([[np.nan], sg])
+        b = np.concatenate([sg, [np.nan]])
+    bad = (a == 0) | (b == 0) | (np.isfinite(a) & np.isfinite(b) & (a != b))
+    return {"span_kinds": {int(i): "clothoid" for i in np.flatnonzero(bad)}} if bad.any() else {}
