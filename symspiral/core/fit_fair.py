@@ -208,41 +208,6 @@ def family_rows(families, kappa, L, theta, P, k, t, c, e):
     return rows, V
 
 
-def length_rows(families, kappa, L, theta, P, k, t, c, e):
-    """Rows e_j · ∂c(s_j)/∂L_i of points c_j at fractions ``t`` of spans ``k`` (the knots free to move
-    along the curve: span i lengthened, its end curvatures kept), and the turning's derivatives
-    ∂(θ_n − θ_0)/∂L_i: ((m, n), (n,)).
-
-    On span k a point moves by the kernel's own ∂c/∂L (:func:`symspiral.core.fit_points._evaluate`); a
-    longer span i moves its end by the same at t = 1 and turns it by ∂T_i/∂L_i (central differences of
-    the kernel's heading; the clothoid's is (κ_i + κ_{i+1})/2), and the curve beyond it moves rigidly:
-    δc = δP_{i+1} + δT_i R (c − P_{i+1}).  Checked against finite differences of the chain in the tests."""
-    from .fit_points import _evaluate, _make_state, span_points
-
-    kappa, L, theta, P = (np.asarray(v, float) for v in (kappa, L, theta, P))
-    n = len(L)
-    st = _make_state(tuple(families), kappa, L, theta, P, False)
-    a, b, _, _ = st.end_values()
-    span = np.arange(n)
-    dP = _evaluate(st, st.u, span, np.ones(n), derivatives=True)["D"][:, :, 5]  # ∂P_{i+1}/∂L_i
-    dT = np.empty(n)
-    for fam, mask in st.groups:
-        if fam == "clothoid":
-            dT[mask] = 0.5 * (a[mask] + b[mask])
-            continue
-        LL = L[mask]
-        one, h = np.ones(len(LL)), 1e-6 * LL
-        dT[mask] = (span_points(fam, one, a[mask], b[mask], LL + h)["heading"]
-                    - span_points(fam, one, a[mask], b[mask], LL - h)["heading"]) / (2 * h)
-    rot = lambda v: np.stack([-v[..., 1], v[..., 0]], axis=-1)  # noqa: E731 (quarter turn R)
-    U = dP - dT[:, None] * rot(P[1:])  # δc = U_i + dT_i R c beyond span i
-    far = e @ U.T + np.einsum("mc,mc->m", e, rot(c))[:, None] * dT[None, :]
-    rows = np.where(np.arange(n)[None, :] < k[:, None], far, 0.0)
-    own = _evaluate(st, st.u, k, t, derivatives=True)["D"][:, :, 5]
-    rows[np.arange(len(k)), k] = np.einsum("mc,mc->m", e, own)
-    return rows, dT
-
-
 def _rows(g, P, k, t, c, e):
     """Rows of points at fractions t of spans k of the spline ``g`` (knots P): the clothoid's
     closed forms, or :func:`family_rows`; and the turning's derivatives."""
@@ -419,66 +384,44 @@ def _closure_rows(cur: _Geom) -> np.ndarray:
     return np.vstack([rows, turn, kap])
 
 
-def _held(cur: _Geom, lengths: bool = False):
+def _held(cur: _Geom):
     """The equality constraints of ``cur`` (its closure, the held end angle, end curvatures and end
     point): residuals g (k,) and their rows ∂g/∂x (k, n + 5).  The turning θ_n − θ_0 = Σ A_i κ_i is
     linear in δκ and unchanged by the scale; a held end curvature κ/(1 + ε) is linearised as
     δκ − κ ε; the end point's rows are those of :func:`sensitivity_rows` along the axes."""
     n = len(cur.L)
     h = cur.hold
-    res, rows, lcols = [], [], []  # lcols: the rows' columns of the span lengths (``lengths``)
+    res, rows = [], []
     if cur.closed:
-        r, Pc = cur.closure()
+        r, _ = cur.closure()
         res.append(r)
         rows.append(_closure_rows(cur))
-        if lengths:
-            end = np.vstack([Pc[-1], Pc[-1]])
-            lr, dT = length_rows(cur.families, cur.kappa, cur.L, cur.theta, Pc, np.array([n - 1, n - 1]),
-                                 np.ones(2), end, np.eye(2))
-            lcols.append(np.vstack([lr, dT[None], np.zeros((1, n))]))
     A = None
     if h.end_angle is not None or h.end_point is not None:
         end = np.vstack([cur.P[-1], cur.P[-1]])
         end_rows, A = _rows(cur, cur.P, np.array([n - 1, n - 1]), np.ones(2), end, np.eye(2))
-        if lengths:
-            end_lr, end_dT = length_rows(cur.families, cur.kappa, cur.L, cur.theta, cur.P, np.array([n - 1, n - 1]),
-                                         np.ones(2), end, np.eye(2))
     if h.end_angle is not None:
         row = np.zeros(n + 5)
         row[2], row[4:] = 1.0, A
         res.append([cur.theta[-1] - h.end_angle])
         rows.append(row[None])
-        if lengths:
-            lcols.append(end_dT[None])
     for j, target in ((0, h.start_kappa), (n, h.end_kappa)):
         if target is not None:
             row = np.zeros(n + 5)
             row[3], row[4 + j] = -cur.kappa[j], 1.0
             res.append([cur.kappa[j] - target])
             rows.append(row[None])
-            if lengths:
-                lcols.append(np.zeros((1, n)))
     if h.end_point is not None:
         rows.append(end_rows)
         res.append(cur.P[-1] - h.end_point)
-        if lengths:
-            lcols.append(end_lr)
     if not res:
-        return np.zeros(0), np.zeros((0, n + 5 + (n if lengths else 0)))
-    C = np.vstack(rows)
-    if lengths:
-        C = np.hstack([C, np.vstack(lcols)])
-    return np.concatenate(res), C
+        return np.zeros(0), np.zeros((0, n + 5))
+    return np.concatenate(res), np.vstack(rows)
 
 
 def _apply(cur: _Curve, x, q, backend) -> _Curve:
-    """The curve moved by a step x = (δp_0, δθ_0, ε, δκ, and δL when the knots are free)."""
     eps = float(x[3])
-    n = len(cur.L)
-    L = cur.L + (x[n + 5:] if len(x) > n + 5 else 0.0)
-    if not np.all(L > 0):
-        raise ValueError("a span's length would vanish")
-    geom = _Geom((cur.kappa + x[4:n + 5]) / (1.0 + eps), L * (1.0 + eps), cur.theta[0] + x[2], cur.P[0] + x[0:2],
+    geom = _Geom((cur.kappa + x[4:]) / (1.0 + eps), cur.L * (1.0 + eps), cur.theta[0] + x[2], cur.P[0] + x[0:2],
                  cur.closed, cur.hold, cur.families)
     if cur.closed or cur.hold.any:
         geom = _close(geom)
@@ -500,14 +443,14 @@ def _close(geom: _Geom, iters: int = 6) -> _Geom:
         res, C = _held(geom)
         if not len(res) or np.max(np.abs(res)) < 1e-14:
             break
-        dx = -np.linalg.lstsq(C[:, 3:len(geom.L) + 5], res, rcond=None)[0]
+        dx = -np.linalg.lstsq(C[:, 3:], res, rcond=None)[0]
         eps = float(dx[0])
         geom = _Geom((geom.kappa + dx[1:]) / (1.0 + eps), geom.L * (1.0 + eps), geom.theta[0], geom.P[0],
                      geom.closed, geom.hold, geom.families)
     return geom
 
 
-def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float, free: bool = False):
+def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float):
     """One linearised step: a linear program, min t over x = (δp, δθ, ε, δκ) with |r_k − J_k x| ≤ t on
     the residuals ``sel``, the pattern σ_i (Δκ_i + Δδκ_i) ≥ 0, the closure of a closed contour
     linearised, and a trust region: |δκ − centre| ≤ radius · scale (centre: a change that has the
@@ -519,9 +462,6 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float, free: bo
     n = len(cur.L)
     j = cur.rows[sel]
     J = _rows(cur, cur.P, cur.spans[j], cur.t[j], cur.c[j], cur.e[sel])[0]
-    if free:  # the knots free to move along the curve: the span lengths' columns
-        J = np.hstack([J, length_rows(cur.families, cur.kappa, cur.L, cur.theta, cur.P, cur.spans[j], cur.t[j],
-                                      cur.c[j], cur.e[sel])[0]])
     r = cur.r[sel]
     if len(cur.ends):  # a point measured to an end: its distance, the length of both components, bounded
         # by its components along eight directions (an octagon round the circle, within 2 %)
@@ -549,24 +489,20 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float, free: bo
         rigid[2] = 0.0  # the start angle held: no rotation
     lo = np.concatenate([-rigid, centre - radius * scale])
     hi = np.concatenate([rigid, centre + radius * scale])
-    if free:  # each span lengthened or shortened by at most a quarter of itself (less in a small region)
-        move = 0.25 * min(1.0, radius) * cur.L
-        lo, hi = np.concatenate([lo, -move]), np.concatenate([hi, move])
-    nx = len(lo)
     cn = np.maximum(np.max(np.abs(J), axis=0), 1e-300)  # columns scaled (their units differ)
     A = J / cn
     one = np.ones((len(r), 1))
-    D = np.zeros((n, nx + 1))  # −σ_i (δκ_{i+1} − δκ_i) ≤ σ_i Δκ_i
+    D = np.zeros((n, n + 6))  # −σ_i (δκ_{i+1} − δκ_i) ≤ σ_i Δκ_i
     i = np.arange(n)
     D[i, 5 + i] = -sigma / cn[5 + i]
     D[i, 4 + i] = sigma / cn[4 + i]
     A_ub = np.vstack([np.hstack([-A, -one]), np.hstack([A, -one]), D])  # r − Jx ≤ t and −(r − Jx) ≤ t
     b_ub = np.concatenate([-r, r, sigma * np.diff(cur.kappa)])
     A_eq = b_eq = None
-    res, C = _held(cur, lengths=free)
+    res, C = _held(cur)
     if len(res):
         A_eq, b_eq = np.hstack([C / cn, np.zeros((len(res), 1))]), -res
-    cost = np.zeros(nx + 1)
+    cost = np.zeros(n + 6)
     cost[-1] = 1.0
     bounds = np.column_stack([np.append(lo * cn, 0.0), np.append(hi * cn, np.inf)])
     out = linprog(cost, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs-ds",
