@@ -565,11 +565,45 @@ def _projection(cur: _Curve, sigma):
     return None if out.status != 0 else out.x[: n + 1]
 
 
-def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12, budget=None) -> Optional[_Curve]:
+def _split(cur: _Curve, sigma, q, mask, backend):
+    """``cur`` with the spans of ``mask`` divided at their middles (the curve itself unchanged: the new
+    knot's curvature is the span's own there, exact for every family whose curvature, radius or ρ^α is
+    linear on a span; a declared profile is measured again like any step), and the pattern σ extended
+    (both halves keep their span's sign).  Returns (curve, σ)."""
+    from .fit_points import _evaluate
+
+    k = np.flatnonzero(mask)
+    mid = _evaluate(cur.state, cur.state.u, k, np.full(len(k), 0.5))["kappa"]
+    cnt = 1 + mask.astype(int)
+    first = np.concatenate([[0], np.cumsum(cnt)])  # each old span's first new span
+    n2 = int(first[-1])
+    kap, L, sig = np.empty(n2 + 1), np.empty(n2), np.empty(n2)
+    kap[first[:-1]], kap[-1] = cur.kappa[:-1], cur.kappa[-1]
+    kap[first[k] + 1] = mid
+    L[first[:-1]] = cur.L * np.where(mask, 0.5, 1.0)
+    L[first[k] + 1] = 0.5 * cur.L[k]
+    sig[first[:-1]], sig[first[k] + 1] = sigma, sigma[k]
+    families = tuple(np.repeat(np.array(cur.families, object), cnt))
+    inside = mask[cur.spans]
+    upper = inside & (cur.t > 0.5)
+    spans = first[cur.spans] + upper
+    t = np.where(inside, np.where(upper, 2.0 * cur.t - 1.0, 2.0 * cur.t), cur.t)
+    new = _Curve(kap, L, cur.theta[0], cur.P[0], cur.closed, q, spans, t, backend, cur.hold, families)
+    return new, sig
+
+
+def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12, budget=None, splits: int = 0,
+         max_spans: int = 400, near=None) -> Optional[_Curve]:
     """A curve of pattern σ within ``tol``, by linearised steps from ``base`` (:func:`_step`), each kept
     when the measured largest distance decreased; the trust region doubled after a step the linear model
-    predicted well, quartered after a refused one.  None when no step brings it within ``tol``, or when
-    ``budget`` (a one-element list: linear programs left to the whole fair step) runs out."""
+    predicted well, quartered after a refused one.  When the steps stall just over tol (within 10 %: the
+    pattern nearly fits, but the knots fixed leave too little freedom where it binds), the spans holding
+    the points over 0.9 tol are divided in two (:func:`_split`, at most ``splits`` times, up to
+    ``max_spans``) and the steps go on.  None when no step brings it within ``tol``, or when ``budget``
+    (a one-element list: linear programs left to the whole fair step) runs out; ``near`` (a list), when
+    given, receives the least largest distance the steps measured."""
+    if near is not None:
+        near.append(float("inf"))
     if budget is not None and budget[0] <= 0:
         return None
     p = _projection(base, sigma)
@@ -580,7 +614,9 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12, budget=No
     radius = max(2.0 * float(np.max(np.abs(np.diff(p)), initial=0.0)) / scale, 1e-3)
     forced = np.zeros(len(q), bool)
     history: list = []
-    for _ in range(steps):
+    stall, done, it = 0, 0, 0
+    while it < steps + 4 * done:
+        it += 1
         if budget is not None:
             if budget[0] <= 0:
                 return None
@@ -604,25 +640,43 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12, budget=No
             new = _apply(cur, x, q, backend)
         except ValueError:  # the closure not restored, or a span leaving its family: a refused step
             radius *= 0.25
-            first = False
+            first, stall = False, stall + 1
             continue
         if first or new.dmax < cur.dmax:
             good = new.dmax <= 1.1 * t_lin + 0.02 * tol
             forced |= new.d > max(t_lin, 0.7 * tol)  # points the program did not see that came up
+            stall = 0 if first or cur.dmax - new.dmax > 0.003 * tol else stall + 1
             cur, first = new, False
+            if near is not None:
+                near[-1] = min(near[-1], cur.dmax)
             if cur.dmax <= tol:
                 return cur
             radius = radius * 2.0 if good else radius
         else:
             forced |= new.d > max(t_lin, 0.7 * tol)
             radius *= 0.25
+            stall += 1
+        if (stall >= 2 or radius < 1e-4) and done < splits and cur.dmax < 1.1 * tol:
+            mask = np.zeros(len(cur.L), bool)
+            mask[cur.spans[cur.d > 0.9 * tol]] = True
+            if len(cur.L) + int(mask.sum()) > max_spans:
+                break
+            try:
+                cur, sigma = _split(cur, sigma, q, mask, backend)
+            except ValueError:
+                break
+            done, stall, radius = done + 1, 0, max(radius, 0.05)
+            if cur.dmax <= tol:
+                return cur
+            continue
         if radius < 1e-7:
             break
     return None
 
 
 def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floor: Optional[int] = None,
-                 hold: Optional[Hold] = None, descent: int = 2, max_programs: int = 48):
+                 hold: Optional[Hold] = None, descent: int = 2, max_programs: int = 48, refine_programs: int = 24,
+                 near_miss: float = 1.1):
     """The clothoid fit ``state`` (within ``tol`` of q) with as few curvature extrema as the bisections over
     two hierarchies of simpler patterns find within ``tol`` (:func:`patterns`, then
     :func:`persistence_patterns` below the best so far); (state, spans, t, distances), or None when none
@@ -643,6 +697,9 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
     max_programs : int
         Linear programs the whole step may solve (a bound on its cost; the search stops with the
         fairest curve found by then).
+    refine_programs : int
+        Linear programs more for the last stage: the simpler patterns that failed within ``near_miss``
+        times tol, tried again with their spans divided where the steps stall (:func:`_try`).
     """
     closed = state.closed
     kappa = state.curvature().copy()
@@ -656,12 +713,29 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
     best, best_ext = None, patterns(kappa, L, closed, floor)[0][1]
     # two hierarchies of simpler patterns (curvature smoothed in arclength; persistence of Δκ), each
     # searched by bisection below the fewest extrema found so far
+    misses = []  # patterns that failed just over tol: (extrema, least distance, start, σ)
+
+    def attempt(start, sig, ext, **kw):
+        d = []
+        out = _try(start, sig, q, tol, backend, budget=budget, near=d, **kw)
+        if out is None and d and d[0] < near_miss * tol:
+            misses.append((ext, d[0], start, sig))
+        return out
+
     for pats in (patterns(kappa, L, closed, floor), persistence_patterns(np.diff(kappa), closed, floor)):
         pats = [pt for pt in pats[1:] if pt[1] < best_ext]
         lo, hi = -1, len(pats) - 1  # pats[lo] within tol (lo = −1: the fit itself), the rest untried
+        if len(pats) > 1:  # the simplest first (the smoothed curvature's trend is often the curve's own)
+            cur = attempt(base, pats[-1][0], pats[-1][1])
+            if report is not None:
+                report(hi, pats[-1][1], cur)
+            if cur is not None:
+                best, best_ext = cur, pats[-1][1]
+                break
+            hi -= 1
         while lo < hi:
             mid = (lo + hi + 1) // 2
-            cur = _try(base, pats[mid][0], q, tol, backend, budget=budget)
+            cur = attempt(base, pats[mid][0], pats[mid][1])
             if report is not None:
                 report(mid, pats[mid][1], cur)
             if cur is not None:
@@ -675,7 +749,7 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
         pats = [pt for pt in persistence_patterns(np.diff(cur.kappa), closed, floor)[1:3] if pt[1] < best_ext]
         nxt = None
         for sig, ext in pats:
-            nxt = _try(cur, sig, q, tol, backend, budget=budget)
+            nxt = attempt(cur, sig, ext)
             if report is not None:
                 report(-1, ext, nxt)
             if nxt is not None:
@@ -683,6 +757,18 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
         if nxt is None:
             break
         cur, best, best_ext = nxt, nxt, patterns(nxt.kappa, nxt.L, closed, 0)[0][1]
+    # last, the patterns simpler than the best that came within 10 % of tol: again, their spans divided
+    # where the steps stall over tol (:func:`_try`'s splits); the fewest extrema first, then the nearest
+    budget[0] = max(budget[0], 0) + int(refine_programs)
+    n0 = len(base.L)
+    for ext, _, start, sig in sorted((m for m in misses if m[0] < best_ext), key=lambda m: (m[0], m[1]))[:2]:
+        if ext >= best_ext:
+            continue
+        nxt = _try(start, sig, q, tol, backend, budget=budget, splits=3, max_spans=min(400, max(100, 3 * n0)), steps=8)
+        if report is not None:
+            report(-2, ext, nxt)
+        if nxt is not None:
+            best, best_ext = nxt, ext
     if best is None:
         return None
     return best.state, best.spans, best.t, best.d
