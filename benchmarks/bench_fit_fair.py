@@ -102,7 +102,9 @@ def exact_bound(clean, q, tol, closed, iterations: int = 25) -> dict:
     noisy data (against 40 samples per point of a cubic spline through the clean points), and the least
     largest distance reached by clothoid splines with the exact curve's curvature pattern: the clean data
     fitted within tol/100, each span divided in up to 4 (the curve unchanged; to some 240 spans), then linearised minimax steps
-    with that pattern held (symspiral.core.fit_fair's linear programs, no early stop)."""
+    with that pattern held (symspiral.core.fit_fair's linear programs; stopped within tol), the spans of the points
+    over 0.9 tol halved where the steps stall (up to three times, at most 400 spans).  A search, not a proof: its
+    least distance bounds the least one of the pattern from above only."""
     from scipy.interpolate import CubicSpline
     from scipy.spatial import cKDTree
 
@@ -133,9 +135,9 @@ def exact_bound(clean, q, tol, closed, iterations: int = 25) -> dict:
     cur = F._Curve(kap, L, float(st.theta()[0]), st.xy()[0], closed, qf, g.spans * sub + j, g.t * sub - j, "numpy")
     sig = F.patterns(kap, L, closed, 0)[0][0]
     scale = max(float(np.ptp(kap)), 1.0 / float(L.sum()))
-    radius, forced = 0.05, np.zeros(len(q), bool)
+    radius, forced, stall, splits = 0.05, np.zeros(len(q), bool), 0, 0
     for _ in range(iterations):
-        sol = F._step(cur, F._select(cur, tf, forced), sig, np.zeros(len(kap)), radius, scale)
+        sol = F._step(cur, F._select(cur, tf, forced), sig, np.zeros(len(cur.kappa)), radius, scale)
         if sol is None:
             radius *= 2
             continue
@@ -146,11 +148,20 @@ def exact_bound(clean, q, tol, closed, iterations: int = 25) -> dict:
             continue
         forced |= new.d > max(sol[1], 0.7 * tf)
         if new.dmax < cur.dmax:
+            stall = 0 if cur.dmax - new.dmax > 0.003 * tf else stall + 1
             cur, radius = new, radius * 2
         else:
-            radius *= 0.25
+            radius, stall = radius * 0.25, stall + 1
+        if cur.dmax <= tf:
+            break
+        if (stall >= 2 or radius < 1e-4) and splits < 3:  # stalled: the spans of the points over 0.9 tol halved
+            mask = np.zeros(len(cur.L), bool)
+            mask[cur.spans[cur.d > 0.9 * tf]] = True
+            if len(cur.L) + int(mask.sum()) <= 400:
+                cur, sig = F._split(cur, sig, qf, mask, "numpy")
+                splits, stall, radius = splits + 1, 0, max(radius, 0.05)
     return dict(exact_d=float(best.max() / tol), exact_over=int(np.sum(best > tol)), pattern_d=cur.dmax / tf,
-                spans=len(L))
+                spans=len(cur.L))
 
 
 def run(seeds, n, bound: bool = True, own: bool = True):

@@ -126,3 +126,51 @@ def test_tol_below_the_noise_reports_the_best_splines_measured_distance():
     d, sag = brute_distance(res.spline, q)
     assert abs(d - res.max_distance) <= sag + 1e-9
     assert f"{res.max_distance:.3g}" in str(e.value)
+
+
+@pytest.mark.parametrize("fam", ["clothoid", "logspiral", "lac:2"])
+def test_split_keeps_the_curve_and_its_pattern(fam):
+    # spans divided at their middles: the same curve (points compared at the same arclengths) and the
+    # same sign pattern, for the families whose κ, ρ or κ^-α is linear on a span
+    rng = np.random.default_rng(3)
+    n = 6
+    kap, L = np.sort(rng.uniform(0.5, 2.0, n + 1)), rng.uniform(0.3, 1.0, n)
+    fams = (fam,) * n
+    th, P = F.chain(kap, L, 0.2, [0.1, -0.3], fams)
+    st = _make_state(fams, kap, L, th, P, False)
+    k, t = rng.integers(0, n, 30), rng.uniform(0, 1, 30)
+    q = _evaluate(st, st.u, k, t)["p"] + 1e-3 * rng.normal(size=(30, 2))
+    cur = F._Curve(kap, L, float(th[0]), P[0], False, q, k, t, "numpy", families=fams)
+    sig = F.patterns(kap, L, False, 0)[0][0]
+    mask = np.array([True, False, True, True, False, True])
+    new, sig2 = F._split(cur, sig, q, mask, "numpy")
+    assert len(new.L) == n + 4 and np.isclose(new.L.sum(), L.sum())
+    assert np.array_equal(sig2, np.repeat(sig, 1 + mask.astype(int)))
+    assert np.allclose(new.d, cur.d, atol=1e-12)  # the data's distances to the curve unchanged
+    s_old = np.concatenate([[0.0], np.cumsum(L)])
+    s_new = np.concatenate([[0.0], np.cumsum(new.L)])
+    x = np.linspace(0, L.sum(), 41)[1:-1]
+    pts = []
+    for s_, c in ((s_old, cur), (s_new, new)):
+        j = np.minimum(np.searchsorted(s_, x, side="right") - 1, len(c.L) - 1)
+        pts.append(_evaluate(c.state, c.state.u, j, (x - s_[j]) / c.L[j])["p"])
+    assert np.allclose(pts[0], pts[1], atol=1e-10)
+
+
+def test_end_point_distance_is_exact_in_the_linear_program():
+    # the last data point lies beyond the curve's end, at 1/32 of a turn from its tangent (between the
+    # octagon's directions): with no step allowed the program's largest distance is the measured one
+    kap, L = np.array([1.0, 1.0, 1.0]), np.array([0.5, 0.5])
+    th, P = F.chain(kap, L, 0.0, [0.0, 0.0])
+    st = _make_state(("clothoid",) * 2, kap, L, th, P, False)
+    k = np.array([0, 0, 1, 1, 1])
+    t = np.array([0.0, 0.5, 0.2, 0.6, 1.0])
+    q = _evaluate(st, st.u, k, t)["p"]
+    a = th[-1] + np.pi / 32
+    q[-1] = P[-1] + 0.01 * np.array([np.cos(a), np.sin(a)])
+    cur = F._Curve(kap, L, 0.0, P[0], False, q, k, t, "numpy")
+    assert cur.dmax == pytest.approx(0.01, rel=1e-6) and 4 in cur.ends
+    sig = F.patterns(kap, L, False, 0)[0][0]
+    sel = F._select(cur, 0.02, np.zeros(len(q), bool))
+    x, t_lin = F._step(cur, sel, sig, np.zeros(3), 0.0, 1.0)
+    assert np.allclose(x, 0.0) and t_lin == pytest.approx(cur.dmax, rel=1e-7)
