@@ -174,3 +174,20 @@ def test_end_point_distance_is_exact_in_the_linear_program():
     sel = F._select(cur, 0.02, np.zeros(len(q), bool))
     x, t_lin = F._step(cur, sel, sig, np.zeros(3), 0.0, 1.0)
     assert np.allclose(x, 0.0) and t_lin == pytest.approx(cur.dmax, rel=1e-7)
+
+
+def test_a_pattern_that_fits_only_with_more_spans_is_found(monkeypatch):
+    # a noisy ellipse arc without a vertex: its monotone curvature misses tol at the grown fit's knots and
+    # fits once the spans where the steps stall are divided (the fair step's last stage)
+    rng = np.random.default_rng(64)
+    clean, closed, ext = held_out(rng, "ellipse", 500)
+    sig = 1e-4 * float(np.hypot(*np.ptp(clean, axis=0)))
+    q = clean + rng.normal(0, sig, clean.shape)
+    tol = 3 * sig
+    calls = []
+    split = F._split
+    monkeypatch.setattr(F, "_split", lambda *a: calls.append(1) or split(*a))
+    res = ss.fit(q, tol, closed=closed)
+    d, sag = brute_distance(res.spline, q)
+    assert res.max_distance <= tol and d <= tol + sag
+    assert calls and res.fairness["extrema"] <= ext == 0

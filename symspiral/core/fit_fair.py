@@ -505,8 +505,12 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float):
     cost = np.zeros(n + 6)
     cost[-1] = 1.0
     bounds = np.column_stack([np.append(lo * cn, 0.0), np.append(hi * cn, np.inf)])
+    # (dense and small: presolve costs more than it saves); the dual simplex can stall on a degenerate
+    # program (seen: 45,000 iterations, a second, on 700 rows): past a few per row, interior point instead
     out = linprog(cost, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs-ds",
-                  options={"presolve": False})  # (dense and small: presolve costs more than it saves)
+                  options={"presolve": False, "maxiter": 5 * (A_ub.shape[0] + A_ub.shape[1])})
+    if out.status == 1:  # the iteration limit
+        out = linprog(cost, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs-ipm")
     if out.status != 0:
         return None
     return out.x[:-1] / cn, float(out.x[-1])
@@ -715,9 +719,9 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
     # searched by bisection below the fewest extrema found so far
     misses = []  # patterns that failed just over tol: (extrema, least distance, start, σ)
 
-    def attempt(start, sig, ext, **kw):
+    def attempt(start, sig, ext, programs=None):
         d = []
-        out = _try(start, sig, q, tol, backend, budget=budget, near=d, **kw)
+        out = _try(start, sig, q, tol, backend, budget=budget if programs is None else programs, near=d)
         if out is None and d and d[0] < near_miss * tol:
             misses.append((ext, d[0], start, sig))
         return out
@@ -725,8 +729,9 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
     for pats in (patterns(kappa, L, closed, floor), persistence_patterns(np.diff(kappa), closed, floor)):
         pats = [pt for pt in pats[1:] if pt[1] < best_ext]
         lo, hi = -1, len(pats) - 1  # pats[lo] within tol (lo = −1: the fit itself), the rest untried
-        if len(pats) > 1:  # the simplest first (the smoothed curvature's trend is often the curve's own)
-            cur = attempt(base, pats[-1][0], pats[-1][1])
+        if len(pats) > 1:  # the simplest first (the smoothed curvature's trend is often the curve's own),
+            # with a few programs of its own (a near miss is tried again in the last stage)
+            cur = attempt(base, pats[-1][0], pats[-1][1], programs=[4])
             if report is not None:
                 report(hi, pats[-1][1], cur)
             if cur is not None:
