@@ -217,8 +217,11 @@ def report(rows, load) -> str:
         out += ["Cases with more extrema than the exact curve: the exact curve's own distance to the noisy data "
                 "(`exact_bound`: largest distance / tol, points beyond tol), and the least largest distance a clothoid "
                 "spline with the exact curve's curvature pattern reached (the clean data's fit, each span divided in "
-                "up to 4, 25 linearised minimax steps with the pattern held). Above 1, no curve of that pattern near the "
-                "exact one is within tol: the data's noise itself asks for the extra extrema.", "",
+                "up to 4, then up to 25 linearised minimax steps with the pattern held, the spans of the points over "
+                "0.9 tol halved where the steps stall, stopped within tol). At or below 1 a curve of the exact pattern "
+                "within tol exists and the fit missed it; above 1 this search found none. That is a search's result "
+                "(an upper bound on the least distance of the pattern), not a proof that none exists: no lower bound "
+                "is established here.", "",
                 "| set | family | points | noise | exact extrema | with the fair step | exact curve: d/tol, points over "
                 "| exact pattern: least d/tol (spans) |", "|---|---|---|---|---|---|---|---|"]
         for r in over:
