@@ -55,6 +55,7 @@ _GL_X, _GL_W = np.polynomial.legendre.leggauss(10)
 # a knot curvature difference this small relative to the largest is no sign (the linear programs meet
 # σ Δκ ≥ 0 to HiGHS's feasibility tolerance, 1e-7 of the scaled columns; fairness() ignores far more)
 _ZERO = 1e-7
+_SPLIT_AT, _SPLIT_RADIUS = 1.0, 0.01  # spans of the points over tol halved; the trust region after it
 
 
 @dataclass(frozen=True)
@@ -602,12 +603,12 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12, budget=No
     when the measured largest distance decreased; the trust region doubled after a step the linear model
     predicted well, quartered after a refused one.  When the steps stall just over tol (within 10 %: the
     pattern nearly fits, but the knots fixed leave too little freedom where it binds), the spans holding
-    the points over 0.9 tol are divided in two (:func:`_split`, at most ``splits`` times, up to
+    the points over tol are divided in two (:func:`_split`, at most ``splits`` times, up to
     ``max_spans``) and the steps go on.  None when no step brings it within ``tol``, or when ``budget``
     (a one-element list: linear programs left to the whole fair step) runs out; ``near`` (a list), when
-    given, receives the least largest distance the steps measured."""
+    given, receives the least largest distance the steps measured and the curve (of pattern σ) there."""
     if near is not None:
-        near.append(float("inf"))
+        near[:] = [float("inf"), None]
     if budget is not None and budget[0] <= 0:
         return None
     p = _projection(base, sigma)
@@ -651,8 +652,8 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12, budget=No
             forced |= new.d > max(t_lin, 0.7 * tol)  # points the program did not see that came up
             stall = 0 if first or cur.dmax - new.dmax > 0.003 * tol else stall + 1
             cur, first = new, False
-            if near is not None:
-                near[-1] = min(near[-1], cur.dmax)
+            if near is not None and cur.dmax < near[0]:
+                near[:] = [cur.dmax, cur]
             if cur.dmax <= tol:
                 return cur
             radius = radius * 2.0 if good else radius
@@ -662,14 +663,14 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12, budget=No
             stall += 1
         if (stall >= 2 or radius < 1e-4) and done < splits and cur.dmax < 1.1 * tol:
             mask = np.zeros(len(cur.L), bool)
-            mask[cur.spans[cur.d > 0.9 * tol]] = True
+            mask[cur.spans[cur.d > _SPLIT_AT * tol]] = True
             if len(cur.L) + int(mask.sum()) > max_spans:
                 break
             try:
                 cur, sigma = _split(cur, sigma, q, mask, backend)
             except ValueError:
                 break
-            done, stall, radius = done + 1, 0, max(radius, 0.05)
+            done, stall, radius = done + 1, 0, max(radius, _SPLIT_RADIUS)
             if cur.dmax <= tol:
                 return cur
             continue
@@ -680,7 +681,7 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12, budget=No
 
 def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floor: Optional[int] = None,
                  hold: Optional[Hold] = None, descent: int = 2, max_programs: int = 48, refine_programs: int = 24,
-                 near_miss: float = 1.1):
+                 near_miss: float = 1.3):
     """The clothoid fit ``state`` (within ``tol`` of q) with as few curvature extrema as the bisections over
     two hierarchies of simpler patterns find within ``tol`` (:func:`patterns`, then
     :func:`persistence_patterns` below the best so far); (state, spans, t, distances), or None when none
@@ -722,16 +723,16 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
     def attempt(start, sig, ext, programs=None):
         d = []
         out = _try(start, sig, q, tol, backend, budget=budget if programs is None else programs, near=d)
-        if out is None and d and d[0] < near_miss * tol:
-            misses.append((ext, d[0], start, sig))
+        if out is None and d and d[1] is not None and d[0] < near_miss * tol:
+            misses.append((ext, d[0], d[1], sig))  # resumed from the nearest curve reached
         return out
 
     for pats in (patterns(kappa, L, closed, floor), persistence_patterns(np.diff(kappa), closed, floor)):
         pats = [pt for pt in pats[1:] if pt[1] < best_ext]
         lo, hi = -1, len(pats) - 1  # pats[lo] within tol (lo = −1: the fit itself), the rest untried
         if len(pats) > 1:  # the simplest first (the smoothed curvature's trend is often the curve's own),
-            # with a few programs of its own (a near miss is tried again in the last stage)
-            cur = attempt(base, pats[-1][0], pats[-1][1], programs=[4])
+            # with six programs of its own (a near miss is tried again in the last stage)
+            cur = attempt(base, pats[-1][0], pats[-1][1], programs=[6])
             if report is not None:
                 report(hi, pats[-1][1], cur)
             if cur is not None:
@@ -769,7 +770,7 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
     for ext, _, start, sig in sorted((m for m in misses if m[0] < best_ext), key=lambda m: (m[0], m[1]))[:2]:
         if ext >= best_ext:
             continue
-        nxt = _try(start, sig, q, tol, backend, budget=budget, splits=3, max_spans=min(400, max(100, 3 * n0)), steps=8)
+        nxt = _try(start, sig, q, tol, backend, budget=budget, splits=3, max_spans=min(400, max(100, 3 * n0)))
         if report is not None:
             report(-2, ext, nxt)
         if nxt is not None:
@@ -826,4 +827,4 @@ def fair_fit(g, q, tol: float, key: str, gkey: str, closed: bool, end_tangents, 
     # families whose chord is a quadrature (log-aesthetic, most declared ones) evaluate some ten times
     # slower than the closed forms: fewer linear programs keep the step's cost near theirs
     quad = any(family_kernels(f, backend).method != "closed" for f in dict.fromkeys(g.state.families))
-    return fair_extrema(g.state, g.spans, g.t, q, tol, backend, hold=hold, max_programs=8 if quad else 48)
+    return fair_extrema(g.state, g.spans, g.t, q, tol, backend, hold=hold, max_programs=12 if quad else 48)
