@@ -10,15 +10,18 @@ curve meeting them are at most the sign changes of σ.  Two hierarchies of simpl
 width in arclength (scale space: fewer extrema at each width), then, below the fewest found, the fit's
 own Δκ simplified by persistence (:func:`persistence_patterns`: the monotone run of least net curvature
 change merged into its neighbours).  Along each the simplest pattern whose curve can be brought within
-``tol`` is looked for by bisection (feasibility is not monotone along a hierarchy, so this finds a
-simple pattern, not always the simplest).
+``tol`` is looked for by bisection, the smoothed hierarchy's simplest pattern tried first (feasibility
+is not monotone along a hierarchy, so this finds a simple pattern, not always the simplest).  Last, the
+simpler patterns that failed within 30 % of tol are resumed from the nearest curve reached, the spans
+holding the points over tol divided in two where the steps stall (:func:`_split`; the knots fixed had
+left the pattern too little freedom where it binds).
 
 For one pattern the curve is moved by sequential linear programming: the knot curvatures κ_i, a
 rigid motion (δp_0, δθ_0) and a uniform scale ε (lengths L_i(1+ε), curvatures κ_i/(1+ε)) are the
 unknowns, the span lengths otherwise fixed.  To first order a data point's distance is
 r_j − e_j · δc(s_j), e_j the unit normal at its foot point (where the foot is an open curve's end,
 also the tangent: the distance is the length of both components, bounded in the program along eight
-directions), and
+directions and along the residual's own, where the bound is exact to first order), and
 
 .. math::  δc(s) = δp_0 + δθ_0\\,R(c(s) − p_0) + ε\\,(c(s) − p_0) + \\sum_i δκ_i \\int_0^s H_i(σ)\\,R\\,T(σ)\\,dσ,
 
