@@ -628,7 +628,7 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12, budget=No
         if budget is not None:
             if budget[0] <= 0:
                 return None
-            budget[0] -= 1
+            budget[0] -= len(cur.L) / len(base.L)  # a program on divided spans costs more: counted so
         sel = _select(cur, tol, forced)
         sol = _step(cur, sel, sigma, p if first else np.zeros(len(cur.kappa)), radius, scale)
         if sol is None:
@@ -773,7 +773,7 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
     for ext, _, start, sig in sorted((m for m in misses if m[0] < best_ext), key=lambda m: (m[0], m[1]))[:2]:
         if ext >= best_ext:
             continue
-        nxt = _try(start, sig, q, tol, backend, budget=budget, splits=3, max_spans=min(400, max(100, 3 * n0)))
+        nxt = _try(start, sig, q, tol, backend, budget=budget, splits=3, max_spans=min(400, max(100, 2 * n0)))
         if report is not None:
             report(-2, ext, nxt)
         if nxt is not None:
