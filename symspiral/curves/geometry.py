@@ -430,7 +430,8 @@ class _Spans:
         L = self.ds[i]
         out = _Spans(np.insert(self.p, i + 1, pt, axis=0), np.insert(self.ta, i + 1, th), np.insert(self.te, i, th),
                      np.r_[self.ds[:i], t * L, (1 - t) * L, self.ds[i + 1:]],
-                     self.fam[: i + 1] + self.fam[i:], np.insert(self.ra, i + 1, rc), np.insert(self.rb, i, rc),
+                     self.fam[:i] + _mapped((self.fam[i],) * 2, "restrict", np.array([0.0, t]), np.array([t, 1.0]))
+                     + self.fam[i + 1:], np.insert(self.ra, i + 1, rc), np.insert(self.rb, i, rc),
                      np.insert(self.ka, i + 1, kc), np.insert(self.kb, i, kc), np.insert(self.mult, i + 1, 1),
                      np.insert(self.tm, i + 1, 1), np.insert(self.free, i + 1, False),
                      np.insert(self.line, i, self.line[i]), self.closed)
@@ -465,7 +466,8 @@ class _Spans:
                       self.kb[order], mult, tm, free, self.line[order])
 
     def reversed(self) -> "_Spans":
-        out = _Spans(self.p[::-1], self.te[::-1] + np.pi, self.ta[::-1] + np.pi, self.ds[::-1], self.fam[::-1],
+        out = _Spans(self.p[::-1], self.te[::-1] + np.pi, self.ta[::-1] + np.pi, self.ds[::-1],
+                     _mapped(self.fam[::-1], "reverse"),
                      -self.rb[::-1], -self.ra[::-1], -self.kb[::-1], -self.ka[::-1], self.mult[::-1], self.tm[::-1],
                      self.free[::-1], self.line[::-1], self.closed)
         out.seam = getattr(self, "seam", None)
@@ -548,11 +550,123 @@ _PROPERTY = {"split": "closed under subdivision", "reverse": "symmetric under re
              "mirror": "odd in its end values", "scale": "homogeneous in its end values"}
 
 
-def _require(sp, prop: str, what: str):
+_MAP_OF = {"split": "restrict", "reverse": "reverse", "mirror": "scale", "scale": "scale"}
+
+
+def _span_declaration(base: str):
+    """The registered declaration named ``base`` if it has span parameters, else None."""
+    from symspiral.families import get_family
+
+    try:
+        fam = get_family(base)
+    except InputError:  # e.g. "lac" without its parameter: not a declaration with span parameters
+        return None
+    return fam if fam.span_params and fam.span_values is None else None
+
+
+@functools.lru_cache(maxsize=None)
+def _map_properties(base: str) -> dict:
+    """Whether the span-parameter family ``base`` declares each map of :class:`~symspiral.families.base.SpanMaps`
+    and the map holds: the mapped member's profile equals the transformed profile (relative 1e-9) at a
+    few spans and span values."""
+    from symspiral.codegen.kernels import family_kernels
+    from symspiral.families import get_family
+
+    fam = get_family(base)
+    maps = fam.span_maps
+    kern = family_kernels(fam, "numpy")
+    curv = fam.end_values == "curvature"
+    pick = "curvature" if curv else "radius"
+    spans = [(1.0, 2.7), (3.1, 1.4), (-1.2, -2.2)] + ([(0.8, -1.3)] if curv else [])
+    t = np.tile([0.13, 0.37, 0.61, 0.88], len(spans))
+    a = np.repeat([x for x, _ in spans], 4)
+    b = np.repeat([y for _, y in spans], 4)
+    m = len(fam.span_params)
+    vals = tuple(np.repeat(0.3 * (k + 1) * np.array([1.0, -0.7, 1.9, -1.3][: len(spans)]) * (-1) ** k, 4)
+                 for k in range(m))
+
+    def prof(tt, aa, bb, vv):
+        return kern.curve(np.asarray(tt, float), aa, bb, np.ones_like(t), *vv)[pick]
+
+    def close(x, y):
+        return bool(np.all(np.abs(x - y) <= 1e-9 * (np.abs(x) + np.abs(y) + 1e-300)))
+
+    def holds(check):
+        try:
+            with np.errstate(all="ignore"):
+                return check()
+        except (ArithmeticError, ValueError, TypeError):
+            return False
+
+    ok = dict(split=False, reverse=False, mirror=False, scale=False)
+    if maps is None:
+        return ok
+    if maps.reverse is not None:
+        ok["reverse"] = holds(lambda: close(prof(t, -b, -a, maps.reverse(vals)), -prof(1 - t, a, b, vals)))
+    if maps.restrict is not None:
+        t0, t1 = 0.25, 0.7
+        ka, kb = prof(np.full_like(t, t0), a, b, vals), prof(np.full_like(t, t1), a, b, vals)
+        ok["split"] = holds(lambda: close(prof(t, ka, kb, maps.restrict(t0, t1, vals)),
+                                          prof(t0 + (t1 - t0) * t, a, b, vals)))
+    if maps.scale is not None:
+        for prop, c in (("scale", 2.5), ("mirror", -0.4)):
+            aa, bb = (a / c, b / c) if curv else (c * a, c * b)
+            want = prof(t, a, b, vals)
+            ok[prop] = holds(lambda: close(prof(t, aa, bb, maps.scale(c, vals)), want / c if curv else c * want))
+    return ok
+
+
+def _require(sp, prop: str, what: str, members: bool = True):
+    """Refuse ``what`` unless every family of ``sp`` has property ``prop`` (members of a family with span
+    parameters: its declared map for it; ``members=False`` skips them)."""
+    plain = []
+    bases = {}
     for key in dict.fromkeys(sp.families):
+        base, colon, _ = key.partition(":")
+        if colon and base not in bases:
+            bases[base] = _span_declaration(base)
+        if colon and bases[base] is not None:
+            continue
+        plain.append(key)
+    for base, decl in bases.items():
+        if decl is None or not members or _map_properties(base)[prop]:
+            continue
+        op = _MAP_OF[prop]
+        have = decl.span_maps is not None and getattr(decl.span_maps, op) is not None
+        raise InputError(f"{what} is not exact for family {base!r}: "
+                         + (f"its declared {op} map of the span parameters ({', '.join(decl.span_params)}) does "
+                            f"not reproduce its profile" if have else
+                            f"it declares no {op} map of its span parameters ({', '.join(decl.span_params)}; "
+                            f"SpanMaps, docs/families.md)")
+                         + "; sample the curve (spline.sample()) instead")
+    for key in plain:
         if not _family_properties(key)[prop]:
             raise InputError(f"{what} is not exact for family {key!r}: its curvature profile is not "
                              f"{_PROPERTY[prop]}; sample the curve (spline.sample()) instead")
+
+
+def _mapped(keys, op: str, *args) -> tuple:
+    """``keys`` (one family key per span) with each span-parameter member's values mapped by its
+    declaration's ``op`` map (:class:`~symspiral.families.base.SpanMaps`), ``args`` before the values
+    (numbers, or arrays with one entry per span); other keys unchanged."""
+    from symspiral.codegen.kernels import kernel_groups
+
+    keys = tuple(keys)
+    groups, group = kernel_groups(keys, "numpy")
+    if all(v is None for _, v in groups):
+        return keys
+    out = list(keys)
+    for g, (kern, values) in enumerate(groups):
+        if values is None:
+            continue
+        j = np.flatnonzero(group == g)
+        decl = kern.family.base
+        fn = getattr(decl.span_maps, op)
+        sub = tuple(np.asarray(x, float)[j] if np.ndim(x) else x for x in args)
+        new = np.vstack([np.broadcast_to(np.asarray(v, float), j.shape) for v in fn(*sub, tuple(values[:, j]))])
+        for i, k in zip(j.tolist(), decl.member_keys(new)):
+            out[i] = k
+    return tuple(out)
 
 
 def _spans_at(sp, s):
@@ -613,7 +727,7 @@ def reverse(spline):
     _require_spline(spline, "reverse")
     sp = spline
     _require(sp, "reverse", "reverse")
-    _require(sp, "mirror", "reverse")
+    _require(sp, "mirror", "reverse", members=False)  # a declared reverse map flips the curvature itself
     return _Spans.of(sp).reversed().spline(sp)
 
 
@@ -662,7 +776,7 @@ def transformed(spline, matrix):
     else:
         rot = np.arctan2(A[1, 0], A[0, 0])
         ta, te = g.ta + rot, g.te + rot
-    out = _Spans(sp.points @ A.T + t, ta, te, lam * g.ds, g.fam, sign * lam * g.ra, sign * lam * g.rb,
+    out = _Spans(sp.points @ A.T + t, ta, te, lam * g.ds, _mapped(g.fam, "scale", sign * lam), sign * lam * g.ra, sign * lam * g.rb,
                  sign * g.ka / lam, sign * g.kb / lam, g.mult, g.tm, g.free, g.line, g.closed)
     return out.spline(sp)
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from typing import Any, Callable, Optional
 
-__all__ = ["Family"]
+__all__ = ["Family", "SpanMaps"]
 
 # declarations are sympy callables, but this module does not import sympy: the solver reads a
 # family's name, key and end values without a derivation
@@ -24,6 +24,33 @@ Expr = Any
 Profile = Callable[[Expr, Expr, Expr], Expr]
 Form = Callable[[Expr, Expr, Expr, Expr], Expr]
 ChordForm = Callable[[Expr, Expr, Expr, Expr], "tuple[Expr, Expr]"]
+
+
+@dataclass(frozen=True)
+class SpanMaps:
+    """How a family with span parameters maps onto itself: the span parameters of a member's span
+    run backwards, restricted to a sub-interval, or scaled.  The end values and the arclength are
+    mapped by the geometry itself (reversed: ``(a, b) → (−b, −a)``; restricted to ``[t0, t1]``: the
+    profile's values there and ``(t1 − t0) L``; scaled by ``c``: curvatures ``/ c``, radii ``· c``, length
+    ``· |c|``); a map gives the new span parameters, one array per name in ``span_params``, each
+    function vectorized over spans.  An operation whose map is None is refused for the family.
+
+    Parameters
+    ----------
+    reverse : callable ``(values) -> values``, optional
+        The span run backwards (s → L − s, the signed curvature flipped: κ'(t) = −κ(1 − t)).
+    restrict : callable ``(t0, t1, values) -> values``, optional
+        The span restricted to ``t ∈ [t0, t1]``, reparametrized to [0, 1].
+    scale : callable ``(c, values) -> values``, optional
+        The span under lengths multiplied by ``|c|``, mirrored where ``c < 0`` (the curvature's sign flips).
+
+    The maps are checked numerically against the family's profile before use
+    (:func:`symspiral.curves.geometry.split`, ``reverse``, ``transformed``).
+    """
+
+    reverse: Optional[Callable] = None
+    restrict: Optional[Callable] = None
+    scale: Optional[Callable] = None
 
 
 @dataclass(frozen=True)
@@ -62,6 +89,9 @@ class Family:
         kernel arguments, and every member (``"name:p,q"``, :meth:`member`) evaluates through them.
     span_values : tuple of float, optional
         A member's values of ``span_params`` (None: the declaration itself).
+    span_maps : SpanMaps, optional
+        How the span parameters map under reversal, restriction and scaling (:class:`SpanMaps`); a
+        family with span parameters and no map for an operation is refused by it.
     """
 
     name: str
@@ -77,6 +107,7 @@ class Family:
     profile: str = ""
     span_params: tuple = ()
     span_values: Optional[tuple] = None
+    span_maps: Optional[SpanMaps] = None
 
     def __post_init__(self):
         if (self.radius is None) == (self.curvature is None):
@@ -116,6 +147,15 @@ class Family:
             raise ValueError(f"family {self.name!r}: {len(self.span_params)} span parameter values "
                              f"({', '.join(self.span_params)}) expected, got {len(values)}")
         return replace(self, span_values=tuple(float(v) for v in values))
+
+    def member_keys(self, values) -> list:
+        """Registry keys of the members with span values ``values`` (shape (len(span_params), k)): one
+        key per column, formatted as :attr:`key` formats a member's."""
+        import numpy as np
+
+        v = np.asarray(values, float).reshape(len(self.span_params), -1)
+        head = self.kernel_key + ":"
+        return [head + ",".join(map(repr, col)) for col in v.T.tolist()]
 
     @property
     def param_dict(self) -> dict:
