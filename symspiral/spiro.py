@@ -208,8 +208,10 @@ def from_spiro(control_points: Sequence, **options):
     libspiro gives is returned, and where the iteration does not converge (libspiro's test path3, on
     which libspiro gives up too) a :class:`~symspiral.errors.ConvergenceError` is raised.  Each cubic span is
     the member ``"spiro:p,q"`` of the family ``spiro``, whose span parameters p, q are arguments of its one
-    set of kernels (no derivation or compile for a new list): reversal, splitting and scaling of such a
-    spline are refused, as for any family they do not map onto itself.
+    set of kernels (no derivation or compile for a new list).  The family maps onto itself, so
+    :meth:`~symspiral.core.spline.Spline.reverse`, :meth:`~symspiral.core.spline.Spline.split` (at a knot or
+    inside a span) and :meth:`~symspiral.core.spline.Spline.transformed` are exact on such a spline: each
+    cubic span becomes one with mapped p, q (:mod:`symspiral.families.spiro`).
 
     Parameters
     ----------

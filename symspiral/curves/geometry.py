@@ -20,7 +20,10 @@ spacing may be reported as one.  The polished values are exact to round-off.
 log-aesthetic curve cut at any point is two spans of the same family, the same curve run
 backwards is a span of the same family with end values (−b, −a), and a similarity maps each
 family onto itself.  Families declared elsewhere are checked numerically for these properties
-before use; one that lacks them raises :class:`~symspiral.errors.InputError`.
+before use; one that lacks them raises :class:`~symspiral.errors.InputError`.  A family with span
+parameters (``spiro``) maps onto itself with new span parameters: it declares how
+(:class:`~symspiral.families.base.SpanMaps`), the maps are checked against its profile, and one it does
+not declare is refused.
 
 Frenet relations used for the derivatives of a unit-speed curve r(s) (tangent T, left normal N,
 signed curvature κ):
@@ -363,7 +366,7 @@ def _span_states(sp, i, t):
     i = np.asarray(i, int)
     t = np.broadcast_to(np.asarray(t, float), i.shape)
     a, b = sp.span_end_values()
-    groups, group = kernel_groups(sp.families, "numpy")
+    groups, group = kernel_groups(sp.families)  # the kernels the spline evaluates with (compiled where built)
     gi = group[i]
     out = {k: np.empty(i.shape) for k in ("x", "y", "heading", "radius", "curvature")}
     for g, (kern, values) in enumerate(groups):
@@ -565,16 +568,14 @@ def _span_declaration(base: str):
 
 
 @functools.lru_cache(maxsize=None)
-def _map_properties(base: str) -> dict:
-    """Whether the span-parameter family ``base`` declares each map of :class:`~symspiral.families.base.SpanMaps`
-    and the map holds: the mapped member's profile equals the transformed profile (relative 1e-9) at a
-    few spans and span values."""
+def _map_properties(fam) -> dict:
+    """Whether the span-parameter family ``fam`` (a declaration) declares each map of
+    :class:`~symspiral.families.base.SpanMaps` and the map holds: the mapped member's profile equals the
+    transformed profile (relative 1e-9) at a few spans and span values."""
     from symspiral.codegen.kernels import family_kernels
-    from symspiral.families import get_family
 
-    fam = get_family(base)
     maps = fam.span_maps
-    kern = family_kernels(fam, "numpy")
+    kern = family_kernels(fam, "auto")
     curv = fam.end_values == "curvature"
     pick = "curvature" if curv else "radius"
     spans = [(1.0, 2.7), (3.1, 1.4), (-1.2, -2.2)] + ([(0.8, -1.3)] if curv else [])
@@ -582,8 +583,8 @@ def _map_properties(base: str) -> dict:
     a = np.repeat([x for x, _ in spans], 4)
     b = np.repeat([y for _, y in spans], 4)
     m = len(fam.span_params)
-    vals = tuple(np.repeat(0.3 * (k + 1) * np.array([1.0, -0.7, 1.9, -1.3][: len(spans)]) * (-1) ** k, 4)
-                 for k in range(m))
+    # span values in no relation to one another (a map right only on some relation must fail)
+    vals = tuple(np.repeat(np.random.default_rng(8 + k).uniform(-1.5, 1.5, len(spans)), 4) for k in range(m))
 
     def prof(tt, aa, bb, vv):
         return kern.curve(np.asarray(tt, float), aa, bb, np.ones_like(t), *vv)[pick]
@@ -629,7 +630,7 @@ def _require(sp, prop: str, what: str, members: bool = True):
             continue
         plain.append(key)
     for base, decl in bases.items():
-        if decl is None or not members or _map_properties(base)[prop]:
+        if decl is None or not members or _map_properties(decl)[prop]:
             continue
         op = _MAP_OF[prop]
         have = decl.span_maps is not None and getattr(decl.span_maps, op) is not None
@@ -652,7 +653,7 @@ def _mapped(keys, op: str, *args) -> tuple:
     from symspiral.codegen.kernels import kernel_groups
 
     keys = tuple(keys)
-    groups, group = kernel_groups(keys, "numpy")
+    groups, group = kernel_groups(keys)
     if all(v is None for _, v in groups):
         return keys
     out = list(keys)
@@ -776,7 +777,8 @@ def transformed(spline, matrix):
     else:
         rot = np.arctan2(A[1, 0], A[0, 0])
         ta, te = g.ta + rot, g.te + rot
-    out = _Spans(sp.points @ A.T + t, ta, te, lam * g.ds, _mapped(g.fam, "scale", sign * lam), sign * lam * g.ra, sign * lam * g.rb,
+    out = _Spans(sp.points @ A.T + t, ta, te, lam * g.ds, _mapped(g.fam, "scale", sign * lam),
+                 sign * lam * g.ra, sign * lam * g.rb,
                  sign * g.ka / lam, sign * g.kb / lam, g.mult, g.tm, g.free, g.line, g.closed)
     return out.spline(sp)
 

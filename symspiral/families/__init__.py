@@ -6,11 +6,11 @@ Keys are family names, with parameters after a colon for parametrized families:
 
 from __future__ import annotations
 
-from .base import Family
+from .base import Family, SpanMaps
 from .registry import (_BUILTIN, _BUILTIN_LOADING, BUILTIN_NAMES, curvature_mask, family_names, get_family,
                        register_factory, register_family)
 
-__all__ = ["Family", "get_family", "register_family", "register_factory", "family_names", "curvature_mask",
+__all__ = ["Family", "SpanMaps", "get_family", "register_family", "register_factory", "family_names", "curvature_mask",
            "declare_family", "BUILTIN_NAMES"]
 
 from .clothoid import FAMILY as _CLOTHOID  # noqa: E402

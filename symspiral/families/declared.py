@@ -13,7 +13,7 @@ from __future__ import annotations
 import hashlib
 import re
 
-from .base import Family
+from .base import Family, SpanMaps
 
 __all__ = ["declare_family", "profile_key"]
 
@@ -60,7 +60,7 @@ fabs floor ceil fmin fmax fmod erf erfc tgamma lgamma isnan isfinite i j o q out
 
 def declare_family(*, curvature: str | None = None, radius: str | None = None, name: str | None = None,
                    params: dict | None = None, span_params=(), positive_only: bool = False,
-                   register: bool = True) -> Family:
+                   register: bool = True, span_maps=None) -> Family:
     """Declare (and register) a family from its profile as text.
 
     Parameters
@@ -80,6 +80,10 @@ def declare_family(*, curvature: str | None = None, radius: str | None = None, n
         Its heading must come out in closed form.
     positive_only : bool
         The profile holds for positive end values; spans turning right are mirror images.
+    span_maps : SpanMaps, optional
+        How the span parameters map under reversal, restriction and scaling
+        (:class:`~symspiral.families.base.SpanMaps`), for ``split``, ``reverse`` and ``transformed``; without
+        it those are refused for the family's members.  Not recorded in spline files.
     register : bool
         Register the family (default), so that ``kind=family.key`` finds it.
 
@@ -143,9 +147,11 @@ def declare_family(*, curvature: str | None = None, radius: str | None = None, n
     if old is not None:
         if (old.profile == canonical and old.end_values == kind and old.positive_only == positive_only
                 and old.span_params == span_params):
-            return old
-        raise InputError(f"family name {fam_name!r} is registered with another profile "
-                         f"({old.profile or 'declared in Python'}): give this one another name")
+            if span_maps is None or old.span_maps == span_maps:
+                return old
+        else:
+            raise InputError(f"family name {fam_name!r} is registered with another profile "
+                             f"({old.profile or 'declared in Python'}): give this one another name")
     T, A, B = names["t"], names["a"], names["b"]
     SP = tuple(names[k] for k in span_params)
 
@@ -155,6 +161,10 @@ def declare_family(*, curvature: str | None = None, radius: str | None = None, n
         return _e.xreplace({T: sp.sympify(t), A: sp.sympify(a), B: sp.sympify(b),
                             **{s: sp.sympify(v) for s, v in zip(SP, span)}})
 
+    if span_maps is not None and (not span_params or not isinstance(span_maps, SpanMaps)):
+        raise InputError("declare_family: span_maps is a SpanMaps (symspiral.families.base), for a family with "
+                         "span_params")
     fam = Family(name=fam_name, **{kind: profile}, positive_only=positive_only, profile=canonical,
-                 description=f"declared {kind} profile {canonical}", span_params=span_params)
+                 description=f"declared {kind} profile {canonical}", span_params=span_params,
+                 span_maps=span_maps)
     return register_family(fam) if register else fam

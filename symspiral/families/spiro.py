@@ -103,8 +103,8 @@ def derive_span_maps(family: Family = FAMILY) -> dict:
 
     u, t0, t1, c, a, b = sp.symbols("u t0 t1 c a b", real=True)
     names = family.span_params
-    old = sp.symbols(names, real=True, seq=True)
-    new = sp.symbols([n + "_new" for n in ("a", "b", *names)], real=True, seq=True)
+    old = tuple(sp.Symbol(n, real=True) for n in names)
+    new = tuple(sp.Symbol(n + "_new", real=True) for n in ("a", "b", *names))
     prof = family.curvature or family.radius
     curv = family.curvature is not None
     targets = {"reverse": -prof(1 - u, a, b, *old),
