@@ -33,7 +33,9 @@ class SpanMaps:
     mapped by the geometry itself (reversed: ``(a, b) → (−b, −a)``; restricted to ``[t0, t1]``: the
     profile's values there and ``(t1 − t0) L``; scaled by ``c``: curvatures ``/ c``, radii ``· c``, length
     ``· |c|``); a map gives the new span parameters, one array per name in ``span_params``, each
-    function vectorized over spans.  An operation whose map is None is refused for the family.
+    function vectorized over spans.  An operation whose map is None is refused for the family; the
+    maps are checked numerically against the family's profile before use
+    (:func:`symspiral.curves.geometry.split`, ``reverse``, ``transformed``).
 
     Parameters
     ----------
@@ -43,9 +45,6 @@ class SpanMaps:
         The span restricted to ``t ∈ [t0, t1]``, reparametrized to [0, 1].
     scale : callable ``(c, values) -> values``, optional
         The span under lengths multiplied by ``|c|``, mirrored where ``c < 0`` (the curvature's sign flips).
-
-    The maps are checked numerically against the family's profile before use
-    (:func:`symspiral.curves.geometry.split`, ``reverse``, ``transformed``).
     """
 
     reverse: Optional[Callable] = None
