@@ -656,7 +656,7 @@ def _mapped(keys, op: str, *args) -> tuple:
     groups, group = kernel_groups(keys)
     if all(v is None for _, v in groups):
         return keys
-    out = list(keys)
+    out = np.array(keys, dtype=object)
     for g, (kern, values) in enumerate(groups):
         if values is None:
             continue
@@ -665,9 +665,8 @@ def _mapped(keys, op: str, *args) -> tuple:
         fn = getattr(decl.span_maps, op)
         sub = tuple(np.asarray(x, float)[j] if np.ndim(x) else x for x in args)
         new = np.vstack([np.broadcast_to(np.asarray(v, float), j.shape) for v in fn(*sub, tuple(values[:, j]))])
-        for i, k in zip(j.tolist(), decl.member_keys(new)):
-            out[i] = k
-    return tuple(out)
+        out[j] = decl.member_keys(new)
+    return tuple(out.tolist())
 
 
 def _spans_at(sp, s):

@@ -120,8 +120,18 @@ def curvature_mask(families) -> "np.ndarray":
     if fams is not None and fams and fams.count(fams[0]) == len(fams):  # one family (the common case)
         return np.full(len(fams), get_family(fams[0]).end_values == "curvature", bool)
     keys, inverse = np.unique(np.asarray(families, dtype=object).astype(str), return_inverse=True)
-    flags = np.array([get_family(k).end_values == "curvature" for k in keys], bool)
+    flags = np.array([_is_curvature(k) for k in keys.tolist()], bool)
     return flags[inverse].reshape(-1) if len(keys) else np.zeros(0, bool)
+
+
+def _is_curvature(key: str) -> bool:
+    """Whether family ``key`` declares curvature end values; a member of a family with span parameters
+    answers from its declaration's name, without a registry look-up of the member."""
+    base, colon, _ = key.partition(":")
+    decl = _REGISTRY.get(base) if colon else None
+    if decl is not None and decl.span_params:
+        return decl.end_values == "curvature"
+    return get_family(key).end_values == "curvature"
 
 
 def family_names() -> list[str]:
