@@ -182,3 +182,25 @@ def test_a_family_without_maps_is_refused(spiro_declared_as):
     with pytest.raises(InputError, match="reverse map .* does not reproduce its profile"):
         sp.reverse()
     assert len(sp.split(0.41 * sp.length)) == 2
+
+
+@pytest.mark.parametrize("name", ["path1", "path5", "open-b", "closed-a"])
+def test_reverse_is_the_reversed_lists_spline(name):
+    """Independent of the maps: the list run backwards ('{' ↔ '}', '[' ↔ ']'; a closed list from point 0),
+    solved from scratch, is the reversed spline."""
+    cps = [c for c in LISTS[name] if c[2] != "z"]
+    swap = {"{": "}", "}": "{", "[": "]", "]": "["}
+    order = cps[::-1] if cps[0][2] == "{" else cps[:1] + cps[:0:-1]
+    back = ss.from_spiro([(x, y, swap.get(t, t)) for x, y, t in order])
+    r = _spline(name).reverse()
+    s = np.linspace(0, r.length, 61)[1:-1]
+    _close(back.position(s), r.position(s), r.length, 1e-9)
+    _close(back.curvature(s), r.curvature(s), _scales(r, s)[1], 1e-8)
+
+
+def test_declare_family_takes_span_maps_only_with_span_params():
+    with pytest.raises(InputError, match="span_maps"):
+        ss.declare_family(curvature="a*(1 - t) + b*t", span_maps=FAMILY.span_maps, register=False)
+    with pytest.raises(InputError, match="span_maps is a SpanMaps"):
+        ss.declare_family(curvature="a*(1 - t) + b*t + c*t*(1 - t)", span_params=("c",), span_maps=len,
+                          register=False)
