@@ -230,7 +230,7 @@ def main(argv=None):
     for r in huge:
         print(f"10^6 {r['code']} {'closed' if r['closed'] else 'open'}: {r['cpu']:.2f} s, {r['rss']:.0f} MB", flush=True)
     verified = verify_10k() if a.verify else []
-    label = opts.get("--base-label") or (f"the checkout at `{opts['--base']}`" if "--base" in opts else None)
+    label = (opts.get("--base-label") or f"the checkout at `{opts['--base']}`") if "--base" in opts else None
     write_results(a.out, report(closed, opened, huge, verified, a.quick, load0, label))
 
 

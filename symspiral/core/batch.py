@@ -390,18 +390,13 @@ def _run_chunks(client, job, chunks: list, options: dict, progress: bool) -> lis
 
 
 def _worker_count(client) -> int:
-    try:
-        return len(client.scheduler_info().get("workers", {}))
-    except Exception:  # noqa: BLE001  (no count: the retries do not wait)
-        return 0
+    return len(_worker_addresses(client))
 
 
 def _worker_lost(future) -> bool:
     """Whether a task failed because its worker died (not because the job raised)."""
-    if future.status == "finished":
-        return False
     if future.status != "error":
-        return True
+        return False
     try:
         from distributed.scheduler import KilledWorker
     except ImportError:  # pragma: no cover
@@ -413,8 +408,8 @@ def _worker_lost(future) -> bool:
 
 
 def _worker_addresses(client) -> set:
-    try:
-        return set(client.scheduler_info().get("workers", {}))
+    try:  # every worker (scheduler_info() lists only the first five on some distributed releases)
+        return set(client.nthreads())
     except Exception:  # noqa: BLE001  (no list: the retries do not wait)
         return set()
 
@@ -422,7 +417,7 @@ def _worker_addresses(client) -> set:
 def _await_departure(client, before: set, timeout: float = 30.0) -> None:
     """Until one of the workers in ``before`` has left the scheduler's list (a task's failure reaches the
     client before the scheduler has removed the worker that died running it), at most ``timeout``
-    seconds; a task that failed without killing its worker waits the whole limit, once."""
+    seconds."""
     import time
 
     deadline = time.monotonic() + timeout
