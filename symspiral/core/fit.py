@@ -75,6 +75,8 @@ from .fit_points import _State, _closed_point_bundle, _evaluate, _make_state, _p
 __all__ = ["fit", "FitResult"]
 
 _SPAN_CAP = 100_000
+_CHASE_EARLY = 5_000  # data counts above which that is tried before the raw points' interpolants
+_CHASE_SHARE = 0.02  # the share of points over tol up to which knots are added around them (noise's tails)
 _FAIR_STEP = True  # curvature extrema removed within tol (core/fit_fair.py); off only to measure it side by side
 
 
@@ -1007,26 +1009,64 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
             return (True, g.max_distance)
         return (False, g.failed, g.loops, g.extrema, len(g.idx))
 
+    def chase(g):
+        """Knots added around the few points the smooth fit g leaves over tol (the tails of the noise),
+        on the smooth fit nearest the least-squares curve (the fewer points over tol); (grown, added
+        knots, the data's order) or None."""
+        if np.count_nonzero(g.d > tol_f) > _CHASE_SHARE * m:
+            return None
+        rep = functools.partial(report, source="local knots near the points over tol")
+        try:
+            base = G.lsq_base(qf, tol_f, gkey, closed, end_tangents, backend, report=rep)
+            if base is None or np.count_nonzero(base.d > tol_f) > np.count_nonzero(g.d > tol_f):
+                base = g
+            h, order = G.chase(qf, base, tol_f, gkey, closed, end_tangents, backend, report=rep)
+        except (ConvergenceError, InputError, np.linalg.LinAlgError):
+            return None
+        if (h.max_distance > tol_f or (h.loops and not g.loops)
+                or (knot_cap is not None and len(h.idx) > knot_cap)):
+            return None
+        h.extrema = fairness(h.spline, closed=closed)["extrema"]
+        return h, max(len(h.idx) - len(base.idx), 1), order
+
     # clean data first: the data points themselves, with few knots; noisy data (more knots needed):
     # smoothed data; the data points without a knot limit last (at worst every point a knot)
     clean = max(16, min(m // 8, 200))
     cands = [attempt("data points", qf, clean if knot_cap is None else min(clean, knot_cap))]
+    early, tried = None, None  # local knots on the smoothed data's fit: (grown, knots added, order)
     if cands[0] is None or cands[0].max_distance > tol_f or cands[0].extrema > 2:
         if fairing and m >= 8:
             z = G.smooth(qf, 0.95 * tol_f, closed)
             if ends is not None and not closed:  # a piece's ends stay at the corner points
                 z[0], z[-1] = qf[0], qf[-1]
             cands.append(attempt("smoothed data", z, knot_cap))
+        # many points, a few of them over tol: knots added near those before the raw points are
+        # interpolated (which follow the noise and cost time)
+        if m > _CHASE_EARLY and cands[-1] is not None and cands[-1].max_distance > tol_f:
+            tried = cands[-1]
+            early = chase(tried)
         # (large noisy data: interpolants of raw points follow the noise and only cost time)
-        if (cands[-1] is None or cands[-1].max_distance > tol_f) and (m <= G._LARGE or len(cands) == 1):
+        if early is None and (cands[-1] is None or cands[-1].max_distance > tol_f) and (m <= G._LARGE or
+                                                                                        len(cands) == 1):
             cands.append(attempt("data points", qf, knot_cap))
     cands = [c for c in cands if c is not None]
     if not cands and refused and isinstance(refused[0], InputError):
         raise refused[0]
     if not cands:
         raise ConvergenceError(f"no {gkey} spline interpolates the data or a subset of them: try kind='clothoid'")
-    g = min(cands, key=rank)
-    fair = _fair_step(g, q, qf, frame, tol, tol_f, key, gkey, closed, end_tangents, backend, passes, progress, ends)
+    local, order = 0, None
+    if early is not None:
+        g, local, order = early
+    else:
+        g = min(cands, key=rank)
+        if g.max_distance > tol_f and g is not tried:
+            late = chase(g)
+            if late is not None:
+                g, local, order = late
+    if order is not None:
+        q = q[order]  # the data in the order of their feet along the curve (distances un-permuted below)
+    fair = None if local else _fair_step(g, q, qf, frame, tol, tol_f, key, gkey, closed, end_tangents, backend,
+                                         passes, progress, ends)
     if fair is not None:
         return fair
     # the result in the data's units: the chosen knots interpolated there (with interpolate's own finish)
@@ -1047,13 +1087,15 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
         spans, t, state = g.spans, g.t, None
     if d.max() > tol and state is not None:  # the distances an error reports: from more starts, the least
         d = G.nearest(state, q, spans, t, d, np.flatnonzero(d > tol), backend)
+    if order is not None:  # each distance back at its own point
+        d = d[np.argsort(order)]
     res = FitResult(spline=sp, max_distance=float(d.max()), rms_distance=float(np.sqrt(np.mean(d * d))),
                     n_spans=sp.n_spans, iterations=int(sp.iterations or 0), distances=d, passes=tuple(passes),
-                    closed=closed, tol=tol)
+                    closed=closed, tol=tol, local_knots=local)
     # Levenberg–Marquardt (knots free) from the grown fit and from a coarse interpolant: kept when
     # within tol and fairer or with fewer spans.  An iteration costs about O(m): the budget keeps the
     # whole fit near a second at 2,000 points; beyond 20,000 points the grown fit stands.
-    lm_ok = cap is None and not isinstance(end_tangents, G.EndConditions) and m <= G._LARGE and res.max_distance <= tol
+    lm_ok = not local and cap is None and not isinstance(end_tangents, G.EndConditions) and m <= G._LARGE and res.max_distance <= tol
     if lm_ok:
         budget = int(min(150, max(20, 30_000 / m)))
         starts = []

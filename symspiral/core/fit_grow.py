@@ -389,3 +389,195 @@ def smooth(q, target: float, closed: bool, rounds: int = 8, bins: int = 2000) ->
         else:
             lo, best = mid, z
     return best
+
+
+# ----------------------------------------------------------------------------- local refinement
+def _bump_offsets(a, r, half, over, K0: int, closed: bool, period: float):
+    """Normal offsets s (m,) of the base curve that bring every point within its tube: |r − s| ≤ half.
+
+    Each point j in ``over`` (|r_j| > half_j) gets a bump of height h_j = sign(r_j)(|r_j| − half_j),
+    shape (1 − x²)³ in the foot points' arclength ``a`` over an index window of half-width K_j points;
+    same-sign bumps combine by their largest value.  A bump that pushes a point of its window out of
+    that point's tube is halved in width, until none does: at width 0 a bump is its own point alone,
+    so the loop ends (at most log2 K0 + 2 rounds) with every point in its tube."""
+    m = len(a)
+    over = np.asarray(over, int)
+    h = np.sign(r[over]) * (np.abs(r[over]) - half[over])
+    K = np.full(len(over), int(K0))
+    s = np.zeros(m)
+    for _ in range(int(np.log2(max(K0, 1))) + 3):
+        # the windows of every bump as one flat index array (bump b covers j_b − K_b .. j_b + K_b)
+        size = 2 * K + 1
+        b = np.repeat(np.arange(len(over)), size)
+        off = np.arange(size.sum()) - np.repeat(np.cumsum(size) - size, size) - np.repeat(K, size)
+        i = over[b] + off
+        if closed:
+            i %= m
+        else:
+            keep = (i >= 0) & (i < m)
+            b, off, i = b[keep], off[keep], i[keep]
+        da = a[i] - a[over[b]]
+        if closed:
+            da = (da + 0.5 * period) % period - 0.5 * period
+        lo_i = over[b] - K[b]
+        hi_i = over[b] + K[b]
+        ends = np.where(off < 0, lo_i, hi_i)
+        ends = ends % m if closed else np.clip(ends, 0, m - 1)
+        w = np.abs(a[ends] - a[over[b]])
+        if closed:
+            w = np.abs((w + 0.5 * period) % period - 0.5 * period)
+        x = np.where(off == 0, 0.0, np.abs(da) / np.where(w > 0, w, 1.0))
+        phi = np.where((x < 1.0) & ((off == 0) | (w > 0)), (1.0 - np.minimum(x, 1.0) ** 2) ** 3, 0.0)
+        v = h[b] * phi
+        up, down = np.zeros(m), np.zeros(m)
+        np.maximum.at(up, i, np.where(v > 0, v, 0.0))
+        np.minimum.at(down, i, np.where(v < 0, v, 0.0))
+        s = up + down
+        high, low = s > r + half, s < r - half
+        flag = (phi > 0) & (((h[b] > 0) & high[i]) | ((h[b] < 0) & low[i]))
+        bad = np.unique(b[flag])
+        if not len(bad):
+            return s
+        K[bad] //= 2
+    raise AssertionError("the bumps' widths did not reach their own points")  # unreachable: K halves to 0
+
+
+def chase(q, g: Grown, tol: float, key: str, closed: bool, end_tangents, backend: str, *, inner: float = 0.95,
+          report=None):
+    """Knots added locally where the fit ``g`` leaves points farther than ``tol`` (noise a smooth curve
+    cannot reach).  Returns ``(grown, order)``: the new fit, on the data taken in ``order``.
+
+    Each data point q_j is c_j + r_j N_j, c_j its foot point on g's curve (extended along the end
+    tangent beyond an open curve's ends), N_j the normal there.  The knots' targets are
+    w_j = c_j + s_j N_j with normal offsets s from bumps around the points over ``inner`` · tol
+    (:func:`_bump_offsets`), so that |q_j − w_j| = |r_j − s_j| ≤ ``inner`` · tol for every point; the
+    targets lie on one curve, g's curve with the bumps, in the order of the feet's arclengths (noisy data
+    are out of order along the curve by the noise), which is the ``order`` the data are taken in.
+    :func:`grow` then adds knots from w, starting from g's knots and the bumps' peaks and ends, until the
+    data are within tol.  Away from the bumps w lies on g's curve, so the fit keeps its shape there.
+    Feasible by construction: were every point a knot, each would be within ``inner`` · tol."""
+    from .fit_points import _evaluate
+
+    m = len(q)
+    state = g.state
+    L = state.L()
+    S = np.concatenate([[0.0], np.cumsum(L)])
+    ev = _evaluate(state, state.u, g.spans, g.t, backend=backend)
+    d = q - ev["p"]
+    along = d[:, 0] * np.cos(ev["phi"]) + d[:, 1] * np.sin(ev["phi"])
+    a = S[g.spans] + g.t * L[g.spans] + along  # arclength of each foot point (beyond an open curve's ends: negative
+    if closed:                                 # or past the length, on the end tangent's line)
+        a %= S[-1]
+    order = np.argsort(a, kind="stable")
+    q, a = q[order], a[order]
+    # the curve's points, tangents and normals at those arclengths, evaluated there: targets of consecutive
+    # points whose feet are close lie on one curve, not off it by the projections' round-off
+    span = np.clip(np.searchsorted(S, a, side="right") - 1, 0, state.n - 1)
+    tt = np.clip((a - S[span]) / L[span], 0.0, 1.0)
+    ev = _evaluate(state, state.u, span, tt, backend=backend)
+    T = np.c_[np.cos(ev["phi"]), np.sin(ev["phi"])]
+    N = np.c_[-T[:, 1], T[:, 0]]
+    c = ev["p"] + (a - S[span] - tt * L[span])[:, None] * T  # (on the end tangent's line beyond the ends)
+    d = q - c
+    r = d[:, 0] * N[:, 0] + d[:, 1] * N[:, 1]
+    # q − c has a small tangential part where a foot had not converged: the tube's half-width takes it off
+    tan = np.abs(d[:, 0] * T[:, 0] + d[:, 1] * T[:, 1])
+    ti = inner * tol
+    out_ = np.hypot(r, tan) > tol
+    # the tube each point allows the curve's offset s in: within ti of an over-tol point (it is brought
+    # there), no farther than the point is now from any other (s = 0 always allowed)
+    lim = np.where(out_, ti, np.maximum(ti, np.hypot(r, tan)))
+    half = np.sqrt(np.maximum(lim**2 - tan**2, 0.0))
+    over = np.flatnonzero(out_)
+    if np.any(np.abs(r[over]) <= half[over]):  # unreachable along the normal (a large tangential part)
+        raise ConvergenceError("a point over tol is off its foot point along the curve: no bump reaches it")
+    K0 = max(1, m // (2 * max(state.n, 1)))
+    s = _bump_offsets(a, r, half, over, K0, closed, float(S[-1])) if len(over) else np.zeros(m)
+    w = c + s[:, None] * N
+    bumped = np.flatnonzero(s != 0)
+    # knots from the start: g's, and each bump's run of points sampled at 9 places (its ends included),
+    # enough for an interpolant to follow its shape (grow adds the rest where needed)
+    lo = bumped[np.flatnonzero(np.diff(bumped, prepend=-2) > 1)] - 1
+    hi = bumped[np.flatnonzero(np.diff(bumped, append=m + 2) > 1)] + 1
+    lo, hi = np.clip(lo, 0, m - 1), np.clip(hi, 0, m - 1)
+    # (evenly by the length along w, not by points: a bump's steep sides get knots too)
+    arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(w, axis=0).T))])
+    frac = np.linspace(0.0, 1.0, 17)
+    at = arc[lo][:, None] + (arc[hi] - arc[lo])[:, None] * frac[None, :]
+    runs = np.clip(np.searchsorted(arc, at.ravel()), 0, m - 1)
+    inv = np.empty(m, int)
+    inv[order] = np.arange(m)
+    start = np.concatenate([inv[g.idx], over, runs, [0] if closed else [0, m - 1]])
+    start = np.unique(start % m if closed else np.clip(start, 0, m - 1))
+    out = grow(q, w, tol, key, closed, end_tangents, backend, start=start, report=report)
+    out.z = w
+    return out, order
+
+
+def noise_level(q, closed: bool) -> float:
+    """Standard deviation σ of isotropic Gaussian noise on densely sampled data, from their third
+    differences: Δ³ of a smooth curve sampled densely is nearly zero, Δ³ of independent noise has
+    variance 20σ² per coordinate; the median of the squares (0.4549 times the variance for a normal
+    deviate) makes it robust to the curve's own bends."""
+    d3 = np.diff(np.vstack([q, q[:3]]) if closed else q, n=3, axis=0)
+    return float(np.sqrt(np.median(d3.ravel() ** 2) / (0.4549 * 20.0)))
+
+
+def smooth_lsq(q, sigma: float, closed: bool, bins: int = 2000) -> np.ndarray:
+    """The Whittaker smoother (:func:`_whittaker`, on the means of bins of consecutive points beyond
+    ``bins`` points) of the largest λ whose normal offsets' root mean square stays within 1.02 σ: a
+    least-squares smooth curve through the noise (the discrepancy principle), not a minimax one."""
+    from scipy.interpolate import CubicSpline
+
+    m = len(q)
+    edges = _bins(m, -(-m // bins), closed)
+    cnt = np.diff(edges).astype(float)
+    qb = np.add.reduceat(q, edges[:-1], axis=0) / cnt[:, None]
+    centre = 0.5 * (edges[:-1] + edges[1:] - 1)
+    j = np.arange(m)
+
+    def at(lam):
+        zb = _whittaker(qb, cnt, lam, closed)
+        if len(zb) == m:
+            return zb
+        if closed:
+            return CubicSpline(np.append(centre, centre[0] + m), np.vstack([zb, zb[:1]]), bc_type="periodic")(j)
+        return CubicSpline(centre, zb, bc_type="natural")(j)
+
+    lo, hi, best = -4.0, 11.0, None
+    for _ in range(14):
+        mid = 0.5 * (lo + hi)
+        try:
+            z = at(10**mid)
+            ok = np.sqrt(np.mean(_normal_offsets(z, q, closed) ** 2)) <= 1.02 * sigma
+        except np.linalg.LinAlgError:
+            ok = False
+        if ok:
+            lo, best = mid, z
+        else:
+            hi = mid
+    return best if best is not None else at(10**lo)
+
+
+def lsq_base(q, tol: float, key: str, closed: bool, end_tangents, backend: str, report=None) -> Optional[Grown]:
+    """A smooth fit near the least-squares curve through noisy data: an interpolant of the smoothed data
+    (:func:`smooth_lsq`) grown within 0.1 ``tol`` of them (on a reduced set of about 10,000 of them), and
+    the data's distances to it.  The base :func:`chase` adds its local knots to; None when σ cannot be
+    estimated or no interpolant grows."""
+    m = len(q)
+    sigma = noise_level(q, closed)
+    if not sigma > 0:
+        return None
+    z = smooth_lsq(q, sigma, closed)
+    sub = reduced(m, closed)
+    try:
+        gs = grow(z[sub], z[sub], 0.1 * tol, key, closed, end_tangents, backend)
+    except ConvergenceError:
+        return None
+    idx = sub[gs.idx]
+    spans, t, d = distances(gs.state, q, idx, backend)
+    g = Grown(idx, gs.state, gs.spline, spans, t, d, gs.loops)
+    g.z = z
+    if report is not None:
+        report(g, f"interpolated {len(idx)} points")
+    return g

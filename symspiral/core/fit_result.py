@@ -36,6 +36,9 @@ class FitResult:
         With ``lines=``: each data point where a fitted piece meets a straight one and how: ``"g2"``
         (the line's direction and zero curvature), ``"g1"`` (its direction) or ``"corner"`` (the
         first of these that keeps the piece within tol).
+    local_knots : int
+        Knots added around the few points a smooth fit left farther than tol (the tails of the noise,
+        :func:`symspiral.core.fit_grow.chase`): the curve bends towards them there; 0 when none.
     """
 
     spline: object
@@ -48,6 +51,7 @@ class FitResult:
     closed: bool = False
     tol: float = 0.0
     joins: tuple = ()
+    local_knots: int = 0
 
     @functools.cached_property
     def fairness(self) -> dict:
