@@ -396,50 +396,54 @@ def _bump_offsets(a, r, half, over, K0: int, closed: bool, period: float):
     """Normal offsets s (m,) of the base curve that bring every point within its tube: |r − s| ≤ half.
 
     Each point j in ``over`` (|r_j| > half_j) gets a bump of height h_j = sign(r_j)(|r_j| − half_j),
-    shape (1 − x²)³ in the foot points' arclength ``a`` over an index window of half-width K_j points;
-    same-sign bumps combine by their largest value.  A bump that pushes a point of its window out of
-    that point's tube is halved in width, until none does: at width 0 a bump is its own point alone,
-    so the loop ends (at most log2 K0 + 2 rounds) with every point in its tube."""
+    shape (1 − x²)³ in the foot points' arclength ``a`` (sorted), over K_j points before j and K'_j after
+    it; same-sign bumps combine by their largest value.  A side of a bump that pushes a point of its
+    window out of that point's tube is halved in width, until none does: at width 0 on both sides a bump
+    is its own point alone, every point then in its tube (the last resort after 2 log2 K0 + 6 rounds)."""
     m = len(a)
     over = np.asarray(over, int)
     h = np.sign(r[over]) * (np.abs(r[over]) - half[over])
-    K = np.full(len(over), int(K0))
-    s = np.zeros(m)
-    for _ in range(int(np.log2(max(K0, 1))) + 3):
-        # the windows of every bump as one flat index array (bump b covers j_b − K_b .. j_b + K_b)
-        size = 2 * K + 1
-        b = np.repeat(np.arange(len(over)), size)
-        off = np.arange(size.sum()) - np.repeat(np.cumsum(size) - size, size) - np.repeat(K, size)
+    K = np.full((2, len(over)), int(K0))  # points on each side: before, after
+    nb = len(over)
+
+    def offsets(K):
+        # the windows of every bump as one flat index array (bump b covers j_b − K_b .. j_b + K'_b)
+        size = K[0] + K[1] + 1
+        b = np.repeat(np.arange(nb), size)
+        off = np.arange(size.sum()) - np.repeat(np.cumsum(size) - size, size) - np.repeat(K[0], size)
         i = over[b] + off
         if closed:
             i %= m
         else:
             keep = (i >= 0) & (i < m)
             b, off, i = b[keep], off[keep], i[keep]
+        side = (off > 0).astype(int)
         da = a[i] - a[over[b]]
+        ends = over[b] + np.where(side == 1, K[1][b], -K[0][b])
+        ends = ends % m if closed else np.clip(ends, 0, m - 1)
+        w = a[ends] - a[over[b]]
         if closed:
             da = (da + 0.5 * period) % period - 0.5 * period
-        lo_i = over[b] - K[b]
-        hi_i = over[b] + K[b]
-        ends = np.where(off < 0, lo_i, hi_i)
-        ends = ends % m if closed else np.clip(ends, 0, m - 1)
-        w = np.abs(a[ends] - a[over[b]])
-        if closed:
-            w = np.abs((w + 0.5 * period) % period - 0.5 * period)
+            w = (w + 0.5 * period) % period - 0.5 * period
+        w = np.abs(w)
         x = np.where(off == 0, 0.0, np.abs(da) / np.where(w > 0, w, 1.0))
         phi = np.where((x < 1.0) & ((off == 0) | (w > 0)), (1.0 - np.minimum(x, 1.0) ** 2) ** 3, 0.0)
         v = h[b] * phi
         up, down = np.zeros(m), np.zeros(m)
         np.maximum.at(up, i, np.where(v > 0, v, 0.0))
         np.minimum.at(down, i, np.where(v < 0, v, 0.0))
-        s = up + down
+        return up + down, b, off, i, side, phi
+
+    for _ in range(2 * int(np.log2(max(K0, 1))) + 6):
+        s, b, off, i, side, phi = offsets(K)
         high, low = s > r + half, s < r - half
-        flag = (phi > 0) & (((h[b] > 0) & high[i]) | ((h[b] < 0) & low[i]))
-        bad = np.unique(b[flag])
-        if not len(bad):
+        flag = (phi > 0) & (off != 0) & (((h[b] > 0) & high[i]) | ((h[b] < 0) & low[i]))
+        if not flag.any():
             return s
-        K[bad] //= 2
-    raise AssertionError("the bumps' widths did not reach their own points")  # unreachable: K halves to 0
+        hit = np.zeros((2, nb), bool)
+        hit[side[flag], b[flag]] = True
+        K[hit] //= 2
+    return offsets(np.zeros_like(K))[0]  # every bump its own point alone: in every tube by construction
 
 
 def chase(q, g: Grown, tol: float, key: str, closed: bool, end_tangents, backend: str, *, inner: float = 0.95,
