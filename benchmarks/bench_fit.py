@@ -11,6 +11,11 @@ function (:func:`symspiral.curves.fairness.fairness_of_samples`) on dense sample
 
 Part 2, scale: 1,000 / 10,000 / 100,000 noisy points of the road alignment, each fit in its own process
 (CPU time by ``time.process_time``, peak RSS), interleaved over repeats; the median is reported.
+
+Part 3, ``--large``: noisy data at tol = 3σ (σ = 1e-3 of the size), 10,000 / 30,000 / 100,000 points of
+held-out curves (seeded ellipse arcs, closed superellipses and sines of ``tests/test_fit_heldout.py``, and
+the road curve y = sin x + 0.3 sin 2.3x), each fit in its own process: within tol (reported, and by dense
+samples), spans, the knots added locally near the points over tol, curvature extrema, loop warnings, CPU s.
 """
 
 from __future__ import annotations
@@ -163,6 +168,73 @@ def scale_table(sizes=(1000, 10000, 100000), repeats=3):
     return out
 
 
+# ----------------------------------------------------------------------------- part 3
+def one_large(family: str, m: int, seed: int) -> dict:
+    import warnings
+
+    sys.path.insert(0, str(ROOT / "tests"))
+    from test_fit_heldout import brute_distance, held_out
+    from symspiral.errors import LoopWarning
+
+    rng = np.random.default_rng(seed)
+    if family == "road":
+        x = np.linspace(0, 10, m)
+        q, closed, ext = np.c_[x, np.sin(x) + 0.3 * np.sin(2.3 * x)], False, 7
+    else:
+        q, closed, ext = held_out(rng, family, m)
+    sigma = 1e-3 * _size(q)
+    q = q + rng.normal(0.0, sigma, q.shape)
+    tol = 3 * sigma
+    row = dict(family=family, m=m, seed=seed, closed=closed, exact_ext=ext,
+               beyond=int(np.count_nonzero(np.abs(rng.normal(size=m)) > 3)))
+    t0 = time.process_time()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", LoopWarning)
+        try:
+            res = ss.fit(q, tol, closed=closed)
+            row.update(cpu=time.process_time() - t0, ok=bool(res.max_distance <= tol), spans=res.n_spans,
+                       local=res.local_knots, d=res.max_distance / tol, ext=res.fairness["extrema"])
+            row["brute"] = brute_distance(res.spline, q, per_point=10)[0] / tol
+        except ss.SymspiralError as exc:
+            row.update(cpu=time.process_time() - t0, ok=False, error=str(exc)[:120])
+    row["loops"] = sum(issubclass(w.category, LoopWarning) for w in caught)
+    return row
+
+
+def large_table(sizes=(10000, 30000, 100000), seeds=(101, 202)):
+    rows = []
+    for seed in seeds:
+        for m in sizes:
+            for fam in ("road", "ellipse", "superellipse", "sine"):
+                out = subprocess.run([sys.executable, __file__, "--large-one", fam, str(m), str(seed)],
+                                     capture_output=True, text=True, cwd=str(ROOT))
+                if out.returncode:
+                    rows.append(dict(family=fam, m=m, seed=seed, ok=False, error=out.stderr.strip()[-120:], cpu=0.0))
+                else:
+                    rows.append(json.loads(out.stdout.strip().splitlines()[-1]))
+                print(rows[-1], file=sys.stderr, flush=True)
+    return rows
+
+
+def large_report(rows) -> str:
+    lines = ["## Noisy data at tol = 3σ, 10,000 to 100,000 points", "",
+             "σ = 1e-3 of the size; each fit in its own process (CPU time). *local knots*: knots added near the "
+             "points a smooth fit leaves over tol (`FitResult.local_knots`); *brute/tol*: the largest distance "
+             "by dense samples of the curve (10 a point).", "",
+             "| curve | points | seed | within tol | CPU s | spans | local knots | d/tol | brute/tol | extrema fit / "
+             "exact | loops |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        if "error" in r:
+            lines.append(f"| {r['family']} | {r['m']:,} | {r['seed']} | NO: {r['error']} | {r['cpu']:.2f} | | | | | | |")
+            continue
+        lines.append(f"| {r['family']}{' (closed)' if r['closed'] else ''} | {r['m']:,} | {r['seed']} | "
+                     f"{'yes' if r['ok'] else 'NO'} | {r['cpu']:.2f} | {r['spans']} | {r['local']} | {r['d']:.3f} | "
+                     f"{r['brute']:.3f} | {r['ext']} / {r['exact_ext']} | {r['loops']} |")
+    ok = sum(bool(r.get("ok")) for r in rows)
+    lines += ["", f"Within tol: {ok}/{len(rows)}; largest CPU s {max(r['cpu'] for r in rows):.2f}."]
+    return "\n".join(lines) + "\n"
+
+
 # ----------------------------------------------------------------------------- report
 def report(rows, scale) -> str:
     lines = ["# Fitting: fairness and scale (benchmarks/bench_fit.py)", "",
@@ -224,10 +296,25 @@ if __name__ == "__main__":
     ap.add_argument("--quick", action="store_true", help="one repeat of the scale part, sizes up to 10,000")
     ap.add_argument("--no-scale", action="store_true")
     ap.add_argument("--one", type=int, help=argparse.SUPPRESS)
+    ap.add_argument("--large-one", nargs=3, help=argparse.SUPPRESS)
+    ap.add_argument("--large", action="store_true", help="part 3 only: noisy data at 3σ, 10,000-100,000 points")
+    ap.add_argument("--sizes", default="10000,30000,100000", help="part 3's point counts")
+    ap.add_argument("--seeds", default="101,202", help="part 3's seeds")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "fit.md"))
     a = ap.parse_args()
     if a.one:
         print(json.dumps(one_scale(a.one)))
+        sys.exit(0)
+    if a.large_one:
+        print(json.dumps(one_large(a.large_one[0], int(a.large_one[1]), int(a.large_one[2]))))
+        sys.exit(0)
+    if a.large:
+        import os
+
+        load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
+        rows = large_table(tuple(int(x) for x in a.sizes.split(",")), tuple(int(x) for x in a.seeds.split(",")))
+        text = large_report(rows) + f"\nLoad average at the start: {load}.\n"
+        print(text)
         sys.exit(0)
     rows = fairness_table()
     scale = None

@@ -96,17 +96,49 @@ def test_large_noisy_data_fit_within_tol_through_a_reduced_set():
     assert abs(d - res.max_distance) <= sag + 1e-9 * tol  # the reported distance is the measured one
 
 
-def test_large_data_below_their_noise_are_refused_with_the_best_splines_true_distance():
+def test_large_data_at_three_sigma_fit_within_tol_with_local_knots():
+    """At tol = 3σ about 70 of 25,000 points lie beyond tol of the true curve: no smooth curve reaches them,
+    and a fit used to be refused here.  A curve with knots added near them does: within tol by the
+    reported distance and by dense samples, the added knots reported."""
     q, sigma = _road(25_000, 2)
-    tol = 3 * sigma  # about 70 of the points lie farther than 3 σ from the curve
-    with pytest.raises(ConvergenceError, match="below the data's noise") as err:
-        ss.fit(q, tol)
-    res = err.value.result
-    assert res is not None and res.max_distance > tol
-    assert f"{res.max_distance:.3g}" in str(err.value)
+    tol = 3 * sigma
+    res = ss.fit(q, tol)
+    assert res.max_distance <= tol
+    assert res.local_knots > 0 and any("local knots" in p["action"] for p in res.passes)
     d, sag = brute_distance(res.spline, q, per_point=10)
-    assert d <= res.max_distance + sag  # the message's distance bounds the true one from above ...
-    assert d >= res.max_distance - sag - 1e-9 * tol  # ... and is it (foot points, not estimates)
+    assert d <= tol + sag
+    assert abs(d - res.max_distance) <= sag + 1e-9 * tol  # the reported distance is the measured one
+    assert len(res.distances) == len(q)
+    # each distance is its own point's: the points nearest the curve's knots are near zero
+    # (the distances are in the data's order, not in the order of their feet along the curve)
+    worst = int(np.argmax(res.distances))
+    d1, sag1 = brute_distance(res.spline, q[[worst]], per_point=200_000)
+    assert abs(d1 - res.distances[worst]) <= sag1 + 1e-9 * tol
+
+
+def test_bumps_put_every_point_in_its_tube_and_stay_wide_where_they_can():
+    """:func:`fit_grow._bump_offsets` on noise: |r − s| ≤ half at every point (the construction's
+    guarantee), s = 0 far from the points over their tube, and the bumps wider than their own point."""
+    from symspiral.core.fit_grow import _bump_offsets
+
+    rng = np.random.default_rng(4)
+    m = 20_000
+    a = np.sort(rng.uniform(0, 10, m))
+    r = rng.normal(size=m)
+    half = np.full(m, 3.0)
+    over = np.flatnonzero(np.abs(r) > half)
+    assert len(over) > 20
+    s = _bump_offsets(a, r, half, over, 256, False, 10.0)
+    assert np.all(np.abs(r - s) <= half * (1 + 1e-12))
+    assert np.all(np.abs(s[over]) >= np.abs(r[over]) - 3.0 - 1e-12)
+    near = np.zeros(m, bool)
+    for j in over:
+        near[max(j - 256, 0): j + 257] = True
+    assert np.all(s[~near] == 0.0)
+    assert np.count_nonzero(s) > 5 * len(over)  # (not only the points themselves)
+    # closed: a bump across the seam wraps round
+    s = _bump_offsets(a, r, half, over, 256, True, 10.0)
+    assert np.all(np.abs(r - s) <= half * (1 + 1e-12))
 
 
 @pytest.mark.skipif(not hasattr(os, "openpty"), reason="needs a pseudo-terminal")

@@ -1011,15 +1011,13 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
 
     def chase(g):
         """Knots added around the few points the smooth fit g leaves over tol (the tails of the noise),
-        on the smooth fit nearest the least-squares curve (the fewer points over tol); (grown, added
-        knots, the data's order) or None."""
+        on a smooth fit near the least-squares curve (g itself when there is none): (grown, knots added,
+        the data's order) or None."""
         if np.count_nonzero(g.d > tol_f) > _CHASE_SHARE * m:
             return None
         rep = functools.partial(report, source="local knots near the points over tol")
         try:
-            base = G.lsq_base(qf, tol_f, gkey, closed, end_tangents, backend, report=rep)
-            if base is None or np.count_nonzero(base.d > tol_f) > np.count_nonzero(g.d > tol_f):
-                base = g
+            base = G.lsq_base(qf, tol_f, gkey, closed, end_tangents, backend, report=rep) or g
             h, order = G.chase(qf, base, tol_f, gkey, closed, end_tangents, backend, report=rep)
         except (ConvergenceError, InputError, np.linalg.LinAlgError):
             return None

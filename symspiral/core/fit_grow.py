@@ -514,6 +514,8 @@ def chase(q, g: Grown, tol: float, key: str, closed: bool, end_tangents, backend
     start = np.concatenate([inv[g.idx], over, runs, [0] if closed else [0, m - 1]])
     start = np.unique(start % m if closed else np.clip(start, 0, m - 1))
     out = grow(q, w, tol, key, closed, end_tangents, backend, start=start, report=report)
+    if out.max_distance > tol:  # a foot point on a bump's far side: measured again from more starts
+        out.d = nearest(out.state, q, out.spans, out.t, out.d, np.flatnonzero(out.d > tol), backend)
     out.z = w
     return out, order
 
