@@ -174,7 +174,7 @@ def reduced(m: int, closed: bool, size: int = 10_000) -> np.ndarray:
 
 
 def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *, n0: int = 8,
-         cap: Optional[int] = None, report=None, start=None) -> Grown:
+         cap: Optional[int] = None, report=None, start=None, local: bool = False) -> Grown:
     """Interpolants of z on a growing subset of its points until the data q are within ``tol``.
 
     Parameters
@@ -190,6 +190,9 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
     start : ndarray, optional
         The first subset's indices (increasing; an open curve's ends and a closed one's 0 included),
         else ``n0`` intervals evenly spaced.
+    local : bool
+        A subset without an interpolant is made denser only next to the knots its round added (not
+        everywhere), up to 8 times at any size: for knots added locally (:func:`chase`).
 
     Returns
     -------
@@ -215,11 +218,16 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
             failures += 1
             kn, _ = _intervals(idx, m, closed)
             mid = (kn[:-1] + kn[1:]) // 2
-            new = np.unique(np.concatenate([idx, mid[np.diff(kn) >= 2]]))
+            wide = np.diff(kn) >= 2
+            if local and last is not None:  # the intervals beside the knots the failing round added
+                added = np.isin(kn, np.setdiff1d(idx, last.idx))
+                wide &= added[:-1] | added[1:]
+            new = np.unique(np.concatenate([idx, mid[wide] % m]))
             # (on large data a failing subset of over 1,000 knots is not retried denser: each retry doubles
             # the knots and costs more than every earlier interpolant together, and the noise it fails on stays)
-            big = m > _LARGE and len(idx) > 1000
-            if len(new) == len(idx) or failures > 4 or big or (cap is not None and len(new) > cap):
+            big = m > _LARGE and len(idx) > 1000 and not local
+            if (len(new) == len(idx) or failures > (8 if local else 4) or big
+                    or (cap is not None and len(new) > cap)):
                 if last is None:
                     raise ConvergenceError(f"no {key} spline interpolates {len(idx)} of the points")
                 last.failed = True
@@ -446,7 +454,7 @@ def _bump_offsets(a, r, half, over, K0: int, closed: bool, period: float):
     return offsets(np.zeros_like(K))[0]  # every bump its own point alone: in every tube by construction
 
 
-def chase(q, g: Grown, tol: float, key: str, closed: bool, end_tangents, backend: str, *, inner: float = 0.95,
+def chase(q, g: Grown, tol: float, key: str, closed: bool, end_tangents, backend: str, *, inner: float = 0.98,
           report=None):
     """Knots added locally where the fit ``g`` leaves points farther than ``tol`` (noise a smooth curve
     cannot reach).  Returns ``(grown, order)``: the new fit, on the data taken in ``order``.
@@ -513,7 +521,7 @@ def chase(q, g: Grown, tol: float, key: str, closed: bool, end_tangents, backend
     inv[order] = np.arange(m)
     start = np.concatenate([inv[g.idx], over, runs, [0] if closed else [0, m - 1]])
     start = np.unique(start % m if closed else np.clip(start, 0, m - 1))
-    out = grow(q, w, tol, key, closed, end_tangents, backend, start=start, report=report)
+    out = grow(q, w, tol, key, closed, end_tangents, backend, start=start, report=report, local=True)
     if out.max_distance > tol:  # a foot point on a bump's far side: measured again from more starts
         out.d = nearest(out.state, q, out.spans, out.t, out.d, np.flatnonzero(out.d > tol), backend)
     out.z = w
