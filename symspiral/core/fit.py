@@ -3,7 +3,9 @@
 The fit is grown from fits that are always valid (:mod:`symspiral.core.fit_grow`): interpolants of a
 growing subset of the data, or of smoothed data, until every point is within ``tol``, knots then removed
 while it stays so (beyond 20,000 points on every k-th point first, about 10,000, the full set then only
-adding knots where its distances exceed ``tol``).  The Levenberg–Marquardt optimisation below then moves the knots of that fit (and, on
+adding knots where its distances exceed ``tol``).  When a few points (the tails of the noise) stay over
+``tol``, knots are added near them on a least-squares base (:func:`symspiral.core.fit_grow.chase`;
+``FitResult.local_knots``).  The Levenberg–Marquardt optimisation below then moves the knots of that fit (and, on
 up to 1,000 points, of a coarse interpolant) within an iteration budget; a moved fit is kept when it is
 within ``tol`` and fairer or shorter.  With curvature bounds the optimisation runs alone, as follows.
 
@@ -800,8 +802,10 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
         ``tol`` ≤ 0, not finite or far below what doubles resolve at the data's coordinates; fewer than
         4 points; NaN or infinite points; runs of repeated points; bad options.
     ConvergenceError
-        ``tol`` not reached within ``max_spans`` spans, or ``tol`` below the data's noise (a spline within
-        it would interpolate more than a third of the points and follow the noise).  The message gives the
+        ``tol`` not reached within ``max_spans`` spans, or ``tol`` below the data's noise (more than 2 % of
+        the points over ``tol`` of the smooth fit, or a spline within it would interpolate more than a third
+        of the points and follow the noise).  A few points over ``tol`` get knots near them instead
+        (``FitResult.local_knots``; the curve then bends towards them).  The message gives the
         best spline's measured largest distance; ``err.result`` is that fit (``err.result.spline``).
 
     Examples
@@ -1093,7 +1097,8 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
     # Levenberg–Marquardt (knots free) from the grown fit and from a coarse interpolant: kept when
     # within tol and fairer or with fewer spans.  An iteration costs about O(m): the budget keeps the
     # whole fit near a second at 2,000 points; beyond 20,000 points the grown fit stands.
-    lm_ok = not local and cap is None and not isinstance(end_tangents, G.EndConditions) and m <= G._LARGE and res.max_distance <= tol
+    lm_ok = (not local and cap is None and not isinstance(end_tangents, G.EndConditions) and m <= G._LARGE
+             and res.max_distance <= tol)
     if lm_ok:
         budget = int(min(150, max(20, 30_000 / m)))
         starts = []
