@@ -1017,8 +1017,8 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
         """Knots added around the few points the smooth fit g leaves over tol (the tails of the noise),
         on a smooth fit near the least-squares curve (g itself when there is none): (grown, knots added,
         the data's order) or None."""
-        if np.count_nonzero(g.d > tol_f) > _CHASE_SHARE * m:
-            return None
+        if np.count_nonzero(g.d > tol_f) > _CHASE_SHARE * m or ends is not None:
+            return None  # (a piece between corners keeps its end points: its targets would move them)
         rep = functools.partial(report, source="local knots near the points over tol")
         try:
             base = G.lsq_base(qf, tol_f, gkey, closed, end_tangents, backend, report=rep) or g
