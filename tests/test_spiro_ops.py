@@ -204,3 +204,30 @@ def test_declare_family_takes_span_maps_only_with_span_params():
     with pytest.raises(InputError, match="span_maps is a SpanMaps"):
         ss.declare_family(curvature="a*(1 - t) + b*t + c*t*(1 - t)", span_params=("c",), span_maps=len,
                           register=False)
+
+
+def test_the_maps_applied_are_the_registered_declarations():
+    # a same-profile declaration again replaces the maps: the ones checked and the ones applied must be
+    # the new declaration's (the kernels were built for the first; applying its wrong map gave a curve
+    # 0.23 off)
+    prof = "a*(1 - t) + b*t + c*sin(pi*t)"
+    pts = np.array([[0, 0], [1, 0.3], [2, 0.1], [3, 0.6]])
+    ss.declare_family(curvature=prof, span_params=("c",), name="ops-redeclared", span_maps=SpanMaps(reverse=lambda v: (v[0],)))
+    sp = ss.interpolate(pts, kind="ops-redeclared:0.3")
+    with pytest.raises(InputError, match="does not reproduce"):
+        sp.reverse()
+    ss.declare_family(curvature=prof, span_params=("c",), name="ops-redeclared", span_maps=SpanMaps(reverse=lambda v: (-v[0],)))
+    r = sp.reverse()
+    s = np.linspace(0, float(sp.length), 41)
+    assert np.abs(r.position(s) - sp.position(float(sp.length) - s)).max() < 1e-9 * float(sp.length)
+
+
+def test_fit_in_a_member_evaluates_with_its_values():
+    # the fit's point evaluation had called the member's kernels without its span values (a crash);
+    # spiro:0,0 is linear curvature, so exact clothoid-like data fit within tol; no values: a clear error
+    t = np.linspace(0.2, 2.5, 60)
+    q = np.c_[3 * np.cos(t), np.sin(t)]
+    r = ss.fit(q, 1e-2, kind="spiro:0,0")
+    assert r.max_distance <= 1e-2 and set(r.spline.families) == {"spiro:0.0,0.0"}
+    with pytest.raises(InputError, match="need values"):
+        ss.fit(q, 1e-2, kind="spiro")

@@ -114,8 +114,11 @@ class FamilyKernels:
             if not self.n_span:
                 return ()
             if self.bound is None:
-                raise ValueError(f"family {self.family.key!r}: its span parameters "
-                                 f"({', '.join(self.family.span_params)}) need values")
+                from ..errors import InputError
+
+                raise InputError(f"family {self.family.key!r}: its span parameters "
+                                 f"({', '.join(self.family.span_params)}) need values: name a member, "
+                                 f"e.g. {self.family.key + ':' + ','.join('0' for _ in self.family.span_params)!r}")
             span = self.bound
         if len(span) != self.n_span:
             raise ValueError(f"family {self.family.key!r}: {self.n_span} span parameter values expected, got {len(span)}")
@@ -357,6 +360,8 @@ class FamilyKernels:
 
     # ------------------------------------------------------------------ evaluation on a span
     def _curve_raw(self, t, a, b, L, *span):
+        if self.n_span and not span:  # a member's bound values (the kernel reads every argument array)
+            span = self._span_args((), np.broadcast(t, a, b, L).shape)
         with np.errstate(divide="ignore"):  # radius 1/κ is infinite at an inflection
             return self._curve(t, a, b, L, *span)
 

@@ -661,7 +661,9 @@ def _mapped(keys, op: str, *args) -> tuple:
         if values is None:
             continue
         j = np.flatnonzero(group == g)
-        decl = kern.family.base
+        # the registered declaration, the one _require checked (a same-profile declaration again may have
+        # replaced the maps of the one these kernels were built for)
+        decl = _span_declaration(kern.family.base.key) or kern.family.base
         fn = getattr(decl.span_maps, op)
         sub = tuple(np.asarray(x, float)[j] if np.ndim(x) else x for x in args)
         new = np.vstack([np.broadcast_to(np.asarray(v, float), j.shape) for v in fn(*sub, tuple(values[:, j]))])
