@@ -628,7 +628,10 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12, budget=No
         if budget is not None:
             if budget[0] <= 0:
                 return None
-            budget[0] -= len(cur.L) / len(base.L)  # a program on divided spans costs more: counted so
+            # a program on divided spans costs more, and one on more points too (its rows are the points
+            # near tol; about 1 s a program at 8,000 points had let the step take 90 s): counted so, with
+            # the fits up to 2,000 points charged as before
+            budget[0] -= len(cur.L) / len(base.L) * max(1.0, len(q) / 2000.0)
         sel = _select(cur, tol, forced)
         sol = _step(cur, sel, sigma, p if first else np.zeros(len(cur.kappa)), radius, scale)
         if sol is None:
