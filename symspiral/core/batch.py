@@ -582,14 +582,9 @@ def _frames_of_stack(P: np.ndarray):
     for k in range(1, P.shape[1]):
         np.minimum(lo, P[:, k], out=lo)
         np.maximum(hi, P[:, k], out=hi)
-    with np.errstate(all="ignore"):
-        centre = lo / 2 + hi / 2
-        half = hi / 2 - lo / 2
-        extent = np.where(half[:, 0] >= half[:, 1], half[:, 0], half[:, 1])  # max() of two floats, as Frame.of
-        scale = np.ldexp(1.0, np.frexp(extent)[1] + 1)
-        good = np.isfinite(centre).all(axis=1) & ((hi - lo).max(axis=1) > 0)
-    centre = np.where(np.isfinite(centre), 0.0, centre)  # no shift, as Frame.of
-    return centre, scale, good
+    from .fast import _frames_of_bounds
+
+    return _frames_of_bounds(lo, hi)
 
 
 def _solve_group(mod, out: list, idx: np.ndarray, P: np.ndarray, enc, tol: float, maxiter: int, mult, mt,

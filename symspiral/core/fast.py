@@ -322,7 +322,11 @@ def _family_key(name) -> str:
 def _frames_stacked(P: np.ndarray):
     """:meth:`Frame.of <symspiral.core.problem.Frame.of>` of every set of a stack (G, n, 2) at once, the same
     floating-point operations: centres (G, 2), scales (G,), and which sets have a finite, positive extent."""
-    lo, hi = P.min(axis=1), P.max(axis=1)
+    return _frames_of_bounds(P.min(axis=1), P.max(axis=1))
+
+
+def _frames_of_bounds(lo: np.ndarray, hi: np.ndarray):
+    """:func:`_frames_stacked` from each set's least and greatest coordinates (G, 2)."""
     with np.errstate(all="ignore"):
         centre = lo / 2 + hi / 2
         half = hi / 2 - lo / 2
