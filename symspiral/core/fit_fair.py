@@ -769,7 +769,7 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
         if nxt is None:
             break
         cur, best, best_ext = nxt, nxt, patterns(nxt.kappa, nxt.L, closed, 0)[0][1]
-    # last, the patterns simpler than the best that came within 10 % of tol: again, their spans divided
+    # last, the patterns simpler than the best that came within near_miss (30 %) of tol: again, their spans divided
     # where the steps stall over tol (:func:`_try`'s splits); the fewest extrema first, then the nearest
     budget[0] = max(budget[0], 0) + int(refine_programs)
     n0 = len(base.L)
