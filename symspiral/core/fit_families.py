@@ -48,8 +48,9 @@ def _as_family(state, families):
 def _foot_guess(state, q):
     """Each data point's span and fraction by arclength: the data's chord-length parameter scaled to the
     spline's length (a start the foot-point Newton refines, hopping to neighbouring spans)."""
-    d = np.hypot(*np.diff(np.vstack([q, q[:1]]) if state.closed else q, axis=0).T)
-    s = np.concatenate([[0.0], np.cumsum(d)])
+    from .fit import _chord_params
+
+    s = _chord_params(q, state.closed)
     s = s[: len(q)] * (float(np.sum(state.L())) / s[-1])
     knots = np.concatenate([[0.0], np.cumsum(state.L())])
     spans = np.clip(np.searchsorted(knots, s, side="right") - 1, 0, state.n - 1)
@@ -135,6 +136,7 @@ def inflection_spans(key: str, points, closed: bool) -> dict:
     (:func:`symspiral.core.problem.span_families`; Kuroda et al. 1998, sec. 6.1: a clothoid span at an
     inflection); else ``{}`` (the spline is the family's alone)."""
     from ..families import get_family
+    from .problem import inflecting_spans
 
     if key == "auto":
         return {}
@@ -151,12 +153,6 @@ def inflection_spans(key: str, points, closed: bool) -> dict:
     else:
         d = np.diff(p, axis=0)
     cross = d[:-1, 0] * d[1:, 1] - d[:-1, 1] * d[1:, 0]
-    sine = cross / np.maximum(np.hypot(*d[:-1].T) * np.hypot(*d[1:].T), 1e-300)
-    sg = np.sign(np.where(np.abs(sine) <= 1e-10, 0.0, sine))  # at knots 1..n-1 (open), 0..n-1 (closed)
-    if closed:
-        a, b = sg, np.roll(sg, -1)  # span i from knot i to knot i + 1 (mod n)
-    else:
-        a = np.concatenate([[np.nan], sg])
-        b = np.concatenate([sg, [np.nan]])
-    bad = (a == 0) | (b == 0) | (np.isfinite(a) & np.isfinite(b) & (a != b))
+    sine = cross / np.maximum(np.hypot(*d[:-1].T) * np.hypot(*d[1:].T), 1e-300)  # at knots 1..n-1 / 0..n-1
+    bad = inflecting_spans(sine, closed)
     return {"span_kinds": {int(i): "clothoid" for i in np.flatnonzero(bad)}} if bad.any() else {}

@@ -54,20 +54,16 @@ def span_points(key: str, t, a, b, L, derivatives: bool = False, backend: str = 
     from ..codegen.kernels import family_kernels
 
     fk = family_kernels(key, backend)
-    if index is not None and fk.method == "quadrature" and np.ndim(t) == 1:
-        # quadrature families: each span tabulated once (FamilyKernels.chord_points), then ∫_0^t per point
+    if index is not None and fk.method == "quadrature" and np.ndim(t) == 1:  # spans as given, one table each
         a, b, L = (np.ascontiguousarray(v, dtype=float) for v in (a, b, L))
         t = np.ascontiguousarray(t, dtype=float)
-        z, dz = fk.chord_points(t, a, b, L, index=index, derivatives=derivatives)
-        with np.errstate(divide="ignore"):
-            raw = fk._curve_raw(t, a[index], b[index], L[index])
-        out = {"x": z[0], "y": z[1], "heading": raw["heading"], "curvature": raw["curvature"]}
-        if derivatives:
-            out["dz"] = dz
-        return out
-    if index is not None:
-        a, b, L = (np.asarray(v, float)[index] for v in (a, b, L))
-    t, a, b, L = (np.ascontiguousarray(v, dtype=float) for v in np.broadcast_arrays(t, a, b, L))
+        per_point = (a[index], b[index], L[index])
+    else:
+        if index is not None:
+            a, b, L = (np.asarray(v, float)[index] for v in (a, b, L))
+            index = None
+        t, a, b, L = (np.ascontiguousarray(v, dtype=float) for v in np.broadcast_arrays(t, a, b, L))
+        per_point = (a, b, L)
     if fk.method == "closed":
         if not derivatives:
             out = fk.curve(t, a, b, L)
@@ -75,9 +71,8 @@ def span_points(key: str, t, a, b, L, derivatives: bool = False, backend: str = 
         out = _closed_point_bundle(fk.family.key, "c" if fk.backend == "c" else "numpy")(t, a, b, L)
         return {k: out[k] for k in ("x", "y", "heading", "curvature", "dz")}
     # quadrature families: each distinct span tabulated once, then ∫_0^t (FamilyKernels.chord_points)
-    z, dz = fk.chord_points(t, a, b, L, derivatives=derivatives)
-    with np.errstate(divide="ignore"):
-        raw = fk._curve_raw(t, a, b, L)
+    z, dz = fk.chord_points(t, a, b, L, index=index, derivatives=derivatives)
+    raw = fk._curve_raw(t, *per_point)
     out = {"x": z[0], "y": z[1], "heading": raw["heading"], "curvature": raw["curvature"]}
     if derivatives:
         out["dz"] = dz
@@ -93,8 +88,7 @@ def span_headings(key: str, t, a, b, L, backend: str = "auto") -> np.ndarray:
     fk = family_kernels(key, backend)
     if fk.method != "quadrature":
         return span_points(key, t, a, b, L, backend=backend)["heading"]
-    with np.errstate(divide="ignore"):
-        return fk._curve_raw(t, a, b, L)["heading"]
+    return fk._curve_raw(t, a, b, L)["heading"]  # (its radius infinite at an inflection: no warning there)
 
 
 # ----------------------------------------------------------------------------- state

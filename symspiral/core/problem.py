@@ -132,6 +132,19 @@ def turning_direction(p: np.ndarray, rel_tol: float = 1e-10) -> int:
     return int(sign[0])
 
 
+def inflecting_spans(sines: np.ndarray, closed: bool = False) -> np.ndarray:
+    """Which spans need a clothoid (``kind="auto"``'s rule; Kuroda et al. 1998, sec. 6.1): those whose end
+    points turn in opposite directions or not at all, from the turning sines at points 1..n-1 (open; the
+    ends have none) or at every point 0..n-1 (closed, span i from point i to i + 1 mod n)."""
+    sg = np.sign(np.where(np.abs(sines) <= 1e-10, 0.0, sines))
+    if closed:
+        a, b = sg, np.roll(sg, -1)
+    else:
+        a = np.concatenate([[np.nan], sg])  # sign at each span's start point (nan: an end)
+        b = np.concatenate([sg, [np.nan]])
+    return (a == 0) | (b == 0) | (np.isfinite(a) & np.isfinite(b) & (a != b))
+
+
 def span_families(p: np.ndarray, kind: str = "logspiral", *, alpha=None, span_kinds=None) -> tuple:
     """Family key of each span: ``kind`` everywhere, ``"auto"`` (clothoids where the data's turning
     direction changes sign, log spirals elsewhere), then the ``span_kinds`` overrides."""
@@ -141,13 +154,8 @@ def span_families(p: np.ndarray, kind: str = "logspiral", *, alpha=None, span_ki
                          f"not {kind!r}")
     if kind == "auto":
         if n >= 3:
-            s = _interior_sines(p)
-            sg = np.sign(np.where(np.abs(s) <= 1e-10, 0.0, s))  # turning sign at points 1..n-1
-            left = np.concatenate([[np.nan], sg])  # sign at each span's start point (nan: an end)
-            right = np.concatenate([sg, [np.nan]])
-            zero = (left == 0) | (right == 0)
-            differ = np.isfinite(left) & np.isfinite(right) & (left != right)
-            keys = np.where(zero | differ, get_family("clothoid").key, get_family("logspiral").key).tolist()
+            keys = np.where(inflecting_spans(_interior_sines(p)), get_family("clothoid").key,
+                            get_family("logspiral").key).tolist()
         else:
             keys = [get_family("logspiral").key] * n
     else:
