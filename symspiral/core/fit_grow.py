@@ -346,6 +346,29 @@ def _bins(m: int, size: int, closed: bool):
     return np.unique(np.concatenate([[0], inner, [m]]))
 
 
+def _binned(q, closed: bool, bins: int):
+    """The data in bins of consecutive points beyond ``bins`` points (each point its own bin below):
+    the bins' edges, counts and means, and ``expand(zb)``, smoothed means at every point (a cubic spline
+    through the bins' centres: C², not a polygon)."""
+    m = len(q)
+    edges = _bins(m, -(-m // bins), closed)
+    cnt = np.diff(edges).astype(float)
+    qb = np.add.reduceat(q, edges[:-1], axis=0) / cnt[:, None]
+    centre = 0.5 * (edges[:-1] + edges[1:] - 1)
+    j = np.arange(m)
+
+    def expand(zb):
+        if len(zb) == m:
+            return zb
+        from scipy.interpolate import CubicSpline
+
+        if closed:
+            return CubicSpline(np.append(centre, centre[0] + m), np.vstack([zb, zb[:1]]), bc_type="periodic")(j)
+        return CubicSpline(centre, zb, bc_type="natural")(j)
+
+    return edges, cnt, qb, expand
+
+
 def smooth(q, target: float, closed: bool, rounds: int = 8, bins: int = 2000) -> np.ndarray:
     """Smoothed data within ``target`` of every point (normal offsets): the Whittaker smoother of the
     largest λ (bisection on log λ) whose result, after ``rounds`` of weights raised where a point is
@@ -356,20 +379,7 @@ def smooth(q, target: float, closed: bool, rounds: int = 8, bins: int = 2000) ->
     m = len(q)
     if m < 8:
         return q.copy()
-    edges = _bins(m, -(-m // bins), closed)
-    cnt = np.diff(edges).astype(float)
-    qb = np.add.reduceat(q, edges[:-1], axis=0) / cnt[:, None]
-    centre = 0.5 * (edges[:-1] + edges[1:] - 1)
-    j = np.arange(m)
-
-    def expand(zb):  # the bins' smoothed means at every point: a cubic spline through them (C², not a polygon)
-        if len(zb) == m:
-            return zb
-        from scipy.interpolate import CubicSpline
-
-        if closed:
-            return CubicSpline(np.append(centre, centre[0] + m), np.vstack([zb, zb[:1]]), bc_type="periodic")(j)
-        return CubicSpline(centre, zb, bc_type="natural")(j)
+    edges, cnt, qb, expand = _binned(q, closed, bins)
 
     def attempt(lam):
         w = cnt.copy()
@@ -544,22 +554,10 @@ def smooth_lsq(q, sigma: float, closed: bool, bins: int = 2000) -> np.ndarray:
     """The Whittaker smoother (:func:`_whittaker`, on the means of bins of consecutive points beyond
     ``bins`` points) of the largest λ whose normal offsets' root mean square stays within 1.02 σ: a
     least-squares smooth curve through the noise (the discrepancy principle), not a minimax one."""
-    from scipy.interpolate import CubicSpline
-
-    m = len(q)
-    edges = _bins(m, -(-m // bins), closed)
-    cnt = np.diff(edges).astype(float)
-    qb = np.add.reduceat(q, edges[:-1], axis=0) / cnt[:, None]
-    centre = 0.5 * (edges[:-1] + edges[1:] - 1)
-    j = np.arange(m)
+    _, cnt, qb, expand = _binned(q, closed, bins)
 
     def at(lam):
-        zb = _whittaker(qb, cnt, lam, closed)
-        if len(zb) == m:
-            return zb
-        if closed:
-            return CubicSpline(np.append(centre, centre[0] + m), np.vstack([zb, zb[:1]]), bc_type="periodic")(j)
-        return CubicSpline(centre, zb, bc_type="natural")(j)
+        return expand(_whittaker(qb, cnt, lam, closed))
 
     lo, hi, best = -4.0, 11.0, None
     for _ in range(14):
