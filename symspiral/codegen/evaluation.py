@@ -375,21 +375,8 @@ class FamilyKernels:
             return out
         t, a, b, L, *span = np.broadcast_arrays(*(np.asarray(v, float) for v in (t, a, b, L, *span)))
         shape = t.shape
-        if self._tables_apply():
-            z, _ = self.chord_points(t, a, b, L, span=span)
-            out = dict(out)
-            out["x"] = z[0].reshape(shape)
-            out["y"] = z[1].reshape(shape)
-            return out
-        # panels from the full spans' convergence (each distinct span once), then the partial chords
-        spans, inv = np.unique(np.stack([a.ravel(), b.ravel(), L.ravel(), *(v.ravel() for v in span)]), axis=1,
-                               return_inverse=True)
-        _, _, P = self._adaptive(spans[0], spans[1], spans[2], np.ones(spans.shape[1]), with_jacobian=False,
-                                 span=tuple(spans[3:]))
-        z, _ = self._integrate(np.ascontiguousarray(t.ravel()), np.ascontiguousarray(a.ravel()),
-                               np.ascontiguousarray(b.ravel()), np.ascontiguousarray(L.ravel()),
-                               P[np.ravel(inv)], with_jacobian=False,
-                               span=tuple(np.ascontiguousarray(v.ravel()) for v in span))
+        # each distinct span once: its table, or the panels of its converged chord (chord_points)
+        z, _ = self.chord_points(t, a, b, L, span=span)
         out = dict(out)
         out["x"] = z[0].reshape(shape)
         out["y"] = z[1].reshape(shape)

@@ -152,19 +152,6 @@ class NestedKernels(FamilyKernels):
         out[big] = 2 ** np.ceil(np.log2(np.minimum(need[big], 2.0 * MAX_PANELS))).astype(np.int64)
         return out
 
-    def curve(self, t, a, b, L):
-        t, a, b, L = np.broadcast_arrays(*(np.asarray(v, float) for v in (t, a, b, L)))
-        shape = t.shape
-        out = self._curve_raw(t, a, b, L)
-        spans, inv = np.unique(np.stack([a.ravel(), b.ravel(), L.ravel()]), axis=1, return_inverse=True)
-        _, _, P = self._adaptive(spans[0], spans[1], spans[2], np.ones(spans.shape[1]), with_jacobian=False)
-        z, _ = self._integrate(np.ascontiguousarray(t.ravel()), np.ascontiguousarray(a.ravel()),
-                               np.ascontiguousarray(b.ravel()), np.ascontiguousarray(L.ravel()),
-                               P[np.ravel(inv)], with_jacobian=False)
-        out["x"] = z[0].reshape(shape)
-        out["y"] = z[1].reshape(shape)
-        return out
-
 
 def nested_kernels(fam, d, backend: str) -> NestedKernels:
     """The kernels of ``fam`` (derivation ``d``, a quadrature heading) for ``backend``."""
