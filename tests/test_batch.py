@@ -499,11 +499,10 @@ def test_a_list_of_one_shape_is_one_stack_with_interpolates_splines_to_the_bit()
 
 
 def test_the_stack_frames_are_the_thin_paths_frames():
-    # the batch's frames (an elementwise minimum and maximum per point over the stack) against
-    # fast._frames_stacked (reductions over the middle axis), which tests/test_thin.py ties to Frame.of:
-    # the same centres, scales and verdicts on stacks with NaN, infinity, no extent and signed zeros
-    from symspiral.core.batch import _frames_of_stack
-    from symspiral.core.fast import _frames_stacked
+    # the batch's frames (an elementwise minimum and maximum per point over the stack) against the same
+    # frames from reductions over the middle axis (Frame.of's min and max over each set's points): the same
+    # centres, scales and verdicts on stacks with NaN, infinity, no extent and signed zeros
+    from symspiral.core.fast import _frames_of_bounds, _frames_stacked
 
     rng = np.random.default_rng(3)
     P = rng.normal(size=(60, 7, 2)) * 10.0 ** rng.integers(-300, 300, (60, 1, 1))
@@ -516,7 +515,7 @@ def test_the_stack_frames_are_the_thin_paths_frames():
     P[9] = [[0.0, -0.0], [-0.0, 0.0]] * 3 + [[0.0, 0.0]]
     P[10, :, 0] = np.nan
     P[11] = 1e308 * np.sign(P[11])  # the half extent stays finite, the sum of the halves too
-    for got, ref in zip(_frames_of_stack(P), _frames_stacked(P)):
+    for got, ref in zip(_frames_stacked(P), _frames_of_bounds(P.min(axis=1), P.max(axis=1))):
         assert got.dtype == ref.dtype and got.shape == ref.shape
         assert np.array_equal(got.view(np.uint64), ref.view(np.uint64)) if got.dtype == np.float64 else \
             np.array_equal(got, ref)

@@ -571,29 +571,13 @@ def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Opti
     return out
 
 
-def _frames_of_stack(P: np.ndarray):
-    """:func:`~symspiral.core.fast._frames_stacked` of a stack (G, n, 2), the same values: each set's
-    least and greatest coordinates by one elementwise ``minimum`` and ``maximum`` per point over the stack
-    (n calls on G x 2 arrays, about 5x faster than reducing the short middle axis).  Both are exact and
-    carry a NaN through as ``min`` does; where a signed zero decides a tie, the centre (replaced by 0 where
-    finite) and the extent (0 either way) are the same."""
-    lo = P[:, 0].copy()
-    hi = lo.copy()
-    for k in range(1, P.shape[1]):
-        np.minimum(lo, P[:, k], out=lo)
-        np.maximum(hi, P[:, k], out=hi)
-    from .fast import _frames_of_bounds
-
-    return _frames_of_bounds(lo, hi)
-
-
 def _solve_group(mod, out: list, idx: np.ndarray, P: np.ndarray, enc, tol: float, maxiter: int, mult, mt,
                  opts: dict) -> bool:
     """One stack of sets of one length: framed, solved in one compiled call, splines built."""
     from ..codegen.whole_solve import solve_packed
-    from .fast import ALONE
+    from .fast import ALONE, _frames_stacked
 
-    centre, scale, good = _frames_of_stack(P)
+    centre, scale, good = _frames_stacked(P)
     if not good.all():
         if not good.any():
             return True

@@ -321,8 +321,18 @@ def _family_key(name) -> str:
 
 def _frames_stacked(P: np.ndarray):
     """:meth:`Frame.of <symspiral.core.problem.Frame.of>` of every set of a stack (G, n, 2) at once, the same
-    floating-point operations: centres (G, 2), scales (G,), and which sets have a finite, positive extent."""
-    return _frames_of_bounds(P.min(axis=1), P.max(axis=1))
+    floating-point operations: centres (G, 2), scales (G,), and which sets have a finite, positive extent.
+
+    Each set's least and greatest coordinates by one elementwise ``minimum`` and ``maximum`` per point over
+    the stack (n calls on G x 2 arrays, about 5x faster than reducing the short middle axis); both are exact
+    and carry a NaN through as ``min`` does, and where a signed zero decides a tie the centre (replaced by 0
+    where finite) and the extent (0 either way) are the same."""
+    lo = P[:, 0].copy()
+    hi = lo.copy()
+    for k in range(1, P.shape[1]):
+        np.minimum(lo, P[:, k], out=lo)
+        np.maximum(hi, P[:, k], out=hi)
+    return _frames_of_bounds(lo, hi)
 
 
 def _frames_of_bounds(lo: np.ndarray, hi: np.ndarray):
