@@ -9,7 +9,7 @@ import pytest
 import symspiral as ss
 from symspiral.core import fit_fair as F
 from symspiral.core.fit_points import _evaluate, _make_state
-from test_fit_heldout import brute_distance, held_out
+from test_fit_heldout import brute_distance, noisy_held_out
 
 
 def _points(kap, L, th0, p0, k, x):
@@ -71,18 +71,10 @@ def test_pattern_hierarchies_have_fewer_extrema_each(closed):
     assert (4 if closed else 3) in [c for _, c in F.patterns(kap, L, closed, floor)]
 
 
-def _noisy(seed, family, m, rel):
-    rng = np.random.default_rng(seed)
-    q, closed, ext = held_out(rng, family, m)
-    size = float(np.hypot(*np.ptp(q, axis=0)))
-    sig = rel * size
-    return q + rng.normal(0, sig, q.shape), closed, ext, 3 * sig
-
-
 @pytest.mark.parametrize("seed,family,m,rel", [(38, "logspiral", 600, 1e-3), (32, "superellipse", 450, 1e-4),
                                                (33, "sine", 600, 1e-3), (34, "ellipse", 700, 1e-3)])
 def test_noisy_fit_at_three_sigma_has_no_more_extrema_than_the_exact_curve(seed, family, m, rel):
-    q, closed, ext, tol = _noisy(seed, family, m, rel)
+    q, closed, ext, tol = noisy_held_out(seed, family, m, rel)
     res = ss.fit(q, tol, closed=closed)
     d, sag = brute_distance(res.spline, q)
     assert res.max_distance <= tol and d <= tol + sag
@@ -96,7 +88,7 @@ def test_fair_step_keeps_the_data_within_tol_and_lowers_the_extrema():
     from symspiral.core import fit_grow as G
     from symspiral.core.problem import Frame
 
-    q, closed, ext, tol = _noisy(41, "logspiral", 600, 1e-3)
+    q, closed, ext, tol = noisy_held_out(41, "logspiral", 600, 1e-3)
     frame = Frame.of(q)
     qf = frame.to_frame(q)
     tol_f = tol / frame.scale
@@ -119,7 +111,7 @@ def test_fair_step_keeps_the_data_within_tol_and_lowers_the_extrema():
 
 
 def test_tol_below_the_noise_reports_the_best_splines_measured_distance():
-    q, closed, ext, tol = _noisy(35, "sine", 300, 1e-3)
+    q, closed, ext, tol = noisy_held_out(35, "sine", 300, 1e-3)
     with pytest.raises(ss.ConvergenceError) as e:
         ss.fit(q, tol / 6, closed=closed)  # tol = σ / 2
     res = e.value.result
@@ -179,11 +171,7 @@ def test_end_point_distance_is_exact_in_the_linear_program():
 def test_a_pattern_that_fits_only_with_more_spans_is_found(monkeypatch):
     # a noisy ellipse arc without a vertex: its monotone curvature misses tol at the grown fit's knots and
     # fits once the spans where the steps stall are divided (the fair step's last stage)
-    rng = np.random.default_rng(64)
-    clean, closed, ext = held_out(rng, "ellipse", 500)
-    sig = 1e-4 * float(np.hypot(*np.ptp(clean, axis=0)))
-    q = clean + rng.normal(0, sig, clean.shape)
-    tol = 3 * sig
+    q, closed, ext, tol = noisy_held_out(64, "ellipse", 500, 1e-4)
     calls = []
     split = F._split
     monkeypatch.setattr(F, "_split", lambda *a: calls.append(1) or split(*a))

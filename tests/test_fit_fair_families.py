@@ -10,18 +10,10 @@ import pytest
 import symspiral as ss
 from symspiral.core import fit_fair as F
 from symspiral.core.fit_points import _evaluate, _make_state
-from test_fit_heldout import brute_distance, held_out
+from test_fit_heldout import brute_distance, held_out, noisy_held_out
 
 # a declared family: the curvature a cubic blend of the end values (monotone on each span)
 BLEND = ss.declare_family(curvature="a + (b - a)*(3*t**2 - 2*t**3)", name="fair-test-blend")
-
-
-def _noisy(seed, family, m, rel=1e-3):
-    rng = np.random.default_rng(seed)
-    q, closed, ext = held_out(rng, family, m)
-    size = float(np.hypot(*np.ptp(q, axis=0)))
-    sig = rel * size
-    return q + rng.normal(0, sig, q.shape), closed, ext, 3 * sig
 
 
 @pytest.mark.parametrize("fam", ["clothoid", "logspiral", "lac:2", BLEND.key])
@@ -71,27 +63,27 @@ def _check(res, q, tol, ext, family=None):
 
 @pytest.mark.parametrize("kind", ["clothoid", "auto", "logspiral", BLEND.key])
 def test_noisy_ellipse_each_kind(kind):
-    q, closed, ext, tol = _noisy(5, "ellipse", 400)
+    q, closed, ext, tol = noisy_held_out(5, "ellipse", 400)
     res = ss.fit(q, tol, kind=kind, closed=closed)
     _check(res, q, tol, ext, None if kind == "auto" else kind)
 
 
 def test_noisy_ellipse_log_aesthetic():
-    q, closed, ext, tol = _noisy(1, "ellipse", 400)
+    q, closed, ext, tol = noisy_held_out(1, "ellipse", 400)
     res = ss.fit(q, tol, kind="lac", alpha=2.0, closed=closed)
     _check(res, q, tol, ext, "lac:2")
 
 
 @pytest.mark.parametrize("kind", ["clothoid", "auto", BLEND.key])
 def test_noisy_sine_each_kind(kind):
-    q, closed, ext, tol = _noisy(4, "sine", 400)
+    q, closed, ext, tol = noisy_held_out(4, "sine", 400)
     res = ss.fit(q, tol, kind=kind, closed=closed)
     _check(res, q, tol, ext, None if kind == "auto" else kind)
 
 
 @pytest.mark.parametrize("kind", ["lac:2"])  # (a log spiral fit takes clothoid spans at inflections now)
 def test_noisy_sine_in_a_family_that_cannot_inflect_is_refused_clearly(kind):
-    q, closed, ext, tol = _noisy(4, "sine", 400)
+    q, closed, ext, tol = noisy_held_out(4, "sine", 400)
     with pytest.raises(ss.InputError, match="inflection"):
         ss.fit(q, tol, kind=kind, closed=closed)
 
@@ -113,7 +105,7 @@ def test_noisy_ellipse_with_end_tangents_keeps_them(kind):
 
 
 def test_noisy_closed_superellipse_in_log_spirals():
-    q, closed, ext, tol = _noisy(4, "superellipse", 600)
+    q, closed, ext, tol = noisy_held_out(4, "superellipse", 600)
     assert closed
     res = ss.fit(q, tol, kind="logspiral", closed=True)
     _check(res, q, tol, ext, "logspiral")

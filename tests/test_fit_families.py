@@ -9,7 +9,7 @@ import pytest
 
 import symspiral as ss
 from symspiral.codegen.kernels import family_kernels
-from test_fit_heldout import brute_distance, held_out
+from test_fit_heldout import brute_distance, noisy_held_out
 
 # the declared radius family of docs/families.md
 PROFILE = ss.declare_family(radius="a + (b - a)*t**2")
@@ -76,16 +76,9 @@ def test_lac_fit_of_an_exact_ellipse_arc_within_tol():
     assert set(res.spline.families) == {"lac:2"} and not res.spline.warnings
 
 
-def _noisy(seed, family, m):
-    rng = np.random.default_rng(seed)
-    q, closed, _ = held_out(rng, family, m)
-    sig = 1e-3 * float(np.hypot(*np.ptp(q, axis=0)))
-    return q + rng.normal(0, sig, q.shape), closed, 3 * sig
-
-
 @pytest.mark.parametrize("kind,family,seed", [("logspiral", "ellipse", 23), ("logspiral", "sine", 12)])
 def test_radius_family_fit_with_clothoid_spans_at_inflections(kind, family, seed):
-    q, closed, tol = _noisy(seed, family, 150)  # (seed 23: noise that inflects near the arc's start)
+    q, closed, _, tol = noisy_held_out(seed, family, 150)  # (seed 23: noise that inflects near the arc's start)
     res = ss.fit(q, tol, kind=kind, closed=closed)
     d, sag = brute_distance(res.spline, q)
     assert res.max_distance <= tol and d <= tol + sag

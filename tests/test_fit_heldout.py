@@ -44,6 +44,16 @@ def held_out(rng, family, m):
     return f(u), closed, ext
 
 
+
+def noisy_held_out(seed: int, family: str, m: int, rel: float = 1e-3):
+    """:func:`held_out` of ``seed`` with Gaussian noise σ = ``rel`` of the clean points' diagonal: the noisy
+    points, whether closed, the exact curve's curvature extrema, and tol = 3σ."""
+    rng = np.random.default_rng(seed)
+    q, closed, ext = held_out(rng, family, m)
+    sig = rel * float(np.hypot(*np.ptp(q, axis=0)))
+    return q + rng.normal(0, sig, q.shape), closed, ext, 3 * sig
+
+
 def brute_distance(spline, q, per_point: int = 40):
     """Largest distance of the data to the curve by dense samples (no foot-point Newton): each point's
     distance to the polyline of the samples near it, and the bound on that polyline's offset from the
