@@ -72,7 +72,7 @@ import numpy as np
 
 from ..errors import ConvergenceError, InputError
 from .fit_result import MIN_POINTS as _MIN_POINTS, FitResult
-from .fit_points import _State, _closed_point_bundle, _evaluate, _make_state, _project, span_points  # noqa: F401
+from .fit_points import _State, _chord_params, _closed_point_bundle, _evaluate, _make_state, _project, span_points  # noqa: F401
 
 __all__ = ["fit", "FitResult"]
 
@@ -521,11 +521,6 @@ def _reassign(old: _State, new: _State, spans, t):
 
 
 # ----------------------------------------------------------------------------- start
-def _chord_params(q, closed):
-    d = np.hypot(*np.diff(np.vstack([q, q[:1]]) if closed else q, axis=0).T)
-    return np.concatenate([[0.0], np.cumsum(d)])
-
-
 def _start(q, kind, closed, end_tangents, n0):
     """A first spline: interpolation (:func:`symspiral.interpolate`) through ``n0`` + 1 data points
     spaced evenly by chord length, and each point's span and fraction on it."""

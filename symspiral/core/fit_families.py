@@ -48,7 +48,7 @@ def _as_family(state, families):
 def _foot_guess(state, q):
     """Each data point's span and fraction by arclength: the data's chord-length parameter scaled to the
     spline's length (a start the foot-point Newton refines, hopping to neighbouring spans)."""
-    from .fit import _chord_params
+    from .fit_points import _chord_params
 
     s = _chord_params(q, state.closed)
     s = s[: len(q)] * (float(np.sum(state.L())) / s[-1])

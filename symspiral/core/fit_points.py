@@ -91,6 +91,12 @@ def span_headings(key: str, t, a, b, L, backend: str = "auto") -> np.ndarray:
     return fk._curve_raw(t, a, b, L)["heading"]  # (its radius infinite at an inflection: no warning there)
 
 
+def _chord_params(q, closed):
+    """The data's cumulative chord lengths (m + 1 for a closed contour: back to the first point)."""
+    d = np.hypot(*np.diff(np.vstack([q, q[:1]]) if closed else q, axis=0).T)
+    return np.concatenate([[0.0], np.cumsum(d)])
+
+
 # ----------------------------------------------------------------------------- state
 @dataclass
 class _State:
