@@ -462,7 +462,8 @@ def test_a_worker_that_dies_mid_batch(dask_cluster, tmp_path):
         _assert_same(once, ref)
         client.wait_for_workers(2, timeout=120)
         always = _solve_dask(sets, client=client, job=_dask_jobs.dies_always, **common)
-    assert [i for i, s in enumerate(always) if isinstance(s, BatchError)] == [3, 4, 5]
+    assert [i for i, s in enumerate(always) if isinstance(s, BatchError)] == [3, 4, 5], \
+        [str(s) for s in always if isinstance(s, BatchError)]
     assert all(s.index == i and f"point set {i}:" in str(s) and "failed twice" in str(s)
                for i, s in enumerate(always) if isinstance(s, BatchError))
     _assert_same([s for i, s in enumerate(always) if i not in (3, 4, 5)],

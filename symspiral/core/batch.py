@@ -354,38 +354,43 @@ def _solve_dask(point_sets, *, client, processes, workers, chunk_size, errors, p
 
 def _run_chunks(client, job, chunks: list, options: dict, progress: bool) -> list:
     """``job(chunk, options)`` of every chunk on the client's workers: its result, or, where the task
-    failed twice (submitted once more after the first failure), the second exception."""
-    from dask.distributed import as_completed, wait
+    failed twice (submitted once more after the first failure), the second exception.
 
-    with client.as_current():  # wait() and as_completed() find the client they work with this way
+    Each result is brought to the client as soon as its task ends.  A result left on a worker is lost
+    when that worker dies later (in this pass, or while a retried chunk kills it again), and the
+    scheduler then computes it once more, so a status read after the fact can find it unfinished."""
+    import asyncio
+
+    from dask.distributed import as_completed
+
+    out: list = [None] * len(chunks)
+    with client.as_current():  # as_completed() finds the client it works with this way
         futures = client.map(job, chunks, options=options, pure=False)
-        if progress:
-            bar, size = _Bar(sum(map(len, chunks))), {f.key: len(c) for f, c in zip(futures, chunks)}
-            try:
-                for f in as_completed(futures):  # done or failed
-                    bar.update(size[f.key])
-            finally:
+        index = {f.key: i for i, f in enumerate(futures)}
+        bar = _Bar(sum(map(len, chunks))) if progress else None
+        try:
+            for f, res in as_completed(futures, with_results=True, raise_errors=False):  # done or failed
+                if f.status == "error" and isinstance(res, tuple):
+                    res = res[1]  # a failed task's outcome comes as (type, exception, traceback)
+                out[index[f.key]] = res
+                if bar is not None:
+                    bar.update(len(chunks[index[f.key]]))
+        finally:
+            if bar is not None:
                 bar.close()
-        wait(futures)
-        failed = [i for i, f in enumerate(futures) if f.status != "finished"]
+        del futures, f  # the results are here now: nothing held on a worker can be lost any more
+        failed = [i for i, res in enumerate(out) if isinstance(res, BaseException)]
         workers = _worker_count(client) if failed else 0
         for k, i in enumerate(failed):  # once more, one at a time: a chunk that kills its worker again takes
             _await_workers(client, workers)  # no other down; not onto a worker the last retry killed
             before = _worker_addresses(client)
-            futures[i] = client.submit(job, chunks[i], options=options, pure=False)
-            wait([futures[i]])
-            if k + 1 < len(failed) and _worker_lost(futures[i]):  # the scheduler must see the dead worker
-                _await_departure(client, before)  # gone before the count above can tell it was restarted
-    out = []
-    for f in futures:
-        if f.status == "finished":
-            out.append(f.result())
-        else:
+            retry = client.submit(job, chunks[i], options=options, pure=False)
             try:
-                exc = f.exception()
-            except Exception as e:  # noqa: BLE001  (the future was lost with its worker)
-                exc = e
-            out.append(exc if isinstance(exc, BaseException) else RuntimeError(f"task {f.status}"))
+                out[i] = retry.result()
+            except (Exception, asyncio.CancelledError) as exc:  # noqa: BLE001  (the job's or the cluster's)
+                out[i] = exc
+            if k + 1 < len(failed) and _worker_lost(out[i]):  # the scheduler must see the dead worker
+                _await_departure(client, before)  # gone before the count above can tell it was restarted
     return out
 
 
@@ -393,18 +398,15 @@ def _worker_count(client) -> int:
     return len(_worker_addresses(client))
 
 
-def _worker_lost(future) -> bool:
-    """Whether a task failed because its worker died (not because the job raised)."""
-    if future.status != "error":
-        return False
+def _worker_lost(exc) -> bool:
+    """Whether a task's outcome ``exc`` says its worker died (not that the job raised)."""
+    import asyncio
+
     try:
         from distributed.scheduler import KilledWorker
     except ImportError:  # pragma: no cover
         return False
-    try:
-        return isinstance(future.exception(), KilledWorker)
-    except Exception:  # noqa: BLE001  (the exception itself was lost with the worker)
-        return True
+    return isinstance(exc, (KilledWorker, asyncio.CancelledError))
 
 
 def _worker_addresses(client) -> set:
