@@ -1760,6 +1760,59 @@ done:
     return ret;
 }
 
+/* build_splines(cls, base, names, columns, out, where): the result objects of a batch in one call (the GIL
+   held; core.batch._build).  For k < C = len(where): obj = object.__new__(cls), its __dict__ a copy of base
+   (the fields every object shares, in field order) with names[q] set to columns[q][k], and out[where[k]] =
+   obj.  columns: lists of C items each.  The dataclass __init__ and its checks are not run: the caller has
+   made and checked the values for the whole stack at once.  Per object one allocation of the object and one
+   of its dict, no Python call; the values are shared references (the lists' items), not copies. */
+static PyObject *ws_py_build_splines(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 6) {
+        PyErr_SetString(PyExc_TypeError, "build_splines takes 6 arguments");
+        return NULL;
+    }
+    PyObject *cls = args[0], *base = args[1], *names = args[2], *cols = args[3], *out = args[4], *where = args[5];
+    if (!PyType_Check(cls) || !PyDict_Check(base) || !PyTuple_Check(names) || !PyTuple_Check(cols) ||
+        !PyList_Check(out) || !PyList_Check(where) || PyTuple_GET_SIZE(names) != PyTuple_GET_SIZE(cols)) {
+        PyErr_SetString(PyExc_TypeError, "build_splines(type, dict, tuple of names, tuple of lists, list, list)");
+        return NULL;
+    }
+    const Py_ssize_t C = PyList_GET_SIZE(where), F = PyTuple_GET_SIZE(names), S = PyList_GET_SIZE(out);
+    for (Py_ssize_t q = 0; q < F; ++q) {
+        PyObject *c = PyTuple_GET_ITEM(cols, q);
+        if (!PyUnicode_Check(PyTuple_GET_ITEM(names, q)) || !PyList_Check(c) || PyList_GET_SIZE(c) != C) {
+            PyErr_SetString(PyExc_ValueError, "build_splines: every name a str, every column a list of len(where) items");
+            return NULL;
+        }
+    }
+    for (Py_ssize_t k = 0; k < C; ++k) {
+        Py_ssize_t i = PyLong_AsSsize_t(PyList_GET_ITEM(where, k));
+        if (i == -1 && PyErr_Occurred()) return NULL;
+        if (i < 0 || i >= S) {
+            PyErr_SetString(PyExc_IndexError, "build_splines: an index of where is outside out");
+            return NULL;
+        }
+    }
+    PyObject *empty = PyTuple_New(0);
+    if (!empty) return NULL;
+    for (Py_ssize_t k = 0; k < C; ++k) {
+        PyObject *obj = PyBaseObject_Type.tp_new((PyTypeObject *)cls, empty, NULL);
+        if (!obj) { Py_DECREF(empty); return NULL; }
+        PyObject *d = PyDict_Copy(base);
+        int bad = d == NULL;
+        for (Py_ssize_t q = 0; q < F && !bad; ++q)
+            bad = PyDict_SetItem(d, PyTuple_GET_ITEM(names, q), PyList_GET_ITEM(PyTuple_GET_ITEM(cols, q), k)) < 0;
+        if (!bad) bad = PyObject_GenericSetDict(obj, d, NULL) < 0;
+        Py_XDECREF(d);
+        if (bad) { Py_DECREF(obj); Py_DECREF(empty); return NULL; }
+        PyList_SetItem(out, PyLong_AsSsize_t(PyList_GET_ITEM(where, k)), obj); /* steals obj */
+    }
+    Py_DECREF(empty);
+    Py_RETURN_NONE;
+}
+
 /* solve_one(points, mult|None, end_mode, a0, a1, c_int|None, c_val|None, tol, maxiter, u_out, hist, rowpar)
    -> (status, reason, iterations, history length, residual); rowpar: 2 + constraints doubles */
 static PyObject *ws_py_solve_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
@@ -2120,6 +2173,8 @@ static PyMethodDef ws_methods[] = {
     {"_resolves", (PyCFunction)(void (*)(void))ws_py_resolves, METH_FASTCALL,
      "_resolves(): the Newton steps since the last _phase_times() solved with kept band factors (no LU)."},
     {"solve_many", (PyCFunction)(void (*)(void))ws_py_solve_many, METH_FASTCALL, "Solve many splines."},
+    {"build_splines", (PyCFunction)(void (*)(void))ws_py_build_splines, METH_FASTCALL,
+     "build_splines(cls, base, names, columns, out, where): a batch's result objects (see the source)."},
     {"solve_one", (PyCFunction)(void (*)(void))ws_py_solve_one, METH_FASTCALL, "Solve one spline."},
     {"thin", (PyCFunction)(void (*)(void))ws_py_thin, METH_FASTCALL,
      "thin(points, closed, tol, maxiter, out): interpolate(points) or a closed contour in one call (see the source)."},

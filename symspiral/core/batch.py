@@ -27,6 +27,7 @@ submitted once more; if it fails again each of its sets gets a :class:`BatchErro
 from __future__ import annotations
 
 import ast
+import dataclasses
 import gc
 import os
 import sys
@@ -541,7 +542,8 @@ def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Opti
         if len(kinds) == 1:
             cls_, dt, shape = next(iter(kinds))
             if cls_ is np.ndarray and dt == _F8 and len(shape) == 2 and shape[1] == 2 and shape[0] >= 3:
-                groups.append((np.arange(S), np.stack(point_sets)))
+                # one copy in C (np.stack would make a view of each set in Python first)
+                groups.append((np.arange(S), np.concatenate(point_sets).reshape(S, shape[0], 2)))
     if not groups and not isinstance(point_sets, np.ndarray):
         by_len: dict = {}
         for i, p in enumerate(point_sets):
@@ -592,64 +594,69 @@ def _solve_group(mod, out: list, idx: np.ndarray, P: np.ndarray, enc, tol: float
         out[idx[s]] = ALONE  # no descent: interpolate goes on from the compiled iterate (Levenberg–Marquardt)
     conv = np.flatnonzero(status == 0)
     if len(conv):
-        _build(out, idx[conv].tolist(), P[conv], scale[conv], raw, conv, n1, opts, mt)
+        _build(mod, out, idx[conv].tolist(), P[conv], scale[conv], raw, conv, n1, opts, mt)
     return True
 
 
-def _build(out: list, where: list, P: np.ndarray, scale: np.ndarray, raw: dict, conv: np.ndarray, n1: int,
+def _build(mod, out: list, where: list, P: np.ndarray, scale: np.ndarray, raw: dict, conv: np.ndarray, n1: int,
            opts: dict, mt):
     """The ``Spline`` of each converged set from the packed outputs (every set of the stack has the same
     unknowns, so each output is a 2-D array cut row by row): the same values, in the same floating-point
     operations, as ``interpolate`` builds them.
 
-    Per spline only what must be its own: the object, its field dict (the shared defaults copied in, then
-    its eight own fields set one by one: no merged dict built first), its constraint records (fresh dicts
-    and lists, :func:`~symspiral.core.fast._filler`) and its residual history; the arrays are row views of
-    one array per field for the whole stack.  The cyclic garbage collector is off from the first list made
-    here to the last spline: the objects are acyclic, and collections while thousands of them are made
-    would each traverse the ones made so far."""
+    The objects are made by the compiled module's ``build_splines`` in one call: per spline the object and
+    its field dict (a copy of the fields all share, its own set in), no Python code.  Its arrays are row views
+    of one array per field for the stack (``points``, ``rho``, ``ds``, ``theta``: no copies), so a spline kept
+    keeps its field's array for the whole stack alive (about 70 bytes per spline per field at ten points).
+    Its constraint records (fresh dicts and lists each, :func:`~symspiral.core.fast._filler`) are made on
+    their first read (:class:`~symspiral.core.spline._Deferred`), so the cyclic garbage collector does not
+    traverse some 100,000 of them per 10,000 splines; the ones read, pickled or written are those
+    ``interpolate`` makes.  The collector is off while the objects are made (they are acyclic)."""
     from .fast import _filler, _row_template, _spline_defaults
+    from .spline import DEFERRED
 
     n = n1 - 1
     K1 = int(raw["K1"][0])
     N = K1 + 2 * n + 1
+    C = len(where)
     enabled = gc.isenabled()
     gc.disable()
     try:
         U = raw["u"].reshape(-1, N)[conv]  # (C, N): each converged set's unknowns
         h = scale[:, None]
-        RHO, DS, TH = U[:, :K1] * h, U[:, K1:K1 + n] * h, U[:, K1 + n:]
+        # one array per field (theta copied out of U, so that a kept spline holds its own fields' stacks only)
+        RHO, DS, TH = U[:, :K1] * h, U[:, K1:K1 + n] * h, U[:, K1 + n:].copy()
         info = raw["info"][conv]
-        its, hls = info[:, 2].tolist(), info[:, 3].tolist()
+        hls = info[:, 3].tolist()
         top = max(hls)
         H = raw["hist"][conv, :top].tolist()
         if min(hls) == top:  # the common case: every history of one length
             hist = list(map(tuple, H))
         else:
             hist = [tuple(hs[:hl]) for hs, hl in zip(H, hls)]
-        resid = raw["resid"][conv].tolist()
-        stride = 2 + raw["nc"]
-        rp = raw["rowpar"].reshape(-1, stride)[conv, :raw["nrow"]].tolist()
         cls, plain, made = _spline_defaults()
-        base = dict(plain)
-        base.update(multiplicity=mt or (1,) * n1, families=("logspiral",) * n, converged=True)
-        fill = _filler(_row_template(n1, opts, K1))
-        new = object.__new__
-        for i, p, rho, ds, th, it, res, hs, par in zip(where, P, RHO, DS, TH, its, resid, hist, rp):
-            obj = new(cls)
-            d = obj.__dict__
-            d.update(base)
-            d["points"] = p
-            d["rho"] = rho
-            d["ds"] = ds
-            d["theta"] = th
-            d["iterations"] = it
-            d["residual"] = res
-            d["residual_history"] = hs
-            d["constraints"] = fill(par)
-            for name, factory in made:  # fields with a default factory (none today): a fresh value each
-                d[name] = factory()
-            out[i] = obj
+        fill = _filler(template := _row_template(n1, opts, K1))
+        shared = {"multiplicity": mt or (1,) * n1, "families": ("logspiral",) * n, "converged": True}
+        names = ["points", "rho", "ds", "theta", "iterations", "residual", "residual_history"]
+        cols = [list(P), list(RHO), list(DS), list(TH), info[:, 2].tolist(), raw["resid"][conv].tolist(), hist]
+        if any(tangent for _, tangent in template):  # records with each spline's tangents: its own maker
+            stride = 2 + raw["nc"]
+            rp = raw["rowpar"].reshape(-1, stride)[conv, :raw["nrow"]].tolist()
+            names.append(DEFERRED + "constraints")
+            cols.append(list(zip([fill] * C, map(tuple, rp))))
+        else:  # no parameters (the default not-a-knot merges): one maker for all
+            shared[DEFERRED + "constraints"] = (fill, ())
+        for name, factory in made:  # fields with a default factory (none today): a fresh value each
+            names.append(name)
+            cols.append([factory() for _ in range(C)])
+        base = {}
+        for f in dataclasses.fields(cls):  # every field in the dataclass's order (the dict's, as __init__'s)
+            if f.name == "constraints":
+                if DEFERRED + "constraints" in shared:
+                    base[DEFERRED + "constraints"] = shared[DEFERRED + "constraints"]
+                continue
+            base[f.name] = shared.get(f.name, plain.get(f.name))
+        mod.build_splines(cls, base, tuple(names), tuple(cols), out, where)
     finally:
         if enabled:
             gc.enable()

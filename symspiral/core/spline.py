@@ -23,6 +23,36 @@ from symspiral.validate import SPLINE_FORMAT as FORMAT
 
 __all__ = ["Spline", "FORMAT"]
 
+#: where a bulk builder leaves a deferred field's maker: ``__dict__[DEFERRED + name] = (make, arg)``
+DEFERRED = "_deferred_"
+
+
+class _Deferred:
+    """A field that a bulk builder may leave to its first read (``interpolate_many`` leaves the constraint
+    records: dicts and lists the garbage collector would otherwise track, thousands at a time).
+
+    A non-data descriptor: a value in the instance's ``__dict__`` (every spline built the usual way) is read as
+    it is; without one, ``make, arg = __dict__[DEFERRED + name]`` gives ``make(arg)``, kept in ``__dict__``
+    from then on (so every read returns the same object); the class-level read is the default, which is what
+    the dataclass takes for the field."""
+
+    def __init__(self, default):
+        self.default = default
+
+    def __set_name__(self, owner, name):
+        self.name, self.key = name, DEFERRED + name
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self.default
+        d = obj.__dict__
+        spec = d.get(self.key)
+        if spec is None:
+            return self.default
+        value = d[self.name] = spec[0](spec[1])
+        d.pop(self.key, None)
+        return value
+
 
 @dataclass(frozen=True, eq=False)
 class Spline(GeometryQueries):
@@ -74,12 +104,19 @@ class Spline(GeometryQueries):
     residual: float = 0.0
     converged: bool = True
     residual_history: tuple = field(default=())
-    constraints: tuple = field(default=())
+    constraints: tuple = _Deferred(())  # a plain default () for every spline built the usual way
     kappa: np.ndarray | None = None
     free_points: tuple = ()
     tangent_multiplicity: tuple = ()
     closed: bool = False
     lines: tuple = ()
+
+    def __getstate__(self) -> dict:
+        """The fields for pickling and copying, deferred ones made first (the state holds plain values)."""
+        d = self.__dict__
+        for key in [k for k in d if k.startswith(DEFERRED)]:
+            getattr(self, key[len(DEFERRED):])
+        return d
 
     @functools.cached_property
     def warnings(self) -> tuple:
