@@ -519,3 +519,89 @@ def test_the_stack_frames_are_the_thin_paths_frames():
         assert got.dtype == ref.dtype and got.shape == ref.shape
         assert np.array_equal(got.view(np.uint64), ref.view(np.uint64)) if got.dtype == np.float64 else \
             np.array_equal(got, ref)
+
+
+def _ten_point_sets(k, seed=2):
+    rng = np.random.default_rng(seed)
+    a = np.linspace(0.0, 1.8 * np.pi, 10)
+    return [np.c_[np.cos(a), np.sin(a)] * np.exp(rng.uniform(0.03, 0.3) * a)[:, None] * rng.uniform(0.1, 10.0)
+            for _ in range(k)]
+
+
+@pytest.mark.parametrize("options", [{}, {"end_tangents": "cubic"}])
+def test_the_batchs_splines_read_pickle_copy_and_write_as_interpolates(options):
+    # the compiled batch makes its splines in one compiled call and leaves the constraint records to their
+    # first read: every way of reading a spline (the fields, repr, JSON, pickle, copies, dataclasses.replace)
+    # gives what interpolate's spline gives, and a pickle holds the records themselves, not their maker
+    import copy
+    import dataclasses
+    import pickle
+
+    from symspiral.core.spline import DEFERRED
+
+    _compiled()
+    sets = _ten_point_sets(4)
+    refs = [ss.interpolate(p, **options) for p in sets]
+    fresh = lambda: interpolate_many(sets, **options)  # noqa: E731  (splines none of whose records was read)
+    assert all(DEFERRED + "constraints" in s.__dict__ and "constraints" not in s.__dict__ for s in fresh())
+    for s, ref in zip(fresh(), refs):
+        t = pickle.loads(pickle.dumps(s))
+        assert "constraints" in t.__dict__ and not any(k.startswith(DEFERRED) for k in t.__dict__)
+        _assert_same([t], [ref])
+    for s, ref in zip(fresh(), refs):
+        _assert_same([copy.copy(s), copy.deepcopy(s), dataclasses.replace(s)], [ref] * 3)
+    for s, ref in zip(fresh(), refs):
+        assert repr(s) == repr(ref) and s.to_json() == ref.to_json()
+        assert s.constraints is s.constraints and s.constraints == ref.constraints  # made once, then kept
+        assert s.constraints[0] is not refs[0].constraints[0]  # fresh records, none shared
+    a, b = fresh()[:2]
+    assert a.constraints[0] is not b.constraints[0] and a.constraints[0]["cols"] is not b.constraints[0]["cols"]
+    assert ss.Spline.constraints == () and ss.Spline(**{f.name: getattr(refs[0], f.name)
+                                                         for f in dataclasses.fields(ss.Spline)}).constraints \
+        == refs[0].constraints  # the dataclass's default and __init__ as before
+
+
+def test_the_batch_leaves_few_objects_to_the_garbage_collector():
+    # per spline the object, its field dict and its residual history (a tuple of floats, untracked at the
+    # collector's first pass): the records, made on first read, are not among them (they had been 7 more
+    # objects a spline, which the collector traversed again and again as they aged)
+    import gc
+
+    _compiled()
+    sets = _ten_point_sets(300)
+    interpolate_many(sets[:5])
+    gc.collect()
+    gc.disable()
+    try:
+        before = len(gc.get_objects())
+        many = interpolate_many(sets)
+        made = len(gc.get_objects()) - before
+    finally:
+        gc.enable()
+    assert all(isinstance(s, ss.Spline) for s in many)
+    assert made <= 3 * len(sets) + 50, made / len(sets)
+    [s.constraints for s in many]
+    assert len(gc.get_objects()) - before >= made + 5 * len(sets)  # the count can fail: the records do count
+
+
+def test_the_builders_name_bad_arguments():
+    from symspiral.codegen.whole_solve import _module_or_reason
+
+    _compiled()
+    mod = _module_or_reason("logspiral")[0]
+    out = [None, None]
+    with pytest.raises(TypeError, match="build_splines"):
+        mod.build_splines(ss.Spline, {}, ("rho",), [[1.0]], out, [0])
+    with pytest.raises(ValueError, match="len\\(where\\)"):
+        mod.build_splines(ss.Spline, {}, ("rho",), ([1.0, 2.0],), out, [0])
+    with pytest.raises(IndexError, match="outside out"):
+        mod.build_splines(ss.Spline, {}, ("rho",), ([1.0],), out, [2])
+    assert out == [None, None]
+    mod.build_splines(ss.Spline, {"ds": 3.0}, ("rho",), ([1.0],), out, [1])
+    assert out[0] is None and type(out[1]) is ss.Spline and (out[1].rho, out[1].ds) == (1.0, 3.0)
+    v = np.arange(6.0).reshape(2, 3)
+    assert mod.row_tuples(v, np.array([2, 3]), np.array([1, 0])) == [(3.0, 4.0, 5.0), (0.0, 1.0)]
+    with pytest.raises(IndexError, match="outside"):
+        mod.row_tuples(v, np.array([2, 4]), np.array([1]))
+    with pytest.raises(IndexError, match="outside"):
+        mod.row_tuples(v, np.array([2, 3]), np.array([2]))

@@ -1813,6 +1813,56 @@ static PyObject *ws_py_build_splines(PyObject *self, PyObject *const *args, Py_s
     Py_RETURN_NONE;
 }
 
+/* row_tuples(values, lengths, rows) -> list: for each r of rows (int64), the tuple of the first lengths[r]
+   floats of row r of values (doubles, C-contiguous, len(lengths) rows of equal width): the batch's residual
+   histories, tuple(values[r, :lengths[r]].tolist()) each, without the lists in between. */
+static PyObject *ws_py_row_tuples(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 3) {
+        PyErr_SetString(PyExc_TypeError, "row_tuples takes 3 arguments");
+        return NULL;
+    }
+    Py_buffer bv, bl, br;
+    if (PyObject_GetBuffer(args[1], &bl, PyBUF_C_CONTIGUOUS) < 0) return NULL;
+    if (PyObject_GetBuffer(args[2], &br, PyBUF_C_CONTIGUOUS) < 0) { PyBuffer_Release(&bl); return NULL; }
+    if (PyObject_GetBuffer(args[0], &bv, PyBUF_C_CONTIGUOUS) < 0) {
+        PyBuffer_Release(&bl); PyBuffer_Release(&br); return NULL;
+    }
+    PyObject *ret = NULL;
+    const Py_ssize_t R = bl.len / 8, C = br.len / 8;
+    const Py_ssize_t W = R > 0 ? bv.len / 8 / R : 0;
+    const int64_t *len = (const int64_t *)bl.buf, *rows = (const int64_t *)br.buf;
+    const double *v = (const double *)bv.buf;
+    if (bl.itemsize != 8 || br.itemsize != 8 || bv.itemsize != 8 || W * R * 8 != bv.len) {
+        PyErr_SetString(PyExc_ValueError, "row_tuples(doubles (R, W), int64 (R,), int64 rows)");
+        goto done;
+    }
+    for (Py_ssize_t k = 0; k < C; ++k)
+        if (rows[k] < 0 || rows[k] >= R || len[rows[k]] < 0 || len[rows[k]] > W) {
+            PyErr_SetString(PyExc_IndexError, "row_tuples: a row or a length outside the values");
+            goto done;
+        }
+    ret = PyList_New(C);
+    if (!ret) goto done;
+    for (Py_ssize_t k = 0; k < C; ++k) {
+        const Py_ssize_t r = (Py_ssize_t)rows[k], m = (Py_ssize_t)len[r];
+        PyObject *t = PyTuple_New(m);
+        if (!t) { Py_CLEAR(ret); goto done; }
+        for (Py_ssize_t j = 0; j < m; ++j) {
+            PyObject *x = PyFloat_FromDouble(v[r * W + j]);
+            if (!x) { Py_DECREF(t); Py_CLEAR(ret); goto done; }
+            PyTuple_SET_ITEM(t, j, x);
+        }
+        PyList_SET_ITEM(ret, k, t);
+    }
+done:
+    PyBuffer_Release(&bv);
+    PyBuffer_Release(&br);
+    PyBuffer_Release(&bl);
+    return ret;
+}
+
 /* solve_one(points, mult|None, end_mode, a0, a1, c_int|None, c_val|None, tol, maxiter, u_out, hist, rowpar)
    -> (status, reason, iterations, history length, residual); rowpar: 2 + constraints doubles */
 static PyObject *ws_py_solve_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
@@ -2175,6 +2225,8 @@ static PyMethodDef ws_methods[] = {
     {"solve_many", (PyCFunction)(void (*)(void))ws_py_solve_many, METH_FASTCALL, "Solve many splines."},
     {"build_splines", (PyCFunction)(void (*)(void))ws_py_build_splines, METH_FASTCALL,
      "build_splines(cls, base, names, columns, out, where): a batch's result objects (see the source)."},
+    {"row_tuples", (PyCFunction)(void (*)(void))ws_py_row_tuples, METH_FASTCALL,
+     "row_tuples(values, lengths, rows): a tuple of each row's first values (see the source)."},
     {"solve_one", (PyCFunction)(void (*)(void))ws_py_solve_one, METH_FASTCALL, "Solve one spline."},
     {"thin", (PyCFunction)(void (*)(void))ws_py_thin, METH_FASTCALL,
      "thin(points, closed, tol, maxiter, out): interpolate(points) or a closed contour in one call (see the source)."},

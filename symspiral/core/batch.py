@@ -627,13 +627,7 @@ def _build(mod, out: list, where: list, P: np.ndarray, scale: np.ndarray, raw: d
         # one array per field (theta copied out of U, so that a kept spline holds its own fields' stacks only)
         RHO, DS, TH = U[:, :K1] * h, U[:, K1:K1 + n] * h, U[:, K1 + n:].copy()
         info = raw["info"][conv]
-        hls = info[:, 3].tolist()
-        top = max(hls)
-        H = raw["hist"][conv, :top].tolist()
-        if min(hls) == top:  # the common case: every history of one length
-            hist = list(map(tuple, H))
-        else:
-            hist = [tuple(hs[:hl]) for hs, hl in zip(H, hls)]
+        hist = mod.row_tuples(raw["hist"], raw["info"][:, 3].copy(), conv.astype(np.int64))  # (C,) tuples
         cls, plain, made = _spline_defaults()
         fill = _filler(template := _row_template(n1, opts, K1))
         shared = {"multiplicity": mt or (1,) * n1, "families": ("logspiral",) * n, "converged": True}
