@@ -529,11 +529,11 @@ def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Opti
     out: list = [None] * S
     mult = opts.get("multiplicity")
     mt = tuple(int(m) for m in mult) if mult is not None else None
-    groups = []  # (indices, stacked points (G, n1, 2))
+    groups = []  # (indices, stacked points (G, n1, 2), the sets' own arrays or None)
     if isinstance(point_sets, np.ndarray):  # (S, n1, 2): one stack as it is
         P = point_sets
         if P.dtype.kind in "fiu" and P.shape[2] == 2 and P.shape[1] >= 3:
-            groups.append((np.arange(S), np.array(P, dtype=float)))
+            groups.append((np.arange(S), np.array(P, dtype=float), None))
     else:
         try:  # every set a float64 array of one shape (the common batch): one stack, no per-set steps
             kinds = {(p.__class__, p.dtype, p.shape) for p in point_sets}
@@ -543,7 +543,7 @@ def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Opti
             cls_, dt, shape = next(iter(kinds))
             if cls_ is np.ndarray and dt == _F8 and len(shape) == 2 and shape[1] == 2 and shape[0] >= 3:
                 # one copy in C (np.stack would make a view of each set in Python first)
-                groups.append((np.arange(S), np.concatenate(point_sets).reshape(S, shape[0], 2)))
+                groups.append((np.arange(S), np.concatenate(point_sets).reshape(S, shape[0], 2), point_sets))
     if not groups and not isinstance(point_sets, np.ndarray):
         by_len: dict = {}
         for i, p in enumerate(point_sets):
@@ -557,9 +557,9 @@ def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Opti
             g[0].append(i)
             g[1].append(p)
         for n1, (idx, arrs) in by_len.items():
-            groups.append((np.array(idx, np.intp), np.stack(arrs)))
+            groups.append((np.array(idx, np.intp), np.stack(arrs), arrs))
     given = opts
-    for idx, P in groups:
+    for idx, P, arrays in groups:
         n1 = P.shape[1]
         if mt is not None and len(mt) != n1:
             continue  # the general path names the mismatch
@@ -568,12 +568,12 @@ def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Opti
             _encode(opts.get("end_tangents", "cubic"), opts.get("tangents"), None, None, opts.get("merge", ()))
         if enc is None:
             continue  # the general path
-        if not _solve_group(mod, out, idx, P, enc, tol, maxiter, mult, mt, opts):
+        if not _solve_group(mod, out, idx, P, arrays, enc, tol, maxiter, mult, mt, opts):
             return None
     return out
 
 
-def _solve_group(mod, out: list, idx: np.ndarray, P: np.ndarray, enc, tol: float, maxiter: int, mult, mt,
+def _solve_group(mod, out: list, idx: np.ndarray, P: np.ndarray, arrays, enc, tol: float, maxiter: int, mult, mt,
                  opts: dict) -> bool:
     """One stack of sets of one length: framed, solved in one compiled call, splines built."""
     from ..codegen.whole_solve import solve_packed
@@ -584,6 +584,8 @@ def _solve_group(mod, out: list, idx: np.ndarray, P: np.ndarray, enc, tol: float
         if not good.any():
             return True
         idx, P, centre, scale = idx[good], P[good], centre[good], scale[good]
+        if arrays is not None:
+            arrays = [arrays[k] for k in np.flatnonzero(good).tolist()]
     G, n1 = P.shape[0], P.shape[1]
     Q = (P - centre[:, None, :]) / scale[:, None, None]
     raw = solve_packed(mod, Q.reshape(-1, 2), np.full(G, n1, np.int64), np.ones(G, bool), enc, tol, maxiter, mult)
@@ -594,20 +596,25 @@ def _solve_group(mod, out: list, idx: np.ndarray, P: np.ndarray, enc, tol: float
         out[idx[s]] = ALONE  # no descent: interpolate goes on from the compiled iterate (Levenberg–Marquardt)
     conv = np.flatnonzero(status == 0)
     if len(conv):
-        _build(mod, out, idx[conv].tolist(), P[conv], scale[conv], raw, conv, n1, opts, mt)
+        if arrays is None:  # a 3-D array given: rows of its float copy
+            points = list(P[conv])
+        else:  # each spline's points are the array it was given (read as floats), as interpolate's are
+            points = list(arrays) if len(conv) == len(arrays) else [arrays[k] for k in conv.tolist()]
+        _build(mod, out, idx[conv].tolist(), points, scale[conv], raw, conv, n1, opts, mt)
     return True
 
 
-def _build(mod, out: list, where: list, P: np.ndarray, scale: np.ndarray, raw: dict, conv: np.ndarray, n1: int,
+def _build(mod, out: list, where: list, points: list, scale: np.ndarray, raw: dict, conv: np.ndarray, n1: int,
            opts: dict, mt):
     """The ``Spline`` of each converged set from the packed outputs (every set of the stack has the same
     unknowns, so each output is a 2-D array cut row by row): the same values, in the same floating-point
     operations, as ``interpolate`` builds them.
 
     The objects are made by the compiled module's ``build_splines`` in one call: per spline the object and
-    its field dict (a copy of the fields all share, its own set in), no Python code.  Its arrays are row views
-    of one array per field for the stack (``points``, ``rho``, ``ds``, ``theta``: no copies), so a spline kept
-    keeps its field's array for the whole stack alive (about 70 bytes per spline per field at ten points).
+    its field dict (a copy of the fields all share, its own set in), no Python code.  Its ``points`` are the array it
+    was given (as ``interpolate``'s are; rows of a float copy for a 3-D array), its ``rho``, ``ds`` and
+    ``theta`` row views of one array per field for the stack (no copies), so a spline kept keeps those three
+    arrays of its whole stack alive (8 (3 n + 2) bytes per spline of the stack).
     Its constraint records (fresh dicts and lists each, :func:`~symspiral.core.fast._filler`) are made on
     their first read (:class:`~symspiral.core.spline._Deferred`), so the cyclic garbage collector does not
     traverse some 100,000 of them per 10,000 splines; the ones read, pickled or written are those
@@ -632,7 +639,7 @@ def _build(mod, out: list, where: list, P: np.ndarray, scale: np.ndarray, raw: d
         fill = _filler(template := _row_template(n1, opts, K1))
         shared = {"multiplicity": mt or (1,) * n1, "families": ("logspiral",) * n, "converged": True}
         names = ["points", "rho", "ds", "theta", "iterations", "residual", "residual_history"]
-        cols = [list(P), list(RHO), list(DS), list(TH), info[:, 2].tolist(), raw["resid"][conv].tolist(), hist]
+        cols = [points, list(RHO), list(DS), list(TH), info[:, 2].tolist(), raw["resid"][conv].tolist(), hist]
         if any(tangent for _, tangent in template):  # records with each spline's tangents: its own maker
             stride = 2 + raw["nc"]
             rp = raw["rowpar"].reshape(-1, stride)[conv, :raw["nrow"]].tolist()
