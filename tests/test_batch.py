@@ -562,9 +562,10 @@ def test_the_batchs_splines_read_pickle_copy_and_write_as_interpolates(options):
 
 
 def test_the_batch_leaves_few_objects_to_the_garbage_collector():
-    # per spline the object, its field dict and its residual history (a tuple of floats, untracked at the
-    # collector's first pass): the records, made on first read, are not among them (they had been 7 more
-    # objects a spline, which the collector traversed again and again as they aged)
+    # per spline the object (its fields in the instance, no dict) and its residual history (a tuple of
+    # floats, untracked at the collector's first pass): the records, made on first read, are not among them
+    # (with the field dict they had been 8 more objects a spline, which the collector traversed again and
+    # again as they aged)
     import gc
 
     _compiled()
@@ -579,7 +580,7 @@ def test_the_batch_leaves_few_objects_to_the_garbage_collector():
     finally:
         gc.enable()
     assert all(isinstance(s, ss.Spline) for s in many)
-    assert made <= 3 * len(sets) + 50, made / len(sets)
+    assert made <= 2 * len(sets) + 50, made / len(sets)
     [s.constraints for s in many]
     assert len(gc.get_objects()) - before >= made + 5 * len(sets)  # the count can fail: the records do count
 
@@ -591,14 +592,16 @@ def test_the_builders_name_bad_arguments():
     mod = _module_or_reason("logspiral")[0]
     out = [None, None]
     with pytest.raises(TypeError, match="build_splines"):
-        mod.build_splines(ss.Spline, {}, ("rho",), [[1.0]], out, [0])
+        mod.build_splines(ss.Spline, ("rho",), [[1.0]], (True,), out, [0])
     with pytest.raises(ValueError, match="len\\(where\\)"):
-        mod.build_splines(ss.Spline, {}, ("rho",), ([1.0, 2.0],), out, [0])
+        mod.build_splines(ss.Spline, ("rho",), ([1.0, 2.0],), (True,), out, [0])
     with pytest.raises(IndexError, match="outside out"):
-        mod.build_splines(ss.Spline, {}, ("rho",), ([1.0],), out, [2])
+        mod.build_splines(ss.Spline, ("rho",), ([1.0],), (True,), out, [2])
     assert out == [None, None]
-    mod.build_splines(ss.Spline, {"ds": 3.0}, ("rho",), ([1.0],), out, [1])
+    mod.build_splines(ss.Spline, ("rho", "ds"), ([1.0], 3.0), (True, False), out, [1])
     assert out[0] is None and type(out[1]) is ss.Spline and (out[1].rho, out[1].ds) == (1.0, 3.0)
+    with pytest.raises(Exception):  # noqa: B017  (the frozen dataclass refuses assignment as ever)
+        out[1].rho = 2.0
     v = np.arange(6.0).reshape(2, 3)
     assert mod.row_tuples(v, np.array([2, 3]), np.array([1, 0])) == [(3.0, 4.0, 5.0), (0.0, 1.0)]
     with pytest.raises(IndexError, match="outside"):

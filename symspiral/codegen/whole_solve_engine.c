@@ -1760,12 +1760,13 @@ done:
     return ret;
 }
 
-/* build_splines(cls, base, names, columns, out, where): the result objects of a batch in one call (the GIL
-   held; core.batch._build).  For k < C = len(where): obj = object.__new__(cls), its __dict__ a copy of base
-   (the fields every object shares, in field order) with names[q] set to columns[q][k], and out[where[k]] =
-   obj.  columns: lists of C items each.  The dataclass __init__ and its checks are not run: the caller has
-   made and checked the values for the whole stack at once.  Per object one allocation of the object and one
-   of its dict, no Python call; the values are shared references (the lists' items), not copies. */
+/* build_splines(cls, names, values, each, out, where): the result objects of a batch in one call (the GIL
+   held; core.batch._build).  For k < C = len(where): obj = object.__new__(cls), then for every q in order
+   obj.<names[q]> = values[q][k] where each[q], else values[q] (one object all share), set as
+   object.__setattr__ sets it (so the attributes sit where the dataclass __init__ puts them: the instance's
+   own values, no dict made), and out[where[k]] = obj.  values[q] with each[q]: a list of C items.  The
+   dataclass __init__ and its checks are not run: the caller has made and checked the values for the whole
+   stack at once.  Per object one allocation and no Python call; the values are shared references. */
 static PyObject *ws_py_build_splines(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
@@ -1773,17 +1774,26 @@ static PyObject *ws_py_build_splines(PyObject *self, PyObject *const *args, Py_s
         PyErr_SetString(PyExc_TypeError, "build_splines takes 6 arguments");
         return NULL;
     }
-    PyObject *cls = args[0], *base = args[1], *names = args[2], *cols = args[3], *out = args[4], *where = args[5];
-    if (!PyType_Check(cls) || !PyDict_Check(base) || !PyTuple_Check(names) || !PyTuple_Check(cols) ||
-        !PyList_Check(out) || !PyList_Check(where) || PyTuple_GET_SIZE(names) != PyTuple_GET_SIZE(cols)) {
-        PyErr_SetString(PyExc_TypeError, "build_splines(type, dict, tuple of names, tuple of lists, list, list)");
+    PyObject *cls = args[0], *names = args[1], *vals = args[2], *each = args[3], *out = args[4], *where = args[5];
+    if (!PyType_Check(cls) || !PyTuple_Check(names) || !PyTuple_Check(vals) || !PyTuple_Check(each) ||
+        !PyList_Check(out) || !PyList_Check(where) || PyTuple_GET_SIZE(names) != PyTuple_GET_SIZE(vals) ||
+        PyTuple_GET_SIZE(names) != PyTuple_GET_SIZE(each)) {
+        PyErr_SetString(PyExc_TypeError, "build_splines(type, names, values, each: tuples of one length, list, list)");
         return NULL;
     }
     const Py_ssize_t C = PyList_GET_SIZE(where), F = PyTuple_GET_SIZE(names), S = PyList_GET_SIZE(out);
+    if (F > 64) {
+        PyErr_SetString(PyExc_ValueError, "build_splines: at most 64 names");
+        return NULL;
+    }
+    char per[64];
     for (Py_ssize_t q = 0; q < F; ++q) {
-        PyObject *c = PyTuple_GET_ITEM(cols, q);
-        if (!PyUnicode_Check(PyTuple_GET_ITEM(names, q)) || !PyList_Check(c) || PyList_GET_SIZE(c) != C) {
-            PyErr_SetString(PyExc_ValueError, "build_splines: every name a str, every column a list of len(where) items");
+        PyObject *v = PyTuple_GET_ITEM(vals, q);
+        const int e = PyObject_IsTrue(PyTuple_GET_ITEM(each, q));
+        if (e < 0) return NULL;
+        per[q] = (char)e;
+        if (!PyUnicode_Check(PyTuple_GET_ITEM(names, q)) || (e && (!PyList_Check(v) || PyList_GET_SIZE(v) != C))) {
+            PyErr_SetString(PyExc_ValueError, "build_splines: every name a str, every value of each a list of len(where) items");
             return NULL;
         }
     }
@@ -1800,13 +1810,15 @@ static PyObject *ws_py_build_splines(PyObject *self, PyObject *const *args, Py_s
     for (Py_ssize_t k = 0; k < C; ++k) {
         PyObject *obj = PyBaseObject_Type.tp_new((PyTypeObject *)cls, empty, NULL);
         if (!obj) { Py_DECREF(empty); return NULL; }
-        PyObject *d = PyDict_Copy(base);
-        int bad = d == NULL;
-        for (Py_ssize_t q = 0; q < F && !bad; ++q)
-            bad = PyDict_SetItem(d, PyTuple_GET_ITEM(names, q), PyList_GET_ITEM(PyTuple_GET_ITEM(cols, q), k)) < 0;
-        if (!bad) bad = PyObject_GenericSetDict(obj, d, NULL) < 0;
-        Py_XDECREF(d);
-        if (bad) { Py_DECREF(obj); Py_DECREF(empty); return NULL; }
+        for (Py_ssize_t q = 0; q < F; ++q) {
+            PyObject *v = PyTuple_GET_ITEM(vals, q);
+            if (per[q]) v = PyList_GET_ITEM(v, k);
+            if (PyObject_GenericSetAttr(obj, PyTuple_GET_ITEM(names, q), v) < 0) {
+                Py_DECREF(obj);
+                Py_DECREF(empty);
+                return NULL;
+            }
+        }
         PyList_SetItem(out, PyLong_AsSsize_t(PyList_GET_ITEM(where, k)), obj); /* steals obj */
     }
     Py_DECREF(empty);
@@ -2224,7 +2236,7 @@ static PyMethodDef ws_methods[] = {
      "_resolves(): the Newton steps since the last _phase_times() solved with kept band factors (no LU)."},
     {"solve_many", (PyCFunction)(void (*)(void))ws_py_solve_many, METH_FASTCALL, "Solve many splines."},
     {"build_splines", (PyCFunction)(void (*)(void))ws_py_build_splines, METH_FASTCALL,
-     "build_splines(cls, base, names, columns, out, where): a batch's result objects (see the source)."},
+     "build_splines(cls, names, values, each, out, where): a batch's result objects (see the source)."},
     {"row_tuples", (PyCFunction)(void (*)(void))ws_py_row_tuples, METH_FASTCALL,
      "row_tuples(values, lengths, rows): a tuple of each row's first values (see the source)."},
     {"solve_one", (PyCFunction)(void (*)(void))ws_py_solve_one, METH_FASTCALL, "Solve one spline."},

@@ -610,8 +610,9 @@ def _build(mod, out: list, where: list, points: list, scale: np.ndarray, raw: di
     unknowns, so each output is a 2-D array cut row by row): the same values, in the same floating-point
     operations, as ``interpolate`` builds them.
 
-    The objects are made by the compiled module's ``build_splines`` in one call: per spline the object and
-    its field dict (a copy of the fields all share, its own set in), no Python code.  Its ``points`` are the array it
+    The objects are made by the compiled module's ``build_splines`` in one call: per spline one object, its
+    fields set as ``object.__setattr__`` sets them (where the dataclass ``__init__`` puts them), no Python
+    code.  Its ``points`` are the array it
     was given (as ``interpolate``'s are; rows of a float copy for a 3-D array), its ``rho``, ``ds`` and
     ``theta`` row views of one array per field for the stack (no copies), so a spline kept keeps those three
     arrays of its whole stack alive (8 (3 n + 2) bytes per spline of the stack).
@@ -637,27 +638,24 @@ def _build(mod, out: list, where: list, points: list, scale: np.ndarray, raw: di
         hist = mod.row_tuples(raw["hist"], raw["info"][:, 3].copy(), conv.astype(np.int64))  # (C,) tuples
         cls, plain, made = _spline_defaults()
         fill = _filler(template := _row_template(n1, opts, K1))
+        own = {"points": points, "rho": list(RHO), "ds": list(DS), "theta": list(TH),
+               "iterations": info[:, 2].tolist(), "residual": raw["resid"][conv].tolist(), "residual_history": hist}
         shared = {"multiplicity": mt or (1,) * n1, "families": ("logspiral",) * n, "converged": True}
-        names = ["points", "rho", "ds", "theta", "iterations", "residual", "residual_history"]
-        cols = [points, list(RHO), list(DS), list(TH), info[:, 2].tolist(), raw["resid"][conv].tolist(), hist]
         if any(tangent for _, tangent in template):  # records with each spline's tangents: its own maker
             stride = 2 + raw["nc"]
             rp = raw["rowpar"].reshape(-1, stride)[conv, :raw["nrow"]].tolist()
-            names.append(DEFERRED + "constraints")
-            cols.append(list(zip([fill] * C, map(tuple, rp))))
+            own[DEFERRED + "constraints"] = list(zip([fill] * C, map(tuple, rp)))
         else:  # no parameters (the default not-a-knot merges): one maker for all
             shared[DEFERRED + "constraints"] = (fill, ())
         for name, factory in made:  # fields with a default factory (none today): a fresh value each
+            own[name] = [factory() for _ in range(C)]
+        names, values, each = [], [], []
+        for f in dataclasses.fields(cls):  # every field in the dataclass's order (as __init__ sets them)
+            name = DEFERRED + "constraints" if f.name == "constraints" else f.name
             names.append(name)
-            cols.append([factory() for _ in range(C)])
-        base = {}
-        for f in dataclasses.fields(cls):  # every field in the dataclass's order (the dict's, as __init__'s)
-            if f.name == "constraints":
-                if DEFERRED + "constraints" in shared:
-                    base[DEFERRED + "constraints"] = shared[DEFERRED + "constraints"]
-                continue
-            base[f.name] = shared.get(f.name, plain.get(f.name))
-        mod.build_splines(cls, base, tuple(names), tuple(cols), out, where)
+            each.append(name in own)
+            values.append(own[name] if name in own else shared[name] if name in shared else plain[name])
+        mod.build_splines(cls, tuple(names), tuple(values), tuple(each), out, where)
     finally:
         if enabled:
             gc.enable()
