@@ -612,14 +612,14 @@ def _build(mod, out: list, where: list, points: list, scale: np.ndarray, raw: di
 
     The objects are made by the compiled module's ``build_splines`` in one call: per spline one object, its
     fields set as ``object.__setattr__`` sets them (where the dataclass ``__init__`` puts them), no Python
-    code.  Its ``points`` are the array it
-    was given (as ``interpolate``'s are; rows of a float copy for a 3-D array), its ``rho``, ``ds`` and
-    ``theta`` row views of one array per field for the stack (no copies), so a spline kept keeps those three
-    arrays of its whole stack alive (8 (3 n + 2) bytes per spline of the stack).
-    Its constraint records (fresh dicts and lists each, :func:`~symspiral.core.fast._filler`) are made on
-    their first read (:class:`~symspiral.core.spline._Deferred`), so the cyclic garbage collector does not
-    traverse some 100,000 of them per 10,000 splines; the ones read, pickled or written are those
-    ``interpolate`` makes.  The collector is off while the objects are made (they are acyclic)."""
+    code.  Its ``points`` are the array it was given (as ``interpolate``'s are; rows of a float copy for a
+    3-D array); its ``rho``, ``ds`` and ``theta`` are row views of one array per field for the stack (no
+    copies), so a spline kept keeps those three arrays of its whole stack alive (8 (3 n + 2) bytes per
+    spline of the stack).  Its constraint records (fresh dicts and lists each,
+    :func:`~symspiral.core.fast._filler`) are made on their first read
+    (:class:`~symspiral.core.spline._Deferred`), so the cyclic garbage collector does not traverse some
+    70,000 of them per 10,000 splines; the ones read, pickled or written are those ``interpolate`` makes.
+    The collector is off while the objects are made (they are acyclic)."""
     from .fast import _filler, _row_template, _spline_defaults
     from .spline import DEFERRED
 
