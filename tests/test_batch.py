@@ -608,3 +608,49 @@ def test_the_builders_name_bad_arguments():
         mod.row_tuples(v, np.array([2, 4]), np.array([1]))
     with pytest.raises(IndexError, match="outside"):
         mod.row_tuples(v, np.array([2, 3]), np.array([2]))
+
+
+@pytest.mark.parametrize("options", [("free", None, [0, 7]), ("cubic", None, ())])
+def test_the_stack_call_frames_and_solves_as_the_packed_call(options):
+    # solve_stack frames each set in C and writes the unknowns in data units; the packed call takes points
+    # framed by _frames_stacked (numpy): the same statuses, iterations, histories and row parameters, and
+    # the unknowns times the frame's scale, to the bit, on a stack with sets the frame refuses (a NaN, an
+    # infinity, no extent) and one whose scale overflows (the solve then refuses it)
+    from symspiral.codegen.whole_solve import _encode, _module_or_reason, solve_packed, solve_stack
+    from symspiral.core.fast import _frames_stacked
+
+    _compiled()
+    mod = _module_or_reason("logspiral")[0]
+    P = np.stack(_ten_point_sets(12, seed=8)) + np.random.default_rng(8).uniform(-3, 3, (12, 1, 2))
+    P[2, 4, 0] = np.nan
+    P[3, 0, 1] = np.inf
+    P[4] = 1.5
+    P[5] *= 1e308 / np.abs(P[5]).max()
+    P[6, :, 1] = -0.0
+    end, tangents, merge = options
+    enc = _encode(end, tangents, None, None, merge)
+    got = solve_stack(mod, P, enc, 1e-12, 50)
+    with np.errstate(all="ignore"):  # the refused sets' NaN and infinity
+        centre, scale, good = _frames_stacked(P)
+        Q = (P - centre[:, None, :]) / scale[:, None, None]
+    ref = solve_packed(mod, Q.reshape(-1, 2), np.full(12, 10, np.int64), good, enc, 1e-12, 50)
+    K1 = got["K1"]
+    assert K1 == 10 and got["nrow"] == ref["nrow"]
+    st = got["info"][:, 0]
+    assert list(st[2:6]) == [5, 5, 5, 5] and (st[[0, 1, 7, 8, 9, 10, 11]] == 0).all()
+    ok = good & (ref["info"][:, 0] == 0)
+    assert np.array_equal(ok, st == 0)
+    for s in np.flatnonzero(ok):  # the packed call's unknowns (sets the frame refused take no room)
+        u = ref["u"][ref["u_off"][s]:ref["u_off"][s + 1]]
+        want = np.concatenate([u[:K1 + 9] * scale[s], u[K1 + 9:]])
+        assert np.array_equal(got["u"][s].view(np.uint64), want.view(np.uint64))
+    assert np.array_equal(got["info"][ok], ref["info"][ok])
+    for s in np.flatnonzero(ok):
+        hl = got["info"][s, 3]
+        assert np.array_equal(got["hist"][s, :hl], ref["hist"][s, :hl]) and got["resid"][s] == ref["resid"][s]
+    stride = 2 + ref["nc"]
+    assert np.array_equal(got["rowpar"][ok, :got["nrow"]], ref["rowpar"].reshape(-1, stride)[ok, :got["nrow"]],
+                          equal_nan=True)  # merges: NaN
+    with pytest.raises(ValueError, match="float64"):
+        mod.solve_stack(P[:, :, :1].copy(), None, 2, 0.0, 0.0, None, None, 1e-12, 50, got["u"], got["info"],
+                        got["resid"], got["hist"], got["rowpar"])

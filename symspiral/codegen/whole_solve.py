@@ -857,6 +857,40 @@ def solve_packed(mod, pts: np.ndarray, sizes: np.ndarray, ok: np.ndarray, enc, t
             "rowpar": rowpar, "K1": K1, "nrow": (0 if mode == 2 else 2) + nc, "nc": nc, "ok": ok}
 
 
+def solve_stack(mod, P: np.ndarray, enc, tol: float, maxiter: int, multiplicity=None) -> dict | None:
+    """The compiled batch on a stack ``P`` (G, n1, 2) of point sets of one length in data units, all with
+    the options ``enc`` (:func:`_encode`): each set framed in C as ``core.fast._frames_stacked`` frames it
+    (the same operations), solved, and where it converged its unknowns written in data units, all in one
+    call without the GIL.  Returns ``u`` (G, N): knot values, lengths, angles; ``info`` (G, 4): status,
+    reason, iterations, history length (status 5 where a point is not finite or the set has no extent:
+    not solved); ``resid`` (G,), ``hist`` (G, maxiter + 1), ``rowpar`` (G, 2 + constraints), ``K1``,
+    ``nrow``, ``nc``; or None when ``multiplicity`` is not one integer per point."""
+    G, n1 = P.shape[0], P.shape[1]
+    m1 = None
+    if multiplicity is not None:
+        m1 = np.ascontiguousarray(multiplicity, np.int64)
+        if m1.ndim != 1 or len(m1) != n1:
+            return None
+    K1 = int(m1.sum()) if m1 is not None else n1
+    N = K1 + 2 * (n1 - 1) + 1
+    mode, a0, a1, ci, cv = enc
+    nc = 0 if ci is None else len(ci)
+    if nc:
+        ci, cv = np.ascontiguousarray(ci, np.int64), np.ascontiguousarray(cv, np.float64)
+    else:
+        ci = cv = None
+    u = np.empty((G, N))
+    info = np.empty((G, 4), np.int64)
+    resid = np.empty(G)
+    hist = np.empty((G, maxiter + 1))
+    rowpar = np.empty((G, 2 + nc))
+    if G:
+        mod.solve_stack(np.ascontiguousarray(P, dtype=np.float64), m1, int(mode), float(a0), float(a1), ci, cv,
+                        float(tol), int(maxiter), u, info, resid, hist, rowpar)
+    return {"u": u, "info": info, "resid": resid, "hist": hist, "rowpar": rowpar, "K1": K1,
+            "nrow": (0 if mode == 2 else 2) + nc, "nc": nc}
+
+
 def compiled_solve_many(point_sets: Sequence, **options) -> list:
     """:func:`compiled_solve` of every point set (same options for all), in one compiled call.
 

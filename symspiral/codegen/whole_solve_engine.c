@@ -1760,6 +1760,128 @@ done:
     return ret;
 }
 
+/* solve_stack(points, mult|None, end_mode, a0, a1, c_int|None, c_val|None, tol, maxiter, u, info, resid, hist,
+               rowpar)
+   The sets of one length of a batch (core.batch._solve_group), all with the same options, in one call without
+   the GIL.  points: G sets of n1 points, doubles (G, n1, 2), C-contiguous; mult: n1 int64 or None; c_int (nc, 3)
+   int64 and c_val (nc) doubles: the constraints, the same for every set.  Each set is framed as
+   core.fast._frames_stacked frames it (Frame.of: no shift where the points are finite, the power of two above
+   the half extent, h; q = p / h, the same operations), solved, and where it converged its unknowns are written
+   to u (G, N) in data units (knot values and lengths times h, angles as they are: the operations of
+   core.batch's former numpy steps).  info (G, 4): status, reason, iterations, history length; a set with a
+   point not finite or no extent is status 5 (not handled), reason 1, not solved.  resid (G); hist
+   (G, maxiter + 1); rowpar (G, 2 + nc). */
+static PyObject *ws_py_solve_stack(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 14) {
+        PyErr_SetString(PyExc_TypeError, "solve_stack takes 14 arguments");
+        return NULL;
+    }
+    const long long end_mode = PyLong_AsLongLong(args[2]);
+    const double a0 = PyFloat_AsDouble(args[3]), a1 = PyFloat_AsDouble(args[4]), tol = PyFloat_AsDouble(args[7]);
+    const Py_ssize_t maxiter = PyLong_AsSsize_t(args[8]);
+    if (PyErr_Occurred()) return NULL;
+    if (maxiter < 0) { PyErr_SetString(PyExc_ValueError, "maxiter must be >= 0"); return NULL; }
+    const int have_m = args[1] != Py_None, have_c = args[5] != Py_None;
+    Py_buffer bp, bm, bci, bcv, bu, bi, br, bh, bq;
+    int got = 0;
+    PyObject *ret = NULL;
+    if (PyObject_GetBuffer(args[0], &bp, PyBUF_ND | PyBUF_FORMAT | PyBUF_C_CONTIGUOUS) < 0) return NULL;
+    got = 1;
+    const char *fmt = bp.format ? bp.format : "B";
+    if (bp.ndim != 3 || bp.shape[2] != 2 || bp.shape[1] < 3 || bp.itemsize != 8 ||
+        !(strcmp(fmt, "d") == 0 || strcmp(fmt, "=d") == 0)) {
+        PyErr_SetString(PyExc_ValueError, "solve_stack: points must be float64 (G, n1 >= 3, 2), C-contiguous");
+        goto done;
+    }
+    const Py_ssize_t G = bp.shape[0], np1 = bp.shape[1];
+    if (have_m) { if (ws_buf(args[1], &bm, 0, 8, np1, "mult") == 0) got = 2; else goto done; }
+    got = 2;
+    Py_ssize_t nuser = 0;
+    if (have_c) {
+        if (PyObject_GetBuffer(args[6], &bcv, PyBUF_C_CONTIGUOUS) < 0) goto done;
+        got = 3;
+        nuser = bcv.len / 8;
+        if (ws_buf(args[5], &bci, 0, 8, 3 * nuser, "c_int") == 0) got = 4; else goto done;
+    }
+    got = 4;
+    const int64_t *mu = have_m ? (const int64_t *)bm.buf : NULL;
+    int64_t K1 = 0;
+    for (Py_ssize_t i = 0; i < np1; ++i) K1 += mu ? mu[i] : 1;
+    const Py_ssize_t N = K1 + 2 * (np1 - 1) + 1, nrow = 2 + nuser;
+    if (ws_buf(args[9], &bu, 1, 8, G * N, "u") == 0) got = 5; else goto done;
+    if (ws_buf(args[10], &bi, 1, 8, 4 * G, "info") == 0) got = 6; else goto done;
+    if (ws_buf(args[11], &br, 1, 8, G, "resid") == 0) got = 7; else goto done;
+    if (ws_buf(args[12], &bh, 1, 8, (maxiter + 1) * G, "hist") == 0) got = 8; else goto done;
+    if (ws_buf(args[13], &bq, 1, 8, nrow * G, "rowpar") == 0) got = 9; else goto done;
+    {
+        const double *P = (const double *)bp.buf;
+        const int64_t *ci = have_c ? (const int64_t *)bci.buf : NULL;
+        const double *cv = have_c ? (const double *)bcv.buf : NULL;
+        double *u = (double *)bu.buf, *rs = (double *)br.buf, *hs = (double *)bh.buf, *rq = (double *)bq.buf;
+        int64_t *info = (int64_t *)bi.buf;
+        double *q = (double *)malloc((size_t)(2 * np1) * sizeof(double));
+        if (!q) { PyErr_NoMemory(); goto done; }
+        Work own = {NULL, 0, NULL, 0, NULL, 0};
+        const int kept = !g_work_busy;
+        Work *wk = kept ? &g_work : &own;
+        if (kept) g_work_busy = 1;
+        Py_BEGIN_ALLOW_THREADS
+        for (Py_ssize_t s = 0; s < G; ++s) {
+            const double *p = P + 2 * np1 * s;
+            Outcome o;
+            o.status = ST_NOT_HANDLED; o.reason = NH_POINTS; o.iterations = 0; o.hlen = 0; o.residual = NAN;
+            int finite = 1;
+            for (Py_ssize_t k = 0; k < 2 * np1; ++k) finite &= isfinite(p[k]) != 0;
+            double lo0 = p[0], hi0 = p[0], lo1 = p[1], hi1 = p[1];
+            for (Py_ssize_t i = 1; i < np1 && finite; ++i) {
+                const double x = p[2 * i], y = p[2 * i + 1];
+                if (x < lo0) lo0 = x;
+                if (x > hi0) hi0 = x;
+                if (y < lo1) lo1 = y;
+                if (y > hi1) hi1 = y;
+            }
+            if (finite && (hi0 - lo0 > 0 || hi1 - lo1 > 0)) {
+                /* _frames_of_bounds: the half extents, the larger (the first where equal), 2^(e + 1) */
+                const double e0 = hi0 / 2 - lo0 / 2, e1 = hi1 / 2 - lo1 / 2;
+                const double extent = e0 >= e1 ? e0 : e1;
+                int ex;
+                frexp(extent, &ex);
+                const double h = ldexp(1.0, ex + 1);
+                for (Py_ssize_t k = 0; k < 2 * np1; ++k) q[k] = (p[k] - 0.0) / h;
+                double *us = u + N * s;
+                ws_solve_one(np1, q, mu, end_mode, a0, a1, nuser, ci, cv, tol, maxiter, us, hs + (maxiter + 1) * s,
+                             rq + nrow * s, &o, wk);
+                if (o.status == ST_CONVERGED)
+                    for (Py_ssize_t j = 0; j < K1 + np1 - 1; ++j) us[j] = us[j] * h; /* knot values, lengths */
+            }
+            info[4 * s] = o.status;
+            info[4 * s + 1] = o.reason;
+            info[4 * s + 2] = o.iterations;
+            info[4 * s + 3] = o.hlen;
+            rs[s] = o.residual;
+        }
+        Py_END_ALLOW_THREADS
+        if (kept) g_work_busy = 0;
+        else ws_work_free(&own);
+        free(q);
+    }
+    ret = Py_None;
+    Py_INCREF(ret);
+done:
+    if (got >= 9) PyBuffer_Release(&bq);
+    if (got >= 8) PyBuffer_Release(&bh);
+    if (got >= 7) PyBuffer_Release(&br);
+    if (got >= 6) PyBuffer_Release(&bi);
+    if (got >= 5) PyBuffer_Release(&bu);
+    if (got >= 4 && have_c) PyBuffer_Release(&bci);
+    if (got >= 3 && have_c) PyBuffer_Release(&bcv);
+    if (got >= 2 && have_m) PyBuffer_Release(&bm);
+    PyBuffer_Release(&bp);
+    return ret;
+}
+
 /* build_splines(cls, names, values, each, out, where): the result objects of a batch in one call (the GIL
    held; core.batch._build).  For k < C = len(where): obj = object.__new__(cls), then for every q in order
    obj.<names[q]> = values[q][k] where each[q], else values[q] (one object all share), set as
@@ -2235,6 +2357,8 @@ static PyMethodDef ws_methods[] = {
     {"_resolves", (PyCFunction)(void (*)(void))ws_py_resolves, METH_FASTCALL,
      "_resolves(): the Newton steps since the last _phase_times() solved with kept band factors (no LU)."},
     {"solve_many", (PyCFunction)(void (*)(void))ws_py_solve_many, METH_FASTCALL, "Solve many splines."},
+    {"solve_stack", (PyCFunction)(void (*)(void))ws_py_solve_stack, METH_FASTCALL,
+     "solve_stack(points, mult, end_mode, a0, a1, c_int, c_val, tol, maxiter, u, info, resid, hist, rowpar): a stack of sets of one length, framed and solved (see the source)."},
     {"build_splines", (PyCFunction)(void (*)(void))ws_py_build_splines, METH_FASTCALL,
      "build_splines(cls, names, values, each, out, where): a batch's result objects (see the source)."},
     {"row_tuples", (PyCFunction)(void (*)(void))ws_py_row_tuples, METH_FASTCALL,

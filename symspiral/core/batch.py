@@ -575,20 +575,12 @@ def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Opti
 
 def _solve_group(mod, out: list, idx: np.ndarray, P: np.ndarray, arrays, enc, tol: float, maxiter: int, mult, mt,
                  opts: dict) -> bool:
-    """One stack of sets of one length: framed, solved in one compiled call, splines built."""
-    from ..codegen.whole_solve import solve_packed
-    from .fast import ALONE, _frames_stacked
+    """One stack of sets of one length: framed and solved in one compiled call, splines built."""
+    from ..codegen.whole_solve import solve_stack
+    from .fast import ALONE
 
-    centre, scale, good = _frames_stacked(P)
-    if not good.all():
-        if not good.any():
-            return True
-        idx, P, centre, scale = idx[good], P[good], centre[good], scale[good]
-        if arrays is not None:
-            arrays = [arrays[k] for k in np.flatnonzero(good).tolist()]
-    G, n1 = P.shape[0], P.shape[1]
-    Q = (P - centre[:, None, :]) / scale[:, None, None]
-    raw = solve_packed(mod, Q.reshape(-1, 2), np.full(G, n1, np.int64), np.ones(G, bool), enc, tol, maxiter, mult)
+    n1 = P.shape[1]
+    raw = solve_stack(mod, P, enc, tol, maxiter, mult)
     if raw is None:
         return False
     status = raw["info"][:, 0]
@@ -600,12 +592,11 @@ def _solve_group(mod, out: list, idx: np.ndarray, P: np.ndarray, arrays, enc, to
             points = list(P[conv])
         else:  # each spline's points are the array it was given (read as floats), as interpolate's are
             points = list(arrays) if len(conv) == len(arrays) else [arrays[k] for k in conv.tolist()]
-        _build(mod, out, idx[conv].tolist(), points, scale[conv], raw, conv, n1, opts, mt)
+        _build(mod, out, idx[conv].tolist(), points, raw, conv, n1, opts, mt)
     return True
 
 
-def _build(mod, out: list, where: list, points: list, scale: np.ndarray, raw: dict, conv: np.ndarray, n1: int,
-           opts: dict, mt):
+def _build(mod, out: list, where: list, points: list, raw: dict, conv: np.ndarray, n1: int, opts: dict, mt):
     """The ``Spline`` of each converged set from the packed outputs (every set of the stack has the same
     unknowns, so each output is a 2-D array cut row by row): the same values, in the same floating-point
     operations, as ``interpolate`` builds them.
@@ -613,9 +604,9 @@ def _build(mod, out: list, where: list, points: list, scale: np.ndarray, raw: di
     The objects are made by the compiled module's ``build_splines`` in one call: per spline one object, its
     fields set as ``object.__setattr__`` sets them (where the dataclass ``__init__`` puts them), no Python
     code.  Its ``points`` are the array it was given (as ``interpolate``'s are; rows of a float copy for a
-    3-D array); its ``rho``, ``ds`` and ``theta`` are row views of one array per field for the stack (no
-    copies), so a spline kept keeps those three arrays of its whole stack alive (8 (3 n + 2) bytes per
-    spline of the stack).  Its constraint records (fresh dicts and lists each,
+    3-D array); its ``rho``, ``ds`` and ``theta`` are row views of the stack's unknowns (G, 3 n + 2),
+    written in data units by the compiled call (no copies), so a spline kept keeps that array of its whole
+    stack alive (8 (3 n + 2) bytes per spline of the stack).  Its constraint records (fresh dicts and lists each,
     :func:`~symspiral.core.fast._filler`) are made on their first read
     (:class:`~symspiral.core.spline._Deferred`), so the cyclic garbage collector does not traverse some
     70,000 of them per 10,000 splines; the ones read, pickled or written are those ``interpolate`` makes.
@@ -624,16 +615,13 @@ def _build(mod, out: list, where: list, points: list, scale: np.ndarray, raw: di
     from .spline import DEFERRED
 
     n = n1 - 1
-    K1 = int(raw["K1"][0])
-    N = K1 + 2 * n + 1
+    K1 = int(raw["K1"])
     C = len(where)
     enabled = gc.isenabled()
     gc.disable()
     try:
-        U = raw["u"].reshape(-1, N)[conv]  # (C, N): each converged set's unknowns
-        h = scale[:, None]
-        # one array per field (theta copied out of U, so that a kept spline holds its own fields' stacks only)
-        RHO, DS, TH = U[:, :K1] * h, U[:, K1:K1 + n] * h, U[:, K1 + n:].copy()
+        U = raw["u"] if C == len(raw["u"]) else raw["u"][conv]  # (C, N): each spline's unknowns, data units
+        RHO, DS, TH = U[:, :K1], U[:, K1:K1 + n], U[:, K1 + n:]
         info = raw["info"][conv]
         hist = mod.row_tuples(raw["hist"], raw["info"][:, 3].copy(), conv.astype(np.int64))  # (C,) tuples
         cls, plain, made = _spline_defaults()
