@@ -1,11 +1,11 @@
 """``interpolate_many``: many independent splines solved together.
 
 Where the options are ones the compiled whole solve covers (log spirals; end tangents, tangent pins,
-merges, double knots), the point sets of one length are stacked, framed and scaled together and go
-through one compiled call (``solve_many`` in ``codegen/whole_solve_engine.c``), which releases the
-GIL while it solves: ``executor="threads"`` runs chunks of the sets on several threads at once, with
-results bit-identical to the serial call (each set is solved on its own, whatever chunk it is in).
-The ``Spline`` objects are built from the packed outputs in bulk.
+merges, double knots), the point sets of one length are stacked and go through one compiled call
+(``solve_stack`` in ``codegen/whole_solve_engine.c``: each set framed, solved and its unknowns scaled
+to data units), which releases the GIL: ``executor="threads"`` runs chunks of the sets on several
+threads at once, with results bit-identical to the serial call (each set is solved on its own, whatever
+chunk it is in).  One more compiled call (``build_splines``) makes the ``Spline`` objects.
 
 The other point sets go the general way: each spline's :class:`~symspiral.core.problem.Problem` is
 built by the same ``build_problem`` as :func:`symspiral.interpolate` uses (its checks, end
