@@ -339,8 +339,9 @@ def test_dask_from_a_plain_script_threads_by_default_processes_need_the_guard(tm
 
 
 def test_the_guard_check_reads_the_script_without_running_it():
-    from symspiral.core.batch import _is_main_test
     import ast
+
+    from symspiral.core.batch import _is_main_test
 
     def test(src):
         return _is_main_test(ast.parse(src).body[0].test)
@@ -542,7 +543,10 @@ def test_the_batchs_splines_read_pickle_copy_and_write_as_interpolates(options):
     _compiled()
     sets = _ten_point_sets(4)
     refs = [ss.interpolate(p, **options) for p in sets]
-    fresh = lambda: interpolate_many(sets, **options)  # noqa: E731  (splines none of whose records was read)
+
+    def fresh():  # splines none of whose records was read
+        return interpolate_many(sets, **options)
+
     assert all(DEFERRED + "constraints" in s.__dict__ and "constraints" not in s.__dict__ for s in fresh())
     for s, ref in zip(fresh(), refs):
         t = pickle.loads(pickle.dumps(s))
@@ -616,7 +620,12 @@ def test_the_stack_call_frames_and_solves_as_the_packed_call(options):
     # framed by _frames_stacked (numpy): the same statuses, iterations, histories and row parameters, and
     # the unknowns times the frame's scale, to the bit, on a stack with sets the frame refuses (a NaN, an
     # infinity, no extent) and one whose scale overflows (the solve then refuses it)
-    from symspiral.codegen.whole_solve import _encode, _module_or_reason, solve_packed, solve_stack
+    from symspiral.codegen.whole_solve import (
+        _encode,
+        _module_or_reason,
+        solve_packed,
+        solve_stack,
+    )
     from symspiral.core.fast import _frames_stacked
 
     _compiled()
