@@ -663,3 +663,36 @@ def test_the_stack_call_frames_and_solves_as_the_packed_call(options):
     with pytest.raises(ValueError, match="float64"):
         mod.solve_stack(P[:, :, :1].copy(), None, 2, 0.0, 0.0, None, None, 1e-12, 50, got["u"], got["info"],
                         got["resid"], got["hist"], got["rowpar"])
+
+
+def test_the_stack_call_releases_the_gil():
+    # while one thread is inside solve_stack (the call interpolate_many's compiled batch makes), Python runs on
+    # another: the longest pause of a loop there during the call stays well below the call's length (the
+    # packed call's test above holds the same for solve_many)
+    import threading
+    import time
+
+    from symspiral.codegen.whole_solve import _encode, _module_or_reason, solve_stack
+
+    _compiled()
+    mod = _module_or_reason("logspiral")[0]
+    P = np.stack(_ten_point_sets(8000, seed=5))
+    enc = _encode("free", None, None, None, [0, 7])
+    box = {}
+
+    def timed():
+        box["t0"] = time.perf_counter()
+        box["r"] = solve_stack(mod, P, enc, 1e-12, 50)
+        box["t1"] = time.perf_counter()
+
+    t = threading.Thread(target=timed)
+    stamps = []
+    t.start()
+    while t.is_alive():  # a held GIL would keep the sleep from returning until the call ends
+        stamps.append(time.perf_counter())
+        time.sleep(0.0005)
+    t.join()
+    t0, t1 = box["t0"], box["t1"]
+    inside = [t0] + [x for x in stamps if t0 < x < t1] + [t1]
+    assert (box["r"]["info"][:, 0] == 0).all()
+    assert float(np.diff(inside).max()) < 0.5 * (t1 - t0), (float(np.diff(inside).max()), t1 - t0)
