@@ -575,18 +575,18 @@ def test_the_batch_leaves_few_objects_to_the_garbage_collector():
     _compiled()
     sets = _ten_point_sets(300)
     interpolate_many(sets[:5])
-    gc.collect()
-    gc.disable()
+    gc.disable()  # the young generation's count is then the tracked objects made less those freed
     try:
-        before = len(gc.get_objects())
+        before = gc.get_count()[0]
         many = interpolate_many(sets)
-        made = len(gc.get_objects()) - before
+        made = gc.get_count()[0] - before
+        [s.constraints for s in many]
+        with_records = gc.get_count()[0] - before
     finally:
         gc.enable()
     assert all(isinstance(s, ss.Spline) for s in many)
     assert made <= 2 * len(sets) + 50, made / len(sets)
-    [s.constraints for s in many]
-    assert len(gc.get_objects()) - before >= made + 5 * len(sets)  # the count can fail: the records do count
+    assert with_records >= made + 5 * len(sets)  # the count can fail: the records do count
 
 
 def test_the_builders_name_bad_arguments():
