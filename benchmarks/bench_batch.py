@@ -382,7 +382,7 @@ def main():
         "factored in lockstep (two splines at once) took 0.84-0.91× a band's time each; using that needs two "
         "splines' Newton iterations in lockstep (their own step counts, line searches and finishes) for at "
         "most about 0.5 µs of the solve's 10-11 µs: not done. The kernels already share each span's sines, "
-        "cosines and logarithm between residuals and Jacobian (three sincos and one log1p a span). So "
+        "cosines and logarithm between residuals and Jacobian (three sincos and one log or log1p a span). So "
         f"the compiled call, {a.count / tr:,.0f}/s here, bounds the batch below 100,000 splines/s on this "
         "machine. Ten times a loop of `interpolate`: the loop takes the thin path (one compiled call and the "
         f"`Spline`, {tl / a.count * 1e6:.1f} µs a spline), so 10× it is {10 * a.count / tl:,.0f} splines/s, "
