@@ -1919,31 +1919,49 @@ static PyObject *ws_py_build_splines(PyObject *self, PyObject *const *args, Py_s
             return NULL;
         }
     }
+    /* the indices read once (a setattr may run Python code, a data descriptor's __set__: the lists are
+       re-checked inside the loop, so that one changed meanwhile gives an error, not a read past its end) */
+    Py_ssize_t *idx = (Py_ssize_t *)malloc((size_t)(C > 0 ? C : 1) * sizeof(Py_ssize_t));
+    if (!idx) return PyErr_NoMemory();
     for (Py_ssize_t k = 0; k < C; ++k) {
-        Py_ssize_t i = PyLong_AsSsize_t(PyList_GET_ITEM(where, k));
-        if (i == -1 && PyErr_Occurred()) return NULL;
-        if (i < 0 || i >= S) {
+        idx[k] = PyLong_AsSsize_t(PyList_GET_ITEM(where, k));
+        if (idx[k] == -1 && PyErr_Occurred()) { free(idx); return NULL; }
+        if (idx[k] < 0 || idx[k] >= S) {
+            free(idx);
             PyErr_SetString(PyExc_IndexError, "build_splines: an index of where is outside out");
             return NULL;
         }
     }
     PyObject *empty = PyTuple_New(0);
-    if (!empty) return NULL;
-    for (Py_ssize_t k = 0; k < C; ++k) {
+    if (!empty) { free(idx); return NULL; }
+    int bad = 0;
+    for (Py_ssize_t k = 0; k < C && !bad; ++k) {
         PyObject *obj = PyBaseObject_Type.tp_new((PyTypeObject *)cls, empty, NULL);
-        if (!obj) { Py_DECREF(empty); return NULL; }
-        for (Py_ssize_t q = 0; q < F; ++q) {
+        if (!obj) { bad = 1; break; }
+        for (Py_ssize_t q = 0; q < F && !bad; ++q) {
             PyObject *v = PyTuple_GET_ITEM(vals, q);
-            if (per[q]) v = PyList_GET_ITEM(v, k);
-            if (PyObject_GenericSetAttr(obj, PyTuple_GET_ITEM(names, q), v) < 0) {
-                Py_DECREF(obj);
-                Py_DECREF(empty);
-                return NULL;
+            if (per[q]) {
+                if (PyList_GET_SIZE(v) <= k) {
+                    PyErr_SetString(PyExc_RuntimeError, "build_splines: a list of values changed size");
+                    bad = 1;
+                    break;
+                }
+                v = PyList_GET_ITEM(v, k);
             }
+            Py_INCREF(v); /* held across the setattr, which may run Python code */
+            bad = PyObject_GenericSetAttr(obj, PyTuple_GET_ITEM(names, q), v) < 0;
+            Py_DECREF(v);
         }
-        PyList_SetItem(out, PyLong_AsSsize_t(PyList_GET_ITEM(where, k)), obj); /* steals obj */
+        if (!bad && PyList_GET_SIZE(out) <= idx[k]) {
+            PyErr_SetString(PyExc_RuntimeError, "build_splines: out changed size");
+            bad = 1;
+        }
+        if (bad) { Py_DECREF(obj); break; }
+        PyList_SetItem(out, idx[k], obj); /* steals obj */
     }
     Py_DECREF(empty);
+    free(idx);
+    if (bad) return NULL;
     Py_RETURN_NONE;
 }
 
