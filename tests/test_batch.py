@@ -676,7 +676,7 @@ def test_the_stack_call_releases_the_gil():
 
     _compiled()
     mod = _module_or_reason("logspiral")[0]
-    P = np.stack(_ten_point_sets(8000, seed=5))
+    P = np.stack(_ten_point_sets(12000, seed=5))
     enc = _encode("free", None, None, None, [0, 7])
     box = {}
 
