@@ -676,7 +676,9 @@ def test_the_stack_call_releases_the_gil():
 
     _compiled()
     mod = _module_or_reason("logspiral")[0]
-    P = np.stack(_ten_point_sets(12000, seed=5))
+    rng = np.random.default_rng(5)
+    a = np.linspace(0.0, 1.8 * np.pi, 10)
+    P = np.c_[np.cos(a), np.sin(a)][None] * np.exp(rng.uniform(0.03, 0.3, (12000, 1, 1)) * a[None, :, None])
     enc = _encode("free", None, None, None, [0, 7])
     box = {}
 
