@@ -339,8 +339,9 @@ def test_dask_from_a_plain_script_threads_by_default_processes_need_the_guard(tm
 
 
 def test_the_guard_check_reads_the_script_without_running_it():
-    from symspiral.core.batch import _is_main_test
     import ast
+
+    from symspiral.core.batch import _is_main_test
 
     def test(src):
         return _is_main_test(ast.parse(src).body[0].test)
@@ -520,3 +521,181 @@ def test_the_stack_frames_are_the_thin_paths_frames():
         assert got.dtype == ref.dtype and got.shape == ref.shape
         assert np.array_equal(got.view(np.uint64), ref.view(np.uint64)) if got.dtype == np.float64 else \
             np.array_equal(got, ref)
+
+
+def _ten_point_sets(k, seed=2):
+    rng = np.random.default_rng(seed)
+    a = np.linspace(0.0, 1.8 * np.pi, 10)
+    return [np.c_[np.cos(a), np.sin(a)] * np.exp(rng.uniform(0.03, 0.3) * a)[:, None] * rng.uniform(0.1, 10.0)
+            for _ in range(k)]
+
+
+@pytest.mark.parametrize("options", [{}, {"end_tangents": "cubic"}])
+def test_the_batchs_splines_read_pickle_copy_and_write_as_interpolates(options):
+    # the compiled batch makes its splines in one compiled call and leaves the constraint records to their
+    # first read: every way of reading a spline (the fields, repr, JSON, pickle, copies, dataclasses.replace)
+    # gives what interpolate's spline gives, and a pickle holds the records themselves, not their maker
+    import copy
+    import dataclasses
+    import pickle
+
+    from symspiral.core.spline import DEFERRED
+
+    _compiled()
+    sets = _ten_point_sets(4)
+    refs = [ss.interpolate(p, **options) for p in sets]
+
+    def fresh():  # splines none of whose records was read
+        return interpolate_many(sets, **options)
+
+    assert all(DEFERRED + "constraints" in s.__dict__ and "constraints" not in s.__dict__ for s in fresh())
+    for s, ref in zip(fresh(), refs):
+        t = pickle.loads(pickle.dumps(s))
+        assert "constraints" in t.__dict__ and not any(k.startswith(DEFERRED) for k in t.__dict__)
+        _assert_same([t], [ref])
+    for s, ref in zip(fresh(), refs):
+        _assert_same([copy.copy(s), copy.deepcopy(s), dataclasses.replace(s)], [ref] * 3)
+    for s, ref in zip(fresh(), refs):
+        assert repr(s) == repr(ref) and s.to_json() == ref.to_json()
+        assert s.constraints is s.constraints and s.constraints == ref.constraints  # made once, then kept
+        assert s.constraints[0] is not refs[0].constraints[0]  # fresh records, none shared
+    a, b = fresh()[:2]
+    assert a.constraints[0] is not b.constraints[0] and a.constraints[0]["cols"] is not b.constraints[0]["cols"]
+    assert ss.Spline.constraints == () and ss.Spline(**{f.name: getattr(refs[0], f.name)
+                                                         for f in dataclasses.fields(ss.Spline)}).constraints \
+        == refs[0].constraints  # the dataclass's default and __init__ as before
+
+
+def test_the_batch_leaves_few_objects_to_the_garbage_collector():
+    # per spline the object (its fields in the instance, no dict) and its residual history (a tuple of
+    # floats, untracked at the collector's first pass): the records, made on first read, are not among them
+    # (with the field dict they had been 8 more objects a spline, which the collector traversed again and
+    # again as they aged)
+    import gc
+
+    _compiled()
+    sets = _ten_point_sets(300)
+    interpolate_many(sets[:5])
+    gc.disable()  # the young generation's count is then the tracked objects made less those freed
+    try:
+        before = gc.get_count()[0]
+        many = interpolate_many(sets)
+        made = gc.get_count()[0] - before
+        [s.constraints for s in many]
+        with_records = gc.get_count()[0] - before
+    finally:
+        gc.enable()
+    assert all(isinstance(s, ss.Spline) for s in many)
+    assert made <= 2 * len(sets) + 50, made / len(sets)
+    assert with_records >= made + 5 * len(sets)  # the count can fail: the records do count
+
+
+def test_the_builders_name_bad_arguments():
+    from symspiral.codegen.whole_solve import _module_or_reason
+
+    _compiled()
+    mod = _module_or_reason("logspiral")[0]
+    out = [None, None]
+    with pytest.raises(TypeError, match="build_splines"):
+        mod.build_splines(ss.Spline, ("rho",), [[1.0]], (True,), out, [0])
+    with pytest.raises(ValueError, match="len\\(where\\)"):
+        mod.build_splines(ss.Spline, ("rho",), ([1.0, 2.0],), (True,), out, [0])
+    with pytest.raises(IndexError, match="outside out"):
+        mod.build_splines(ss.Spline, ("rho",), ([1.0],), (True,), out, [2])
+    assert out == [None, None]
+    mod.build_splines(ss.Spline, ("rho", "ds"), ([1.0], 3.0), (True, False), out, [1])
+    assert out[0] is None and type(out[1]) is ss.Spline and (out[1].rho, out[1].ds) == (1.0, 3.0)
+    with pytest.raises(Exception):  # noqa: B017  (the frozen dataclass refuses assignment as ever)
+        out[1].rho = 2.0
+    v = np.arange(6.0).reshape(2, 3)
+    assert mod.row_tuples(v, np.array([2, 3]), np.array([1, 0])) == [(3.0, 4.0, 5.0), (0.0, 1.0)]
+    with pytest.raises(IndexError, match="outside"):
+        mod.row_tuples(v, np.array([2, 4]), np.array([1]))
+    with pytest.raises(IndexError, match="outside"):
+        mod.row_tuples(v, np.array([2, 3]), np.array([2]))
+
+
+@pytest.mark.parametrize("options", [("free", None, [0, 7]), ("cubic", None, ())])
+def test_the_stack_call_frames_and_solves_as_the_packed_call(options):
+    # solve_stack frames each set in C and writes the unknowns in data units; the packed call takes points
+    # framed by _frames_stacked (numpy): the same statuses, iterations, histories and row parameters, and
+    # the unknowns times the frame's scale, to the bit, on a stack with sets the frame refuses (a NaN, an
+    # infinity, no extent) and one whose scale overflows (the solve then refuses it)
+    from symspiral.codegen.whole_solve import (
+        _encode,
+        _module_or_reason,
+        solve_packed,
+        solve_stack,
+    )
+    from symspiral.core.fast import _frames_stacked
+
+    _compiled()
+    mod = _module_or_reason("logspiral")[0]
+    P = np.stack(_ten_point_sets(12, seed=8)) + np.random.default_rng(8).uniform(-3, 3, (12, 1, 2))
+    P[2, 4, 0] = np.nan
+    P[3, 0, 1] = np.inf
+    P[4] = 1.5
+    P[5] *= 1e308 / np.abs(P[5]).max()
+    P[6, :, 1] = -0.0
+    end, tangents, merge = options
+    enc = _encode(end, tangents, None, None, merge)
+    got = solve_stack(mod, P, enc, 1e-12, 50)
+    with np.errstate(all="ignore"):  # the refused sets' NaN and infinity
+        centre, scale, good = _frames_stacked(P)
+        Q = (P - centre[:, None, :]) / scale[:, None, None]
+    ref = solve_packed(mod, Q.reshape(-1, 2), np.full(12, 10, np.int64), good, enc, 1e-12, 50)
+    K1 = got["K1"]
+    assert K1 == 10 and got["nrow"] == ref["nrow"]
+    st = got["info"][:, 0]
+    assert list(st[2:6]) == [5, 5, 5, 5] and (st[[0, 1, 7, 8, 9, 10, 11]] == 0).all()
+    ok = good & (ref["info"][:, 0] == 0)
+    assert np.array_equal(ok, st == 0)
+    for s in np.flatnonzero(ok):  # the packed call's unknowns (sets the frame refused take no room)
+        u = ref["u"][ref["u_off"][s]:ref["u_off"][s + 1]]
+        want = np.concatenate([u[:K1 + 9] * scale[s], u[K1 + 9:]])
+        assert np.array_equal(got["u"][s].view(np.uint64), want.view(np.uint64))
+    assert np.array_equal(got["info"][ok], ref["info"][ok])
+    for s in np.flatnonzero(ok):
+        hl = got["info"][s, 3]
+        assert np.array_equal(got["hist"][s, :hl], ref["hist"][s, :hl]) and got["resid"][s] == ref["resid"][s]
+    stride = 2 + ref["nc"]
+    assert np.array_equal(got["rowpar"][ok, :got["nrow"]], ref["rowpar"].reshape(-1, stride)[ok, :got["nrow"]],
+                          equal_nan=True)  # merges: NaN
+    with pytest.raises(ValueError, match="float64"):
+        mod.solve_stack(P[:, :, :1].copy(), None, 2, 0.0, 0.0, None, None, 1e-12, 50, got["u"], got["info"],
+                        got["resid"], got["hist"], got["rowpar"])
+
+
+def test_the_stack_call_releases_the_gil():
+    # while one thread is inside solve_stack (the call interpolate_many's compiled batch makes), Python runs on
+    # another: the longest pause of a loop there during the call stays well below the call's length (the
+    # packed call's test above holds the same for solve_many)
+    import threading
+    import time
+
+    from symspiral.codegen.whole_solve import _encode, _module_or_reason, solve_stack
+
+    _compiled()
+    mod = _module_or_reason("logspiral")[0]
+    rng = np.random.default_rng(5)
+    a = np.linspace(0.0, 1.8 * np.pi, 10)
+    P = np.c_[np.cos(a), np.sin(a)][None] * np.exp(rng.uniform(0.03, 0.3, (12000, 1, 1)) * a[None, :, None])
+    enc = _encode("free", None, None, None, [0, 7])
+    box = {}
+
+    def timed():
+        box["t0"] = time.perf_counter()
+        box["r"] = solve_stack(mod, P, enc, 1e-12, 50)
+        box["t1"] = time.perf_counter()
+
+    t = threading.Thread(target=timed)
+    stamps = []
+    t.start()
+    while t.is_alive():  # a held GIL would keep the sleep from returning until the call ends
+        stamps.append(time.perf_counter())
+        time.sleep(0.0005)
+    t.join()
+    t0, t1 = box["t0"], box["t1"]
+    inside = [t0] + [x for x in stamps if t0 < x < t1] + [t1]
+    assert (box["r"]["info"][:, 0] == 0).all()
+    assert float(np.diff(inside).max()) < 0.5 * (t1 - t0), (float(np.diff(inside).max()), t1 - t0)

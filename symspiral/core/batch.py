@@ -1,11 +1,11 @@
 """``interpolate_many``: many independent splines solved together.
 
 Where the options are ones the compiled whole solve covers (log spirals; end tangents, tangent pins,
-merges, double knots), the point sets of one length are stacked, framed and scaled together and go
-through one compiled call (``solve_many`` in ``codegen/whole_solve_engine.c``), which releases the
-GIL while it solves: ``executor="threads"`` runs chunks of the sets on several threads at once, with
-results bit-identical to the serial call (each set is solved on its own, whatever chunk it is in).
-The ``Spline`` objects are built from the packed outputs in bulk.
+merges, double knots), the point sets of one length are stacked and go through one compiled call
+(``solve_stack`` in ``codegen/whole_solve_engine.c``: each set framed, solved and its unknowns scaled
+to data units), which releases the GIL: ``executor="threads"`` runs chunks of the sets on several
+threads at once, with results bit-identical to the serial call (each set is solved on its own, whatever
+chunk it is in).  One more compiled call (``build_splines``) makes the ``Spline`` objects.
 
 The other point sets go the general way: each spline's :class:`~symspiral.core.problem.Problem` is
 built by the same ``build_problem`` as :func:`symspiral.interpolate` uses (its checks, end
@@ -27,6 +27,7 @@ submitted once more; if it fails again each of its sets gets a :class:`BatchErro
 from __future__ import annotations
 
 import ast
+import dataclasses
 import gc
 import os
 import sys
@@ -530,11 +531,11 @@ def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Opti
     out: list = [None] * S
     mult = opts.get("multiplicity")
     mt = tuple(int(m) for m in mult) if mult is not None else None
-    groups = []  # (indices, stacked points (G, n1, 2))
+    groups = []  # (indices, stacked points (G, n1, 2), the sets' own arrays or None)
     if isinstance(point_sets, np.ndarray):  # (S, n1, 2): one stack as it is
         P = point_sets
         if P.dtype.kind in "fiu" and P.shape[2] == 2 and P.shape[1] >= 3:
-            groups.append((np.arange(S), np.array(P, dtype=float)))
+            groups.append((np.arange(S), np.array(P, dtype=float), None))
     else:
         try:  # every set a float64 array of one shape (the common batch): one stack, no per-set steps
             kinds = {(p.__class__, p.dtype, p.shape) for p in point_sets}
@@ -543,7 +544,8 @@ def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Opti
         if len(kinds) == 1:
             cls_, dt, shape = next(iter(kinds))
             if cls_ is np.ndarray and dt == _F8 and len(shape) == 2 and shape[1] == 2 and shape[0] >= 3:
-                groups.append((np.arange(S), np.stack(point_sets)))
+                # one copy in C (np.stack would make a view of each set in Python first)
+                groups.append((np.arange(S), np.concatenate(point_sets).reshape(S, shape[0], 2), point_sets))
     if not groups and not isinstance(point_sets, np.ndarray):
         by_len: dict = {}
         for i, p in enumerate(point_sets):
@@ -557,9 +559,9 @@ def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Opti
             g[0].append(i)
             g[1].append(p)
         for n1, (idx, arrs) in by_len.items():
-            groups.append((np.array(idx, np.intp), np.stack(arrs)))
+            groups.append((np.array(idx, np.intp), np.stack(arrs), arrs))
     given = opts
-    for idx, P in groups:
+    for idx, P, arrays in groups:
         n1 = P.shape[1]
         if mt is not None and len(mt) != n1:
             continue  # the general path names the mismatch
@@ -568,25 +570,19 @@ def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Opti
             _encode(opts.get("end_tangents", "cubic"), opts.get("tangents"), None, None, opts.get("merge", ()))
         if enc is None:
             continue  # the general path
-        if not _solve_group(mod, out, idx, P, enc, tol, maxiter, mult, mt, opts):
+        if not _solve_group(mod, out, idx, P, arrays, enc, tol, maxiter, mult, mt, opts):
             return None
     return out
 
 
-def _solve_group(mod, out: list, idx: np.ndarray, P: np.ndarray, enc, tol: float, maxiter: int, mult, mt,
+def _solve_group(mod, out: list, idx: np.ndarray, P: np.ndarray, arrays, enc, tol: float, maxiter: int, mult, mt,
                  opts: dict) -> bool:
-    """One stack of sets of one length: framed, solved in one compiled call, splines built."""
-    from ..codegen.whole_solve import solve_packed
-    from .fast import ALONE, _frames_stacked
+    """One stack of sets of one length: framed and solved in one compiled call, splines built."""
+    from ..codegen.whole_solve import solve_stack
+    from .fast import ALONE
 
-    centre, scale, good = _frames_stacked(P)
-    if not good.all():
-        if not good.any():
-            return True
-        idx, P, centre, scale = idx[good], P[good], centre[good], scale[good]
-    G, n1 = P.shape[0], P.shape[1]
-    Q = (P - centre[:, None, :]) / scale[:, None, None]
-    raw = solve_packed(mod, Q.reshape(-1, 2), np.full(G, n1, np.int64), np.ones(G, bool), enc, tol, maxiter, mult)
+    n1 = P.shape[1]
+    raw = solve_stack(mod, P, enc, tol, maxiter, mult)
     if raw is None:
         return False
     status = raw["info"][:, 0]
@@ -594,64 +590,62 @@ def _solve_group(mod, out: list, idx: np.ndarray, P: np.ndarray, enc, tol: float
         out[idx[s]] = ALONE  # no descent: interpolate goes on from the compiled iterate (Levenberg–Marquardt)
     conv = np.flatnonzero(status == 0)
     if len(conv):
-        _build(out, idx[conv].tolist(), P[conv], scale[conv], raw, conv, n1, opts, mt)
+        if arrays is None:  # a 3-D array given: rows of its float copy
+            points = list(P[conv])
+        else:  # each spline's points are the array it was given (read as floats), as interpolate's are
+            points = list(arrays) if len(conv) == len(arrays) else [arrays[k] for k in conv.tolist()]
+        _build(mod, out, idx[conv].tolist(), points, raw, conv, n1, opts, mt)
     return True
 
 
-def _build(out: list, where: list, P: np.ndarray, scale: np.ndarray, raw: dict, conv: np.ndarray, n1: int,
-           opts: dict, mt):
+def _build(mod, out: list, where: list, points: list, raw: dict, conv: np.ndarray, n1: int, opts: dict, mt):
     """The ``Spline`` of each converged set from the packed outputs (every set of the stack has the same
     unknowns, so each output is a 2-D array cut row by row): the same values, in the same floating-point
     operations, as ``interpolate`` builds them.
 
-    Per spline only what must be its own: the object, its field dict (the shared defaults copied in, then
-    its eight own fields set one by one: no merged dict built first), its constraint records (fresh dicts
-    and lists, :func:`~symspiral.core.fast._filler`) and its residual history; the arrays are row views of
-    one array per field for the whole stack.  The cyclic garbage collector is off from the first list made
-    here to the last spline: the objects are acyclic, and collections while thousands of them are made
-    would each traverse the ones made so far."""
+    The objects are made by the compiled module's ``build_splines`` in one call: per spline one object, its
+    fields set as ``object.__setattr__`` sets them (where the dataclass ``__init__`` puts them), no Python
+    code.  Its ``points`` are the array it was given (as ``interpolate``'s are; rows of a float copy for a
+    3-D array); its ``rho``, ``ds`` and ``theta`` are row views of the stack's unknowns (G, 3 n + 2),
+    written in data units by the compiled call (no copies), so a spline kept keeps that array of its whole
+    stack alive (8 (3 n + 2) bytes per spline of the stack).  Its constraint records (fresh dicts and lists each,
+    :func:`~symspiral.core.fast._filler`) are made on their first read
+    (:class:`~symspiral.core.spline._Deferred`), so the cyclic garbage collector does not traverse some
+    70,000 of them per 10,000 splines; the ones read, pickled or written are those ``interpolate`` makes.
+    The collector is off while the objects are made (they are acyclic)."""
     from .fast import _filler, _row_template, _spline_defaults
+    from .spline import DEFERRED
 
     n = n1 - 1
-    K1 = int(raw["K1"][0])
-    N = K1 + 2 * n + 1
+    K1 = int(raw["K1"])
+    C = len(where)
     enabled = gc.isenabled()
     gc.disable()
     try:
-        U = raw["u"].reshape(-1, N)[conv]  # (C, N): each converged set's unknowns
-        h = scale[:, None]
-        RHO, DS, TH = U[:, :K1] * h, U[:, K1:K1 + n] * h, U[:, K1 + n:]
+        U = raw["u"] if C == len(raw["u"]) else raw["u"][conv]  # (C, N): each spline's unknowns, data units
+        RHO, DS, TH = U[:, :K1], U[:, K1:K1 + n], U[:, K1 + n:]
         info = raw["info"][conv]
-        its, hls = info[:, 2].tolist(), info[:, 3].tolist()
-        top = max(hls)
-        H = raw["hist"][conv, :top].tolist()
-        if min(hls) == top:  # the common case: every history of one length
-            hist = list(map(tuple, H))
-        else:
-            hist = [tuple(hs[:hl]) for hs, hl in zip(H, hls)]
-        resid = raw["resid"][conv].tolist()
-        stride = 2 + raw["nc"]
-        rp = raw["rowpar"].reshape(-1, stride)[conv, :raw["nrow"]].tolist()
+        hist = mod.row_tuples(raw["hist"], raw["info"][:, 3].copy(), conv.astype(np.int64))  # (C,) tuples
         cls, plain, made = _spline_defaults()
-        base = dict(plain)
-        base.update(multiplicity=mt or (1,) * n1, families=("logspiral",) * n, converged=True)
-        fill = _filler(_row_template(n1, opts, K1))
-        new = object.__new__
-        for i, p, rho, ds, th, it, res, hs, par in zip(where, P, RHO, DS, TH, its, resid, hist, rp):
-            obj = new(cls)
-            d = obj.__dict__
-            d.update(base)
-            d["points"] = p
-            d["rho"] = rho
-            d["ds"] = ds
-            d["theta"] = th
-            d["iterations"] = it
-            d["residual"] = res
-            d["residual_history"] = hs
-            d["constraints"] = fill(par)
-            for name, factory in made:  # fields with a default factory (none today): a fresh value each
-                d[name] = factory()
-            out[i] = obj
+        fill = _filler(template := _row_template(n1, opts, K1))
+        own = {"points": points, "rho": list(RHO), "ds": list(DS), "theta": list(TH),
+               "iterations": info[:, 2].tolist(), "residual": raw["resid"][conv].tolist(), "residual_history": hist}
+        shared = {"multiplicity": mt or (1,) * n1, "families": ("logspiral",) * n, "converged": True}
+        if any(tangent for _, tangent in template):  # records with each spline's tangents: its own maker
+            stride = 2 + raw["nc"]
+            rp = raw["rowpar"].reshape(-1, stride)[conv, :raw["nrow"]].tolist()
+            own[DEFERRED + "constraints"] = list(zip([fill] * C, map(tuple, rp)))
+        else:  # no parameters (the default not-a-knot merges): one maker for all
+            shared[DEFERRED + "constraints"] = (fill, ())
+        for name, factory in made:  # fields with a default factory (none today): a fresh value each
+            own[name] = [factory() for _ in range(C)]
+        names, values, each = [], [], []
+        for f in dataclasses.fields(cls):  # every field in the dataclass's order (as __init__ sets them)
+            name = DEFERRED + "constraints" if f.name == "constraints" else f.name
+            names.append(name)
+            each.append(name in own)
+            values.append(own[name] if name in own else shared[name] if name in shared else plain[name])
+        mod.build_splines(cls, tuple(names), tuple(values), tuple(each), out, where)
     finally:
         if enabled:
             gc.enable()
