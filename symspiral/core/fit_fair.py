@@ -58,7 +58,9 @@ _GL_X, _GL_W = np.polynomial.legendre.leggauss(10)
 # a knot curvature difference this small relative to the largest is no sign (the linear programs meet
 # σ Δκ ≥ 0 to HiGHS's feasibility tolerance, 1e-7 of the scaled columns; fairness() ignores far more)
 _ZERO = 1e-7
-_SPLIT_AT, _SPLIT_RADIUS = 1.0, 0.01  # spans of the points over tol halved; the trust region after it
+_SPLIT_AT, _SPLIT_RADIUS = 1.0, 0.01
+_FLAT = 0.005  # a linear model's optimum over tol that fell less than this fraction: the pattern stuck
+_ONE_SIDED = 0.25  # a residual beyond this fraction of the largest keeps only its own side's row  # spans of the points over tol halved; the trust region after it
 
 
 @dataclass(frozen=True)
@@ -500,8 +502,15 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float):
     i = np.arange(n)
     D[i, 5 + i] = -sigma / cn[5 + i]
     D[i, 4 + i] = sigma / cn[4 + i]
-    A_ub = np.vstack([np.hstack([-A, -one]), np.hstack([A, -one]), D])  # r − Jx ≤ t and −(r − Jx) ≤ t
-    b_ub = np.concatenate([-r, r, sigma * np.diff(cur.kappa)])
+    # r − Jx ≤ t and −(r − Jx) ≤ t; a residual well on one side keeps only that side's row (to cross to
+    # the other it would move by more than the largest distance; the predicted distance returned is
+    # measured on both sides, the step itself on the curve), which halves the program
+    big = max(float(np.max(np.abs(r), initial=0.0)), 1e-300)
+    up = r >= -_ONE_SIDED * big
+    dn = r <= _ONE_SIDED * big
+    up[len(sel):] = dn[len(sel):] = True  # the end points' components: both
+    A_ub = np.vstack([np.hstack([-A[up], -one[up]]), np.hstack([A[dn], -one[dn]]), D])
+    b_ub = np.concatenate([-r[up], r[dn], sigma * np.diff(cur.kappa)])
     A_eq = b_eq = None
     res, C = _held(cur)
     if len(res):
@@ -509,15 +518,52 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float):
     cost = np.zeros(n + 6)
     cost[-1] = 1.0
     bounds = np.column_stack([np.append(lo * cn, 0.0), np.append(hi * cn, np.inf)])
-    # (dense and small: presolve costs more than it saves); the dual simplex can stall on a degenerate
-    # program (seen: 45,000 iterations, a second, on 700 rows): past a few per row, interior point instead
-    out = linprog(cost, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs-ds",
-                  options={"presolve": False, "maxiter": 5 * (A_ub.shape[0] + A_ub.shape[1])})
-    if out.status == 1:  # the iteration limit
-        out = linprog(cost, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs-ipm")
-    if out.status != 0:
+    x = _solve_lp(cost, A_ub, b_ub, A_eq, b_eq, bounds)
+    if x is None:
         return None
-    return out.x[:-1] / cn, float(out.x[-1])
+    x = x[:-1]
+    # the predicted largest distance of the step found, from its rows (not the solver's t, which its
+    # tolerances leave a little above or below)
+    return x / cn, float(np.max(np.abs(r - A @ x), initial=0.0))
+
+
+def _solve_lp(cost, A_ub, b_ub, A_eq, b_eq, bounds):
+    """min cost·z subject to A_ub z ≤ b_ub, A_eq z = b_eq, bounds[:, 0] ≤ z ≤ bounds[:, 1], solved as its
+    dual (scipy's HiGHS dual simplex on it, the primal's z its equality rows' multipliers); None when the
+    program is infeasible.
+
+    The fair step's programs are tall and dense (some 1,000 rows of residuals, 80 columns of unknowns):
+    the dual has a basis of the columns' size, and its dual simplex took 2–4 times fewer iterations and
+    CPU time than the primal's on the programs of a 1,826-point fit (benchmarks/results/fit_fair.md).
+    With z bounded below by lo (finite where α enters) and above by hi (β):
+
+    .. math:: \\max\\; -b_{ub}^T y + b_{eq}^T μ + lo^T α − hi^T β \\quad
+              \\text{s.t.}\\; -A_{ub}^T y + A_{eq}^T μ + α − β = c,\\; y, α, β ≥ 0,
+
+    whose equality rows' marginals are −z at the optimum (strong duality; checked against the primal
+    in tests/test_fit_fair.py)."""
+    from scipy.optimize import linprog
+
+    n = len(cost)
+    lo, hi = bounds[:, 0], bounds[:, 1]
+    fl, fh = np.isfinite(lo), np.isfinite(hi)
+    I = np.eye(n)
+    k_eq = 0 if A_eq is None else A_eq.shape[0]
+    blocks = [-A_ub.T] + ([A_eq.T] if k_eq else []) + [I[:, fl], -I[:, fh]]
+    obj = np.concatenate([b_ub] + ([-b_eq] if k_eq else []) + [-lo[fl], hi[fh]])  # the dual's maximum, negated
+    dual_bounds = np.zeros((len(obj), 2))
+    dual_bounds[:, 1] = np.inf
+    dual_bounds[A_ub.shape[0]:A_ub.shape[0] + k_eq, 0] = -np.inf
+    # (dense and small: presolve costs more than it saves); a degenerate program can stall the simplex
+    # (seen on the primal: 45,000 iterations on 700 rows): past a few per row, the primal by interior point
+    out = linprog(obj, A_eq=np.hstack(blocks), b_eq=cost, bounds=dual_bounds, method="highs-ds",
+                  options={"presolve": False, "maxiter": 5 * (len(obj) + n)})
+    if out.status == 0:
+        return -np.asarray(out.eqlin.marginals, float)
+    if out.status in (2, 3):  # the dual infeasible or unbounded: the primal infeasible (its cost is bounded)
+        return None
+    out = linprog(cost, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs-ipm")
+    return out.x if out.status == 0 else None
 
 
 def _select(cur: _Curve, tol: float, forced, per_span: int = 2):
@@ -647,6 +693,12 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12, budget=No
             return None  # the linear model of the first step, centred on the pattern, is far over tol
         if len(history) >= 3 and min(history[-2:]) > max(2.0 * tol, 0.9 * history[-3]):
             return None  # the linear model itself stays far over tol: the pattern does not fit the data
+        # the linear model's own optimum over tol and no lower than at the step before, the trust region
+        # not binding it: with these knots the pattern does not come within tol to first order (the
+        # steps that followed this in the past only crept to the model's value); spans divided if allowed
+        boxed = bool(np.any(np.abs(x[4:] - (p if first else 0.0)) >= 0.999 * radius * scale))
+        flat = (len(history) >= 2 and min(history[-2:]) > tol and history[-1] >= (1.0 - _FLAT) * history[-2]
+                and not boxed)
         try:
             new = _apply(cur, x, q, backend)
         except ValueError:  # the closure not restored, or a span leaving its family: a refused step
@@ -667,7 +719,9 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12, budget=No
             forced |= new.d > max(t_lin, 0.7 * tol)
             radius *= 0.25
             stall += 1
-        if (stall >= 2 or radius < 1e-4) and done < splits and cur.dmax < 1.1 * tol:
+        if flat and done >= splits:
+            return None
+        if (stall >= 2 or radius < 1e-4 or flat) and done < splits and cur.dmax < 1.1 * tol:
             mask = np.zeros(len(cur.L), bool)
             mask[cur.spans[cur.d > _SPLIT_AT * tol]] = True
             if len(cur.L) + int(mask.sum()) > max_spans:
