@@ -1,6 +1,7 @@
 """Curvature extrema of noisy fits at tol = 3σ, with and without the fair step (core/fit_fair.py).
 
-Usage: python benchmarks/bench_fit_fair.py [--seeds 7,11,23] [--cases 16] [--no-own] [--out benchmarks/results/fit_fair.md]
+Usage: python benchmarks/bench_fit_fair.py [--seeds 7,11,23] [--cases 16] [--no-own] [--no-bound]
+       [--out benchmarks/results/fit_fair.md]
 
 Held-out noisy curves (tests/test_fit_heldout.py's generator: open ellipse arcs of axis ratio 1.5–6,
 closed superellipses, sines, log spirals; 150–2,000 points; Gaussian noise of 1e-4 and 1e-3 of the size),
@@ -248,10 +249,11 @@ def main():
     ap.add_argument("--cases", type=int, default=16, help="held-out cases per seed")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "fit_fair.md"))
     ap.add_argument("--no-own", action="store_true", help="the held-out cases only")
+    ap.add_argument("--no-bound", action="store_true", help="without exact_bound for the fits left with extra extrema")
     a = ap.parse_args()
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
     ss.fit(np.c_[np.linspace(0, 3, 200), np.sin(np.linspace(0, 3, 200))], 1e-3)  # kernels loaded before timing
-    rows = run([int(s) for s in a.seeds.split(",")], a.cases, own=not a.no_own)
+    rows = run([int(s) for s in a.seeds.split(",")], a.cases, bound=not a.no_bound, own=not a.no_own)
     load += " at the start; " + ", ".join(f"{x:.2f}" for x in os.getloadavg()) + " at the end"
     text = report(rows, load)
     pathlib.Path(a.out).write_text(text)

@@ -179,3 +179,31 @@ def test_a_pattern_that_fits_only_with_more_spans_is_found(monkeypatch):
     d, sag = brute_distance(res.spline, q)
     assert res.max_distance <= tol and d <= tol + sag
     assert calls and res.fairness["extrema"] <= ext == 0
+
+
+def test_linear_program_solved_as_its_dual_matches_the_primal():
+    # the fair step's programs go to HiGHS as their duals (F._solve_lp): the primal recovered from the
+    # dual's multipliers is feasible and optimal (its cost that of scipy's primal solve), and an infeasible
+    # program gives None
+    from scipy.optimize import linprog
+
+    rng = np.random.default_rng(4)
+    n, m = 12, 90
+    A = rng.normal(size=(m, n))
+    x0 = rng.uniform(-0.5, 0.5, n)
+    b = A @ x0 + rng.uniform(0.0, 1.0, m)  # feasible at x0
+    C = rng.normal(size=(2, n))
+    d = C @ x0
+    c = rng.normal(size=n)
+    bounds = np.column_stack([np.full(n, -1.0), np.full(n, 1.0)])
+    bounds[3] = (-np.inf, 1.0)  # a free lower bound and a free upper one too
+    bounds[5] = (-1.0, np.inf)
+    x = F._solve_lp(c, A, b, C, d, bounds)
+    ref = linprog(c, A_ub=A, b_ub=b, A_eq=C, b_eq=d, bounds=bounds, method="highs")
+    assert ref.status == 0 and x is not None
+    assert np.max(A @ x - b) < 1e-7 and np.max(np.abs(C @ x - d)) < 1e-7
+    assert np.all(x >= bounds[:, 0] - 1e-9) and np.all(x <= bounds[:, 1] + 1e-9)
+    assert abs(c @ x - ref.fun) < 1e-7 * max(1.0, abs(ref.fun))
+    # x_0 ≤ −2 against the bound x_0 ≥ −1: no point
+    bad = np.vstack([A, np.eye(n)[:1]])
+    assert F._solve_lp(c, bad, np.append(b, -2.0), C, d, bounds) is None

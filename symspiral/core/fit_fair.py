@@ -60,7 +60,8 @@ _GL_X, _GL_W = np.polynomial.legendre.leggauss(10)
 _ZERO = 1e-7
 _SPLIT_AT, _SPLIT_RADIUS = 1.0, 0.01
 _FLAT = 0.005  # a linear model's optimum over tol that fell less than this fraction: the pattern stuck
-_ONE_SIDED = 0.25  # a residual beyond this fraction of the largest keeps only its own side's row  # spans of the points over tol halved; the trust region after it
+_ONE_SIDED = 0.25
+_PROGRAM = 60_000  # rows × columns of the linear programs a fair step's budget counts as one  # a residual beyond this fraction of the largest keeps only its own side's row  # spans of the points over tol halved; the trust region after it
 
 
 @dataclass(frozen=True)
@@ -456,15 +457,14 @@ def _close(geom: _Geom, iters: int = 6) -> _Geom:
     return geom
 
 
-def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float):
+def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float, work=None):
     """One linearised step: a linear program, min t over x = (δp, δθ, ε, δκ) with |r_k − J_k x| ≤ t on
     the residuals ``sel``, the pattern σ_i (Δκ_i + Δδκ_i) ≥ 0, the closure of a closed contour
     linearised, and a trust region: |δκ − centre| ≤ radius · scale (centre: a change that has the
     pattern), the rotation and scale within 0.05 · min(radius, 1), the shift within the curve's length
     times that.  Returns (x, predicted largest distance on ``sel``), None
-    when the program is infeasible."""
-    from scipy.optimize import linprog
-
+    when the program is infeasible; ``work`` (a one-element list), when given, is increased by the
+    programs' sizes (rows × columns, summed over the cutting-plane rounds)."""
     n = len(cur.L)
     j = cur.rows[sel]
     J = _rows(cur, cur.P, cur.spans[j], cur.t[j], cur.c[j], cur.e[sel])[0]
@@ -502,15 +502,14 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float):
     i = np.arange(n)
     D[i, 5 + i] = -sigma / cn[5 + i]
     D[i, 4 + i] = sigma / cn[4 + i]
-    # r − Jx ≤ t and −(r − Jx) ≤ t; a residual well on one side keeps only that side's row (to cross to
-    # the other it would move by more than the largest distance; the predicted distance returned is
-    # measured on both sides, the step itself on the curve), which halves the program
+    # r − Jx ≤ t and −(r − Jx) ≤ t.  A residual well on one side enters with that side's row alone (to
+    # cross to the other it would move by more than the largest distance), which halves the program; the
+    # rows left out are checked at its solution and the violated ones added (cutting planes), so the step
+    # solves the whole program on ``sel``
     big = max(float(np.max(np.abs(r), initial=0.0)), 1e-300)
     up = r >= -_ONE_SIDED * big
     dn = r <= _ONE_SIDED * big
     up[len(sel):] = dn[len(sel):] = True  # the end points' components: both
-    A_ub = np.vstack([np.hstack([-A[up], -one[up]]), np.hstack([A[dn], -one[dn]]), D])
-    b_ub = np.concatenate([-r[up], r[dn], sigma * np.diff(cur.kappa)])
     A_eq = b_eq = None
     res, C = _held(cur)
     if len(res):
@@ -518,13 +517,24 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float):
     cost = np.zeros(n + 6)
     cost[-1] = 1.0
     bounds = np.column_stack([np.append(lo * cn, 0.0), np.append(hi * cn, np.inf)])
-    x = _solve_lp(cost, A_ub, b_ub, A_eq, b_eq, bounds)
-    if x is None:
-        return None
-    x = x[:-1]
+    for _ in range(4):
+        A_ub = np.vstack([np.hstack([-A[up], -one[up]]), np.hstack([A[dn], -one[dn]]), D])
+        b_ub = np.concatenate([-r[up], r[dn], sigma * np.diff(cur.kappa)])
+        if work is not None:
+            work[0] += A_ub.shape[0] * A_ub.shape[1]
+        z = _solve_lp(cost, A_ub, b_ub, A_eq, b_eq, bounds)
+        if z is None:
+            return None
+        x, t = z[:-1], z[-1]
+        v = r - A @ x
+        over = abs(t) * 1e-6 + 1e-15
+        add_up, add_dn = ~up & (v > t + over), ~dn & (-v > t + over)
+        if not (add_up.any() or add_dn.any()):
+            break
+        up, dn = up | add_up, dn | add_dn
     # the predicted largest distance of the step found, from its rows (not the solver's t, which its
     # tolerances leave a little above or below)
-    return x / cn, float(np.max(np.abs(r - A @ x), initial=0.0))
+    return x / cn, float(np.max(np.abs(v), initial=0.0))
 
 
 def _solve_lp(cost, A_ub, b_ub, A_eq, b_eq, bounds):
@@ -671,15 +681,15 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12, budget=No
     stall, done, it = 0, 0, 0
     while it < steps + 4 * done:
         it += 1
-        if budget is not None:
-            if budget[0] <= 0:
-                return None
-            # a program on divided spans costs more, and one on more points too (its rows are the points
-            # near tol; about 1 s a program at 8,000 points had let the step take 90 s): counted so, with
-            # the fits up to 2,000 points charged as before
-            budget[0] -= len(cur.L) / len(base.L) * max(1.0, len(q) / 2000.0)
+        if budget is not None and budget[0] <= 0:
+            return None
         sel = _select(cur, tol, forced)
-        sol = _step(cur, sel, sigma, p if first else np.zeros(len(cur.kappa)), radius, scale)
+        work = [0]
+        sol = _step(cur, sel, sigma, p if first else np.zeros(len(cur.kappa)), radius, scale, work)
+        if budget is not None:
+            # a deterministic measure of the cost (no clock): a program of _PROGRAM rows × columns counts
+            # one, a larger one (divided spans, more points near tol, cutting-plane rounds) as its size
+            budget[0] -= max(1.0, work[0] / _PROGRAM)
         if sol is None:
             if not first:
                 return None
