@@ -60,6 +60,7 @@ _GL_X, _GL_W = np.polynomial.legendre.leggauss(10)
 _ZERO = 1e-7
 _SPLIT_AT, _SPLIT_RADIUS = 1.0, 0.01
 _FLAT = 0.005  # a linear model's optimum over tol that fell less than this fraction: the pattern stuck
+_STALLS = 3  # steps in a row that gained under 0.3 % of tol: a pattern given up (its divisions done)
 _ONE_SIDED = 0.25
 _PROGRAM = 60_000  # rows × columns of the linear programs a fair step's budget counts as one  # a residual beyond this fraction of the largest keeps only its own side's row  # spans of the points over tol halved; the trust region after it
 
@@ -729,8 +730,8 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12, budget=No
             forced |= new.d > max(t_lin, 0.7 * tol)
             radius *= 0.25
             stall += 1
-        if flat and done >= splits:
-            return None
+        if (done >= splits and (flat or stall >= _STALLS)) or (flat and done > 0):
+            return None  # the steps stuck over tol and no division left, or a division that did not help
         if (stall >= 2 or radius < 1e-4 or flat) and done < splits and cur.dmax < 1.1 * tol:
             mask = np.zeros(len(cur.L), bool)
             mask[cur.spans[cur.d > _SPLIT_AT * tol]] = True
