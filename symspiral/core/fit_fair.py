@@ -30,10 +30,17 @@ R the quarter turn, T the unit tangent, H_i(σ) = ∫_0^σ h_i the integral of k
 the integral there is its value at s_{i+1} plus A_i R (c(s) − c(s_{i+1})): only the two spans next to
 a knot need quadrature (Gauss–Legendre; the clothoid's heading is the quadratic
 θ_k + κ_k τ + Δκ_k τ²/(2 L_k)); the rows are checked against finite differences of the chain in
-tests/test_fit_fair.py.  Each linear program minimises the largest linearised distance (scipy's
-HiGHS) over a few residuals per span (the largest of each sign, those near tol) within a trust region
-on δκ and the rigid motion; the step is kept when the measured largest distance
-(foot points by Newton, :func:`symspiral.core.fit_points._project`) decreases.  A closed contour
+tests/test_fit_fair.py.  Each linear program minimises the largest linearised distance over a few
+residuals per span (the largest of each sign, those near tol) within a trust region on δκ and the rigid
+motion; the step is kept when the measured largest distance (foot points by Newton,
+:func:`symspiral.core.fit_points._project`) decreases.  The programs are tall and dense (a row per
+residual, a column per knot), so each is solved as its dual (:func:`_solve_lp`: scipy's HiGHS dual
+simplex on a basis of the columns' size), a residual well on one side entering with that side's row
+alone, the other sides checked at the solution and added where violated.  A pattern is given up when
+the linear model's own optimum stays over tol (the knots leave it no way within tol to first order),
+after three stalled steps, or when dividing spans did not lower that optimum; the whole step's budget
+counts programs by their size (rows × columns), never by the clock, so its result does not depend on
+the machine.  A closed contour
 keeps its closure as linear equalities (end point, turning, curvature), restored to round-off by
 minimum-norm Newton steps after every step; so does an open curve its held end conditions
 (:class:`Hold`: given end tangents, end curvatures of a G2 join, end points pinned at corners).
