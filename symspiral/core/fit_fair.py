@@ -779,7 +779,7 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
         Rounds of the descent from the fairest curve found (its own least persistent extrema removed).
     max_programs : int
         Linear programs the whole step may solve (a bound on its cost; the search stops with the
-        fairest curve found by then).
+        fairest curve found by then), each counted as max(1, its rows × columns / ``_PROGRAM``).
     refine_programs : int
         Linear programs more for the last stage: the simpler patterns that failed within ``near_miss``
         times tol, tried again with their spans divided where the steps stall (:func:`_try`).
