@@ -65,11 +65,11 @@ _GL_X, _GL_W = np.polynomial.legendre.leggauss(10)
 # a knot curvature difference this small relative to the largest is no sign (the linear programs meet
 # σ Δκ ≥ 0 to HiGHS's feasibility tolerance, 1e-7 of the scaled columns; fairness() ignores far more)
 _ZERO = 1e-7
-_SPLIT_AT, _SPLIT_RADIUS = 1.0, 0.01
+_SPLIT_AT, _SPLIT_RADIUS = 1.0, 0.01  # spans of the points over tol halved; the trust region after it
 _FLAT = 0.005  # a linear model's optimum over tol that fell less than this fraction: the pattern stuck
 _STALLS = 3  # steps in a row that gained under 0.3 % of tol: a pattern given up (its divisions done)
-_ONE_SIDED = 0.25
-_PROGRAM = 60_000  # rows × columns of the linear programs a fair step's budget counts as one  # a residual beyond this fraction of the largest keeps only its own side's row  # spans of the points over tol halved; the trust region after it
+_ONE_SIDED = 0.25  # a residual beyond this fraction of the largest keeps only its own side's row
+_PROGRAM = 60_000  # rows × columns of the linear programs a fair step's budget counts as one
 
 
 @dataclass(frozen=True)
