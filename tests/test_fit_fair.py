@@ -207,3 +207,31 @@ def test_linear_program_solved_as_its_dual_matches_the_primal():
     # x_0 ≤ −2 against the bound x_0 ≥ −1: no point
     bad = np.vstack([A, np.eye(n)[:1]])
     assert F._solve_lp(c, bad, np.append(b, -2.0), C, d, bounds) is None
+
+
+def test_one_sided_rows_with_cutting_planes_solve_the_whole_program(monkeypatch):
+    # a step with each residual's own side only, the violated other sides added (cutting planes), reaches
+    # the optimum of the program with both sides of every residual (data 0.01 off the curve on random
+    # sides; the simplest pattern in a big trust region swings residuals to their other side)
+    rng = np.random.default_rng(21)
+    n = 8
+    kap, L = rng.uniform(-1.0, 2.0, n + 1), rng.uniform(0.3, 1.0, n)
+    th, P = F.chain(kap, L, 0.2, [0.1, -0.3])
+    st = _make_state(("clothoid",) * n, kap, L, th, P, False)
+    k, t = np.repeat(np.arange(n), 6), np.tile(np.linspace(0.05, 0.95, 6), n)
+    ev = _evaluate(st, st.u, k, t)
+    nrm = np.stack([-np.sin(ev["phi"]), np.cos(ev["phi"])], axis=1)
+    q = ev["p"] + 0.01 * np.sign(rng.normal(size=len(k)))[:, None] * nrm
+    cur = F._Curve(kap, L, float(th[0]), P[0], False, q, k, t, "numpy")
+    sig = F.patterns(kap, L, False, 0)[-1][0]
+    p = F._projection(cur, sig)
+    scale = float(np.ptp(kap))
+    sel = np.arange(len(cur.r))
+    rows = []
+    solve = F._solve_lp
+    monkeypatch.setattr(F, "_solve_lp", lambda c, A, *a: rows.append(len(A)) or solve(c, A, *a))
+    x1, t1 = F._step(cur, sel, sig, p, 1.0, scale)
+    assert len(rows) >= 2 and rows[1] > rows[0]  # other sides were added
+    monkeypatch.setattr(F, "_ONE_SIDED", np.inf)  # every residual with both rows from the start
+    x2, t2 = F._step(cur, sel, sig, p, 1.0, scale)
+    assert t1 == pytest.approx(t2, rel=1e-9) and t1 > 2 * cur.dmax
