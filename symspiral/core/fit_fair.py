@@ -551,8 +551,9 @@ def _solve_lp(cost, A_ub, b_ub, A_eq, b_eq, bounds):
     program is infeasible.
 
     The fair step's programs are tall and dense (some 1,000 rows of residuals, 80 columns of unknowns):
-    the dual has a basis of the columns' size, and its dual simplex took 2–4 times fewer iterations and
-    CPU time than the primal's on the programs of a 1,826-point fit (benchmarks/results/fit_fair.md).
+    the dual has a basis of the columns' size, and its dual simplex took 1.5–3.5 times less CPU time
+    (up to 4.5 times fewer iterations) than the primal's on the programs of a 1,826-point fit (seed 31's
+    sine of benchmarks/bench_fit_fair.py).
     With z bounded below by lo (finite where α enters) and above by hi (β):
 
     .. math:: \\max\\; -b_{ub}^T y + b_{eq}^T μ + lo^T α − hi^T β \\quad
