@@ -30,10 +30,17 @@ R the quarter turn, T the unit tangent, H_i(σ) = ∫_0^σ h_i the integral of k
 the integral there is its value at s_{i+1} plus A_i R (c(s) − c(s_{i+1})): only the two spans next to
 a knot need quadrature (Gauss–Legendre; the clothoid's heading is the quadratic
 θ_k + κ_k τ + Δκ_k τ²/(2 L_k)); the rows are checked against finite differences of the chain in
-tests/test_fit_fair.py.  Each linear program minimises the largest linearised distance (scipy's
-HiGHS) over a few residuals per span (the largest of each sign, those near tol) within a trust region
-on δκ and the rigid motion; the step is kept when the measured largest distance
-(foot points by Newton, :func:`symspiral.core.fit_points._project`) decreases.  A closed contour
+tests/test_fit_fair.py.  Each linear program minimises the largest linearised distance over a few
+residuals per span (the largest of each sign, those near tol) within a trust region on δκ and the rigid
+motion; the step is kept when the measured largest distance (foot points by Newton,
+:func:`symspiral.core.fit_points._project`) decreases.  The programs are tall and dense (a row per
+residual, a column per knot), so each is solved as its dual (:func:`_solve_lp`: scipy's HiGHS dual
+simplex on a basis of the columns' size), a residual well on one side entering with that side's row
+alone, the other sides checked at the solution and added where violated.  A pattern is given up when
+the linear model's own optimum stays over tol (the knots leave it no way within tol to first order),
+after three stalled steps, or when dividing spans did not lower that optimum; the whole step's budget
+counts programs by their size (rows × columns), never by the clock, so its result does not depend on
+the machine.  A closed contour
 keeps its closure as linear equalities (end point, turning, curvature), restored to round-off by
 minimum-norm Newton steps after every step; so does an open curve its held end conditions
 (:class:`Hold`: given end tangents, end curvatures of a G2 join, end points pinned at corners).
@@ -59,6 +66,10 @@ _GL_X, _GL_W = np.polynomial.legendre.leggauss(10)
 # σ Δκ ≥ 0 to HiGHS's feasibility tolerance, 1e-7 of the scaled columns; fairness() ignores far more)
 _ZERO = 1e-7
 _SPLIT_AT, _SPLIT_RADIUS = 1.0, 0.01  # spans of the points over tol halved; the trust region after it
+_FLAT = 0.005  # a linear model's optimum over tol that fell less than this fraction: the pattern stuck
+_STALLS = 3  # steps in a row that gained under 0.3 % of tol: a pattern given up (its divisions done)
+_ONE_SIDED = 0.25  # a residual beyond this fraction of the largest keeps only its own side's row
+_PROGRAM = 60_000  # rows × columns of the linear programs a fair step's budget counts as one
 
 
 @dataclass(frozen=True)
@@ -454,15 +465,14 @@ def _close(geom: _Geom, iters: int = 6) -> _Geom:
     return geom
 
 
-def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float):
+def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float, work=None):
     """One linearised step: a linear program, min t over x = (δp, δθ, ε, δκ) with |r_k − J_k x| ≤ t on
     the residuals ``sel``, the pattern σ_i (Δκ_i + Δδκ_i) ≥ 0, the closure of a closed contour
     linearised, and a trust region: |δκ − centre| ≤ radius · scale (centre: a change that has the
     pattern), the rotation and scale within 0.05 · min(radius, 1), the shift within the curve's length
     times that.  Returns (x, predicted largest distance on ``sel``), None
-    when the program is infeasible."""
-    from scipy.optimize import linprog
-
+    when the program is infeasible; ``work`` (a one-element list), when given, is increased by the
+    programs' sizes (rows × columns, summed over the cutting-plane rounds)."""
     n = len(cur.L)
     j = cur.rows[sel]
     J = _rows(cur, cur.P, cur.spans[j], cur.t[j], cur.c[j], cur.e[sel])[0]
@@ -500,8 +510,14 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float):
     i = np.arange(n)
     D[i, 5 + i] = -sigma / cn[5 + i]
     D[i, 4 + i] = sigma / cn[4 + i]
-    A_ub = np.vstack([np.hstack([-A, -one]), np.hstack([A, -one]), D])  # r − Jx ≤ t and −(r − Jx) ≤ t
-    b_ub = np.concatenate([-r, r, sigma * np.diff(cur.kappa)])
+    # r − Jx ≤ t and −(r − Jx) ≤ t.  A residual well on one side enters with that side's row alone (to
+    # cross to the other it would move by more than the largest distance), which halves the program; the
+    # rows left out are checked at its solution and the violated ones added (cutting planes), so the step
+    # solves the whole program on ``sel``
+    big = max(float(np.max(np.abs(r), initial=0.0)), 1e-300)
+    up = r >= -_ONE_SIDED * big
+    dn = r <= _ONE_SIDED * big
+    up[len(sel):] = dn[len(sel):] = True  # the end points' components: both
     A_eq = b_eq = None
     res, C = _held(cur)
     if len(res):
@@ -509,15 +525,64 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float):
     cost = np.zeros(n + 6)
     cost[-1] = 1.0
     bounds = np.column_stack([np.append(lo * cn, 0.0), np.append(hi * cn, np.inf)])
-    # (dense and small: presolve costs more than it saves); the dual simplex can stall on a degenerate
-    # program (seen: 45,000 iterations, a second, on 700 rows): past a few per row, interior point instead
-    out = linprog(cost, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs-ds",
-                  options={"presolve": False, "maxiter": 5 * (A_ub.shape[0] + A_ub.shape[1])})
-    if out.status == 1:  # the iteration limit
-        out = linprog(cost, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs-ipm")
-    if out.status != 0:
+    for _ in range(4):
+        A_ub = np.vstack([np.hstack([-A[up], -one[up]]), np.hstack([A[dn], -one[dn]]), D])
+        b_ub = np.concatenate([-r[up], r[dn], sigma * np.diff(cur.kappa)])
+        if work is not None:
+            work[0] += A_ub.shape[0] * A_ub.shape[1]
+        z = _solve_lp(cost, A_ub, b_ub, A_eq, b_eq, bounds)
+        if z is None:
+            return None
+        x, t = z[:-1], z[-1]
+        v = r - A @ x
+        over = abs(t) * 1e-6 + 1e-15
+        add_up, add_dn = ~up & (v > t + over), ~dn & (-v > t + over)
+        if not (add_up.any() or add_dn.any()):
+            break
+        up, dn = up | add_up, dn | add_dn
+    # the predicted largest distance of the step found, from its rows (not the solver's t, which its
+    # tolerances leave a little above or below)
+    return x / cn, float(np.max(np.abs(v), initial=0.0))
+
+
+def _solve_lp(cost, A_ub, b_ub, A_eq, b_eq, bounds):
+    """min cost·z subject to A_ub z ≤ b_ub, A_eq z = b_eq, bounds[:, 0] ≤ z ≤ bounds[:, 1], solved as its
+    dual (scipy's HiGHS dual simplex on it, the primal's z its equality rows' multipliers); None when the
+    program is infeasible.
+
+    The fair step's programs are tall and dense (some 1,000 rows of residuals, 80 columns of unknowns):
+    the dual has a basis of the columns' size, and its dual simplex took 1.5–3.5 times less CPU time
+    (up to 4.5 times fewer iterations) than the primal's on the programs of a 1,826-point fit (seed 31's
+    sine of benchmarks/bench_fit_fair.py).
+    With z bounded below by lo (finite where α enters) and above by hi (β):
+
+    .. math:: \\max\\; -b_{ub}^T y + b_{eq}^T μ + lo^T α − hi^T β \\quad
+              \\text{s.t.}\\; -A_{ub}^T y + A_{eq}^T μ + α − β = c,\\; y, α, β ≥ 0,
+
+    whose equality rows' marginals are −z at the optimum (strong duality; checked against the primal
+    in tests/test_fit_fair.py)."""
+    from scipy.optimize import linprog
+
+    n = len(cost)
+    lo, hi = bounds[:, 0], bounds[:, 1]
+    fl, fh = np.isfinite(lo), np.isfinite(hi)
+    I = np.eye(n)
+    k_eq = 0 if A_eq is None else A_eq.shape[0]
+    blocks = [-A_ub.T] + ([A_eq.T] if k_eq else []) + [I[:, fl], -I[:, fh]]
+    obj = np.concatenate([b_ub] + ([-b_eq] if k_eq else []) + [-lo[fl], hi[fh]])  # the dual's maximum, negated
+    dual_bounds = np.zeros((len(obj), 2))
+    dual_bounds[:, 1] = np.inf
+    dual_bounds[A_ub.shape[0]:A_ub.shape[0] + k_eq, 0] = -np.inf
+    # (dense and small: presolve costs more than it saves); a degenerate program can stall the simplex
+    # (seen on the primal: 45,000 iterations on 700 rows): past a few per row, the primal by interior point
+    out = linprog(obj, A_eq=np.hstack(blocks), b_eq=cost, bounds=dual_bounds, method="highs-ds",
+                  options={"presolve": False, "maxiter": 5 * (len(obj) + n)})
+    if out.status == 0:
+        return -np.asarray(out.eqlin.marginals, float)
+    if out.status in (2, 3):  # the dual infeasible or unbounded: the primal infeasible (its cost is bounded)
         return None
-    return out.x[:-1] / cn, float(out.x[-1])
+    out = linprog(cost, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs-ipm")
+    return out.x if out.status == 0 else None
 
 
 def _select(cur: _Curve, tol: float, forced, per_span: int = 2):
@@ -625,15 +690,15 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12, budget=No
     stall, done, it = 0, 0, 0
     while it < steps + 4 * done:
         it += 1
-        if budget is not None:
-            if budget[0] <= 0:
-                return None
-            # a program on divided spans costs more, and one on more points too (its rows are the points
-            # near tol; about 1 s a program at 8,000 points had let the step take 90 s): counted so, with
-            # the fits up to 2,000 points charged as before
-            budget[0] -= len(cur.L) / len(base.L) * max(1.0, len(q) / 2000.0)
+        if budget is not None and budget[0] <= 0:
+            return None
         sel = _select(cur, tol, forced)
-        sol = _step(cur, sel, sigma, p if first else np.zeros(len(cur.kappa)), radius, scale)
+        work = [0]
+        sol = _step(cur, sel, sigma, p if first else np.zeros(len(cur.kappa)), radius, scale, work)
+        if budget is not None:
+            # a deterministic measure of the cost (no clock): a program of _PROGRAM rows × columns counts
+            # one, a larger one (divided spans, more points near tol, cutting-plane rounds) as its size
+            budget[0] -= max(1.0, work[0] / _PROGRAM)
         if sol is None:
             if not first:
                 return None
@@ -647,6 +712,12 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12, budget=No
             return None  # the linear model of the first step, centred on the pattern, is far over tol
         if len(history) >= 3 and min(history[-2:]) > max(2.0 * tol, 0.9 * history[-3]):
             return None  # the linear model itself stays far over tol: the pattern does not fit the data
+        # the linear model's own optimum over tol and no lower than at the step before, the trust region
+        # not binding it: with these knots the pattern does not come within tol to first order (the
+        # steps that followed this in the past only crept to the model's value); spans divided if allowed
+        boxed = bool(np.any(np.abs(x[4:] - (p if first else 0.0)) >= 0.999 * radius * scale))
+        flat = (len(history) >= 2 and min(history[-2:]) > tol and history[-1] >= (1.0 - _FLAT) * history[-2]
+                and not boxed)
         try:
             new = _apply(cur, x, q, backend)
         except ValueError:  # the closure not restored, or a span leaving its family: a refused step
@@ -667,7 +738,9 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12, budget=No
             forced |= new.d > max(t_lin, 0.7 * tol)
             radius *= 0.25
             stall += 1
-        if (stall >= 2 or radius < 1e-4) and done < splits and cur.dmax < 1.1 * tol:
+        if (done >= splits and (flat or stall >= _STALLS)) or (flat and done > 0):
+            return None  # the steps stuck over tol and no division left, or a division that did not help
+        if (stall >= 2 or radius < 1e-4 or flat) and done < splits and cur.dmax < 1.1 * tol:
             mask = np.zeros(len(cur.L), bool)
             mask[cur.spans[cur.d > _SPLIT_AT * tol]] = True
             if len(cur.L) + int(mask.sum()) > max_spans:
@@ -707,7 +780,7 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
         Rounds of the descent from the fairest curve found (its own least persistent extrema removed).
     max_programs : int
         Linear programs the whole step may solve (a bound on its cost; the search stops with the
-        fairest curve found by then).
+        fairest curve found by then), each counted as max(1, its rows × columns / ``_PROGRAM``).
     refine_programs : int
         Linear programs more for the last stage: the simpler patterns that failed within ``near_miss``
         times tol, tried again with their spans divided where the steps stall (:func:`_try`).
