@@ -543,9 +543,10 @@ static inline void ws_ratio_row(double a, double T, double *worst);
    ratio (ws_evaluate_ratio): also *ratio = ws_rounding_ratio(P, x, f, v, unit), from the same sums while
    the entries are in the cache (the same operations in the same order, so the same value) */
 WS_INLINE double ws_evaluate_impl(const Prob *P, const double *restrict x, double *restrict f,
-                                  double *restrict v, const double *unit, double *ratio)
+                                  double *restrict v, const double *unit, double *ratio, const double *dstep,
+                                  double *trunc)
 {
-    double worst = 0.0;
+    double worst = 0.0, tworst = 0.0;
     g_count[0]++;
     const int64_t n = P->n;
     double mx = 0.0;
@@ -583,6 +584,21 @@ WS_INLINE double ws_evaluate_impl(const Prob *P, const double *restrict x, doubl
             f[3 * i + 1] = o[m + q] * inv;
             f[3 * i + 2] = o[2 * m + q];
             double *vi = v + 15 * i;
+            double tr[3] = {0.0, 0.0, 0.0}; /* the rows' truncation estimate (the finish's a-priori stop) */
+            if (trunc) {
+                double sc[5]; /* the step's entries in the row order of vi: rho_a, rho_b, ds, theta_a, theta_b */
+                if (P->lean_rows) {
+                    const double *si = dstep + 3 * i;
+                    sc[0] = si[0]; sc[1] = si[3]; sc[2] = si[2]; sc[3] = si[1]; sc[4] = si[4];
+                } else {
+                    sc[0] = dstep[P->crho[P->ka[i]]]; sc[1] = dstep[P->crho[P->kb[i]]]; sc[2] = dstep[P->cds[i]];
+                    sc[3] = dstep[P->cth[i]]; sc[4] = dstep[P->cth[i + 1]];
+                }
+                for (int e = 0; e < 3; ++e) {
+                    tr[e] = (o[(3 + 5 * e) * m + q] * (e < 2 ? inv : 1.0) - vi[5 * e]) * sc[0];
+                    for (int c = 1; c < 5; ++c) tr[e] += (o[(3 + 5 * e + c) * m + q] * (e < 2 ? inv : 1.0) - vi[5 * e + c]) * sc[c];
+                }
+            }
             for (int c = 0; c < 5; ++c) {
                 vi[c] = o[(3 + c) * m + q] * inv;
                 vi[5 + c] = o[(8 + c) * m + q] * inv;
@@ -596,6 +612,7 @@ WS_INLINE double ws_evaluate_impl(const Prob *P, const double *restrict x, doubl
                     if (e == 0) sum += fabs(P->dpx[i]) * inv + 1.0;
                     if (e == 1) sum += fabs(P->dpy[i]) * inv + 1.0;
                     ws_ratio_row(fabs(f[3 * i + e]), sum, &worst);
+                    if (trunc) ws_ratio_row(0.5 * fabs(tr[e]), sum, &tworst);
                 }
             }
         }
@@ -629,8 +646,9 @@ WS_INLINE double ws_evaluate_impl(const Prob *P, const double *restrict x, doubl
                        x + cols[4], 0, 0, co);
         }
         f[r] = co[0];
-        double sum = 0.0;
+        double sum = 0.0, tr = 0.0;
         for (int64_t k = 0; k < P->rptr[r + 1] - e; ++k) {
+            if (trunc) tr += (co[1 + k] - v[e + k]) * dstep[cols[k]];
             v[e + k] = co[1 + k];
             sum += fabs(co[1 + k]) * fabs(x[cols[k]]);
         }
@@ -639,21 +657,23 @@ WS_INLINE double ws_evaluate_impl(const Prob *P, const double *restrict x, doubl
             double F = 0.0;
             for (int64_t k = 0; k < P->rptr[r + 1] - e; ++k) F += fabs(co[1 + k]) * unit[e + k - P->rptr[3 * n]];
             ws_ratio_row(fabs(f[r]), F > sum ? F : sum, &worst);
+            if (trunc) ws_ratio_row(0.5 * fabs(tr), F > sum ? F : sum, &tworst);
         }
     }
     if (ratio) *ratio = worst;
+    if (trunc) *trunc = tworst;
     return 16.0 * WS_EPS * mx;
 }
 
 static double ws_evaluate(const Prob *P, const double *restrict x, double *restrict f, double *restrict v)
 {
-    return ws_evaluate_impl(P, x, f, v, NULL, NULL);
+    return ws_evaluate_impl(P, x, f, v, NULL, NULL, NULL, NULL);
 }
 
 static double ws_evaluate_ratio(const Prob *P, const double *restrict x, double *restrict f, double *restrict v,
-                                const double *unit, double *ratio)
+                                const double *unit, double *ratio, const double *dstep, double *trunc)
 {
-    return ws_evaluate_impl(P, x, f, v, unit, ratio);
+    return ws_evaluate_impl(P, x, f, v, unit, ratio, dstep, trunc);
 }
 
 static double ws_maxabs(const double *f, int64_t m)
@@ -883,6 +903,43 @@ static double ws_rounding_ratio(const Prob *P, const double *x, const double *f,
     return worst;
 }
 
+/* The finish's a-priori stop.  After a full Newton step s from x (J(x) s = -f(x), a fresh factorization),
+   Taylor's theorem with J's change along the step gives the new rows to second order,
+       f(x + s) = f(x) + J(x) s + (1/2) (J(x + s) - J(x)) s + O(|s|^3) = (1/2) (J(x + s) - J(x)) s + O(|s|^3),
+   Newton's quadratic contraction row by row.  ws_evaluate_impl forms that estimate t_i while it overwrites
+   J(x)'s entries with J(x + s)'s, and its ratio max_i |t_i| / (u T_i) (the rows' own rounding unit, as
+   ws_rounding_ratio's).  Below WS_FINISH_TRUNC the iterate's exact rows are its doubles' rounding: a further
+   step would only trade one rounding of the double rows for another (seen at 10^6 points, not-a-knot ends:
+   the estimate 1.1e-5 after the step from the converged start, ratio 2.4e3 -> 3.02; the chord step after it
+   3.02 -> 2.97, and more 2.89, 2.88: 0.2 s for nothing).  The linear solve's own rounding adds rows of about
+   u |L| |U| |s|, small against u T_i = u sum_j |J_ij| |x_j| when the step is small against the unknowns
+   (WS_FINISH_SMALL_STEP, relative to max(|x_j|, the column's unit)).  Chord steps (old factors) are not
+   judged: their rows also hold (J(x) - J_old) s.  The held log spiral and clothoid only: a declared family's
+   finish keeps chasing its rows' rounding to its level 1 (WS_FINISH_LEVEL). */
+#define WS_FINISH_TRUNC 0.1
+#define WS_FINISH_SMALL_STEP 1e-6
+
+/* max_j |s_j| / max(|x_j|, unit_j): unit lc for lengths, uk for knot values, 1 for angles */
+static double ws_step_size(const Prob *P, const double *x, const double *s, double lc, double uk)
+{
+    double r = 0.0;
+    for (int64_t j = 0; j <= P->K; ++j) {
+        const int64_t c = P->crho[j];
+        const double a = fabs(s[c]) / fmax(fabs(x[c]), uk);
+        if (!(a <= r)) r = a;
+    }
+    for (int64_t i = 0; i <= P->n; ++i) {
+        const int64_t c = P->cth[i];
+        const double a = fabs(s[c]) / fmax(fabs(x[c]), 1.0);
+        if (!(a <= r)) r = a;
+        if (i == P->n) break;
+        const int64_t d = P->cds[i];
+        const double b = fabs(s[d]) / fmax(fabs(x[d]), lc);
+        if (!(b <= r)) r = b;
+    }
+    return r;
+}
+
 /* the finish on Newton's converged iterate *x (rows *f, entries *v; *xt the spare iterate, swapped with it
    on each accepted step; a trial's rows and entries are evaluated into *f, *v, which a refused trial leaves
    holding its values: the finish's caller reads only *x after it; *ft, *vt are not used).  Newton's figures (iterations, residual history) stay those
@@ -918,15 +975,17 @@ static void ws_finish(const Prob *P, double **x, double **f, double **v, double 
     double best = ws_rounding_ratio(P, *x, *f, *v, unit);
     double rmax = ws_maxabs(*f, P->R);
     for (int k = 0; k < WS_FINISH_STEPS && best > level; ++k) {
+        const int64_t chord0 = g_count[2];
         if (ws_step(P, *f, *v, step)) break;
+        const int full = g_count[2] == chord0; /* a Newton step (a fresh factorization), not a chord step */
         int moved = 0;
         for (int64_t j = 0; j < N; ++j) {
             (*xt)[j] = (*x)[j] + step[j];
             moved |= (*xt)[j] != (*x)[j];
         }
         if (!moved) break; /* the step is below every unknown's half ulp: the doubles are final */
-        double q; /* the trial's rows in *f, *v: a refused one ends the finish, which reads them no more */
-        ws_evaluate_ratio(P, *xt, *f, *v, unit, &q);
+        double q, tq = INFINITY; /* the trial's rows in *f, *v: a refused one ends the finish, which reads them no more */
+        ws_evaluate_ratio(P, *xt, *f, *v, unit, &q, full ? step : NULL, full ? &tq : NULL);
         if (!(q < best)) break; /* no lower (or not finite): keep what there is */
         double *t = *x; *x = *xt; *xt = t;
         /* a step that does not halve the ratio met the double rows' own rounding (a Newton step from a
@@ -935,6 +994,10 @@ static void ws_finish(const Prob *P, double **x, double **f, double **v, double 
            1,000,000 points: 3.02, 2.97, 2.89, 2.88, the floor of the rows' own rounding there above the level,
            three LU solves for nothing).  The step is kept: it lowered the ratio. */
         if (q > 0.5 * best) break;
+#ifndef WS_FINISH
+        /* a full Newton step whose rows' truncation is far below their rounding (WS_FINISH_TRUNC): final */
+        if (full && tq <= WS_FINISH_TRUNC && ws_step_size(P, t, step, lc, uk) <= WS_FINISH_SMALL_STEP) break;
+#endif
         const double rnew = ws_maxabs(*f, P->R);
         if (predict && rmax > 0.0 && q * (rnew / rmax) * (rnew / rmax) <= level) break;
         best = q;
@@ -1197,6 +1260,38 @@ static int ws_nak_ends(int64_t n, int64_t end_mode, const int64_t *mult, int64_t
            cint[3] == C_MERGE && cint[4] == n - 2;
 }
 
+/* The not-a-knot ends' start: the end knots' values (radii; curvatures with WS_CURVATURE_KNOTS) that zero the
+   two merge rows, from the cubic's values at the two knots inside and the cubic's span lengths.  The merge
+   row of spans i, i + 1 (ws_c_merge, derived from core.constraints.Merge: the knot value linear in arclength
+   across both spans) is (v_m - v_a) / L_1 - (v_b - v_m) / L_2; zero at the left end for
+   v_0 = v_1 - L_0 (v_2 - v_1) / L_1, at the right end for v_n = v_(n-1) + L_(n-1) (v_(n-1) - v_(n-2)) / L_(n-2).
+   The cubic's end values are its least accurate (the not-a-knot cubic's curvature at an end point): its
+   other rows were seen near 1e-7 at 10,000 points, 1e-11 at 10^6, while the merge rows were the start's
+   largest, 1.3e-2 and 1.3e-4, the whole of the first Newton step's work (at 10^6 points the start is then
+   converged: no Newton step).  A radius that would change sign (or not be finite) keeps the cubic's value.
+   Then the end tangents (free at these ends: only the end span's rows hold them) zero the end spans' heading
+   rows, theta_b - theta_a = h(1) with the span's derived heading ws_heading (the start's end rows 8.3e-7 ->
+   2.5e-7 at 10,000 points).  Single knots, interleaved columns: knot i's value at 3 i, its angle at 3 i + 1,
+   span i's length at 3 i + 2. */
+static void ws_nak_start(int64_t n, double sgn, double *x)
+{
+    const double v0 = x[3] - x[2] * (x[6] - x[3]) / x[5];
+    const double vn = x[3 * (n - 1)] + x[3 * (n - 1) + 2] * (x[3 * (n - 1)] - x[3 * (n - 2)]) / x[3 * (n - 2) + 2];
+#ifdef WS_CURVATURE_KNOTS
+    (void)sgn;
+    if (isfinite(v0)) x[0] = v0;
+    if (isfinite(vn)) x[3 * n] = vn;
+#else
+    if (isfinite(v0) && v0 * sgn > 0) x[0] = v0;
+    if (isfinite(vn) && vn * sgn > 0) x[3 * n] = vn;
+#endif
+    double h0, h1;
+    ws_heading(1.0, x[0], x[3], x[2], &h0);
+    ws_heading(1.0, x[3 * (n - 1)], x[3 * n], x[3 * (n - 1) + 2], &h1);
+    if (isfinite(h0)) x[1] = x[4] - h0;
+    if (isfinite(h1)) x[3 * n + 1] = x[3 * (n - 1) + 1] + h1;
+}
+
 /* ------------------------------------------------------------------ the whole solve of one spline */
 /* points (np1, 2); mult (np1) or NULL; end mode and angles; constraints (kind, point, side) with
    values; u_out in symspiral.constraints.Layout order (sum(mult) + 2 n + 1 entries). */
@@ -1370,6 +1465,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
 #endif
     for (int64_t i = 0; i < n; ++i) x[cds[i]] = dsc[i];
     for (int64_t i = 0; i <= n; ++i) x[cth[i]] = theta[i];
+    if (ws_nak_ends(n, end_mode, mult, nuser, cint)) ws_nak_start(n, sgn, x);
     double t2 = ws_now();
     g_phase[1] += t2 - t1;
     /* rows: 3 per span, then the end tangents, then the user's constraints.  The closed-form layouts keep
