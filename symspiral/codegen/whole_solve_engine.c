@@ -1260,7 +1260,7 @@ static int ws_nak_ends(int64_t n, int64_t end_mode, const int64_t *mult, int64_t
            cint[3] == C_MERGE && cint[4] == n - 2;
 }
 
-/* The not-a-knot ends' start: the end knots' values (radii; curvatures with WS_CURVATURE_KNOTS) that zero the
+/* The not-a-knot ends' start (radius knots: the log spiral's engine): the end knots' radii that zero the
    two merge rows, from the cubic's values at the two knots inside and the cubic's span lengths.  The merge
    row of spans i, i + 1 (ws_c_merge, derived from core.constraints.Merge: the knot value linear in arclength
    across both spans) is (v_m - v_a) / L_1 - (v_b - v_m) / L_2; zero at the left end for
@@ -1272,25 +1272,22 @@ static int ws_nak_ends(int64_t n, int64_t end_mode, const int64_t *mult, int64_t
    Then the end tangents (free at these ends: only the end span's rows hold them) zero the end spans' heading
    rows, theta_b - theta_a = h(1) with the span's derived heading ws_heading (the start's end rows 8.3e-7 ->
    2.5e-7 at 10,000 points).  Single knots, interleaved columns: knot i's value at 3 i, its angle at 3 i + 1,
-   span i's length at 3 i + 2. */
+   span i's length at 3 i + 2.  Not for curvature knots (the clothoid): on rough data (10-point random walks)
+   it led Newton to other solutions than the general path's cubic start finds (3 of 12). */
+#ifndef WS_CURVATURE_KNOTS
 static void ws_nak_start(int64_t n, double sgn, double *x)
 {
     const double v0 = x[3] - x[2] * (x[6] - x[3]) / x[5];
     const double vn = x[3 * (n - 1)] + x[3 * (n - 1) + 2] * (x[3 * (n - 1)] - x[3 * (n - 2)]) / x[3 * (n - 2) + 2];
-#ifdef WS_CURVATURE_KNOTS
-    (void)sgn;
-    if (isfinite(v0)) x[0] = v0;
-    if (isfinite(vn)) x[3 * n] = vn;
-#else
     if (isfinite(v0) && v0 * sgn > 0) x[0] = v0;
     if (isfinite(vn) && vn * sgn > 0) x[3 * n] = vn;
-#endif
     double h0, h1;
     ws_heading(1.0, x[0], x[3], x[2], &h0);
     ws_heading(1.0, x[3 * (n - 1)], x[3 * n], x[3 * (n - 1) + 2], &h1);
     if (isfinite(h0)) x[1] = x[4] - h0;
     if (isfinite(h1)) x[3 * n + 1] = x[3 * (n - 1) + 1] + h1;
 }
+#endif
 
 /* ------------------------------------------------------------------ the whole solve of one spline */
 /* points (np1, 2); mult (np1) or NULL; end mode and angles; constraints (kind, point, side) with
@@ -1465,7 +1462,9 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
 #endif
     for (int64_t i = 0; i < n; ++i) x[cds[i]] = dsc[i];
     for (int64_t i = 0; i <= n; ++i) x[cth[i]] = theta[i];
+#ifndef WS_CURVATURE_KNOTS
     if (ws_nak_ends(n, end_mode, mult, nuser, cint)) ws_nak_start(n, sgn, x);
+#endif
     double t2 = ws_now();
     g_phase[1] += t2 - t1;
     /* rows: 3 per span, then the end tangents, then the user's constraints.  The closed-form layouts keep

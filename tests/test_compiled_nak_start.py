@@ -1,0 +1,84 @@
+"""The compiled not-a-knot start and the finish's a-priori stop (the large-n shortcuts of the log spiral engine).
+
+The start takes the cubic's values and sets the end knots' radii so that the two merge rows vanish, and the
+free end tangents so that the end spans' heading rows vanish (``ws_nak_start``).  The finish stops after a
+full Newton step whose rows' second-order truncation, ½ (J(x + s) − J(x)) s, is below a tenth of their
+rounding unit.  Independent truth: the merge rows and the log spiral's turning in closed form (numpy), the exact log
+spiral the points are sampled from (its radius is linear in arclength: the spline recovers it), and
+:func:`symspiral.verify` in mpmath.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import symspiral as ss
+from symspiral.codegen.whole_solve import _module_or_reason, compiled_available, compiled_solve
+
+pytestmark = pytest.mark.skipif(not compiled_available()[0], reason="no C compiler: the compiled solve is not built")
+
+
+def _spiral(n, turns, k):
+    a = np.linspace(0.0, 2 * np.pi * turns, n)
+    return np.c_[np.cos(a), np.sin(a)] * np.exp(k * a)[:, None]
+
+
+def _merge_rows(rho, ds):
+    """core.constraints.Merge at both ends: the radius linear in arclength across spans 0, 1 and n-2, n-1."""
+    return np.array([(rho[1] - rho[0]) / ds[0] - (rho[2] - rho[1]) / ds[1],
+                     (rho[-2] - rho[-3]) / ds[-2] - (rho[-1] - rho[-2]) / ds[-1]])
+
+
+def _turn(ra, rb, L):
+    """A log-spiral span's turning: rho linear in arclength, d theta / ds = 1 / rho."""
+    return L * np.log(rb / ra) / (rb - ra)
+
+
+@pytest.mark.parametrize("n, turns, k", [(300, 5, 0.05), (40, 2, 0.2), (4, 0.3, 0.1)])
+def test_start_zeroes_the_merge_rows_and_the_end_headings(n, turns, k):
+    p = _spiral(n, turns, k)
+    r = compiled_solve(p, end_tangents="free", merge=[0, n - 3], maxiter=0)  # the start (n - 1 spans), unsolved
+    c = compiled_solve(p, end_tangents="cubic", maxiter=0)  # the cubic's start
+    assert r.status == c.status == "iteration cap"
+    np.testing.assert_allclose(_merge_rows(r.rho, r.ds), 0.0, atol=1e-12 * np.abs(r.rho).max() / r.ds.min())
+    assert np.abs(_merge_rows(c.rho, c.ds)).max() > 1e-9  # the cubic's own end radii do not zero them
+    np.testing.assert_allclose(r.theta[1] - r.theta[0], _turn(r.rho[0], r.rho[1], r.ds[0]), rtol=1e-13)
+    np.testing.assert_allclose(r.theta[-1] - r.theta[-2], _turn(r.rho[-2], r.rho[-1], r.ds[-1]), rtol=1e-13)
+    # inside, the cubic's start to the bit (radii, lengths, angles of the knots 1 .. n - 2)
+    assert np.array_equal(r.rho[1:-1], c.rho[1:-1]) and np.array_equal(r.ds, c.ds)
+    assert np.array_equal(r.theta[1:-1], c.theta[1:-1])
+
+
+def test_not_a_knot_solve_verifies():
+    """300 points, 3 turns: Newton's last step leaves rows above their rounding level (91 u T_i from the
+    cubic's start, 11.5 from this one); the finish's chord step brings them to 1.6."""
+    sp = ss.interpolate(_spiral(300, 3, 0.1))
+    rep = ss.verify(sp)
+    assert rep.verified, rep.message
+
+
+def test_a_converged_start_takes_one_full_step_and_stops():
+    """10^5 points of a 3-turn log spiral r = e^(k lambda): the start is converged (rows below Newton's
+    floor), the finish takes one full step (ratio ~8e3 -> ~3) and no chord step after it.  A log spiral's
+    radius of curvature is linear in arclength, so the not-a-knot spline through its points is the spiral
+    itself: rho = sqrt(1 + k^2) e^(k lambda), arclength sqrt(1 + k^2) / k (e^(k lambda_b) - e^(k lambda_a)),
+    tangent angle lambda + atan(1 / k)."""
+    k = 0.1
+    p = _spiral(100_000, 3, k)
+    lam = np.linspace(0.0, 2 * np.pi * 3, len(p))
+    mod = _module_or_reason("logspiral")[0]
+    ss.interpolate(p[:50])
+    mod._phase_times(True)
+    sp = ss.interpolate(p)
+    ph = mod._phase_times(False)
+    chords = mod._resolves()
+    assert sp.iterations == 0
+    assert (ph[4], ph[5], chords) == (2, 1, 0), (ph[4], ph[5], chords)  # evaluations, LU solves, chord steps
+    e = np.exp(k * lam)
+    # the radii's forward error is that of a second difference over spans of 1.9e-4 of their length scale
+    # (6.2e-8 here, the same before this start and stop: a conditioning, not a tolerance of the solve)
+    np.testing.assert_allclose(sp.rho, np.sqrt(1 + k * k) * e, rtol=2e-7)
+    np.testing.assert_allclose(sp.ds, np.sqrt(1 + k * k) / k * np.diff(e), rtol=1e-10)  # seen 2.0e-11
+    th = lam + np.arctan(1 / k)
+    np.testing.assert_allclose(sp.theta - sp.theta[0], th - th[0], rtol=0, atol=2e-11)  # seen 3.1e-12
