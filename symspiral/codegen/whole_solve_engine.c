@@ -1462,8 +1462,13 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
 #endif
     for (int64_t i = 0; i < n; ++i) x[cds[i]] = dsc[i];
     for (int64_t i = 0; i <= n; ++i) x[cth[i]] = theta[i];
+    /* the not-a-knot ends' start (radius knots; ws_newton below starts again from the cubic's where it fails) */
+    int nak_start = 0;
 #ifndef WS_CURVATURE_KNOTS
-    if (ws_nak_ends(n, end_mode, mult, nuser, cint)) ws_nak_start(n, sgn, x);
+    if (ws_nak_ends(n, end_mode, mult, nuser, cint)) {
+        ws_nak_start(n, sgn, x);
+        nak_start = 1;
+    }
 #endif
     double t2 = ws_now();
     g_phase[1] += t2 - t1;
@@ -1697,6 +1702,16 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     }
 #endif
     ws_newton(&P, x, tol, maxiter, hist, nw, res);
+    if (nak_start && res->status != ST_CONVERGED && res->status != ST_NOT_HANDLED && res->status != ST_CAP) {
+        /* few or rough points, where the end knots extrapolated from the two inside ones lead Newton astray
+           (seen: a 5-point uneven log spiral, which then fell back to the general path's clothoid spans):
+           again from the cubic's own start, whose outcome stands */
+        for (int64_t j = 0; j <= K; ++j) x[crho[j]] = 1.0 / kap[j];
+        for (int64_t i = 0; i < n; ++i) x[cds[i]] = dsc[i];
+        for (int64_t i = 0; i <= n; ++i) x[cth[i]] = theta[i];
+        factors.valid = 0;
+        ws_newton(&P, x, tol, maxiter, hist, nw, res);
+    }
 #ifdef WS_G1_RETRY
     if (!closed && res->status != ST_CONVERGED && res->status != ST_NOT_HANDLED) {
         /* the cubic's start did not converge (rough data: random walks, near reversals): again from the
