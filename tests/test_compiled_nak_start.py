@@ -35,8 +35,9 @@ def _turn(ra, rb, L):
     return L * np.log(rb / ra) / (rb - ra)
 
 
-@pytest.mark.parametrize("n, turns, k", [(300, 5, 0.05), (40, 2, 0.2), (4, 0.3, 0.1)])
+@pytest.mark.parametrize("n, turns, k", [(1001, 5, 0.05), (1500, 2, 0.2)])
 def test_start_zeroes_the_merge_rows_and_the_end_headings(n, turns, k):
+    """From 1,000 spans (ws_nak_start); below, the cubic's start to the bit (the next test)."""
     p = _spiral(n, turns, k)
     r = compiled_solve(p, end_tangents="free", merge=[0, n - 3], maxiter=0)  # the start (n - 1 spans), unsolved
     c = compiled_solve(p, end_tangents="cubic", maxiter=0)  # the cubic's start
@@ -50,9 +51,16 @@ def test_start_zeroes_the_merge_rows_and_the_end_headings(n, turns, k):
     assert np.array_equal(r.theta[1:-1], c.theta[1:-1])
 
 
+def test_small_splines_keep_the_cubic_start():
+    p = _spiral(1000, 5, 0.05)  # 999 spans
+    r = compiled_solve(p, end_tangents="free", merge=[0, len(p) - 3], maxiter=0)
+    c = compiled_solve(p, end_tangents="cubic", maxiter=0)
+    assert np.array_equal(r.u, c.u)
+
+
 def test_not_a_knot_solve_verifies():
-    """300 points, 3 turns: Newton's last step leaves rows above their rounding level (91 u T_i from the
-    cubic's start, 11.5 from this one); the finish's chord step brings them to 1.6."""
+    """300 points, 3 turns: Newton's last step leaves rows above their rounding level (91 u T_i); the
+    finish's chord step brings them to 1.6."""
     sp = ss.interpolate(_spiral(300, 3, 0.1))
     rep = ss.verify(sp)
     assert rep.verified, rep.message

@@ -1273,7 +1273,11 @@ static int ws_nak_ends(int64_t n, int64_t end_mode, const int64_t *mult, int64_t
    rows, theta_b - theta_a = h(1) with the span's derived heading ws_heading (the start's end rows 8.3e-7 ->
    2.5e-7 at 10,000 points).  Single knots, interleaved columns: knot i's value at 3 i, its angle at 3 i + 1,
    span i's length at 3 i + 2.  Not for curvature knots (the clothoid): on rough data (10-point random walks)
-   it led Newton to other solutions than the general path's cubic start finds (3 of 12). */
+   it led Newton to other solutions than the general path's cubic start finds (3 of 12).  Only from
+   WS_NAK_START_SPANS spans: below, Newton takes as many steps from either start (10-point sets: 4 on 87 %,
+   the batch's measurement), so small splines stay those of the cubic's start to the bit, and at 1,000 to
+   10,000 points it saves no step either (its gain is the converged start from about 10^5 points). */
+#define WS_NAK_START_SPANS 1000
 #ifndef WS_CURVATURE_KNOTS
 static void ws_nak_start(int64_t n, double sgn, double *x)
 {
@@ -1465,7 +1469,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     /* the not-a-knot ends' start (radius knots; ws_newton below starts again from the cubic's where it fails) */
     int nak_start = 0;
 #ifndef WS_CURVATURE_KNOTS
-    if (ws_nak_ends(n, end_mode, mult, nuser, cint)) {
+    if (n >= WS_NAK_START_SPANS && ws_nak_ends(n, end_mode, mult, nuser, cint)) {
         ws_nak_start(n, sgn, x);
         nak_start = 1;
     }
