@@ -552,7 +552,9 @@ def _start(q, kind, closed, end_tangents, n0):
 
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", LoopWarning)
-            sp = interpolate(knots, backend="numpy", **options)
+            from .fit_families import start_backend  # (lac: its compiled kernels, no sympy derivation)
+
+            sp = interpolate(knots, backend=start_backend(kind), **options)
     kappa = sp.kappa if sp.kappa is not None else 1.0 / sp.rho
     state = _make_state(tuple(sp.families), np.asarray(kappa, float), np.asarray(sp.ds, float),
                         np.asarray(sp.theta, float), np.asarray(sp.points, float), closed)

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["knot_moving", "quadrature_family", "inflection_spans"]
+__all__ = ["knot_moving", "quadrature_family", "inflection_spans", "start_backend"]
 
 _REACH = 2.0  # the family's interpolant of the moved knots gets its local pass when within this many tol
 
@@ -35,6 +35,14 @@ def quadrature_family(families, backend: str = "auto") -> bool:
     from ..codegen.kernels import family_kernels
 
     return any(family_kernels(f, backend).method != "closed" for f in dict.fromkeys(families))
+
+
+def start_backend(key: str) -> str:
+    """The back end of a fit's coarse start interpolant in family ``key``: numpy for closed-chord families
+    (as it has always been), the compiled kernels the fit itself uses for quadrature families (their numpy
+    kernels are derived by sympy on first use: about 2 s of CPU per process for ``lac:2``, a first fit's
+    largest cost)."""
+    return "auto" if quadrature_family((key,), "auto") else "numpy"
 
 
 def _as_family(state, families):

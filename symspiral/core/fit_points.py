@@ -21,7 +21,23 @@ __all__ = ["span_points", "span_headings"]
 @functools.lru_cache(maxsize=None)
 def _closed_point_bundle(key: str, backend: str = "numpy"):
     """Derived kernel of a closed-chord family: canonical point z(t), heading, curvature and
-    ∂z/∂(a, b, L) at fractions t of spans (a, b, L), by sympy from the family's chord."""
+    ∂z/∂(a, b, L) at fractions t of spans (a, b, L), by sympy from the family's chord.
+
+    The compiled kernel of a family of the package is found from a warm cache without sympy
+    (:mod:`symspiral.codegen.store`): deriving it costs about a second per process, most of a first
+    fit's knot moving."""
+    name = "symspiral_fit_point_" + "".join(ch if ch.isalnum() else "_" for ch in key)
+    stored = _point_store_name(key) if backend == "c" else None
+    if stored is not None:
+        from ..codegen import store
+        from ..codegen.cload import load_c_bundle
+
+        man = store.lookup(stored)
+        if man is not None:
+            try:
+                return load_c_bundle(man["path"], man["name"], man["args"], man["outputs"])
+            except (OSError, KeyError, TypeError, AttributeError):
+                pass  # a manifest that does not load: derive again
     import sympy as sp
 
     from ..codegen.bundle import make_bundle
@@ -33,14 +49,36 @@ def _closed_point_bundle(key: str, backend: str = "numpy"):
     if d.family.positive_only:
         dz = dz.replace(sp.DiracDelta, lambda *args: sp.Integer(0))
     outs = {"x": d.chord[0], "y": d.chord[1], "heading": d.heading, "curvature": d.curvature, "dz": dz}
-    name = "symspiral_fit_point_" + "".join(ch if ch.isalnum() else "_" for ch in key)
-    if backend == "c":
-        import warnings
+    if backend != "c":
+        return make_bundle((S["t"], S["a"], S["b"], S["L"]), outs, "numpy", name=name)
+    import warnings
 
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # no compiler: numpy, as make_bundle says
-            return make_bundle((S["t"], S["a"], S["b"], S["L"]), outs, "c", name=name)
-    return make_bundle((S["t"], S["a"], S["b"], S["L"]), outs, "numpy", name=name)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # no compiler: numpy, as make_bundle says
+        bundle = make_bundle((S["t"], S["a"], S["b"], S["L"]), outs, "c", name=name)
+    if stored is not None and getattr(bundle, "backend", "") == "c":
+        from ..codegen import store
+        from ..numeric.cbuild import _ident
+
+        store.record(stored, {"path": bundle.library, "name": _ident(name), "args": list(bundle.args),
+                              "outputs": {k: list(v) for k, v in bundle.outputs.items()}}, [bundle.library])
+    return bundle
+
+
+def _point_store_name(key: str):
+    """The store's name of the point kernel of family ``key`` (None for a family the store's fingerprint
+    does not cover): the family's own name there, and a digest of this module, which declares the
+    kernel's outputs (the store's fingerprint covers the families and the code generator, not this file)."""
+    from pathlib import Path
+
+    from ..codegen.kernels import _store_name
+    from ..families import get_family
+    from ..numeric.cbuild import sha256
+
+    fam = _store_name(get_family(key))
+    if fam is None:
+        return None
+    return f"fit point {fam} {sha256(Path(__file__).read_bytes()).hexdigest()[:16]}"
 
 
 def span_points(key: str, t, a, b, L, derivatives: bool = False, backend: str = "auto", index=None) -> dict:
