@@ -60,6 +60,38 @@ def gauss_nodes(panels: int, order: int = _GL_ORDER):
 
 
 
+_GRADE_MIN = 5  # grading levels below which a span keeps uniform panels (those converge in a few doublings)
+_GRADE_MAX = 44  # the deepest level: a last piece of 2^-44 of the span
+
+
+@functools.lru_cache(maxsize=256)
+def graded_nodes(panels: int, grade: int, order: int = _GL_ORDER):
+    """Composite Gauss–Legendre nodes and weights on [0, 1] on a mesh graded towards one end: pieces
+    between the fractions 1 − 2^-j (j = 0 .. |grade|, and 1) when ``grade`` > 0 (towards t = 1), their
+    mirror image when ``grade`` < 0, each piece ``panels`` panels of ``order`` nodes; ``grade`` 0 is
+    :func:`gauss_nodes`.  For an integrand with a near-singularity just beyond an end (a radius family's
+    span whose end radius is near zero, the pole of its curvature): the pieces halve towards it, so each
+    piece's distance to the singularity is about its width and a panel's Gauss rule converges
+    geometrically, in |grade| + 1 pieces instead of about 2^|grade| uniform panels."""
+    if grade == 0:
+        return gauss_nodes(panels, order)
+    k = abs(grade)
+    h = 0.5 ** np.arange(k + 1)  # distances of the pieces' edges from the graded end: 1, 1/2, ..., 2^-k
+    edges = np.concatenate([1.0 - h, [1.0]])
+    x, w = np.polynomial.legendre.leggauss(order)
+    sub = np.linspace(0.0, 1.0, panels + 1)
+    e = (edges[:-1, None] + np.diff(edges)[:, None] * sub[None, :]).ravel()
+    e = np.unique(np.concatenate([e, [1.0]]))
+    width = np.diff(e)[:, None]
+    nodes = (e[:-1, None] + 0.5 * width * (x + 1.0)).ravel()
+    weights = (0.5 * width * w).ravel()
+    if grade < 0:
+        nodes, weights = 1.0 - nodes[::-1], weights[::-1]
+    nodes, weights = np.ascontiguousarray(nodes), np.ascontiguousarray(weights)
+    nodes.flags.writeable = weights.flags.writeable = False
+    return nodes, weights
+
+
 def place_span(z, dz, phi1, dphi1, theta_a, theta_b, dx, dy) -> dict:
     """Span residuals (3, m) and Jacobian (3, 5, m) from a canonical chord ``z`` (2, m), its
     (a, b, L)-derivatives ``dz`` (2, 3, m) and the span's turning ``phi1`` (m,), ``dphi1`` (3, m):
@@ -152,18 +184,27 @@ class FamilyKernels:
     def _chord_quadrature(self, a, b, L, span=()):
         """Chord (2, m) and its (a, b, L)-derivatives (2, 3, m) by composite Gauss–Legendre, panels per span."""
         shape = np.shape(a)
-        z, dz, _ = self._adaptive(a, b, L, np.ones(shape), with_jacobian=True, span=span)
+        z, dz, _, _ = self._adaptive(a, b, L, np.ones(shape), with_jacobian=True, span=span)
         return z.reshape((2,) + shape), dz.reshape((2, 3) + shape)
 
-    def _integrate(self, u, a, b, L, P, with_jacobian, span=()):
+    def _integrate(self, u, a, b, L, P, with_jacobian, span=(), grade=None):
         """∫_0^u g dt (2, m) and optionally ∫_0^u ∂g/∂(a, b, L) dt (2, 3, m), span k on ``P[k]`` panels
-        (``span``: the span parameters' values, arrays (m,))."""
+        (``span``: the span parameters' values, arrays (m,)), per piece of its graded mesh where
+        ``grade[k]`` is not 0 (:func:`graded_nodes`; scaled to [0, u])."""
         m = a.shape[0]
         z = np.empty((2, m))
         dz = np.empty((2, 3, m)) if with_jacobian else None
-        for p in np.unique(P):
-            idx = np.flatnonzero(P == p) if len(P) > 1 else slice(None)
-            nodes, w = gauss_nodes(int(p))
+        if grade is None or not np.any(grade):
+            meshes, key = np.unique(P), P
+        else:  # one group per (panels, grade) pair
+            key = P.astype(np.int64) * (4 * _GRADE_MAX) + (np.asarray(grade, np.int64) + 2 * _GRADE_MAX)
+            meshes = np.unique(key)
+        for mk in meshes:
+            idx = np.flatnonzero(key == mk) if len(P) > 1 else slice(None)
+            if key is P:
+                nodes, w = gauss_nodes(int(mk))
+            else:
+                nodes, w = graded_nodes(int(mk) // (4 * _GRADE_MAX), int(mk) % (4 * _GRADE_MAX) - 2 * _GRADE_MAX)
             if self._quad is not None:
                 out = self._quad(nodes, w, u[idx], a[idx], b[idx], L[idx], *(v[idx] for v in span))
                 z[:, idx] = out["g"]
@@ -189,7 +230,10 @@ class FamilyKernels:
         P = self.panels_per_span(a, b, L, *span)
         over = self._check_cap(P, a, b, L, "its heading varies by more than {} radians".format(MAX_PANELS))
         P[over] = 1  # NaN policy: not integrated
+        G = self.grading(a, b, L, *span)
         kw = {"span": span} if span else {}  # (the nested-heading kernels take no span parameters)
+        if G is not None:
+            kw["grade"] = G
         z, dz = self._integrate(u, a, b, L, P, with_jacobian, **kw)
         z[:, over] = np.nan
         if with_jacobian:
@@ -197,11 +241,16 @@ class FamilyKernels:
         todo = np.flatnonzero(~over)
         while todo.size:
             P2 = 2 * P[todo]
-            if span:
-                kw = {"span": [v[todo] for v in span]}
+            kw = {"span": [v[todo] for v in span]} if span else {}
+            if G is not None:
+                kw["grade"] = G[todo]
             z2, dz2 = self._integrate(u[todo], a[todo], b[todo], L[todo], P2, with_jacobian, **kw)
             scale = np.maximum(np.abs(z2).max(axis=0), 1e-300)
             change = np.abs(z2 - z[:, todo]).max(axis=0) / scale
+            if G is not None:  # a graded mesh's sums are longer: converged at 64 ε of the span's length,
+                # their rounding level (a uniform mesh keeps its rule: 8 ε of the chord)
+                gr = G[todo] != 0
+                change[gr] = np.abs(z2[:, gr] - z[:, todo[gr]]).max(axis=0) / (8.0 * np.abs(L[todo[gr]] * u[todo[gr]]))
             z[:, todo] = z2
             if with_jacobian:
                 dz[:, :, todo] = dz2
@@ -216,7 +265,37 @@ class FamilyKernels:
                 if with_jacobian:
                     dz[:, :, todo[bad]] = np.nan
             todo = todo[~ok & ~capped]
-        return z, dz, P
+        return z, dz, P, (np.zeros(len(a), np.int64) if G is None else G)
+
+    def grading(self, a, b, L, *span):
+        """Grading of each span's mesh (:func:`graded_nodes`), or None where every span keeps uniform
+        panels: for a family whose end values are radii, integrated here (not the nested-heading kernels),
+        a span whose smaller end radius is under a quarter of the larger is graded towards that end by
+        the levels j at which |ρ| at the distance 2^-j from that end first comes within twice its value
+        there (probed on the curve kernel's radius); below ``_GRADE_MIN`` levels it stays uniform."""
+        if (self.family.end_values != "radius" or type(self)._integrate is not FamilyKernels._integrate
+                or not len(a)):
+            return None
+        ra, rb = np.abs(a), np.abs(b)
+        with np.errstate(invalid="ignore"):
+            cand = np.flatnonzero(np.minimum(ra, rb) < 0.25 * np.maximum(ra, rb))
+        if not cand.size:
+            return None
+        right = rb[cand] < ra[cand]  # the small end at t = 1
+        h = 0.5 ** np.arange(1, _GRADE_MAX + 1)[:, None]  # (levels, 1)
+        t = np.where(right[None], 1.0 - h, h)
+        sp = tuple(np.broadcast_to(np.asarray(v, float), np.shape(a))[cand][None] for v in span)
+        with np.errstate(all="ignore"):
+            rho = np.abs(self._curve_raw(t, a[cand][None], b[cand][None], L[cand][None], *sp)["radius"])
+            end = np.where(right, rb[cand], ra[cand])
+            near = rho <= 2.0 * end[None]
+        level = np.where(near.any(axis=0), np.argmax(near, axis=0) + 1, _GRADE_MAX)
+        level = np.where(np.isfinite(end) & (end > 0) & (level >= _GRADE_MIN), level, 0)
+        if not level.any():
+            return None
+        G = np.zeros(len(a), np.int64)
+        G[cand] = np.where(right, level, -level)
+        return G
 
     def _check_cap(self, P, a, b, L, why, index=None) -> np.ndarray:
         """Mask of spans past the cap (NaN policy), or a ConvergenceError naming the first."""
@@ -315,7 +394,7 @@ class FamilyKernels:
         table = _point_table(self, a, b, L, span)
         inside = (t >= 0.0) & (t <= 1.0)
         g = np.where(inside, table.group[index], -1)
-        whole = len(table.groups) == 1 and inside.all()
+        whole = len(table.groups) == 1 and inside.all() and bool((table.group >= 0).all())
         for k, (p, C, cum) in enumerate(table.groups):
             sel = np.arange(len(t)) if whole else np.flatnonzero(g == k)
             loc = table.local[index[sel]]
@@ -353,9 +432,10 @@ class FamilyKernels:
         used, inv = np.unique(index, return_inverse=True)
         sp = tuple(v[used] for v in span)
         kw = {"span": sp} if sp else {}  # (the nested-heading kernels take no span parameters)
-        P = self._adaptive(a[used], b[used], L[used], np.ones(len(used)), with_jacobian=False, **kw)[2]
-        if span:
-            kw = {"span": tuple(v[index] for v in span)}
+        _, _, P, G = self._adaptive(a[used], b[used], L[used], np.ones(len(used)), with_jacobian=False, **kw)
+        kw = {"span": tuple(v[index] for v in span)} if span else {}
+        if G.any():
+            kw["grade"] = G[np.ravel(inv)]
         return self._integrate(t, a[index], b[index], L[index], P[np.ravel(inv)], derivatives, **kw)
 
     # ------------------------------------------------------------------ evaluation on a span
@@ -513,7 +593,9 @@ def _point_table(fk: FamilyKernels, a, b, L, span) -> _PointTable:
         if todo.size:  # the chord's own panels (its convergence rule), Gauss on the partial panel
             todo = np.sort(todo)
             kw = {"span": tuple(v[todo] for v in span)} if span else {}
-            Pc = fk._adaptive(a[todo], b[todo], L[todo], np.ones(todo.size), with_jacobian=False, **kw)[2]
+            _, _, Pc, Gc = fk._adaptive(a[todo], b[todo], L[todo], np.ones(todo.size), with_jacobian=False, **kw)
+            todo, Pc = todo[Gc == 0], Pc[Gc == 0]  # (a graded span: the per-point rule on its graded mesh)
+        if todo.size:
             P[todo] = Pc
             todo = todo[np.argsort(Pc, kind="stable")]
             F = _node_values(fk, todo, P, a, b, L, span)

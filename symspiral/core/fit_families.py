@@ -15,8 +15,8 @@ local pass rarely reaches ``tol`` and its trial steps head for the family's pole
 measured on the spline returned, so it is kept only when within ``tol`` (the caller's check, as for
 any moved fit); otherwise the fit without moved knots stands.
 
-**Inflections** (:func:`inflection_spans`).  A log spiral (and a declared radius family) cannot pass an
-inflection: where the knots of a fit's interpolant turn in opposite directions the span between them is
+**Inflections** (:func:`inflection_spans`).  A log spiral, a log-aesthetic curve and a declared radius
+family cannot pass an inflection: where the knots of a fit's interpolant turn in opposite directions the span between them is
 made a clothoid span, the rule of ``kind="auto"`` (Kuroda et al. 1998, sec. 6.1), instead of the
 interpolation refusing the knots; ``spline.families`` says which spans are clothoids.
 """
@@ -138,7 +138,7 @@ def knot_moving(lm_fit, start, qf, frame, tol_f, closed, end_tangents, backend, 
 
 def inflection_spans(key: str, points, closed: bool) -> dict:
     """Interpolation options for a fit of family ``key`` through ``points`` (its knots): for a family whose
-    end values are radii (the log spiral, declared radius families; not ``lac:ALPHA``), which cannot inflect,
+    end values are radii (the log spiral, ``lac:ALPHA``, declared radius families), which cannot inflect,
     ``{"span_kinds": {i: "clothoid"}}`` on each span i whose ends turn in opposite
     directions (or where three knots are collinear), the rule of ``kind="auto"``
     (:func:`symspiral.core.problem.span_families`; Kuroda et al. 1998, sec. 6.1: a clothoid span at an
@@ -149,9 +149,9 @@ def inflection_spans(key: str, points, closed: bool) -> dict:
     if key == "auto":
         return {}
     fam = get_family(key)
-    # (not yet the log-aesthetic curves: a lac span beside an inflection's clothoid span has an end radius
-    # growing without bound, and such fits were measured at up to 30 s; they are refused at an inflection)
-    if fam.end_values == "curvature" or fam.name == "lac":
+    # (the log-aesthetic curves too: a lac span beside an inflection's clothoid span often has an end radius
+    # near zero, its curvature's pole, whose chord the quadrature integrates on a mesh graded towards it)
+    if fam.end_values == "curvature":
         return {}
     p = np.asarray(points, float)
     if len(p) < 3:
