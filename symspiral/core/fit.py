@@ -72,7 +72,7 @@ import numpy as np
 
 from ..errors import ConvergenceError, InputError
 from .fit_result import MIN_POINTS as _MIN_POINTS, FitResult
-from .fit_points import _State, _chord_params, _closed_point_bundle, _evaluate, _make_state, _project, span_points  # noqa: F401
+from .fit_points import _State, _chord_params, _closed_point_bundle, _evaluate, _make_state, _project, end_distances, span_points  # noqa: F401
 
 __all__ = ["fit", "FitResult"]
 
@@ -875,7 +875,12 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
     bar = _progress_reporter(progress)
     try:
         if bounds is None:
-            return _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairing, _ends, bar)
+            res = _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairing, _ends, bar)
+            if cap is not None or _ends is not None or not fairing:
+                return res
+            from .fit_families import fairer_on_clothoid_knots  # (a radius family's clothoid spans placed fairly)
+
+            return fairer_on_clothoid_knots(res, q, tol, key, closed, end_tangents, backend, fit)
         return _fit_bounded(q, qf, frame, tol, tol_f, key, closed, end_tangents, cap, bounds, backend, maxiter,
                             fairing, _ends, bar)
     finally:
@@ -917,6 +922,7 @@ def _lm_fit(start, qf, frame, tol_f, closed, end_tangents, backend, ends, passes
     q = frame.to_data(qf)
     spans, t = _project(st, st.u, q, *state.fit[:2], backend, sweeps=8)
     d = np.hypot(*(q - _evaluate(st, st.u, spans, t, backend=backend)["p"]).T)
+    d = end_distances(st, q, d, backend)  # (the end points: to the nearest point of the curve)
     return dataclasses.replace(res, spline=sp, distances=d, max_distance=float(d.max()),
                                rms_distance=float(np.sqrt(np.mean(d * d))))
 
@@ -1162,6 +1168,7 @@ def _fair_step(g, q, qf, frame, tol, tol_f, key, gkey, closed, end_tangents, bac
                      np.asarray(sp.theta, float), np.asarray(sp.points, float), closed)
     spans, t = _project(st, st.u, q, spans, t, backend, sweeps=8)
     d = np.hypot(*(q - _evaluate(st, st.u, spans, t, backend=backend)["p"]).T)
+    d = end_distances(st, q, d, backend)  # (the end points: to the nearest point of the curve)
     if d.max() > tol:
         return None
     info = {"pass": len(passes) + 1, "spans": int(st.n), "max_distance": float(d.max()),

@@ -19,13 +19,21 @@ any moved fit); otherwise the fit without moved knots stands.
 family cannot pass an inflection: where the knots of a fit's interpolant turn in opposite directions the span between them is
 made a clothoid span, the rule of ``kind="auto"`` (Kuroda et al. 1998, sec. 6.1), instead of the
 interpolation refusing the knots; ``spline.families`` says which spans are clothoids.
+
+**Where the clothoid spans go** (:func:`fairer_on_clothoid_knots`).  Placed by the turning of a noisy
+fit's knots, the clothoid spans sit where the noise inflects, and the family's spans beside them keep the
+noise's curvature signs (a radius knot cannot change sign: the fair step cannot remove those extrema;
+a noisy ellipse arc gave 10 curvature extrema where the curve has 1).  So on open inflecting data a
+radius family's fit is also tried on the knots of the clothoid fit (whose fair step may change any
+sign): the family's interpolant of those knots, with clothoid spans where that fit's curvature changes
+sign (or the knots' polygon turns), kept when within ``tol`` with fewer curvature extrema.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["knot_moving", "quadrature_family", "inflection_spans", "start_backend"]
+__all__ = ["knot_moving", "quadrature_family", "inflection_spans", "start_backend", "fairer_on_clothoid_knots"]
 
 _REACH = 2.0  # the family's interpolant of the moved knots gets its local pass when within this many tol
 
@@ -164,3 +172,70 @@ def inflection_spans(key: str, points, closed: bool) -> dict:
     sine = cross / np.maximum(np.hypot(*d[:-1].T) * np.hypot(*d[1:].T), 1e-300)  # at knots 1..n-1 / 0..n-1
     bad = inflecting_spans(sine, closed)
     return {"span_kinds": {int(i): "clothoid" for i in np.flatnonzero(bad)}} if bad.any() else {}
+
+
+def fairer_on_clothoid_knots(res, q, tol, key, closed, end_tangents, backend, fit):
+    """``res`` (a fit in the radius family ``key`` with clothoid spans at inflections), or the family's
+    interpolant of the knots of the clothoid fit of the same data when it is within ``tol`` with fewer
+    curvature extrema (the module's docstring); ``fit`` is :func:`symspiral.fit`.  Open curves only."""
+    import dataclasses
+
+    from ..errors import ConvergenceError, InputError
+    from ..families import get_family
+    from .fit_points import _evaluate, _project, end_distances
+
+    if (closed or key == "auto" or get_family(key).end_values == "curvature" or res.local_knots
+            or "clothoid" not in res.spline.families or res.fairness["extrema"] <= 1):
+        return res
+    try:
+        clo = fit(q, tol, kind="clothoid", end_tangents=end_tangents, backend=backend)
+        if clo.fairness["extrema"] >= res.fairness["extrema"] or clo.local_knots:
+            return res
+        sp = clo.spline
+        z = np.asarray(sp.points, float)
+        k = np.asarray(sp.kappa, float)
+        kinds = inflection_spans(key, z, False).get("span_kinds", {})
+        flat = np.minimum(np.abs(k[:-1]), np.abs(k[1:])) < 1e-6 * np.abs(k).max()
+        for i in np.flatnonzero((k[:-1] * k[1:] <= 0) | flat):  # where the clothoid fit inflects
+            kinds[int(i)] = "clothoid"
+        ends = end_tangents if end_tangents is not None else (float(sp.theta[0]), float(sp.theta[-1]))
+        st = _interpolant_state(z, key, ends, kinds, backend)
+        if st is None:
+            return res
+        new, spline = st
+        spans, t = _project(new, new.u, q, *_foot_guess(new, q), backend, sweeps=12)
+        d = np.hypot(*(q - _evaluate(new, new.u, spans, t, backend=backend)["p"]).T)
+        d = end_distances(new, q, d, backend)
+    except (ConvergenceError, InputError, ValueError, np.linalg.LinAlgError):
+        return res
+    if not d.max() <= tol:
+        return res
+    out = dataclasses.replace(res, spline=spline, max_distance=float(d.max()), rms_distance=float(np.sqrt(np.mean(d * d))),
+                              n_spans=spline.n_spans, distances=d, passes=tuple(res.passes) + tuple(
+                                  dict(p, action=f"{p['action']} (clothoid fit)") for p in clo.passes) + (
+                                  {"pass": len(res.passes) + len(clo.passes) + 1, "spans": int(spline.n_spans),
+                                   "max_distance": float(d.max()), "rms_distance": float(np.sqrt(np.mean(d * d))),
+                                   "action": f"{key} spans on the clothoid fit's knots", "iterations": 0,
+                                   "within_tol": True},))
+    if out.fairness["extrema"] >= res.fairness["extrema"] or out.spline.warnings:
+        return res
+    return out
+
+
+def _interpolant_state(z, family, ends, kinds, backend):
+    """(fit state, spline) of the ``family`` interpolant of the knots ``z`` (data units, open) with end
+    tangents ``ends`` and the span kinds ``kinds``; None when it loops."""
+    import warnings
+
+    from ..errors import LoopWarning
+    from .fit_points import _make_state
+    from .solver import interpolate
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", LoopWarning)
+        sp = interpolate(z, kind=family, backend=backend, end_tangents=tuple(ends), span_kinds=kinds)
+    if any(issubclass(w.category, LoopWarning) for w in caught):
+        return None
+    kappa = sp.kappa if sp.kappa is not None else 1.0 / np.asarray(sp.rho, float)
+    return _make_state(tuple(sp.families), np.asarray(kappa, float), np.asarray(sp.ds, float),
+                       np.asarray(sp.theta, float), np.asarray(sp.points, float), False), sp

@@ -111,15 +111,16 @@ def _interpolant(z, idx, key, closed, end_tangents, backend, polish=False):
 
 
 def distances(state, q, idx, backend, sweeps: int = 8):
-    """Foot points of every data point (starting on its knot interval) and their distances |q − c(t)|."""
-    from .fit_points import _evaluate, _project
+    """Foot points of every data point (starting on its knot interval) and their distances |q − c(t)|
+    (an open curve's end points: to the nearest point of the curve, :func:`~symspiral.core.fit_points.end_distances`)."""
+    from .fit_points import _evaluate, _project, end_distances
 
     m = len(q)
     kn, iv = _intervals(idx, m, state.closed)
     t = (np.arange(m) - kn[iv]) / np.diff(kn)[iv]
     spans, t = _project(state, state.u, q, iv, t, backend, sweeps=sweeps)
     p = _evaluate(state, state.u, spans, t, backend=backend)["p"]
-    return spans, t, np.hypot(*(q - p).T)
+    return spans, t, end_distances(state, q, np.hypot(*(q - p).T), backend)
 
 
 def nearest(state, q, spans, t, d, which, backend, reach: int = 3):
@@ -204,16 +205,19 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
     """
     m = len(q)
     idx = _even(m, n0, closed) if start is None else np.asarray(start, int)
-    failures, last = 0, None
+    failures, last, refused = 0, None, None
     while True:
         try:
             g = _measure(q, z, idx, key, closed, end_tangents, backend)
-        except ConvergenceError:
+        except (ConvergenceError, InputError) as exc:
+            # (an InputError of a radius family's Newton, "the Jacobian is singular", as of lac:2 on 9 knots
+            # of a noisy arc: a denser subset is tried as after a ConvergenceError; raised if none interpolates)
+            refused = exc if isinstance(exc, InputError) and refused is None else refused
             g = None
             if not closed and end_tangents is None:  # the cubic's end tangents may admit no spline
                 try:
                     g = _measure(q, z, idx, key, closed, "free", backend)
-                except ConvergenceError:
+                except (ConvergenceError, InputError):
                     g = None
         if g is None:
             # a subset without an interpolant of this family (an eccentric shape, log spirals, noise):
@@ -232,6 +236,8 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
             if (len(new) == len(idx) or failures > (8 if local else 4) or big
                     or (cap is not None and len(new) > cap)):
                 if last is None:
+                    if refused is not None:
+                        raise refused
                     raise ConvergenceError(f"no {key} spline interpolates {len(idx)} of the points")
                 last.failed = True
                 return last

@@ -266,17 +266,20 @@ def _evaluate(state: _State, u, spans, t, derivatives=False, backend="auto"):
 
 
 # ----------------------------------------------------------------------------- foot points
-def _project(state: _State, u, q, spans, t, backend, sweeps: int = 4):
+def _project(state: _State, u, q, spans, t, backend, sweeps: int = 4, pin_ends: bool = True):
     """Foot points of the data ``q`` on their spans, moving to a neighbouring span where the foot
     leaves its own; returns updated (spans, t).  Vectorised: a few Newton sweeps, each over the points
     not yet at their foot (a point whose step fell below 1e-13 of the fit frame, whose extent is about
-    1, takes that last step and stops; from the previous foot points most stop after one sweep)."""
+    1, takes that last step and stops; from the previous foot points most stop after one sweep).
+    With ``pin_ends`` (the fit's residuals), an open curve's first and last data points are held at the
+    curve's ends; without, they are points like the others (:func:`end_distances`)."""
     n = state.n
     L = state.L(u)
     spans, t = spans.copy(), t.copy()
     m = len(spans)
     act = np.arange(m)
-    if not state.closed and m:  # the curve ends at the data's ends: their residuals are both components
+    pin_ends = pin_ends and not state.closed
+    if pin_ends and m:  # the curve ends at the data's ends: their residuals are both components
         spans[0], t[0], spans[-1], t[-1] = 0, 0.0, n - 1, 1.0
     for _ in range(sweeps):
         sp, tt = spans[act], t[act]
@@ -303,12 +306,33 @@ def _project(state: _State, u, q, spans, t, backend, sweeps: int = 4):
         tt = np.where(lo, 1.0 + tt * L[sp] / L[prv], tt)
         sp = np.where(lo, prv, sp)
         spans[act], t[act] = sp, np.clip(tt, 0.0, 1.0)
-        if not state.closed:
+        if pin_ends:
             spans[0], t[0], spans[-1], t[-1] = 0, 0.0, n - 1, 1.0
         act = act[(np.abs(dt) >= 1e-13) | hi | lo]
         if not len(act):
             break
     return spans, t
+
+
+def end_distances(state: _State, q, d, backend, reach: int = 2):
+    """``d`` (the data's distances, an open curve's first and last points measured to the curve's ends)
+    with those two measured to the nearest point of the curve: Newton from the end and from the middle
+    of the ``reach`` spans after it (before it, at the last point), the least |q − c(t)| kept, never more
+    than the distance to the end (every one a point of the curve: still an upper bound of the distance,
+    equal to it at the foot point; the foot of an end point may be interior, where the data's end lies
+    beside the curve rather than beyond its end)."""
+    if state.closed or len(q) < 2:
+        return d
+    n = state.n
+    k = min(reach, n - 1)
+    sp = np.concatenate([[0], np.arange(1, k + 1), [n - 1], n - 1 - np.arange(1, k + 1)])
+    tt = np.concatenate([[0.0], np.full(k, 0.5), [1.0], np.full(k, 0.5)])
+    qq = np.repeat(q[[0, -1]], k + 1, axis=0)
+    sp, tt = _project(state, state.u, qq, sp, tt, backend, sweeps=12, pin_ends=False)
+    e = np.hypot(*(qq - _evaluate(state, state.u, sp, tt, backend=backend)["p"]).T).reshape(2, k + 1).min(axis=1)
+    d = np.array(d, float, copy=True)
+    d[0], d[-1] = min(d[0], e[0]), min(d[-1], e[1])
+    return d
 
 
 def _make_state(families, kappa, L, theta, P, closed) -> _State:
