@@ -32,6 +32,9 @@ CASES = [
     ("noisy sine", "auto", "sine", 400, 4),
     ("noisy ellipse arc", "profile", "ellipse", 300, 5),
     ("noisy sine", "profile", "sine", 300, 12),
+    ("noisy sine", "lac:2", "sine", 600, 12),
+    ("noisy ellipse arc (inflecting noise)", "lac:2", "ellipse", 400, 23),
+    ("noisy sine", "lac:2", "sine", 2000, 12),
 ]
 
 CHILD = r"""

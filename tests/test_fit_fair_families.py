@@ -81,11 +81,8 @@ def test_noisy_sine_each_kind(kind):
     _check(res, q, tol, ext, None if kind == "auto" else kind)
 
 
-@pytest.mark.parametrize("kind", ["lac:2"])  # (a log spiral fit takes clothoid spans at inflections now)
-def test_noisy_sine_in_a_family_that_cannot_inflect_is_refused_clearly(kind):
-    q, closed, ext, tol = noisy_held_out(4, "sine", 400)
-    with pytest.raises(ss.InputError, match="inflection"):
-        ss.fit(q, tol, kind=kind, closed=closed)
+# (lac:2 on an inflecting noisy sine, refused here before, takes clothoid spans at the inflections like the
+# log spiral: tests/test_fit_families.py::test_radius_family_fit_with_clothoid_spans_at_inflections)
 
 
 @pytest.mark.parametrize("kind", ["clothoid", "logspiral", BLEND.key])

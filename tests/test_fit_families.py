@@ -76,7 +76,8 @@ def test_lac_fit_of_an_exact_ellipse_arc_within_tol():
     assert set(res.spline.families) == {"lac:2"} and not res.spline.warnings
 
 
-@pytest.mark.parametrize("kind,family,seed", [("logspiral", "ellipse", 23), ("logspiral", "sine", 12)])
+@pytest.mark.parametrize("kind,family,seed", [("logspiral", "ellipse", 23), ("logspiral", "sine", 12),
+                                              ("lac:2", "sine", 12)])
 def test_radius_family_fit_with_clothoid_spans_at_inflections(kind, family, seed):
     q, closed, _, tol = noisy_held_out(seed, family, 150)  # (seed 23: noise that inflects near the arc's start)
     res = ss.fit(q, tol, kind=kind, closed=closed)
@@ -84,6 +85,7 @@ def test_radius_family_fit_with_clothoid_spans_at_inflections(kind, family, seed
     assert res.max_distance <= tol and d <= tol + sag
     fams = np.asarray(res.spline.families)
     assert set(fams) == {kind, "clothoid"}  # the family's spans, clothoid spans where the knots inflect
+    assert res.fairness["extrema"] <= {"ellipse": 3, "sine": 3}[family]  # (the exact curves: 1 and 3)
     rho = np.asarray(res.spline.rho, float)
     own = np.flatnonzero(fams == kind)
     assert np.all(np.sign(rho[own]) == np.sign(rho[own + 1]))  # its own spans never inflect

@@ -60,8 +60,8 @@ def gauss_nodes(panels: int, order: int = _GL_ORDER):
 
 
 
-_GRADE_MIN = 5  # grading levels below which a span keeps uniform panels (those converge in a few doublings)
-_GRADE_MAX = 44  # the deepest level: a last piece of 2^-44 of the span
+_GRADE_MIN = 4  # grading levels below which a span keeps uniform panels (those converge in a few doublings)
+_GRADE_MAX = 96  # the deepest level (past 2^-53 the pieces at t = 1 merge: the doubles there are that far apart)
 
 
 @functools.lru_cache(maxsize=256)
@@ -234,6 +234,7 @@ class FamilyKernels:
         kw = {"span": span} if span else {}  # (the nested-heading kernels take no span parameters)
         if G is not None:
             kw["grade"] = G
+            P[G != 0] = 1  # (a graded span's pieces halve: one panel each to start, doubled where needed)
         z, dz = self._integrate(u, a, b, L, P, with_jacobian, **kw)
         z[:, over] = np.nan
         if with_jacobian:
@@ -245,7 +246,9 @@ class FamilyKernels:
             if G is not None:
                 kw["grade"] = G[todo]
             z2, dz2 = self._integrate(u[todo], a[todo], b[todo], L[todo], P2, with_jacobian, **kw)
-            scale = np.maximum(np.abs(z2).max(axis=0), 1e-300)
+            # relative to the chord, or to a quarter of the span's length where the chord is shorter (a span
+            # turning more than about 2.6 radians: its sums' rounding is of the integrand's size L, not the chord's)
+            scale = np.maximum(np.maximum(np.abs(z2).max(axis=0), 0.25 * np.abs(L[todo] * u[todo])), 1e-300)
             change = np.abs(z2 - z[:, todo]).max(axis=0) / scale
             if G is not None:  # a graded mesh's sums are longer: converged at 64 ε of the span's length,
                 # their rounding level (a uniform mesh keeps its rule: 8 ε of the chord)

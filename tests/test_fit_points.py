@@ -1,0 +1,69 @@
+"""The fit's evaluation layer: a radius family's chord near its curvature's pole on a graded mesh
+(against mpmath at 30 digits, in a few panels where uniform ones needed thousands), and the data's end
+points measured to the nearest point of the curve (against dense samples of it)."""
+
+import mpmath as mp
+import numpy as np
+
+import symspiral as ss
+from symspiral.codegen.kernels import family_kernels
+from symspiral.core.fit_points import _make_state, end_distances
+
+
+def _lac2_chord(a, b, L, t):
+    """The canonical chord of a lac:2 span (ρ² linear in t, ρ(0) = a, ρ(1) = b) to the fraction t, in mpmath
+    at 30 digits, integrated in ρ instead of t: dt = 2ρ dρ / (b² − a²) and the heading
+    θ = L ∫ dt/ρ = 2L (ρ − a)/(b² − a²) is linear in ρ, so the integrand L (cos θ, sin θ) 2ρ/(b² − a²) is
+    smooth, whatever the pole of the curvature at ρ = 0 (which t-panels must resolve)."""
+    with mp.workdps(30):
+        a, b, L, t = (mp.mpf(float(v)) for v in (a, b, L, t))
+        k = b * b - a * a
+        r = mp.sign(a) * mp.sqrt(a * a + k * t)
+        th = lambda p: 2 * L * (p - a) / k  # noqa: E731
+        return [float(mp.quad(lambda p: L * f(th(p)) * 2 * p / k, [a, r])) for f in (mp.cos, mp.sin)]
+
+
+def test_near_pole_lac_chord_on_a_graded_mesh_matches_mpmath():
+    fk = family_kernels("lac:2", "auto")
+    # end radii near zero at t = 1 (two spans), at t = 0 (one), and a span far from its pole
+    a = np.array([2.75, -0.2107, 1.0e-3, 1.0])
+    b = np.array([0.0493, -1.04e-5, 0.8, 2.0])
+    L = np.array([0.0807, 0.089, 0.1, 1.0])
+    z, dz, P, G = fk._adaptive(a, b, L, np.ones(4), with_jacobian=True)
+    assert list(np.sign(G)) == [1, 1, -1, 0]
+    assert np.all(P * (np.abs(G) + 1) <= 256)  # (uniform panels: the first two spans reached the cap)
+    for i in range(4):
+        ex = _lac2_chord(a[i], b[i], L[i], 1.0)
+        assert max(abs(ex[c] - z[c, i]) for c in (0, 1)) < 4e-15 * L[i], i
+    # points on those spans (the per-point rule on the graded mesh)
+    t = np.array([0.3, 0.999, 1.0, 0.02, 0.5])
+    idx = np.array([0, 0, 1, 2, 3])
+    zp, dzp = fk.chord_points(t, a, b, L, index=idx, derivatives=True)
+    for k in range(len(t)):
+        ex = _lac2_chord(a[idx[k]], b[idx[k]], L[idx[k]], t[k])
+        assert max(abs(ex[c] - zp[c, k]) for c in (0, 1)) < 4e-15 * L[idx[k]], k
+    h = 1e-7 * b[0]
+    up, dn = b.copy(), b.copy()
+    up[0], dn[0] = b[0] + h, b[0] - h
+    fd = (fk.chord_points(t[:2], a, up, L, index=idx[:2])[0] - fk.chord_points(t[:2], a, dn, L, index=idx[:2])[0]) / (2 * h)
+    assert np.allclose(dzp[:, 1, :2], fd, rtol=1e-6, atol=1e-8)
+
+
+def test_end_points_measured_to_the_nearest_point_of_the_curve():
+    # a quarter circle; the data's last point lies beside the curve near its end (its foot is interior)
+    u = np.linspace(0, np.pi / 2, 7)
+    sp = ss.interpolate(np.c_[np.cos(u), np.sin(u)], kind="logspiral")
+    kappa = 1.0 / np.asarray(sp.rho, float)
+    st = _make_state(tuple(sp.families), kappa, np.asarray(sp.ds, float), np.asarray(sp.theta, float),
+                     np.asarray(sp.points, float), False)
+    # the first point beyond the start, the last inside the arc 0.05 rad before its end
+    q = np.array([[1.0 + 2e-3, -1e-3], [0.7, 0.7], [0.0, 0.0]])
+    q[-1] = (1 - 3e-3) * np.array([np.cos(np.pi / 2 - 0.05), np.sin(np.pi / 2 - 0.05)])
+    to_end = np.hypot(*(q[[0, -1]] - np.asarray(sp.points)[[0, -1]]).T)
+    d = end_distances(st, q, np.r_[to_end[0], 0.0, to_end[1]], "auto")
+    s = np.linspace(0, sp.length, 200001)
+    c = sp.position(s)
+    brute = np.array([np.hypot(*(c - p).T).min() for p in q[[0, -1]]])
+    assert abs(d[0] - brute[0]) < 1e-9 and abs(d[-1] - brute[1]) < 1e-9  # (samples 8e-6 apart: sagitta 1e-11)
+    assert d[-1] < 0.2 * to_end[1]  # 3e-3 from the curve, about 0.05 from its end
+    assert d[0] <= to_end[0]
