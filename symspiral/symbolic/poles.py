@@ -27,9 +27,11 @@ def check_span_poles(spline) -> None:
     keys = [k for k in dict.fromkeys(fams.tolist()) if _declared_elsewhere(get_family(k))]
     if not keys:
         return
-    # sympy only now, for a family declared outside the package (and the submodule by its own path: the
-    # package's lazy name `derive` is the function)
-    from .derive import derive, profile_text
+    # sympy only now, for a family declared outside the package.  The package's lazy name first: loading the
+    # submodule by its own path first would leave the package's name `derive` bound to the submodule, not
+    # the function (the import system binds a submodule loaded so; `from ..symbolic import derive` then fails)
+    from . import derive
+    from .derive import profile_text
 
     a, b = spline.span_end_values()
     groups: dict = {}  # members of a family with span parameters: one test for all, their values as arrays
