@@ -15,17 +15,25 @@ local pass rarely reaches ``tol`` and its trial steps head for the family's pole
 measured on the spline returned, so it is kept only when within ``tol`` (the caller's check, as for
 any moved fit); otherwise the fit without moved knots stands.
 
-**Inflections** (:func:`inflection_spans`).  A log spiral (and a declared radius family) cannot pass an
-inflection: where the knots of a fit's interpolant turn in opposite directions the span between them is
+**Inflections** (:func:`inflection_spans`).  A log spiral, a log-aesthetic curve and a declared radius
+family cannot pass an inflection: where the knots of a fit's interpolant turn in opposite directions the span between them is
 made a clothoid span, the rule of ``kind="auto"`` (Kuroda et al. 1998, sec. 6.1), instead of the
 interpolation refusing the knots; ``spline.families`` says which spans are clothoids.
+
+**Where the clothoid spans go** (:func:`fairer_on_clothoid_knots`).  Placed by the turning of a noisy
+fit's knots, the clothoid spans sit where the noise inflects, and the family's spans beside them keep the
+noise's curvature signs (a radius knot cannot change sign: the fair step cannot remove those extrema;
+a noisy ellipse arc gave 10 curvature extrema where the curve has 1).  So on open inflecting data a
+radius family's fit is also tried on the knots of the clothoid fit (whose fair step may change any
+sign): the family's interpolant of those knots, with clothoid spans where that fit's curvature changes
+sign (or the knots' polygon turns), kept when within ``tol`` with fewer curvature extrema.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["knot_moving", "quadrature_family", "inflection_spans"]
+__all__ = ["knot_moving", "quadrature_family", "inflection_spans", "start_backend", "fairer_on_clothoid_knots"]
 
 _REACH = 2.0  # the family's interpolant of the moved knots gets its local pass when within this many tol
 
@@ -35,6 +43,14 @@ def quadrature_family(families, backend: str = "auto") -> bool:
     from ..codegen.kernels import family_kernels
 
     return any(family_kernels(f, backend).method != "closed" for f in dict.fromkeys(families))
+
+
+def start_backend(key: str) -> str:
+    """The back end of a fit's coarse start interpolant in family ``key``: numpy for closed-chord families
+    (as it has always been), the compiled kernels the fit itself uses for quadrature families (their numpy
+    kernels are derived by sympy on first use: about 2 s of CPU per process for ``lac:2``, a first fit's
+    largest cost)."""
+    return "auto" if quadrature_family((key,), "auto") else "numpy"
 
 
 def _as_family(state, families):
@@ -130,7 +146,7 @@ def knot_moving(lm_fit, start, qf, frame, tol_f, closed, end_tangents, backend, 
 
 def inflection_spans(key: str, points, closed: bool) -> dict:
     """Interpolation options for a fit of family ``key`` through ``points`` (its knots): for a family whose
-    end values are radii (the log spiral, declared radius families; not ``lac:ALPHA``), which cannot inflect,
+    end values are radii (the log spiral, ``lac:ALPHA``, declared radius families), which cannot inflect,
     ``{"span_kinds": {i: "clothoid"}}`` on each span i whose ends turn in opposite
     directions (or where three knots are collinear), the rule of ``kind="auto"``
     (:func:`symspiral.core.problem.span_families`; Kuroda et al. 1998, sec. 6.1: a clothoid span at an
@@ -141,9 +157,9 @@ def inflection_spans(key: str, points, closed: bool) -> dict:
     if key == "auto":
         return {}
     fam = get_family(key)
-    # (not yet the log-aesthetic curves: a lac span beside an inflection's clothoid span has an end radius
-    # growing without bound, and such fits were measured at up to 30 s; they are refused at an inflection)
-    if fam.end_values == "curvature" or fam.name == "lac":
+    # (the log-aesthetic curves too: a lac span beside an inflection's clothoid span often has an end radius
+    # near zero, its curvature's pole, whose chord the quadrature integrates on a mesh graded towards it)
+    if fam.end_values == "curvature":
         return {}
     p = np.asarray(points, float)
     if len(p) < 3:
@@ -156,3 +172,70 @@ def inflection_spans(key: str, points, closed: bool) -> dict:
     sine = cross / np.maximum(np.hypot(*d[:-1].T) * np.hypot(*d[1:].T), 1e-300)  # at knots 1..n-1 / 0..n-1
     bad = inflecting_spans(sine, closed)
     return {"span_kinds": {int(i): "clothoid" for i in np.flatnonzero(bad)}} if bad.any() else {}
+
+
+def fairer_on_clothoid_knots(res, q, tol, key, closed, end_tangents, backend, fit):
+    """``res`` (a fit in the radius family ``key`` with clothoid spans at inflections), or the family's
+    interpolant of the knots of the clothoid fit of the same data when it is within ``tol`` with fewer
+    curvature extrema (the module's docstring); ``fit`` is :func:`symspiral.fit`.  Open curves only."""
+    import dataclasses
+
+    from ..errors import ConvergenceError, InputError
+    from ..families import get_family
+    from .fit_points import _evaluate, _project, end_distances
+
+    if (closed or key == "auto" or get_family(key).end_values == "curvature" or res.local_knots
+            or "clothoid" not in res.spline.families or res.fairness["extrema"] <= 1):
+        return res
+    try:
+        clo = fit(q, tol, kind="clothoid", end_tangents=end_tangents, backend=backend)
+        if clo.fairness["extrema"] >= res.fairness["extrema"] or clo.local_knots:
+            return res
+        sp = clo.spline
+        z = np.asarray(sp.points, float)
+        k = np.asarray(sp.kappa, float)
+        kinds = inflection_spans(key, z, False).get("span_kinds", {})
+        flat = np.minimum(np.abs(k[:-1]), np.abs(k[1:])) < 1e-6 * np.abs(k).max()
+        for i in np.flatnonzero((k[:-1] * k[1:] <= 0) | flat):  # where the clothoid fit inflects
+            kinds[int(i)] = "clothoid"
+        ends = end_tangents if end_tangents is not None else (float(sp.theta[0]), float(sp.theta[-1]))
+        st = _interpolant_state(z, key, ends, kinds, backend)
+        if st is None:
+            return res
+        new, spline = st
+        spans, t = _project(new, new.u, q, *_foot_guess(new, q), backend, sweeps=12)
+        d = np.hypot(*(q - _evaluate(new, new.u, spans, t, backend=backend)["p"]).T)
+        d = end_distances(new, q, d, backend)
+    except (ConvergenceError, InputError, ValueError, np.linalg.LinAlgError):
+        return res
+    if not d.max() <= tol:
+        return res
+    out = dataclasses.replace(res, spline=spline, max_distance=float(d.max()), rms_distance=float(np.sqrt(np.mean(d * d))),
+                              n_spans=spline.n_spans, distances=d, passes=tuple(res.passes) + tuple(
+                                  dict(p, action=f"{p['action']} (clothoid fit)") for p in clo.passes) + (
+                                  {"pass": len(res.passes) + len(clo.passes) + 1, "spans": int(spline.n_spans),
+                                   "max_distance": float(d.max()), "rms_distance": float(np.sqrt(np.mean(d * d))),
+                                   "action": f"{key} spans on the clothoid fit's knots", "iterations": 0,
+                                   "within_tol": True},))
+    if out.fairness["extrema"] >= res.fairness["extrema"] or out.spline.warnings:
+        return res
+    return out
+
+
+def _interpolant_state(z, family, ends, kinds, backend):
+    """(fit state, spline) of the ``family`` interpolant of the knots ``z`` (data units, open) with end
+    tangents ``ends`` and the span kinds ``kinds``; None when it loops."""
+    import warnings
+
+    from ..errors import LoopWarning
+    from .fit_points import _make_state
+    from .solver import interpolate
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", LoopWarning)
+        sp = interpolate(z, kind=family, backend=backend, end_tangents=tuple(ends), span_kinds=kinds)
+    if any(issubclass(w.category, LoopWarning) for w in caught):
+        return None
+    kappa = sp.kappa if sp.kappa is not None else 1.0 / np.asarray(sp.rho, float)
+    return _make_state(tuple(sp.families), np.asarray(kappa, float), np.asarray(sp.ds, float),
+                       np.asarray(sp.theta, float), np.asarray(sp.points, float), False), sp

@@ -21,7 +21,23 @@ __all__ = ["span_points", "span_headings"]
 @functools.lru_cache(maxsize=None)
 def _closed_point_bundle(key: str, backend: str = "numpy"):
     """Derived kernel of a closed-chord family: canonical point z(t), heading, curvature and
-    ∂z/∂(a, b, L) at fractions t of spans (a, b, L), by sympy from the family's chord."""
+    ∂z/∂(a, b, L) at fractions t of spans (a, b, L), by sympy from the family's chord.
+
+    The compiled kernel of a family of the package is found from a warm cache without sympy
+    (:mod:`symspiral.codegen.store`): deriving it costs about a second per process, most of a first
+    fit's knot moving."""
+    name = "symspiral_fit_point_" + "".join(ch if ch.isalnum() else "_" for ch in key)
+    stored = _point_store_name(key) if backend == "c" else None
+    if stored is not None:
+        from ..codegen import store
+        from ..codegen.cload import load_c_bundle
+
+        man = store.lookup(stored)
+        if man is not None:
+            try:
+                return load_c_bundle(man["path"], man["name"], man["args"], man["outputs"])
+            except (OSError, KeyError, TypeError, AttributeError):
+                pass  # a manifest that does not load: derive again
     import sympy as sp
 
     from ..codegen.bundle import make_bundle
@@ -33,14 +49,36 @@ def _closed_point_bundle(key: str, backend: str = "numpy"):
     if d.family.positive_only:
         dz = dz.replace(sp.DiracDelta, lambda *args: sp.Integer(0))
     outs = {"x": d.chord[0], "y": d.chord[1], "heading": d.heading, "curvature": d.curvature, "dz": dz}
-    name = "symspiral_fit_point_" + "".join(ch if ch.isalnum() else "_" for ch in key)
-    if backend == "c":
-        import warnings
+    if backend != "c":
+        return make_bundle((S["t"], S["a"], S["b"], S["L"]), outs, "numpy", name=name)
+    import warnings
 
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # no compiler: numpy, as make_bundle says
-            return make_bundle((S["t"], S["a"], S["b"], S["L"]), outs, "c", name=name)
-    return make_bundle((S["t"], S["a"], S["b"], S["L"]), outs, "numpy", name=name)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # no compiler: numpy, as make_bundle says
+        bundle = make_bundle((S["t"], S["a"], S["b"], S["L"]), outs, "c", name=name)
+    if stored is not None and getattr(bundle, "backend", "") == "c":
+        from ..codegen import store
+        from ..numeric.cbuild import _ident
+
+        store.record(stored, {"path": bundle.library, "name": _ident(name), "args": list(bundle.args),
+                              "outputs": {k: list(v) for k, v in bundle.outputs.items()}}, [bundle.library])
+    return bundle
+
+
+def _point_store_name(key: str):
+    """The store's name of the point kernel of family ``key`` (None for a family the store's fingerprint
+    does not cover): the family's own name there, and a digest of this module, which declares the
+    kernel's outputs (the store's fingerprint covers the families and the code generator, not this file)."""
+    from pathlib import Path
+
+    from ..codegen.kernels import _store_name
+    from ..families import get_family
+    from ..numeric.cbuild import sha256
+
+    fam = _store_name(get_family(key))
+    if fam is None:
+        return None
+    return f"fit point {fam} {sha256(Path(__file__).read_bytes()).hexdigest()[:16]}"
 
 
 def span_points(key: str, t, a, b, L, derivatives: bool = False, backend: str = "auto", index=None) -> dict:
@@ -228,17 +266,20 @@ def _evaluate(state: _State, u, spans, t, derivatives=False, backend="auto"):
 
 
 # ----------------------------------------------------------------------------- foot points
-def _project(state: _State, u, q, spans, t, backend, sweeps: int = 4):
+def _project(state: _State, u, q, spans, t, backend, sweeps: int = 4, pin_ends: bool = True):
     """Foot points of the data ``q`` on their spans, moving to a neighbouring span where the foot
     leaves its own; returns updated (spans, t).  Vectorised: a few Newton sweeps, each over the points
     not yet at their foot (a point whose step fell below 1e-13 of the fit frame, whose extent is about
-    1, takes that last step and stops; from the previous foot points most stop after one sweep)."""
+    1, takes that last step and stops; from the previous foot points most stop after one sweep).
+    With ``pin_ends`` (the fit's residuals), an open curve's first and last data points are held at the
+    curve's ends; without, they are points like the others (:func:`end_distances`)."""
     n = state.n
     L = state.L(u)
     spans, t = spans.copy(), t.copy()
     m = len(spans)
     act = np.arange(m)
-    if not state.closed and m:  # the curve ends at the data's ends: their residuals are both components
+    pin_ends = pin_ends and not state.closed
+    if pin_ends and m:  # the curve ends at the data's ends: their residuals are both components
         spans[0], t[0], spans[-1], t[-1] = 0, 0.0, n - 1, 1.0
     for _ in range(sweeps):
         sp, tt = spans[act], t[act]
@@ -265,12 +306,33 @@ def _project(state: _State, u, q, spans, t, backend, sweeps: int = 4):
         tt = np.where(lo, 1.0 + tt * L[sp] / L[prv], tt)
         sp = np.where(lo, prv, sp)
         spans[act], t[act] = sp, np.clip(tt, 0.0, 1.0)
-        if not state.closed:
+        if pin_ends:
             spans[0], t[0], spans[-1], t[-1] = 0, 0.0, n - 1, 1.0
         act = act[(np.abs(dt) >= 1e-13) | hi | lo]
         if not len(act):
             break
     return spans, t
+
+
+def end_distances(state: _State, q, d, backend, reach: int = 2):
+    """``d`` (the data's distances, an open curve's first and last points measured to the curve's ends)
+    with those two measured to the nearest point of the curve: Newton from the end and from the middle
+    of the ``reach`` spans after it (before it, at the last point), the least |q − c(t)| kept, never more
+    than the distance to the end (every one a point of the curve: still an upper bound of the distance,
+    equal to it at the foot point; the foot of an end point may be interior, where the data's end lies
+    beside the curve rather than beyond its end)."""
+    if state.closed or len(q) < 2:
+        return d
+    n = state.n
+    k = min(reach, n - 1)
+    sp = np.concatenate([[0], np.arange(1, k + 1), [n - 1], n - 1 - np.arange(1, k + 1)])
+    tt = np.concatenate([[0.0], np.full(k, 0.5), [1.0], np.full(k, 0.5)])
+    qq = np.repeat(q[[0, -1]], k + 1, axis=0)
+    sp, tt = _project(state, state.u, qq, sp, tt, backend, sweeps=12, pin_ends=False)
+    e = np.hypot(*(qq - _evaluate(state, state.u, sp, tt, backend=backend)["p"]).T).reshape(2, k + 1).min(axis=1)
+    d = np.array(d, float, copy=True)
+    d[0], d[-1] = min(d[0], e[0]), min(d[-1], e[1])
+    return d
 
 
 def _make_state(families, kappa, L, theta, P, closed) -> _State:
