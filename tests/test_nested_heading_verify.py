@@ -9,6 +9,7 @@ the time limit must stop a verification inside its certificate stage.
 
 from __future__ import annotations
 
+import functools
 import importlib
 import json
 import sys
@@ -59,14 +60,32 @@ def test_spectral_rule_integrates_polynomials_exactly(N):
         assert abs(mp.fdot(S[N], q) - mp.mpf(2) / (N + 3)) > mp.mpf(10) ** -40
 
 
-def _reference(args):
-    """The span's x residual and heading row by nested tanh–sinh quadrature at 55 digits."""
+def _rho(a, b):
+    return lambda s: a + (b - a) * (3 * s**2 - 2 * s**3)
+
+
+@functools.lru_cache(maxsize=None)
+def _reference_at(args, dps):
     a, b, L, ta, tb, dx, dy = args
-    rho = lambda s: a + (b - a) * (3 * s**2 - 2 * s**3)  # noqa: E731
+    rho = _rho(a, b)
     th = lambda s: L * mp.quad(lambda u: 1 / rho(u), [0, s])  # noqa: E731
     z = mp.quad(lambda s: L * mp.expj(th(s)), [0, 1])  # x + iy: each nested heading integral once for both
     zx, zy = z.real, z.imag
-    return [mp.cos(ta) * zx - mp.sin(ta) * zy - dx, mp.sin(ta) * zx + mp.cos(ta) * zy - dy, th(1) + ta - tb]
+    return (mp.cos(ta) * zx - mp.sin(ta) * zy - dx, mp.sin(ta) * zx + mp.cos(ta) * zy - dy, th(1) + ta - tb)
+
+
+def _reference(args):
+    """The span's x residual and heading row by nested tanh–sinh quadrature at 55 digits (the nested
+    integral is the cost: computed once per process for both parametrisations of the test below)."""
+    return list(_reference_at(tuple(args), mp.dps))
+
+
+def _heading_reference(args):
+    """The span's heading row alone, θ_a + L ∫ dτ/ρ − θ_b by tanh–sinh: the third entry of
+    :func:`_reference` without the nested chord integral it does not need."""
+    a, b, L, ta, tb, dx, dy = args
+    rho = _rho(a, b)
+    return L * mp.quad(lambda u: 1 / rho(u), [0, 1]) + ta - tb
 
 
 @pytest.mark.parametrize("flint_off", [False, True])
@@ -88,8 +107,8 @@ def test_nested_span_matches_nested_tanh_sinh(flint_off, monkeypatch):
         # the Jacobian's L column of the heading row: ∫ dτ/ρ, against a finite difference of the reference
         with mp.workdps(60):
             h = mp.mpf(10) ** -20
-            up = _reference(args[:2] + [args[2] + h] + args[3:])[2]
-            dn = _reference(args[:2] + [args[2] - h] + args[3:])[2]
+            up = _heading_reference(args[:2] + [args[2] + h] + args[3:])
+            dn = _heading_reference(args[:2] + [args[2] - h] + args[3:])
             assert abs(out[3 + 10 + 2] - (up - dn) / (2 * h)) < mp.mpf(10) ** -30
     finally:
         NQ._plan.cache_clear()
