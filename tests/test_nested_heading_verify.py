@@ -114,30 +114,42 @@ def test_nested_span_matches_nested_tanh_sinh(flint_off, monkeypatch):
         NQ._plan.cache_clear()
 
 
-def test_a_bloss_radius_spline_verifies_at_50_digits_in_seconds():
+@pytest.fixture(scope="module")
+def bloss_verified():
+    """The Bloss-radius spline of SPIRAL and its 50-digit verification, with the CPU time it took
+    (time.process_time: the verification's own cost, not the machine's load); shared by the two tests
+    below (one xdist group), for which it also makes the derivations and rules."""
     spl = ss.interpolate(SPIRAL, kind="nq-bloss-radius")
-    assert spl.converged
-    t0 = time.monotonic()
+    t0 = time.process_time()
     rep = ss.verify(spl, dps=50)
-    took = time.monotonic() - t0
+    return spl, rep, time.process_time() - t0
+
+
+@pytest.mark.xdist_group("nq_bloss_verified")
+def test_a_bloss_radius_spline_verifies_at_50_digits_in_seconds(bloss_verified):
+    spl, rep, took = bloss_verified
+    assert spl.converged
     assert rep.verified and rep.converged, rep.message
     assert rep.quadrature_error < 1e-50
-    assert took < 60, took  # minutes before the cumulative quadrature (a generous bound on a loaded machine)
+    assert took < 60, took  # CPU seconds; minutes before the cumulative quadrature (a generous bound)
     d = json.loads(spl.to_json())
     d["theta"][3] *= 1 + 1e-9
     bad = ss.verify(ss.Spline.from_json(json.dumps(d)), dps=50)
     assert not bad.verified and bad.backward_error > 1e3
 
 
-def test_the_time_limit_stops_inside_the_certificate():
+@pytest.mark.xdist_group("nq_bloss_verified")
+def test_the_time_limit_stops_inside_the_certificate(bloss_verified):
     """The certificate of a nested-heading spline takes several seconds (Arb's nested integrals); a
     limit of 2 s stops it within one span evaluation, with the stage named."""
     pytest.importorskip("flint")
-    spl = ss.interpolate(SPIRAL, kind="nq-bloss-radius")
-    ss.verify(spl, dps=50)  # derivations and rules made: the limit measures the verification itself
-    t0 = time.monotonic()
+    spl = bloss_verified[0]  # derivations and rules made: the limit measures the verification itself
+    t0 = time.process_time()
     rep = ss.verify(spl, dps=50, certify=True, timeout=2.0)
-    took = time.monotonic() - t0
+    took = time.process_time() - t0
     assert not rep.verified and not rep.certified
     assert "stopped by the time limit of 2 s" in rep.message, rep.message
-    assert took < 2.0 + 5.0, took  # one span evaluation past the limit at most (loaded machine: slack)
+    # the limit is wall-clock time, so at most 2 s of CPU pass before it; then one span evaluation (a few
+    # CPU seconds at most). Measured in CPU time: a loaded machine stretches the wall time of that
+    # evaluation, not its CPU time, so this bound holds under any load
+    assert took < 2.0 + 5.0, took
