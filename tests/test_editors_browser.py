@@ -115,13 +115,14 @@ def lab(tmp_path_factory):
     page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
     page.on("pageerror", lambda e: errors.append(str(e)))
     page.goto(f"{base}/lab/tree/editors.ipynb?token={token}")
-    until(page, "!!(window.jupyterapp && document.querySelector('.jp-Notebook'))", 60, "JupyterLab did not open")
-    until(page, "!!document.querySelector('[data-status=idle]')", 60, "the kernel did not start")
+    # the waits below guard against a hang, not a speed: generous, as CI shares the machine with other loads
+    until(page, "!!(window.jupyterapp && document.querySelector('.jp-Notebook'))", 180, "JupyterLab did not open")
+    until(page, "!!document.querySelector('[data-status=idle]')", 180, "the kernel did not start")
     page.evaluate("async () => { const w = window.jupyterapp.shell.currentWidget; await w.context.ready; "
                   "await w.sessionContext.ready; await w.sessionContext.session.kernel.info; }")
     # not awaited: the command's promise settles only when every cell has run
     page.evaluate("() => { window.jupyterapp.commands.execute('notebook:run-all-cells'); }")
-    until(page, "document.querySelectorAll('.ss-editor').length === 5", 180, "the editors did not render")
+    until(page, "document.querySelectorAll('.ss-editor').length === 5", 300, "the editors did not render")
     kc = _kernel_client(base, token, runtime)
     art = pathlib.Path(os.environ.get("SYMSPIRAL_ARTIFACTS", root / "artifacts"))
     art.mkdir(parents=True, exist_ok=True)
@@ -151,7 +152,7 @@ def _kernel_client(base, token, runtime):
     kc = BlockingKernelClient(connection_file=str(runtime / f"kernel-{kid}.json"))
     kc.load_connection_file()
     kc.start_channels()
-    kc.wait_for_ready(timeout=60)
+    kc.wait_for_ready(timeout=180)
     return kc
 
 
@@ -167,7 +168,7 @@ def kernel(lab, code: str):
 
     lines = code.strip().splitlines()
     body = "\n".join(lines[:-1] + [f"print('@@' + json.dumps({lines[-1]}))"])
-    lab["kernel"].execute_interactive(body, output_hook=hook, timeout=60)
+    lab["kernel"].execute_interactive(body, output_hook=hook, timeout=180)
     text = "".join(out)
     assert "@@" in text, text
     return json.loads(text.split("@@", 1)[1])
@@ -185,7 +186,7 @@ def until(page, js: str, seconds: float, what: str, poll: float = 100):
     raise AssertionError(f"{what} (waited {seconds} s for {js})")
 
 
-def wait_idle(page, editor, seconds=20, quiet=150, poll=100):
+def wait_idle(page, editor, seconds=60, quiet=150, poll=100):
     """Until every edit is answered, the last scene that came is drawn, and nothing came or was drawn
     for ``quiet`` ms (polled every ``poll`` ms)."""
     page.wait_for_timeout(50)

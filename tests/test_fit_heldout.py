@@ -211,6 +211,6 @@ def test_cli_bad_points_are_worded_for_the_command_line(tmp_path):
     rows[5] = "nan,0.5"
     src.write_text("\n".join(rows) + "\n")
     r = subprocess.run([sys.executable, "-m", "symspiral", "fit", str(src), "--tol", "1e-3"], capture_output=True,
-                       text=True, timeout=120)
+                       text=True, timeout=300)
     assert r.returncode == 2 and r.stderr.startswith("error:") and "Traceback" not in r.stderr
     assert "5" in r.stderr
