@@ -111,7 +111,7 @@ def test_cache_path_that_is_a_file_is_not_used(tmp_path, monkeypatch):
         assert cbuild.cache_folder() != f
 
 
-def test_whole_solve_module_and_manifests_are_trusted_only_as_built(tmp_path):
+def test_whole_solve_module_and_manifests_are_trusted_only_as_built(tmp_path, monkeypatch):
     """The compiled whole-solve module is loaded only when its file is the one recorded at its build
     (a flipped byte means a rebuild, never a load); a kernel manifest that others may write is ignored."""
     import os
@@ -148,7 +148,7 @@ def test_whole_solve_module_and_manifests_are_trusted_only_as_built(tmp_path):
     assert manifests
     from symspiral.codegen import store
 
-    os.environ["SYMSPIRAL_CACHE"] = str(cache)
+    monkeypatch.setenv("SYMSPIRAL_CACHE", str(cache))  # restored after the test (a cache set by the caller too)
     try:
         store.fingerprint.cache_clear()
         assert store.lookup("family logspiral") is not None  # trusted as written
@@ -156,7 +156,7 @@ def test_whole_solve_module_and_manifests_are_trusted_only_as_built(tmp_path):
             os.chmod(m, 0o666)
         assert store.lookup("family logspiral") is None  # others may write it: ignored
     finally:
-        del os.environ["SYMSPIRAL_CACHE"]
+        monkeypatch.undo()  # the caller's SYMSPIRAL_CACHE (or none) back
         store.fingerprint.cache_clear()
 
 
