@@ -64,6 +64,34 @@ LONGEST_FIRST = ("test_editors_browser.py", "test_figures.py", "test_notebooks.p
                  "test_batch.py", "test_verdict.py", "test_certify_quad.py", "test_cli.py")
 
 
+#: single tests of ten seconds or more (``--durations``) in files not all of whose tests are long, dispatched
+#: before everything else (longest first): a long test of an ordinary file otherwise goes out near the end
+#: of the run, when the other worker has nothing left to take
+LONGEST_TESTS = ("test_verdict.py::test_tampered_1000_point_file_fails",
+                 "test_pipeline.py::test_warm_solve_needs_no_sympy",
+                 "test_docs.py::test_the_manual_builds_without_warnings",
+                 "test_ph_quintic.py::test_hermite_never_raises_on_random_data_and_matches_farouki_neff",
+                 "test_certify_declared.py::test_a_profile_with_gamma_is_reported_not_certifiable",
+                 "test_pipeline.py::test_pins_of_a_solutions_own_values_are_solved",
+                 "test_cache_trust.py::test_whole_solve_module_and_manifests_are_trusted_only_as_built",
+                 "test_compiled_solve.py::test_declared_kernels_follow_the_declaration",
+                 "test_compiled_solve.py::test_a_declared_family_from_a_warm_cache_needs_no_sympy",
+                 "test_verdict.py::test_honest_1000_point_spiral_verifies_although_it_agrees_to_few_digits",
+                 "test_fresnel.py::test_mpmath_reference_is_mpmath_quadrature",
+                 "test_fit_large.py::test_cli_shows_progress_on_a_terminal_for_a_long_fit",
+                 "test_cli.py::test_declared_family_on_the_command_line",
+                 "test_first_hour.py::test_hostile_constraint_on_the_command_line_is_one_line",
+                 "test_opendrive.py::test_cli_xodr_with_report",
+                 "test_families.py::test_cli_kinds",
+                 "test_pipeline.py::test_no_compiler_falls_back_to_numpy_with_a_warning")
+
+
 def pytest_collection_modifyitems(config, items):
+    first = {name: i for i, name in enumerate(LONGEST_TESTS)}
     rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
-    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: each file keeps its order
+
+    def key(item):
+        test = f"{item.path.name}::{getattr(item, 'originalname', item.name)}"
+        return (0, first[test]) if test in first else (1, rank.get(item.path.name, len(rank)))
+
+    items.sort(key=key)  # stable: each file keeps its order
