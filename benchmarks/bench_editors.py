@@ -60,7 +60,7 @@ def kernel_times(repeats):
 
 def browser_times():
     art = Path(tempfile.mkdtemp(prefix="symspiral-editors-"))
-    env = dict(os.environ, SYMSPIRAL_ARTIFACTS=str(art), PYTHONPATH=str(ROOT))
+    env = dict(os.environ, SYMSPIRAL_ARTIFACTS=str(art), PYTHONPATH=str(ROOT), SYMSPIRAL_EDITOR_DEPTH_REPEATS="2")
     subprocess.run([sys.executable, "-m", "pytest", "-q", "-n", "0", "-p", "no:cacheprovider",
                     str(ROOT / "tests" / "test_editors_browser.py"), "-k", "rate"], env=env, check=False)
     f = art / "editor_timings.json"

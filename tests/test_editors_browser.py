@@ -341,7 +341,9 @@ def test_drag_rate_latency_and_memory(lab):
     kernel's time per edit; JS heap growth over 50 drags (asserted: < 5 MB); console errors.
 
     The depths of edits in flight are compared with drags of half a second (30 moves at 60 Hz: about
-    30 frames each, four depths twice over), the headline rates with drags of a second."""
+    30 frames each, each depth once; twice over, interleaved, when ``$SYMSPIRAL_EDITOR_DEPTH_REPEATS``
+    is 2, as benchmarks/bench_editors.py sets it: nothing about them is asserted, every depth is still
+    driven once), the headline rates with drags of a second."""
     page = lab["page"]
     ed_sel = "[data-editor=spline]"
     sel = f"{ed_sel} circle[data-handle='pts:25']"  # only `big` has 50 points
@@ -378,7 +380,7 @@ def test_drag_rate_latency_and_memory(lab):
     # frames, enough to tell depths that differ by a frame in ten; settled when the last scene is drawn and
     # 50 ms passed, which is all that mouse-up-to-final needs)
     depth = {}
-    for rep in range(2):
+    for rep in range(int(os.environ.get("SYMSPIRAL_EDITOR_DEPTH_REPEATS", "1"))):
         for cap in (1, 2, 3, 4):
             page.evaluate(f"window.symspiralMaxInflight = {cap}; window.symspiralStats.frames = []; "
                           "window.symspiralStats.rtts = []; window.symspiralStats.draws = []")
