@@ -1,4 +1,8 @@
+import io
 import os
+import subprocess
+import sys
+import warnings
 
 import matplotlib
 import numpy as np
@@ -41,6 +45,39 @@ def log_spiral(b, lam, scale=1.0, rotate=0.0, shift=(0.0, 0.0)):
 @pytest.fixture
 def spiral():
     return log_spiral
+
+
+#: warnings a fresh ``python -m symspiral`` does not show (Python's default filters)
+_NOT_SHOWN = (DeprecationWarning, PendingDeprecationWarning, ImportWarning, ResourceWarning)
+
+
+@pytest.fixture
+def cli(capsys, monkeypatch):
+    """``symspiral ARGS`` through the command's ``main`` in this process, as a ``python -m symspiral`` run
+    reports it (``subprocess.CompletedProcess``): exit code, standard output and error.
+
+    Warnings that the process would print are part of its standard error here too, so that the
+    checks of one-line errors see them; an exception out of ``main`` (a traceback in the process)
+    fails the test."""
+
+    def call(*args, stdin=None):
+        capsys.readouterr()
+        if stdin is not None:
+            monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO(stdin.encode()), encoding="utf-8"))
+        from symspiral.cli import main
+
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                code = main(list(args))
+            except SystemExit as exc:  # argparse's usage errors
+                code = exc.code
+        out, err = capsys.readouterr()
+        err += "".join(warnings.formatwarning(w.message, w.category, w.filename, w.lineno)
+                       for w in caught if not issubclass(w.category, _NOT_SHOWN))
+        return subprocess.CompletedProcess(["symspiral", *args], code, out, err)
+
+    return call
 
 
 @pytest.fixture(autouse=True)

@@ -1,56 +1,23 @@
 """The command line end to end, bad inputs included (exit codes 0, 2, 3; no traceback; no half file).
 
 The tests about the process (``python -m symspiral``: its exit status, a usage error, standard output)
-start one; the others call the command's ``main`` in this process (:func:`cli`), which gives the same
-exit code and outputs without a cold start of Python, numpy and sympy per invocation.
+start one; the others call the command's ``main`` in this process (conftest.py's ``cli`` fixture), which
+gives the same exit code and outputs without a cold start of Python, numpy and sympy per invocation.
 """
 
-import io
 import json
 import subprocess
 import sys
-import warnings
 
 import numpy as np
 import pytest
 
 from conftest import log_spiral
-from symspiral.cli import main
 
 
 def run(*args, stdin=None):
     """``python -m symspiral ARGS`` in a process of its own."""
     return subprocess.run([sys.executable, "-m", "symspiral", *args], input=stdin, capture_output=True, text=True, timeout=300)
-
-
-#: warnings a fresh ``python -m symspiral`` does not show (Python's default filters)
-_NOT_SHOWN = (DeprecationWarning, PendingDeprecationWarning, ImportWarning, ResourceWarning)
-
-
-@pytest.fixture
-def cli(capsys, monkeypatch):
-    """``main(ARGS)`` in this process, as :func:`run` reports it: exit code, standard output and error.
-
-    Warnings that the process would print are part of its standard error here too, so that the
-    checks of one-line errors see them; an exception out of ``main`` (a traceback in the process)
-    fails the test."""
-
-    def call(*args, stdin=None):
-        capsys.readouterr()
-        if stdin is not None:
-            monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO(stdin.encode()), encoding="utf-8"))
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            try:
-                code = main(list(args))
-            except SystemExit as exc:  # argparse's usage errors
-                code = exc.code
-        out, err = capsys.readouterr()
-        err += "".join(warnings.formatwarning(w.message, w.category, w.filename, w.lineno)
-                       for w in caught if not issubclass(w.category, _NOT_SHOWN))
-        return subprocess.CompletedProcess(["symspiral", *args], code, out, err)
-
-    return call
 
 
 @pytest.fixture

@@ -173,7 +173,9 @@ def spline_file(tmp_path):
     (lambda d: d["constraints"][0].update(kind="nonsense"), "unknown kind"),
     (lambda d: d.update(colour="red"), "unknown field 'colour'"),
 ])
-def test_export_and_verify_read_spline_files_alike(spline_file, tmp_path, edit, what):
+def test_export_and_verify_read_spline_files_alike(spline_file, tmp_path, edit, what, cli):
+    """(The command's ``main`` in this process: the test is about what the file reader says, not about
+    the process; the one-line, no-traceback errors of a real process are tests/test_cli.py's.)"""
     import json
 
     d = json.loads(spline_file.read_text())
@@ -181,9 +183,9 @@ def test_export_and_verify_read_spline_files_alike(spline_file, tmp_path, edit, 
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps(d))
     for cmd in (["export", str(bad)], ["verify", str(bad)]):
-        r = run(*cmd)
+        r = cli(*cmd)
         assert r.returncode == 2 and what in r.stderr, (cmd, r.stderr)
-    assert run("export", str(spline_file)).returncode == 0
+    assert cli("export", str(spline_file)).returncode == 0
 
 
 # ---------------------------------------------------------------- hostile input
