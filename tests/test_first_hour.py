@@ -98,12 +98,14 @@ def test_fit_on_few_exact_points_interpolates_them():
 
 
 # ---------------------------------------------------------------- no file left behind
-def test_failed_run_leaves_no_plot(tmp_path):
+def test_failed_run_leaves_no_plot(tmp_path, cli, monkeypatch):
+    # the command's main in this process (the files a run leaves are the point, not the process)
     path = write_csv(tmp_path / "c.csv", circle_points())
-    r = run("solve", path, "--plot", "x.png", "-o", "missing_folder/out.json", cwd=tmp_path)
+    monkeypatch.chdir(tmp_path)
+    r = cli("solve", path, "--plot", "x.png", "-o", "missing_folder/out.json")
     assert r.returncode == 2 and "missing_folder/out.json" in r.stderr
     assert sorted(os.listdir(tmp_path)) == ["c.csv"]
-    r = run("solve", path, "--plot", "x.png", "-o", "out.json", cwd=tmp_path)
+    r = cli("solve", path, "--plot", "x.png", "-o", "out.json")
     assert r.returncode == 0 and sorted(os.listdir(tmp_path)) == ["c.csv", "out.json", "x.png"]
 
 
