@@ -88,6 +88,7 @@ def _heading_reference(args):
     return L * mp.quad(lambda u: 1 / rho(u), [0, 1]) + ta - tb
 
 
+@pytest.mark.xdist_group("nq_reference")  # one process: the second case takes the cached nested reference
 @pytest.mark.parametrize("flint_off", [False, True])
 def test_nested_span_matches_nested_tanh_sinh(flint_off, monkeypatch):
     if flint_off:
