@@ -64,7 +64,7 @@ def _rho(a, b):
     return lambda s: a + (b - a) * (3 * s**2 - 2 * s**3)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _reference_at(args, dps):
     a, b, L, ta, tb, dx, dy = args
     rho = _rho(a, b)
@@ -83,7 +83,7 @@ def _reference(args):
 def _heading_reference(args):
     """The span's heading row alone, θ_a + L ∫ dτ/ρ − θ_b by tanh–sinh: the third entry of
     :func:`_reference` without the nested chord integral it does not need."""
-    a, b, L, ta, tb, dx, dy = args
+    a, b, L, ta, tb = args[:5]
     rho = _rho(a, b)
     return L * mp.quad(lambda u: 1 / rho(u), [0, 1]) + ta - tb
 
