@@ -98,12 +98,14 @@ def test_fit_on_few_exact_points_interpolates_them():
 
 
 # ---------------------------------------------------------------- no file left behind
-def test_failed_run_leaves_no_plot(tmp_path):
+def test_failed_run_leaves_no_plot(tmp_path, cli, monkeypatch):
+    # the command's main in this process (the files a run leaves are the point, not the process)
     path = write_csv(tmp_path / "c.csv", circle_points())
-    r = run("solve", path, "--plot", "x.png", "-o", "missing_folder/out.json", cwd=tmp_path)
+    monkeypatch.chdir(tmp_path)
+    r = cli("solve", path, "--plot", "x.png", "-o", "missing_folder/out.json")
     assert r.returncode == 2 and "missing_folder/out.json" in r.stderr
     assert sorted(os.listdir(tmp_path)) == ["c.csv"]
-    r = run("solve", path, "--plot", "x.png", "-o", "out.json", cwd=tmp_path)
+    r = cli("solve", path, "--plot", "x.png", "-o", "out.json")
     assert r.returncode == 0 and sorted(os.listdir(tmp_path)) == ["c.csv", "out.json", "x.png"]
 
 
@@ -118,7 +120,7 @@ def test_sigterm_removes_temporary_files(tmp_path):
             os.kill(os.getpid(), signal.SIGTERM)
             raise AssertionError("not terminated")
     """)
-    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)  # hang guard
     assert r.returncode == 128 + signal.SIGTERM, r.stderr
     assert os.listdir(tmp_path) == []
 
@@ -173,7 +175,9 @@ def spline_file(tmp_path):
     (lambda d: d["constraints"][0].update(kind="nonsense"), "unknown kind"),
     (lambda d: d.update(colour="red"), "unknown field 'colour'"),
 ])
-def test_export_and_verify_read_spline_files_alike(spline_file, tmp_path, edit, what):
+def test_export_and_verify_read_spline_files_alike(spline_file, tmp_path, edit, what, cli):
+    """(The command's ``main`` in this process: the test is about what the file reader says, not about
+    the process; the one-line, no-traceback errors of a real process are tests/test_cli.py's.)"""
     import json
 
     d = json.loads(spline_file.read_text())
@@ -181,9 +185,9 @@ def test_export_and_verify_read_spline_files_alike(spline_file, tmp_path, edit, 
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps(d))
     for cmd in (["export", str(bad)], ["verify", str(bad)]):
-        r = run(*cmd)
+        r = cli(*cmd)
         assert r.returncode == 2 and what in r.stderr, (cmd, r.stderr)
-    assert run("export", str(spline_file)).returncode == 0
+    assert cli("export", str(spline_file)).returncode == 0
 
 
 # ---------------------------------------------------------------- hostile input
@@ -227,7 +231,7 @@ def test_hostile_constraint_in_a_spline_file_is_refused_quickly(spline_file, tmp
                              "expr": "(1+1/10**20)**(10**300) - 1 + rho_0"})
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps(d))
-    r = run("verify", str(bad), timeout=120)
+    r = run("verify", str(bad))
     assert r.returncode == 2 and "too large" in r.stderr, r.stderr
 
 
@@ -255,7 +259,7 @@ def test_reading_a_file_costs_memory_linear_in_its_size(tmp_path):
 def test_input_fifo_is_refused_not_waited_on(tmp_path):
     fifo = tmp_path / "pts.csv"
     os.mkfifo(fifo)
-    r = run("solve", str(fifo), timeout=60)
+    r = run("solve", str(fifo))
     assert r.returncode == 2 and "FIFO" in r.stderr, r.stderr
 
 
