@@ -607,3 +607,15 @@ def test_codegen_output_refuses_a_fifo(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "FIFO" in err
     assert stat.S_ISFIFO(os.stat(c_file).st_mode)
+
+
+def test_a_spline_whose_arrays_do_not_fit_its_multiplicities_is_an_input_error():
+    # system_of's first check (it raised UnboundLocalError before: its InputError was imported after use)
+    from symspiral.verify.assembly import system_of
+
+    t = np.linspace(0, 2, 6)
+    s = ss.interpolate(np.c_[np.cos(t), np.sin(t)] * np.exp(0.1 * t)[:, None])
+    bad = object.__new__(type(s))
+    bad.__dict__.update({**vars(s), "ds": np.asarray(s.ds)[:-1]})
+    with pytest.raises(InputError, match="do not fit its multiplicities"):
+        system_of(bad)

@@ -462,6 +462,8 @@ def system_of(spline, backend: str = "numpy"):
     """The double-precision System of ``spline``, rebuilt from its recorded constraint rows
     (:meth:`Problem.from_spline <symspiral.core.problem.Problem.from_spline>`)."""
 
+    from ..errors import InputError
+
     lay = spline.layout
     if len(spline.families) != lay.n or len(spline.ds) != lay.n or len(spline.theta) != lay.T + 1 \
             or len(spline.rho) != lay.K + 1 or len(spline.points) != lay.n + 1:
@@ -471,7 +473,6 @@ def system_of(spline, backend: str = "numpy"):
             f"{len(spline.families)} families for multiplicities {list(spline.multiplicity)}"
         )
     from ..core.problem import Problem
-    from ..errors import InputError
 
     system = Problem.from_spline(spline).system(backend)
     if system.n_equations > system.n_unknowns:
