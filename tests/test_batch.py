@@ -566,23 +566,38 @@ def test_the_batchs_splines_read_pickle_copy_and_write_as_interpolates(options):
         == refs[0].constraints  # the dataclass's default and __init__ as before
 
 
+def _tracked_from(roots) -> int:
+    """How many objects the cyclic garbage collector tracks among ``roots`` and the containers they hold
+    (each counted once; a function, class or module reached is counted, not followed: it is shared)."""
+    import gc
+
+    seen, stack = set(), list(roots)
+    while stack:
+        o = stack.pop()
+        if id(o) in seen or not gc.is_tracked(o):
+            continue
+        seen.add(id(o))
+        if isinstance(o, (ss.Spline, dict, list, tuple)):
+            stack.extend(gc.get_referents(o))
+    return len(seen)
+
+
 def test_the_batch_leaves_few_objects_to_the_garbage_collector():
     # per spline the object (its fields in the instance, no dict) and its residual history (a tuple of
     # floats, untracked at the collector's first pass): the records, made on first read, are not among them
     # (with the field dict they had been 8 more objects a spline, which the collector traversed again and
-    # again as they aged)
+    # again as they aged).  Counted from the splines themselves, not by the collector's global counter,
+    # which also counts what other threads of the process allocate meanwhile (a test run's event loops)
     import gc
 
     _compiled()
     sets = _ten_point_sets(300)
-    interpolate_many(sets[:5])
-    gc.disable()  # the young generation's count is then the tracked objects made less those freed
+    gc.disable()  # no pass untracks the histories' tuples before they are counted
     try:
-        before = gc.get_count()[0]
         many = interpolate_many(sets)
-        made = gc.get_count()[0] - before
+        made = _tracked_from(many)
         [s.constraints for s in many]
-        with_records = gc.get_count()[0] - before
+        with_records = _tracked_from(many)
     finally:
         gc.enable()
     assert all(isinstance(s, ss.Spline) for s in many)
