@@ -93,6 +93,7 @@ def test_dask_executor_on_a_local_cluster():
         pytest.skip(f"a local dask cluster cannot start here: {exc}")
     with cluster, distributed.Client(cluster) as client:
         out = interpolate_many(sets + [np.zeros((3, 2))], executor="dask", client=client, chunk_size=2)
+        assert interpolate_many([], executor="dask", client=client) == []  # no chunks (was UnboundLocalError)
     assert isinstance(out[-1], ss.InputError)
     for p, s in zip(sets, out):
         np.testing.assert_allclose(s.rho, ss.interpolate(p).rho, rtol=1e-11)
@@ -699,3 +700,34 @@ def test_the_stack_call_releases_the_gil():
     inside = [t0] + [x for x in stamps if t0 < x < t1] + [t1]
     assert (box["r"]["info"][:, 0] == 0).all()
     assert float(np.diff(inside).max()) < 0.5 * (t1 - t0), (float(np.diff(inside).max()), t1 - t0)
+
+
+def test_two_threads_reading_a_deferred_record_at_once_get_one_object():
+    # both threads inside the records' maker at the same time (a barrier in it): each gets, and the spline
+    # keeps, the one value set first (not each its own, nor the default ())
+    import threading
+
+    from symspiral.core.spline import DEFERRED
+
+    _compiled()
+    s = interpolate_many(_ten_point_sets(2))[0]
+    make, arg = s.__dict__[DEFERRED + "constraints"]
+    both = threading.Barrier(2, timeout=30)
+
+    def slow(a):
+        both.wait()  # the other thread has read the maker too
+        return make(a)
+
+    s.__dict__[DEFERRED + "constraints"] = (slow, arg)
+    got = [None, None]
+
+    def read(j):
+        got[j] = s.constraints
+
+    ts = [threading.Thread(target=read, args=(j,)) for j in range(2)]
+    for t in ts:
+        t.start()
+    for t in ts:
+        t.join()
+    assert got[0] is got[1] is s.constraints and len(s.constraints) == 2
+    assert DEFERRED + "constraints" not in s.__dict__

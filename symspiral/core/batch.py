@@ -369,6 +369,7 @@ def _run_chunks(client, job, chunks: list, options: dict, progress: bool) -> lis
         futures = client.map(job, chunks, options=options, pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
         bar = _Bar(sum(map(len, chunks))) if progress else None
+        f = None  # no chunks (an empty batch): the loop below binds nothing
         try:
             for f, res in as_completed(futures, with_results=True, raise_errors=False):  # done or failed
                 if f.status == "error" and isinstance(res, tuple):

@@ -47,9 +47,10 @@ class _Deferred:
             return self.default
         d = obj.__dict__
         spec = d.get(self.key)
-        if spec is None:
-            return self.default
-        value = d[self.name] = spec[0](spec[1])
+        if spec is None:  # none deferred, or another thread made the value since this read began
+            return d.get(self.name, self.default)
+        # setdefault: where two threads make the value at once, both return (and keep) the first one set
+        value = d.setdefault(self.name, spec[0](spec[1]))
         d.pop(self.key, None)
         return value
 
@@ -114,7 +115,8 @@ class Spline(GeometryQueries):
     def __getstate__(self) -> dict:
         """The fields for pickling and copying, deferred ones made first (the state holds plain values)."""
         d = self.__dict__
-        for key in [k for k in d if k.startswith(DEFERRED)]:
+        for key in [k for k in list(d) if k.startswith(DEFERRED)]:  # list(d): a snapshot (another thread may
+            # make a deferred field meanwhile, which changes d)
             getattr(self, key[len(DEFERRED):])
         return d
 
