@@ -67,3 +67,39 @@ def test_end_points_measured_to_the_nearest_point_of_the_curve():
     assert abs(d[0] - brute[0]) < 1e-9 and abs(d[-1] - brute[1]) < 1e-9  # (samples 8e-6 apart: sagitta 1e-11)
     assert d[-1] < 0.2 * to_end[1]  # 3e-3 from the curve, about 0.05 from its end
     assert d[0] <= to_end[0]
+
+
+def _lac_chord_derivatives(alpha, a, b, L):
+    """∂(chord)/∂(a, b, L) (2, 3) of a lac span of positive end radii a, b to t = 1, by mpmath at 40 digits
+    (the chord integrated in ρ as in :func:`_lac2_chord`, for slope ``alpha``)."""
+    with mp.workdps(40):
+        al = mp.mpf(alpha)
+
+        def chord(a, b, L, c):
+            A, B = a**al, b**al
+            th = lambda p: L * al / ((al - 1) * (B - A)) * (p ** (al - 1) - a ** (al - 1))  # noqa: E731
+            f = (mp.cos, mp.sin)[c]
+            return mp.quad(lambda p: L * f(th(p)) * al * p ** (al - 1) / (B - A), [a, b])
+
+        x0 = [mp.mpf(float(v)) for v in (a, b, L)]
+        out = np.empty((2, 3))
+        for j in range(3):
+            for c in (0, 1):
+                out[c, j] = float(mp.diff(lambda x: chord(*(x if k == j else x0[k] for k in range(3)), c), x0[j]))
+        return out
+
+
+def test_graded_mesh_jacobian_finite_where_the_end_radius_is_below_rounding():
+    # ρ_b^α under ε ρ_a^α (lac:3, ρ_b/ρ_a 2e-6; lac:2, 4e-10, spans met in fits of noisy sines): the mesh's
+    # deepest nodes stay tens of ulps from t = 1, where the closed forms cancel.  Graded to 2^-54 their
+    # chords were right but ∂/∂(a, b) came out -inf and NaN, which the fit's Newton and Levenberg–Marquardt steps
+    # then refused (50–260 such spans in a fit)
+    for alpha, a, b, L in [(3, 1.02, 1.93e-6, 0.5), (2, 0.0803677387513826, 3.413300616250786e-11, 0.031580162536002966)]:
+        fk = family_kernels(f"lac:{alpha}", "auto")
+        z, dz, P, G = fk._adaptive(np.array([a]), np.array([b]), np.array([L]), np.ones(1), with_jacobian=True)
+        assert G[0] > 0 and np.all(np.isfinite(dz))
+        ref = _lac_chord_derivatives(alpha, a, b, L)
+        assert np.max(np.abs(dz[:, :, 0] - ref)) < 1e-13 * np.max(np.abs(ref)), (alpha, dz[:, :, 0], ref)
+        zp, dzp = fk.chord_points(np.array([0.999999, 1.0]), np.array([a]), np.array([b]), np.array([L]),
+                                  index=np.zeros(2, np.int64), derivatives=True)
+        assert np.all(np.isfinite(zp)) and np.all(np.isfinite(dzp))

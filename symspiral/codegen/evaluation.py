@@ -61,7 +61,15 @@ def gauss_nodes(panels: int, order: int = _GL_ORDER):
 
 
 _GRADE_MIN = 4  # grading levels below which a span keeps uniform panels (those converge in a few doublings)
-_GRADE_MAX = 96  # the deepest level (past 2^-53 the pieces at t = 1 merge: the doubles there are that far apart)
+# the deepest level.  Its piece's Gauss node nearest the end lies 2^-40 (1 − x_16)/2 ≈ 4.8e-15 (43 ulps) from
+# t = 1.  Deeper, nodes come within a few ulps of t = 1 (past 2^-53 they reach it), where a radius family's
+# closed forms cancel: lac's 1 + t (ρ_b^α − ρ_a^α)/ρ_a^α loses ρ_b^α once that is under ε ρ_a^α (ρ_b/ρ_a
+# below 6e-6 for α = 3, 1.5e-8 for α = 2), and the derivatives' powers (1 + t x)^(−1/α) came out ±inf or NaN
+# beside a finite chord (in the fits of noisy sines in lac:3 and lac:2, 50–260 spans a fit).  The integrand
+# is bounded (|g| = L) and the last piece, 2^-40 wide, holds what the doubles do not resolve: measured within
+# 4e-15 L of mpmath for ρ_b/ρ_a down to 1e-12, the Jacobian within 2e-15 of its largest entry
+# (tests/test_fit_points.py)
+_GRADE_MAX = 40
 
 
 @functools.lru_cache(maxsize=256)
