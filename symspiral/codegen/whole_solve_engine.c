@@ -607,7 +607,7 @@ WS_INLINE double ws_evaluate_impl(const Prob *P, const double *restrict x, doubl
             for (int e = 0; e < 3; ++e) {
                 double sum = 0.0;
                 for (int c = 0; c < 5; ++c) sum += fabs(vi[5 * e + c]) * fabs(X[c * m + q]);
-                if (sum > mx) mx = sum;
+                if (sum > mx && isfinite(sum)) mx = sum; /* an infinite entry: no rounding floor, tol alone judges */
                 if (ratio) { /* ws_rounding_ratio's T, with the points' rounding on the chord rows */
                     if (e == 0) sum += fabs(P->dpx[i]) * inv + 1.0;
                     if (e == 1) sum += fabs(P->dpy[i]) * inv + 1.0;
@@ -652,7 +652,7 @@ WS_INLINE double ws_evaluate_impl(const Prob *P, const double *restrict x, doubl
             v[e + k] = co[1 + k];
             sum += fabs(co[1 + k]) * fabs(x[cols[k]]);
         }
-        if (sum > mx) mx = sum;
+        if (sum > mx && isfinite(sum)) mx = sum;
         if (ratio) {
             double F = 0.0;
             for (int64_t k = 0; k < P->rptr[r + 1] - e; ++k) F += fabs(co[1 + k]) * unit[e + k - P->rptr[3 * n]];
