@@ -364,33 +364,32 @@ def _run_chunks(client, job, chunks: list, options: dict, progress: bool) -> lis
 
     from dask.distributed import as_completed
 
+    def outcome(future):  # its result, fetched now, or what it failed with (a lost and failed result too)
+        try:
+            return future.result()
+        except (Exception, asyncio.CancelledError) as exc:  # noqa: BLE001  (the job's or the cluster's)
+            return exc
+
     out: list = [None] * len(chunks)
     with client.as_current():  # as_completed() finds the client it works with this way
         futures = client.map(job, chunks, options=options, pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
         bar = _Bar(sum(map(len, chunks))) if progress else None
-        f = None  # no chunks (an empty batch): the loop below binds nothing
         try:
-            for f, res in as_completed(futures, with_results=True, raise_errors=False):  # done or failed
-                if f.status == "error" and isinstance(res, tuple):
-                    res = res[1]  # a failed task's outcome comes as (type, exception, traceback)
-                out[index[f.key]] = res
+            for f in as_completed(futures):  # done or failed: fetched at once, not read after the others
+                out[index[f.key]] = outcome(f)
                 if bar is not None:
                     bar.update(len(chunks[index[f.key]]))
         finally:
             if bar is not None:
                 bar.close()
-        del futures, f  # the results are here now: nothing held on a worker can be lost any more
+        del futures  # the results are here now: nothing held on a worker can be lost any more
         failed = [i for i, res in enumerate(out) if isinstance(res, BaseException)]
         workers = _worker_count(client) if failed else 0
         for k, i in enumerate(failed):  # once more, one at a time: a chunk that kills its worker again takes
             _await_workers(client, workers)  # no other down; not onto a worker the last retry killed
             before = _worker_addresses(client)
-            retry = client.submit(job, chunks[i], options=options, pure=False)
-            try:
-                out[i] = retry.result()
-            except (Exception, asyncio.CancelledError) as exc:  # noqa: BLE001  (the job's or the cluster's)
-                out[i] = exc
+            out[i] = outcome(client.submit(job, chunks[i], options=options, pure=False))
             if k + 1 < len(failed) and _worker_lost(out[i]):  # the scheduler must see the dead worker
                 _await_departure(client, before)  # gone before the count above can tell it was restarted
     return out

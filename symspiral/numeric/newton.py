@@ -257,7 +257,7 @@ def newton(
         floor = 16 * eps * B.max(solver.abs_matvec(J, x)) if len(f) else np.zeros(K)
         # a Jacobian with an infinite entry (a radius family's span with an end radius under its closed
         # forms' rounding) has no rounding floor: tol alone judges it (an infinite floor had passed any residual)
-        floor = np.where(_finite(floor), floor, 0.0 * floor if floor.dtype == object else 0.0)
+        floor = np.where(_finite(floor), floor, 0)
         bad = ~_finite(r)
         if bad.any() and B.single:
             msg = "residual is not finite"
