@@ -602,7 +602,10 @@ def test_the_batch_leaves_few_objects_to_the_garbage_collector():
     finally:
         gc.enable()
     assert all(isinstance(s, ss.Spline) for s in many)
-    assert made <= 2 * len(sets) + 50, made / len(sets)
+    # 2 a spline in a fresh process; 3 where CPython gives each instance its own dict (after earlier
+    # instances of the class spoiled its shared key table: seen in the full test run), which is the
+    # interpreter's, not the batch's; the batch that built the records at once left 10
+    assert made <= 3 * len(sets) + 50, made / len(sets)
     assert with_records >= made + 5 * len(sets)  # the count can fail: the records do count
 
 
