@@ -89,3 +89,29 @@ def test_radius_family_fit_with_clothoid_spans_at_inflections(kind, family, seed
     rho = np.asarray(res.spline.rho, float)
     own = np.flatnonzero(fams == kind)
     assert np.all(np.sign(rho[own]) == np.sign(rho[own + 1]))  # its own spans never inflect
+
+
+class _Stop(Exception):
+    pass
+
+
+def test_the_coarse_start_takes_the_numpy_kernels_a_fit_is_asked_for(monkeypatch):
+    # a quadrature family's coarse start interpolates with the compiled kernels (no sympy derivation), but
+    # backend="numpy" (fit passes its own backend to _start) is the caller's choice for the start too
+    import symspiral.core.solver as solver
+    from symspiral.core.fit import _start
+
+    seen = []
+
+    def spy(points, *args, backend="auto", **kw):
+        seen.append(backend)
+        raise _Stop
+
+    monkeypatch.setattr(solver, "interpolate", spy)
+    t = np.linspace(0.2, 2.0, 200)
+    q = np.c_[3 * np.cos(t), np.sin(t)]
+    for kind, backend, want in (("lac:2", "numpy", "numpy"), ("lac:2", "c", "auto"), ("clothoid", "c", "numpy")):
+        seen.clear()
+        with pytest.raises(_Stop):
+            _start(q, kind, False, None, 3, backend)
+        assert seen == [want], (kind, backend, seen)

@@ -521,7 +521,7 @@ def _reassign(old: _State, new: _State, spans, t):
 
 
 # ----------------------------------------------------------------------------- start
-def _start(q, kind, closed, end_tangents, n0):
+def _start(q, kind, closed, end_tangents, n0, backend: str = "auto"):
     """A first spline: interpolation (:func:`symspiral.interpolate`) through ``n0`` + 1 data points
     spaced evenly by chord length, and each point's span and fraction on it."""
     from .solver import interpolate
@@ -554,7 +554,7 @@ def _start(q, kind, closed, end_tangents, n0):
             warnings.simplefilter("ignore", LoopWarning)
             from .fit_families import start_backend  # (lac: its compiled kernels, no sympy derivation)
 
-            sp = interpolate(knots, backend=start_backend(kind), **options)
+            sp = interpolate(knots, backend=start_backend(kind, backend), **options)
     kappa = sp.kappa if sp.kappa is not None else 1.0 / sp.rho
     state = _make_state(tuple(sp.families), np.asarray(kappa, float), np.asarray(sp.ds, float),
                         np.asarray(sp.theta, float), np.asarray(sp.points, float), closed)
@@ -940,7 +940,7 @@ def _fit_bounded(q, qf, frame, tol, tol_f, key, closed, end_tangents, cap, bound
     try:
         if n0 == 1 and end_tangents is None:
             raise InputError("a fit with a single span needs end_tangents=(a0, a1), or allow max_spans >= 2")
-        state, spans, t = _start(qf, fam_kind, closed, end_tangents, n0)
+        state, spans, t = _start(qf, fam_kind, closed, end_tangents, n0, backend)
     except InputError as exc:
         raise InputError(f"the fit's start (interpolating {n0 + 1} of the points) failed: {exc}") from None
     if end_tangents is not None:
@@ -1110,7 +1110,7 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
             starts.append(((g.state, g.spans, g.t), "knots moved"))
         if g.state.n >= 3 and m <= 1000:  # (a sampled arc is one arc: the grown fit's knots rarely say so)
             try:
-                starts.append((_start(qf, gkey, closed, end_tangents, 6 if closed else 3), "coarse start"))
+                starts.append((_start(qf, gkey, closed, end_tangents, 6 if closed else 3, backend), "coarse start"))
             except (InputError, ConvergenceError):
                 pass
         best, moved = (res.fairness["extrema"], res.n_spans), None

@@ -45,12 +45,12 @@ def quadrature_family(families, backend: str = "auto") -> bool:
     return any(family_kernels(f, backend).method != "closed" for f in dict.fromkeys(families))
 
 
-def start_backend(key: str) -> str:
+def start_backend(key: str, backend: str = "auto") -> str:
     """The back end of a fit's coarse start interpolant in family ``key``: numpy for closed-chord families
     (as it has always been), the compiled kernels the fit itself uses for quadrature families (their numpy
     kernels are derived by sympy on first use: about 2 s of CPU per process for ``lac:2``, a first fit's
-    largest cost)."""
-    return "auto" if quadrature_family((key,), "auto") else "numpy"
+    largest cost), unless the fit was asked for numpy kernels (``backend``)."""
+    return "auto" if backend != "numpy" and quadrature_family((key,), "auto") else "numpy"
 
 
 def _as_family(state, families):
