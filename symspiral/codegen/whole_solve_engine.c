@@ -832,6 +832,16 @@ typedef struct {
     double residual;
 } Outcome;
 
+/* a batch entry's record of one set's outcome: info (status, reason, iterations, history length), residual */
+static void ws_put_outcome(const Outcome *o, int64_t *info, double *residual)
+{
+    info[0] = o->status;
+    info[1] = o->reason;
+    info[2] = o->iterations;
+    info[3] = o->hlen;
+    *residual = o->residual;
+}
+
 /* ------------------------------------------------------------------ the rounding-level finish
    Declared and quadrature families (the generated kernels define WS_FINISH), and the held log spiral
    and clothoid (merged not-a-knot ends; given, cubic or closed ends where the history does not show
@@ -1843,11 +1853,7 @@ static PyObject *ws_py_solve_many(PyObject *self, PyObject *const *args, Py_ssiz
                              co[s + 1] - co[s], ci + 3 * co[s], cv + co[s], tol, maxiter, u + uo[s],
                              hs + (maxiter + 1) * s, rq + 2 * s + co[s], &o, wk);
             }
-            info[4 * s] = o.status;
-            info[4 * s + 1] = o.reason;
-            info[4 * s + 2] = o.iterations;
-            info[4 * s + 3] = o.hlen;
-            rs[s] = o.residual;
+            ws_put_outcome(&o, info + 4 * s, rs + s);
         }
         Py_END_ALLOW_THREADS
         if (kept) g_work_busy = 0;
@@ -1970,11 +1976,7 @@ static PyObject *ws_py_solve_stack(PyObject *self, PyObject *const *args, Py_ssi
                 if (o.status == ST_CONVERGED)
                     for (Py_ssize_t j = 0; j < K1 + np1 - 1; ++j) us[j] = us[j] * h; /* knot values, lengths */
             }
-            info[4 * s] = o.status;
-            info[4 * s + 1] = o.reason;
-            info[4 * s + 2] = o.iterations;
-            info[4 * s + 3] = o.hlen;
-            rs[s] = o.residual;
+            ws_put_outcome(&o, info + 4 * s, rs + s);
         }
         Py_END_ALLOW_THREADS
         if (kept) g_work_busy = 0;
