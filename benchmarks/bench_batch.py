@@ -36,12 +36,13 @@ HERE = Path(__file__).resolve().parent
 # --root DIR: time the symspiral of another checkout (the side-by-side servers of --against)
 ROOT = sys.argv[sys.argv.index("--root") + 1] if "--root" in sys.argv[:-1] else str(HERE.parent)
 sys.path.insert(0, str(HERE))
+sys.path.insert(0, str(HERE.parent / "tests"))  # the frames oracle of the tests
 sys.path.insert(0, ROOT)
 
 import symspiral as ss  # noqa: E402
 from symspiral.codegen.whole_solve import (_encode, _module_or_reason, compiled_available,  # noqa: E402
                                            compiled_solve_many, solve_packed)
-from symspiral.core.fast import _frames_stacked  # noqa: E402
+from _frames import frames_stacked  # noqa: E402  (tests/_frames.py: the numpy frames of a stack)
 from suite import load_average, machine_line  # noqa: E402
 
 
@@ -173,7 +174,7 @@ def serve(count: int) -> None:
     sets = make_sets(count)
     mod, enc = _module_or_reason("logspiral")[0], _encode("free", None, None, None, [0, 7])
     P = np.stack(sets)
-    centre, scale, _ = _frames_stacked(P)
+    centre, scale, _ = frames_stacked(P)
     Q = (P - centre[:, None, :]) / scale[:, None, None]
     def raw():
         return solve_packed(mod, Q.reshape(-1, 2), np.full(len(Q), 10, np.int64), np.ones(len(Q), bool), enc,
@@ -255,7 +256,7 @@ def main():
     # the rows interpolate_many solves by default (not-a-knot: free ends, spans 0, 1 and n-2, n-1 merged)
     mod, enc = _module_or_reason("logspiral")[0], _encode("free", None, None, None, [0, 7])
     P = np.stack(sets)
-    centre, scale, _ = _frames_stacked(P)
+    centre, scale, _ = frames_stacked(P)
     Q = (P - centre[:, None, :]) / scale[:, None, None]
     half = a.count // 2
 

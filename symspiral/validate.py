@@ -526,33 +526,82 @@ def spline_fields(d: Any) -> dict:
     )
 
 
+def _spline_array(v: Any, name: str, shape: tuple) -> np.ndarray:
+    """A spline's array field ``name`` as floats of ``shape`` (``None`` entries: any length), or InputError."""
+    arr = real_array(v, f"the spline's {name}")
+    if arr.ndim != len(shape) or any(want is not None and got != want for got, want in zip(arr.shape, shape)):
+        want = "(" + ", ".join("n" if w is None else str(w) for w in shape) + ("," if len(shape) == 1 else "") + ")"
+        raise InputError(f"the spline's {name} must be an array of shape {want}, not {arr.shape}")
+    return arr
+
+
 def check_spline(spline) -> None:
-    """A spline handed to ``verify`` or ``export`` must describe a curve: arrays that fit, finite
-    values, non-zero radii, and no change of turning sign inside a span that cannot inflect."""
+    """A spline handed to ``verify`` or ``export`` must describe a curve: numeric arrays of the right
+    shapes that fit together, finite values, non-zero radii, ``rho`` and ``kappa`` that agree where both
+    are given (ρ κ = 1; ρ infinite where κ = 0), and no change of turning sign inside a span that cannot
+    inflect.  Anything else is an :class:`InputError` naming the field (never a ``TypeError`` from deep
+    inside the high-precision arithmetic)."""
     from .families import curvature_mask
 
     try:
-        n = len(spline.ds)
-        lay = spline.layout
-    except (AttributeError, TypeError):
+        fields = {k: getattr(spline, k) for k in ("points", "rho", "ds", "theta", "kappa", "multiplicity", "families")}
+    except AttributeError:
         raise InputError(f"not a spline: {_show(spline)} (read one with Spline.from_json)") from None
-    if len(spline.points) != n + 1 or len(spline.theta) != lay.T + 1 or lay.n != n or len(spline.rho) != lay.K + 1 \
-            or len(spline.families) != n:
-        raise InputError(f"the spline's arrays do not fit together: {len(spline.points)} points, {n} ds, "
-                         f"{len(spline.theta)} theta, {len(spline.rho)} rho, {len(spline.families)} segments, "
-                         f"multiplicities {list(spline.multiplicity)}")
-    if not (np.all(np.isfinite(spline.points)) and np.all(np.isfinite(spline.theta))
-            and np.all(np.isfinite(spline.ds)) and np.all(spline.ds > 0)):
+    pts = _spline_array(fields["points"], "points", (None, 2))
+    ds = _spline_array(fields["ds"], "ds", (None,))
+    theta = _spline_array(fields["theta"], "theta", (None,))
+    rho = _spline_array(fields["rho"], "rho", (None,))
+    kappa = None if fields["kappa"] is None else _spline_array(fields["kappa"], "kappa", (None,))
+    n = len(ds)
+    fams, mult = fields["families"], fields["multiplicity"]
+    if isinstance(fams, str) or not all(isinstance(f, str) for f in _items(fams, "families")):
+        raise InputError(f"the spline's families must be a sequence of family names, not {_show(fams)}")
+    mult = [integer(m, "a multiplicity of the spline", 1, 2) for m in _items(mult, "multiplicity")]
+    if len(pts) != n + 1 or len(fams) != n or len(mult) != n + 1:
+        raise InputError(f"the spline's arrays do not fit together: {len(pts)} points, {n} ds, {len(fams)} "
+                         f"segments and {len(mult)} multiplicities (n + 1 points, n ds and n segments)")
+    lay = spline.layout
+    if len(theta) != lay.T + 1 or len(rho) != lay.K + 1 or (kappa is not None and len(kappa) != lay.K + 1) \
+            or lay.n != n:
+        raise InputError(f"the spline's arrays do not fit together: {len(pts)} points, {n} ds, "
+                         f"{len(theta)} theta, {len(rho)} rho"
+                         + ("" if kappa is None else f", {len(kappa)} kappa")
+                         + f", {len(fams)} segments, multiplicities {list(mult)}")
+    if not (np.all(np.isfinite(pts)) and np.all(np.isfinite(theta)) and np.all(np.isfinite(ds)) and np.all(ds > 0)):
         raise InputError("the spline's points and theta must be finite and its ds positive")
-    knots = np.asarray(spline.knot_values, float)
-    is_k = lay.is_kappa
-    if not np.all(np.isfinite(knots)) or np.any((knots == 0) & ~is_k):
-        j = int(np.flatnonzero(~np.isfinite(knots) | ((knots == 0) & ~is_k))[0])
-        raise InputError(f"the spline's radius at knot {j} is {float(spline.rho[j])}: radii must be finite and non-zero")
+    is_k = np.asarray(lay.is_kappa, bool)
+    if kappa is None and np.any(is_k):
+        j = int(np.flatnonzero(is_k)[0])
+        raise InputError(f"the spline has no kappa, but knot {j} is a curvature knot (next to a span of a "
+                         f"curvature family, such as the clothoid): give kappa (the knot curvatures, 1/rho)")
+    bad = ~is_k & (~np.isfinite(rho) | (rho == 0))
+    if np.any(bad):
+        j = int(np.flatnonzero(bad)[0])
+        raise InputError(f"the spline's radius at knot {j} is {float(rho[j])}: radii must be finite and non-zero")
+    knots = rho
+    if kappa is not None:
+        if not np.all(np.isfinite(kappa)):
+            j = int(np.flatnonzero(~np.isfinite(kappa))[0])
+            raise InputError(f"the spline's curvature kappa[{j}] is {float(kappa[j])}: curvatures must be finite")
+        with np.errstate(all="ignore"):
+            agree = np.where(np.isinf(rho), kappa == 0, np.abs(rho * kappa - 1) <= 1e-13)  # as spline_fields
+        if not np.all(agree):
+            j = int(np.flatnonzero(~agree)[0])
+            raise InputError(f"the spline's rho[{j}] = {float(rho[j])!r} and kappa[{j}] = {float(kappa[j])!r} "
+                             f"disagree: rho must be 1/kappa (infinite where kappa is 0)")
+        knots = np.where(is_k, kappa, rho)
     ia, ib = lay.span_radii()
-    radius = ~curvature_mask(spline.families)
+    radius = ~curvature_mask(tuple(fams))
     flip = radius & (np.sign(knots[ia]) != np.sign(knots[ib]))
     if np.any(flip):
         i = int(np.flatnonzero(flip)[0])
-        raise InputError(f"span {i} of the spline has end radii of opposite signs ({float(spline.rho[ia[i]])!r}, "
-                         f"{float(spline.rho[ib[i]])!r}): a {spline.families[i]} span cannot inflect")
+        raise InputError(f"span {i} of the spline has end radii of opposite signs ({float(rho[ia[i]])!r}, "
+                         f"{float(rho[ib[i]])!r}): a {fams[i]} span cannot inflect")
+
+
+def _items(v: Any, name: str) -> list:
+    """A spline's sequence field as a list (a tuple, list or 1-D array), or InputError."""
+    if isinstance(v, (str, bytes, Mapping)) or not isinstance(v, (tuple, list, np.ndarray)) \
+            or (isinstance(v, np.ndarray) and v.ndim != 1):
+        raise InputError(f"the spline's {name} must be a sequence, not {_show(v)}")
+    return list(v.tolist() if isinstance(v, np.ndarray) else v)

@@ -196,12 +196,12 @@ def test_threads_give_the_serial_results_bit_for_bit():
 def _stack(count, seed=7):
     """``count`` framed ten-point spirals packed for the compiled call, and the call itself."""
     from symspiral.codegen.whole_solve import _encode, _module_or_reason, solve_packed
-    from symspiral.core.fast import _frames_stacked
+    from _frames import frames_stacked
 
     rng = np.random.default_rng(seed)
     a = np.linspace(0.0, 2 * np.pi, 10)
     P = np.stack([np.c_[np.cos(a), np.sin(a)] * np.exp(rng.uniform(0.03, 0.3) * a)[:, None] for _ in range(count)])
-    centre, scale, _ = _frames_stacked(P)
+    centre, scale, _ = frames_stacked(P)
     Q = ((P - centre[:, None, :]) / scale[:, None, None]).reshape(-1, 2)
     mod, enc = _module_or_reason("logspiral")[0], _encode("cubic", None, None, None, ())
     return lambda: solve_packed(mod, Q, np.full(count, 10, np.int64), np.ones(count, bool), enc, 1e-12, 50)
@@ -505,7 +505,7 @@ def test_the_stack_frames_are_the_thin_paths_frames():
     # the batch's frames (an elementwise minimum and maximum per point over the stack) against the same
     # frames from reductions over the middle axis (Frame.of's min and max over each set's points): the same
     # centres, scales and verdicts on stacks with NaN, infinity, no extent and signed zeros
-    from symspiral.core.fast import _frames_of_bounds, _frames_stacked
+    from _frames import frames_of_bounds, frames_stacked
 
     rng = np.random.default_rng(3)
     P = rng.normal(size=(60, 7, 2)) * 10.0 ** rng.integers(-300, 300, (60, 1, 1))
@@ -518,10 +518,20 @@ def test_the_stack_frames_are_the_thin_paths_frames():
     P[9] = [[0.0, -0.0], [-0.0, 0.0]] * 3 + [[0.0, 0.0]]
     P[10, :, 0] = np.nan
     P[11] = 1e308 * np.sign(P[11])  # the half extent stays finite, the sum of the halves too
-    for got, ref in zip(_frames_stacked(P), _frames_of_bounds(P.min(axis=1), P.max(axis=1))):
+    for got, ref in zip(frames_stacked(P), frames_of_bounds(P.min(axis=1), P.max(axis=1))):
         assert got.dtype == ref.dtype and got.shape == ref.shape
         assert np.array_equal(got.view(np.uint64), ref.view(np.uint64)) if got.dtype == np.float64 else \
             np.array_equal(got, ref)
+    # and Frame.of itself (the toolkit's frame, which the oracle repeats) on every finite set it accepts
+    from symspiral.core.problem import Frame
+
+    centre, scale, good = frames_stacked(P)
+    for g in np.flatnonzero(good):
+        try:
+            f = Frame.of(P[g])
+        except ss.InputError:  # coordinates too large for a solve (check_magnitude)
+            continue
+        assert np.array_equal(f.centre, centre[g]) and f.scale == scale[g]
 
 
 def _ten_point_sets(k, seed=2):
@@ -637,7 +647,7 @@ def test_the_builders_name_bad_arguments():
 @pytest.mark.parametrize("options", [("free", None, [0, 7]), ("cubic", None, ())])
 def test_the_stack_call_frames_and_solves_as_the_packed_call(options):
     # solve_stack frames each set in C and writes the unknowns in data units; the packed call takes points
-    # framed by _frames_stacked (numpy): the same statuses, iterations, histories and row parameters, and
+    # framed by frames_stacked (numpy): the same statuses, iterations, histories and row parameters, and
     # the unknowns times the frame's scale, to the bit, on a stack with sets the frame refuses (a NaN, an
     # infinity, no extent) and one whose scale overflows (the solve then refuses it)
     from symspiral.codegen.whole_solve import (
@@ -646,7 +656,7 @@ def test_the_stack_call_frames_and_solves_as_the_packed_call(options):
         solve_packed,
         solve_stack,
     )
-    from symspiral.core.fast import _frames_stacked
+    from _frames import frames_stacked
 
     _compiled()
     mod = _module_or_reason("logspiral")[0]
@@ -660,7 +670,7 @@ def test_the_stack_call_frames_and_solves_as_the_packed_call(options):
     enc = _encode(end, tangents, None, None, merge)
     got = solve_stack(mod, P, enc, 1e-12, 50)
     with np.errstate(all="ignore"):  # the refused sets' NaN and infinity
-        centre, scale, good = _frames_stacked(P)
+        centre, scale, good = frames_stacked(P)
         Q = (P - centre[:, None, :]) / scale[:, None, None]
     ref = solve_packed(mod, Q.reshape(-1, 2), np.full(12, 10, np.int64), good, enc, 1e-12, 50)
     K1 = got["K1"]

@@ -266,6 +266,88 @@ def test_not_a_spline_json_exits_2(tmp_path, capsys):
     assert "unknown kind" in capsys.readouterr().err
 
 
+def _broken(sp, field, edit):
+    """``sp`` with one field replaced by ``edit(value)`` (copies: the spline itself is not touched)."""
+    value = getattr(sp, field)
+    return dataclasses.replace(sp, **{field: edit(value.copy() if isinstance(value, np.ndarray) else value)})
+
+
+def _put(j, v):
+    def edit(a):
+        a[j] = v
+        return a
+    return edit
+
+
+# (field, edit, what the message must name); the spline: log-spiral spans with a clothoid span at the
+# inflection, so knots 1 and 2 are curvature knots (kappa) and knots 0 and 3 radius knots
+BROKEN = {
+    "NaN radius": ("rho", _put(0, np.nan), r"radius at knot 0 is nan"),
+    "infinite radius": ("rho", _put(3, np.inf), r"radius at knot 3 is inf"),
+    "NaN rho at a curvature knot": ("rho", _put(1, np.nan), r"rho\[1\] = nan and kappa\[1\] = .* disagree"),
+    "infinite rho where kappa is not 0": ("rho", _put(2, np.inf), r"rho\[2\] = inf and kappa\[2\]"),
+    "negative radius of a curvature knot": ("rho", lambda r: r * np.r_[1, -1, 1, 1], r"rho\[1\] = .* disagree"),
+    "negative radius of a log spiral": ("rho", lambda r: -r, r"opposite signs|disagree"),
+    "NaN curvature": ("kappa", _put(2, np.nan), r"kappa\[2\] is nan"),
+    "no kappa": ("kappa", lambda k: None, r"no kappa, but knot 1 is a curvature knot"),
+    "short rho": ("rho", lambda r: r[:-1], r"do not fit together: .* 3 rho"),
+    "short kappa": ("kappa", lambda k: k[:-1], r"do not fit together: .* 3 kappa"),
+    "short theta": ("theta", lambda t: t[:-1], r"do not fit together: .* 3 theta"),
+    "short ds": ("ds", lambda d: d[:-1], r"do not fit together: 4 points, 2 ds"),
+    "a family missing": ("families", lambda f: f[:-1], r"do not fit together: .* 2 segments"),
+    "a multiplicity missing": ("multiplicity", lambda m: m[:-1], r"do not fit together: .* 3 multiplicities"),
+    "rho of None": ("rho", lambda r: [None] * len(r), r"rho must hold numbers only, not None"),
+    "rho of strings": ("rho", lambda r: r.astype(str), r"rho must be numbers"),
+    "rho of two columns": ("rho", lambda r: np.c_[r, r], r"rho must be an array of shape \(n,\), not \(4, 2\)"),
+    "points of three columns": ("points", lambda p: np.c_[p, p[:, 0]], r"points must be an array of shape \(n, 2\)"),
+    "theta of objects": ("theta", lambda t: np.array([object()] * len(t)), r"theta must hold numbers only"),
+}
+
+
+@pytest.fixture(scope="module")
+def inflected_spline():
+    sp = ss.interpolate(np.array([[0.0, 0.0], [1.0, 0.3], [2.0, 0.1], [3.0, 0.8]]))
+    assert sp.families == ("logspiral", "clothoid", "logspiral") and list(sp.layout.is_kappa) == [0, 1, 1, 0]
+    return sp
+
+
+@pytest.mark.parametrize("name", list(BROKEN))
+def test_a_broken_spline_is_refused_naming_the_field(name, inflected_spline):
+    # verify (and polish, and export through check_spline) refuse a spline whose arrays cannot describe a
+    # curve with an InputError naming the field and the entry, before any high-precision arithmetic (a NaN
+    # or a None reached mpmath as a TypeError, an inconsistent rho passed unnoticed)
+    field, edit, message = BROKEN[name]
+    bad = _broken(inflected_spline, field, edit)
+    with pytest.raises(ss.InputError, match=message):
+        ss.verify(bad, dps=20)
+    with pytest.raises(ss.InputError, match=message):
+        ss.polish(bad)
+
+
+def test_the_checks_pass_the_unbroken_spline_and_infinite_radii(inflected_spline):
+    # the checks refuse only what is broken: the spline itself passes (its verification is
+    # test_every_family_verifies's), and so does a spline whose straight end (three collinear points) has
+    # infinite radii (kappa 0), as a list of plain floats too
+    from symspiral.validate import check_spline
+
+    check_spline(inflected_spline)
+    sp = ss.interpolate(np.array([[0.0, 0.0], [1.0, 0.3], [2.0, 0.1], [3.0, 0.8], [4.0, 0.8], [5.0, 0.8]]))
+    assert np.isinf(sp.rho).any() and (sp.kappa[np.isinf(sp.rho)] == 0).all()
+    check_spline(sp)
+    check_spline(dataclasses.replace(sp, rho=sp.rho.tolist(), ds=sp.ds.tolist()))
+
+
+def test_cli_verify_of_a_clothoid_file_without_kappa_exits_2(tmp_path, cli, inflected_spline):
+    # a file whose curvature knots lost their "kappa" was read with its radii taken for curvatures (a false
+    # verdict); now it is bad input: exit 2, one line, no traceback
+    d = json.loads(inflected_spline.to_json())
+    del d["kappa"]
+    (tmp_path / "s.json").write_text(json.dumps(d))
+    r = cli("verify", str(tmp_path / "s.json"))
+    assert r.returncode == 2 and r.stdout == ""
+    assert r.stderr.startswith("error:") and r.stderr.count("\n") == 1 and "no kappa" in r.stderr
+
+
 # ---------------------------------------------------------------- families without closed forms
 def test_quadrature_families_use_mpmath_quad_without_arb(monkeypatch):
     """Without python-flint a chord left to quadrature is evaluated by mpmath.quad (error estimate
