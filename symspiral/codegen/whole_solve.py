@@ -859,7 +859,7 @@ def solve_packed(mod, pts: np.ndarray, sizes: np.ndarray, ok: np.ndarray, enc, t
 
 def solve_stack(mod, P: np.ndarray, enc, tol: float, maxiter: int, multiplicity=None) -> dict | None:
     """The compiled batch on a stack ``P`` (G, n1, 2) of point sets of one length in data units, all with
-    the options ``enc`` (:func:`_encode`): each set framed in C as ``core.fast._frames_stacked`` frames it
+    the options ``enc`` (:func:`_encode`): each set framed in C as ``core.problem.Frame.of`` frames one
     (the same operations), solved, and where it converged its unknowns written in data units, all in one
     call without the GIL.  Returns ``u`` (G, N): knot values, lengths, angles; ``info`` (G, 4): status,
     reason, iterations, history length (status 5 where a point is not finite or the set has no extent:
