@@ -2,6 +2,7 @@
 the curve by dense sampling, on-curve points at knots and extrema, deterministic piece counts, pens that
 raise, and glyph lib entries that are not splines."""
 
+import functools
 import json
 import subprocess
 import sys
@@ -104,28 +105,47 @@ def foot(C, P, tt, steps=30):
     return np.hypot(*(C - bez(P, tt)).T)
 
 
-def curves():
-    a = np.linspace(0, 2 * np.pi, 7)[:-1]
-    ring = ss.interpolate(np.c_[300 * np.cos(a), 200 * np.sin(a)] + 400, closed=True)
-    pts = np.array([[0.0, 0.0], [100.0, 40.0], [200.0, 20.0], [300.0, 90.0], [380.0, 200.0]])
-    wave = ss.interpolate(pts)  # log spirals with a clothoid span at the inflection
+class _Curves(dict):
+    """The curves by name, each built at its first use (not at import: the PH curves' first construction
+    takes seconds, which every process that imports this module would pay), then kept."""
+
+    def __init__(self, makers):
+        super().__init__()
+        self.makers = makers
+
+    def __iter__(self):
+        return iter(self.makers)
+
+    def __len__(self):
+        return len(self.makers)
+
+    def __missing__(self, name):
+        self[name] = curve = self.makers[name]()
+        return curve
+
+
+_A = np.linspace(0, 2 * np.pi, 7)[:-1]
+_PTS = np.array([[0.0, 0.0], [100.0, 40.0], [200.0, 20.0], [300.0, 90.0], [380.0, 200.0]])
+
+
+@functools.lru_cache(maxsize=None)
+def _bow():
     b = np.linspace(0.3, 2.4, 5)
-    bow = ss.interpolate(np.c_[np.cos(b), np.sin(b)] * (200 + 60 * b)[:, None], kind="logspiral")
-    return {
-        "spline": wave,
-        "clothoid": ss.interpolate(pts, kind="clothoid"),
-        "closed": ring,
-        "offset": ring.offset(20.0),
-        "evolute": bow.evolute(),
-        "involute": bow.involute(),
-        "ph-cubic": PHCubic.from_points((0, 0), (100, 150), (300, 0)),
-        "ph-quintic": PHQuintic.hermite((0, 0), (300, 0), (300, 300), (300, -300)),
-        "ph-quintic-spline": ph_quintic_spline(pts),
-        "ph-quintic-closed": ph_quintic_spline(np.c_[300 * np.cos(a), 180 * np.sin(a)], closed=True),
-    }
+    return ss.interpolate(np.c_[np.cos(b), np.sin(b)] * (200 + 60 * b)[:, None], kind="logspiral")
 
 
-CURVES = curves()
+CURVES = _Curves({
+    "spline": lambda: ss.interpolate(_PTS),  # log spirals with a clothoid span at the inflection
+    "clothoid": lambda: ss.interpolate(_PTS, kind="clothoid"),
+    "closed": lambda: ss.interpolate(np.c_[300 * np.cos(_A), 200 * np.sin(_A)] + 400, closed=True),
+    "offset": lambda: CURVES["closed"].offset(20.0),
+    "evolute": lambda: _bow().evolute(),
+    "involute": lambda: _bow().involute(),
+    "ph-cubic": lambda: PHCubic.from_points((0, 0), (100, 150), (300, 0)),
+    "ph-quintic": lambda: PHQuintic.hermite((0, 0), (300, 0), (300, 300), (300, -300)),
+    "ph-quintic-spline": lambda: ph_quintic_spline(_PTS),
+    "ph-quintic-closed": lambda: ph_quintic_spline(np.c_[300 * np.cos(_A), 180 * np.sin(_A)], closed=True),
+})
 
 
 @pytest.mark.parametrize("name", list(CURVES))
