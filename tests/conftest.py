@@ -118,8 +118,6 @@ LONGEST_TESTS = ("test_verdict.py::test_tampered_1000_point_file_fails",
                  "test_fit_large.py::test_cli_shows_progress_on_a_terminal_for_a_long_fit",
                  "test_cli.py::test_declared_family_on_the_command_line",
                  "test_first_hour.py::test_hostile_constraint_on_the_command_line_is_one_line",
-                 "test_opendrive.py::test_cli_xodr_with_report",
-                 "test_families.py::test_cli_kinds",
                  "test_pipeline.py::test_no_compiler_falls_back_to_numpy_with_a_warning")
 
 

@@ -273,24 +273,21 @@ def test_reduced_formulation_gives_the_same_spline(kw):
         ss.interpolate(p, formulation="sparse")
 
 
-def test_cli_kinds(tmp_path):
-    import subprocess
-    import sys
-
+def test_cli_kinds(tmp_path, cli):
+    # through the command's main in this process (conftest's cli: exit code, output and error as a
+    # `python -m symspiral` run reports them); test_cli.py runs the command in its own process
     src = tmp_path / "w.csv"
     src.write_text("".join(f"{x!r},{y!r}\n" for x, y in _wavy().tolist()))
-    r = subprocess.run([sys.executable, "-m", "symspiral", "solve", str(src), "--kind", "auto"], capture_output=True, text=True)
+    r = cli("solve", str(src), "--kind", "auto")
     assert r.returncode == 0, r.stderr
     assert [s["family"] for s in json.loads(r.stdout)["segments"]][4] == "clothoid"
-    r = subprocess.run([sys.executable, "-m", "symspiral", "solve", str(src), "--span-kind", "4=clothoid",
-                        "--span-kind", "1=lac:2", "--formulation", "reduced"], capture_output=True, text=True)
+    r = cli("solve", str(src), "--span-kind", "4=clothoid", "--span-kind", "1=lac:2", "--formulation", "reduced")
     assert r.returncode == 0, r.stderr
     segs = json.loads(r.stdout)["segments"]
     assert segs[4]["family"] == "clothoid" and segs[1] == {"span": 1, "family": "lac", "alpha": 2.0}
-    r = subprocess.run([sys.executable, "-m", "symspiral", "solve", str(src), "--kind", "logspiral"],
-                       capture_output=True, text=True)  # the paper's pure family ("auto" is the default)
+    r = cli("solve", str(src), "--kind", "logspiral")  # the paper's pure family ("auto" is the default)
     assert r.returncode == 2 and "span 4 needs an inflection" in r.stderr and "clothoid" in r.stderr
-    r = subprocess.run([sys.executable, "-m", "symspiral", "solve", str(src), "--kind", "lac:x"], capture_output=True, text=True)
+    r = cli("solve", str(src), "--kind", "lac:x")
     assert r.returncode == 2 and r.stderr.startswith("error: ")
 
 

@@ -3,8 +3,6 @@ files written by scenariogeneration and by hand, and the bad-input list."""
 
 import math
 import re
-import subprocess
-import sys
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -270,18 +268,18 @@ def test_heading_jump_is_a_corner_on_reading_and_refused_on_writing(tmp_path):
         to_opendrive(sp)
 
 
-def test_cli_xodr_with_report(tmp_path):
+def test_cli_xodr_with_report(tmp_path, cli):
+    # through the command's main in this process (conftest's cli: exit code, output and error as a
+    # `python -m symspiral` run reports them)
     sp = ss.interpolate(PTS, kind="logspiral")
     src = tmp_path / "sp.json"
     sp.to_json(src)
     out = tmp_path / "road.xodr"
-    r = subprocess.run([sys.executable, "-m", "symspiral", "export", str(src), "--format", "xodr", "-o", str(out),
-                        "--report"], capture_output=True, text=True, timeout=300)
+    r = cli("export", str(src), "--format", "xodr", "-o", str(out), "--report")
     assert r.returncode == 0, r.stderr
     m = re.search(r"deviation bound (\S+) m \(tol (\S+) m\)", r.stderr)
     assert m and float(m.group(1)) <= float(m.group(2)) == pytest.approx(1e-6 * sp.length, rel=1e-2)
     assert read_opendrive(out)["1"].length == pytest.approx(sp.length, rel=1e-12)
-    r = subprocess.run([sys.executable, "-m", "symspiral", "export", str(src), "--format", "xodr", "--tol", "1e-7",
-                        "--report"], capture_output=True, text=True, timeout=300)
+    r = cli("export", str(src), "--format", "xodr", "--tol", "1e-7", "--report")
     assert r.returncode == 0 and "<OpenDRIVE>" in r.stdout
     assert float(re.search(r"deviation bound (\S+) m", r.stderr).group(1)) <= 1e-7

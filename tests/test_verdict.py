@@ -101,21 +101,30 @@ def test_tampered_g1_and_constrained_files_fail():
         assert not ss.verify(_edit(c, key, j, 1e-12), dps=30).verified, (key, j)
 
 
-def test_tampered_1000_point_file_fails():
+# the 1,000-point cases one test each (six verifications at 1,000 points: one test took 20 s of CPU,
+# the longest of the run, on one worker while the other idled at the end)
+_TAMPERED_J = dict(zip(("ds", "theta", "points"), (int(j) for j in np.random.default_rng(3).integers(1, 999, 3))))
+
+
+@pytest.mark.parametrize("case", ["ds", "theta", "points", "rho", "G1 point", "G1 point ds"])
+def test_tampered_1000_point_file_fails(case):
     sp = ss.interpolate(_spiral(1000))
-    rng = np.random.default_rng(3)
-    for key in ("ds", "theta", "points"):  # radii: see the README (below rounding at large angles)
-        j = int(rng.integers(1, 999))
+    if case in _TAMPERED_J:
+        key, j = case, _TAMPERED_J[case]
         assert not ss.verify(_edit(sp, key, j, 1e-12), dps=30).verified, (key, j)
-    # with a G1 point (multiplicity 2) in the middle: honest verifies, a span length edited fails
-    m = [1] * 1000
-    m[500] = 2
-    g1 = ss.interpolate(_spiral(1000), multiplicity=m)
-    assert ss.verify(g1, dps=30).verified
-    assert not ss.verify(_edit(g1, "ds", 500, 1e-12), dps=30).verified
-    # a radius: its 1e-12 edit moves the tangent rows by ~(Δs/ρ)·1e-12 ≈ 1e-15, the rounding level of
-    # angles of a few radians; 1e-11 is caught
-    assert not ss.verify(_edit(sp, "rho", 500, 1e-11), dps=30).verified
+    elif case == "rho":
+        # a radius: its 1e-12 edit moves the tangent rows by ~(Δs/ρ)·1e-12 ≈ 1e-15, the rounding level of
+        # angles of a few radians (see the README); 1e-11 is caught
+        assert not ss.verify(_edit(sp, "rho", 500, 1e-11), dps=30).verified
+    else:
+        # with a G1 point (multiplicity 2) in the middle: honest verifies, a span length edited fails
+        m = [1] * 1000
+        m[500] = 2
+        g1 = ss.interpolate(_spiral(1000), multiplicity=m)
+        if case == "G1 point":
+            assert ss.verify(g1, dps=30).verified
+        else:
+            assert not ss.verify(_edit(g1, "ds", 500, 1e-12), dps=30).verified
 
 
 @pytest.mark.parametrize("name", ["log spiral 100", "G1 point", "closed contour", "clothoid", "two segments per span"])
