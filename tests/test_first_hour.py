@@ -15,6 +15,8 @@ from symspiral.errors import InputError, LoopWarning
 
 
 def run(*args, stdin=None, cwd=None, timeout=300):
+    """``python -m symspiral ARGS`` in its own process (the tests that need one; the others take conftest's
+    in-process ``cli``, which reports the same exit code, output and error)."""
     return subprocess.run([sys.executable, "-m", "symspiral", *args], input=stdin, capture_output=True, text=True,
                           timeout=timeout, cwd=cwd)
 
@@ -35,13 +37,13 @@ def ellipse_points(m=10):
 
 
 # ---------------------------------------------------------------- the CLI speaks in flags
-def test_cli_messages_name_flags_not_keywords(tmp_path):
+def test_cli_messages_name_flags_not_keywords(tmp_path, cli):
     path = write_csv(tmp_path / "c.csv", circle_points())
-    r = run("fit", path, "--tol", "1e-3", "--max-spans", "1", "-q")
+    r = cli("fit", path, "--tol", "1e-3", "--max-spans", "1", "-q")
     assert r.returncode == 2
     assert "--end-tangents A0,A1" in r.stderr and "--max-spans" in r.stderr, r.stderr
     assert "end_tangents" not in r.stderr and "max_spans" not in r.stderr
-    r = run("fit", path, "--tol", "0", "-q")
+    r = cli("fit", path, "--tol", "0", "-q")
     assert r.returncode == 2
     assert "--tol" in r.stderr and "tol =" not in r.stderr and "tol=" not in r.stderr, r.stderr
 
@@ -52,8 +54,8 @@ def test_api_messages_keep_keywords():
 
 
 # ---------------------------------------------------------------- overflow and false messages
-def test_huge_coordinate_is_named_not_an_internal_error(tmp_path):
-    r = run("solve", write_csv(tmp_path / "big.csv", [(0, 0), (1e308, 1), (2, 0)]))
+def test_huge_coordinate_is_named_not_an_internal_error(tmp_path, cli):
+    r = cli("solve", write_csv(tmp_path / "big.csv", [(0, 0), (1e308, 1), (2, 0)]))
     assert r.returncode == 2 and "internal error" not in r.stderr
     assert "point 1" in r.stderr and "scale the data down" in r.stderr, r.stderr
     for kind in ("auto", "clothoid"):
@@ -61,9 +63,9 @@ def test_huge_coordinate_is_named_not_an_internal_error(tmp_path):
             ss.interpolate([(0, 0), (1e308, 1), (2, 0)], kind=kind)
 
 
-def test_fit_with_a_huge_tol_is_met(tmp_path):
+def test_fit_with_a_huge_tol_is_met(tmp_path, cli):
     pts = circle_points()
-    r = run("fit", write_csv(tmp_path / "c.csv", pts), "--tol", "1e300", "-q")
+    r = cli("fit", write_csv(tmp_path / "c.csv", pts), "--tol", "1e300", "-q")
     assert r.returncode == 0, r.stderr
     sp = ss.Spline.from_json(r.stdout)
     assert np.all(sp.project(pts)[1] <= 1e300)
@@ -216,14 +218,14 @@ def test_bounded_expressions_keep_their_exact_value():
     assert parse_expression("exp(2)*rho_0 - 10**300", {"rho_0": r}) == sp.exp(2) * r - sp.Integer(10) ** 300
 
 
-def test_hostile_constraint_on_the_command_line_is_one_line(tmp_path):
+def test_hostile_constraint_on_the_command_line_is_one_line(tmp_path, cli):
     path = write_csv(tmp_path / "c.csv", circle_points())
     for c in ("10**400 + rho_0", "exp(10**300) + rho_0"):
-        r = run("solve", path, "--end-tangents", "free", "--constraint", c)
+        r = cli("solve", path, "--end-tangents", "free", "--constraint", c)
         assert r.returncode == 2 and "internal error" not in r.stderr and "beyond the range" in r.stderr, r.stderr
 
 
-def test_hostile_constraint_in_a_spline_file_is_refused_quickly(spline_file, tmp_path):
+def test_hostile_constraint_in_a_spline_file_is_refused_quickly(spline_file, tmp_path, cli):
     import json
 
     d = json.loads(spline_file.read_text())
@@ -231,7 +233,7 @@ def test_hostile_constraint_in_a_spline_file_is_refused_quickly(spline_file, tmp
                              "expr": "(1+1/10**20)**(10**300) - 1 + rho_0"})
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps(d))
-    r = run("verify", str(bad))
+    r = cli("verify", str(bad))
     assert r.returncode == 2 and "too large" in r.stderr, r.stderr
 
 
@@ -263,11 +265,11 @@ def test_input_fifo_is_refused_not_waited_on(tmp_path):
     assert r.returncode == 2 and "FIFO" in r.stderr, r.stderr
 
 
-def test_names_are_printed_escaped(tmp_path):
+def test_names_are_printed_escaped(tmp_path, cli):
     name = str(tmp_path / "a\x1b[31mred.csv")
-    r = run("solve", name)
+    r = cli("solve", name)
     assert r.returncode == 2 and "\x1b" not in r.stderr and "\\x1b" in r.stderr, repr(r.stderr)
-    r = run("solve", write_csv(tmp_path / "c.csv", circle_points()), "-o", str(tmp_path / "no\x1bdir" / "o.json"))
+    r = cli("solve", write_csv(tmp_path / "c.csv", circle_points()), "-o", str(tmp_path / "no\x1bdir" / "o.json"))
     assert r.returncode == 2 and "\x1b" not in r.stderr, repr(r.stderr)
 
 
