@@ -464,7 +464,10 @@ def verify(
     Raises
     ------
     InputError
-        ``dps`` below 20, or a spline whose arrays or recorded constraints do not fit together.
+        ``dps`` below 20, or a spline that cannot describe a curve, named field and entry: arrays that are
+        not numbers or do not fit together, a radius that is NaN, infinite or zero, ``rho`` and ``kappa``
+        that disagree (ρ κ = 1), curvature knots without ``kappa``, recorded constraints that do not fit
+        (:func:`symspiral.validate.check_spline`).
     """
     from ..core.system import System  # noqa: F401  (import errors surface here, not mid-run)
 
