@@ -2,8 +2,6 @@
 knots, bad input, and the command line (exit codes, progress, an ordinary spline file)."""
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -158,16 +156,12 @@ def test_bad_options():
 
 
 # ----------------------------------------------------------------------------- command line
-def run(*args):
-    return subprocess.run([sys.executable, "-m", "symspiral", *args], capture_output=True, text=True, timeout=300)
-
-
-def test_cli_fit_writes_an_ordinary_spline_file(tmp_path):
+def test_cli_fit_writes_an_ordinary_spline_file(tmp_path, cli):
     pts = _circle(120, 1.5, 0, 2.0)
     src = tmp_path / "pts.csv"
     src.write_text("x,y\n" + "".join(f"{x!r},{y!r}\n" for x, y in pts.tolist()))
     out = tmp_path / "fit.json"
-    r = run("fit", str(src), "--tol", "1e-5", "--kind", "logspiral", "-o", str(out))
+    r = cli("fit", str(src), "--tol", "1e-5", "--kind", "logspiral", "-o", str(out))
     assert r.returncode == 0, r.stderr
     assert "pass 1:" in r.stderr and "largest distance" in r.stderr
     d = json.loads(out.read_text())
@@ -177,18 +171,18 @@ def test_cli_fit_writes_an_ordinary_spline_file(tmp_path):
     rep = ss.verify(sp, dps=30)
     assert rep.verified, rep.reasons if hasattr(rep, "reasons") else rep
     svg = tmp_path / "fit.svg"
-    r = run("export", str(out), "-o", str(svg))
+    r = cli("export", str(out), "-o", str(svg))
     assert r.returncode == 0, r.stderr
 
 
-def test_cli_fit_exit_codes(tmp_path):
+def test_cli_fit_exit_codes(tmp_path, cli):
     src = tmp_path / "pts.csv"
     x = np.linspace(0, 4 * np.pi, 200)
     src.write_text("".join(f"{a!r},{b!r}\n" for a, b in zip(x.tolist(), np.sin(x).tolist())))
     out = tmp_path / "o.json"
-    r = run("fit", str(src), "--tol", "0", "-o", str(out))
+    r = cli("fit", str(src), "--tol", "0", "-o", str(out))
     assert r.returncode == 2 and r.stderr.startswith("error: --tol must be a positive") and not out.exists()
-    r = run("fit", str(src), "--tol", "1e-5", "--kind", "clothoid", "--max-spans", "2", "-o", str(out))
+    r = cli("fit", str(src), "--tol", "1e-5", "--kind", "clothoid", "--max-spans", "2", "-o", str(out))
     assert r.returncode == 3 and "best largest distance" in r.stderr and not out.exists()
 
 

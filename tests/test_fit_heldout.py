@@ -201,16 +201,12 @@ def test_progress_bar_waits_a_second_then_reports_plain_lines():
     bar.close()
 
 
-def test_cli_bad_points_are_worded_for_the_command_line(tmp_path):
-    import subprocess
-    import sys
-
+def test_cli_bad_points_are_worded_for_the_command_line(tmp_path, cli):
     src = tmp_path / "p.csv"
     a = np.linspace(0, 2, 40)
     rows = [f"{x!r},{y!r}" for x, y in zip(np.cos(a).tolist(), np.sin(a).tolist())]
     rows[5] = "nan,0.5"
     src.write_text("\n".join(rows) + "\n")
-    r = subprocess.run([sys.executable, "-m", "symspiral", "fit", str(src), "--tol", "1e-3"], capture_output=True,
-                       text=True, timeout=300)
+    r = cli("fit", str(src), "--tol", "1e-3")
     assert r.returncode == 2 and r.stderr.startswith("error:") and "Traceback" not in r.stderr
     assert "5" in r.stderr

@@ -4,8 +4,6 @@ raise, and glyph lib entries that are not splines."""
 
 import functools
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -347,7 +345,7 @@ def test_bad_glyph_lib_entries_are_refused_and_never_run(case, tmp_path, monkeyp
     assert list(tmp_path.iterdir()) == []  # nothing ran
 
 
-def test_cli_glif(tmp_path):
+def test_cli_glif(tmp_path, cli):
     pytest.importorskip("ufoLib2")
     from fontTools.ufoLib.glifLib import readGlyphFromString
     from ufoLib2.objects import Glyph
@@ -356,15 +354,13 @@ def test_cli_glif(tmp_path):
     src = tmp_path / "ring.json"
     ring.to_json(src)
     out = tmp_path / "o.glif"
-    r = subprocess.run([sys.executable, "-m", "symspiral", "export", str(src), "--format", "glif", "--name", "o",
-                        "--tol", "0.5", "-o", str(out), "--report"], capture_output=True, text=True, timeout=300)
+    r = cli("export", str(src), "--format", "glif", "--name", "o", "--tol", "0.5", "-o", str(out), "--report")
     assert r.returncode == 0, r.stderr
     assert "glif:" in r.stderr and "max deviation" in r.stderr
     g = Glyph("o")
     readGlyphFromString(out.read_text(), g, g.getPointPen())
     assert ss.from_glyph(g)[0].to_dict() == ring.to_dict()
-    r = subprocess.run([sys.executable, "-m", "symspiral", "export", str(src), "--format", "glif", "--name", "<bad>"],
-                       capture_output=True, text=True, timeout=300)
+    r = cli("export", str(src), "--format", "glif", "--name", "<bad>")
     assert r.returncode == 2 and r.stderr.startswith("error: the glyph name")
 
 
