@@ -344,10 +344,8 @@ def test_progress_reports_each_stage_and_newton_step():
     assert any(t.startswith("certificate") for t in seen)
 
 
-def test_timeout_reports_the_stage_reached(tmp_path):
+def test_timeout_reports_the_stage_reached(tmp_path, cli):
     import json
-    import subprocess
-    import sys
 
     import symspiral as ss
 
@@ -357,8 +355,7 @@ def test_timeout_reports_the_stage_reached(tmp_path):
     assert not rep.verified and rep.stage != "done" and "time limit" in rep.failures[0]
     f = tmp_path / "s.json"
     f.write_text(sp.to_json())
-    r = subprocess.run([sys.executable, "-m", "symspiral", "verify", str(f), "--certify", "--timeout", "1e-9",
-                        "--progress"], capture_output=True, text=True)
+    r = cli("verify", str(f), "--certify", "--timeout", "1e-9", "--progress")  # main in this process
     assert r.returncode == 4
     out = json.loads(r.stdout)
     assert out["stage"] != "done" and not out["verified"]
