@@ -67,6 +67,24 @@ SYMSPIRAL_BAND_API int symspiral_band_solve(int64_t n, int64_t kl, int64_t ku, d
 #define SYMSPIRAL_UNROLL
 #endif
 #define BAF(i, j) ab[kv + (i) - (j) + (j) * ldab]
+/* The back substitution of the fixed-width factors (upper band kv): the last kv rows by the loop of
+   variable length, the others with kv terms, each sum in the order c = j + kv .. j + 1 (the same value) */
+SYMSPIRAL_BAND_INLINE void symspiral_band_fixed_back(int64_t n, const int64_t kv, const int64_t ldab,
+                                                     const double *restrict ab, double *restrict b)
+{
+    int64_t j = n - 1;
+    for (; j >= 0 && j + kv > n - 1; --j) {
+        double s = b[j];
+        for (int64_t c = n - 1; c > j; --c) s -= BAF(j, c) * b[c];
+        b[j] = s / BAF(j, j);
+    }
+    for (; j >= 0; --j) {
+        double s = b[j];
+        SYMSPIRAL_UNROLL
+        for (int64_t c = j + kv; c > j; --c) s -= BAF(j, c) * b[c];
+        b[j] = s / BAF(j, j);
+    }
+}
 SYMSPIRAL_BAND_INLINE int symspiral_band_fixed(int64_t n, const int64_t kl, const int64_t ku, double *restrict ab,
                                                double *restrict b, unsigned char *restrict piv)
 {
@@ -75,12 +93,23 @@ SYMSPIRAL_BAND_INLINE int symspiral_band_fixed(int64_t n, const int64_t kl, cons
         const int64_t km = kl < n - 1 - j ? kl : n - 1 - j, cmax = j + kv < n - 1 ? j + kv : n - 1;
         int64_t p = 0;
         double amax = fabs(BAF(j, j));
-        for (int64_t r = 1; r <= km; ++r)
-            if (fabs(BAF(j + r, j)) > amax) { amax = fabs(BAF(j + r, j)); p = r; }
+        if (km == kl) { /* the interior: constant trip counts (the same comparisons in the same order) */
+            SYMSPIRAL_UNROLL
+            for (int64_t r = 1; r <= kl; ++r)
+                if (fabs(BAF(j + r, j)) > amax) { amax = fabs(BAF(j + r, j)); p = r; }
+        } else {
+            for (int64_t r = 1; r <= km; ++r)
+                if (fabs(BAF(j + r, j)) > amax) { amax = fabs(BAF(j + r, j)); p = r; }
+        }
         if (amax == 0.0 || !isfinite(amax)) return (int)(j + 1);
         if (piv) piv[j] = (unsigned char)p; /* the row swaps, for symspiral_band_fixed_resolve */
         if (p) {
-            for (int64_t c = j; c <= cmax; ++c) { double t = BAF(j, c); BAF(j, c) = BAF(j + p, c); BAF(j + p, c) = t; }
+            if (cmax == j + kv) {
+                SYMSPIRAL_UNROLL
+                for (int64_t c = j; c <= j + kv; ++c) { double t = BAF(j, c); BAF(j, c) = BAF(j + p, c); BAF(j + p, c) = t; }
+            } else {
+                for (int64_t c = j; c <= cmax; ++c) { double t = BAF(j, c); BAF(j, c) = BAF(j + p, c); BAF(j + p, c) = t; }
+            }
             double t = b[j]; b[j] = b[j + p]; b[j + p] = t;
         }
         const double piv = BAF(j, j);
@@ -101,12 +130,7 @@ SYMSPIRAL_BAND_INLINE int symspiral_band_fixed(int64_t n, const int64_t kl, cons
             }
         }
     }
-    for (int64_t j = n - 1; j >= 0; --j) {
-        double s = b[j];
-        const int64_t cmax = j + kv < n - 1 ? j + kv : n - 1;
-        for (int64_t c = cmax; c > j; --c) s -= BAF(j, c) * b[c];
-        b[j] = s / BAF(j, j);
-    }
+    symspiral_band_fixed_back(n, kv, ldab, ab, b);
     return 0;
 }
 
@@ -120,14 +144,14 @@ SYMSPIRAL_BAND_INLINE void symspiral_band_fixed_resolve(int64_t n, const int64_t
     for (int64_t j = 0; j < n; ++j) {
         const int64_t km = kl < n - 1 - j ? kl : n - 1 - j, p = piv[j];
         if (p) { double t = b[j]; b[j] = b[j + p]; b[j + p] = t; }
-        for (int64_t r = 1; r <= km; ++r) b[j + r] -= BAF(j + r, j) * b[j];
+        if (km == kl) {
+            SYMSPIRAL_UNROLL
+            for (int64_t r = 1; r <= kl; ++r) b[j + r] -= BAF(j + r, j) * b[j];
+        } else {
+            for (int64_t r = 1; r <= km; ++r) b[j + r] -= BAF(j + r, j) * b[j];
+        }
     }
-    for (int64_t j = n - 1; j >= 0; --j) {
-        double s = b[j];
-        const int64_t cmax = j + kv < n - 1 ? j + kv : n - 1;
-        for (int64_t c = cmax; c > j; --c) s -= BAF(j, c) * b[c];
-        b[j] = s / BAF(j, j);
-    }
+    symspiral_band_fixed_back(n, kv, ldab, ab, b);
 }
 #undef BAF
 
