@@ -84,8 +84,11 @@ _HERE = Path(__file__).resolve().parent
 FAMILIES = ("logspiral", "clothoid")
 #: families whose knot unknowns are curvatures (the engine built with WS_CURVATURE_KNOTS)
 from ._ws_source import CURVATURE_FAMILIES  # noqa: E402
-#: flags of the extension module (contraction off so rounding matches numpy's)
-EXT_CFLAGS = ("-O2", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-math-errno")
+#: flags of the extension module (contraction off so rounding matches numpy's).  -O3, as the install-time
+#: build (setup.py: Python's own CFLAGS): its vectorized loops and inlining cut a 10,000-point solve's
+#: instructions by 9 % against -O2 (callgrind), results to the bit (no reassociation without -ffast-math);
+#: the build takes about 1 s more
+EXT_CFLAGS = ("-O3", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-math-errno")
 
 STATUS = {0: "converged", 1: "iteration cap", 2: "no descent", 3: "singular", 4: "not finite", 5: "not handled"}
 REASONS = {

@@ -24,12 +24,23 @@
    chains in x^4 (powers j = 4k + r), joined at the end, a quarter of one chain's latency.
    Terms below the double-precision level are skipped: at |x| < 1/16 the n/4 lowest powers and at
    |x| < 1/4 the n/2 lowest already truncate below 2^-64 relative (the full series is for |x| < 1/2). */
-static inline double symspiral_poly(const double *c, int n, double x) {
-    double ax = fabs(x);
-    int start = ax < 0.0625 ? n - n / 4 : (ax < 0.25 ? n - n / 2 : 0);
-    int m = n - start;
+#if defined(__GNUC__)
+#define SYMSPIRAL_POLY_INLINE static inline __attribute__((always_inline))
+#else
+#define SYMSPIRAL_POLY_INLINE static inline
+#endif
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 8
+#define SYMSPIRAL_POLY_UNROLL _Pragma("GCC unroll 16")
+#elif defined(__clang__)
+#define SYMSPIRAL_POLY_UNROLL _Pragma("unroll 16")
+#else
+#define SYMSPIRAL_POLY_UNROLL
+#endif
+/* the chains over the last m of the n coefficients (constants where inlined: loops unrolled) */
+SYMSPIRAL_POLY_INLINE double symspiral_poly_m(const double *c, const int n, const int m, double x) {
     double x2 = x * x, x4 = x2 * x2;
     double p0 = 0.0, p1 = 0.0, p2 = 0.0, p3 = 0.0;
+    SYMSPIRAL_POLY_UNROLL
     for (int k = (m - 1) / 4; k >= 0; --k) {
         int j = 4 * k;
         p0 = p0 * x4 + c[n - 1 - j];
@@ -38,6 +49,12 @@ static inline double symspiral_poly(const double *c, int n, double x) {
         p3 = p3 * x4 + (j + 3 < m ? c[n - 4 - j] : 0.0);
     }
     return (p0 + x * p1) + x2 * (p2 + x * p3);
+}
+SYMSPIRAL_POLY_INLINE double symspiral_poly(const double *c, int n, double x) {
+    double ax = fabs(x);
+    if (ax < 0.0625) return symspiral_poly_m(c, n, n / 4, x);
+    if (ax < 0.25) return symspiral_poly_m(c, n, n / 2, x);
+    return symspiral_poly_m(c, n, n, x);
 }
 static inline double symspiral_sign(double x) { return (double)((x > 0) - (x < 0)); }
 
