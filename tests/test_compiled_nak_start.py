@@ -90,3 +90,28 @@ def test_a_converged_start_takes_one_full_step_and_stops():
     np.testing.assert_allclose(sp.ds, np.sqrt(1 + k * k) / k * np.diff(e), rtol=1e-10)  # seen 2.0e-11
     th = lam + np.arctan(1 / k)
     np.testing.assert_allclose(sp.theta - sp.theta[0], th - th[0], rtol=0, atol=2e-11)  # seen 3.1e-12
+
+
+def test_fall_back_to_the_cubic_start_solves_from_it():
+    """Where Newton from the not-a-knot start fails, the solve runs again from the cubic's start
+    (ws_solve_one).  The module's test hook takes the start from 3 spans and discards its outcome as a
+    failure: the spline must then be, to the bit, the one solved from the cubic's start alone (the start's
+    threshold above the spans), and differ from the one the not-a-knot start gives (its first residual)."""
+    mod = _module_or_reason("logspiral")[0]
+    p = _spiral(40, 1.5, 0.1)
+    before = mod._nak_start_hook()
+    try:
+        mod._nak_start_hook(3, False)
+        nak = ss.interpolate(p)
+        mod._nak_start_hook(3, True)
+        fell_back = ss.interpolate(p)
+        mod._nak_start_hook(10**9, False)
+        cubic = ss.interpolate(p)
+    finally:
+        mod._nak_start_hook(*before)
+    assert mod._nak_start_hook() == before
+    assert nak.residual_history[0] != cubic.residual_history[0]  # the hook's start was taken
+    for name in ("rho", "ds", "theta"):
+        assert np.array_equal(getattr(fell_back, name), getattr(cubic, name)), name
+    assert fell_back.residual_history == cubic.residual_history
+    assert fell_back.iterations == cubic.iterations

@@ -1288,6 +1288,11 @@ static int ws_nak_ends(int64_t n, int64_t end_mode, const int64_t *mult, int64_t
    the batch's measurement), so small splines stay those of the cubic's start to the bit, and at 1,000 to
    10,000 points it saves no step either (its gain is the converged start from about 10^5 points). */
 #define WS_NAK_START_SPANS 1000
+/* the tests' hook (_nak_start_hook): the spans from which the not-a-knot start is taken, and whether its
+   Newton outcome is then discarded as if it had failed (the fall-back to the cubic's start); set with the
+   GIL held, between solves, read only */
+static int64_t g_nak_start_spans = WS_NAK_START_SPANS;
+static int g_nak_start_reject = 0;
 #ifndef WS_CURVATURE_KNOTS
 static void ws_nak_start(int64_t n, double sgn, double *x)
 {
@@ -1479,7 +1484,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     /* the not-a-knot ends' start (radius knots; ws_newton below starts again from the cubic's where it fails) */
     int nak_start = 0;
 #ifndef WS_CURVATURE_KNOTS
-    if (n >= WS_NAK_START_SPANS && ws_nak_ends(n, end_mode, mult, nuser, cint)) {
+    if (n >= g_nak_start_spans && ws_nak_ends(n, end_mode, mult, nuser, cint)) {
         ws_nak_start(n, sgn, x);
         nak_start = 1;
     }
@@ -1716,7 +1721,8 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     }
 #endif
     ws_newton(&P, x, tol, maxiter, hist, nw, res);
-    if (nak_start && res->status != ST_CONVERGED && res->status != ST_NOT_HANDLED && res->status != ST_CAP) {
+    if (nak_start && (g_nak_start_reject ||
+                      (res->status != ST_CONVERGED && res->status != ST_NOT_HANDLED && res->status != ST_CAP))) {
         /* few or rough points, where the end knots extrapolated from the two inside ones lead Newton astray
            (seen: a 5-point uneven log spiral, which then fell back to the general path's clothoid spans):
            again from the cubic's own start, whose outcome stands */
@@ -2412,6 +2418,22 @@ static PyObject *ws_py_resolves(PyObject *self, PyObject *const *args, Py_ssize_
     return PyLong_FromLongLong((long long)g_count[2]);
 }
 
+/* _nak_start_hook([spans, reject]): the not-a-knot start's threshold (spans) and the forced fall-back to
+   the cubic's start (reject), for the tests; returns the values before */
+static PyObject *ws_py_nak_start_hook(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    PyObject *r = Py_BuildValue("(Li)", (long long)g_nak_start_spans, g_nak_start_reject);
+    if (!r || nargs == 0) return r;
+    if (nargs != 2) { Py_DECREF(r); PyErr_SetString(PyExc_TypeError, "_nak_start_hook(spans, reject)"); return NULL; }
+    const long long k = PyLong_AsLongLong(args[0]);
+    const int rej = PyObject_IsTrue(args[1]);
+    if ((k == -1 && PyErr_Occurred()) || rej < 0) { Py_DECREF(r); return NULL; }
+    g_nak_start_spans = k < 2 ? 2 : (int64_t)k;
+    g_nak_start_reject = rej;
+    return r;
+}
+
 /* span_turning(a, b, L, samples, out): the heading's total variation over each span (radians), from
    samples + 1 points t = k / samples of ws_heading; a, b, L, out: m doubles each (the loop check's cheap
    figure, symspiral.diagnostics.span_turning's, without the chord) */
@@ -2490,6 +2512,8 @@ static PyMethodDef ws_methods[] = {
      "_phase_times([on]): CPU seconds per phase (checks, cubic start, rows, Newton), evaluations and Newton steps since the last call, then reset; on: whether to time."},
     {"_resolves", (PyCFunction)(void (*)(void))ws_py_resolves, METH_FASTCALL,
      "_resolves(): the Newton steps since the last _phase_times() solved with kept band factors (no LU)."},
+    {"_nak_start_hook", (PyCFunction)(void (*)(void))ws_py_nak_start_hook, METH_FASTCALL,
+     "_nak_start_hook([spans, reject]): the not-a-knot start's threshold in spans and a forced fall-back to the cubic's start (tests); returns the values before."},
     {"solve_many", (PyCFunction)(void (*)(void))ws_py_solve_many, METH_FASTCALL, "Solve many splines."},
     {"solve_stack", (PyCFunction)(void (*)(void))ws_py_solve_stack, METH_FASTCALL,
      "solve_stack(points, mult, end_mode, a0, a1, c_int, c_val, tol, maxiter, u, info, resid, hist, rowpar): a stack of sets of one length, framed and solved (see the source)."},
