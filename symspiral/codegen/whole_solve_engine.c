@@ -528,6 +528,9 @@ typedef struct {
        entries are not stored in rptr / rcol (span i's columns are 3 i .. 3 i + 4, its entries v[15 i ..]),
        except the closed contour's last span's, which the loop of ws_step reads */
     int lean_rows;
+    /* the not-a-knot ends' closed-form layout (kl 4): its columns before j4 are of a kl 3 band
+       (symspiral_band_fixed43s); 0 otherwise */
+    int64_t j4;
 } Prob;
 
 /* The band factors ws_step left in Prob.ab: their row swaps, and max_i |f_i| where the Jacobian was taken */
@@ -763,7 +766,8 @@ static int ws_step(const Prob *P, const double *f, const double *v, double *step
     if (lu && lu->valid && rnow <= WS_REUSE_BELOW && lu->r <= WS_REUSE_FACTORS_BELOW) {
         g_count[2]++;
         for (int64_t r = 0; r < P->R; ++r) b[P->rpos[r]] = -f[r];
-        symspiral_band_fixed_resolve(N, P->kl, 3, ab, lu->piv, b);
+        if (P->j4 > 0) symspiral_band_fixed43s_resolve(N, P->j4, ab, lu->piv, b);
+        else symspiral_band_fixed_resolve(N, P->kl, 3, ab, lu->piv, b);
         for (int64_t j = 0; j < N; ++j)
             if (!isfinite(b[j])) return 1;
         return 0;
@@ -810,12 +814,15 @@ static int ws_step(const Prob *P, const double *f, const double *v, double *step
             }
         }
         if (lu) { /* a fixed-width band (kl 3 or 4, ku 3): its factors kept */
-            info = P->kl == 3 ? symspiral_band_fixed(N, 3, 3, ab, b, lu->piv) : symspiral_band_fixed(N, 4, 3, ab, b, lu->piv);
+            info = P->kl == 3 ? symspiral_band_fixed(N, 3, 3, ab, b, lu->piv)
+                   : P->j4 > 0 ? symspiral_band_fixed43s(N, P->j4, ab, b, lu->piv)
+                   : symspiral_band_fixed(N, 4, 3, ab, b, lu->piv);
             lu->valid = info == 0;
             lu->r = rnow;
         } else {
             info = P->ku != 3 || P->kl < 3 || P->kl > 4 ? symspiral_band_solve(N, P->kl, P->ku, ab, b)
-                   : P->kl == 3 ? symspiral_band_solve33(N, ab, b) : symspiral_band_solve43(N, ab, b);
+                   : P->kl == 3 ? symspiral_band_solve33(N, ab, b)
+                   : P->j4 > 0 ? symspiral_band_fixed43s(N, P->j4, ab, b, NULL) : symspiral_band_solve43(N, ab, b);
         }
     }
     if (info) return 1;
@@ -1611,6 +1618,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     /* band rows: stable order by first column (counting sort); the plain case in closed form */
     int64_t kl = 0, ku = 0;
     int fixed_layout = 0; /* the rows placed in closed form below */
+    int64_t j4 = 0;       /* Prob.j4 */
     const int64_t nb = closed ? 2 : 0;  /* rho_n, theta_n: the border columns of a closed contour */
     if (closed) {
         /* the seam's knot row (rho_0 | rho_n) and tangent row (theta_0 | theta_n) first, then span i's
@@ -1642,6 +1650,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
         kl = 4;
         ku = 3; /* span 0's first row reaches column 4, within symspiral_band_solve43's rule */
         fixed_layout = 1;
+        j4 = 3 * n - 6; /* rows 4 below their first column: the last merge's (3 n - 6) and span n - 1's last */
     } else {
         for (int64_t j = 0; j <= N; ++j) cnt[j] = 0;
         for (int64_t r = 0; r < R; ++r) {
@@ -1694,6 +1703,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     Prob P = {n, K, N, R, nc, nnz, kl, ku, ldab, nb, dpx, dpy, inv, ka, kb, crho, cth, cds, rptr, rcol, rpos, ckind,
               cpar, lock, X, out, ab, ab + N * ldab, 0};
     P.lean_rows = lean;
+    P.j4 = j4;
     /* the plain and the not-a-knot layouts: span i's rows at rpos[3 i] .. + 2 (checked), single knots */
     if (!closed && K1 == np1 && ku == 3 && (kl == 3 || kl == 4) && (fixed_layout || ws_spans_adjacent(n, rpos)))
         P.fixed_spans = 1;

@@ -153,6 +153,113 @@ SYMSPIRAL_BAND_INLINE void symspiral_band_fixed_resolve(int64_t n, const int64_t
     }
     symspiral_band_fixed_back(n, kv, ldab, ab, b);
 }
+/* the back substitution of symspiral_band_fixed43s's factors: rows before j4 with 6 terms */
+SYMSPIRAL_BAND_INLINE void symspiral_band_fixed43s_back(int64_t n, int64_t j4, const double *restrict ab,
+                                                        double *restrict b)
+{
+    const int64_t kv = 7, ldab = 12;
+    if (j4 > n - kv - 1) j4 = n - kv - 1; /* as the factorization's */
+    if (j4 < 0) j4 = 0;
+    int64_t j = n - 1;
+    for (; j >= 0 && j + kv > n - 1; --j) {
+        double s = b[j];
+        for (int64_t c = n - 1; c > j; --c) s -= BAF(j, c) * b[c];
+        b[j] = s / BAF(j, j);
+    }
+    for (; j >= j4; --j) {
+        double s = b[j];
+        SYMSPIRAL_UNROLL
+        for (int64_t c = j + kv; c > j; --c) s -= BAF(j, c) * b[c];
+        b[j] = s / BAF(j, j);
+    }
+    for (; j >= 0; --j) {
+        double s = b[j];
+        SYMSPIRAL_UNROLL
+        for (int64_t c = j + 6; c > j; --c) s -= BAF(j, c) * b[c];
+        b[j] = s / BAF(j, j);
+    }
+}
+
+/* kl 4, ku 3 storage (ldab 12) whose columns before j4 are of a kl 3 band: there the entry 4 rows below the
+   diagonal is a structural zero when its column is eliminated (a row r with an entry in column j <= r - 4
+   has its first column at j4 or after; the steps before only change rows up to j + 3), so are the pivot
+   rows' entries past column j + 6 (their last column <= r + 3, and the fill of pivot rows before stays
+   within it) and U's seventh superdiagonal.  Those columns take 3 rows, 7 columns per row operation and 6
+   back-substitution terms instead of 4, 8 and 7: the operations left out only add or subtract products
+   with those zeros, so the results are symspiral_band_fixed(n, 4, 3)'s (at most the sign of a zero
+   differs).  The not-a-knot ends' layout: j4 = 3 (spans) - 6, the last merge row's first column. */
+SYMSPIRAL_BAND_INLINE int symspiral_band_fixed43s(int64_t n, int64_t j4, double *restrict ab, double *restrict b,
+                                                  unsigned char *restrict piv)
+{
+    const int64_t kl = 4, ku = 3, kv = kl + ku, ldab = 2 * kl + ku + 1;
+    if (j4 > n - kv - 1) j4 = n - kv - 1; /* the columns of full width only */
+    if (j4 < 0) j4 = 0;
+    for (int64_t j = 0; j < j4; ++j) {
+        int64_t p = 0;
+        double amax = fabs(BAF(j, j));
+        SYMSPIRAL_UNROLL
+        for (int64_t r = 1; r <= 3; ++r)
+            if (fabs(BAF(j + r, j)) > amax) { amax = fabs(BAF(j + r, j)); p = r; }
+        if (amax == 0.0 || !isfinite(amax)) return (int)(j + 1);
+        if (piv) piv[j] = (unsigned char)p;
+        if (p) {
+            SYMSPIRAL_UNROLL
+            for (int64_t c = j; c <= j + 6; ++c) { double t = BAF(j, c); BAF(j, c) = BAF(j + p, c); BAF(j + p, c) = t; }
+            double t = b[j]; b[j] = b[j + p]; b[j + p] = t;
+        }
+        const double pv = BAF(j, j);
+        for (int64_t r = 1; r <= 3; ++r) {
+            const double l = BAF(j + r, j) / pv;
+            BAF(j + r, j) = l;
+            SYMSPIRAL_UNROLL
+            for (int64_t c = j + 1; c <= j + 6; ++c) BAF(j + r, c) -= l * BAF(j, c);
+            b[j + r] -= l * b[j];
+        }
+    }
+    for (int64_t j = j4; j < n; ++j) { /* symspiral_band_fixed(n, 4, 3)'s steps */
+        const int64_t km = kl < n - 1 - j ? kl : n - 1 - j, cmax = j + kv < n - 1 ? j + kv : n - 1;
+        int64_t p = 0;
+        double amax = fabs(BAF(j, j));
+        for (int64_t r = 1; r <= km; ++r)
+            if (fabs(BAF(j + r, j)) > amax) { amax = fabs(BAF(j + r, j)); p = r; }
+        if (amax == 0.0 || !isfinite(amax)) return (int)(j + 1);
+        if (piv) piv[j] = (unsigned char)p;
+        if (p) {
+            for (int64_t c = j; c <= cmax; ++c) { double t = BAF(j, c); BAF(j, c) = BAF(j + p, c); BAF(j + p, c) = t; }
+            double t = b[j]; b[j] = b[j + p]; b[j + p] = t;
+        }
+        const double pv = BAF(j, j);
+        for (int64_t r = 1; r <= km; ++r) {
+            const double l = BAF(j + r, j) / pv;
+            BAF(j + r, j) = l;
+            for (int64_t c = j + 1; c <= cmax; ++c) BAF(j + r, c) -= l * BAF(j, c);
+            b[j + r] -= l * b[j];
+        }
+    }
+    symspiral_band_fixed43s_back(n, j4, ab, b);
+    return 0;
+}
+
+/* another right-hand side with symspiral_band_fixed43s's factors (the same j4) */
+SYMSPIRAL_BAND_INLINE void symspiral_band_fixed43s_resolve(int64_t n, int64_t j4, const double *restrict ab,
+                                                           const unsigned char *restrict piv, double *restrict b)
+{
+    const int64_t kl = 4, ku = 3, kv = kl + ku, ldab = 2 * kl + ku + 1;
+    if (j4 > n - kv - 1) j4 = n - kv - 1;
+    if (j4 < 0) j4 = 0;
+    for (int64_t j = 0; j < j4; ++j) {
+        const int64_t p = piv[j];
+        if (p) { double t = b[j]; b[j] = b[j + p]; b[j + p] = t; }
+        SYMSPIRAL_UNROLL
+        for (int64_t r = 1; r <= 3; ++r) b[j + r] -= BAF(j + r, j) * b[j];
+    }
+    for (int64_t j = j4; j < n; ++j) {
+        const int64_t km = kl < n - 1 - j ? kl : n - 1 - j, p = piv[j];
+        if (p) { double t = b[j]; b[j] = b[j + p]; b[j + p] = t; }
+        for (int64_t r = 1; r <= km; ++r) b[j + r] -= BAF(j + r, j) * b[j];
+    }
+    symspiral_band_fixed43s_back(n, j4, ab, b);
+}
 #undef BAF
 
 /* kl = ku = 3 (ldab 10): the interleaved square layout with end tangents */
