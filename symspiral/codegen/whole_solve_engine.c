@@ -427,8 +427,26 @@ static int ws_cubic_start(int64_t n, const double *px, const double *py, const d
 #endif
 #define BB(i, j) ab[kv + (i) - (j) + (j) * ldab]
 #define BD(i, q) bd[(q) * n + (i)]
+/* the back substitution of ws_bordered_lu's factors */
+WS_INLINE void ws_bordered_back(int64_t n, int64_t kl, int64_t ku, int64_t nb, const double *restrict ab,
+                                const double *restrict bd, double *restrict b)
+{
+    const int64_t kv = kl + ku, ldab = 2 * kl + ku + 1, M = n - nb;
+    for (int64_t j = n - 1; j >= M; --j) {
+        double s = b[j];
+        for (int64_t c = nb - 1; c > j - M; --c) s -= BD(j, c) * b[M + c];
+        b[j] = s / BD(j, j - M);
+    }
+    for (int64_t j = M - 1; j >= 0; --j) {
+        double s = b[j];
+        for (int64_t q = nb - 1; q >= 0; --q) s -= BD(j, q) * b[M + q];
+        const int64_t cmax = j + kv < M - 1 ? j + kv : M - 1;
+        for (int64_t c = cmax; c > j; --c) s -= BB(j, c) * b[c];
+        b[j] = s / BB(j, j);
+    }
+}
 WS_INLINE int ws_bordered_lu(int64_t n, int64_t kl, int64_t ku, int64_t nb, double *restrict ab,
-                             double *restrict bd, double *restrict b)
+                             double *restrict bd, double *restrict b, unsigned char *restrict piv)
 {
     const int64_t kv = kl + ku, ldab = 2 * kl + ku + 1, M = n - nb;
     for (int64_t j = 0; j < M; ++j) {
@@ -439,6 +457,7 @@ WS_INLINE int ws_bordered_lu(int64_t n, int64_t kl, int64_t ku, int64_t nb, doub
         for (int64_t r = 1; r <= km; ++r)
             if (fabs(BB(j + r, j)) > amax) { amax = fabs(BB(j + r, j)); p = r; }
         if (amax == 0.0 || !isfinite(amax)) return (int)(j + 1);
+        if (piv) piv[j] = (unsigned char)p; /* the row swaps, for ws_bordered_resolve */
         if (p) {
             for (int64_t c = j; c <= cmax; ++c) { double t = BB(j, c); BB(j, c) = BB(j + p, c); BB(j + p, c) = t; }
             for (int64_t q = 0; q < nb; ++q) { double t = BD(j, q); BD(j, q) = BD(j + p, q); BD(j + p, q) = t; }
@@ -472,6 +491,7 @@ WS_INLINE int ws_bordered_lu(int64_t n, int64_t kl, int64_t ku, int64_t nb, doub
         for (int64_t r = j + 1; r < n; ++r)
             if (fabs(BD(r, q)) > amax) { amax = fabs(BD(r, q)); p = r; }
         if (amax == 0.0 || !isfinite(amax)) return (int)(j + 1);
+        if (piv) piv[j] = (unsigned char)(p - j); /* < nb */
         if (p != j) {
             for (int64_t c = q; c < nb; ++c) { double t = BD(j, c); BD(j, c) = BD(p, c); BD(p, c) = t; }
             double t = b[j]; b[j] = b[p]; b[p] = t;
@@ -484,29 +504,46 @@ WS_INLINE int ws_bordered_lu(int64_t n, int64_t kl, int64_t ku, int64_t nb, doub
             b[r] -= l * b[j];
         }
     }
-    for (int64_t j = n - 1; j >= M; --j) {
-        double s = b[j];
-        for (int64_t c = nb - 1; c > j - M; --c) s -= BD(j, c) * b[M + c];
-        b[j] = s / BD(j, j - M);
-    }
-    for (int64_t j = M - 1; j >= 0; --j) {
-        double s = b[j];
-        for (int64_t q = nb - 1; q >= 0; --q) s -= BD(j, q) * b[M + q];
-        const int64_t cmax = j + kv < M - 1 ? j + kv : M - 1;
-        for (int64_t c = cmax; c > j; --c) s -= BB(j, c) * b[c];
-        b[j] = s / BB(j, j);
-    }
+    ws_bordered_back(n, kl, ku, nb, ab, bd, b);
     return 0;
+}
+
+/* Another right-hand side b with the factors ws_bordered_lu left in ab, bd and its row swaps piv: the same
+   operations on b as in the factorization, then the same back substitution (the closed contours' chord
+   steps, ws_step) */
+WS_INLINE void ws_bordered_resolve(int64_t n, int64_t kl, int64_t ku, int64_t nb, const double *restrict ab,
+                                   const double *restrict bd, const unsigned char *restrict piv, double *restrict b)
+{
+    const int64_t kv = kl + ku, ldab = 2 * kl + ku + 1, M = n - nb;
+    for (int64_t j = 0; j < M; ++j) {
+        const int64_t km = kl < n - 1 - j ? kl : n - 1 - j, p = piv[j];
+        if (p) { double t = b[j]; b[j] = b[j + p]; b[j + p] = t; }
+        for (int64_t r = 1; r <= km; ++r) b[j + r] -= BB(j + r, j) * b[j];
+    }
+    for (int64_t q = 0; q < nb; ++q) {
+        const int64_t j = M + q, p = j + piv[j];
+        if (p != j) { double t = b[j]; b[j] = b[p]; b[p] = t; }
+        for (int64_t r = j + 1; r < n; ++r) b[r] -= BD(r, q) * b[j];
+    }
+    ws_bordered_back(n, kl, ku, nb, ab, bd, b);
 }
 #undef BB
 #undef BD
 
 /* the closed contour's plain layout (kl 4, ku 2, the two columns of point n): constants the compiler
    unrolls; any other shape the general loops */
-static int ws_bordered_solve(int64_t n, int64_t kl, int64_t ku, int64_t nb, double *ab, double *bd, double *b)
+static int ws_bordered_solve(int64_t n, int64_t kl, int64_t ku, int64_t nb, double *ab, double *bd, double *b,
+                             unsigned char *piv)
 {
-    if (kl == 4 && ku == 2 && nb == 2) return ws_bordered_lu(n, 4, 2, 2, ab, bd, b);
-    return ws_bordered_lu(n, kl, ku, nb, ab, bd, b);
+    if (kl == 4 && ku == 2 && nb == 2) return ws_bordered_lu(n, 4, 2, 2, ab, bd, b, piv);
+    return ws_bordered_lu(n, kl, ku, nb, ab, bd, b, piv);
+}
+
+static void ws_bordered_resolve_any(int64_t n, int64_t kl, int64_t ku, int64_t nb, const double *ab,
+                                    const double *bd, const unsigned char *piv, double *b)
+{
+    if (kl == 4 && ku == 2 && nb == 2) ws_bordered_resolve(n, 4, 2, 2, ab, bd, piv, b);
+    else ws_bordered_resolve(n, kl, ku, nb, ab, bd, piv, b);
 }
 
 /* ------------------------------------------------------------------ one problem */
@@ -531,6 +568,9 @@ typedef struct {
     /* the not-a-knot ends' closed-form layout (kl 4): its columns before j4 are of a kl 3 band
        (symspiral_band_fixed43s); 0 otherwise */
     int64_t j4;
+    /* ws_step's chord steps from rows below this (WS_REUSE_BELOW; a closed contour's: tol, its polish
+       only, so that Newton's steps stay full and ws_finish_needed's quadratic contraction holds) */
+    double reuse_below;
 } Prob;
 
 /* The band factors ws_step left in Prob.ab: their row swaps, and max_i |f_i| where the Jacobian was taken */
@@ -763,10 +803,11 @@ static int ws_step(const Prob *P, const double *f, const double *v, double *step
     double *ab = P->ab, *b = step; /* solved in place */
     WsFactors *lu = P->lu;
     const double rnow = lu ? ws_maxabs(f, P->R) : 0.0;
-    if (lu && lu->valid && rnow <= WS_REUSE_BELOW && lu->r <= WS_REUSE_FACTORS_BELOW) {
+    if (lu && lu->valid && rnow <= P->reuse_below && lu->r <= WS_REUSE_FACTORS_BELOW) {
         g_count[2]++;
         for (int64_t r = 0; r < P->R; ++r) b[P->rpos[r]] = -f[r];
-        if (P->j4 > 0) symspiral_band_fixed43s_resolve(N, P->j4, ab, lu->piv, b);
+        if (P->nb) ws_bordered_resolve_any(N, P->kl, P->ku, P->nb, ab, P->bd, lu->piv, b);
+        else if (P->j4 > 0) symspiral_band_fixed43s_resolve(N, P->j4, ab, lu->piv, b);
         else symspiral_band_fixed_resolve(N, P->kl, 3, ab, lu->piv, b);
         for (int64_t j = 0; j < N; ++j)
             if (!isfinite(b[j])) return 1;
@@ -797,7 +838,11 @@ static int ws_step(const Prob *P, const double *f, const double *v, double *step
                 else bd[(j - M) * N + i] = v[e];
             }
         }
-        info = ws_bordered_solve(N, P->kl, P->ku, P->nb, ab, bd, b);
+        info = ws_bordered_solve(N, P->kl, P->ku, P->nb, ab, bd, b, lu ? lu->piv : NULL);
+        if (lu) { /* its factors kept */
+            lu->valid = info == 0;
+            lu->r = rnow;
+        }
     } else {
         int64_t r0 = 0;
         if (P->fixed_spans) { /* the span rows by their fixed columns (the same entries as the loop below) */
@@ -1704,15 +1749,17 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
               cpar, lock, X, out, ab, ab + N * ldab, 0};
     P.lean_rows = lean;
     P.j4 = j4;
+    P.reuse_below = closed ? fmin(tol, WS_REUSE_BELOW) : WS_REUSE_BELOW;
     /* the plain and the not-a-knot layouts: span i's rows at rpos[3 i] .. + 2 (checked), single knots */
     if (!closed && K1 == np1 && ku == 3 && (kl == 3 || kl == 4) && (fixed_layout || ws_spans_adjacent(n, rpos)))
         P.fixed_spans = 1;
     WsFactors factors = {piv, INFINITY, 0};
 #ifndef WS_FINISH
-    /* the fixed-width solves keep their factors (ws_step), for the held log spiral and clothoid: a declared
+    /* the fixed-width solves and the closed contours' bordered solves keep their factors (ws_step; chord
+       steps where the rows are at rounding level, WS_REUSE_BELOW), for the held log spiral and clothoid: a declared
        family's finish chases the rows' own rounding to within 1.5 u T_i, which chord steps were seen to
        end just above (1.51, a quintic at 400 points), so its steps stay full Newton steps */
-    if (!closed && ku == 3 && (kl == 3 || kl == 4)) P.lu = &factors;
+    if (closed || (ku == 3 && (kl == 3 || kl == 4))) P.lu = &factors;
 #else
     (void)factors;
 #endif
