@@ -57,19 +57,23 @@ def test_one_failure_does_not_sink_the_batch():
     with pytest.raises(ss.InputError):
         interpolate_many([bad], errors="raise")
     # an iteration cap that one spline needs more steps than: that one comes back unconverged (with
-    # its last iterate), the other converges; the cap is set from the spline's own count, so the
-    # test does not depend on which spline happens to be hard
+    # its last iterate), the other converges, each as interpolate has it under that cap (its compiled
+    # solve, then the general Newton from that iterate under the cap again); the cap is the least at
+    # which interpolate converges on one and not on the other, so the test does not depend on which
+    # spline happens to be hard
     easy = np.c_[np.cos(np.linspace(0, 2, 6)), np.sin(np.linspace(0, 2, 6))] * 3.0  # a circle: few steps
     hard = np.c_[np.linspace(0, 4, 9), 0.05 * np.linspace(0, 4, 9) ** 3 + 0.3 * np.linspace(0, 4, 9) ** 2]
     # the paper's end condition: with the default (not-a-knot) the circle takes one step more and the
     # cap would let the other converge too
-    need_easy = ss.interpolate(easy, end_tangents="cubic").iterations
-    need_hard = ss.interpolate(hard, end_tangents="cubic").iterations
-    assert need_hard > need_easy
-    res = interpolate_many([easy, hard], maxiter=need_easy, end_tangents="cubic")
+    def alone(p, cap):
+        return ss.interpolate(p, end_tangents="cubic", maxiter=cap, raise_on_failure=False)
+
+    cap = next(m for m in range(1, 8) if alone(easy, m).converged != alone(hard, m).converged)
+    res = interpolate_many([easy, hard], maxiter=cap, end_tangents="cubic")
     assert all(isinstance(s, ss.Spline) for s in res)
-    assert res[0].converged and not res[1].converged
-    assert res[1].iterations <= need_easy
+    assert res[0].converged != res[1].converged
+    _assert_same(res, [alone(easy, cap), alone(hard, cap)])
+    assert max(s.iterations for s in res) <= cap
 
 
 def test_batch_with_c_kernels():
@@ -749,3 +753,17 @@ def test_two_threads_reading_a_deferred_record_at_once_get_one_object():
         t.join()
     assert got[0] is got[1] is s.constraints and len(s.constraints) == 2
     assert DEFERRED + "constraints" not in s.__dict__
+
+
+def test_options_of_interpolates_engine_outside_the_stack_give_interpolates_splines_to_the_bit():
+    """Clothoid splines (a 999-point set with an inflection: the general stacked Newton had left it 4.6e-7
+    from interpolate's) and closed contours: the batch solves each as interpolate does, every field equal."""
+    _compiled()
+    t = np.linspace(0.0, 2.0 * np.pi, 999)
+    wave = np.c_[t, np.sin(t)]  # inflects at the middle point
+    c = np.linspace(0.0, 2.0 * np.pi, 13)[:-1]
+    oval = np.c_[2.0 * np.cos(c), np.sin(c)]
+    for sets, options in (([wave, wave[::-1][:40].copy()], {"kind": "clothoid"}),
+                          ([oval, 1.5 * oval], {"closed": True, "kind": "clothoid"}),
+                          ([oval], {"closed": True})):
+        _assert_same(interpolate_many(sets, **options), [ss.interpolate(p, **options) for p in sets])

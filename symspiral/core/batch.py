@@ -7,7 +7,10 @@ to data units), which releases the GIL: ``executor="threads"`` runs chunks of th
 threads at once, with results bit-identical to the serial call (each set is solved on its own, whatever
 chunk it is in).  One more compiled call (``build_splines``) makes the ``Spline`` objects.
 
-The other point sets go the general way: each spline's :class:`~symspiral.core.problem.Problem` is
+Sets whose options the stack does not take but :func:`symspiral.interpolate` gives its compiled engine
+(clothoid splines, closed contours, declared families) are solved one by one by ``interpolate`` itself,
+so they are its splines to the last bit.  The other point sets (options outside the compiled engine)
+go the general way: each spline's :class:`~symspiral.core.problem.Problem` is
 built by the same ``build_problem`` as :func:`symspiral.interpolate` uses (its checks, end
 conditions, constraint rows and cubic starting values); :func:`symspiral.core.solver.solve_many`
 then stacks the systems into one block-diagonal system
@@ -471,6 +474,13 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
             compiled = 1
     # the sets still to solve (all but the compiled batch's splines)
     todo = [i for i, o in enumerate(out) if o is None or o is ALONE] if compiled else range(S)
+    if backend == "c" and callback is None and opts.fast is not None:
+        # options interpolate gives its compiled engine (clothoid splines, closed contours, declared
+        # families) but the stacked batch does not take: each set as interpolate solves it (its engine,
+        # loop screens and finish), not by the general stacked Newton, which reaches another iterate
+        # within the tolerance (4.6e-7 apart on a 999-point clothoid set with an inflection)
+        for i in todo:
+            out[i] = ALONE
     problems, where = [], []
     for i in todo:
         pts = point_sets[i]
@@ -498,7 +508,7 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
 
     # Not the compiled batch's splines: log spirals of square systems (the engine declines any other,
     # R == N), which the default finish (for wide systems and quadrature families) leaves as they are.
-    for i in todo:
+    for i in where:  # the stacked Newton's splines only: interpolate's own (ALONE) are finished as it finishes
         s = out[i]
         if isinstance(s, Spline) and s.converged:
             out[i] = _polished(s, None)
@@ -523,7 +533,7 @@ def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Opti
     if opts is None or opts.get("radii") or opts.get("curvatures") or opts.get("closed") or \
             opts.get("family", "logspiral") != "logspiral":
         return None  # radii and curvatures scale with each set's frame: not one set of options; closed
-        # contours and clothoid splines go to the general stacked Newton
+        # contours and clothoid splines: interpolate one by one (_solve_local)
     mod = _module_or_reason("logspiral")[0]
     if mod is None:
         return None
