@@ -78,13 +78,25 @@ _HEAD = """#include <math.h>
 /* The series sum_j a_j x^j, a_j = c[n - 1 - j], over the terms kept: four interleaved Horner
    chains in x^4 (powers j = 4k + r), joined at the end, a quarter of one chain's latency.
    Terms below the double-precision level are skipped: at |x| < 1/16 the n/4 lowest powers and at
-   |x| < 1/4 the n/2 lowest already truncate below 2^-64 relative (the full series is for |x| < 1/2). */
+   |x| < 1/4 the n/2 lowest already truncate below 2^-64 relative (the full series is for |x| < 1/2).
+   Where the terms kept are a multiple of four (n = 64, every table here) each chain takes a term at
+   every step: the same operations without the tests (a twentieth of a 10-point batch's instructions). */
 static inline double symspiral_poly(const double *c, int n, double x) {
     double ax = fabs(x);
     int start = ax < 0.0625 ? n - n / 4 : (ax < 0.25 ? n - n / 2 : 0);
     int m = n - start;
     double x2 = x * x, x4 = x2 * x2;
     double p0 = 0.0, p1 = 0.0, p2 = 0.0, p3 = 0.0;
+    if ((m & 3) == 0) {
+        for (int k = m / 4 - 1; k >= 0; --k) {
+            const double *q = c + (n - 4 - 4 * k); /* c[n - 4 - j] .. c[n - 1 - j], j = 4 k */
+            p0 = p0 * x4 + q[3];
+            p1 = p1 * x4 + q[2];
+            p2 = p2 * x4 + q[1];
+            p3 = p3 * x4 + q[0];
+        }
+        return (p0 + x * p1) + x2 * (p2 + x * p3);
+    }
     for (int k = (m - 1) / 4; k >= 0; --k) {
         int j = 4 * k;
         p0 = p0 * x4 + c[n - 1 - j];
