@@ -588,8 +588,8 @@ def _tracked_from(roots) -> int:
 
 
 def test_the_batch_leaves_few_objects_to_the_garbage_collector():
-    # per spline the object (its fields in the instance, no dict) and its residual history (a tuple of
-    # floats, untracked at the collector's first pass): the records, made on first read, are not among them
+    # per spline the object (its fields in the instance, no dict); its residual history (a tuple of floats)
+    # is made untracked: the records, made on first read, are not among them
     # (with the field dict they had been 8 more objects a spline, which the collector traversed again and
     # again as they aged).  Counted from the splines themselves, not by the collector's global counter,
     # which also counts what other threads of the process allocate meanwhile (a test run's event loops)
@@ -606,10 +606,14 @@ def test_the_batch_leaves_few_objects_to_the_garbage_collector():
     finally:
         gc.enable()
     assert all(isinstance(s, ss.Spline) for s in many)
-    # 2 a spline in a fresh process; 3 where CPython gives each instance its own dict (after earlier
+    # 1 a spline in a fresh process; 2 where CPython gives each instance its own dict (after earlier
     # instances of the class spoiled its shared key table: seen in the full test run), which is the
-    # interpreter's, not the batch's; the batch that built the records at once left 10
-    assert made <= 3 * len(sets) + 50, made / len(sets)
+    # interpreter's, not the batch's; with the histories tracked 2 and 3; the batch that built the records
+    # at once left 10
+    assert made <= 2 * len(sets) + 50, made / len(sets)
+    assert not any(gc.is_tracked(s.residual_history) for s in many)
+    assert all(type(s.residual_history) is tuple and all(type(r) is float for r in s.residual_history)
+               for s in many)
     assert with_records >= made + 5 * len(sets)  # the count can fail: the records do count
 
 

@@ -2083,7 +2083,8 @@ static PyObject *ws_py_build_splines(PyObject *self, PyObject *const *args, Py_s
 
 /* row_tuples(values, lengths, rows) -> list: for each r of rows (int64), the tuple of the first lengths[r]
    floats of row r of values (doubles, C-contiguous, len(lengths) rows of equal width): the batch's residual
-   histories, tuple(values[r, :lengths[r]].tolist()) each, without the lists in between. */
+   histories, tuple(values[r, :lengths[r]].tolist()) each, without the lists in between, and not tracked by
+   the cyclic garbage collector (tuples of floats hold no references it could follow). */
 static PyObject *ws_py_row_tuples(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
@@ -2122,6 +2123,9 @@ static PyObject *ws_py_row_tuples(PyObject *self, PyObject *const *args, Py_ssiz
             if (!x) { Py_DECREF(t); Py_CLEAR(ret); goto done; }
             PyTuple_SET_ITEM(t, j, x);
         }
+        /* floats only: never part of a reference cycle, so not for the cyclic collector to traverse (it
+           would untrack the tuple itself on its first pass over it, after visiting it) */
+        PyObject_GC_UnTrack(t);
         PyList_SET_ITEM(ret, k, t);
     }
 done:
