@@ -161,6 +161,90 @@ def two_threads_line(two: float, raw2: float, raw_cpu: float, halves_cpu: float,
     return head + tail
 
 
+# The compiled call's instructions by part (callgrind: counts that do not depend on the machine's load), from
+# the exclusive counts of the module's functions and the libm / libc ones they call; the band LU is inlined
+# into ws_step and the series of the logarithm's kernels into ws_span and symspiral_logdiv3.
+_CG_PARTS = (
+    ("span kernels: the generated residuals and Jacobian, log / (b - a) and its series",
+     ("ws_span", "symspiral_logdiv3", "symspiral_poly", "log1p_x")),
+    ("span kernels: libm sin, cos, log1p, log", ("sincos", "__sin", "__cos", "log1p", "__log")),
+    ("evaluation glue: arguments packed, rows scaled, rounding floor (ws_evaluate)", ("ws_evaluate",)),
+    ("band: entries scattered and LU with partial pivoting (ws_step)", ("ws_step",)),
+    ("band: zeroed (memset; callgrind counts `rep stosb` per byte)", ("memset",)),
+    ("Newton: norms, steps, line search (ws_newton)", ("ws_newton",)),
+    ("rounding-level finish (ws_finish, ws_rounding_ratio)", ("ws_finish", "ws_rounding_ratio")),
+    ("checks, layout, cubic start (ws_solve_one, ws_gtsv; atan2, hypot, pow)",
+     ("ws_solve_one", "ws_gtsv", "atan2", "hypot", "pow")),
+)
+
+
+def callgrind_child(count: int) -> None:
+    """``--cg-child``: solve_stack of ``count`` of the sets once (the run callgrind counts)."""
+    mod, enc = _module_or_reason("logspiral")[0], _encode("free", None, None, None, [0, 7])
+    from symspiral.codegen.whole_solve import solve_stack
+
+    solve_stack(mod, np.stack(make_sets(count)), enc, 1e-12, 50)
+
+
+def callgrind_counts(root: str, count: int) -> dict | None:
+    """Instructions of ``solve_stack`` on ``count`` sets with the symspiral of ``root``: {function: exclusive
+    count}, or None without valgrind."""
+    import re
+    import shutil
+    import subprocess
+
+    if shutil.which("valgrind") is None or shutil.which("callgrind_annotate") is None:
+        return None
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "cg.out"
+        env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+        cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", "--toggle-collect=ws_py_solve_stack",
+               os.path.realpath(sys.executable), str(Path(__file__).resolve()), "--cg-child", "--count", str(count),
+               "--root", root]
+        if subprocess.run(cmd, capture_output=True, env=env).returncode:
+            return None
+        text = subprocess.run(["callgrind_annotate", "--threshold=100", str(out)], capture_output=True,
+                              text=True).stdout
+    counts = {}
+    for line in text.splitlines():
+        m = re.match(r"^\s*([\d,]+)\s+(?:\([^)]*\)\s+)?(\S.*)$", line)
+        if m and ":" in m.group(2):
+            fn = m.group(2).split(":", 1)[1].split(" ")[0]
+            counts[fn] = counts.get(fn, 0) + int(m.group(1).replace(",", ""))
+        elif m and m.group(2).startswith("PROGRAM TOTALS"):
+            counts["total"] = int(m.group(1).replace(",", ""))
+    return counts
+
+
+def callgrind_lines(mine: dict | None, other: dict | None, label: str, count: int) -> list:
+    """The results' table of the compiled call's instructions per spline by part, this checkout and the other."""
+    if mine is None:
+        return ["", "(valgrind not found: the compiled call's instructions were not counted.)"]
+
+    def part(c, keys):
+        return sum(v for f, v in c.items() if f != "total" and any(k in f for k in keys))
+
+    both = other is not None
+    head = "| part | instructions a spline |" + (f" {label} | ratio |" if both else "")
+    rows = ["", f"The compiled call's instructions (callgrind, `solve_stack` on {count:,} of the sets, counts that do "
+            "not depend on the load), per spline:", "", head, "|---|---:|" + ("---:|---:|" if both else "")]
+    def rest(c):  # what no part names (Python's and numpy's functions of the call, the module's others)
+        return c["total"] - sum(part(c, keys) for _, keys in _CG_PARTS)
+
+    parts = list(_CG_PARTS) + [("other", "rest"), ("all (the whole call)", None)]
+    for name, keys in parts:
+        def value(c):
+            return c["total"] if keys is None else rest(c) if keys == "rest" else part(c, keys)
+
+        a = value(mine) / count
+        line = f"| {name} | {a:,.0f} |"
+        if both:
+            b = value(other) / count
+            line += f" {b:,.0f} | {a / b:.3f} |" if b else " 0 | |"
+        rows.append(line)
+    return rows
+
+
 def make_sets(count: int) -> list:
     """The benchmark's ten-point sets (log spirals of random growth, turn and size; seeded)."""
     rng = np.random.default_rng(1)
@@ -237,11 +321,16 @@ def main():
     ap.add_argument("--out", default=str(HERE / "results" / "batch.md"))
     ap.add_argument("--against", help="another checkout's root, timed side by side")
     ap.add_argument("--label", help="how the results name the other checkout (default: its path)")
+    ap.add_argument("--callgrind", type=int, default=1000, help="sets whose compiled call callgrind counts (0: none)")
     ap.add_argument("--serve", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--cg-child", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--root", help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.serve:
         serve(a.count)
+        return
+    if a.cg_child:
+        callgrind_child(a.count)
         return
     ok, why = compiled_available()
     if not ok:
