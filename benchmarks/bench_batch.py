@@ -391,6 +391,8 @@ def main():
         pc1.append(ca)
         pc2.append(cb)
     pair = side_by_side(a.against, a.count, a.reps) if a.against else None
+    cg = callgrind_counts(ROOT, a.callgrind) if a.callgrind else None
+    cg_other = callgrind_counts(a.against, a.callgrind) if a.callgrind and a.against and cg else None
     load1 = os.getloadavg()
     tb, tl, tc, tr, tg, w1, w2, c1, c2, r1, r2, pw, pc1, pc2, rt1, rta, rtb = (
         statistics.median(v) for v in (tb, tl, tc, tr, tg, w1, w2, c1, c2, r1, r2, pw, pc1, pc2, rt1, rta, rtb))
@@ -411,6 +413,13 @@ def main():
     resolves = mod._resolves() if hasattr(mod, "_resolves") else 0  # steps with kept band factors (no LU)
     ph = mod._phase_times(False)
     rate, speed, two = a.count / tb, tl / tb, w1 / w2
+    cg_evals = 9 * ph[4] / a.count  # span evaluations a spline (9 spans an evaluation)
+    if cg:
+        core = sum(v for f, v in cg.items() if f != "total" and any(
+            k in f for _, keys in _CG_PARTS[:2] + _CG_PARTS[3:4] for k in keys))
+        cg_core = core / cg["total"]
+    else:
+        cg_core = float("nan")
     lines = [
         "# `interpolate_many`: batch against a loop, 1 thread against 2", "",
         f"Machine: {machine_line(load0s)}. Run: `python benchmarks/bench_batch.py --count "
@@ -423,6 +432,7 @@ def main():
         f"| `compiled_solve_many` (result objects, no `Spline`s) | {tc * 1e3:.1f} ms | {tc / a.count * 1e6:.1f} µs | {a.count / tc:,.0f} |",
         f"| the compiled call alone (the same rows), on framed and packed points | {tr * 1e3:.1f} ms | {tr / a.count * 1e6:.1f} µs | {a.count / tr:,.0f} |",
         *pair_lines(pair, a.label or a.against, a.count, a.reps),
+        *(callgrind_lines(cg, cg_other, a.label or a.against or "", a.callgrind) if a.callgrind else []),
         "", "Threads (`executor=\"threads\"`), wall time and the process's CPU time:", "",
         "| what | wall | CPU | splines/s (wall) |", "|---|---:|---:|---:|",
         f"| `interpolate_many`, 1 worker | {w1 * 1e3:.1f} ms | {c1 * 1e3:.1f} ms | {a.count / w1:,.0f} |",
@@ -449,29 +459,20 @@ def main():
         f"{ph[2] / a.count * 1e6:.2f} µs, Newton (with the rounding-level finish of the merged ends) "
         f"{ph[3] / a.count * 1e6:.2f} µs, in {ph[4] / a.count:.2f} evaluations and {ph[5] / a.count:.2f} steps "
         f"({(ph[5] - resolves) / a.count:.2f} band LU solves, the others with the last step's factors); Newton "
-        f"iterations: {its_text}. None of them is spare: from the cubic start (largest row about 0.6, the right "
-        "end's not-a-knot merge) Newton contracts quadratically, e.g. 0.68, 2.9e-2, 1.2e-4, 1.9e-8, 4.4e-16, and the "
-        "fourth step is the one that meets the tolerance (1e-12); the steps past the iterations are the "
-        "rounding-level finish, taken only where a row is above 2 u T_i (half the verdict's 4 u T_i). The splines must "
-        "stay those `interpolate` returns, to the bit, so the iterates cannot change. Tried (separate "
-        "measurements on this machine, 2026-12-21): the end radii extrapolated linearly in arclength (both "
-        "merges then hold at the start) lower the start's largest row from 0.58 to 0.14 (medians of 200 sets) "
-        "but Newton still takes 4 iterations on 87% of them (3 on 5.5%, 5 on 7.5%), so a better start must be "
-        "far better (below about 1e-3) to save a step; a chord step for the fourth (the third iterate's "
-        "Jacobian, on the same 200 sets) meets the tolerance on 66.5% only, at rows of 7e-14 (median) where "
-        "Newton's step gives 7e-16, so the finish then takes one more evaluation (0.75 µs) for the LU it saved "
-        "(0.8 µs), and a third of the sets need a fifth step. The band LU of the 29 unknowns (kl 4, ku 3) was "
-        "tried in two other forms with the same operations (so the same doubles, checked on 2,000 random bands): "
-        "the four rows under the pivot updated as one vector per column, and a pivot search without branches "
-        "with the row swap always done (with itself when no swap is needed); both took the scalar "
-        "elimination's time within 7% (ratios 0.93-1.03 over seven paired runs, 1.1-1.4 µs a band at load 8): "
-        "each column waits for the last one's pivot search, division and update, a chain of dependent "
-        "operations neither form shortens; skipping the updates by zeros of the pivot row (the not-a-knot "
-        "band's own pattern) took 1.13× the time (the tests cost more than the operations). Two bands "
-        "factored in lockstep (two splines at once) took 0.84-0.91× a band's time each; using that needs two "
-        "splines' Newton iterations in lockstep (their own step counts, line searches and finishes) for at "
-        "most about 0.5 µs of the solve's 10-11 µs: not done. The kernels already share each span's sines, "
-        "cosines and logarithm between residuals and Jacobian (three sincos and one log or log1p a span). So "
+        f"iterations: {its_text}. None of them is spare (an earlier round's measurements, not redone: from the "
+        "cubic start Newton contracts quadratically and the fourth step is the one that meets the tolerance; a "
+        "better start saved no step unless far better, a chord step for the fourth cost a fifth evaluation on a "
+        "third of the sets; two other forms of the band LU with the same operations took its time within 7%). "
+        "The splines must stay those `interpolate` returns, to the bit, so the iterates cannot change. Where the "
+        "instructions go (the table above): the essential work, the span kernels (three sincos and one log or "
+        f"log1p a span, {cg_evals:.0f} span evaluations a spline) and the band's scatter and LU, is "
+        f"{cg_core:.0%} of the call; what this round cut: the logarithm kernel's series (a 64-term polynomial in "
+        "four Horner chains) had tested at every term whether each chain still had one, which every table "
+        "(64 terms, kept in multiples of 16) always has: the same operations without the tests. The rest is "
+        "spread thin: the evaluation's packing and rounding floor, Newton's norms and line search, the "
+        "finish's rounding pass, the setup and the cubic start (its atan2, hypot, pow and 10-node "
+        "quadrature per span, the operations `interpolate`'s start makes, kept to the bit), none above "
+        "a tenth of the call. So "
         f"the compiled call, {a.count / tr:,.0f}/s here, bounds the batch below 100,000 splines/s on this "
         "machine. Ten times a loop of `interpolate`: the loop takes the thin path (one compiled call and the "
         f"`Spline`, {tl / a.count * 1e6:.1f} µs a spline), so 10× it is {10 * a.count / tl:,.0f} splines/s, "
@@ -483,8 +484,9 @@ def main():
         "batch: the sets stacked by one concatenate, then framed, solved and scaled to data units in the "
         "compiled call without the GIL (the rows above time the call on points framed beforehand); one more "
         "compiled call makes the `Spline` objects, their arrays row views of the stack's unknowns, their "
-        "residual histories tuples made in C; the constraint records are made on first read; the garbage "
-        "collector's pass over the new objects "
+        "residual histories tuples made in C and not tracked by the garbage collector (floats only), so that "
+        "its pass over a batch's new objects meets one a spline; the constraint records are made on first "
+        "read; that pass "
         f"{max(tb - tg, 0.0) / a.count * 1e6:.1f} µs of it, the same batch timed with the collector off). "
         "That Python work holds the GIL; the compiled call does not (each thread's own buffers, no lock), so "
         "two threads overlap one's Python with the other's solve: with "
