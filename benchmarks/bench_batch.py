@@ -420,6 +420,11 @@ def main():
         cg_core = core / cg["total"]
     else:
         cg_core = float("nan")
+    cg_cut = ""  # what the cut gave, in instructions and in CPU time side by side
+    if cg and cg_other and pair:
+        cg_cut = (f" ({1 - cg['total'] / cg_other['total']:.1%} fewer instructions in the call than the other "
+                  f"checkout's; its CPU time side by side {pair[1] / pair[3]:.2f}×: the tests had run beside the "
+                  "chains' dependent multiply-adds, which bound the series' time, not in their way)")
     lines = [
         "# `interpolate_many`: batch against a loop, 1 thread against 2", "",
         f"Machine: {machine_line(load0s)}. Run: `python benchmarks/bench_batch.py --count "
@@ -468,7 +473,8 @@ def main():
         f"log1p a span, {cg_evals:.0f} span evaluations a spline) and the band's scatter and LU, is "
         f"{cg_core:.0%} of the call; what this round cut: the logarithm kernel's series (a 64-term polynomial in "
         "four Horner chains) had tested at every term whether each chain still had one, which every table "
-        "(64 terms, kept in multiples of 16) always has: the same operations without the tests. The rest is "
+        "(64 terms, kept in multiples of 16) always has: the same operations without the tests"
+        f"{cg_cut}. The rest is "
         "spread thin: the evaluation's packing and rounding floor, Newton's norms and line search, the "
         "finish's rounding pass, the setup and the cubic start (its atan2, hypot, pow and 10-node "
         "quadrature per span, the operations `interpolate`'s start makes, kept to the bit), none above "
