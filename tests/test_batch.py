@@ -760,8 +760,9 @@ def test_two_threads_reading_a_deferred_record_at_once_get_one_object():
 
 
 def test_options_of_interpolates_engine_outside_the_stack_give_interpolates_splines_to_the_bit():
-    """Clothoid splines (a 999-point set with an inflection: the general stacked Newton had left it 4.6e-7
-    from interpolate's) and closed contours: the batch solves each as interpolate does, every field equal."""
+    """Clothoid splines (a 999-point sine wave, an inflection at its middle: the general stacked Newton had
+    left its curvatures 1e-13 from interpolate's, the radius there, their inverse, 3e14) and closed contours:
+    the batch solves each as interpolate does, every field equal."""
     _compiled()
     t = np.linspace(0.0, 2.0 * np.pi, 999)
     wave = np.c_[t, np.sin(t)]  # inflects at the middle point

@@ -478,7 +478,8 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
         # options interpolate gives its compiled engine (clothoid splines, closed contours, declared
         # families) but the stacked batch does not take: each set as interpolate solves it (its engine,
         # loop screens and finish), not by the general stacked Newton, which reaches another iterate
-        # within the tolerance (4.6e-7 apart on a 999-point clothoid set with an inflection)
+        # within the tolerance (a 200-point sine wave, kind="clothoid": radii 1.9e-5 apart, 1 iteration
+        # against interpolate's 2)
         for i in todo:
             out[i] = ALONE
     problems, where = [], []
@@ -506,9 +507,9 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
                 raise _failure(out[i], sol)
     from .solver import _polished  # interpolate's default finish (minimum-norm and quadrature sets), as there
 
-    # Not the compiled batch's splines: log spirals of square systems (the engine declines any other,
-    # R == N), which the default finish (for wide systems and quadrature families) leaves as they are.
-    for i in where:  # the stacked Newton's splines only: interpolate's own (ALONE) are finished as it finishes
+    # The general stacked Newton's splines only (options outside the compiled engine): the default finish
+    # interpolate gives its general path's; interpolate's own splines (ALONE) are finished as it finishes.
+    for i in where:
         s = out[i]
         if isinstance(s, Spline) and s.converged:
             out[i] = _polished(s, None)
@@ -521,9 +522,9 @@ _F8 = np.dtype(np.float64)
 
 def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Optional[list]:
     """The compiled batch: one compiled call per length of point set.  Entries the compiled solve
-    declined, or left at the iteration cap, are None (the general path solves those); entries whose
-    Newton found no descent are :data:`~symspiral.core.fast.ALONE` (solved one by one, as
-    ``interpolate`` does); the others are the converged splines, exactly as ``interpolate`` builds
+    declined, or left at the iteration cap, are None and entries whose Newton found no descent
+    :data:`~symspiral.core.fast.ALONE` (both then solved one by one by ``interpolate``, as
+    ``_solve_local`` says); the others are the converged splines, exactly as ``interpolate`` builds
     them.  Python work per set: reading its array (none for a 3-D array), building its ``Spline``."""
     from ..codegen.whole_solve import _encode, _module_or_reason
     from .fast import _ends_resolved, _points
