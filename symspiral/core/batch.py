@@ -474,12 +474,13 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
             compiled = 1
     # the sets still to solve (all but the compiled batch's splines)
     todo = [i for i, o in enumerate(out) if o is None or o is ALONE] if compiled else range(S)
-    if backend == "c" and callback is None and opts.fast is not None:
+    if not compiled and backend == "c" and callback is None and _engine_takes(opts):
         # options interpolate gives its compiled engine (clothoid splines, closed contours, declared
-        # families) but the stacked batch does not take: each set as interpolate solves it (its engine,
-        # loop screens and finish), not by the general stacked Newton, which reaches another iterate
-        # within the tolerance (a 200-point sine wave, kind="clothoid": radii 1.9e-5 apart, 1 iteration
-        # against interpolate's 2)
+        # families, radius or curvature constraints) but the stacked batch does not take: each set as
+        # interpolate solves it (its engine, loop screens and finish), not by the general stacked Newton,
+        # which reaches another iterate within the tolerance (a 200-point sine wave, kind="clothoid": radii
+        # 1.9e-5 apart, 1 iteration against interpolate's 2).  (The stack's own declined sets, status "not
+        # handled", are the general path's in interpolate too: they stay with the stacked Newton.)
         for i in todo:
             out[i] = ALONE
     problems, where = [], []
@@ -520,11 +521,20 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
 _F8 = np.dtype(np.float64)
 
 
+def _engine_takes(opts) -> bool:
+    """Whether ``interpolate`` with these options (a SplineOptions) tries its compiled engine first: options
+    it covers and the family's module available."""
+    from ..codegen.whole_solve import compiled_available
+
+    fast = opts.fast
+    return fast is not None and compiled_available(fast.get("family", "logspiral"))[0]
+
+
 def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Optional[list]:
     """The compiled batch: one compiled call per length of point set.  Entries the compiled solve
-    declined, or left at the iteration cap, are None and entries whose Newton found no descent
-    :data:`~symspiral.core.fast.ALONE` (both then solved one by one by ``interpolate``, as
-    ``_solve_local`` says); the others are the converged splines, exactly as ``interpolate`` builds
+    declined are None (the general stacked Newton solves those, as interpolate's general path does);
+    entries it did not bring to convergence are :data:`~symspiral.core.fast.ALONE` (solved one by one by
+    ``interpolate``, which goes on from the compiled iterate); the others are the converged splines, exactly as ``interpolate`` builds
     them.  Python work per set: reading its array (none for a 3-D array), building its ``Spline``."""
     from ..codegen.whole_solve import _encode, _module_or_reason
     from .fast import _ends_resolved, _points
@@ -597,8 +607,11 @@ def _solve_group(mod, out: list, idx: np.ndarray, P: np.ndarray, arrays, enc, to
     if raw is None:
         return False
     status = raw["info"][:, 0]
-    for s in np.flatnonzero(status == 2).tolist():
-        out[idx[s]] = ALONE  # no descent: interpolate goes on from the compiled iterate (Levenberg–Marquardt)
+    for s in np.flatnonzero((status != 0) & (status != 5)).tolist():
+        # not converged (no descent, the iteration cap, singular, not finite): interpolate goes on from the
+        # compiled iterate (the general Newton, Levenberg–Marquardt), so these are solved by interpolate;
+        # "not handled" (5) is the general path's from its own start there as here
+        out[idx[s]] = ALONE
     conv = np.flatnonzero(status == 0)
     if len(conv):
         if arrays is None:  # a 3-D array given: rows of its float copy
