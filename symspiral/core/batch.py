@@ -7,7 +7,10 @@ to data units), which releases the GIL: ``executor="threads"`` runs chunks of th
 threads at once, with results bit-identical to the serial call (each set is solved on its own, whatever
 chunk it is in).  One more compiled call (``build_splines``) makes the ``Spline`` objects.
 
-The other point sets go the general way: each spline's :class:`~symspiral.core.problem.Problem` is
+Sets whose options the stack does not take but :func:`symspiral.interpolate` gives its compiled engine
+(clothoid splines, closed contours, declared families) are solved one by one by ``interpolate`` itself,
+so they are its splines to the last bit.  The other point sets (options outside the compiled engine)
+go the general way: each spline's :class:`~symspiral.core.problem.Problem` is
 built by the same ``build_problem`` as :func:`symspiral.interpolate` uses (its checks, end
 conditions, constraint rows and cubic starting values); :func:`symspiral.core.solver.solve_many`
 then stacks the systems into one block-diagonal system
@@ -471,6 +474,15 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
             compiled = 1
     # the sets still to solve (all but the compiled batch's splines)
     todo = [i for i, o in enumerate(out) if o is None or o is ALONE] if compiled else range(S)
+    if not compiled and backend == "c" and callback is None and _engine_takes(opts):
+        # options interpolate gives its compiled engine (clothoid splines, closed contours, declared
+        # families, radius or curvature constraints) but the stacked batch does not take: each set as
+        # interpolate solves it (its engine, loop screens and finish), not by the general stacked Newton,
+        # which reaches another iterate within the tolerance (a 200-point sine wave, kind="clothoid": radii
+        # 1.9e-5 apart, 1 iteration against interpolate's 2).  (The stack's own declined sets, status "not
+        # handled", are the general path's in interpolate too: they stay with the stacked Newton.)
+        for i in todo:
+            out[i] = ALONE
     problems, where = [], []
     for i in todo:
         pts = point_sets[i]
@@ -496,9 +508,9 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
                 raise _failure(out[i], sol)
     from .solver import _polished  # interpolate's default finish (minimum-norm and quadrature sets), as there
 
-    # Not the compiled batch's splines: log spirals of square systems (the engine declines any other,
-    # R == N), which the default finish (for wide systems and quadrature families) leaves as they are.
-    for i in todo:
+    # The general stacked Newton's splines only (options outside the compiled engine): the default finish
+    # interpolate gives its general path's; interpolate's own splines (ALONE) are finished as it finishes.
+    for i in where:
         s = out[i]
         if isinstance(s, Spline) and s.converged:
             out[i] = _polished(s, None)
@@ -509,11 +521,20 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
 _F8 = np.dtype(np.float64)
 
 
+def _engine_takes(opts) -> bool:
+    """Whether ``interpolate`` with these options (a SplineOptions) tries its compiled engine first: options
+    it covers and the family's module available."""
+    from ..codegen.whole_solve import compiled_available
+
+    fast = opts.fast
+    return fast is not None and compiled_available(fast.get("family", "logspiral"))[0]
+
+
 def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Optional[list]:
     """The compiled batch: one compiled call per length of point set.  Entries the compiled solve
-    declined, or left at the iteration cap, are None (the general path solves those); entries whose
-    Newton found no descent are :data:`~symspiral.core.fast.ALONE` (solved one by one, as
-    ``interpolate`` does); the others are the converged splines, exactly as ``interpolate`` builds
+    declined are None (the general stacked Newton solves those, as interpolate's general path does);
+    entries it did not bring to convergence are :data:`~symspiral.core.fast.ALONE` (solved one by one by
+    ``interpolate``, which goes on from the compiled iterate); the others are the converged splines, exactly as ``interpolate`` builds
     them.  Python work per set: reading its array (none for a 3-D array), building its ``Spline``."""
     from ..codegen.whole_solve import _encode, _module_or_reason
     from .fast import _ends_resolved, _points
@@ -523,7 +544,7 @@ def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Opti
     if opts is None or opts.get("radii") or opts.get("curvatures") or opts.get("closed") or \
             opts.get("family", "logspiral") != "logspiral":
         return None  # radii and curvatures scale with each set's frame: not one set of options; closed
-        # contours and clothoid splines go to the general stacked Newton
+        # contours and clothoid splines: interpolate one by one (_solve_local)
     mod = _module_or_reason("logspiral")[0]
     if mod is None:
         return None
@@ -586,8 +607,11 @@ def _solve_group(mod, out: list, idx: np.ndarray, P: np.ndarray, arrays, enc, to
     if raw is None:
         return False
     status = raw["info"][:, 0]
-    for s in np.flatnonzero(status == 2).tolist():
-        out[idx[s]] = ALONE  # no descent: interpolate goes on from the compiled iterate (Levenberg–Marquardt)
+    for s in np.flatnonzero((status != 0) & (status != 5)).tolist():
+        # not converged (no descent, the iteration cap, singular, not finite): interpolate goes on from the
+        # compiled iterate (the general Newton, Levenberg–Marquardt), so these are solved by interpolate;
+        # "not handled" (5) is the general path's from its own start there as here
+        out[idx[s]] = ALONE
     conv = np.flatnonzero(status == 0)
     if len(conv):
         if arrays is None:  # a 3-D array given: rows of its float copy
