@@ -985,7 +985,7 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
 
     refused: list = []
 
-    def attempt(name, z, cap_):
+    def attempt(name, z, cap_, stall=0):
         rep = functools.partial(report, source=name)
         n0 = 8 if cap_ is None else min(8, cap_ - 1)
         start = None
@@ -1000,7 +1000,8 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
                     gs = G.prune(qf[sub], z[sub], gs, tol_f, gkey, closed, end_tangents, backend,
                                  report=functools.partial(report, source=f"{name}, {len(sub)} of the points"))
                 start = sub[gs.idx]
-            g = G.grow(qf, z, tol_f, gkey, closed, end_tangents, backend, n0=n0, cap=cap_, report=rep, start=start)
+            g = G.grow(qf, z, tol_f, gkey, closed, end_tangents, backend, n0=n0, cap=cap_, report=rep, start=start,
+                       stall=stall)
         except ConvergenceError:
             return None
         except (InputError, np.linalg.LinAlgError) as exc:  # noisy data a family cannot follow (a log spiral
@@ -1038,7 +1039,8 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
     # clean data first: the data points themselves, with few knots; noisy data (more knots needed):
     # smoothed data; the data points without a knot limit last (at worst every point a knot)
     clean = max(16, min(m // 8, 200))
-    cands = [attempt("data points", qf, clean if knot_cap is None else min(clean, knot_cap))]
+    # (stall=2: a growth whose largest distance does not halve in two rounds follows noise; it stops there)
+    cands = [attempt("data points", qf, clean if knot_cap is None else min(clean, knot_cap), stall=2)]
     early, tried = None, None  # local knots on the smoothed data's fit: (grown, knots added, order)
     if cands[0] is None or cands[0].max_distance > tol_f or cands[0].extrema > 2:
         if fairing and m >= 8:

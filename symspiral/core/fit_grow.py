@@ -37,6 +37,7 @@ from ..errors import ConvergenceError, InputError
 
 __all__ = ["grow", "prune", "smooth", "Grown", "EndConditions"]
 
+_STALL_KNOTS = 24  # knots a growth with ``stall`` has at least before it stops for stalling
 _LARGE = 20_000  # data counts above which a fit takes the cheaper paths (no knot moving, no retries of large subsets)
 
 
@@ -178,7 +179,7 @@ def reduced(m: int, closed: bool, size: int = 10_000) -> np.ndarray:
 
 
 def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *, n0: int = 8,
-         cap: Optional[int] = None, report=None, start=None, local: bool = False) -> Grown:
+         cap: Optional[int] = None, report=None, start=None, local: bool = False, stall: int = 0) -> Grown:
     """Interpolants of z on a growing subset of its points until the data q are within ``tol``.
 
     Parameters
@@ -197,6 +198,13 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
     local : bool
         A subset without an interpolant is made denser only next to the knots its round added (not
         everywhere), up to 8 times at any size: for knots added locally (:func:`chase`).
+    stall : int
+        When positive, the growth also stops (over ``tol``) once ``stall`` consecutive rounds have each
+        failed to halve the largest distance, with at least :data:`_STALL_KNOTS` knots: interpolants of
+        noisy points follow the noise, so their largest distance stays at a few noise levels however
+        many knots are added, where on samples of a smooth curve it falls by the knot spacing's square
+        or faster each round (an interval split in two: its distance about a quarter).  For a first,
+        capped try whose failure leads to other candidates (smoothed data), never for the last resort.
 
     Returns
     -------
@@ -205,7 +213,7 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
     """
     m = len(q)
     idx = _even(m, n0, closed) if start is None else np.asarray(start, int)
-    failures, last, refused = 0, None, None
+    failures, last, refused, flat, prev = 0, None, None, 0, None
     while True:
         try:
             g = _measure(q, z, idx, key, closed, end_tangents, backend)
@@ -252,6 +260,11 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
             report(g, f"interpolated {len(idx)} points")
         if not len(bad) or (cap is not None and len(idx) >= cap):
             return g
+        if stall:  # the largest distance not halved by a round: noise followed (see ``stall``)
+            flat = flat + 1 if prev is not None and g.max_distance > 0.5 * prev else 0
+            if flat >= stall and len(idx) >= _STALL_KNOTS:
+                return g
+        prev = g.max_distance
         # the worst point of each interval over tol, kept in the interval's middle half
         lo, hi = kn[bad], kn[bad + 1]
         order = np.lexsort((g.d, iv))  # points by interval, then distance: the last of each run is its worst
