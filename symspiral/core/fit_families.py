@@ -20,6 +20,16 @@ family cannot pass an inflection: where the knots of a fit's interpolant turn in
 made a clothoid span, the rule of ``kind="auto"`` (Kuroda et al. 1998, sec. 6.1), instead of the
 interpolation refusing the knots; ``spline.families`` says which spans are clothoids.
 
+**Interpolants with clothoid spans** (:func:`mixed_interpolant`).  The compiled whole solve takes one
+family; the general Newton on a radius family with clothoid spans, from its own start, often wanders (the
+Jacobian singular after 50 steps) and then retries pins by continuation: 14 s for ``lac:2`` on 2,000 noisy
+points of a sine, most of it in interpolants that failed.  Such an interpolant is started instead from the
+clothoid interpolant of the same knots and end tangents (compiled, O(n)): a G2 curve through the same
+points, near the family's where both exist.  A span whose clothoid curvature changes sign, comes near
+zero or turns against the knots' polygon is made a clothoid span too (no radius span can follow it there:
+its radii keep one sign); Newton from that start converges in 5–9 steps on the sets measured.  When it
+does not, the general path runs as before.
+
 **Where the clothoid spans go** (:func:`fairer_on_clothoid_knots`).  Placed by the turning of a noisy
 fit's knots, the clothoid spans sit where the noise inflects, and the family's spans beside them keep the
 noise's curvature signs (a radius knot cannot change sign: the fair step cannot remove those extrema;
@@ -33,7 +43,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["knot_moving", "quadrature_family", "inflection_spans", "start_backend", "fairer_on_clothoid_knots"]
+__all__ = ["knot_moving", "quadrature_family", "inflection_spans", "start_backend", "fairer_on_clothoid_knots",
+           "mixed_interpolant"]
 
 _REACH = 2.0  # the family's interpolant of the moved knots gets its local pass when within this many tol
 
@@ -87,7 +98,9 @@ def _interpolant(z, family, closed, end_tangents, backend):
     opts.update(inflection_spans(family, z, closed))
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LoopWarning)
-        sp = interpolate(z, **opts)
+        sp = mixed_interpolant(z, family, opts, backend) if opts.get("span_kinds") and not closed else None
+        if sp is None:
+            sp = interpolate(z, **opts)
     if any(issubclass(w.category, LoopWarning) for w in caught):
         return None
     kappa = sp.kappa if sp.kappa is not None else 1.0 / np.asarray(sp.rho, float)
@@ -174,6 +187,72 @@ def inflection_spans(key: str, points, closed: bool) -> dict:
     return {"span_kinds": {int(i): "clothoid" for i in np.flatnonzero(bad)}} if bad.any() else {}
 
 
+def _clothoid_kinds(kinds: dict, kappa: np.ndarray, span_sign) -> dict:
+    """``kinds`` with a clothoid on every span where the clothoid interpolant's curvature ``kappa`` (at
+    the knots) changes sign, comes within 1e-6 of its largest magnitude of zero, or has the other sign
+    than the span's turning ``span_sign`` (0 where free): no radius span can take those values."""
+    out = dict(kinds)
+    ka, kb = kappa[:-1], kappa[1:]
+    flat = np.minimum(np.abs(ka), np.abs(kb)) < 1e-6 * max(float(np.abs(kappa).max()), 1e-300)
+    against = (span_sign != 0) & ((np.sign(ka) != span_sign) | (np.sign(kb) != span_sign))
+    for i in np.flatnonzero((ka * kb <= 0) | flat | against).tolist():
+        out[int(i)] = "clothoid"
+    return out
+
+
+def mixed_interpolant(points, key: str, opts: dict, backend: str):
+    """The interpolant of ``points`` in the radius family ``key`` with the clothoid spans of
+    ``opts["span_kinds"]`` (open curves; ``opts`` as for :func:`symspiral.interpolate`, without a
+    closed contour), started from the clothoid interpolant of the same points and end tangents, with
+    clothoid spans added where that one's curvature says so (the module's docstring); None when that
+    start is not available or its Newton does not converge (the caller then interpolates as before).
+    A LoopWarning is issued as :func:`symspiral.interpolate` issues it."""
+    from ..errors import ConvergenceError, InputError
+    from .solver import _polished, _warn_loops, build_problem, interpolate, solve, spline_from_solution
+
+    shape = {k: v for k, v in opts.items() if k not in ("backend", "polish")}
+    try:
+        prob = build_problem(points, **shape)
+        lay = prob.layout
+        if lay.free_points or lay.tangent_multiplicity or lay.T != lay.n or lay.K != lay.n:
+            return None  # single knots and tangents only (the fit's interpolants)
+        u0 = prob.to_data_units(prob.u0)
+        ends = (float(u0[lay.theta(0)]), float(u0[lay.theta(lay.n)]))
+        clo = {k: v for k, v in shape.items() if k not in ("span_kinds", "kind", "end_tangents")}
+        with np.errstate(all="ignore"):
+            sc = interpolate(points, kind="clothoid", end_tangents=ends, backend=backend, polish=False, **clo)
+        kappa = np.asarray(sc.kappa, float)
+        if len(kappa) != lay.n + 1:
+            return None
+        kinds = dict(shape.get("span_kinds") or {})
+        for _ in range(2):  # the spans' turning signs of the new problem checked once more
+            ia, _ = lay.span_radii()
+            sign = np.where(prob.layout.is_kappa[ia], 0.0, prob.knot_sign[ia])
+            new = _clothoid_kinds(kinds, kappa, sign)
+            if new == kinds:
+                break
+            kinds = new
+            prob = build_problem(points, **dict(shape, span_kinds=kinds))
+            lay = prob.layout
+        u = np.empty(lay.size)
+        isk = lay.is_kappa
+        with np.errstate(divide="ignore"):
+            u[: lay.K + 1] = np.where(isk, kappa, 1.0 / kappa)
+        u[lay.ds(np.arange(lay.n))] = sc.ds
+        u[lay.theta_knot(np.arange(lay.T + 1))] = sc.theta
+        if not np.all(np.isfinite(u)):
+            return None
+        with np.errstate(all="ignore"):
+            sol = solve(prob, backend=backend, start=prob.to_frame_units(u))
+        if not sol.converged:
+            return None
+        spline = spline_from_solution(sol)
+    except (ConvergenceError, InputError, ValueError, np.linalg.LinAlgError):
+        return None
+    _warn_loops(spline)
+    return _polished(spline, opts.get("polish"))
+
+
 def fairer_on_clothoid_knots(res, q, tol, key, closed, end_tangents, backend, fit):
     """``res`` (a fit in the radius family ``key`` with clothoid spans at inflections), or the family's
     interpolant of the knots of the clothoid fit of the same data when it is within ``tol`` with fewer
@@ -231,9 +310,12 @@ def _interpolant_state(z, family, ends, kinds, backend):
     from .fit_points import _make_state
     from .solver import interpolate
 
+    opts = dict(kind=family, backend=backend, end_tangents=tuple(ends), span_kinds=kinds)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LoopWarning)
-        sp = interpolate(z, kind=family, backend=backend, end_tangents=tuple(ends), span_kinds=kinds)
+        sp = mixed_interpolant(z, family, opts, backend) if kinds else None
+        if sp is None:
+            sp = interpolate(z, **opts)
     if any(issubclass(w.category, LoopWarning) for w in caught):
         return None
     kappa = sp.kappa if sp.kappa is not None else 1.0 / np.asarray(sp.rho, float)

@@ -103,7 +103,13 @@ def _interpolant(z, idx, key, closed, end_tangents, backend, polish=False):
     opts.update(inflection_spans(key, z[idx], closed))
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LoopWarning)
-        sp = interpolate(z[idx], **opts)
+        sp = None
+        if opts.get("span_kinds") and not closed:  # clothoid spans in a radius family: from the clothoid's
+            from .fit_families import mixed_interpolant  # interpolant (the compiled solve takes one family)
+
+            sp = mixed_interpolant(z[idx], key, opts, backend)
+        if sp is None:
+            sp = interpolate(z[idx], **opts)
     loops = any(issubclass(w.category, LoopWarning) for w in caught)
     kappa = sp.kappa if sp.kappa is not None else 1.0 / np.asarray(sp.rho, float)
     state = _make_state(tuple(sp.families), np.asarray(kappa, float), np.asarray(sp.ds, float),
