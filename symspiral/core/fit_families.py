@@ -261,6 +261,7 @@ def fairer_on_clothoid_knots(res, q, tol, key, closed, end_tangents, backend, fi
 
     from ..errors import ConvergenceError, InputError
     from ..families import get_family
+    from .fairness import fairness
     from .fit_points import _evaluate, _project, end_distances
 
     if (closed or key == "auto" or get_family(key).end_values == "curvature" or res.local_knots
@@ -273,22 +274,37 @@ def fairer_on_clothoid_knots(res, q, tol, key, closed, end_tangents, backend, fi
         sp = clo.spline
         z = np.asarray(sp.points, float)
         k = np.asarray(sp.kappa, float)
-        kinds = inflection_spans(key, z, False).get("span_kinds", {})
-        flat = np.minimum(np.abs(k[:-1]), np.abs(k[1:])) < 1e-6 * np.abs(k).max()
-        for i in np.flatnonzero((k[:-1] * k[1:] <= 0) | flat):  # where the clothoid fit inflects
-            kinds[int(i)] = "clothoid"
-        ends = end_tangents if end_tangents is not None else (float(sp.theta[0]), float(sp.theta[-1]))
-        st = _interpolant_state(z, key, ends, kinds, backend)
-        if st is None:
-            return res
-        new, spline = st
-        spans, t = _project(new, new.u, q, *_foot_guess(new, q), backend, sweeps=12)
-        d = np.hypot(*(q - _evaluate(new, new.u, spans, t, backend=backend)["p"]).T)
-        d = end_distances(new, q, d, backend)
     except (ConvergenceError, InputError, ValueError, np.linalg.LinAlgError):
         return res
-    if not d.max() <= tol:
+    ends = end_tangents if end_tangents is not None else (float(sp.theta[0]), float(sp.theta[-1]))
+    a, b = np.abs(k[:-1]), np.abs(k[1:])
+    found = None
+    # clothoid spans where the clothoid fit inflects; failing that (no interpolant of the family, or one
+    # over tol or not fairer), also where its curvature changes by more than a factor 2, then 4/3, along a
+    # span: a shape the family's spans follow less closely (lac:2: ρ² linear in arclength), the
+    # interpolant then nearer the clothoid fit (a noisy 2,000-point sine: no interpolant, 1.03 tol, then
+    # within tol with the clothoid fit's 4 extrema)
+    flat = np.minimum(a, b) < 1e-6 * np.abs(k).max()
+    for ratio in (0.0, 0.5, 0.75):
+        kinds = inflection_spans(key, z, False).get("span_kinds", {})
+        for i in np.flatnonzero((k[:-1] * k[1:] <= 0) | flat | (np.minimum(a, b) < ratio * np.maximum(a, b))):
+            kinds[int(i)] = "clothoid"
+        try:
+            st = _interpolant_state(z, key, ends, kinds, backend)
+            if st is None:
+                continue
+            new, spline = st
+            spans, t = _project(new, new.u, q, *_foot_guess(new, q), backend, sweeps=12)
+            d = np.hypot(*(q - _evaluate(new, new.u, spans, t, backend=backend)["p"]).T)
+            d = end_distances(new, q, d, backend)
+        except (ConvergenceError, InputError, ValueError, np.linalg.LinAlgError):
+            continue
+        if d.max() <= tol and fairness(spline)["extrema"] < res.fairness["extrema"]:
+            found = (spline, d)
+            break
+    if found is None:
         return res
+    spline, d = found
     out = dataclasses.replace(res, spline=spline, max_distance=float(d.max()), rms_distance=float(np.sqrt(np.mean(d * d))),
                               n_spans=spline.n_spans, distances=d, passes=tuple(res.passes) + tuple(
                                   dict(p, action=f"{p['action']} (clothoid fit)") for p in clo.passes) + (

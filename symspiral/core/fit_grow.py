@@ -159,6 +159,30 @@ def nearest(state, q, spans, t, d, which, backend, reach: int = 3):
     return d
 
 
+def in_data_numbers(message: str, idx, m: int, closed: bool) -> str:
+    """An interpolation error's ``message`` about the knots ``idx`` (indices into the m data points)
+    told in the data's numbers: each "point k" (also "points i, j and k") becomes the data point idx[k],
+    and each "span i" gets the data points it joins, "span i (data points a to b)"."""
+    import re
+
+    kn = np.append(idx, m) if closed else np.asarray(idx)
+
+    def point(k: int) -> int:
+        return int(kn[k] % m) if 0 <= k < len(kn) else k
+
+    def points(mt):
+        return re.sub(r"\d+", lambda d: str(point(int(d.group()))), mt.group())
+
+    def span(mt):
+        i = int(mt.group(1))
+        if not 0 <= i < len(kn) - 1:
+            return mt.group()
+        return f"span {i} (data points {point(i)} to {point(i + 1)})"
+
+    out = re.sub(r"\bpoints? \d+(?:(?:, | and )\d+)*", points, message)
+    return re.sub(r"\bspan (\d+)", span, out)
+
+
 def _measure(q, z, idx, key, closed, end_tangents, backend) -> Grown:
     sp, state, loops = _interpolant(z, idx, key, closed, end_tangents, backend)
     spans, t, d = distances(state, q, idx, backend)
@@ -226,7 +250,8 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
         except (ConvergenceError, InputError) as exc:
             # (an InputError of a radius family's Newton, "the Jacobian is singular", as of lac:2 on 9 knots
             # of a noisy arc: a denser subset is tried as after a ConvergenceError; raised if none interpolates)
-            refused = exc if isinstance(exc, InputError) and refused is None else refused
+            if isinstance(exc, InputError) and refused is None:
+                refused = InputError(in_data_numbers(str(exc), idx, m, closed))
             g = None
             if not closed and end_tangents is None:  # the cubic's end tangents may admit no spline
                 try:
