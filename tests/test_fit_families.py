@@ -115,3 +115,75 @@ def test_the_coarse_start_takes_the_numpy_kernels_a_fit_is_asked_for(monkeypatch
         with pytest.raises(_Stop):
             _start(q, kind, False, None, 3, backend)
         assert seen == [want], (kind, backend, seen)
+
+
+def _noisy_knots(n: int = 24, seed: int = 12):
+    """n knots of a noisy sine (every k-th of 400 noisy points): their polygon inflects where the noise
+    does, so a radius family's interpolant needs clothoid spans there."""
+    q, _, _, _ = noisy_held_out(seed, "sine", 400)
+    return q[np.round(np.linspace(0, len(q) - 1, n)).astype(int)]
+
+
+def test_mixed_interpolant_is_the_general_paths_spline():
+    # started from the clothoid interpolant, Newton reaches the spline the general path reaches from its
+    # own start on the same span kinds (where that converges): the same solution, not an approximation
+    import warnings
+
+    from symspiral.core.fit_families import inflection_spans, mixed_interpolant
+
+    z = _noisy_knots()
+    opts = dict(kind="lac:2", **inflection_spans("lac:2", z, False))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sp = mixed_interpolant(z, "lac:2", opts, "auto")
+        assert sp is not None and sp.converged
+        ref = ss.interpolate(z, kind="lac:2", span_kinds={i: f for i, f in enumerate(sp.families) if f == "clothoid"})
+    assert tuple(ref.families) == tuple(sp.families)
+    assert set(opts["span_kinds"]) <= {i for i, f in enumerate(sp.families) if f == "clothoid"}
+    np.testing.assert_allclose(sp.points, z, rtol=0, atol=0)
+    for name in ("ds", "theta"):
+        np.testing.assert_allclose(getattr(sp, name), getattr(ref, name), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(1 / sp.rho, 1 / ref.rho, rtol=0, atol=1e-8)
+    fams = np.asarray(sp.families)
+    own = np.flatnonzero(fams == "lac:2")
+    assert len(own) and np.all(np.sign(sp.rho[own]) == np.sign(sp.rho[own + 1]))  # its own spans never inflect
+
+
+def test_a_growth_that_follows_noise_stops_and_one_on_exact_data_does_not():
+    from symspiral.core import fit_grow as G
+    from symspiral.core.problem import Frame
+
+    q, _, _, tol = noisy_held_out(41, "ellipse", 600)
+    frame = Frame.of(q)
+    qf, tf = frame.to_frame(q), tol / frame.scale
+    a = G.grow(qf, qf, tf, "clothoid", False, None, "auto", cap=75, stall=2)
+    b = G.grow(qf, qf, tf, "clothoid", False, None, "auto", cap=75)
+    assert a.max_distance > tf and b.max_distance > tf  # noise followed: neither reaches tol
+    assert G._STALL_KNOTS <= len(a.idx) < len(b.idx)
+    u = np.linspace(0.2, 2 * np.pi - 0.2, 600)  # exact samples: every round halves the distance or better
+    c = np.c_[3 * np.cos(u), np.sin(u)]
+    frame = Frame.of(c)
+    cf = frame.to_frame(c)
+    tc = 1e-4 * float(np.hypot(*np.ptp(cf, axis=0)))
+    a = G.grow(cf, cf, tc, "clothoid", False, None, "auto", cap=75, stall=2)
+    b = G.grow(cf, cf, tc, "clothoid", False, None, "auto", cap=75)
+    assert np.array_equal(a.idx, b.idx) and a.max_distance <= tc
+
+
+def test_an_interpolation_error_of_a_subset_names_the_datas_points():
+    from symspiral.core.fit_grow import in_data_numbers
+
+    idx = np.array([0, 10, 20, 30, 40])
+    assert in_data_numbers("points 1, 2 and 3 are collinear: span 2 cannot", idx, 41, False) == \
+        "points 10, 20 and 30 are collinear: span 2 (data points 20 to 30) cannot"
+    assert in_data_numbers("between points 4 and 5: span 4", idx, 50, True) == \
+        "between points 40 and 0: span 4 (data points 40 to 0)"
+    from test_fit_heldout import held_out
+
+    q, _, _ = held_out(np.random.default_rng(0), "sine", 200)
+    with pytest.raises(ss.InputError) as err:  # an end tangent the first chord's turning cannot take
+        ss.fit(q, 1e-2 * float(np.ptp(q)), kind="logspiral", end_tangents=(0.0, 0.0))
+    msg = str(err.value)
+    assert "span 0 (data points 0 to " in msg
+    last = int(msg.split("span 0 (data points 0 to ")[1].split(")")[0])
+    assert 0 < last < len(q) - 1  # a data point inside the data (the subset's knot 1), not the knot number 1
