@@ -208,7 +208,8 @@ def mixed_interpolant(points, key: str, opts: dict, backend: str):
     start is not available or its Newton does not converge (the caller then interpolates as before).
     A LoopWarning is issued as :func:`symspiral.interpolate` issues it."""
     from ..errors import ConvergenceError, InputError
-    from .solver import _polished, _warn_loops, build_problem, interpolate, solve, spline_from_solution
+    from .solver import (Solution, _finished, _newton_on, _polished, _warn_loops, build_problem, interpolate,
+                         resolve_backend, spline_from_solution)
 
     shape = {k: v for k, v in opts.items() if k not in ("backend", "polish")}
     try:
@@ -242,11 +243,18 @@ def mixed_interpolant(points, key: str, opts: dict, backend: str):
         u[lay.theta_knot(np.arange(lay.T + 1))] = sc.theta
         if not np.all(np.isfinite(u)):
             return None
+        # Newton from that start alone (not solve()'s fallbacks from other starts and by continuation, which
+        # cost seconds where this start fails: the caller decides what then)
+        be = resolve_backend(backend)
         with np.errstate(all="ignore"):
-            sol = solve(prob, backend=backend, start=prob.to_frame_units(u))
-        if not sol.converged:
+            res = _newton_on(prob, prob.system(be), prob.to_frame_units(u), tol=1e-12, maxiter=50, callback=None)
+        if not res.converged:
             return None
-        spline = spline_from_solution(sol)
+        x = res.x
+        if prob.n_equations == prob.n_unknowns and prob.formulation == "full":
+            x = _finished(prob.system(be), x, res.history)  # rows at their own rounding level, as solve()
+        spline = spline_from_solution(Solution(prob, x, True, int(res.iterations), float(res.residual),
+                                               [float(h) for h in res.history], res.message, list(prob.rows)))
     except (ConvergenceError, InputError, ValueError, np.linalg.LinAlgError):
         return None
     _warn_loops(spline)

@@ -108,6 +108,11 @@ def _interpolant(z, idx, key, closed, end_tangents, backend, polish=False):
             from .fit_families import mixed_interpolant  # interpolant (the compiled solve takes one family)
 
             sp = mixed_interpolant(z[idx], key, opts, backend)
+            if sp is None and polish is False:
+                # (a growth's subset: the general path from its own start failed too wherever measured, after
+                # 1-4 s of continuation; the growth takes a denser subset as after any failure)
+                raise ConvergenceError(f"no {key} interpolant of {len(idx)} points with clothoid spans from the "
+                                       f"clothoid interpolant's start")
         if sp is None:
             sp = interpolate(z[idx], **opts)
     loops = any(issubclass(w.category, LoopWarning) for w in caught)
