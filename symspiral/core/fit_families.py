@@ -206,14 +206,15 @@ def mixed_interpolant(points, key: str, opts: dict, backend: str):
     closed contour), started from the clothoid interpolant of the same points and end tangents, with
     clothoid spans added where that one's curvature says so (the module's docstring); None when that
     start is not available or its Newton does not converge (the caller then interpolates as before).
-    A LoopWarning is issued as :func:`symspiral.interpolate` issues it."""
+    A LoopWarning is issued as :func:`symspiral.interpolate` issues it; an InputError of the problem
+    itself (the points, the options) is raised as :func:`symspiral.interpolate` raises it."""
     from ..errors import ConvergenceError, InputError
     from .solver import (Solution, _finished, _newton_on, _polished, _warn_loops, build_problem, interpolate,
                          resolve_backend, spline_from_solution)
 
     shape = {k: v for k, v in opts.items() if k not in ("backend", "polish")}
+    prob = build_problem(points, **shape)  # (an InputError here is the general path's own: raised)
     try:
-        prob = build_problem(points, **shape)
         lay = prob.layout
         if lay.free_points or lay.tangent_multiplicity or lay.T != lay.n or lay.K != lay.n:
             return None  # single knots and tangents only (the fit's interpolants)
