@@ -22,13 +22,15 @@ interpolation refusing the knots; ``spline.families`` says which spans are cloth
 
 **Interpolants with clothoid spans** (:func:`mixed_interpolant`).  The compiled whole solve takes one
 family; the general Newton on a radius family with clothoid spans, from its own start, often wanders (the
-Jacobian singular after 50 steps) and then retries pins by continuation: 14 s for ``lac:2`` on 2,000 noisy
-points of a sine, most of it in interpolants that failed.  Such an interpolant is started instead from the
+Jacobian singular after 50 steps) and then retries pins by continuation: 14–20 s for ``lac:2`` on 2,000
+noisy points of a sine, most of it in interpolants that failed.  Such an interpolant is started instead from the
 clothoid interpolant of the same knots and end tangents (compiled, O(n)): a G2 curve through the same
 points, near the family's where both exist.  A span whose clothoid curvature changes sign, comes near
 zero or turns against the knots' polygon is made a clothoid span too (no radius span can follow it there:
 its radii keep one sign); Newton from that start converges in 5–9 steps on the sets measured.  When it
-does not, the general path runs as before.
+does not, a growth's subset counts as failed (:func:`symspiral.core.fit_grow.grow` takes a denser one, as
+after any failure: the general path failed there too wherever measured, after seconds of continuation);
+the other callers run the general path as before.
 
 **Where the clothoid spans go** (:func:`fairer_on_clothoid_knots`).  Placed by the turning of a noisy
 fit's knots, the clothoid spans sit where the noise inflects, and the family's spans beside them keep the
