@@ -37,6 +37,7 @@ from ..errors import ConvergenceError, InputError
 
 __all__ = ["grow", "prune", "smooth", "Grown", "EndConditions"]
 
+_STALL_KNOTS = 24  # knots a growth with ``stall`` has at least before it stops for stalling
 _LARGE = 20_000  # data counts above which a fit takes the cheaper paths (no knot moving, no retries of large subsets)
 
 
@@ -102,7 +103,18 @@ def _interpolant(z, idx, key, closed, end_tangents, backend, polish=False):
     opts.update(inflection_spans(key, z[idx], closed))
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LoopWarning)
-        sp = interpolate(z[idx], **opts)
+        sp = None
+        if opts.get("span_kinds") and not closed:  # clothoid spans in a radius family: from the clothoid's
+            from .fit_families import mixed_interpolant  # interpolant (the compiled solve takes one family)
+
+            sp = mixed_interpolant(z[idx], key, opts, backend)
+            if sp is None and polish is False:
+                # (a growth's subset: the general path from its own start failed too wherever measured, after
+                # 1-4 s of continuation; the growth takes a denser subset as after any failure)
+                raise ConvergenceError(f"no {key} interpolant of {len(idx)} points with clothoid spans from the "
+                                       f"clothoid interpolant's start")
+        if sp is None:
+            sp = interpolate(z[idx], **opts)
     loops = any(issubclass(w.category, LoopWarning) for w in caught)
     kappa = sp.kappa if sp.kappa is not None else 1.0 / np.asarray(sp.rho, float)
     state = _make_state(tuple(sp.families), np.asarray(kappa, float), np.asarray(sp.ds, float),
@@ -152,6 +164,30 @@ def nearest(state, q, spans, t, d, which, backend, reach: int = 3):
     return d
 
 
+def in_data_numbers(message: str, idx, m: int, closed: bool) -> str:
+    """An interpolation error's ``message`` about the knots ``idx`` (indices into the m data points)
+    told in the data's numbers: each "point k" (also "points i, j and k") becomes the data point idx[k],
+    and each "span i" gets the data points it joins, "span i (data points a to b)"."""
+    import re
+
+    kn = np.append(idx, m) if closed else np.asarray(idx)
+
+    def point(k: int) -> int:
+        return int(kn[k] % m) if 0 <= k < len(kn) else k
+
+    def points(mt):
+        return re.sub(r"\d+", lambda d: str(point(int(d.group()))), mt.group())
+
+    def span(mt):
+        i = int(mt.group(1))
+        if not 0 <= i < len(kn) - 1:
+            return mt.group()
+        return f"span {i} (data points {point(i)} to {point(i + 1)})"
+
+    out = re.sub(r"\bpoints? \d+(?:(?:, | and )\d+)*", points, message)
+    return re.sub(r"\bspan (\d+)", span, out)
+
+
 def _measure(q, z, idx, key, closed, end_tangents, backend) -> Grown:
     sp, state, loops = _interpolant(z, idx, key, closed, end_tangents, backend)
     spans, t, d = distances(state, q, idx, backend)
@@ -178,7 +214,7 @@ def reduced(m: int, closed: bool, size: int = 10_000) -> np.ndarray:
 
 
 def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *, n0: int = 8,
-         cap: Optional[int] = None, report=None, start=None, local: bool = False) -> Grown:
+         cap: Optional[int] = None, report=None, start=None, local: bool = False, stall: int = 0) -> Grown:
     """Interpolants of z on a growing subset of its points until the data q are within ``tol``.
 
     Parameters
@@ -197,6 +233,13 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
     local : bool
         A subset without an interpolant is made denser only next to the knots its round added (not
         everywhere), up to 8 times at any size: for knots added locally (:func:`chase`).
+    stall : int
+        When positive, the growth also stops (over ``tol``) once ``stall`` consecutive rounds have each
+        failed to halve the largest distance, with at least :data:`_STALL_KNOTS` knots: interpolants of
+        noisy points follow the noise, so their largest distance stays at a few noise levels however
+        many knots are added, where on samples of a smooth curve it falls by the knot spacing's square
+        or faster each round (an interval split in two: its distance about a quarter).  For a first,
+        capped try whose failure leads to other candidates (smoothed data), never for the last resort.
 
     Returns
     -------
@@ -205,14 +248,15 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
     """
     m = len(q)
     idx = _even(m, n0, closed) if start is None else np.asarray(start, int)
-    failures, last, refused = 0, None, None
+    failures, last, refused, flat, prev = 0, None, None, 0, None
     while True:
         try:
             g = _measure(q, z, idx, key, closed, end_tangents, backend)
         except (ConvergenceError, InputError) as exc:
             # (an InputError of a radius family's Newton, "the Jacobian is singular", as of lac:2 on 9 knots
             # of a noisy arc: a denser subset is tried as after a ConvergenceError; raised if none interpolates)
-            refused = exc if isinstance(exc, InputError) and refused is None else refused
+            if isinstance(exc, InputError) and refused is None:
+                refused = InputError(in_data_numbers(str(exc), idx, m, closed))
             g = None
             if not closed and end_tangents is None:  # the cubic's end tangents may admit no spline
                 try:
@@ -252,6 +296,11 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
             report(g, f"interpolated {len(idx)} points")
         if not len(bad) or (cap is not None and len(idx) >= cap):
             return g
+        if stall:  # the largest distance not halved by a round: noise followed (see ``stall``)
+            flat = flat + 1 if prev is not None and g.max_distance > 0.5 * prev else 0
+            if flat >= stall and len(idx) >= _STALL_KNOTS:
+                return g
+        prev = g.max_distance
         # the worst point of each interval over tol, kept in the interval's middle half
         lo, hi = kn[bad], kn[bad + 1]
         order = np.lexsort((g.d, iv))  # points by interval, then distance: the last of each run is its worst
