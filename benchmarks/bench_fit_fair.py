@@ -161,8 +161,105 @@ def exact_bound(clean, q, tol, closed, iterations: int = 25) -> dict:
             if len(cur.L) + int(mask.sum()) <= 400:
                 cur, sig = F._split(cur, sig, qf, mask, "numpy")
                 splits, stall, radius = splits + 1, 0, max(radius, 0.05)
-    return dict(exact_d=float(best.max() / tol), exact_over=int(np.sum(best > tol)), pattern_d=cur.dmax / tf,
-                spans=len(cur.L))
+    out = dict(exact_d=float(best.max() / tol), exact_over=int(np.sum(best > tol)), pattern_d=cur.dmax / tf,
+               spans=len(cur.L))
+    if cur.dmax > tf:
+        out.update(first_order(cur, sig, qf, tf))
+    return out
+
+
+def _length_columns(cur, sel):
+    """e_k · ∂c/∂L_i of the residuals ``sel`` of the curve ``cur`` (each point at its fixed fraction of its
+    span), and the held conditions' ∂g/∂L_i (a closed contour's closure), by central differences of the
+    chain (step 1e-6 of the span): ((len(sel), n), (k, n))."""
+    from symspiral.core import fit_fair as F
+    from symspiral.core.fit_points import _evaluate, _make_state
+
+    j = cur.rows[sel]
+    cols = np.zeros((len(sel), len(cur.L)))
+    held = np.zeros((len(F._held(cur)[0]), len(cur.L)))
+    for i in range(len(cur.L)):  # a diagnostic: n chains of n spans
+        h = 1e-6 * cur.L[i]
+        p, g_ = [], []
+        for sgn in (1.0, -1.0):
+            L = cur.L.copy()
+            L[i] += sgn * h
+            g = F._Geom(cur.kappa, L, cur.theta[0], cur.P[0], cur.closed, cur.hold, cur.families)
+            g_.append(F._held(g)[0])
+            st = _make_state(g.families, g.kappa, g.L, g.theta, g.P, cur.closed)
+            p.append(_evaluate(st, st.u, cur.spans[j], cur.t[j], backend="numpy")["p"])
+        cols[:, i] = np.einsum("mc,mc->m", cur.e[sel], p[0] - p[1]) / (2 * h)
+        held[:, i] = (g_[0] - g_[1]) / (2 * h)
+    return cols, held
+
+
+def _linear_optimum(cur, sig, J, r, extra=None, radius: float = 1.0) -> float:
+    """The least largest |r_k − J_k x| (a row per residual component, each bounded alone: a relaxation of an
+    end point's length, so never above the fair step's own model) over knot-curvature changes of pattern
+    ``sig`` within ``radius`` × the curvature's range, a rigid motion and scale within 0.05, and the
+    ``extra`` columns (span lengths, with their held conditions' rows) within half the shortest span; the
+    held conditions (a closed contour's closure) linearised as equalities."""
+    from symspiral.core import fit_fair as F
+
+    n = len(cur.L)
+    res, C = F._held(cur)
+    if extra is not None:
+        extra, held = extra
+        C = np.hstack([C, held])
+    A = J if extra is None else np.hstack([J, extra])
+    cn = np.maximum(np.abs(A).max(axis=0), 1e-300)
+    As = A / cn
+    N = A.shape[1]
+    D = np.zeros((n, N + 1))  # σ_i (Δκ_i + δκ_{i+1} − δκ_i) ≥ 0
+    i = np.arange(n)
+    D[i, 5 + i], D[i, 4 + i] = -sig / cn[5 + i], sig / cn[4 + i]
+    one = np.ones((len(r), 1))
+    A_ub = np.vstack([np.hstack([-As, -one]), np.hstack([As, -one]), D])
+    b_ub = np.concatenate([-r, r, sig * np.diff(cur.kappa)])
+    scale = max(float(np.ptp(cur.kappa)), 1.0 / float(cur.L.sum()))
+    box = np.concatenate([np.full(4, 0.05), np.full(n + 1, radius * scale),
+                          np.full(N - n - 5, 0.5 * float(cur.L.min()))]) * cn
+    cost = np.zeros(N + 1)
+    cost[-1] = 1.0
+    A_eq = b_eq = None
+    if len(res):
+        A_eq, b_eq = np.hstack([C / cn, np.zeros((len(res), 1))]), -res
+    z = F._solve_lp(cost, A_ub, b_ub, A_eq, b_eq, np.column_stack([np.append(-box, 0.0), np.append(box, np.inf)]))
+    return float("inf") if z is None else float(np.max(np.abs(r - As @ z[:-1])))
+
+
+def first_order(cur, sig, qf, tf) -> dict:
+    """Is the pattern search's last curve (over tol) first-order stationary?  The linear model's least
+    largest distance on the residuals the fair step's programs hold, with (a) the knot curvatures, rigid
+    motion and scale free (a wide trust region), (b) the span lengths free as well (the knots' positions),
+    (c) each extremum of the pattern moved by 1 or 4 spans either way (the curvatures free).  All at or
+    above the measured distance: no first-order change of these lowers it (a local statement, not a
+    lower bound on the pattern's least distance)."""
+    from symspiral.core import fit_fair as F
+
+    sel = F._select(cur, tf, np.zeros(len(qf), bool))
+    j = cur.rows[sel]
+    J = F._rows(cur, cur.P, cur.spans[j], cur.t[j], cur.c[j], cur.e[sel])[0]
+    r = cur.r[sel]
+    lin = _linear_optimum(cur, sig, J, r)
+    lin_len = _linear_optimum(cur, sig, J, r, _length_columns(cur, sel))
+    moved = float("inf")
+    n = len(cur.L)
+    for k in np.flatnonzero(sig[1:] != sig[:-1]) + 1:  # the extremum between spans k − 1 and k
+        for sh in (-4, -1, 1, 4):
+            s2 = sig.copy()
+            if sh < 0:
+                s2[max(k + sh, 0):k] = sig[k]
+            else:
+                s2[k:min(k + sh, n)] = sig[k - 1]
+            if np.count_nonzero(s2[1:] != s2[:-1]) == np.count_nonzero(sig[1:] != sig[:-1]):
+                moved = min(moved, _linear_optimum(cur, s2, J, r))
+    # the points at the largest distance (within 0.1 %): their number and the sign changes of their residuals
+    act = np.flatnonzero(cur.d >= 0.999 * cur.dmax)
+    act = act[np.argsort(cur.spans[act] + cur.t[act])]
+    sgn = np.sign(cur.r[act])
+    return dict(lin=lin / tf, lin_len=lin_len / tf, lin_moved=moved / tf, active=len(act),
+                alternations=int(np.count_nonzero(sgn[1:] != sgn[:-1])))
 
 
 def run(seeds, n, bound: bool = True, own: bool = True):
@@ -223,12 +320,24 @@ def report(rows, load) -> str:
                 "within tol exists and the fit missed it; above 1 this search found none. That is a search's result "
                 "(an upper bound on the least distance of the pattern), not a proof that none exists: no lower bound "
                 "is established here.", "",
+                "*First order* (`first_order`, where the search ended over tol): the linear model's least largest "
+                "distance at the search's last curve, on the residuals its programs hold, (a) the knot curvatures, "
+                "rigid motion and scale free in a wide trust region, (b) the span lengths (knot positions, by "
+                "central differences) free too, (c) an extremum of the pattern moved by 1 or 4 spans either way; "
+                "then the points at the largest distance (within 0.1 %) and the sign changes of their residuals "
+                "along the curve. Where (a)–(c) are at the measured distance the curve is first-order stationary: "
+                "no small change of the pattern's curve lowers its distance (a local optimum of the search, still "
+                "no lower bound); where they are below 1 the linear model sees a curve within tol that the steps "
+                "did not reach.", "",
                 "| set | family | points | noise | exact extrema | with the fair step | exact curve: d/tol, points over "
-                "| exact pattern: least d/tol (spans) |", "|---|---|---|---|---|---|---|---|"]
+                "| exact pattern: least d/tol (spans) | first order: (a), (b), (c) | active points, sign changes |",
+                "|---|---|---|---|---|---|---|---|---|---|"]
         for r in over:
             b = r["bound"]
+            fo = (f"{b['lin']:.4f}, {b['lin_len']:.4f}, {b['lin_moved']:.4f} | {b['active']}, {b['alternations']}"
+                  if "lin" in b else "— | —")
             out.append(f"| {r['set']} | {r['family']} | {r['m']} | {r['noise']:g} | {r['exact']} | {r['new']['ext']} | "
-                       f"{b['exact_d']:.3f}, {b['exact_over']} | {b['pattern_d']:.3f} ({b['spans']}) |")
+                       f"{b['exact_d']:.3f}, {b['exact_over']} | {b['pattern_d']:.4f} ({b['spans']}) | {fo} |")
     out += ["", "Every case:", "", "| set | family | points | noise | exact extrema | with: extrema, spans, d/tol, CPU s | "
             "without: extrema, spans, d/tol, CPU s |", "|---|---|---|---|---|---|---|"]
 
