@@ -1,7 +1,7 @@
 """Curvature extrema of noisy fits at tol = 3σ, with and without the fair step (core/fit_fair.py).
 
 Usage: python benchmarks/bench_fit_fair.py [--seeds 7,11,23] [--cases 16] [--no-own] [--no-bound]
-       [--out benchmarks/results/fit_fair.md]
+       [--polish STEPS] [--only SEED:FAMILY:POINTS,...] [--out benchmarks/results/fit_fair.md]
 
 Held-out noisy curves (tests/test_fit_heldout.py's generator: open ellipse arcs of axis ratio 1.5–6,
 closed superellipses, sines, log spirals; 150–2,000 points; Gaussian noise of 1e-4 and 1e-3 of the size),
@@ -98,14 +98,16 @@ def one(q, tol, closed, fair: bool) -> dict:
                 ext=res.fairness["extrema"], loops=len(res.spline.warnings), cpu=cpu, fair_cpu=spent[0])
 
 
-def exact_bound(clean, q, tol, closed, iterations: int = 25) -> dict:
+def exact_bound(clean, q, tol, closed, iterations: int = 25, polish: int = 0) -> dict:
     """Why a fit has more extrema than the exact curve: the exact curve's own largest distance to the
     noisy data (against 40 samples per point of a cubic spline through the clean points), and the least
     largest distance reached by clothoid splines with the exact curve's curvature pattern: the clean data
     fitted within tol/100, each span divided in up to 4 (the curve unchanged; to some 240 spans), then linearised minimax steps
     with that pattern held (symspiral.core.fit_fair's linear programs; stopped within tol), the spans of the points
     over 0.9 tol halved where the steps stall (up to three times, at most 400 spans).  A search, not a proof: its
-    least distance bounds the least one of the pattern from above only."""
+    least distance bounds the least one of the pattern from above only.  Where it ends over tol, its last curve
+    is tested to first order (:func:`first_order`), and with ``polish`` > 0, where that test's linear model sees
+    a curve within tol, up to ``polish`` more steps are taken by :func:`polish_steps`."""
     from scipy.interpolate import CubicSpline
     from scipy.spatial import cKDTree
 
@@ -165,7 +167,41 @@ def exact_bound(clean, q, tol, closed, iterations: int = 25) -> dict:
                spans=len(cur.L))
     if cur.dmax > tf:
         out.update(first_order(cur, sig, qf, tf))
+        if polish and out["lin"] < 1.0:
+            d, k = polish_steps(cur, sig, qf, tf, polish)
+            out.update(polished_d=d / tf, polish_steps=k)
     return out
+
+
+def polish_steps(cur, sig, qf, tf, steps: int):
+    """Linearised minimax steps of pattern ``sig`` from ``cur`` holding every residual (no selection, so no
+    point comes up unseen), the step halved or quartered when the whole one measures no better, the trust
+    region ×1.5 after a kept step and ×0.3 after a refused one; stopped within tol.  Returns (the least
+    largest distance reached, steps taken).  Slow (a program of every residual per step): a diagnostic."""
+    from symspiral.core import fit_fair as F
+
+    scale = max(float(np.ptp(cur.kappa)), 1.0 / float(cur.L.sum()))
+    radius, k = 0.01, 0
+    while k < steps and cur.dmax > tf:
+        k += 1
+        sol = F._step(cur, np.arange(len(cur.r)), sig, np.zeros(len(cur.kappa)), radius, scale)
+        if sol is None:
+            radius *= 2.0
+            continue
+        kept = None
+        for a in (1.0, 0.5, 0.25):
+            try:
+                new = F._apply(cur, a * sol[0], qf, "numpy")
+            except ValueError:
+                continue
+            if new.dmax < cur.dmax:
+                kept = new
+                break
+        if kept is None:
+            radius *= 0.3
+        else:
+            cur, radius = kept, radius * 1.5
+    return cur.dmax, k
 
 
 def _length_columns(cur, sel):
@@ -262,15 +298,17 @@ def first_order(cur, sig, qf, tf) -> dict:
                 alternations=int(np.count_nonzero(sgn[1:] != sgn[:-1])))
 
 
-def run(seeds, n, bound: bool = True, own: bool = True):
+def run(seeds, n, bound: bool = True, own: bool = True, polish: int = 0, only=None):
     rows = []
     cases = [c for s in seeds for c in held_out_cases(s, n)] + (list(own_cases()) if own else [])
     for info, q, tol, clean in cases:
+        if only and (info["set"].split()[-1], info["family"], str(info["m"])) not in only:
+            continue
         a = one(q, tol, info["closed"], True)  # interleaved: with, then without, the fair step
         b = one(q, tol, info["closed"], False)
         row = dict(info, new=a, old=b)
         if bound and a["ok"] and a["ext"] > info["exact"]:
-            row["bound"] = exact_bound(clean, q, tol, info["closed"])
+            row["bound"] = exact_bound(clean, q, tol, info["closed"], polish=polish)
         rows.append(row)
         print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
     return rows
@@ -336,8 +374,10 @@ def report(rows, load) -> str:
             b = r["bound"]
             fo = (f"{b['lin']:.4f}, {b['lin_len']:.4f}, {b['lin_moved']:.4f} | {b['active']}, {b['alternations']}"
                   if "lin" in b else "— | —")
+            pol = (f"; {b['polished_d']:.5f} after {b['polish_steps']} steps of every residual"
+                   if "polished_d" in b else "")
             out.append(f"| {r['set']} | {r['family']} | {r['m']} | {r['noise']:g} | {r['exact']} | {r['new']['ext']} | "
-                       f"{b['exact_d']:.3f}, {b['exact_over']} | {b['pattern_d']:.4f} ({b['spans']}) | {fo} |")
+                       f"{b['exact_d']:.3f}, {b['exact_over']} | {b['pattern_d']:.4f} ({b['spans']}){pol} | {fo} |")
     out += ["", "Every case:", "", "| set | family | points | noise | exact extrema | with: extrema, spans, d/tol, CPU s | "
             "without: extrema, spans, d/tol, CPU s |", "|---|---|---|---|---|---|---|"]
 
@@ -359,10 +399,14 @@ def main():
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "fit_fair.md"))
     ap.add_argument("--no-own", action="store_true", help="the held-out cases only")
     ap.add_argument("--no-bound", action="store_true", help="without exact_bound for the fits left with extra extrema")
+    ap.add_argument("--polish", type=int, default=0, help="steps of polish_steps where first_order sees tol reachable")
+    ap.add_argument("--only", default="", help="cases SEED:FAMILY:POINTS, comma-separated (all when empty)")
     a = ap.parse_args()
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
     ss.fit(np.c_[np.linspace(0, 3, 200), np.sin(np.linspace(0, 3, 200))], 1e-3)  # kernels loaded before timing
-    rows = run([int(s) for s in a.seeds.split(",")], a.cases, bound=not a.no_bound, own=not a.no_own)
+    only = {tuple(c.split(":")) for c in a.only.split(",") if c}
+    rows = run([int(s) for s in a.seeds.split(",")], a.cases, bound=not a.no_bound, own=not a.no_own,
+               polish=a.polish, only=only)
     load += " at the start; " + ", ".join(f"{x:.2f}" for x in os.getloadavg()) + " at the end"
     text = report(rows, load)
     pathlib.Path(a.out).write_text(text)
