@@ -372,7 +372,8 @@ def report(rows, load) -> str:
                 "|---|---|---|---|---|---|---|---|---|---|"]
         for r in over:
             b = r["bound"]
-            fo = (f"{b['lin']:.4f}, {b['lin_len']:.4f}, {b['lin_moved']:.4f} | {b['active']}, {b['alternations']}"
+            moved = f"{b['lin_moved']:.4f}" if "lin" in b and np.isfinite(b["lin_moved"]) else "— (no extremum)"
+            fo = (f"{b['lin']:.4f}, {b['lin_len']:.4f}, {moved} | {b['active']}, {b['alternations']}"
                   if "lin" in b else "— | —")
             pol = (f"; {b['polished_d']:.5f} after {b['polish_steps']} steps of every residual"
                    if "polished_d" in b else "")
