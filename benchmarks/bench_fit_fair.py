@@ -13,7 +13,9 @@ Reported: within tol (the reported distance and a brute-force one against dense 
 extrema against the exact curve's (one measure, :func:`symspiral.curves.fairness.fairness_of_samples`),
 CPU time (``time.process_time``) of each and the fair step's own share; for every fit with more extrema
 than the exact curve, how far the exact curve and the best curve of its curvature pattern are from the
-noisy data (:func:`exact_bound`).
+noisy data (:func:`exact_bound`), and whether that search's last curve is first-order stationary
+(:func:`first_order`); with ``--polish``, where the linear model still sees a curve within tol, the search
+is continued holding every residual (:func:`polish_steps`).
 """
 
 from __future__ import annotations
