@@ -170,16 +170,16 @@ def exact_bound(clean, q, tol, closed, iterations: int = 25, polish: int = 0) ->
     if cur.dmax > tf:
         out.update(first_order(cur, sig, qf, tf))
         if polish and out["lin"] < 1.0:
-            d, k = polish_steps(cur, sig, qf, tf, polish)
-            out.update(polished_d=d / tf, polish_steps=k)
+            pc, k = polish_steps(cur, sig, qf, tf, polish)
+            out.update(polished_d=pc.dmax / tf, polish_steps=k, **_measured(pc, qf, tf, closed))
     return out
 
 
 def polish_steps(cur, sig, qf, tf, steps: int):
     """Linearised minimax steps of pattern ``sig`` from ``cur`` holding every residual (no selection, so no
     point comes up unseen), the step halved or quartered when the whole one measures no better, the trust
-    region ×1.5 after a kept step and ×0.3 after a refused one; stopped within tol.  Returns (the least
-    largest distance reached, steps taken).  Slow (a program of every residual per step): a diagnostic."""
+    region ×1.5 after a kept step and ×0.3 after a refused one; stopped within tol.  Returns (the nearest
+    curve reached, steps taken).  Slow (a program of every residual per step): a diagnostic."""
     from symspiral.core import fit_fair as F
 
     scale = max(float(np.ptp(cur.kappa)), 1.0 / float(cur.L.sum()))
@@ -203,7 +203,26 @@ def polish_steps(cur, sig, qf, tf, steps: int):
             radius *= 0.3
         else:
             cur, radius = kept, radius * 1.5
-    return cur.dmax, k
+    return cur, k
+
+
+def _measured(cur, qf, tf, closed, per_span: int = 400) -> dict:
+    """The curve ``cur`` measured apart from the search: curvature extrema of dense samples
+    (:func:`symspiral.curves.fairness.fairness_of_samples`) and the largest distance of the data to the
+    nearest sample (at or above the true distance), over tol."""
+    from scipy.spatial import cKDTree
+
+    from symspiral.core.fit_points import _evaluate
+    from symspiral.curves.fairness import fairness_of_samples
+
+    n = len(cur.L)
+    sp = np.repeat(np.arange(n), per_span)
+    tt = np.tile((np.arange(per_span) + 0.5) / per_span, n)
+    ev = _evaluate(cur.state, cur.state.u, sp, tt, backend="numpy")
+    s = np.concatenate([[0.0], np.cumsum(cur.L)])[sp] + tt * cur.L[sp]
+    d, _ = cKDTree(ev["p"]).query(qf)
+    return dict(polished_extrema=fairness_of_samples(s, ev["kappa"], closed=closed)["extrema"],
+                polished_brute=float(d.max() / tf))
 
 
 def _length_columns(cur, sel):
@@ -368,7 +387,8 @@ def report(rows, load) -> str:
                 "along the curve. Where (a)–(c) are at the measured distance the curve is first-order stationary: "
                 "no small change of the pattern's curve lowers its distance (a local optimum of the search, still "
                 "no lower bound); where they are below 1 the linear model sees a curve within tol that the steps "
-                "did not reach.", "",
+                "did not reach (with `--polish`, `polish_steps` continues there holding every residual, and its curve "
+                "is measured apart: extrema of dense samples, the data's distance to the nearest sample).", "",
                 "| set | family | points | noise | exact extrema | with the fair step | exact curve: d/tol, points over "
                 "| exact pattern: least d/tol (spans) | first order: (a), (b), (c) | active points, sign changes |",
                 "|---|---|---|---|---|---|---|---|---|---|"]
@@ -377,7 +397,8 @@ def report(rows, load) -> str:
             moved = f"{b['lin_moved']:.4f}" if "lin" in b and np.isfinite(b["lin_moved"]) else "— (no extremum)"
             fo = (f"{b['lin']:.4f}, {b['lin_len']:.4f}, {moved} | {b['active']}, {b['alternations']}"
                   if "lin" in b else "— | —")
-            pol = (f"; {b['polished_d']:.5f} after {b['polish_steps']} steps of every residual"
+            pol = (f"; {b['polished_d']:.5f} after {b['polish_steps']} steps of every residual (measured apart: "
+                   f"{b['polished_extrema']} extrema, nearest of dense samples {b['polished_brute']:.5f})"
                    if "polished_d" in b else "")
             out.append(f"| {r['set']} | {r['family']} | {r['m']} | {r['noise']:g} | {r['exact']} | {r['new']['ext']} | "
                        f"{b['exact_d']:.3f}, {b['exact_over']} | {b['pattern_d']:.4f} ({b['spans']}){pol} | {fo} |")
