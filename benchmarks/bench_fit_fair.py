@@ -1,7 +1,7 @@
 """Curvature extrema of noisy fits at tol = 3σ, with and without the fair step (core/fit_fair.py).
 
 Usage: python benchmarks/bench_fit_fair.py [--seeds 7,11,23] [--cases 16] [--no-own] [--no-bound]
-       [--out benchmarks/results/fit_fair.md]
+       [--polish STEPS] [--only SEED:FAMILY:POINTS,...] [--out benchmarks/results/fit_fair.md]
 
 Held-out noisy curves (tests/test_fit_heldout.py's generator: open ellipse arcs of axis ratio 1.5–6,
 closed superellipses, sines, log spirals; 150–2,000 points; Gaussian noise of 1e-4 and 1e-3 of the size),
@@ -13,7 +13,9 @@ Reported: within tol (the reported distance and a brute-force one against dense 
 extrema against the exact curve's (one measure, :func:`symspiral.curves.fairness.fairness_of_samples`),
 CPU time (``time.process_time``) of each and the fair step's own share; for every fit with more extrema
 than the exact curve, how far the exact curve and the best curve of its curvature pattern are from the
-noisy data (:func:`exact_bound`).
+noisy data (:func:`exact_bound`), and whether that search's last curve is first-order stationary
+(:func:`first_order`); with ``--polish``, where the linear model still sees a curve within tol, the search
+is continued holding every residual (:func:`polish_steps`).
 """
 
 from __future__ import annotations
@@ -98,14 +100,16 @@ def one(q, tol, closed, fair: bool) -> dict:
                 ext=res.fairness["extrema"], loops=len(res.spline.warnings), cpu=cpu, fair_cpu=spent[0])
 
 
-def exact_bound(clean, q, tol, closed, iterations: int = 25) -> dict:
+def exact_bound(clean, q, tol, closed, iterations: int = 25, polish: int = 0) -> dict:
     """Why a fit has more extrema than the exact curve: the exact curve's own largest distance to the
     noisy data (against 40 samples per point of a cubic spline through the clean points), and the least
     largest distance reached by clothoid splines with the exact curve's curvature pattern: the clean data
     fitted within tol/100, each span divided in up to 4 (the curve unchanged; to some 240 spans), then linearised minimax steps
     with that pattern held (symspiral.core.fit_fair's linear programs; stopped within tol), the spans of the points
     over 0.9 tol halved where the steps stall (up to three times, at most 400 spans).  A search, not a proof: its
-    least distance bounds the least one of the pattern from above only."""
+    least distance bounds the least one of the pattern from above only.  Where it ends over tol, its last curve
+    is tested to first order (:func:`first_order`), and with ``polish`` > 0, where that test's linear model sees
+    a curve within tol, up to ``polish`` more steps are taken by :func:`polish_steps`."""
     from scipy.interpolate import CubicSpline
     from scipy.spatial import cKDTree
 
@@ -161,19 +165,171 @@ def exact_bound(clean, q, tol, closed, iterations: int = 25) -> dict:
             if len(cur.L) + int(mask.sum()) <= 400:
                 cur, sig = F._split(cur, sig, qf, mask, "numpy")
                 splits, stall, radius = splits + 1, 0, max(radius, 0.05)
-    return dict(exact_d=float(best.max() / tol), exact_over=int(np.sum(best > tol)), pattern_d=cur.dmax / tf,
-                spans=len(cur.L))
+    out = dict(exact_d=float(best.max() / tol), exact_over=int(np.sum(best > tol)), pattern_d=cur.dmax / tf,
+               spans=len(cur.L))
+    if cur.dmax > tf:
+        out.update(first_order(cur, sig, qf, tf))
+        if polish and out["lin"] < 1.0:
+            pc, k = polish_steps(cur, sig, qf, tf, polish)
+            out.update(polished_d=pc.dmax / tf, polish_steps=k, **_measured(pc, qf, tf, closed))
+    return out
 
 
-def run(seeds, n, bound: bool = True, own: bool = True):
+def polish_steps(cur, sig, qf, tf, steps: int):
+    """Linearised minimax steps of pattern ``sig`` from ``cur`` holding every residual (no selection, so no
+    point comes up unseen), the step halved or quartered when the whole one measures no better, the trust
+    region ×1.5 after a kept step and ×0.3 after a refused one; stopped within tol.  Returns (the nearest
+    curve reached, steps taken).  Slow (a program of every residual per step): a diagnostic."""
+    from symspiral.core import fit_fair as F
+
+    scale = max(float(np.ptp(cur.kappa)), 1.0 / float(cur.L.sum()))
+    radius, k = 0.01, 0
+    while k < steps and cur.dmax > tf:
+        k += 1
+        sol = F._step(cur, np.arange(len(cur.r)), sig, np.zeros(len(cur.kappa)), radius, scale)
+        if sol is None:
+            radius *= 2.0
+            continue
+        kept = None
+        for a in (1.0, 0.5, 0.25):
+            try:
+                new = F._apply(cur, a * sol[0], qf, "numpy")
+            except ValueError:
+                continue
+            if new.dmax < cur.dmax:
+                kept = new
+                break
+        if kept is None:
+            radius *= 0.3
+        else:
+            cur, radius = kept, radius * 1.5
+    return cur, k
+
+
+def _measured(cur, qf, tf, closed, per_span: int = 400) -> dict:
+    """The curve ``cur`` measured apart from the search: curvature extrema of dense samples
+    (:func:`symspiral.curves.fairness.fairness_of_samples`) and the largest distance of the data to the
+    nearest sample (at or above the true distance), over tol."""
+    from scipy.spatial import cKDTree
+
+    from symspiral.core.fit_points import _evaluate
+    from symspiral.curves.fairness import fairness_of_samples
+
+    n = len(cur.L)
+    sp = np.repeat(np.arange(n), per_span)
+    tt = np.tile((np.arange(per_span) + 0.5) / per_span, n)
+    ev = _evaluate(cur.state, cur.state.u, sp, tt, backend="numpy")
+    s = np.concatenate([[0.0], np.cumsum(cur.L)])[sp] + tt * cur.L[sp]
+    d, _ = cKDTree(ev["p"]).query(qf)
+    return dict(polished_extrema=fairness_of_samples(s, ev["kappa"], closed=closed)["extrema"],
+                polished_brute=float(d.max() / tf))
+
+
+def _length_columns(cur, sel):
+    """e_k · ∂c/∂L_i of the residuals ``sel`` of the curve ``cur`` (each point at its fixed fraction of its
+    span), and the held conditions' ∂g/∂L_i (a closed contour's closure), by central differences of the
+    chain (step 1e-6 of the span): ((len(sel), n), (k, n))."""
+    from symspiral.core import fit_fair as F
+    from symspiral.core.fit_points import _evaluate, _make_state
+
+    j = cur.rows[sel]
+    cols = np.zeros((len(sel), len(cur.L)))
+    held = np.zeros((len(F._held(cur)[0]), len(cur.L)))
+    for i in range(len(cur.L)):  # a diagnostic: n chains of n spans
+        h = 1e-6 * cur.L[i]
+        p, g_ = [], []
+        for sgn in (1.0, -1.0):
+            L = cur.L.copy()
+            L[i] += sgn * h
+            g = F._Geom(cur.kappa, L, cur.theta[0], cur.P[0], cur.closed, cur.hold, cur.families)
+            g_.append(F._held(g)[0])
+            st = _make_state(g.families, g.kappa, g.L, g.theta, g.P, cur.closed)
+            p.append(_evaluate(st, st.u, cur.spans[j], cur.t[j], backend="numpy")["p"])
+        cols[:, i] = np.einsum("mc,mc->m", cur.e[sel], p[0] - p[1]) / (2 * h)
+        held[:, i] = (g_[0] - g_[1]) / (2 * h)
+    return cols, held
+
+
+def _linear_optimum(cur, sig, J, r, extra=None, radius: float = 1.0) -> float:
+    """The least largest |r_k − J_k x| (a row per residual component, each bounded alone: a relaxation of an
+    end point's length, so never above the fair step's own model) over knot-curvature changes of pattern
+    ``sig`` within ``radius`` × the curvature's range, a rigid motion and scale within 0.05, and the
+    ``extra`` columns (span lengths, with their held conditions' rows) within half the shortest span; the
+    held conditions (a closed contour's closure) linearised as equalities."""
+    from symspiral.core import fit_fair as F
+
+    n = len(cur.L)
+    res, C = F._held(cur)
+    if extra is not None:
+        extra, held = extra
+        C = np.hstack([C, held])
+    A = J if extra is None else np.hstack([J, extra])
+    cn = np.maximum(np.abs(A).max(axis=0), 1e-300)
+    As = A / cn
+    N = A.shape[1]
+    D = np.zeros((n, N + 1))  # σ_i (Δκ_i + δκ_{i+1} − δκ_i) ≥ 0
+    i = np.arange(n)
+    D[i, 5 + i], D[i, 4 + i] = -sig / cn[5 + i], sig / cn[4 + i]
+    one = np.ones((len(r), 1))
+    A_ub = np.vstack([np.hstack([-As, -one]), np.hstack([As, -one]), D])
+    b_ub = np.concatenate([-r, r, sig * np.diff(cur.kappa)])
+    scale = max(float(np.ptp(cur.kappa)), 1.0 / float(cur.L.sum()))
+    box = np.concatenate([np.full(4, 0.05), np.full(n + 1, radius * scale),
+                          np.full(N - n - 5, 0.5 * float(cur.L.min()))]) * cn
+    cost = np.zeros(N + 1)
+    cost[-1] = 1.0
+    A_eq = b_eq = None
+    if len(res):
+        A_eq, b_eq = np.hstack([C / cn, np.zeros((len(res), 1))]), -res
+    z = F._solve_lp(cost, A_ub, b_ub, A_eq, b_eq, np.column_stack([np.append(-box, 0.0), np.append(box, np.inf)]))
+    return float("inf") if z is None else float(np.max(np.abs(r - As @ z[:-1])))
+
+
+def first_order(cur, sig, qf, tf) -> dict:
+    """Is the pattern search's last curve (over tol) first-order stationary?  The linear model's least
+    largest distance on the residuals the fair step's programs hold, with (a) the knot curvatures, rigid
+    motion and scale free (a wide trust region), (b) the span lengths free as well (the knots' positions),
+    (c) each extremum of the pattern moved by 1 or 4 spans either way (the curvatures free).  All at or
+    above the measured distance: no first-order change of these lowers it (a local statement, not a
+    lower bound on the pattern's least distance)."""
+    from symspiral.core import fit_fair as F
+
+    sel = F._select(cur, tf, np.zeros(len(qf), bool))
+    j = cur.rows[sel]
+    J = F._rows(cur, cur.P, cur.spans[j], cur.t[j], cur.c[j], cur.e[sel])[0]
+    r = cur.r[sel]
+    lin = _linear_optimum(cur, sig, J, r)
+    lin_len = _linear_optimum(cur, sig, J, r, _length_columns(cur, sel))
+    moved = float("inf")
+    n = len(cur.L)
+    for k in np.flatnonzero(sig[1:] != sig[:-1]) + 1:  # the extremum between spans k − 1 and k
+        for sh in (-4, -1, 1, 4):
+            s2 = sig.copy()
+            if sh < 0:
+                s2[max(k + sh, 0):k] = sig[k]
+            else:
+                s2[k:min(k + sh, n)] = sig[k - 1]
+            if np.count_nonzero(s2[1:] != s2[:-1]) == np.count_nonzero(sig[1:] != sig[:-1]):
+                moved = min(moved, _linear_optimum(cur, s2, J, r))
+    # the points at the largest distance (within 0.1 %): their number and the sign changes of their residuals
+    act = np.flatnonzero(cur.d >= 0.999 * cur.dmax)
+    act = act[np.argsort(cur.spans[act] + cur.t[act])]
+    sgn = np.sign(cur.r[act])
+    return dict(lin=lin / tf, lin_len=lin_len / tf, lin_moved=moved / tf, active=len(act),
+                alternations=int(np.count_nonzero(sgn[1:] != sgn[:-1])))
+
+
+def run(seeds, n, bound: bool = True, own: bool = True, polish: int = 0, only=None):
     rows = []
     cases = [c for s in seeds for c in held_out_cases(s, n)] + (list(own_cases()) if own else [])
     for info, q, tol, clean in cases:
+        if only and (info["set"].split()[-1], info["family"], str(info["m"])) not in only:
+            continue
         a = one(q, tol, info["closed"], True)  # interleaved: with, then without, the fair step
         b = one(q, tol, info["closed"], False)
         row = dict(info, new=a, old=b)
         if bound and a["ok"] and a["ext"] > info["exact"]:
-            row["bound"] = exact_bound(clean, q, tol, info["closed"])
+            row["bound"] = exact_bound(clean, q, tol, info["closed"], polish=polish)
         rows.append(row)
         print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
     return rows
@@ -223,12 +379,29 @@ def report(rows, load) -> str:
                 "within tol exists and the fit missed it; above 1 this search found none. That is a search's result "
                 "(an upper bound on the least distance of the pattern), not a proof that none exists: no lower bound "
                 "is established here.", "",
+                "*First order* (`first_order`, where the search ended over tol): the linear model's least largest "
+                "distance at the search's last curve, on the residuals its programs hold, (a) the knot curvatures, "
+                "rigid motion and scale free in a wide trust region, (b) the span lengths (knot positions, by "
+                "central differences) free too, (c) an extremum of the pattern moved by 1 or 4 spans either way; "
+                "then the points at the largest distance (within 0.1 %) and the sign changes of their residuals "
+                "along the curve. Where (a)–(c) are at the measured distance the curve is first-order stationary: "
+                "no small change of the pattern's curve lowers its distance (a local optimum of the search, still "
+                "no lower bound); where they are below 1 the linear model sees a curve within tol that the steps "
+                "did not reach (with `--polish`, `polish_steps` continues there holding every residual, and its curve "
+                "is measured apart: extrema of dense samples, the data's distance to the nearest sample).", "",
                 "| set | family | points | noise | exact extrema | with the fair step | exact curve: d/tol, points over "
-                "| exact pattern: least d/tol (spans) |", "|---|---|---|---|---|---|---|---|"]
+                "| exact pattern: least d/tol (spans) | first order: (a), (b), (c) | active points, sign changes |",
+                "|---|---|---|---|---|---|---|---|---|---|"]
         for r in over:
             b = r["bound"]
+            moved = f"{b['lin_moved']:.4f}" if "lin" in b and np.isfinite(b["lin_moved"]) else "— (no extremum)"
+            fo = (f"{b['lin']:.4f}, {b['lin_len']:.4f}, {moved} | {b['active']}, {b['alternations']}"
+                  if "lin" in b else "— | —")
+            pol = (f"; {b['polished_d']:.5f} after {b['polish_steps']} steps of every residual (measured apart: "
+                   f"{b['polished_extrema']} extrema, nearest of dense samples {b['polished_brute']:.5f})"
+                   if "polished_d" in b else "")
             out.append(f"| {r['set']} | {r['family']} | {r['m']} | {r['noise']:g} | {r['exact']} | {r['new']['ext']} | "
-                       f"{b['exact_d']:.3f}, {b['exact_over']} | {b['pattern_d']:.3f} ({b['spans']}) |")
+                       f"{b['exact_d']:.3f}, {b['exact_over']} | {b['pattern_d']:.4f} ({b['spans']}){pol} | {fo} |")
     out += ["", "Every case:", "", "| set | family | points | noise | exact extrema | with: extrema, spans, d/tol, CPU s | "
             "without: extrema, spans, d/tol, CPU s |", "|---|---|---|---|---|---|---|"]
 
@@ -250,10 +423,14 @@ def main():
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "fit_fair.md"))
     ap.add_argument("--no-own", action="store_true", help="the held-out cases only")
     ap.add_argument("--no-bound", action="store_true", help="without exact_bound for the fits left with extra extrema")
+    ap.add_argument("--polish", type=int, default=0, help="steps of polish_steps where first_order sees tol reachable")
+    ap.add_argument("--only", default="", help="cases SEED:FAMILY:POINTS, comma-separated (all when empty)")
     a = ap.parse_args()
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
     ss.fit(np.c_[np.linspace(0, 3, 200), np.sin(np.linspace(0, 3, 200))], 1e-3)  # kernels loaded before timing
-    rows = run([int(s) for s in a.seeds.split(",")], a.cases, bound=not a.no_bound, own=not a.no_own)
+    only = {tuple(c.split(":")) for c in a.only.split(",") if c}
+    rows = run([int(s) for s in a.seeds.split(",")], a.cases, bound=not a.no_bound, own=not a.no_own,
+               polish=a.polish, only=only)
     load += " at the start; " + ", ".join(f"{x:.2f}" for x in os.getloadavg()) + " at the end"
     text = report(rows, load)
     pathlib.Path(a.out).write_text(text)
