@@ -782,3 +782,26 @@ def test_options_of_interpolates_engine_outside_the_stack_give_interpolates_spli
                           ([oval, 1.5 * oval], {"closed": True, "kind": "clothoid"}),
                           ([oval], {"closed": True})):
         _assert_same(interpolate_many(sets, **options), [ss.interpolate(p, **options) for p in sets])
+
+
+def test_inflecting_walks_give_interpolates_splines_to_the_bit():
+    """Sets the stack declines (10-point random walks that inflect: clothoid spans added by kind="auto")
+    are interpolate's to the bit, convergence included: the general stacked Newton, which they took
+    before, left 5 of these 30 unconverged where interpolate converges and reached other solutions."""
+    import warnings
+
+    from symspiral import InputError, Spline, interpolate
+
+    sets = [np.cumsum(np.random.default_rng(seed).normal(size=(10, 2)), 0) for seed in range(30)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        got = interpolate_many(sets, errors="return")
+        for p, b in zip(sets, got):
+            try:
+                a = interpolate(p, raise_on_failure=False)
+            except InputError as exc:
+                assert isinstance(b, InputError) and str(b) == str(exc)
+                continue
+            assert isinstance(b, Spline) and a.converged == b.converged and a.families == b.families
+            for name in ("rho", "ds", "theta"):
+                assert np.array_equal(getattr(a, name), getattr(b, name))

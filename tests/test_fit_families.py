@@ -149,6 +149,24 @@ def test_mixed_interpolant_is_the_general_paths_spline():
     assert len(own) and np.all(np.sign(sp.rho[own]) == np.sign(sp.rho[own + 1]))  # its own spans never inflect
 
 
+def test_mixed_interpolant_takes_tangents_at_its_ends():
+    # a fit's G1 join to a straight piece gives its interpolants tangents at the end points (the line's
+    # direction): the clothoid start takes them as its end tangents, and the spline meets them
+    import warnings
+
+    from symspiral.core.fit_families import inflection_spans, mixed_interpolant
+
+    z = _noisy_knots()
+    a0, a1 = 0.3, -0.2
+    opts = dict(kind="lac:2", end_tangents="free", tangents={0: a0, len(z) - 1: a1},
+                **inflection_spans("lac:2", z, False))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sp = mixed_interpolant(z, "lac:2", opts, "auto")
+    assert sp is not None and sp.converged
+    np.testing.assert_allclose([sp.theta[0], sp.theta[-1]], [a0, a1], rtol=0, atol=1e-12)
+
+
 def test_a_growth_that_follows_noise_stops_and_one_on_exact_data_does_not():
     from symspiral.core import fit_grow as G
     from symspiral.core.problem import Frame
@@ -156,7 +174,7 @@ def test_a_growth_that_follows_noise_stops_and_one_on_exact_data_does_not():
     q, _, _, tol = noisy_held_out(41, "ellipse", 600)
     frame = Frame.of(q)
     qf, tf = frame.to_frame(q), tol / frame.scale
-    a = G.grow(qf, qf, tf, "clothoid", False, None, "auto", cap=75, stall=2)
+    a = G.grow(qf, qf, tf, "clothoid", False, None, "auto", cap=75, stall=3)
     b = G.grow(qf, qf, tf, "clothoid", False, None, "auto", cap=75)
     assert a.max_distance > tf and b.max_distance > tf  # noise followed: neither reaches tol
     assert G._STALL_KNOTS <= len(a.idx) < len(b.idx)
@@ -165,8 +183,18 @@ def test_a_growth_that_follows_noise_stops_and_one_on_exact_data_does_not():
     frame = Frame.of(c)
     cf = frame.to_frame(c)
     tc = 1e-4 * float(np.hypot(*np.ptp(cf, axis=0)))
-    a = G.grow(cf, cf, tc, "clothoid", False, None, "auto", cap=75, stall=2)
+    a = G.grow(cf, cf, tc, "clothoid", False, None, "auto", cap=75, stall=3)
     b = G.grow(cf, cf, tc, "clothoid", False, None, "auto", cap=75)
+    assert np.array_equal(a.idx, b.idx) and a.max_distance <= tc
+    # a closed superellipse |x|^4 + |y|^4 = 1: exact samples whose distance and points over tol stay up
+    # for two rounds (2.5, 1.5, 1.1 tol) before the growth meets tol; stall=2 stopped it there
+    v = np.linspace(0, 2 * np.pi, 500, endpoint=False)
+    c = np.c_[np.sign(np.cos(v)) * np.abs(np.cos(v)) ** 0.5, np.sign(np.sin(v)) * np.abs(np.sin(v)) ** 0.5]
+    frame = Frame.of(c)
+    cf = frame.to_frame(c)
+    tc = 1e-4 * float(np.hypot(*np.ptp(c, axis=0))) / frame.scale
+    a = G.grow(cf, cf, tc, "clothoid", True, None, "auto", cap=62, stall=3)
+    b = G.grow(cf, cf, tc, "clothoid", True, None, "auto", cap=62)
     assert np.array_equal(a.idx, b.idx) and a.max_distance <= tc
 
 
@@ -187,3 +215,13 @@ def test_an_interpolation_error_of_a_subset_names_the_datas_points():
     assert "span 0 (data points 0 to " in msg
     last = int(msg.split("span 0 (data points 0 to ")[1].split(")")[0])
     assert 0 < last < len(q) - 1  # a data point inside the data (the subset's knot 1), not the knot number 1
+    # a growth on a reduced set of the data (fits above 20,000 points): the data's numbers, not the set's
+    from symspiral.core import fit_grow as G
+    from symspiral.core.problem import Frame
+
+    sub = np.arange(0, len(q), 3)
+    qf = Frame.of(q).to_frame(q)
+    with pytest.raises(ss.InputError) as err:
+        G.grow(qf[sub], qf[sub], 1e-3, "logspiral", False, (0.0, 0.0), "auto", data_index=(sub, len(q)))
+    first = int(str(err.value).split("span 0 (data points 0 to ")[1].split(")")[0])
+    assert first % 3 == 0 and first // 3 in G._even(len(sub), 8, False)

@@ -479,8 +479,7 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
         # families, radius or curvature constraints) but the stacked batch does not take: each set as
         # interpolate solves it (its engine, loop screens and finish), not by the general stacked Newton,
         # which reaches another iterate within the tolerance (a 200-point sine wave, kind="clothoid": radii
-        # 1.9e-5 apart, 1 iteration against interpolate's 2).  (The stack's own declined sets, status "not
-        # handled", are the general path's in interpolate too: they stay with the stacked Newton.)
+        # 1.9e-5 apart, 1 iteration against interpolate's 2).
         for i in todo:
             out[i] = ALONE
     problems, where = [], []
@@ -532,9 +531,9 @@ def _engine_takes(opts) -> bool:
 
 def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Optional[list]:
     """The compiled batch: one compiled call per length of point set.  Entries the compiled solve
-    declined are None (the general stacked Newton solves those, as interpolate's general path does);
-    entries it did not bring to convergence are :data:`~symspiral.core.fast.ALONE` (solved one by one by
-    ``interpolate``, which goes on from the compiled iterate); the others are the converged splines, exactly as ``interpolate`` builds
+    declined or did not bring to convergence are :data:`~symspiral.core.fast.ALONE` (solved one by one by
+    ``interpolate``, which goes on from the compiled iterate or takes its general path); the others are
+    the converged splines, exactly as ``interpolate`` builds
     them.  Python work per set: reading its array (none for a 3-D array), building its ``Spline``."""
     from ..codegen.whole_solve import _encode, _module_or_reason
     from .fast import _ends_resolved, _points
@@ -607,10 +606,12 @@ def _solve_group(mod, out: list, idx: np.ndarray, P: np.ndarray, arrays, enc, to
     if raw is None:
         return False
     status = raw["info"][:, 0]
-    for s in np.flatnonzero((status != 0) & (status != 5)).tolist():
+    for s in np.flatnonzero(status != 0).tolist():
         # not converged (no descent, the iteration cap, singular, not finite): interpolate goes on from the
         # compiled iterate (the general Newton, Levenberg–Marquardt), so these are solved by interpolate;
-        # "not handled" (5) is the general path's from its own start there as here
+        # "not handled" (5: sets that inflect, clothoid spans added) by interpolate too, whose general path
+        # has fallbacks the general stacked Newton lacks (random 10-point walks: 5 of 30 converged by
+        # interpolate, not by the stack, and others reached another solution)
         out[idx[s]] = ALONE
     conv = np.flatnonzero(status == 0)
     if len(conv):

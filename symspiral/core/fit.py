@@ -995,7 +995,8 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
                 # then the full set only adds knots where its distances exceed tol (each measure is O(m))
                 sub = G.reduced(m, closed)
                 gs = G.grow(qf[sub], z[sub], tol_f, gkey, closed, end_tangents, backend, n0=n0, cap=cap_,
-                            report=functools.partial(report, source=f"{name}, {len(sub)} of the points"))
+                            report=functools.partial(report, source=f"{name}, {len(sub)} of the points"),
+                            data_index=(sub, m))
                 if gs.max_distance <= tol_f:
                     gs = G.prune(qf[sub], z[sub], gs, tol_f, gkey, closed, end_tangents, backend,
                                  report=functools.partial(report, source=f"{name}, {len(sub)} of the points"))
@@ -1039,8 +1040,9 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
     # clean data first: the data points themselves, with few knots; noisy data (more knots needed):
     # smoothed data; the data points without a knot limit last (at worst every point a knot)
     clean = max(16, min(m // 8, 200))
-    # (stall=2: a growth whose largest distance does not halve in two rounds follows noise; it stops there)
-    cands = [attempt("data points", qf, clean if knot_cap is None else min(clean, knot_cap), stall=2)]
+    # (stall=3: a growth whose largest distance and points over tol do not halve in three rounds follows
+    # noise; it stops there)
+    cands = [attempt("data points", qf, clean if knot_cap is None else min(clean, knot_cap), stall=3)]
     early, tried = None, None  # local knots on the smoothed data's fit: (grown, knots added, order)
     if cands[0] is None or cands[0].max_distance > tol_f or cands[0].extrema > 2:
         if fairing and m >= 8:

@@ -223,6 +223,15 @@ def mixed_interpolant(points, key: str, opts: dict, backend: str):
         u0 = prob.to_data_units(prob.u0)
         ends = (float(u0[lay.theta(0)]), float(u0[lay.theta(lay.n)]))
         clo = {k: v for k, v in shape.items() if k not in ("span_kinds", "kind", "end_tangents")}
+        # tangents given at the ends (a fit's G1 joins) are the clothoid's end tangents, not also constraints
+        # (two rows fixing one unknown: refused)
+        tg = dict(clo.pop("tangents", None) or {})
+        for k in list(tg):
+            at = int(k) % (lay.n + 1) if isinstance(k, (int, np.integer)) else None
+            if at in (0, lay.n) and isinstance(tg[k], (int, float, np.floating, np.integer)):
+                ends = (float(tg.pop(k)), ends[1]) if at == 0 else (ends[0], float(tg.pop(k)))
+        if tg:
+            clo["tangents"] = tg
         with np.errstate(all="ignore"):
             sc = interpolate(points, kind="clothoid", end_tangents=ends, backend=backend, polish=False, **clo)
         kappa = np.asarray(sc.kappa, float)
@@ -300,6 +309,8 @@ def fairer_on_clothoid_knots(res, q, tol, key, closed, end_tangents, backend, fi
         kinds = inflection_spans(key, z, False).get("span_kinds", {})
         for i in np.flatnonzero((k[:-1] * k[1:] <= 0) | flat | (np.minimum(a, b) < ratio * np.maximum(a, b))):
             kinds[int(i)] = "clothoid"
+        if ratio and len(kinds) > 0.5 * (len(z) - 1):
+            continue  # most spans clothoids: no longer a fit in the family asked for (inflections alone may)
         try:
             st = _interpolant_state(z, key, ends, kinds, backend)
             if st is None:

@@ -38,6 +38,9 @@ from ..errors import ConvergenceError, InputError
 __all__ = ["grow", "prune", "smooth", "Grown", "EndConditions"]
 
 _STALL_KNOTS = 24  # knots a growth with ``stall`` has at least before it stops for stalling
+# a round stalls only while the largest distance is above this many tol: samples of a smooth curve near
+# the end of their growth (1-2 tol, a few intervals left) can take two rounds to halve it; noise stays at 1.5-6 tol
+_STALL_TOL = 1.5
 _LARGE = 20_000  # data counts above which a fit takes the cheaper paths (no knot moving, no retries of large subsets)
 
 
@@ -214,7 +217,8 @@ def reduced(m: int, closed: bool, size: int = 10_000) -> np.ndarray:
 
 
 def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *, n0: int = 8,
-         cap: Optional[int] = None, report=None, start=None, local: bool = False, stall: int = 0) -> Grown:
+         cap: Optional[int] = None, report=None, start=None, local: bool = False, stall: int = 0,
+         data_index=None) -> Grown:
     """Interpolants of z on a growing subset of its points until the data q are within ``tol``.
 
     Parameters
@@ -235,11 +239,17 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
         everywhere), up to 8 times at any size: for knots added locally (:func:`chase`).
     stall : int
         When positive, the growth also stops (over ``tol``) once ``stall`` consecutive rounds have each
-        failed to halve the largest distance, with at least :data:`_STALL_KNOTS` knots: interpolants of
-        noisy points follow the noise, so their largest distance stays at a few noise levels however
-        many knots are added, where on samples of a smooth curve it falls by the knot spacing's square
-        or faster each round (an interval split in two: its distance about a quarter).  For a first,
+        failed to halve both the largest distance (while above :data:`_STALL_TOL` tol) and the number of
+        points over tol, with at least :data:`_STALL_KNOTS` knots: interpolants of noisy points follow
+        the noise, so their largest distance stays at a few noise levels and their points over tol many,
+        however many knots are added; on samples of a smooth curve the distance falls by the knot
+        spacing's square or faster once an interval is split, and the points over tol fall fast (near
+        the end only the last intervals, at 1-2 tol, are left: never a stall).  For a first,
         capped try whose failure leads to other candidates (smoothed data), never for the last resort.
+
+    data_index : (ndarray, int), optional
+        Where q is a subset of the user's data: the data's index of each point of q and the data's
+        count, so that an interpolation error names the data's points.
 
     Returns
     -------
@@ -256,7 +266,8 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
             # (an InputError of a radius family's Newton, "the Jacobian is singular", as of lac:2 on 9 knots
             # of a noisy arc: a denser subset is tried as after a ConvergenceError; raised if none interpolates)
             if isinstance(exc, InputError) and refused is None:
-                refused = InputError(in_data_numbers(str(exc), idx, m, closed))
+                at, total = (idx, m) if data_index is None else (np.asarray(data_index[0])[idx], data_index[1])
+                refused = InputError(in_data_numbers(str(exc), at, total, closed))
             g = None
             if not closed and end_tangents is None:  # the cubic's end tangents may admit no spline
                 try:
@@ -296,11 +307,13 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
             report(g, f"interpolated {len(idx)} points")
         if not len(bad) or (cap is not None and len(idx) >= cap):
             return g
-        if stall:  # the largest distance not halved by a round: noise followed (see ``stall``)
-            flat = flat + 1 if prev is not None and g.max_distance > 0.5 * prev else 0
+        over = int(np.count_nonzero(g.d > tol))
+        if stall:  # neither the largest distance nor the points over tol halved by a round: noise followed
+            flat = flat + 1 if (prev is not None and g.max_distance > max(0.5 * prev[0], _STALL_TOL * tol)
+                                and over > 0.5 * prev[1]) else 0
             if flat >= stall and len(idx) >= _STALL_KNOTS:
                 return g
-        prev = g.max_distance
+        prev = (g.max_distance, over)
         # the worst point of each interval over tol, kept in the interval's middle half
         lo, hi = kn[bad], kn[bad + 1]
         order = np.lexsort((g.d, iv))  # points by interval, then distance: the last of each run is its worst
