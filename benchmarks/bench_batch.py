@@ -424,8 +424,7 @@ def main():
     cg_cut = ""  # what the cut gave, in instructions and in CPU time side by side
     if cg and cg_other and pair:
         cg_cut = (f" ({1 - cg['total'] / cg_other['total']:.1%} fewer instructions in the call than the other "
-                  f"checkout's; its CPU time side by side {pair[1] / pair[3]:.2f}×: the tests had run beside the "
-                  "chains' dependent multiply-adds, which bound the series' time, not in their way)")
+                  f"checkout's; its CPU time side by side {pair[1] / pair[3]:.2f}×)")
     lines = [
         "# `interpolate_many`: batch against a loop, 1 thread against 2", "",
         f"Machine: {machine_line(load0s)}. Run: `python benchmarks/bench_batch.py --count "
@@ -472,9 +471,10 @@ def main():
         "The splines must stay those `interpolate` returns, to the bit, so the iterates cannot change. Where the "
         "instructions go (the table above): the essential work, the span kernels (three sincos and one log or "
         f"log1p a span, {cg_evals:.0f} span evaluations a spline) and the band's scatter and LU, is "
-        f"{cg_core:.0%} of the call; what this round cut: the logarithm kernel's series (a 64-term polynomial in "
-        "four Horner chains) had tested at every term whether each chain still had one, which every table "
-        "(64 terms, kept in multiples of 16) always has: the same operations without the tests"
+        f"{cg_core:.0%} of the call; what the engine's last changes cut (the same operations in the same "
+        "order, splines unchanged to the bit): the special functions' 64-term series unrolled for each of its "
+        "three lengths, the band LU's interior columns with constant trip counts, the narrower band of the "
+        "columns before the not-a-knot merge row, and the -O3 build"
         f"{cg_cut}. The rest is "
         "spread thin: the evaluation's packing and rounding floor, Newton's norms and line search, the "
         "finish's rounding pass, the setup and the cubic start (its atan2, hypot, pow and 10-node "
