@@ -509,8 +509,7 @@ def spline_fields(d: Any) -> dict:
         if abs(length - total) > slack * total:
             raise InputError(f"spline JSON: \"length\" = {length!r} disagrees with the sum of \"ds\" ({total!r})")
     if kappa is not None:
-        with np.errstate(all="ignore"):
-            ok = np.where(np.isinf(rho), kappa == 0, np.abs(rho * kappa - 1) <= 1e-13)
+        ok = _rho_kappa_agree(rho, kappa)
         if not np.all(ok):
             j = int(np.flatnonzero(~ok)[0])
             raise InputError(f"spline JSON: rho[{j}] = {float(rho[j])!r} and kappa[{j}] = {float(kappa[j])!r} disagree "
@@ -524,6 +523,13 @@ def spline_fields(d: Any) -> dict:
         residual=real(d.get("residual", 0.0), "spline JSON: \"residual\""), converged=converged,
         residual_history=hist, constraints=tuple(dict(c) for c in cons),
     )
+
+
+def _rho_kappa_agree(rho: np.ndarray, kappa: np.ndarray) -> np.ndarray:
+    """Per knot, whether a spline's radius and curvature agree: ρ κ = 1 to 1e-13, ρ infinite where κ = 0
+    (the rule of a spline file and of a spline handed to ``verify``)."""
+    with np.errstate(all="ignore"):
+        return np.where(np.isinf(rho), kappa == 0, np.abs(rho * kappa - 1) <= 1e-13)
 
 
 def _spline_array(v: Any, name: str, shape: tuple) -> np.ndarray:
@@ -583,8 +589,7 @@ def check_spline(spline) -> None:
         if not np.all(np.isfinite(kappa)):
             j = int(np.flatnonzero(~np.isfinite(kappa))[0])
             raise InputError(f"the spline's curvature kappa[{j}] is {float(kappa[j])}: curvatures must be finite")
-        with np.errstate(all="ignore"):
-            agree = np.where(np.isinf(rho), kappa == 0, np.abs(rho * kappa - 1) <= 1e-13)  # as spline_fields
+        agree = _rho_kappa_agree(rho, kappa)
         if not np.all(agree):
             j = int(np.flatnonzero(~agree)[0])
             raise InputError(f"the spline's rho[{j}] = {float(rho[j])!r} and kappa[{j}] = {float(kappa[j])!r} "

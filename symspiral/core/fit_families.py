@@ -89,25 +89,11 @@ def _foot_guess(state, q):
 
 def _interpolant(z, family, closed, end_tangents, backend):
     """The fit state of the ``family`` interpolant of the knots ``z`` (None when it loops)."""
-    import warnings
-
-    from ..errors import LoopWarning
-    from .fit_points import _make_state
-    from .solver import interpolate
-
     opts = dict(kind=family, backend=backend, polish=False, closed=True) if closed else \
         dict(kind=family, backend=backend, polish=False, end_tangents=tuple(end_tangents))
     opts.update(inflection_spans(family, z, closed))
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", LoopWarning)
-        sp = mixed_interpolant(z, family, opts, backend) if opts.get("span_kinds") and not closed else None
-        if sp is None:
-            sp = interpolate(z, **opts)
-    if any(issubclass(w.category, LoopWarning) for w in caught):
-        return None
-    kappa = sp.kappa if sp.kappa is not None else 1.0 / np.asarray(sp.rho, float)
-    return _make_state(tuple(sp.families), np.asarray(kappa, float), np.asarray(sp.ds, float),
-                       np.asarray(sp.theta, float), np.asarray(sp.points, float), closed)
+    st = _interpolant_state(z, family, opts, backend, closed)
+    return None if st is None else st[0]
 
 
 def knot_moving(lm_fit, start, qf, frame, tol_f, closed, end_tangents, backend, ends, passes, progress, key,
@@ -312,7 +298,8 @@ def fairer_on_clothoid_knots(res, q, tol, key, closed, end_tangents, backend, fi
         if ratio and len(kinds) > 0.5 * (len(z) - 1):
             continue  # most spans clothoids: no longer a fit in the family asked for (inflections alone may)
         try:
-            st = _interpolant_state(z, key, ends, kinds, backend)
+            st = _interpolant_state(z, key, dict(kind=key, backend=backend, end_tangents=tuple(ends),
+                                                  span_kinds=kinds), backend)
             if st is None:
                 continue
             new, spline = st
@@ -339,23 +326,23 @@ def fairer_on_clothoid_knots(res, q, tol, key, closed, end_tangents, backend, fi
     return out
 
 
-def _interpolant_state(z, family, ends, kinds, backend):
-    """(fit state, spline) of the ``family`` interpolant of the knots ``z`` (data units, open) with end
-    tangents ``ends`` and the span kinds ``kinds``; None when it loops."""
+def _interpolant_state(z, family, opts, backend, closed=False):
+    """(fit state, spline) of the ``family`` interpolant of the knots ``z`` (data units) with the
+    interpolation options ``opts`` (clothoid spans in ``opts["span_kinds"]`` of an open curve: from the
+    clothoid interpolant's start, :func:`mixed_interpolant`); None when it loops."""
     import warnings
 
     from ..errors import LoopWarning
     from .fit_points import _make_state
     from .solver import interpolate
 
-    opts = dict(kind=family, backend=backend, end_tangents=tuple(ends), span_kinds=kinds)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LoopWarning)
-        sp = mixed_interpolant(z, family, opts, backend) if kinds else None
+        sp = mixed_interpolant(z, family, opts, backend) if opts.get("span_kinds") and not closed else None
         if sp is None:
             sp = interpolate(z, **opts)
     if any(issubclass(w.category, LoopWarning) for w in caught):
         return None
     kappa = sp.kappa if sp.kappa is not None else 1.0 / np.asarray(sp.rho, float)
     return _make_state(tuple(sp.families), np.asarray(kappa, float), np.asarray(sp.ds, float),
-                       np.asarray(sp.theta, float), np.asarray(sp.points, float), False), sp
+                       np.asarray(sp.theta, float), np.asarray(sp.points, float), closed), sp
