@@ -623,6 +623,32 @@ def _solve_group(mod, out: list, idx: np.ndarray, P: np.ndarray, arrays, enc, to
     return True
 
 
+class _StackRows:
+    """The arrays of one compiled call that its splines read their stacked fields from
+    (:class:`~symspiral.core.spline._Stacked`): ``u`` (C, N), each converged set's unknowns in data units
+    (knot values, lengths, angles), and ``hist`` (C, H) with ``hlen`` (C,) int64, their residual
+    histories (made into tuples by the compiled module's ``row_tuples``, ``mod``)."""
+
+    __slots__ = ("u", "k1", "n", "hist", "hlen", "mod")
+
+    def __init__(self, u: np.ndarray, k1: int, n: int, hist: np.ndarray, hlen: np.ndarray, mod):
+        self.u, self.k1, self.n, self.hist, self.hlen, self.mod = u, k1, n, hist, hlen, mod
+
+    def field(self, name: str, k: int):
+        """Spline ``k``'s field ``name``: a row view of ``u`` (as ``interpolate``'s arrays are views of its
+        unknowns), or the history as a tuple of floats."""
+        if name == "rho":
+            return self.u[k, :self.k1]
+        if name == "ds":
+            return self.u[k, self.k1:self.k1 + self.n]
+        if name == "theta":
+            return self.u[k, self.k1 + self.n:]
+        if name == "residual_history":
+            # a tuple of floats made in C, not tracked by the garbage collector (as the eager batch made them)
+            return self.mod.row_tuples(self.hist, self.hlen, np.array([k], np.int64))[0]
+        raise AttributeError(name)
+
+
 def _build(mod, out: list, where: list, points: list, raw: dict, conv: np.ndarray, n1: int, opts: dict, mt):
     """The ``Spline`` of each converged set from the packed outputs (every set of the stack has the same
     unknowns, so each output is a 2-D array cut row by row): the same values, in the same floating-point
@@ -631,15 +657,17 @@ def _build(mod, out: list, where: list, points: list, raw: dict, conv: np.ndarra
     The objects are made by the compiled module's ``build_splines`` in one call: per spline one object, its
     fields set as ``object.__setattr__`` sets them (where the dataclass ``__init__`` puts them), no Python
     code.  Its ``points`` are the array it was given (as ``interpolate``'s are; rows of a float copy for a
-    3-D array); its ``rho``, ``ds`` and ``theta`` are row views of the stack's unknowns (G, 3 n + 2),
-    written in data units by the compiled call (no copies), so a spline kept keeps that array of its whole
-    stack alive (8 (3 n + 2) bytes per spline of the stack).  Its constraint records (fresh dicts and lists each,
-    :func:`~symspiral.core.fast._filler`) are made on their first read
-    (:class:`~symspiral.core.spline._Deferred`), so the cyclic garbage collector does not traverse some
-    70,000 of them per 10,000 splines; the ones read, pickled or written are those ``interpolate`` makes.
-    The collector is off while the objects are made (they are acyclic)."""
+    3-D array).  Its ``rho``, ``ds``, ``theta`` and ``residual_history`` are made on their first read
+    (:class:`~symspiral.core.spline._Stacked`) from the stack's arrays, which the splines share (a
+    :class:`_StackRows`) with their row, an int: row views of the stack's unknowns (G, 3 n + 2), written in
+    data units by the compiled call (no copies), and a tuple of the history's floats.  So a spline kept keeps
+    that array of its whole stack alive (8 (3 n + 2 + H) bytes per spline of the stack, H the longest
+    history).  Its constraint records (fresh dicts and lists each, :func:`~symspiral.core.fast._filler`)
+    are made on their first read too (:class:`~symspiral.core.spline._Deferred`).  The ones read, pickled
+    or written are those ``interpolate`` makes.  The collector is off while the objects are made (they are
+    acyclic)."""
     from .fast import _filler, _row_template, _spline_defaults
-    from .spline import DEFERRED
+    from .spline import DEFERRED, STACKED, STACKED_FIELDS
 
     n = n1 - 1
     K1 = int(raw["K1"])
@@ -647,15 +675,20 @@ def _build(mod, out: list, where: list, points: list, raw: dict, conv: np.ndarra
     enabled = gc.isenabled()
     gc.disable()
     try:
-        U = raw["u"] if C == len(raw["u"]) else raw["u"][conv]  # (C, N): each spline's unknowns, data units
-        RHO, DS, TH = U[:, :K1], U[:, K1:K1 + n], U[:, K1 + n:]
-        info = raw["info"][conv]
-        hist = mod.row_tuples(raw["hist"], raw["info"][:, 3].copy(), conv.astype(np.int64))  # (C,) tuples
+        every = C == len(raw["u"])
+        U = raw["u"] if every else raw["u"][conv]  # (C, N): each spline's unknowns, data units
+        info = raw["info"] if every else raw["info"][conv]
+        hlen = info[:, 3]
+        H = raw["hist"][:, :int(hlen.max())] if every else raw["hist"][conv, :int(hlen.max())]
+        # H copied: the (G, maxiter + 1) array is freed
+        rows = _StackRows(U, K1, n, np.ascontiguousarray(H), np.ascontiguousarray(hlen, np.int64), mod)
         cls, plain, made = _spline_defaults()
         fill = _filler(template := _row_template(n1, opts, K1))
-        own = {"points": points, "rho": list(RHO), "ds": list(DS), "theta": list(TH),
-               "iterations": info[:, 2].tolist(), "residual": raw["resid"][conv].tolist(), "residual_history": hist}
-        shared = {"multiplicity": mt or (1,) * n1, "families": ("logspiral",) * n, "converged": True}
+        own = {"points": points, "iterations": info[:, 2].tolist(),
+               "residual": (raw["resid"] if every else raw["resid"][conv]).tolist(),
+               STACKED + "_row": list(range(C))}
+        shared = {"multiplicity": mt or (1,) * n1, "families": ("logspiral",) * n, "converged": True,
+                  STACKED: rows}
         if any(tangent for _, tangent in template):  # records with each spline's tangents: its own maker
             stride = 2 + raw["nc"]
             rp = raw["rowpar"].reshape(-1, stride)[conv, :raw["nrow"]].tolist()
@@ -666,10 +699,16 @@ def _build(mod, out: list, where: list, points: list, raw: dict, conv: np.ndarra
             own[name] = [factory() for _ in range(C)]
         names, values, each = [], [], []
         for f in dataclasses.fields(cls):  # every field in the dataclass's order (as __init__ sets them)
+            if f.name in STACKED_FIELDS:
+                continue  # read from the stack's arrays on first read
             name = DEFERRED + "constraints" if f.name == "constraints" else f.name
             names.append(name)
             each.append(name in own)
             values.append(own[name] if name in own else shared[name] if name in shared else plain[name])
+        for name in (STACKED, STACKED + "_row"):
+            names.append(name)
+            each.append(name in own)
+            values.append(own[name] if name in own else shared[name])
         mod.build_splines(cls, tuple(names), tuple(values), tuple(each), out, where)
     finally:
         if enabled:

@@ -55,6 +55,41 @@ class _Deferred:
         return value
 
 
+#: where ``interpolate_many`` leaves the record of a stack's arrays (``__dict__[STACKED]``, shared by the
+#: splines of one compiled call) and the spline's row in them (``__dict__[STACKED + "_row"]``, an int)
+STACKED = DEFERRED + "stack"
+#: the fields such a spline reads from them on first read
+STACKED_FIELDS = ("rho", "ds", "theta", "residual_history")
+_NO_DEFAULT = object()
+
+
+class _Stacked:
+    """A field that ``interpolate_many`` leaves in its stack's arrays: ``rho``, ``ds``, ``theta`` (row views
+    of the stack's unknowns) and ``residual_history`` (a tuple of floats), made on the first read by the
+    stack record's ``field(name, row)`` and kept in ``__dict__`` (every read returns the same object).
+
+    A non-data descriptor set on the class after the dataclass is made (so the fields keep their place and
+    their defaults): a value in the instance's ``__dict__`` (every spline built the usual way) is read
+    before it is asked.  Made this way per spline: one object and an int, in place of three array views and
+    a tuple of floats, for a batch whose splines are mostly never read field by field."""
+
+    def __init__(self, name: str, default=_NO_DEFAULT):
+        self.name, self.default = name, default
+
+    def __get__(self, obj, owner=None):
+        if obj is not None:
+            d = obj.__dict__
+            stack = d.get(STACKED)
+            if stack is not None:
+                # setdefault: where two threads make the value at once, both return (and keep) the first
+                return d.setdefault(self.name, stack.field(self.name, d[STACKED + "_row"]))
+            if self.name in d:  # made by another thread since this read began
+                return d[self.name]
+        if self.default is _NO_DEFAULT:
+            raise AttributeError(f"'Spline' object has no attribute '{self.name}'")
+        return self.default
+
+
 @dataclass(frozen=True, eq=False)
 class Spline(GeometryQueries):
     """An interpolating spline of curvature-defined segments.
@@ -115,10 +150,14 @@ class Spline(GeometryQueries):
     def __getstate__(self) -> dict:
         """The fields for pickling and copying, deferred ones made first (the state holds plain values)."""
         d = self.__dict__
+        if STACKED in d:  # a batch's spline: its fields read from the stack's arrays
+            for name in STACKED_FIELDS:
+                getattr(self, name)
         for key in [k for k in list(d) if k.startswith(DEFERRED)]:  # list(d): a snapshot (another thread may
             # make a deferred field meanwhile, which changes d)
-            getattr(self, key[len(DEFERRED):])
-        return d
+            if key not in (STACKED, STACKED + "_row"):
+                getattr(self, key[len(DEFERRED):])
+        return {k: v for k, v in d.items() if not k.startswith(DEFERRED)}
 
     @functools.cached_property
     def warnings(self) -> tuple:
@@ -444,6 +483,12 @@ class Spline(GeometryQueries):
         """The exact offset of eq. (16) at signed distance w: :func:`symspiral.curves.associated.offset`."""
         return provided("offset")(self, w)
 
+
+# a batch's splines read these from their stack's arrays (_Stacked); set after the dataclass is made, which
+# keeps their order, their defaults and the class-level defaults it reads
+for _name in STACKED_FIELDS:
+    setattr(Spline, _name, _Stacked(_name, () if _name == "residual_history" else _NO_DEFAULT))
+del _name
 
 #: arclengths this far (relative to the length) outside [0, length] are rounding, clamped to the ends
 _S_SLACK = 1e-9
