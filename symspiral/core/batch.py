@@ -32,6 +32,7 @@ from __future__ import annotations
 import ast
 import dataclasses
 import gc
+import operator
 import os
 import sys
 import threading
@@ -518,6 +519,7 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
 
 # ----------------------------------------------------------------------------- the compiled batch
 _F8 = np.dtype(np.float64)
+_DTYPE_SHAPE = operator.attrgetter("dtype", "shape")
 
 
 def _engine_takes(opts) -> bool:
@@ -558,12 +560,13 @@ def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Opti
             groups.append((np.arange(S), np.array(P, dtype=float), None))
     else:
         try:  # every set a float64 array of one shape (the common batch): one stack, no per-set steps
-            kinds = {(p.__class__, p.dtype, p.shape) for p in point_sets}
+            kinds = set(map(_DTYPE_SHAPE, point_sets))  # (dtype, shape) of each, read in C
         except (AttributeError, TypeError):  # a list among them, or anything else: read one by one
             kinds = ()
         if len(kinds) == 1:
-            cls_, dt, shape = next(iter(kinds))
-            if cls_ is np.ndarray and dt == _F8 and len(shape) == 2 and shape[1] == 2 and shape[0] >= 3:
+            dt, shape = next(iter(kinds))
+            if dt == _F8 and len(shape) == 2 and shape[1] == 2 and shape[0] >= 3 and \
+                    set(map(type, point_sets)) == {np.ndarray}:
                 # one copy in C (np.stack would make a view of each set in Python first)
                 groups.append((np.arange(S), np.concatenate(point_sets).reshape(S, shape[0], 2), point_sets))
     if not groups and not isinstance(point_sets, np.ndarray):
@@ -649,6 +652,16 @@ class _StackRows:
         raise AttributeError(name)
 
 
+def _class_default(cls, name: str, plain: dict) -> bool:
+    """Whether the field ``name``'s default is an immutable constant that the class itself holds (the dataclass
+    keeps each plain default as a class attribute), so that an instance without its own value reads that
+    very object: None, a bool, a number, a str or the empty tuple."""
+    if name not in plain:
+        return False
+    v = plain[name]
+    return getattr(cls, name, plain) is v and (v is None or type(v) in (bool, int, float, str) or v == ())
+
+
 def _build(mod, out: list, where: list, points: list, raw: dict, conv: np.ndarray, n1: int, opts: dict, mt):
     """The ``Spline`` of each converged set from the packed outputs (every set of the stack has the same
     unknowns, so each output is a 2-D array cut row by row): the same values, in the same floating-point
@@ -687,8 +700,7 @@ def _build(mod, out: list, where: list, points: list, raw: dict, conv: np.ndarra
         own = {"points": points, "iterations": info[:, 2].tolist(),
                "residual": (raw["resid"] if every else raw["resid"][conv]).tolist(),
                STACKED + "_row": list(range(C))}
-        shared = {"multiplicity": mt or (1,) * n1, "families": ("logspiral",) * n, "converged": True,
-                  STACKED: rows}
+        shared = {"multiplicity": mt or (1,) * n1, "families": ("logspiral",) * n, STACKED: rows}
         if any(tangent for _, tangent in template):  # records with each spline's tangents: its own maker
             stride = 2 + raw["nc"]
             rp = raw["rowpar"].reshape(-1, stride)[conv, :raw["nrow"]].tolist()
@@ -702,6 +714,8 @@ def _build(mod, out: list, where: list, points: list, raw: dict, conv: np.ndarra
             if f.name in STACKED_FIELDS:
                 continue  # read from the stack's arrays on first read
             name = DEFERRED + "constraints" if f.name == "constraints" else f.name
+            if name not in own and name not in shared and _class_default(cls, name, plain):
+                continue  # converged True, kappa None, the empty tuples: the class's own value is read
             names.append(name)
             each.append(name in own)
             values.append(own[name] if name in own else shared[name] if name in shared else plain[name])

@@ -157,7 +157,11 @@ class Spline(GeometryQueries):
             # make a deferred field meanwhile, which changes d)
             if key not in (STACKED, STACKED + "_row"):
                 getattr(self, key[len(DEFERRED):])
-        return {k: v for k, v in d.items() if not k.startswith(DEFERRED)}
+        state = {k: v for k, v in d.items() if not k.startswith(DEFERRED)}
+        for name in self.__dataclass_fields__:  # a batch's spline reads constant defaults from the class
+            if name not in state:
+                state[name] = getattr(self, name)
+        return state
 
     @functools.cached_property
     def warnings(self) -> tuple:
