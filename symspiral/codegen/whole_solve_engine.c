@@ -2198,6 +2198,61 @@ done:
     return ret;
 }
 
+/* stack_points(sets, ndarray, float64, out) -> bool: the batch's list of point arrays copied into out (doubles
+   (S, n1, 2), C-contiguous) in one pass, where every item is an array of type ndarray itself (no subclass), of
+   dtype float64 (the very dtype object given: native byte order), of shape (n1, 2); else False, out unused
+   (the caller stacks them another way).  The arrays are read by numpy's array struct, whose leading fields
+   (data, nd, dimensions, strides, base, descr) numpy keeps fixed for compiled extensions (numpy's
+   PyArray_DATA and the like read them directly); with the GIL held.  In place of a Python pass reading each
+   set's dtype and shape and a concatenate converting each set again. */
+typedef struct {
+    PyObject_HEAD
+    char *data;
+    int nd;
+    Py_intptr_t *dimensions;
+    Py_intptr_t *strides;
+    PyObject *base;
+    PyObject *descr;
+} WsArrayHead;
+
+static PyObject *ws_py_stack_points(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 4) {
+        PyErr_SetString(PyExc_TypeError, "stack_points takes 4 arguments");
+        return NULL;
+    }
+    PyObject *sets = args[0], *type = args[1], *f8 = args[2];
+    if (!PyList_Check(sets) || !PyType_Check(type)) {
+        PyErr_SetString(PyExc_TypeError, "stack_points(list, ndarray type, float64 dtype, out)");
+        return NULL;
+    }
+    Py_buffer bo;
+    if (PyObject_GetBuffer(args[3], &bo, PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS | PyBUF_ND) < 0) return NULL;
+    const Py_ssize_t S = PyList_GET_SIZE(sets);
+    int ok = bo.ndim == 3 && bo.itemsize == 8 && bo.shape[0] == S && bo.shape[2] == 2;
+    const Py_ssize_t n1 = ok ? bo.shape[1] : 0;
+    double *q = (double *)bo.buf;
+    for (Py_ssize_t s = 0; s < S && ok; ++s) {
+        PyObject *o = PyList_GET_ITEM(sets, s);
+        if (Py_TYPE(o) != (PyTypeObject *)type) { ok = 0; break; }
+        const WsArrayHead *a = (const WsArrayHead *)o;
+        if (a->descr != f8 || a->nd != 2 || a->dimensions[0] != n1 || a->dimensions[1] != 2) { ok = 0; break; }
+        const Py_intptr_t s0 = a->strides[0], s1 = a->strides[1];
+        double *qs = q + 2 * n1 * s;
+        if (s0 == 16 && s1 == 8) {
+            memcpy(qs, a->data, (size_t)(16 * n1));
+        } else {
+            for (Py_ssize_t i = 0; i < n1; ++i) {
+                memcpy(qs + 2 * i, a->data + i * s0, 8);
+                memcpy(qs + 2 * i + 1, a->data + i * s0 + s1, 8);
+            }
+        }
+    }
+    PyBuffer_Release(&bo);
+    return PyBool_FromLong(ok);
+}
+
 /* solve_one(points, mult|None, end_mode, a0, a1, c_int|None, c_val|None, tol, maxiter, u_out, hist, rowpar)
    -> (status, reason, iterations, history length, residual); rowpar: 2 + constraints doubles */
 static PyObject *ws_py_solve_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
@@ -2580,6 +2635,8 @@ static PyMethodDef ws_methods[] = {
      "solve_stack(points, mult, end_mode, a0, a1, c_int, c_val, tol, maxiter, u, info, resid, hist, rowpar): a stack of sets of one length, framed and solved (see the source)."},
     {"build_splines", (PyCFunction)(void (*)(void))ws_py_build_splines, METH_FASTCALL,
      "build_splines(cls, names, values, each, out, where): a batch's result objects (see the source)."},
+    {"stack_points", (PyCFunction)(void (*)(void))ws_py_stack_points, METH_FASTCALL,
+     "stack_points(sets, ndarray, float64, out) -> bool: a list of (n1, 2) float64 arrays copied into out (see the source)."},
     {"row_tuples", (PyCFunction)(void (*)(void))ws_py_row_tuples, METH_FASTCALL,
      "row_tuples(values, lengths, rows): a tuple of each row's first values (see the source)."},
     {"solve_one", (PyCFunction)(void (*)(void))ws_py_solve_one, METH_FASTCALL, "Solve one spline."},

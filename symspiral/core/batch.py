@@ -471,10 +471,11 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
             warnings.simplefilter("ignore", RuntimeWarning)
             fast = _compiled_batch(point_sets, opts, tol, maxiter)
         if fast is not None:
-            out = fast
+            out, todo = fast
             compiled = 1
     # the sets still to solve (all but the compiled batch's splines)
-    todo = [i for i, o in enumerate(out) if o is None or o is ALONE] if compiled else range(S)
+    if not compiled:
+        todo = range(S)
     if not compiled and backend == "c" and callback is None and _engine_takes(opts):
         # options interpolate gives its compiled engine (clothoid splines, closed contours, declared
         # families, radius or curvature constraints) but the stacked batch does not take: each set as
@@ -531,12 +532,13 @@ def _engine_takes(opts) -> bool:
     return fast is not None and compiled_available(fast.get("family", "logspiral"))[0]
 
 
-def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Optional[list]:
+def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Optional[tuple]:
     """The compiled batch: one compiled call per length of point set.  Entries the compiled solve
     declined or did not bring to convergence are :data:`~symspiral.core.fast.ALONE` (solved one by one by
     ``interpolate``, which goes on from the compiled iterate or takes its general path); the others are
     the converged splines, exactly as ``interpolate`` builds
-    them.  Python work per set: reading its array (none for a 3-D array), building its ``Spline``."""
+    them.  Python work per set: reading its array (none for a 3-D array), building its ``Spline``.  Returns
+    (that list, the indices of its entries that are None or ALONE, in order), or None."""
     from ..codegen.whole_solve import _encode, _module_or_reason
     from .fast import _ends_resolved, _points
     from .options import SplineOptions
@@ -551,6 +553,7 @@ def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Opti
         return None
     S = len(point_sets)
     out: list = [None] * S
+    left = np.ones(S, bool)  # the sets with no spline made here (solved by _solve_local, one by one)
     mult = opts.get("multiplicity")
     mt = tuple(int(m) for m in mult) if mult is not None else None
     groups = []  # (indices, stacked points (G, n1, 2), the sets' own arrays or None)
@@ -559,16 +562,23 @@ def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Opti
         if P.dtype.kind in "fiu" and P.shape[2] == 2 and P.shape[1] >= 3:
             groups.append((np.arange(S), np.array(P, dtype=float), None))
     else:
-        try:  # every set a float64 array of one shape (the common batch): one stack, no per-set steps
-            kinds = set(map(_DTYPE_SHAPE, point_sets))  # (dtype, shape) of each, read in C
-        except (AttributeError, TypeError):  # a list among them, or anything else: read one by one
-            kinds = ()
-        if len(kinds) == 1:
-            dt, shape = next(iter(kinds))
-            if dt == _F8 and len(shape) == 2 and shape[1] == 2 and shape[0] >= 3 and \
-                    set(map(type, point_sets)) == {np.ndarray}:
-                # one copy in C (np.stack would make a view of each set in Python first)
-                groups.append((np.arange(S), np.concatenate(point_sets).reshape(S, shape[0], 2), point_sets))
+        first = point_sets[0]
+        if type(point_sets) is list and type(first) is np.ndarray and first.ndim == 2 and len(first) >= 3:
+            # every set a float64 array of one shape (the common batch): checked and copied in one pass in C
+            P = np.empty((S, len(first), 2))
+            if mod.stack_points(point_sets, np.ndarray, _F8, P):
+                groups.append((np.arange(S), P, point_sets))
+        if not groups:
+            try:  # the same test in Python (a tuple of sets, a float64 dtype object of its own)
+                kinds = set(map(_DTYPE_SHAPE, point_sets))  # (dtype, shape) of each, read in C
+            except (AttributeError, TypeError):  # a list among them, or anything else: read one by one
+                kinds = ()
+            if len(kinds) == 1:
+                dt, shape = next(iter(kinds))
+                if dt == _F8 and len(shape) == 2 and shape[1] == 2 and shape[0] >= 3 and \
+                        set(map(type, point_sets)) == {np.ndarray}:
+                    # one copy in C (np.stack would make a view of each set in Python first)
+                    groups.append((np.arange(S), np.concatenate(point_sets).reshape(S, shape[0], 2), point_sets))
     if not groups and not isinstance(point_sets, np.ndarray):
         by_len: dict = {}
         for i, p in enumerate(point_sets):
@@ -593,14 +603,15 @@ def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Opti
             _encode(opts.get("end_tangents", "cubic"), opts.get("tangents"), None, None, opts.get("merge", ()))
         if enc is None:
             continue  # the general path
-        if not _solve_group(mod, out, idx, P, arrays, enc, tol, maxiter, mult, mt, opts):
+        if not _solve_group(mod, out, idx, P, arrays, enc, tol, maxiter, mult, mt, opts, left):
             return None
-    return out
+    return out, np.flatnonzero(left).tolist()
 
 
 def _solve_group(mod, out: list, idx: np.ndarray, P: np.ndarray, arrays, enc, tol: float, maxiter: int, mult, mt,
-                 opts: dict) -> bool:
-    """One stack of sets of one length: framed and solved in one compiled call, splines built."""
+                 opts: dict, left: np.ndarray) -> bool:
+    """One stack of sets of one length: framed and solved in one compiled call, splines built (their entries
+    of ``left`` cleared)."""
     from ..codegen.whole_solve import solve_stack
     from .fast import ALONE
 
@@ -617,6 +628,7 @@ def _solve_group(mod, out: list, idx: np.ndarray, P: np.ndarray, arrays, enc, to
         # interpolate, not by the stack, and others reached another solution)
         out[idx[s]] = ALONE
     conv = np.flatnonzero(status == 0)
+    left[idx[conv]] = False
     if len(conv):
         if arrays is None:  # a 3-D array given: rows of its float copy
             points = list(P[conv])
