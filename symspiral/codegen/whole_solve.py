@@ -866,7 +866,8 @@ def solve_stack(mod, P: np.ndarray, enc, tol: float, maxiter: int, multiplicity=
     (the same operations), solved, and where it converged its unknowns written in data units, all in one
     call without the GIL.  Returns ``u`` (G, N): knot values, lengths, angles; ``info`` (G, 4): status,
     reason, iterations, history length (status 5 where a point is not finite or the set has no extent:
-    not solved); ``resid`` (G,), ``hist`` (G, maxiter + 1), ``rowpar`` (G, 2 + constraints), ``K1``,
+    not solved); ``resid`` (G,), ``hist`` (G, maxiter + 1) (a transposed view: the call writes each set's
+    history down a column), ``rowpar`` (G, 2 + constraints), ``K1``,
     ``nrow``, ``nc``; or None when ``multiplicity`` is not one integer per point."""
     G, n1 = P.shape[0], P.shape[1]
     m1 = None
@@ -885,12 +886,12 @@ def solve_stack(mod, P: np.ndarray, enc, tol: float, maxiter: int, multiplicity=
     u = np.empty((G, N))
     info = np.empty((G, 4), np.int64)
     resid = np.empty(G)
-    hist = np.empty((G, maxiter + 1))
+    hist = np.empty((maxiter + 1, G))  # entry k of set s at [k, s]: the pages past the longest history untouched
     rowpar = np.empty((G, 2 + nc))
     if G:
         mod.solve_stack(np.ascontiguousarray(P, dtype=np.float64), m1, int(mode), float(a0), float(a1), ci, cv,
                         float(tol), int(maxiter), u, info, resid, hist, rowpar)
-    return {"u": u, "info": info, "resid": resid, "hist": hist, "rowpar": rowpar, "K1": K1,
+    return {"u": u, "info": info, "resid": resid, "hist": hist.T, "rowpar": rowpar, "K1": K1,
             "nrow": (0 if mode == 2 else 2) + nc, "nc": nc}
 
 

@@ -1953,7 +1953,9 @@ done:
    to u (G, N) in data units (knot values and lengths times h, angles as they are: the operations of
    core.batch's former numpy steps).  info (G, 4): status, reason, iterations, history length; a set with a
    point not finite or no extent is status 5 (not handled), reason 1, not solved.  resid (G); hist
-   (G, maxiter + 1); rowpar (G, 2 + nc). */
+   (maxiter + 1, G): entry k of set s's residual history at [k, s], so that the pages of the entries past the
+   longest history are never written (a fresh array's untouched pages cost nothing; by rows of (G, maxiter + 1)
+   every page was written: at 10,000 ten-point sets 4 MB for 0.5 MB of histories); rowpar (G, 2 + nc). */
 static PyObject *ws_py_solve_stack(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
@@ -2004,8 +2006,9 @@ static PyObject *ws_py_solve_stack(PyObject *self, PyObject *const *args, Py_ssi
         const double *cv = have_c ? (const double *)bcv.buf : NULL;
         double *u = (double *)bu.buf, *rs = (double *)br.buf, *hs = (double *)bh.buf, *rq = (double *)bq.buf;
         int64_t *info = (int64_t *)bi.buf;
-        double *q = (double *)malloc((size_t)(2 * np1) * sizeof(double));
+        double *q = (double *)malloc((size_t)(2 * np1 + maxiter + 1) * sizeof(double));
         if (!q) { PyErr_NoMemory(); goto done; }
+        double *hq = q + 2 * np1; /* one set's history, then written to its column of hist */
         Work own = {NULL, 0, NULL, 0, NULL, 0};
         const int kept = !g_work_busy;
         Work *wk = kept ? &g_work : &own;
@@ -2034,8 +2037,9 @@ static PyObject *ws_py_solve_stack(PyObject *self, PyObject *const *args, Py_ssi
                 const double h = ldexp(1.0, ex + 1);
                 for (Py_ssize_t k = 0; k < 2 * np1; ++k) q[k] = (p[k] - 0.0) / h;
                 double *us = u + N * s;
-                ws_solve_one(np1, q, mu, end_mode, a0, a1, nuser, ci, cv, tol, maxiter, us, hs + (maxiter + 1) * s,
-                             rq + nrow * s, &o, wk);
+                ws_solve_one(np1, q, mu, end_mode, a0, a1, nuser, ci, cv, tol, maxiter, us, hq, rq + nrow * s, &o, wk);
+                const int64_t hl = o.hlen < maxiter + 1 ? o.hlen : maxiter + 1;
+                for (int64_t k = 0; k < hl; ++k) hs[k * G + s] = hq[k];
                 if (o.status == ST_CONVERGED)
                     for (Py_ssize_t j = 0; j < K1 + np1 - 1; ++j) us[j] = us[j] * h; /* knot values, lengths */
             }
