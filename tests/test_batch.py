@@ -805,3 +805,76 @@ def test_inflecting_walks_give_interpolates_splines_to_the_bit():
             assert isinstance(b, Spline) and a.converged == b.converged and a.families == b.families
             for name in ("rho", "ds", "theta"):
                 assert np.array_equal(getattr(a, name), getattr(b, name))
+
+
+def test_the_stacked_fields_are_made_on_first_read_and_kept():
+    # the batch leaves rho, ds, theta and residual_history to their first read (views of the stack's
+    # unknowns, the history's tuple): none is in a fresh spline's own fields; each read gives interpolate's
+    # values, the same object on every read (a view of the stack's one array); a kept spline keeps the
+    # stack's arrays; pickles and copies hold the values themselves and every field; a thread reading the
+    # field with another gets the one object
+    import copy
+    import pickle
+    import threading
+
+    from symspiral.core.spline import DEFERRED, STACKED, STACKED_FIELDS
+
+    _compiled()
+    sets = _ten_point_sets(6, seed=4)
+    refs = [ss.interpolate(p) for p in sets]
+    many = interpolate_many(sets)
+    assert all(STACKED in s.__dict__ and not set(STACKED_FIELDS) & set(s.__dict__) for s in many)
+    t = pickle.loads(pickle.dumps(many[1]))  # no field read before: the state makes them
+    assert sorted(t.__dict__) == sorted(vars(refs[1])) and not any(k.startswith(DEFERRED) for k in t.__dict__)
+    _assert_same([t, copy.deepcopy(many[2])], [refs[1], refs[2]])
+    a, b = many[0], many[3]
+    assert a.rho is a.rho and a.theta is a.theta and a.residual_history is a.residual_history
+    assert a.rho.base is not None and a.rho.base is b.ds.base  # views of the stack's one array, no copies
+    assert a.residual_history == refs[0].residual_history and type(a.residual_history[0]) is float
+    kept = many[4]
+    del many, a, b
+    import gc
+
+    gc.collect()
+    _assert_same([kept], [refs[4]])  # the stack's arrays live on with the spline
+    assert ss.Spline.residual_history == () and not hasattr(ss.Spline, "rho")  # the class as before
+    s = interpolate_many(sets[:2])[1]
+    got, both = [None, None], threading.Barrier(2, timeout=30)
+
+    def read(j):
+        both.wait()
+        got[j] = s.theta
+
+    ts = [threading.Thread(target=read, args=(j,)) for j in range(2)]
+    for th in ts:
+        th.start()
+    for th in ts:
+        th.join()
+    assert got[0] is got[1] is s.theta and np.array_equal(s.theta, refs[1].theta)
+
+
+def test_the_stack_is_read_in_one_pass_only_from_plain_float64_arrays():
+    # stack_points copies a list of float64 (n1, 2) arrays (any strides) into the stack, and declines
+    # (False) a subclass, another dtype object (byte-swapped float64), another dtype or shape; a batch
+    # with such sets gives, set by set, interpolate's splines
+    from symspiral.codegen.whole_solve import _module_or_reason
+
+    _compiled()
+    mod = _module_or_reason("logspiral")[0]
+    sets = _ten_point_sets(5, seed=9)
+    strided = np.asfortranarray(sets[1])  # columns apart: strides (8, 80)
+    every = np.vstack([sets[2], sets[2]])[::2]  # every other row of a larger array
+    good = [sets[0], strided, every, sets[3]]
+    out = np.full((4, 10, 2), np.nan)
+    assert mod.stack_points(good, np.ndarray, np.dtype(np.float64), out) is True
+    assert np.array_equal(out, np.stack(good))
+
+    class Sub(np.ndarray):
+        pass
+
+    odd = {"subclass": sets[4].view(Sub), "byte-swapped": sets[4].astype(">f8"),
+           "float32": sets[4].astype(np.float32), "shape": sets[4][:9], "a list": sets[4].tolist()}
+    for name, p in odd.items():
+        assert mod.stack_points(good + [p], np.ndarray, np.dtype(np.float64), np.empty((5, 10, 2))) is False, name
+    batch = good + list(odd.values())
+    _assert_same(interpolate_many(batch), [ss.interpolate(p) for p in batch])
