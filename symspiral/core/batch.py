@@ -641,13 +641,16 @@ def _solve_group(mod, out: list, idx: np.ndarray, P: np.ndarray, arrays, enc, to
 class _StackRows:
     """The arrays of one compiled call that its splines read their stacked fields from
     (:class:`~symspiral.core.spline._Stacked`): ``u`` (C, N), each converged set's unknowns in data units
-    (knot values, lengths, angles), and ``hist`` (C, H) with ``hlen`` (C,) int64, their residual
-    histories (made into tuples by the compiled module's ``row_tuples``, ``mod``)."""
+    (knot values, lengths, angles), ``its`` and ``resid`` (C,), their Newton steps and final residuals, and
+    ``hist`` (C, H) with ``hlen`` (C,) int64, their residual histories (made into tuples by the compiled
+    module's ``row_tuples``, ``mod``)."""
 
-    __slots__ = ("u", "k1", "n", "hist", "hlen", "mod")
+    __slots__ = ("u", "k1", "n", "its", "resid", "hist", "hlen", "mod")
 
-    def __init__(self, u: np.ndarray, k1: int, n: int, hist: np.ndarray, hlen: np.ndarray, mod):
-        self.u, self.k1, self.n, self.hist, self.hlen, self.mod = u, k1, n, hist, hlen, mod
+    def __init__(self, u: np.ndarray, k1: int, n: int, its: np.ndarray, resid: np.ndarray, hist: np.ndarray,
+                 hlen: np.ndarray, mod):
+        self.u, self.k1, self.n, self.its, self.resid = u, k1, n, its, resid
+        self.hist, self.hlen, self.mod = hist, hlen, mod
 
     def field(self, name: str, k: int):
         """Spline ``k``'s field ``name``: a row view of ``u`` (as ``interpolate``'s arrays are views of its
@@ -658,6 +661,10 @@ class _StackRows:
             return self.u[k, self.k1:self.k1 + self.n]
         if name == "theta":
             return self.u[k, self.k1 + self.n:]
+        if name == "iterations":
+            return int(self.its[k])
+        if name == "residual":
+            return float(self.resid[k])
         if name == "residual_history":
             # a tuple of floats made in C, not tracked by the garbage collector (as the eager batch made them)
             return self.mod.row_tuples(self.hist, self.hlen, np.array([k], np.int64))[0]
@@ -682,11 +689,12 @@ def _build(mod, out: list, where: list, points: list, raw: dict, conv: np.ndarra
     The objects are made by the compiled module's ``build_splines`` in one call: per spline one object, its
     fields set as ``object.__setattr__`` sets them (where the dataclass ``__init__`` puts them), no Python
     code.  Its ``points`` are the array it was given (as ``interpolate``'s are; rows of a float copy for a
-    3-D array).  Its ``rho``, ``ds``, ``theta`` and ``residual_history`` are made on their first read
-    (:class:`~symspiral.core.spline._Stacked`) from the stack's arrays, which the splines share (a
-    :class:`_StackRows`) with their row, an int: row views of the stack's unknowns (G, 3 n + 2), written in
-    data units by the compiled call (no copies), and a tuple of the history's floats.  So a spline kept keeps
-    that array of its whole stack alive (8 (3 n + 2 + H) bytes per spline of the stack, H the longest
+    3-D array).  Its ``rho``, ``ds``, ``theta``, ``iterations``, ``residual`` and ``residual_history`` are
+    made on their first read (:class:`~symspiral.core.spline._Stacked`) from the stack's arrays, which the
+    splines share (a :class:`_StackRows`) with their row, an int: row views of the stack's unknowns
+    (G, 3 n + 2), written in data units by the compiled call (no copies), an int, a float and a tuple of the
+    history's floats.  So a spline kept keeps the arrays of its whole stack alive (8 (3 n + 6 + H) bytes per
+    spline of the stack, H the longest
     history).  Its constraint records (fresh dicts and lists each, :func:`~symspiral.core.fast._filler`)
     are made on their first read too (:class:`~symspiral.core.spline._Deferred`).  The ones read, pickled
     or written are those ``interpolate`` makes.  The collector is off while the objects are made (they are
@@ -706,12 +714,11 @@ def _build(mod, out: list, where: list, points: list, raw: dict, conv: np.ndarra
         hlen = info[:, 3]
         H = raw["hist"][:, :int(hlen.max())] if every else raw["hist"][conv, :int(hlen.max())]
         # H copied: the (G, maxiter + 1) array is freed
-        rows = _StackRows(U, K1, n, np.ascontiguousarray(H), np.ascontiguousarray(hlen, np.int64), mod)
+        rows = _StackRows(U, K1, n, info[:, 2], raw["resid"] if every else raw["resid"][conv], np.ascontiguousarray(H),
+                          np.ascontiguousarray(hlen, np.int64), mod)
         cls, plain, made = _spline_defaults()
         fill = _filler(template := _row_template(n1, opts, K1))
-        own = {"points": points, "iterations": info[:, 2].tolist(),
-               "residual": (raw["resid"] if every else raw["resid"][conv]).tolist(),
-               STACKED + "_row": list(range(C))}
+        own = {"points": points, STACKED + "_row": list(range(C))}
         shared = {"multiplicity": mt or (1,) * n1, "families": ("logspiral",) * n, STACKED: rows}
         if any(tangent for _, tangent in template):  # records with each spline's tangents: its own maker
             stride = 2 + raw["nc"]

@@ -59,19 +59,20 @@ class _Deferred:
 #: splines of one compiled call) and the spline's row in them (``__dict__[STACKED + "_row"]``, an int)
 STACKED = DEFERRED + "stack"
 #: the fields such a spline reads from them on first read
-STACKED_FIELDS = ("rho", "ds", "theta", "residual_history")
+STACKED_FIELDS = ("rho", "ds", "theta", "iterations", "residual", "residual_history")
 _NO_DEFAULT = object()
 
 
 class _Stacked:
     """A field that ``interpolate_many`` leaves in its stack's arrays: ``rho``, ``ds``, ``theta`` (row views
-    of the stack's unknowns) and ``residual_history`` (a tuple of floats), made on the first read by the
+    of the stack's unknowns), ``iterations`` and ``residual`` (an int, a float) and ``residual_history`` (a
+    tuple of floats), made on the first read by the
     stack record's ``field(name, row)`` and kept in ``__dict__`` (every read returns the same object).
 
     A non-data descriptor set on the class after the dataclass is made (so the fields keep their place and
     their defaults): a value in the instance's ``__dict__`` (every spline built the usual way) is read
-    before it is asked.  Made this way per spline: one object and an int, in place of three array views and
-    a tuple of floats, for a batch whose splines are mostly never read field by field."""
+    before it is asked.  Made this way per spline: one object and an int, in place of three array views, two
+    numbers and a tuple of floats, for a batch whose splines are mostly never read field by field."""
 
     def __init__(self, name: str, default=_NO_DEFAULT):
         self.name, self.default = name, default
@@ -490,8 +491,9 @@ class Spline(GeometryQueries):
 
 # a batch's splines read these from their stack's arrays (_Stacked); set after the dataclass is made, which
 # keeps their order, their defaults and the class-level defaults it reads
+_STACKED_DEFAULTS = {"iterations": 0, "residual": 0.0, "residual_history": ()}  # the dataclass's own
 for _name in STACKED_FIELDS:
-    setattr(Spline, _name, _Stacked(_name, () if _name == "residual_history" else _NO_DEFAULT))
+    setattr(Spline, _name, _Stacked(_name, _STACKED_DEFAULTS.get(_name, _NO_DEFAULT)))
 del _name
 
 #: arclengths this far (relative to the length) outside [0, length] are rounding, clamped to the ends
