@@ -878,3 +878,44 @@ def test_the_stack_is_read_in_one_pass_only_from_plain_float64_arrays():
         assert mod.stack_points(good + [p], np.ndarray, np.dtype(np.float64), np.empty((5, 10, 2))) is False, name
     batch = good + list(odd.values())
     _assert_same(interpolate_many(batch), [ss.interpolate(p) for p in batch])
+
+
+def test_the_small_systems_row_major_band_step_is_the_column_steps_to_the_bit():
+    # the not-a-knot systems of up to 256 unknowns take a band step in row-major storage (ws_step_small):
+    # the same operations in the same order as the column storage's, so every status, iteration count,
+    # history, row parameter and unknown of the stack call is the same with it and without it, on smooth
+    # sets of 4 to 60 points and rough ones (random walks, a noisy spiral: pivoting, kept factors, failures)
+    from symspiral.codegen.whole_solve import _encode, _module_or_reason, solve_stack
+    from symspiral.core.fast import _ends_resolved
+    from symspiral.core.options import SplineOptions
+
+    _compiled()
+    mod = _module_or_reason("logspiral")[0]
+    rng = np.random.default_rng(31)
+    for n1 in (4, 10, 23, 60):
+        a = np.linspace(0, 2.2 * np.pi, n1)
+        P = np.stack([np.c_[np.cos(a), np.sin(a)] * np.exp(rng.uniform(0.03, 0.3) * a)[:, None]
+                      + rng.normal(0, rng.choice([0.0, 1e-3, 3e-2]), (n1, 2)) for _ in range(40)])
+        P[:8] = np.cumsum(rng.normal(size=(8, n1, 2)), axis=1)  # random walks
+        opts = _ends_resolved(SplineOptions.parse({}).fast, n1 - 1)  # the batch's default: not-a-knot ends
+        enc = _encode(opts.get("end_tangents", "cubic"), opts.get("tangents"), None, None, opts.get("merge", ()))
+        before = mod._small_band_hook()
+        try:
+            mod._small_band_hook(False)
+            ref = solve_stack(mod, P, enc, 1e-12, 50)
+            mod._small_band_hook(True)
+            got = solve_stack(mod, P, enc, 1e-12, 50)
+        finally:
+            mod._small_band_hook(before)
+        assert (got["info"][:, 0] == 0).sum() >= 20, n1  # most converge: the comparison has substance
+        for key in ("info", "u", "resid", "rowpar"):
+            x, y = got[key], ref[key]
+            if key == "u":  # written where converged
+                x, y = x[got["info"][:, 0] == 0], y[got["info"][:, 0] == 0]
+            if key == "rowpar":  # its first nrow columns, written where solved (not where refused before it)
+                x, y = x[got["info"][:, 0] != 5, :got["nrow"]], y[got["info"][:, 0] != 5, :got["nrow"]]
+            assert np.array_equal(np.asarray(x).view(np.uint64), np.asarray(y).view(np.uint64)) if x.dtype.kind == "f" \
+                else np.array_equal(x, y), (n1, key)
+        for s in range(len(P)):
+            hl = got["info"][s, 3]
+            assert np.array_equal(got["hist"][s, :hl], ref["hist"][s, :hl]), (n1, s)
