@@ -8,6 +8,7 @@ arclengths that fall in its spans.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import json
 import os
@@ -87,7 +88,8 @@ class _Stacked:
             if self.name in d:  # made by another thread since this read began
                 return d[self.name]
         if self.default is _NO_DEFAULT:
-            raise AttributeError(f"'Spline' object has no attribute '{self.name}'")
+            what = "type object 'Spline'" if obj is None else "'Spline' object"
+            raise AttributeError(f"{what} has no attribute '{self.name}'")
         return self.default
 
 
@@ -491,7 +493,7 @@ class Spline(GeometryQueries):
 
 # a batch's splines read these from their stack's arrays (_Stacked); set after the dataclass is made, which
 # keeps their order, their defaults and the class-level defaults it reads
-_STACKED_DEFAULTS = {"iterations": 0, "residual": 0.0, "residual_history": ()}  # the dataclass's own
+_STACKED_DEFAULTS = {f.name: f.default for f in dataclasses.fields(Spline) if f.default is not dataclasses.MISSING}
 for _name in STACKED_FIELDS:
     setattr(Spline, _name, _Stacked(_name, _STACKED_DEFAULTS.get(_name, _NO_DEFAULT)))
 del _name
