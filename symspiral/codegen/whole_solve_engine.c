@@ -795,172 +795,9 @@ WS_INLINE void ws_span_entries_zeroed(int64_t n, int64_t N, const int64_t kl, co
 #define WS_REUSE_BELOW 1e-10
 #define WS_REUSE_FACTORS_BELOW 1e-2
 
-/* ------------------------------------------------------------------ the small systems' band step
-   A small not-a-knot system (the batch's ten-point splines: 29 unknowns) in row-major band storage: row i's
-   entries A(i, c), c - i in [-4, 7] (the same entries as the dgbsv storage of kl 4, ku 3 holds, fill-in
-   included), at R[12 i + c - i + 4], so that a row operation, a row swap and the scatter of a span's rows
-   run over adjacent doubles (the compiler's vector loads and stores) instead of doubles 11 apart.  The
-   elimination is symspiral_band_fixed43s's, operation for operation in the same order (the same pivot
-   comparisons, swaps, multipliers, updates and back-substitution sums), so the steps are its steps to the
-   bit; only where the numbers sit differs.  Used for N <= WS_SMALL_BAND_N (the large systems keep ws_step's
-   column storage). */
-#define WS_SMALL_BAND_N 256
-#define RM(i, c) R[12 * (i) + (c) - (i) + 4]
-static int g_small_band = 1; /* 0: every system in ws_step's column storage (_small_band_hook, the tests) */
-static inline int ws_small_band(const Prob *P)
-{
-    return g_small_band && !P->nb && P->fixed_spans && P->kl == 4 && P->ku == 3 && P->j4 > 0 && P->lu && P->N <= WS_SMALL_BAND_N;
-}
-
-/* symspiral_band_fixed43s_back on the row storage */
-WS_INLINE void ws_rm_back(int64_t n, int64_t j4, const double *restrict R, double *restrict b)
-{
-    const int64_t kv = 7;
-    int64_t j = n - 1;
-    for (; j >= 0 && j + kv > n - 1; --j) {
-        double s = b[j];
-        for (int64_t c = n - 1; c > j; --c) s -= RM(j, c) * b[c];
-        b[j] = s / RM(j, j);
-    }
-    for (; j >= j4; --j) {
-        const double *a = &RM(j, j);
-        double s = b[j];
-        for (int64_t c = kv; c > 0; --c) s -= a[c] * b[j + c];
-        b[j] = s / a[0];
-    }
-    for (; j >= 0; --j) {
-        const double *a = &RM(j, j);
-        double s = b[j];
-        for (int64_t c = 6; c > 0; --c) s -= a[c] * b[j + c];
-        b[j] = s / a[0];
-    }
-}
-
-/* symspiral_band_fixed43s on the row storage (j4 as there, already clamped) */
-WS_INLINE int ws_rm_factor(int64_t n, int64_t j4, double *restrict R, double *restrict b, unsigned char *restrict piv)
-{
-    for (int64_t j = 0; j < j4; ++j) {
-        int64_t p = 0;
-        double amax = fabs(RM(j, j));
-        for (int64_t r = 1; r <= 3; ++r)
-            if (fabs(RM(j + r, j)) > amax) { amax = fabs(RM(j + r, j)); p = r; }
-        if (amax == 0.0 || !isfinite(amax)) return (int)(j + 1);
-        piv[j] = (unsigned char)p;
-        double *restrict aj = &RM(j, j);
-        if (p) {
-            double *restrict ap = &RM(j + p, j);
-            for (int c = 0; c <= 6; ++c) { double t = aj[c]; aj[c] = ap[c]; ap[c] = t; }
-            double t = b[j]; b[j] = b[j + p]; b[j + p] = t;
-        }
-        const double pv = aj[0];
-        for (int64_t r = 1; r <= 3; ++r) {
-            double *restrict ar = &RM(j + r, j);
-            const double l = ar[0] / pv;
-            ar[0] = l;
-            for (int c = 1; c <= 6; ++c) ar[c] -= l * aj[c];
-            b[j + r] -= l * b[j];
-        }
-    }
-    for (int64_t j = j4; j < n; ++j) {
-        const int64_t km = 4 < n - 1 - j ? 4 : n - 1 - j, cmax = j + 7 < n - 1 ? j + 7 : n - 1;
-        int64_t p = 0;
-        double amax = fabs(RM(j, j));
-        for (int64_t r = 1; r <= km; ++r)
-            if (fabs(RM(j + r, j)) > amax) { amax = fabs(RM(j + r, j)); p = r; }
-        if (amax == 0.0 || !isfinite(amax)) return (int)(j + 1);
-        piv[j] = (unsigned char)p;
-        double *restrict aj = &RM(j, j);
-        if (p) {
-            double *restrict ap = &RM(j + p, j);
-            for (int64_t c = 0; c <= cmax - j; ++c) { double t = aj[c]; aj[c] = ap[c]; ap[c] = t; }
-            double t = b[j]; b[j] = b[j + p]; b[j + p] = t;
-        }
-        const double pv = aj[0];
-        for (int64_t r = 1; r <= km; ++r) {
-            double *restrict ar = &RM(j + r, j);
-            const double l = ar[0] / pv;
-            ar[0] = l;
-            for (int64_t c = 1; c <= cmax - j; ++c) ar[c] -= l * aj[c];
-            b[j + r] -= l * b[j];
-        }
-    }
-    ws_rm_back(n, j4, R, b);
-    return 0;
-}
-
-/* symspiral_band_fixed43s_resolve on the row storage */
-WS_INLINE void ws_rm_resolve(int64_t n, int64_t j4, const double *restrict R, const unsigned char *restrict piv,
-                             double *restrict b)
-{
-    for (int64_t j = 0; j < j4; ++j) {
-        const int64_t p = piv[j];
-        if (p) { double t = b[j]; b[j] = b[j + p]; b[j + p] = t; }
-        for (int64_t r = 1; r <= 3; ++r) b[j + r] -= RM(j + r, j) * b[j];
-    }
-    for (int64_t j = j4; j < n; ++j) {
-        const int64_t km = 4 < n - 1 - j ? 4 : n - 1 - j, p = piv[j];
-        if (p) { double t = b[j]; b[j] = b[j + p]; b[j + p] = t; }
-        for (int64_t r = 1; r <= km; ++r) b[j + r] -= RM(j + r, j) * b[j];
-    }
-    ws_rm_back(n, j4, R, b);
-}
-
-/* ws_step for ws_small_band's systems: the same step to the bit */
-static int ws_step_small(const Prob *P, const double *f, const double *v, double *step)
-{
-    g_count[1]++;
-    const int64_t N = P->N, n = P->n;
-    double *R = P->ab, *b = step; /* solved in place */
-    WsFactors *lu = P->lu;
-    int64_t j4 = P->j4;
-    if (j4 > N - 8) j4 = N - 8; /* as symspiral_band_fixed43s clamps it */
-    if (j4 < 0) j4 = 0;
-    const double rnow = ws_maxabs(f, P->R);
-    if (lu->valid && rnow <= P->reuse_below && lu->r <= WS_REUSE_FACTORS_BELOW) {
-        g_count[2]++;
-        for (int64_t r = 0; r < P->R; ++r) b[P->rpos[r]] = -f[r];
-        ws_rm_resolve(N, j4, R, lu->piv, b);
-        for (int64_t j = 0; j < N; ++j)
-            if (!isfinite(b[j])) return 1;
-        return 0;
-    }
-    memset(R, 0, (size_t)(12 * N) * sizeof(double));
-    /* the span rows (ws_span_entries' entries): span i's rows rpos[3 i] + q, columns 3 i .. 3 i + 4 */
-    for (int64_t i = 0; i < n; ++i) {
-        const int64_t r = P->rpos[3 * i], c = 3 * i;
-        const double *vi = v + 15 * i;
-        for (int q = 0; q < 3; ++q) {
-            double *a = &RM(r + q, c);
-            b[r + q] = -f[3 * i + q];
-            a[0] = vi[5 * q];
-            a[3] = vi[5 * q + 1];
-            a[2] = vi[5 * q + 2];
-            a[1] = vi[5 * q + 3];
-            a[4] = vi[5 * q + 4];
-        }
-    }
-    for (int64_t r = 3 * n; r < P->R; ++r) {
-        const int64_t i = P->rpos[r];
-        b[i] = -f[r];
-        for (int64_t e = P->rptr[r]; e < P->rptr[r + 1]; ++e) RM(i, P->rcol[e]) = v[e];
-    }
-    const int info = ws_rm_factor(N, j4, R, b, lu->piv);
-    lu->valid = info == 0;
-    lu->r = rnow;
-    if (info) return 1;
-    for (int64_t j = 0; j < N; ++j)
-        if (!isfinite(b[j])) {
-            lu->valid = 0; /* factors of a Jacobian whose step is not finite: not reused */
-            return 1;
-        }
-    return 0;
-}
-#undef RM
-
 /* Newton step J step = -f; 0, or 1 when singular (or not finite) */
 static int ws_step(const Prob *P, const double *f, const double *v, double *step)
 {
-    if (ws_small_band(P)) return ws_step_small(P, f, v, step);
     g_count[1]++;
     const int64_t N = P->N, ldab = P->ldab, kv = P->kl + P->ku;
     double *ab = P->ab, *b = step; /* solved in place */
@@ -2717,21 +2554,6 @@ static PyObject *ws_py_nak_start_hook(PyObject *self, PyObject *const *args, Py_
     return r;
 }
 
-/* _small_band_hook([on]) -> the setting before: whether the small not-a-knot systems take ws_step_small
-   (the tests compare both ways, to the bit) */
-static PyObject *ws_py_small_band_hook(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    (void)self;
-    const int before = g_small_band;
-    if (nargs > 1) { PyErr_SetString(PyExc_TypeError, "_small_band_hook([on])"); return NULL; }
-    if (nargs == 1) {
-        const int on = PyObject_IsTrue(args[0]);
-        if (on < 0) return NULL;
-        g_small_band = on;
-    }
-    return PyBool_FromLong(before);
-}
-
 /* span_turning(a, b, L, samples, out): the heading's total variation over each span (radians), from
    samples + 1 points t = k / samples of ws_heading; a, b, L, out: m doubles each (the loop check's cheap
    figure, symspiral.diagnostics.span_turning's, without the chord) */
@@ -2810,8 +2632,6 @@ static PyMethodDef ws_methods[] = {
      "_phase_times([on]): CPU seconds per phase (checks, cubic start, rows, Newton), evaluations and Newton steps since the last call, then reset; on: whether to time."},
     {"_resolves", (PyCFunction)(void (*)(void))ws_py_resolves, METH_FASTCALL,
      "_resolves(): the Newton steps since the last _phase_times() solved with kept band factors (no LU)."},
-    {"_small_band_hook", (PyCFunction)(void (*)(void))ws_py_small_band_hook, METH_FASTCALL,
-     "_small_band_hook([on]): whether small not-a-knot systems use the row-major band step (tests); returns the value before."},
     {"_nak_start_hook", (PyCFunction)(void (*)(void))ws_py_nak_start_hook, METH_FASTCALL,
      "_nak_start_hook([spans, reject]): the not-a-knot start's threshold in spans and a forced fall-back to the cubic's start (tests); returns the values before."},
     {"solve_many", (PyCFunction)(void (*)(void))ws_py_solve_many, METH_FASTCALL, "Solve many splines."},
