@@ -59,6 +59,8 @@ from typing import Optional
 
 import numpy as np
 
+from . import lp
+
 __all__ = ["fair_extrema", "fair_fit", "chain", "sensitivity_rows", "patterns", "Hold"]
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(10)
@@ -525,12 +527,23 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float, work=Non
     cost = np.zeros(n + 6)
     cost[-1] = 1.0
     bounds = np.column_stack([np.append(lo * cn, 0.0), np.append(hi * cn, np.inf)])
+    # one program for the cutting-plane rounds, the violated rows added to it in place and HiGHS going on
+    # from the optimal basis kept (:class:`symspiral.core.lp.Dual`)
+    prog = None
+    rows = 0
     for _ in range(4):
-        A_ub = np.vstack([np.hstack([-A[up], -one[up]]), np.hstack([A[dn], -one[dn]]), D])
-        b_ub = np.concatenate([-r[up], r[dn], sigma * np.diff(cur.kappa)])
+        if prog is None:
+            A_ub = np.vstack([np.hstack([-A[up], -one[up]]), np.hstack([A[dn], -one[dn]]), D])
+            b_ub = np.concatenate([-r[up], r[dn], sigma * np.diff(cur.kappa)])
+            prog = lp.Dual(cost, A_ub, b_ub, A_eq, b_eq, bounds)
+            rows = A_ub.shape[0]
+        else:
+            prog.add_rows(np.vstack([np.hstack([-A[add_up], -one[add_up]]), np.hstack([A[add_dn], -one[add_dn]])]),
+                          np.concatenate([-r[add_up], r[add_dn]]))
+            rows += int(add_up.sum() + add_dn.sum())
         if work is not None:
-            work[0] += A_ub.shape[0] * A_ub.shape[1]
-        z = _solve_lp(cost, A_ub, b_ub, A_eq, b_eq, bounds)
+            work[0] += rows * (n + 6)
+        z = prog.solve()
         if z is None:
             return None
         x, t = z[:-1], z[-1]
@@ -547,42 +560,14 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float, work=Non
 
 def _solve_lp(cost, A_ub, b_ub, A_eq, b_eq, bounds):
     """min cost·z subject to A_ub z ≤ b_ub, A_eq z = b_eq, bounds[:, 0] ≤ z ≤ bounds[:, 1], solved as its
-    dual (scipy's HiGHS dual simplex on it, the primal's z its equality rows' multipliers); None when the
-    program is infeasible.
+    dual (:func:`symspiral.core.lp.solve_dual`: HiGHS's dual simplex on it, the primal's z its equality
+    rows' multipliers); None when the program is infeasible.
 
     The fair step's programs are tall and dense (some 1,000 rows of residuals, 80 columns of unknowns):
     the dual has a basis of the columns' size, and its dual simplex took 1.5–3.5 times less CPU time
     (up to 4.5 times fewer iterations) than the primal's on the programs of a 1,826-point fit (seed 31's
-    sine of benchmarks/bench_fit_fair.py).
-    With z bounded below by lo (finite where α enters) and above by hi (β):
-
-    .. math:: \\max\\; -b_{ub}^T y + b_{eq}^T μ + lo^T α − hi^T β \\quad
-              \\text{s.t.}\\; -A_{ub}^T y + A_{eq}^T μ + α − β = c,\\; y, α, β ≥ 0,
-
-    whose equality rows' marginals are −z at the optimum (strong duality; checked against the primal
-    in tests/test_fit_fair.py)."""
-    from scipy.optimize import linprog
-
-    n = len(cost)
-    lo, hi = bounds[:, 0], bounds[:, 1]
-    fl, fh = np.isfinite(lo), np.isfinite(hi)
-    I = np.eye(n)
-    k_eq = 0 if A_eq is None else A_eq.shape[0]
-    blocks = [-A_ub.T] + ([A_eq.T] if k_eq else []) + [I[:, fl], -I[:, fh]]
-    obj = np.concatenate([b_ub] + ([-b_eq] if k_eq else []) + [-lo[fl], hi[fh]])  # the dual's maximum, negated
-    dual_bounds = np.zeros((len(obj), 2))
-    dual_bounds[:, 1] = np.inf
-    dual_bounds[A_ub.shape[0]:A_ub.shape[0] + k_eq, 0] = -np.inf
-    # (dense and small: presolve costs more than it saves); a degenerate program can stall the simplex
-    # (seen on the primal: 45,000 iterations on 700 rows): past a few per row, the primal by interior point
-    out = linprog(obj, A_eq=np.hstack(blocks), b_eq=cost, bounds=dual_bounds, method="highs-ds",
-                  options={"presolve": False, "maxiter": 5 * (len(obj) + n)})
-    if out.status == 0:
-        return -np.asarray(out.eqlin.marginals, float)
-    if out.status in (2, 3):  # the dual infeasible or unbounded: the primal infeasible (its cost is bounded)
-        return None
-    out = linprog(cost, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs-ipm")
-    return out.x if out.status == 0 else None
+    sine of benchmarks/bench_fit_fair.py); checked against the primal in tests/test_fit_fair.py."""
+    return lp.solve_dual(cost, A_ub, b_ub, A_eq, b_eq, bounds)
 
 
 def _select(cur: _Curve, tol: float, forced, per_span: int = 2):
@@ -605,7 +590,6 @@ def _select(cur: _Curve, tol: float, forced, per_span: int = 2):
 
 def _projection(cur: _Curve, sigma):
     """The least change Σ|δκ_i| that gives the knot curvatures the pattern σ (an LP; closure of κ kept)."""
-    from scipy.optimize import linprog
 
     n = len(cur.L)
     kap = cur.kappa
@@ -628,14 +612,13 @@ def _projection(cur: _Curve, sigma):
         A_eq[0, n], A_eq[0, 0] = 1.0, -1.0
         b_eq = np.array([kap[0] - kap[-1]])
     cost = np.concatenate([np.zeros(n + 1), np.ones(n + 1)])
-    bounds = [(None, None)] * (n + 1) + [(0, None)] * (n + 1)
+    bounds = [(-np.inf, np.inf)] * (n + 1) + [(0.0, np.inf)] * (n + 1)
     if cur.hold.start_kappa is not None:
         bounds[0] = (0.0, 0.0)  # a held end curvature: unchanged
     if cur.hold.end_kappa is not None:
         bounds[n] = (0.0, 0.0)
-    out = linprog(cost, A_ub=np.vstack(rows), b_ub=np.concatenate(b), A_eq=A_eq, b_eq=b_eq,
-                  bounds=bounds, method="highs")
-    return None if out.status != 0 else out.x[: n + 1]
+    out = lp.solve_primal(cost, np.vstack(rows), np.concatenate(b), A_eq, b_eq, np.array(bounds, float))
+    return None if out is None else out[: n + 1]
 
 
 def _split(cur: _Curve, sigma, q, mask, backend):
