@@ -45,13 +45,11 @@ def have_highs() -> bool:
 
 def _columns_of_rows(R: np.ndarray, start: int = 0):
     """CSC (starts, indices, values) of the matrix whose columns are the rows of the dense ``R``, its
-    first column's entries at offset ``start`` (np.flatnonzero walks ``R`` row by row: column order)."""
-    R = np.ascontiguousarray(R, float)
-    k, m = R.shape
-    flat = np.flatnonzero(R)
-    rows = flat // m if m else flat
-    starts = start + np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=k))[:-1]]) if k else np.zeros(0)
-    return starts.astype(np.int32), (flat - rows * m).astype(np.int32), R.ravel()[flat]
+    first column's entries at offset ``start`` (nonzeros taken row by row: column order)."""
+    R = np.asarray(R, float)
+    nz = R != 0.0
+    starts = start + np.concatenate([[0], np.cumsum(np.count_nonzero(nz, axis=1))[:-1]]) if len(R) else np.zeros(0)
+    return starts.astype(np.int32), np.nonzero(nz)[1].astype(np.int32), R[nz]
 
 
 def _new_highs(presolve: bool, maxiter: Optional[int]):
@@ -66,6 +64,21 @@ def _new_highs(presolve: bool, maxiter: Optional[int]):
     if maxiter is not None:
         h.setOptionValue("simplex_iteration_limit", int(maxiter))
     return h
+
+
+def _pass(h, cost, col_lo, col_hi, row_lo, row_hi, starts, index, value) -> None:
+    """The LP min cost·x, row_lo ≤ A x ≤ row_hi, col_lo ≤ x ≤ col_hi (A by CSC) handed to HiGHS ``h``
+    through its array interface (a HighsLp's vector members are filled element by element: ten times
+    slower on these sizes)."""
+    nc, nr = len(cost), len(row_lo)
+    st = h.passModel(nc, nr, len(value), int(_hc.MatrixFormat.kColwise), int(_hc.ObjSense.kMinimize), 0.0,
+                     np.ascontiguousarray(cost, float), np.ascontiguousarray(col_lo, float),
+                     np.ascontiguousarray(col_hi, float), np.ascontiguousarray(row_lo, float),
+                     np.ascontiguousarray(row_hi, float), np.ascontiguousarray(starts, np.int32),
+                     np.ascontiguousarray(index, np.int32), np.ascontiguousarray(value, float),
+                     np.zeros(nc, np.int32))  # every column continuous
+    if st == _hc.HighsStatus.kError:
+        raise ValueError("HiGHS refused the linear program (a non-finite coefficient)")
 
 
 _STATUS = None
@@ -119,19 +132,9 @@ class Dual:
                 s, i, v = _columns_of_rows(R, at)
                 starts.append(s), idx.append(i), val.append(v)
                 at += len(v)
-            inf = _hc.kHighsInf
-            lp = _hc.HighsLp()
-            lp.num_col_, lp.num_row_ = self.ncols, n
-            lp.a_matrix_.num_col_, lp.a_matrix_.num_row_ = self.ncols, n
-            lp.a_matrix_.format_ = _hc.MatrixFormat.kColwise
-            lp.col_cost_ = obj
-            lp.col_lower_ = np.where(np.isinf(clo), -inf, clo)
-            lp.col_upper_ = np.full(self.ncols, inf)
-            lp.row_lower_ = lp.row_upper_ = self.cost
-            lp.a_matrix_.start_ = np.append(np.concatenate(starts), at).astype(np.int32)
-            lp.a_matrix_.index_ = np.concatenate(idx).astype(np.int32)
-            lp.a_matrix_.value_ = np.concatenate(val)
-            self._h.passModel(lp)
+            _pass(self._h, obj, np.where(np.isinf(clo), -_hc.kHighsInf, clo), np.full(self.ncols, _hc.kHighsInf),
+                  self.cost, self.cost, np.append(np.concatenate(starts), at), np.concatenate(idx),
+                  np.concatenate(val))
 
     def add_rows(self, A_rows, b_rows) -> None:
         """Rows a·z ≤ b added to A_ub (columns of the dual, nonbasic at zero in the basis kept)."""
@@ -203,16 +206,7 @@ def solve_primal(cost, A_ub, b_ub, A_eq, b_eq, bounds) -> Optional[np.ndarray]:
     rhs = np.concatenate([b_ub] + ([] if A_eq is None else [np.asarray(b_eq, float)]))
     s, i, v = _columns_of_rows(np.ascontiguousarray(A.T))
     h = _new_highs(True, None)
-    lp = _hc.HighsLp()
-    lp.num_col_, lp.num_row_ = len(cost), A.shape[0]
-    lp.a_matrix_.num_col_, lp.a_matrix_.num_row_ = len(cost), A.shape[0]
-    lp.a_matrix_.format_ = _hc.MatrixFormat.kColwise
-    lp.col_cost_ = cost
-    lp.col_lower_, lp.col_upper_ = bounds[:, 0].copy(), bounds[:, 1].copy()
-    lp.row_lower_, lp.row_upper_ = lhs, rhs
-    lp.a_matrix_.start_ = np.append(s, len(v)).astype(np.int32)
-    lp.a_matrix_.index_, lp.a_matrix_.value_ = i, v
-    h.passModel(lp)
+    _pass(h, cost, bounds[:, 0], bounds[:, 1], lhs, rhs, np.append(s, len(v)), i, v)
     h.run()
     if _scipy_status(h.getModelStatus()) != 0:
         return None
