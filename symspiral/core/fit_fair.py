@@ -71,7 +71,8 @@ _SPLIT_AT, _SPLIT_RADIUS = 1.0, 0.01  # spans of the points over tol halved; the
 _FLAT = 0.005  # a linear model's optimum over tol that fell less than this fraction: the pattern stuck
 _STALLS = 3  # steps in a row that gained under 0.3 % of tol: a pattern given up (its divisions done)
 _ONE_SIDED = 0.25  # a residual beyond this fraction of the largest keeps only its own side's row
-_PROGRAM = 60_000  # rows × columns of the linear programs a fair step's budget counts as one
+_PROGRAM = 60_000
+_WARM_CUTS = True  # cutting-plane rounds on the program solved (False: each a fresh program)  # rows × columns of the linear programs a fair step's budget counts as one
 
 
 @dataclass(frozen=True)
@@ -528,11 +529,12 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float, work=Non
     cost[-1] = 1.0
     bounds = np.column_stack([np.append(lo * cn, 0.0), np.append(hi * cn, np.inf)])
     # one program for the cutting-plane rounds, the violated rows added to it in place and HiGHS going on
-    # from the optimal basis kept (:class:`symspiral.core.lp.Dual`)
+    # from the optimal basis kept (:class:`symspiral.core.lp.Dual`; _WARM_CUTS False: a fresh program
+    # each round)
     prog = None
     rows = 0
     for _ in range(4):
-        if prog is None:
+        if prog is None or not _WARM_CUTS:
             A_ub = np.vstack([np.hstack([-A[up], -one[up]]), np.hstack([A[dn], -one[dn]]), D])
             b_ub = np.concatenate([-r[up], r[dn], sigma * np.diff(cur.kappa)])
             prog = lp.Dual(cost, A_ub, b_ub, A_eq, b_eq, bounds)
