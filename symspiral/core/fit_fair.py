@@ -71,8 +71,8 @@ _SPLIT_AT, _SPLIT_RADIUS = 1.0, 0.01  # spans of the points over tol halved; the
 _FLAT = 0.005  # a linear model's optimum over tol that fell less than this fraction: the pattern stuck
 _STALLS = 3  # steps in a row that gained under 0.3 % of tol: a pattern given up (its divisions done)
 _ONE_SIDED = 0.25  # a residual beyond this fraction of the largest keeps only its own side's row
-_PROGRAM = 60_000
-_WARM_CUTS = True  # cutting-plane rounds on the program solved (False: each a fresh program)  # rows × columns of the linear programs a fair step's budget counts as one
+_PROGRAM = 60_000  # rows × columns of the linear programs a fair step's budget counts as one
+_WARM_CUTS = True  # cutting-plane rounds on the program solved (False: each a fresh program)
 
 
 @dataclass(frozen=True)
