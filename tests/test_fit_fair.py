@@ -227,9 +227,9 @@ def test_one_sided_rows_with_cutting_planes_solve_the_whole_program(monkeypatch)
     p = F._projection(cur, sig)
     scale = float(np.ptp(kap))
     sel = np.arange(len(cur.r))
-    rows = []
-    solve = F._solve_lp
-    monkeypatch.setattr(F, "_solve_lp", lambda c, A, *a: rows.append(len(A)) or solve(c, A, *a))
+    rows = []  # the primal rows of each program solved (the cutting-plane rounds)
+    solve = F.lp.Dual.solve
+    monkeypatch.setattr(F.lp.Dual, "solve", lambda self: rows.append(sum(map(len, self._b))) or solve(self))
     x1, t1 = F._step(cur, sel, sig, p, 1.0, scale)
     assert len(rows) >= 2 and rows[1] > rows[0]  # other sides were added
     monkeypatch.setattr(F, "_ONE_SIDED", np.inf)  # every residual with both rows from the start

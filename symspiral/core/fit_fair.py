@@ -34,9 +34,10 @@ tests/test_fit_fair.py.  Each linear program minimises the largest linearised di
 residuals per span (the largest of each sign, those near tol) within a trust region on δκ and the rigid
 motion; the step is kept when the measured largest distance (foot points by Newton,
 :func:`symspiral.core.fit_points._project`) decreases.  The programs are tall and dense (a row per
-residual, a column per knot), so each is solved as its dual (:func:`_solve_lp`: scipy's HiGHS dual
+residual, a column per knot), so each is solved as its dual (:mod:`symspiral.core.lp`: HiGHS's dual
 simplex on a basis of the columns' size), a residual well on one side entering with that side's row
-alone, the other sides checked at the solution and added where violated.  A pattern is given up when
+alone, the other sides checked at the solution and added where violated (to the model solved, HiGHS
+going on from its optimal basis).  A pattern is given up when
 the linear model's own optimum stays over tol (the knots leave it no way within tol to first order),
 after three stalled steps, or when dividing spans did not lower that optimum; the whole step's budget
 counts programs by their size (rows × columns), never by the clock, so its result does not depend on
