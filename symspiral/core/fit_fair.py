@@ -341,12 +341,18 @@ class _Geom:
         self.theta, self.P = chain(self.kappa, self.L, theta0, p0, self.families)
         if not (np.all(np.isfinite(self.theta)) and np.all(np.isfinite(self.P))):
             raise ValueError("the spans' end values leave their family (a log spiral's curvature through zero)")
+        self._open = None
         if closed:
+            self._open = self.P.copy()  # the chain's own end, kept for closure() (a chain of a quadrature
+            # family costs a span evaluation each; the closure is asked for at every Newton step)
             self.P[-1] = self.P[0]
 
     def closure(self):
         """Closure residuals (x, y, turning − 2πw, κ_n − κ_0) of a closed contour (its chain unclosed)."""
-        theta, P = chain(self.kappa, self.L, self.theta[0], self.P[0], self.families)
+        if self._open is None:
+            theta, P = chain(self.kappa, self.L, self.theta[0], self.P[0], self.families)
+        else:  # the same chain, from the same start, as __init__ computed
+            theta, P = self.theta, self._open.copy()
         w = 2 * math.pi * round((theta[-1] - theta[0]) / (2 * math.pi))
         return np.array([P[-1, 0] - P[0, 0], P[-1, 1] - P[0, 1], theta[-1] - theta[0] - w,
                          self.kappa[-1] - self.kappa[0]]), P
@@ -403,13 +409,24 @@ def _closure_rows(cur: _Geom) -> np.ndarray:
     return np.vstack([rows, turn, kap])
 
 
-def _held(cur: _Geom):
+def _held(cur: _Geom, rows: bool = True):
     """The equality constraints of ``cur`` (its closure, the held end angle, end curvatures and end
-    point): residuals g (k,) and their rows ∂g/∂x (k, n + 5).  The turning θ_n − θ_0 = Σ A_i κ_i is
+    point): residuals g (k,) and their rows ∂g/∂x (k, n + 5) (``rows`` False: the residuals alone,
+    rows None).  The turning θ_n − θ_0 = Σ A_i κ_i is
     linear in δκ and unchanged by the scale; a held end curvature κ/(1 + ε) is linearised as
     δκ − κ ε; the end point's rows are those of :func:`sensitivity_rows` along the axes."""
     n = len(cur.L)
     h = cur.hold
+    if not rows:
+        res = [cur.closure()[0]] if cur.closed else []
+        if h.end_angle is not None:
+            res.append([cur.theta[-1] - h.end_angle])
+        for j, target in ((0, h.start_kappa), (n, h.end_kappa)):
+            if target is not None:
+                res.append([cur.kappa[j] - target])
+        if h.end_point is not None:
+            res.append(cur.P[-1] - h.end_point)
+        return (np.concatenate(res) if res else np.zeros(0)), None
     res, rows = [], []
     if cur.closed:
         r, _ = cur.closure()
@@ -444,7 +461,7 @@ def _apply(cur: _Curve, x, q, backend) -> _Curve:
                  cur.closed, cur.hold, cur.families)
     if cur.closed or cur.hold.any:
         geom = _close(geom)
-        res, _ = _held(geom)
+        res, _ = _held(geom, rows=False)
         if len(res) and not np.max(np.abs(res)) < 1e-12:
             raise ValueError("the closure or the held end conditions were not restored")
     return _Curve(geom.kappa, geom.L, geom.theta[0], geom.P[0], cur.closed, q, cur.spans, cur.t, backend, cur.hold,
@@ -459,9 +476,10 @@ def _close(geom: _Geom, iters: int = 6) -> _Geom:
     if any(f != "clothoid" for f in geom.families):
         iters = 4 * iters
     for _ in range(iters):
-        res, C = _held(geom)
+        res, _ = _held(geom, rows=False)
         if not len(res) or np.max(np.abs(res)) < 1e-14:
             break
+        res, C = _held(geom)  # (the same residuals, with their rows)
         dx = -np.linalg.lstsq(C[:, 3:], res, rcond=None)[0]
         eps = float(dx[0])
         geom = _Geom((geom.kappa + dx[1:]) / (1.0 + eps), geom.L * (1.0 + eps), geom.theta[0], geom.P[0],
