@@ -74,9 +74,12 @@ def one(q, tol, closed, fair: bool) -> dict:
     from test_fit_heldout import brute_distance
     import symspiral.core.fit_fair as fit_fair
 
+    from symspiral.core import lp
+
     fit_module._FAIR_STEP = fair
     spent = [0.0]
-    inner = fit_fair.fair_fit
+    inner, step, solve, proj = fit_fair.fair_fit, fit_fair._step, lp.Dual.solve, fit_fair._projection
+    count = dict(steps=0, solves=0, projections=0, iterations=0)
 
     def timed(*a, **k):  # the fair step's own CPU time
         t0 = time.process_time()
@@ -85,19 +88,36 @@ def one(q, tol, closed, fair: bool) -> dict:
         finally:
             spent[0] += time.process_time() - t0
 
-    fit_fair.fair_fit = timed
+    def counted_step(*a, **k):  # linearised steps (a program each, its cutting-plane rounds solved again)
+        count["steps"] += 1
+        return step(*a, **k)
+
+    def counted_solve(self):  # the programs' solves, every cutting-plane round one, and their iterations
+        count["solves"] += 1
+        it = self.iterations
+        try:
+            return solve(self)
+        finally:
+            count["iterations"] += self.iterations - it
+
+    def counted_projection(*a, **k):  # the least change to a pattern (a small program of its own)
+        count["projections"] += 1
+        return proj(*a, **k)
+
+    fit_fair.fair_fit, fit_fair._step, lp.Dual.solve, fit_fair._projection = (timed, counted_step, counted_solve,
+                                                                               counted_projection)
     c = time.process_time()
     try:
         res = ss.fit(q, tol, closed=closed)
     except ss.SymspiralError as exc:
-        return dict(ok=False, error=str(exc)[:120], cpu=time.process_time() - c, fair_cpu=spent[0])
+        return dict(ok=False, error=str(exc)[:120], cpu=time.process_time() - c, fair_cpu=spent[0], **count)
     finally:
         fit_module._FAIR_STEP = True
-        fit_fair.fair_fit = inner
+        fit_fair.fair_fit, fit_fair._step, lp.Dual.solve, fit_fair._projection = inner, step, solve, proj
     cpu = time.process_time() - c
     d, sag = brute_distance(res.spline, q)
     return dict(ok=bool(res.max_distance <= tol and d <= tol + sag), d=res.max_distance / tol, spans=res.n_spans,
-                ext=res.fairness["extrema"], loops=len(res.spline.warnings), cpu=cpu, fair_cpu=spent[0])
+                ext=res.fairness["extrema"], loops=len(res.spline.warnings), cpu=cpu, fair_cpu=spent[0], **count)
 
 
 def exact_bound(clean, q, tol, closed, iterations: int = 25, polish: int = 0) -> dict:
@@ -369,6 +389,13 @@ def report(rows, load) -> str:
     out += ["", f"The fair step's own CPU time (`symspiral.core.fit_fair.fair_fit`, timed inside the fits above): "
             f"{100 * share:.0f} % of the fits' CPU time summed over all cases; per case median "
             f"{100 * statistics.median(shares):.0f} %, largest {100 * shares[-1]:.0f} %.", ""]
+    if rows and "steps" in rows[0]["new"]:
+        tot = {k: sum(r["new"].get(k, 0) for r in rows) for k in ("steps", "solves", "projections", "iterations")}
+        out += [f"Its linear programs, summed over the cases: {tot['steps']} linearised steps (a program each), "
+                f"{tot['solves']} solves (the steps' cutting-plane rounds each one more), {tot['projections']} "
+                f"projections onto a pattern, {tot['iterations']} simplex iterations of the steps' programs; per "
+                f"case median {statistics.median(r['new'].get('solves', 0) for r in rows):.0f} solves, "
+                f"largest {max(r['new'].get('solves', 0) for r in rows)}.", ""]
     over = [r for r in rows if "bound" in r]
     if over:
         out += ["Cases with more extrema than the exact curve: the exact curve's own distance to the noisy data "
@@ -402,13 +429,15 @@ def report(rows, load) -> str:
                    if "polished_d" in b else "")
             out.append(f"| {r['set']} | {r['family']} | {r['m']} | {r['noise']:g} | {r['exact']} | {r['new']['ext']} | "
                        f"{b['exact_d']:.3f}, {b['exact_over']} | {b['pattern_d']:.4f} ({b['spans']}){pol} | {fo} |")
-    out += ["", "Every case:", "", "| set | family | points | noise | exact extrema | with: extrema, spans, d/tol, CPU s | "
+    out += ["", "Every case (with the fair step, also its programs: steps / solves / projections):", "",
+            "| set | family | points | noise | exact extrema | with: extrema, spans, d/tol, CPU s | "
             "without: extrema, spans, d/tol, CPU s |", "|---|---|---|---|---|---|---|"]
 
     def cell(x):
         if not x["ok"]:
             return f"NOT within tol: {x.get('error', 'd/tol %.3f' % x.get('d', float('nan')))}"
-        return f"{x['ext']}, {x['spans']}, {x['d']:.2f}, {x['cpu']:.2f}"
+        lps = f", {x['steps']} / {x['solves']} / {x['projections']}" if x.get("steps") else ""
+        return f"{x['ext']}, {x['spans']}, {x['d']:.2f}, {x['cpu']:.2f}{lps}"
 
     for r in rows:
         out.append(f"| {r['set']} | {r['family']} | {r['m']} | {r['noise']:g} | {r['exact']} | {cell(r['new'])} | "
