@@ -103,3 +103,32 @@ def test_fit_alike_on_highs_and_through_linprog(monkeypatch):
     assert a.max_distance <= tol and b.max_distance <= tol
     s = np.linspace(0.0, 1.0, 200)
     assert np.max(np.abs(a.spline.position(s * a.spline.length) - b.spline.position(s * b.spline.length))) < 1e-9 * size
+
+
+@pytest.mark.parametrize("families", [None, ("lac:2",) * 6])
+def test_closure_from_the_kept_chain_is_the_chain_computed_again(families):
+    # a closed contour's closure residuals come from the chain its _Geom computed: the same numbers as
+    # a chain from the same start computed again (the end left open), and the held residuals alone
+    # (rows=False) those of the full constraints
+    rng = np.random.default_rng(9)
+    kap, L = rng.uniform(0.8, 1.4, 7), rng.uniform(0.8, 1.2, 6)
+    g = F._Geom(kap, L, 0.3, [0.2, -0.1], True, families=families)
+    res, P = g.closure()
+    theta, P2 = F.chain(kap, L, 0.3, [0.2, -0.1], g.families)
+    assert np.array_equal(P, P2) and not np.allclose(P[-1], P[0])  # the open end, not the closed one
+    w = 2 * np.pi * round((theta[-1] - theta[0]) / (2 * np.pi))
+    assert np.array_equal(res, [P2[-1, 0] - P2[0, 0], P2[-1, 1] - P2[0, 1], theta[-1] - theta[0] - w, kap[-1] - kap[0]])
+    assert np.array_equal(F._held(g, rows=False)[0], F._held(g)[0])
+    g.closure()[1][-1] = 0.0  # a caller's change to the returned chain leaves the kept one alone
+    assert np.array_equal(g.closure()[1], P2)
+
+
+def test_held_residuals_alone_are_those_of_the_full_constraints():
+    rng = np.random.default_rng(10)
+    kap, L = rng.uniform(0.8, 1.4, 7), rng.uniform(0.8, 1.2, 6)
+    hold = F.Hold(start_angle=0.3, end_angle=2.0, start_kappa=1.0, end_kappa=1.1, start_point=np.zeros(2),
+                  end_point=np.array([1.0, 2.0]))
+    g = F._Geom(kap, L, 0.3, [0.0, 0.0], False, hold=hold)
+    res, C = F._held(g)
+    assert len(res) == 5 and C.shape == (5, len(L) + 5)
+    assert np.array_equal(F._held(g, rows=False)[0], res) and F._held(g, rows=False)[1] is None
