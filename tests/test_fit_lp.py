@@ -132,3 +132,19 @@ def test_held_residuals_alone_are_those_of_the_full_constraints():
     res, C = F._held(g)
     assert len(res) == 5 and C.shape == (5, len(L) + 5)
     assert np.array_equal(F._held(g, rows=False)[0], res) and F._held(g, rows=False)[1] is None
+
+
+@needs_highs
+def test_bindings_that_fail_their_first_program_give_way_to_linprog(monkeypatch):
+    # a changed private interface (here: the model refused) is found on first use, not inside a fit
+    def refused(*a, **k):
+        raise TypeError("passModel(): incompatible function arguments")
+
+    monkeypatch.setattr(lp, "_HIGHS", True)
+    monkeypatch.setattr(lp, "_CHECKED", [False])
+    monkeypatch.setattr(lp, "_pass", refused)
+    assert not lp.have_highs()
+    c, A, b, C, d, bounds = _program(11)
+    ref = linprog(c, A_ub=A, b_ub=b, A_eq=C, b_eq=d, bounds=bounds, method="highs")
+    z = lp.solve_dual(c, A, b, C, d, bounds)  # through linprog now
+    assert z is not None and abs(c @ z - ref.fun) < 1e-7 * max(1.0, abs(ref.fun))

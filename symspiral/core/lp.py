@@ -5,9 +5,11 @@ through Python: on the fair step's programs (80 columns, 1,000–2,000 rows) tha
 much CPU time as HiGHS's own solve (validation of every option, a Python loop over the columns for
 the bound marginals, the result object).  Here the same model is handed to the HiGHS object that scipy
 vendors (``scipy.optimize._highspy._core``, private: its import is guarded, and without it every
-program goes through :func:`~scipy.optimize.linprog` with the same options, so the two paths solve the
-same programs and differ only in cost), and a cutting-plane loop adds its rows to the model it has
-solved, HiGHS starting again from the optimal basis kept.
+program goes through :func:`~scipy.optimize.linprog` with the same options and the same model, so a
+program solved from scratch gives the same vertex on both paths), and a cutting-plane loop adds its rows
+to the model it has solved, HiGHS starting again from the optimal basis kept (on the linprog path each
+round is solved from scratch: where a program is degenerate the two may end at different optimal
+vertices, of the same objective).
 
 :class:`Dual` is the fair step's program min c·z subject to A_ub z ≤ b_ub, A_eq z = b_eq and bounds
 lo ≤ z ≤ hi, held as its dual (a basis of the columns' size for a tall program):
@@ -38,8 +40,22 @@ except ImportError:  # pragma: no cover - depends on the scipy installed
 USE_HIGHS = True  # False: every program through scipy.optimize.linprog (the tests compare both)
 
 
+_CHECKED = [False]
+
+
 def have_highs() -> bool:
-    """Whether programs go to the HiGHS object directly (else through :func:`scipy.optimize.linprog`)."""
+    """Whether programs go to the HiGHS object directly (else through :func:`scipy.optimize.linprog`):
+    the bindings import and, on first use, solve a small program as :func:`scipy.optimize.linprog` does
+    (a private interface that changed would otherwise fail inside a fit)."""
+    global _HIGHS
+    if _HIGHS and not _CHECKED[0]:
+        _CHECKED[0] = True
+        try:
+            z = Dual(np.array([1.0, 1.0]), np.array([[-1.0, -2.0]]), np.array([-2.0]), None, None,
+                     np.array([[0.0, np.inf], [0.0, 3.0]])).solve()  # min x + y, x + 2y ≥ 2: (0, 1)
+            _HIGHS = z is not None and bool(np.allclose(z, [0.0, 1.0], atol=1e-9))
+        except Exception:  # noqa: BLE001 - any failure of the private bindings: linprog instead
+            _HIGHS = False
     return _HIGHS and USE_HIGHS
 
 
