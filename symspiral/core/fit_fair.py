@@ -552,6 +552,7 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float, work=Non
     # each round)
     prog = None
     rows = 0
+    add_up = add_dn = np.zeros(len(r), bool)  # (the rows each round adds to the program solved)
     for _ in range(4):
         if prog is None or not _WARM_CUTS:
             A_ub = np.vstack([np.hstack([-A[up], -one[up]]), np.hstack([A[dn], -one[dn]]), D])
