@@ -34,9 +34,10 @@ tests/test_fit_fair.py.  Each linear program minimises the largest linearised di
 residuals per span (the largest of each sign, those near tol) within a trust region on δκ and the rigid
 motion; the step is kept when the measured largest distance (foot points by Newton,
 :func:`symspiral.core.fit_points._project`) decreases.  The programs are tall and dense (a row per
-residual, a column per knot), so each is solved as its dual (:func:`_solve_lp`: scipy's HiGHS dual
+residual, a column per knot), so each is solved as its dual (:mod:`symspiral.core.lp`: HiGHS's dual
 simplex on a basis of the columns' size), a residual well on one side entering with that side's row
-alone, the other sides checked at the solution and added where violated.  A pattern is given up when
+alone, the other sides checked at the solution and added where violated (to the model solved, HiGHS
+going on from its optimal basis).  A pattern is given up when
 the linear model's own optimum stays over tol (the knots leave it no way within tol to first order),
 after three stalled steps, or when dividing spans did not lower that optimum; the whole step's budget
 counts programs by their size (rows × columns), never by the clock, so its result does not depend on
@@ -59,6 +60,8 @@ from typing import Optional
 
 import numpy as np
 
+from . import lp
+
 __all__ = ["fair_extrema", "fair_fit", "chain", "sensitivity_rows", "patterns", "Hold"]
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(10)
@@ -70,6 +73,7 @@ _FLAT = 0.005  # a linear model's optimum over tol that fell less than this frac
 _STALLS = 3  # steps in a row that gained under 0.3 % of tol: a pattern given up (its divisions done)
 _ONE_SIDED = 0.25  # a residual beyond this fraction of the largest keeps only its own side's row
 _PROGRAM = 60_000  # rows × columns of the linear programs a fair step's budget counts as one
+_WARM_CUTS = True  # cutting-plane rounds on the program solved (False: each a fresh program)
 
 
 @dataclass(frozen=True)
@@ -337,12 +341,18 @@ class _Geom:
         self.theta, self.P = chain(self.kappa, self.L, theta0, p0, self.families)
         if not (np.all(np.isfinite(self.theta)) and np.all(np.isfinite(self.P))):
             raise ValueError("the spans' end values leave their family (a log spiral's curvature through zero)")
+        self._open = None
         if closed:
+            self._open = self.P.copy()  # the chain's own end, kept for closure() (a chain of a quadrature
+            # family costs a span evaluation each; the closure is asked for at every Newton step)
             self.P[-1] = self.P[0]
 
     def closure(self):
         """Closure residuals (x, y, turning − 2πw, κ_n − κ_0) of a closed contour (its chain unclosed)."""
-        theta, P = chain(self.kappa, self.L, self.theta[0], self.P[0], self.families)
+        if self._open is None:
+            theta, P = chain(self.kappa, self.L, self.theta[0], self.P[0], self.families)
+        else:  # the same chain, from the same start, as __init__ computed
+            theta, P = self.theta, self._open.copy()
         w = 2 * math.pi * round((theta[-1] - theta[0]) / (2 * math.pi))
         return np.array([P[-1, 0] - P[0, 0], P[-1, 1] - P[0, 1], theta[-1] - theta[0] - w,
                          self.kappa[-1] - self.kappa[0]]), P
@@ -399,13 +409,24 @@ def _closure_rows(cur: _Geom) -> np.ndarray:
     return np.vstack([rows, turn, kap])
 
 
-def _held(cur: _Geom):
+def _held(cur: _Geom, rows: bool = True):
     """The equality constraints of ``cur`` (its closure, the held end angle, end curvatures and end
-    point): residuals g (k,) and their rows ∂g/∂x (k, n + 5).  The turning θ_n − θ_0 = Σ A_i κ_i is
+    point): residuals g (k,) and their rows ∂g/∂x (k, n + 5) (``rows`` False: the residuals alone,
+    rows None).  The turning θ_n − θ_0 = Σ A_i κ_i is
     linear in δκ and unchanged by the scale; a held end curvature κ/(1 + ε) is linearised as
     δκ − κ ε; the end point's rows are those of :func:`sensitivity_rows` along the axes."""
     n = len(cur.L)
     h = cur.hold
+    if not rows:
+        res = [cur.closure()[0]] if cur.closed else []
+        if h.end_angle is not None:
+            res.append([cur.theta[-1] - h.end_angle])
+        for j, target in ((0, h.start_kappa), (n, h.end_kappa)):
+            if target is not None:
+                res.append([cur.kappa[j] - target])
+        if h.end_point is not None:
+            res.append(cur.P[-1] - h.end_point)
+        return (np.concatenate(res) if res else np.zeros(0)), None
     res, rows = [], []
     if cur.closed:
         r, _ = cur.closure()
@@ -440,7 +461,7 @@ def _apply(cur: _Curve, x, q, backend) -> _Curve:
                  cur.closed, cur.hold, cur.families)
     if cur.closed or cur.hold.any:
         geom = _close(geom)
-        res, _ = _held(geom)
+        res, _ = _held(geom, rows=False)
         if len(res) and not np.max(np.abs(res)) < 1e-12:
             raise ValueError("the closure or the held end conditions were not restored")
     return _Curve(geom.kappa, geom.L, geom.theta[0], geom.P[0], cur.closed, q, cur.spans, cur.t, backend, cur.hold,
@@ -455,9 +476,10 @@ def _close(geom: _Geom, iters: int = 6) -> _Geom:
     if any(f != "clothoid" for f in geom.families):
         iters = 4 * iters
     for _ in range(iters):
-        res, C = _held(geom)
+        res, _ = _held(geom, rows=False)
         if not len(res) or np.max(np.abs(res)) < 1e-14:
             break
+        res, C = _held(geom)  # (the same residuals, with their rows)
         dx = -np.linalg.lstsq(C[:, 3:], res, rcond=None)[0]
         eps = float(dx[0])
         geom = _Geom((geom.kappa + dx[1:]) / (1.0 + eps), geom.L * (1.0 + eps), geom.theta[0], geom.P[0],
@@ -525,12 +547,25 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float, work=Non
     cost = np.zeros(n + 6)
     cost[-1] = 1.0
     bounds = np.column_stack([np.append(lo * cn, 0.0), np.append(hi * cn, np.inf)])
+    # one program for the cutting-plane rounds, the violated rows added to it in place and HiGHS going on
+    # from the optimal basis kept (:class:`symspiral.core.lp.Dual`; _WARM_CUTS False: a fresh program
+    # each round)
+    prog = None
+    rows = 0
+    add_up = add_dn = np.zeros(len(r), bool)  # (the rows each round adds to the program solved)
     for _ in range(4):
-        A_ub = np.vstack([np.hstack([-A[up], -one[up]]), np.hstack([A[dn], -one[dn]]), D])
-        b_ub = np.concatenate([-r[up], r[dn], sigma * np.diff(cur.kappa)])
+        if prog is None or not _WARM_CUTS:
+            A_ub = np.vstack([np.hstack([-A[up], -one[up]]), np.hstack([A[dn], -one[dn]]), D])
+            b_ub = np.concatenate([-r[up], r[dn], sigma * np.diff(cur.kappa)])
+            prog = lp.Dual(cost, A_ub, b_ub, A_eq, b_eq, bounds)
+            rows = A_ub.shape[0]
+        else:
+            prog.add_rows(np.vstack([np.hstack([-A[add_up], -one[add_up]]), np.hstack([A[add_dn], -one[add_dn]])]),
+                          np.concatenate([-r[add_up], r[add_dn]]))
+            rows += int(add_up.sum() + add_dn.sum())
         if work is not None:
-            work[0] += A_ub.shape[0] * A_ub.shape[1]
-        z = _solve_lp(cost, A_ub, b_ub, A_eq, b_eq, bounds)
+            work[0] += rows * (n + 6)
+        z = prog.solve()
         if z is None:
             return None
         x, t = z[:-1], z[-1]
@@ -547,42 +582,14 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float, work=Non
 
 def _solve_lp(cost, A_ub, b_ub, A_eq, b_eq, bounds):
     """min cost·z subject to A_ub z ≤ b_ub, A_eq z = b_eq, bounds[:, 0] ≤ z ≤ bounds[:, 1], solved as its
-    dual (scipy's HiGHS dual simplex on it, the primal's z its equality rows' multipliers); None when the
-    program is infeasible.
+    dual (:func:`symspiral.core.lp.solve_dual`: HiGHS's dual simplex on it, the primal's z its equality
+    rows' multipliers); None when the program is infeasible.
 
     The fair step's programs are tall and dense (some 1,000 rows of residuals, 80 columns of unknowns):
     the dual has a basis of the columns' size, and its dual simplex took 1.5–3.5 times less CPU time
     (up to 4.5 times fewer iterations) than the primal's on the programs of a 1,826-point fit (seed 31's
-    sine of benchmarks/bench_fit_fair.py).
-    With z bounded below by lo (finite where α enters) and above by hi (β):
-
-    .. math:: \\max\\; -b_{ub}^T y + b_{eq}^T μ + lo^T α − hi^T β \\quad
-              \\text{s.t.}\\; -A_{ub}^T y + A_{eq}^T μ + α − β = c,\\; y, α, β ≥ 0,
-
-    whose equality rows' marginals are −z at the optimum (strong duality; checked against the primal
-    in tests/test_fit_fair.py)."""
-    from scipy.optimize import linprog
-
-    n = len(cost)
-    lo, hi = bounds[:, 0], bounds[:, 1]
-    fl, fh = np.isfinite(lo), np.isfinite(hi)
-    I = np.eye(n)
-    k_eq = 0 if A_eq is None else A_eq.shape[0]
-    blocks = [-A_ub.T] + ([A_eq.T] if k_eq else []) + [I[:, fl], -I[:, fh]]
-    obj = np.concatenate([b_ub] + ([-b_eq] if k_eq else []) + [-lo[fl], hi[fh]])  # the dual's maximum, negated
-    dual_bounds = np.zeros((len(obj), 2))
-    dual_bounds[:, 1] = np.inf
-    dual_bounds[A_ub.shape[0]:A_ub.shape[0] + k_eq, 0] = -np.inf
-    # (dense and small: presolve costs more than it saves); a degenerate program can stall the simplex
-    # (seen on the primal: 45,000 iterations on 700 rows): past a few per row, the primal by interior point
-    out = linprog(obj, A_eq=np.hstack(blocks), b_eq=cost, bounds=dual_bounds, method="highs-ds",
-                  options={"presolve": False, "maxiter": 5 * (len(obj) + n)})
-    if out.status == 0:
-        return -np.asarray(out.eqlin.marginals, float)
-    if out.status in (2, 3):  # the dual infeasible or unbounded: the primal infeasible (its cost is bounded)
-        return None
-    out = linprog(cost, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs-ipm")
-    return out.x if out.status == 0 else None
+    sine of benchmarks/bench_fit_fair.py); checked against the primal in tests/test_fit_fair.py."""
+    return lp.solve_dual(cost, A_ub, b_ub, A_eq, b_eq, bounds)
 
 
 def _select(cur: _Curve, tol: float, forced, per_span: int = 2):
@@ -605,7 +612,6 @@ def _select(cur: _Curve, tol: float, forced, per_span: int = 2):
 
 def _projection(cur: _Curve, sigma):
     """The least change Σ|δκ_i| that gives the knot curvatures the pattern σ (an LP; closure of κ kept)."""
-    from scipy.optimize import linprog
 
     n = len(cur.L)
     kap = cur.kappa
@@ -628,14 +634,13 @@ def _projection(cur: _Curve, sigma):
         A_eq[0, n], A_eq[0, 0] = 1.0, -1.0
         b_eq = np.array([kap[0] - kap[-1]])
     cost = np.concatenate([np.zeros(n + 1), np.ones(n + 1)])
-    bounds = [(None, None)] * (n + 1) + [(0, None)] * (n + 1)
+    bounds = [(-np.inf, np.inf)] * (n + 1) + [(0.0, np.inf)] * (n + 1)
     if cur.hold.start_kappa is not None:
         bounds[0] = (0.0, 0.0)  # a held end curvature: unchanged
     if cur.hold.end_kappa is not None:
         bounds[n] = (0.0, 0.0)
-    out = linprog(cost, A_ub=np.vstack(rows), b_ub=np.concatenate(b), A_eq=A_eq, b_eq=b_eq,
-                  bounds=bounds, method="highs")
-    return None if out.status != 0 else out.x[: n + 1]
+    out = lp.solve_primal(cost, np.vstack(rows), np.concatenate(b), A_eq, b_eq, np.array(bounds, float))
+    return None if out is None else out[: n + 1]
 
 
 def _split(cur: _Curve, sigma, q, mask, backend):
