@@ -235,3 +235,55 @@ def test_one_sided_rows_with_cutting_planes_solve_the_whole_program(monkeypatch)
     monkeypatch.setattr(F, "_ONE_SIDED", np.inf)  # every residual with both rows from the start
     x2, t2 = F._step(cur, sel, sig, p, 1.0, scale)
     assert t1 == pytest.approx(t2, rel=1e-9) and t1 > 2 * cur.dmax
+
+
+def _held_out_sequence(seed: int, k: int):
+    """Case k of a seed's sequence of held-out noisy curves, as benchmarks/bench_fit_fair.py draws them (the
+    families in turn, 150–2,000 points, noise 1e-4 then 1e-3 of the size in blocks of four, tol = 3σ)."""
+    from test_fit_heldout import held_out
+
+    rng = np.random.default_rng(seed)
+    for i in range(k + 1):
+        family = ("ellipse", "superellipse", "sine", "logspiral")[i % 4]
+        q, closed, ext = held_out(rng, family, int(rng.integers(150, 2001)))
+        sigma = (1e-4, 1e-3)[(i // 4) % 2] * float(np.hypot(*np.ptp(q, axis=0)))
+        q = q + rng.normal(0, sigma, q.shape)
+    return q, closed, ext, 3 * sigma
+
+
+def test_steps_holding_every_residual_reach_the_exact_curves_extrema(monkeypatch):
+    # seed 7's 1,318-point closed superellipse at 3σ (bench_fit_fair.py): the pattern search stops at 12
+    # extrema; from that curve, its spans divided, steps holding every residual (F._polish) reach a curve
+    # of the exact curve's 8 within tol (distances by brute force, extrema of dense samples)
+    q, closed, ext, tol = _held_out_sequence(7, 5)
+    assert len(q) == 1318 and closed and ext == 8
+    found = []
+    polish = F._polish
+    monkeypatch.setattr(F, "_polish", lambda *a, **k: (lambda out: found.append(out is not None) or out)(polish(*a, **k)))
+    res = ss.fit(q, tol, closed=closed)
+    d, sag = brute_distance(res.spline, q)
+    assert res.max_distance <= tol and d <= tol + sag
+    assert res.fairness["extrema"] <= ext and any(found)
+
+
+def test_polish_gate_is_a_relaxation_of_the_whole_program():
+    # the last stage gives a pattern up when its first program on a few residuals per span is over tol: a
+    # subset of the rows, so its optimum is at or below that of every residual (the same step otherwise)
+    rng = np.random.default_rng(8)
+    n = 10
+    kap, L = rng.uniform(-1.0, 2.0, n + 1), rng.uniform(0.3, 1.0, n)
+    th, P = F.chain(kap, L, 0.2, [0.1, -0.3])
+    st = _make_state(("clothoid",) * n, kap, L, th, P, False)
+    k, t = np.repeat(np.arange(n), 12), np.tile(np.linspace(0.04, 0.96, 12), n)
+    ev = _evaluate(st, st.u, k, t)
+    nrm = np.stack([-np.sin(ev["phi"]), np.cos(ev["phi"])], axis=1)
+    q = ev["p"] + 0.01 * rng.normal(size=len(k))[:, None] * nrm
+    cur = F._Curve(kap, L, float(th[0]), P[0], False, q, k, t, "numpy")
+    scale = float(np.ptp(kap))
+    for sig, _ in F.patterns(kap, L, False, 0)[1:]:
+        p = F._projection(cur, sig)
+        few = F._select(cur, 0.02, np.zeros(len(q), bool), per_span=1)
+        assert len(few) < len(cur.r)
+        _, t_few = F._step(cur, few, sig, p, 0.5, scale)
+        _, t_all = F._step(cur, np.arange(len(cur.r)), sig, p, 0.5, scale)
+        assert t_few <= t_all * (1 + 1e-9) + 1e-12

@@ -70,6 +70,7 @@ _FLAT = 0.005  # a linear model's optimum over tol that fell less than this frac
 _STALLS = 3  # steps in a row that gained under 0.3 % of tol: a pattern given up (its divisions done)
 _ONE_SIDED = 0.25  # a residual beyond this fraction of the largest keeps only its own side's row
 _PROGRAM = 60_000  # rows × columns of the linear programs a fair step's budget counts as one
+_POLISH_TRIES = 2  # simpler patterns the last stage tries from each curve, the nearest first
 
 
 @dataclass(frozen=True)
@@ -758,9 +759,67 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12, budget=No
     return None
 
 
+def _polish(base: _Curve, sigma, q, tol: float, backend, budget, steps: int = 8, gate: float = 1.0):
+    """A curve of pattern σ within ``tol`` by linearised steps from ``base`` that hold every residual (no
+    selection, so no point comes up unseen between steps), each step measured and halved, then quartered,
+    when the whole one is no nearer; the trust region ×1.5 after a kept step, ×0.3 after a refused one.
+    The first step, centred on the pattern (:func:`_projection`), is tried first on the selected residuals
+    alone (:func:`_select`): a relaxation of the whole program, so when its optimum is over ``gate`` × tol
+    the whole one is too and the pattern is given up for one small program.  Given up as well when the
+    linear model's own optimum stays over tol and falls by under 0.5 % (:data:`_FLAT`) from one step to the
+    next, after ``steps`` steps, or when ``budget`` (a one-element list, programs counted by size as in
+    :func:`_try`) runs out.  Returns the curve within tol, or None."""
+    p = _projection(base, sigma)
+    if p is None:
+        return None
+    scale = max(float(np.ptp(base.kappa)), 1.0 / max(float(base.L.sum()), 1e-300))
+    wide = max(2.0 * float(np.max(np.abs(np.diff(p)), initial=0.0)) / scale, 0.01)  # the first step's region
+
+    def program(cur, sel, centre, rad):
+        work = [0]
+        sol = _step(cur, sel, sigma, centre, rad, scale, work)
+        budget[0] -= max(1.0, work[0] / _PROGRAM)
+        return sol
+
+    if budget[0] <= 0:
+        return None
+    sol = program(base, _select(base, tol, np.zeros(len(q), bool), per_span=1), p, wide)
+    if sol is None or sol[1] > gate * tol:
+        return None
+    cur, lin, first, radius = base, None, True, 0.01
+    for _ in range(steps):
+        if budget[0] <= 0:
+            return None
+        sol = program(cur, np.arange(len(cur.r)), p if first else np.zeros(len(cur.kappa)), wide if first else radius)
+        if sol is None:
+            if first:
+                return None
+            radius *= 2.0
+            continue
+        if lin is not None and sol[1] > tol and lin > tol and sol[1] >= (1.0 - _FLAT) * lin:
+            return None  # the linear model itself stays over tol: the pattern does not come within it here
+        lin, kept = sol[1], None
+        for a in (1.0,) if first else (1.0, 0.5, 0.25):
+            try:
+                new = _apply(cur, a * sol[0], q, backend)
+            except ValueError:  # the closure not restored, or a span leaving its family
+                continue
+            if first or new.dmax < cur.dmax:
+                kept = new
+                break
+        first = False
+        if kept is None:
+            radius *= 0.3
+            continue
+        cur, radius = kept, radius * 1.5
+        if cur.dmax <= tol:
+            return cur
+    return None
+
+
 def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floor: Optional[int] = None,
                  hold: Optional[Hold] = None, descent: int = 2, max_programs: int = 48, refine_programs: int = 24,
-                 near_miss: float = 1.3):
+                 near_miss: float = 1.3, polish_programs: int = 24):
     """The clothoid fit ``state`` (within ``tol`` of q) with as few curvature extrema as the bisections over
     two hierarchies of simpler patterns find within ``tol`` (:func:`patterns`, then
     :func:`persistence_patterns` below the best so far); (state, spans, t, distances), or None when none
@@ -782,8 +841,11 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
         Linear programs the whole step may solve (a bound on its cost; the search stops with the
         fairest curve found by then), each counted as max(1, its rows × columns / ``_PROGRAM``).
     refine_programs : int
-        Linear programs more for the last stage: the simpler patterns that failed within ``near_miss``
-        times tol, tried again with their spans divided where the steps stall (:func:`_try`).
+        Linear programs more for the stage before the last: the simpler patterns that failed within
+        ``near_miss`` times tol, tried again with their spans divided where the steps stall (:func:`_try`).
+    polish_programs : int
+        Linear programs more for the last stage: from the fairest curve found, every span divided in two,
+        steps holding every residual towards its own simpler patterns (:func:`_polish`).
     """
     closed = state.closed
     kappa = state.curvature().copy()
@@ -854,6 +916,36 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
             report(-2, ext, nxt)
         if nxt is not None:
             best, best_ext = nxt, ext
+    # last, from the fairest curve found (the fit itself when none is fairer), every span divided in two
+    # (the curve unchanged: freedom where the pattern binds), steps holding every residual (:func:`_polish`)
+    # towards the simpler patterns of its own two hierarchies (the three below its extrema in each), the
+    # fewest extrema first; again from each curve found while programs are left
+    budget[0] = int(polish_programs)  # its own programs (none left over from the stages before)
+    cur = best if best is not None else base
+    while budget[0] > 0 and best_ext > floor:
+        if len(cur.L) < 2 * n0 and 2 * len(cur.L) <= 400:
+            try:
+                half, _ = _split(cur, np.ones(len(cur.L)), q, np.ones(len(cur.L), bool), backend)
+            except ValueError:
+                break
+            twice = True
+        else:
+            half, twice = cur, False
+        cands = {}
+        for pats in (patterns(cur.kappa, cur.L, closed, floor), persistence_patterns(np.diff(cur.kappa), closed, floor)):
+            for sig, ext in [pt for pt in pats[1:] if pt[1] < best_ext][:3]:
+                cands.setdefault((ext, sig.tobytes()), sig)
+        nxt = None
+        for (ext, _), sig in sorted(cands.items(), key=lambda kv: -kv[0][0])[:_POLISH_TRIES]:
+            nxt = _polish(half, np.repeat(sig, 2) if twice else sig, q, tol, backend, budget)
+            if report is not None:
+                report(-3, ext, nxt)
+            if nxt is not None:
+                break
+        if nxt is None:
+            break
+        # (the pattern met bounds its extrema; its own signs may count differences at round-off as more)
+        cur, best, best_ext = nxt, nxt, ext
     if best is None:
         return None
     return best.state, best.spans, best.t, best.d
