@@ -1,7 +1,7 @@
 """Curvature extrema of noisy fits at tol = 3σ, with and without the fair step (core/fit_fair.py).
 
 Usage: python benchmarks/bench_fit_fair.py [--seeds 7,11,23] [--cases 16] [--no-own] [--no-bound]
-       [--polish STEPS] [--only SEED:FAMILY:POINTS,...] [--out benchmarks/results/fit_fair.md]
+       [--polish STEPS] [--only SEED:FAMILY:POINTS,...] [--last-stage] [--out benchmarks/results/fit_fair.md]
 
 Held-out noisy curves (tests/test_fit_heldout.py's generator: open ellipse arcs of axis ratio 1.5–6,
 closed superellipses, sines, log spirals; 150–2,000 points; Gaussian noise of 1e-4 and 1e-3 of the size),
@@ -15,7 +15,9 @@ CPU time (``time.process_time``) of each and the fair step's own share; for ever
 than the exact curve, how far the exact curve and the best curve of its curvature pattern are from the
 noisy data (:func:`exact_bound`), and whether that search's last curve is first-order stationary
 (:func:`first_order`); with ``--polish``, where the linear model still sees a curve within tol, the search
-is continued holding every residual (:func:`polish_steps`).
+is continued holding every residual (:func:`polish_steps`).  With ``--last-stage`` each case is fitted
+twice with the fair step on, interleaved: without its last stage (``fair_extrema(polish_programs=0)``)
+and as it is (:func:`run_last_stage`), to measure that stage alone: extrema, spans and CPU time per case.
 """
 
 from __future__ import annotations
@@ -70,13 +72,14 @@ def own_cases(seed: int = 1, m: int = 1000):
                 clean + rng.normal(0, sigma, clean.shape), 3 * sigma, clean
 
 
-def one(q, tol, closed, fair: bool) -> dict:
+def one(q, tol, closed, fair: bool, options=None) -> dict:
+    """One fit (the fair step on or off; ``options``: keywords passed to its ``fair_extrema``), measured."""
     from test_fit_heldout import brute_distance
     import symspiral.core.fit_fair as fit_fair
 
     fit_module._FAIR_STEP = fair
     spent = [0.0]
-    inner = fit_fair.fair_fit
+    inner, extrema = fit_fair.fair_fit, fit_fair.fair_extrema
 
     def timed(*a, **k):  # the fair step's own CPU time
         t0 = time.process_time()
@@ -86,6 +89,8 @@ def one(q, tol, closed, fair: bool) -> dict:
             spent[0] += time.process_time() - t0
 
     fit_fair.fair_fit = timed
+    if options:
+        fit_fair.fair_extrema = lambda *a, **k: extrema(*a, **{**k, **options})
     c = time.process_time()
     try:
         res = ss.fit(q, tol, closed=closed)
@@ -93,7 +98,7 @@ def one(q, tol, closed, fair: bool) -> dict:
         return dict(ok=False, error=str(exc)[:120], cpu=time.process_time() - c, fair_cpu=spent[0])
     finally:
         fit_module._FAIR_STEP = True
-        fit_fair.fair_fit = inner
+        fit_fair.fair_fit, fit_fair.fair_extrema = inner, extrema
     cpu = time.process_time() - c
     d, sag = brute_distance(res.spline, q)
     return dict(ok=bool(res.max_distance <= tol and d <= tol + sag), d=res.max_distance / tol, spans=res.n_spans,
@@ -335,6 +340,66 @@ def run(seeds, n, bound: bool = True, own: bool = True, polish: int = 0, only=No
     return rows
 
 
+def run_last_stage(seeds, n, own: bool = True, only=None):
+    """Each case fitted with the fair step without its last stage and as it is, interleaved."""
+    rows = []
+    cases = [c for s in seeds for c in held_out_cases(s, n)] + (list(own_cases()) if own else [])
+    for info, q, tol, clean in cases:
+        if only and (info["set"].split()[-1], info["family"], str(info["m"])) not in only:
+            continue
+        a = one(q, tol, info["closed"], True, dict(polish_programs=0))
+        b = one(q, tol, info["closed"], True)
+        rows.append(dict(info, old=a, new=b))
+        print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
+    return rows
+
+
+def report_last_stage(rows, load) -> str:
+    def fair(x, r):
+        return x["ok"] and x["ext"] <= r["exact"]
+
+    def cpu(sel, k, part):
+        return sum(r[k][part] for r in sel)
+
+    same = [r for r in rows if fair(r["old"], r)]
+    out = ["# The fair step's last stage (steps holding every residual, `fit_fair._polish`): without and with it "
+           "(benchmarks/bench_fit_fair.py --last-stage)", "",
+           f"Machine load average: {load} (2 cores shared). CPU time (`time.process_time`), the two fits of a case "
+           "interleaved in one process, both with the fair step: *without* `fair_extrema(polish_programs=0)`, *with* "
+           "as it is.", "",
+           "| | without the last stage | with it |", "|---|---|---|",
+           f"| cases within tol | {sum(r['old']['ok'] for r in rows)} of {len(rows)} | "
+           f"{sum(r['new']['ok'] for r in rows)} of {len(rows)} |",
+           f"| no more extrema than the exact curve | {sum(fair(r['old'], r) for r in rows)} | "
+           f"{sum(fair(r['new'], r) for r in rows)} |",
+           f"| extrema over the exact curve's, summed | {sum(max(0, r['old']['ext'] - r['exact']) for r in rows)} | "
+           f"{sum(max(0, r['new']['ext'] - r['exact']) for r in rows)} |",
+           f"| CPU s summed, all cases (fair step's own) | {cpu(rows, 'old', 'cpu'):.2f} ({cpu(rows, 'old', 'fair_cpu'):.2f}) | "
+           f"{cpu(rows, 'new', 'cpu'):.2f} ({cpu(rows, 'new', 'fair_cpu'):.2f}) |",
+           f"| CPU s summed, the {len(same)} cases fair without it (fair step's own) | {cpu(same, 'old', 'cpu'):.2f} "
+           f"({cpu(same, 'old', 'fair_cpu'):.2f}) | {cpu(same, 'new', 'cpu'):.2f} ({cpu(same, 'new', 'fair_cpu'):.2f}) |",
+           f"| CPU s largest fit | {max(r['old']['cpu'] for r in rows):.2f} | {max(r['new']['cpu'] for r in rows):.2f} |",
+           "", "Cases the last stage changed:", "",
+           "| set | family | points | noise | exact extrema | without: extrema, spans, d/tol, CPU s | with: extrema, "
+           "spans, d/tol, CPU s |", "|---|---|---|---|---|---|---|"]
+
+    def cell(x):
+        if not x["ok"]:
+            return f"NOT within tol: {x.get('error', 'd/tol %.3f' % x.get('d', float('nan')))}"
+        return f"{x['ext']}, {x['spans']}, {x['d']:.3f}, {x['cpu']:.2f}"
+
+    for r in rows:
+        if (r["old"].get("ext"), r["old"].get("spans")) != (r["new"].get("ext"), r["new"].get("spans")):
+            out.append(f"| {r['set']} | {r['family']} | {r['m']} | {r['noise']:g} | {r['exact']} | {cell(r['old'])} | "
+                       f"{cell(r['new'])} |")
+    out += ["", "Every case (extrema, spans, d/tol, CPU s; the fair step's own CPU s):", "",
+            "| set | family | points | noise | exact | without | with |", "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        out.append(f"| {r['set']} | {r['family']} | {r['m']} | {r['noise']:g} | {r['exact']} | {cell(r['old'])}; "
+                   f"{r['old']['fair_cpu']:.2f} | {cell(r['new'])}; {r['new']['fair_cpu']:.2f} |")
+    return "\n".join(out) + "\n"
+
+
 def report(rows, load) -> str:
     def fair(r, k):
         return r[k]["ok"] and r[k]["ext"] <= r["exact"]
@@ -425,14 +490,18 @@ def main():
     ap.add_argument("--no-bound", action="store_true", help="without exact_bound for the fits left with extra extrema")
     ap.add_argument("--polish", type=int, default=0, help="steps of polish_steps where first_order sees tol reachable")
     ap.add_argument("--only", default="", help="cases SEED:FAMILY:POINTS, comma-separated (all when empty)")
+    ap.add_argument("--last-stage", action="store_true", help="the fair step without and with its last stage")
     a = ap.parse_args()
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
     ss.fit(np.c_[np.linspace(0, 3, 200), np.sin(np.linspace(0, 3, 200))], 1e-3)  # kernels loaded before timing
     only = {tuple(c.split(":")) for c in a.only.split(",") if c}
-    rows = run([int(s) for s in a.seeds.split(",")], a.cases, bound=not a.no_bound, own=not a.no_own,
-               polish=a.polish, only=only)
+    seeds = [int(s) for s in a.seeds.split(",")]
+    if a.last_stage:
+        rows = run_last_stage(seeds, a.cases, own=not a.no_own, only=only)
+    else:
+        rows = run(seeds, a.cases, bound=not a.no_bound, own=not a.no_own, polish=a.polish, only=only)
     load += " at the start; " + ", ".join(f"{x:.2f}" for x in os.getloadavg()) + " at the end"
-    text = report(rows, load)
+    text = report_last_stage(rows, load) if a.last_stage else report(rows, load)
     pathlib.Path(a.out).write_text(text)
     print(text)
 

@@ -934,7 +934,7 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
         cands = {}
         for pats in (patterns(cur.kappa, cur.L, closed, floor), persistence_patterns(np.diff(cur.kappa), closed, floor)):
             for sig, ext in [pt for pt in pats[1:] if pt[1] < best_ext][:3]:
-                cands.setdefault((ext, sig.tobytes()), sig)
+                cands.setdefault((ext, (sig > 0).tobytes()), sig)  # (one entry per pattern)
         nxt = None
         for (ext, _), sig in sorted(cands.items(), key=lambda kv: -kv[0][0])[:_POLISH_TRIES]:
             nxt = _polish(half, np.repeat(sig, 2) if twice else sig, q, tol, backend, budget)
@@ -998,4 +998,5 @@ def fair_fit(g, q, tol: float, key: str, gkey: str, closed: bool, end_tangents, 
     # families whose chord is a quadrature (log-aesthetic, most declared ones) evaluate some ten times
     # slower than the closed forms: fewer linear programs keep the step's cost near theirs
     quad = any(family_kernels(f, backend).method != "closed" for f in dict.fromkeys(g.state.families))
-    return fair_extrema(g.state, g.spans, g.t, q, tol, backend, hold=hold, max_programs=12 if quad else 48)
+    return fair_extrema(g.state, g.spans, g.t, q, tol, backend, hold=hold, max_programs=12 if quad else 48,
+                        polish_programs=6 if quad else 24)
