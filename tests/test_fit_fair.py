@@ -266,7 +266,7 @@ def test_steps_holding_every_residual_reach_the_exact_curves_extrema(monkeypatch
     assert res.fairness["extrema"] <= ext and any(found)
 
 
-def test_polish_gate_is_a_relaxation_of_the_whole_program():
+def test_polish_gate_is_a_relaxation_of_the_whole_program(monkeypatch):
     # the last stage gives a pattern up when its first program on a few residuals per span is over tol: a
     # subset of the rows, so its optimum is at or below that of every residual (the same step otherwise)
     rng = np.random.default_rng(8)
@@ -287,3 +287,10 @@ def test_polish_gate_is_a_relaxation_of_the_whole_program():
         _, t_few = F._step(cur, few, sig, p, 0.5, scale)
         _, t_all = F._step(cur, np.arange(len(cur.r)), sig, p, 0.5, scale)
         assert t_few <= t_all * (1 + 1e-9) + 1e-12
+    # a pattern whose program of every residual would count more than ``largest`` is not tried at all
+    calls = []
+    solve = F._solve_lp
+    monkeypatch.setattr(F, "_solve_lp", lambda *a: calls.append(1) or solve(*a))
+    budget = [24.0]
+    assert F._polish(cur, sig, q, 0.02, "numpy", budget, largest=len(cur.r) * (n + 6) / F._PROGRAM / 2) is None
+    assert not calls and budget == [24.0]

@@ -14,7 +14,12 @@ change merged into its neighbours).  Along each the simplest pattern whose curve
 is not monotone along a hierarchy, so this finds a simple pattern, not always the simplest).  Last, the
 simpler patterns that failed within 30 % of tol are resumed from the nearest curve reached, the spans
 holding the points over tol divided in two where the steps stall (:func:`_split`; the knots fixed had
-left the pattern too little freedom where it binds).
+left the pattern too little freedom where it binds).  Last of all, from the fairest curve found, every
+span divided in two, the two nearest simpler patterns of its own hierarchies are tried by steps that hold
+every residual (:func:`_polish`: no point comes up unseen between steps, each step measured and shortened
+when the whole one is no nearer), again from each curve found while the stage's own programs last; a
+pattern costs one small program when a relaxation of its first step (a few residuals per span) is over
+tol already.
 
 For one pattern the curve is moved by sequential linear programming: the knot curvatures κ_i, a
 rigid motion (δp_0, δθ_0) and a uniform scale ε (lengths L_i(1+ε), curvatures κ_i/(1+ε)) are the
@@ -759,7 +764,8 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12, budget=No
     return None
 
 
-def _polish(base: _Curve, sigma, q, tol: float, backend, budget, steps: int = 8, gate: float = 1.0):
+def _polish(base: _Curve, sigma, q, tol: float, backend, budget, steps: int = 8, gate: float = 1.0,
+            largest: float = np.inf):
     """A curve of pattern σ within ``tol`` by linearised steps from ``base`` that hold every residual (no
     selection, so no point comes up unseen between steps), each step measured and halved, then quartered,
     when the whole one is no nearer; the trust region ×1.5 after a kept step, ×0.3 after a refused one.
@@ -768,7 +774,11 @@ def _polish(base: _Curve, sigma, q, tol: float, backend, budget, steps: int = 8,
     the whole one is too and the pattern is given up for one small program.  Given up as well when the
     linear model's own optimum stays over tol and falls by under 0.5 % (:data:`_FLAT`) from one step to the
     next, after ``steps`` steps, or when ``budget`` (a one-element list, programs counted by size as in
-    :func:`_try`) runs out.  Returns the curve within tol, or None."""
+    :func:`_try`) runs out; not tried when a program of every residual would count more than ``largest``
+    (thousands of points on hundreds of spans: each such step would cost seconds).  Returns the curve
+    within tol, or None."""
+    if len(base.r) * (len(base.kappa) + 5) > largest * _PROGRAM:
+        return None
     p = _projection(base, sigma)
     if p is None:
         return None
@@ -937,7 +947,8 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
                 cands.setdefault((ext, (sig > 0).tobytes()), sig)  # (one entry per pattern)
         nxt = None
         for (ext, _), sig in sorted(cands.items(), key=lambda kv: -kv[0][0])[:_POLISH_TRIES]:
-            nxt = _polish(half, np.repeat(sig, 2) if twice else sig, q, tol, backend, budget)
+            nxt = _polish(half, np.repeat(sig, 2) if twice else sig, q, tol, backend, budget,
+                          largest=0.25 * polish_programs)
             if report is not None:
                 report(-3, ext, nxt)
             if nxt is not None:
