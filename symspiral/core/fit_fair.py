@@ -15,8 +15,8 @@ is not monotone along a hierarchy, so this finds a simple pattern, not always th
 simpler patterns that failed within 30 % of tol are resumed from the nearest curve reached, the spans
 holding the points over tol divided in two where the steps stall (:func:`_split`; the knots fixed had
 left the pattern too little freedom where it binds).  Last of all, from the fairest curve found, every
-span divided in two, the two nearest simpler patterns of its own hierarchies are tried by steps that hold
-every residual (:func:`_polish`: no point comes up unseen between steps, each step measured and shortened
+span divided in two, the nearest simpler pattern of each of its own hierarchies is tried by steps that
+hold every residual (:func:`_polish`: no point comes up unseen between steps, each step measured and shortened
 when the whole one is no nearer), again from each curve found while the stage's own programs last; a
 pattern costs one small program when a relaxation of its first step (a few residuals per span) is over
 tol already.
@@ -75,7 +75,7 @@ _FLAT = 0.005  # a linear model's optimum over tol that fell less than this frac
 _STALLS = 3  # steps in a row that gained under 0.3 % of tol: a pattern given up (its divisions done)
 _ONE_SIDED = 0.25  # a residual beyond this fraction of the largest keeps only its own side's row
 _PROGRAM = 60_000  # rows × columns of the linear programs a fair step's budget counts as one
-_POLISH_TRIES = 2  # simpler patterns the last stage tries from each curve, the nearest first
+_FAR = 3.0  # a last-stage relaxation this many times tol: the next pattern from that curve not tried
 
 
 @dataclass(frozen=True)
@@ -765,7 +765,7 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12, budget=No
 
 
 def _polish(base: _Curve, sigma, q, tol: float, backend, budget, steps: int = 8, gate: float = 1.0,
-            largest: float = np.inf):
+            largest: float = np.inf, seen=None):
     """A curve of pattern σ within ``tol`` by linearised steps from ``base`` that hold every residual (no
     selection, so no point comes up unseen between steps), each step measured and halved, then quartered,
     when the whole one is no nearer; the trust region ×1.5 after a kept step, ×0.3 after a refused one.
@@ -776,7 +776,7 @@ def _polish(base: _Curve, sigma, q, tol: float, backend, budget, steps: int = 8,
     next, after ``steps`` steps, or when ``budget`` (a one-element list, programs counted by size as in
     :func:`_try`) runs out; not tried when a program of every residual would count more than ``largest``
     (thousands of points on hundreds of spans: each such step would cost seconds).  Returns the curve
-    within tol, or None."""
+    within tol, or None; ``seen`` (a list), when given, receives the relaxation's optimum."""
     if len(base.r) * (len(base.kappa) + 5) > largest * _PROGRAM:
         return None
     p = _projection(base, sigma)
@@ -794,6 +794,8 @@ def _polish(base: _Curve, sigma, q, tol: float, backend, budget, steps: int = 8,
     if budget[0] <= 0:
         return None
     sol = program(base, _select(base, tol, np.zeros(len(q), bool), per_span=1), p, wide)
+    if seen is not None:
+        seen[:] = [float("inf") if sol is None else sol[1]]
     if sol is None or sol[1] > gate * tol:
         return None
     cur, lin, first, radius = base, None, True, 0.01
@@ -941,18 +943,19 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
             twice = True
         else:
             half, twice = cur, False
-        cands = {}
+        cands = {}  # the nearest simpler pattern of each hierarchy, the smoothed curvature's first
         for pats in (patterns(cur.kappa, cur.L, closed, floor), persistence_patterns(np.diff(cur.kappa), closed, floor)):
-            for sig, ext in [pt for pt in pats[1:] if pt[1] < best_ext][:3]:
-                cands.setdefault((ext, (sig > 0).tobytes()), sig)  # (one entry per pattern)
+            for sig, ext in [pt for pt in pats[1:] if pt[1] < best_ext][:1]:
+                cands.setdefault((sig > 0).tobytes(), (sig, ext))  # (one entry per pattern)
         nxt = None
-        for (ext, _), sig in sorted(cands.items(), key=lambda kv: -kv[0][0])[:_POLISH_TRIES]:
+        for sig, ext in cands.values():
+            gate = []
             nxt = _polish(half, np.repeat(sig, 2) if twice else sig, q, tol, backend, budget,
-                          largest=0.25 * polish_programs)
+                          largest=0.25 * polish_programs, seen=gate)
             if report is not None:
                 report(-3, ext, nxt)
-            if nxt is not None:
-                break
+            if nxt is not None or (gate and gate[0] > _FAR * tol):
+                break  # (a relaxation far over tol: this curve's simpler patterns are far from it)
         if nxt is None:
             break
         # (the pattern met bounds its extrema; its own signs may count differences at round-off as more)
