@@ -374,11 +374,14 @@ def report_last_stage(rows, load) -> str:
            f"{sum(fair(r['new'], r) for r in rows)} |",
            f"| extrema over the exact curve's, summed | {sum(max(0, r['old']['ext'] - r['exact']) for r in rows)} | "
            f"{sum(max(0, r['new']['ext'] - r['exact']) for r in rows)} |",
-           f"| CPU s summed, all cases (fair step's own) | {cpu(rows, 'old', 'cpu'):.2f} ({cpu(rows, 'old', 'fair_cpu'):.2f}) | "
+           f"| CPU s summed, all cases (fair step's own) | {cpu(rows, 'old', 'cpu'):.2f} "
+           f"({cpu(rows, 'old', 'fair_cpu'):.2f}) | "
            f"{cpu(rows, 'new', 'cpu'):.2f} ({cpu(rows, 'new', 'fair_cpu'):.2f}) |",
            f"| CPU s summed, the {len(same)} cases fair without it (fair step's own) | {cpu(same, 'old', 'cpu'):.2f} "
-           f"({cpu(same, 'old', 'fair_cpu'):.2f}) | {cpu(same, 'new', 'cpu'):.2f} ({cpu(same, 'new', 'fair_cpu'):.2f}) |",
-           f"| CPU s largest fit | {max(r['old']['cpu'] for r in rows):.2f} | {max(r['new']['cpu'] for r in rows):.2f} |",
+           f"({cpu(same, 'old', 'fair_cpu'):.2f}) | {cpu(same, 'new', 'cpu'):.2f} "
+           f"({cpu(same, 'new', 'fair_cpu'):.2f}) |",
+           f"| CPU s largest fit | {max(r['old']['cpu'] for r in rows):.2f} | "
+           f"{max(r['new']['cpu'] for r in rows):.2f} |",
            "", "Cases the last stage changed:", "",
            "| set | family | points | noise | exact extrema | without: extrema, spans, d/tol, CPU s | with: extrema, "
            "spans, d/tol, CPU s |", "|---|---|---|---|---|---|---|"]

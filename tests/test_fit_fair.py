@@ -259,7 +259,13 @@ def test_steps_holding_every_residual_reach_the_exact_curves_extrema(monkeypatch
     assert len(q) == 1318 and closed and ext == 8
     found = []
     polish = F._polish
-    monkeypatch.setattr(F, "_polish", lambda *a, **k: (lambda out: found.append(out is not None) or out)(polish(*a, **k)))
+
+    def counted(*a, **k):
+        out = polish(*a, **k)
+        found.append(out is not None)
+        return out
+
+    monkeypatch.setattr(F, "_polish", counted)
     res = ss.fit(q, tol, closed=closed)
     d, sag = brute_distance(res.spline, q)
     assert res.max_distance <= tol and d <= tol + sag

@@ -16,10 +16,10 @@ simpler patterns that failed within 30 % of tol are resumed from the nearest cur
 holding the points over tol divided in two where the steps stall (:func:`_split`; the knots fixed had
 left the pattern too little freedom where it binds).  Last of all, from the fairest curve found, every
 span divided in two, the nearest simpler pattern of each of its own hierarchies is tried by steps that
-hold every residual (:func:`_polish`: no point comes up unseen between steps, each step measured and shortened
-when the whole one is no nearer), again from each curve found while the stage's own programs last; a
-pattern costs one small program when a relaxation of its first step (a few residuals per span) is over
-tol already.
+hold every residual (:func:`_polish`: no point comes up unseen between steps, each step measured and
+shortened when the whole one is no nearer), again from each curve found while the stage's own programs
+last; a pattern costs one small program when a relaxation of its first step (a few residuals per span)
+is over tol already.
 
 For one pattern the curve is moved by sequential linear programming: the knot curvatures κ_i, a
 rigid motion (δp_0, δθ_0) and a uniform scale ε (lengths L_i(1+ε), curvatures κ_i/(1+ε)) are the
@@ -930,8 +930,8 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
             best, best_ext = nxt, ext
     # last, from the fairest curve found (the fit itself when none is fairer), every span divided in two
     # (the curve unchanged: freedom where the pattern binds), steps holding every residual (:func:`_polish`)
-    # towards the simpler patterns of its own two hierarchies (the three below its extrema in each), the
-    # fewest extrema first; again from each curve found while programs are left
+    # towards the nearest simpler pattern of each of its own two hierarchies; again from each curve found
+    # while the stage's programs last
     budget[0] = int(polish_programs)  # its own programs (none left over from the stages before)
     cur = best if best is not None else base
     while budget[0] > 0 and best_ext > floor:
@@ -944,7 +944,8 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
         else:
             half, twice = cur, False
         cands = {}  # the nearest simpler pattern of each hierarchy, the smoothed curvature's first
-        for pats in (patterns(cur.kappa, cur.L, closed, floor), persistence_patterns(np.diff(cur.kappa), closed, floor)):
+        smoothed = patterns(cur.kappa, cur.L, closed, floor)
+        for pats in (smoothed, persistence_patterns(np.diff(cur.kappa), closed, floor)):
             for sig, ext in [pt for pt in pats[1:] if pt[1] < best_ext][:1]:
                 cands.setdefault((sig > 0).tobytes(), (sig, ext))  # (one entry per pattern)
         nxt = None
