@@ -1,7 +1,8 @@
 """Curvature extrema of noisy fits at tol = 3σ, with and without the fair step (core/fit_fair.py).
 
 Usage: python benchmarks/bench_fit_fair.py [--seeds 7,11,23] [--cases 16] [--no-own] [--no-bound]
-       [--polish STEPS] [--only SEED:FAMILY:POINTS,...] [--last-stage] [--out benchmarks/results/fit_fair.md]
+       [--polish STEPS] [--divide ROUNDS] [--only SEED:FAMILY:POINTS,...] [--last-stage]
+       [--out benchmarks/results/fit_fair.md]
 
 Held-out noisy curves (tests/test_fit_heldout.py's generator: open ellipse arcs of axis ratio 1.5–6,
 closed superellipses, sines, log spirals; 150–2,000 points; Gaussian noise of 1e-4 and 1e-3 of the size),
@@ -105,7 +106,7 @@ def one(q, tol, closed, fair: bool, options=None) -> dict:
                 ext=res.fairness["extrema"], loops=len(res.spline.warnings), cpu=cpu, fair_cpu=spent[0])
 
 
-def exact_bound(clean, q, tol, closed, iterations: int = 25, polish: int = 0) -> dict:
+def exact_bound(clean, q, tol, closed, iterations: int = 25, polish: int = 0, divide: int = 0) -> dict:
     """Why a fit has more extrema than the exact curve: the exact curve's own largest distance to the
     noisy data (against 40 samples per point of a cubic spline through the clean points), and the least
     largest distance reached by clothoid splines with the exact curve's curvature pattern: the clean data
@@ -174,9 +175,29 @@ def exact_bound(clean, q, tol, closed, iterations: int = 25, polish: int = 0) ->
                spans=len(cur.L))
     if cur.dmax > tf:
         out.update(first_order(cur, sig, qf, tf))
+        if divide:
+            out.update(divided_steps(cur, sig, qf, tf, divide))
         if polish and out["lin"] < 1.0:
             pc, k = polish_steps(cur, sig, qf, tf, polish)
             out.update(polished_d=pc.dmax / tf, polish_steps=k, **_measured(pc, qf, tf, closed))
+    return out
+
+
+def divided_steps(cur, sig, qf, tf, rounds: int) -> dict:
+    """Why the search's last curve stays over tol: 20 steps of :func:`polish_steps` from it (holding every
+    residual, a trust region and a line search: does the search stop short of its linear model?), then
+    ``rounds`` times the spans of the points over 0.9 tol divided in two and 12 steps more (more freedom
+    where the pattern binds: does the number of spans hold it?).  Returns the least d/tol and spans after each."""
+    from symspiral.core import fit_fair as F
+
+    pc, _ = polish_steps(cur, sig, qf, tf, 20)
+    out = dict(held=pc.dmax / tf, divided=[])
+    for _ in range(rounds):
+        mask = np.zeros(len(pc.L), bool)
+        mask[pc.spans[pc.d > 0.9 * tf]] = True
+        pc, sig = F._split(pc, sig, qf, mask, "numpy")
+        pc, _ = polish_steps(pc, sig, qf, tf, 12)
+        out["divided"].append((pc.dmax / tf, len(pc.L)))
     return out
 
 
@@ -324,7 +345,7 @@ def first_order(cur, sig, qf, tf) -> dict:
                 alternations=int(np.count_nonzero(sgn[1:] != sgn[:-1])))
 
 
-def run(seeds, n, bound: bool = True, own: bool = True, polish: int = 0, only=None):
+def run(seeds, n, bound: bool = True, own: bool = True, polish: int = 0, only=None, divide: int = 0):
     rows = []
     cases = [c for s in seeds for c in held_out_cases(s, n)] + (list(own_cases()) if own else [])
     for info, q, tol, clean in cases:
@@ -334,7 +355,7 @@ def run(seeds, n, bound: bool = True, own: bool = True, polish: int = 0, only=No
         b = one(q, tol, info["closed"], False)
         row = dict(info, new=a, old=b)
         if bound and a["ok"] and a["ext"] > info["exact"]:
-            row["bound"] = exact_bound(clean, q, tol, info["closed"], polish=polish)
+            row["bound"] = exact_bound(clean, q, tol, info["closed"], polish=polish, divide=divide)
         rows.append(row)
         print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
     return rows
@@ -468,6 +489,9 @@ def report(rows, load) -> str:
             pol = (f"; {b['polished_d']:.5f} after {b['polish_steps']} steps of every residual (measured apart: "
                    f"{b['polished_extrema']} extrema, nearest of dense samples {b['polished_brute']:.5f})"
                    if "polished_d" in b else "")
+            if "held" in b:  # divided_steps
+                pol += f"; every residual held {b['held']:.5f}" + "".join(
+                    f", divided {d:.5f} ({k})" for d, k in b["divided"])
             out.append(f"| {r['set']} | {r['family']} | {r['m']} | {r['noise']:g} | {r['exact']} | {r['new']['ext']} | "
                        f"{b['exact_d']:.3f}, {b['exact_over']} | {b['pattern_d']:.4f} ({b['spans']}){pol} | {fo} |")
     out += ["", "Every case:", "", "| set | family | points | noise | exact extrema | with: extrema, spans, d/tol, CPU s | "
@@ -494,6 +518,7 @@ def main():
     ap.add_argument("--polish", type=int, default=0, help="steps of polish_steps where first_order sees tol reachable")
     ap.add_argument("--only", default="", help="cases SEED:FAMILY:POINTS, comma-separated (all when empty)")
     ap.add_argument("--last-stage", action="store_true", help="the fair step without and with its last stage")
+    ap.add_argument("--divide", type=int, default=0, help="rounds of divided_steps where the search ends over tol")
     a = ap.parse_args()
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
     ss.fit(np.c_[np.linspace(0, 3, 200), np.sin(np.linspace(0, 3, 200))], 1e-3)  # kernels loaded before timing
@@ -502,7 +527,8 @@ def main():
     if a.last_stage:
         rows = run_last_stage(seeds, a.cases, own=not a.no_own, only=only)
     else:
-        rows = run(seeds, a.cases, bound=not a.no_bound, own=not a.no_own, polish=a.polish, only=only)
+        rows = run(seeds, a.cases, bound=not a.no_bound, own=not a.no_own, polish=a.polish, only=only,
+                   divide=a.divide)
     load += " at the start; " + ", ".join(f"{x:.2f}" for x in os.getloadavg()) + " at the end"
     text = report_last_stage(rows, load) if a.last_stage else report(rows, load)
     pathlib.Path(a.out).write_text(text)
