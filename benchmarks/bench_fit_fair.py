@@ -1,7 +1,8 @@
 """Curvature extrema of noisy fits at tol = 3σ, with and without the fair step (core/fit_fair.py).
 
 Usage: python benchmarks/bench_fit_fair.py [--seeds 7,11,23] [--cases 16] [--no-own] [--no-bound]
-       [--polish STEPS] [--only SEED:FAMILY:POINTS,...] [--out benchmarks/results/fit_fair.md]
+       [--polish STEPS] [--divide ROUNDS] [--only SEED:FAMILY:POINTS,...] [--last-stage]
+       [--out benchmarks/results/fit_fair.md]
 
 Held-out noisy curves (tests/test_fit_heldout.py's generator: open ellipse arcs of axis ratio 1.5–6,
 closed superellipses, sines, log spirals; 150–2,000 points; Gaussian noise of 1e-4 and 1e-3 of the size),
@@ -15,7 +16,9 @@ CPU time (``time.process_time``) of each and the fair step's own share; for ever
 than the exact curve, how far the exact curve and the best curve of its curvature pattern are from the
 noisy data (:func:`exact_bound`), and whether that search's last curve is first-order stationary
 (:func:`first_order`); with ``--polish``, where the linear model still sees a curve within tol, the search
-is continued holding every residual (:func:`polish_steps`).
+is continued holding every residual (:func:`polish_steps`).  With ``--last-stage`` each case is fitted
+twice with the fair step on, interleaved: without its last stage (``fair_extrema(polish_programs=0)``)
+and as it is (:func:`run_last_stage`), to measure that stage alone: extrema, spans and CPU time per case.
 """
 
 from __future__ import annotations
@@ -70,7 +73,8 @@ def own_cases(seed: int = 1, m: int = 1000):
                 clean + rng.normal(0, sigma, clean.shape), 3 * sigma, clean
 
 
-def one(q, tol, closed, fair: bool) -> dict:
+def one(q, tol, closed, fair: bool, options=None) -> dict:
+    """One fit (the fair step on or off; ``options``: keywords passed to its ``fair_extrema``), measured."""
     from test_fit_heldout import brute_distance
     import symspiral.core.fit_fair as fit_fair
 
@@ -78,7 +82,8 @@ def one(q, tol, closed, fair: bool) -> dict:
 
     fit_module._FAIR_STEP = fair
     spent = [0.0]
-    inner, step, solve, proj = fit_fair.fair_fit, fit_fair._step, lp.Dual.solve, fit_fair._projection
+    inner, extrema = fit_fair.fair_fit, fit_fair.fair_extrema
+    step, solve, proj = fit_fair._step, lp.Dual.solve, fit_fair._projection
     count = dict(steps=0, solves=0, projections=0, iterations=0)
 
     def timed(*a, **k):  # the fair step's own CPU time
@@ -106,6 +111,8 @@ def one(q, tol, closed, fair: bool) -> dict:
 
     fit_fair.fair_fit, fit_fair._step, lp.Dual.solve, fit_fair._projection = (timed, counted_step, counted_solve,
                                                                                counted_projection)
+    if options:
+        fit_fair.fair_extrema = lambda *a, **k: extrema(*a, **{**k, **options})
     c = time.process_time()
     try:
         res = ss.fit(q, tol, closed=closed)
@@ -114,13 +121,14 @@ def one(q, tol, closed, fair: bool) -> dict:
     finally:
         fit_module._FAIR_STEP = True
         fit_fair.fair_fit, fit_fair._step, lp.Dual.solve, fit_fair._projection = inner, step, solve, proj
+        fit_fair.fair_extrema = extrema
     cpu = time.process_time() - c
     d, sag = brute_distance(res.spline, q)
     return dict(ok=bool(res.max_distance <= tol and d <= tol + sag), d=res.max_distance / tol, spans=res.n_spans,
                 ext=res.fairness["extrema"], loops=len(res.spline.warnings), cpu=cpu, fair_cpu=spent[0], **count)
 
 
-def exact_bound(clean, q, tol, closed, iterations: int = 25, polish: int = 0) -> dict:
+def exact_bound(clean, q, tol, closed, iterations: int = 25, polish: int = 0, divide: int = 0) -> dict:
     """Why a fit has more extrema than the exact curve: the exact curve's own largest distance to the
     noisy data (against 40 samples per point of a cubic spline through the clean points), and the least
     largest distance reached by clothoid splines with the exact curve's curvature pattern: the clean data
@@ -189,9 +197,29 @@ def exact_bound(clean, q, tol, closed, iterations: int = 25, polish: int = 0) ->
                spans=len(cur.L))
     if cur.dmax > tf:
         out.update(first_order(cur, sig, qf, tf))
+        if divide:
+            out.update(divided_steps(cur, sig, qf, tf, divide))
         if polish and out["lin"] < 1.0:
             pc, k = polish_steps(cur, sig, qf, tf, polish)
             out.update(polished_d=pc.dmax / tf, polish_steps=k, **_measured(pc, qf, tf, closed))
+    return out
+
+
+def divided_steps(cur, sig, qf, tf, rounds: int) -> dict:
+    """Why the search's last curve stays over tol: 20 steps of :func:`polish_steps` from it (holding every
+    residual, a trust region and a line search: does the search stop short of its linear model?), then
+    ``rounds`` times the spans of the points over 0.9 tol divided in two and 12 steps more (more freedom
+    where the pattern binds: does the number of spans hold it?).  Returns the least d/tol and spans after each."""
+    from symspiral.core import fit_fair as F
+
+    pc, _ = polish_steps(cur, sig, qf, tf, 20)
+    out = dict(held=pc.dmax / tf, divided=[])
+    for _ in range(rounds):
+        mask = np.zeros(len(pc.L), bool)
+        mask[pc.spans[pc.d > 0.9 * tf]] = True
+        pc, sig = F._split(pc, sig, qf, mask, "numpy")
+        pc, _ = polish_steps(pc, sig, qf, tf, 12)
+        out["divided"].append((pc.dmax / tf, len(pc.L)))
     return out
 
 
@@ -339,7 +367,7 @@ def first_order(cur, sig, qf, tf) -> dict:
                 alternations=int(np.count_nonzero(sgn[1:] != sgn[:-1])))
 
 
-def run(seeds, n, bound: bool = True, own: bool = True, polish: int = 0, only=None):
+def run(seeds, n, bound: bool = True, own: bool = True, polish: int = 0, only=None, divide: int = 0):
     rows = []
     cases = [c for s in seeds for c in held_out_cases(s, n)] + (list(own_cases()) if own else [])
     for info, q, tol, clean in cases:
@@ -349,10 +377,73 @@ def run(seeds, n, bound: bool = True, own: bool = True, polish: int = 0, only=No
         b = one(q, tol, info["closed"], False)
         row = dict(info, new=a, old=b)
         if bound and a["ok"] and a["ext"] > info["exact"]:
-            row["bound"] = exact_bound(clean, q, tol, info["closed"], polish=polish)
+            row["bound"] = exact_bound(clean, q, tol, info["closed"], polish=polish, divide=divide)
         rows.append(row)
         print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
     return rows
+
+
+def run_last_stage(seeds, n, own: bool = True, only=None):
+    """Each case fitted with the fair step without its last stage and as it is, interleaved."""
+    rows = []
+    cases = [c for s in seeds for c in held_out_cases(s, n)] + (list(own_cases()) if own else [])
+    for info, q, tol, clean in cases:
+        if only and (info["set"].split()[-1], info["family"], str(info["m"])) not in only:
+            continue
+        a = one(q, tol, info["closed"], True, dict(polish_programs=0))
+        b = one(q, tol, info["closed"], True)
+        rows.append(dict(info, old=a, new=b))
+        print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
+    return rows
+
+
+def report_last_stage(rows, load) -> str:
+    def fair(x, r):
+        return x["ok"] and x["ext"] <= r["exact"]
+
+    def cpu(sel, k, part):
+        return sum(r[k][part] for r in sel)
+
+    same = [r for r in rows if fair(r["old"], r)]
+    out = ["# The fair step's last stage (steps holding every residual, `fit_fair._polish`): without and with it "
+           "(benchmarks/bench_fit_fair.py --last-stage)", "",
+           f"Machine load average: {load} (2 cores shared). CPU time (`time.process_time`), the two fits of a case "
+           "interleaved in one process, both with the fair step: *without* `fair_extrema(polish_programs=0)`, *with* "
+           "as it is.", "",
+           "| | without the last stage | with it |", "|---|---|---|",
+           f"| cases within tol | {sum(r['old']['ok'] for r in rows)} of {len(rows)} | "
+           f"{sum(r['new']['ok'] for r in rows)} of {len(rows)} |",
+           f"| no more extrema than the exact curve | {sum(fair(r['old'], r) for r in rows)} | "
+           f"{sum(fair(r['new'], r) for r in rows)} |",
+           f"| extrema over the exact curve's, summed | {sum(max(0, r['old']['ext'] - r['exact']) for r in rows)} | "
+           f"{sum(max(0, r['new']['ext'] - r['exact']) for r in rows)} |",
+           f"| CPU s summed, all cases (fair step's own) | {cpu(rows, 'old', 'cpu'):.2f} "
+           f"({cpu(rows, 'old', 'fair_cpu'):.2f}) | "
+           f"{cpu(rows, 'new', 'cpu'):.2f} ({cpu(rows, 'new', 'fair_cpu'):.2f}) |",
+           f"| CPU s summed, the {len(same)} cases fair without it (fair step's own) | {cpu(same, 'old', 'cpu'):.2f} "
+           f"({cpu(same, 'old', 'fair_cpu'):.2f}) | {cpu(same, 'new', 'cpu'):.2f} "
+           f"({cpu(same, 'new', 'fair_cpu'):.2f}) |",
+           f"| CPU s largest fit | {max(r['old']['cpu'] for r in rows):.2f} | "
+           f"{max(r['new']['cpu'] for r in rows):.2f} |",
+           "", "Cases the last stage changed:", "",
+           "| set | family | points | noise | exact extrema | without: extrema, spans, d/tol, CPU s | with: extrema, "
+           "spans, d/tol, CPU s |", "|---|---|---|---|---|---|---|"]
+
+    def cell(x):
+        if not x["ok"]:
+            return f"NOT within tol: {x.get('error', 'd/tol %.3f' % x.get('d', float('nan')))}"
+        return f"{x['ext']}, {x['spans']}, {x['d']:.3f}, {x['cpu']:.2f}"
+
+    for r in rows:
+        if (r["old"].get("ext"), r["old"].get("spans")) != (r["new"].get("ext"), r["new"].get("spans")):
+            out.append(f"| {r['set']} | {r['family']} | {r['m']} | {r['noise']:g} | {r['exact']} | {cell(r['old'])} | "
+                       f"{cell(r['new'])} |")
+    out += ["", "Every case (extrema, spans, d/tol, CPU s; the fair step's own CPU s):", "",
+            "| set | family | points | noise | exact | without | with |", "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        out.append(f"| {r['set']} | {r['family']} | {r['m']} | {r['noise']:g} | {r['exact']} | {cell(r['old'])}; "
+                   f"{r['old']['fair_cpu']:.2f} | {cell(r['new'])}; {r['new']['fair_cpu']:.2f} |")
+    return "\n".join(out) + "\n"
 
 
 def report(rows, load) -> str:
@@ -427,6 +518,9 @@ def report(rows, load) -> str:
             pol = (f"; {b['polished_d']:.5f} after {b['polish_steps']} steps of every residual (measured apart: "
                    f"{b['polished_extrema']} extrema, nearest of dense samples {b['polished_brute']:.5f})"
                    if "polished_d" in b else "")
+            if "held" in b:  # divided_steps
+                pol += f"; every residual held {b['held']:.5f}" + "".join(
+                    f", divided {d:.5f} ({k})" for d, k in b["divided"])
             out.append(f"| {r['set']} | {r['family']} | {r['m']} | {r['noise']:g} | {r['exact']} | {r['new']['ext']} | "
                        f"{b['exact_d']:.3f}, {b['exact_over']} | {b['pattern_d']:.4f} ({b['spans']}){pol} | {fo} |")
     out += ["", "Every case (with the fair step, also its programs: steps / solves / projections):", "",
@@ -454,14 +548,20 @@ def main():
     ap.add_argument("--no-bound", action="store_true", help="without exact_bound for the fits left with extra extrema")
     ap.add_argument("--polish", type=int, default=0, help="steps of polish_steps where first_order sees tol reachable")
     ap.add_argument("--only", default="", help="cases SEED:FAMILY:POINTS, comma-separated (all when empty)")
+    ap.add_argument("--last-stage", action="store_true", help="the fair step without and with its last stage")
+    ap.add_argument("--divide", type=int, default=0, help="rounds of divided_steps where the search ends over tol")
     a = ap.parse_args()
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
     ss.fit(np.c_[np.linspace(0, 3, 200), np.sin(np.linspace(0, 3, 200))], 1e-3)  # kernels loaded before timing
     only = {tuple(c.split(":")) for c in a.only.split(",") if c}
-    rows = run([int(s) for s in a.seeds.split(",")], a.cases, bound=not a.no_bound, own=not a.no_own,
-               polish=a.polish, only=only)
+    seeds = [int(s) for s in a.seeds.split(",")]
+    if a.last_stage:
+        rows = run_last_stage(seeds, a.cases, own=not a.no_own, only=only)
+    else:
+        rows = run(seeds, a.cases, bound=not a.no_bound, own=not a.no_own, polish=a.polish, only=only,
+                   divide=a.divide)
     load += " at the start; " + ", ".join(f"{x:.2f}" for x in os.getloadavg()) + " at the end"
-    text = report(rows, load)
+    text = report_last_stage(rows, load) if a.last_stage else report(rows, load)
     pathlib.Path(a.out).write_text(text)
     print(text)
 

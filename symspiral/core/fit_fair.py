@@ -14,7 +14,12 @@ change merged into its neighbours).  Along each the simplest pattern whose curve
 is not monotone along a hierarchy, so this finds a simple pattern, not always the simplest).  Last, the
 simpler patterns that failed within 30 % of tol are resumed from the nearest curve reached, the spans
 holding the points over tol divided in two where the steps stall (:func:`_split`; the knots fixed had
-left the pattern too little freedom where it binds).
+left the pattern too little freedom where it binds).  Last of all, from the fairest curve found, every
+span divided in two, the nearest simpler pattern of each of its own hierarchies is tried by steps that
+hold every residual (:func:`_polish`: no point comes up unseen between steps, each step measured and
+shortened when the whole one is no nearer), again from each curve found while the stage's own programs
+last; a pattern costs one small program when a relaxation of its first step (a few residuals per span)
+is over tol already.
 
 For one pattern the curve is moved by sequential linear programming: the knot curvatures κ_i, a
 rigid motion (δp_0, δθ_0) and a uniform scale ε (lengths L_i(1+ε), curvatures κ_i/(1+ε)) are the
@@ -74,6 +79,7 @@ _STALLS = 3  # steps in a row that gained under 0.3 % of tol: a pattern given up
 _ONE_SIDED = 0.25  # a residual beyond this fraction of the largest keeps only its own side's row
 _PROGRAM = 60_000  # rows × columns of the linear programs a fair step's budget counts as one
 _WARM_CUTS = True  # cutting-plane rounds on the program solved (False: each a fresh program)
+_FAR = 3.0  # a last-stage relaxation this many times tol: the next pattern from that curve not tried
 
 
 @dataclass(frozen=True)
@@ -763,9 +769,74 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12, budget=No
     return None
 
 
+def _polish(base: _Curve, sigma, q, tol: float, backend, budget, steps: int = 8, gate: float = 1.0,
+            largest: float = np.inf, seen=None):
+    """A curve of pattern σ within ``tol`` by linearised steps from ``base`` that hold every residual (no
+    selection, so no point comes up unseen between steps), each step measured and halved, then quartered,
+    when the whole one is no nearer; the trust region ×1.5 after a kept step, ×0.3 after a refused one.
+    The first step, centred on the pattern (:func:`_projection`), is tried first on the selected residuals
+    alone (:func:`_select`): a relaxation of the whole program, so when its optimum is over ``gate`` × tol
+    the whole one is too and the pattern is given up for one small program.  Given up as well when the
+    linear model's own optimum stays over tol and falls by under 0.5 % (:data:`_FLAT`) from one step to the
+    next, after ``steps`` steps, or when ``budget`` (a one-element list, programs counted by size as in
+    :func:`_try`) runs out; not tried when a program of every residual would count more than ``largest``
+    (thousands of points on hundreds of spans: each such step would cost seconds).  Returns the curve
+    within tol, or None; ``seen`` (a list), when given, receives the relaxation's optimum."""
+    if len(base.r) * (len(base.kappa) + 5) > largest * _PROGRAM:
+        return None
+    p = _projection(base, sigma)
+    if p is None:
+        return None
+    scale = max(float(np.ptp(base.kappa)), 1.0 / max(float(base.L.sum()), 1e-300))
+    wide = max(2.0 * float(np.max(np.abs(np.diff(p)), initial=0.0)) / scale, 0.01)  # the first step's region
+
+    def program(cur, sel, centre, rad):
+        work = [0]
+        sol = _step(cur, sel, sigma, centre, rad, scale, work)
+        budget[0] -= max(1.0, work[0] / _PROGRAM)
+        return sol
+
+    if budget[0] <= 0:
+        return None
+    sol = program(base, _select(base, tol, np.zeros(len(q), bool), per_span=1), p, wide)
+    if seen is not None:
+        seen[:] = [float("inf") if sol is None else sol[1]]
+    if sol is None or sol[1] > gate * tol:
+        return None
+    cur, lin, first, radius = base, None, True, 0.01
+    for _ in range(steps):
+        if budget[0] <= 0:
+            return None
+        sol = program(cur, np.arange(len(cur.r)), p if first else np.zeros(len(cur.kappa)), wide if first else radius)
+        if sol is None:
+            if first:
+                return None
+            radius *= 2.0
+            continue
+        if lin is not None and sol[1] > tol and lin > tol and sol[1] >= (1.0 - _FLAT) * lin:
+            return None  # the linear model itself stays over tol: the pattern does not come within it here
+        lin, kept = sol[1], None
+        for a in (1.0,) if first else (1.0, 0.5, 0.25):
+            try:
+                new = _apply(cur, a * sol[0], q, backend)
+            except ValueError:  # the closure not restored, or a span leaving its family
+                continue
+            if first or new.dmax < cur.dmax:
+                kept = new
+                break
+        first = False
+        if kept is None:
+            radius *= 0.3
+            continue
+        cur, radius = kept, radius * 1.5
+        if cur.dmax <= tol:
+            return cur
+    return None
+
+
 def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floor: Optional[int] = None,
                  hold: Optional[Hold] = None, descent: int = 2, max_programs: int = 48, refine_programs: int = 24,
-                 near_miss: float = 1.3):
+                 near_miss: float = 1.3, polish_programs: int = 24):
     """The clothoid fit ``state`` (within ``tol`` of q) with as few curvature extrema as the bisections over
     two hierarchies of simpler patterns find within ``tol`` (:func:`patterns`, then
     :func:`persistence_patterns` below the best so far); (state, spans, t, distances), or None when none
@@ -787,8 +858,11 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
         Linear programs the whole step may solve (a bound on its cost; the search stops with the
         fairest curve found by then), each counted as max(1, its rows × columns / ``_PROGRAM``).
     refine_programs : int
-        Linear programs more for the last stage: the simpler patterns that failed within ``near_miss``
-        times tol, tried again with their spans divided where the steps stall (:func:`_try`).
+        Linear programs more for the stage before the last: the simpler patterns that failed within
+        ``near_miss`` times tol, tried again with their spans divided where the steps stall (:func:`_try`).
+    polish_programs : int
+        Linear programs more for the last stage: from the fairest curve found, every span divided in two,
+        steps holding every residual towards its own simpler patterns (:func:`_polish`).
     """
     closed = state.closed
     kappa = state.curvature().copy()
@@ -859,6 +933,39 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
             report(-2, ext, nxt)
         if nxt is not None:
             best, best_ext = nxt, ext
+    # last, from the fairest curve found (the fit itself when none is fairer), every span divided in two
+    # (the curve unchanged: freedom where the pattern binds), steps holding every residual (:func:`_polish`)
+    # towards the nearest simpler pattern of each of its own two hierarchies; again from each curve found
+    # while the stage's programs last
+    budget[0] = int(polish_programs)  # its own programs (none left over from the stages before)
+    cur = best if best is not None else base
+    while budget[0] > 0 and best_ext > floor:
+        if len(cur.L) < 2 * n0 and 2 * len(cur.L) <= 400:
+            try:
+                half, _ = _split(cur, np.ones(len(cur.L)), q, np.ones(len(cur.L), bool), backend)
+            except ValueError:
+                break
+            twice = True
+        else:
+            half, twice = cur, False
+        cands = {}  # the nearest simpler pattern of each hierarchy, the smoothed curvature's first
+        smoothed = patterns(cur.kappa, cur.L, closed, floor)
+        for pats in (smoothed, persistence_patterns(np.diff(cur.kappa), closed, floor)):
+            for sig, ext in [pt for pt in pats[1:] if pt[1] < best_ext][:1]:
+                cands.setdefault((sig > 0).tobytes(), (sig, ext))  # (one entry per pattern)
+        nxt = None
+        for sig, ext in cands.values():
+            gate = []
+            nxt = _polish(half, np.repeat(sig, 2) if twice else sig, q, tol, backend, budget,
+                          largest=0.25 * polish_programs, seen=gate)
+            if report is not None:
+                report(-3, ext, nxt)
+            if nxt is not None or (gate and gate[0] > _FAR * tol):
+                break  # (a relaxation far over tol: this curve's simpler patterns are far from it)
+        if nxt is None:
+            break
+        # (the pattern met bounds its extrema; its own signs may count differences at round-off as more)
+        cur, best, best_ext = nxt, nxt, ext
     if best is None:
         return None
     return best.state, best.spans, best.t, best.d
@@ -911,4 +1018,5 @@ def fair_fit(g, q, tol: float, key: str, gkey: str, closed: bool, end_tangents, 
     # families whose chord is a quadrature (log-aesthetic, most declared ones) evaluate some ten times
     # slower than the closed forms: fewer linear programs keep the step's cost near theirs
     quad = any(family_kernels(f, backend).method != "closed" for f in dict.fromkeys(g.state.families))
-    return fair_extrema(g.state, g.spans, g.t, q, tol, backend, hold=hold, max_programs=12 if quad else 48)
+    return fair_extrema(g.state, g.spans, g.t, q, tol, backend, hold=hold, max_programs=12 if quad else 48,
+                        polish_programs=6 if quad else 24)
