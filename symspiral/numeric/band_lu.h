@@ -153,7 +153,26 @@ SYMSPIRAL_BAND_INLINE void symspiral_band_fixed_resolve(int64_t n, const int64_t
     }
     symspiral_band_fixed_back(n, kv, ldab, ab, b);
 }
-/* the back substitution of symspiral_band_fixed43s's factors: rows before j4 with 6 terms */
+/* The not-a-knot layout's extents before j4 (symspiral_band_fixed43s): span i's rows have their nonzeros in
+   columns 3 i .. 3 i + 4 (rho_i, theta_i, ds_i, rho_i+1, theta_i+1), the first merge row in columns 0 .. 6.
+   The rows with a nonzero in column j (j in span i's block, 3 i <= j <= 3 i + 2) are span i's and span
+   i - 1's (columns <= 3 i + 1), the merge row (block 0) and rows filled from earlier pivot rows; a row
+   operation of column j' leaves the row's last nonzero at most that of the pivot row.  By induction every
+   row with a nonzero in column j ends at or before E(j) = max(3 floor(j / 3) + 4, 6), and so do U's row j
+   and the pivot row's swap: column j's row operations span columns j + 1 .. E(j) (6, 5, 4 in block 0,
+   then 4, 3, 2) instead of j + 1 .. j + 6, the back substitution E(j) - j terms.  The operations left out
+   subtract products with zeros (at most the sign of a zero differs), so the results are those of the full
+   width, and of symspiral_band_fixed(n, 4, 3). */
+#define SYMSPIRAL_43S_WIDTH(j) ((j) < 3 ? 6 - (j) : 4 - (j) % 3)
+/* back substitution of row j with W upper terms, in the order c = j + W .. j + 1 */
+#define SYMSPIRAL_43S_BACK(W)                                         \
+    do {                                                              \
+        double s = b[j];                                              \
+        SYMSPIRAL_UNROLL                                              \
+        for (int64_t c = j + (W); c > j; --c) s -= BAF(j, c) * b[c];  \
+        b[j] = s / BAF(j, j);                                         \
+    } while (0)
+/* the back substitution of symspiral_band_fixed43s's factors: rows before j4 with their E(j) - j terms */
 SYMSPIRAL_BAND_INLINE void symspiral_band_fixed43s_back(int64_t n, int64_t j4, const double *restrict ab,
                                                         double *restrict b)
 {
@@ -172,10 +191,16 @@ SYMSPIRAL_BAND_INLINE void symspiral_band_fixed43s_back(int64_t n, int64_t j4, c
         for (int64_t c = j + kv; c > j; --c) s -= BAF(j, c) * b[c];
         b[j] = s / BAF(j, j);
     }
+    for (; j >= 3; --j) /* the widths 4, 3, 2 of a block as constants */
+        switch (j % 3) {
+        case 0: SYMSPIRAL_43S_BACK(4); break;
+        case 1: SYMSPIRAL_43S_BACK(3); break;
+        default: SYMSPIRAL_43S_BACK(2);
+        }
     for (; j >= 0; --j) {
+        const int64_t w = SYMSPIRAL_43S_WIDTH(j);
         double s = b[j];
-        SYMSPIRAL_UNROLL
-        for (int64_t c = j + 6; c > j; --c) s -= BAF(j, c) * b[c];
+        for (int64_t c = j + w; c > j; --c) s -= BAF(j, c) * b[c];
         b[j] = s / BAF(j, j);
     }
 }
@@ -188,33 +213,57 @@ SYMSPIRAL_BAND_INLINE void symspiral_band_fixed43s_back(int64_t n, int64_t j4, c
    back-substitution terms instead of 4, 8 and 7: the operations left out only add or subtract products
    with those zeros, so the results are symspiral_band_fixed(n, 4, 3)'s (at most the sign of a zero
    differs).  The not-a-knot ends' layout: j4 = 3 (spans) - 6, the last merge row's first column. */
+/* one column j of the kl 3 part: the pivot among rows j .. j + 3, the swap over columns j .. j + W, the row
+   operations over columns j + 1 .. j + W; a zero or not finite pivot returns */
+#define SYMSPIRAL_43S_COLUMN(W)                                                                 \
+    do {                                                                                        \
+        int64_t p = 0;                                                                          \
+        double amax = fabs(BAF(j, j));                                                          \
+        SYMSPIRAL_UNROLL                                                                        \
+        for (int64_t r = 1; r <= 3; ++r)                                                        \
+            if (fabs(BAF(j + r, j)) > amax) { amax = fabs(BAF(j + r, j)); p = r; }              \
+        if (amax == 0.0 || !isfinite(amax)) return (int)(j + 1);                                \
+        if (piv) piv[j] = (unsigned char)p;                                                     \
+        if (p) {                                                                                \
+            SYMSPIRAL_UNROLL                                                                    \
+            for (int64_t c = j; c <= j + (W); ++c) {                                            \
+                double t = BAF(j, c); BAF(j, c) = BAF(j + p, c); BAF(j + p, c) = t;             \
+            }                                                                                   \
+            double t = b[j]; b[j] = b[j + p]; b[j + p] = t;                                     \
+        }                                                                                       \
+        const double pv = BAF(j, j);                                                            \
+        for (int64_t r = 1; r <= 3; ++r) {                                                      \
+            const double l = BAF(j + r, j) / pv;                                                \
+            BAF(j + r, j) = l;                                                                  \
+            SYMSPIRAL_UNROLL                                                                    \
+            for (int64_t c = j + 1; c <= j + (W); ++c) BAF(j + r, c) -= l * BAF(j, c);          \
+            b[j + r] -= l * b[j];                                                               \
+        }                                                                                       \
+    } while (0)
 SYMSPIRAL_BAND_INLINE int symspiral_band_fixed43s(int64_t n, int64_t j4, double *restrict ab, double *restrict b,
                                                   unsigned char *restrict piv)
 {
     const int64_t kl = 4, ku = 3, kv = kl + ku, ldab = 2 * kl + ku + 1;
     if (j4 > n - kv - 1) j4 = n - kv - 1; /* the columns of full width only */
     if (j4 < 0) j4 = 0;
-    for (int64_t j = 0; j < j4; ++j) {
-        int64_t p = 0;
-        double amax = fabs(BAF(j, j));
-        SYMSPIRAL_UNROLL
-        for (int64_t r = 1; r <= 3; ++r)
-            if (fabs(BAF(j + r, j)) > amax) { amax = fabs(BAF(j + r, j)); p = r; }
-        if (amax == 0.0 || !isfinite(amax)) return (int)(j + 1);
-        if (piv) piv[j] = (unsigned char)p;
-        if (p) {
-            SYMSPIRAL_UNROLL
-            for (int64_t c = j; c <= j + 6; ++c) { double t = BAF(j, c); BAF(j, c) = BAF(j + p, c); BAF(j + p, c) = t; }
-            double t = b[j]; b[j] = b[j + p]; b[j + p] = t;
-        }
-        const double pv = BAF(j, j);
-        for (int64_t r = 1; r <= 3; ++r) {
-            const double l = BAF(j + r, j) / pv;
-            BAF(j + r, j) = l;
-            SYMSPIRAL_UNROLL
-            for (int64_t c = j + 1; c <= j + 6; ++c) BAF(j + r, c) -= l * BAF(j, c);
-            b[j + r] -= l * b[j];
-        }
+    int64_t j = 0;
+    /* block 0, then whole blocks of three columns (widths 4, 3, 2: constants the compiler unrolls), then
+       the columns left before j4 */
+    for (; j < 3 && j < j4; ++j) {
+        const int64_t w = SYMSPIRAL_43S_WIDTH(j);
+        SYMSPIRAL_43S_COLUMN(w);
+    }
+    for (; j + 3 <= j4; ) {
+        SYMSPIRAL_43S_COLUMN(4);
+        ++j;
+        SYMSPIRAL_43S_COLUMN(3);
+        ++j;
+        SYMSPIRAL_43S_COLUMN(2);
+        ++j;
+    }
+    for (; j < j4; ++j) {
+        const int64_t w = SYMSPIRAL_43S_WIDTH(j);
+        SYMSPIRAL_43S_COLUMN(w);
     }
     for (int64_t j = j4; j < n; ++j) { /* symspiral_band_fixed(n, 4, 3)'s steps */
         const int64_t km = kl < n - 1 - j ? kl : n - 1 - j, cmax = j + kv < n - 1 ? j + kv : n - 1;
@@ -239,6 +288,7 @@ SYMSPIRAL_BAND_INLINE int symspiral_band_fixed43s(int64_t n, int64_t j4, double 
     symspiral_band_fixed43s_back(n, j4, ab, b);
     return 0;
 }
+#undef SYMSPIRAL_43S_COLUMN
 
 /* another right-hand side with symspiral_band_fixed43s's factors (the same j4) */
 SYMSPIRAL_BAND_INLINE void symspiral_band_fixed43s_resolve(int64_t n, int64_t j4, const double *restrict ab,
@@ -260,6 +310,8 @@ SYMSPIRAL_BAND_INLINE void symspiral_band_fixed43s_resolve(int64_t n, int64_t j4
     }
     symspiral_band_fixed43s_back(n, j4, ab, b);
 }
+#undef SYMSPIRAL_43S_BACK
+#undef SYMSPIRAL_43S_WIDTH
 #undef BAF
 
 /* kl = ku = 3 (ldab 10): the interleaved square layout with end tangents */
