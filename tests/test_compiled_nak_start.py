@@ -1,7 +1,9 @@
 """The compiled not-a-knot start and the finish's a-priori stop (the large-n shortcuts of the log spiral engine).
 
-The start takes the cubic's values and sets the end knots' radii so that the two merge rows vanish, and the
-free end tangents so that the end spans' heading rows vanish (``ws_nak_start``).  The finish stops after a
+The start takes the cubic's values with its knot radii refined past the cubic's O(h^2) curvature
+(``ws_refine_radii``), sets the end knots' radii so that the two merge rows vanish and the free end tangents
+so that the end spans' heading rows vanish (``ws_nak_start``), then solves the rows of the 12 spans at each
+end with the merge row (``ws_end_solve``).  The finish stops after a
 full Newton step whose rows' second-order truncation, ½ (J(x + s) − J(x)) s, is below a tenth of their
 rounding unit.  Independent truth: the merge rows and the log spiral's turning in closed form (numpy), the exact log
 spiral the points are sampled from (its radius is linear in arclength: the spline recovers it), and
@@ -37,18 +39,45 @@ def _turn(ra, rb, L):
 
 @pytest.mark.parametrize("n, turns, k", [(1001, 5, 0.05), (1500, 2, 0.2)])
 def test_start_zeroes_the_merge_rows_and_the_end_headings(n, turns, k):
-    """From 1,000 spans (ws_nak_start); below, the cubic's start to the bit (the next test)."""
+    """From 1,000 spans (ws_nak_start, then ws_end_solve); below, the cubic's start to the bit (the next
+    test).  The end blocks' rows are solved to rounding: the heading rows to a few ulps of the angles."""
     p = _spiral(n, turns, k)
     r = compiled_solve(p, end_tangents="free", merge=[0, n - 3], maxiter=0)  # the start (n - 1 spans), unsolved
     c = compiled_solve(p, end_tangents="cubic", maxiter=0)  # the cubic's start
     assert r.status == c.status == "iteration cap"
     np.testing.assert_allclose(_merge_rows(r.rho, r.ds), 0.0, atol=1e-12 * np.abs(r.rho).max() / r.ds.min())
     assert np.abs(_merge_rows(c.rho, c.ds)).max() > 1e-9  # the cubic's own end radii do not zero them
-    np.testing.assert_allclose(r.theta[1] - r.theta[0], _turn(r.rho[0], r.rho[1], r.ds[0]), rtol=1e-13)
-    np.testing.assert_allclose(r.theta[-1] - r.theta[-2], _turn(r.rho[-2], r.rho[-1], r.ds[-1]), rtol=1e-13)
-    # inside, the cubic's start to the bit (radii, lengths, angles of the knots 1 .. n - 2)
-    assert np.array_equal(r.rho[1:-1], c.rho[1:-1]) and np.array_equal(r.ds, c.ds)
-    assert np.array_equal(r.theta[1:-1], c.theta[1:-1])
+    ulp = np.spacing(np.abs(r.theta).max())
+    np.testing.assert_allclose(r.theta[1] - r.theta[0], _turn(r.rho[0], r.rho[1], r.ds[0]), rtol=0, atol=8 * ulp)
+    np.testing.assert_allclose(r.theta[-1] - r.theta[-2], _turn(r.rho[-2], r.rho[-1], r.ds[-1]), rtol=0, atol=8 * ulp)
+    # outside the end blocks (12 spans each) the lengths and angles are the cubic's to the bit
+    assert np.array_equal(r.ds[12:-12], c.ds[12:-12]) and np.array_equal(r.theta[13:-13], c.theta[13:-13])
+
+
+@pytest.mark.parametrize("n, turns, k", [(1001, 5, 0.05), (1500, 2, 0.2), (3001, 20, 0.01)])
+def test_start_radii_refined_and_end_blocks_solved(n, turns, k):
+    """Against the exact log spiral the points are sampled from (the not-a-knot spline through them is the
+    spiral, rho = sqrt(1 + k^2) e^(k lambda)).  Inside, the refined radii (ws_refine_radii: the cubic's
+    curvature without its h^2 f''''/12 term) have a thousandth of the cubic's error or less (seen
+    8.2e-5 -> 1.0e-7, 5.4e-6 -> 7.9e-9, 1.5e-4 -> 5.0e-8).  In the solved end blocks (ws_end_solve) the
+    radii, lengths and angles are no worse than inside (the radii seen at 2e-3 to 0.3 of the inside's),
+    where the cubic's radii are 8.5 times worse than its own inside."""
+    lam = np.linspace(0.0, 2 * np.pi * turns, n)
+    e = np.exp(k * lam)
+    p = np.c_[np.cos(lam), np.sin(lam)] * e[:, None]
+    r = compiled_solve(p, end_tangents="free", merge=[0, n - 3], maxiter=0)
+    c = compiled_solve(p, end_tangents="cubic", maxiter=0)
+    rho = np.sqrt(1 + k * k) * e
+    er, ec = np.abs(r.rho / rho - 1), np.abs(c.rho / rho - 1)
+    inside = slice(13, -13)
+    assert er[inside].max() <= 1e-3 * ec[inside].max()
+    assert np.r_[er[:12], er[-12:]].max() <= er[inside].max()  # knots 0 .. 11 solved, 12 held
+    assert np.r_[ec[:13], ec[-13:]].max() > 5 * ec[inside].max()  # the cubic's boundary layer
+    ed = np.abs(r.ds / (np.sqrt(1 + k * k) / k * np.diff(e)) - 1)
+    assert np.r_[ed[:12], ed[-12:]].max() <= ed[12:-12].max()
+    th = lam + np.arctan(1 / k)
+    et = np.abs((r.theta - r.theta[0]) - (th - th[0]))
+    assert np.r_[et[:13], et[-13:]].max() <= et[inside].max()
 
 
 def test_small_splines_keep_the_cubic_start():

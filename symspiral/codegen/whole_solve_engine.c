@@ -1346,6 +1346,37 @@ static int ws_nak_ends(int64_t n, int64_t end_mode, const int64_t *mult, int64_t
 static int64_t g_nak_start_spans = WS_NAK_START_SPANS;
 static int g_nak_start_reject = 0;
 #ifndef WS_CURVATURE_KNOTS
+/* The knot radii of the not-a-knot start, refined past the cubic's O(h^2) curvature.  The cubic's
+   second derivatives M_i at the knots solve h_(i-1) M_(i-1) + 2 (h_(i-1) + h_i) M_i + h_i M_(i+1) =
+   6 (D_i - D_(i-1)) (D_i the chord slopes); the exact second derivatives leave that row the truncation
+   (h_(i-1)^3 + h_i^3) f''''_i / 4 + O(h^4) (Taylor, derived in sympy: the f''' terms cancel), so away from
+   the ends M_i = f''_i - (h_(i-1)^2 - h_(i-1) h_i + h_i^2) f''''_i / 12 + O(h^3), and the cubic's own
+   third-derivative jump estimates f''''_i = 12 (c0_i - c0_(i-1)) / (h_(i-1) + h_i) (c0 the span's cubic
+   coefficient, M_(i+1) - M_i = 6 c0_i h_i).  Hence f''_i = M_i + w_i (c0_i - c0_(i-1)),
+   w_i = (h_(i-1)^2 - h_(i-1) h_i + h_i^2) / (h_(i-1) + h_i), the curvature from it and the cubic's
+   slopes (O(h^4) at the knots of a smooth mesh).  Seen on the 20-turn log spiral: the curvature's relative
+   error at the inner knots 1.3e-5 -> 3.5e-10 (10,000 points).  Near the ends (the not-a-knot rows' boundary
+   layer, which decays by 0.27 a knot) the correction does less; at knots 1 and n - 1 it is zero (the
+   third derivative is continuous there).  w: ws_cubic_start's work (its layout); a knot whose refined
+   curvature changes by more than WS_REFINE_MAX relative (rough data, where f'''' is not smooth), changes
+   sign or is not finite, or whose radius the circle repaired, keeps the cubic's. */
+#define WS_REFINE_MAX 1e-2
+static void ws_refine_radii(int64_t n, const double *w, const double *kpt, double sgn, double *x)
+{
+    const int64_t np1 = n + 1;
+    const double *h = w + np1, *sxx = w + 4 * np1, *syy = w + 5 * np1;
+    const double *c0x = w + 9 * np1, *c1x = c0x + np1, *c0y = c1x + np1, *c1y = c0y + np1;
+    for (int64_t i = 1; i < n; ++i) {
+        const double a = h[i - 1], b = h[i], wt = (a * a - a * b + b * b) / (a + b);
+        const double gx = sxx[i], gy = syy[i];
+        const double qx = 2.0 * c1x[i] + wt * (c0x[i] - c0x[i - 1]), qy = 2.0 * c1y[i] + wt * (c0y[i] - c0y[i - 1]);
+        const double g2 = gx * gx + gy * gy;
+        const double k = (gx * qy - gy * qx) / (g2 * sqrt(g2));
+        if (x[3 * i] == 1.0 / kpt[i] && k * sgn > 0 && fabs(k - kpt[i]) <= WS_REFINE_MAX * fabs(kpt[i]))
+            x[3 * i] = 1.0 / k;
+    }
+}
+
 static void ws_nak_start(int64_t n, double sgn, double *x)
 {
     const double v0 = x[3] - x[2] * (x[6] - x[3]) / x[5];
@@ -1357,6 +1388,146 @@ static void ws_nak_start(int64_t n, double sgn, double *x)
     ws_heading(1.0, x[3 * (n - 1)], x[3 * n], x[3 * (n - 1) + 2], &h1);
     if (isfinite(h0)) x[1] = x[4] - h0;
     if (isfinite(h1)) x[3 * n + 1] = x[3 * (n - 1) + 1] + h1;
+}
+
+/* The not-a-knot start's end blocks, solved.  Near the ends the cubic's curvature keeps its O(h^2) error
+   (the boundary layer of ws_refine_radii: 1.3e-5 relative at knots 1 to 4 of 10,000 points, the start's
+   largest rows, 2.5e-7); the rows of the first WS_END_SPANS spans and the merge row of spans 0, 1 are a
+   square system in rho_0 .. rho_(m-1), theta_0 .. theta_m, ds_0 .. ds_(m-1) (m = WS_END_SPANS), rho_m
+   held at the refined start's value, the same rows as the whole system's; their Newton solve (dense,
+   3 m + 1 unknowns) puts the block where the whole system's solution is, up to the error of rho_m (held
+   rather than solved: a solved rho_m took the block's error, 1e-7 relative at 1,000 points against 1.3e-8
+   inside).  Mirrored at the right end (spans n - m .. n - 1, the merge of spans n - 2, n - 1, rho_(n-m)
+   held).  Seen on the 20-turn log spiral at 10,000 points: the start's rows 2.5e-7 -> 3.5e-11
+   with the refined radii, one Newton step where two were taken (the exact block ends over 8 or more spans
+   were measured first; the interior's rows are then the largest).  Steps while they halve the block's
+   largest row (at most WS_END_STEPS), each damped to keep the radii's sign and the lengths positive; the
+   block is kept only where its rows end lower than they started, finite, else the start's values stand.
+   Single knots, interleaved columns (ws_nak_start's).  Returns 0, or 1 when the block was left as it was. */
+#define WS_END_SPANS 12
+#define WS_END_STEPS 6
+#define WS_END_N (3 * WS_END_SPANS + 1)
+/* A (m x m, row-major) x = b by Gaussian elimination with partial pivoting, b overwritten by x; 0, or 1 */
+static int ws_dense_solve(int m, double *A, double *b)
+{
+    for (int j = 0; j < m; ++j) {
+        int p = j;
+        double amax = fabs(A[j * m + j]);
+        for (int r = j + 1; r < m; ++r)
+            if (fabs(A[r * m + j]) > amax) { amax = fabs(A[r * m + j]); p = r; }
+        if (!(amax > 0.0) || !isfinite(amax)) return 1;
+        if (p != j) {
+            for (int c = j; c < m; ++c) { double t = A[j * m + c]; A[j * m + c] = A[p * m + c]; A[p * m + c] = t; }
+            double t = b[j]; b[j] = b[p]; b[p] = t;
+        }
+        for (int r = j + 1; r < m; ++r) {
+            const double l = A[r * m + j] / A[j * m + j];
+            if (l == 0.0) continue;
+            for (int c = j + 1; c < m; ++c) A[r * m + c] -= l * A[j * m + c];
+            b[r] -= l * b[j];
+        }
+    }
+    for (int j = m - 1; j >= 0; --j) {
+        double t = b[j];
+        for (int c = j + 1; c < m; ++c) t -= A[j * m + c] * b[c];
+        b[j] = t / A[j * m + j];
+    }
+    return 0;
+}
+/* the block's rows f (3 m + 1) at x and, with J, their Jacobian (row-major over the block's unknowns:
+   local column of global column g: loc(g)); returns max |f| (NaN propagated as infinity) */
+static double ws_end_rows(int64_t s0, int right, int64_t n, const double *dpx, const double *dpy,
+                          const double *inv, const double *x, double *f, double *J)
+{
+    const int m = WS_END_SPANS, M = WS_END_N;
+    const int64_t g0 = 3 * s0;
+    double X[7 * WS_END_SPANS], o[18 * WS_END_SPANS], co[6];
+    for (int q = 0; q < m; ++q) {
+        const double *xi = x + 3 * (s0 + q);
+        X[q] = xi[0];
+        X[m + q] = xi[3];
+        X[2 * m + q] = xi[2];
+        X[3 * m + q] = xi[1];
+        X[4 * m + q] = xi[4];
+        X[5 * m + q] = dpx[s0 + q];
+        X[6 * m + q] = dpy[s0 + q];
+    }
+    ws_span(1, m, X, 0, 1, X + m, 0, 1, X + 2 * m, 0, 1, X + 3 * m, 0, 1, X + 4 * m, 0, 1, X + 5 * m, 0, 1,
+            X + 6 * m, 0, 1, o);
+    /* the merge row: spans 0, 1 (left) or n - 2, n - 1 (right) */
+    const int64_t a = right ? n - 2 : 0;
+    const double *xa = x + 3 * a;
+    ws_c_merge(1, 1, xa, 0, 0, xa + 3, 0, 0, xa + 6, 0, 0, xa + 2, 0, 0, xa + 5, 0, 0, co);
+    if (J) for (int k = 0; k < M * M; ++k) J[k] = 0.0;
+#define WS_LOC(g) (right ? ((g) == g0 ? -1 : (int)((g) - g0 - 1)) : ((g) < 3 * m ? (int)(g) : (g) == 3 * m + 1 ? 3 * m : -1))
+    double r = 0.0;
+    for (int q = 0; q < m; ++q) {
+        const int64_t i = s0 + q, c = 3 * i;
+        const int64_t cols[5] = {c, c + 3, c + 2, c + 1, c + 4}; /* rho_a, rho_b, ds, theta_a, theta_b */
+        for (int e = 0; e < 3; ++e) {
+            const double sc = e < 2 ? inv[i] : 1.0;
+            const int row = 3 * q + e;
+            f[row] = o[e * m + q] * sc;
+            const double af = fabs(f[row]);
+            if (!(af <= r)) r = af;
+            if (J)
+                for (int k = 0; k < 5; ++k) {
+                    const int lc = WS_LOC(cols[k]);
+                    if (lc >= 0) J[row * M + lc] = o[(3 + 5 * e + k) * m + q] * sc;
+                }
+        }
+    }
+    f[M - 1] = co[0];
+    if (!(fabs(co[0]) <= r)) r = fabs(co[0]);
+    if (J) {
+        const int64_t mc[5] = {3 * a, 3 * a + 3, 3 * a + 6, 3 * a + 2, 3 * a + 5};
+        for (int k = 0; k < 5; ++k) {
+            const int lc = WS_LOC(mc[k]);
+            if (lc >= 0) J[(M - 1) * M + lc] = co[1 + k];
+        }
+    }
+#undef WS_LOC
+    return isnan(r) ? INFINITY : r;
+}
+static int ws_end_solve(int64_t n, int right, const double *dpx, const double *dpy, const double *inv,
+                        double sgn, double *x)
+{
+    const int m = WS_END_SPANS, M = WS_END_N;
+    if (n < 4 * m) return 1;
+    const int64_t s0 = right ? n - m : 0, g0 = 3 * s0;
+    int64_t gl[WS_END_N]; /* the block's unknowns' global columns */
+    for (int k = 0; k < M; ++k) gl[k] = right ? g0 + 1 + k : (k < 3 * m ? k : 3 * m + 1);
+    double keep[WS_END_N], f[WS_END_N], J[WS_END_N * WS_END_N], dz[WS_END_N];
+    for (int k = 0; k < M; ++k) keep[k] = x[gl[k]];
+    const double r0 = ws_end_rows(s0, right, n, dpx, dpy, inv, x, f, J);
+    double r = r0;
+    if (!isfinite(r0)) return 1;
+    for (int it = 0; it < WS_END_STEPS && r > 0.0; ++it) {
+        for (int k = 0; k < M; ++k) dz[k] = -f[k];
+        if (ws_dense_solve(M, J, dz)) break;
+        double alpha = 1.0; /* radii keep their sign, lengths stay positive (ws_newton's lock) */
+        for (int k = 0; k < M; ++k) {
+            const int64_t g = gl[k];
+            if (g % 3 == 1 || !(dz[k] * x[g] < 0)) continue;
+            const double al = 0.9 * fabs(x[g]) / fabs(dz[k]);
+            if (al < alpha) alpha = al;
+        }
+        double prev[WS_END_N];
+        for (int k = 0; k < M; ++k) { prev[k] = x[gl[k]]; x[gl[k]] += alpha * dz[k]; }
+        const double rt = ws_end_rows(s0, right, n, dpx, dpy, inv, x, f, J);
+        if (!(rt <= 0.5 * r)) { /* no longer contracting: the iterate before */
+            for (int k = 0; k < M; ++k) x[gl[k]] = prev[k];
+            break;
+        }
+        r = rt;
+    }
+    int ok = r < r0;
+    for (int k = 0; k < M && ok; ++k) {
+        const int64_t g = gl[k];
+        ok = isfinite(x[g]) && (g % 3 != 1 ? x[g] * (g % 3 == 0 ? sgn : 1.0) > 0 : 1);
+    }
+    if (!ok) for (int k = 0; k < M; ++k) x[gl[k]] = keep[k];
+    return !ok;
 }
 #endif
 
@@ -1537,7 +1708,10 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     int nak_start = 0;
 #ifndef WS_CURVATURE_KNOTS
     if (n >= g_nak_start_spans && ws_nak_ends(n, end_mode, mult, nuser, cint)) {
+        ws_refine_radii(n, cw, kpt, sgn, x);
         ws_nak_start(n, sgn, x);
+        ws_end_solve(n, 0, dpx, dpy, inv, sgn, x);
+        ws_end_solve(n, 1, dpx, dpy, inv, sgn, x);
         nak_start = 1;
     }
 #endif
