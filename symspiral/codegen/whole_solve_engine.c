@@ -979,6 +979,7 @@ static double ws_rounding_ratio(const Prob *P, const double *x, const double *f,
    judged: their rows also hold (J(x) - J_old) s.  The held log spiral and clothoid only: a declared family's
    finish keeps chasing its rows' rounding to its level 1 (WS_FINISH_LEVEL). */
 #define WS_FINISH_TRUNC 0.1
+#define WS_RATIO_SPANS 256 /* ws_newton: the finish's first ratio from the evaluations, from these spans */
 #define WS_FINISH_SMALL_STEP 1e-6
 
 /* max_j |s_j| / max(|x_j|, unit_j): unit lc for lengths, uk for knot values, 1 for angles */
@@ -1011,16 +1012,14 @@ static double ws_step_size(const Prob *P, const double *x, const double *s, doub
    from r to r', so the next leaves about (r'/r)^2 of the rows' remaining truncation: q' (r'/r)^2 <= level.
    A step from an iterate already at the global floor (a converged start, 10^6 points: ratio 15, from the
    cubic's truncation, to 2.7, the double rows' own rounding) is then the only one. */
-static void ws_finish(const Prob *P, double **x, double **f, double **v, double **xt, double **ft, double **vt,
-                      double *step, double level, int predict)
+/* the units of the constraint rows' entries only (a few; an array of N had been 24 MB at 10^6 points), by
+   each row's kind: its columns are knot values, lengths (a merge's last two) or angles; the mean chord lc
+   and the knot values' unit uk in *lc, *uk.  NULL when out of memory (the caller then has no finish). */
+static double *ws_units(const Prob *P, double *lc_out, double *uk_out)
 {
-    (void)ft;
-    (void)vt;
-    const int64_t N = P->N, n = P->n, e0 = P->rptr[3 * n], ne = P->rptr[P->R] - e0;
-    /* the units of the constraint rows' entries only (a few; an array of N had been 24 MB at 10^6 points),
-       by each row's kind: its columns are knot values, lengths (a merge's last two) or angles */
+    const int64_t n = P->n, e0 = P->rptr[3 * n], ne = P->rptr[P->R] - e0;
     double *unit = (double *)malloc((size_t)(ne > 0 ? ne : 1) * sizeof(double));
-    if (!unit) return; /* no finish rather than no solve */
+    if (!unit) return NULL;
     double lc = 0.0;
     for (int64_t i = 0; i < n; ++i) lc += 1.0 / P->inv[i]; /* the chords' lengths */
     lc /= (double)n;
@@ -1034,7 +1033,24 @@ static void ws_finish(const Prob *P, double **x, double **f, double **v, double 
         for (int64_t e = a; e < b; ++e)
             unit[e] = k == C_TANGENT || k == C_SEAM_TANGENT ? 1.0 : (k == C_MERGE && e - a >= 3 ? lc : uk);
     }
-    double best = ws_rounding_ratio(P, *x, *f, *v, unit);
+    *lc_out = lc;
+    *uk_out = uk;
+    return unit;
+}
+
+/* known: ws_rounding_ratio at *x when its evaluation computed it (ws_evaluate_ratio, the same value), with
+   the units it took (unit_in, lc, uk from ws_units); NAN and NULL otherwise (ws_finish then takes its own) */
+static void ws_finish(const Prob *P, double **x, double **f, double **v, double **xt, double **ft, double **vt,
+                      double *step, double level, int predict, double known, const double *unit_in, double lc,
+                      double uk)
+{
+    (void)ft;
+    (void)vt;
+    const int64_t N = P->N;
+    double *own = unit_in ? NULL : ws_units(P, &lc, &uk);
+    if (!unit_in && !own) return; /* no finish rather than no solve */
+    const double *unit = unit_in ? unit_in : own;
+    double best = isnan(known) ? ws_rounding_ratio(P, *x, *f, *v, unit) : known;
     double rmax = ws_maxabs(*f, P->R);
     for (int k = 0; k < WS_FINISH_STEPS && best > level; ++k) {
         const int64_t chord0 = g_count[2];
@@ -1065,7 +1081,7 @@ static void ws_finish(const Prob *P, double **x, double **f, double **v, double 
         best = q;
         rmax = rnew;
     }
-    free(unit);
+    free(own);
 }
 
 /* Whether the finish can change the converged iterate's exact rows (0: skip it).  Newton's last step,
@@ -1207,7 +1223,20 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
     const int64_t N = P->N, R = P->R, nnz = P->nnz;
     double *f = w, *ft = f + R, *xt = ft + R, *step = xt + N, *v = step + N, *vt = v + nnz;
     double *const x_out = x;  /* iterates alternate between x and xt by pointer swaps */
-    double fl = ws_evaluate(P, x, f, v), flt;
+    /* the held families' merged ends from WS_RATIO_SPANS spans: each evaluation also takes the finish's
+       first rounding ratio (ws_evaluate_ratio, the value ws_rounding_ratio gives) while its entries are in
+       the cache, rat for (x, f, v) and ratt for the polish's trial; the finish then skips that pass over the
+       rows (at 10,000 points 7 % of the solve's time) */
+    int merge_rows = 0;
+    for (int64_t c = 0; c < P->nc; ++c) merge_rows |= P->ckind[c] == C_MERGE;
+    double lc = 0.0, uk = 0.0, rat = NAN, ratt = NAN;
+#ifdef WS_FINISH
+    double *unit = NULL;
+#else
+    double *unit = merge_rows && P->n >= WS_RATIO_SPANS ? ws_units(P, &lc, &uk) : NULL;
+#endif
+#define WS_EV(xx, ff, vv, rr) (unit ? ws_evaluate_ratio(P, xx, ff, vv, unit, rr, NULL, NULL) : (*(rr) = NAN, ws_evaluate(P, xx, ff, vv)))
+    double fl = WS_EV(x, f, v, &rat), flt;
     int64_t it = 0, hl = 0;
 #ifdef WS_CURVATURE_KNOTS
     int merged = 0; /* merge rows (the not-a-knot ends): a stall ends the iteration (below) */
@@ -1225,18 +1254,19 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
                 if (r <= fl || it >= maxiter) break;
                 if (ws_step(P, f, v, step)) break;
                 for (int64_t j = 0; j < N; ++j) xt[j] = x[j] + step[j];
-                flt = ws_evaluate(P, xt, ft, vt);
+                flt = WS_EV(xt, ft, vt, &ratt);
                 double rt = ws_maxabs(ft, R);
                 if (!(rt <= 0.5 * r)) break;
                 double *t = x; x = xt; xt = t;
                 t = f; f = ft; ft = t;
                 t = v; v = vt; vt = t;
+                rat = ratt;
                 r = rt;
                 ++it;
                 hist[hl++] = r;  /* the floor stays the one at the first converged iterate, as in newton() */
             }
 #ifdef WS_FINISH
-            if (ws_finish_needed(hist, hl)) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_LEVEL, 0);
+            if (ws_finish_needed(hist, hl)) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_LEVEL, 0, NAN, NULL, 0, 0);
 #else
             /* the held log spiral and clothoid.  Newton's global rule, max_i |f_i| <= 16 eps max_i T_i
                (32 u times the largest row's T), is 8 times the verdict's 4 u T_i on the rows of the largest
@@ -1248,11 +1278,11 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
                Otherwise: skipped where the history shows Newton's last step already final
                (ws_finish_needed, O(1)); then one pass over the rows (ws_rounding_ratio, O(n), no LU)
                and an LU step only where a row is above the level. */
-            int merge_rows = 0;
-            for (int64_t c = 0; c < P->nc; ++c) merge_rows |= P->ckind[c] == C_MERGE;
-            if (merge_rows) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_MERGE_LEVEL, 0);
-            else if (ws_finish_needed(hist, hl)) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_HELD_LEVEL, 1);
+            if (merge_rows) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_MERGE_LEVEL, 0, rat, unit, lc, uk);
+            else if (ws_finish_needed(hist, hl))
+                ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_HELD_LEVEL, 1, NAN, NULL, 0, 0);
 #endif
+            free(unit);
             if (x != x_out) memcpy(x_out, x, (size_t)N * sizeof(double));
             res->status = ST_CONVERGED;
             res->iterations = it;
@@ -1288,7 +1318,7 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
         int accepted = 0;
         while (1) {
             for (int64_t j = 0; j < N; ++j) xt[j] = x[j] + alpha * step[j];
-            flt = ws_evaluate(P, xt, f, v);
+            flt = WS_EV(xt, f, v, &rat);
             double nt = ws_norm2(f, R);
             if (isfinite(nt) && nt <= (1.0 - 1e-4 * alpha) * norm0) { accepted = 1; break; }
             alpha *= 0.5;
@@ -1299,6 +1329,8 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
         double *t = x; x = xt; xt = t;
         fl = flt;
     }
+#undef WS_EV
+    free(unit);
     if (x != x_out) memcpy(x_out, x, (size_t)N * sizeof(double));
     res->status = status;
     res->iterations = it;
