@@ -5,7 +5,8 @@ log spiral of ``bench_closed.py`` (20 turns) with the default not-a-knot ends at
 libspiro's ``run_spiro`` ('{' 'c' … '}') per span, CPU time (``time.process_time``), medians of interleaved
 repetitions; and at 10⁶ points one ``interpolate`` per process (after a 100-point warm-up: CPU time and
 the process's peak RSS), not-a-knot and ``end_tangents="cubic"``, the processes of this checkout and of
-``--base`` (another checkout, e.g. the parent commit's worktree) alternating.
+``--base`` (another checkout, e.g. the parent commit's worktree) alternating; with ``--base`` the 1,000 and
+10,000-point rows too are measured in alternating processes of the two checkouts (``--reps`` each).
 
     python benchmarks/bench_scaling.py --large [--base /path/to/other/checkout] [--reps 3]
 """
@@ -59,6 +60,28 @@ def huge(root: Path, n: int, ends: str) -> dict:
                 ph=[float(v) for v in ph])
 
 
+# open_10k in a fresh process of the checkout on PYTHONPATH (this folder's suite.py for the timing and libspiro)
+_SMALL = """
+import json, sys
+sys.path.insert(0, sys.argv[1])
+import bench_scaling as b
+sys.path.remove(str(b.ROOT)) if str(b.ROOT) != sys.argv[2] else None
+import symspiral
+assert symspiral.__file__.startswith(sys.argv[2]), symspiral.__file__
+print(json.dumps({str(k): v for k, v in b.open_10k(int(sys.argv[3])).items()}))
+"""
+
+
+def small_in(root: Path, reps: int) -> dict:
+    """:func:`open_10k` in a process of the checkout ``root`` (symspiral and libspiro side by side there)."""
+    import json
+
+    env = dict(os.environ, PYTHONPATH=str(root))
+    r = subprocess.run([sys.executable, "-c", _SMALL, str(HERE), str(root), str(reps)], capture_output=True,
+                       text=True, env=env, cwd=str(root), check=True)
+    return {int(k): v for k, v in json.loads(r.stdout.splitlines()[-1]).items()}
+
+
 def open_10k(reps: int) -> dict:
     import time
 
@@ -83,8 +106,14 @@ def large(args) -> None:
     from suite import load_average, machine_line
 
     load0 = load_average()
-    small = open_10k(args.reps_small)
     roots = [("this checkout", ROOT)] + ([("base", Path(args.base).resolve())] if args.base else [])
+    if args.base:  # each checkout's processes alternating, symspiral and libspiro interleaved in each
+        smalls = {name: [] for name, _ in roots}
+        for rep in range(args.reps):
+            for name, root in (roots if rep % 2 == 0 else roots[::-1]):
+                smalls[name].append(small_in(root, args.reps_small))
+    else:
+        smalls = {"this checkout": [open_10k(args.reps_small)]}
     runs = {(k, e): [] for k, _ in roots for e in ("not-a-knot", "cubic")}
     for rep in range(args.reps):  # alternating: this checkout's processes and the base's under the same load
         order = roots if rep % 2 == 0 else roots[::-1]
@@ -100,13 +129,22 @@ def large(args) -> None:
          "## Per span against libspiro", "",
          f"Medians of {args.reps_small} interleaved repetitions (calls batched to about 4 ms); libspiro: "
          f"`run_spiro` + `free_spiro` through ctypes ('{{' 'c' … '}}'). Target at 10,000 points ≤ {TARGET_10K}× "
-         "libspiro per span.", "",
-         "| points | symspiral | libspiro | per span: symspiral, libspiro | ratio | iterations |",
-         "| ---: | ---: | ---: | ---: | ---: | ---: |"]
-    for n, t in small.items():
-        s, lib = t["symspiral"], t["libspiro"]
-        L.append(f"| {n:,} | {s * 1e3:.2f} ms | {lib * 1e3:.2f} ms | {s / (n - 1) * 1e6:.2f} µs, "
-                 f"{lib / (n - 1) * 1e6:.2f} µs | {s / lib:.2f}× | {t['it']} |")
+         "libspiro per span."
+         + (f" Each code in {args.reps} processes, the two codes' alternating: times the medians over them, the "
+            "ratio the median of each process's own ratio." if args.base else ""), "",
+         "| code | points | symspiral | libspiro | per span: symspiral, libspiro | ratio | iterations |",
+         "| --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    ratio = {}
+    for name, runs_s in smalls.items():
+        for n in runs_s[0]:
+            s = statistics.median(r[n]["symspiral"] for r in runs_s)
+            lib = statistics.median(r[n]["libspiro"] for r in runs_s)
+            ratio[name, n] = statistics.median(r[n]["symspiral"] / r[n]["libspiro"] for r in runs_s)
+            L.append(f"| {name} | {n:,} | {s * 1e3:.2f} ms | {lib * 1e3:.2f} ms | {s / (n - 1) * 1e6:.2f} µs, "
+                     f"{lib / (n - 1) * 1e6:.2f} µs | {ratio[name, n]:.2f}× | {runs_s[0][n]['it']} |")
+    if args.base:
+        L += ["", "Per-span ratio, this checkout / base: " + ", ".join(
+            f"{n:,} points {ratio['this checkout', n] / ratio['base', n]:.2f}×" for n in smalls["base"][0]) + "."]
     L += ["", "## 10⁶ points, one solve per process", "",
           f"Medians of {args.reps} processes per row (after a 100-point warm-up in the same process); peak RSS "
           "from `resource.getrusage`; band LU solves, steps with the last step's factors (chord steps, no LU) and "
