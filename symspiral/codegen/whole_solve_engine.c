@@ -1230,6 +1230,9 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
     int merge_rows = 0;
     for (int64_t c = 0; c < P->nc; ++c) merge_rows |= P->ckind[c] == C_MERGE;
     double lc = 0.0, uk = 0.0, rat = NAN, ratt = NAN;
+    /* with those ratios: the truncation ratio of the last accepted step where it was a full Newton step on
+       fresh factors (ws_evaluate_ratio's trunc, as in ws_finish), else infinity */
+    double tq_last = INFINITY;
 #ifdef WS_FINISH
     double *unit = NULL;
 #else
@@ -1261,6 +1264,7 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
                 t = f; f = ft; ft = t;
                 t = v; v = vt; vt = t;
                 rat = ratt;
+                tq_last = INFINITY; /* the trial's entries went to vt: no truncation estimate */
                 r = rt;
                 ++it;
                 hist[hl++] = r;  /* the floor stays the one at the first converged iterate, as in newton() */
@@ -1278,8 +1282,17 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
                Otherwise: skipped where the history shows Newton's last step already final
                (ws_finish_needed, O(1)); then one pass over the rows (ws_rounding_ratio, O(n), no LU)
                and an LU step only where a row is above the level. */
-            if (merge_rows) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_MERGE_LEVEL, 0, rat, unit, lc, uk);
-            else if (ws_finish_needed(hist, hl))
+            /* Newton's last step was full, on fresh factors, and its rows' truncation far below their rounding
+               (the finish's own a-priori stop, WS_FINISH_TRUNC and WS_FINISH_SMALL_STEP, judged on that step):
+               the iterate's exact rows are its doubles' rounding, final as after such a step of the finish
+               (seen at 10,000 points, 20-turn log spiral: from the start's rows 3.5e-11 the step's truncation
+               ratio ~1e-9, the iterate at ratio 2.7; the finish's chord step took it to 2.1, an evaluation and
+               two triangular sweeps for a rounding) */
+            const int final = merge_rows && tq_last <= WS_FINISH_TRUNC &&
+                              ws_step_size(P, xt, step, lc, uk) <= WS_FINISH_SMALL_STEP;
+            if (merge_rows) {
+                if (!final) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_MERGE_LEVEL, 0, rat, unit, lc, uk);
+            } else if (ws_finish_needed(hist, hl))
                 ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_HELD_LEVEL, 1, NAN, NULL, 0, 0);
 #endif
             free(unit);
@@ -1300,6 +1313,7 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
             break;
         }
 #endif
+        const int64_t chord0 = g_count[2];
         if (ws_step(P, f, v, step)) {
             status = it == 0 ? ST_NOT_HANDLED : ST_SINGULAR;
             res->reason = it == 0 ? NH_SINGULAR_START : NH_NONE;
@@ -1316,15 +1330,23 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
            refused trial is followed by another, no descent ends the solve), and the spare buffers ft, vt are
            then touched only by the polish (at 10^6 points 144 MB of memory not touched) */
         int accepted = 0;
+        /* a full step on fresh factors: its first trial's evaluation also estimates the rows' truncation */
+        const int fresh = unit && alpha == 1.0 && g_count[2] == chord0;
+        double tq = INFINITY;
         while (1) {
             for (int64_t j = 0; j < N; ++j) xt[j] = x[j] + alpha * step[j];
-            flt = WS_EV(xt, f, v, &rat);
+            if (fresh && alpha == 1.0) flt = ws_evaluate_ratio(P, xt, f, v, unit, &rat, step, &tq);
+            else {
+                flt = WS_EV(xt, f, v, &rat);
+                tq = INFINITY;
+            }
             double nt = ws_norm2(f, R);
             if (isfinite(nt) && nt <= (1.0 - 1e-4 * alpha) * norm0) { accepted = 1; break; }
             alpha *= 0.5;
             if (alpha < 0.000244140625 * 0.999 || alpha < 1e-12) break;
         }
         if (!accepted) { status = ST_NO_DESCENT; break; }
+        tq_last = tq;
         ++it;
         double *t = x; x = xt; xt = t;
         fl = flt;
