@@ -1003,6 +1003,24 @@ static double ws_step_size(const Prob *P, const double *x, const double *s, doub
     return r;
 }
 
+/* whether every |s_j| <= lim max(|x_j|, unit_j) (ws_step_size's measure, without its divisions, stopping
+   at the first unknown above it): Newton's last step judged small in ws_newton */
+static int ws_step_small(const Prob *P, const double *x, const double *s, double lc, double uk, double lim)
+{
+    for (int64_t j = 0; j <= P->K; ++j) {
+        const int64_t c = P->crho[j];
+        if (!(fabs(s[c]) <= lim * fmax(fabs(x[c]), uk))) return 0;
+    }
+    for (int64_t i = 0; i <= P->n; ++i) {
+        const int64_t c = P->cth[i];
+        if (!(fabs(s[c]) <= lim * fmax(fabs(x[c]), 1.0))) return 0;
+        if (i == P->n) break;
+        const int64_t d = P->cds[i];
+        if (!(fabs(s[d]) <= lim * fmax(fabs(x[d]), lc))) return 0;
+    }
+    return 1;
+}
+
 /* the finish on Newton's converged iterate *x (rows *f, entries *v; *xt the spare iterate, swapped with it
    on each accepted step; a trial's rows and entries are evaluated into *f, *v, which a refused trial leaves
    holding its values: the finish's caller reads only *x after it; *ft, *vt are not used).  Newton's figures (iterations, residual history) stay those
@@ -1289,7 +1307,7 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
                ratio ~1e-9, the iterate at ratio 2.7; the finish's chord step took it to 2.1, an evaluation and
                two triangular sweeps for a rounding) */
             const int final = merge_rows && tq_last <= WS_FINISH_TRUNC &&
-                              ws_step_size(P, xt, step, lc, uk) <= WS_FINISH_SMALL_STEP;
+                              ws_step_small(P, xt, step, lc, uk, WS_FINISH_SMALL_STEP);
             if (merge_rows) {
                 if (!final) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_MERGE_LEVEL, 0, rat, unit, lc, uk);
             } else if (ws_finish_needed(hist, hl))
