@@ -144,3 +144,28 @@ def test_fall_back_to_the_cubic_start_solves_from_it():
         assert np.array_equal(getattr(fell_back, name), getattr(cubic, name)), name
     assert fell_back.residual_history == cubic.residual_history
     assert fell_back.iterations == cubic.iterations
+
+
+def test_a_last_newton_step_below_rounding_ends_the_solve():
+    """10,000 points of the 20-turn log spiral r = e^(0.01 lambda) (bench_scaling's): one Newton step from the
+    refined start (rows 3.5e-11) on fresh factors, whose evaluation estimates the rows' truncation at 3.6e-6
+    of their rounding (<= WS_FINISH_TRUNC): the iterate is final, no finish step after it (before: a chord
+    step and a third evaluation, for a rounding).  The spline is the spiral itself (its radius is linear in
+    arclength): radii, lengths and angles against the closed form (seen 1.3e-11, 2.6e-12, 8.5e-14)."""
+    k = 0.01
+    p = _spiral(10_000, 20, k)
+    lam = np.linspace(0.0, 2 * np.pi * 20, len(p))
+    mod = _module_or_reason("logspiral")[0]
+    ss.interpolate(p[:50])
+    mod._phase_times(True)
+    mod._resolves()
+    sp = ss.interpolate(p)
+    ph = mod._phase_times(False)
+    chords = mod._resolves()
+    assert sp.iterations == 1
+    assert (ph[4], ph[5], chords) == (2, 1, 0), (ph[4], ph[5], chords)  # evaluations, LU solves, chord steps
+    e = np.exp(k * lam)
+    np.testing.assert_allclose(sp.rho, np.sqrt(1 + k * k) * e, rtol=1e-10)
+    np.testing.assert_allclose(sp.ds, np.sqrt(1 + k * k) / k * np.diff(e), rtol=1e-11)
+    th = lam + np.arctan(1 / k)
+    np.testing.assert_allclose(sp.theta - sp.theta[0], th - th[0], rtol=0, atol=1e-12)
