@@ -979,6 +979,7 @@ static double ws_rounding_ratio(const Prob *P, const double *x, const double *f,
    judged: their rows also hold (J(x) - J_old) s.  The held log spiral and clothoid only: a declared family's
    finish keeps chasing its rows' rounding to its level 1 (WS_FINISH_LEVEL). */
 #define WS_FINISH_TRUNC 0.1
+#define WS_RATIO_SPANS 256 /* ws_newton: the finish's first ratio from the evaluations, from these spans */
 #define WS_FINISH_SMALL_STEP 1e-6
 
 /* max_j |s_j| / max(|x_j|, unit_j): unit lc for lengths, uk for knot values, 1 for angles */
@@ -1002,6 +1003,24 @@ static double ws_step_size(const Prob *P, const double *x, const double *s, doub
     return r;
 }
 
+/* whether every |s_j| <= lim max(|x_j|, unit_j) (ws_step_size's measure, without its divisions, stopping
+   at the first unknown above it): Newton's last step judged small in ws_newton */
+static int ws_step_small(const Prob *P, const double *x, const double *s, double lc, double uk, double lim)
+{
+    for (int64_t j = 0; j <= P->K; ++j) {
+        const int64_t c = P->crho[j];
+        if (!(fabs(s[c]) <= lim * fmax(fabs(x[c]), uk))) return 0;
+    }
+    for (int64_t i = 0; i <= P->n; ++i) {
+        const int64_t c = P->cth[i];
+        if (!(fabs(s[c]) <= lim * fmax(fabs(x[c]), 1.0))) return 0;
+        if (i == P->n) break;
+        const int64_t d = P->cds[i];
+        if (!(fabs(s[d]) <= lim * fmax(fabs(x[d]), lc))) return 0;
+    }
+    return 1;
+}
+
 /* the finish on Newton's converged iterate *x (rows *f, entries *v; *xt the spare iterate, swapped with it
    on each accepted step; a trial's rows and entries are evaluated into *f, *v, which a refused trial leaves
    holding its values: the finish's caller reads only *x after it; *ft, *vt are not used).  Newton's figures (iterations, residual history) stay those
@@ -1011,16 +1030,14 @@ static double ws_step_size(const Prob *P, const double *x, const double *s, doub
    from r to r', so the next leaves about (r'/r)^2 of the rows' remaining truncation: q' (r'/r)^2 <= level.
    A step from an iterate already at the global floor (a converged start, 10^6 points: ratio 15, from the
    cubic's truncation, to 2.7, the double rows' own rounding) is then the only one. */
-static void ws_finish(const Prob *P, double **x, double **f, double **v, double **xt, double **ft, double **vt,
-                      double *step, double level, int predict)
+/* the units of the constraint rows' entries only (a few; an array of N had been 24 MB at 10^6 points), by
+   each row's kind: its columns are knot values, lengths (a merge's last two) or angles; the mean chord lc
+   and the knot values' unit uk in *lc, *uk.  NULL when out of memory (the caller then has no finish). */
+static double *ws_units(const Prob *P, double *lc_out, double *uk_out)
 {
-    (void)ft;
-    (void)vt;
-    const int64_t N = P->N, n = P->n, e0 = P->rptr[3 * n], ne = P->rptr[P->R] - e0;
-    /* the units of the constraint rows' entries only (a few; an array of N had been 24 MB at 10^6 points),
-       by each row's kind: its columns are knot values, lengths (a merge's last two) or angles */
+    const int64_t n = P->n, e0 = P->rptr[3 * n], ne = P->rptr[P->R] - e0;
     double *unit = (double *)malloc((size_t)(ne > 0 ? ne : 1) * sizeof(double));
-    if (!unit) return; /* no finish rather than no solve */
+    if (!unit) return NULL;
     double lc = 0.0;
     for (int64_t i = 0; i < n; ++i) lc += 1.0 / P->inv[i]; /* the chords' lengths */
     lc /= (double)n;
@@ -1034,7 +1051,24 @@ static void ws_finish(const Prob *P, double **x, double **f, double **v, double 
         for (int64_t e = a; e < b; ++e)
             unit[e] = k == C_TANGENT || k == C_SEAM_TANGENT ? 1.0 : (k == C_MERGE && e - a >= 3 ? lc : uk);
     }
-    double best = ws_rounding_ratio(P, *x, *f, *v, unit);
+    *lc_out = lc;
+    *uk_out = uk;
+    return unit;
+}
+
+/* known: ws_rounding_ratio at *x when its evaluation computed it (ws_evaluate_ratio, the same value), with
+   the units it took (unit_in, lc, uk from ws_units); NAN and NULL otherwise (ws_finish then takes its own) */
+static void ws_finish(const Prob *P, double **x, double **f, double **v, double **xt, double **ft, double **vt,
+                      double *step, double level, int predict, double known, const double *unit_in, double lc,
+                      double uk)
+{
+    (void)ft;
+    (void)vt;
+    const int64_t N = P->N;
+    double *own = unit_in ? NULL : ws_units(P, &lc, &uk);
+    if (!unit_in && !own) return; /* no finish rather than no solve */
+    const double *unit = unit_in ? unit_in : own;
+    double best = isnan(known) ? ws_rounding_ratio(P, *x, *f, *v, unit) : known;
     double rmax = ws_maxabs(*f, P->R);
     for (int k = 0; k < WS_FINISH_STEPS && best > level; ++k) {
         const int64_t chord0 = g_count[2];
@@ -1065,7 +1099,7 @@ static void ws_finish(const Prob *P, double **x, double **f, double **v, double 
         best = q;
         rmax = rnew;
     }
-    free(unit);
+    free(own);
 }
 
 /* Whether the finish can change the converged iterate's exact rows (0: skip it).  Newton's last step,
@@ -1207,7 +1241,23 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
     const int64_t N = P->N, R = P->R, nnz = P->nnz;
     double *f = w, *ft = f + R, *xt = ft + R, *step = xt + N, *v = step + N, *vt = v + nnz;
     double *const x_out = x;  /* iterates alternate between x and xt by pointer swaps */
-    double fl = ws_evaluate(P, x, f, v), flt;
+    /* the held families' merged ends from WS_RATIO_SPANS spans: each evaluation also takes the finish's
+       first rounding ratio (ws_evaluate_ratio, the value ws_rounding_ratio gives) while its entries are in
+       the cache, rat for (x, f, v) and ratt for the polish's trial; the finish then skips that pass over the
+       rows (at 10,000 points 7 % of the solve's time) */
+    int merge_rows = 0;
+    for (int64_t c = 0; c < P->nc; ++c) merge_rows |= P->ckind[c] == C_MERGE;
+    double lc = 0.0, uk = 0.0, rat = NAN, ratt = NAN;
+    /* with those ratios: the truncation ratio of the last accepted step where it was a full Newton step on
+       fresh factors (ws_evaluate_ratio's trunc, as in ws_finish), else infinity */
+    double tq_last = INFINITY;
+#ifdef WS_FINISH
+    double *unit = NULL;
+#else
+    double *unit = merge_rows && P->n >= WS_RATIO_SPANS ? ws_units(P, &lc, &uk) : NULL;
+#endif
+#define WS_EV(xx, ff, vv, rr) (unit ? ws_evaluate_ratio(P, xx, ff, vv, unit, rr, NULL, NULL) : (*(rr) = NAN, ws_evaluate(P, xx, ff, vv)))
+    double fl = WS_EV(x, f, v, &rat), flt;
     int64_t it = 0, hl = 0;
 #ifdef WS_CURVATURE_KNOTS
     int merged = 0; /* merge rows (the not-a-knot ends): a stall ends the iteration (below) */
@@ -1225,18 +1275,20 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
                 if (r <= fl || it >= maxiter) break;
                 if (ws_step(P, f, v, step)) break;
                 for (int64_t j = 0; j < N; ++j) xt[j] = x[j] + step[j];
-                flt = ws_evaluate(P, xt, ft, vt);
+                flt = WS_EV(xt, ft, vt, &ratt);
                 double rt = ws_maxabs(ft, R);
                 if (!(rt <= 0.5 * r)) break;
                 double *t = x; x = xt; xt = t;
                 t = f; f = ft; ft = t;
                 t = v; v = vt; vt = t;
+                rat = ratt;
+                tq_last = INFINITY; /* the trial's entries went to vt: no truncation estimate */
                 r = rt;
                 ++it;
                 hist[hl++] = r;  /* the floor stays the one at the first converged iterate, as in newton() */
             }
 #ifdef WS_FINISH
-            if (ws_finish_needed(hist, hl)) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_LEVEL, 0);
+            if (ws_finish_needed(hist, hl)) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_LEVEL, 0, NAN, NULL, 0, 0);
 #else
             /* the held log spiral and clothoid.  Newton's global rule, max_i |f_i| <= 16 eps max_i T_i
                (32 u times the largest row's T), is 8 times the verdict's 4 u T_i on the rows of the largest
@@ -1248,11 +1300,20 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
                Otherwise: skipped where the history shows Newton's last step already final
                (ws_finish_needed, O(1)); then one pass over the rows (ws_rounding_ratio, O(n), no LU)
                and an LU step only where a row is above the level. */
-            int merge_rows = 0;
-            for (int64_t c = 0; c < P->nc; ++c) merge_rows |= P->ckind[c] == C_MERGE;
-            if (merge_rows) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_MERGE_LEVEL, 0);
-            else if (ws_finish_needed(hist, hl)) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_HELD_LEVEL, 1);
+            /* Newton's last step was full, on fresh factors, and its rows' truncation far below their rounding
+               (the finish's own a-priori stop, WS_FINISH_TRUNC and WS_FINISH_SMALL_STEP, judged on that step):
+               the iterate's exact rows are its doubles' rounding, final as after such a step of the finish
+               (seen at 10,000 points, 20-turn log spiral: from the start's rows 3.5e-11 the step's truncation
+               ratio ~1e-9, the iterate at ratio 2.7; the finish's chord step took it to 2.1, an evaluation and
+               two triangular sweeps for a rounding) */
+            const int final = merge_rows && tq_last <= WS_FINISH_TRUNC &&
+                              ws_step_small(P, xt, step, lc, uk, WS_FINISH_SMALL_STEP);
+            if (merge_rows) {
+                if (!final) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_MERGE_LEVEL, 0, rat, unit, lc, uk);
+            } else if (ws_finish_needed(hist, hl))
+                ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_HELD_LEVEL, 1, NAN, NULL, 0, 0);
 #endif
+            free(unit);
             if (x != x_out) memcpy(x_out, x, (size_t)N * sizeof(double));
             res->status = ST_CONVERGED;
             res->iterations = it;
@@ -1270,6 +1331,7 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
             break;
         }
 #endif
+        const int64_t chord0 = g_count[2];
         if (ws_step(P, f, v, step)) {
             status = it == 0 ? ST_NOT_HANDLED : ST_SINGULAR;
             res->reason = it == 0 ? NH_SINGULAR_START : NH_NONE;
@@ -1286,19 +1348,29 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
            refused trial is followed by another, no descent ends the solve), and the spare buffers ft, vt are
            then touched only by the polish (at 10^6 points 144 MB of memory not touched) */
         int accepted = 0;
+        /* a full step on fresh factors: its first trial's evaluation also estimates the rows' truncation */
+        const int fresh = unit && alpha == 1.0 && g_count[2] == chord0;
+        double tq = INFINITY;
         while (1) {
             for (int64_t j = 0; j < N; ++j) xt[j] = x[j] + alpha * step[j];
-            flt = ws_evaluate(P, xt, f, v);
+            if (fresh && alpha == 1.0) flt = ws_evaluate_ratio(P, xt, f, v, unit, &rat, step, &tq);
+            else {
+                flt = WS_EV(xt, f, v, &rat);
+                tq = INFINITY;
+            }
             double nt = ws_norm2(f, R);
             if (isfinite(nt) && nt <= (1.0 - 1e-4 * alpha) * norm0) { accepted = 1; break; }
             alpha *= 0.5;
             if (alpha < 0.000244140625 * 0.999 || alpha < 1e-12) break;
         }
         if (!accepted) { status = ST_NO_DESCENT; break; }
+        tq_last = tq;
         ++it;
         double *t = x; x = xt; xt = t;
         fl = flt;
     }
+#undef WS_EV
+    free(unit);
     if (x != x_out) memcpy(x_out, x, (size_t)N * sizeof(double));
     res->status = status;
     res->iterations = it;
@@ -1346,6 +1418,37 @@ static int ws_nak_ends(int64_t n, int64_t end_mode, const int64_t *mult, int64_t
 static int64_t g_nak_start_spans = WS_NAK_START_SPANS;
 static int g_nak_start_reject = 0;
 #ifndef WS_CURVATURE_KNOTS
+/* The knot radii of the not-a-knot start, refined past the cubic's O(h^2) curvature.  The cubic's
+   second derivatives M_i at the knots solve h_(i-1) M_(i-1) + 2 (h_(i-1) + h_i) M_i + h_i M_(i+1) =
+   6 (D_i - D_(i-1)) (D_i the chord slopes); the exact second derivatives leave that row the truncation
+   (h_(i-1)^3 + h_i^3) f''''_i / 4 + O(h^4) (Taylor, derived in sympy: the f''' terms cancel), so away from
+   the ends M_i = f''_i - (h_(i-1)^2 - h_(i-1) h_i + h_i^2) f''''_i / 12 + O(h^3), and the cubic's own
+   third-derivative jump estimates f''''_i = 12 (c0_i - c0_(i-1)) / (h_(i-1) + h_i) (c0 the span's cubic
+   coefficient, M_(i+1) - M_i = 6 c0_i h_i).  Hence f''_i = M_i + w_i (c0_i - c0_(i-1)),
+   w_i = (h_(i-1)^2 - h_(i-1) h_i + h_i^2) / (h_(i-1) + h_i), the curvature from it and the cubic's
+   slopes (O(h^4) at the knots of a smooth mesh).  Seen on the 20-turn log spiral: the curvature's relative
+   error at the inner knots 1.3e-5 -> 3.5e-10 (10,000 points).  Near the ends (the not-a-knot rows' boundary
+   layer, which decays by 0.27 a knot) the correction does less; at knots 1 and n - 1 it is zero (the
+   third derivative is continuous there).  w: ws_cubic_start's work (its layout); a knot whose refined
+   curvature changes by more than WS_REFINE_MAX relative (rough data, where f'''' is not smooth), changes
+   sign or is not finite, or whose radius the circle repaired, keeps the cubic's. */
+#define WS_REFINE_MAX 1e-2
+static void ws_refine_radii(int64_t n, const double *w, const double *kpt, double sgn, double *x)
+{
+    const int64_t np1 = n + 1;
+    const double *h = w + np1, *sxx = w + 4 * np1, *syy = w + 5 * np1;
+    const double *c0x = w + 9 * np1, *c1x = c0x + np1, *c0y = c1x + np1, *c1y = c0y + np1;
+    for (int64_t i = 1; i < n; ++i) {
+        const double a = h[i - 1], b = h[i], wt = (a * a - a * b + b * b) / (a + b);
+        const double gx = sxx[i], gy = syy[i];
+        const double qx = 2.0 * c1x[i] + wt * (c0x[i] - c0x[i - 1]), qy = 2.0 * c1y[i] + wt * (c0y[i] - c0y[i - 1]);
+        const double g2 = gx * gx + gy * gy;
+        const double k = (gx * qy - gy * qx) / (g2 * sqrt(g2));
+        if (x[3 * i] == 1.0 / kpt[i] && k * sgn > 0 && fabs(k - kpt[i]) <= WS_REFINE_MAX * fabs(kpt[i]))
+            x[3 * i] = 1.0 / k;
+    }
+}
+
 static void ws_nak_start(int64_t n, double sgn, double *x)
 {
     const double v0 = x[3] - x[2] * (x[6] - x[3]) / x[5];
@@ -1357,6 +1460,146 @@ static void ws_nak_start(int64_t n, double sgn, double *x)
     ws_heading(1.0, x[3 * (n - 1)], x[3 * n], x[3 * (n - 1) + 2], &h1);
     if (isfinite(h0)) x[1] = x[4] - h0;
     if (isfinite(h1)) x[3 * n + 1] = x[3 * (n - 1) + 1] + h1;
+}
+
+/* The not-a-knot start's end blocks, solved.  Near the ends the cubic's curvature keeps its O(h^2) error
+   (the boundary layer of ws_refine_radii: 1.3e-5 relative at knots 1 to 4 of 10,000 points, the start's
+   largest rows, 2.5e-7); the rows of the first WS_END_SPANS spans and the merge row of spans 0, 1 are a
+   square system in rho_0 .. rho_(m-1), theta_0 .. theta_m, ds_0 .. ds_(m-1) (m = WS_END_SPANS), rho_m
+   held at the refined start's value, the same rows as the whole system's; their Newton solve (dense,
+   3 m + 1 unknowns) puts the block where the whole system's solution is, up to the error of rho_m (held
+   rather than solved: a solved rho_m took the block's error, 1e-7 relative at 1,000 points against 1.3e-8
+   inside).  Mirrored at the right end (spans n - m .. n - 1, the merge of spans n - 2, n - 1, rho_(n-m)
+   held).  Seen on the 20-turn log spiral at 10,000 points: the start's rows 2.5e-7 -> 3.5e-11
+   with the refined radii, one Newton step where two were taken (the exact block ends over 8 or more spans
+   were measured first; the interior's rows are then the largest).  Steps while they halve the block's
+   largest row (at most WS_END_STEPS), each damped to keep the radii's sign and the lengths positive; the
+   block is kept only where its rows end lower than they started, finite, else the start's values stand.
+   Single knots, interleaved columns (ws_nak_start's).  Returns 0, or 1 when the block was left as it was. */
+#define WS_END_SPANS 12
+#define WS_END_STEPS 6
+#define WS_END_N (3 * WS_END_SPANS + 1)
+/* A (m x m, row-major) x = b by Gaussian elimination with partial pivoting, b overwritten by x; 0, or 1 */
+static int ws_dense_solve(int m, double *A, double *b)
+{
+    for (int j = 0; j < m; ++j) {
+        int p = j;
+        double amax = fabs(A[j * m + j]);
+        for (int r = j + 1; r < m; ++r)
+            if (fabs(A[r * m + j]) > amax) { amax = fabs(A[r * m + j]); p = r; }
+        if (!(amax > 0.0) || !isfinite(amax)) return 1;
+        if (p != j) {
+            for (int c = j; c < m; ++c) { double t = A[j * m + c]; A[j * m + c] = A[p * m + c]; A[p * m + c] = t; }
+            double t = b[j]; b[j] = b[p]; b[p] = t;
+        }
+        for (int r = j + 1; r < m; ++r) {
+            const double l = A[r * m + j] / A[j * m + j];
+            if (l == 0.0) continue;
+            for (int c = j + 1; c < m; ++c) A[r * m + c] -= l * A[j * m + c];
+            b[r] -= l * b[j];
+        }
+    }
+    for (int j = m - 1; j >= 0; --j) {
+        double t = b[j];
+        for (int c = j + 1; c < m; ++c) t -= A[j * m + c] * b[c];
+        b[j] = t / A[j * m + j];
+    }
+    return 0;
+}
+/* the block's rows f (3 m + 1) at x and, with J, their Jacobian (row-major over the block's unknowns:
+   local column of global column g: loc(g)); returns max |f| (NaN propagated as infinity) */
+static double ws_end_rows(int64_t s0, int right, int64_t n, const double *dpx, const double *dpy,
+                          const double *inv, const double *x, double *f, double *J)
+{
+    const int m = WS_END_SPANS, M = WS_END_N;
+    const int64_t g0 = 3 * s0;
+    double X[7 * WS_END_SPANS], o[18 * WS_END_SPANS], co[6];
+    for (int q = 0; q < m; ++q) {
+        const double *xi = x + 3 * (s0 + q);
+        X[q] = xi[0];
+        X[m + q] = xi[3];
+        X[2 * m + q] = xi[2];
+        X[3 * m + q] = xi[1];
+        X[4 * m + q] = xi[4];
+        X[5 * m + q] = dpx[s0 + q];
+        X[6 * m + q] = dpy[s0 + q];
+    }
+    ws_span(1, m, X, 0, 1, X + m, 0, 1, X + 2 * m, 0, 1, X + 3 * m, 0, 1, X + 4 * m, 0, 1, X + 5 * m, 0, 1,
+            X + 6 * m, 0, 1, o);
+    /* the merge row: spans 0, 1 (left) or n - 2, n - 1 (right) */
+    const int64_t a = right ? n - 2 : 0;
+    const double *xa = x + 3 * a;
+    ws_c_merge(1, 1, xa, 0, 0, xa + 3, 0, 0, xa + 6, 0, 0, xa + 2, 0, 0, xa + 5, 0, 0, co);
+    if (J) for (int k = 0; k < M * M; ++k) J[k] = 0.0;
+#define WS_LOC(g) (right ? ((g) == g0 ? -1 : (int)((g) - g0 - 1)) : ((g) < 3 * m ? (int)(g) : (g) == 3 * m + 1 ? 3 * m : -1))
+    double r = 0.0;
+    for (int q = 0; q < m; ++q) {
+        const int64_t i = s0 + q, c = 3 * i;
+        const int64_t cols[5] = {c, c + 3, c + 2, c + 1, c + 4}; /* rho_a, rho_b, ds, theta_a, theta_b */
+        for (int e = 0; e < 3; ++e) {
+            const double sc = e < 2 ? inv[i] : 1.0;
+            const int row = 3 * q + e;
+            f[row] = o[e * m + q] * sc;
+            const double af = fabs(f[row]);
+            if (!(af <= r)) r = af;
+            if (J)
+                for (int k = 0; k < 5; ++k) {
+                    const int lc = WS_LOC(cols[k]);
+                    if (lc >= 0) J[row * M + lc] = o[(3 + 5 * e + k) * m + q] * sc;
+                }
+        }
+    }
+    f[M - 1] = co[0];
+    if (!(fabs(co[0]) <= r)) r = fabs(co[0]);
+    if (J) {
+        const int64_t mc[5] = {3 * a, 3 * a + 3, 3 * a + 6, 3 * a + 2, 3 * a + 5};
+        for (int k = 0; k < 5; ++k) {
+            const int lc = WS_LOC(mc[k]);
+            if (lc >= 0) J[(M - 1) * M + lc] = co[1 + k];
+        }
+    }
+#undef WS_LOC
+    return isnan(r) ? INFINITY : r;
+}
+static int ws_end_solve(int64_t n, int right, const double *dpx, const double *dpy, const double *inv,
+                        double sgn, double *x)
+{
+    const int m = WS_END_SPANS, M = WS_END_N;
+    if (n < 4 * m) return 1;
+    const int64_t s0 = right ? n - m : 0, g0 = 3 * s0;
+    int64_t gl[WS_END_N]; /* the block's unknowns' global columns */
+    for (int k = 0; k < M; ++k) gl[k] = right ? g0 + 1 + k : (k < 3 * m ? k : 3 * m + 1);
+    double keep[WS_END_N], f[WS_END_N], J[WS_END_N * WS_END_N], dz[WS_END_N];
+    for (int k = 0; k < M; ++k) keep[k] = x[gl[k]];
+    const double r0 = ws_end_rows(s0, right, n, dpx, dpy, inv, x, f, J);
+    double r = r0;
+    if (!isfinite(r0)) return 1;
+    for (int it = 0; it < WS_END_STEPS && r > 0.0; ++it) {
+        for (int k = 0; k < M; ++k) dz[k] = -f[k];
+        if (ws_dense_solve(M, J, dz)) break;
+        double alpha = 1.0; /* radii keep their sign, lengths stay positive (ws_newton's lock) */
+        for (int k = 0; k < M; ++k) {
+            const int64_t g = gl[k];
+            if (g % 3 == 1 || !(dz[k] * x[g] < 0)) continue;
+            const double al = 0.9 * fabs(x[g]) / fabs(dz[k]);
+            if (al < alpha) alpha = al;
+        }
+        double prev[WS_END_N];
+        for (int k = 0; k < M; ++k) { prev[k] = x[gl[k]]; x[gl[k]] += alpha * dz[k]; }
+        const double rt = ws_end_rows(s0, right, n, dpx, dpy, inv, x, f, J);
+        if (!(rt <= 0.5 * r)) { /* no longer contracting: the iterate before */
+            for (int k = 0; k < M; ++k) x[gl[k]] = prev[k];
+            break;
+        }
+        r = rt;
+    }
+    int ok = r < r0;
+    for (int k = 0; k < M && ok; ++k) {
+        const int64_t g = gl[k];
+        ok = isfinite(x[g]) && (g % 3 != 1 ? x[g] * (g % 3 == 0 ? sgn : 1.0) > 0 : 1);
+    }
+    if (!ok) for (int k = 0; k < M; ++k) x[gl[k]] = keep[k];
+    return !ok;
 }
 #endif
 
@@ -1537,7 +1780,10 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     int nak_start = 0;
 #ifndef WS_CURVATURE_KNOTS
     if (n >= g_nak_start_spans && ws_nak_ends(n, end_mode, mult, nuser, cint)) {
+        ws_refine_radii(n, cw, kpt, sgn, x);
         ws_nak_start(n, sgn, x);
+        ws_end_solve(n, 0, dpx, dpy, inv, sgn, x);
+        ws_end_solve(n, 1, dpx, dpy, inv, sgn, x);
         nak_start = 1;
     }
 #endif
