@@ -804,3 +804,14 @@ def test_declared_radius_family_double_knot_with_a_radius_pin():
     assert fast.constraints == g.constraints
     assert interpolate_compiled(p, {"kind": "t_radius_linear", "end_tangents": "free", "merge": [2]}, 1e-12, 50) \
         == (None, None)
+
+
+@pytest.mark.skipif(not __import__("symspiral.numeric.cbuild", fromlist=["x"]).find_compiler(),
+                    reason="no C compiler on this machine")
+def test_engine_builds_wherever_a_compiler_is_found():
+    """Where a C compiler exists, every built-in family's engine compiles and loads.  The compiled tests
+    above skip when the engine is unavailable, so a source that no longer compiles would otherwise pass
+    the suite silently on the slower routes."""
+    for family in ws.FAMILIES:
+        ok, why = compiled_available(family)
+        assert ok, f"{family}: {why}"
