@@ -581,6 +581,22 @@ typedef struct WsFactors {
 } WsFactors;
 
 #define WS_CHUNK 128 /* spans per kernel call: its arguments and outputs stay in the L1 cache */
+/* the kernel's arguments of m spans of single knots, interleaved columns (span q's 3 q .. 3 q + 4, x from
+   the first span's), by argument: rho_a, rho_b, ds, theta_a, theta_b, dpx, dpy, m each */
+WS_INLINE void ws_pack_lean(int64_t m, const double *restrict x, const double *restrict dpx,
+                            const double *restrict dpy, double *restrict X)
+{
+    for (int64_t q = 0; q < m; ++q) {
+        const double *xi = x + 3 * q;
+        X[q] = xi[0];
+        X[m + q] = xi[3];
+        X[2 * m + q] = xi[2];
+        X[3 * m + q] = xi[1];
+        X[4 * m + q] = xi[4];
+        X[5 * m + q] = dpx[q];
+        X[6 * m + q] = dpy[q];
+    }
+}
 static inline void ws_ratio_row(double a, double T, double *worst);
 /* f(x) and the Jacobian's entries v; returns the round-off floor 16 eps max_i sum_j |J_ij| |x_j|.  With
    ratio (ws_evaluate_ratio): also *ratio = ws_rounding_ratio(P, x, f, v, unit), from the same sums while
@@ -597,16 +613,7 @@ WS_INLINE double ws_evaluate_impl(const Prob *P, const double *restrict x, doubl
     for (int64_t i0 = 0; i0 < n; i0 += WS_CHUNK) {
         const int64_t m = n - i0 < WS_CHUNK ? n - i0 : WS_CHUNK;
         if (P->lean_rows) /* single knots, interleaved: span i's columns 3 i .. 3 i + 4 (no index reads) */
-            for (int64_t q = 0; q < m; ++q) {
-                const double *xi = x + 3 * (i0 + q);
-                X[q] = xi[0];
-                X[m + q] = xi[3];
-                X[2 * m + q] = xi[2];
-                X[3 * m + q] = xi[1];
-                X[4 * m + q] = xi[4];
-                X[5 * m + q] = P->dpx[i0 + q];
-                X[6 * m + q] = P->dpy[i0 + q];
-            }
+            ws_pack_lean(m, x + 3 * i0, P->dpx + i0, P->dpy + i0, X);
         else
             for (int64_t q = 0; q < m; ++q) {
                 const int64_t i = i0 + q;
@@ -1514,16 +1521,7 @@ static double ws_end_rows(int64_t s0, int right, int64_t n, const double *dpx, c
     const int m = WS_END_SPANS, M = WS_END_N;
     const int64_t g0 = 3 * s0;
     double X[7 * WS_END_SPANS], o[18 * WS_END_SPANS], co[6];
-    for (int q = 0; q < m; ++q) {
-        const double *xi = x + 3 * (s0 + q);
-        X[q] = xi[0];
-        X[m + q] = xi[3];
-        X[2 * m + q] = xi[2];
-        X[3 * m + q] = xi[1];
-        X[4 * m + q] = xi[4];
-        X[5 * m + q] = dpx[s0 + q];
-        X[6 * m + q] = dpy[s0 + q];
-    }
+    ws_pack_lean(m, x + g0, dpx + s0, dpy + s0, X);
     ws_span(1, m, X, 0, 1, X + m, 0, 1, X + 2 * m, 0, 1, X + 3 * m, 0, 1, X + 4 * m, 0, 1, X + 5 * m, 0, 1,
             X + 6 * m, 0, 1, o);
     /* the merge row: spans 0, 1 (left) or n - 2, n - 1 (right) */
