@@ -169,3 +169,28 @@ def test_a_last_newton_step_below_rounding_ends_the_solve():
     np.testing.assert_allclose(sp.ds, np.sqrt(1 + k * k) / k * np.diff(e), rtol=1e-11)
     th = lam + np.arctan(1 / k)
     np.testing.assert_allclose(sp.theta - sp.theta[0], th - th[0], rtol=0, atol=1e-12)
+
+
+def test_refined_radii_no_worse_than_the_cubics_on_a_random_mesh():
+    """2,000 points of a log spiral at uniformly random parameters (sorted): the mesh is not smooth, so the
+    refinement's f'''' estimate is noise at some knots (ws_refine_radii skips knots whose spans' lengths differ
+    by more than the shorter).  The start's worst radius (against the converged spline) stays the cubic's
+    order (seen 1.7e-3 for both; without that guard 7.8e-3, and one more Newton step than from the cubic's
+    start)."""
+    n = 2000
+    t = np.sort(np.random.default_rng(0).uniform(0.0, 1.0, n))
+    t[0], t[-1] = 0.0, 1.0
+    a = 6 * np.pi * t
+    p = np.c_[np.cos(a), np.sin(a)] * np.exp(0.1 * a)[:, None]
+    mod = _module_or_reason("logspiral")[0]
+    sp = ss.interpolate(p)
+    err = []
+    before = mod._nak_start_hook()
+    try:
+        for spans in (1000, 10**9):  # the not-a-knot start, then the cubic's
+            mod._nak_start_hook(spans, False)
+            r = compiled_solve(p, end_tangents="free", merge=[0, n - 3], maxiter=0)
+            err.append(np.abs(r.rho / sp.rho - 1).max())
+    finally:
+        mod._nak_start_hook(*before)
+    assert err[0] <= 1.5 * err[1], err

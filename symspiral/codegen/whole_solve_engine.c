@@ -1438,8 +1438,14 @@ static int g_nak_start_reject = 0;
    layer, which decays by 0.27 a knot) the correction does less; at knots 1 and n - 1 it is zero (the
    third derivative is continuous there).  w: ws_cubic_start's work (its layout); a knot whose refined
    curvature changes by more than WS_REFINE_MAX relative (rough data, where f'''' is not smooth), changes
-   sign or is not finite, or whose radius the circle repaired, keeps the cubic's. */
+   sign or is not finite, or whose radius the circle repaired, keeps the cubic's; so does a knot whose two
+   spans' lengths differ by more than WS_REFINE_MESH times the shorter (the estimate above assumes a smooth
+   mesh: on random spacing, 2,000 points at sorted uniform parameters, the refined start's worst radius was
+   7.8e-3 against the cubic's 1.7e-3, and one more Newton step; with the guard 1.7e-3.  A tighter
+   WS_REFINE_MAX, 1e-3, did as much there but dropped the refinement of coarse smooth spirals, 1,000
+   points of 40 turns: 5.6e-5 -> 5.3e-3, one more step). */
 #define WS_REFINE_MAX 1e-2
+#define WS_REFINE_MESH 1.0
 static void ws_refine_radii(int64_t n, const double *w, const double *kpt, double sgn, double *x)
 {
     const int64_t np1 = n + 1;
@@ -1451,7 +1457,8 @@ static void ws_refine_radii(int64_t n, const double *w, const double *kpt, doubl
         const double qx = 2.0 * c1x[i] + wt * (c0x[i] - c0x[i - 1]), qy = 2.0 * c1y[i] + wt * (c0y[i] - c0y[i - 1]);
         const double g2 = gx * gx + gy * gy;
         const double k = (gx * qy - gy * qx) / (g2 * sqrt(g2));
-        if (x[3 * i] == 1.0 / kpt[i] && k * sgn > 0 && fabs(k - kpt[i]) <= WS_REFINE_MAX * fabs(kpt[i]))
+        if (x[3 * i] == 1.0 / kpt[i] && k * sgn > 0 && fabs(k - kpt[i]) <= WS_REFINE_MAX * fabs(kpt[i]) &&
+            fabs(b - a) <= WS_REFINE_MESH * fmin(a, b))
             x[3 * i] = 1.0 / k;
     }
 }
