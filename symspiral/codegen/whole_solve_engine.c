@@ -1416,8 +1416,10 @@ static int ws_nak_ends(int64_t n, int64_t end_mode, const int64_t *mult, int64_t
    span i's length at 3 i + 2.  Not for curvature knots (the clothoid): on rough data (10-point random walks)
    it led Newton to other solutions than the general path's cubic start finds (3 of 12).  Only from
    WS_NAK_START_SPANS spans: below, Newton takes as many steps from either start (10-point sets: 4 on 87 %,
-   the batch's measurement), so small splines stay those of the cubic's start to the bit, and at 1,000 to
-   10,000 points it saves no step either (its gain is the converged start from about 10^5 points). */
+   the batch's measurement), so small splines stay those of the cubic's start to the bit.  With the refined
+   radii and the solved end blocks (ws_refine_radii, ws_end_solve) it saves a step at 10,000 points (the
+   20-turn log spiral: 1 against 2, benchmarks/results/scaling.md), and from about 10^5 points the start is
+   converged. */
 #define WS_NAK_START_SPANS 1000
 /* the tests' hook (_nak_start_hook): the spans from which the not-a-knot start is taken, and whether its
    Newton outcome is then discarded as if it had failed (the fall-back to the cubic's start); set with the
