@@ -294,9 +294,13 @@ def test_polish_gate_is_a_relaxation_of_the_whole_program(monkeypatch):
         _, t_all = F._step(cur, np.arange(len(cur.r)), sig, p, 0.5, scale)
         assert t_few <= t_all * (1 + 1e-9) + 1e-12
     # a pattern whose program of every residual would count more than ``largest`` is not tried at all
+    # (counted where _polish's programs are solved: its steps' lp.Dual and its projection's lp.solve_primal)
     calls = []
-    solve = F._solve_lp
-    monkeypatch.setattr(F, "_solve_lp", lambda *a: calls.append(1) or solve(*a))
+    solve, primal = F.lp.Dual.solve, F.lp.solve_primal
+    monkeypatch.setattr(F.lp.Dual, "solve", lambda self: calls.append("dual") or solve(self))
+    monkeypatch.setattr(F.lp, "solve_primal", lambda *a: calls.append("primal") or primal(*a))
     budget = [24.0]
     assert F._polish(cur, sig, q, 0.02, "numpy", budget, largest=len(cur.r) * (n + 6) / F._PROGRAM / 2) is None
     assert not calls and budget == [24.0]
+    F._polish(cur, sig, q, 0.02, "numpy", budget, largest=len(cur.r) * (n + 6) / F._PROGRAM * 2)
+    assert "primal" in calls and "dual" in calls and budget[0] < 24.0  # the counter sees a pattern tried
