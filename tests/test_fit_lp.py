@@ -148,3 +148,22 @@ def test_bindings_that_fail_their_first_program_give_way_to_linprog(monkeypatch)
     ref = linprog(c, A_ub=A, b_ub=b, A_eq=C, b_eq=d, bounds=bounds, method="highs")
     z = lp.solve_dual(c, A, b, C, d, bounds)  # through linprog now
     assert z is not None and abs(c @ z - ref.fun) < 1e-7 * max(1.0, abs(ref.fun))
+
+
+@needs_highs
+def test_program_highs_refuses_gets_linprogs_answer_not_an_error(monkeypatch):
+    # a column no residual depends on, scaled by the fair step's floor (1e-300), puts 1e300 in the
+    # pattern's and the closure's rows: HiGHS refuses such a model (past its large_matrix_value); the direct
+    # path gives what linprog gives there (its model error: None), not a ValueError that ended the fair step
+    # and dropped the fairest curve it had found (seed 31's 202-point superellipse: 24 extrema, not 8)
+    c, A, b, C, d, bounds = _program(12)
+    A = np.vstack([A, np.eye(len(c))[2] * 1e300])
+    b = np.append(b, 1.0)
+    direct = [lp.solve_dual(c, A, b, C, d, bounds), lp.solve_primal(c, A, b, C, d, bounds)]
+    warm = lp.Dual(c, A[:-1], b[:-1], C, d, bounds)
+    assert warm.solve() is not None
+    warm.add_rows(A[-1:], b[-1:])  # the same row added to a program solved
+    direct.append(warm.solve())
+    monkeypatch.setattr(lp, "USE_HIGHS", False)
+    through = [lp.solve_dual(c, A, b, C, d, bounds), lp.solve_primal(c, A, b, C, d, bounds)]
+    assert through == [None, None] and direct == [None, None, None]

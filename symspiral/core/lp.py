@@ -84,10 +84,11 @@ def _new_highs(presolve: bool, maxiter: Optional[int]):
     return h
 
 
-def _pass(h, cost, col_lo, col_hi, row_lo, row_hi, starts, index, value) -> None:
+def _pass(h, cost, col_lo, col_hi, row_lo, row_hi, starts, index, value) -> bool:
     """The LP min cost·x, row_lo ≤ A x ≤ row_hi, col_lo ≤ x ≤ col_hi (A by CSC) handed to HiGHS ``h``
     through its array interface (a HighsLp's vector members are filled element by element: ten times
-    slower on these sizes)."""
+    slower on these sizes); False when HiGHS refuses it (a coefficient past its ``large_matrix_value``,
+    1e15, or not finite), as linprog's own model error."""
     nc, nr = len(cost), len(row_lo)
     st = h.passModel(nc, nr, len(value), int(_hc.MatrixFormat.kColwise), int(_hc.ObjSense.kMinimize), 0.0,
                      np.ascontiguousarray(cost, float), np.ascontiguousarray(col_lo, float),
@@ -95,8 +96,7 @@ def _pass(h, cost, col_lo, col_hi, row_lo, row_hi, starts, index, value) -> None
                      np.ascontiguousarray(row_hi, float), np.ascontiguousarray(starts, np.int32),
                      np.ascontiguousarray(index, np.int32), np.ascontiguousarray(value, float),
                      np.zeros(nc, np.int32))  # every column continuous
-    if st == _hc.HighsStatus.kError:
-        raise ValueError("HiGHS refused the linear program (a non-finite coefficient)")
+    return st != _hc.HighsStatus.kError
 
 
 _STATUS = None
@@ -150,9 +150,10 @@ class Dual:
                 s, i, v = _columns_of_rows(R, at)
                 starts.append(s), idx.append(i), val.append(v)
                 at += len(v)
-            _pass(self._h, obj, np.where(np.isinf(clo), -_hc.kHighsInf, clo), np.full(self.ncols, _hc.kHighsInf),
-                  self.cost, self.cost, np.append(np.concatenate(starts), at), np.concatenate(idx),
-                  np.concatenate(val))
+            if not _pass(self._h, obj, np.where(np.isinf(clo), -_hc.kHighsInf, clo),
+                         np.full(self.ncols, _hc.kHighsInf), self.cost, self.cost,
+                         np.append(np.concatenate(starts), at), np.concatenate(idx), np.concatenate(val)):
+                self._h = None  # refused: this program through linprog, whose answer (a model error) it gives
 
     def add_rows(self, A_rows, b_rows) -> None:
         """Rows a·z ≤ b added to A_ub (columns of the dual, nonbasic at zero in the basis kept)."""
@@ -165,8 +166,10 @@ class Dual:
         self.ncols += len(b_rows)
         if self._h is not None:
             s, i, v = _columns_of_rows(-A_rows)
-            self._h.addCols(len(b_rows), b_rows, np.zeros(len(b_rows)), np.full(len(b_rows), _hc.kHighsInf),
-                            len(v), s, i, v)
+            st = self._h.addCols(len(b_rows), b_rows, np.zeros(len(b_rows)), np.full(len(b_rows), _hc.kHighsInf),
+                                 len(v), s, i, v)
+            if st == _hc.HighsStatus.kError:
+                self._h = None  # refused: the whole program (kept in _cols) through linprog from here
 
     def solve(self) -> Optional[np.ndarray]:
         """The primal optimum z, or None when the program is infeasible.  A dual simplex that stalls on a
@@ -226,7 +229,8 @@ def solve_primal(cost, A_ub, b_ub, A_eq, b_eq, bounds) -> Optional[np.ndarray]:
     rhs = np.concatenate([b_ub] + ([] if A_eq is None else [np.asarray(b_eq, float)]))
     s, i, v = _columns_of_rows(np.ascontiguousarray(A.T))
     h = _new_highs(True, None)
-    _pass(h, cost, bounds[:, 0], bounds[:, 1], lhs, rhs, np.append(s, len(v)), i, v)
+    if not _pass(h, cost, bounds[:, 0], bounds[:, 1], lhs, rhs, np.append(s, len(v)), i, v):
+        return None  # refused (linprog's status: a model error)
     h.run()
     if _scipy_status(h.getModelStatus()) != 0:
         return None
