@@ -302,5 +302,6 @@ def test_polish_gate_is_a_relaxation_of_the_whole_program(monkeypatch):
     budget = [24.0]
     assert F._polish(cur, sig, q, 0.02, "numpy", budget, largest=len(cur.r) * (n + 6) / F._PROGRAM / 2) is None
     assert not calls and budget == [24.0]
-    F._polish(cur, sig, q, 0.02, "numpy", budget, largest=len(cur.r) * (n + 6) / F._PROGRAM * 2)
-    assert "primal" in calls and "dual" in calls and budget[0] < 24.0  # the counter sees a pattern tried
+    one = [1.0]  # the counter sees a pattern tried (one program: its relaxation, then the budget spent)
+    F._polish(cur, sig, q, 0.02, "numpy", one, largest=len(cur.r) * (n + 6) / F._PROGRAM * 2)
+    assert "primal" in calls and "dual" in calls and one[0] <= 0.0
