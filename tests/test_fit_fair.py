@@ -305,3 +305,31 @@ def test_polish_gate_is_a_relaxation_of_the_whole_program(monkeypatch):
     one = [1.0]  # the counter sees a pattern tried (one program: its relaxation, then the budget spent)
     F._polish(cur, sig, q, 0.02, "numpy", one, largest=len(cur.r) * (n + 6) / F._PROGRAM * 2)
     assert "primal" in calls and "dual" in calls and one[0] <= 0.0
+
+
+def test_step_with_a_knot_no_selected_residual_depends_on_is_solved():
+    # residuals on every span but the last: the last knot's column of the linearised distances is zero; the
+    # step's program is still feasible (that knot free within its trust region) and solved, not refused as
+    # a model of 1e300 coefficients (its column scaled by a floor of 1e-300) and taken for infeasible
+    rng = np.random.default_rng(8)
+    n = 10
+    kap, L = rng.uniform(-1.0, 2.0, n + 1), rng.uniform(0.3, 1.0, n)
+    th, P = F.chain(kap, L, 0.2, [0.1, -0.3])
+    st = _make_state(("clothoid",) * n, kap, L, th, P, False)
+    k, t = np.repeat(np.arange(n), 12), np.tile(np.linspace(0.04, 0.96, 12), n)
+    ev = _evaluate(st, st.u, k, t)
+    nrm = np.stack([-np.sin(ev["phi"]), np.cos(ev["phi"])], axis=1)
+    q = ev["p"] + 0.01 * rng.normal(size=len(k))[:, None] * nrm
+    cur = F._Curve(kap, L, float(th[0]), P[0], False, q, k, t, "numpy")
+    sig = F.patterns(kap, L, False, 0)[1][0]
+    p = F._projection(cur, sig)
+    scale = float(np.ptp(kap))
+    sel = np.flatnonzero(k < n - 1)
+    out = F._step(cur, sel, sig, p, 0.5, scale)
+    assert out is not None
+    x, t_sel = out
+    _, t_all = F._step(cur, np.arange(len(k)), sig, p, 0.5, scale)
+    assert t_sel <= t_all * (1 + 1e-9)  # a relaxation of the program on every residual
+    new = kap + x[4:]
+    assert np.all(sig * np.diff(new) >= -1e-9 * scale)  # the pattern held
+    assert abs(x[4 + n] - p[n]) <= 0.5 * scale * (1 + 1e-9)  # the free knot within its trust region

@@ -531,7 +531,8 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float, work=Non
         rigid[2] = 0.0  # the start angle held: no rotation
     lo = np.concatenate([-rigid, centre - radius * scale])
     hi = np.concatenate([rigid, centre + radius * scale])
-    cn = np.maximum(np.max(np.abs(J), axis=0), 1e-300)  # columns scaled (their units differ)
+    cn = np.max(np.abs(J), axis=0)  # columns scaled (their units differ); one no residual on ``sel``
+    cn[cn == 0.0] = 1.0  # depends on unscaled (1/1e-300 put 1e300 in its pattern rows: a model refused)
     A = J / cn
     one = np.ones((len(r), 1))
     D = np.zeros((n, n + 6))  # −σ_i (δκ_{i+1} − δκ_i) ≤ σ_i Δκ_i
