@@ -394,7 +394,6 @@ def main():
     pair = side_by_side(a.against, a.count, a.reps) if a.against else None
     cg = callgrind_counts(ROOT, a.callgrind) if a.callgrind else None
     cg_other = callgrind_counts(a.against, a.callgrind) if a.callgrind and a.against and cg else None
-    load1 = os.getloadavg()
     tb, tl, tc, tr, tg, w1, w2, c1, c2, r1, r2, pw, pc1, pc2, rt1, rta, rtb = (
         statistics.median(v) for v in (tb, tl, tc, tr, tg, w1, w2, c1, c2, r1, r2, pw, pc1, pc2, rt1, rta, rtb))
     busy = tuple(statistics.median(v) for v in busy) if busy[0] else None
