@@ -31,7 +31,13 @@ def test_notebook_executes(path, tmp_path, monkeypatch):
     monkeypatch.setenv("MPLBACKEND", "module://matplotlib_inline.backend_inline")
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")])))
     nb = jupytext.read(path)
-    client = nbclient.NotebookClient(nb, timeout=600,  # per cell, a hang guard (loaded CI: generous)
+    from jupyter_client import KernelManager
+
+    # the kernel's sockets are files of this test's own folder (ipc), not TCP ports: a port the client
+    # picked as free could be taken by another test's kernel or cluster before the kernel bound it
+    # ("Kernel died before replying to kernel_info": zmq "Address already in use" on a loaded CI run)
+    km = KernelManager(kernel_name="python3", transport="ipc", ip=str(tmp_path / "kernel"))
+    client = nbclient.NotebookClient(nb, km=km, timeout=600,  # per cell, a hang guard (loaded CI: generous)
                                      kernel_name="python3",
                                      resources={"metadata": {"path": str(path.parent)}})
     client.execute()
