@@ -1445,9 +1445,13 @@ static int g_nak_start_reject = 0;
    mesh: on random spacing, 2,000 points at sorted uniform parameters, the refined start's worst radius was
    7.8e-3 against the cubic's 1.7e-3, and one more Newton step; with the guard 1.7e-3.  A tighter
    WS_REFINE_MAX, 1e-3, did as much there but dropped the refinement of coarse smooth spirals, 1,000
-   points of 40 turns: 5.6e-5 -> 5.3e-3, one more step). */
+   points of 40 turns: 5.6e-5 -> 5.3e-3, one more step).  WS_REFINE_MESH 0.1, not 1: on the jittered
+   superellipse of bench_closed.py (10,000 points, neighbouring spans' lengths differing by 37 % at the
+   median) the radii refined within a factor 2 cost one more evaluation and LU (7 and 6 against the cubic
+   start's 6 and 5); within 10 % they are the cubic's counts there, the same counts on the smooth spirals,
+   and on four 2,000-point random meshes as good or one step better. */
 #define WS_REFINE_MAX 1e-2
-#define WS_REFINE_MESH 1.0
+#define WS_REFINE_MESH 0.1
 static void ws_refine_radii(int64_t n, const double *w, const double *kpt, double sgn, double *x)
 {
     const int64_t np1 = n + 1;
