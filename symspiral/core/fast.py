@@ -9,7 +9,7 @@ is built from its arrays directly.  ``kind="auto"`` takes this route too: on dat
 inflect it means log spirals everywhere; where they do, the compiled solve declines (it checks the
 turning) and the general path puts its clothoid spans in.  Anything the compiled solve declines, or
 does not bring to convergence, goes on in the general path (from the compiled iterate in the second
-case), so no input fares worse than there.
+case, with what its steps left of ``maxiter``: the cap bounds the steps of both routes together).
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import numpy as np
 
 from .options import _POLE, POLE_RADIUS, POLE_STEPS, SplineOptions, fast_options
 
-__all__ = ["fast_options", "interpolate_compiled", "interpolate_thin", "ALONE", "Pole"]
+__all__ = ["fast_options", "interpolate_compiled", "interpolate_thin", "ALONE", "Iterate", "Pole"]
 
 #: an entry of ``interpolate_many``'s compiled batch (:mod:`symspiral.core.batch`): the compiled Newton found no descent, so the set is
 #: to be solved as :func:`~symspiral.core.solver.interpolate` solves it (the general Newton, with its
@@ -156,10 +156,11 @@ def _points(points) -> Optional[np.ndarray]:
 
 
 def interpolate_compiled(points, options, tol: float, maxiter: int):
-    """``(spline, None)`` when the compiled solve converged; ``(None, u)`` with its frame iterate when it
-    ran but did not converge (a :class:`Pole` when merged log-spiral ends head for a pole, none for
-    merged clothoid ends); ``(None, None)`` when it declined (or is not available).  ``options``: a
-    :class:`~symspiral.core.options.SplineOptions` (or a dict of keyword options)."""
+    """``(spline, None)`` when the compiled solve converged; ``(None, it)`` when it ran but did not
+    converge: an :class:`Iterate` with its frame iterate and its steps (``restart`` for merged clothoid
+    ends), or a :class:`Pole` when merged log-spiral ends head for a pole; ``(None, None)`` when it
+    declined (or is not available).  ``options``: a :class:`~symspiral.core.options.SplineOptions` (or a
+    dict of keyword options)."""
     from ..codegen.whole_solve import compiled_solve, curvature_knots
 
     options = SplineOptions.parse(options)
@@ -193,14 +194,30 @@ def interpolate_compiled(points, options, tol: float, maxiter: int):
         pole = _pole(res, q, opts)
         if pole is not None:
             return None, pole
-        if merged:
-            # merged clothoid spans (the not-a-knot ends): the general path from its own start (the
-            # minimal G1 clothoids, core.start.clothoid_g1_start), as it solved them before the compiled
-            # solve took merges; from this iterate it took more steps on the rough sets measured (random
-            # walks, noisy samples), and the engine stops a stalled Newton early for this reason
-            return None, None
-        return None, res.u
+        # merged clothoid spans (the not-a-knot ends): the general path from its own start (the minimal
+        # G1 clothoids, core.start.clothoid_g1_start), as it solved them before the compiled solve took
+        # merges; from this iterate it took more steps on the rough sets measured (random walks, noisy
+        # samples), and the engine stops a stalled Newton early for this reason
+        return None, Iterate(res.u, int(res.iterations), float(res.residual), tuple(res.history), res.message,
+                             restart=bool(merged))
     return _spline(res, p, h, opts), None
+
+
+@dataclasses.dataclass(frozen=True)
+class Iterate:
+    """What :func:`interpolate_compiled` returns where the compiled Newton ran but did not converge (the
+    iteration cap, no descent, a singular Jacobian, a residual not finite): its last iterate ``u``
+    (solve frame, the general system's layout), the steps it took (``iterations``; ``history``: the
+    residual at its start and after each step) and why it stopped.  ``interpolate`` charges those steps
+    to ``maxiter`` and the general Newton goes on with the rest of the budget: from ``u``, or, where
+    ``restart`` is set (merged clothoid ends), from the general problem's own start."""
+
+    u: np.ndarray
+    iterations: int
+    residual: float
+    history: tuple
+    message: str
+    restart: bool = False
 
 
 @dataclasses.dataclass(frozen=True)
@@ -274,7 +291,9 @@ def _closed_compiled(p: np.ndarray, family: str, tol: float, maxiter: int):
     if st == 5:  # not handled: the general path solves (and names what is wrong)
         return None, None
     if st != 0:
-        return None, u
+        from ..codegen.whole_solve import _message
+
+        return None, Iterate(u, int(it), float(res), tuple(hist[:hl].tolist()), _message(st, 0, maxiter))
     curvature = curvature_knots(family)
     k1 = n + 1
     values = {"points": pc, "ds": u[k1:k1 + n] * h, "theta": u[k1 + n:].copy(), "multiplicity": (1,) * k1,

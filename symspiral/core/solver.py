@@ -5,11 +5,13 @@ One Newton (:func:`symspiral.numeric.newton.newton`) serves every path: a single
 batches (:func:`solve_many`), the reduced formulation.  :func:`interpolate` runs the whole solve in
 one compiled call where its options are ones the compiled engine covers (:mod:`symspiral.core.fast`,
 :mod:`symspiral.codegen.whole_solve`); what that engine declines takes the general path, and an
-iterate it does not bring to convergence continues in the general Newton.
+iterate it does not bring to convergence continues in the general Newton with the steps that are left
+of ``maxiter`` (:func:`_after_compiled`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -41,6 +43,9 @@ class Solution:
     message: str = ""
     rows: list = field(default_factory=list)
     path: str = "general"
+    #: the Newton runs whose steps ``iterations`` and ``history`` hold, ``(label, steps)`` in order
+    #: (:attr:`Spline.routes <symspiral.core.spline.Spline.routes>`); empty: one run
+    routes: tuple = ()
 
 
 _WARNED: set = set()
@@ -297,11 +302,13 @@ def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxite
         if r1 < r0:
             u0 = problem.alt_u0
     res = _newton_on(problem, system, u0.copy(), tol=tol, maxiter=maxiter, callback=callback)
+    runs = [("general", int(res.iterations))]  # the runs whose steps res holds (Solution.routes)
     if not res.converged and start is not None and problem.layout.is_kappa.any():
         # a given start (the compiled solve's iterate) that went astray: the problem's own start
         # (the minimal G1 clothoids on clothoid spans, core.start.clothoid_g1_start)
         res1 = _newton_on(problem, system, problem.u0.copy(), tol=tol, maxiter=maxiter, callback=callback)
         if res1.converged:
+            runs.append(("general: own start", int(res1.iterations)))
             res1.iterations += res.iterations
             res1.history = list(res.history) + list(res1.history)
             res = res1
@@ -315,6 +322,7 @@ def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxite
         except InputError:
             res1 = None
         if res1 is not None and res1.converged:
+            runs.append(("general: circle start", int(res1.iterations)))
             res1.iterations += res.iterations
             res1.history = list(res.history) + list(res1.history)
             res = res1
@@ -335,6 +343,7 @@ def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxite
             res2 = None
         if res2 is not None and res2.converged:
             # report every Newton step taken, the strayed ones included
+            runs.append(("general: pinned tangents", int(res2.iterations)))
             res2.iterations += res.iterations
             res2.history = res.history + res2.history
             res, rows = res2, rows + extra
@@ -348,40 +357,81 @@ def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxite
         if cont is not None:
             cont.iterations += res.iterations
             cont.history = [float(h) for h in res.history] + cont.history
+            cont.routes = tuple(runs) + cont.routes
             return cont
     x = res.x
     if res.converged and problem.formulation == "full" and n_eq == n_unk and len(rows) == len(problem.rows):
         x = _finished(system, x, res.history)  # rows at their own rounding level (the verdict's)
     return Solution(problem, x, bool(res.converged), int(res.iterations), float(res.residual),
-                    [float(h) for h in res.history], res.message, rows)
+                    [float(h) for h in res.history], res.message, rows, routes=tuple(runs))
+
+
+def _routes(sol: Solution) -> tuple:
+    """The runs of ``sol`` (:attr:`Solution.routes`), one ``("general", steps)`` where it recorded none."""
+    return tuple(sol.routes) or (("general", int(sol.iterations)),)
+
+
+def _after_compiled(problem: Problem, it, backend, tol, maxiter, callback) -> Solution:
+    """The general route of ``problem`` after a compiled Newton that did not converge (``it``, a
+    :class:`~symspiral.core.fast.Iterate`): ``maxiter`` caps the steps of both routes together.
+
+    The general Newton (:func:`solve`, its own fallbacks included) takes the ``maxiter − it.iterations``
+    steps that are left: from the compiled iterate, or from the problem's own start where ``it.restart``
+    says so (merged clothoid ends).  The iterate is never worse than the start the two routes share
+    (the cubic's, with the circle repair of radii): the engine's line search accepts only steps that
+    lower the residual.  Where the compiled run took the whole cap, no general step is left: its
+    iterate is the failed solve, ``"iteration cap (maxiter) reached"``, which bounds the work asked for,
+    so no fallback runs after it.  The figures hold both routes: ``iterations`` their steps, ``history``
+    the compiled run's residuals then the general run's (its start evaluated again), ``routes`` the
+    runs."""
+    cap = f"iteration cap ({maxiter}) reached"
+    first = ("compiled", int(it.iterations))
+    left = maxiter - int(it.iterations)
+    if left <= 0:
+        return Solution(problem, np.array(it.u, float), False, int(it.iterations), float(it.residual),
+                        [float(h) for h in it.history], cap, list(problem.rows), "compiled", (first,))
+    sol = solve(problem, backend=backend, tol=tol, maxiter=left, callback=callback,
+                start=None if it.restart else it.u)
+    if str(sol.message) == f"iteration cap ({left}) reached":
+        sol.message = cap  # the user's cap: the compiled steps took the rest
+    sol.routes = (first,) + _routes(sol)
+    sol.iterations += int(it.iterations)
+    sol.history = [float(h) for h in it.history] + list(sol.history)
+    return sol
 
 
 def _auto_compiled(points, options, problem, sol, backend, tol, maxiter, callback):
     """:func:`_auto_fallback`'s clothoid spline from the compiled solve, where it converges to a spline
     that does not loop (the spline the general clothoid solve finds, to rounding: its merged ends are
-    compiled too), or None: :func:`_auto_fallback` then solves.  Its figures count the failed solve's
+    compiled too): ``(spline, None)``; else ``(None, it)``: the compiled run's
+    :class:`~symspiral.core.fast.Iterate` where it did not converge (whose steps
+    :func:`_auto_fallback`'s solve then counts), or None.  Its figures count the failed solve's
     Newton steps too, as :func:`_auto_fallback`'s do."""
     from ..families import curvature_mask
 
     if backend != "c" or callback is not None or curvature_mask(problem.families).all() or \
             str(sol.message).startswith("iteration cap"):
-        return None
-    from .fast import interpolate_compiled
+        return None, None
+    from .fast import Iterate, interpolate_compiled
 
-    spline, _ = interpolate_compiled(points, options.replace(kind="clothoid"), tol, maxiter)
+    spline, it = interpolate_compiled(points, options.replace(kind="clothoid"), tol, maxiter)
     if spline is None or _looping_spans(spline):
-        return None
-    d = spline.__dict__  # a frozen dataclass: its two figures set as _auto_fallback sets the solution's
+        return None, (it if isinstance(it, Iterate) else None)
+    d = spline.__dict__  # a frozen dataclass: its figures set as _auto_fallback sets the solution's
+    d["routes"] = _routes(sol) + (("clothoid: compiled", int(spline.iterations)),)
     d["iterations"] = spline.iterations + sol.iterations
     d["residual_history"] = tuple(float(h) for h in sol.history) + tuple(spline.residual_history)
-    return spline
+    return spline, None
 
 
-def _auto_fallback(points, options, problem, sol, backend, tol, maxiter, callback):
+def _auto_fallback(points, options, problem, sol, backend, tol, maxiter, callback, compiled=None):
     """``kind="auto"`` whose log-spiral spans did not converge: a G2 log-spiral spline may not exist
     there (sparse samples of an eccentric curve; Kuroda et al.'s radii must stay positive), so the
     clothoid, whose curvature may pass through zero, takes every span; the first solution otherwise
-    (and when the first stopped at the iteration cap, which bounds the work asked for)."""
+    (and when the first stopped at the iteration cap, which bounds the work asked for).  The clothoid
+    problem is a solve of its own under ``maxiter``: where its compiled Newton ran and did not converge
+    (``compiled``, an :class:`~symspiral.core.fast.Iterate`), its steps count, and the general Newton
+    takes the rest of the cap from the clothoid problem's own start."""
     from ..families import curvature_mask
 
     if curvature_mask(problem.families).all() or str(sol.message).startswith("iteration cap"):
@@ -390,11 +440,16 @@ def _auto_fallback(points, options, problem, sol, backend, tol, maxiter, callbac
 
     try:
         alt = build_problem(points, SplineOptions.parse(options).replace(kind="clothoid"))
-        sol2 = solve(alt, backend=backend, tol=tol, maxiter=maxiter, callback=callback)
+        if compiled is not None:  # (from the clothoid problem's own start, as without the compiled run)
+            sol2 = _after_compiled(alt, dataclasses.replace(compiled, restart=True), backend, tol, maxiter,
+                                   callback)
+        else:
+            sol2 = solve(alt, backend=backend, tol=tol, maxiter=maxiter, callback=callback)
     except InputError:
         return sol
     if not sol2.converged:
         return sol
+    sol2.routes = _routes(sol) + tuple(("clothoid: " + label, k) for label, k in _routes(sol2))
     sol2.iterations += sol.iterations
     sol2.history = list(sol.history) + list(sol2.history)
     return sol2
@@ -429,6 +484,7 @@ def _continuation(problem: Problem, backend, tol, maxiter) -> Optional[Solution]
     if any(v is None for v in start_vals):
         return None
     its, hist = free.iterations, list(free.history)
+    runs = [("unpinned: " + label, k) for label, k in free.routes]  # the solve without the pins
     for steps in (1, 2, 4, 8, 16, 32, 64):
         u = free.u.copy()
         ok, k_its, k_hist = True, 0, []
@@ -442,6 +498,7 @@ def _continuation(problem: Problem, backend, tol, maxiter) -> Optional[Solution]
                              callback=None)
             k_its += res.iterations
             k_hist += [float(h) for h in res.history]
+            runs.append(("continuation", int(res.iterations)))
             if not res.converged:
                 ok = False
                 break
@@ -450,7 +507,8 @@ def _continuation(problem: Problem, backend, tol, maxiter) -> Optional[Solution]
         hist += k_hist
         if ok:
             return Solution(problem, u, True, its, float(res.residual), hist, "converged (by continuation from "
-                            "the solution without the pinned values)", list(problem.rows), "continuation")
+                            "the solution without the pinned values)", list(problem.rows), "continuation",
+                            tuple(runs))
     return None
 
 
@@ -519,6 +577,7 @@ def spline_from_solution(sol: Solution):
         residual=sol.residual,
         converged=sol.converged,
         residual_history=tuple(sol.history),
+        routes=tuple(sol.routes) if len(sol.routes) > 1 else (),
         constraints=tuple(row_to_dict(r) for r in sol.rows),
         free_points=tuple(prob.free_points),
         tangent_multiplicity=lay.tangent_multiplicity,
@@ -803,7 +862,12 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
         Newton target for the max scaled residual (lengths relative to the span chord, angles in
         radians); never below the residuals' round-off level.
     maxiter : int
-        Newton iteration cap.
+        Cap on the Newton steps of the solve, its compiled and general routes together: where the
+        compiled engine stops short of convergence, the general Newton takes the steps that are left
+        (none where the engine took them all: the solve then stops at the cap).  A fallback that
+        solves another system (``kind="auto"``'s clothoid spans, the cubic's end tangents, another
+        start) runs under the cap again; the spline's ``iterations``, ``residual_history`` and
+        ``routes`` count every run.
     backend : {"auto", "numpy", "c", "symengine"}
         Kernel back end; ``"auto"`` is compiled C where a C compiler exists, else numpy.
     raise_on_failure : bool
@@ -885,19 +949,22 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
             sol = None
         if spline is None:
             problem = build_problem(points, opts)
-            if start is not None and not isinstance(start, np.ndarray):
-                # (a core.fast.Pole) the compiled solve's merged end arc heads for its spiral's pole, which
-                # no Newton from there leaves: its iterate as the failed solve, the fallbacks at once
+            if isinstance(start, _fast.Pole):
+                # the compiled solve's merged end arc heads for its spiral's pole, which no Newton from
+                # there leaves: its iterate as the failed solve, the fallbacks at once
                 sol = Solution(problem, np.array(start.u, float), False, start.iterations, start.residual,
-                               list(start.history), start.message, list(problem.rows), "compiled")
+                               list(start.history), start.message, list(problem.rows), "compiled",
+                               (("compiled", int(start.iterations)),))
+            elif start is not None:  # (a core.fast.Iterate) the general Newton goes on under what is left
+                sol = _after_compiled(problem, start, backend, tol, maxiter, callback)
             else:
-                sol = solve(problem, backend=backend, tol=tol, maxiter=maxiter, callback=callback, start=start)
+                sol = solve(problem, backend=backend, tol=tol, maxiter=maxiter, callback=callback)
             if not sol.converged and opts.auto:
-                again = _auto_compiled(points, opts, problem, sol, backend, tol, maxiter, callback)
+                again, it = _auto_compiled(points, opts, problem, sol, backend, tol, maxiter, callback)
                 if again is not None:
                     spline, engine, sol = again, True, None
                 else:
-                    sol = _auto_fallback(points, opts, problem, sol, backend, tol, maxiter, callback)
+                    sol = _auto_fallback(points, opts, problem, sol, backend, tol, maxiter, callback, it)
             if sol is not None:
                 spline = spline_from_solution(sol)
     if sol is not None and not sol.converged:

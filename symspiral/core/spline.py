@@ -113,8 +113,10 @@ class Spline(GeometryQueries):
     families : tuple of str
         Segment family of each span.
     iterations, residual, converged, residual_history
-        How the solve went: Newton steps, final max scaled residual, whether it met the tolerance,
-        and ‖f‖∞ before each step.
+        How the solve went: Newton steps (all its runs together, at most ``maxiter`` for one solve's
+        compiled and general routes), final max scaled residual, whether it met the tolerance, and
+        ‖f‖∞ at the start of each Newton run and after each of its steps (the runs of ``routes`` in
+        order: ``iterations + 1`` entries for one run, one more for each further run).
     constraints : tuple of dict
         The constraint rows of the solved system as plain data
         (:func:`symspiral.core.constraints.row_to_dict`), so that the equations can be rebuilt
@@ -131,6 +133,13 @@ class Spline(GeometryQueries):
         A closed contour: the last point is the first again, and arclength wraps around.
     lines : tuple of int
         The straight spans (zero curvature throughout).
+    routes : tuple of (str, int)
+        The Newton runs of a solve that took more than one, in order, with the steps of each:
+        ``(("compiled", 3), ("general", 1))`` where the compiled engine stopped short of convergence
+        and the general Newton went on from its iterate; ``"general: own start"``,
+        ``"general: circle start"``, ``"general: pinned tangents"``, ``"continuation"`` for the general
+        path's other starts, a ``"clothoid: "`` prefix for ``kind="auto"``'s all-clothoid solve.  Empty
+        for a solve of one run (not written to JSON).
     """
 
     points: np.ndarray
@@ -149,6 +158,7 @@ class Spline(GeometryQueries):
     tangent_multiplicity: tuple = ()
     closed: bool = False
     lines: tuple = ()
+    routes: tuple = ()
 
     def __getstate__(self) -> dict:
         """The fields for pickling and copying, deferred ones made first (the state holds plain values)."""
