@@ -259,19 +259,18 @@ def _rough_sets():
 
 def test_the_default_clothoid_equals_the_general_path_on_random_sets():
     """Where the compiled solve converges its spline is the general path's to rounding; where it does
-    not, the general path solves from its own start with the steps the compiled run left of maxiter,
-    so the spline (or the error) is the general path's to the bit where those steps suffice, and the
-    solve stops at the cap where the general path from its own start needs more than are left."""
+    not, the general path solves from its own start (under the whole cap: another start), so the
+    spline (or the error) is the general path's to the bit, and its figures count the compiled steps."""
     import warnings
 
     from symspiral.core.fast import interpolate_compiled
     from symspiral.core.solver import _looping_spans
     from symspiral.errors import ConvergenceError
 
-    compiled = capped = 0
+    compiled = 0
     for p in _rough_sets():
         fast, it = interpolate_compiled(p, {"kind": "clothoid"}, 1e-12, 50)
-        # merged clothoid ends never hand the compiled iterate on, only its steps (to be counted)
+        # merged clothoid ends never hand the compiled iterate on, only its steps (reported)
         assert (fast is None) == (it is not None) and (it is None or it.restart)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -281,27 +280,19 @@ def test_the_default_clothoid_equals_the_general_path_on_random_sets():
                 g = None
             try:
                 s = symspiral.interpolate(p, kind="clothoid")
-            except ConvergenceError as exc:
-                s, failed = None, exc
+            except ConvergenceError:
+                s = None
         if fast is None:
             if s is not None and s.constraints[0]["kind"] == "tangent":
                 # the general not-a-knot solve failed: the cubic's end tangents, as interpolate says
                 g = symspiral.interpolate(p, kind="clothoid", end_tangents="cubic")
-            if s is None and g is not None:
-                # the compiled steps and the general path's from its own start exceed the cap together:
-                # the general path alone under what the compiled run left stops at the cap too
-                capped += 1
-                left = 50 - it.iterations
-                assert "iteration cap (50) reached" in str(failed)
-                assert failed.result.iterations == 50 and failed.result.routes[0] == ("compiled", it.iterations)
-                with warnings.catch_warnings(), pytest.raises(ConvergenceError, match=rf"iteration cap \({left}\)"):
-                    warnings.simplefilter("ignore")
-                    _general_path(p, kind="clothoid", maxiter=left)
-                continue
             assert (s is None) == (g is None)
             if s is not None:
                 assert np.array_equal(s.kappa, g.kappa) and np.array_equal(s.theta, g.theta)
                 assert s.constraints == g.constraints
+                if s.constraints[0]["kind"] == "merge":  # (the cubic ends' solve reports its own figures)
+                    assert s.routes[0] == ("compiled", it.iterations) and s.iterations == it.iterations + \
+                        g.iterations and s.residual_history == it.history + g.residual_history
             continue
         assert g is not None
         if _looping_spans(fast):  # interpolate solves a looping clothoid spline again from the G1 start
@@ -316,7 +307,6 @@ def test_the_default_clothoid_equals_the_general_path_on_random_sets():
         assert np.max(np.abs(fast.ds - g.ds)) <= 1e-13 * scale
         assert fast.constraints == g.constraints
     assert compiled >= 6  # the smooth sets (the spiral's samples, short sines)
-    assert capped <= 2  # rough walks only (seed 9: 13 compiled steps, then 38 from the general start)
 
 
 # ---------------------------------------------------------------- kind="auto": a merged end at a pole

@@ -9,7 +9,7 @@ is built from its arrays directly.  ``kind="auto"`` takes this route too: on dat
 inflect it means log spirals everywhere; where they do, the compiled solve declines (it checks the
 turning) and the general path puts its clothoid spans in.  Anything the compiled solve declines, or
 does not bring to convergence, goes on in the general path (from the compiled iterate in the second
-case, with what its steps left of ``maxiter``: the cap bounds the steps of both routes together).
+case, with the steps it left of ``maxiter``: the cap bounds the steps from one start, both routes together).
 """
 
 from __future__ import annotations
@@ -208,9 +208,10 @@ class Iterate:
     """What :func:`interpolate_compiled` returns where the compiled Newton ran but did not converge (the
     iteration cap, no descent, a singular Jacobian, a residual not finite): its last iterate ``u``
     (solve frame, the general system's layout), the steps it took (``iterations``; ``history``: the
-    residual at its start and after each step) and why it stopped.  ``interpolate`` charges those steps
-    to ``maxiter`` and the general Newton goes on with the rest of the budget: from ``u``, or, where
-    ``restart`` is set (merged clothoid ends), from the general problem's own start."""
+    residual at its start and after each step) and why it stopped.  ``interpolate`` reports those steps,
+    and the general Newton goes on from ``u`` with the steps they left of ``maxiter``, or, where
+    ``restart`` is set (merged clothoid ends), from the general problem's own start (under the whole
+    cap: another start)."""
 
     u: np.ndarray
     iterations: int

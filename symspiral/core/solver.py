@@ -6,7 +6,7 @@ batches (:func:`solve_many`), the reduced formulation.  :func:`interpolate` runs
 one compiled call where its options are ones the compiled engine covers (:mod:`symspiral.core.fast`,
 :mod:`symspiral.codegen.whole_solve`); what that engine declines takes the general path, and an
 iterate it does not bring to convergence continues in the general Newton with the steps that are left
-of ``maxiter`` (:func:`_after_compiled`).
+of ``maxiter`` (:func:`_after_compiled`), and every run's steps are reported.
 """
 
 from __future__ import annotations
@@ -268,7 +268,8 @@ def _finished(system, x: np.ndarray, history: Sequence[float], steps: int = 3) -
 
 
 def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxiter: int = 50,
-          callback: Optional[Callable] = None, start: Optional[np.ndarray] = None) -> Solution:
+          callback: Optional[Callable] = None, start: Optional[np.ndarray] = None,
+          start_maxiter: Optional[int] = None) -> Solution:
     """Solve a problem by damped Newton (Kuroda et al. 1998, eq. (13)).
 
     Parameters
@@ -279,11 +280,14 @@ def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxite
     tol : float
         Target for the max scaled residual (never below its round-off level).
     maxiter : int
-        Newton iteration cap.
+        Newton iteration cap of each run (the first, and each fallback from another start).
     callback : callable, optional
         ``callback(iteration, u, residual)`` after each Newton evaluation (u in the data's units).
     start : ndarray, optional
         Start vector (solve frame); default the problem's.
+    start_maxiter : int, optional
+        Cap of the first run, from ``start``, where it is less than ``maxiter``: the steps that are
+        left where ``start`` is another run's iterate (the compiled solve's, :func:`_after_compiled`).
 
     Returns
     -------
@@ -292,6 +296,7 @@ def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxite
     """
     tol = _check_tol(tol)
     maxiter = _check_maxiter(maxiter)
+    first_cap = maxiter if start_maxiter is None else min(maxiter, _check_maxiter(start_maxiter))
     backend = resolve_backend(backend)
     u0 = problem.u0 if start is None else start
     system = problem.system(backend)
@@ -301,7 +306,7 @@ def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxite
             r1 = np.max(np.abs(system.evaluate(problem.alt_u0)[0]))
         if r1 < r0:
             u0 = problem.alt_u0
-    res = _newton_on(problem, system, u0.copy(), tol=tol, maxiter=maxiter, callback=callback)
+    res = _newton_on(problem, system, u0.copy(), tol=tol, maxiter=first_cap, callback=callback)
     runs = [("general", int(res.iterations))]  # the runs whose steps res holds (Solution.routes)
     if not res.converged and start is not None and problem.layout.is_kappa.any():
         # a given start (the compiled solve's iterate) that went astray: the problem's own start
@@ -371,30 +376,54 @@ def _routes(sol: Solution) -> tuple:
     return tuple(sol.routes) or (("general", int(sol.iterations)),)
 
 
+def _stalled(history) -> bool:
+    """Whether a run with this residual history (its start, then after each step) would have been
+    ended as stalled by the general Newton's watch (:func:`_watch`: the residual fell by less than
+    10 % over 12 steps while above 1e-8)."""
+    h = history
+    return any(h[j] > STALL_RATIO * h[j - STALL_STEPS] and h[j] > 1e-8 for j in range(STALL_STEPS, len(h)))
+
+
 def _after_compiled(problem: Problem, it, backend, tol, maxiter, callback) -> Solution:
     """The general route of ``problem`` after a compiled Newton that did not converge (``it``, a
-    :class:`~symspiral.core.fast.Iterate`): ``maxiter`` caps the steps of both routes together.
+    :class:`~symspiral.core.fast.Iterate`): ``maxiter`` caps the steps of one run from one start, the
+    compiled run's and the general Newton's that continues from its iterate together.
 
-    The general Newton (:func:`solve`, its own fallbacks included) takes the ``maxiter − it.iterations``
-    steps that are left: from the compiled iterate, or from the problem's own start where ``it.restart``
-    says so (merged clothoid ends).  The iterate is never worse than the start the two routes share
-    (the cubic's, with the circle repair of radii): the engine's line search accepts only steps that
-    lower the residual.  Where the compiled run took the whole cap, no general step is left: its
-    iterate is the failed solve, ``"iteration cap (maxiter) reached"``, which bounds the work asked for,
-    so no fallback runs after it.  The figures hold both routes: ``iterations`` their steps, ``history``
-    the compiled run's residuals then the general run's (its start evaluated again), ``routes`` the
-    runs."""
+    The general Newton takes the ``maxiter − it.iterations`` steps that are left from the compiled
+    iterate (never worse than the start the two routes share, the cubic's with the circle repair of
+    radii: the engine's line search accepts only steps that lower the residual).  Where the compiled
+    run took the whole cap, no step is left: its iterate is the failed solve, ``"iteration cap
+    (maxiter) reached"``, which bounds the work asked for, so no fallback runs after it.
+
+    A lost compiled run is no run to continue under its budget but a failed one, after which the
+    general path, as after each of its own failed runs, starts again under the whole cap: where
+    ``it.restart`` says so (merged clothoid ends), from the problem's own start; where the run
+    stalled by the general Newton's own rule (:func:`_stalled`, which the engine does not apply: a
+    log-spiral run that wanders on to the cap with its residual at 2.8e1, a clothoid run at 2.1),
+    from its iterate (``"general: fresh cap"``).  The figures hold every run: ``iterations`` their
+    steps, ``history`` the compiled run's residuals then the general runs' (each from its start,
+    evaluated), ``routes`` the runs."""
     cap = f"iteration cap ({maxiter}) reached"
     first = ("compiled", int(it.iterations))
-    left = maxiter - int(it.iterations)
-    if left <= 0:
-        return Solution(problem, np.array(it.u, float), False, int(it.iterations), float(it.residual),
-                        [float(h) for h in it.history], cap, list(problem.rows), "compiled", (first,))
-    sol = solve(problem, backend=backend, tol=tol, maxiter=left, callback=callback,
-                start=None if it.restart else it.u)
-    if str(sol.message) == f"iteration cap ({left}) reached":
-        sol.message = cap  # the user's cap: the compiled steps took the rest
-    sol.routes = (first,) + _routes(sol)
+    if it.restart:
+        sol = solve(problem, backend=backend, tol=tol, maxiter=maxiter, callback=callback)
+        runs = _routes(sol)
+        runs = (("general: own start", runs[0][1]),) + runs[1:]
+    elif _stalled(it.history):
+        sol = solve(problem, backend=backend, tol=tol, maxiter=maxiter, callback=callback, start=it.u)
+        runs = _routes(sol)
+        runs = (("general: fresh cap", runs[0][1]),) + runs[1:]
+    else:
+        left = maxiter - int(it.iterations)
+        if left <= 0:
+            return Solution(problem, np.array(it.u, float), False, int(it.iterations), float(it.residual),
+                            [float(h) for h in it.history], cap, list(problem.rows), "compiled", (first,))
+        sol = solve(problem, backend=backend, tol=tol, maxiter=maxiter, callback=callback, start=it.u,
+                    start_maxiter=left)
+        if str(sol.message) == f"iteration cap ({left}) reached":
+            sol.message = cap  # the user's cap: the compiled steps took the rest
+        runs = _routes(sol)
+    sol.routes = (first,) + runs
     sol.iterations += int(it.iterations)
     sol.history = [float(h) for h in it.history] + list(sol.history)
     return sol
@@ -428,10 +457,10 @@ def _auto_fallback(points, options, problem, sol, backend, tol, maxiter, callbac
     """``kind="auto"`` whose log-spiral spans did not converge: a G2 log-spiral spline may not exist
     there (sparse samples of an eccentric curve; Kuroda et al.'s radii must stay positive), so the
     clothoid, whose curvature may pass through zero, takes every span; the first solution otherwise
-    (and when the first stopped at the iteration cap, which bounds the work asked for).  The clothoid
-    problem is a solve of its own under ``maxiter``: where its compiled Newton ran and did not converge
-    (``compiled``, an :class:`~symspiral.core.fast.Iterate`), its steps count, and the general Newton
-    takes the rest of the cap from the clothoid problem's own start."""
+    (and when the first stopped at the iteration cap, which bounds the work asked for).  Where the
+    clothoid problem's compiled Newton ran and did not converge (``compiled``, an
+    :class:`~symspiral.core.fast.Iterate`), the general Newton solves it from its own start (under the
+    whole cap: another start), and the figures count the compiled run's steps too."""
     from ..families import curvature_mask
 
     if curvature_mask(problem.families).all() or str(sol.message).startswith("iteration cap"):
@@ -440,7 +469,7 @@ def _auto_fallback(points, options, problem, sol, backend, tol, maxiter, callbac
 
     try:
         alt = build_problem(points, SplineOptions.parse(options).replace(kind="clothoid"))
-        if compiled is not None:  # (from the clothoid problem's own start, as without the compiled run)
+        if compiled is not None:  # from the clothoid problem's own start, as without the compiled run
             sol2 = _after_compiled(alt, dataclasses.replace(compiled, restart=True), backend, tol, maxiter,
                                    callback)
         else:
@@ -862,12 +891,13 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
         Newton target for the max scaled residual (lengths relative to the span chord, angles in
         radians); never below the residuals' round-off level.
     maxiter : int
-        Cap on the Newton steps of the solve, its compiled and general routes together: where the
-        compiled engine stops short of convergence, the general Newton takes the steps that are left
-        (none where the engine took them all: the solve then stops at the cap).  A fallback that
-        solves another system (``kind="auto"``'s clothoid spans, the cubic's end tangents, another
-        start) runs under the cap again; the spline's ``iterations``, ``residual_history`` and
-        ``routes`` count every run.
+        Cap on the Newton steps from one start, its compiled and general routes together: where the
+        compiled engine stops short of convergence, the general Newton goes on from its iterate with
+        the steps that are left (none where the engine took them all: the solve stops at the cap).
+        A fallback from another start or of another system (the general problem's own start after
+        the engine's merged clothoid ends, circle starts, ``kind="auto"``'s clothoid spans, the
+        cubic's end tangents) runs under the cap again.  The spline's ``iterations``,
+        ``residual_history`` and ``routes`` count every run.
     backend : {"auto", "numpy", "c", "symengine"}
         Kernel back end; ``"auto"`` is compiled C where a C compiler exists, else numpy.
     raise_on_failure : bool

@@ -113,8 +113,8 @@ class Spline(GeometryQueries):
     families : tuple of str
         Segment family of each span.
     iterations, residual, converged, residual_history
-        How the solve went: Newton steps (all its runs together, at most ``maxiter`` for one solve's
-        compiled and general routes), final max scaled residual, whether it met the tolerance, and
+        How the solve went: Newton steps (of all its runs; at most ``maxiter`` from one start, the
+        compiled and general routes together), final max scaled residual, whether it met the tolerance, and
         ‖f‖∞ at the start of each Newton run and after each of its steps (the runs of ``routes`` in
         order: ``iterations + 1`` entries for one run, one more for each further run).
     constraints : tuple of dict
