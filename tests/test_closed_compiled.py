@@ -110,7 +110,7 @@ def test_closed_contours_declined_by_the_thin_route_go_on_in_the_general_path():
         ss.interpolate(two, closed=True)
     # a triangle of log spirals does not converge in the compiled Newton: its iterate goes on to the
     # general path (which also fails here, saying why), in the layout of the general system, with the
-    # steps it took (charged to maxiter: the failure counts both routes' steps)
+    # steps it took (the failure counts both routes' steps)
     tri = np.array([[0.0, 0.0], [2.0, 0.1], [0.7, 1.5]])
     spline, it = fast.interpolate_compiled(tri, {"closed": True, "kind": "logspiral"}, 1e-12, 50)
     assert spline is None and len(it.u) == len(build_problem(tri, closed=True, kind="logspiral").u0)
@@ -118,7 +118,8 @@ def test_closed_contours_declined_by_the_thin_route_go_on_in_the_general_path():
     with pytest.raises(ss.ConvergenceError) as exc:
         ss.interpolate(tri, closed=True, kind="logspiral")
     failed = exc.value.result
-    assert failed.iterations <= 50 and failed.residual_history[:it.iterations + 1] == it.history
+    assert failed.routes[0] == ("compiled", it.iterations) and failed.residual_history[:it.iterations + 1] == it.history
+    assert failed.iterations == sum(k for _, k in failed.routes) > it.iterations
 
 
 @pytest.mark.parametrize("kind", ["logspiral", "clothoid"])
