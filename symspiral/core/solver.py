@@ -894,10 +894,11 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
         Cap on the Newton steps from one start, its compiled and general routes together: where the
         compiled engine stops short of convergence, the general Newton goes on from its iterate with
         the steps that are left (none where the engine took them all: the solve stops at the cap).
-        A fallback from another start or of another system (the general problem's own start after
-        the engine's merged clothoid ends, circle starts, ``kind="auto"``'s clothoid spans, the
-        cubic's end tangents) runs under the cap again.  The spline's ``iterations``,
-        ``residual_history`` and ``routes`` count every run.
+        A run from another start or of another system (the general problem's own start after the
+        engine's merged clothoid ends, the iterate of an engine run that stalled by the general
+        Newton's rule, circle starts, ``kind="auto"``'s clothoid spans, the cubic's end tangents)
+        runs under the cap again.  The spline's ``iterations``, ``residual_history`` and ``routes``
+        count every run.
     backend : {"auto", "numpy", "c", "symengine"}
         Kernel back end; ``"auto"`` is compiled C where a C compiler exists, else numpy.
     raise_on_failure : bool

@@ -114,9 +114,9 @@ class Spline(GeometryQueries):
         Segment family of each span.
     iterations, residual, converged, residual_history
         How the solve went: Newton steps (of all its runs; at most ``maxiter`` from one start, the
-        compiled and general routes together), final max scaled residual, whether it met the tolerance, and
-        ‖f‖∞ at the start of each Newton run and after each of its steps (the runs of ``routes`` in
-        order: ``iterations + 1`` entries for one run, one more for each further run).
+        compiled and general routes together), final max scaled residual, whether it met the
+        tolerance, and ‖f‖∞ at the start of each Newton run and after each of its steps (the runs of
+        ``routes`` in order: ``iterations + 1`` entries for one run, one more for each further run).
     constraints : tuple of dict
         The constraint rows of the solved system as plain data
         (:func:`symspiral.core.constraints.row_to_dict`), so that the equations can be rebuilt
@@ -136,7 +136,8 @@ class Spline(GeometryQueries):
     routes : tuple of (str, int)
         The Newton runs of a solve that took more than one, in order, with the steps of each:
         ``(("compiled", 3), ("general", 1))`` where the compiled engine stopped short of convergence
-        and the general Newton went on from its iterate; ``"general: own start"``,
+        and the general Newton went on from its iterate (``"general: fresh cap"`` where the engine's
+        run had stalled, so that its iterate took the whole cap again); ``"general: own start"``,
         ``"general: circle start"``, ``"general: pinned tangents"``, ``"continuation"`` for the general
         path's other starts, a ``"clothoid: "`` prefix for ``kind="auto"``'s all-clothoid solve.  Empty
         for a solve of one run (not written to JSON).
