@@ -134,3 +134,21 @@ def test_the_batch_reports_as_interpolate():
         s = ss.interpolate(_oval(), maxiter=m, raise_on_failure=False, **kw)
         assert b.routes == s.routes and b.iterations == s.iterations and b.residual_history == s.residual_history
         assert b.converged == (m == 50) and len(b.routes) >= 2
+
+
+@needs_compiler
+def test_the_cubic_ends_fallback_counts_the_failed_not_a_knot_solve():
+    # a random walk whose merged clothoid ends converge on neither route: the spline is the cubic ends'
+    # solve, to the bit, and its figures hold the failed not-a-knot runs before that solve's own
+    p = np.cumsum(np.random.default_rng(14).normal(size=(10, 2)), 0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        s = ss.interpolate(p, kind="clothoid")
+        ref = ss.interpolate(p, kind="clothoid", end_tangents="cubic")
+    assert s.constraints == ref.constraints and s.constraints[0]["kind"] == "tangent"
+    assert np.array_equal(s.kappa, ref.kappa) and np.array_equal(s.theta, ref.theta)
+    tail = len(ref.routes) or 1
+    assert s.routes[0][0] == "compiled" and all(label.startswith("cubic ends") for label, _ in s.routes[-tail:])
+    assert not any(label.startswith("cubic ends") for label, _ in s.routes[:-tail])
+    assert s.iterations > ref.iterations and s.residual_history[-len(ref.residual_history):] == ref.residual_history
+    _figures_agree(s)

@@ -1004,10 +1004,18 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
             # curvature that grows without bound there): the paper's cubic end tangents, as the
             # spline's records then say (not on the iteration cap: that bounds the work asked for)
             try:
-                return interpolate(points, opts.replace(end_tangents="cubic"), tol=tol, maxiter=maxiter,
-                                   backend=backend, raise_on_failure=True, callback=callback, polish=polish)
+                cubic = interpolate(points, opts.replace(end_tangents="cubic"), tol=tol, maxiter=maxiter,
+                                    backend=backend, raise_on_failure=True, callback=callback, polish=polish)
             except ConvergenceError:
                 pass
+            else:  # its figures count the not-a-knot solve's steps too (as kind="auto"'s fallback's do)
+                runs = tuple(("cubic ends: " + label, k) for label, k in cubic.routes) or \
+                    (("cubic ends", int(cubic.iterations)),)
+                d = cubic.__dict__  # a frozen dataclass, made here: its figures set in place
+                d["routes"] = _routes(sol) + runs
+                d["iterations"] = int(cubic.iterations) + int(sol.iterations)
+                d["residual_history"] = tuple(float(h) for h in sol.history) + tuple(cubic.residual_history)
+                return cubic
         if raise_on_failure:
             raise _failure(spline, sol)
         return spline
