@@ -9,7 +9,8 @@ is built from its arrays directly.  ``kind="auto"`` takes this route too: on dat
 inflect it means log spirals everywhere; where they do, the compiled solve declines (it checks the
 turning) and the general path puts its clothoid spans in.  Anything the compiled solve declines, or
 does not bring to convergence, goes on in the general path (from the compiled iterate in the second
-case, with the steps it left of ``maxiter``: the cap bounds the steps from one start, both routes together).
+case, with the steps it left of ``maxiter``: the cap bounds the steps from one start, both routes
+together).
 """
 
 from __future__ import annotations
