@@ -493,14 +493,15 @@ def _close(geom: _Geom, iters: int = 6) -> _Geom:
     return geom
 
 
-def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float, work=None):
+def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float, work=None, eq=None):
     """One linearised step: a linear program, min t over x = (δp, δθ, ε, δκ) with |r_k − J_k x| ≤ t on
     the residuals ``sel``, the pattern σ_i (Δκ_i + Δδκ_i) ≥ 0, the closure of a closed contour
     linearised, and a trust region: |δκ − centre| ≤ radius · scale (centre: a change that has the
     pattern), the rotation and scale within 0.05 · min(radius, 1), the shift within the curve's length
     times that.  Returns (x, predicted largest distance on ``sel``), None
     when the program is infeasible; ``work`` (a one-element list), when given, is increased by the
-    programs' sizes (rows × columns, summed over the cutting-plane rounds)."""
+    programs' sizes (rows × columns, summed over the cutting-plane rounds); ``eq``, when given, adds
+    linear equalities (residuals g, rows ∂g/∂x) held as g + (∂g/∂x) x = 0."""
     n = len(cur.L)
     j = cur.rows[sel]
     J = _rows(cur, cur.P, cur.spans[j], cur.t[j], cur.c[j], cur.e[sel])[0]
@@ -549,6 +550,8 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float, work=Non
     up[len(sel):] = dn[len(sel):] = True  # the end points' components: both
     A_eq = b_eq = None
     res, C = _held(cur)
+    if eq is not None:
+        res, C = np.concatenate([res, eq[0]]), np.vstack([C, eq[1]])
     if len(res):
         A_eq, b_eq = np.hstack([C / cn, np.zeros((len(res), 1))]), -res
     cost = np.zeros(n + 6)
@@ -675,6 +678,125 @@ def _split(cur: _Curve, sigma, q, mask, backend):
     t = np.where(inside, np.where(upper, 2.0 * cur.t - 1.0, 2.0 * cur.t), cur.t)
     new = _Curve(kap, L, cur.theta[0], cur.P[0], cur.closed, q, spans, t, backend, cur.hold, families)
     return new, sig
+
+
+def _merge(cur: _Curve, sigma, q, drop, backend):
+    """``cur`` with the interior knots of ``drop`` (a mask over knots 0 … n) removed, the spans either
+    side of each joined: the curve is unchanged where a removed knot's curvature is the linear
+    interpolant in arclength of its kept neighbours' (exact for clothoid spans; other families are
+    measured like any step).  A joined span takes its first span's sign of σ and family (the callers
+    join only spans of one sign and family).  The inverse of :func:`_split`.  Returns (curve, σ)."""
+    keep = ~np.asarray(drop, bool)
+    keep[0] = keep[-1] = True
+    kn = np.flatnonzero(keep)
+    starts = kn[:-1]
+    L = np.add.reduceat(cur.L, starts)
+    s = np.concatenate([[0.0], np.cumsum(cur.L)])
+    new_of = np.cumsum(keep[:-1]) - 1  # each old span's joined span
+    spans = new_of[cur.spans]
+    t = np.clip((s[cur.spans] + cur.t * cur.L[cur.spans] - s[kn[spans]]) / L[spans], 0.0, 1.0)
+    families = tuple(np.array(cur.families, object)[starts])
+    geom = _Geom(cur.kappa[keep], L, cur.theta[0], cur.P[0], cur.closed, cur.hold, families)
+    if cur.closed or cur.hold.any:
+        geom = _close(geom)
+        res, _ = _held(geom, rows=False)
+        if len(res) and not np.max(np.abs(res)) < 1e-12:
+            raise ValueError("the closure or the held end conditions were not restored")
+    new = _Curve(geom.kappa, geom.L, geom.theta[0], geom.P[0], cur.closed, q, spans, t, backend, cur.hold, families)
+    return new, np.asarray(sigma)[starts]
+
+
+def _removal_rows(cur: _Geom, drop):
+    """The equalities that make the knots of ``drop`` removable: each one's curvature the linear
+    interpolant in arclength of the nearest kept knots' either side, g_j = κ_j − (1 − w_j) κ_a − w_j κ_b.
+    Returns (g, ∂g/∂x) in the unknowns of :func:`sensitivity_rows` (the uniform scale leaves g/(1 + ε)
+    zero where g is)."""
+    n = len(cur.L)
+    keep = ~np.asarray(drop, bool)
+    keep[0] = keep[-1] = True
+    idx = np.arange(n + 1)
+    a = np.maximum.accumulate(np.where(keep, idx, -1))
+    b = np.minimum.accumulate(np.where(keep, idx, n + 1)[::-1])[::-1]
+    j = np.flatnonzero(~keep)
+    s = np.concatenate([[0.0], np.cumsum(cur.L)])
+    w = (s[j] - s[a[j]]) / (s[b[j]] - s[a[j]])
+    g = cur.kappa[j] - (1.0 - w) * cur.kappa[a[j]] - w * cur.kappa[b[j]]
+    C = np.zeros((len(j), n + 5))
+    r = np.arange(len(j))
+    C[r, 4 + j] = 1.0
+    C[r, 4 + a[j]] -= 1.0 - w
+    C[r, 4 + b[j]] -= w
+    return g, C
+
+
+def _merge_back(cur: _Curve, sigma, added, q, tol: float, backend, budget):
+    """The knots ``added`` (a mask over knots 0 … n: those the last stage's division put in) removed
+    again wherever the curve stays within ``tol`` with no more extrema.  Greedy and deterministic: the
+    candidates (interior, between spans of one sign of σ and one family) ordered by how far each knot's
+    curvature is from the interpolant of its neighbours' (the cheapest first); the first k of them tried
+    together, k halved after a failure; a trial is one linear program (:func:`_step` on the selected
+    residuals, the pattern held, the removed knots' curvatures made interpolants, :func:`_removal_rows`),
+    the knots removed (:func:`_merge`) and the curve measured, then one more step of the pattern from
+    the joined curve where that is over tol.  ``budget``: programs counted by size as in :func:`_try`.
+    Returns (curve, σ)."""
+    closed = cur.closed
+    ext0 = patterns(cur.kappa, cur.L, closed, 0)[0][1]
+    scale = max(float(np.ptp(cur.kappa)), 1.0 / max(float(cur.L.sum()), 1e-300))
+    fam = np.array(cur.families, object)
+
+    def program(c, sel, sig, radius, eq=None):
+        work = [0]
+        sol = _step(c, sel, sig, np.zeros(len(c.kappa)), radius, scale, work, eq=eq)
+        budget[0] -= max(1.0, work[0] / _PROGRAM)
+        return sol
+
+    def candidates(c, sig, add, fam):
+        ok = np.asarray(add, bool).copy()
+        ok[0] = ok[-1] = False
+        ok[1:-1] &= (sig[:-1] == sig[1:]) & (fam[:-1] == fam[1:])
+        w = c.L[:-1] / (c.L[:-1] + c.L[1:])  # knot i's place between knots i − 1 and i + 1
+        dev = np.zeros(len(c.kappa))
+        dev[1:-1] = np.abs(c.kappa[1:-1] - (1.0 - w) * c.kappa[:-2] - w * c.kappa[2:])
+        j = np.flatnonzero(ok)
+        return j[np.argsort(dev[j], kind="stable")]
+
+    def trial(c, sig, drop):
+        g, C = _removal_rows(c, drop)
+        sol = program(c, _select(c, tol, np.zeros(len(q), bool)), sig, max(2.0 * float(np.max(np.abs(g))) / scale, 0.01),
+                      eq=(g, C))
+        if sol is None or sol[1] > tol:
+            return None
+        try:
+            new, nsig = _merge(_apply(c, sol[0], q, backend), sig, q, drop, backend)
+            if new.dmax > tol and budget[0] > 0:  # one step of the pattern from the joined curve
+                sol = program(new, _select(new, tol, np.zeros(len(q), bool)), nsig, 0.01)
+                if sol is None or sol[1] > tol:
+                    return None
+                new = _apply(new, sol[0], q, backend)
+        except ValueError:  # the closure not restored, or a span leaving its family
+            return None
+        if new.dmax > tol or patterns(new.kappa, new.L, closed, 0)[0][1] > ext0:
+            return None
+        return new, nsig
+
+    size = None
+    while budget[0] > 0:
+        cand = candidates(cur, sigma, added, fam)
+        if not len(cand):
+            break
+        size = len(cand) if size is None else min(size, len(cand))
+        drop = np.zeros(len(cur.kappa), bool)
+        drop[cand[:size]] = True
+        out = trial(cur, sigma, drop)
+        if out is not None:
+            keep = ~drop
+            cur, sigma = out
+            added, fam = np.asarray(added, bool)[keep], fam[keep[:-1]]
+        elif size == 1:
+            break
+        else:
+            size = (size + 1) // 2
+    return cur, sigma
 
 
 def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12, budget=None, splits: int = 0,
@@ -837,7 +959,7 @@ def _polish(base: _Curve, sigma, q, tol: float, backend, budget, steps: int = 8,
 
 def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floor: Optional[int] = None,
                  hold: Optional[Hold] = None, descent: int = 2, max_programs: int = 48, refine_programs: int = 24,
-                 near_miss: float = 1.3, polish_programs: int = 24):
+                 near_miss: float = 1.3, polish_programs: int = 24, merge_programs: int = 12):
     """The clothoid fit ``state`` (within ``tol`` of q) with as few curvature extrema as the bisections over
     two hierarchies of simpler patterns find within ``tol`` (:func:`patterns`, then
     :func:`persistence_patterns` below the best so far); (state, spans, t, distances), or None when none
@@ -864,6 +986,9 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
     polish_programs : int
         Linear programs more for the last stage: from the fairest curve found, every span divided in two,
         steps holding every residual towards its own simpler patterns (:func:`_polish`).
+    merge_programs : int
+        Linear programs more to remove the knots the last stage added wherever the curve stays within
+        tol with its pattern (:func:`_merge_back`; 0: the last stage's curve as it is).
     """
     closed = state.closed
     kappa = state.curvature().copy()
@@ -940,6 +1065,7 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
     # while the stage's programs last
     budget[0] = int(polish_programs)  # its own programs (none left over from the stages before)
     cur = best if best is not None else base
+    added = polished = None  # the knots the division put in (a mask over the knots); the pattern met
     while budget[0] > 0 and best_ext > floor:
         if len(cur.L) < 2 * n0 and 2 * len(cur.L) <= 400:
             try:
@@ -947,8 +1073,10 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
             except ValueError:
                 break
             twice = True
+            div = np.zeros(2 * len(cur.L) + 1, bool)
+            div[1::2] = True
         else:
-            half, twice = cur, False
+            half, twice, div = cur, False, added
         cands = {}  # the nearest simpler pattern of each hierarchy, the smoothed curvature's first
         smoothed = patterns(cur.kappa, cur.L, closed, floor)
         for pats in (smoothed, persistence_patterns(np.diff(cur.kappa), closed, floor)):
@@ -967,6 +1095,11 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
             break
         # (the pattern met bounds its extrema; its own signs may count differences at round-off as more)
         cur, best, best_ext = nxt, nxt, ext
+        added, polished = div, np.repeat(sig, 2) if twice else sig
+    # the knots the last stage added removed again where the curve stays within tol with its pattern
+    if added is not None and merge_programs > 0:
+        budget[0] = float(merge_programs)
+        best, _ = _merge_back(best, polished, added, q, tol, backend, budget)
     if best is None:
         return None
     return best.state, best.spans, best.t, best.d
