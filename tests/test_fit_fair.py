@@ -149,6 +149,64 @@ def test_split_keeps_the_curve_and_its_pattern(fam):
     assert np.allclose(pts[0], pts[1], atol=1e-10)
 
 
+@pytest.mark.parametrize("fam,closed", [("clothoid", False), ("clothoid", True), ("logspiral", False), ("lac:2", False)])
+def test_merge_undoes_split(fam, closed):
+    # knots put in by _split at the middles of spans and removed again by _merge: the same knots, span
+    # lengths, pattern and distances (the kept knots' values are the old ones, for every family)
+    rng = np.random.default_rng(4)
+    n = 6
+    kap, L = np.sort(rng.uniform(0.5, 2.0, n + 1)), rng.uniform(0.3, 1.0, n)
+    if closed:  # a circle's knots perturbed, then closed by the fair step's own Newton
+        kap, L = 1.0 + 0.05 * rng.normal(size=n + 1), np.full(n, 2 * np.pi / n)
+        kap[-1] = kap[0]
+    fams = (fam,) * n
+    geom = F._Geom(kap, L, 0.2, [0.1, -0.3], closed, families=fams)
+    if closed:
+        geom = F._close(geom)
+    st = _make_state(fams, geom.kappa, geom.L, geom.theta, geom.P, closed)
+    k, t = rng.integers(0, n, 30), rng.uniform(0, 1, 30)
+    q = _evaluate(st, st.u, k, t)["p"] + 1e-3 * rng.normal(size=(30, 2))
+    cur = F._Curve(geom.kappa, geom.L, float(geom.theta[0]), geom.P[0], closed, q, k, t, "numpy", families=fams)
+    sig = np.sign(np.diff(cur.kappa) + 1e-300)
+    mask = np.array([True, False, True, True, False, True])
+    half, sig2 = F._split(cur, sig, q, mask, "numpy")
+    drop = np.zeros(len(half.kappa), bool)
+    first = np.concatenate([[0], np.cumsum(1 + mask.astype(int))])[:-1]
+    drop[first[mask] + 1] = True  # the knots _split put in
+    back, sig3 = F._merge(half, sig2, q, drop, "numpy")
+    assert np.allclose(back.kappa, cur.kappa, rtol=0, atol=1e-12) and np.allclose(back.L, cur.L, rtol=0, atol=1e-12)
+    assert np.array_equal(sig3, sig) and np.allclose(back.d, cur.d, atol=1e-10)
+
+
+def test_removal_rows_make_a_knot_removable_without_moving_the_curve():
+    # a clothoid knot moved onto its neighbours' interpolant by a change x with g + (dg/dx) x = 0 (the
+    # equalities _merge_back adds to its program): removing it then leaves every point of the curve
+    # where it was, at the same arclength; and g is zero where the knot is on the interpolant already
+    rng = np.random.default_rng(8)
+    n = 7
+    kap, L = rng.uniform(-1.0, 1.5, n + 1), rng.uniform(0.3, 1.0, n)
+    q = rng.normal(size=(12, 2))
+    cur = F._Curve(kap, L, 0.3, np.zeros(2), False, q, rng.integers(0, n, 12), rng.uniform(0, 1, 12), "numpy")
+    drop = np.zeros(n + 1, bool)
+    drop[[2, 3, 5]] = True  # two neighbours and one alone
+    g, C = F._removal_rows(cur, drop)
+    x = np.zeros(n + 5)
+    x[4:] = np.linalg.lstsq(C[:, 4:], -g, rcond=None)[0]
+    moved = F._apply(cur, x, q, "numpy")
+    assert np.allclose(F._removal_rows(moved, drop)[0], 0.0, atol=1e-12)
+    back, _ = F._merge(moved, np.ones(n), q, drop, "numpy")
+    s_old = np.concatenate([[0.0], np.cumsum(moved.L)])
+    s_new = np.concatenate([[0.0], np.cumsum(back.L)])
+    xs = np.linspace(0, L.sum(), 37)[1:-1]
+    pts = []
+    for s_, c in ((s_old, moved), (s_new, back)):
+        j = np.minimum(np.searchsorted(s_, xs, side="right") - 1, len(c.L) - 1)
+        pts.append(_evaluate(c.state, c.state.u, j, (xs - s_[j]) / c.L[j])["p"])
+    assert np.allclose(pts[0], pts[1], atol=1e-12)
+    g0, _ = F._removal_rows(back, np.zeros(len(back.kappa), bool))
+    assert len(g0) == 0
+
+
 def test_end_point_distance_is_exact_in_the_linear_program():
     # the last data point lies beyond the curve's end, at 1/32 of a turn from its tangent (between the
     # octagon's directions): with no step allowed the program's largest distance is the measured one
@@ -265,11 +323,22 @@ def test_steps_holding_every_residual_reach_the_exact_curves_extrema(monkeypatch
         found.append(out is not None)
         return out
 
+    merged = []
+    merge_back = F._merge_back
+
+    def merges(cur, *a, **k):  # the last stage's added knots removed again: spans before and after
+        out = merge_back(cur, *a, **k)
+        merged.append((len(cur.L), len(out[0].L)))
+        return out
+
     monkeypatch.setattr(F, "_polish", counted)
+    monkeypatch.setattr(F, "_merge_back", merges)
     res = ss.fit(q, tol, closed=closed)
     d, sag = brute_distance(res.spline, q)
     assert res.max_distance <= tol and d <= tol + sag
     assert res.fairness["extrema"] <= ext and any(found)
+    # (52 spans after the division, 31 merged back: the grown fit had 26)
+    assert merged and merged[-1][1] < 0.75 * merged[-1][0] and res.n_spans == merged[-1][1]
 
 
 def test_polish_gate_is_a_relaxation_of_the_whole_program(monkeypatch):
