@@ -17,8 +17,9 @@ than the exact curve, how far the exact curve and the best curve of its curvatur
 noisy data (:func:`exact_bound`), and whether that search's last curve is first-order stationary
 (:func:`first_order`); with ``--polish``, where the linear model still sees a curve within tol, the search
 is continued holding every residual (:func:`polish_steps`).  With ``--last-stage`` each case is fitted
-twice with the fair step on, interleaved: without its last stage (``fair_extrema(polish_programs=0)``)
-and as it is (:func:`run_last_stage`), to measure that stage alone: extrema, spans and CPU time per case.
+three times with the fair step on, interleaved: without its last stage (``fair_extrema(polish_programs=0)``),
+with it but its added knots not merged back (``merge_programs=0``), and as it is (:func:`run_last_stage`),
+to measure that stage and the merge alone: extrema, spans and CPU time per case.
 """
 
 from __future__ import annotations
@@ -384,15 +385,17 @@ def run(seeds, n, bound: bool = True, own: bool = True, polish: int = 0, only=No
 
 
 def run_last_stage(seeds, n, own: bool = True, only=None):
-    """Each case fitted with the fair step without its last stage and as it is, interleaved."""
+    """Each case fitted with the fair step without its last stage, with it but its added knots not merged
+    back (``merge_programs=0``), and as it is, interleaved."""
     rows = []
     cases = [c for s in seeds for c in held_out_cases(s, n)] + (list(own_cases()) if own else [])
     for info, q, tol, clean in cases:
         if only and (info["set"].split()[-1], info["family"], str(info["m"])) not in only:
             continue
         a = one(q, tol, info["closed"], True, dict(polish_programs=0))
+        u = one(q, tol, info["closed"], True, dict(merge_programs=0))
         b = one(q, tol, info["closed"], True)
-        rows.append(dict(info, old=a, new=b))
+        rows.append(dict(info, old=a, unmerged=u, new=b))
         print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
     return rows
 
@@ -407,42 +410,51 @@ def report_last_stage(rows, load) -> str:
     same = [r for r in rows if fair(r["old"], r)]
     out = ["# The fair step's last stage (steps holding every residual, `fit_fair._polish`): without and with it "
            "(benchmarks/bench_fit_fair.py --last-stage)", "",
-           f"Machine load average: {load} (2 cores shared). CPU time (`time.process_time`), the two fits of a case "
-           "interleaved in one process, both with the fair step: *without* `fair_extrema(polish_programs=0)`, *with* "
-           "as it is.", "",
-           "| | without the last stage | with it |", "|---|---|---|",
+           f"Machine load average: {load} (2 cores shared). CPU time (`time.process_time`), the three fits of a case "
+           "interleaved in one process, all with the fair step: *without* `fair_extrema(polish_programs=0)`, *not "
+           "merged* `fair_extrema(merge_programs=0)` (the last stage's added knots kept), *with* as it is.", "",
+           "| | without the last stage | with it, not merged back | with it |", "|---|---|---|---|",
            f"| cases within tol | {sum(r['old']['ok'] for r in rows)} of {len(rows)} | "
-           f"{sum(r['new']['ok'] for r in rows)} of {len(rows)} |",
+           f"{sum(r['unmerged']['ok'] for r in rows)} of {len(rows)} | {sum(r['new']['ok'] for r in rows)} of {len(rows)} |",
            f"| no more extrema than the exact curve | {sum(fair(r['old'], r) for r in rows)} | "
-           f"{sum(fair(r['new'], r) for r in rows)} |",
+           f"{sum(fair(r['unmerged'], r) for r in rows)} | {sum(fair(r['new'], r) for r in rows)} |",
            f"| extrema over the exact curve's, summed | {sum(max(0, r['old']['ext'] - r['exact']) for r in rows)} | "
+           f"{sum(max(0, r['unmerged']['ext'] - r['exact']) for r in rows)} | "
            f"{sum(max(0, r['new']['ext'] - r['exact']) for r in rows)} |",
+           f"| spans summed | {sum(r['old']['spans'] for r in rows)} | {sum(r['unmerged']['spans'] for r in rows)} | "
+           f"{sum(r['new']['spans'] for r in rows)} |",
            f"| CPU s summed, all cases (fair step's own) | {cpu(rows, 'old', 'cpu'):.2f} "
-           f"({cpu(rows, 'old', 'fair_cpu'):.2f}) | "
+           f"({cpu(rows, 'old', 'fair_cpu'):.2f}) | {cpu(rows, 'unmerged', 'cpu'):.2f} "
+           f"({cpu(rows, 'unmerged', 'fair_cpu'):.2f}) | "
            f"{cpu(rows, 'new', 'cpu'):.2f} ({cpu(rows, 'new', 'fair_cpu'):.2f}) |",
            f"| CPU s summed, the {len(same)} cases fair without it (fair step's own) | {cpu(same, 'old', 'cpu'):.2f} "
-           f"({cpu(same, 'old', 'fair_cpu'):.2f}) | {cpu(same, 'new', 'cpu'):.2f} "
+           f"({cpu(same, 'old', 'fair_cpu'):.2f}) | {cpu(same, 'unmerged', 'cpu'):.2f} "
+           f"({cpu(same, 'unmerged', 'fair_cpu'):.2f}) | {cpu(same, 'new', 'cpu'):.2f} "
            f"({cpu(same, 'new', 'fair_cpu'):.2f}) |",
            f"| CPU s largest fit | {max(r['old']['cpu'] for r in rows):.2f} | "
-           f"{max(r['new']['cpu'] for r in rows):.2f} |",
+           f"{max(r['unmerged']['cpu'] for r in rows):.2f} | {max(r['new']['cpu'] for r in rows):.2f} |",
            "", "Cases the last stage changed:", "",
-           "| set | family | points | noise | exact extrema | without: extrema, spans, d/tol, CPU s | with: extrema, "
-           "spans, d/tol, CPU s |", "|---|---|---|---|---|---|---|"]
+           "| set | family | points | noise | exact extrema | without: extrema, spans, d/tol, CPU s | not merged: "
+           "extrema, spans, d/tol, CPU s | with: extrema, spans, d/tol, CPU s |", "|---|---|---|---|---|---|---|---|"]
 
     def cell(x):
         if not x["ok"]:
             return f"NOT within tol: {x.get('error', 'd/tol %.3f' % x.get('d', float('nan')))}"
         return f"{x['ext']}, {x['spans']}, {x['d']:.3f}, {x['cpu']:.2f}"
 
+    def key(x):
+        return x.get("ext"), x.get("spans")
+
     for r in rows:
-        if (r["old"].get("ext"), r["old"].get("spans")) != (r["new"].get("ext"), r["new"].get("spans")):
+        if len({key(r["old"]), key(r["unmerged"]), key(r["new"])}) > 1:
             out.append(f"| {r['set']} | {r['family']} | {r['m']} | {r['noise']:g} | {r['exact']} | {cell(r['old'])} | "
-                       f"{cell(r['new'])} |")
+                       f"{cell(r['unmerged'])} | {cell(r['new'])} |")
     out += ["", "Every case (extrema, spans, d/tol, CPU s; the fair step's own CPU s):", "",
-            "| set | family | points | noise | exact | without | with |", "|---|---|---|---|---|---|---|"]
+            "| set | family | points | noise | exact | without | not merged | with |", "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         out.append(f"| {r['set']} | {r['family']} | {r['m']} | {r['noise']:g} | {r['exact']} | {cell(r['old'])}; "
-                   f"{r['old']['fair_cpu']:.2f} | {cell(r['new'])}; {r['new']['fair_cpu']:.2f} |")
+                   f"{r['old']['fair_cpu']:.2f} | {cell(r['unmerged'])}; {r['unmerged']['fair_cpu']:.2f} | "
+                   f"{cell(r['new'])}; {r['new']['fair_cpu']:.2f} |")
     return "\n".join(out) + "\n"
 
 

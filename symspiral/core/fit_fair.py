@@ -79,7 +79,6 @@ _STALLS = 3  # steps in a row that gained under 0.3 % of tol: a pattern given up
 _ONE_SIDED = 0.25  # a residual beyond this fraction of the largest keeps only its own side's row
 _PROGRAM = 60_000  # rows × columns of the linear programs a fair step's budget counts as one
 _WARM_CUTS = True  # cutting-plane rounds on the program solved (False: each a fresh program)
-_TIE = 0.0  # a cost on the step's size (× the largest residual, per knot): the least change among a program's optima
 _FAR = 3.0  # a last-stage relaxation this many times tol: the next pattern from that curve not tried
 
 
@@ -558,22 +557,6 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float, work=Non
     cost = np.zeros(n + 6)
     cost[-1] = 1.0
     bounds = np.column_stack([np.append(lo * cn, 0.0), np.append(hi * cn, np.inf)])
-    extra = np.zeros((0, 0))
-    if _TIE > 0.0:  # u_i ≥ |δκ_i − centre_i| / scale, at a cost small against t's: the least change among the optima
-        u = n + 1
-        T = np.zeros((2 * u, n + 6 + u))
-        i1 = np.arange(u)
-        T[i1, 4 + i1], T[u + i1, 4 + i1] = 1.0 / cn[4 + i1], -1.0 / cn[4 + i1]
-        T[i1, n + 6 + i1] = T[u + i1, n + 6 + i1] = -scale
-        tie_b = np.concatenate([centre, -centre])
-        cost = np.concatenate([cost, np.full(u, _TIE * big / u)])
-        bounds = np.vstack([bounds, np.column_stack([np.zeros(u), np.full(u, np.inf)])])
-        extra = np.zeros((1, u))
-        D = np.hstack([D, np.zeros((n, u))])
-        if A_eq is not None:
-            A_eq = np.hstack([A_eq, np.zeros((len(A_eq), u))])
-    pad = lambda M: np.hstack([M, np.zeros((len(M), extra.shape[1]))]) if extra.shape[1] else M  # noqa: E731
-    ncol = len(cost)
     # one program for the cutting-plane rounds, the violated rows added to it in place and HiGHS going on
     # from the optimal basis kept (:class:`symspiral.core.lp.Dual`; _WARM_CUTS False: a fresh program
     # each round)
@@ -582,21 +565,20 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float, work=Non
     add_up = add_dn = np.zeros(len(r), bool)  # (the rows each round adds to the program solved)
     for _ in range(4):
         if prog is None or not _WARM_CUTS:
-            A_ub = np.vstack([pad(np.hstack([-A[up], -one[up]])), pad(np.hstack([A[dn], -one[dn]])), D]
-                             + ([T] if _TIE > 0.0 else []))
-            b_ub = np.concatenate([-r[up], r[dn], sigma * np.diff(cur.kappa)] + ([tie_b] if _TIE > 0.0 else []))
+            A_ub = np.vstack([np.hstack([-A[up], -one[up]]), np.hstack([A[dn], -one[dn]]), D])
+            b_ub = np.concatenate([-r[up], r[dn], sigma * np.diff(cur.kappa)])
             prog = lp.Dual(cost, A_ub, b_ub, A_eq, b_eq, bounds)
             rows = A_ub.shape[0]
         else:
-            prog.add_rows(pad(np.vstack([np.hstack([-A[add_up], -one[add_up]]), np.hstack([A[add_dn], -one[add_dn]])])),
+            prog.add_rows(np.vstack([np.hstack([-A[add_up], -one[add_up]]), np.hstack([A[add_dn], -one[add_dn]])]),
                           np.concatenate([-r[add_up], r[add_dn]]))
             rows += int(add_up.sum() + add_dn.sum())
         if work is not None:
-            work[0] += rows * ncol
+            work[0] += rows * (n + 6)
         z = prog.solve()
         if z is None:
             return None
-        x, t = z[:n + 5], z[n + 5]
+        x, t = z[:-1], z[-1]
         v = r - A @ x
         over = abs(t) * 1e-6 + 1e-15
         add_up, add_dn = ~up & (v > t + over), ~dn & (-v > t + over)
