@@ -129,22 +129,12 @@ def one(q, tol, closed, fair: bool, options=None) -> dict:
                 ext=res.fairness["extrema"], loops=len(res.spline.warnings), cpu=cpu, fair_cpu=spent[0], **count)
 
 
-def exact_bound(clean, q, tol, closed, iterations: int = 25, polish: int = 0, divide: int = 0) -> dict:
-    """Why a fit has more extrema than the exact curve: the exact curve's own largest distance to the
-    noisy data (against 40 samples per point of a cubic spline through the clean points), and the least
-    largest distance reached by clothoid splines with the exact curve's curvature pattern: the clean data
-    fitted within tol/100, each span divided in up to 4 (the curve unchanged; to some 240 spans), then linearised minimax steps
-    with that pattern held (symspiral.core.fit_fair's linear programs; stopped within tol), the spans of the points
-    over 0.9 tol halved where the steps stall (up to three times, at most 400 spans).  A search, not a proof: its
-    least distance bounds the least one of the pattern from above only.  Where it ends over tol, its last curve
-    is tested to first order (:func:`first_order`), and with ``polish`` > 0, where that test's linear model sees
-    a curve within tol, up to ``polish`` more steps are taken by :func:`polish_steps`."""
+def exact_distances(clean, q, closed) -> np.ndarray:
+    """Each noisy point's distance to the exact curve (a cubic spline through the clean points, 40
+    samples per point, the nearest of the two chords beside the nearest sample): where the largest is
+    within tol the exact curve itself is a curve of its pattern within tol (a witness), else it is none."""
     from scipy.interpolate import CubicSpline
     from scipy.spatial import cKDTree
-
-    from symspiral.core import fit_fair as F
-    from symspiral.core import fit_grow as G
-    from symspiral.core.problem import Frame
 
     u = np.arange(len(clean) + int(closed))
     pts = np.vstack([clean, clean[:1]]) if closed else clean
@@ -156,6 +146,24 @@ def exact_bound(clean, q, tol, closed, iterations: int = 25, polish: int = 0, di
         p0, e = dense[a], dense[a + 1] - dense[a]
         t = np.clip(np.einsum("ij,ij->i", q - p0, e) / np.einsum("ij,ij->i", e, e), 0, 1)
         best = np.minimum(best, np.hypot(*(q - p0 - t[:, None] * e).T))
+    return best
+
+
+def exact_bound(clean, q, tol, closed, iterations: int = 25, polish: int = 0, divide: int = 0) -> dict:
+    """Why a fit has more extrema than the exact curve: the exact curve's own largest distance to the
+    noisy data (against 40 samples per point of a cubic spline through the clean points), and the least
+    largest distance reached by clothoid splines with the exact curve's curvature pattern: the clean data
+    fitted within tol/100, each span divided in up to 4 (the curve unchanged; to some 240 spans), then linearised minimax steps
+    with that pattern held (symspiral.core.fit_fair's linear programs; stopped within tol), the spans of the points
+    over 0.9 tol halved where the steps stall (up to three times, at most 400 spans).  A search, not a proof: its
+    least distance bounds the least one of the pattern from above only.  Where it ends over tol, its last curve
+    is tested to first order (:func:`first_order`), and with ``polish`` > 0, where that test's linear model sees
+    a curve within tol, up to ``polish`` more steps are taken by :func:`polish_steps`."""
+    from symspiral.core import fit_fair as F
+    from symspiral.core import fit_grow as G
+    from symspiral.core.problem import Frame
+
+    best = exact_distances(clean, q, closed)
     frame = Frame.of(q)
     qf, cf, tf = frame.to_frame(q), frame.to_frame(clean), tol / frame.scale
     g = G.prune(cf, cf, G.grow(cf, cf, 0.01 * tf, "clothoid", closed, None, "numpy"), 0.01 * tf, "clothoid", closed,
@@ -376,7 +384,7 @@ def run(seeds, n, bound: bool = True, own: bool = True, polish: int = 0, only=No
             continue
         a = one(q, tol, info["closed"], True)  # interleaved: with, then without, the fair step
         b = one(q, tol, info["closed"], False)
-        row = dict(info, new=a, old=b)
+        row = dict(info, new=a, old=b, exact_d=float(exact_distances(clean, q, info["closed"]).max() / tol))
         if bound and a["ok"] and a["ext"] > info["exact"]:
             row["bound"] = exact_bound(clean, q, tol, info["closed"], polish=polish, divide=divide)
         rows.append(row)
@@ -489,6 +497,12 @@ def report(rows, load) -> str:
     out.append(f"| **all** | | | {tot['n']} | {tot['okn']} / {tot['oko']} | {tot['fn']} / {tot['fo']} | "
                f"{tot['xn']} / {tot['xo']} | {statistics.median(cn):.2f} / {statistics.median(co):.2f} | "
                f"{max(cn):.2f} / {max(co):.2f} |")
+    wit = [r for r in rows if r.get("exact_d", np.inf) <= 1.0]
+    out += ["", f"The exact curve itself within tol of the noisy data (`exact_distances`: a curve of its pattern within "
+            f"tol is known to exist): {len(wit)} of {len(rows)} cases, of which the fit with the fair step has no more "
+            f"extrema than the exact curve in {sum(fair(r, 'new') for r in wit)}; in the other "
+            f"{len(rows) - len(wit)} the exact curve is {min((r['exact_d'] for r in rows if r not in wit), default=0):.2f}"
+            f"–{max((r['exact_d'] for r in rows if r not in wit), default=0):.2f} × tol from them (no witness)."]
     out += ["", f"The fair step's own CPU time (`symspiral.core.fit_fair.fair_fit`, timed inside the fits above): "
             f"{100 * share:.0f} % of the fits' CPU time summed over all cases; per case median "
             f"{100 * statistics.median(shares):.0f} %, largest {100 * shares[-1]:.0f} %.", ""]
@@ -535,9 +549,10 @@ def report(rows, load) -> str:
                     f", divided {d:.5f} ({k})" for d, k in b["divided"])
             out.append(f"| {r['set']} | {r['family']} | {r['m']} | {r['noise']:g} | {r['exact']} | {r['new']['ext']} | "
                        f"{b['exact_d']:.3f}, {b['exact_over']} | {b['pattern_d']:.4f} ({b['spans']}){pol} | {fo} |")
-    out += ["", "Every case (with the fair step, also its programs: steps / solves / projections):", "",
-            "| set | family | points | noise | exact extrema | with: extrema, spans, d/tol, CPU s | "
-            "without: extrema, spans, d/tol, CPU s |", "|---|---|---|---|---|---|---|"]
+    out += ["", "Every case (the exact curve's largest distance to the noisy data; with the fair step, also its programs: "
+            "steps / solves / projections):", "",
+            "| set | family | points | noise | exact extrema | exact curve: d/tol | with: extrema, spans, d/tol, CPU s | "
+            "without: extrema, spans, d/tol, CPU s |", "|---|---|---|---|---|---|---|---|"]
 
     def cell(x):
         if not x["ok"]:
@@ -546,8 +561,8 @@ def report(rows, load) -> str:
         return f"{x['ext']}, {x['spans']}, {x['d']:.2f}, {x['cpu']:.2f}{lps}"
 
     for r in rows:
-        out.append(f"| {r['set']} | {r['family']} | {r['m']} | {r['noise']:g} | {r['exact']} | {cell(r['new'])} | "
-                   f"{cell(r['old'])} |")
+        out.append(f"| {r['set']} | {r['family']} | {r['m']} | {r['noise']:g} | {r['exact']} | {r['exact_d']:.3f} | "
+                   f"{cell(r['new'])} | {cell(r['old'])} |")
     return "\n".join(out) + "\n"
 
 
