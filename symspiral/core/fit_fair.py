@@ -19,7 +19,10 @@ span divided in two, the nearest simpler pattern of each of its own hierarchies 
 hold every residual (:func:`_polish`: no point comes up unseen between steps, each step measured and
 shortened when the whole one is no nearer), again from each curve found while the stage's own programs
 last; a pattern costs one small program when a relaxation of its first step (a few residuals per span)
-is over tol already.
+is over tol already.  Then the knots that division put in are removed again wherever the curve stays
+within tol with its pattern (:func:`_merge_back`: in one program the removed knots' curvatures held on
+the interpolant of their neighbours', so that removing them, :func:`_merge`, leaves a clothoid spline
+as it is; greedy, the knots nearest that interpolant first).
 
 For one pattern the curve is moved by sequential linear programming: the knot curvatures κ_i, a
 rigid motion (δp_0, δθ_0) and a uniform scale ε (lengths L_i(1+ε), curvatures κ_i/(1+ε)) are the
