@@ -83,13 +83,8 @@ def graded_nodes(panels: int, grade: int, order: int = _GL_ORDER):
     geometrically, in |grade| + 1 pieces instead of about 2^|grade| uniform panels."""
     if grade == 0:
         return gauss_nodes(panels, order)
-    k = abs(grade)
-    h = 0.5 ** np.arange(k + 1)  # distances of the pieces' edges from the graded end: 1, 1/2, ..., 2^-k
-    edges = np.concatenate([1.0 - h, [1.0]])
+    e = _graded_edges(panels, abs(grade))
     x, w = np.polynomial.legendre.leggauss(order)
-    sub = np.linspace(0.0, 1.0, panels + 1)
-    e = (edges[:-1, None] + np.diff(edges)[:, None] * sub[None, :]).ravel()
-    e = np.unique(np.concatenate([e, [1.0]]))
     width = np.diff(e)[:, None]
     nodes = (e[:-1, None] + 0.5 * width * (x + 1.0)).ravel()
     weights = (0.5 * width * w).ravel()
@@ -98,6 +93,28 @@ def graded_nodes(panels: int, grade: int, order: int = _GL_ORDER):
     nodes, weights = np.ascontiguousarray(nodes), np.ascontiguousarray(weights)
     nodes.flags.writeable = weights.flags.writeable = False
     return nodes, weights
+
+
+@functools.lru_cache(maxsize=256)
+def _graded_edges(panels: int, grade: int) -> np.ndarray:
+    """Panel edges (increasing, from 0 to 1) of the mesh of :func:`graded_nodes` graded towards t = 1
+    (``grade`` > 0 levels); the mesh towards t = 0 is its mirror image, 1 − edges[::-1]."""
+    h = 0.5 ** np.arange(grade + 1)  # distances of the pieces' edges from the graded end: 1, 1/2, ..., 2^-k
+    edges = np.concatenate([1.0 - h, [1.0]])
+    sub = np.linspace(0.0, 1.0, panels + 1)
+    e = (edges[:-1, None] + np.diff(edges)[:, None] * sub[None, :]).ravel()
+    e = np.unique(np.concatenate([e, [1.0]]))
+    e.flags.writeable = False
+    return e
+
+
+def graded_edges(panels: int, grade: int) -> np.ndarray:
+    """Panel edges (increasing, 0 to 1) of the mesh of :func:`graded_nodes` (``grade`` of either sign):
+    each panel's ``order`` nodes of :func:`graded_nodes` lie in it, in order."""
+    if grade == 0:
+        return np.linspace(0.0, 1.0, panels + 1)
+    e = _graded_edges(panels, abs(grade))
+    return e if grade > 0 else 1.0 - e[::-1]
 
 
 def place_span(z, dz, phi1, dphi1, theta_a, theta_b, dx, dy) -> dict:
@@ -406,20 +423,26 @@ class FamilyKernels:
         inside = (t >= 0.0) & (t <= 1.0)
         g = np.where(inside, table.group[index], -1)
         whole = len(table.groups) == 1 and inside.all() and bool((table.group >= 0).all())
-        for k, (p, C, cum) in enumerate(table.groups):
+        for k, (p, C, cum, edges) in enumerate(table.groups):
             sel = np.arange(len(t)) if whole else np.flatnonzero(g == k)
             loc = table.local[index[sel]]
             for lo in range(0, len(sel), _POINT_CHUNK):
                 j, li = sel[lo : lo + _POINT_CHUNK], loc[lo : lo + _POINT_CHUNK]
-                x = t[j] * p
-                kp = np.minimum(x.astype(np.int64), p - 1)
+                if edges is None:  # uniform panels of width 1/p
+                    x = t[j] * p
+                    kp = np.minimum(x.astype(np.int64), p - 1)
+                    tau, half, t0 = 2.0 * (x - kp) - 1.0, 0.5 / p, kp / p
+                else:  # a graded mesh: panel k between edges[k] and edges[k + 1]
+                    kp = np.clip(np.searchsorted(edges, t[j], side="right") - 1, 0, p - 1)
+                    t0 = edges[kp]
+                    width = edges[kp + 1] - t0
+                    tau, half = 2.0 * (t[j] - t0) / width - 1.0, 0.5 * width
                 if C is not None:  # the series' integrals on the partial panel
-                    basis = _integrated_legendre(2.0 * (x - kp) - 1.0)  # (order, m)
-                    out[:, j] = cum[:o, li, kp] + (0.5 / p) * np.einsum("omn,nm->om", C[:o, li, kp], basis)
+                    basis = _integrated_legendre(tau)  # (order, m)
+                    out[:, j] = cum[:o, li, kp] + half * np.einsum("omn,nm->om", C[:o, li, kp], basis)
                     continue
-                # Gauss on [kh, t]: the span's own panel rule on a part of one panel
+                # Gauss on [t0, t]: the span's own panel rule on a part of one panel
                 s = index[j]
-                t0 = kp / p
                 frac, wt = _unit_gauss()
                 h = t[j] - t0
                 q = self._span(t0[None] + h[None] * frac[:, None], a[None, s], b[None, s], L[None, s],
@@ -524,8 +547,9 @@ def _integrated_legendre(tau: np.ndarray, order: int = _GL_ORDER) -> np.ndarray:
 class _PointTable:
     """Per-span integrals of the integrand g and ∂g/∂(a, b, L) on composite Gauss–Legendre panels.
 
-    ``groups``: per panel count p, ``(p, C, cum)``: cum (8, k, p) the integrals of the rows (g_x, g_y,
-    ∂g_x/∂(a, b, L), ∂g_y/∂(a, b, L)) over the panels before each of the group's k spans' panels, and
+    ``groups``: per mesh, ``(p, C, cum, edges)``: p panels, uniform (``edges`` None) or of a mesh graded
+    towards an end (``edges`` (p + 1,), :func:`graded_edges`); cum (8, k, p) the integrals of the rows (g_x,
+    g_y, ∂g_x/∂(a, b, L), ∂g_y/∂(a, b, L)) over the panels before each of the group's k spans' panels, and
     C (8, k, p, order) their Legendre coefficients on each panel, or None where the series are not
     resolved (partial panels by Gauss, :meth:`FamilyKernels.chord_points`); ``group``, ``local`` (n,):
     each span's group (−1: past the panel cap) and place in it."""
@@ -553,10 +577,13 @@ def _point_table(fk: FamilyKernels, a, b, L, span) -> _PointTable:
 
     Panels start as for the chord (:meth:`FamilyKernels.panels_per_span`) and are doubled, per span, until
     on every panel the last two coefficients of g bound the interpolant's error on a partial panel,
-    (|c_14| + |c_15|) h / 16, below 2e-16 L.  A span not resolved after ``_SERIES_TRIES`` doublings (an end
-    value near a pole, where the integrand has an end singularity) takes the panels of its converged chord
-    (:meth:`FamilyKernels._adaptive`, which also reports or NaNs a span past the panel cap) and Gauss on
-    the partial panel."""
+    (|c_14| + |c_15|) h / 16, below 2e-16 L.  A span not resolved after ``_SERIES_TRIES`` doublings takes
+    the panels of its converged chord (:meth:`FamilyKernels._adaptive`, which also reports or NaNs a span
+    past the panel cap) and Gauss on the partial panel.  A span whose mesh is graded towards an end value
+    near a pole (:meth:`FamilyKernels.grading`) is tabulated on the graded mesh of its converged chord:
+    the series where that bound holds on each of its panels, else Gauss on the partial panel (a part
+    [e_k, t] of panel k lies no nearer the singularity beyond the panel's end, relative to its width,
+    than the panel, on which the chord's 16-node rule has converged)."""
     # (the kernels by their bundle, kept alive with the entry, and the member's values; the spans by value)
     key = (id(fk._span), fk.family.key, fk.bound, _CAP_POLICY[0], len(a),
            np.concatenate([a, b, L, *span]).tobytes())
@@ -571,13 +598,15 @@ def _point_table(fk: FamilyKernels, a, b, L, span) -> _PointTable:
     groups: list = []
     T = _legendre_transform()
 
-    def add(ids, p, C, full, series: bool):
+    def add(ids, p, C, full, series: bool, edges=None):
         """A group: spans ``ids`` on p panels, each panel's integral ``full`` (8, k, p) = h c_0."""
         group[ids] = len(groups)
         local[ids] = np.arange(len(ids))
-        groups.append((p, C if series else None, np.cumsum(full, axis=2) - full))
+        groups.append((p, C if series else None, np.cumsum(full, axis=2) - full, edges))
 
-    todo = np.flatnonzero(~over)
+    G = fk.grading(a, b, L, *span)
+    graded = np.zeros(n, bool) if G is None else (G != 0) & ~over
+    todo = np.flatnonzero(~over & ~graded)
     tries = 0
     with np.errstate(all="ignore"):  # a trial step out of the domain: NaN spans, not refined
         while todo.size:
@@ -605,7 +634,7 @@ def _point_table(fk: FamilyKernels, a, b, L, span) -> _PointTable:
             todo = np.sort(todo)
             kw = {"span": tuple(v[todo] for v in span)} if span else {}
             _, _, Pc, Gc = fk._adaptive(a[todo], b[todo], L[todo], np.ones(todo.size), with_jacobian=False, **kw)
-            todo, Pc = todo[Gc == 0], Pc[Gc == 0]  # (a graded span: the per-point rule on its graded mesh)
+            todo, Pc = todo[Gc == 0], Pc[Gc == 0]  # (graded: not met here, the grading decided above)
         if todo.size:
             P[todo] = Pc
             todo = todo[np.argsort(Pc, kind="stable")]
@@ -617,8 +646,33 @@ def _point_table(fk: FamilyKernels, a, b, L, span) -> _PointTable:
                 block = F[:, start : start + size].reshape(8, len(ids), p, _GL_ORDER)
                 start += size
                 add(ids, p, None, np.einsum("j,okpj->okp", T[0], block) / p, False)
+        gr = np.flatnonzero(graded)
+        if gr.size:  # graded meshes: those of the spans' converged chords
+            kw = {"span": tuple(v[gr] for v in span)} if span else {}
+            zc, _, Pg, Gg = fk._adaptive(a[gr], b[gr], L[gr], np.ones(gr.size), with_jacobian=False, **kw)
+            fine = np.isfinite(zc).all(axis=0) & (Gg != 0)  # (a span NaN'd past the cap: the per-point rule)
+            gr, Pg, Gg = gr[fine], Pg[fine], Gg[fine]
+            mesh = Pg * (4 * _GRADE_MAX) + (Gg + 2 * _GRADE_MAX)
+            for mk in np.unique(mesh).tolist():
+                ids = gr[mesh == mk]
+                pg, gg = int(mk) // (4 * _GRADE_MAX), int(mk) % (4 * _GRADE_MAX) - 2 * _GRADE_MAX
+                nodes, _ = graded_nodes(pg, gg)
+                edges = graded_edges(pg, gg)
+                p, k = len(edges) - 1, len(ids)
+                q = fk._span(nodes[:, None], a[None, ids], b[None, ids], L[None, ids], *(v[None, ids] for v in span))
+                F = np.concatenate([np.broadcast_to(q["g"], (2, len(nodes), k)),
+                                    np.broadcast_to(q["dg"], (2, 3, len(nodes), k)).reshape(6, len(nodes), k)])
+                block = F.reshape(8, p, _GL_ORDER, k).transpose(0, 3, 1, 2)  # (8, k, p, order)
+                C = np.einsum("nj,okpj->okpn", T, block)
+                h = np.diff(edges)
+                err = ((np.abs(C[:2, :, :, -2]) + np.abs(C[:2, :, :, -1])) * h).max(axis=(0, 2)) / 16.0
+                ok = ~(err > _TAIL_RTOL * np.abs(L[ids]))
+                for sel, series in ((ok, True), (~ok, False)):
+                    if sel.any():
+                        Ck = np.ascontiguousarray(C[:, sel])
+                        add(ids[sel], p, Ck, Ck[..., 0] * h, series, edges)
     table = _PointTable(tuple(groups), group, local)
-    if sum(cum.size * (1 + _GL_ORDER * (C is not None)) for _, C, cum in groups) <= _TABLE_DOUBLES:
+    if sum(cum.size * (1 + _GL_ORDER * (C is not None)) for _, C, cum, _ in groups) <= _TABLE_DOUBLES:
         if len(_TABLES) >= _TABLES_KEPT:
             _TABLES.pop(next(iter(_TABLES)))
         _TABLES[key] = (table, fk._span)
