@@ -27,11 +27,12 @@ def check_span_poles(spline) -> None:
     keys = [k for k in dict.fromkeys(fams.tolist()) if _declared_elsewhere(get_family(k))]
     if not keys:
         return
-    # sympy only now, for a family declared outside the package.  The package's lazy name first: loading the
-    # submodule by its own path first would leave the package's name `derive` bound to the submodule, not
-    # the function (the import system binds a submodule loaded so; `from ..symbolic import derive` then fails)
-    from . import derive
-    from .derive import profile_text
+    # sympy only now, for a family declared outside the package: its profile alone, not its derivation.  The
+    # package's lazy name first: loading the submodule by its own path first would leave the package's name
+    # `derive` bound to the submodule, not the function (the import system binds a submodule loaded so;
+    # `from ..symbolic import derive` then fails)
+    from . import derive  # noqa: F401
+    from .derive import profile_derivation, profile_text
 
     a, b = spline.span_end_values()
     groups: dict = {}  # members of a family with span parameters: one test for all, their values as arrays
@@ -50,7 +51,7 @@ def check_span_poles(spline) -> None:
             vals = np.concatenate([np.broadcast_to(np.asarray(f.span_values, float)[:, None], (len(f.span_params), len(j)))
                                    for (_, f), j in zip(members, sel)], axis=1)
             span = tuple(vals)
-        bad = np.sort(idx[derive(fam.base).pole_mask(a[idx], b[idx], *span)])
+        bad = np.sort(idx[profile_derivation(fam.base).pole_mask(a[idx], b[idx], *span)])
         key = fams[bad[0]] if bad.size else None
         if bad.size:
             i = int(bad[0])
