@@ -420,40 +420,54 @@ class FamilyKernels:
         o = 8 if derivatives else 2
         out = np.empty((o, len(t)))
         table = _point_table(self, a, b, L, span)
-        inside = (t >= 0.0) & (t <= 1.0)
-        g = np.where(inside, table.group[index], -1)
-        whole = len(table.groups) == 1 and inside.all() and bool((table.group >= 0).all())
-        for k, (p, C, cum, edges) in enumerate(table.groups):
-            sel = np.arange(len(t)) if whole else np.flatnonzero(g == k)
-            loc = table.local[index[sel]]
-            for lo in range(0, len(sel), _POINT_CHUNK):
-                j, li = sel[lo : lo + _POINT_CHUNK], loc[lo : lo + _POINT_CHUNK]
-                if edges is None:  # uniform panels of width 1/p
-                    x = t[j] * p
-                    kp = np.minimum(x.astype(np.int64), p - 1)
-                    tau, half, t0 = 2.0 * (x - kp) - 1.0, 0.5 / p, kp / p
-                else:  # a graded mesh: panel k between edges[k] and edges[k + 1]
-                    kp = np.clip(np.searchsorted(edges, t[j], side="right") - 1, 0, p - 1)
-                    t0 = edges[kp]
-                    width = edges[kp + 1] - t0
-                    tau, half = 2.0 * (t[j] - t0) / width - 1.0, 0.5 * width
-                if C is not None:  # the series' integrals on the partial panel
-                    basis = _integrated_legendre(tau)  # (order, m)
-                    out[:, j] = cum[:o, li, kp] + half * np.einsum("omn,nm->om", C[:o, li, kp], basis)
-                    continue
-                # Gauss on [t0, t]: the span's own panel rule on a part of one panel
-                s = index[j]
-                frac, wt = _unit_gauss()
-                h = t[j] - t0
-                q = self._span(t0[None] + h[None] * frac[:, None], a[None, s], b[None, s], L[None, s],
-                               *(v[None, s] for v in span))
+        # every point's panel: uniform spans by its fraction (k = ⌊t p⌋), graded ones by bisection on
+        # their panels' lower edges; then all series points in one pass, all partial-panel Gauss in another
+        p = table.p[index]
+        ok = (t >= 0.0) & (t <= 1.0) & (p > 0)
+        sel = np.flatnonzero(ok) if not ok.all() else np.arange(len(t))
+        tt, ii, pp = t[sel], index[sel], p[sel]
+        uni = table.uniform[ii]
+        x = tt * pp
+        kp = np.minimum(x.astype(np.int64), pp - 1)
+        tau, half, t0 = 2.0 * (x - kp) - 1.0, 0.5 / pp, kp / pp
+        pid = table.off[ii] + kp
+        if not uni.all():
+            gsel = np.flatnonzero(~uni)
+            lo, hi = table.off[ii[gsel]], table.off[ii[gsel]] + pp[gsel]  # panels [lo, hi) of each span
+            tg = tt[gsel]
+            while True:
+                wide = hi - lo > 1
+                if not wide.any():
+                    break
+                mid = (lo + hi) // 2
+                right = wide & (table.lo[np.minimum(mid, len(table.lo) - 1)] <= tg)
+                lo = np.where(right, mid, lo)
+                hi = np.where(wide & ~right, mid, hi)
+            pid[gsel] = lo
+            e0, w = table.lo[lo], table.width[lo]
+            t0[gsel], half[gsel] = e0, 0.5 * w
+            tau[gsel] = 2.0 * (tg - e0) / w - 1.0
+        ser = table.series[ii]
+        js = np.flatnonzero(ser)
+        for c in range(0, len(js), _POINT_CHUNK):  # the series' integrals on the partial panel
+            j = js[c : c + _POINT_CHUNK]
+            basis = _integrated_legendre(tau[j])  # (order, m)
+            out[:, sel[j]] = table.cum[:o, pid[j]] + half[j] * np.einsum("omn,nm->om", table.C[:o, pid[j]], basis)
+        jg = np.flatnonzero(~ser)
+        if len(jg):  # Gauss on [t0, t]: the span's own panel rule on a part of one panel
+            frac, wt = _unit_gauss()
+            for c in range(0, len(jg), _POINT_CHUNK):
+                j = jg[c : c + _POINT_CHUNK]
+                s_, h = ii[j], tt[j] - t0[j]
+                q = self._span(t0[j][None] + h[None] * frac[:, None], a[None, s_], b[None, s_], L[None, s_],
+                               *(v[None, s_] for v in span))
                 part = np.einsum("q,kqm->km", wt, np.broadcast_to(q["g"], (2, len(frac), len(j)))) * h
-                out[:2, j] = cum[:2, li, kp] + part
+                out[:2, sel[j]] = table.cum[:2, pid[j]] + part
                 if derivatives:
                     dpart = np.einsum("q,kqm->km", wt, np.broadcast_to(q["dg"], (2, 3, len(frac), len(j))
                                                                        ).reshape(6, len(frac), len(j))) * h
-                    out[2:, j] = cum[2:, li, kp] + dpart
-        rest = np.flatnonzero(g < 0)
+                    out[2:, sel[j]] = table.cum[2:, pid[j]] + dpart
+        rest = np.flatnonzero(~ok)
         if len(rest):  # the per-point rule: fractions outside [0, 1]; NaN past the panel cap
             z, dz = self._per_point(t[rest], index[rest], a, b, L, span, derivatives)
             out[:2, rest] = z
@@ -501,6 +515,7 @@ class FamilyKernels:
 _POINT_CHUNK = 1 << 14  # points per einsum chunk (outputs × order × chunk doubles: at most 16 MB)
 _TAIL_RTOL = 2e-16  # a panel's series is resolved when its last two coefficients say so (relative to L)
 _SERIES_TRIES = 3  # panel doublings tried for the series before the span takes the chord's own panels
+_MAX_DOUBLINGS = 6  # doublings of a span's panels one try may predict (64 times as many)
 _TABLES: dict = {}  # recent tables: the foot-point sweeps and the Jacobian of one iterate share one
 _TABLES_KEPT = 4
 _TABLE_DOUBLES = 1 << 21  # a larger table (16 MB) is not kept
@@ -545,45 +560,106 @@ def _integrated_legendre(tau: np.ndarray, order: int = _GL_ORDER) -> np.ndarray:
 
 @dataclass(frozen=True)
 class _PointTable:
-    """Per-span integrals of the integrand g and ∂g/∂(a, b, L) on composite Gauss–Legendre panels.
+    """Per-span integrals of the integrand g and ∂g/∂(a, b, L) on composite Gauss–Legendre panels, every
+    span's panels in one flat array (span i's are ``off[i]`` to ``off[i] + p[i]``).
 
-    ``groups``: per mesh, ``(p, C, cum, edges)``: p panels, uniform (``edges`` None) or of a mesh graded
-    towards an end (``edges`` (p + 1,), :func:`graded_edges`); cum (8, k, p) the integrals of the rows (g_x,
-    g_y, ∂g_x/∂(a, b, L), ∂g_y/∂(a, b, L)) over the panels before each of the group's k spans' panels, and
-    C (8, k, p, order) their Legendre coefficients on each panel, or None where the series are not
-    resolved (partial panels by Gauss, :meth:`FamilyKernels.chord_points`); ``group``, ``local`` (n,):
-    each span's group (−1: past the panel cap) and place in it."""
+    ``p`` (n,): each span's panel count (0: not tabulated, past the panel cap: the per-point rule);
+    ``uniform`` (n,): panels of width 1/p (else a mesh graded towards an end, :func:`graded_edges`);
+    ``series`` (n,): the span's Legendre series resolved (else Gauss on the partial panel,
+    :meth:`FamilyKernels.chord_points`); ``lo``, ``width`` (N,): each panel's lower edge and width;
+    ``cum`` (8, N): the integrals of the rows (g_x, g_y, ∂g_x/∂(a, b, L), ∂g_y/∂(a, b, L)) over the
+    span's panels before each; ``C`` (8, N, order): their Legendre coefficients on each panel."""
 
-    groups: tuple
-    group: np.ndarray
-    local: np.ndarray
+    off: np.ndarray
+    p: np.ndarray
+    uniform: np.ndarray
+    series: np.ndarray
+    lo: np.ndarray
+    width: np.ndarray
+    cum: np.ndarray
+    C: np.ndarray
 
 
-def _node_values(fk: FamilyKernels, ids, P, a, b, L, span):
-    """g and ∂g/∂(a, b, L) (8, Σ 16 P) at the composite Gauss nodes of spans ``ids`` on P[ids] panels, one
-    kernel call for all; the spans in the order given, each panel's 16 nodes contiguous."""
-    cnt = _GL_ORDER * P[ids]
-    rep = np.repeat(ids, cnt)
-    r = np.arange(rep.size) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+def _mesh_nodes(P, G, ids):
+    """The composite Gauss nodes (Σ 16 p,) of spans ``ids`` on their meshes (P[i] panels, uniform where
+    G[i] is 0, else graded: :func:`graded_nodes`), each span's in turn and each panel's 16 contiguous;
+    the panels' lower edges and widths (Σ p,) and each span's panel count p (len(ids),)."""
     frac, _ = _unit_gauss()
-    tn = (r // _GL_ORDER + frac[r % _GL_ORDER]) / P[rep]
-    q = fk._span(tn, a[rep], b[rep], L[rep], *(v[rep] for v in span))
-    return np.concatenate([np.broadcast_to(q["g"], (2, rep.size)),
-                           np.broadcast_to(q["dg"], (2, 3, rep.size)).reshape(6, rep.size)])
+    key = P[ids] * (4 * _GRADE_MAX) + (G[ids] + 2 * _GRADE_MAX)
+    keys, inv = np.unique(key, return_inverse=True)
+    inv = np.ravel(inv)
+    parts = []  # per distinct mesh: (nodes (q,), lower edges (p,), widths (p,))
+    for k in keys.tolist():
+        pk, gk = k // (4 * _GRADE_MAX), k % (4 * _GRADE_MAX) - 2 * _GRADE_MAX
+        if gk == 0:
+            e = np.arange(pk) / pk
+            nodes = ((np.arange(pk)[:, None] + frac[None, :]) / pk).ravel()  # (as the uniform panels' own)
+            parts.append((nodes, e, np.full(pk, 1.0 / pk)))
+        else:
+            edges = graded_edges(pk, gk)
+            parts.append((graded_nodes(pk, gk)[0], edges[:-1], np.diff(edges)))
+    cnt = np.array([len(parts[j][1]) for j in range(len(parts))], np.int64)[inv]
+    if len(keys) == 1:
+        nodes, lo, width = (np.tile(v, len(ids)) for v in parts[0])
+        return nodes, lo, width, cnt
+    # spans in their order, each its mesh's arrays: gathered from the meshes' arrays concatenated
+    pstart = np.concatenate([[0], np.cumsum([len(v[1]) for v in parts])])
+    allo = np.concatenate([v[1] for v in parts])
+    allw = np.concatenate([v[2] for v in parts])
+    alln = np.concatenate([v[0] for v in parts])
+    first = np.repeat(pstart[inv], cnt) + (np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt))
+    nidx = (first[:, None] * _GL_ORDER + np.arange(_GL_ORDER)[None, :]).ravel()
+    return alln[nidx], allo[first], allw[first], cnt
+
+
+def _coefficients(F: np.ndarray, T: np.ndarray) -> np.ndarray:
+    """Legendre coefficients (8, N, order) of the values F (8, N, order) at each panel's Gauss nodes,
+    c = T f per panel: matrix products (a tenth of einsum's time here) in blocks of under 1,024 panels,
+    which OpenBLAS multiplies in the calling thread (its helper threads spin on after a product, CPU
+    time taken from the process and the machine)."""
+    C = np.empty_like(F)
+    Tt = np.ascontiguousarray(T.T)
+    for o in range(F.shape[0]):
+        for lo in range(0, F.shape[1], 1000):
+            np.matmul(F[o, lo : lo + 1000], Tt, out=C[o, lo : lo + 1000])
+    return C
+
+
+def _doublings(C, tail, width, cnt, first, target) -> np.ndarray:
+    """Doublings of each span's panels (per piece on a graded mesh) predicted to bring the tail bound of
+    its every panel under ``target`` (per span; at least 1, at most ``_MAX_DOUBLINGS``), from the decay of
+    the panels' Legendre coefficients ``C`` (8, N, order) of g: the coefficients of a function analytic
+    inside the Bernstein ellipse E_r through its nearest singularity fall like r^-n, r estimated from
+    (|c_6| + |c_7|)/(|c_14| + |c_15|) = r^8; that singularity lies x − 1 = (r + 1/r)/2 − 1 half-widths
+    beyond the panel, so the s-th part of the panel nearest it has x_s = 1 + s (x − 1) and a tail about
+    (r/r_s)^15 / s times the panel's ``tail`` (times its width over 16, as the bound).  A prediction only,
+    choosing the next try's panels: a span is resolved where its bound, measured, holds."""
+    head = (np.abs(C[:2, :, 6]) + np.abs(C[:2, :, 7])).max(axis=0)
+    with np.errstate(all="ignore"):
+        r = np.clip((head / tail) ** 0.125, 1.05, 1e3)
+        r = np.where(np.isfinite(r), r, 1.05)
+        d = 0.5 * (r + 1.0 / r) - 1.0
+        ks = np.arange(1, _MAX_DOUBLINGS + 1)[:, None]
+        xs = 1.0 + 2.0 ** ks * d[None]
+        rs = xs + np.sqrt(xs * xs - 1.0)
+        pred = (tail * width / 16.0)[None] * (r / rs) ** 15 / 2.0 ** ks
+        need = np.where(pred <= 0.25 * np.repeat(target, cnt)[None], ks, _MAX_DOUBLINGS).min(axis=0)
+    return np.maximum.reduceat(need, first)
 
 
 def _point_table(fk: FamilyKernels, a, b, L, span) -> _PointTable:
     """The :class:`_PointTable` of spans (a, b, L) (recent ones kept: equal spans are tabulated once).
 
-    Panels start as for the chord (:meth:`FamilyKernels.panels_per_span`) and are doubled, per span, until
-    on every panel the last two coefficients of g bound the interpolant's error on a partial panel,
-    (|c_14| + |c_15|) h / 16, below 2e-16 L.  A span not resolved after ``_SERIES_TRIES`` doublings takes
-    the panels of its converged chord (:meth:`FamilyKernels._adaptive`, which also reports or NaNs a span
-    past the panel cap) and Gauss on the partial panel.  A span whose mesh is graded towards an end value
-    near a pole (:meth:`FamilyKernels.grading`) is tabulated on the graded mesh of its converged chord:
-    the series where that bound holds on each of its panels, else Gauss on the partial panel (a part
-    [e_k, t] of panel k lies no nearer the singularity beyond the panel's end, relative to its width,
-    than the panel, on which the chord's 16-node rule has converged)."""
+    Each span's mesh starts as for its chord: uniform panels, one per radian of its heading variation
+    (:meth:`FamilyKernels.panels_per_span`), or, where an end value is near a pole, the mesh graded
+    towards that end (:meth:`FamilyKernels.grading`) with one panel per piece.  Panels (per piece) are
+    doubled, per span, until on every panel the last two coefficients of g bound the interpolant's error
+    on a partial panel, (|c_14| + |c_15|) h / 16, below 2e-16 L.  A span not resolved after
+    ``_SERIES_TRIES`` doublings takes the mesh of its converged chord (:meth:`FamilyKernels._adaptive`,
+    which also reports or NaNs a span past the panel cap) and Gauss on the partial panel: a part [e_k, t]
+    of panel k lies no nearer, relative to its width, to a singularity beyond the panel than the panel,
+    on which the chord's 16-node rule has converged.  All spans' nodes of a round are evaluated in one
+    kernel call, their coefficients in one product."""
     # (the kernels by their bundle, kept alive with the entry, and the member's values; the spans by value)
     key = (id(fk._span), fk.family.key, fk.bound, _CAP_POLICY[0], len(a),
            np.concatenate([a, b, L, *span]).tobytes())
@@ -593,86 +669,72 @@ def _point_table(fk: FamilyKernels, a, b, L, span) -> _PointTable:
     n = len(a)
     P = fk.panels_per_span(a, b, L, *span)
     over = fk._check_cap(P, a, b, L, "its heading varies by more than {} radians".format(MAX_PANELS))
-    group = np.full(n, -1, np.int64)
-    local = np.zeros(n, np.int64)
-    groups: list = []
-    T = _legendre_transform()
-
-    def add(ids, p, C, full, series: bool, edges=None):
-        """A group: spans ``ids`` on p panels, each panel's integral ``full`` (8, k, p) = h c_0."""
-        group[ids] = len(groups)
-        local[ids] = np.arange(len(ids))
-        groups.append((p, C if series else None, np.cumsum(full, axis=2) - full, edges))
-
     G = fk.grading(a, b, L, *span)
-    graded = np.zeros(n, bool) if G is None else (G != 0) & ~over
-    todo = np.flatnonzero(~over & ~graded)
+    G = np.zeros(n, np.int64) if G is None else np.where(over, 0, G)
+    P[G != 0] = 1  # (a graded span's pieces halve: one panel each to start, doubled where needed)
+    T = _legendre_transform()
+    done: list = []  # per batch: (spans, panel counts, lo, width, full (8, N), C (8, N, order), series)
+
+    def tabulate(ids, series_only: bool):
+        """One kernel call for the spans ``ids`` on their meshes (P, G); the resolved ones (all of them
+        unless ``series_only``) recorded; returns the others and the doublings each is predicted to need."""
+        if not ids.size:
+            return ids, ids
+        nodes, lo, width, cnt = _mesh_nodes(P, G, ids)
+        rep = np.repeat(ids, cnt * _GL_ORDER)
+        q = fk._span(nodes, a[rep], b[rep], L[rep], *(v[rep] for v in span))
+        F = np.concatenate([np.broadcast_to(q["g"], (2, rep.size)),
+                            np.broadcast_to(q["dg"], (2, 3, rep.size)).reshape(6, rep.size)])
+        C = _coefficients(F.reshape(8, -1, _GL_ORDER), T)
+        first = np.cumsum(cnt) - cnt
+        tl = (np.abs(C[:2, :, -2]) + np.abs(C[:2, :, -1])).max(axis=0)
+        err = np.maximum.reduceat(tl * width / 16.0, first)
+        target = _TAIL_RTOL * np.abs(L[ids])
+        ok = ~(err > target)  # NaN: done (as the chord quadrature leaves it)
+        uni = np.repeat(G[ids] == 0, cnt)
+        full = np.where(uni, C[..., 0] / np.repeat(P[ids], cnt), C[..., 0] * width)  # h c_0 (uniform: c_0/p)
+        keep = np.ones(len(ids), bool) if not series_only else ok
+        if keep.any():
+            pk = np.repeat(keep, cnt)
+            done.append((ids[keep], cnt[keep], lo[pk], width[pk], full[:, pk], C[:, pk], ok[keep]))
+        if keep.all():
+            return ids[:0], ids[:0]
+        return ids[~keep], _doublings(C, tl, width, cnt, first, target)[~keep]
+
+    todo = np.flatnonzero(~over)
     tries = 0
     with np.errstate(all="ignore"):  # a trial step out of the domain: NaN spans, not refined
         while todo.size:
-            todo = todo[np.argsort(P[todo], kind="stable")]  # equal panel counts contiguous
-            F = _node_values(fk, todo, P, a, b, L, span)
-            again, start = [], 0
-            for p in np.unique(P[todo]).tolist():
-                ids = todo[P[todo] == p]
-                size = len(ids) * p * _GL_ORDER
-                block = F[:, start : start + size].reshape(8, len(ids), p, _GL_ORDER)
-                start += size
-                C = np.einsum("nj,okpj->okpn", T, block)
-                err = (np.abs(C[:2, :, :, -2]) + np.abs(C[:2, :, :, -1])).max(axis=(0, 2)) / (16.0 * p)
-                ok = ~(err > _TAIL_RTOL * np.abs(L[ids]))  # NaN: done (as the chord quadrature leaves it)
-                if ok.any():
-                    Ck = np.ascontiguousarray(C[:, ok])
-                    add(ids[ok], p, Ck, Ck[..., 0] / p, True)
-                again.append(ids[~ok])
-            todo = np.concatenate(again)
+            todo, k = tabulate(todo, True)
             tries += 1
             if tries > _SERIES_TRIES and todo.size:
                 break
-            P[todo] *= 2
-        if todo.size:  # the chord's own panels (its convergence rule), Gauss on the partial panel
-            todo = np.sort(todo)
+            P[todo] <<= np.minimum(k, np.maximum(np.log2(MAX_PANELS / P[todo]).astype(np.int64), 1))
+        if todo.size:  # the meshes of the spans' converged chords (their convergence rule), Gauss on the partial panel
             kw = {"span": tuple(v[todo] for v in span)} if span else {}
-            _, _, Pc, Gc = fk._adaptive(a[todo], b[todo], L[todo], np.ones(todo.size), with_jacobian=False, **kw)
-            todo, Pc = todo[Gc == 0], Pc[Gc == 0]  # (graded: not met here, the grading decided above)
-        if todo.size:
-            P[todo] = Pc
-            todo = todo[np.argsort(Pc, kind="stable")]
-            F = _node_values(fk, todo, P, a, b, L, span)
-            start = 0
-            for p in np.unique(P[todo]).tolist():
-                ids = todo[P[todo] == p]
-                size = len(ids) * p * _GL_ORDER
-                block = F[:, start : start + size].reshape(8, len(ids), p, _GL_ORDER)
-                start += size
-                add(ids, p, None, np.einsum("j,okpj->okp", T[0], block) / p, False)
-        gr = np.flatnonzero(graded)
-        if gr.size:  # graded meshes: those of the spans' converged chords
-            kw = {"span": tuple(v[gr] for v in span)} if span else {}
-            zc, _, Pg, Gg = fk._adaptive(a[gr], b[gr], L[gr], np.ones(gr.size), with_jacobian=False, **kw)
-            fine = np.isfinite(zc).all(axis=0) & (Gg != 0)  # (a span NaN'd past the cap: the per-point rule)
-            gr, Pg, Gg = gr[fine], Pg[fine], Gg[fine]
-            mesh = Pg * (4 * _GRADE_MAX) + (Gg + 2 * _GRADE_MAX)
-            for mk in np.unique(mesh).tolist():
-                ids = gr[mesh == mk]
-                pg, gg = int(mk) // (4 * _GRADE_MAX), int(mk) % (4 * _GRADE_MAX) - 2 * _GRADE_MAX
-                nodes, _ = graded_nodes(pg, gg)
-                edges = graded_edges(pg, gg)
-                p, k = len(edges) - 1, len(ids)
-                q = fk._span(nodes[:, None], a[None, ids], b[None, ids], L[None, ids], *(v[None, ids] for v in span))
-                F = np.concatenate([np.broadcast_to(q["g"], (2, len(nodes), k)),
-                                    np.broadcast_to(q["dg"], (2, 3, len(nodes), k)).reshape(6, len(nodes), k)])
-                block = F.reshape(8, p, _GL_ORDER, k).transpose(0, 3, 1, 2)  # (8, k, p, order)
-                C = np.einsum("nj,okpj->okpn", T, block)
-                h = np.diff(edges)
-                err = ((np.abs(C[:2, :, :, -2]) + np.abs(C[:2, :, :, -1])) * h).max(axis=(0, 2)) / 16.0
-                ok = ~(err > _TAIL_RTOL * np.abs(L[ids]))
-                for sel, series in ((ok, True), (~ok, False)):
-                    if sel.any():
-                        Ck = np.ascontiguousarray(C[:, sel])
-                        add(ids[sel], p, Ck, Ck[..., 0] * h, series, edges)
-    table = _PointTable(tuple(groups), group, local)
-    if sum(cum.size * (1 + _GL_ORDER * (C is not None)) for _, C, cum, _ in groups) <= _TABLE_DOUBLES:
+            zc, _, Pc, Gc = fk._adaptive(a[todo], b[todo], L[todo], np.ones(todo.size), with_jacobian=False, **kw)
+            P[todo], G[todo] = Pc, Gc
+            fine = np.isfinite(zc).all(axis=0)  # (a span NaN'd past the cap: the per-point rule)
+            tabulate(todo[fine], False)
+    # the batches in span order, each span's panels contiguous
+    cnt = np.zeros(n, np.int64)
+    series = np.zeros(n, bool)
+    for ids, c, *_, ok in done:
+        cnt[ids], series[ids] = c, ok
+    off = np.concatenate([[0], np.cumsum(cnt)])
+    N = int(off[-1])
+    lo, width = np.empty(N), np.empty(N)
+    cum, C = np.empty((8, N)), np.empty((8, N, _GL_ORDER))
+    for ids, c, lo_b, w_b, full, C_b, _ in done:
+        dest = np.repeat(off[ids], c) + (np.arange(c.sum()) - np.repeat(np.cumsum(c) - c, c))
+        lo[dest], width[dest], C[:, dest] = lo_b, w_b, C_b
+        src = np.cumsum(c) - c
+        for k in np.unique(c).tolist():  # the integrals before each panel, per span (spans of k panels at once)
+            w = np.flatnonzero(c == k)
+            blk = full[:, (src[w][:, None] + np.arange(k)[None, :])]  # (8, spans, k)
+            cum[:, (off[ids[w]][:, None] + np.arange(k)[None, :])] = np.cumsum(blk, axis=2) - blk
+    table = _PointTable(off, cnt, G == 0, series, lo, width, cum, C)
+    if cum.size * (1 + _GL_ORDER) <= _TABLE_DOUBLES:
         if len(_TABLES) >= _TABLES_KEPT:
             _TABLES.pop(next(iter(_TABLES)))
         _TABLES[key] = (table, fk._span)
