@@ -1,0 +1,96 @@
+"""Points of quadrature-chord spans from their tables on graded meshes (an end radius near the pole of the
+curvature) against mpmath at 30 digits and the per-point rule; spans whose panels the tables' predicted
+doublings choose, against mpmath; a declared family's pole test from its profile alone against the profile
+sampled directly; the fair step's closure restoration of a closed lac:2 contour to round-off."""
+
+import mpmath as mp
+import numpy as np
+
+import symspiral as ss
+from symspiral.codegen import evaluation as ev
+from symspiral.codegen.kernels import family_kernels
+from symspiral.core import fit_fair as F
+from test_fit_points import _lac2_chord
+
+
+def _table(fk, a, b, L):
+    ev._TABLES.clear()
+    return ev._point_table(fk, a, b, L, ())
+
+
+def test_graded_spans_points_from_their_tables_match_mpmath():
+    fk = family_kernels("lac:2", "auto")
+    rng = np.random.default_rng(11)
+    n = 8
+    a = rng.uniform(0.5, 3.0, n) * rng.choice([-1.0, 1.0], n)
+    b = a * 10 ** rng.uniform(-11, -0.7, n)  # the end radius at t = 1 near zero
+    a[::2], b[::2] = b[::2].copy(), a[::2].copy()  # and at t = 0 on every other span
+    L = rng.uniform(0.02, 1.0, n)
+    tab = _table(fk, a, b, L)
+    assert not tab.uniform.any() and tab.series.all()  # every span graded, its series resolved
+    idx = np.repeat(np.arange(n), 3)
+    t = np.concatenate([[0.0, 1.0, 1.0 - 1e-9], rng.uniform(0, 1, 3 * n - 3)])
+    z, dz = fk.chord_points(t, a, b, L, index=idx, derivatives=True)
+    for k in range(len(t)):
+        ex = _lac2_chord(a[idx[k]], b[idx[k]], L[idx[k]], t[k])
+        assert max(abs(ex[c] - z[c, k]) for c in (0, 1)) < 4e-15 * L[idx[k]], k
+    zr, dzr = fk._per_point(t, idx, a, b, L, (), True)  # a graded quadrature per point, as before the tables
+    assert np.abs(z - zr).max() < 4e-15 * L.max()
+    # the derivatives: as the per-point rule's within 1e-12 of the span's largest where the end radii's ratio
+    # is above 1e-6 (nearer the pole ∂/∂a grows like 1/a, and both rules' agree with mpmath's differences only
+    # to 1e-13 .. 1e-8 of it, the table's the nearer in 5 of the 6 spans of this set measured so)
+    assert np.all(np.isfinite(dz))
+    ratio = np.minimum(np.abs(a), np.abs(b)) / np.maximum(np.abs(a), np.abs(b))
+    for i in np.flatnonzero(ratio > 1e-6):
+        j = idx == i
+        assert np.abs(dz[..., j] - dzr[..., j]).max() <= 1e-12 * np.abs(dzr[..., j]).max(), i
+
+
+def test_predicted_doublings_resolve_turning_and_near_pole_uniform_spans():
+    fk = family_kernels("lac:2", "auto")
+    # a span turning about 13 radians, two whose end radius is a quarter to a third of the other (uniform
+    # meshes whose series need 16-64 panels), a near circle
+    a = np.array([1.0, 0.043, 0.156, 0.7])
+    b = np.array([1.5, 0.156, 0.045, 0.71])
+    L = np.array([16.0, 0.0225, 0.03, 0.5])
+    tab = _table(fk, a, b, L)
+    assert tab.uniform.all() and tab.series.all()
+    assert tab.p[0] >= 16 and tab.p[1] >= 8 and tab.p[2] >= 8 and tab.p[3] == 1  # (1, 1, 1 panels to start)
+    t = np.array([0.0, 0.13, 0.5, 0.999, 1.0, 0.3, 0.77, 0.01])
+    idx = np.array([0, 0, 0, 0, 1, 1, 2, 3])
+    z, _ = fk.chord_points(t, a, b, L, index=idx)
+    for k in range(len(t)):
+        ex = _lac2_chord(a[idx[k]], b[idx[k]], L[idx[k]], t[k])
+        assert max(abs(ex[c] - z[c, k]) for c in (0, 1)) < 8e-15 * L[idx[k]], k
+
+
+def test_declared_pole_test_from_the_profile_alone():
+    from symspiral.symbolic.derive import profile_derivation
+
+    fam = ss.declare_family(radius="a + (b - a)*t**2", name="tables-test-profile")
+    rng = np.random.default_rng(2)
+    a, b = rng.uniform(-2, 2, 400), rng.uniform(-2, 2, 400)
+    bad = profile_derivation(fam.key).pole_mask(a, b)
+    tg = np.linspace(0, 1, 2001)[:, None]
+    rho = a[None] + (b - a)[None] * tg**2  # the radius sampled directly: a zero inside, or a sign change
+    zero = (rho.min(axis=0) <= 0) & (rho.max(axis=0) >= 0)
+    assert np.array_equal(bad, zero)
+
+
+def test_closure_of_a_closed_lac_contour_restored_to_round_off():
+    u = np.linspace(0, 2 * np.pi, 13)[:-1]
+    p = np.c_[2.0 * np.cos(u), np.sin(u)]
+    sp = ss.interpolate(p, kind="lac:2", closed=True)
+    kappa = 1.0 / np.asarray(sp.rho, float)
+    L, th = np.asarray(sp.ds, float), np.asarray(sp.theta, float)
+    rng = np.random.default_rng(1)
+    k2 = kappa * (1 + 0.05 * rng.standard_normal(len(kappa)))  # a step's change of the knot curvatures
+    k2[-1] = k2[0]
+    geom = F._Geom(k2, L, th[0], np.asarray(sp.points, float)[0], True, None, sp.families)
+    F._CLOSED.clear()
+    before = np.max(np.abs(F._held(geom, rows=False)[0]))
+    out = F._close(geom)
+    after = np.max(np.abs(F._held(out, rows=False)[0]))
+    assert before > 1e-3 and after < 1e-14
+    assert F._close(geom) is out  # asked again for the same curve: the restoration kept
+    assert np.max(np.abs(out.kappa - k2)) < 0.2 * np.max(np.abs(k2))
