@@ -65,6 +65,9 @@ def test_predicted_doublings_resolve_turning_and_near_pole_uniform_spans():
 
 
 def test_declared_pole_test_from_the_profile_alone():
+    # the package's lazy name first (its submodule loaded by its own path would be bound to the name
+    # `derive`, not the function: symspiral.symbolic.poles does the same)
+    from symspiral.symbolic import derive  # noqa: F401
     from symspiral.symbolic.derive import profile_derivation
 
     fam = ss.declare_family(radius="a + (b - a)*t**2", name="tables-test-profile")
