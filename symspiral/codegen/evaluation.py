@@ -12,6 +12,11 @@ in groups of equal panel count and in chunks of at most ``NODE_BUDGET`` node eva
 is bounded whatever the spans; with the C back end the weighted sums run inside the compiled kernel
 (no nodes × spans array at all).  A span that would need more than ``MAX_PANELS`` panels is named in
 a :class:`~symspiral.errors.ConvergenceError` instead.
+
+Points on spans (a fit's foot points, distances and rows) come from per-span tables
+(:meth:`FamilyKernels.chord_points`): each span's integrand once on its panels, every span's panels in
+one flat array, the partial panel by the panel's Legendre series, all spans' nodes of a refinement round
+in one kernel call.
 """
 
 from __future__ import annotations
@@ -401,8 +406,9 @@ class FamilyKernels:
         as Legendre series :math:`\sum_n c_n P_n(\tau)` on its panels,
         :math:`\tfrac{h}{2}\sum_n c_n \int_{-1}^{\tau} P_n` with
         :math:`\int_{-1}^{\tau} P_n = (P_{n+1}(\tau) - P_{n-1}(\tau))/(2n+1)` (n ≥ 1), τ + 1 (n = 0), no
-        kernel evaluation; elsewhere (an end value near a pole, where the series converge slowly) the
-        16-node Gauss rule on [kh, t], on the panels of the span's converged chord (:meth:`_adaptive`).
+        kernel evaluation; elsewhere the 16-node Gauss rule on [kh, t], on the panels of the span's
+        converged chord (:meth:`_adaptive`).  A span with an end value near a pole has its panels on the
+        mesh graded towards that end (:func:`graded_edges`), the point's panel found by bisection.
         Fractions outside [0, 1] take the per-point rule (:meth:`_integrate` on [0, t])."""
         t = np.ascontiguousarray(np.ravel(t), dtype=float)
         if index is None:
@@ -514,7 +520,8 @@ class FamilyKernels:
 # ----------------------------------------------------------------------------- point tables
 _POINT_CHUNK = 1 << 14  # points per einsum chunk (outputs × order × chunk doubles: at most 16 MB)
 _TAIL_RTOL = 2e-16  # a panel's series is resolved when its last two coefficients say so (relative to L)
-_SERIES_TRIES = 3  # panel doublings tried for the series before the span takes the chord's own panels
+_SERIES_TRIES = 3  # tries of the series after the first (each on the panels its coefficients predict)
+# before the span takes the mesh of its converged chord
 _MAX_DOUBLINGS = 6  # doublings of a span's panels one try may predict (64 times as many)
 _TABLES: dict = {}  # recent tables: the foot-point sweeps and the Jacobian of one iterate share one
 _TABLES_KEPT = 4
@@ -704,12 +711,17 @@ def _point_table(fk: FamilyKernels, a, b, L, span) -> _PointTable:
     todo = np.flatnonzero(~over)
     tries = 0
     with np.errstate(all="ignore"):  # a trial step out of the domain: NaN spans, not refined
+        stuck = np.zeros(0, np.int64)  # spans whose meshes would pass MAX_PANELS panels: the chord's mesh
         while todo.size:
             todo, k = tabulate(todo, True)
             tries += 1
             if tries > _SERIES_TRIES and todo.size:
                 break
-            P[todo] <<= np.minimum(k, np.maximum(np.log2(MAX_PANELS / P[todo]).astype(np.int64), 1))
+            room = np.floor(np.log2(MAX_PANELS / (P[todo] * (np.abs(G[todo]) + 1)))).astype(np.int64)
+            stuck = np.concatenate([stuck, todo[room < 1]])
+            todo, k, room = todo[room >= 1], k[room >= 1], room[room >= 1]
+            P[todo] <<= np.minimum(k, room)
+        todo = np.sort(np.concatenate([todo, stuck]))
         if todo.size:  # the meshes of the spans' converged chords (their convergence rule), Gauss on the partial panel
             kw = {"span": tuple(v[todo] for v in span)} if span else {}
             zc, _, Pc, Gc = fk._adaptive(a[todo], b[todo], L[todo], np.ones(todo.size), with_jacobian=False, **kw)
