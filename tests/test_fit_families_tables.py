@@ -1,7 +1,7 @@
 """Points of quadrature-chord spans from their tables on graded meshes (an end radius near the pole of the
 curvature) against mpmath at 30 digits and the per-point rule; spans whose panels the tables' predicted
 doublings choose, against mpmath; a declared family's pole test from its profile alone against the profile
-sampled directly; the fair step's closure restoration of a closed lac:2 contour to round-off."""
+sampled directly; the fair step's closure restoration of a closed lac:2 contour to round-off, kept for a repeat."""
 
 import mpmath as mp
 import numpy as np

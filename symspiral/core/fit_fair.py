@@ -477,14 +477,13 @@ def _apply(cur: _Curve, x, q, backend) -> _Curve:
 def _close(geom: _Geom, iters: int = 6) -> _Geom:
     """Minimum-norm Newton on the equality constraints (:func:`_held`: a closed contour's closure, held
     end conditions; in δκ and the scale only): restored to round-off, on the chain alone (the data's foot
-    points are found once, after).
-
-    Clothoid spans: Newton, their rows closed forms.  Spans of other families: their rows take every
-    span's kernel derivatives (:func:`family_rows`), as much as a chain again, so they are computed at the
-    first iterate only and then updated by Broyden's rank-one secant rule from each step and its change of
-    the residuals (one chain per iteration); fresh rows where an iteration did not halve the largest
-    residual, and more iterations.  A restoration asked again for the same curve (two patterns' steps
-    can meet) is taken from the few kept."""
+    points are found once, after).  The rows are the clothoid's closed forms, or for other families
+    :func:`family_rows` (every span's kernel derivatives), given more iterations.  A restoration of a
+    curve of another family asked for again (the steps of two patterns can meet) is taken from the few
+    kept: the same curve, without its chains and rows again.
+    (Rows updated by Broyden's rule instead, one chain an iteration, cost as much there, 10-15 iterations
+    against 6-8, and the points of the closure they end on were less fair: 14 and 10 curvature extrema
+    against 8 and 8 in two noisy 300-point superellipses.)"""
     quasi = any(f != "clothoid" for f in geom.families)
     key = None
     if quasi:
@@ -496,24 +495,15 @@ def _close(geom: _Geom, iters: int = 6) -> _Geom:
                                           h.end_point)))
         if key in _CLOSED:
             return _CLOSED[key]
-    res, _ = _held(geom, rows=False)
-    C = None
     for _ in range(iters):
+        res, _ = _held(geom, rows=False)
         if not len(res) or np.max(np.abs(res)) < 1e-14:
             break
-        if C is None:
-            res, C = _held(geom)  # (the same residuals, with their rows)
-            C = C[:, 3:]
-        dx = -np.linalg.lstsq(C, res, rcond=None)[0]
+        res, C = _held(geom)  # (the same residuals, with their rows)
+        dx = -np.linalg.lstsq(C[:, 3:], res, rcond=None)[0]
         eps = float(dx[0])
         geom = _Geom((geom.kappa + dx[1:]) / (1.0 + eps), geom.L * (1.0 + eps), geom.theta[0], geom.P[0],
                      geom.closed, geom.hold, geom.families)
-        new, _ = _held(geom, rows=False)
-        if quasi and np.max(np.abs(new)) <= 0.5 * np.max(np.abs(res)):
-            C = C + np.outer(new - res - C @ dx, dx) / float(dx @ dx)  # the secant condition C dx = Δres
-        else:
-            C = None
-        res = new
     if key is not None:
         if len(_CLOSED) >= 8:
             _CLOSED.pop(next(iter(_CLOSED)))
