@@ -100,12 +100,14 @@ def main() -> None:
     ap.add_argument("--out", default=None)
     args = ap.parse_args()
     rows = []
+    load0 = os.getloadavg()[0]
     for case in CASES:
         mine, other = run(ROOT, case), run(Path(args.other), case)  # interleaved, case by case
         rows.append(f"| {case[0]} | {case[3]} | `{case[1]}` | {cell(other)} | {cell(mine)} |")
         print(rows[-1], flush=True)
     head = (f"| case | points | kind | {args.label} | this checkout |\n|---|---|---|---|---|")
     text = head + "\n" + "\n".join(rows) + "\n"
+    text += f"\nload average (1 min) {load0:.1f} at the start, {os.getloadavg()[0]:.1f} at the end\n"
     if args.out:
         Path(args.out).write_text(text)
     print(text)
