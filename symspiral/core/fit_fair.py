@@ -480,10 +480,24 @@ def _apply(cur: _Curve, x, q, backend) -> _Curve:
 def _close(geom: _Geom, iters: int = 6) -> _Geom:
     """Minimum-norm Newton on the equality constraints (:func:`_held`: a closed contour's closure, held
     end conditions; in δκ and the scale only): restored to round-off, on the chain alone (the data's foot
-    points are found once, after).  The rows are the clothoid's: for other families a chord method
-    (linear convergence, as fast as the families are near), given more iterations."""
-    if any(f != "clothoid" for f in geom.families):
+    points are found once, after).  The rows are the clothoid's closed forms, or for other families
+    :func:`family_rows` (every span's kernel derivatives), given more iterations.  A restoration of a
+    curve of another family asked for again (the steps of two patterns can meet) is taken from the few
+    kept: the same curve, without its chains and rows again.
+    (Rows updated by Broyden's rule instead, one chain an iteration, cost as much there, 10-15 iterations
+    against 6-8, and the points of the closure they end on were less fair: 14 and 10 curvature extrema
+    against 8 and 8 in two noisy 300-point superellipses.)"""
+    quasi = any(f != "clothoid" for f in geom.families)
+    key = None
+    if quasi:
         iters = 4 * iters
+        h = geom.hold
+        key = (geom.kappa.tobytes(), geom.L.tobytes(), float(geom.theta[0]), geom.P[0].tobytes(), geom.families,
+               geom.closed, iters, tuple(None if v is None else np.asarray(v, float).tobytes() for v in
+                                         (h.start_angle, h.end_angle, h.start_kappa, h.end_kappa, h.start_point,
+                                          h.end_point)))
+        if key in _CLOSED:
+            return _CLOSED[key]
     for _ in range(iters):
         res, _ = _held(geom, rows=False)
         if not len(res) or np.max(np.abs(res)) < 1e-14:
@@ -493,7 +507,14 @@ def _close(geom: _Geom, iters: int = 6) -> _Geom:
         eps = float(dx[0])
         geom = _Geom((geom.kappa + dx[1:]) / (1.0 + eps), geom.L * (1.0 + eps), geom.theta[0], geom.P[0],
                      geom.closed, geom.hold, geom.families)
+    if key is not None:
+        if len(_CLOSED) >= 8:
+            _CLOSED.pop(next(iter(_CLOSED)))
+        _CLOSED[key] = geom
     return geom
+
+
+_CLOSED: dict = {}  # restorations of curves of other families than the clothoid (:func:`_close`), recent ones
 
 
 def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float, work=None, eq=None):
