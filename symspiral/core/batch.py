@@ -215,9 +215,22 @@ def _solve_threads(point_sets, workers: int, chunk_size, errors: str, progress: 
     from concurrent.futures import ThreadPoolExecutor
 
     S = len(point_sets)
+    bar = _Bar(S) if progress else None
+    # the compiled batch: the stacks made once here, their chunks solved and built on the threads
+    try:
+        out = _solve_local(point_sets, errors=errors, _parallel=(workers, chunk_size, bar), **options)
+    except BaseException:
+        if bar is not None:
+            bar.close()
+        raise
+    if out is not None:
+        if bar is not None:
+            bar.update(S - bar.done)  # the sets solved after the stacks' chunks (one by one, the general path)
+            bar.close()
+        return out
+    # options the compiled batch does not take: chunks of the sets, each solved as the serial call solves it
     size = chunk_size or max(1, -(-S // (4 * workers)))
     starts = range(0, S, size)
-    bar = _Bar(S) if progress else None
 
     def job(i):
         part = _solve_local(point_sets[i:i + size], errors=errors, **options)
@@ -445,7 +458,10 @@ def _await_workers(client, n: int, timeout: float = 60.0) -> None:
 
 
 # ----------------------------------------------------------------------------- local
-def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
+def _solve_local(point_sets: Sequence, *, errors: str, _parallel=None, **options) -> Optional[list]:
+    """The sets solved in this process: the compiled batch where it takes them (``_parallel``: its chunks on
+    threads, see :func:`_compiled_batch`; None is returned where it does not take them), the others one by one
+    or by the general stacked Newton."""
     from .problem import build_problem
     from .solver import _auto_fallback, _failure, interpolate, resolve_backend, solve_many, spline_from_solution
 
@@ -469,10 +485,12 @@ def _solve_local(point_sets: Sequence, *, errors: str, **options) -> list:
         maxiter = _check_maxiter(solver_opts.get("maxiter", 50))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
-            fast = _compiled_batch(point_sets, opts, tol, maxiter)
+            fast = _compiled_batch(point_sets, opts, tol, maxiter, _parallel)
         if fast is not None:
             out, todo = fast
             compiled = 1
+    if _parallel is not None and not compiled:
+        return None  # not the compiled batch: the caller's chunks instead
     # the sets still to solve (all but the compiled batch's splines)
     if not compiled:
         todo = range(S)
@@ -532,8 +550,9 @@ def _engine_takes(opts) -> bool:
     return fast is not None and compiled_available(fast.get("family", "logspiral"))[0]
 
 
-def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Optional[tuple]:
-    """The compiled batch: one compiled call per length of point set.  Entries the compiled solve
+def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int, parallel=None) -> Optional[tuple]:
+    """The compiled batch: one compiled call per length of point set (``parallel``: (workers, chunk size or
+    None, progress bar or None), the stacks cut into chunks (:func:`_slices`) solved on that many threads).  Entries the compiled solve
     declined or did not bring to convergence are :data:`~symspiral.core.fast.ALONE` (solved one by one by
     ``interpolate``, which goes on from the compiled iterate or takes its general path); the others are
     the converged splines, exactly as ``interpolate`` builds
@@ -594,6 +613,7 @@ def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Opti
         for n1, (idx, arrs) in by_len.items():
             groups.append((np.array(idx, np.intp), np.stack(arrs), arrs))
     given = opts
+    stacks = []  # (indices, points, arrays, encoded options, options) of the groups the stack solves
     for idx, P, arrays in groups:
         n1 = P.shape[1]
         if mt is not None and len(mt) != n1:
@@ -603,15 +623,91 @@ def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int) -> Opti
             _encode(opts.get("end_tangents", "cubic"), opts.get("tangents"), None, None, opts.get("merge", ()))
         if enc is None:
             continue  # the general path
-        if not _solve_group(mod, out, idx, P, arrays, enc, tol, maxiter, mult, mt, opts, left):
-            return None
+        stacks.append((idx, P, arrays, enc, opts))
+    if parallel is None:
+        for idx, P, arrays, enc, opts in stacks:
+            if not _solve_group(mod, out, idx, P, arrays, enc, tol, maxiter, mult, mt, opts, left):
+                return None
+    else:
+        if mult is not None and np.ndim(mult) != 1:
+            return None  # as solve_stack declines it (the whole batch then goes the general way)
+        workers, size, bar = parallel
+        builders: dict = {}  # each stack's, made on its first chunk
+
+        def work(task):
+            k, a, b = task
+            idx, P, arrays, enc, opts = stacks[k]
+            _solve_group(mod, out, idx[a:b], P[a:b], None if arrays is None else arrays[a:b], enc, tol, maxiter,
+                         mult, mt, opts, left, builders, k)
+            if bar is not None:
+                bar.update(b - a)
+
+        enabled = gc.isenabled()
+        gc.disable()  # the splines are acyclic: no collection while the threads make them (_build's switch is
+        try:  # process-wide: one thread's would turn it on under another's build)
+            _run_tasks(_slices([len(t[0]) for t in stacks], workers, size), workers, work)
+        finally:
+            if enabled:
+                gc.enable()
     return out, np.flatnonzero(left).tolist()
 
 
+# the default chunks of executor="threads" (_slices): at most a 1 / (2 workers) share of the sets left, at
+# least this many sets (about 0.6 ms of solving: the per-chunk Python, a compiled call and a build, ~2 %)
+_MIN_CHUNK = 64
+
+
+def _slices(sizes: list, workers: int, size: Optional[int]) -> list:
+    """The chunks (group, start, stop) of groups of ``sizes`` sets for ``workers`` threads taking them in turn:
+    ``size`` sets each where given, else decreasing (guided): a chunk is 1 / (2 workers) of the sets not yet
+    taken, at least :data:`_MIN_CHUNK`, so that the first chunks are long (few calls) and the last are short (the
+    threads end together: the wait for the last chunk is at most a short chunk's solve)."""
+    left = sum(sizes)
+    out = []
+    for k, G in enumerate(sizes):
+        a = 0
+        while a < G:
+            m = size or max(_MIN_CHUNK, -(-left // (2 * workers)))
+            b = min(G, a + m)
+            out.append((k, a, b))
+            left -= b - a
+            a = b
+    return out
+
+
+def _run_tasks(tasks: list, workers: int, work) -> None:
+    """``work(task)`` for every task, on ``workers`` threads (this one and ``workers - 1`` more), each thread
+    taking the next task not yet taken when it is done with its last.  The first exception of a task is raised
+    here once all threads have stopped (they take no task after it)."""
+    lock, it, failed = threading.Lock(), iter(tasks), []
+
+    def loop():
+        while not failed:
+            with lock:
+                task = next(it, None)
+            if task is None:
+                return
+            try:
+                work(task)
+            except BaseException as exc:  # noqa: BLE001  (raised below, in the calling thread)
+                failed.append(exc)
+
+    helpers = [threading.Thread(target=loop, daemon=True) for _ in range(min(workers, len(tasks)) - 1)]
+    for th in helpers:
+        th.start()
+    try:
+        loop()
+    finally:
+        for th in helpers:
+            th.join()
+    if failed:
+        raise failed[0]
+
+
 def _solve_group(mod, out: list, idx: np.ndarray, P: np.ndarray, arrays, enc, tol: float, maxiter: int, mult, mt,
-                 opts: dict, left: np.ndarray) -> bool:
-    """One stack of sets of one length: framed and solved in one compiled call, splines built (their entries
-    of ``left`` cleared)."""
+                 opts: dict, left: np.ndarray, builders: Optional[dict] = None, key=None) -> bool:
+    """One stack of sets of one length (or a chunk of one): framed and solved in one compiled call, splines
+    built (their entries of ``left`` cleared; by ``builders[key]``, made and kept there on the first chunk)."""
     from ..codegen.whole_solve import solve_stack
     from .fast import ALONE
 
@@ -634,7 +730,12 @@ def _solve_group(mod, out: list, idx: np.ndarray, P: np.ndarray, arrays, enc, to
             points = list(P[conv])
         else:  # each spline's points are the array it was given (read as floats), as interpolate's are
             points = list(arrays) if len(conv) == len(arrays) else [arrays[k] for k in conv.tolist()]
-        _build(mod, out, idx[conv].tolist(), points, raw, conv, n1, opts, mt)
+        builder = None if builders is None else builders.get(key)
+        if builder is None:
+            builder = _Builder(mod, n1, opts, mt, int(raw["K1"]), raw["nc"], raw["nrow"])
+            if builders is not None:
+                builders[key] = builder  # (two threads may both make one: the same)
+        builder(out, idx[conv].tolist(), points, raw, conv)
     return True
 
 
@@ -681,8 +782,8 @@ def _class_default(cls, name: str, plain: dict) -> bool:
     return getattr(cls, name, plain) is v and (v is None or type(v) in (bool, int, float, str) or v == ())
 
 
-def _build(mod, out: list, where: list, points: list, raw: dict, conv: np.ndarray, n1: int, opts: dict, mt):
-    """The ``Spline`` of each converged set from the packed outputs (every set of the stack has the same
+class _Builder:
+    """Makes the ``Spline`` of each converged set from the packed outputs (every set of the stack has the same
     unknowns, so each output is a 2-D array cut row by row): the same values, in the same floating-point
     operations, as ``interpolate`` builds them.
 
@@ -698,37 +799,29 @@ def _build(mod, out: list, where: list, points: list, raw: dict, conv: np.ndarra
     history).  Its constraint records (fresh dicts and lists each, :func:`~symspiral.core.fast._filler`)
     are made on their first read too (:class:`~symspiral.core.spline._Deferred`).  The ones read, pickled
     or written are those ``interpolate`` makes.  The collector is off while the objects are made (they are
-    acyclic)."""
-    from .fast import _filler, _row_template, _spline_defaults
-    from .spline import DEFERRED, STACKED, STACKED_FIELDS
+    acyclic).
 
-    n = n1 - 1
-    K1 = int(raw["K1"])
-    C = len(where)
-    enabled = gc.isenabled()
-    gc.disable()
-    try:
-        every = C == len(raw["u"])
-        U = raw["u"] if every else raw["u"][conv]  # (C, N): each spline's unknowns, data units
-        info = raw["info"] if every else raw["info"][conv]
-        hlen = info[:, 3]
-        H = raw["hist"][:, :int(hlen.max())] if every else raw["hist"][conv, :int(hlen.max())]
-        # H copied: the (G, maxiter + 1) array is freed
-        rows = _StackRows(U, K1, n, info[:, 2], raw["resid"] if every else raw["resid"][conv], np.ascontiguousarray(H),
-                          np.ascontiguousarray(hlen, np.int64), mod)
+    Made once for a stack (``n1`` points a set, options ``opts``, multiplicity ``mt``, ``K1`` knots, ``nc``
+    constraint rows of which ``nrow`` recorded): the fields in order, which are each spline's own and the values
+    all share; called (:meth:`__call__`) on the outputs of the whole stack or of each of its chunks."""
+
+    def __init__(self, mod, n1: int, opts: dict, mt, K1: int, nc: int, nrow: int):
+        from .fast import _filler, _row_template, _spline_defaults
+        from .spline import DEFERRED, STACKED, STACKED_FIELDS
+
+        self.mod, self.K1, self.n, self.nc, self.nrow = mod, K1, n1 - 1, nc, nrow
         cls, plain, made = _spline_defaults()
+        self.cls, self.made = cls, made
         fill = _filler(template := _row_template(n1, opts, K1))
-        own = {"points": points, STACKED + "_row": list(range(C))}
-        shared = {"multiplicity": mt or (1,) * n1, "families": ("logspiral",) * n, STACKED: rows}
-        if any(tangent for _, tangent in template):  # records with each spline's tangents: its own maker
-            stride = 2 + raw["nc"]
-            rp = raw["rowpar"].reshape(-1, stride)[conv, :raw["nrow"]].tolist()
-            own[DEFERRED + "constraints"] = list(zip([fill] * C, map(tuple, rp)))
+        self.fill, self.tangents = fill, any(tangent for _, tangent in template)
+        # each spline's own values (lists of one per spline, made per call); None: the stack's record
+        own = {"points", STACKED + "_row"} | {name for name, _ in made}
+        shared = {"multiplicity": mt or (1,) * n1, "families": ("logspiral",) * (n1 - 1), STACKED: None}
+        if self.tangents:  # records with each spline's tangents: its own maker
+            own.add(DEFERRED + "constraints")
         else:  # no parameters (the default not-a-knot merges): one maker for all
             shared[DEFERRED + "constraints"] = (fill, ())
-        for name, factory in made:  # fields with a default factory (none today): a fresh value each
-            own[name] = [factory() for _ in range(C)]
-        names, values, each = [], [], []
+        names, each, fixed = [], [], []  # fixed: the value all share, or a placeholder (each spline's, the record)
         for f in dataclasses.fields(cls):  # every field in the dataclass's order (as __init__ sets them)
             if f.name in STACKED_FIELDS:
                 continue  # read from the stack's arrays on first read
@@ -737,12 +830,41 @@ def _build(mod, out: list, where: list, points: list, raw: dict, conv: np.ndarra
                 continue  # converged True, kappa None, the empty tuples: the class's own value is read
             names.append(name)
             each.append(name in own)
-            values.append(own[name] if name in own else shared[name] if name in shared else plain[name])
+            fixed.append(None if name in own else shared[name] if name in shared else plain[name])
         for name in (STACKED, STACKED + "_row"):
             names.append(name)
             each.append(name in own)
-            values.append(own[name] if name in own else shared[name])
-        mod.build_splines(cls, tuple(names), tuple(values), tuple(each), out, where)
-    finally:
-        if enabled:
-            gc.enable()
+            fixed.append(None)
+        self.names, self.each, self.fixed = tuple(names), tuple(each), fixed
+        self.at = {name: q for q, name in enumerate(names)}  # where the per-call values go
+        self.keys = (STACKED, STACKED + "_row", DEFERRED + "constraints")
+
+    def __call__(self, out: list, where: list, points: list, raw: dict, conv: np.ndarray) -> None:
+        """The splines of the sets ``conv`` of a stack's (or chunk's) outputs ``raw`` (:func:`solve_stack
+        <symspiral.codegen.whole_solve.solve_stack>`), their points ``points``, put at ``out[where[k]]``."""
+        stacked, row, cons = self.keys
+        C = len(where)
+        enabled = gc.isenabled()
+        gc.disable()
+        try:
+            every = C == len(raw["u"])
+            U = raw["u"] if every else raw["u"][conv]  # (C, N): each spline's unknowns, data units
+            info = raw["info"] if every else raw["info"][conv]
+            hlen = info[:, 3]
+            H = raw["hist"][:, :int(hlen.max())] if every else raw["hist"][conv, :int(hlen.max())]
+            # H copied: the (G, maxiter + 1) array is freed
+            rows = _StackRows(U, self.K1, self.n, info[:, 2], raw["resid"] if every else raw["resid"][conv],
+                              np.ascontiguousarray(H), np.ascontiguousarray(hlen, np.int64), self.mod)
+            values, at = list(self.fixed), self.at
+            values[at["points"]] = points
+            values[at[row]] = list(range(C))
+            values[at[stacked]] = rows
+            if self.tangents:
+                rp = raw["rowpar"].reshape(-1, 2 + self.nc)[conv, :self.nrow].tolist()
+                values[at[cons]] = list(zip([self.fill] * C, map(tuple, rp)))
+            for name, factory in self.made:  # fields with a default factory (none today): a fresh value each
+                values[at[name]] = [factory() for _ in range(C)]
+            self.mod.build_splines(self.cls, self.names, tuple(values), self.each, out, where)
+        finally:
+            if enabled:
+                gc.enable()
