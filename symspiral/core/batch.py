@@ -29,6 +29,7 @@ submitted once more; if it fails again each of its sets gets a :class:`BatchErro
 
 from __future__ import annotations
 
+import _thread
 import ast
 import dataclasses
 import gc
@@ -645,7 +646,10 @@ def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int, paralle
         enabled = gc.isenabled()
         gc.disable()  # the splines are acyclic: no collection while the threads make them (_build's switch is
         try:  # process-wide: one thread's would turn it on under another's build)
-            _run_tasks(_slices([len(t[0]) for t in stacks], workers, size), workers, work)
+            # the collector's pass over the new splines by the first thread out of chunks, while the others
+            # still solve theirs (not after all have ended, when it is the last thing left)
+            _run_tasks(_slices([len(t[0]) for t in stacks], workers, size), workers, work,
+                       (lambda: gc.collect(0)) if enabled else None)
         finally:
             if enabled:
                 gc.enable()
@@ -675,31 +679,47 @@ def _slices(sizes: list, workers: int, size: Optional[int]) -> list:
     return out
 
 
-def _run_tasks(tasks: list, workers: int, work) -> None:
+def _run_tasks(tasks: list, workers: int, work, first_out=None) -> None:
     """``work(task)`` for every task, on ``workers`` threads (this one and ``workers - 1`` more), each thread
-    taking the next task not yet taken when it is done with its last.  The first exception of a task is raised
-    here once all threads have stopped (they take no task after it)."""
-    lock, it, failed = threading.Lock(), iter(tasks), []
+    taking the next task not yet taken when it is done with its last; ``first_out()`` (if given) by the first
+    thread that finds none left.  The first exception of a task is raised here once all threads have stopped
+    (they take no task after it)."""
+    lock, it, failed, out = threading.Lock(), iter(tasks), [], []
 
     def loop():
         while not failed:
             with lock:
                 task = next(it, None)
+                first = task is None and not out
+                if first:
+                    out.append(True)
             if task is None:
+                if first and first_out is not None and len(tasks) > 1:
+                    first_out()
                 return
             try:
                 work(task)
             except BaseException as exc:  # noqa: BLE001  (raised below, in the calling thread)
                 failed.append(exc)
 
-    helpers = [threading.Thread(target=loop, daemon=True) for _ in range(min(workers, len(tasks)) - 1)]
-    for th in helpers:
-        th.start()
+    ended = threading.Semaphore(0)
+
+    def helper():
+        try:
+            loop()
+        finally:
+            ended.release()
+
+    # started by _thread (threading.Thread.start waits until the new thread runs: this thread's own chunk
+    # would start only then, on a loaded machine a millisecond later)
+    helpers = min(workers, len(tasks)) - 1
+    for _ in range(helpers):
+        _thread.start_new_thread(helper, ())
     try:
         loop()
     finally:
-        for th in helpers:
-            th.join()
+        for _ in range(helpers):
+            ended.acquire()
     if failed:
         raise failed[0]
 
