@@ -197,6 +197,62 @@ def test_threads_give_the_serial_results_bit_for_bit():
         interpolate_many(sets, executor="threads", workers=2, chunk_size=2, errors="raise")
 
 
+def test_the_threads_chunks_cover_every_set_once_longest_first():
+    from symspiral.core.batch import _MIN_CHUNK, _slices
+
+    for sizes, workers, size in (([10000], 2, None), ([300, 7, 1000], 3, None), ([50, 3], 2, 4), ([1], 2, None)):
+        chunks = _slices(sizes, workers, size)
+        for k, G in enumerate(sizes):  # each group's sets once, in order, by contiguous chunks
+            mine = [(a, b) for g, a, b in chunks if g == k]
+            assert [a for a, _ in mine] == [0] + [b for _, b in mine[:-1]] and mine[-1][1] == G
+        lengths = [b - a for _, a, b in chunks]
+        if size:
+            assert all(m == size for (g, a, b), m in zip(chunks, lengths) if b < sizes[g])
+        else:  # at most 1 / (2 workers) of what is left, at least _MIN_CHUNK but a group's last; decreasing
+            left = sum(sizes)
+            for (g, a, b), m in zip(chunks, lengths):
+                assert m <= max(_MIN_CHUNK, -(-left // (2 * workers))) and (m >= _MIN_CHUNK or b == sizes[g])
+                left -= m
+    # 10,000 sets on 2 threads: few calls, and the last chunks short (the threads end together)
+    lengths = [b - a for _, a, b in _slices([10000], 2, None)]
+    assert len(lengths) <= 20 and lengths[0] == 2500 and max(lengths[-4:]) == _MIN_CHUNK
+
+
+def test_the_threads_chunks_of_a_long_batch_are_the_serial_splines_and_a_failure_is_raised():
+    # enough sets for several decreasing chunks of each stack (two lengths, a 3-D array), sets the stack leaves to
+    # interpolate (an inflection: the general path; a NaN: an InputError) among them; a task that raises stops
+    # the threads and is raised in the caller
+    import symspiral.core.batch as batch
+
+    _compiled()
+    sets = _ten_point_sets(400) + [p[:7] for p in _ten_point_sets(150, seed=4)]
+    sets[5] = np.c_[np.linspace(0, 3, 10), np.sin(np.linspace(0, 6, 10))]  # inflects
+    sets[200] = sets[200].copy()
+    sets[200][2, 0] = np.nan
+    ref = interpolate_many(sets)
+    assert isinstance(ref[200], ss.InputError) and isinstance(ref[5], ss.Spline)
+    _assert_same(interpolate_many(sets, executor="threads", workers=2), ref)
+    stack = np.stack(sets[:400:3])
+    _assert_same(interpolate_many(stack, executor="threads", workers=3), interpolate_many(stack))
+    calls = []
+    real = batch._solve_group
+
+    def failing(mod, out, idx, *args):
+        calls.append(len(idx))
+        if len(calls) == 3:
+            raise RuntimeError("chunk 3 failed")
+        return real(mod, out, idx, *args)
+
+    batch._solve_group = failing
+    try:
+        with pytest.raises(RuntimeError, match="chunk 3 failed"):
+            interpolate_many(sets, executor="threads", workers=2)
+    finally:
+        batch._solve_group = real
+    assert 3 <= len(calls) < len(batch._slices([400, 150], 2, None))  # no chunk taken after the failure but
+    # the one the other thread was solving
+
+
 def _stack(count, seed=7):
     """``count`` framed ten-point spirals packed for the compiled call, and the call itself."""
     from symspiral.codegen.whole_solve import _encode, _module_or_reason, solve_packed
