@@ -468,7 +468,7 @@ def main():
         "better start saved no step unless far better, a chord step for the fourth cost a fifth evaluation on a "
         "third of the sets). The splines must stay those `interpolate` returns, to the bit, so the iterates "
         "and each operation's order cannot change. Where the instructions go (the table above): the span "
-        f"kernels (three sincos and one log or log1p a span, {cg_evals:.0f} span evaluations a spline) and the "
+        f"kernels (three sincos and one log or log1p a span, {cg_evals:.0f} span evaluations a spline) and the " +
         (f"band's scatter and LU are {cg_core:.0%} of the call{cg_cut}" if cg_core == cg_core else "band's scatter and LU: counted with --callgrind") + ". The band solve of 29 unknowns is bound "
         "by its chains of dependent operations, not by its instruction count: each back-substitution row ends "
         "in a division the next row waits for, each elimination column in a division and an update the next "
