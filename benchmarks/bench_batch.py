@@ -59,6 +59,17 @@ def cpu(f) -> float:
     return dt
 
 
+def faults(f) -> int:
+    """The minor page faults of ``f()`` (fresh pages of memory touched; counts that do not depend on the load)."""
+    import resource
+
+    k = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    r = f()
+    k = resource.getrusage(resource.RUSAGE_SELF).ru_minflt - k
+    del r
+    return k
+
+
 def wall_cpu(f) -> tuple:
     w, c = time.perf_counter(), time.process_time()
     r = f()
@@ -269,12 +280,12 @@ def serve(count: int) -> None:
     for line in sys.stdin:
         if line.strip() != "go":
             break
-        print(cpu(lambda: ss.interpolate_many(sets)), cpu(raw), flush=True)
+        print(cpu(lambda: ss.interpolate_many(sets)), cpu(raw), faults(lambda: ss.interpolate_many(sets)), flush=True)
 
 
 def side_by_side(other: str, count: int, reps: int) -> tuple:
     """Medians of (this checkout's batch, its compiled call, the other's batch, its compiled call), CPU seconds,
-    the two processes taking turns."""
+    the two processes taking turns; then the page faults of a batch in each."""
     import subprocess
 
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
@@ -285,14 +296,15 @@ def side_by_side(other: str, count: int, reps: int) -> tuple:
         for p in procs:
             if p.stdout.readline().strip() != "ready":
                 raise RuntimeError("a side-by-side process did not start")
-        times = [[], [], [], []]
+        times = [[], [], [], [], [], []]
         for _ in range(reps):
             for k, p in enumerate(procs):
                 p.stdin.write("go\n")
                 p.stdin.flush()
-                b, r = map(float, p.stdout.readline().split())
+                b, r, f = map(float, p.stdout.readline().split())
                 times[2 * k].append(b)
                 times[2 * k + 1].append(r)
+                times[4 + k].append(f)
     finally:
         for p in procs:
             p.stdin.close()
@@ -304,8 +316,9 @@ def pair_lines(pair, label: str, count: int, reps: int) -> list:
     """The side-by-side table (--against), or nothing."""
     if pair is None:
         return []
-    b, r, ob, orr = pair
-    return ["", f"Side by side with {label} (two processes taking turns, {reps} repetitions each, CPU time, medians):",
+    b, r, ob, orr, fb, fo = pair
+    return ["", f"Side by side with {label} (two processes taking turns, {reps} repetitions each, CPU time, medians; "
+            f"minor page faults of one `interpolate_many`, fresh pages touched: {fb:,.0f} here, {fo:,.0f} there):",
             "", "| what | this checkout | per spline | splines/s | the other | per spline | splines/s | ratio |",
             "|---|---:|---:|---:|---:|---:|---:|---:|",
             f"| `interpolate_many` | {b * 1e3:.1f} ms | {b / count * 1e6:.2f} µs | {count / b:,.0f} | {ob * 1e3:.1f} ms | "
@@ -398,6 +411,10 @@ def main():
         statistics.median(v) for v in (tb, tl, tc, tr, tg, w1, w2, c1, c2, r1, r2, pw, pc1, pc2, rt1, rta, rtb))
     busy = tuple(statistics.median(v) for v in busy) if busy[0] else None
     tmp.cleanup()
+    nfault = statistics.median(faults(lambda: ss.interpolate_many(sets)) for _ in range(3))
+    from symspiral.core.batch import _slices
+
+    chunks = [hi - lo for _, lo, hi in _slices([a.count], 2, None)]
     out = ss.interpolate_many(sets)
     conv = sum(isinstance(s, ss.Spline) and s.converged for s in out)
     its = Counter(s.iterations for s in out if isinstance(s, ss.Spline))
@@ -497,10 +514,17 @@ def main():
         "`residual_history` are made on their first read from the stack's arrays, the constraint records "
         "too. The collector's pass over the new objects is "
         f"{max(tb - tg, 0.0) / a.count * 1e6:.2f} µs of it (the same batch timed with the collector off). "
-        "That Python work holds the GIL; the compiled call does not (each thread's own buffers, no lock), so "
-        "two threads overlap one's Python with the other's solve: with "
-        f"{max(tb - tr, 0.0) / tb:.0%} of the work serial, two threads can reach at best "
-        f"{1 / max(max(tb - tr, 0.0) / tb, 0.5):.2f}× one, if the second core is free.", ""]
+        f"Fresh memory: {nfault:,.0f} minor page faults a batch (the outputs of the compiled call, the splines' "
+        "objects; a fault costs about 1.3 µs on this VM, so some 2 % of the batch); the list's stack goes into the "
+        "calling thread's buffer of its last call (kept up to 8 MB), whose pages are not faulted in again. "
+        "That Python work holds the GIL; the compiled call does not (each thread's own buffers, no lock). "
+        "`executor=\"threads\"` makes the stacks once in the calling thread (options read, sets checked and "
+        "stacked), then the threads, the calling one among them, take chunks of a stack in turn, longest first "
+        f"(each 1 / (2 workers) of the sets left, at least 64: {len(chunks)} chunks of {chunks[0]:,} down to "
+        f"{chunks[-2]} sets here, so that the threads end within one short chunk of each other); each chunk is solved "
+        "without the GIL and its splines built with it while the other thread solves, and the collector's pass over "
+        "the new splines is made by the first thread out of chunks while the other still solves. What stays serial "
+        "is the stacking before the first chunk and the last chunk's build.", ""]
     share = c1 / w1
     if share < 0.9:  # the machine's other load: the wall times say nothing about two threads
         lines += [f"The 1-worker run got {share:.0%} of a core (its wall time {w1 / c1:.1f}× its CPU time, "
