@@ -212,7 +212,9 @@ class _Bar:
 
 # ----------------------------------------------------------------------------- threads
 def _solve_threads(point_sets, workers: int, chunk_size, errors: str, progress: bool, options: dict) -> list:
-    """Chunks of the sets solved on ``workers`` threads; each chunk exactly as the serial call solves it."""
+    """The sets on ``workers`` threads, each exactly as the serial call solves it: where the compiled batch takes
+    them, its stacks made once here and their chunks solved and built on the threads (:func:`_compiled_batch`);
+    else chunks of the sets, each by :func:`_solve_local`."""
     from concurrent.futures import ThreadPoolExecutor
 
     S = len(point_sets)
