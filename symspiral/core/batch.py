@@ -578,11 +578,10 @@ def _stack_buffer(S: int, n1: int, held: list) -> np.ndarray:
 
 def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int, parallel=None) -> Optional[tuple]:
     """The compiled batch: one compiled call per length of point set (``parallel``: (workers, chunk size or
-    None, progress bar or None), the stacks cut into chunks (:func:`_slices`) solved on that many threads).  Entries the compiled solve
-    declined or did not bring to convergence are :data:`~symspiral.core.fast.ALONE` (solved one by one by
-    ``interpolate``, which goes on from the compiled iterate or takes its general path); the others are
-    the converged splines, exactly as ``interpolate`` builds
-    them.  Python work per set: reading its array (none for a 3-D array), building its ``Spline``.  Returns
+    None, progress bar or None), the stacks cut into chunks (:func:`_slices`) solved on that many threads).
+    Entries the compiled solve declined or did not bring to convergence are :data:`~symspiral.core.fast.ALONE`
+    (solved one by one by ``interpolate``, which goes on from the compiled iterate or takes its general path);
+    the others are the converged splines, exactly as ``interpolate`` builds them.  Python work per set: reading its array (none for a 3-D array), building its ``Spline``.  Returns
     (that list, the indices of its entries that are None or ALONE, in order), or None."""
     held: list = []  # the stacking buffer taken (_stack_buffer), given back when the sets are solved
     try:
@@ -692,7 +691,7 @@ def _compiled_stacks(point_sets, options: dict, tol: float, maxiter: int, parall
 
 
 # the default chunks of executor="threads" (_slices): at most a 1 / (2 workers) share of the sets left, at
-# least this many sets (about 0.6 ms of solving: the per-chunk Python, a compiled call and a build, ~2 %)
+# least this many sets (ten-point sets: about 0.6 ms of solving, against some 25 µs of Python a chunk)
 _MIN_CHUNK = 64
 
 
