@@ -412,9 +412,11 @@ def main():
     busy = tuple(statistics.median(v) for v in busy) if busy[0] else None
     tmp.cleanup()
     nfault = statistics.median(faults(lambda: ss.interpolate_many(sets)) for _ in range(3))
-    from symspiral.core.batch import _slices
-
-    chunks = [hi - lo for _, lo, hi in _slices([a.count], 2, None)]
+    try:  # (a checkout before the chunks longest first: --root of an older one)
+        from symspiral.core.batch import _slices
+    except ImportError:
+        _slices = None
+    chunks = [hi - lo for _, lo, hi in _slices([a.count], 2, None)] if _slices else [0, 0]
     out = ss.interpolate_many(sets)
     conv = sum(isinstance(s, ss.Spline) and s.converged for s in out)
     its = Counter(s.iterations for s in out if isinstance(s, ss.Spline))
