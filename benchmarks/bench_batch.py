@@ -523,7 +523,7 @@ def main():
         "That Python work holds the GIL; the compiled call does not (each thread's own buffers, no lock). "
         "`executor=\"threads\"` makes the stacks once in the calling thread (options read, sets checked and "
         "stacked), then the threads, the calling one among them, take chunks of a stack in turn, longest first "
-        f"(each 1 / (2 workers) of the sets left, at least 64: {len(chunks)} chunks of {chunks[0]:,} down to "
+        f"(each 1 / workers of the sets left, at least 64: {len(chunks)} chunks of {chunks[0]:,} down to "
         f"{chunks[-2]} sets here, so that the threads end within one short chunk of each other); each chunk is solved "
         "without the GIL and its splines built with it while the other thread solves, and the collector's pass over "
         "the new splines is made by the first thread out of chunks while the other still solves. What stays serial "

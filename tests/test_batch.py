@@ -208,14 +208,14 @@ def test_the_threads_chunks_cover_every_set_once_longest_first():
         lengths = [b - a for _, a, b in chunks]
         if size:
             assert all(m == size for (g, a, b), m in zip(chunks, lengths) if b < sizes[g])
-        else:  # at most 1 / (2 workers) of what is left, at least _MIN_CHUNK but a group's last; decreasing
+        else:  # at most 1 / workers of what is left, at least _MIN_CHUNK but a group's last; decreasing
             left = sum(sizes)
             for (g, a, b), m in zip(chunks, lengths):
-                assert m <= max(_MIN_CHUNK, -(-left // (2 * workers))) and (m >= _MIN_CHUNK or b == sizes[g])
+                assert m <= max(_MIN_CHUNK, -(-left // workers)) and (m >= _MIN_CHUNK or b == sizes[g])
                 left -= m
     # 10,000 sets on 2 threads: few calls, and the last chunks short (the threads end together)
     lengths = [b - a for _, a, b in _slices([10000], 2, None)]
-    assert len(lengths) <= 20 and lengths[0] == 2500 and max(lengths[-4:]) == _MIN_CHUNK
+    assert len(lengths) <= 12 and lengths[0] == 5000 and max(lengths[-3:]) < 2 * _MIN_CHUNK
 
 
 def test_the_threads_chunks_of_a_long_batch_are_the_serial_splines_and_a_failure_is_raised():
