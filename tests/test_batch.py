@@ -253,34 +253,6 @@ def test_the_threads_chunks_of_a_long_batch_are_the_serial_splines_and_a_failure
     # the one the other thread was solving
 
 
-def test_the_stacking_buffer_is_used_again_and_no_spline_reads_it():
-    # the list's stack goes into the calling thread's buffer of its last call: a second batch overwrites it,
-    # and the first batch's splines (their points, unknowns, histories) are still what they were
-    import symspiral.core.batch as batch
-
-    _compiled()
-    first, second = _ten_point_sets(30), _ten_point_sets(20, seed=8)
-    a = interpolate_many(first)
-    ref = [ss.Spline.from_json(s.to_json()) for s in a]  # read now: every field made
-    kept = batch._SCRATCH.buffer
-    assert kept is not None and kept.size >= 30 * 10 * 2
-    b = interpolate_many(second)
-    assert batch._SCRATCH.buffer is kept  # the same buffer, its first 20 sets overwritten
-    assert np.shares_memory(kept, np.stack(second)) is False and np.array_equal(kept[:400].reshape(20, 10, 2),
-                                                                                  np.stack(second))
-    _assert_same(a, ref)
-    _assert_same(b, interpolate_many(second))
-    batch._SCRATCH.buffer, keep = None, batch._SCRATCH_KEEP
-    batch._SCRATCH_KEEP = 20 * 10 * 2 * 8  # a stack of 30 sets is then larger than the buffers kept
-    try:
-        interpolate_many(first)
-        assert batch._SCRATCH.buffer is None
-        interpolate_many(second)
-        assert batch._SCRATCH.buffer is not None
-    finally:
-        batch._SCRATCH_KEEP = keep
-
-
 def _stack(count, seed=7):
     """``count`` framed ten-point spirals packed for the compiled call, and the call itself."""
     from symspiral.codegen.whole_solve import _encode, _module_or_reason, solve_packed

@@ -553,29 +553,6 @@ def _engine_takes(opts) -> bool:
     return fast is not None and compiled_available(fast.get("family", "logspiral"))[0]
 
 
-# The list's stack (the common batch: float64 arrays of one shape, copied into one (S, n1, 2) array in C) is
-# only read by the compiled call; the thread's buffer of its last call is used again where big enough, so
-# that its pages are not faulted in afresh each call (here ~1.3 µs a 4 kB page: at 10,000 ten-point sets 391
-# faults, 0.5 ms of a 100 ms batch).  Buffers up to _SCRATCH_KEEP bytes are kept between calls.
-_SCRATCH = threading.local()
-_SCRATCH_KEEP = 1 << 23  # 8 MB: 52,428 ten-point sets
-
-
-def _stack_buffer(S: int, n1: int, held: list) -> np.ndarray:
-    """An (S, n1, 2) float64 array to stack the sets in: a view of this thread's kept buffer (taken from it
-    while in use, so that a call inside this one takes its own) or a fresh one; the buffer to give back
-    (if it is small enough to keep) is appended to ``held``."""
-    need = 2 * S * n1
-    buf = getattr(_SCRATCH, "buffer", None)
-    if buf is not None and buf.size >= need:
-        _SCRATCH.buffer = None
-    else:
-        buf = np.empty(need)
-    if buf.nbytes <= _SCRATCH_KEEP:
-        held.append(buf)
-    return buf[:need].reshape(S, n1, 2)
-
-
 def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int, parallel=None) -> Optional[tuple]:
     """The compiled batch: one compiled call per length of point set (``parallel``: (workers, chunk size or
     None, progress bar or None), the stacks cut into chunks (:func:`_slices`) solved on that many threads).
@@ -583,16 +560,6 @@ def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int, paralle
     (solved one by one by ``interpolate``, which goes on from the compiled iterate or takes its general path);
     the others are the converged splines, exactly as ``interpolate`` builds them.  Python work per set: reading its array (none for a 3-D array), building its ``Spline``.  Returns
     (that list, the indices of its entries that are None or ALONE, in order), or None."""
-    held: list = []  # the stacking buffer taken (_stack_buffer), given back when the sets are solved
-    try:
-        return _compiled_stacks(point_sets, options, tol, maxiter, parallel, held)
-    finally:
-        if held:
-            _SCRATCH.buffer = held[0]
-
-
-def _compiled_stacks(point_sets, options: dict, tol: float, maxiter: int, parallel, held: list) -> Optional[tuple]:
-    """:func:`_compiled_batch`'s work; the stacking buffer it takes is put in ``held``."""
     from ..codegen.whole_solve import _encode, _module_or_reason
     from .fast import _ends_resolved, _points
     from .options import SplineOptions
@@ -619,7 +586,7 @@ def _compiled_stacks(point_sets, options: dict, tol: float, maxiter: int, parall
         first = point_sets[0]
         if type(point_sets) is list and type(first) is np.ndarray and first.ndim == 2 and len(first) >= 3:
             # every set a float64 array of one shape (the common batch): checked and copied in one pass in C
-            P = _stack_buffer(S, len(first), held)
+            P = np.empty((S, len(first), 2))
             if mod.stack_points(point_sets, np.ndarray, _F8, P):
                 groups.append((np.arange(S), P, point_sets))
         if not groups:
