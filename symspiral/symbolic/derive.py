@@ -492,16 +492,9 @@ def _quadrature_heading(curvature):
     return L * sp.Integral(curvature.subs(t, tau), (tau, 0, t))
 
 
-@functools.lru_cache(maxsize=None)
-def profile_derivation(family: Family | str) -> SegmentDerivation:
-    """The profile of a segment family alone: its radius and curvature as :func:`derive` states them
-    (mirrored for a family declared for positive end values), no heading, chord or Jacobian, and none of
-    their checks.  Enough for :meth:`SegmentDerivation.pole_mask`, which reads only the profile, at a
-    small part of a derivation's cost (a declared family's first fit in a process spent about 5 s of CPU
-    deriving it for the pole test alone, its kernels coming from the store).  Cached per process."""
-    fam = get_family(family)
-    if fam.span_values is not None:  # a member: its declaration's profile, the span values are arguments
-        return profile_derivation(fam.base)
+def _profile(fam: Family):
+    """A family's end symbols, span parameters, symbol table, the end symbols its profile reads (positive
+    stand-ins for a family declared for positive end values) and its radius and curvature."""
     A, B = _END_SYMBOLS[fam.end_values]
     P = tuple(sp.Symbol(name, real=True) for name in fam.span_params)
     S = dict(t=t, a=A, b=B, L=L, theta_a=theta_a, theta_b=theta_b, dx=dx, dy=dy, span=P)
@@ -512,6 +505,20 @@ def profile_derivation(family: Family | str) -> SegmentDerivation:
     else:
         curvature = sp.sympify(fam.curvature(t, sa, sb, *P), strict=True)
         radius = 1 / curvature
+    return A, B, P, S, sa, sb, radius, curvature
+
+
+@functools.lru_cache(maxsize=None)
+def profile_derivation(family: Family | str) -> SegmentDerivation:
+    """The profile of a segment family alone: its radius and curvature as :func:`derive` states them
+    (mirrored for a family declared for positive end values), no heading, chord or Jacobian, and none of
+    their checks.  Enough for :meth:`SegmentDerivation.pole_mask`, which reads only the profile, at a
+    small part of a derivation's cost (a declared family's first fit in a process spent about 5 s of CPU
+    deriving it for the pole test alone, its kernels coming from the store).  Cached per process."""
+    fam = get_family(family)
+    if fam.span_values is not None:  # a member: its declaration's profile, the span values are arguments
+        return profile_derivation(fam.base)
+    A, B, P, S, sa, sb, radius, curvature = _profile(fam)
     mirror, _ = _mirror(fam, A, B, sa, sb)
     return SegmentDerivation(fam, S, mirror(radius), mirror(curvature), sp.Integer(0), None, sp.Matrix([0, 0]),
                              sp.Matrix([0, 0, 0]), sp.zeros(3, 5), QUADRATURE_HEADING)
@@ -550,16 +557,7 @@ def derive(family: Family | str) -> SegmentDerivation:
     fam = get_family(family)
     if fam.span_values is not None:  # a member: its declaration's derivation, the span values are arguments
         return derive(fam.base)
-    A, B = _END_SYMBOLS[fam.end_values]
-    P = tuple(sp.Symbol(name, real=True) for name in fam.span_params)
-    S = dict(t=t, a=A, b=B, L=L, theta_a=theta_a, theta_b=theta_b, dx=dx, dy=dy, span=P)
-    sa, sb = (_ap, _bp) if fam.positive_only else (A, B)
-    if fam.radius is not None:
-        radius = sp.sympify(fam.radius(t, sa, sb, *P), strict=True)
-        curvature = 1 / radius
-    else:
-        curvature = sp.sympify(fam.curvature(t, sa, sb, *P), strict=True)
-        radius = 1 / curvature
+    A, B, P, S, sa, sb, radius, curvature = _profile(fam)
     extra = (radius if fam.radius is not None else curvature).free_symbols - {t, sa, sb, *P}
     if extra:
         raise InputError(f"family {fam.key!r} ({profile_text(fam)}): the profile uses "
