@@ -4,6 +4,9 @@ worker that dies) with the serial results to the last bit."""
 
 from __future__ import annotations
 
+import os
+import warnings
+
 import numpy as np
 import pytest
 
@@ -98,6 +101,14 @@ def test_dask_executor_on_a_local_cluster():
     with cluster, distributed.Client(cluster) as client:
         out = interpolate_many(sets + [np.zeros((3, 2))], executor="dask", client=client, chunk_size=2)
         assert interpolate_many([], executor="dask", client=client) == []  # no chunks (was UnboundLocalError)
+        # a solve of several runs (the compiled Newton, then the general one): its routes come back too
+        walk = np.cumsum(np.random.default_rng(14).normal(size=(10, 2)), 0)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            (far,) = interpolate_many([walk], executor="dask", client=client, kind="clothoid")
+            near = ss.interpolate(walk, kind="clothoid", raise_on_failure=False)
+    assert len(near.routes) >= 2 and far.routes == near.routes and far.iterations == near.iterations
+    assert far.residual_history == near.residual_history
     assert isinstance(out[-1], ss.InputError)
     for p, s in zip(sets, out):
         np.testing.assert_allclose(s.rho, ss.interpolate(p).rho, rtol=1e-11)
@@ -145,7 +156,8 @@ def test_compiled_batch_builds_the_splines_interpolate_builds(options):
 
 # ----------------------------------------------------------------------------- threads, dask, bad input
 _FIELDS = ("points", "rho", "ds", "theta", "multiplicity", "families", "iterations", "residual", "converged",
-           "residual_history", "constraints", "kappa", "free_points", "closed")
+           "residual_history", "constraints", "kappa", "free_points", "closed", "routes", "tangent_multiplicity",
+           "lines")
 
 
 def _assert_same(a, b):
@@ -934,3 +946,66 @@ def test_the_stack_is_read_in_one_pass_only_from_plain_float64_arrays():
         assert mod.stack_points(good + [p], np.ndarray, np.dtype(np.float64), np.empty((5, 10, 2))) is False, name
     batch = good + list(odd.values())
     _assert_same(interpolate_many(batch), [ss.interpolate(p) for p in batch])
+
+
+def test_the_threads_end_before_a_keyboard_interrupt_or_a_helper_not_started_is_raised():
+    # a Ctrl-C while the calling thread waits for a helper's chunk, and a helper that cannot be started, are
+    # raised only once every helper has ended (no thread left writing into the call's lists), and the helpers
+    # take no task after them
+    import signal
+    import threading
+    import time
+
+    import symspiral.core.batch as batch
+
+    main = threading.main_thread()
+    helper_in, main_out, release, ended = threading.Event(), threading.Event(), threading.Event(), []
+
+    def work(task):
+        if threading.current_thread() is main:
+            helper_in.wait(10)
+            main_out.set()
+        else:
+            helper_in.set()
+            release.wait(10)
+            ended.append(task)
+
+    def interrupt():
+        main_out.wait(10)
+        time.sleep(0.2)  # the calling thread waiting for the helper
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.3)
+        release.set()
+
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        threading.Thread(target=interrupt, daemon=True).start()
+        with pytest.raises(KeyboardInterrupt):
+            batch._run_tasks([0, 1], 2, work)
+        assert len(ended) == 1  # the helper's chunk ended before the interrupt was raised
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        release.set()
+
+    taken, real = [], batch._thread.start_new_thread
+    calls = []
+
+    def start(f, args):
+        calls.append(1)
+        if len(calls) == 2:
+            raise RuntimeError("can't start new thread")
+        return real(f, args)
+
+    def slow(task):
+        time.sleep(0.02)
+        taken.append(task)
+
+    batch._thread.start_new_thread = start
+    try:
+        with pytest.raises(RuntimeError, match="can't start new thread"):
+            batch._run_tasks(list(range(50)), 3, slow)
+    finally:
+        batch._thread.start_new_thread = real
+    n = len(taken)
+    time.sleep(0.1)
+    assert len(taken) == n < 50  # the started helper ended with its chunk

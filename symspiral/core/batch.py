@@ -93,7 +93,9 @@ def interpolate_many(
         They re-import the calling script, so the call must sit under ``if __name__ == "__main__":``;
         without that guard an :class:`~symspiral.errors.InputError` says so before anything starts.
     chunk_size : int, optional
-        Point sets per chunk (default: about four chunks per worker; 2,000 for a serial progress bar).
+        Point sets per chunk (default: with ``"threads"`` on the compiled batch, chunks of decreasing length,
+        1 / ``workers`` of the sets left and at least 64; else about four chunks per worker; 2,000 for a serial
+        progress bar).
     progress : bool
         Show a progress bar on stderr: tqdm's where installed, else a one-line counter rewritten in place
         (with ``executor="dask"``, advanced as the chunks come back).
@@ -254,10 +256,12 @@ def _solve_threads(point_sets, workers: int, chunk_size, errors: str, progress: 
 
 # ----------------------------------------------------------------------------- dask
 def _chunk_job(chunk, options):
-    """Worker task: solve a chunk locally; splines travel as JSON (plain data), errors as their message."""
+    """Worker task: solve a chunk locally; splines travel as JSON (plain data) with their ``routes`` (which the
+    JSON does not hold), errors as their message."""
     out = []
     for s in _solve_local(chunk, errors="return", **options):
-        out.append(("spline", s.to_json()) if isinstance(s, Spline) else ("error", str(s)))
+        out.append(("spline", s.to_json(), [[str(a), int(k)] for a, k in s.routes]) if isinstance(s, Spline)
+                   else ("error", str(s)))
     return out
 
 
@@ -362,9 +366,12 @@ def _solve_dask(point_sets, *, client, processes, workers, chunk_size, errors, p
             if errors == "raise":
                 raise out[-len(chunk)]
             continue
-        for kind, payload in part:
+        for kind, payload, *routes in part:
             if kind == "spline":
-                out.append(Spline.from_json(payload))
+                spline = Spline.from_json(payload)
+                if routes and routes[0]:  # the runs of the solve, as interpolate reports them
+                    spline.__dict__["routes"] = tuple((str(a), int(k)) for a, k in routes[0])
+                out.append(spline)
             else:
                 exc = InputError(payload)
                 if errors == "raise":
@@ -714,14 +721,28 @@ def _run_tasks(tasks: list, workers: int, work, first_out=None) -> None:
 
     # started by _thread (threading.Thread.start waits until the new thread runs: this thread's own chunk
     # would start only then, on a loaded machine a millisecond later)
-    helpers = min(workers, len(tasks)) - 1
-    for _ in range(helpers):
-        _thread.start_new_thread(helper, ())
+    started = 0
     try:
+        for _ in range(min(workers, len(tasks)) - 1):
+            _thread.start_new_thread(helper, ())
+            started += 1
         loop()
+    except BaseException as exc:
+        # a helper that could not be started, a KeyboardInterrupt between two tasks: the helpers take no
+        # task after it
+        failed.append(exc)
+        raise
     finally:
-        for _ in range(helpers):
-            ended.acquire()
+        # every helper ended before this call does (they write into the caller's lists); a KeyboardInterrupt
+        # while waiting stops them after their chunks and is raised then
+        waited = 0
+        while waited < started:
+            try:
+                ended.acquire()
+            except BaseException as exc:  # noqa: BLE001  (raised below, once the helpers have ended)
+                failed.append(exc)
+            else:
+                waited += 1
     if failed:
         raise failed[0]
 
