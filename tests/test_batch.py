@@ -1009,3 +1009,34 @@ def test_the_threads_end_before_a_keyboard_interrupt_or_a_helper_not_started_is_
     n = len(taken)
     time.sleep(0.1)
     assert len(taken) == n < 50  # the started helper ended with its chunk
+
+
+def test_the_threads_bar_counts_the_sets_left_to_interpolate_when_solved(monkeypatch):
+    # sets the compiled stack leaves to interpolate (the slow part of such a batch) count when interpolate has
+    # solved them, not with their chunk: the bar is not full while they are still being solved
+    import symspiral.core.batch as batch
+    import symspiral.core.solver as solver
+
+    _compiled()
+    sets = _ten_point_sets(300)
+    walks = np.cumsum(np.random.default_rng(14).normal(size=(3, 10, 2)), 1)
+    for k, w in zip((5, 150, 290), walks):
+        sets[k] = w
+    bars, seen, real = [], [], solver.interpolate
+    init = batch._Bar.__init__
+
+    def made(self, total):
+        init(self, total)
+        bars.append(self)
+
+    def counted(*args, **kw):
+        seen.append(bars[0].done)
+        return real(*args, **kw)
+
+    monkeypatch.setattr(batch._Bar, "__init__", made)
+    monkeypatch.setattr(solver, "interpolate", counted)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        out = interpolate_many(sets, executor="threads", workers=2, progress=True)
+    assert len(seen) >= 3 and max(seen) < len(sets) and bars[0].done == len(sets)
+    _assert_same(out, interpolate_many(sets))

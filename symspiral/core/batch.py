@@ -488,6 +488,7 @@ def _solve_local(point_sets: Sequence, *, errors: str, _parallel=None, **options
     S = len(point_sets)
     out: list = [None] * S
     compiled = 0
+    bar = None if _parallel is None else _parallel[2]  # executor="threads"'s progress bar, if any
     if backend == "c" and callback is None and S:
         from .solver import _check_maxiter, _check_tol
 
@@ -519,6 +520,8 @@ def _solve_local(point_sets: Sequence, *, errors: str, _parallel=None, **options
             if callback is not None or out[i] is ALONE:  # per-iteration reports; or as interpolate goes on
                 out[i] = interpolate(pts, opts, backend=backend, callback=callback, **solver_opts,
                                      raise_on_failure=raise_on_failure and out[i] is ALONE)
+                if bar is not None:
+                    bar.update(1)
                 continue
             problems.append(build_problem(pts, opts))
             where.append(i)
@@ -648,8 +651,8 @@ def _compiled_batch(point_sets, options: dict, tol: float, maxiter: int, paralle
             idx, P, arrays, enc, opts = stacks[k]
             _solve_group(mod, out, idx[a:b], P[a:b], None if arrays is None else arrays[a:b], enc, tol, maxiter,
                          mult, mt, opts, left, builders, k)
-            if bar is not None:
-                bar.update(b - a)
+            if bar is not None:  # the splines built (those left to interpolate count when it has solved them)
+                bar.update(b - a - int(np.count_nonzero(left[idx[a:b]])))
 
         enabled = gc.isenabled()
         gc.disable()  # the splines are acyclic: no collection while the threads make them (_build's switch is
