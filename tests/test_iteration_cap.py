@@ -1,6 +1,6 @@
 """``maxiter`` caps the Newton steps from one start, the compiled engine's and the general Newton's that
 continues from its iterate together; a spline's ``iterations``, ``residual_history`` and ``routes`` count
-every step taken, whichever route took it."""
+the steps of the runs on the path to the result, whichever route took them."""
 
 from __future__ import annotations
 

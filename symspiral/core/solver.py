@@ -6,7 +6,8 @@ batches (:func:`solve_many`), the reduced formulation.  :func:`interpolate` runs
 one compiled call where its options are ones the compiled engine covers (:mod:`symspiral.core.fast`,
 :mod:`symspiral.codegen.whole_solve`); what that engine declines takes the general path, and an
 iterate it does not bring to convergence continues in the general Newton with the steps that are left
-of ``maxiter`` (:func:`_after_compiled`), and every run's steps are reported.
+of ``maxiter`` (:func:`_after_compiled`); the steps of the runs on the path to the result are reported (not those of
+a fallback from another start that failed as well).
 """
 
 from __future__ import annotations
@@ -400,7 +401,7 @@ def _after_compiled(problem: Problem, it, backend, tol, maxiter, callback) -> So
     ``it.restart`` says so (merged clothoid ends), from the problem's own start; where the run
     stalled by the general Newton's own rule (:func:`_stalled`, which the engine does not apply: a
     log-spiral run that wanders on to the cap with its residual at 2.8e1, a clothoid run at 2.1),
-    from its iterate (``"general: fresh cap"``).  The figures hold every run: ``iterations`` their
+    from its iterate (``"general: fresh cap"``).  The figures hold the runs on the path to the result: ``iterations`` their
     steps, ``history`` the compiled run's residuals then the general runs' (each from its start,
     evaluated), ``routes`` the runs."""
     cap = f"iteration cap ({maxiter}) reached"
@@ -898,7 +899,7 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
         engine's merged clothoid ends, the iterate of an engine run that stalled by the general
         Newton's rule, circle starts, ``kind="auto"``'s clothoid spans, the cubic's end tangents)
         runs under the cap again.  The spline's ``iterations``, ``residual_history`` and ``routes``
-        count every run.
+        count the runs on the path to the result (a fallback run that fails as well is not counted).
     backend : {"auto", "numpy", "c", "symengine"}
         Kernel back end; ``"auto"`` is compiled C where a C compiler exists, else numpy.
     raise_on_failure : bool

@@ -139,8 +139,9 @@ class Spline(GeometryQueries):
         and the general Newton went on from its iterate (``"general: fresh cap"`` where the engine's
         run had stalled, so that its iterate took the whole cap again); ``"general: own start"``,
         ``"general: circle start"``, ``"general: pinned tangents"``, ``"continuation"`` for the general
-        path's other starts, a ``"clothoid: "`` prefix for ``kind="auto"``'s all-clothoid solve.  Empty
-        for a solve of one run (not written to JSON).
+        path's other starts, a ``"clothoid: "`` prefix for ``kind="auto"``'s all-clothoid solve: the
+        runs on the path to the result (a fallback from another start that failed as well is not
+        listed).  Empty for a solve of one run (not written to JSON).
     """
 
     points: np.ndarray
