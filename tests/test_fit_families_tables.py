@@ -97,3 +97,39 @@ def test_closure_of_a_closed_lac_contour_restored_to_round_off():
     assert before > 1e-3 and after < 1e-14
     assert F._close(geom) is out  # asked again for the same curve: the restoration kept
     assert np.max(np.abs(out.kappa - k2)) < 0.2 * np.max(np.abs(k2))
+
+
+def test_kept_restorations_survive_an_eviction_between_lookup_and_read(monkeypatch):
+    # another thread's _close evicting the entry between `key in _CLOSED` and `_CLOSED[key]` (simulated: the
+    # membership test evicts it) must not raise KeyError out of the fair step; nor an eviction of the oldest
+    # entry by another thread before this one pops it
+    u = np.linspace(0, 2 * np.pi, 13)[:-1]
+    sp = ss.interpolate(np.c_[2.0 * np.cos(u), np.sin(u)], kind="lac:2", closed=True)
+    kappa = 1.0 / np.asarray(sp.rho, float)
+    L, th = np.asarray(sp.ds, float), np.asarray(sp.theta, float)
+    k2 = kappa * (1 + 1e-3 * np.random.default_rng(3).standard_normal(len(kappa)))
+    k2[-1] = k2[0]
+    geom = F._Geom(k2, L, th[0], np.asarray(sp.points, float)[0], True, None, sp.families)
+
+    class Racing(dict):
+        evict = False
+
+        def __contains__(self, k):
+            found = dict.__contains__(self, k)
+            if self.evict:
+                self.clear()  # evicted by another thread meanwhile
+            return found
+
+        def pop(self, k, *default):
+            dict.pop(self, k, None)  # another thread popped it first
+            return dict.pop(self, k, *default)
+
+    cache = Racing()
+    monkeypatch.setattr(F, "_CLOSED", cache)
+    out = F._close(geom)
+    cache.evict = True
+    assert np.array_equal(F._close(geom).kappa, out.kappa)  # the kept one, or the same restoration again
+    cache.evict = False
+    dict.update(cache, {i: None for i in range(8)})  # full: the next restoration evicts the oldest
+    again = F._close(F._Geom(k2 * (1 + 1e-9), L, th[0], np.asarray(sp.points, float)[0], True, None, sp.families))
+    assert np.max(np.abs(F._held(out, rows=False)[0])) < 1e-14 and np.max(np.abs(F._held(again, rows=False)[0])) < 1e-14

@@ -496,8 +496,9 @@ def _close(geom: _Geom, iters: int = 6) -> _Geom:
                geom.closed, iters, tuple(None if v is None else np.asarray(v, float).tobytes() for v in
                                          (h.start_angle, h.end_angle, h.start_kappa, h.end_kappa, h.start_point,
                                           h.end_point)))
-        if key in _CLOSED:
-            return _CLOSED[key]
+        hit = _CLOSED.get(key)  # (one lookup: another thread may evict the key between a test and a read)
+        if hit is not None:
+            return hit
     for _ in range(iters):
         res, _ = _held(geom, rows=False)
         if not len(res) or np.max(np.abs(res)) < 1e-14:
@@ -509,7 +510,10 @@ def _close(geom: _Geom, iters: int = 6) -> _Geom:
                      geom.closed, geom.hold, geom.families)
     if key is not None:
         if len(_CLOSED) >= 8:
-            _CLOSED.pop(next(iter(_CLOSED)))
+            try:  # (the oldest: another thread may have evicted it, or the dict changed, meanwhile)
+                _CLOSED.pop(next(iter(_CLOSED)), None)
+            except (StopIteration, RuntimeError):
+                pass
         _CLOSED[key] = geom
     return geom
 
