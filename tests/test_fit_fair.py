@@ -402,3 +402,27 @@ def test_step_with_a_knot_no_selected_residual_depends_on_is_solved():
     new = kap + x[4:]
     assert np.all(sig * np.diff(new) >= -1e-9 * scale)  # the pattern held
     assert abs(x[4 + n] - p[n]) <= 0.5 * scale * (1 + 1e-9)  # the free knot within its trust region
+
+
+@pytest.mark.parametrize("fam", ["clothoid", "logspiral", "lac:2"])
+def test_split_knots_are_removable_by_the_removal_rows_and_merged_back(fam):
+    # knots _split put in are exactly removable (the family's own profile through them): their removal rows'
+    # residuals vanish, and _merge_back of the split curve, which is the curve itself, joins every one of them
+    # (the curvature's linear interpolant held them off by 3-5 % of κ for the log spiral and lac:2)
+    rng = np.random.default_rng(4)
+    n = 6
+    kap, L = np.sort(rng.uniform(0.5, 2.0, n + 1)), rng.uniform(0.3, 1.0, n)
+    fams = (fam,) * n
+    geom = F._Geom(kap, L, 0.2, [0.1, -0.3], False, families=fams)
+    st = _make_state(fams, geom.kappa, geom.L, geom.theta, geom.P, False)
+    k, t = np.repeat(np.arange(n), 20), np.tile(np.linspace(0.0, 0.95, 20), n)
+    t[-1] = 1.0
+    q = _evaluate(st, st.u, k, t)["p"]
+    cur = F._Curve(geom.kappa, geom.L, float(geom.theta[0]), geom.P[0], False, q, k, t, "numpy", families=fams)
+    half, sig2 = F._split(cur, np.ones(n), q, np.ones(n, bool), "numpy")
+    added = np.zeros(len(half.kappa), bool)
+    added[1::2] = True
+    g, _ = F._removal_rows(half, added)
+    assert np.abs(g).max() < 1e-12
+    out, _ = F._merge_back(half, sig2, added, q, 1e-5 * L.sum(), "numpy", [12.0])
+    assert len(out.L) == n and out.dmax <= 1e-5 * L.sum()

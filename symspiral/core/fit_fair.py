@@ -735,8 +735,10 @@ def _merge(cur: _Curve, sigma, q, drop, backend):
 
 
 def _removal_rows(cur: _Geom, drop):
-    """The equalities that make the knots of ``drop`` removable: each one's curvature the linear
-    interpolant in arclength of the nearest kept knots' either side, g_j = κ_j − (1 − w_j) κ_a − w_j κ_b.
+    """The equalities that make the knots of ``drop`` removable: each one's curvature the joined span's at
+    its place w_j in arclength between the nearest kept knots either side, g_j = κ_j − κ*(w_j; κ_a, κ_b):
+    the linear interpolant (1 − w_j) κ_a + w_j κ_b for clothoid spans, the joined span's own profile for
+    other families (radius or ρ^α linear, a declared profile; its rows by central differences).
     Returns (g, ∂g/∂x) in the unknowns of :func:`sensitivity_rows` (the uniform scale leaves g/(1 + ε)
     zero where g is)."""
     n = len(cur.L)
@@ -748,12 +750,34 @@ def _removal_rows(cur: _Geom, drop):
     j = np.flatnonzero(~keep)
     s = np.concatenate([[0.0], np.cumsum(cur.L)])
     w = (s[j] - s[a[j]]) / (s[b[j]] - s[a[j]])
-    g = cur.kappa[j] - (1.0 - w) * cur.kappa[a[j]] - w * cur.kappa[b[j]]
+    ca, cb = 1.0 - w, w  # ∂κ*/∂κ_a, ∂κ*/∂κ_b of the joined span's curvature κ* at w
+    target = (1.0 - w) * cur.kappa[a[j]] + w * cur.kappa[b[j]]
+    fam = np.array(cur.families, object)[a[j]] if len(j) else np.zeros(0, object)
+    other = np.flatnonzero(fam != "clothoid")
+    if other.size:  # the joined span's own profile (radius or ρ^α linear, a declared one): κ* and its rows
+        from .fit_points import _evaluate, _make_state
+
+        def at(ka, kb):
+            m = len(ka)
+            st = _make_state(tuple(np.repeat(fam[other], 2)[:-1]), np.ravel(np.c_[ka, kb]), np.ones(2 * m - 1),
+                             np.zeros(2 * m), np.zeros((2 * m, 2)), False)
+            return _evaluate(st, st.u, 2 * np.arange(m), w[other])["kappa"]
+
+        ka, kb = cur.kappa[a[j]][other], cur.kappa[b[j]][other]
+        ha, hb = 1e-7 * np.maximum(np.abs(ka), 1e-8), 1e-7 * np.maximum(np.abs(kb), 1e-8)
+        with np.errstate(all="ignore"):
+            k0, da = at(ka, kb), (at(ka + ha, kb) - at(ka - ha, kb)) / (2 * ha)
+            db = (at(ka, kb + hb) - at(ka, kb - hb)) / (2 * hb)
+        fine = np.isfinite(k0) & np.isfinite(da) & np.isfinite(db)  # (else the curvature's interpolant)
+        other = other[fine]
+        target[other], ca[other], cb[other] = k0[fine], da[fine], db[fine]
+    g = cur.kappa[j] - (1.0 - w) * cur.kappa[a[j]] - w * cur.kappa[b[j]]  # (clothoid: as before, to the bit)
+    g[other] = cur.kappa[j][other] - target[other]
     C = np.zeros((len(j), n + 5))
     r = np.arange(len(j))
     C[r, 4 + j] = 1.0
-    C[r, 4 + a[j]] -= 1.0 - w
-    C[r, 4 + b[j]] -= w
+    C[r, 4 + a[j]] -= ca
+    C[r, 4 + b[j]] -= cb
     return g, C
 
 
