@@ -133,3 +133,19 @@ def test_kept_restorations_survive_an_eviction_between_lookup_and_read(monkeypat
     dict.update(cache, {i: None for i in range(8)})  # full: the next restoration evicts the oldest
     again = F._close(F._Geom(k2 * (1 + 1e-9), L, th[0], np.asarray(sp.points, float)[0], True, None, sp.families))
     assert np.max(np.abs(F._held(out, rows=False)[0])) < 1e-14 and np.max(np.abs(F._held(again, rows=False)[0])) < 1e-14
+
+
+def test_profile_derivation_names_a_profile_with_other_names():
+    # the pole test's profile alone checks what derive checks first: a profile using a name other than t, a, b
+    # and the span parameters is an InputError naming it (it was a TypeError from sympy's float conversion)
+    import pytest
+    import sympy as sp
+
+    from symspiral.errors import InputError
+    from symspiral.symbolic import derive  # noqa: F401
+    from symspiral.symbolic.derive import profile_derivation
+
+    c = sp.Symbol("c")
+    ss.register_family(ss.Family(name="tables-test-extra", radius=lambda t, a, b: a + (b - a) * t + c * t * (1 - t)))
+    with pytest.raises(InputError, match="uses c"):
+        profile_derivation("tables-test-extra").pole_mask(np.array([1.0]), np.array([2.0]))

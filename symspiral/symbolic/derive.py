@@ -508,6 +508,15 @@ def _profile(fam: Family):
     return A, B, P, S, sa, sb, radius, curvature
 
 
+def _check_symbols(fam: Family, radius, curvature, sa, sb, P) -> None:
+    """InputError where the profile uses names other than t, the end values and the span parameters."""
+    extra = (radius if fam.radius is not None else curvature).free_symbols - {t, sa, sb, *P}
+    if extra:
+        raise InputError(f"family {fam.key!r} ({profile_text(fam)}): the profile uses "
+                         f"{', '.join(sorted(map(str, extra)))}; a profile may use t, a, b only (give parameters "
+                         "numbers, e.g. params= of declare_family)")
+
+
 @functools.lru_cache(maxsize=None)
 def profile_derivation(family: Family | str) -> SegmentDerivation:
     """The profile of a segment family alone: its radius and curvature as :func:`derive` states them
@@ -519,6 +528,7 @@ def profile_derivation(family: Family | str) -> SegmentDerivation:
     if fam.span_values is not None:  # a member: its declaration's profile, the span values are arguments
         return profile_derivation(fam.base)
     A, B, P, S, sa, sb, radius, curvature = _profile(fam)
+    _check_symbols(fam, radius, curvature, sa, sb, P)
     mirror, _ = _mirror(fam, A, B, sa, sb)
     return SegmentDerivation(fam, S, mirror(radius), mirror(curvature), sp.Integer(0), None, sp.Matrix([0, 0]),
                              sp.Matrix([0, 0, 0]), sp.zeros(3, 5), QUADRATURE_HEADING)
@@ -558,11 +568,7 @@ def derive(family: Family | str) -> SegmentDerivation:
     if fam.span_values is not None:  # a member: its declaration's derivation, the span values are arguments
         return derive(fam.base)
     A, B, P, S, sa, sb, radius, curvature = _profile(fam)
-    extra = (radius if fam.radius is not None else curvature).free_symbols - {t, sa, sb, *P}
-    if extra:
-        raise InputError(f"family {fam.key!r} ({profile_text(fam)}): the profile uses "
-                         f"{', '.join(sorted(map(str, extra)))}; a profile may use t, a, b only (give parameters "
-                         "numbers, e.g. params= of declare_family)")
+    _check_symbols(fam, radius, curvature, sa, sb, P)
     mirror, mirror_chord = _mirror(fam, A, B, sa, sb)
     radius_m, curvature_m = mirror(radius), mirror(curvature)
     trusted = not getattr(fam, "profile", "") and package_declared(fam.radius or fam.curvature)
