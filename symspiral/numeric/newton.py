@@ -25,6 +25,15 @@ passes.  Stopping: ‖f‖∞ ≤ max(tol, floor), floor = 16 eps maxᵢ (|J| |x
 rounding x alone causes (it grows with |θ| on long spirals and with ρ/Δs on nearly straight spans,
 where a fixed tolerance would never be met); then a polish of at most three full steps while each
 at least halves the residual.
+
+Finish (float64 only): the floor is global, so a row whose own T_i = (|J| |x|)_i is far below the
+largest (a short span in a large contour) can be accepted far above its own rounding level, which
+:func:`symspiral.verify.verify` judges row by row (|f_i| ≤ 4 u T_i, u = eps/2, its T_i ≥ (|J| |x|)_i).
+While some row has |f_i| > :data:`FINISH_LEVEL` eps (|J| |x|)_i, full Newton steps follow, each kept
+only if it lowers that largest ratio, at most ``max_polish``, none after one that does not halve it
+(the double rows' own rounding reached).  Their steps are not counted in ``iterations`` and
+``history`` (those stay the converged iterate's, as the compiled engine's ``ws_finish``).  An iterate
+already at its rows' rounding takes no step: its bits are unchanged.
 """
 
 from __future__ import annotations
@@ -40,6 +49,29 @@ __all__ = ["FixedPattern", "MAX_BAND", "NewtonResult", "SingularJacobian", "Spar
            "roundoff_floor"]
 
 _EPS = float(np.finfo(float).eps)
+
+#: the finish's level, in units of eps (|J| |x|)_i.  verify's bound is |f_i| <= 4 u T_i with u = eps / 2
+#: and T_i = sum_j |df_i/du_j| |u_j| + sum_k |df_i/dd_k| |d_k| + M_i (the data's terms and M_i = 1 on a
+#: span's chord rows, units on constraint rows: verify.verdict._row_terms), so T_i >= (|J| |x|)_i and
+#: 2 eps (|J| |x|)_i <= 4 u T_i: a row under this level meets verify's bound in double arithmetic.
+#: Not lower: (|J| |x|)_i lacks the data's terms, and a lower level had chased the rows' own rounding
+#: (measured: level 1 changed the bits of 32 of 79 general solves, level 2 of 12, verify passing on all).
+FINISH_LEVEL = 2.0
+#: Newton's last step final: the next would change the rows by about r1^3 / r0^2 (quadratic contraction
+#: estimated from the two steps before), below a thousandth of u on rows of order 1: no finish
+#: (core.solver.finish_needed and the engine's ws_finish_needed, the same rule)
+_FINAL = 1e-19
+
+
+def _last_step_final(hist) -> bool:
+    """Whether the history (max |f| after each step) shows the last step final: a full step (it cut the
+    residual a thousandfold) after which the next would move the rows by r1³/r0² ≤ 1e-19."""
+    if len(hist) < 3:
+        return False
+    r0, r1, r2 = (float(v) for v in hist[-3:])
+    if not (r0 > 0.0 and r1 < r0 and r2 <= 1e-3 * r1):
+        return False
+    return (r1 / r0) ** 2 * r1 <= _FINAL
 
 
 @dataclass
@@ -128,6 +160,17 @@ class SparseStep:
         lam = lam_rel * max(float(AAt.diagonal().max()), 1e-300)
         lu = _factor(AAt + lam * sps.identity(AAt.shape[0], format="csc"), None)
         return d * (A.T @ lu.solve(-f))
+
+
+def _row_ratio(f, ax, eps, B) -> np.ndarray:
+    """Per block max_i |f_i| / (eps (|J| |x|)_i) (``ax`` the row sums): a zero row counts 0, a nonzero
+    row with no rounding term (or a value not finite) infinity."""
+    a = np.abs(f)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        q = a / (eps * ax)
+    q[a == 0] = 0.0
+    q[~np.isfinite(q)] = np.inf
+    return B.max(q)
 
 
 def roundoff_floor(J, x, solver=None, eps: float = _EPS) -> float:
@@ -229,7 +272,8 @@ def newton(
         Levenberg–Marquardt steps when no Newton step passes the line search (single systems with
         a solver that has ``lm_step``).
     max_polish : int
-        Full steps after convergence while each at least halves the residual.
+        Full steps after convergence while each at least halves the residual; in float64, also the cap
+        on the finish's steps (module docstring; 0: no finish).
 
     Raises
     ------
@@ -251,10 +295,18 @@ def newton(
     r = B.max(np.abs(f))
     hist: list = [[r[k]] for k in range(K)]
     msg = ""
+    # the finish (module docstring): float64 rows only (an mpmath Newton's rows have no such rounding)
+    can_finish = x.dtype != object and max_polish > 0 and len(f) > 0
+    fmode = np.zeros(K, bool)  # blocks in the finish
+    fsteps = np.zeros(K, int)
+    fstop = np.zeros(K, bool)  # the last finish step met the rows' own rounding
+    q = np.zeros(K)  # the finish's ratio at x (where it is computed)
+    r_conv = r.copy()  # the residual of the converged iterate, reported after a finish
     if callback is not None:
         callback(0, x, r[0])
     while True:
-        floor = 16 * eps * B.max(solver.abs_matvec(J, x)) if len(f) else np.zeros(K)
+        ax = solver.abs_matvec(J, x) if len(f) else None
+        floor = 16 * eps * B.max(ax) if len(f) else np.zeros(K)
         # a Jacobian with an infinite entry (a radius family's span with an end radius under its closed
         # forms' rounding) has no rounding floor: tol alone judges it (an infinite floor had passed any residual)
         floor = np.where(_finite(floor), floor, 0)
@@ -264,7 +316,19 @@ def newton(
         failed |= bad & ~done
         newly = ~done & ~failed & (polish < 0) & (r <= np.maximum(tol, floor))
         polish[newly] = 0
-        fin = (polish >= 0) & ~done & ((r <= floor) | (polish >= max_polish) | (its >= maxiter))
+        fin = (polish >= 0) & ~done & ~fmode & ((r <= floor) | (polish >= max_polish) | (its >= maxiter))
+        if can_finish:
+            # where the global floor is met, or the finish goes on: rows above their own rounding level
+            ask = (fin & (r <= floor)) | (fmode & ~done & ~failed)
+            for k in np.flatnonzero(ask & ~fmode):
+                ask[k] = not _last_step_final(hist[k])
+            if ask.any():
+                q = np.where(ask, _row_ratio(f, ax, eps, B), 0.0)
+                go = ask & (q > FINISH_LEVEL) & (fsteps < max_polish) & ~fstop
+                r_conv[go & ~fmode] = r[go & ~fmode]
+                done |= (fin | fmode) & ~go
+                fin &= ~go
+                fmode |= go
         done |= fin
         capped = ~done & ~failed & (polish < 0) & (its >= maxiter)
         if capped.any() and B.single:
@@ -316,6 +380,13 @@ def newton(
                 nt = rt = np.zeros(K)
                 fin_t = np.zeros(K, bool)
             ok = pending & fin_t & np.where(pol, rt <= 0.5 * r, nt <= (1.0 - 1e-4 * alpha) * norm0)
+            ftry = pending & fmode
+            if ftry.any():  # a finish step is kept where it lowers the largest row ratio; after one that
+                # does not halve it the rows' own rounding is met (a step from a truncated iterate contracts
+                # far more), and the finish stops there (as the engine's ws_finish)
+                qt = _row_ratio(ft, solver.abs_matvec(Jt, xt), eps, B) if ft is not None else np.full(K, np.inf)
+                ok = np.where(ftry, fin_t & (qt < q), ok)
+                fstop |= ok & ftry & (qt > 0.5 * q)
             if B.single:
                 if ok[0]:
                     x_new, f_new, J_last, consistent = xt, ft, Jt, True
@@ -342,19 +413,22 @@ def newton(
                 failed |= gave_up
                 if B.single:
                     msg = "no step reduces the residual (round-off level reached or a poor start)"
-        its[accepted] += 1
-        polish[accepted & pol] += 1
+        counted = accepted & ~fmode  # the finish's steps are not Newton's figures
+        its[counted] += 1
+        polish[counted & pol] += 1
+        fsteps[accepted & fmode] += 1
         x = x_new
         if consistent and J_last is not None:
             f, J = f_new, J_last
         else:
             f, J = fun(x)
         r = B.max(np.abs(f))
-        for k in np.flatnonzero(accepted):
+        for k in np.flatnonzero(counted):
             hist[k].append(r[k])
-        if callback is not None and accepted.any():
+        if callback is not None and counted.any():
             callback(int(its[0]), x, r[0])
     conv = done & ~failed
+    r = np.where(fmode, r_conv, r)  # a finished block reports its converged iterate's residual
     if B.single:
         if conv[0]:
             msg = "converged"
