@@ -70,9 +70,10 @@ def test_closed_ellipse_verifies(kind):
     assert rep.verified, rep.message
 
 
-def test_rounding_ratio_against_the_verdict():
+def test_rounding_ratio_against_the_verdict(monkeypatch):
     """The double rows' ratio max |f_i| / (u T_i) is the verdict's backward error up to the rows' own
     rounding: both above the bound on an unfinished iterate, both at rounding level after the finish."""
+    import symspiral.numeric.newton as nw
     from symspiral.core.problem import build_problem
     from symspiral.core.solver import _finished
     from symspiral.numeric.newton import SparseStep, newton
@@ -80,8 +81,16 @@ def test_rounding_ratio_against_the_verdict():
     P = _perturbed_fig3(0)
     problem = build_problem(P, end_tangents="cubic", kind="logspiral")
     system = problem.system("numpy")
-    res = newton(system.evaluate, problem.u0.copy(), tol=1e-12, solver=SparseStep(system.column_scale()),
-                 sign_locked=system.sign_locked())
+
+    def run():
+        return newton(system.evaluate, problem.u0.copy(), tol=1e-12, solver=SparseStep(system.column_scale()),
+                      sign_locked=system.sign_locked())
+
+    own = run()  # Newton's own per-row finish (numeric.newton.FINISH_LEVEL) already reaches the level
+    f, J = system.evaluate(own.x)
+    assert rounding_ratio(system, f, J, own.x) <= 2
+    monkeypatch.setattr(nw, "FINISH_LEVEL", np.inf)  # the iterate of the global stopping rule alone
+    res = run()
     assert res.converged
     f, J = system.evaluate(res.x)
     q = rounding_ratio(system, f, J, res.x)
