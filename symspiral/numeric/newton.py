@@ -55,7 +55,8 @@ _EPS = float(np.finfo(float).eps)
 #: span's chord rows, units on constraint rows: verify.verdict._row_terms), so T_i >= (|J| |x|)_i and
 #: 2 eps (|J| |x|)_i <= 4 u T_i: a row under this level meets verify's bound in double arithmetic.
 #: Not lower: (|J| |x|)_i lacks the data's terms, and a lower level had chased the rows' own rounding
-#: (measured: level 1 changed the bits of 32 of 79 general solves, level 2 of 12, verify passing on all).
+#: (79 general log-spiral solves, open, closed, reduced and wide: level 1 changed the bits of 32, level 2
+#: of 12, all 12 verifying).
 FINISH_LEVEL = 2.0
 #: Newton's last step final: the next would change the rows by about r1^3 / r0^2 (quadratic contraction
 #: estimated from the two steps before), below a thousandth of u on rows of order 1: no finish
