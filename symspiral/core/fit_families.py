@@ -43,6 +43,8 @@ sign (or the knots' polygon turns), kept when within ``tol`` with fewer curvatur
 
 from __future__ import annotations
 
+import contextvars
+
 import numpy as np
 
 __all__ = ["knot_moving", "quadrature_family", "inflection_spans", "start_backend", "fairer_on_clothoid_knots",
@@ -58,12 +60,20 @@ def quadrature_family(families, backend: str = "auto") -> bool:
     return any(family_kernels(f, backend).method != "closed" for f in dict.fromkeys(families))
 
 
+# set while a radius family's fit runs its clothoid fit (fairer_on_clothoid_knots): that fit's start is compiled
+_COMPILED_START: contextvars.ContextVar = contextvars.ContextVar("compiled_start", default=False)
+
+
 def start_backend(key: str, backend: str = "auto") -> str:
     """The back end of a fit's coarse start interpolant in family ``key``: numpy for closed-chord families
     (as it has always been), the compiled kernels the fit itself uses for quadrature families (their numpy
     kernels are derived by sympy on first use: about 2 s of CPU per process for ``lac:2``, a first fit's
-    largest cost), unless the fit was asked for numpy kernels (``backend``)."""
-    return "auto" if backend != "numpy" and quadrature_family((key,), "auto") else "numpy"
+    largest cost), unless the fit was asked for numpy kernels (``backend``).  The clothoid fit that
+    :func:`fairer_on_clothoid_knots` runs inside a quadrature family's fit starts compiled too: the clothoid's
+    numpy kernels, derived on first use, were 0.5-1.1 s of a noisy 600-point ``lac:2`` sine's 1.3-1.4 s."""
+    if backend == "numpy":
+        return "numpy"
+    return "auto" if _COMPILED_START.get() or quadrature_family((key,), "auto") else "numpy"
 
 
 def _as_family(state, families):
@@ -273,6 +283,7 @@ def fairer_on_clothoid_knots(res, q, tol, key, closed, end_tangents, backend, fi
     if (closed or key == "auto" or get_family(key).end_values == "curvature" or res.local_knots
             or "clothoid" not in res.spline.families or res.fairness["extrema"] <= 1):
         return res
+    flag = _COMPILED_START.set(True)  # (its coarse start compiled, as the family's: no numpy kernels derived)
     try:
         clo = fit(q, tol, kind="clothoid", end_tangents=end_tangents, backend=backend)
         if clo.fairness["extrema"] >= res.fairness["extrema"] or clo.local_knots:
@@ -282,6 +293,8 @@ def fairer_on_clothoid_knots(res, q, tol, key, closed, end_tangents, backend, fi
         k = np.asarray(sp.kappa, float)
     except (ConvergenceError, InputError, ValueError, np.linalg.LinAlgError):
         return res
+    finally:
+        _COMPILED_START.reset(flag)
     ends = end_tangents if end_tangents is not None else (float(sp.theta[0]), float(sp.theta[-1]))
     a, b = np.abs(k[:-1]), np.abs(k[1:])
     found = None
