@@ -1,0 +1,52 @@
+"""The clothoid fit a radius family's fit runs on inflecting data (``fairer_on_clothoid_knots``) starts
+from compiled kernels: the clothoid's numpy kernels (a sympy derivation on first use) are not made."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+CHILD = r"""
+import json, sys
+import numpy as np
+sys.path.insert(0, {tests!r})
+import symspiral as ss
+import symspiral.core.fit_families as F
+from test_fit_heldout import brute_distance, held_out
+rng = np.random.default_rng(12)
+q, closed, _ = held_out(rng, "sine", 300)
+sig = 1e-3 * float(np.hypot(*np.ptp(q, axis=0)))
+q = q + rng.normal(0, sig, q.shape)
+tol = 3 * sig
+seen = []
+inner = F.fairer_on_clothoid_knots
+def spy(res, q, tol, key, closed, end_tangents, backend, fit):
+    def fit_spy(*a, **k):
+        out = fit(*a, **k)
+        seen.append((k.get("kind"), "symspiral.codegen.lambdify_backend" in sys.modules,
+                     out.max_distance / tol, brute_distance(out.spline, q)[0] / tol))
+        return out
+    return inner(res, q, tol, key, closed, end_tangents, backend, fit_spy)
+F.fairer_on_clothoid_knots = spy
+res = ss.fit(q, tol, kind="lac:2")
+print(json.dumps({{"seen": seen, "max": res.max_distance / tol, "brute": brute_distance(res.spline, q)[0] / tol,
+                  "numpy_kernels": "symspiral.codegen.lambdify_backend" in sys.modules}}))
+"""
+
+
+def test_inner_clothoid_fit_is_compiled_and_within_tol():
+    env = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg")
+    out = subprocess.run([sys.executable, "-c", CHILD.format(tests=str(ROOT / "tests"))], env=env, cwd=str(ROOT),
+                         capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    r = json.loads(out.stdout.strip().splitlines()[-1])
+    assert r["seen"] and r["seen"][0][0] == "clothoid", r  # the inflecting sine reaches the clothoid fit
+    kind, loaded, reported, brute = r["seen"][0]
+    assert not loaded and not r["numpy_kernels"], r  # no numpy kernels derived for it, nor for the lac fit
+    assert reported <= 1.0 and brute <= 1.0 + 1e-6, r  # the compiled start's clothoid fit is within tol
+    assert r["max"] <= 1.0 and r["brute"] <= 1.0 + 1e-6, r
