@@ -99,7 +99,9 @@ def _foot_guess(state, q):
 
 def _interpolant(z, family, closed, end_tangents, backend):
     """The fit state of the ``family`` interpolant of the knots ``z`` (None when it loops)."""
-    opts = dict(kind=family, backend=backend, polish=False, closed=True) if closed else \
+    from .fit_grow import closed_options
+
+    opts = dict(kind=family, backend=backend, polish=False, **closed_options(family)) if closed else \
         dict(kind=family, backend=backend, polish=False, end_tangents=tuple(end_tangents))
     opts.update(inflection_spans(family, z, closed))
     st = _interpolant_state(z, family, opts, backend, closed)

@@ -78,6 +78,16 @@ def _intervals(idx, m: int, closed: bool):
     return kn, iv
 
 
+def closed_options(key: str) -> dict:
+    """Interpolation options of a closed contour in family ``key``: ``end_tangents="cubic"`` said
+    outright for families other than the clothoid and the log spiral.  A closed contour has no ends, so
+    both end conditions name the same problem; :func:`symspiral.interpolate` retries a failed solve
+    under the default (not-a-knot) with the cubic's, the same solve again (a 16-knot ``lac:2`` subset of
+    a noisy superellipse: two compiled solves heading for a pole, 0.15 s each).  The clothoid and the
+    log spiral keep the default: their closed contours take the thin compiled call, for those options only."""
+    return {"closed": True} if key in ("clothoid", "logspiral", "auto") else {"closed": True, "end_tangents": "cubic"}
+
+
 def _interpolant(z, idx, key, closed, end_tangents, backend, polish=False):
     """The interpolant of z[idx] (kind ``key``) and its fit state; LoopWarning recorded, not raised."""
     from ..errors import LoopWarning
@@ -86,7 +96,7 @@ def _interpolant(z, idx, key, closed, end_tangents, backend, polish=False):
 
     opts = dict(kind=key, backend=backend, polish=polish)
     if closed:
-        opts["closed"] = True
+        opts.update(closed_options(key))
     elif isinstance(end_tangents, EndConditions):
         opts["end_tangents"] = "free"
         last = len(idx) - 1
