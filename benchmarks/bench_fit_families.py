@@ -7,6 +7,10 @@ brute force: dense samples of the curve, no foot-point Newton), the families of 
 error a checkout ends in.
 
     python benchmarks/bench_fit_families.py --other /path/to/other/checkout [--out results/fit_families.md]
+        [--cases 2,10,12] [--repeat 3]
+
+``--cases`` picks rows (1-based, in the order below); ``--repeat`` runs each case that many times, the two
+checkouts alternating each time, and reports every run's CPU time (the fits are the same each time).
 """
 
 from __future__ import annotations
@@ -86,11 +90,13 @@ def run(checkout: Path, case) -> dict:
     return json.loads(lines[-1]) if lines else {"cpu": float("nan"), "error": out.stderr.strip()[-90:]}
 
 
-def cell(r: dict) -> str:
+def cell(r: dict, runs=None) -> str:
+    """One checkout's cell: CPU time (every run's, where repeated), spans, distances, families, extrema."""
+    cpu = f"{r['cpu']:.2f}" if not runs or len(runs) == 1 else "/".join(f"{x['cpu']:.2f}" for x in runs)
     if "error" in r:
-        return f"{r['cpu']:.2f} s: {r['error']}"
+        return f"{cpu} s: {r['error']}"
     fams = "+".join(f if len(f) < 12 else "profile" for f in r["families"])
-    return f"{r['cpu']:.2f} s, {r['spans']} spans, {r['max']:.3f} / {r['brute']:.3f} tol, {fams}, {r['extrema']} ext."
+    return f"{cpu} s, {r['spans']} spans, {r['max']:.3f} / {r['brute']:.3f} tol, {fams}, {r['extrema']} ext."
 
 
 def main() -> None:
@@ -98,12 +104,18 @@ def main() -> None:
     ap.add_argument("--other", required=True, help="the checkout to compare with (its root folder)")
     ap.add_argument("--label", default="other")
     ap.add_argument("--out", default=None)
+    ap.add_argument("--cases", default=None, help="comma-separated row numbers (1-based) to run, default all")
+    ap.add_argument("--repeat", type=int, default=1, help="runs of each case per checkout, alternating")
     args = ap.parse_args()
+    picked = CASES if args.cases is None else [CASES[int(k) - 1] for k in args.cases.split(",")]
     rows = []
     load0 = os.getloadavg()[0]
-    for case in CASES:
-        mine, other = run(ROOT, case), run(Path(args.other), case)  # interleaved, case by case
-        rows.append(f"| {case[0]} | {case[3]} | `{case[1]}` | {cell(other)} | {cell(mine)} |")
+    for case in picked:
+        mine, other = [], []
+        for _ in range(max(1, args.repeat)):  # interleaved, case by case (and run by run)
+            mine.append(run(ROOT, case))
+            other.append(run(Path(args.other), case))
+        rows.append(f"| {case[0]} | {case[3]} | `{case[1]}` | {cell(other[0], other)} | {cell(mine[0], mine)} |")
         print(rows[-1], flush=True)
     head = (f"| case | points | kind | {args.label} | this checkout |\n|---|---|---|---|---|")
     text = head + "\n" + "\n".join(rows) + "\n"
