@@ -38,7 +38,9 @@ noise's curvature signs (a radius knot cannot change sign: the fair step cannot 
 a noisy ellipse arc gave 10 curvature extrema where the curve has 1).  So on open inflecting data a
 radius family's fit is also tried on the knots of the clothoid fit (whose fair step may change any
 sign): the family's interpolant of those knots, with clothoid spans where that fit's curvature changes
-sign (or the knots' polygon turns), kept when within ``tol`` with fewer curvature extrema.
+sign (or the knots' polygon turns), kept when within ``tol`` with fewer curvature extrema.  That clothoid
+fit's coarse start is compiled (:func:`start_backend`), as the family's own fit's: the clothoid's numpy
+kernels, derived by sympy on a process's first use, were most of that fit's cost inside a ``lac:2`` fit.
 """
 
 from __future__ import annotations
