@@ -50,3 +50,44 @@ def test_inner_clothoid_fit_is_compiled_and_within_tol():
     assert not loaded and not r["numpy_kernels"], r  # no numpy kernels derived for it, nor for the lac fit
     assert reported <= 1.0 and brute <= 1.0 + 1e-6, r  # the compiled start's clothoid fit is within tol
     assert r["max"] <= 1.0 and r["brute"] <= 1.0 + 1e-6, r
+
+
+def test_closed_growth_subset_solved_once_and_equal_to_the_default():
+    """A closed ``lac:2`` growth subset names the cubic's end tangents (fit_grow.closed_options): the same
+    spline as the default where it solves, to the bit; one compiled solve where it fails (the default's
+    failure is retried under the cubic's ends, the same problem)."""
+    import numpy as np
+    import pytest
+
+    import symspiral as ss
+    import symspiral.core.fast as fast
+    from symspiral.core.fit_grow import _even, closed_options
+    from symspiral.core.problem import Frame
+    from symspiral.errors import ConvergenceError, InputError
+
+    sys.path.insert(0, str(ROOT / "tests"))
+    from test_fit_heldout import held_out
+
+    rng = np.random.default_rng(1)
+    q, _, _ = held_out(rng, "superellipse", 600)
+    q = q + rng.normal(0, 1e-3 * float(np.hypot(*np.ptp(q, axis=0))), q.shape)
+    qf = Frame.of(q).to_frame(q)
+    assert closed_options("clothoid") == {"closed": True}
+    z = qf[_even(len(qf), 8, True)]
+    a = ss.interpolate(z, kind="lac:2", closed=True)
+    b = ss.interpolate(z, kind="lac:2", **closed_options("lac:2"))
+    assert np.array_equal(a.rho, b.rho) and np.array_equal(a.ds, b.ds) and np.array_equal(a.theta, b.theta)
+    calls = []
+    inner = fast._closed_compiled
+
+    def counted(*args):
+        calls.append(len(args[0]))
+        return inner(*args)
+
+    fast._closed_compiled = counted
+    try:
+        with pytest.raises((ConvergenceError, InputError)):  # a flat side's knot: its radius heads for a pole
+            ss.interpolate(qf[_even(len(qf), 16, True)], kind="lac:2", **closed_options("lac:2"))
+    finally:
+        fast._closed_compiled = inner
+    assert calls == [16], calls

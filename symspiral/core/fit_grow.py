@@ -82,8 +82,8 @@ def closed_options(key: str) -> dict:
     """Interpolation options of a closed contour in family ``key``: ``end_tangents="cubic"`` said
     outright for families other than the clothoid and the log spiral.  A closed contour has no ends, so
     both end conditions name the same problem; :func:`symspiral.interpolate` retries a failed solve
-    under the default (not-a-knot) with the cubic's, the same solve again (a 16-knot ``lac:2`` subset of
-    a noisy superellipse: two compiled solves heading for a pole, 0.15 s each).  The clothoid and the
+    under the default (not-a-knot) with the cubic's, the same solve again (the failing 66-knot ``lac:2``
+    subset of a noisy 600-point superellipse's growth: 0.058 s against 0.113 s).  The clothoid and the
     log spiral keep the default: their closed contours take the thin compiled call, for those options only."""
     return {"closed": True} if key in ("clothoid", "logspiral", "auto") else {"closed": True, "end_tangents": "cubic"}
 
