@@ -40,6 +40,12 @@ print(json.dumps({{"seen": seen, "max": res.max_distance / tol, "brute": brute_d
 
 
 def test_inner_clothoid_fit_is_compiled_and_within_tol():
+    import pytest
+
+    from symspiral.numeric.cbuild import find_compiler
+
+    if find_compiler() is None:
+        pytest.skip("no C compiler: every fit uses the numpy kernels")
     env = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg")
     out = subprocess.run([sys.executable, "-c", CHILD.format(tests=str(ROOT / "tests"))], env=env, cwd=str(ROOT),
                          capture_output=True, text=True, timeout=600)
