@@ -59,7 +59,7 @@ def test_inner_clothoid_fit_is_compiled_and_within_tol():
 
 
 def test_closed_growth_subset_solved_once_and_equal_to_the_default():
-    """A closed ``lac:2`` growth subset names the cubic's end tangents (fit_grow.closed_options): the same
+    """A closed ``lac:2`` growth subset names the cubic's end tangents (fit_families.closed_options): the same
     spline as the default where it solves, to the bit; one compiled solve where it fails (the default's
     failure is retried under the cubic's ends, the same problem)."""
     import numpy as np
@@ -67,7 +67,8 @@ def test_closed_growth_subset_solved_once_and_equal_to_the_default():
 
     import symspiral as ss
     import symspiral.core.fast as fast
-    from symspiral.core.fit_grow import _even, closed_options
+    from symspiral.core.fit_families import closed_options
+    from symspiral.core.fit_grow import _even
     from symspiral.core.problem import Frame
     from symspiral.errors import ConvergenceError, InputError
 

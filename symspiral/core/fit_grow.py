@@ -78,21 +78,13 @@ def _intervals(idx, m: int, closed: bool):
     return kn, iv
 
 
-def closed_options(key: str) -> dict:
-    """Interpolation options of a closed contour in family ``key``: ``end_tangents="cubic"`` said
-    outright for families other than the clothoid and the log spiral.  A closed contour has no ends, so
-    both end conditions name the same problem; :func:`symspiral.interpolate` retries a failed solve
-    under the default (not-a-knot) with the cubic's, the same solve again (the failing 66-knot ``lac:2``
-    subset of a noisy 600-point superellipse's growth: 0.058 s against 0.113 s).  The clothoid and the
-    log spiral keep the default: their closed contours take the thin compiled call, for those options only."""
-    return {"closed": True} if key in ("clothoid", "logspiral", "auto") else {"closed": True, "end_tangents": "cubic"}
-
-
 def _interpolant(z, idx, key, closed, end_tangents, backend, polish=False):
     """The interpolant of z[idx] (kind ``key``) and its fit state; LoopWarning recorded, not raised."""
     from ..errors import LoopWarning
     from .fit_points import _make_state
     from .solver import interpolate
+
+    from .fit_families import closed_options
 
     opts = dict(kind=key, backend=backend, polish=polish)
     if closed:
