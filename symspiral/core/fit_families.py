@@ -38,15 +38,19 @@ noise's curvature signs (a radius knot cannot change sign: the fair step cannot 
 a noisy ellipse arc gave 10 curvature extrema where the curve has 1).  So on open inflecting data a
 radius family's fit is also tried on the knots of the clothoid fit (whose fair step may change any
 sign): the family's interpolant of those knots, with clothoid spans where that fit's curvature changes
-sign (or the knots' polygon turns), kept when within ``tol`` with fewer curvature extrema.
+sign (or the knots' polygon turns), kept when within ``tol`` with fewer curvature extrema.  That clothoid
+fit's coarse start is compiled (:func:`start_backend`), as the family's own fit's: the clothoid's numpy
+kernels, derived by sympy on a process's first use, were most of that fit's cost inside a ``lac:2`` fit.
 """
 
 from __future__ import annotations
 
+import contextvars
+
 import numpy as np
 
 __all__ = ["knot_moving", "quadrature_family", "inflection_spans", "start_backend", "fairer_on_clothoid_knots",
-           "mixed_interpolant"]
+           "mixed_interpolant", "closed_options"]
 
 _REACH = 2.0  # the family's interpolant of the moved knots gets its local pass when within this many tol
 
@@ -58,12 +62,30 @@ def quadrature_family(families, backend: str = "auto") -> bool:
     return any(family_kernels(f, backend).method != "closed" for f in dict.fromkeys(families))
 
 
+# set while a radius family's fit runs its clothoid fit (fairer_on_clothoid_knots): that fit's start is compiled
+_COMPILED_START: contextvars.ContextVar = contextvars.ContextVar("compiled_start", default=False)
+
+
 def start_backend(key: str, backend: str = "auto") -> str:
     """The back end of a fit's coarse start interpolant in family ``key``: numpy for closed-chord families
     (as it has always been), the compiled kernels the fit itself uses for quadrature families (their numpy
     kernels are derived by sympy on first use: about 2 s of CPU per process for ``lac:2``, a first fit's
-    largest cost), unless the fit was asked for numpy kernels (``backend``)."""
-    return "auto" if backend != "numpy" and quadrature_family((key,), "auto") else "numpy"
+    largest cost), unless the fit was asked for numpy kernels (``backend``).  The clothoid fit that
+    :func:`fairer_on_clothoid_knots` runs inside a quadrature family's fit starts compiled too: the clothoid's
+    numpy kernels, derived on first use, were 0.5-1.1 s of a noisy 600-point ``lac:2`` sine's 1.3-1.4 s."""
+    if backend == "numpy":
+        return "numpy"
+    return "auto" if _COMPILED_START.get() or quadrature_family((key,), "auto") else "numpy"
+
+
+def closed_options(key: str) -> dict:
+    """Interpolation options of a closed contour in family ``key``: ``end_tangents="cubic"`` said
+    outright for families other than the clothoid and the log spiral.  A closed contour has no ends, so
+    both end conditions name the same problem; :func:`symspiral.interpolate` retries a failed solve
+    under the default (not-a-knot) with the cubic's, the same solve again (the failing 66-knot ``lac:2``
+    subset of a noisy 600-point superellipse's growth: 0.058 s against 0.113 s).  The clothoid and the
+    log spiral keep the default: their closed contours take the thin compiled call, for those options only."""
+    return {"closed": True} if key in ("clothoid", "logspiral", "auto") else {"closed": True, "end_tangents": "cubic"}
 
 
 def _as_family(state, families):
@@ -89,7 +111,7 @@ def _foot_guess(state, q):
 
 def _interpolant(z, family, closed, end_tangents, backend):
     """The fit state of the ``family`` interpolant of the knots ``z`` (None when it loops)."""
-    opts = dict(kind=family, backend=backend, polish=False, closed=True) if closed else \
+    opts = dict(kind=family, backend=backend, polish=False, **closed_options(family)) if closed else \
         dict(kind=family, backend=backend, polish=False, end_tangents=tuple(end_tangents))
     opts.update(inflection_spans(family, z, closed))
     st = _interpolant_state(z, family, opts, backend, closed)
@@ -273,6 +295,7 @@ def fairer_on_clothoid_knots(res, q, tol, key, closed, end_tangents, backend, fi
     if (closed or key == "auto" or get_family(key).end_values == "curvature" or res.local_knots
             or "clothoid" not in res.spline.families or res.fairness["extrema"] <= 1):
         return res
+    flag = _COMPILED_START.set(True)  # (its coarse start compiled, as the family's: no numpy kernels derived)
     try:
         clo = fit(q, tol, kind="clothoid", end_tangents=end_tangents, backend=backend)
         if clo.fairness["extrema"] >= res.fairness["extrema"] or clo.local_knots:
@@ -282,6 +305,8 @@ def fairer_on_clothoid_knots(res, q, tol, key, closed, end_tangents, backend, fi
         k = np.asarray(sp.kappa, float)
     except (ConvergenceError, InputError, ValueError, np.linalg.LinAlgError):
         return res
+    finally:
+        _COMPILED_START.reset(flag)
     ends = end_tangents if end_tangents is not None else (float(sp.theta[0]), float(sp.theta[-1]))
     a, b = np.abs(k[:-1]), np.abs(k[1:])
     found = None
