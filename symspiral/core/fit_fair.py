@@ -468,13 +468,20 @@ def _apply(cur: _Curve, x, q, backend) -> _Curve:
     eps = float(x[3])
     geom = _Geom((cur.kappa + x[4:]) / (1.0 + eps), cur.L * (1.0 + eps), cur.theta[0] + x[2], cur.P[0] + x[0:2],
                  cur.closed, cur.hold, cur.families)
-    if cur.closed or cur.hold.any:
+    geom = _restored(geom)
+    return _Curve(geom.kappa, geom.L, geom.theta[0], geom.P[0], cur.closed, q, cur.spans, cur.t, backend, cur.hold,
+                  cur.families)
+
+
+def _restored(geom: _Geom) -> _Geom:
+    """``geom`` with a closed contour's closure and its held end conditions restored (:func:`_close`);
+    ValueError where they are not, to 1e-12."""
+    if geom.closed or geom.hold.any:
         geom = _close(geom)
         res, _ = _held(geom, rows=False)
         if len(res) and not np.max(np.abs(res)) < 1e-12:
             raise ValueError("the closure or the held end conditions were not restored")
-    return _Curve(geom.kappa, geom.L, geom.theta[0], geom.P[0], cur.closed, q, cur.spans, cur.t, backend, cur.hold,
-                  cur.families)
+    return geom
 
 
 def _close(geom: _Geom, iters: int = 6) -> _Geom:
@@ -724,12 +731,7 @@ def _merge(cur: _Curve, sigma, q, drop, backend):
     spans = new_of[cur.spans]
     t = np.clip((s[cur.spans] + cur.t * cur.L[cur.spans] - s[kn[spans]]) / L[spans], 0.0, 1.0)
     families = tuple(np.array(cur.families, object)[starts])
-    geom = _Geom(cur.kappa[keep], L, cur.theta[0], cur.P[0], cur.closed, cur.hold, families)
-    if cur.closed or cur.hold.any:
-        geom = _close(geom)
-        res, _ = _held(geom, rows=False)
-        if len(res) and not np.max(np.abs(res)) < 1e-12:
-            raise ValueError("the closure or the held end conditions were not restored")
+    geom = _restored(_Geom(cur.kappa[keep], L, cur.theta[0], cur.P[0], cur.closed, cur.hold, families))
     new = _Curve(geom.kappa, geom.L, geom.theta[0], geom.P[0], cur.closed, q, spans, t, backend, cur.hold, families)
     return new, np.asarray(sigma)[starts]
 

@@ -377,6 +377,16 @@ def _routes(sol: Solution) -> tuple:
     return tuple(sol.routes) or (("general", int(sol.iterations)),)
 
 
+def _after_failed(spline, sol: Solution, runs: tuple) -> None:
+    """The figures of ``spline`` (made by the caller: a frozen dataclass, set in place), solved after the
+    failed ``sol``, count that solve's steps first: ``routes`` its runs then ``runs`` (the spline's own),
+    ``iterations`` both, ``residual_history`` both in order."""
+    d = spline.__dict__
+    d["routes"] = _routes(sol) + tuple(runs)
+    d["iterations"] = int(spline.iterations) + int(sol.iterations)
+    d["residual_history"] = tuple(float(h) for h in sol.history) + tuple(spline.residual_history)
+
+
 def _stalled(history) -> bool:
     """Whether a run with this residual history (its start, then after each step) would have been
     ended as stalled by the general Newton's watch (:func:`_watch`: the residual fell by less than
@@ -447,10 +457,7 @@ def _auto_compiled(points, options, problem, sol, backend, tol, maxiter, callbac
     spline, it = interpolate_compiled(points, options.replace(kind="clothoid"), tol, maxiter)
     if spline is None or _looping_spans(spline):
         return None, (it if isinstance(it, Iterate) else None)
-    d = spline.__dict__  # a frozen dataclass: its figures set as _auto_fallback sets the solution's
-    d["routes"] = _routes(sol) + (("clothoid: compiled", int(spline.iterations)),)
-    d["iterations"] = spline.iterations + sol.iterations
-    d["residual_history"] = tuple(float(h) for h in sol.history) + tuple(spline.residual_history)
+    _after_failed(spline, sol, (("clothoid: compiled", int(spline.iterations)),))  # as _auto_fallback's
     return spline, None
 
 
@@ -1010,12 +1017,8 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
             except ConvergenceError:
                 pass
             else:  # its figures count the not-a-knot solve's steps too (as kind="auto"'s fallback's do)
-                runs = tuple(("cubic ends: " + label, k) for label, k in cubic.routes) or \
-                    (("cubic ends", int(cubic.iterations)),)
-                d = cubic.__dict__  # a frozen dataclass, made here: its figures set in place
-                d["routes"] = _routes(sol) + runs
-                d["iterations"] = int(cubic.iterations) + int(sol.iterations)
-                d["residual_history"] = tuple(float(h) for h in sol.history) + tuple(cubic.residual_history)
+                _after_failed(cubic, sol, tuple(("cubic ends: " + label, k) for label, k in cubic.routes) or
+                              (("cubic ends", int(cubic.iterations)),))
                 return cubic
         if raise_on_failure:
             raise _failure(spline, sol)
