@@ -22,7 +22,7 @@ import numpy as np
 
 from symspiral.core.constraints import Tangent, resolve, row_to_dict
 from ..errors import ConvergenceError, InputError, LoopWarning
-from ..numeric.newton import NewtonResult, SingularJacobian, SparseStep, newton
+from ..numeric.newton import NewtonResult, SingularJacobian, SparseStep, last_step_final, newton
 from ..validate import BACKENDS as _BACKENDS  # one list of back ends, read by the checks too
 from . import fast as _fast  # the thin paths of interpolate
 from .problem import Problem, build_problem
@@ -192,9 +192,6 @@ def _newton_on(problem: Problem, system, start, *, tol, maxiter, callback) -> Ne
 #: the finish's level: max_i |f_i| / (u T_i) of the double rows, half the verdict's bound 4 (the rows'
 #: own rounding, about u T_i, comes on top of what the exact evaluation sees)
 FINISH_LEVEL = 2.0
-#: Newton's last step final: the next would change the rows by about r1^3 / r0^2 (quadratic contraction
-#: estimated from the step before), below a thousandth of u on rows of order 1
-_FINAL = 1e-19
 _U = 2.0 ** -53
 
 
@@ -203,13 +200,9 @@ def finish_needed(history: Sequence[float]) -> bool:
     False where the last step, a full one (it cut the residual a thousandfold), contracted so that the
     next would move the rows by r1³/r0² ≤ 1e-19 (r0, r1 the two residuals before the last), i.e. the
     iterate is the solution rounded to doubles; True with fewer than three residuals (no estimate).
-    The engine's ``ws_finish_needed`` (``codegen/whole_solve_engine.c``) is the same rule."""
-    if len(history) < 3:
-        return True
-    r0, r1, r2 = (float(v) for v in history[-3:])
-    if not (r0 > 0.0 and r1 < r0 and r2 <= 1e-3 * r1):
-        return True
-    return not ((r1 / r0) ** 2 * r1 <= _FINAL)
+    The rule is :func:`~symspiral.numeric.newton.last_step_final`'s (the general Newton's own finish
+    reads it too); the engine's ``ws_finish_needed`` (``codegen/whole_solve_engine.c``) is the same."""
+    return not last_step_final(history)
 
 
 def rounding_ratio(system, f: np.ndarray, J, u: np.ndarray) -> float:

@@ -60,13 +60,15 @@ _EPS = float(np.finfo(float).eps)
 FINISH_LEVEL = 2.0
 #: Newton's last step final: the next would change the rows by about r1^3 / r0^2 (quadratic contraction
 #: estimated from the two steps before), below a thousandth of u on rows of order 1: no finish
-#: (core.solver.finish_needed and the engine's ws_finish_needed, the same rule)
+#: (core.solver.finish_needed reads it; the engine's ws_finish_needed is the same rule)
 _FINAL = 1e-19
 
 
-def _last_step_final(hist) -> bool:
+def last_step_final(hist) -> bool:
     """Whether the history (max |f| after each step) shows the last step final: a full step (it cut the
-    residual a thousandfold) after which the next would move the rows by r1³/r0² ≤ 1e-19."""
+    residual a thousandfold) after which the next would move the rows by r1³/r0² ≤ 1e-19 (r0, r1 the
+    two residuals before the last), i.e. the iterate is the solution rounded to doubles; False with
+    fewer than three residuals (no estimate)."""
     if len(hist) < 3:
         return False
     r0, r1, r2 = (float(v) for v in hist[-3:])
@@ -322,7 +324,7 @@ def newton(
             # where the global floor is met, or the finish goes on: rows above their own rounding level
             ask = (fin & (r <= floor)) | (fmode & ~done & ~failed)
             for k in np.flatnonzero(ask & ~fmode):
-                ask[k] = not _last_step_final(hist[k])
+                ask[k] = not last_step_final(hist[k])
             if ask.any():
                 q = np.where(ask, _row_ratio(f, ax, eps, B), 0.0)
                 go = ask & (q > FINISH_LEVEL) & (fsteps < max_polish) & ~fstop
