@@ -113,7 +113,7 @@ class Spline(GeometryQueries):
     families : tuple of str
         Segment family of each span.
     iterations, residual, converged, residual_history
-        How the solve went: Newton steps (of all its runs; at most ``maxiter`` from one start, the
+        How the solve went: Newton steps (of the runs ``routes`` names; at most ``maxiter`` from one start, the
         compiled and general routes together), final max scaled residual, whether it met the
         tolerance, and ‖f‖∞ at the start of each Newton run and after each of its steps (the runs of
         ``routes`` in order: ``iterations + 1`` entries for one run, one more for each further run).
