@@ -125,7 +125,7 @@ def read_point_list(path: str):
 #: the fields of a spline JSON (:meth:`symspiral.core.spline.Spline.to_dict`); any other is refused
 SPLINE_FIELDS = frozenset({"format", "points", "multiplicity", "rho", "kappa", "ds", "theta", "segments",
                            "free_points", "closed", "tangent_multiplicity", "lines", "s", "length", "iterations",
-                           "residual", "converged", "residual_history", "constraints"})
+                           "residual", "converged", "residual_history", "constraints", "routes"})
 
 
 def read_spline(path: str):

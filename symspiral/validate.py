@@ -493,6 +493,7 @@ def spline_fields(d: Any) -> dict:
     cons = _list(d.get("constraints", []), "constraints")
     if not all(isinstance(c, dict) for c in cons):
         raise InputError("spline JSON: each \"constraints\" record must be an object")
+    routes = tuple(_route(r) for r in _list(d.get("routes", []), "routes"))  # older files: none (one run)
 
     # redundant fields must repeat what they repeat
     s = np.concatenate([[0.0], np.cumsum(ds)])
@@ -521,8 +522,23 @@ def spline_fields(d: Any) -> dict:
         tangent_multiplicity=tmult, closed=closed, lines=lines,
         families=tuple(fams), iterations=integer(d.get("iterations", 0), "spline JSON: \"iterations\"", 0),
         residual=real(d.get("residual", 0.0), "spline JSON: \"residual\""), converged=converged,
-        residual_history=hist, constraints=tuple(dict(c) for c in cons),
+        residual_history=hist, constraints=tuple(dict(c) for c in cons), routes=routes,
     )
+
+
+#: a route's name in a spline JSON is at most this long (interpolate's are under 60 characters)
+_ROUTE_NAME = 200
+
+
+def _route(r) -> tuple:
+    """One ``"routes"`` entry of a spline JSON, ``[name, steps]``, as ``(str, int)``: the name a string
+    of printable characters, the steps an integer >= 0."""
+    if not (isinstance(r, list) and len(r) == 2 and isinstance(r[0], str)):
+        raise InputError(f"spline JSON: each \"routes\" entry must be [name, steps], not {_show(r)}")
+    if len(r[0]) > _ROUTE_NAME or not r[0].isprintable():
+        raise InputError(f"spline JSON: a route's name must be printable text of at most {_ROUTE_NAME} "
+                         f"characters, not {_show(r[0])}")
+    return r[0], integer(r[1], f"spline JSON: the steps of route {r[0]!r}", 0)
 
 
 def _rho_kappa_agree(rho: np.ndarray, kappa: np.ndarray) -> np.ndarray:

@@ -58,16 +58,15 @@ def test_inner_clothoid_fit_is_compiled_and_within_tol():
     assert r["max"] <= 1.0 and r["brute"] <= 1.0 + 1e-6, r
 
 
-def test_closed_growth_subset_solved_once_and_equal_to_the_default():
-    """A closed ``lac:2`` growth subset names the cubic's end tangents (fit_families.closed_options): the same
-    spline as the default where it solves, to the bit; one compiled solve where it fails (the default's
-    failure is retried under the cubic's ends, the same problem)."""
+def test_closed_growth_subset_solved_once_and_equal_to_the_cubic_ends():
+    """A closed ``lac:2`` growth subset (the growth interpolates ``closed=True``): the cubic's end tangents give
+    the same spline as the default where it solves, to the bit (one problem: SplineOptions.ends_are_cubic); one
+    compiled solve where it fails (interpolate does not retry it under the cubic's ends, the same solve again)."""
     import numpy as np
     import pytest
 
     import symspiral as ss
     import symspiral.core.fast as fast
-    from symspiral.core.fit_families import closed_options
     from symspiral.core.fit_grow import _even
     from symspiral.core.problem import Frame
     from symspiral.errors import ConvergenceError, InputError
@@ -79,10 +78,9 @@ def test_closed_growth_subset_solved_once_and_equal_to_the_default():
     q, _, _ = held_out(rng, "superellipse", 600)
     q = q + rng.normal(0, 1e-3 * float(np.hypot(*np.ptp(q, axis=0))), q.shape)
     qf = Frame.of(q).to_frame(q)
-    assert closed_options("clothoid") == {"closed": True}
     z = qf[_even(len(qf), 8, True)]
     a = ss.interpolate(z, kind="lac:2", closed=True)
-    b = ss.interpolate(z, kind="lac:2", **closed_options("lac:2"))
+    b = ss.interpolate(z, kind="lac:2", closed=True, end_tangents="cubic")
     assert np.array_equal(a.rho, b.rho) and np.array_equal(a.ds, b.ds) and np.array_equal(a.theta, b.theta)
     calls = []
     inner = fast._closed_compiled
@@ -94,7 +92,7 @@ def test_closed_growth_subset_solved_once_and_equal_to_the_default():
     fast._closed_compiled = counted
     try:
         with pytest.raises((ConvergenceError, InputError)):  # a flat side's knot: its radius heads for a pole
-            ss.interpolate(qf[_even(len(qf), 16, True)], kind="lac:2", **closed_options("lac:2"))
+            ss.interpolate(qf[_even(len(qf), 16, True)], kind="lac:2", closed=True)
     finally:
         fast._closed_compiled = inner
     assert calls == [16], calls

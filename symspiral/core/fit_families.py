@@ -50,7 +50,7 @@ import contextvars
 import numpy as np
 
 __all__ = ["knot_moving", "quadrature_family", "inflection_spans", "start_backend", "fairer_on_clothoid_knots",
-           "mixed_interpolant", "closed_options"]
+           "mixed_interpolant"]
 
 _REACH = 2.0  # the family's interpolant of the moved knots gets its local pass when within this many tol
 
@@ -78,16 +78,6 @@ def start_backend(key: str, backend: str = "auto") -> str:
     return "auto" if _COMPILED_START.get() or quadrature_family((key,), "auto") else "numpy"
 
 
-def closed_options(key: str) -> dict:
-    """Interpolation options of a closed contour in family ``key``: ``end_tangents="cubic"`` said
-    outright for families other than the clothoid and the log spiral.  A closed contour has no ends, so
-    both end conditions name the same problem; :func:`symspiral.interpolate` retries a failed solve
-    under the default (not-a-knot) with the cubic's, the same solve again (the failing 66-knot ``lac:2``
-    subset of a noisy 600-point superellipse's growth: 0.058 s against 0.113 s).  The clothoid and the
-    log spiral keep the default: their closed contours take the thin compiled call, for those options only."""
-    return {"closed": True} if key in ("clothoid", "logspiral", "auto") else {"closed": True, "end_tangents": "cubic"}
-
-
 def _as_family(state, families):
     """``state``'s knots, curvatures, lengths and angles with ``families`` on its spans."""
     from .fit_points import _make_state
@@ -111,7 +101,7 @@ def _foot_guess(state, q):
 
 def _interpolant(z, family, closed, end_tangents, backend):
     """The fit state of the ``family`` interpolant of the knots ``z`` (None when it loops)."""
-    opts = dict(kind=family, backend=backend, polish=False, **closed_options(family)) if closed else \
+    opts = dict(kind=family, backend=backend, polish=False, closed=True) if closed else \
         dict(kind=family, backend=backend, polish=False, end_tangents=tuple(end_tangents))
     opts.update(inflection_spans(family, z, closed))
     st = _interpolant_state(z, family, opts, backend, closed)

@@ -84,11 +84,9 @@ def _interpolant(z, idx, key, closed, end_tangents, backend, polish=False):
     from .fit_points import _make_state
     from .solver import interpolate
 
-    from .fit_families import closed_options
-
     opts = dict(kind=key, backend=backend, polish=polish)
     if closed:
-        opts.update(closed_options(key))
+        opts["closed"] = True
     elif isinstance(end_tangents, EndConditions):
         opts["end_tangents"] = "free"
         last = len(idx) - 1

@@ -108,6 +108,29 @@ class SplineOptions:
         clothoid spans (:func:`symspiral.core.solver.interpolate`)."""
         return self.kind == "auto" and not self.span_kinds
 
+    @property
+    def ends_are_cubic(self) -> bool:
+        """Whether ``end_tangents="not-a-knot"`` names the cubic's end tangents for these options, so
+        that the two end conditions give one problem with one start: a closed contour (no ends: the
+        periodic cubic's tangents, in :func:`symspiral.core.problem.build_problem`'s typed route and in
+        the compiled solve alike), straight spans or a point type other than ``"g2"`` (the typed route:
+        each piece cubic's tangents), ``formulation="reduced"`` (the paper's comparison system keeps
+        the paper's ends).  ``interpolate`` then does not retry a failed solve under the cubic's ends:
+        it would be the same solve again."""
+        if self.closed or self.formulation == "reduced":
+            return True
+        lines = self.lines
+        if isinstance(lines, (list, tuple)) and len(lines) > 0:
+            return True
+        pt = self.point_types
+        if pt is None:
+            return False
+        try:  # (a mapping or a string is the typed route too, which then names what is wrong)
+            return isinstance(pt, (str, bytes, Mapping)) or \
+                any(not (isinstance(t, str) and t.lower() == "g2") for t in pt)
+        except TypeError:
+            return False
+
     @functools.cached_property
     def fast(self) -> Optional[dict]:
         """The compiled whole solve's keywords for these options, or None where it does not cover them

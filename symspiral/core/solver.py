@@ -374,10 +374,32 @@ def _after_failed(spline, sol: Solution, runs: tuple) -> None:
     """The figures of ``spline`` (made by the caller: a frozen dataclass, set in place), solved after the
     failed ``sol``, count that solve's steps first: ``routes`` its runs then ``runs`` (the spline's own),
     ``iterations`` both, ``residual_history`` both in order."""
+    _after_runs(spline, _routes(sol), int(sol.iterations), sol.history, runs)
+
+
+def _after_runs(spline, first: tuple, iterations: int, history, runs: tuple) -> None:
+    """:func:`_after_failed`'s figures from the earlier runs as numbers: ``first`` their routes, ``iterations``
+    their steps, ``history`` their residuals; ``runs`` the routes of ``spline``'s own solve."""
     d = spline.__dict__
-    d["routes"] = _routes(sol) + tuple(runs)
-    d["iterations"] = int(spline.iterations) + int(sol.iterations)
-    d["residual_history"] = tuple(float(h) for h in sol.history) + tuple(spline.residual_history)
+    d["routes"] = tuple(first) + tuple(runs)
+    d["iterations"] = int(spline.iterations) + int(iterations)
+    d["residual_history"] = tuple(float(h) for h in history) + tuple(spline.residual_history)
+
+
+def _spline_routes(spline, label: str = "compiled") -> tuple:
+    """The runs of a solved ``spline`` (:attr:`Spline.routes`), one ``(label, steps)`` where it recorded none."""
+    return tuple(spline.routes) or ((label, int(spline.iterations)),)
+
+
+def _after_looping(again, looped, looped_label: str, label: str) -> None:
+    """The figures of ``again``, the converged spline that replaces the converged but looping ``looped``
+    (solved again from another start), count ``looped``'s runs first: its solve is on the path to the
+    result (its loops asked for the second).  ``looped_label`` names ``looped``'s run where it recorded
+    none (``"compiled"``, ``"general"``); ``label`` the first run of ``again``'s solve (its start), its
+    further runs (the general path's other starts) named with the prefix ``"unlooped: "``."""
+    own = _spline_routes(again, "general")
+    _after_runs(again, _spline_routes(looped, looped_label), int(looped.iterations), looped.residual_history,
+                ((label, own[0][1]),) + tuple(("unlooped: " + name, k) for name, k in own[1:]))
 
 
 def _stalled(history) -> bool:
@@ -855,7 +877,8 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
         constraints come on top of the end condition, as they always did.  Where the not-a-knot
         system does not converge (merged end spans may admit no spline where the data bend sharply
         near an end), the cubic's end tangents are solved instead (the spline's ``constraints``
-        record which).
+        record which); not where not-a-knot names the cubic's ends already (closed contours, point
+        types, straight spans, the reduced formulation): that would be the same solve again.
     tangents : dict, optional
         ``{point: angle}`` tangent angle constraints (radians, taken modulo 2π on the branch nearest
         the cubic's tangent there).
@@ -977,6 +1000,7 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
             sol = solve(build_problem(points, opts), backend=backend, tol=tol, maxiter=maxiter)
             again = spline_from_solution(sol) if sol.converged else None
             if again is not None and _looping_spans(again) < _looping_spans(spline):
+                _after_looping(again, spline, "compiled", "unlooped: own start")  # both solves' steps
                 spline, engine = again, False
             sol = None
         if spline is None:
@@ -1000,10 +1024,13 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
             if sol is not None:
                 spline = spline_from_solution(sol)
     if sol is not None and not sol.converged:
-        if isinstance(opts.end_tangents, str) and opts.end_tangents == "not-a-knot" and not str(sol.message).startswith("iteration cap"):
+        if isinstance(opts.end_tangents, str) and opts.end_tangents == "not-a-knot" and not opts.ends_are_cubic \
+                and not str(sol.message).startswith("iteration cap"):
             # merged end spans may admit no spline where the data bend sharply near an end (a
             # curvature that grows without bound there): the paper's cubic end tangents, as the
-            # spline's records then say (not on the iteration cap: that bounds the work asked for)
+            # spline's records then say (not on the iteration cap: that bounds the work asked for;
+            # nor where not-a-knot already names the cubic's ends, a closed contour's periodic cubic
+            # among them: SplineOptions.ends_are_cubic, the same solve again)
             try:
                 cubic = interpolate(points, opts.replace(end_tangents="cubic"), tol=tol, maxiter=maxiter,
                                     backend=backend, raise_on_failure=True, callback=callback, polish=polish)
@@ -1022,6 +1049,7 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
             warnings.simplefilter("ignore", RuntimeWarning)
             again = _unlooped(points, options, spline, backend, tol, maxiter)
         if again is not None:
+            _after_looping(again, spline, "compiled" if engine else "general", "unlooped: hairpin start")
             spline = again
     _warn_loops(spline)  # a loop never passes silently
     return _polished(spline, polish, compiled=engine)

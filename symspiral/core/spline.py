@@ -141,7 +141,13 @@ class Spline(GeometryQueries):
         ``"general: circle start"``, ``"general: pinned tangents"``, ``"continuation"`` for the general
         path's other starts, a ``"clothoid: "`` prefix for ``kind="auto"``'s all-clothoid solve: the
         runs on the path to the result (a fallback from another start that failed as well is not
-        listed).  Empty for a solve of one run (not written to JSON).
+        listed); a converged clothoid spline that looped, solved again from another start, lists its
+        runs and then ``"unlooped: own start"`` (the minimal G1 clothoids) or ``"unlooped: hairpin
+        start"`` (the circles' tangents at the looping spans' points).  The compiled engine's own
+        second starts inside one call (the not-a-knot ends' start, then the cubic's; the G1 clothoids
+        after the cubic's) are not listed: its interface returns one run.  Empty for a solve of one
+        run; in JSON ``"routes": [[name, steps], ...]``, left out when empty (a file without it reads
+        as one run).
     """
 
     points: np.ndarray
@@ -450,6 +456,7 @@ class Spline(GeometryQueries):
             "converged": bool(self.converged),
             "residual_history": [float(r) for r in self.residual_history],
             "constraints": [dict(c) for c in self.constraints],
+            **({"routes": [[str(a), int(k)] for a, k in self.routes]} if self.routes else {}),
         }
 
     def to_json(self, path: str | os.PathLike | None = None, indent: int | None = None) -> str:
