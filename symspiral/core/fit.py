@@ -1042,14 +1042,28 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
     clean = max(16, min(m // 8, 200))
     # (stall=3: a growth whose largest distance and points over tol do not halve in three rounds follows
     # noise; it stops there)
-    cands = [attempt("data points", qf, clean if knot_cap is None else min(clean, knot_cap), stall=3)]
+    first = clean if knot_cap is None else min(clean, knot_cap)
+
+    def smoothed():
+        z = G.smooth(qf, 0.95 * tol_f, closed)
+        if ends is not None and not closed:  # a piece's ends stay at the corner points
+            z[0], z[-1] = qf[0], qf[-1]
+        return attempt("smoothed data", z, knot_cap)
+
     early, tried = None, None  # local knots on the smoothed data's fit: (grown, knots added, order)
-    if cands[0] is None or cands[0].max_distance > tol_f or cands[0].extrema > 2:
-        if fairing and m >= 8:
-            z = G.smooth(qf, 0.95 * tol_f, closed)
-            if ends is not None and not closed:  # a piece's ends stay at the corner points
-                z[0], z[-1] = qf[0], qf[-1]
-            cands.append(attempt("smoothed data", z, knot_cap))
+    noisy = fairing and m >= 8 and G.noisy_for(qf, tol_f, m - first, closed)
+    if noisy:
+        # noise near tol: the capped interpolants of raw points are over tol (the module's docstring), so the
+        # smoothed data's growth comes first; the raw points' only where that one stays over tol, as before
+        cands = [smoothed()]
+        if cands[0] is None or cands[0].max_distance > tol_f:
+            cands.insert(0, attempt("data points", qf, first, stall=3))
+    else:
+        cands = [attempt("data points", qf, first, stall=3)]
+    lead = cands[0]  # the raw points' growth where it ran, else the smoothed data's
+    if lead is None or lead.max_distance > tol_f or lead.extrema > 2:
+        if fairing and m >= 8 and not noisy:
+            cands.append(smoothed())
         # many points, a few of them over tol: knots added near those before the raw points are
         # interpolated (which follow the noise and cost time)
         if m > _CHASE_EARLY and cands[-1] is not None and cands[-1].max_distance > tol_f:

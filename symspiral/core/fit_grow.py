@@ -35,7 +35,7 @@ import numpy as np
 
 from ..errors import ConvergenceError, InputError
 
-__all__ = ["grow", "prune", "smooth", "Grown", "EndConditions"]
+__all__ = ["grow", "prune", "smooth", "noisy_for", "Grown", "EndConditions"]
 
 _STALL_KNOTS = 24  # knots a growth with ``stall`` has at least before it stops for stalling
 # a round stalls only while the largest distance is above this many tol: samples of a smooth curve near
@@ -618,6 +618,20 @@ def noise_level(q, closed: bool) -> float:
     deviate) makes it robust to the curve's own bends."""
     d3 = np.diff(np.vstack([q, q[:3]]) if closed else q, n=3, axis=0)
     return float(np.sqrt(np.median(d3.ravel() ** 2) / (0.4549 * 20.0)))
+
+
+def noisy_for(q, tol: float, free: int, closed: bool) -> bool:
+    """Whether noise makes the interpolants of raw data points over ``tol`` (the prediction
+    :func:`symspiral.fit` orders its candidates by): ``tol`` below σ √(2 ln ``free``), σ the noise level
+    (:func:`noise_level`), ``free`` the points that are not knots.  Such a point is off an interpolant of
+    raw points by its own noise, independent of the knots', plus the interpolant's share of theirs; the
+    largest of ``free`` independent normal offsets of variance σ² is near σ √(2 ln free) (the extreme of
+    a normal sample), and with the interpolant's share added it exceeds that with high probability.  A
+    prediction, not a bound: where it fails, the smoothed data's fit, within tol, stands."""
+    if free < 2:
+        return False
+    sigma = noise_level(q, closed)
+    return bool(sigma > 0 and tol < sigma * np.sqrt(2.0 * np.log(free)))
 
 
 def smooth_lsq(q, sigma: float, closed: bool, bins: int = 2000) -> np.ndarray:
