@@ -1045,7 +1045,7 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
     first = clean if knot_cap is None else min(clean, knot_cap)
 
     def smoothed():
-        z = G.smooth(qf, 0.95 * tol_f, closed)
+        z = G.smoothed(qf, 0.95 * tol_f, closed)
         if ends is not None and not closed:  # a piece's ends stay at the corner points
             z[0], z[-1] = qf[0], qf[-1]
         return attempt("smoothed data", z, knot_cap)

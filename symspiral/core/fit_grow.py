@@ -482,6 +482,23 @@ def smooth(q, target: float, closed: bool, rounds: int = 8, bins: int = 2000) ->
     return best
 
 
+_LAST_SMOOTHED: list = [None]  # (key, smoothed data) of the last :func:`smoothed` call
+
+
+def smoothed(q, target: float, closed: bool) -> np.ndarray:
+    """:func:`smooth` of ``q`` (a copy), the last result kept: a fit in a radius family runs a clothoid
+    fit of the same data and tol (:func:`symspiral.core.fit_families.fairer_on_clothoid_knots`), whose
+    smoothed data are the same numbers (0.03-0.05 s for 2,000 points)."""
+    q = np.ascontiguousarray(q, dtype=float)
+    key = (q.shape, q.tobytes(), float(target), bool(closed))
+    last = _LAST_SMOOTHED[0]  # (one read: another thread may replace it meanwhile)
+    if last is not None and last[0] == key:
+        return last[1].copy()
+    z = smooth(q, target, closed)
+    _LAST_SMOOTHED[0] = (key, z.copy())
+    return z
+
+
 # ----------------------------------------------------------------------------- local refinement
 def _bump_offsets(a, r, half, over, K0: int, closed: bool, period: float):
     """Normal offsets s (m,) of the base curve that bring every point within its tube: |r − s| ≤ half.
