@@ -1,0 +1,50 @@
+"""Noisy data grow from smoothed data first (``fit_grow.noisy_for``): the raw points' capped growth, over
+tol on such data, is not run where the smoothed data's fit is within tol; the result is the one the raw
+points' growth run first gives.  The smoothed data are kept for a second fit of the same data and tol."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import symspiral as ss
+from symspiral.core import fit_grow as G
+from symspiral.core.problem import Frame
+
+from test_fit_heldout import noisy_held_out
+
+
+def test_noise_near_tol_is_predicted_and_the_raw_growth_is_over_tol_there():
+    q, _, _, tol = noisy_held_out(41, "ellipse", 300)  # σ = 1e-3 of the diagonal, tol = 3σ
+    frame = Frame.of(q)
+    qf, tf = frame.to_frame(q), tol / frame.scale
+    free = 300 - 37  # the points that are not knots of the raw growth capped at 37 knots (fit's m // 8)
+    assert G.noisy_for(qf, tf, free, False)
+    assert not G.noisy_for(qf, 2 * tf, free, False)  # tol = 6σ: above σ√(2 ln 263) = 3.3σ
+    assert G.grow(qf, qf, tf, "clothoid", False, None, "auto", cap=37, stall=3).max_distance > tf  # as predicted
+    u = np.linspace(0.2, 2 * np.pi - 0.2, 300)  # exact samples: no noise, the raw points first as before
+    c = np.c_[3 * np.cos(u), np.sin(u)]
+    cf = Frame.of(c).to_frame(c)
+    assert not G.noisy_for(cf, 1e-4, free, False)
+
+
+def test_noisy_fit_skips_the_raw_growth_with_the_same_result(monkeypatch):
+    q, _, _, tol = noisy_held_out(12, "sine", 300)
+    calls = []
+    smooth = G.smooth
+
+    def counted(*a, **k):
+        calls.append(len(a[0]))
+        return smooth(*a, **k)
+
+    monkeypatch.setattr(G, "smooth", counted)
+    G._LAST_SMOOTHED[0] = None
+    a = ss.fit(q, tol, kind="clothoid")
+    assert not any("(data points)" in p["action"] for p in a.passes), [p["action"] for p in a.passes]
+    assert calls == [300]
+    monkeypatch.setattr(G, "noisy_for", lambda *args: False)  # the order before: raw points' growth first
+    b = ss.fit(q, tol, kind="clothoid")
+    assert any("(data points)" in p["action"] for p in b.passes)  # run, over tol, and not kept
+    assert calls == [300]  # the same data and tol: smoothed once
+    assert a.max_distance <= tol and b.max_distance <= tol
+    for x, y in ((a.spline.points, b.spline.points), (a.spline.kappa, b.spline.kappa), (a.spline.ds, b.spline.ds)):
+        np.testing.assert_array_equal(x, y)
