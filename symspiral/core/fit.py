@@ -1053,7 +1053,7 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
     early, tried = None, None  # local knots on the smoothed data's fit: (grown, knots added, order)
     noisy = fairing and m >= 8 and G.noisy_for(qf, tol_f, m - first, closed)
     if noisy:
-        # noise near tol: the capped interpolants of raw points are over tol (the module's docstring), so the
+        # noise near tol: the capped interpolants of raw points are over tol (fit_grow.noisy_for), so the
         # smoothed data's growth comes first; the raw points' only where that one stays over tol, as before
         cands = [smoothed()]
         if cands[0] is None or cands[0].max_distance > tol_f:

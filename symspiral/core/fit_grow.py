@@ -19,6 +19,8 @@ smoothed data (:func:`smooth`): the discrete smoother (Whittaker 1923, with thir
 with the largest λ whose z stays within a fraction of ``tol`` of the data, the weights w_j raised
 (Lawson-like) at points that leave it.  The distances are always those of the raw data to the
 interpolant, so the fit is within ``tol`` by the same argument: z is within tol of every point.
+Where the noise is near ``tol`` (:func:`noisy_for`) the smoothed data's growth is the first one
+:func:`symspiral.fit` runs, the raw points' only when it stays over ``tol``.
 
 Distances are measured, never estimated: each data point's foot point by Newton on its span and
 the neighbouring spans (:func:`symspiral.core.fit_points._project`), its distance the length of
