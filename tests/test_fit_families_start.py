@@ -24,15 +24,15 @@ sig = 1e-3 * float(np.hypot(*np.ptp(q, axis=0)))
 q = q + rng.normal(0, sig, q.shape)
 tol = 3 * sig
 seen = []
-inner = F.fairer_on_clothoid_knots
-def spy(res, q, tol, key, closed, end_tangents, backend, fit):
+inner = F.ClothoidKnots.__init__  # (the clothoid fit fairer_on_clothoid_knots takes its knots from)
+def spy(self, q, tol, key, end_tangents, backend, fit):
     def fit_spy(*a, **k):
         out = fit(*a, **k)
         seen.append((k.get("kind"), "symspiral.codegen.lambdify_backend" in sys.modules,
                      out.max_distance / tol, brute_distance(out.spline, q)[0] / tol))
         return out
-    return inner(res, q, tol, key, closed, end_tangents, backend, fit_spy)
-F.fairer_on_clothoid_knots = spy
+    inner(self, q, tol, key, end_tangents, backend, fit_spy)
+F.ClothoidKnots.__init__ = spy
 res = ss.fit(q, tol, kind="lac:2")
 print(json.dumps({{"seen": seen, "max": res.max_distance / tol, "brute": brute_distance(res.spline, q)[0] / tol,
                   "numpy_kernels": "symspiral.codegen.lambdify_backend" in sys.modules}}))

@@ -875,12 +875,14 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
     bar = _progress_reporter(progress)
     try:
         if bounds is None:
-            res = _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairing, _ends, bar)
-            if cap is not None or _ends is not None or not fairing:
+            route = [] if cap is None and _ends is None and fairing else None  # (the clothoid fit's knots)
+            res = _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairing, _ends, bar, route)
+            if route is None:
                 return res
             from .fit_families import fairer_on_clothoid_knots  # (a radius family's clothoid spans placed fairly)
 
-            return fairer_on_clothoid_knots(res, q, tol, key, closed, end_tangents, backend, fit)
+            return fairer_on_clothoid_knots(res, q, tol, key, closed, end_tangents, backend, fit,
+                                            knots=route[0] if route else None)
         return _fit_bounded(q, qf, frame, tol, tol_f, key, closed, end_tangents, cap, bounds, backend, maxiter,
                             fairing, _ends, bar)
     finally:
@@ -962,9 +964,16 @@ def _fit_bounded(q, qf, frame, tol, tol_f, key, closed, end_tangents, cap, bound
     return run.result(state)
 
 
-def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairing, ends, progress) -> "FitResult":
+def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairing, ends, progress,
+               route=None) -> "FitResult":
     """The fit without curvature bounds: interpolants of growing subsets of the data (raw and smoothed),
-    knots then removed while within tol (:mod:`symspiral.core.fit_grow`); the fairer of the two."""
+    knots then removed while within tol (:mod:`symspiral.core.fit_grow`); the fairer of the two.
+
+    ``route`` (a list), when given: where the grown fit is one the family's interpolant of the clothoid
+    fit's knots may replace (:func:`symspiral.core.fit_families.fairer_on_clothoid_knots`), that
+    interpolant is made before the fair step, which then looks only for patterns as simple as it (a
+    fairer one would not be kept), and its :class:`~symspiral.core.fit_families.ClothoidKnots` is appended
+    to ``route`` for the caller's choice between the two."""
     from .fairness import fairness
     from . import fit_grow as G
 
@@ -1089,8 +1098,17 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
                 g, local, order = late
     if order is not None:
         q = q[order]  # the data in the order of their feet along the curve (distances un-permuted below)
+    below = None
+    if route is not None and not local:
+        from .fit_families import ClothoidKnots, clothoid_route
+
+        if clothoid_route((g.spline, local, g.extrema), key, closed, end_tangents):
+            route.append(ClothoidKnots(q, tol, key, end_tangents, backend, fit))
+            found = route[0].found(g.extrema)
+            if found is not None:  # (a fair step's result is kept over it only with as few extrema or fewer)
+                below = found[2] + 1
     fair = None if local else _fair_step(g, q, qf, frame, tol, tol_f, key, gkey, closed, end_tangents, backend,
-                                         passes, progress, ends)
+                                         passes, progress, ends, below)
     if fair is not None:
         return fair
     # the result in the data's units: the chosen knots interpolated there (with interpolate's own finish)
@@ -1160,10 +1178,12 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
     return res
 
 
-def _fair_step(g, q, qf, frame, tol, tol_f, key, gkey, closed, end_tangents, backend, passes, progress, ends=None):
+def _fair_step(g, q, qf, frame, tol, tol_f, key, gkey, closed, end_tangents, backend, passes, progress, ends=None,
+               below=None):
     """The grown fit with fewer curvature extrema, still within tol, in the requested family
     (:func:`symspiral.core.fit_fair.fair_fit`), as a FitResult; None when it is already as fair as the
-    patterns allow, or when no simpler pattern stays within tol."""
+    patterns allow, or when no simpler pattern stays within tol (``below``: patterns of fewer extrema
+    than that only)."""
     from .fit_fair import fair_fit
 
     if not _FAIR_STEP:
@@ -1174,7 +1194,7 @@ def _fair_step(g, q, qf, frame, tol, tol_f, key, gkey, closed, end_tangents, bac
             or g.extrema <= floor or g.state.n < 2 or g.state.n > 400 or (m >= 20 and len(g.idx) > m / 3)):
         return None  # (a fit through a third of the points follows the noise: refused below)
     try:
-        out = fair_fit(g, qf, tol_f, key, gkey, closed, end_tangents, backend, ends)
+        out = fair_fit(g, qf, tol_f, key, gkey, closed, end_tangents, backend, ends, below=below)
     except (ConvergenceError, InputError, np.linalg.LinAlgError, ValueError):
         return None
     if out is None:

@@ -1013,7 +1013,8 @@ def _polish(base: _Curve, sigma, q, tol: float, backend, budget, steps: int = 8,
 
 def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floor: Optional[int] = None,
                  hold: Optional[Hold] = None, descent: int = 2, max_programs: int = 48, refine_programs: int = 24,
-                 near_miss: float = 1.3, polish_programs: int = 24, merge_programs: int = 12):
+                 near_miss: float = 1.3, polish_programs: int = 24, merge_programs: int = 12,
+                 below: Optional[int] = None):
     """The clothoid fit ``state`` (within ``tol`` of q) with as few curvature extrema as the bisections over
     two hierarchies of simpler patterns find within ``tol`` (:func:`patterns`, then
     :func:`persistence_patterns` below the best so far); (state, spans, t, distances), or None when none
@@ -1043,6 +1044,8 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
     merge_programs : int
         Linear programs more to remove the knots the last stage added wherever the curve stays within
         tol with its pattern (:func:`_merge_back`; 0: the last stage's curve as it is).
+    below : int, optional
+        Only patterns of fewer extrema than this are tried (a curve as fair is known already).
     """
     closed = state.closed
     kappa = state.curvature().copy()
@@ -1054,6 +1057,8 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
     floor = 4 if closed and floor is None else (floor or 0)
     budget = [int(max_programs)]
     best, best_ext = None, patterns(kappa, L, closed, floor)[0][1]
+    if below is not None:
+        best_ext = min(best_ext, int(below))
     # two hierarchies of simpler patterns (curvature smoothed in arclength; persistence of Δκ), each
     # searched by bisection below the fewest extrema found so far
     misses = []  # patterns that failed just over tol: (extrema, least distance, start, σ)
@@ -1185,7 +1190,8 @@ def hold_of(state, end_tangents, ends) -> Hold:
     return Hold(**kw)
 
 
-def fair_fit(g, q, tol: float, key: str, gkey: str, closed: bool, end_tangents, backend: str, ends=None):
+def fair_fit(g, q, tol: float, key: str, gkey: str, closed: bool, end_tangents, backend: str, ends=None,
+             below: Optional[int] = None):
     """The grown fit ``g`` (:class:`~symspiral.core.fit_grow.Grown`, spans of family ``gkey``: the
     requested one, or clothoids for ``kind="auto"``) with fewer curvature extrema, within ``tol``, its
     end conditions held (:func:`hold_of`): (state, spans, t, distances) in the fit frame, or None.
@@ -1196,7 +1202,8 @@ def fair_fit(g, q, tol: float, key: str, gkey: str, closed: bool, end_tangents, 
     for another family an approximation of its own that the measured steps correct.  The sign pattern
     bounds the extrema of every family whose curvature is monotone on a span (clothoid, log spiral,
     log-aesthetic; a declared profile such as a cubic blend of the end values), and the fit keeps the
-    result only when its measured extrema are fewer.
+    result only when its measured extrema are fewer.  ``below``: only patterns of fewer extrema than
+    that are tried (:func:`fair_extrema`).
     """
     if g.d.max() > tol:
         return None
@@ -1207,4 +1214,4 @@ def fair_fit(g, q, tol: float, key: str, gkey: str, closed: bool, end_tangents, 
     # slower than the closed forms: fewer linear programs keep the step's cost near theirs
     quad = any(family_kernels(f, backend).method != "closed" for f in dict.fromkeys(g.state.families))
     return fair_extrema(g.state, g.spans, g.t, q, tol, backend, hold=hold, max_programs=12 if quad else 48,
-                        polish_programs=6 if quad else 24)
+                        polish_programs=6 if quad else 24, below=below)

@@ -50,7 +50,7 @@ import contextvars
 import numpy as np
 
 __all__ = ["knot_moving", "quadrature_family", "inflection_spans", "start_backend", "fairer_on_clothoid_knots",
-           "mixed_interpolant", "closed_options"]
+           "ClothoidKnots", "clothoid_route", "mixed_interpolant", "closed_options"]
 
 _REACH = 2.0  # the family's interpolant of the moved knots gets its local pass when within this many tol
 
@@ -281,64 +281,112 @@ def mixed_interpolant(points, key: str, opts: dict, backend: str):
     return _polished(spline, opts.get("polish"))
 
 
-def fairer_on_clothoid_knots(res, q, tol, key, closed, end_tangents, backend, fit):
-    """``res`` (a fit in the radius family ``key`` with clothoid spans at inflections), or the family's
-    interpolant of the knots of the clothoid fit of the same data when it is within ``tol`` with fewer
-    curvature extrema (the module's docstring); ``fit`` is :func:`symspiral.fit`.  Open curves only."""
-    import dataclasses
+class ClothoidKnots:
+    """The clothoid fit of a radius family's data and the family's interpolants of its knots
+    (:func:`fairer_on_clothoid_knots`), each made once when first asked for: the fit may ask before its
+    fair step (whose search then needs only patterns as simple as the interpolant found) and after it."""
 
-    from ..errors import ConvergenceError, InputError
-    from ..families import get_family
-    from .fairness import fairness
-    from .fit_points import _evaluate, _project, end_distances
+    _RATIOS = (0.0, 0.5, 0.75)
 
-    if (closed or key == "auto" or get_family(key).end_values == "curvature" or res.local_knots
-            or "clothoid" not in res.spline.families or res.fairness["extrema"] <= 1):
-        return res
-    flag = _COMPILED_START.set(True)  # (its coarse start compiled, as the family's: no numpy kernels derived)
-    try:
-        clo = fit(q, tol, kind="clothoid", end_tangents=end_tangents, backend=backend)
-        if clo.fairness["extrema"] >= res.fairness["extrema"] or clo.local_knots:
-            return res
-        sp = clo.spline
+    def __init__(self, q, tol, key, end_tangents, backend, fit):
+        from ..errors import ConvergenceError, InputError
+
+        self.q, self.tol, self.key, self.backend = q, tol, key, backend
+        self.end_tangents = end_tangents
+        self.clo = None
+        self._tried: dict = {}
+        flag = _COMPILED_START.set(True)  # (its coarse start compiled, as the family's: no numpy kernels derived)
+        try:
+            self.clo = fit(q, tol, kind="clothoid", end_tangents=end_tangents, backend=backend)
+        except (ConvergenceError, InputError, ValueError, np.linalg.LinAlgError):
+            self.clo = None
+        finally:
+            _COMPILED_START.reset(flag)
+
+    def usable(self, extrema: int) -> bool:
+        """Whether the clothoid fit has fewer curvature extrema than ``extrema`` (and no local knots)."""
+        return self.clo is not None and not self.clo.local_knots and self.clo.fairness["extrema"] < extrema
+
+    def _interpolant(self, ratio):
+        """(spline, distances, extrema) of the family's interpolant of the clothoid fit's knots with
+        clothoid spans by ``ratio`` (None when there is none or it is no fit in the family)."""
+        from ..errors import ConvergenceError, InputError
+        from .fairness import fairness
+        from .fit_points import _evaluate, _project, end_distances
+
+        if ratio in self._tried:
+            return self._tried[ratio]
+        sp = self.clo.spline
         z = np.asarray(sp.points, float)
         k = np.asarray(sp.kappa, float)
-    except (ConvergenceError, InputError, ValueError, np.linalg.LinAlgError):
+        end_tangents = self.end_tangents
+        ends = end_tangents if end_tangents is not None else (float(sp.theta[0]), float(sp.theta[-1]))
+        a, b = np.abs(k[:-1]), np.abs(k[1:])
+        flat = np.minimum(a, b) < 1e-6 * np.abs(k).max()
+        kinds = inflection_spans(self.key, z, False).get("span_kinds", {})
+        for i in np.flatnonzero((k[:-1] * k[1:] <= 0) | flat | (np.minimum(a, b) < ratio * np.maximum(a, b))):
+            kinds[int(i)] = "clothoid"
+        out = None
+        if not (ratio and len(kinds) > 0.5 * (len(z) - 1)):  # most spans clothoids: no longer a fit in the
+            try:                                                # family asked for (inflections alone may)
+                st = _interpolant_state(z, self.key, dict(kind=self.key, backend=self.backend,
+                                                          end_tangents=tuple(ends), span_kinds=kinds), self.backend)
+                if st is not None:
+                    new, spline = st
+                    spans, t = _project(new, new.u, self.q, *_foot_guess(new, self.q), self.backend, sweeps=12)
+                    d = np.hypot(*(self.q - _evaluate(new, new.u, spans, t, backend=self.backend)["p"]).T)
+                    d = end_distances(new, self.q, d, self.backend)
+                    out = (spline, d, fairness(spline)["extrema"])
+            except (ConvergenceError, InputError, ValueError, np.linalg.LinAlgError):
+                out = None
+        self._tried[ratio] = out
+        return out
+
+    def found(self, extrema: int):
+        """(spline, distances, extrema): the first of the family's interpolants (clothoid spans where the
+        clothoid fit inflects, then where its curvature changes by more than 2×, then 4/3× along a span)
+        within tol with fewer curvature extrema than ``extrema``; None when none is."""
+        if not self.usable(extrema):
+            return None
+        for ratio in self._RATIOS:
+            got = self._interpolant(ratio)
+            if got is not None and got[1].max() <= self.tol and got[2] < extrema:
+                return got
+        return None
+
+
+def clothoid_route(res_like, key, closed, end_tangents) -> bool:
+    """Whether a fit (``res_like``: its spline, ``local_knots`` and curvature extrema as ``(spline, local,
+    extrema)``) in family ``key`` is one :func:`fairer_on_clothoid_knots` may replace: an open curve of a
+    radius family with clothoid spans, no local knots, more than one curvature extremum."""
+    from ..families import get_family
+
+    spline, local, extrema = res_like
+    return not (closed or key == "auto" or get_family(key).end_values == "curvature" or local
+                or "clothoid" not in spline.families or extrema <= 1)
+
+
+def fairer_on_clothoid_knots(res, q, tol, key, closed, end_tangents, backend, fit, knots=None):
+    """``res`` (a fit in the radius family ``key`` with clothoid spans at inflections), or the family's
+    interpolant of the knots of the clothoid fit of the same data when it is within ``tol`` with fewer
+    curvature extrema (the module's docstring); ``fit`` is :func:`symspiral.fit`.  Open curves only.
+    ``knots``: the :class:`ClothoidKnots` of these data made before the fit's fair step, or None."""
+    import dataclasses
+
+    if not clothoid_route((res.spline, res.local_knots, res.fairness["extrema"]), key, closed, end_tangents):
         return res
-    finally:
-        _COMPILED_START.reset(flag)
-    ends = end_tangents if end_tangents is not None else (float(sp.theta[0]), float(sp.theta[-1]))
-    a, b = np.abs(k[:-1]), np.abs(k[1:])
-    found = None
+    if knots is None:
+        knots = ClothoidKnots(q, tol, key, end_tangents, backend, fit)
     # clothoid spans where the clothoid fit inflects; failing that (no interpolant of the family, or one
     # over tol or not fairer), also where its curvature changes by more than a factor 2, then 4/3, along a
     # span: a shape the family's spans follow less closely (lac:2: ρ² linear in arclength), the
     # interpolant then nearer the clothoid fit (a noisy 2,000-point sine: no interpolant, 1.03 tol, then
     # within tol with the clothoid fit's 4 extrema)
-    flat = np.minimum(a, b) < 1e-6 * np.abs(k).max()
-    for ratio in (0.0, 0.5, 0.75):
-        kinds = inflection_spans(key, z, False).get("span_kinds", {})
-        for i in np.flatnonzero((k[:-1] * k[1:] <= 0) | flat | (np.minimum(a, b) < ratio * np.maximum(a, b))):
-            kinds[int(i)] = "clothoid"
-        if ratio and len(kinds) > 0.5 * (len(z) - 1):
-            continue  # most spans clothoids: no longer a fit in the family asked for (inflections alone may)
-        try:
-            st = _interpolant_state(z, key, dict(kind=key, backend=backend, end_tangents=tuple(ends),
-                                                  span_kinds=kinds), backend)
-            if st is None:
-                continue
-            new, spline = st
-            spans, t = _project(new, new.u, q, *_foot_guess(new, q), backend, sweeps=12)
-            d = np.hypot(*(q - _evaluate(new, new.u, spans, t, backend=backend)["p"]).T)
-            d = end_distances(new, q, d, backend)
-        except (ConvergenceError, InputError, ValueError, np.linalg.LinAlgError):
-            continue
-        if d.max() <= tol and fairness(spline)["extrema"] < res.fairness["extrema"]:
-            found = (spline, d)
-            break
+    found = knots.found(res.fairness["extrema"])
     if found is None:
         return res
-    spline, d = found
+    clo = knots.clo
+    spline, d, _ = found
     out = dataclasses.replace(res, spline=spline, max_distance=float(d.max()), rms_distance=float(np.sqrt(np.mean(d * d))),
                               n_spans=spline.n_spans, distances=d, passes=tuple(res.passes) + tuple(
                                   dict(p, action=f"{p['action']} (clothoid fit)") for p in clo.passes) + (
