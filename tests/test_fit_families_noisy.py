@@ -48,3 +48,35 @@ def test_noisy_fit_skips_the_raw_growth_with_the_same_result(monkeypatch):
     assert a.max_distance <= tol and b.max_distance <= tol
     for x, y in ((a.spline.points, b.spline.points), (a.spline.kappa, b.spline.kappa), (a.spline.ds, b.spline.ds)):
         np.testing.assert_array_equal(x, y)
+
+
+def test_fair_step_below_tries_only_simpler_patterns(monkeypatch):
+    """``fair_fit(..., below=b)`` (a radius family's fit that knows a curve of b − 1 extrema): every pattern
+    it tries has fewer than b extrema, and so has its result; without it, patterns as complex are tried."""
+    from symspiral.core import fit_fair as FF
+    from symspiral.core.fairness import fairness
+
+    q, _, _, tol = noisy_held_out(7, "sine", 300)  # its grown clothoid fit: 6 extrema, faired to 4
+    frame = Frame.of(q)
+    qf, tf = frame.to_frame(q), tol / frame.scale
+    z = G.smooth(qf, 0.95 * tf, False)
+    g = G.prune(qf, z, G.grow(qf, z, tf, "clothoid", False, None, "auto"), tf, "clothoid", False, None, "auto")
+    seen = []
+    for name in ("_try", "_polish"):
+        inner = getattr(FF, name)
+
+        def spy(start, sig, *a, _inner=inner, **k):
+            seen.append(int(np.count_nonzero(np.diff(np.sign(sig)))))  # the pattern's extrema (open curve)
+            return _inner(start, sig, *a, **k)
+
+        monkeypatch.setattr(FF, name, spy)
+    own = FF.patterns(g.state.curvature(), g.state.L(), False, 0)[0][1]
+    free = FF.fair_fit(g, qf, tf, "clothoid", "clothoid", False, None, "auto")
+    tried, seen[:] = list(seen), []
+    below = own - 2
+    out = FF.fair_fit(g, qf, tf, "clothoid", "clothoid", False, None, "auto", below=below)
+    assert seen and max(seen) < below and max(tried) >= below, (own, tried, seen)
+    if out is not None:
+        state, spans, t, d = out
+        assert d.max() <= tf and FF.patterns(state.curvature(), state.L(), False, 0)[0][1] < below
+    assert free is not None  # (the unrestricted step finds a fairer curve here)
