@@ -41,6 +41,10 @@ sign): the family's interpolant of those knots, with clothoid spans where that f
 sign (or the knots' polygon turns), kept when within ``tol`` with fewer curvature extrema.  That clothoid
 fit's coarse start is compiled (:func:`start_backend`), as the family's own fit's: the clothoid's numpy
 kernels, derived by sympy on a process's first use, were most of that fit's cost inside a ``lac:2`` fit.
+The interpolant is made before the family's fair step (:class:`ClothoidKnots`, each interpolant once):
+a fair step's curve is kept over it only with as few extrema or fewer, so the step looks only for
+patterns that simple (``fit_fair.fair_fit(..., below=)``; a noisy 2,000-point ``lac:2`` sine: 0.14 s
+against 0.26 s, the same fit).
 """
 
 from __future__ import annotations
