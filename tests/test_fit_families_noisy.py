@@ -1,6 +1,7 @@
 """Noisy data grow from smoothed data first (``fit_grow.noisy_for``): the raw points' capped growth, over
 tol on such data, is not run where the smoothed data's fit is within tol; the result is the one the raw
-points' growth run first gives.  The smoothed data are kept for a second fit of the same data and tol."""
+points' growth run first gives.  The smoothed data are kept for a second fit of the same data and tol.
+A fair step told that a curve of fewer extrema is known (``below``) tries only simpler patterns."""
 
 from __future__ import annotations
 
