@@ -19,6 +19,8 @@ smoothed data (:func:`smooth`): the discrete smoother (Whittaker 1923, with thir
 with the largest λ whose z stays within a fraction of ``tol`` of the data, the weights w_j raised
 (Lawson-like) at points that leave it.  The distances are always those of the raw data to the
 interpolant, so the fit is within ``tol`` by the same argument: z is within tol of every point.
+Where the noise is near ``tol`` (:func:`noisy_for`) the smoothed data's growth is the first one
+:func:`symspiral.fit` runs, the raw points' only when it stays over ``tol``.
 
 Distances are measured, never estimated: each data point's foot point by Newton on its span and
 the neighbouring spans (:func:`symspiral.core.fit_points._project`), its distance the length of
@@ -35,7 +37,7 @@ import numpy as np
 
 from ..errors import ConvergenceError, InputError
 
-__all__ = ["grow", "prune", "smooth", "Grown", "EndConditions"]
+__all__ = ["grow", "prune", "smooth", "noisy_for", "Grown", "EndConditions"]
 
 _STALL_KNOTS = 24  # knots a growth with ``stall`` has at least before it stops for stalling
 # a round stalls only while the largest distance is above this many tol: samples of a smooth curve near
@@ -480,6 +482,23 @@ def smooth(q, target: float, closed: bool, rounds: int = 8, bins: int = 2000) ->
     return best
 
 
+_LAST_SMOOTHED: list = [None]  # (key, smoothed data) of the last :func:`smoothed` call
+
+
+def smoothed(q, target: float, closed: bool) -> np.ndarray:
+    """:func:`smooth` of ``q`` (a copy), the last result kept: a fit in a radius family runs a clothoid
+    fit of the same data and tol (:func:`symspiral.core.fit_families.fairer_on_clothoid_knots`), whose
+    smoothed data are the same numbers (0.03-0.05 s for 2,000 points)."""
+    q = np.ascontiguousarray(q, dtype=float)
+    key = (q.shape, q.tobytes(), float(target), bool(closed))
+    last = _LAST_SMOOTHED[0]  # (one read: another thread may replace it meanwhile)
+    if last is not None and last[0] == key:
+        return last[1].copy()
+    z = smooth(q, target, closed)
+    _LAST_SMOOTHED[0] = (key, z.copy())
+    return z
+
+
 # ----------------------------------------------------------------------------- local refinement
 def _bump_offsets(a, r, half, over, K0: int, closed: bool, period: float):
     """Normal offsets s (m,) of the base curve that bring every point within its tube: |r − s| ≤ half.
@@ -616,6 +635,20 @@ def noise_level(q, closed: bool) -> float:
     deviate) makes it robust to the curve's own bends."""
     d3 = np.diff(np.vstack([q, q[:3]]) if closed else q, n=3, axis=0)
     return float(np.sqrt(np.median(d3.ravel() ** 2) / (0.4549 * 20.0)))
+
+
+def noisy_for(q, tol: float, free: int, closed: bool) -> bool:
+    """Whether noise makes the interpolants of raw data points over ``tol`` (the prediction
+    :func:`symspiral.fit` orders its candidates by): ``tol`` below σ √(2 ln ``free``), σ the noise level
+    (:func:`noise_level`), ``free`` the points that are not knots.  Such a point is off an interpolant of
+    raw points by its own noise, independent of the knots', plus the interpolant's share of theirs; the
+    largest of ``free`` independent normal offsets of variance σ² is near σ √(2 ln free) (the extreme of
+    a normal sample), and with the interpolant's share added it exceeds that with high probability.  A
+    prediction, not a bound: where it fails, the smoothed data's fit, within tol, stands."""
+    if free < 2:
+        return False
+    sigma = noise_level(q, closed)
+    return bool(sigma > 0 and tol < sigma * np.sqrt(2.0 * np.log(free)))
 
 
 def smooth_lsq(q, sigma: float, closed: bool, bins: int = 2000) -> np.ndarray:
