@@ -309,12 +309,12 @@ def fairer_on_clothoid_knots(res, q, tol, key, closed, end_tangents, backend, fi
         _COMPILED_START.reset(flag)
     ends = end_tangents if end_tangents is not None else (float(sp.theta[0]), float(sp.theta[-1]))
     a, b = np.abs(k[:-1]), np.abs(k[1:])
-    found = None
-    # clothoid spans where the clothoid fit inflects; failing that (no interpolant of the family, or one
-    # over tol or not fairer), also where its curvature changes by more than a factor 2, then 4/3, along a
-    # span: a shape the family's spans follow less closely (lac:2: ρ² linear in arclength), the
-    # interpolant then nearer the clothoid fit (a noisy 2,000-point sine: no interpolant, 1.03 tol, then
-    # within tol with the clothoid fit's 4 extrema)
+    found = None  # (extrema, spline, distances): the fairest interpolant within tol
+    # clothoid spans where the clothoid fit inflects; failing that (no interpolant of the family, one over
+    # tol, or one with more extrema than the clothoid fit), also where its curvature changes by more than a
+    # factor 2, then 4/3, along a span: a shape the family's spans follow less closely (lac:2: ρ² linear in
+    # arclength), the interpolant then nearer the clothoid fit; the fairest kept (a noisy 2,000-point
+    # sine, its clothoid fit 2 extrema: 11 extrema at a factor 2, 6 at 4/3)
     flat = np.minimum(a, b) < 1e-6 * np.abs(k).max()
     for ratio in (0.0, 0.5, 0.75):
         kinds = inflection_spans(key, z, False).get("span_kinds", {})
@@ -333,12 +333,15 @@ def fairer_on_clothoid_knots(res, q, tol, key, closed, end_tangents, backend, fi
             d = end_distances(new, q, d, backend)
         except (ConvergenceError, InputError, ValueError, np.linalg.LinAlgError):
             continue
-        if d.max() <= tol and fairness(spline)["extrema"] < res.fairness["extrema"]:
-            found = (spline, d)
-            break
+        if d.max() <= tol:
+            ext = fairness(spline)["extrema"]
+            if ext < (res.fairness["extrema"] if found is None else found[0]):
+                found = (ext, spline, d)
+            if ext <= clo.fairness["extrema"]:
+                break  # as fair as the clothoid fit whose knots it takes
     if found is None:
         return res
-    spline, d = found
+    _, spline, d = found
     out = dataclasses.replace(res, spline=spline, max_distance=float(d.max()), rms_distance=float(np.sqrt(np.mean(d * d))),
                               n_spans=spline.n_spans, distances=d, passes=tuple(res.passes) + tuple(
                                   dict(p, action=f"{p['action']} (clothoid fit)") for p in clo.passes) + (
