@@ -81,6 +81,10 @@ def test_noisy_fit_at_three_sigma_has_no_more_extrema_than_the_exact_curve(seed,
     assert res.fairness["extrema"] <= ext, (res.fairness["extrema"], ext)
     assert res.fairness["max_jump"] < 1e-6 * max(1.0, float(np.max(np.abs(res.spline.curvature(res.spline.s)))))
     assert not res.spline.warnings
+    # no knot the curve does not need (inside an arc, or on a clothoid's line of curvature): the fair step's
+    # programs leave such knots (σ Δκ ≥ 0 met with equality), and it removes them (3 of these 4 fits had 1-2)
+    sp = res.spline
+    assert not F._redundant(F._Geom(sp.kappa, sp.ds, 0.0, np.zeros(2), False, families=sp.families)).any()
 
 
 def test_fair_step_keeps_the_data_within_tol_and_lowers_the_extrema():
@@ -176,6 +180,43 @@ def test_merge_undoes_split(fam, closed):
     back, sig3 = F._merge(half, sig2, q, drop, "numpy")
     assert np.allclose(back.kappa, cur.kappa, rtol=0, atol=1e-12) and np.allclose(back.L, cur.L, rtol=0, atol=1e-12)
     assert np.array_equal(sig3, sig) and np.allclose(back.d, cur.d, atol=1e-10)
+
+
+@pytest.mark.parametrize("fam", ["clothoid", "lac:2"])
+def test_knots_inside_an_arc_or_a_clothoid_are_removed_and_the_curve_kept(fam):
+    # knot 2 inside an arc (κ 0.8 at knots 1-3), knot 5 on the line of curvature of knots 4 and 6 (a clothoid
+    # of two spans; for lac:2, ρ² linear, not the same span: kept), knot 8 off its neighbours' line by 1e-9
+    # of the largest curvature (a change of the curve: kept)
+    L = np.array([0.5, 0.4, 0.6, 0.5, 0.3, 0.6, 0.4, 0.5, 0.7])
+    kap = np.array([0.5, 0.8, 0.8, 0.8, 1.1, 0.0, 1.4, 1.2, 0.0, 1.0])
+    kap[5] = kap[4] + (kap[6] - kap[4]) * L[4] / (L[4] + L[5])
+    kap[8] = kap[7] + (kap[9] - kap[7]) * L[7] / (L[7] + L[8]) + 1.4e-9
+    fams = (fam,) * len(L)
+    geom = F._Geom(kap, L, 0.2, [0.1, -0.3], False, families=fams)
+    want = np.zeros(len(kap), bool)
+    want[2] = True
+    want[5] = fam == "clothoid"
+    assert np.array_equal(F._redundant(geom), want)
+    rng = np.random.default_rng(6)
+    st = _make_state(fams, geom.kappa, geom.L, geom.theta, geom.P, False)
+    u = np.sort(np.r_[0.0, rng.uniform(0, len(L), 38), len(L)])  # the data in order, from end to end
+    k = np.minimum(u.astype(int), len(L) - 1)
+    t = u - k
+    q = _evaluate(st, st.u, k, t)["p"] + 1e-3 * rng.normal(size=(40, 2))
+    cur = F._Curve(geom.kappa, geom.L, float(geom.theta[0]), geom.P[0], False, q, k, t, "numpy", families=fams)
+    assert cur.dmax < 5e-3
+    new = F._without_redundant(cur, q, 5e-3, "numpy")
+    assert len(new.L) == len(L) - int(want.sum()) and not F._redundant(new).any()
+    assert np.allclose(new.d, cur.d, rtol=0, atol=1e-12)  # the data's distances unchanged
+    s_old = np.concatenate([[0.0], np.cumsum(cur.L)])
+    s_new = np.concatenate([[0.0], np.cumsum(new.L)])
+    xs = np.linspace(0, L.sum(), 53)[1:-1]
+    pts = []
+    for s_, c in ((s_old, cur), (s_new, new)):
+        j = np.minimum(np.searchsorted(s_, xs, side="right") - 1, len(c.L) - 1)
+        pts.append(_evaluate(c.state, c.state.u, j, (xs - s_[j]) / c.L[j])["p"])
+    assert np.allclose(pts[0], pts[1], rtol=0, atol=1e-12)  # every point of the curve where it was
+    assert F._without_redundant(cur, q, 0.5 * cur.dmax, "numpy") is cur  # over tol (as measured): kept as it is
 
 
 def test_removal_rows_make_a_knot_removable_without_moving_the_curve():

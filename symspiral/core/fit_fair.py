@@ -22,7 +22,8 @@ last; a pattern costs one small program when a relaxation of its first step (a f
 is over tol already.  Then the knots that division put in are removed again wherever the curve stays
 within tol with its pattern (:func:`_merge_back`: in one program the removed knots' curvatures held on
 the interpolant of their neighbours', so that removing them, :func:`_merge`, leaves a clothoid spline
-as it is; greedy, the knots nearest that interpolant first).
+as it is; greedy, the knots nearest that interpolant first).  Every knot already on that interpolant (or
+inside an arc) is removed at the end (:func:`_redundant`: the same curve, fewer spans).
 
 For one pattern the curve is moved by sequential linear programming: the knot curvatures κ_i, a
 rigid motion (δp_0, δθ_0) and a uniform scale ε (lengths L_i(1+ε), curvatures κ_i/(1+ε)) are the
@@ -83,6 +84,7 @@ _ONE_SIDED = 0.25  # a residual beyond this fraction of the largest keeps only i
 _PROGRAM = 60_000  # rows × columns of the linear programs a fair step's budget counts as one
 _WARM_CUTS = True  # cutting-plane rounds on the program solved (False: each a fresh program)
 _FAR = 3.0  # a last-stage relaxation this many times tol: the next pattern from that curve not tried
+_ROUND = 1e-12  # a knot curvature within this fraction of the largest of its neighbours' line or arc: removable
 
 
 @dataclass(frozen=True)
@@ -1156,7 +1158,41 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
         best, _ = _merge_back(best, polished, added, q, tol, backend, budget)
     if best is None:
         return None
+    best = _without_redundant(best, q, tol, backend)
     return best.state, best.spans, best.t, best.d
+
+
+def _redundant(cur: _Geom) -> np.ndarray:
+    """The interior knots a curve does not need (a mask over knots 0 … n): between two spans of one
+    family, a knot whose curvature is the linear interpolant in arclength of its neighbours' (clothoid
+    spans: its two spans are one clothoid) or equals both (an arc, in every family), to :data:`_ROUND` of
+    the largest curvature.  The linear programs leave many such knots: a pattern's σ_i Δκ_i ≥ 0 met with
+    equality makes arcs of several spans."""
+    n = len(cur.L)
+    out = np.zeros(n + 1, bool)
+    if n < 2:
+        return out
+    k = cur.kappa
+    eps = _ROUND * max(float(np.max(np.abs(k))), 1e-300)
+    fam = np.array(cur.families, object)
+    w = cur.L[:-1] / (cur.L[:-1] + cur.L[1:])  # knot i's place between knots i − 1 and i + 1
+    line = np.abs(k[1:-1] - (1.0 - w) * k[:-2] - w * k[2:]) <= eps
+    arc = (np.abs(k[1:-1] - k[:-2]) <= eps) & (np.abs(k[2:] - k[1:-1]) <= eps)
+    out[1:-1] = (fam[:-1] == fam[1:]) & ((line & (fam[:-1] == "clothoid")) | arc)
+    return out
+
+
+def _without_redundant(cur: _Curve, q, tol: float, backend) -> _Curve:
+    """``cur`` without the knots it does not need (:func:`_redundant`, removed by :func:`_merge`: the same
+    curve to round-off, fewer spans), kept where measured within ``tol``; else ``cur``."""
+    drop = _redundant(cur)
+    if not drop.any():
+        return cur
+    try:
+        new, _ = _merge(cur, np.ones(len(cur.L)), q, drop, backend)
+    except ValueError:  # (the closure or held ends not restored)
+        return cur
+    return new if new.dmax <= tol else cur
 
 
 def hold_of(state, end_tangents, ends) -> Hold:
