@@ -314,7 +314,7 @@ def fairer_on_clothoid_knots(res, q, tol, key, closed, end_tangents, backend, fi
     # tol, or one with more extrema than the clothoid fit), also where its curvature changes by more than a
     # factor 2, then 4/3, along a span: a shape the family's spans follow less closely (lac:2: ρ² linear in
     # arclength), the interpolant then nearer the clothoid fit; the fairest kept (a noisy 2,000-point
-    # sine, its clothoid fit 2 extrema: 11 extrema at a factor 2, 6 at 4/3)
+    # sine's clothoid fit of 34 knots, 2 extrema: 11 extrema at a factor 2, 6 at 4/3)
     flat = np.minimum(a, b) < 1e-6 * np.abs(k).max()
     for ratio in (0.0, 0.5, 0.75):
         kinds = inflection_spans(key, z, False).get("span_kinds", {})
