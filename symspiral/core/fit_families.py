@@ -337,16 +337,27 @@ class ClothoidKnots:
         return out
 
     def found(self, extrema: int):
-        """(spline, distances, extrema): the first of the family's interpolants (clothoid spans where the
-        clothoid fit inflects, then where its curvature changes by more than 2×, then 4/3× along a span)
-        within tol with fewer curvature extrema than ``extrema``; None when none is."""
+        """(spline, distances, extrema): the fairest of the family's interpolants within tol with fewer
+        curvature extrema than ``extrema``; None when none is.
+
+        Clothoid spans where the clothoid fit inflects; failing that (no interpolant of the family, one over
+        tol, or one with more extrema than the clothoid fit), also where its curvature changes by more than a
+        factor 2, then 4/3, along a span: a shape the family's spans follow less closely (lac:2: ρ² linear in
+        arclength), the interpolant then nearer the clothoid fit.  The fairest is kept, and one as fair as
+        the clothoid fit ends the search (a noisy 2,000-point sine's clothoid fit of 34 knots, 2 extrema:
+        11 extrema at a factor 2, 6 at 4/3)."""
         if not self.usable(extrema):
             return None
+        best = None
         for ratio in self._RATIOS:
             got = self._interpolant(ratio)
-            if got is not None and got[1].max() <= self.tol and got[2] < extrema:
-                return got
-        return None
+            if got is None or not got[1].max() <= self.tol:
+                continue
+            if got[2] < (extrema if best is None else best[2]):
+                best = got
+            if got[2] <= self.clo.fairness["extrema"]:
+                break  # as fair as the clothoid fit whose knots it takes
+        return best
 
 
 def clothoid_route(res_like, key, closed, end_tangents) -> bool:
@@ -371,11 +382,6 @@ def fairer_on_clothoid_knots(res, q, tol, key, closed, end_tangents, backend, fi
         return res
     if knots is None:
         knots = ClothoidKnots(q, tol, key, end_tangents, backend, fit)
-    # clothoid spans where the clothoid fit inflects; failing that (no interpolant of the family, or one
-    # over tol or not fairer), also where its curvature changes by more than a factor 2, then 4/3, along a
-    # span: a shape the family's spans follow less closely (lac:2: ρ² linear in arclength), the
-    # interpolant then nearer the clothoid fit (a noisy 2,000-point sine: no interpolant, 1.03 tol, then
-    # within tol with the clothoid fit's 4 extrema)
     found = knots.found(res.fairness["extrema"])
     if found is None:
         return res
