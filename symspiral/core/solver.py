@@ -454,6 +454,27 @@ def _auto_compiled(points, options, problem, sol, backend, tol, maxiter, callbac
     return spline, None
 
 
+def _auto_after_pole(points, options, pole, tol, maxiter):
+    """``kind="auto"`` whose compiled log-spiral solve (merged ends) heads for a pole (``pole``, a
+    :class:`~symspiral.core.fast.Pole`): the spline :func:`_auto_compiled` then makes, the compiled
+    clothoid solve's where it converges to a spline that does not loop, made at once, without the
+    general problem that the failed run's record would need (its Python start was 0.8 ms of a 1.2 ms
+    solve of 10 points); else None, and the caller takes that path.
+
+    The same spline and figures: the failed run's ``("compiled", steps)`` and history first, as
+    :func:`_after_failed` records them from the :class:`Solution` made of the pole.  (The
+    engine's log-spiral solve ran, so its spans are log spirals, not clothoids alone, and the pole's
+    message is no iteration cap: :func:`_auto_compiled`'s own conditions hold.)"""
+    spline, _ = _fast.interpolate_compiled(points, options.replace(kind="clothoid"), tol, maxiter)
+    if spline is None or _looping_spans(spline):
+        return None
+    d = spline.__dict__
+    d["routes"] = (("compiled", int(pole.iterations)), ("clothoid: compiled", int(spline.iterations)))
+    d["iterations"] = int(spline.iterations) + int(pole.iterations)
+    d["residual_history"] = tuple(float(h) for h in pole.history) + tuple(spline.residual_history)
+    return spline
+
+
 def _auto_fallback(points, options, problem, sol, backend, tol, maxiter, callback, compiled=None):
     """``kind="auto"`` whose log-spiral spans did not converge: a G2 log-spiral spline may not exist
     there (sparse samples of an eccentric curve; Kuroda et al.'s radii must stay positive), so the
@@ -970,6 +991,8 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
             from .fast import interpolate_compiled
 
             spline, start = interpolate_compiled(points, opts, tol, maxiter)
+            if isinstance(start, _fast.Pole) and opts.auto:
+                spline = _auto_after_pole(points, opts, start, tol, maxiter)  # None: the path below
         engine = spline is not None  # the compiled engine solved it, its rounding-level finish included
         if spline is not None and spline.kappa is not None and _looping_spans(spline):
             # the compiled solve's own (cubic) start led to a looping clothoid spline: solve again from
