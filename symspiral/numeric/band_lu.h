@@ -180,6 +180,15 @@ SYMSPIRAL_BAND_INLINE void symspiral_band_fixed43s_back(int64_t n, int64_t j4, c
     if (j4 > n - kv - 1) j4 = n - kv - 1; /* as the factorization's */
     if (j4 < 0) j4 = 0;
     int64_t j = n - 1;
+    if (n >= kv) { /* the last kv rows: 0 .. 6 terms, as constants (the same sums, c = n - 1 .. j + 1) */
+        SYMSPIRAL_43S_BACK(0); --j;
+        SYMSPIRAL_43S_BACK(1); --j;
+        SYMSPIRAL_43S_BACK(2); --j;
+        SYMSPIRAL_43S_BACK(3); --j;
+        SYMSPIRAL_43S_BACK(4); --j;
+        SYMSPIRAL_43S_BACK(5); --j;
+        SYMSPIRAL_43S_BACK(6); --j;
+    }
     for (; j >= 0 && j + kv > n - 1; --j) {
         double s = b[j];
         for (int64_t c = n - 1; c > j; --c) s -= BAF(j, c) * b[c];
@@ -215,12 +224,14 @@ SYMSPIRAL_BAND_INLINE void symspiral_band_fixed43s_back(int64_t n, int64_t j4, c
    differs).  The not-a-knot ends' layout: j4 = 3 (spans) - 6, the last merge row's first column. */
 /* one column j of the kl 3 part: the pivot among rows j .. j + 3, the swap over columns j .. j + W, the row
    operations over columns j + 1 .. j + W; a zero or not finite pivot returns */
-#define SYMSPIRAL_43S_COLUMN(W)                                                                 \
+#define SYMSPIRAL_43S_COLUMN(W) SYMSPIRAL_43S_COLUMN_K(3, W)
+/* the same with KM rows below the diagonal (the last columns: symspiral_band_fixed's km, cmax - j as constants) */
+#define SYMSPIRAL_43S_COLUMN_K(KM, W)                                                           \
     do {                                                                                        \
         int64_t p = 0;                                                                          \
         double amax = fabs(BAF(j, j));                                                          \
         SYMSPIRAL_UNROLL                                                                        \
-        for (int64_t r = 1; r <= 3; ++r)                                                        \
+        for (int64_t r = 1; r <= (KM); ++r)                                                     \
             if (fabs(BAF(j + r, j)) > amax) { amax = fabs(BAF(j + r, j)); p = r; }              \
         if (amax == 0.0 || !isfinite(amax)) return (int)(j + 1);                                \
         if (piv) piv[j] = (unsigned char)p;                                                     \
@@ -232,7 +243,7 @@ SYMSPIRAL_BAND_INLINE void symspiral_band_fixed43s_back(int64_t n, int64_t j4, c
             double t = b[j]; b[j] = b[j + p]; b[j + p] = t;                                     \
         }                                                                                       \
         const double pv = BAF(j, j);                                                            \
-        for (int64_t r = 1; r <= 3; ++r) {                                                      \
+        for (int64_t r = 1; r <= (KM); ++r) {                                                   \
             const double l = BAF(j + r, j) / pv;                                                \
             BAF(j + r, j) = l;                                                                  \
             SYMSPIRAL_UNROLL                                                                    \
@@ -249,6 +260,14 @@ SYMSPIRAL_BAND_INLINE int symspiral_band_fixed43s(int64_t n, int64_t j4, double 
     int64_t j = 0;
     /* block 0, then whole blocks of three columns (widths 4, 3, 2: constants the compiler unrolls), then
        the columns left before j4 */
+    if (j4 >= 3) { /* block 0: widths 6, 5, 4 */
+        SYMSPIRAL_43S_COLUMN(6);
+        ++j;
+        SYMSPIRAL_43S_COLUMN(5);
+        ++j;
+        SYMSPIRAL_43S_COLUMN(4);
+        ++j;
+    }
     for (; j < 3 && j < j4; ++j) {
         const int64_t w = SYMSPIRAL_43S_WIDTH(j);
         SYMSPIRAL_43S_COLUMN(w);
@@ -264,6 +283,20 @@ SYMSPIRAL_BAND_INLINE int symspiral_band_fixed43s(int64_t n, int64_t j4, double 
     for (; j < j4; ++j) {
         const int64_t w = SYMSPIRAL_43S_WIDTH(j);
         SYMSPIRAL_43S_COLUMN(w);
+    }
+    if (j4 == n - kv - 1) { /* the last kv + 1 columns (the layout's own j4 = n - 8): km = min(4, n - 1 - j) rows,
+                               cmax - j = n - 1 - j columns, as constants */
+        j = j4;
+        SYMSPIRAL_43S_COLUMN_K(4, 7); ++j;
+        SYMSPIRAL_43S_COLUMN_K(4, 6); ++j;
+        SYMSPIRAL_43S_COLUMN_K(4, 5); ++j;
+        SYMSPIRAL_43S_COLUMN_K(4, 4); ++j;
+        SYMSPIRAL_43S_COLUMN_K(3, 3); ++j;
+        SYMSPIRAL_43S_COLUMN_K(2, 2); ++j;
+        SYMSPIRAL_43S_COLUMN_K(1, 1); ++j;
+        SYMSPIRAL_43S_COLUMN_K(0, 0);
+        symspiral_band_fixed43s_back(n, j4, ab, b);
+        return 0;
     }
     for (int64_t j = j4; j < n; ++j) { /* symspiral_band_fixed(n, 4, 3)'s steps */
         const int64_t km = kl < n - 1 - j ? kl : n - 1 - j, cmax = j + kv < n - 1 ? j + kv : n - 1;
@@ -289,6 +322,7 @@ SYMSPIRAL_BAND_INLINE int symspiral_band_fixed43s(int64_t n, int64_t j4, double 
     return 0;
 }
 #undef SYMSPIRAL_43S_COLUMN
+#undef SYMSPIRAL_43S_COLUMN_K
 
 /* another right-hand side with symspiral_band_fixed43s's factors (the same j4) */
 SYMSPIRAL_BAND_INLINE void symspiral_band_fixed43s_resolve(int64_t n, int64_t j4, const double *restrict ab,
