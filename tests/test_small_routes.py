@@ -65,3 +65,26 @@ def test_a_pole_goes_to_the_compiled_clothoid_without_the_general_problem(n, see
     assert sp.iterations == sp.routes[0][1] + c.iterations
     assert sp.residual_history[-len(c.residual_history):] == c.residual_history
     assert np.array_equal(sp.theta, c.theta) and np.array_equal(sp.ds, c.ds)
+
+
+def test_the_thin_entry_finds_the_pole_the_compiled_route_finds():
+    """The thin entry's failed run (its history and last iterate, solve frame) gives the Pole that
+    interpolate_compiled finds by solving again: the same steps, residuals, iterate and knot; and where
+    no end is at a pole (a run that did not converge otherwise) neither finds one."""
+    from symspiral.core import fast
+
+    seen = 0
+    for n, seed in [(10, 1), (13, 2), (8, 3), (9, 2)]:  # (8, 3), (9, 2): the general Newton continues there
+        p = _superellipse(n, seed)
+        thin = fast.interpolate_thin(p, "auto", 1e-12, 50, True)
+        _, start = fast.interpolate_compiled(p, {}, 1e-12, 50)
+        if isinstance(start, fast.Pole):
+            seen += 1
+            got = thin[0]
+            assert thin[1] is None and isinstance(got, fast.Pole)
+            assert (got.iterations, got.residual, got.history, got.knot) == \
+                (start.iterations, start.residual, start.history, start.knot)
+            assert got.u.tobytes() == np.asarray(start.u, float).tobytes()
+        else:
+            assert thin is None and fast.interpolate_thin(p, "auto", 1e-12, 50) is None
+    assert seen == 2

@@ -2627,10 +2627,14 @@ static double ws_np_sum(const double *a, int64_t n) { return 0.0 + ws_pairwise(a
 static PyObject *ws_py_thin(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 5) {
-        PyErr_SetString(PyExc_TypeError, "thin takes 5 arguments");
+    if (nargs != 5 && nargs != 6) {
+        PyErr_SetString(PyExc_TypeError, "thin takes 5 or 6 arguments");
         return NULL;
     }
+    /* a sixth argument, true: a run that did not converge (status 1 to 4) comes back as the list
+       [status, iterations, residual, history tuple], its last iterate left in out in solve-frame units
+       (radii, lengths, headings), for the caller's pole screen (core.fast.interpolate_thin) */
+    const int tell = nargs == 6 && PyObject_IsTrue(args[5]) == 1;
     const long closed = PyLong_AsLong(args[1]);
     const double tol = PyFloat_AsDouble(args[2]);
     const Py_ssize_t maxiter = PyLong_AsSsize_t(args[3]);
@@ -2718,7 +2722,20 @@ static PyObject *ws_py_thin(PyObject *self, PyObject *const *args, Py_ssize_t na
         } else /* three points: the cubic's end tangents */
             ws_solve_one(n + 1, q, NULL, END_CUBIC, 0.0, 0.0, 0, NULL, NULL, tol, maxiter, u, hist, rowpar, &o, wk);
         if (wk == &own) ws_work_free(&own);
-        if (o.status != ST_CONVERGED) { ret = PyLong_FromLong((long)o.status); goto done; }
+        if (o.status != ST_CONVERGED) {
+            if (tell && o.status != ST_NOT_HANDLED && o.hlen > 0) {
+                PyObject *ht = PyTuple_New(o.hlen);
+                if (!ht) goto done;
+                for (int64_t k = 0; k < o.hlen; ++k) {
+                    PyObject *v = PyFloat_FromDouble(hist[k]);
+                    if (!v) { Py_DECREF(ht); goto done; }
+                    PyTuple_SET_ITEM(ht, k, v);
+                }
+                ret = Py_BuildValue("[lLdN]", (long)o.status, (long long)o.iterations, o.residual, ht);
+            } else
+                ret = PyLong_FromLong((long)o.status);
+            goto done;
+        }
         /* data units: lengths * h; curvature knots kappa / h and rho = 1 / kappa */
         double *A = u, *ds = u + n + 1, *th = u + 2 * n + 1;
         for (int64_t i = 0; i < n; ++i) ds[i] *= h;

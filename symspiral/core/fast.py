@@ -248,16 +248,24 @@ def _pole(res, q: np.ndarray, opts: dict) -> Optional[Pole]:
     merge = [int(i) for i in opts.get("merge") or ()]
     n = len(q) - 1
     ends = ([0] if 0 in merge else []) + ([len(res.rho) - 1] if n - 2 in merge else [])
-    h = res.history
-    if not ends or _curvature_knots_of(opts) or len(h) <= POLE_STEPS or not h[-1] > 0.5 * h[-1 - POLE_STEPS] \
-            or not h[-1] > 1e-8:
+    if _curvature_knots_of(opts):
+        return None
+    j = _pole_knot(res.rho, res.history, q, ends)
+    if j is None:
+        return None
+    return Pole(res.u, int(res.iterations), float(res.residual), tuple(res.history), j)
+
+
+def _pole_knot(rho, h, q: np.ndarray, ends: list) -> Optional[int]:
+    """The merged end knot (of ``ends``) whose log spiral heads for its pole: the residual history ``h``
+    not halved over the last ``POLE_STEPS`` steps and the end's radius (``rho``, solve frame, as the
+    points ``q``) below ``POLE_RADIUS`` mean chords; else None."""
+    if not ends or len(h) <= POLE_STEPS or not h[-1] > 0.5 * h[-1 - POLE_STEPS] or not h[-1] > 1e-8:
         return None
     d = q[1:] - q[:-1]
     mean = float(np.mean(np.hypot(d[:, 0], d[:, 1])))
-    j = min(ends, key=lambda k: abs(float(res.rho[k])))
-    if not abs(float(res.rho[j])) < POLE_RADIUS * mean:
-        return None
-    return Pole(res.u, int(res.iterations), float(res.residual), tuple(res.history), j)
+    j = min(ends, key=lambda k: abs(float(rho[k])))
+    return j if abs(float(rho[j])) < POLE_RADIUS * mean else None
 
 
 def _curvature_knots_of(opts: dict) -> bool:
@@ -434,7 +442,7 @@ def _thin_module(family: str = "logspiral"):
 _NDARRAY = np.ndarray
 
 
-def interpolate_thin(points, backend, tol, maxiter):
+def interpolate_thin(points, backend, tol, maxiter, pole: bool = False):
     """``interpolate(points)`` with no options, in as few Python calls as it can be: ``(spline,
     flagged)``, or None where anything is out of the ordinary (the caller then takes its general
     route, which gives the same spline: this is that route's compiled branch with its steps inlined).
@@ -453,6 +461,10 @@ def interpolate_thin(points, backend, tol, maxiter):
 
     ``backend="auto"`` takes the compiled solve where its module is loaded (built or shipped), as
     :func:`~symspiral.core.solver.resolve_backend` says; the compiler is looked up only to build it.
+
+    ``pole``: where the log-spiral Newton did not converge because a merged end heads for its pole,
+    ``(Pole, None)`` instead of None (:func:`_thin_pole`: ``interpolate`` then takes ``kind="auto"``'s
+    clothoid spline without solving the log spirals again).
     """
     if type(backend) is not str or (backend != "auto" and backend != "c" and backend != "compiled"):
         return None
@@ -465,13 +477,15 @@ def interpolate_thin(points, backend, tol, maxiter):
     if p is None:
         return None
     out = np.empty(3 * (p.size >> 1) + 2)  # (n1, 2) points: 3 n1 - 1 unknowns (a wrong shape: declined)
-    r = mod.thin(p, 0, tol, maxiter, out)
+    r = mod.thin(p, 0, tol, maxiter, out, pole)
     if r.__class__ is int:  # declined, or an array of another dtype: _thin_again (the rare case only)
         if r != -1 or p is not points:
             return None
         p, out, r = _thin_again(mod, points, 0, tol, maxiter)
         if p is None:
             return None
+    if r.__class__ is list:  # the log-spiral Newton did not converge: a merged end at its pole, or decline
+        return _thin_pole(p, out, r)
     n, it, res, hist, flagged, a0, a1 = r
     if n >= 3:  # not-a-knot: fresh records per spline (none shared); the merge rows have no parameters
         a, b = _MERGE_RECORDS.get(n) or _merge_records(n)
@@ -487,6 +501,25 @@ def interpolate_thin(points, backend, tol, maxiter):
                             "families": ("logspiral",) * n, "iterations": it, "residual": res,
                             "residual_history": hist, "constraints": records})
     return spline, bool(flagged)
+
+
+def _thin_pole(p: np.ndarray, out: np.ndarray, failed: list):
+    """:func:`interpolate_thin` where the compiled Newton did not converge (``failed``: the ``thin``
+    entry's [status, iterations, residual, history], its last iterate in ``out``, solve frame):
+    ``(Pole, None)`` where a merged end heads for its pole, as :func:`interpolate_compiled` would find
+    by solving again (the same run: the same entry of the engine on the same framed points), so that
+    ``interpolate`` takes ``kind="auto"``'s clothoid at once; else None (the general route)."""
+    n = len(p) - 1
+    fr = _frame(p) if n >= 3 else None  # three points: the cubic's tangents, no merged end
+    if fr is None:
+        return None
+    c, h = fr
+    q = (p - c) / h
+    _, it, res, hist = failed
+    j = _pole_knot(out[:n + 1], hist, q, [0, n])
+    if j is None:
+        return None
+    return Pole(out[:3 * n + 2].copy(), int(it), float(res), tuple(hist), j), None
 
 
 def interpolate_thin_closed(points, kind, backend, tol, maxiter):

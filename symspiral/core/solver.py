@@ -960,11 +960,16 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
     if spline_options is None and callback is None and polish is None and raise_on_failure is True:
         thin = None
         if not options:
-            thin = _fast.interpolate_thin(points, backend, tol, maxiter)  # the common small solve, see there
+            thin = _fast.interpolate_thin(points, backend, tol, maxiter, True)  # the common small solve, see there
         elif len(options) <= 2 and options.get("closed") is True:  # closed=True, maybe a kind: the same
             kind = "auto" if len(options) == 1 else options.get("kind")
             if kind is not None:
                 thin = _fast.interpolate_thin_closed(points, kind, backend, tol, maxiter)
+        if thin is not None and thin[1] is None:  # a merged log-spiral end at its pole: kind="auto"'s clothoid
+            from .options import SplineOptions
+
+            spline = _auto_after_pole(points, SplineOptions.parse({}), thin[0], tol, maxiter)
+            thin = None if spline is None else (spline, True)  # None: the route below, from the start
         if thin is not None:
             if thin[1]:
                 _warn_loops(thin[0])  # near a loop threshold: measured as below
