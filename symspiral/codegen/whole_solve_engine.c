@@ -730,8 +730,8 @@ static double ws_maxabs(const double *f, int64_t m)
 {
     double r = 0.0;
     for (int64_t i = 0; i < m; ++i) {
-        double a = fabs(f[i]);
-        if (!(a <= r)) r = a;  /* a NaN propagates */
+        const double a = fabs(f[i]);
+        r = r > a ? r : a;  /* a unless a <= r: a NaN propagates (x86's maxsd, no branch) */
     }
     return r;
 }
