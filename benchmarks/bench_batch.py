@@ -257,6 +257,20 @@ def callgrind_lines(mine: dict | None, other: dict | None, label: str, count: in
     return rows
 
 
+def instructions_target(rate: float, cg: dict, other: dict, label: str) -> str:
+    """The results' line on issue 26's margin: >= 110,000 splines/s on one core, or >= 10 % fewer instructions
+    a spline than the other checkout (callgrind), also without memset's per-byte count of ``rep stosb``."""
+    def memset(c):
+        return sum(v for f, v in c.items() if f != "total" and "memset" in f)
+
+    ratio = cg["total"] / other["total"]
+    bare = (cg["total"] - memset(cg)) / (other["total"] - memset(other))
+    met = rate >= 110000 or ratio <= 0.9
+    return (f"- ≥ 110,000 splines/s on one core, or ≥ 10% fewer instructions a spline than {label}: "
+            f"{'met' if met else 'missed'} ({rate:,.0f}/s; the compiled call {ratio:.3f}× the instructions, "
+            f"{bare:.3f}× without memset's per-byte count).")
+
+
 def make_sets(count: int) -> list:
     """The benchmark's ten-point sets (log spirals of random growth, turn and size; seeded)."""
     rng = np.random.default_rng(1)
@@ -476,6 +490,7 @@ def main():
         f"- ≥ 100,000 splines/s on one core: {'met' if rate >= 100000 else 'missed'} ({rate:,.0f}/s; the "
         f"compiled call alone {a.count / tr:,.0f}/s).",
         f"- ≥ 10× a loop of `interpolate`: {'met' if speed >= 10 else 'missed'} ({speed:.1f}×).",
+        *([instructions_target(rate, cg, cg_other, a.label or a.against)] if cg and cg_other else []),
         two_threads_line(two, r1 / r2, (rta + rtb) / rt1, (pc1 + pc2) / tb, c1 / w1, busy), "",
         f"Why: the compiled call is most of the time ({tr / tb:.0%} of the batch). Per spline, by the engine's own "
         f"CPU clock: checks and layout {ph[0] / a.count * 1e6:.2f} µs, cubic start {ph[1] / a.count * 1e6:.2f} µs, "
@@ -493,13 +508,20 @@ def main():
         "in a division the next row waits for, each elimination column in a division and an update the next "
         "column's pivot search waits for (`perf annotate`, measured while this was written: the back "
         "substitution's division alone took 12% of `ws_step`'s samples), and the bit-identity leaves no "
-        "reassociation or reciprocal to shorten them. So fewer instructions bought little. Measured and not "
-        "kept: the small systems' band step in row-major storage (the same operations in the same order, row "
-        "swaps and updates over adjacent doubles; 11% fewer of `ws_step`'s instructions, the compiled call "
-        "0.97–0.995× in CPU time side by side in one process, within the noise: 160 lines of a second band "
-        "step for about 1%), the same with two-wide vector loads (7% fewer instructions, "
-        "1.01–1.02×: its loads straddle the last column's stores) and the last eight columns with constant "
-        "trip counts (1.01–1.02×). "
+        "reassociation or reciprocal to shorten them. So fewer instructions bought little. Kept: the "
+        "not-a-knot layout's band LU with constant trip counts in its first three columns, its last eight "
+        "(there j4 = N - 8, so their row and column counts are constants) and its last seven back-substitution "
+        "rows, and the residuals' maximum without a branch (`maxsd`): the same operations in the same order, "
+        "the splines hashed equal to main's (10,000 batch sets, 800 single ones in four kinds). The memset row "
+        "is callgrind's count of `rep stosb`, one per byte of the 2,784-byte band; the processor retires it as "
+        "one instruction, so a loop of stores would shrink that row ninefold and not the time (not made). "
+        "Measured and not kept: the small systems' band step in row-major storage (the same operations in the "
+        "same order, row swaps and updates over adjacent doubles; 11% fewer of `ws_step`'s instructions, the "
+        "compiled call 0.97–0.995× in CPU time side by side in one process, within the noise: 160 lines of a "
+        "second band step for about 1%), the same with two-wide vector loads (7% fewer instructions, "
+        "1.01–1.02×: its loads straddle the last column's stores), and the evaluation's rows, entries and "
+        "rounding floor two spans at a time in SSE2 lanes (the same values; 0.6% fewer instructions of the "
+        "call for 45 lines). "
         "Ten times a loop of `interpolate`: the loop takes the thin path (one compiled call and the "
         f"`Spline`, {tl / a.count * 1e6:.1f} µs a spline), so 10× it is {10 * a.count / tl:,.0f} splines/s, "
         f"{tl / a.count / 10 * 1e6:.2f} µs a spline, below the {tr / a.count * 1e6:.1f} µs of the compiled "
