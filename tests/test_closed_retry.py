@@ -156,3 +156,22 @@ def test_routes_round_trip_through_the_spline_json(tmp_path):
         d["routes"] = bad
         with pytest.raises(InputError, match="route"):
             ss.Spline.from_dict(d)
+
+
+def test_a_compiled_spline_replaced_from_the_hairpins_gets_the_general_paths_polish():
+    """This walk's compiled clothoid spline (not-a-knot ends) loops and the general solve from the hairpins'
+    circle tangents replaces it: the result is a general-path spline with merge rows and clothoid spans, so
+    the default polish is the double-precision finish (as ``polish="double"``), not the engine's none; its
+    routes name both solves and it verifies at 30 digits."""
+    p = _walk(42, 15)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        s = ss.interpolate(p, kind="clothoid")
+        done = ss.interpolate(p, kind="clothoid", polish="double")
+        raw = ss.interpolate(p, kind="clothoid", polish=False)
+    assert [name for name, _ in s.routes] == ["compiled", "unlooped: hairpin start"], s.routes
+    assert any(c.get("kind") == "merge" for c in s.constraints) and set(s.families) == {"clothoid"}
+    assert not np.array_equal(raw.theta, done.theta)  # the finish moves this spline: the check can fail
+    for a, b in ((s.theta, done.theta), (s.kappa, done.kappa), (s.ds, done.ds)):
+        assert np.array_equal(a, b)
+    assert ss.verify(s, dps=30).verified

@@ -1050,7 +1050,8 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
             again = _unlooped(points, options, spline, backend, tol, maxiter)
         if again is not None:
             _after_looping(again, spline, "compiled" if engine else "general", "unlooped: hairpin start")
-            spline = again
+            # the general path solved it: its default polish applies (the engine's finish was the looping one's)
+            spline, engine = again, False
     _warn_loops(spline)  # a loop never passes silently
     return _polished(spline, polish, compiled=engine)
 
