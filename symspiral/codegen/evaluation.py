@@ -654,6 +654,30 @@ def _doublings(C, tail, width, cnt, first, target) -> np.ndarray:
     return np.maximum.reduceat(need, first)
 
 
+def _sums_before(x: np.ndarray) -> np.ndarray:
+    r"""The sums :math:`S_i = \sum_{j<i} x_j` along the last axis (:math:`S_0 = 0`), compensated: within
+    :math:`u |S_i| + \gamma_{i}^2 \sum_{j<i} |x_j|` of the exact sums (u = 2^-53, γ_m = m u / (1 − m u)).
+
+    The running sum :math:`s_i = fl(s_{i-1} + x_i)` (``np.add.accumulate``, one addition after another)
+    has the exact error :math:`e_i = s_{i-1} + x_i - s_i` of each addition by Knuth's TwoSum (six
+    operations, round to nearest); :math:`s_{i-1} + \sum_{m<i} e_m`, the errors' own running sum added,
+    is Ogita, Rump and Oishi's Sum2 (SIAM J. Sci. Comput. 26 (2005), Alg. 4.4, bound Prop. 4.5) at every
+    prefix.  A plain running sum rounds by up to :math:`(i - 1) u \sum_{j<i}|x_j|`: 1.9e-14 L near the end
+    of a span of 3,840 panels.  A few passes over the array, no loop over its last axis."""
+    out = np.zeros_like(x)
+    k = x.shape[-1]
+    if k < 2:
+        return out
+    s = np.cumsum(x[..., :-1], axis=-1)  # s_i, i < k − 1 (S_{i+1} before correction)
+    out[..., 1] = s[..., 0]
+    if k > 2:
+        a, c = s[..., :-1], s[..., 1:]
+        bv = c - a
+        e = (a - (c - bv)) + (x[..., 1:-1] - bv)  # TwoSum: a + x = c + e exactly
+        out[..., 2:] = c + np.cumsum(e, axis=-1)
+    return out
+
+
 def _point_table(fk: FamilyKernels, a, b, L, span) -> _PointTable:
     """The :class:`_PointTable` of spans (a, b, L) (recent ones kept: equal spans are tabulated once).
 
@@ -744,7 +768,7 @@ def _point_table(fk: FamilyKernels, a, b, L, span) -> _PointTable:
         for k in np.unique(c).tolist():  # the integrals before each panel, per span (spans of k panels at once)
             w = np.flatnonzero(c == k)
             blk = full[:, (src[w][:, None] + np.arange(k)[None, :])]  # (8, spans, k)
-            cum[:, (off[ids[w]][:, None] + np.arange(k)[None, :])] = np.cumsum(blk, axis=2) - blk
+            cum[:, (off[ids[w]][:, None] + np.arange(k)[None, :])] = _sums_before(blk)
     table = _PointTable(off, cnt, G == 0, series, lo, width, cum, C)
     if cum.size * (1 + _GL_ORDER) <= _TABLE_DOUBLES:
         if len(_TABLES) >= _TABLES_KEPT:
