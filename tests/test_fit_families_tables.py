@@ -149,3 +149,42 @@ def test_profile_derivation_names_a_profile_with_other_names():
     ss.register_family(ss.Family(name="tables-test-extra", radius=lambda t, a, b: a + (b - a) * t + c * t * (1 - t)))
     with pytest.raises(InputError, match="uses c"):
         profile_derivation("tables-test-extra").pole_mask(np.array([1.0]), np.array([2.0]))
+
+
+def test_integrals_before_each_panel_are_compensated_sums():
+    """The tables' integrals before each panel (``cum``) against the exact (rational) sums of the panels'
+    own integrals h c_0, on a lac:2 span turning about 490 radians (1,024 panels; its partial chords pass
+    near zero, far below the panels' summed sizes): within u |S| + γ_k² Σ|x| of each, the bound of the
+    compensated running sum (Ogita, Rump and Oishi's Sum2); a plain running sum misses it by hundreds of
+    ulps.  And the span's points against mpmath at 50 digits: the sums add at most 2u |z| (≤ 2.2e-16 L),
+    the partial panel's series its tail bound 2e-16 L, the panels' own rounding the rest (4e-16 L: measured
+    at most 3.1e-16 L on such spans)."""
+    from fractions import Fraction
+
+    fk = family_kernels("lac:2", "auto")
+    a, b, L = np.array([1.0]), np.array([1.2]), np.array([539.0])  # turning 2L/(a + b) = 490 radians
+    tab = _table(fk, a, b, L)
+    k = int(tab.p[0])
+    assert tab.uniform[0] and tab.series[0] and k >= 512
+    full = tab.C[:, :k, 0] / k  # each panel's integral h c_0 (uniform panels), as the builder forms it
+    u = 2.0**-53
+    for row in range(8):
+        acc, mag = Fraction(0), 0.0
+        worst = 0.0
+        for i in range(k):
+            bound = u * abs(float(acc)) + (i * u / (1 - i * u)) ** 2 * mag
+            worst = max(worst, abs(Fraction(float(tab.cum[row, i])) - acc) / Fraction(bound or 1e-300))
+            acc += Fraction(float(full[row, i]))
+            mag += abs(float(full[row, i]))
+        assert worst <= 1, (row, float(worst))
+    t = np.array([1.0, 1.0 - 1e-9, 0.999, 0.6180339887, 0.25])
+    z, _ = fk.chord_points(t, a, b, L, index=np.zeros(len(t), np.int64))
+    with mp.workdps(50):  # the chord in closed form: in ρ (as test_fit_points._lac2_chord) θ = α (ρ − a) with
+        # α = 2L/(b² − a²), dt = 2ρ dρ/(b² − a²), and ∫ ρ e^{iθ} dρ = e^{iθ} (ρ/(iα) + 1/α²)
+        A, B, LL = mp.mpf(1), mp.mpf("1.2"), mp.mpf(539)
+        kk = B * B - A * A
+        al = 2 * LL / kk
+        F = lambda p: mp.expj(al * (p - A)) * (p / (1j * al) + 1 / al**2)  # noqa: E731
+        for j, tj in enumerate(t.tolist()):
+            ex = LL * 2 / kk * (F(mp.sqrt(A * A + kk * mp.mpf(tj))) - F(A))
+            assert max(abs(float(ex.real) - z[0, j]), abs(float(ex.imag) - z[1, j])) <= 4e-16 * 539.0, j
