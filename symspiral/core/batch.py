@@ -256,13 +256,10 @@ def _solve_threads(point_sets, workers: int, chunk_size, errors: str, progress: 
 
 # ----------------------------------------------------------------------------- dask
 def _chunk_job(chunk, options):
-    """Worker task: solve a chunk locally; splines travel as JSON (plain data) with their ``routes`` (which the
-    JSON does not hold), errors as their message."""
-    out = []
-    for s in _solve_local(chunk, errors="return", **options):
-        out.append(("spline", s.to_json(), [[str(a), int(k)] for a, k in s.routes]) if isinstance(s, Spline)
-                   else ("error", str(s)))
-    return out
+    """Worker task: solve a chunk locally; splines travel as JSON (plain data, their ``routes`` included),
+    errors as their message."""
+    return [("spline", s.to_json()) if isinstance(s, Spline) else ("error", str(s))
+            for s in _solve_local(chunk, errors="return", **options)]
 
 
 def _unguarded_main_call() -> Optional[str]:
@@ -366,12 +363,9 @@ def _solve_dask(point_sets, *, client, processes, workers, chunk_size, errors, p
             if errors == "raise":
                 raise out[-len(chunk)]
             continue
-        for kind, payload, *routes in part:
+        for kind, payload in part:
             if kind == "spline":
-                spline = Spline.from_json(payload)
-                if routes and routes[0]:  # the runs of the solve, as interpolate reports them
-                    spline.__dict__["routes"] = tuple((str(a), int(k)) for a, k in routes[0])
-                out.append(spline)
+                out.append(Spline.from_json(payload))
             else:
                 exc = InputError(payload)
                 if errors == "raise":
