@@ -662,8 +662,9 @@ def _sums_before(x: np.ndarray) -> np.ndarray:
     has the exact error :math:`e_i = s_{i-1} + x_i - s_i` of each addition by Knuth's TwoSum (six
     operations, round to nearest); :math:`s_{i-1} + \sum_{m<i} e_m`, the errors' own running sum added,
     is Ogita, Rump and Oishi's Sum2 (SIAM J. Sci. Comput. 26 (2005), Alg. 4.4, bound Prop. 4.5) at every
-    prefix.  A plain running sum rounds by up to :math:`(i - 1) u \sum_{j<i}|x_j|`: 1.9e-14 L near the end
-    of a span of 3,840 panels.  A few passes over the array, no loop over its last axis."""
+    prefix.  A plain running sum rounds by up to :math:`\gamma_{i-1} \sum_{j<i}|x_j|`: on a meandering span of
+    4,096 panels its chord at t = 1 was 8.2e-15 L off (mpmath at 50 digits), with these sums 1.8e-17 L.
+    A few passes over the array, no loop over its last axis."""
     out = np.zeros_like(x)
     k = x.shape[-1]
     if k < 2:
@@ -690,7 +691,8 @@ def _point_table(fk: FamilyKernels, a, b, L, span) -> _PointTable:
     which also reports or NaNs a span past the panel cap) and Gauss on the partial panel: a part [e_k, t]
     of panel k lies no nearer, relative to its width, to a singularity beyond the panel than the panel,
     on which the chord's 16-node rule has converged.  All spans' nodes of a round are evaluated in one
-    kernel call, their coefficients in one product."""
+    kernel call, their coefficients in one product; the integrals before each panel are compensated sums
+    (:func:`_sums_before`)."""
     # (the kernels by their bundle, kept alive with the entry, and the member's values; the spans by value)
     key = (id(fk._span), fk.family.key, fk.bound, _CAP_POLICY[0], len(a),
            np.concatenate([a, b, L, *span]).tobytes())
