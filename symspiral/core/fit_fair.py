@@ -121,7 +121,11 @@ def chain(kappa, L, theta0: float, p0, families=None):
         a, b, _, _ = st.end_values()
         out = {k: np.empty(n) for k in ("x", "y", "heading")}
         for fam, mask in st.groups:
-            o = span_points(fam, np.ones(int(mask.sum())), a[mask], b[mask], L[mask])
+            # (the spans numbered as given, as :func:`symspiral.core.fit_points._evaluate` gives them: a
+            # quadrature family's one table of these spans then serves the chain, the rows and the foot
+            # points alike; by value, a table of the distinct spans in sorted order, built again for those)
+            k = int(mask.sum())
+            o = span_points(fam, np.ones(k), a[mask], b[mask], L[mask], index=np.arange(k))
             for k in out:
                 out[k][mask] = o[k]
         turn = out["heading"]
