@@ -124,6 +124,28 @@ def test_tol_below_the_noise_reports_the_best_splines_measured_distance():
     assert f"{res.max_distance:.3g}" in str(e.value)
 
 
+def test_chain_and_restoration_rows_share_one_point_table(monkeypatch):
+    # a quadrature family's chain and the closure's rows (every span's end derivatives) of the same spans:
+    # one point table built, not two; the chain's knots are the spans' own end points
+    from symspiral.codegen import evaluation as E
+
+    rng = np.random.default_rng(5)
+    n = 7
+    kap, L = 1.0 + 0.3 * rng.uniform(-1, 1, n + 1), rng.uniform(0.4, 0.9, n)
+    fams = ("lac:2",) * n
+    monkeypatch.setattr(E, "_TABLES", {})
+    built = []
+    real = E._point_table
+    monkeypatch.setattr(E, "_point_table", lambda fk, a, b, L_, span: (built.append(len(E._TABLES)),
+                                                                        real(fk, a, b, L_, span))[1])
+    g = F._Geom(kap, L, 0.3, [0.2, -0.1], True, families=fams)
+    F._closure_rows(g)
+    assert len(E._TABLES) == 1 and len(built) >= 2  # asked for twice (or more), built once
+    st = _make_state(fams, kap, L, g.theta, g._open, False)
+    ends = _evaluate(st, st.u, np.arange(n), np.ones(n))
+    assert np.allclose(ends["p"], g._open[1:], atol=1e-13) and np.allclose(ends["phi"], g.theta[1:], atol=1e-13)
+
+
 @pytest.mark.parametrize("fam", ["clothoid", "logspiral", "lac:2"])
 def test_split_keeps_the_curve_and_its_pattern(fam):
     # spans divided at their middles: the same curve (points compared at the same arclengths) and the
