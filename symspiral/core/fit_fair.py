@@ -860,7 +860,7 @@ def _merge_back(cur: _Curve, sigma, added, q, tol: float, backend, budget):
 
 
 def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12, budget=None, splits: int = 0,
-         max_spans: int = 400, near=None) -> Optional[_Curve]:
+         max_spans: int = 400, near=None, checked=None) -> Optional[_Curve]:
     """A curve of pattern σ within ``tol``, by linearised steps from ``base`` (:func:`_step`), each kept
     when the measured largest distance decreased; the trust region doubled after a step the linear model
     predicted well, quartered after a refused one.  When the steps stall just over tol (within 10 %: the
@@ -868,9 +868,13 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12, budget=No
     the points over tol are divided in two (:func:`_split`, at most ``splits`` times, up to
     ``max_spans``) and the steps go on.  None when no step brings it within ``tol``, or when ``budget``
     (a one-element list: linear programs left to the whole fair step) runs out; ``near`` (a list), when
-    given, receives the least largest distance the steps measured and the curve (of pattern σ) there."""
+    given, receives the least largest distance the steps measured and the curve (of pattern σ) there;
+    ``checked`` (a list), when given, the programs left at the last test of the budget (the least it read:
+    at or below 0, the steps ended by the budget)."""
     if near is not None:
         near[:] = [float("inf"), None]
+    if budget is not None and checked is not None:
+        checked[:] = [budget[0]]
     if budget is not None and budget[0] <= 0:
         return None
     p = _projection(base, sigma)
@@ -884,6 +888,8 @@ def _try(base: _Curve, sigma, q, tol: float, backend, steps: int = 12, budget=No
     stall, done, it = 0, 0, 0
     while it < steps + 4 * done:
         it += 1
+        if budget is not None and checked is not None:
+            checked[:] = [budget[0]]
         if budget is not None and budget[0] <= 0:
             return None
         sel = _select(cur, tol, forced)
@@ -1069,9 +1075,25 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
     # searched by bisection below the fewest extrema found so far
     misses = []  # patterns that failed just over tol: (extrema, least distance, start, σ)
 
+    # the attempts made, by start and pattern: (the start, programs used before the last test of the
+    # budget, programs used, outcome, nearest curve).  The two hierarchies often share a pattern, tried
+    # from the same curve; _try is deterministic and reads its budget only as "none left", so an attempt
+    # not ended by the budget has the same outcome again wherever every test of the budget it made would
+    # find programs left: taken as it was, its programs counted again (the stages after see the same budget)
+    tried: dict = {}
+
     def attempt(start, sig, ext, programs=None):
-        d = []
-        out = _try(start, sig, q, tol, backend, budget=budget if programs is None else programs, near=d)
+        pool = budget if programs is None else programs
+        key = (id(start), np.asarray(sig).tobytes())
+        hit = tried.get(key)
+        if hit is not None and pool[0] - hit[1] > 0:
+            _, _, used, out, d = hit
+            pool[0] -= used
+        else:
+            d, last, before = [], [], pool[0]
+            out = _try(start, sig, q, tol, backend, budget=pool, near=d, checked=last)
+            if last[0] > 0:  # (not ended by the budget)
+                tried[key] = (start, before - last[0], before - pool[0], out, d)
         if out is None and d and d[1] is not None and d[0] < near_miss * tol:
             misses.append((ext, d[0], d[1], sig))  # resumed from the nearest curve reached
         return out
