@@ -489,3 +489,25 @@ def test_split_knots_are_removable_by_the_removal_rows_and_merged_back(fam):
     assert np.abs(g).max() < 1e-12
     out, _ = F._merge_back(half, sig2, added, q, 1e-5 * L.sum(), "numpy", [12.0])
     assert len(out.L) == n and out.dmax <= 1e-5 * L.sum()
+
+
+def test_an_attempt_made_again_is_taken_as_it_was(monkeypatch):
+    # the two hierarchies share patterns tried from the same curve: with the replay no (start, pattern)
+    # is solved twice, and the fit is the same, bit for bit, as with every attempt solved again
+    q, closed, _, tol = noisy_held_out(3, "ellipse", 60)
+    real, calls = F._try, []
+
+    def counted(base, sigma, *a, **k):
+        calls.append((id(base), np.asarray(sigma).tobytes()))
+        return real(base, sigma, *a, **k)
+
+    monkeypatch.setattr(F, "_try", counted)
+    out = {}
+    for replay in (False, True):
+        monkeypatch.setattr(F, "_REPLAY", replay)
+        calls.clear()
+        res = ss.fit(q, tol, kind="clothoid", closed=closed)
+        out[replay] = (np.asarray(res.spline.knot_values), np.asarray(res.spline.knots), len(calls), len(set(calls)))
+    assert out[False][2] > out[False][3]  # (the case has attempts made again)
+    assert out[True][2] == out[True][3] == out[False][3]
+    assert np.array_equal(out[True][0], out[False][0]) and np.array_equal(out[True][1], out[False][1])

@@ -83,6 +83,7 @@ _STALLS = 3  # steps in a row that gained under 0.3 % of tol: a pattern given up
 _ONE_SIDED = 0.25  # a residual beyond this fraction of the largest keeps only its own side's row
 _PROGRAM = 60_000  # rows × columns of the linear programs a fair step's budget counts as one
 _WARM_CUTS = True  # cutting-plane rounds on the program solved (False: each a fresh program)
+_REPLAY = True  # an attempt made again from the same start taken as it was (fair_extrema; False: solved again)
 _FAR = 3.0  # a last-stage relaxation this many times tol: the next pattern from that curve not tried
 _ROUND = 1e-12  # a knot curvature within this fraction of the largest of its neighbours' line or arc: removable
 
@@ -1086,7 +1087,7 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
         pool = budget if programs is None else programs
         key = (id(start), np.asarray(sig).tobytes())
         hit = tried.get(key)
-        if hit is not None and pool[0] - hit[1] > 0:
+        if hit is not None and pool[0] - hit[1] > 0 and _REPLAY:
             _, _, used, out, d = hit
             pool[0] -= used
         else:
