@@ -125,8 +125,8 @@ def chain(kappa, L, theta0: float, p0, families=None):
             # (the spans numbered as given, as :func:`symspiral.core.fit_points._evaluate` gives them: a
             # quadrature family's one table of these spans then serves the chain, the rows and the foot
             # points alike; by value, a table of the distinct spans in sorted order, built again for those)
-            k = int(mask.sum())
-            o = span_points(fam, np.ones(k), a[mask], b[mask], L[mask], index=np.arange(k))
+            cnt = int(mask.sum())
+            o = span_points(fam, np.ones(cnt), a[mask], b[mask], L[mask], index=np.arange(cnt))
             for k in out:
                 out[k][mask] = o[k]
         turn = out["heading"]
