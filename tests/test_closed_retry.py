@@ -175,3 +175,17 @@ def test_a_compiled_spline_replaced_from_the_hairpins_gets_the_general_paths_pol
     for a, b in ((s.theta, done.theta), (s.kappa, done.kappa), (s.ds, done.ds)):
         assert np.array_equal(a, b)
     assert ss.verify(s, dps=30).verified
+
+
+@pytest.mark.parametrize("seed", [8, 11])
+def test_parsed_options_keep_a_looping_closed_contour_closed(seed):
+    """A looping spline's re-solve (``_unlooped``) reads the parsed options, not the keywords: given a
+    parsed SplineOptions (as the cubic-ends retry passes them) it solved the default open problem and
+    returned an open spline with log-spiral spans for a closed clothoid contour."""
+    p = np.cumsum(np.random.default_rng(seed).normal(size=(12, 2)), 0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        a = ss.interpolate(p, SplineOptions.parse(dict(kind="clothoid", closed=True)))
+        b = ss.interpolate(p, kind="clothoid", closed=True)
+    assert a.closed and set(a.families) == {"clothoid"}
+    assert np.array_equal(a.theta, b.theta) and np.array_equal(a.rho, b.rho) and a.routes == b.routes

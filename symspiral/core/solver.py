@@ -692,7 +692,7 @@ def _looping(spline) -> np.ndarray:
     return np.flatnonzero((spline.ds > _LENGTH_RATIO * chord) | (span_turning(spline) > _MAX_TURNING))
 
 
-def _unlooped(points, options, spline, backend, tol, maxiter):
+def _unlooped(points, options: SplineOptions, spline, backend, tol, maxiter):
     """A converged clothoid spline with looping spans, solved again where a start that does not loop
     leads to one: or None.
 
@@ -707,13 +707,13 @@ def _unlooped(points, options, spline, backend, tol, maxiter):
 
     from .start import circle_tangents, clothoid_g1_start
 
-    if options.get("closed") or spline.kappa is None:
+    if options.closed or spline.kappa is None:
         return None
     bad = _looping(spline)
     if not len(bad):
         return None
     try:
-        problem = build_problem(points, **options)
+        problem = build_problem(points, options)
     except InputError:
         return None
     lay, p, u = problem.layout, problem.points, problem.u0.copy()
@@ -1075,7 +1075,7 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
         # loops that a start through the data's hairpins may avoid: solved again from there
         with warnings.catch_warnings(), np.errstate(all="ignore"):
             warnings.simplefilter("ignore", RuntimeWarning)
-            again = _unlooped(points, options, spline, backend, tol, maxiter)
+            again = _unlooped(points, opts, spline, backend, tol, maxiter)
         if again is not None:
             _after_looping(again, spline, "compiled" if engine else "general", "unlooped: hairpin start")
             # the general path solved it: its default polish applies (the engine's finish was the looping one's)
