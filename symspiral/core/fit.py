@@ -971,8 +971,8 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
 
     ``route`` (a list), when given: where the grown fit is one the family's interpolant of the clothoid
     fit's knots may replace (:func:`symspiral.core.fit_families.fairer_on_clothoid_knots`), that
-    interpolant is made before the fair step, which then looks only for patterns as simple as it (a
-    fairer one would not be kept), and its :class:`~symspiral.core.fit_families.ClothoidKnots` is appended
+    interpolant is made before the fair step, which then looks only for patterns as simple as it (one
+    with more curvature extrema would not be kept), and its :class:`~symspiral.core.fit_families.ClothoidKnots` is appended
     to ``route`` for the caller's choice between the two."""
     from .fairness import fairness
     from . import fit_grow as G

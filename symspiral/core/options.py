@@ -113,8 +113,10 @@ class SplineOptions:
         """Whether ``end_tangents="not-a-knot"`` names the cubic's end tangents for these options, so
         that the two end conditions give one problem with one start: a closed contour (no ends: the
         periodic cubic's tangents, in :func:`symspiral.core.problem.build_problem`'s typed route and in
-        the compiled solve alike), straight spans or a point type other than ``"g2"`` (the typed route:
-        each piece cubic's tangents), ``formulation="reduced"`` (the paper's comparison system keeps
+        the compiled solve alike), straight spans given in ``lines`` as a list or tuple, or a point type
+        other than ``"g2"`` (the typed route: each piece cubic's tangents; straight runs that
+        ``kind="auto"`` finds itself, or ``lines`` as an array, are retried as before: the same solve
+        again, which costs time only), ``formulation="reduced"`` (the paper's comparison system keeps
         the paper's ends).  ``interpolate`` then does not retry a failed solve under the cubic's ends:
         it would be the same solve again."""
         if self.closed or self.formulation == "reduced":
