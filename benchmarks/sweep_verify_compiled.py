@@ -12,6 +12,12 @@ backward error (``|f_i| / (u T_i)``, bound 4).
 
     PYTHONPATH=<checkout> python benchmarks/sweep_verify_compiled.py [--out results/sweep_verify_compiled.md]
         [--cases 3,17] [--json out.json]
+    python benchmarks/sweep_verify_compiled.py --time /path/to/other/checkout [--repeat 5]
+
+``--time``: CPU time (``time.process_time``) of compiled interpolations in quadrature families at 1,000
+points (lac:2 on an ellipse arc and on a lac(2) curve from a small radius, the declared quadratic radius
+family, lac:0.5), each in its own subprocess per checkout after a warm-up solve, the two checkouts
+alternating run by run.
 """
 
 from __future__ import annotations
@@ -132,13 +138,15 @@ def cases():
             e = rng.uniform(1.5, 5)
             p = ellipse(e, 1, 0.1, 2.9, n)
             add(f"{kind} ellipse {e:.2g}:1 arc cubic ends n={n}", p * size(), kind=kind, end_tangents="cubic")
-        for j in range(3):  # given end tangents, the ellipse's own
-            n = int(rng.integers(6, 41))
-            e = rng.uniform(1.5, 5)
-            t0, t1 = 0.1, 2.9
+        for j in range(8):  # given end tangents: the ellipse's own (j < 3), or off by a few degrees
+            n = int(rng.integers(6, 41)) if j < 3 else int(rng.integers(5, 16))
+            e = rng.uniform(1.2, 6)
+            t0, t1 = (0.1, 2.9) if j < 3 else (rng.uniform(0, 0.5), rng.uniform(1.5, 3.0))
             p = ellipse(e, 1, t0, t1, n)
-            ta, tb = (math.atan2(math.cos(t), -e * math.sin(t)) for t in (t0, t1))
-            add(f"{kind} ellipse {e:.2g}:1 given tangents n={n}", p * size(), kind=kind, end_tangents=(ta, tb))
+            ta, tb = (math.atan2(math.cos(t), -e * math.sin(t)) + (rng.normal(0, 0.05) if j >= 3 else 0.0)
+                      for t in (t0, t1))
+            add(f"{kind} ellipse {e:.2g}:1 given tangents{' (perturbed)' if j >= 3 else ''} n={n}", p * size(),
+                kind=kind, end_tangents=(ta, tb))
         for j in range(2):
             n = int(rng.integers(8, 41))
             e = rng.uniform(1.2, 4)
@@ -199,13 +207,73 @@ def run_case(label, p, opts):
     return row
 
 
+TIMED = [  # label, kind, data
+    ("lac:2 ellipse 3:1 arc", "lac:2", "ellipse"),
+    ("lac:2 lac(2) from r0 = 1e-2", "lac:2", "lac"),
+    ("declared quadratic radius, ellipse 3:1 arc", "quad", "ellipse"),
+    ("lac:0.5 ellipse 3:1 arc", "lac:0.5", "ellipse"),
+]
+
+CHILD = r"""
+import json, sys, time, warnings
+import numpy as np
+sys.path.insert(0, {here!r})
+import sweep_verify_compiled as m
+import symspiral as ss
+kind, data, n = {kind!r}, {data!r}, {n}
+if kind == "quad":
+    kind = ss.declare_family(radius=m.QUAD).key
+if data == "ellipse":
+    p = m.ellipse(3.0, 1.0, 0.2, 2.9, n)
+else:
+    p, _ = m.lac_curve(2.0, 1e-2, 1.0, n, turn=4.0)
+ss.interpolate(p[::50], kind=kind)  # warm-up: the module loaded
+t = time.process_time()
+s = ss.interpolate(p, kind=kind)
+cpu = time.process_time() - t
+print(json.dumps({{"cpu": cpu, "converged": bool(s.converged), "routes": list(map(list, s.routes))}}))
+"""
+
+
+def time_checkouts(other, repeat, n=1000):
+    import os
+    import subprocess
+    from pathlib import Path
+
+    here = str(Path(__file__).resolve().parent)
+    mine = str(Path(__file__).resolve().parent.parent)
+    rows = []
+    for label, kind, data in TIMED:
+        got = {mine: [], other: []}
+        for _ in range(repeat):
+            for root in (other, mine):
+                env = dict(os.environ, PYTHONPATH=root, MPLBACKEND="Agg")
+                r = subprocess.run([sys.executable, "-c", CHILD.format(here=here, kind=kind, data=data, n=n)],
+                                   capture_output=True, text=True, env=env)
+                if r.returncode:
+                    raise SystemExit(r.stderr[-2000:])
+                got[root].append(json.loads(r.stdout.strip().splitlines()[-1]))
+        a = [g["cpu"] for g in got[mine]]
+        b = [g["cpu"] for g in got[other]]
+        rows.append((label, a, b, got[mine][0]["routes"], got[other][0]["routes"]))
+        print(f"{label}: this {np.median(a):.3f} s, other {np.median(b):.3f} s, ratio {np.median(a) / np.median(b):.2f} "
+              f"(runs this {', '.join(f'{v:.3f}' for v in a)}; other {', '.join(f'{v:.3f}' for v in b)}); "
+              f"routes {got[mine][0]['routes'] or 'compiled'} / {got[other][0]['routes'] or 'compiled'}", flush=True)
+    return rows
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", help="markdown table to write")
     ap.add_argument("--json", help="rows as JSON")
     ap.add_argument("--cases", help="1-based rows, comma-separated")
     ap.add_argument("--title", default="")
+    ap.add_argument("--time", metavar="OTHER", help="time 1,000-point compiled solves against this checkout")
+    ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args(argv)
+    if args.time:
+        time_checkouts(args.time, args.repeat)
+        return 0
     import symspiral
 
     all_cases = cases()

@@ -12,7 +12,7 @@ The span kernel and the constraint kernels are generated from the derived sympy 
 (:func:`generate_kernels`): from the closed-form chord where the family has one, else the held
 Gauss–Legendre span kernel (``whole_solve_quadrature.h``: for a heading polynomial in t, one rule per
 span whose node count an a priori bound from the heading's coefficients picks; else panels per span
-until the 8- and 16-node rules agree) over generated functions of the integrand and its derivatives.  For the built-in log
+until the 16-node error predicted from the 4-, 8- and 16-node rules is below u of the chord) over generated functions of the integrand and its derivatives.  For the built-in log
 spiral and clothoid they are held, as generated, in ``whole_solve_kernels_<family>.c`` with the
 special-function prelude in ``whole_solve_prelude.h`` (:func:`write_kernels` writes them; a test
 checks they equal a fresh generation), so solving needs no sympy.  The engine
@@ -200,7 +200,7 @@ def generate_kernels(family="logspiral") -> str:
     x, w = np.polynomial.legendre.leggauss(10)
     out += [_table("WS_GL_X", x), _table("WS_GL_W", w)]
     if d.method != "closed":
-        for n in (16, 8):
+        for n in (16, 8, 4):
             x, w = np.polynomial.legendre.leggauss(n)
             out += [_table(f"WS_Q{n}_X", 0.5 * (x + 1.0)), _table(f"WS_Q{n}_W", 0.5 * w)]
         if coeffs is not None:

@@ -1116,15 +1116,20 @@ static void ws_finish(const Prob *P, double **x, double **f, double **v, double 
    1), the iterate is the solution rounded to doubles and its double rows show only their own rounding,
    which the finish's steps would chase (seen: 1 to 3 steps at ratios 1.0 to 1.5 that no step lowers
    for long, 1,000 points).  The last step must have cut the residual a thousandfold (a full step, not
-   a damped one, which contracts only linearly).  Fewer than three residuals: no estimate, the finish
-   decides. */
+   a damped one, which contracts only linearly).  A last step on the factors of the step before (chord:
+   ws_step below WS_REUSE_BELOW) contracts linearly too: its rows are about |J_old - J| |s|, with the
+   Jacobian's change C r0 since the factors were taken, i.e. r1^2 / r0 (the contraction r1 / r0 of the
+   step before, continued), which the rule takes instead of r1^3 / r0^2 (seen: 2.5e-6, 6.8e-11, 3.8e-15,
+   a chord step, judged final by the quadratic rule at 5e-20, left 7.7 u T).  Fewer than three residuals:
+   no estimate, the finish decides.  numeric.newton.last_step_final is the same rule. */
 #define WS_FINISH_FINAL 1e-19
-static int ws_finish_needed(const double *hist, int64_t hl)
+static int ws_finish_needed(const double *hist, int64_t hl, int chord)
 {
     if (hl < 3) return 1;
     const double r0 = hist[hl - 3], r1 = hist[hl - 2], r2 = hist[hl - 1];
     if (!(r0 > 0.0) || !(r1 < r0) || !(r2 <= 1e-3 * r1)) return 1;
-    return !((r1 / r0) * (r1 / r0) * r1 <= WS_FINISH_FINAL);
+    const double q = r1 / r0;
+    return !((chord ? q : q * q) * r1 <= WS_FINISH_FINAL);
 }
 
 #if defined(WS_CURVATURE_KNOTS) && !defined(WS_FINISH)
@@ -1258,6 +1263,7 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
     /* with those ratios: the truncation ratio of the last accepted step where it was a full Newton step on
        fresh factors (ws_evaluate_ratio's trunc, as in ws_finish), else infinity */
     double tq_last = INFINITY;
+    int chord_last = 0; /* the last accepted step reused the factors of the one before (ws_finish_needed) */
 #ifdef WS_FINISH
     double *unit = NULL;
 #else
@@ -1280,6 +1286,7 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
         if (r <= target) {
             for (int k = 0; k < 3; ++k) {  /* polish: full steps while each at least halves the residual */
                 if (r <= fl || it >= maxiter) break;
+                const int64_t chord1 = g_count[2];
                 if (ws_step(P, f, v, step)) break;
                 for (int64_t j = 0; j < N; ++j) xt[j] = x[j] + step[j];
                 flt = WS_EV(xt, ft, vt, &ratt);
@@ -1289,13 +1296,14 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
                 t = f; f = ft; ft = t;
                 t = v; v = vt; vt = t;
                 rat = ratt;
+                chord_last = g_count[2] != chord1;
                 tq_last = INFINITY; /* the trial's entries went to vt: no truncation estimate */
                 r = rt;
                 ++it;
                 hist[hl++] = r;  /* the floor stays the one at the first converged iterate, as in newton() */
             }
 #ifdef WS_FINISH
-            if (ws_finish_needed(hist, hl)) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_LEVEL, 0, NAN, NULL, 0, 0);
+            if (ws_finish_needed(hist, hl, chord_last)) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_LEVEL, 0, NAN, NULL, 0, 0);
 #else
             /* the held log spiral and clothoid.  Newton's global rule, max_i |f_i| <= 16 eps max_i T_i
                (32 u times the largest row's T), is 8 times the verdict's 4 u T_i on the rows of the largest
@@ -1317,7 +1325,7 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
                               ws_step_small(P, xt, step, lc, uk, WS_FINISH_SMALL_STEP);
             if (merge_rows) {
                 if (!final) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_MERGE_LEVEL, 0, rat, unit, lc, uk);
-            } else if (ws_finish_needed(hist, hl))
+            } else if (ws_finish_needed(hist, hl, chord_last))
                 ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_HELD_LEVEL, 1, NAN, NULL, 0, 0);
 #endif
             free(unit);
@@ -1372,6 +1380,7 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
         }
         if (!accepted) { status = ST_NO_DESCENT; break; }
         tq_last = tq;
+        chord_last = g_count[2] != chord0;
         ++it;
         double *t = x; x = xt; xt = t;
         fl = flt;

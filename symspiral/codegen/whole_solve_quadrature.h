@@ -4,16 +4,26 @@
        ws_node(t, a, b, L, out[9])    g = L (cos th, sin th) at t, dg/d(a, b, L) (2 x 3, row-major), th(t)
        ws_node_g(t, a, b, L, out[2])  g alone
        ws_end(a, b, L, out[4])        th(1) and its derivatives with respect to (a, b, L)
-   and the rules WS_Q16_X/W, WS_Q8_X/W (numpy's leggauss(16) and leggauss(8) mapped to [0, 1]).
+   and the rules WS_Q16_X/W, WS_Q8_X/W, WS_Q4_X/W (numpy's leggauss(16), (8) and (4) mapped to [0, 1]).
 
-   Panels per span: one to start; a level is accepted when the 8-node rule on the same panels agrees
-   with the 16-node rule to 1e-9 of the chord (for an analytic integrand the n-node error falls like
-   r^(-2n), so the 16-node error is then of the order of the square of that, below 1e-16 of the chord)
-   and the heading, sampled at the 16-node nodes, turns by at most 4 radians per panel (so the two
-   rules cannot agree by accident on an unresolved integrand); otherwise the panels are doubled, up
-   to WS_MAX_PANELS.  A span past that, or with a non-finite chord, gets NaN residuals: the line
-   search rejects such a trial step, and at the start the caller takes the general path, which names
-   the span (symspiral.codegen.kernels.MAX_PANELS).
+   Panels per span: one to start, doubled up to WS_MAX_PANELS until a level is accepted.  A level is
+   accepted when the predicted error of its 16-node sums is below u = 2^-53 of the chord (WS_ACCEPT; of a
+   quarter of the span length where the chord is shorter, as the general path's rule), and the heading,
+   sampled at the 16-node nodes, turns by at most 4 radians per panel (so the rules cannot agree by
+   accident on an unresolved integrand).  The prediction assumes no law of convergence of its own: on
+   each panel the 4-, 8- and 16-node rules give e8 = |Q16 - Q8| and e4 = |Q16 - Q4|, the observed
+   contraction r = e8 / e4 of the error from 4 to 8 nodes is taken for the step from 8 to 16 nodes,
+   and the panel's 16-node error is predicted e8 r (at most e8).  For an integrand analytic around the
+   panel (error rho^(-2n)) the true error e8 r^2 is below that; near a singularity just past the span's
+   end (a radius root, where the curvature nearly blows up: lac, declared radius families) the
+   contraction is slow and the rule agreeing 8- and 16-node sums to 1e-9 of the chord had accepted
+   16-node errors of 1e-14 of it (146 u: the verdict's 55.7 u T, tests/test_quadrature_acceptance.py).
+   A panel whose 4-node sum already agrees with its 16-node one to the sums' rounding (WS_NOISE h |L|)
+   adds nothing (its e8 and e4 are rounding).  The panels' sums are added compensated (Neumaier), so
+   thousands of panels add no more than one rounding.  A span past WS_MAX_PANELS, or with a non-finite
+   chord, gets NaN residuals: the line search rejects such a trial step, and at the start the caller
+   takes the general path, which names the span (symspiral.codegen.kernels.MAX_PANELS) or grades its
+   mesh towards the root (evaluation.graded_nodes).
 
    A polynomial heading (the kernels define WS_HEADING_POLY, its degree m in t, and
        ws_hcoef(a, b, L, out[m + 1])  th(t) - th(0) = sum_k c_k s^k,  s = 2t - 1,
@@ -29,7 +39,13 @@
    (u = 2^-53 of L).  Spans whose bound asks for more than WS_QN_MAX nodes take the panels above. */
 
 #define WS_MAX_PANELS 4096
-#define WS_AGREE 1e-9
+/* a level's predicted error (below) against the chord: 2^-53 = u, the rows' unit roundoff.  The verdict
+   (symspiral.verify) passes a chord row at |f_i| <= 4 u T_i with T_i >= 1 + |dx|/c (rows divided by the
+   chord c) and the finish stops the double rows near 1 u T_i, so a truncation of at most u of the chord
+   keeps the exact rows within the bound (a 1e-14 error was 60 u T and more) */
+#define WS_ACCEPT 1.1102230246251565e-16
+/* the panel sums' rounding: 16 terms of at most w h |L| each, a few eps h |L| (eps = 2^-52) */
+#define WS_NOISE 3.552713678800501e-15
 #define WS_PANEL_TURN 4.0
 
 #ifdef WS_HEADING_POLY
@@ -90,15 +106,18 @@ static int ws_chord(double a, double b, double L, double phi1, double *z, double
 #endif
     for (int64_t P = 1; P <= WS_MAX_PANELS; P *= 2) {
         const double h = 1.0 / (double)P;
-        double zx = 0.0, zy = 0.0, d[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}, ex = 0.0, ey = 0.0;
+        double zx = 0.0, zy = 0.0, d[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}, pred = 0.0;
+        double cx = 0.0, cy = 0.0; /* the panels' sum compensated (Neumaier): 1,024 panels summed plainly
+                                      were seen 10 u of the chord off, their quadrature exact */
         double var = 0.0, prev = 0.0;
         for (int64_t p = 0; p < P; ++p) {
             const double t0 = (double)p * h;
+            double px = 0.0, py = 0.0, qx = 0.0, qy = 0.0, rx = 0.0, ry = 0.0;
             for (int k = 0; k < 16; ++k) {
                 ws_node(t0 + h * WS_Q16_X[k], a, b, L, o);
                 const double w = h * WS_Q16_W[k];
-                zx += w * o[0];
-                zy += w * o[1];
+                px += w * o[0];
+                py += w * o[1];
                 for (int c = 0; c < 6; ++c) d[c] += w * o[2 + c];
                 var += fabs(o[8] - prev);
                 prev = o[8];
@@ -106,15 +125,32 @@ static int ws_chord(double a, double b, double L, double phi1, double *z, double
             for (int k = 0; k < 8; ++k) {
                 ws_node_g(t0 + h * WS_Q8_X[k], a, b, L, g);
                 const double w = h * WS_Q8_W[k];
-                ex += w * g[0];
-                ey += w * g[1];
+                qx += w * g[0];
+                qy += w * g[1];
             }
+            for (int k = 0; k < 4; ++k) {
+                ws_node_g(t0 + h * WS_Q4_X[k], a, b, L, g);
+                const double w = h * WS_Q4_W[k];
+                rx += w * g[0];
+                ry += w * g[1];
+            }
+            double sx = zx + px, sy = zy + py;
+            cx += fabs(zx) >= fabs(px) ? (zx - sx) + px : (px - sx) + zx;
+            cy += fabs(zy) >= fabs(py) ? (zy - sy) + py : (py - sy) + zy;
+            zx = sx;
+            zy = sy;
+            /* the panel's predicted 16-node error: e8 r, r = e8 / e4 (at most 1); none where the 4-node
+               rule already agrees with the 16-node one to the panel sums' rounding */
+            const double e8 = fmax(fabs(px - qx), fabs(py - qy)), e4 = fmax(fabs(px - rx), fabs(py - ry));
+            if (!(e4 <= WS_NOISE * h * fabs(L))) pred += e8 < e4 ? e8 * (e8 / e4) : e8;
         }
+        zx += cx;
+        zy += cy;
         var += fabs(phi1 - prev);
-        if (!isfinite(zx + zy + ex + ey + var)) return -1;
-        const double scale = fabs(zx) > fabs(zy) ? fabs(zx) : fabs(zy);
-        const double err = fabs(zx - ex) > fabs(zy - ey) ? fabs(zx - ex) : fabs(zy - ey);
-        if (err <= WS_AGREE * scale && var <= WS_PANEL_TURN * (double)P) {
+        if (!isfinite(zx + zy + pred + var)) return -1;
+        double scale = fabs(zx) > fabs(zy) ? fabs(zx) : fabs(zy);
+        if (scale < 0.25 * fabs(L)) scale = 0.25 * fabs(L);
+        if (pred <= WS_ACCEPT * scale && var <= WS_PANEL_TURN * (double)P) {
             z[0] = zx;
             z[1] = zy;
             for (int c = 0; c < 6; ++c) dz[c] = d[c];

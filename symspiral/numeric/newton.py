@@ -64,17 +64,21 @@ FINISH_LEVEL = 2.0
 _FINAL = 1e-19
 
 
-def last_step_final(hist) -> bool:
+def last_step_final(hist, chord: bool = False) -> bool:
     """Whether the history (max |f| after each step) shows the last step final: a full step (it cut the
     residual a thousandfold) after which the next would move the rows by r1³/r0² ≤ 1e-19 (r0, r1 the
     two residuals before the last), i.e. the iterate is the solution rounded to doubles; False with
-    fewer than three residuals (no estimate)."""
+    fewer than three residuals (no estimate).  ``chord``: the last step reused the factors of the step
+    before (a chord step; the compiled engine's below rows of 1e-10, never this module's Newton), whose
+    contraction is linear: its rows are about |J_old − J| |s| ≈ r1²/r0 (the step before's contraction
+    r1/r0 continued), which is taken instead of r1³/r0²."""
     if len(hist) < 3:
         return False
     r0, r1, r2 = (float(v) for v in hist[-3:])
     if not (r0 > 0.0 and r1 < r0 and r2 <= 1e-3 * r1):
         return False
-    return (r1 / r0) ** 2 * r1 <= _FINAL
+    q = r1 / r0
+    return (q if chord else q * q) * r1 <= _FINAL
 
 
 @dataclass

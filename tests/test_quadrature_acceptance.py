@@ -1,0 +1,132 @@
+"""The compiled quadrature's acceptance (``whole_solve_quadrature.h``, ``ws_chord``) near a radius root,
+and the compiled finish after a chord step (``ws_finish_needed``).
+
+A radius family's span whose end radius is small has its curvature's singularity (the radius root)
+just past that end: the panels' Gauss–Legendre sums converge slowly there, and agreement of the 8- and
+16-node rules no longer says the 16-node error is far below it.  The kernel now predicts each panel's
+16-node error from three rules (4, 8, 16 nodes) and accepts a level only when the prediction is below
+u = 2^-53 of the chord.
+
+Independent truth: the chord integral in mpmath at 50 digits (``mp.quad`` of the derived heading on a
+mesh graded towards the root), and the verdict of :func:`symspiral.verify` (the stored doubles'
+residual at 30 digits against the rows' rounding level).  The cases are formulas: samples of a
+parabola near its vertex and of an ellipse, whose compiled solves failed the verdict before (55.7 u T,
+171 u T and 5.71 u T).
+"""
+
+from __future__ import annotations
+
+import math
+
+import mpmath as mp
+import numpy as np
+import pytest
+import sympy as sp
+
+import symspiral as ss
+from symspiral.codegen import whole_solve as ws
+
+U = 2.0 ** -53
+
+
+def _module(name):
+    mod, why = ws._module_or_reason(name)  # private: the loaded module itself (its span kernel)
+    if mod is None:
+        pytest.skip(f"no compiled solve for {name}: {why}")
+    return mod
+
+
+def _route(monkeypatch):
+    """A list that records whether each compiled solve returned the spline (the compiled route)."""
+    import symspiral.core.fast as fast
+
+    seen, real = [], fast.interpolate_compiled
+
+    def spy(*a, **k):
+        r = real(*a, **k)
+        seen.append(r[0] is not None)
+        return r
+
+    monkeypatch.setattr(fast, "interpolate_compiled", spy)
+    return seen
+
+
+@pytest.mark.parametrize("kind", ["lac:2", "quadratic"])
+def test_compiled_solve_near_a_small_radius_verifies(kind, monkeypatch):
+    """Six samples of the parabola y = x²/(2r) near its vertex (radius r there, about 10 at the ends):
+    the compiled solve (no general route) satisfies every row to the verdict's rounding level."""
+    if kind == "quadratic":
+        kind = ss.declare_family(radius="a + (b - a)*t**2").key
+    r = 0.13 if kind == "lac:2" else 0.042
+    x = np.linspace(-1.0, 1.0, 6)
+    pts = np.c_[x, x ** 2 / (2 * r)]
+    _module(kind)
+    seen = _route(monkeypatch)
+    s = ss.interpolate(pts, kind=kind)
+    assert seen == [True] and not s.routes
+    v = ss.verify(s, dps=30)
+    assert v.verified and v.backward_error <= 4.0, v.message
+
+
+def test_log_spiral_with_given_tangents_is_finished_after_a_chord_step(monkeypatch):
+    """Sixteen samples of an ellipse arc with its own end tangents: Newton's last step in the engine
+    reuses the factors of the step before (rows below 1e-10), whose contraction is linear; the finish
+    is not skipped, and the verdict passes."""
+    e, t0, t1 = 2.6, 0.1, 2.9
+    t = np.linspace(t0, t1, 16)
+    pts = np.c_[e * np.cos(t), np.sin(t)] * 7.3
+    ta, tb = (math.atan2(math.cos(u), -e * math.sin(u)) for u in (t0, t1))
+    seen = _route(monkeypatch)
+    s = ss.interpolate(pts, kind="logspiral", end_tangents=(ta, tb))
+    if not seen:
+        pytest.skip("no compiled solve")
+    assert seen == [True] and not s.routes
+    v = ss.verify(s, dps=20)
+    assert v.verified and v.backward_error <= 4.0, v.message
+
+
+def test_last_step_final_after_a_chord_step_is_the_linear_rule():
+    """The rule shared with the engine: a Newton step's rows r1³/r0², a chord step's r1²/r0."""
+    from symspiral.numeric.newton import last_step_final
+
+    hist = [2.5e-6, 6.8e-11, 3.8e-15]  # (r1/r0)² r1 = 5e-20, r1²/r0 = 1.8e-15
+    assert last_step_final(hist) and not last_step_final(hist, chord=True)
+    assert last_step_final([1e-6, 1e-13, 1e-17], chord=True)  # r1²/r0 = 1e-20
+
+
+@pytest.mark.parametrize("name", ["lac:2", "lac:0.5"])
+def test_chord_near_a_radius_root_against_mpmath(name):
+    """The compiled span rows of spans whose end radius is 1/30 to 1/300 of the other (the radius root
+    within 1e-3 to 1e-5 of that end for lac:2) against the chord at 50 digits: within 2 u of the chord
+    plus the placement's rounding (the spans of the 16-node panels accepted on the 8-node agreement
+    were 146 u off)."""
+    from symspiral.families import get_family
+    from symspiral.special.registry import records
+    from symspiral.symbolic import derive
+
+    mod = _module(name)
+    d = derive(get_family(name))
+    S = d.symbols
+    head = sp.lambdify((S["t"], S["a"], S["b"], S["L"]), d.heading, [{r.name: r.mpmath for r in records()}, "mpmath"])
+    a = np.array([1.7317, 1.0, 2.0, 0.9])
+    b = a / np.array([70.7, 30.0, 45.0, 120.0])
+    L = np.array([0.15, 0.4, 1.1, 0.3])
+    if name == "lac:0.5":
+        L = L * 0.1  # (ρ = (linear)²: the same spans turn far more)
+    m = len(a)
+    X = np.ascontiguousarray(np.stack([a, b, L, [0.3, -1.0, 2.0, 0.0], [1.0, 0.0, 0.0, 0.5],
+                                       [0.1, 0.2, -0.3, 0.05], [0.0, 0.1, 0.2, -0.1]]))
+    out = np.empty((18, m))
+    mod.span(X, out)
+    assert np.isfinite(out[:3]).all()
+    with mp.workdps(50):
+        mesh = [0] + [1 - mp.mpf(2) ** -k for k in range(0, 40, 2)][1:] + [1]  # graded towards t = 1
+        for j in range(m):
+            aj, bj, Lj, ta = (mp.mpf(float(v)) for v in X[:4, j])
+            z = Lj * mp.quad(lambda t: mp.expj(head(t, aj, bj, Lj)), mesh)
+            w = mp.expj(ta) * z
+            ref = [float(w.real - X[5, j]), float(w.imag - X[6, j])]
+            c = max(abs(float(z.real)), abs(float(z.imag)))
+            # 2 u of the chord for the quadrature, ~3 u of it and u of |Δp| for the rotation and subtraction
+            tol = 5 * U * c + U * float(max(abs(X[5, j]), abs(X[6, j])))
+            np.testing.assert_allclose(out[:2, j], ref, rtol=0, atol=tol, err_msg=f"span {j}")
