@@ -7,11 +7,11 @@ just past that end: the panels' Gauss–Legendre sums converge slowly there, and
 16-node error from three rules (4, 8, 16 nodes) and accepts a level only when the prediction is below
 u = 2^-53 of the chord.
 
-Independent truth: the chord integral in mpmath at 50 digits (``mp.quad`` of the derived heading on a
-mesh graded towards the root), and the verdict of :func:`symspiral.verify` (the stored doubles'
+Independent truth: the chord integral in mpmath at 50 digits (``mp.quad`` of the family's heading,
+integrated by hand, on a mesh graded towards the root), and the verdict of :func:`symspiral.verify` (the stored doubles'
 residual at 30 digits against the rows' rounding level).  The cases are formulas: samples of a
-parabola near its vertex and of an ellipse, whose compiled solves failed the verdict before (55.7 u T,
-171 u T and 5.71 u T).
+parabola near its vertex and of an ellipse, whose compiled solves failed the verdict before (55.7 u T
+and 5.71 u T).
 """
 
 from __future__ import annotations
@@ -21,7 +21,6 @@ import math
 import mpmath as mp
 import numpy as np
 import pytest
-import sympy as sp
 
 import symspiral as ss
 from symspiral.codegen import whole_solve as ws
@@ -51,13 +50,12 @@ def _route(monkeypatch):
     return seen
 
 
-@pytest.mark.parametrize("kind", ["lac:2", "quadratic"])
-def test_compiled_solve_near_a_small_radius_verifies(kind, monkeypatch):
-    """Six samples of the parabola y = x²/(2r) near its vertex (radius r there, about 10 at the ends):
-    the compiled solve (no general route) satisfies every row to the verdict's rounding level."""
-    if kind == "quadratic":
-        kind = ss.declare_family(radius="a + (b - a)*t**2").key
-    r = 0.13 if kind == "lac:2" else 0.042
+def test_compiled_solve_near_a_small_radius_verifies(monkeypatch):
+    """Six samples of the parabola y = x²/(2r), r = 0.13, near its vertex (radius r there, about 10 at
+    the ends) in lac:2: the compiled solve (no general route) satisfies every row to the verdict's
+    rounding level (it was 55.7 u T; a declared quadratic radius family's, 171 u T at r = 0.042, is in
+    benchmarks/sweep_verify_compiled.py: its derivation for the verdict costs 3 s here)."""
+    kind, r = "lac:2", 0.13
     x = np.linspace(-1.0, 1.0, 6)
     pts = np.c_[x, x ** 2 / (2 * r)]
     _module(kind)
@@ -94,25 +92,18 @@ def test_last_step_final_after_a_chord_step_is_the_linear_rule():
     assert last_step_final([1e-6, 1e-13, 1e-17], chord=True)  # r1²/r0 = 1e-20
 
 
-@pytest.mark.parametrize("name", ["lac:2", "lac:0.5"])
-def test_chord_near_a_radius_root_against_mpmath(name):
-    """The compiled span rows of spans whose end radius is 1/30 to 1/300 of the other (the radius root
-    within 1e-3 to 1e-5 of that end for lac:2) against the chord at 50 digits: within 2 u of the chord
-    plus the placement's rounding (the spans of the 16-node panels accepted on the 8-node agreement
-    were 146 u off)."""
-    from symspiral.families import get_family
-    from symspiral.special.registry import records
-    from symspiral.symbolic import derive
-
-    mod = _module(name)
-    d = derive(get_family(name))
-    S = d.symbols
-    head = sp.lambdify((S["t"], S["a"], S["b"], S["L"]), d.heading, [{r.name: r.mpmath for r in records()}, "mpmath"])
+@pytest.mark.parametrize("alpha", [2, 0.5])
+def test_chord_near_a_radius_root_against_mpmath(alpha):
+    """The compiled span rows of ``lac:alpha`` spans whose end radius is 1/30 to 1/120 of the other (the
+    radius root within 2e-4 to 7e-5 of that end for lac:2) against the chord at 50 digits: within a few
+    u of the chord (the 16-node panels accepted on the 8-node rule's agreement were 146 u off).  The
+    reference heading is the calculus of the family's definition, not the derived expression:
+    ρ^α = A + B t (A = a^α, B = b^α − a^α), θ(t) = L ∫_0^t ρ^-1 = L ((A + B t)^q − A^q) / (B q),
+    q = 1 − 1/α."""
+    mod = _module(f"lac:{alpha:g}")
     a = np.array([1.7317, 1.0, 2.0, 0.9])
     b = a / np.array([70.7, 30.0, 45.0, 120.0])
-    L = np.array([0.15, 0.4, 1.1, 0.3])
-    if name == "lac:0.5":
-        L = L * 0.1  # (ρ = (linear)²: the same spans turn far more)
+    L = np.array([0.15, 0.4, 1.1, 0.3]) * (1.0 if alpha == 2 else 0.1)  # (α = 0.5: these spans turn far more)
     m = len(a)
     X = np.ascontiguousarray(np.stack([a, b, L, [0.3, -1.0, 2.0, 0.0], [1.0, 0.0, 0.0, 0.5],
                                        [0.1, 0.2, -0.3, 0.05], [0.0, 0.1, 0.2, -0.1]]))
@@ -120,13 +111,19 @@ def test_chord_near_a_radius_root_against_mpmath(name):
     mod.span(X, out)
     assert np.isfinite(out[:3]).all()
     with mp.workdps(50):
-        mesh = [0] + [1 - mp.mpf(2) ** -k for k in range(0, 40, 2)][1:] + [1]  # graded towards t = 1
+        mesh = [mp.mpf(0)] + [1 - mp.mpf(2) ** -k for k in range(2, 40, 2)] + [mp.mpf(1)]  # graded towards t = 1
+        al = mp.mpf(alpha)
+        q = 1 - 1 / al
         for j in range(m):
             aj, bj, Lj, ta = (mp.mpf(float(v)) for v in X[:4, j])
-            z = Lj * mp.quad(lambda t: mp.expj(head(t, aj, bj, Lj)), mesh)
+            A, B = aj ** al, bj ** al - aj ** al
+            z = Lj * mp.quad(lambda t: mp.expj(Lj * ((A + B * t) ** q - A ** q) / (B * q)), mesh)
             w = mp.expj(ta) * z
             ref = [float(w.real - X[5, j]), float(w.imag - X[6, j])]
             c = max(abs(float(z.real)), abs(float(z.imag)))
-            # 2 u of the chord for the quadrature, ~3 u of it and u of |Δp| for the rotation and subtraction
+            # u of the chord for the quadrature, ~3 u of it and u of |Δp| for the rotation and subtraction
             tol = 5 * U * c + U * float(max(abs(X[5, j]), abs(X[6, j])))
             np.testing.assert_allclose(out[:2, j], ref, rtol=0, atol=tol, err_msg=f"span {j}")
+            # the tangent row: θ(1) against the same formula
+            np.testing.assert_allclose(out[2, j], float(ta + Lj * ((A + B) ** q - A ** q) / (B * q) - X[4, j]),
+                                       rtol=0, atol=8 * U * max(1.0, abs(float(ta)), abs(float(X[4, j]))))
