@@ -12,7 +12,8 @@ The span kernel and the constraint kernels are generated from the derived sympy 
 (:func:`generate_kernels`): from the closed-form chord where the family has one, else the held
 Gauss–Legendre span kernel (``whole_solve_quadrature.h``: for a heading polynomial in t, one rule per
 span whose node count an a priori bound from the heading's coefficients picks; else panels per span
-until the 16-node error predicted from the 4-, 8- and 16-node rules is below u of the chord) over generated functions of the integrand and its derivatives.  For the built-in log
+until the 16-node error predicted from the 4-, 8- and 16-node rules is below u of the chord) over
+generated functions of the integrand and its derivatives.  For the built-in log
 spiral and clothoid they are held, as generated, in ``whole_solve_kernels_<family>.c`` with the
 special-function prelude in ``whole_solve_prelude.h`` (:func:`write_kernels` writes them; a test
 checks they equal a fresh generation), so solving needs no sympy.  The engine
