@@ -18,9 +18,9 @@
    end (a radius root, where the curvature nearly blows up: lac, declared radius families) the
    contraction is slow and the rule agreeing 8- and 16-node sums to 1e-9 of the chord had accepted
    16-node errors of 1e-14 of it (146 u: the verdict's 55.7 u T, tests/test_quadrature_acceptance.py).
-   A panel whose 8-node sum already agrees with its 16-node one to the sums' rounding (WS_NOISE h |L|)
-   adds nothing and takes no 4-node sum (the gentle spans of dense samples: the cost of the prediction
-   only where it is needed).  The panels' sums are added compensated (Neumaier), so
+   A panel whose 8-node (or 4-node) sum already agrees with its 16-node one to the sums' rounding
+   (WS_NOISE h |L|) adds nothing, and in the first case takes no 4-node sum (the gentle spans of dense
+   samples: the cost of the prediction only where it is needed).  The panels' sums are added compensated (Neumaier), so
    thousands of panels add no more than one rounding.  A span past WS_MAX_PANELS, or with a non-finite
    chord, gets NaN residuals: the line search rejects such a trial step, and at the start the caller
    takes the general path, which names the span (symspiral.codegen.kernels.MAX_PANELS) or grades its
@@ -45,10 +45,12 @@
    chord c) and the finish stops the double rows near 1 u T_i, so a truncation of at most u of the chord
    keeps the exact rows within the bound (a 1e-14 error was 60 u T and more) */
 #define WS_ACCEPT 1.1102230246251565e-16
-/* the panel sums' rounding: terms of w h |L| at most, adding up to h |L|: a few eps h |L| (eps = 2^-52).
-   A panel whose 8- and 16-node sums agree to that has its 16-node error below the 8-node one, itself
-   at that rounding: it adds nothing to the prediction (and takes no 4-node sum) */
-#define WS_NOISE 8.881784197001252e-16
+/* the panel sums' rounding: terms of w h |L| at most, adding up to h |L|: up to 16 eps h |L| (eps = 2^-52).
+   A panel whose 8- (or 4-) and 16-node sums agree to that has its 16-node error below theirs, itself at
+   that rounding: it adds nothing to the prediction.  Not less: a difference of rounding alone, taken for
+   an error, adds up over the P panels to eps |L| and more, above the acceptance at any P (seen: spans of
+   the lac:2 fits doubled to 4,096 panels, the fits 3.5 times slower, at a threshold of 4 eps h |L|) */
+#define WS_NOISE 3.552713678800501e-15
 #define WS_PANEL_TURN 4.0
 
 #ifdef WS_HEADING_POLY
@@ -137,7 +139,8 @@ static int ws_chord(double a, double b, double L, double phi1, double *z, double
             zx = sx;
             zy = sy;
             /* the panel's predicted 16-node error: e8 r, r = e8 / e4 (at most 1); none where the 8-node
-               sum already agrees with the 16-node one to the panel sums' rounding (no 4-node sum then) */
+               or the 4-node sum already agrees with the 16-node one to the panel sums' rounding (no 4-node
+               sum in the first case) */
             const double e8 = fmax(fabs(px - qx), fabs(py - qy));
             if (!(e8 <= WS_NOISE * h * fabs(L))) {
                 for (int k = 0; k < 4; ++k) {
@@ -147,7 +150,7 @@ static int ws_chord(double a, double b, double L, double phi1, double *z, double
                     ry += w * g[1];
                 }
                 const double e4 = fmax(fabs(px - rx), fabs(py - ry));
-                pred += e8 < e4 ? e8 * (e8 / e4) : e8;
+                if (!(e4 <= WS_NOISE * h * fabs(L))) pred += e8 < e4 ? e8 * (e8 / e4) : e8;
             }
         }
         zx += cx;
