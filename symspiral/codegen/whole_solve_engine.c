@@ -1248,6 +1248,23 @@ static void ws_g1_start(int64_t n, const double *dpx, const double *dpy, const i
 #endif
 
 /* numeric.newton.newton on a square system; x holds the start and receives the last iterate */
+#ifdef WS_QUAD_TARGET
+/* The quadrature's target for the trial evaluations of a step from an iterate of residual r (rows scaled
+   to order 1, the chord rows by the chord): min(WS_QUAD_FORCING r, r^2) of the chord, at least its u.  An
+   inexact Newton step: the rows and entries it is computed from and judged by are off by a fraction eta =
+   min(WS_QUAD_FORCING, r) of the residual, the forcing term of an inexact Newton method (Dembo, Eisenstat
+   and Steihaug 1982), which converges like Newton's (linearly at rate about eta, quadratically as eta
+   falls with r); from r ~ 1e-8 on the target is u, every evaluation at full accuracy.  Far iterates (a
+   span whose radius root lies just past its end, resolved to u only on thousands of panels) cost what
+   their accuracy needs, not what a converged iterate's does. */
+#define WS_QUAD_FORCING 1e-3
+static double ws_quad_trial_target(double r)
+{
+    const double t = r * r < WS_QUAD_FORCING * r ? r * r : WS_QUAD_FORCING * r;
+    return t > WS_ACCEPT ? t : WS_ACCEPT; /* also a NaN residual: full accuracy */
+}
+#endif
+
 static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, double *hist, double *w, Outcome *res)
 {
     const int64_t N = P->N, R = P->R, nnz = P->nnz;
@@ -1272,6 +1289,10 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
 #define WS_EV(xx, ff, vv, rr) (unit ? ws_evaluate_ratio(P, xx, ff, vv, unit, rr, NULL, NULL) : (*(rr) = NAN, ws_evaluate(P, xx, ff, vv)))
     double fl = WS_EV(x, f, v, &rat), flt;
     int64_t it = 0, hl = 0;
+#ifdef WS_QUAD_TARGET
+    ws_quad_target = WS_ACCEPT;
+    double acc_x = WS_ACCEPT; /* the quadrature target x's rows and entries (f, v) were evaluated at */
+#endif
 #ifdef WS_CURVATURE_KNOTS
     int merged = 0; /* merge rows (the not-a-knot ends): a stall ends the iteration (below) */
     for (int64_t c = 0; c < P->nc; ++c) merged |= P->ckind[c] == C_MERGE;
@@ -1280,8 +1301,22 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
     int status;
     while (1) {
         r = ws_maxabs(f, R);
-        hist[hl++] = r;
         double target = tol > fl ? tol : fl;
+#ifdef WS_QUAD_TARGET
+        ws_quad_target = WS_ACCEPT; /* the polish and finish below: full accuracy */
+        /* x evaluated at a looser target (the trial of an inexact step): again at u before its rows are
+           judged, i.e. when its next step would be taken at u or it may have converged (its rows' error is
+           about acc_x times a span's L / chord, 1e3 a margin); the convergence test, polish and finish
+           then see full-accuracy rows */
+        if (acc_x > WS_ACCEPT && (ws_quad_trial_target(r) <= WS_ACCEPT || r <= target + 1e3 * acc_x)) {
+            ws_quad_target = WS_ACCEPT;
+            fl = WS_EV(x, f, v, &rat);
+            acc_x = WS_ACCEPT;
+            r = ws_maxabs(f, R);
+            target = tol > fl ? tol : fl;
+        }
+#endif
+        hist[hl++] = r;
         if (!isfinite(r)) { status = ST_NONFINITE; break; }
         if (r <= target) {
             for (int k = 0; k < 3; ++k) {  /* polish: full steps while each at least halves the residual */
@@ -1347,6 +1382,9 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
         }
 #endif
         const int64_t chord0 = g_count[2];
+#ifdef WS_QUAD_TARGET
+        ws_quad_target = ws_quad_trial_target(r); /* this step's trials (above: the forcing term) */
+#endif
         if (ws_step(P, f, v, step)) {
             status = it == 0 ? ST_NOT_HANDLED : ST_SINGULAR;
             res->reason = it == 0 ? NH_SINGULAR_START : NH_NONE;
@@ -1384,7 +1422,17 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
         ++it;
         double *t = x; x = xt; xt = t;
         fl = flt;
+#ifdef WS_QUAD_TARGET
+        acc_x = ws_quad_target;
+#endif
     }
+#ifdef WS_QUAD_TARGET
+    ws_quad_target = WS_ACCEPT;
+    if (acc_x > WS_ACCEPT) { /* the reported residual at full accuracy (f, v: x's again) */
+        WS_EV(x, f, v, &rat);
+        hist[hl - 1] = ws_maxabs(f, R);
+    }
+#endif
 #undef WS_EV
     free(unit);
     if (x != x_out) memcpy(x_out, x, (size_t)N * sizeof(double));

@@ -52,6 +52,17 @@
    the lac:2 fits doubled to 4,096 panels, the fits 3.5 times slower, at a threshold of 4 eps h |L|) */
 #define WS_NOISE 3.552713678800501e-15
 #define WS_PANEL_TURN 4.0
+/* the level's target against the chord, per thread (the batch solves on threads): WS_ACCEPT unless the
+   engine's Newton loop asks for less on a far iterate's trial evaluations (ws_newton: an inexact Newton
+   step, the target a small fraction of the iterate's residual), and WS_ACCEPT again for every evaluation
+   whose rows are judged (convergence, polish, finish, the reported residual) */
+#if defined(_MSC_VER)
+#define WS_QUAD_TLS __declspec(thread)
+#else
+#define WS_QUAD_TLS __thread
+#endif
+#define WS_QUAD_TARGET 1
+static WS_QUAD_TLS double ws_quad_target = WS_ACCEPT;
 
 #ifdef WS_HEADING_POLY
 /* the fewest nodes (at most WS_QN_MAX) of one rule with the a priori bound below eps L; 0 when none */
@@ -159,7 +170,7 @@ static int ws_chord(double a, double b, double L, double phi1, double *z, double
         if (!isfinite(zx + zy + pred + var)) return -1;
         double scale = fabs(zx) > fabs(zy) ? fabs(zx) : fabs(zy);
         if (scale < 0.25 * fabs(L)) scale = 0.25 * fabs(L);
-        if (pred <= WS_ACCEPT * scale && var <= WS_PANEL_TURN * (double)P) {
+        if (pred <= ws_quad_target * scale && var <= WS_PANEL_TURN * (double)P) {
             z[0] = zx;
             z[1] = zy;
             for (int c = 0; c < 6; ++c) dz[c] = d[c];
