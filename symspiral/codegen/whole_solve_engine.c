@@ -1306,9 +1306,10 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
         ws_quad_target = WS_ACCEPT; /* the polish and finish below: full accuracy */
         /* x evaluated at a looser target (the trial of an inexact step): again at u before its rows are
            judged, i.e. when its next step would be taken at u or it may have converged (its rows' error is
-           about acc_x times a span's L / chord, 1e3 a margin); the convergence test, polish and finish
-           then see full-accuracy rows */
-        if (acc_x > WS_ACCEPT && (ws_quad_trial_target(r) <= WS_ACCEPT || r <= target + 1e3 * acc_x)) {
+           about acc_x times a span's L / chord, 16 a margin); the convergence test, polish and finish
+           then see full-accuracy rows.  A non-finite row there (a span resolved at the loose target but not
+           on WS_MAX_PANELS panels at u) ends the solve as non-finite, below */
+        if (acc_x > WS_ACCEPT && (ws_quad_trial_target(r) <= WS_ACCEPT || r <= target + 16.0 * acc_x)) {
             ws_quad_target = WS_ACCEPT;
             fl = WS_EV(x, f, v, &rat);
             acc_x = WS_ACCEPT;

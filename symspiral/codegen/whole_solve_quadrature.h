@@ -171,6 +171,15 @@ static int ws_chord(double a, double b, double L, double phi1, double *z, double
         double scale = fabs(zx) > fabs(zy) ? fabs(zx) : fabs(zy);
         if (scale < 0.25 * fabs(L)) scale = 0.25 * fabs(L);
         if (pred <= ws_quad_target * scale && var <= WS_PANEL_TURN * (double)P) {
+            /* a level looser than u (an inexact Newton trial) has few panels, whose nodes stay far from the
+               span's ends: the integrand at both ends, so that a radius root just inside the span (a curve
+               not defined there: a non-finite integrand) still gives NaN rows, as the panels at u would */
+            if (ws_quad_target > WS_ACCEPT) {
+                double g0[2], g1[2];
+                ws_node_g(0.0, a, b, L, g0);
+                ws_node_g(1.0, a, b, L, g1);
+                if (!isfinite(g0[0] + g0[1] + g1[0] + g1[1])) return -1;
+            }
             z[0] = zx;
             z[1] = zy;
             for (int c = 0; c < 6; ++c) dz[c] = d[c];
