@@ -1313,7 +1313,7 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
             ws_quad_target = WS_ACCEPT;
             fl = WS_EV(x, f, v, &rat);
             acc_x = WS_ACCEPT;
-            r = ws_maxabs(f, R);
+            r = isfinite(ws_norm2(f, R)) ? ws_maxabs(f, R) : NAN; /* ws_maxabs passes a NaN before a finite row */
             target = tol > fl ? tol : fl;
         }
 #endif
@@ -1431,7 +1431,7 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
     ws_quad_target = WS_ACCEPT;
     if (acc_x > WS_ACCEPT) { /* the reported residual at full accuracy (f, v: x's again) */
         WS_EV(x, f, v, &rat);
-        hist[hl - 1] = ws_maxabs(f, R);
+        hist[hl - 1] = isfinite(ws_norm2(f, R)) ? ws_maxabs(f, R) : NAN;
     }
 #endif
 #undef WS_EV
