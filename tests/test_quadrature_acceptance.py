@@ -92,6 +92,37 @@ def test_last_step_final_after_a_chord_step_is_the_linear_rule():
     assert last_step_final([1e-6, 1e-13, 1e-17], chord=True)  # r1²/r0 = 1e-20
 
 
+def test_far_iterates_take_inexact_steps_and_the_solve_verifies(monkeypatch):
+    """Twelve samples of the ellipse arc (3 cos t, sin t), t in [0.2, 2π − 0.2] (a lac:2 fit's data), with
+    end tangents 0.05 rad off the curve's: the engine's first steps are inexact (the chord to a fraction
+    of the residual), the last ones and the judged rows at u; the compiled solve satisfies every row to
+    the verdict's rounding level at 30 digits (base, the quadrature accepted on the 8-node agreement:
+    6.8 u T)."""
+    t0, t1 = 0.2, 2 * math.pi - 0.2
+    t = np.linspace(t0, t1, 12)
+    pts = np.c_[3 * np.cos(t), np.sin(t)]
+    ta, tb = (math.atan2(math.cos(u), -3 * math.sin(u)) + d for u, d in ((t0, 0.05), (t1, -0.05)))
+    _module("lac:2")
+    seen = _route(monkeypatch)
+    s = ss.interpolate(pts, kind="lac:2", end_tangents=(ta, tb))
+    assert seen == [True] and not s.routes
+    v = ss.verify(s, dps=30)
+    assert v.verified and v.backward_error <= 4.0, v.message
+
+
+def test_a_solve_stopped_on_an_inexact_step_leaves_the_quadrature_at_u():
+    """A compiled solve capped after one (inexact) Newton step reports a finite residual, lower than the
+    start's, and the span kernel called afterwards on the same thread is at u again (the near-root spans
+    against mpmath at 50 digits, below: a target left loose fails them)."""
+    x = np.linspace(-1.0, 1.0, 6)
+    pts = np.c_[x, x ** 2 / (2 * 0.13)]
+    _module("lac:2")
+    r1 = ws.compiled_solve(pts, family="lac:2", maxiter=1)
+    assert r1.status != "converged" and r1.iterations == 1
+    assert np.isfinite(r1.history).all() and r1.history[-1] < r1.history[0] and r1.residual == r1.history[-1]
+    test_chord_near_a_radius_root_against_mpmath(2)
+
+
 @pytest.mark.parametrize("alpha", [2, 0.5])
 def test_chord_near_a_radius_root_against_mpmath(alpha):
     """The compiled span rows of ``lac:alpha`` spans whose end radius is 1/30 to 1/120 of the other (the

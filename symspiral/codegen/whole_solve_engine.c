@@ -1304,17 +1304,20 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
         double target = tol > fl ? tol : fl;
 #ifdef WS_QUAD_TARGET
         ws_quad_target = WS_ACCEPT; /* the polish and finish below: full accuracy */
-        /* x evaluated at a looser target (the trial of an inexact step): again at u before its rows are
-           judged, i.e. when its next step would be taken at u or it may have converged (its rows' error is
-           about acc_x times a span's L / chord, 16 a margin); the convergence test, polish and finish
-           then see full-accuracy rows.  A non-finite row there (a span resolved at the loose target but not
-           on WS_MAX_PANELS panels at u) ends the solve as non-finite, below */
-        if (acc_x > WS_ACCEPT && (ws_quad_trial_target(r) <= WS_ACCEPT || r <= target + 16.0 * acc_x)) {
-            ws_quad_target = WS_ACCEPT;
+        /* x evaluated as the trial of an inexact step, at the target of the iterate before (acc_x): again
+           where that is looser than x's own step asks (ws_quad_trial_target(r): a step that contracted the
+           residual much leaves rows whose error is no longer a small fraction of it), and at u where it
+           may have converged (its rows' error is about acc_x times a span's L / chord, 16 a margin): the
+           convergence test, polish and finish then see full-accuracy rows.  A non-finite row there (a span
+           resolved at the loose target but not on WS_MAX_PANELS panels at u) ends the solve as non-finite.
+           At most twice: a second pass is at u (the target falls with r; r moves by about acc_x) */
+        for (int pass = 0; acc_x > WS_ACCEPT && (acc_x > ws_quad_trial_target(r) || r <= target + 16.0 * acc_x); ++pass) {
+            ws_quad_target = pass || r <= target + 16.0 * acc_x ? WS_ACCEPT : ws_quad_trial_target(r);
             fl = WS_EV(x, f, v, &rat);
-            acc_x = WS_ACCEPT;
+            acc_x = ws_quad_target;
             r = isfinite(ws_norm2(f, R)) ? ws_maxabs(f, R) : NAN; /* ws_maxabs passes a NaN before a finite row */
             target = tol > fl ? tol : fl;
+            ws_quad_target = WS_ACCEPT;
         }
 #endif
         hist[hl++] = r;

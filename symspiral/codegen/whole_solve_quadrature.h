@@ -98,6 +98,18 @@ static int ws_heading_monotone(double a, double b, double L)
 }
 #endif
 
+#define WS_GRADE_LEVEL 6 /* uniform levels 1 .. 64 panels first */
+#define WS_GRADE_STEP 8
+#define WS_GRADE_COUNT 6 /* graded meshes J = 8 .. 48 */
+/* breakpoint k (0 .. 2 J) of the mesh graded towards both ends */
+static double ws_grade(int64_t k, int J)
+{
+    if (k == 0) return 0.0;
+    if (k <= J) return ldexp(1.0, (int)(k - J - 1));
+    if (k < 2 * J) return 1.0 - ldexp(1.0, (int)(J - k - 1));
+    return 1.0;
+}
+
 /* chord z (2) and dz (2 x 3: d/d(a, b, L), row-major) of the canonical span; 0, or -1 when not resolved */
 static int ws_chord(double a, double b, double L, double phi1, double *z, double *dz)
 {
@@ -120,14 +132,33 @@ static int ws_chord(double a, double b, double L, double phi1, double *z, double
         return 0;
     }
 #endif
-    for (int64_t P = 1; P <= WS_MAX_PANELS; P *= 2) {
-        const double h = 1.0 / (double)P;
+    /* uniform levels up to WS_GRADE_AFTER panels, then meshes graded geometrically towards both ends
+       (J = WS_GRADE_STEP, 2 WS_GRADE_STEP, ..: breakpoints 2^-J .. 1/2 and 1 - 2^-2 .. 1 - 2^-J, 2 J
+       panels, each as wide as its distance from the nearer end: a radius root just past an end is
+       resolved on panels shrinking towards it, as the general path grades its spans), then the uniform
+       levels above */
+    for (int64_t lev = 0;; ++lev) {
+        int64_t P;
+        int J = 0;
+        if (lev <= WS_GRADE_LEVEL) P = (int64_t)1 << lev;
+        else if (lev <= WS_GRADE_LEVEL + WS_GRADE_COUNT) {
+            J = WS_GRADE_STEP * (int)(lev - WS_GRADE_LEVEL);
+            P = 2 * J;
+        } else P = (int64_t)1 << (lev - WS_GRADE_COUNT);
+        if (P > WS_MAX_PANELS) break;
+        const double hu = 1.0 / (double)P;
         double zx = 0.0, zy = 0.0, d[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}, pred = 0.0;
         double cx = 0.0, cy = 0.0; /* the panels' sum compensated (Neumaier): 1,024 panels summed plainly
                                       were seen 10 u of the chord off, their quadrature exact */
         double var = 0.0, prev = 0.0;
+        int steep = 0; /* a graded panel turning by more than WS_PANEL_TURN (its own variation) */
         for (int64_t p = 0; p < P; ++p) {
-            const double t0 = (double)p * h;
+            const double var0 = var;
+            double t0 = (double)p * hu, h = hu;
+            if (J) { /* panel p of the graded mesh: [ws_grade(p), ws_grade(p + 1)] */
+                t0 = ws_grade(p, J);
+                h = ws_grade(p + 1, J) - t0;
+            }
             double px = 0.0, py = 0.0, qx = 0.0, qy = 0.0, rx = 0.0, ry = 0.0;
             for (int k = 0; k < 16; ++k) {
                 ws_node(t0 + h * WS_Q16_X[k], a, b, L, o);
@@ -138,6 +169,7 @@ static int ws_chord(double a, double b, double L, double phi1, double *z, double
                 var += fabs(o[8] - prev);
                 prev = o[8];
             }
+            if (J && var - var0 > WS_PANEL_TURN) steep = 1;
             for (int k = 0; k < 8; ++k) {
                 ws_node_g(t0 + h * WS_Q8_X[k], a, b, L, g);
                 const double w = h * WS_Q8_W[k];
@@ -170,7 +202,7 @@ static int ws_chord(double a, double b, double L, double phi1, double *z, double
         if (!isfinite(zx + zy + pred + var)) return -1;
         double scale = fabs(zx) > fabs(zy) ? fabs(zx) : fabs(zy);
         if (scale < 0.25 * fabs(L)) scale = 0.25 * fabs(L);
-        if (pred <= ws_quad_target * scale && var <= WS_PANEL_TURN * (double)P) {
+        if (pred <= ws_quad_target * scale && var <= WS_PANEL_TURN * (double)P && !steep) {
             /* a level looser than u (an inexact Newton trial) has few panels, whose nodes stay far from the
                span's ends: the integrand at both ends, so that a radius root just inside the span (a curve
                not defined there: a non-finite integrand) still gives NaN rows, as the panels at u would */
