@@ -158,3 +158,23 @@ def test_chord_near_a_radius_root_against_mpmath(alpha):
             # the tangent row: θ(1) against the same formula
             np.testing.assert_allclose(out[2, j], float(ta + Lj * ((A + B) ** q - A ** q) / (B * q) - X[4, j]),
                                        rtol=0, atol=8 * U * max(1.0, abs(float(ta)), abs(float(X[4, j]))))
+
+
+def test_chord_with_its_radius_root_just_past_the_end_is_resolved():
+    """A lac:2 span whose end radius is 1/3000 of the other: ρ² = A + B t has its root 1.1e-7 past t = 1,
+    beyond what 4,096 uniform panels resolve to u (the kernel gave NaN rows); the mesh graded towards the
+    ends gives the chord within a few u against mpmath at 50 digits (the family's calculus, as above)."""
+    mod = _module("lac:2")
+    a, b, L = 1.3, 1.3 / 3000.0, 0.35
+    X = np.ascontiguousarray(np.array([[a], [b], [L], [0.2], [1.0], [0.1], [0.05]]))
+    out = np.empty((18, 1))
+    mod.span(X, out)
+    with mp.workdps(50):
+        A, B = mp.mpf(a) ** 2, mp.mpf(b) ** 2 - mp.mpf(a) ** 2
+        Lm = mp.mpf(L)
+        mesh = [mp.mpf(0)] + [1 - mp.mpf(2) ** -k for k in range(1, 60, 2)] + [mp.mpf(1)]
+        z = Lm * mp.quad(lambda t: mp.expj(2 * Lm * (mp.sqrt(A + B * t) - mp.sqrt(A)) / B), mesh)
+        w = mp.expj(mp.mpf(0.2)) * z
+        ref = [float(w.real - mp.mpf(0.1)), float(w.imag - mp.mpf(0.05))]
+        c = max(abs(float(z.real)), abs(float(z.imag)))
+    np.testing.assert_allclose(out[:2, 0], ref, rtol=0, atol=5 * U * c + U * 0.1)
