@@ -6,9 +6,11 @@
        ws_end(a, b, L, out[4])        th(1) and its derivatives with respect to (a, b, L)
    and the rules WS_Q16_X/W, WS_Q8_X/W, WS_Q4_X/W (numpy's leggauss(16), (8) and (4) mapped to [0, 1]).
 
-   Panels per span: one to start, doubled up to WS_MAX_PANELS until a level is accepted.  A level is
-   accepted when the predicted error of its 16-node sums is below u = 2^-53 of the chord (WS_ACCEPT; of a
-   quarter of the span length where the chord is shorter, as the general path's rule), and the heading,
+   Panels per span: one to start, doubled up to 64; then meshes graded geometrically towards both ends
+   (ws_grade); then doubled up to WS_MAX_PANELS, until a level is accepted.  A level is accepted when the
+   predicted error of its 16-node sums is below u = 2^-53 of the chord (WS_ACCEPT; of a quarter of the
+   span length where the chord is shorter, as the general path's rule; a fraction of the residual on an
+   inexact Newton step's trials far from the solution: ws_quad_target), and the heading,
    sampled at the 16-node nodes, turns by at most 4 radians per panel (so the rules cannot agree by
    accident on an unresolved integrand).  The prediction assumes no law of convergence of its own: on
    each panel the 4-, 8- and 16-node rules give e8 = |Q16 - Q8| and e4 = |Q16 - Q4|, the observed
