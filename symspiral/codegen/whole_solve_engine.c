@@ -1250,17 +1250,20 @@ static void ws_g1_start(int64_t n, const double *dpx, const double *dpy, const i
 /* numeric.newton.newton on a square system; x holds the start and receives the last iterate */
 #ifdef WS_QUAD_TARGET
 /* The quadrature's target for the trial evaluations of a step from an iterate of residual r (rows scaled
-   to order 1, the chord rows by the chord): min(WS_QUAD_FORCING r, r^2) of the chord, at least its u.  An
-   inexact Newton step: the rows and entries it is computed from and judged by are off by a fraction eta =
-   min(WS_QUAD_FORCING, r) of the residual, the forcing term of an inexact Newton method (Dembo, Eisenstat
-   and Steihaug 1982), which converges like Newton's (linearly at rate about eta, quadratically as eta
-   falls with r); from r ~ 1e-8 on the target is u, every evaluation at full accuracy.  Far iterates (a
-   span whose radius root lies just past its end, resolved to u only on thousands of panels) cost what
-   their accuracy needs, not what a converged iterate's does. */
+   to order 1, the chord rows by the chord): WS_QUAD_FORCING r min(1, r) of the chord, at least its u, a
+   thousandth of the residual a quadratic step predicts.  An inexact Newton step: the rows and entries its
+   trial is judged by, and the next step is computed from, are off by a small fraction eta of that
+   iterate's residual (ws_newton re-evaluates them where eta would exceed WS_QUAD_ETA), the forcing term of
+   an inexact Newton method (Dembo, Eisenstat and Steihaug 1982), which converges like Newton's (linearly
+   at rate about eta, faster as eta falls with r); from r ~ 3e-7 on the target is u, every evaluation at
+   full accuracy, so a solve that starts there (a dense cubic start) is unchanged.  Far iterates (a span
+   whose radius root lies just past its end, resolved to u only on many panels) cost what their accuracy
+   needs, not what a converged iterate's does. */
 #define WS_QUAD_FORCING 1e-3
+#define WS_QUAD_ETA 1e-2
 static double ws_quad_trial_target(double r)
 {
-    const double t = r * r < WS_QUAD_FORCING * r ? r * r : WS_QUAD_FORCING * r;
+    const double t = WS_QUAD_FORCING * r * (r < 1.0 ? r : 1.0);
     return t > WS_ACCEPT ? t : WS_ACCEPT; /* also a NaN residual: full accuracy */
 }
 #endif
@@ -1304,14 +1307,13 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
         double target = tol > fl ? tol : fl;
 #ifdef WS_QUAD_TARGET
         ws_quad_target = WS_ACCEPT; /* the polish and finish below: full accuracy */
-        /* x evaluated as the trial of an inexact step, at the target of the iterate before (acc_x): again
-           where that is looser than x's own step asks (ws_quad_trial_target(r): a step that contracted the
-           residual much leaves rows whose error is no longer a small fraction of it), and at u where it
-           may have converged (its rows' error is about acc_x times a span's L / chord, 16 a margin): the
-           convergence test, polish and finish then see full-accuracy rows.  A non-finite row there (a span
-           resolved at the loose target but not on WS_MAX_PANELS panels at u) ends the solve as non-finite.
-           At most twice: a second pass is at u (the target falls with r; r moves by about acc_x) */
-        for (int pass = 0; acc_x > WS_ACCEPT && (acc_x > ws_quad_trial_target(r) || r <= target + 16.0 * acc_x); ++pass) {
+        /* x evaluated as the trial of an inexact step, at its predecessor's target acc_x: again at its own
+           target where acc_x exceeds WS_QUAD_ETA of its residual (a step that contracted far more than
+           quadratically), and at u where it may have converged (its rows' error is about acc_x times a
+           span's L / chord, 16 a margin): the convergence test, polish and finish then see full-accuracy
+           rows.  A non-finite row there (a span resolved at the loose target but not on WS_MAX_PANELS
+           panels at u) ends the solve as non-finite.  At most twice, the second pass at u. */
+        for (int pass = 0; acc_x > WS_ACCEPT && (acc_x > WS_QUAD_ETA * r || r <= target + 16.0 * acc_x); ++pass) {
             ws_quad_target = pass || r <= target + 16.0 * acc_x ? WS_ACCEPT : ws_quad_trial_target(r);
             fl = WS_EV(x, f, v, &rat);
             acc_x = ws_quad_target;
