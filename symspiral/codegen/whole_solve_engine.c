@@ -1247,7 +1247,6 @@ static void ws_g1_start(int64_t n, const double *dpx, const double *dpy, const i
 #define WS_G1_RETRY 1
 #endif
 
-/* numeric.newton.newton on a square system; x holds the start and receives the last iterate */
 #ifdef WS_QUAD_TARGET
 /* The quadrature's target for the trial evaluations of a step from an iterate of residual r (rows scaled
    to order 1, the chord rows by the chord): WS_QUAD_FORCING r min(1, r) of the chord, at least its u, a
@@ -1268,6 +1267,7 @@ static double ws_quad_trial_target(double r)
 }
 #endif
 
+/* numeric.newton.newton on a square system; x holds the start and receives the last iterate */
 static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, double *hist, double *w, Outcome *res)
 {
     const int64_t N = P->N, R = P->R, nnz = P->nnz;

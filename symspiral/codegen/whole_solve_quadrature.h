@@ -134,7 +134,7 @@ static int ws_chord(double a, double b, double L, double phi1, double *z, double
         return 0;
     }
 #endif
-    /* uniform levels up to WS_GRADE_AFTER panels, then meshes graded geometrically towards both ends
+    /* uniform levels up to 2^WS_GRADE_LEVEL panels, then meshes graded geometrically towards both ends
        (J = WS_GRADE_STEP, 2 WS_GRADE_STEP, ..: breakpoints 2^-J .. 1/2 and 1 - 2^-2 .. 1 - 2^-J, 2 J
        panels, each as wide as its distance from the nearer end: a radius root just past an end is
        resolved on panels shrinking towards it, as the general path grades its spans), then the uniform
