@@ -607,6 +607,9 @@ WS_INLINE double ws_evaluate_impl(const Prob *P, const double *restrict x, doubl
 {
     double worst = 0.0, tworst = 0.0;
     g_count[0]++;
+#ifdef WS_QUAD_TARGET
+    ws_quad_loose = 0; /* set by a span accepted above u: this evaluation's rows then are not at u */
+#endif
     const int64_t n = P->n;
     double mx = 0.0;
     double *X = P->X, *o = P->out;
@@ -1316,7 +1319,7 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
         for (int pass = 0; acc_x > WS_ACCEPT && (acc_x > WS_QUAD_ETA * r || r <= target + 16.0 * acc_x); ++pass) {
             ws_quad_target = pass || r <= target + 16.0 * acc_x ? WS_ACCEPT : ws_quad_trial_target(r);
             fl = WS_EV(x, f, v, &rat);
-            acc_x = ws_quad_target;
+            acc_x = ws_quad_loose ? ws_quad_target : WS_ACCEPT;
             r = isfinite(ws_norm2(f, R)) ? ws_maxabs(f, R) : NAN; /* ws_maxabs passes a NaN before a finite row */
             target = tol > fl ? tol : fl;
             ws_quad_target = WS_ACCEPT;
@@ -1429,7 +1432,7 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
         double *t = x; x = xt; xt = t;
         fl = flt;
 #ifdef WS_QUAD_TARGET
-        acc_x = ws_quad_target;
+        acc_x = ws_quad_loose ? ws_quad_target : WS_ACCEPT; /* the accepted trial's: the last evaluation */
 #endif
     }
 #ifdef WS_QUAD_TARGET

@@ -65,6 +65,10 @@
 #endif
 #define WS_QUAD_TARGET 1
 static WS_QUAD_TLS double ws_quad_target = WS_ACCEPT;
+/* set when a span's level was accepted above u of its chord (the looser target used); the engine clears it
+   before each evaluation, so an evaluation whose spans all met u (a priori rules, gentle spans) counts as
+   one at u and needs no second one */
+static WS_QUAD_TLS int ws_quad_loose = 0;
 
 #ifdef WS_HEADING_POLY
 /* the fewest nodes (at most WS_QN_MAX) of one rule with the a priori bound below eps L; 0 when none */
@@ -209,6 +213,7 @@ static int ws_chord(double a, double b, double L, double phi1, double *z, double
                span's ends: the integrand at both ends, so that a radius root just inside the span (a curve
                not defined there: a non-finite integrand) still gives NaN rows, as the panels at u would */
             if (ws_quad_target > WS_ACCEPT) {
+                if (pred > WS_ACCEPT * scale) ws_quad_loose = 1;
                 double g0[2], g1[2];
                 ws_node_g(0.0, a, b, L, g0);
                 ws_node_g(1.0, a, b, L, g1);
