@@ -607,6 +607,9 @@ WS_INLINE double ws_evaluate_impl(const Prob *P, const double *restrict x, doubl
 {
     double worst = 0.0, tworst = 0.0;
     g_count[0]++;
+#ifdef WS_QUAD_TARGET
+    ws_quad_loose = 0; /* set by a span accepted above u: this evaluation's rows then are not at u */
+#endif
     const int64_t n = P->n;
     double mx = 0.0;
     double *X = P->X, *o = P->out;
@@ -1116,15 +1119,20 @@ static void ws_finish(const Prob *P, double **x, double **f, double **v, double 
    1), the iterate is the solution rounded to doubles and its double rows show only their own rounding,
    which the finish's steps would chase (seen: 1 to 3 steps at ratios 1.0 to 1.5 that no step lowers
    for long, 1,000 points).  The last step must have cut the residual a thousandfold (a full step, not
-   a damped one, which contracts only linearly).  Fewer than three residuals: no estimate, the finish
-   decides. */
+   a damped one, which contracts only linearly).  A last step on the factors of the step before (chord:
+   ws_step below WS_REUSE_BELOW) contracts linearly too: its rows are about |J_old - J| |s|, with the
+   Jacobian's change C r0 since the factors were taken, i.e. r1^2 / r0 (the contraction r1 / r0 of the
+   step before, continued), which the rule takes instead of r1^3 / r0^2 (seen: 2.5e-6, 6.8e-11, 3.8e-15,
+   a chord step, judged final by the quadratic rule at 5e-20, left 7.7 u T).  Fewer than three residuals:
+   no estimate, the finish decides.  numeric.newton.last_step_final is the same rule. */
 #define WS_FINISH_FINAL 1e-19
-static int ws_finish_needed(const double *hist, int64_t hl)
+static int ws_finish_needed(const double *hist, int64_t hl, int chord)
 {
     if (hl < 3) return 1;
     const double r0 = hist[hl - 3], r1 = hist[hl - 2], r2 = hist[hl - 1];
     if (!(r0 > 0.0) || !(r1 < r0) || !(r2 <= 1e-3 * r1)) return 1;
-    return !((r1 / r0) * (r1 / r0) * r1 <= WS_FINISH_FINAL);
+    const double q = r1 / r0;
+    return !((chord ? q : q * q) * r1 <= WS_FINISH_FINAL);
 }
 
 #if defined(WS_CURVATURE_KNOTS) && !defined(WS_FINISH)
@@ -1242,6 +1250,26 @@ static void ws_g1_start(int64_t n, const double *dpx, const double *dpy, const i
 #define WS_G1_RETRY 1
 #endif
 
+#ifdef WS_QUAD_TARGET
+/* The quadrature's target for the trial evaluations of a step from an iterate of residual r (rows scaled
+   to order 1, the chord rows by the chord): WS_QUAD_FORCING r min(1, r) of the chord, at least its u, a
+   thousandth of the residual a quadratic step predicts.  An inexact Newton step: the rows and entries its
+   trial is judged by, and the next step is computed from, are off by a small fraction eta of that
+   iterate's residual (ws_newton re-evaluates them where eta would exceed WS_QUAD_ETA), the forcing term of
+   an inexact Newton method (Dembo, Eisenstat and Steihaug 1982), which converges like Newton's (linearly
+   at rate about eta, faster as eta falls with r); from r ~ 3e-7 on the target is u, every evaluation at
+   full accuracy, so a solve that starts there (a dense cubic start) is unchanged.  Far iterates (a span
+   whose radius root lies just past its end, resolved to u only on many panels) cost what their accuracy
+   needs, not what a converged iterate's does. */
+#define WS_QUAD_FORCING 1e-3
+#define WS_QUAD_ETA 1e-2
+static double ws_quad_trial_target(double r)
+{
+    const double t = WS_QUAD_FORCING * r * (r < 1.0 ? r : 1.0);
+    return t > WS_ACCEPT ? t : WS_ACCEPT; /* also a NaN residual: full accuracy */
+}
+#endif
+
 /* numeric.newton.newton on a square system; x holds the start and receives the last iterate */
 static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, double *hist, double *w, Outcome *res)
 {
@@ -1258,6 +1286,7 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
     /* with those ratios: the truncation ratio of the last accepted step where it was a full Newton step on
        fresh factors (ws_evaluate_ratio's trunc, as in ws_finish), else infinity */
     double tq_last = INFINITY;
+    int chord_last = 0; /* the last accepted step reused the factors of the one before (ws_finish_needed) */
 #ifdef WS_FINISH
     double *unit = NULL;
 #else
@@ -1266,6 +1295,10 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
 #define WS_EV(xx, ff, vv, rr) (unit ? ws_evaluate_ratio(P, xx, ff, vv, unit, rr, NULL, NULL) : (*(rr) = NAN, ws_evaluate(P, xx, ff, vv)))
     double fl = WS_EV(x, f, v, &rat), flt;
     int64_t it = 0, hl = 0;
+#ifdef WS_QUAD_TARGET
+    ws_quad_target = WS_ACCEPT;
+    double acc_x = WS_ACCEPT; /* the quadrature target x's rows and entries (f, v) were evaluated at */
+#endif
 #ifdef WS_CURVATURE_KNOTS
     int merged = 0; /* merge rows (the not-a-knot ends): a stall ends the iteration (below) */
     for (int64_t c = 0; c < P->nc; ++c) merged |= P->ckind[c] == C_MERGE;
@@ -1274,12 +1307,30 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
     int status;
     while (1) {
         r = ws_maxabs(f, R);
-        hist[hl++] = r;
         double target = tol > fl ? tol : fl;
+#ifdef WS_QUAD_TARGET
+        ws_quad_target = WS_ACCEPT; /* the polish and finish below: full accuracy */
+        /* x evaluated as the trial of an inexact step, at its predecessor's target acc_x: again at its own
+           target where acc_x exceeds WS_QUAD_ETA of its residual (a step that contracted far more than
+           quadratically), and at u where it may have converged (its rows' error is about acc_x times a
+           span's L / chord, 16 a margin): the convergence test, polish and finish then see full-accuracy
+           rows.  A non-finite row there (a span resolved at the loose target but not on WS_MAX_PANELS
+           panels at u) ends the solve as non-finite.  At most twice, the second pass at u. */
+        for (int pass = 0; acc_x > WS_ACCEPT && (acc_x > WS_QUAD_ETA * r || r <= target + 16.0 * acc_x); ++pass) {
+            ws_quad_target = pass || r <= target + 16.0 * acc_x ? WS_ACCEPT : ws_quad_trial_target(r);
+            fl = WS_EV(x, f, v, &rat);
+            acc_x = ws_quad_loose ? ws_quad_target : WS_ACCEPT;
+            r = isfinite(ws_norm2(f, R)) ? ws_maxabs(f, R) : NAN; /* ws_maxabs passes a NaN before a finite row */
+            target = tol > fl ? tol : fl;
+            ws_quad_target = WS_ACCEPT;
+        }
+#endif
+        hist[hl++] = r;
         if (!isfinite(r)) { status = ST_NONFINITE; break; }
         if (r <= target) {
             for (int k = 0; k < 3; ++k) {  /* polish: full steps while each at least halves the residual */
                 if (r <= fl || it >= maxiter) break;
+                const int64_t chord1 = g_count[2];
                 if (ws_step(P, f, v, step)) break;
                 for (int64_t j = 0; j < N; ++j) xt[j] = x[j] + step[j];
                 flt = WS_EV(xt, ft, vt, &ratt);
@@ -1289,13 +1340,14 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
                 t = f; f = ft; ft = t;
                 t = v; v = vt; vt = t;
                 rat = ratt;
+                chord_last = g_count[2] != chord1;
                 tq_last = INFINITY; /* the trial's entries went to vt: no truncation estimate */
                 r = rt;
                 ++it;
                 hist[hl++] = r;  /* the floor stays the one at the first converged iterate, as in newton() */
             }
 #ifdef WS_FINISH
-            if (ws_finish_needed(hist, hl)) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_LEVEL, 0, NAN, NULL, 0, 0);
+            if (ws_finish_needed(hist, hl, chord_last)) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_LEVEL, 0, NAN, NULL, 0, 0);
 #else
             /* the held log spiral and clothoid.  Newton's global rule, max_i |f_i| <= 16 eps max_i T_i
                (32 u times the largest row's T), is 8 times the verdict's 4 u T_i on the rows of the largest
@@ -1317,7 +1369,7 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
                               ws_step_small(P, xt, step, lc, uk, WS_FINISH_SMALL_STEP);
             if (merge_rows) {
                 if (!final) ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_MERGE_LEVEL, 0, rat, unit, lc, uk);
-            } else if (ws_finish_needed(hist, hl))
+            } else if (ws_finish_needed(hist, hl, chord_last))
                 ws_finish(P, &x, &f, &v, &xt, &ft, &vt, step, WS_FINISH_HELD_LEVEL, 1, NAN, NULL, 0, 0);
 #endif
             free(unit);
@@ -1339,6 +1391,9 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
         }
 #endif
         const int64_t chord0 = g_count[2];
+#ifdef WS_QUAD_TARGET
+        ws_quad_target = ws_quad_trial_target(r); /* this step's trials (above: the forcing term) */
+#endif
         if (ws_step(P, f, v, step)) {
             status = it == 0 ? ST_NOT_HANDLED : ST_SINGULAR;
             res->reason = it == 0 ? NH_SINGULAR_START : NH_NONE;
@@ -1372,10 +1427,21 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
         }
         if (!accepted) { status = ST_NO_DESCENT; break; }
         tq_last = tq;
+        chord_last = g_count[2] != chord0;
         ++it;
         double *t = x; x = xt; xt = t;
         fl = flt;
+#ifdef WS_QUAD_TARGET
+        acc_x = ws_quad_loose ? ws_quad_target : WS_ACCEPT; /* the accepted trial's: the last evaluation */
+#endif
     }
+#ifdef WS_QUAD_TARGET
+    ws_quad_target = WS_ACCEPT;
+    if (acc_x > WS_ACCEPT) { /* the reported residual at full accuracy (f, v: x's again) */
+        WS_EV(x, f, v, &rat);
+        hist[hl - 1] = isfinite(ws_norm2(f, R)) ? ws_maxabs(f, R) : NAN;
+    }
+#endif
 #undef WS_EV
     free(unit);
     if (x != x_out) memcpy(x_out, x, (size_t)N * sizeof(double));
