@@ -732,11 +732,13 @@ static double ws_evaluate_ratio(const Prob *P, const double *restrict x, double 
 static double ws_maxabs(const double *f, int64_t m)
 {
     double r = 0.0;
+    int bad = 0;
     for (int64_t i = 0; i < m; ++i) {
         const double a = fabs(f[i]);
-        r = r > a ? r : a;  /* a unless a <= r: a NaN propagates (x86's maxsd, no branch) */
+        r = r > a ? r : a;  /* (x86's maxsd, no branch; a NaN here is dropped by the next finite row) */
+        bad |= a != a;      /* so a NaN row is remembered apart: the largest is then NaN */
     }
-    return r;
+    return bad ? NAN : r;
 }
 
 static double ws_norm2(const double *f, int64_t m)
@@ -1320,7 +1322,7 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
             ws_quad_target = pass || r <= target + 16.0 * acc_x ? WS_ACCEPT : ws_quad_trial_target(r);
             fl = WS_EV(x, f, v, &rat);
             acc_x = ws_quad_loose ? ws_quad_target : WS_ACCEPT;
-            r = isfinite(ws_norm2(f, R)) ? ws_maxabs(f, R) : NAN; /* ws_maxabs passes a NaN before a finite row */
+            r = isfinite(ws_norm2(f, R)) ? ws_maxabs(f, R) : NAN;
             target = tol > fl ? tol : fl;
             ws_quad_target = WS_ACCEPT;
         }

@@ -300,7 +300,16 @@ def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxite
             r1 = np.max(np.abs(system.evaluate(problem.alt_u0)[0]))
         if r1 < r0:
             u0 = problem.alt_u0
-    res = _newton_on(problem, system, u0.copy(), tol=tol, maxiter=first_cap, callback=callback)
+    try:
+        res = _newton_on(problem, system, u0.copy(), tol=tol, maxiter=first_cap, callback=callback)
+    except InputError:
+        if start is None:
+            raise
+        # singular at another run's iterate (the compiled solve's, a radius collapsed there): that run's
+        # failure, not the data's; the fallbacks below start again from the problem's own starts
+        with np.errstate(all="ignore"):
+            r = float(np.max(np.abs(system.evaluate(u0)[0])))
+        res = NewtonResult(np.array(u0, float), False, 0, r, [r], "the Jacobian is singular at the iterate handed over")
     runs = [("general", int(res.iterations))]  # the runs whose steps res holds (Solution.routes)
     if not res.converged and start is not None and problem.layout.is_kappa.any():
         # a given start (the compiled solve's iterate) that went astray: the problem's own start
