@@ -2692,6 +2692,19 @@ static double ws_pairwise(const double *a, int64_t n)
 
 static double ws_np_sum(const double *a, int64_t n) { return 0.0 + ws_pairwise(a, n); }
 
+/* a tuple of m Python floats (a residual history), or NULL with the exception set */
+static PyObject *ws_float_tuple(const double *x, int64_t m)
+{
+    PyObject *t = PyTuple_New(m);
+    if (!t) return NULL;
+    for (int64_t k = 0; k < m; ++k) {
+        PyObject *v = PyFloat_FromDouble(x[k]);
+        if (!v) { Py_DECREF(t); return NULL; }
+        PyTuple_SET_ITEM(t, k, v);
+    }
+    return t;
+}
+
 static PyObject *ws_py_thin(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
@@ -2792,13 +2805,8 @@ static PyObject *ws_py_thin(PyObject *self, PyObject *const *args, Py_ssize_t na
         if (wk == &own) ws_work_free(&own);
         if (o.status != ST_CONVERGED) {
             if (tell && o.status != ST_NOT_HANDLED && o.hlen > 0) {
-                PyObject *ht = PyTuple_New(o.hlen);
+                PyObject *ht = ws_float_tuple(hist, o.hlen);
                 if (!ht) goto done;
-                for (int64_t k = 0; k < o.hlen; ++k) {
-                    PyObject *v = PyFloat_FromDouble(hist[k]);
-                    if (!v) { Py_DECREF(ht); goto done; }
-                    PyTuple_SET_ITEM(ht, k, v);
-                }
                 ret = Py_BuildValue("[lLdN]", (long)o.status, (long long)o.iterations, o.residual, ht);
             } else
                 ret = PyLong_FromLong((long)o.status);
@@ -2837,13 +2845,8 @@ static PyObject *ws_py_thin(PyObject *self, PyObject *const *args, Py_ssize_t na
                 const double cross = ax * by - ay * bx, dot = ax * bx + ay * by;
                 if (dot < 0 && fabs(cross) <= 1e-10 * (1 + 1e-9) * hypot(ax, ay) * hypot(bx, by)) { flag = 1; break; }
             }
-        PyObject *ht = PyTuple_New(o.hlen);
+        PyObject *ht = ws_float_tuple(hist, o.hlen);
         if (!ht) goto done;
-        for (int64_t k = 0; k < o.hlen; ++k) {
-            PyObject *v = PyFloat_FromDouble(hist[k]);
-            if (!v) { Py_DECREF(ht); goto done; }
-            PyTuple_SET_ITEM(ht, k, v);
-        }
         double par0 = 0.0, par1 = 0.0;
         if (closed) {
             par0 = rowpar[0];
