@@ -658,12 +658,13 @@ def _sums_before(x: np.ndarray) -> np.ndarray:
     r"""The sums :math:`S_i = \sum_{j<i} x_j` along the last axis (:math:`S_0 = 0`), compensated: within
     :math:`u |S_i| + \gamma_{i}^2 \sum_{j<i} |x_j|` of the exact sums (u = 2^-53, γ_m = m u / (1 − m u)).
 
-    The running sum :math:`s_i = fl(s_{i-1} + x_i)` (``np.add.accumulate``, one addition after another)
-    has the exact error :math:`e_i = s_{i-1} + x_i - s_i` of each addition by Knuth's TwoSum (six
+    The running sum :math:`s_i = fl(s_{i-1} + x_i)` (``np.cumsum``, numpy's
+    ``np.add.accumulate``: one addition after another) has the exact error :math:`e_i = s_{i-1} + x_i - s_i` of each addition by Knuth's TwoSum (six
     operations, round to nearest); :math:`s_{i-1} + \sum_{m<i} e_m`, the errors' own running sum added,
     is Ogita, Rump and Oishi's Sum2 (SIAM J. Sci. Comput. 26 (2005), Alg. 4.4, bound Prop. 4.5) at every
     prefix.  A plain running sum rounds by up to :math:`\gamma_{i-1} \sum_{j<i}|x_j|`: on a meandering span of
-    4,096 panels its chord at t = 1 was 8.2e-15 L off (mpmath at 50 digits), with these sums 1.8e-17 L.
+    4,096 panels its chord at t = 1 was 8.2e-15 L off (mpmath at 50 digits), with these sums 1.2e-16 L
+    (the panels' own quadrature).  A ±inf or overflowing term makes the sums after it NaN.
     A few passes over the array, no loop over its last axis."""
     out = np.zeros_like(x)
     k = x.shape[-1]

@@ -1085,7 +1085,8 @@ def fair_extrema(state, spans, t, q, tol: float, backend: str, report=None, floo
 
     def attempt(start, sig, ext, programs=None):
         pool = budget if programs is None else programs
-        key = (id(start), np.asarray(sig).tobytes())
+        sig_a = np.asarray(sig)
+        key = (id(start), sig_a.dtype.str, sig_a.shape, sig_a.tobytes())
         hit = tried.get(key)
         if hit is not None and pool[0] - hit[1] > 0 and _REPLAY:
             _, _, used, out, d = hit
