@@ -16,7 +16,7 @@ import dataclasses
 import math
 import warnings
 from dataclasses import dataclass, field
-from typing import Callable, Optional, Sequence
+from typing import TYPE_CHECKING, Callable, Optional, Sequence
 
 import numpy as np
 
@@ -27,6 +27,9 @@ from ..validate import BACKENDS as _BACKENDS  # one list of back ends, read by t
 from . import fast as _fast  # the thin paths of interpolate
 from .problem import Problem, build_problem
 from .start import circle_start as _circle_start  # also the typed problems' second start (topology.py)
+
+if TYPE_CHECKING:
+    from .options import SplineOptions
 
 __all__ = ["Solution", "solve", "solve_many", "interpolate", "resolve_backend", "spline_from_solution"]
 
