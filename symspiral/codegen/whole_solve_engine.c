@@ -1295,10 +1295,12 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
     double *unit = merge_rows && P->n >= WS_RATIO_SPANS ? ws_units(P, &lc, &uk) : NULL;
 #endif
 #define WS_EV(xx, ff, vv, rr) (unit ? ws_evaluate_ratio(P, xx, ff, vv, unit, rr, NULL, NULL) : (*(rr) = NAN, ws_evaluate(P, xx, ff, vv)))
+#ifdef WS_QUAD_TARGET
+    ws_quad_target = WS_ACCEPT; /* set before the first evaluation: no earlier call's target carries over */
+#endif
     double fl = WS_EV(x, f, v, &rat), flt;
     int64_t it = 0, hl = 0;
 #ifdef WS_QUAD_TARGET
-    ws_quad_target = WS_ACCEPT;
     double acc_x = WS_ACCEPT; /* the quadrature target x's rows and entries (f, v) were evaluated at */
 #endif
 #ifdef WS_CURVATURE_KNOTS

@@ -188,8 +188,9 @@ static int ws_chord(double a, double b, double L, double phi1, double *z, double
             zx = sx;
             zy = sy;
             /* the panel's predicted 16-node error: e8 r, r = e8 / e4 (at most 1); none where the 8-node
-               or the 4-node sum already agrees with the 16-node one to the panel sums' rounding (no 4-node
-               sum in the first case) */
+               sum already agrees with the 16-node one to the panel sums' rounding; e8 itself where the
+               4-node sum agrees with the 16-node one but the 8-node does not (an agreement by accident:
+               no rate to read) */
             const double e8 = fmax(fabs(px - qx), fabs(py - qy));
             if (!(e8 <= WS_NOISE * h * fabs(L))) {
                 for (int k = 0; k < 4; ++k) {
@@ -199,7 +200,7 @@ static int ws_chord(double a, double b, double L, double phi1, double *z, double
                     ry += w * g[1];
                 }
                 const double e4 = fmax(fabs(px - rx), fabs(py - ry));
-                if (!(e4 <= WS_NOISE * h * fabs(L))) pred += e8 < e4 ? e8 * (e8 / e4) : e8;
+                pred += (e4 <= WS_NOISE * h * fabs(L) || !(e8 < e4)) ? e8 : e8 * (e8 / e4);
             }
         }
         zx += cx;

@@ -204,7 +204,8 @@ def finish_needed(history: Sequence[float]) -> bool:
     next would move the rows by r1³/r0² ≤ 1e-19 (r0, r1 the two residuals before the last), i.e. the
     iterate is the solution rounded to doubles; True with fewer than three residuals (no estimate).
     The rule is :func:`~symspiral.numeric.newton.last_step_final`'s (the general Newton's own finish
-    reads it too); the engine's ``ws_finish_needed`` (``codegen/whole_solve_engine.c``) is the same."""
+    reads it too); the engine's ``ws_finish_needed`` (``codegen/whole_solve_engine.c``) is the same, with
+    ``chord=True`` after a step that reused the last factors (the general Newton takes no such steps)."""
     return not last_step_final(history)
 
 
@@ -266,7 +267,7 @@ def _finished(system, x: np.ndarray, history: Sequence[float], steps: int = 3) -
 
 def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxiter: int = 50,
           callback: Optional[Callable] = None, start: Optional[np.ndarray] = None,
-          start_maxiter: Optional[int] = None) -> Solution:
+          start_maxiter: Optional[int] = None, handed_over: bool = False) -> Solution:
     """Solve a problem by damped Newton (Kuroda et al. 1998, eq. (13)).
 
     Parameters
@@ -285,6 +286,9 @@ def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxite
     start_maxiter : int, optional
         Cap of the first run, from ``start``, where it is less than ``maxiter``: the steps that are
         left where ``start`` is another run's iterate (the compiled solve's, :func:`_after_compiled`).
+    handed_over : bool
+        ``start`` is another run's iterate (the compiled solve's): a Jacobian singular there is that
+        run's failure, a solution that did not converge, not an InputError about the problem.
 
     Returns
     -------
@@ -306,10 +310,10 @@ def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxite
     try:
         res = _newton_on(problem, system, u0.copy(), tol=tol, maxiter=first_cap, callback=callback)
     except InputError:
-        if start is None:
+        if not handed_over:
             raise
         # singular at another run's iterate (the compiled solve's, a radius collapsed there): that run's
-        # failure, not the data's; the fallbacks below start again from the problem's own starts
+        # failure, not the data's (the fallbacks below, where the layout has some, start again elsewhere)
         with np.errstate(all="ignore"):
             r = float(np.max(np.abs(system.evaluate(u0)[0])))
         res = NewtonResult(np.array(u0, float), False, 0, r, [r], "the Jacobian is singular at the iterate handed over")
@@ -448,7 +452,8 @@ def _after_compiled(problem: Problem, it, backend, tol, maxiter, callback) -> So
         runs = _routes(sol)
         runs = (("general: own start", runs[0][1]),) + runs[1:]
     elif _stalled(it.history):
-        sol = solve(problem, backend=backend, tol=tol, maxiter=maxiter, callback=callback, start=it.u)
+        sol = solve(problem, backend=backend, tol=tol, maxiter=maxiter, callback=callback, start=it.u,
+                    handed_over=True)
         runs = _routes(sol)
         runs = (("general: fresh cap", runs[0][1]),) + runs[1:]
     else:
@@ -457,7 +462,7 @@ def _after_compiled(problem: Problem, it, backend, tol, maxiter, callback) -> So
             return Solution(problem, np.array(it.u, float), False, int(it.iterations), float(it.residual),
                             [float(h) for h in it.history], cap, list(problem.rows), "compiled", (first,))
         sol = solve(problem, backend=backend, tol=tol, maxiter=maxiter, callback=callback, start=it.u,
-                    start_maxiter=left)
+                    start_maxiter=left, handed_over=True)
         if str(sol.message) == f"iteration cap ({left}) reached":
             sol.message = cap  # the user's cap: the compiled steps took the rest
         runs = _routes(sol)
