@@ -507,10 +507,8 @@ def _auto_after_pole(points, options, pole, tol, maxiter):
     spline, _ = _fast.interpolate_compiled(points, options.replace(kind="clothoid"), tol, maxiter)
     if spline is None or _looping_spans(spline):
         return None
-    d = spline.__dict__
-    d["routes"] = (("compiled", int(pole.iterations)), ("clothoid: compiled", int(spline.iterations)))
-    d["iterations"] = int(spline.iterations) + int(pole.iterations)
-    d["residual_history"] = tuple(float(h) for h in pole.history) + tuple(spline.residual_history)
+    _after_runs(spline, (("compiled", int(pole.iterations)),), int(pole.iterations), pole.history,
+                (("clothoid: compiled", int(spline.iterations)),))
     return spline
 
 
