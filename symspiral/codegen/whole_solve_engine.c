@@ -2652,16 +2652,18 @@ done:
 
 /* ------------------------------------------------------------------ the thin entry
    thin(points, closed, tol, maxiter, out) -> status or (n, iterations, residual, history, flag, par0, par1)
-   interpolate(points) (closed = 0: log spirals, not-a-knot ends) or interpolate(points, closed=True)
-   (closed = 1, this module's family) in one call: the points read (float64, (n1, 2), any strides), the
+   interpolate(points) (closed = 0: log spirals, not-a-knot ends; in the clothoid's module
+   interpolate(points, kind="clothoid")) or interpolate(points, closed=True) (closed = 1, this module's
+   family) in one call: the points read (float64, (n1, 2), any strides), the
    solve frame of core.problem.Frame.of (no shift, the power of two above the half extent: q = p / h), the
    solve, the unknowns in data units and the loop screens.  The same floating-point operations as
    core.fast's Python steps (tests/test_thin.py checks the splines are equal to the bit).
-   out (doubles): open, 3 n + 2: rho | ds | theta (n spans); closed, 6 (n + 1): the closed points
+   out (doubles): open, 3 n + 2: rho | ds | theta (n spans), or 4 n + 3: kappa | ds | theta | rho (curvature
+   knots: the clothoid's interpolate(points, kind="clothoid")); closed, 6 (n + 1): the closed points
    (n + 1, 2) | rho or kappa (n + 1) | ds (n) | theta (n + 1) | rho (n + 1, curvature knots).
    Returns an int where the Python steps decline: -1 points not a float64 (n1, 2) array or out too
    small, 5 not handled (too few points, not finite, no extent, or the solve's own checks), 6 a span
-   near a loop on a closed curvature-knot contour (interpolate solves it again: the general path), and
+   near a loop on a curvature-knot spline, open or closed (interpolate solves it again: the general path), and
    the solve's status where it did not converge.  flag: 1 where a span may loop or the data turn back
    at a point (interpolate's _warn_loops then measures), else 0.  par0, par1: the end tangents (open,
    3 points), the seam's winding and the data's mean chord (closed). */
@@ -2723,8 +2725,9 @@ static PyObject *ws_py_thin(PyObject *self, PyObject *const *args, Py_ssize_t na
     const Py_ssize_t maxiter = PyLong_AsSsize_t(args[3]);
     if (PyErr_Occurred()) return NULL;
     if (maxiter < 0) { PyErr_SetString(PyExc_ValueError, "maxiter must be >= 0"); return NULL; }
-#ifdef WS_CURVATURE_KNOTS
-    if (!closed) return PyLong_FromLong(ST_NOT_HANDLED); /* the open thin path is the log spiral's */
+#if defined(WS_CURVATURE_KNOTS) && defined(WS_FINISH)
+    /* a declared curvature family: its merge is not its arc (core.fast.interpolate_compiled declines it) */
+    if (!closed) return PyLong_FromLong(ST_NOT_HANDLED);
 #endif
     Py_buffer bp, bo;
     if (PyObject_GetBuffer(args[0], &bp, PyBUF_STRIDES | PyBUF_FORMAT) < 0) {
@@ -2745,7 +2748,12 @@ static PyObject *ws_py_thin(PyObject *self, PyObject *const *args, Py_ssize_t na
     const Py_ssize_t s0 = bp.strides[0], s1 = bp.strides[1];
     double *out = (double *)bo.buf;
     const int64_t cap = bo.len / 8;
-    if (cap < (closed ? 6 * (n1 + 1) : 3 * n1 - 1)) { ret = PyLong_FromLong(-1); goto done; }
+#ifdef WS_CURVATURE_KNOTS
+    const int64_t open_size = 4 * n1 - 1; /* kappa | ds | theta | rho */
+#else
+    const int64_t open_size = 3 * n1 - 1;
+#endif
+    if (cap < (closed ? 6 * (n1 + 1) : open_size)) { ret = PyLong_FromLong(-1); goto done; }
     if (n1 < 3) { ret = PyLong_FromLong(ST_NOT_HANDLED); goto done; }
     {
         /* scratch: the framed points (n1 + 1, 2), the history, the chords' lengths (n1) */
@@ -2839,6 +2847,17 @@ static PyObject *ws_py_thin(PyObject *self, PyObject *const *args, Py_ssize_t na
 #endif
         }
         if (loop) { ret = PyLong_FromLong(6); goto done; }
+#ifdef WS_CURVATURE_KNOTS
+        /* open: _warn_loops's last screen (solver._any_reversal, open: the interior points), with the closed
+           screen's margin; the log spiral's open path has no such screen (as before) */
+        if (!closed)
+            for (int64_t i = 1; i < n; ++i) {
+                const double ax = PX(i) - PX(i - 1), ay = PY(i) - PY(i - 1);
+                const double bx = PX(i + 1) - PX(i), by = PY(i + 1) - PY(i);
+                const double cross = ax * by - ay * bx, dot = ax * bx + ay * by;
+                if (dot < 0 && fabs(cross) <= 1e-10 * (1 + 1e-9) * hypot(ax, ay) * hypot(bx, by)) { flag = 1; break; }
+            }
+#endif
         if (closed && !flag) /* data turning back at a point (diagnostics.reversals, closed) */
             for (int64_t i = 0; i < n; ++i) {
                 const int64_t a = i ? i - 1 : n - 1;

@@ -24,7 +24,8 @@ import numpy as np
 
 from .options import _POLE, POLE_RADIUS, POLE_STEPS, SplineOptions, fast_options
 
-__all__ = ["fast_options", "interpolate_compiled", "interpolate_thin", "ALONE", "Iterate", "Pole"]
+__all__ = ["fast_options", "interpolate_compiled", "interpolate_thin", "interpolate_thin_clothoid", "ALONE", "Iterate",
+           "Pole"]
 
 #: an entry of ``interpolate_many``'s compiled batch (:mod:`symspiral.core.batch`): the compiled Newton found no descent, so the set is
 #: to be solved as :func:`~symspiral.core.solver.interpolate` solves it (the general Newton, with its
@@ -522,6 +523,55 @@ def _thin_pole(p: np.ndarray, out: np.ndarray, failed: list):
     return Pole(out[:3 * n + 2].copy(), int(it), float(res), tuple(hist), j), None
 
 
+def interpolate_thin_clothoid(points, backend, tol, maxiter):
+    """``interpolate(points, kind="clothoid")`` (open, not-a-knot ends) in as few Python calls as it can
+    be, as :func:`interpolate_thin`: ``(spline, flagged)``, or None where anything is out of the ordinary.
+
+    The steps of :func:`interpolate_compiled` for these options (spans 0, 1 and n − 2, n − 1 merged on
+    the knot curvatures, :func:`_ends_resolved`; the cubic's end tangents for three points;
+    :func:`_spline`'s κ / h and 1 / κ) and the screens of ``core.solver.interpolate`` after it, in one
+    call of the clothoid module's ``thin``.  Declined (None), so that ``interpolate`` takes its route,
+    which then does what it did: a run that did not converge (the general path from its own start, then
+    the cubic's ends), and a span near a loop (``_looping_spans``: solved again from the minimal G1
+    clothoids).  ``flagged``: ``_warn_loops``'s figures, or a point where the data turn back
+    (``_any_reversal``), say the spline is to be measured.
+    """
+    if type(backend) is not str or (backend != "auto" and backend != "c" and backend != "compiled"):
+        return None
+    if type(tol) is not float or not 0.0 < tol <= 0.1 or type(maxiter) is not int or not 0 <= maxiter <= 100_000:
+        return None
+    mod = _THIN_MODULES.get("clothoid") or _thin_module("clothoid")
+    if mod is None:
+        return None
+    p = points if type(points) is _NDARRAY else _points(points)
+    if p is None:
+        return None
+    out = np.empty(4 * (p.size >> 1))  # (n1, 2) points: 4 n1 - 1 values (a wrong shape: declined)
+    r = mod.thin(p, 0, tol, maxiter, out)
+    if r.__class__ is int:
+        if r != -1 or p is not points:
+            return None
+        p, out, r = _thin_again(mod, points, 0, tol, maxiter, curvature=True)
+        if p is None:
+            return None
+    n, it, res, hist, flagged, a0, a1 = r
+    if n >= 3:
+        a, b = _MERGE_RECORDS.get(n) or _merge_records(n)
+        records = ({"kind": "merge", "cols": [*a["cols"]], "params": [], "label": a["label"]},
+                   {"kind": "merge", "cols": [*b["cols"]], "params": [], "label": b["label"]})
+    else:  # three points: the cubic's end tangents
+        records = ({"kind": "tangent", "cols": [5], "params": [a0], "label": "tangent at point 0", "target": "theta"},
+                   {"kind": "tangent", "cols": [7], "params": [a1], "label": "tangent at point 2", "target": "theta"})
+    cls, plain = _SPLINE or _spline_class()
+    spline = object.__new__(cls)
+    # out: kappa (n + 1) | ds (n) | theta (n + 1) | rho (n + 1)
+    spline.__dict__.update({**plain, "points": p, "kappa": out[:n + 1], "ds": out[n + 1:2 * n + 1],
+                            "theta": out[2 * n + 1:3 * n + 2], "rho": out[3 * n + 2:4 * n + 3],
+                            "multiplicity": (1,) * (n + 1), "families": ("clothoid",) * n, "iterations": it,
+                            "residual": res, "residual_history": hist, "constraints": records})
+    return spline, bool(flagged)
+
+
 def interpolate_thin_closed(points, kind, backend, tol, maxiter):
     """``interpolate(points, closed=True, kind=kind)`` (``kind`` "auto", "logspiral" or "clothoid") in
     as few Python calls as it can be, as :func:`interpolate_thin`: ``(spline, flagged)`` or None.
@@ -583,13 +633,14 @@ def interpolate_thin_closed(points, kind, backend, tol, maxiter):
     return spline, bool(flagged)
 
 
-def _thin_size(n1: int, closed: int) -> int:
+def _thin_size(n1: int, closed: int, curvature: bool = False) -> int:
     """The length of the compiled ``thin`` entry's output for ``n1`` points: open, 3 n1 − 1 unknowns (and 3
-    spare); closed, the closed points (n1 + 1, 2) and their unknowns, 6 (n1 + 1)."""
-    return 6 * n1 + 6 if closed else 3 * n1 + 2
+    spare), or with curvature knots their 3 n1 − 1 and the n1 radii (and 1 spare); closed, the closed
+    points (n1 + 1, 2) and their unknowns, 6 (n1 + 1)."""
+    return 6 * n1 + 6 if closed else (4 * n1 if curvature else 3 * n1 + 2)
 
 
-def _thin_again(mod, points, closed: int, tol: float, maxiter: int) -> tuple:
+def _thin_again(mod, points, closed: int, tol: float, maxiter: int, curvature: bool = False) -> tuple:
     """The compiled ``thin`` call once more for an array it could not read as it is (another dtype or
     byte order: read as floats, as the general path reads it): ``(p, out, result)``, or three Nones.
 
@@ -598,7 +649,7 @@ def _thin_again(mod, points, closed: int, tol: float, maxiter: int) -> tuple:
     p = _points(points)
     if p is None:
         return None, None, None
-    out = np.empty(_thin_size(len(p), closed))
+    out = np.empty(_thin_size(len(p), closed, curvature))
     r = mod.thin(p, closed, tol, maxiter, out)
     if r.__class__ is int:
         return None, None, None

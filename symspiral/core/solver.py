@@ -512,6 +512,24 @@ def _auto_after_pole(points, options, pole, tol, maxiter):
     return spline
 
 
+def _auto_after_pole_thin(points, pole, backend, tol, maxiter):
+    """:func:`_auto_after_pole` for ``interpolate(points)`` with no options (the thin path's pole): the
+    clothoid spline of :func:`~symspiral.core.fast.interpolate_thin_clothoid` (the compiled clothoid
+    solve in one call, its loop screen that of :func:`_looping_spans`), with the same figures;
+    ``(spline, flagged)``, or None (the route below, from the start).  Where the thin call declines (a
+    run that did not converge, a span near a loop), :func:`_auto_after_pole` decides, as before."""
+    thin = _fast.interpolate_thin_clothoid(points, backend, tol, maxiter)
+    if thin is None:
+        from .options import SplineOptions
+
+        spline = _auto_after_pole(points, SplineOptions.parse({}), pole, tol, maxiter)
+        return None if spline is None else (spline, True)
+    spline = thin[0]
+    _after_runs(spline, (("compiled", int(pole.iterations)),), int(pole.iterations), pole.history,
+                (("clothoid: compiled", int(spline.iterations)),))
+    return thin
+
+
 def _auto_fallback(points, options, problem, sol, backend, tol, maxiter, callback, compiled=None):
     """``kind="auto"`` whose log-spiral spans did not converge: a G2 log-spiral spline may not exist
     there (sparse samples of an eccentric curve; Kuroda et al.'s radii must stay positive), so the
@@ -1003,11 +1021,10 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
             kind = "auto" if len(options) == 1 else options.get("kind")
             if kind is not None:
                 thin = _fast.interpolate_thin_closed(points, kind, backend, tol, maxiter)
+        elif len(options) == 1 and type(options.get("kind")) is str and options["kind"] == "clothoid":
+            thin = _fast.interpolate_thin_clothoid(points, backend, tol, maxiter)  # open clothoids: the same
         if thin is not None and thin[1] is None:  # a merged log-spiral end at its pole: kind="auto"'s clothoid
-            from .options import SplineOptions
-
-            spline = _auto_after_pole(points, SplineOptions.parse({}), thin[0], tol, maxiter)
-            thin = None if spline is None else (spline, True)  # None: the route below, from the start
+            thin = _auto_after_pole_thin(points, thin[0], backend, tol, maxiter)  # None: the route below
         if thin is not None:
             if thin[1]:
                 _warn_loops(thin[0])  # near a loop threshold: measured as below
