@@ -493,7 +493,7 @@ def _auto_compiled(points, options, problem, sol, backend, tol, maxiter, callbac
     return spline, None
 
 
-def _auto_after_pole(points, options, pole, tol, maxiter):
+def _auto_after_pole(points, options, pole, tol, maxiter, backend: str = "auto"):
     """``kind="auto"`` whose compiled log-spiral solve (merged ends) heads for a pole (``pole``, a
     :class:`~symspiral.core.fast.Pole`): the spline :func:`_auto_compiled` then makes, the compiled
     clothoid solve's where it converges to a spline that does not loop, made at once, without the
@@ -503,31 +503,27 @@ def _auto_after_pole(points, options, pole, tol, maxiter):
     The same spline and figures: the failed run's ``("compiled", steps)`` and history first, as
     :func:`_after_failed` records them from the :class:`Solution` made of the pole.  (The
     engine's log-spiral solve ran, so its spans are log spirals, not clothoids alone, and the pole's
-    message is no iteration cap: :func:`_auto_compiled`'s own conditions hold.)"""
-    spline, _ = _fast.interpolate_compiled(points, options.replace(kind="clothoid"), tol, maxiter)
-    if spline is None or _looping_spans(spline):
-        return None
+    message is no iteration cap: :func:`_auto_compiled`'s own conditions hold.)
+
+    ``options`` None: ``interpolate(points)`` with no options (its thin path, ``backend`` its back end):
+    the clothoid spline of :func:`~symspiral.core.fast.interpolate_thin_clothoid` (the same compiled
+    solve in one call, its loop screen :func:`_looping_spans`'s), and ``(spline, flagged)`` is returned
+    (``flagged``: ``_warn_loops`` is to measure it); where that call declines, the route above decides."""
+    if options is None:
+        thin = _fast.interpolate_thin_clothoid(points, backend, tol, maxiter)
+        if thin is None:
+            from .options import SplineOptions
+
+            spline = _auto_after_pole(points, SplineOptions.parse({}), pole, tol, maxiter)
+            return None if spline is None else (spline, True)
+        spline = thin[0]
+    else:
+        spline, _ = _fast.interpolate_compiled(points, options.replace(kind="clothoid"), tol, maxiter)
+        if spline is None or _looping_spans(spline):
+            return None
     _after_runs(spline, (("compiled", int(pole.iterations)),), int(pole.iterations), pole.history,
                 (("clothoid: compiled", int(spline.iterations)),))
-    return spline
-
-
-def _auto_after_pole_thin(points, pole, backend, tol, maxiter):
-    """:func:`_auto_after_pole` for ``interpolate(points)`` with no options (the thin path's pole): the
-    clothoid spline of :func:`~symspiral.core.fast.interpolate_thin_clothoid` (the compiled clothoid
-    solve in one call, its loop screen that of :func:`_looping_spans`), with the same figures;
-    ``(spline, flagged)``, or None (the route below, from the start).  Where the thin call declines (a
-    run that did not converge, a span near a loop), :func:`_auto_after_pole` decides, as before."""
-    thin = _fast.interpolate_thin_clothoid(points, backend, tol, maxiter)
-    if thin is None:
-        from .options import SplineOptions
-
-        spline = _auto_after_pole(points, SplineOptions.parse({}), pole, tol, maxiter)
-        return None if spline is None else (spline, True)
-    spline = thin[0]
-    _after_runs(spline, (("compiled", int(pole.iterations)),), int(pole.iterations), pole.history,
-                (("clothoid: compiled", int(spline.iterations)),))
-    return thin
+    return thin if options is None else spline
 
 
 def _auto_fallback(points, options, problem, sol, backend, tol, maxiter, callback, compiled=None):
@@ -1024,7 +1020,7 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
         elif len(options) == 1 and type(options.get("kind")) is str and options["kind"] == "clothoid":
             thin = _fast.interpolate_thin_clothoid(points, backend, tol, maxiter)  # open clothoids: the same
         if thin is not None and thin[1] is None:  # a merged log-spiral end at its pole: kind="auto"'s clothoid
-            thin = _auto_after_pole_thin(points, thin[0], backend, tol, maxiter)  # None: the route below
+            thin = _auto_after_pole(points, None, thin[0], tol, maxiter, backend)  # None: the route below
         if thin is not None:
             if thin[1]:
                 _warn_loops(thin[0])  # near a loop threshold: measured as below
