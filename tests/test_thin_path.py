@@ -156,3 +156,97 @@ def test_the_compiled_loop_screen_flags_what_warn_loops_would():
         assert r[1] == exact or (near and r[1]), (lam, r[1], exact)
         flagged += exact
     assert flagged >= 5  # the sets do reach the thresholds
+
+
+# ----------------------------------------------------------------------------- open clothoid splines
+def _clothoid_sets():
+    """Exact curves sampled sparsely and densely (log spirals, sines, S-curves), random walks, three
+    points, integers: the thin path's cases and its declines (non-convergence, near-loops)."""
+    rng = np.random.default_rng(12)
+    out = [p for p in _point_sets()]
+    for n in (3, 4, 6, 10, 13, 31, 32, 33, 64, 65):
+        x = np.linspace(0, rng.uniform(2, 20), n)
+        out.append(np.c_[x, np.sin(x)] * rng.uniform(0.1, 100) + rng.uniform(-50, 50, 2))
+        x = np.linspace(-3, 3, n)
+        out.append(np.c_[x, np.tanh(x)])
+        out.append(np.cumsum(rng.normal(size=(n, 2)), axis=0))
+    t = np.linspace(0, 6 * np.pi, 10)
+    out.append(np.c_[t, np.sin(t)])  # no not-a-knot spline found: the general path, then the cubic's ends
+    out.append(np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [1.0, 0.0], [0.0, 1.0]]))  # the data turn back
+    return out
+
+
+@needs_compiled
+@pytest.mark.parametrize("i", range(len(_clothoid_sets())))
+def test_thin_clothoid_is_the_compiled_route_bit_for_bit(i):
+    p = _clothoid_sets()[i]
+    general, it = fast.interpolate_compiled(p, SplineOptions.parse({"kind": "clothoid"}), 1e-12, 50)
+    thin = fast.interpolate_thin_clothoid(p, "auto", 1e-12, 50)
+    if general is None:  # the compiled run did not converge: declined, and interpolate goes on as it did
+        assert thin is None and it is not None
+    elif thin is None:  # declined: a span near a loop (interpolate solves again from another start)
+        d = np.diff(p, axis=0)
+        near = (general.ds > 2.5 * (1 - 2e-12) * np.hypot(d[:, 0], d[:, 1])) | \
+            (general.ds * np.maximum(np.abs(general.kappa[:-1]), np.abs(general.kappa[1:])) > 2 * np.pi * (1 - 2e-12))
+        assert near.any()
+    else:
+        _same(thin[0], general)
+        assert thin[0].to_dict() == general.to_dict()
+    # interpolate, whatever route it took: the spline of the options' route (the thin path switched off)
+    with warnings.catch_warnings(record=True) as w1:
+        warnings.simplefilter("always")
+        try:
+            a = symspiral.interpolate(p, kind="clothoid")
+        except symspiral.ConvergenceError as e:
+            a = str(e)
+    with warnings.catch_warnings(record=True) as w2:
+        warnings.simplefilter("always")
+        try:
+            b = symspiral.interpolate(p, SplineOptions.parse({"kind": "clothoid"}))  # no thin path for an object
+        except symspiral.ConvergenceError as e:
+            b = str(e)
+    if isinstance(a, str):
+        assert a == b
+    else:
+        _same(a, b)
+    assert [str(x.message) for x in w1] == [str(x.message) for x in w2]
+
+
+@needs_compiled
+def test_thin_clothoid_takes_what_the_route_takes():
+    p = _clothoid_sets()[-2]
+    sp = symspiral.interpolate(p, kind="clothoid")
+    assert sp.routes[0][0] == "compiled" and sp.routes[-1][0] == "cubic ends"  # declined: the route went on
+    q = np.array([[0, 0], [3, 1], [5, 4], [6, 8]])  # integers, and a list
+    _same(symspiral.interpolate(q, kind="clothoid"), symspiral.interpolate(q.astype(float), kind="clothoid"))
+    _same(symspiral.interpolate(q.tolist(), kind="clothoid"), symspiral.interpolate(q.astype(float), kind="clothoid"))
+    assert fast.interpolate_thin_clothoid(q[:2].astype(float), "auto", 1e-12, 50) is None
+    assert fast.interpolate_thin_clothoid(q.astype(float), "numpy", 1e-12, 50) is None
+    bad = q.astype(float)
+    bad[2, 0] = np.inf
+    assert fast.interpolate_thin_clothoid(bad, "auto", 1e-12, 50) is None
+    with pytest.raises(InputError, match="point 2 is not finite"):
+        symspiral.interpolate(bad, kind="clothoid")
+    # the data turn back at point 2: flagged, so interpolate measures the spline as the route does
+    r = fast.interpolate_thin_clothoid(_clothoid_sets()[-1], "auto", 1e-12, 50)
+    assert r is None or r[1] is True
+
+
+@needs_compiled
+def test_thin_clothoid_python_calls():
+    import sys
+
+    p = _clothoid_sets()[20]
+    symspiral.interpolate(p, kind="clothoid")
+    calls = [0]
+
+    def prof(frame, event, arg):
+        calls[0] += event in ("call", "c_call")
+
+    sys.setprofile(prof)
+    try:
+        symspiral.interpolate(p, kind="clothoid")
+    finally:
+        sys.setprofile(None)
+    assert fast.interpolate_thin_clothoid(p, "auto", 1e-12, 50) is not None
+    assert calls[0] < 40  # the compiled route took about 340
