@@ -158,14 +158,22 @@ class SparseStep:
         pat = pattern_of(J)
         return pat.abs_matvec(J, x) if pat is not None else abs(J) @ np.abs(x)
 
-    def lm_step(self, J, f, lam_rel):
-        """δ = −D Aᵀ(AAᵀ + λI)⁻¹ f, A = JD, λ = lam_rel · max diag(AAᵀ)."""
+    def lm_prepare(self, J):
+        """What :meth:`lm_step` computes from ``J`` alone, whatever λ: ``(d, A, AAᵀ, max diag(AAᵀ), I)``.
+        A search over λ at one iterate (:func:`_lm_search`) makes it once: the same numbers as
+        computing it in every step (on 10 points these products were 0.6 of a step's 0.8 ms)."""
         import scipy.sparse as sps
         d = self.col_scale if self.col_scale is not None else np.ones(J.shape[1])
         A = sps.csr_matrix(J @ sps.diags(d))
         AAt = sps.csc_matrix(A @ A.T)
-        lam = lam_rel * max(float(AAt.diagonal().max()), 1e-300)
-        lu = _factor(AAt + lam * sps.identity(AAt.shape[0], format="csc"), None)
+        return d, A, AAt, max(float(AAt.diagonal().max()), 1e-300), sps.identity(AAt.shape[0], format="csc")
+
+    def lm_step(self, J, f, lam_rel, prepared=None):
+        """δ = −D Aᵀ(AAᵀ + λI)⁻¹ f, A = JD, λ = lam_rel · max diag(AAᵀ); ``prepared``: :meth:`lm_prepare`'s
+        tuple for this ``J``."""
+        d, A, AAt, big, eye = prepared if prepared is not None else self.lm_prepare(J)
+        lam = lam_rel * big
+        lu = _factor(AAt + lam * eye, None)
         return d * (A.T @ lu.solve(-f))
 
 
@@ -447,9 +455,11 @@ def _lm_search(fun, solver, x, f, J, lock, norm0, tries, sqrt):
     """Levenberg–Marquardt steps for growing λ; the first that passes the Armijo test (full step)
     is taken.  As λ → 0 this is the Newton / minimum-norm step."""
     lam = 1e-3
+    # the products of J that do not depend on λ, once for the search (a solver without lm_prepare: each step)
+    prepared = solver.lm_prepare(J) if hasattr(solver, "lm_prepare") else None
     for _ in range(tries):
         try:
-            step = solver.lm_step(J, f, lam)
+            step = solver.lm_step(J, f, lam) if prepared is None else solver.lm_step(J, f, lam, prepared)
         except SingularJacobian:
             lam *= 4.0
             continue
