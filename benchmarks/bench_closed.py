@@ -70,7 +70,16 @@ def bench_open(spiro, n: int, reps: int, spiral: bool = False) -> dict:
     fns = {"default": lambda: ss.interpolate(p), "clothoid": lambda: ss.interpolate(p, kind="clothoid"),
            "libspiro": lambda: spiro.solve(arr, n)}
     t = interleaved(fns, reps)
-    return dict(n=n, spans=n - 1, t=t, curve="log spiral" if spiral else "superellipse",
+    # Python calls per solve: the thin paths, and the compiled route they replace (still taken with
+    # end_tangents="not-a-knot" said, the same spline)
+    thin = {"default": fns["default"], "clothoid": fns["clothoid"]}
+    before = {"default": lambda: ss.interpolate(p, end_tangents="not-a-knot"),
+              "clothoid": lambda: ss.interpolate(p, kind="clothoid", end_tangents="not-a-knot")}
+    for f in (*thin.values(), *before.values()):  # warm: first-call look-ups are not counted
+        f()
+        f()
+    calls = {k: (python_calls(thin[k]), python_calls(before[k])) for k in thin}
+    return dict(n=n, spans=n - 1, t=t, curve="log spiral" if spiral else "superellipse", calls=calls,
                 it={"default": ss.interpolate(p).iterations,
                                            "clothoid": ss.interpolate(p, kind="clothoid").iterations},
                 fam=sorted(set(ss.interpolate(p).families)))
@@ -164,18 +173,24 @@ def report(closed, opened, huge, verified, quick: bool, load0: str, huge_base: s
     L += ["", "## Open curves", "",
           "The same superellipse points, open, and the log spiral r = e^{0.1λ} over two turns of `bench_pipeline.py`. "
           "symspiral: `interpolate(p)` (the default kind, `auto`: its families in the table; not-a-knot ends) and "
-          "`kind=\"clothoid\"`; "
+          "`kind=\"clothoid\"` (both one call of the engine's `thin` entry where the compiled solve converges; "
+          "the default's log-spiral run that heads for a pole goes on to the clothoid's `thin` call); Python calls "
+          "per solve counted with `sys.setprofile`, in brackets those of the compiled route taken before (still "
+          "taken with `end_tangents=\"not-a-knot\"` said, the same spline); "
           "libspiro: '{', 'c' …, '}'. Time per span = time per solve / spans. "
           f"Target at 10,000 points ≤ {TARGET_OPEN_10K}× libspiro per span.", "",
           *table_head(["points", "curve", "default", "clothoid", "libspiro", "default / libspiro", "clothoid / libspiro",
-                       "per span: default, libspiro", "iterations default / clothoid", "default's families"],
-                      "rlrrrrrrrl")]
+                       "per span: default, libspiro", "iterations default / clothoid",
+                       "Python calls default / clothoid (the route before)", "default's families"],
+                      "rlrrrrrrrrl")]
     for r in opened:
-        t, m = r["t"], r["spans"]
+        t, m, c = r["t"], r["spans"], r["calls"]
         L.append(table_row(f"{r['n']:,}", r["curve"], fmt_t(t["default"]), fmt_t(t["clothoid"]), fmt_t(t["libspiro"]),
                            f"{t['default'] / t['libspiro']:.2f}×", f"{t['clothoid'] / t['libspiro']:.2f}×",
                            f"{fmt_t(t['default'] / m)}, {fmt_t(t['libspiro'] / m)}",
-                           f"{r['it']['default']} / {r['it']['clothoid']}", ", ".join(r["fam"])))
+                           f"{r['it']['default']} / {r['it']['clothoid']}",
+                           f"{c['default'][0]} / {c['clothoid'][0]} ({c['default'][1]} / {c['clothoid'][1]})",
+                           ", ".join(r["fam"])))
     if huge:
         L += ["", "## A million points (each in its own process)", "",
               f"One `interpolate` after a 100-point warm-up; CPU time and the process's peak RSS "

@@ -453,7 +453,11 @@ def newton(
 
 def _lm_search(fun, solver, x, f, J, lock, norm0, tries, sqrt):
     """Levenberg–Marquardt steps for growing λ; the first that passes the Armijo test (full step)
-    is taken.  As λ → 0 this is the Newton / minimum-norm step."""
+    is taken.  As λ → 0 this is the Newton / minimum-norm step.
+
+    The search ends early where no larger λ can pass (:func:`_lm_hopeless`: an iterate near a minimum
+    of ‖f‖ that is no root, where the tries would go on to λ = 4²⁹·10⁻³ with ever smaller steps); it
+    takes the tries it would have taken otherwise, so the solve is the same."""
     lam = 1e-3
     # the products of J that do not depend on λ, once for the search (a solver without lm_prepare: each step)
     prepared = solver.lm_prepare(J) if hasattr(solver, "lm_prepare") else None
@@ -476,8 +480,29 @@ def _lm_search(fun, solver, x, f, J, lock, norm0, tries, sqrt):
         nt = sqrt((ft * ft).sum())
         if bool(_finite(np.array([nt]))[0]) and nt <= (1.0 - 1e-4 * alpha) * norm0:
             return True, xt, ft, Jt
+        if alpha == 1.0 and _lm_hopeless(f, J, step, nt, norm0):
+            break
         lam *= 4.0
     return False, x, f, None
+
+
+def _lm_hopeless(f, J, step, nt: float, norm0: float) -> bool:
+    """Whether no LM step for a larger λ than that of ``step`` (which failed the Armijo test at its full
+    length, ‖f(x + δ)‖ = ``nt``) can pass it, at any fraction α of its length.
+
+    The linear model of the step: f + Jδ(λ) = Σ λ/(σᵢ² + λ) (uᵢᵀf) uᵢ in the singular basis of A = JD
+    (δ = −D Aᵀ(AAᵀ + λI)⁻¹ f), so the model's decrease of ‖f‖² along αδ is 2αa − α²b with
+    a = Σ cᵢ² σᵢ²/(σᵢ² + λ) ≥ b ≥ 0 (cᵢ = uᵢᵀf), which falls as λ grows; per unit α at most 2a, and
+    2a ≤ 2(‖f‖² − ‖f + Jδ‖²) (the model's own decrease at α = 1 is 2a − b ≥ a).  Armijo asks a
+    decrease of ‖f‖ by 10⁻⁴ α ‖f‖, of ‖f‖² by about 2·10⁻⁴ α ‖f‖².  The nonlinear rest,
+    ‖f(x + δ)‖ − ‖f + Jδ‖, is of second order in the step and the step shrinks as λ grows, so it is
+    bounded by this step's.  Hopeless where even four times the model's decrease, with twice that rest,
+    stays below the test's: the ratios of 1 − ‖f + Jδ‖/‖f‖ and of the rest to ‖f‖ (float64 only)."""
+    if not (isinstance(norm0, float) and norm0 > 0 and np.isfinite(nt)) or f.dtype != np.float64:
+        return False
+    model = float(np.sqrt(np.sum((f + J @ step) ** 2))) / norm0
+    rest = abs(nt / norm0 - model)
+    return 4.0 * (1.0 - model) + 8.0 * rest < 0.999e-4
 
 
 def _blockwise_steps(solver, J, f, B, active, failed):
