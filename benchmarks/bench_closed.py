@@ -175,13 +175,14 @@ def report(closed, opened, huge, verified, quick: bool, load0: str, huge_base: s
           "symspiral: `interpolate(p)` (the default kind, `auto`: its families in the table; not-a-knot ends) and "
           "`kind=\"clothoid\"` (both one call of the engine's `thin` entry where the compiled solve converges; "
           "the default's log-spiral run that heads for a pole goes on to the clothoid's `thin` call); Python calls "
-          "per solve counted with `sys.setprofile`, in brackets those of the compiled route taken before (still "
-          "taken with `end_tangents=\"not-a-knot\"` said, the same spline); "
+          "per solve counted with `sys.setprofile`, in brackets those of the general compiled route (taken with "
+          "`end_tangents=\"not-a-knot\"` said, the same spline; before this thin path `kind=\"clothoid\"` took it, "
+          "and the default's pole went through its clothoid solve); "
           "libspiro: '{', 'c' …, '}'. Time per span = time per solve / spans. "
           f"Target at 10,000 points ≤ {TARGET_OPEN_10K}× libspiro per span.", "",
           *table_head(["points", "curve", "default", "clothoid", "libspiro", "default / libspiro", "clothoid / libspiro",
                        "per span: default, libspiro", "iterations default / clothoid",
-                       "Python calls default / clothoid (the route before)", "default's families"],
+                       "Python calls default / clothoid (the general compiled route)", "default's families"],
                       "rlrrrrrrrrl")]
     for r in opened:
         t, m, c = r["t"], r["spans"], r["calls"]
