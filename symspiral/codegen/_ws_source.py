@@ -24,6 +24,9 @@ PRELUDE_INCLUDE = '#include "whole_solve_prelude.h"\n'
 QUADRATURE_INCLUDE = '#include "whole_solve_quadrature.h"\n'
 #: built-in families whose knot unknowns are curvatures: the engine compiled with ``WS_CURVATURE_KNOTS``
 CURVATURE_FAMILIES = ("clothoid",)
+#: the held mixed kernels (clothoid and log-spiral spans, ``whole_solve_kernels_mixed.c``): the curvature-knot
+#: engine with ``WS_MIXED`` (its radius knots, where no clothoid span touches them, are marked per knot)
+MIXED = "mixed"
 #: the name of the module built at install time, in the package (``symspiral.codegen._whole_solve_<family>``)
 INSTALLED = "_whole_solve_{family}"
 
@@ -48,7 +51,7 @@ def assemble(kernels: str, curvature_knots: bool, prelude: str | None = None, co
 def module_source(family: str, codegen: Path = CODEGEN, band_lu: Path = BAND_LU) -> str:
     """Python.h, the held kernels of the built-in ``family``, the engine with the band LU expanded."""
     kern = (codegen / f"whole_solve_kernels_{family}.c").read_text()
-    return assemble(kern, family in CURVATURE_FAMILIES, codegen=codegen, band_lu=band_lu)
+    return assemble(kern, family in CURVATURE_FAMILIES or family == MIXED, codegen=codegen, band_lu=band_lu)
 
 
 def installed_key(source: str) -> str:

@@ -571,7 +571,15 @@ typedef struct {
     /* ws_step's chord steps from rows below this (WS_REUSE_BELOW; a closed contour's: tol, its polish
        only, so that Newton's steps stay full and ws_finish_needed's quadratic contraction holds) */
     double reuse_below;
+    /* WS_MIXED (kind="auto" on data that inflect): each span's turning sign (+-1 a log-spiral span, 0 a
+       clothoid span) and, per knot, 1 where its unknown is a radius (no clothoid span touches it), 0 where
+       it is a curvature (core.constraints.Layout.for_families); NULL otherwise */
+    const double *msign, *mrho;
 } Prob;
+#ifdef WS_MIXED
+static WS_TLS const double *g_mix_sign = NULL; /* the span signs of the solve in progress (ws_py_solve_mixed) */
+static WS_TLS int g_mix_skip = 0; /* bit 0 (1): end 0 (n) has no tangent row, its merge is one of the user's */
+#endif
 
 /* The band factors ws_step left in Prob.ab: their row swaps, and max_i |f_i| where the Jacobian was taken */
 typedef struct WsFactors {
@@ -598,6 +606,120 @@ WS_INLINE void ws_pack_lean(int64_t m, const double *restrict x, const double *r
     }
 }
 static inline void ws_ratio_row(double a, double T, double *worst);
+#ifdef WS_MIXED
+/* ws_evaluate_impl of a spline whose spans mix the clothoid (ws_span) and the log spiral (ws_span_ls): each
+   chunk's spans gathered by family, each family's kernel on its own, the rows in span order.  A log-spiral
+   span's knot that is a curvature (next to a clothoid span) enters its kernel as the radius 1/kappa, its
+   Jacobian column times -rho^2 (d rho / d kappa), as core.system.System.evaluate does; the round-off
+   floor and the rows' sums take the unknowns themselves.  Single knots (the mixed solve's layouts). */
+static double ws_evaluate_mixed(const Prob *P, const double *restrict x, double *restrict f, double *restrict v,
+                                const double *unit, double *ratio, const double *dstep, double *trunc)
+{
+    double worst = 0.0, tworst = 0.0;
+    g_count[0]++;
+    const int64_t n = P->n;
+    double mx = 0.0;
+    double XL[7 * WS_CHUNK], XC[7 * WS_CHUNK], OL[18 * WS_CHUNK], OC[18 * WS_CHUNK];
+    int64_t pos[WS_CHUNK];
+    for (int64_t i0 = 0; i0 < n; i0 += WS_CHUNK) {
+        const int64_t m = n - i0 < WS_CHUNK ? n - i0 : WS_CHUNK;
+        int64_t ml = 0, mc = 0;
+        for (int64_t q = 0; q < m; ++q) {
+            const int64_t i = i0 + q, ja = P->ka[i], jb = P->kb[i];
+            const double a = x[P->crho[ja]], b = x[P->crho[jb]];
+            double *X;
+            int64_t k;
+            if (P->msign[i] != 0.0) { /* a log spiral: radii */
+                X = XL; k = ml++;
+                X[k] = P->mrho[ja] != 0.0 ? a : 1.0 / a;
+                X[WS_CHUNK + k] = P->mrho[jb] != 0.0 ? b : 1.0 / b;
+            } else {
+                X = XC; k = mc++;
+                X[k] = a;
+                X[WS_CHUNK + k] = b;
+            }
+            pos[q] = k;
+            X[2 * WS_CHUNK + k] = x[P->cds[i]];
+            X[3 * WS_CHUNK + k] = x[P->cth[i]];
+            X[4 * WS_CHUNK + k] = x[P->cth[i + 1]];
+            X[5 * WS_CHUNK + k] = P->dpx[i];
+            X[6 * WS_CHUNK + k] = P->dpy[i];
+        }
+        if (ml)
+            ws_span_ls(1, ml, XL, 0, 1, XL + WS_CHUNK, 0, 1, XL + 2 * WS_CHUNK, 0, 1, XL + 3 * WS_CHUNK, 0, 1,
+                       XL + 4 * WS_CHUNK, 0, 1, XL + 5 * WS_CHUNK, 0, 1, XL + 6 * WS_CHUNK, 0, 1, OL);
+        if (mc)
+            ws_span(1, mc, XC, 0, 1, XC + WS_CHUNK, 0, 1, XC + 2 * WS_CHUNK, 0, 1, XC + 3 * WS_CHUNK, 0, 1,
+                    XC + 4 * WS_CHUNK, 0, 1, XC + 5 * WS_CHUNK, 0, 1, XC + 6 * WS_CHUNK, 0, 1, OC);
+        for (int64_t q = 0; q < m; ++q) {
+            const int64_t i = i0 + q, k = pos[q];
+            const int ls = P->msign[i] != 0.0;
+            const double *o = ls ? OL : OC;
+            const double *X = ls ? XL : XC;
+            const int64_t mm = ls ? ml : mc;
+            const double inv = P->inv[i];
+            f[3 * i] = o[k] * inv;
+            f[3 * i + 1] = o[mm + k] * inv;
+            f[3 * i + 2] = o[2 * mm + k];
+            double J[15]; /* d rows / d (knot a, knot b, ds, theta_a, theta_b), the chord rows scaled */
+            for (int e = 0; e < 3; ++e)
+                for (int c = 0; c < 5; ++c) J[5 * e + c] = o[(3 + 5 * e + c) * mm + k];
+            if (ls) {
+                if (P->mrho[P->ka[i]] == 0.0) { const double r = X[k]; for (int e = 0; e < 3; ++e) J[5 * e] *= -(r * r); }
+                if (P->mrho[P->kb[i]] == 0.0) {
+                    const double r = X[WS_CHUNK + k];
+                    for (int e = 0; e < 3; ++e) J[5 * e + 1] *= -(r * r);
+                }
+            }
+            for (int c = 0; c < 10; ++c) J[c] *= inv;
+            const int64_t cols[5] = {P->crho[P->ka[i]], P->crho[P->kb[i]], P->cds[i], P->cth[i], P->cth[i + 1]};
+            double *vi = v + 15 * i;
+            double tr[3] = {0.0, 0.0, 0.0};
+            if (trunc)
+                for (int e = 0; e < 3; ++e)
+                    for (int c = 0; c < 5; ++c) tr[e] += (J[5 * e + c] - vi[5 * e + c]) * dstep[cols[c]];
+            for (int c = 0; c < 15; ++c) vi[c] = J[c];
+            for (int e = 0; e < 3; ++e) {
+                double sum = 0.0;
+                for (int c = 0; c < 5; ++c) sum += fabs(vi[5 * e + c]) * fabs(x[cols[c]]);
+                if (sum > mx && isfinite(sum)) mx = sum;
+                if (ratio) {
+                    if (e == 0) sum += fabs(P->dpx[i]) * inv + 1.0;
+                    if (e == 1) sum += fabs(P->dpy[i]) * inv + 1.0;
+                    ws_ratio_row(fabs(f[3 * i + e]), sum, &worst);
+                    if (trunc) ws_ratio_row(0.5 * fabs(tr[e]), sum, &tworst);
+                }
+            }
+        }
+    }
+    double co[6];
+    for (int64_t c = 0; c < P->nc; ++c) {
+        const int64_t r = 3 * n + c, e = P->rptr[r];
+        const int32_t *cols = P->rcol + e;
+        const double prm = P->cpar[c];
+        if (P->ckind[c] == C_TANGENT) ws_c_tangent(1, 1, x + cols[0], 0, 0, &prm, 0, 0, co);
+        else ws_c_merge(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, x + cols[2], 0, 0, x + cols[3], 0, 0,
+                        x + cols[4], 0, 0, co);
+        f[r] = co[0];
+        double sum = 0.0, tr = 0.0;
+        for (int64_t k = 0; k < P->rptr[r + 1] - e; ++k) {
+            if (trunc) tr += (co[1 + k] - v[e + k]) * dstep[cols[k]];
+            v[e + k] = co[1 + k];
+            sum += fabs(co[1 + k]) * fabs(x[cols[k]]);
+        }
+        if (sum > mx && isfinite(sum)) mx = sum;
+        if (ratio) {
+            double F = 0.0;
+            for (int64_t k = 0; k < P->rptr[r + 1] - e; ++k) F += fabs(co[1 + k]) * unit[e + k - P->rptr[3 * n]];
+            ws_ratio_row(fabs(f[r]), F > sum ? F : sum, &worst);
+            if (trunc) ws_ratio_row(0.5 * fabs(tr), F > sum ? F : sum, &tworst);
+        }
+    }
+    if (ratio) *ratio = worst;
+    if (trunc) *trunc = tworst;
+    return 16.0 * WS_EPS * mx;
+}
+#endif
 /* f(x) and the Jacobian's entries v; returns the round-off floor 16 eps max_i sum_j |J_ij| |x_j|.  With
    ratio (ws_evaluate_ratio): also *ratio = ws_rounding_ratio(P, x, f, v, unit), from the same sums while
    the entries are in the cache (the same operations in the same order, so the same value) */
@@ -605,6 +727,9 @@ WS_INLINE double ws_evaluate_impl(const Prob *P, const double *restrict x, doubl
                                   double *restrict v, const double *unit, double *ratio, const double *dstep,
                                   double *trunc)
 {
+#ifdef WS_MIXED
+    return ws_evaluate_mixed(P, x, f, v, unit, ratio, dstep, trunc);
+#endif
     double worst = 0.0, tworst = 0.0;
     g_count[0]++;
 #ifdef WS_QUAD_TARGET
@@ -1000,7 +1125,11 @@ static double ws_step_size(const Prob *P, const double *x, const double *s, doub
     double r = 0.0;
     for (int64_t j = 0; j <= P->K; ++j) {
         const int64_t c = P->crho[j];
+#ifdef WS_MIXED
+        const double a = fabs(s[c]) / fmax(fabs(x[c]), P->mrho[j] != 0.0 ? lc : uk);
+#else
         const double a = fabs(s[c]) / fmax(fabs(x[c]), uk);
+#endif
         if (!(a <= r)) r = a;
     }
     for (int64_t i = 0; i <= P->n; ++i) {
@@ -1021,7 +1150,11 @@ static int ws_step_small(const Prob *P, const double *x, const double *s, double
 {
     for (int64_t j = 0; j <= P->K; ++j) {
         const int64_t c = P->crho[j];
+#ifdef WS_MIXED
+        if (!(fabs(s[c]) <= lim * fmax(fabs(x[c]), P->mrho[j] != 0.0 ? lc : uk))) return 0;
+#else
         if (!(fabs(s[c]) <= lim * fmax(fabs(x[c]), uk))) return 0;
+#endif
     }
     for (int64_t i = 0; i <= P->n; ++i) {
         const int64_t c = P->cth[i];
@@ -1061,7 +1194,11 @@ static double *ws_units(const Prob *P, double *lc_out, double *uk_out)
     for (int64_t c = 0; c < P->nc; ++c) {
         const int64_t k = P->ckind[c], a = P->rptr[3 * n + c] - e0, b = P->rptr[3 * n + c + 1] - e0;
         for (int64_t e = a; e < b; ++e)
+#ifdef WS_MIXED /* a merge's knots are of one kind (the not-a-knot ends'); single knots: knot j at column 3 j */
+            unit[e] = k == C_TANGENT ? 1.0 : (e - a >= 3 || P->mrho[P->rcol[P->rptr[3 * n + c]] / 3] != 0.0 ? lc : uk);
+#else
             unit[e] = k == C_TANGENT || k == C_SEAM_TANGENT ? 1.0 : (k == C_MERGE && e - a >= 3 ? lc : uk);
+#endif
     }
     *lc_out = lc;
     *uk_out = uk;
@@ -1250,6 +1387,45 @@ static void ws_g1_start(int64_t n, const double *dpx, const double *dpy, const i
         if (kcnt[j] > 0) x[crho[j]] = ksum[j] / kcnt[j];
 }
 #define WS_G1_RETRY 1
+#ifdef WS_MIXED
+static double ws_sign(double a) { return a > 0 ? 1.0 : (a < 0 ? -1.0 : 0.0); }
+/* core.start.clothoid_g1_start on the clothoid spans of a mixed spline (sgn[i] == 0): their arclengths
+   and knot curvatures from each one's minimal G1 clothoid (ws_g1_fit), the mean of two fits at a knot
+   between two clothoid spans, the angles after a span whose fit turns by whole turns more moved by
+   those turns; a curvature knot next to a log-spiral span keeps its start where the fit has the other
+   sign (that span's radius cannot pass through zero).  acc: 2 (n + 1) doubles of scratch. */
+static void ws_g1_start_mixed(int64_t n, const double *dpx, const double *dpy, const int64_t *crho,
+                              const int64_t *cth, const int64_t *cds, const double *sgn, const double *mrho,
+                              double *x, double *acc)
+{
+    double T[WS_G1_NODES], W[WS_G1_NODES];
+    ws_legendre(WS_G1_NODES, T, W);
+    double *ksum = acc, *kcnt = acc + n + 1;
+    for (int64_t j = 0; j <= n; ++j) ksum[j] = kcnt[j] = 0.0;
+    double ta = x[cth[0]], turns = 0.0;
+    for (int64_t i = 0; i < n; ++i) {
+        const double tb = x[cth[i + 1]];
+        double k0, k1, L, turn;
+        if (sgn[i] == 0.0 && ws_g1_fit(dpx[i], dpy[i], ta, tb, T, W, &k0, &k1, &L, &turn)) {
+            turns += nearbyint((turn - (tb - ta)) / WS_TWO_PI);
+            x[cds[i]] = L;
+            ksum[i] += k0;
+            ksum[i + 1] += k1;
+            kcnt[i] += 1.0;
+            kcnt[i + 1] += 1.0;
+        }
+        x[cth[i + 1]] = tb + WS_TWO_PI * turns;
+        ta = tb;
+    }
+    for (int64_t j = 0; j <= n; ++j) {
+        if (!(kcnt[j] > 0) || mrho[j] != 0.0) continue;
+        const double fit = ksum[j] / kcnt[j];
+        const int near = (j >= 1 && sgn[j - 1] != 0.0) || (j < n && sgn[j] != 0.0);
+        if (near && ws_sign(fit) != ws_sign(x[crho[j]])) continue;
+        x[crho[j]] = fit;
+    }
+}
+#endif
 #endif
 
 #ifdef WS_QUAD_TARGET
@@ -1709,13 +1885,21 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     }
     if (mult && (mult[0] != 1 || mult[n] != 1)) { res->reason = NH_MULTIPLICITY; return; }
     if (closed && K1 != np1) { res->reason = NH_MULTIPLICITY; return; }
-    const int64_t K = K1 - 1, N = K1 + 2 * n + 1, nc = nuser + (end_mode == END_FREE ? 0 : 2);
+#ifdef WS_MIXED /* an end whose merge is among the user's rows has no tangent row (g_mix_skip) */
+    const int64_t nends = end_mode == END_FREE ? 0 : (end_mode == END_CUBIC ? 2 - (g_mix_skip & 1) - ((g_mix_skip >> 1) & 1) : 2);
+#else
+    const int64_t nends = end_mode == END_FREE ? 0 : 2;
+#endif
+    const int64_t K = K1 - 1, N = K1 + 2 * n + 1, nc = nuser + nends;
     const int64_t R = 3 * n + nc, nnz_max = 15 * n + 5 * nc;
     if (R != N) { res->reason = NH_COUNT; return; }
     /* memory: doubles (the cubic's work and then Newton's share one region) and ints; the band apart */
     const size_t newton_d = (size_t)(2 * (N / 8 + 2) + 25 * WS_CHUNK + 2 * R + 2 * N + 2 * nnz_max);
     const size_t cubic_d = (size_t)(18 * np1);
     size_t nd = (size_t)(2 * np1 + 5 * n + 2 * np1 + n + K1 + nc + 1 + N) + (newton_d > cubic_d ? newton_d : cubic_d) + 8;
+#ifdef WS_MIXED
+    nd += (size_t)K1; /* the knots' kinds */
+#endif
     if (N > INT32_MAX) { res->reason = NH_SIZE; return; } /* the columns are int32 */
     size_t ni = (size_t)(n + K1 + 2 * np1 + n + (R + 1) + (nnz_max + 1) / 2 + 2 * R + nc + 1 + N + 1 + 8);
     if (ws_reserve(wk, nd, ni)) { res->reason = NH_MEMORY; return; }
@@ -1734,6 +1918,9 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     double *kap = dw; dw += K1;
     double *cpar = dw; dw += nc + 1;
     double *x = dw; dw += N;
+#ifdef WS_MIXED
+    double *mrho = dw; dw += K1;
+#endif
     double *cw = dw; /* cubic work, reused afterwards as Newton work */
     int64_t *kb = iw; iw += n;
     int64_t *crho = iw; iw += K1;
@@ -1778,6 +1965,10 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     if (mult) for (int64_t i = 0; i <= n; ++i) if (mult[i] != 1) { res->reason = NH_MULTIPLICITY; return; }
     for (int64_t q = 0; q < nuser; ++q)
         if (cint[3 * q] != C_TANGENT && cint[3 * q] != C_MERGE) { res->reason = NH_CONSTRAINT; return; }
+#ifdef WS_MIXED
+    /* the spans' families come with their turning signs (ws_py_solve_mixed); open contours only */
+    if (closed || !g_mix_sign) { res->reason = NH_CONSTRAINT; return; }
+#endif
 #else
     for (int64_t i = 0; i + 1 < n + closed; ++i) {  /* closed: the turn at point 0 = n as well */
         const int64_t i1 = i + 1 < n ? i + 1 : 0;
@@ -1840,7 +2031,30 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
         }
     }
     for (int64_t i = 0; i < n; ++i) { kap[ka[i]] = kpt[i]; kap[kb[i]] = kpt[i + 1]; }
+#ifdef WS_MIXED
+    /* the knots' kinds (core.constraints.Layout.for_families: a curvature where a clothoid span touches the
+       knot, else a radius) and core.start.cubic_start's repair: a knot next to a log-spiral span takes
+       that span's turning sign and a finite radius, else the circle through the three nearest points */
+    const double *msg = g_mix_sign;
+    for (int64_t j = 0; j <= K; ++j) mrho[j] = 1.0;
+    for (int64_t i = 0; i < n; ++i) if (msg[i] == 0.0) mrho[i] = mrho[i + 1] = 0.0;
+    for (int64_t j = 0; j <= K; ++j) {
+        const double need = j >= 1 && msg[j - 1] != 0.0 ? msg[j - 1] : (j < n && msg[j] != 0.0 ? msg[j] : 0.0);
+        if (need == 0.0) continue;
+        const int64_t lo = j - 1 < 0 ? 0 : (j - 1 > n - 2 ? n - 2 : j - 1);
+        const double d3x = px[lo + 2] - px[lo], d3y = py[lo + 2] - py[lo];
+        const double cross = dpx[lo] * d3y - dpy[lo] * d3x;
+        const double cr = fabs(chd[lo] * chd[lo + 1] * hypot(d3x, d3y) / (2.0 * cross));
+        const double k = kap[j];
+        const int bad = !isfinite(k) || (k * need <= 0) || (fabs(k) * 1e3 * cr < 1);
+        if (bad) kap[j] = need / cr;
+        if (j == 0) bad0 = bad;
+        if (j == K) badK = bad;
+    }
+    for (int64_t j = 0; j <= K; ++j) x[crho[j]] = mrho[j] != 0.0 ? 1.0 / kap[j] : kap[j];
+#else
     for (int64_t j = 0; j <= K; ++j) x[crho[j]] = kap[j];
+#endif
 #else
     for (int64_t i = 0; i < n; ++i)
         for (int side = 0; side < 2; ++side) {
@@ -1857,6 +2071,9 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
 #endif
     for (int64_t i = 0; i < n; ++i) x[cds[i]] = dsc[i];
     for (int64_t i = 0; i <= n; ++i) x[cth[i]] = theta[i];
+#ifdef WS_MIXED
+    ws_g1_start_mixed(n, dpx, dpy, crho, cth, cds, msg, mrho, x, cw); /* core.start.clothoid_g1_start */
+#endif
     /* the not-a-knot ends' start (radius knots; ws_newton below starts again from the cubic's where it fails) */
     int nak_start = 0;
 #ifndef WS_CURVATURE_KNOTS
@@ -1906,7 +2123,11 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
             e0 = theta[0];
             e1 = theta[n];
             double s0 = ws_wrap(e0 - atan2(dpy[0], dpx[0])), s1 = ws_wrap(e1 - atan2(dpy[n - 1], dpx[n - 1]));
-#ifdef WS_CURVATURE_KNOTS
+#if defined(WS_MIXED) /* core.start.end_sides_ok with each end span's sign (0: a clothoid span) */
+            const double sg0 = g_mix_sign[0], sg1 = g_mix_sign[n - 1];
+            int ok0 = (sg0 == 0.0 || !(s0 * sg0 >= 0 && fabs(s0) < WS_PI / 2)) && !bad0;
+            int ok1 = (sg1 == 0.0 || !(s1 * sg1 <= 0 && fabs(s1) < WS_PI / 2)) && !badK;
+#elif defined(WS_CURVATURE_KNOTS)
             int ok0 = 1, ok1 = 1;
             (void)s0; (void)s1;
 #else
@@ -1923,14 +2144,24 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
                     double A2 = ux * ux + uy * uy, B2 = vx * vx + vy * vy;
                     double cx = q0x + (vy * A2 - uy * B2) / d, cy = q0y + (ux * B2 - vx * A2) / d;
                     double rx = (end ? px[n] : px[0]) - cx, ry = (end ? py[n] : py[0]) - cy;
+#ifdef WS_MIXED /* circle_end_tangents(p, span_sign[0] or 1, span_sign[-1] or 1) */
+                    const double se0 = end ? sg1 : sg0, se = se0 != 0.0 ? se0 : 1.0;
+                    ang[end] = atan2(se * rx, -se * ry);
+#else
                     ang[end] = atan2(sgn * rx, -sgn * ry);
+#endif
                 }
                 if (!ok0) e0 = ang[0];
                 if (!ok1) e1 = ang[1];
             }
         }
-        ckind[c] = C_TANGENT; cpar[c] = e0; rptr[3 * n + c] = e; rcol[e++] = cth[0]; ++c;
-        ckind[c] = C_TANGENT; cpar[c] = e1; rptr[3 * n + c] = e; rcol[e++] = cth[n]; ++c;
+#ifdef WS_MIXED
+        const int skip0 = end_mode == END_CUBIC && (g_mix_skip & 1), skip1 = end_mode == END_CUBIC && (g_mix_skip & 2);
+#else
+        const int skip0 = 0, skip1 = 0;
+#endif
+        if (!skip0) { ckind[c] = C_TANGENT; cpar[c] = e0; rptr[3 * n + c] = e; rcol[e++] = cth[0]; ++c; }
+        if (!skip1) { ckind[c] = C_TANGENT; cpar[c] = e1; rptr[3 * n + c] = e; rcol[e++] = cth[n]; ++c; }
     }
     for (int64_t q = 0; q < nuser; ++q, ++c) {
         int64_t kind = cint[3 * q], pt = cint[3 * q + 1], side = cint[3 * q + 2];
@@ -2067,6 +2298,10 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     for (int64_t j = 0; j <= K; ++j) lock[crho[j]] = 1;
 #endif
     for (int64_t i = 0; i < n; ++i) lock[cds[i]] = 1;
+#ifdef WS_MIXED /* the knots of log-spiral spans keep their sign (core.system: the locked knots) */
+    for (int64_t j = 0; j <= K; ++j)
+        if ((j >= 1 && msg[j - 1] != 0.0) || (j < n && msg[j] != 0.0)) lock[crho[j]] = 1;
+#endif
     unsigned char *piv = (unsigned char *)dw; dw += N / 8 + 2; /* the band factors' row swaps (ws_step) */
     double *X = dw; dw += 7 * WS_CHUNK;
     double *out = dw; dw += 18 * WS_CHUNK;
@@ -2076,6 +2311,10 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
               cpar, lock, X, out, ab, ab + N * ldab, 0};
     P.lean_rows = lean;
     P.j4 = j4;
+#ifdef WS_MIXED
+    P.msign = msg;
+    P.mrho = mrho;
+#endif
     P.reuse_below = closed ? fmin(tol, WS_REUSE_BELOW) : WS_REUSE_BELOW;
     /* the plain and the not-a-knot layouts: span i's rows at rpos[3 i] .. + 2 (checked), single knots */
     if (!closed && K1 == np1 && ku == 3 && (kl == 3 || kl == 4) && (fixed_layout || ws_spans_adjacent(n, rpos)))
@@ -2116,7 +2355,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
         factors.valid = 0;
         ws_newton(&P, x, tol, maxiter, hist, nw, res);
     }
-#ifdef WS_G1_RETRY
+#if defined(WS_G1_RETRY) && !defined(WS_MIXED) /* the mixed solve starts from the G1 clothoids already */
     if (!closed && res->status != ST_CONVERGED && res->status != ST_NOT_HANDLED) {
         /* the cubic's start did not converge (rough data: random walks, near reversals): again from the
            general path's start, the minimal G1 clothoids with the cubic's tangents (ws_g1_start), the
@@ -2650,6 +2889,40 @@ done:
     return ret;
 }
 
+#ifdef WS_MIXED
+/* solve_mixed(points, sign, end_mode, skip, c_int, c_val, tol, maxiter, u, hist, rowpar): solve_one of a
+   spline whose span i is a log spiral turning sign[i] (+-1) or a clothoid (sign[i] == 0), single knots;
+   skip: bit 0 (1) where end_mode is 0 (the cubic's ends) and end 0 (n) takes a merge among c_int instead
+   of its tangent row.  The unknowns come back in core.constraints.Layout order (radius or curvature per
+   knot as Layout.for_families makes them). */
+static PyObject *ws_py_solve_mixed(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 11) {
+        PyErr_SetString(PyExc_TypeError, "solve_mixed takes 11 arguments");
+        return NULL;
+    }
+    long long skip = PyLong_AsLongLong(args[3]);
+    if (PyErr_Occurred()) return NULL;
+    Py_buffer bp, bs;
+    if (PyObject_GetBuffer(args[0], &bp, PyBUF_C_CONTIGUOUS) < 0) return NULL;
+    const Py_ssize_t n = bp.len / 16 - 1;
+    PyBuffer_Release(&bp);
+    if (ws_buf(args[1], &bs, 0, 8, n > 0 ? n : 0, "sign") != 0) return NULL;
+    PyObject *zero = PyFloat_FromDouble(0.0);
+    if (!zero) { PyBuffer_Release(&bs); return NULL; }
+    PyObject *a[12] = {args[0], Py_None, args[2], zero, zero, args[4], args[5], args[6], args[7], args[8], args[9],
+                       args[10]};
+    g_mix_sign = (const double *)bs.buf;
+    g_mix_skip = (int)skip;
+    PyObject *ret = ws_py_solve_one(self, a, 12);
+    g_mix_sign = NULL;
+    g_mix_skip = 0;
+    Py_DECREF(zero);
+    PyBuffer_Release(&bs);
+    return ret;
+}
+#endif
+
 /* ------------------------------------------------------------------ the thin entry
    thin(points, closed, tol, maxiter, out) -> status or (n, iterations, residual, history, flag, par0, par1)
    interpolate(points) (closed = 0: log spirals, not-a-knot ends) or interpolate(points, closed=True)
@@ -2991,6 +3264,10 @@ static PyMethodDef ws_methods[] = {
     {"row_tuples", (PyCFunction)(void (*)(void))ws_py_row_tuples, METH_FASTCALL,
      "row_tuples(values, lengths, rows): a tuple of each row's first values (see the source)."},
     {"solve_one", (PyCFunction)(void (*)(void))ws_py_solve_one, METH_FASTCALL, "Solve one spline."},
+#ifdef WS_MIXED
+    {"solve_mixed", (PyCFunction)(void (*)(void))ws_py_solve_mixed, METH_FASTCALL,
+     "solve_mixed(points, sign, end_mode, skip, c_int, c_val, tol, maxiter, u, hist, rowpar): solve_one of log-spiral and clothoid spans (see the source)."},
+#endif
     {"thin", (PyCFunction)(void (*)(void))ws_py_thin, METH_FASTCALL,
      "thin(points, closed, tol, maxiter, out): interpolate(points) or a closed contour in one call (see the source)."},
     {"span", (PyCFunction)(void (*)(void))ws_py_span, METH_FASTCALL,

@@ -177,6 +177,10 @@ def interpolate_compiled(points, options, tol: float, maxiter: int):
         return None, None
     if opts.get("closed"):
         return _closed_compiled(p, opts.get("family", "logspiral"), tol, maxiter)
+    if options.auto and "family" not in opts:
+        mixed = _mixed_compiled(p, opts, tol, maxiter)
+        if mixed is not None:
+            return mixed
     opts = _ends_resolved(opts, len(p) - 1)
     if opts is None:
         return None, None
@@ -202,6 +206,81 @@ def interpolate_compiled(points, options, tol: float, maxiter: int):
         return None, Iterate(res.u, int(res.iterations), float(res.residual), tuple(res.history), res.message,
                              restart=bool(merged))
     return _spline(res, p, h, opts), None
+
+
+def _mixed_spans(q: np.ndarray):
+    """``kind="auto"``'s families on open points ``q`` (solve frame) as the compiled mixed solve takes them:
+    each span's turning sign (±1 a log-spiral span, 0 a clothoid span:
+    :func:`~symspiral.core.problem.span_families` and :func:`~symspiral.core.problem.span_turning`), or
+    None where no span inflects (the log-spiral route) or the data have straight runs (the general path's
+    straight spans)."""
+    from .problem import _has_straight_runs, _interior_sines, inflecting_spans
+
+    sine = _interior_sines(q)
+    clo = inflecting_spans(sine)
+    if not clo.any() or _has_straight_runs(q):
+        return None
+    sg = np.sign(sine)
+    first = np.concatenate([[0.0], sg])  # the sign at each span's start point (0: the first point, none)
+    last = np.concatenate([sg, [0.0]])
+    return np.where(clo, 0.0, np.where(first != 0, first, last))
+
+
+def _mixed_compiled(p: np.ndarray, opts: dict, tol: float, maxiter: int):
+    """:func:`interpolate_compiled` of ``kind="auto"`` on open data that inflect: log-spiral and clothoid
+    spans in one compiled call (:func:`symspiral.codegen.whole_solve.compiled_solve_mixed`), with the
+    default not-a-knot ends or the cubic's (no other options); None where it does not apply (the routes
+    after it decide), else what :func:`interpolate_compiled` returns."""
+    from symspiral.core.constraints import Layout, Merge, Tangent, resolve, row_to_dict
+
+    from ..codegen.whole_solve import compiled_solve_mixed
+    from ..families import get_family
+
+    end = opts.get("end_tangents", "not-a-knot")
+    if set(opts) - {"end_tangents"} or not isinstance(end, str) or end not in ("not-a-knot", "cubic"):
+        return None
+    n = len(p) - 1
+    h = _frame_scale(p) if n >= 3 else None
+    if h is None:
+        return None
+    q = p / h  # Frame.of: centre 0, scale h
+    sign = _mixed_spans(q)
+    if sign is None:
+        return None
+    clo = sign == 0
+    kappa = np.zeros(n + 1, bool)  # Layout.for_families: a curvature where a clothoid span touches the knot
+    kappa[:-1] |= clo
+    kappa[1:] |= clo
+    # core.problem._not_a_knot_ends: the two end spans of one family, their three knots of one kind
+    ends = (end == "not-a-knot" and clo[0] == clo[1] and kappa[0] == kappa[2],
+            end == "not-a-knot" and clo[-1] == clo[-2] and kappa[-1] == kappa[-3])
+    res = compiled_solve_mixed(q, sign, merge_ends=ends, tol=tol, maxiter=maxiter)
+    if res is None or res.status == "not handled":
+        return None
+    if not res.converged:
+        return None, Iterate(res.u, int(res.iterations), float(res.residual), tuple(res.history), res.message)
+    fams = np.where(clo, get_family("clothoid").key, get_family("logspiral").key).tolist()
+    lay = Layout.for_families((1,) * (n + 1), fams)
+    par = list(res.row_params)
+    cons = []
+    for k, (merged, span, pt) in enumerate(((ends[0], 0, 0), (ends[1], n - 2, n))):
+        cons.append(Merge(span) if merged else Tangent(pt, 0.0))
+    tangents = iter(par)  # the engine's rows: the kept end tangents first, then the merges
+    rows = []
+    for r in resolve(cons, lay):
+        d = row_to_dict(r)
+        if r.kind.name == "tangent":
+            d["params"] = [float(next(tangents))]
+        rows.append(d)
+    from symspiral.core.spline import Spline
+
+    knots = np.where(kappa, res.rho / h, res.rho * h)  # data units, as Problem.to_data_units
+    with np.errstate(divide="ignore"):
+        rho = np.where(kappa, 1.0 / knots, knots)
+        kap = np.where(kappa, knots, 1.0 / knots)
+    return Spline(points=p, rho=rho, kappa=kap, ds=res.ds * h, theta=res.theta.copy(), multiplicity=(1,) * (n + 1),
+                  families=tuple(fams), iterations=int(res.iterations), residual=float(res.residual), converged=True,
+                  residual_history=tuple(res.history), constraints=tuple(rows)), None
 
 
 @dataclasses.dataclass(frozen=True)
