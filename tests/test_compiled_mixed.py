@@ -1,0 +1,154 @@
+"""The compiled mixed-family solve: ``interpolate(points)`` (kind="auto") on data that inflect, log-spiral and
+clothoid spans in one compiled call (``codegen.whole_solve.compiled_solve_mixed``), against the general path
+on held-out inflecting sets (sines, noisy ellipse arcs, S-curves, random walks), and verified at 30 digits."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+import symspiral as ss
+from symspiral.codegen import whole_solve as ws
+from symspiral.core import fast
+from symspiral.core.problem import build_problem
+from symspiral.core.solver import solve
+
+pytestmark = pytest.mark.skipif(not ws.compiled_available(ws.MIXED)[0], reason="no C compiler")
+
+
+def _sets(seed: int):
+    """Held-out inflecting point sets: (name, points)."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(6):
+        t = np.sort(rng.uniform(0.0, rng.uniform(4.0, 20.0), rng.integers(6, 40)))
+        out.append(("sine", np.c_[t, np.sin(t)]))
+    for _ in range(6):
+        a = np.sort(rng.uniform(0.0, 1.8 * np.pi, rng.integers(5, 21)))
+        out.append(("ellipse", np.c_[2 * np.cos(a), np.sin(a)] + rng.normal(0.0, 0.03, (len(a), 2))))
+    for _ in range(4):
+        t = np.linspace(-2.0, 2.0, rng.integers(6, 30))
+        out.append(("S", np.c_[t, np.tanh(2 * t) + 0.01 * rng.normal(size=len(t))]))
+    for _ in range(6):
+        out.append(("walk", np.cumsum(rng.normal(size=(rng.integers(5, 40), 2)), axis=0)))
+    return out
+
+
+def _mixed_call(p, end="not-a-knot"):
+    """The compiled mixed solve of ``p`` as core.fast routes it: (result, frame scale, signs), or None
+    where the data do not inflect."""
+    h = fast._frame_scale(p)
+    q = p / h
+    sign = fast._mixed_spans(q)
+    if sign is None:
+        return None
+    clo = sign == 0
+    kap = np.zeros(len(p), bool)
+    kap[:-1] |= clo
+    kap[1:] |= clo
+    ends = (end == "not-a-knot" and clo[0] == clo[1] and kap[0] == kap[2],
+            end == "not-a-knot" and clo[-1] == clo[-2] and kap[-1] == kap[-3])
+    return ws.compiled_solve_mixed(q, sign, merge_ends=ends), h, sign
+
+
+@pytest.mark.parametrize("end", ["not-a-knot", "cubic"])
+def test_compiled_mixed_is_the_general_solve(end):
+    """Where the general Newton converges from the general problem's start, the compiled mixed solve
+    converges to the same unknowns (frame units) with the same families and knot kinds."""
+    compared = 0
+    for name, p in _sets(11):
+        call = _mixed_call(p, end)
+        if call is None:
+            continue
+        res, h, sign = call
+        prob = build_problem(p, end_tangents=end)
+        assert tuple(f == "clothoid" for f in prob.families) == tuple(sign == 0), name
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            sol = solve(prob, backend="numpy")
+        if not sol.converged:
+            continue
+        if not res.converged:
+            # rough data (random walks): the engine's line search may find no descent where the general
+            # Newton's Levenberg-Marquardt steps go on; interpolate continues there from the compiled iterate
+            assert name == "walk" and res.status in ("no descent", "iteration cap"), (name, len(p), res.message)
+            with warnings.catch_warnings(), np.errstate(all="ignore"):
+                warnings.simplefilter("ignore")
+                sp = ss.interpolate(p, end_tangents=end)
+            assert sp.routes and sp.routes[0] == ("compiled", res.iterations)
+            continue
+        u, v = np.asarray(res.u), np.asarray(sol.u)
+        assert u.shape == v.shape
+        scale = np.maximum(np.abs(v), 1.0)
+        assert np.max(np.abs(u - v) / scale) < 1e-10, (name, len(p))
+        compared += 1
+    assert compared >= 12
+
+
+def test_interpolate_takes_the_mixed_route():
+    """``interpolate(points)`` on a sine returns the compiled mixed solve's spline (its unknowns to the bit),
+    log spirals and clothoid spans, one run; its splines match the general path's."""
+    t = np.linspace(0.0, 6 * np.pi, 100)
+    p = np.c_[t, np.sin(t)]
+    sp = ss.interpolate(p)
+    res, h, sign = _mixed_call(p)
+    assert res.converged
+    assert sp.families == tuple("clothoid" if s == 0 else "logspiral" for s in sign)
+    assert {"clothoid", "logspiral"} <= set(sp.families)
+    assert sp.iterations == res.iterations and sp.routes == ()
+    np.testing.assert_array_equal(sp.ds, res.ds * h)
+    np.testing.assert_array_equal(sp.theta, res.theta)
+    gen = ss.interpolate(p, backend="numpy")
+    assert gen.families == sp.families and gen.constraints == sp.constraints
+    np.testing.assert_allclose(sp.kappa, gen.kappa, rtol=1e-11, atol=1e-12)
+    np.testing.assert_allclose(sp.ds, gen.ds, rtol=1e-12)
+    np.testing.assert_allclose(sp.theta, gen.theta, rtol=0, atol=1e-12)
+
+
+def test_mixed_one_sided_not_a_knot():
+    """One end merged, the other with the cubic's tangent (an end span that inflects beside a log spiral):
+    the general path's rows and spline."""
+    t = np.linspace(0.35, 3 * np.pi - 0.6, 25)
+    p = np.c_[t, np.sin(t)]
+    p[-2, 1] += 0.05  # the data inflect at the last span
+    res, h, sign = _mixed_call(p)
+    gen = ss.interpolate(p, backend="numpy")
+    sp = ss.interpolate(p)
+    kinds = sorted(c["kind"] for c in sp.constraints)
+    assert sp.constraints == gen.constraints and sp.families == gen.families
+    assert res.converged and len(sp.constraints) == 2
+    np.testing.assert_allclose(sp.ds, gen.ds, rtol=1e-12)
+    assert kinds in (["merge", "tangent"], ["merge", "merge"], ["tangent", "tangent"])
+
+
+def test_mixed_verifies_at_30_digits():
+    """The compiled mixed splines pass verify at 30 digits (an independent mpmath solve of the same rows)."""
+    rng = np.random.default_rng(5)
+    t = np.linspace(0.0, 4 * np.pi, 30)
+    a = np.sort(rng.uniform(0.0, 1.8 * np.pi, 12))
+    for p in (np.c_[t, np.sin(t)], np.c_[2 * np.cos(a), np.sin(a)] + rng.normal(0.0, 0.03, (12, 2))):
+        call = _mixed_call(p)
+        assert call is not None
+        sp = ss.interpolate(p)
+        if call[0].converged:
+            assert sp.routes == ()
+        rep = ss.verify(sp, dps=30)
+        assert rep.verified and rep.digits is not None and rep.digits > 13, rep.message
+
+
+def test_mixed_kernels_are_current():
+    """The held mixed kernels equal a fresh generation from the derived expressions."""
+    assert ws.kernels_path(ws.MIXED).read_text() == ws.generate_mixed_kernels()
+
+
+def test_mixed_declines():
+    """Data without an inflection, straight runs, other options: not the mixed route."""
+    t = np.linspace(0.0, 1.0, 10)
+    assert fast._mixed_spans(np.c_[np.cos(t), np.sin(t)]) is None  # one turning direction
+    line = np.c_[np.arange(8.0), np.r_[0.0, 0.0, 0.0, 0.0, 0.5, 0.0, -0.5, 0.0]]
+    assert fast._mixed_spans(line / 8) is None  # collinear points: straight spans
+    p = np.c_[t * 6, np.sin(t * 6)]
+    assert fast._mixed_compiled(p, {"tangents": {2: 0.1}}, 1e-12, 50) is None
+    assert fast._mixed_compiled(p, {"end_tangents": (0.0, 0.0)}, 1e-12, 50) is None
+    res = ws.compiled_solve_mixed(p[:3] / 8, np.zeros(2))
+    assert res.status == "not handled"
