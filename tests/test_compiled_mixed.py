@@ -106,19 +106,22 @@ def test_interpolate_takes_the_mixed_route():
 
 
 def test_mixed_one_sided_not_a_knot():
-    """One end merged, the other with the cubic's tangent (an end span that inflects beside a log spiral):
-    the general path's rows and spline."""
-    t = np.linspace(0.35, 3 * np.pi - 0.6, 25)
-    p = np.c_[t, np.sin(t)]
-    p[-2, 1] += 0.05  # the data inflect at the last span
-    res, h, sign = _mixed_call(p)
-    gen = ss.interpolate(p, backend="numpy")
-    sp = ss.interpolate(p)
-    kinds = sorted(c["kind"] for c in sp.constraints)
-    assert sp.constraints == gen.constraints and sp.families == gen.families
-    assert res.converged and len(sp.constraints) == 2
-    np.testing.assert_allclose(sp.ds, gen.ds, rtol=1e-12)
-    assert kinds in (["merge", "tangent"], ["merge", "merge"], ["tangent", "tangent"])
+    """One end merged, the other with the cubic's tangent (the last span a log spiral after a clothoid span:
+    the merge would join two families): the general path's rows and spline, either way round."""
+    t = np.linspace(0.35, 3 * np.pi + 0.4, 25)
+    fwd = np.c_[t, np.sin(t)]
+    for p, kinds in ((fwd, ["merge", "tangent"]), (fwd[::-1].copy(), ["tangent", "merge"])):
+        res, h, sign = _mixed_call(p)
+        assert res.converged
+        gen = ss.interpolate(p, backend="numpy")
+        sp = ss.interpolate(p)
+        assert [c["kind"] for c in sp.constraints] == kinds
+        assert sp.constraints[kinds.index("tangent")]["params"] == \
+            pytest.approx(gen.constraints[kinds.index("tangent")]["params"], abs=1e-14)
+        assert [c["cols"] for c in sp.constraints] == [c["cols"] for c in gen.constraints]
+        assert sp.families == gen.families and sp.routes == ()
+        np.testing.assert_allclose(sp.ds, gen.ds, rtol=1e-12)
+        np.testing.assert_allclose(sp.kappa, gen.kappa, rtol=1e-10, atol=1e-12)
 
 
 def test_mixed_verifies_at_30_digits():
