@@ -260,7 +260,7 @@ def _mixed_compiled(p: np.ndarray, opts: dict, tol: float, maxiter: int):
     if not res.converged:
         return None, Iterate(res.u, int(res.iterations), float(res.residual), tuple(res.history), res.message)
     fams = np.where(clo, get_family("clothoid").key, get_family("logspiral").key).tolist()
-    lay = Layout.for_families((1,) * (n + 1), fams)
+    lay = Layout((1,) * (n + 1), tuple(np.where(kappa, "kappa", "rho").tolist()))  # Layout.for_families's
     par = list(res.row_params)
     cons = []
     for k, (merged, span, pt) in enumerate(((ends[0], 0, 0), (ends[1], n - 2, n))):

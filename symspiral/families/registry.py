@@ -119,6 +119,17 @@ def curvature_mask(families) -> "np.ndarray":
     fams = families if isinstance(families, (tuple, list)) else None
     if fams is not None and fams and fams.count(fams[0]) == len(fams):  # one family (the common case)
         return np.full(len(fams), get_family(fams[0]).end_values == "curvature", bool)
+    if fams is not None:
+        distinct = set(fams)
+        if len(distinct) <= 4 and all(type(k) is str for k in distinct):  # a few (kind="auto": two): no sort
+            curv = [k for k in distinct if _is_curvature(k)]
+            if len(curv) in (0, len(distinct)):
+                return np.full(len(fams), bool(curv), bool)
+            arr = np.array(fams, dtype=object)
+            mask = arr == curv[0]
+            for k in curv[1:]:
+                mask |= arr == k
+            return np.asarray(mask, bool)
     keys, inverse = np.unique(np.asarray(families, dtype=object).astype(str), return_inverse=True)
     flags = np.array([_is_curvature(k) for k in keys.tolist()], bool)
     return flags[inverse].reshape(-1) if len(keys) else np.zeros(0, bool)

@@ -1,0 +1,127 @@
+"""``interpolate`` on data that inflect: ``kind="auto"`` (log-spiral and clothoid spans) against ``kind="clothoid"``.
+
+A sine ``t, sin t`` over three periods at 100, 1,000 and 10,000 points: the CPU time of one call after a
+warm-up, medians of interleaved repetitions; ``--against DIR`` runs the same in another checkout (its
+symspiral package in DIR), the two processes taking turns repetition by repetition, and reports the
+ratios and whether the splines' unknowns agree to the bit.
+
+    python benchmarks/bench_mixed.py [--reps 7] [--against DIR] [--out FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import hashlib
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROOT = sys.argv[sys.argv.index("--root") + 1] if "--root" in sys.argv[:-1] else str(HERE.parent)
+sys.path.insert(0, ROOT)
+
+SIZES = (100, 1_000, 10_000)
+KINDS = ("auto", "clothoid")
+
+
+def sine(n: int) -> np.ndarray:
+    t = np.linspace(0.0, 6 * np.pi, n)
+    return np.c_[t, np.sin(t)]
+
+
+def serve() -> None:
+    """One side of --against: the records once (routes, iterations, families, digest), then per ``go`` on
+    stdin the CPU time of one call of each case (a line)."""
+    import warnings
+
+    warnings.simplefilter("ignore")
+    import symspiral as ss
+
+    cases = [(n, kind, sine(n)) for n in SIZES for kind in KINDS]
+    recs = []
+    for n, kind, p in cases:
+        s = ss.interpolate(p, kind=kind)  # also the warm-up
+        h = hashlib.sha256()
+        for a in (s.rho, s.ds, s.theta):
+            h.update(np.ascontiguousarray(np.asarray(a, float)).tobytes())
+        recs.append((tuple(s.routes), int(s.iterations), sorted(set(s.families)), h.hexdigest()[:16]))
+    print(repr(recs), flush=True)
+    for line in sys.stdin:
+        if line.strip() != "go":
+            break
+        times = []
+        for n, kind, p in cases:
+            reps = max(1, 2_000 // n)
+            t = time.process_time()
+            for _ in range(reps):
+                ss.interpolate(p, kind=kind)
+            times.append((time.process_time() - t) / reps)
+        print(" ".join(f"{x:.9f}" for x in times), flush=True)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--reps", type=int, default=7)
+    ap.add_argument("--against", help="another checkout's root, timed side by side")
+    ap.add_argument("--label", default=None)
+    ap.add_argument("--out", default=None, help="write the summary (markdown) here as well")
+    ap.add_argument("--serve", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--root", help=argparse.SUPPRESS)
+    a = ap.parse_args()
+    if a.serve:
+        serve()
+        return
+    roots = [ROOT] + ([a.against] if a.against else [])
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    env["MPLBACKEND"] = "Agg"
+    procs = [subprocess.Popen([sys.executable, str(Path(__file__).resolve()), "--serve", "--root", r],
+                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env) for r in roots]
+    recs = [ast.literal_eval(p.stdout.readline()) for p in procs]
+    times = [[] for _ in procs]
+    load0 = os.getloadavg()
+    try:
+        for _ in range(a.reps):
+            for k, p in enumerate(procs):
+                p.stdin.write("go\n")
+                p.stdin.flush()
+                times[k].append([float(x) for x in p.stdout.readline().split()])
+    finally:
+        for p in procs:
+            p.stdin.close()
+            p.wait()
+    load1 = os.getloadavg()
+    med = [np.median(np.array(t), axis=0) for t in times]
+    names = ["this checkout"] + ([a.label or a.against] if a.against else [])
+    cases = [(n, kind) for n in SIZES for kind in KINDS]
+    head = "| points | " + " | ".join(f'kind="{k}" ({nm})' for nm in names for k in KINDS)
+    lines = [f"A sine `t, sin t` over 3 periods; CPU time of one `interpolate` call after a warm-up, medians of "
+             f"{a.reps} interleaved repetitions; load average before {load0[0]:.2f}, {load0[1]:.2f}, after "
+             f"{load1[0]:.2f}, {load1[1]:.2f}.", "", head + (" | auto: this / other |" if a.against else " |"),
+             "|---:|" + "---:|" * (len(names) * len(KINDS) + (1 if a.against else 0))]
+    for n in SIZES:
+        cells = [f"{med[k][cases.index((n, kind))] * 1e3:.3g} ms" for k in range(len(names)) for kind in KINDS]
+        if a.against:
+            i = cases.index((n, "auto"))
+            cells.append(f"{med[0][i] / med[1][i]:.3f}×")
+        lines.append(f"| {n:,} | " + " | ".join(cells) + " |")
+    lines.append("")
+    for nm, rec in zip(names, recs):
+        for (n, kind), r in zip(cases, rec):
+            lines.append(f"- {nm}, {n:,} points, kind=\"{kind}\": families {r[2]}, iterations {r[1]}, routes "
+                         f"{list(r[0]) or 'one run'}")
+    if a.against:
+        same = [c for c, r0, r1 in zip(cases, recs[0], recs[1]) if r0[3] == r1[3]]
+        lines.append(f"- unknowns equal to the bit on both sides: {', '.join(f'{n} {k}' for n, k in same) or 'none'}")
+    text = "\n".join(lines)
+    print(text)
+    if a.out:
+        Path(a.out).write_text(text + "\n")
+
+
+if __name__ == "__main__":
+    main()
