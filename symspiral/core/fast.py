@@ -171,6 +171,8 @@ def interpolate_compiled(points, options, tol: float, maxiter: int):
         options = dataclasses.replace(options, point_types=None)  # one G2 point each: the plain system
     opts = options.fast
     if opts is None:
+        if options.span_kinds:
+            return _span_kinds_compiled(points, options, tol, maxiter) or (None, None)
         return None, None
     p = _points(points)
     if p is None:
@@ -231,11 +233,6 @@ def _mixed_compiled(p: np.ndarray, opts: dict, tol: float, maxiter: int):
     spans in one compiled call (:func:`symspiral.codegen.whole_solve.compiled_solve_mixed`), with the
     default not-a-knot ends or the cubic's (no other options); None where it does not apply (the routes
     after it decide), else what :func:`interpolate_compiled` returns."""
-    from symspiral.core.constraints import Layout, Merge, Tangent, resolve, row_to_dict
-
-    from ..codegen.whole_solve import compiled_solve_mixed
-    from ..families import get_family
-
     end = opts.get("end_tangents", "not-a-knot")
     if set(opts) - {"end_tangents"} or not isinstance(end, str) or end not in ("not-a-knot", "cubic"):
         return None
@@ -247,6 +244,52 @@ def _mixed_compiled(p: np.ndarray, opts: dict, tol: float, maxiter: int):
     sign = _mixed_spans(q)
     if sign is None:
         return None
+    return _mixed_solve(p, q, h, sign, end, tol, maxiter)
+
+
+def _span_kinds_compiled(points, options, tol: float, maxiter: int):
+    """:func:`interpolate_compiled` of ``span_kinds`` that mix log-spiral and clothoid spans (on ``kind``
+    "auto", "logspiral" or "clothoid", no other option but the default or the cubic's ends): the compiled
+    mixed solve; None where it does not apply (the general path then solves, and names what is wrong)."""
+    from ..errors import InputError
+    from .problem import _has_straight_runs, span_families, span_turning
+
+    given = options.given()
+    kind = given.pop("kind", "auto")
+    kinds = given.pop("span_kinds")
+    end = given.pop("end_tangents", "not-a-knot")
+    if given or kind not in ("auto", "logspiral", "clothoid") or not isinstance(end, str) or \
+            end not in ("not-a-knot", "cubic") or not isinstance(kinds, dict) or \
+            not all(isinstance(v, str) and v in ("logspiral", "clothoid") for v in kinds.values()):
+        return None
+    p = _points(points)
+    if p is None or len(p) < 4:
+        return None
+    h = _frame_scale(p)
+    if h is None:
+        return None
+    q = p / h
+    try:
+        fams = span_families(q, kind, span_kinds=kinds)
+        clo = np.array([f == "clothoid" for f in fams])
+        if clo.all() or not clo.any() or (kind == "auto" and _has_straight_runs(q)):
+            return None  # one family (its own routes), or straight spans (the general path's)
+        sign = span_turning(q, ~clo)
+    except (InputError, TypeError, ValueError):
+        return None
+    return _mixed_solve(p, q, h, sign, end, tol, maxiter)
+
+
+def _mixed_solve(p: np.ndarray, q: np.ndarray, h: float, sign: np.ndarray, end: str, tol: float, maxiter: int):
+    """The compiled mixed solve of data ``p`` (solve frame ``q = p / h``), spans turning ``sign`` (0: a
+    clothoid span), ``end`` "not-a-knot" or "cubic": what :func:`interpolate_compiled` returns, or None where
+    the engine declines."""
+    from symspiral.core.constraints import Layout, Merge, Tangent, resolve, row_to_dict
+
+    from ..codegen.whole_solve import compiled_solve_mixed
+    from ..families import get_family
+
+    n = len(p) - 1
     clo = sign == 0
     kappa = np.zeros(n + 1, bool)  # Layout.for_families: a curvature where a clothoid span touches the knot
     kappa[:-1] |= clo

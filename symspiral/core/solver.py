@@ -755,8 +755,10 @@ def _unlooped(points, options: SplineOptions, spline, backend, tol, maxiter):
 
 
 def _looping_spans(spline) -> int:
-    """How many clothoid spans are longer than 2.5 chords or turn by more than 2π (bounds as in
-    :func:`_warn_loops`: a clothoid span turns by at most Δs · max(|κ_a|, |κ_b|))."""
+    """How many spans are longer than 2.5 chords or turn by more than 2π (bounds as in
+    :func:`_warn_loops`: a clothoid span turns by at most Δs · max(|κ_a|, |κ_b|); a span of a family
+    that cannot inflect (the log spiral beside clothoid spans, ``kind="auto"``) by |θ_b − θ_a| exactly,
+    which Δs · max(|κ_a|, |κ_b|) overstates many times where its radius is small at one end)."""
     d = np.diff(spline.points, axis=0)
     ds, kap = spline.ds, np.abs(spline.kappa)
     if len(kap) == len(ds) + 1:  # single knots (the compiled clothoid solve's): span i has knots i, i + 1
@@ -764,7 +766,17 @@ def _looping_spans(spline) -> int:
     else:
         ia, ib = spline.layout.span_radii()
         ka, kb = kap[ia], kap[ib]
-    bad = (ds * ds > _LENGTH_RATIO**2 * np.einsum("ij,ij->i", d, d)) | (ds * np.maximum(ka, kb) > _MAX_TURNING)
+    turn = ds * np.maximum(ka, kb)
+    distinct = set(spline.families)
+    mono = [f for f in distinct if str(f).split(":")[0] in _MONOTONE_CURVATURE]
+    if mono and len(mono) < len(distinct):  # mixed families: the monotone ones' own turning (a few keys)
+        fams = np.array(spline.families, dtype=object)
+        is_mono = fams == mono[0]
+        for f in mono[1:]:
+            is_mono |= fams == f
+        ta, tb = spline.span_thetas()
+        turn = np.where(np.asarray(is_mono, bool), np.abs(tb - ta), turn)
+    bad = (ds * ds > _LENGTH_RATIO**2 * np.einsum("ij,ij->i", d, d)) | (turn > _MAX_TURNING)
     return int(np.count_nonzero(bad))
 
 
@@ -1037,7 +1049,8 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
             if isinstance(start, _fast.Pole) and opts.auto:
                 spline = _auto_after_pole(points, opts, start, tol, maxiter)  # None: the path below
         engine = spline is not None  # the compiled engine solved it, its rounding-level finish included
-        if spline is not None and spline.kappa is not None and _looping_spans(spline):
+        if spline is not None and spline.kappa is not None and len(set(spline.families)) == 1 and \
+                _looping_spans(spline):  # (a mixed spline's compiled start is the general problem's own)
             # the compiled solve's own (cubic) start led to a looping clothoid spline: solve again from
             # the minimal G1 clothoids (core.start.clothoid_g1_start), keep the one that loops less
             sol = solve(build_problem(points, opts), backend=backend, tol=tol, maxiter=maxiter)
