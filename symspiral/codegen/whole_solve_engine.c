@@ -1398,8 +1398,7 @@ static void ws_g1_start_mixed(int64_t n, const double *dpx, const double *dpy, c
                               const int64_t *cth, const int64_t *cds, const double *sgn, const double *mrho,
                               double *x, double *acc)
 {
-    double T[WS_G1_NODES], W[WS_G1_NODES];
-    ws_legendre(WS_G1_NODES, T, W);
+    const double *T = WS_G1_T, *W = WS_G1_W; /* the held rule (ws_legendre's Newton costs 0.4 ms a call) */
     double *ksum = acc, *kcnt = acc + n + 1;
     for (int64_t j = 0; j <= n; ++j) ksum[j] = kcnt[j] = 0.0;
     double ta = x[cth[0]], turns = 0.0;
