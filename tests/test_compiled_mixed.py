@@ -155,3 +155,20 @@ def test_mixed_declines():
     assert fast._mixed_compiled(p, {"end_tangents": (0.0, 0.0)}, 1e-12, 50) is None
     res = ws.compiled_solve_mixed(p[:3] / 8, np.zeros(2))
     assert res.status == "not handled"
+
+
+@pytest.mark.parametrize("maxiter", [0, 1, 2])
+def test_mixed_iteration_cap_is_honest(maxiter):
+    """Under a cap the compiled mixed run stops where the general Newton does: the same steps and, to
+    the printed digits, the same residual (the general path's start and rows)."""
+    from symspiral.errors import ConvergenceError
+
+    t = np.linspace(0.0, 6 * np.pi, 50)
+    p = np.c_[t, np.sin(t)]
+    msgs = []
+    for backend in ("auto", "numpy"):
+        with pytest.raises(ConvergenceError) as exc:
+            ss.interpolate(p, maxiter=maxiter, backend=backend)
+        msgs.append(str(exc.value))
+    assert msgs[0] == msgs[1]
+    assert f"after {maxiter} iterations" in msgs[0]
