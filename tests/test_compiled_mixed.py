@@ -172,3 +172,28 @@ def test_mixed_iteration_cap_is_honest(maxiter):
         msgs.append(str(exc.value))
     assert msgs[0] == msgs[1]
     assert f"after {maxiter} iterations" in msgs[0]
+
+
+def test_span_kinds_take_the_mixed_route():
+    """``span_kinds`` mixing log spirals and clothoids (on kind "logspiral", "auto" or "clothoid") are solved by
+    the compiled mixed solve: one run, the general path's families, rows and spline."""
+    from symspiral.core.options import SplineOptions
+    from symspiral.core.problem import _interior_sines, inflecting_spans
+
+    t = np.linspace(0.0, 4 * np.pi, 40)
+    p = np.c_[t, np.sin(t)]
+    infl = np.flatnonzero(inflecting_spans(_interior_sines(p)))
+    cases = [{"kind": "logspiral", "span_kinds": {int(i): "clothoid" for i in infl}},
+             {"span_kinds": {5: "clothoid", 6: "clothoid"}},
+             {"span_kinds": {3: "clothoid"}, "end_tangents": "cubic"}]
+    for kw in cases:
+        assert fast._span_kinds_compiled(p, SplineOptions.parse(kw), 1e-12, 50)[0] is not None, kw
+        sp = ss.interpolate(p, **kw)
+        gen = ss.interpolate(p, backend="numpy", **kw)
+        assert sp.routes == () and sp.families == gen.families and sp.constraints == gen.constraints, kw
+        assert sp.iterations == gen.iterations, kw
+        np.testing.assert_allclose(sp.kappa, gen.kappa, rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(sp.ds, gen.ds, rtol=1e-12)
+    # a log-spiral span over an inflection: declined, and the general path names it
+    with pytest.raises(ss.InputError):
+        ss.interpolate(p, kind="logspiral", span_kinds={int(infl[0]) + 1: "clothoid"})
