@@ -1,6 +1,7 @@
 """Build the compiled whole solve at install time, when a C compiler is there (metadata: pyproject.toml).
 
-The extensions ``symspiral.codegen._whole_solve_<family>`` (log spiral, clothoid) are compiled from the committed generated C
+The extensions ``symspiral.codegen._whole_solve_<family>`` (log spiral, clothoid, and the mixed module of
+``kind="auto"`` on data that inflect) are compiled from the committed generated C
 (the held kernels, the engine, the band LU: ``symspiral/codegen/_ws_source.py`` assembles them as the
 package does at run time).  Without a compiler, or if the build fails, the install goes on without it
 and the package builds the module at first use instead (or takes the numpy path, with its warning).
@@ -19,7 +20,7 @@ _spec = importlib.util.spec_from_file_location("_ws_source", HERE / "symspiral" 
 ws = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(ws)
 
-FAMILIES = ("logspiral", "clothoid")
+FAMILIES = ("logspiral", "clothoid", "mixed")
 # as the first-use build (symspiral.codegen.whole_solve.EXT_CFLAGS): ISO C99, no contraction into
 # fused multiply-adds, so the module rounds like the numpy path
 UNIX_FLAGS = ["-std=c99", "-ffp-contract=off", "-fno-math-errno"]
