@@ -6,8 +6,10 @@ double knots; the clothoid and any declared family, their kernels generated at f
 points go to the solve frame (:class:`~symspiral.core.problem.Frame`), one
 compiled call does the checks, the cubic start and Newton, and the :class:`~symspiral.core.spline.Spline`
 is built from its arrays directly.  ``kind="auto"`` takes this route too: on data that do not
-inflect it means log spirals everywhere; where they do, the compiled solve declines (it checks the
-turning) and the general path puts its clothoid spans in.  Anything the compiled solve declines, or
+inflect it means log spirals everywhere; where they do, its clothoid spans (Kuroda et al. 1998,
+sec. 6.1) and log spirals are solved together by the engine's mixed module (:func:`_mixed_compiled`;
+``span_kinds`` mixing the two as well), with the default or the cubic's ends and no other options,
+else the general path puts its clothoid spans in.  Anything the compiled solve declines, or
 does not bring to convergence, goes on in the general path (from the compiled iterate in the second
 case, with the steps it left of ``maxiter``: the cap bounds the steps from one start, both routes
 together).
