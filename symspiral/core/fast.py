@@ -6,8 +6,10 @@ double knots; the clothoid and any declared family, their kernels generated at f
 points go to the solve frame (:class:`~symspiral.core.problem.Frame`), one
 compiled call does the checks, the cubic start and Newton, and the :class:`~symspiral.core.spline.Spline`
 is built from its arrays directly.  ``kind="auto"`` takes this route too: on data that do not
-inflect it means log spirals everywhere; where they do, the compiled solve declines (it checks the
-turning) and the general path puts its clothoid spans in.  Anything the compiled solve declines, or
+inflect it means log spirals everywhere; where they do, its clothoid spans (Kuroda et al. 1998,
+sec. 6.1) and log spirals are solved together by the engine's mixed module (:func:`_mixed_compiled`;
+``span_kinds`` mixing the two as well), with the default or the cubic's ends and no other options,
+else the general path puts its clothoid spans in.  Anything the compiled solve declines, or
 does not bring to convergence, goes on in the general path (from the compiled iterate in the second
 case, with the steps it left of ``maxiter``: the cap bounds the steps from one start, both routes
 together).
@@ -172,12 +174,18 @@ def interpolate_compiled(points, options, tol: float, maxiter: int):
         options = dataclasses.replace(options, point_types=None)  # one G2 point each: the plain system
     opts = options.fast
     if opts is None:
+        if options.span_kinds:
+            return _span_kinds_compiled(points, options, tol, maxiter) or (None, None)
         return None, None
     p = _points(points)
     if p is None:
         return None, None
     if opts.get("closed"):
         return _closed_compiled(p, opts.get("family", "logspiral"), tol, maxiter)
+    if options.auto and "family" not in opts:
+        mixed = _mixed_compiled(p, opts, tol, maxiter)
+        if mixed is not None:
+            return mixed
     opts = _ends_resolved(opts, len(p) - 1)
     if opts is None:
         return None, None
@@ -203,6 +211,122 @@ def interpolate_compiled(points, options, tol: float, maxiter: int):
         return None, Iterate(res.u, int(res.iterations), float(res.residual), tuple(res.history), res.message,
                              restart=bool(merged))
     return _spline(res, p, h, opts), None
+
+
+def _mixed_spans(q: np.ndarray):
+    """``kind="auto"``'s families on open points ``q`` (solve frame) as the compiled mixed solve takes them:
+    each span's turning sign (±1 a log-spiral span, 0 a clothoid span:
+    :func:`~symspiral.core.problem.span_families` and :func:`~symspiral.core.problem.span_turning`), or
+    None where no span inflects (the log-spiral route) or the data have straight runs (the general path's
+    straight spans)."""
+    from .problem import _has_straight_runs, _interior_sines, inflecting_spans
+
+    sine = _interior_sines(q)
+    clo = inflecting_spans(sine)
+    if not clo.any() or _has_straight_runs(q):
+        return None
+    sg = np.sign(sine)
+    first = np.concatenate([[0.0], sg])  # the sign at each span's start point (0: the first point, none)
+    last = np.concatenate([sg, [0.0]])
+    return np.where(clo, 0.0, np.where(first != 0, first, last))
+
+
+def _mixed_compiled(p: np.ndarray, opts: dict, tol: float, maxiter: int):
+    """:func:`interpolate_compiled` of ``kind="auto"`` on open data that inflect: log-spiral and clothoid
+    spans in one compiled call (:func:`symspiral.codegen.whole_solve.compiled_solve_mixed`), with the
+    default not-a-knot ends or the cubic's (no other options); None where it does not apply (the routes
+    after it decide), else what :func:`interpolate_compiled` returns."""
+    end = opts.get("end_tangents", "not-a-knot")
+    if set(opts) - {"end_tangents"} or not isinstance(end, str) or end not in ("not-a-knot", "cubic"):
+        return None
+    n = len(p) - 1
+    h = _frame_scale(p) if n >= 3 else None
+    if h is None:
+        return None
+    q = p / h  # Frame.of: centre 0, scale h
+    sign = _mixed_spans(q)
+    if sign is None:
+        return None
+    return _mixed_solve(p, q, h, sign, end, tol, maxiter)
+
+
+def _span_kinds_compiled(points, options, tol: float, maxiter: int):
+    """:func:`interpolate_compiled` of ``span_kinds`` that mix log-spiral and clothoid spans (on ``kind``
+    "auto", "logspiral" or "clothoid", no other option but the default or the cubic's ends): the compiled
+    mixed solve; None where it does not apply (the general path then solves, and names what is wrong)."""
+    from ..errors import InputError
+    from .problem import _has_straight_runs, span_families, span_turning
+
+    given = options.given()
+    kind = given.pop("kind", "auto")
+    kinds = given.pop("span_kinds")
+    end = given.pop("end_tangents", "not-a-knot")
+    if given or kind not in ("auto", "logspiral", "clothoid") or not isinstance(end, str) or \
+            end not in ("not-a-knot", "cubic") or not isinstance(kinds, dict) or \
+            not all(isinstance(v, str) and v in ("logspiral", "clothoid") for v in kinds.values()):
+        return None
+    p = _points(points)
+    if p is None or len(p) < 4:
+        return None
+    h = _frame_scale(p)
+    if h is None:
+        return None
+    q = p / h
+    try:
+        fams = span_families(q, kind, span_kinds=kinds)
+        clo = np.array([f == "clothoid" for f in fams])
+        if clo.all() or not clo.any() or (kind == "auto" and _has_straight_runs(q)):
+            return None  # one family (its own routes), or straight spans (the general path's)
+        sign = span_turning(q, ~clo)
+    except (InputError, TypeError, ValueError):
+        return None
+    return _mixed_solve(p, q, h, sign, end, tol, maxiter)
+
+
+def _mixed_solve(p: np.ndarray, q: np.ndarray, h: float, sign: np.ndarray, end: str, tol: float, maxiter: int):
+    """The compiled mixed solve of data ``p`` (solve frame ``q = p / h``), spans turning ``sign`` (0: a
+    clothoid span), ``end`` "not-a-knot" or "cubic": what :func:`interpolate_compiled` returns, or None where
+    the engine declines."""
+    from symspiral.core.constraints import Layout, Merge, Tangent, resolve, row_to_dict
+
+    from ..codegen.whole_solve import compiled_solve_mixed
+    from ..families import get_family
+
+    n = len(p) - 1
+    clo = sign == 0
+    kappa = np.zeros(n + 1, bool)  # Layout.for_families: a curvature where a clothoid span touches the knot
+    kappa[:-1] |= clo
+    kappa[1:] |= clo
+    # core.problem._not_a_knot_ends: the two end spans of one family, their three knots of one kind
+    ends = (end == "not-a-knot" and clo[0] == clo[1] and kappa[0] == kappa[2],
+            end == "not-a-knot" and clo[-1] == clo[-2] and kappa[-1] == kappa[-3])
+    res = compiled_solve_mixed(q, sign, merge_ends=ends, tol=tol, maxiter=maxiter)
+    if res is None or res.status == "not handled":
+        return None
+    if not res.converged:
+        return None, Iterate(res.u, int(res.iterations), float(res.residual), tuple(res.history), res.message)
+    fams = np.where(clo, get_family("clothoid").key, get_family("logspiral").key).tolist()
+    lay = Layout((1,) * (n + 1), tuple(np.where(kappa, "kappa", "rho").tolist()))  # Layout.for_families's
+    par = list(res.row_params)
+    cons = []
+    for k, (merged, span, pt) in enumerate(((ends[0], 0, 0), (ends[1], n - 2, n))):
+        cons.append(Merge(span) if merged else Tangent(pt, 0.0))
+    tangents = iter(par)  # the engine's rows: the kept end tangents first, then the merges
+    rows = []
+    for r in resolve(cons, lay):
+        d = row_to_dict(r)
+        if r.kind.name == "tangent":
+            d["params"] = [float(next(tangents))]
+        rows.append(d)
+    from symspiral.core.spline import Spline
+
+    knots = np.where(kappa, res.rho / h, res.rho * h)  # data units, as Problem.to_data_units
+    with np.errstate(divide="ignore"):
+        rho = np.where(kappa, 1.0 / knots, knots)
+        kap = np.where(kappa, knots, 1.0 / knots)
+    return Spline(points=p, rho=rho, kappa=kap, ds=res.ds * h, theta=res.theta.copy(), multiplicity=(1,) * (n + 1),
+                  families=tuple(fams), iterations=int(res.iterations), residual=float(res.residual), converged=True,
+                  residual_history=tuple(res.history), constraints=tuple(rows)), None
 
 
 @dataclasses.dataclass(frozen=True)
