@@ -655,6 +655,57 @@ def _check_duplicates(p: np.ndarray, closed: bool) -> None:
                          f"must move along the curve; remove the repeated points")
 
 
+def corner_points(q: np.ndarray, closed: bool, min_turn: float = 25.0, ratio: float = 6.0):
+    """Data points where the data turn sharply (a corner of the sampled curve): the chords' turn there is
+    at least ``min_turn`` degrees and ``ratio`` times the median turn of the points 2-5 places away on
+    each side (a smooth curve sampled densely turns by about κ h at every point, alike for neighbours).
+    Returns the points' indices and their turns in degrees, for the messages of fits that fail there."""
+    p = np.asarray(q, float)
+    e = np.diff(np.vstack([p, p[:1]]) if closed else p, axis=0)
+    a = np.arctan2(e[:, 1], e[:, 0])
+    # the turn at point j + 1 (closed: at every point, point 0 last)
+    turn = np.abs((np.diff(np.r_[a, a[0]] if closed else a) + np.pi) % (2 * np.pi) - np.pi)
+    n = len(turn)
+    if n < 3:
+        return np.zeros(0, int), np.zeros(0)
+    off = np.r_[-5:-1, 2:6]
+    near = np.arange(n)[:, None] + off[None, :]
+    near = near % n if closed else np.clip(near, 0, n - 1)
+    hit = np.flatnonzero((turn >= np.radians(min_turn)) & (turn > ratio * np.median(turn[near], axis=1)))
+    at, deg = (hit + 1) % len(p), np.degrees(turn[hit])
+    order = np.argsort(at)
+    at, deg = at[order], deg[order]
+    keep = []  # a corner between two points turns at both: the sharper of neighbours kept
+    for j in range(len(at)):
+        if keep and at[j] - at[keep[-1]] == 1:
+            if deg[j] > deg[keep[-1]]:
+                keep[-1] = j
+            continue
+        keep.append(j)
+    if closed and len(keep) > 1 and at[keep[0]] == 0 and at[keep[-1]] == len(p) - 1:
+        keep.pop(0 if deg[keep[0]] < deg[keep[-1]] else -1)
+    return at[keep], deg[keep]
+
+
+def _why_not_within(qf: np.ndarray, tol_f: float, kind: str, closed: bool, free: int) -> str:
+    """The likely cause of a fit that stays over tol, for its message: noise near tol
+    (:func:`symspiral.core.fit_grow.noisy_for`), corners of the data (:func:`corner_points`) a G2 spline of
+    a radius family cannot turn through, or neither."""
+    from . import fit_grow as G
+
+    if G.noisy_for(qf, tol_f, free, closed):
+        return "tol appears to be below the data's noise: raise it"
+    at, deg = corner_points(qf, closed)
+    if len(at):
+        shown = ", ".join(f"{int(i)} ({d:.0f}°)" for i, d in zip(at[:6], deg[:6]))
+        more = f" and {len(at) - 6} more" if len(at) > 6 else ""
+        other = "" if kind == "clothoid" else ", or kind='clothoid'"
+        return (f"the data turn sharply at point{'s' if len(at) > 1 else ''} {shown}{more}: give "
+                f"{'them' if len(at) > 1 else 'it'} as "
+                f"corners=[{', '.join(str(int(i)) for i in at)}]{other}")
+    return "raise tol" + ("" if kind == "clothoid" else ", or try kind='clothoid'")
+
+
 def _progress_reporter(progress):
     """``progress``: None, a callable (called with each pass's dict) or True (a bar on stderr)."""
     if progress is None or progress is False:
@@ -1086,7 +1137,10 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
     if not cands and refused and isinstance(refused[0], InputError):
         raise refused[0]
     if not cands:
-        raise ConvergenceError(f"no {gkey} spline interpolates the data or a subset of them: try kind='clothoid'")
+        at, deg = corner_points(qf, closed)
+        hint = (_why_not_within(qf, tol_f, gkey, closed, m) if len(at) else
+                "try kind='clothoid'" if gkey != "clothoid" else "check the points' order along the curve")
+        raise ConvergenceError(f"no {gkey} spline interpolates the data or a subset of them: {hint}")
     local, order = 0, None
     if early is not None:
         g, local, order = early
@@ -1166,16 +1220,28 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
         capped = cap is not None and len(g.idx) >= knot_cap
         why = f"with at most {cap} spans" if capped else f"with {sp.n_spans} spans for {m} points"
         hint = ("allow more spans with max_spans, or a larger tol" if capped else
-                "tol appears to be below the data's noise: raise it")
+                _why_not_within(qf, tol_f, gkey, closed, m - len(g.idx)))
         raise ConvergenceError(
             f"cannot fit within tol = {tol:g} {why}: the best largest distance reached is {res.max_distance:.3g} "
             f"(measured; {hint})", result=res)
-    if m >= 20 and len(g.idx) > m / 3 and g.extrema > len(g.idx) / 3:
+    if _follows_noise(g, qf, tol_f, closed):
         raise ConvergenceError(
             f"tol = {tol:g} is below the noise of the data: a spline within it interpolates {len(g.idx)} of the "
             f"{m} points and follows the noise ({g.extrema} curvature extrema); its largest distance is "
             f"{res.max_distance:.3g}: raise tol above the noise", result=res)
     return res
+
+
+def _follows_noise(g, qf: np.ndarray, tol_f: float, closed: bool) -> bool:
+    """Whether the grown fit g interpolates so many of the points (over a third, with curvature extrema on
+    a third of its knots) because tol is below the data's noise (:func:`symspiral.core.fit_grow.noisy_for`
+    on the points that are not knots): such a fit follows the noise and is refused.  Exact samples that
+    need that many knots (few points, a tiny tol, corners) are a valid fit: their interpolant is returned."""
+    from . import fit_grow as G
+
+    m = len(qf)
+    return bool(m >= 20 and len(g.idx) > m / 3 and g.extrema > len(g.idx) / 3
+                and G.noisy_for(qf, tol_f, m - len(g.idx), closed))
 
 
 def _fair_step(g, q, qf, frame, tol, tol_f, key, gkey, closed, end_tangents, backend, passes, progress, ends=None,
@@ -1192,7 +1258,7 @@ def _fair_step(g, q, qf, frame, tol, tol_f, key, gkey, closed, end_tangents, bac
     m = len(qf)
     if (g.max_distance > tol_f or g.failed
             or g.extrema <= floor or g.state.n < 2 or g.state.n > 400 or (m >= 20 and len(g.idx) > m / 3)):
-        return None  # (a fit through a third of the points follows the noise: refused below)
+        return None  # (a fit through a third of the points: refused below where it follows the noise)
     try:
         out = fair_fit(g, qf, tol_f, key, gkey, closed, end_tangents, backend, ends, below=below)
     except (ConvergenceError, InputError, np.linalg.LinAlgError, ValueError):
