@@ -888,7 +888,7 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
         bad = np.flatnonzero(~np.all(np.isfinite(raw), axis=1))
         if len(bad):
             raise InputError(f"point {bad[0]} is not finite ({raw[bad[0]].tolist()}): remove it or fill it in; "
-                             f"{len(bad)} of the {len(raw)} points are NaN or infinite")
+                             f"{len(bad)} of the {len(raw)} points {'is' if len(bad) == 1 else 'are'} NaN or infinite")
         _check_duplicates(raw, closed)
     q = check_points(points)
     if closed and np.all(q[0] == q[-1]):

@@ -121,6 +121,10 @@ def _interpolant(z, idx, key, closed, end_tangents, backend, polish=False):
         if sp is None:
             sp = interpolate(z[idx], **opts)
     loops = any(issubclass(w.category, LoopWarning) for w in caught)
+    if any(int(k) != 1 for k in sp.multiplicity):
+        # (kind="auto" on collinear knots: straight spans joined at corners, which a fit's G2 state cannot
+        # hold; the caller goes on with the clothoid interpolant, straight and G2)
+        raise ConvergenceError(f"the {key} interpolant of {len(idx)} points has corners at its knots")
     kappa = sp.kappa if sp.kappa is not None else 1.0 / np.asarray(sp.rho, float)
     state = _make_state(tuple(sp.families), np.asarray(kappa, float), np.asarray(sp.ds, float),
                         np.asarray(sp.theta, float), np.asarray(sp.points, float), closed)
