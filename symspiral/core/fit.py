@@ -693,7 +693,7 @@ def _why_not_within(qf: np.ndarray, tol_f: float, kind: str, closed: bool, free:
     a radius family cannot turn through, or neither."""
     from . import fit_grow as G
 
-    if G.noisy_for(qf, tol_f, free, closed):
+    if G.noisy_for(qf, tol_f, free, closed) and noise_dominated(qf, closed):
         return "tol appears to be below the data's noise: raise it"
     at, deg = corner_points(qf, closed)
     if len(at):
@@ -1241,7 +1241,27 @@ def _follows_noise(g, qf: np.ndarray, tol_f: float, closed: bool) -> bool:
 
     m = len(qf)
     return bool(m >= 20 and len(g.idx) > m / 3 and g.extrema > len(g.idx) / 3
-                and G.noisy_for(qf, tol_f, m - len(g.idx), closed))
+                and G.noisy_for(qf, tol_f, m - len(g.idx), closed) and noise_dominated(qf, closed))
+
+
+def noise_dominated(q: np.ndarray, closed: bool, ratio: float = 8.0) -> bool:
+    """Whether the data's third differences are those of noise rather than of the curve.
+
+    Δ³ of a smooth curve sampled at a step h is h³ c‴ + O(h⁴): taken on every second point it grows 8×,
+    its square 64×.  Δ³ of independent noise has the same variance (20σ² per coordinate) at any stride.
+    The ratio of the medians of |Δ³|² on every second point and on every point is so near 64 on samples
+    of a curve (however sparse: 22-64 on 45-600 points of r = 1 + cos(k t)/4, k = 6-9) and near 1 on
+    noisy data (0.85-1.15 at σ = 1e-4-1e-2 of the size, 150-2,000 points of a sine); the data are
+    noise-dominated below the geometric middle, ``ratio`` = 8."""
+    p = np.asarray(q, float)
+
+    def level(step: int) -> float:
+        x = p[::step]
+        d3 = np.diff(np.vstack([x, x[:3]]) if closed else x, n=3, axis=0)
+        return float(np.median(np.einsum("ij,ij->i", d3, d3))) if len(d3) else 0.0
+
+    fine, coarse = level(1), level(2)
+    return bool(fine > 0 and coarse < ratio * fine)
 
 
 def _fair_step(g, q, qf, frame, tol, tol_f, key, gkey, closed, end_tangents, backend, passes, progress, ends=None,
