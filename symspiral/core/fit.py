@@ -853,7 +853,9 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
     ConvergenceError
         ``tol`` not reached within ``max_spans`` spans, or ``tol`` below the data's noise (more than 2 % of
         the points over ``tol`` of the smooth fit, or a spline within it would interpolate more than a third
-        of the points and follow the noise).  A few points over ``tol`` get knots near them instead
+        of the points and follow the noise: :func:`noise_dominated`); where the data turn sharply (an
+        airfoil's trailing edge) the message names those points as ``corners=`` to give.  A few points
+        over ``tol`` get knots near them instead
         (``FitResult.local_knots``; the curve then bends towards them).  The message gives the
         best spline's measured largest distance; ``err.result`` is that fit (``err.result.spline``).
 
