@@ -318,6 +318,8 @@ def run_case(case, timeout):
     rec["reported"] = float(res.max_distance) / tol
     try:
         poly, slack = brute(res.spline, q, closed)
+        if slack > 0.05 * tol:  # tight corners: the chords' bound is loose at 40 samples per point
+            poly, slack = brute(res.spline, q, closed, per_point=400)
         rec["brute"], rec["brute_slack"] = poly / tol, slack / tol
         rec["loops"] = len(res.spline.warnings)
         rec["extrema"] = int(res.fairness["extrema"])
