@@ -602,6 +602,24 @@ def _backward(f, T, slack=None) -> tuple[float, int]:
     return worst, k
 
 
+def _kernel_mismatch(f, fd, T) -> tuple[float, int]:
+    """``(max_i |f_i − f̃_i| / (T_i + |f̃_i|), i)``: how far the double-precision rows ``fd`` are from the
+    mpmath rows ``f`` at the same values, each relative to the size of its own terms ``T_i``
+    (:func:`_row_terms`; 1 where a row has none).
+
+    A row evaluated in the data's units (a constraint row such as a clothoid merge, κ' in 1/length²)
+    has terms of its units' size, so its double-precision rounding is ``u T_i`` whatever the
+    residual; kernels that are out of step differ by a fraction of T_i itself.
+    """
+    worst, k = 0.0, 0
+    for i, (a, b) in enumerate(zip(f, fd)):
+        size = float(T[i]) + abs(float(b))
+        q = abs(float(a) - float(b)) / (size if size > 0 else 1.0)
+        if not q <= worst:  # nan counts as the worst
+            worst, k = (q if q == q else math.inf), i
+    return worst, k
+
+
 def _verify(spline, dps, certify, maxiter, min_digits, raise_on_failure, method, engine, clock):
     from mpmath import iv, mp
 
@@ -627,12 +645,13 @@ def _verify(spline, dps, certify, maxiter, min_digits, raise_on_failure, method,
             raise InputError(str(exc)) from None
         # the mpmath rows must be the double-precision system's rows (same model, same scaling)
         fd = system.evaluate(ud)[0]
-        mismatch = max(abs(float(a) - b) for a, b in zip(f0, fd)) if m else 0.0
-        if not mismatch <= 1e-9 * (1.0 + float(np.max(np.abs(fd), initial=0.0))):
-            raise InputError(f"the mpmath system disagrees with the double-precision one by {mismatch:.2e} "
-                             f"at the stored solution: the derived kernels are out of step")
-        # the verdict: the stored values' residual, row by row, against the row's rounding level
         T = _row_terms(hp, J0, u0, col_scale)
+        mismatch, row = _kernel_mismatch(f0, fd, T)
+        if mismatch > 1e-9:
+            raise InputError(f"the mpmath system disagrees with the double-precision one by {mismatch:.2e} "
+                             f"of its terms' size in row {labels[row]!r} at the stored solution: the derived "
+                             f"kernels are out of step")
+        # the verdict: the stored values' residual, row by row, against the row's rounding level
         backward, worst_row = _backward(f0, T, _quadrature_slack(hp, f0, fd)) if m else (0.0, 0)
         stored_res = float(_norm_inf(f0)) if m else 0.0
         worst_eq = labels[worst_row] if m else ""
