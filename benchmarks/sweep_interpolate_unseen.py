@@ -216,8 +216,9 @@ def cases(quick: bool):
     add("road clothoid", lambda: ss.interpolate(Rd, kind="clothoid"), pts=Rd)
     add("road lines 0-4 clothoid", lambda: ss.interpolate(Rd, kind="clothoid", lines=[0, 1, 2, 3, 4]), pts=Rd)
     add("road spiro [ ] then c", lambda: ss.from_spiro(
-        [(x, y, "{" if i == 0 else "]" if i == 5 else "}" if i == len(Rd) - 1 else "c") for i, (x, y) in enumerate(Rd)]),
-        pts=Rd, spiro_types="{" + "c" * 4 + "]" + "c" * (len(Rd) - 7) + "}")
+        [(x, y, "{" if i == 0 else "[" if i == 4 else "]" if i == 5 else "}" if i == len(Rd) - 1 else "c")
+         for i, (x, y) in enumerate(Rd)]),
+        pts=Rd, spiro_types="{" + "c" * 3 + "[]" + "c" * (len(Rd) - 7) + "}")
     # glyph
     G = glyph_d()
     nG = len(G)
@@ -299,10 +300,10 @@ def cli_cases():
         d = Path(d)
         G = glyph_d()
         f = d / "glyph.csv"
-        f.write_text("x,y,type\n" + "".join(f"{x!r},{y!r},{'v' if i in (0, len(G) - 1) else 'c'}\n"
+        f.write_text("x,y,type\n" + "".join(f"{float(x)!r},{float(y)!r},{'v' if i in (0, len(G) - 1) else 'c'}\n"
                                             for i, (x, y) in enumerate(G)))
         f2 = d / "limacon.csv"
-        f2.write_text("".join(f"{x!r},{y!r}\n" for x, y in limacon(16)))
+        f2.write_text("".join(f"{float(x)!r},{float(y)!r}\n" for x, y in limacon(16)))
         f3 = d / "bad.csv"
         f3.write_text("0,0\n1,1\n1,1\n2,0\n")
         for nm, args in (("cli spiro list", [str(f)]), ("cli closed", [str(f2), "--closed"]),

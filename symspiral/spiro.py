@@ -152,8 +152,11 @@ def _libspiro_options(pts: np.ndarray, opts: dict, letters: str) -> dict:
              (letters[i] == "c" and letters[(i + 1) % N] in ends))]
     if not arcs:
         return out
+    # each row is (κ_b − κ_a)·|Δp_i|, dimensionless like the span rows: in 1/length it grew with 1/scale
+    # and, at 1e-8 of the unit size, held the Newton's global stopping floor above the span rows' residual
+    chord = np.hypot(*(pts[(np.arange(n) + 1) % N] - pts[:n]).T)
     if not lines and "v" not in letters:  # an open list of G2 points: single knots, span i has knots i, i + 1
-        out["constraints"] = [_EqualCurvature(i, i + 1, i) for i in arcs]
+        out["constraints"] = [_EqualCurvature(i, i + 1, i, float(chord[i])) for i in arcs]
         return out
     # the spans' knots in the solved layout (double knots at corners; a straight join may split a span)
     prob = build_problem(pts, **out)
@@ -167,7 +170,7 @@ def _libspiro_options(pts: np.ndarray, opts: dict, letters: str) -> dict:
         if q[i + 1] - q[i] != 1:
             continue  # a split span (next to a straight one) keeps its segments' own conditions
         j = int(q[i])
-        cons.append(_EqualCurvature(int(ia[j]), int(ib[j]), i))
+        cons.append(_EqualCurvature(int(ia[j]), int(ib[j]), i, float(chord[i])))
     out["constraints"] = cons
     return out
 
@@ -175,26 +178,29 @@ def _libspiro_options(pts: np.ndarray, opts: dict, letters: str) -> dict:
 @dataclass(frozen=True)
 class _EqualCurvature(Equation):
     """κ at knot ``a`` equals κ at knot ``b`` (both ends of data span ``span``): libspiro's one-coefficient
-    segment.  One row of the built-in kind κ_b − κ_a (scaled by the span's chord in the solve frame, as the
-    seam's curvature row), so no symbols are made for the other unknowns."""
+    segment.  One row of the built-in kind (κ_b − κ_a)·C, C the span's chord in the data's units (as the
+    seam's curvature row takes the mean chord), so that the row is dimensionless and no symbols are made
+    for the other unknowns."""
 
     expr: str = ""
     a: int = 0
     b: int = 0
     span: int = 0
+    chord: float = 1.0
 
-    def __init__(self, a: int, b: int, span: int):
+    def __init__(self, a: int, b: int, span: int, chord: float = 1.0):
         object.__setattr__(self, "expr", f"kappa_{b} - kappa_{a}")
         object.__setattr__(self, "a", a)
         object.__setattr__(self, "b", b)
         object.__setattr__(self, "span", span)
+        object.__setattr__(self, "chord", float(chord))
 
     def rows(self, layout):
         from .core.constraints import SEAM_CURVATURE, ConstraintRow
 
         if layout.kind(self.a) != "kappa" or layout.kind(self.b) != "kappa":
             raise InputError(f"span {self.span}: libspiro's constant-curvature span needs clothoid spans")
-        return [ConstraintRow(SEAM_CURVATURE, (self.a, self.b), (1.0,),
+        return [ConstraintRow(SEAM_CURVATURE, (self.a, self.b), (self.chord,),
                               f"constant curvature on span {self.span} (libspiro's one-coefficient segment)")]
 
 

@@ -114,7 +114,8 @@ def turning_direction(p: np.ndarray, rel_tol: float = 1e-10) -> int:
     sine = _interior_sines(p)
     flat = np.flatnonzero(np.abs(sine) <= rel_tol)
     if len(flat) == len(sine):
-        raise InputError("the points are collinear: no spiral passes through them")
+        raise InputError("the points are collinear: no spiral passes through them (kind='auto' makes them "
+                         "straight spans, kind='clothoid' a clothoid spline)")
     if len(flat):
         i = int(flat[0]) + 1
         raise InputError(
@@ -127,7 +128,8 @@ def turning_direction(p: np.ndarray, rel_tol: float = 1e-10) -> int:
         i = int(change[0]) + 1  # turning differs at points i and i+1: inflection in span i
         raise InputError(
             f"the data's turning direction changes between points {i} and {i + 1}: span {i} needs an "
-            f"inflection, which a log spiral cannot have (a clothoid span is needed there)"
+            f"inflection, which a log spiral or log-aesthetic span cannot have (a clothoid span is needed "
+            f"there: kind='auto', kind='clothoid' or span_kinds={{{i}: 'clothoid'}})"
         )
     return int(sign[0])
 
@@ -202,7 +204,8 @@ def span_turning(p: np.ndarray, radius_span) -> np.ndarray:
         if len(signs) > 1:
             raise InputError(
                 f"the data's turning direction changes between points {i} and {i + 1}: span {i} needs an "
-                f"inflection, which a log spiral cannot have (a clothoid span is needed there)"
+                f"inflection, which a log spiral or log-aesthetic span cannot have (a clothoid span is needed "
+            f"there: kind='auto', kind='clothoid' or span_kinds={{{i}: 'clothoid'}})"
             )
         out[i] = signs.pop() if signs else 0.0
     return out
