@@ -62,6 +62,10 @@ FINISH_LEVEL = 2.0
 #: estimated from the two steps before), below a thousandth of u on rows of order 1: no finish
 #: (core.solver.finish_needed reads it; the engine's ws_finish_needed is the same rule)
 _FINAL = 1e-19
+#: a row this many eps (|J| |x|)_i above its rounding is not the solution rounded to doubles, whatever the
+#: history says (its max |f| may come from rows of other sizes: a clothoid's κ row in 1/length at 1e-8 scale
+#: is 1e8 times a chord row); at a rounded solution the ratio is a few units
+_FAR_ABOVE = 1e3
 
 
 def last_step_final(hist, chord: bool = False) -> bool:
@@ -327,10 +331,14 @@ def newton(
         if can_finish:
             # where the global floor is met, or the finish goes on: rows above their own rounding level
             ask = (fin & (r <= floor)) | (fmode & ~done & ~failed)
-            for k in np.flatnonzero(ask & ~fmode):
-                ask[k] = not last_step_final(hist[k])
             if ask.any():
                 q = np.where(ask, _row_ratio(f, ax, eps, B), 0.0)
+                for k in np.flatnonzero(ask & ~fmode):
+                    # the history's estimate holds for rows of one size; a row far above its own rounding
+                    # (a constraint row in 1/length at tiny scale had set r0) says the step was not final
+                    ask[k] = q[k] > _FAR_ABOVE or not last_step_final(hist[k])
+                q = np.where(ask, q, 0.0)
+            if ask.any():
                 go = ask & (q > FINISH_LEVEL) & (fsteps < max_polish) & ~fstop
                 r_conv[go & ~fmode] = r[go & ~fmode]
                 done |= (fin | fmode) & ~go
