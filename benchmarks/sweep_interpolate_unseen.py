@@ -257,6 +257,20 @@ def cases(quick: bool):
             Q = P * scale + off
             add(f"{nm} scale={scale:g} offset={off:g}", lambda Q=Q, kw=kw: ss.interpolate(Q, **kw), pts=Q,
                 ref=(P, kw, scale, off))
+    # Spiro lists at tiny/huge scale and far offsets, against libspiro on the same list
+    Bs, Gs = bezier_s(10), glyph_d()
+    for scale, off in ((1e-8, 0.0), (1e8, 0.0), (1.0, 1e6)):
+        for nm, P, ty in (("bezier {c}", Bs, "{" + "c" * (len(Bs) - 2) + "}"),
+                          ("bezier {o}", Bs, "{" + "o" * (len(Bs) - 2) + "}"),
+                          ("glyph v c v", Gs, "v" + "c" * (len(Gs) - 2) + "v")):
+            Q = P * scale + off
+            add(f"spiro {nm} scale={scale:g} offset={off:g}",
+                lambda Q=Q, ty=ty: ss.from_spiro([(x, y, t) for (x, y), t in zip(Q, ty)]), pts=Q, spiro_types=ty)
+        Q = Bs * scale + off
+        add(f"bezier free ends kappa rows scale={scale:g} offset={off:g}",
+            lambda Q=Q: ss.interpolate(Q, kind="clothoid", end_tangents="free",
+                                       constraints=["kappa_1 - kappa_0", "kappa_9 - kappa_8"]),
+            pts=Q, spiro_types="{" + "c" * (len(Bs) - 2) + "}")
     # many at once
     sets = [bezier_s(8 + k, 0.3, rng) for k in range(6)] + [big_spiral(10 + k, 1.0) for k in range(4)]
     add("interpolate_many mixed", lambda: ss.interpolate_many(sets), many=sets)
