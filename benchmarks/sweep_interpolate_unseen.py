@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import resource
 import signal
 import subprocess
 import sys
@@ -324,11 +325,12 @@ def cli_cases():
                          ("cli closed clothoid corner", [str(f2), "--closed", "--kind", "clothoid", "--point-type", "3=corner"]),
                          ("cli duplicate point", [str(f3)]),
                          ("cli lac kind", [str(f2), "--closed", "--kind", "lac:0.5"])):
-            t0 = time.process_time()
+            t0 = resource.getrusage(resource.RUSAGE_CHILDREN)
             r = subprocess.run([sys.executable, "-m", "symspiral", "solve", *args, "-o", str(d / "out.json")],
                                capture_output=True, text=True, timeout=300)
-            t = time.process_time() - t0
-            err = r.stderr.strip().splitlines()
+            t1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            t = (t1.ru_utime + t1.ru_stime) - (t0.ru_utime + t0.ru_stime)  # the child's CPU time
+            err = [ln for ln in r.stderr.strip().splitlines() if ln.startswith(("error:", "warning:"))]
             rows.append(dict(name=nm, outcome={0: "ok", 2: "InputError", 3: "ConvergenceError"}.get(r.returncode,
                                                                                                        f"exit {r.returncode}"),
                              message=" | ".join(err[-2:])[:300], cpu=t))
@@ -390,13 +392,63 @@ def run_case(c, spiro, do_verify: bool):
     return row
 
 
+def _cell(r: dict) -> str:
+    """One case's result in a table cell: outcome, verify's verdict, libspiro and scale figures."""
+    out = r.get("outcome", "?")
+    if "verified" in r:
+        v = r["verified"]
+        out += ", verified" if v is True else ", NOT verified" if v is False else ", verify error"
+    if r.get("libspiro") is not None:
+        out += f", libspiro {r['libspiro']:.1e}"
+    if r.get("vs_unscaled") is not None:
+        out += f", vs unit scale {r['vs_unscaled']:.1e}"
+    return out
+
+
+def report(before: list, after: list, head: str) -> str:
+    """Markdown: outcome counts before and after, and every case whose cell changed."""
+    b = {r["name"]: r for r in before}
+    lines = [head, "", "| | before | after |", "|---|---|---|"]
+    for key in ("ok", "InputError", "ConvergenceError"):
+        lines.append(f"| {key} | {sum(r.get('outcome') == key for r in before)} | "
+                     f"{sum(r.get('outcome') == key for r in after)} |")
+    other = lambda rows: sum(r.get("outcome") not in ("ok", "InputError", "ConvergenceError") for r in rows)  # noqa: E731
+    lines.append(f"| other exception / timeout | {other(before)} | {other(after)} |")
+    rej = lambda rows: sum(r.get("verified") is not True and "verified" in r for r in rows)  # noqa: E731
+    lines.append(f"| verify rejects or fails (of the cases checked) | {rej(before)} | {rej(after)} |")
+    lines += ["", "Cases whose result changed:", "", "| case | before | after |", "|---|---|---|"]
+    for r in after:
+        rb = b.get(r["name"])
+        if rb is None:
+            lines.append(f"| {r['name']} | (not run) | {_cell(r)} |")
+        elif _cell(rb) != _cell(r) or rb.get("message", "")[:60] != r.get("message", "")[:60]:
+            lines.append(f"| {r['name']} | {_cell(rb)}{': ' + rb['message'][:90] if rb.get('message') else ''} | "
+                         f"{_cell(r)}{': ' + r['message'][:90] if r.get('message') else ''} |")
+    bad = [r for r in after if "verified" in r and r["verified"] is not True]
+    if bad:
+        lines += ["", "verify's rejections after:", ""] + [f"- {r['name']}: {_cell(r)}" for r in bad]
+    ratios = [r["cpu"] / b[r["name"]]["cpu"] for r in after
+              if r["name"] in b and r.get("cpu") and b[r["name"]].get("cpu") and b[r["name"]]["cpu"] > 2e-3]
+    if ratios:
+        lines += ["", f"CPU after/before, cases above 2 ms (one run each, not interleaved: a screen for large "
+                      f"changes, not a timing): median {np.median(ratios):.2f}, min {min(ratios):.2f}, "
+                      f"max {max(ratios):.2f} over {len(ratios)} cases."]
+    return "\n".join(lines) + "\n"
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--json", default=None)
     ap.add_argument("--no-verify", action="store_true")
     ap.add_argument("--only", default=None, help="substring of case names")
+    ap.add_argument("--report", nargs=2, metavar=("BEFORE.json", "AFTER.json"),
+                    help="print the markdown comparison of two --json runs")
     args = ap.parse_args(argv)
+    if args.report:
+        rows = [json.loads(Path(f).read_text()) for f in args.report]
+        print(report(rows[0], rows[1], f"Before: {args.report[0]}; after: {args.report[1]}."))
+        return rows
     try:
         from suite import _Spiro
         spiro = _Spiro()

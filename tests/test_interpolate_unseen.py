@@ -124,3 +124,43 @@ def test_collinear_message_names_kind_auto():
         ss.interpolate(p, kind="logspiral")
     sp = ss.interpolate(p)
     assert sp.lines == tuple(range(5)) and np.isclose(sp.length, 1.0, rtol=0, atol=1e-15)
+
+
+def _road(n_per=6):
+    """A line along the x axis, a clothoid from κ = 0 to 1/R, an arc of radius R: exact samples."""
+    A, R = 30.0, 50.0
+    Ls = A * A / R
+    line = np.c_[np.linspace(0, 40, n_per, endpoint=False), np.zeros(n_per)]
+    s = np.linspace(0, Ls, n_per, endpoint=False)
+    S, C = fresnel(s / (A * np.sqrt(np.pi)))
+    cl = A * np.sqrt(np.pi) * np.c_[C, S] + [40, 0]
+    S1, C1 = fresnel(Ls / (A * np.sqrt(np.pi)))
+    e = A * np.sqrt(np.pi) * np.array([C1, S1]) + [40, 0]
+    th = Ls * Ls / (2 * A * A)
+    ctr = e + R * np.array([-np.sin(th), np.cos(th)])
+    phi = np.linspace(0, 30 / R, n_per, endpoint=False)
+    return np.vstack([line, cl, ctr + R * np.c_[np.sin(th + phi), -np.cos(th + phi)]])
+
+
+@pytest.mark.parametrize("kw", [{}, {"kind": "clothoid", "lines": [0, 1, 2, 3, 4]}])
+def test_road_along_an_axis_verifies(kw):
+    """A road starting along the x axis: the straight spans are recovered (θ = κ = 0), and verify accepts
+    the spline.  It had rejected it: the clothoid joining the straight span stores θ, κ of 1e-30 where
+    they are 0, and a tangent row whose terms are that small read a 5e-40 residual as 5e5 u T."""
+    p = _road()
+    sp = ss.interpolate(p, **kw)
+    assert set(range(5)) <= set(sp.lines)
+    assert np.abs(sp.theta[:5]).max() <= 1e-15
+    rep = ss.verify(sp, dps=50, certify=True)
+    assert rep.verified and rep.certified, rep.failures
+
+
+def test_axis_tangent_rows_still_judged():
+    """The angle floor is one rounding of a radian: a tangent a nanoradian off still fails."""
+    import dataclasses
+
+    sp = ss.Spline.from_json(ss.interpolate(_road()).to_json())
+    th = np.array(sp.theta, float)
+    th[3] += 1e-9
+    rep = ss.verify(dataclasses.replace(sp, theta=th), dps=30)
+    assert not rep.verified

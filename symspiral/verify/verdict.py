@@ -542,7 +542,7 @@ class _Clock:
                            f"(after {self.steps} Newton step(s))")
 
 
-def _row_terms(hp: "_HighPrecisionSystem", J: dict, u, col_scale=None) -> list:
+def _row_terms(hp: "_HighPrecisionSystem", J: dict, u, col_scale=None, angle_cols=None) -> list:
     r"""``T_i`` of every equation: the magnitude its double-precision evaluation works with.
 
     .. math:: T_i = \sum_j |∂f_i/∂u_j|\,|u_j| + \sum_k |∂f_i/∂d_k|\,|d_k| + M_i
@@ -554,7 +554,10 @@ def _row_terms(hp: "_HighPrecisionSystem", J: dict, u, col_scale=None) -> list:
     their difference.  Tangent and constraint rows are covered by the first sum (their terms are
     their unknowns' contributions); a constraint row also counts each unknown at no less than its
     scale ``s_j`` (``col_scale``): a row pinning an unknown to 0 (zero curvature of a straight span)
-    is met by a Newton whose steps had that scale, so to ``u s_j``, not to ``u |u_j| = 0``.
+    is met by a Newton whose steps had that scale, so to ``u s_j``, not to ``u |u_j| = 0``.  So is a
+    span's tangent row in its angles (``angle_cols``, scale 1 rad): along an axis, a straight span and the
+    clothoid it joins store θ and κ of 1e-30 where they are 0, and the row's terms of that size had made
+    a residual of 5e-40 read as 5e5 times its rounding level.
     """
     from mpmath import mp
 
@@ -565,8 +568,13 @@ def _row_terms(hp: "_HighPrecisionSystem", J: dict, u, col_scale=None) -> list:
         T[r] += abs(v * u[c])
         if col_scale is not None and r >= first:
             F[r] += abs(v) * mp.mpf(float(col_scale[c]))
+        elif angle_cols is not None and r % 3 == 2 and angle_cols[c]:
+            F[r] += abs(v)
     for r in range(first, hp.shape[0]):
         T[r] = max(T[r], F[r])
+    if angle_cols is not None:
+        for r in range(2, first, 3):
+            T[r] = max(T[r], F[r])
     for i in range(hp.n):
         (xa, ya), (xb, yb) = hp.points[i], hp.points[i + 1]
         dx, dy = mp.mpf(xb) - mp.mpf(xa), mp.mpf(yb) - mp.mpf(ya)
@@ -645,7 +653,7 @@ def _verify(spline, dps, certify, maxiter, min_digits, raise_on_failure, method,
             raise InputError(str(exc)) from None
         # the mpmath rows must be the double-precision system's rows (same model, same scaling)
         fd = system.evaluate(ud)[0]
-        T = _row_terms(hp, J0, u0, col_scale)
+        T = _row_terms(hp, J0, u0, col_scale, np.array([str(nm).startswith("theta") for nm in names]))
         mismatch, row = _kernel_mismatch(f0, fd, T)
         if mismatch > 1e-9:
             raise InputError(f"the mpmath system disagrees with the double-precision one by {mismatch:.2e} "
