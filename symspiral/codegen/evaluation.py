@@ -499,13 +499,14 @@ class FamilyKernels:
         with np.errstate(divide="ignore"):  # radius 1/κ is infinite at an inflection
             return self._curve(t, a, b, L, *span)
 
-    def curve(self, t, a, b, L, *span):
+    def curve(self, t, a, b, L, *span, positions: bool = True):
         """Canonical position, heading and radius at fractions ``t`` of spans (a, b, L) (and the span
-        parameters' values, for a family that has them)."""
+        parameters' values, for a family that has them).  ``positions`` False: heading, radius and
+        curvature alone (a quadrature family's closed forms, none of its chord integrals; the same values)."""
         if self.n_span:
             span = self._span_args(span, np.broadcast(t, a, b, L, *span).shape)
         out = self._curve_raw(t, a, b, L, *span)
-        if self.method == "closed":
+        if self.method == "closed" or not positions:
             return out
         t, a, b, L, *span = np.broadcast_arrays(*(np.asarray(v, float) for v in (t, a, b, L, *span)))
         shape = t.shape

@@ -473,9 +473,8 @@ def _held(cur: _Geom, rows: bool = True):
 
 def _apply(cur: _Curve, x, q, backend) -> _Curve:
     eps = float(x[3])
-    geom = _Geom((cur.kappa + x[4:]) / (1.0 + eps), cur.L * (1.0 + eps), cur.theta[0] + x[2], cur.P[0] + x[0:2],
-                 cur.closed, cur.hold, cur.families)
-    geom = _restored(geom)
+    geom = _restored_from((cur.kappa + x[4:]) / (1.0 + eps), cur.L * (1.0 + eps), cur.theta[0] + x[2],
+                          cur.P[0] + x[0:2], cur.closed, cur.hold, cur.families)
     return _Curve(geom.kappa, geom.L, geom.theta[0], geom.P[0], cur.closed, q, cur.spans, cur.t, backend, cur.hold,
                   cur.families)
 
@@ -489,6 +488,99 @@ def _restored(geom: _Geom) -> _Geom:
         if len(res) and not np.max(np.abs(res)) < 1e-12:
             raise ValueError("the closure or the held end conditions were not restored")
     return geom
+
+
+def _restored_from(kappa, L, theta0: float, p0, closed: bool, hold: "Hold", families) -> _Geom:
+    """:func:`_restored` of the curve (κ, L, θ_0, p_0): a closed contour with spans of another family than
+    the clothoid (and no held end conditions) is first restored on its spans' chords alone
+    (:func:`_close_chords`), then chained once and finished by :func:`_restored` (to round-off in the
+    chain's own arithmetic, most often with no iteration left); any other curve as before."""
+    families = tuple(families)
+    if not (_CHORD_NEWTON and closed and not hold.any and any(f != "clothoid" for f in families)):
+        return _restored(_Geom(kappa, L, theta0, p0, closed, hold, families))
+    kappa, L = np.asarray(kappa, float), np.asarray(L, float)
+    p0 = np.asarray(p0, float)
+    key = ("chords", kappa.tobytes(), L.tobytes(), float(theta0), p0.tobytes(), families)
+    hit = _CLOSED.get(key)
+    if hit is not None:
+        return hit
+    kappa, L = _close_chords(kappa, L, float(theta0), p0, families)
+    geom = _restored(_Geom(kappa, L, theta0, p0, closed, hold, families))
+    _keep_closed(key, geom)
+    return geom
+
+
+def _close_chords(kappa, L, theta0: float, p0, families, iters: int = 24):
+    """The knot curvatures and span lengths of a closed contour restored to its closure (x, y, turning − 2πw,
+    κ_n − κ_0) by the minimum-norm Newton of :func:`_close`, in δκ and the scale, its chain and rows from
+    one evaluation of the spans' kernels an iteration: each span's chord z and turning φ with their
+    derivatives in its end values (:meth:`~symspiral.codegen.evaluation.FamilyKernels.span`, a quadrature
+    family's chord by its compiled adaptive Gauss–Legendre sums), no point table.  With the spans' headings
+    θ_i = θ_0 + Σ_{j<i} φ_j and knots P_{i+1} = P_i + R(θ_i) z_i, knot curvature κ_i moves the chain's end
+    P_n by R(θ_{i−1}) ∂z_{i−1}/∂b + ∂φ_{i−1}/∂b R⊥(P_n − P_i) through span i − 1 and by
+    R(θ_i) ∂z_i/∂a + ∂φ_i/∂a R⊥(P_n − P_{i+1}) through span i (the rest of the curve turned about that span's
+    end; ∂a/∂κ = −a² for a radius), the turning by ∂φ_{i−1}/∂b + ∂φ_i/∂a: the closure rows of
+    :func:`family_rows`, with the kernel's own derivatives.  Returns (κ, L) (converged or not: the caller
+    finishes on the chain); ValueError where a span leaves its family."""
+    from ..codegen.kernels import family_kernels
+    from ..families import curvature_mask
+
+    n = len(L)
+    fam = np.asarray(families, object)
+    groups = [(family_kernels(f, "auto"), np.flatnonzero(fam == f)) for f in dict.fromkeys(families)]
+    radius = ~np.asarray(curvature_mask(tuple(families)), bool)
+    zero = {len(i): np.zeros(len(i)) for _, i in groups}
+    z, dz, phi, dphi = np.empty((2, n)), np.empty((2, 2, n)), np.empty(n), np.empty((2, n))
+    rot = lambda v: np.stack([-v[..., 1], v[..., 0]], axis=-1)  # noqa: E731 (quarter turn R⊥)
+    for _ in range(iters):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            a = np.where(radius, 1.0 / kappa[:-1], kappa[:-1])
+            b = np.where(radius, 1.0 / kappa[1:], kappa[1:])
+            for fk, idx in groups:
+                o = zero[len(idx)]
+                out = fk.span(a[idx], b[idx], L[idx], o, o, o, o)
+                res_, jac = out["residual"], out["jacobian"]
+                z[:, idx], phi[idx] = res_[:2], res_[2]
+                dz[:, :, idx], dphi[:, idx] = jac[:2, :2], jac[2, :2]
+        theta = theta0 + np.concatenate([[0.0], np.cumsum(phi)])
+        c, s = np.cos(theta[:-1]), np.sin(theta[:-1])
+        steps = np.stack([c * z[0] - s * z[1], s * z[0] + c * z[1]], axis=1)
+        P = p0 + np.vstack([np.zeros(2), np.cumsum(steps, axis=0)])
+        if not (np.all(np.isfinite(P)) and np.all(np.isfinite(dz)) and np.all(np.isfinite(dphi))):
+            raise ValueError("the spans' end values leave their family (a log spiral's curvature through zero)")
+        turn = theta[-1] - theta[0]
+        res = np.array([P[-1, 0] - P[0, 0], P[-1, 1] - P[0, 1], turn - 2 * math.pi * round(turn / (2 * math.pi)),
+                        kappa[-1] - kappa[0]])
+        if np.max(np.abs(res)) < 1e-14:
+            break
+        da = np.where(radius, -a * a, 1.0)  # ∂(end value)/∂κ of each span's two knots
+        db = np.where(radius, -b * b, 1.0)
+        end = P[-1]
+        own_a = (np.stack([c * dz[0, 0] - s * dz[1, 0], s * dz[0, 0] + c * dz[1, 0]], axis=1)
+                 + dphi[0][:, None] * rot(end - P[1:])) * da[:, None]  # (n, 2): span i as its a (knot i)
+        own_b = (np.stack([c * dz[0, 1] - s * dz[1, 1], s * dz[0, 1] + c * dz[1, 1]], axis=1)
+                 + dphi[1][:, None] * rot(end - P[1:])) * db[:, None]  # span i as its b (knot i + 1)
+        C = np.zeros((4, n + 2))
+        C[0:2, 0] = end - P[0]  # the scale ε: the chain scaled about p_0 (the turning unchanged)
+        C[0:2, 1:n + 1] = own_a.T
+        C[0:2, 2:n + 2] += own_b.T
+        C[2, 1:n + 1] = dphi[0] * da
+        C[2, 2:n + 2] += dphi[1] * db
+        C[3, n + 1], C[3, 1] = 1.0, -1.0
+        dx = -np.linalg.lstsq(C, res, rcond=None)[0]
+        eps = float(dx[0])
+        kappa, L = (kappa + dx[1:]) / (1.0 + eps), L * (1.0 + eps)
+    return kappa, L
+
+
+def _keep_closed(key, geom) -> None:
+    """A restoration kept in :data:`_CLOSED` (the oldest of the kept ones dropped beyond 8)."""
+    if len(_CLOSED) >= 8:
+        try:  # (the oldest: another thread may have evicted it, or the dict changed, meanwhile)
+            _CLOSED.pop(next(iter(_CLOSED)), None)
+        except (StopIteration, RuntimeError):
+            pass
+    _CLOSED[key] = geom
 
 
 def _close(geom: _Geom, iters: int = 6) -> _Geom:
@@ -523,16 +615,12 @@ def _close(geom: _Geom, iters: int = 6) -> _Geom:
         geom = _Geom((geom.kappa + dx[1:]) / (1.0 + eps), geom.L * (1.0 + eps), geom.theta[0], geom.P[0],
                      geom.closed, geom.hold, geom.families)
     if key is not None:
-        if len(_CLOSED) >= 8:
-            try:  # (the oldest: another thread may have evicted it, or the dict changed, meanwhile)
-                _CLOSED.pop(next(iter(_CLOSED)), None)
-            except (StopIteration, RuntimeError):
-                pass
-        _CLOSED[key] = geom
+        _keep_closed(key, geom)
     return geom
 
 
 _CLOSED: dict = {}  # restorations of curves of other families than the clothoid (:func:`_close`), recent ones
+_CHORD_NEWTON = True  # a closed contour of other families restored on its chords first (False: on its chains)
 
 
 def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float, work=None, eq=None):
@@ -738,7 +826,7 @@ def _merge(cur: _Curve, sigma, q, drop, backend):
     spans = new_of[cur.spans]
     t = np.clip((s[cur.spans] + cur.t * cur.L[cur.spans] - s[kn[spans]]) / L[spans], 0.0, 1.0)
     families = tuple(np.array(cur.families, object)[starts])
-    geom = _restored(_Geom(cur.kappa[keep], L, cur.theta[0], cur.P[0], cur.closed, cur.hold, families))
+    geom = _restored_from(cur.kappa[keep], L, cur.theta[0], cur.P[0], cur.closed, cur.hold, families)
     new = _Curve(geom.kappa, geom.L, geom.theta[0], geom.P[0], cur.closed, q, spans, t, backend, cur.hold, families)
     return new, np.asarray(sigma)[starts]
 

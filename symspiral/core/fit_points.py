@@ -305,10 +305,18 @@ def _project(state: _State, u, q, spans, t, backend, sweeps: int = 4, pin_ends: 
         sp = np.where(hi, nxt, sp)
         tt = np.where(lo, 1.0 + tt * L[sp] / L[prv], tt)
         sp = np.where(lo, prv, sp)
+        # a point already at an open curve's end whose step leads beyond it is clipped back to the same
+        # place at every sweep (as are the pinned end points): its foot is final, it stops here
+        beyond = np.zeros(len(act), bool)
+        if not state.closed:
+            old = spans[act] == sp  # (on the span it was evaluated on)
+            beyond = old & (((sp == 0) & (t[act] <= 0.0) & (tt < 0.0)) | ((sp == n - 1) & (t[act] >= 1.0) & (tt > 1.0)))
+            if pin_ends:
+                beyond |= (act == 0) | (act == m - 1)
         spans[act], t[act] = sp, np.clip(tt, 0.0, 1.0)
         if pin_ends:
             spans[0], t[0], spans[-1], t[-1] = 0, 0.0, n - 1, 1.0
-        act = act[(np.abs(dt) >= 1e-13) | hi | lo]
+        act = act[((np.abs(dt) >= 1e-13) | hi | lo) & ~beyond]
         if not len(act):
             break
     return spans, t

@@ -330,8 +330,9 @@ class Spline(GeometryQueries):
         t = np.clip((s - knots[i]) / self.ds[i], 0.0, 1.0)
         return i, t
 
-    def _eval(self, s, with_curvature: bool = False):
-        """x, y, heading, radius at arclengths ``s`` (and curvature, finite through an inflection)."""
+    def _eval(self, s, with_curvature: bool = False, positions: bool = True):
+        """x, y, heading, radius at arclengths ``s`` (and curvature, finite through an inflection);
+        ``positions`` False: x and y left NaN (a quadrature family's chord integrals skipped)."""
         from symspiral.codegen.kernels import kernel_groups
 
         i, t = self._locate(s)
@@ -349,11 +350,15 @@ class Spline(GeometryQueries):
             if not np.any(sel):
                 continue
             j = i[sel]
-            out = kern.curve(t[sel], ra[j], rb[j], self.ds[j], *(() if values is None else values[:, j]))
+            out = kern.curve(t[sel], ra[j], rb[j], self.ds[j], *(() if values is None else values[:, j]),
+                             positions=positions)
             th = theta_a[j]
-            c, sn = np.cos(th), np.sin(th)
-            x[sel] = self.points[j, 0] + c * out["x"] - sn * out["y"]
-            y[sel] = self.points[j, 1] + sn * out["x"] + c * out["y"]
+            if positions:
+                c, sn = np.cos(th), np.sin(th)
+                x[sel] = self.points[j, 0] + c * out["x"] - sn * out["y"]
+                y[sel] = self.points[j, 1] + sn * out["x"] + c * out["y"]
+            else:
+                x[sel] = y[sel] = np.nan
             head[sel] = th + out["heading"]
             rad[sel] = out["radius"]
             curv[sel] = out["curvature"]
@@ -369,15 +374,15 @@ class Spline(GeometryQueries):
 
     def tangent_angle(self, s) -> np.ndarray:
         """Tangent angle θ(s), unwrapped (eq. (6))."""
-        return self._eval(s)[2]
+        return self._eval(s, positions=False)[2]
 
     def radius(self, s) -> np.ndarray:
         """Signed radius of curvature ρ(s), piecewise linear for log spirals."""
-        return self._eval(s)[3]
+        return self._eval(s, positions=False)[3]
 
     def curvature(self, s) -> np.ndarray:
         """Signed curvature κ(s) = 1/ρ(s), positive turning left (finite through an inflection)."""
-        return self._eval(s, with_curvature=True)[4]
+        return self._eval(s, with_curvature=True, positions=False)[4]
 
     @property
     def knots(self) -> np.ndarray:
