@@ -146,6 +146,38 @@ def test_chain_and_restoration_rows_share_one_point_table(monkeypatch):
     assert np.allclose(ends["p"], g._open[1:], atol=1e-13) and np.allclose(ends["phi"], g.theta[1:], atol=1e-13)
 
 
+@pytest.mark.parametrize("fam", ["lac:2", "logspiral", "lac:3", "mixed"])
+def test_restoration_on_chords_matches_the_chains_newton(fam, monkeypatch):
+    # a closed contour of other families than the clothoid, its closure broken as by a step of a linear
+    # program (δκ, a scale): restored on its spans' chords (_close_chords: the kernels' own chord and turning
+    # derivatives, no point table) and by the chains' Newton alone (_close: family_rows, tested against finite
+    # differences of the chain): both closed to round-off in the chain's arithmetic (the point tables'), with
+    # the same knot curvatures and lengths (one minimum-norm Newton, its rows alike to the chain's finite
+    # differences).  Clothoid spans among lac:2 ones ("mixed"): closed to round-off (family_rows' turning
+    # rows there are test_fit_fair_families' known failure, so the chains' Newton is no reference)
+    rng = np.random.default_rng(11)
+    n = 9
+    fams = tuple(("clothoid" if i % 3 == 1 else "lac:2") if fam == "mixed" else fam for i in range(n))
+    kap, L = 1.0 + 0.05 * rng.normal(size=n + 1), np.full(n, 2 * np.pi / n)
+    kap[-1] = kap[0]
+    monkeypatch.setattr(F, "_CLOSED", {})
+    circle = F._restored_from(kap, L, 0.2, [0.1, -0.3], True, F.Hold(), fams)
+    assert np.max(np.abs(F._held(circle, rows=False)[0])) < 1e-13
+    kp, Lp = circle.kappa + 0.08 * rng.normal(size=n + 1), circle.L * 1.02
+    assert np.max(np.abs(F._held(F._Geom(kp, Lp, 0.2, [0.1, -0.3], True, families=fams), rows=False)[0])) > 1e-2
+    out = {}
+    for chords in (True, False) if fam != "mixed" else (True,):
+        monkeypatch.setattr(F, "_CLOSED", {})
+        monkeypatch.setattr(F, "_CHORD_NEWTON", chords)
+        out[chords] = F._restored_from(kp, Lp, 0.2, [0.1, -0.3], True, F.Hold(), fams)
+    for g in out.values():
+        assert np.max(np.abs(F._held(g, rows=False)[0])) < 1e-13
+    assert np.max(np.abs(out[True].kappa - kp)) > 1e-3  # (the closure was restored by a real change)
+    if fam != "mixed":
+        assert np.allclose(out[True].kappa, out[False].kappa, rtol=0, atol=1e-9)
+        assert np.allclose(out[True].L, out[False].L, rtol=0, atol=1e-9)
+
+
 @pytest.mark.parametrize("fam", ["clothoid", "logspiral", "lac:2"])
 def test_split_keeps_the_curve_and_its_pattern(fam):
     # spans divided at their middles: the same curve (points compared at the same arclengths) and the
