@@ -75,8 +75,8 @@ def fairness(spline, num: int = 20000, closed: bool = False) -> dict:
     for g, (kern, values) in enumerate(groups):
         sel = np.flatnonzero(group == g)
         sv = () if values is None else values[:, sel]
-        ends[0, sel] = kern.curve(np.zeros(len(sel)), a[sel], b[sel], spline.ds[sel], *sv)["curvature"]
-        ends[1, sel] = kern.curve(np.ones(len(sel)), a[sel], b[sel], spline.ds[sel], *sv)["curvature"]
+        ends[0, sel] = kern.curve(np.zeros(len(sel)), a[sel], b[sel], spline.ds[sel], *sv, positions=False)["curvature"]
+        ends[1, sel] = kern.curve(np.ones(len(sel)), a[sel], b[sel], spline.ds[sel], *sv, positions=False)["curvature"]
     jumps = ends[0, 1:] - ends[1, :-1]
     if closed:
         jumps = np.append(jumps, ends[0, 0] - ends[1, -1])
