@@ -52,8 +52,10 @@ after three stalled steps, or when dividing spans did not lower that optimum; th
 counts programs by their size (rows × columns), never by the clock, so its result does not depend on
 the machine.  A closed contour
 keeps its closure as linear equalities (end point, turning, curvature), restored to round-off by
-minimum-norm Newton steps after every step; so does an open curve its held end conditions
-(:class:`Hold`: given end tangents, end curvatures of a G2 join, end points pinned at corners).
+minimum-norm Newton steps after every step (spans of other families than the clothoid: on the spans'
+chords and turnings with their kernels' own derivatives first, :func:`_close_chords`, then finished on the
+chain); so does an open curve its held end conditions (:class:`Hold`: given end tangents, end curvatures
+of a G2 join, end points pinned at corners).
 
 Spans of another family are chained with their own kernels (:func:`chain`) and linearised by
 :func:`family_rows` (the kernel's derivatives on a knot's two spans, the rest of the curve moved
