@@ -103,3 +103,17 @@ def test_graded_mesh_jacobian_finite_where_the_end_radius_is_below_rounding():
         zp, dzp = fk.chord_points(np.array([0.999999, 1.0]), np.array([a]), np.array([b]), np.array([L]),
                                   index=np.zeros(2, np.int64), derivatives=True)
         assert np.all(np.isfinite(zp)) and np.all(np.isfinite(dzp))
+
+
+def test_curvature_radius_heading_without_positions_are_the_full_evaluations():
+    # a quadrature family's curvature, radius and heading are closed forms: Spline.curvature, radius and
+    # tangent_angle skip the chord integrals and give the values of the full evaluation (positions too)
+    rng = np.random.default_rng(2)
+    t = np.linspace(0.0, 2.5, 9)
+    sp = ss.interpolate(np.c_[np.cos(t), 0.6 * np.sin(t)] * (1.0 + 0.1 * t[:, None]), kind="lac:2")
+    s = np.sort(rng.uniform(0.0, sp.length, 200))
+    x, y, head, rad, curv = sp._eval(s, with_curvature=True)
+    assert np.all(np.isfinite(x)) and np.array_equal(sp.curvature(s), curv)
+    assert np.array_equal(sp.radius(s), rad) and np.array_equal(sp.tangent_angle(s), head)
+    u = np.linspace(0.0, sp.length, 4001)  # the heading's rate is the curvature
+    assert np.allclose(np.gradient(sp.tangent_angle(u), u)[1:-1], sp.curvature(u)[1:-1], atol=2e-3)
