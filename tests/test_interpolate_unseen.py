@@ -155,12 +155,16 @@ def test_road_along_an_axis_verifies(kw):
     assert rep.verified and rep.certified, rep.failures
 
 
-def test_axis_tangent_rows_still_judged():
-    """The angle floor is one rounding of a radian: a tangent a nanoradian off still fails."""
+@pytest.mark.parametrize("delta, ok", [(2e-16, True), (1e-14, False), (1e-9, False)])
+def test_axis_tangent_rows_still_judged(delta, ok):
+    """The angle floor is one rounding of a radian, no more: on the straight spans (θ = 0 there) a tangent
+    moved by one rounding of a radian still verifies, one 45 such roundings off does not (a floor of 1e3
+    rad, or none, would fail one of the two)."""
     import dataclasses
 
     sp = ss.Spline.from_json(ss.interpolate(_road()).to_json())
     th = np.array(sp.theta, float)
-    th[3] += 1e-9
+    assert th[3] == 0.0
+    th[3] += delta
     rep = ss.verify(dataclasses.replace(sp, theta=th), dps=30)
-    assert not rep.verified
+    assert rep.verified is ok, rep.failures

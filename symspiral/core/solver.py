@@ -204,8 +204,10 @@ def finish_needed(history: Sequence[float]) -> bool:
     next would move the rows by r1³/r0² ≤ 1e-19 (r0, r1 the two residuals before the last), i.e. the
     iterate is the solution rounded to doubles; True with fewer than three residuals (no estimate).
     The rule is :func:`~symspiral.numeric.newton.last_step_final`'s (the general Newton's own finish
-    reads it too); the engine's ``ws_finish_needed`` (``codegen/whole_solve_engine.c``) is the same, with
-    ``chord=True`` after a step that reused the last factors (the general Newton takes no such steps)."""
+    reads it too, and takes the finish also where a row is far above its own rounding, ``newton._FAR_ABOVE``,
+    which a history of max |f| over rows of different sizes cannot show); the engine's ``ws_finish_needed``
+    (``codegen/whole_solve_engine.c``) reads the history alone, as this function does, with ``chord=True``
+    after a step that reused the last factors (the general Newton takes no such steps)."""
     return not last_step_final(history)
 
 
