@@ -16,15 +16,8 @@ from test_fit_heldout import brute_distance, held_out, noisy_held_out
 BLEND = ss.declare_family(curvature="a + (b - a)*(3*t**2 - 2*t**3)", name="fair-test-blend")
 
 
-_MIXED_TURNING = pytest.mark.xfail(strict=True, reason=(
-    "family_rows: the turning's derivatives at a curvature knot beside a radius span miss ∂a/∂κ = −a² "
-    "(the heading's central differences are in the end value a = 1/κ); fixing it changes the fits of "
-    "radius families with clothoid spans and is measured on its own"))
-
-
 @pytest.mark.parametrize("fam", ["clothoid", "logspiral", "lac:2", BLEND.key,
-                                 pytest.param("clothoid+lac:2", marks=_MIXED_TURNING),
-                                 pytest.param("clothoid+logspiral", marks=_MIXED_TURNING)])
+                                 "clothoid+lac:2", "clothoid+logspiral"])
 def test_family_rows_match_finite_differences_of_the_chain(fam):
     # (a radius family beside clothoid spans: its knots there are curvature knots, the rows in κ alike)
     rng = np.random.default_rng(5)

@@ -204,11 +204,18 @@ def family_rows(families, kappa, L, theta, P, k, t, c, e):
     n = len(L)
     st = _make_state(tuple(families), kappa, L, theta, P, False)
     a, b, inv_a, inv_b = st.end_values()
-    dadk = np.where(st.radius_span & ~inv_a, -a * a, 1.0)  # ∂(end value)/∂κ of each span's two knots
-    dbdk = np.where(st.radius_span & ~inv_b, -b * b, 1.0)
+    # ∂(end value)/∂κ of each span's two knots: a radius span's end value is ρ = 1/κ whatever its knot's
+    # unknown, ∂ρ/∂κ = −ρ²; a curvature span's is κ.  The kernel's heading is differenced in the end value
+    # itself, so it takes this factor on every radius span; _evaluate's ∂c/∂(a, b) are in the knot's
+    # unknown (already in κ at a curvature knot, the factor applied there), so it takes the factor only
+    # where that unknown is ρ.
+    dadk = np.where(st.radius_span, -a * a, 1.0)
+    dbdk = np.where(st.radius_span, -b * b, 1.0)
+    cda = np.where(inv_a, 1.0, dadk)  # ∂(knot unknown)/∂κ, for _evaluate's derivatives
+    cdb = np.where(inv_b, 1.0, dbdk)
     span = np.arange(n)
     De = _evaluate(st, st.u, span, np.ones(n), derivatives=True)["D"]
-    dPa, dPb = De[:, :, 3] * dadk[:, None], De[:, :, 4] * dbdk[:, None]  # ∂P_{k+1}/∂κ_k, ∂κ_{k+1}
+    dPa, dPb = De[:, :, 3] * cda[:, None], De[:, :, 4] * cdb[:, None]  # ∂P_{k+1}/∂κ_k, ∂κ_{k+1}
     dTa, dTb = np.empty(n), np.empty(n)
     for fam, mask in st.groups:  # heading at the span's end: central differences in a and b
         aa, bb, LL = a[mask], b[mask], L[mask]
@@ -239,9 +246,9 @@ def family_rows(families, kappa, L, theta, P, k, t, c, e):
     rows[:, 4:] = np.where(np.arange(n + 1)[None, :] < k[:, None], far, 0.0)
     Dp = _evaluate(st, st.u, k, t, derivatives=True)["D"]
     jj = np.arange(m)
-    own = Dp[:, :, 3] * dadk[k][:, None] + dPb_up[k] + dTb_up[k][:, None] * rot(c - P[k])
+    own = Dp[:, :, 3] * cda[k][:, None] + dPb_up[k] + dTb_up[k][:, None] * rot(c - P[k])
     rows[jj, 4 + k] = np.einsum("mc,mc->m", e, own)
-    rows[jj, 5 + k] = np.einsum("mc,mc->m", e, Dp[:, :, 4] * dbdk[k][:, None])
+    rows[jj, 5 + k] = np.einsum("mc,mc->m", e, Dp[:, :, 4] * cdb[k][:, None])
     return rows, V
 
 
