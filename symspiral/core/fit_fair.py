@@ -1359,8 +1359,9 @@ def fair_fit(g, q, tol: float, key: str, gkey: str, closed: bool, end_tangents, 
 
     Every family alike: the knot curvatures, rigid motion and scale are the unknowns whatever the
     spans' family (the spline is chained span by span with its family's kernels, :func:`chain`, and its
-    distances measured on it); the linear programs' rows are the clothoid's (:func:`sensitivity_rows`),
-    for another family an approximation of its own that the measured steps correct.  The sign pattern
+    distances measured on it); the linear programs' rows are the clothoid's closed forms
+    (:func:`sensitivity_rows`), for another family :func:`family_rows` (its kernels' derivatives, the
+    heading's by central differences; against finite differences of the chain in the tests).  The sign pattern
     bounds the extrema of every family whose curvature is monotone on a span (clothoid, log spiral,
     log-aesthetic; a declared profile such as a cubic blend of the end values), and the fit keeps the
     result only when its measured extrema are fewer.  ``below``: only patterns of fewer extrema than
