@@ -1361,8 +1361,8 @@ def fair_fit(g, q, tol: float, key: str, gkey: str, closed: bool, end_tangents, 
     spans' family (the spline is chained span by span with its family's kernels, :func:`chain`, and its
     distances measured on it); the linear programs' rows are the clothoid's closed forms
     (:func:`sensitivity_rows`), for another family :func:`family_rows` (its kernels' derivatives, the
-    heading's by central differences; against finite differences of the chain in the tests).  The sign pattern
-    bounds the extrema of every family whose curvature is monotone on a span (clothoid, log spiral,
+    heading's by central differences; against finite differences of the chain in the tests).  The sign
+    pattern bounds the extrema of every family whose curvature is monotone on a span (clothoid, log spiral,
     log-aesthetic; a declared profile such as a cubic blend of the end values), and the fit keeps the
     result only when its measured extrema are fewer.  ``below``: only patterns of fewer extrema than
     that are tried (:func:`fair_extrema`).
@@ -1373,7 +1373,9 @@ def fair_fit(g, q, tol: float, key: str, gkey: str, closed: bool, end_tangents, 
 
     hold = hold_of(g.state, end_tangents, ends)
     # families whose chord is a quadrature (log-aesthetic, most declared ones) evaluate some ten times
-    # slower than the closed forms: fewer linear programs keep the step's cost near theirs
+    # slower than the closed forms: fewer linear programs keep the step's cost near theirs, in every
+    # stage (the near misses' divided spans too: with the rows exact, patterns come within near_miss
+    # of tol more often and that stage's steps, each measured on the family's chain, are taken)
     quad = any(family_kernels(f, backend).method != "closed" for f in dict.fromkeys(g.state.families))
     return fair_extrema(g.state, g.spans, g.t, q, tol, backend, hold=hold, max_programs=12 if quad else 48,
-                        polish_programs=6 if quad else 24, below=below)
+                        refine_programs=6 if quad else 24, polish_programs=6 if quad else 24, below=below)
