@@ -204,11 +204,18 @@ def family_rows(families, kappa, L, theta, P, k, t, c, e):
     n = len(L)
     st = _make_state(tuple(families), kappa, L, theta, P, False)
     a, b, inv_a, inv_b = st.end_values()
-    dadk = np.where(st.radius_span & ~inv_a, -a * a, 1.0)  # ∂(end value)/∂κ of each span's two knots
-    dbdk = np.where(st.radius_span & ~inv_b, -b * b, 1.0)
+    # ∂(end value)/∂κ of each span's two knots: a radius span's end value is ρ = 1/κ whatever its knot's
+    # unknown, ∂ρ/∂κ = −ρ²; a curvature span's is κ.  The kernel's heading is differenced in the end value
+    # itself, so it takes this factor on every radius span; _evaluate's ∂c/∂(a, b) are in the knot's
+    # unknown (already in κ at a curvature knot, the factor applied there), so it takes the factor only
+    # where that unknown is ρ.
+    dadk = np.where(st.radius_span, -a * a, 1.0)
+    dbdk = np.where(st.radius_span, -b * b, 1.0)
+    cda = np.where(inv_a, 1.0, dadk)  # ∂(knot unknown)/∂κ, for _evaluate's derivatives
+    cdb = np.where(inv_b, 1.0, dbdk)
     span = np.arange(n)
     De = _evaluate(st, st.u, span, np.ones(n), derivatives=True)["D"]
-    dPa, dPb = De[:, :, 3] * dadk[:, None], De[:, :, 4] * dbdk[:, None]  # ∂P_{k+1}/∂κ_k, ∂κ_{k+1}
+    dPa, dPb = De[:, :, 3] * cda[:, None], De[:, :, 4] * cdb[:, None]  # ∂P_{k+1}/∂κ_k, ∂κ_{k+1}
     dTa, dTb = np.empty(n), np.empty(n)
     for fam, mask in st.groups:  # heading at the span's end: central differences in a and b
         aa, bb, LL = a[mask], b[mask], L[mask]
@@ -239,9 +246,9 @@ def family_rows(families, kappa, L, theta, P, k, t, c, e):
     rows[:, 4:] = np.where(np.arange(n + 1)[None, :] < k[:, None], far, 0.0)
     Dp = _evaluate(st, st.u, k, t, derivatives=True)["D"]
     jj = np.arange(m)
-    own = Dp[:, :, 3] * dadk[k][:, None] + dPb_up[k] + dTb_up[k][:, None] * rot(c - P[k])
+    own = Dp[:, :, 3] * cda[k][:, None] + dPb_up[k] + dTb_up[k][:, None] * rot(c - P[k])
     rows[jj, 4 + k] = np.einsum("mc,mc->m", e, own)
-    rows[jj, 5 + k] = np.einsum("mc,mc->m", e, Dp[:, :, 4] * dbdk[k][:, None])
+    rows[jj, 5 + k] = np.einsum("mc,mc->m", e, Dp[:, :, 4] * cdb[k][:, None])
     return rows, V
 
 
@@ -1352,9 +1359,10 @@ def fair_fit(g, q, tol: float, key: str, gkey: str, closed: bool, end_tangents, 
 
     Every family alike: the knot curvatures, rigid motion and scale are the unknowns whatever the
     spans' family (the spline is chained span by span with its family's kernels, :func:`chain`, and its
-    distances measured on it); the linear programs' rows are the clothoid's (:func:`sensitivity_rows`),
-    for another family an approximation of its own that the measured steps correct.  The sign pattern
-    bounds the extrema of every family whose curvature is monotone on a span (clothoid, log spiral,
+    distances measured on it); the linear programs' rows are the clothoid's closed forms
+    (:func:`sensitivity_rows`), for another family :func:`family_rows` (its kernels' derivatives, the
+    heading's by central differences; against finite differences of the chain in the tests).  The sign
+    pattern bounds the extrema of every family whose curvature is monotone on a span (clothoid, log spiral,
     log-aesthetic; a declared profile such as a cubic blend of the end values), and the fit keeps the
     result only when its measured extrema are fewer.  ``below``: only patterns of fewer extrema than
     that are tried (:func:`fair_extrema`).
@@ -1365,7 +1373,9 @@ def fair_fit(g, q, tol: float, key: str, gkey: str, closed: bool, end_tangents, 
 
     hold = hold_of(g.state, end_tangents, ends)
     # families whose chord is a quadrature (log-aesthetic, most declared ones) evaluate some ten times
-    # slower than the closed forms: fewer linear programs keep the step's cost near theirs
+    # slower than the closed forms: fewer linear programs keep the step's cost near theirs, in every
+    # stage (the near misses' divided spans too: with the rows exact, patterns come within near_miss
+    # of tol more often and that stage's steps, each measured on the family's chain, are taken)
     quad = any(family_kernels(f, backend).method != "closed" for f in dict.fromkeys(g.state.families))
     return fair_extrema(g.state, g.spans, g.t, q, tol, backend, hold=hold, max_programs=12 if quad else 48,
-                        polish_programs=6 if quad else 24, below=below)
+                        refine_programs=6 if quad else 24, polish_programs=6 if quad else 24, below=below)
