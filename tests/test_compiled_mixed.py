@@ -197,3 +197,56 @@ def test_span_kinds_take_the_mixed_route():
     # a log-spiral span over an inflection: declined, and the general path names it
     with pytest.raises(ss.InputError):
         ss.interpolate(p, kind="logspiral", span_kinds={int(infl[0]) + 1: "clothoid"})
+
+
+#: a 28-point random walk from a sweep of held-out sets, whose mixed not-a-knot run stalls
+_WALK28 = np.array([
+    (1.3681716986013837, 1.7769346512604225),
+    (0.6735783410514674, 0.5966507394108345),
+    (-1.1102671371439499, 1.8853739081353469),
+    (-1.2462613680307615, 1.18789699413164),
+    (-1.3477013746664503, -1.421011478477563),
+    (-3.1243344003506324, -0.5372091916048533),
+    (-2.7803018464986713, -0.4391296985125288),
+    (-3.8339887569230076, 0.09621535035960183),
+    (-2.108083431389016, -1.1810528856095295),
+    (-2.1462465600067246, -1.6692366139731751),
+    (-1.8386347252172253, -1.708661827468011),
+    (-2.039254680368575, -2.6444771742253326),
+    (-2.1088399345556867, -3.3127683336798217),
+    (-2.3092365136571185, -3.430282111022051),
+    (-1.7089409940056908, -4.066599442581276),
+    (-2.0863611974430616, -3.048632540810173),
+    (-2.3586883930627525, -3.3645967613123466),
+    (-1.5484182456550908, -3.146070576404068),
+    (-1.5111756217741545, -2.97987509123657),
+    (-2.8041959276469055, -2.571671442245974),
+    (-1.5303979604433013, -2.0417549978376917),
+    (-3.136575021268607, -1.8064947001773577),
+    (-4.08929993969422, -2.0798343255396308),
+    (-4.005390219603181, -3.316864848259205),
+    (-2.713284779435174, -3.4285265068961928),
+    (-1.9628783894946045, -2.8350466482553474),
+    (-0.6595217181854267, -1.683278273975231),
+    (-2.1726819084702798, -1.6784673710107332)])
+
+
+@pytest.mark.parametrize("name", ["hairpin", "stalling walk"])
+def test_mixed_run_watched_as_the_general_newton(name):
+    """The general Newton's watch applies to the engine's mixed run: a radius knot that collapses to zero
+    (the hairpin's knot 0 went to 6e-14, verified as a spline with a pole) or a stalled residual (the walk's
+    compiled run went on to the cap, a continuation took a fresh cap and its cap message blocked the
+    fallbacks: a ConvergenceError where the general path interpolates) sends the set to the general path
+    from its own start, whose spline it then is; the compiled steps are counted first."""
+    p = np.array([[0, 0], [1, 0], [2, 0.1], [1, 0.2], [0, 0.3], [1, 0.4]], float) if name == "hairpin" else _WALK28
+    assert len(p) == (6 if name == "hairpin" else 28)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        a = ss.interpolate(p)
+        b = ss.interpolate(p, backend="numpy")
+    assert a.families == b.families
+    assert a.routes[0][0] == "compiled" and a.routes[1][0] == "general: own start"
+    assert a.iterations > b.iterations  # the engine's steps, then the general path's
+    for name_ in ("rho", "ds", "theta"):
+        np.testing.assert_allclose(getattr(a, name_), getattr(b, name_), rtol=1e-9, atol=1e-12)
+    assert np.min(np.abs(a.rho)) > 1e-3

@@ -303,6 +303,9 @@ def _mixed_solve(p: np.ndarray, q: np.ndarray, h: float, sign: np.ndarray, end: 
     res = compiled_solve_mixed(q, sign, merge_ends=ends, tol=tol, maxiter=maxiter)
     if res is None or res.status == "not handled":
         return None
+    lost = _mixed_lost(q, kappa, res)
+    if lost is not None:  # the general path's own run, from its own start (the same start: under the whole cap)
+        return None, Iterate(res.u, int(res.iterations), float(res.residual), tuple(res.history), lost, restart=True)
     if not res.converged:
         return None, Iterate(res.u, int(res.iterations), float(res.residual), tuple(res.history), res.message)
     fams = np.where(clo, get_family("clothoid").key, get_family("logspiral").key).tolist()
@@ -327,6 +330,28 @@ def _mixed_solve(p: np.ndarray, q: np.ndarray, h: float, sign: np.ndarray, end: 
     return Spline(points=p, rho=rho, kappa=kap, ds=res.ds * h, theta=res.theta.copy(), multiplicity=(1,) * (n + 1),
                   families=tuple(fams), iterations=int(res.iterations), residual=float(res.residual), converged=True,
                   residual_history=tuple(res.history), constraints=tuple(rows)), None
+
+
+def _mixed_lost(q: np.ndarray, kappa: np.ndarray, res) -> Optional[str]:
+    """Where the general Newton's watch (``core.solver._watch``) would have ended the mixed run that the engine
+    did not end: its residual stalled (``solver._stalled``: the general run then fails there and its fallbacks
+    follow, where the engine's run went on to the cap and a continuation from its iterate could only take a
+    fresh cap), or its result has a radius knot collapsed to zero or a span longer than 100 chords (a pole or
+    a loop, which the watch refuses on the way).  The message, or None.  The engine takes the general
+    problem's start, so the general path's run from its own start is that run with the watch on."""
+    from .solver import COLLAPSE, LOOP_RATIO, _stalled
+
+    if _stalled(res.history):
+        return "Newton stalls (the general Newton's rule: the residual fell by less than 10 % over 12 steps)"
+    chord = np.hypot(*np.diff(q, axis=0).T)
+    mean = float(np.mean(chord))
+    small = np.flatnonzero(~kappa & ~(np.abs(res.rho) >= COLLAPSE * mean))
+    if len(small):
+        return f"the radius at knot {int(small[0])} collapses to zero"
+    long = np.flatnonzero(~(res.ds <= LOOP_RATIO * chord))
+    if len(long):
+        return f"span {int(long[0])} grows past {LOOP_RATIO:.0f} times its chord: the iteration is looping"
+    return None
 
 
 @dataclasses.dataclass(frozen=True)
