@@ -174,8 +174,63 @@ def test_restoration_on_chords_matches_the_chains_newton(fam, monkeypatch):
         assert np.max(np.abs(F._held(g, rows=False)[0])) < 1e-13
     assert np.max(np.abs(out[True].kappa - kp)) > 1e-3  # (the closure was restored by a real change)
     if fam != "mixed":
-        assert np.allclose(out[True].kappa, out[False].kappa, rtol=0, atol=1e-9)
-        assert np.allclose(out[True].L, out[False].L, rtol=0, atol=1e-9)
+        # the chains' Newton is itself reproducible only to ~5e-12 here (its turning rows are central
+        # differences of step 1e-6: a start moved by one ulp moves its result by 2e-12 to 7e-12), so the two
+        # agree to that; the first step, from the same start, to rounding (the kernel's own turning
+        # derivatives instead of the chains' differences: 1e-11 apart there, up to 9e-10 in whole fits)
+        assert np.allclose(out[True].kappa, out[False].kappa, rtol=0, atol=5e-11)
+        assert np.allclose(out[True].L, out[False].L, rtol=0, atol=5e-11)
+        g = F._Geom(kp, Lp, 0.2, [0.1, -0.3], True, families=fams)
+        res, C = F._held(g)
+        dx = -np.linalg.lstsq(C[:, 3:], res, rcond=None)[0]
+        k1, L1 = F._close_chords(kp, Lp, 0.2, np.array([0.1, -0.3]), fams, iters=1)
+        assert np.max(np.abs(dx)) > 1e-2
+        assert np.allclose(k1, (kp + dx[1:]) / (1.0 + dx[0]), rtol=0, atol=1e-13)
+        assert np.allclose(L1, Lp * (1.0 + dx[0]), rtol=0, atol=1e-13)
+
+
+def test_restoration_refuses_a_collapsed_contour(monkeypatch):
+    # the closure's equations (end point, turning 2π, κ_n = κ_0) are also met by the contour shrunk to a
+    # point (lengths → 0, |κ| → ∞): from a start far from closed the minimum-norm Newton can end there, the
+    # scale 1 + ε driven to 0.  Both restorations refuse it (a refused step of the fit), not return it
+    rng = np.random.default_rng(0)
+    n = 8
+    fams = ("lac:2",) * n
+    kap = 1.0 + 0.05 * rng.normal(size=n + 1)
+    kap[-1] = kap[0]
+    kp = kap + rng.uniform(0.1, 0.6) * rng.normal(size=n + 1)
+    Lp = np.full(n, 2 * np.pi / n) * (1 + 0.3 * rng.normal())
+    k2, L2 = F._close_chords(kp, Lp, 0.0, np.zeros(2), fams)  # (the Newton alone: collapsed)
+    assert abs(np.sum(L2)) < 1e-9 * np.sum(Lp) and np.max(np.abs(k2)) > 1e9
+    for chords in (True, False):
+        monkeypatch.setattr(F, "_CLOSED", {})
+        monkeypatch.setattr(F, "_CHORD_NEWTON", chords)
+        with pytest.raises(ValueError, match="collapsed"):
+            F._restored_from(kp, Lp, 0.0, [0.0, 0.0], True, F.Hold(), fams)
+    # a restoration from near closed is kept (the same contour scaled by 1.01: closed again nearby)
+    monkeypatch.setattr(F, "_CLOSED", {})
+    circle = F._restored_from(kap, np.full(n, 2 * np.pi / n), 0.0, [0.0, 0.0], True, F.Hold(), fams)
+    g = F._restored_from(circle.kappa + 0.01 * rng.normal(size=n + 1), circle.L * 1.01, 0.0, [0.0, 0.0], True,
+                         F.Hold(), fams)
+    assert np.max(np.abs(F._held(g, rows=False)[0])) < 1e-13 and np.all(g.L > 0)
+
+
+def test_closed_fit_with_chords_is_the_chains_fit(monkeypatch):
+    # a whole closed lac:2 fit (noisy superellipse, 200 points) with its closure restored on the chords and
+    # on the chains alone: the same spans, knots and lengths.  (The fair step's linear programs choose
+    # between near-equal steps: in some fits a difference of 1e-12 in a restoration, or one data point
+    # moved by one ulp, changes the result; this one is stable to both)
+    q, closed, _, tol = noisy_held_out(3, "superellipse", 200)
+    assert closed
+    out = {}
+    for chords in (True, False):
+        monkeypatch.setattr(F, "_CLOSED", {})
+        monkeypatch.setattr(F, "_CHORD_NEWTON", chords)
+        out[chords] = ss.fit(q, tol, kind="lac:2", closed=True)
+    a, b = out[True].spline, out[False].spline
+    assert out[True].n_spans == out[False].n_spans
+    assert np.allclose(a.ds, b.ds, rtol=0, atol=1e-9)
+    assert np.allclose(a.points, b.points, rtol=0, atol=1e-9)
 
 
 @pytest.mark.parametrize("fam", ["clothoid", "logspiral", "lac:2"])

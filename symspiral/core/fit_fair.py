@@ -481,14 +481,22 @@ def _apply(cur: _Curve, x, q, backend) -> _Curve:
                   cur.families)
 
 
-def _restored(geom: _Geom) -> _Geom:
+def _restored(geom: _Geom, length: Optional[float] = None) -> _Geom:
     """``geom`` with a closed contour's closure and its held end conditions restored (:func:`_close`);
-    ValueError where they are not, to 1e-12."""
+    ValueError where they are not, to 1e-12, or where the restored curve collapsed: a span's length not
+    positive, or the whole length not within a factor 2 of ``length`` (default ``geom``'s own; the
+    closure's equations are also met by a contour shrunk to a point, every |κ| ~ 1e19, where a Newton
+    step's scale drives 1 + ε to 0)."""
     if geom.closed or geom.hold.any:
+        if length is None:
+            length = float(np.sum(geom.L))
         geom = _close(geom)
         res, _ = _held(geom, rows=False)
         if len(res) and not np.max(np.abs(res)) < 1e-12:
             raise ValueError("the closure or the held end conditions were not restored")
+        total = float(np.sum(geom.L))
+        if not (np.all(geom.L > 0.0) and 0.5 * length <= total <= 2.0 * length):
+            raise ValueError("the restoration collapsed the curve (its length %.3g, given %.3g)" % (total, length))
     return geom
 
 
@@ -506,8 +514,9 @@ def _restored_from(kappa, L, theta0: float, p0, closed: bool, hold: "Hold", fami
     hit = _CLOSED.get(key)
     if hit is not None:
         return hit
+    length = float(np.sum(L))
     kappa, L = _close_chords(kappa, L, float(theta0), p0, families)
-    geom = _restored(_Geom(kappa, L, theta0, p0, closed, hold, families))
+    geom = _restored(_Geom(kappa, L, theta0, p0, closed, hold, families), length)
     _keep_closed(key, geom)
     return geom
 
@@ -544,6 +553,8 @@ def _close_chords(kappa, L, theta0: float, p0, families, iters: int = 24):
                 res_, jac = out["residual"], out["jacobian"]
                 z[:, idx], phi[idx] = res_[:2], res_[2]
                 dz[:, :, idx], dphi[:, idx] = jac[:2, :2], jac[2, :2]
+            for f, (_, idx) in zip(dict.fromkeys(families), groups):  # (the chains' rows: see below)
+                dphi[0, idx], dphi[1, idx] = _heading_differences(f, a[idx], b[idx], L[idx])
         theta = theta0 + np.concatenate([[0.0], np.cumsum(phi)])
         c, s = np.cos(theta[:-1]), np.sin(theta[:-1])
         steps = np.stack([c * z[0] - s * z[1], s * z[0] + c * z[1]], axis=1)
@@ -573,6 +584,20 @@ def _close_chords(kappa, L, theta0: float, p0, families, iters: int = 24):
         eps = float(dx[0])
         kappa, L = (kappa + dx[1:]) / (1.0 + eps), L * (1.0 + eps)
     return kappa, L
+
+
+def _heading_differences(fam: str, a, b, L):
+    """∂φ/∂a and ∂φ/∂b of spans of family ``fam`` (heading change φ, end values a, b, lengths L) by the
+    central differences :func:`family_rows` takes (the same steps, the same arithmetic): the closure rows
+    of :func:`_close_chords` then those of the chains' Newton (:func:`_close`) to rounding."""
+    from .fit_points import span_headings
+
+    one = np.ones(len(L))
+    ha, hb = 1e-6 * np.maximum(np.abs(a), 1e-8), 1e-6 * np.maximum(np.abs(b), 1e-8)
+    da = (span_headings(fam, one, a + ha, b, L) - span_headings(fam, one, a - ha, b, L)) / (2 * ha)
+    db = (span_headings(fam, one, a, b + hb, L) - span_headings(fam, one, a, b - hb, L)) / (2 * hb)
+    return da, db
+
 
 
 def _keep_closed(key, geom) -> None:
