@@ -161,6 +161,7 @@ def test_restoration_on_chords_matches_the_chains_newton(fam, monkeypatch):
     kap, L = 1.0 + 0.05 * rng.normal(size=n + 1), np.full(n, 2 * np.pi / n)
     kap[-1] = kap[0]
     monkeypatch.setattr(F, "_CLOSED", {})
+    monkeypatch.setattr(F, "_CHORD_NEWTON", True)  # (off in fits; "mixed" restored by the chords alone)
     circle = F._restored_from(kap, L, 0.2, [0.1, -0.3], True, F.Hold(), fams)
     assert np.max(np.abs(F._held(circle, rows=False)[0])) < 1e-13
     kp, Lp = circle.kappa + 0.08 * rng.normal(size=n + 1), circle.L * 1.02

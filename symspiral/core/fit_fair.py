@@ -52,9 +52,9 @@ after three stalled steps, or when dividing spans did not lower that optimum; th
 counts programs by their size (rows × columns), never by the clock, so its result does not depend on
 the machine.  A closed contour
 keeps its closure as linear equalities (end point, turning, curvature), restored to round-off by
-minimum-norm Newton steps after every step (spans of other families than the clothoid: on the spans'
-chords and turnings with their kernels' own derivatives first, :func:`_close_chords`, then finished on the
-chain); so does an open curve its held end conditions (:class:`Hold`: given end tangents, end curvatures
+minimum-norm Newton steps after every step, on the chain (:func:`_close`; a faster restoration of a closed
+contour of other families than the clothoid on the spans' chords, :func:`_close_chords`, is kept behind
+:data:`_CHORD_NEWTON`, off: see :func:`_restored_from`); so does an open curve its held end conditions (:class:`Hold`: given end tangents, end curvatures
 of a G2 join, end points pinned at corners).
 
 Spans of another family are chained with their own kernels (:func:`chain`) and linearised by
@@ -501,10 +501,20 @@ def _restored(geom: _Geom, length: Optional[float] = None) -> _Geom:
 
 
 def _restored_from(kappa, L, theta0: float, p0, closed: bool, hold: "Hold", families) -> _Geom:
-    """:func:`_restored` of the curve (κ, L, θ_0, p_0): a closed contour with spans of another family than
-    the clothoid (and no held end conditions) is first restored on its spans' chords alone
-    (:func:`_close_chords`), then chained once and finished by :func:`_restored` (to round-off in the
-    chain's own arithmetic, most often with no iteration left); any other curve as before."""
+    """:func:`_restored` of the curve (κ, L, θ_0, p_0).  With :data:`_CHORD_NEWTON` set, a closed contour
+    with spans of another family than the clothoid (and no held end conditions) is first restored on its
+    spans' chords alone (:func:`_close_chords`, no point table: 0.72 × the CPU of the noisy 600-point
+    ``lac:2`` superellipse's fit), then chained once and finished by :func:`_restored` (to round-off in the
+    chain's own arithmetic, most often with no iteration left).
+
+    It is off: the two Newtons take the same steps to rounding (the same rows, the chains' central
+    differences for the turning), but the chains' Newton is itself reproducible only to ~1e-11 relative
+    (its start moved by one ulp moves its result by 2e-12 to 7e-12 in a 9-span contour: those differences'
+    rounding), and the fair step's linear programs choose between near-equal steps on such differences.
+    In 36 noisy closed superellipse fits (seeds 21–32 of ``tests/test_fit_heldout.noisy_held_out``;
+    ``lac:2`` 500 points, ``logspiral`` 400, ``profile`` 300) the extrema were the same in all, but two
+    ``lac:2`` fits had more spans (28 → 42, 31 → 44) and none fewer: 1032 spans against 1005, while the
+    chains' Newton with a data point moved by one ulp kept all 36 fits' spans."""
     families = tuple(families)
     if not (_CHORD_NEWTON and closed and not hold.any and any(f != "clothoid" for f in families)):
         return _restored(_Geom(kappa, L, theta0, p0, closed, hold, families))
@@ -531,7 +541,9 @@ def _close_chords(kappa, L, theta0: float, p0, families, iters: int = 24):
     P_n by R(θ_{i−1}) ∂z_{i−1}/∂b + ∂φ_{i−1}/∂b R⊥(P_n − P_i) through span i − 1 and by
     R(θ_i) ∂z_i/∂a + ∂φ_i/∂a R⊥(P_n − P_{i+1}) through span i (the rest of the curve turned about that span's
     end; ∂a/∂κ = −a² for a radius), the turning by ∂φ_{i−1}/∂b + ∂φ_i/∂a: the closure rows of
-    :func:`family_rows`, with the kernel's own derivatives.  Returns (κ, L) (converged or not: the caller
+    :func:`family_rows`, the chords' derivatives the kernel's own (the point table's to rounding), the
+    turning's the chains' central differences (:func:`_heading_differences`: the kernel's exact ones differ
+    from those by ~1e-10 relative, and moved the converged point by up to 9e-10).  Returns (κ, L) (converged or not: the caller
     finishes on the chain); ValueError where a span leaves its family."""
     from ..codegen.kernels import family_kernels
     from ..families import curvature_mask
@@ -647,7 +659,7 @@ def _close(geom: _Geom, iters: int = 6) -> _Geom:
 
 
 _CLOSED: dict = {}  # restorations of curves of other families than the clothoid (:func:`_close`), recent ones
-_CHORD_NEWTON = True  # a closed contour of other families restored on its chords first (False: on its chains)
+_CHORD_NEWTON = False  # True: a closed contour of other families restored on its chords first (see _restored_from)
 
 
 def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float, work=None, eq=None):
