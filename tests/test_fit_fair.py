@@ -219,8 +219,10 @@ def test_restoration_refuses_a_collapsed_contour(monkeypatch):
 def test_closed_fit_with_chords_is_the_chains_fit(monkeypatch):
     # a whole closed lac:2 fit (noisy superellipse, 200 points) with its closure restored on the chords and
     # on the chains alone: the same spans, knots and lengths.  (The fair step's linear programs choose
-    # between near-equal steps: in some fits a difference of 1e-12 in a restoration, or one data point
-    # moved by one ulp, changes the result; this one is stable to both)
+    # between near-equal steps: in some 500-point fits a difference of 1e-12 in a restoration, or one data
+    # point moved by one ulp, changes the spans (benchmarks/results/fit_families.md), which is why the
+    # chords' restoration is off in fits; this fit is stable to both, so it checks that the flag's path
+    # runs a whole fit to the chains' result, not the rounding-level agreement tested above)
     q, closed, _, tol = noisy_held_out(3, "superellipse", 200)
     assert closed
     out = {}
