@@ -54,8 +54,8 @@ the machine.  A closed contour
 keeps its closure as linear equalities (end point, turning, curvature), restored to round-off by
 minimum-norm Newton steps after every step, on the chain (:func:`_close`; a faster restoration of a closed
 contour of other families than the clothoid on the spans' chords, :func:`_close_chords`, is kept behind
-:data:`_CHORD_NEWTON`, off: see :func:`_restored_from`); so does an open curve its held end conditions (:class:`Hold`: given end tangents, end curvatures
-of a G2 join, end points pinned at corners).
+:data:`_CHORD_NEWTON`, off: see :func:`_restored_from`); so does an open curve its held end conditions
+(:class:`Hold`: given end tangents, end curvatures of a G2 join, end points pinned at corners).
 
 Spans of another family are chained with their own kernels (:func:`chain`) and linearised by
 :func:`family_rows` (the kernel's derivatives on a knot's two spans, the rest of the curve moved
@@ -496,7 +496,7 @@ def _restored(geom: _Geom, length: Optional[float] = None) -> _Geom:
             raise ValueError("the closure or the held end conditions were not restored")
         total = float(np.sum(geom.L))
         if not (np.all(geom.L > 0.0) and 0.5 * length <= total <= 2.0 * length):
-            raise ValueError("the restoration collapsed the curve (its length %.3g, given %.3g)" % (total, length))
+            raise ValueError(f"the restoration collapsed the curve (its length {total:.3g}, given {length:.3g})")
     return geom
 
 
@@ -543,8 +543,8 @@ def _close_chords(kappa, L, theta0: float, p0, families, iters: int = 24):
     end; ∂a/∂κ = −a² for a radius), the turning by ∂φ_{i−1}/∂b + ∂φ_i/∂a: the closure rows of
     :func:`family_rows`, the chords' derivatives the kernel's own (the point table's to rounding), the
     turning's the chains' central differences (:func:`_heading_differences`: the kernel's exact ones differ
-    from those by ~1e-10 relative, and moved the converged point by up to 9e-10).  Returns (κ, L) (converged or not: the caller
-    finishes on the chain); ValueError where a span leaves its family."""
+    from those by ~1e-10 relative, and moved the converged point by up to 9e-10).  Returns (κ, L)
+    (converged or not: the caller finishes on the chain); ValueError where a span leaves its family."""
     from ..codegen.kernels import family_kernels
     from ..families import curvature_mask
 
@@ -609,7 +609,6 @@ def _heading_differences(fam: str, a, b, L):
     da = (span_headings(fam, one, a + ha, b, L) - span_headings(fam, one, a - ha, b, L)) / (2 * ha)
     db = (span_headings(fam, one, a, b + hb, L) - span_headings(fam, one, a, b - hb, L)) / (2 * hb)
     return da, db
-
 
 
 def _keep_closed(key, geom) -> None:
