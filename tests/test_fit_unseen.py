@@ -8,7 +8,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 import symspiral as ss
-from symspiral.core.fit import corner_points, noise_dominated
+from symspiral.core.fit import _why_not_within, corner_points, noise_sigma
 from symspiral.errors import ConvergenceError, InputError
 
 
@@ -56,9 +56,9 @@ def naca2412(m: int) -> np.ndarray:
 def test_sparse_exact_samples_are_interpolated_not_refused_as_noise(tol):
     """60 exact points of a 7-lobed contour: a clothoid fit within 1e-3 or 1e-4 of the size passes through
     56-60 of them (over a third), which the fit once refused as "tol below the noise"; the data have no
-    noise (their third differences grow 8× at twice the step), so the spline within tol is returned."""
+    noise: their third differences grow with the stride), so the spline within tol is returned."""
     q = rose(60)
-    assert not noise_dominated(q, True)
+    assert noise_sigma(q, True) == 0
     res = ss.fit(q, tol, kind="clothoid", closed=True)
     assert res.max_distance <= tol and brute(res.spline, q, True) <= tol * (1 + 1e-6)
     assert res.n_spans > 60 / 3
@@ -71,20 +71,98 @@ def test_tol_below_the_noise_is_still_refused(rel):
     q = np.c_[x, np.sin(x)]
     sig = rel * float(np.hypot(*np.ptp(q, axis=0)))
     q = q + np.random.default_rng(600).normal(0, sig, q.shape)
-    assert noise_dominated(q, False)
+    assert noise_sigma(q, False) == pytest.approx(sig, rel=0.2)
     with pytest.raises(ConvergenceError, match="noise") as e:
         ss.fit(q, 0.3 * sig, kind="clothoid")
     res = e.value.result
     assert res is not None and f"{res.max_distance:.3g}" in str(e.value)
 
 
-def test_noise_dominated_reads_the_third_differences():
-    """The ratio of |Δ³|² at steps 2 and 1: about 64 on a curve (Δ³ ~ h³), about 1 on noise."""
+def test_noise_sigma_reads_the_third_differences():
+    """Δ³ of a curve grows with the stride, Δ³ of noise does not: a cosine's noise is 0 (below 1e-7 of its
+    size), the same with noise σ = 1e-4 reads σ within 20 %."""
     a = np.linspace(0, 3, 400)
     q = np.c_[a, np.cos(a)]
-    assert not noise_dominated(q, False)
+    assert noise_sigma(q, False) < 1e-7
     noisy = q + np.random.default_rng(1).normal(0, 1e-4, q.shape)
-    assert noise_dominated(noisy, False)
+    assert noise_sigma(noisy, False) == pytest.approx(1e-4, rel=0.2)
+
+
+def polar(m: int, k: int = 9, a: float = 1 / 3, jitter: float = 0.0, seed: int = 0) -> np.ndarray:
+    """m points of r = 1 + a cos(k t), at t evenly spaced or moved by up to ``jitter`` of the step."""
+    t = np.linspace(0, 2 * np.pi, m, endpoint=False)
+    if jitter:
+        t = t + np.random.default_rng(seed).uniform(-jitter, jitter, m) * (2 * np.pi / m)
+    r = 1 + a * np.cos(k * t)
+    return np.c_[r * np.cos(t), r * np.sin(t)]
+
+
+@pytest.mark.parametrize("m, sig", [(400, 1e-4), (800, 2e-5)])
+def test_noise_below_the_curves_own_differences_is_read(m, sig):
+    """Dense samples of a 9-lobed contour with noise below the curve's own Δ³ (h³ c‴ about 1e-3 at 400
+    points): the stride ratio of |Δ³|² stays 30-47 there, which once read them as exact; the noise read
+    from four strides is within a factor 1.5 of the σ added."""
+    q = polar(m) + np.random.default_rng(m).normal(0, sig, (m, 2))
+    assert sig / 1.5 < noise_sigma(q, True) < 1.5 * sig
+
+
+def test_dense_noisy_contour_below_the_noise_is_refused():
+    """400 points of the contour with σ = 1e-4 fitted within 3e-5: a spline within it interpolates nearly
+    every point and has some 140 curvature extrema (the curve has 18): refused, the fit attached."""
+    q = polar(400) + np.random.default_rng(7).normal(0, 1e-4, (400, 2))
+    with pytest.raises(ConvergenceError, match="below the noise") as e:
+        ss.fit(q, 3e-5, kind="clothoid", closed=True)
+    assert e.value.result is not None and e.value.result.max_distance <= 3e-5
+
+
+@pytest.mark.parametrize("q", [polar(200), polar(60, 7, 0.25), polar(37), polar(25), polar(43, 12, 0.25)]
+                         + [polar(m, 7, 0.25, jitter=j) for m in (100, 200) for j in (0.05, 0.2, 0.45)]
+                         + [polar(200, jitter=j) for j in (0.05, 0.2, 0.45)],
+                         ids=["200", "rose60", "37", "25", "cos12_43"] + [f"rose{m}_j{j}" for m in (100, 200)
+                                                                          for j in (0.05, 0.2, 0.45)]
+                         + [f"200_j{j}" for j in (0.05, 0.2, 0.45)])
+def test_exact_samples_show_no_noise(q):
+    """Exact samples, sparse (a few points a lobe) or unevenly spaced (5-45 % of the step): no noise read
+    (below 1e-6 of the size; unevenly spaced points move along the curve, not off it)."""
+    assert noise_sigma(q, True) < 1e-6
+
+
+@pytest.mark.parametrize("m, k, a", [(25, 9, 1 / 3), (37, 9, 1 / 3), (43, 12, 0.25)])
+def test_sparse_exact_samples_fit_at_a_coarse_tol(m, k, a):
+    """A few exact points a lobe at tol = 0.03: once refused as noise while tol = 0.01 fitted; the fit is
+    returned, within tol, with the curve's own 2k curvature extrema."""
+    q = polar(m, k, a)
+    res = ss.fit(q, 0.03, kind="clothoid", closed=True)
+    assert res.max_distance <= 0.03 and brute(res.spline, q, True) <= 0.03 * (1 + 1e-6)
+    assert res.fairness["extrema"] == 2 * k
+
+
+def test_unevenly_spaced_exact_samples_are_fitted():
+    q = polar(200, jitter=0.45)
+    res = ss.fit(q, 1e-4, kind="clothoid", closed=True)
+    assert res.max_distance <= 1e-4 and brute(res.spline, q, True) <= 1e-4 * (1 + 1e-6)
+
+
+@pytest.mark.parametrize("at", [1, 39])
+def test_corner_next_to_an_end_is_found(at):
+    """A 90° polyline of 41 points with its corner at point 1 or 39: the end turns are no neighbours of
+    themselves (once the clipped neighbours hid a corner there)."""
+    x = np.arange(41, dtype=float)
+    q = np.c_[np.minimum(x, at), np.maximum(x - at, 0)] * 0.1
+    got, deg = corner_points(q, False)
+    assert got.tolist() == [at] and deg[0] == pytest.approx(90)
+
+
+def test_noise_is_not_offered_as_corners():
+    """A noisy sine (σ = 1e-4 of its size, 3,000 points) turns by more than 25° at points where the noise
+    is larger than the spacing; the failed fit's advice names no corners there."""
+    x = np.linspace(0, 6, 3000)
+    q = np.c_[x, np.sin(x)]
+    sig = 1e-4 * float(np.hypot(*np.ptp(q, axis=0)))
+    q = q + np.random.default_rng(5).normal(0, sig, q.shape)
+    assert len(corner_points(q, False)[0]) > 0  # (the premise: the noise turns the chords)
+    hint = _why_not_within(q, 10 * sig, "lac:2", False, 2000)
+    assert "corners" not in hint and "noise" not in hint
 
 
 def test_airfoil_corner_is_named_and_the_advice_works():

@@ -65,6 +65,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import warnings
 from dataclasses import dataclass, field
 from typing import Callable, Optional
 
@@ -670,8 +671,16 @@ def corner_points(q: np.ndarray, closed: bool, min_turn: float = 25.0, ratio: fl
         return np.zeros(0, int), np.zeros(0)
     off = np.r_[-5:-1, 2:6]
     near = np.arange(n)[:, None] + off[None, :]
-    near = near % n if closed else np.clip(near, 0, n - 1)
-    hit = np.flatnonzero((turn >= np.radians(min_turn)) & (turn > ratio * np.median(turn[near], axis=1)))
+    if closed:
+        around = turn[near % n]
+    else:  # (neighbours past the ends left out: an end turn is no neighbour of itself)
+        inside = (near >= 0) & (near < n)
+        around = np.where(inside, turn[np.clip(near, 0, n - 1)], np.nan)
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        med = np.nanmedian(around, axis=1)
+    med = np.where(np.isnan(med), 0.0, med)
+    hit = np.flatnonzero((turn >= np.radians(min_turn)) & (turn > ratio * med))
     at, deg = (hit + 1) % len(p), np.degrees(turn[hit])
     order = np.argsort(at)
     at, deg = at[order], deg[order]
@@ -693,9 +702,12 @@ def _why_not_within(qf: np.ndarray, tol_f: float, kind: str, closed: bool, free:
     a radius family cannot turn through, or neither."""
     from . import fit_grow as G
 
-    if G.noisy_for(qf, tol_f, free, closed) and noise_dominated(qf, closed):
+    sigma = noise_sigma(qf, closed)
+    if G.noisy_for(qf, tol_f, free, closed, sigma=sigma):
         return "tol appears to be below the data's noise: raise it"
-    at, deg = corner_points(qf, closed)
+    chord = float(np.median(np.hypot(*np.diff(qf, axis=0).T)))
+    noisy = sigma * np.sqrt(2.0 * np.log(max(len(qf), 2))) > 0.1 * chord  # (noise turns the chords too)
+    at, deg = (np.zeros(0, int), np.zeros(0)) if noisy else corner_points(qf, closed)
     if len(at):
         shown = ", ".join(f"{int(i)} ({d:.0f}°)" for i, d in zip(at[:6], deg[:6]))
         more = f" and {len(at) - 6} more" if len(at) > 6 else ""
@@ -853,8 +865,8 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
     ConvergenceError
         ``tol`` not reached within ``max_spans`` spans, or ``tol`` below the data's noise (more than 2 % of
         the points over ``tol`` of the smooth fit, or a spline within it would interpolate more than a third
-        of the points and follow the noise: :func:`noise_dominated`); where the data turn sharply (an
-        airfoil's trailing edge) the message names those points as ``corners=`` to give.  A few points
+        of the points and follow the noise: ``tol`` below σ √(2 ln m′), σ from :func:`noise_sigma`);
+        where the data turn sharply (an airfoil's trailing edge) the message names those points as ``corners=`` to give.  A few points
         over ``tol`` get knots near them instead
         (``FitResult.local_knots``; the curve then bends towards them).  The message gives the
         best spline's measured largest distance; ``err.result`` is that fit (``err.result.spline``).
@@ -1243,27 +1255,100 @@ def _follows_noise(g, qf: np.ndarray, tol_f: float, closed: bool) -> bool:
 
     m = len(qf)
     return bool(m >= 20 and len(g.idx) > m / 3 and g.extrema > len(g.idx) / 3
-                and G.noisy_for(qf, tol_f, m - len(g.idx), closed) and noise_dominated(qf, closed))
+                and G.noisy_for(qf, tol_f, m - len(g.idx), closed, sigma=noise_sigma(qf, closed)))
 
 
-def noise_dominated(q: np.ndarray, closed: bool, ratio: float = 8.0) -> bool:
-    """Whether the data's third differences are those of noise rather than of the curve.
+def _third_differences(p: np.ndarray, step: int, closed: bool, normal: bool) -> Optional[float]:
+    """Median over the data of the squared third difference of the points ``step`` apart
+    (p[i], p[i+s], p[i+2s], p[i+3s]).  ``normal``: in the frame of the middle chord (x along it, y normal
+    to it), the third divided difference of y over x, scaled to the uniform stencil (-1, 3, -3, 1): h̄³ y‴
+    of the curve (h̄ a third of the stencil's x extent), however unevenly the points are spaced along it,
+    and for noise of σ normal to the curve the variance 20 σ² (the weights renormalised to Σ w² = 20);
+    None where fewer than half the stencils have x increasing (a curve sampled a few points a lobe, or
+    noise larger than the spacing).  Else the squared length of p[i+3s] - 3 p[i+2s] + 3 p[i+s] - p[i]."""
+    n = len(p)
+    cnt = n if closed else n - 3 * step
+    if cnt < 4:
+        return None
+    i = np.arange(cnt)
+    a, b, c, e = (p[(i + k * step) % n] for k in range(4))
+    if not normal:
+        d3 = e - 3 * c + 3 * b - a
+        return float(np.median(np.einsum("ij,ij->i", d3, d3)))
+    o, t = 0.5 * (b + c), c - b
+    ln = np.hypot(t[:, 0], t[:, 1])
+    ok = ln > 0
+    t = t / np.where(ok, ln, 1.0)[:, None]
+    x = np.stack([np.einsum("ij,ij->i", P - o, t) for P in (a, b, c, e)], axis=1)
+    y = np.stack([t[:, 0] * (P - o)[:, 1] - t[:, 1] * (P - o)[:, 0] for P in (a, b, c, e)], axis=1)
+    hb = (x[:, 3] - x[:, 0]) / 3
+    ok &= np.all(np.diff(x, axis=1) > 0.2 * hb[:, None], axis=1)  # (increasing, no two nearly equal)
+    if ok.sum() < max(4, cnt / 2):
+        return None
+    x, y, hb = x[ok], y[ok], hb[ok]
+    w = np.ones_like(x)
+    for k in range(4):
+        for j in range(4):
+            if j != k:
+                w[:, k] /= (x[:, k] - x[:, j]) / hb
+    w *= 6.0  # (uniform spacing: -1, 3, -3, 1)
+    d = np.einsum("ij,ij->i", w, y) * np.sqrt(20.0 / np.einsum("ij,ij->i", w, w))
+    return float(np.median(d * d))
 
-    Δ³ of a smooth curve sampled at a step h is h³ c‴ + O(h⁴): taken on every second point it grows 8×,
-    its square 64×.  Δ³ of independent noise has the same variance (20σ² per coordinate) at any stride.
-    The ratio of the medians of |Δ³|² on every second point and on every point is so near 64 on samples
-    of a curve (however sparse: 22-64 on 45-600 points of r = 1 + cos(k t)/4, k = 6-9) and near 1 on
-    noisy data (0.85-1.15 at σ = 1e-4-1e-2 of the size, 150-2,000 points of a sine); the data are
-    noise-dominated below the geometric middle, ``ratio`` = 8."""
+
+def _stride_noise(L: tuple, eps: float) -> Optional[float]:
+    """The noise's share N of the medians L = (L1, L2, L4, L8) of |Δ³|² at strides 1, 2, 4, 8 (L8 None
+    where not measured), or None where they follow neither model.  Δ³ of a curve sampled at a step h is
+    h³ c‴ + O(h⁴) (its square grows 64× per doubled stride), Δ³ of independent noise has the same variance
+    at every stride: L_s ≈ C_s + N.  The curve's growth is measured, not the ideal 64: a wave of ω per
+    unit of the stride-1 step has Δ³ of (2 sin(ω s/2))³ at stride s, so its square grows by
+    64 cos⁶(ω s/2) from stride s to 2s, less at 2 → 4 than at 1 → 2 (62× then 56× at 44 points a
+    wave).  Growing (L1 < L2 < L4, L4 - L2 ≥ 8 (L2 - L1)): cos ω from (L4 - N)/(L2 - N), the growth
+    1 → 2 from it, C_1 = (L2 - N)/g12 and N = L1 - C_1, to a fixed point from N = 0.  Flat (L2 within
+    ``eps`` of L1, no later stride's L below the one before by more than ``eps``): noise to stride 2 at
+    least, N = L1.  Neither (a curve sampled so sparsely that its differences do not grow: a few points a
+    lobe): None, no noise claimed."""
+    L1, L2, L4, L8 = L
+    if L1 is None or L2 is None or L4 is None or not L1 > 0:
+        return None
+    if abs(L2 / L1 - 1) <= eps and L4 >= (1 - eps) * L2 and (L8 is None or L8 >= (1 - eps) * L4):
+        return L1
+    if not (L1 < L2 < L4 and L4 - L2 >= 8 * (L2 - L1)):
+        return None
+    N = 0.0
+    for _ in range(30):  # (a fixed point: the noise's share out of each stride's L, the growth re-read)
+        c2 = min(1.0, ((L4 - N) / (L2 - N) / 64.0) ** (1 / 6))  # cos ωh at stride 2 (see above)
+        g12 = 64.0 * ((1 + c2) / 2) ** 3  # (2 cos(ωh/2))⁶ from stride 1 to 2
+        new = min(max(0.0, L1 - (L2 - N) / g12), 0.99 * L1)
+        if abs(new - N) <= 1e-6 * L1:
+            break
+        N = new
+    return new
+
+
+def noise_sigma(q: np.ndarray, closed: bool, eps: float = 0.25) -> float:
+    """The standard deviation σ of the data's noise (per coordinate), 0 where the data show none.
+
+    From third differences at strides 1, 2, 4 and 8 (:func:`_stride_noise`), taken normal to the curve in
+    each stencil's own frame (:func:`_third_differences`: exact samples of a curve, however unevenly spaced,
+    are on it), whose squares' median is 0.4549 × 20 σ² for noise (Var Δ³ε = (1 + 9 + 9 + 1) σ², 0.4549
+    the median of χ²₁).  Where the noise is larger than the point spacing (the stencils' chords point
+    anywhere), the lengths of the plain differences where they are flat: median 2 ln 2 × 20 σ² for isotropic
+    noise (χ²₂).  Sparse samples whose differences follow neither model: 0.  Measured: 400 points of
+    r = 1 + cos(9t)/3 with σ = 1e-4 give about 0.8e-4, 800 points with σ = 2e-5 about 2.7e-5; exact
+    samples (25-600 points, evenly or unevenly spaced) 0 or below 1e-5 of the size."""
     p = np.asarray(q, float)
-
-    def level(step: int) -> float:
-        x = p[::step]
-        d3 = np.diff(np.vstack([x, x[:3]]) if closed else x, n=3, axis=0)
-        return float(np.median(np.einsum("ij,ij->i", d3, d3))) if len(d3) else 0.0
-
-    fine, coarse = level(1), level(2)
-    return bool(fine > 0 and coarse < ratio * fine)
+    strides = (1, 2, 4, 8)
+    L = tuple(_third_differences(p, s, closed, True) for s in strides)
+    n_ = _stride_noise(L, eps)
+    if n_ is not None:
+        return float(np.sqrt(n_ / (0.4549 * 20.0)))
+    if L[0] is not None:
+        return 0.0
+    L = tuple(_third_differences(p, s, closed, False) for s in strides)
+    if L[0] is not None and L[0] > 0 and _stride_noise(L, eps) == L[0]:  # (flat: noise to stride 2 at least)
+        return float(np.sqrt(L[0] / (2 * np.log(2.0) * 20.0)))
+    return 0.0
 
 
 def _fair_step(g, q, qf, frame, tol, tol_f, key, gkey, closed, end_tangents, backend, passes, progress, ends=None,

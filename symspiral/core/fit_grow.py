@@ -641,17 +641,20 @@ def noise_level(q, closed: bool) -> float:
     return float(np.sqrt(np.median(d3.ravel() ** 2) / (0.4549 * 20.0)))
 
 
-def noisy_for(q, tol: float, free: int, closed: bool) -> bool:
+def noisy_for(q, tol: float, free: int, closed: bool, sigma: Optional[float] = None) -> bool:
     """Whether noise makes the interpolants of raw data points over ``tol`` (the prediction
     :func:`symspiral.fit` orders its candidates by): ``tol`` below σ √(2 ln ``free``), σ the noise level
     (:func:`noise_level`), ``free`` the points that are not knots.  Such a point is off an interpolant of
     raw points by its own noise, independent of the knots', plus the interpolant's share of theirs; the
     largest of ``free`` independent normal offsets of variance σ² is near σ √(2 ln free) (the extreme of
     a normal sample), and with the interpolant's share added it exceeds that with high probability.  A
-    prediction, not a bound: where it fails, the smoothed data's fit, within tol, stands."""
+    prediction, not a bound: where it fails, the smoothed data's fit, within tol, stands.  ``sigma``: a
+    noise level given (:func:`symspiral.core.fit.noise_sigma`, which tells the curve's own differences
+    from noise), else :func:`noise_level`."""
     if free < 2:
         return False
-    sigma = noise_level(q, closed)
+    if sigma is None:
+        sigma = noise_level(q, closed)
     return bool(sigma > 0 and tol < sigma * np.sqrt(2.0 * np.log(free)))
 
 
