@@ -1305,13 +1305,13 @@ def _stride_noise(L: tuple, eps: float) -> Optional[float]:
     64 cos⁶(ω s/2) from stride s to 2s, less at 2 → 4 than at 1 → 2 (62× then 56× at 44 points a
     wave).  Growing (L1 < L2 < L4, L4 - L2 ≥ 8 (L2 - L1)): cos ω from (L4 - N)/(L2 - N), the growth
     1 → 2 from it, C_1 = (L2 - N)/g12 and N = L1 - C_1, to a fixed point from N = 0.  Flat (L2 within
-    ``eps`` of L1, no later stride's L below the one before by more than ``eps``): noise to stride 2 at
-    least, N = L1.  Neither (a curve sampled so sparsely that its differences do not grow: a few points a
-    lobe): None, no noise claimed."""
+    ``eps`` of L1, no later stride's L below half the one before: the medians of a few hundred points
+    scatter by some 20 %): noise to stride 2 at least, N = L1.  Neither (a curve sampled so sparsely that
+    its differences do not grow: a few points a lobe): None, no noise claimed."""
     L1, L2, L4, L8 = L
     if L1 is None or L2 is None or L4 is None or not L1 > 0:
         return None
-    if abs(L2 / L1 - 1) <= eps and L4 >= (1 - eps) * L2 and (L8 is None or L8 >= (1 - eps) * L4):
+    if abs(L2 / L1 - 1) <= eps and L4 >= L2 / 2 and (L8 is None or L8 >= L4 / 2):
         return L1
     if not (L1 < L2 < L4 and L4 - L2 >= 8 * (L2 - L1)):
         return None
