@@ -127,6 +127,13 @@ def test_exact_samples_show_no_noise(q):
     assert noise_sigma(q, True) < 1e-6
 
 
+@pytest.mark.parametrize("k, a", [(9, 1 / 3), (12, 0.25), (7, 0.25)])
+def test_sparse_exact_samples_show_no_noise(k, a):
+    """20-60 exact points of 7-12 lobes (2-8 points a lobe): their differences neither grow with the stride
+    nor stay flat: no noise claimed."""
+    assert all(noise_sigma(polar(m, k, a), True) == 0 for m in range(20, 61))
+
+
 @pytest.mark.parametrize("m, k, a", [(25, 9, 1 / 3), (37, 9, 1 / 3), (43, 12, 0.25)])
 def test_sparse_exact_samples_fit_at_a_coarse_tol(m, k, a):
     """A few exact points a lobe at tol = 0.03: once refused as noise while tol = 0.01 fitted; the fit is

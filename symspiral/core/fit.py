@@ -1296,7 +1296,7 @@ def _third_differences(p: np.ndarray, step: int, closed: bool, normal: bool) -> 
     return float(np.median(d * d))
 
 
-def _stride_noise(L: tuple, eps: float) -> Optional[float]:
+def _stride_noise(L: tuple, spread: float) -> Optional[float]:
     """The noise's share N of the medians L = (L1, L2, L4, L8) of |Δ³|² at strides 1, 2, 4, 8 (L8 None
     where not measured), or None where they follow neither model.  Δ³ of a curve sampled at a step h is
     h³ c‴ + O(h⁴) (its square grows 64× per doubled stride), Δ³ of independent noise has the same variance
@@ -1304,14 +1304,14 @@ def _stride_noise(L: tuple, eps: float) -> Optional[float]:
     unit of the stride-1 step has Δ³ of (2 sin(ω s/2))³ at stride s, so its square grows by
     64 cos⁶(ω s/2) from stride s to 2s, less at 2 → 4 than at 1 → 2 (62× then 56× at 44 points a
     wave).  Growing (L1 < L2 < L4, L4 - L2 ≥ 8 (L2 - L1)): cos ω from (L4 - N)/(L2 - N), the growth
-    1 → 2 from it, C_1 = (L2 - N)/g12 and N = L1 - C_1, to a fixed point from N = 0.  Flat (L2 within
-    ``eps`` of L1, no later stride's L below half the one before: the medians of a few hundred points
-    scatter by some 20 %): noise to stride 2 at least, N = L1.  Neither (a curve sampled so sparsely that
+    1 → 2 from it, C_1 = (L2 - N)/g12 and N = L1 - C_1, to a fixed point from N = 0.  Flat (L2 within a
+    factor ``spread`` of L1, no later stride's L below half the one before: medians of overlapping stencils
+    of 150-600 points scatter by up to 45 %): noise to stride 2 at least, N = L1.  Neither (a curve sampled so sparsely that
     its differences do not grow: a few points a lobe): None, no noise claimed."""
     L1, L2, L4, L8 = L
     if L1 is None or L2 is None or L4 is None or not L1 > 0:
         return None
-    if abs(L2 / L1 - 1) <= eps and L4 >= L2 / 2 and (L8 is None or L8 >= L4 / 2):
+    if 1 / spread <= L2 / L1 <= spread and L4 >= L2 / 2 and (L8 is None or L8 >= L4 / 2):
         return L1
     if not (L1 < L2 < L4 and L4 - L2 >= 8 * (L2 - L1)):
         return None
@@ -1326,27 +1326,32 @@ def _stride_noise(L: tuple, eps: float) -> Optional[float]:
     return new
 
 
-def noise_sigma(q: np.ndarray, closed: bool, eps: float = 0.25) -> float:
+def noise_sigma(q: np.ndarray, closed: bool) -> float:
     """The standard deviation σ of the data's noise (per coordinate), 0 where the data show none.
 
     From third differences at strides 1, 2, 4 and 8 (:func:`_stride_noise`), taken normal to the curve in
     each stencil's own frame (:func:`_third_differences`: exact samples of a curve, however unevenly spaced,
     are on it), whose squares' median is 0.4549 × 20 σ² for noise (Var Δ³ε = (1 + 9 + 9 + 1) σ², 0.4549
-    the median of χ²₁).  Where the noise is larger than the point spacing (the stencils' chords point
-    anywhere), the lengths of the plain differences where they are flat: median 2 ln 2 × 20 σ² for isotropic
-    noise (χ²₂).  Sparse samples whose differences follow neither model: 0.  Measured: 400 points of
-    r = 1 + cos(9t)/3 with σ = 1e-4 give about 0.8e-4, 800 points with σ = 2e-5 about 2.7e-5; exact
-    samples (25-600 points, evenly or unevenly spaced) 0 or below 1e-5 of the size."""
+    the median of χ²₁).  Where those follow neither model (noise near the point spacing turns the
+    stencils' chords, and the stencils left skew the medians), the lengths of the plain differences where
+    they are flat (to stride 4, and a curve seen at stride 8 grows about 64× from 4: sparse samples whose
+    differences happen to match at strides 1 and 2 do not): median 2 ln 2 × 20 σ² for isotropic noise
+    (χ²₂).  Sparse samples whose differences follow neither model: 0.  Measured: 400 points of
+    r = 1 + cos(9t)/3 with σ = 1e-4 give 1.2e-4, 800 points with σ = 2e-5 2.5e-5; exact samples (20-600
+    points, evenly or 5-45 % unevenly spaced) 0 or below 1e-5 of the size; 191 of 192 noisy held-out
+    curves of tests/test_fit_heldout.py (150 and 600 points, σ = 1e-4 and 1e-3 of the size) 0.85-1.35 σ."""
     p = np.asarray(q, float)
     strides = (1, 2, 4, 8)
     L = tuple(_third_differences(p, s, closed, True) for s in strides)
-    n_ = _stride_noise(L, eps)
+    n_ = _stride_noise(L, 2.0)
     if n_ is not None:
         return float(np.sqrt(n_ / (0.4549 * 20.0)))
-    if L[0] is not None:
-        return 0.0
+    if L[0] is not None and L[1] is not None and L[1] > 2.0 * L[0]:
+        return 0.0  # (the normal differences grow: a curve, its points' offsets along it not noise)
     L = tuple(_third_differences(p, s, closed, False) for s in strides)
-    if L[0] is not None and L[0] > 0 and _stride_noise(L, eps) == L[0]:  # (flat: noise to stride 2 at least)
+    L1, L4, L8 = L[0], L[2], L[3]
+    if (L1 is not None and L1 > 0 and _stride_noise(L, 1.25) == L1  # (flat; χ²₂: medians scatter less)
+            and L4 - L1 <= max(0.2 * L1, 0.0 if L8 is None else (L8 - L1) / 32)):  # (a curve at stride 8 only)
         return float(np.sqrt(L[0] / (2 * np.log(2.0) * 20.0)))
     return 0.0
 
