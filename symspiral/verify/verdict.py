@@ -73,7 +73,6 @@ Examples
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Optional, Sequence
