@@ -334,12 +334,12 @@ def _mixed_solve(p: np.ndarray, q: np.ndarray, h: float, sign: np.ndarray, end: 
 
 def _mixed_lost(q: np.ndarray, kappa: np.ndarray, res) -> Optional[str]:
     """Where the general Newton's watch (``core.solver._watch``) would have ended the mixed run that the engine
-    did not end: its residual stalled (``solver._stalled``: the general run then fails there and its fallbacks
+    did not end: its residual stalled (``options._stalled``: the general run then fails there and its fallbacks
     follow, where the engine's run went on to the cap and a continuation from its iterate could only take a
     fresh cap), or its result has a radius knot collapsed to zero or a span longer than 100 chords (a pole or
     a loop, which the watch refuses on the way).  The message, or None.  The engine takes the general
     problem's start, so the general path's run from its own start is that run with the watch on."""
-    from .solver import COLLAPSE, LOOP_RATIO, _stalled
+    from .options import COLLAPSE, LOOP_RATIO, _stalled
 
     if _stalled(res.history):
         return "Newton stalls (the general Newton's rule: the residual fell by less than 10 % over 12 steps)"

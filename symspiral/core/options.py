@@ -35,6 +35,19 @@ END_CONDITIONS = ("not-a-knot", "cubic", "free")
 #: residual did not halve: the arc's log spiral is heading for its pole at the end point (the general
 #: Newton's watch in core.solver and the compiled route in core.fast)
 POLE_RADIUS, POLE_STEPS = 1e-2, 4
+#: the general Newton's watch (``core.solver._watch``): residual progress over this many steps, the collapse
+#: and loop thresholds (here, as the pole's, because the compiled route reads them too)
+STALL_STEPS, STALL_RATIO = 12, 0.9
+COLLAPSE = 1e-9  # a radius below this times the mean chord
+LOOP_RATIO = 100.0  # a span longer than this many chords
+
+
+def _stalled(history) -> bool:
+    """Whether a run with this residual history (its start, then after each step) would have been
+    ended as stalled by the general Newton's watch (``core.solver._watch``: the residual fell by less than
+    10 % over 12 steps while above 1e-8)."""
+    h = history
+    return any(h[j] > STALL_RATIO * h[j - STALL_STEPS] and h[j] > 1e-8 for j in range(STALL_STEPS, len(h)))
 _POLE = "of the merged end spans collapses towards zero"
 
 #: the solver's own keywords of ``interpolate`` (not options of the curve)

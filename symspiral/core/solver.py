@@ -106,11 +106,9 @@ class _Lost(Exception):
         self.x, self.r, self.history = x, r, history
 
 
-#: Newton watch: residual progress over this many steps, the collapse and loop thresholds
-STALL_STEPS, STALL_RATIO = 12, 0.9
-COLLAPSE = 1e-9  # a radius below this times the mean chord
-LOOP_RATIO = 100.0  # a span longer than this many chords
-from .options import _POLE, POLE_RADIUS, POLE_STEPS  # noqa: E402  (the compiled route reads them too)
+#: Newton watch: residual progress over this many steps, the collapse and loop thresholds (core.options)
+from .options import (_POLE, COLLAPSE, LOOP_RATIO, POLE_RADIUS, POLE_STEPS, STALL_RATIO,  # noqa: E402, F401
+                      STALL_STEPS, _stalled)  # (the compiled route reads them too)
 
 
 def _watch(problem: Problem, system):
@@ -418,14 +416,6 @@ def _after_looping(again, looped, looped_label: str, label: str) -> None:
     own = _spline_routes(again, "general")
     _after_runs(again, _spline_routes(looped, looped_label), int(looped.iterations), looped.residual_history,
                 ((label, own[0][1]),) + tuple(("unlooped: " + name, k) for name, k in own[1:]))
-
-
-def _stalled(history) -> bool:
-    """Whether a run with this residual history (its start, then after each step) would have been
-    ended as stalled by the general Newton's watch (:func:`_watch`: the residual fell by less than
-    10 % over 12 steps while above 1e-8)."""
-    h = history
-    return any(h[j] > STALL_RATIO * h[j - STALL_STEPS] and h[j] > 1e-8 for j in range(STALL_STEPS, len(h)))
 
 
 def _after_compiled(problem: Problem, it, backend, tol, maxiter, callback) -> Solution:
