@@ -198,7 +198,7 @@ def family_rows(families, kappa, L, theta, P, k, t, c, e):
     their heading changes dT by central differences of the kernel's heading; beyond them the curve moves
     rigidly: δc = δP_end + dT R (c − P_end), span i − 1's end first, then span i's.  For the clothoid
     this is :func:`sensitivity_rows` (dT = (L_{i−1} + L_i)/2, tested)."""
-    from .fit_points import _evaluate, _make_state, span_headings
+    from .fit_points import _evaluate, _make_state
 
     kappa, L, theta, P = (np.asarray(v, float) for v in (kappa, L, theta, P))
     n = len(L)
@@ -218,15 +218,9 @@ def family_rows(families, kappa, L, theta, P, k, t, c, e):
     dPa, dPb = De[:, :, 3] * cda[:, None], De[:, :, 4] * cdb[:, None]  # ∂P_{k+1}/∂κ_k, ∂κ_{k+1}
     dTa, dTb = np.empty(n), np.empty(n)
     for fam, mask in st.groups:  # heading at the span's end: central differences in a and b
-        aa, bb, LL = a[mask], b[mask], L[mask]
-        one = np.ones(len(LL))
-        ha, hb = 1e-6 * np.maximum(np.abs(aa), 1e-8), 1e-6 * np.maximum(np.abs(bb), 1e-8)
-
-        def head(x, y):
-            return span_headings(fam, one, x, y, LL)  # (the heading alone: no chord quadrature)
-
-        dTa[mask] = (head(aa + ha, bb) - head(aa - ha, bb)) / (2 * ha) * dadk[mask]
-        dTb[mask] = (head(aa, bb + hb) - head(aa, bb - hb)) / (2 * hb) * dbdk[mask]
+        da, db = _heading_differences(fam, a[mask], b[mask], L[mask])  # (the heading alone: no chord quadrature)
+        dTa[mask] = da * dadk[mask]
+        dTb[mask] = db * dbdk[mask]
     rot = lambda v: np.stack([-v[..., 1], v[..., 0]], axis=-1)  # noqa: E731 (quarter turn R)
     zero = np.zeros((1, 2))
     dPb_up = np.vstack([zero, dPb])  # knot i: span i − 1's end (as its b), none before knot 0
@@ -606,9 +600,9 @@ def _close_chords(kappa, L, theta0: float, p0, families, iters: int = 24):
 
 
 def _heading_differences(fam: str, a, b, L):
-    """∂φ/∂a and ∂φ/∂b of spans of family ``fam`` (heading change φ, end values a, b, lengths L) by the
-    central differences :func:`family_rows` takes (the same steps, the same arithmetic): the closure rows
-    of :func:`_close_chords` then those of the chains' Newton (:func:`_close`) to rounding."""
+    """∂φ/∂a and ∂φ/∂b of spans of family ``fam`` (heading change φ, end values a, b, lengths L) by central
+    differences: the turning rows of :func:`family_rows` and of :func:`_close_chords`, one rule, so the
+    closure rows of the chords' Newton are those of the chains' Newton (:func:`_close`) to rounding."""
     from .fit_points import span_headings
 
     one = np.ones(len(L))
