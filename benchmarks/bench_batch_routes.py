@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import hashlib
 import os
-import statistics
 import subprocess
 import sys
 import time
@@ -109,6 +108,32 @@ def serve(count: int) -> None:
         print(" ".join(f"{x:.9f}" for x in times), flush=True)
 
 
+def interleaved(script: str, args: list, roots: list, reps: int) -> tuple:
+    """``script --serve ARGS --root R`` in one process per checkout root, timed in turn: each process first
+    prints the repr of its records, then one line of CPU times per "go".  ``(records, times, load before,
+    load after)``, ``times[k]`` the repetitions of root k (also used by bench_mixed.py)."""
+    import ast
+
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    env["MPLBACKEND"] = "Agg"
+    procs = [subprocess.Popen([sys.executable, str(Path(script).resolve()), "--serve", *args, "--root", r],
+                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env) for r in roots]
+    recs = [ast.literal_eval(p.stdout.readline()) for p in procs]
+    times = [[] for _ in procs]
+    load0 = os.getloadavg()
+    try:
+        for _ in range(reps):
+            for k, p in enumerate(procs):
+                p.stdin.write("go\n")
+                p.stdin.flush()
+                times[k].append([float(x) for x in p.stdout.readline().split()])
+    finally:
+        for p in procs:
+            p.stdin.close()
+            p.wait()
+    return recs, times, load0, os.getloadavg()
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--count", type=int, default=200)
@@ -122,28 +147,9 @@ def main():
     if a.serve:
         serve(a.count)
         return
-    import ast
 
     roots = [ROOT] + ([a.against] if a.against else [])
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
-    env["MPLBACKEND"] = "Agg"
-    procs = [subprocess.Popen([sys.executable, str(Path(__file__).resolve()), "--serve", "--count", str(a.count),
-                               "--root", r], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env)
-             for r in roots]
-    recs = [ast.literal_eval(p.stdout.readline()) for p in procs]
-    times = [[] for _ in procs]
-    load0 = os.getloadavg()
-    try:
-        for _ in range(a.reps):
-            for k, p in enumerate(procs):
-                p.stdin.write("go\n")
-                p.stdin.flush()
-                times[k].append([float(x) for x in p.stdout.readline().split()])
-    finally:
-        for p in procs:
-            p.stdin.close()
-            p.wait()
-    load1 = os.getloadavg()
+    recs, times, load0, load1 = interleaved(__file__, ["--count", str(a.count)], roots, a.reps)
     kinds = [k for k, _ in make_sets(a.count)]
     med = [np.median(np.array(t), axis=0) for t in times]
     names = ["this checkout"] + ([a.label or a.against] if a.against else [])

@@ -11,10 +11,7 @@ ratios and whether the splines' unknowns agree to the bit.
 from __future__ import annotations
 
 import argparse
-import ast
 import hashlib
-import os
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -76,25 +73,10 @@ def main():
     if a.serve:
         serve()
         return
+    from bench_batch_routes import interleaved  # (this folder: the same side-by-side driver)
+
     roots = [ROOT] + ([a.against] if a.against else [])
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
-    env["MPLBACKEND"] = "Agg"
-    procs = [subprocess.Popen([sys.executable, str(Path(__file__).resolve()), "--serve", "--root", r],
-                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env) for r in roots]
-    recs = [ast.literal_eval(p.stdout.readline()) for p in procs]
-    times = [[] for _ in procs]
-    load0 = os.getloadavg()
-    try:
-        for _ in range(a.reps):
-            for k, p in enumerate(procs):
-                p.stdin.write("go\n")
-                p.stdin.flush()
-                times[k].append([float(x) for x in p.stdout.readline().split()])
-    finally:
-        for p in procs:
-            p.stdin.close()
-            p.wait()
-    load1 = os.getloadavg()
+    recs, times, load0, load1 = interleaved(__file__, [], roots, a.reps)
     med = [np.median(np.array(t), axis=0) for t in times]
     names = ["this checkout"] + ([a.label or a.against] if a.against else [])
     cases = [(n, kind) for n in SIZES for kind in KINDS]
