@@ -606,6 +606,57 @@ WS_INLINE void ws_pack_lean(int64_t m, const double *restrict x, const double *r
     }
 }
 static inline void ws_ratio_row(double a, double T, double *worst);
+/* The constraint rows 3 n .. R - 1 of ws_evaluate_impl and ws_evaluate_mixed (one loop for every module): each
+   row's value into f, its entries into v, its sum_j |J_ij| |x_j| into the round-off floor's *mx and, with ratio,
+   its rounding ratio into *worst (the truncation estimate's into *tworst with trunc), in row order */
+WS_INLINE void ws_constraint_rows(const Prob *P, const double *restrict x, double *restrict f, double *restrict v,
+                                  const double *unit, int ratio, const double *dstep, int trunc, double *mx,
+                                  double *worst, double *tworst)
+{
+    double co[6];
+    for (int64_t c = 0; c < P->nc; ++c) {
+        const int64_t r = 3 * P->n + c, e = P->rptr[r];
+        const int32_t *cols = P->rcol + e;
+        const double prm = P->cpar[c];
+        switch (P->ckind[c]) {
+        case C_TANGENT:
+            ws_c_tangent(1, 1, x + cols[0], 0, 0, &prm, 0, 0, co);
+            break;
+        case C_RADIUS:
+            ws_c_radius(1, 1, x + cols[0], 0, 0, &prm, 0, 0, co);
+            break;
+        case C_CURVATURE:
+            ws_c_curvature(1, 1, x + cols[0], 0, 0, &prm, 0, 0, co);
+            break;
+        case C_SEAM_TANGENT:
+            ws_c_seam_tangent(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, &prm, 0, 0, co);
+            break;
+        case C_SEAM_RADIUS:
+            ws_c_seam_radius(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, co);
+            break;
+        case C_SEAM_CURVATURE:
+            ws_c_seam_curvature(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, &prm, 0, 0, co);
+            break;
+        default:
+            ws_c_merge(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, x + cols[2], 0, 0, x + cols[3], 0, 0,
+                       x + cols[4], 0, 0, co);
+        }
+        f[r] = co[0];
+        double sum = 0.0, tr = 0.0;
+        for (int64_t k = 0; k < P->rptr[r + 1] - e; ++k) {
+            if (trunc) tr += (co[1 + k] - v[e + k]) * dstep[cols[k]];
+            v[e + k] = co[1 + k];
+            sum += fabs(co[1 + k]) * fabs(x[cols[k]]);
+        }
+        if (sum > *mx && isfinite(sum)) *mx = sum;
+        if (ratio) {
+            double F = 0.0;
+            for (int64_t k = 0; k < P->rptr[r + 1] - e; ++k) F += fabs(co[1 + k]) * unit[e + k - P->rptr[3 * P->n]];
+            ws_ratio_row(fabs(f[r]), F > sum ? F : sum, worst);
+            if (trunc) ws_ratio_row(0.5 * fabs(tr), F > sum ? F : sum, tworst);
+        }
+    }
+}
 #ifdef WS_MIXED
 /* ws_evaluate_impl of a spline whose spans mix the clothoid (ws_span) and the log spiral (ws_span_ls): each
    chunk's spans gathered by family, each family's kernel on its own, the rows in span order.  A log-spiral
@@ -692,29 +743,7 @@ static double ws_evaluate_mixed(const Prob *P, const double *restrict x, double 
             }
         }
     }
-    double co[6];
-    for (int64_t c = 0; c < P->nc; ++c) {
-        const int64_t r = 3 * n + c, e = P->rptr[r];
-        const int32_t *cols = P->rcol + e;
-        const double prm = P->cpar[c];
-        if (P->ckind[c] == C_TANGENT) ws_c_tangent(1, 1, x + cols[0], 0, 0, &prm, 0, 0, co);
-        else ws_c_merge(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, x + cols[2], 0, 0, x + cols[3], 0, 0,
-                        x + cols[4], 0, 0, co);
-        f[r] = co[0];
-        double sum = 0.0, tr = 0.0;
-        for (int64_t k = 0; k < P->rptr[r + 1] - e; ++k) {
-            if (trunc) tr += (co[1 + k] - v[e + k]) * dstep[cols[k]];
-            v[e + k] = co[1 + k];
-            sum += fabs(co[1 + k]) * fabs(x[cols[k]]);
-        }
-        if (sum > mx && isfinite(sum)) mx = sum;
-        if (ratio) {
-            double F = 0.0;
-            for (int64_t k = 0; k < P->rptr[r + 1] - e; ++k) F += fabs(co[1 + k]) * unit[e + k - P->rptr[3 * n]];
-            ws_ratio_row(fabs(f[r]), F > sum ? F : sum, &worst);
-            if (trunc) ws_ratio_row(0.5 * fabs(tr), F > sum ? F : sum, &tworst);
-        }
-    }
+    ws_constraint_rows(P, x, f, v, unit, ratio != NULL, dstep, trunc != NULL, &mx, &worst, &tworst);
     if (ratio) *ratio = worst;
     if (trunc) *trunc = tworst;
     return 16.0 * WS_EPS * mx;
@@ -795,49 +824,7 @@ WS_INLINE double ws_evaluate_impl(const Prob *P, const double *restrict x, doubl
             }
         }
     }
-    double co[6];
-    for (int64_t c = 0; c < P->nc; ++c) {
-        const int64_t r = 3 * n + c, e = P->rptr[r];
-        const int32_t *cols = P->rcol + e;
-        const double prm = P->cpar[c];
-        switch (P->ckind[c]) {
-        case C_TANGENT:
-            ws_c_tangent(1, 1, x + cols[0], 0, 0, &prm, 0, 0, co);
-            break;
-        case C_RADIUS:
-            ws_c_radius(1, 1, x + cols[0], 0, 0, &prm, 0, 0, co);
-            break;
-        case C_CURVATURE:
-            ws_c_curvature(1, 1, x + cols[0], 0, 0, &prm, 0, 0, co);
-            break;
-        case C_SEAM_TANGENT:
-            ws_c_seam_tangent(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, &prm, 0, 0, co);
-            break;
-        case C_SEAM_RADIUS:
-            ws_c_seam_radius(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, co);
-            break;
-        case C_SEAM_CURVATURE:
-            ws_c_seam_curvature(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, &prm, 0, 0, co);
-            break;
-        default:
-            ws_c_merge(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, x + cols[2], 0, 0, x + cols[3], 0, 0,
-                       x + cols[4], 0, 0, co);
-        }
-        f[r] = co[0];
-        double sum = 0.0, tr = 0.0;
-        for (int64_t k = 0; k < P->rptr[r + 1] - e; ++k) {
-            if (trunc) tr += (co[1 + k] - v[e + k]) * dstep[cols[k]];
-            v[e + k] = co[1 + k];
-            sum += fabs(co[1 + k]) * fabs(x[cols[k]]);
-        }
-        if (sum > mx && isfinite(sum)) mx = sum;
-        if (ratio) {
-            double F = 0.0;
-            for (int64_t k = 0; k < P->rptr[r + 1] - e; ++k) F += fabs(co[1 + k]) * unit[e + k - P->rptr[3 * n]];
-            ws_ratio_row(fabs(f[r]), F > sum ? F : sum, &worst);
-            if (trunc) ws_ratio_row(0.5 * fabs(tr), F > sum ? F : sum, &tworst);
-        }
-    }
+    ws_constraint_rows(P, x, f, v, unit, ratio != NULL, dstep, trunc != NULL, &mx, &worst, &tworst);
     if (ratio) *ratio = worst;
     if (trunc) *trunc = tworst;
     return 16.0 * WS_EPS * mx;
