@@ -982,7 +982,7 @@ def compiled_solve_many(point_sets: Sequence, **options) -> list:
     return out
 
 
-def compiled_solve_mixed(points, sign, *, merge_ends=(False, False), tol: float = 1e-12,
+def compiled_solve_mixed(points, sign, *, merge_ends=(False, False), closed: bool = False, tol: float = 1e-12,
                          maxiter: int = 50) -> CompiledResult | None:
     """The square G2 solve of a spline whose spans mix log spirals and clothoids, in one compiled call.
 
@@ -995,13 +995,22 @@ def compiled_solve_mixed(points, sign, *, merge_ends=(False, False), tol: float 
     (:func:`symspiral.core.start.clothoid_g1_start`), its rows the spans' and, at each end, the merge
     of the two end spans where ``merge_ends`` says so (the not-a-knot end of
     :func:`symspiral.core.problem._not_a_knot_ends`) or else the cubic's end tangent (the end circle's
-    where the cubic inflects there).  ``points`` in the solve frame, single knots, open.
+    where the cubic inflects there).  ``points`` in the solve frame, single knots.
+
+    ``closed``: a closed contour, ``points[n]`` equal to ``points[0]`` (:func:`symspiral.core.topology.build_typed`'s
+    problem): the periodic cubic's start, the repair by the circle through each knot's point and its two
+    neighbours around the seam, the G1 clothoids with the contour's winding kept, then the start with the
+    circles' curvatures at the curvature knots where its residual is smaller
+    (:func:`symspiral.core.start.circle_start`); the seam's two rows (:class:`~symspiral.core.constraints.Seam`:
+    the tangent's winding, and the radius row where both seam knots are radii, else the curvature row)
+    in place of the ends (``merge_ends`` is then ignored).
 
     Returns
     -------
     CompiledResult or None
         None when the compiled module is not available; ``u`` in the general layout's order, the
-        rows' parameters in the engine's order (the end tangents kept, then the merges: NaN).
+        rows' parameters in the engine's order (the end tangents kept, then the merges: NaN; closed,
+        the seam's winding and the curvature row's mean chord in the solve frame, or 0 for the radius row).
     """
     mod = _module_or_reason(MIXED)[0]
     if mod is None:
@@ -1011,6 +1020,14 @@ def compiled_solve_mixed(points, sign, *, merge_ends=(False, False), tol: float 
     sg = np.ascontiguousarray(sign, dtype=np.float64)
     if p.ndim != 2 or p.shape[1] != 2 or n < 3 or sg.shape != (n,):
         return _not_handled("points must be an (n+1, 2) array with n >= 3 and one sign per span")
+    if closed:
+        if not (p[0, 0] == p[-1, 0] and p[0, 1] == p[-1, 1]):
+            return _not_handled("a closed contour's points end with its first point")
+        u = np.empty(3 * n + 2)
+        hist = np.empty(maxiter + 1)
+        rowpar = np.empty(2)
+        st, reason, it, hl, res = mod.solve_mixed(p, sg, 3, 0, None, None, float(tol), int(maxiter), u, hist, rowpar)
+        return _result(u, n, n + 1, st, reason, it, hl, res, hist, int(maxiter), (), rowpar)
     m0, m1 = bool(merge_ends[0]), bool(merge_ends[1])
     merges = [s for s, on in ((0, m0), (n - 2, m1)) if on]
     ci = np.array([(3, s, 0) for s in merges], np.int64).reshape(-1, 3)

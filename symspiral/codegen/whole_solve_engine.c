@@ -1182,7 +1182,8 @@ static double *ws_units(const Prob *P, double *lc_out, double *uk_out)
         const int64_t k = P->ckind[c], a = P->rptr[3 * n + c] - e0, b = P->rptr[3 * n + c + 1] - e0;
         for (int64_t e = a; e < b; ++e)
 #ifdef WS_MIXED /* a merge's knots are of one kind (the not-a-knot ends'); single knots: knot j at column 3 j */
-            unit[e] = k == C_TANGENT ? 1.0 : (e - a >= 3 || P->mrho[P->rcol[P->rptr[3 * n + c]] / 3] != 0.0 ? lc : uk);
+            unit[e] = k == C_TANGENT || k == C_SEAM_TANGENT ? 1.0 /* the seam's two knots: one kind */
+                      : (e - a >= 3 || P->mrho[P->rcol[P->rptr[3 * n + c]] / 3] != 0.0 ? lc : uk);
 #else
             unit[e] = k == C_TANGENT || k == C_SEAM_TANGENT ? 1.0 : (k == C_MERGE && e - a >= 3 ? lc : uk);
 #endif
@@ -1380,20 +1381,42 @@ static double ws_sign(double a) { return a > 0 ? 1.0 : (a < 0 ? -1.0 : 0.0); }
    and knot curvatures from each one's minimal G1 clothoid (ws_g1_fit), the mean of two fits at a knot
    between two clothoid spans, the angles after a span whose fit turns by whole turns more moved by
    those turns; a curvature knot next to a log-spiral span keeps its start where the fit has the other
-   sign (that span's radius cannot pass through zero).  acc: 2 (n + 1) doubles of scratch. */
-static void ws_g1_start_mixed(int64_t n, const double *dpx, const double *dpy, const int64_t *crho,
+   sign (that span's radius cannot pass through zero).  closed: the contour's winding is kept (where the
+   fits' whole turns do not sum to zero, a span whose fit has some keeps its start, and no angle moves).
+   acc: 2 (n + 1) doubles of scratch, 6 n + 2 when closed. */
+static void ws_g1_start_mixed(int64_t n, int closed, const double *dpx, const double *dpy, const int64_t *crho,
                               const int64_t *cth, const int64_t *cds, const double *sgn, const double *mrho,
                               double *x, double *acc)
 {
     const double *T = WS_G1_T, *W = WS_G1_W; /* the held rule (ws_legendre's Newton costs 0.4 ms a call) */
     double *ksum = acc, *kcnt = acc + n + 1;
     for (int64_t j = 0; j <= n; ++j) ksum[j] = kcnt[j] = 0.0;
+    double *fit4 = acc + 2 * (n + 1); /* closed: each span's fit (k0, k1, L, whole turns; NaN L: none) */
+    int wound = 0;                     /* closed: the fits' whole turns sum to more than zero */
+    if (closed) {
+        double total = 0.0;
+        for (int64_t i = 0; i < n; ++i) {
+            double *q = fit4 + 4 * i, turn;
+            const double ta = x[cth[i]], tb = x[cth[i + 1]];
+            if (sgn[i] == 0.0 && ws_g1_fit(dpx[i], dpy[i], ta, tb, T, W, q, q + 1, q + 2, &turn)) {
+                q[3] = nearbyint((turn - (tb - ta)) / WS_TWO_PI);
+                total += q[3];
+            } else q[2] = NAN;
+        }
+        wound = total != 0.0;
+    }
     double ta = x[cth[0]], turns = 0.0;
     for (int64_t i = 0; i < n; ++i) {
         const double tb = x[cth[i + 1]];
         double k0, k1, L, turn;
-        if (sgn[i] == 0.0 && ws_g1_fit(dpx[i], dpy[i], ta, tb, T, W, &k0, &k1, &L, &turn)) {
-            turns += nearbyint((turn - (tb - ta)) / WS_TWO_PI);
+        int ok;
+        if (closed) { /* the fits above, their whole turns where they sum to zero (the winding is kept) */
+            const double *q = fit4 + 4 * i;
+            ok = !isnan(q[2]) && !(wound && q[3] != 0.0);
+            k0 = q[0]; k1 = q[1]; L = q[2]; turn = tb - ta + WS_TWO_PI * q[3];
+        } else ok = sgn[i] == 0.0 && ws_g1_fit(dpx[i], dpy[i], ta, tb, T, W, &k0, &k1, &L, &turn);
+        if (ok) {
+            turns += closed ? fit4[4 * i + 3] : nearbyint((turn - (tb - ta)) / WS_TWO_PI);
             x[cds[i]] = L;
             ksum[i] += k0;
             ksum[i + 1] += k1;
@@ -1952,8 +1975,8 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     for (int64_t q = 0; q < nuser; ++q)
         if (cint[3 * q] != C_TANGENT && cint[3 * q] != C_MERGE) { res->reason = NH_CONSTRAINT; return; }
 #ifdef WS_MIXED
-    /* the spans' families come with their turning signs (ws_py_solve_mixed); open contours only */
-    if (closed || !g_mix_sign) { res->reason = NH_CONSTRAINT; return; }
+    /* the spans' families come with their turning signs (ws_py_solve_mixed); open or closed */
+    if (!g_mix_sign) { res->reason = NH_CONSTRAINT; return; }
 #endif
 #else
     for (int64_t i = 0; i + 1 < n + closed; ++i) {  /* closed: the turn at point 0 = n as well */
@@ -2024,13 +2047,24 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     const double *msg = g_mix_sign;
     for (int64_t j = 0; j <= K; ++j) mrho[j] = 1.0;
     for (int64_t i = 0; i < n; ++i) if (msg[i] == 0.0) mrho[i] = mrho[i + 1] = 0.0;
+    if (closed && (mrho[0] == 0.0 || mrho[K] == 0.0)) mrho[0] = mrho[K] = 0.0; /* the seam: one point, one kind */
     for (int64_t j = 0; j <= K; ++j) {
         const double need = j >= 1 && msg[j - 1] != 0.0 ? msg[j - 1] : (j < n && msg[j] != 0.0 ? msg[j] : 0.0);
         if (need == 0.0) continue;
-        const int64_t lo = j - 1 < 0 ? 0 : (j - 1 > n - 2 ? n - 2 : j - 1);
-        const double d3x = px[lo + 2] - px[lo], d3y = py[lo + 2] - py[lo];
-        const double cross = dpx[lo] * d3y - dpy[lo] * d3x;
-        const double cr = fabs(chd[lo] * chd[lo + 1] * hypot(d3x, d3y) / (2.0 * cross));
+        double cr;
+        if (closed) { /* core.topology._typed_start: the circle through points j - 1, j, j + 1 (mod n) */
+            const int64_t i0 = (j + n - 1) % n, i1 = j % n, i2 = (j + 1) % n;
+            const double d1x = px[i1] - px[i0], d1y = py[i1] - py[i0];
+            const double d3x = px[i2] - px[i0], d3y = py[i2] - py[i0];
+            const double cross = d1x * d3y - d1y * d3x;
+            cr = fabs(hypot(d1x, d1y) * hypot(px[i2] - px[i1], py[i2] - py[i1]) * hypot(d3x, d3y) / (2.0 * cross));
+            if (!isfinite(cr)) cr = 1.0;
+        } else {
+            const int64_t lo = j - 1 < 0 ? 0 : (j - 1 > n - 2 ? n - 2 : j - 1);
+            const double d3x = px[lo + 2] - px[lo], d3y = py[lo + 2] - py[lo];
+            const double cross = dpx[lo] * d3y - dpy[lo] * d3x;
+            cr = fabs(chd[lo] * chd[lo + 1] * hypot(d3x, d3y) / (2.0 * cross));
+        }
         const double k = kap[j];
         const int bad = !isfinite(k) || (k * need <= 0) || (fabs(k) * 1e3 * cr < 1);
         if (bad) kap[j] = need / cr;
@@ -2058,7 +2092,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     for (int64_t i = 0; i < n; ++i) x[cds[i]] = dsc[i];
     for (int64_t i = 0; i <= n; ++i) x[cth[i]] = theta[i];
 #ifdef WS_MIXED
-    ws_g1_start_mixed(n, dpx, dpy, crho, cth, cds, msg, mrho, x, cw); /* core.start.clothoid_g1_start */
+    ws_g1_start_mixed(n, closed, dpx, dpy, crho, cth, cds, msg, mrho, x, cw); /* core.start.clothoid_g1_start */
 #endif
     /* the not-a-knot ends' start (radius knots; ws_newton below starts again from the cubic's where it fails) */
     int nak_start = 0;
@@ -2099,7 +2133,11 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
         for (int64_t i = 0; i < n; ++i) mean_chord += chd[i];
         mean_chord /= (double)n;
         ckind[c] = C_SEAM_CURVATURE; cpar[c] = mean_chord; rptr[3 * n + c] = e; rcol[e++] = crho[0];
-        rcol[e++] = crho[K]; ++c;
+        rcol[e++] = crho[K];
+#ifdef WS_MIXED /* core.constraints.Seam: the radius row where both seam knots are radii */
+        if (mrho[0] != 0.0) { ckind[c] = C_SEAM_RADIUS; cpar[c] = 0.0; }
+#endif
+        ++c;
 #else
         ckind[c] = C_SEAM_RADIUS; cpar[c] = 0.0; rptr[3 * n + c] = e; rcol[e++] = crho[0]; rcol[e++] = crho[K]; ++c;
 #endif
@@ -2322,11 +2360,23 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
         double *f0 = nw, *v0 = nw + R;
         ws_evaluate(&P, x, f0, v0);
         const double r_cubic = ws_maxabs(f0, R);
+#ifdef WS_MIXED /* core.start.circle_start: the curvature knots take their circles', the radii keep theirs */
+        double *keep = nw + R + nnz_max; /* past f0, v0 */
+        for (int64_t j = 0; j <= K; ++j) {
+            keep[j] = x[crho[j]];
+            if (mrho[j] == 0.0) x[crho[j]] = circ[j % n];
+        }
+#else
         for (int64_t j = 0; j <= K; ++j) x[crho[j]] = circ[j % n];
+#endif
         ws_evaluate(&P, x, f0, v0);
         const double r_circle = ws_maxabs(f0, R);
         if (!(r_circle < r_cubic))
+#ifdef WS_MIXED
+            for (int64_t j = 0; j <= K; ++j) x[crho[j]] = keep[j];
+#else
             for (int64_t j = 0; j <= K; ++j) x[crho[j]] = kap[j];
+#endif
     }
 #endif
     ws_newton(&P, x, tol, maxiter, hist, nw, res);

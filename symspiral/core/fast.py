@@ -181,7 +181,12 @@ def interpolate_compiled(points, options, tol: float, maxiter: int):
     if p is None:
         return None, None
     if opts.get("closed"):
-        return _closed_compiled(p, opts.get("family", "logspiral"), tol, maxiter)
+        out = _closed_compiled(p, opts.get("family", "logspiral"), tol, maxiter)
+        if out[0] is None and out[1] is None and options.auto and "family" not in opts:
+            # declined (the log-spiral module's turning check on data that inflect): log-spiral and
+            # clothoid spans in the mixed module, else the general path
+            return _closed_mixed_compiled(p, tol, maxiter) or out
+        return out
     if options.auto and "family" not in opts:
         mixed = _mixed_compiled(p, opts, tol, maxiter)
         if mixed is not None:
@@ -250,6 +255,97 @@ def _mixed_compiled(p: np.ndarray, opts: dict, tol: float, maxiter: int):
     return _mixed_solve(p, q, h, sign, end, tol, maxiter)
 
 
+def _closed_points(p: np.ndarray) -> Optional[tuple]:
+    """``(pc, q, h, sine)`` of a closed contour's points ``p`` (a repeated first point dropped): the closed
+    points (the first again at the end), the solve frame's (``pc / h``, :meth:`Frame.of
+    <symspiral.core.problem.Frame.of>`), its scale and the turning sine at each distinct point
+    (:func:`symspiral.core.topology.point_sines`); None for fewer than 3 distinct points or no extent."""
+    from .topology import point_sines
+
+    if p[0, 0] == p[-1, 0] and p[0, 1] == p[-1, 1]:
+        p = p[:-1]
+    n = len(p)
+    if n < 3:
+        return None
+    h = _frame_scale(p)
+    if h is None:
+        return None
+    pc = np.empty((n + 1, 2))
+    pc[:n] = p
+    pc[n] = p[0]
+    q = pc / h
+    with np.errstate(all="ignore"):
+        sine = point_sines(q, True)
+    return pc, q, h, sine
+
+
+def _closed_straight(sine: np.ndarray) -> bool:
+    """Whether ``kind="auto"`` sees straight parts in a closed contour (:func:`symspiral.core.topology.
+    collinear_runs`, which also names a contour of collinear points), or a sine is not finite."""
+    from .topology import _COLLINEAR, collinear_runs
+
+    if not np.all(np.isfinite(sine)):
+        return True
+    zero = np.abs(sine) <= _COLLINEAR
+    if not zero.any():
+        return False
+    if zero.all():
+        return True
+    return bool(collinear_runs(sine, True, np.zeros(len(sine), bool)))
+
+
+def _closed_mixed_compiled(p: np.ndarray, tol: float, maxiter: int):
+    """:func:`interpolate_compiled` of ``interpolate(points, closed=True)`` (``kind="auto"``) on a contour that
+    inflects: the families of :func:`symspiral.core.topology._typed_families` (a clothoid span where the turning
+    at its two points differs or vanishes, Kuroda et al. 1998, sec. 6.1; log spirals elsewhere, each turning
+    as the data at its start point), solved in the mixed module's closed layout; None where it does not
+    apply (no span inflects, straight parts, the engine declines)."""
+    from .problem import inflecting_spans
+
+    closed = _closed_points(p)
+    if closed is None:
+        return None
+    pc, q, h, sine = closed
+    if _closed_straight(sine):
+        return None
+    clo = inflecting_spans(sine, closed=True)
+    if not clo.any():
+        return None
+    return _closed_mixed_solve(pc, q, h, np.where(clo, 0.0, np.sign(sine)), tol, maxiter)
+
+
+def _closed_mixed_solve(pc: np.ndarray, q: np.ndarray, h: float, sign: np.ndarray, tol: float, maxiter: int):
+    """The compiled mixed solve of the closed contour ``pc`` (solve frame ``q = pc / h``; ``pc[-1]`` is
+    ``pc[0]``), spans turning ``sign`` (0: a clothoid span): what :func:`interpolate_compiled` returns, or
+    None where the engine declines.  A run that did not converge, or that the general Newton's watch would
+    have ended (:func:`_mixed_lost`), hands over to the general path's own run from its own start
+    (``restart``: its further starts, the circles' among them, follow there)."""
+    from ..codegen.whole_solve import compiled_solve_mixed
+    from ..families import get_family
+
+    n = len(pc) - 1
+    clo = sign == 0
+    kappa = np.zeros(n + 1, bool)  # Layout.for_families, closed: the seam's two knots of one kind
+    kappa[:-1] |= clo
+    kappa[1:] |= clo
+    kappa[0] = kappa[n] = kappa[0] or kappa[n]
+    res = compiled_solve_mixed(q, sign, closed=True, tol=tol, maxiter=maxiter)
+    if res is None or res.status == "not handled":
+        return None
+    lost = _mixed_lost(q, kappa, res) if res.converged else res.message
+    if lost is not None:
+        return None, Iterate(res.u, int(res.iterations), float(res.residual), tuple(res.history), lost, restart=True)
+    fams = np.where(clo, get_family("clothoid").key, get_family("logspiral").key).tolist()
+    knots = np.where(kappa, res.rho / h, res.rho * h)  # data units, as Problem.to_data_units
+    with np.errstate(divide="ignore"):
+        rho = np.where(kappa, 1.0 / knots, knots)
+        kap = np.where(kappa, knots, 1.0 / knots)
+    return _new_spline({"points": pc, "rho": rho, "kappa": kap, "ds": res.ds * h, "theta": res.theta.copy(),
+                        "multiplicity": (1,) * (n + 1), "families": tuple(fams), "iterations": int(res.iterations),
+                        "residual": float(res.residual), "converged": True, "residual_history": tuple(res.history),
+                        "closed": True, "constraints": _seam_rows(res.row_params[0], pc, bool(kappa[0]))}), None
+
+
 def _span_kinds_compiled(points, options, tol: float, maxiter: int):
     """:func:`interpolate_compiled` of ``span_kinds`` that mix log-spiral and clothoid spans (on ``kind``
     "auto", "logspiral" or "clothoid", no other option but the default or the cubic's ends): the compiled
@@ -260,6 +356,11 @@ def _span_kinds_compiled(points, options, tol: float, maxiter: int):
     given = options.given()
     kind = given.pop("kind", "auto")
     kinds = given.pop("span_kinds")
+    if given.get("closed") is True:
+        given.pop("closed")
+        if given.pop("end_tangents", "cubic") not in ("cubic", "not-a-knot"):
+            return None  # (a closed contour has no ends: the general path names the problem)
+        return _closed_span_kinds(points, kind, kinds, given, tol, maxiter)
     end = given.pop("end_tangents", "not-a-knot")
     if given or kind not in ("auto", "logspiral", "clothoid") or not isinstance(end, str) or \
             end not in ("not-a-knot", "cubic") or not isinstance(kinds, dict) or \
@@ -281,6 +382,47 @@ def _span_kinds_compiled(points, options, tol: float, maxiter: int):
     except (InputError, TypeError, ValueError):
         return None
     return _mixed_solve(p, q, h, sign, end, tol, maxiter)
+
+
+def _closed_span_kinds(points, kind, kinds, rest: dict, tol: float, maxiter: int):
+    """:func:`_span_kinds_compiled` of a closed contour: the families of :func:`symspiral.core.topology.
+    _typed_families` (``kind`` "auto": the inflecting spans' clothoids, "logspiral" or "clothoid" everywhere;
+    then ``kinds``), when they mix the two; a log-spiral span turns as the data at its two points, which must
+    agree (else the general path names the inflection).  None where it does not apply."""
+    from ..errors import InputError
+    from .problem import inflecting_spans, span_families
+
+    if rest or kind not in ("auto", "logspiral", "clothoid") or not isinstance(kinds, dict) or \
+            not all(isinstance(v, str) and v in ("logspiral", "clothoid") for v in kinds.values()):
+        return None
+    p = _points(points)
+    if p is None:
+        return None
+    closed = _closed_points(p)
+    if closed is None:
+        return None
+    pc, q, h, sine = closed
+    n = len(pc) - 1
+    if kind == "auto" and _closed_straight(sine):
+        return None
+    try:
+        given = span_families(pc, "logspiral", span_kinds=kinds)  # checks the indices and the names
+    except (InputError, TypeError, ValueError):
+        return None
+    if kind == "auto":
+        clo = inflecting_spans(sine, closed=True)
+    else:
+        clo = np.full(n, kind == "clothoid")
+    for i in kinds:
+        clo[int(i)] = given[int(i)] == "clothoid"
+    if clo.all() or not clo.any():
+        return None  # one family: its own routes
+    a, b = sine, np.roll(sine, -1)  # the turning at each span's two points
+    ls = ~clo
+    if not np.all(np.isfinite(sine)) or np.any(ls & ((np.abs(a) <= 1e-10) | (np.abs(b) <= 1e-10) |
+                                                    (np.sign(a) != np.sign(b)))):
+        return None  # a log-spiral span through collinear points or an inflection: the general path's error
+    return _closed_mixed_solve(pc, q, h, np.where(clo, 0.0, np.sign(sine)), tol, maxiter)
 
 
 def _mixed_solve(p: np.ndarray, q: np.ndarray, h: float, sign: np.ndarray, end: str, tol: float, maxiter: int):
