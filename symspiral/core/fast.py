@@ -320,7 +320,7 @@ def _closed_mixed_solve(pc: np.ndarray, q: np.ndarray, h: float, sign: np.ndarra
     None where the engine declines.  A run that did not converge, or that the general Newton's watch would
     have ended (:func:`_mixed_lost`), hands over to the general path's own run from its own start
     (``restart``: its further starts, the circles' among them, follow there); a run that took the whole
-    iteration cap is the failed solve (the cap bounds the steps from one start: the general run from the
+    iteration cap, the watch not ending it, is the failed solve (the cap bounds the steps from one start: the general run from the
     same start would take the same steps)."""
     from ..codegen.whole_solve import compiled_solve_mixed
     from ..families import get_family
@@ -334,11 +334,13 @@ def _closed_mixed_solve(pc: np.ndarray, q: np.ndarray, h: float, sign: np.ndarra
     res = compiled_solve_mixed(q, sign, closed=True, tol=tol, maxiter=maxiter)
     if res is None or res.status == "not handled":
         return None
-    if res.status == "iteration cap":  # the cap bounds the steps from this start, both routes together
-        return None, Iterate(res.u, int(res.iterations), float(res.residual), tuple(res.history), res.message)
-    lost = _mixed_lost(q, kappa, res) if res.converged else res.message
+    lost = _mixed_lost(q, kappa, res)
+    if lost is None and not res.converged and res.status != "iteration cap":
+        lost = res.message
     if lost is not None:
         return None, Iterate(res.u, int(res.iterations), float(res.residual), tuple(res.history), lost, restart=True)
+    if not res.converged:  # the cap bounds the steps from this start, both routes together
+        return None, Iterate(res.u, int(res.iterations), float(res.residual), tuple(res.history), res.message)
     fams = np.where(clo, get_family("clothoid").key, get_family("logspiral").key).tolist()
     knots = np.where(kappa, res.rho / h, res.rho * h)  # data units, as Problem.to_data_units
     with np.errstate(divide="ignore"):
