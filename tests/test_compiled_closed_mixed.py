@@ -73,11 +73,18 @@ def _held_out():
 
 
 def _signs(p):
-    """core.fast's families of the closed contour ``p``: (closed points, frame points, scale, span signs),
-    or None where no span inflects."""
-    pc, q, h, sine = fast._closed_points(p)
+    """The general path's families of the closed contour ``p`` (core.topology's, from the turning sines):
+    (closed points, frame points, scale, span signs: 0 a clothoid span), or None where no span inflects or
+    the contour has straight parts."""
+    from symspiral.core.problem import Frame
+    from symspiral.core.topology import collinear_runs, point_sines
+
+    pc = np.vstack([p, p[:1]])
+    h = Frame.of(p).scale
+    q = pc / h
+    sine = point_sines(q, True)
     clo = inflecting_spans(sine, closed=True)
-    if not clo.any() or fast._closed_straight(sine):
+    if not clo.any() or collinear_runs(sine, True, np.zeros(len(sine), bool)):
         return None
     return pc, q, h, np.where(clo, 0.0, np.sign(sine))
 
