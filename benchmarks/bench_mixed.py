@@ -1,7 +1,8 @@
 """``interpolate`` on data that inflect: ``kind="auto"`` (log-spiral and clothoid spans) against ``kind="clothoid"``.
 
-A sine ``t, sin t`` over three periods at 100, 1,000 and 10,000 points: the CPU time of one call after a
-warm-up, medians of interleaved repetitions; ``--against DIR`` runs the same in another checkout (its
+A sine ``t, sin t`` over three periods at 100, 1,000 and 10,000 points, and two closed contours that inflect
+(a dimpled limaçon r = 2 + 1.5 cos t, an epitrochoid with five lobes) at 20, 200 and 2,000 points
+(``closed=True``): the CPU time of one call after a warm-up, medians of interleaved repetitions; ``--against DIR`` runs the same in another checkout (its
 symspiral package in DIR), the two processes taking turns repetition by repetition, and reports the
 ratios and whether the splines' unknowns agree to the bit.
 
@@ -24,11 +25,36 @@ sys.path.insert(0, ROOT)
 
 SIZES = (100, 1_000, 10_000)
 KINDS = ("auto", "clothoid")
+CLOSED_SIZES = (20, 200, 2_000)
 
 
 def sine(n: int) -> np.ndarray:
     t = np.linspace(0.0, 6 * np.pi, n)
     return np.c_[t, np.sin(t)]
+
+
+def limacon(n: int) -> np.ndarray:
+    """r = 2 + 1.5 cos t: an inner dent, two inflections."""
+    t = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    r = 2 + 1.5 * np.cos(t)
+    return np.c_[r * np.cos(t), r * np.sin(t)]
+
+
+def epitrochoid(n: int) -> np.ndarray:
+    """(cos t + 0.1 cos 5t, sin t + 0.1 sin 5t): four lobes, eight inflections."""
+    t = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    return np.c_[np.cos(t) + 0.1 * np.cos(5 * t), np.sin(t) + 0.1 * np.sin(5 * t)]
+
+
+#: the closed contours: (name, points of n)
+CONTOURS = (("limaçon", limacon), ("epitrochoid", epitrochoid))
+
+
+def _cases() -> list:
+    """(label, kind, closed, points) of every timed call, open sines first."""
+    out = [(f"{n:,}", kind, False, sine(n)) for n in SIZES for kind in KINDS]
+    out += [(f"{name} {n:,}", kind, True, f(n)) for name, f in CONTOURS for n in CLOSED_SIZES for kind in KINDS]
+    return out
 
 
 def serve() -> None:
@@ -39,10 +65,10 @@ def serve() -> None:
     warnings.simplefilter("ignore")
     import symspiral as ss
 
-    cases = [(n, kind, sine(n)) for n in SIZES for kind in KINDS]
+    cases = _cases()
     recs = []
-    for n, kind, p in cases:
-        s = ss.interpolate(p, kind=kind)  # also the warm-up
+    for _, kind, closed, p in cases:
+        s = ss.interpolate(p, kind=kind, closed=closed)  # also the warm-up
         h = hashlib.sha256()
         for a in (s.rho, s.ds, s.theta):
             h.update(np.ascontiguousarray(np.asarray(a, float)).tobytes())
@@ -52,11 +78,11 @@ def serve() -> None:
         if line.strip() != "go":
             break
         times = []
-        for n, kind, p in cases:
-            reps = max(1, 2_000 // n)
+        for _, kind, closed, p in cases:
+            reps = max(1, 2_000 // len(p))
             t = time.process_time()
             for _ in range(reps):
-                ss.interpolate(p, kind=kind)
+                ss.interpolate(p, kind=kind, closed=closed)
             times.append((time.process_time() - t) / reps)
         print(" ".join(f"{x:.9f}" for x in times), flush=True)
 
@@ -79,22 +105,26 @@ def main():
     recs, times, load0, load1 = interleaved(__file__, [], roots, a.reps)
     med = [np.median(np.array(t), axis=0) for t in times]
     names = ["this checkout"] + ([a.label or a.against] if a.against else [])
-    cases = [(n, kind) for n in SIZES for kind in KINDS]
-    head = "| points | " + " | ".join(f'kind="{k}" ({nm})' for nm in names for k in KINDS)
-    lines = [f"A sine `t, sin t` over 3 periods; CPU time of one `interpolate` call after a warm-up, medians of "
-             f"{a.reps} interleaved repetitions; load average before {load0[0]:.2f}, {load0[1]:.2f}, after "
-             f"{load1[0]:.2f}, {load1[1]:.2f}.", "", head + (" | auto: this / other |" if a.against else " |"),
-             "|---:|" + "---:|" * (len(names) * len(KINDS) + (1 if a.against else 0))]
-    for n in SIZES:
-        cells = [f"{med[k][cases.index((n, kind))] * 1e3:.3g} ms" for k in range(len(names)) for kind in KINDS]
-        if a.against:
-            i = cases.index((n, "auto"))
-            cells.append(f"{med[0][i] / med[1][i]:.3f}×")
-        lines.append(f"| {n:,} | " + " | ".join(cells) + " |")
-    lines.append("")
+    cases = [(label, kind) for label, kind, _, _ in _cases()]
+    head = " | " + " | ".join(f'kind="{k}" ({nm})' for nm in names for k in KINDS)
+    rule = "|---:|" + "---:|" * (len(names) * len(KINDS) + (1 if a.against else 0))
+    ratio = " | auto: this / other |" if a.against else " |"
+    lines = [f"CPU time of one `interpolate` call after a warm-up, medians of {a.reps} interleaved repetitions; "
+             f"load average before {load0[0]:.2f}, {load0[1]:.2f}, after {load1[0]:.2f}, {load1[1]:.2f}.", ""]
+    closed_labels = [f"{name} {n:,}" for name, _ in CONTOURS for n in CLOSED_SIZES]
+    for title, col, labels in (("A sine `t, sin t` over 3 periods (open)", "points", [f"{n:,}" for n in SIZES]),
+                               ("Closed contours that inflect (`closed=True`)", "contour, points", closed_labels)):
+        lines += [title + ":", "", f"| {col}" + head + ratio, rule]
+        for label in labels:
+            cells = [f"{med[k][cases.index((label, kind))] * 1e3:.3g} ms" for k in range(len(names)) for kind in KINDS]
+            if a.against:
+                i = cases.index((label, "auto"))
+                cells.append(f"{med[0][i] / med[1][i]:.3f}×")
+            lines.append(f"| {label} | " + " | ".join(cells) + " |")
+        lines.append("")
     for nm, rec in zip(names, recs):
-        for (n, kind), r in zip(cases, rec):
-            lines.append(f"- {nm}, {n:,} points, kind=\"{kind}\": families {r[2]}, iterations {r[1]}, routes "
+        for (label, kind), r in zip(cases, rec):
+            lines.append(f"- {nm}, {label} points, kind=\"{kind}\": families {r[2]}, iterations {r[1]}, routes "
                          f"{list(r[0]) or 'one run'}")
     if a.against:
         same = [c for c, r0, r1 in zip(cases, recs[0], recs[1]) if r0[3] == r1[3]]

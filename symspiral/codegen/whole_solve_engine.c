@@ -606,6 +606,28 @@ WS_INLINE void ws_pack_lean(int64_t m, const double *restrict x, const double *r
     }
 }
 static inline void ws_ratio_row(double a, double T, double *worst);
+/* Span i's three rows in ws_evaluate_impl and ws_evaluate_mixed: each row's sum_j |J_ij| |x_j| (vi its 15
+   entries, xs[c * stride] the unknowns of its five columns) into the round-off floor's *mx and, with ratio,
+   its rounding ratio (ws_rounding_ratio's T, with the points' rounding on the chord rows) into *worst, the
+   truncation estimate tr's into *tworst with trunc */
+WS_INLINE void ws_span_sums(const Prob *P, int64_t i, const double *vi, const double *xs, int64_t stride,
+                            const double *f, const double *tr, int ratio, int trunc, double *mx, double *worst,
+                            double *tworst)
+{
+    const double inv = P->inv[i];
+    for (int e = 0; e < 3; ++e) {
+        double sum = 0.0;
+        for (int c = 0; c < 5; ++c) sum += fabs(vi[5 * e + c]) * fabs(xs[c * stride]);
+        if (sum > *mx && isfinite(sum)) *mx = sum; /* an infinite entry: no rounding floor, tol alone judges */
+        if (ratio) {
+            if (e == 0) sum += fabs(P->dpx[i]) * inv + 1.0;
+            if (e == 1) sum += fabs(P->dpy[i]) * inv + 1.0;
+            ws_ratio_row(fabs(f[3 * i + e]), sum, worst);
+            if (trunc) ws_ratio_row(0.5 * fabs(tr[e]), sum, tworst);
+        }
+    }
+}
+
 /* The constraint rows 3 n .. R - 1 of ws_evaluate_impl and ws_evaluate_mixed (one loop for every module): each
    row's value into f, its entries into v, its sum_j |J_ij| |x_j| into the round-off floor's *mx and, with ratio,
    its rounding ratio into *worst (the truncation estimate's into *tworst with trunc), in row order */
@@ -730,17 +752,8 @@ static double ws_evaluate_mixed(const Prob *P, const double *restrict x, double 
                 for (int e = 0; e < 3; ++e)
                     for (int c = 0; c < 5; ++c) tr[e] += (J[5 * e + c] - vi[5 * e + c]) * dstep[cols[c]];
             for (int c = 0; c < 15; ++c) vi[c] = J[c];
-            for (int e = 0; e < 3; ++e) {
-                double sum = 0.0;
-                for (int c = 0; c < 5; ++c) sum += fabs(vi[5 * e + c]) * fabs(x[cols[c]]);
-                if (sum > mx && isfinite(sum)) mx = sum;
-                if (ratio) {
-                    if (e == 0) sum += fabs(P->dpx[i]) * inv + 1.0;
-                    if (e == 1) sum += fabs(P->dpy[i]) * inv + 1.0;
-                    ws_ratio_row(fabs(f[3 * i + e]), sum, &worst);
-                    if (trunc) ws_ratio_row(0.5 * fabs(tr[e]), sum, &tworst);
-                }
-            }
+            const double xs[5] = {x[cols[0]], x[cols[1]], x[cols[2]], x[cols[3]], x[cols[4]]};
+            ws_span_sums(P, i, vi, xs, 1, f, tr, ratio != NULL, trunc != NULL, &mx, &worst, &tworst);
         }
     }
     ws_constraint_rows(P, x, f, v, unit, ratio != NULL, dstep, trunc != NULL, &mx, &worst, &tworst);
@@ -811,17 +824,7 @@ WS_INLINE double ws_evaluate_impl(const Prob *P, const double *restrict x, doubl
                 vi[5 + c] = o[(8 + c) * m + q] * inv;
                 vi[10 + c] = o[(13 + c) * m + q];
             }
-            for (int e = 0; e < 3; ++e) {
-                double sum = 0.0;
-                for (int c = 0; c < 5; ++c) sum += fabs(vi[5 * e + c]) * fabs(X[c * m + q]);
-                if (sum > mx && isfinite(sum)) mx = sum; /* an infinite entry: no rounding floor, tol alone judges */
-                if (ratio) { /* ws_rounding_ratio's T, with the points' rounding on the chord rows */
-                    if (e == 0) sum += fabs(P->dpx[i]) * inv + 1.0;
-                    if (e == 1) sum += fabs(P->dpy[i]) * inv + 1.0;
-                    ws_ratio_row(fabs(f[3 * i + e]), sum, &worst);
-                    if (trunc) ws_ratio_row(0.5 * fabs(tr[e]), sum, &tworst);
-                }
-            }
+            ws_span_sums(P, i, vi, X + q, m, f, tr, ratio != NULL, trunc != NULL, &mx, &worst, &tworst);
         }
     }
     ws_constraint_rows(P, x, f, v, unit, ratio != NULL, dstep, trunc != NULL, &mx, &worst, &tworst);
