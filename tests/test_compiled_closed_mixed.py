@@ -260,6 +260,18 @@ def test_closed_mixed_iteration_cap_is_honest(maxiter):
     assert msgs[0] == msgs[1] and f"after {maxiter} iterations" in msgs[0]
 
 
+def test_closed_sines_are_topologys():
+    """core.fast's closed sines and inflecting spans are core.topology's and core.problem's to the bit."""
+    from symspiral.core.topology import point_sines
+
+    rng = np.random.default_rng(8)
+    for p in [_star(rng) for _ in range(10)] + [_limacon(30), _epitrochoid(50, 5, 0.1)]:
+        pc, q, h, sine = fast._closed_points(p)
+        np.testing.assert_array_equal(sine, point_sines(q, True))
+        np.testing.assert_array_equal(fast._closed_inflecting(sine), inflecting_spans(sine, closed=True))
+        np.testing.assert_array_equal(q, np.vstack([p, p[:1]]) / h)
+
+
 def test_closed_mixed_declines():
     """Contours without an inflection (the log-spiral module's route), with straight parts, or too few points:
     not the closed mixed route."""

@@ -259,9 +259,8 @@ def _closed_points(p: np.ndarray) -> Optional[tuple]:
     """``(pc, q, h, sine)`` of a closed contour's points ``p`` (a repeated first point dropped): the closed
     points (the first again at the end), the solve frame's (``pc / h``, :meth:`Frame.of
     <symspiral.core.problem.Frame.of>`), its scale and the turning sine at each distinct point
-    (:func:`symspiral.core.topology.point_sines`); None for fewer than 3 distinct points or no extent."""
-    from .topology import point_sines
-
+    (:func:`symspiral.core.topology.point_sines`'s operations without its rolls: the same numbers, a test
+    compares them); None for fewer than 3 distinct points or no extent."""
     if p[0, 0] == p[-1, 0] and p[0, 1] == p[-1, 1]:
         p = p[:-1]
     n = len(p)
@@ -274,9 +273,19 @@ def _closed_points(p: np.ndarray) -> Optional[tuple]:
     pc[:n] = p
     pc[n] = p[0]
     q = pc / h
+    d = q[1:] - q[:-1]  # the chords; d_in: each point's incoming chord (point 0's: the last)
+    hyp = np.hypot(d[:, 0], d[:, 1])
+    d_in = np.concatenate((d[-1:], d[:-1]))
     with np.errstate(all="ignore"):
-        sine = point_sines(q, True)
+        sine = (d_in[:, 0] * d[:, 1] - d_in[:, 1] * d[:, 0]) / (np.concatenate((hyp[-1:], hyp[:-1])) * hyp)
     return pc, q, h, sine
+
+
+def _closed_inflecting(sine: np.ndarray) -> np.ndarray:
+    """:func:`symspiral.core.problem.inflecting_spans` of a closed contour's sines (without its roll)."""
+    sg = np.sign(np.where(np.abs(sine) <= 1e-10, 0.0, sine))
+    b = np.concatenate((sg[1:], sg[:1]))
+    return (sg == 0) | (b == 0) | (sg != b)
 
 
 def _closed_straight(sine: np.ndarray) -> bool:
@@ -300,15 +309,13 @@ def _closed_mixed_compiled(p: np.ndarray, tol: float, maxiter: int):
     at its two points differs or vanishes, Kuroda et al. 1998, sec. 6.1; log spirals elsewhere, each turning
     as the data at its start point), solved in the mixed module's closed layout; None where it does not
     apply (no span inflects, straight parts, the engine declines)."""
-    from .problem import inflecting_spans
-
     closed = _closed_points(p)
     if closed is None:
         return None
     pc, q, h, sine = closed
     if _closed_straight(sine):
         return None
-    clo = inflecting_spans(sine, closed=True)
+    clo = _closed_inflecting(sine)
     if not clo.any():
         return None
     return _closed_mixed_solve(pc, q, h, np.where(clo, 0.0, np.sign(sine)), tol, maxiter)
@@ -396,7 +403,7 @@ def _closed_span_kinds(points, kind, kinds, rest: dict, tol: float, maxiter: int
     then ``kinds``), when they mix the two; a log-spiral span turns as the data at its two points, which must
     agree (else the general path names the inflection).  None where it does not apply."""
     from ..errors import InputError
-    from .problem import inflecting_spans, span_families
+    from .problem import span_families
 
     if rest or kind not in ("auto", "logspiral", "clothoid") or not isinstance(kinds, dict) or \
             not all(isinstance(v, str) and v in ("logspiral", "clothoid") for v in kinds.values()):
@@ -416,7 +423,7 @@ def _closed_span_kinds(points, kind, kinds, rest: dict, tol: float, maxiter: int
     except (InputError, TypeError, ValueError):
         return None
     if kind == "auto":
-        clo = inflecting_spans(sine, closed=True)
+        clo = _closed_inflecting(sine)
     else:
         clo = np.full(n, kind == "clothoid")
     for i in kinds:
