@@ -104,7 +104,7 @@ def test_closed_mixed_is_the_general_solve():
         call = _signs(p)
         if call is None:
             continue
-        pc, q, h, sign = call
+        _, q, h, sign = call
         prob = build_problem(p, closed=True)
         assert tuple(f == "clothoid" for f in prob.families) == tuple(sign == 0), name
         res = ws.compiled_solve_mixed(q, sign, closed=True)
@@ -209,7 +209,7 @@ def test_closed_mixed_unknowns_by_finite_differences():
     """The compiled solution is a root of the general problem's own rows (evaluated by its numpy kernels, not
     the engine's), and those rows' Jacobian there (its finite differences) is regular: a simple root."""
     p = _limacon(14)
-    pc, q, h, sign = _signs(p)
+    _, q, _, sign = _signs(p)
     res = ws.compiled_solve_mixed(q, sign, closed=True)
     prob = build_problem(p, closed=True)
     system = prob.system("numpy")
@@ -230,7 +230,7 @@ def test_closed_span_kinds_take_the_mixed_route(monkeypatch):
     "auto"): the compiled mixed solve alone, the general path's families, seam rows and spline; a log-spiral
     span over an inflection is declined, and the general path names it."""
     p = _limacon(24)
-    pc, q, h, sign = _signs(p)
+    *_, sign = _signs(p)
     clo = np.flatnonzero(sign == 0)
     cases = [{"kind": "logspiral", "span_kinds": {int(i): "clothoid" for i in clo}},
              {"kind": "clothoid", "span_kinds": {0: "logspiral", 1: "logspiral"}},
@@ -266,7 +266,7 @@ def test_closed_sines_are_topologys():
 
     rng = np.random.default_rng(8)
     for p in [_star(rng) for _ in range(10)] + [_limacon(30), _epitrochoid(50, 5, 0.1)]:
-        pc, q, h, sine = fast._closed_points(p)
+        _, q, h, sine = fast._closed_points(p)
         np.testing.assert_array_equal(sine, point_sines(q, True))
         np.testing.assert_array_equal(fast._closed_inflecting(sine), inflecting_spans(sine, closed=True))
         np.testing.assert_array_equal(q, np.vstack([p, p[:1]]) / h)
