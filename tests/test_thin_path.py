@@ -250,3 +250,21 @@ def test_thin_clothoid_python_calls():
         sys.setprofile(None)
     assert fast.interpolate_thin_clothoid(p, "auto", 1e-12, 50) is not None
     assert calls[0] < 40  # the compiled route took about 340
+
+
+@needs_compiled
+@pytest.mark.parametrize("kind", [None, "clothoid"])
+def test_closed_false_said_takes_the_thin_path(kind, monkeypatch):
+    # closed=False is the default: interpolate takes the thin path it takes without it, the same spline
+    p = _point_sets()[8]
+    kw = {} if kind is None else {"kind": kind}
+    plain = symspiral.interpolate(p, **kw)
+    name = "interpolate_thin" if kind is None else "interpolate_thin_clothoid"
+    seen = []
+    thin = getattr(fast, name)
+    monkeypatch.setattr(fast, name, lambda *a, **k: seen.append(1) or thin(*a, **k))
+    said = symspiral.interpolate(p, closed=False, **kw)
+    assert seen == [1]
+    _same(said, plain)
+    general, _ = fast.interpolate_compiled(p, SplineOptions.parse({"end_tangents": "not-a-knot", **kw}), 1e-12, 50)
+    _same(said, general)

@@ -1015,13 +1015,16 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
     """
     if spline_options is None and callback is None and polish is None and raise_on_failure is True:
         thin = None
-        if not options:
+        given = options
+        if "closed" in options and options["closed"] is False:  # the default said: the routes taken without it
+            given = {k: v for k, v in options.items() if k != "closed"}
+        if not given:
             thin = _fast.interpolate_thin(points, backend, tol, maxiter, True)  # the common small solve, see there
-        elif len(options) <= 2 and options.get("closed") is True:  # closed=True, maybe a kind: the same
-            kind = "auto" if len(options) == 1 else options.get("kind")
+        elif len(given) <= 2 and given.get("closed") is True:  # closed=True, maybe a kind: the same
+            kind = "auto" if len(given) == 1 else given.get("kind")
             if kind is not None:
                 thin = _fast.interpolate_thin_closed(points, kind, backend, tol, maxiter)
-        elif len(options) == 1 and type(options.get("kind")) is str and options["kind"] == "clothoid":
+        elif len(given) == 1 and type(given.get("kind")) is str and given["kind"] == "clothoid":
             thin = _fast.interpolate_thin_clothoid(points, backend, tol, maxiter)  # open clothoids: the same
         if thin is not None and thin[1] is None:  # a merged log-spiral end at its pole: kind="auto"'s clothoid
             thin = _auto_after_pole(points, None, thin[0], tol, maxiter, backend)  # None: the route below
