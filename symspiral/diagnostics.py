@@ -26,10 +26,13 @@ def reversals(points, closed: bool = False, rel_tol: float = 1e-10) -> list[int]
         p = np.vstack([p[-1:], p, p[:1]])
     d = np.diff(p, axis=0)
     a, b = d[:-1], d[1:]
+    # the turn's cosine first: only the points it finds turning by more than 90 degrees (few on fair data)
+    # take the cross product and the lengths, the same numbers as at every point
+    back = np.flatnonzero(np.einsum("ij,ij->i", a, b) < 0)
+    a, b = a[back], b[back]
     cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-    dot = np.einsum("ij,ij->i", a, b)
     size = np.hypot(*a.T) * np.hypot(*b.T)
-    hit = np.flatnonzero((dot < 0) & (np.abs(cross) <= rel_tol * size))
+    hit = back[np.abs(cross) <= rel_tol * size]
     idx = hit if closed else hit + 1
     return [int(i) % len(points) for i in idx]
 

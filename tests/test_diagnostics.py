@@ -1,6 +1,7 @@
 """Loops in converged solutions are reported (symspiral.diagnostics, Spline.warnings)."""
 
 import numpy as np
+import pytest
 
 import symspiral as ss
 from symspiral.diagnostics import LENGTH_RATIO, loop_warnings, span_turning
@@ -89,3 +90,32 @@ def test_a_loop_never_passes_silently():
         ss.interpolate(PATH3, kind="clothoid", end_tangents="free")
         a = np.linspace(0, 3, 12)
         ss.interpolate(np.c_[np.cos(a), np.sin(a)] * np.exp(0.1 * a)[:, None])
+
+
+def _reversals_loop(p, closed, rel_tol=1e-10):
+    """The points where the chords into and out of a point are opposite, one point at a time in plain floats."""
+    p = [tuple(map(float, q)) for q in p]
+    m = len(p)
+    out = []
+    for i in range(m) if closed else range(1, m - 1):
+        (x0, y0), (x1, y1), (x2, y2) = p[i - 1], p[i], p[(i + 1) % m]
+        ax, ay, bx, by = x1 - x0, y1 - y0, x2 - x1, y2 - y1
+        cross, dot = ax * by - ay * bx, ax * bx + ay * by
+        if dot < 0 and abs(cross) <= rel_tol * (np.hypot(ax, ay) * np.hypot(bx, by)):
+            out.append(i)
+    return out
+
+
+@pytest.mark.parametrize("closed", [False, True])
+def test_reversals_point_by_point(closed):
+    from symspiral.diagnostics import reversals
+
+    rng = np.random.default_rng(5)
+    for trial in range(20):
+        p = np.cumsum(rng.normal(size=(int(rng.integers(3, 60)), 2)), axis=0)
+        for i in rng.integers(1, len(p) - 1, 3):  # the data turn back at point i: exactly, within, beyond the tolerance
+            tilt = rng.choice([0.0, 1e-12, 1e-8])
+            p[i + 1] = p[i] - (p[i] - p[i - 1]) * rng.uniform(0.5, 2) + tilt * np.array([-1.0, 1.0])
+        assert reversals(p, closed) == _reversals_loop(p, closed)
+    assert reversals(np.array([[0.0, 0.0], [1.0, 0.0], [0.5, 0.0]])) == [1]
+    assert reversals(np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])) == []
