@@ -217,3 +217,50 @@ def test_the_one_call_closed_path_declines_and_screens():
         ss.interpolate(sq, closed="yes")
     _bits_equal(ss.interpolate(sq, closed=True, kind="clothoid", tol=1e-10),
                 ss.interpolate(sq, closed=True, kind="clothoid", tol=1e-10, end_tangents="cubic"))
+
+
+def _closed_layout_system(n, rng):
+    """A random matrix of the closed contour's layout (the seam's rows at 0 and 1: columns 0 | 3 n and 1 | 3 n + 1;
+    span i's rows at 3 i + 2 .. 3 i + 4, columns 3 i .. 3 i + 4), dense and in ws_step's band storage."""
+    N, M = 3 * n + 2, 3 * n
+    A = np.zeros((N, N))
+    A[0, [0, M]] = rng.normal(size=2)
+    A[1, [1, M + 1]] = rng.normal(size=2)
+    for i in range(n):
+        A[3 * i + 2:3 * i + 5, 3 * i:3 * i + 5] = rng.normal(size=(3, 5))
+    ab, bd = np.zeros(M * 11), np.zeros(2 * N)
+    for i, j in zip(*np.nonzero(A)):
+        if j < M:
+            ab[6 + i - j + j * 11] = A[i, j]
+        else:
+            bd[(j - M) * N + i] = A[i, j]
+    return A, ab, bd
+
+
+@pytest.mark.skipif(not compiled_available()[0], reason="no compiled whole solve here")
+@pytest.mark.parametrize("family", ["logspiral", "clothoid"])
+def test_closed_band_extents_are_the_full_width(family):
+    # the closed solve's LU over its rows' extents (ws_bordered_lu_closed) against the full-width LU: the same
+    # doubles, and the system solved (numpy's dense solve as the independent check)
+    from symspiral.codegen.whole_solve import _module_or_reason
+
+    mod = _module_or_reason(family)[0]
+    rng = np.random.default_rng(31)
+    for n in (3, 4, 5, 7, 20, 101):
+        for _ in range(20):
+            A, ab, bd = _closed_layout_system(n, rng)
+            b = rng.normal(size=len(A))
+            out = []
+            for full in (True, False):
+                x, a1, d1 = b.copy(), ab.copy(), bd.copy()
+                assert mod._bordered_solve(a1, d1, x, full) == 0
+                out.append((x, a1, d1))
+            for u, v in zip(out[0], out[1]):
+                assert np.array_equal(u, v)
+            x = out[1][0]
+            assert np.allclose(A @ x, b, rtol=0, atol=1e-9 * np.abs(A).max() * max(1.0, np.abs(x).max()))
+            assert np.allclose(x, np.linalg.solve(A, b), rtol=1e-6, atol=1e-6 * np.abs(x).max())
+    A, ab, bd = _closed_layout_system(5, rng)  # a zero column: the same pivot reported
+    ab[3 * 11:4 * 11] = 0.0  # column 3 (rho_1) in no row
+    infos = [mod._bordered_solve(ab.copy(), bd.copy(), np.ones(17), full) for full in (True, False)]
+    assert infos[0] == infos[1] != 0

@@ -527,22 +527,139 @@ WS_INLINE void ws_bordered_resolve(int64_t n, int64_t kl, int64_t ku, int64_t nb
     }
     ws_bordered_back(n, kl, ku, nb, ab, bd, b);
 }
+/* The closed contour's layout (ws_solve_one: kl 4, ku 2, nb 2; the seam's rows at 0 and 1, span i's rows at
+   3 i + 2 .. 3 i + 4 with their nonzeros in columns 3 i .. 3 i + 4): the extents of ws_bordered_lu's
+   operations, as symspiral_band_fixed43s takes the open not-a-knot layout's.  Before column j is
+   eliminated the rows with a nonzero in it lie at positions j .. L(j), L(j) = 3 floor(j / 3) + 4 (span
+   floor(j / 3)'s rows, and span floor(j / 3) - 1's last two where j mod 3 < 2; a row swap exchanges two
+   rows with nonzeros in the pivot column, so none leaves that range), and every such row ends at or before
+   column L(j) as well (a row operation of column j' < j leaves the row's last nonzero at most the pivot
+   row's, L(j') <= L(j)).  So column j's pivot search and row operations take km = L(j) - j = 4, 3, 2 rows
+   (j mod 3 = 0, 1, 2) and the band columns j + 1 .. L(j), U's row j has L(j) - j band terms, instead of 4
+   rows and 6 columns: the operations left out only add or subtract products with zeros, so the results are
+   ws_bordered_lu's (at most the sign of a zero differs).  At the end both are clipped to the last row and
+   the last band column.  At 10^6 points the full width had been 17 % of the closed solve's CPU time. */
+#define WS_CL_COLUMN(KM, W)                                                                    \
+    do {                                                                                       \
+        int64_t p = 0;                                                                         \
+        double amax = fabs(BB(j, j));                                                          \
+        for (int64_t r = 1; r <= (KM); ++r)                                                    \
+            if (fabs(BB(j + r, j)) > amax) { amax = fabs(BB(j + r, j)); p = r; }               \
+        if (amax == 0.0 || !isfinite(amax)) return (int)(j + 1);                               \
+        if (piv) piv[j] = (unsigned char)p;                                                    \
+        if (p) {                                                                               \
+            for (int64_t c = j; c <= j + (W); ++c) {                                           \
+                double t = BB(j, c); BB(j, c) = BB(j + p, c); BB(j + p, c) = t;                \
+            }                                                                                  \
+            for (int64_t q = 0; q < 2; ++q) { double t = BD(j, q); BD(j, q) = BD(j + p, q); BD(j + p, q) = t; } \
+            double t = b[j]; b[j] = b[j + p]; b[j + p] = t;                                    \
+        }                                                                                      \
+        const double pv = BB(j, j);                                                            \
+        for (int64_t r = 1; r <= (KM); ++r) {                                                  \
+            const double l = BB(j + r, j) / pv;                                                \
+            BB(j + r, j) = l;                                                                  \
+            for (int64_t c = j + 1; c <= j + (W); ++c) BB(j + r, c) -= l * BB(j, c);           \
+            for (int64_t q = 0; q < 2; ++q) BD(j + r, q) -= l * BD(j, q);                      \
+            b[j + r] -= l * b[j];                                                              \
+        }                                                                                      \
+    } while (0)
+/* the band rows' extents L(j) - j, clipped: rows (km) and band columns (w) of column j */
+#define WS_CL_KM(j) (4 - (j) % 3 < n - 1 - (j) ? 4 - (j) % 3 : n - 1 - (j))
+#define WS_CL_W(j) ((j) + 4 - (j) % 3 < M - 1 ? 4 - (j) % 3 : M - 1 - (j))
+/* the back substitution of ws_bordered_lu_closed's factors (ws_bordered_back's, U's row j over its extent) */
+WS_INLINE void ws_bordered_back_closed(int64_t n, const double *restrict ab, const double *restrict bd,
+                                       double *restrict b)
+{
+    const int64_t kv = 6, ldab = 11, M = n - 2;
+    for (int64_t j = n - 1; j >= M; --j) {
+        double s = b[j];
+        for (int64_t c = 1; c > j - M; --c) s -= BD(j, c) * b[M + c];
+        b[j] = s / BD(j, j - M);
+    }
+    for (int64_t j = M - 1; j >= 0; --j) {
+        double s = b[j];
+        s -= BD(j, 1) * b[M + 1];
+        s -= BD(j, 0) * b[M];
+        for (int64_t c = j + WS_CL_W(j); c > j; --c) s -= BB(j, c) * b[c];
+        b[j] = s / BB(j, j);
+    }
+}
+WS_INLINE int ws_bordered_lu_closed(int64_t n, double *restrict ab, double *restrict bd, double *restrict b,
+                                    unsigned char *restrict piv)
+{
+    const int64_t kv = 6, ldab = 11, M = n - 2;
+    int64_t j = 0;
+    for (; j + 4 <= M - 1 && j + 4 <= n - 1; ) { /* whole blocks of three columns: extents 4, 3, 2 as constants */
+        WS_CL_COLUMN(4, 4);
+        ++j;
+        WS_CL_COLUMN(3, 3);
+        ++j;
+        WS_CL_COLUMN(2, 2);
+        ++j;
+    }
+    for (; j < M; ++j) { /* the last columns, clipped */
+        const int64_t km = WS_CL_KM(j), w = WS_CL_W(j);
+        WS_CL_COLUMN(km, w);
+    }
+    for (int64_t q = 0; q < 2; ++q) { /* the trailing 2 x 2 block, dense (ws_bordered_lu's) */
+        const int64_t jj = M + q;
+        int64_t p = jj;
+        double amax = fabs(BD(jj, q));
+        for (int64_t r = jj + 1; r < n; ++r)
+            if (fabs(BD(r, q)) > amax) { amax = fabs(BD(r, q)); p = r; }
+        if (amax == 0.0 || !isfinite(amax)) return (int)(jj + 1);
+        if (piv) piv[jj] = (unsigned char)(p - jj);
+        if (p != jj) {
+            for (int64_t c = q; c < 2; ++c) { double t = BD(jj, c); BD(jj, c) = BD(p, c); BD(p, c) = t; }
+            double t = b[jj]; b[jj] = b[p]; b[p] = t;
+        }
+        const double pv = BD(jj, q);
+        for (int64_t r = jj + 1; r < n; ++r) {
+            const double l = BD(r, q) / pv;
+            BD(r, q) = l;
+            for (int64_t c = q + 1; c < 2; ++c) BD(r, c) -= l * BD(jj, c);
+            b[r] -= l * b[jj];
+        }
+    }
+    ws_bordered_back_closed(n, ab, bd, b);
+    return 0;
+}
+/* another right-hand side with ws_bordered_lu_closed's factors (ws_bordered_resolve's, over the extents) */
+WS_INLINE void ws_bordered_resolve_closed(int64_t n, const double *restrict ab, const double *restrict bd,
+                                          const unsigned char *restrict piv, double *restrict b)
+{
+    const int64_t kv = 6, ldab = 11, M = n - 2;
+    for (int64_t j = 0; j < M; ++j) {
+        const int64_t km = WS_CL_KM(j), p = piv[j];
+        if (p) { double t = b[j]; b[j] = b[j + p]; b[j + p] = t; }
+        for (int64_t r = 1; r <= km; ++r) b[j + r] -= BB(j + r, j) * b[j];
+    }
+    for (int64_t q = 0; q < 2; ++q) {
+        const int64_t j = M + q, p = j + piv[j];
+        if (p != j) { double t = b[j]; b[j] = b[p]; b[p] = t; }
+        for (int64_t r = j + 1; r < n; ++r) b[r] -= BD(r, q) * b[j];
+    }
+    ws_bordered_back_closed(n, ab, bd, b);
+}
+#undef WS_CL_COLUMN
+#undef WS_CL_KM
+#undef WS_CL_W
 #undef BB
 #undef BD
 
-/* the closed contour's plain layout (kl 4, ku 2, the two columns of point n): constants the compiler
-   unrolls; any other shape the general loops */
+/* closed contours: ws_solve_one's layout is the only one with nb 2 (kl 4, ku 2; ws_bordered_lu_closed);
+   any other shape the general loops */
 static int ws_bordered_solve(int64_t n, int64_t kl, int64_t ku, int64_t nb, double *ab, double *bd, double *b,
                              unsigned char *piv)
 {
-    if (kl == 4 && ku == 2 && nb == 2) return ws_bordered_lu(n, 4, 2, 2, ab, bd, b, piv);
+    if (kl == 4 && ku == 2 && nb == 2) return ws_bordered_lu_closed(n, ab, bd, b, piv);
     return ws_bordered_lu(n, kl, ku, nb, ab, bd, b, piv);
 }
 
 static void ws_bordered_resolve_any(int64_t n, int64_t kl, int64_t ku, int64_t nb, const double *ab,
                                     const double *bd, const unsigned char *piv, double *b)
 {
-    if (kl == 4 && ku == 2 && nb == 2) ws_bordered_resolve(n, 4, 2, 2, ab, bd, piv, b);
+    if (kl == 4 && ku == 2 && nb == 2) ws_bordered_resolve_closed(n, ab, bd, piv, b);
     else ws_bordered_resolve(n, kl, ku, nb, ab, bd, piv, b);
 }
 
@@ -3169,6 +3286,34 @@ static PyObject *ws_py_phase_times(PyObject *self, PyObject *const *args, Py_ssi
     return r;
 }
 
+/* _bordered_solve(ab, bd, b, full): the closed contour's bordered band system (kl 4, ku 2, nb 2; N = len(b)
+   unknowns, ab (N - 2) * 11 and bd 2 N doubles as ws_step fills them) solved in place, by ws_bordered_lu's full
+   width (full true) or by ws_bordered_lu_closed's extents; returns its info (0, or j + 1 at a zero pivot).
+   For the tests: both give the same doubles. */
+static PyObject *ws_py_bordered_solve(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 4) { PyErr_SetString(PyExc_TypeError, "_bordered_solve(ab, bd, b, full)"); return NULL; }
+    Py_buffer bb;
+    if (PyObject_GetBuffer(args[2], &bb, PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS) < 0) return NULL;
+    const Py_ssize_t N = bb.len / (Py_ssize_t)sizeof(double);
+    const int full = PyObject_IsTrue(args[3]);
+    if (N < 8 || full < 0) {
+        PyBuffer_Release(&bb);
+        if (full >= 0) PyErr_SetString(PyExc_ValueError, "_bordered_solve: at least 8 unknowns");
+        return NULL;
+    }
+    Py_buffer ba, bd;
+    if (ws_buf(args[0], &ba, 1, 8, (N - 2) * 11, "ab")) { PyBuffer_Release(&bb); return NULL; }
+    if (ws_buf(args[1], &bd, 1, 8, 2 * N, "bd")) { PyBuffer_Release(&ba); PyBuffer_Release(&bb); return NULL; }
+    const int info = full ? ws_bordered_lu(N, 4, 2, 2, (double *)ba.buf, (double *)bd.buf, (double *)bb.buf, NULL)
+                          : ws_bordered_lu_closed(N, (double *)ba.buf, (double *)bd.buf, (double *)bb.buf, NULL);
+    PyBuffer_Release(&bd);
+    PyBuffer_Release(&ba);
+    PyBuffer_Release(&bb);
+    return PyLong_FromLong(info);
+}
+
 /* _resolves(): of the Newton steps since the last _phase_times(), those solved with kept band factors */
 static PyObject *ws_py_resolves(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
@@ -3266,6 +3411,8 @@ static PyObject *ws_py_span(PyObject *self, PyObject *const *args, Py_ssize_t na
 }
 
 static PyMethodDef ws_methods[] = {
+    {"_bordered_solve", (PyCFunction)(void (*)(void))ws_py_bordered_solve, METH_FASTCALL,
+     "_bordered_solve(ab, bd, b, full): the closed layout's bordered band solve, full width or its extents (tests)."},
     {"_phase_times", (PyCFunction)(void (*)(void))ws_py_phase_times, METH_FASTCALL,
      "_phase_times([on]): CPU seconds per phase (checks, cubic start, rows, Newton), evaluations and Newton steps since the last call, then reset; on: whether to time."},
     {"_resolves", (PyCFunction)(void (*)(void))ws_py_resolves, METH_FASTCALL,
