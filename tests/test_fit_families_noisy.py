@@ -81,3 +81,35 @@ def test_fair_step_below_tries_only_simpler_patterns(monkeypatch):
         state, spans, t, d = out
         assert d.max() <= tf and FF.patterns(state.curvature(), state.L(), False, 0)[0][1] < below
     assert free is not None  # (the unrestricted step finds a fairer curve here)
+
+
+def test_a_family_interpolant_as_fair_as_the_clothoid_fit_skips_the_familys_fair_step(monkeypatch):
+    """A radius family's fit whose interpolant of the clothoid fit's knots has no more curvature extrema than
+    that clothoid fit (``fit._ROUTE_AS_FAIR``) does not run the family's own fair step: its result has the
+    same extrema as with that step, no more spans, and is within tol by dense samples of the curve."""
+    from symspiral.core import fit as F
+    from test_fit_heldout import brute_distance, held_out
+
+    rng = np.random.default_rng(23)  # benchmarks/bench_fit_families.py's row 3: noise that inflects the arc
+    q, closed, _ = held_out(rng, "ellipse", 400)
+    sig = 1e-3 * float(np.hypot(*np.ptp(q, axis=0)))
+    q = q + rng.normal(0, sig, q.shape)
+    tol = 3 * sig
+    calls = []
+    inner = F._fair_step
+
+    def spy(*a, **k):
+        calls.append(k.get("below", a[14] if len(a) > 14 else None))  # (given by position in _fit_grown)
+        return inner(*a, **k)
+
+    monkeypatch.setattr(F, "_fair_step", spy)
+    a = ss.fit(q, tol, kind="logspiral", closed=closed)
+    skipped = list(calls)
+    calls.clear()
+    monkeypatch.setattr(F, "_ROUTE_AS_FAIR", False)
+    b = ss.fit(q, tol, kind="logspiral", closed=closed)
+    assert all(c is None for c in skipped) and any(c is not None for c in calls), (skipped, calls)
+    assert a.passes[-1]["action"] == "logspiral spans on the clothoid fit's knots"
+    assert a.fairness["extrema"] == b.fairness["extrema"] and a.n_spans <= b.n_spans
+    d, sag = brute_distance(a.spline, q)
+    assert a.max_distance <= tol and d - sag <= tol

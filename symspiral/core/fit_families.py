@@ -44,7 +44,10 @@ kernels, derived by sympy on a process's first use, were most of that fit's cost
 The interpolant is made before the family's fair step (:class:`ClothoidKnots`, each interpolant once):
 a fair step's curve is kept over it only with as few extrema or fewer, so the step looks only for
 patterns that simple (``fit_fair.fair_fit(..., below=)``; a noisy 2,000-point ``lac:2`` sine: 0.14 s
-against 0.26 s, the same fit).
+against 0.26 s, the same fit).  Where that interpolant has no more curvature extrema than the clothoid fit
+itself, the family's fair step is not run at all (``fit._ROUTE_AS_FAIR``): the clothoid fit's search could
+change any span's curvature sign, the family's radius spans cannot, and on the held-out fits measured it
+found a tie at best (benchmarks/results/fit_families.md).
 """
 
 from __future__ import annotations
