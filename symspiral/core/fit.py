@@ -1029,8 +1029,8 @@ def _fit_bounded(q, qf, frame, tol, tol_f, key, closed, end_tangents, cap, bound
     return run.result(state)
 
 
-# a radius family's fit whose interpolant of the clothoid fit's knots is as fair as that clothoid fit skips its own
-# fair step (:func:`_fit_grown`); False: the fair step runs there too (the tests compare both)
+# a radius family's fit whose interpolant of the clothoid fit's knots is as fair as that clothoid fit returns it,
+# skipping its own fair step and knot moving (:func:`_fit_grown`); False: those run there too (the tests compare both)
 _ROUTE_AS_FAIR = True
 
 
@@ -1171,7 +1171,7 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
                 g, local, order = late
     if order is not None:
         q = q[order]  # the data in the order of their feet along the curve (distances un-permuted below)
-    below, as_fair = None, False
+    below = None
     if route is not None and not local:
         from .fit_families import ClothoidKnots, clothoid_route
 
@@ -1180,12 +1180,17 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
             found = route[0].found(g.extrema)
             if found is not None:  # (a fair step's result is kept over it only with as few extrema or fewer)
                 below = found[2] + 1
-                # the family's interpolant of the clothoid fit's knots as fair as that fit: the family's own
-                # fair step is not run (its spans' radii keep their signs, the clothoid fit's search was free
-                # to change any; its best is a tie, on more spans where one was measured)
-                as_fair = _ROUTE_AS_FAIR and found[2] <= route[0].clo.fairness["extrema"]
-    fair = None if local or as_fair else _fair_step(g, q, qf, frame, tol, tol_f, key, gkey, closed, end_tangents,
-                                                    backend, passes, progress, ends, below)
+                # the family's interpolant of the clothoid fit's knots as fair as that fit, on no more spans than
+                # the family's own grown fit: the result, as a fair step's would be (the family's own fair step is
+                # not run: its spans' radii keep their signs, the clothoid fit's search was free to change any;
+                # where measured its best was a tie, on fewer spans only where the route had more than g)
+                if (_ROUTE_AS_FAIR and found[2] <= route[0].clo.fairness["extrema"] and not found[0].warnings
+                        and found[0].n_spans <= g.state.n):
+                    from .fit_families import route_result
+
+                    return route_result(route[0], found, passes, key, tol, closed)
+    fair = None if local else _fair_step(g, q, qf, frame, tol, tol_f, key, gkey, closed, end_tangents, backend,
+                                         passes, progress, ends, below)
     if fair is not None:
         return fair
     # the result in the data's units: the chosen knots interpolated there (with interpolate's own finish)

@@ -45,9 +45,11 @@ The interpolant is made before the family's fair step (:class:`ClothoidKnots`, e
 a fair step's curve is kept over it only with as few extrema or fewer, so the step looks only for
 patterns that simple (``fit_fair.fair_fit(..., below=)``; a noisy 2,000-point ``lac:2`` sine: 0.14 s
 against 0.26 s, the same fit).  Where that interpolant has no more curvature extrema than the clothoid fit
-itself, the family's fair step is not run at all (``fit._ROUTE_AS_FAIR``): the clothoid fit's search could
-change any span's curvature sign, the family's radius spans cannot, and on the held-out fits measured it
-found a tie at best (benchmarks/results/fit_families.md).
+itself and no more spans than the family's own grown fit, that interpolant is the fit's result, as a fair
+step's result would be (``fit._ROUTE_AS_FAIR``:
+neither the family's fair step nor its knot moving run): the clothoid fit's search could change any span's
+curvature sign, the family's radius spans cannot, and on the held-out fits measured that step found a tie
+at best (benchmarks/results/fit_families.md).
 """
 
 from __future__ import annotations
@@ -57,7 +59,7 @@ import contextvars
 import numpy as np
 
 __all__ = ["knot_moving", "quadrature_family", "inflection_spans", "start_backend", "fairer_on_clothoid_knots",
-           "ClothoidKnots", "clothoid_route", "mixed_interpolant"]
+           "ClothoidKnots", "clothoid_route", "mixed_interpolant", "route_result"]
 
 _REACH = 2.0  # the family's interpolant of the moved knots gets its local pass when within this many tol
 
@@ -388,18 +390,35 @@ def fairer_on_clothoid_knots(res, q, tol, key, closed, end_tangents, backend, fi
     found = knots.found(res.fairness["extrema"])
     if found is None:
         return res
-    clo = knots.clo
     spline, d, _ = found
     out = dataclasses.replace(res, spline=spline, max_distance=float(d.max()), rms_distance=float(np.sqrt(np.mean(d * d))),
-                              n_spans=spline.n_spans, distances=d, passes=tuple(res.passes) + tuple(
-                                  dict(p, action=f"{p['action']} (clothoid fit)") for p in clo.passes) + (
-                                  {"pass": len(res.passes) + len(clo.passes) + 1, "spans": int(spline.n_spans),
-                                   "max_distance": float(d.max()), "rms_distance": float(np.sqrt(np.mean(d * d))),
-                                   "action": f"{key} spans on the clothoid fit's knots", "iterations": 0,
-                                   "within_tol": True},))
+                              n_spans=spline.n_spans, distances=d, passes=_route_passes(res.passes, knots.clo, spline,
+                                                                                        d, key))
     if out.fairness["extrema"] >= res.fairness["extrema"] or out.spline.warnings:
         return res
     return out
+
+
+def _route_passes(passes, clo, spline, d, key) -> tuple:
+    """``passes`` (the family's fit), the clothoid fit's (marked so), and the pass giving the family's spans
+    the clothoid fit's knots (``spline``, its distances ``d``)."""
+    return tuple(passes) + tuple(dict(p, action=f"{p['action']} (clothoid fit)") for p in clo.passes) + (
+        {"pass": len(passes) + len(clo.passes) + 1, "spans": int(spline.n_spans), "max_distance": float(d.max()),
+         "rms_distance": float(np.sqrt(np.mean(d * d))), "action": f"{key} spans on the clothoid fit's knots",
+         "iterations": 0, "within_tol": True},)
+
+
+def route_result(knots: ClothoidKnots, found, passes, key: str, tol: float, closed: bool):
+    """The :class:`~symspiral.core.fit_result.FitResult` of ``found`` (:meth:`ClothoidKnots.found`'s
+    (spline, distances, extrema)) as the fit's result, its passes those of the fit so far (``passes``) and
+    of the clothoid fit: where that interpolant is as fair as the clothoid fit, :func:`symspiral.core.fit._fit_grown`
+    returns it as it returns a fair step's result (no fair step, no knot moving of the family's own fit)."""
+    from .fit_result import FitResult
+
+    spline, d, _ = found
+    return FitResult(spline=spline, max_distance=float(d.max()), rms_distance=float(np.sqrt(np.mean(d * d))),
+                     n_spans=spline.n_spans, iterations=0, distances=d,
+                     passes=_route_passes(passes, knots.clo, spline, d, key), closed=closed, tol=tol)
 
 
 def _interpolant_state(z, family, opts, backend, closed=False):
