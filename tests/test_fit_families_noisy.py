@@ -11,7 +11,7 @@ import symspiral as ss
 from symspiral.core import fit_grow as G
 from symspiral.core.problem import Frame
 
-from test_fit_heldout import noisy_held_out
+from test_fit_heldout import brute_distance, held_out, noisy_held_out
 
 
 def test_noise_near_tol_is_predicted_and_the_raw_growth_is_over_tol_there():
@@ -85,10 +85,9 @@ def test_fair_step_below_tries_only_simpler_patterns(monkeypatch):
 
 def test_a_family_interpolant_as_fair_as_the_clothoid_fit_skips_the_familys_fair_step(monkeypatch):
     """A radius family's fit whose interpolant of the clothoid fit's knots has no more curvature extrema than
-    that clothoid fit (``fit._ROUTE_AS_FAIR``) does not run the family's own fair step: its result has the
-    same extrema as with that step, no more spans, and is within tol by dense samples of the curve."""
+    that clothoid fit (``fit._ROUTE_AS_FAIR``) returns it without running the family's own fair step: its result
+    has the same extrema as with that step, no more spans, and is within tol by dense samples of the curve."""
     from symspiral.core import fit as F
-    from test_fit_heldout import brute_distance, held_out
 
     rng = np.random.default_rng(23)  # benchmarks/bench_fit_families.py's row 3: noise that inflects the arc
     q, closed, _ = held_out(rng, "ellipse", 400)
