@@ -1029,6 +1029,11 @@ def _fit_bounded(q, qf, frame, tol, tol_f, key, closed, end_tangents, cap, bound
     return run.result(state)
 
 
+# a radius family's fit whose interpolant of the clothoid fit's knots is as fair as that clothoid fit returns it,
+# skipping its own fair step and knot moving (:func:`_fit_grown`); False: those run there too (the tests compare both)
+_ROUTE_AS_FAIR = True
+
+
 def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairing, ends, progress,
                route=None) -> "FitResult":
     """The fit without curvature bounds: interpolants of growing subsets of the data (raw and smoothed),
@@ -1175,6 +1180,15 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
             found = route[0].found(g.extrema)
             if found is not None:  # (a fair step's result is kept over it only with as few extrema or fewer)
                 below = found[2] + 1
+                # the family's interpolant of the clothoid fit's knots as fair as that fit, on no more spans than
+                # the family's own grown fit: the result, as a fair step's would be (the family's own fair step is
+                # not run: its spans' radii keep their signs, the clothoid fit's search was free to change any;
+                # where measured its best was a tie, on fewer spans only where the route had more than g)
+                if (_ROUTE_AS_FAIR and found[2] <= route[0].clo.fairness["extrema"] and not found[0].warnings
+                        and found[0].n_spans <= g.state.n):
+                    from .fit_families import route_result
+
+                    return route_result(route[0], found, passes, key, tol, closed)
     fair = None if local else _fair_step(g, q, qf, frame, tol, tol_f, key, gkey, closed, end_tangents, backend,
                                          passes, progress, ends, below)
     if fair is not None:
