@@ -31,7 +31,10 @@ static double ws_now(void) {
     if (!g_timing) return 0.0;
     struct timespec t; clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }
 
-enum { ST_CONVERGED = 0, ST_CAP = 1, ST_NO_DESCENT = 2, ST_SINGULAR = 3, ST_NONFINITE = 4, ST_NOT_HANDLED = 5 };
+/* ST_POLE (7, not 6: the thin entry's own 6 is a looping spline): the pole watch of ws_newton ended a log-spiral
+   run whose merged end heads for its spiral's pole */
+enum { ST_CONVERGED = 0, ST_CAP = 1, ST_NO_DESCENT = 2, ST_SINGULAR = 3, ST_NONFINITE = 4, ST_NOT_HANDLED = 5,
+       ST_POLE = 7 };
 enum { NH_NONE = 0, NH_POINTS = 1, NH_TURNING = 2, NH_END_SIDE = 3, NH_CONSTRAINT = 4, NH_COUNT = 5,
        NH_SINGULAR_START = 6, NH_MULTIPLICITY = 7, NH_SIZE = 8, NH_MEMORY = 9 };
 enum { C_TANGENT = 0, C_RADIUS = 1, C_CURVATURE = 2, C_MERGE = 3, C_SEAM_TANGENT = 4, C_SEAM_RADIUS = 5,
@@ -1447,6 +1450,74 @@ static double ws_quad_trial_target(double r)
 }
 #endif
 
+#if !defined(WS_CURVATURE_KNOTS) && !defined(WS_FINISH) && !defined(WS_MIXED)
+/* The pole watch (the log spiral's module): a merged (not-a-knot) end arc is one log spiral over two spans,
+   its radius linear in arclength; where that radius at the curve's end point shrinks towards 0 the arc heads
+   for its spiral's pole there, a limit that is no spline.  core.fast._pole_knot judges a run that did not
+   converge by its last iterate: the end radius below POLE_RADIUS mean chords and the residual not halved over
+   the last POLE_STEPS steps (core.options).  The run is ended as soon as that judgement holds at an iterate
+   that is heading for the pole: the same end's radius below the bound at the last WS_POLE_BELOW iterates and
+   lower at each of them than at the one before.  (Runs that converge were seen to pass within 0.02 mean
+   chords of a pole and come back; runs whose radius fell by the sign lock's factor 10 into the bound and then
+   rose again, at the last two iterates: held-out sets in tests/test_pole_watch.py.)  The bound is taken a
+   hair (1e-9) inside _pole_knot's, so that the caller's judgement on the same iterate, with numpy's mean,
+   agrees to the last bit. */
+#define WS_POLE_RADIUS 1e-2 /* core.options.POLE_RADIUS */
+#define WS_POLE_STEPS 4     /* core.options.POLE_STEPS */
+#define WS_POLE_BELOW 3
+#define WS_POLE_WATCH 1
+typedef struct {
+    int64_t col[2]; /* the merged ends' radius columns (knot 0, knot K), sign-locked */
+    int ends;
+    double lim;        /* WS_POLE_RADIUS mean chords (solve frame) */
+    double rad[2][WS_POLE_BELOW]; /* |radius| at each end at the last iterates, the newest last */
+    int64_t seen;      /* iterates recorded */
+} PoleWatch;
+
+static void ws_pole_watch_init(const Prob *P, PoleWatch *w)
+{
+    w->ends = 0;
+    w->seen = 0;
+    if (P->nb != 0 || P->n < 3) return; /* closed contours have no merged ends */
+    for (int64_t c = 0; c < P->nc; ++c) {
+        if (P->ckind[c] != C_MERGE) continue;
+        const int64_t e = P->rptr[3 * P->n + c], a = P->rcol[e], b = P->rcol[e + 2]; /* its outer radii */
+        if (a == P->crho[0] && P->lock[a] && w->ends < 2) w->col[w->ends++] = a;
+        if (b == P->crho[P->K] && P->lock[b] && w->ends < 2) w->col[w->ends++] = b;
+    }
+    if (w->ends == 2 && w->col[0] == w->col[1]) w->ends = 1;
+    if (!w->ends) return;
+    double s = 0.0;
+    for (int64_t i = 0; i < P->n; ++i) s += hypot(P->dpx[i], P->dpy[i]);
+    w->lim = WS_POLE_RADIUS * (1.0 - 1e-9) * (s / (double)P->n);
+}
+
+/* after the iterate x of hist[hl - 1]: whether the run heads for a pole at a merged end (see above) */
+static int ws_pole_watch(PoleWatch *w, const double *x, const double *hist, int64_t hl)
+{
+    if (!w->ends) return 0;
+    int heading = 0;
+    for (int k = 0; k < w->ends; ++k) {
+        double *r = w->rad[k];
+        for (int q = 0; q + 1 < WS_POLE_BELOW; ++q) r[q] = r[q + 1];
+        r[WS_POLE_BELOW - 1] = fabs(x[w->col[k]]);
+        if (w->seen + 1 < WS_POLE_BELOW || !(r[0] < w->lim)) continue;
+        int falling = 1;
+        for (int q = 0; q + 1 < WS_POLE_BELOW; ++q) falling &= r[q + 1] < r[q];
+        heading |= falling;
+    }
+    ++w->seen;
+    const double h = hist[hl - 1];
+    return heading && hl > WS_POLE_STEPS && h > 1e-8 && h > 0.5 * hist[hl - 1 - WS_POLE_STEPS];
+}
+#endif
+
+#ifdef WS_MIXED
+/* set by the open mixed entry (ws_py_solve_mixed), whose caller judges a stalled run lost whatever followed
+   (core.fast._mixed_lost with options._stalled): such a run ends at its first stalled step */
+static WS_TLS int g_mix_watch = 0;
+#endif
+
 /* numeric.newton.newton on a square system; x holds the start and receives the last iterate */
 static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, double *hist, double *w, Outcome *res)
 {
@@ -1484,6 +1555,10 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
 #endif
     double r;
     int status;
+#ifdef WS_POLE_WATCH
+    PoleWatch pw;
+    ws_pole_watch_init(P, &pw);
+#endif
     while (1) {
         r = ws_maxabs(f, R);
         double target = tol > fl ? tol : fl;
@@ -1560,6 +1635,17 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
             return;
         }
         if (it >= maxiter) { status = ST_CAP; break; }
+#ifdef WS_POLE_WATCH
+        if (ws_pole_watch(&pw, x, hist, hl)) { status = ST_POLE; break; }
+#endif
+#ifdef WS_MIXED
+        /* the open mixed run (g_mix_watch): stalled as core.options._stalled says, the caller's verdict is
+           already that of the whole run (a stalled history is lost whatever follows), so it ends here */
+        if (g_mix_watch && hl > WS_STALL_STEPS && r > 1e-8 && r > 0.9 * hist[hl - 1 - WS_STALL_STEPS]) {
+            status = ST_CAP;
+            break;
+        }
+#endif
 #ifdef WS_CURVATURE_KNOTS
         /* merged clothoid ends (not-a-knot): a stalled Newton ends here, as the general path's watch
            (core.solver._watch: the residual not 10 % lower over 12 steps) would end it; the caller then
@@ -2913,7 +2999,9 @@ static PyObject *ws_py_solve_mixed(PyObject *self, PyObject *const *args, Py_ssi
                        args[10]};
     g_mix_sign = (const double *)bs.buf;
     g_mix_skip = (int)skip;
+    g_mix_watch = 1;
     PyObject *ret = ws_py_solve_one(self, a, 12);
+    g_mix_watch = 0;
     g_mix_sign = NULL;
     g_mix_skip = 0;
     Py_DECREF(zero);
