@@ -170,10 +170,19 @@ def _clothoid_sets():
         x = np.linspace(-3, 3, n)
         out.append(np.c_[x, np.tanh(x)])
         out.append(np.cumsum(rng.normal(size=(n, 2)), axis=0))
-    t = np.linspace(0, 6 * np.pi, 10)
-    out.append(np.c_[t, np.sin(t)])  # no not-a-knot spline found: the general path, then the cubic's ends
-    out.append(np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [1.0, 0.0], [0.0, 1.0]]))  # the data turn back
+    out.append(_NO_NAK)
+    out.append(_TURN_BACK_DECLINED)
+    out.append(_TURN_BACK)
     return out
+
+
+#: no not-a-knot clothoid spline found: the general path, then the cubic's ends
+_NO_NAK = np.c_[np.linspace(0, 6 * np.pi, 10), np.sin(np.linspace(0, 6 * np.pi, 10))]
+#: the data turn back at point 2 (the chords into and out of it opposite); the compiled run does not converge
+_TURN_BACK_DECLINED = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+#: the data turn back at point 2 too, and the thin path solves it: no span near a loop (lengths up to 2.1
+#: chords, turning up to 0.99 of a turn), so the turn-back alone flags it
+_TURN_BACK = np.array([[0.0, -1.0], [0.0, 0.0], [2.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
 
 
 @needs_compiled
@@ -214,8 +223,7 @@ def test_thin_clothoid_is_the_compiled_route_bit_for_bit(i):
 
 @needs_compiled
 def test_thin_clothoid_takes_what_the_route_takes():
-    p = _clothoid_sets()[-2]
-    sp = symspiral.interpolate(p, kind="clothoid")
+    sp = symspiral.interpolate(_NO_NAK, kind="clothoid")
     assert sp.routes[0][0] == "compiled" and sp.routes[-1][0] == "cubic ends"  # declined: the route went on
     q = np.array([[0, 0], [3, 1], [5, 4], [6, 8]])  # integers, and a list
     _same(symspiral.interpolate(q, kind="clothoid"), symspiral.interpolate(q.astype(float), kind="clothoid"))
@@ -227,9 +235,17 @@ def test_thin_clothoid_takes_what_the_route_takes():
     assert fast.interpolate_thin_clothoid(bad, "auto", 1e-12, 50) is None
     with pytest.raises(InputError, match="point 2 is not finite"):
         symspiral.interpolate(bad, kind="clothoid")
-    # the data turn back at point 2: flagged, so interpolate measures the spline as the route does
-    r = fast.interpolate_thin_clothoid(_clothoid_sets()[-1], "auto", 1e-12, 50)
-    assert r is None or r[1] is True
+    # the data turn back at point 2: declined where the compiled run does not converge, and where the thin
+    # path solves it, flagged by the turn-back alone (no span near a loop), so that interpolate measures the
+    # spline as the route does (_warn_loops: its turn-back warning)
+    assert fast.interpolate_thin_clothoid(_TURN_BACK_DECLINED, "auto", 1e-12, 50) is None
+    r = fast.interpolate_thin_clothoid(_TURN_BACK, "auto", 1e-12, 50)
+    assert r is not None and r[1] is True
+    chord = np.hypot(*np.diff(_TURN_BACK, axis=0).T)
+    turns = r[0].ds * np.maximum(np.abs(r[0].kappa[:-1]), np.abs(r[0].kappa[1:])) / (2 * np.pi)
+    assert (r[0].ds < 2.4 * chord).all() and (turns < 1).all()  # the loop figures do not flag it
+    with pytest.warns(LoopWarning, match="turn back by 180 degrees at point 2"):
+        symspiral.interpolate(_TURN_BACK, kind="clothoid")
 
 
 @needs_compiled

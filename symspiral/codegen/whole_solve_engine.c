@@ -1517,6 +1517,9 @@ static int ws_pole_watch(PoleWatch *w, const double *x, const double *hist, int6
    (core.fast._mixed_lost with options._stalled): such a run ends at its first stalled step */
 static WS_TLS int g_mix_watch = 0;
 #endif
+/* 0: the pole watch and the mixed run's stall stop switched off, each run going on as before them (tests:
+   the full run's verdict against the watched one's, _watch_hook) */
+static int g_watch_on = 1;
 
 /* numeric.newton.newton on a square system; x holds the start and receives the last iterate */
 static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, double *hist, double *w, Outcome *res)
@@ -1636,12 +1639,12 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
         }
         if (it >= maxiter) { status = ST_CAP; break; }
 #ifdef WS_POLE_WATCH
-        if (ws_pole_watch(&pw, x, hist, hl)) { status = ST_POLE; break; }
+        if (g_watch_on && ws_pole_watch(&pw, x, hist, hl)) { status = ST_POLE; break; }
 #endif
 #ifdef WS_MIXED
         /* the open mixed run (g_mix_watch): stalled as core.options._stalled says, the caller's verdict is
            already that of the whole run (a stalled history is lost whatever follows), so it ends here */
-        if (g_mix_watch && hl > WS_STALL_STEPS && r > 1e-8 && r > 0.9 * hist[hl - 1 - WS_STALL_STEPS]) {
+        if (g_mix_watch && g_watch_on && hl > WS_STALL_STEPS && r > 1e-8 && r > 0.9 * hist[hl - 1 - WS_STALL_STEPS]) {
             status = ST_CAP;
             break;
         }
@@ -3280,6 +3283,21 @@ static PyObject *ws_py_nak_start_hook(PyObject *self, PyObject *const *args, Py_
     return r;
 }
 
+/* _watch_hook([on]): whether ws_newton's early stops (the pole watch, the open mixed run's stall) are on;
+   with an argument, set it.  Returns the value before (tests) */
+static PyObject *ws_py_watch_hook(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    const int before = g_watch_on;
+    if (nargs > 1) { PyErr_SetString(PyExc_TypeError, "_watch_hook([on])"); return NULL; }
+    if (nargs == 1) {
+        const int on = PyObject_IsTrue(args[0]);
+        if (on < 0) return NULL;
+        g_watch_on = on;
+    }
+    return PyBool_FromLong(before);
+}
+
 /* span_turning(a, b, L, samples, out): the heading's total variation over each span (radians), from
    samples + 1 points t = k / samples of ws_heading; a, b, L, out: m doubles each (the loop check's cheap
    figure, symspiral.diagnostics.span_turning's, without the chord) */
@@ -3360,6 +3378,8 @@ static PyMethodDef ws_methods[] = {
      "_resolves(): the Newton steps since the last _phase_times() solved with kept band factors (no LU)."},
     {"_nak_start_hook", (PyCFunction)(void (*)(void))ws_py_nak_start_hook, METH_FASTCALL,
      "_nak_start_hook([spans, reject]): the not-a-knot start's threshold in spans and a forced fall-back to the cubic's start (tests); returns the values before."},
+    {"_watch_hook", (PyCFunction)(void (*)(void))ws_py_watch_hook, METH_FASTCALL,
+     "_watch_hook([on]): whether the Newton's early stops (the pole watch, the open mixed run's stall) are on (tests); returns the value before."},
     {"solve_many", (PyCFunction)(void (*)(void))ws_py_solve_many, METH_FASTCALL, "Solve many splines."},
     {"solve_stack", (PyCFunction)(void (*)(void))ws_py_solve_stack, METH_FASTCALL,
      "solve_stack(points, mult, end_mode, a0, a1, c_int, c_val, tol, maxiter, u, info, resid, hist, rowpar): a stack of sets of one length, framed and solved (see the source)."},
