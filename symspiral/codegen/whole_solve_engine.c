@@ -1469,7 +1469,7 @@ static double ws_quad_trial_target(double r)
 typedef struct {
     int64_t col[2]; /* the merged ends' radius columns (knot 0, knot K), sign-locked */
     int ends;
-    double lim;        /* WS_POLE_RADIUS mean chords (solve frame) */
+    double lim;        /* WS_POLE_RADIUS mean chords (solve frame), or -1 until first needed */
     double rad[2][WS_POLE_BELOW]; /* |radius| at each end at the last iterates, the newest last */
     int64_t seen;      /* iterates recorded */
 } PoleWatch;
@@ -1486,29 +1486,38 @@ static void ws_pole_watch_init(const Prob *P, PoleWatch *w)
         if (b == P->crho[P->K] && P->lock[b] && w->ends < 2) w->col[w->ends++] = b;
     }
     if (w->ends == 2 && w->col[0] == w->col[1]) w->ends = 1;
-    if (!w->ends) return;
-    double s = 0.0;
-    for (int64_t i = 0; i < P->n; ++i) s += hypot(P->dpx[i], P->dpy[i]);
-    w->lim = WS_POLE_RADIUS * (1.0 - 1e-9) * (s / (double)P->n);
+    w->lim = -1.0; /* the mean chord taken when first needed (an O(n) pass that runs that converge never pay) */
 }
 
-/* after the iterate x of hist[hl - 1]: whether the run heads for a pole at a merged end (see above) */
-static int ws_pole_watch(PoleWatch *w, const double *x, const double *hist, int64_t hl)
+/* after the iterate x of hist[hl - 1] (P's): whether the run heads for a pole at a merged end (see above) */
+static int ws_pole_watch(const Prob *P, PoleWatch *w, const double *x, const double *hist, int64_t hl)
 {
     if (!w->ends) return 0;
-    int heading = 0;
+    int falling = 0;
     for (int k = 0; k < w->ends; ++k) {
         double *r = w->rad[k];
         for (int q = 0; q + 1 < WS_POLE_BELOW; ++q) r[q] = r[q + 1];
         r[WS_POLE_BELOW - 1] = fabs(x[w->col[k]]);
-        if (w->seen + 1 < WS_POLE_BELOW || !(r[0] < w->lim)) continue;
-        int falling = 1;
-        for (int q = 0; q + 1 < WS_POLE_BELOW; ++q) falling &= r[q + 1] < r[q];
-        heading |= falling;
     }
     ++w->seen;
     const double h = hist[hl - 1];
-    return heading && hl > WS_POLE_STEPS && h > 1e-8 && h > 0.5 * hist[hl - 1 - WS_POLE_STEPS];
+    if (w->seen < WS_POLE_BELOW || !(hl > WS_POLE_STEPS && h > 1e-8 && h > 0.5 * hist[hl - 1 - WS_POLE_STEPS]))
+        return 0;
+    for (int k = 0; k < w->ends; ++k) {
+        const double *r = w->rad[k];
+        int f = 1;
+        for (int q = 0; q + 1 < WS_POLE_BELOW; ++q) f &= r[q + 1] < r[q];
+        falling |= f << k;
+    }
+    if (!falling) return 0;
+    if (w->lim < 0.0) {
+        double s = 0.0;
+        for (int64_t i = 0; i < P->n; ++i) s += hypot(P->dpx[i], P->dpy[i]);
+        w->lim = WS_POLE_RADIUS * (1.0 - 1e-9) * (s / (double)P->n);
+    }
+    for (int k = 0; k < w->ends; ++k)
+        if ((falling >> k & 1) && w->rad[k][0] < w->lim) return 1;
+    return 0;
 }
 #endif
 
@@ -1639,7 +1648,7 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
         }
         if (it >= maxiter) { status = ST_CAP; break; }
 #ifdef WS_POLE_WATCH
-        if (g_watch_on && ws_pole_watch(&pw, x, hist, hl)) { status = ST_POLE; break; }
+        if (g_watch_on && ws_pole_watch(P, &pw, x, hist, hl)) { status = ST_POLE; break; }
 #endif
 #ifdef WS_MIXED
         /* the open mixed run (g_mix_watch): stalled as core.options._stalled says, the caller's verdict is
