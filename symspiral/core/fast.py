@@ -335,8 +335,8 @@ def _mixed_solve(p: np.ndarray, q: np.ndarray, h: float, sign: np.ndarray, end: 
 def _mixed_lost(q: np.ndarray, kappa: np.ndarray, res) -> Optional[str]:
     """Where the general Newton's watch (``core.solver._watch``) would have ended the mixed run that the engine
     did not end: its residual stalled (``options._stalled``: the general run then fails there and its fallbacks
-    follow, where the engine's run went on to the cap and a continuation from its iterate could only take a
-    fresh cap), or its result has a radius knot collapsed to zero or a span longer than 100 chords (a pole or
+    follow, and a continuation from the engine's iterate could only take a fresh cap; the engine ends the run at
+    its first stalled step, since a stalled history is lost whatever follows), or its result has a radius knot collapsed to zero or a span longer than 100 chords (a pole or
     a loop, which the watch refuses on the way).  The message, or None.  The engine takes the general
     problem's start, so the general path's run from its own start is that run with the watch on."""
     from .options import COLLAPSE, LOOP_RATIO, _stalled
