@@ -284,3 +284,34 @@ def test_closed_mixed_declines():
     q = _limacon(10) / 4
     res = ws.compiled_solve_mixed(np.r_[q, q[:1] + 1e-3], np.zeros(10), closed=True)  # not closed
     assert res.status == "not handled"
+
+
+def _stix_outline(ch):
+    """The on-curve points of STIX General's glyph ``ch``'s first contour (matplotlib ships the font)."""
+    fonttools = pytest.importorskip("fontTools.ttLib")
+    import matplotlib
+
+    path = os.path.join(matplotlib.get_data_path(), "fonts", "ttf", "STIXGeneral.ttf")
+    if not os.path.exists(path):
+        pytest.skip("STIX General not found")
+    font = fonttools.TTFont(path)
+    glyf = font["glyf"]
+    coords, ends, flags = glyf[font.getBestCmap()[ord(ch)]].getCoordinates(glyf)
+    coords, on = np.array(coords, float)[:ends[0] + 1], (np.array(flags) & 1)[:ends[0] + 1]
+    return coords[on == 1]
+
+
+@pytest.mark.parametrize("ch", ["H", "l", "n"])
+def test_closed_mixed_run_the_watch_ends_on_the_way(ch):
+    """A general run that the watch ends part-way (a span past 100 chords after 3 steps on STIX General's
+    serifed outlines) falls back to clothoids; the compiled mixed run from the same start must end there
+    too, not go on to a mixed spline the general path never reaches."""
+    p = _stix_outline(ch)
+    assert _signs(p) is not None
+    a = _quiet(ss.interpolate, p, closed=True)
+    b = _quiet(ss.interpolate, p, closed=True, backend="numpy")
+    assert b.routes[0][0] == "general" and b.routes[1][0].startswith("clothoid")
+    assert a.families == b.families
+    assert a.routes[0][0] == "compiled" and a.routes[1][0] == "general: own start"
+    assert a.routes[1][1] == b.routes[0][1]
+    np.testing.assert_allclose(a.ds, b.ds, rtol=1e-10)

@@ -695,6 +695,8 @@ typedef struct {
        clothoid span) and, per knot, 1 where its unknown is a radius (no clothoid span touches it), 0 where
        it is a curvature (core.constraints.Layout.for_families); NULL otherwise */
     const double *msign, *mrho;
+    /* WS_MIXED, closed contours: core.solver._watch's loop and collapse rules on every iterate (ws_watched) */
+    int watch;
 } Prob;
 #ifdef WS_MIXED
 static WS_TLS const double *g_mix_sign = NULL; /* the span signs of the solve in progress (ws_py_solve_mixed) */
@@ -1661,6 +1663,27 @@ static WS_TLS int g_mix_watch = 0;
 static int g_watch_on = 1;
 
 /* numeric.newton.newton on a square system; x holds the start and receives the last iterate */
+#ifdef WS_MIXED
+/* core.solver._watch's rules on the iterate x that the general Newton applies on the way (fast._mixed_lost
+   applies them to the result only, and the stall rule to the history): a span longer than LOOP_RATIO (100)
+   chords, or a radius knot next to a log-spiral span under COLLAPSE (1e-9) times the mean chord.  The
+   general run ends there and its fallbacks follow; a mixed run that went on could converge to another
+   spline (seen: STIX glyph outlines, a span at 1995 chords after 3 steps, then a mixed spline the general
+   path never reaches). */
+static int ws_watched(const Prob *P, const double *x)
+{
+    double mean = 0.0;
+    for (int64_t i = 0; i < P->n; ++i) {
+        const double chord = 1.0 / P->inv[i];
+        if (x[P->cds[i]] > 100.0 * chord) return 1;
+        mean += chord;
+    }
+    mean /= (double)P->n;
+    for (int64_t j = 0; j <= P->K; ++j)
+        if (P->mrho[j] != 0.0 && P->lock[P->crho[j]] && fabs(x[P->crho[j]]) < 1e-9 * mean) return 1;
+    return 0;
+}
+#endif
 static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, double *hist, double *w, Outcome *res)
 {
     const int64_t N = P->N, R = P->R, nnz = P->nnz;
@@ -1723,6 +1746,9 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
 #endif
         hist[hl++] = r;
         if (!isfinite(r)) { status = ST_NONFINITE; break; }
+#ifdef WS_MIXED
+        if (P->watch && ws_watched(P, x)) { status = ST_NO_DESCENT; break; } /* the caller restarts the general path */
+#endif
         if (r <= target) {
             for (int k = 0; k < 3; ++k) {  /* polish: full steps while each at least halves the residual */
                 if (r <= fl || it >= maxiter) break;
@@ -2556,6 +2582,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
 #ifdef WS_MIXED
     P.msign = msg;
     P.mrho = mrho;
+    P.watch = closed;
 #endif
     P.reuse_below = closed ? fmin(tol, WS_REUSE_BELOW) : WS_REUSE_BELOW;
     /* the plain and the not-a-knot layouts: span i's rows at rpos[3 i] .. + 2 (checked), single knots */
