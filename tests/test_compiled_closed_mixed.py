@@ -315,3 +315,17 @@ def test_closed_mixed_run_the_watch_ends_on_the_way(ch):
     assert a.routes[0][0] == "compiled" and a.routes[1][0] == "general: own start"
     assert a.routes[1][1] == b.routes[0][1]
     np.testing.assert_allclose(a.ds, b.ds, rtol=1e-10)
+
+
+@pytest.mark.parametrize("ch, piece", [("N", slice(None)), ("N", slice(3, None)), ("U", slice(1, -2))])
+def test_open_mixed_run_the_watch_ends_on_the_way(ch, piece):
+    """The same on open pieces of such outlines: the general run stops part-way and falls back to
+    clothoids, so the compiled mixed run must not return a mixed spline (it did before the watch
+    ran on every iterate of open runs too)."""
+    p = _stix_outline(ch)[piece]
+    a = _quiet(ss.interpolate, p)
+    b = _quiet(ss.interpolate, p, backend="numpy")
+    assert b.routes[0][0] == "general" and b.routes[1][0].startswith("clothoid")
+    assert a.families == b.families
+    assert a.routes[0][0] == "compiled" and a.routes[1][0] == "general: own start"
+    np.testing.assert_allclose(a.ds, b.ds, rtol=1e-10)

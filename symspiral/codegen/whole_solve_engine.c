@@ -695,7 +695,7 @@ typedef struct {
        clothoid span) and, per knot, 1 where its unknown is a radius (no clothoid span touches it), 0 where
        it is a curvature (core.constraints.Layout.for_families); NULL otherwise */
     const double *msign, *mrho;
-    /* WS_MIXED, closed contours: core.solver._watch's loop and collapse rules on every iterate (ws_watched) */
+    /* WS_MIXED: core.solver._watch's loop and collapse rules on every iterate (ws_watched) */
     int watch;
 } Prob;
 #ifdef WS_MIXED
@@ -2582,7 +2582,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
 #ifdef WS_MIXED
     P.msign = msg;
     P.mrho = mrho;
-    P.watch = closed;
+    P.watch = 1; /* open and closed: the general Newton watches every iterate of both */
 #endif
     P.reuse_below = closed ? fmin(tol, WS_REUSE_BELOW) : WS_REUSE_BELOW;
     /* the plain and the not-a-knot layouts: span i's rows at rpos[3 i] .. + 2 (checked), single knots */

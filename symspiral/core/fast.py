@@ -492,7 +492,8 @@ def _mixed_lost(q: np.ndarray, kappa: np.ndarray, res) -> Optional[str]:
     did not end: its residual stalled (``options._stalled``: the general run then fails there and its fallbacks
     follow, and a continuation from the engine's iterate could only take a fresh cap; the engine ends the run at
     its first stalled step, since a stalled history is lost whatever follows), or its result has a radius knot collapsed to zero or a span longer than 100 chords (a pole or
-    a loop, which the watch refuses on the way).  The message, or None.  The engine takes the general
+    a loop, which the watch refuses on the way: the engine's ``ws_watched`` checks every iterate of a mixed run, open or
+    closed, and ends the run where they hold, so the result here is that iterate).  The message, or None.  The engine takes the general
     problem's start, so the general path's run from its own start is that run with the watch on."""
     from .options import COLLAPSE, LOOP_RATIO, _stalled
 
