@@ -206,8 +206,8 @@ def _clothoid_kinds(kinds: dict, kappa: np.ndarray, span_sign) -> dict:
 
 def mixed_interpolant(points, key: str, opts: dict, backend: str):
     """The interpolant of ``points`` in the radius family ``key`` with the clothoid spans of
-    ``opts["span_kinds"]`` (open curves; ``opts`` as for :func:`symspiral.interpolate`, without a
-    closed contour), started from the clothoid interpolant of the same points and end tangents, with
+    ``opts["span_kinds"]`` (``opts`` as for :func:`symspiral.interpolate`; a closed contour's start is the
+    periodic clothoid interpolant), started from the clothoid interpolant of the same points and end tangents, with
     clothoid spans added where that one's curvature says so (the module's docstring); None when that
     start is not available or its Newton does not converge (the caller then interpolates as before).
     A LoopWarning is issued as :func:`symspiral.interpolate` issues it; an InputError of the problem
@@ -222,6 +222,7 @@ def mixed_interpolant(points, key: str, opts: dict, backend: str):
         lay = prob.layout
         if lay.free_points or lay.tangent_multiplicity or lay.T != lay.n or lay.K != lay.n:
             return None  # single knots and tangents only (the fit's interpolants)
+        closed = bool(shape.get("closed"))
         u0 = prob.to_data_units(prob.u0)
         ends = (float(u0[lay.theta(0)]), float(u0[lay.theta(lay.n)]))
         clo = {k: v for k, v in shape.items() if k not in ("span_kinds", "kind", "end_tangents")}
@@ -234,8 +235,9 @@ def mixed_interpolant(points, key: str, opts: dict, backend: str):
                 ends = (float(tg.pop(k)), ends[1]) if at == 0 else (ends[0], float(tg.pop(k)))
         if tg:
             clo["tangents"] = tg
-        with np.errstate(all="ignore"):
-            sc = interpolate(points, kind="clothoid", end_tangents=ends, backend=backend, polish=False, **clo)
+        with np.errstate(all="ignore"):  # (a closed contour: the periodic clothoid interpolant, no ends)
+            sc = interpolate(points, kind="clothoid", **({} if closed else {"end_tangents": ends}), backend=backend,
+                             polish=False, **clo)
         kappa = np.asarray(sc.kappa, float)
         if len(kappa) != lay.n + 1:
             return None

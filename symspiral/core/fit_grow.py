@@ -80,8 +80,12 @@ def _intervals(idx, m: int, closed: bool):
     return kn, iv
 
 
-def _interpolant(z, idx, key, closed, end_tangents, backend, polish=False):
-    """The interpolant of z[idx] (kind ``key``) and its fit state; LoopWarning recorded, not raised."""
+def _interpolant(z, idx, key, closed, end_tangents, backend, polish=False, mixed=False):
+    """The interpolant of z[idx] (kind ``key``) and its fit state; LoopWarning recorded, not raised.
+
+    ``mixed``: a radius family's interpolant with clothoid spans wherever the clothoid interpolant of the
+    same knots has a curvature of zero or of the wrong sign at a span's ends
+    (:func:`~symspiral.core.fit_families.mixed_interpolant`), for subsets whose own interpolant failed."""
     from ..errors import LoopWarning
     from .fit_points import _make_state
     from .solver import interpolate
@@ -109,7 +113,14 @@ def _interpolant(z, idx, key, closed, end_tangents, backend, polish=False):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LoopWarning)
         sp = None
-        if opts.get("span_kinds") and not closed:  # clothoid spans in a radius family: from the clothoid's
+        if mixed:
+            from .fit_families import mixed_interpolant
+
+            sp = mixed_interpolant(z[idx], key, dict(opts, span_kinds=dict(opts.get("span_kinds") or {})), backend)
+            if sp is None:
+                raise ConvergenceError(f"no {key} interpolant of {len(idx)} points with clothoid spans where the "
+                                       f"clothoid interpolant's curvature passes zero")
+        elif opts.get("span_kinds") and not closed:  # clothoid spans in a radius family: from the clothoid's
             from .fit_families import mixed_interpolant  # interpolant (the compiled solve takes one family)
 
             sp = mixed_interpolant(z[idx], key, opts, backend)
@@ -197,8 +208,20 @@ def in_data_numbers(message: str, idx, m: int, closed: bool) -> str:
     return re.sub(r"\bspan (\d+)", span, out)
 
 
-def _measure(q, z, idx, key, closed, end_tangents, backend) -> Grown:
-    sp, state, loops = _interpolant(z, idx, key, closed, end_tangents, backend)
+def _radius_family(key: str) -> bool:
+    """Whether the spans of kind ``key`` have radii for end values (they cannot inflect or straighten)."""
+    if key in ("auto", "clothoid"):
+        return False
+    from ..families import get_family
+
+    try:
+        return get_family(key).end_values != "curvature"
+    except Exception:  # noqa: BLE001 (an unknown key is the interpolant's error to raise, not this test's)
+        return False
+
+
+def _measure(q, z, idx, key, closed, end_tangents, backend, mixed=False) -> Grown:
+    sp, state, loops = _interpolant(z, idx, key, closed, end_tangents, backend, mixed=mixed)
     spans, t, d = distances(state, q, idx, backend)
     return Grown(np.asarray(idx), state, sp, spans, t, d, loops)
 
@@ -265,9 +288,17 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
     m = len(q)
     idx = _even(m, n0, closed) if start is None else np.asarray(start, int)
     failures, last, refused, flat, prev = 0, None, None, 0, None
+    mixed_first = False  # a subset's own interpolant failed where the mixed one did not: the mixed one first
     while True:
         try:
-            g = _measure(q, z, idx, key, closed, end_tangents, backend)
+            g = None
+            if mixed_first:  # (its failure: the family's own interpolant, as below)
+                try:
+                    g = _measure(q, z, idx, key, closed, end_tangents, backend, mixed=True)
+                except (ConvergenceError, InputError):
+                    g = None
+            if g is None:
+                g = _measure(q, z, idx, key, closed, end_tangents, backend)
         except (ConvergenceError, InputError) as exc:
             # (an InputError of a radius family's Newton, "the Jacobian is singular", as of lac:2 on 9 knots
             # of a noisy arc: a denser subset is tried as after a ConvergenceError; raised if none interpolates)
@@ -278,6 +309,15 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
             if not closed and end_tangents is None:  # the cubic's end tangents may admit no spline
                 try:
                     g = _measure(q, z, idx, key, closed, "free", backend)
+                except (ConvergenceError, InputError):
+                    g = None
+            if g is None and _radius_family(key):
+                # exact samples near a flat point (r = 1 + cos(t)/2 at t = π): the G2 interpolant overshoots
+                # there to a curvature of the other sign, which no radius span takes, at every density; a
+                # clothoid span there, as at an inflection, interpolates them
+                try:
+                    g = _measure(q, z, idx, key, closed, end_tangents, backend, mixed=True)
+                    mixed_first = True
                 except (ConvergenceError, InputError):
                     g = None
         if g is None:
@@ -339,6 +379,8 @@ def prune(q, z, g: Grown, tol: float, key: str, closed: bool, end_tangents, back
     m = len(q)
     lo = 3 if closed else 2  # knots kept at least (a closed contour's knot 0 and an open curve's ends stay)
     batch = max(1, (len(g.idx) - lo) // 3)
+    fams = tuple(getattr(g.spline, "families", ()) or ())
+    mixed = _radius_family(key) and "clothoid" in fams and any(f != "clothoid" for f in fams)
     while batch >= 1 and len(g.idx) > lo:
         kn, iv = _intervals(g.idx, m, closed)
         per = np.zeros(len(kn) - 1)
@@ -357,8 +399,8 @@ def prune(q, z, g: Grown, tol: float, key: str, closed: bool, end_tangents, back
         if not picked:
             break
         keep = np.delete(g.idx, picked)
-        try:
-            trial = _measure(q, z, keep, key, closed, end_tangents, backend)
+        try:  # (clothoid spans in a radius family's fit, the growth's fallback: its subsets interpolated alike)
+            trial = _measure(q, z, keep, key, closed, end_tangents, backend, mixed=mixed)
         except (ConvergenceError, InputError):
             trial = None
         if trial is not None and trial.max_distance <= tol and not (trial.loops and not g.loops):
