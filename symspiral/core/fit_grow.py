@@ -220,6 +220,16 @@ def _radius_family(key: str) -> bool:
         return False
 
 
+def _cornered(q, closed: bool, memo: list) -> bool:
+    """Whether the data turn sharply at some point (:func:`symspiral.core.fit.corner_points`), kept in
+    ``memo``: such data get no clothoid spans in a radius family's growth; their error names the corners."""
+    if not memo:
+        from .fit import corner_points
+
+        memo.append(len(corner_points(q, closed)[0]) > 0)
+    return memo[0]
+
+
 def _measure(q, z, idx, key, closed, end_tangents, backend, mixed=False) -> Grown:
     sp, state, loops = _interpolant(z, idx, key, closed, end_tangents, backend, mixed=mixed)
     spans, t, d = distances(state, q, idx, backend)
@@ -289,6 +299,7 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
     idx = _even(m, n0, closed) if start is None else np.asarray(start, int)
     failures, last, refused, flat, prev = 0, None, None, 0, None
     mixed_first = False  # a subset's own interpolant failed where the mixed one did not: the mixed one first
+    corners = []  # whether the data turn sharply somewhere (found once, when first asked)
     while True:
         try:
             g = None
@@ -311,7 +322,7 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
                     g = _measure(q, z, idx, key, closed, "free", backend)
                 except (ConvergenceError, InputError):
                     g = None
-            if g is None and _radius_family(key):
+            if g is None and _radius_family(key) and not _cornered(q, closed, corners):
                 # exact samples near a flat point (r = 1 + cos(t)/2 at t = π): the G2 interpolant overshoots
                 # there to a curvature of the other sign, which no radius span takes, at every density; a
                 # clothoid span there, as at an inflection, interpolates them

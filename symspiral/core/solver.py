@@ -369,7 +369,9 @@ def solve(problem: Problem, *, backend: str = "auto", tol: float = 1e-12, maxite
             cont = _continuation(problem, backend, tol, maxiter)
         except InputError:  # the problem without its pins is singular: no continuation from there
             cont = None
-        if cont is not None:
+        if isinstance(cont, str):  # the pins are out of the family's reach: said in the failure's message
+            res.message = f"{res.message}; {cont}"
+        elif cont is not None:
             cont.iterations += res.iterations
             cont.history = [float(h) for h in res.history] + cont.history
             cont.routes = tuple(runs) + cont.routes
@@ -560,12 +562,50 @@ def _pin_value(row, u_data):
     return None
 
 
-def _continuation(problem: Problem, backend, tol, maxiter) -> Optional[Solution]:
+def _boundary_at(problem: Problem, a: tuple, b: tuple) -> Optional[tuple]:
+    """Where the radii of two solutions ``a`` and ``b`` of a continuation, ``(λ, u)`` each (solve frame),
+    extrapolated linearly in λ, first leave (0, ∞): ``(λ0, knot, what)`` with ``what`` "straightens"
+    (its curvature 1/ρ reaches zero) or "has a pole" (ρ reaches zero), the least λ0 beyond b's; None when
+    no radius heads for either end or the family has none (clothoids)."""
+    lay = problem.layout
+    if lay.is_kappa.all():
+        return None
+    la, ua = a[0], problem.to_data_units(a[1])[: lay.K + 1]
+    lb, ub = b[0], problem.to_data_units(b[1])[: lay.K + 1]
+    best = None
+    with np.errstate(all="ignore"):
+        for vals, what in (((1.0 / ua, 1.0 / ub), "straightens"), ((ua, ub), "has a pole")):
+            va, vb = vals
+            dv = vb - va
+            toward = ~lay.is_kappa & np.isfinite(va) & np.isfinite(vb) & (va * vb > 0) & (dv * vb < 0)
+            if not toward.any():
+                continue
+            lam0 = np.where(toward, lb - vb * (lb - la) / np.where(dv != 0, dv, 1.0), np.inf)
+            j = int(np.argmin(lam0))
+            if np.isfinite(lam0[j]) and (best is None or lam0[j] < best[0]):
+                best = (float(lam0[j]), j, what)
+    return best
+
+
+_CONT_MIN_STEP = 1.0 / 64  # the continuation's least step in λ
+_CONT_PROBE = 1.0 / 16  # its step after the whole one failed: a short one that shows where the radii head
+_CONT_RUNS = 40  # Newton runs of one continuation at most
+_CONT_FAR = 0.5  # the λ before which two probes' extrapolated radii leaving (0, ∞) end the continuation
+
+
+def _continuation(problem: Problem, backend, tol, maxiter):
     """Pins the Newton iteration could not meet from the cubic start, met by continuation: solve the
     problem without its pins of single unknowns, then move each pinned value from the one that
-    solution has to the one asked for, in as few steps as converge (1, 2, 4, … up to 64), each step
-    started from the last solution.  A pin that some solution satisfies is met this way even where
-    the first iteration wanders."""
+    solution has to the one asked for, λ from 0 to 1, each step started from the last solution: the
+    whole way first, then, after a failed step, from the last solution on in steps halved on each
+    failure (doubled after each success) down to 1/64.  A pin that some solution satisfies is met this
+    way even where the first iteration wanders.
+
+    A radius family's radii must stay in (0, ∞): where a step fails beyond the λ at which the radii of
+    the last two solutions, extrapolated, leave it (a knot's curvature heading through zero: the pinned
+    end tangent needs an inflection there), the pins are out of the family's reach along this path and
+    the continuation stops at once (after the whole step's failure, a short probe step tells).  Returns
+    the Solution, or None, or a string: why it stopped there (the caller's failure message adds it)."""
     pins = [r for r in problem.rows if r.target]
     rest = [r for r in problem.rows if not r.target]
     base = Problem(problem.points, problem.data_points, problem.layout, problem.families, rest, problem.u0,
@@ -579,30 +619,77 @@ def _continuation(problem: Problem, backend, tol, maxiter) -> Optional[Solution]
         return None
     its, hist = free.iterations, list(free.history)
     runs = [("unpinned: " + label, k) for label, k in free.routes]  # the solve without the pins
-    for steps in (1, 2, 4, 8, 16, 32, 64):
-        u = free.u.copy()
-        ok, k_its, k_hist = True, 0, []
-        for k in range(1, steps + 1):
-            lam = k / steps
-            rows = rest + [type(r)(r.kind, r.cols, ((1 - lam) * v0 + lam * r.params[0],), r.label, r.target)
-                           for r, v0 in zip(pins, start_vals)]
-            step_prob = problem.with_rows([])
-            step_prob.rows = rows
-            res = _newton_on(step_prob, step_prob.system(backend), u.copy(), tol=tol, maxiter=maxiter,
-                             callback=None)
-            k_its += res.iterations
-            k_hist += [float(h) for h in res.history]
-            runs.append(("continuation", int(res.iterations)))
-            if not res.converged:
-                ok = False
+    lam, u, h = 0.0, free.u.copy(), 1.0
+    path = [(lam, u)]  # the solutions met: (λ, u)
+    res, failed_at = None, None  # failed_at: the least λ beyond the last solution whose step failed
+
+    def out_of_reach():
+        edge = _boundary_at(problem, path[-2], path[-1]) if len(path) >= 2 and failed_at is not None else None
+        if edge is None or edge[0] > failed_at:
+            return None
+        return (f"the pinned values are out of reach: on the way to them (by continuation from the spline "
+                f"without them) the radius at knot {edge[1]} {edge[2]} at {edge[0]:.2g} of the way, which no "
+                f"span of {problem.families[0]} takes")
+
+    def run(target, u):
+        nonlocal its, hist
+        rows = rest + [type(r)(r.kind, r.cols, ((1 - target) * v0 + target * r.params[0],), r.label, r.target)
+                       for r, v0 in zip(pins, start_vals)]
+        step_prob = problem.with_rows([])
+        step_prob.rows = rows
+        res = _newton_on(step_prob, step_prob.system(backend), u.copy(), tol=tol, maxiter=maxiter, callback=None)
+        its += res.iterations
+        hist += [float(hh) for hh in res.history]
+        runs.append(("continuation", int(res.iterations)))
+        return res
+
+    probes, probe_failed = [], None  # two short steps first, in a radius family: where both say its radii
+    if not problem.layout.is_kappa.all():  # leave (0, ∞) before half the way, the pins are out of its reach
+        for k in (1, 2):
+            pr = run(k * _CONT_PROBE, (probes[-1] if probes else path[0])[1])
+            if not pr.converged:
+                probe_failed = k * _CONT_PROBE
                 break
-            u = res.x
-        its += k_its
-        hist += k_hist
-        if ok:
-            return Solution(problem, u, True, its, float(res.residual), hist, "converged (by continuation from "
-                            "the solution without the pinned values)", list(problem.rows), "continuation",
-                            tuple(runs))
+            probes.append((k * _CONT_PROBE, pr.x))
+        if len(probes) == 2:
+            e1 = _boundary_at(problem, path[0], probes[0])
+            e2 = _boundary_at(problem, probes[0], probes[1])
+            if e1 is not None and e2 is not None and max(e1[0], e2[0]) <= _CONT_FAR:
+                failed_at = 1.0
+                path += probes
+                return out_of_reach()
+    for _ in range(_CONT_RUNS):
+        target = min(1.0, lam + h)
+        res = run(target, u)
+        if not res.converged and target == 1.0 and lam == 0.0 and (probes or probe_failed is not None):
+            # the whole way failed: on from the probes' last solution (short of the probe that failed)
+            path += probes
+            lam, u = path[-1]
+            failed_at = 1.0 if probe_failed is None else probe_failed
+            h = 2 * _CONT_PROBE if probe_failed is None else 0.5 * (probe_failed - lam)
+            probes, probe_failed = [], None
+            continue
+        if res.converged:
+            lam, u = target, res.x
+            path.append((lam, u))
+            if lam >= 1.0:
+                return Solution(problem, u, True, its, float(res.residual), hist, "converged (by continuation "
+                                "from the solution without the pinned values)", list(problem.rows),
+                                "continuation", tuple(runs))
+            h = min(2.0 * h, 1.0 - lam)
+            if failed_at is not None and failed_at <= lam:
+                failed_at = None
+            why = out_of_reach()
+            if why:
+                return why
+            continue
+        failed_at = target if failed_at is None else min(failed_at, target)
+        why = out_of_reach()
+        if why:
+            return why
+        h = _CONT_PROBE if len(path) == 1 and h == 1.0 else 0.5 * h
+        if h < _CONT_MIN_STEP:
+            return None
     return None
 
 
@@ -1086,7 +1173,7 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
                 spline = spline_from_solution(sol)
     if sol is not None and not sol.converged:
         if isinstance(opts.end_tangents, str) and opts.end_tangents == "not-a-knot" and not opts.ends_are_cubic \
-                and not str(sol.message).startswith("iteration cap"):
+                and not str(sol.message).startswith("iteration cap") and (opts.auto or _merged_ends(sol)):
             # merged end spans may admit no spline where the data bend sharply near an end (a
             # curvature that grows without bound there): the paper's cubic end tangents, as the
             # spline's records then say (not on the iteration cap: that bounds the work asked for;
@@ -1115,6 +1202,17 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
             spline, engine = again, False
     _warn_loops(spline)  # a loop never passes silently
     return _polished(spline, polish, compiled=engine)
+
+
+def _merged_ends(sol: Solution) -> bool:
+    """Whether the failed not-a-knot solve ``sol`` merged an end's spans (a merge row among its rows):
+    where it merged none (each end kept the cubic's tangent: a log-aesthetic or declared family, whose
+    merge row is not its own arc), the cubic's ends are the same solve again (not so for ``kind="auto"``,
+    whose clothoid fallback merges its ends where its log spirals did not)."""
+    rows = getattr(getattr(sol, "problem", None), "rows", None)
+    if rows is None:
+        return True
+    return any(r.kind.name == "merge" for r in rows)
 
 
 def _polished(spline, polish, compiled: bool = False):
