@@ -220,6 +220,13 @@ def _radius_family(key: str) -> bool:
         return False
 
 
+def mixed_spline(key: str, spline) -> bool:
+    """Whether ``spline``, an interpolant of kind ``key`` (a radius family), has clothoid spans among the
+    family's: a growth's subset interpolated by the mixed fallback, whose knots are interpolated so again."""
+    fams = tuple(getattr(spline, "families", ()) or ())
+    return _radius_family(key) and "clothoid" in fams and any(f != "clothoid" for f in fams)
+
+
 def _cornered(q, closed: bool, memo: list) -> bool:
     """Whether the data turn sharply at some point (:func:`symspiral.core.fit.corner_points`), kept in
     ``memo``: such data get no clothoid spans in a radius family's growth; their error names the corners."""
@@ -322,10 +329,13 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
                     g = _measure(q, z, idx, key, closed, "free", backend)
                 except (ConvergenceError, InputError):
                     g = None
-            if g is None and _radius_family(key) and not _cornered(q, closed, corners):
+            if g is None and _radius_family(key) and (last is not None or failures >= (8 if local else 4)) \
+                    and not _cornered(q, closed, corners):
                 # exact samples near a flat point (r = 1 + cos(t)/2 at t = π): the G2 interpolant overshoots
                 # there to a curvature of the other sign, which no radius span takes, at every density; a
-                # clothoid span there, as at an inflection, interpolates them
+                # clothoid span there, as at an inflection, interpolates them.  Only where density does not
+                # help: a denser subset failing where a coarser one interpolated, or the last denser try (a
+                # first, coarse subset often fails where denser ones interpolate, in the family alone)
                 try:
                     g = _measure(q, z, idx, key, closed, end_tangents, backend, mixed=True)
                     mixed_first = True
@@ -390,8 +400,7 @@ def prune(q, z, g: Grown, tol: float, key: str, closed: bool, end_tangents, back
     m = len(q)
     lo = 3 if closed else 2  # knots kept at least (a closed contour's knot 0 and an open curve's ends stay)
     batch = max(1, (len(g.idx) - lo) // 3)
-    fams = tuple(getattr(g.spline, "families", ()) or ())
-    mixed = _radius_family(key) and "clothoid" in fams and any(f != "clothoid" for f in fams)
+    mixed = mixed_spline(key, g.spline)
     while batch >= 1 and len(g.idx) > lo:
         kn, iv = _intervals(g.idx, m, closed)
         per = np.zeros(len(kn) - 1)
