@@ -67,6 +67,7 @@ class Grown:
     d: np.ndarray  # each data point's distance to the curve
     loops: bool = False
     failed: bool = False  # the growth stopped: a denser subset had no interpolant
+    mixed: bool = False  # interpolated by the growth's mixed fallback (clothoid spans the family's own lacked)
 
     @property
     def max_distance(self) -> float:
@@ -220,13 +221,6 @@ def _radius_family(key: str) -> bool:
         return False
 
 
-def mixed_spline(key: str, spline) -> bool:
-    """Whether ``spline``, an interpolant of kind ``key`` (a radius family), has clothoid spans among the
-    family's: a growth's subset interpolated by the mixed fallback, whose knots are interpolated so again."""
-    fams = tuple(getattr(spline, "families", ()) or ())
-    return _radius_family(key) and "clothoid" in fams and any(f != "clothoid" for f in fams)
-
-
 def _cornered(q, closed: bool, memo: list) -> bool:
     """Whether the data turn sharply at some point (:func:`symspiral.core.fit.corner_points`), kept in
     ``memo``: such data get no clothoid spans in a radius family's growth; their error names the corners."""
@@ -240,7 +234,7 @@ def _cornered(q, closed: bool, memo: list) -> bool:
 def _measure(q, z, idx, key, closed, end_tangents, backend, mixed=False) -> Grown:
     sp, state, loops = _interpolant(z, idx, key, closed, end_tangents, backend, mixed=mixed)
     spans, t, d = distances(state, q, idx, backend)
-    return Grown(np.asarray(idx), state, sp, spans, t, d, loops)
+    return Grown(np.asarray(idx), state, sp, spans, t, d, loops, mixed=bool(mixed))
 
 
 def _even(m: int, n: int, closed: bool) -> np.ndarray:
@@ -400,7 +394,7 @@ def prune(q, z, g: Grown, tol: float, key: str, closed: bool, end_tangents, back
     m = len(q)
     lo = 3 if closed else 2  # knots kept at least (a closed contour's knot 0 and an open curve's ends stay)
     batch = max(1, (len(g.idx) - lo) // 3)
-    mixed = mixed_spline(key, g.spline)
+    mixed = bool(getattr(g, "mixed", False))
     while batch >= 1 and len(g.idx) > lo:
         kn, iv = _intervals(g.idx, m, closed)
         per = np.zeros(len(kn) - 1)
