@@ -1059,6 +1059,8 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
 
     refused: list = []
 
+    cornered = bool(len(corner_points(qf, closed)[0]))  # (no clothoid spans of the growth's fallback at corners)
+
     def attempt(name, z, cap_, stall=0):
         rep = functools.partial(report, source=name)
         n0 = 8 if cap_ is None else min(8, cap_ - 1)
@@ -1070,13 +1072,13 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
                 sub = G.reduced(m, closed)
                 gs = G.grow(qf[sub], z[sub], tol_f, gkey, closed, end_tangents, backend, n0=n0, cap=cap_,
                             report=functools.partial(report, source=f"{name}, {len(sub)} of the points"),
-                            data_index=(sub, m))
+                            data_index=(sub, m), cornered=cornered)
                 if gs.max_distance <= tol_f:
                     gs = G.prune(qf[sub], z[sub], gs, tol_f, gkey, closed, end_tangents, backend,
                                  report=functools.partial(report, source=f"{name}, {len(sub)} of the points"))
                 start = sub[gs.idx]
             g = G.grow(qf, z, tol_f, gkey, closed, end_tangents, backend, n0=n0, cap=cap_, report=rep, start=start,
-                       stall=stall)
+                       stall=stall, cornered=cornered)
         except ConvergenceError:
             return None
         except (InputError, np.linalg.LinAlgError) as exc:  # noisy data a family cannot follow (a log spiral

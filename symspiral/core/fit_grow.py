@@ -221,16 +221,6 @@ def _radius_family(key: str) -> bool:
         return False
 
 
-def _cornered(q, closed: bool, memo: list) -> bool:
-    """Whether the data turn sharply at some point (:func:`symspiral.core.fit.corner_points`), kept in
-    ``memo``: such data get no clothoid spans in a radius family's growth; their error names the corners."""
-    if not memo:
-        from .fit import corner_points
-
-        memo.append(len(corner_points(q, closed)[0]) > 0)
-    return memo[0]
-
-
 def _measure(q, z, idx, key, closed, end_tangents, backend, mixed=False) -> Grown:
     sp, state, loops = _interpolant(z, idx, key, closed, end_tangents, backend, mixed=mixed)
     spans, t, d = distances(state, q, idx, backend)
@@ -258,7 +248,7 @@ def reduced(m: int, closed: bool, size: int = 10_000) -> np.ndarray:
 
 def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *, n0: int = 8,
          cap: Optional[int] = None, report=None, start=None, local: bool = False, stall: int = 0,
-         data_index=None) -> Grown:
+         data_index=None, cornered: Optional[bool] = None) -> Grown:
     """Interpolants of z on a growing subset of its points until the data q are within ``tol``.
 
     Parameters
@@ -290,6 +280,11 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
     data_index : (ndarray, int), optional
         Where q is a subset of the user's data: the data's index of each point of q and the data's
         count, so that an interpolation error names the data's points.
+    cornered : bool, optional
+        Whether the data turn sharply somewhere (:func:`symspiral.core.fit.corner_points`).  False
+        allows a radius family's subsets that no density helps to be interpolated with clothoid spans
+        (the mixed fallback); True or None (not known) does not: data with corners get the error that
+        names them.
 
     Returns
     -------
@@ -300,7 +295,6 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
     idx = _even(m, n0, closed) if start is None else np.asarray(start, int)
     failures, last, refused, flat, prev = 0, None, None, 0, None
     mixed_first = False  # a subset's own interpolant failed where the mixed one did not: the mixed one first
-    corners = []  # whether the data turn sharply somewhere (found once, when first asked)
     while True:
         try:
             g = None
@@ -323,8 +317,8 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
                     g = _measure(q, z, idx, key, closed, "free", backend)
                 except (ConvergenceError, InputError):
                     g = None
-            if g is None and _radius_family(key) and (last is not None or failures >= (8 if local else 4)) \
-                    and not _cornered(q, closed, corners):
+            if g is None and cornered is False and _radius_family(key) and \
+                    (last is not None or failures >= (8 if local else 4)):
                 # exact samples near a flat point (r = 1 + cos(t)/2 at t = π): the G2 interpolant overshoots
                 # there to a curvature of the other sign, which no radius span takes, at every density; a
                 # clothoid span there, as at an inflection, interpolates them.  Only where density does not
