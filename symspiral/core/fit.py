@@ -1064,6 +1064,8 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
 
     refused: list = []
 
+    cornered = bool(len(corner_points(qf, closed)[0]))  # (no clothoid spans of the growth's fallback at corners)
+
     def attempt(name, z, cap_, stall=0):
         rep = functools.partial(report, source=name)
         n0 = 8 if cap_ is None else min(8, cap_ - 1)
@@ -1075,13 +1077,13 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
                 sub = G.reduced(m, closed)
                 gs = G.grow(qf[sub], z[sub], tol_f, gkey, closed, end_tangents, backend, n0=n0, cap=cap_,
                             report=functools.partial(report, source=f"{name}, {len(sub)} of the points"),
-                            data_index=(sub, m))
+                            data_index=(sub, m), cornered=cornered)
                 if gs.max_distance <= tol_f:
                     gs = G.prune(qf[sub], z[sub], gs, tol_f, gkey, closed, end_tangents, backend,
                                  report=functools.partial(report, source=f"{name}, {len(sub)} of the points"))
                 start = sub[gs.idx]
             g = G.grow(qf, z, tol_f, gkey, closed, end_tangents, backend, n0=n0, cap=cap_, report=rep, start=start,
-                       stall=stall)
+                       stall=stall, cornered=cornered)
         except ConvergenceError:
             return None
         except (InputError, np.linalg.LinAlgError) as exc:  # noisy data a family cannot follow (a log spiral
@@ -1197,8 +1199,9 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
     zd = frame.to_data(g.z)
     sp = None
     for k in dict.fromkeys((key, gkey)):
-        try:
-            sp, state, loops = G._interpolant(zd, g.idx, k, closed, end_tangents, backend, polish=None)
+        try:  # (a growth's mixed fallback, clothoid spans in a radius family: its knots interpolated so again)
+            sp, state, loops = G._interpolant(zd, g.idx, k, closed, end_tangents, backend, polish=None,
+                                              mixed=bool(getattr(g, "mixed", False)) and k == gkey)
         except (ConvergenceError, InputError):
             continue
         spans, t, d = G.distances(state, q, g.idx, backend)
