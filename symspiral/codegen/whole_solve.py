@@ -94,8 +94,7 @@ from ._ws_source import CURVATURE_FAMILIES  # noqa: E402
 #: the build takes about 1 s more
 EXT_CFLAGS = ("-O3", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-math-errno")
 
-STATUS = {0: "converged", 1: "iteration cap", 2: "no descent", 3: "singular", 4: "not finite", 5: "not handled",
-          7: "pole"}
+STATUS = {0: "converged", 1: "iteration cap", 2: "no descent", 3: "singular", 4: "not finite", 5: "not handled"}
 REASONS = {
     0: "",
     1: "the points are not finite or two neighbours coincide",
@@ -662,9 +661,8 @@ class CompiledResult:
     ``u`` is the unknown vector in :class:`symspiral.core.constraints.Layout` order (radii, arclengths,
     angles), so the general Newton can continue from it; ``rho``, ``ds``, ``theta`` are views of it.
     ``status`` is one of ``"converged"``, ``"iteration cap"``, ``"no descent"`` (continue in the
-    general Newton), ``"singular"``, ``"not finite"``, ``"pole"`` (a merged log-spiral end heads for its
-    spiral's pole: the engine's pole watch, ``ws_newton``, ended the run where ``core.fast._pole_knot`` judges
-    its iterate so), ``"not handled"`` (take the general path; ``u`` is then empty).  ``row_params`` is each constraint row's parameter as solved, in the general
+    general Newton), ``"singular"``, ``"not finite"``, ``"not handled"`` (take the general path;
+    ``u`` is then empty).  ``row_params`` is each constraint row's parameter as solved, in the general
     path's row order: the end tangents (unless ``end_tangents="free"``: the cubic's or the end circles'
     angles, or the given ones, on the branch nearest the start), then the ``tangents`` (on the branch
     nearest the start), ``radii``, ``curvatures`` values, and NaN for each merge.
@@ -695,8 +693,6 @@ def _message(status: int, reason: int, maxiter: int) -> str:
         return "the Jacobian became singular on the way"
     if status == 4:
         return "residual is not finite"
-    if status == 7:
-        return "a merged end heads for its log spiral's pole (the engine's pole watch ended the run)"
     return "not handled by the compiled solve: " + REASONS.get(reason, "unknown reason")
 
 

@@ -31,10 +31,7 @@ static double ws_now(void) {
     if (!g_timing) return 0.0;
     struct timespec t; clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }
 
-/* ST_POLE (7, not 6: the thin entry's own 6 is a looping spline): the pole watch of ws_newton ended a log-spiral
-   run whose merged end heads for its spiral's pole */
-enum { ST_CONVERGED = 0, ST_CAP = 1, ST_NO_DESCENT = 2, ST_SINGULAR = 3, ST_NONFINITE = 4, ST_NOT_HANDLED = 5,
-       ST_POLE = 7 };
+enum { ST_CONVERGED = 0, ST_CAP = 1, ST_NO_DESCENT = 2, ST_SINGULAR = 3, ST_NONFINITE = 4, ST_NOT_HANDLED = 5 };
 enum { NH_NONE = 0, NH_POINTS = 1, NH_TURNING = 2, NH_END_SIDE = 3, NH_CONSTRAINT = 4, NH_COUNT = 5,
        NH_SINGULAR_START = 6, NH_MULTIPLICITY = 7, NH_SIZE = 8, NH_MEMORY = 9 };
 enum { C_TANGENT = 0, C_RADIUS = 1, C_CURVATURE = 2, C_MERGE = 3, C_SEAM_TANGENT = 4, C_SEAM_RADIUS = 5,
@@ -1582,84 +1579,13 @@ static double ws_quad_trial_target(double r)
 }
 #endif
 
-#if !defined(WS_CURVATURE_KNOTS) && !defined(WS_FINISH) && !defined(WS_MIXED)
-/* The pole watch (the log spiral's module): a merged (not-a-knot) end arc is one log spiral over two spans,
-   its radius linear in arclength; where that radius at the curve's end point shrinks towards 0 the arc heads
-   for its spiral's pole there, a limit that is no spline.  core.fast._pole_knot judges a run that did not
-   converge by its last iterate: the end radius below POLE_RADIUS mean chords and the residual not halved over
-   the last POLE_STEPS steps (core.options).  The run is ended as soon as that judgement holds at an iterate
-   that is heading for the pole: the same end's radius below the bound at the last WS_POLE_BELOW iterates and
-   lower at each of them than at the one before.  (Runs that converge were seen to pass within 0.02 mean
-   chords of a pole and come back; runs whose radius fell by the sign lock's factor 10 into the bound and then
-   rose again, at the last two iterates: held-out sets in tests/test_pole_watch.py.)  The bound is taken a
-   hair (1e-9) inside _pole_knot's, so that the caller's judgement on the same iterate, with numpy's mean,
-   agrees to the last bit. */
-#define WS_POLE_RADIUS 1e-2 /* core.options.POLE_RADIUS */
-#define WS_POLE_STEPS 4     /* core.options.POLE_STEPS */
-#define WS_POLE_BELOW 3
-#define WS_POLE_WATCH 1
-typedef struct {
-    int64_t col[2]; /* the merged ends' radius columns (knot 0, knot K), sign-locked */
-    int ends;
-    double lim;        /* WS_POLE_RADIUS mean chords (solve frame), or -1 until first needed */
-    double rad[2][WS_POLE_BELOW]; /* |radius| at each end at the last iterates, the newest last */
-    int64_t seen;      /* iterates recorded */
-} PoleWatch;
-
-static void ws_pole_watch_init(const Prob *P, PoleWatch *w)
-{
-    w->ends = 0;
-    w->seen = 0;
-    if (P->nb != 0 || P->n < 3) return; /* closed contours have no merged ends */
-    for (int64_t c = 0; c < P->nc; ++c) {
-        if (P->ckind[c] != C_MERGE) continue;
-        const int64_t e = P->rptr[3 * P->n + c], a = P->rcol[e], b = P->rcol[e + 2]; /* its outer radii */
-        if (a == P->crho[0] && P->lock[a] && w->ends < 2) w->col[w->ends++] = a;
-        if (b == P->crho[P->K] && P->lock[b] && w->ends < 2) w->col[w->ends++] = b;
-    }
-    if (w->ends == 2 && w->col[0] == w->col[1]) w->ends = 1;
-    w->lim = -1.0; /* the mean chord taken when first needed (an O(n) pass that runs that converge never pay) */
-}
-
-/* after the iterate x of hist[hl - 1] (P's): whether the run heads for a pole at a merged end (see above) */
-static int ws_pole_watch(const Prob *P, PoleWatch *w, const double *x, const double *hist, int64_t hl)
-{
-    if (!w->ends) return 0;
-    int falling = 0;
-    for (int k = 0; k < w->ends; ++k) {
-        double *r = w->rad[k];
-        for (int q = 0; q + 1 < WS_POLE_BELOW; ++q) r[q] = r[q + 1];
-        r[WS_POLE_BELOW - 1] = fabs(x[w->col[k]]);
-    }
-    ++w->seen;
-    const double h = hist[hl - 1];
-    if (w->seen < WS_POLE_BELOW || !(hl > WS_POLE_STEPS && h > 1e-8 && h > 0.5 * hist[hl - 1 - WS_POLE_STEPS]))
-        return 0;
-    for (int k = 0; k < w->ends; ++k) {
-        const double *r = w->rad[k];
-        int f = 1;
-        for (int q = 0; q + 1 < WS_POLE_BELOW; ++q) f &= r[q + 1] < r[q];
-        falling |= f << k;
-    }
-    if (!falling) return 0;
-    if (w->lim < 0.0) {
-        double s = 0.0;
-        for (int64_t i = 0; i < P->n; ++i) s += hypot(P->dpx[i], P->dpy[i]);
-        w->lim = WS_POLE_RADIUS * (1.0 - 1e-9) * (s / (double)P->n);
-    }
-    for (int k = 0; k < w->ends; ++k)
-        if ((falling >> k & 1) && w->rad[k][0] < w->lim) return 1;
-    return 0;
-}
-#endif
-
 #ifdef WS_MIXED
 /* set by the open mixed entry (ws_py_solve_mixed), whose caller judges a stalled run lost whatever followed
    (core.fast._mixed_lost with options._stalled): such a run ends at its first stalled step */
 static WS_TLS int g_mix_watch = 0;
 #endif
-/* 0: the pole watch and the mixed run's stall stop switched off, each run going on as before them (tests:
-   the full run's verdict against the watched one's, _watch_hook) */
+/* 0: the open mixed run's stall stop switched off, each run going on as before it (tests: the full run's
+   verdict against the watched one's, _watch_hook) */
 static int g_watch_on = 1;
 
 /* numeric.newton.newton on a square system; x holds the start and receives the last iterate */
@@ -1720,10 +1646,6 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
 #endif
     double r;
     int status;
-#ifdef WS_POLE_WATCH
-    PoleWatch pw;
-    ws_pole_watch_init(P, &pw);
-#endif
     while (1) {
         r = ws_maxabs(f, R);
         double target = tol > fl ? tol : fl;
@@ -1803,9 +1725,6 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
             return;
         }
         if (it >= maxiter) { status = ST_CAP; break; }
-#ifdef WS_POLE_WATCH
-        if (g_watch_on && ws_pole_watch(P, &pw, x, hist, hl)) { status = ST_POLE; break; }
-#endif
 #ifdef WS_MIXED
         /* the open mixed run (g_mix_watch): stalled as core.options._stalled says, the caller's verdict is
            already that of the whole run (a stalled history is lost whatever follows), so it ends here */
@@ -3504,7 +3423,7 @@ static PyObject *ws_py_nak_start_hook(PyObject *self, PyObject *const *args, Py_
     return r;
 }
 
-/* _watch_hook([on]): whether ws_newton's early stops (the pole watch, the open mixed run's stall) are on;
+/* _watch_hook([on]): whether ws_newton's early stop on the open mixed run's stall is on;
    with an argument, set it.  Returns the value before (tests) */
 static PyObject *ws_py_watch_hook(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
@@ -3602,7 +3521,7 @@ static PyMethodDef ws_methods[] = {
     {"_nak_start_hook", (PyCFunction)(void (*)(void))ws_py_nak_start_hook, METH_FASTCALL,
      "_nak_start_hook([spans, reject]): the not-a-knot start's threshold in spans and a forced fall-back to the cubic's start (tests); returns the values before."},
     {"_watch_hook", (PyCFunction)(void (*)(void))ws_py_watch_hook, METH_FASTCALL,
-     "_watch_hook([on]): whether the Newton's early stops (the pole watch, the open mixed run's stall) are on (tests); returns the value before."},
+     "_watch_hook([on]): whether the Newton's early stop on the open mixed run's stall is on (tests); returns the value before."},
     {"solve_many", (PyCFunction)(void (*)(void))ws_py_solve_many, METH_FASTCALL, "Solve many splines."},
     {"solve_stack", (PyCFunction)(void (*)(void))ws_py_solve_stack, METH_FASTCALL,
      "solve_stack(points, mult, end_mode, a0, a1, c_int, c_val, tol, maxiter, u, info, resid, hist, rowpar): a stack of sets of one length, framed and solved (see the source)."},

@@ -562,18 +562,10 @@ def _pole(res, q: np.ndarray, opts: dict) -> Optional[Pole]:
     return Pole(res.u, int(res.iterations), float(res.residual), tuple(res.history), j)
 
 
-#: the engine's status of a log-spiral run its pole watch ended (``ws_newton`` in whole_solve_engine.c): at
-#: an iterate where :func:`_pole_knot` holds (the end radius below a bound 1e-9 inside ``POLE_RADIUS`` mean
-#: chords, the residual not halved over ``POLE_STEPS`` steps, the same doubles), the radius falling at each of
-#: the last three iterates
-POLE_STATUS = 7
-
-
 def _pole_knot(rho, h, q: np.ndarray, ends: list) -> Optional[int]:
     """The merged end knot (of ``ends``) whose log spiral heads for its pole: the residual history ``h``
     not halved over the last ``POLE_STEPS`` steps and the end's radius (``rho``, solve frame, as the
-    points ``q``) below ``POLE_RADIUS`` mean chords; else None.  (The compiled Newton's pole watch ends a
-    run as soon as this holds at an iterate heading for the pole: status :data:`POLE_STATUS`.)"""
+    points ``q``) below ``POLE_RADIUS`` mean chords; else None."""
     if not ends or len(h) <= POLE_STEPS or not h[-1] > 0.5 * h[-1 - POLE_STEPS] or not h[-1] > 1e-8:
         return None
     d = q[1:] - q[:-1]
@@ -824,15 +816,12 @@ def _thin_pole(p: np.ndarray, out: np.ndarray, failed: list):
     by solving again (the same run: the same entry of the engine on the same framed points), so that
     ``interpolate`` takes ``kind="auto"``'s clothoid at once; else None (the general route)."""
     n = len(p) - 1
-    st, it, res, hist = failed
-    if st == POLE_STATUS:  # the engine's pole watch ended the run where _pole_knot holds (see _pole_knot)
-        j = 0 if abs(float(out[0])) <= abs(float(out[n])) else n
-        return Pole(out[:3 * n + 2].copy(), int(it), float(res), hist, j), None
     fr = _frame(p) if n >= 3 else None  # three points: the cubic's tangents, no merged end
     if fr is None:
         return None
     c, h = fr
     q = (p - c) / h
+    _, it, res, hist = failed
     j = _pole_knot(out[:n + 1], hist, q, [0, n])
     if j is None:
         return None
