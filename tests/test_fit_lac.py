@@ -121,3 +121,62 @@ def test_log_spiral_uneven_samples_fit_in_lac():
     tol = 1e-3 * float(np.hypot(*np.ptp(q, axis=0)))
     res = ss.fit(q, tol, kind="lac:-1")
     assert brute(res.spline, q, False) <= 1.001 * tol
+
+
+def _limacon_offset(m: int) -> np.ndarray:
+    """m points of r = 1 + cos(t)/2 from t = 0.1: the flat point t = π falls between two samples."""
+    t = 0.1 + np.linspace(0, 2 * np.pi, m, endpoint=False)
+    return (1 + 0.5 * np.cos(t))[:, None] * np.c_[np.cos(t), np.sin(t)]
+
+
+
+def _inflections(m: int = 200_001) -> int:
+    """Sign changes of the epitrochoid's curvature (its exact parametrisation, central differences)."""
+    t = np.linspace(0, 2 * np.pi, m)
+    h = 1e-5
+    d1 = (_epi(t + h) - _epi(t - h)) / (2 * h)
+    d2 = (_epi(t + h) - 2 * _epi(t) + _epi(t - h)) / h**2
+    k = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+    return int(np.count_nonzero(np.diff(np.sign(k)) != 0))
+
+
+def _epi(t):
+    return np.c_[4 * np.cos(t) - 0.5 * np.cos(4 * t), 4 * np.sin(t) - 0.5 * np.sin(4 * t)]
+
+
+def test_mixed_fallback_not_where_density_helps_limacon():
+    """The flat point between samples: a denser subset of the family's own spans interpolates where one
+    failed (the fit of 29 lac:-1 spans, within tol): no clothoid span is taken there."""
+    q = _limacon_offset(150)
+    tol = 1e-4 * float(np.hypot(*np.ptp(q, axis=0)))
+    res = ss.fit(q, tol, kind="lac:-1", closed=True)
+    assert brute(res.spline, q, True) <= 1.001 * tol
+    assert "clothoid" not in res.spline.families
+
+
+def test_mixed_fallback_not_where_density_helps_epitrochoid():
+    """4 e^{it} - e^{4it}/2 in lac:-1: clothoid spans at its inflections only (one each), as the
+    family's growth gives when a failing 32-knot subset is made denser (64 knots interpolate)."""
+    q = _epi(np.linspace(0, 2 * np.pi, 600, endpoint=False))
+    tol = 1e-4 * float(np.hypot(*np.ptp(q, axis=0)))
+    res = ss.fit(q, tol, kind="lac:-1", closed=True)
+    assert brute(res.spline, q, True) <= 1.001 * tol
+    n_infl = _inflections()
+    assert n_infl == 6
+    assert sum(f == "clothoid" for f in res.spline.families) <= n_infl
+
+
+# 11 points of the Archimedean spiral r = t and end tangents the logspiral spline meets by continuation,
+# its first radius falling from 12 to 0.51 on the way (convexly: a line through two early values meets
+# zero at λ ≈ 0.27, which said "out of reach" though the spline exists)
+ARCH_T = np.array([1.6145, 1.8663, 4.686, 4.8758, 4.9809, 5.4628, 6.2592, 6.8368, 7.6705, 8.1528, 8.6563])
+ARCH_ENDS = (2.5071, 10.9984)
+
+
+def test_shrinking_radius_is_not_out_of_reach():
+    p = np.c_[ARCH_T * np.cos(ARCH_T), ARCH_T * np.sin(ARCH_T)]
+    sp = ss.interpolate(p, kind="logspiral", end_tangents=ARCH_ENDS)
+    assert abs(sp.theta[0] - ARCH_ENDS[0]) < 1e-9 and abs(sp.theta[-1] - ARCH_ENDS[1]) < 1e-9
+    rho = np.asarray(sp.rho, float)
+    assert np.all(np.isfinite(rho)) and np.all(rho > 0)
+    assert ss.verify(sp).converged  # the equations met at 50 digits (an independent check of the spline)

@@ -1098,7 +1098,8 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
     def rank(g):  # within tol: the fairest; over it: the nearest (the best spline an error returns)
         if g.max_distance > tol_f:
             return (True, g.max_distance)
-        return (False, g.failed, g.loops, g.extrema, len(g.idx))
+        # (a growth with the mixed fallback's clothoid spans after one of the family's own spans as fair)
+        return (False, g.failed, g.loops, g.extrema, bool(getattr(g, "mixed", False)), len(g.idx))
 
     def chase(g):
         """Knots added around the few points the smooth fit g leaves over tol (the tails of the noise),

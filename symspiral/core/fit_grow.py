@@ -294,6 +294,7 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
     m = len(q)
     idx = _even(m, n0, closed) if start is None else np.asarray(start, int)
     failures, last, refused, flat, prev = 0, None, None, 0, None
+    streak = 0  # consecutive failures since the last subset that interpolated
     mixed_first = False  # a subset's own interpolant failed where the mixed one did not: the mixed one first
     while True:
         try:
@@ -318,17 +319,19 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
                 except (ConvergenceError, InputError):
                     g = None
             if g is None and cornered is False and _radius_family(key) and \
-                    (last is not None or failures >= (8 if local else 4)):
+                    ((last is not None and streak >= 1) or failures >= (8 if local else 4)):
                 # exact samples near a flat point (r = 1 + cos(t)/2 at t = π): the G2 interpolant overshoots
                 # there to a curvature of the other sign, which no radius span takes, at every density; a
                 # clothoid span there, as at an inflection, interpolates them.  Only where density does not
-                # help: a denser subset failing where a coarser one interpolated, or the last denser try (a
-                # first, coarse subset often fails where denser ones interpolate, in the family alone)
+                # help: a denser subset failing again (twice in a row) after a coarser one interpolated, or
+                # the last denser try (a first, coarse subset often fails where denser ones interpolate, in the
+                # family alone; so does a single denser one: the epitrochoid 4 e^{it} - e^{4it}/2 in lac:-1)
                 try:
                     g = _measure(q, z, idx, key, closed, end_tangents, backend, mixed=True)
                     mixed_first = True
                 except (ConvergenceError, InputError):
                     g = None
+        streak = streak + 1 if g is None else 0
         if g is None:
             # a subset without an interpolant of this family (an eccentric shape, log spirals, noise):
             # denser subsets interpolate more easily; after a few failures the last interpolant stands

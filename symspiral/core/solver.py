@@ -565,8 +565,11 @@ def _pin_value(row, u_data):
 def _boundary_at(problem: Problem, a: tuple, b: tuple) -> Optional[tuple]:
     """Where the radii of two solutions ``a`` and ``b`` of a continuation, ``(λ, u)`` each (solve frame),
     extrapolated linearly in λ, first leave (0, ∞): ``(λ0, knot, what)`` with ``what`` "straightens"
-    (its curvature 1/ρ reaches zero) or "has a pole" (ρ reaches zero), the least λ0 beyond b's; None when
-    no radius heads for either end or the family has none (clothoids)."""
+    (its curvature 1/ρ, extrapolated linearly, reaches zero), the least λ0 beyond b's; None when no
+    radius heads there or the family has none (clothoids).  A radius shrinking toward zero is not
+    extrapolated: a curvature growing linearly in λ makes ρ = 1/(a + bλ) fall convexly, so a line
+    through two of its values meets zero long before ρ does (11 points of an Archimedean spiral in
+    ``logspiral`` whose pinned end tangents the continuation meets with ρ₀ falling from 12 to 0.5)."""
     lay = problem.layout
     if lay.is_kappa.all():
         return None
@@ -574,7 +577,7 @@ def _boundary_at(problem: Problem, a: tuple, b: tuple) -> Optional[tuple]:
     lb, ub = b[0], problem.to_data_units(b[1])[: lay.K + 1]
     best = None
     with np.errstate(all="ignore"):
-        for vals, what in (((1.0 / ua, 1.0 / ub), "straightens"), ((ua, ub), "has a pole")):
+        for vals, what in (((1.0 / ua, 1.0 / ub), "straightens"),):
             va, vb = vals
             dv = vb - va
             toward = ~lay.is_kappa & np.isfinite(va) & np.isfinite(vb) & (va * vb > 0) & (dv * vb < 0)
