@@ -180,3 +180,12 @@ def test_shrinking_radius_is_not_out_of_reach():
     rho = np.asarray(sp.rho, float)
     assert np.all(np.isfinite(rho)) and np.all(rho > 0)
     assert ss.verify(sp).converged  # the equations met at 50 digits (an independent check of the spline)
+
+
+def test_out_of_reach_names_the_point_at_a_double_knot():
+    """A double knot at point 2 adds a radius before point 8's: the message still names point 8 (the
+    nine points' last), not radius index 9, which is no point of the spline."""
+    p = spiral_points(NINE_U)
+    with pytest.raises(ConvergenceError, match="out of reach") as exc:
+        ss.interpolate(p, kind="lac:-1", multiplicity=[1, 1, 2, 1, 1, 1, 1, 1, 1])
+    assert "knot 8 straightens" in str(exc.value)

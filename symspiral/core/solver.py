@@ -630,8 +630,9 @@ def _continuation(problem: Problem, backend, tol, maxiter):
         edge = _boundary_at(problem, path[-2], path[-1]) if len(path) >= 2 and failed_at is not None else None
         if edge is None or edge[0] > failed_at:
             return None
+        point = int(np.searchsorted(problem.layout.k, edge[1]))  # (the radius's point: a double knot has two)
         return (f"the pinned values are out of reach: on the way to them (by continuation from the spline "
-                f"without them) the radius at knot {edge[1]} {edge[2]} at {edge[0]:.2g} of the way, which no "
+                f"without them) the radius at knot {point} {edge[2]} at {edge[0]:.2g} of the way, which no "
                 f"span of {problem.families[0]} takes")
 
     def run(target, u):
