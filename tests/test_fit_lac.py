@@ -189,3 +189,20 @@ def test_out_of_reach_names_the_point_at_a_double_knot():
     with pytest.raises(ConvergenceError, match="out of reach") as exc:
         ss.interpolate(p, kind="lac:-1", multiplicity=[1, 1, 2, 1, 1, 1, 1, 1, 1])
     assert "knot 8 straightens" in str(exc.value)
+
+
+def test_large_data_keep_the_reduced_sets_mixed_fallback():
+    """Over fit_grow._LARGE points the knots grow on a reduced set first; where that growth took the mixed
+    fallback (the limaçon's flat point), the full set's growth starts from its knots with clothoid spans
+    again, not from the family's own interpolant (which fails there at every density: 528 spans, 6 extrema,
+    on the full set's 24,000 points, against 29 spans on 2,000 points of the same curve at the same tol)."""
+    from symspiral.core import fit_grow as G
+
+    m = G._LARGE + 4000
+    q = limacon(m)
+    tol = 1e-5 * float(np.hypot(*np.ptp(q, axis=0)))
+    small = ss.fit(limacon(2000), tol, kind="lac:-1", closed=True)
+    res = ss.fit(q, tol, kind="lac:-1", closed=True)
+    assert brute(res.spline, q, True, per_point=4) <= 1.001 * tol
+    assert res.n_spans <= 2 * small.n_spans
+    assert res.fairness["extrema"] <= small.fairness["extrema"]

@@ -1083,7 +1083,7 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
                                  report=functools.partial(report, source=f"{name}, {len(sub)} of the points"))
                 start = sub[gs.idx]
             g = G.grow(qf, z, tol_f, gkey, closed, end_tangents, backend, n0=n0, cap=cap_, report=rep, start=start,
-                       stall=stall, cornered=cornered)
+                       stall=stall, cornered=cornered, mixed=start is not None and bool(getattr(gs, "mixed", False)))
         except ConvergenceError:
             return None
         except (InputError, np.linalg.LinAlgError) as exc:  # noisy data a family cannot follow (a log spiral

@@ -248,7 +248,7 @@ def reduced(m: int, closed: bool, size: int = 10_000) -> np.ndarray:
 
 def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *, n0: int = 8,
          cap: Optional[int] = None, report=None, start=None, local: bool = False, stall: int = 0,
-         data_index=None, cornered: Optional[bool] = None) -> Grown:
+         data_index=None, cornered: Optional[bool] = None, mixed: bool = False) -> Grown:
     """Interpolants of z on a growing subset of its points until the data q are within ``tol``.
 
     Parameters
@@ -285,6 +285,9 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
         allows a radius family's subsets that no density helps to be interpolated with clothoid spans
         (the mixed fallback); True or None (not known) does not: data with corners get the error that
         names them.
+    mixed : bool
+        The first subset (``start``) is one the mixed fallback interpolated (a reduced set's growth):
+        its mixed interpolant is tried first, as after that fallback within this growth.
 
     Returns
     -------
@@ -295,7 +298,7 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
     idx = _even(m, n0, closed) if start is None else np.asarray(start, int)
     failures, last, refused, flat, prev = 0, None, None, 0, None
     streak = 0  # consecutive failures since the last subset that interpolated
-    mixed_first = False  # a subset's own interpolant failed where the mixed one did not: the mixed one first
+    mixed_first = bool(mixed)  # a subset's own interpolant failed where the mixed one did not: the mixed one first
     while True:
         try:
             g = None
