@@ -248,7 +248,7 @@ def reduced(m: int, closed: bool, size: int = 10_000) -> np.ndarray:
 
 def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *, n0: int = 8,
          cap: Optional[int] = None, report=None, start=None, local: bool = False, stall: int = 0,
-         data_index=None, cornered: Optional[bool] = None) -> Grown:
+         data_index=None, cornered: Optional[bool] = None, mixed: bool = False) -> Grown:
     """Interpolants of z on a growing subset of its points until the data q are within ``tol``.
 
     Parameters
@@ -285,6 +285,9 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
         allows a radius family's subsets that no density helps to be interpolated with clothoid spans
         (the mixed fallback); True or None (not known) does not: data with corners get the error that
         names them.
+    mixed : bool
+        The first subset (``start``) is one the mixed fallback interpolated (a reduced set's growth):
+        its mixed interpolant is tried first, as after that fallback within this growth.
 
     Returns
     -------
@@ -294,7 +297,8 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
     m = len(q)
     idx = _even(m, n0, closed) if start is None else np.asarray(start, int)
     failures, last, refused, flat, prev = 0, None, None, 0, None
-    mixed_first = False  # a subset's own interpolant failed where the mixed one did not: the mixed one first
+    streak = 0  # consecutive failures since the last subset that interpolated
+    mixed_first = bool(mixed)  # a subset's own interpolant failed where the mixed one did not: the mixed one first
     while True:
         try:
             g = None
@@ -318,17 +322,19 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
                 except (ConvergenceError, InputError):
                     g = None
             if g is None and cornered is False and _radius_family(key) and \
-                    (last is not None or failures >= (8 if local else 4)):
+                    ((last is not None and streak >= 1) or failures >= (8 if local else 4)):
                 # exact samples near a flat point (r = 1 + cos(t)/2 at t = π): the G2 interpolant overshoots
                 # there to a curvature of the other sign, which no radius span takes, at every density; a
                 # clothoid span there, as at an inflection, interpolates them.  Only where density does not
-                # help: a denser subset failing where a coarser one interpolated, or the last denser try (a
-                # first, coarse subset often fails where denser ones interpolate, in the family alone)
+                # help: a denser subset failing again (twice in a row) after a coarser one interpolated, or
+                # the last denser try (a first, coarse subset often fails where denser ones interpolate, in the
+                # family alone; so does a single denser one: the epitrochoid 4 e^{it} - e^{4it}/2 in lac:-1)
                 try:
                     g = _measure(q, z, idx, key, closed, end_tangents, backend, mixed=True)
                     mixed_first = True
                 except (ConvergenceError, InputError):
                     g = None
+        streak = streak + 1 if g is None else 0
         if g is None:
             # a subset without an interpolant of this family (an eccentric shape, log spirals, noise):
             # denser subsets interpolate more easily; after a few failures the last interpolant stands
