@@ -692,8 +692,6 @@ typedef struct {
        clothoid span) and, per knot, 1 where its unknown is a radius (no clothoid span touches it), 0 where
        it is a curvature (core.constraints.Layout.for_families); NULL otherwise */
     const double *msign, *mrho;
-    /* WS_MIXED: core.solver._watch's loop and collapse rules on every iterate (ws_watched) */
-    int watch;
 } Prob;
 #ifdef WS_MIXED
 static WS_TLS const double *g_mix_sign = NULL; /* the span signs of the solve in progress (ws_py_solve_mixed) */
@@ -1669,7 +1667,7 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
         hist[hl++] = r;
         if (!isfinite(r)) { status = ST_NONFINITE; break; }
 #ifdef WS_MIXED
-        if (P->watch && ws_watched(P, x)) { status = ST_NO_DESCENT; break; } /* the caller restarts the general path */
+        if (ws_watched(P, x)) { status = ST_NO_DESCENT; break; } /* open or closed: the caller restarts the general path */
 #endif
         if (r <= target) {
             for (int k = 0; k < 3; ++k) {  /* polish: full steps while each at least halves the residual */
@@ -2501,7 +2499,6 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
 #ifdef WS_MIXED
     P.msign = msg;
     P.mrho = mrho;
-    P.watch = 1; /* open and closed: the general Newton watches every iterate of both */
 #endif
     P.reuse_below = closed ? fmin(tol, WS_REUSE_BELOW) : WS_REUSE_BELOW;
     /* the plain and the not-a-knot layouts: span i's rows at rpos[3 i] .. + 2 (checked), single knots */
