@@ -319,7 +319,13 @@ def _libspiro_spline(pts: np.ndarray, letters: str, closed: bool):
     with np.errstate(divide="ignore"):
         rho = np.where(kappa == 0, np.inf, 1.0 / np.where(kappa == 0, 1.0, kappa))
     points = np.vstack([pts, pts[:1]]) if closed else pts
-    return Spline(points=points, rho=rho, ds=L, theta=theta, multiplicity=mult, families=families,
-                  iterations=sol.iterations, residual=sol.residual, converged=True,
-                  residual_history=sol.residual_history, kappa=kappa, tangent_multiplicity=tm, closed=closed,
-                  lines=lines)
+    sp = Spline(points=points, rho=rho, ds=L, theta=theta, multiplicity=mult, families=families,
+                iterations=sol.iterations, residual=sol.residual, converged=True,
+                residual_history=sol.residual_history, kappa=kappa, tangent_multiplicity=tm, closed=closed,
+                lines=lines)
+    from .hooks import provided
+
+    # libspiro's unknowns (the curvature polynomial's coefficients) carried over to κ, θ and span lengths
+    # keep libspiro's curve to about 1e-14 but leave rows up to ~50 times their rounding level: the
+    # double finish (interpolate's for quadrature families) brings them there, so verify accepts the file
+    return provided("finish")(sp)
