@@ -130,11 +130,62 @@ def _grid_function(args, flat, name: str) -> str:
     return code[:cut].replace(f"void {name}(", f"static void {name}(", 1)
 
 
+def _rows_function(code: str, name: str, rows: int = 3) -> str:
+    """The grid function ``name`` of ``code`` (a :func:`_grid_function` text) cut to its first ``rows``
+    outputs, as ``<name>_rows``: its statements that those outputs depend on, kept as they are, in their
+    order (a dead-code pass over the generated lines, no new expression), so that each kept output is the
+    same double the whole function gives.  The engine's line search judges its refused trials by these
+    rows alone (``ws_rows`` in ``whole_solve_engine.c``)."""
+    import re
+
+    start = code.index(f"static void {name}(")
+    text = code[start:code.index("\n}\n", start) + 3]
+    head, body = text.split("        const int64_t o = i * cols + j;\n", 1)
+    lines = body.split("\n")
+    word = re.compile(r"[A-Za-z_][A-Za-z_0-9]*")
+    define = re.compile(r"^\s*const double (\w+) = ")
+    output = re.compile(r"^\s*out\[(\d+) \* M \+ o\] = ")
+    call = re.compile(r"^\s*\w+\((.*)\);$")
+    declare = re.compile(r"^\s*double ([\w, ]+);$")
+    live, keep = set(), [False] * len(lines)
+    for k in range(len(lines) - 1, -1, -1):
+        ln = lines[k]
+        m = output.match(ln)
+        if m:
+            keep[k] = int(m.group(1)) < rows
+            if keep[k]:
+                live.update(word.findall(ln.split("=", 1)[1]))
+            continue
+        m = define.match(ln)
+        if m:
+            keep[k] = m.group(1) in live
+            if keep[k]:
+                live.update(word.findall(ln.split("=", 1)[1]))
+            continue
+        m = declare.match(ln)
+        if m:
+            keep[k] = any(v.strip() in live for v in m.group(1).split(","))
+            continue
+        m = call.match(ln)
+        if m and "&" in ln:  # a helper with outputs through pointers: kept whole where one output is used
+            outs = re.findall(r"&(\w+)", ln)
+            keep[k] = any(v in live for v in outs)
+            if keep[k]:
+                live.update(outs)
+                live.update(word.findall(m.group(1)))
+            continue
+        keep[k] = True  # the loops' closing braces
+    kept = "\n".join(ln for ln, k in zip(lines, keep) if k)
+    head = head.replace(f"static void {name}(", f"static void {name}_rows(", 1)
+    return (f"/* {name}'s first {rows} outputs alone (whole_solve._rows_function: its statements they use) */\n"
+            + head + "        const int64_t o = i * cols + j;\n" + kept)
+
+
 def _table(name: str, values) -> str:
     return f"static const double {name}[{len(values)}] = {{" + ", ".join(repr(float(v)) for v in values) + "};\n"
 
 
-def generate_kernels(family="logspiral") -> str:
+def generate_kernels(family="logspiral", rows: bool = True) -> str:
     """C source of the static kernels the engine calls, generated from the derived expressions.
 
     ``ws_span``: the family's span residuals (3) and Jacobian (3×5) of
@@ -144,6 +195,8 @@ def generate_kernels(family="logspiral") -> str:
     with respect to (a, b, L), and θ), ``ws_node_g`` and ``ws_end`` (θ(1) and its derivatives), and
     for a heading polynomial in t ``ws_hcoef`` (its coefficients in s = 2t − 1, for the bound that
     picks one rule's node count per span, :func:`_order_tables`);
+    with ``rows`` and a closed-form chord ``ws_span_rows``, ``ws_span``'s three residual rows alone
+    (:func:`_rows_function`; ``WS_SPAN_ROWS``: the line search's trials after a refused one);
     ``ws_heading``: θ(t) − θ_a (the loop check's turning);
     ``ws_c_tangent``, ``ws_c_radius``, ``ws_c_curvature``, ``ws_c_merge``, ``ws_c_seam_tangent``,
     ``ws_c_seam_radius``, ``ws_c_seam_curvature``: value and gradient of the constraint kinds of
@@ -201,6 +254,8 @@ def generate_kernels(family="logspiral") -> str:
     if fam.key not in FAMILIES:  # the engine's rounding-level finish (ws_finish) for every other family
         out.insert(1, "#define WS_FINISH 1\n")
     out += [_grid_function(a_, f, name) for name, a_, f in grid]
+    if rows and d.method == "closed":  # the residual rows alone, for the line search's refused trials (WS_SPAN_ROWS)
+        out += ["#define WS_SPAN_ROWS 1\n", _rows_function(out[len(out) - len(grid)], "ws_span")]
     x, w = np.polynomial.legendre.leggauss(10)
     out += [_table("WS_GL_X", x), _table("WS_GL_W", w)]
     if d.method != "closed":
@@ -280,7 +335,7 @@ def generate_mixed_kernels() -> str:
     # the G1 clothoid start's 40-node Gauss-Legendre rule on [0, 1], numpy's as numeric.g1_clothoid takes it
     x, w = np.polynomial.legendre.leggauss(40)
     tables = _table("WS_G1_T", 0.5 * (x + 1.0)) + _table("WS_G1_W", 0.5 * w)
-    return head + generate_kernels("clothoid") + "\n" + ls + tables
+    return head + generate_kernels("clothoid", rows=False) + "\n" + ls + tables  # its own evaluation: no rows kernel
 
 
 def kernels_path(family: str = "logspiral") -> Path:

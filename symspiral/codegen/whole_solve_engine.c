@@ -961,6 +961,74 @@ static double ws_evaluate_ratio(const Prob *P, const double *restrict x, double 
     return ws_evaluate_impl(P, x, f, v, unit, ratio, dstep, trunc);
 }
 
+#if defined(WS_SPAN_ROWS) && !defined(WS_MIXED) && !defined(WS_QUAD_TARGET)
+#define WS_TRIAL_ROWS 1
+/* f(x) alone: ws_evaluate_impl's rows, the same doubles (the span rows from ws_span_rows, the generated span
+   kernel's statements that they use; the constraint rows' values from their kernels), no Jacobian entries.
+   For the line search's trials after its first (ws_newton): a refused trial needs its rows only; an
+   accepted one is evaluated in full again. */
+static void ws_rows(const Prob *P, const double *restrict x, double *restrict f)
+{
+    const int64_t n = P->n;
+    double *X = P->X, *o = P->out;
+    for (int64_t i0 = 0; i0 < n; i0 += WS_CHUNK) {
+        const int64_t m = n - i0 < WS_CHUNK ? n - i0 : WS_CHUNK;
+        if (P->lean_rows)
+            ws_pack_lean(m, x + 3 * i0, P->dpx + i0, P->dpy + i0, X);
+        else
+            for (int64_t q = 0; q < m; ++q) {
+                const int64_t i = i0 + q;
+                X[q] = x[P->crho[P->ka[i]]];
+                X[m + q] = x[P->crho[P->kb[i]]];
+                X[2 * m + q] = x[P->cds[i]];
+                X[3 * m + q] = x[P->cth[i]];
+                X[4 * m + q] = x[P->cth[i + 1]];
+                X[5 * m + q] = P->dpx[i];
+                X[6 * m + q] = P->dpy[i];
+            }
+        ws_span_rows(1, m, X, 0, 1, X + m, 0, 1, X + 2 * m, 0, 1, X + 3 * m, 0, 1, X + 4 * m, 0, 1, X + 5 * m, 0, 1,
+                     X + 6 * m, 0, 1, o);
+        for (int64_t q = 0; q < m; ++q) {
+            const int64_t i = i0 + q;
+            const double inv = P->inv[i];
+            f[3 * i] = o[q] * inv;
+            f[3 * i + 1] = o[m + q] * inv;
+            f[3 * i + 2] = o[2 * m + q];
+        }
+    }
+    double co[6];
+    for (int64_t c = 0; c < P->nc; ++c) { /* ws_constraint_rows' values */
+        const int64_t r = 3 * P->n + c;
+        const int32_t *cols = P->rcol + P->rptr[r];
+        const double prm = P->cpar[c];
+        switch (P->ckind[c]) {
+        case C_TANGENT:
+            ws_c_tangent(1, 1, x + cols[0], 0, 0, &prm, 0, 0, co);
+            break;
+        case C_RADIUS:
+            ws_c_radius(1, 1, x + cols[0], 0, 0, &prm, 0, 0, co);
+            break;
+        case C_CURVATURE:
+            ws_c_curvature(1, 1, x + cols[0], 0, 0, &prm, 0, 0, co);
+            break;
+        case C_SEAM_TANGENT:
+            ws_c_seam_tangent(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, &prm, 0, 0, co);
+            break;
+        case C_SEAM_RADIUS:
+            ws_c_seam_radius(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, co);
+            break;
+        case C_SEAM_CURVATURE:
+            ws_c_seam_curvature(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, &prm, 0, 0, co);
+            break;
+        default:
+            ws_c_merge(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, x + cols[2], 0, 0, x + cols[3], 0, 0,
+                       x + cols[4], 0, 0, co);
+        }
+        f[r] = co[0];
+    }
+}
+#endif
+
 static double ws_maxabs(const double *f, int64_t m)
 {
     double r = 0.0;
@@ -1765,6 +1833,25 @@ static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, dou
         double tq = INFINITY;
         while (1) {
             for (int64_t j = 0; j < N; ++j) xt[j] = x[j] + alpha * step[j];
+#ifdef WS_TRIAL_ROWS
+            /* a trial short of the full step (after a refused one, or alpha cut where a radius would
+               change sign): its rows first (ws_rows, the same doubles), the whole evaluation where it
+               is accepted.  A run heading for a pole refuses several trials a step (the merged end's radius
+               limits alpha, then halvings); a full first step (a run that converges) is evaluated at once. */
+            if (alpha < 1.0) {
+                ws_rows(P, xt, f);
+                double nt = ws_norm2(f, R);
+                if (isfinite(nt) && nt <= (1.0 - 1e-4 * alpha) * norm0) {
+                    flt = WS_EV(xt, f, v, &rat);
+                    tq = INFINITY;
+                    accepted = 1;
+                    break;
+                }
+                alpha *= 0.5;
+                if (alpha < 0.000244140625 * 0.999 || alpha < 1e-12) break;
+                continue;
+            }
+#endif
             if (fresh && alpha == 1.0) flt = ws_evaluate_ratio(P, xt, f, v, unit, &rat, step, &tq);
             else {
                 flt = WS_EV(xt, f, v, &rat);
@@ -3168,6 +3255,22 @@ static double ws_pairwise(const double *a, int64_t n)
 
 static double ws_np_sum(const double *a, int64_t n) { return 0.0 + ws_pairwise(a, n); }
 
+/* core.fast._pole_knot on a failed open run with merged ends (n >= 3 spans; q the framed points, n + 1 of
+   them, rho the last iterate's radii, solve frame; h its residual history of hl entries): the residual not
+   halved over the last `steps` steps and above 1e-8, and the end radius of smaller magnitude (knot 0 on a
+   tie) below `radius` mean chords (numpy's mean of the chords' hypot: ws_np_sum); that knot, else -1.  The
+   same comparisons on the same doubles as the Python (tests/test_thin.py compares the verdicts); chl: n
+   doubles of scratch. */
+static int64_t ws_pole_knot(int64_t n, const double *q, const double *rho, const double *h, int64_t hl,
+                            double radius, Py_ssize_t steps, double *chl)
+{
+    if (steps < 0 || hl <= steps || !(h[hl - 1] > 0.5 * h[hl - 1 - steps]) || !(h[hl - 1] > 1e-8)) return -1;
+    for (int64_t i = 0; i < n; ++i) chl[i] = hypot(q[2 * i + 2] - q[2 * i], q[2 * i + 3] - q[2 * i + 1]);
+    const double mean = ws_np_sum(chl, n) / (double)n;
+    const int64_t j = fabs(rho[n]) < fabs(rho[0]) ? n : 0; /* Python's min over (0, n): the first on a tie */
+    return fabs(rho[j]) < radius * mean ? j : -1;
+}
+
 /* a tuple of m Python floats (a residual history), or NULL with the exception set */
 static PyObject *ws_float_tuple(const double *x, int64_t m)
 {
@@ -3184,17 +3287,21 @@ static PyObject *ws_float_tuple(const double *x, int64_t m)
 static PyObject *ws_py_thin(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 5 && nargs != 6) {
-        PyErr_SetString(PyExc_TypeError, "thin takes 5 or 6 arguments");
+    if (nargs != 5 && nargs != 6 && nargs != 8) {
+        PyErr_SetString(PyExc_TypeError, "thin takes 5, 6 or 8 arguments");
         return NULL;
     }
     /* a sixth argument, true: a run that did not converge (status 1 to 4) comes back as the list
        [status, iterations, residual, history tuple], its last iterate left in out in solve-frame units
-       (radii, lengths, headings), for the caller's pole screen (core.fast.interpolate_thin) */
-    const int tell = nargs == 6 && PyObject_IsTrue(args[5]) == 1;
+       (radii, lengths, headings), for the caller's pole screen (core.fast.interpolate_thin).  With a
+       seventh and eighth (core.options.POLE_RADIUS, POLE_STEPS), open and at least 4 spans, the list's
+       fifth item is that screen's verdict (ws_pole_knot: the merged end knot 0 or n at its pole, or -1) */
+    const int tell = nargs >= 6 && PyObject_IsTrue(args[5]) == 1;
     const long closed = PyLong_AsLong(args[1]);
     const double tol = PyFloat_AsDouble(args[2]);
     const Py_ssize_t maxiter = PyLong_AsSsize_t(args[3]);
+    const double pole_radius = nargs == 8 ? PyFloat_AsDouble(args[6]) : NAN;
+    const Py_ssize_t pole_steps = nargs == 8 ? PyLong_AsSsize_t(args[7]) : -1;
     if (PyErr_Occurred()) return NULL;
     if (maxiter < 0) { PyErr_SetString(PyExc_ValueError, "maxiter must be >= 0"); return NULL; }
 #if defined(WS_CURVATURE_KNOTS) && defined(WS_FINISH)
@@ -3289,7 +3396,11 @@ static PyObject *ws_py_thin(PyObject *self, PyObject *const *args, Py_ssize_t na
             if (tell && o.status != ST_NOT_HANDLED && o.hlen > 0) {
                 PyObject *ht = ws_float_tuple(hist, o.hlen);
                 if (!ht) goto done;
-                ret = Py_BuildValue("[lLdN]", (long)o.status, (long long)o.iterations, o.residual, ht);
+                if (nargs == 8) {
+                    const int64_t j = closed || n < 3 ? -1 : ws_pole_knot(n, q, u, hist, o.hlen, pole_radius, pole_steps, chl);
+                    ret = Py_BuildValue("[lLdNL]", (long)o.status, (long long)o.iterations, o.residual, ht, (long long)j);
+                } else
+                    ret = Py_BuildValue("[lLdN]", (long)o.status, (long long)o.iterations, o.residual, ht);
             } else
                 ret = PyLong_FromLong((long)o.status);
             goto done;

@@ -235,5 +235,47 @@ static void ws_c_seam_curvature(int64_t rows, int64_t cols,
     }
     }
 }
+#define WS_SPAN_ROWS 1
+/* ws_span's first 3 outputs alone (whole_solve._rows_function: its statements they use) */
+static void ws_span_rows(int64_t rows, int64_t cols,
+    const double *restrict p_kappa_a, int64_t r_kappa_a, int64_t c_kappa_a,
+    const double *restrict p_kappa_b, int64_t r_kappa_b, int64_t c_kappa_b,
+    const double *restrict p_L, int64_t r_L, int64_t c_L,
+    const double *restrict p_theta_a, int64_t r_theta_a, int64_t c_theta_a,
+    const double *restrict p_theta_b, int64_t r_theta_b, int64_t c_theta_b,
+    const double *restrict p_dx, int64_t r_dx, int64_t c_dx,
+    const double *restrict p_dy, int64_t r_dy, int64_t c_dy,
+    double *restrict out)
+{
+    const int64_t M = rows * cols;
+    for (int64_t i = 0; i < rows; ++i) {
+    for (int64_t j = 0; j < cols; ++j) {
+        const double kappa_a = p_kappa_a[i * r_kappa_a + j * c_kappa_a];
+        const double kappa_b = p_kappa_b[i * r_kappa_b + j * c_kappa_b];
+        const double L = p_L[i * r_L + j * c_L];
+        const double theta_a = p_theta_a[i * r_theta_a + j * c_theta_a];
+        const double theta_b = p_theta_b[i * r_theta_b + j * c_theta_b];
+        const double dx = p_dx[i * r_dx + j * c_dx];
+        const double dy = p_dy[i * r_dy + j * c_dy];
+        const int64_t o = i * cols + j;
+        const double w0 = sin(theta_a);
+        const double w1 = L*kappa_a;
+        const double w2 = L*kappa_b - w1;
+        double cm0_0, cm0_1, cm0_2, cm0_3, cm0_4, cm0_5;
+        symspiral_clothoid6(w1, w2, &cm0_0, &cm0_1, &cm0_2, &cm0_3, &cm0_4, &cm0_5);
+        const double w3 = cm0_1;
+        const double w4 = w0*w3;
+        const double w5 = cos(theta_a);
+        const double w6 = cm0_0;
+        const double w7 = w0*w6;
+        const double w8 = w3*w5;
+        const double w9 = kappa_a + kappa_b;
+        const double w10 = ((1.0/2.0))*L;
+        out[0 * M + o] = -L*w4 + L*w5*w6 - dx;
+        out[1 * M + o] = L*w7 + L*w8 - dy;
+        out[2 * M + o] = theta_a - theta_b + w10*w9;
+    }
+    }
+}
 static const double WS_GL_X[10] = {-0.9739065285171717, -0.8650633666889845, -0.6794095682990244, -0.4333953941292472, -0.14887433898163122, 0.14887433898163122, 0.4333953941292472, 0.6794095682990244, 0.8650633666889845, 0.9739065285171717};
 static const double WS_GL_W[10] = {0.06667134430868814, 0.1494513491505804, 0.219086362515982, 0.2692667193099965, 0.2955242247147528, 0.2955242247147528, 0.2692667193099965, 0.219086362515982, 0.1494513491505804, 0.06667134430868814};

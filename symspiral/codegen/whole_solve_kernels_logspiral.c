@@ -269,5 +269,59 @@ static void ws_c_seam_curvature(int64_t rows, int64_t cols,
     }
     }
 }
+#define WS_SPAN_ROWS 1
+/* ws_span's first 3 outputs alone (whole_solve._rows_function: its statements they use) */
+static void ws_span_rows(int64_t rows, int64_t cols,
+    const double *restrict p_rho_a, int64_t r_rho_a, int64_t c_rho_a,
+    const double *restrict p_rho_b, int64_t r_rho_b, int64_t c_rho_b,
+    const double *restrict p_L, int64_t r_L, int64_t c_L,
+    const double *restrict p_theta_a, int64_t r_theta_a, int64_t c_theta_a,
+    const double *restrict p_theta_b, int64_t r_theta_b, int64_t c_theta_b,
+    const double *restrict p_dx, int64_t r_dx, int64_t c_dx,
+    const double *restrict p_dy, int64_t r_dy, int64_t c_dy,
+    double *restrict out)
+{
+    const int64_t M = rows * cols;
+    for (int64_t i = 0; i < rows; ++i) {
+    for (int64_t j = 0; j < cols; ++j) {
+        const double rho_a = p_rho_a[i * r_rho_a + j * c_rho_a];
+        const double rho_b = p_rho_b[i * r_rho_b + j * c_rho_b];
+        const double L = p_L[i * r_L + j * c_L];
+        const double theta_a = p_theta_a[i * r_theta_a + j * c_theta_a];
+        const double theta_b = p_theta_b[i * r_theta_b + j * c_theta_b];
+        const double dx = p_dx[i * r_dx + j * c_dx];
+        const double dy = p_dy[i * r_dy + j * c_dy];
+        const int64_t o = i * cols + j;
+        const double w0 = sin(theta_a);
+        const double w1 = rho_a - rho_b;
+        const double w2 = -w1;
+        double ld0_0, ld0_1, ld0_2;
+        symspiral_logdiv3(rho_a, rho_b, &ld0_0, &ld0_1, &ld0_2);
+        const double w3 = ld0_0;
+        const double w4 = L*w3;
+        const double w5 = sin(w4);
+        const double w6 = rho_b*w5;
+        const double w7 = ((1.0/2.0))*w4;
+        const double w8 = sin(w7);
+        const double w9 = 2.0*((w8)*(w8));
+        const double w10 = rho_a*w9;
+        const double w11 = cos(w4);
+        const double w12 = w10 - w11*w2;
+        const double w13 = -L*w12 - w2*w6;
+        const double w14 = w0*w13;
+        const double w15 = ((L)*(L));
+        const double w16 = (1.0/((((w1)*(w1)) + w15)));
+        const double w17 = L*w16;
+        const double w18 = cos(theta_a);
+        const double w19 = L*w6;
+        const double w20 = w1*w12 + w19;
+        const double w21 = w18*w20;
+        const double w22 = w13*w18;
+        out[0 * M + o] = -dx + w14*w17 + w17*w21;
+        out[1 * M + o] = L*w0*w16*w20 - dy - w17*w22;
+        out[2 * M + o] = theta_a - theta_b + w4;
+    }
+    }
+}
 static const double WS_GL_X[10] = {-0.9739065285171717, -0.8650633666889845, -0.6794095682990244, -0.4333953941292472, -0.14887433898163122, 0.14887433898163122, 0.4333953941292472, 0.6794095682990244, 0.8650633666889845, 0.9739065285171717};
 static const double WS_GL_W[10] = {0.06667134430868814, 0.1494513491505804, 0.219086362515982, 0.2692667193099965, 0.2955242247147528, 0.2955242247147528, 0.2692667193099965, 0.219086362515982, 0.1494513491505804, 0.06667134430868814};

@@ -748,7 +748,7 @@ def _thin_module(family: str = "logspiral"):
 _NDARRAY = np.ndarray
 
 
-def interpolate_thin(points, backend, tol, maxiter, pole: bool = False):
+def interpolate_thin(points, backend, tol, maxiter, pole: bool = False, auto: bool = False):
     """``interpolate(points)`` with no options, in as few Python calls as it can be: ``(spline,
     flagged)``, or None where anything is out of the ordinary (the caller then takes its general
     route, which gives the same spline: this is that route's compiled branch with its steps inlined).
@@ -770,7 +770,12 @@ def interpolate_thin(points, backend, tol, maxiter, pole: bool = False):
 
     ``pole``: where the log-spiral Newton did not converge because a merged end heads for its pole,
     ``(Pole, None)`` instead of None (:func:`_thin_pole`: ``interpolate`` then takes ``kind="auto"``'s
-    clothoid spline without solving the log spirals again).
+    clothoid spline without solving the log spirals again).  ``auto`` (with ``pole``): that clothoid
+    spline made here, as ``core.solver._auto_after_pole`` makes it (the clothoid module's ``thin``, the
+    failed run's steps, route and residuals first), ``(spline, flagged)``; where that call declines,
+    ``(Pole, None)`` as without ``auto``.  The pole screen is the engine's (``thin``'s verdict, the
+    same comparisons as :func:`_pole_knot` on the same doubles), so that the failed run costs no numpy
+    call here.
     """
     if type(backend) is not str or (backend != "auto" and backend != "c" and backend != "compiled"):
         return None
@@ -783,7 +788,7 @@ def interpolate_thin(points, backend, tol, maxiter, pole: bool = False):
     if p is None:
         return None
     out = np.empty(3 * (p.size >> 1) + 2)  # (n1, 2) points: 3 n1 - 1 unknowns (a wrong shape: declined)
-    r = mod.thin(p, 0, tol, maxiter, out, pole)
+    r = mod.thin(p, 0, tol, maxiter, out, True, POLE_RADIUS, POLE_STEPS) if pole else mod.thin(p, 0, tol, maxiter, out)
     if r.__class__ is int:  # declined, or an array of another dtype: _thin_again (the rare case only)
         if r != -1 or p is not points:
             return None
@@ -791,6 +796,16 @@ def interpolate_thin(points, backend, tol, maxiter, pole: bool = False):
         if p is None:
             return None
     if r.__class__ is list:  # the log-spiral Newton did not converge: a merged end at its pole, or decline
+        if r[4] < 0:
+            return None
+        if auto:
+            thin = interpolate_thin_clothoid(points, backend, tol, maxiter)
+            if thin is not None:  # core.solver._after_runs: the failed run first
+                d = thin[0].__dict__
+                d["routes"] = (("compiled", r[1]), ("clothoid: compiled", d["iterations"]))
+                d["iterations"] += r[1]
+                d["residual_history"] = r[3] + d["residual_history"]
+                return thin
         return _thin_pole(p, out, r)
     n, it, res, hist, flagged, a0, a1 = r
     if n >= 3:  # not-a-knot: fresh records per spline (none shared); the merge rows have no parameters
@@ -810,22 +825,15 @@ def interpolate_thin(points, backend, tol, maxiter, pole: bool = False):
 
 
 def _thin_pole(p: np.ndarray, out: np.ndarray, failed: list):
-    """:func:`interpolate_thin` where the compiled Newton did not converge (``failed``: the ``thin``
-    entry's [status, iterations, residual, history], its last iterate in ``out``, solve frame):
-    ``(Pole, None)`` where a merged end heads for its pole, as :func:`interpolate_compiled` would find
-    by solving again (the same run: the same entry of the engine on the same framed points), so that
-    ``interpolate`` takes ``kind="auto"``'s clothoid at once; else None (the general route)."""
+    """:func:`interpolate_thin` where the compiled Newton did not converge and a merged end heads for its
+    pole (``failed``: the ``thin`` entry's [status, iterations, residual, history, knot], the knot its
+    verdict of :func:`_pole_knot`, its last iterate in ``out``, solve frame): ``(Pole, None)``, as
+    :func:`interpolate_compiled` would find by solving again (the same run: the same entry of the
+    engine on the same framed points), so that ``interpolate`` takes ``kind="auto"``'s clothoid at
+    once."""
     n = len(p) - 1
-    fr = _frame(p) if n >= 3 else None  # three points: the cubic's tangents, no merged end
-    if fr is None:
-        return None
-    c, h = fr
-    q = (p - c) / h
-    _, it, res, hist = failed
-    j = _pole_knot(out[:n + 1], hist, q, [0, n])
-    if j is None:
-        return None
-    return Pole(out[:3 * n + 2].copy(), int(it), float(res), tuple(hist), j), None
+    _, it, res, hist, j = failed
+    return Pole(out[:3 * n + 2].copy(), int(it), float(res), tuple(hist), int(j)), None
 
 
 def interpolate_thin_clothoid(points, backend, tol, maxiter):

@@ -1110,7 +1110,7 @@ def interpolate(points, spline_options=None, *, tol: float = 1e-12, maxiter: int
         if "closed" in options and options["closed"] is False:  # the default said: the routes taken without it
             given = {k: v for k, v in options.items() if k != "closed"}
         if not given:
-            thin = _fast.interpolate_thin(points, backend, tol, maxiter, True)  # the common small solve, see there
+            thin = _fast.interpolate_thin(points, backend, tol, maxiter, True, True)  # the common small solve, see there
         elif len(given) <= 2 and given.get("closed") is True:  # closed=True, maybe a kind: the same
             kind = "auto" if len(given) == 1 else given.get("kind")
             if kind is not None:
