@@ -48,12 +48,14 @@ def test_a_pole_goes_to_the_compiled_clothoid_without_the_general_problem(n, see
     try:
         sp = symspiral.interpolate(p)
         assert not built  # the general problem was not made
-        shortcut = S._auto_after_pole
+        shortcut, thin = S._auto_after_pole, S._fast.interpolate_thin
         S._auto_after_pole = lambda *a, **k: None  # the general path through _auto_compiled
+        # the thin entry's own shortcut (its auto) off as well: the pole comes back as (Pole, None)
+        S._fast.interpolate_thin = lambda *a: thin(*a[:5])
         try:
             ref = symspiral.interpolate(p)
         finally:
-            S._auto_after_pole = shortcut
+            S._auto_after_pole, S._fast.interpolate_thin = shortcut, thin
         assert built  # ... which did build it
     finally:
         S.build_problem = orig

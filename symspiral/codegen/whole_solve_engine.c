@@ -3602,15 +3602,29 @@ done:
 static PyObject *ws_py_span(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 2) {
-        PyErr_SetString(PyExc_TypeError, "span takes 2 arguments");
+    if (nargs != 2 && nargs != 3) {
+        PyErr_SetString(PyExc_TypeError, "span takes 2 or 3 arguments");
         return NULL;
     }
+    const int rows = nargs == 3 ? PyObject_IsTrue(args[2]) : 0; /* ws_span_rows: the 3 residual rows alone */
+    if (rows < 0) return NULL;
+#ifndef WS_TRIAL_ROWS
+    if (rows) {
+        PyErr_SetString(PyExc_TypeError, "span: this module has no rows kernel");
+        return NULL;
+    }
+#endif
     Py_buffer bx, bo;
     if (PyObject_GetBuffer(args[0], &bx, PyBUF_C_CONTIGUOUS) < 0) return NULL;
     Py_ssize_t m = bx.len / (7 * 8);
-    if (ws_buf(args[1], &bo, 1, 8, 18 * m, "out") < 0) { PyBuffer_Release(&bx); return NULL; }
+    if (ws_buf(args[1], &bo, 1, 8, (rows ? 3 : 18) * m, "out") < 0) { PyBuffer_Release(&bx); return NULL; }
     const double *X = (const double *)bx.buf;
+#ifdef WS_TRIAL_ROWS
+    if (m > 0 && rows)
+        ws_span_rows(1, m, X, 0, 1, X + m, 0, 1, X + 2 * m, 0, 1, X + 3 * m, 0, 1, X + 4 * m, 0, 1, X + 5 * m, 0, 1,
+                     X + 6 * m, 0, 1, (double *)bo.buf);
+    else
+#endif
     if (m > 0)
         ws_span(1, m, X, 0, 1, X + m, 0, 1, X + 2 * m, 0, 1, X + 3 * m, 0, 1, X + 4 * m, 0, 1, X + 5 * m, 0, 1,
                 X + 6 * m, 0, 1, (double *)bo.buf);
@@ -3647,7 +3661,7 @@ static PyMethodDef ws_methods[] = {
     {"thin", (PyCFunction)(void (*)(void))ws_py_thin, METH_FASTCALL,
      "thin(points, closed, tol, maxiter, out): interpolate(points) or a closed contour in one call (see the source)."},
     {"span", (PyCFunction)(void (*)(void))ws_py_span, METH_FASTCALL,
-     "span(X, out): the span kernel on rows X (7, m): residuals and Jacobian (18, m)."},
+     "span(X, out[, rows]): the span kernel on rows X (7, m): residuals and Jacobian (18, m); rows: the residuals (3, m) alone."},
     {"span_turning", (PyCFunction)(void (*)(void))ws_py_span_turning, METH_FASTCALL,
      "span_turning(a, b, L, samples, out): the heading's total variation over each span."},
     {NULL, NULL, 0, NULL}};
