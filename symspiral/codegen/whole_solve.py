@@ -653,6 +653,23 @@ def span_turning(family, a, b, L, samples: int = 64):
     return out
 
 
+def compiled_span(family):
+    """The compiled span kernel of ``family`` (a key or a Family; its module loaded, or built once and
+    cached as for the compiled solve), or None where there is none: a function of a C-contiguous (7, m)
+    array of the rows (a, b, L, θ_a, θ_b, dx, dy) that returns the span residuals (3, m) and their
+    Jacobian (3, 5, m), as :meth:`symspiral.codegen.evaluation.FamilyKernels.span_stacked` returns them."""
+    mod, _ = _module_or_reason(family)
+    if mod is None or not hasattr(mod, "span"):
+        return None
+
+    def span(X: np.ndarray):
+        out = np.empty((18, X.shape[1]))
+        mod.span(X, out)
+        return out[:3], out[3:].reshape(3, 5, X.shape[1])  # (the Jacobian's rows: 5 columns each)
+
+    return span
+
+
 # ----------------------------------------------------------------------------- the Python interface
 @dataclass
 class CompiledResult:

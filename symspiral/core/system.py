@@ -22,6 +22,8 @@ import numpy as np
 
 from ..numeric.band import FixedPattern
 
+_COMPILED_SPANS = True  # a quadrature family's spans by the compiled span kernel (False: the general kernel)
+
 __all__ = ["System", "Block"]
 
 
@@ -128,6 +130,7 @@ class System:
             fa = np.array(families)
             self._span_groups = [(f, np.flatnonzero(fa == f)) for f in distinct]
         self._kernels = {f: family_kernels(f, backend) for f in distinct}
+        self._compiled: dict = {}  # per family: its compiled span kernel, or None (:meth:`_compiled_span`)
         self.span_rows = (np.concatenate(span_row0) if not single else span_row0[0])[None, :] + np.arange(3)[:, None]
         # constraint rows of one kind across all blocks, in data units
         groups: dict = {}
@@ -274,6 +277,32 @@ class System:
         return u[self._span_cols_t]
 
     # ------------------------------------------------------------------ evaluation
+    def _compiled_span(self, fam: str, X: np.ndarray):
+        """Residuals (3, m) and Jacobian (3, 5, m) of the spans of family ``fam`` on the rows ``X`` (7, m)
+        by the compiled whole solve's span kernel, for a quadrature family whose module is loaded
+        (:func:`symspiral.codegen.whole_solve.compiled_span`: its adaptive Gauss–Legendre panels in C, one
+        call for all the spans, where the general kernel takes a few kernel calls and a Python loop per
+        panel doubling; the same chord to an ulp or two of the span length, tests/test_system.py); None
+        where it does not apply or gives a value that is not finite (the general kernel then evaluates
+        those spans, and names a span past its panel cap as before)."""
+        if not _COMPILED_SPANS:
+            return None
+        kern = self._compiled.get(fam, False)
+        if kern is False:
+            fk = self._kernels[fam]
+            kern = None
+            if fk.method == "quadrature" and fk.backend == "c" and not fk.n_span:
+                from ..codegen.whole_solve import compiled_span
+
+                kern = compiled_span(fam)
+            self._compiled[fam] = kern
+        if kern is None or not X.shape[1]:
+            return None
+        res, jac = kern(np.ascontiguousarray(X))
+        if not (np.isfinite(res).all() and np.isfinite(jac).all()):
+            return None
+        return res, jac
+
     def evaluate(self, u: np.ndarray):
         """Scaled residual f(u), shape (m,), and sparse Jacobian (CSC), shape (m, N)."""
         S = self.S
@@ -296,15 +325,22 @@ class System:
             V[1, self.inv_b] = 1.0 / V[1, self.inv_b]
         jac = data[: 15 * S].reshape(3, 5, S)  # written in place: the pattern's span entries
         if len(self._span_groups) == 1:
-            out = self._kernels[self._span_groups[0][0]].span_stacked(X)
-            res = out["residual"]
-            jac[...] = out["jacobian"]
+            fam = self._span_groups[0][0]
+            out = self._compiled_span(fam, X)
+            if out is None:
+                out = self._kernels[fam].span_stacked(X)
+                out = out["residual"], out["jacobian"]
+            res = out[0]
+            jac[...] = out[1]
         else:
             res = np.empty((3, S))
             for fam, idx in self._span_groups:
-                out = self._kernels[fam].span(*X[:, idx])
-                res[:, idx] = out["residual"]
-                jac[:, :, idx] = out["jacobian"]
+                out = self._compiled_span(fam, X[:, idx])
+                if out is None:
+                    out = self._kernels[fam].span(*X[:, idx])
+                    out = out["residual"], out["jacobian"]
+                res[:, idx] = out[0]
+                jac[:, :, idx] = out[1]
         if self._any_inv:
             jac[:, 0, self.inv_a] *= -(V[0, self.inv_a] ** 2)
             jac[:, 1, self.inv_b] *= -(V[1, self.inv_b] ** 2)
