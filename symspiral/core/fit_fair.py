@@ -677,11 +677,13 @@ def _step(cur: _Curve, sel, sigma, centre, radius: float, scale: float, work=Non
     r = cur.r[sel]
     if len(cur.ends):  # a point measured to an end: its distance, the length of both components, bounded
         # by its components along eight directions (an octagon round the circle, within 2 %)
-        pos = {int(k): i for i, k in enumerate(sel)}
+        pos = np.full(len(cur.r), -1)  # each residual's place in ``sel`` (−1: not in it)
+        pos[sel] = np.arange(len(sel))
         m = len(cur.d)
-        pairs = [(pos[int(e)], pos[m + i]) for i, e in enumerate(cur.ends) if int(e) in pos and m + i in pos]
-        if pairs:
-            a, b = np.array(pairs).T
+        pa, pb = pos[cur.ends], pos[m + np.arange(len(cur.ends))]
+        both = (pa >= 0) & (pb >= 0)
+        if both.any():
+            a, b = pa[both], pb[both]
             ang = np.arange(1, 8) * np.pi / 8
             ang = ang[ang != np.pi / 2]
             ca, sa = np.cos(ang)[:, None], np.sin(ang)[:, None]
