@@ -279,10 +279,11 @@ class System:
     # ------------------------------------------------------------------ evaluation
     def _compiled_span(self, fam: str, X: np.ndarray):
         """Residuals (3, m) and Jacobian (3, 5, m) of the spans of family ``fam`` on the rows ``X`` (7, m)
-        by the compiled whole solve's span kernel, for a quadrature family whose module is loaded
-        (:func:`symspiral.codegen.whole_solve.compiled_span`: its adaptive Gauss–Legendre panels in C, one
+        by the compiled whole solve's span kernel, for a quadrature family whose module is available
+        (loaded, or built once and cached as for the compiled solve; :func:`symspiral.codegen.whole_solve.
+        compiled_span`: its adaptive Gauss–Legendre panels in C, one
         call for all the spans, where the general kernel takes a few kernel calls and a Python loop per
-        panel doubling; the same chord to an ulp or two of the span length, tests/test_system.py); None
+        panel doubling; the same chord to an ulp or two of the span length, tests/test_system_compiled_spans.py); None
         where it does not apply or gives a value that is not finite (the general kernel then evaluates
         those spans, and names a span past its panel cap as before)."""
         if not _COMPILED_SPANS:
