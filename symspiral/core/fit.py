@@ -80,6 +80,7 @@ __all__ = ["fit", "FitResult"]
 _SPAN_CAP = 100_000
 _CHASE_EARLY = 5_000  # data counts above which that is tried before the raw points' interpolants
 _CHASE_SHARE = 0.02  # the share of points over tol up to which knots are added around them (noise's tails)
+_EXTREMUM_PAIRS = True  # knots at spurious curvature extremum pairs removed or moved (core/fit_extrema.py)
 _FAIR_STEP = True  # curvature extrema removed within tol (core/fit_fair.py); off only to measure it side by side
 
 
@@ -1174,6 +1175,15 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
                 g, local, order = late
     if order is not None:
         q = q[order]  # the data in the order of their feet along the curve (distances un-permuted below)
+    if _EXTREMUM_PAIRS and not local and g.max_distance <= tol_f and g.extrema > (4 if closed else 0) \
+            and m <= G._LARGE and not _follows_noise(g, qf, tol_f, closed):
+        from .fit_extrema import drop_extremum_pairs  # (a wiggle's knots removed or moved within tol)
+
+        h = drop_extremum_pairs(qf, g, tol_f, gkey, closed, end_tangents, backend)
+        if h is not None:
+            h.failed = g.failed
+            report(h, f"{g.extrema - h.extrema} curvature extrema removed with knots", "extremum pairs")
+            g = h
     below = None
     if route is not None and not local:
         from .fit_families import ClothoidKnots, clothoid_route
