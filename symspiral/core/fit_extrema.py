@@ -52,8 +52,9 @@ def extremum_knots(spline, closed: bool, num: int = 4000) -> tuple:
 
 
 def _candidates(idx: np.ndarray, ext: np.ndarray, kap: np.ndarray, closed: bool) -> list:
-    """Knot sets (positions in ``idx``) to remove or move for each pair of neighbouring extrema, the
-    shallowest pairs first: the knots at both extrema, at either, and the knots between them."""
+    """Knot sets (positions in ``idx``) to remove or move, one round of each pair of neighbouring extrema
+    after another (the shallowest pairs first in each round): the knots between the two extrema, both
+    extrema's knots, either's, then the knots just outside the pair."""
     n = len(idx)
     lo, hi = (1, n) if closed else (1, n - 1)  # a closed contour's knot 0 and an open curve's ends stay
     pairs = []
@@ -66,18 +67,18 @@ def _candidates(idx: np.ndarray, ext: np.ndarray, kap: np.ndarray, closed: bool)
             continue  # (a pair far apart is the curve's own shape more often than a wiggle)
         pairs.append((abs(float(kap[a] - kap[b])), ja, gap))
     pairs.sort(key=lambda p: p[0])
-    out, seen = [], set()
+    per = []
     for _, ja, gap in pairs:
-        run = [(ja + i) % n if closed else ja + i for i in range(gap + 1)]
-        sets = [run[1:-1] or None, [run[0], run[-1]] if gap else None, [run[0]], [run[-1]], run]
-        for st in sets:
-            if not st:
-                continue
-            key = tuple(sorted(set(st)))
-            if key in seen or any(not lo <= j < hi for j in key):
-                continue
-            seen.add(key)
-            out.append(key)
+        run = [(ja + i) % n if closed else ja + i for i in range(-1, gap + 2)]
+        inner = run[1:-1]  # the pair's knots and those between
+        sets = [inner[1:-1], [inner[0], inner[-1]] if gap else [], [inner[0]], [inner[-1]], [run[-1]], [run[0]]]
+        per.append([tuple(sorted(set(st))) for st in sets if st])
+    out, seen = [], set()
+    for r in range(max((len(p) for p in per), default=0)):
+        for p in per:
+            if r < len(p) and p[r] not in seen and all(lo <= j < hi for j in p[r]):
+                seen.add(p[r])
+                out.append(p[r])
     return out
 
 
@@ -111,27 +112,25 @@ def drop_extremum_pairs(q, g, tol: float, key: str, closed: bool, end_tangents, 
     while tried < budget:
         ext, kap = extremum_knots(cur.spline, closed)
         found = None
-        for st in _candidates(np.asarray(cur.idx), ext, kap, closed):
-            for moved in (False, True):
-                if tried >= budget:
-                    break
-                keep = _moved(cur.idx, st, len(q), closed) if moved else np.delete(cur.idx, list(st))
-                if keep is None or len(keep) < (3 if closed else 2):
-                    continue
-                tried += 1
-                try:
-                    trial = G._measure(q, cur.z, keep, key, closed, end_tangents, backend,
-                                       mixed=bool(getattr(cur, "mixed", False)))
-                except (ConvergenceError, InputError, np.linalg.LinAlgError):
-                    continue
-                if trial.max_distance > tol or (trial.loops and not g.loops):
-                    continue
-                e = fairness(trial.spline, closed=closed)["extrema"]
-                if e < cur.extrema:
-                    trial.extrema, trial.z = e, cur.z
-                    found = trial
-                    break
-            if found is not None or tried >= budget:
+        cands = _candidates(np.asarray(cur.idx), ext, kap, closed)
+        for moved, st in [(False, c) for c in cands] + [(True, c) for c in cands]:
+            if tried >= budget:
+                break
+            keep = _moved(cur.idx, st, len(q), closed) if moved else np.delete(cur.idx, list(st))
+            if keep is None or len(keep) < (3 if closed else 2):
+                continue
+            tried += 1
+            try:
+                trial = G._measure(q, cur.z, keep, key, closed, end_tangents, backend,
+                                   mixed=bool(getattr(cur, "mixed", False)))
+            except (ConvergenceError, InputError, np.linalg.LinAlgError):
+                continue
+            if trial.max_distance > tol or (trial.loops and not g.loops):
+                continue
+            e = fairness(trial.spline, closed=closed)["extrema"]
+            if e < cur.extrema:
+                trial.extrema, trial.z = e, cur.z
+                found = trial
                 break
         if found is None:
             break
