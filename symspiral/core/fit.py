@@ -1175,15 +1175,6 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
                 g, local, order = late
     if order is not None:
         q = q[order]  # the data in the order of their feet along the curve (distances un-permuted below)
-    if _EXTREMUM_PAIRS and not local and g.max_distance <= tol_f and g.extrema > (4 if closed else 0) \
-            and m <= G._LARGE and not _follows_noise(g, qf, tol_f, closed):
-        from .fit_extrema import drop_extremum_pairs  # (a wiggle's knots removed or moved within tol)
-
-        h = drop_extremum_pairs(qf, g, tol_f, gkey, closed, end_tangents, backend)
-        if h is not None:
-            h.failed = g.failed
-            report(h, f"{g.extrema - h.extrema} curvature extrema removed with knots", "extremum pairs")
-            g = h
     below = None
     if route is not None and not local:
         from .fit_families import ClothoidKnots, clothoid_route
@@ -1206,6 +1197,21 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
                                          passes, progress, ends, below)
     if fair is not None:
         return fair
+    # the fair step found no fairer pattern (or did not run): knots at neighbouring extremum pairs removed
+    # or moved, within tol (a wiggle of the interpolant the curve has not)
+    if _EXTREMUM_PAIRS and not local and g.max_distance <= tol_f and g.extrema > (4 if closed else 0) \
+            and m <= G._LARGE and not _follows_noise(g, qf, tol_f, closed):
+        from .fit_extrema import drop_extremum_pairs  # (a wiggle's knots removed or moved within tol)
+
+        h = drop_extremum_pairs(qf, g, tol_f, gkey, closed, end_tangents, backend)
+        if h is not None:
+            h.failed = g.failed
+            report(h, f"{g.extrema - h.extrema} curvature extrema removed with knots", "extremum pairs")
+            g = h
+            fair = _fair_step(g, q, qf, frame, tol, tol_f, key, gkey, closed, end_tangents, backend, passes,
+                              progress, ends, below)  # (from the new knots the fair step may find more)
+            if fair is not None:
+                return fair
     # the result in the data's units: the chosen knots interpolated there (with interpolate's own finish)
     zd = frame.to_data(g.z)
     sp = None

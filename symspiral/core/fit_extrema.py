@@ -21,10 +21,11 @@ from ..errors import ConvergenceError, InputError
 __all__ = ["extremum_knots", "drop_extremum_pairs"]
 
 
-def extremum_knots(spline, closed: bool, num: int = 4000) -> tuple:
+def extremum_knots(spline, closed: bool, num: int = 20000) -> tuple:
     """The curvature extrema of ``spline`` as (knot index nearest each, curvature there), in arclength order.
 
-    The extrema are the sign changes of dκ/ds on ``num`` samples and the knots (as
+    The extrema are the sign changes of dκ/ds on ``num`` samples and the knots (the samples
+    :func:`symspiral.core.fairness.fairness` takes, so that the same extrema are found; as
     :func:`symspiral.core.fairness.fairness_of_samples` counts them, with its threshold ``1e-6`` of the
     curvature's range); each is named by the knot nearest to it in arclength.  A closed spline's knot
     ``n`` is its knot 0.
