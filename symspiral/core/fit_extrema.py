@@ -140,8 +140,8 @@ def drop_extremum_pairs(q, g, tol: float, key: str, closed: bool, end_tangents, 
 
 
 def _moved(idx: np.ndarray, st: tuple, m: int, closed: bool) -> Optional[np.ndarray]:
-    """The knots ``st`` (positions in ``idx``) each moved to the data point halfway to its nearer
-    neighbouring knot's side where that keeps the knots strictly increasing; None where none moves."""
+    """The knots ``st`` (positions in ``idx``) each moved to the data point in the middle of its wider
+    neighbouring interval, or None where none moves or the knots would not stay strictly increasing."""
     new = np.array(idx, copy=True)
     n = len(idx)
     changed = False
