@@ -84,6 +84,18 @@ static int ws_reserve(Work *w, size_t nd, size_t ni)
     return 0;
 }
 
+/* the band buffer at least nb doubles (its contents not kept where it grows) */
+static int ws_band_reserve(Work *w, size_t nb)
+{
+    if (nb > w->bcap) {
+        double *p = (double *)realloc(w->band, nb * sizeof(double));
+        if (!p) return -1;
+        w->band = p;
+        w->bcap = nb;
+    }
+    return 0;
+}
+
 /* ------------------------------------------------------------------ numpy's rounding helpers */
 static double ws_mod(double a, double b) /* numpy's floor modulo */
 {
@@ -1611,7 +1623,9 @@ static int ws_watched(const Prob *P, const double *x)
 static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, double *hist, double *w, Outcome *res)
 {
     const int64_t N = P->N, R = P->R, nnz = P->nnz;
-    double *f = w, *ft = f + R, *xt = ft + R, *step = xt + N, *v = step + N, *vt = v + nnz;
+    /* the spares ft, vt last: a solve with no polish step never touches them (at 10^6 points the buffers
+       before them overlap the cubic start's dead work; ft between them had been 24 MB more fresh memory) */
+    double *f = w, *xt = f + R, *step = xt + N, *v = step + N, *ft = v + nnz, *vt = ft + R;
     double *const x_out = x;  /* iterates alternate between x and xt by pointer swaps */
     /* the held families' merged ends from WS_RATIO_SPANS spans: each evaluation also takes the finish's
        first rounding ratio (ws_evaluate_ratio, the value ws_rounding_ratio gives) while its entries are in
@@ -2470,12 +2484,8 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     }
     const int64_t ldab = 2 * kl + ku + 1;
     /* Newton work where the cubic's was: lock, piv, X, out, f, ft, xt, step, v, vt; the band apart */
-    if ((size_t)(N * (ldab + nb)) > wk->bcap) {  /* the band, then the border columns */
-        double *pb = (double *)realloc(wk->band, (size_t)(N * (ldab + nb)) * sizeof(double));
-        if (!pb) { res->reason = NH_MEMORY; return; }
-        wk->band = pb;
-        wk->bcap = (size_t)(N * (ldab + nb));
-    }
+    /* the band, then the border columns (pts may lie in the band: read only by the first loop above) */
+    if (ws_band_reserve(wk, (size_t)(N * (ldab + nb)))) { res->reason = NH_MEMORY; return; }
     dw = cw;
     char *lock = (char *)dw; dw += N / 8 + 2;
     for (int64_t j = 0; j < N; ++j) lock[j] = 0;
@@ -3181,6 +3191,14 @@ static PyObject *ws_float_tuple(const double *x, int64_t m)
     return t;
 }
 
+/* the band ws_solve_one takes for the thin entry's n1 points, or more: 3 n1 + 2 unknowns at most, 13 doubles
+   each at most (ldab + nb); at least the framed points' 2 (n1 + 1) and the chords' n1 (ws_py_thin) */
+static size_t ws_thin_band(int64_t n1, long closed)
+{
+    (void)closed;
+    return (size_t)(13 * (3 * n1 + 2));
+}
+
 static PyObject *ws_py_thin(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
@@ -3216,6 +3234,8 @@ static PyObject *ws_py_thin(PyObject *self, PyObject *const *args, Py_ssize_t na
         return NULL;
     }
     PyObject *ret = NULL;
+    Work own = {NULL, 0, NULL, 0, NULL, 0};
+    Work *wk = &own;
     const int64_t n1 = bp.shape[0];
     const Py_ssize_t s0 = bp.strides[0], s1 = bp.strides[1];
     double *out = (double *)bo.buf;
@@ -3228,15 +3248,20 @@ static PyObject *ws_py_thin(PyObject *self, PyObject *const *args, Py_ssize_t na
     if (cap < (closed ? 6 * (n1 + 1) : open_size)) { ret = PyLong_FromLong(-1); goto done; }
     if (n1 < 3) { ret = PyLong_FromLong(ST_NOT_HANDLED); goto done; }
     {
-        /* scratch: the framed points (n1 + 1, 2), the history, the chords' lengths (n1) */
-        const size_t need = (size_t)(2 * (n1 + 1) + (maxiter + 1) + n1 + 8);
+        /* scratch: the history here; the framed points (n1 + 1, 2) before the solve and the chords' lengths
+           (n1) after it in the Work's band, which ws_solve_one reserves at least this large (ws_band_reserve)
+           and overwrites only after its first loop has copied the points (at 10^6 points 24 MB of fresh
+           memory less) */
+        const size_t need = (size_t)(maxiter + 1 + 8);
         if (need > g_thin_cap) {
             double *q = (double *)realloc(g_thin, need * sizeof(double));
             if (!q) { ret = PyErr_NoMemory(); goto done; }
             g_thin = q;
             g_thin_cap = need;
         }
-        double *q = g_thin, *hist = g_thin + 2 * (n1 + 1), *chl = hist + maxiter + 1;
+        wk = g_work_busy ? &own : &g_work;
+        if (ws_band_reserve(wk, ws_thin_band(n1, closed))) { ret = PyErr_NoMemory(); goto done; }
+        double *q = wk->band, *hist = g_thin;
         const char *base = (const char *)bp.buf;
 #define PX(i) (*(const double *)(base + (i) * s0))
 #define PY(i) (*(const double *)(base + (i) * s0 + s1))
@@ -3274,8 +3299,6 @@ static PyObject *ws_py_thin(PyObject *self, PyObject *const *args, Py_ssize_t na
         }
         double rowpar[4];
         Outcome o;
-        Work own = {NULL, 0, NULL, 0, NULL, 0};
-        Work *wk = g_work_busy ? &own : &g_work;
         if (closed)
             ws_solve_one(n + 1, q, NULL, END_CLOSED, 0.0, 0.0, 0, NULL, NULL, tol, maxiter, u, hist, rowpar, &o, wk);
         else if (n >= 3) { /* not-a-knot: no end tangents, spans 0, 1 and n - 2, n - 1 merged (core.fast._ends_resolved) */
@@ -3284,7 +3307,7 @@ static PyObject *ws_py_thin(PyObject *self, PyObject *const *args, Py_ssize_t na
             ws_solve_one(n + 1, q, NULL, END_FREE, 0.0, 0.0, 2, ci, cv, tol, maxiter, u, hist, rowpar, &o, wk);
         } else /* three points: the cubic's end tangents */
             ws_solve_one(n + 1, q, NULL, END_CUBIC, 0.0, 0.0, 0, NULL, NULL, tol, maxiter, u, hist, rowpar, &o, wk);
-        if (wk == &own) ws_work_free(&own);
+        double *chl = wk->band; /* the band is dead after the solve (ws_thin_band: >= n1 doubles) */
         if (o.status != ST_CONVERGED) {
             if (tell && o.status != ST_NOT_HANDLED && o.hlen > 0) {
                 PyObject *ht = ws_float_tuple(hist, o.hlen);
@@ -3353,6 +3376,7 @@ static PyObject *ws_py_thin(PyObject *self, PyObject *const *args, Py_ssize_t na
 #undef PY
     }
 done:
+    ws_work_free(&own); /* a Work of this call's own (g_work was taken), else nothing */
     PyBuffer_Release(&bo);
     PyBuffer_Release(&bp);
     return ret;
