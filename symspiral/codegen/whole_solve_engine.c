@@ -84,16 +84,26 @@ static int ws_reserve(Work *w, size_t nd, size_t ni)
     return 0;
 }
 
-/* the band buffer at least nb doubles (its contents not kept where it grows) */
+/* the band buffer at least nb doubles; its contents are not kept where it grows (a fresh block: realloc's
+   copy would touch as many fresh pages as the old block had) */
 static int ws_band_reserve(Work *w, size_t nb)
 {
     if (nb > w->bcap) {
-        double *p = (double *)realloc(w->band, nb * sizeof(double));
-        if (!p) return -1;
-        w->band = p;
-        w->bcap = nb;
+        free(w->band);
+        w->band = (double *)malloc(nb * sizeof(double));
+        w->bcap = w->band ? nb : 0;
+        if (!w->band) return -1;
     }
     return 0;
+}
+
+/* the band ws_solve_one reserves before its setup, whose points (px, py) it holds at [2 np1, 4 np1) until
+   the rows' layout: the plain layouts' band (N unknowns, at most 13 doubles each: ldab + nb), so that
+   these grow it no more (the thin entry's framed points at [0, 2 np1) stay until the first loop) */
+static size_t ws_band_start(int64_t N, int64_t np1)
+{
+    const size_t a = (size_t)(13 * N), b = (size_t)(4 * np1);
+    return a > b ? a : b;
 }
 
 /* ------------------------------------------------------------------ numpy's rounding helpers */
@@ -2080,17 +2090,19 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     /* memory: doubles (the cubic's work and then Newton's share one region) and ints; the band apart */
     const size_t newton_d = (size_t)(2 * (N / 8 + 2) + 25 * WS_CHUNK + 2 * R + 2 * N + 2 * nnz_max);
     const size_t cubic_d = (size_t)(18 * np1);
-    size_t nd = (size_t)(2 * np1 + 5 * n + 2 * np1 + n + K1 + nc + 1 + N) + (newton_d > cubic_d ? newton_d : cubic_d) + 8;
+    size_t nd = (size_t)(5 * n + 2 * np1 + n + K1 + nc + 1 + N) + (newton_d > cubic_d ? newton_d : cubic_d) + 8;
 #ifdef WS_MIXED
     nd += (size_t)K1; /* the knots' kinds */
 #endif
     if (N > INT32_MAX) { res->reason = NH_SIZE; return; } /* the columns are int32 */
     size_t ni = (size_t)(n + K1 + 2 * np1 + n + (R + 1) + (nnz_max + 1) / 2 + 2 * R + nc + 1 + N + 1 + 8);
-    if (ws_reserve(wk, nd, ni)) { res->reason = NH_MEMORY; return; }
+    if (ws_reserve(wk, nd, ni) || ws_band_reserve(wk, ws_band_start(N, np1))) { res->reason = NH_MEMORY; return; }
     double *dw = wk->d;
     int64_t *iw = wk->i;
-    double *px = dw; dw += np1;
-    double *py = dw; dw += np1;
+    /* the points in the band, which is not written before the rows' layout, where they are read no more
+       (at 10^6 points 16 MB of fresh memory less); pts may lie at [0, 2 np1) (ws_py_thin) */
+    double *px = wk->band + 2 * np1;
+    double *py = px + np1;
     double *dpx = dw; dw += n;
     double *dpy = dw; dw += n;
     double *inv = dw; dw += n;
@@ -2484,7 +2496,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     }
     const int64_t ldab = 2 * kl + ku + 1;
     /* Newton work where the cubic's was: lock, piv, X, out, f, ft, xt, step, v, vt; the band apart */
-    /* the band, then the border columns (pts may lie in the band: read only by the first loop above) */
+    /* the band, then the border columns (pts, px, py may lie in the band: read no more below) */
     if (ws_band_reserve(wk, (size_t)(N * (ldab + nb)))) { res->reason = NH_MEMORY; return; }
     dw = cw;
     char *lock = (char *)dw; dw += N / 8 + 2;
@@ -3196,7 +3208,7 @@ static PyObject *ws_float_tuple(const double *x, int64_t m)
 static size_t ws_thin_band(int64_t n1, long closed)
 {
     (void)closed;
-    return (size_t)(13 * (3 * n1 + 2));
+    return ws_band_start(3 * n1 + 2, n1 + 1); /* ws_solve_one's N <= 3 n1 + 2, np1 <= n1 + 1 */
 }
 
 static PyObject *ws_py_thin(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
