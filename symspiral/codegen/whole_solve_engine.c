@@ -561,6 +561,14 @@ WS_INLINE void ws_bordered_resolve(int64_t n, int64_t kl, int64_t ku, int64_t nb
    rows and 6 columns: the operations left out only add or subtract products with zeros, so the results are
    ws_bordered_lu's (at most the sign of a zero differs).  At the end both are clipped to the last row and
    the last band column.  At 10^6 points the full width had been 17 % of the closed solve's CPU time. */
+/* Those extents leave entries only at i - j = -4 .. 4 (U's row j ends at L(j) <= j + 4, column j's rows at
+   L(j) <= j + 4; the rows' entries as placed: span i's rows 3 i + 2 .. 3 i + 4 in columns 3 i .. 3 i + 4, the
+   seam's on the diagonal), so these functions keep the band in a compact storage: A(i, j) at
+   ab[WS_CL_KV + i - j + j WS_CL_LDAB], 9 doubles a column instead of dgbsv's 11 (ws_bordered_lu's kv 6: its
+   rows i - j = -6, -5 only ever hold zeros here).  At 10^6 points 48 MB less fresh memory, the same
+   operations on the same doubles. */
+#define WS_CL_KV 4
+#define WS_CL_LDAB 9
 #define WS_CL_COLUMN(KM, W)                                                                    \
     do {                                                                                       \
         int64_t p = 0;                                                                         \
@@ -592,7 +600,7 @@ WS_INLINE void ws_bordered_resolve(int64_t n, int64_t kl, int64_t ku, int64_t nb
 WS_INLINE void ws_bordered_back_closed(int64_t n, const double *restrict ab, const double *restrict bd,
                                        double *restrict b)
 {
-    const int64_t kv = 6, ldab = 11, M = n - 2;
+    const int64_t kv = WS_CL_KV, ldab = WS_CL_LDAB, M = n - 2;
     for (int64_t j = n - 1; j >= M; --j) {
         double s = b[j];
         for (int64_t c = 1; c > j - M; --c) s -= BD(j, c) * b[M + c];
@@ -609,7 +617,7 @@ WS_INLINE void ws_bordered_back_closed(int64_t n, const double *restrict ab, con
 WS_INLINE int ws_bordered_lu_closed(int64_t n, double *restrict ab, double *restrict bd, double *restrict b,
                                     unsigned char *restrict piv)
 {
-    const int64_t kv = 6, ldab = 11, M = n - 2;
+    const int64_t kv = WS_CL_KV, ldab = WS_CL_LDAB, M = n - 2;
     int64_t j = 0;
     for (; j + 4 <= M - 1 && j + 4 <= n - 1; ) { /* whole blocks of three columns: extents 4, 3, 2 as constants */
         WS_CL_COLUMN(4, 4);
@@ -650,7 +658,7 @@ WS_INLINE int ws_bordered_lu_closed(int64_t n, double *restrict ab, double *rest
 WS_INLINE void ws_bordered_resolve_closed(int64_t n, const double *restrict ab, const double *restrict bd,
                                           const unsigned char *restrict piv, double *restrict b)
 {
-    const int64_t kv = 6, ldab = 11, M = n - 2;
+    const int64_t kv = WS_CL_KV, ldab = WS_CL_LDAB, M = n - 2;
     for (int64_t j = 0; j < M; ++j) {
         const int64_t km = WS_CL_KM(j), p = piv[j];
         if (p) { double t = b[j]; b[j] = b[j + p]; b[j + p] = t; }
@@ -1002,15 +1010,16 @@ static double ws_norm2(const double *f, int64_t m)
     return sqrt(s);
 }
 
-/* The span rows' entries (spans i0 .. i1 - 1) into the band (kl, ku constants) and their right-hand sides,
+/* The span rows' entries (spans i0 .. i1 - 1) into the band (A(i, j) at ab[kv + i - j + j ldab], kv and ldab
+   constants: dgbsv storage's kl + ku and 2 kl + ku + 1, or a closed contour's compact WS_CL_KV, WS_CL_LDAB)
+   and their right-hand sides,
    where the knots are single and span i's three rows are adjacent band rows (P->fixed_spans): span i's
    unknowns are then the columns rho_i = 3 i, theta_i = 3 i + 1, ds_i = 3 i + 2, rho_i+1, theta_i+1, and its
    entries v[15 i ..] are in the row order (rho_a, rho_b, ds, theta_a, theta_b) of ws_solve_one's rows. */
-WS_INLINE void ws_span_entries(int64_t i0, int64_t i1, const int64_t kl, const int64_t ku,
+WS_INLINE void ws_span_entries(int64_t i0, int64_t i1, const int64_t kv, const int64_t ldab,
                                const int64_t *restrict rpos, const double *restrict f, const double *restrict v,
                                double *restrict ab, double *restrict b)
 {
-    const int64_t kv = kl + ku, ldab = 2 * kl + ku + 1;
     for (int64_t i = i0; i < i1; ++i) {
         const int64_t r = rpos[3 * i], c = 3 * i;
         const double *vi = v + 15 * i;
@@ -1031,11 +1040,10 @@ WS_INLINE void ws_span_entries(int64_t i0, int64_t i1, const int64_t kl, const i
    cache instead of a memset of all of it and a second pass (at 10^6 points 288 MB; the memset alone had
    cost 0.13 s).  The same band as memset and ws_span_entries. */
 #define WS_ZERO_SPANS 256
-WS_INLINE void ws_span_entries_zeroed(int64_t n, int64_t N, const int64_t kl, const int64_t ku,
+WS_INLINE void ws_span_entries_zeroed(int64_t n, int64_t N, const int64_t kv, const int64_t ldab,
                                       const int64_t *restrict rpos, const double *restrict f,
                                       const double *restrict v, double *restrict ab, double *restrict b)
 {
-    const int64_t ldab = 2 * kl + ku + 1;
     int64_t z = 0; /* columns [0, z) cleared */
     for (int64_t i0 = 0; i0 < n; i0 += WS_ZERO_SPANS) {
         const int64_t m = n - i0 < WS_ZERO_SPANS ? n - i0 : WS_ZERO_SPANS;
@@ -1043,7 +1051,7 @@ WS_INLINE void ws_span_entries_zeroed(int64_t n, int64_t N, const int64_t kl, co
         if (z1 > N) z1 = N;
         memset(ab + z * ldab, 0, (size_t)((z1 - z) * ldab) * sizeof(double));
         z = z1;
-        ws_span_entries(i0, i0 + m, kl, ku, rpos, f, v, ab, b);
+        ws_span_entries(i0, i0 + m, kv, ldab, rpos, f, v, ab, b);
     }
     if (N > z) memset(ab + z * ldab, 0, (size_t)((N - z) * ldab) * sizeof(double));
 }
@@ -1065,7 +1073,7 @@ WS_INLINE void ws_span_entries_zeroed(int64_t n, int64_t N, const int64_t kl, co
 static int ws_step(const Prob *P, const double *f, const double *v, double *step)
 {
     g_count[1]++;
-    const int64_t N = P->N, ldab = P->ldab, kv = P->kl + P->ku;
+    const int64_t N = P->N, ldab = P->ldab, kv = ldab - 1 - P->kl; /* kl + ku, or WS_CL_KV (closed) */
     double *ab = P->ab, *b = step; /* solved in place */
     WsFactors *lu = P->lu;
     const double rnow = lu ? ws_maxabs(f, P->R) : 0.0;
@@ -1090,7 +1098,7 @@ static int ws_step(const Prob *P, const double *f, const double *v, double *step
             /* single knots (ws_solve_one's closed layout): spans 0 .. n - 2 reach only band columns, at the
                open layout's fixed columns, rows 3 i + 2 ..; span n - 1 (point n's columns) and the seam's
                rows by the loop below */
-            ws_span_entries_zeroed(P->n - 1, M, 4, 2, P->rpos, f, v, ab, b);
+            ws_span_entries_zeroed(P->n - 1, M, WS_CL_KV, WS_CL_LDAB, P->rpos, f, v, ab, b);
             r0 = 3 * (P->n - 1);
         } else {
             memset(ab, 0, (size_t)(N * ldab) * sizeof(double));
@@ -1112,8 +1120,8 @@ static int ws_step(const Prob *P, const double *f, const double *v, double *step
     } else {
         int64_t r0 = 0;
         if (P->fixed_spans) { /* the span rows by their fixed columns (the same entries as the loop below) */
-            if (P->kl == 3) ws_span_entries_zeroed(P->n, N, 3, 3, P->rpos, f, v, ab, b);
-            else ws_span_entries_zeroed(P->n, N, 4, 3, P->rpos, f, v, ab, b);
+            if (P->kl == 3) ws_span_entries_zeroed(P->n, N, 6, 10, P->rpos, f, v, ab, b);
+            else ws_span_entries_zeroed(P->n, N, 7, 12, P->rpos, f, v, ab, b);
             r0 = 3 * P->n;
         }
         for (int64_t r = r0; r < P->R; ++r) {
@@ -2494,7 +2502,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
             if (fits) { kl = klf; ku = 3; }
         }
     }
-    const int64_t ldab = 2 * kl + ku + 1;
+    const int64_t ldab = closed ? WS_CL_LDAB : 2 * kl + ku + 1; /* closed: the compact band (ws_bordered_lu_closed) */
     /* Newton work where the cubic's was: lock, piv, X, out, f, ft, xt, step, v, vt; the band apart */
     /* the band, then the border columns (pts, px, py may lie in the band: read no more below) */
     if (ws_band_reserve(wk, (size_t)(N * (ldab + nb)))) { res->reason = NH_MEMORY; return; }
@@ -3406,8 +3414,9 @@ static PyObject *ws_py_phase_times(PyObject *self, PyObject *const *args, Py_ssi
 }
 
 /* _bordered_solve(ab, bd, b, full): the closed contour's bordered band system (kl 4, ku 2, nb 2; N = len(b)
-   unknowns, ab (N - 2) * 11 and bd 2 N doubles as ws_step fills them) solved in place, by ws_bordered_lu's full
-   width (full true) or by ws_bordered_lu_closed's extents; returns its info (0, or j + 1 at a zero pivot).
+   unknowns, ab (N - 2) * 11 in dgbsv storage and bd 2 N doubles) solved in place, by ws_bordered_lu's full
+   width (full true) or by ws_bordered_lu_closed's extents on its compact storage (the band copied there and
+   back, as ws_step would have filled it); returns its info (0, or j + 1 at a zero pivot).
    For the tests: both give the same doubles. */
 static PyObject *ws_py_bordered_solve(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
@@ -3425,8 +3434,22 @@ static PyObject *ws_py_bordered_solve(PyObject *self, PyObject *const *args, Py_
     Py_buffer ba, bd;
     if (ws_buf(args[0], &ba, 1, 8, (N - 2) * 11, "ab")) { PyBuffer_Release(&bb); return NULL; }
     if (ws_buf(args[1], &bd, 1, 8, 2 * N, "bd")) { PyBuffer_Release(&ba); PyBuffer_Release(&bb); return NULL; }
-    const int info = full ? ws_bordered_lu(N, 4, 2, 2, (double *)ba.buf, (double *)bd.buf, (double *)bb.buf, NULL)
-                          : ws_bordered_lu_closed(N, (double *)ba.buf, (double *)bd.buf, (double *)bb.buf, NULL);
+    int info;
+    if (full)
+        info = ws_bordered_lu(N, 4, 2, 2, (double *)ba.buf, (double *)bd.buf, (double *)bb.buf, NULL);
+    else { /* dgbsv storage (ldab 11, kv 6) to the compact one and back (its rows -6, -5 left as given) */
+        double *ab = (double *)ba.buf, *cab = (double *)malloc((size_t)(9 * (N - 2)) * sizeof(double));
+        if (!cab) {
+            PyBuffer_Release(&bd); PyBuffer_Release(&ba); PyBuffer_Release(&bb);
+            return PyErr_NoMemory();
+        }
+        for (Py_ssize_t j = 0; j < N - 2; ++j)
+            for (int o = -4; o <= 4; ++o) cab[WS_CL_KV + o + j * WS_CL_LDAB] = ab[6 + o + j * 11];
+        info = ws_bordered_lu_closed(N, cab, (double *)bd.buf, (double *)bb.buf, NULL);
+        for (Py_ssize_t j = 0; j < N - 2; ++j)
+            for (int o = -4; o <= 4; ++o) ab[6 + o + j * 11] = cab[WS_CL_KV + o + j * WS_CL_LDAB];
+        free(cab);
+    }
     PyBuffer_Release(&bd);
     PyBuffer_Release(&ba);
     PyBuffer_Release(&bb);
