@@ -715,6 +715,8 @@ typedef struct {
     /* the not-a-knot ends' closed-form layout (kl 4): its columns before j4 are of a kl 3 band
        (symspiral_band_fixed43s); 0 otherwise */
     int64_t j4;
+    /* the not-a-knot layout's band in symspiral_band_43c's compact storage (j4 > 0, n large): 1; else 0 */
+    int c43;
     /* ws_step's chord steps from rows below this (WS_REUSE_BELOW; a closed contour's: tol, its polish
        only, so that Newton's steps stay full and ws_finish_needed's quadratic contraction holds) */
     double reuse_below;
@@ -1056,6 +1058,51 @@ WS_INLINE void ws_span_entries_zeroed(int64_t n, int64_t N, const int64_t kv, co
     if (N > z) memset(ab + z * ldab, 0, (size_t)((N - z) * ldab) * sizeof(double));
 }
 
+/* ws_span_entries_zeroed into symspiral_band_43c's compact storage (N columns, T = symspiral_43c_t(N, j4)):
+   the spans whose columns are all compact (3 i >= H, 3 i + 4 < T) by ws_span_entries at the compact
+   columns' fixed stride, the others entry by entry (the same entries, the same band) */
+WS_INLINE void ws_span_entries_43c(int64_t i0, int64_t i1, int64_t T, const int64_t *restrict rpos,
+                                   const double *restrict f, const double *restrict v, double *restrict ab,
+                                   double *restrict b)
+{
+    for (int64_t i = i0; i < i1; ++i) {
+        const int64_t r = rpos[3 * i], c = 3 * i;
+        const double *vi = v + 15 * i;
+        for (int q = 0; q < 3; ++q) {
+            b[r + q] = -f[3 * i + q];
+            ab[symspiral_43c_at(r + q, c, T)] = vi[5 * q];
+            ab[symspiral_43c_at(r + q, c + 3, T)] = vi[5 * q + 1];
+            ab[symspiral_43c_at(r + q, c + 2, T)] = vi[5 * q + 2];
+            ab[symspiral_43c_at(r + q, c + 1, T)] = vi[5 * q + 3];
+            ab[symspiral_43c_at(r + q, c + 4, T)] = vi[5 * q + 4];
+        }
+    }
+}
+WS_INLINE void ws_span_entries_43c_zeroed(int64_t n, int64_t N, int64_t j4, const int64_t *restrict rpos,
+                                          const double *restrict f, const double *restrict v,
+                                          double *restrict ab, double *restrict b)
+{
+    const int64_t T = symspiral_43c_t(N, j4), H = SYMSPIRAL_43C_H;
+    const int64_t c0 = (H + 2) / 3, c1 = T >= 5 ? (T - 5) / 3 + 1 : 0; /* spans [c0, c1): compact columns only */
+    int64_t z = 0;
+    for (int64_t i0 = 0; i0 < n; i0 += WS_ZERO_SPANS) {
+        const int64_t m = n - i0 < WS_ZERO_SPANS ? n - i0 : WS_ZERO_SPANS, i1 = i0 + m;
+        int64_t z1 = 3 * i1 + 2;
+        if (z1 > N) z1 = N;
+        const int64_t a = symspiral_43c_col(z, T);
+        memset(ab + a, 0, (size_t)(symspiral_43c_col(z1, T) - a) * sizeof(double));
+        z = z1;
+        const int64_t lo = i0 > c0 ? i0 : (c0 < i1 ? c0 : i1), hi = i1 < c1 ? i1 : (c1 > lo ? c1 : lo);
+        ws_span_entries_43c(i0, lo, T, rpos, f, v, ab, b);
+        ws_span_entries(lo, hi, 4, 8, rpos, f, v, ab + 4 * H, b); /* A(i, j) at ab[4 H + 4 + i - j + 8 j] */
+        ws_span_entries_43c(hi, i1, T, rpos, f, v, ab, b);
+    }
+    if (N > z) {
+        const int64_t a = symspiral_43c_col(z, T);
+        memset(ab + a, 0, (size_t)(symspiral_43c_col(N, T) - a) * sizeof(double));
+    }
+}
+
 /* A step from an iterate whose rows are all below WS_REUSE_BELOW (max_i |f_i|, the rows scaled as Newton's
    tolerance: the polish and the rounding-level finish) reuses the band factors of the last step when these
    were taken at rows below WS_REUSE_FACTORS_BELOW: a chord step, the iterative refinement of a linear solve
@@ -1081,6 +1128,7 @@ static int ws_step(const Prob *P, const double *f, const double *v, double *step
         g_count[2]++;
         for (int64_t r = 0; r < P->R; ++r) b[P->rpos[r]] = -f[r];
         if (P->nb) ws_bordered_resolve_any(N, P->kl, P->ku, P->nb, ab, P->bd, lu->piv, b);
+        else if (P->c43) symspiral_band_43c_resolve(N, P->j4, ab, lu->piv, b);
         else if (P->j4 > 0) symspiral_band_fixed43s_resolve(N, P->j4, ab, lu->piv, b);
         else symspiral_band_fixed_resolve(N, P->kl, 3, ab, lu->piv, b);
         for (int64_t j = 0; j < N; ++j)
@@ -1120,20 +1168,23 @@ static int ws_step(const Prob *P, const double *f, const double *v, double *step
     } else {
         int64_t r0 = 0;
         if (P->fixed_spans) { /* the span rows by their fixed columns (the same entries as the loop below) */
-            if (P->kl == 3) ws_span_entries_zeroed(P->n, N, 6, 10, P->rpos, f, v, ab, b);
+            if (P->c43) ws_span_entries_43c_zeroed(P->n, N, P->j4, P->rpos, f, v, ab, b);
+            else if (P->kl == 3) ws_span_entries_zeroed(P->n, N, 6, 10, P->rpos, f, v, ab, b);
             else ws_span_entries_zeroed(P->n, N, 7, 12, P->rpos, f, v, ab, b);
             r0 = 3 * P->n;
         }
+        const int64_t T = P->c43 ? symspiral_43c_t(N, P->j4) : 0;
         for (int64_t r = r0; r < P->R; ++r) {
             const int64_t i = P->rpos[r];
             b[i] = -f[r];
             for (int64_t e = P->rptr[r]; e < P->rptr[r + 1]; ++e) {
                 const int64_t j = P->rcol[e];
-                ab[kv + i - j + j * ldab] = v[e];
+                ab[P->c43 ? symspiral_43c_at(i, j, T) : kv + i - j + j * ldab] = v[e];
             }
         }
         if (lu) { /* a fixed-width band (kl 3 or 4, ku 3): its factors kept */
             info = P->kl == 3 ? symspiral_band_fixed(N, 3, 3, ab, b, lu->piv)
+                   : P->c43 ? symspiral_band_43c(N, P->j4, ab, b, lu->piv)
                    : P->j4 > 0 ? symspiral_band_fixed43s(N, P->j4, ab, b, lu->piv)
                    : symspiral_band_fixed(N, 4, 3, ab, b, lu->piv);
             lu->valid = info == 0;
@@ -1141,6 +1192,7 @@ static int ws_step(const Prob *P, const double *f, const double *v, double *step
         } else {
             info = P->ku != 3 || P->kl < 3 || P->kl > 4 ? symspiral_band_solve(N, P->kl, P->ku, ab, b)
                    : P->kl == 3 ? symspiral_band_solve33(N, ab, b)
+                   : P->c43 ? symspiral_band_43c(N, P->j4, ab, b, NULL)
                    : P->j4 > 0 ? symspiral_band_fixed43s(N, P->j4, ab, b, NULL) : symspiral_band_solve43(N, ab, b);
         }
     }
@@ -2526,6 +2578,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
               cpar, lock, X, out, ab, ab + N * ldab, 0};
     P.lean_rows = lean;
     P.j4 = j4;
+    P.c43 = 0;
 #ifdef WS_MIXED
     P.msign = msg;
     P.mrho = mrho;
@@ -2534,6 +2587,8 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     /* the plain and the not-a-knot layouts: span i's rows at rpos[3 i] .. + 2 (checked), single knots */
     if (!closed && K1 == np1 && ku == 3 && (kl == 3 || kl == 4) && (fixed_layout || ws_spans_adjacent(n, rpos)))
         P.fixed_spans = 1;
+    /* the not-a-knot layout (its rows' extents, symspiral_band_fixed43s) at 6 spans or more: the compact band */
+    if (P.fixed_spans && kl == 4 && j4 > 0 && symspiral_43c_t(N, j4) >= SYMSPIRAL_43C_MIN) P.c43 = 1;
     WsFactors factors = {piv, INFINITY, 0};
 #ifndef WS_FINISH
     /* the fixed-width solves and the closed contours' bordered solves keep their factors (ws_step; chord

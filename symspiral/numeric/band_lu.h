@@ -321,6 +321,215 @@ SYMSPIRAL_BAND_INLINE int symspiral_band_fixed43s(int64_t n, int64_t j4, double 
     symspiral_band_fixed43s_back(n, j4, ab, b);
     return 0;
 }
+
+/* symspiral_band_fixed43s on a compact storage (the engine's not-a-knot layout at scale, ws_step): before
+   column j4 the entries it reads or writes lie at i - j = -4 .. 3 (L's three rows below the diagonal;
+   U's row j ends at E(j) <= j + 4 past block 0), so those columns keep 8 doubles instead of dgbsv's 12.
+   Columns 0 .. H - 1 (block 0's rows reach column 6, i - j = -6) and j4 .. n - 1 (the full width of
+   symspiral_band_fixed(n, 4, 3)'s last steps) keep dgbsv's 12 (kv 7); columns H .. j4 - 1 hold A(i, j) at
+   8 (j - H) + 4 + i - j after the first 12 H doubles, 12 H + 8 (T - H) + 12 (n - T) doubles in all
+   (T = j4, clipped as symspiral_band_fixed43s clips it; SYMSPIRAL_43C_MIN at least).  The same steps in
+   the same order as symspiral_band_fixed43s, so the same doubles; only the addresses differ.  At 10^6
+   points 96 MB less fresh memory. */
+#undef BAF /* defined per section below */
+#define SYMSPIRAL_43C_H 7
+#define SYMSPIRAL_43C_MIN 16 /* T at least this, so that the compact columns hold whole blocks */
+/* the j4 symspiral_band_fixed43s takes for n columns (its clip) */
+SYMSPIRAL_BAND_INLINE int64_t symspiral_43c_t(int64_t n, int64_t j4)
+{
+    if (j4 > n - 8) j4 = n - 8;
+    return j4 < 0 ? 0 : j4;
+}
+/* the first double of column j */
+SYMSPIRAL_BAND_INLINE int64_t symspiral_43c_col(int64_t j, int64_t T)
+{
+    const int64_t H = SYMSPIRAL_43C_H;
+    return j < H ? 12 * j : (j < T ? 12 * H + 8 * (j - H) : 12 * H + 8 * (T - H) + 12 * (j - T));
+}
+/* A(i, j)'s index */
+SYMSPIRAL_BAND_INLINE int64_t symspiral_43c_at(int64_t i, int64_t j, int64_t T)
+{
+    return symspiral_43c_col(j, T) + (j >= SYMSPIRAL_43C_H && j < T ? 4 : 7) + i - j;
+}
+/* the storage's doubles for n columns */
+SYMSPIRAL_BAND_INLINE int64_t symspiral_43c_size(int64_t n, int64_t j4)
+{
+    return symspiral_43c_col(n, symspiral_43c_t(n, j4));
+}
+/* any column (BAG) and a compact column's, am = ab + 4 H + 4 (BAC) */
+#define BAG(i, j) ab[symspiral_43c_at((i), (j), T)]
+#define BAC(i, j) am[(i) - (j) + 8 * (j)]
+SYMSPIRAL_BAND_INLINE void symspiral_band_43c_back(int64_t n, int64_t j4, const double *restrict ab,
+                                                   double *restrict b)
+{
+    const int64_t kv = 7, T = symspiral_43c_t(n, j4);
+    const double *restrict am = ab + 4 * SYMSPIRAL_43C_H + 4;
+    j4 = T;
+    int64_t j = n - 1;
+#define BAF BAG
+    if (n >= kv) {
+        SYMSPIRAL_43S_BACK(0); --j;
+        SYMSPIRAL_43S_BACK(1); --j;
+        SYMSPIRAL_43S_BACK(2); --j;
+        SYMSPIRAL_43S_BACK(3); --j;
+        SYMSPIRAL_43S_BACK(4); --j;
+        SYMSPIRAL_43S_BACK(5); --j;
+        SYMSPIRAL_43S_BACK(6); --j;
+    }
+    for (; j >= 0 && j + kv > n - 1; --j) {
+        double s = b[j];
+        for (int64_t c = n - 1; c > j; --c) s -= BAF(j, c) * b[c];
+        b[j] = s / BAF(j, j);
+    }
+    for (; j >= j4; --j) {
+        double s = b[j];
+        for (int64_t c = j + kv; c > j; --c) s -= BAF(j, c) * b[c];
+        b[j] = s / BAF(j, j);
+    }
+    for (; j >= 3 && j + 4 >= T; --j) /* rows reading a column at or after T */
+        switch (j % 3) {
+        case 0: SYMSPIRAL_43S_BACK(4); break;
+        case 1: SYMSPIRAL_43S_BACK(3); break;
+        default: SYMSPIRAL_43S_BACK(2);
+        }
+#undef BAF
+#define BAF BAC
+    for (; j >= 9; --j) /* rows of compact columns only (H <= j, j + 4 < T) */
+        switch (j % 3) {
+        case 0: SYMSPIRAL_43S_BACK(4); break;
+        case 1: SYMSPIRAL_43S_BACK(3); break;
+        default: SYMSPIRAL_43S_BACK(2);
+        }
+#undef BAF
+#define BAF BAG
+    for (; j >= 3; --j)
+        switch (j % 3) {
+        case 0: SYMSPIRAL_43S_BACK(4); break;
+        case 1: SYMSPIRAL_43S_BACK(3); break;
+        default: SYMSPIRAL_43S_BACK(2);
+        }
+    for (; j >= 0; --j) {
+        const int64_t w = SYMSPIRAL_43S_WIDTH(j);
+        double s = b[j];
+        for (int64_t c = j + w; c > j; --c) s -= BAF(j, c) * b[c];
+        b[j] = s / BAF(j, j);
+    }
+#undef BAF
+}
+/* symspiral_band_fixed43s's steps on the compact storage; n columns with T = symspiral_43c_t(n, j4) at least
+   SYMSPIRAL_43C_MIN (the caller's choice of storage) */
+SYMSPIRAL_BAND_INLINE int symspiral_band_43c(int64_t n, int64_t j4, double *restrict ab, double *restrict b,
+                                             unsigned char *restrict piv)
+{
+    const int64_t kl = 4, kv = 7, T = symspiral_43c_t(n, j4);
+    double *restrict am = ab + 4 * SYMSPIRAL_43C_H + 4;
+    j4 = T;
+    int64_t j = 0;
+#define BAF BAG
+    SYMSPIRAL_43S_COLUMN(6); /* block 0: widths 6, 5, 4 (j4 >= 3) */
+    ++j;
+    SYMSPIRAL_43S_COLUMN(5);
+    ++j;
+    SYMSPIRAL_43S_COLUMN(4);
+    ++j;
+    for (; j < 9; ) { /* blocks 1, 2: columns before H among those they reach */
+        SYMSPIRAL_43S_COLUMN(4);
+        ++j;
+        SYMSPIRAL_43S_COLUMN(3);
+        ++j;
+        SYMSPIRAL_43S_COLUMN(2);
+        ++j;
+    }
+#undef BAF
+#define BAF BAC
+    for (; j + 3 <= j4 && j + 4 < T; ) { /* blocks that reach compact columns only */
+        SYMSPIRAL_43S_COLUMN(4);
+        ++j;
+        SYMSPIRAL_43S_COLUMN(3);
+        ++j;
+        SYMSPIRAL_43S_COLUMN(2);
+        ++j;
+    }
+#undef BAF
+#define BAF BAG
+    for (; j + 3 <= j4; ) {
+        SYMSPIRAL_43S_COLUMN(4);
+        ++j;
+        SYMSPIRAL_43S_COLUMN(3);
+        ++j;
+        SYMSPIRAL_43S_COLUMN(2);
+        ++j;
+    }
+    for (; j < j4; ++j) {
+        const int64_t w = SYMSPIRAL_43S_WIDTH(j);
+        SYMSPIRAL_43S_COLUMN(w);
+    }
+    if (j4 == n - kv - 1) { /* symspiral_band_fixed43s's last kv + 1 columns */
+        j = j4;
+        SYMSPIRAL_43S_COLUMN_K(4, 7); ++j;
+        SYMSPIRAL_43S_COLUMN_K(4, 6); ++j;
+        SYMSPIRAL_43S_COLUMN_K(4, 5); ++j;
+        SYMSPIRAL_43S_COLUMN_K(4, 4); ++j;
+        SYMSPIRAL_43S_COLUMN_K(3, 3); ++j;
+        SYMSPIRAL_43S_COLUMN_K(2, 2); ++j;
+        SYMSPIRAL_43S_COLUMN_K(1, 1); ++j;
+        SYMSPIRAL_43S_COLUMN_K(0, 0);
+        symspiral_band_43c_back(n, j4, ab, b);
+        return 0;
+    }
+    for (int64_t j = j4; j < n; ++j) { /* symspiral_band_fixed(n, 4, 3)'s steps */
+        const int64_t km = kl < n - 1 - j ? kl : n - 1 - j, cmax = j + kv < n - 1 ? j + kv : n - 1;
+        int64_t p = 0;
+        double amax = fabs(BAF(j, j));
+        for (int64_t r = 1; r <= km; ++r)
+            if (fabs(BAF(j + r, j)) > amax) { amax = fabs(BAF(j + r, j)); p = r; }
+        if (amax == 0.0 || !isfinite(amax)) return (int)(j + 1);
+        if (piv) piv[j] = (unsigned char)p;
+        if (p) {
+            for (int64_t c = j; c <= cmax; ++c) { double t = BAF(j, c); BAF(j, c) = BAF(j + p, c); BAF(j + p, c) = t; }
+            double t = b[j]; b[j] = b[j + p]; b[j + p] = t;
+        }
+        const double pv = BAF(j, j);
+        for (int64_t r = 1; r <= km; ++r) {
+            const double l = BAF(j + r, j) / pv;
+            BAF(j + r, j) = l;
+            for (int64_t c = j + 1; c <= cmax; ++c) BAF(j + r, c) -= l * BAF(j, c);
+            b[j + r] -= l * b[j];
+        }
+    }
+#undef BAF
+    symspiral_band_43c_back(n, j4, ab, b);
+    return 0;
+}
+/* another right-hand side with symspiral_band_43c's factors (symspiral_band_fixed43s_resolve's steps) */
+SYMSPIRAL_BAND_INLINE void symspiral_band_43c_resolve(int64_t n, int64_t j4, const double *restrict ab,
+                                                      const unsigned char *restrict piv, double *restrict b)
+{
+    const int64_t kl = 4, T = symspiral_43c_t(n, j4), H = SYMSPIRAL_43C_H;
+    const double *restrict am = ab + 4 * H + 4;
+    j4 = T;
+    int64_t j = 0;
+    for (; j < H; ++j) {
+        const int64_t p = piv[j];
+        if (p) { double t = b[j]; b[j] = b[j + p]; b[j + p] = t; }
+        for (int64_t r = 1; r <= 3; ++r) b[j + r] -= BAG(j + r, j) * b[j];
+    }
+    for (; j < j4; ++j) { /* compact columns (H <= j < T = j4) */
+        const int64_t p = piv[j];
+        if (p) { double t = b[j]; b[j] = b[j + p]; b[j + p] = t; }
+        SYMSPIRAL_UNROLL
+        for (int64_t r = 1; r <= 3; ++r) b[j + r] -= BAC(j + r, j) * b[j];
+    }
+    for (; j < n; ++j) {
+        const int64_t km = kl < n - 1 - j ? kl : n - 1 - j, p = piv[j];
+        if (p) { double t = b[j]; b[j] = b[j + p]; b[j + p] = t; }
+        for (int64_t r = 1; r <= km; ++r) b[j + r] -= BAG(j + r, j) * b[j];
+    }
+    symspiral_band_43c_back(n, j4, ab, b);
+}
+#undef BAG
+#undef BAC
+#define BAF(i, j) ab[kv + (i) - (j) + (j) * ldab]
 #undef SYMSPIRAL_43S_COLUMN
 #undef SYMSPIRAL_43S_COLUMN_K
 
