@@ -815,3 +815,50 @@ def test_engine_builds_wherever_a_compiler_is_found():
     for family in ws.FAMILIES:
         ok, why = compiled_available(family)
         assert ok, f"{family}: {why}"
+
+
+def _nak_layout_system(n: int, rng) -> tuple:
+    """A random matrix with the engine's not-a-knot rows (ws_solve_one's closed-form order: span 0's rows, the
+    first merge, span i's at 3 i + 1 .., the last merge, span n - 1's) and its band in dgbsv storage (ldab 12)."""
+    N = 3 * n + 2
+    A = np.zeros((N, N))
+    A[0:3, 0:5] = rng.normal(size=(3, 5))
+    A[3, [0, 3, 6, 2, 5]] = rng.normal(size=5)
+    for i in range(1, n - 1):
+        A[3 * i + 1:3 * i + 4, 3 * i:3 * i + 5] = rng.normal(size=(3, 5))
+    A[3 * n - 2, [3 * n - 6, 3 * n - 3, 3 * n, 3 * n - 4, 3 * n - 1]] = rng.normal(size=5)
+    A[3 * n - 1:3 * n + 2, 3 * n - 3:3 * n + 2] = rng.normal(size=(3, 5))
+    ab = np.zeros(12 * N)
+    for i, j in zip(*np.nonzero(A)):
+        ab[7 + i - j + 12 * j] = A[i, j]
+    return A, ab
+
+
+@needs_compiler
+@pytest.mark.parametrize("family", ["logspiral", "clothoid"])
+def test_nak_band_compact_storage_is_the_dgbsv_one(family):
+    # the not-a-knot band in compact storage (symspiral_band_43c: 8 doubles a column inside) against
+    # symspiral_band_fixed43s on dgbsv storage: the same factors and solutions to the bit, for the solve and
+    # for a second right-hand side with the factors kept; numpy's dense solve as the independent check
+    mod = ws._module_or_reason(family)[0]
+    rng = np.random.default_rng(43)
+    for n in (8, 9, 10, 11, 17, 60, 301):
+        for _ in range(10):
+            A, ab = _nak_layout_system(n, rng)
+            b, b2 = rng.normal(size=len(A)), rng.normal(size=len(A))
+            out = []
+            for compact in (False, True):
+                x, x2, a1 = b.copy(), b2.copy(), ab.copy()
+                assert mod._band_43c(a1, x, x2, 3 * n - 6, compact) == 0
+                out.append((x, x2, a1))
+            for u, v in zip(out[0], out[1]):
+                assert np.array_equal(u, v)
+            x, x2 = out[1][0], out[1][1]
+            assert np.allclose(x, np.linalg.solve(A, b), rtol=1e-6, atol=1e-6 * np.abs(x).max())
+            assert np.allclose(x2, np.linalg.solve(A, b2), rtol=1e-6, atol=1e-6 * np.abs(x2).max())
+    A, ab = _nak_layout_system(20, rng)  # a zero column: the same pivot reported
+    ab[12 * 30:12 * 31] = 0.0
+    infos = [mod._band_43c(ab.copy(), np.ones(62), np.ones(62), 54, c) for c in (False, True)]
+    assert infos[0] == infos[1] != 0
+    with pytest.raises(ValueError):
+        mod._band_43c(np.zeros(12 * 23), np.ones(23), np.ones(23), 15, True)  # too small for the compact storage

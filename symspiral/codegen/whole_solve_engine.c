@@ -3512,6 +3512,60 @@ static PyObject *ws_py_bordered_solve(PyObject *self, PyObject *const *args, Py_
 }
 
 /* _resolves(): of the Newton steps since the last _phase_times(), those solved with kept band factors */
+/* _band_43c(ab, b, b2, j4, compact): the not-a-knot layout's band system (N = len(b) unknowns, ab N * 12
+   doubles in dgbsv storage, kl 4, ku 3) factored and solved in place with b, then b2 solved with the factors
+   kept (the chord step), by symspiral_band_fixed43s (compact false) or by symspiral_band_43c on its compact
+   storage (the band copied there and back: its entries at i - j = -4 .. 3 in the compact columns, the rest
+   left as given); returns the factorization's info.  For the tests: both give the same doubles. */
+static PyObject *ws_py_band_43c(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 5) { PyErr_SetString(PyExc_TypeError, "_band_43c(ab, b, b2, j4, compact)"); return NULL; }
+    const Py_ssize_t j4 = PyLong_AsSsize_t(args[3]);
+    const int compact = PyObject_IsTrue(args[4]);
+    if ((j4 == -1 && PyErr_Occurred()) || compact < 0) return NULL;
+    Py_buffer bb, b2, ba;
+    if (PyObject_GetBuffer(args[1], &bb, PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS) < 0) return NULL;
+    const Py_ssize_t N = bb.len / (Py_ssize_t)sizeof(double);
+    if (ws_buf(args[2], &b2, 1, 8, N, "b2")) { PyBuffer_Release(&bb); return NULL; }
+    if (ws_buf(args[0], &ba, 1, 8, N * 12, "ab")) { PyBuffer_Release(&b2); PyBuffer_Release(&bb); return NULL; }
+    PyObject *ret = NULL;
+    double *ab = (double *)ba.buf, *cab = NULL;
+    unsigned char *piv = (unsigned char *)malloc((size_t)(N > 0 ? N : 1));
+    if (!piv) { PyErr_NoMemory(); goto done; }
+    if (j4 <= 0 || (compact && symspiral_43c_t(N, j4) < SYMSPIRAL_43C_MIN)) {
+        PyErr_SetString(PyExc_ValueError, "_band_43c: j4 > 0, and for the compact storage j4 and N - 8 >= 16");
+        goto done;
+    }
+    int info;
+    if (!compact) {
+        info = symspiral_band_fixed43s(N, j4, ab, (double *)bb.buf, piv);
+        if (!info) symspiral_band_fixed43s_resolve(N, j4, ab, piv, (double *)b2.buf);
+    } else {
+        const int64_t T = symspiral_43c_t(N, j4);
+        cab = (double *)malloc((size_t)symspiral_43c_size(N, j4) * sizeof(double));
+        if (!cab) { PyErr_NoMemory(); goto done; }
+        for (Py_ssize_t j = 0; j < N; ++j) {
+            const int full = j < SYMSPIRAL_43C_H || j >= T;
+            for (int o = full ? -7 : -4; o <= (full ? 4 : 3); ++o) cab[symspiral_43c_at(j + o, j, T)] = ab[7 + o + j * 12];
+        }
+        info = symspiral_band_43c(N, j4, cab, (double *)bb.buf, piv);
+        if (!info) symspiral_band_43c_resolve(N, j4, cab, piv, (double *)b2.buf);
+        for (Py_ssize_t j = 0; j < N; ++j) {
+            const int full = j < SYMSPIRAL_43C_H || j >= T;
+            for (int o = full ? -7 : -4; o <= (full ? 4 : 3); ++o) ab[7 + o + j * 12] = cab[symspiral_43c_at(j + o, j, T)];
+        }
+    }
+    ret = PyLong_FromLong(info);
+done:
+    free(cab);
+    free(piv);
+    PyBuffer_Release(&ba);
+    PyBuffer_Release(&b2);
+    PyBuffer_Release(&bb);
+    return ret;
+}
+
 static PyObject *ws_py_resolves(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self; (void)args; (void)nargs;
@@ -3625,6 +3679,8 @@ static PyObject *ws_py_span(PyObject *self, PyObject *const *args, Py_ssize_t na
 static PyMethodDef ws_methods[] = {
     {"_bordered_solve", (PyCFunction)(void (*)(void))ws_py_bordered_solve, METH_FASTCALL,
      "_bordered_solve(ab, bd, b, full): the closed layout's bordered band solve, full width or its extents (tests)."},
+    {"_band_43c", (PyCFunction)(void (*)(void))ws_py_band_43c, METH_FASTCALL,
+     "_band_43c(ab, b, b2, j4, compact): the not-a-knot layout's band solve and a second right-hand side, dgbsv storage or compact (tests)."},
     {"_phase_times", (PyCFunction)(void (*)(void))ws_py_phase_times, METH_FASTCALL,
      "_phase_times([on]): CPU seconds per phase (checks, cubic start, rows, Newton), evaluations and Newton steps since the last call, then reset; on: whether to time."},
     {"_resolves", (PyCFunction)(void (*)(void))ws_py_resolves, METH_FASTCALL,
