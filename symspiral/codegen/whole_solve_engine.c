@@ -84,6 +84,28 @@ static int ws_reserve(Work *w, size_t nd, size_t ni)
     return 0;
 }
 
+/* the band buffer at least nb doubles; its contents are not kept where it grows (a fresh block: realloc's
+   copy would touch as many fresh pages as the old block had) */
+static int ws_band_reserve(Work *w, size_t nb)
+{
+    if (nb > w->bcap) {
+        free(w->band);
+        w->band = (double *)malloc(nb * sizeof(double));
+        w->bcap = w->band ? nb : 0;
+        if (!w->band) return -1;
+    }
+    return 0;
+}
+
+/* the band ws_solve_one reserves before its setup, whose points (px, py) it holds at [2 np1, 4 np1) until
+   the rows' layout: the plain layouts' band (N unknowns, at most 13 doubles each: ldab + nb), so that
+   these grow it no more (the thin entry's framed points at [0, 2 np1) stay until the first loop) */
+static size_t ws_band_start(int64_t N, int64_t np1)
+{
+    const size_t a = (size_t)(13 * N), b = (size_t)(4 * np1);
+    return a > b ? a : b;
+}
+
 /* ------------------------------------------------------------------ numpy's rounding helpers */
 static double ws_mod(double a, double b) /* numpy's floor modulo */
 {
@@ -539,6 +561,14 @@ WS_INLINE void ws_bordered_resolve(int64_t n, int64_t kl, int64_t ku, int64_t nb
    rows and 6 columns: the operations left out only add or subtract products with zeros, so the results are
    ws_bordered_lu's (at most the sign of a zero differs).  At the end both are clipped to the last row and
    the last band column.  At 10^6 points the full width had been 17 % of the closed solve's CPU time. */
+/* Those extents leave entries only at i - j = -4 .. 4 (U's row j ends at L(j) <= j + 4, column j's rows at
+   L(j) <= j + 4; the rows' entries as placed: span i's rows 3 i + 2 .. 3 i + 4 in columns 3 i .. 3 i + 4, the
+   seam's on the diagonal), so these functions keep the band in a compact storage: A(i, j) at
+   ab[WS_CL_KV + i - j + j WS_CL_LDAB], 9 doubles a column instead of dgbsv's 11 (ws_bordered_lu's kv 6: its
+   rows i - j = -6, -5 only ever hold zeros here).  At 10^6 points 48 MB less fresh memory, the same
+   operations on the same doubles. */
+#define WS_CL_KV 4
+#define WS_CL_LDAB 9
 #define WS_CL_COLUMN(KM, W)                                                                    \
     do {                                                                                       \
         int64_t p = 0;                                                                         \
@@ -570,7 +600,7 @@ WS_INLINE void ws_bordered_resolve(int64_t n, int64_t kl, int64_t ku, int64_t nb
 WS_INLINE void ws_bordered_back_closed(int64_t n, const double *restrict ab, const double *restrict bd,
                                        double *restrict b)
 {
-    const int64_t kv = 6, ldab = 11, M = n - 2;
+    const int64_t kv = WS_CL_KV, ldab = WS_CL_LDAB, M = n - 2;
     for (int64_t j = n - 1; j >= M; --j) {
         double s = b[j];
         for (int64_t c = 1; c > j - M; --c) s -= BD(j, c) * b[M + c];
@@ -587,7 +617,7 @@ WS_INLINE void ws_bordered_back_closed(int64_t n, const double *restrict ab, con
 WS_INLINE int ws_bordered_lu_closed(int64_t n, double *restrict ab, double *restrict bd, double *restrict b,
                                     unsigned char *restrict piv)
 {
-    const int64_t kv = 6, ldab = 11, M = n - 2;
+    const int64_t kv = WS_CL_KV, ldab = WS_CL_LDAB, M = n - 2;
     int64_t j = 0;
     for (; j + 4 <= M - 1 && j + 4 <= n - 1; ) { /* whole blocks of three columns: extents 4, 3, 2 as constants */
         WS_CL_COLUMN(4, 4);
@@ -628,7 +658,7 @@ WS_INLINE int ws_bordered_lu_closed(int64_t n, double *restrict ab, double *rest
 WS_INLINE void ws_bordered_resolve_closed(int64_t n, const double *restrict ab, const double *restrict bd,
                                           const unsigned char *restrict piv, double *restrict b)
 {
-    const int64_t kv = 6, ldab = 11, M = n - 2;
+    const int64_t kv = WS_CL_KV, ldab = WS_CL_LDAB, M = n - 2;
     for (int64_t j = 0; j < M; ++j) {
         const int64_t km = WS_CL_KM(j), p = piv[j];
         if (p) { double t = b[j]; b[j] = b[j + p]; b[j + p] = t; }
@@ -685,6 +715,8 @@ typedef struct {
     /* the not-a-knot ends' closed-form layout (kl 4): its columns before j4 are of a kl 3 band
        (symspiral_band_fixed43s); 0 otherwise */
     int64_t j4;
+    /* the not-a-knot layout's band in symspiral_band_43c's compact storage (j4 > 0, n large): 1; else 0 */
+    int c43;
     /* ws_step's chord steps from rows below this (WS_REUSE_BELOW; a closed contour's: tol, its polish
        only, so that Newton's steps stay full and ws_finish_needed's quadratic contraction holds) */
     double reuse_below;
@@ -1048,15 +1080,16 @@ static double ws_norm2(const double *f, int64_t m)
     return sqrt(s);
 }
 
-/* The span rows' entries (spans i0 .. i1 - 1) into the band (kl, ku constants) and their right-hand sides,
+/* The span rows' entries (spans i0 .. i1 - 1) into the band (A(i, j) at ab[kv + i - j + j ldab], kv and ldab
+   constants: dgbsv storage's kl + ku and 2 kl + ku + 1, or a closed contour's compact WS_CL_KV, WS_CL_LDAB)
+   and their right-hand sides,
    where the knots are single and span i's three rows are adjacent band rows (P->fixed_spans): span i's
    unknowns are then the columns rho_i = 3 i, theta_i = 3 i + 1, ds_i = 3 i + 2, rho_i+1, theta_i+1, and its
    entries v[15 i ..] are in the row order (rho_a, rho_b, ds, theta_a, theta_b) of ws_solve_one's rows. */
-WS_INLINE void ws_span_entries(int64_t i0, int64_t i1, const int64_t kl, const int64_t ku,
+WS_INLINE void ws_span_entries(int64_t i0, int64_t i1, const int64_t kv, const int64_t ldab,
                                const int64_t *restrict rpos, const double *restrict f, const double *restrict v,
                                double *restrict ab, double *restrict b)
 {
-    const int64_t kv = kl + ku, ldab = 2 * kl + ku + 1;
     for (int64_t i = i0; i < i1; ++i) {
         const int64_t r = rpos[3 * i], c = 3 * i;
         const double *vi = v + 15 * i;
@@ -1077,11 +1110,10 @@ WS_INLINE void ws_span_entries(int64_t i0, int64_t i1, const int64_t kl, const i
    cache instead of a memset of all of it and a second pass (at 10^6 points 288 MB; the memset alone had
    cost 0.13 s).  The same band as memset and ws_span_entries. */
 #define WS_ZERO_SPANS 256
-WS_INLINE void ws_span_entries_zeroed(int64_t n, int64_t N, const int64_t kl, const int64_t ku,
+WS_INLINE void ws_span_entries_zeroed(int64_t n, int64_t N, const int64_t kv, const int64_t ldab,
                                       const int64_t *restrict rpos, const double *restrict f,
                                       const double *restrict v, double *restrict ab, double *restrict b)
 {
-    const int64_t ldab = 2 * kl + ku + 1;
     int64_t z = 0; /* columns [0, z) cleared */
     for (int64_t i0 = 0; i0 < n; i0 += WS_ZERO_SPANS) {
         const int64_t m = n - i0 < WS_ZERO_SPANS ? n - i0 : WS_ZERO_SPANS;
@@ -1089,9 +1121,54 @@ WS_INLINE void ws_span_entries_zeroed(int64_t n, int64_t N, const int64_t kl, co
         if (z1 > N) z1 = N;
         memset(ab + z * ldab, 0, (size_t)((z1 - z) * ldab) * sizeof(double));
         z = z1;
-        ws_span_entries(i0, i0 + m, kl, ku, rpos, f, v, ab, b);
+        ws_span_entries(i0, i0 + m, kv, ldab, rpos, f, v, ab, b);
     }
     if (N > z) memset(ab + z * ldab, 0, (size_t)((N - z) * ldab) * sizeof(double));
+}
+
+/* ws_span_entries_zeroed into symspiral_band_43c's compact storage (N columns, T = symspiral_43c_t(N, j4)):
+   the spans whose columns are all compact (3 i >= H, 3 i + 4 < T) by ws_span_entries at the compact
+   columns' fixed stride, the others entry by entry (the same entries, the same band) */
+WS_INLINE void ws_span_entries_43c(int64_t i0, int64_t i1, int64_t T, const int64_t *restrict rpos,
+                                   const double *restrict f, const double *restrict v, double *restrict ab,
+                                   double *restrict b)
+{
+    for (int64_t i = i0; i < i1; ++i) {
+        const int64_t r = rpos[3 * i], c = 3 * i;
+        const double *vi = v + 15 * i;
+        for (int q = 0; q < 3; ++q) {
+            b[r + q] = -f[3 * i + q];
+            ab[symspiral_43c_at(r + q, c, T)] = vi[5 * q];
+            ab[symspiral_43c_at(r + q, c + 3, T)] = vi[5 * q + 1];
+            ab[symspiral_43c_at(r + q, c + 2, T)] = vi[5 * q + 2];
+            ab[symspiral_43c_at(r + q, c + 1, T)] = vi[5 * q + 3];
+            ab[symspiral_43c_at(r + q, c + 4, T)] = vi[5 * q + 4];
+        }
+    }
+}
+WS_INLINE void ws_span_entries_43c_zeroed(int64_t n, int64_t N, int64_t j4, const int64_t *restrict rpos,
+                                          const double *restrict f, const double *restrict v,
+                                          double *restrict ab, double *restrict b)
+{
+    const int64_t T = symspiral_43c_t(N, j4), H = SYMSPIRAL_43C_H;
+    const int64_t c0 = (H + 2) / 3, c1 = T >= 5 ? (T - 5) / 3 + 1 : 0; /* spans [c0, c1): compact columns only */
+    int64_t z = 0;
+    for (int64_t i0 = 0; i0 < n; i0 += WS_ZERO_SPANS) {
+        const int64_t m = n - i0 < WS_ZERO_SPANS ? n - i0 : WS_ZERO_SPANS, i1 = i0 + m;
+        int64_t z1 = 3 * i1 + 2;
+        if (z1 > N) z1 = N;
+        const int64_t a = symspiral_43c_col(z, T);
+        memset(ab + a, 0, (size_t)(symspiral_43c_col(z1, T) - a) * sizeof(double));
+        z = z1;
+        const int64_t lo = i0 > c0 ? i0 : (c0 < i1 ? c0 : i1), hi = i1 < c1 ? i1 : (c1 > lo ? c1 : lo);
+        ws_span_entries_43c(i0, lo, T, rpos, f, v, ab, b);
+        ws_span_entries(lo, hi, 4, 8, rpos, f, v, ab + 4 * H, b); /* A(i, j) at ab[4 H + 4 + i - j + 8 j] */
+        ws_span_entries_43c(hi, i1, T, rpos, f, v, ab, b);
+    }
+    if (N > z) {
+        const int64_t a = symspiral_43c_col(z, T);
+        memset(ab + a, 0, (size_t)(symspiral_43c_col(N, T) - a) * sizeof(double));
+    }
 }
 
 /* A step from an iterate whose rows are all below WS_REUSE_BELOW (max_i |f_i|, the rows scaled as Newton's
@@ -1111,7 +1188,7 @@ WS_INLINE void ws_span_entries_zeroed(int64_t n, int64_t N, const int64_t kl, co
 static int ws_step(const Prob *P, const double *f, const double *v, double *step)
 {
     g_count[1]++;
-    const int64_t N = P->N, ldab = P->ldab, kv = P->kl + P->ku;
+    const int64_t N = P->N, ldab = P->ldab, kv = ldab - 1 - P->kl; /* kl + ku, or WS_CL_KV (closed) */
     double *ab = P->ab, *b = step; /* solved in place */
     WsFactors *lu = P->lu;
     const double rnow = lu ? ws_maxabs(f, P->R) : 0.0;
@@ -1119,6 +1196,7 @@ static int ws_step(const Prob *P, const double *f, const double *v, double *step
         g_count[2]++;
         for (int64_t r = 0; r < P->R; ++r) b[P->rpos[r]] = -f[r];
         if (P->nb) ws_bordered_resolve_any(N, P->kl, P->ku, P->nb, ab, P->bd, lu->piv, b);
+        else if (P->c43) symspiral_band_43c_resolve(N, P->j4, ab, lu->piv, b);
         else if (P->j4 > 0) symspiral_band_fixed43s_resolve(N, P->j4, ab, lu->piv, b);
         else symspiral_band_fixed_resolve(N, P->kl, 3, ab, lu->piv, b);
         for (int64_t j = 0; j < N; ++j)
@@ -1136,7 +1214,7 @@ static int ws_step(const Prob *P, const double *f, const double *v, double *step
             /* single knots (ws_solve_one's closed layout): spans 0 .. n - 2 reach only band columns, at the
                open layout's fixed columns, rows 3 i + 2 ..; span n - 1 (point n's columns) and the seam's
                rows by the loop below */
-            ws_span_entries_zeroed(P->n - 1, M, 4, 2, P->rpos, f, v, ab, b);
+            ws_span_entries_zeroed(P->n - 1, M, WS_CL_KV, WS_CL_LDAB, P->rpos, f, v, ab, b);
             r0 = 3 * (P->n - 1);
         } else {
             memset(ab, 0, (size_t)(N * ldab) * sizeof(double));
@@ -1158,20 +1236,23 @@ static int ws_step(const Prob *P, const double *f, const double *v, double *step
     } else {
         int64_t r0 = 0;
         if (P->fixed_spans) { /* the span rows by their fixed columns (the same entries as the loop below) */
-            if (P->kl == 3) ws_span_entries_zeroed(P->n, N, 3, 3, P->rpos, f, v, ab, b);
-            else ws_span_entries_zeroed(P->n, N, 4, 3, P->rpos, f, v, ab, b);
+            if (P->c43) ws_span_entries_43c_zeroed(P->n, N, P->j4, P->rpos, f, v, ab, b);
+            else if (P->kl == 3) ws_span_entries_zeroed(P->n, N, 6, 10, P->rpos, f, v, ab, b);
+            else ws_span_entries_zeroed(P->n, N, 7, 12, P->rpos, f, v, ab, b);
             r0 = 3 * P->n;
         }
+        const int64_t T = P->c43 ? symspiral_43c_t(N, P->j4) : 0;
         for (int64_t r = r0; r < P->R; ++r) {
             const int64_t i = P->rpos[r];
             b[i] = -f[r];
             for (int64_t e = P->rptr[r]; e < P->rptr[r + 1]; ++e) {
                 const int64_t j = P->rcol[e];
-                ab[kv + i - j + j * ldab] = v[e];
+                ab[P->c43 ? symspiral_43c_at(i, j, T) : kv + i - j + j * ldab] = v[e];
             }
         }
         if (lu) { /* a fixed-width band (kl 3 or 4, ku 3): its factors kept */
             info = P->kl == 3 ? symspiral_band_fixed(N, 3, 3, ab, b, lu->piv)
+                   : P->c43 ? symspiral_band_43c(N, P->j4, ab, b, lu->piv)
                    : P->j4 > 0 ? symspiral_band_fixed43s(N, P->j4, ab, b, lu->piv)
                    : symspiral_band_fixed(N, 4, 3, ab, b, lu->piv);
             lu->valid = info == 0;
@@ -1179,6 +1260,7 @@ static int ws_step(const Prob *P, const double *f, const double *v, double *step
         } else {
             info = P->ku != 3 || P->kl < 3 || P->kl > 4 ? symspiral_band_solve(N, P->kl, P->ku, ab, b)
                    : P->kl == 3 ? symspiral_band_solve33(N, ab, b)
+                   : P->c43 ? symspiral_band_43c(N, P->j4, ab, b, NULL)
                    : P->j4 > 0 ? symspiral_band_fixed43s(N, P->j4, ab, b, NULL) : symspiral_band_solve43(N, ab, b);
         }
     }
@@ -1679,7 +1761,9 @@ static int ws_watched(const Prob *P, const double *x)
 static void ws_newton(const Prob *P, double *x, double tol, int64_t maxiter, double *hist, double *w, Outcome *res)
 {
     const int64_t N = P->N, R = P->R, nnz = P->nnz;
-    double *f = w, *ft = f + R, *xt = ft + R, *step = xt + N, *v = step + N, *vt = v + nnz;
+    /* the spares ft, vt last: a solve with no polish step never touches them (at 10^6 points the buffers
+       before them overlap the cubic start's dead work; ft between them had been 24 MB more fresh memory) */
+    double *f = w, *xt = f + R, *step = xt + N, *v = step + N, *ft = v + nnz, *vt = ft + R;
     double *const x_out = x;  /* iterates alternate between x and xt by pointer swaps */
     /* the held families' merged ends from WS_RATIO_SPANS spans: each evaluation also takes the finish's
        first rounding ratio (ws_evaluate_ratio, the value ws_rounding_ratio gives) while its entries are in
@@ -2153,17 +2237,19 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     /* memory: doubles (the cubic's work and then Newton's share one region) and ints; the band apart */
     const size_t newton_d = (size_t)(2 * (N / 8 + 2) + 25 * WS_CHUNK + 2 * R + 2 * N + 2 * nnz_max);
     const size_t cubic_d = (size_t)(18 * np1);
-    size_t nd = (size_t)(2 * np1 + 5 * n + 2 * np1 + n + K1 + nc + 1 + N) + (newton_d > cubic_d ? newton_d : cubic_d) + 8;
+    size_t nd = (size_t)(5 * n + 2 * np1 + n + K1 + nc + 1 + N) + (newton_d > cubic_d ? newton_d : cubic_d) + 8;
 #ifdef WS_MIXED
     nd += (size_t)K1; /* the knots' kinds */
 #endif
     if (N > INT32_MAX) { res->reason = NH_SIZE; return; } /* the columns are int32 */
     size_t ni = (size_t)(n + K1 + 2 * np1 + n + (R + 1) + (nnz_max + 1) / 2 + 2 * R + nc + 1 + N + 1 + 8);
-    if (ws_reserve(wk, nd, ni)) { res->reason = NH_MEMORY; return; }
+    if (ws_reserve(wk, nd, ni) || ws_band_reserve(wk, ws_band_start(N, np1))) { res->reason = NH_MEMORY; return; }
     double *dw = wk->d;
     int64_t *iw = wk->i;
-    double *px = dw; dw += np1;
-    double *py = dw; dw += np1;
+    /* the points in the band, which is not written before the rows' layout, where they are read no more
+       (at 10^6 points 16 MB of fresh memory less); pts may lie at [0, 2 np1) (ws_py_thin) */
+    double *px = wk->band + 2 * np1;
+    double *py = px + np1;
     double *dpx = dw; dw += n;
     double *dpy = dw; dw += n;
     double *inv = dw; dw += n;
@@ -2555,14 +2641,10 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
             if (fits) { kl = klf; ku = 3; }
         }
     }
-    const int64_t ldab = 2 * kl + ku + 1;
+    const int64_t ldab = closed ? WS_CL_LDAB : 2 * kl + ku + 1; /* closed: the compact band (ws_bordered_lu_closed) */
     /* Newton work where the cubic's was: lock, piv, X, out, f, ft, xt, step, v, vt; the band apart */
-    if ((size_t)(N * (ldab + nb)) > wk->bcap) {  /* the band, then the border columns */
-        double *pb = (double *)realloc(wk->band, (size_t)(N * (ldab + nb)) * sizeof(double));
-        if (!pb) { res->reason = NH_MEMORY; return; }
-        wk->band = pb;
-        wk->bcap = (size_t)(N * (ldab + nb));
-    }
+    /* the band, then the border columns (pts, px, py may lie in the band: read no more below) */
+    if (ws_band_reserve(wk, (size_t)(N * (ldab + nb)))) { res->reason = NH_MEMORY; return; }
     dw = cw;
     char *lock = (char *)dw; dw += N / 8 + 2;
     for (int64_t j = 0; j < N; ++j) lock[j] = 0;
@@ -2583,6 +2665,7 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
               cpar, lock, X, out, ab, ab + N * ldab, 0};
     P.lean_rows = lean;
     P.j4 = j4;
+    P.c43 = 0;
 #ifdef WS_MIXED
     P.msign = msg;
     P.mrho = mrho;
@@ -2591,6 +2674,8 @@ static void ws_solve_one(int64_t np1, const double *pts, const int64_t *mult, in
     /* the plain and the not-a-knot layouts: span i's rows at rpos[3 i] .. + 2 (checked), single knots */
     if (!closed && K1 == np1 && ku == 3 && (kl == 3 || kl == 4) && (fixed_layout || ws_spans_adjacent(n, rpos)))
         P.fixed_spans = 1;
+    /* the not-a-knot layout (its rows' extents, symspiral_band_fixed43s) at 6 spans or more: the compact band */
+    if (P.fixed_spans && kl == 4 && j4 > 0 && symspiral_43c_t(N, j4) >= SYMSPIRAL_43C_MIN) P.c43 = 1;
     WsFactors factors = {piv, INFINITY, 0};
 #ifndef WS_FINISH
     /* the fixed-width solves and the closed contours' bordered solves keep their factors (ws_step; chord
@@ -3284,6 +3369,14 @@ static PyObject *ws_float_tuple(const double *x, int64_t m)
     return t;
 }
 
+/* the band ws_solve_one takes for the thin entry's n1 points, or more: 3 n1 + 2 unknowns at most, 13 doubles
+   each at most (ldab + nb); at least the framed points' 2 (n1 + 1) and the chords' n1 (ws_py_thin) */
+static size_t ws_thin_band(int64_t n1, long closed)
+{
+    (void)closed;
+    return ws_band_start(3 * n1 + 2, n1 + 1); /* ws_solve_one's N <= 3 n1 + 2, np1 <= n1 + 1 */
+}
+
 static PyObject *ws_py_thin(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
@@ -3323,6 +3416,8 @@ static PyObject *ws_py_thin(PyObject *self, PyObject *const *args, Py_ssize_t na
         return NULL;
     }
     PyObject *ret = NULL;
+    Work own = {NULL, 0, NULL, 0, NULL, 0};
+    Work *wk = &own;
     const int64_t n1 = bp.shape[0];
     const Py_ssize_t s0 = bp.strides[0], s1 = bp.strides[1];
     double *out = (double *)bo.buf;
@@ -3335,15 +3430,20 @@ static PyObject *ws_py_thin(PyObject *self, PyObject *const *args, Py_ssize_t na
     if (cap < (closed ? 6 * (n1 + 1) : open_size)) { ret = PyLong_FromLong(-1); goto done; }
     if (n1 < 3) { ret = PyLong_FromLong(ST_NOT_HANDLED); goto done; }
     {
-        /* scratch: the framed points (n1 + 1, 2), the history, the chords' lengths (n1) */
-        const size_t need = (size_t)(2 * (n1 + 1) + (maxiter + 1) + n1 + 8);
+        /* scratch: the history here; the framed points (n1 + 1, 2) before the solve and the chords' lengths
+           (n1) after it in the Work's band, which ws_solve_one reserves at least this large (ws_band_reserve)
+           and overwrites only after its first loop has copied the points (at 10^6 points 24 MB of fresh
+           memory less) */
+        const size_t need = (size_t)(maxiter + 1 + 8);
         if (need > g_thin_cap) {
             double *q = (double *)realloc(g_thin, need * sizeof(double));
             if (!q) { ret = PyErr_NoMemory(); goto done; }
             g_thin = q;
             g_thin_cap = need;
         }
-        double *q = g_thin, *hist = g_thin + 2 * (n1 + 1), *chl = hist + maxiter + 1;
+        wk = g_work_busy ? &own : &g_work;
+        if (ws_band_reserve(wk, ws_thin_band(n1, closed))) { ret = PyErr_NoMemory(); goto done; }
+        double *q = wk->band, *hist = g_thin;
         const char *base = (const char *)bp.buf;
 #define PX(i) (*(const double *)(base + (i) * s0))
 #define PY(i) (*(const double *)(base + (i) * s0 + s1))
@@ -3381,8 +3481,6 @@ static PyObject *ws_py_thin(PyObject *self, PyObject *const *args, Py_ssize_t na
         }
         double rowpar[4];
         Outcome o;
-        Work own = {NULL, 0, NULL, 0, NULL, 0};
-        Work *wk = g_work_busy ? &own : &g_work;
         if (closed)
             ws_solve_one(n + 1, q, NULL, END_CLOSED, 0.0, 0.0, 0, NULL, NULL, tol, maxiter, u, hist, rowpar, &o, wk);
         else if (n >= 3) { /* not-a-knot: no end tangents, spans 0, 1 and n - 2, n - 1 merged (core.fast._ends_resolved) */
@@ -3391,7 +3489,7 @@ static PyObject *ws_py_thin(PyObject *self, PyObject *const *args, Py_ssize_t na
             ws_solve_one(n + 1, q, NULL, END_FREE, 0.0, 0.0, 2, ci, cv, tol, maxiter, u, hist, rowpar, &o, wk);
         } else /* three points: the cubic's end tangents */
             ws_solve_one(n + 1, q, NULL, END_CUBIC, 0.0, 0.0, 0, NULL, NULL, tol, maxiter, u, hist, rowpar, &o, wk);
-        if (wk == &own) ws_work_free(&own);
+        double *chl = wk->band; /* the band is dead after the solve (ws_thin_band: >= n1 doubles) */
         if (o.status != ST_CONVERGED) {
             if (tell && o.status != ST_NOT_HANDLED && o.hlen > 0) {
                 PyObject *ht = ws_float_tuple(hist, o.hlen);
@@ -3464,6 +3562,7 @@ static PyObject *ws_py_thin(PyObject *self, PyObject *const *args, Py_ssize_t na
 #undef PY
     }
 done:
+    ws_work_free(&own); /* a Work of this call's own (g_work was taken), else nothing */
     PyBuffer_Release(&bo);
     PyBuffer_Release(&bp);
     return ret;
@@ -3481,8 +3580,9 @@ static PyObject *ws_py_phase_times(PyObject *self, PyObject *const *args, Py_ssi
 }
 
 /* _bordered_solve(ab, bd, b, full): the closed contour's bordered band system (kl 4, ku 2, nb 2; N = len(b)
-   unknowns, ab (N - 2) * 11 and bd 2 N doubles as ws_step fills them) solved in place, by ws_bordered_lu's full
-   width (full true) or by ws_bordered_lu_closed's extents; returns its info (0, or j + 1 at a zero pivot).
+   unknowns, ab (N - 2) * 11 in dgbsv storage and bd 2 N doubles) solved in place, by ws_bordered_lu's full
+   width (full true) or by ws_bordered_lu_closed's extents on its compact storage (the band copied there and
+   back, as ws_step would have filled it); returns its info (0, or j + 1 at a zero pivot).
    For the tests: both give the same doubles. */
 static PyObject *ws_py_bordered_solve(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
@@ -3500,8 +3600,22 @@ static PyObject *ws_py_bordered_solve(PyObject *self, PyObject *const *args, Py_
     Py_buffer ba, bd;
     if (ws_buf(args[0], &ba, 1, 8, (N - 2) * 11, "ab")) { PyBuffer_Release(&bb); return NULL; }
     if (ws_buf(args[1], &bd, 1, 8, 2 * N, "bd")) { PyBuffer_Release(&ba); PyBuffer_Release(&bb); return NULL; }
-    const int info = full ? ws_bordered_lu(N, 4, 2, 2, (double *)ba.buf, (double *)bd.buf, (double *)bb.buf, NULL)
-                          : ws_bordered_lu_closed(N, (double *)ba.buf, (double *)bd.buf, (double *)bb.buf, NULL);
+    int info;
+    if (full)
+        info = ws_bordered_lu(N, 4, 2, 2, (double *)ba.buf, (double *)bd.buf, (double *)bb.buf, NULL);
+    else { /* dgbsv storage (ldab 11, kv 6) to the compact one and back (its rows -6, -5 left as given) */
+        double *ab = (double *)ba.buf, *cab = (double *)malloc((size_t)(9 * (N - 2)) * sizeof(double));
+        if (!cab) {
+            PyBuffer_Release(&bd); PyBuffer_Release(&ba); PyBuffer_Release(&bb);
+            return PyErr_NoMemory();
+        }
+        for (Py_ssize_t j = 0; j < N - 2; ++j)
+            for (int o = -4; o <= 4; ++o) cab[WS_CL_KV + o + j * WS_CL_LDAB] = ab[6 + o + j * 11];
+        info = ws_bordered_lu_closed(N, cab, (double *)bd.buf, (double *)bb.buf, NULL);
+        for (Py_ssize_t j = 0; j < N - 2; ++j)
+            for (int o = -4; o <= 4; ++o) ab[6 + o + j * 11] = cab[WS_CL_KV + o + j * WS_CL_LDAB];
+        free(cab);
+    }
     PyBuffer_Release(&bd);
     PyBuffer_Release(&ba);
     PyBuffer_Release(&bb);
@@ -3509,6 +3623,60 @@ static PyObject *ws_py_bordered_solve(PyObject *self, PyObject *const *args, Py_
 }
 
 /* _resolves(): of the Newton steps since the last _phase_times(), those solved with kept band factors */
+/* _band_43c(ab, b, b2, j4, compact): the not-a-knot layout's band system (N = len(b) unknowns, ab N * 12
+   doubles in dgbsv storage, kl 4, ku 3) factored and solved in place with b, then b2 solved with the factors
+   kept (the chord step), by symspiral_band_fixed43s (compact false) or by symspiral_band_43c on its compact
+   storage (the band copied there and back: its entries at i - j = -4 .. 3 in the compact columns, the rest
+   left as given); returns the factorization's info.  For the tests: both give the same doubles. */
+static PyObject *ws_py_band_43c(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 5) { PyErr_SetString(PyExc_TypeError, "_band_43c(ab, b, b2, j4, compact)"); return NULL; }
+    const Py_ssize_t j4 = PyLong_AsSsize_t(args[3]);
+    const int compact = PyObject_IsTrue(args[4]);
+    if ((j4 == -1 && PyErr_Occurred()) || compact < 0) return NULL;
+    Py_buffer bb, b2, ba;
+    if (PyObject_GetBuffer(args[1], &bb, PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS) < 0) return NULL;
+    const Py_ssize_t N = bb.len / (Py_ssize_t)sizeof(double);
+    if (ws_buf(args[2], &b2, 1, 8, N, "b2")) { PyBuffer_Release(&bb); return NULL; }
+    if (ws_buf(args[0], &ba, 1, 8, N * 12, "ab")) { PyBuffer_Release(&b2); PyBuffer_Release(&bb); return NULL; }
+    PyObject *ret = NULL;
+    double *ab = (double *)ba.buf, *cab = NULL;
+    unsigned char *piv = (unsigned char *)malloc((size_t)(N > 0 ? N : 1));
+    if (!piv) { PyErr_NoMemory(); goto done; }
+    if (j4 <= 0 || (compact && symspiral_43c_t(N, j4) < SYMSPIRAL_43C_MIN)) {
+        PyErr_SetString(PyExc_ValueError, "_band_43c: j4 > 0, and for the compact storage j4 and N - 8 >= 16");
+        goto done;
+    }
+    int info;
+    if (!compact) {
+        info = symspiral_band_fixed43s(N, j4, ab, (double *)bb.buf, piv);
+        if (!info) symspiral_band_fixed43s_resolve(N, j4, ab, piv, (double *)b2.buf);
+    } else {
+        const int64_t T = symspiral_43c_t(N, j4);
+        cab = (double *)malloc((size_t)symspiral_43c_size(N, j4) * sizeof(double));
+        if (!cab) { PyErr_NoMemory(); goto done; }
+        for (Py_ssize_t j = 0; j < N; ++j) {
+            const int full = j < SYMSPIRAL_43C_H || j >= T;
+            for (int o = full ? -7 : -4; o <= (full ? 4 : 3); ++o) cab[symspiral_43c_at(j + o, j, T)] = ab[7 + o + j * 12];
+        }
+        info = symspiral_band_43c(N, j4, cab, (double *)bb.buf, piv);
+        if (!info) symspiral_band_43c_resolve(N, j4, cab, piv, (double *)b2.buf);
+        for (Py_ssize_t j = 0; j < N; ++j) {
+            const int full = j < SYMSPIRAL_43C_H || j >= T;
+            for (int o = full ? -7 : -4; o <= (full ? 4 : 3); ++o) ab[7 + o + j * 12] = cab[symspiral_43c_at(j + o, j, T)];
+        }
+    }
+    ret = PyLong_FromLong(info);
+done:
+    free(cab);
+    free(piv);
+    PyBuffer_Release(&ba);
+    PyBuffer_Release(&b2);
+    PyBuffer_Release(&bb);
+    return ret;
+}
+
 static PyObject *ws_py_resolves(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self; (void)args; (void)nargs;
@@ -3636,6 +3804,8 @@ static PyObject *ws_py_span(PyObject *self, PyObject *const *args, Py_ssize_t na
 static PyMethodDef ws_methods[] = {
     {"_bordered_solve", (PyCFunction)(void (*)(void))ws_py_bordered_solve, METH_FASTCALL,
      "_bordered_solve(ab, bd, b, full): the closed layout's bordered band solve, full width or its extents (tests)."},
+    {"_band_43c", (PyCFunction)(void (*)(void))ws_py_band_43c, METH_FASTCALL,
+     "_band_43c(ab, b, b2, j4, compact): the not-a-knot layout's band solve and a second right-hand side, dgbsv storage or compact (tests)."},
     {"_phase_times", (PyCFunction)(void (*)(void))ws_py_phase_times, METH_FASTCALL,
      "_phase_times([on]): CPU seconds per phase (checks, cubic start, rows, Newton), evaluations and Newton steps since the last call, then reset; on: whether to time."},
     {"_resolves", (PyCFunction)(void (*)(void))ws_py_resolves, METH_FASTCALL,
