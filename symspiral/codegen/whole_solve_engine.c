@@ -3340,17 +3340,16 @@ static double ws_pairwise(const double *a, int64_t n)
 
 static double ws_np_sum(const double *a, int64_t n) { return 0.0 + ws_pairwise(a, n); }
 
-/* core.fast._pole_knot on a failed open run with merged ends (n >= 3 spans; q the framed points, n + 1 of
-   them, rho the last iterate's radii, solve frame; h its residual history of hl entries): the residual not
-   halved over the last `steps` steps and above 1e-8, and the end radius of smaller magnitude (knot 0 on a
-   tie) below `radius` mean chords (numpy's mean of the chords' hypot: ws_np_sum); that knot, else -1.  The
-   same comparisons on the same doubles as the Python (tests/test_thin.py compares the verdicts); chl: n
-   doubles of scratch. */
-static int64_t ws_pole_knot(int64_t n, const double *q, const double *rho, const double *h, int64_t hl,
-                            double radius, Py_ssize_t steps, double *chl)
+/* core.fast._pole_knot on a failed open run with merged ends (n >= 3 spans; chl the lengths of the framed
+   points' n chords, rho the last iterate's radii, solve frame; h its residual history of hl entries): the
+   residual not halved over the last `steps` steps and above 1e-8, and the end radius of smaller magnitude
+   (knot 0 on a tie) below `radius` mean chords (numpy's mean of the chords' hypot: ws_np_sum); that knot,
+   else -1.  The same comparisons on the same doubles as the Python (tests/test_trial_rows.py compares the
+   verdicts). */
+static int64_t ws_pole_knot(int64_t n, const double *chl, const double *rho, const double *h, int64_t hl,
+                            double radius, Py_ssize_t steps)
 {
     if (steps < 0 || hl <= steps || !(h[hl - 1] > 0.5 * h[hl - 1 - steps]) || !(h[hl - 1] > 1e-8)) return -1;
-    for (int64_t i = 0; i < n; ++i) chl[i] = hypot(q[2 * i + 2] - q[2 * i], q[2 * i + 3] - q[2 * i + 1]);
     const double mean = ws_np_sum(chl, n) / (double)n;
     const int64_t j = fabs(rho[n]) < fabs(rho[0]) ? n : 0; /* Python's min over (0, n): the first on a tie */
     return fabs(rho[j]) < radius * mean ? j : -1;
@@ -3495,7 +3494,12 @@ static PyObject *ws_py_thin(PyObject *self, PyObject *const *args, Py_ssize_t na
                 PyObject *ht = ws_float_tuple(hist, o.hlen);
                 if (!ht) goto done;
                 if (nargs == 8) {
-                    const int64_t j = closed || n < 3 ? -1 : ws_pole_knot(n, q, u, hist, o.hlen, pole_radius, pole_steps, chl);
+                    /* the framed points' chords from the data (q, in the band, is overwritten by the solve):
+                       the same doubles, PX(i) / h being how q was framed */
+                    if (!closed && n >= 3)
+                        for (int64_t i = 0; i < n; ++i)
+                            chl[i] = hypot(PX(i + 1) / h - PX(i) / h, PY(i + 1) / h - PY(i) / h);
+                    const int64_t j = closed || n < 3 ? -1 : ws_pole_knot(n, chl, u, hist, o.hlen, pole_radius, pole_steps);
                     ret = Py_BuildValue("[lLdNL]", (long)o.status, (long long)o.iterations, o.residual, ht, (long long)j);
                 } else
                     ret = Py_BuildValue("[lLdN]", (long)o.status, (long long)o.iterations, o.residual, ht);

@@ -251,6 +251,57 @@ SYMSPIRAL_BAND_INLINE void symspiral_band_fixed43s_back(int64_t n, int64_t j4, c
             b[j + r] -= l * b[j];                                                               \
         }                                                                                       \
     } while (0)
+/* the steps from the whole blocks of three columns on, shared by symspiral_band_fixed43s and its compact
+   storage symspiral_band_43c (BAF their addressing, BACK their back substitution) */
+#define SYMSPIRAL_43S_REST(BACK)                                                                                         \
+    for (; j + 3 <= j4; ) {                                                                                              \
+        SYMSPIRAL_43S_COLUMN(4);                                                                                         \
+        ++j;                                                                                                             \
+        SYMSPIRAL_43S_COLUMN(3);                                                                                         \
+        ++j;                                                                                                             \
+        SYMSPIRAL_43S_COLUMN(2);                                                                                         \
+        ++j;                                                                                                             \
+    }                                                                                                                    \
+    for (; j < j4; ++j) {                                                                                                \
+        const int64_t w = SYMSPIRAL_43S_WIDTH(j);                                                                        \
+        SYMSPIRAL_43S_COLUMN(w);                                                                                         \
+    }                                                                                                                    \
+    if (j4 == n - kv - 1) { /* the last kv + 1 columns (the layout's own j4 = n - 8): km = min(4, n - 1 - j) rows,       \
+                               cmax - j = n - 1 - j columns, as constants */                                             \
+        j = j4;                                                                                                          \
+        SYMSPIRAL_43S_COLUMN_K(4, 7); ++j;                                                                               \
+        SYMSPIRAL_43S_COLUMN_K(4, 6); ++j;                                                                               \
+        SYMSPIRAL_43S_COLUMN_K(4, 5); ++j;                                                                               \
+        SYMSPIRAL_43S_COLUMN_K(4, 4); ++j;                                                                               \
+        SYMSPIRAL_43S_COLUMN_K(3, 3); ++j;                                                                               \
+        SYMSPIRAL_43S_COLUMN_K(2, 2); ++j;                                                                               \
+        SYMSPIRAL_43S_COLUMN_K(1, 1); ++j;                                                                               \
+        SYMSPIRAL_43S_COLUMN_K(0, 0);                                                                                    \
+        BACK(n, j4, ab, b);                                                                                              \
+        return 0;                                                                                                        \
+    }                                                                                                                    \
+    for (int64_t j = j4; j < n; ++j) { /* symspiral_band_fixed(n, 4, 3)'s steps */                                       \
+        const int64_t km = kl < n - 1 - j ? kl : n - 1 - j, cmax = j + kv < n - 1 ? j + kv : n - 1;                      \
+        int64_t p = 0;                                                                                                   \
+        double amax = fabs(BAF(j, j));                                                                                   \
+        for (int64_t r = 1; r <= km; ++r)                                                                                \
+            if (fabs(BAF(j + r, j)) > amax) { amax = fabs(BAF(j + r, j)); p = r; }                                       \
+        if (amax == 0.0 || !isfinite(amax)) return (int)(j + 1);                                                         \
+        if (piv) piv[j] = (unsigned char)p;                                                                              \
+        if (p) {                                                                                                         \
+            for (int64_t c = j; c <= cmax; ++c) { double t = BAF(j, c); BAF(j, c) = BAF(j + p, c); BAF(j + p, c) = t; }  \
+            double t = b[j]; b[j] = b[j + p]; b[j + p] = t;                                                              \
+        }                                                                                                                \
+        const double pv = BAF(j, j);                                                                                     \
+        for (int64_t r = 1; r <= km; ++r) {                                                                              \
+            const double l = BAF(j + r, j) / pv;                                                                         \
+            BAF(j + r, j) = l;                                                                                           \
+            for (int64_t c = j + 1; c <= cmax; ++c) BAF(j + r, c) -= l * BAF(j, c);                                      \
+            b[j + r] -= l * b[j];                                                                                        \
+        }                                                                                                                \
+    }                                                                                                                    \
+    BACK(n, j4, ab, b);                                                                                                  \
+    return 0;
 SYMSPIRAL_BAND_INLINE int symspiral_band_fixed43s(int64_t n, int64_t j4, double *restrict ab, double *restrict b,
                                                   unsigned char *restrict piv)
 {
@@ -272,54 +323,7 @@ SYMSPIRAL_BAND_INLINE int symspiral_band_fixed43s(int64_t n, int64_t j4, double 
         const int64_t w = SYMSPIRAL_43S_WIDTH(j);
         SYMSPIRAL_43S_COLUMN(w);
     }
-    for (; j + 3 <= j4; ) {
-        SYMSPIRAL_43S_COLUMN(4);
-        ++j;
-        SYMSPIRAL_43S_COLUMN(3);
-        ++j;
-        SYMSPIRAL_43S_COLUMN(2);
-        ++j;
-    }
-    for (; j < j4; ++j) {
-        const int64_t w = SYMSPIRAL_43S_WIDTH(j);
-        SYMSPIRAL_43S_COLUMN(w);
-    }
-    if (j4 == n - kv - 1) { /* the last kv + 1 columns (the layout's own j4 = n - 8): km = min(4, n - 1 - j) rows,
-                               cmax - j = n - 1 - j columns, as constants */
-        j = j4;
-        SYMSPIRAL_43S_COLUMN_K(4, 7); ++j;
-        SYMSPIRAL_43S_COLUMN_K(4, 6); ++j;
-        SYMSPIRAL_43S_COLUMN_K(4, 5); ++j;
-        SYMSPIRAL_43S_COLUMN_K(4, 4); ++j;
-        SYMSPIRAL_43S_COLUMN_K(3, 3); ++j;
-        SYMSPIRAL_43S_COLUMN_K(2, 2); ++j;
-        SYMSPIRAL_43S_COLUMN_K(1, 1); ++j;
-        SYMSPIRAL_43S_COLUMN_K(0, 0);
-        symspiral_band_fixed43s_back(n, j4, ab, b);
-        return 0;
-    }
-    for (int64_t j = j4; j < n; ++j) { /* symspiral_band_fixed(n, 4, 3)'s steps */
-        const int64_t km = kl < n - 1 - j ? kl : n - 1 - j, cmax = j + kv < n - 1 ? j + kv : n - 1;
-        int64_t p = 0;
-        double amax = fabs(BAF(j, j));
-        for (int64_t r = 1; r <= km; ++r)
-            if (fabs(BAF(j + r, j)) > amax) { amax = fabs(BAF(j + r, j)); p = r; }
-        if (amax == 0.0 || !isfinite(amax)) return (int)(j + 1);
-        if (piv) piv[j] = (unsigned char)p;
-        if (p) {
-            for (int64_t c = j; c <= cmax; ++c) { double t = BAF(j, c); BAF(j, c) = BAF(j + p, c); BAF(j + p, c) = t; }
-            double t = b[j]; b[j] = b[j + p]; b[j + p] = t;
-        }
-        const double pv = BAF(j, j);
-        for (int64_t r = 1; r <= km; ++r) {
-            const double l = BAF(j + r, j) / pv;
-            BAF(j + r, j) = l;
-            for (int64_t c = j + 1; c <= cmax; ++c) BAF(j + r, c) -= l * BAF(j, c);
-            b[j + r] -= l * b[j];
-        }
-    }
-    symspiral_band_fixed43s_back(n, j4, ab, b);
-    return 0;
+    SYMSPIRAL_43S_REST(symspiral_band_fixed43s_back);
 }
 
 /* symspiral_band_fixed43s on a compact storage (the engine's not-a-knot layout at scale, ws_step): before
@@ -452,54 +456,8 @@ SYMSPIRAL_BAND_INLINE int symspiral_band_43c(int64_t n, int64_t j4, double *rest
     }
 #undef BAF
 #define BAF BAG
-    for (; j + 3 <= j4; ) {
-        SYMSPIRAL_43S_COLUMN(4);
-        ++j;
-        SYMSPIRAL_43S_COLUMN(3);
-        ++j;
-        SYMSPIRAL_43S_COLUMN(2);
-        ++j;
-    }
-    for (; j < j4; ++j) {
-        const int64_t w = SYMSPIRAL_43S_WIDTH(j);
-        SYMSPIRAL_43S_COLUMN(w);
-    }
-    if (j4 == n - kv - 1) { /* symspiral_band_fixed43s's last kv + 1 columns */
-        j = j4;
-        SYMSPIRAL_43S_COLUMN_K(4, 7); ++j;
-        SYMSPIRAL_43S_COLUMN_K(4, 6); ++j;
-        SYMSPIRAL_43S_COLUMN_K(4, 5); ++j;
-        SYMSPIRAL_43S_COLUMN_K(4, 4); ++j;
-        SYMSPIRAL_43S_COLUMN_K(3, 3); ++j;
-        SYMSPIRAL_43S_COLUMN_K(2, 2); ++j;
-        SYMSPIRAL_43S_COLUMN_K(1, 1); ++j;
-        SYMSPIRAL_43S_COLUMN_K(0, 0);
-        symspiral_band_43c_back(n, j4, ab, b);
-        return 0;
-    }
-    for (int64_t j = j4; j < n; ++j) { /* symspiral_band_fixed(n, 4, 3)'s steps */
-        const int64_t km = kl < n - 1 - j ? kl : n - 1 - j, cmax = j + kv < n - 1 ? j + kv : n - 1;
-        int64_t p = 0;
-        double amax = fabs(BAF(j, j));
-        for (int64_t r = 1; r <= km; ++r)
-            if (fabs(BAF(j + r, j)) > amax) { amax = fabs(BAF(j + r, j)); p = r; }
-        if (amax == 0.0 || !isfinite(amax)) return (int)(j + 1);
-        if (piv) piv[j] = (unsigned char)p;
-        if (p) {
-            for (int64_t c = j; c <= cmax; ++c) { double t = BAF(j, c); BAF(j, c) = BAF(j + p, c); BAF(j + p, c) = t; }
-            double t = b[j]; b[j] = b[j + p]; b[j + p] = t;
-        }
-        const double pv = BAF(j, j);
-        for (int64_t r = 1; r <= km; ++r) {
-            const double l = BAF(j + r, j) / pv;
-            BAF(j + r, j) = l;
-            for (int64_t c = j + 1; c <= cmax; ++c) BAF(j + r, c) -= l * BAF(j, c);
-            b[j + r] -= l * b[j];
-        }
-    }
+    SYMSPIRAL_43S_REST(symspiral_band_43c_back);
 #undef BAF
-    symspiral_band_43c_back(n, j4, ab, b);
-    return 0;
 }
 /* another right-hand side with symspiral_band_43c's factors (symspiral_band_fixed43s_resolve's steps) */
 SYMSPIRAL_BAND_INLINE void symspiral_band_43c_resolve(int64_t n, int64_t j4, const double *restrict ab,
