@@ -93,3 +93,42 @@ def test_thin_pole_verdict_is_pole_knot_on_failed_runs():
         out2 = np.empty_like(out)
         assert mod.thin(p, 0, 1e-12, 50, out2, True) == r[:4] and out2[:3 * n + 2].tobytes() == out[:3 * n + 2].tobytes()
     assert failed >= 20 and poles >= 5
+
+
+@needs_compiled
+def test_thin_pole_verdict_flips_at_the_mean_chord():
+    # the verdict's threshold is the end radius over the framed points' mean chord: a radius a hair above
+    # |rho_j| / mean says pole, a hair below does not (the framed points are those of the input, not what the
+    # solve left in its scratch)
+    mod = _module_or_reason("logspiral")[0]
+    checked = 0
+    for p in _sets()[160:200]:
+        out = np.empty(3 * len(p) + 2)
+        r = mod.thin(p, 0, 1e-12, 50, out, True, 1e300, POLE_STEPS)
+        if r.__class__ is not list or r[4] < 0:
+            continue
+        n = len(p) - 1
+        q = p / fast._frame(p)[1]
+        mean = float(np.mean(np.hypot(*np.diff(q, axis=0).T)))
+        ratio = abs(float(out[r[4]])) / mean
+        if not ratio > 0:
+            continue
+        above = mod.thin(p, 0, 1e-12, 50, np.empty_like(out), True, ratio * (1 + 1e-9), POLE_STEPS)
+        below = mod.thin(p, 0, 1e-12, 50, np.empty_like(out), True, ratio * (1 - 1e-9), POLE_STEPS)
+        assert above[4] == r[4] and below[4] == -1
+        checked += 1
+    assert checked >= 10
+
+
+@needs_compiled
+def test_a_run_not_at_its_pole_keeps_its_log_spirals():
+    # a superellipse whose compiled run fails away from any pole: the general route then converges to log
+    # spirals (as at 260edf0); a verdict on the band's leftovers had sent it to the clothoid fallback
+    import symspiral
+
+    p = _sets()[116]
+    mod = _module_or_reason("logspiral")[0]
+    r = mod.thin(p, 0, 1e-12, 50, np.empty(3 * len(p) + 2), True, POLE_RADIUS, POLE_STEPS)
+    assert r.__class__ is list and r[4] == -1
+    sp = symspiral.interpolate(p)
+    assert sp.converged and set(sp.families) == {"logspiral"}
