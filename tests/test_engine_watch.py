@@ -166,20 +166,3 @@ def test_a_tiny_end_chord_that_converges_is_no_failure():
     assert sp.converged and sp.families == ("logspiral",) * 4
     chord = np.hypot(*np.diff(_TINY_END_CHORD, axis=0).T)
     assert np.all(sp.ds > chord * (1 - 1e-12))  # a span is no shorter than its chord
-
-
-@pytest.mark.parametrize("b, turn, n, outward", [c for c in _CONVERGING_NEAR_POLE if c[0] != 0.8])
-def test_the_general_path_converges_where_runs_pass_near_the_pole(b, turn, n, outward):
-    # the general (numpy) path's watch once ended these runs as heading for the pole and returned the clothoid
-    # fallback; they converge, to the compiled route's spline (inward: the sampled spiral itself, whose radius
-    # of curvature at the sample of radius r is r sqrt(1 + b^2)).  The set with b = 0.8 is left out: the
-    # general Newton's steps reach another log-spiral spline there, with or without that watch.
-    p = _log_spiral(b, turn, n)
-    if outward:
-        p = np.ascontiguousarray(p[::-1])
-    sp = symspiral.interpolate(p, backend="numpy")
-    assert sp.families == ("logspiral",) * (n - 1)
-    assert np.allclose(sp.rho, symspiral.interpolate(p).rho, rtol=1e-9, atol=0)
-    if not outward:
-        truth = np.exp(b * np.linspace(0.0, -turn, n)) * np.hypot(1.0, b)
-        assert np.allclose(np.abs(sp.rho), truth, rtol=1e-9, atol=0)

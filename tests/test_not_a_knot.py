@@ -341,11 +341,9 @@ def test_a_merged_end_at_its_pole_goes_to_the_fallback_at_once(seed):
     mean = float(np.mean(np.hypot(*np.diff(p, axis=0).T)))
     scale = symspiral.build_problem(p).frame.scale
     assert abs(start.u[start.knot]) * scale < POLE_RADIUS * mean and start.knot in (0, n)
-    # the general path's solve fails with that message: its watch's verdict on the stalled run (it once
-    # ended such runs after POLE_STEPS steps, before the stall, and so ended runs that pass near a pole
-    # and converge: tests/test_engine_watch.py's sampled log spirals, backend="numpy")
+    # the general path's watch ends the same solve early with that message
     sol = solve(symspiral.build_problem(p), backend="c")
-    assert not sol.converged and "pole" in sol.message and sol.iterations >= STALL_STEPS
+    assert not sol.converged and "pole" in sol.message and sol.iterations < STALL_STEPS
     sp = symspiral.interpolate(p)
     assert set(sp.families) == {"clothoid"} and [c["kind"] for c in sp.constraints] == ["merge", "merge"]
     ref = _general_path(p)
@@ -359,7 +357,7 @@ def test_a_merged_end_at_its_pole_goes_to_the_fallback_at_once(seed):
 @pytest.mark.parametrize("seed", [3, 124])
 def test_mixed_auto_ends_at_a_pole_take_no_continuation(seed):
     """Noisy sine samples (kind="auto": log spirals and clothoid spans): the merged log-spiral end heads
-    for its pole; the watch's verdict on that stalled solve says so and no pin continuation follows; the
+    for its pole; the watch ends that solve within a few steps and no pin continuation follows; the
     spline is the clothoid fallback's."""
     import symspiral.core.solver as S
 
@@ -374,9 +372,8 @@ def test_mixed_auto_ends_at_a_pole_take_no_continuation(seed):
         sp = symspiral.interpolate(p)
     finally:
         S._continuation, S._newton_on = orig, newton_on
-    # the log-spiral spans' Newton (from the problem's start, or the circles' where that one is not finite),
-    # its stalled run judged as heading for the pole (no longer ended before the stall: see the test above)
-    assert any(not r.converged and "pole" in r.message for r in runs)
+    # the log-spiral spans' Newton (from the problem's start, or the circles' where that one is not finite)
+    assert any(not r.converged and "pole" in r.message and r.iterations < S.STALL_STEPS for r in runs)
     assert not calls
     assert set(sp.families) == {"clothoid"}
     c = symspiral.interpolate(p, kind="clothoid")

@@ -114,9 +114,7 @@ from .options import (_POLE, COLLAPSE, LOOP_RATIO, POLE_RADIUS, POLE_STEPS, STAL
 def _watch(problem: Problem, system):
     """A Newton callback that ends a hopeless iteration with a message saying which and where: the
     residual has not fallen by 10 % over 12 steps, a radius next to a radius-family span collapses to
-    zero, or a span grows past 100 chords (the iteration is looping).  A stalled run whose merged end
-    arc heads for its pole says so; the pole alone ends no run (runs that pass near it converge: sampled
-    log spirals near their pole), as in the compiled route, which judges only failed runs."""
+    zero, or a span grows past 100 chords (the iteration is looping)."""
     lay = problem.layout
     hist: list = []
     locked = system.sign_locked()[: lay.K + 1] & ~lay.is_kappa
@@ -128,45 +126,32 @@ def _watch(problem: Problem, system):
                    if int(c) in (0, lay.K) and locked[int(c)]})
     pole: list = []  # the smallest such radius after each step
 
-    def heading_for_pole(knots):
-        """The merged end knot whose arc (one log spiral over two spans, its radius linear in arclength)
-        shrank towards its pole at the end point over the last steps while Newton made no progress (a
-        limit that is no spline: the tangent at the pole is undefined), else None."""
-        if ends and len(hist) > POLE_STEPS and max(pole[-POLE_STEPS:]) < POLE_RADIUS * mean and \
-                hist[-1] > 0.5 * hist[-1 - POLE_STEPS] and hist[-1] > 1e-8:
-            return min(ends, key=lambda j: knots[j])
-        return None
-
-    def lost_at_pole(x, r, j):
-        return _Lost(f"the radius at knot {j} {_POLE} (the end arc's log spiral has its pole at the end point)",
-                     x, r, hist)
-
     def watch(it, x, r):
         hist.append(float(r))
-        knots = np.abs(x[: lay.K + 1])
-        if ends:
-            pole.append(min(float(knots[j]) for j in ends))
         if len(hist) > STALL_STEPS and hist[-1] > STALL_RATIO * hist[-1 - STALL_STEPS] and hist[-1] > 1e-8:
-            j = heading_for_pole(knots)
-            if j is not None:
-                raise lost_at_pole(x, r, j)
             raise _Lost(f"Newton stalls: the residual fell only from {hist[-1 - STALL_STEPS]:.2e} to {hist[-1]:.2e} "
                         f"over the last {STALL_STEPS} steps", x, r, hist)
+        knots = np.abs(x[: lay.K + 1])
         small = np.flatnonzero(locked & (knots < COLLAPSE * mean))
         if len(small):
             raise _Lost(f"the radius at knot {int(small[0])} collapses to zero", x, r, hist)
+        if ends:
+            # a merged end arc (one log spiral over two spans, its radius linear in arclength) whose radius
+            # at the end point shrinks while Newton makes no progress: the arc's spiral is heading for its
+            # pole there, a limit that is no spline (the tangent at the pole is undefined), and the stall
+            # rule above would take STALL_STEPS steps to say so
+            pole.append(min(float(knots[j]) for j in ends))
+            if len(hist) > POLE_STEPS and max(pole[-POLE_STEPS:]) < POLE_RADIUS * mean and \
+                    hist[-1] > 0.5 * hist[-1 - POLE_STEPS] and hist[-1] > 1e-8:
+                j = min(ends, key=lambda j: knots[j])
+                raise _Lost(f"the radius at knot {j} {_POLE} (the end arc's log spiral has its pole at the end "
+                            f"point)", x, r, hist)
         long = np.flatnonzero(x[ds_cols] > LOOP_RATIO * chord)
         if len(long):
             i = int(long[0])
             raise _Lost(f"span {i} grows to {float(x[ds_cols[i]] / chord[i]):.0f} times its chord: the iteration "
                         f"is looping", x, r, hist)
 
-    def verdict(x, r):
-        """The pole's :class:`_Lost` for a run that ended unconverged at ``x`` (its step cap), else None."""
-        j = heading_for_pole(np.abs(x[: lay.K + 1])) if len(hist) else None
-        return lost_at_pole(x, r, j) if j is not None else None
-
-    watch.verdict = verdict
     return watch
 
 
@@ -191,13 +176,8 @@ def _newton_on(problem: Problem, system, start, *, tol, maxiter, callback) -> Ne
                          sign_locked=red.sign_locked(), callback=callback and cb)
             res.x = red.expand(res.x)
             return res
-        res = newton(system.evaluate, start, tol=tol, maxiter=maxiter, solver=SparseStep(system.column_scale()),
-                     sign_locked=system.sign_locked(), callback=cb)
-        if not res.converged and watch is not None:
-            lost = watch.verdict(res.x, res.residual)
-            if lost is not None:  # at the step cap, heading for the pole: that is what the message says
-                raise lost
-        return res
+        return newton(system.evaluate, start, tol=tol, maxiter=maxiter, solver=SparseStep(system.column_scale()),
+                      sign_locked=system.sign_locked(), callback=cb)
     except _Lost as lost:
         return NewtonResult(np.array(lost.x, float), False, len(lost.history) - 1, float(lost.r), list(lost.history),
                             str(lost))
