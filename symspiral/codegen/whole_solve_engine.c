@@ -754,6 +754,36 @@ WS_INLINE void ws_pack_lean(int64_t m, const double *restrict x, const double *r
         X[6 * m + q] = dpy[q];
     }
 }
+/* constraint c's row at x (its columns cols): the value, then its partial derivatives, in co[0 ..] (the
+   generated ws_c_* kernels); shared by the full evaluation and the line search's rows-only trials */
+static inline void ws_constraint_value(const Prob *P, int64_t c, const double *x, const int32_t *cols, double *co)
+{
+    const double prm = P->cpar[c];
+    switch (P->ckind[c]) {
+    case C_TANGENT:
+        ws_c_tangent(1, 1, x + cols[0], 0, 0, &prm, 0, 0, co);
+        break;
+    case C_RADIUS:
+        ws_c_radius(1, 1, x + cols[0], 0, 0, &prm, 0, 0, co);
+        break;
+    case C_CURVATURE:
+        ws_c_curvature(1, 1, x + cols[0], 0, 0, &prm, 0, 0, co);
+        break;
+    case C_SEAM_TANGENT:
+        ws_c_seam_tangent(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, &prm, 0, 0, co);
+        break;
+    case C_SEAM_RADIUS:
+        ws_c_seam_radius(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, co);
+        break;
+    case C_SEAM_CURVATURE:
+        ws_c_seam_curvature(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, &prm, 0, 0, co);
+        break;
+    default:
+        ws_c_merge(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, x + cols[2], 0, 0, x + cols[3], 0, 0,
+                   x + cols[4], 0, 0, co);
+    }
+}
+
 static inline void ws_ratio_row(double a, double T, double *worst);
 /* Span i's three rows in ws_evaluate_impl and ws_evaluate_mixed: each row's sum_j |J_ij| |x_j| (vi its 15
    entries, xs[c * stride] the unknowns of its five columns) into the round-off floor's *mx and, with ratio,
@@ -788,30 +818,7 @@ WS_INLINE void ws_constraint_rows(const Prob *P, const double *restrict x, doubl
     for (int64_t c = 0; c < P->nc; ++c) {
         const int64_t r = 3 * P->n + c, e = P->rptr[r];
         const int32_t *cols = P->rcol + e;
-        const double prm = P->cpar[c];
-        switch (P->ckind[c]) {
-        case C_TANGENT:
-            ws_c_tangent(1, 1, x + cols[0], 0, 0, &prm, 0, 0, co);
-            break;
-        case C_RADIUS:
-            ws_c_radius(1, 1, x + cols[0], 0, 0, &prm, 0, 0, co);
-            break;
-        case C_CURVATURE:
-            ws_c_curvature(1, 1, x + cols[0], 0, 0, &prm, 0, 0, co);
-            break;
-        case C_SEAM_TANGENT:
-            ws_c_seam_tangent(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, &prm, 0, 0, co);
-            break;
-        case C_SEAM_RADIUS:
-            ws_c_seam_radius(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, co);
-            break;
-        case C_SEAM_CURVATURE:
-            ws_c_seam_curvature(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, &prm, 0, 0, co);
-            break;
-        default:
-            ws_c_merge(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, x + cols[2], 0, 0, x + cols[3], 0, 0,
-                       x + cols[4], 0, 0, co);
-        }
+        ws_constraint_value(P, c, x, cols, co);
         f[r] = co[0];
         double sum = 0.0, tr = 0.0;
         for (int64_t k = 0; k < P->rptr[r + 1] - e; ++k) {
@@ -1032,30 +1039,7 @@ static void ws_rows(const Prob *P, const double *restrict x, double *restrict f)
     for (int64_t c = 0; c < P->nc; ++c) { /* ws_constraint_rows' values */
         const int64_t r = 3 * P->n + c;
         const int32_t *cols = P->rcol + P->rptr[r];
-        const double prm = P->cpar[c];
-        switch (P->ckind[c]) {
-        case C_TANGENT:
-            ws_c_tangent(1, 1, x + cols[0], 0, 0, &prm, 0, 0, co);
-            break;
-        case C_RADIUS:
-            ws_c_radius(1, 1, x + cols[0], 0, 0, &prm, 0, 0, co);
-            break;
-        case C_CURVATURE:
-            ws_c_curvature(1, 1, x + cols[0], 0, 0, &prm, 0, 0, co);
-            break;
-        case C_SEAM_TANGENT:
-            ws_c_seam_tangent(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, &prm, 0, 0, co);
-            break;
-        case C_SEAM_RADIUS:
-            ws_c_seam_radius(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, co);
-            break;
-        case C_SEAM_CURVATURE:
-            ws_c_seam_curvature(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, &prm, 0, 0, co);
-            break;
-        default:
-            ws_c_merge(1, 1, x + cols[0], 0, 0, x + cols[1], 0, 0, x + cols[2], 0, 0, x + cols[3], 0, 0,
-                       x + cols[4], 0, 0, co);
-        }
+        ws_constraint_value(P, c, x, cols, co);
         f[r] = co[0];
     }
 }
