@@ -352,11 +352,15 @@ def patterns(kappa, L, closed: bool, floor: int, levels: int = 28):
 class _Geom:
     """A clothoid spline by (κ, L, θ_0, p_0): its knots' angles and points, and the end conditions held."""
 
-    def __init__(self, kappa, L, theta0, p0, closed, hold: Optional["Hold"] = None, families=None):
+    def __init__(self, kappa, L, theta0, p0, closed, hold: Optional["Hold"] = None, families=None,
+                 chained: Optional["_Geom"] = None):
         self.kappa, self.L = np.asarray(kappa, float), np.asarray(L, float)
         self.closed = closed
         self.hold = hold if hold is not None else Hold()
         self.families = tuple(families) if families is not None else ("clothoid",) * len(self.L)
+        if chained is not None:  # a curve of these spans from the same start: its chain, not made again
+            self.theta, self.P, self._open = chained.theta, chained.P, chained._open
+            return
         self.theta, self.P = chain(self.kappa, self.L, theta0, p0, self.families)
         if not (np.all(np.isfinite(self.theta)) and np.all(np.isfinite(self.P))):
             raise ValueError("the spans' end values leave their family (a log spiral's curvature through zero)")
@@ -381,10 +385,10 @@ class _Curve(_Geom):
     """A :class:`_Geom`, its state and its data points' foot points and distances."""
 
     def __init__(self, kappa, L, theta0, p0, closed, q, spans, t, backend, hold: Optional["Hold"] = None,
-                 families=None):
+                 families=None, chained: Optional[_Geom] = None):
         from .fit_points import _evaluate, _make_state, _project
 
-        super().__init__(kappa, L, theta0, p0, closed, hold, families)
+        super().__init__(kappa, L, theta0, p0, closed, hold, families, chained)
         n = len(self.L)
         self.state = _make_state(self.families, self.kappa, self.L, self.theta, self.P, closed)
         # (a foot point short of converged gives |q − c(t)| above the distance: a bound, and the fit
@@ -478,8 +482,9 @@ def _apply(cur: _Curve, x, q, backend) -> _Curve:
     eps = float(x[3])
     geom = _restored_from((cur.kappa + x[4:]) / (1.0 + eps), cur.L * (1.0 + eps), cur.theta[0] + x[2],
                           cur.P[0] + x[0:2], cur.closed, cur.hold, cur.families)
+    # (geom's own chain: the chain from its first angle and knot, the same arithmetic, is the one it holds)
     return _Curve(geom.kappa, geom.L, geom.theta[0], geom.P[0], cur.closed, q, cur.spans, cur.t, backend, cur.hold,
-                  cur.families)
+                  cur.families, chained=geom)
 
 
 def _restored(geom: _Geom, length: Optional[float] = None) -> _Geom:
@@ -868,7 +873,8 @@ def _merge(cur: _Curve, sigma, q, drop, backend):
     t = np.clip((s[cur.spans] + cur.t * cur.L[cur.spans] - s[kn[spans]]) / L[spans], 0.0, 1.0)
     families = tuple(np.array(cur.families, object)[starts])
     geom = _restored_from(cur.kappa[keep], L, cur.theta[0], cur.P[0], cur.closed, cur.hold, families)
-    new = _Curve(geom.kappa, geom.L, geom.theta[0], geom.P[0], cur.closed, q, spans, t, backend, cur.hold, families)
+    new = _Curve(geom.kappa, geom.L, geom.theta[0], geom.P[0], cur.closed, q, spans, t, backend, cur.hold, families,
+                 chained=geom)
     return new, np.asarray(sigma)[starts]
 
 

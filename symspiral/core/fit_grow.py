@@ -395,6 +395,7 @@ def prune(q, z, g: Grown, tol: float, key: str, closed: bool, end_tangents, back
     lo = 3 if closed else 2  # knots kept at least (a closed contour's knot 0 and an open curve's ends stay)
     batch = max(1, (len(g.idx) - lo) // 3)
     mixed = bool(getattr(g, "mixed", False))
+    refused: set = set()  # knot subsets measured and refused: a halved batch may pick the same knots again
     while batch >= 1 and len(g.idx) > lo:
         kn, iv = _intervals(g.idx, m, closed)
         per = np.zeros(len(kn) - 1)
@@ -413,6 +414,9 @@ def prune(q, z, g: Grown, tol: float, key: str, closed: bool, end_tangents, back
         if not picked:
             break
         keep = np.delete(g.idx, picked)
+        if keep.tobytes() in refused:  # (its interpolant, measured again, would be refused again)
+            batch //= 2
+            continue
         try:  # (clothoid spans in a radius family's fit, the growth's fallback: its subsets interpolated alike)
             trial = _measure(q, z, keep, key, closed, end_tangents, backend, mixed=mixed)
         except (ConvergenceError, InputError):
@@ -422,6 +426,7 @@ def prune(q, z, g: Grown, tol: float, key: str, closed: bool, end_tangents, back
             if report is not None:
                 report(g, f"removed {len(picked)} knot(s)")
         else:
+            refused.add(keep.tobytes())
             batch //= 2
     return g
 

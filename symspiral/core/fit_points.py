@@ -136,6 +136,28 @@ def _chord_params(q, closed):
 
 
 # ----------------------------------------------------------------------------- state
+@functools.lru_cache(maxsize=256)
+def _structure(families: tuple):
+    """What a :class:`_State` reads from its spans' families alone, made once per families tuple (a fit
+    makes hundreds of states of one structure): the layout (every knot a free point), whose knots' unknowns
+    are curvatures, the radius spans, each family's spans (in order of first appearance) and each span's
+    family's number among them.  The arrays are read-only: every state of these families shares them."""
+    from ..families import curvature_mask
+    from .constraints import Layout
+
+    n = len(families)
+    layout = Layout.for_families((1,) * (n + 1), families, tuple(range(n + 1)))
+    is_kappa = np.array(layout.is_kappa, bool)
+    radius_span = np.array(~np.asarray(curvature_mask(families), bool))
+    fam = np.asarray(families, dtype=object)
+    keys = list(dict.fromkeys(families))
+    groups = [(f, fam == f) for f in keys]
+    fam_index = np.array([keys.index(f) for f in families], int)
+    for v in (is_kappa, radius_span, fam_index, *(m for _, m in groups)):
+        v.flags.writeable = False
+    return layout, is_kappa, radius_span, groups, fam_index
+
+
 @dataclass
 class _State:
     """One spline structure and its unknowns, in the fit frame.
@@ -148,11 +170,12 @@ class _State:
     closed: bool = False
 
     @functools.cached_property
-    def layout(self):
-        from .constraints import Layout
+    def _shared(self):
+        return _structure(tuple(self.families))
 
-        n = len(self.families)
-        return Layout.for_families((1,) * (n + 1), self.families, tuple(range(n + 1)))
+    @property
+    def layout(self):
+        return self._shared[0]
 
     @property
     def n(self) -> int:
@@ -173,15 +196,13 @@ class _State:
         n = self.n
         return (self.u if u is None else u)[3 * n + 2 :].reshape(n + 1, 2)
 
-    @functools.cached_property
+    @property
     def is_kappa(self) -> np.ndarray:
-        return self.layout.is_kappa
+        return self._shared[1]
 
-    @functools.cached_property
+    @property
     def radius_span(self) -> np.ndarray:
-        from ..families import curvature_mask
-
-        return ~curvature_mask(self.families)
+        return self._shared[2]
 
     def curvature(self, u=None) -> np.ndarray:
         """Signed curvature at each knot."""
@@ -201,16 +222,13 @@ class _State:
             b = np.where(inv_b, 1.0 / kb, kb)
         return a, b, inv_a, inv_b
 
-    @functools.cached_property
+    @property
     def groups(self):
-        fam = np.asarray(self.families, dtype=object)
-        distinct = list(dict.fromkeys(self.families))
-        return [(f, fam == f) for f in distinct]
+        return self._shared[3]
 
-    @functools.cached_property
+    @property
     def fam_index(self) -> np.ndarray:
-        keys = list(dict.fromkeys(self.families))
-        return np.array([keys.index(f) for f in self.families], int)
+        return self._shared[4]
 
     def columns(self, spans):
         """Columns (x, y, θ_a, a, b, L) of each span in ``spans`` (6, m)."""
@@ -344,10 +362,9 @@ def end_distances(state: _State, q, d, backend, reach: int = 2):
 
 
 def _make_state(families, kappa, L, theta, P, closed) -> _State:
-    from .constraints import Layout
-
-    lay = Layout.for_families((1,) * (len(families) + 1), families)
+    # (the knots' kinds do not depend on the free points: the state's own layout's)
+    is_kappa = _structure(tuple(families))[1]
     with np.errstate(divide="ignore"):
-        kv = np.where(lay.is_kappa, kappa, 1.0 / kappa)
+        kv = np.where(is_kappa, kappa, 1.0 / kappa)
     u = np.concatenate([kv, L, theta, np.asarray(P, float).ravel()])
     return _State(tuple(families), u, closed)
