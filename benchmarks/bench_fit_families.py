@@ -1,7 +1,9 @@
 """Fits in every family, side by side with another checkout of the package (CPU time, interleaved).
 
 Each case runs in its own subprocess per checkout (``PYTHONPATH`` set to it), after a small warm-up fit
-of the same family (kernels loaded), so the two are timed alike; the checkouts alternate case by case.
+of the same family (kernels loaded) and the imports a fit of noisy data makes on first use
+(``scipy.interpolate``, ``scipy.optimize``: 0.04-0.1 s of CPU once per process, not fit time), so the
+two are timed alike; the checkouts alternate case by case.
 Reported: CPU time of the fit (``time.process_time``), spans, largest distance over tol (measured and
 brute force: dense samples of the curve, no foot-point Newton), the families of the result, or the
 error a checkout ends in.
@@ -65,6 +67,9 @@ try:  # warm-up: kernels of the family loaded
     ss.fit(np.c_[3 * np.cos(a), np.sin(a)], 1e-3, kind=kind)
 except Exception:
     pass
+# modules a fit of noisy data imports on first use (the smoothing's spline, the linear programs' fallback),
+# which the exact warm-up fit does not reach: imported here, as a long-running process has them
+import scipy.interpolate, scipy.optimize  # noqa: E401,F401
 t0 = time.process_time()
 try:
     res = ss.fit(q, tol, kind=kind, closed=closed)

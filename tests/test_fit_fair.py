@@ -599,3 +599,30 @@ def test_an_attempt_made_again_is_taken_as_it_was(monkeypatch):
     assert out[False][2] > out[False][3]  # (the case has attempts made again)
     assert out[True][2] == out[True][3] == out[False][3]
     assert np.array_equal(out[True][0], out[False][0]) and np.array_equal(out[True][1], out[False][1])
+
+
+@pytest.mark.parametrize("fam,closed", [("lac:2", True), ("lac:2", False), ("clothoid", True), ("mixed", False)])
+def test_a_restored_curve_taken_with_its_chain_is_the_curve_chained_again(fam, closed):
+    # _apply hands the restored geometry's own chain to its _Curve: every number of that curve (knots,
+    # angles, foot points, distances, residuals) equals, to the bit, the curve chained again from the
+    # restored geometry's first angle and knot (the old path)
+    rng = np.random.default_rng(17)
+    n = 7
+    # (closed: near a unit circle, which the restoration closes)
+    kap = 1.0 + (0.02 if closed else 0.2) * rng.uniform(-1, 1, n + 1)
+    L = 2 * np.pi / n * (1.0 + 0.02 * rng.uniform(-1, 1, n)) if closed else rng.uniform(0.5, 0.9, n)
+    fams = ("clothoid", "lac:2") * 3 + ("lac:2",) if fam == "mixed" else (fam,) * n
+    th, P = F.chain(kap, L, 0.3, [0.2, -0.1], fams)
+    st = _make_state(fams, kap, L, th, P, False)
+    k, t = np.sort(rng.integers(0, n, 60)), rng.uniform(0, 1, 60)
+    q = _evaluate(st, st.u, k, t)["p"] + 1e-3 * rng.normal(size=(60, 2))
+    geom = F._restored_from(kap * (1 + 1e-3 * rng.normal(size=n + 1)), L, 0.3, np.array([0.2, -0.1]), closed,
+                            F.Hold(), fams)
+    args = (geom.kappa, geom.L, geom.theta[0], geom.P[0], closed, q, k, t, "auto", geom.hold, fams)
+    old, new = F._Curve(*args), F._Curve(*args, chained=geom)
+    for name in ("theta", "P", "spans", "t", "c", "d", "r", "e"):
+        assert np.array_equal(getattr(old, name), getattr(new, name)), name
+    assert np.array_equal(old.closure()[0], new.closure()[0])
+    # (a curve whose chain differs is not taken for it: the check itself can fail)
+    other = F._Curve(geom.kappa * 1.01, geom.L, geom.theta[0], geom.P[0], closed, q, k, t, "auto", geom.hold, fams)
+    assert not np.array_equal(other.P, new.P)

@@ -112,3 +112,29 @@ def test_a_family_interpolant_as_fair_as_the_clothoid_fit_skips_the_familys_fair
     assert a.fairness["extrema"] == b.fairness["extrema"] and a.n_spans <= b.n_spans
     d, sag = brute_distance(a.spline, q)
     assert a.max_distance <= tol and d - sag <= tol
+
+
+def test_prune_measures_a_refused_knot_subset_once(monkeypatch):
+    # knot removal halves its batch after a refused subset; where the halved batch picks the same knots
+    # (fewer non-adjacent ones to take than the batch), that subset is not interpolated and measured again
+    # (exact samples of an ellipse arc, 200 points: one such subset at the first fit's prune); every
+    # subset tried is measured at most once and the pruned fit is within tol
+    import collections
+
+    from symspiral.core import fit_grow as G
+    from symspiral.core.problem import Frame
+
+    u = np.linspace(0.2, 2 * np.pi - 0.2, 200)
+    q = np.c_[3 * np.cos(u), np.sin(u)]
+    frame = Frame.of(q)
+    qf = frame.to_frame(q)
+    tf = 1e-3 * float(np.hypot(*np.ptp(q, axis=0))) / frame.scale
+    g = G.grow(qf, qf, tf, "clothoid", False, None, "auto", n0=8, stall=3, cap=max(16, min(200 // 8, 200)))
+    assert g.max_distance <= tf
+    seen = collections.Counter()
+    real = G._measure
+    monkeypatch.setattr(G, "_measure", lambda q_, z, idx, *a, **k: (seen.update([np.asarray(idx).tobytes()]),
+                                                                    real(q_, z, idx, *a, **k))[1])
+    out = G.prune(qf, qf, g, tf, "clothoid", False, None, "auto")
+    assert seen and max(seen.values()) == 1
+    assert out.max_distance <= tf and len(out.idx) < len(g.idx)

@@ -117,3 +117,32 @@ def test_curvature_radius_heading_without_positions_are_the_full_evaluations():
     assert np.array_equal(sp.radius(s), rad) and np.array_equal(sp.tangent_angle(s), head)
     u = np.linspace(0.0, sp.length, 4001)  # the heading's rate is the curvature
     assert np.allclose(np.gradient(sp.tangent_angle(u), u)[1:-1], sp.curvature(u)[1:-1], atol=2e-3)
+
+
+def test_states_of_one_families_tuple_share_their_structure_as_made_afresh():
+    # a state's layout, knot kinds, radius spans and family groups are made once per families tuple and
+    # shared (read-only) by every state of it; each equals the structure made from the families afresh
+    from symspiral.core.constraints import Layout
+    from symspiral.core.fit_points import _structure
+    from symspiral.families import curvature_mask
+
+    rng = np.random.default_rng(2)
+    fams = ("lac:2", "clothoid", "clothoid", "lac:2", "logspiral", "lac:2")
+    n = len(fams)
+    kap, L = 0.5 + rng.uniform(0, 1, n + 1), rng.uniform(0.2, 1.0, n)
+    a = _make_state(fams, kap, L, np.zeros(n + 1), np.zeros((n + 1, 2)), False)
+    b = _make_state(list(fams), 2 * kap, L, np.zeros(n + 1), np.zeros((n + 1, 2)), False)
+    assert a.is_kappa is b.is_kappa and a.groups is b.groups and a.layout is b.layout
+    lay = Layout.for_families((1,) * (n + 1), fams, tuple(range(n + 1)))
+    assert a.layout == lay and np.array_equal(a.is_kappa, lay.is_kappa)
+    assert np.array_equal(a.is_kappa, Layout.for_families((1,) * (n + 1), fams).is_kappa)  # (_make_state's)
+    assert np.array_equal(a.radius_span, ~np.asarray(curvature_mask(fams)))
+    assert [f for f, _ in a.groups] == ["lac:2", "clothoid", "logspiral"]
+    for k, (f, mask) in enumerate(a.groups):
+        assert np.array_equal(mask, np.array([x == f for x in fams]))
+        assert np.array_equal(np.flatnonzero(a.fam_index == k), np.flatnonzero(mask))
+    with np.errstate(divide="ignore"):  # the unknowns: curvatures at clothoid knots, radii elsewhere
+        assert np.array_equal(a.kv(), np.where(lay.is_kappa, kap, 1.0 / kap))
+    for v in (a.is_kappa, a.radius_span, a.fam_index, a.groups[0][1]):
+        assert not v.flags.writeable  # shared: no state may change another's
+    assert _structure(fams) is _structure(tuple(fams))
