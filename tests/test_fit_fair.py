@@ -626,3 +626,51 @@ def test_a_restored_curve_taken_with_its_chain_is_the_curve_chained_again(fam, c
     # (a curve whose chain differs is not taken for it: the check itself can fail)
     other = F._Curve(geom.kappa * 1.01, geom.L, geom.theta[0], geom.P[0], closed, q, k, t, "auto", geom.hold, fams)
     assert not np.array_equal(other.P, new.P)
+
+
+@pytest.mark.parametrize("fam", ["lac:2", "logspiral", "lac:-1", "clothoid"])
+def test_heading_differences_in_one_call_are_the_four_calls(fam):
+    # the central differences' four headings of every span from one kernel call: to the bit those of four
+    # calls (each span's heading its own), and near the kernel's own derivatives (finite differences hold)
+    from symspiral.core.fit_points import span_headings
+
+    rng = np.random.default_rng(8)
+    n = 37
+    a, b, L = 0.5 + rng.uniform(0, 2, n), 0.5 + rng.uniform(0, 2, n), rng.uniform(0.1, 1.5, n)
+    da, db = F._heading_differences(fam, a, b, L)
+    one = np.ones(n)
+    ha, hb = 1e-6 * np.maximum(np.abs(a), 1e-8), 1e-6 * np.maximum(np.abs(b), 1e-8)
+    ref_a = (span_headings(fam, one, a + ha, b, L) - span_headings(fam, one, a - ha, b, L)) / (2 * ha)
+    ref_b = (span_headings(fam, one, a, b + hb, L) - span_headings(fam, one, a, b - hb, L)) / (2 * hb)
+    assert np.array_equal(da, ref_a) and np.array_equal(db, ref_b)
+    h = 1e-4 * a  # (a coarser difference: the same derivative to its truncation)
+    coarse = (span_headings(fam, one, a + h, b, L) - span_headings(fam, one, a - h, b, L)) / (2 * h)
+    assert np.allclose(da, coarse, rtol=1e-5, atol=1e-8)
+
+
+@pytest.mark.parametrize("fam", ["lac:2", "mixed"])
+def test_rows_of_points_at_span_ends_are_those_evaluated_there(fam):
+    # family_rows reads the rows of points at t = 1 from its evaluation of every span's end: the same
+    # numbers as the points evaluated on their own (t a hair below 1 takes that path and differs)
+    rng = np.random.default_rng(4)
+    n = 6
+    fams = ("clothoid", "lac:2", "lac:2", "clothoid", "lac:2", "lac:2") if fam == "mixed" else (fam,) * n
+    kap, L = 0.6 + rng.uniform(0, 1, n + 1), rng.uniform(0.3, 0.8, n)
+    th, P = F.chain(kap, L, 0.1, [0.0, 0.2], fams)
+    st = _make_state(fams, kap, L, th, P, False)
+    k = np.array([n - 1, 2, 0, n - 1])
+    e = rng.normal(size=(4, 2))
+    e /= np.hypot(*e.T)[:, None]
+    for t in (np.ones(4), np.full(4, 1.0 - 1e-9)):
+        c = _evaluate(st, st.u, k, t)["p"]
+        rows, V = F.family_rows(fams, kap, L, th, P, k, t, c, e)
+        # the reference: each point's derivative rows evaluated at its own (span, t)
+        Dp = _evaluate(st, st.u, k, t, derivatives=True)["D"]
+        a, b, inv_a, inv_b = st.end_values()
+        cda = np.where(inv_a, 1.0, np.where(st.radius_span, -a * a, 1.0))
+        cdb = np.where(inv_b, 1.0, np.where(st.radius_span, -b * b, 1.0))
+        jj = np.arange(4)
+        assert np.array_equal(rows[jj, 5 + k], np.einsum("mc,mc->m", e, Dp[:, :, 4] * cdb[k][:, None]))
+        if t[0] == 1.0:
+            ends = rows
+    assert not np.array_equal(ends, rows)  # (the rows do depend on t: the comparison can fail)

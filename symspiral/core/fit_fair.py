@@ -238,7 +238,11 @@ def family_rows(families, kappa, L, theta, P, k, t, c, e):
     rows[:, 3] = np.einsum("mc,mc->m", e, c - p0)
     far = e @ U.T + np.einsum("mc,mc->m", e, rot(c))[:, None] * V[None, :]  # (m, n + 1)
     rows[:, 4:] = np.where(np.arange(n + 1)[None, :] < k[:, None], far, 0.0)
-    Dp = _evaluate(st, st.u, k, t, derivatives=True)["D"]
+    t = np.asarray(t, float)
+    if m and np.all(t == 1.0):  # points at their spans' ends (the closure's, the end conditions'): those rows
+        Dp = De[k]  # of De (each point's evaluation is its own: the same numbers)
+    else:
+        Dp = _evaluate(st, st.u, k, t, derivatives=True)["D"]
     jj = np.arange(m)
     own = Dp[:, :, 3] * cda[k][:, None] + dPb_up[k] + dTb_up[k][:, None] * rot(c - P[k])
     rows[jj, 4 + k] = np.einsum("mc,mc->m", e, own)
@@ -610,10 +614,15 @@ def _heading_differences(fam: str, a, b, L):
     closure rows of the chords' Newton are those of the chains' Newton (:func:`_close`) to rounding."""
     from .fit_points import span_headings
 
-    one = np.ones(len(L))
+    a, b, L = (np.asarray(v, float) for v in (a, b, L))
+    n = len(L)
     ha, hb = 1e-6 * np.maximum(np.abs(a), 1e-8), 1e-6 * np.maximum(np.abs(b), 1e-8)
-    da = (span_headings(fam, one, a + ha, b, L) - span_headings(fam, one, a - ha, b, L)) / (2 * ha)
-    db = (span_headings(fam, one, a, b + hb, L) - span_headings(fam, one, a, b - hb, L)) / (2 * hb)
+    # the four headings of each span in one kernel call (each span's heading its own: the same numbers as
+    # four calls)
+    h = span_headings(fam, np.ones(4 * n), np.concatenate([a + ha, a - ha, a, a]),
+                      np.concatenate([b, b, b + hb, b - hb]), np.tile(L, 4)).reshape(4, n)
+    da = (h[0] - h[1]) / (2 * ha)
+    db = (h[2] - h[3]) / (2 * hb)
     return da, db
 
 
