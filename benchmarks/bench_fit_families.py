@@ -9,10 +9,11 @@ brute force: dense samples of the curve, no foot-point Newton), the families of 
 error a checkout ends in.
 
     python benchmarks/bench_fit_families.py --other /path/to/other/checkout [--out results/fit_families.md]
-        [--cases 2,10,12] [--repeat 3]
+        [--cases 2,10,12] [--repeat 3] [--no-pairs]
 
 ``--cases`` picks rows (1-based, in the order below); ``--repeat`` runs each case that many times, the two
-checkouts alternating each time, and reports every run's CPU time (the fits are the same each time).
+checkouts alternating each time, and reports every run's CPU time (the fits are the same each time);
+``--no-pairs`` turns the extremum-pair pass (``symspiral.core.fit._EXTREMUM_PAIRS``) off in both.
 """
 
 from __future__ import annotations
@@ -50,6 +51,9 @@ sys.path.insert(0, {tests!r})
 import symspiral as ss
 from test_fit_heldout import brute_distance, held_out
 kind, data, m, seed = {kind!r}, {data!r}, {m}, {seed}
+if {no_pairs!r}:  # (--no-pairs: the extremum-pair pass of core/fit_extrema.py off)
+    import symspiral.core.fit as _F
+    _F._EXTREMUM_PAIRS = False
 if kind == "profile":  # the declared radius family of docs/families.md
     kind = ss.declare_family(radius="a + (b - a)*t**2").key
 if data == "issue-ellipse":
@@ -84,9 +88,13 @@ print(json.dumps({{"cpu": cpu, "spans": res.n_spans, "max": res.max_distance / t
 """
 
 
+NO_PAIRS = [False]  # --no-pairs
+
+
 def run(checkout: Path, case) -> dict:
     _, kind, data, m, seed = case
-    code = CHILD.format(tests=str(ROOT / "tests"), kind=kind, data=data, m=m, seed=seed, checkout=str(checkout))
+    code = CHILD.format(tests=str(ROOT / "tests"), kind=kind, data=data, m=m, seed=seed, checkout=str(checkout),
+                       no_pairs=NO_PAIRS[0])
     env = dict(os.environ, PYTHONPATH=str(checkout), MPLBACKEND="Agg")
     # (run from the checkout: ``python -c`` puts the working folder first on sys.path)
     out = subprocess.run([sys.executable, "-c", code], env=env, cwd=str(checkout), capture_output=True, text=True,
@@ -111,7 +119,10 @@ def main() -> None:
     ap.add_argument("--out", default=None)
     ap.add_argument("--cases", default=None, help="comma-separated row numbers (1-based) to run, default all")
     ap.add_argument("--repeat", type=int, default=1, help="runs of each case per checkout, alternating")
+    ap.add_argument("--no-pairs", action="store_true",
+                    help="the extremum-pair pass off in both checkouts (symspiral.core.fit._EXTREMUM_PAIRS = False)")
     args = ap.parse_args()
+    NO_PAIRS[0] = args.no_pairs
     picked = CASES if args.cases is None else [CASES[int(k) - 1] for k in args.cases.split(",")]
     rows = []
     load0 = os.getloadavg()[0]
