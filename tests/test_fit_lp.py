@@ -167,3 +167,27 @@ def test_program_highs_refuses_gets_linprogs_answer_not_an_error(monkeypatch):
     monkeypatch.setattr(lp, "USE_HIGHS", False)
     through = [lp.solve_dual(c, A, b, C, d, bounds), lp.solve_primal(c, A, b, C, d, bounds)]
     assert through == [None, None] and direct == [None, None, None]
+
+
+def test_columns_of_rows_are_the_nonzeros_row_by_row():
+    # the CSC of the matrix whose columns are R's rows, from one pass over R: the same arrays as the nonzeros
+    # taken by np.nonzero (row by row), on random sparse rows with empty rows, signed zeros and no rows
+    from symspiral.core.lp import _columns_of_rows
+
+    rng = np.random.default_rng(12)
+    for shape in ((0, 5), (1, 1), (7, 3), (300, 41)):
+        R = rng.normal(size=shape)
+        R[rng.random(shape) < 0.6] = 0.0
+        if shape[0] > 3:
+            R[2] = 0.0
+            R[3, ::2] = -0.0
+        starts, cols, vals = _columns_of_rows(R, 11)
+        nz = R != 0.0
+        assert np.array_equal(cols, np.nonzero(nz)[1]) and cols.dtype == np.int32
+        assert np.array_equal(vals, R[nz])
+        assert np.array_equal(starts, 11 + np.concatenate([[0], np.cumsum(nz.sum(axis=1))[:-1]]) if len(R) else starts)
+        dense = np.zeros((shape[1], shape[0]))  # columns rebuilt from the CSC: R's transpose
+        bounds = np.append(starts - 11, len(vals)) if len(R) else np.zeros(1, int)
+        for j in range(len(R)):
+            dense[cols[bounds[j]:bounds[j + 1]], j] = vals[bounds[j]:bounds[j + 1]]
+        assert np.array_equal(dense, R.T)

@@ -62,10 +62,12 @@ def have_highs() -> bool:
 def _columns_of_rows(R: np.ndarray, start: int = 0):
     """CSC (starts, indices, values) of the matrix whose columns are the rows of the dense ``R``, its
     first column's entries at offset ``start`` (nonzeros taken row by row: column order)."""
-    R = np.asarray(R, float)
+    R = np.ascontiguousarray(R, float)
     nz = R != 0.0
     starts = start + np.concatenate([[0], np.cumsum(np.count_nonzero(nz, axis=1))[:-1]]) if len(R) else np.zeros(0)
-    return starts.astype(np.int32), np.nonzero(nz)[1].astype(np.int32), R[nz]
+    flat = np.flatnonzero(nz)  # (row-major: the nonzeros row by row, as R[nz]; one pass, not np.nonzero's two)
+    cols = (flat % R.shape[1]).astype(np.int32) if R.ndim == 2 and R.shape[1] else flat.astype(np.int32)
+    return starts.astype(np.int32), cols, R.ravel()[flat]
 
 
 def _new_highs(presolve: bool, maxiter: Optional[int]):
