@@ -643,6 +643,31 @@ def _check_resolution(tol: float, q: np.ndarray) -> None:
                          f"{floor:.1g}): use a tol above {floor:.1g} (or move the data nearer the origin)")
 
 
+def _far_origin(q: np.ndarray) -> Optional[np.ndarray]:
+    """An offset near the data's centre when they lie far from the origin (beyond 4 powers of two of their
+    extent), else None.  The offset is a multiple of that power of two: subtracting it is exact for points
+    in its binade and rounds by at most ε of the extent otherwise, where the fit's frame (which never
+    shifts: :class:`~symspiral.core.problem.Frame`) would carry the offset's magnitude through every
+    distance and equation and lose as many digits of the curve."""
+    lo, hi = q.min(axis=0), q.max(axis=0)
+    centre = lo / 2 + hi / 2
+    extent = float(np.max(hi / 2 - lo / 2))
+    if not extent > 0:
+        return None
+    unit = math.ldexp(1.0, math.frexp(extent)[1] + 1)
+    if float(np.max(np.abs(centre))) <= 4 * unit:
+        return None
+    return np.round(centre / unit) * unit
+
+
+def _moved(res: FitResult, shift: Optional[np.ndarray]) -> FitResult:
+    """The fit ``res`` of data less ``shift``, with its spline moved back by ``shift`` (distances unchanged)."""
+    if shift is None:
+        return res
+    sp = res.spline.transformed(np.array([[1.0, 0.0, shift[0]], [0.0, 1.0, shift[1]]]))
+    return dataclasses.replace(res, spline=sp)
+
+
 def _check_duplicates(p: np.ndarray, closed: bool) -> None:
     """Runs of equal consecutive points, named with their length (the data must move along the curve)."""
     same = np.all(p[1:] == p[:-1], axis=1)
@@ -928,9 +953,14 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
         raise InputError(f"fairing must be True or False, not {fairing!r}")
     if _joins is not None and curvature_bounds is None:
         end_tangents = _joins  # a piece's ends joined to straight pieces (fit_pieces)
+    _check_resolution(tol, q)
+    shift = _far_origin(q)
+    if shift is not None:  # data far from the origin: fitted near it, the spline moved back (translation exact)
+        q = q - shift
+        if _ends is not None:
+            _ends = tuple(None if p is None else np.asarray(p, float) - shift for p in _ends)
     frame = Frame.of(q)
     qf = frame.to_frame(q)
-    _check_resolution(tol, q)
     # a tol above the data's diameter (under 4 in the frame) admits any curve near them: capped there,
     # so that squares of it stay finite (tol = 1e300 is still a request met)
     tol_f = min(tol / frame.scale, 4.0)
@@ -943,14 +973,19 @@ def fit(points, tol: float, *, kind: str = "auto", closed: bool = False, max_spa
         if bounds is None:
             route = [] if cap is None and _ends is None and fairing else None  # (the clothoid fit's knots)
             res = _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairing, _ends, bar, route)
-            if route is None:
-                return res
-            from .fit_families import fairer_on_clothoid_knots  # (a radius family's clothoid spans placed fairly)
+            if route is not None:
+                from .fit_families import fairer_on_clothoid_knots  # (a radius family's clothoid spans placed fairly)
 
-            return fairer_on_clothoid_knots(res, q, tol, key, closed, end_tangents, backend, fit,
-                                            knots=route[0] if route else None)
-        return _fit_bounded(q, qf, frame, tol, tol_f, key, closed, end_tangents, cap, bounds, backend, maxiter,
-                            fairing, _ends, bar)
+                res = fairer_on_clothoid_knots(res, q, tol, key, closed, end_tangents, backend, fit,
+                                               knots=route[0] if route else None)
+        else:
+            res = _fit_bounded(q, qf, frame, tol, tol_f, key, closed, end_tangents, cap, bounds, backend, maxiter,
+                               fairing, _ends, bar)
+        return _moved(res, shift)
+    except ConvergenceError as exc:
+        if exc.result is not None:
+            exc.result = _moved(exc.result, shift)  # the best spline, in the data's place
+        raise
     finally:
         if bar is not None and hasattr(bar, "close"):
             bar.close()

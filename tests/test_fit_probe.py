@@ -1,0 +1,58 @@
+"""Fits of curves from benchmarks/sweep_fit_probe.py that showed a fault, each checked against an independent
+truth: exact samples of a known curve, distances by brute force on dense samples of the fitted spline."""
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+import symspiral as ss
+from symspiral.errors import ConvergenceError
+
+
+def _brute(spline, q, per_point=200):
+    """Largest distance of q to the polyline of dense samples of the spline: each point against the chords on
+    both sides of its nearest sample (the curve is within the chords' sagitta, here below 1e-9 of tol)."""
+    s = np.linspace(0, spline.length, per_point * len(q) + 1)
+    c = spline.position(s)
+    _, k = cKDTree(c).query(q)
+    best = np.full(len(q), np.inf)
+    for a in (np.clip(k - 1, 0, len(c) - 2), np.clip(k, 0, len(c) - 2)):
+        p0, e = c[a], c[a + 1] - c[a]
+        w = np.clip(np.einsum("ij,ij->i", q - p0, e) / np.einsum("ij,ij->i", e, e), 0, 1)
+        best = np.minimum(best, np.hypot(*(q - p0 - w[:, None] * e).T))
+    return float(best.max())
+
+
+def _involute(m):
+    """Exact samples of the involute of the unit circle, centred near the origin on a grid of doubles that
+    a shift by 1e6 keeps exactly (the points' bits at the offset are the same points)."""
+    t = np.linspace(0.5, 4 * np.pi, m)
+    q = np.c_[np.cos(t) + t * np.sin(t), np.sin(t) - t * np.cos(t)]
+    q = q - np.round(q.min(0) / 2 + q.max(0) / 2)
+    return (q + 1e6) - 1e6
+
+
+@pytest.mark.parametrize("kind", ["auto", "clothoid", "lac:2"])
+def test_a_fit_far_from_the_origin_is_the_fit_near_it_moved(kind):
+    # the solve frame never shifts the data: at 1e6 the fit's distances and equations carried six digits
+    # fewer of the curve, and its knots and spans came out otherwise (12 spans against 10 in auto)
+    q = _involute(150)
+    far = q + 1e6
+    assert np.array_equal(far - 1e6, q)
+    tol = 1e-4 * float(np.hypot(*np.ptp(q, axis=0)))
+    near, moved = ss.fit(q, tol, kind=kind), ss.fit(far, tol, kind=kind)
+    assert moved.n_spans == near.n_spans
+    assert moved.max_distance == pytest.approx(near.max_distance, rel=1e-6)
+    assert _brute(moved.spline, far) <= tol * (1 + 1e-6)
+    s = np.linspace(0, near.spline.length, 500)
+    assert np.max(np.abs(moved.spline.position(s) - 1e6 - near.spline.position(s))) < 1e-6 * tol
+
+
+def test_a_failed_fit_far_from_the_origin_returns_its_spline_in_place():
+    q = _involute(150) + np.array([1e6, -2e6])
+    tol = 1e-5 * float(np.hypot(*np.ptp(q, axis=0)))
+    with pytest.raises(ConvergenceError) as err:
+        ss.fit(q, tol, max_spans=3)
+    res = err.value.result
+    assert res is not None
+    assert _brute(res.spline, q) == pytest.approx(res.max_distance, rel=1e-3)
