@@ -329,8 +329,9 @@ def classify(r):
         bad.append("slow")
     if r.get("loops"):
         bad.append("loops")
-    if not r["noise"] and r.get("extrema") is not None and r["extrema"] > r["exact_extrema"]:
-        bad.append("extra extrema")
+    if r.get("extrema") is not None and r["extrema"] > r["exact_extrema"]:
+        # noisy data: listed apart (a fit within 3σ may follow the noise where the data are sparse)
+        bad.append("extra extrema" if not r["noise"] else "extra extrema, noisy (not a failure)")
     return bad
 
 
@@ -414,6 +415,17 @@ def report(rows):
             tally.setdefault(b, []).append(r)
     print()
     print(f"{len(rows)} fits: " + ", ".join(f"{k} {len(v)}" for k, v in sorted(tally.items())))
+    good = [r for r in rows if not [b for b in r["failure"] if "not a failure" not in b]]
+    for lab, sel in (("exact", lambda r: not r["noise"]), ("noisy", lambda r: r["noise"])):
+        n = [r for r in rows if sel(r)]
+        ok = [r for r in n if r["outcome"] == "ok" and "over tol" not in r["failure"]
+              or r["outcome"] == "InputError" and r["below_doubles"]]
+        print(f"{lab}: within tol (or the documented InputError) {len(ok)}/{len(n)}; "
+              f"no failure at all {len([r for r in good if sel(r)])}/{len(n)}")
+    cpu = sorted(r["cpu"] for r in rows if r["outcome"] == "ok")
+    if cpu:
+        print(f"CPU s per fit (ok): median {cpu[len(cpu) // 2]:.2f}, 90th percentile {cpu[int(0.9 * (len(cpu) - 1))]:.2f}, "
+              f"max {cpu[-1]:.2f}, sum {sum(r['cpu'] for r in rows):.1f}")
     for cls, rs in sorted(tally.items()):
         if cls == "good":
             continue
