@@ -56,3 +56,16 @@ def test_a_failed_fit_far_from_the_origin_returns_its_spline_in_place():
     res = err.value.result
     assert res is not None
     assert _brute(res.spline, q) == pytest.approx(res.max_distance, rel=1e-3)
+
+
+def test_a_closed_fit_far_from_the_origin_is_the_fit_near_it_moved():
+    t = np.linspace(0, 2 * np.pi, 200, endpoint=False)  # a hypotrochoid without cusps (6 curvature extrema)
+    q = np.c_[2 * np.cos(t) + 0.6 * np.cos(2 * t), 2 * np.sin(t) - 0.6 * np.sin(2 * t)]
+    q = (q - 5e5) + 5e5  # (on the grid that the move by -5e5 keeps)
+    far = q - 5e5
+    assert np.array_equal(far + 5e5, q)
+    tol = 1e-3 * float(np.hypot(*np.ptp(q, axis=0)))
+    near, moved = ss.fit(q, tol, closed=True), ss.fit(far, tol, closed=True)
+    assert moved.spline.closed and moved.n_spans == near.n_spans
+    assert _brute(moved.spline, far) <= tol * (1 + 1e-6)
+    assert moved.fairness["extrema"] == near.fairness["extrema"] == 6
