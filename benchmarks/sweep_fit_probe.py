@@ -270,7 +270,8 @@ def run_case(case, timeout):
     else:
         tol = tolrel * diag
     k = ss.declare_family(radius="a + (b - a)*t**2").key if kind == "declared" else kind
-    rec = dict(case=":".join(map(str, case)), curve=name, kind=kind, m=m, tolrel=tolrel, noise=noise, uneven=uneven,
+    floor = 8 * np.finfo(float).eps * float(np.max(np.abs(q))) / tol  # (the coordinates' rounding, over tol)
+    rec = dict(tol=tol, floor=floor, case=":".join(map(str, case)), curve=name, kind=kind, m=m, tolrel=tolrel, noise=noise, uneven=uneven,
                scale=scale, offset=offset, closed=closed, exact_extrema=ext,
                below_doubles=bool(tol < 1e-13 * max(float(np.max(np.abs(q))), float(np.max(np.ptp(q, axis=0))))))
     signal.signal(signal.SIGALRM, _alarm)
@@ -323,7 +324,7 @@ def classify(r):
     if "brute" in r:
         if r["brute"] - r["slack"] > 1 + 1e-6 and r["outcome"] == "ok":
             bad.append("over tol")
-        if abs(r["reported"] - r["brute"]) > r["slack"] + 1e-6:  # the polyline is within the sagitta bound
+        if abs(r["reported"] - r["brute"]) > r["slack"] + r.get("floor", 0.0) + 1e-6:  # (sagitta, rounding)
             bad.append("distance misreported")
     if r.get("cpu", 0) > 1.0 and r["m"] <= 2000:
         bad.append("slow")
