@@ -662,7 +662,7 @@ def _far_origin(q: np.ndarray) -> Optional[np.ndarray]:
 
 def _moved(res: FitResult, shift: Optional[np.ndarray]) -> FitResult:
     """The fit ``res`` of data less ``shift``, with its spline moved back by ``shift`` (distances unchanged)."""
-    if shift is None:
+    if shift is None or not isinstance(res, FitResult):
         return res
     sp = res.spline.transformed(np.array([[1.0, 0.0, shift[0]], [0.0, 1.0, shift[1]]]))
     return dataclasses.replace(res, spline=sp)
