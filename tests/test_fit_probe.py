@@ -69,3 +69,21 @@ def test_a_closed_fit_far_from_the_origin_is_the_fit_near_it_moved():
     assert moved.spline.closed and moved.n_spans == near.n_spans
     assert _brute(moved.spline, far) <= tol * (1 + 1e-6)
     assert moved.fairness["extrema"] == near.fairness["extrema"] == 6
+
+
+@pytest.mark.parametrize("kind, words", [("lac:1,2", "lac takes 1 parameter (lac:ALPHA), got 2"),
+                                         ("spiro:0.5", "spiro takes 3 parameters (spiro:P,Q,LAM), got 1")])
+def test_a_family_key_with_the_wrong_parameter_count_is_an_input_error(kind, words):
+    # the factory was called with them: TypeError "lac_family() takes 1 positional argument but 2 were given"
+    from symspiral.errors import InputError
+
+    t = np.linspace(0, 2, 30)
+    with pytest.raises(InputError, match=words.replace("(", r"\(").replace(")", r"\)")):
+        ss.fit(np.c_[t, np.sin(t)], 1e-3, kind=kind)
+
+
+def test_unknown_family_lists_each_factory_with_its_parameters():
+    from symspiral.errors import InputError
+
+    with pytest.raises(InputError, match=r"lac:ALPHA.*spiro:P,Q,LAM"):
+        ss.get_family("spiral")

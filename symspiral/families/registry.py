@@ -5,7 +5,7 @@
 from __future__ import annotations
 
 import functools
-from typing import Callable
+from typing import Callable, Optional
 
 from .base import Family
 
@@ -49,6 +49,26 @@ def register_factory(name: str, factory: Callable[..., Family]) -> None:
 @functools.lru_cache(maxsize=None)
 def _from_factory(name: str, params: tuple) -> Family:
     return _FACTORIES[name](*params)
+
+
+def _factory_params(name: str) -> Optional[tuple]:
+    """The names of a factory's positional parameters (None where its signature does not say)."""
+    import inspect
+
+    try:
+        sig = inspect.signature(_FACTORIES[name])
+    except (TypeError, ValueError):
+        return None
+    kinds = (inspect.Parameter.POSITIONAL_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
+    if any(p.kind == inspect.Parameter.VAR_POSITIONAL for p in sig.parameters.values()):
+        return None
+    return tuple(p.name for p in sig.parameters.values() if p.kind in kinds)
+
+
+def _factory_form(name: str) -> str:
+    """A key's form for a factory family, e.g. ``lac:ALPHA`` or ``spiro:P,Q,LAM``."""
+    names = _factory_params(name)
+    return f"{name}:" + (",".join(n.upper() for n in names) if names else "ALPHA")
 
 
 @functools.lru_cache(maxsize=4096)
@@ -105,8 +125,12 @@ def get_family(name: str | Family, **params) -> Family:
             raise InputError(f"family {base!r} needs its parameter (e.g. '{base}:2' or alpha=2)")
         if not all(abs(v) <= 20 for v in values):  # also rejects nan and inf
             raise InputError(f"family {name!r}: parameters must be finite numbers between -20 and 20")
+        names = _factory_params(base)
+        if names is not None and len(values) != len(names):  # (else the factory's own TypeError)
+            raise InputError(f"family {name!r}: {base} takes {len(names)} parameter{'s' if len(names) > 1 else ''} "
+                             f"({_factory_form(base)}), got {len(values)}")
         return _from_factory(base, values)
-    known = ", ".join(sorted(set(_REGISTRY) | {f + ":ALPHA" for f in _FACTORIES}))
+    known = ", ".join(sorted(set(_REGISTRY) | {_factory_form(f) for f in _FACTORIES}))
     raise InputError(f"unknown segment family {name!r}: known families are {known}")
 
 
