@@ -1,0 +1,89 @@
+"""Fits of curves from benchmarks/sweep_fit_probe.py that showed a fault, each checked against an independent
+truth: exact samples of a known curve, distances by brute force on dense samples of the fitted spline."""
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+import symspiral as ss
+from symspiral.errors import ConvergenceError
+
+
+def _brute(spline, q, per_point=200):
+    """Largest distance of q to the polyline of dense samples of the spline: each point against the chords on
+    both sides of its nearest sample (the curve is within the chords' sagitta, here below 1e-9 of tol)."""
+    s = np.linspace(0, spline.length, per_point * len(q) + 1)
+    c = spline.position(s)
+    _, k = cKDTree(c).query(q)
+    best = np.full(len(q), np.inf)
+    for a in (np.clip(k - 1, 0, len(c) - 2), np.clip(k, 0, len(c) - 2)):
+        p0, e = c[a], c[a + 1] - c[a]
+        w = np.clip(np.einsum("ij,ij->i", q - p0, e) / np.einsum("ij,ij->i", e, e), 0, 1)
+        best = np.minimum(best, np.hypot(*(q - p0 - w[:, None] * e).T))
+    return float(best.max())
+
+
+def _involute(m):
+    """Exact samples of the involute of the unit circle, centred near the origin on a grid of doubles that
+    a shift by 1e6 keeps exactly (the points' bits at the offset are the same points)."""
+    t = np.linspace(0.5, 4 * np.pi, m)
+    q = np.c_[np.cos(t) + t * np.sin(t), np.sin(t) - t * np.cos(t)]
+    q = q - np.round(q.min(0) / 2 + q.max(0) / 2)
+    return (q + 1e6) - 1e6
+
+
+@pytest.mark.parametrize("kind", ["auto", "clothoid", "lac:2"])
+def test_a_fit_far_from_the_origin_is_the_fit_near_it_moved(kind):
+    # the solve frame never shifts the data: at 1e6 the fit's distances and equations carried six digits
+    # fewer of the curve, and its knots and spans came out otherwise (12 spans against 10 in auto)
+    q = _involute(150)
+    far = q + 1e6
+    assert np.array_equal(far - 1e6, q)
+    tol = 1e-4 * float(np.hypot(*np.ptp(q, axis=0)))
+    near, moved = ss.fit(q, tol, kind=kind), ss.fit(far, tol, kind=kind)
+    assert moved.n_spans == near.n_spans
+    assert moved.max_distance == pytest.approx(near.max_distance, rel=1e-6)
+    assert _brute(moved.spline, far) <= tol * (1 + 1e-6)
+    s = np.linspace(0, near.spline.length, 500)
+    assert np.max(np.abs(moved.spline.position(s) - 1e6 - near.spline.position(s))) < 1e-6 * tol
+
+
+def test_a_failed_fit_far_from_the_origin_returns_its_spline_in_place():
+    q = _involute(150) + np.array([1e6, -2e6])
+    tol = 1e-5 * float(np.hypot(*np.ptp(q, axis=0)))
+    with pytest.raises(ConvergenceError) as err:
+        ss.fit(q, tol, max_spans=3)
+    res = err.value.result
+    assert res is not None
+    assert _brute(res.spline, q) == pytest.approx(res.max_distance, rel=1e-3)
+
+
+def test_a_closed_fit_far_from_the_origin_is_the_fit_near_it_moved():
+    t = np.linspace(0, 2 * np.pi, 200, endpoint=False)  # a hypotrochoid without cusps (6 curvature extrema)
+    q = np.c_[2 * np.cos(t) + 0.6 * np.cos(2 * t), 2 * np.sin(t) - 0.6 * np.sin(2 * t)]
+    q = (q - 5e5) + 5e5  # (on the grid that the move by -5e5 keeps)
+    far = q - 5e5
+    assert np.array_equal(far + 5e5, q)
+    tol = 1e-3 * float(np.hypot(*np.ptp(q, axis=0)))
+    near, moved = ss.fit(q, tol, closed=True), ss.fit(far, tol, closed=True)
+    assert moved.spline.closed and moved.n_spans == near.n_spans
+    assert _brute(moved.spline, far) <= tol * (1 + 1e-6)
+    assert moved.fairness["extrema"] == near.fairness["extrema"] == 6
+
+
+@pytest.mark.parametrize("kind, words", [("lac:1,2", "lac takes 1 parameter (lac:ALPHA), got 2"),
+                                         ("spiro:0.5", "spiro takes 3 parameters (spiro:P,Q,LAM), got 1")])
+def test_a_family_key_with_the_wrong_parameter_count_is_an_input_error(kind, words):
+    # the factory was called with them: TypeError "lac_family() takes 1 positional argument but 2 were given"
+    from symspiral.errors import InputError
+
+    t = np.linspace(0, 2, 30)
+    with pytest.raises(InputError, match=words.replace("(", r"\(").replace(")", r"\)")):
+        ss.fit(np.c_[t, np.sin(t)], 1e-3, kind=kind)
+
+
+def test_unknown_family_lists_each_factory_with_its_parameters():
+    from symspiral.errors import InputError
+
+    with pytest.raises(InputError, match=r"lac:ALPHA.*spiro:P,Q,LAM"):
+        ss.get_family("spiral")
