@@ -81,6 +81,7 @@ _SPAN_CAP = 100_000
 _CHASE_EARLY = 5_000  # data counts above which that is tried before the raw points' interpolants
 _CHASE_SHARE = 0.02  # the share of points over tol up to which knots are added around them (noise's tails)
 _EXTREMUM_PAIRS = True  # knots at spurious curvature extremum pairs removed or moved (core/fit_extrema.py)
+_PAIRS_ON_FAIR = True  # the extremum pairs' pass on the fair step's result too (at the data points nearest its knots)
 _FAIR_STEP = True  # curvature extrema removed within tol (core/fit_fair.py); off only to measure it side by side
 
 
@@ -1196,7 +1197,16 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
     fair = None if local else _fair_step(g, q, qf, frame, tol, tol_f, key, gkey, closed, end_tangents, backend,
                                          passes, progress, ends, below)
     if fair is not None:
-        return fair
+        h = _pairs_on_fair(fair, g, q, qf, tol_f, gkey, closed, end_tangents, backend, order)
+        if h is None:
+            return fair
+        report(h, f"{fair.fairness['extrema'] - h.extrema} curvature extrema removed with knots",
+               "extremum pairs of the fair step's knots")
+        g = h
+        fair = _fair_step(g, q, qf, frame, tol, tol_f, key, gkey, closed, end_tangents, backend, passes,
+                          progress, ends, below)
+        if fair is not None:
+            return fair
     # the fair step found no fairer pattern (or did not run): knots at neighbouring extremum pairs removed
     # or moved, within tol (a wiggle of the interpolant the curve has not)
     if _EXTREMUM_PAIRS and not local and g.max_distance <= tol_f and g.extrema > (4 if closed else 0) \
@@ -1278,6 +1288,26 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
             f"{m} points and follows the noise ({g.extrema} curvature extrema); its largest distance is "
             f"{res.max_distance:.3g}: raise tol above the noise", result=res)
     return res
+
+
+def _pairs_on_fair(fair, g, q, qf, tol_f, gkey, closed, end_tangents, backend, order):
+    """The fair step's result ``fair`` with curvature extrema left (beyond a closed contour's 4): the
+    extremum pairs' pass (:func:`symspiral.core.fit_extrema.pairs_on`) on the interpolant of ``g.z`` at the
+    data points nearest its knots; the pass's grown fit where it has fewer extrema than ``fair``, else None."""
+    from . import fit_grow as G
+    from .fit_extrema import knots_as_data, pairs_on
+
+    e = int(fair.fairness["extrema"])
+    if not (_EXTREMUM_PAIRS and _PAIRS_ON_FAIR) or e <= (4 if closed else 0) or len(qf) > G._LARGE \
+            or order is not None or g.failed:
+        return None
+    idx = knots_as_data(q, np.asarray(fair.spline.points, float), closed)
+    if idx is None:
+        return None
+    h = pairs_on(qf, g.z, idx, e, tol_f, gkey, closed, end_tangents, backend, mixed=bool(getattr(g, "mixed", False)))
+    if h is not None:
+        h.failed = False
+    return h
 
 
 def _follows_noise(g, qf: np.ndarray, tol_f: float, closed: bool) -> bool:

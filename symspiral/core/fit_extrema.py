@@ -20,6 +20,13 @@ from ..errors import ConvergenceError, InputError
 
 __all__ = ["extremum_knots", "drop_extremum_pairs"]
 
+# A wiggle the fit makes about the curve is within 2 tol of it (the fit within tol of the data, the data
+# within about tol of the curve: exact samples, or noise of σ = tol / 3).  Modelled as a ripple w(s) =
+# A sin(πs/ℓ), A ≤ 2 tol, its curvature maximum and minimum ℓ apart differ by 2A(π/ℓ)² ≤ 4π² tol / ℓ²; a pair
+# four times deeper than that (other ripple shapes, the curve's own slope of curvature) is the curve's own.
+_DEEP = 16 * np.pi**2
+_END_PAIRS = True  # an open curve's ends paired with the extremum next to each
+
 
 def extremum_knots(spline, closed: bool, num: int = 20000) -> tuple:
     """The curvature extrema of ``spline`` as (knot index nearest each, curvature there), in arclength order.
@@ -30,6 +37,12 @@ def extremum_knots(spline, closed: bool, num: int = 20000) -> tuple:
     curvature's range); each is named by the knot nearest to it in arclength.  A closed spline's knot
     ``n`` is its knot 0.
     """
+    j, kap, _ = _extrema(spline, closed, num)
+    return j, kap
+
+
+def _extrema(spline, closed: bool, num: int = 20000) -> tuple:
+    """:func:`extremum_knots`, and the extrema's arclengths (in the same order)."""
     knots = np.asarray(spline.s, float)
     s = np.union1d(np.linspace(0.0, spline.length, int(num)), knots)
     k = np.asarray(spline.curvature(s), float)
@@ -48,17 +61,22 @@ def extremum_knots(spline, closed: bool, num: int = 20000) -> tuple:
     if closed:
         j = j % n
     order = np.argsort(at, kind="stable")
-    j = j[order]
-    return j.astype(int), np.asarray(spline.curvature(knots[j]), float)
+    j, at = j[order], at[order]
+    return j.astype(int), np.asarray(spline.curvature(knots[j]), float), at
 
 
-def _candidates(idx: np.ndarray, ext: np.ndarray, kap: np.ndarray, closed: bool) -> list:
-    """Knot sets (positions in ``idx``) to remove or move, one round of each pair of neighbouring extrema
-    after another (the shallowest pairs first in each round): the knots between the two extrema, both
-    extrema's knots, either's, then the knots just outside the pair."""
+def _pairs(idx: np.ndarray, ext: np.ndarray, kap: np.ndarray, at: np.ndarray, length: float, tol: float,
+           closed: bool, ends: Optional[tuple] = None) -> list:
+    """Neighbouring extrema at most 4 knots apart that a wiggle within ``tol`` can make (their curvature
+    change Δκ and arclength apart ℓ with Δκ ℓ² ≤ :data:`_DEEP` tol), shallowest first: (Δκ, the first's
+    knot, knots from it to the second's, ℓ)."""
     n = len(idx)
-    lo, hi = (1, n) if closed else (1, n - 1)  # a closed contour's knot 0 and an open curve's ends stay
     pairs = []
+    if ends is not None and not closed and len(ext):  # an open curve's ends (their curvatures ``ends``) as
+        # extrema: an extremum next to an end pairs with it (a turn of curvature the curve's end has not)
+        ext = np.concatenate([[0], ext, [n - 1]])
+        kap = np.concatenate([[ends[0]], kap, [ends[1]]])
+        at = np.concatenate([[0.0], at, [length]])
     E = len(ext)
     for a in range(E if closed else E - 1):
         b = (a + 1) % E
@@ -66,25 +84,73 @@ def _candidates(idx: np.ndarray, ext: np.ndarray, kap: np.ndarray, closed: bool)
         gap = (jb - ja) % n if closed else jb - ja
         if gap > 4 or gap < 0:
             continue  # (a pair far apart is the curve's own shape more often than a wiggle)
-        pairs.append((abs(float(kap[a] - kap[b])), ja, gap))
+        ell = float((at[b] - at[a]) % length if closed else at[b] - at[a])
+        depth = abs(float(kap[a] - kap[b]))
+        if depth * ell * ell > _DEEP * tol:
+            continue  # (deeper than a wiggle within tol can be: the curve's own pair)
+        pairs.append((depth, ja, gap, ell))
     pairs.sort(key=lambda p: p[0])
+    return pairs
+
+
+def _candidates(idx: np.ndarray, pairs: list, closed: bool) -> list:
+    """Knot sets (positions in ``idx``) to remove or move, each with its pair's place in ``pairs``, one
+    round of each pair after another (in the order of ``pairs``): the knots between the two extrema,
+    both extrema's knots, either's, then the knots just outside the pair."""
+    n = len(idx)
+    lo, hi = (1, n) if closed else (1, n - 1)  # a closed contour's knot 0 and an open curve's ends stay
     per = []
-    for _, ja, gap in pairs:
+    for _, ja, gap, _ in pairs:
         run = [(ja + i) % n if closed else ja + i for i in range(-1, gap + 2)]
         inner = run[1:-1]  # the pair's knots and those between
         sets = [inner[1:-1], [inner[0], inner[-1]] if gap else [], [inner[0]], [inner[-1]], [run[-1]], [run[0]]]
         per.append([tuple(sorted(set(st))) for st in sets if st])
     out, seen = [], set()
     for r in range(max((len(p) for p in per), default=0)):
-        for p in per:
+        for k, p in enumerate(per):
             if r < len(p) and p[r] not in seen and all(lo <= j < hi for j in p[r]):
                 seen.add(p[r])
-                out.append(p[r])
+                out.append((p[r], k))
     return out
 
 
+def _near(idx, st, m: int, closed: bool, reach: int = 2) -> np.ndarray:
+    """The data points (indices) of the ``reach`` knot intervals either side of each of the knots ``st``
+    (positions in ``idx``), without an open curve's first and last point."""
+    n = len(idx)
+    kn = np.append(idx, m) if closed else np.asarray(idx)
+    mask = np.zeros(m, bool)
+    for j in st:
+        lo, hi = j - reach, j + reach
+        if closed:
+            a = int(kn[lo % n]) + m * (lo // n)
+            b = int(kn[hi % n]) + m * (hi // n)
+            mask[np.arange(a, b + 1) % m] = True
+        else:
+            mask[int(kn[max(lo, 0)]):int(kn[min(hi, n - 1)]) + 1] = True
+    if not closed:
+        mask[0] = mask[-1] = False
+    return np.flatnonzero(mask)
+
+
+def near_distances(state, q, idx, which, backend) -> np.ndarray:
+    """The distances of the data points ``which`` (indices, not an open curve's ends) to the interpolant
+    ``state`` of the knots ``idx``: each the same as :func:`symspiral.core.fit_grow.distances` gives it
+    (the same start on its knot interval, the same Newton sweeps), so their largest is a lower bound of
+    the largest distance of all the points."""
+    from .fit_grow import _intervals
+    from .fit_points import _evaluate, _project
+
+    m = len(q)
+    kn, iv = _intervals(idx, m, state.closed)
+    iv = iv[which]
+    t = (which - kn[iv]) / np.diff(kn)[iv]
+    spans, t = _project(state, state.u, q[which], iv, t, backend, sweeps=8, pin_ends=False)
+    return np.hypot(*(q[which] - _evaluate(state, state.u, spans, t, backend=backend)["p"]).T)
+
+
 def drop_extremum_pairs(q, g, tol: float, key: str, closed: bool, end_tangents, backend: str,
-                        budget: int = 24) -> Optional[object]:
+                        budget: int = 24, trace=None) -> Optional[object]:
     """A grown fit with fewer curvature extrema than ``g``, within ``tol``, or None.
 
     Parameters
@@ -98,7 +164,7 @@ def drop_extremum_pairs(q, g, tol: float, key: str, closed: bool, end_tangents, 
     key, closed, end_tangents, backend
         As for :func:`symspiral.core.fit_grow.grow`.
     budget : int
-        Interpolants tried at most (each costs one interpolant and one O(m) measure of the distances).
+        Interpolants tried at most.
 
     Returns
     -------
@@ -110,31 +176,63 @@ def drop_extremum_pairs(q, g, tol: float, key: str, closed: bool, end_tangents, 
 
     best, tried = None, 0
     cur = g
+    m = len(q)
+    failed: dict = {}  # (moved, the knots' data indices) of each failed trial -> the data points it measured
     while tried < budget:
-        ext, kap = extremum_knots(cur.spline, closed)
+        ext, kap, at = _extrema(cur.spline, closed)
+        L = float(cur.spline.length)
+        ends = None if closed else tuple(np.asarray(cur.spline.curvature(np.array([0.0, L])), float))
+        pairs = _pairs(np.asarray(cur.idx), ext, kap, at, L, tol, closed, ends if _END_PAIRS else None)
         found = None
-        cands = _candidates(np.asarray(cur.idx), ext, kap, closed)
-        for moved, st in [(False, c) for c in cands] + [(True, c) for c in cands]:
+        cands = _candidates(np.asarray(cur.idx), pairs, closed)
+        mixed = bool(getattr(cur, "mixed", False))
+        for moved, (st, k) in [(False, c) for c in cands] + [(True, c) for c in cands]:
             if tried >= budget:
                 break
-            keep = _moved(cur.idx, st, len(q), closed) if moved else np.delete(cur.idx, list(st))
+            keep = _moved(cur.idx, st, m, closed) if moved else np.delete(cur.idx, list(st))
             if keep is None or len(keep) < (3 if closed else 2):
                 continue
+            name = (moved, tuple(int(cur.idx[j]) for j in st))
+            if name in failed:
+                continue  # (failed in an earlier round, away from every knot changed since)
+            which = _near(cur.idx, st, m, closed)
+            failed[name] = which  # (until it is accepted, below)
             tried += 1
+            rec = {"moved": moved, "st": st, "n": len(cur.idx), "r": pairs[k][0] * pairs[k][3] ** 2 / tol,
+                   "depth": pairs[k][0]}
+            if trace is not None:
+                trace.append(rec)
             try:
-                trial = G._measure(q, cur.z, keep, key, closed, end_tangents, backend,
-                                   mixed=bool(getattr(cur, "mixed", False)))
+                sp, state, loops = G._interpolant(cur.z, keep, key, closed, end_tangents, backend, mixed=mixed)
             except (ConvergenceError, InputError, np.linalg.LinAlgError):
+                rec["out"] = "interp"
                 continue
-            if trial.max_distance > tol or (trial.loops and not g.loops):
+            if loops and not g.loops:
+                rec["out"] = "loops"
                 continue
-            e = fairness(trial.spline, closed=closed)["extrema"]
-            if e < cur.extrema:
-                trial.extrema, trial.z = e, cur.z
-                found = trial
-                break
+            dn = near_distances(state, q, keep, which, backend)
+            rec["near"] = float(dn.max() / tol)
+            if dn.size and dn.max() > tol:  # (a lower bound of the largest distance, at a fraction of its cost)
+                rec["out"] = "near"
+                continue
+            e = fairness(sp, closed=closed)["extrema"]
+            if e >= cur.extrema:
+                rec["out"] = "extrema"
+                continue
+            spans, t, d = G.distances(state, q, keep, backend)
+            if d.max() > tol:
+                rec["out"] = "full"
+                continue
+            rec["out"] = "ok"
+            trial = G.Grown(np.asarray(keep), state, sp, spans, t, d, loops, mixed=mixed)
+            trial.extrema, trial.z = e, cur.z
+            found = trial
+            break
         if found is None:
             break
+        # a trial whose points are near the knots just changed is tried again in the next round; the others
+        # would fail again (the interpolant changes little beyond two knots: their distances agree to 1e-8)
+        failed = {k: w for k, w in failed.items() if not np.intersect1d(w, which).size}
         cur = best = found
     return best
 
@@ -156,3 +254,46 @@ def _moved(idx: np.ndarray, st: tuple, m: int, closed: bool) -> Optional[np.ndar
     if not changed or np.any(np.diff(new) <= 0):
         return None
     return new
+
+
+def knots_as_data(q: np.ndarray, knots: np.ndarray, closed: bool) -> Optional[np.ndarray]:
+    """The data points nearest the knots of a spline fitted to ``q`` (same units), as increasing indices
+    (an open curve's ends and a closed contour's point 0 included), or None where they are not in order."""
+    from scipy.spatial import cKDTree
+
+    k = np.asarray(knots, float)
+    if closed and len(k) > 1 and np.allclose(k[0], k[-1]):
+        k = k[:-1]  # (a closed spline's last point is its first)
+    idx = np.asarray(cKDTree(q).query(k)[1], int)
+    m = len(q)
+    if closed:
+        r = int(np.argmin(idx))
+        idx = np.roll(idx, -r)  # (the knots from the one nearest point 0)
+        idx = np.unique(np.append(idx, 0)) if np.all(np.diff(idx) > 0) else None
+        return idx if idx is not None and len(idx) >= 3 else None
+    if np.any(np.diff(idx) <= 0):
+        return None
+    idx[0], idx[-1] = 0, m - 1
+    return idx if np.all(np.diff(idx) > 0) else None
+
+
+def pairs_on(q, z, idx, extrema: int, tol: float, key: str, closed: bool, end_tangents, backend: str,
+             mixed: bool = False, budget: int = 24) -> Optional[object]:
+    """:func:`drop_extremum_pairs` from a fit that is not an interpolant of the data (the fair step's):
+    the interpolant of ``z`` at the data points ``idx`` (:func:`knots_as_data` of its knots) first, kept
+    where within tol; the pass's result where it has fewer curvature extrema than ``extrema`` (the fit's),
+    else None."""
+    from . import fit_grow as G
+    from .fairness import fairness
+
+    try:
+        h = G._measure(q, z, idx, key, closed, end_tangents, backend, mixed=mixed)
+    except (ConvergenceError, InputError, np.linalg.LinAlgError):
+        return None
+    if h.max_distance > tol or h.loops:
+        return None
+    h.extrema, h.z = fairness(h.spline, closed=closed)["extrema"], z
+    out = drop_extremum_pairs(q, h, tol, key, closed, end_tangents, backend, budget=budget)
+    if out is None and h.extrema < extrema:
+        out = h
+    return out if out is not None and out.extrema < extrema else None
