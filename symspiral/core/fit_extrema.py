@@ -66,10 +66,10 @@ def _extrema(spline, closed: bool, num: int = 20000) -> tuple:
 
 
 def _pairs(idx: np.ndarray, ext: np.ndarray, kap: np.ndarray, at: np.ndarray, length: float, tol: float,
-           closed: bool, ends: Optional[tuple] = None) -> list:
+           closed: bool, ends: Optional[tuple] = None) -> tuple:
     """Neighbouring extrema at most 4 knots apart that a wiggle within ``tol`` can make (their curvature
     change Δκ and arclength apart ℓ with Δκ ℓ² ≤ :data:`_DEEP` tol), shallowest first: (Δκ, the first's
-    knot, knots from it to the second's, ℓ)."""
+    knot, knots from it to the second's, ℓ), and how many of them (the last) are an open curve's ends'."""
     n = len(idx)
     pairs = []
     if ends is not None and not closed and len(ext):  # an open curve's ends (their curvatures ``ends``) as
@@ -88,15 +88,16 @@ def _pairs(idx: np.ndarray, ext: np.ndarray, kap: np.ndarray, at: np.ndarray, le
         depth = abs(float(kap[a] - kap[b]))
         if depth * ell * ell > _DEEP * tol:
             continue  # (deeper than a wiggle within tol can be: the curve's own pair)
-        pairs.append((depth, ja, gap, ell))
-    pairs.sort(key=lambda p: p[0])
-    return pairs
+        pairs.append((ends is not None and (a == 0 or b == E - 1), depth, ja, gap, ell))
+    pairs.sort(key=lambda p: p[:2])  # (the shallowest first, the ends' pairs after the others)
+    return [p[1:] for p in pairs], sum(p[0] for p in pairs)
 
 
-def _candidates(idx: np.ndarray, pairs: list, closed: bool) -> list:
+def _candidates(idx: np.ndarray, pairs: list, closed: bool, tail: int = 0) -> tuple:
     """Knot sets (positions in ``idx``) to remove or move, each with its pair's place in ``pairs``, one
     round of each pair after another (in the order of ``pairs``): the knots between the two extrema,
-    both extrema's knots, either's, then the knots just outside the pair."""
+    both extrema's knots, either's, then the knots just outside the pair; the last ``tail`` pairs' (an
+    open curve's ends with their extrema) in a second list."""
     n = len(idx)
     lo, hi = (1, n) if closed else (1, n - 1)  # a closed contour's knot 0 and an open curve's ends stay
     per = []
@@ -105,12 +106,14 @@ def _candidates(idx: np.ndarray, pairs: list, closed: bool) -> list:
         inner = run[1:-1]  # the pair's knots and those between
         sets = [inner[1:-1], [inner[0], inner[-1]] if gap else [], [inner[0]], [inner[-1]], [run[-1]], [run[0]]]
         per.append([tuple(sorted(set(st))) for st in sets if st])
-    out, seen = [], set()
-    for r in range(max((len(p) for p in per), default=0)):
-        for k, p in enumerate(per):
-            if r < len(p) and p[r] not in seen and all(lo <= j < hi for j in p[r]):
-                seen.add(p[r])
-                out.append((p[r], k))
+    out, seen = ([], []), set()
+    for o, group in zip(out, (range(len(per) - tail), range(len(per) - tail, len(per)))):
+        for r in range(max((len(per[k]) for k in group), default=0)):
+            for k in group:
+                p = per[k]
+                if r < len(p) and p[r] not in seen and all(lo <= j < hi for j in p[r]):
+                    seen.add(p[r])
+                    o.append((p[r], k))
     return out
 
 
@@ -182,11 +185,12 @@ def drop_extremum_pairs(q, g, tol: float, key: str, closed: bool, end_tangents, 
         ext, kap, at = _extrema(cur.spline, closed)
         L = float(cur.spline.length)
         ends = None if closed else tuple(np.asarray(cur.spline.curvature(np.array([0.0, L])), float))
-        pairs = _pairs(np.asarray(cur.idx), ext, kap, at, L, tol, closed, ends if _END_PAIRS else None)
+        pairs, tail = _pairs(np.asarray(cur.idx), ext, kap, at, L, tol, closed, ends if _END_PAIRS else None)
         found = None
-        cands = _candidates(np.asarray(cur.idx), pairs, closed)
+        inner, outer = _candidates(np.asarray(cur.idx), pairs, closed, tail)
         mixed = bool(getattr(cur, "mixed", False))
-        for moved, (st, k) in [(False, c) for c in cands] + [(True, c) for c in cands]:
+        order = [(mv, c) for mv in (False, True) for cands in (inner, outer) for c in cands]
+        for moved, (st, k) in order:
             if tried >= budget:
                 break
             keep = _moved(cur.idx, st, m, closed) if moved else np.delete(cur.idx, list(st))
@@ -293,6 +297,8 @@ def pairs_on(q, z, idx, extrema: int, tol: float, key: str, closed: bool, end_ta
     if h.max_distance > tol or h.loops:
         return None
     h.extrema, h.z = fairness(h.spline, closed=closed)["extrema"], z
+    if h.extrema > extrema + 1:
+        return None  # (more than one kept trial needed, each removing a pair at best: rarely found, measured)
     out = drop_extremum_pairs(q, h, tol, key, closed, end_tangents, backend, budget=budget)
     if out is None and h.extrema < extrema:
         out = h
