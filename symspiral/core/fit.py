@@ -1196,20 +1196,21 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
                     return route_result(route[0], found, passes, key, tol, closed)
     fair = None if local else _fair_step(g, q, qf, frame, tol, tol_f, key, gkey, closed, end_tangents, backend,
                                          passes, progress, ends, below)
+    paired = False  # (g the extremum pairs' result already)
     if fair is not None:
         h = _pairs_on_fair(fair, g, q, qf, tol_f, gkey, closed, end_tangents, backend, order)
         if h is None:
             return fair
         report(h, f"{fair.fairness['extrema'] - h.extrema} curvature extrema removed with knots",
                "extremum pairs of the fair step's knots")
-        g = h
+        g, paired = h, True
         fair = _fair_step(g, q, qf, frame, tol, tol_f, key, gkey, closed, end_tangents, backend, passes,
                           progress, ends, below)
         if fair is not None:
             return fair
     # the fair step found no fairer pattern (or did not run): knots at neighbouring extremum pairs removed
     # or moved, within tol (a wiggle of the interpolant the curve has not)
-    if _EXTREMUM_PAIRS and not local and g.max_distance <= tol_f and g.extrema > (4 if closed else 0) \
+    if _EXTREMUM_PAIRS and not local and not paired and g.max_distance <= tol_f and g.extrema > (4 if closed else 0) \
             and m <= G._LARGE and not _follows_noise(g, qf, tol_f, closed):
         from .fit_extrema import drop_extremum_pairs  # (a wiggle's knots removed or moved within tol)
 

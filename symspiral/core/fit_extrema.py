@@ -8,6 +8,12 @@ spurious when the knots at it can go (or move to a neighbouring data point) with
 :func:`drop_extremum_pairs` tries exactly that, pair by pair, the shallowest pair (least curvature change
 between its two extrema) first, and keeps a trial only where it has fewer curvature extrema (counted as
 :func:`symspiral.core.fairness.fairness` counts them), is within tol and makes no loop the fit had not.
+
+Cost: pairs deeper than a wiggle within tol can be are not tried (:data:`_DEEP`); a trial is measured first
+at the points near its changed knots (:func:`near_distances`, a lower bound of its largest distance) and its
+extrema counted, and only a trial that passes both gets the O(m) measure of every point; a failed trial is
+not tried again away from the knots changed since.  :func:`pairs_on` runs the pass from a fit that is not an
+interpolant of data points (the fair step's), at the data points nearest its knots.
 """
 
 from __future__ import annotations
@@ -18,7 +24,7 @@ import numpy as np
 
 from ..errors import ConvergenceError, InputError
 
-__all__ = ["extremum_knots", "drop_extremum_pairs"]
+__all__ = ["extremum_knots", "drop_extremum_pairs", "near_distances", "knots_as_data", "pairs_on"]
 
 # A wiggle the fit makes about the curve is within 2 tol of it (the fit within tol of the data, the data
 # within about tol of the curve: exact samples, or noise of σ = tol / 3).  Modelled as a ripple w(s) =
@@ -168,6 +174,9 @@ def drop_extremum_pairs(q, g, tol: float, key: str, closed: bool, end_tangents, 
         As for :func:`symspiral.core.fit_grow.grow`.
     budget : int
         Interpolants tried at most.
+    trace : list, optional
+        When given, one dict per trial is appended (its knots, the pair's Δκ and Δκ ℓ² / tol, the largest
+        near distance over tol, and ``out``: why it was rejected, or ``"ok"``): for measuring the pass.
 
     Returns
     -------
@@ -215,7 +224,7 @@ def drop_extremum_pairs(q, g, tol: float, key: str, closed: bool, end_tangents, 
                 rec["out"] = "loops"
                 continue
             dn = near_distances(state, q, keep, which, backend)
-            rec["near"] = float(dn.max() / tol)
+            rec["near"] = float(dn.max() / tol) if dn.size else 0.0
             if dn.size and dn.max() > tol:  # (a lower bound of the largest distance, at a fraction of its cost)
                 rec["out"] = "near"
                 continue
@@ -236,7 +245,7 @@ def drop_extremum_pairs(q, g, tol: float, key: str, closed: bool, end_tangents, 
             break
         # a trial whose points are near the knots just changed is tried again in the next round; the others
         # would fail again (the interpolant changes little beyond two knots: their distances agree to 1e-8)
-        failed = {k: w for k, w in failed.items() if not np.intersect1d(w, which).size}
+        failed = {f: w for f, w in failed.items() if not np.intersect1d(w, which).size}
         cur = best = found
     return best
 
