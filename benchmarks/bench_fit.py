@@ -169,7 +169,7 @@ def scale_table(sizes=(1000, 10000, 100000), repeats=3):
 
 
 # ----------------------------------------------------------------------------- part 3
-def one_large(family: str, m: int, seed: int) -> dict:
+def one_large(family: str, m: int, seed: int, kind: str = "auto", noisy: bool = True) -> dict:
     import warnings
 
     sys.path.insert(0, str(ROOT / "tests"))
@@ -183,15 +183,18 @@ def one_large(family: str, m: int, seed: int) -> dict:
     else:
         q, closed, ext = held_out(rng, family, m)
     sigma = 1e-3 * _size(q)
-    q = q + rng.normal(0.0, sigma, q.shape)
-    tol = 3 * sigma
-    row = dict(family=family, m=m, seed=seed, closed=closed, exact_ext=ext,
+    if noisy:
+        q = q + rng.normal(0.0, sigma, q.shape)
+        tol = 3 * sigma
+    else:  # exact samples at tol = 1e-4 of the size
+        tol = 0.1 * sigma
+    row = dict(family=family, m=m, seed=seed, closed=closed, exact_ext=ext, kind=kind, noisy=noisy,
                beyond=int(np.count_nonzero(np.abs(rng.normal(size=m)) > 3)))
     t0 = time.process_time()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LoopWarning)
         try:
-            res = ss.fit(q, tol, closed=closed)
+            res = ss.fit(q, tol, closed=closed, kind=kind)
             row.update(cpu=time.process_time() - t0, ok=bool(res.max_distance <= tol), spans=res.n_spans,
                        local=res.local_knots, d=res.max_distance / tol, ext=res.fairness["extrema"])
             row["brute"] = brute_distance(res.spline, q, per_point=10)[0] / tol
@@ -201,18 +204,29 @@ def one_large(family: str, m: int, seed: int) -> dict:
     return row
 
 
-def large_table(sizes=(10000, 30000, 100000), seeds=(101, 202)):
+def large_table(sizes=(10000, 30000, 100000), seeds=(101, 202), families=("road", "ellipse", "superellipse", "sine"),
+                kinds=("auto",), data=("noisy",), timeout: float = 120.0):
+    """One process per fit, interleaved over seeds, sizes, data, kinds and curves; a fit over ``timeout``
+    seconds (wall) is stopped and reported as such."""
     rows = []
     for seed in seeds:
         for m in sizes:
-            for fam in ("road", "ellipse", "superellipse", "sine"):
-                out = subprocess.run([sys.executable, __file__, "--large-one", fam, str(m), str(seed)],
-                                     capture_output=True, text=True, cwd=str(ROOT))
-                if out.returncode:
-                    rows.append(dict(family=fam, m=m, seed=seed, ok=False, error=out.stderr.strip()[-120:], cpu=0.0))
-                else:
-                    rows.append(json.loads(out.stdout.strip().splitlines()[-1]))
-                print(rows[-1], file=sys.stderr, flush=True)
+            for dat in data:
+                for kind in kinds:
+                    for fam in families:
+                        cmd = [sys.executable, __file__, "--large-one", fam, str(m), str(seed), kind, dat]
+                        try:
+                            out = subprocess.run(cmd, capture_output=True, text=True, cwd=str(ROOT), timeout=timeout)
+                        except subprocess.TimeoutExpired:
+                            rows.append(dict(family=fam, m=m, seed=seed, kind=kind, noisy=dat == "noisy", ok=False,
+                                             error=f"stopped after {timeout:.0f} s wall", cpu=float("nan")))
+                        else:
+                            if out.returncode:
+                                rows.append(dict(family=fam, m=m, seed=seed, kind=kind, noisy=dat == "noisy",
+                                                 ok=False, error=out.stderr.strip()[-120:], cpu=0.0))
+                            else:
+                                rows.append(json.loads(out.stdout.strip().splitlines()[-1]))
+                        print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
     return rows
 
 
@@ -221,17 +235,21 @@ def large_report(rows) -> str:
              "σ = 1e-3 of the size; each fit in its own process (CPU time). *local knots*: knots added near the "
              "points a smooth fit leaves over tol (`FitResult.local_knots`); *brute/tol*: the largest distance "
              "by dense samples of the curve (10 a point).", "",
-             "| curve | points | seed | within tol | CPU s | spans | local knots | d/tol | brute/tol | extrema fit / "
-             "exact | loops |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| curve | kind | data | points | seed | within tol | CPU s | spans | local knots | d/tol | brute/tol | "
+             "extrema fit / exact | loops |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
+        dat = "3σ" if r.get("noisy", True) else "exact 1e-4"
         if "error" in r:
-            lines.append(f"| {r['family']} | {r['m']:,} | {r['seed']} | NO: {r['error']} | {r['cpu']:.2f} | | | | | | |")
+            lines.append(f"| {r['family']} | {r.get('kind', 'auto')} | {dat} | {r['m']:,} | {r['seed']} | NO: "
+                         f"{r['error']} | {r['cpu']:.2f} | | | | | | |")
             continue
-        lines.append(f"| {r['family']}{' (closed)' if r['closed'] else ''} | {r['m']:,} | {r['seed']} | "
+        lines.append(f"| {r['family']}{' (closed)' if r['closed'] else ''} | {r.get('kind', 'auto')} | {dat} | "
+                     f"{r['m']:,} | {r['seed']} | "
                      f"{'yes' if r['ok'] else 'NO'} | {r['cpu']:.2f} | {r['spans']} | {r['local']} | {r['d']:.3f} | "
                      f"{r['brute']:.3f} | {r['ext']} / {r['exact_ext']} | {r['loops']} |")
     ok = sum(bool(r.get("ok")) for r in rows)
-    lines += ["", f"Within tol: {ok}/{len(rows)}; largest CPU s {max(r['cpu'] for r in rows):.2f}."]
+    cpus = [r["cpu"] for r in rows if r["cpu"] == r["cpu"]]
+    lines += ["", f"Within tol: {ok}/{len(rows)}; largest CPU s {max(cpus, default=float('nan')):.2f}."]
     return "\n".join(lines) + "\n"
 
 
@@ -296,23 +314,31 @@ if __name__ == "__main__":
     ap.add_argument("--quick", action="store_true", help="one repeat of the scale part, sizes up to 10,000")
     ap.add_argument("--no-scale", action="store_true")
     ap.add_argument("--one", type=int, help=argparse.SUPPRESS)
-    ap.add_argument("--large-one", nargs=3, help=argparse.SUPPRESS)
+    ap.add_argument("--large-one", nargs="+", help=argparse.SUPPRESS)
     ap.add_argument("--large", action="store_true", help="part 3 only: noisy data at 3σ, 10,000-100,000 points")
     ap.add_argument("--sizes", default="10000,30000,100000", help="part 3's point counts")
     ap.add_argument("--seeds", default="101,202", help="part 3's seeds")
+    ap.add_argument("--families", default="road,ellipse,superellipse,sine", help="part 3's curves")
+    ap.add_argument("--kinds", default="auto", help="part 3's span kinds (auto, clothoid, logspiral, lac:2)")
+    ap.add_argument("--data", default="noisy", help="part 3's data: noisy (tol 3σ), exact (tol 1e-4 of the size)")
+    ap.add_argument("--timeout", type=float, default=120.0, help="part 3: wall seconds a fit may run")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "fit.md"))
     a = ap.parse_args()
     if a.one:
         print(json.dumps(one_scale(a.one)))
         sys.exit(0)
     if a.large_one:
-        print(json.dumps(one_large(a.large_one[0], int(a.large_one[1]), int(a.large_one[2]))))
+        f, m, seed, *rest = a.large_one
+        kind, dat = (rest + ["auto", "noisy"][len(rest):])[:2]
+        print(json.dumps(one_large(f, int(m), int(seed), kind, dat == "noisy")))
         sys.exit(0)
     if a.large:
         import os
 
         load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
-        rows = large_table(tuple(int(x) for x in a.sizes.split(",")), tuple(int(x) for x in a.seeds.split(",")))
+        rows = large_table(tuple(int(x) for x in a.sizes.split(",")), tuple(int(x) for x in a.seeds.split(",")),
+                           tuple(a.families.split(",")), tuple(a.kinds.split(",")), tuple(a.data.split(",")),
+                           a.timeout)
         text = large_report(rows) + f"\nLoad average at the start: {load}.\n"
         print(text)
         sys.exit(0)

@@ -1218,7 +1218,8 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
     for k in dict.fromkeys((key, gkey)):
         try:  # (a growth's mixed fallback, clothoid spans in a radius family: its knots interpolated so again)
             sp, state, loops = G._interpolant(zd, g.idx, k, closed, end_tangents, backend, polish=None,
-                                              mixed=bool(getattr(g, "mixed", False)) and k == gkey)
+                                              mixed=bool(getattr(g, "mixed", False)) and k == gkey,
+                                              clothoid_at=getattr(g, "clothoid_at", None))
         except (ConvergenceError, InputError):
             continue
         spans, t, d = G.distances(state, q, g.idx, backend)

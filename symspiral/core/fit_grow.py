@@ -68,6 +68,7 @@ class Grown:
     loops: bool = False
     failed: bool = False  # the growth stopped: a denser subset had no interpolant
     mixed: bool = False  # interpolated by the growth's mixed fallback (clothoid spans the family's own lacked)
+    clothoid_at: Optional[np.ndarray] = None  # points whose spans are clothoids in a radius family (chase's bumps)
 
     @property
     def max_distance(self) -> float:
@@ -81,12 +82,14 @@ def _intervals(idx, m: int, closed: bool):
     return kn, iv
 
 
-def _interpolant(z, idx, key, closed, end_tangents, backend, polish=False, mixed=False):
+def _interpolant(z, idx, key, closed, end_tangents, backend, polish=False, mixed=False, clothoid_at=None):
     """The interpolant of z[idx] (kind ``key``) and its fit state; LoopWarning recorded, not raised.
 
     ``mixed``: a radius family's interpolant with clothoid spans wherever the clothoid interpolant of the
     same knots has a curvature of zero or of the wrong sign at a span's ends
-    (:func:`~symspiral.core.fit_families.mixed_interpolant`), for subsets whose own interpolant failed."""
+    (:func:`~symspiral.core.fit_families.mixed_interpolant`), for subsets whose own interpolant failed.
+    ``clothoid_at``: a boolean mask over z's points; in a radius family every span with a masked point
+    (its ends included) is a clothoid span (:func:`chase`'s bumps)."""
     from ..errors import LoopWarning
     from .fit_points import _make_state
     from .solver import interpolate
@@ -111,6 +114,11 @@ def _interpolant(z, idx, key, closed, end_tangents, backend, polish=False, mixed
     from .fit_families import inflection_spans  # (the family hook: a log spiral's inflections in clothoid spans)
 
     opts.update(inflection_spans(key, z[idx], closed))
+    if clothoid_at is not None and _radius_family(key):
+        kinds = dict(opts.get("span_kinds") or {})
+        kinds.update({int(i): "clothoid" for i in _masked_spans(clothoid_at, idx, closed)})
+        if kinds:
+            opts["span_kinds"] = kinds
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LoopWarning)
         sp = None
@@ -221,10 +229,21 @@ def _radius_family(key: str) -> bool:
         return False
 
 
-def _measure(q, z, idx, key, closed, end_tangents, backend, mixed=False) -> Grown:
-    sp, state, loops = _interpolant(z, idx, key, closed, end_tangents, backend, mixed=mixed)
+def _masked_spans(mask, idx, closed: bool) -> np.ndarray:
+    """The spans between the knots ``idx`` (indices into the m points of ``mask``) that hold a masked
+    point, their end knots included (a closed contour's last span ends at point 0)."""
+    mask = np.asarray(mask, bool)
+    m = len(mask)
+    kn, _ = _intervals(np.asarray(idx, int), m, closed)
+    mm = np.append(mask, mask[0]) if closed else mask  # (point m of a closed contour is point 0)
+    c = np.concatenate([[0], np.cumsum(mm)])
+    return np.flatnonzero(c[kn[1:] + 1] - c[kn[:-1]] > 0)
+
+
+def _measure(q, z, idx, key, closed, end_tangents, backend, mixed=False, clothoid_at=None) -> Grown:
+    sp, state, loops = _interpolant(z, idx, key, closed, end_tangents, backend, mixed=mixed, clothoid_at=clothoid_at)
     spans, t, d = distances(state, q, idx, backend)
-    return Grown(np.asarray(idx), state, sp, spans, t, d, loops, mixed=bool(mixed))
+    return Grown(np.asarray(idx), state, sp, spans, t, d, loops, mixed=bool(mixed), clothoid_at=clothoid_at)
 
 
 def _even(m: int, n: int, closed: bool) -> np.ndarray:
@@ -248,7 +267,7 @@ def reduced(m: int, closed: bool, size: int = 10_000) -> np.ndarray:
 
 def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *, n0: int = 8,
          cap: Optional[int] = None, report=None, start=None, local: bool = False, stall: int = 0,
-         data_index=None, cornered: Optional[bool] = None, mixed: bool = False) -> Grown:
+         data_index=None, cornered: Optional[bool] = None, mixed: bool = False, clothoid_at=None) -> Grown:
     """Interpolants of z on a growing subset of its points until the data q are within ``tol``.
 
     Parameters
@@ -288,6 +307,8 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
     mixed : bool
         The first subset (``start``) is one the mixed fallback interpolated (a reduced set's growth):
         its mixed interpolant is tried first, as after that fallback within this growth.
+    clothoid_at : ndarray of bool, optional
+        In a radius family, clothoid spans wherever they hold a masked point (:func:`_interpolant`).
 
     Returns
     -------
@@ -304,11 +325,11 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
             g = None
             if mixed_first:  # (its failure: the family's own interpolant, as below)
                 try:
-                    g = _measure(q, z, idx, key, closed, end_tangents, backend, mixed=True)
+                    g = _measure(q, z, idx, key, closed, end_tangents, backend, mixed=True, clothoid_at=clothoid_at)
                 except (ConvergenceError, InputError):
                     g = None
             if g is None:
-                g = _measure(q, z, idx, key, closed, end_tangents, backend)
+                g = _measure(q, z, idx, key, closed, end_tangents, backend, clothoid_at=clothoid_at)
         except (ConvergenceError, InputError) as exc:
             # (an InputError of a radius family's Newton, "the Jacobian is singular", as of lac:2 on 9 knots
             # of a noisy arc: a denser subset is tried as after a ConvergenceError; raised if none interpolates)
@@ -318,7 +339,7 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
             g = None
             if not closed and end_tangents is None:  # the cubic's end tangents may admit no spline
                 try:
-                    g = _measure(q, z, idx, key, closed, "free", backend)
+                    g = _measure(q, z, idx, key, closed, "free", backend, clothoid_at=clothoid_at)
                 except (ConvergenceError, InputError):
                     g = None
             if g is None and cornered is False and _radius_family(key) and \
@@ -330,7 +351,7 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
                 # the last denser try (a first, coarse subset often fails where denser ones interpolate, in the
                 # family alone; so does a single denser one: the epitrochoid 4 e^{it} - e^{4it}/2 in lac:-1)
                 try:
-                    g = _measure(q, z, idx, key, closed, end_tangents, backend, mixed=True)
+                    g = _measure(q, z, idx, key, closed, end_tangents, backend, mixed=True, clothoid_at=clothoid_at)
                     mixed_first = True
                 except (ConvergenceError, InputError):
                     g = None
@@ -681,7 +702,11 @@ def chase(q, g: Grown, tol: float, key: str, closed: bool, end_tangents, backend
     inv[order] = np.arange(m)
     start = np.concatenate([inv[g.idx], over, runs, [0] if closed else [0, m - 1]])
     start = np.unique(start % m if closed else np.clip(start, 0, m - 1))
-    out = grow(q, w, tol, key, closed, end_tangents, backend, start=start, report=report, local=True)
+    # in a radius family the spans across a bump are clothoids: a bump inflects twice, which no radius span
+    # takes (the rule of kind="auto" at inflections), and its Newton then starts from the clothoid interpolant
+    # there exactly (fit_families.mixed_interpolant); the base curve between bumps keeps the family's spans
+    out = grow(q, w, tol, key, closed, end_tangents, backend, start=start, report=report, local=True,
+               clothoid_at=s != 0)
     if out.max_distance > tol:  # a foot point on a bump's far side: measured again from more starts
         out.d = nearest(out.state, q, out.spans, out.t, out.d, np.flatnonzero(out.d > tol), backend)
     out.z = w
