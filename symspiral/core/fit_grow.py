@@ -129,8 +129,10 @@ def _interpolant(z, idx, key, closed, end_tangents, backend, polish=False, mixed
             if sp is None:
                 raise ConvergenceError(f"no {key} interpolant of {len(idx)} points with clothoid spans where the "
                                        f"clothoid interpolant's curvature passes zero")
-        elif opts.get("span_kinds") and not closed:  # clothoid spans in a radius family: from the clothoid's
-            from .fit_families import mixed_interpolant  # interpolant (the compiled solve takes one family)
+        elif opts.get("span_kinds") and (not closed or clothoid_at is not None):
+            # clothoid spans in a radius family: from the clothoid's interpolant (the compiled solve takes one
+            # family; a closed contour's bumps: from the periodic one, whose bump spans are then exact)
+            from .fit_families import mixed_interpolant
 
             sp = mixed_interpolant(z[idx], key, opts, backend)
             if sp is None and polish is False:
@@ -368,8 +370,9 @@ def grow(q, z, tol: float, key: str, closed: bool, end_tangents, backend: str, *
                 wide &= added[:-1] | added[1:]
             new = np.unique(np.concatenate([idx, mid[wide] % m]))
             # (on large data a failing subset of over 1,000 knots is not retried denser: each retry doubles
-            # the knots and costs more than every earlier interpolant together, and the noise it fails on stays)
-            big = m > _LARGE and len(idx) > 1000 and not local
+            # the knots and costs more than every earlier interpolant together, and the noise it fails on stays;
+            # large by the user's data count, also on a reduced set of them)
+            big = (m if data_index is None else int(data_index[1])) > _LARGE and len(idx) > 1000 and not local
             if (len(new) == len(idx) or failures > (8 if local else 4) or big
                     or (cap is not None and len(new) > cap)):
                 if last is None:
