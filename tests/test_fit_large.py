@@ -172,3 +172,51 @@ def test_cli_shows_progress_on_a_terminal_for_a_long_fit(tmp_path):
     # a fit of several seconds (read, fit, write): the bar (or, without tqdm, a line a second) shows
     assert "fit: pass" in text or "it/s" in text or "pass/s" in text, text
     assert "largest distance" in text
+
+
+def test_masked_spans_are_the_spans_holding_a_masked_point():
+    """:func:`fit_grow._masked_spans` against a loop over the spans and their points (ends included; a
+    closed contour's last span ends at point 0)."""
+    from symspiral.core.fit_grow import _masked_spans
+
+    rng = np.random.default_rng(8)
+    for closed in (False, True):
+        for _ in range(20):
+            m = int(rng.integers(12, 200))
+            mask = rng.random(m) < rng.uniform(0.0, 0.2)
+            inner = np.sort(rng.choice(np.arange(1, m - 1), int(rng.integers(1, m // 3)), replace=False))
+            idx = np.concatenate([[0], inner] if closed else [[0], inner, [m - 1]])
+            ends = list(idx) + ([m] if closed else [])
+            want = [i for i in range(len(ends) - 1)
+                    if any(mask[j % m] for j in range(ends[i], ends[i + 1] + 1))]
+            assert _masked_spans(mask, idx, closed).tolist() == want
+
+
+def _lac_spans_keep_their_sign(sp):
+    """Whether every non-clothoid span's sampled curvature keeps one sign (a radius family's span)."""
+    L = np.asarray(sp.ds, float)
+    S = np.concatenate([[0.0], np.cumsum(L)])
+    for i, fam in enumerate(sp.families):
+        if str(fam) == "clothoid":
+            continue
+        k = sp.curvature(np.linspace(S[i], S[i + 1], 9)[1:-1])
+        if not (np.all(k > 0) or np.all(k < 0)):
+            return False
+    return True
+
+
+def test_large_noisy_data_in_a_radius_family_fit_with_clothoid_bumps():
+    """lac:2 at tol = 3σ on 25,000 points: the local knots' bumps inflect, which no radius span takes, so
+    their spans are clothoids and the base curve between them keeps the family's spans.  Within tol by
+    dense samples, with knots near the ~70 points beyond tol only (the family's own Newton on the bumped
+    knots used to fail until every other point was a knot: 12,093 spans)."""
+    q, sigma = _road(25_000, 2)
+    tol = 3 * sigma
+    res = ss.fit(q, tol, kind="lac:2")
+    assert res.max_distance <= tol and res.local_knots > 0
+    d, sag = brute_distance(res.spline, q, per_point=10)
+    assert d <= tol + sag
+    fams = {str(f) for f in res.spline.families}
+    assert fams == {"lac:2", "clothoid"}
+    assert res.n_spans < len(q) / 10
+    assert _lac_spans_keep_their_sign(res.spline)

@@ -705,11 +705,14 @@ def chase(q, g: Grown, tol: float, key: str, closed: bool, end_tangents, backend
     inv[order] = np.arange(m)
     start = np.concatenate([inv[g.idx], over, runs, [0] if closed else [0, m - 1]])
     start = np.unique(start % m if closed else np.clip(start, 0, m - 1))
-    # in a radius family the spans across a bump are clothoids: a bump inflects twice, which no radius span
-    # takes (the rule of kind="auto" at inflections), and its Newton then starts from the clothoid interpolant
-    # there exactly (fit_families.mixed_interpolant); the base curve between bumps keeps the family's spans
+    # large data in a radius family: the spans across a bump are clothoids.  A bump inflects twice, which no
+    # radius span takes (the rule of kind="auto" at inflections), and the family's Newton on the bumped knots
+    # (hundreds of bumps) fails, where measured, until almost every point is a knot (25,000 points: 12,093
+    # spans; 30,000: refused after 30 s); from the clothoid interpolant, exact on the bumps' spans, it converges
+    # (fit_families.mixed_interpolant).  The base curve between the bumps keeps the family's spans.  (Up to
+    # _LARGE points the family's own bumps, as before: as many spans, curvature extrema within ±20 %.)
     out = grow(q, w, tol, key, closed, end_tangents, backend, start=start, report=report, local=True,
-               clothoid_at=s != 0)
+               clothoid_at=(s != 0) if m > _LARGE else None)
     if out.max_distance > tol:  # a foot point on a bump's far side: measured again from more starts
         out.d = nearest(out.state, q, out.spans, out.t, out.d, np.flatnonzero(out.d > tol), backend)
     out.z = w
