@@ -56,11 +56,11 @@ def road_exact_fairness():
 TUNED_UP_TO = 20_000  # the bisection on s runs splprep 20 times: beyond this, plain splprep only
 
 
-def one_round(q, tol):
+def one_round(q, tol, kind="auto", closed=False):
     """fit, splprep at the fit's distance (up to TUNED_UP_TO points), splprep at s = m σ² (σ = tol / factor
     given by the caller)."""
     c = time.process_time()
-    res = ss.fit(q, tol)
+    res = ss.fit(q, tol, kind=kind, closed=closed)
     t_fit = time.process_time() - c
     if len(q) > TUNED_UP_TO:
         return res, t_fit, None, float("nan")
@@ -82,35 +82,46 @@ def plain_splprep(q, sigma):
     return tck, d, t
 
 
-def time_table(sizes, factors, repeats, seed=0):
+def time_table(sizes, factors, repeats, seed=0, curve="road", kind="auto"):
+    """``curve``: the road, or a held-out family of ``tests/test_fit_heldout.py`` (``"sine:101"``: the family
+    and the generator's seed; its exact curve's extrema from there, its ∫κ² not known: nan)."""
     rows = []
-    exact = road_exact_fairness()
+    closed = False
+    exact = road_exact_fairness() if curve == "road" else None
     for m in sizes:
         for f in factors:
             rng = np.random.default_rng(seed)
-            clean, size = road(m, rng)
+            if curve == "road":
+                clean, size = road(m, rng)
+            else:
+                from test_fit_heldout import held_out
+
+                fam, _, hseed = curve.partition(":")
+                clean, closed, ext = held_out(np.random.default_rng(int(hseed or 0)), fam, m)
+                size = float(np.hypot(*np.ptp(clean, axis=0)))
+                exact = {"extrema": ext, "bending": float("nan")}
             sigma = 1e-3 * size
             q = clean + rng.normal(0, sigma, clean.shape)
             tol = f * sigma
             ts, tt, tp = [], [], []
             try:
-                ss.fit(q, tol) if m > 20000 and f < 4 else None  # 100,000 draws reach 4.4σ: 3σ may be refused
+                ss.fit(q, tol, kind=kind, closed=closed) if m > 20000 and f < 4 else None  # (3σ may be refused)
             except ss.SymspiralError as exc:
                 c = time.process_time()
                 try:
-                    ss.fit(q, tol)
+                    ss.fit(q, tol, kind=kind, closed=closed)
                 except ss.SymspiralError:
                     pass
                 rows.append(dict(m=m, factor=f, error=str(exc)[:160], fit_t=time.process_time() - c))
                 print(f"m={m} tol={f}σ: {exc}", file=sys.stderr, flush=True)
                 continue
             for _ in range(repeats):  # interleaved: fit, tuned splprep, plain splprep, again
-                res, t_fit, tuned, t_tuned = one_round(q, tol)
+                res, t_fit, tuned, t_tuned = one_round(q, tol, kind, closed)
                 ts.append(t_fit)
                 tt.append(t_tuned)
                 tck_p, d_p, t_p = plain_splprep(q, sigma)
                 tp.append(t_p)
-            fr = fairness(res.spline)
+            fr = fairness(res.spline, closed=closed)
             if tuned is not None:
                 s, k = bspline_samples(tuned[0])
                 fs = fairness_of_samples(s, k)
@@ -118,7 +129,7 @@ def time_table(sizes, factors, repeats, seed=0):
                 fs, tuned = {"extrema": float("nan"), "bending": float("nan")}, (None, None, float("nan"))
             s, k = bspline_samples(tck_p)
             fp = fairness_of_samples(s, k)
-            rows.append(dict(m=m, factor=f, spans=res.n_spans, fit_d=res.max_distance / tol, fit_t=statistics.median(ts),
+            rows.append(dict(m=m, factor=f, curve=curve, kind=kind, spans=res.n_spans, fit_d=res.max_distance / tol, fit_t=statistics.median(ts),
                              fit_ext=fr["extrema"], fit_bend=fr["bending"], sp_d=tuned[2] / tol,
                              sp_t=statistics.median(tt), sp_ext=fs["extrema"], sp_bend=fs["bending"],
                              pl_d=d_p / tol, pl_t=statistics.median(tp), pl_ext=fp["extrema"], pl_bend=fp["bending"],
@@ -216,13 +227,15 @@ def main():
     ap.add_argument("--sizes", default=None, help="comma-separated point counts (default 2000,100000)")
     ap.add_argument("--repeats", type=int, default=None, help="interleaved repeats (default 3)")
     ap.add_argument("--cases", type=int, default=None, help="held-out cases (default 48)")
+    ap.add_argument("--curve", default="road", help="part 1's curve: road, or FAMILY:SEED of the open held-out curves (ellipse, sine, logspiral)")
+    ap.add_argument("--kind", default="auto", help="part 1's span kind")
     a = ap.parse_args()
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
     sizes = tuple(int(x) for x in a.sizes.split(",")) if a.sizes else ((2000,) if a.quick else (2000, 100000))
     repeats = a.repeats or (1 if a.quick else 3)
     ss.fit(road(300, None)[0] + 1e-3 * np.sin(np.arange(300))[:, None], 0.05)  # kernels loaded before timing
-    times = time_table(sizes, (3, 6), repeats)
-    rows = sweep(a.cases or (12 if a.quick else 48))
+    times = time_table(sizes, (3, 6), repeats, curve=a.curve, kind=a.kind)
+    rows = sweep(a.cases if a.cases is not None else (12 if a.quick else 48)) if a.cases != 0 else []
     text = report(times, rows, load)
     pathlib.Path(a.out).write_text(text)
     print(text)

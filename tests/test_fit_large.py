@@ -220,3 +220,18 @@ def test_large_noisy_data_in_a_radius_family_fit_with_clothoid_bumps():
     assert fams == {"lac:2", "clothoid"}
     assert res.n_spans < len(q) / 10
     assert _lac_spans_keep_their_sign(res.spline)
+
+
+def test_large_noisy_closed_contour_in_a_radius_family_fit_with_clothoid_bumps():
+    """A closed held-out superellipse, 21,000 points at tol = 3σ, in lac:2: the bumps' clothoid spans from
+    the periodic clothoid interpolant; within tol by dense samples (refused before, after 16 s)."""
+    from test_fit_heldout import noisy_held_out
+
+    q, closed, _, tol = noisy_held_out(3, "superellipse", 21_000)
+    assert closed
+    res = ss.fit(q, tol, closed=True, kind="lac:2")
+    assert res.max_distance <= tol and res.local_knots > 0
+    d, sag = brute_distance(res.spline, q, per_point=10)
+    assert d <= tol + sag
+    assert {str(f) for f in res.spline.families} == {"lac:2", "clothoid"}
+    assert _lac_spans_keep_their_sign(res.spline)
