@@ -53,6 +53,15 @@ def fig2_points() -> np.ndarray:
     return np.c_[r * np.cos(lam), r * np.sin(lam)]
 
 
+def noisy_or_exact(q: np.ndarray, noise: float, tolrel: float, rng) -> tuple:
+    """The sweeps' data and tol: with ``noise`` (a fraction of the diagonal) normal noise of that σ added and
+    tol = 3σ, else the exact points and tol = ``tolrel`` of the diagonal."""
+    diag = float(np.hypot(*np.ptp(q, axis=0)))
+    if noise:
+        return q + rng.normal(0, noise * diag, q.shape), 3 * noise * diag
+    return q, tolrel * diag
+
+
 def best_time(fn, *, budget: float = 0.5, max_repeats: int = 200, min_repeats: int = 3) -> float:
     """Best wall time of ``fn()`` over repeats within about ``budget`` seconds."""
     best = np.inf

@@ -30,6 +30,7 @@ sys.path.insert(0, str(HERE.parent / "tests"))
 
 import symspiral as ss  # noqa: E402
 from symspiral.errors import ConvergenceError, InputError  # noqa: E402
+from suite import noisy_or_exact  # noqa: E402
 from test_fit_heldout import brute_distance, held_out  # noqa: E402
 
 KINDS = ("auto", "clothoid", "logspiral", "lac:-1", "lac:0.5", "lac:2", "declared")
@@ -54,12 +55,7 @@ def run(case) -> dict:
     fam, kind, m, tolrel, noise, cseed = case
     rng = np.random.default_rng(cseed)
     q, closed, ext = held_out(rng, fam, m)
-    diag = float(np.hypot(*np.ptp(q, axis=0)))
-    if noise:
-        q = q + rng.normal(0, noise * diag, q.shape)
-        tol = 3 * noise * diag
-    else:
-        tol = tolrel * diag
+    q, tol = noisy_or_exact(q, noise, tolrel, rng)
     k = ss.declare_family(radius="a + (b - a)*t**2").key if kind == "declared" else kind
     rec = dict(family=fam, kind=kind, m=m, tolrel=tolrel, noise=noise, closed=closed, exact=int(ext))
     t0 = time.process_time()

@@ -43,6 +43,7 @@ import sympy as sp
 import symspiral as ss
 from symspiral.core.fairness import fairness_of_samples
 from symspiral.errors import ConvergenceError, InputError
+from suite import noisy_or_exact
 
 KINDS = ("auto", "clothoid", "logspiral", "lac:-1", "lac:0.5", "lac:2", "declared")
 TOLS = (1e-2, 1e-3, 1e-4, 1e-5)
@@ -263,12 +264,7 @@ def run_case(case, timeout):
     rng = np.random.default_rng(seed)
     q, closed, ext = sample(name, m, uneven, rng)
     q = q * scale + offset
-    diag = float(np.hypot(*np.ptp(q, axis=0)))
-    if noise:
-        q = q + rng.normal(0, noise * diag, q.shape)
-        tol = 3 * noise * diag
-    else:
-        tol = tolrel * diag
+    q, tol = noisy_or_exact(q, noise, tolrel, rng)
     k = ss.declare_family(radius="a + (b - a)*t**2").key if kind == "declared" else kind
     floor = 8 * np.finfo(float).eps * float(np.max(np.abs(q))) / tol  # (the coordinates' rounding, over tol)
     rec = dict(tol=tol, floor=floor, case=":".join(map(str, case)), curve=name, kind=kind, m=m, tolrel=tolrel, noise=noise, uneven=uneven,
