@@ -235,3 +235,17 @@ def test_large_noisy_closed_contour_in_a_radius_family_fit_with_clothoid_bumps()
     assert d <= tol + sag
     assert {str(f) for f in res.spline.families} == {"lac:2", "clothoid"}
     assert _lac_spans_keep_their_sign(res.spline)
+
+
+def test_noisy_data_just_below_the_large_count_in_a_radius_family_fit_with_clothoid_bumps_last():
+    """19,999 noisy road points at tol = 3σ in lac:2: the family's own bumps (up to 20,000 points) leave tol
+    (refused after 33 s of CPU, as 20,001 points were not); the bumps' clothoid spans of larger data, tried
+    last, fit within tol by dense samples."""
+    q, sigma = _road(19_999, 44)
+    tol = 3 * sigma
+    res = ss.fit(q, tol, kind="lac:2")
+    assert res.max_distance <= tol and res.local_knots > 0
+    d, sag = brute_distance(res.spline, q, per_point=10)
+    assert d <= tol + sag
+    assert {str(f) for f in res.spline.families} == {"lac:2", "clothoid"}
+    assert _lac_spans_keep_their_sign(res.spline)

@@ -1138,16 +1138,17 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
         # (a growth with the mixed fallback's clothoid spans after one of the family's own spans as fair)
         return (False, g.failed, g.loops, g.extrema, bool(getattr(g, "mixed", False)), len(g.idx))
 
-    def chase(g):
+    def chase(g, clothoid_bumps=None):
         """Knots added around the few points the smooth fit g leaves over tol (the tails of the noise),
         on a smooth fit near the least-squares curve (g itself when there is none): (grown, knots added,
-        the data's order) or None."""
+        the data's order) or None.  ``clothoid_bumps``: as :func:`fit_grow.chase`'s."""
         if np.count_nonzero(g.d > tol_f) > _CHASE_SHARE * m or ends is not None:
             return None  # (a piece between corners keeps its end points: its targets would move them)
         rep = functools.partial(report, source="local knots near the points over tol")
         try:
             base = G.lsq_base(qf, tol_f, gkey, closed, end_tangents, backend, report=rep) or g
-            h, order = G.chase(qf, base, tol_f, gkey, closed, end_tangents, backend, report=rep)
+            h, order = G.chase(qf, base, tol_f, gkey, closed, end_tangents, backend, report=rep,
+                               clothoid_bumps=clothoid_bumps)
         except (ConvergenceError, InputError, np.linalg.LinAlgError):
             return None
         if (h.max_distance > tol_f or (h.loops and not g.loops)
@@ -1258,6 +1259,14 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
                               progress, ends, below)  # (from the new knots the fair step may find more)
             if fair is not None:
                 return fair
+    if g.max_distance > tol_f and not local and m > _CHASE_EARLY and m <= G._LARGE and G._radius_family(gkey):
+        # every path above left tol (the fit would be refused): up to _LARGE points the chase's bumps are the
+        # family's own, and where those fail (19,999 noisy road points at 3σ in lac:2: refused after 33 s of
+        # CPU), its bumps' clothoid spans, as above _LARGE, are tried last
+        again = chase(g, clothoid_bumps=True)
+        if again is not None:
+            g, local, order = again
+            q = q[order]
     # the result in the data's units: the chosen knots interpolated there (with interpolate's own finish)
     zd = frame.to_data(g.z)
     sp = None

@@ -644,9 +644,11 @@ def _bump_offsets(a, r, half, over, K0: int, closed: bool, period: float):
 
 
 def chase(q, g: Grown, tol: float, key: str, closed: bool, end_tangents, backend: str, *, inner: float = 0.98,
-          report=None):
+          report=None, clothoid_bumps: Optional[bool] = None):
     """Knots added locally where the fit ``g`` leaves points farther than ``tol`` (noise a smooth curve
     cannot reach).  Returns ``(grown, order)``: the new fit, on the data taken in ``order``.
+    ``clothoid_bumps``: in a radius family, the spans across the bumps are clothoid spans (default: above
+    ``_LARGE`` points).
 
     Each data point q_j is c_j + r_j N_j, c_j its foot point on g's curve (extended along the end
     tangent beyond an open curve's ends), N_j the normal there.  The knots' targets are
@@ -717,7 +719,7 @@ def chase(q, g: Grown, tol: float, key: str, closed: bool, end_tangents, backend
     # (fit_families.mixed_interpolant).  The base curve between the bumps keeps the family's spans.  (Up to
     # _LARGE points the family's own bumps, as before: as many spans, curvature extrema within ±20 %.)
     out = grow(q, w, tol, key, closed, end_tangents, backend, start=start, report=report, local=True,
-               clothoid_at=(s != 0) if m > _LARGE else None)
+               clothoid_at=(s != 0) if (m > _LARGE if clothoid_bumps is None else clothoid_bumps) else None)
     if out.max_distance > tol:  # a foot point on a bump's far side: measured again from more starts
         out.d = nearest(out.state, q, out.spans, out.t, out.d, np.flatnonzero(out.d > tol), backend)
     out.z = w
