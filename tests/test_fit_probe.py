@@ -87,3 +87,52 @@ def test_unknown_family_lists_each_factory_with_its_parameters():
 
     with pytest.raises(InputError, match=r"lac:ALPHA.*spiro:P,Q,LAM"):
         ss.get_family("spiral")
+
+
+def _noisy_probe_case(curve, m, rel, uneven, seed):
+    """150 samples of an exact curve with Gaussian noise σ = ``rel`` of their diagonal, as the probe
+    (benchmarks/sweep_fit_probe.py) draws them from one seeded generator: the curve parameter's increments
+    (uneven: uniform in [1, 5]), then the noise; the noisy points and σ."""
+    from scipy.special import fresnel
+
+    rng = np.random.default_rng(seed)
+    if uneven:
+        inc = rng.uniform(1, 5, m - 1)
+        t = np.concatenate([[0], np.cumsum(inc)]) / inc.sum()
+    else:
+        t = np.linspace(0, 1, m)
+    if curve == "cornu":  # κ(s) = s for s in [-2.6, 3.2]: the tangent turns 3.4 and 5.1 rad either side
+        S, C = fresnel((-2.6 + 5.8 * t) / np.sqrt(np.pi))
+        q = np.sqrt(np.pi) * np.c_[C, S]
+    else:  # the damped spiral r = e^(-u/5) (2 + sin 3u), u in [0, 4π]: 12 curvature extrema
+        a = 4 * np.pi * t
+        r = np.exp(-a / 5) * (2 + np.sin(3 * a))
+        q = np.c_[r * np.cos(a), r * np.sin(a)]
+    sigma = rel * float(np.hypot(*np.ptp(q, axis=0)))
+    return q + rng.normal(0, sigma, q.shape), sigma
+
+
+def test_a_sparse_noisy_cornu_piece_at_three_sigma_is_fitted_fairly():
+    # refused once as "tol below the noise" (a 57-knot fit with 48 curvature extrema): the data smoothed
+    # within 0.95 tol grew to 1.01 tol; smoothed less (0.8 tol) they grow within tol on about a dozen knots
+    q, sigma = _noisy_probe_case("cornu", 150, 1e-3, True, 173229648)
+    res = ss.fit(q, 3 * sigma, kind="clothoid")
+    assert _brute(res.spline, q) <= 3 * sigma * (1 + 1e-6)
+    assert res.n_spans <= 20
+    assert res.fairness["extrema"] <= 2  # (the exact clothoid has none)
+
+
+def test_a_sparse_noisy_damped_spiral_at_three_sigma_is_fitted():
+    # refused once (55 knots, 28 extrema); the fit within tol has 28 curvature extrema against the exact
+    # curve's 12 (150 points over two turns: the noise at 3σ is followed in places)
+    q, sigma = _noisy_probe_case("damped", 150, 1e-3, False, 888623540)
+    res = ss.fit(q, 3 * sigma, kind="clothoid")
+    assert _brute(res.spline, q) <= 3 * sigma * (1 + 1e-6)
+
+
+def test_the_sparse_noisy_cornu_piece_at_one_sigma_is_still_refused():
+    q, sigma = _noisy_probe_case("cornu", 150, 1e-3, True, 173229648)
+    with pytest.raises(ConvergenceError, match="below the noise") as err:
+        ss.fit(q, sigma, kind="clothoid")
+    assert err.value.result is not None
+    assert _brute(err.value.result.spline, q) <= sigma * (1 + 1e-6)

@@ -82,6 +82,7 @@ _CHASE_EARLY = 5_000  # data counts above which that is tried before the raw poi
 _CHASE_SHARE = 0.02  # the share of points over tol up to which knots are added around them (noise's tails)
 _EXTREMUM_PAIRS = True  # knots at spurious curvature extremum pairs removed or moved (core/fit_extrema.py)
 _PAIRS_ON_FAIR = True  # the extremum pairs' pass on the fair step's result too (at the data points nearest its knots)
+_LESS_SMOOTHED = (0.8, 0.65, 0.5)  # smoothing targets (of tol) tried before "tol below the noise" is said
 _FAIR_STEP = True  # curvature extrema removed within tol (core/fit_fair.py); off only to measure it side by side
 
 
@@ -1209,6 +1210,7 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
             late = chase(g)
             if late is not None:
                 g, local, order = late
+    q_data = q  # (the data's own order, for a later growth of its own)
     if order is not None:
         q = q[order]  # the data in the order of their feet along the curve (distances un-permuted below)
     below = None
@@ -1259,30 +1261,36 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
             if fair is not None:
                 return fair
     # the result in the data's units: the chosen knots interpolated there (with interpolate's own finish)
-    zd = frame.to_data(g.z)
-    sp = None
-    for k in dict.fromkeys((key, gkey)):
-        try:  # (a growth's mixed fallback, clothoid spans in a radius family: its knots interpolated so again)
-            sp, state, loops = G._interpolant(zd, g.idx, k, closed, end_tangents, backend, polish=None,
-                                              mixed=bool(getattr(g, "mixed", False)) and k == gkey,
-                                              clothoid_at=getattr(g, "clothoid_at", None))
-        except (ConvergenceError, InputError):
-            continue
-        spans, t, d = G.distances(state, q, g.idx, backend)
-        if d.max() <= tol and not (loops and not g.loops) and (k == gkey or  # auto's log spirals: as fair
-                                                               fairness(sp, closed=closed)["extrema"] <= g.extrema):
-            break
-    if sp is None:  # the data's units do not interpolate where the fit frame did: the frame's spline, scaled
-        sp = _to_spline(g.state, frame, 0, 0.0)
-        d = g.d * frame.scale
-        spans, t, state = g.spans, g.t, None
-    if d.max() > tol and state is not None:  # the distances an error reports: from more starts, the least
-        d = G.nearest(state, q, spans, t, d, np.flatnonzero(d > tol), backend)
-    if order is not None:  # each distance back at its own point
-        d = d[np.argsort(order)]
-    res = FitResult(spline=sp, max_distance=float(d.max()), rms_distance=float(np.sqrt(np.mean(d * d))),
-                    n_spans=sp.n_spans, iterations=int(sp.iterations or 0), distances=d, passes=tuple(passes),
-                    closed=closed, tol=tol, local_knots=local)
+    def finish(g, q, order, local):
+        """The grown fit g as a FitResult in the data's units: its knots interpolated there (with
+        interpolate's own finish); q in the order of ``order`` (None: the data's), ``local`` its local knots."""
+        zd = frame.to_data(g.z)
+        sp = None
+        for k in dict.fromkeys((key, gkey)):
+            try:  # (a growth's mixed fallback, clothoid spans in a radius family: its knots interpolated so again)
+                sp, state, loops = G._interpolant(zd, g.idx, k, closed, end_tangents, backend, polish=None,
+                                                  mixed=bool(getattr(g, "mixed", False)) and k == gkey,
+                                                  clothoid_at=getattr(g, "clothoid_at", None))
+            except (ConvergenceError, InputError):
+                continue
+            spans, t, d = G.distances(state, q, g.idx, backend)
+            if d.max() <= tol and not (loops and not g.loops) and (k == gkey or  # auto's log spirals: as fair
+                                                                   fairness(sp, closed=closed)["extrema"] <= g.extrema):
+                break
+        if sp is None:  # the data's units do not interpolate where the fit frame did: the frame's spline, scaled
+            sp = _to_spline(g.state, frame, 0, 0.0)
+            d = g.d * frame.scale
+            spans, t, state = g.spans, g.t, None
+        if d.max() > tol and state is not None:  # the distances an error reports: from more starts, the least
+            d = G.nearest(state, q, spans, t, d, np.flatnonzero(d > tol), backend)
+        if order is not None:  # each distance back at its own point
+            d = d[np.argsort(order)]
+        res = FitResult(spline=sp, max_distance=float(d.max()), rms_distance=float(np.sqrt(np.mean(d * d))),
+                        n_spans=sp.n_spans, iterations=int(sp.iterations or 0), distances=d, passes=tuple(passes),
+                        closed=closed, tol=tol, local_knots=local)
+        return res
+
+    res = finish(g, q, order, local)
     # Levenberg–Marquardt (knots free) from the grown fit and from a coarse interpolant: kept when
     # within tol and fairer or with fewer spans.  An iteration costs about O(m): the budget keeps the
     # whole fit near a second at 2,000 points; beyond 20,000 points the grown fit stands.
@@ -1320,6 +1328,16 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
             f"cannot fit within tol = {tol:g} {why}: the best largest distance reached is {res.max_distance:.3g} "
             f"(measured; {hint})", result=res)
     if _follows_noise(g, qf, tol_f, closed):
+        # the fit within tol follows the noise; the smoothed data's growth (within 0.95 tol of the points) may
+        # have stalled just over tol, where data smoothed less leave the interpolants more room: a few
+        # steps down, the first growth within tol that does not follow the noise, as fair as g or fairer
+        for frac in _LESS_SMOOTHED if fairing and m >= 8 and ends is None else ():
+            h = attempt(f"data smoothed within {frac:g} tol", G.smooth(qf, frac * tol_f, closed), knot_cap)
+            if (h is not None and h.max_distance <= tol_f and not h.failed and not h.loops
+                    and h.extrema <= g.extrema and not _follows_noise(h, qf, tol_f, closed)):
+                alt = finish(h, q_data, None, 0)
+                if alt.max_distance <= tol and not alt.spline.warnings:
+                    return alt
         raise ConvergenceError(
             f"tol = {tol:g} is below the noise of the data: a spline within it interpolates {len(g.idx)} of the "
             f"{m} points and follows the noise ({g.extrema} curvature extrema); its largest distance is "
