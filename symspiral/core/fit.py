@@ -1321,7 +1321,7 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
             return moved
     if res.max_distance > tol:
         capped = cap is not None and len(g.idx) >= knot_cap
-        why = f"with at most {cap} spans" if capped else f"with {sp.n_spans} spans for {m} points"
+        why = f"with at most {cap} spans" if capped else f"with {res.n_spans} spans for {m} points"
         hint = ("allow more spans with max_spans, or a larger tol" if capped else
                 _why_not_within(qf, tol_f, gkey, closed, m - len(g.idx)))
         raise ConvergenceError(
@@ -1330,8 +1330,11 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
     if _follows_noise(g, qf, tol_f, closed):
         # the fit within tol follows the noise; the smoothed data's growth (within 0.95 tol of the points) may
         # have stalled just over tol, where data smoothed less leave the interpolants more room: a few
-        # steps down, the first growth within tol that does not follow the noise, as fair as g or fairer
-        for frac in _LESS_SMOOTHED if fairing and m >= 8 and ends is None else ():
+        # steps down, the first growth within tol that does not follow the noise, as fair as g or fairer.
+        # Only where tol ≥ 2σ: below it a smooth curve has all its m points within tol of the noisy data with
+        # probability (2Φ(tol/σ) − 1)^m, under 0.1 % at 150 points, so no growth there escapes the noise
+        retry = fairing and m >= 8 and ends is None and tol_f >= 2.0 * noise_sigma(qf, closed)
+        for frac in _LESS_SMOOTHED if retry else ():
             h = attempt(f"data smoothed within {frac:g} tol", G.smooth(qf, frac * tol_f, closed), knot_cap)
             if (h is not None and h.max_distance <= tol_f and not h.failed and not h.loops
                     and h.extrema <= g.extrema and not _follows_noise(h, qf, tol_f, closed)):
