@@ -48,6 +48,26 @@ def test_a_fit_far_from_the_origin_is_the_fit_near_it_moved(kind):
     assert np.max(np.abs(moved.spline.position(s) - 1e6 - near.spline.position(s))) < 1e-6 * tol
 
 
+@pytest.mark.parametrize("kind, closed", [("auto", False), ("clothoid", False), ("lac:2", False), ("auto", True)])
+def test_a_fit_far_from_the_origin_verifies_as_the_fit_near_it(kind, closed):
+    # the moved knots are rounded at 1e6 (the fit moved them off the data points): each span's end then
+    # missed the next knot by that rounding, 2e4-4e5 times its equations' rounding level, and verify refused
+    # the spline it verified near the origin
+    if closed:
+        t = np.linspace(0, 2 * np.pi, 200, endpoint=False)
+        q = np.c_[2 * np.cos(t) + 0.6 * np.cos(2 * t), 2 * np.sin(t) - 0.6 * np.sin(2 * t)]
+        q = (q + 1e6) - 1e6
+    else:
+        q = _involute(150)
+    far = q + 1e6
+    tol = 1e-4 * float(np.hypot(*np.ptp(q, axis=0)))
+    near, moved = ss.fit(q, tol, kind=kind, closed=closed), ss.fit(far, tol, kind=kind, closed=closed)
+    assert ss.verify(near.spline).verified
+    report = ss.verify(moved.spline)
+    assert report.verified, report.message
+    assert _brute(moved.spline, far) <= tol * (1 + 1e-6)
+
+
 def test_a_failed_fit_far_from_the_origin_returns_its_spline_in_place():
     q = _involute(150) + np.array([1e6, -2e6])
     tol = 1e-5 * float(np.hypot(*np.ptp(q, axis=0)))
