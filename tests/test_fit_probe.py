@@ -107,3 +107,19 @@ def test_unknown_family_lists_each_factory_with_its_parameters():
 
     with pytest.raises(InputError, match=r"lac:ALPHA.*spiro:P,Q,LAM"):
         ss.get_family("spiral")
+
+
+def test_a_factory_with_a_defaulted_parameter_takes_keys_with_or_without_it(monkeypatch):
+    # the count check took every positional parameter as needed: 'lacd:2' was refused ("takes 2 parameters")
+    # although the factory's call lacd(2.0) is valid, as it was before the check
+    from symspiral.errors import InputError
+    from symspiral.families import lac_family, registry
+
+    def lacd(alpha, shift=0.0):
+        return lac_family(alpha + shift)
+
+    monkeypatch.setitem(registry._FACTORIES, "lacd", lacd)
+    assert ss.get_family("lacd:2").key == lac_family(2.0).key
+    assert ss.get_family("lacd:2,1").key == lac_family(3.0).key
+    with pytest.raises(InputError, match=r"lacd takes 1 to 2 parameters \(lacd:ALPHA,SHIFT\), got 3"):
+        ss.get_family("lacd:2,1,1")

@@ -52,7 +52,8 @@ def _from_factory(name: str, params: tuple) -> Family:
 
 
 def _factory_params(name: str) -> Optional[tuple]:
-    """The names of a factory's positional parameters (None where its signature does not say)."""
+    """The names of a factory's positional parameters and how many of them have no default (None where
+    its signature does not say)."""
     import inspect
 
     try:
@@ -62,13 +63,14 @@ def _factory_params(name: str) -> Optional[tuple]:
     kinds = (inspect.Parameter.POSITIONAL_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
     if any(p.kind == inspect.Parameter.VAR_POSITIONAL for p in sig.parameters.values()):
         return None
-    return tuple(p.name for p in sig.parameters.values() if p.kind in kinds)
+    pos = [p for p in sig.parameters.values() if p.kind in kinds]
+    return tuple(p.name for p in pos), sum(p.default is inspect.Parameter.empty for p in pos)
 
 
 def _factory_form(name: str) -> str:
     """A key's form for a factory family, e.g. ``lac:ALPHA`` or ``spiro:P,Q,LAM``."""
-    names = _factory_params(name)
-    return f"{name}:" + (",".join(n.upper() for n in names) if names else "ALPHA")
+    sig = _factory_params(name)
+    return f"{name}:" + (",".join(n.upper() for n in sig[0]) if sig and sig[0] else "ALPHA")
 
 
 @functools.lru_cache(maxsize=4096)
@@ -125,9 +127,11 @@ def get_family(name: str | Family, **params) -> Family:
             raise InputError(f"family {base!r} needs its parameter (e.g. '{base}:2' or alpha=2)")
         if not all(abs(v) <= 20 for v in values):  # also rejects nan and inf
             raise InputError(f"family {name!r}: parameters must be finite numbers between -20 and 20")
-        names = _factory_params(base)
-        if names is not None and len(values) != len(names):  # (else the factory's own TypeError)
-            raise InputError(f"family {name!r}: {base} takes {len(names)} parameter{'s' if len(names) > 1 else ''} "
+        sig = _factory_params(base)
+        if sig is not None and not sig[1] <= len(values) <= len(sig[0]):  # (else the factory's own TypeError)
+            most, least = len(sig[0]), sig[1]
+            count = f"{most}" if least == most else f"{least} to {most}"
+            raise InputError(f"family {name!r}: {base} takes {count} parameter{'s' if most > 1 else ''} "
                              f"({_factory_form(base)}), got {len(values)}")
         return _from_factory(base, values)
     known = ", ".join(sorted(set(_REGISTRY) | {_factory_form(f) for f in _FACTORIES}))
