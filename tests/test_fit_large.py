@@ -205,6 +205,16 @@ def _lac_spans_keep_their_sign(sp):
     return True
 
 
+def _assert_within_tol_with_clothoid_bumps(res, q, tol):
+    """A radius-family fit with local knots: within tol (reported and by dense samples), its spans the
+    family's and the bumps' clothoids, and the family's spans keep their curvature's sign."""
+    assert res.max_distance <= tol and res.local_knots > 0
+    d, sag = brute_distance(res.spline, q, per_point=10)
+    assert d <= tol + sag
+    assert {str(f) for f in res.spline.families} == {"lac:2", "clothoid"}
+    assert _lac_spans_keep_their_sign(res.spline)
+
+
 def test_large_noisy_data_in_a_radius_family_fit_with_clothoid_bumps():
     """lac:2 at tol = 3σ on 25,000 points: the local knots' bumps inflect, which no radius span takes, so
     their spans are clothoids and the base curve between them keeps the family's spans.  Within tol by
@@ -213,13 +223,8 @@ def test_large_noisy_data_in_a_radius_family_fit_with_clothoid_bumps():
     q, sigma = _road(25_000, 2)
     tol = 3 * sigma
     res = ss.fit(q, tol, kind="lac:2")
-    assert res.max_distance <= tol and res.local_knots > 0
-    d, sag = brute_distance(res.spline, q, per_point=10)
-    assert d <= tol + sag
-    fams = {str(f) for f in res.spline.families}
-    assert fams == {"lac:2", "clothoid"}
+    _assert_within_tol_with_clothoid_bumps(res, q, tol)
     assert res.n_spans < len(q) / 10
-    assert _lac_spans_keep_their_sign(res.spline)
 
 
 def test_large_noisy_closed_contour_in_a_radius_family_fit_with_clothoid_bumps():
@@ -230,11 +235,7 @@ def test_large_noisy_closed_contour_in_a_radius_family_fit_with_clothoid_bumps()
     q, closed, _, tol = noisy_held_out(3, "superellipse", 21_000)
     assert closed
     res = ss.fit(q, tol, closed=True, kind="lac:2")
-    assert res.max_distance <= tol and res.local_knots > 0
-    d, sag = brute_distance(res.spline, q, per_point=10)
-    assert d <= tol + sag
-    assert {str(f) for f in res.spline.families} == {"lac:2", "clothoid"}
-    assert _lac_spans_keep_their_sign(res.spline)
+    _assert_within_tol_with_clothoid_bumps(res, q, tol)
 
 
 def test_noisy_data_just_below_the_large_count_in_a_radius_family_fit_with_clothoid_bumps_last():
@@ -244,8 +245,4 @@ def test_noisy_data_just_below_the_large_count_in_a_radius_family_fit_with_cloth
     q, sigma = _road(19_999, 44)
     tol = 3 * sigma
     res = ss.fit(q, tol, kind="lac:2")
-    assert res.max_distance <= tol and res.local_knots > 0
-    d, sag = brute_distance(res.spline, q, per_point=10)
-    assert d <= tol + sag
-    assert {str(f) for f in res.spline.families} == {"lac:2", "clothoid"}
-    assert _lac_spans_keep_their_sign(res.spline)
+    _assert_within_tol_with_clothoid_bumps(res, q, tol)

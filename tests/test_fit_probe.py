@@ -172,3 +172,17 @@ def test_a_factory_with_a_defaulted_parameter_takes_keys_with_or_without_it(monk
     assert ss.get_family("lacd:2,1").key == lac_family(3.0).key
     with pytest.raises(InputError, match=r"lacd takes 1 to 2 parameters \(lacd:ALPHA,SHIFT\), got 3"):
         ss.get_family("lacd:2,1,1")
+
+
+def test_a_bare_spline_on_an_error_is_moved_back_as_a_fit_result_is():
+    # an error raised below fit() may carry a plain Spline: it is moved to the data's place too, and finished
+    from symspiral.core.fit import _moved
+
+    t = np.linspace(0.2, 1.4, 8)
+    sp = ss.interpolate(np.c_[3 * np.cos(t), np.sin(t)])
+    shift = np.array([1048576.0, -524288.0])
+    moved = _moved(sp, shift)
+    s = np.linspace(0, sp.length, 50)
+    assert np.abs(moved.position(s) - sp.position(s) - shift).max() < 1e-9
+    assert ss.verify(moved).verified
+    assert _moved("not a spline", shift) == "not a spline"

@@ -662,21 +662,24 @@ def _far_origin(q: np.ndarray) -> Optional[np.ndarray]:
     return np.round(centre / unit) * unit
 
 
-def _moved(res: FitResult, shift: Optional[np.ndarray]) -> FitResult:
-    """The fit ``res`` of data less ``shift``, with its spline moved back by ``shift`` (distances unchanged).
+def _moved(res, shift: Optional[np.ndarray]):
+    """The fit ``res`` (a :class:`FitResult`, or the bare spline an error may carry) of data less ``shift``,
+    with its spline moved back by ``shift`` (distances unchanged); anything else as it is.
 
     The moved knots are rounded to the doubles at the shift's magnitude (a knot the fit moved off the data
     points has bits below them), so each span's end misses the next knot by up to that rounding, thousands of
     times its equations' rounding level (``verify`` refused such a spline): the moved spline is finished on
     its own equations (double-precision Newton steps, :func:`symspiral.verify.polish.finish`), which moves
     the curve by about that rounding only."""
-    if shift is None or not isinstance(res, FitResult):
+    from .spline import Spline
+
+    if shift is None or not isinstance(res, (FitResult, Spline)):
         return res
     from symspiral.hooks import provided
 
-    sp = res.spline.transformed(np.array([[1.0, 0.0, shift[0]], [0.0, 1.0, shift[1]]]))
-    sp = provided("finish")(sp)
-    return dataclasses.replace(res, spline=sp)
+    sp = res.spline if isinstance(res, FitResult) else res  # (an error may carry a bare spline)
+    sp = provided("finish")(sp.transformed(np.array([[1.0, 0.0, shift[0]], [0.0, 1.0, shift[1]]])))
+    return dataclasses.replace(res, spline=sp) if isinstance(res, FitResult) else sp
 
 
 def _check_duplicates(p: np.ndarray, closed: bool) -> None:
