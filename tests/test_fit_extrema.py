@@ -221,3 +221,28 @@ def test_knots_as_data_recovers_the_interpolated_points():
     sub = np.array([0, 30, 64, 120, 199])
     sp = ss.interpolate(q[sub], kind="clothoid")
     np.testing.assert_array_equal(knots_as_data(q, np.asarray(sp.points), False), sub)
+
+
+def test_no_pair_pass_where_the_clothoid_knots_interpolant_is_already_fairer(monkeypatch):
+    # a noisy 2,000-point sine in lac:2 (bench_fit_families row 12): the family's own grown fit has 22 extrema,
+    # the family's interpolant of the clothoid fit's knots 5, and the fit returns the latter. The pass on the
+    # former (24 interpolants, then the fair step again) changed nothing there; it is not run, and the fit is
+    # the one it returns with the pass run (each spline's knots, families and distance to the bit)
+    import symspiral.core.fit as F
+    import symspiral.core.fit_extrema as FE
+    from test_fit_heldout import held_out
+
+    rng = np.random.default_rng(12)
+    q, closed, _ = held_out(rng, "sine", 2000)
+    sig = 1e-3 * float(np.hypot(*np.ptp(q, axis=0)))
+    q = q + rng.normal(0, sig, q.shape)
+    calls = []
+    real = FE.drop_extremum_pairs
+    monkeypatch.setattr(FE, "drop_extremum_pairs", lambda *a, **k: calls.append(a[3]) or real(*a, **k))
+    res = ss.fit(q, 3 * sig, kind="lac:2", closed=closed)
+    assert "lac:2" not in calls
+    monkeypatch.setattr(F, "_NO_PAIRS_BEHIND_ROUTE", False)
+    ref = ss.fit(q, 3 * sig, kind="lac:2", closed=closed)
+    assert "lac:2" in calls  # (the pass ran on the family's own fit there)
+    assert np.array_equal(res.spline.points, ref.spline.points) and res.spline.families == ref.spline.families
+    assert res.max_distance == ref.max_distance and res.fairness["extrema"] == ref.fairness["extrema"]

@@ -81,6 +81,8 @@ _SPAN_CAP = 100_000
 _CHASE_EARLY = 5_000  # data counts above which that is tried before the raw points' interpolants
 _CHASE_SHARE = 0.02  # the share of points over tol up to which knots are added around them (noise's tails)
 _EXTREMUM_PAIRS = True  # knots at spurious curvature extremum pairs removed or moved (core/fit_extrema.py)
+# False: the pass also where the route's interpolant of the clothoid fit's knots has fewer extrema than the fit
+_NO_PAIRS_BEHIND_ROUTE = True
 _PAIRS_ON_FAIR = True  # the extremum pairs' pass on the fair step's result too (at the data points nearest its knots)
 _LESS_SMOOTHED = (0.8, 0.65, 0.5)  # smoothing targets (of tol) tried before "tol below the noise" is said
 _FAIR_STEP = True  # curvature extrema removed within tol (core/fit_fair.py); off only to measure it side by side
@@ -1260,8 +1262,11 @@ def _fit_grown(q, qf, frame, tol, key, closed, end_tangents, cap, backend, fairi
             return fair
     # the fair step found no fairer pattern (or did not run): knots at neighbouring extremum pairs removed
     # or moved, within tol (a wiggle of the interpolant the curve has not)
+    # (not where the clothoid fit's knots already give the family's interpolant with fewer extrema than g, no
+    # warnings: the caller returns that one unless this fit ends with as few, which the pass seldom reaches)
+    behind = below is not None and not found[0].warnings
     if _EXTREMUM_PAIRS and not local and not paired and g.max_distance <= tol_f and g.extrema > (4 if closed else 0) \
-            and m <= G._LARGE and not _follows_noise(g, qf, tol_f, closed):
+            and m <= G._LARGE and not (behind and _NO_PAIRS_BEHIND_ROUTE) and not _follows_noise(g, qf, tol_f, closed):
         from .fit_extrema import drop_extremum_pairs  # (a wiggle's knots removed or moved within tol)
 
         h = drop_extremum_pairs(qf, g, tol_f, gkey, closed, end_tangents, backend)
