@@ -754,6 +754,25 @@ WS_INLINE void ws_pack_lean(int64_t m, const double *restrict x, const double *r
         X[6 * m + q] = dpy[q];
     }
 }
+/* the kernel's arguments of spans i0 .. i0 + m - 1 at x, by argument as ws_pack_lean's: the full evaluation
+   and the line search's rows-only trials pack them alike */
+WS_INLINE void ws_pack_chunk(const Prob *P, const double *restrict x, int64_t i0, int64_t m, double *restrict X)
+{
+    if (P->lean_rows) { /* single knots, interleaved: span i's columns 3 i .. 3 i + 4 (no index reads) */
+        ws_pack_lean(m, x + 3 * i0, P->dpx + i0, P->dpy + i0, X);
+        return;
+    }
+    for (int64_t q = 0; q < m; ++q) {
+        const int64_t i = i0 + q;
+        X[q] = x[P->crho[P->ka[i]]];
+        X[m + q] = x[P->crho[P->kb[i]]];
+        X[2 * m + q] = x[P->cds[i]];
+        X[3 * m + q] = x[P->cth[i]];
+        X[4 * m + q] = x[P->cth[i + 1]];
+        X[5 * m + q] = P->dpx[i];
+        X[6 * m + q] = P->dpy[i];
+    }
+}
 /* constraint c's row at x (its columns cols): the value, then its partial derivatives, in co[0 ..] (the
    generated ws_c_* kernels); shared by the full evaluation and the line search's rows-only trials */
 static inline void ws_constraint_value(const Prob *P, int64_t c, const double *x, const int32_t *cols, double *co)
@@ -938,19 +957,7 @@ WS_INLINE double ws_evaluate_impl(const Prob *P, const double *restrict x, doubl
     double *X = P->X, *o = P->out;
     for (int64_t i0 = 0; i0 < n; i0 += WS_CHUNK) {
         const int64_t m = n - i0 < WS_CHUNK ? n - i0 : WS_CHUNK;
-        if (P->lean_rows) /* single knots, interleaved: span i's columns 3 i .. 3 i + 4 (no index reads) */
-            ws_pack_lean(m, x + 3 * i0, P->dpx + i0, P->dpy + i0, X);
-        else
-            for (int64_t q = 0; q < m; ++q) {
-                const int64_t i = i0 + q;
-                X[q] = x[P->crho[P->ka[i]]];
-                X[m + q] = x[P->crho[P->kb[i]]];
-                X[2 * m + q] = x[P->cds[i]];
-                X[3 * m + q] = x[P->cth[i]];
-                X[4 * m + q] = x[P->cth[i + 1]];
-                X[5 * m + q] = P->dpx[i];
-                X[6 * m + q] = P->dpy[i];
-            }
+        ws_pack_chunk(P, x, i0, m, X);
         ws_span(1, m, X, 0, 1, X + m, 0, 1, X + 2 * m, 0, 1, X + 3 * m, 0, 1, X + 4 * m, 0, 1, X + 5 * m, 0, 1,
                 X + 6 * m, 0, 1, o);
         for (int64_t q = 0; q < m; ++q) {
@@ -1012,19 +1019,7 @@ static void ws_rows(const Prob *P, const double *restrict x, double *restrict f)
     double *X = P->X, *o = P->out;
     for (int64_t i0 = 0; i0 < n; i0 += WS_CHUNK) {
         const int64_t m = n - i0 < WS_CHUNK ? n - i0 : WS_CHUNK;
-        if (P->lean_rows)
-            ws_pack_lean(m, x + 3 * i0, P->dpx + i0, P->dpy + i0, X);
-        else
-            for (int64_t q = 0; q < m; ++q) {
-                const int64_t i = i0 + q;
-                X[q] = x[P->crho[P->ka[i]]];
-                X[m + q] = x[P->crho[P->kb[i]]];
-                X[2 * m + q] = x[P->cds[i]];
-                X[3 * m + q] = x[P->cth[i]];
-                X[4 * m + q] = x[P->cth[i + 1]];
-                X[5 * m + q] = P->dpx[i];
-                X[6 * m + q] = P->dpy[i];
-            }
+        ws_pack_chunk(P, x, i0, m, X);
         ws_span_rows(1, m, X, 0, 1, X + m, 0, 1, X + 2 * m, 0, 1, X + 3 * m, 0, 1, X + 4 * m, 0, 1, X + 5 * m, 0, 1,
                      X + 6 * m, 0, 1, o);
         for (int64_t q = 0; q < m; ++q) {
